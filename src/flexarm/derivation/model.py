@@ -1,0 +1,230 @@
+"""Symbolic model of the report's arm (case 2): kinematics, energies, virtual work, Lagrange's equations.
+
+Everything here follows Section 2 of the report; nothing is transcribed from the printed equations of
+motion (Appendix II) or the FORTRAN listing, which serve only as cross-checks (see ``docs/errata.md``).
+
+Generalized coordinates (the report's symbols), in this order::
+
+    r, theta, phi, q1_1 .. q1_n, q2_1 .. q2_n
+
+``q1_i`` (the report's ``q1i``) are the modal coordinates of the deflection V in the plane of θ (along j),
+``q2_i`` those of the deflection W out of that plane (along k).  The body frame (i, j, k) has i along the
+arm, rotates with Ω = φ̇ sinθ i + φ̇ cosθ j + θ̇ k (report eq. 2), and gravity is −g(sinθ i + cosθ j).
+
+Shape-function integrals are kept as symbols (``I_x{a}_{factors}``) and filled numerically from Gauss
+quadrature at run time; that keeps the expressions small and the same derivation valid for any mode set.
+Factor letters: ``P{i}`` = Φ_i(ξ), ``D{i}`` = Φ_i'(ξ), ``E{i}`` = Φ_i''(ξ) (derivatives with respect to
+ξ = y/r).  Tip values Φ_i(1) are ``Pt{i}``; midpoint values Φ_i(1/2) are ``Pm{i}``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+#: Constant parameters that enter the equations, in the order of the generated code's ``p`` vector
+#: (the modal symbols follow them).  Units: kg, m, kg/m, N·m², m/s².
+PHYSICAL_PARAMETERS = ("m1", "mp", "L1", "L2", "mu", "EI", "g")
+
+
+@dataclass
+class DerivedModel:
+    """Symbolic results of the derivation for ``n`` modes per transverse direction."""
+
+    n: int
+    q: list  # generalized coordinates
+    qd: list  # generalized velocities
+    params: list  # physical parameter symbols, PHYSICAL_PARAMETERS order
+    modal: list = field(default_factory=list)  # modal constant symbols (integrals, tip, midpoint values)
+    integrals: dict = field(default_factory=dict)  # symbol name -> (power of ξ, ((derivative, mode), ...))
+    kinetic: sp.Expr = None
+    potential_gravity_distributed: sp.Expr = None
+    potential_gravity_lumped: sp.Expr = None
+    potential_strain: sp.Expr = None
+    # Axial-force (geometric) stiffening, eq. 30–31: the "potential" ½∫T (V'² + W'²) split by the
+    # origin of the tension T: centripetal part and gravity part (the latter with the report's sign).
+    axial_energy_centripetal: sp.Expr = None
+    axial_energy_gravity: sp.Expr = None
+    mass_matrix: sp.Matrix = None
+    inertial_forces: sp.Matrix = None  # ∂T/∂q − Ṁ q̇  (so that M q̈ = inertial + generalized forces)
+    forces: dict = field(default_factory=dict)  # name -> sp.Matrix generalized force vector
+
+    @property
+    def dof(self) -> int:
+        return 3 + 2 * self.n
+
+
+class _IntegralRegistry:
+    """Maps monomials in (ξ, Φ_i, Φ_i', Φ_i'') to named integral symbols over ξ ∈ [0, 1]."""
+
+    def __init__(self, n: int):
+        self.n = n
+        self.xi = sp.Symbol("xi")
+        self.P = [sp.Symbol(f"P{i + 1}") for i in range(n)]
+        self.D = [sp.Symbol(f"D{i + 1}") for i in range(n)]
+        self.E = [sp.Symbol(f"E{i + 1}") for i in range(n)]
+        self._order = {}
+        for i in range(n):
+            self._order[self.P[i]] = (0, i + 1)
+            self._order[self.D[i]] = (1, i + 1)
+            self._order[self.E[i]] = (2, i + 1)
+        self.symbols: dict[str, sp.Symbol] = {}
+        self.specs: dict[str, tuple] = {}
+
+    @property
+    def gens(self):
+        return [self.xi, *self.P, *self.D, *self.E]
+
+    def integrate(self, integrand: sp.Expr) -> sp.Expr:
+        """∫_0^1 integrand dξ, with every shape-function monomial replaced by a named symbol."""
+        poly = sp.Poly(sp.expand(integrand), *self.gens)
+        total = sp.Integer(0)
+        for exponents, coeff in poly.terms():
+            power = exponents[0]
+            factors = []
+            for gen, e in zip(self.gens[1:], exponents[1:]):
+                factors.extend([self._order[gen]] * e)
+            factors = tuple(sorted(factors))
+            total += coeff * self._symbol(power, factors)
+        return total
+
+    def _symbol(self, power: int, factors: tuple) -> sp.Expr:
+        if not factors:  # a pure polynomial in ξ integrates exactly
+            return sp.Rational(1, power + 1)
+        letters = "PDE"
+        name = f"I_x{power}_" + "".join(f"{letters[d]}{i}" for d, i in factors)
+        if name not in self.symbols:
+            self.symbols[name] = sp.Symbol(name)
+            self.specs[name] = (power, factors)
+        return self.symbols[name]
+
+
+def coordinate_names(n: int) -> list[str]:
+    """Names of the generalized coordinates for ``n`` modes: r, theta, phi, q1_1.., q2_1.."""
+    return ["r", "theta", "phi"] + [f"q1_{i + 1}" for i in range(n)] + [f"q2_{i + 1}" for i in range(n)]
+
+
+def derive(n: int) -> DerivedModel:
+    """Derive the equations of motion of the report's arm with ``n`` assumed modes per direction.
+
+    Returns the kinetic and potential energies, the generalized forces of the report's extra terms
+    and the mass matrix and inertial force vector from Lagrange's equations,
+
+        M(q) q̈ = h(q, q̇) − ∂V/∂q + Q,     h = ∂T/∂q − Ṁ q̇,
+
+    where Q collects the control inputs and the optional report terms.
+    """
+    if not isinstance(n, int) or n < 0:
+        raise ValueError(f"modes.n = {n!r} is out of range: must be an integer >= 0")
+    names = coordinate_names(n)
+    q = [sp.Symbol(s) for s in names]
+    qd = [sp.Symbol(s + "_dot") for s in names]
+    r, th, ph = q[:3]
+    rd, thd, phd = qd[:3]
+    a, b = q[3 : 3 + n], q[3 + n :]
+    ad, bd = qd[3 : 3 + n], qd[3 + n :]
+    m1, mp, L1, L2, mu, EI, g = params = sp.symbols(PHYSICAL_PARAMETERS, positive=True)
+    reg = _IntegralRegistry(n)
+    xi, P, D, E = reg.xi, reg.P, reg.D, reg.E
+    Pt = [sp.Symbol(f"Pt{i + 1}") for i in range(n)]  # Φ_i(1)
+    Pm = [sp.Symbol(f"Pm{i + 1}") for i in range(n)]  # Φ_i(1/2)
+    s, c = sp.sin(th), sp.cos(th)
+    Omega2 = thd**2 + phd**2 * c**2  # squared rate of the arm axis (centripetal factor)
+
+    # --- Kinetic energy -------------------------------------------------------------------------
+    # Beam 1: thin rod rotating about O (eqs. 18–21).
+    T1 = m1 * L1**2 / 6 * (phd**2 * c**2 + thd**2)
+    # Part of beam 2 inside beam 1: rigid, mass mu(L2 − r), centre at L1 − (L2 − r)/2 (eqs. 22–25).
+    inside = L2 - r
+    xc = L1 - inside / 2
+    T2 = mu * inside / 2 * (rd**2 + xc**2 * Omega2) + mu * inside**3 / 24 * Omega2
+    # Protruding part: material point at y = r ξ slides out at ṙ; V, W = Σ Φ_i(y/r) q_i, so following the
+    # point, dΦ_i/dt = Φ_i'(ξ) ξ̇ with ξ̇ = ṙ (1 − ξ)/r (eqs. 6–7, 16–17, 26).
+    x = L1 + r * xi
+    V = sum(P[i] * a[i] for i in range(n))
+    W = sum(P[i] * b[i] for i in range(n))
+    V_dot = sum(P[i] * ad[i] + D[i] * (1 - xi) * rd / r * a[i] for i in range(n))
+    W_dot = sum(P[i] * bd[i] + D[i] * (1 - xi) * rd / r * b[i] for i in range(n))
+
+    def velocity_squared(x, V, W, V_dot, W_dot):
+        v_i = rd + phd * c * W - thd * V
+        v_j = V_dot + thd * x - phd * s * W
+        v_k = W_dot + phd * s * V - phd * c * x
+        return v_i**2 + v_j**2 + v_k**2
+
+    T3 = mu * r / 2 * reg.integrate(velocity_squared(x, V, W, V_dot, W_dot))
+    # Payload: point mass at the tip ξ = 1, where the sliding term (1 − ξ) vanishes (eq. 27).
+    V_tip = sum(Pt[i] * a[i] for i in range(n))
+    W_tip = sum(Pt[i] * b[i] for i in range(n))
+    Tp = mp / 2 * velocity_squared(
+        L1 + r, V_tip, W_tip, sum(Pt[i] * ad[i] for i in range(n)), sum(Pt[i] * bd[i] for i in range(n))
+    )
+    T = sp.expand(T1 + T2 + T3 + Tp)
+
+    # --- Potential energy (eq. 32); gravity enters here only, never again as virtual work ---------
+    height_rigid = (
+        m1 * L1 / 2 + mu * inside * xc + mu * r * (L1 + r / 2) + mp * (L1 + r)
+    ) * s  # = {m1 L1/2 + m2 (L1 + r − L2/2) + mp (L1 + r)} sinθ
+    V_grav_common = g * (height_rigid + mp * c * V_tip)
+    V_grav_dist = sp.expand(V_grav_common + g * c * mu * r * reg.integrate(V))
+    V_grav_lumped = sp.expand(V_grav_common + g * c * mu * r * sum(Pm[i] * a[i] for i in range(n)))
+    Vpp = sum(E[i] * a[i] for i in range(n))
+    Wpp = sum(E[i] * b[i] for i in range(n))
+    V_strain = sp.expand(EI / (2 * r**3) * reg.integrate(Vpp**2 + Wpp**2))
+
+    # Axial-force stiffening (eqs. 30–31): ½ ∫_0^r T(y) (V_y² + W_y²) dy = (1/2r) ∫_0^1 T (V_ξ² + W_ξ²) dξ.
+    slope2 = sum(D[i] * a[i] for i in range(n)) ** 2 + sum(D[i] * b[i] for i in range(n)) ** 2
+    tension_centripetal = mu * Omega2 * (L1 * r * (1 - xi) + r**2 * (1 - xi**2) / 2) + mp * (L1 + r) * Omega2
+    tension_gravity = (mp + mu * r * (1 - xi)) * g * s  # the report's sign: tension when raised
+    U_ax_c = sp.expand(reg.integrate(tension_centripetal * slope2) / (2 * r))
+    U_ax_g = sp.expand(reg.integrate(tension_gravity * slope2) / (2 * r))
+
+    # --- Lagrange's equations ----------------------------------------------------------------------
+    dof = len(q)
+    momentum = [sp.diff(T, v) for v in qd]
+    Mmat = sp.Matrix(dof, dof, lambda i, j: sp.diff(momentum[i], qd[j]))
+    h = sp.Matrix(
+        [sp.diff(T, q[k]) - sum(sp.diff(momentum[k], q[l]) * qd[l] for l in range(dof)) for k in range(dof)]
+    )
+
+    def neg_grad(U, only_flexible=False):
+        return sp.Matrix(
+            [
+                0 if (only_flexible and k < 3) else -sp.diff(U, q[k])
+                for k in range(dof)
+            ]
+        )
+
+    # Eq. 37 distributed transverse load p(y) (the report's cumulative form), virtual work ∫ p δV dy on the
+    # in-plane modes only (eq. 38f: none on q2).
+    p_load = 2 * mu * thd * rd * (r * xi) + mu * phd**2 * c * s * (L1 * r * xi + (r * xi) ** 2 / 2)
+    load = [0, 0, 0] + [r * reg.integrate(p_load * P[i]) for i in range(n)] + [0] * n
+
+    forces = {
+        "gravity_distributed": neg_grad(V_grav_dist),
+        "gravity_lumped": neg_grad(V_grav_lumped),
+        "elastic": neg_grad(V_strain),
+        # The report applies the axial stiffening to the flexible equations only (Appendix II).
+        "axial_centripetal": neg_grad(U_ax_c, only_flexible=True),
+        "axial_gravity": neg_grad(U_ax_g, only_flexible=True),
+        "distributed_load": sp.Matrix([sp.expand(e) for e in load]),
+    }
+    modal = sorted(reg.symbols.values(), key=lambda sym: sym.name) + Pt + Pm
+    return DerivedModel(
+        n=n,
+        q=q,
+        qd=qd,
+        params=list(params),
+        modal=modal,
+        integrals=dict(sorted(reg.specs.items())),
+        kinetic=T,
+        potential_gravity_distributed=V_grav_dist,
+        potential_gravity_lumped=V_grav_lumped,
+        potential_strain=V_strain,
+        axial_energy_centripetal=U_ax_c,
+        axial_energy_gravity=U_ax_g,
+        mass_matrix=Mmat,
+        inertial_forces=h,
+        forces=forces,
+    )

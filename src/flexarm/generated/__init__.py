@@ -1,0 +1,47 @@
+"""Generated numeric equations of motion, one module per mode count (``eom_n{n}.py``).
+
+The modules for the shipped mode counts are part of the package; any other mode count is derived on first
+use (SymPy, seconds to minutes) and cached under ``$FLEXARM_CACHE`` (default ``~/.cache/flexarm``), so no
+symbolic work happens while a simulation runs.  Regenerate the shipped ones with
+``python -m flexarm.derivation``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import os
+import sys
+from functools import lru_cache
+from pathlib import Path
+from types import ModuleType
+
+
+def cache_dir() -> Path:
+    """Folder holding equations generated on demand for non-shipped mode counts."""
+    return Path(os.environ.get("FLEXARM_CACHE", Path.home() / ".cache" / "flexarm"))
+
+
+@lru_cache(maxsize=None)
+def load_equations(n: int) -> ModuleType:
+    """The generated equations-of-motion module for ``n`` modes per direction."""
+    if not isinstance(n, int) or isinstance(n, bool) or n < 0:
+        raise ValueError(f"modes.n = {n!r} is out of range: must be an integer >= 0")
+    try:
+        return importlib.import_module(f"{__name__}.eom_n{n}")
+    except ModuleNotFoundError:
+        pass
+    from .. import __version__
+    from ..derivation.codegen import generate_source, source_digest
+    from ..fileio import atomic_write_text
+
+    path = cache_dir() / f"v{__version__}" / f"eom_n{n}.py"
+    if not path.exists():
+        print(f"flexarm: deriving the equations of motion for n = {n} modes (first use; cached in {path})",
+              file=sys.stderr)
+        atomic_write_text(path, generate_source(n))
+    spec = importlib.util.spec_from_file_location(f"flexarm_generated_eom_n{n}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    module.SOURCE_DIGEST = source_digest(path.read_text(encoding="utf-8"))
+    return module
