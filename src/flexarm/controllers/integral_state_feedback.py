@@ -1,0 +1,134 @@
+"""The report's integral-plus-state-feedback servo (Section 3, eq. 46, Figure 8, Appendix IV).
+
+Each rigid axis k ∈ (r, θ, φ) has its own loop, designed on the rigid-body model linearized at
+(r, θ, φ) = (r_lin, 0, 0) with the nominal inertia m_k (m2 + mp for r; α = D(r_lin) of eq. 42 for θ and φ)::
+
+    u_k = −m_k ω_k² (x_k − s_k) − 2 ζ_k ω_k m_k ẋ_k + K^I_k z_k,      ż_k = ref_k − x_k
+
+The state-feedback gains (eq. 46) place the inner-loop poles at s² + 2ζω s + ω²; the integral gain K^I
+is chosen on the root locus of K^I/(m_k s (s² + 2ζω s + ω²)) (eq. 4-17).  ``s_k`` is the point the
+proportional term acts about: the reference (``"error"``, as the report's listing does for r) or the
+linearization point (``"state"``, as the listing does for θ and φ; eq. 46 acting on the state).
+Only the rigid coordinates are measured: the flexible motion is not fed back.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import Controller, Reference
+
+AXES = ("r", "theta", "phi")
+
+
+def breakaway_integral_gain(omega: float, zeta: float, nominal_inertia: float) -> float:
+    """Integral gain at the real-axis breakaway point of the root locus of eq. 4-17.
+
+    The closed-loop characteristic polynomial is m s³ + 2ζω m s² + ω² m s + K^I; the breakaway point is the
+    root of d/ds[s(s² + 2ζωs + ω²)] = 3s² + 4ζωs + ω² nearest the origin, and K^I = −m s(s² + 2ζωs + ω²)
+    there.  For ζ = 1 this is K^I = 4 m ω³/27.
+
+    Raises
+    ------
+    ValueError
+        if ζ < √3/2, where the locus leaves the origin without a real breakaway point.
+    """
+    disc = 16 * zeta**2 * omega**2 - 12 * omega**2
+    if disc < 0:
+        raise ValueError(
+            f"servo.zeta = {zeta!r}: the root locus has no real breakaway point for zeta < sqrt(3)/2 "
+            "(use servo.ki_rule = 'given')"
+        )
+    s = (-4 * zeta * omega + np.sqrt(disc)) / 6  # the breakaway nearer the origin
+    return float(-nominal_inertia * s * (s**2 + 2 * zeta * omega * s + omega**2))
+
+
+class IntegralStateFeedback(Controller):
+    """The report's servo: decoupled integral-plus-state-feedback loops on r, θ and φ.
+
+    Parameters
+    ----------
+    omega : sequence of 3 floats
+        Servo natural frequencies ω_r, ω_θ, ω_φ (rad/s).
+    zeta : sequence of 3 floats
+        Damping ratios ζ (dimensionless).
+    ki : sequence of 3 floats or None
+        Integral gains K^I (N/(m·s), N·m/(rad·s), N·m/(rad·s)); None means the breakaway gains.
+    nominal_inertia : sequence of 3 floats
+        m_k: (m2 + mp) in kg, α in kg·m², α in kg·m².
+    reference : Reference
+        Step references (r m, θ rad, φ rad).
+    linearization_point : sequence of 3 floats
+        (r_lin m, 0, 0): the equilibrium the design linearizes about.
+    proportional_on : sequence of 3 str
+        ``"error"`` or ``"state"`` per axis (see module docstring).
+    """
+
+    state_names = ("z_r", "z_theta", "z_phi")
+    state_units = ("m*s", "rad*s", "rad*s")
+
+    def __init__(self, omega, zeta, ki, nominal_inertia, reference: Reference, linearization_point,
+                 proportional_on=("error", "state", "state")):
+        self.omega = np.asarray(omega, dtype=float)
+        self.zeta = np.asarray(zeta, dtype=float)
+        self.nominal_inertia = np.asarray(nominal_inertia, dtype=float)
+        if ki is None:
+            ki = [breakaway_integral_gain(w, z, m) for w, z, m in zip(self.omega, self.zeta, self.nominal_inertia)]
+        self.ki = np.asarray(ki, dtype=float)
+        self.kp = self.nominal_inertia * self.omega**2  # eq. 46, position gains
+        self.kd = 2 * self.zeta * self.omega * self.nominal_inertia  # eq. 46, rate gains
+        self.reference = reference
+        self.linearization_point = np.asarray(linearization_point, dtype=float)
+        for k, mode in enumerate(proportional_on):
+            if mode not in ("error", "state"):
+                raise ValueError(f"servo.proportional_on_{AXES[k]} = {mode!r}: must be 'error' or 'state'")
+        self.proportional_on = tuple(proportional_on)
+        self._use_reference = np.array([m == "error" for m in self.proportional_on])
+
+    @classmethod
+    def from_config(cls, config, plant=None) -> "IntegralStateFeedback":
+        """The report's servo from a :class:`flexarm.parameters.RunConfig`."""
+        s, a = config.servo, config.arm
+        r_lin = s.linearization_r
+        alpha = (
+            a.m1 * a.L1**2 / 3 + a.m2 * a.L2**2 / 12 + a.m2 * (a.L1 + r_lin - a.L2 / 2) ** 2 + a.mp * (a.L1 + r_lin) ** 2
+        )
+        ref = config.reference
+        return cls(
+            omega=(s.omega_r, s.omega_theta, s.omega_phi),
+            zeta=(s.zeta_r, s.zeta_theta, s.zeta_phi),
+            ki=None if s.ki_rule == "breakaway" else (s.ki_r, s.ki_theta, s.ki_phi),
+            nominal_inertia=(a.m2 + a.mp, alpha, alpha),
+            reference=Reference((ref.r, ref.theta, ref.phi)),
+            linearization_point=(r_lin, 0.0, 0.0),
+            proportional_on=(s.proportional_on_r, s.proportional_on_theta, s.proportional_on_phi),
+        )
+
+    def output(self, t, q, qd, z):
+        ref = self.reference(t)
+        x, xd = q[:3], qd[:3]
+        setpoint = np.where(self._use_reference, ref, self.linearization_point)
+        return -self.kp * (x - setpoint) - self.kd * xd + self.ki * z
+
+    def state_derivative(self, t, q, qd, z):
+        return self.reference(t) - q[:3]
+
+    def closed_loop_polynomials(self) -> list[np.ndarray]:
+        """Characteristic polynomial (highest power first) of each axis loop on its nominal rigid model."""
+        return [np.array([m, m * 2 * zt * w, m * w**2, k]) for m, zt, w, k in
+                zip(self.nominal_inertia, self.zeta, self.omega, self.ki)]
+
+    def describe(self) -> dict:
+        return {
+            "type": "IntegralStateFeedback",
+            "axes": list(AXES),
+            "omega": self.omega.tolist(),
+            "zeta": self.zeta.tolist(),
+            "nominal_inertia": self.nominal_inertia.tolist(),
+            "kp": self.kp.tolist(),
+            "kd": self.kd.tolist(),
+            "ki": self.ki.tolist(),
+            "proportional_on": list(self.proportional_on),
+            "linearization_point": self.linearization_point.tolist(),
+            "reference": self.reference.values.tolist(),
+        }

@@ -1,0 +1,80 @@
+"""From a configuration to a result: build the plant and the servo, set the initial state, simulate.
+
+This is the whole of ``flexarm run`` without the command line::
+
+    from flexarm.scenarios import load_scenario
+    from flexarm.runner import run
+    result = run(load_scenario("base", ["arm.g=0"]))
+    result.save("out/")
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .controllers import IntegralStateFeedback
+from .plant import RIGID_AXES, FlexibleArm
+from .simulator import simulate
+
+
+def result_labels(n: int) -> list[str]:
+    """Result column names of the coordinates: the report's r, theta, phi, q11, q12, …, q21, q22, …
+
+    For ten or more modes an underscore separates direction and mode (q1_10) to stay unambiguous.
+    """
+    sep = "_" if n >= 10 else ""
+    return ["r", "theta", "phi"] + [f"q1{sep}{i + 1}" for i in range(n)] + [f"q2{sep}{i + 1}" for i in range(n)]
+
+
+def build_plant(config) -> FlexibleArm:
+    """The arm of ``config`` (:class:`flexarm.parameters.RunConfig`)."""
+    return FlexibleArm.from_config(config)
+
+
+def build_controller(config, plant=None):
+    """The report's servo with the gains of ``config.servo``."""
+    return IntegralStateFeedback.from_config(config, plant)
+
+
+def initial_state(config, plant: FlexibleArm) -> tuple[np.ndarray, np.ndarray]:
+    """(q0, q̇0) from ``config.initial``; a prescribed axis starts where its motion says at t = 0."""
+    ini, n = config.initial, plant.n
+    q0 = np.zeros(plant.dof)
+    qd0 = np.zeros(plant.dof)
+    q0[:3] = (ini.r, ini.theta, ini.phi)
+    qd0[:3] = (ini.r_dot, ini.theta_dot, ini.phi_dot)
+    for values, target, offset in ((ini.q1, q0, 3), (ini.q2, q0, 3 + n), (ini.q1_dot, qd0, 3), (ini.q2_dot, qd0, 3 + n)):
+        if len(values):
+            target[offset : offset + n] = values
+    for k, name in enumerate(RIGID_AXES):
+        drive = getattr(config.axes, name)
+        if drive.drive == "prescribed":
+            q0[k] = drive.motion.position(0.0)
+            qd0[k] = drive.motion.velocity(0.0)
+    return q0, qd0
+
+
+def run(config, controller=None) -> "flexarm.results.SimulationResult":  # noqa: F821
+    """Simulate ``config`` (with the report's servo unless ``controller`` is given)."""
+    plant = build_plant(config)
+    controller = controller if controller is not None else build_controller(config, plant)
+    q0, qd0 = initial_state(config, plant)
+    s = config.solver
+    labels = result_labels(plant.n)
+    return simulate(
+        plant,
+        controller,
+        q0,
+        qd0,
+        t_end=s.t_end,
+        output_step=s.output_step,
+        method=s.method,
+        rtol=s.rtol,
+        atol=s.atol,
+        max_step=s.max_step,
+        first_step=s.first_step,
+        strict_geometry=s.strict_geometry,
+        coordinate_labels=labels,
+        metadata={"name": config.name, "description": config.description, "coordinates": labels,
+                  "config": config.to_dict()},
+    )
