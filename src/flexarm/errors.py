@@ -1,0 +1,190 @@
+"""The one error type for bad user input, and the number check that raises it.
+
+This module sits below both :mod:`flexarm.parameters` and :mod:`flexarm.motion`
+so that ``parameters`` can import ``motion`` (axis drives hold motion profiles)
+while ``motion`` still raises the same :class:`ParameterError`, without an
+import cycle.
+
+Every message has the form::
+
+    <dotted.name> = <value repr> is out of range: must be <range> (<what>, <unit>)
+
+so that a user who mistyped one value in a TOML file or a ``--set`` override
+sees which value, what was given and what would have been accepted.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from typing import Any
+
+__all__ = ["ParameterError", "check_real", "format_value", "range_text"]
+
+
+class ParameterError(ValueError):
+    """A configuration value or key is invalid.
+
+    Subclasses :class:`ValueError` so that callers that already catch
+    ``ValueError`` keep working; the CLI catches this type to print the
+    message without a traceback.
+    """
+
+
+def format_value(value: Any) -> str:
+    """Return the ``repr`` of a user-given value, as shown in error messages.
+
+    Parameters
+    ----------
+    value : object
+        The value as the user gave it (any type).
+
+    Returns
+    -------
+    str
+        ``repr(value)``, with NumPy scalars and arrays shown as plain Python
+        numbers and lists, because ``np.float64(-1.0)`` would only confuse a
+        user who wrote ``-1.0``.
+    """
+    if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):
+        try:
+            return repr(value.tolist())
+        except (TypeError, ValueError):  # pragma: no cover - exotic array-likes
+            pass
+    return repr(value)
+
+
+def _num(x: float) -> str:
+    """Format a bound compactly (``0`` rather than ``0.0``)."""
+    if isinstance(x, float) and x.is_integer() and abs(x) < 1e15:
+        return str(int(x))
+    return repr(x)
+
+
+def range_text(
+    lo: float | None = None,
+    lo_open: bool = False,
+    hi: float | None = None,
+    hi_open: bool = False,
+    allow_inf: bool = False,
+    integer: bool = False,
+) -> str:
+    """Describe an allowed numeric range in words, e.g. ``"> 0 and < 1"``.
+
+    Parameters
+    ----------
+    lo : float or None
+        Lower bound (in the parameter's own SI unit); ``None`` for unbounded.
+    lo_open : bool
+        ``True`` if ``lo`` itself is excluded (``>``), ``False`` for ``>=``.
+    hi : float or None
+        Upper bound (in the parameter's own SI unit); ``None`` for unbounded.
+    hi_open : bool
+        ``True`` if ``hi`` itself is excluded (``<``), ``False`` for ``<=``.
+    allow_inf : bool
+        Whether ``+inf`` is accepted (e.g. an unlimited solver step).
+    integer : bool
+        Whether the value must be an integer.
+
+    Returns
+    -------
+    str
+        The range text, e.g. ``"> 0"``, ``"an integer >= 2"``,
+        ``"a finite number"``.
+    """
+    parts = []
+    if lo is not None:
+        parts.append(f"{'>' if lo_open else '>='} {_num(lo)}")
+    if hi is not None:
+        parts.append(f"{'<' if hi_open else '<='} {_num(hi)}")
+    text = " and ".join(parts)
+    if integer:
+        text = f"an integer {text}".rstrip()
+    elif not text:
+        text = "a number" if allow_inf else "a finite number"
+    if allow_inf:
+        text += " (inf allowed)"
+    return text
+
+
+def _is_real(value: Any) -> bool:
+    # bool is an Integral subclass, but True for a mass is almost certainly a
+    # mistake in the input file, so it is rejected explicitly.
+    return isinstance(value, numbers.Real) and not isinstance(value, bool) and type(value).__name__ != "bool_"
+
+
+def check_real(
+    name: str,
+    value: Any,
+    *,
+    what: str = "",
+    lo: float | None = None,
+    lo_open: bool = False,
+    hi: float | None = None,
+    hi_open: bool = False,
+    allow_inf: bool = False,
+    integer: bool = False,
+    note: str = "",
+) -> float | int:
+    """Validate one number and return it as ``float`` (or ``int``).
+
+    Parameters
+    ----------
+    name : str
+        Dotted parameter name for the message, e.g. ``"arm.EI"``.
+    value : object
+        The user-given value. Ints are accepted for floats; bools, strings,
+        NaN and (unless ``allow_inf``) infinities are rejected.
+    what : str
+        Description and unit for the message, e.g.
+        ``"flexural rigidity, N·m²"``.
+    lo, hi : float or None
+        Bounds, in the parameter's SI unit; ``None`` for unbounded.
+    lo_open, hi_open : bool
+        Whether the bounds are strict.
+    allow_inf : bool
+        Accept ``+inf`` (also given as the string ``"inf"``, since JSON has no
+        infinity literal).
+    integer : bool
+        Require an integer (an ``int``, not ``2.0``: a mode count given as a
+        float is a sign of a confused input).
+    note : str
+        Extra range text appended in the message (e.g. a cross-field rule).
+
+    Returns
+    -------
+    float or int
+        The validated value; ``int`` if ``integer`` else ``float``.
+
+    Raises
+    ------
+    ParameterError
+        If the value has the wrong type, is not finite, or is out of range.
+    """
+    rng = range_text(lo, lo_open, hi, hi_open, allow_inf, integer) + note
+    suffix = f" ({what})" if what else ""
+    given = format_value(value)
+    # "must be > 0" alone would not tell a user who wrote "abc" or nan what is
+    # wrong, so type/finiteness failures name the kind of value expected.
+    kind = "a number" if allow_inf else "a finite number"
+    full = rng if rng.startswith(("a ", "an ")) else f"{kind} {rng}"
+    if allow_inf and isinstance(value, str) and value.strip().lower() in ("inf", "+inf", "infinity"):
+        value = math.inf
+    if integer:
+        if not (isinstance(value, numbers.Integral) and _is_real(value)):
+            raise ParameterError(f"{name} = {given} is invalid: must be {rng}{suffix}")
+        out: float | int = int(value)
+    else:
+        if not _is_real(value):
+            raise ParameterError(f"{name} = {given} is invalid: must be {full}{suffix}")
+        out = float(value)
+        if math.isnan(out) or (math.isinf(out) and not (allow_inf and out > 0)):
+            raise ParameterError(f"{name} = {given} is invalid: must be {full}{suffix}")
+    ok = True
+    if lo is not None:
+        ok &= out > lo if lo_open else out >= lo
+    if hi is not None:
+        ok &= out < hi if hi_open else out <= hi
+    if not ok:
+        raise ParameterError(f"{name} = {given} is out of range: must be {rng}{suffix}")
+    return out

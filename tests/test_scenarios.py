@@ -1,0 +1,137 @@
+"""Tests of flexarm.scenarios: the bundled report runs and loading user TOML files."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+try:
+    import flexarm.scenarios  # noqa: F401
+except ImportError:  # package not installed: run from the source tree
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+
+from flexarm.motion import SpinUp  # noqa: E402
+from flexarm.parameters import ParameterError, default_config  # noqa: E402
+from flexarm.scenarios import list_scenarios, load_scenario, scenario_path  # noqa: E402
+
+
+def _flatten(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for key, value in d.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict) and key != "motion":
+            out.update(_flatten(value, name + "."))
+        else:
+            out[name] = value
+    return out
+
+
+def _differences(name: str) -> dict:
+    base = _flatten(load_scenario("base").to_dict())
+    other = _flatten(load_scenario(name).to_dict())
+    assert set(base) == set(other)
+    return {k: other[k] for k in base if base[k] != other[k] and k not in ("name", "description")}
+
+
+#: The documented difference of each scenario from the base run.
+EXPECTED = {
+    "base": {},
+    "rigid": {"modes.n": 0},
+    "gravity_off": {"arm.g": 0.0},
+    "soft_beam": {"arm.g": 0.0, "arm.EI": 17.04},
+    "fast_servo": {
+        "arm.g": 0.0,
+        "servo.omega_r": 20.0, "servo.omega_theta": 20.0, "servo.omega_phi": 40.0,
+        "servo.ki_r": 1192.0, "servo.ki_theta": 692.0, "servo.ki_phi": 5537.0,
+    },
+}
+
+
+def test_list_scenarios() -> None:
+    assert list_scenarios() == sorted(EXPECTED)
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_scenario_loads_with_its_name_description_and_differences(name: str) -> None:
+    config = load_scenario(name)
+    assert config.name == name
+    assert config.description
+    assert _differences(name) == EXPECTED[name]
+    text = scenario_path(name).read_text(encoding="utf-8")
+    assert "Figure" in text  # each file cites the report figures it reproduces
+
+
+def test_base_scenario_is_the_default_configuration() -> None:
+    base = load_scenario("base")
+    assert base.to_dict() == {**default_config().to_dict(), "name": "base", "description": base.description}
+
+
+def test_scenario_with_overrides() -> None:
+    config = load_scenario("soft_beam", ["g=9.81", "servo.omega_phi=12"])
+    assert (config.arm.g, config.arm.EI, config.servo.omega_phi) == (9.81, 17.04, 12.0)
+    assert config.name == "soft_beam"
+
+
+def test_unknown_scenario_lists_known_and_suggests() -> None:
+    with pytest.raises(ParameterError) as info:
+        load_scenario("soft-beam")
+    message = str(info.value)
+    assert "unknown scenario 'soft-beam'" in message
+    assert "did you mean 'soft_beam'?" in message
+    for name in EXPECTED:
+        assert name in message
+    with pytest.raises(ParameterError, match="known scenarios"):
+        scenario_path("nothing_like_it")
+
+
+def test_user_toml_file_is_merged_over_the_defaults(tmp_path: Path) -> None:
+    path = tmp_path / "spin.toml"
+    path.write_text(
+        'name = "spin"\n'
+        "[arm]\n"
+        "g = 0.0\n"
+        "m2 = 1.0\n"
+        "[axes]\n"
+        'r = "free"\n'
+        "[axes.phi]\n"
+        'drive = "prescribed"\n'
+        'motion = { profile = "spinup", final_rate = 6.0, duration = 15.0 }\n',
+        encoding="utf-8",
+    )
+    for given in (path, str(path)):
+        config = load_scenario(given, ["solver.t_end=20"])
+        assert config.name == "spin"
+        assert config.arm.g == 0.0 and config.arm.EI == 1121.9
+        assert config.arm.rho == pytest.approx(1.0 / (0.000173 * 2.0))  # only m2 given
+        assert config.axes.r.drive == "free"
+        assert config.axes.phi.motion == SpinUp(final_rate=6.0, duration=15.0)
+        assert config.solver.t_end == 20.0
+
+
+def test_bad_key_in_user_file_names_the_file(tmp_path: Path) -> None:
+    path = tmp_path / "typo.toml"
+    path.write_text("[arm]\nEII = 17.04\n", encoding="utf-8")
+    with pytest.raises(ParameterError) as info:
+        load_scenario(path)
+    assert str(info.value) == f"{path}: unknown parameter 'arm.EII'; did you mean 'arm.EI'?"
+
+
+def test_bad_value_and_bad_toml_in_user_file_name_the_file(tmp_path: Path) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text("[initial]\nr = 2.5\n", encoding="utf-8")
+    with pytest.raises(ParameterError) as info:
+        load_scenario(str(path))
+    assert str(info.value).startswith(f"{path}: initial.r = 2.5 is out of range")
+    path.write_text("[arm\ng = 0\n", encoding="utf-8")
+    with pytest.raises(ParameterError, match="invalid TOML") as info:
+        load_scenario(path)
+    assert str(path) in str(info.value)
+
+
+def test_missing_user_file(tmp_path: Path) -> None:
+    path = tmp_path / "absent.toml"
+    with pytest.raises(ParameterError) as info:
+        load_scenario(path)
+    assert str(path) in str(info.value) and "not found" in str(info.value)
