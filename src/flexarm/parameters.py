@@ -561,11 +561,6 @@ class AxesSettings:
         return getattr(self, axis)
 
 
-def _check_reals_list(obj: Any, names: Iterable[str], prefix: str) -> None:
-    for name in names:
-        object.__setattr__(obj, name, _coerce(f"{prefix}.{name}", _INITIAL_SPECS[name], getattr(obj, name)))
-
-
 @dataclass(frozen=True)
 class InitialState:
     """Initial joint and modal coordinates (TOML table ``[initial]``).
