@@ -33,6 +33,8 @@ from .modes import ClampedFreeModes
 RIGID_AXES = ("r", "theta", "phi")
 INPUT_NAMES = ("F_c", "T_c_theta", "T_c_phi")
 INPUT_UNITS = ("N", "N*m", "N*m")
+#: Smallest ratio of Cholesky pivots of the free mass-matrix block accepted as non-singular (cond <= 1e14).
+SINGULAR_PIVOT_RATIO = 1e-7
 
 
 class SingularMassMatrixError(np.linalg.LinAlgError):
@@ -54,7 +56,7 @@ class FlexibleArm:
         Drive of each rigid axis (leadscrew, free or prescribed).
     """
 
-    def __init__(self, arm, modes, options, axes):
+    def __init__(self, arm, modes, options, axes, motions=None):
         self.arm = arm
         self.options = options
         self.axes = axes
@@ -69,6 +71,9 @@ class FlexibleArm:
         self._force_weights = self._weights()
         self._drives = tuple(getattr(axes, name) for name in RIGID_AXES)
         self._kinds = tuple(d.drive for d in self._drives)
+        # Prescribed motions (m or rad against s); a prescribed axis without one is held still.
+        motions = motions or {}
+        self._motions = tuple(motions.get(name, d.motion) for name, d in zip(RIGID_AXES, self._drives))
         self._driven_mask = np.zeros(self.dof, dtype=bool)
         for k, kind in enumerate(self._kinds):
             self._driven_mask[k] = kind in ("leadscrew", "prescribed")
@@ -78,7 +83,8 @@ class FlexibleArm:
     @classmethod
     def from_config(cls, config) -> "FlexibleArm":
         """Build the plant from a :class:`flexarm.parameters.RunConfig`."""
-        return cls(config.arm, config.modes, config.model, config.axes)
+        motions = {a: config.motion_for(a) for a in RIGID_AXES if getattr(config.axes, a).drive == "prescribed"}
+        return cls(config.arm, config.modes, config.model, config.axes, motions)
 
     # ------------------------------------------------------------------ constants
     def _constant_vector(self) -> np.ndarray:
@@ -172,7 +178,8 @@ class FlexibleArm:
                     inertia = self.arm.m2 + self.arm.mp if k == 0 else self.rigid_inertia_theta(q[0])
                     qdd[k] = u[k] / inertia
             elif kind == "prescribed":
-                qdd[k] = self._drives[k].motion.acceleration(t)
+                motion = self._motions[k]
+                qdd[k] = motion.acceleration(t) if motion is not None else 0.0
         M = self.mass_matrix(q)
         f = self.forces(q, qd, u)
         F, C = self._free, self._driven
@@ -180,11 +187,16 @@ class FlexibleArm:
         M_ff = M[np.ix_(F, F)]
         try:
             chol = np.linalg.cholesky(M_ff)
-        except np.linalg.LinAlgError as exc:
+            diag = np.abs(np.diag(chol))
+            # cond(M_ff) >= (max/min of the Cholesky diagonal)²; beyond 1e14 the solve is noise.
+            singular = diag.size and diag.min() <= SINGULAR_PIVOT_RATIO * diag.max()
+        except np.linalg.LinAlgError:
+            singular = True
+        if singular:
             raise SingularMassMatrixError(
-                f"mass matrix of the free coordinates is not positive definite at t = {t:.6g} s "
-                f"(r = {q[0]:.6g} m)"
-            ) from exc
+                f"mass matrix of the free coordinates is singular (not positive definite) at t = {t:.6g} s, "
+                f"r = {q[0]:.6g} m, theta = {q[1]:.6g} rad"
+            )
         y = np.linalg.solve(chol, rhs)
         qdd[F] = np.linalg.solve(chol.T, y)
         return q_rate, qdd

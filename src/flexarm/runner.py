@@ -47,10 +47,10 @@ def initial_state(config, plant: FlexibleArm) -> tuple[np.ndarray, np.ndarray]:
         if len(values):
             target[offset : offset + n] = values
     for k, name in enumerate(RIGID_AXES):
-        drive = getattr(config.axes, name)
-        if drive.drive == "prescribed":
-            q0[k] = drive.motion.position(0.0)
-            qd0[k] = drive.motion.velocity(0.0)
+        if getattr(config.axes, name).drive == "prescribed":
+            motion = config.motion_for(name)
+            q0[k] = motion.position(0.0)
+            qd0[k] = motion.velocity(0.0)
     return q0, qd0
 
 

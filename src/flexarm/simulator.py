@@ -246,5 +246,6 @@ def _build_result(loop, t, X, status, message, events, warns, stats, labels, met
     units["tip_V"] = units["tip_W"] = "m"
     metadata = dict(metadata)
     metadata.setdefault("controller", controller.describe())
+    metadata.setdefault("coordinates", labels)
     return SimulationResult(data=data, units=units, status=status, message=message, events=events,
                             warnings=warns, solver_stats=stats, metadata=metadata)
