@@ -22,6 +22,16 @@ import numpy as np
 from .fileio import atomic_write_text
 
 
+def result_labels(n: int) -> list[str]:
+    """Result column names of the coordinates: the report's r, theta, phi, q11, q12, …, q21, q22, …
+
+    For ten or more modes an underscore separates direction and mode (q1_10) to stay unambiguous.
+    """
+    sep = "_" if n >= 10 else ""
+    return ["r", "theta", "phi"] + [f"q1{sep}{i + 1}" for i in range(n)] + [f"q2{sep}{i + 1}" for i in range(n)]
+
+
+
 @dataclass
 class SimulationResult:
     """A simulated run: sampled columns (SI units), status, events, warnings and solver statistics.

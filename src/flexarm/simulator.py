@@ -28,7 +28,7 @@ import numpy as np
 from scipy import integrate, optimize
 
 from .plant import INPUT_NAMES, INPUT_UNITS, SingularMassMatrixError
-from .results import SimulationResult
+from .results import SimulationResult, result_labels
 
 SOLVERS = {
     "LSODA": integrate.LSODA,
@@ -41,6 +41,14 @@ SOLVERS = {
 
 class _Stop(Exception):
     """Raised inside the right-hand side to end the run cleanly."""
+
+
+class _NoBeam(_Stop):
+    """A solver stage reached r <= 0, where the beam model is singular."""
+
+
+class _NonFinite(_Stop):
+    """The state or its derivative became NaN or infinite."""
 
 
 def output_grid(t_end: float, output_step: float) -> np.ndarray:
@@ -69,13 +77,18 @@ class ClosedLoop:
 
     def derivative(self, t, x) -> np.ndarray:
         self.rhs_evaluations += 1
+        if not np.all(np.isfinite(x)):
+            raise _NonFinite("the state became NaN or infinite")
         q, qd, z = self.split(x)
         if not q[0] > 0.0:
-            raise _Stop(f"protruding length r = {q[0]:.6g} m <= 0: the beam model is singular there")
+            raise _NoBeam(f"protruding length r = {q[0]:.6g} m <= 0: the beam model is singular there")
         u = np.asarray(self.controller.output(t, q, qd, z), dtype=float)
         q_rate, qdd = self.plant.state_derivative(t, q, qd, u)
         zd = self.controller.state_derivative(t, q, qd, z)
-        return np.concatenate([q_rate, qdd, zd])
+        out = np.concatenate([q_rate, qdd, zd])
+        if not np.all(np.isfinite(out)):
+            raise _NonFinite(f"the state derivative became NaN or infinite at t = {t:.6g} s")
+        return out
 
 
 def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: float = 0.05,
@@ -101,7 +114,7 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     strict_geometry : bool
         Stop (instead of warning) when r leaves (0, L2].
     coordinate_labels : sequence of str, optional
-        Result column names of the coordinates (default: the plant's coordinate names).
+        Result column names of the coordinates (default: the report's r, theta, phi, q11, q12, …).
 
     Returns
     -------
@@ -180,10 +193,22 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
                 OverflowError, ValueError) as exc:
             t_fail = solver.t if solver is not None else 0.0
             x_fail = solver.y if solver is not None else x0
-            kind = "singular_mass_matrix" if isinstance(exc, SingularMassMatrixError) else "model_failure"
-            status = "failed"
-            message = f"{kind.replace('_', ' ')} after t = {t_fail:.6g} s (last accepted step): {exc}"
-            events.append(_event(kind, t_fail, x_fail, str(exc)))
+            if isinstance(exc, _NoBeam) and x_fail[0] > 0:
+                # A trial stage went past r = 0 before the step could finish: estimate the crossing from
+                # the last accepted state (r, ṙ) and keep everything up to that step.
+                rate = x_fail[plant.dof]
+                tc = t_fail + (x_fail[0] / -rate if rate < 0 else 0.0)
+                text = (f"protruding length r reached 0 at t ~ {tc:.6g} s (extrapolated from the last accepted "
+                        f"step at t = {t_fail:.6g} s, r = {x_fail[0]:.6g} m); the beam model is singular there")
+                events.append(_event("geometry_exit", t_fail, x_fail, text))
+                status, message = "failed", text
+                exc = None
+            if exc is not None:
+                kind = ("singular_mass_matrix" if isinstance(exc, SingularMassMatrixError)
+                        else "non_finite_state" if isinstance(exc, _NonFinite) else "model_failure")
+                status = "failed"
+                message = f"{kind.replace('_', ' ')} after t = {t_fail:.6g} s (last accepted step): {exc}"
+                events.append(_event(kind, t_fail, x_fail, str(exc)))
     wall = _time.perf_counter() - wall0
     t = grid[:filled]
     X = samples[:filled]
@@ -218,7 +243,7 @@ def _event(kind: str, t: float, x, text: str) -> dict:
 def _build_result(loop, t, X, status, message, events, warns, stats, labels, metadata) -> SimulationResult:
     plant, controller = loop.plant, loop.controller
     d = plant.dof
-    labels = list(labels or plant.coordinates)
+    labels = list(labels or result_labels(plant.n))
     units = {"t": "s"}
     data = {"t": t}
     coord_units = ["m", "rad", "rad"] + ["m"] * (d - 3)

@@ -1,0 +1,114 @@
+"""Runs that fail midway say when and why and keep everything computed up to then."""
+
+import numpy as np
+import pytest
+
+from flexarm.controllers import ZeroInput
+from flexarm.plant import FlexibleArm, SingularMassMatrixError
+from flexarm.runner import initial_state, run
+from flexarm.scenarios import load_scenario
+from flexarm.simulator import output_grid, simulate
+
+from conftest import locked
+
+
+class _FailingPlant:
+    """Wraps a plant and makes its mass matrix singular after ``t_fail`` (the report's S flag)."""
+
+    def __init__(self, plant, t_fail, kind="singular"):
+        self._plant, self.t_fail, self.kind = plant, t_fail, kind
+
+    def __getattr__(self, name):
+        return getattr(self._plant, name)
+
+    def state_derivative(self, t, q, qd, u):
+        if t > self.t_fail:
+            if self.kind == "singular":
+                raise SingularMassMatrixError(f"mass matrix singular at t = {t:.6g} s")
+            rate, qdd = self._plant.state_derivative(t, q, qd, u)
+            return rate, qdd * np.nan
+        return self._plant.state_derivative(t, q, qd, u)
+
+
+def _locked_config(make_config):
+    return make_config(axes={"r": locked(1.5), "theta": locked(0.2), "phi": locked(0.0)},
+                       initial={"r": 1.5, "theta": 0.2, "q1": [0.01, 0.0]})
+
+
+@pytest.mark.parametrize("kind, event", [("singular", "singular_mass_matrix"), ("nan", "non_finite_state")])
+def test_failure_keeps_samples_and_says_when(make_config, kind, event):
+    config = _locked_config(make_config)
+    plant = _FailingPlant(FlexibleArm.from_config(config), 0.5, kind)
+    q0, qd0 = initial_state(config, plant)
+    res = simulate(plant, ZeroInput(), q0, qd0, t_end=2.0, output_step=0.05, method="RK45")
+    assert res.status == "failed"
+    assert res.events[-1]["kind"] == event
+    assert 0.45 <= res.events[-1]["time"] <= 0.55
+    assert len(res.events[-1]["state"]) == 2 * plant.dof
+    assert "t = 0.5" in res.message or "t = 0.4" in res.message
+    # what was computed before the failure is kept, and nothing after it
+    assert 0.4 <= res.t[-1] <= 0.5
+    assert np.all(np.isfinite(res["q11"]))
+    assert np.allclose(res.t, output_grid(2.0, 0.05)[: len(res.t)])
+
+
+def test_real_singular_mass_matrix_is_detected(make_config):
+    """A free azimuth with the arm vertical and undeflected: no inertia about the vertical axis."""
+    config = make_config(axes={"r": locked(1.0), "theta": locked(np.pi / 2), "phi": "free"},
+                         initial={"r": 1.0, "theta": np.pi / 2})
+    plant = FlexibleArm.from_config(config)
+    q0, qd0 = initial_state(config, plant)
+    res = simulate(plant, ZeroInput(), q0, qd0, t_end=1.0, output_step=0.1)
+    assert res.status == "failed" and res.events[-1]["kind"] == "singular_mass_matrix"
+    assert "singular" in res.message and "t = 0" in res.message
+    assert len(res.t) == 1  # the initial state is kept
+
+
+def test_geometry_exit_warns_and_records_by_default():
+    res = run(load_scenario("base", ["solver.t_end=2.0"]))
+    assert res.ok
+    exits = [e for e in res.events if e["kind"] == "geometry_exit"]
+    assert exits and 0.5 < exits[0]["time"] < 1.5
+    assert exits[0]["state"][0] == pytest.approx(2.0, abs=1e-6)  # r = L2 at the recorded crossing
+    assert any("exceeded L2" in w for w in res.warnings)
+    assert res.t[-1] == pytest.approx(2.0)
+
+
+def test_strict_geometry_stops_at_the_crossing():
+    res = run(load_scenario("base", ["solver.t_end=2.0", "solver.strict_geometry=true"]))
+    assert res.status == "failed" and "strict_geometry" in res.message
+    crossing = res.events[-1]["time"]
+    assert res.t[-1] <= crossing < res.t[-1] + 0.05
+    assert np.all(res["r"] <= 2.0 + 1e-12)
+
+
+def test_r_reaching_zero_always_stops(make_config):
+    # rigid model (n = 0): the beam slides in under gravity until nothing protrudes
+    config = make_config(modes={"n": 0}, axes={"r": "free", "theta": locked(1.2), "phi": locked(0.0)},
+                         initial={"r": 0.2, "theta": 1.2, "r_dot": -1.0})
+    plant = FlexibleArm.from_config(config)
+    q0, qd0 = initial_state(config, plant)
+    res = simulate(plant, ZeroInput(), q0, qd0, t_end=2.0, output_step=0.01, method="RK45")
+    assert res.status == "failed" and "reached 0" in res.message
+    assert res.events[-1]["kind"] == "geometry_exit"
+    assert 0 < res.events[-1]["state"][0] < 0.1  # the last accepted state, before the crossing
+    assert res.t[-1] < 0.25
+    assert np.all(res["r"] > 0)
+
+
+def test_solver_statistics_recorded():
+    res = run(load_scenario("rigid", ["solver.t_end=1.0"]))
+    s = res.solver_stats
+    assert s["method"] == "LSODA" and s["steps"] > 0 and s["rhs_evaluations"] >= s["steps"]
+    assert s["wall_time_s"] > 0 and "jacobian_evaluations" in s
+
+
+@pytest.mark.parametrize("method", ["LSODA", "BDF", "Radau", "RK45", "DOP853"])
+def test_solvers_are_interchangeable(method):
+    """Every solver reproduces the same rigid-body run (within tolerances)."""
+    ref = run(load_scenario("rigid", ["solver.t_end=3.0", "solver.rtol=1e-10", "solver.atol=1e-12"]))
+    res = run(load_scenario("rigid", ["solver.t_end=3.0", f"solver.method={method}", "solver.rtol=1e-8",
+                                      "solver.atol=1e-10"]))
+    assert res.ok
+    for name in ("r", "theta", "phi"):
+        assert np.max(np.abs(res[name] - ref[name])) < 1e-5
