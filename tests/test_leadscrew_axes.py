@@ -79,7 +79,7 @@ def test_prescribed_axis_follows_its_motion(make_config):
     expected = np.array([motion.position(t) for t in res.t])
     assert np.allclose(res["phi"], expected, atol=1e-7)
     assert np.all(res["r"] == 1.5)
-    assert np.max(np.abs(res["q2_1"])) > 1e-5  # the azimuth acceleration bends the beam out of plane
+    assert np.max(np.abs(res["q21"])) > 1e-5  # the azimuth acceleration bends the beam out of plane
 
 
 @pytest.fixture(scope="module")
