@@ -32,7 +32,9 @@ def _differences(name: str) -> dict:
     base = _flatten(load_scenario("base").to_dict())
     other = _flatten(load_scenario(name).to_dict())
     assert set(base) == set(other)
-    return {k: other[k] for k in base if base[k] != other[k] and k not in ("name", "description")}
+    # [report] only says which report figures the plots reproduce; it changes no number
+    return {k: other[k] for k in base
+            if base[k] != other[k] and k not in ("name", "description") and not k.startswith("report.")}
 
 
 #: The documented difference of each scenario from the base run.
@@ -65,7 +67,11 @@ def test_scenario_loads_with_its_name_description_and_differences(name: str) -> 
 
 def test_base_scenario_is_the_default_configuration() -> None:
     base = load_scenario("base")
-    assert base.to_dict() == {**default_config().to_dict(), "name": "base", "description": base.description}
+    expected = {**default_config().to_dict(), "name": "base", "description": base.description}
+    got = base.to_dict()
+    assert got.pop("report")["fig_r"] == 12  # the base run's r plot is the report's Figure 12
+    expected.pop("report")
+    assert got == expected
 
 
 def test_scenario_with_overrides() -> None:

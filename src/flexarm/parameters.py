@@ -247,6 +247,16 @@ _SOLVER_SPECS: dict[str, _Spec] = {
 }
 
 #: Flat sections: TOML table -> field specs (``axes`` is nested, see _axis_specs).
+#: Coordinates a scenario may map to a figure number of the report.
+REPORT_FIGURE_COORDINATES: tuple[str, ...] = ("r", "theta", "phi", "q11", "q12", "q21", "q22")
+_REPORT_SPECS: dict[str, _Spec] = {
+    "caption": _Spec("str", "", "text after the coordinate in each figure title (default: the run name)"),
+    **{
+        f"fig_{c}": _Spec("int", "", f"report figure number that the {c} plot reproduces (0: none)", lo=0.0)
+        for c in REPORT_FIGURE_COORDINATES
+    },
+}
+
 _SECTION_SPECS: dict[str, dict[str, _Spec]] = {
     "arm": _ARM_SPECS,
     "modes": _MODES_SPECS,
@@ -255,8 +265,11 @@ _SECTION_SPECS: dict[str, dict[str, _Spec]] = {
     "reference": _REFERENCE_SPECS,
     "servo": _SERVO_SPECS,
     "solver": _SOLVER_SPECS,
+    "report": _REPORT_SPECS,
 }
-_SECTIONS: tuple[str, ...] = ("arm", "modes", "model", "axes", "initial", "reference", "servo", "solver")
+_SECTIONS: tuple[str, ...] = (
+    "arm", "modes", "model", "axes", "initial", "reference", "servo", "solver", "report"
+)
 
 
 def _all_specs() -> dict[str, _Spec]:
@@ -763,6 +776,38 @@ class SolverSettings:
             )
 
 
+@dataclass(frozen=True)
+class ReportSettings:
+    """How a run's figures relate to the report's (TOML table ``[report]``); changes no number.
+
+    Parameters
+    ----------
+    caption : str
+        Text after the coordinate in each figure title; default "" (the run name).
+    fig_r, fig_theta, fig_phi, fig_q11, fig_q12, fig_q21, fig_q22 : int
+        Number of the report figure that the plot of that coordinate reproduces; 0 (default) for none.
+        Numbered figures are written as ``figNN_<coordinate>.png``.
+    """
+
+    caption: str = ""
+    fig_r: int = 0
+    fig_theta: int = 0
+    fig_phi: int = 0
+    fig_q11: int = 0
+    fig_q12: int = 0
+    fig_q21: int = 0
+    fig_q22: int = 0
+
+    def __post_init__(self) -> None:
+        _normalise_fields(self, _REPORT_SPECS, "report")
+
+    @property
+    def figures(self) -> dict[str, int]:
+        """Coordinate -> report figure number, for the numbered ones."""
+        numbers = {c: getattr(self, f"fig_{c}") for c in REPORT_FIGURE_COORDINATES}
+        return {c: int(k) for c, k in numbers.items() if k}
+
+
 _SECTION_CLASSES: dict[str, type] = {
     "arm": ArmParameters,
     "modes": ModeSettings,
@@ -772,6 +817,7 @@ _SECTION_CLASSES: dict[str, type] = {
     "reference": Reference,
     "servo": ServoParameters,
     "solver": SolverSettings,
+    "report": ReportSettings,
 }
 
 
@@ -801,6 +847,8 @@ class RunConfig:
         Servo design data (rad/s, gains).
     solver : SolverSettings
         Integrator settings (s).
+    report : ReportSettings
+        Which report figures the run's plots reproduce (no effect on the numbers).
 
     Raises
     ------
@@ -820,6 +868,7 @@ class RunConfig:
     reference: Reference = field(default_factory=Reference)
     servo: ServoParameters = field(default_factory=ServoParameters)
     solver: SolverSettings = field(default_factory=SolverSettings)
+    report: ReportSettings = field(default_factory=ReportSettings)
 
     def __post_init__(self) -> None:
         _normalise_fields(self, _TOP_SPECS, "")
