@@ -51,3 +51,28 @@ def test_rigid_model_has_no_flexible_terms():
     assert m.modal == []
     for term in ("elastic", "axial_centripetal", "axial_gravity", "distributed_load"):
         assert all(sp.simplify(e) == 0 for e in m.forces[term])
+
+
+def test_rigid_leadscrew_model_is_equation_3_31_and_4_2(make_config, rng):
+    """n = 0 with the report's drives: r̈ = u1/(m2+mp), θ̈ = u2/D, φ̈ from (3-26) as in (4-2); locked without input."""
+    import numpy as np
+
+    from flexarm.plant import FlexibleArm
+
+    plant = FlexibleArm.from_config(make_config(modes={"n": 0}))
+    a = plant.arm
+    for _ in range(20):
+        r, th = rng.uniform(0.2, 2.0), rng.uniform(-1.2, 1.2)
+        q = np.array([r, th, rng.uniform(-3, 3)])
+        qd = rng.normal(0, 1, 3)
+        u = rng.normal(0, 3, 3)
+        rate, qdd = plant.state_derivative(0.0, q, qd, u)
+        D = a.m1 * a.L1**2 / 3 + a.m2 * a.L2**2 / 12 + a.m2 * (a.L1 + r - a.L2 / 2) ** 2 + a.mp * (a.L1 + r) ** 2
+        S = a.m2 * (a.L1 + r - a.L2 / 2) + a.mp * (a.L1 + r)
+        c, s = np.cos(th), np.sin(th)
+        y4, y5, y6 = qd
+        y6_dot = (2 * D * y6 * y5 * c * s - 2 * y4 * y6 * c**2 * S + u[2]) / (D * c**2)  # eq. 4-2
+        assert np.allclose(qdd, [u[0] / (a.m2 + a.mp), u[1] / D, y6_dot], rtol=1e-11, atol=1e-12)
+        assert np.array_equal(rate, qd)
+        rate, qdd = plant.state_derivative(0.0, q, qd, np.array([0.0, 0.0, u[2]]))
+        assert rate[0] == rate[1] == 0.0 and qdd[0] == qdd[1] == 0.0  # sgn|u| = 0: the screws hold

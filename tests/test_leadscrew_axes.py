@@ -111,3 +111,13 @@ def test_base_run_findings(base_and_rigid_runs):
         assert np.max(np.abs(base[name][late])) < 0.05 * np.max(np.abs(base[name][early])), name
     # the magnitude of q12 is far below that of q11 (Section 5, feature (1) of Figure 16)
     assert np.max(np.abs(base["q12"])) < 0.2 * np.max(np.abs(base["q11"]))
+
+
+@pytest.mark.parametrize("overrides", [["arm.mp=0"], ["arm.L1=0", "arm.m1=0"], ["arm.mp=0", "arm.L1=0", "arm.m1=0"]])
+def test_zero_payload_and_zero_length_first_beam_run(overrides):
+    """Legal edge cases (benchmarks need them): the servo still brings r, θ, φ to their references."""
+    res = run(load_scenario("gravity_off", overrides + ["solver.rtol=1e-6", "solver.atol=1e-8"]))
+    assert res.ok, res.message
+    # (with L1 = 0 the true inertia about the pivot exceeds the servo's nominal α more: slower settling)
+    assert res["r"][-1] == pytest.approx(2.0, abs=5e-3)
+    assert res["theta"][-1] == pytest.approx(0.5, abs=3e-2) and res["phi"][-1] == pytest.approx(0.5, abs=3e-2)
