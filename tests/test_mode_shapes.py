@@ -9,19 +9,12 @@ from __future__ import annotations
 
 import json
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.integrate import quad
 
-try:
-    import flexarm.modes  # noqa: F401
-except ImportError:  # package not installed: run from the source tree
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
-
-from flexarm.modes import (  # noqa: E402
+from flexarm.modes import (
     INTEGRAL_DESCRIPTIONS,
     ClampedFreeModes,
     clamped_free_alphas,

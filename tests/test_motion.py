@@ -9,18 +9,11 @@ position, velocity and acceleration where its two pieces meet.
 from __future__ import annotations
 
 import math
-import sys
-from pathlib import Path
 
 import pytest
 
-try:
-    import flexarm.motion  # noqa: F401
-except ImportError:  # package not installed: run from the source tree
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
-
-from flexarm.errors import ParameterError  # noqa: E402
-from flexarm.motion import (  # noqa: E402
+from flexarm.errors import ParameterError
+from flexarm.motion import (
     PROFILES,
     Constant,
     MotionProfile,
@@ -31,7 +24,7 @@ from flexarm.motion import (  # noqa: E402
     SpinUp,
     profile_from_dict,
 )
-from flexarm.parameters import ParameterError as ParameterErrorFromParameters  # noqa: E402
+from flexarm.parameters import ParameterError as ParameterErrorFromParameters
 
 PROFILE_CASES = [
     Constant(0.3),

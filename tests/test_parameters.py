@@ -6,17 +6,11 @@ import json
 import math
 import sys
 from dataclasses import fields
-from pathlib import Path
 
 import pytest
 
-try:
-    import flexarm.parameters  # noqa: F401
-except ImportError:  # package not installed: run from the source tree
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
-
-from flexarm.motion import Constant, SpinUp  # noqa: E402
-from flexarm.parameters import (  # noqa: E402
+from flexarm.motion import Constant, SpinUp
+from flexarm.parameters import (
     PARAMETER_DOCS,
     ArmParameters,
     AxisDrive,

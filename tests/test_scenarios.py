@@ -2,19 +2,13 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
 
-try:
-    import flexarm.scenarios  # noqa: F401
-except ImportError:  # package not installed: run from the source tree
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
-
-from flexarm.motion import SpinUp  # noqa: E402
-from flexarm.parameters import ParameterError, default_config  # noqa: E402
-from flexarm.scenarios import list_scenarios, load_scenario, scenario_path  # noqa: E402
+from flexarm.motion import SpinUp
+from flexarm.parameters import ParameterError, default_config
+from flexarm.scenarios import list_scenarios, load_scenario, scenario_path
 
 
 def _flatten(d: dict, prefix: str = "") -> dict:

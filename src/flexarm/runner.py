@@ -14,7 +14,7 @@ import numpy as np
 
 from .controllers import IntegralStateFeedback
 from .plant import RIGID_AXES, FlexibleArm
-from .results import result_labels
+from .results import SimulationResult, result_labels
 from .simulator import simulate
 
 
@@ -46,7 +46,7 @@ def initial_state(config, plant: FlexibleArm) -> tuple[np.ndarray, np.ndarray]:
     return q0, qd0
 
 
-def run(config, controller=None) -> "flexarm.results.SimulationResult":  # noqa: F821
+def run(config, controller=None) -> SimulationResult:
     """Simulate ``config`` (with the report's servo unless ``controller`` is given)."""
     plant = build_plant(config)
     controller = controller if controller is not None else build_controller(config, plant)
