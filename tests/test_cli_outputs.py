@@ -94,6 +94,12 @@ def test_modes_command(capsys):
     data = json.loads(capsys.readouterr().out)
     assert data["eigenvalues"][1] == pytest.approx(4.6940911, abs=1e-7)
     assert data["integrals"]["int_P1"] == pytest.approx(0.78299, abs=1e-5)
+    # the integrals exactly as the generated equations use them, with their definitions
+    item = data["equation_integrals"]["I_x1_D1D2"]
+    assert item["definition"] == "∫₀¹ ξ Φ1' Φ2' dξ" and item["value"] == pytest.approx(-6.95755, abs=1e-5)
+    from flexarm.generated import load_equations
+
+    assert set(data["equation_integrals"]) == set(load_equations(3).INTEGRALS)
     assert main(["modes"]) == 0
     assert "1.875104" in capsys.readouterr().out
 

@@ -79,6 +79,8 @@ class FlexibleArm:
             self._driven_mask[k] = kind in ("leadscrew", "prescribed")
         self._free = np.flatnonzero(~self._driven_mask)
         self._driven = np.flatnonzero(self._driven_mask)
+        self._ix_ff = np.ix_(self._free, self._free)
+        self._ix_fc = np.ix_(self._free, self._driven)
 
     @classmethod
     def from_config(cls, config) -> "FlexibleArm":
@@ -183,12 +185,12 @@ class FlexibleArm:
         M = self.mass_matrix(q)
         f = self.forces(q, qd, u)
         F, C = self._free, self._driven
-        rhs = f[F] - M[np.ix_(F, C)] @ qdd[C]
-        M_ff = M[np.ix_(F, F)]
+        rhs = f[F] - M[self._ix_fc] @ qdd[C]
+        M_ff = M[self._ix_ff]
         try:
-            chol = np.linalg.cholesky(M_ff)
-            diag = np.abs(np.diag(chol))
-            # cond(M_ff) >= (max/min of the Cholesky diagonal)²; beyond 1e14 the solve is noise.
+            # Cholesky only as the positive-definiteness test (the report's S flag): it is cheap at this
+            # size, and cond(M_ff) >= (max/min of its diagonal)²; beyond 1e14 a solve would be noise.
+            diag = np.abs(np.diag(np.linalg.cholesky(M_ff)))
             singular = diag.size and diag.min() <= SINGULAR_PIVOT_RATIO * diag.max()
         except np.linalg.LinAlgError:
             singular = True
@@ -197,8 +199,7 @@ class FlexibleArm:
                 f"mass matrix of the free coordinates is singular (not positive definite) at t = {t:.6g} s, "
                 f"r = {q[0]:.6g} m, theta = {q[1]:.6g} rad"
             )
-        y = np.linalg.solve(chol, rhs)
-        qdd[F] = np.linalg.solve(chol.T, y)
+        qdd[F] = np.linalg.solve(M_ff, rhs)
         return q_rate, qdd
 
     # ------------------------------------------------------------------ invariants

@@ -45,3 +45,29 @@ def load_equations(n: int) -> ModuleType:
     spec.loader.exec_module(module)
     module.SOURCE_DIGEST = source_digest(path.read_text(encoding="utf-8"))
     return module
+
+
+_PRIMES = ("", "'", "''", "'''")
+
+
+def describe_integral(power: int, factors) -> str:
+    """Readable definition of a modal-integral symbol, e.g. ``∫₀¹ ξ Φ1' Φ2 dξ``."""
+    xi = "" if power == 0 else ("ξ " if power == 1 else f"ξ^{power} ")
+    body = " ".join(f"Φ{mode}{_PRIMES[d]}" for d, mode in factors)
+    return f"∫₀¹ {xi}{body} dξ"
+
+
+def equation_integrals(n: int, quadrature_points: int = 40) -> dict:
+    """The modal integrals that enter the generated equations for ``n`` modes, with definitions and values.
+
+    Names are those of the generated code (``I_x{power}_{factors}``; P = Φ, D = Φ', E = Φ'').
+    """
+    from ..modes import ClampedFreeModes
+
+    modes = ClampedFreeModes(n, quadrature_points)
+    eom = load_equations(n)
+    return {
+        name: {"definition": describe_integral(power, factors),
+               "value": modes.integral(power, tuple(tuple(f) for f in factors))}
+        for name, (power, factors) in eom.INTEGRALS.items()
+    }
