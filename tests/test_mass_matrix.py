@@ -58,3 +58,21 @@ def test_flexible_block_is_the_modal_mass(make_config):
     assert np.allclose(M[5:7, 5:7], expected, rtol=1e-10)
     assert M[3, 3] == pytest.approx(a.mass_per_length * r + 4 * a.mp, rel=1e-10)
     assert M[3, 4] == pytest.approx(-4 * a.mp, rel=1e-10)
+
+
+def test_tip_position_is_consistent_with_the_kinematics(make_config, rng):
+    """The payload's inertial position: height (L1 + r) sinθ + V cosθ (the gravity potential's), length preserved."""
+    plant = FlexibleArm.from_config(make_config(modes={"n": 2}))
+    a = plant.arm
+    for _ in range(10):
+        q = np.concatenate([[rng.uniform(0.2, 2), rng.uniform(-1, 1), rng.uniform(-3, 3)], rng.normal(0, 0.05, 4)])
+        V, W = plant.tip_deflection(q)
+        p = plant.tip_position(q)
+        x = a.L1 + q[0]
+        assert p[1] == pytest.approx(x * np.sin(q[1]) + V * np.cos(q[1]), rel=1e-12)
+        assert np.dot(p, p) == pytest.approx(x**2 + V**2 + W**2, rel=1e-12)
+        # azimuth turns the arm about the vertical: the horizontal distance does not depend on φ
+        q2 = q.copy()
+        q2[2] += 0.7
+        p2 = plant.tip_position(q2)
+        assert np.hypot(p[0], p[2]) == pytest.approx(np.hypot(p2[0], p2[2]), rel=1e-12)

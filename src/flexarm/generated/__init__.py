@@ -22,6 +22,15 @@ def cache_dir() -> Path:
     return Path(os.environ.get("FLEXARM_CACHE", Path.home() / ".cache" / "flexarm"))
 
 
+def equations_available(n: int) -> bool:
+    """Whether the equations for ``n`` modes exist already (shipped or cached), i.e. need no derivation."""
+    from .. import __version__
+
+    return (Path(__file__).parent / f"eom_n{n}.py").exists() or (
+        cache_dir() / f"v{__version__}" / f"eom_n{n}.py"
+    ).exists()
+
+
 @lru_cache(maxsize=None)
 def load_equations(n: int) -> ModuleType:
     """The generated equations-of-motion module for ``n`` modes per direction."""
