@@ -76,3 +76,18 @@ def test_tip_position_is_consistent_with_the_kinematics(make_config, rng):
         q2[2] += 0.7
         p2 = plant.tip_position(q2)
         assert np.hypot(p[0], p[2]) == pytest.approx(np.hypot(p2[0], p2[2]), rel=1e-12)
+
+
+def test_sliding_coupling_of_r_and_the_modes(make_config):
+    """M[q1i, r] = ρA Σ_j ∫(1−ξ)Φ_j'Φ_i q1j: independent of r (errata C14; the report prints a factor r)."""
+    plant = FlexibleArm.from_config(make_config(modes={"n": 2}))
+    mu = plant.arm.mass_per_length
+    c = lambda i, j: plant.modes.integral(0, ((1, j), (0, i))) - plant.modes.integral(1, ((1, j), (0, i)))
+    for r in (0.5, 1.0, 2.0):
+        q = np.array([r, 0.3, 0.1, 0.01, 0.002, -0.003, 0.004])
+        M = plant.mass_matrix(q)
+        for i in (1, 2):
+            expected_v = mu * (c(i, 1) * q[3] + c(i, 2) * q[4])
+            expected_w = mu * (c(i, 1) * q[5] + c(i, 2) * q[6])
+            assert M[2 + i, 0] == pytest.approx(expected_v, rel=1e-10)
+            assert M[4 + i, 0] == pytest.approx(expected_w, rel=1e-10)
