@@ -116,8 +116,13 @@ class SimulationResult:
         directory.mkdir(parents=True, exist_ok=True)
         paths = {"timeseries": directory / "timeseries.csv", "run": directory / "run.json"}
         atomic_write_text(paths["timeseries"], self.csv_text())
-        atomic_write_text(paths["run"], json.dumps(self.run_record(), indent=2, allow_nan=False) + "\n")
+        self.write_record(paths["run"])
         return paths
+
+    def write_record(self, path, extra: dict | None = None) -> None:
+        """Write :meth:`run_record` (plus ``extra`` entries) as strict JSON, atomically."""
+        record = {**self.run_record(), **_jsonable(extra or {})}
+        atomic_write_text(path, json.dumps(record, indent=2, allow_nan=False) + "\n")
 
     @classmethod
     def load(cls, directory) -> "SimulationResult":

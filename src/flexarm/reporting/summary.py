@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
 from ..fileio import atomic_write_text
-from ..results import _jsonable
 from .figures import coordinate_figures, overview_figure
 
 
@@ -27,9 +25,8 @@ def write_run_outputs(result, config, out_dir, figures: bool = True) -> dict:
         caption = getattr(report, "caption", "") or config.name
         paths["figures"] = coordinate_figures(result, out_dir, numbering, caption)
         paths["figures"].append(overview_figure(result, out_dir / "overview.png", f"{config.name}: {config.description}"))
-    record = result.run_record()
-    record["files"] = {"timeseries": paths["timeseries"].name, "figures": [p.name for p in paths["figures"]]}
-    atomic_write_text(paths["run"], json.dumps(_jsonable(record), indent=2, allow_nan=False) + "\n")
+    files = {"timeseries": paths["timeseries"].name, "figures": [p.name for p in paths["figures"]]}
+    result.write_record(paths["run"], {"files": files})
     return paths
 
 
