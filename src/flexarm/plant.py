@@ -172,9 +172,10 @@ class FlexibleArm:
         qd = np.asarray(qd, dtype=float)
         q_rate = qd.copy()
         qdd = np.zeros(self.dof)
+        locked = self.axis_locked(u)
         for k, kind in enumerate(self._kinds):
             if kind == "leadscrew":
-                if abs(u[k]) <= self._drives[k].lock_threshold:
+                if locked[k]:
                     q_rate[k] = 0.0  # self-locking: the screw does not turn without input
                 else:
                     inertia = self.arm.m2 + self.arm.mp if k == 0 else self.rigid_inertia_theta(q[0])
