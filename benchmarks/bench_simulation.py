@@ -16,7 +16,7 @@ from flexarm.scenarios import load_scenario
 def rhs_cost(n: int, number: int = 2000) -> float:
     config = load_scenario("base", [f"modes.n={n}"])
     plant = FlexibleArm.from_config(config)
-    ctrl = build_controller(config, plant)
+    ctrl = build_controller(config)
     rng = np.random.default_rng(0)
     q = np.concatenate([[1.3, 0.3, 0.2], rng.normal(0, 0.01, 2 * n)])
     qd = rng.normal(0, 0.1, plant.dof)

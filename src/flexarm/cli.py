@@ -85,9 +85,8 @@ def main(argv=None) -> int:
 
 
 def _modes(args) -> int:
-    from .modes import ClampedFreeModes, format_summary
-
     from .generated import equation_integrals, equations_available
+    from .modes import ClampedFreeModes, format_summary
 
     try:
         summary = ClampedFreeModes(args.n, args.quadrature_points).summary()

@@ -458,6 +458,19 @@ class ArmParameters:
         """Mass per unit length of beam 2, ``rho·A2``, kg/m."""
         return self.rho * self.A2
 
+    def pivot_inertia(self, r: float) -> float:
+        """D(r) of eq. 42: rigid moment of inertia of the undeflected arm about the pivot, kg·m².
+
+        m1 L1²/3 + m2 L2²/12 + m2 (L1 + r − L2/2)² + mp (L1 + r)², with r the protruding length (m).
+        The leadscrew θ axis and the servo's nominal inertia α = D(r_lin) both use it.
+        """
+        return (
+            self.m1 * self.L1**2 / 3
+            + self.m2 * self.L2**2 / 12
+            + self.m2 * (self.L1 + r - self.L2 / 2) ** 2
+            + self.mp * (self.L1 + r) ** 2
+        )
+
 
 @dataclass(frozen=True)
 class ModeSettings:

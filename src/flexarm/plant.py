@@ -146,13 +146,7 @@ class FlexibleArm:
 
     def rigid_inertia_theta(self, r: float) -> float:
         """D(r) of eq. 42: rigid moment of inertia of the arm about the pivot (kg·m²)."""
-        a = self.arm
-        return (
-            a.m1 * a.L1**2 / 3
-            + a.m2 * a.L2**2 / 12
-            + a.m2 * (a.L1 + r - a.L2 / 2) ** 2
-            + a.mp * (a.L1 + r) ** 2
-        )
+        return self.arm.pivot_inertia(r)
 
     def axis_locked(self, u) -> np.ndarray:
         """Boolean per rigid axis: a leadscrew axis whose input is within its lock threshold."""

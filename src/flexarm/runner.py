@@ -23,9 +23,9 @@ def build_plant(config) -> FlexibleArm:
     return FlexibleArm.from_config(config)
 
 
-def build_controller(config, plant=None):
+def build_controller(config):
     """The report's servo with the gains of ``config.servo``."""
-    return IntegralStateFeedback.from_config(config, plant)
+    return IntegralStateFeedback.from_config(config)
 
 
 def initial_state(config, plant: FlexibleArm) -> tuple[np.ndarray, np.ndarray]:
@@ -49,7 +49,7 @@ def initial_state(config, plant: FlexibleArm) -> tuple[np.ndarray, np.ndarray]:
 def run(config, controller=None) -> SimulationResult:
     """Simulate ``config`` (with the report's servo unless ``controller`` is given)."""
     plant = build_plant(config)
-    controller = controller if controller is not None else build_controller(config, plant)
+    controller = controller if controller is not None else build_controller(config)
     q0, qd0 = initial_state(config, plant)
     s = config.solver
     labels = result_labels(plant.n)

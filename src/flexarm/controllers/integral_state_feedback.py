@@ -86,13 +86,11 @@ class IntegralStateFeedback(Controller):
         self._use_reference = np.array([m == "error" for m in self.proportional_on])
 
     @classmethod
-    def from_config(cls, config, plant=None) -> "IntegralStateFeedback":
+    def from_config(cls, config) -> "IntegralStateFeedback":
         """The report's servo from a :class:`flexarm.parameters.RunConfig`."""
         s, a = config.servo, config.arm
         r_lin = s.linearization_r
-        alpha = (
-            a.m1 * a.L1**2 / 3 + a.m2 * a.L2**2 / 12 + a.m2 * (a.L1 + r_lin - a.L2 / 2) ** 2 + a.mp * (a.L1 + r_lin) ** 2
-        )
+        alpha = a.pivot_inertia(r_lin)  # nominal inertia at the linearization point (r_lin, 0, 0)
         ref = config.reference
         return cls(
             omega=(s.omega_r, s.omega_theta, s.omega_phi),
