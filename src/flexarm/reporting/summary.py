@@ -20,10 +20,8 @@ def write_run_outputs(result, config, out_dir, figures: bool = True) -> dict:
     paths = {"timeseries": out_dir / "timeseries.csv", "run": out_dir / "run.json", "figures": []}
     atomic_write_text(paths["timeseries"], result.csv_text())
     if figures:
-        report = getattr(config, "report", None)
-        numbering = dict(getattr(report, "figures", {}) or {})
-        caption = getattr(report, "caption", "") or config.name
-        paths["figures"] = coordinate_figures(result, out_dir, numbering, caption)
+        caption = config.report.caption or config.name
+        paths["figures"] = coordinate_figures(result, out_dir, config.report.figures, caption)
         paths["figures"].append(overview_figure(result, out_dir / "overview.png", f"{config.name}: {config.description}"))
     files = {"timeseries": paths["timeseries"].name, "figures": [p.name for p in paths["figures"]]}
     result.write_record(paths["run"], {"files": files})
