@@ -54,7 +54,7 @@ REPRODUCE_OUTPUT_STEP = FINDINGS_OUTPUT_STEP
 
 REPORT_TITLE = "flexarm: reproduction of “Dynamic simulation of a flexible robot arm and controller”"
 
-_MODEL_SOURCES = ("plant.py", "simulator.py", "runner.py", "modes.py", "motion.py", "parameters.py",
+_MODEL_SOURCES = ("plant.py", "simulator.py", "runner.py", "modes.py", "motion.py", "parameters",
                   "controllers", "generated")
 
 _COORD_TEXT = {"r": "r", "theta": "ϑ", "phi": "φ"}

@@ -1,0 +1,89 @@
+"""Validated run configuration: arm data, model options, servo gains, initial state, solver.
+
+Everything a simulation run needs is held in one frozen :class:`RunConfig`
+made of one frozen dataclass per TOML table:
+
+============  =======================  ==========================================
+TOML table    class                    content
+============  =======================  ==========================================
+``[arm]``     :class:`ArmParameters`   masses, lengths, density, rigidity, gravity
+``[modes]``   :class:`ModeSettings`    number of assumed modes, quadrature points
+``[model]``   :class:`ModelOptions`    the report's terms beyond a plain Lagrangian
+``[axes]``    :class:`AxesSettings`    how each joint is driven (:class:`AxisDrive`)
+``[initial]`` :class:`InitialState`    initial joint and modal coordinates
+``[reference]`` :class:`Reference`     step references applied at t = 0
+``[servo]``   :class:`ServoParameters` servo natural frequencies, damping, gains
+``[solver]``  :class:`SolverSettings`  ODE method, tolerances, output sampling
+``[two_mass]`` :class:`TwoMassParameters` the two-mass model of Figure 19
+============  =======================  ==========================================
+
+The defaults are the report's standard parameter set (its base run, Section 5).
+All values are SI: kg, m, s, rad, N, N·m.
+
+Every invalid input raises :class:`ParameterError` (a :class:`ValueError`)
+whose message names the dotted parameter, the value given, the allowed range
+and what the parameter is, e.g.::
+
+    arm.EI = -1.0 is out of range: must be > 0 (flexural rigidity of beam 2, N·m²)
+
+Unknown keys are rejected with a suggestion::
+
+    unknown parameter 'arm.EII'; did you mean 'arm.EI'?
+
+One module per section (``arm``, ``model`` for ``[modes]`` and ``[model]``, ``axes``, ``initial`` for
+``[initial]`` and ``[reference]``, ``servo``, ``solver``, ``report``, ``two_mass``), each holding its dataclass
+and the specs of its fields (``_spec``: how a field is checked and documented); ``config`` holds
+:class:`RunConfig` and :data:`~flexarm.parameters.config.SECTIONS`, the registry a new section joins;
+``loading`` reads dicts, TOML and ``--set`` overrides; ``docs`` writes the parameter table.
+
+Entry points: :func:`default_config`, :func:`config_from_dict`,
+:func:`load_config`, :func:`apply_overrides`, :meth:`RunConfig.to_dict`,
+:data:`PARAMETER_DOCS` and :func:`parameter_table_markdown`.
+"""
+
+from __future__ import annotations
+
+from ..errors import ParameterError
+from ._spec import AXES
+from .arm import M2_RHO_TOLERANCE, ArmParameters
+from .axes import AxesSettings, AxisDrive
+from .config import PARAMETER_DOCS, RunConfig, default_config
+from .docs import parameter_table_markdown
+from .initial import InitialState, Reference
+from .loading import (  # noqa: F401
+    _resolve_override_key,
+    apply_overrides,
+    config_from_dict,
+    load_config,
+    tomllib,
+)
+from .model import ModelOptions, ModeSettings
+from .report import REPORT_FIGURE_COORDINATES, ReportSettings
+from .servo import ServoParameters
+from .solver import SolverSettings
+from .two_mass import TwoMassParameters
+
+__all__ = [
+    "AXES",
+    "M2_RHO_TOLERANCE",
+    "PARAMETER_DOCS",
+    "REPORT_FIGURE_COORDINATES",
+    "ArmParameters",
+    "AxesSettings",
+    "AxisDrive",
+    "InitialState",
+    "ModeSettings",
+    "ModelOptions",
+    "ParameterError",
+    "Reference",
+    "ReportSettings",
+    "RunConfig",
+    "ServoParameters",
+    "SolverSettings",
+    "TwoMassParameters",
+    "apply_overrides",
+    "config_from_dict",
+    "default_config",
+    "load_config",
+    "parameter_table_markdown",
+]

@@ -1,0 +1,149 @@
+"""How one parameter is checked, coerced and documented: the machinery every section module uses."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import ParameterError, check_real, format_value, range_text
+from ..motion import PROFILES, MotionProfile, profile_from_dict
+
+#: Joint names, in the order of the generalised coordinates (r, θ, φ).
+AXES: tuple[str, ...] = ("r", "theta", "phi")
+
+_AXIS_WORDS = {"r": "radial (telescoping)", "theta": "elevation θ", "phi": "azimuth φ"}
+_AXIS_POS_UNIT = {"r": "m", "theta": "rad", "phi": "rad"}
+_AXIS_FORCE_UNIT = {"r": "N", "theta": "N·m", "phi": "N·m"}
+_AXIS_KI_UNIT = {"r": "N/(m·s)", "theta": "N·m/(rad·s)", "phi": "N·m/(rad·s)"}
+
+
+@dataclass(frozen=True)
+class _Spec:
+    """How one parameter is checked and documented (internal)."""
+
+    kind: str  # "real", "int", "bool", "choice", "str", "reals", "motion"
+    unit: str
+    description: str
+    lo: float | None = None
+    lo_open: bool = False
+    hi: float | None = None
+    hi_open: bool = False
+    allow_inf: bool = False
+    choices: tuple[str, ...] = ()
+    case_insensitive: bool = False
+    auto: bool = False  # None allowed, spelled "auto" in TOML (which has no null)
+    note: str = ""  # cross-field part of the range, checked elsewhere
+
+    @property
+    def what(self) -> str:
+        return f"{self.description}, {self.unit}" if self.unit else self.description
+
+    @property
+    def range_text(self) -> str:
+        if self.kind == "real":
+            text = range_text(self.lo, self.lo_open, self.hi, self.hi_open, self.allow_inf)
+            return text + self.note + (" or 'auto'" if self.auto else "")
+        if self.kind == "int":
+            return range_text(self.lo, self.lo_open, self.hi, self.hi_open, integer=True) + self.note
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind == "choice":
+            text = "one of " + ", ".join(repr(c) for c in self.choices)
+            return text + (" (case-insensitive)" if self.case_insensitive else "")
+        if self.kind == "str":
+            return "a string"
+        if self.kind == "reals":
+            return "a list of finite numbers" + self.note
+        if self.kind == "motion":
+            return "a table with profile = " + " | ".join(PROFILES)
+        raise AssertionError(self.kind)  # pragma: no cover
+
+
+def _real(unit: str, description: str, **kw: Any) -> _Spec:
+    return _Spec("real", unit, description, **kw)
+
+
+_POS = {"lo": 0.0, "lo_open": True}
+_NONNEG = {"lo": 0.0}
+
+
+def _coerce(name: str, spec: _Spec, value: Any) -> Any:
+    """Validate one value against its spec and return it normalised."""
+    what = spec.what
+    suffix = f" ({what})" if what else ""
+    if spec.kind == "real":
+        if spec.auto and (value is None or (isinstance(value, str) and value.strip().lower() == "auto")):
+            return None
+        return check_real(
+            name, value, what=what, lo=spec.lo, lo_open=spec.lo_open, hi=spec.hi, hi_open=spec.hi_open,
+            allow_inf=spec.allow_inf, note=spec.note + (" or 'auto'" if spec.auto else ""),
+        )
+    if spec.kind == "int":
+        return check_real(name, value, what=what, lo=spec.lo, lo_open=spec.lo_open, integer=True)
+    if spec.kind == "bool":
+        # A string "false" is truthy; accepting it would silently invert the
+        # user's intent, so only real booleans pass (--set parses TOML first).
+        if isinstance(value, bool) or type(value).__name__ == "bool_":
+            return bool(value)
+        raise ParameterError(f"{name} = {format_value(value)} is invalid: must be true or false{suffix}")
+    if spec.kind == "choice":
+        if isinstance(value, str):
+            if value in spec.choices:
+                return value
+            if spec.case_insensitive:
+                lowered = {c.lower(): c for c in spec.choices}
+                if value.strip().lower() in lowered:
+                    return lowered[value.strip().lower()]
+        raise ParameterError(f"{name} = {format_value(value)} is out of range: must be {spec.range_text}{suffix}")
+    if spec.kind == "str":
+        if isinstance(value, str):
+            return value
+        raise ParameterError(f"{name} = {format_value(value)} is invalid: must be a string{suffix}")
+    if spec.kind == "reals":
+        if isinstance(value, (str, bytes, Mapping)) or not (isinstance(value, Iterable) or hasattr(value, "tolist")):
+            raise ParameterError(f"{name} = {format_value(value)} is invalid: must be {spec.range_text}{suffix}")
+        items = value.tolist() if hasattr(value, "tolist") else list(value)
+        if not isinstance(items, list):  # a 0-d array
+            raise ParameterError(f"{name} = {format_value(value)} is invalid: must be {spec.range_text}{suffix}")
+        return tuple(check_real(f"{name}[{i}]", v, what=what) for i, v in enumerate(items))
+    if spec.kind == "motion":
+        return None if value is None else profile_from_dict(value, name)
+    raise AssertionError(spec.kind)  # pragma: no cover
+
+
+def _normalise_fields(obj: Any, specs: Mapping[str, _Spec], prefix: str, skip_none: Iterable[str] = ()) -> None:
+    """Validate every field of a frozen dataclass in place."""
+    skip = set(skip_none)
+    for name, spec in specs.items():
+        value = getattr(obj, name)
+        if name in skip and value is None:
+            continue
+        # Frozen dataclass: store the normalised value (int -> float,
+        # list -> tuple, 'bdf' -> 'BDF') so equality and to_dict are canonical.
+        object.__setattr__(obj, name, _coerce(f"{prefix}.{name}" if prefix else name, spec, value))
+
+
+def _plain(value: Any) -> Any:
+    """TOML/JSON-ready form of a stored value."""
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, float) and math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    if isinstance(value, MotionProfile):
+        return value.to_dict()
+    return value
+
+
+def _section_dict(obj: Any, specs: Mapping[str, _Spec]) -> dict[str, Any]:
+    out = {}
+    for name, spec in specs.items():
+        value = getattr(obj, name)
+        if value is None:
+            if spec.auto:
+                out[name] = "auto"
+            continue  # motion None: "hold the initial value" is the absence of a table
+        out[name] = _plain(value)
+    return out
+

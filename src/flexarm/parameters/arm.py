@@ -1,0 +1,118 @@
+"""``[arm]``: geometry, masses and material of the arm."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..errors import ParameterError, format_value
+from ._spec import _NONNEG, _POS, _normalise_fields, _real, _Spec
+
+#: Relative tolerance within which a given ``arm.m2`` must equal rho·A2·L2
+#: (loose enough for the report's 4-digit print 0.9366 of 0.936622).
+M2_RHO_TOLERANCE = 1e-3
+
+_ARM_SPECS: dict[str, _Spec] = {
+    "m1": _real("kg", "mass of beam 1 (the rigid inner link)", **_NONNEG),
+    "mp": _real("kg", "payload point mass at the tip of beam 2", **_NONNEG),
+    "A2": _real("m²", "cross-section area of beam 2", **_POS),
+    "L1": _real("m", "length of beam 1", **_NONNEG),
+    "L2": _real("m", "length of beam 2 (flexible, telescoping)", **_POS),
+    "rho": _real("kg/m³", "density of beam 2", **_POS),
+    "m2": _real("kg", "mass of beam 2 (the report prints rho·A2·L2 rounded, 0.9366)",
+             note=" (and = rho·A2·L2 to relative 1e-3)", **_POS),
+    # The report gives EI in "Pa"; a flexural rigidity is N·m².
+    "EI": _real("N·m²", "flexural rigidity of beam 2", **_POS),
+    "g": _real("m/s²", "gravitational acceleration", **_NONNEG),
+}
+
+
+@dataclass(frozen=True)
+class ArmParameters:
+    """Geometry, masses and material of the arm (TOML table ``[arm]``).
+
+    The report's standard values are the defaults. Beam 2 is the flexible,
+    telescoping link; beam 1 is rigid. One material (``rho``) is used for the
+    rigid and flexible parts of beam 2, so its mass is ``m2 = rho·A2·L2``.
+
+    Parameters
+    ----------
+    m1 : float
+        Mass of beam 1, kg (>= 0). Default 0.465.
+    mp : float
+        Payload point mass at the tip of beam 2, kg (>= 0; zero is legal).
+        Default 0.07.
+    A2 : float
+        Cross-section area of beam 2, m² (> 0). Default 0.000173.
+    L1 : float
+        Length of beam 1, m (>= 0; zero is legal). Default 0.361.
+    L2 : float
+        Length of beam 2, m (> 0). Default 2.0.
+    rho : float or None
+        Density of beam 2, kg/m³ (> 0). Default 2707.0. ``None`` derives it
+        as ``m2/(A2·L2)``.
+    m2 : float or None
+        Mass of beam 2, kg (> 0). Default 0.9366 (the report's print of
+        rho·A2·L2 = 0.936622). ``None`` derives it as ``rho·A2·L2``. If both
+        ``m2`` and ``rho`` are given they must agree to relative 1e-3. After
+        construction ``m2`` is stored as ``rho·A2·L2`` exactly, so the model
+        never sees two slightly different masses of the same beam.
+    EI : float
+        Flexural rigidity of beam 2, N·m² (> 0). Default 1121.9. (The report
+        writes the unit as "Pa"; a flexural rigidity is N·m².)
+    g : float
+        Gravitational acceleration, m/s² (>= 0). Default 9.81.
+
+    Raises
+    ------
+    ParameterError
+        If a value is out of range, or ``m2`` and ``rho`` disagree.
+    """
+
+    m1: float = 0.465
+    mp: float = 0.07
+    A2: float = 0.000173
+    L1: float = 0.361
+    L2: float = 2.0
+    rho: float | None = 2707.0
+    m2: float | None = 0.9366
+    EI: float = 1121.9
+    g: float = 9.81
+
+    def __post_init__(self) -> None:
+        given_m2 = self.m2
+        _normalise_fields(self, _ARM_SPECS, "arm", skip_none=("m2", "rho"))
+        if self.m2 is None and self.rho is None:
+            raise ParameterError(
+                "arm.m2 and arm.rho are both missing: give at least one of them "
+                "(mass of beam 2, kg; density of beam 2, kg/m³)"
+            )
+        area_length = self.A2 * self.L2
+        if self.rho is None:
+            object.__setattr__(self, "rho", self.m2 / area_length)
+        elif self.m2 is not None:
+            product = self.rho * area_length
+            if abs(self.m2 - product) > M2_RHO_TOLERANCE * product:
+                raise ParameterError(
+                    f"arm.m2 = {format_value(given_m2)} is inconsistent with arm.rho·arm.A2·arm.L2 = "
+                    f"{product:.6g} kg (relative tolerance 1e-3): give one of them"
+                )
+        object.__setattr__(self, "m2", self.rho * area_length)
+
+    @property
+    def mass_per_length(self) -> float:
+        """Mass per unit length of beam 2, ``rho·A2``, kg/m."""
+        return self.rho * self.A2
+
+    def pivot_inertia(self, r: float) -> float:
+        """D(r) of eq. 42: rigid moment of inertia of the undeflected arm about the pivot, kg·m².
+
+        m1 L1²/3 + m2 L2²/12 + m2 (L1 + r − L2/2)² + mp (L1 + r)², with r the protruding length (m).
+        The leadscrew θ axis and the servo's nominal inertia α = D(r_lin) both use it.
+        """
+        return (
+            self.m1 * self.L1**2 / 3
+            + self.m2 * self.L2**2 / 12
+            + self.m2 * (self.L1 + r - self.L2 / 2) ** 2
+            + self.mp * (self.L1 + r) ** 2
+        )
+

@@ -1,0 +1,199 @@
+"""The complete run configuration :class:`RunConfig` and the registry of its sections."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..errors import ParameterError, format_value
+from ..motion import Constant, MotionProfile
+from ._spec import AXES, _normalise_fields, _section_dict, _Spec
+from .arm import _ARM_SPECS, ArmParameters
+from .axes import AxesSettings, _axis_specs
+from .initial import _INITIAL_SPECS, _REFERENCE_SPECS, InitialState, Reference
+from .model import _MODEL_SPECS, _MODES_SPECS, ModelOptions, ModeSettings
+from .report import _REPORT_SPECS, ReportSettings
+from .servo import _SERVO_SPECS, ServoParameters
+from .solver import _SOLVER_SPECS, SolverSettings
+from .two_mass import _TWO_MASS_SPECS, TwoMassParameters
+
+_TOP_SPECS: dict[str, _Spec] = {
+    "name": _Spec("str", "", "name of the run (used for output file names)"),
+    "description": _Spec("str", "", "free-text description of the run"),
+    "plant": _Spec("choice", "", "the system simulated ('arm': the report's flexible arm; 'two-mass': the "
+                   "two-degree-of-freedom model of the report's Figure 19, see [two_mass])",
+                   choices=("arm", "two-mass")),
+}
+
+#: The sections of a configuration, in TOML order: table name -> (dataclass, specs of its fields).
+#: ``axes`` is nested (one table per joint, :func:`flexarm.parameters.axes._axis_specs`), so its specs are None.
+#: A new section is a module holding its dataclass and specs, one entry here and one field of :class:`RunConfig`.
+SECTIONS: dict[str, tuple[type, dict[str, _Spec] | None]] = {
+    "arm": (ArmParameters, _ARM_SPECS),
+    "modes": (ModeSettings, _MODES_SPECS),
+    "model": (ModelOptions, _MODEL_SPECS),
+    "axes": (AxesSettings, None),
+    "initial": (InitialState, _INITIAL_SPECS),
+    "reference": (Reference, _REFERENCE_SPECS),
+    "servo": (ServoParameters, _SERVO_SPECS),
+    "solver": (SolverSettings, _SOLVER_SPECS),
+    "report": (ReportSettings, _REPORT_SPECS),
+    "two_mass": (TwoMassParameters, _TWO_MASS_SPECS),
+}
+_SECTION_SPECS: dict[str, dict[str, _Spec]] = {k: s for k, (_, s) in SECTIONS.items() if s is not None}
+_SECTION_CLASSES: dict[str, type] = {k: cls for k, (cls, _) in SECTIONS.items()}
+_SECTIONS: tuple[str, ...] = tuple(SECTIONS)
+
+
+def _all_specs() -> dict[str, _Spec]:
+    out: dict[str, _Spec] = dict(_TOP_SPECS)
+    for section in _SECTIONS:
+        if section == "axes":
+            for axis in AXES:
+                out.update({f"axes.{axis}.{k}": s for k, s in _axis_specs(axis).items()})
+        else:
+            out.update({f"{section}.{k}": s for k, s in _SECTION_SPECS[section].items()})
+    return out
+
+
+_SPECS: dict[str, _Spec] = _all_specs()
+
+#: Dotted parameter name -> (unit, description, allowed range). Unit is ``""``
+#: for dimensionless quantities, flags and choices.
+PARAMETER_DOCS: dict[str, tuple[str, str, str]] = {
+    name: (spec.unit, spec.description, spec.range_text) for name, spec in _SPECS.items()
+}
+
+#: Every name that may appear as a key: parameters and the tables holding them.
+_TABLE_NAMES: tuple[str, ...] = _SECTIONS + tuple(f"axes.{a}" for a in AXES)
+_ALL_NAMES: tuple[str, ...] = tuple(_SPECS) + _TABLE_NAMES
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Complete, validated configuration of one simulation run.
+
+    Parameters
+    ----------
+    name : str
+        Name of the run (used for output names). Default "custom".
+    description : str
+        Free-text description. Default "".
+    arm : ArmParameters
+        Geometry, masses, material, gravity (kg, m, kg/m³, N·m², m/s²).
+    modes : ModeSettings
+        Assumed-modes discretisation.
+    model : ModelOptions
+        Report-specific model terms.
+    axes : AxesSettings
+        Joint drives.
+    initial : InitialState
+        Initial state (m, rad, m/s, rad/s).
+    reference : Reference
+        Step references (m, rad).
+    servo : ServoParameters
+        Servo design data (rad/s, gains).
+    solver : SolverSettings
+        Integrator settings (s).
+    report : ReportSettings
+        Which report figures the run's plots reproduce (no effect on the numbers).
+    two_mass : TwoMassParameters
+        The two-mass model of Figure 19 (used when ``plant = "two-mass"``).
+    plant : {"arm", "two-mass"}
+        The system simulated. Default "arm".
+
+    Raises
+    ------
+    ParameterError
+        If a section has the wrong type or a cross-section rule fails:
+        ``initial.r <= arm.L2`` and the modal vectors of ``initial`` being
+        empty or of length ``modes.n``.
+    """
+
+    name: str = "custom"
+    description: str = ""
+    arm: ArmParameters = field(default_factory=ArmParameters)
+    modes: ModeSettings = field(default_factory=ModeSettings)
+    model: ModelOptions = field(default_factory=ModelOptions)
+    axes: AxesSettings = field(default_factory=AxesSettings)
+    initial: InitialState = field(default_factory=InitialState)
+    reference: Reference = field(default_factory=Reference)
+    servo: ServoParameters = field(default_factory=ServoParameters)
+    solver: SolverSettings = field(default_factory=SolverSettings)
+    report: ReportSettings = field(default_factory=ReportSettings)
+    two_mass: TwoMassParameters = field(default_factory=TwoMassParameters)
+    plant: str = "arm"
+
+    def __post_init__(self) -> None:
+        _normalise_fields(self, _TOP_SPECS, "")
+        for section, cls in _SECTION_CLASSES.items():
+            if not isinstance(getattr(self, section), cls):
+                raise ParameterError(
+                    f"{section} = {format_value(getattr(self, section))} is invalid: must be a {cls.__name__}"
+                )
+        r, L2 = self.initial.r, self.arm.L2
+        if r > L2:
+            raise ParameterError(
+                f"initial.r = {format_value(r)} is out of range: must be > 0 and <= arm.L2 = {L2:g} "
+                f"({_INITIAL_SPECS['r'].what})"
+            )
+        n = self.modes.n
+        for name in ("q1", "q2", "q1_dot", "q2_dot"):
+            value = getattr(self.initial, name)
+            if value and len(value) != n:
+                raise ParameterError(
+                    f"initial.{name} = {format_value(list(value))} is out of range: must be empty (zeros) or "
+                    f"have modes.n = {n} entries, not {len(value)} ({_INITIAL_SPECS[name].what})"
+                )
+
+    def motion_for(self, axis: str) -> MotionProfile:
+        """Prescribed motion of ``axis``: its profile, or a constant at the initial value.
+
+        Parameters
+        ----------
+        axis : {"r", "theta", "phi"}
+            Joint name.
+
+        Returns
+        -------
+        MotionProfile
+            Positions in m (r) or rad (θ, φ) against time in s.
+        """
+        drive = self.axes[axis]
+        return drive.motion if drive.motion is not None else Constant(getattr(self.initial, axis))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the configuration as a plain nested dict that :func:`config_from_dict` accepts back.
+
+        Returns
+        -------
+        dict
+            TOML/JSON-ready: tuples become lists, ``inf`` becomes the string
+            ``"inf"`` (JSON has no infinity), ``solver.first_step = None``
+            becomes ``"auto"`` (TOML has no null), and an axis ``motion`` of
+            ``None`` is omitted. Both ``arm.m2`` and ``arm.rho`` are present
+            (and consistent).
+        """
+        out: dict[str, Any] = {"name": self.name, "description": self.description, "plant": self.plant}
+        for section in _SECTIONS:
+            obj = getattr(self, section)
+            if section == "axes":
+                out["axes"] = {a: _section_dict(obj[a], _axis_specs(a)) for a in AXES}
+            else:
+                out[section] = _section_dict(obj, _SECTION_SPECS[section])
+        return out
+
+
+# --------------------------------------------------------------------------- loading
+
+
+def default_config() -> RunConfig:
+    """Return the report's standard configuration (its base run).
+
+    Returns
+    -------
+    RunConfig
+        All defaults.
+    """
+    return RunConfig()
+

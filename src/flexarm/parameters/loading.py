@@ -1,0 +1,305 @@
+"""Reading configurations: dicts, TOML files and ``--set`` overrides, with suggestions for unknown keys."""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import os
+import sys
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+from ..errors import ParameterError, format_value
+from ._spec import AXES, _coerce
+from .axes import AxesSettings, AxisDrive, _axis_specs
+from .config import (
+    _ALL_NAMES,
+    _SECTION_CLASSES,
+    _SECTION_SPECS,
+    _SECTIONS,
+    _TOP_SPECS,
+    RunConfig,
+    default_config,
+)
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+
+def _suggest_key(dotted: str) -> str:
+    """Error message for an unknown dotted key, with the closest valid name."""
+    section = dotted.rpartition(".")[0]
+    lowered = {n.lower(): n for n in _ALL_NAMES}
+    if dotted.lower() in lowered:
+        best: str | None = lowered[dotted.lower()]
+    else:
+        same_section = [n for n in _ALL_NAMES if n.rpartition(".")[0] == section]
+        close = difflib.get_close_matches(dotted, same_section, n=1) or difflib.get_close_matches(
+            dotted, _ALL_NAMES, n=1
+        )
+        best = close[0] if close else None
+    if best is not None:
+        return f"unknown parameter '{dotted}'; did you mean '{best}'?"
+    keys = [n.rpartition(".")[2] for n in _ALL_NAMES if n.rpartition(".")[0] == section]
+    if section and keys:
+        return f"unknown parameter '{dotted}'; valid keys of [{section}]: {', '.join(keys)}"
+    top = [n for n in _ALL_NAMES if "." not in n]
+    return f"unknown parameter '{dotted}'; valid top-level keys: {', '.join(top)}"
+
+
+def _check_keys(data: Any) -> dict[str, Any]:
+    """Reject unknown keys and non-table sections; return a normalised deep copy.
+
+    Axis tables given as a bare drive string (``r = "free"``) become
+    ``{"drive": "free"}``.
+    """
+    if not isinstance(data, Mapping):
+        raise ParameterError(f"configuration = {format_value(data)} is invalid: must be a table (dict)")
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        key = str(key)
+        if key in _TOP_SPECS:
+            out[key] = value
+            continue
+        if key not in _SECTIONS:
+            raise ParameterError(_suggest_key(key))
+        if not isinstance(value, Mapping):
+            raise ParameterError(f"{key} = {format_value(value)} is invalid: must be a table of parameters")
+        section: dict[str, Any] = {}
+        for sub, subvalue in value.items():
+            sub = str(sub)
+            if key == "axes":
+                if sub not in AXES:
+                    raise ParameterError(_suggest_key(f"axes.{sub}"))
+                if isinstance(subvalue, str):
+                    subvalue = {"drive": subvalue}
+                if not isinstance(subvalue, Mapping):
+                    raise ParameterError(
+                        f"axes.{sub} = {format_value(subvalue)} is invalid: must be a table or a drive name "
+                        f"({_axis_specs(sub)['drive'].range_text})"
+                    )
+                for k in subvalue:
+                    if str(k) not in _axis_specs(sub):
+                        raise ParameterError(_suggest_key(f"axes.{sub}.{k}"))
+                section[sub] = copy.deepcopy(dict(subvalue))
+            else:
+                if sub not in _SECTION_SPECS[key]:
+                    raise ParameterError(_suggest_key(f"{key}.{sub}"))
+                section[sub] = copy.deepcopy(subvalue)
+        out[key] = section
+    return out
+
+
+def _merge_axis(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    merged = dict(base)
+    for key, value in over.items():
+        old = merged.get("motion")
+        if key == "motion" and isinstance(value, Mapping) and isinstance(old, Mapping):
+            # A new profile kind replaces the old table (its fields would be
+            # unknown to the new kind); the same kind is updated field by field
+            # so that "axes.phi.motion.final_rate=8" keeps the duration.
+            if "profile" in value and value["profile"] != old.get("profile"):
+                merged["motion"] = dict(value)
+            else:
+                merged["motion"] = {**old, **value}
+        else:
+            merged[key] = value
+    return merged
+
+
+def config_from_dict(data: Mapping[str, Any], base: RunConfig | None = None) -> RunConfig:
+    """Build a validated configuration from a (partial) nested dict.
+
+    Parameters
+    ----------
+    data : mapping
+        Nested tables as read from TOML: ``{"arm": {"EI": 17.04}, ...}``, values
+        in SI units. Keys absent here keep the value of ``base``. An axis may
+        be a bare drive string. For beam 2's mass: ``m2`` alone derives
+        ``rho = m2/(A2·L2)``; ``rho`` alone, or neither (e.g. only ``A2`` or
+        ``L2`` changed), derives ``m2 = rho·A2·L2``; both must agree to
+        relative 1e-3.
+    base : RunConfig, optional
+        Configuration to merge over; default :func:`default_config`.
+
+    Returns
+    -------
+    RunConfig
+        The validated configuration.
+
+    Raises
+    ------
+    ParameterError
+        On an unknown key (with a suggestion), a missing or invalid value, or
+        a violated cross-field rule.
+    """
+    given = _check_keys(data)
+    base = default_config() if base is None else base
+    merged = base.to_dict()
+    for key, value in given.items():
+        if key == "axes":
+            for axis, table in value.items():
+                merged["axes"][axis] = _merge_axis(merged["axes"][axis], table)
+        elif key in _TOP_SPECS:
+            merged[key] = value
+        else:
+            merged[key].update(value)
+
+    arm_given = given.get("arm", {})
+    if "m2" in arm_given and "rho" not in arm_given:
+        merged["arm"]["rho"] = None
+    elif "m2" not in arm_given:
+        merged["arm"]["m2"] = None
+
+    sections: dict[str, Any] = {}
+    for section in _SECTIONS:
+        if section == "axes":
+            drives = {}
+            for axis in AXES:
+                table = merged["axes"][axis]
+                specs = _axis_specs(axis)
+                # Checked here with the full name ("axes.phi.motion.duration");
+                # AxisDrive itself only knows it is "an axis".
+                values = {k: _coerce(f"axes.{axis}.{k}", specs[k], v) for k, v in table.items()}
+                drives[axis] = AxisDrive(**values)
+            sections["axes"] = AxesSettings(**drives)
+        else:
+            sections[section] = _SECTION_CLASSES[section](**merged[section])
+    return RunConfig(name=merged["name"], description=merged["description"], plant=merged["plant"], **sections)
+
+
+def _read_toml(path: Any) -> dict[str, Any]:
+    try:
+        text = path.read_text(encoding="utf-8") if hasattr(path, "read_text") else open(
+            os.fspath(path), encoding="utf-8"
+        ).read()
+    except OSError as exc:
+        raise ParameterError(f"{path}: cannot read configuration file: {exc.strerror or exc}") from exc
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{path}: invalid TOML: {exc}") from exc
+
+
+def load_config(path: Any, base: RunConfig | None = None) -> RunConfig:
+    """Load a (partial) configuration from a TOML file, merged over ``base``.
+
+    Parameters
+    ----------
+    path : str, os.PathLike or importlib.resources.abc.Traversable
+        The TOML file.
+    base : RunConfig, optional
+        Configuration to merge over; default :func:`default_config`.
+
+    Returns
+    -------
+    RunConfig
+        The validated configuration.
+
+    Raises
+    ------
+    ParameterError
+        If the file cannot be read or parsed, or holds an invalid value or
+        key; the message starts with the file name.
+    """
+    data = _read_toml(path)
+    try:
+        return config_from_dict(data, base)
+    except ParameterError as exc:
+        raise ParameterError(f"{path}: {exc}") from exc
+
+
+def _parse_override_value(text: str) -> Any:
+    """Parse ``text`` as a TOML value (0, 1e-3, true, "x", [1, 2], {a = 1}); else a bare string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def _resolve_override_key(key: str) -> list[str]:
+    """Dotted path of an override key, resolving a unique bare field name."""
+    if "." in key or key in _TOP_SPECS or key in _SECTIONS:
+        return key.split(".")
+    candidates = [n for n in _ALL_NAMES if n.rpartition(".")[2] == key]
+    if len(candidates) == 1:
+        return candidates[0].split(".")
+    if len(candidates) > 1:
+        raise ParameterError(
+            f"ambiguous parameter '{key}': could be {', '.join(candidates)}; give the full dotted name"
+        )
+    lowered = [n for n in _ALL_NAMES if n.rpartition(".")[2].lower() == key.lower()]
+    if lowered:
+        raise ParameterError(f"unknown parameter '{key}'; did you mean '{lowered[0]}'?")
+    leaves = {n.rpartition(".")[2]: n for n in _ALL_NAMES}
+    close = difflib.get_close_matches(key, list(leaves), n=1)
+    if close:
+        raise ParameterError(f"unknown parameter '{key}'; did you mean '{leaves[close[0]]}'?")
+    raise ParameterError(_suggest_key(key))
+
+
+def _deep_set(tree: dict[str, Any], path: list[str], value: Any) -> None:
+    node = tree
+    for i, part in enumerate(path[:-1]):
+        child = node.get(part)
+        if isinstance(child, str) and path[0] == "axes" and i == 1:
+            child = {"drive": child}  # "axes.phi=prescribed" then "axes.phi.motion=..."
+        if not isinstance(child, dict):
+            child = {}
+        node[part] = child
+        node = child
+    last = path[-1]
+    old = node.get(last)
+    if isinstance(value, str) and path[0] == "axes" and len(path) == 2:
+        value = {"drive": value}
+    if isinstance(old, dict) and isinstance(value, Mapping):
+        merged = dict(old)
+        for k, v in value.items():
+            _deep_set(merged, [k], v)
+        value = merged
+    node[last] = value
+
+
+def apply_overrides(config: RunConfig, overrides: Iterable[str]) -> RunConfig:
+    """Apply ``--set`` style overrides to a configuration.
+
+    Parameters
+    ----------
+    config : RunConfig
+        Configuration to start from.
+    overrides : iterable of str
+        Each ``"dotted.key=value"`` (e.g. ``"arm.g=0"``,
+        ``"axes.phi.drive=prescribed"``, ``"initial.q1=[0.01,0]"``,
+        ``"model.axial_stiffening=false"``), values in SI units. The value is
+        parsed as a TOML value, else taken as a bare string. A bare field name
+        is accepted when unique across sections (``"g=0"`` is ``arm.g``).
+        Later overrides of the same key win. ``m2`` alone re-derives ``rho``;
+        ``rho``, ``A2`` or ``L2`` alone re-derive ``m2``.
+
+    Returns
+    -------
+    RunConfig
+        The new, validated configuration (``config`` is unchanged).
+
+    Raises
+    ------
+    ParameterError
+        On a malformed override, an unknown or ambiguous key, or an invalid
+        value; the message quotes the override.
+    """
+    data: dict[str, Any] = {}
+    for item in overrides:
+        if not isinstance(item, str) or "=" not in item:
+            raise ParameterError(f"override {item!r} is not of the form key=value (e.g. arm.g=0)")
+        key, _, raw = item.partition("=")
+        key = key.strip()
+        if not key:
+            raise ParameterError(f"override {item!r} has no key: expected key=value (e.g. arm.g=0)")
+        path = _resolve_override_key(key)
+        _deep_set(data, path, _parse_override_value(raw.strip()))
+    if not data:
+        return config
+    return config_from_dict(data, base=config)
+

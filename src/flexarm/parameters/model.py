@@ -1,0 +1,78 @@
+"""``[modes]`` and ``[model]``: the assumed-modes discretisation and the report's optional terms."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ._spec import _normalise_fields, _Spec
+
+_MODES_SPECS: dict[str, _Spec] = {
+    "n": _Spec("int", "", "number of assumed modes per transverse direction", lo=0),
+    "quadrature_points": _Spec("int", "", "quadrature points for the modal integrals along beam 2", lo=2),
+}
+
+_MODEL_SPECS: dict[str, _Spec] = {
+    "gravity_on_beam": _Spec(
+        "choice", "", "how gravity acts on the protruding part of beam 2 "
+        "('lumped': at its midpoint, as the report)", choices=("lumped", "distributed"),
+    ),
+    "axial_stiffening": _Spec("bool", "", "include the axial-force (geometric) stiffening of the report's eq. 31"),
+    "axial_gravity_sign": _Spec(
+        "choice", "", "sign of the gravity part of the axial force ('report': tension when the arm "
+        "is raised, as the report; 'physical': compression)", choices=("report", "physical"),
+    ),
+    "distributed_load": _Spec("bool", "", "include the distributed transverse load of the report's eq. 37"),
+}
+
+
+
+@dataclass(frozen=True)
+class ModeSettings:
+    """Assumed-modes discretisation of beam 2 (TOML table ``[modes]``).
+
+    Parameters
+    ----------
+    n : int
+        Number of assumed (clamped–free) modes per transverse direction
+        (>= 0; 0 gives the rigid-body model). Default 2.
+    quadrature_points : int
+        Number of quadrature points for the modal integrals along the beam
+        (>= 2). Default 40.
+    """
+
+    n: int = 2
+    quadrature_points: int = 40
+
+    def __post_init__(self) -> None:
+        _normalise_fields(self, _MODES_SPECS, "modes")
+
+
+@dataclass(frozen=True)
+class ModelOptions:
+    """Switches for the terms the report adds beyond a plain Lagrangian (TOML ``[model]``).
+
+    The defaults reproduce the report.
+
+    Parameters
+    ----------
+    gravity_on_beam : {"lumped", "distributed"}
+        ``"lumped"``: gravity on the protruding part of beam 2 acts at its
+        midpoint, as in the report; ``"distributed"``: along the beam.
+    axial_stiffening : bool
+        Include the axial-force (geometric) stiffening of the report's eq. 31.
+    axial_gravity_sign : {"report", "physical"}
+        ``"report"`` counts the gravity part of the axial force as tension
+        when the arm is raised, as the report does; ``"physical"`` counts it
+        as compression.
+    distributed_load : bool
+        Include the distributed transverse load of the report's eq. 37.
+    """
+
+    gravity_on_beam: str = "lumped"
+    axial_stiffening: bool = True
+    axial_gravity_sign: str = "report"
+    distributed_load: bool = True
+
+    def __post_init__(self) -> None:
+        _normalise_fields(self, _MODEL_SPECS, "model")
+
