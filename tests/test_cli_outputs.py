@@ -50,8 +50,14 @@ def test_base_run_writes_data_figures_and_record(base_run):
 
 
 def test_rigid_run_numbering(tmp_path):
-    assert main(["run", "rigid", "--out", str(tmp_path), "--set", "solver.t_end=1"]) == 0
+    assert main(["run", "rigid", "--out", str(tmp_path)]) == 0
     assert {p.name for p in tmp_path.glob("fig*.png")} == {"fig09_r.png", "fig10_theta.png", "fig11_phi.png"}
+    # a changed run no longer shows the report's run: no report numbers, and the record says what changed
+    assert main(["run", "rigid", "--out", str(tmp_path), "--set", "solver.t_end=1"]) == 0
+    assert {p.name for p in tmp_path.glob("*.png")} == {"r.png", "theta.png", "phi.png", "overview.png"}
+    record = json.loads((tmp_path / "run.json").read_text())
+    assert record["config"]["name"] == "rigid+t_end=1"
+    assert record["scenario"]["changes"] == {"solver.t_end": {"scenario": 10.0, "used": 1.0}}
 
 
 def test_table_and_summary(tmp_path, capsys):

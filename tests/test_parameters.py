@@ -120,7 +120,7 @@ BAD_VALUES = [
     ("initial.q1", [0.01], "modes.n = 2 entries", "m"),
     ("initial.q2_dot", [0.0, 0.0, 0.0], "modes.n = 2 entries", "m/s"),
     ("initial.q1", "0.01", "a list of finite numbers", "m"),
-    ("name", 3, "a string", ""),
+    ("name", 3, "a plain folder name", ""),
 ]
 
 

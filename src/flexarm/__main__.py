@@ -2,6 +2,10 @@
 
 import sys
 
-from .cli import main
+try:
+    from .cli import main
+except KeyboardInterrupt:  # Ctrl-C while the command is still being imported
+    print("\nflexarm: interrupted", file=sys.stderr)
+    sys.exit(130)
 
 sys.exit(main())

@@ -1,29 +1,44 @@
-"""The ``flexarm`` command: a thin layer over the API (every command is a few library calls).
+"""The flexarm command: a thin layer over the API (every command is a few library calls).
 
     flexarm run base --out results/base          # the report's base run: data + figures
     flexarm run rigid --out results/rigid        # rigid-body model (Appendix III)
     flexarm run my_arm.toml --set g=0 --table    # a user's scenario file, with overrides
+    flexarm init my_arm                          # start your own arm: my_arm.toml, complete and commented
+    flexarm config base --set EI=17.04 --toml    # the resolved configuration (TOML that flexarm run reads)
+    flexarm list                                 # the bundled scenarios and where their files are
     flexarm modes --n 4 --json                   # eigenvalues, mode constants and modal integrals
-    flexarm list                                 # the bundled scenarios
-    flexarm config base --set EI=17.04           # the resolved configuration as JSON
     flexarm derive [--check]                     # re-run the symbolic derivation
 
-Each sub-command is a module of :mod:`flexarm.commands`.
+Exit status: 0 completed, 2 bad input (the message names what and why), 3 a run failed midway or a
+check failed (outputs kept), 130 interrupted (Ctrl-C).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import re
 import sys
 
 from .errors import ParameterError
+
+#: Exit statuses (documented in the README).
+EXIT_OK, EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED = 0, 2, 3, 130
+
+
+def plain_text(text: str) -> str:
+    """Docstring text as a terminal shows it: reStructuredText roles and literals without their markup."""
+    text = re.sub(r":[a-z]+:`~?([^`<]+?)(?:\s*<[^>]+>)?`", r"\1", text)  # :mod:`flexarm.x` -> flexarm.x
+    text = re.sub(r"``([^`]+)``", r"\1", text)  # ``flexarm run`` -> flexarm run
+    return text
 
 
 def _parser() -> argparse.ArgumentParser:
     from .commands import GROUP_HELP, command_modules
 
     ap = argparse.ArgumentParser(prog="flexarm", description="Simulate the report's flexible robot arm and servo.",
-                                 epilog=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+                                 epilog=plain_text(__doc__.split("\n", 2)[2]),
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--version", action="store_true", help="print the version and exit")
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")
     groups = {}
@@ -35,31 +50,60 @@ def _parser() -> argparse.ArgumentParser:
                 gp = sub.add_parser(group, help=GROUP_HELP.get(group, ""))
                 groups[group] = gp.add_subparsers(dest="subcommand", metavar="ANALYSIS")
             parent = groups[group]
-        p = parent.add_parser(mod.NAME, help=mod.HELP, description=(mod.__doc__ or "").strip().splitlines()[0],
+        doc = plain_text((mod.__doc__ or "").strip())
+        first, _, rest = doc.partition("\n")
+        p = parent.add_parser(mod.NAME, help=mod.HELP, description=first.strip(),
+                              epilog=rest.strip() or None, formatter_class=argparse.RawDescriptionHelpFormatter,
                               aliases=getattr(mod, "ALIASES", []))
         mod.add_arguments(p)
-        p.set_defaults(_execute=mod.execute)
+        p.set_defaults(_execute=mod.execute, _module=mod)
     return ap
+
+
+def _interrupted_message(args) -> str:
+    """The one line printed on Ctrl-C: what was kept and what to do next (the command's own, if it has one)."""
+    mod = getattr(args, "_module", None)
+    hint = getattr(mod, "interrupted", None)
+    text = hint(args) if callable(hint) else "nothing half-written was left"
+    return f"flexarm: interrupted; {text}"
+
+
+def _quiet_broken_pipe() -> int:
+    # The reader went away (``flexarm modes --json | head``): stop quietly, and keep Python from reporting
+    # the failed flush of stdout at exit.
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # pragma: no cover - stdout replaced (tests)
+        pass
+    return 141  # 128 + SIGPIPE, what a shell reports for a program stopped by a closed pipe
 
 
 def main(argv=None) -> int:
     """Run the ``flexarm`` command with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
-    parser = _parser()
-    args = parser.parse_args(argv)
-    if args.version:
-        from . import __version__
-
-        print(f"flexarm {__version__}")
-        return 0
-    execute = getattr(args, "_execute", None)
-    if execute is None:
-        parser.print_help()
-        return 1
+    args = None
     try:
+        parser = _parser()
+        args = parser.parse_args(argv)
+        if args.version:
+            from . import __version__
+
+            print(f"flexarm {__version__}")
+            return EXIT_OK
+        execute = getattr(args, "_execute", None)
+        if execute is None:
+            parser.print_help()
+            return 1
         return execute(args)
     except ParameterError as exc:
         print(f"flexarm: error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(file=sys.stderr)
+        print(_interrupted_message(args) if args is not None else "flexarm: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        return _quiet_broken_pipe()
 
 
 if __name__ == "__main__":  # pragma: no cover

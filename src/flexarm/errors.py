@@ -31,6 +31,10 @@ class ParameterError(ValueError):
     """
 
 
+#: Longest value shown in a message (characters); a longer one is cut, with its size said.
+SHOWN_LENGTH = 80
+
+
 def format_value(value: Any) -> str:
     """Return the ``repr`` of a user-given value, as shown in error messages.
 
@@ -44,14 +48,27 @@ def format_value(value: Any) -> str:
     str
         ``repr(value)``, with NumPy scalars and arrays shown as plain Python
         numbers and lists, because ``np.float64(-1.0)`` would only confuse a
-        user who wrote ``-1.0``.
+        user who wrote ``-1.0``.  At most about :data:`SHOWN_LENGTH` characters:
+        a longer value is cut and its length said (``[0.0, 0.0, … (10000000
+        items)]``), so a huge input never makes a huge message.
     """
-    if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):
+    size = len(value) if isinstance(value, (str, bytes, list, tuple, dict)) else None
+    if size is not None and size > 4 * SHOWN_LENGTH:  # do not build the repr of a huge value
+        value = value[: SHOWN_LENGTH] if not isinstance(value, dict) else dict(list(value.items())[:8])
+    elif hasattr(value, "tolist") and not isinstance(value, (str, bytes)):
         try:
-            return repr(value.tolist())
-        except (TypeError, ValueError):  # pragma: no cover - exotic array-likes
+            size = getattr(value, "size", None)
+            if size is not None and size > 4 * SHOWN_LENGTH:
+                value = value.ravel()[:SHOWN_LENGTH]
+            value = value.tolist()
+        except (TypeError, ValueError, AttributeError):  # pragma: no cover - exotic array-likes
             pass
-    return repr(value)
+    text = repr(value)
+    if len(text) <= SHOWN_LENGTH and (size is None or size <= 4 * SHOWN_LENGTH):
+        return text
+    unit = "characters" if isinstance(value, str) else "items"
+    return text[: SHOWN_LENGTH - 10].rstrip(", ") + f" … ({size} {unit})" if size is not None else \
+        text[: SHOWN_LENGTH - 1] + "…"
 
 
 def _num(x: float) -> str:

@@ -444,7 +444,7 @@ def profile_from_dict(data: Mapping[str, Any] | MotionProfile, name: str = "moti
     kind = data.get("profile")
     if kind is None:
         raise ParameterError(f"{name}.profile is missing: must be one of {', '.join(PROFILES)}")
-    if kind not in PROFILES:
+    if not isinstance(kind, str) or kind not in PROFILES:  # a list or table is unhashable: not a kind
         hint = _suggest(str(kind), list(PROFILES)) if isinstance(kind, str) else ""
         raise ParameterError(
             f"{name}.profile = {format_value(kind)} is out of range: must be one of "

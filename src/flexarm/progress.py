@@ -1,8 +1,10 @@
-"""A small progress display on standard error, for long runs, sweeps and ``flexarm reproduce``.
+"""Progress of long work on standard error: runs, their phases, sweeps and ``flexarm reproduce``.
 
-On a terminal it redraws one line (``[3/8] soft  t = 4.20 / 10 s  42%``); when standard error is a file
-or a pipe (CI, logs) it prints a line only every ``log_every`` seconds of wall time and at the end, so logs
-stay short.  Nothing is printed when ``enabled`` is false.
+On a terminal the line is drawn by tqdm (``[3/8] soft t = 4.2/10 s  42% |████      | [00:03<00:04]``); when
+standard error is a file or a pipe (CI, logs) a plain line is printed only every ``log_every`` seconds of
+wall time and at the end, so logs stay short.  ``delay`` shows nothing at all for work that ends sooner
+(a phase that takes less than a second or two needs no progress).  Nothing is printed when ``enabled`` is
+false.
 """
 
 from __future__ import annotations
@@ -28,21 +30,29 @@ class Progress:
         False silences the display.
     log_every : float
         Minimum wall time between lines when ``stream`` is not a terminal (s).
+    delay : float
+        Show nothing until this much wall time has passed (s); work that ends sooner prints nothing, not even
+        the final line.
     """
 
     def __init__(self, total: float, label: str = "", unit: str = "", stream=None, enabled: bool = True,
-                 log_every: float = 5.0):
+                 log_every: float = 5.0, delay: float = 0.0):
         self.total = float(total)
         self.label = label
         self.unit = unit
         self.stream = stream if stream is not None else sys.stderr
         self.enabled = enabled
         self.log_every = log_every
+        self.delay = delay
         self.done = 0.0
         self.start = time.perf_counter()
-        self._last = -float("inf")
+        self._last = self.start + delay - log_every  # the first plain line is due after the delay
         self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self._note = ""
+        self._bar = None
+        self._shown = False
+        if enabled and self._tty:
+            self._bar = _tqdm_bar(self)
 
     def text(self) -> str:
         """The current progress line (without line ending)."""
@@ -62,27 +72,167 @@ class Progress:
             self._note = note
         if not self.enabled:
             return
+        if self._bar is not None:
+            self._bar.n = min(self.done, self.total) if self.total > 0 else self.done
+            if note is not None:
+                self._bar.set_postfix_str(note, refresh=False)
+            self._bar.refresh() if self._bar.n >= self.total else self._bar.update(0)
+            return
         now = time.perf_counter()
-        if self._tty:
-            if now - self._last >= 0.1:
-                self.stream.write("\r\033[K" + self.text())
-                self.stream.flush()
-                self._last = now
-        elif now - self._last >= self.log_every:
+        if now - self._last >= self.log_every:
             self.stream.write(self.text() + "\n")
             self.stream.flush()
             self._last = now
+            self._shown = True
+
+    def clear(self) -> None:
+        """Remove the progress line from a terminal without a final line (e.g. before a one-line message)."""
+        if self._bar is not None:
+            self._bar.leave = False
+            self._bar.close()
+            self._bar = None
 
     def close(self, note: str | None = None) -> None:
-        """Print the final line."""
+        """Print the final line (unless the work ended within ``delay``)."""
         if note is not None:
             self._note = note
-        if self.enabled:
-            self.stream.write(("\r\033[K" if self._tty else "") + self.text() + "\n")
+        if not self.enabled:
+            return
+        if self._bar is not None:
+            self.update()
+            if time.perf_counter() - self.start < self.delay:
+                self._bar.leave = False
+            self._bar.close()
+            self._bar = None
+            return
+        if self._shown or time.perf_counter() - self.start >= self.delay:
+            self.stream.write(self.text() + "\n")
             self.stream.flush()
 
     def __enter__(self) -> "Progress":
         return self
 
     def __exit__(self, *exc) -> None:
+        if exc and exc[0] is not None:
+            self.clear()  # an error or Ctrl-C: its one-line message follows, no final progress line
+            return
         self.close()
+
+
+def _tqdm_bar(progress: Progress):
+    """A tqdm bar for ``progress`` on its terminal stream (tqdm draws, resizes and rate-limits the line)."""
+    from tqdm import tqdm
+
+    integral = float(progress.total).is_integer() and progress.unit in ("runs", "sections", "figures", "")
+    counter = "{n:.0f}/{total:.0f}" if integral else "{n:.3g}/{total:.3g}"
+    return tqdm(total=progress.total, desc=progress.label, unit=progress.unit, file=progress.stream,
+                delay=progress.delay, mininterval=0.1, dynamic_ncols=True, leave=True,
+                bar_format="{desc} " + counter + " {unit} {percentage:3.0f}% |{bar}| [{elapsed}<{remaining}]{postfix}")
+
+
+class Phase:
+    """A phase of unknown progress (a derivation, a compile): elapsed time against an estimate, drawn from
+    a background thread while the work runs in this one.
+
+    On a terminal a tqdm bar fills towards the estimate (never past 99 % before the end); elsewhere one line
+    at the start (with the estimate) and one at the end (with the time taken).  Use as a context manager.
+    """
+
+    def __init__(self, what: str, estimate_s: float, stream=None, enabled: bool = True):
+        self.what = what
+        self.estimate = max(float(estimate_s), 1.0)
+        self.stream = stream if stream is not None else sys.stderr
+        self.enabled = enabled
+        self._stop = None
+        self._thread = None
+        self._bar = None
+
+    def __enter__(self) -> "Phase":
+        import threading
+
+        self.start = time.perf_counter()
+        if not self.enabled:
+            return self
+        tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.stream.write(f"flexarm: {self.what} (about {_duration(self.estimate)})\n")
+        self.stream.flush()
+        if tty:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=self.estimate, desc="  elapsed", file=self.stream, leave=False,
+                             bar_format="{desc} {elapsed} of ~" + _duration(self.estimate) + " |{bar}|")
+            self._stop = threading.Event()
+
+            def tick():
+                while not self._stop.wait(0.5):
+                    self._bar.n = min(time.perf_counter() - self.start, 0.99 * self.estimate)
+                    self._bar.refresh()
+
+            self._thread = threading.Thread(target=tick, daemon=True)
+            self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._thread is not None:
+            self._stop.set()
+            self._thread.join()
+            self._bar.close()
+        if self.enabled and exc[0] is None:
+            self.stream.write(f"flexarm: done in {_duration(time.perf_counter() - self.start)}\n")
+            self.stream.flush()
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    return f"{seconds / 60:.0f} min" if seconds < 5400 else f"{seconds / 3600:.1f} h"
+
+
+#: Wall time of the SymPy derivation for n = 5 modes on a 2-core machine (s); each further mode ~1.3 times
+#: that (measured: n = 5 about 60 s, n = 6 about 80 s, with the machine shared).
+DERIVATION_N5_S = 60.0
+
+
+def derivation_estimate_s(n: int) -> float:
+    """Rough wall time (s) of deriving the equations for ``n`` modes (for the message before it starts)."""
+    return DERIVATION_N5_S * 1.3 ** (n - 5)
+
+
+def prepare_run(config, stream=None, enabled: bool = True) -> None:
+    """Before a run: say what will be slow, with an estimate, and do the derivation under a :class:`Phase`.
+
+    - ``modes.n`` whose equations are not shipped (n >= 5): derived once with SymPy (about a minute), cached;
+    - ``modes.n`` above the compiled path's limit: the run uses the reference (NumPy/SciPy) path.
+    """
+    stream = stream if stream is not None else sys.stderr
+    if config.plant != "arm":
+        return
+    from .generated import equations_available, load_equations
+    from .parameters.model import SHIPPED_MODES
+
+    n = config.modes.n
+    if n not in SHIPPED_MODES and not equations_available(n):
+        with Phase(f"modes.n = {n}: deriving the equations of motion with SymPy (shipped: n = "
+                   f"{SHIPPED_MODES[0]}-{SHIPPED_MODES[-1]}; first use only, then cached)",
+                   derivation_estimate_s(n), stream=stream, enabled=enabled):
+            load_equations(n)
+    if config.solver.backend != "reference":
+        from .compiled.loop import MAX_MODES as COMPILED_MODES
+
+        if n > COMPILED_MODES:
+            stream.write(f"flexarm: modes.n = {n} > {COMPILED_MODES}: the run uses the reference (NumPy/SciPy) path, "
+                         "not the compiled one (compiling would take too long); expect it to take minutes\n")
+            stream.flush()
+
+
+def run_with_progress(config, stream=None, enabled: bool = True, label: str = "", delay: float = 1.5):
+    """:func:`flexarm.runner.run` with :func:`prepare_run` first and a progress line over simulated time
+    (shown only when the run takes longer than ``delay`` seconds)."""
+    from .runner import run
+
+    prepare_run(config, stream, enabled)
+    head = f"{label} t =".strip()
+    with Progress(config.solver.t_end, label=head, unit="s", stream=stream, enabled=enabled, delay=delay) as bar:
+        result = run(config, progress=lambda t, _end: bar.update(t))
+        bar.update(result.t[-1] if len(result.t) else 0.0, note=f"({result.status})")
+    return result

@@ -11,7 +11,10 @@ Every module here defines
     its options (an :class:`argparse.ArgumentParser`);
 ``execute(args) -> int``
     the work, as a few calls of the library API; returns the exit code
-    (0 success, 2 bad input, 3 a run that stopped early).
+    (0 success, 2 bad input, 3 a run that stopped early or a check that failed);
+
+and may define ``interrupted(args) -> str``, the rest of the one line printed on Ctrl-C (what was kept,
+how to go on).  :mod:`flexarm.cli` turns a ParameterError into exit 2 and Ctrl-C into exit 130.
 
 :mod:`flexarm.cli` discovers the modules, so a new command is a new file and nothing else.
 """
@@ -31,6 +34,42 @@ def add_overrides(parser, help: str = "override a parameter, e.g. --set g=0 --se
     """The ``--set KEY=VALUE`` option (repeatable; collected in ``args.overrides``) every scenario command has,
     read by :func:`flexarm.scenarios.load_scenario`."""
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=help)
+
+
+def output_folder(path, what: str = "--out"):
+    """``path`` checked as an output folder before any work (:func:`flexarm.fileio.check_output_dir`)."""
+    from ..fileio import check_output_dir
+
+    return check_output_dir(path, what)
+
+
+def load_variant(args):
+    """The configuration of ``args.scenario`` with ``args.overrides``, named and captioned as a variant of
+    the scenario when the overrides change it (:func:`flexarm.scenarios.load_variant`)."""
+    from ..scenarios import load_variant as _load_variant
+
+    return _load_variant(args.scenario, args.overrides)
+
+
+def parameter_name(name: str, option: str, extra: tuple = ()) -> str:
+    """A parameter named by an option (``--x arm.EI``), resolved like ``--set`` keys: a unique bare name is
+    completed, an unknown one gets a "did you mean"."""
+    from ..errors import ParameterError
+    from ..parameters import PARAMETER_DOCS
+    from ..parameters.loading import _resolve_override_key
+
+    if name in extra:
+        return name
+    try:
+        dotted = ".".join(_resolve_override_key(name))
+        if dotted not in PARAMETER_DOCS:
+            from ..parameters.loading import _suggest_key
+
+            raise ParameterError(_suggest_key(dotted))
+    except ParameterError as exc:
+        also = f" (or {', '.join(extra)})" if extra else ""
+        raise ParameterError(f"{option} {name}: {exc}{also}") from None
+    return dotted
 
 
 def command_modules() -> list[ModuleType]:

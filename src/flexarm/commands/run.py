@@ -1,4 +1,9 @@
-"""``flexarm run``: simulate a scenario and write its data and figures."""
+"""``flexarm run``: simulate a scenario and write its data and figures.
+
+The output folder is written as a whole: a run goes into a temporary folder beside it that then takes its
+place, so DIR always holds one complete run (an interrupted or failed write leaves the previous one).
+With --set overrides the run is named after what changed (results/base+g=0 instead of results/base).
+"""
 
 from __future__ import annotations
 
@@ -13,23 +18,34 @@ HELP = "simulate a scenario and write data and figures"
 
 def add_arguments(parser) -> None:
     parser.add_argument("scenario", help="bundled scenario name (see `flexarm list`) or a TOML file")
-    parser.add_argument("--out", type=Path, help="output folder (default: results/<scenario name>)")
+    parser.add_argument("--out", type=Path, help="output folder (default: results/<run name>)")
     add_overrides(parser)
     parser.add_argument("--table", action="store_true", help="print the report-style table of t and coordinates")
     parser.add_argument("--no-figures", action="store_true", help="write data only")
+    parser.add_argument("--quiet", action="store_true", help="no progress display")
+
+
+def interrupted(args) -> str:
+    out = getattr(args, "_out", None)
+    return (f"no run was written; {out} is as it was" if out else "no run was written")
 
 
 def execute(args) -> int:
-    from ..reporting.summary import summary_text, write_run_outputs
-    from ..runner import run
-    from ..scenarios import load_scenario
+    from ..fileio import folder_lock
+    from ..reporting.summary import run_folder_entries, summary_text, write_run_outputs
+    from ..progress import run_with_progress
+    from . import load_variant, output_folder
 
-    config = load_scenario(args.scenario, args.overrides)
-    out = args.out or Path("results") / config.name
-    print(f"flexarm: running '{config.name}' ({config.description}) -> {out}", file=sys.stderr)
-    result = run(config)
-    paths = write_run_outputs(result, config, out, figures=not args.no_figures)
+    variant = load_variant(args)
+    config = variant.config
+    out = output_folder(args.out or Path("results") / config.name)
+    run_folder_entries(out)  # refuse a folder of other files before simulating
+    args._out = out
+    with folder_lock(out):
+        print(f"flexarm: running '{config.name}' ({config.description}) -> {out}", file=sys.stderr)
+        result = run_with_progress(config, enabled=not args.quiet)
+        paths = write_run_outputs(result, config, out, figures=not args.no_figures, extra=variant.record())
     if args.table:
         print(result.table())
-    print(summary_text(result, paths))
+    print(summary_text(result, paths, variant.changes))
     return 0 if result.ok else 3

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -35,6 +36,9 @@ class _Spec:
     case_insensitive: bool = False
     auto: bool = False  # None allowed, spelled "auto" in TOML (which has no null)
     note: str = ""  # cross-field part of the range, checked elsewhere
+    max_length: int | None = None  # "str": most characters; "reals": most entries
+    pattern: str = ""  # "str": a regular expression the whole value must match
+    pattern_text: str = ""  # "str": the pattern in words, for the message
 
     @property
     def what(self) -> str:
@@ -53,9 +57,11 @@ class _Spec:
             text = "one of " + ", ".join(repr(c) for c in self.choices)
             return text + (" (case-insensitive)" if self.case_insensitive else "")
         if self.kind == "str":
-            return "a string"
+            text = self.pattern_text or "a string"
+            return text + (f" of at most {self.max_length} characters" if self.max_length else "")
         if self.kind == "reals":
-            return "a list of finite numbers" + self.note
+            most = f" (at most {self.max_length})" if self.max_length else ""
+            return "a list of finite numbers" + most + self.note
         if self.kind == "motion":
             return "a table with profile = " + " | ".join(PROFILES)
         raise AssertionError(self.kind)  # pragma: no cover
@@ -81,7 +87,8 @@ def _coerce(name: str, spec: _Spec, value: Any) -> Any:
             allow_inf=spec.allow_inf, note=spec.note + (" or 'auto'" if spec.auto else ""),
         )
     if spec.kind == "int":
-        return check_real(name, value, what=what, lo=spec.lo, lo_open=spec.lo_open, integer=True)
+        return check_real(name, value, what=what, lo=spec.lo, lo_open=spec.lo_open, hi=spec.hi,
+                          hi_open=spec.hi_open, integer=True, note=spec.note)
     if spec.kind == "bool":
         # A string "false" is truthy; accepting it would silently invert the
         # user's intent, so only real booleans pass (--set parses TOML first).
@@ -98,13 +105,18 @@ def _coerce(name: str, spec: _Spec, value: Any) -> Any:
                     return lowered[value.strip().lower()]
         raise ParameterError(f"{name} = {format_value(value)} is out of range: must be {spec.range_text}{suffix}")
     if spec.kind == "str":
-        if isinstance(value, str):
+        if isinstance(value, str) and (spec.max_length is None or len(value) <= spec.max_length) and (
+                not spec.pattern or re.fullmatch(spec.pattern, value)):
             return value
-        raise ParameterError(f"{name} = {format_value(value)} is invalid: must be a string{suffix}")
+        raise ParameterError(f"{name} = {format_value(value)} is invalid: must be {spec.range_text}{suffix}")
     if spec.kind == "reals":
         if isinstance(value, (str, bytes, Mapping)) or not (isinstance(value, Iterable) or hasattr(value, "tolist")):
             raise ParameterError(f"{name} = {format_value(value)} is invalid: must be {spec.range_text}{suffix}")
+        if spec.max_length is not None and hasattr(value, "__len__") and len(value) > spec.max_length:
+            raise ParameterError(f"{name} = {format_value(value)} is invalid: must be {spec.range_text}{suffix}")
         items = value.tolist() if hasattr(value, "tolist") else list(value)
+        if spec.max_length is not None and isinstance(items, list) and len(items) > spec.max_length:
+            raise ParameterError(f"{name} = {format_value(value)} is invalid: must be {spec.range_text}{suffix}")
         if not isinstance(items, list):  # a 0-d array
             raise ParameterError(f"{name} = {format_value(value)} is invalid: must be {spec.range_text}{suffix}")
         return tuple(check_real(f"{name}[{i}]", v, what=what) for i, v in enumerate(items))

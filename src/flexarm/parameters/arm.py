@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from ..errors import ParameterError, format_value
@@ -97,6 +98,31 @@ class ArmParameters:
                     f"{product:.6g} kg (relative tolerance 1e-3): give one of them"
                 )
         object.__setattr__(self, "m2", self.rho * area_length)
+        self._check_derived(given_m2)
+
+    def _check_derived(self, given_m2) -> None:
+        """The derived quantities must be usable too: m2 and rho > 0 and finite, D(r) finite."""
+        shape = f"arm.A2 = {self.A2:g}, arm.L2 = {self.L2:g}"
+        checks = (("rho", f"arm.m2/(arm.A2·arm.L2) with arm.m2 = {format_value(given_m2)}, {shape}"),
+                  ("m2", f"arm.rho·arm.A2·arm.L2 with arm.rho = {self.rho:g}, {shape}"))
+        for key, derived_from in checks:
+            value = getattr(self, key)
+            if not (0.0 < value < math.inf):
+                raise ParameterError(
+                    f"arm.{key} = {value:g} (derived: {derived_from}) is out of range: must be > 0 and finite "
+                    f"({_ARM_SPECS[key].what})"
+                )
+        try:
+            inertia = self.pivot_inertia(self.L2)
+        except OverflowError:
+            inertia = math.inf
+        if not inertia < math.inf or not self.mass_per_length < math.inf:
+            raise ParameterError(
+                f"arm: the pivot inertia D(r = L2) = m1·L1²/3 + m2·L2²/12 + m2·(L1 + L2/2)² + mp·(L1 + L2)² "
+                f"overflows with arm.m1 = {self.m1:g}, arm.L1 = {self.L1:g}, arm.m2 = {self.m2:g}, "
+                f"arm.L2 = {self.L2:g}, arm.mp = {self.mp:g}: these values are out of the range a simulation "
+                "can use (the inertia must be finite, kg·m²)"
+            )
 
     @property
     def mass_per_length(self) -> float:

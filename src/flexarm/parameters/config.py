@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -17,9 +18,18 @@ from .servo import _SERVO_SPECS, ServoParameters
 from .solver import _SOLVER_SPECS, SolverSettings
 from .two_mass import _TWO_MASS_SPECS, TwoMassParameters
 
+#: A run's name is its default output folder (results/<name>): a plain folder name, no path.
+NAME_PATTERN = r"[A-Za-z0-9](?:[A-Za-z0-9._+= -]*[A-Za-z0-9._+=-])?"
+NAME_LENGTH = 64
+#: Longest description (it is shown in the banner and the overview figure's title).
+DESCRIPTION_LENGTH = 1000
+
 _TOP_SPECS: dict[str, _Spec] = {
-    "name": _Spec("str", "", "name of the run (used for output file names)"),
-    "description": _Spec("str", "", "free-text description of the run"),
+    "name": _Spec("str", "", "name of the run (its default output folder results/<name>)",
+                  max_length=NAME_LENGTH, pattern=NAME_PATTERN,
+                  pattern_text="a plain folder name: letters, digits, spaces and . _ - + = (starting with a "
+                               "letter or digit; no / or \\)"),
+    "description": _Spec("str", "", "free-text description of the run", max_length=DESCRIPTION_LENGTH),
     "plant": _Spec("choice", "", "the system simulated ('arm': the report's flexible arm; 'two-mass': the "
                    "two-degree-of-freedom model of the report's Figure 19, see [two_mass])",
                    choices=("arm", "two-mass")),
@@ -137,6 +147,7 @@ class RunConfig:
                 f"initial.r = {format_value(r)} is out of range: must be > 0 and <= arm.L2 = {L2:g} "
                 f"({_INITIAL_SPECS['r'].what})"
             )
+        self._check_breakaway()
         n = self.modes.n
         for name in ("q1", "q2", "q1_dot", "q2_dot"):
             value = getattr(self.initial, name)
@@ -144,6 +155,27 @@ class RunConfig:
                 raise ParameterError(
                     f"initial.{name} = {format_value(list(value))} is out of range: must be empty (zeros) or "
                     f"have modes.n = {n} entries, not {len(value)} ({_INITIAL_SPECS[name].what})"
+                )
+
+    def _check_breakaway(self) -> None:
+        """A breakaway integral gain needs a real breakaway point of the root locus: ζ >= √3/2."""
+        limit = math.sqrt(3.0) / 2.0
+        if self.plant == "arm" and self.servo.ki_rule == "breakaway":
+            zetas = [(f"servo.zeta_{a}", getattr(self.servo, f"zeta_{a}")) for a in AXES]
+            rule = "servo.ki_rule = 'breakaway'"
+            other = "servo.ki_rule = 'given'"
+        elif self.plant == "two-mass" and self.two_mass.gain_rule == "breakaway":
+            zetas = [("two_mass.zeta", self.two_mass.zeta)]
+            rule = "two_mass.gain_rule = 'breakaway'"
+            other = "two_mass.gain_rule = 'given'"
+        else:
+            return
+        for name, zeta in zetas:
+            if zeta < limit:
+                raise ParameterError(
+                    f"{name} = {format_value(zeta)} is out of range for {rule}: must be >= sqrt(3)/2 = "
+                    f"{limit:.4f} (below it the root locus of the integral loop has no real breakaway point; "
+                    f"use {other} with a gain of your own)"
                 )
 
     def motion_for(self, axis: str) -> MotionProfile:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ._spec import _POS, _normalise_fields, _real, _Spec
+from .model import MAX_MODES
 
 _INITIAL_SPECS: dict[str, _Spec] = {
     "r": _real("m", "initial radial extension r", note=" and <= arm.L2", **_POS),
@@ -14,13 +15,13 @@ _INITIAL_SPECS: dict[str, _Spec] = {
     "theta_dot": _real("rad/s", "initial elevation rate"),
     "phi_dot": _real("rad/s", "initial azimuth rate"),
     "q1": _Spec("reals", "m", "initial modal coordinates, direction V (in the plane of θ)",
-                note=", empty (zeros) or modes.n entries"),
+                note=", empty (zeros) or modes.n entries", max_length=MAX_MODES),
     "q2": _Spec("reals", "m", "initial modal coordinates, direction W (normal to the plane of θ)",
-                note=", empty (zeros) or modes.n entries"),
+                note=", empty (zeros) or modes.n entries", max_length=MAX_MODES),
     "q1_dot": _Spec("reals", "m/s", "initial modal velocities, direction V",
-                    note=", empty (zeros) or modes.n entries"),
+                    note=", empty (zeros) or modes.n entries", max_length=MAX_MODES),
     "q2_dot": _Spec("reals", "m/s", "initial modal velocities, direction W",
-                    note=", empty (zeros) or modes.n entries"),
+                    note=", empty (zeros) or modes.n entries", max_length=MAX_MODES),
 }
 
 _REFERENCE_SPECS: dict[str, _Spec] = {

@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import difflib
 import os
+import re
 import sys
 from collections.abc import Iterable, Mapping
 from typing import Any
@@ -170,17 +171,103 @@ def config_from_dict(data: Mapping[str, Any], base: RunConfig | None = None) -> 
     return RunConfig(name=merged["name"], description=merged["description"], plant=merged["plant"], **sections)
 
 
+#: Limits on a configuration text, checked before it is parsed: a configuration is a few kilobytes, and
+#: TOML parsers are slow (quadratic or recursive) on some huge or deep inputs.
+MAX_TOML_BYTES = 1 << 20
+MAX_TOML_DEPTH = 32
+MAX_TOML_STRING = 10_000
+MAX_KEY_PARTS = 32
+
+_TOML_TOKEN = re.compile(r"""("{3}|'{3}|"|'|#|[\[\]{}=,.\n])""")
+
+
+def check_toml_text(text: str, source: str) -> None:
+    """Refuse a TOML text that is too large, too deep, has too long a string or dotted key, before parsing.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``source`` (a file or an override) and the limit.
+    """
+    if len(text) > MAX_TOML_BYTES:
+        raise ParameterError(f"{source}: {len(text):,} characters is too large for a configuration (at most "
+                             f"{MAX_TOML_BYTES:,})")
+    depth = parts = 0
+    pos, end = 0, len(text)
+    while True:
+        m = _TOML_TOKEN.search(text, pos)
+        if m is None:
+            return
+        tok, pos = m.group(1), m.end()
+        if tok in ('"', "'", '"""', "'''"):
+            close = text.find(tok, pos) if tok != '"' else _basic_string_end(text, pos)
+            close = end if close < 0 else close
+            if close - pos > MAX_TOML_STRING:
+                raise ParameterError(f"{source}: a string of {close - pos:,} characters is too long (at most "
+                                     f"{MAX_TOML_STRING:,})")
+            pos = close + len(tok)
+        elif tok == "#":
+            nl = text.find("\n", pos)
+            pos = end if nl < 0 else nl
+        elif tok in "[{":
+            depth += 1
+            parts = 0
+            if depth > MAX_TOML_DEPTH:
+                raise ParameterError(f"{source}: arrays or tables nested more than {MAX_TOML_DEPTH} deep")
+        elif tok in "]}":
+            depth = max(depth - 1, 0)
+        elif tok == ".":
+            k = m.start()
+            if not (0 < k < end - 1 and text[k - 1].isdigit() and text[k + 1].isdigit()):  # not a decimal point
+                parts += 1
+                if parts > MAX_KEY_PARTS:
+                    raise ParameterError(f"{source}: a dotted key of more than {MAX_KEY_PARTS} parts")
+        else:  # = , newline end a key
+            parts = 0
+
+
+def _basic_string_end(text: str, pos: int) -> int:
+    """Index of the closing quote of a basic string starting at ``pos`` (escapes skipped), or -1."""
+    while True:
+        k = text.find('"', pos)
+        if k < 0:
+            return -1
+        backslashes = 0
+        while text[k - 1 - backslashes] == "\\":
+            backslashes += 1
+        if backslashes % 2 == 0:
+            return k
+        pos = k + 1
+
+
 def _read_toml(path: Any) -> dict[str, Any]:
     try:
-        text = path.read_text(encoding="utf-8") if hasattr(path, "read_text") else open(
-            os.fspath(path), encoding="utf-8"
-        ).read()
+        if hasattr(path, "read_bytes"):
+            size = path.stat().st_size if hasattr(path, "stat") else None
+            if size is not None and size > MAX_TOML_BYTES:
+                raise ParameterError(f"{path}: {size:,} bytes is too large for a configuration (at most "
+                                     f"{MAX_TOML_BYTES:,})")
+            data = path.read_bytes()
+        else:
+            with open(os.fspath(path), "rb") as fh:
+                data = fh.read(MAX_TOML_BYTES + 1)
     except OSError as exc:
         raise ParameterError(f"{path}: cannot read configuration file: {exc.strerror or exc}") from exc
+    if len(data) > MAX_TOML_BYTES:
+        raise ParameterError(f"{path}: too large for a configuration (at most {MAX_TOML_BYTES:,} bytes)")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise ParameterError(f"{path}: not UTF-8 text (byte {data[exc.start]:#04x} on line {line}): TOML files "
+                             "are UTF-8; save it as UTF-8") from None
+    check_toml_text(text, str(path))
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{path}: invalid TOML: {exc}") from exc
+        raise ParameterError(f"{path}: invalid TOML: {exc}") from None
+    except RecursionError:  # pragma: no cover - the depth limit comes first
+        raise ParameterError(f"{path}: invalid TOML: nested too deeply") from None
 
 
 def load_config(path: Any, base: RunConfig | None = None) -> RunConfig:
@@ -213,6 +300,7 @@ def load_config(path: Any, base: RunConfig | None = None) -> RunConfig:
 
 def _parse_override_value(text: str) -> Any:
     """Parse ``text`` as a TOML value (0, 1e-3, true, "x", [1, 2], {a = 1}); else a bare string."""
+    check_toml_text(text, f"override value {text[:40]!r}")
     try:
         return tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:

@@ -6,9 +6,19 @@ from dataclasses import dataclass
 
 from ._spec import _normalise_fields, _Spec
 
+#: Largest mode count accepted: the equations of n = 0…4 are shipped; n = 5…MAX are derived on first use
+#: (SymPy; the time grows steeply with n, see :data:`DERIVATION_ESTIMATE_S`) and cached.
+MAX_MODES = 8
+#: Largest number of quadrature points (Gauss–Legendre nodes cost O(points²) to compute; 40 is the report's).
+MAX_QUADRATURE_POINTS = 500
+#: Shipped mode counts: no derivation needed.
+SHIPPED_MODES = (0, 1, 2, 3, 4)
+
 _MODES_SPECS: dict[str, _Spec] = {
-    "n": _Spec("int", "", "number of assumed modes per transverse direction", lo=0),
-    "quadrature_points": _Spec("int", "", "quadrature points for the modal integrals along beam 2", lo=2),
+    "n": _Spec("int", "", "number of assumed modes per transverse direction (0-4 shipped; 5-8 derived on first "
+               "use, minutes)", lo=0, hi=MAX_MODES),
+    "quadrature_points": _Spec("int", "", "quadrature points for the modal integrals along beam 2", lo=2,
+                               hi=MAX_QUADRATURE_POINTS),
 }
 
 _MODEL_SPECS: dict[str, _Spec] = {
@@ -34,10 +44,12 @@ class ModeSettings:
     ----------
     n : int
         Number of assumed (clamped–free) modes per transverse direction
-        (>= 0; 0 gives the rigid-body model). Default 2.
+        (0 <= n <= :data:`MAX_MODES`; 0 gives the rigid-body model). The
+        equations for n <= 4 are shipped; larger n are derived once on first
+        use (minutes) and cached. Default 2.
     quadrature_points : int
         Number of quadrature points for the modal integrals along the beam
-        (>= 2). Default 40.
+        (2 <= points <= :data:`MAX_QUADRATURE_POINTS`). Default 40.
     """
 
     n: int = 2

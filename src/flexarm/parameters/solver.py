@@ -13,21 +13,26 @@ _SOLVER_METHODS = ("LSODA", "BDF", "Radau", "RK45", "DOP853")
 _BACKENDS = ("auto", "compiled", "reference")
 
 
+#: Most output samples of one run (t_end/output_step + 1): the samples of every column are held in memory
+#: and written to timeseries.csv (1e6 samples of the n = 2 arm: ~0.3 GB in memory, ~0.7 GB of CSV).
+MAX_OUTPUT_SAMPLES = 1_000_000
+
 _SOLVER_SPECS: dict[str, _Spec] = {
     "method": _Spec("choice", "", "scipy.integrate.solve_ivp method", choices=_SOLVER_METHODS, case_insensitive=True),
     "rtol": _real("", "relative tolerance of the integrator", lo=0.0, lo_open=True, hi=1.0, hi_open=True),
     "atol": _real("state units (m, rad, m/s, rad/s)", "absolute tolerance of the integrator", **_POS),
     "t_end": _real("s", "end time of the simulation", **_POS),
-    "output_step": _real("s", "output sampling interval", note=" and <= solver.t_end", **_POS),
+    "output_step": _real("s", "output sampling interval", note=f" and <= solver.t_end, at most "
+                         f"{MAX_OUTPUT_SAMPLES:,} samples (t_end/output_step + 1)", **_POS),
     "max_step": _real("s", "largest integrator step", allow_inf=True, **_POS),
-    "first_step": _real("s", "first integrator step ('auto': chosen by the integrator)", auto=True, **_POS),
+    "first_step": _real("s", "first integrator step ('auto': chosen by the integrator)", auto=True,
+                        note=" and <= solver.t_end", **_POS),
     "strict_geometry": _Spec("bool", "", "stop when r leaves (0, arm.L2] instead of warning"),
     "backend": _Spec("choice", "", "evaluation path: 'compiled' = numba right-hand side (with method = "
                      "'DOP853' also a compiled integration loop), 'reference' = NumPy/SciPy, 'auto' = compiled "
                      "when numba is installed (see docs/performance.md)", choices=_BACKENDS),
 }
 
-#: Flat sections: TOML table -> field specs (``axes`` is nested, see _axis_specs).
 
 
 @dataclass(frozen=True)
@@ -52,12 +57,13 @@ class SolverSettings:
     t_end : float
         End time, s (> 0). Default 10.
     output_step : float
-        Output sampling interval, s (0 < output_step <= t_end). Default 0.05.
+        Output sampling interval, s (0 < output_step <= t_end, and at most
+        :data:`MAX_OUTPUT_SAMPLES` samples t_end/output_step + 1). Default 0.05.
     max_step : float
         Largest integrator step, s (> 0; ``inf``, also written ``"inf"``,
         means unlimited). Default inf.
     first_step : float or None
-        First integrator step, s (> 0), or ``None`` (written ``"auto"`` in
+        First integrator step, s (0 < first_step <= t_end), or ``None`` (written ``"auto"`` in
         TOML, which has no null) to let the integrator choose. Default None.
     strict_geometry : bool
         Stop the run when r leaves (0, arm.L2] instead of warning.
@@ -89,5 +95,18 @@ class SolverSettings:
             raise ParameterError(
                 f"solver.output_step = {format_value(self.output_step)} is out of range: must be > 0 and "
                 f"<= solver.t_end = {self.t_end:g} ({spec.what})"
+            )
+        samples = self.t_end / self.output_step  # inf when it overflows
+        if not samples < MAX_OUTPUT_SAMPLES:
+            raise ParameterError(
+                f"solver.output_step = {format_value(self.output_step)} is out of range: solver.t_end = "
+                f"{self.t_end:g} s would need {samples + 1:.3g} output samples, at most {MAX_OUTPUT_SAMPLES:,} "
+                f"are allowed: must be >= {self.t_end / (MAX_OUTPUT_SAMPLES - 1):.3g} s "
+                "(output sampling interval, s)"
+            )
+        if self.first_step is not None and self.first_step > self.t_end:
+            raise ParameterError(
+                f"solver.first_step = {format_value(self.first_step)} is out of range: must be > 0 and "
+                f"<= solver.t_end = {self.t_end:g}, or 'auto' (first integrator step, s)"
             )
 

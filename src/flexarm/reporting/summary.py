@@ -1,36 +1,117 @@
-"""Writing a run's outputs (data, figures, run record) and its short text summary."""
+"""Writing a run's outputs (data, figures, run record) as one folder, and its short text summary.
+
+A run folder is written as a whole (:func:`flexarm.fileio.staged_folder`): everything goes into a fresh
+temporary sibling folder, ``run.json`` last, and that folder then takes the place of the old one in one
+step, so a folder never mixes two runs, and a crash or Ctrl-C leaves the previous run intact.
+"""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
-import numpy as np
+from ..fileio import atomic_write_text, folder_lock, staged_folder
 
-from ..fileio import atomic_write_text
-from .figures import coordinate_figures, overview_figure
+#: Files a run writes whatever it lists in run.json (the rest of an old run folder is the user's, and kept).
+RUN_FILES = ("run.json", "timeseries.csv", "timeseries.nc")
+#: Longest title text taken from a name, caption or description (longer text is shortened with "…").
+TITLE_LENGTH = 120
 
 
-def write_run_outputs(result, config, out_dir, figures: bool = True) -> dict:
-    """Write ``timeseries.csv``, the figures, then ``run.json`` (last: its presence marks a finished write).
+def figure_text(text: str, limit: int = TITLE_LENGTH) -> str:
+    """User text as Matplotlib shows it literally: ``$`` escaped (no mathtext), shortened to ``limit``."""
+    text = " ".join(str(text).split())
+    if len(text) > limit:
+        text = text[: limit - 1].rstrip() + "…"
+    return text.replace("$", r"\$")
 
-    Returns a dict of the written paths (``timeseries``, ``run``, ``figures``: list).
+
+def run_folder_entries(out_dir) -> list[str]:
+    """Entries of an existing output folder that a new run must keep (not written by the previous run).
+
+    Returns the names to carry over (the user's own files in a run folder).  An empty or missing folder
+    gives ``[]``.
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        If the folder holds files but is not a run folder (no ``run.json`` of flexarm's): a run never
+        replaces a folder of other files.
+    """
+    from ..errors import ParameterError
+
+    out_dir = Path(out_dir)
+    if not out_dir.is_dir():
+        return []
+    entries = [e.name for e in out_dir.iterdir() if not (e.name.startswith(".") and e.name.endswith(".tmp"))]
+    if not entries:
+        return []
+    record = None
+    try:
+        record = json.loads((out_dir / "run.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        pass
+    if not isinstance(record, dict) or "flexarm_run" not in record:
+        shown = ", ".join(repr(e) for e in sorted(entries)[:3]) + (", …" if len(entries) > 3 else "")
+        raise ParameterError(f"--out {str(out_dir)!r} holds files that are not a flexarm run ({shown}): give a "
+                             "new or empty folder, or the folder of an earlier run")
+    owned = set(RUN_FILES)
+    files = record.get("files", {}) if isinstance(record.get("files"), dict) else {}
+    for value in files.values():
+        for name in value if isinstance(value, list) else [value]:
+            if isinstance(name, str):
+                owned.add(name)
+    return sorted(e for e in entries if e not in owned)
+
+
+def write_run_outputs(result, config, out_dir, figures: bool = True, extra: dict | None = None) -> dict:
+    """Write ``timeseries.csv``, the figures, then ``run.json`` into ``out_dir``, as one folder.
+
+    Parameters
+    ----------
+    result : flexarm.results.SimulationResult
+    config : flexarm.parameters.RunConfig
+    out_dir : path-like
+        The run folder; an earlier run there is replaced as a whole (files of the user's kept).
+    figures : bool
+        Draw the PNG figures.
+    extra : dict, optional
+        More entries for ``run.json`` (e.g. the scenario and the overrides).
+
+    Returns
+    -------
+    dict
+        The written paths (``timeseries``, ``run``, ``figures``: list), inside ``out_dir``.
     """
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    paths = {"timeseries": out_dir / "timeseries.csv", "run": out_dir / "run.json", "figures": []}
-    atomic_write_text(paths["timeseries"], result.csv_text())
-    if figures:
-        caption = config.report.caption or config.name
-        paths["figures"] = coordinate_figures(result, out_dir, config.report.figures, caption)
-        paths["figures"].append(overview_figure(result, out_dir / "overview.png", f"{config.name}: {config.description}"))
-    files = {"timeseries": paths["timeseries"].name, "figures": [p.name for p in paths["figures"]]}
-    result.write_record(paths["run"], {"files": files})
-    return paths
+    names = {"timeseries": "timeseries.csv", "run": "run.json", "figures": []}
+    with folder_lock(out_dir):
+        keep = run_folder_entries(out_dir)
+        with staged_folder(out_dir, keep=keep) as stage:
+            atomic_write_text(stage / names["timeseries"], result.csv_text())
+            if figures:
+                from .figures import coordinate_figures, overview_figure
+
+                caption = figure_text(config.report.caption or config.name)
+                drawn = coordinate_figures(result, stage, config.report.figures, caption)
+                title = figure_text(f"{config.name}: {config.description}" if config.description else config.name)
+                drawn.append(overview_figure(result, stage / "overview.png", title))
+                names["figures"] = [p.name for p in drawn]
+            files = {"timeseries": names["timeseries"], "figures": names["figures"]}
+            result.write_record(stage / names["run"], {**(extra or {}), "files": files})
+    return {"timeseries": out_dir / names["timeseries"], "run": out_dir / names["run"],
+            "figures": [out_dir / f for f in names["figures"]]}
 
 
-def summary_text(result, paths: dict | None = None) -> str:
-    """A few lines: status, final rigid coordinates, peak flexible coordinates, warnings, solver statistics."""
+def summary_text(result, paths: dict | None = None, changes: dict | None = None) -> str:
+    """A few lines: status, the changed parameters, final rigid coordinates, peak flexible coordinates,
+    warnings, solver statistics."""
+    import numpy as np
+
     lines = [f"status: {result.status} ({result.message})"]
+    if changes:
+        lines.append("changed from the scenario: " + ", ".join(f"{k} = {_show(new)} (was {_show(old)})"
+                                                              for k, (old, new) in changes.items()))
     coords = result.metadata.get("coordinates", [])
     if len(result.t):
         fin = result.final()
@@ -54,3 +135,11 @@ def summary_text(result, paths: dict | None = None) -> str:
     if paths:
         lines.append(f"wrote {paths['timeseries']}, {paths['run']} and {len(paths['figures'])} figures")
     return "\n".join(lines)
+
+
+def _show(value) -> str:
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, str):
+        return repr(value)
+    return json.dumps(value) if isinstance(value, (list, dict)) else str(value)

@@ -20,20 +20,27 @@ scenario          run
 from __future__ import annotations
 
 import difflib
+import hashlib
+import json
 import os
-from collections.abc import Iterable
+import re
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, replace
 from importlib.resources import files
 from pathlib import Path
+from typing import Any
 
 try:
     from importlib.resources.abc import Traversable
 except ImportError:  # pragma: no cover - Python 3.10 keeps it in importlib.abc
     from importlib.abc import Traversable
 
-from ..errors import ParameterError
-from ..parameters import RunConfig, apply_overrides, load_config
+from ..errors import ParameterError, format_value
+from ..parameters import REPORT_FIGURE_COORDINATES, RunConfig, apply_overrides, load_config, tomllib
+from ..parameters.config import DESCRIPTION_LENGTH, NAME_LENGTH, NAME_PATTERN
+from ..parameters.loading import _resolve_override_key
 
-__all__ = ["list_scenarios", "scenario_path", "load_scenario"]
+__all__ = ["list_scenarios", "scenario_path", "load_scenario", "load_variant", "Variant", "config_changes"]
 
 _SUFFIX = ".toml"
 
@@ -102,7 +109,8 @@ def load_scenario(name_or_path: str | os.PathLike[str], overrides: Iterable[str]
         A scenario name (see :func:`list_scenarios`), or the path of a TOML
         file holding a partial configuration (SI units) to merge over the
         defaults. A string is taken as a path if it ends in ``.toml`` or
-        contains a directory separator.
+        contains a directory separator. A file without ``name`` is named
+        after the file (``my_arm.toml`` -> ``my_arm``) when that is a valid name.
     overrides : iterable of str
         ``--set`` style ``"dotted.key=value"`` overrides, applied last (see
         :func:`flexarm.parameters.apply_overrides`).
@@ -118,6 +126,12 @@ def load_scenario(name_or_path: str | os.PathLike[str], overrides: Iterable[str]
         For an unknown scenario (listing the known ones), a missing or
         invalid file (the message names the file), or a bad override.
     """
+    if not isinstance(name_or_path, (str, os.PathLike)):
+        raise ParameterError(f"scenario = {format_value(name_or_path)} is invalid: must be a scenario name "
+                             f"({', '.join(list_scenarios())}) or the path of a TOML file")
+    if isinstance(overrides, (str, bytes)) or not isinstance(overrides, Iterable):
+        raise ParameterError(f"overrides = {format_value(overrides)} is invalid: must be a list of "
+                             "'key=value' strings, e.g. ['arm.g=0']")
     if _looks_like_path(name_or_path):
         path = Path(name_or_path)
         if not path.is_file():
@@ -125,6 +139,146 @@ def load_scenario(name_or_path: str | os.PathLike[str], overrides: Iterable[str]
                 f"{path}: scenario file not found (bundled scenarios: {', '.join(list_scenarios())})"
             )
         config = load_config(path)
+        if config.name == "custom" and re.fullmatch(NAME_PATTERN, path.stem) and len(path.stem) <= NAME_LENGTH:
+            config = replace(config, name=path.stem) if not _names_itself(path) else config
     else:
         config = load_config(scenario_path(str(name_or_path)))
     return apply_overrides(config, list(overrides))
+
+
+def _names_itself(path: Path) -> bool:
+    """Whether the TOML file sets ``name`` itself (then "custom" is the user's choice)."""
+    try:
+        return "name" in tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+
+
+# --------------------------------------------------------------------------- variants
+
+
+#: Parameters whose change does not make a different run: names, captions, figure numbers, the sampling.
+PRESENTATION_KEYS = ("name", "description", "report.", "solver.output_step")
+
+
+def _flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in tree.items():
+        dotted = f"{prefix}{key}"
+        if isinstance(value, Mapping) and not dotted.endswith(".motion"):
+            out.update(_flatten(value, dotted + "."))
+        else:
+            out[dotted] = value
+    return out
+
+
+def config_changes(base: RunConfig, config: RunConfig) -> dict[str, tuple[Any, Any]]:
+    """The parameters in which ``config`` differs from ``base``: dotted name -> (base value, new value).
+
+    Values are in their TOML form (:meth:`RunConfig.to_dict`); :data:`PRESENTATION_KEYS` are left out, and
+    ``arm.m2``/``arm.rho`` count once (the one that was not derived from the other).
+    """
+    a, b = _flatten(base.to_dict()), _flatten(config.to_dict())
+    out = {}
+    for key in list(dict.fromkeys([*a, *b])):
+        if key.startswith(PRESENTATION_KEYS) or key in PRESENTATION_KEYS:
+            continue
+        if a.get(key) != b.get(key):
+            out[key] = (a.get(key), b.get(key))
+    if "arm.m2" in out and any(k in out for k in ("arm.rho", "arm.A2", "arm.L2")):
+        del out["arm.m2"]  # derived from the others
+    return out
+
+
+def short_name(dotted: str) -> str:
+    """The shortest unambiguous spelling of a parameter (``arm.g`` -> ``g``, ``servo.zeta_r`` -> ``zeta_r``)."""
+    from ..parameters import PARAMETER_DOCS
+
+    leaf = dotted.rpartition(".")[2]
+    same = [k for k in PARAMETER_DOCS if k.rpartition(".")[2] == leaf]
+    return leaf if same == [dotted] else dotted
+
+
+def _value_text(value: Any) -> str:
+    if isinstance(value, float):
+        return format(value, "g")
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, dict)):
+        return json.dumps(value, separators=(",", ":"))
+    return str(value)
+
+
+def describe_changes(changes: Mapping[str, tuple[Any, Any]]) -> str:
+    """``"g = 0, EI = 17.04"``: the changed parameters as people write them."""
+    return ", ".join(f"{short_name(k)} = {_value_text(new)}" for k, (_, new) in changes.items())
+
+
+def variant_name(base_name: str, changes: Mapping[str, tuple[Any, Any]]) -> str:
+    """A folder-safe name for ``base_name`` with ``changes``: ``base+g=0+EI=17.04``, or ``base+<digest>`` when
+    that would be too long or hold characters a name may not."""
+    name = "+".join([base_name] + [f"{short_name(k)}={_value_text(new)}" for k, (_, new) in changes.items()])
+    if len(name) <= NAME_LENGTH and re.fullmatch(NAME_PATTERN, name):
+        return name
+    digest = hashlib.sha256(json.dumps(sorted((k, repr(v[1])) for k, v in changes.items())).encode()).hexdigest()
+    return f"{base_name[: NAME_LENGTH - 10]}+{digest[:8]}"
+
+
+@dataclass(frozen=True)
+class Variant:
+    """A configuration and what it changes from the scenario it was loaded from.
+
+    Attributes
+    ----------
+    config : RunConfig
+        The configuration to run; with changes, named, described and captioned as a variant of the
+        scenario (report figure numbers dropped: the figures no longer show the report's run).
+    scenario : str
+        The scenario name or file given.
+    overrides : tuple of str
+        The ``--set`` overrides given.
+    changes : dict
+        Dotted parameter -> (scenario value, value used), :func:`config_changes`.
+    """
+
+    config: RunConfig
+    scenario: str
+    overrides: tuple
+    changes: dict
+
+    def record(self) -> dict:
+        """What ``run.json`` records about where the configuration came from."""
+        return {"scenario": {"source": self.scenario, "overrides": list(self.overrides),
+                             "changes": {k: {"scenario": old, "used": new} for k, (old, new) in self.changes.items()}}}
+
+
+def load_variant(name_or_path: str | os.PathLike[str], overrides: Iterable[str] = ()) -> Variant:
+    """Load a scenario with overrides, as the commands do: a changed run says what it is.
+
+    Without changes (or with only :data:`PRESENTATION_KEYS` changed) the configuration is the scenario's.
+    With changes, unless the overrides set them themselves: ``name`` becomes :func:`variant_name` (so the
+    default folder ``results/<name>`` never replaces the unmodified run's), the description and the figure
+    caption say "with g = 0, EI = 17.04", and the report figure numbers are dropped.
+    """
+    overrides = list(overrides) if not isinstance(overrides, (str, bytes)) else overrides
+    config = load_scenario(name_or_path, overrides)
+    if not overrides:
+        return Variant(config, str(name_or_path), (), {})
+    base = load_scenario(name_or_path)
+    changes = config_changes(base, config)
+    if not changes:
+        return Variant(config, str(name_or_path), tuple(overrides), {})
+    given = [".".join(_resolve_override_key(o.partition("=")[0].strip())) for o in overrides]
+    order = {key: k for k, key in enumerate(given)}  # the user's order of the overrides
+    changes = dict(sorted(changes.items(), key=lambda item: order.get(item[0], len(order))))
+    text = describe_changes(changes)
+    name = config.name if "name" in given else variant_name(base.name, changes)
+    description = config.description if "description" in given else (
+        f"{base.description} — changed: {text}" if base.description else f"{base.name} with {text}")
+    report = config.report
+    if "report.caption" not in given:
+        report = replace(report, caption=f"{base.report.caption or base.name} with {text}")
+    if not any(g.startswith("report.fig_") for g in given):
+        report = replace(report, **{f"fig_{c}": 0 for c in REPORT_FIGURE_COORDINATES})
+    config = replace(config, name=name, description=description[:DESCRIPTION_LENGTH], report=report)
+    return Variant(config, str(name_or_path), tuple(overrides), changes)
