@@ -1,4 +1,13 @@
-"""``flexarm config``: the resolved configuration of a scenario, as JSON."""
+"""``flexarm config``: the resolved configuration of a scenario: JSON, or a complete TOML file to run.
+
+    flexarm config base --set servo.ki_rule=breakaway          # JSON: the configuration and what it resolves to
+    flexarm config base --set arm.EI=17.04 --toml > soft.toml   # a commented TOML file; flexarm run soft.toml
+
+The TOML holds every parameter with its unit, range and meaning; `flexarm run FILE` reads it back and
+makes the same run.  Values the run computes from the parameters (the servo gains of eq. 46, breakaway
+integral gains, beam mass, output samples, which path runs) are shown too: under "resolved" in the JSON,
+as comments in the TOML.
+"""
 
 from __future__ import annotations
 
@@ -7,16 +16,88 @@ import json
 from . import add_overrides
 
 NAME = "config"
-HELP = "print the resolved configuration of a scenario as JSON"
+HELP = "print the resolved configuration of a scenario (JSON, or --toml: a file that flexarm run reads)"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("scenario")
+    parser.add_argument("scenario", help="bundled scenario name (see `flexarm list`) or a TOML file")
     add_overrides(parser)
+    parser.add_argument("--toml", action="store_true",
+                        help="print a complete, commented TOML file that `flexarm run FILE` accepts")
+
+
+def resolved(config) -> dict:
+    """What the run computes from ``config`` before it starts: servo gains, masses, samples, equations, path."""
+    from ..generated import equations_available
+    from ..parameters.model import SHIPPED_MODES
+    from ..runner import build_controller
+
+    servo = build_controller(config).describe()
+    axes = servo["axes"]
+    gains = {a: {"nominal_inertia": servo["nominal_inertia"][k], "kp": servo["kp"][k], "kd": servo["kd"][k],
+                 "ki": servo["ki"][k]} for k, a in enumerate(axes)}
+    s = config.solver
+    out = {
+        "servo_gains": gains,
+        "integral_gains_from": (config.servo.ki_rule if config.plant == "arm" else config.two_mass.gain_rule),
+        "output_samples": int(s.t_end / s.output_step + 1e-9) + 1,
+    }
+    if config.plant == "arm":
+        n = config.modes.n
+        out["arm"] = {"m2": config.arm.m2, "rho": config.arm.rho, "mass_per_length": config.arm.mass_per_length,
+                      "pivot_inertia_at_linearization_r": config.arm.pivot_inertia(config.servo.linearization_r)}
+        out["equations"] = ("shipped" if n in SHIPPED_MODES else
+                            "derived (cached)" if equations_available(n) else "derived on first use (about a minute)")
+        out["path"] = _path(config)
+    return out
+
+
+def _path(config) -> str:
+    from ..compiled import numba_available
+    from ..compiled.loop import MAX_MODES
+
+    if config.solver.backend == "reference":
+        return "reference (solver.backend = 'reference')"
+    if not numba_available():
+        return "reference (numba is not installed)"
+    if config.modes.n > MAX_MODES:
+        return f"reference (modes.n > {MAX_MODES})"
+    if any(config.axes[a].drive == "prescribed" and config.axes[a].motion is not None
+           and type(config.axes[a].motion).__module__ != "flexarm.motion" for a in ("r", "theta", "phi")):
+        return "reference (a custom prescribed motion)"
+    return "compiled" + ("" if config.solver.method == "DOP853" else f" right-hand side, SciPy {config.solver.method}")
+
+
+def _notes(config, res) -> dict:
+    """Comments for the TOML lines whose value the run replaces or derives."""
+    notes = {}
+    units = {"r": "N/(m·s)", "theta": "N·m/(rad·s)", "phi": "N·m/(rad·s)"}
+    if config.plant == "arm":
+        for a, g in res["servo_gains"].items():
+            if config.servo.ki_rule == "breakaway":
+                notes[f"servo.ki_{a}"] = f"; NOT USED: ki_rule = 'breakaway' gives {g['ki']:.6g} {units[a]}"
+        notes["servo.linearization_r"] = ("; the servo's kp, kd (eq. 46): " + ", ".join(
+            f"{a} {g['kp']:.4g}, {g['kd']:.4g}" for a, g in res["servo_gains"].items()))
+        notes["arm.m2"] = "; used: rho·A2·L2"
+        notes["modes.n"] = f"; equations {res['equations']}, {res['path']} path"
+    elif config.two_mass.gain_rule == "breakaway":
+        notes["two_mass.ki"] = f"; NOT USED: gain_rule = 'breakaway' gives {res['servo_gains']['x1']['ki']:.6g}"
+    notes["solver.output_step"] = f"; {res['output_samples']} samples"
+    return notes
 
 
 def execute(args) -> int:
-    from ..scenarios import load_scenario
+    from ..parameters.toml_file import config_toml
+    from ..results import jsonable
+    from . import load_variant
 
-    print(json.dumps(load_scenario(args.scenario, args.overrides).to_dict(), indent=2))
+    variant = load_variant(args)
+    config = variant.config
+    res = resolved(config)
+    if args.toml:
+        header = f"{config.name}: from scenario {variant.scenario!r}" + (
+            f" with --set {' --set '.join(variant.overrides)}" if variant.overrides else "")
+        print(config_toml(config, notes=_notes(config, res), header=header), end="")
+        return 0
+    print(json.dumps({"config": config.to_dict(), "resolved": jsonable(res)}, indent=2, ensure_ascii=False))
     return 0

@@ -1,0 +1,68 @@
+"""``flexarm init``: start your own arm: NAME.toml, a complete commented configuration to edit and run.
+
+    flexarm init my_arm                        # my_arm.toml from the report's base run
+    flexarm init my_arm --from fast --set arm.mp=0.2
+    flexarm run my_arm.toml --out results/my_arm
+
+The file holds every parameter with its unit, range and meaning (as `flexarm config SCENARIO --toml`
+prints it), named NAME; an existing file is never overwritten unless --force is given.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from . import add_overrides
+
+NAME = "init"
+HELP = "write NAME.toml, a complete commented configuration to edit (start your own arm)"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("name", help="name of the run; the file is NAME.toml (or NAME itself if it ends in .toml)")
+    parser.add_argument("--from", dest="scenario", default="base",
+                        help="scenario (or TOML file) to start from (default: base, the report's base run)")
+    add_overrides(parser)
+    parser.add_argument("--force", action="store_true", help="overwrite an existing file")
+
+
+def execute(args) -> int:
+    from dataclasses import replace
+
+    from ..errors import ParameterError
+    from ..fileio import atomic_write_text
+    from ..parameters.config import NAME_LENGTH, NAME_PATTERN
+    from ..parameters.toml_file import config_toml
+    from .config import _notes, resolved
+    from . import load_variant
+
+    import re
+
+    path = Path(args.name if args.name.endswith(".toml") else args.name + ".toml")
+    name = path.stem
+    if not (re.fullmatch(NAME_PATTERN, name) and len(name) <= NAME_LENGTH):
+        raise ParameterError(f"name {name!r} is invalid: must be a plain folder name (letters, digits, spaces and "
+                             f". _ - + =, starting with a letter or digit, at most {NAME_LENGTH} characters)")
+    if path.exists() and not args.force:
+        raise ParameterError(f"{path} exists already: edit it, choose another name, or give --force to overwrite")
+    if path.parent != Path("") and path.parent.exists() and not path.parent.is_dir():
+        raise ParameterError(f"{path}: {path.parent} is a file, not a folder")
+    variant = load_variant(args)
+    config = variant.config
+    description = config.description if variant.changes or args.scenario not in ("base",) else (
+        "my arm, started from the report's base run")
+    from ..parameters import REPORT_FIGURE_COORDINATES
+
+    # one's own arm reproduces no figure of the report: no report numbers, captions say its name
+    report = replace(config.report, caption=name, **{f"fig_{c}": 0 for c in REPORT_FIGURE_COORDINATES})
+    config = replace(config, name=name, description=description, report=report)
+    header = (f"{name}: started with `flexarm init` from scenario {args.scenario!r}"
+              + (f" with --set {' --set '.join(variant.overrides)}" if variant.overrides else "")
+              + ".\nEdit the values (the comments give unit, range and meaning), then: flexarm run " + str(path))
+    try:
+        atomic_write_text(path, config_toml(config, notes=_notes(config, resolved(config)), header=header))
+    except OSError as exc:
+        raise ParameterError(f"{path}: cannot write: {exc.strerror or exc}") from None
+    print(f"flexarm: wrote {path}; edit it, then: flexarm run {path}", file=sys.stderr)
+    return 0
