@@ -46,7 +46,7 @@ class Progress:
         self.delay = delay
         self.done = 0.0
         self.start = time.perf_counter()
-        self._last = self.start + delay - log_every  # the first plain line is due after the delay
+        self._last = self.start + max(delay - log_every, 0.0)  # the first plain line: after max(delay, log_every)
         self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self._note = ""
         self._bar = None

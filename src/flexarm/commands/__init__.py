@@ -72,6 +72,33 @@ def parameter_name(name: str, option: str, extra: tuple = ()) -> str:
     return dotted
 
 
+def numeric_parameter(name: str, option: str, extra: tuple = ()) -> str:
+    """:func:`parameter_name`, and it must be a number (a map or curve parameter)."""
+    from ..errors import ParameterError
+    from ..parameters.config import _SPECS
+
+    dotted = parameter_name(name, option, extra)
+    if dotted not in extra and _SPECS[dotted].kind not in ("real", "int"):
+        raise ParameterError(f"{option} {name}: {dotted} is not a number ({_SPECS[dotted].range_text}); give a "
+                             "numeric parameter, e.g. arm.EI, arm.mp, servo.omega_phi")
+    return dotted
+
+
+def number_list(text: str, option: str, most: int = 1000) -> list:
+    """Comma-separated finite numbers of an option (``--values 0,0.5,1``)."""
+    import math
+
+    from ..errors import ParameterError
+
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ParameterError(f"{option} {text[:60]!r} is invalid: must be comma-separated numbers, e.g. 0,0.5,1") from None
+    if not values or len(values) > most or not all(math.isfinite(v) for v in values):
+        raise ParameterError(f"{option} {text[:60]!r} is invalid: must be 1 to {most} comma-separated finite numbers")
+    return values
+
+
 def command_modules() -> list[ModuleType]:
     """Every command module of this package, sorted by (group, name)."""
     mods = []

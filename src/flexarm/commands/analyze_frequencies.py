@@ -11,6 +11,8 @@ from . import add_overrides
 GROUP = "analyze"
 NAME = "frequencies"
 HELP = "flexible natural frequencies against r (rad/s) with the servo frequencies; mode shapes"
+MAX_COUNT = 2000
+MAX_CURVES = 20
 
 
 def add_arguments(parser) -> None:
@@ -36,17 +38,26 @@ def execute(args) -> int:
 
     from ..errors import ParameterError
     from ..reporting.analysis_figures import frequency_study
-    from ..scenarios import load_scenario
+    from . import load_variant, numeric_parameter, number_list, output_folder
 
-    config = load_scenario(args.scenario, args.overrides)
+    config = load_variant(args).config
     r_max = args.r_max if args.r_max is not None else config.arm.L2
-    if not (0 < args.r_min < r_max) or args.count < 2:
+    if not (0 < args.r_min < r_max <= config.arm.L2) or not 2 <= args.count <= MAX_COUNT:
         raise ParameterError(f"--r-min = {args.r_min!r}, --r-max = {r_max!r}, --count = {args.count!r}: "
-                             "need 0 < r-min < r-max and count >= 2")
-    if args.vary and not args.values:
-        raise ParameterError("--vary needs --values (comma-separated numbers)")
-    values = [float(v) for v in args.values.split(",")] if args.vary else None
-    out = args.out or Path("results") / "analysis" / config.name
+                             f"need 0 < r-min < r-max <= arm.L2 = {config.arm.L2:g} m and 2 <= count <= {MAX_COUNT}")
+    for option, value in (("--theta", args.theta), ("--phi", args.phi), ("--theta-dot", args.theta_dot),
+                          ("--phi-dot", args.phi_dot)):
+        if not abs(value) < float("inf"):
+            raise ParameterError(f"{option} = {value!r} is invalid: must be a finite number")
+    values = None
+    if args.vary:
+        args.vary = numeric_parameter(args.vary, "--vary", extra=("servo_scale",))
+        if not args.values:
+            raise ParameterError("--vary needs --values (comma-separated numbers)")
+        values = number_list(args.values, "--values", most=MAX_CURVES)
+    elif args.values:
+        raise ParameterError("--values needs --vary (the parameter the values are of)")
+    out = output_folder(args.out or Path("results") / "analysis" / config.name)
     data = frequency_study(config, out, np.linspace(args.r_min, r_max, args.count), (args.theta, args.phi),
                            (0.0, args.theta_dot, args.phi_dot), args.vary, values)
     if args.json:

@@ -13,17 +13,27 @@ NAME = "stability"
 HELP = "closed-loop stability map over two parameters (default servo scale x EI and x payload)"
 
 
-def _grid(text):
-    """'log:lo:hi:count' or 'lin:lo:hi:count'."""
-    from ..errors import ParameterError
+#: Most grid values per map axis (each point is a linearization at every operating point of the path).
+MAX_GRID = 200
+MAX_POINTS = 50
+
+
+def grid(text):
+    """'log:lo:hi:count' or 'lin:lo:hi:count' (an argparse type: a bad value is a usage error)."""
+    import argparse
+    import math
 
     parts = text.split(":")
     try:
         kind, lo, hi, count = parts[0], float(parts[1]), float(parts[2]), int(parts[3])
+        if len(parts) != 4:
+            raise ValueError
     except (IndexError, ValueError):
-        raise ParameterError(f"grid {text!r}: expected KIND:LOW:HIGH:COUNT, e.g. log:0.25:20:19") from None
-    if kind not in ("log", "lin") or count < 2 or not hi > lo or (kind == "log" and lo <= 0):
-        raise ParameterError(f"grid {text!r}: KIND log or lin, HIGH > LOW (> 0 for log), COUNT >= 2")
+        raise argparse.ArgumentTypeError(f"{text!r}: expected KIND:LOW:HIGH:COUNT, e.g. log:0.25:20:19") from None
+    if (kind not in ("log", "lin") or not 2 <= count <= MAX_GRID or not (math.isfinite(lo) and math.isfinite(hi))
+            or not hi > lo or (kind == "log" and lo <= 0)):
+        raise argparse.ArgumentTypeError(f"{text!r}: KIND log or lin, finite HIGH > LOW (> 0 for log), "
+                                         f"2 <= COUNT <= {MAX_GRID}")
     return kind, lo, hi, count
 
 
@@ -34,8 +44,8 @@ def add_arguments(parser) -> None:
     add_overrides(parser)
     parser.add_argument("--x", default="servo_scale", help="x parameter (default servo_scale; or a dotted key)")
     parser.add_argument("--y", action="append", help="y parameter (repeatable; default arm.EI and arm.mp)")
-    parser.add_argument("--x-grid", type=_grid, help="KIND:LOW:HIGH:COUNT, e.g. log:0.25:20:19")
-    parser.add_argument("--y-grid", type=_grid, help="KIND:LOW:HIGH:COUNT for every y parameter")
+    parser.add_argument("--x-grid", type=grid, metavar="GRID", help="KIND:LOW:HIGH:COUNT, e.g. log:0.25:20:19")
+    parser.add_argument("--y-grid", type=grid, metavar="GRID", help="KIND:LOW:HIGH:COUNT for every y parameter")
     parser.add_argument("--points", type=int, default=5, help="operating points on the path (default 5)")
     parser.add_argument("--check", action="store_true",
                         help="also simulate the marked runs' worst operating point with the nonlinear model (slower)")
@@ -44,17 +54,21 @@ def add_arguments(parser) -> None:
 
 
 def execute(args) -> int:
+    from ..errors import ParameterError
     from ..reporting.analysis_figures import stability_study
-    from ..scenarios import load_scenario
+    from . import load_variant, numeric_parameter, output_folder
 
-    config = load_scenario(args.scenario, args.overrides)
-    ys = args.y or ["arm.EI", "arm.mp"]
+    config = load_variant(args).config
+    args.x = numeric_parameter(args.x, "--x", extra=("servo_scale",))
+    ys = [numeric_parameter(y, "--y", extra=("servo_scale",)) for y in (args.y or ["arm.EI", "arm.mp"])]
+    if not 1 <= args.points <= MAX_POINTS:
+        raise ParameterError(f"--points = {args.points} is out of range: must be an integer >= 1 and <= {MAX_POINTS}")
     grids = {}
     if args.x_grid:
         grids[args.x] = args.x_grid
     if args.y_grid:
         grids.update({y: args.y_grid for y in ys})
-    out = args.out or Path("results") / "analysis" / config.name
+    out = output_folder(args.out or Path("results") / "analysis" / config.name)
     data = stability_study(config, out, maps=[(args.x, y) for y in ys], points=args.points, grids=grids,
                            check=args.check)
     if args.json:

@@ -42,7 +42,9 @@ def execute(args) -> int:
     from ..errors import ParameterError
     from ..results import jsonable
     from ..sweep import SweepInterrupted
+    from . import output_folder
 
+    output_folder(args.out)
     try:
         scales = [float(s) for s in args.scales.split(",") if s.strip()]
     except ValueError:

@@ -34,9 +34,11 @@ def _text_table(table) -> str:
 def execute(args) -> int:
     from ..analysis.design import servo_design_section, root_locus_figures, servo_design
     from ..fileio import atomic_write_text
-    from ..scenarios import load_scenario
+    from . import load_variant, output_folder
 
-    config = load_scenario(args.scenario, args.overrides)
+    config = load_variant(args).config
+    if args.out:
+        output_folder(args.out)
     design = servo_design(config)
     record = design.to_dict()
     if args.out:

@@ -19,11 +19,20 @@ def add_arguments(parser) -> None:
     parser.add_argument("--quiet", action="store_true", help="one line per run instead of the live progress")
 
 
-def execute(args) -> int:
-    from ..reporting.reproduce import reproduce
+def interrupted(args) -> str:
+    return (f"the finished runs and analyses are kept in {args.out}; run the same command again to resume "
+            "(they are reused, only the rest is computed)")
 
-    summary = reproduce(args.out, force=args.force, only=args.only, t_end=args.t_end,
-                        show_progress=not args.quiet)
+
+def execute(args) -> int:
+    from ..fileio import folder_lock
+    from ..reporting.reproduce import reproduce
+    from . import output_folder
+
+    output_folder(args.out)
+    with folder_lock(args.out):
+        summary = reproduce(args.out, force=args.force, only=args.only, t_end=args.t_end,
+                            show_progress=not args.quiet)
     counts = {}
     for o in summary.study.outcomes:
         counts[o.verdict] = counts.get(o.verdict, 0) + 1

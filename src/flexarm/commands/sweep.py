@@ -80,6 +80,9 @@ def execute(args) -> int:
         print(f"{len(points)} points, {len({p.run_id for p in points})} distinct runs", file=sys.stderr)
         return 0
     out = args.out or Path("results") / f"sweep_{Path(str(args.spec)).stem}"
+    from . import output_folder
+
+    output_folder(out)  # before any run: exit 2 with one line
     print(f"flexarm: sweep of {len(points)} points of '{sweep.scenario}' -> {out}", file=sys.stderr)
     try:
         outcome = run_sweep(sweep, out, jobs=args.jobs, save_timeseries=args.save_timeseries,

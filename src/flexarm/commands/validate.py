@@ -1,7 +1,9 @@
 """``flexarm validate``: check the model against independent references (FEM, exact, published table).
 
-Writes the figures and ``validation.json`` into ``--out`` (default ``results/validation``); with
-``--json`` prints the numbers.  ``--quick`` keeps the base-run mode study short (n = 1…3, 2 s).
+Prints every check with its measured value, its tolerance and PASS or FAIL, writes the figures and
+validation.json (the numbers and the checks) into --out (default results/validation); with --json prints
+the numbers.  --quick keeps the base-run mode study short (n = 1..3, 2 s).  Exit status 3 when a check
+fails (the outputs are written).
 """
 
 from __future__ import annotations
@@ -26,19 +28,31 @@ def add_arguments(parser) -> None:
 
 def execute(args) -> int:
     from ..errors import ParameterError
-    from ..validation.report import compute, numbers, write_figures, write_json
+    from ..validation.report import checks, checks_text, compute, numbers, write_figures, write_json
 
-    if args.max_n is not None and args.max_n < 1:
-        raise ParameterError(f"--max-n = {args.max_n} is out of range: must be an integer >= 1")
+    from ..parameters.model import MAX_MODES
+    from . import output_folder
+
+    if args.max_n is not None and not 1 <= args.max_n <= MAX_MODES:
+        raise ParameterError(f"--max-n = {args.max_n} is out of range: must be an integer >= 1 and <= {MAX_MODES}")
+    output_folder(args.out)
     results = compute(quick=args.quick, max_n=args.max_n, log=lambda s: print(f"flexarm: {s}", file=sys.stderr))
     paths = write_figures(results, args.out)
     path = write_json(results, args.out / "validation.json")
+    verdicts = checks(results)
     if args.json:
         print(json.dumps(numbers(results), indent=2))
     else:
         print(_summary(results))
+        print("checks (docs/validation.md, Summary of checks):")
+        print(checks_text(verdicts))
         for p in list(paths.values()) + [path]:
             print(f"  wrote {p}")
+    failed = [c for c in verdicts if not c["passed"]]
+    if failed:
+        print(f"flexarm: {len(failed)} validation check(s) failed: " + "; ".join(c["check"] for c in failed),
+              file=sys.stderr)
+        return 3
     return 0
 
 

@@ -40,8 +40,14 @@ def _esc(text) -> str:
 
 
 def _inline(text) -> str:
-    """Escaped text with `backticks` shown as code."""
-    return re.sub(r"`([^`]+)`", r"<code>\1</code>", _esc(text))
+    """Escaped text with `backticks` shown as code, and citations of flexarm's docs linked to the copy the
+    report includes (:mod:`.documents`)."""
+    from .documents import DOC_REF, ERRATA_ID, ERRATA_REF
+
+    out = re.sub(r"`([^`]+)`", r"<code>\1</code>", _esc(text))
+    out = DOC_REF.sub(lambda m: f'<a href="#doc-{m.group(1)}">{m.group(0)}</a>', out)
+    return ERRATA_REF.sub(lambda m: "errata " + re.sub(ERRATA_ID, lambda k: f'<a href="#errata-{k.group(0).lower()}">'
+                                                      f"{k.group(0)}</a>", m.group(1)), out)
 
 
 def _anchor(title: str, used: set) -> str:
@@ -76,7 +82,8 @@ class _Renderer:
         if not t.number:
             self.table_count += 1
         number = t.number or f"S{self.table_count}"
-        out = ["<table>", f"<caption>Table {_esc(number)}. {_esc(t.caption)}</caption>", "<thead><tr>"]
+        label = "" if number == "—" else f"Table {_esc(number)}. "  # "—": a table quoted from a document
+        out = ["<table>", f"<caption>{label}{_esc(t.caption)}</caption>", "<thead><tr>"]
         out += [f"<th>{_esc(h)}</th>" for h in t.header]
         out.append("</tr></thead><tbody>")
         for row in t.rows:
@@ -93,6 +100,9 @@ class _Renderer:
                 f"<figcaption>{label}{_inline(f.caption)}</figcaption></figure>")
 
     def section(self, s: Section, level: int, anchor: str) -> str:
+        if s.anchor:
+            anchor = s.anchor
+            self.anchors.add(anchor)
         out = [f'<section id="{anchor}">', f"<h{level}>{_esc(s.title)}</h{level}>"]
         out += [f"<p>{_inline(p)}</p>" for p in s.paragraphs]
         out += [self.table(t) for t in s.tables]
@@ -116,7 +126,7 @@ def render_html(sections: list[Section], title: str, intro: list[str] | None = N
         Paragraphs before the contents list.
     """
     r = _Renderer()
-    anchors = [_anchor(s.title, r.anchors) for s in sections]
+    anchors = [s.anchor or _anchor(s.title, r.anchors) for s in sections]
     body = [r.section(s, 2, a) for s, a in zip(sections, anchors)]
     toc = "".join(f'<li><a href="#{a}">{_esc(s.title)}</a></li>' for s, a in zip(sections, anchors))
     head = (f'<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'

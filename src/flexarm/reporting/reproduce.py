@@ -206,7 +206,7 @@ def run_scenario(name: str, out_dir, overrides=(), force: bool = False, label: s
     fingerprint : str, optional
         :func:`model_fingerprint`, if already computed.
     """
-    from ..runner import run
+    from ..progress import run_with_progress
     from ..scenarios import load_scenario
     from .summary import write_run_outputs
 
@@ -224,16 +224,12 @@ def run_scenario(name: str, out_dir, overrides=(), force: bool = False, label: s
         print(f"{head}: {note}", file=stream, flush=True)
         return ScenarioRun(config.name, config, result, out_dir, figures, True, note, 0.0)
     why = "--force" if force else reason
-    t_end = config.solver.t_end
     start = time.perf_counter()
-    with Progress(t_end, label=f"{head} t =", unit="s", stream=stream, enabled=show_progress) as bar:
-        bar.update(0.0, note=f"(running: {why})")
-        result = run(config, progress=lambda t, _end: bar.update(t))
-        bar.update(result.t[-1] if len(result.t) else 0.0, note=f"({result.status})")
-    paths = write_run_outputs(result, config, out_dir)
-    # run.json again, with the fingerprint the cache compares (written last, atomically)
-    files = {"timeseries": paths["timeseries"].name, "figures": [p.name for p in paths["figures"]]}
-    result.write_record(paths["run"], {"files": files, "model_fingerprint": fingerprint})
+    if show_progress:
+        print(f"{head}: running ({why})", file=stream, flush=True)
+    result = run_with_progress(config, stream=stream, enabled=show_progress, label=head, delay=0.0)
+    # one folder, written as a whole; run.json (last) holds the fingerprint the cache compares
+    paths = write_run_outputs(result, config, out_dir, extra={"model_fingerprint": fingerprint})
     wall = time.perf_counter() - start
     if not show_progress:
         print(f"{head}: ran ({why}), {result.status}, {wall:.1f} s", file=stream, flush=True)
@@ -482,14 +478,119 @@ REPORT_SECTIONS: list[Provider] = [
 """The report's sections in order: each ``provider(study, out_dir) -> Section | list[Section] | None``."""
 
 
+# --------------------------------------------------------------------------- cached analyses
+
+#: Providers whose sections depend only on the study's configurations and the code (not on the runs'
+#: samples), and take seconds to compute: cached like the runs, in DIR/.cache/sections/.
+CACHED_SECTIONS = ("two_mass_provider", "design_provider", "equilibrium_provider", "frequencies_provider",
+                   "stability_provider", "tradeoff_provider", "validation_provider")
+
+_SECTION_WORDS = {
+    "study_overview_section": "overview", "findings_provider": "findings", "figures_section": "figures",
+    "two_mass_provider": "two-mass model", "design_provider": "servo design", "equilibrium_provider":
+    "static reactions", "frequencies_provider": "frequencies", "stability_provider": "stability map",
+    "tradeoff_provider": "trade-off", "validation_provider": "validation", "parameters_section": "parameters",
+    "solver_section": "solver statistics", "warnings_section": "warnings", "versions_section": "versions",
+}
+
+
+def code_fingerprint() -> str:
+    """SHA-256 over every Python source file of flexarm: any change to the code invalidates cached sections."""
+    root = Path(__file__).resolve().parent.parent
+    digest = hashlib.sha256()
+    for f in sorted(root.rglob("*.py")):
+        digest.update(str(f.relative_to(root)).encode())
+        digest.update(f.read_bytes())
+    return digest.hexdigest()
+
+
+def _section_json(section) -> dict:
+    return {"title": section.title, "paragraphs": list(section.paragraphs),
+            "tables": [{"caption": t.caption, "header": list(t.header), "rows": [list(r) for r in t.rows],
+                        "number": t.number} for t in section.tables],
+            "figures": [{"path": str(f.path), "number": f.number, "caption": f.caption} for f in section.figures],
+            "subsections": [_section_json(s) for s in section.subsections]}
+
+
+def _section_from_json(data) -> Section:
+    return Section(data["title"], list(data["paragraphs"]),
+                   [Table(t["caption"], t["header"], t["rows"], t.get("number", "")) for t in data["tables"]],
+                   [Figure(Path(f["path"]), f["number"], f["caption"]) for f in data["figures"]],
+                   [_section_from_json(s) for s in data["subsections"]])
+
+
+def _figure_paths(data) -> list[str]:
+    return [f["path"] for f in data["figures"]] + [p for s in data["subsections"] for p in _figure_paths(s)]
+
+
+class SectionCache:
+    """Sections of :data:`CACHED_SECTIONS` kept in ``DIR/.cache/sections/<provider>.json``.
+
+    A cached section is reused only when its key matches: the provider's name, every run's full
+    configuration, the horizon and output grid of the study, the flexarm version, the model fingerprint
+    and :func:`code_fingerprint` (so a code change recomputes it); and every figure it shows still exists.
+    """
+
+    MISSING = object()
+
+    def __init__(self, out_dir, study):
+        self.dir = Path(out_dir) / ".cache" / "sections"
+        self.study = study
+        self._key_base = None
+        self.reused: list[str] = []
+        self.computed: list[str] = []
+
+    def _key(self, name: str) -> str:
+        if self._key_base is None:
+            inputs = {"configs": {n: c.to_dict() for n, c in self.study.configs.items()}, "t_end": self.study.t_end,
+                      "output_step": self.study.output_step, "version": __version__,
+                      "model": self.study.fingerprint, "code": code_fingerprint()}
+            self._key_base = json.dumps(inputs, sort_keys=True, default=str)
+        return hashlib.sha256((name + "\n" + self._key_base).encode()).hexdigest()
+
+    def get(self, provider):
+        name = getattr(provider, "__name__", "")
+        if name not in CACHED_SECTIONS:
+            return self.MISSING
+        path = self.dir / f"{name}.json"
+        try:
+            stored = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return self.MISSING
+        if stored.get("key") != self._key(name):
+            return self.MISSING
+        items = stored.get("sections")
+        if not isinstance(items, list) or not all(Path(p).exists() for d in items for p in _figure_paths(d)):
+            return self.MISSING
+        self.reused.append(name)
+        sections = [_section_from_json(d) for d in items]
+        return sections if stored.get("list") else (sections[0] if sections else None)
+
+    def put(self, provider, made) -> None:
+        name = getattr(provider, "__name__", "")
+        if name not in CACHED_SECTIONS:
+            return
+        self.computed.append(name)
+        items = [] if made is None else (made if isinstance(made, list) else [made])
+        record = {"key": self._key(name), "list": isinstance(made, list),
+                  "sections": [_section_json(s) for s in items]}
+        atomic_write_text(self.dir / f"{name}.json", json.dumps(record, ensure_ascii=False) + "\n")
+
+    def summary(self) -> str:
+        return f"{len(self.reused)} analyses reused, {len(self.computed)} computed"
+
+
 # --------------------------------------------------------------------------- the whole study
 
 
-def write_report(study: Study, providers: list[Provider] | None = None, path=None, stream=None) -> tuple[Path, bool]:
+def write_report(study: Study, providers: list[Provider] | None = None, path=None, stream=None,
+                 show_progress: bool = True) -> tuple[Path, bool]:
     """Build the sections of ``providers`` (default :data:`REPORT_SECTIONS`) and write the HTML report.
 
     Returns ``(path, failed)``; ``failed`` is True if a provider raised (its section then shows the error).
-    The default path is ``study.out_dir / "report.html"``.
+    The default path is ``study.out_dir / "report.html"``.  The sections of :data:`CACHED_SECTIONS` are
+    reused from an earlier call whose inputs match (:class:`SectionCache`); a progress line names the
+    section being built.
     """
     from .html import write_html
 
@@ -497,20 +598,35 @@ def write_report(study: Study, providers: list[Provider] | None = None, path=Non
     out_dir = study.out_dir
     sections: list[Section] = []
     failed = False
-    for provider in (providers if providers is not None else REPORT_SECTIONS):
-        pname = getattr(provider, "__name__", repr(provider))
-        try:
-            made = provider(study, out_dir)
-        except Exception as exc:  # one broken section must not lose the rest of the report
-            failed = True
-            study.notes.append(f"section {pname} failed: {type(exc).__name__}: {exc}")
-            print(f"flexarm: report section {pname} failed: {exc}", file=stream)
-            sections.append(Section(f"{pname} (failed)", paragraphs=[traceback.format_exc()]))
-            continue
-        if made is None:
-            continue
-        sections.extend(made if isinstance(made, list) else [made])
+    chosen = providers if providers is not None else REPORT_SECTIONS
+    cache = SectionCache(out_dir, study)
+    with Progress(len(chosen), label="report sections", unit="sections", stream=stream,
+                  enabled=show_progress, delay=1.0) as bar:
+        for k, provider in enumerate(chosen):
+            pname = getattr(provider, "__name__", repr(provider))
+            bar.update(k, note=_SECTION_WORDS.get(pname, pname))
+            try:
+                made = cache.get(provider)
+                if made is cache.MISSING:
+                    made = provider(study, out_dir)
+                    cache.put(provider, made)
+            except Exception as exc:  # one broken section must not lose the rest of the report
+                failed = True
+                study.notes.append(f"section {pname} failed: {type(exc).__name__}: {exc}")
+                bar.clear()
+                print(f"flexarm: report section {pname} failed: {exc}", file=stream)
+                sections.append(Section(f"{pname} (failed)", paragraphs=[traceback.format_exc()]))
+                continue
+            if made is None:
+                continue
+            sections.extend(made if isinstance(made, list) else [made])
+        bar.update(len(chosen), note=f"({cache.summary()})")
     _drop_repeated_figures(sections, set())
+    from .documents import cited_documents
+
+    appendix = cited_documents(sections)
+    if appendix is not None:
+        sections.append(appendix)
     intro = [f"flexarm {__version__}. Report written {time.strftime('%Y-%m-%d %H:%M:%S %Z')}."
              + (f" Horizon shortened to {study.t_end:g} s." if study.t_end is not None else "")]
     report = write_html(Path(path) if path is not None else out_dir / "report.html", sections, REPORT_TITLE, intro)
@@ -599,6 +715,6 @@ def reproduce(out_dir, force: bool = False, only=None, t_end: float | None = Non
                                   stream=stream, show_progress=show_progress, fingerprint=fingerprint)
     study = Study(runs=runs, out_dir=out_dir, t_end=t_end, output_step=REPRODUCE_OUTPUT_STEP,
                   fingerprint=fingerprint)
-    report, failed = write_report(study, providers, stream=stream)
+    report, failed = write_report(study, providers, stream=stream, show_progress=show_progress)
     ok = all(r.result.ok for r in runs.values()) and not failed
     return ReproduceSummary(report=report, study=study, status=0 if ok else 3)

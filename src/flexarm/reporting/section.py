@@ -39,3 +39,4 @@ class Section:
     tables: list[Table] = field(default_factory=list)
     figures: list[Figure] = field(default_factory=list)
     subsections: list["Section"] = field(default_factory=list)
+    anchor: str = ""  # link target in the rendered report (default: made from the title)

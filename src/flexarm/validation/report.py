@@ -148,6 +148,7 @@ def numbers(results: dict) -> dict:
 
     out = {k: v for k, v in results.items() if k != "base_run"}
     out["base_run"] = summary(results["base_run"])
+    out["checks"] = checks(results)
     return jsonable(out, nonfinite="null")
 
 
@@ -428,3 +429,90 @@ def markdown_tables(results: dict) -> str:
                    f"{row['flexarm_W'][0]:.4f} | {row['fem_in_plane'][0]:.4f} |")
     out.append("")
     return "\n".join(out)
+
+
+# ------------------------------------------------------------------------------------------------ verdicts
+def checks(results: dict) -> list[dict]:
+    """Each claim of docs/validation.md ("Summary of checks") as a number, its tolerance and a verdict.
+
+    Returns a list of ``{"check", "value", "tolerance", "relation", "passed"}``: ``value`` is the measured
+    number (a relative difference unless said), ``relation`` says how it is compared with ``tolerance``
+    (``"<="``: at most; ``">="``: at least; ``"in"``: inside the interval).  The tolerances are those the
+    tests assert, with the measured values in docs/validation.md well inside them.
+    """
+    out = []
+
+    def add(name, value, tolerance, relation="<="):
+        value = float(value)
+        if relation == "<=":
+            ok = value <= tolerance
+        elif relation == ">=":
+            ok = value >= tolerance
+        else:
+            ok = tolerance[0] <= value <= tolerance[1]
+        out.append({"check": name, "value": value, "tolerance": tolerance, "relation": relation,
+                    "passed": bool(ok and np.isfinite(value))})
+
+    fc = results["fem_convergence"]
+    orders = [o for key in ("bare", "payload_r1") for o in fc[key]["observed_order"]]
+    add("FEM converges at O(N^-4): observed order, modes 1-4, with and without payload",
+        min(orders), (3.5, 4.5), "in")
+    out[-1]["value_max"] = float(max(orders))
+    out[-1]["passed"] = all(3.5 <= o <= 4.5 for o in orders)
+    freq = results["frequencies"]["lengths"]
+    add(f"FEM ({FEM_REFERENCE_ELEMENTS} elements) vs exact frequency equation, modes 1-6, r = 0.5-2 m",
+        max(abs(e) for d in freq.values() for e in d["fem_error"][:6]), 2e-5)
+    errors = [(r, n, e) for r, d in freq.items() for n, es in d["assumed_modes_error"].items() for e in es]
+    add("assumed modes are upper bounds of the exact frequencies (smallest ω_n/ω_exact - 1)",
+        min(e for _, _, e in errors), -1e-10, ">=")
+    worst = 0.0
+    for d in freq.values():
+        ns = sorted(d["assumed_modes_error"], key=int)
+        for a, b in zip(ns, ns[1:]):
+            for ea, eb in zip(d["assumed_modes_error"][a], d["assumed_modes_error"][b]):
+                worst = max(worst, eb - ea)
+    add("assumed modes converge monotonically in n (largest increase of the error when a mode is added)",
+        worst, 1e-12)
+    for r in (1.0, 2.0):
+        d = freq.get(r, freq.get(str(r)))
+        if d is not None:
+            e2 = d["assumed_modes_error"].get(2, d["assumed_modes_error"].get("2"))
+            add(f"assumed modes, n = 2: first frequency at r = {r:g} m vs exact", abs(e2[0]), 5e-4)
+    add("the plant's generated equations vs the direct assumed-modes evaluation, n = 1-4",
+        max(v for d in freq.values() for v in d["plant_vs_assumed_modes"].values()), 1e-10)
+    cmp_ = results["rotating"]["comparison"]
+    add("rotating cantilever: FEM vs the published table (Hamza-Cherif & Houmat 2004)",
+        max(abs(e) for e in cmp_["fem_error"]), 3e-5)
+    top = max(cmp_["flexarm_error"], key=int)
+    sel = [i for i, s in enumerate(cmp_["speed"]) if s <= 10]
+    add(f"rotating cantilever: flexarm (n = {top}) vs the published table, spin Ω̄ <= 10",
+        max(abs(cmp_["flexarm_error"][top][i]) for i in sel), 1e-3)
+    spin = results["rotating"]["arm_spinning"]["rows"]
+    add("flexarm's arm spinning (hub, payload) vs FEM with the same tension, first frequency, V and W",
+        max(max(abs(r["flexarm_V"][0] / r["fem_flapwise"][0] - 1), abs(r["flexarm_W"][0] / r["fem_in_plane"][0] - 1))
+            for r in spin), 3e-4)
+    grav = results["gravity"]["rows"]
+    add("gravity part of the axial force, both signs, vs FEM with the same axial force",
+        max(max(abs(g["flexarm_report"] / g["fem_tension"] - 1), abs(g["flexarm_physical"] / g["fem_compression"] - 1))
+            for g in grav), 1e-4)
+    conv = results["base_run"]
+    if conv["n"][-1] >= 3:  # below 3 modes the base run is not converged (n = 1 -> 2 moves V by ~5 %)
+        change = conv["successive"]["tip_V"][-1] / conv["peak"]["tip_V"][-1]
+        add(f"base run: change of the tip deflection V when mode {conv['n'][-1]} is added, relative to its peak",
+            change, 0.02)
+    failed_runs = [n for n, s in conv["status"].items() if s != "completed"]
+    add("base runs of the mode study completed", len(failed_runs), 0)
+    return out
+
+
+def checks_text(rows: list[dict]) -> str:
+    """One line per check: verdict, value, tolerance, what."""
+    lines = []
+    for c in rows:
+        tol = c["tolerance"]
+        rule = (f"in [{tol[0]:g}, {tol[1]:g}]" if c["relation"] == "in" else f"{c['relation']} {tol:.3g}")
+        value = (f"{c['value']:.3g}…{c['value_max']:.3g}" if "value_max" in c else f"{c['value']:.3g}")
+        lines.append(f"  {'PASS' if c['passed'] else 'FAIL'}  {value:>17}  (tolerance {rule})  {c['check']}")
+    passed = sum(c["passed"] for c in rows)
+    lines.append(f"{passed} of {len(rows)} checks passed")
+    return "\n".join(lines)
