@@ -37,7 +37,8 @@ import numbers
 import re
 
 import numpy as np
-from scipy.optimize import brentq
+
+from .roots import brentq  # SciPy's brentq, without importing scipy.optimize (0.4 s)
 
 __all__ = [
     "INTEGRAL_DESCRIPTIONS",
@@ -129,7 +130,8 @@ def clamped_free_eigenvalues(n: int) -> np.ndarray:
 
     Notes
     -----
-    Solved with :func:`scipy.optimize.brentq` (``xtol = 1e-15``) on the
+    Solved with :func:`scipy.optimize.brentq` (``xtol = 1e-15``; its port
+    :func:`flexarm.roots.brentq`, which gives the same bits) on the
     equivalent, well-scaled form ``cos ε + 1/cosh ε = 0``.  At the bracket ends
     ``(i−1)π`` and ``iπ`` the cosine is ``±1`` while ``1/cosh ε < 1`` (for
     ``ε > 0``), so the function changes sign; on ``(0, π)`` it goes from 2 to

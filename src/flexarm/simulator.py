@@ -28,18 +28,22 @@ import time as _time
 import warnings as _warnings
 
 import numpy as np
-from scipy import integrate, optimize
 
 from .plant import INPUT_NAMES, INPUT_UNITS, SingularMassMatrixError
 from .results import SimulationResult, result_labels
+from .roots import brentq
 
-SOLVERS = {
-    "LSODA": integrate.LSODA,
-    "BDF": integrate.BDF,
-    "Radau": integrate.Radau,
-    "RK45": integrate.RK45,
-    "DOP853": integrate.DOP853,
-}
+#: solve_ivp methods; their classes come from scipy.integrate when this path runs (importing scipy.integrate
+#: costs ~0.4 s, which the compiled path, also using this module's helpers, does not need)
+SOLVER_NAMES = ("LSODA", "BDF", "Radau", "RK45", "DOP853")
+
+
+def __getattr__(name):
+    if name == "SOLVERS":  # name -> scipy.integrate solver class
+        from scipy import integrate
+
+        return {m: getattr(integrate, m) for m in SOLVER_NAMES}
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 class _Stop(Exception):
@@ -134,8 +138,10 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
         Always returned, also when the run failed: ``status`` is then ``"failed"`` and ``message`` says when
         and why; the samples computed up to then are kept.
     """
-    if method not in SOLVERS:
-        raise ValueError(f"solver.method = {method!r}: must be one of {', '.join(SOLVERS)}")
+    if method not in SOLVER_NAMES:
+        raise ValueError(f"solver.method = {method!r}: must be one of {', '.join(SOLVER_NAMES)}")
+    from scipy import integrate
+
     loop = ClosedLoop(plant, controller) if closed_loop is None else closed_loop
     z0 = controller.initial_state() if z0 is None else np.asarray(z0, dtype=float)
     x0 = np.concatenate([np.asarray(q0, float), np.asarray(qd0, float), z0])
@@ -159,7 +165,7 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     with _warnings.catch_warnings():
         _warnings.simplefilter("ignore", category=UserWarning)  # LSODA's "excess work" chatter -> status
         try:
-            solver = SOLVERS[method](loop.derivative, 0.0, x0, t_end, **kwargs)
+            solver = getattr(integrate, method)(loop.derivative, 0.0, x0, t_end, **kwargs)
             while solver.status == "running":
                 t_old, x_old = solver.t, solver.y.copy()
                 msg = solver.step()
@@ -246,7 +252,7 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
 
 def _crossing(f, a: float, b: float) -> float:
     try:
-        return float(optimize.brentq(f, a, b, xtol=1e-12))
+        return float(brentq(f, a, b, xtol=1e-12))
     except ValueError:  # no sign change inside the step (the crossing was at an end point)
         return float(b)
 

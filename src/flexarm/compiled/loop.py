@@ -12,7 +12,7 @@ from __future__ import annotations
 import time as _time
 
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _dop
+from ..dop853 import dop853_coefficients as _dop  # SciPy's tables without importing scipy.integrate
 
 from .. import motion as _motion
 from ..controllers.base import Reference

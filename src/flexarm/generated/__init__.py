@@ -67,7 +67,10 @@ def load_equations(n: int) -> ModuleType:
     """The generated equations-of-motion module for ``n`` modes per direction."""
     if not isinstance(n, int) or isinstance(n, bool) or n < 0:
         raise ValueError(f"modes.n = {n!r} is out of range: must be an integer >= 0")
-    from ..derivation.codegen import generate_source
+    def generate_source(n):  # SymPy is imported only when a mode count must be derived (~0.4 s otherwise)
+        from ..derivation.codegen import generate_source as generate
+
+        return generate(n)
 
     return load_generated("eom", n, generate_source, "the equations of motion")
 

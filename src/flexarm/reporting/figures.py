@@ -8,14 +8,37 @@ numbering where a scenario says which report figure a coordinate corresponds to
 from __future__ import annotations
 
 import io
+import sys
 from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")  # files only; no display needed
-import matplotlib.pyplot as plt  # noqa: E402
 
 from ..fileio import atomic_write_bytes  # noqa: E402
+
+#: PNG resolution and zlib level (level 3 encodes ~3x faster than the default 6 for a few % larger files).
+PNG_DPI = 110
+PNG_OPTIONS = {"compress_level": 3}
+
+
+def __getattr__(name):
+    # pyplot (~0.1 s more than the figure classes) only for the modules that draw with it
+    if name == "plt":
+        import matplotlib.pyplot as plt
+
+        return plt
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def new_figure(**kwargs):
+    """A Matplotlib figure on an Agg canvas, outside pyplot (nothing to close, no global state)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(**kwargs)
+    FigureCanvasAgg(fig)
+    return fig
 
 SYMBOLS = {"r": "r", "theta": r"\vartheta", "phi": r"\varphi"}
 
@@ -34,11 +57,18 @@ def axis_label(name: str, unit: str) -> str:
 def save_figure(fig, path) -> Path:
     """Write ``fig`` as a PNG to ``path`` atomically (a crash never leaves a half-written image), close it."""
     path = Path(path)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    atomic_write_bytes(path, png_bytes(fig))
+    pyplot = sys.modules.get("matplotlib.pyplot")
+    if pyplot is not None:
+        pyplot.close(fig)  # a pyplot figure is released; any other needs nothing
     return path
+
+
+def png_bytes(fig) -> bytes:
+    """``fig`` drawn as PNG."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=PNG_DPI, pil_kwargs=PNG_OPTIONS)
+    return buf.getvalue()
 
 
 def coordinate_figures(result, out_dir, numbering: dict | None = None, caption: str = "") -> list[Path]:
@@ -58,17 +88,27 @@ def coordinate_figures(result, out_dir, numbering: dict | None = None, caption: 
     numbering = numbering or {}
     paths = []
     t = result.t
+    # One figure for every coordinate: the line, labels and limits change, the layout is set once (fixed
+    # margins that fit the labels; no layout solving per figure).
+    fig = new_figure(figsize=(6.4, 3.6))
+    fig.subplots_adjust(left=0.13, right=0.97, bottom=0.14, top=0.9)
+    ax = fig.add_subplot()
+    ax.set_xlabel("time [s]")
+    ax.grid(True, alpha=0.3)
+    ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4))  # short tick labels fit the fixed margin
+    _mark_failure(ax, result)
+    line = None
     for name in result.metadata.get("coordinates", []):
-        fig, ax = plt.subplots(figsize=(6.4, 3.6))
-        ax.plot(t, result[name], lw=1.0)
-        ax.set_xlabel("time [s]")
+        if line is None:
+            (line,) = ax.plot(t, result[name], lw=1.0)
+        else:
+            line.set_ydata(result[name])
+            ax.relim()
+            ax.autoscale_view()
         ax.set_ylabel(axis_label(name, result.units[name]))
-        ax.grid(True, alpha=0.3)
         number = numbering.get(name)
         title = (f"Figure {number}. " if number else "") + f"{axis_label(name, result.units[name]).split(' [')[0]}"
-        ax.set_title(title + (f", {caption}" if caption else ""), fontsize=10)
-        _mark_failure(ax, result)
-        fig.tight_layout()
+        ax.set_title(title + (f", {caption}" if caption else ""), fontsize=10, y=1.0)  # y: no title-position search
         stem = f"fig{number:02d}_{name}" if number else name
         paths.append(save_figure(fig, out_dir / f"{stem}.png"))
     return paths
@@ -80,12 +120,19 @@ def overview_figure(result, path, caption: str = "") -> Path:
     panels = coords + [c for c in ("F_c", "T_c_theta", "T_c_phi", "energy_total") if c in result.data]
     ncols = 2
     nrows = (len(panels) + 1) // 2
-    fig, axes = plt.subplots(nrows, ncols, figsize=(10, 1.9 * nrows + 0.8), sharex=True, squeeze=False)
+    height = 1.9 * nrows + 0.8
+    fig = new_figure(figsize=(10, height))
+    # fixed margins in inches (title above, time label below), instead of solving the layout
+    fig.subplots_adjust(left=0.085, right=0.985, top=1 - 0.5 / height, bottom=0.5 / height, hspace=0.18,
+                        wspace=0.26)
+    axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False)
     for ax, name in zip(axes.flat, panels):
         ax.plot(result.t, result[name], lw=0.9)
         ax.set_ylabel(axis_label(name, result.units[name]), fontsize=8)
         ax.grid(True, alpha=0.3)
         ax.tick_params(labelsize=7)
+        ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4))
+        ax.yaxis.get_offset_text().set_fontsize(7)
         _mark_failure(ax, result)
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
@@ -93,7 +140,6 @@ def overview_figure(result, path, caption: str = "") -> Path:
         ax.set_xlabel("time [s]")
     status = "" if result.ok else f"  [{result.status}: {result.message}]"
     fig.suptitle((caption or result.metadata.get("name", "run")) + status, fontsize=10)
-    fig.tight_layout()
     return save_figure(fig, Path(path))
 
 
