@@ -10,10 +10,10 @@ from flexarm.modes import _characteristic
 from flexarm.roots import brentq
 
 
-def test_same_bits_as_scipy_on_smooth_and_flat_functions():
+def test_same_bits_as_scipy_on_smooth_and_steep_functions():
     rng = np.random.default_rng(7)
     functions = [lambda x: math.cos(x) - x, lambda x: x**3 - 2 * x - 5, lambda x: math.exp(x) - 3,
-                 lambda x: math.atan(x - 0.3), lambda x: (x - 0.3) ** 5]
+                 lambda x: math.atan(x - 0.3), lambda x: math.tanh(8 * (x - 0.3)) + 0.01]
     compared = 0
     for f in functions:
         for _ in range(100):
