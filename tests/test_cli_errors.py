@@ -1,0 +1,186 @@
+"""What a user meets when something is wrong: one line naming what and why, exit 2, never a traceback.
+
+Each case is one of issue 9's findings (a traceback before), driven through the command line.
+"""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import flexarm
+from flexarm.cli import main
+
+SRC = str(Path(flexarm.__file__).parents[1])
+
+
+def flexarm_cli(*args, cwd=None, timeout=120, input=None):
+    """Run ``python -m flexarm ARGS`` on this tree; return (exit status, stdout, stderr)."""
+    proc = subprocess.run([sys.executable, "-m", "flexarm", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, timeout=timeout, env={**__import__("os").environ, "PYTHONPATH": SRC},
+                          input=input)
+    return proc.returncode, proc.stdout, proc.stderr
+
+
+def one_line_error(capsys, code, *needles):
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert "Traceback" not in err
+    lines = [line for line in err.splitlines() if line.startswith("flexarm: error:")]
+    assert len(lines) == 1, err
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+    return lines[0]
+
+
+# --------------------------------------------------------------------------- unusable --out, before any work
+
+@pytest.mark.parametrize("command", [
+    ["run", "base", "--no-figures"], ["design"], ["validate", "--quick"], ["reproduce"],
+    ["analyze", "frequencies"], ["analyze", "stability"], ["analyze", "tradeoff"],
+    ["sweep", "base", "--grid", "arm.EI=500,1000"],
+])
+def test_an_unusable_out_is_one_line_before_any_work(tmp_path, capsys, command):
+    afile = tmp_path / "afile"
+    afile.write_text("mine")
+    one_line_error(capsys, main(command + ["--out", str(afile)]), "is an existing file")
+    one_line_error(capsys, main(command + ["--out", str(afile / "sub")]), "is a file, not a folder")
+    assert afile.read_text() == "mine"
+
+
+def test_a_folder_of_other_files_is_not_replaced_by_a_run(tmp_path, capsys):
+    (tmp_path / "thesis.tex").write_text("years of work")
+    one_line_error(capsys, main(["run", "rigid", "--no-figures", "--out", str(tmp_path)]),
+                   "not a flexarm run", "thesis.tex")
+    assert (tmp_path / "thesis.tex").read_text() == "years of work"
+    assert not (tmp_path / "run.json").exists()
+
+
+def test_user_files_in_a_run_folder_are_kept(tmp_path):
+    assert main(["run", "rigid", "--no-figures", "--set", "solver.t_end=0.2", "--out", str(tmp_path)]) == 0
+    (tmp_path / "notes.txt").write_text("my notes")
+    assert main(["run", "rigid", "--no-figures", "--set", "solver.t_end=0.3", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "notes.txt").read_text() == "my notes"
+    assert json.loads((tmp_path / "run.json").read_text())["config"]["solver"]["t_end"] == 0.3
+
+
+# --------------------------------------------------------------------------- options that name parameters
+
+@pytest.mark.parametrize(("args", "needles"), [
+    (["analyze", "stability", "--x", "arm.EII"], ["--x arm.EII", "did you mean 'arm.EI'"]),
+    (["analyze", "stability", "--y", "arm.mpp"], ["--y arm.mpp", "did you mean 'arm.mp'"]),
+    (["analyze", "stability", "--y", "servo.ki_rule"], ["not a number"]),
+    (["analyze", "frequencies", "--vary", "arm.EII", "--values", "1,2"], ["did you mean 'arm.EI'"]),
+    (["analyze", "frequencies", "--vary", "EI", "--values", "1,x"], ["--values"]),
+    (["analyze", "frequencies", "--count", "100000000"], ["count"]),
+    (["run", "base", "--set", "arm.EII=3"], ["did you mean 'arm.EI'"]),
+])
+def test_parameter_options_say_did_you_mean(tmp_path, capsys, args, needles):
+    one_line_error(capsys, main(args + ["--out", str(tmp_path / "o")]), *needles)
+
+
+def test_a_bad_grid_is_a_usage_error_without_internal_names(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["analyze", "stability", "--x-grid", "foo"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "--x-grid" in err and "KIND:LOW:HIGH:COUNT" in err and "_grid" not in err
+
+
+# --------------------------------------------------------------------------- the fuzzing findings
+
+@pytest.mark.parametrize(("overrides", "needles"), [
+    (["axes.phi.motion.profile=[1]"], ["axes.phi.motion.profile = [1]", "one of"]),
+    (["servo.ki_rule=breakaway", "servo.zeta_r=0.5"], ["servo.zeta_r = 0.5", "breakaway", "sqrt(3)/2"]),
+    (["arm.L1=1e300"], ["pivot inertia", "arm.L1 = 1e+300"]),
+    (["solver.t_end=1e300", "solver.output_step=1e-300"], ["solver.output_step", "1,000,000"]),
+    (["solver.t_end=1000", "solver.output_step=1e-7"], ["output samples", "must be >= 0.001"]),
+    (["modes.quadrature_points=1000000000000"], ["modes.quadrature_points", "<= 500"]),
+    (["modes.n=100000"], ["modes.n = 100000", "<= 8"]),
+    (["arm.rho=5e-324"], ["arm.m2 = 0", "derived"]),
+    (["arm.A2=1e300", "arm.rho=1e300"], ["arm.m2 = inf", "derived"]),
+    (["solver.first_step=20"], ["solver.first_step = 20", "<= solver.t_end"]),
+    (["name=../../escaped"], ["name = '../../escaped'", "folder name"]),
+    (["name=/abs/dir"], ["name = '/abs/dir'"]),
+    (["name="], ["name = ''"]),
+    (["two_mass.zeta=0.1", "plant=two-mass"], ["two_mass.zeta", "breakaway"]),
+])
+def test_fuzzing_findings_are_parameter_errors(tmp_path, capsys, overrides, needles):
+    args = sum((["--set", o] for o in overrides), [])
+    one_line_error(capsys, main(["config", "base", *args]), *needles)
+    one_line_error(capsys, main(["run", "base", "--no-figures", "--out", str(tmp_path), *args]), *needles)
+    assert not any(tmp_path.iterdir())  # nothing simulated, nothing written
+
+
+def test_name_escaping_results_is_refused_before_writing(tmp_path):
+    code, out, err = flexarm_cli("run", "base", "--set", "name=../../escaped", "--no-figures", cwd=tmp_path)
+    assert code == 2 and "Traceback" not in err and "folder name" in err
+    assert not (tmp_path.parent / "escaped").exists() and not (tmp_path / "results").exists()
+
+
+def test_a_huge_value_gives_a_short_message(tmp_path, capsys):
+    toml = tmp_path / "big.toml"
+    toml.write_text("[initial]\nq1 = [" + "0.0, " * 200_000 + "]\n")
+    line = one_line_error(capsys, main(["config", str(toml)]), "initial.q1", "200000 items")
+    assert len(line) < 400
+
+
+@pytest.mark.parametrize(("text", "needles"), [
+    (b'name = "\xc3\x28"\n', ["not UTF-8", "line 1"]),
+    (b"arm = {\n", ["invalid TOML"]),
+    (b"a" + b".a" * 100_000 + b" = 1\n", ["dotted key"]),
+    (b"x = " + b"{a = " * 1000 + b"1" + b"}" * 1000 + b"\n", ["nested more than"]),
+    (b'description = "' + b"x" * 20_000 + b'"\n', ["string of 20,000 characters"]),
+    (b"# " + b"x" * (1 << 21) + b"\n", ["too large"]),
+])
+def test_bad_toml_files_are_one_line(tmp_path, capsys, text, needles):
+    path = tmp_path / "bad.toml"
+    path.write_bytes(text)
+    one_line_error(capsys, main(["config", str(path)]), str(path), *needles)
+
+
+def test_mathtext_in_captions_is_shown_literally(tmp_path):
+    assert main(["run", "rigid", "--set", r"report.caption=$\undefinedmacro$", "--set", "description=$x^{$",
+                 "--set", "solver.t_end=0.2", "--out", str(tmp_path)]) == 0
+    record = json.loads((tmp_path / "run.json").read_text())
+    assert record["config"]["report"]["caption"] == r"$\undefinedmacro$"
+    assert len(record["files"]["figures"]) == 4 and all((tmp_path / f).exists() for f in record["files"]["figures"])
+
+
+def test_library_calls_with_wrong_types_are_parameter_errors():
+    from flexarm.errors import ParameterError
+    from flexarm.scenarios import load_scenario
+
+    with pytest.raises(ParameterError, match="scenario = None"):
+        load_scenario(None)
+    with pytest.raises(ParameterError, match="overrides = 'arm.g=0'"):
+        load_scenario("base", "arm.g=0")
+    with pytest.raises(ParameterError, match="overrides = 3"):
+        load_scenario("base", 3)
+
+
+# --------------------------------------------------------------------------- pipes and help
+
+def test_a_closed_pipe_is_quiet():
+    proc = subprocess.Popen([sys.executable, "-m", "flexarm", "modes", "--n", "4", "--json"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env={**__import__("os").environ, "PYTHONPATH": SRC})
+    proc.stdout.read(10)
+    proc.stdout.close()  # as `| head -c 10` does
+    err = proc.stderr.read().decode()
+    code = proc.wait(timeout=60)
+    assert "Traceback" not in err and "BrokenPipe" not in err and err.strip() == ""
+    assert code in (0, 141)
+
+
+def test_help_has_no_restructuredtext_markup(capsys):
+    texts = []
+    for args in (["--help"], ["run", "--help"], ["reproduce", "--help"], ["validate", "--help"],
+                 ["analyze", "stability", "--help"], ["config", "--help"], ["init", "--help"]):
+        with pytest.raises(SystemExit):
+            main(args)
+        texts.append(capsys.readouterr().out)
+    text = "\n".join(texts)
+    assert "``" not in text and ":mod:" not in text and ":func:" not in text
+    assert "Exit status: 0 completed, 2 bad input" in texts[0]
