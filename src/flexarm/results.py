@@ -175,13 +175,14 @@ def jsonable(obj, nonfinite: str = "string"):
 
 
 def package_versions() -> dict:
-    """Versions of Python, flexarm and the libraries that shape the numbers."""
+    """Versions of Python, flexarm and the libraries that shape the numbers (numba and llvmlite compile the
+    closed loop the numbers come from)."""
     from importlib import metadata
 
     from . import __version__
 
     out = {"python": sys.version.split()[0], "platform": platform.platform(), "flexarm": __version__}
-    for pkg in ("numpy", "scipy", "sympy", "control", "matplotlib"):
+    for pkg in ("numpy", "scipy", "sympy", "control", "matplotlib", "numba", "llvmlite"):
         try:
             out[pkg] = metadata.version(pkg)
         except metadata.PackageNotFoundError:

@@ -50,8 +50,10 @@ def execute(args) -> int:
         raise ParameterError(f"{path}: {path.parent} is a file, not a folder")
     variant = load_variant(args)
     config = variant.config
-    description = config.description if variant.changes or args.scenario not in ("base",) else (
-        "my arm, started from the report's base run")
+    from ..scenarios import describe_changes
+
+    description = f"{name}, started from scenario {args.scenario!r}" + (
+        f" with {describe_changes(variant.changes)}" if variant.changes else "")
     from ..parameters import REPORT_FIGURE_COORDINATES
 
     # one's own arm reproduces no figure of the report: no report numbers, captions say its name

@@ -8,9 +8,11 @@ from ._spec import _normalise_fields, _Spec
 
 #: Coordinates a scenario may map to a figure number of the report.
 REPORT_FIGURE_COORDINATES: tuple[str, ...] = ("r", "theta", "phi", "q11", "q12", "q21", "q22", "x1", "x2")
+#: Longest figure caption (characters).
+CAPTION_LENGTH = 200
 _REPORT_SPECS: dict[str, _Spec] = {
     "caption": _Spec("str", "", "text after the coordinate in each figure title (default: the run name)",
-                     max_length=200),
+                     max_length=CAPTION_LENGTH),
     **{
         f"fig_{c}": _Spec("int", "", f"report figure number that the {c} plot reproduces (0: none)", lo=0.0)
         for c in REPORT_FIGURE_COORDINATES

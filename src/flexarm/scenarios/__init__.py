@@ -38,9 +38,11 @@ except ImportError:  # pragma: no cover - Python 3.10 keeps it in importlib.abc
 from ..errors import ParameterError, format_value
 from ..parameters import REPORT_FIGURE_COORDINATES, RunConfig, apply_overrides, load_config, tomllib
 from ..parameters.config import DESCRIPTION_LENGTH, NAME_LENGTH, NAME_PATTERN
+from ..parameters.report import CAPTION_LENGTH
 from ..parameters.loading import _resolve_override_key
 
-__all__ = ["list_scenarios", "scenario_path", "load_scenario", "load_variant", "Variant", "config_changes"]
+__all__ = ["list_scenarios", "scenario_path", "load_scenario", "load_variant", "Variant", "config_changes",
+           "describe_changes"]
 
 _SUFFIX = ".toml"
 
@@ -224,6 +226,10 @@ def variant_name(base_name: str, changes: Mapping[str, tuple[Any, Any]]) -> str:
     return f"{base_name[: NAME_LENGTH - 10]}+{digest[:8]}"
 
 
+def _shorten(text: str, limit: int) -> str:
+    return text if len(text) <= limit else text[: limit - 1].rstrip() + "…"
+
+
 @dataclass(frozen=True)
 class Variant:
     """A configuration and what it changes from the scenario it was loaded from.
@@ -277,8 +283,8 @@ def load_variant(name_or_path: str | os.PathLike[str], overrides: Iterable[str] 
         f"{base.description} — changed: {text}" if base.description else f"{base.name} with {text}")
     report = config.report
     if "report.caption" not in given:
-        report = replace(report, caption=f"{base.report.caption or base.name} with {text}")
+        report = replace(report, caption=_shorten(f"{base.report.caption or base.name} with {text}", CAPTION_LENGTH))
     if not any(g.startswith("report.fig_") for g in given):
         report = replace(report, **{f"fig_{c}": 0 for c in REPORT_FIGURE_COORDINATES})
-    config = replace(config, name=name, description=description[:DESCRIPTION_LENGTH], report=report)
+    config = replace(config, name=name, description=_shorten(description, DESCRIPTION_LENGTH), report=report)
     return Variant(config, str(name_or_path), tuple(overrides), changes)

@@ -1,0 +1,121 @@
+"""Config as a file users own: config --toml prints a complete TOML that run reads back into the same run."""
+
+import json
+import sys
+
+import numpy as np
+import pytest
+
+from flexarm.cli import main
+from flexarm.parameters import PARAMETER_DOCS
+from flexarm.results import SimulationResult
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+
+@pytest.mark.parametrize(("scenario", "overrides"), [
+    ("base", ["arm.g=0", "arm.EI=17.04", "solver.t_end=1"]),
+    ("fast", ["servo.ki_rule=breakaway", "solver.t_end=0.5", "axes.phi.drive=prescribed",
+              'axes.phi.motion={profile = "spinup", final_rate = 2.0, duration = 0.3}']),
+    ("two-mass", ["solver.t_end=1"]),
+])
+def test_config_toml_round_trip_reproduces_the_run(tmp_path, capsys, scenario, overrides):
+    args = sum((["--set", o] for o in overrides), [])
+    assert main(["config", scenario, *args, "--toml"]) == 0
+    text = capsys.readouterr().out
+    data = tomllib.loads(text)
+    # complete: every documented parameter is in the file, each line commented with its range
+    flat = set()
+
+    def walk(tree, prefix=""):
+        for k, v in tree.items():
+            if isinstance(v, dict) and not (prefix + k).endswith(".motion"):
+                walk(v, prefix + k + ".")
+            else:
+                flat.add(prefix + k)
+    walk(data)
+    expected = {k for k in PARAMETER_DOCS if not k.endswith(".motion")}
+    assert expected <= flat
+    assert "# [N·m²] flexural rigidity of beam 2; > 0" in text
+    path = tmp_path / "mine.toml"
+    path.write_text(text, encoding="utf-8")
+    assert main(["run", scenario, *args, "--no-figures", "--out", str(tmp_path / "a")]) in (0, 3)
+    assert main(["run", str(path), "--no-figures", "--out", str(tmp_path / "b")]) in (0, 3)
+    a, b = (json.loads((tmp_path / d / "run.json").read_text()) for d in ("a", "b"))
+    assert a["config"] == b["config"]
+    ra, rb = SimulationResult.load(tmp_path / "a"), SimulationResult.load(tmp_path / "b")
+    assert ra.columns == rb.columns
+    for c in ra.columns:
+        np.testing.assert_array_equal(ra[c], rb[c])
+
+
+def test_config_resolves_the_breakaway_gains(capsys):
+    from flexarm.controllers import breakaway_integral_gain
+    from flexarm.scenarios import load_scenario
+
+    assert main(["config", "base", "--set", "servo.ki_rule=breakaway"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    arm = load_scenario("base").arm
+    alpha = arm.pivot_inertia(1.0)
+    gains = data["resolved"]["servo_gains"]
+    assert gains["theta"]["ki"] == pytest.approx(breakaway_integral_gain(4.0, 1.0, alpha), rel=1e-12)
+    assert gains["theta"]["ki"] == pytest.approx(4 * alpha * 4.0**3 / 27, rel=1e-12)  # ζ = 1: 4 m ω³/27
+    assert gains["r"]["kp"] == pytest.approx((arm.m2 + arm.mp) * 16.0)
+    assert data["resolved"]["integral_gains_from"] == "breakaway" and data["config"]["servo"]["ki_r"] == 8.8
+    assert main(["config", "base", "--set", "servo.ki_rule=breakaway", "--toml"]) == 0
+    text = capsys.readouterr().out
+    assert f"NOT USED: ki_rule = 'breakaway' gives {gains['theta']['ki']:.6g}" in text
+
+
+def test_init_writes_ones_own_arm_and_never_overwrites(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["init", "my_arm", "--set", "arm.mp=0.2"]) == 0
+    text = (tmp_path / "my_arm.toml").read_text()
+    data = tomllib.loads(text)
+    assert data["name"] == "my_arm" and data["arm"]["mp"] == 0.2 and data["report"]["fig_r"] == 0
+    assert "flexarm run my_arm.toml" in capsys.readouterr().err
+    assert main(["init", "my_arm"]) == 2
+    assert "exists already" in capsys.readouterr().err
+    assert (tmp_path / "my_arm.toml").read_text() == text
+    assert main(["run", "my_arm.toml", "--no-figures", "--set", "solver.t_end=0.2"]) == 0
+    assert (tmp_path / "results" / "my_arm+t_end=0.2" / "run.json").exists()
+    assert main(["init", ".hidden"]) == 2 and "is invalid" in capsys.readouterr().err
+
+
+def test_list_shows_where_each_scenario_file_is(capsys):
+    from flexarm.scenarios import list_scenarios
+
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    for name in list_scenarios():
+        assert f"scenarios/{name}.toml" in out
+    assert main(["list", "--paths"]) == 0
+    paths = capsys.readouterr().out.split()
+    assert len(paths) == len(list_scenarios()) and all(p.endswith(".toml") for p in paths)
+    from pathlib import Path
+
+    assert all(Path(p).is_file() for p in paths)
+
+
+def test_runs_with_overrides_say_what_they_are(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "base", "--no-figures", "--set", "solver.t_end=0.5"]) == 0  # results/base+t_end=0.5
+    assert main(["run", "base", "--set", "arm.g=0", "--set", "arm.EI=17.04", "--set", "solver.t_end=0.5",
+                 "--set", "modes.n=3"]) == 0
+    captured = capsys.readouterr()
+    out = tmp_path / "results" / "base+g=0+EI=17.04+t_end=0.5+n=3"
+    record = json.loads((out / "run.json").read_text())
+    assert record["config"]["name"] == out.name
+    assert record["scenario"]["source"] == "base"
+    assert record["scenario"]["overrides"] == ["arm.g=0", "arm.EI=17.04", "solver.t_end=0.5", "modes.n=3"]
+    assert record["scenario"]["changes"]["arm.EI"] == {"scenario": 1121.9, "used": 17.04}
+    assert record["config"]["report"]["caption"] == "base run with g = 0, EI = 17.04, t_end = 0.5, n = 3"
+    assert not list(out.glob("fig*.png")) and (out / "q13.png").exists()  # no report numbers; n = 3 plotted
+    assert "changed: g = 0, EI = 17.04, t_end = 0.5, n = 3" in captured.err  # the banner is not stale
+    assert "changed from the scenario: arm.g = 0 (was 9.81), arm.EI = 17.04 (was 1121.9)" in captured.out
+    assert not (tmp_path / "results" / "base").exists()  # the unmodified run's folder is not touched
+    versions = record["versions"]
+    assert versions["numba"] and versions["llvmlite"]
