@@ -224,3 +224,50 @@ def test_html_escapes_text(tmp_path):
     assert "<script>" not in text and "&lt;script&gt;" in text
     assert doc.captions == ['Figure 7. q <11> & "q12"']
     assert doc.table_captions == ["Table S1. t <1>"]
+
+
+def test_a_second_call_reuses_the_analyses_and_writes_the_same_report(study):
+    out, summary, _ = study
+    # the fixture's full report (other tests rewrite report.html with fewer sections): rebuilt from the cache
+    R.reproduce(out, t_end=T_END, stream=io.StringIO(), show_progress=False)
+    first = (out / "report.html").read_text(encoding="utf-8")
+    log = io.StringIO()
+    again = R.reproduce(out, t_end=T_END, stream=log, show_progress=True)
+    assert again.status == 0
+    assert f"{len(R.CACHED_SECTIONS)} analyses reused, 0 computed" in log.getvalue()
+    second = (out / "report.html").read_text(encoding="utf-8")
+
+    def stable(text):  # the time of writing and the run's cache notes differ, nothing else
+        text = re.sub(r"Report written [^.]*\.", "", text)
+        text = re.sub(r"(Ran|ran) \([^)]*\)|(Reused|reused) cached result: inputs match \([^)]*\)", "", text)
+        return re.sub(r"<td>(reused|ran)</td>", "", text)
+    assert stable(second) == stable(first)
+
+
+def test_the_analysis_cache_key_follows_configurations_and_code(study, monkeypatch):
+    out, summary, _ = study
+    cache = R.SectionCache(out, summary.study)
+    assert cache.get(R.design_provider) is not cache.MISSING
+    changed = R.Study(runs=dict(summary.study.runs), out_dir=out, t_end=summary.study.t_end,
+                      output_step=summary.study.output_step, fingerprint=summary.study.fingerprint)
+    run = changed.runs["base"]
+    changed.runs["base"] = R.ScenarioRun(run.name, load_scenario("base", ["arm.EI=1000"]), run.result, run.out_dir,
+                                         run.figure_paths, run.reused, run.cache_note, run.wall_time_s)
+    assert R.SectionCache(out, changed).get(R.design_provider) is R.SectionCache.MISSING
+    monkeypatch.setattr(R, "code_fingerprint", lambda: "other code")
+    assert R.SectionCache(out, summary.study).get(R.design_provider) is R.SectionCache.MISSING
+    assert R.SectionCache(out, summary.study).get(R.findings_provider) is R.SectionCache.MISSING  # never cached
+
+
+def test_the_report_includes_the_docs_it_cites_and_every_link_resolves(study):
+    out, _, _ = study
+    text = (out / "report.html").read_text(encoding="utf-8")
+    doc = _parse(text)
+    targets = set(re.findall(r'href="#([^"]+)"', text))
+    assert targets <= doc.ids, targets - doc.ids
+    assert "doc-errata" in targets and "doc-errata" in doc.ids  # "explained in docs/errata.md" -> the copy
+    assert "Documentation cited in this report" in text
+    for name in re.findall(r"docs/(\w+)\.md", re.sub(r"<[^>]+>", "", text)):
+        assert f'id="doc-{name}"' in text, name
+    for key in re.findall(r'href="#errata-([a-e]\d+)"', text):
+        assert f'id="errata-{key}"' in text

@@ -226,7 +226,7 @@ def run_scenario(name: str, out_dir, overrides=(), force: bool = False, label: s
     why = "--force" if force else reason
     start = time.perf_counter()
     if show_progress:
-        print(f"{head}: running ({why})", file=stream, flush=True)
+        print(f"{head}: running: {why}", file=stream, flush=True)
     result = run_with_progress(config, stream=stream, enabled=show_progress, label=head, delay=0.0)
     # one folder, written as a whole; run.json (last) holds the fingerprint the cache compares
     paths = write_run_outputs(result, config, out_dir, extra={"model_fingerprint": fingerprint})
@@ -621,6 +621,8 @@ def write_report(study: Study, providers: list[Provider] | None = None, path=Non
                 continue
             sections.extend(made if isinstance(made, list) else [made])
         bar.update(len(chosen), note=f"({cache.summary()})")
+    if cache.reused or cache.computed:
+        print(f"flexarm: report sections: {cache.summary()}", file=stream, flush=True)
     _drop_repeated_figures(sections, set())
     from .documents import cited_documents
 
