@@ -130,8 +130,17 @@ def _texts(section: Section):
         yield from _texts(sub)
 
 
+def _errata_section() -> Section:
+    """Every entry of docs/errata.md, each with its own link target (``#errata-c15``)."""
+    entries = errata_entries(document_text("errata") or "")
+    return Section("docs/errata.md: where the report and flexarm differ, and why", anchor="doc-errata",
+                   subsections=[Section(f"Errata {k} ({heading})", paragraphs=paras, anchor=f"errata-{k.lower()}")
+                                for k, (heading, paras) in entries.items()])
+
+
 def cited_documents(sections: list[Section]) -> Section | None:
-    """The appendix of everything ``sections`` cite: errata entries by id, and whole documents."""
+    """The appendix of everything ``sections`` cite: the errata (every entry, each linkable by its number)
+    and each cited document, and what those cite in turn."""
     docs, ids = [], []
     for s in sections:
         for text in _texts(s):
@@ -142,24 +151,22 @@ def cited_documents(sections: list[Section]) -> Section | None:
         return None
     appendix = Section("Documentation cited in this report", paragraphs=[
         "flexarm's documentation (docs/ in its source) that the text above cites, included so that this file "
-        "stands alone: the errata entries by their number, then each cited document."])
-    errata = document_text("errata")
-    if errata and (ids or "errata" in docs):
-        entries = errata_entries(errata)
-        shown = ids if "errata" not in docs else list(entries)
-        sub = Section("docs/errata.md: where the report and flexarm differ" + ("" if "errata" in docs else
-                                                                              " (the entries cited)"),
-                      anchor="doc-errata")
-        for key in shown:
-            if key in entries:
-                heading, paras = entries[key]
-                sub.subsections.append(Section(f"Errata {key} ({heading})", paragraphs=paras,
-                                               anchor=f"errata-{key.lower()}"))
-        appendix.subsections.append(sub)
-    for name in docs:
-        if name == "errata":
+        "stands alone: the errata, each entry under its number, then each cited document."])
+    if ids or "errata" in docs:
+        appendix.subsections.append(_errata_section())
+    pending, done = [d for d in docs if d != "errata"], set()
+    while pending:  # a cited document may cite another: include that one too
+        name = pending.pop(0)
+        if name in done:
             continue
+        done.add(name)
         text = document_text(name)
         if text:
-            appendix.subsections.append(markdown_sections(text, f"docs/{name}.md", f"doc-{name}"))
+            section = markdown_sections(text, f"docs/{name}.md", f"doc-{name}")
+            appendix.subsections.append(section)
+            for cited in (m.group(1) for t in _texts(section) for m in DOC_REF.finditer(t)):
+                if cited == "errata" and not any(s.anchor == "doc-errata" for s in appendix.subsections):
+                    appendix.subsections.insert(0, _errata_section())
+                elif cited != "errata" and cited not in done:
+                    pending.append(cited)
     return appendix
