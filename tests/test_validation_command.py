@@ -23,3 +23,25 @@ def test_validate_writes_figures_and_prints_json(tmp_path, capsys):
 def test_validate_rejects_a_bad_mode_count(capsys):
     assert main(["validate", "--max-n", "0"]) == 2
     assert "--max-n" in capsys.readouterr().err
+
+
+def test_validate_prints_each_check_with_tolerance_and_fails_with_exit_3(tmp_path, capsys, monkeypatch):
+    """A wrong reference value (the published table's first entry 1 % off) makes its check fail: FAIL with
+    the number and the tolerance, every other check PASS, exit status 3, the outputs still written."""
+    from flexarm.validation import rotating
+
+    table = dict(rotating.PUBLISHED_FLAPWISE_FIRST)
+    first = min(table)
+    table[first] *= 1.01
+    monkeypatch.setattr(rotating, "PUBLISHED_FLAPWISE_FIRST", table)
+    out = tmp_path / "val"
+    assert main(["validate", "--quick", "--max-n", "1", "--out", str(out)]) == 3
+    captured = capsys.readouterr()
+    lines = [line.strip() for line in captured.out.splitlines() if line.strip().startswith(("PASS", "FAIL"))]
+    failed = [line for line in lines if line.startswith("FAIL")]
+    assert len(failed) == 2 and all("published table" in line for line in failed), lines
+    assert "(tolerance <= 3e-05)" in failed[0] and "(tolerance <= 0.001)" in failed[1]
+    assert len(lines) >= 10 and all("(tolerance" in line for line in lines)
+    assert "validation check(s) failed" in captured.err and "Traceback" not in captured.err
+    record = json.loads((out / "validation.json").read_text())
+    assert [c["passed"] for c in record["checks"]].count(False) == 2
