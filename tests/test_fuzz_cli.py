@@ -1,0 +1,212 @@
+"""Fuzzing the command line (issue 10, "Done when"): every documented parameter and TOML text, whatever the
+value, ends in exit 0, 2 or 3 with no traceback.
+
+Bounded in examples (hypothesis, derandomized so CI sees the same cases) and in time: runs use a tiny
+horizon and go through a worker process that is killed if one case takes longer than CASE_TIMEOUT seconds.
+Parsing and validation see the full range of values (huge, tiny, NaN, wrong types) through ``flexarm
+config``; simulations see values up to ±1e4 on the default (compiled) path, which end within the horizon (a run
+whose gains are ~1e300, or a stiff one on the reference path, needs the engine's wall-time limit, issue 10
+§1, to end), with mode counts 0-2 (n = 5…8 derive their equations for a minute first).
+"""
+
+import json
+import math
+import os
+import select
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import flexarm
+from flexarm.cli import main
+from flexarm.parameters import PARAMETER_DOCS
+from flexarm.parameters.config import _SPECS
+from flexarm.parameters.toml_file import toml_string
+
+SRC = str(Path(flexarm.__file__).parents[1])
+CASE_TIMEOUT = 60.0
+ALLOWED = {0, 2, 3}
+NAMES = sorted(PARAMETER_DOCS)
+#: A tiny horizon, coarse sampling, and the engine's wall-time limit where it exists (issue 10 §1).
+BOUNDED = ["--set", "solver.t_end=0.02", "--set", "solver.output_step=0.01", "--no-figures", "--quiet"]
+if "solver.max_wall_time" in PARAMETER_DOCS:  # pragma: no cover - lands with the engine's issue 10 §1
+    BOUNDED += ["--set", "solver.max_wall_time=20"]
+SETTINGS = dict(deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow,
+                                                                          HealthCheck.function_scoped_fixture])
+
+WORKER = r"""
+import contextlib, io, json, sys, traceback
+from flexarm.cli import main
+for line in sys.stdin:
+    argv = json.loads(line)
+    out, err = io.StringIO(), io.StringIO()
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = main(argv)
+        result = {"code": code, "err": err.getvalue()[-2000:]}
+    except BaseException as exc:
+        result = {"code": None, "err": err.getvalue()[-1000:] + traceback.format_exc()[-3000:]}
+    sys.stdout.write(json.dumps(result) + "\n")
+    sys.stdout.flush()
+"""
+
+
+class Worker:
+    """A flexarm process that runs one command line at a time in-process; killed when a case hangs."""
+
+    def __init__(self):
+        self.proc = None
+
+    def _start(self):
+        self.proc = subprocess.Popen([sys.executable, "-c", WORKER], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     text=True, env={**os.environ, "PYTHONPATH": SRC})
+
+    def run(self, argv) -> dict:
+        if self.proc is None or self.proc.poll() is not None:
+            self._start()
+        self.proc.stdin.write(json.dumps([str(a) for a in argv]) + "\n")
+        self.proc.stdin.flush()
+        ready, _, _ = select.select([self.proc.stdout], [], [], CASE_TIMEOUT)
+        if not ready:
+            self.close()
+            pytest.fail(f"flexarm {' '.join(map(str, argv))} still running after {CASE_TIMEOUT:g} s")
+        return json.loads(self.proc.stdout.readline())
+
+    def close(self):
+        if self.proc is not None:
+            self.proc.kill()
+            self.proc.wait()
+            self.proc = None
+
+
+@pytest.fixture(scope="module")
+def worker():
+    w = Worker()
+    yield w
+    w.close()
+
+
+def check(result, argv):
+    assert "Traceback" not in result["err"], (argv, result["err"])
+    assert result["code"] in ALLOWED, (argv, result)
+
+
+# --------------------------------------------------------------------------- values
+
+finite = st.floats(allow_nan=False, allow_infinity=False)
+extreme = st.one_of(finite, st.sampled_from([0.0, -0.0, 1e300, -1e300, 5e-324, 1e-300, math.inf, -math.inf,
+                                             math.nan, 2.0**63, 1e-12]))
+moderate = st.one_of(st.floats(-1e4, 1e4, allow_nan=False), st.integers(-100, 100), st.sampled_from([0, 1, 2, 0.5]))
+
+
+def toml_literal(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return "nan" if math.isnan(value) else ("inf" if value == math.inf else "-inf" if value == -math.inf
+                                                  else repr(value))
+    if isinstance(value, str):
+        return toml_string(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(toml_literal(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {toml_literal(v)}" for k, v in value.items()) + "}"
+    return str(value)
+
+
+def values(numbers):
+    scalar = st.one_of(numbers, st.booleans(), st.text(max_size=12),
+                       st.sampled_from(["auto", "lumped", "prescribed", "breakaway", "DOP853", "reference", "two-mass",
+                                        "error", "free", "inf"]))
+    return st.one_of(scalar, st.lists(numbers, max_size=4),
+                     st.fixed_dictionaries({"profile": st.sampled_from(["ramp", "sine", "spinup", "constant", "x"])},
+                                           optional={"rate": numbers, "start": numbers, "amplitude": numbers,
+                                                     "duration": numbers, "final_rate": numbers, "value": numbers}))
+
+
+def typed(name, numbers):
+    """Values of the parameter's own kind (mostly accepted, so runs get simulated), and out of range."""
+    spec = _SPECS[name]
+    if spec.kind == "real":
+        return numbers
+    if spec.kind == "int":
+        # modes.n: the shipped equations and out of range (n = 5..8 would derive for a minute)
+        return st.one_of(st.integers(-2, 2), st.sampled_from([9, 100])) if name == "modes.n" else st.integers(-5, 60)
+    if spec.kind == "choice":
+        return st.sampled_from(spec.choices)
+    if spec.kind == "bool":
+        return st.booleans()
+    if spec.kind == "reals":
+        return st.lists(numbers, max_size=3)
+    if spec.kind == "str":
+        return st.text(max_size=30)
+    return values(numbers)
+
+
+def overrides(numbers):
+    item = st.tuples(st.sampled_from(NAMES), values(numbers)).map(lambda kv: f"{kv[0]}={toml_literal(kv[1])}")
+    raw = st.tuples(st.sampled_from(NAMES), st.text(max_size=20)).map(lambda kv: f"{kv[0]}={kv[1]}")
+    kind = st.sampled_from(NAMES).flatmap(lambda n: typed(n, numbers).map(lambda v: f"{n}={toml_literal(v)}"))
+    return st.lists(st.one_of(kind, kind, item, raw), min_size=1, max_size=3)
+
+
+# --------------------------------------------------------------------------- parameters
+
+@settings(max_examples=150, **SETTINGS)
+@given(sets=overrides(extreme), scenario=st.sampled_from(["base", "rigid", "two-mass", "fast"]))
+def test_config_with_any_documented_parameter_is_0_or_2(sets, scenario, capsys):
+    argv = ["config", scenario, *sum((["--set", s] for s in sets), []), "--toml"]
+    code = main(argv)
+    err = capsys.readouterr().err
+    assert code in (0, 2), (argv, err)
+    assert "Traceback" not in err
+
+
+@settings(max_examples=40, **SETTINGS)
+@given(sets=overrides(moderate), scenario=st.sampled_from(["base", "rigid", "two-mass", "base-g0"]))
+def test_run_with_any_documented_parameter_is_0_2_or_3(sets, scenario, worker, tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    argv = ["run", scenario, *sum((["--set", s] for s in sets), []), *BOUNDED, "--out", out]
+    check(worker.run(argv), argv)
+
+
+# --------------------------------------------------------------------------- TOML text
+
+def toml_documents():
+    section = st.sampled_from(["arm", "modes", "model", "initial", "reference", "servo", "solver", "report",
+                               "two_mass", "axes", "axes.phi", "axes.phi.motion", "nosuch"])
+
+    def keys_for(sec):
+        known = [n.rpartition(".")[2] for n in NAMES if n.rpartition(".")[0] == sec]
+        return st.sampled_from(known + ["EII", "x", "profile"])
+
+    table = section.flatmap(lambda sec: st.dictionaries(keys_for(sec), values(extreme), max_size=4).map(
+        lambda d: f"[{sec}]\n" + "".join(f"{k} = {toml_literal(v)}\n" for k, v in d.items())))
+    top = st.dictionaries(st.sampled_from(["name", "description", "plant", "oops"]), values(extreme), max_size=2).map(
+        lambda d: "".join(f"{k} = {toml_literal(v)}\n" for k, v in d.items()))
+    structured = st.tuples(top, st.lists(table, max_size=4)).map(lambda tp: tp[0] + "\n".join(tp[1]))
+    return st.one_of(structured, st.text(max_size=200), st.binary(max_size=200).map(lambda b: b.decode("latin-1")))
+
+
+@settings(max_examples=120, **SETTINGS)
+@given(doc=toml_documents(), raw=st.booleans())
+def test_config_of_any_toml_text_is_0_or_2(doc, raw, tmp_path_factory, capsys):
+    path = tmp_path_factory.mktemp("toml") / "fuzz.toml"
+    path.write_bytes(doc.encode("latin-1", "replace") if raw else doc.encode("utf-8", "surrogatepass"))
+    code = main(["config", str(path)])
+    err = capsys.readouterr().err
+    assert code in (0, 2) and "Traceback" not in err, (doc, err)
+
+
+@settings(max_examples=25, **SETTINGS)
+@given(doc=toml_documents())
+def test_run_of_any_toml_text_is_0_2_or_3(doc, worker, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("tomlrun")
+    path = folder / "fuzz.toml"
+    path.write_text(doc, encoding="utf-8", errors="surrogateescape")
+    argv = ["run", path, *BOUNDED, "--out", folder / "out"]
+    check(worker.run(argv), argv)
