@@ -9,3 +9,14 @@ See ``docs/`` for the model, the modelling choices and the errata against the re
 """
 
 __version__ = "0.1.0"
+
+__all__ = ["__version__", "load_run"]
+
+
+def __getattr__(name):
+    # flexarm.load_run without importing NumPy and the results module on `import flexarm` (PEP 562)
+    if name == "load_run":
+        from .results import load_run
+
+        return load_run
+    raise AttributeError(f"module 'flexarm' has no attribute {name!r}")

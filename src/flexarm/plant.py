@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import kinematics
 from .generated import load_equations
 from .modes import ClampedFreeModes
 
@@ -246,15 +247,8 @@ class FlexibleArm:
         return float(tip @ q[3 : 3 + self.n]), float(tip @ q[3 + self.n :])
 
     def tip_position(self, q) -> np.ndarray:
-        """Payload position in the inertial frame (I horizontal, J vertical up, K), m."""
-        r, th, ph = q[0], q[1], q[2]
-        V, W = self.tip_deflection(q)
-        x = self.arm.L1 + r
-        # body frame: i = cosθ(cosφ I − sinφ K) + sinθ J ... rotation about J by φ then about K by θ
-        i_vec = np.array([np.cos(th) * np.cos(ph), np.sin(th), -np.cos(th) * np.sin(ph)])
-        j_vec = np.array([-np.sin(th) * np.cos(ph), np.cos(th), np.sin(th) * np.sin(ph)])
-        k_vec = np.array([np.sin(ph), 0.0, np.cos(ph)])
-        return x * i_vec + V * j_vec + W * k_vec
+        """Payload position in the inertial frame (I horizontal, J vertical up, K), m (:mod:`flexarm.kinematics`)."""
+        return kinematics.tip_position(q, self.arm.L1, self.modes.tip_values())
 
 
 def _floats(v):

@@ -110,13 +110,14 @@ class SimulationResult:
             "versions": package_versions(),
         }
 
-    def save(self, directory) -> dict:
-        """Write ``timeseries.csv`` then ``run.json`` (both atomically) into ``directory``; return their paths."""
+    def save(self, directory, formats=("csv",)) -> dict:
+        """Write the samples (``timeseries.csv`` and/or ``timeseries.nc``, see :func:`write_timeseries`) then
+        ``run.json`` (all atomically) into ``directory``; return their paths."""
         directory = Path(directory)
-        directory.mkdir(parents=True, exist_ok=True)
-        paths = {"timeseries": directory / "timeseries.csv", "run": directory / "run.json"}
-        atomic_write_text(paths["timeseries"], self.csv_text())
-        self.write_record(paths["run"])
+        paths = write_timeseries(self, directory, formats)
+        paths["run"] = directory / "run.json"
+        self.write_record(paths["run"], {"files": {"timeseries": paths["timeseries"].name,
+                                                   "data": [p.name for p in paths["data"]]}})
         return paths
 
     def write_record(self, path, extra: dict | None = None) -> None:
@@ -126,18 +127,22 @@ class SimulationResult:
 
     @classmethod
     def load(cls, directory) -> "SimulationResult":
-        """Read a result written by :meth:`save`."""
-        directory = Path(directory)
-        record = json.loads((directory / "run.json").read_text(encoding="utf-8"))
-        with open(directory / "timeseries.csv", newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
-        names = rows[0]
-        values = np.array(rows[1:], dtype=float).reshape(len(rows) - 1, len(names))
-        data = {n: values[:, k] for k, n in enumerate(names)}
-        meta = {k: v for k, v in record.items() if k not in
-                {"flexarm_run", "status", "message", "warnings", "events", "solver", "samples", "columns", "versions"}}
-        return cls(data=data, units=record["columns"], status=record["status"], message=record["message"],
-                   events=record["events"], warnings=record["warnings"], solver_stats=record["solver"], metadata=meta)
+        """Read a result written by :meth:`save` or ``flexarm run`` (CSV or NetCDF): :func:`load_run`."""
+        return load_run(directory)
+
+    # -------------------------------------------------------------- labelled data
+    def to_xarray(self):
+        """An :class:`xarray.Dataset` on ``t`` with units and descriptions (:func:`flexarm.labelled.to_xarray`;
+        needs the ``data`` extra)."""
+        from .labelled import to_xarray
+
+        return to_xarray(self)
+
+    def to_dataframe(self):
+        """A :class:`pandas.DataFrame` indexed by ``t``, units in ``attrs`` (:func:`flexarm.labelled.to_dataframe`)."""
+        from .labelled import to_dataframe
+
+        return to_dataframe(self)
 
     # -------------------------------------------------------------- text
     def table(self, columns=None, every: int = 1) -> str:
@@ -149,6 +154,103 @@ class SimulationResult:
             lines.append("".join(f"{self.data[c][k]:18.8e}" if c != "t" else f"{self.data[c][k]:18.4f}"
                                  for c in columns))
         return "\n".join(lines)
+
+
+#: Sample file of each ``--format``: CSV (no extra needed) and NetCDF (the ``data`` extra).
+TIMESERIES_FILES = {"csv": "timeseries.csv", "netcdf": "timeseries.nc"}
+#: What ``flexarm run --format`` accepts, as file formats.
+FORMAT_CHOICES = {"csv": ("csv",), "netcdf": ("netcdf",), "both": ("csv", "netcdf")}
+_RECORD_KEYS = {"flexarm_run", "status", "message", "warnings", "events", "solver", "samples", "columns", "versions"}
+
+
+def write_timeseries(result, directory, formats=("csv",)) -> dict:
+    """Write the samples of ``result`` into ``directory`` in each of ``formats`` (``"csv"``, ``"netcdf"``).
+
+    Returns ``{"timeseries": first file, "data": [every file]}``.  NetCDF needs the ``data`` extra; its
+    absence raises :class:`flexarm.optional.MissingExtraError` before anything is written.
+    """
+    formats = tuple(formats)
+    unknown = [f for f in formats if f not in TIMESERIES_FILES]
+    if unknown or not formats:
+        from .errors import ParameterError
+
+        raise ParameterError(f"format = {formats!r} is invalid: must be one or more of {', '.join(TIMESERIES_FILES)}")
+    if "netcdf" in formats:
+        from .labelled import require_netcdf
+
+        require_netcdf()
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    written = []
+    for fmt in formats:
+        path = directory / TIMESERIES_FILES[fmt]
+        if fmt == "csv":
+            atomic_write_text(path, result.csv_text())
+        else:
+            from .labelled import write_netcdf
+
+            write_netcdf(result, path)
+        written.append(path)
+    return {"timeseries": written[0], "data": written}
+
+
+def load_run(directory) -> SimulationResult:
+    """Read any run folder written by ``flexarm run`` (or :meth:`SimulationResult.save`) back into a result.
+
+    The samples come from the file ``run.json`` lists (``timeseries.csv`` or ``timeseries.nc``), else from
+    whichever of the two exists (CSV first); units, status, events, solver statistics and the configuration
+    from ``run.json``.
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        If ``directory`` is not a run folder (no ``run.json``: ``flexarm run`` writes it last, so such a
+        folder holds no finished run), or its files are unreadable.
+    flexarm.optional.MissingExtraError
+        If the samples are only in NetCDF and xarray/netCDF4 are missing (the ``data`` extra).
+    """
+    from .errors import ParameterError
+
+    directory = Path(directory)
+    record_path = directory / "run.json"
+    if not record_path.is_file():
+        why = "does not exist" if not directory.exists() else ("is not a folder" if not directory.is_dir()
+                                                               else "has no run.json")
+        raise ParameterError(f"run folder {str(directory)!r} {why}: expected a folder written by `flexarm run` "
+                             "(run.json is written last, so a folder without it holds no finished run)")
+    try:
+        record = json.loads(record_path.read_text(encoding="utf-8"))
+        listed = record.get("files", {}).get("timeseries")
+    except (OSError, ValueError, AttributeError) as exc:
+        raise ParameterError(f"{record_path}: unreadable run record ({exc})") from None
+    candidates = [listed] if listed else []
+    candidates += [name for name in TIMESERIES_FILES.values() if name not in candidates]
+    source = next((directory / name for name in candidates if (directory / name).is_file()), None)
+    if source is None:
+        raise ParameterError(f"run folder {str(directory)!r} has run.json but no samples (expected "
+                             f"{' or '.join(candidates)})")
+    try:
+        if source.suffix == ".nc":
+            from .labelled import read_netcdf
+
+            data, units, _ = read_netcdf(source)
+        else:
+            data, units = _read_csv(source), record["columns"]
+    except (OSError, ValueError, KeyError, IndexError) as exc:
+        raise ParameterError(f"{source}: unreadable samples ({type(exc).__name__}: {exc})") from None
+    meta = {k: v for k, v in record.items() if k not in _RECORD_KEYS}
+    return SimulationResult(data=data, units=dict(units), status=record.get("status", ""),
+                            message=record.get("message", ""), events=record.get("events", []),
+                            warnings=record.get("warnings", []), solver_stats=record.get("solver", {}),
+                            metadata=meta)
+
+
+def _read_csv(path) -> dict:
+    with open(path, newline="", encoding="utf-8") as fh:
+        rows = list(csv.reader(fh))
+    names = rows[0]
+    values = np.array(rows[1:], dtype=float).reshape(len(rows) - 1, len(names))
+    return {n: values[:, k] for k, n in enumerate(names)}
 
 
 def jsonable(obj, nonfinite: str = "string"):

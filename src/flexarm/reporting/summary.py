@@ -6,24 +6,27 @@ from pathlib import Path
 
 import numpy as np
 
-from ..fileio import atomic_write_text
+from ..results import write_timeseries
 from .figures import coordinate_figures, overview_figure
 
 
-def write_run_outputs(result, config, out_dir, figures: bool = True) -> dict:
-    """Write ``timeseries.csv``, the figures, then ``run.json`` (last: its presence marks a finished write).
+def write_run_outputs(result, config, out_dir, figures: bool = True, formats=("csv",)) -> dict:
+    """Write the samples (``timeseries.csv`` and/or ``timeseries.nc``: ``formats``, see
+    :func:`flexarm.results.write_timeseries`), the figures, then ``run.json`` (last: its presence marks a
+    finished write).
 
-    Returns a dict of the written paths (``timeseries``, ``run``, ``figures``: list).
+    Returns a dict of the written paths (``timeseries``: the first sample file, ``data``: every sample file,
+    ``run``, ``figures``: list).
     """
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    paths = {"timeseries": out_dir / "timeseries.csv", "run": out_dir / "run.json", "figures": []}
-    atomic_write_text(paths["timeseries"], result.csv_text())
+    paths = write_timeseries(result, out_dir, formats)
+    paths.update({"run": out_dir / "run.json", "figures": []})
     if figures:
         caption = config.report.caption or config.name
         paths["figures"] = coordinate_figures(result, out_dir, config.report.figures, caption)
         paths["figures"].append(overview_figure(result, out_dir / "overview.png", f"{config.name}: {config.description}"))
-    files = {"timeseries": paths["timeseries"].name, "figures": [p.name for p in paths["figures"]]}
+    files = {"timeseries": paths["timeseries"].name, "data": [p.name for p in paths["data"]],
+             "figures": [p.name for p in paths["figures"]]}
     result.write_record(paths["run"], {"files": files})
     return paths
 
@@ -52,5 +55,6 @@ def summary_text(result, paths: dict | None = None) -> str:
         + (f" ({s['fallback_reason']})" if s.get("fallback_reason") else "")
     )
     if paths:
-        lines.append(f"wrote {paths['timeseries']}, {paths['run']} and {len(paths['figures'])} figures")
+        data = ", ".join(str(p) for p in paths.get("data", [paths["timeseries"]]))
+        lines.append(f"wrote {data}, {paths['run']} and {len(paths['figures'])} figures")
     return "\n".join(lines)

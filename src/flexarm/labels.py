@@ -1,0 +1,123 @@
+"""Symbols, descriptions and display units of the result columns: one source for every label.
+
+The run figures, the overview, the analysis figures, the HTML viewer and the labelled data
+(:meth:`flexarm.results.SimulationResult.to_xarray`) all name a column the same way, with the report's
+symbols::
+
+    r, θ, φ, q₁₁ … q₂ₙ, ṙ, θ̇, φ̇, q̇₁₁, z_r, z_θ, z_φ, F_c, T_c,θ, T_c,φ, E_kin, …, V_tip, W_tip
+
+:func:`tex_symbol` gives the Matplotlib mathtext form (``$T_{c,\\theta}$``), :func:`text_symbol` the plain
+Unicode form (``T_c,θ``), :func:`describe` a sentence with the unit for data attributes, and
+:func:`display_unit` the unit as people write it (``N·m``, not ``N*m``).  :func:`si_prefixed` picks an SI
+prefix (mm, µm, mN·m …) so that an axis needs no separate multiplier ("1e−6") that would collide with the
+panel above.  Nothing here imports Matplotlib.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+__all__ = ["tex_symbol", "text_symbol", "describe", "display_unit", "axis_label", "text_label", "si_prefixed"]
+
+_GREEK_TEX = {"theta": r"\theta", "phi": r"\varphi"}
+_GREEK_TEXT = {"theta": "θ", "phi": "φ"}
+_SUB_DIGITS = str.maketrans("0123456789,", "₀₁₂₃₄₅₆₇₈₉,")
+
+#: Column name -> (mathtext body, Unicode text, description) for names that are not patterns.
+_FIXED = {
+    "t": ("t", "t", "time"),
+    "r": ("r", "r", "protruding length of beam 2 (telescoping coordinate)"),
+    "theta": (r"\theta", "θ", "elevation of the arm about the horizontal axis K"),
+    "phi": (r"\varphi", "φ", "azimuth of the arm about the vertical axis J"),
+    "F_c": ("F_c", "F_c", "control force of the r leadscrew"),
+    "T_c_theta": (r"T_{c,\theta}", "T_c,θ", "control torque of the θ leadscrew"),
+    "T_c_phi": (r"T_{c,\varphi}", "T_c,φ", "control torque of the φ axis"),
+    "energy_kinetic": (r"E_\mathrm{kin}", "E_kin", "kinetic energy"),
+    "energy_gravity": (r"E_\mathrm{grav}", "E_grav", "gravitational potential energy"),
+    "energy_strain": (r"E_\mathrm{strain}", "E_strain", "bending strain energy of beam 2"),
+    "energy_total": (r"E_\mathrm{total}", "E_total", "total energy: kinetic + gravity + strain + axial-stiffening potential"),
+    "tip_V": (r"V_\mathrm{tip}", "V_tip", "tip deflection V in the plane of θ (along j), Σ Φ_i(1) q1_i"),
+    "tip_W": (r"W_\mathrm{tip}", "W_tip", "tip deflection W normal to that plane (along k), Σ Φ_i(1) q2_i"),
+    "x1": ("x_1", "x₁", "displacement of the rigid mass (two-mass model)"),
+    "x2": ("x_2", "x₂", "displacement of the flexible mass (two-mass model)"),
+    "F1": ("F_1", "F₁", "control force on the rigid mass (two-mass model)"),
+    "F2": ("F_2", "F₂", "force on the flexible mass (two-mass model)"),
+}
+_MODAL = re.compile(r"^q([12])_?(\d+)$")
+
+
+def _base(name: str) -> tuple[str, str, str]:
+    if name in _FIXED:
+        return _FIXED[name]
+    m = _MODAL.match(name)
+    if m:
+        d, i = m.group(1), m.group(2)
+        sub = f"{d}{i}" if len(i) == 1 and "_" not in name else f"{d},{i}"
+        what = "V (in the plane of θ)" if d == "1" else "W (normal to it)"
+        return f"q_{{{sub}}}", "q" + sub.translate(_SUB_DIGITS), f"modal coordinate {i} of the deflection {what}"
+    if name.endswith("_dot"):
+        tex, text, what = _base(name[: -len("_dot")])
+        head, sub = re.match(r"^(\\?[A-Za-z]+)(.*)$", tex).groups()  # the dot goes on q, not on q_{11}
+        return rf"\dot{{{head}}}{sub}", _dot(text), f"rate of {what}"
+    if name.startswith("z_"):
+        axis = name[2:]
+        return (f"z_{{{_GREEK_TEX.get(axis, axis)}}}", f"z_{_GREEK_TEXT.get(axis, axis)}",
+                f"integrator state of the {_GREEK_TEXT.get(axis, axis)} servo (integral of reference − position)")
+    escaped = name.replace("_", r"\_")
+    return rf"\mathrm{{{escaped}}}", name, name.replace("_", " ")
+
+
+def _dot(text: str) -> str:
+    """``text`` with a combining dot above its first character (θ -> θ̇, q₁₁ -> q̇₁₁)."""
+    return text[0] + "\u0307" + text[1:] if text else text
+
+
+def tex_symbol(name: str) -> str:
+    """Matplotlib mathtext symbol of a result column, with the dollars: ``theta`` -> ``$\\theta$``."""
+    return f"${_base(name)[0]}$"
+
+
+def text_symbol(name: str) -> str:
+    """Plain Unicode symbol of a result column: ``theta`` -> ``θ``, ``q11`` -> ``q₁₁``, ``T_c_theta`` -> ``T_c,θ``."""
+    return _base(name)[1]
+
+
+def describe(name: str, unit: str = "") -> str:
+    """One-line description of a result column (for data attributes and tooltips), with its unit."""
+    what = _base(name)[2]
+    return f"{what} [{display_unit(unit)}]" if unit else what
+
+
+def display_unit(unit: str) -> str:
+    """The unit as people write it: ``N*m`` -> ``N·m``, ``rad*s`` -> ``rad·s``; empty -> ``–``."""
+    return unit.replace("*", "·") if unit else "–"
+
+
+def axis_label(name: str, unit: str, prefix: str = "") -> str:
+    """Axis label of a result column in mathtext, e.g. ``$q_{11}$ [mm]`` (``prefix`` an SI prefix or '')."""
+    return f"{tex_symbol(name)} [{prefix}{display_unit(unit)}]"
+
+
+def text_label(name: str, unit: str) -> str:
+    """Plain-text label of a result column, e.g. ``T_c,θ [N·m]``."""
+    return f"{text_symbol(name)} [{display_unit(unit)}]"
+
+
+_PREFIXES = ((1e3, "k"), (1.0, ""), (1e-3, "m"), (1e-6, "µ"), (1e-9, "n"))
+
+
+def si_prefixed(peak: float, unit: str) -> tuple[float, str]:
+    """(factor, prefix) so that ``values / factor`` shows ``peak`` (the largest magnitude) in [0.1, 1000).
+
+    A dimensionless or empty unit, one that already has a prefix or does not start with a unit symbol
+    (``kg``, ``1/s``), a non-finite or zero peak get (1, ""): no prefix.  The prefixes are k, m, µ, n.
+    """
+    if not unit or not unit[0].isalpha() or unit.startswith("k") or not math.isfinite(peak) or peak <= 0:
+        return 1.0, ""
+    if 0.1 <= peak < 1000.0:
+        return 1.0, ""
+    for factor, prefix in _PREFIXES:
+        if peak / factor >= 0.1:
+            return factor, prefix
+    return _PREFIXES[-1]

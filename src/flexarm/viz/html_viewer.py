@@ -1,0 +1,123 @@
+"""``flexarm view``: one self-contained HTML file to watch and scrub through runs of the arm, offline.
+
+    from flexarm.viz.html_viewer import write_viewer
+    write_viewer(["results/base", "results/fast"], "results/compare.html")
+
+The page (``viewer.html``, ``viewer.css``, ``viewer.js`` beside this module, inlined) draws the arm in 3D on a
+canvas with a small vanilla-JavaScript renderer (no library, no network: a Content-Security-Policy forbids
+any request), with play/pause, a time scrubber, playback speed, the deflection scale (automatic or chosen),
+several runs overlaid or side by side, and plots of chosen signals whose cursor follows the animation.
+
+The data are embedded as JSON: per run its lengths, the mode shapes Φ_i(ξ) tabulated at
+:data:`~flexarm.viz.geometry.DRAW_XI` by :class:`flexarm.modes.ClampedFreeModes` (so the page computes no
+mode shape of its own), the sample times (float64) and the coordinates and signals (float32, base64: about
+5.3 characters a value; a 10 s run sampled every 2 ms is about 0.4 MB).  ``window.flexarm`` in the page
+exposes the time, the controls and the projection of a 3D point to pixels (used by the browser tests).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..errors import ParameterError
+from ..fileio import atomic_write_text
+from ..labels import describe, text_label
+from .geometry import DRAW_XI, ArmGeometry
+
+__all__ = ["viewer_html", "write_viewer", "viewer_payload", "DEFAULT_SIGNALS", "SHOWN_SIGNALS"]
+
+#: Signals the page can plot (besides every coordinate of the arm), when the run has them.
+DEFAULT_SIGNALS = ("tip_V", "tip_W", "F_c", "T_c_theta", "T_c_phi", "energy_total")
+#: Signals plotted when the page opens.
+SHOWN_SIGNALS = ("r", "theta", "phi", "tip_V", "tip_W")
+#: Initial camera: azimuth (yaw) and elevation (pitch) of the eye around the scene, rad.
+CAMERA = {"yaw": 1.05, "pitch": 0.42}
+
+
+def _b64(values, dtype) -> str:
+    return base64.b64encode(np.ascontiguousarray(values, dtype=dtype).tobytes()).decode("ascii")
+
+
+def _run_payload(g: ArmGeometry, columns: list[str]) -> dict:
+    res = g.result
+    names = list(res.metadata["coordinates"])
+    return {
+        "name": g.name, "description": g.description, "status": res.status, "message": res.message,
+        "L1": g.L1, "L2": g.L2, "n": g.n, "xi": DRAW_XI.tolist(), "shapes": g.shapes().tolist(),
+        "coordinates": names, "goal": list(g.goal) if g.goal is not None else None,
+        "auto_scale": g.auto_scale(),
+        "bounds": [b.tolist() for b in g.bounds(g.auto_scale())],
+        "t": _b64(g.t, "<f8"),
+        "columns": {c: _b64(res.data[c], "<f4") for c in columns if c in res.data},
+    }
+
+
+def viewer_payload(geometries: list[ArmGeometry], signals=None) -> dict:
+    """The JSON the page reads: the runs, the plottable signals (label and unit) and the initial state.
+
+    ``signals`` (column names) are added to the plottable ones (every coordinate and :data:`DEFAULT_SIGNALS`);
+    an unknown one is a :class:`ParameterError` naming the columns there are.
+    """
+    available = {c for g in geometries for c in g.result.data if c != "t"}
+    extra = list(signals or [])
+    unknown = [s for s in extra if s not in available]
+    if unknown:
+        raise ParameterError(f"--signal {', '.join(unknown)}: no such column; the runs have: "
+                             f"{', '.join(sorted(available))}")
+    wanted = []
+    for g in geometries:
+        wanted += list(g.result.metadata["coordinates"])
+    wanted += [s for s in DEFAULT_SIGNALS if s in available] + extra
+    columns = list(dict.fromkeys(wanted))
+    units = {}
+    for g in geometries:
+        units.update({c: g.result.units.get(c, "") for c in columns if c in g.result.data})
+    plottable = {c: {"label": text_label(c, units[c]), "unit": units[c], "description": describe(c, units[c])}
+                 for c in columns if c in units}
+    shown = [c for c in SHOWN_SIGNALS if c in plottable] + [c for c in extra if c not in SHOWN_SIGNALS]
+    return {"flexarm": __version__, "runs": [_run_payload(g, columns) for g in geometries],
+            "signals": plottable, "shown": shown, "camera": CAMERA}
+
+
+def _asset(name: str) -> str:
+    return resources.files(__package__).joinpath(name).read_text(encoding="utf-8")
+
+
+def viewer_html(geometries: list[ArmGeometry], title: str | None = None, signals=None) -> str:
+    """The whole page for ``geometries`` (:class:`ArmGeometry`, one per run) as a string."""
+    if not geometries:
+        raise ParameterError("flexarm view: give at least one run folder")
+    payload = viewer_payload(geometries, signals)
+    title = title or "flexarm: " + " vs ".join(g.name for g in geometries)
+    # "</" inside the JSON would end the <script> element early; "<\/" is the same string to JSON.
+    data = json.dumps(payload, separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
+    footer = (f"flexarm {html.escape(__version__)} viewer. Runs: "
+              + "; ".join(html.escape(f"{g.name} ({len(g.t)} samples, t = {g.t[0]:g} … {g.t[-1]:g} s, "
+                                      f"{g.result.status})") for g in geometries)
+              + ". Lengths in m, angles in rad, time in s.")
+    page = _asset("viewer.html")
+    for key, value in (("{{STYLE}}", _asset("viewer.css")), ("{{SCRIPT}}", _asset("viewer.js")),
+                       ("{{FOOTER}}", footer), ("{{TITLE}}", html.escape(title)), ("{{DATA}}", data)):
+        page = page.replace(key, value)
+    return page
+
+
+def write_viewer(run_dirs, out, title: str | None = None, signals=None) -> Path:
+    """Write the viewer of the runs in ``run_dirs`` (folders written by ``flexarm run``) to ``out``, atomically.
+
+    Raises
+    ------
+    ParameterError
+        For a folder that is not a run, a run of the two-mass model, or an unknown signal.
+    """
+    geometries = [ArmGeometry.from_run(d) for d in run_dirs]
+    out = Path(out)
+    atomic_write_text(out, viewer_html(geometries, title, signals))
+    return out
