@@ -22,3 +22,25 @@ def make_config():
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261213)
+
+
+# Short runs written as `flexarm run` writes them, shared by the kinematics, labelled-data, animation and
+# viewer tests (0.5 s; the arm's first bending period is ~25 ms at r = 2 m, so 5 ms samples resolve it).
+SHORT_RUN = ["solver.t_end=0.5", "solver.output_step=0.005"]
+
+
+@pytest.fixture(scope="session")
+def short_runs(tmp_path_factory):
+    """Folders of short runs: ``base``, ``fast`` (the arm) and ``two-mass``, as ``flexarm run`` writes them
+    (CSV only, no figures)."""
+    from flexarm.reporting.summary import write_run_outputs
+    from flexarm.runner import run
+    from flexarm.scenarios import load_scenario
+
+    root = tmp_path_factory.mktemp("short_runs")
+    folders = {}
+    for name in ("base", "fast", "two-mass"):
+        config = load_scenario(name, SHORT_RUN)
+        write_run_outputs(run(config), config, root / name, figures=False)
+        folders[name] = root / name
+    return folders

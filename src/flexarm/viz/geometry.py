@@ -23,7 +23,7 @@ __all__ = ["ArmGeometry", "DRAW_XI", "nice_scale", "parse_scale", "scale_text"]
 #: Positions ξ along the protruding part at which beam 2 is drawn (25 points: smooth for up to 4 modes).
 DRAW_XI = np.linspace(0.0, 1.0, 25)
 #: The automatic deflection scale makes the largest tip deflection this fraction of the arm's reach.
-AUTO_TARGET_FRACTION = 0.08
+AUTO_TARGET_FRACTION = 0.15
 
 
 def nice_scale(value: float) -> float:
@@ -193,7 +193,7 @@ class ArmGeometry:
         return float(self.L1 + max(float(r.max()) if r.size else 0.0, 0.0, self.L2 - self.L1))
 
     def auto_scale(self) -> float:
-        """A 1-2-5 deflection scale (>= 1) that makes the largest tip deflection about 8 % of the reach."""
+        """A 1-2-5 deflection scale (>= 1) that makes the largest tip deflection about 15 % of the reach (6–15 %: a 1-2-5 number)."""
         peak = self.peak_tip_deflection()
         return nice_scale(AUTO_TARGET_FRACTION * self.reach() / peak) if peak > 0 else 1.0
 

@@ -359,6 +359,8 @@
       return {x: s[0], y: s[1], canvas: sc.canvas.id};
     },
     drawnTip: function (i) { return runs[i].drawnTip; },
+    /* x (CSS px in the plot's canvas) of time t on the plot of signal name, where its cursor is drawn at t */
+    plotX: function (name, t) { var p = plots.filter(function (q) { return q.name === name; })[0]; return p ? {x: plotX(p, t), canvas: p.canvas.id} : null; },
     frames: function () { return S.frames; },
     selectedSignals: function () { return S.selected.slice(); }
   };
