@@ -31,7 +31,7 @@ SHORT_RUN = ["solver.t_end=0.5", "solver.output_step=0.005"]
 
 @pytest.fixture(scope="session")
 def short_runs(tmp_path_factory):
-    """Folders of short runs: ``base``, ``fast`` (the arm) and ``two-mass``, as ``flexarm run`` writes them
+    """Folders of short runs: ``base``, ``fast``, ``rigid`` (the arm) and ``two-mass``, as ``flexarm run`` writes them
     (CSV only, no figures)."""
     from flexarm.reporting.summary import write_run_outputs
     from flexarm.runner import run
@@ -39,7 +39,7 @@ def short_runs(tmp_path_factory):
 
     root = tmp_path_factory.mktemp("short_runs")
     folders = {}
-    for name in ("base", "fast", "two-mass"):
+    for name in ("base", "fast", "rigid", "two-mass"):
         config = load_scenario(name, SHORT_RUN)
         write_run_outputs(run(config), config, root / name, figures=False)
         folders[name] = root / name

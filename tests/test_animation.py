@@ -121,6 +121,15 @@ def test_auto_scale_makes_the_bending_visible_and_is_said_on_the_frame(geometry)
     assert "deflection × 3" in [t.get_text() for t in fixed.fig.texts]
 
 
+def test_rigid_model_is_drawn_straight_at_true_scale(short_runs, tmp_path):
+    g = ArmGeometry.from_run(short_runs["rigid"])
+    assert g.n == 0 and g.auto_scale() == 1.0 and g.peak_tip_deflection() == 0.0
+    parts = g.parts(g.q[-1], 1.0)
+    np.testing.assert_allclose(parts["beam2"], parts["undeflected"], atol=0)
+    info = animate(short_runs["rigid"], tmp_path / "rigid.gif", fps=4, size=SMALL, progress=False)
+    assert info.frames == 3 and info.scale == 1.0
+
+
 def test_command_line_and_its_errors(short_runs, tmp_path, capsys):
     out = tmp_path / "a.gif"
     assert main(["animate", str(short_runs["base"]), "--out", str(out), "--fps", "4", "--quiet"]) == 0

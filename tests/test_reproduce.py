@@ -224,3 +224,80 @@ def test_html_escapes_text(tmp_path):
     assert "<script>" not in text and "&lt;script&gt;" in text
     assert doc.captions == ['Figure 7. q <11> & "q12"']
     assert doc.table_captions == ["Table S1. t <1>"]
+
+
+class _Tables(HTMLParser):
+    """Every table of the document as (caption, header, rows)."""
+
+    def __init__(self):
+        super().__init__()
+        self.tables, self._table, self._cell, self._row = [], None, None, None
+
+    def handle_starttag(self, tag, attrs):
+        if tag == "table":
+            self._table = {"caption": "", "header": [], "rows": []}
+        elif tag in ("th", "td", "caption"):
+            self._cell = []
+        elif tag == "tr":
+            self._row = []
+
+    def handle_endtag(self, tag):
+        if tag in ("th", "td", "caption") and self._table is not None and self._cell is not None:
+            text = "".join(self._cell).strip()
+            self._cell = None
+            if tag == "caption":
+                self._table["caption"] = text
+            elif tag == "th":
+                self._table["header"].append(text)
+            else:
+                self._row.append(text)
+        elif tag == "tr" and self._row:
+            self._table["rows"].append(self._row)
+        elif tag == "table":
+            self.tables.append(self._table)
+            self._table = None
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell.append(data)
+
+
+def _numeric(cell: str) -> bool:
+    text = cell.replace("−", "-").replace("<", "").replace("%", "").strip()
+    if text in ("", "—", "–", "-"):
+        return True
+    try:
+        float(text.split()[0])
+        return True
+    except ValueError:
+        return False
+
+
+def test_every_numeric_table_column_has_a_unit(study):
+    out, _, _ = study
+    parser = _Tables()
+    parser.feed((out / "report.html").read_text(encoding="utf-8"))
+    assert len(parser.tables) > 15
+    missing = []
+    for table in parser.tables:
+        for c, head in enumerate(table["header"]):
+            cells = [row[c] for row in table["rows"] if c < len(row)]
+            numbers = [x for x in cells if x not in ("", "—", "–", "-")]
+            if numbers and all(_numeric(x) for x in cells) and not ("[" in head and "]" in head):
+                missing.append(f"{table['caption'][:50]!r}: column {head!r}")
+    assert not missing, "numeric columns without a unit:\n" + "\n".join(missing)
+
+
+def test_report_links_and_embeds_each_runs_viewer(study):
+    out, _, _ = study
+    text = (out / "report.html").read_text(encoding="utf-8")
+    arm_runs = [n for n in R.report_scenarios() + list(R.SUPPLEMENTARY_SCENARIOS)
+                if load_scenario(n).plant == "arm"]
+    assert "two-mass" not in arm_runs and len(arm_runs) >= 5
+    for name in arm_runs:
+        viewer = out / name / "viewer.html"
+        assert viewer.exists() and viewer.stat().st_size <= R.VIEWER_EMBED_LIMIT  # short runs: small
+        assert f'href="{name}/viewer.html"' in text
+        assert "Content-Security-Policy" in viewer.read_text(encoding="utf-8")  # an offline page
+    assert text.count('<iframe class="embedded-page"') == len(arm_runs)
+    assert "Interactive 3D viewers" in text

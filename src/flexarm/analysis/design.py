@@ -433,16 +433,16 @@ def servo_design_section(config, out_dir, figures: bool = True) -> "Section":
     sec.tables.append(Table(
         caption="Desired system parameters (Table 2), with the exact 2 % settling times of the inner loop "
                 "(state feedback only) and of the whole loop with the integral gain in use",
-        header=["axis", "settling time, rule Nτ [s]", "damping ratio ζ", "number of time constants N",
+        header=["axis", "settling time, rule Nτ [s]", "damping ratio ζ [–]", "number of time constants N [–]",
                 "ω_n [rad/s]", "time constant τ = 1/(ζω_n) [s]", "exact 2 % settling, inner loop [s]",
                 "exact 2 % settling, with K^I [s]"],
         rows=rows, number="2" if label == "base" else ""))
     ks_rows = []
-    states = ["r", "θ", "φ", "ṙ", "θ̇", "φ̇"]
+    states = ["r [u/m]", "θ [u/rad]", "φ [u/rad]", "ṙ [u·s/m]", "θ̇ [u·s/rad]", "φ̇ [u·s/rad]"]
     for k, a in enumerate(AXES):
         ks_rows.append([["F_c [N]", "T_cθ [N·m]", "T_cφ [N·m]"][k]] + [_g(v, 6) if v else "0" for v in d.K_s[k]])
-    sec.tables.append(Table(caption="State-feedback gain matrix K_s of eq. 46 (u = −K_s y; units N/m, N·s/m for r, "
-                                    "N·m/rad, N·m·s/rad for θ and φ)",
+    sec.tables.append(Table(caption="State-feedback gain matrix K_s of eq. 46 (u = −K_s y, u the input of the row; units N/m, N·s/m "
+                                    "for r, N·m/rad, N·m·s/rad for θ and φ)",
                             header=["input"] + states, rows=ks_rows))
     tf_rows = []
     for a in AXES:
@@ -458,11 +458,12 @@ def servo_design_section(config, out_dir, figures: bool = True) -> "Section":
         x = ax[a]
         rel = (x.ki_report - x.breakaway_gain) / x.breakaway_gain if x.breakaway_gain else math.nan
         kb_rows.append([AXIS_SYMBOLS[a], KI_UNITS[a], _g(x.breakaway_point, 6), _g(x.breakaway_gain, 6),
-                        _g(x.breakaway_gain_closed_form, 6), _g(x.ki_report, 6), f"{100 * rel:+.2f} %"])
+                        _g(x.breakaway_gain_closed_form, 6), _g(x.ki_report, 6), f"{100 * rel:+.2f}"])
     sec.tables.append(Table(caption="Integral gain at the breakaway point of each root locus, computed, beside "
                                     "the report's chosen K^I",
-                            header=["axis", "unit", "breakaway point s_b [1/s]", "K^I at breakaway (locus)",
-                                    "K^I at breakaway (closed form)", "K^I of the report", "report − breakaway"],
+                            header=["axis", "unit of K^I", "breakaway point s_b [1/s]", "K^I at breakaway (locus) [unit of K^I]",
+                                    "K^I at breakaway (closed form) [unit of K^I]", "K^I of the report [unit of K^I]",
+                                    "report − breakaway [%]"],
                             rows=kb_rows))
     for path, a in zip(root_locus_figures(config, out_dir) if figures else [], AXES):
         number = str(ROOT_LOCUS_FIGURES[a]) + ("" if label == "base" else f" ({label})")

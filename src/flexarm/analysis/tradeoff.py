@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..fileio import atomic_write_text
+from ..labels import tex_symbol
 from ..results import jsonable
 
 DEFAULT_SCENARIO = "base-g0"
@@ -38,7 +39,6 @@ DEFAULT_SCALES = (0.75, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0)
 FAST_SCALE = 5.0
 DEFAULT_OVERRIDES = ("solver.output_step=0.005",)
 AXES = ("r", "theta", "phi")
-_AXIS_LABEL = {"r": "r", "theta": r"$\vartheta$", "phi": r"$\varphi$"}
 
 
 def _fast_point() -> dict:
@@ -182,7 +182,7 @@ def plot_tradeoff(rows: list[dict], fast: dict | None, path, title: str = "") ->
                 label="move end (slowest axis)")
         for a, style in zip(AXES, (":", "--", "-.")):
             ax.plot([r["settling_time"][a] for r in ok], y, style, marker="o", ms=4, lw=1.3,
-                    label=f"settling time of {_AXIS_LABEL[a]}")
+                    label=f"settling time of {tex_symbol(a)}")
         for r in ok:
             ax.annotate(f"s={r['scale']:g}", (r["move_end_time"], r[key]), textcoords="offset points",
                         xytext=(5, 4), fontsize=8)
@@ -248,7 +248,7 @@ def tradeoff_section(out_dir, scenario: str = DEFAULT_SCENARIO, scales=DEFAULT_S
             verdict,
         ],
         tables=[Table(caption="Settling times and residual tip vibration against the servo frequency scale",
-                      header=["scale s", "ω_r, ω_θ, ω_φ [rad/s]", "settling r [s]", "settling θ [s]",
+                      header=["scale s [–]", "ω_r, ω_θ, ω_φ [rad/s]", "settling r [s]", "settling θ [s]",
                               "settling φ [s]", "peak vibration [mm]", "RMS vibration [mm]", "status"],
                       rows=rows)],
         figures=[Figure(path=Path(data["figure"]), number="",

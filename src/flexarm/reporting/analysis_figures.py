@@ -7,14 +7,21 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import labels
 from .figures import plt, save_figure
 
 _SERVO_STYLES = {"r": ("k", ":"), "theta": ("0.45", "--"), "phi": ("tab:purple", "-.")}
 
 
+def _hz(omega: float) -> str:
+    """``12.3 rad/s (1.96 Hz)``: a frequency as people read it."""
+    return f"{omega:.4g} rad/s ({omega / (2 * np.pi):.3g} Hz)"
+
+
 def frequency_figure(sweep: dict, servo_omega: dict, path, title: str = "") -> Path:
-    """Flexible natural frequencies (rad/s) against r (m), one line per mode (solid: V, in the plane of θ;
-    dashed: W), servo frequencies as horizontal lines.
+    """Flexible natural frequencies against r (m), one line per mode (V, in the plane of θ: wide translucent
+    solid line; W, normal to it: dashed with markers, so that coinciding V and W curves both show), servo
+    frequencies as horizontal lines; rad/s on the left axis, Hz on the right.
 
     Parameters
     ----------
@@ -29,16 +36,21 @@ def frequency_figure(sweep: dict, servo_omega: dict, path, title: str = "") -> P
         f = np.asarray(curve["frequencies_rad_s"])
         dirs = curve["directions"][0]
         label_value = "" if curve["parameter"] is None else f"{curve['parameter']} = {curve['value']:g}: "
+        seen = set()
         for k in range(f.shape[1]):
             d = dirs[k]
-            ax.plot(r, f[:, k], "-" if d == "V" else "--", color=f"C{c}", lw=1.3 if d == "V" else 1.0,
-                    label=f"{label_value}{d} modes" if k < 2 else None)
+            style = (dict(ls="-", lw=3.2, alpha=0.45) if d == "V" else
+                     dict(ls="--", lw=1.1, marker="o", ms=3, markevery=max(1, len(r) // 8)))
+            ax.plot(r, f[:, k], color=f"C{c}", label=f"{label_value}{d} modes" if d not in seen else None, **style)
+            seen.add(d)
     for axis, w in servo_omega.items():
         color, ls = _SERVO_STYLES.get(axis, ("k", ":"))
-        ax.axhline(w, color=color, ls=ls, lw=1.0, label=f"servo ω_{axis} = {w:g} rad/s")
+        ax.axhline(w, color=color, ls=ls, lw=1.0, label=f"servo ω_{labels.text_symbol(axis)} = {_hz(w)}")
     ax.set_yscale("log")
-    ax.set_xlabel("protruding length r [m]")
-    ax.set_ylabel("natural frequency [rad/s]")
+    ax.set_xlabel("protruding length $r$ [m]")
+    ax.set_ylabel(r"natural frequency $\omega$ [rad/s]")
+    hz = ax.secondary_yaxis("right", functions=(lambda w: w / (2 * np.pi), lambda f: 2 * np.pi * f))
+    hz.set_ylabel("$f = \\omega / 2\\pi$ [Hz]")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     ax.set_title(title or "flexible frequencies against r", fontsize=10)
@@ -52,24 +64,27 @@ def mode_shape_figure(modal, path, title: str = "", count: int = 4) -> Path:
     fig, ax = plt.subplots(figsize=(6.4, 3.8))
     for k in range(min(count, len(modal.frequencies))):
         d = modal.directions[k]
-        lbl = f"mode {k + 1}, {modal.frequencies[k]:.4g} rad/s"
+        lbl = f"mode {k + 1}, {_hz(modal.frequencies[k])}"
         if "V" in d:
             ax.plot(modal.xi, modal.V_shapes[k], color=f"C{k}", lw=1.4, label=f"V(ξ), {lbl}")
         if "W" in d:
             ax.plot(modal.xi, modal.W_shapes[k], color=f"C{k}", lw=1.1, ls="--", label=f"W(ξ), {lbl}")
-    ax.set_xlabel("ξ = y / r")
-    ax.set_ylabel("deflection (normalized)")
+    ax.set_xlabel("ξ = y / r [–]")
+    ax.set_ylabel("deflection, normalized [–]")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
     c = modal.configuration
-    ax.set_title(title or f"mode shapes at r = {c['r']:g} m, θ = {c['theta']:g} rad, dφ/dt = {c['phi_dot']:g} rad/s", fontsize=10)
+    ax.set_title(title or f"mode shapes at r = {c['r']:g} m, θ = {c['theta']:g} rad, φ̇ = {c['phi_dot']:g} rad/s", fontsize=10)
     fig.tight_layout()
     return save_figure(fig, Path(path))
 
 
+_MAP_UNITS = {"servo_scale": "–", "arm.EI": "N·m²", "arm.mp": "kg"}
+
+
 def _axis_label(name: str) -> str:
-    return {"servo_scale": "servo frequency scale (× ω_r, ω_θ, ω_φ; K^I × scale³)",
-            "arm.EI": "EI [N·m²]", "arm.mp": "payload mp [kg]"}.get(name, name)
+    return {"servo_scale": "servo frequency scale [–] (× ω_r, ω_θ, ω_φ; K^I × scale³)",
+            "arm.EI": "flexural rigidity EI [N·m²]", "arm.mp": "payload m_p [kg]"}.get(name, name)
 
 
 def stability_map_figure(smap, path, title: str = "", log_x: bool = True, log_y: bool = True) -> Path:
@@ -245,7 +260,8 @@ def frequencies_section(config, out_dir):
     ]
     figures = [Figure(Path(data["figures"][0]), "", f"{config.name}: flexible frequencies against r, servo frequencies")]
     figures += [Figure(Path(p), "", f"{config.name}: mode shapes") for p in data["figures"][1:]]
-    table = Table("Flexible natural frequencies", ["r [m]", "θ [rad]", "direction", "ω [rad/s]", "f [Hz]"], rows)
+    table = Table("Flexible natural frequencies", ["r [m]", "θ [rad]", "direction (V in the plane of θ, W normal)",
+                                                   "ω [rad/s]", "f [Hz]"], rows)
     return Section(f"Flexible frequencies ({config.name})", paragraphs, [table], figures)
 
 
@@ -259,7 +275,8 @@ def stability_section(config, out_dir):
     for m in data["maps"]:
         figures.append(Figure(Path(m["figure"]), "", f"closed-loop stability over {m['x']['name']} × {m['y']['name']}"))
         for name, mark in m["marks"].items():
-            rows.append([m["y"]["name"], name, f"{mark['x']:g}", f"{mark['y']:g}", mark["verdict"],
+            xu, yu = _MAP_UNITS.get(m["x"]["name"], ""), _MAP_UNITS.get(m["y"]["name"], "")
+            rows.append([m["y"]["name"], name, f"{mark['x']:g} {xu}".strip(), f"{mark['y']:g} {yu}".strip(), mark["verdict"],
                          f"{mark['growth_rate_per_s']:.3g}"])
     paragraphs = [
         "Largest real part of the closed-loop eigenvalues over operating points on the path from the initial state "
@@ -268,5 +285,6 @@ def stability_section(config, out_dir):
         "can be held at each configuration; it does not contain the transient (rates, accelerations, the changing "
         "length), which the nonlinear runs do.",
     ]
-    table = Table("The report's runs on the maps", ["map", "run", "x", "y", "verdict", "max Re λ [1/s]"], rows)
+    table = Table("The report's runs on the maps", ["map", "run", "x [unit in the cell]", "y [unit in the cell]",
+                                                    "verdict", "max Re λ [1/s]"], rows)
     return Section(f"Closed-loop stability ({config.name})", paragraphs, [table], figures)

@@ -15,20 +15,25 @@ import matplotlib
 matplotlib.use("Agg")  # files only; no display needed
 import matplotlib.pyplot as plt  # noqa: E402
 
+import numpy as np  # noqa: E402
+
+from .. import labels  # noqa: E402
 from ..fileio import atomic_write_bytes  # noqa: E402
 
-SYMBOLS = {"r": "r", "theta": r"\vartheta", "phi": r"\varphi"}
+def axis_label(name: str, unit: str, prefix: str = "") -> str:
+    """Mathtext label of a result column, e.g. ``q11`` -> ``$q_{11}$ [mm]`` (:func:`flexarm.labels.axis_label`)."""
+    return labels.axis_label(name, unit, prefix)
 
 
-def axis_label(name: str, unit: str) -> str:
-    """TeX label of a result column, e.g. ``q11`` -> ``$q_{11}$ [m]``."""
-    if name in SYMBOLS:
-        sym = SYMBOLS[name]
-    elif name.startswith("q"):
-        sym = f"q_{{{name[1:].replace('_', ',')}}}"
-    else:
-        sym = r"\mathrm{" + name.replace("_", r"\_") + "}"
-    return f"${sym}$ [{unit}]"
+def plot_column(ax, t, name: str, values, unit: str, **style) -> None:
+    """Plot one result column against time with its symbol and unit as the y label, scaled to an SI prefix
+    (mm, µm, mN·m …) so that the axis needs no separate multiplier or offset text."""
+    values = np.asarray(values, dtype=float)
+    finite = np.abs(values[np.isfinite(values)])
+    factor, prefix = labels.si_prefixed(float(finite.max()) if finite.size else 0.0, unit)
+    ax.plot(t, values / factor, **style)
+    ax.ticklabel_format(axis="y", useOffset=False, style="plain")
+    ax.set_ylabel(axis_label(name, unit, prefix))
 
 
 def save_figure(fig, path) -> Path:
@@ -60,12 +65,11 @@ def coordinate_figures(result, out_dir, numbering: dict | None = None, caption: 
     t = result.t
     for name in result.metadata.get("coordinates", []):
         fig, ax = plt.subplots(figsize=(6.4, 3.6))
-        ax.plot(t, result[name], lw=1.0)
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel(axis_label(name, result.units[name]))
+        plot_column(ax, t, name, result[name], result.units[name], lw=1.0)
+        ax.set_xlabel("$t$ [s]")
         ax.grid(True, alpha=0.3)
         number = numbering.get(name)
-        title = (f"Figure {number}. " if number else "") + f"{axis_label(name, result.units[name]).split(' [')[0]}"
+        title = (f"Figure {number}. " if number else "") + labels.tex_symbol(name)
         ax.set_title(title + (f", {caption}" if caption else ""), fontsize=10)
         _mark_failure(ax, result)
         fig.tight_layout()
@@ -82,15 +86,15 @@ def overview_figure(result, path, caption: str = "") -> Path:
     nrows = (len(panels) + 1) // 2
     fig, axes = plt.subplots(nrows, ncols, figsize=(10, 1.9 * nrows + 0.8), sharex=True, squeeze=False)
     for ax, name in zip(axes.flat, panels):
-        ax.plot(result.t, result[name], lw=0.9)
-        ax.set_ylabel(axis_label(name, result.units[name]), fontsize=8)
+        plot_column(ax, result.t, name, result[name], result.units[name], lw=0.9)
+        ax.yaxis.label.set_fontsize(8)
         ax.grid(True, alpha=0.3)
         ax.tick_params(labelsize=7)
         _mark_failure(ax, result)
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
     for ax in axes[-1]:
-        ax.set_xlabel("time [s]")
+        ax.set_xlabel("$t$ [s]")
     status = "" if result.ok else f"  [{result.status}: {result.message}]"
     fig.suptitle((caption or result.metadata.get("name", "run")) + status, fontsize=10)
     fig.tight_layout()

@@ -15,7 +15,7 @@ import re
 from pathlib import Path
 
 from ..fileio import atomic_write_text
-from .section import Figure, Section, Table
+from .section import Figure, Page, Section, Table
 
 __all__ = ["render_html", "write_html"]
 
@@ -31,6 +31,7 @@ figure { margin: 1.5em 0; } figure img { max-width: 100%; border: 1px solid #ddd
 figcaption { font-size: .92em; margin-top: .3em; }
 .verdict-agree { background: #e6f4e6; } .verdict-disagree { background: #fbe3e3; }
 .verdict-not-comparable { background: #f4f0e0; }
+iframe.embedded-page { width: 100%; height: 1000px; border: 1px solid #ddd; }
 nav ol { columns: 2; } code { background: #f4f4f4; padding: 0 .2em; }
 """
 
@@ -92,11 +93,22 @@ class _Renderer:
         return (f'<figure id="{anchor}"><img src="{_data_uri(Path(f.path))}" alt="{_esc(alt)}">'
                 f"<figcaption>{label}{_inline(f.caption)}</figcaption></figure>")
 
+    def page(self, p: Page) -> str:
+        """A link to a page beside the report (relative, so it works offline with the folder), and the page
+        itself in a sandboxed frame when it is embedded."""
+        link = f'<p class="page-link"><a href="{_esc(p.href)}">{_esc(p.caption)}</a></p>'
+        if not p.embed:
+            return link
+        doc = Path(p.path).read_text(encoding="utf-8")
+        return (link + f'<iframe class="embedded-page" title="{_esc(p.caption)}" sandbox="allow-scripts" '
+                f'srcdoc="{_esc(doc)}"></iframe>')
+
     def section(self, s: Section, level: int, anchor: str) -> str:
         out = [f'<section id="{anchor}">', f"<h{level}>{_esc(s.title)}</h{level}>"]
         out += [f"<p>{_inline(p)}</p>" for p in s.paragraphs]
         out += [self.table(t) for t in s.tables]
         out += [self.figure(f) for f in s.figures]
+        out += [self.page(p) for p in s.pages]
         for sub in s.subsections:
             out.append(self.section(sub, min(level + 1, 6), _anchor(sub.title, self.anchors)))
         out.append("</section>")

@@ -42,9 +42,10 @@ from typing import Callable
 from .. import __version__
 from ..analysis.findings import FINDINGS_OUTPUT_STEP, evaluate_findings, findings_section
 from ..fileio import atomic_write_text
+from ..labels import text_symbol
 from ..progress import Progress
 from ..results import SimulationResult, package_versions
-from .section import Figure, Section, Table
+from .section import Figure, Page, Section, Table
 
 __all__ = ["REPRODUCE_OUTPUT_STEP", "REPORT_SECTIONS", "SUPPLEMENTARY_SCENARIOS", "Study", "ScenarioRun", "report_scenarios",
            "model_fingerprint", "cache_status", "run_scenario", "write_report", "reproduce"]
@@ -57,7 +58,6 @@ REPORT_TITLE = "flexarm: reproduction of “Dynamic simulation of a flexible rob
 _MODEL_SOURCES = ("plant.py", "simulator.py", "runner.py", "modes.py", "motion.py", "parameters.py",
                   "controllers", "generated")
 
-_COORD_TEXT = {"r": "r", "theta": "ϑ", "phi": "φ"}
 
 
 # --------------------------------------------------------------------------- scenarios and the cache
@@ -245,7 +245,7 @@ def run_scenario(name: str, out_dir, overrides=(), force: bool = False, label: s
 
 
 def _figure_caption(coordinate: str, config) -> str:
-    symbol = _COORD_TEXT.get(coordinate, coordinate if not coordinate.startswith("q") else f"{coordinate}(t)")
+    symbol = text_symbol(coordinate) + ("(t)" if coordinate.startswith("q") else "")
     caption = config.report.caption or config.name
     return f"{symbol} displacement, obtained from the {caption} (flexarm scenario “{config.name}”)"
 
@@ -333,6 +333,35 @@ def figures_section(study: Study, out_dir: Path) -> Section:
                                           "these are flexarm's, with the report's numbers."], subsections=subs)
 
 
+VIEWER_EMBED_LIMIT = 300_000
+"""A run's viewer (bytes) up to which the report embeds it as well as linking it (a 10 s run is ~0.4 MB)."""
+
+
+def viewers_provider(study: Study, out_dir: Path) -> Section | None:
+    """Each run of the arm's interactive 3D viewer (``flexarm view``), written as ``DIR/<name>/viewer.html``,
+    linked from the report and embedded in it when small (:data:`VIEWER_EMBED_LIMIT`)."""
+    from ..viz.geometry import ArmGeometry
+    from ..viz.html_viewer import viewer_html
+
+    pages = []
+    for run in study.runs.values():
+        if run.config.plant != "arm" or not len(run.result.t):
+            continue
+        path = run.out_dir / "viewer.html"
+        atomic_write_text(path, viewer_html([ArmGeometry.from_result(run.result, run.name)]))
+        href = path.relative_to(out_dir).as_posix() if path.is_relative_to(out_dir) else path.resolve().as_uri()
+        size = path.stat().st_size
+        pages.append(Page(path, href, f"{run.name}: the arm in 3D, scrub and play ({href}, {size / 1024:.0f} kB)",
+                          embed=size <= VIEWER_EMBED_LIMIT))
+    if not pages:
+        return None
+    return Section("Interactive 3D viewers", paragraphs=[
+        "Each run of the arm as `flexarm view` draws it: the arm in 3D (the protruding part of beam 2 deflected "
+        "from the modal coordinates, its deflection scaled as shown), play/pause, a time scrubber, speed and "
+        "deflection-scale controls and linked plots. The pages lie in the run folders and open offline; "
+        "small ones are shown here as well."], pages=pages)
+
+
 def findings_provider(study: Study, out_dir: Path) -> Section:
     """The Section 5 findings table; also writes ``findings.json``."""
     from ..results import jsonable
@@ -352,9 +381,9 @@ def solver_section(study: Study, out_dir: Path) -> Section:
                      str(s.get("rhs_evaluations")), str(s.get("jacobian_evaluations")),
                      str(s.get("lu_decompositions")), f"{float(s.get('wall_time_s', 0)):.2f}",
                      str(len(run.result.t)), "reused" if run.reused else "ran"])
-    table = Table("Solver statistics", ["Scenario", "Method", "rtol", "atol", "Steps", "RHS evaluations",
-                                        "Jacobian evaluations", "LU decompositions", "Wall time [s]", "Samples",
-                                        "This time"], rows)
+    table = Table("Solver statistics", ["Scenario", "Method", "rtol [–]", "atol [unit of each state]", "Steps [–]",
+                                        "RHS evaluations [–]", "Jacobian evaluations [–]", "LU decompositions [–]",
+                                        "Wall time [s]", "Samples [–]", "This time"], rows)
     return Section("Solver statistics", paragraphs=["Wall times are those of the run that produced the data "
                                                     "(for a reused run: when it was computed)."], tables=[table])
 
@@ -467,6 +496,7 @@ REPORT_SECTIONS: list[Provider] = [
     study_overview_section,
     findings_provider,
     figures_section,
+    viewers_provider,
     two_mass_provider,
     design_provider,
     equilibrium_provider,

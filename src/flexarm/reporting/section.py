@@ -31,11 +31,23 @@ class Table:
 
 
 @dataclass
+class Page:
+    """An HTML page shipped beside the report (e.g. a run's interactive viewer): linked by ``href`` (relative to
+    the report), and embedded in the report as well when ``embed`` is true."""
+
+    path: Path
+    href: str
+    caption: str
+    embed: bool = False
+
+
+@dataclass
 class Section:
-    """A titled part of a report: paragraphs (plain text), then tables, then figures."""
+    """A titled part of a report: paragraphs (plain text), then tables, then figures, then pages."""
 
     title: str
     paragraphs: list[str] = field(default_factory=list)
     tables: list[Table] = field(default_factory=list)
     figures: list[Figure] = field(default_factory=list)
+    pages: list[Page] = field(default_factory=list)
     subsections: list["Section"] = field(default_factory=list)

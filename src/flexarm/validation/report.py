@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..fileio import atomic_write_text
+from ..labels import axis_label
 from ..results import jsonable
 
 #: Protruding lengths r (m) of the assumed-modes study (the base run moves r from 1 m to 2 m).
@@ -263,10 +264,10 @@ def write_figures(results: dict, out_dir) -> dict:
         axes[0].plot(s["t"], 1e3 * s["tip_V"], lw=0.9, label=f"n = {n}")
         axes[1].plot(s["t"], 1e3 * s["tip_W"], lw=0.9)
         axes[2].plot(s["t"], s["phi"], lw=0.9)
-    axes[0].set_ylabel("tip V [mm]")
-    axes[1].set_ylabel("tip W [mm]")
-    axes[2].set_ylabel(r"$\varphi$ [rad]")
-    axes[2].set_xlabel("time [s]")
+    axes[0].set_ylabel(axis_label("tip_V", "m", "m"))
+    axes[1].set_ylabel(axis_label("tip_W", "m", "m"))
+    axes[2].set_ylabel(axis_label("phi", "rad"))
+    axes[2].set_xlabel("$t$ [s]")
     axes[0].legend(fontsize=8, ncol=len(conv["n"]))
     axes[0].set_title("base run with n assumed modes per direction", fontsize=10)
     for ax in axes:
@@ -315,28 +316,30 @@ def section_from(results: dict, paths: dict):
             rows.append([f"{float(r):g}", str(n)] + [_fmt(e[k]) if k < len(e) else "" for k in range(6)])
     tables.append(Table("Assumed-modes frequencies: relative error ω_n,k/ω_exact,k − 1 against the exact "
                         "frequency equation (report parameters, payload 0.07 kg)",
-                        ["r [m]", "n"] + [f"mode {k}" for k in range(1, 7)], rows))
+                        ["r [m]", "n [–]"] + [f"mode {k} [–]" for k in range(1, 7)], rows))
     rows = [[f"{float(r):g}", f"{d['mass_ratio']:.4f}"] + [f"{w:.4f}" for w in d["exact"][:4]]
             + [_fmt(max(abs(x) for x in d["fem_error"][:6])), _fmt_agreement(max(d["plant_vs_assumed_modes"].values()))]
             for r, d in freq["lengths"].items()]
     tables.append(Table("Exact frequencies ω_k [rad/s] of the clamped protruding beam with payload; largest "
                         f"|FEM/exact − 1| ({FEM_REFERENCE_ELEMENTS} elements, modes 1-6); largest |plant/assumed "
                         "modes − 1| (generated equations, n = 1-4)",
-                        ["r [m]", "m_p/(μr)", "ω1", "ω2", "ω3", "ω4", "FEM err", "plant vs AM"], rows))
+                        ["r [m]", "m_p/(μr) [–]", "ω1 [rad/s]", "ω2 [rad/s]", "ω3 [rad/s]", "ω4 [rad/s]", "FEM err [–]",
+                         "plant vs AM [–]"], rows))
     cmp_ = results["rotating"]["comparison"]
     rows = [[f"{s:g}", f"{p:.4f}", f"{f:.5f}", _fmt(fe)] + [_fmt(cmp_["flexarm_error"][n][i]) for n in cmp_["flexarm"]]
             for i, (s, p, f, fe) in enumerate(zip(cmp_["speed"], cmp_["published"], cmp_["fem"], cmp_["fem_error"]))]
     tables.append(Table("Rotating cantilever (no hub, no tip mass): first flapwise λ₁ published, FEM and "
                         "relative differences; flexarm = its plant equations (V direction)",
-                        ["Ω̄", "published", "FEM", "FEM err"] + [f"flexarm n={n}" for n in cmp_["flexarm"]], rows))
+                        ["Ω̄ [–]", "published λ₁ [–]", "FEM λ₁ [–]", "FEM err [–]"]
+                        + [f"flexarm n={n}, err [–]" for n in cmp_["flexarm"]], rows))
     grav = results["gravity"]
     rows = [[f"{g['theta']:.4g}", f"{g['flexarm_report']:.4f}", f"{g['fem_tension']:.4f}",
              f"{g['flexarm_physical']:.4f}", f"{g['fem_compression']:.4f}"] for g in grav["rows"]]
     tables.append(Table(f"Raised arm clamped at θ (r = {grav['r']:g} m, n = {grav['n']}): first frequency [rad/s] "
                         "with the gravity part of the axial force as tension (model.axial_gravity_sign = report) "
                         f"or compression (physical), against the FEM ({grav['elements']} elements) with the same "
-                        "axial force", ["θ [rad]", "flexarm report", "FEM tension", "flexarm physical",
-                                        "FEM compression"], rows))
+                        "axial force", ["θ [rad]", "flexarm report [rad/s]", "FEM tension [rad/s]",
+                                        "flexarm physical [rad/s]", "FEM compression [rad/s]"], rows))
     conv = results["base_run"]
     rows = []
     for i, n in enumerate(conv["n"]):
@@ -344,7 +347,7 @@ def section_from(results: dict, paths: dict):
                                 for s in ("tip_V", "tip_W", "phi")] + [f"{conv['wall_time'][n]:.0f}"])
     tables.append(Table(f"Base run ({conv['t_end']:g} s): largest difference from the previous n and from "
                         f"n = {conv['n'][-1]} (tip V, tip W in m; φ in rad)",
-                        ["n", "ΔV prev", "ΔW prev", "Δφ prev", "ΔV top", "ΔW top", "Δφ top", "wall [s]"], rows))
+                        ["n [–]", "ΔV prev [m]", "ΔW prev [m]", "Δφ prev [rad]", "ΔV top [m]", "ΔW top [m]", "Δφ top [rad]", "wall [s]"], rows))
     figures = [
         Figure(paths["fem_convergence"], "", "FEM (Hermite cubic elements) against the exact frequency equation: "
                "O(N⁻⁴) convergence"),

@@ -129,7 +129,8 @@ class ArmGeometry:
 
     def shapes(self, xi=DRAW_XI) -> np.ndarray:
         """Φ_i(ξ) at ``xi``, shape ``(n, K)``."""
-        return self.modes.shape(np.asarray(xi, dtype=float)).reshape(self.n, -1)
+        xi = np.atleast_1d(np.asarray(xi, dtype=float))
+        return self.modes.shape(xi) if self.n else np.zeros((0, xi.size))
 
     def at(self, times) -> np.ndarray:
         """Coordinates at ``times`` (s), linearly interpolated between samples, held at the ends; ``(..., dof)``."""

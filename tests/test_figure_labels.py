@@ -1,0 +1,95 @@
+"""Figures speak one language: every axis of the run figures and the overview is labelled with the report's
+symbol and an SI unit (θ, φ, q₁₁, F_c [N], T_c,θ [N·m]), no axis carries a separate offset or multiplier text
+(the "1e−6" that collided with the panel above), and the frequency figures tell V from W and show Hz beside
+rad/s."""
+
+import matplotlib
+import numpy as np
+import pytest
+
+from flexarm import labels
+from flexarm.reporting import analysis_figures, figures
+from flexarm.results import load_run
+
+
+@pytest.fixture
+def captured(monkeypatch):
+    """The figures the plotting functions would save (drawn, not written)."""
+    figs = []
+
+    def keep(fig, path):
+        fig.canvas.draw()
+        figs.append(fig)
+        return path
+
+    monkeypatch.setattr(figures, "save_figure", keep)
+    monkeypatch.setattr(analysis_figures, "save_figure", keep)
+    yield figs
+    for fig in figs:
+        figures.plt.close(fig)
+
+
+def test_symbols_are_the_reports_and_render():
+    expected = {"theta": "θ", "phi": "φ", "q11": "q₁₁", "q22": "q₂₂", "q1_10": "q₁,₁₀", "theta_dot": "θ̇",
+                "F_c": "F_c", "T_c_theta": "T_c,θ", "T_c_phi": "T_c,φ", "z_theta": "z_θ", "tip_V": "V_tip"}
+    for name, text in expected.items():
+        assert labels.text_symbol(name) == text, name
+    assert labels.text_label("T_c_theta", "N*m") == "T_c,θ [N·m]"
+    assert labels.axis_label("q11", "m", "m") == "$q_{11}$ [mm]"
+    parser = matplotlib.mathtext.MathTextParser("agg")
+    for name in ("r", "theta", "phi", "q11", "q1_10", "q11_dot", "theta_dot", "z_phi", "F_c", "T_c_theta",
+                 "energy_total", "tip_W", "x1"):
+        parser.parse(labels.tex_symbol(name))  # raises on a broken label
+    assert "N·m" in labels.describe("T_c_phi", "N*m") and labels.describe("r")
+
+
+def test_si_prefix_keeps_axes_in_a_readable_range():
+    assert labels.si_prefixed(2.3e-6, "m") == (1e-6, "µ")
+    assert labels.si_prefixed(5.6e-3, "m") == (1e-3, "m")
+    assert labels.si_prefixed(0.5, "rad") == (1.0, "")
+    assert labels.si_prefixed(4e4, "N") == (1e3, "k")
+    assert labels.si_prefixed(1e-4, "kg") == (1.0, "")  # never "mkg"
+    assert labels.si_prefixed(0.0, "m") == (1.0, "")
+
+
+def test_overview_and_run_figures_label_every_axis_without_offset_text(short_runs, captured, tmp_path):
+    result = load_run(short_runs["base"])
+    result.data["r"] = 2.0 + 1e-7 * np.sin(result.t)  # a tiny change on a large value: matplotlib would offset it
+    figures.overview_figure(result, tmp_path / "overview.png", "base")
+    figures.coordinate_figures(result, tmp_path, {"q22": 18}, "base run")
+    overview, *singles = captured
+    singles = [fig.axes[0] for fig in singles]
+    panels = [ax for ax in overview.axes if ax.get_visible()]
+    names = result.metadata["coordinates"] + ["F_c", "T_c_theta", "T_c_phi", "energy_total"]
+    assert len(panels) == len(names) and len(singles) == 7
+    for ax, name in zip(panels + singles, names + result.metadata["coordinates"]):
+        values = np.abs(result[name])
+        factor, prefix = labels.si_prefixed(values.max(), result.units[name])
+        assert ax.get_ylabel() == labels.axis_label(name, result.units[name], prefix), name
+        assert ax.yaxis.get_offset_text().get_text() == "", (name, ax.yaxis.get_offset_text().get_text())
+        assert "*" not in ax.get_ylabel() and "_c_" not in ax.get_ylabel()
+        ticks = np.abs(ax.get_yticks())
+        assert ticks.max() < 1e4 and (ticks.max() > 0.05 or values.max() == 0), (name, ticks)
+    assert panels[-1].get_xlabel() == "$t$ [s]"
+    assert singles[-1].get_title().startswith("Figure 18. $q_{22}$")
+
+
+def test_frequency_figure_tells_v_from_w_and_shows_hz(captured, tmp_path):
+    r = np.linspace(0.5, 2.0, 7)
+    w = np.column_stack([100 / r**2, 100.5 / r**2, 600 / r**2, 601 / r**2])  # V and W nearly coincide
+    sweep = {"r": r.tolist(), "curves": [{"frequencies_rad_s": w.tolist(), "directions": [["V", "W", "V", "W"]],
+                                          "parameter": None, "value": None}]}
+    analysis_figures.frequency_figure(sweep, {"r": 4.0, "theta": 4.0, "phi": 8.0}, tmp_path / "f.png")
+    fig = captured[-1]
+    ax = fig.axes[0]
+    lines = [ln for ln in ax.get_lines() if len(ln.get_xdata()) == len(r)]
+    v = [ln for ln in lines if ln.get_linestyle() == "-"]
+    wl = [ln for ln in lines if ln.get_linestyle() == "--"]
+    assert len(v) == 2 and len(wl) == 2
+    assert all(ln.get_marker() not in (None, "None", "") for ln in wl)
+    assert v[0].get_linewidth() > 2 * wl[0].get_linewidth()  # the dashed W shows on top of the wide V
+    assert "rad/s" in ax.get_ylabel()
+    secondary = ax.child_axes
+    assert secondary and "Hz" in secondary[0].get_ylabel()
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert any("4 rad/s (0.637 Hz)" in t for t in legend) and any(t.startswith("servo ω_θ") for t in legend)
