@@ -132,6 +132,37 @@ def test_report_is_valid_self_contained_html_with_every_figure(study):
     assert (out / "findings.json").exists()
 
 
+# (these two read the full report of the fixture, before the cache tests below rewrite it with fewer sections)
+def test_every_numeric_table_column_has_a_unit(study):
+    out, _, _ = study
+    parser = _Tables()
+    parser.feed((out / "report.html").read_text(encoding="utf-8"))
+    assert len(parser.tables) > 15
+    missing = []
+    for table in parser.tables:
+        for c, head in enumerate(table["header"]):
+            cells = [row[c] for row in table["rows"] if c < len(row)]
+            numbers = [x for x in cells if x not in ("", "—", "–", "-")]
+            if numbers and all(_numeric(x) for x in cells) and not ("[" in head and "]" in head):
+                missing.append(f"{table['caption'][:50]!r}: column {head!r}")
+    assert not missing, "numeric columns without a unit:\n" + "\n".join(missing)
+
+
+def test_report_links_and_embeds_each_runs_viewer(study):
+    out, _, _ = study
+    text = (out / "report.html").read_text(encoding="utf-8")
+    arm_runs = [n for n in R.report_scenarios() + list(R.SUPPLEMENTARY_SCENARIOS)
+                if load_scenario(n).plant == "arm"]
+    assert "two-mass" not in arm_runs and len(arm_runs) >= 5
+    for name in arm_runs:
+        viewer = out / name / "viewer.html"
+        assert viewer.exists() and viewer.stat().st_size <= R.VIEWER_EMBED_LIMIT  # short runs: small
+        assert f'href="{name}/viewer.html"' in text
+        assert "Content-Security-Policy" in viewer.read_text(encoding="utf-8")  # an offline page
+    assert text.count('<iframe class="embedded-page"') == len(arm_runs)
+    assert "Interactive 3D viewers" in text
+
+
 # The cache tests rebuild the report several times; the analysis sections (which do not depend on the runs)
 # are covered by the study fixture's full report, so these use the run-dependent sections only.
 LIGHT = [R.study_overview_section, R.figures_section, R.solver_section]
@@ -271,33 +302,3 @@ def _numeric(cell: str) -> bool:
         return True
     except ValueError:
         return False
-
-
-def test_every_numeric_table_column_has_a_unit(study):
-    out, _, _ = study
-    parser = _Tables()
-    parser.feed((out / "report.html").read_text(encoding="utf-8"))
-    assert len(parser.tables) > 15
-    missing = []
-    for table in parser.tables:
-        for c, head in enumerate(table["header"]):
-            cells = [row[c] for row in table["rows"] if c < len(row)]
-            numbers = [x for x in cells if x not in ("", "—", "–", "-")]
-            if numbers and all(_numeric(x) for x in cells) and not ("[" in head and "]" in head):
-                missing.append(f"{table['caption'][:50]!r}: column {head!r}")
-    assert not missing, "numeric columns without a unit:\n" + "\n".join(missing)
-
-
-def test_report_links_and_embeds_each_runs_viewer(study):
-    out, _, _ = study
-    text = (out / "report.html").read_text(encoding="utf-8")
-    arm_runs = [n for n in R.report_scenarios() + list(R.SUPPLEMENTARY_SCENARIOS)
-                if load_scenario(n).plant == "arm"]
-    assert "two-mass" not in arm_runs and len(arm_runs) >= 5
-    for name in arm_runs:
-        viewer = out / name / "viewer.html"
-        assert viewer.exists() and viewer.stat().st_size <= R.VIEWER_EMBED_LIMIT  # short runs: small
-        assert f'href="{name}/viewer.html"' in text
-        assert "Content-Security-Policy" in viewer.read_text(encoding="utf-8")  # an offline page
-    assert text.count('<iframe class="embedded-page"') == len(arm_runs)
-    assert "Interactive 3D viewers" in text

@@ -32,6 +32,25 @@ def atomic_open(path, mode: str = "w", encoding: str | None = "utf-8", newline: 
         raise
 
 
+@contextmanager
+def atomic_path(path, suffix: str = ""):
+    """A temporary sibling path of ``path`` for a writer that takes a file name (NetCDF, ffmpeg), renamed to
+    ``path`` only if the block completes; removed otherwise.  ``suffix`` ends the temporary name (e.g. ``.mp4``,
+    for writers that choose the format from it)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp" + suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        yield tmp
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
 def atomic_write_text(path, text: str) -> None:
     """Write ``text`` to ``path`` atomically (UTF-8)."""
     with atomic_open(path, "w") as fh:

@@ -18,12 +18,11 @@ Needs the ``data`` extra (xarray, netCDF4; pandas comes with xarray): ``pip inst
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from .fileio import atomic_path
 from .labels import describe, text_symbol
 from .optional import require
 
@@ -51,17 +50,6 @@ def _attribute_value(value):
     return json.dumps(value, ensure_ascii=False)
 
 
-def _flatten(tree, prefix: str = "") -> dict:
-    out = {}
-    for key, value in tree.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, dict):
-            out.update(_flatten(value, name + "."))
-        else:
-            out[name] = _attribute_value(value)
-    return out
-
-
 def to_xarray(result):
     """The result as an :class:`xarray.Dataset` on the dimension ``t`` (s).
 
@@ -75,7 +63,7 @@ def to_xarray(result):
         If xarray is not installed (the ``data`` extra).
     """
     xr = require("xarray", "data", "labelled results (to_xarray, --format netcdf)")
-    from .results import jsonable
+    from .results import flatten, jsonable
 
     record = {k: v for k, v in result.run_record().items() if k != "columns"}
     coords = {"t": ("t", np.asarray(result.t, dtype=float),
@@ -97,7 +85,7 @@ def to_xarray(result):
         "message": result.message,
         "coordinates_of_the_arm": " ".join(meta.get("coordinates", [])),
     }
-    attrs.update(_flatten(jsonable(meta.get("config", {}))))
+    attrs.update({k: _attribute_value(v) for k, v in flatten(jsonable(meta.get("config", {}))).items()})
     attrs[RECORD_ATTRIBUTE] = json.dumps(jsonable(record), allow_nan=False, ensure_ascii=False)
     return xr.Dataset(variables, coords=coords, attrs=attrs)
 
@@ -139,17 +127,8 @@ def write_netcdf(result, path) -> Path:
     require_netcdf()
     path = Path(path)
     dataset = to_xarray(result)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp.nc", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path, ".nc") as tmp:
         dataset.to_netcdf(tmp, engine=NETCDF_ENGINE, format="NETCDF4")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return path
 
 

@@ -253,6 +253,19 @@ def _read_csv(path) -> dict:
     return {n: values[:, k] for k, n in enumerate(names)}
 
 
+def flatten(tree: dict, prefix: str = "") -> dict:
+    """A nested dict (e.g. a configuration) as one level with dotted keys: ``{"arm": {"EI": 1}}`` ->
+    ``{"arm.EI": 1}``; values other than dicts are kept as they are."""
+    out = {}
+    for key, value in tree.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(flatten(value, name + "."))
+        else:
+            out[name] = value
+    return out
+
+
 def jsonable(obj, nonfinite: str = "string"):
     """``obj`` as plain JSON types (dicts, lists, floats, ints, str, bool, None), for strict JSON.
 

@@ -44,7 +44,7 @@ from ..analysis.findings import FINDINGS_OUTPUT_STEP, evaluate_findings, finding
 from ..fileio import atomic_write_text
 from ..labels import text_symbol
 from ..progress import Progress
-from ..results import SimulationResult, package_versions
+from ..results import SimulationResult, flatten, package_versions
 from .section import Figure, Page, Section, Table
 
 __all__ = ["REPRODUCE_OUTPUT_STEP", "REPORT_SECTIONS", "SUPPLEMENTARY_SCENARIOS", "Study", "ScenarioRun", "report_scenarios",
@@ -297,15 +297,8 @@ def parameters_section(study: Study, out_dir: Path) -> Section:
     return Section("Parameters", paragraphs=["All values in SI units."], tables=[table, diffs])
 
 
-def _flatten(tree, prefix="") -> dict:
-    out = {}
-    for k, v in tree.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, dict):
-            out.update(_flatten(v, key + "."))
-        else:
-            out[key] = json.dumps(v, ensure_ascii=False) if isinstance(v, (list, dict)) else v
-    return out
+def _flatten(tree) -> dict:
+    return {k: json.dumps(v, ensure_ascii=False) if isinstance(v, list) else v for k, v in flatten(tree).items()}
 
 
 def figures_section(study: Study, out_dir: Path) -> Section:

@@ -17,15 +17,14 @@ Axes of the plot: x = I, y = −K, z = J (up), so that the plot is right-handed 
 from __future__ import annotations
 
 import math
-import os
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ParameterError
+from ..fileio import atomic_path
 from ..optional import require
 from .geometry import ArmGeometry, parse_scale, scale_text
 
@@ -248,22 +247,12 @@ def animate(run_dir, out=None, scale="auto", fps: int = 25, speed: float = 1.0, 
     animator = ArmAnimator(geometry, fixed, size or FRAME_SIZE[suffix])
     times = frame_times(float(geometry.t[0]), float(geometry.t[-1]), fps, speed)
     stream = stream if stream is not None else sys.stderr
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix="." + out.name + ".", suffix=".tmp" + suffix, dir=out.parent)
-    os.close(fd)
-    try:
-        with Progress(len(times), label=f"animate {geometry.name}", unit="frames", stream=stream,
-                      enabled=progress) as bar:
-            if suffix == ".mp4":
-                _write_mp4(ffmpeg, tmp, animator, times, fps, bar)
-            else:
-                _write_gif(tmp, animator, times, fps, bar)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, out)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_path(out, suffix) as tmp, Progress(len(times), label=f"animate {geometry.name}", unit="frames",
+                                                   stream=stream, enabled=progress) as bar:
+        if suffix == ".mp4":
+            _write_mp4(ffmpeg, tmp, animator, times, fps, bar)
+        else:
+            _write_gif(tmp, animator, times, fps, bar)
     return AnimationInfo(path=out, frames=len(times), fps=fps, speed=speed, duration_s=len(times) / fps,
                          times=times, scale=animator.scale, auto_scale=animator.auto, size=animator.size)
 
