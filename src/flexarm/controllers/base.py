@@ -11,26 +11,32 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
+from ..references import StepReference
 
-class Reference:
-    """Step references for (r [m], θ [rad], φ [rad]) applied at ``t >= start`` (before: ``initial``)."""
 
-    def __init__(self, values, initial=None, start: float = 0.0):
-        self.values = np.asarray(values, dtype=float)
-        self.initial = self.values if initial is None else np.asarray(initial, dtype=float)
-        self.start = float(start)
-
-    def __call__(self, t: float) -> np.ndarray:
-        return self.values if t >= self.start else self.initial
+#: The report's step reference (kept under its old name; see :mod:`flexarm.references` for the interface).
+Reference = StepReference
 
 
 class Controller(ABC):
-    """A continuous-time controller with state ``z`` (shape ``(n_states,)``)."""
+    """A controller with state ``z`` (shape ``(n_states,)``), continuous or sampled.
+
+    Continuous (``sample_time`` is None): the simulator integrates ż = :meth:`state_derivative` with the plant
+    and applies u = :meth:`output` at every instant.
+
+    Sampled (``sample_time`` = T > 0 s): z is held constant between the sample instants t_k = k·T (its
+    derivative is zero); at each t_k, k = 0, 1, …, the simulator stops the integration exactly there, replaces
+    z by :meth:`update` (which may read q̈ at t_k, computed with the inputs held until then) and restarts.
+    :meth:`output` then returns the held inputs stored in z.  So the result columns of z show what the
+    digital controller holds, and a run is a deterministic function of its inputs.
+    """
 
     #: Names of the controller states, used as result column names.
     state_names: tuple = ()
     #: Units of the controller states.
     state_units: tuple = ()
+    #: Sample time T of a sampled (digital) controller, s; None for a continuous one.
+    sample_time: float | None = None
 
     @property
     def n_states(self) -> int:
@@ -47,6 +53,15 @@ class Controller(ABC):
     def state_derivative(self, t: float, q: np.ndarray, qd: np.ndarray, z: np.ndarray) -> np.ndarray:
         """dz/dt, shape (n_states,)."""
         return np.zeros(self.n_states)
+
+    def update(self, t: float, q: np.ndarray, qd: np.ndarray, z: np.ndarray,
+               qdd: np.ndarray | None = None) -> np.ndarray:
+        """Sampled controllers: the state after the sample instant ``t`` (s), shape (n_states,).
+
+        ``qdd`` is the plant's acceleration at t with the inputs held until t (for sensors that need it).
+        Continuous controllers are never updated; the default returns z unchanged.
+        """
+        return np.asarray(z, dtype=float)
 
     def describe(self) -> dict:
         """JSON-ready description (gains etc.) recorded in run.json."""

@@ -143,6 +143,51 @@ class IntegralStateFeedback(Controller):
     def state_derivative(self, t, q, qd, z):
         return self.reference(t) - q[self._measured]
 
+    def to_linear(self, input_names=None, coordinate_labels=None, coordinate_units=None):
+        """The same servo as a :class:`~flexarm.controllers.linear.LinearController` (the form the compiled
+        path runs): sensors = the measured coordinates and their rates, block inputs
+        w = [x − s (per loop), ẋ (per loop), x − ref (per loop)], z = the integrators, and
+
+            u = D w + C z with D = [−diag(kp), −diag(kd), 0], C = diag(ki);   ż = B w with B = [0, 0, −I],
+
+        which evaluates −kp (x − s) − kd ẋ + ki z and ref − x in the same order as :meth:`output` and
+        :meth:`state_derivative`, so both give the same numbers.
+
+        Parameters
+        ----------
+        input_names : sequence of str, optional
+            Names of the plant inputs (default F_c, T_c_theta, T_c_phi; its length is ``n_inputs``).
+        coordinate_labels, coordinate_units : sequence of str, optional
+            Column names and units of the measured coordinates (default: the loop axes, m and rad).
+        """
+        from ..sensors import CoordinateSensor
+        from .linear import LinearController
+
+        n, m = len(self.axes), self.n_inputs
+        names = tuple(input_names) if input_names is not None else (
+            ("F_c", "T_c_theta", "T_c_phi") if m == 3 else tuple(f"u{k + 1}" for k in range(m)))
+        labels = list(coordinate_labels) if coordinate_labels is not None else list(self.axes)
+        units = list(coordinate_units) if coordinate_units is not None else (
+            ["m", "rad", "rad"] if tuple(self.axes) == AXES else ["m"] * n)
+        sensors = [CoordinateSensor(self.coordinates, labels, units),
+                   CoordinateSensor(self.coordinates, labels, units, rates=True)]
+        inputs = []
+        for k, axis in enumerate(self.axes):
+            inputs.append((labels[k], f"ref_{axis}" if self.uses_reference[k] else float(self.linearization_point[k])))
+        inputs += [(f"{label}_dot", 0.0) for label in labels]
+        inputs += [(labels[k], f"ref_{axis}") for k, axis in enumerate(self.axes)]
+        D = np.zeros((m, 3 * n))
+        C = np.zeros((m, n))
+        for k, i in enumerate(self.coordinates):
+            D[i, k] = -self.kp[k]
+            D[i, n + k] = -self.kd[k]
+            C[i, k] = self.ki[k]
+        B = np.hstack([np.zeros((n, 2 * n)), -np.eye(n)])
+        return LinearController(
+            self.reference, sensors, inputs, np.zeros((n, n)), B, C, D, state_names=self.state_names,
+            state_units=self.state_units, axes=self.axes, input_names=names, name="servo",
+            description={"servo": self.describe()})
+
     def closed_loop_polynomials(self) -> list[np.ndarray]:
         """Characteristic polynomial (highest power first) of each axis loop on its nominal rigid model."""
         return [np.array([m, m * 2 * zt * w, m * w**2, k]) for m, zt, w, k in

@@ -1,0 +1,260 @@
+"""A controller made of one linear state-space block between a signal bus and the actuators.
+
+This is the form every controller of a flexible arm that flexarm ships takes — the report's servo, a shaped
+reference, strain-rate feedback, LQR, LQG — and the form the compiled path runs (no kernel per controller)::
+
+    signal bus s(t):  reference channels  ref_<axis>, ref_<axis>_dot, ref_<axis>_ddot   (references.ReferenceSignal)
+                      measured channels   the sensors' channels, e.g. r, theta, phi, r_dot, … (sensors.Sensor)
+    block inputs      w_j = s[a_j] − σ_j,  σ_j a channel s[b_j] or a constant c_j     (errors about setpoints)
+    continuous        ż = A z + B w + K_aw (sat(u) − u),    u = C z + D w
+    actuators         sat(u) = clip(u, −u_max, u_max) per input (u_max = inf: no limit)
+
+Sampled (``sample_time`` = T): (A, B, C, D, K_aw) are the discrete block's matrices; at each t_k = k T the
+sensors are read (quantized, with seeded noise), the block steps x_c ← A x_c + B w + K_aw (sat(u) − u) and
+the new sat(u) is held until t_{k+1} (``delay = 1``: until t_{k+2}, a one-sample computation delay).  The
+controller state z is then [x_c, u_held] (and [u_pending] with a delay): constant between samples.
+
+Order of evaluation (the compiled path uses the same, so the report's servo is reproduced to the last bit):
+u_k = Σ_j D[k, j] w_j, then + Σ_m C[k, m] z_m; ż_m = Σ_m' A[m, m'] z_m', then + Σ_j B[m, j] w_j, then
++ Σ_k K_aw[m, k] (sat(u)_k − u_k).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..references import ReferenceSignal
+from ..sensors import Sensor
+from .base import Controller
+
+__all__ = ["LinearController", "REFERENCE_CHANNEL_SUFFIXES"]
+
+#: Reference channels on the bus, per axis: position, velocity, acceleration (``ref_r``, ``ref_r_dot``, …).
+REFERENCE_CHANNEL_SUFFIXES = ("", "_dot", "_ddot")
+
+
+class LinearController(Controller):
+    """u = sat(C z + D w), ż = A z + B w + K_aw (sat(u) − u), w from a bus of reference and sensor channels.
+
+    Parameters
+    ----------
+    reference : flexarm.references.ReferenceSignal
+        The reference of the rigid axes (r m, θ rad, φ rad); its positions, velocities and accelerations are
+        the bus channels ``ref_<axis>``, ``ref_<axis>_dot``, ``ref_<axis>_ddot``.
+    sensors : sequence of flexarm.sensors.Sensor
+        What the controller measures; their channels follow the reference channels on the bus.
+    inputs : sequence of (str, str or float)
+        The block inputs w_j = channel − setpoint: a channel name, and a channel name or a constant (in the
+        channel's unit) to subtract (0.0: the channel itself).
+    A, B, C, D : array_like
+        The block: A (nz, nz), B (nz, nw), C (nu, nz), D (nu, nw); continuous-time unless ``sample_time``.
+    u_max : sequence of float, optional
+        Actuator limit of each input (N, N·m, N·m), > 0; inf (default) for none.
+    K_aw : array_like, optional
+        Anti-windup gain (nz, nu) on sat(u) − u (back-calculation); zeros by default.
+    sample_time : float, optional
+        T > 0 s for a sampled controller (the matrices are then discrete); None (default) continuous.
+    delay : {0, 1}
+        Sampled only: samples between reading the sensors and applying the inputs.
+    state_names, state_units : sequence of str
+        Names (result columns) and units of the block's states x_c.
+    axes : sequence of str
+        Names of the referenced axes (default r, theta, phi).
+    input_names : sequence of str
+        Names of the plant inputs u (default F_c, T_c_theta, T_c_phi).
+    seed : int
+        Seed of the measurement noise (sampled controllers; noise at sample k is a fixed function of the seed).
+    name : str
+        What the controller is, for run.json and reports (e.g. ``"servo"``, ``"lqr"``).
+    """
+
+    def __init__(self, reference: ReferenceSignal, sensors: Sequence[Sensor], inputs, A, B, C, D, *,
+                 u_max=None, K_aw=None, sample_time: float | None = None, delay: int = 0,
+                 state_names: Sequence[str] = (), state_units: Sequence[str] = (),
+                 axes: Sequence[str] = ("r", "theta", "phi"),
+                 input_names: Sequence[str] = ("F_c", "T_c_theta", "T_c_phi"), seed: int = 0,
+                 name: str = "linear", description: dict | None = None, z0=None):
+        self.reference = reference
+        self.sensors = list(sensors)
+        self.axes = tuple(axes)
+        self.input_names = tuple(input_names)
+        self.name = name
+        self._description = dict(description or {})
+        self.channels = [f"ref_{a}{s}" for s in REFERENCE_CHANNEL_SUFFIXES for a in self.axes]
+        self.channel_units = [""] * len(self.channels)
+        for sensor in self.sensors:
+            self.channels += list(sensor.channels)
+            self.channel_units += list(sensor.units)
+        if len(set(self.channels)) != len(self.channels):
+            raise ParameterError(f"controller channels must be unique, got {self.channels}")
+        index = {c: k for k, c in enumerate(self.channels)}
+        self.input_channel = np.empty(len(inputs), dtype=int)
+        self.setpoint_channel = np.full(len(inputs), -1, dtype=int)
+        self.setpoint_value = np.zeros(len(inputs))
+        for j, (channel, setpoint) in enumerate(inputs):
+            if channel not in index:
+                raise ParameterError(f"controller input {channel!r}: no such channel (have {', '.join(self.channels)})")
+            self.input_channel[j] = index[channel]
+            if isinstance(setpoint, str):
+                if setpoint not in index:
+                    raise ParameterError(f"controller setpoint {setpoint!r}: no such channel")
+                self.setpoint_channel[j] = index[setpoint]
+            else:
+                self.setpoint_value[j] = float(setpoint)
+        self.inputs = [tuple(i) for i in inputs]
+        self.A, self.B = np.atleast_2d(np.asarray(A, float)), np.atleast_2d(np.asarray(B, float))
+        self.C, self.D = np.atleast_2d(np.asarray(C, float)), np.atleast_2d(np.asarray(D, float))
+        nz, nw, nu = self.A.shape[0], len(inputs), len(self.input_names)
+        if nz == 0:
+            self.A, self.B, self.C = np.zeros((0, 0)), np.zeros((0, nw)), np.zeros((nu, 0))
+        for label, M, shape in (("A", self.A, (nz, nz)), ("B", self.B, (nz, nw)), ("C", self.C, (nu, nz)),
+                                ("D", self.D, (nu, nw))):
+            if M.shape != shape:
+                raise ParameterError(f"controller matrix {label} has shape {M.shape}, expected {shape}")
+        self.u_max = np.full(nu, np.inf) if u_max is None else np.asarray(u_max, dtype=float).reshape(nu)
+        if np.any(~(self.u_max > 0)):
+            raise ParameterError(f"actuator limits u_max = {self.u_max.tolist()}: each must be > 0 (inf: none)")
+        self.K_aw = np.zeros((nz, nu)) if K_aw is None else np.asarray(K_aw, dtype=float).reshape(nz, nu)
+        if sample_time is not None and not (np.isfinite(sample_time) and sample_time > 0):
+            raise ParameterError(f"controller.sample_time = {sample_time!r}: must be > 0 s (or absent: continuous)")
+        self.sample_time = None if sample_time is None else float(sample_time)
+        if delay not in (0, 1) or (delay and self.sample_time is None):
+            raise ParameterError(f"controller.delay = {delay!r}: must be 0 or 1 sample (1 only with a sample time)")
+        self.delay = int(delay)
+        self.n_block_states = nz
+        self.seed = int(seed)
+        block_names = tuple(state_names) or tuple(f"x_c{m + 1}" for m in range(nz))
+        block_units = tuple(state_units) or ("",) * nz
+        if len(block_names) != nz or len(block_units) != nz:
+            raise ParameterError(f"controller has {nz} states but {len(block_names)} names / {len(block_units)} units")
+        held, held_units = (), ()
+        if self.sample_time is not None:
+            held = tuple(f"u_held_{u}" for u in self.input_names)
+            held_units = tuple(_input_unit(u) for u in self.input_names)
+            if self.delay:
+                held += tuple(f"u_pending_{u}" for u in self.input_names)
+                held_units += held_units[: nu]
+        else:
+            for sensor in self.sensors:
+                if sensor.needs_acceleration:
+                    raise ParameterError(f"sensor {type(sensor).__name__} measures acceleration: only a sampled "
+                                         "controller (controller.sample_time > 0) can use it (in continuous time "
+                                         "the feedback would be an algebraic loop)")
+                if np.any(sensor.resolution > 0) or np.any(sensor.noise_std > 0):
+                    raise ParameterError(f"sensor {type(sensor).__name__}: quantization and noise act at the "
+                                         "controller's sample instants; give controller.sample_time > 0")
+        self.state_names = block_names + held
+        self.state_units = block_units + held_units
+        self._z0 = None if z0 is None else np.asarray(z0, dtype=float)
+        self._resolution = np.concatenate([np.zeros(3 * len(self.axes))] + [s.resolution for s in self.sensors])
+        self._noise_std = np.concatenate([np.zeros(3 * len(self.axes))] + [s.noise_std for s in self.sensors])
+
+    # ------------------------------------------------------------------ the bus
+    def signals(self, t: float, q, qd, qdd=None) -> np.ndarray:
+        """The bus at (t, q, q̇[, q̈]): reference channels then the sensors' ideal channels."""
+        ref = self.reference
+        parts = [ref.position(t), ref.velocity(t), ref.acceleration(t)]
+        parts += [s.measure(t, q, qd, qdd) for s in self.sensors]
+        return np.concatenate([np.asarray(p, dtype=float).ravel() for p in parts])
+
+    def measured(self, t: float, q, qd, qdd=None, sample: int | None = None) -> np.ndarray:
+        """The bus as a digital controller reads it at sample ``sample``: quantized, with seeded noise."""
+        s = self.signals(t, q, qd, qdd)
+        if sample is not None:
+            if np.any(self._noise_std > 0):
+                s = s + self._noise_std * self.noise(sample)
+            res = self._resolution
+            if np.any(res > 0):
+                s = np.where(res > 0, np.round(s / np.where(res > 0, res, 1.0)) * res, s)
+        return s
+
+    def noise(self, sample: int) -> np.ndarray:
+        """Standard-normal noise of every bus channel at sample ``sample`` (a fixed function of seed, sample)."""
+        rng = np.random.default_rng([self.seed, int(sample)])
+        return rng.standard_normal(len(self.channels))
+
+    def block_inputs(self, s: np.ndarray) -> np.ndarray:
+        """w_j = s[a_j] − σ_j from a bus vector ``s``."""
+        setpoint = np.where(self.setpoint_channel >= 0, s[np.maximum(self.setpoint_channel, 0)], self.setpoint_value)
+        return s[self.input_channel] - setpoint
+
+    def saturate(self, u: np.ndarray) -> np.ndarray:
+        """sat(u) = clip(u, −u_max, u_max)."""
+        return np.clip(u, -self.u_max, self.u_max)
+
+    # ------------------------------------------------------------------ Controller interface
+    def initial_state(self) -> np.ndarray:
+        z = np.zeros(self.n_states)
+        if self._z0 is not None:
+            z[: self._z0.size] = self._z0
+        return z
+
+    def _block_output(self, x_c, w):
+        return _ordered_sum(_ordered_sum(np.zeros(len(self.input_names)), self.D, w), self.C, x_c)
+
+    def output(self, t, q, qd, z):
+        z = np.asarray(z, dtype=float)
+        nz, nu = self.n_block_states, len(self.input_names)
+        if self.sample_time is not None:
+            return z[nz : nz + nu].copy()
+        w = self.block_inputs(self.signals(t, q, qd))
+        return self.saturate(self._block_output(z[:nz], w))
+
+    def state_derivative(self, t, q, qd, z):
+        z = np.asarray(z, dtype=float)
+        if self.sample_time is not None:
+            return np.zeros(self.n_states)
+        nz = self.n_block_states
+        w = self.block_inputs(self.signals(t, q, qd))
+        u = self._block_output(z[:nz], w)
+        return self._block_state_step(z[:nz], w, u)
+
+    def _block_state_step(self, x_c, w, u):
+        """A x_c + B w + K_aw (sat(u) − u), summed in the documented order."""
+        acc = _ordered_sum(_ordered_sum(np.zeros(self.n_block_states), self.A, x_c), self.B, w)
+        return _ordered_sum(acc, self.K_aw, self.saturate(u) - u)
+
+    def update(self, t, q, qd, z, qdd=None):
+        if self.sample_time is None:
+            return np.asarray(z, dtype=float)
+        z = np.asarray(z, dtype=float)
+        nz, nu = self.n_block_states, len(self.input_names)
+        k = int(round(t / self.sample_time))
+        w = self.block_inputs(self.measured(t, q, qd, qdd, sample=k))
+        x_c = z[:nz]
+        u = self._block_output(x_c, w)
+        u_sat = self.saturate(u)
+        out = z.copy()
+        out[:nz] = self._block_state_step(x_c, w, u)
+        if self.delay:
+            out[nz : nz + nu] = z[nz + nu : nz + 2 * nu]
+            out[nz + nu : nz + 2 * nu] = u_sat
+        else:
+            out[nz : nz + nu] = u_sat
+        return out
+
+    def describe(self) -> dict:
+        return {
+            "type": "LinearController", "name": self.name, **self._description,
+            "reference": self.reference.describe(), "sensors": [s.describe() for s in self.sensors],
+            "inputs": [[c, s] for c, s in self.inputs], "A": self.A.tolist(), "B": self.B.tolist(),
+            "C": self.C.tolist(), "D": self.D.tolist(), "u_max": self.u_max.tolist(), "K_aw": self.K_aw.tolist(),
+            "sample_time": self.sample_time, "delay": self.delay, "seed": self.seed,
+        }
+
+
+def _ordered_sum(acc: np.ndarray, M: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """acc + M v, adding the columns of M one after the other (j = 0, 1, …) and skipping zero columns: the
+    order of the compiled path, so that both give the same bits (BLAS may reorder or fuse a plain ``M @ v``)."""
+    for j in range(M.shape[1]):
+        column = M[:, j]
+        if column.any():
+            acc = acc + column * v[j]
+    return acc
+
+
+def _input_unit(name: str) -> str:
+    return "N" if name in ("F_c", "F1", "F2") else "N*m"

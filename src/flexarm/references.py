@@ -1,0 +1,90 @@
+"""References of the rigid axes: what the controller asks r [m], θ [rad] and φ [rad] to do over time.
+
+A reference is a :class:`ReferenceSignal`: position, velocity and acceleration of each axis as functions of
+time (s), so that feedforward can use all three.  Every reference also has an exact piecewise-polynomial form
+(:meth:`ReferenceSignal.to_ppoly`, one :class:`scipy.interpolate.PPoly` per axis): that is what the compiled
+path evaluates, so a new profile needs no kernel code.
+
+This module holds the interface and the report's step (:class:`StepReference`); the motion profiles
+(trapezoid, S-curve, minimum jerk, tables) and input shaping build on the same interface.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+__all__ = ["ReferenceSignal", "StepReference"]
+
+
+class ReferenceSignal(ABC):
+    """Reference positions, velocities and accelerations of ``n_axes`` axes as functions of time.
+
+    Units are those of the axes: m, m/s, m/s² for r; rad, rad/s, rad/s² for θ and φ; time in s.
+    """
+
+    #: Number of axes (3 for the arm: r, θ, φ).
+    n_axes: int = 3
+
+    @abstractmethod
+    def position(self, t: float) -> np.ndarray:
+        """Reference positions at time ``t`` (s), shape (n_axes,)."""
+
+    def velocity(self, t: float) -> np.ndarray:
+        """Reference velocities at time ``t`` (s), shape (n_axes,); zero unless overridden."""
+        return np.zeros(self.n_axes)
+
+    def acceleration(self, t: float) -> np.ndarray:
+        """Reference accelerations at time ``t`` (s), shape (n_axes,); zero unless overridden."""
+        return np.zeros(self.n_axes)
+
+    def __call__(self, t: float) -> np.ndarray:
+        return self.position(t)
+
+    @abstractmethod
+    def to_ppoly(self) -> list:
+        """The reference as one :class:`scipy.interpolate.PPoly` per axis (position; exact, extrapolating).
+
+        The compiled path evaluates these (position and its first two derivatives), so ``to_ppoly()[k](t)``
+        must equal ``position(t)[k]`` for every t, including before the first and after the last breakpoint.
+        """
+
+    def describe(self) -> dict:
+        """JSON-ready description recorded in run.json."""
+        return {"type": type(self).__name__}
+
+
+class StepReference(ReferenceSignal):
+    """Step references applied at ``t >= start`` (before: ``initial``) — the report's reference.
+
+    Parameters
+    ----------
+    values : sequence of float
+        Reference after the step, per axis (m or rad).
+    initial : sequence of float, optional
+        Reference before the step (default: ``values``, i.e. no step).
+    start : float
+        Time of the step, s (default 0).
+    """
+
+    def __init__(self, values, initial=None, start: float = 0.0):
+        self.values = np.asarray(values, dtype=float)
+        self.initial = self.values if initial is None else np.asarray(initial, dtype=float)
+        self.start = float(start)
+        self.n_axes = int(self.values.size)
+
+    def position(self, t: float) -> np.ndarray:
+        return self.values if t >= self.start else self.initial
+
+    def to_ppoly(self) -> list:
+        from scipy.interpolate import PPoly
+
+        # Two constant pieces meeting at ``start`` (PPoly's intervals are closed on the left, like ``t >= start``);
+        # extrapolation continues the first piece before and the last after.
+        breaks = np.array([self.start - 1.0, self.start, self.start + 1.0])
+        return [PPoly(np.array([[a, b]]), breaks, extrapolate=True) for a, b in zip(self.initial, self.values)]
+
+    def describe(self) -> dict:
+        return {"type": "step", "values": self.values.tolist(), "initial": self.initial.tolist(),
+                "start": self.start}

@@ -1,0 +1,93 @@
+"""What a controller may measure: sensors as objects that map the plant's state to named channels.
+
+A :class:`Sensor` turns (t, q, q̇[, q̈]) into a vector of channels with names and SI units.  A controller
+built from sensors (e.g. :class:`flexarm.controllers.linear.LinearController`) sees only those channels,
+never the plant's state itself.  Quantization (``resolution``) and seeded noise (``noise_std``) are properties
+of the channels; they act where a digital controller reads the sensor, i.e. at its sample instants.
+
+This module holds the interface and the ideal :class:`CoordinateSensor` (joint encoders and tachometers, or
+the full state of the assumed-modes model for state-feedback designs); strain gauges and accelerometers build
+on the same interface.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+__all__ = ["Sensor", "CoordinateSensor"]
+
+
+class Sensor(ABC):
+    """A measurement of the plant: named channels with units.
+
+    Attributes
+    ----------
+    channels : tuple of str
+        Channel names (unique within a controller), e.g. ``("r", "theta", "phi")``.
+    units : tuple of str
+        SI unit of each channel.
+    resolution : ndarray
+        Quantization step of each channel in its unit (0: none).
+    noise_std : ndarray
+        Standard deviation of additive white measurement noise per channel (0: none).
+    needs_acceleration : bool
+        Whether :meth:`measure` needs q̈ (only a sampled controller can read such a sensor: in continuous
+        time the feedback would be an algebraic loop).
+    """
+
+    channels: tuple = ()
+    units: tuple = ()
+    needs_acceleration: bool = False
+
+    def __init__(self, resolution=None, noise_std=None):
+        n = len(self.channels)
+        self.resolution = np.zeros(n) if resolution is None else np.broadcast_to(
+            np.asarray(resolution, dtype=float), (n,)).copy()
+        self.noise_std = np.zeros(n) if noise_std is None else np.broadcast_to(
+            np.asarray(noise_std, dtype=float), (n,)).copy()
+
+    @abstractmethod
+    def measure(self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray | None = None) -> np.ndarray:
+        """The ideal (unquantized, noiseless) channel values at (t, q, q̇, q̈), shape (len(channels),)."""
+
+    def describe(self) -> dict:
+        """JSON-ready description recorded in run.json."""
+        return {"type": type(self).__name__, "channels": list(self.channels), "units": list(self.units),
+                "resolution": self.resolution.tolist(), "noise_std": self.noise_std.tolist()}
+
+
+class CoordinateSensor(Sensor):
+    """Ideal measurement of chosen generalized coordinates and/or their rates.
+
+    Joint encoders (and tachometers) are ``CoordinateSensor`` of the rigid coordinates r, θ, φ; the "full
+    state" of a state-feedback design adds the modal coordinates (which no real sensor measures directly).
+
+    Parameters
+    ----------
+    indices : sequence of int
+        Indices of the measured coordinates in q (0 = r, 1 = θ, 2 = φ, then the modal coordinates).
+    labels : sequence of str
+        Their result-column names (``"r"``, ``"theta"``, ``"q11"``, …); rate channels get ``"_dot"``.
+    units : sequence of str
+        Units of the coordinates (``"m"``, ``"rad"``); rate channels get ``"/s"``.
+    rates : bool
+        Measure the rates q̇ instead of the coordinates q.
+    resolution, noise_std : float or sequence, optional
+        See :class:`Sensor`.
+    """
+
+    def __init__(self, indices, labels, units, rates: bool = False, resolution=None, noise_std=None):
+        self.indices = np.asarray(indices, dtype=int)
+        self.rates = bool(rates)
+        suffix, unit_suffix = ("_dot", "/s") if rates else ("", "")
+        self.channels = tuple(f"{name}{suffix}" for name in labels)
+        self.units = tuple(f"{u}{unit_suffix}" for u in units)
+        super().__init__(resolution, noise_std)
+
+    def measure(self, t, q, qd, qdd=None):
+        return np.asarray(qd if self.rates else q, dtype=float)[self.indices]
+
+    def describe(self) -> dict:
+        return {**super().describe(), "indices": self.indices.tolist(), "rates": self.rates}
