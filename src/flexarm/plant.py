@@ -6,28 +6,20 @@ Coordinates (SI; angles in radians), in this order::
 
 and the three control inputs ``u = (F_c [N], T_c_theta [N·m], T_c_phi [N·m])`` act on r, θ and φ.
 
-Each rigid axis has a drive (see :class:`flexarm.parameters.AxisDrive`):
-
-``leadscrew``
-    self-locking (report eqs. 39–42 and the listing's ``sgn|u|`` logic): while ``|u| > lock_threshold``
-    the axis obeys the decoupled equation (m2 + mp) r̈ = F_c, or D(r) θ̈ = T_c_theta with the rigid
-    inertia D of eq. 42; the leadscrew reaction cancels gravity, inertial coupling and flexibility.
-    When the input is (numerically) zero the axis is locked: both its rate and acceleration are zero.
-``free``
-    back-drivable: the axis obeys its full Lagrange equation, coupled to all others.
-``prescribed``
-    follows a given function of time (a constant clamps it).
+Each rigid axis has a drive (:mod:`flexarm.drives`, chosen by ``axes.<axis>.drive``) that gives the axis'
+equation at each instant: driven (its acceleration given, e.g. the report's self-locking ``leadscrew``:
+(m2 + mp) r̈ = F_c or D(r) θ̈ = T_c_theta while |u| > ``lock_threshold``, locked otherwise; ``prescribed``: a
+motion profile) or free (its full Lagrange equation, coupled to all others, with the drive's force, e.g.
+``free``: u itself).  Force elements (:attr:`FlexibleArm.force_elements`) add further generalized forces.
 
 The free coordinates (always including the flexible ones) solve M_FF q̈_F = f_F − M_FC q̈_C, where C
-are the driven (leadscrew or prescribed) coordinates with their accelerations already known.
+are the driven coordinates with their accelerations already known.  The structural model (which parts bend;
+:mod:`flexarm.models`) supplies the generated equations.
 """
 
 from __future__ import annotations
 
 import numpy as np
-
-from .generated import load_equations
-from .modes import ClampedFreeModes
 
 #: Rigid axes in coordinate order.
 RIGID_AXES = ("r", "theta", "phi")
@@ -42,7 +34,7 @@ class SingularMassMatrixError(np.linalg.LinAlgError):
 
 
 class FlexibleArm:
-    """The report's spherical-coordinate arm with a flexible telescoping link (case 2).
+    """The report's spherical-coordinate arm with a flexible telescoping link.
 
     Parameters
     ----------
@@ -53,37 +45,54 @@ class FlexibleArm:
     options : flexarm.parameters.ModelOptions
         Which of the report's extra terms are included.
     axes : flexarm.parameters.AxesSettings
-        Drive of each rigid axis (leadscrew, free or prescribed).
+        Drive of each rigid axis (see :mod:`flexarm.drives`).
     motions : dict, optional
         Prescribed motion (:mod:`flexarm.motion`) per axis name, overriding the one in ``axes``.
+    model : optional
+        The structural model (:mod:`flexarm.models`; default: case 2 with ``modes.n`` modes): the generated
+        equations, their constant vector, the coordinate names and the tip deflection.
 
     Attributes
     ----------
+    model : object
+        The structural model (:class:`flexarm.models.Case2Model` for the report's runs).
     eom : module
-        The generated equations for ``n`` modes (:func:`flexarm.generated.load_equations`).
+        The model's generated equations (:func:`flexarm.generated.load_equations` for case 2).
     p, param_values : ndarray, tuple of float
         The constant vector of the generated code (order ``eom.PARAMETERS``), as an array and as floats.
     force_weights : ndarray
         Weight (0 or 1) of each row of ``eom.generalized_forces`` (``eom.FORCE_TERMS``), from the options.
     drives, drive_kinds, motions : tuple
-        Per rigid axis r, θ, φ: its :class:`~flexarm.parameters.AxisDrive`, the drive name, the prescribed
-        motion (or None).
+        Per rigid axis r, θ, φ: its :class:`~flexarm.parameters.AxisDrive` settings, the drive name, the
+        prescribed motion (or None).
+    axis_drives : tuple of flexarm.drives.Drive
+        The drive objects that give each axis' equation (:meth:`flexarm.drives.Drive.equation`).
+    force_elements : list
+        Extra generalized forces (objects with ``generalized_force(t, q, qd)`` → (dof,) and ``energy(q, qd)``
+        → J of their potential, 0 for a dissipative one, and ``name``), added to f after the drives.
     free_coordinates, driven_coordinates : ndarray of int
-        Indices of q whose Lagrange equation is solved, and of the axes driven by leadscrews or motions
-        (their accelerations are given). The analyses and the compiled path read these, so the drive logic
-        is defined here once.
+        Indices of q whose Lagrange equation is solved, and of the axes whose accelerations their drives give,
+        for drives whose partition is fixed (``Drive.always_driven`` or free); the analyses and the compiled
+        path read these.
+    coordinate_labels : list of str
+        Result names of the coordinates (r, theta, phi, q11, …).
     """
 
-    def __init__(self, arm, modes, options, axes, motions=None):
+    def __init__(self, arm, modes, options, axes, motions=None, model=None):
+        from .drives import make_drive
+        from .models import Case2Model
+
         self.arm = arm
         self.options = options
         self.axes = axes
-        self.n = int(modes.n)
-        self.modes = ClampedFreeModes(self.n, modes.quadrature_points)
-        self.eom = load_equations(self.n)
+        self.model = model if model is not None else Case2Model(int(modes.n), modes.quadrature_points)
+        self.n = self.model.n
+        self.modes = getattr(self.model, "modes", None)
+        self.eom = self.model.eom
         self.dof = self.eom.DOF
         self.coordinates = tuple(self.eom.COORDINATES)
-        self.p = self._constant_vector()
+        self.coordinate_labels = list(self.model.coordinate_labels)
+        self.p = self.model.constant_vector(arm)
         # Python floats: the generated straight-line code runs ~3x faster on them than on numpy scalars.
         self.param_values = tuple(self.p.tolist())
         self.force_weights = self._weights()
@@ -92,41 +101,32 @@ class FlexibleArm:
         # Prescribed motions (m or rad against s); a prescribed axis without one is held still.
         motions = motions or {}
         self.motions = tuple(motions.get(name, d.motion) for name, d in zip(RIGID_AXES, self.drives))
-        self._driven_mask = np.zeros(self.dof, dtype=bool)
-        for k, kind in enumerate(self.drive_kinds):
-            self._driven_mask[k] = kind in ("leadscrew", "prescribed")
-        self.free_coordinates = np.flatnonzero(~self._driven_mask)
-        self.driven_coordinates = np.flatnonzero(self._driven_mask)
-        self._ix_ff = np.ix_(self.free_coordinates, self.free_coordinates)
-        self._ix_fc = np.ix_(self.free_coordinates, self.driven_coordinates)
+        self.axis_drives = tuple(make_drive(name, k, d, arm, m)
+                                 for k, (name, d, m) in enumerate(zip(RIGID_AXES, self.drives, self.motions)))
+        self.force_elements: list = []
+        self._partitions: dict = {}
+        fixed = tuple(d.always_driven for d in self.axis_drives)
+        F, C, self._ix_ff, self._ix_fc = self._partition(fixed)
+        self.free_coordinates, self.driven_coordinates = F, C
 
     @classmethod
-    def from_config(cls, config) -> "FlexibleArm":
+    def from_config(cls, config) -> FlexibleArm:
         """Build the plant from a :class:`flexarm.parameters.RunConfig`."""
+        from .models import model_for
+
         motions = {a: config.motion_for(a) for a in RIGID_AXES if getattr(config.axes, a).drive == "prescribed"}
-        return cls(config.arm, config.modes, config.model, config.axes, motions)
+        return cls(config.arm, config.modes, config.model, config.axes, motions, model=model_for(config))
+
+    def _partition(self, driven: tuple):
+        """(free indices, driven indices, ix_ff, ix_fc) for the rigid axes' driven flags (cached)."""
+        if driven not in self._partitions:
+            mask = np.zeros(self.dof, dtype=bool)
+            mask[:3] = driven
+            F, C = np.flatnonzero(~mask), np.flatnonzero(mask)
+            self._partitions[driven] = (F, C, np.ix_(F, F), np.ix_(F, C))
+        return self._partitions[driven]
 
     # ------------------------------------------------------------------ constants
-    def _constant_vector(self) -> np.ndarray:
-        a = self.arm
-        values = {
-            "m1": a.m1,
-            "mp": a.mp,
-            "L1": a.L1,
-            "L2": a.L2,
-            "mu": a.mass_per_length,
-            "EI": a.EI,
-            "g": a.g,
-        }
-        tip = self.modes.tip_values()
-        mid = self.modes.midpoint_values()
-        for i in range(self.n):
-            values[f"Pt{i + 1}"] = tip[i]
-            values[f"Pm{i + 1}"] = mid[i]
-        for name, (power, factors) in self.eom.INTEGRALS.items():
-            values[name] = self.modes.integral(power, tuple(tuple(f) for f in factors))
-        return np.array([values[name] for name in self.eom.PARAMETERS], dtype=float)
-
     def _weights(self) -> np.ndarray:
         o = self.options
         w = {
@@ -154,10 +154,15 @@ class FlexibleArm:
         out["inertial"] = self.eom.inertial_forces(q, qd, self.param_values)
         return out
 
-    def forces(self, q, qd, u=None) -> np.ndarray:
-        """Right-hand side f(q, q̇, u) of M q̈ = f for the full (unconstrained) equations."""
+    def _model_forces(self, q, qd) -> np.ndarray:
         q, qd = _floats(q), _floats(qd)
-        f = self.eom.inertial_forces(q, qd, self.param_values) + self.force_weights @ self.eom.generalized_forces(q, qd, self.param_values)
+        return (self.eom.inertial_forces(q, qd, self.param_values)
+                + self.force_weights @ self.eom.generalized_forces(q, qd, self.param_values))
+
+    def forces(self, q, qd, u=None) -> np.ndarray:
+        """Right-hand side f(q, q̇, u) of M q̈ = f for the full (unconstrained) equations, u acting on r, θ, φ
+        as generalized forces (the force elements not included)."""
+        f = self._model_forces(q, qd)
         if u is not None:
             f[:3] += u
         return f
@@ -172,8 +177,12 @@ class FlexibleArm:
             [kind == "leadscrew" and abs(u[k]) <= self.drives[k].lock_threshold for k, kind in enumerate(self.drive_kinds)]
         )
 
+    def axis_equations(self, t: float, q, qd, u) -> tuple:
+        """Each rigid axis' :class:`~flexarm.drives.AxisEquation` at (t, q, q̇, u), from its drive."""
+        return tuple(d.equation(t, q, qd, u[k]) for k, d in enumerate(self.axis_drives))
+
     def state_derivative(self, t: float, q, qd, u):
-        """(q̇, q̈) for the plant with its axis drives, given inputs ``u`` (3,).
+        """(q̇, q̈) for the plant with its axis drives and force elements, given inputs ``u`` (3,).
 
         Raises
         ------
@@ -184,22 +193,23 @@ class FlexibleArm:
         qd = np.asarray(qd, dtype=float)
         q_rate = qd.copy()
         qdd = np.zeros(self.dof)
-        locked = self.axis_locked(u)
-        for k, kind in enumerate(self.drive_kinds):
-            if kind == "leadscrew":
-                if locked[k]:
-                    q_rate[k] = 0.0  # self-locking: the screw does not turn without input
-                else:
-                    inertia = self.arm.m2 + self.arm.mp if k == 0 else self.rigid_inertia_theta(q[0])
-                    qdd[k] = u[k] / inertia
-            elif kind == "prescribed":
-                motion = self.motions[k]
-                qdd[k] = motion.acceleration(t) if motion is not None else 0.0
+        equations = self.axis_equations(t, q, qd, u)
         M = self.mass_matrix(q)
-        f = self.forces(q, qd, u)
-        F, C = self.free_coordinates, self.driven_coordinates
-        rhs = f[F] - M[self._ix_fc] @ qdd[C]
-        M_ff = M[self._ix_ff]
+        f = self._model_forces(q, qd)
+        for k, eq in enumerate(equations):
+            if eq.driven:
+                qdd[k] = eq.acceleration
+                if eq.held:
+                    q_rate[k] = 0.0  # e.g. self-locking: the screw does not turn without input
+            else:
+                f[k] += eq.force
+                if eq.added_inertia:
+                    M[k, k] += eq.added_inertia
+        for element in self.force_elements:
+            f += element.generalized_force(t, q, qd)
+        F, C, ix_ff, ix_fc = self._partition(tuple(eq.driven for eq in equations))
+        rhs = f[F] - M[ix_fc] @ qdd[C]
+        M_ff = M[ix_ff]
         try:
             # Cholesky only as the positive-definiteness test (the report's S flag): it is cheap at this
             # size, and cond(M_ff) >= (max/min of its diagonal)²; beyond 1e14 a solve would be noise.
@@ -222,7 +232,12 @@ class FlexibleArm:
         ``axial`` is ½ qᵀ K_g q of the axial-force stiffening with the current tension; it is a potential only
         when the rigid motion is steady (e.g. axes locked), as used by the energy tests.
         """
-        return self.combine_energies(self.eom.energies(_floats(q), _floats(qd), self.param_values))
+        out = self.combine_energies(self.eom.energies(_floats(q), _floats(qd), self.param_values))
+        for element in self.force_elements:
+            e = float(element.energy(q, qd))
+            out[element.name] = e
+            out["total"] += e
+        return out
 
     def combine_energies(self, terms) -> dict:
         """The energies of :meth:`energies` from the generated terms (``eom.ENERGY_TERMS`` order; floats, or
@@ -240,10 +255,8 @@ class FlexibleArm:
         return float(self.mass_matrix(q)[2] @ np.asarray(qd, dtype=float))
 
     def tip_deflection(self, q) -> tuple[float, float]:
-        """Tip deflections (V, W) at the payload, m: Σ Φ_i(1) q1_i and Σ Φ_i(1) q2_i."""
-        tip = self.modes.tip_values()
-        q = np.asarray(q, dtype=float)
-        return float(tip @ q[3 : 3 + self.n]), float(tip @ q[3 + self.n :])
+        """Tip deflections (V along j, W along k) at the payload, m (case 2: Σ Φ_i(1) q1_i and Σ Φ_i(1) q2_i)."""
+        return self.model.tip_deflection(q)
 
     def tip_position(self, q) -> np.ndarray:
         """Payload position in the inertial frame (I horizontal, J vertical up, K), m."""

@@ -1,0 +1,73 @@
+"""The drive interface: what a drive tells the plant about its axis at one instant."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import ClassVar
+
+
+@dataclass(frozen=True)
+class AxisEquation:
+    """How an axis moves at one instant, as its drive decides.
+
+    Attributes
+    ----------
+    driven : bool
+        True: the axis' acceleration is given (``acceleration``), the axis takes whatever reaction that needs;
+        False: the axis obeys its Lagrange row, coupled to the arm, with the drive's ``force``.
+    acceleration : float
+        Driven axes: q̈_k, m/s² (r) or rad/s² (θ, φ).
+    held : bool
+        Driven axes: the axis is held still (its rate is zero in the state derivative), e.g. a locked screw.
+    added_inertia : float
+        Free axes: inertia the drive adds to M_kk, kg (r) or kg·m² (θ, φ), e.g. a screw's reflected inertia.
+    force : float
+        Free axes: generalized force of the drive on the axis, N (r) or N·m (θ, φ).
+    """
+
+    driven: bool
+    acceleration: float = 0.0
+    held: bool = False
+    added_inertia: float = 0.0
+    force: float = 0.0
+
+
+class Drive(ABC):
+    """Actuation of one rigid axis.
+
+    Parameters
+    ----------
+    axis : str
+        ``"r"``, ``"theta"`` or ``"phi"``.
+    index : int
+        The axis' coordinate index in q (0, 1, 2).
+    settings : flexarm.parameters.AxisDrive
+        The axis' ``[axes.<axis>]`` table.
+    arm : flexarm.parameters.ArmParameters
+        Masses and lengths (kg, m), for drives whose equation needs them.
+    motion : flexarm.motion.MotionProfile, optional
+        The prescribed motion (prescribed drives).
+    """
+
+    #: The ``axes.<axis>.drive`` name.
+    kind: ClassVar[str] = ""
+    #: Whether the axis is always driven (its acceleration given), whatever the input: the plant's partition of
+    #: the coordinates into free and driven ones is then fixed. A drive that switches (e.g. stick and slip)
+    #: sets this False and the plant asks :meth:`equation` at every instant.
+    always_driven: ClassVar[bool] = False
+
+    def __init__(self, axis: str, index: int, settings, arm, motion=None):
+        self.axis = axis
+        self.index = int(index)
+        self.settings = settings
+        self.arm = arm
+        self.motion = motion
+
+    @abstractmethod
+    def equation(self, t: float, q, qd, u: float) -> AxisEquation:
+        """The axis' equation at time t (s), state (q, q̇) and input u (N or N·m)."""
+
+    def describe(self) -> dict:
+        """JSON-ready description recorded in run.json."""
+        return {"axis": self.axis, "drive": self.kind}

@@ -1,0 +1,69 @@
+"""Case 2 of the report: beam 1 and the inside part of beam 2 rigid, the protruding part of beam 2 an
+Euler–Bernoulli beam with n clamped–free assumed modes per transverse direction (docs/model.md)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..generated import load_equations
+from ..modes import ClampedFreeModes
+from ..results import result_labels
+
+
+class Case2Model:
+    """The report's model (case 2) with ``n`` modes per direction.
+
+    Parameters
+    ----------
+    n : int
+        Assumed (clamped–free) modes per transverse direction, V (in the plane of θ) and W.
+    quadrature_points : int
+        Gauss–Legendre points of the modal integrals.
+
+    Attributes
+    ----------
+    eom : module
+        The generated equations ``eom_n{n}`` (:func:`flexarm.generated.load_equations`).
+    modes : flexarm.modes.ClampedFreeModes
+        The shape functions Φ_i(ξ) of the protruding part, ξ = y/r.
+    coordinate_labels : list of str
+        Result names of the coordinates: r, theta, phi, q11 … q1n, q21 … q2n.
+    """
+
+    case = 2
+
+    def __init__(self, n: int, quadrature_points: int = 40):
+        self.n = int(n)
+        self.modes = ClampedFreeModes(self.n, quadrature_points)
+        self.eom = load_equations(self.n)
+        self.dof = self.eom.DOF
+        self.coordinate_labels = result_labels(self.n)
+
+    def constant_vector(self, arm) -> np.ndarray:
+        """The constant vector ``p`` of the generated equations (order ``eom.PARAMETERS``): the arm's masses,
+        lengths, mass per length, EI and g (SI), then the modal integrals, tip values Φ_i(1) and midpoint
+        values Φ_i(1/2)."""
+        values = {"m1": arm.m1, "mp": arm.mp, "L1": arm.L1, "L2": arm.L2, "mu": arm.mass_per_length,
+                  "EI": arm.EI, "g": arm.g}
+        tip = self.modes.tip_values()
+        mid = self.modes.midpoint_values()
+        for i in range(self.n):
+            values[f"Pt{i + 1}"] = tip[i]
+            values[f"Pm{i + 1}"] = mid[i]
+        for name, (power, factors) in self.eom.INTEGRALS.items():
+            values[name] = self.modes.integral(power, tuple(tuple(f) for f in factors))
+        return np.array([values[name] for name in self.eom.PARAMETERS], dtype=float)
+
+    def tip_deflection_matrix(self) -> np.ndarray:
+        """Rows mapping q to the payload's deflections (V, W) in m, shape (2, dof): Σ Φ_i(1) q1_i, Σ Φ_i(1) q2_i."""
+        C = np.zeros((2, self.dof))
+        tip = self.modes.tip_values()
+        C[0, 3 : 3 + self.n] = tip
+        C[1, 3 + self.n : 3 + 2 * self.n] = tip
+        return C
+
+    def tip_deflection(self, q) -> tuple[float, float]:
+        """The payload's deflections (V along j, W along k) in m at coordinates q."""
+        tip = self.modes.tip_values()
+        q = np.asarray(q, dtype=float)
+        return float(tip @ q[3 : 3 + self.n]), float(tip @ q[3 + self.n :])
