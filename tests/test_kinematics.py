@@ -59,6 +59,7 @@ def test_plant_tip_is_the_rigid_tip_plus_the_deflection(plant, rng):
         expected = (plant.arm.L1 + q[0]) * i + V * j + W * k
         np.testing.assert_allclose(plant.tip_position(q), expected, atol=1e-14)
         np.testing.assert_allclose(K.tip_position(q, plant.arm.L1, tip_values), expected, atol=1e-14)
+        np.testing.assert_allclose(K.body_point(q, plant.arm.L1 + q[0], V, W), expected, atol=1e-14)
         # and it is the point ξ = 1 of the drawn beam
         xi = np.linspace(0, 1, 11)
         beam = K.beam2_points(q, plant.arm.L1, xi, plant.modes.shape(xi))
@@ -68,7 +69,7 @@ def test_plant_tip_is_the_rigid_tip_plus_the_deflection(plant, rng):
 def test_undeflected_tip_lies_on_the_sphere_of_the_arm(plant, rng):
     q = _random_q(rng, plant.n, 30)
     q[:, 3:] = 0.0
-    tip = plant.tip_position(q)
+    tip = np.array([plant.tip_position(qk) for qk in q])
     np.testing.assert_allclose(np.linalg.norm(tip, axis=1), plant.arm.L1 + q[:, 0], rtol=1e-14)
     np.testing.assert_allclose(tip[:, 1], (plant.arm.L1 + q[:, 0]) * np.sin(q[:, 1]), atol=1e-14)
 

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["split_coordinates", "body_frame", "deflection", "beam1_ends", "inside_part_ends", "beam2_points",
+__all__ = ["split_coordinates", "body_frame", "body_point", "deflection", "beam1_ends", "inside_part_ends", "beam2_points",
            "tip_position"]
 
 
@@ -68,6 +68,26 @@ def body_frame(theta, phi) -> np.ndarray:
     j = np.stack([-st * cp, ct, st * sp], axis=-1)
     k = np.stack([sp, zero, cp], axis=-1)
     return np.stack([i, j, k], axis=-2)
+
+
+def body_point(q, x, V=0.0, W=0.0) -> np.ndarray:
+    """The point x i + V j + W k of the body frame at the angles of ``q``, in inertial components, m.
+
+    Parameters
+    ----------
+    q : array_like, shape (dof,) or (T, dof)
+        Generalized coordinates (only θ = q[..., 1] and φ = q[..., 2] are used).
+    x, V, W : float or array_like, shape (...)
+        Components along i (from the pivot), j and k, m.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+    """
+    q = np.asarray(q, dtype=float)
+    frame = body_frame(q[..., 1], q[..., 2])
+    x, V, W = (np.asarray(v, dtype=float)[..., None] for v in (x, V, W))
+    return x * frame[..., 0, :] + V * frame[..., 1, :] + W * frame[..., 2, :]
 
 
 def deflection(q, shapes) -> tuple[np.ndarray, np.ndarray]:
@@ -133,12 +153,9 @@ def beam2_points(q, L1: float, xi, shapes, scale: float = 1.0) -> np.ndarray:
         (L1 + r ξ) i + scale (V(ξ) j + W(ξ) k) for every sample and position.
     """
     q = np.asarray(q, dtype=float)
-    xi = np.asarray(xi, dtype=float)
-    frame = body_frame(q[..., 1], q[..., 2])
     V, W = deflection(q, shapes)
-    along = L1 + q[..., 0, None] * xi  # (..., K)
-    return (along[..., None] * frame[..., None, 0, :] + scale * V[..., None] * frame[..., None, 1, :]
-            + scale * W[..., None] * frame[..., None, 2, :])
+    along = L1 + q[..., 0, None] * np.asarray(xi, dtype=float)  # (..., K)
+    return body_point(q[..., None, :], along, scale * V, scale * W)
 
 
 def tip_position(q, L1: float, tip_values, scale: float = 1.0) -> np.ndarray:
