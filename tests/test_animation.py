@@ -146,3 +146,13 @@ def test_command_line_and_its_errors(short_runs, tmp_path, capsys):
         assert main(["animate", *args, "--quiet"]) == 2, args
         err = capsys.readouterr().err
         assert said in err and "Traceback" not in err, (args, err)
+
+
+def test_a_run_of_another_structural_model_is_refused(short_runs):
+    from flexarm.errors import ParameterError
+    from flexarm.results import load_run
+
+    result = load_run(short_runs["base"])
+    result.metadata["config"]["model"]["case"] = 1
+    with pytest.raises(ParameterError, match="model.case = 1"):
+        ArmGeometry.from_result(result)

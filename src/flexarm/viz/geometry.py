@@ -97,6 +97,10 @@ class ArmGeometry:
         if plant != "arm":
             raise ParameterError(f"{label}: the {plant} model has no arm to draw (plant = {plant!r}); the viewers "
                                  "draw runs of the arm (its figures show the two-mass model)")
+        case = (config.get("model") or {}).get("case", 2)
+        if case != 2:
+            raise ParameterError(f"{label}: model.case = {case!r}: the viewers draw case 2 (beam 1 and the inside "
+                                 "part of beam 2 rigid, the protruding part bending), which this run is not")
         try:
             L1, L2 = float(config["arm"]["L1"]), float(config["arm"]["L2"])
             n = int(config["modes"]["n"])
