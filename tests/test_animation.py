@@ -63,18 +63,18 @@ def test_mp4_has_the_frames_and_duration_and_shows_the_payload_where_the_data_sa
     import imageio_ffmpeg
 
     out = tmp_path / "arm.mp4"
-    info = animate(short_runs["base"], out, fps=20, speed=0.25, size=SMALL, progress=False)
-    assert info.frames == 41 and info.duration_s == pytest.approx(2.05)
+    info = animate(short_runs["base"], out, fps=20, speed=1.0, size=SMALL, progress=False)
+    assert info.frames == 11 and info.duration_s == pytest.approx(0.55)
     reader = imageio_ffmpeg.read_frames(str(out))
     meta = next(reader)
     assert meta["fps"] == pytest.approx(20) and tuple(meta["size"]) == SMALL
     frames = [np.frombuffer(f, np.uint8).reshape(SMALL[1], SMALL[0], 3) for f in reader]
-    assert len(frames) == 41
+    assert len(frames) == 11
     assert meta["duration"] == pytest.approx(info.duration_s, abs=0.06)
     # the same animator settings give the projection used for the video's frames
     probe = ArmAnimator(geometry, info.scale, SMALL)
     tip_values = geometry.modes.tip_values()
-    for k in (0, 20, 40):
+    for k in (0, 5, 10):
         probe.draw(info.times[k])
         q = geometry.at(info.times[k])
         tip = probe.project(kinematics.tip_position(q, geometry.L1, tip_values, info.scale))[0]
@@ -132,9 +132,11 @@ def test_rigid_model_is_drawn_straight_at_true_scale(short_runs, tmp_path):
 
 def test_command_line_and_its_errors(short_runs, tmp_path, capsys):
     out = tmp_path / "a.gif"
-    assert main(["animate", str(short_runs["base"]), "--out", str(out), "--fps", "4", "--quiet"]) == 0
+    assert main(["animate", str(short_runs["base"]), "--out", str(out), "--fps", "4"]) == 0
     printed = capsys.readouterr()
     assert out.exists() and "3 frames at 4 fps" in printed.err and "chosen automatically" in printed.err
+    assert "animate base 3/3 frames 100%" in printed.err  # progress while rendering
+    assert printed.out.strip() == str(out)
     for args, said in (
         ([str(short_runs["two-mass"])], "two-mass model has no arm to draw"),
         ([str(tmp_path)], "has no run.json"),

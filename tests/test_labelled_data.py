@@ -20,10 +20,10 @@ RUN = ["--set", "solver.t_end=0.3", "--set", "solver.output_step=0.01", "--no-fi
 
 @pytest.fixture(scope="module")
 def folders(tmp_path_factory):
-    """A short base run written by `flexarm run --format both`, and the same result saved as CSV only and as
-    NetCDF only (SimulationResult.save, which the command uses)."""
+    """A short base run written by `flexarm run --format both --view`, and the same result saved as CSV only and
+    as NetCDF only (SimulationResult.save, which the command uses)."""
     root = tmp_path_factory.mktemp("formats")
-    assert main(["run", "base", "--out", str(root / "both"), "--format", "both", *RUN]) == 0
+    assert main(["run", "base", "--out", str(root / "both"), "--format", "both", "--view", *RUN]) == 0
     result = flexarm.load_run(root / "both")
     result.save(root / "csv", formats=("csv",))
     result.save(root / "netcdf", formats=("netcdf",))
@@ -37,6 +37,14 @@ def test_each_format_writes_its_files_and_lists_them(folders):
         assert present == names, fmt
         record = json.loads((folders[fmt] / "run.json").read_text())
         assert record["files"]["data"] == names and record["files"]["timeseries"] == names[0]
+
+
+def test_run_view_writes_the_viewer_beside_the_run(folders, tmp_path, capsys):
+    page = folders["both"] / "viewer.html"
+    assert page.exists() and "window.flexarm" in page.read_text(encoding="utf-8")
+    assert main(["run", "two-mass", "--out", str(tmp_path / "tm"), "--view", *RUN]) == 2
+    assert "--view: the viewer draws the arm" in capsys.readouterr().err
+    assert not (tmp_path / "tm").exists()  # refused before running
 
 
 def test_csv_and_netcdf_give_the_same_numbers_and_units(folders):

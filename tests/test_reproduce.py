@@ -293,12 +293,10 @@ class _Tables(HTMLParser):
             self._cell.append(data)
 
 
+_NUMBER = re.compile(r"^[<>≈~]?\s*[-+−]?(\d+\.?\d*|\.\d+)([eE][-+−]?\d+)?\s*%?$")
+
+
 def _numeric(cell: str) -> bool:
-    text = cell.replace("−", "-").replace("<", "").replace("%", "").strip()
-    if text in ("", "—", "–", "-"):
-        return True
-    try:
-        float(text.split()[0])
-        return True
-    except ValueError:
-        return False
+    """A cell that is one number (maybe with <, %), or empty / a dash."""
+    text = cell.strip()
+    return text in ("", "—", "–", "-") or bool(_NUMBER.match(text))
