@@ -24,7 +24,8 @@ def test_every_command_turns_ctrl_c_into_one_line_and_130(mod, monkeypatch, caps
 
     monkeypatch.setattr(mod, "execute", interrupted)
     argv = ([mod.GROUP] if getattr(mod, "GROUP", None) else []) + [mod.NAME]
-    argv += {"run": ["base"], "config": ["base"], "sweep": ["base"], "init": [str(tmp_path / "x")]}.get(mod.NAME, [])
+    argv += {"run": ["base"], "config": ["base"], "sweep": ["base"], "init": [str(tmp_path / "x")],
+             "animate": [str(tmp_path)], "view": [str(tmp_path)]}.get(mod.NAME, [])
     assert main(argv) == 130
     err = capsys.readouterr().err
     lines = [line for line in err.splitlines() if line.strip()]

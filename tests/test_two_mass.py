@@ -97,7 +97,7 @@ def test_results_are_labelled_x1_x2_in_metres(servo_run):
 
 def test_cli_run_writes_figures_20_and_21(tmp_path, capsys):
     out = tmp_path / "tm"
-    assert main(["run", "two-mass", "--out", str(out), "--set", "solver.t_end=2"]) == 0
+    assert main(["run", "two-mass", "--out", str(out)]) == 0  # unmodified: the report's figure numbers
     assert (out / "fig20_x1.png").exists() and (out / "fig21_x2.png").exists()
     record = json.loads((out / "run.json").read_text())
     assert record["config"]["plant"] == "two-mass" and record["columns"]["x2"] == "m"

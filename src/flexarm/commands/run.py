@@ -22,6 +22,9 @@ def add_arguments(parser) -> None:
     add_overrides(parser)
     parser.add_argument("--table", action="store_true", help="print the report-style table of t and coordinates")
     parser.add_argument("--no-figures", action="store_true", help="write data only")
+    parser.add_argument("--format", choices=("csv", "netcdf", "both"), default="csv",
+                        help="samples as timeseries.csv (default), timeseries.nc (NetCDF; the 'data' extra) or both")
+    parser.add_argument("--view", action="store_true", help="also write viewer.html, the interactive 3D viewer")
     parser.add_argument("--quiet", action="store_true", help="no progress display")
 
 
@@ -31,20 +34,31 @@ def interrupted(args) -> str:
 
 
 def execute(args) -> int:
+    from ..errors import ParameterError
     from ..fileio import folder_lock
-    from ..reporting.summary import run_folder_entries, summary_text, write_run_outputs
     from ..progress import run_with_progress
+    from ..reporting.summary import run_folder_entries, summary_text, write_run_outputs
+    from ..results import FORMAT_CHOICES
     from . import load_variant, output_folder
 
     variant = load_variant(args)
     config = variant.config
     out = output_folder(args.out or Path("results") / config.name)
+    formats = FORMAT_CHOICES[args.format]
+    if args.view and config.plant != "arm":
+        raise ParameterError(f"--view: the viewer draws the arm; scenario '{config.name}' has plant = "
+                             f"'{config.plant}' (its figures show it)")
+    if "netcdf" in formats:
+        from ..labelled import require_netcdf
+
+        require_netcdf()  # say a missing extra before simulating, not after
     run_folder_entries(out)  # refuse a folder of other files before simulating
     args._out = out
     with folder_lock(out):
         print(f"flexarm: running '{config.name}' ({config.description}) -> {out}", file=sys.stderr)
         result = run_with_progress(config, enabled=not args.quiet)
-        paths = write_run_outputs(result, config, out, figures=not args.no_figures, extra=variant.record())
+        paths = write_run_outputs(result, config, out, figures=not args.no_figures, extra=variant.record(),
+                                  formats=formats, viewer=args.view)
     if args.table:
         print(result.table())
     print(summary_text(result, paths, variant.changes))

@@ -3,6 +3,11 @@
 The report's figures did not survive the scan, only their captions; flexarm's figures carry the report's
 numbering where a scenario says which report figure a coordinate corresponds to
 (e.g. ``fig12_r.png`` for the base run's r).
+
+Drawing is most of what ``flexarm run`` costs after the simulation, so the run's figures are drawn on one
+Agg figure outside pyplot whose line, labels and limits change from coordinate to coordinate, with fixed
+margins (no layout solving, no title-position search); pyplot is imported only by the modules that use it
+(``from flexarm.reporting.figures import plt``).
 """
 
 from __future__ import annotations
@@ -15,6 +20,9 @@ import matplotlib
 
 matplotlib.use("Agg")  # files only; no display needed
 
+import numpy as np  # noqa: E402
+
+from .. import labels  # noqa: E402
 from ..fileio import atomic_write_bytes  # noqa: E402
 
 #: PNG resolution and zlib level (level 3 encodes ~3x faster than the default 6 for a few % larger files).
@@ -40,18 +48,27 @@ def new_figure(**kwargs):
     FigureCanvasAgg(fig)
     return fig
 
-SYMBOLS = {"r": "r", "theta": r"\vartheta", "phi": r"\varphi"}
+
+def axis_label(name: str, unit: str, prefix: str = "") -> str:
+    """Mathtext label of a result column, e.g. ``q11`` -> ``$q_{11}$ [mm]`` (:func:`flexarm.labels.axis_label`)."""
+    return labels.axis_label(name, unit, prefix)
 
 
-def axis_label(name: str, unit: str) -> str:
-    """TeX label of a result column, e.g. ``q11`` -> ``$q_{11}$ [m]``."""
-    if name in SYMBOLS:
-        sym = SYMBOLS[name]
-    elif name.startswith("q"):
-        sym = f"q_{{{name[1:].replace('_', ',')}}}"
-    else:
-        sym = r"\mathrm{" + name.replace("_", r"\_") + "}"
-    return f"${sym}$ [{unit}]"
+def _scaled(values, unit: str):
+    """``values`` in the SI prefix that suits their size (mm, µm, mN·m …), and that prefix."""
+    values = np.asarray(values, dtype=float)
+    finite = np.abs(values[np.isfinite(values)])
+    factor, prefix = labels.si_prefixed(float(finite.max()) if finite.size else 0.0, unit)
+    return values / factor, prefix
+
+
+def plot_column(ax, t, name: str, values, unit: str, **style) -> None:
+    """Plot one result column against time with its symbol and unit as the y label, scaled to an SI prefix
+    (mm, µm, mN·m …) so that the axis needs no separate multiplier or offset text."""
+    scaled, prefix = _scaled(values, unit)
+    ax.plot(t, scaled, **style)
+    ax.ticklabel_format(axis="y", useOffset=False, style="plain")
+    ax.set_ylabel(axis_label(name, unit, prefix))
 
 
 def save_figure(fig, path) -> Path:
@@ -88,27 +105,29 @@ def coordinate_figures(result, out_dir, numbering: dict | None = None, caption: 
     numbering = numbering or {}
     paths = []
     t = result.t
-    # One figure for every coordinate: the line, labels and limits change, the layout is set once (fixed
-    # margins that fit the labels; no layout solving per figure).
+    # One figure for every coordinate: the line, labels and limits change, the margins are set once (the
+    # SI-prefixed tick labels are short) instead of solving the layout of each figure.
     fig = new_figure(figsize=(6.4, 3.6))
-    fig.subplots_adjust(left=0.13, right=0.97, bottom=0.14, top=0.9)
+    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.14, top=0.9)
     ax = fig.add_subplot()
-    ax.set_xlabel("time [s]")
+    ax.set_xlabel("$t$ [s]")
     ax.grid(True, alpha=0.3)
-    ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4))  # short tick labels fit the fixed margin
+    ax.ticklabel_format(axis="y", useOffset=False, style="plain")
     _mark_failure(ax, result)
     line = None
     for name in result.metadata.get("coordinates", []):
+        values, prefix = _scaled(result[name], result.units[name])
         if line is None:
-            (line,) = ax.plot(t, result[name], lw=1.0)
+            (line,) = ax.plot(t, values, lw=1.0)
         else:
-            line.set_ydata(result[name])
+            line.set_ydata(values)
             ax.relim()
             ax.autoscale_view()
-        ax.set_ylabel(axis_label(name, result.units[name]))
+        ax.set_ylabel(axis_label(name, result.units[name], prefix))
         number = numbering.get(name)
-        title = (f"Figure {number}. " if number else "") + f"{axis_label(name, result.units[name]).split(' [')[0]}"
-        ax.set_title(title + (f", {caption}" if caption else ""), fontsize=10, y=1.0)  # y: no title-position search
+        title = (f"Figure {number}. " if number else "") + labels.tex_symbol(name)
+        # y given: Matplotlib then skips its search for a title position clear of the axes' decorations
+        ax.set_title(title + (f", {caption}" if caption else ""), fontsize=10, y=1.0)
         stem = f"fig{number:02d}_{name}" if number else name
         paths.append(save_figure(fig, out_dir / f"{stem}.png"))
     return paths
@@ -122,22 +141,23 @@ def overview_figure(result, path, caption: str = "") -> Path:
     nrows = (len(panels) + 1) // 2
     height = 1.9 * nrows + 0.8
     fig = new_figure(figsize=(10, height))
-    # fixed margins in inches (title above, time label below), instead of solving the layout
-    fig.subplots_adjust(left=0.085, right=0.985, top=1 - 0.5 / height, bottom=0.5 / height, hspace=0.18,
-                        wspace=0.26)
+    # fixed margins in inches (title above, time label below) instead of solving the layout
+    fig.subplots_adjust(left=0.075, right=0.985, top=1 - 0.5 / height, bottom=0.5 / height, hspace=0.18,
+                        wspace=0.24)
     axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False)
     for ax, name in zip(axes.flat, panels):
-        ax.plot(result.t, result[name], lw=0.9)
-        ax.set_ylabel(axis_label(name, result.units[name]), fontsize=8)
+        plot_column(ax, result.t, name, result[name], result.units[name], lw=0.9)
+        ax.yaxis.label.set_fontsize(8)
         ax.grid(True, alpha=0.3)
         ax.tick_params(labelsize=7)
-        ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4))
-        ax.yaxis.get_offset_text().set_fontsize(7)
         _mark_failure(ax, result)
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
     for ax in axes[-1]:
-        ax.set_xlabel("time [s]")
+        ax.set_xlabel("$t$ [s]")
+    if len(panels) % 2:  # the right column ends a row higher: its last panel shows the time axis
+        axes[-2][1].xaxis.set_tick_params(labelbottom=True)
+        axes[-2][1].set_xlabel("$t$ [s]", fontsize=8)
     status = "" if result.ok else f"  [{result.status}: {result.message}]"
     fig.suptitle((caption or result.metadata.get("name", "run")) + status, fontsize=10)
     return save_figure(fig, Path(path))

@@ -13,7 +13,7 @@ from pathlib import Path
 from ..fileio import atomic_write_text, folder_lock, staged_folder
 
 #: Files a run writes whatever it lists in run.json (the rest of an old run folder is the user's, and kept).
-RUN_FILES = ("run.json", "timeseries.csv", "timeseries.nc")
+RUN_FILES = ("run.json", "timeseries.csv", "timeseries.nc", "viewer.html", "animation.mp4", "animation.gif")
 #: Longest title text taken from a name, caption or description (longer text is shortened with "…").
 TITLE_LENGTH = 120
 
@@ -64,8 +64,9 @@ def run_folder_entries(out_dir) -> list[str]:
     return sorted(e for e in entries if e not in owned)
 
 
-def write_run_outputs(result, config, out_dir, figures: bool = True, extra: dict | None = None) -> dict:
-    """Write ``timeseries.csv``, the figures, then ``run.json`` into ``out_dir``, as one folder.
+def write_run_outputs(result, config, out_dir, figures: bool = True, extra: dict | None = None,
+                      formats=("csv",), viewer: bool = False) -> dict:
+    """Write the samples, the figures, then ``run.json`` into ``out_dir``, as one folder.
 
     Parameters
     ----------
@@ -77,18 +78,26 @@ def write_run_outputs(result, config, out_dir, figures: bool = True, extra: dict
         Draw the PNG figures.
     extra : dict, optional
         More entries for ``run.json`` (e.g. the scenario and the overrides).
+    formats : sequence of {"csv", "netcdf"}
+        Sample files (``timeseries.csv``, ``timeseries.nc``; :func:`flexarm.results.write_timeseries`).
+    viewer : bool
+        Also write ``viewer.html``, the interactive 3D viewer (:mod:`flexarm.viz.html_viewer`).
 
     Returns
     -------
     dict
-        The written paths (``timeseries``, ``run``, ``figures``: list), inside ``out_dir``.
+        The written paths inside ``out_dir``: ``timeseries`` (the first sample file), ``data`` (every sample
+        file), ``run``, ``figures`` (list) and, with ``viewer``, ``viewer``.
     """
+    from ..results import write_timeseries
+
     out_dir = Path(out_dir)
-    names = {"timeseries": "timeseries.csv", "run": "run.json", "figures": []}
+    names: dict = {"figures": []}
     with folder_lock(out_dir):
         keep = run_folder_entries(out_dir)
         with staged_folder(out_dir, keep=keep) as stage:
-            atomic_write_text(stage / names["timeseries"], result.csv_text())
+            data = write_timeseries(result, stage, formats)
+            names["timeseries"], names["data"] = data["timeseries"].name, [p.name for p in data["data"]]
             if figures:
                 from .figures import coordinate_figures, overview_figure
 
@@ -97,10 +106,19 @@ def write_run_outputs(result, config, out_dir, figures: bool = True, extra: dict
                 title = figure_text(f"{config.name}: {config.description}" if config.description else config.name)
                 drawn.append(overview_figure(result, stage / "overview.png", title))
                 names["figures"] = [p.name for p in drawn]
-            files = {"timeseries": names["timeseries"], "figures": names["figures"]}
-            result.write_record(stage / names["run"], {**(extra or {}), "files": files})
-    return {"timeseries": out_dir / names["timeseries"], "run": out_dir / names["run"],
-            "figures": [out_dir / f for f in names["figures"]]}
+            files = {"timeseries": names["timeseries"], "data": names["data"], "figures": names["figures"]}
+            if viewer:
+                from ..viz.geometry import ArmGeometry
+                from ..viz.html_viewer import viewer_html
+
+                atomic_write_text(stage / "viewer.html", viewer_html([ArmGeometry.from_result(result, config.name)]))
+                files["viewer"] = "viewer.html"
+            result.write_record(stage / "run.json", {**(extra or {}), "files": files})
+    paths = {"timeseries": out_dir / names["timeseries"], "data": [out_dir / n for n in names["data"]],
+             "run": out_dir / "run.json", "figures": [out_dir / f for f in names["figures"]]}
+    if viewer:
+        paths["viewer"] = out_dir / "viewer.html"
+    return paths
 
 
 def summary_text(result, paths: dict | None = None, changes: dict | None = None) -> str:
@@ -133,7 +151,9 @@ def summary_text(result, paths: dict | None = None, changes: dict | None = None)
         + (f" ({s['fallback_reason']})" if s.get("fallback_reason") else "")
     )
     if paths:
-        lines.append(f"wrote {paths['timeseries']}, {paths['run']} and {len(paths['figures'])} figures")
+        data = ", ".join(str(p) for p in paths.get("data", [paths["timeseries"]]))
+        viewer = f", {paths['viewer']}" if paths.get("viewer") else ""
+        lines.append(f"wrote {data}, {paths['run']}{viewer} and {len(paths['figures'])} figures")
     return "\n".join(lines)
 
 
