@@ -1,7 +1,10 @@
-"""Atomic file writing: a crash never leaves a half-written file that looks complete.
+"""Atomic writing: a crash never leaves a half-written file, or a folder of two runs, that looks complete.
 
-Data go to a temporary file in the destination folder, are flushed to disk, and only then renamed over
-the destination (``os.replace`` is atomic on POSIX and Windows).
+Files: data go to a temporary file in the destination folder, are flushed to disk, and only then renamed
+over the destination (``os.replace`` is atomic on POSIX and Windows).  Folders (a run's outputs):
+:func:`staged_folder` writes a fresh temporary sibling folder and swaps it in as a whole, under
+:func:`folder_lock`, so a second writer is refused rather than interleaved; :func:`check_output_dir`
+tells before any work whether an output folder can be used at all.
 """
 
 from __future__ import annotations
