@@ -24,3 +24,15 @@ def test_example_in_parameter_docs_loads(tmp_path):
     path.write_text(example)
     config = load_scenario(str(path))
     assert config.arm.EI == 2500.0 and config.axes.phi.drive == "prescribed"
+
+
+def test_every_doc_ships_with_the_package_for_the_report():
+    """report.html embeds the docs it cites (flexarm.reporting.documents): each docs/*.md is known and shipped."""
+    from flexarm.reporting.documents import DOCUMENTS, document_text
+
+    names = {p.stem for p in DOCS.glob("*.md")}
+    assert names <= set(DOCUMENTS), names - set(DOCUMENTS)
+    for name in names:
+        assert document_text(name) == (DOCS / f"{name}.md").read_text(encoding="utf-8")
+        link = Path(__file__).resolve().parent.parent / "src" / "flexarm" / "reporting" / "docs" / f"{name}.md"
+        assert link.is_file(), link

@@ -140,6 +140,8 @@ def test_every_numeric_table_column_has_a_unit(study):
     assert len(parser.tables) > 15
     missing = []
     for table in parser.tables:
+        if table["caption"].startswith("quoted from docs/"):  # the cited docs, included verbatim at the end
+            continue
         for c, head in enumerate(table["header"]):
             cells = [row[c] for row in table["rows"] if c < len(row)]
             numbers = [x for x in cells if x not in ("", "—", "–", "-")]

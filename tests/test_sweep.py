@@ -119,7 +119,7 @@ def test_frequency_scale_multiplies_omega_and_scales_given_integral_gains_by_its
 def test_failed_points_are_recorded_and_the_rest_finish(tmp_path):
     sweep = rigid_sweep(
         grid={"reference.r": [-0.5, 1.8]},  # a reference below 0: r reaches 0, the run stops
-        points=[{"solver.strict_geometry": True}, {"servo.ki_rule": "breakaway", "servo.zeta_phi": 0.5}],
+        points=[{"solver.strict_geometry": True}, {"servo.ki_rule": "breakaway", "servo.zeta_phi": 0.9}],
     )
     out = run_sweep(sweep, tmp_path, jobs=1, progress=False)
     rows = {(r["solver.strict_geometry"], r["servo.ki_rule"], r["reference.r"]): r
@@ -128,11 +128,16 @@ def test_failed_points_are_recorded_and_the_rest_finish(tmp_path):
     geometry = rows[("true", "", -0.5)]
     assert geometry["status"] == "failed" and "r reached 0" in geometry["error"]
     assert rows[("true", "", 1.8)]["status"] == "completed"
-    # zeta < sqrt(3)/2 has no breakaway gain: an exception in the run, recorded with its message
-    for r in (-0.5, 1.8):
-        bad = rows[("", "breakaway", r)]
-        assert bad["status"] == "failed" and "ValueError" in bad["error"] and "breakaway" in bad["error"]
-    assert out.failed == 3
+    # without strict geometry a reference below 0 still drives r to 0: recorded as failed, the rest finish
+    assert rows[("", "breakaway", -0.5)]["status"] == "failed" and "r reached 0" in rows[("", "breakaway", -0.5)]["error"]
+    assert rows[("", "breakaway", 1.8)]["status"] == "completed"
+    assert out.failed == 2
+    # zeta < sqrt(3)/2 has no breakaway gain: bad input, refused before any run (issue 9)
+    from flexarm.sweep import SweepError
+
+    with pytest.raises(SweepError, match="servo.zeta_phi = 0.5 is out of range"):
+        run_sweep(rigid_sweep(points=[{"servo.ki_rule": "breakaway", "servo.zeta_phi": 0.5}]), tmp_path / "bad",
+                  jobs=1, progress=False)
 
 
 def test_a_run_over_the_time_limit_is_recorded_as_failed(tmp_path):

@@ -16,7 +16,7 @@ from pathlib import Path
 from .section import Section, Table
 
 #: Documents a report may cite (docs/<name>.md).
-DOCUMENTS = ("errata", "validation", "analysis", "performance", "model")
+DOCUMENTS = ("errata", "validation", "analysis", "performance", "model", "parameters", "sweeps", "viewing")
 DOC_REF = re.compile(r"docs/(" + "|".join(DOCUMENTS) + r")\.md")
 ERRATA_ID = r"[A-E]\d{1,2}"
 ERRATA_REF = re.compile(rf"errata ({ERRATA_ID}(?:(?:, | and ){ERRATA_ID})*)")
@@ -84,7 +84,7 @@ def markdown_sections(text: str, title: str, anchor: str) -> Section:
         if para:
             current.paragraphs.append(_plain(" ".join(para)) if not fence else "\n".join(para))
         if len(table) >= 2:
-            current.tables.append(Table("", table[0], [r for r in table[2:]], number="—"))
+            current.tables.append(Table(f"quoted from {title}", table[0], [r for r in table[2:]], number="—"))
         para, table = [], []
 
     for line in text.splitlines():
@@ -154,19 +154,21 @@ def cited_documents(sections: list[Section]) -> Section | None:
         "stands alone: the errata, each entry under its number, then each cited document."])
     if ids or "errata" in docs:
         appendix.subsections.append(_errata_section())
-    pending, done = [d for d in docs if d != "errata"], set()
-    while pending:  # a cited document may cite another: include that one too
-        name = pending.pop(0)
-        if name in done:
-            continue
-        done.add(name)
-        text = document_text(name)
-        if text:
-            section = markdown_sections(text, f"docs/{name}.md", f"doc-{name}")
-            appendix.subsections.append(section)
-            for cited in (m.group(1) for t in _texts(section) for m in DOC_REF.finditer(t)):
-                if cited == "errata" and not any(s.anchor == "doc-errata" for s in appendix.subsections):
-                    appendix.subsections.insert(0, _errata_section())
-                elif cited != "errata" and cited not in done:
-                    pending.append(cited)
+    included = {"errata"} if appendix.subsections else set()
+    pending = [d for d in docs if d != "errata"]
+    while True:  # what is included may cite more docs: include those too, until nothing is missing
+        for name in pending:
+            included.add(name)
+            if name == "errata":
+                appendix.subsections.insert(0, _errata_section())
+                continue
+            text = document_text(name)
+            if text:
+                appendix.subsections.append(markdown_sections(text, f"docs/{name}.md", f"doc-{name}"))
+        cited = {m.group(1) for t in _texts(appendix) for m in DOC_REF.finditer(t)}
+        if any(ERRATA_REF.search(t) for t in _texts(appendix)):
+            cited.add("errata")
+        pending = sorted(cited - included)
+        if not pending:
+            break
     return appendix

@@ -532,18 +532,25 @@ def _section_json(section) -> dict:
             "tables": [{"caption": t.caption, "header": list(t.header), "rows": [list(r) for r in t.rows],
                         "number": t.number} for t in section.tables],
             "figures": [{"path": str(f.path), "number": f.number, "caption": f.caption} for f in section.figures],
-            "subsections": [_section_json(s) for s in section.subsections]}
+            "pages": [{"path": str(p.path), "href": p.href, "caption": p.caption, "embed": p.embed}
+                      for p in getattr(section, "pages", [])],
+            "subsections": [_section_json(s) for s in section.subsections], "anchor": section.anchor}
 
 
 def _section_from_json(data) -> Section:
-    return Section(data["title"], list(data["paragraphs"]),
-                   [Table(t["caption"], t["header"], t["rows"], t.get("number", "")) for t in data["tables"]],
-                   [Figure(Path(f["path"]), f["number"], f["caption"]) for f in data["figures"]],
-                   [_section_from_json(s) for s in data["subsections"]])
+    from .section import Page
+
+    return Section(title=data["title"], paragraphs=list(data["paragraphs"]),
+                   tables=[Table(t["caption"], t["header"], t["rows"], t.get("number", "")) for t in data["tables"]],
+                   figures=[Figure(Path(f["path"]), f["number"], f["caption"]) for f in data["figures"]],
+                   pages=[Page(Path(p["path"]), p["href"], p["caption"], p["embed"]) for p in data.get("pages", [])],
+                   subsections=[_section_from_json(s) for s in data["subsections"]], anchor=data.get("anchor", ""))
 
 
 def _figure_paths(data) -> list[str]:
-    return [f["path"] for f in data["figures"]] + [p for s in data["subsections"] for p in _figure_paths(s)]
+    """Every file a cached section shows (figures and pages): all must exist for the cache to be used."""
+    return ([f["path"] for f in data["figures"]] + [p["path"] for p in data.get("pages", [])]
+            + [p for s in data["subsections"] for p in _figure_paths(s)])
 
 
 class SectionCache:
