@@ -397,7 +397,8 @@ def test_to_dict_round_trip_through_json_and_toml(tmp_path) -> None:
 def test_parameter_docs_cover_every_field() -> None:
     c = default_config()
     expected = {"name", "description", "plant"}
-    for section in ("arm", "modes", "model", "initial", "reference", "servo", "solver", "report", "two_mass"):
+    for section in ("arm", "modes", "model", "initial", "reference", "servo", "solver", "report", "two_mass",
+                    "controller", "shaper", "sensors", "limits", "strain_feedback", "lqr", "lqg", "design"):
         expected |= {f"{section}.{f.name}" for f in fields(getattr(c, section))}
     for axis in ("r", "theta", "phi"):
         expected |= {f"axes.{axis}.{f.name}" for f in fields(AxisDrive)}

@@ -29,13 +29,21 @@ def build_plant(config):
     return FlexibleArm.from_config(config)
 
 
-def build_controller(config):
-    """The report's servo with the gains of ``config.servo`` (for the two-mass model: on x1, ``config.two_mass``)."""
+def build_controller(config, plant=None):
+    """The controller of ``config`` on ``plant`` (default: the arm of ``config``).
+
+    ``controller.type`` picks a plug-in of :mod:`flexarm.controllers.registry` (default ``"servo"``: the report's
+    servo with the gains of ``config.servo``, exactly :class:`IntegralStateFeedback` for the report's step);
+    ``[reference]``, ``[shaper]``, ``[limits]`` and ``controller.sample_time`` apply to every controller.
+    For the two-mass model: the servo on x1 (``config.two_mass``).
+    """
     if config.plant == "two-mass":
         from .two_mass import two_mass_servo
 
         return two_mass_servo(config)
-    return IntegralStateFeedback.from_config(config)
+    from .controllers.registry import build_controller as build
+
+    return build(config, plant)
 
 
 def initial_state(config, plant: FlexibleArm) -> tuple[np.ndarray, np.ndarray]:
@@ -68,7 +76,7 @@ def run(config, controller=None, progress=None) -> SimulationResult:
     which one ran, and ``solver_stats["fallback_reason"]`` why the compiled one did not, if it was asked for.
     """
     plant = build_plant(config)
-    controller = controller if controller is not None else build_controller(config)
+    controller = controller if controller is not None else build_controller(config, plant)
     q0, qd0 = initial_state(config, plant)
     s = config.solver
     labels = list(getattr(plant, "coordinate_labels", None) or result_labels(plant.n))
@@ -90,7 +98,7 @@ def run(config, controller=None, progress=None) -> SimulationResult:
     if backend == "compiled" and s.method == "DOP853":
         from . import compiled
 
-        return compiled.simulate(plant, controller, q0, qd0, **kwargs)
+        return _with_tip(compiled.simulate(plant, controller, q0, qd0, **kwargs), plant, config)
     closed_loop = None
     if backend == "compiled":
         from .compiled import CompiledLoop
@@ -102,6 +110,16 @@ def run(config, controller=None, progress=None) -> SimulationResult:
         result.solver_stats["compile_or_load_s"] = closed_loop.load_time_s
     if reason is not None:
         result.solver_stats["fallback_reason"] = reason
+    return _with_tip(result, plant, config)
+
+
+def _with_tip(result: SimulationResult, plant, config) -> SimulationResult:
+    """The result with the tip columns (:mod:`flexarm.tip`) of an arm run."""
+    if config.plant != "two-mass":
+        from .tip import add_tip_columns
+
+        ref = config.reference
+        add_tip_columns(result, plant, goal=(ref.r, ref.theta, ref.phi))
     return result
 
 

@@ -230,12 +230,18 @@ class ControllerJacobians:
 def controller_jacobians(controller, t, q, qd, z) -> ControllerJacobians:
     """Jacobians of a controller's output and state derivative.
 
-    Exact for :class:`~flexarm.controllers.IntegralStateFeedback` (it is linear); for any other
+    Exact for :class:`~flexarm.controllers.IntegralStateFeedback` and for a continuous
+    :class:`~flexarm.controllers.LinearController` (linear in its bus; the sensors' own Jacobians, the
+    reference inputs being the position channels ``ref_<axis>``; unsaturated); for any other
     :class:`~flexarm.controllers.Controller`, central differences (the plant part stays exact), and no
     reference input.
     """
+    from ..controllers.linear import LinearController
+
     dof = len(q)
     nz = controller.n_states
+    if isinstance(controller, LinearController):
+        return _linear_controller_jacobians(controller, t, q, qd)
     if isinstance(controller, IntegralStateFeedback):
         Kx = np.zeros((3, 2 * dof))
         Kx[:, :3] = -np.diag(controller.kp)
@@ -259,6 +265,66 @@ def controller_jacobians(controller, t, q, qd, z) -> ControllerJacobians:
         J[:, j] = (both(x + e) - both(x - e)) / (2 * h)
     return ControllerJacobians(J[:3, : 2 * dof], J[:3, 2 * dof :], np.zeros((3, 0)),
                                J[3:, : 2 * dof], J[3:, 2 * dof :], np.zeros((nz, 0)), False)
+
+
+def sensor_jacobian(sensor, t, q, qd) -> tuple[np.ndarray, np.ndarray]:
+    """(∂y/∂q, ∂y/∂q̇) of a sensor's channels at (t, q, q̇): its own ``jacobian`` if it has one, a selection for
+    a :class:`~flexarm.sensors.CoordinateSensor`, central differences otherwise.
+
+    Raises
+    ------
+    ParameterError
+        For a sensor that needs q̈ (its feedback is an algebraic loop in continuous time).
+    """
+    from ..sensors import CoordinateSensor
+
+    q = np.asarray(q, dtype=float)
+    qd = np.asarray(qd, dtype=float)
+    if hasattr(sensor, "jacobian"):
+        return sensor.jacobian(t, q, qd)
+    if sensor.needs_acceleration:
+        raise ParameterError(f"sensor {type(sensor).__name__} measures accelerations: a continuous linearization "
+                             "cannot include it")
+    n = len(sensor.channels)
+    if isinstance(sensor, CoordinateSensor):
+        sel = np.zeros((n, q.size))
+        sel[np.arange(n), sensor.indices] = 1.0
+        return (np.zeros_like(sel), sel) if sensor.rates else (sel, np.zeros_like(sel))
+    Jq, Jqd = np.zeros((n, q.size)), np.zeros((n, q.size))
+    for j in range(q.size):
+        e = np.zeros(q.size)
+        e[j] = h = 1e-6 * max(1.0, abs(q[j]))
+        Jq[:, j] = (sensor.measure(t, q + e, qd) - sensor.measure(t, q - e, qd)) / (2 * h)
+        e[j] = h = 1e-6 * max(1.0, abs(qd[j]))
+        Jqd[:, j] = (sensor.measure(t, q, qd + e) - sensor.measure(t, q, qd - e)) / (2 * h)
+    return Jq, Jqd
+
+
+def _linear_controller_jacobians(controller, t, q, qd) -> ControllerJacobians:
+    """Exact Jacobians of a continuous LinearController (see :func:`controller_jacobians`)."""
+    if controller.sample_time is not None:
+        raise ParameterError("a sampled controller (controller.sample_time > 0) makes a hybrid closed loop: "
+                             "linearize its continuous design instead")
+    dof = len(q)
+    nch = len(controller.channels)
+    S = np.zeros((nch, 2 * dof))
+    row = 3 * len(controller.axes)
+    for sensor in controller.sensors:
+        Jq, Jqd = sensor_jacobian(sensor, t, q, qd)
+        k = len(sensor.channels)
+        S[row : row + k, :dof], S[row : row + k, dof:] = Jq, Jqd
+        row += k
+    Sr = np.zeros((nch, len(controller.axes)))
+    Sr[np.arange(len(controller.axes)), np.arange(len(controller.axes))] = 1.0  # ref_<axis> positions come first
+    W = np.zeros((len(controller.inputs), nch))
+    for j, (a, b) in enumerate(zip(controller.input_channel, controller.setpoint_channel)):
+        W[j, a] += 1.0
+        if b >= 0:
+            W[j, b] -= 1.0
+    nb = controller.n_block_states
+    Kx, Kr = controller.D @ W @ S, controller.D @ W @ Sr
+    Zx, Zr = controller.B @ W @ S, controller.B @ W @ Sr
+    return ControllerJacobians(Kx, controller.C[:, :nb], Kr, Zx, controller.A, Zr, True)
 
 
 @dataclass

@@ -41,6 +41,18 @@ Residual tip vibration (m)
 Peak deflection ``tip_peak_total`` (m), ``max_abs_<coordinate>`` (m or rad)
     Largest tip-deflection magnitude over the whole run, and the largest |q| of every coordinate.
 
+Tip error (m), from the payload's position ``tip_x, tip_y, tip_z`` (:mod:`flexarm.tip`)
+    e(t) = |p_tip(t) − p_goal|, the distance of the payload (deflection included) from the goal, the rigid
+    tip at the references (``run.json`` → ``tip_goal``).  ``tip_settling_time`` (s): the time after which
+    e stays within ``settling_fraction`` (2 %) of the tip's move |p_goal − p_tip(0)|; ``tip_settling_time_band``
+    (s): within ``tip_band`` (1 mm) — both by :func:`~flexarm.analysis.signals.settling_time` (inf: not within
+    the horizon; with gravity the static sag counts as error).  ``tip_residual_peak`` / ``tip_residual_rms``
+    (m): the largest and the RMS e after the move (t ≥ move_end_time), i.e. the residual tip vibration and
+    offset once the joints have arrived; ``tip_final_error`` (m): e at the last sample.
+
+Peak effort ``peak_F_c`` (N), ``peak_T_c_theta``, ``peak_T_c_phi`` (N·m)
+    The largest |input| over the run (with actuator limits it never exceeds them).
+
 Status and cost
     ``status`` ("completed" or "failed"), ``message``, and the solver's ``steps``, ``rhs_evaluations``,
     ``wall_time_s`` (s) and ``final_time`` (s, the time reached).
@@ -71,10 +83,13 @@ class MetricSettings:
         Half-width of the settling band as a fraction of |move| (default 0.02: 2 %).
     settling_floor : float
         Smallest band half-width, m or rad (default 1e-6).
+    tip_band : float
+        Absolute tip band of ``tip_settling_time_band``, m (default 0.001: 1 mm).
     """
 
     settling_fraction: float = 0.02
     settling_floor: float = 1e-6
+    tip_band: float = 1e-3
 
     def __post_init__(self) -> None:
         from ..errors import check_real
@@ -84,6 +99,8 @@ class MetricSettings:
             what="settling band as a fraction of the move"))
         object.__setattr__(self, "settling_floor", check_real(
             "metrics.settling_floor", self.settling_floor, lo=0.0, what="smallest settling band, m or rad"))
+        object.__setattr__(self, "tip_band", check_real(
+            "metrics.tip_band", self.tip_band, lo=0.0, lo_open=True, what="absolute tip settling band, m"))
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -187,6 +204,10 @@ def run_metrics(result, config=None, settings: MetricSettings | None = None, ref
     else:
         out.update({k: math.nan for k in nan_keys})
     out["tip_peak_total"] = float(np.max(np.hypot(V, W))) if V.size else math.nan
+    out.update(tip_metrics(result, settings, move_end))
+    for name in ("F_c", "T_c_theta", "T_c_phi"):
+        if name in result.data and len(result[name]):
+            out[f"peak_{name}"] = float(np.max(np.abs(result[name])))
 
     for name in result.metadata.get("coordinates", [c for c in result.data if c in AXES or _is_modal(c)]):
         if name in result.data and len(result[name]):
@@ -197,6 +218,39 @@ def run_metrics(result, config=None, settings: MetricSettings | None = None, ref
     for key in ("wall_time_s", "final_time"):
         out[key] = float(stats[key]) if key in stats and stats[key] is not None else math.nan
     out["warnings"] = len(result.warnings)
+    return out
+
+
+TIP_METRICS = ("tip_settling_time", "tip_settling_time_band", "tip_residual_peak", "tip_residual_rms",
+               "tip_final_error")
+
+
+def tip_error(result) -> np.ndarray | None:
+    """|p_tip(t) − p_goal| (m) of a run with tip columns and ``metadata["tip_goal"]``; None otherwise."""
+    goal = result.metadata.get("tip_goal")
+    if goal is None or any(c not in result.data for c in ("tip_x", "tip_y", "tip_z")):
+        return None
+    P = np.column_stack([np.asarray(result[c], dtype=float) for c in ("tip_x", "tip_y", "tip_z")])
+    return np.linalg.norm(P - np.asarray(goal, dtype=float), axis=1)
+
+
+def tip_metrics(result, settings: MetricSettings | None = None, move_end: float = math.nan) -> dict:
+    """The tip-error metrics of the module docstring (NaN where the run has no tip columns)."""
+    settings = settings or MetricSettings()
+    out = {k: math.nan for k in TIP_METRICS}
+    err = tip_error(result)
+    t = np.asarray(result.t, dtype=float)
+    if err is None or err.size == 0:
+        return out
+    move = float(err[0])
+    band = max(settings.settling_fraction * move, settings.settling_floor)
+    out["tip_settling_time"] = settling_time(t, err, 0.0, band)
+    out["tip_settling_time_band"] = settling_time(t, err, 0.0, settings.tip_band)
+    out["tip_final_error"] = float(err[-1])
+    window = t >= move_end if np.isfinite(move_end) else np.zeros(t.size, dtype=bool)
+    if np.count_nonzero(window) >= 2:
+        out["tip_residual_peak"] = float(np.max(err[window]))
+        out["tip_residual_rms"] = _rms(t[window], err[window])
     return out
 
 
@@ -214,8 +268,13 @@ def metric_unit(name: str) -> str:
     for a in AXES:
         if name in (f"final_error_{a}", f"max_abs_{a}"):
             return _AXIS_UNIT[a]
-    if name.startswith("settling_time_") or name in ("move_end_time", "wall_time_s", "final_time"):
+    if name.startswith(("settling_time_", "tip_settling_time")) or name in ("move_end_time", "wall_time_s",
+                                                                             "final_time"):
         return "s"
+    if name == "peak_F_c":
+        return "N"
+    if name in ("peak_T_c_theta", "peak_T_c_phi"):
+        return "N*m"
     if name.startswith("overshoot_"):
         return "%"
     if name.startswith(("residual_", "tip_")) or name.startswith("max_abs_q"):
@@ -236,6 +295,14 @@ _DESCRIPTIONS = {
     "residual_rms_W": "RMS of W − mean after the move",
     "residual_rms_tip": "RMS of the tip vibration magnitude after the move",
     "tip_peak_total": "largest tip deflection magnitude over the whole run",
+    "tip_settling_time": "time after which the tip stays within 2 % of its move from the goal (inf: never)",
+    "tip_settling_time_band": "time after which the tip stays within metrics.tip_band (1 mm) of the goal",
+    "tip_residual_peak": "largest distance of the tip from the goal after the move (residual vibration and offset)",
+    "tip_residual_rms": "RMS distance of the tip from the goal after the move",
+    "tip_final_error": "distance of the tip from the goal at the last sample",
+    "peak_F_c": "largest |F_c| over the run",
+    "peak_T_c_theta": "largest |T_c_theta| over the run",
+    "peak_T_c_phi": "largest |T_c_phi| over the run",
     "steps": "integrator steps",
     "rhs_evaluations": "right-hand-side evaluations",
     "wall_time_s": "wall time of the integration",

@@ -205,5 +205,7 @@ class IntegralStateFeedback(Controller):
             "ki": self.ki.tolist(),
             "proportional_on": list(self.proportional_on),
             "linearization_point": self.linearization_point.tolist(),
-            "reference": self.reference.values.tolist(),
+            # the report's step as its values; any other reference as it describes itself
+            "reference": (self.reference.values.tolist() if hasattr(self.reference, "values")
+                          else self.reference.describe()),
         }

@@ -193,7 +193,8 @@ class LinearController(Controller):
         return z
 
     def _block_output(self, x_c, w):
-        return _ordered_sum(_ordered_sum(np.zeros(len(self.input_names)), self.D, w), self.C, x_c)
+        return _sum_columns(_sum_columns(np.zeros(len(self.input_names)), self._columns("D"), w),
+                            self._columns("C"), x_c)
 
     def output(self, t, q, qd, z):
         z = np.asarray(z, dtype=float)
@@ -214,8 +215,20 @@ class LinearController(Controller):
 
     def _block_state_step(self, x_c, w, u):
         """A x_c + B w + K_aw (sat(u) − u), summed in the documented order."""
-        acc = _ordered_sum(_ordered_sum(np.zeros(self.n_block_states), self.A, x_c), self.B, w)
-        return _ordered_sum(acc, self.K_aw, self.saturate(u) - u)
+        acc = _sum_columns(_sum_columns(np.zeros(self.n_block_states), self._columns("A"), x_c),
+                           self._columns("B"), w)
+        return _sum_columns(acc, self._columns("K_aw"), self.saturate(u) - u)
+
+    def _columns(self, name: str) -> list:
+        """The non-zero columns (j, M[:, j]) of matrix ``name``, cached while the matrix object is unchanged
+        (so :func:`_ordered_sum`'s order and skipping are kept without testing every column at every call)."""
+        M = getattr(self, name)
+        cache = self.__dict__.setdefault("_column_cache", {})
+        hit = cache.get(name)
+        if hit is None or hit[0] is not M:
+            hit = (M, [(j, M[:, j].copy()) for j in range(M.shape[1]) if M[:, j].any()])
+            cache[name] = hit
+        return hit[1]
 
     def update(self, t, q, qd, z, qdd=None):
         if self.sample_time is None:
@@ -253,6 +266,13 @@ def _ordered_sum(acc: np.ndarray, M: np.ndarray, v: np.ndarray) -> np.ndarray:
         column = M[:, j]
         if column.any():
             acc = acc + column * v[j]
+    return acc
+
+
+def _sum_columns(acc: np.ndarray, columns: list, v: np.ndarray) -> np.ndarray:
+    """acc + Σ_j column_j v[j] over the pre-selected non-zero columns, in order (same as :func:`_ordered_sum`)."""
+    for j, column in columns:
+        acc = acc + column * v[j]
     return acc
 
 

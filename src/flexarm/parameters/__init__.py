@@ -11,10 +11,18 @@ TOML table    class                    content
 ``[model]``   :class:`ModelOptions`    the report's terms beyond a plain Lagrangian
 ``[axes]``    :class:`AxesSettings`    how each joint is driven (:class:`AxisDrive`)
 ``[initial]`` :class:`InitialState`    initial joint and modal coordinates
-``[reference]`` :class:`Reference`     step references applied at t = 0
+``[reference]`` :class:`Reference`     goals and motion profile per axis (step: the report)
 ``[servo]``   :class:`ServoParameters` servo natural frequencies, damping, gains
 ``[solver]``  :class:`SolverSettings`  ODE method, tolerances, output sampling
 ``[two_mass]`` :class:`TwoMassParameters` the two-mass model of Figure 19
+``[controller]`` :class:`ControllerSettings` which controller; continuous or sampled
+``[shaper]``  :class:`ShaperSettings`  input shaping of the reference
+``[sensors]`` :class:`SensorSettings`  encoders, strain gauges, accelerometer
+``[limits]``  :class:`ActuatorLimits`  actuator limits, anti-windup
+``[strain_feedback]`` :class:`StrainFeedbackSettings` the servo's strain-rate feedback gains
+``[lqr]``     :class:`LQRWeights`      LQR weights (Bryson scales)
+``[lqg]``     :class:`KalmanSettings`  Kalman filter of the LQG controller
+``[design]``  :class:`DesignModel`     the design model, where it differs from the arm
 ============  =======================  ==========================================
 
 The defaults are the report's standard parameter set (its base run, Section 5).
@@ -30,8 +38,9 @@ Unknown keys are rejected with a suggestion::
 
     unknown parameter 'arm.EII'; did you mean 'arm.EI'?
 
-One module per section (``arm``, ``model`` for ``[modes]`` and ``[model]``, ``axes``, ``initial`` for
-``[initial]`` and ``[reference]``, ``servo``, ``solver``, ``report``, ``two_mass``), each holding its dataclass
+One module per section (``arm``, ``model`` for ``[modes]`` and ``[model]``, ``axes``, ``initial``,
+``reference``, ``servo``, ``solver``, ``report``, ``two_mass``, ``controller``, ``shaper``, ``sensors``,
+``limits``, ``strain_feedback``, ``lqr``, ``lqg``, ``design``), each holding its dataclass
 and the specs of its fields (``_spec``: how a field is checked and documented); ``config`` holds
 :class:`RunConfig` and :data:`~flexarm.parameters.config.SECTIONS`, the registry a new section joins;
 ``loading`` reads dicts, TOML and ``--set`` overrides; ``docs`` writes the parameter table.
@@ -49,7 +58,16 @@ from .arm import M2_RHO_TOLERANCE, ArmParameters
 from .axes import AxesSettings, AxisDrive
 from .config import PARAMETER_DOCS, RunConfig, default_config
 from .docs import parameter_table_markdown
-from .initial import InitialState, Reference
+from .controller import ControllerSettings
+from .design import DesignModel
+from .initial import InitialState
+from .limits import ActuatorLimits
+from .lqg import KalmanSettings
+from .lqr import LQRWeights
+from .reference import Reference
+from .sensors import SensorSettings
+from .shaper import ShaperSettings
+from .strain_feedback import StrainFeedbackSettings
 from .loading import (  # noqa: F401
     _resolve_override_key,
     apply_overrides,
@@ -65,6 +83,14 @@ from .two_mass import TwoMassParameters
 
 __all__ = [
     "AXES",
+    "ActuatorLimits",
+    "ControllerSettings",
+    "DesignModel",
+    "KalmanSettings",
+    "LQRWeights",
+    "SensorSettings",
+    "ShaperSettings",
+    "StrainFeedbackSettings",
     "M2_RHO_TOLERANCE",
     "PARAMETER_DOCS",
     "REPORT_FIGURE_COORDINATES",

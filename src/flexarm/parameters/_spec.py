@@ -34,6 +34,7 @@ class _Spec:
     choices: tuple[str, ...] = ()
     case_insensitive: bool = False
     auto: bool = False  # None allowed, spelled "auto" in TOML (which has no null)
+    auto_word: str = "auto"  # how None is spelled (e.g. "continuous" for a sample time)
     note: str = ""  # cross-field part of the range, checked elsewhere
 
     @property
@@ -44,7 +45,7 @@ class _Spec:
     def range_text(self) -> str:
         if self.kind == "real":
             text = range_text(self.lo, self.lo_open, self.hi, self.hi_open, self.allow_inf)
-            return text + self.note + (" or 'auto'" if self.auto else "")
+            return text + self.note + (f" or '{self.auto_word}'" if self.auto else "")
         if self.kind == "int":
             return range_text(self.lo, self.lo_open, self.hi, self.hi_open, integer=True) + self.note
         if self.kind == "bool":
@@ -55,7 +56,7 @@ class _Spec:
         if self.kind == "str":
             return "a string"
         if self.kind == "reals":
-            return "a list of finite numbers" + self.note
+            return "a list of finite numbers" + self.note + (f" or '{self.auto_word}'" if self.auto else "")
         if self.kind == "motion":
             return "a table with profile = " + " | ".join(PROFILES)
         raise AssertionError(self.kind)  # pragma: no cover
@@ -74,14 +75,14 @@ def _coerce(name: str, spec: _Spec, value: Any) -> Any:
     what = spec.what
     suffix = f" ({what})" if what else ""
     if spec.kind == "real":
-        if spec.auto and (value is None or (isinstance(value, str) and value.strip().lower() == "auto")):
+        if spec.auto and (value is None or (isinstance(value, str) and value.strip().lower() == spec.auto_word)):
             return None
         return check_real(
             name, value, what=what, lo=spec.lo, lo_open=spec.lo_open, hi=spec.hi, hi_open=spec.hi_open,
-            allow_inf=spec.allow_inf, note=spec.note + (" or 'auto'" if spec.auto else ""),
+            allow_inf=spec.allow_inf, note=spec.note + (f" or '{spec.auto_word}'" if spec.auto else ""),
         )
     if spec.kind == "int":
-        return check_real(name, value, what=what, lo=spec.lo, lo_open=spec.lo_open, integer=True)
+        return check_real(name, value, what=what, lo=spec.lo, lo_open=spec.lo_open, hi=spec.hi, integer=True)
     if spec.kind == "bool":
         # A string "false" is truthy; accepting it would silently invert the
         # user's intent, so only real booleans pass (--set parses TOML first).
@@ -102,12 +103,15 @@ def _coerce(name: str, spec: _Spec, value: Any) -> Any:
             return value
         raise ParameterError(f"{name} = {format_value(value)} is invalid: must be a string{suffix}")
     if spec.kind == "reals":
+        if spec.auto and (value is None or (isinstance(value, str) and value.strip().lower() == spec.auto_word)):
+            return None
         if isinstance(value, (str, bytes, Mapping)) or not (isinstance(value, Iterable) or hasattr(value, "tolist")):
             raise ParameterError(f"{name} = {format_value(value)} is invalid: must be {spec.range_text}{suffix}")
         items = value.tolist() if hasattr(value, "tolist") else list(value)
         if not isinstance(items, list):  # a 0-d array
             raise ParameterError(f"{name} = {format_value(value)} is invalid: must be {spec.range_text}{suffix}")
-        return tuple(check_real(f"{name}[{i}]", v, what=what) for i, v in enumerate(items))
+        return tuple(check_real(f"{name}[{i}]", v, what=what, lo=spec.lo, lo_open=spec.lo_open)
+                     for i, v in enumerate(items))
     if spec.kind == "motion":
         return None if value is None else profile_from_dict(value, name)
     raise AssertionError(spec.kind)  # pragma: no cover
@@ -142,7 +146,7 @@ def _section_dict(obj: Any, specs: Mapping[str, _Spec]) -> dict[str, Any]:
         value = getattr(obj, name)
         if value is None:
             if spec.auto:
-                out[name] = "auto"
+                out[name] = spec.auto_word
             continue  # motion None: "hold the initial value" is the absence of a table
         out[name] = _plain(value)
     return out

@@ -10,7 +10,16 @@ from ..motion import Constant, MotionProfile
 from ._spec import AXES, _normalise_fields, _section_dict, _Spec
 from .arm import _ARM_SPECS, ArmParameters
 from .axes import AxesSettings, _axis_specs
-from .initial import _INITIAL_SPECS, _REFERENCE_SPECS, InitialState, Reference
+from .controller import _CONTROLLER_SPECS, ControllerSettings
+from .design import _DESIGN_SPECS, DesignModel
+from .initial import _INITIAL_SPECS, InitialState
+from .limits import _LIMIT_SPECS, ActuatorLimits
+from .lqg import _LQG_SPECS, KalmanSettings
+from .lqr import _LQR_SPECS, LQRWeights
+from .reference import _REFERENCE_SPECS, Reference
+from .sensors import _SENSOR_SPECS, SensorSettings
+from .shaper import _SHAPER_SPECS, ShaperSettings
+from .strain_feedback import _STRAIN_SPECS, StrainFeedbackSettings
 from .model import _MODEL_SPECS, _MODES_SPECS, ModelOptions, ModeSettings
 from .report import _REPORT_SPECS, ReportSettings
 from .servo import _SERVO_SPECS, ServoParameters
@@ -39,6 +48,14 @@ SECTIONS: dict[str, tuple[type, dict[str, _Spec] | None]] = {
     "solver": (SolverSettings, _SOLVER_SPECS),
     "report": (ReportSettings, _REPORT_SPECS),
     "two_mass": (TwoMassParameters, _TWO_MASS_SPECS),
+    "controller": (ControllerSettings, _CONTROLLER_SPECS),
+    "shaper": (ShaperSettings, _SHAPER_SPECS),
+    "sensors": (SensorSettings, _SENSOR_SPECS),
+    "limits": (ActuatorLimits, _LIMIT_SPECS),
+    "strain_feedback": (StrainFeedbackSettings, _STRAIN_SPECS),
+    "lqr": (LQRWeights, _LQR_SPECS),
+    "lqg": (KalmanSettings, _LQG_SPECS),
+    "design": (DesignModel, _DESIGN_SPECS),
 }
 _SECTION_SPECS: dict[str, dict[str, _Spec]] = {k: s for k, (_, s) in SECTIONS.items() if s is not None}
 _SECTION_CLASSES: dict[str, type] = {k: cls for k, (cls, _) in SECTIONS.items()}
@@ -99,6 +116,22 @@ class RunConfig:
         Which report figures the run's plots reproduce (no effect on the numbers).
     two_mass : TwoMassParameters
         The two-mass model of Figure 19 (used when ``plant = "two-mass"``).
+    controller : ControllerSettings
+        Which controller (the report's servo by default) and its implementation (continuous or sampled).
+    shaper : ShaperSettings
+        Input shaping of the reference (none by default).
+    sensors : SensorSettings
+        Encoders, strain gauges and accelerometer (resolution, noise, gauge position).
+    limits : ActuatorLimits
+        Actuator limits (none by default) and anti-windup.
+    strain_feedback : StrainFeedbackSettings
+        Gains of the servo's strain-rate feedback (``controller.type = "servo+strain"``).
+    lqr : LQRWeights
+        LQR weights (``lqr``, ``lqg``).
+    lqg : KalmanSettings
+        Kalman filter design (``lqg``).
+    design : DesignModel
+        Where the arm the controllers are designed on differs from the simulated one.
     plant : {"arm", "two-mass"}
         The system simulated. Default "arm".
 
@@ -122,6 +155,14 @@ class RunConfig:
     solver: SolverSettings = field(default_factory=SolverSettings)
     report: ReportSettings = field(default_factory=ReportSettings)
     two_mass: TwoMassParameters = field(default_factory=TwoMassParameters)
+    controller: ControllerSettings = field(default_factory=ControllerSettings)
+    shaper: ShaperSettings = field(default_factory=ShaperSettings)
+    sensors: SensorSettings = field(default_factory=SensorSettings)
+    limits: ActuatorLimits = field(default_factory=ActuatorLimits)
+    strain_feedback: StrainFeedbackSettings = field(default_factory=StrainFeedbackSettings)
+    lqr: LQRWeights = field(default_factory=LQRWeights)
+    lqg: KalmanSettings = field(default_factory=KalmanSettings)
+    design: DesignModel = field(default_factory=DesignModel)
     plant: str = "arm"
 
     def __post_init__(self) -> None:

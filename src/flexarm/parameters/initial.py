@@ -1,10 +1,11 @@
-"""``[initial]`` and ``[reference]``: the initial state and the servo's step references."""
+"""``[initial]``: the initial state (the references are in :mod:`.reference`)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 from ._spec import _POS, _normalise_fields, _real, _Spec
+from .reference import _REFERENCE_SPECS, Reference  # noqa: F401  (kept importable from here)
 
 _INITIAL_SPECS: dict[str, _Spec] = {
     "r": _real("m", "initial radial extension r", note=" and <= arm.L2", **_POS),
@@ -23,11 +24,6 @@ _INITIAL_SPECS: dict[str, _Spec] = {
                     note=", empty (zeros) or modes.n entries"),
 }
 
-_REFERENCE_SPECS: dict[str, _Spec] = {
-    "r": _real("m", "step reference for r"),
-    "theta": _real("rad", "step reference for θ"),
-    "phi": _real("rad", "step reference for φ"),
-}
 
 
 @dataclass(frozen=True)
@@ -87,31 +83,3 @@ class InitialState:
         """
         value = getattr(self, name)
         return value if value else (0.0,) * n
-
-
-@dataclass(frozen=True)
-class Reference:
-    """Step references applied at t = 0 (TOML table ``[reference]``).
-
-    Parameters
-    ----------
-    r : float
-        Reference radial extension, m. Default 2.0.
-    theta : float
-        Reference elevation, rad. Default 0.5.
-    phi : float
-        Reference azimuth, rad. Default 0.5.
-
-    Notes
-    -----
-    Only finiteness is checked: whether the arm can reach the reference is
-    the simulation's business (see ``solver.strict_geometry``).
-    """
-
-    r: float = 2.0
-    theta: float = 0.5
-    phi: float = 0.5
-
-    def __post_init__(self) -> None:
-        _normalise_fields(self, _REFERENCE_SPECS, "reference")
-

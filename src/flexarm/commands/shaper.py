@@ -1,0 +1,101 @@
+"""``flexarm shaper``: the input shaper of a scenario — its impulses per axis and the modes they target.
+
+    flexarm shaper fast --set shaper.type=zvd              # auto: the modes each axis excites at the goal
+    flexarm shaper fast --type ei --json
+    flexarm shaper base --set shaper.type=zv --set shaper.frequencies=[6.0] --set shaper.frequency_unit=Hz
+    flexarm shaper fast --type zvd --out results/shaper    # + sensitivity.png (residual vibration vs ω error)
+
+The modes come from flexarm's exact closed-loop linearization at the goal (design arm, the scenario's
+controller; see flexarm.controllers.shaping).  Frequencies in rad/s with Hz beside them.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from . import add_overrides
+
+NAME = "shaper"
+HELP = "the input shaper of a scenario: impulses per axis and the modes they target (+ sensitivity figure)"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("scenario", help="bundled scenario name or a TOML file")
+    parser.add_argument("--type", choices=("zv", "zvd", "zvdd", "ei"), default=None,
+                        help="shaper type (default: the scenario's shaper.type, or zvd if it has none)")
+    add_overrides(parser)
+    parser.add_argument("--out", type=Path, default=None, help="folder for sensitivity.png (and shaper.json)")
+    parser.add_argument("--json", action="store_true", help="print the design as JSON")
+
+
+def shaper_design(config) -> dict:
+    """The design of ``config.shaper`` as a JSON-ready dict (impulses per axis, modes per axis)."""
+    from ..controllers.shaping import AXES, axis_shapers
+
+    shapers, modes = axis_shapers(config)
+    s = config.shaper
+    out = {"scenario": config.name, "controller": config.controller.type, "type": s.type,
+           "frequencies": "auto" if s.frequencies is None else {"values": list(s.frequencies),
+                                                                  "unit": s.frequency_unit},
+           "axes": {}}
+    for k, axis in enumerate(AXES):
+        entry = {"impulses": [{"t_s": float(t), "amplitude": float(a)} for t, a in zip(shapers[k].times,
+                                                                                  shapers[k].amplitudes)],
+                 "duration_s": shapers[k].duration,
+                 "targeted": [{"omega_rad_s": m["omega"], "hz": m["omega"] / (2 * 3.141592653589793),
+                               "zeta": max(m["zeta"], 0.0)} for m in shapers[k].modes]}
+        if modes is not None:
+            entry["excited_modes"] = [{"omega_rad_s": m["omega"], "hz": m["hz"], "zeta": m["zeta"] + 0.0 if abs(m["zeta"]) > 1e-12 else 0.0,
+                                       "residual_tip_amplitude_m_per_unit_step": m["amplitude"],
+                                       "share": m["share"], "dominant_state": m["dominant_state"],
+                                       "shaped": m["shaped"]} for m in modes[k]]
+        out["axes"][axis] = entry
+    return out
+
+
+def _text(design: dict) -> str:
+    lines = [f"shaper {design['type'].upper()} for '{design['scenario']}' (controller {design['controller']}; "
+             f"frequencies {design['frequencies'] if design['frequencies'] == 'auto' else design['frequencies']})"]
+    for axis, entry in design["axes"].items():
+        if len(entry["impulses"]) == 1:
+            lines.append(f"  {axis}: not shaped")
+        else:
+            imp = ", ".join(f"{i['amplitude']:.4f} @ {1e3 * i['t_s']:.2f} ms" for i in entry["impulses"])
+            lines.append(f"  {axis}: {len(entry['impulses'])} impulses ({imp}); adds {1e3 * entry['duration_s']:.1f} ms")
+            for m in entry["targeted"]:
+                lines.append(f"      targets {m['omega_rad_s']:.4g} rad/s ({m['hz']:.4g} Hz), zeta {m['zeta']:.3g}")
+        for m in entry.get("excited_modes", [])[:4]:
+            lines.append(f"      excites {m['omega_rad_s']:9.4g} rad/s ({m['hz']:7.4g} Hz) zeta {m['zeta']:6.3f} "
+                         f"{m['dominant_state']:8s} {1e3 * m['residual_tip_amplitude_m_per_unit_step']:9.4g} mm/unit "
+                         f"share {m['share']:.3f}{'  <- shaped' if m['shaped'] else ''}")
+    return "\n".join(lines)
+
+
+def execute(args) -> int:
+    from ..scenarios import load_scenario
+
+    config = load_scenario(args.scenario, args.overrides)
+    if args.type is not None or config.shaper.type == "none":
+        config = load_scenario(args.scenario, list(args.overrides) + [f"shaper.type={args.type or 'zvd'}"])
+    design = shaper_design(config)
+    if args.out is not None:
+        from ..fileio import atomic_write_text
+        from ..reporting.shaping_figures import sensitivity_figure
+
+        args.out.mkdir(parents=True, exist_ok=True)
+        targeted = [m for e in design["axes"].values() for m in e["targeted"]]
+        if targeted:
+            m = targeted[0]
+            path = sensitivity_figure(args.out / "sensitivity.png", m["omega_rad_s"], max(m["zeta"], 0.0),
+                                      chosen=design["type"], v_tol=config.shaper.ei_vtol)
+            design["figure"] = str(path)
+        atomic_write_text(args.out / "shaper.json", json.dumps(design, indent=2) + "\n")
+    if args.json:
+        print(json.dumps(design, indent=2))
+    else:
+        print(_text(design))
+        if "figure" in design:
+            print(f"sensitivity curve: {design['figure']}", file=sys.stderr)
+    return 0

@@ -1,0 +1,229 @@
+"""Plug-in ``lqg``: the LQR gains on the estimate of a steady-state Kalman filter that sees only joint encoders
+and root strain gauges.
+
+Design model: the goal linearization of the design arm (as :mod:`.lqr`), δẋ = A δx + B δu + G w,
+y = C_y δx + v with
+
+- w: white input disturbances on F_c, T_c_theta, T_c_phi and generalized forces on every modal coordinate
+  (the beam's unmodelled loads), G = [B, G_modal], spectral density QN = diag(``lqg.disturbance_*``²,
+  ``lqg.modal_disturbance``²);
+- y: the encoders r, θ, φ and (``lqg.sensors = "encoders+strain"``, default) the root strains ε_V, ε_W
+  (:class:`~flexarm.sensors.RootStrainGauges`, linearized exactly at the goal); v white with
+  RN = diag(``lqg.encoder_intensity_*``², ``lqg.strain_intensity``²).
+
+L = python-control ``lqe(A, G, C_y, QN, RN)`` (sampled: ``dlqe`` on the zero-order-hold plant with QN/T,
+RN/T).  Before the design every mode of A is tested (Popov–Belevitch–Hautus): μ_i = ‖C̃ v_i‖/‖C̃‖ with v_i the
+unit eigenvector and C̃ = RN^{-½} C_y; a mode with μ_i < 1e-9 is unobservable, < 1e-4 weakly observable.  An
+unobservable mode that does not decay by itself (the undamped in-plane modes behind the leadscrew θ axis,
+with encoders alone) makes the filter impossible: :class:`~flexarm.errors.ParameterError` says which modes
+and what to measure.  The controller (a :class:`~flexarm.controllers.linear.LinearController` with states
+x̂ and the integrators z) is
+
+    x̂̇ = A x̂ + B sat(u) + L (y − y_goal − C_y x̂),   ż = ref − y_joint,
+    u = −K_x (x̂ − δx_ref) − K_z z + M_goal ref_ddot,       δx_ref = (ref − goal, 0, ref_dot, 0),
+
+K = the LQR's gains (``[lqr]``), the estimator fed the *saturated* input (its K_aw rows are B), the
+integrators with back-calculation anti-windup.  The estimate starts at the encoders' reading with the beam
+undeflected and at rest (its error then decays with the filter's poles); the integrators start as the LQR's
+(``lqr.proportional_on_*``).
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+from scipy import linalg
+
+from ..errors import ParameterError
+from ..references.base import ReferenceSignal
+from ..results import result_labels
+from ..sensors import JointEncoders, RootStrainGauges
+from .implementation import implement
+from .linear import LinearController
+from .lqr import bumpless_integrators, lqr_design, tracking_time
+from .model import design_config, design_plant, goal_linearization, goal_of, initial_of
+
+__all__ = ["KalmanDesign", "kalman_design", "observability", "build", "UNOBSERVABLE", "WEAK"]
+
+AXES = ("r", "theta", "phi")
+#: μ below which a mode counts as unobservable, and weakly observable.
+UNOBSERVABLE, WEAK = 1e-9, 1e-4
+
+
+def measurement(config, plant, q_goal):
+    """(sensors, C_y (ny, 2·dof), y_goal, names, RN) of the filter's measurements at the goal point."""
+    from ..analysis.linearize import sensor_jacobian
+
+    s = config.sensors
+    sensors = [JointEncoders(resolution=s.encoder_resolution(), noise_std=s.encoder_noise())]
+    if config.lqg.sensors == "encoders+strain":
+        sensors.append(RootStrainGauges(plant.modes, s.strain_half_depth, resolution=s.strain_resolution,
+                                        noise_std=s.strain_noise))
+    qd = np.zeros(plant.dof)
+    rows, goal, names = [], [], []
+    for sensor in sensors:
+        Jq, Jqd = sensor_jacobian(sensor, 0.0, q_goal, qd)
+        rows.append(np.hstack([Jq, Jqd]))
+        goal.append(sensor.measure(0.0, q_goal, qd))
+        names += list(sensor.channels)
+    k = config.lqg
+    rn = [k.encoder_intensity_r**2, k.encoder_intensity_theta**2, k.encoder_intensity_phi**2]
+    if len(sensors) > 1:
+        rn += [k.strain_intensity**2] * 2
+    return sensors, np.vstack(rows), np.concatenate(goal), names, np.diag(rn)
+
+
+def observability(A, C, RN, state_names) -> list[dict]:
+    """PBH observability of every mode of A from y = C x (rows scaled by RN^{-½}); one entry per eigenvalue
+    pair: ``omega`` (|λ|, rad/s), ``hz``, ``real`` (Re λ, 1/s), ``dominant_state``, ``mu`` and ``verdict``."""
+    Cs = np.diag(1.0 / np.sqrt(np.diag(RN))) @ C
+    lam, V = linalg.eig(A)
+    norm = np.linalg.norm(Cs, 2)
+    out = []
+    for i, l in enumerate(lam):
+        if l.imag < -1e-12 * max(1.0, abs(l)):
+            continue
+        v = V[:, i] / np.linalg.norm(V[:, i])
+        mu = float(np.linalg.norm(Cs @ v) / norm)
+        verdict = "unobservable" if mu < UNOBSERVABLE else ("weakly observable" if mu < WEAK else "observable")
+        out.append({"omega": float(abs(l)), "hz": float(abs(l) / (2 * np.pi)), "real": float(l.real),
+                    "dominant_state": state_names[int(np.argmax(np.abs(v)))], "mu": mu, "verdict": verdict})
+    return sorted(out, key=lambda m: m["omega"])
+
+
+class KalmanDesign:
+    """A steady-state Kalman filter on the goal linearization (see the module docstring).
+
+    Attributes
+    ----------
+    L : ndarray (2·dof, ny)
+    poles : ndarray
+        Eigenvalues of the estimator error dynamics A − L C_y (discrete: of A_d − L C_y).
+    C : ndarray (ny, 2·dof)
+    y_goal : ndarray
+    sensors : list of Sensor
+    names : list of str
+        Measurement channels.
+    modes : list of dict
+        :func:`observability` of every plant mode.
+    A, B : ndarray
+        The (continuous or discrete) plant of the design.
+    """
+
+    def __init__(self, L, poles, C, y_goal, sensors, names, modes, A, B, sample_time):
+        self.L, self.poles, self.C, self.y_goal = L, poles, C, y_goal
+        self.sensors, self.names, self.modes, self.A, self.B = sensors, names, modes, A, B
+        self.sample_time = sample_time
+
+    def to_dict(self) -> dict:
+        return {"measurements": self.names, "L": self.L.tolist(),
+                "estimator_poles": [[float(p.real), float(p.imag)] for p in self.poles],
+                "observability": self.modes, "sample_time_s": self.sample_time}
+
+
+def kalman_design(config, sample_time: float | None = None, plant=None) -> KalmanDesign:
+    """The Kalman filter of ``config`` (``[lqg]``, ``[sensors]``, ``[design]``).
+
+    Raises
+    ------
+    ParameterError
+        If a mode that does not decay by itself is unobservable from the chosen sensors.
+    """
+    config = design_config(config)
+    plant = plant if plant is not None else design_plant(config)
+    gl = goal_linearization(plant, goal_of(config))
+    sensors, C, y_goal, names, RN = measurement(config, plant, gl.q)
+    modes = observability(gl.A, C, RN, gl.state_names)
+    blind = [m for m in modes if m["verdict"] == "unobservable" and m["real"] >= -1e-9 * max(1.0, m["omega"])]
+    if blind:
+        listed = "; ".join(f"{m['omega']:.4g} rad/s ({m['hz']:.3g} Hz, {m['dominant_state']})" for m in blind)
+        hint = (" — the leadscrew θ axis does not feel the in-plane bending, so the joint encoders cannot see it; "
+                "use lqg.sensors = 'encoders+strain'") if config.lqg.sensors == "encoders" else ""
+        raise ParameterError(f"lqg.sensors = {config.lqg.sensors!r}: the modes {listed} are unobservable from "
+                             f"{', '.join(names)} and do not decay by themselves, so no Kalman filter can estimate "
+                             f"them{hint}")
+    k = config.lqg
+    n_modal = plant.dof - 3
+    G = np.hstack([gl.B, gl.G_modal])
+    QN = np.diag([k.disturbance_F_c**2, k.disturbance_T_c_theta**2, k.disturbance_T_c_phi**2]
+                 + [k.modal_disturbance**2] * n_modal)
+    if sample_time is None:
+        W = G @ QN @ G.T
+        L, _, poles = control.lqe(gl.A, np.eye(W.shape[0]), C, 0.5 * (W + W.T), RN)  # symmetric to the last bit
+        A, B = gl.A, gl.B
+    else:
+        nx = gl.A.shape[0]
+        d = control.sample_system(control.ss(gl.A, np.hstack([gl.B, G]), np.eye(nx), np.zeros((nx, 3 + G.shape[1]))),
+                                  sample_time, method="zoh")
+        A, Bfull = np.asarray(d.A), np.asarray(d.B)
+        B, Gd = Bfull[:, :3], Bfull[:, 3:]
+        W = Gd @ (QN / sample_time) @ Gd.T
+        L, _, poles = control.dlqe(A, np.eye(W.shape[0]), C, 0.5 * (W + W.T), RN / sample_time)
+    return KalmanDesign(np.asarray(L), np.asarray(poles), C, y_goal, sensors, names, modes, A, B, sample_time)
+
+
+def lqg_block(config, plant, reference: ReferenceSignal, sample_time=None) -> tuple[LinearController, object]:
+    """(the LQG as a LinearController, its LQR design) for ``reference`` (discrete for a sample time)."""
+    dplant = design_plant(config)
+    reg = lqr_design(config, sample_time=sample_time, plant=dplant)
+    kal = kalman_design(config, sample_time=sample_time, plant=dplant)
+    dof = plant.dof
+    nx, ny = 2 * dof, kal.C.shape[0]
+    goal = goal_of(config)
+    labels = result_labels(plant.n)
+    inputs = [(name, float(v)) for name, v in zip(kal.names, kal.y_goal)]  # δy
+    inputs += [(labels[k], f"ref_{a}") for k, a in enumerate(AXES)]         # y_joint − ref (integrators)
+    inputs += [(f"ref_{a}", float(goal[k])) for k, a in enumerate(AXES)]    # ref − goal
+    inputs += [(f"ref_{a}_dot", 0.0) for a in AXES]
+    inputs += [(f"ref_{a}_ddot", 0.0) for a in AXES]
+    i_err, i_ref, i_dot, i_ff = ny, ny + 3, ny + 6, ny + 9
+    Kx, Kz = reg.K[:, :nx], reg.K[:, nx:]
+    Cb = np.hstack([-Kx, -Kz])
+    D = np.zeros((3, len(inputs)))
+    D[:, i_ref : i_ref + 3] = Kx[:, :3]
+    D[:, i_dot : i_dot + 3] = Kx[:, dof : dof + 3]
+    if config.lqr.feedforward:
+        D[:, i_ff : i_ff + 3] = np.diag(reg.inertias)
+    nb = nx + 3
+    Ab = np.zeros((nb, nb))
+    Bb = np.zeros((nb, len(inputs)))
+    Kaw = np.zeros((nb, 3))
+    A, B, L = kal.A, kal.B, kal.L
+    Ab[:nx, :nx] = A - L @ kal.C + B @ Cb[:, :nx]
+    Ab[:nx, nx:] = B @ Cb[:, nx:]
+    Bb[:nx, :ny] = L
+    Bb[:nx, ny:] = B @ D[:, ny:]
+    Kaw[:nx] = B
+    T = sample_time
+    if T is None:
+        Bb[nx:, i_err : i_err + 3] = -np.eye(3)
+    else:
+        Ab[nx:, nx:] = np.eye(3)
+        Bb[nx:, i_err : i_err + 3] = -T * np.eye(3)
+    names = [f"xhat_{s}" for s in reg.state_names[:nx]] + [f"z_{a}" for a in AXES]
+    units = (["m", "rad", "rad"] + ["m"] * (dof - 3) + ["m/s", "rad/s", "rad/s"] + ["m/s"] * (dof - 3)
+             + ["m*s", "rad*s", "rad*s"])
+    x0 = np.zeros(nb)
+    x0[:3] = initial_of(config) - reg.goal_q[:3]
+    x0[3:dof] = -reg.goal_q[3:dof]  # the beam assumed undeflected at the start
+    x0[nx:] = bumpless_integrators(reg.K, dof, x0[:3], config.lqr.state_axes(config.servo))
+    block = LinearController(reference, kal.sensors, inputs, Ab, Bb, Cb, D, K_aw=Kaw, state_names=names,
+                             state_units=units, name="lqg", z0=x0,
+                             description={"lqr": reg.to_dict(), "kalman": kal.to_dict(),
+                                          "feedforward": bool(config.lqr.feedforward),
+                                          "goal_state": reg.goal_q.tolist()})
+    return block, reg
+
+
+def build(config, plant, reference):
+    """The ``lqg`` plug-in (see the module docstring)."""
+    T = config.controller.sample_time
+    block, reg = lqg_block(config, plant, reference)
+    tt = tracking_time(reg)
+    if T is None:
+        return implement(block, config, integrators=list(range(block.n_block_states - 3, block.n_block_states)),
+                         tracking_times=tt, K_aw_extra=block.K_aw)
+    db, _ = lqg_block(config, plant, reference, sample_time=T)
+    nb = db.n_block_states
+    return implement(db, config, integrators=list(range(nb - 3, nb)), tracking_times=tt,
+                     K_aw_extra=db.K_aw, discrete=(db.A, db.B, db.C, db.D, db.K_aw))

@@ -1,0 +1,208 @@
+"""Plug-in ``lqr``: full-state linear-quadratic regulator with integral action, designed on flexarm's exact
+linearization at the goal.
+
+Design model: the design arm (``[design]``) linearized exactly at the goal held at rest
+(:func:`flexarm.controllers.model.goal_linearization`), δẋ = A δx + B δu with x = (q, q̇) — joints *and* modal
+coordinates — augmented with the integrators of the joint errors, ż = ref − x_joint (as the report's servo):
+
+    A_a = [[A, 0], [−S, 0]],   B_a = [[B], [0]]        (S picks r, θ, φ from x)
+
+and u = −K [δx; z] minimises ∫ (xᵀ Q x + zᵀ Q_z z + uᵀ R u) dt, K = python-control ``lqr(A_a, B_a, Q, R)``.
+Weights by Bryson's rule from ``[lqr]``: the joint errors, joint rates, tip deflections (V and W at the tip,
+C_tip q, and their rates), integrals and efforts are each divided by an acceptable size,
+Q = diag(1/scale²) (the tip terms as C_tipᵀ C_tip / tip_scale²), R = diag(1/effort_scale²).  The integral
+action makes the steady-state joint error zero on the nonlinear arm too (at rest ż = 0 forces x = ref).
+
+Sampled (``controller.sample_time`` = T): the plant is discretised by zero-order hold (python-control
+``sample_system``), the integrators are z_{k+1} = z_k + T (ref − x_joint), and K = ``dlqr`` with the same Q, R
+(K → the continuous K as T → 0).  A one-sample delay is not part of the design.
+
+Implementation (a :class:`~flexarm.controllers.linear.LinearController`): it reads the *full state* — an
+idealised measurement of every coordinate and rate (no real sensor measures the modal coordinates; the
+``lqg`` plug-in estimates them) — and computes
+
+    u = −K_x [x_joint − ref, q_flex − q_flex,goal, ẋ_joint − ref_dot, q̇_flex] − K_z z + M_goal ref_ddot,
+
+the last term (``lqr.feedforward``) the reference acceleration times the inertia each input sees at the goal
+(zero for a step).  Anti-windup: back-calculation on z with the tracking time 1/|slowest design pole|.
+
+How the move starts (``lqr.proportional_on_<axis>``, by default as the report's servo: r "error", θ and φ
+"state"): "error" applies the gains to the whole initial error at t = 0 (a set-point kick); "state" starts the
+integrators at z0 with −K_z z0 = K_x[:, S] (x0 − goal)_S, which cancels the kick of those axes, so the
+integral action drives their move — for a step exactly the report's servo structure
+u = −k_p (x − x0) − k_d ẋ + K^I z rewritten about the goal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import control
+import numpy as np
+
+from ..analysis.linearize import tip_output_matrix
+from ..references.base import ReferenceSignal
+from ..results import result_labels
+from ..sensors import CoordinateSensor
+from .implementation import implement
+from .linear import LinearController
+from .model import axis_inertias, design_config, design_plant, goal_linearization, goal_of, initial_of
+
+__all__ = ["LQRDesign", "lqr_design", "lqr_weights", "build", "full_state_sensors"]
+
+AXES = ("r", "theta", "phi")
+
+
+@dataclass
+class LQRDesign:
+    """An LQR design on the goal linearization.
+
+    Attributes
+    ----------
+    K : ndarray, shape (3, 2·dof + 3)
+        Gains on [δq, δq̇, z] (u = −K x_a).
+    A, B : ndarray
+        The augmented design system (continuous, or discrete for a sample time).
+    Q, R : ndarray
+        Weights.
+    poles : ndarray
+        Closed-loop eigenvalues of A − B K (continuous) or of the discrete loop.
+    sample_time : float or None
+    goal_q : ndarray
+        The operating point's coordinates (flexible ones at static equilibrium).
+    inertias : ndarray
+        Inertia each input sees at the goal (feedforward), kg, kg·m², kg·m².
+    state_names : list of str
+    """
+
+    K: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    Q: np.ndarray
+    R: np.ndarray
+    poles: np.ndarray
+    sample_time: float | None
+    goal_q: np.ndarray
+    inertias: np.ndarray
+    state_names: list = field(default_factory=list)
+    plant_A: np.ndarray | None = None
+    plant_B: np.ndarray | None = None
+
+    def to_dict(self) -> dict:
+        return {"K": self.K.tolist(), "Q_diag": np.diag(self.Q).tolist(), "R_diag": np.diag(self.R).tolist(),
+                "poles": [[float(p.real), float(p.imag)] for p in self.poles], "sample_time_s": self.sample_time,
+                "states": self.state_names}
+
+
+def lqr_weights(plant, weights) -> tuple[np.ndarray, np.ndarray]:
+    """(Q on [q, q̇, z], R) from the Bryson scales of ``weights`` (:class:`flexarm.parameters.LQRWeights`)."""
+    dof = plant.dof
+    nx = 2 * dof + 3
+    Q = np.zeros((nx, nx))
+
+    def inv2(scale):
+        return 0.0 if scale == float("inf") else 1.0 / scale**2
+
+    for k, a in enumerate(AXES):
+        Q[k, k] = inv2(getattr(weights, f"position_scale_{a}"))
+        Q[dof + k, dof + k] = inv2(getattr(weights, f"rate_scale_{a}"))
+        Q[2 * dof + k, 2 * dof + k] = inv2(getattr(weights, f"integral_scale_{a}"))
+    Ct = tip_output_matrix(plant)[:, :dof]
+    Q[:dof, :dof] += Ct.T @ Ct * inv2(weights.tip_scale)
+    Q[dof : 2 * dof, dof : 2 * dof] += Ct.T @ Ct * inv2(weights.tip_rate_scale)
+    R = np.diag([1.0 / weights.effort_scale_F_c**2, 1.0 / weights.effort_scale_T_c_theta**2,
+                 1.0 / weights.effort_scale_T_c_phi**2])
+    return Q, R
+
+
+def lqr_design(config, sample_time: float | None = None, plant=None) -> LQRDesign:
+    """The LQR of ``config`` (``[lqr]`` weights, ``[design]`` arm, goal = ``config.reference``)."""
+    config = design_config(config)
+    plant = plant if plant is not None else design_plant(config)
+    gl = goal_linearization(plant, goal_of(config))
+    dof = plant.dof
+    nx = 2 * dof
+    S = np.zeros((3, nx))
+    S[:, :3] = np.eye(3)
+    Q, R = lqr_weights(plant, config.lqr)
+    if sample_time is None:
+        Aa = np.block([[gl.A, np.zeros((nx, 3))], [-S, np.zeros((3, 3))]])
+        Ba = np.vstack([gl.B, np.zeros((3, 3))])
+        K, _, poles = control.lqr(Aa, Ba, Q, R)
+    else:
+        d = control.sample_system(control.ss(gl.A, gl.B, np.eye(nx), np.zeros((nx, 3))), sample_time, method="zoh")
+        Aa = np.block([[np.asarray(d.A), np.zeros((nx, 3))], [-sample_time * S, np.eye(3)]])
+        Ba = np.vstack([np.asarray(d.B), np.zeros((3, 3))])
+        K, _, poles = control.dlqr(Aa, Ba, Q, R)
+    names = gl.state_names + [f"z_{a}" for a in AXES]
+    return LQRDesign(K=np.asarray(K), A=Aa, B=Ba, Q=Q, R=R, poles=np.asarray(poles), sample_time=sample_time,
+                     goal_q=gl.q, inertias=axis_inertias(plant, gl.q), state_names=names, plant_A=gl.A,
+                     plant_B=gl.B)
+
+
+def full_state_sensors(plant) -> list:
+    """The idealised full-state measurement: every coordinate and every rate (channels r, …, q22, r_dot, …)."""
+    labels = result_labels(plant.n)
+    units = ["m", "rad", "rad"] + ["m"] * (plant.dof - 3)
+    idx = np.arange(plant.dof)
+    return [CoordinateSensor(idx, labels, units), CoordinateSensor(idx, labels, units, rates=True)]
+
+
+def bumpless_integrators(K: np.ndarray, dof: int, offset, state_axes) -> np.ndarray:
+    """Integrator values z0 that cancel the proportional term of the initial joint errors ``offset``
+    (x0 − goal) of the 'state' axes: −K_z z0 = K_x[:, S] offset_S (least squares)."""
+    Kx, Kz = K[:, : 2 * dof], K[:, 2 * dof :]
+    mask = np.asarray(state_axes, dtype=bool)
+    kick = Kx[:, :3][:, mask] @ np.asarray(offset, dtype=float)[mask]
+    return -np.linalg.lstsq(Kz, kick, rcond=None)[0]
+
+
+def lqr_block(design: LQRDesign, plant, reference: ReferenceSignal, feedforward: bool, name="lqr",
+              z0=None) -> LinearController:
+    """The LQR as a LinearController (see the module docstring); discrete matrices for a sampled design."""
+    dof = plant.dof
+    labels = result_labels(plant.n)
+    inputs = [(labels[k], f"ref_{a}") for k, a in enumerate(AXES)]
+    inputs += [(labels[i], float(design.goal_q[i])) for i in range(3, dof)]
+    inputs += [(f"{labels[k]}_dot", f"ref_{a}_dot") for k, a in enumerate(AXES)]
+    inputs += [(f"{labels[i]}_dot", 0.0) for i in range(3, dof)]
+    inputs += [(f"ref_{a}_ddot", 0.0) for a in AXES]
+    Kx, Kz = design.K[:, : 2 * dof], design.K[:, 2 * dof :]
+    ff = np.diag(design.inertias) if feedforward else np.zeros((3, 3))
+    D = np.hstack([-Kx, ff])
+    C = -Kz
+    T = design.sample_time
+    A = np.eye(3) if T is not None else np.zeros((3, 3))
+    B = np.zeros((3, len(inputs)))
+    B[:, :3] = -(T if T is not None else 1.0) * np.eye(3)
+    return LinearController(reference, full_state_sensors(plant), inputs, A, B, C, D,
+                            state_names=[f"z_{a}" for a in AXES], state_units=["m*s", "rad*s", "rad*s"],
+                            name=name, z0=z0, description={"lqr": design.to_dict(), "feedforward": bool(feedforward),
+                                                           "initial_integrators": None if z0 is None else list(z0)})
+
+
+def tracking_time(design: LQRDesign) -> float:
+    """Anti-windup tracking time: 1/|slowest closed-loop design pole| (continuous equivalent), s."""
+    p = design.poles
+    if design.sample_time is not None:
+        p = np.log(p.astype(complex)) / design.sample_time
+    return float(1.0 / np.min(np.abs(p)))
+
+
+def build(config, plant, reference):
+    """The ``lqr`` plug-in (see the module docstring)."""
+    T = config.controller.sample_time
+    continuous = lqr_design(config)
+    state_axes = config.lqr.state_axes(config.servo)
+    offset = initial_of(config) - goal_of(config)
+    z0 = bumpless_integrators(continuous.K, plant.dof, offset, state_axes)
+    block = lqr_block(continuous, plant, reference, config.lqr.feedforward, z0=z0)
+    discrete = None
+    if T is not None:
+        d = lqr_design(config, sample_time=T)
+        db = lqr_block(d, plant, reference, config.lqr.feedforward,
+                       z0=bumpless_integrators(d.K, plant.dof, offset, state_axes))
+        discrete = (db.A, db.B, db.C, db.D, np.zeros((3, 3)))
+        block = db
+    return implement(block, config, integrators=[0, 1, 2], tracking_times=tracking_time(continuous),
+                     discrete=discrete)

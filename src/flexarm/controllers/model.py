@@ -1,0 +1,108 @@
+"""The design model of the model-based controllers: the arm they are designed on and its linearization at the
+goal configuration.
+
+Every design in :mod:`flexarm.controllers` (servo gains, shaper frequencies, strain-feedback gains, LQR,
+Kalman filter) uses :func:`design_plant`: the arm of the configuration with ``[design]``'s values (nominal
+payload, stiffness, …) instead of the simulated ones, so that a controller designed on the nominal arm can be
+evaluated on a different one.  The operating point is the goal (the references) held at rest, the flexible
+coordinates at their static equilibrium there (:func:`flexarm.analysis.modal.steady_equilibrium`), the
+leadscrews driven (``leadscrew="driven"``, as the closed-loop analyses do).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..plant import FlexibleArm, RIGID_AXES
+
+__all__ = ["design_config", "design_plant", "GoalLinearization", "goal_linearization", "goal_of", "initial_of",
+           "axis_inertias"]
+
+
+def design_config(config):
+    """``config`` with the arm replaced by the design arm (``[design]``); ``config`` itself if nothing differs."""
+    arm = config.design.arm(config.arm)
+    return config if arm is config.arm else dataclasses.replace(config, arm=arm)
+
+
+def design_plant(config) -> FlexibleArm:
+    """The arm the controllers of ``config`` are designed on."""
+    return FlexibleArm.from_config(design_config(config))
+
+
+def goal_of(config) -> np.ndarray:
+    """The joint goals (r m, θ rad, φ rad) of ``config.reference``."""
+    ref = config.reference
+    return np.array([ref.r, ref.theta, ref.phi], dtype=float)
+
+
+def initial_of(config) -> np.ndarray:
+    """The initial joint values (r m, θ rad, φ rad) of ``config.initial``."""
+    ini = config.initial
+    return np.array([ini.r, ini.theta, ini.phi], dtype=float)
+
+
+@dataclass
+class GoalLinearization:
+    """δẋ = A δx + B δu of the design plant about the goal held at rest (x = (q, q̇), SI units).
+
+    Attributes
+    ----------
+    plant : FlexibleArm
+    q : ndarray, shape (dof,)
+        The operating point: joints at the goal, flexible coordinates at their static equilibrium.
+    A, B : ndarray
+        (2·dof, 2·dof), (2·dof, 3).
+    G_modal : ndarray, shape (2·dof, 2n)
+        δẋ per unit generalized force on each modal coordinate (process noise of the Kalman filter).
+    u_hold : ndarray, shape (3,)
+        Inputs that hold the goal (zero for leadscrews; the static force of a free axis).
+    state_names : list of str
+    """
+
+    plant: FlexibleArm
+    q: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    G_modal: np.ndarray
+    u_hold: np.ndarray
+    state_names: list
+
+
+def goal_linearization(plant: FlexibleArm, goal) -> GoalLinearization:
+    """The exact linearization of ``plant`` at ``goal`` (r, θ, φ) held at rest (see the module docstring)."""
+    from ..analysis.linearize import plant_jacobians
+    from ..analysis.modal import steady_equilibrium
+
+    q = steady_equilibrium(plant, np.asarray(goal, dtype=float))
+    qd = np.zeros(plant.dof)
+    f = plant.forces(q, qd)
+    u_hold = np.array([-f[k] if kind == "free" else 0.0 for k, kind in enumerate(plant.drive_kinds)])
+    lin = plant_jacobians(plant, q, qd, u_hold, leadscrew="driven")
+    dof = plant.dof
+    F = plant.free_coordinates
+    M = plant.mass_matrix(q)
+    Minv = np.zeros((dof, dof))
+    Minv[np.ix_(F, F)] = np.linalg.inv(M[np.ix_(F, F)])
+    G = np.zeros((2 * dof, dof - 3))
+    G[dof:, :] = Minv[:, 3:]
+    return GoalLinearization(plant=plant, q=q, A=lin.A, B=lin.B, G_modal=G, u_hold=u_hold,
+                             state_names=lin.state_names)
+
+
+def axis_inertias(plant: FlexibleArm, q) -> np.ndarray:
+    """Inertia each input sees at q: (m2 + mp) kg for r, D(r) kg·m² for a leadscrew θ, M_kk otherwise."""
+    M = plant.mass_matrix(q)
+    out = np.empty(3)
+    for k, kind in enumerate(plant.drive_kinds):
+        if kind == "leadscrew":
+            out[k] = plant.arm.m2 + plant.arm.mp if k == 0 else plant.arm.pivot_inertia(q[0])
+        else:
+            out[k] = M[k, k]
+    return out
+
+
+RIGID = RIGID_AXES

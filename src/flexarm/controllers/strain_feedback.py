@@ -1,0 +1,138 @@
+"""Plug-in ``servo+strain``: the report's servo plus strain-rate feedback from root strain gauges.
+
+The classic way to damp a flexible arm's first mode with the joint torques (e.g. Book, *Recursive Lagrangian
+dynamics of flexible manipulator arms*, 1984; Sakawa et al. 1985): feed the rate of the bending strain at the
+beam's root back to the joint that bends it,
+
+    T_c_theta = servo_theta + g_θ ε̇_V,        T_c_phi = servo_phi + g_φ ε̇_W,
+
+(ε̇ from :class:`~flexarm.sensors.RootStrainGauges`, 1/s; g in N·m·s).  Behind the report's leadscrew θ axis
+the in-plane modes are otherwise undamped (the servo neither sees nor feels them): the added torque moves the
+beam's root with the bending rate, which takes energy out of the mode (for a base-excited mode
+m q̈ + k q = −b θ̈ with θ̈ = T/D and ε̇ = c q̇ it adds the damping b g c/D; with the strain sign of
+:mod:`flexarm.sensors.strain` the damping gain of the in-plane modes is positive).
+
+Gains: ``strain_feedback.gain_theta`` / ``gain_phi``, or "auto": each is chosen on the design model's closed
+loop, linearized with the joints held at three configurations from the initial values to the goal (the
+strain per unit modal coordinate grows as 1/r², and the modes stiffen as the beam retracts, so a gain that
+suits the goal alone can destabilise the short beam), as the gain that maximises the smallest damping ratio
+of all oscillatory closed-loop modes over those configurations, every pole stable at each (both signs
+searched on a logarithmic grid of |g| in :data:`GAIN_RANGE`, then refined; θ first, then φ with it; a gain
+that raises the smallest damping ratio by less than :data:`MIN_GAIN_BENEFIT` is left at 0).  The servo part is the report's (``[servo]``), as in the ``servo`` plug-in.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from scipy import optimize
+
+from ..sensors import RootStrainGauges
+from .implementation import implement, rebuild
+from .model import design_config, design_plant, goal_linearization, goal_of, initial_of
+from .servo import servo_block
+
+__all__ = ["build", "strain_block", "auto_gains", "GAIN_RANGE"]
+
+#: Range of the automatic gain search, N·m·s.
+GAIN_RANGE = (1e-3, 1e7)
+#: An automatic gain that raises the smallest damping ratio by less than this is set to 0 (it does not help).
+MIN_GAIN_BENEFIT = 0.005
+
+
+def strain_block(config, plant, reference, gains):
+    """(continuous LinearController: servo + strain-rate feedback, the servo) with gains (g_θ, g_φ) N·m·s."""
+    block, servo = servo_block(config, reference)
+    gauges = RootStrainGauges(plant.modes, config.sensors.strain_half_depth, rates=True)
+    sensors = list(block.sensors) + [gauges]
+    inputs = list(block.inputs) + [("strain_V_dot", 0.0), ("strain_W_dot", 0.0)]
+    D = np.hstack([block.D, np.zeros((3, 2))])
+    B = np.hstack([block.B, np.zeros((block.B.shape[0], 2))])
+    D[1, -2] = float(gains[0])
+    D[2, -1] = float(gains[1])
+    desc = dict(block._description)
+    desc["strain_rate_feedback"] = {"gain_theta_N_m_s": float(gains[0]), "gain_phi_N_m_s": float(gains[1]),
+                                    "half_depth_m": config.sensors.strain_half_depth}
+    return rebuild(block, sensors=sensors, inputs=inputs, B=B, D=D, name="servo+strain", description=desc), servo
+
+
+def _closed_loop(config, plant, gains, point):
+    """The closed loop linearized with the joints held at ``point`` (the reference there too)."""
+    from ..analysis.linearize import closed_loop_jacobians
+    from ..references.base import StepReference
+    from .shaping import holding_controller_state
+
+    gl = goal_linearization(plant, point)
+    block, _ = strain_block(config, plant, StepReference(point), gains)
+    z = holding_controller_state(block, plant, gl.q, gl.u_hold)
+    return closed_loop_jacobians(plant, block, gl.q, np.zeros(plant.dof), z, reference=point)
+
+
+def _min_damping(lin) -> float:
+    """Smallest damping ratio of the oscillatory closed-loop modes; −inf if any pole is unstable."""
+    lam = np.linalg.eigvals(lin.A)
+    scale = max(1.0, float(np.max(np.abs(lam))))
+    if np.max(lam.real) > 1e-9 * scale:
+        return -math.inf
+    osc = lam[lam.imag > 1e-9 * scale]
+    return float(np.min(-osc.real / np.abs(osc))) if osc.size else 1.0
+
+
+def path_points(config, points: int = 3) -> list:
+    """Joint configurations from the initial values to the goal (the move the gains must suit)."""
+    x0, x1 = initial_of(config), goal_of(config)
+    return [x0 + s * (x1 - x0) for s in np.linspace(0.0, 1.0, points)]
+
+
+def auto_gains(config, plant=None, points: int = 3) -> tuple[float, float, dict]:
+    """(g_θ, g_φ, report): each automatic gain maximises the smallest damping ratio of all oscillatory
+    closed-loop modes over ``points`` configurations from the initial joints to the goal, every pole stable
+    at every one of them (the θ gain first, then the φ gain with it)."""
+    config = design_config(config)
+    plant = plant if plant is not None else design_plant(config)
+    where = path_points(config, points)
+    given = (config.strain_feedback.gain_theta, config.strain_feedback.gain_phi)
+    found, report = [float(given[0] or 0.0), float(given[1] or 0.0)], {}
+    for k, axis in enumerate(("theta", "phi")):
+        if given[k] is not None:
+            continue
+
+        def damping(x, k=k):
+            gains = list(found)
+            gains[k] = x
+            return min(_min_damping(_closed_loop(config, plant, gains, pt)) for pt in where)
+
+        zeta0 = damping(0.0)
+        logs = np.linspace(math.log10(GAIN_RANGE[0]), math.log10(GAIN_RANGE[1]), 21)
+        best_x, best_z = 0.0, zeta0
+        for sign in (1.0, -1.0):
+            values = [damping(sign * 10.0**x) for x in logs]
+            i = int(np.argmax(values))
+            if not np.isfinite(values[i]):
+                continue
+            lo, hi = logs[max(i - 1, 0)], logs[min(i + 1, logs.size - 1)]
+            res = optimize.minimize_scalar(lambda x, s=sign: -damping(s * 10.0**x), bounds=(lo, hi),
+                                           method="bounded", options={"xatol": 2e-3})
+            for xz, zz in ((sign * 10.0**res.x, -res.fun), (sign * 10.0**logs[i], values[i])):
+                if zz > best_z:
+                    best_x, best_z = xz, zz
+        if best_z < zeta0 + MIN_GAIN_BENEFIT:
+            best_x, best_z = 0.0, zeta0
+        found[k] = float(best_x)
+        report[axis] = {"gain_N_m_s": found[k], "min_zeta_along_move": float(best_z),
+                        "min_zeta_without": float(zeta0),
+                        "note": "" if best_x != 0.0 else "no gain damps clearly more than none: gain 0"}
+    return found[0], found[1], report
+
+
+def build(config, plant, reference):
+    """The ``servo+strain`` plug-in (see the module docstring)."""
+    g_theta, g_phi, report = auto_gains(dataclasses.replace(config, controller=dataclasses.replace(
+        config.controller, sample_time=None)))
+    block, servo = strain_block(config, plant, reference, (g_theta, g_phi))
+    desc = dict(block._description)
+    desc["strain_rate_feedback"]["design"] = report or "given gains"
+    block = rebuild(block, description=desc)
+    return implement(block, config, integrators=[0, 1, 2], tracking_times=1.0 / servo.omega)

@@ -1,0 +1,81 @@
+"""A tip accelerometer: the payload's specific force along the arm's transverse axes j and k.
+
+An accelerometer at the tip reads f = a_tip − g (inertial acceleration minus gravity, m/s²), resolved on the
+arm's body axes j (in the plane of θ) and k (normal to it): channels ``accel_V`` and ``accel_W``.  (The
+rotation of the tip's cross-section by the beam's slope is neglected: its effect is the slope, a few
+milliradians, times the axial specific force.)
+
+The tip's acceleration is d²/dt² of :meth:`flexarm.plant.FlexibleArm.tip_position` along the motion,
+a = J(q) q̈ + q̇ᵀ H(q) q̇, computed from that one kinematics function by central differences along q̈ and q̇
+(relative accuracy ~1e-8; no second copy of the kinematics).  Because it needs q̈, which depends on the
+inputs, only a sampled controller can read it (the simulator passes q̈ at the sample instants).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import Sensor
+
+__all__ = ["TipAccelerometer"]
+
+_EPS = np.finfo(float).eps
+
+
+class TipAccelerometer(Sensor):
+    """Specific force at the tip along j and k (m/s²); needs q̈ (sampled controllers only).
+
+    Parameters
+    ----------
+    plant : flexarm.plant.FlexibleArm
+        The arm (its ``tip_position``, mode tip values and gravity g).
+    resolution, noise_std : float or sequence, optional
+        Quantization step and noise standard deviation per channel, m/s².
+    """
+
+    channels = ("accel_V", "accel_W")
+    units = ("m/s^2", "m/s^2")
+    needs_acceleration = True
+
+    def __init__(self, plant, resolution=None, noise_std=None):
+        self.plant = plant
+        self.n = int(plant.n)
+        if self.n < 1:
+            raise ValueError("a tip accelerometer needs a flexible arm (modes.n >= 1)")
+        self.g = float(plant.arm.g)
+        super().__init__(resolution, noise_std)
+
+    def _tip(self, q):
+        return np.asarray(self.plant.tip_position(q), dtype=float)
+
+    def axes(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """The body axes j and k (inertial components) at q: the tip moves along j per unit V, along k per W."""
+        q = np.asarray(q, dtype=float)
+        phi_tip = float(self.plant.modes.tip_values()[0])
+        base = self._tip(q)
+        dv, dw = q.copy(), q.copy()
+        dv[3] += 1.0 / phi_tip  # V += 1 m (the tip position is linear in V and W)
+        dw[3 + self.n] += 1.0 / phi_tip
+        return self._tip(dv) - base, self._tip(dw) - base
+
+    def tip_acceleration(self, q, qd, qdd) -> np.ndarray:
+        """a = J q̈ + q̇ᵀ H q̇ of the payload (inertial components, m/s²)."""
+        q, qd, qdd = (np.asarray(v, dtype=float) for v in (q, qd, qdd))
+        p0 = self._tip(q)
+        out = np.zeros(3)
+        na = np.linalg.norm(qdd)
+        if na > 0:
+            h = _EPS ** (1 / 3) * max(1.0, np.linalg.norm(q)) / na
+            out += (self._tip(q + h * qdd) - self._tip(q - h * qdd)) / (2 * h)
+        nv = np.linalg.norm(qd)
+        if nv > 0:
+            h = _EPS ** (1 / 4) * max(1.0, np.linalg.norm(q)) / nv
+            out += (self._tip(q + h * qd) - 2 * p0 + self._tip(q - h * qd)) / (h * h)
+        return out
+
+    def measure(self, t, q, qd, qdd=None):
+        if qdd is None:
+            raise ValueError("TipAccelerometer.measure needs q̈ (only a sampled controller can read it)")
+        f = self.tip_acceleration(q, qd, qdd) - np.array([0.0, -self.g, 0.0])  # J is vertical, up
+        j, k = self.axes(q)
+        return np.array([f @ j, f @ k])
