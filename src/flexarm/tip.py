@@ -8,8 +8,8 @@ y along J, vertical up; z along K, horizontal)::
                                             (the same joints, modal coordinates zero)
 
 so that tip = rigid tip + V j + W k with (V, W) = (tip_V, tip_W) the tip deflections along the arm's body axes
-j and k (tests/test_tip.py checks it).  Both come from :meth:`flexarm.plant.FlexibleArm.tip_position` (the
-one kinematics of the arm).  The *goal* of the tip is the rigid tip at the references (``config.reference``),
+j and k (tests/test_tip.py checks it).  Both come from :func:`flexarm.kinematics.tip_position` (the one
+kinematics of the arm, which :meth:`flexarm.plant.FlexibleArm.tip_position` uses too), vectorised over time.  The *goal* of the tip is the rigid tip at the references (``config.reference``),
 recorded in ``run.json`` as ``tip_goal``: the tip error is the distance of ``tip_x, tip_y, tip_z`` from it
 (see :mod:`flexarm.analysis.metrics`).  With gravity the beam sags, so even at rest the tip is not at the rigid
 goal; that sag is part of the tip error.
@@ -27,11 +27,12 @@ RIGID_TIP_COLUMNS = ("tip_rigid_x", "tip_rigid_y", "tip_rigid_z")
 
 def tip_positions(plant, Q) -> tuple[np.ndarray, np.ndarray]:
     """(deflected, rigid) tip positions, each shape (m, 3) in m, of the coordinates ``Q`` (shape (m, dof))."""
+    from .kinematics import tip_position
+
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
-    rigid_q = Q.copy()
-    rigid_q[:, 3:] = 0.0
-    deflected = np.array([plant.tip_position(q) for q in Q]).reshape(len(Q), 3)
-    rigid = np.array([plant.tip_position(q) for q in rigid_q]).reshape(len(Q), 3)
+    tips = plant.modes.tip_values()
+    deflected = tip_position(Q, plant.arm.L1, tips).reshape(len(Q), 3)
+    rigid = tip_position(Q, plant.arm.L1, tips, scale=0.0).reshape(len(Q), 3)
     return deflected, rigid
 
 

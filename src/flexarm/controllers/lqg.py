@@ -139,9 +139,12 @@ def kalman_design(config, sample_time: float | None = None, plant=None) -> Kalma
         listed = "; ".join(f"{m['omega']:.4g} rad/s ({m['hz']:.3g} Hz, {m['dominant_state']})" for m in blind)
         hint = (" — the leadscrew θ axis does not feel the in-plane bending, so the joint encoders cannot see it; "
                 "use lqg.sensors = 'encoders+strain'") if config.lqg.sensors == "encoders" else ""
-        raise ParameterError(f"lqg.sensors = {config.lqg.sensors!r}: the modes {listed} are unobservable from "
-                             f"{', '.join(names)} and do not decay by themselves, so no Kalman filter can estimate "
-                             f"them{hint}")
+        weak = [m for m in modes if m["verdict"] == "weakly observable"]
+        weak_text = ("; weakly observable: " + ", ".join(f"{m['omega']:.4g} rad/s ({m['dominant_state']})"
+                                                         for m in weak)) if weak else ""
+        raise ParameterError(f"lqg.sensors = {config.lqg.sensors!r} leaves modes unobservable: {listed} cannot be "
+                             f"seen in {', '.join(names)} and do not decay by themselves, so no Kalman filter can "
+                             f"estimate them{weak_text}{hint}")
     k = config.lqg
     n_modal = plant.dof - 3
     G = np.hstack([gl.B, gl.G_modal])

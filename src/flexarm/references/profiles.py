@@ -285,8 +285,8 @@ def read_table(path, name: str = "reference.table") -> dict:
     bad = np.flatnonzero(np.diff(t) <= 0)
     if bad.size:
         k = int(bad[0])
-        raise ParameterError(f"{name}: t must strictly increase, but row {k + 3} of {path} has t = {t[k + 1]!r} "
-                             f"after t = {t[k]!r} (s)")
+        raise ParameterError(f"{name}: t must strictly increase, but row {k + 3} of {path} has t = {float(t[k + 1])!r} "
+                             f"after t = {float(t[k])!r} (s)")
     return {h: np.array(v) for h, v in columns.items()}
 
 

@@ -262,6 +262,11 @@ def shape_ppoly(pp: PPoly, shaper: Shaper) -> PPoly:
         mid = 0.5 * (breaks[j] + breaks[j + 1])
         for ti, ai in zip(shaper.times, shaper.amplitudes):
             c[:, j] += ai * _local_coefficients(pp, breaks[j] - ti, mid - ti)
+    # Σ A_i = 1 up to rounding: the rests before and after the move are the unshaped ones exactly, so a shaped
+    # move ends exactly at its goal
+    for piece, source in ((0, 0), (-1, -1)):
+        if not np.any(c[:-1, piece]) and not np.any(pp.c[:-1, source]):
+            c[-1, piece] = pp.c[-1, source]
     return _merge_constant_pieces(PPoly(c, breaks, extrapolate=True))
 
 

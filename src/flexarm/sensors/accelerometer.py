@@ -49,14 +49,11 @@ class TipAccelerometer(Sensor):
         return np.asarray(self.plant.tip_position(q), dtype=float)
 
     def axes(self, q) -> tuple[np.ndarray, np.ndarray]:
-        """The body axes j and k (inertial components) at q: the tip moves along j per unit V, along k per W."""
-        q = np.asarray(q, dtype=float)
-        phi_tip = float(self.plant.modes.tip_values()[0])
-        base = self._tip(q)
-        dv, dw = q.copy(), q.copy()
-        dv[3] += 1.0 / phi_tip  # V += 1 m (the tip position is linear in V and W)
-        dw[3 + self.n] += 1.0 / phi_tip
-        return self._tip(dv) - base, self._tip(dw) - base
+        """The body axes j and k (inertial components) at q (:func:`flexarm.kinematics.body_frame`)."""
+        from ..kinematics import body_frame
+
+        frame = body_frame(float(q[1]), float(q[2]))
+        return frame[1], frame[2]
 
     def tip_acceleration(self, q, qd, qdd) -> np.ndarray:
         """a = J q̈ + q̇ᵀ H q̇ of the payload (inertial components, m/s²)."""

@@ -1,0 +1,68 @@
+"""``flexarm compare``: controllers compared at the tip, on the nonlinear arm, nominal and perturbed.
+
+    flexarm compare fast --out results/compare_fast
+    flexarm compare fast --controllers servo,servo+zvd,servo+strain,lqr,lqg \\
+        --perturb arm.mp=0,0.07,0.2 --perturb arm.EI=900,1121.9,1300 --out results/compare_fast --json
+
+Runs every (controller, arm) pair in parallel through the sweep engine (re-running resumes), then writes
+DIR/compare.csv, DIR/compare.json, DIR/figures/*.png and a self-contained DIR/compare.html that names the
+winner of each measure.  Controller labels: servo, servo+strain, lqr, lqg (or a registered plug-in), each
+optionally +zv, +zvd, +zvdd or +ei (input shaping).  --perturb KEY=v1,v2: one arm per value, one parameter
+at a time; the controllers stay designed on the nominal arm.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from . import add_overrides
+
+NAME = "compare"
+HELP = "compare controllers at the tip on the nonlinear arm, nominal and perturbed -> compare.html"
+
+
+def add_arguments(parser) -> None:
+    from ..compare import COMPARE_OUTPUT_STEP, DEFAULT_CONTROLLERS
+
+    parser.add_argument("scenario", help="bundled scenario name or a TOML file")
+    parser.add_argument("--controllers", default=DEFAULT_CONTROLLERS,
+                        help=f"comma-separated controller labels (default {DEFAULT_CONTROLLERS})")
+    parser.add_argument("--perturb", action="append", default=[], metavar="KEY=v1,v2,...",
+                        help="arms that differ from the design model, one parameter at a time (repeatable)")
+    parser.add_argument("--out", type=Path, default=None, help="results folder (default results/compare_<scenario>)")
+    add_overrides(parser, help="override for every run, e.g. --set solver.t_end=5 (repeatable)")
+    parser.add_argument("--output-step", type=float, default=COMPARE_OUTPUT_STEP,
+                        help=f"sampling of the runs, s (default {COMPARE_OUTPUT_STEP})")
+    parser.add_argument("--jobs", "-j", type=int, default=None, help="worker processes (default: all cores)")
+    parser.add_argument("--timeout", type=float, default=None, metavar="SECONDS", help="wall-time limit per run")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+
+def execute(args) -> int:
+    from ..compare import parse_perturbation, run_compare
+    from ..errors import check_real
+    from ..results import jsonable
+    from ..sweep import SweepInterrupted
+
+    step = check_real("--output-step", args.output_step, lo=0.0, lo_open=True, what="sampling of the runs, s")
+    perturb = [parse_perturbation(p) for p in args.perturb]
+    out = args.out or Path("results") / f"compare_{Path(str(args.scenario)).stem}"
+    print(f"flexarm: comparing {args.controllers} on '{args.scenario}' -> {out}", file=sys.stderr)
+    try:
+        result = run_compare(args.scenario, args.controllers, perturb, out, jobs=args.jobs, overrides=args.overrides,
+                             output_step=step, progress=not args.quiet, timeout=args.timeout)
+    except SweepInterrupted:
+        print(f"flexarm: interrupted; finished runs are recorded in {out}: run the same command again to resume",
+              file=sys.stderr)
+        return 130
+    summary = json.loads((Path(result.paths["json"])).read_text(encoding="utf-8"))
+    if args.json:
+        print(json.dumps(jsonable(summary), indent=2))
+    else:
+        for line in summary["summary"]:
+            print(line)
+        print(f"report: {result.paths['html']}  (table {result.paths['csv']})")
+    return 0 if result.failed == 0 else 3

@@ -1,0 +1,138 @@
+"""Compare controllers at the tip, on the nonlinear arm, nominal and perturbed: ``flexarm compare``.
+
+    from flexarm.compare import run_compare
+    summary = run_compare("fast", "servo,servo+zvd,servo+strain,lqr,lqg",
+                          perturb=[("arm.mp", [0, 0.07, 0.2]), ("arm.EI", [900, 1121.9, 1300])],
+                          out="results/compare_fast")
+
+Every (controller, arm) pair is one run of the scenario, run through the sweep engine
+(:func:`flexarm.sweep.run_sweep`: worker processes, a resumable record per run): ``DIR/nominal`` holds the
+nominal arm's runs with their time series (for the tip paths), ``DIR/perturbed`` the perturbed arms' metrics.
+Re-running the same command reuses every finished run.  The measures (:mod:`flexarm.analysis.metrics`) are
+those a robotics engineer judges by: tip settling time (2 % of the tip's move, and 1 mm, about the goal),
+residual tip vibration and offset after the move, peak tip deflection, joint overshoot, peak efforts; the
+report (:mod:`.report`) writes ``compare.csv``, ``compare.json``, figures and a self-contained
+``compare.html`` with the tip paths overlaid, and names the winner of each measure.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .spec import DEFAULT_CONTROLLERS, ArmVariant, ControllerChoice, arm_variants, parse_controllers, parse_perturbation
+
+__all__ = ["run_compare", "CompareResult", "DEFAULT_CONTROLLERS", "COMPARE_OUTPUT_STEP", "parse_controllers",
+           "parse_perturbation", "arm_variants", "ControllerChoice", "ArmVariant"]
+
+#: Output grid of the comparison's runs, s (the beam's vibration needs a fine grid; 0.05 s would alias it).
+COMPARE_OUTPUT_STEP = 0.002
+
+
+@dataclass
+class CompareResult:
+    """What :func:`run_compare` computed.
+
+    Attributes
+    ----------
+    rows : list of dict
+        One per (controller, arm): ``controller``, ``arm``, ``status``, ``error`` and the metrics.
+    controllers : list of ControllerChoice
+    arms : list of ArmVariant
+    nominal_runs : dict
+        Controller label -> folder with the nominal run's time series.
+    paths : dict
+        Written files (csv, json, html, figures).
+    verdicts : list of dict
+        Per measure: the winner on the nominal arm and across the arms.
+    failed : int
+        Runs that failed (recorded; the comparison still completes).
+    """
+
+    scenario: str
+    rows: list = field(default_factory=list)
+    controllers: list = field(default_factory=list)
+    arms: list = field(default_factory=list)
+    nominal_runs: dict = field(default_factory=dict)
+    paths: dict = field(default_factory=dict)
+    verdicts: list = field(default_factory=list)
+    failed: int = 0
+    sweeps: dict = field(default_factory=dict)
+
+
+def _sweep_for(scenario, overrides, controllers, arms):
+    from ..sweep import Sweep
+
+    points = []
+    for arm in arms:
+        for c in controllers:
+            points.append({**c.overrides, **arm.values})
+    return Sweep(scenario=str(scenario), points=points, overrides=list(overrides))
+
+
+def run_compare(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), out="results/compare", jobs=None,
+                overrides=(), output_step: float = COMPARE_OUTPUT_STEP, progress: bool = True,
+                timeout: float | None = None) -> CompareResult:
+    """Run and report the comparison (see the module docstring); returns a :class:`CompareResult`.
+
+    Parameters
+    ----------
+    scenario : str
+        Bundled scenario or scenario file.
+    controllers : str or sequence of ControllerChoice
+        Comma-separated labels (:func:`parse_controllers`).
+    perturb : sequence of (key, values)
+        Perturbed parameters, one at a time.
+    out : path
+        Results folder (resumed if it exists).
+    jobs : int, optional
+        Worker processes (default all cores).
+    overrides : sequence of str
+        ``key=value`` for every run (e.g. ``solver.t_end=5``).
+    output_step : float
+        Sampling of the runs, s.
+    """
+    from ..scenarios import load_scenario
+    from ..sweep import run_sweep
+    from .report import write_report
+
+    out = Path(out)
+    choices = parse_controllers(controllers) if isinstance(controllers, str) else list(controllers)
+    fixed = [f"solver.output_step={output_step!r}", *overrides]
+    config = load_scenario(scenario, fixed)
+    arms = arm_variants(config, perturb)
+    result = CompareResult(scenario=str(scenario), controllers=choices, arms=arms)
+    groups = {"nominal": [a for a in arms if a.name == "nominal"], "perturbed": [a for a in arms if a.name != "nominal"]}
+    for group, members in groups.items():
+        if not members:
+            continue
+        sweep = _sweep_for(scenario, fixed, choices, members)
+        points = sweep.resolve()
+        outcome = run_sweep(sweep, out / group, jobs=jobs, save_timeseries=(group == "nominal"), progress=progress,
+                            timeout=timeout)
+        result.sweeps[group] = outcome.summary()
+        k = 0
+        for arm in members:
+            for c in choices:
+                p = points[k]
+                k += 1
+                rec = outcome.records.get(p.run_id, {})
+                row = {"controller": c.label, "arm": arm.name, "run_id": p.run_id,
+                       "status": rec.get("status", "missing"), "error": rec.get("error", "")}
+                row.update(rec.get("metrics", {}))
+                row["status"] = rec.get("status", "missing")
+                result.rows.append(row)
+                if group == "nominal":
+                    result.nominal_runs[c.label] = out / group / "runs" / p.run_id
+    result.failed = sum(1 for r in result.rows if r["status"] != "completed")
+    write_report(result, out, config)
+    return result
+
+
+def finite(x) -> bool:
+    """Whether ``x`` is a finite number."""
+    try:
+        return math.isfinite(float(x))
+    except (TypeError, ValueError):
+        return False

@@ -1,0 +1,132 @@
+"""What a comparison runs: controller labels and the perturbed arms, as sweep points.
+
+A controller label is a registered controller name (``servo``, ``servo+strain``, ``lqr``, ``lqg``, or a
+plug-in), optionally followed by ``+<shaper>`` (``zv``, ``zvd``, ``zvdd``, ``ei``): ``servo+zvd`` is the
+report's servo on a ZVD-shaped reference, ``lqr+ei`` the LQR on an EI-shaped one.  Each becomes the overrides
+``controller.type=…`` and ``shaper.type=…``.
+
+The arms: the scenario's own (``nominal``) and, for every ``--perturb KEY=v1,v2,…``, one arm per value with
+only KEY changed (one parameter at a time).  For the arm parameters of ``[design]`` (``arm.m1``, ``arm.mp``,
+``arm.rho``, ``arm.EI``, ``arm.g``) the design model is pinned at the nominal value
+(``design.arm_<name>``): every controller is designed on the nominal arm and evaluated on the perturbed one.
+Another parameter changes the design too (the comparison says so).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from ..errors import ParameterError, format_value
+
+__all__ = ["ControllerChoice", "ArmVariant", "parse_controllers", "parse_perturbation", "arm_variants",
+           "DEFAULT_CONTROLLERS", "PINNED"]
+
+DEFAULT_CONTROLLERS = "servo,servo+zvd,servo+strain,lqr,lqg"
+#: Arm parameters whose design value is pinned at the nominal one when they are perturbed.
+PINNED = ("m1", "mp", "rho", "EI", "g")
+
+
+@dataclass(frozen=True)
+class ControllerChoice:
+    """One controller of a comparison: its label and the overrides that select it."""
+
+    label: str
+    controller: str
+    shaper: str
+
+    @property
+    def overrides(self) -> dict:
+        return {"controller.type": self.controller, "shaper.type": self.shaper}
+
+
+@dataclass(frozen=True)
+class ArmVariant:
+    """One arm of a comparison: ``name`` (``nominal`` or ``KEY=value``), the parameter, its value and the point
+    values (parameter and, if pinned, its design value)."""
+
+    name: str
+    parameter: str = ""
+    value: float = math.nan
+    values: dict = field(default_factory=dict)
+    design_pinned: bool = True
+
+
+def parse_controllers(text: str) -> list[ControllerChoice]:
+    """The controllers of a comma-separated label list (see the module docstring).
+
+    Raises
+    ------
+    ParameterError
+        For an unknown controller or shaper, a repeated label or an empty list.
+    """
+    from ..controllers.registry import names
+    from ..references.shaping import SHAPER_TYPES
+
+    known = names()
+    out, seen = [], set()
+    for raw in str(text).split(","):
+        label = raw.strip()
+        if not label:
+            continue
+        if label in seen:
+            raise ParameterError(f"--controllers: {label!r} is given twice")
+        seen.add(label)
+        tokens = label.split("+")
+        # the longest prefix that is a registered controller (servo+strain is one name)
+        for cut in range(len(tokens), 0, -1):
+            name = "+".join(tokens[:cut])
+            if name in known:
+                break
+        else:
+            raise ParameterError(f"--controllers: {label!r} names no controller; registered: {', '.join(known)} "
+                                 f"(optionally +{'/+'.join(SHAPER_TYPES)})")
+        rest = tokens[cut:]
+        if len(rest) > 1 or (rest and rest[0] not in SHAPER_TYPES):
+            raise ParameterError(f"--controllers: {label!r}: after {name!r} only one shaper may follow "
+                                 f"(+{', +'.join(SHAPER_TYPES)}), not {'+'.join(rest)!r}")
+        out.append(ControllerChoice(label, name, rest[0] if rest else "none"))
+    if not out:
+        raise ParameterError(f"--controllers = {format_value(text)} is empty: give e.g. {DEFAULT_CONTROLLERS}")
+    return out
+
+
+def parse_perturbation(text: str) -> tuple[str, list[float]]:
+    """``KEY=v1,v2,…`` -> (KEY, values); values must be finite numbers."""
+    key, sep, values = str(text).partition("=")
+    if not sep or not key.strip() or not values.strip():
+        raise ParameterError(f"--perturb {text!r} is invalid: give KEY=v1,v2,... (e.g. arm.mp=0,0.07,0.2)")
+    out = []
+    for v in values.split(","):
+        try:
+            x = float(v)
+        except ValueError:
+            raise ParameterError(f"--perturb {key.strip()}: {v.strip()!r} is not a number") from None
+        if not math.isfinite(x):
+            raise ParameterError(f"--perturb {key.strip()}: {v.strip()!r} is out of range: must be finite")
+        out.append(x)
+    return key.strip(), out
+
+
+def arm_variants(config, perturbations) -> list[ArmVariant]:
+    """The nominal arm and one arm per perturbed value (module docstring); values equal to the nominal one
+    are the nominal arm."""
+    from ..parameters import PARAMETER_DOCS
+    from ..parameters.loading import _resolve_override_key
+
+    variants = [ArmVariant("nominal")]
+    for key, values in perturbations:
+        dotted = ".".join(_resolve_override_key(key))
+        if dotted not in PARAMETER_DOCS:
+            raise ParameterError(f"--perturb {key}: unknown parameter")
+        section, _, leaf = dotted.partition(".")
+        nominal = getattr(getattr(config, section), leaf) if leaf else getattr(config, section)
+        pinned = section == "arm" and leaf in PINNED
+        for v in values:
+            if isinstance(nominal, (int, float)) and float(nominal) == v:
+                continue
+            point = {dotted: v}
+            if pinned:
+                point[f"design.arm_{leaf}"] = float(nominal)
+            variants.append(ArmVariant(f"{dotted}={v:g}", dotted, v, point, pinned))
+    return variants

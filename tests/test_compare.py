@@ -1,0 +1,77 @@
+"""flexarm compare: labels, perturbed arms designed on the nominal one, a resumable run through the sweep
+engine, and a self-contained compare.html that names winners."""
+
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import flexarm
+from flexarm.compare import arm_variants, parse_controllers
+from flexarm.errors import ParameterError
+from flexarm.scenarios import load_scenario
+
+
+def test_controller_labels_become_controller_and_shaper():
+    got = parse_controllers("servo, servo+zvd,servo+strain, lqr+ei,lqg")
+    assert [(c.label, c.controller, c.shaper) for c in got] == [
+        ("servo", "servo", "none"), ("servo+zvd", "servo", "zvd"), ("servo+strain", "servo+strain", "none"),
+        ("lqr+ei", "lqr", "ei"), ("lqg", "lqg", "none")]
+    with pytest.raises(ParameterError, match="names no controller"):
+        parse_controllers("pid")
+    with pytest.raises(ParameterError, match="only one shaper"):
+        parse_controllers("servo+zv+zvd")
+
+
+def test_perturbed_arms_keep_the_nominal_design():
+    config = load_scenario("fast")
+    arms = arm_variants(config, [("arm.mp", [0.0, 0.07, 0.2]), ("servo.omega_phi", [30.0])])
+    assert [a.name for a in arms] == ["nominal", "arm.mp=0", "arm.mp=0.2", "servo.omega_phi=30"]
+    assert arms[1].values == {"arm.mp": 0.0, "design.arm_mp": 0.07}
+    assert not arms[3].design_pinned and arms[3].values == {"servo.omega_phi": 30.0}
+
+
+@pytest.fixture(scope="module")
+def small_compare(tmp_path_factory):
+    out = tmp_path_factory.mktemp("compare")
+    src = str(Path(flexarm.__file__).parents[1])
+    cmd = [sys.executable, "-m", "flexarm", "compare", "fast", "--controllers", "servo,servo+strain",
+           "--perturb", "arm.mp=0.2", "--set", "solver.t_end=0.3", "--output-step", "0.005", "--jobs", "1",
+           "--quiet", "--json", "--out", str(out)]
+    env = {"PYTHONPATH": src, "PATH": "/usr/bin:/bin", "HOME": str(Path.home())}
+    first = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    second = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    return out, first, second
+
+
+def test_compare_writes_the_table_figures_and_a_self_contained_html(small_compare):
+    out, first, _ = small_compare
+    assert first.returncode == 0, first.stderr
+    summary = json.loads(first.stdout)
+    assert summary["controllers"] == ["servo", "servo+strain"]
+    assert {(r["controller"], r["arm"]) for r in summary["rows"]} == {
+        ("servo", "nominal"), ("servo+strain", "nominal"), ("servo", "arm.mp=0.2"), ("servo+strain", "arm.mp=0.2")}
+    assert all(r["status"] == "completed" for r in summary["rows"])
+    assert any(s.startswith("tip settling to 1 mm") for s in summary["summary"])
+    html = (out / "compare.html").read_text()
+    assert "Who wins what" in html and "Perturbed arms" in html
+    assert len(re.findall(r'<img src="data:image/png;base64,', html)) >= 4
+    assert not re.search(r'src="(?!data:)', html)  # nothing outside the file
+    lines = (out / "compare.csv").read_text().splitlines()
+    assert lines[0].startswith("controller,arm,run_id,status,error,tip_settling_time_band") and len(lines) == 5
+    # the perturbed arm's runs were designed on the nominal payload
+    rec = json.loads(next((out / "perturbed" / "runs").glob("*/metrics.json")).read_text())
+    assert rec["config"]["arm"]["mp"] == 0.2 and rec["config"]["design"]["arm_mp"] == 0.07
+    # the nominal runs keep their time series for the tip paths
+    assert len(list((out / "nominal" / "runs").glob("*/timeseries.csv"))) == 2
+
+
+def test_compare_resumes_from_its_records(small_compare):
+    out, first, second = small_compare
+    assert second.returncode == 0, second.stderr
+    s = json.loads(second.stdout)["sweeps"]
+    assert s["nominal"]["reused"] == 2 and s["nominal"]["computed"] == 0
+    assert s["perturbed"]["reused"] == 2

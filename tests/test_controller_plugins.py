@@ -1,0 +1,95 @@
+"""Controllers are plug-ins on one interface: build_controller picks them by name, the report's servo is
+untouched, a user's pure-Python controller still runs, and strain-rate feedback damps the in-plane modes
+the report's servo leaves undamped."""
+
+import numpy as np
+import pytest
+
+from flexarm.analysis.linearize import closed_loop_jacobians
+from flexarm.analysis.modal import eigen_summary
+from flexarm.controllers import Controller, IntegralStateFeedback, LinearController
+from flexarm.controllers.model import design_plant, goal_linearization, goal_of
+from flexarm.controllers.registry import names, register
+from flexarm.controllers.shaping import holding_controller_state
+from flexarm.controllers.strain_feedback import auto_gains, strain_block
+from flexarm.errors import ParameterError
+from flexarm.references import StepReference
+from flexarm.runner import build_controller, run
+from flexarm.scenarios import load_scenario
+
+
+def test_build_controller_picks_each_plugin_by_name():
+    assert type(build_controller(load_scenario("fast"))) is IntegralStateFeedback  # the report's, exactly
+    for name in ("servo+strain", "lqr", "lqg"):
+        c = build_controller(load_scenario("fast", [f"controller.type={name}"]))
+        assert isinstance(c, LinearController) and c.name == name
+    # anything beyond the report (a shaped reference, limits, sampling) turns the servo into its block form
+    shaped = build_controller(load_scenario("fast", ["shaper.type=zv"]))
+    assert isinstance(shaped, LinearController) and shaped.reference.describe()["type"] == "shaped"
+    with pytest.raises(ParameterError, match=r"controller\.type = 'pid' is out of range: must be one of 'servo'"):
+        load_scenario("fast", ["controller.type=pid"])
+
+
+class _Hold(Controller):
+    """A user's pure-Python controller: pushes r out with a constant force, nothing else."""
+
+    def output(self, t, q, qd, z):
+        return np.array([0.5, 0.0, 0.0])
+
+
+def test_a_registered_pure_python_controller_runs_on_the_reference_path():
+    register("hold-test", lambda config, plant, reference: _Hold())
+    assert "hold-test" in names()
+    res = run(load_scenario("base", ["controller.type=hold-test", "solver.t_end=0.2", "modes.n=0"]))
+    assert res.ok and res.solver_stats["backend"] == "reference"
+    # (m2 + mp) r̈ = 0.5 N from rest: r = 1 + ½ (0.5/(m2 + mp)) t²
+    m = 0.936622 + 0.07
+    assert res["r"][-1] == pytest.approx(1.0 + 0.25 / m * 0.2**2, rel=1e-6)
+
+
+def test_report_servo_run_is_unchanged_by_the_new_sections():
+    config = load_scenario("base", ["solver.t_end=0.3"])
+    a = run(config)
+    b = run(config, controller=IntegralStateFeedback.from_config(config))
+    assert a.solver_stats["backend"] == b.solver_stats["backend"] == "compiled"
+    for name in ("r", "theta", "phi", "q11", "q22", "F_c", "T_c_phi"):
+        assert np.array_equal(a[name], b[name])
+
+
+@pytest.fixture(scope="module")
+def strain_design():
+    config = load_scenario("fast")
+    g_theta, g_phi, report = auto_gains(config)
+    return config, g_theta, g_phi, report
+
+
+def _flexible_modes(config, gains):
+    plant = design_plant(config)
+    gl = goal_linearization(plant, goal_of(config))
+    block, _ = strain_block(config, plant, StepReference(goal_of(config)), gains)
+    z = holding_controller_state(block, plant, gl.q, gl.u_hold)
+    lin = closed_loop_jacobians(plant, block, gl.q, np.zeros(plant.dof), z, reference=goal_of(config))
+    return [e for e in eigen_summary(lin.A, lin.state_names) if e["imag"] > 0 and e["dominant_state"].startswith("q1")]
+
+
+def test_strain_rate_feedback_damps_the_in_plane_modes(strain_design):
+    config, g_theta, g_phi, report = strain_design
+    undamped = _flexible_modes(config, (0.0, 0.0))
+    assert undamped and max(abs(e["zeta"]) for e in undamped) < 1e-9  # behind the leadscrew: neutral
+    damped = _flexible_modes(config, (g_theta, g_phi))
+    assert g_theta > 0 and min(e["zeta"] for e in damped) > 0.05
+    assert report["theta"]["min_zeta_along_move"] > report["theta"]["min_zeta_without"] + 0.05
+
+
+def test_strain_rate_feedback_stops_the_tip_shaking_on_the_nonlinear_arm(strain_design):
+    config, g_theta, g_phi, _ = strain_design
+    # held at the goal, the beam released from a 5 mm in-plane deflection: the servo leaves it ringing,
+    # the strain-rate feedback takes it out
+    common = ["initial.r=2.0", "initial.theta=0.5", "initial.phi=0.5", "initial.q1=[0.0025, 0.0]", "solver.t_end=1.5",
+              "solver.output_step=0.002", "solver.backend=reference"]
+    servo = run(load_scenario("fast", common))
+    strain = run(load_scenario("fast", common + ["controller.type=servo+strain", f"strain_feedback.gain_theta={g_theta}",
+                                                 f"strain_feedback.gain_phi={g_phi}"]))
+    late = servo.t >= 1.0
+    assert np.ptp(servo["tip_V"][late]) > 0.8 * 2 * 0.005  # undamped: still ±5 mm
+    assert np.ptp(strain["tip_V"][late]) < 0.1 * np.ptp(servo["tip_V"][late])

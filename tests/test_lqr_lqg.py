@@ -1,0 +1,107 @@
+"""LQR and LQG on flexarm's exact linearization at the goal: the gains are python-control's, the closed-loop
+poles of the implemented controller are where the design put them (LQG: regulator ∪ estimator, the separation
+principle), the Kalman estimate converges on the nonlinear arm, and encoders alone cannot see the in-plane
+modes."""
+
+import control
+import numpy as np
+import pytest
+
+from flexarm.analysis.linearize import closed_loop_jacobians, tip_output_matrix
+from flexarm.controllers.lqg import kalman_design
+from flexarm.controllers.lqr import lqr_design
+from flexarm.controllers.model import design_plant, goal_linearization, goal_of
+from flexarm.controllers.shaping import holding_controller_state
+from flexarm.errors import ParameterError
+from flexarm.runner import build_controller, run
+from flexarm.scenarios import load_scenario
+
+
+@pytest.fixture(scope="module")
+def fast():
+    config = load_scenario("fast")
+    plant = design_plant(config)
+    return config, plant, goal_linearization(plant, goal_of(config))
+
+
+def _sorted(poles):
+    poles = np.asarray(poles, dtype=complex)
+    return poles[np.lexsort((poles.imag, poles.real))]
+
+
+def test_lqr_gains_are_python_controls_on_the_goal_linearization(fast):
+    config, plant, gl = fast
+    design = lqr_design(config)
+    dof = plant.dof
+    # the augmented system and Bryson weights written out here: joints 0.05 m/rad, integrals 0.01, tip 2 mm,
+    # efforts 20 N and 20 N·m (the documented defaults)
+    S = np.hstack([np.eye(3), np.zeros((3, 2 * dof - 3))])
+    A = np.block([[gl.A, np.zeros((2 * dof, 3))], [-S, np.zeros((3, 3))]])
+    B = np.vstack([gl.B, np.zeros((3, 3))])
+    Q = np.zeros((2 * dof + 3, 2 * dof + 3))
+    Q[:3, :3] = np.eye(3) / 0.05**2
+    Ct = tip_output_matrix(plant)[:, :dof]
+    Q[:dof, :dof] += Ct.T @ Ct / 0.002**2
+    Q[2 * dof :, 2 * dof :] = np.eye(3) / 0.01**2
+    R = np.eye(3) / 20.0**2
+    K, _, E = control.lqr(A, B, Q, R)
+    assert np.allclose(design.K, K, rtol=1e-10, atol=1e-9 * np.abs(K).max())
+    assert np.allclose(_sorted(design.poles), _sorted(E), rtol=1e-9)
+    assert np.max(design.poles.real) < 0
+
+
+def test_closed_loop_poles_of_the_implemented_lqr_are_the_designs(fast):
+    config, plant, gl = fast
+    cfg = load_scenario("fast", ["controller.type=lqr"])
+    controller = build_controller(cfg, plant)
+    z = holding_controller_state(controller, plant, gl.q, gl.u_hold)
+    lin = closed_loop_jacobians(plant, controller, gl.q, np.zeros(plant.dof), z, reference=goal_of(cfg))
+    assert lin.exact
+    design = lqr_design(cfg)
+    assert np.allclose(_sorted(np.linalg.eigvals(lin.A)), _sorted(design.poles), rtol=1e-8, atol=1e-8)
+
+
+def test_lqg_closed_loop_is_regulator_and_estimator_poles(fast):
+    config, plant, gl = fast
+    cfg = load_scenario("fast", ["controller.type=lqg"])
+    controller = build_controller(cfg, plant)
+    z = holding_controller_state(controller, plant, gl.q, gl.u_hold)
+    lin = closed_loop_jacobians(plant, controller, gl.q, np.zeros(plant.dof), z, reference=goal_of(cfg))
+    expected = np.concatenate([lqr_design(cfg).poles, kalman_design(cfg).poles])
+    got = _sorted(np.linalg.eigvals(lin.A))
+    scale = np.abs(expected).max()
+    assert np.max(np.abs(got - _sorted(expected))) < 1e-7 * scale
+    assert np.max(got.real) < 0
+
+
+def test_discrete_lqr_converges_to_the_continuous_one(fast):
+    config = fast[0]
+    K = lqr_design(config).K
+    # the fastest design pole is ~600 rad/s, so T must be well below 1/600 s for the sampled design to approach it
+    errors = [np.abs(lqr_design(config, sample_time=T).K - K).max() / np.abs(K).max() for T in (2e-4, 1e-4, 5e-5)]
+    assert errors[0] > errors[1] > errors[2] and errors[2] < 0.02
+    assert errors[1] / errors[2] == pytest.approx(2.0, rel=0.1)  # first order in T
+
+
+def test_kalman_estimate_error_decays_on_the_nonlinear_arm():
+    # held at the goal with the beam deflected (3 mm, 2 mm modal); the filter assumes it undeflected
+    cfg = load_scenario("fast", ["controller.type=lqg", "initial.r=2.0", "initial.theta=0.5", "initial.phi=0.5",
+                                 "initial.q1=[0.003, 0.0]", "initial.q2=[0.002, 0.0]", "solver.t_end=0.6",
+                                 "solver.output_step=0.002", "solver.backend=reference"])
+    res = run(cfg)
+    assert res.ok
+    err = np.hypot(res["xhat_q11"] - res["q11"], res["xhat_q21"] - res["q21"])
+    assert err[0] == pytest.approx(np.hypot(0.003, 0.002), rel=1e-9)
+    window = res.t >= 0.4
+    assert np.max(err[window]) < 0.05 * err[0]
+    # the rigid estimates too: within 1e-4 of the encoders' truth
+    assert np.max(np.abs(res["xhat_theta"][window] + 0.5 - res["theta"][window])) < 1e-4
+
+
+def test_encoders_alone_cannot_see_the_in_plane_modes():
+    cfg = load_scenario("fast", ["controller.type=lqg", "lqg.sensors=encoders"])
+    with pytest.raises(ParameterError, match=r"unobservable.*37\.72 rad/s \(6 Hz, q11.*243\.3 rad/s.*q12.*"
+                                             r"encoders\+strain"):
+        build_controller(cfg)
+    # with the strain gauges every mode is observable
+    assert all(m["verdict"] == "observable" for m in kalman_design(load_scenario("fast")).modes)

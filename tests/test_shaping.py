@@ -1,0 +1,140 @@
+"""Input shaping: ZV/ZVD cancel a lightly damped mode's residual vibration (closed form and simulated), ZVD is
+more robust than ZV, EI is the published closed form, shaped references are exact PPolys, and "auto" finds the
+modes each axis of the arm excites."""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import flexarm
+from flexarm.references import ShapedReference, StepReference
+from flexarm.references.profiles import PPolyReference, trapezoid_ppoly
+from flexarm.references.shaping import (Shaper, ei_shaper, insensitivity_width, residual_vibration, zv_shaper,
+                                        zvd_shaper, zvdd_shaper)
+from flexarm.scenarios import load_scenario
+
+OMEGA, ZETA = 12.0, 0.02  # a lightly damped linear mode, rad/s
+
+
+def _residual_amplitude(reference, omega, zeta, t_after):
+    """Simulate x'' + 2ζωx' + ω²x = ω² ref(t) and return the vibration amplitude about the goal after t_after,
+    from the state at t_after (exact for the free decay: sqrt(e² + ((e' + ζωe)/ω_d)²))."""
+    wd = omega * math.sqrt(1 - zeta**2)
+    breaks = np.unique(np.concatenate([[0.0], reference.to_ppoly()[0].x, [t_after]]))
+    breaks = breaks[(breaks >= 0) & (breaks <= t_after)]
+    y = np.zeros(2)
+    for a, b in zip(breaks[:-1], breaks[1:]):  # integrate piece by piece: the input jumps at breakpoints
+        if b <= a:
+            continue
+        sol = solve_ivp(lambda t, s: [s[1], omega**2 * (reference.position(t)[0] - s[0]) - 2 * zeta * omega * s[1]],
+                        (a, b), y, rtol=1e-12, atol=1e-14, method="DOP853")
+        y = sol.y[:, -1]
+    e, ed = y[0] - 1.0, y[1]
+    return math.hypot(e, (ed + zeta * omega * e) / wd)
+
+
+@pytest.mark.parametrize("make", [zv_shaper, zvd_shaper])
+def test_zv_and_zvd_leave_under_one_percent_of_the_unshaped_residual(make):
+    shaper = make(OMEGA, ZETA)
+    assert shaper.amplitudes.sum() == pytest.approx(1.0, abs=1e-15) and shaper.times[0] == 0.0
+    # closed form (Singer & Seering): V at the design frequency
+    assert residual_vibration(shaper, OMEGA, ZETA) < 1e-12
+    # simulated: a unit step, shaped and not, on the mode; amplitudes compared at the same time after the end
+    step = StepReference([1.0], initial=[0.0])
+    shaped = ShapedReference(step, [shaper])
+    t_after = shaper.duration + 0.3
+    unshaped = _residual_amplitude(step, OMEGA, ZETA, t_after)
+    # the step response 1 − e^{−ζωt}(cos ω_d t + ζ/√(1−ζ²) sin ω_d t) has the envelope e^{−ζωt}/√(1−ζ²)
+    assert unshaped == pytest.approx(math.exp(-ZETA * OMEGA * t_after) / math.sqrt(1 - ZETA**2), rel=1e-6)
+    assert _residual_amplitude(shaped, OMEGA, ZETA, t_after) <= 0.01 * unshaped
+
+
+def test_zvd_sensitivity_curve_is_wider_than_zvs():
+    zv, zvd, zvdd = zv_shaper(OMEGA), zvd_shaper(OMEGA), zvdd_shaper(OMEGA)
+    w_zv, w_zvd, w_zvdd = (insensitivity_width(s, OMEGA) for s in (zv, zvd, zvdd))
+    # undamped closed forms: V_ZV = |cos(πw/2)|, V_ZVD = cos²(πw/2), w = ω/ω_d, so V <= 5 % for |w − 1| below
+    assert w_zv == pytest.approx(4 / math.pi * math.asin(0.05), rel=1e-6)
+    assert w_zvd == pytest.approx(4 / math.pi * math.asin(math.sqrt(0.05)), rel=1e-6)
+    assert w_zv < w_zvd < w_zvdd
+    ratios = np.linspace(0.5, 1.5, 201)
+    assert np.all(residual_vibration(zvd, ratios * OMEGA) <= residual_vibration(zv, ratios * OMEGA) + 1e-12)
+
+
+def test_ei_is_the_closed_form_undamped_and_meets_its_conditions_damped():
+    v = 0.05
+    s = ei_shaper(OMEGA, 0.0, v)
+    T = 2 * math.pi / OMEGA
+    assert np.allclose(s.amplitudes, [(1 + v) / 4, (1 - v) / 2, (1 + v) / 4], atol=1e-15)
+    assert np.allclose(s.times, [0, T / 2, T], atol=1e-15)
+    d = ei_shaper(OMEGA, 0.1, v)
+    assert residual_vibration(d, OMEGA, 0.1) == pytest.approx(v, abs=1e-9)
+    h = 1e-5
+    slope = (residual_vibration(d, OMEGA * (1 + h), 0.1) - residual_vibration(d, OMEGA * (1 - h), 0.1)) / (2 * h)
+    assert abs(slope) < 1e-5
+    assert insensitivity_width(d, OMEGA, 0.1) > insensitivity_width(zvd_shaper(OMEGA, 0.1), OMEGA, 0.1)
+
+
+def test_two_modes_by_convolution_cancel_both():
+    s = zv_shaper(10.0, 0.01).convolve(zvd_shaper(37.0, 0.0))
+    assert s.times.size == 6 and s.amplitudes.sum() == pytest.approx(1.0)
+    assert residual_vibration(s, 10.0, 0.01) < 1e-12 and residual_vibration(s, 37.0, 0.0) < 1e-12
+
+
+def test_shaped_reference_is_the_sum_of_shifted_references_as_an_exact_ppoly():
+    base = PPolyReference([trapezoid_ppoly(1.0, 2.0, 0.8, 2.0), trapezoid_ppoly(0.0, 0.5, 1.0, 4.0),
+                           StepReference([0.5], initial=[0.0]).to_ppoly()[0]])
+    shapers = [Shaper.identity(), zvd_shaper(37.7), zv_shaper(20.0, 0.05)]
+    ref = ShapedReference(base, shapers)
+    for t in np.linspace(-1.0, 3.0, 801):
+        assert np.allclose(ref.position(t), ref.unshaped_sum(t), atol=1e-13, rtol=0)
+        assert list(ref.position(t)) == [float(p(t)) for p in ref.to_ppoly()]
+    assert ref.to_ppoly()[0] is base.to_ppoly()[0]  # an identity shaper leaves the axis alone
+    assert list(ref.position(10.0)) == [2.0, 0.5, 0.5]
+    assert ref.end_time == pytest.approx(max(base.end_time, 2 * math.pi / 37.7 + base.to_ppoly()[1].x[-2]), rel=1e-9)
+
+
+@pytest.fixture(scope="module")
+def fast_shaper_json():
+    src = str(Path(flexarm.__file__).parents[1])
+    out = subprocess.run([sys.executable, "-m", "flexarm", "shaper", "fast", "--type", "zvd", "--json"],
+                         capture_output=True, text=True, env={"PYTHONPATH": src, "PATH": "/usr/bin:/bin"}, timeout=300)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout)
+
+
+def test_auto_shaper_targets_the_mode_each_axis_excites(fast_shaper_json):
+    axes = fast_shaper_json["axes"]
+    # θ excites the first in-plane mode of the extended beam (undamped behind the leadscrew): ZVD on it
+    theta = axes["theta"]
+    assert len(theta["impulses"]) == 3
+    assert theta["targeted"][0]["omega_rad_s"] == pytest.approx(37.72, abs=0.05)
+    assert theta["targeted"][0]["zeta"] == pytest.approx(0.0, abs=1e-9)
+    assert theta["excited_modes"][0]["dominant_state"].startswith("q11")
+    # r excites no bending at the goal without gravity: not shaped, not delayed
+    assert len(axes["r"]["impulses"]) == 1 and axes["r"]["duration_s"] == 0.0
+    # the modal frequency is flexarm's own closed-loop one, equal to the clamped beam's at r = 2 m
+    from flexarm.analysis.frequencies import natural_frequencies
+    from flexarm.plant import FlexibleArm
+
+    config = load_scenario("fast")
+    w = natural_frequencies(FlexibleArm.from_config(config), (2.0, 0.5, 0.5))
+    assert theta["targeted"][0]["omega_rad_s"] == pytest.approx(float(np.min(w)), rel=1e-6)
+
+
+def test_shaper_command_writes_the_sensitivity_figure(tmp_path):
+    src = str(Path(flexarm.__file__).parents[1])
+    out = subprocess.run([sys.executable, "-m", "flexarm", "shaper", "base", "--set", "shaper.type=ei",
+                          "--set", "shaper.frequencies=[6.0]", "--set", "shaper.frequency_unit=Hz", "--out",
+                          str(tmp_path)], capture_output=True, text=True, env={"PYTHONPATH": src, "PATH": "/usr/bin:/bin"},
+                         timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "targets 37.7 rad/s (6 Hz)" in out.stdout
+    assert (tmp_path / "sensitivity.png").stat().st_size > 10_000
+    design = json.loads((tmp_path / "shaper.json").read_text())
+    assert design["axes"]["phi"]["impulses"][1]["t_s"] == pytest.approx(1 / 12, rel=1e-6)
