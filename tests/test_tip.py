@@ -64,12 +64,12 @@ def test_tip_measures_on_a_synthetic_decaying_vibration():
     e = 0.5 * (1 - approach) + 0.01 * np.exp(-(t - 1)) * np.abs(np.cos(20 * t)) * (t >= 1)
     data = {"t": t, "tip_x": goal[0] + e, "tip_y": np.full_like(t, goal[1]), "tip_z": np.zeros_like(t)}
     res = SimulationResult(data=data, units={k: "m" for k in data}, metadata={"tip_goal": goal.tolist()})
-    m = tip_metrics(res, MetricSettings(), move_end=2.0)
+    m = tip_metrics(res, MetricSettings(late_fraction=0.5))
     # 2 % of the 0.5 m move = 10 mm: inside once the approach is within 10 mm and the vibration below it
     assert m["tip_settling_time"] == pytest.approx(0.98, abs=1e-3)  # the approach reaches 10 mm at 0.98 s
     # 1 mm: the envelope 10 mm·e^{−(t−1)} falls below 1 mm at t = 1 + ln 10 (the |cos| peaks touch it)
     assert m["tip_settling_time_band"] == pytest.approx(1 + math.log(10), abs=0.08)
-    assert 0.9 * 0.01 * math.exp(-1) < m["tip_residual_peak"] <= 0.01 * math.exp(-1)  # the envelope at t = 2 s
+    assert 0.9 * 0.01 * math.exp(-1) < m["tip_late_peak"] <= 0.01 * math.exp(-1)  # the envelope at t = 2 s
     assert m["tip_final_error"] == pytest.approx(e[-1])
-    assert metric_unit("tip_settling_time_band") == "s" and metric_unit("tip_residual_peak") == "m"
+    assert metric_unit("tip_settling_time_band") == "s" and metric_unit("tip_late_peak") == "m"
     assert metric_unit("peak_T_c_theta") == "N*m"

@@ -46,9 +46,11 @@ Tip error (m), from the payload's position ``tip_x, tip_y, tip_z`` (:mod:`flexar
     tip at the references (``run.json`` → ``tip_goal``).  ``tip_settling_time`` (s): the time after which
     e stays within ``settling_fraction`` (2 %) of the tip's move |p_goal − p_tip(0)|; ``tip_settling_time_band``
     (s): within ``tip_band`` (1 mm) — both by :func:`~flexarm.analysis.signals.settling_time` (inf: not within
-    the horizon; with gravity the static sag counts as error).  ``tip_residual_peak`` / ``tip_residual_rms``
-    (m): the largest and the RMS e after the move (t ≥ move_end_time), i.e. the residual tip vibration and
-    offset once the joints have arrived; ``tip_final_error`` (m): e at the last sample.
+    the horizon; with gravity the static sag counts as error).  ``tip_late_peak`` / ``tip_late_rms`` (m): the
+    largest and the RMS e over the last ``late_fraction`` (20 %) of the run — what is left of the tip error
+    (vibration and offset) long after the move, the same window for every controller;
+    ``tip_final_error`` (m): e at the last sample.  (The residual *vibration* after the move is
+    ``residual_peak_tip`` above: the deflection about its mean once the joints have settled.)
 
 Peak effort ``peak_F_c`` (N), ``peak_T_c_theta``, ``peak_T_c_phi`` (N·m)
     The largest |input| over the run (with actuator limits it never exceeds them).
@@ -85,11 +87,14 @@ class MetricSettings:
         Smallest band half-width, m or rad (default 1e-6).
     tip_band : float
         Absolute tip band of ``tip_settling_time_band``, m (default 0.001: 1 mm).
+    late_fraction : float
+        Final fraction of the run over which ``tip_late_peak``/``tip_late_rms`` are taken (default 0.2).
     """
 
     settling_fraction: float = 0.02
     settling_floor: float = 1e-6
     tip_band: float = 1e-3
+    late_fraction: float = 0.2
 
     def __post_init__(self) -> None:
         from ..errors import check_real
@@ -101,6 +106,9 @@ class MetricSettings:
             "metrics.settling_floor", self.settling_floor, lo=0.0, what="smallest settling band, m or rad"))
         object.__setattr__(self, "tip_band", check_real(
             "metrics.tip_band", self.tip_band, lo=0.0, lo_open=True, what="absolute tip settling band, m"))
+        object.__setattr__(self, "late_fraction", check_real(
+            "metrics.late_fraction", self.late_fraction, lo=0.0, lo_open=True, hi=1.0,
+            what="final fraction of the run for the late tip error"))
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -204,7 +212,7 @@ def run_metrics(result, config=None, settings: MetricSettings | None = None, ref
     else:
         out.update({k: math.nan for k in nan_keys})
     out["tip_peak_total"] = float(np.max(np.hypot(V, W))) if V.size else math.nan
-    out.update(tip_metrics(result, settings, move_end))
+    out.update(tip_metrics(result, settings))
     for name in ("F_c", "T_c_theta", "T_c_phi"):
         if name in result.data and len(result[name]):
             out[f"peak_{name}"] = float(np.max(np.abs(result[name])))
@@ -221,8 +229,7 @@ def run_metrics(result, config=None, settings: MetricSettings | None = None, ref
     return out
 
 
-TIP_METRICS = ("tip_settling_time", "tip_settling_time_band", "tip_residual_peak", "tip_residual_rms",
-               "tip_final_error")
+TIP_METRICS = ("tip_settling_time", "tip_settling_time_band", "tip_late_peak", "tip_late_rms", "tip_final_error")
 
 
 def tip_error(result) -> np.ndarray | None:
@@ -234,7 +241,7 @@ def tip_error(result) -> np.ndarray | None:
     return np.linalg.norm(P - np.asarray(goal, dtype=float), axis=1)
 
 
-def tip_metrics(result, settings: MetricSettings | None = None, move_end: float = math.nan) -> dict:
+def tip_metrics(result, settings: MetricSettings | None = None) -> dict:
     """The tip-error metrics of the module docstring (NaN where the run has no tip columns)."""
     settings = settings or MetricSettings()
     out = {k: math.nan for k in TIP_METRICS}
@@ -247,10 +254,10 @@ def tip_metrics(result, settings: MetricSettings | None = None, move_end: float 
     out["tip_settling_time"] = settling_time(t, err, 0.0, band)
     out["tip_settling_time_band"] = settling_time(t, err, 0.0, settings.tip_band)
     out["tip_final_error"] = float(err[-1])
-    window = t >= move_end if np.isfinite(move_end) else np.zeros(t.size, dtype=bool)
+    window = t >= t[-1] - settings.late_fraction * (t[-1] - t[0]) - 1e-12
     if np.count_nonzero(window) >= 2:
-        out["tip_residual_peak"] = float(np.max(err[window]))
-        out["tip_residual_rms"] = _rms(t[window], err[window])
+        out["tip_late_peak"] = float(np.max(err[window]))
+        out["tip_late_rms"] = _rms(t[window], err[window])
     return out
 
 
@@ -297,8 +304,8 @@ _DESCRIPTIONS = {
     "tip_peak_total": "largest tip deflection magnitude over the whole run",
     "tip_settling_time": "time after which the tip stays within 2 % of its move from the goal (inf: never)",
     "tip_settling_time_band": "time after which the tip stays within metrics.tip_band (1 mm) of the goal",
-    "tip_residual_peak": "largest distance of the tip from the goal after the move (residual vibration and offset)",
-    "tip_residual_rms": "RMS distance of the tip from the goal after the move",
+    "tip_late_peak": "largest distance of the tip from the goal over the last 20 % of the run",
+    "tip_late_rms": "RMS distance of the tip from the goal over the last 20 % of the run",
     "tip_final_error": "distance of the tip from the goal at the last sample",
     "peak_F_c": "largest |F_c| over the run",
     "peak_T_c_theta": "largest |T_c_theta| over the run",

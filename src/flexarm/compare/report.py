@@ -25,8 +25,8 @@ __all__ = ["MEASURES", "write_report", "verdicts", "number"]
 MEASURES = (
     ("tip_settling_time_band", "tip settling to 1 mm", "s", 1.0),
     ("tip_settling_time", "tip settling to 2 % of the move", "s", 1.0),
-    ("tip_residual_peak", "residual tip error after the move (peak)", "mm", 1e3),
-    ("tip_residual_rms", "residual tip error after the move (RMS)", "mm", 1e3),
+    ("residual_peak_tip", "residual tip vibration after the move (peak)", "mm", 1e3),
+    ("tip_late_peak", "tip error over the last 20 % of the run (peak)", "mm", 1e3),
     ("tip_peak_total", "peak tip deflection", "mm", 1e3),
     ("move_end_time", "joint settling (slowest axis, 2 %)", "s", 1.0),
     ("overshoot_r", "overshoot r", "%", 1.0),
@@ -37,7 +37,8 @@ MEASURES = (
     ("peak_T_c_phi", "peak T_c,φ", "N·m", 1.0),
 )
 #: The measures the summary names winners for (the efforts are reported, not "won").
-HEADLINE = ("tip_settling_time_band", "tip_settling_time", "tip_residual_peak", "tip_peak_total", "move_end_time")
+HEADLINE = ("tip_settling_time_band", "tip_settling_time", "residual_peak_tip", "tip_late_peak", "tip_peak_total",
+            "move_end_time", "peak_F_c", "peak_T_c_theta", "peak_T_c_phi")
 
 
 def number(value) -> float:
@@ -224,8 +225,8 @@ def measure_figure(result, out: Path) -> Path:
     """Bar charts of the headline measures on the nominal arm."""
     from ..reporting.figures import plt, save_figure
 
-    picks = [m for m in MEASURES if m[0] in ("tip_settling_time_band", "tip_residual_peak", "tip_peak_total",
-                                               "peak_T_c_theta")]
+    picks = [m for m in MEASURES if m[0] in ("tip_settling_time_band", "residual_peak_tip", "tip_peak_total",
+                                               "peak_T_c_phi")]
     labels = [c.label for c in result.controllers]
     fig, axes = plt.subplots(1, len(picks), figsize=(3.2 * len(picks), 3.6))
     for ax, (metric, heading, unit, scale) in zip(np.atleast_1d(axes), picks):
@@ -261,8 +262,8 @@ def robustness_figure(result, out: Path) -> Path | None:
             params.append(a.parameter)
     if not params:
         return None
-    picks = (("tip_settling_time_band", "tip settling to 1 mm [s]", 1.0), ("tip_residual_peak",
-                                                                          "residual tip error [mm]", 1e3))
+    picks = (("tip_settling_time_band", "tip settling to 1 mm [s]", 1.0), ("residual_peak_tip",
+                                                                          "residual tip vibration [mm]", 1e3))
     fig, axes = plt.subplots(len(picks), len(params), figsize=(4.6 * len(params), 3.4 * len(picks)), squeeze=False)
     nominal_values = result.sweeps.get("nominal_values", {})
     for j, param in enumerate(params):
@@ -357,9 +358,11 @@ def write_report(result, out: Path, config) -> dict:
                "sweeps": result.sweeps}
     paths["json"] = atomic_write_path(out / "compare.json", json.dumps(jsonable(summary), indent=2) + "\n")
     measures_text = ("Measures (definitions in docs/controllers.md): tip error e = |p_tip − p_goal|, p_goal the rigid "
-                     "tip at the references; settling = the time after which e stays within the band; residual = e "
-                     "after the joints have settled (slowest axis within 2 %); peak deflection = largest |(V, W)| at "
-                     "the tip; efforts = largest |input|. 'never': not within the run's horizon.")
+                     "tip at the references; tip settling = the time after which e stays within the band; residual "
+                     "tip vibration = the largest tip deflection |(V, W)| about its mean once the joints have "
+                     "settled (slowest axis within 2 %); late tip error = the largest e over the last 20 % of the "
+                     "run; peak deflection = largest |(V, W)|; joint settling and overshoot of the joints; efforts = "
+                     "largest |input|. 'never': not within the run's horizon; 'failed': the run stopped (see below).")
     pinned = [a for a in result.arms if a.parameter and not a.design_pinned]
     arms_text = (f"{len(result.arms)} arms: " + ", ".join(a.name for a in result.arms) +
                  ". Every controller is designed on the nominal arm (model-based designs: [design] pinned) and "
@@ -378,7 +381,7 @@ def write_report(result, out: Path, config) -> dict:
     if len(result.arms) > 1:
         sections.append(Section("Perturbed arms", tables=[Table("Measures on every arm", _header(),
                                                                  _table_rows(result))],
-                                figures=[Figure(rob, "", "Tip settling to 1 mm and residual tip error against each "
+                                figures=[Figure(rob, "", "Tip settling to 1 mm and residual tip vibration against each "
                                                          "perturbed parameter.")] if rob else []))
     sections.append(Section("Controllers", tables=[Table("What each controller is (from the run records)",
                                                          ["controller", "design"], _controller_notes(runs))]))
