@@ -53,11 +53,11 @@ def main() -> None:
                      res.solver_stats["steps"]))
     base = rows[0] if rows and rows[0][0] == "servo" else None
     print(f"{'controller':14s} {'path':10s} {'wall s':>8s} {'cpu s':>8s} {'steps':>7s} {'wall/servo':>10s} {'cpu/servo':>9s}")
-    for label, path, why, wall, cpu, steps in rows:
+    for label, path, _why, wall, cpu, steps in rows:
         rw = f"{wall / base[3]:10.1f}" if base else " " * 10
         rc = f"{cpu / base[4]:9.1f}" if base else " " * 9
         print(f"{label:14s} {path:10s} {wall:8.2f} {cpu:8.2f} {steps:7d} {rw} {rc}")
-    for label, path, why, *_ in rows:
+    for label, _path, why, *_ in rows:
         if why:
             print(f"  {label}: {why}")
 

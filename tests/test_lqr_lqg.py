@@ -50,12 +50,17 @@ def test_lqr_gains_are_python_controls_on_the_goal_linearization(fast):
     assert np.max(design.poles.real) < 0
 
 
-def test_closed_loop_poles_of_the_implemented_lqr_are_the_designs(fast):
-    config, plant, gl = fast
-    cfg = load_scenario("fast", ["controller.type=lqr"])
+def _implemented_closed_loop(kind, plant, gl):
+    """(config, the closed loop of the built controller linearized exactly at the goal)."""
+    cfg = load_scenario("fast", [f"controller.type={kind}"])
     controller = build_controller(cfg, plant)
     z = holding_controller_state(controller, plant, gl.q, gl.u_hold)
-    lin = closed_loop_jacobians(plant, controller, gl.q, np.zeros(plant.dof), z, reference=goal_of(cfg))
+    return cfg, closed_loop_jacobians(plant, controller, gl.q, np.zeros(plant.dof), z, reference=goal_of(cfg))
+
+
+def test_closed_loop_poles_of_the_implemented_lqr_are_the_designs(fast):
+    config, plant, gl = fast
+    cfg, lin = _implemented_closed_loop("lqr", plant, gl)
     assert lin.exact
     design = lqr_design(cfg)
     assert np.allclose(_sorted(np.linalg.eigvals(lin.A)), _sorted(design.poles), rtol=1e-8, atol=1e-8)
@@ -63,10 +68,7 @@ def test_closed_loop_poles_of_the_implemented_lqr_are_the_designs(fast):
 
 def test_lqg_closed_loop_is_regulator_and_estimator_poles(fast):
     config, plant, gl = fast
-    cfg = load_scenario("fast", ["controller.type=lqg"])
-    controller = build_controller(cfg, plant)
-    z = holding_controller_state(controller, plant, gl.q, gl.u_hold)
-    lin = closed_loop_jacobians(plant, controller, gl.q, np.zeros(plant.dof), z, reference=goal_of(cfg))
+    cfg, lin = _implemented_closed_loop("lqg", plant, gl)
     expected = np.concatenate([lqr_design(cfg).poles, kalman_design(cfg).poles])
     got = _sorted(np.linalg.eigvals(lin.A))
     scale = np.abs(expected).max()

@@ -101,11 +101,9 @@ def test_shaped_reference_is_the_sum_of_shifted_references_as_an_exact_ppoly():
 
 @pytest.fixture(scope="module")
 def fast_shaper_json():
-    src = str(Path(flexarm.__file__).parents[1])
-    out = subprocess.run([sys.executable, "-m", "flexarm", "shaper", "fast", "--type", "zvd", "--json"],
-                         capture_output=True, text=True, env={"PYTHONPATH": src, "PATH": "/usr/bin:/bin"}, timeout=300)
-    assert out.returncode == 0, out.stderr
-    return json.loads(out.stdout)
+    from flexarm.commands.shaper import shaper_design
+
+    return json.loads(json.dumps(shaper_design(load_scenario("fast", ["shaper.type=zvd"]))))  # what --json prints
 
 
 def test_auto_shaper_targets_the_mode_each_axis_excites(fast_shaper_json):
@@ -131,8 +129,8 @@ def test_shaper_command_writes_the_sensitivity_figure(tmp_path):
     src = str(Path(flexarm.__file__).parents[1])
     out = subprocess.run([sys.executable, "-m", "flexarm", "shaper", "base", "--set", "shaper.type=ei",
                           "--set", "shaper.frequencies=[6.0]", "--set", "shaper.frequency_unit=Hz", "--out",
-                          str(tmp_path)], capture_output=True, text=True, env={"PYTHONPATH": src, "PATH": "/usr/bin:/bin"},
-                         timeout=300)
+                          str(tmp_path)], capture_output=True, text=True, check=False, timeout=300,
+                         env={"PYTHONPATH": src, "PATH": "/usr/bin:/bin"})
     assert out.returncode == 0, out.stderr
     assert "targets 37.7 rad/s (6 Hz)" in out.stdout
     assert (tmp_path / "sensitivity.png").stat().st_size > 10_000

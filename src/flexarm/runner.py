@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .controllers import IntegralStateFeedback
 from .errors import ParameterError
 from .plant import RIGID_AXES, FlexibleArm
 from .results import SimulationResult, result_labels

@@ -56,8 +56,10 @@ def shaper_design(config) -> dict:
 
 
 def _text(design: dict) -> str:
+    freq = design["frequencies"]
+    given = "auto" if freq == "auto" else ", ".join(f"{v:g}" for v in freq["values"]) + f" {freq['unit']}"
     lines = [f"shaper {design['type'].upper()} for '{design['scenario']}' (controller {design['controller']}; "
-             f"frequencies {design['frequencies'] if design['frequencies'] == 'auto' else design['frequencies']})"]
+             f"frequencies {given})"]
     for axis, entry in design["axes"].items():
         if len(entry["impulses"]) == 1:
             lines.append(f"  {axis}: not shaped")

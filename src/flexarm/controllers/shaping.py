@@ -33,21 +33,9 @@ from ..references.base import StepReference
 from ..references.shaping import ShapedReference, Shaper, design_shaper
 from .model import design_config, design_plant, goal_linearization, goal_of, initial_of
 
-__all__ = ["excited_modes", "axis_shapers", "shaped_reference", "tip_jacobian"]
+__all__ = ["excited_modes", "axis_shapers", "shaped_reference", "holding_controller_state"]
 
 AXES = ("r", "theta", "phi")
-
-
-def tip_jacobian(plant, q) -> np.ndarray:
-    """∂(payload position)/∂q at q, shape (3, dof) (central differences of ``plant.tip_position``)."""
-    q = np.asarray(q, dtype=float)
-    J = np.zeros((3, q.size))
-    for j in range(q.size):
-        h = 1e-6 * max(1.0, abs(q[j]))
-        e = np.zeros(q.size)
-        e[j] = h
-        J[:, j] = (np.asarray(plant.tip_position(q + e)) - np.asarray(plant.tip_position(q - e))) / (2 * h)
-    return J
 
 
 def _continuous(config):
