@@ -122,3 +122,21 @@ def test_anti_windup_reduces_the_overshoot_of_a_saturating_move(saturating_runs)
     assert over[False] > 0.05  # integrator wind-up: a large overshoot
     assert over[True] < 0.5 * over[False]
     assert np.max(np.abs(with_aw["z_r"])) < np.max(np.abs(without["z_r"]))
+
+
+def test_a_sampled_run_holds_its_inputs_between_samples_or_is_refused():
+    from flexarm.errors import ParameterError
+    from flexarm.runner import _simulator_runs_sampled_controllers
+
+    config = load_scenario("fast", ["controller.type=lqr", "controller.sample_time=0.005", "solver.t_end=0.1",
+                                    "solver.output_step=0.001", "solver.backend=reference"])
+    if not _simulator_runs_sampled_controllers():
+        with pytest.raises(ParameterError, match="sample instants"):
+            run(config)
+        return
+    res = run(config)
+    assert res.ok
+    u = res["T_c_phi"]
+    k = np.floor(res.t / 0.005 + 1e-9).astype(int)
+    for j in np.unique(k):  # constant within each sample interval (right-continuous at t_k)
+        assert np.ptp(u[k == j]) == 0.0

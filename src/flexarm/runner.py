@@ -76,6 +76,10 @@ def run(config, controller=None, progress=None) -> SimulationResult:
     """
     plant = build_plant(config)
     controller = controller if controller is not None else build_controller(config, plant)
+    if getattr(controller, "sample_time", None) is not None and not _simulator_runs_sampled_controllers():
+        raise ParameterError(f"controller.sample_time = {controller.sample_time!r}: this version's simulator does not "
+                             "yet stop at the sample instants of a sampled controller (Controller.update); the "
+                             "controller can be built and analysed, not simulated — use a continuous controller")
     q0, qd0 = initial_state(config, plant)
     s = config.solver
     labels = list(getattr(plant, "coordinate_labels", None) or result_labels(plant.n))
@@ -110,6 +114,14 @@ def run(config, controller=None, progress=None) -> SimulationResult:
     if reason is not None:
         result.solver_stats["fallback_reason"] = reason
     return _with_tip(result, plant, config)
+
+
+def _simulator_runs_sampled_controllers() -> bool:
+    """Whether :func:`flexarm.simulator.simulate` stops at sample instants and calls ``Controller.update`` (the
+    hybrid integration of :mod:`flexarm.integration`); a sampled controller cannot run without it."""
+    import importlib.util
+
+    return importlib.util.find_spec("flexarm.integration") is not None
 
 
 def _with_tip(result: SimulationResult, plant, config) -> SimulationResult:
