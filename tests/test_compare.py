@@ -38,7 +38,7 @@ def test_perturbed_arms_keep_the_nominal_design():
 def small_compare(tmp_path_factory):
     out = tmp_path_factory.mktemp("compare")
     src = str(Path(flexarm.__file__).parents[1])
-    cmd = [sys.executable, "-m", "flexarm", "compare", "fast", "--controllers", "servo,servo+strain",
+    cmd = [sys.executable, "-m", "flexarm", "compare", "fast", "--controllers", "servo,lqr",
            "--perturb", "arm.mp=0.2", "--set", "solver.t_end=0.3", "--output-step", "0.005", "--jobs", "1",
            "--quiet", "--json", "--out", str(out)]
     env = {"PYTHONPATH": src, "PATH": "/usr/bin:/bin", "HOME": str(Path.home())}
@@ -51,9 +51,9 @@ def test_compare_writes_the_table_figures_and_a_self_contained_html(small_compar
     out, first, _ = small_compare
     assert first.returncode == 0, first.stderr
     summary = json.loads(first.stdout)
-    assert summary["controllers"] == ["servo", "servo+strain"]
+    assert summary["controllers"] == ["servo", "lqr"]
     assert {(r["controller"], r["arm"]) for r in summary["rows"]} == {
-        ("servo", "nominal"), ("servo+strain", "nominal"), ("servo", "arm.mp=0.2"), ("servo+strain", "arm.mp=0.2")}
+        ("servo", "nominal"), ("lqr", "nominal"), ("servo", "arm.mp=0.2"), ("lqr", "arm.mp=0.2")}
     assert all(r["status"] == "completed" for r in summary["rows"])
     assert any(s.startswith("tip settling to 1 mm") for s in summary["summary"])
     html = (out / "compare.html").read_text()

@@ -83,13 +83,14 @@ def test_strain_rate_feedback_damps_the_in_plane_modes(strain_design):
 
 def test_strain_rate_feedback_stops_the_tip_shaking_on_the_nonlinear_arm(strain_design):
     config, g_theta, g_phi, _ = strain_design
-    # held at the goal, the beam released from a 5 mm in-plane deflection: the servo leaves it ringing,
-    # the strain-rate feedback takes it out
-    common = ["initial.r=2.0", "initial.theta=0.5", "initial.phi=0.5", "initial.q1=[0.0025, 0.0]", "solver.t_end=1.5",
+    # held at the goal (proportional on the error, so zero integrators hold it), the beam released from a 5 mm
+    # in-plane deflection: the servo leaves it ringing, the strain-rate feedback takes it out
+    common = ["initial.r=2.0", "initial.theta=0.5", "initial.phi=0.5", "initial.q1=[0.0025, 0.0]", "solver.t_end=1.0",
+              "servo.proportional_on_theta=error", "servo.proportional_on_phi=error",
               "solver.output_step=0.002", "solver.backend=reference"]
     servo = run(load_scenario("fast", common))
     strain = run(load_scenario("fast", common + ["controller.type=servo+strain", f"strain_feedback.gain_theta={g_theta}",
                                                  f"strain_feedback.gain_phi={g_phi}"]))
-    late = servo.t >= 1.0
+    late = servo.t >= 0.7
     assert np.ptp(servo["tip_V"][late]) > 0.8 * 2 * 0.005  # undamped: still ±5 mm
     assert np.ptp(strain["tip_V"][late]) < 0.1 * np.ptp(servo["tip_V"][late])
