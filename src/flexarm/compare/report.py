@@ -94,14 +94,19 @@ def verdicts(result) -> list[dict]:
         nominal = {r["controller"]: _badness(r, metric) for r in result.rows if r["arm"] == "nominal"}
         worst = {c: max([_badness(r, metric) for r in result.rows if r["controller"] == c] or [math.inf])
                  for c in labels}
+        failed = {c: [r["arm"] for r in result.rows if r["controller"] == c and r["status"] != "completed"]
+                  for c in labels}
         out.append({"metric": metric, "heading": heading, "unit": unit, "scale": scale,
                     "nominal": nominal, "nominal_winners": _winners(nominal),
-                    "worst": worst, "robust_winners": _winners(worst) if len(result.arms) > 1 else []})
+                    "worst": worst, "robust_winners": _winners(worst) if len(result.arms) > 1 else [],
+                    "failed_arms": failed})
     return out
 
 
 def _sentence(v: dict, arms: int) -> str:
-    def show(x):
+    def show(x, controller=None):
+        if controller is not None and not math.isfinite(x) and v["failed_arms"].get(controller):
+            return "run failed on " + ", ".join(v["failed_arms"][controller])
         return _fmt(x, v["scale"]) + ("" if not math.isfinite(x) else f" {v['unit']}")
 
     if not v["nominal_winners"]:
@@ -114,7 +119,7 @@ def _sentence(v: dict, arms: int) -> str:
         if v["robust_winners"]:
             c = v["robust_winners"][0]
             text += (f". Worst over the {arms} arms: {' and '.join(v['robust_winners'])} ({show(v['worst'][c])}); "
-                     + ", ".join(f"{k} {show(x)}" for k, x in v["worst"].items() if k not in v["robust_winners"]))
+                     + ", ".join(f"{k} {show(x, k)}" for k, x in v["worst"].items() if k not in v["robust_winners"]))
         else:
             text += f". Over the {arms} arms no controller reaches it on every arm"
     return text + "."
@@ -351,6 +356,12 @@ def write_report(result, out: Path, config) -> dict:
     rob = robustness_figure(result, fig_dir)
     paths = {"csv": atomic_write_path(out / "compare.csv", _csv(result))}
     sentences = [_sentence(v, len(result.arms)) for v in result.verdicts if v["metric"] in HEADLINE]
+    failures = {}
+    for r in result.rows:
+        if r["status"] != "completed":
+            failures.setdefault(r["controller"], []).append(f"{r['arm']} ({r['error'].split(':')[0]})")
+    for c, where in failures.items():
+        sentences.append(f"{c} failed on {len(where)} arm(s): {'; '.join(where)}: its closed loop diverged (the deflection grew until the mass matrix became singular).")
     summary = {"scenario": result.scenario, "controllers": [c.label for c in result.controllers],
                "arms": [{"name": a.name, "parameter": a.parameter, "value": a.value, "design_pinned": a.design_pinned}
                         for a in result.arms],
