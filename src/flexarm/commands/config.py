@@ -33,15 +33,14 @@ def resolved(config) -> dict:
     from ..runner import build_controller
 
     servo = build_controller(config).describe()
-    axes = servo["axes"]
-    gains = {a: {"nominal_inertia": servo["nominal_inertia"][k], "kp": servo["kp"][k], "kd": servo["kd"][k],
-                 "ki": servo["ki"][k]} for k, a in enumerate(axes)}
     s = config.solver
-    out = {
-        "servo_gains": gains,
-        "integral_gains_from": (config.servo.ki_rule if config.plant == "arm" else config.two_mass.gain_rule),
-        "output_samples": int(s.t_end / s.output_step + 1e-9) + 1,
-    }
+    out = {"output_samples": int(s.t_end / s.output_step + 1e-9) + 1}
+    if all(k in servo for k in ("axes", "nominal_inertia", "kp", "kd", "ki")):  # the report's servo
+        out["servo_gains"] = {a: {"nominal_inertia": servo["nominal_inertia"][k], "kp": servo["kp"][k],
+                                  "kd": servo["kd"][k], "ki": servo["ki"][k]} for k, a in enumerate(servo["axes"])}
+        out["integral_gains_from"] = config.servo.ki_rule if config.plant == "arm" else config.two_mass.gain_rule
+    else:  # another controller: what it says about itself
+        out["controller"] = servo
     if config.plant == "arm":
         n = config.modes.n
         out["arm"] = {"m2": config.arm.m2, "rho": config.arm.rho, "mass_per_length": config.arm.mass_per_length,
@@ -72,7 +71,7 @@ def _notes(config, res) -> dict:
     """Comments for the TOML lines whose value the run replaces or derives."""
     notes = {}
     units = {"r": "N/(m·s)", "theta": "N·m/(rad·s)", "phi": "N·m/(rad·s)"}
-    if config.plant == "arm":
+    if config.plant == "arm" and "servo_gains" in res:
         for a, g in res["servo_gains"].items():
             if config.servo.ki_rule == "breakaway":
                 notes[f"servo.ki_{a}"] = f"; NOT USED: ki_rule = 'breakaway' gives {g['ki']:.6g} {units[a]}"
@@ -80,7 +79,9 @@ def _notes(config, res) -> dict:
             f"{a} {g['kp']:.4g}, {g['kd']:.4g}" for a, g in res["servo_gains"].items()))
         notes["arm.m2"] = "; used: rho·A2·L2"
         notes["modes.n"] = f"; equations {res['equations']}, {res['path']} path"
-    elif config.two_mass.gain_rule == "breakaway":
+    elif config.plant == "arm":
+        notes["modes.n"] = f"; equations {res['equations']}, {res['path']} path"
+    elif config.two_mass.gain_rule == "breakaway" and "servo_gains" in res:
         notes["two_mass.ki"] = f"; NOT USED: gain_rule = 'breakaway' gives {res['servo_gains']['x1']['ki']:.6g}"
     notes["solver.output_step"] = f"; {res['output_samples']} samples"
     return notes

@@ -35,6 +35,7 @@ class _Spec:
     choices: tuple[str, ...] = ()
     case_insensitive: bool = False
     auto: bool = False  # None allowed, spelled "auto" in TOML (which has no null)
+    auto_word: str = "auto"  # how None is spelled (e.g. "continuous" for a sample time)
     note: str = ""  # cross-field part of the range, checked elsewhere
     max_length: int | None = None  # "str": most characters; "reals": most entries
     pattern: str = ""  # "str": a regular expression the whole value must match
@@ -48,7 +49,7 @@ class _Spec:
     def range_text(self) -> str:
         if self.kind == "real":
             text = range_text(self.lo, self.lo_open, self.hi, self.hi_open, self.allow_inf)
-            return text + self.note + (" or 'auto'" if self.auto else "")
+            return text + self.note + (f" or '{self.auto_word}'" if self.auto else "")
         if self.kind == "int":
             return range_text(self.lo, self.lo_open, self.hi, self.hi_open, integer=True) + self.note
         if self.kind == "bool":
@@ -61,7 +62,7 @@ class _Spec:
             return text + (f" of at most {self.max_length} characters" if self.max_length else "")
         if self.kind == "reals":
             most = f" (at most {self.max_length})" if self.max_length else ""
-            return "a list of finite numbers" + most + self.note
+            return "a list of finite numbers" + most + self.note + (f" or '{self.auto_word}'" if self.auto else "")
         if self.kind == "motion":
             return "a table with profile = " + " | ".join(PROFILES)
         raise AssertionError(self.kind)  # pragma: no cover
@@ -80,11 +81,11 @@ def _coerce(name: str, spec: _Spec, value: Any) -> Any:
     what = spec.what
     suffix = f" ({what})" if what else ""
     if spec.kind == "real":
-        if spec.auto and (value is None or (isinstance(value, str) and value.strip().lower() == "auto")):
+        if spec.auto and (value is None or (isinstance(value, str) and value.strip().lower() == spec.auto_word)):
             return None
         return check_real(
             name, value, what=what, lo=spec.lo, lo_open=spec.lo_open, hi=spec.hi, hi_open=spec.hi_open,
-            allow_inf=spec.allow_inf, note=spec.note + (" or 'auto'" if spec.auto else ""),
+            allow_inf=spec.allow_inf, note=spec.note + (f" or '{spec.auto_word}'" if spec.auto else ""),
         )
     if spec.kind == "int":
         return check_real(name, value, what=what, lo=spec.lo, lo_open=spec.lo_open, hi=spec.hi,
@@ -110,6 +111,8 @@ def _coerce(name: str, spec: _Spec, value: Any) -> Any:
             return value
         raise ParameterError(f"{name} = {format_value(value)} is invalid: must be {spec.range_text}{suffix}")
     if spec.kind == "reals":
+        if spec.auto and (value is None or (isinstance(value, str) and value.strip().lower() == spec.auto_word)):
+            return None
         if isinstance(value, (str, bytes, Mapping)) or not (isinstance(value, Iterable) or hasattr(value, "tolist")):
             raise ParameterError(f"{name} = {format_value(value)} is invalid: must be {spec.range_text}{suffix}")
         if spec.max_length is not None and hasattr(value, "__len__") and len(value) > spec.max_length:
@@ -119,7 +122,8 @@ def _coerce(name: str, spec: _Spec, value: Any) -> Any:
             raise ParameterError(f"{name} = {format_value(value)} is invalid: must be {spec.range_text}{suffix}")
         if not isinstance(items, list):  # a 0-d array
             raise ParameterError(f"{name} = {format_value(value)} is invalid: must be {spec.range_text}{suffix}")
-        return tuple(check_real(f"{name}[{i}]", v, what=what) for i, v in enumerate(items))
+        return tuple(check_real(f"{name}[{i}]", v, what=what, lo=spec.lo, lo_open=spec.lo_open)
+                     for i, v in enumerate(items))
     if spec.kind == "motion":
         return None if value is None else profile_from_dict(value, name)
     raise AssertionError(spec.kind)  # pragma: no cover
@@ -154,7 +158,7 @@ def _section_dict(obj: Any, specs: Mapping[str, _Spec]) -> dict[str, Any]:
         value = getattr(obj, name)
         if value is None:
             if spec.auto:
-                out[name] = "auto"
+                out[name] = spec.auto_word
             continue  # motion None: "hold the initial value" is the absence of a table
         out[name] = _plain(value)
     return out
