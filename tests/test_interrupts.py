@@ -1,5 +1,6 @@
 """Ctrl-C: one line, exit 130, no half-written file, for every command; reproduce says that it resumes."""
 
+import argparse
 import os
 import signal
 import subprocess
@@ -24,8 +25,12 @@ def test_every_command_turns_ctrl_c_into_one_line_and_130(mod, monkeypatch, caps
 
     monkeypatch.setattr(mod, "execute", interrupted)
     argv = ([mod.GROUP] if getattr(mod, "GROUP", None) else []) + [mod.NAME]
-    argv += {"run": ["base"], "config": ["base"], "sweep": ["base"], "init": [str(tmp_path / "x")],
-             "animate": [str(tmp_path)], "view": [str(tmp_path)]}.get(mod.NAME, [])
+    parser = argparse.ArgumentParser()
+    mod.add_arguments(parser)
+    for action in parser._actions:  # a value for each required positional argument
+        if not action.option_strings and action.nargs not in ("?", "*"):
+            argv.append(str(tmp_path / "x") if action.dest in ("name",) else
+                        str(tmp_path) if action.dest in ("run", "runs", "run_dirs") else "base")
     assert main(argv) == 130
     err = capsys.readouterr().err
     lines = [line for line in err.splitlines() if line.strip()]
