@@ -10,7 +10,7 @@ import flexarm.runner
 from flexarm.cli import main
 from flexarm.errors import ParameterError
 from flexarm.sweep import (Sweep, SweepError, SweepInterrupted, load_sweep, parse_grid_option, parse_range_option,
-                           read_metrics_csv, run_sweep)
+                           read_metrics_csv, read_records, run_sweep)
 
 # the rigid model runs in milliseconds; in 6 s of simulated time the axes settle
 FAST = ["solver.t_end=6", "solver.rtol=1e-6"]
@@ -141,26 +141,32 @@ def test_a_run_over_the_time_limit_is_recorded_as_failed(tmp_path):
     out = run_sweep(sweep, tmp_path, jobs=1, progress=False, timeout=0.2)
     (record,) = out.records.values()
     assert record["status"] == "failed" and record["error_kind"] == "timeout" and "time limit" in record["error"]
-    assert record["point_wall_time_s"] < 5  # stopped, not run to the end
+    assert record["run_wall_time_s"] < 5  # stopped, not run to the end
     with pytest.raises(ParameterError, match="timeout"):
         run_sweep(sweep, tmp_path, jobs=1, progress=False, timeout=-1)
 
 
-def _mtimes(directory):
-    return {p.parent.name: p.stat().st_mtime_ns for p in (directory / "runs").glob("*/metrics.json")}
+def _journal_lines_that_parse(directory):
+    out = []
+    for line in (directory / "records.jsonl").read_text().splitlines():
+        try:
+            out.append(json.loads(line))
+        except ValueError:
+            pass
+    return out
 
 
 def test_resume_recomputes_only_missing_runs(tmp_path):
     sweep = rigid_sweep(grid={"arm.mp": [0.1, 0.2, 0.3]})
     first = run_sweep(sweep, tmp_path, jobs=1, progress=False)
     assert (first.computed, first.reused) == (3, 0)
-    before = _mtimes(tmp_path)
-    victim = sorted(before)[1]
-    (tmp_path / "runs" / victim / "metrics.json").unlink()
+    lines = (tmp_path / "records.jsonl").read_text().splitlines(keepends=True)
+    victim = json.loads(lines[1])["run_id"]
+    (tmp_path / "records.jsonl").write_text(lines[0] + lines[2] + lines[1][: len(lines[1]) // 2])  # torn line
     second = run_sweep(sweep, tmp_path, jobs=1, progress=False)
     assert (second.computed, second.reused) == (1, 2)
-    after = _mtimes(tmp_path)
-    assert all(after[k] == before[k] for k in before if k != victim) and victim in after
+    journal = _journal_lines_that_parse(tmp_path)
+    assert [r["run_id"] for r in journal].count(victim) == 1 and len(journal) == 3  # recomputed once, kept others
     assert len(read_metrics_csv(tmp_path / "metrics.csv")) == 3
     state = json.loads((tmp_path / "sweep.json").read_text())
     assert state["state"] == "finished" and state["outcome"]["reused"] == 2
@@ -194,7 +200,7 @@ def test_parallel_and_serial_give_identical_metrics(tmp_path):
     run_sweep(sweep, tmp_path / "serial", jobs=1, progress=False)
     par = run_sweep(sweep, tmp_path / "parallel", jobs=2, progress=False)
     assert par.computed == 4 and par.failed == 0
-    pids = {json.loads(p.read_text())["worker_pid"] for p in (tmp_path / "parallel" / "runs").glob("*/metrics.json")}
+    pids = {r["worker"]["pid"] for r in read_records(tmp_path / "parallel").values()}
     import os
 
     assert os.getpid() not in pids  # really ran in worker processes
@@ -222,8 +228,10 @@ def test_metrics_csv_is_plain_and_its_units_are_described(tmp_path):
         values = dict(zip(header, row))
         assert math.isfinite(float(values["settling_time_phi"])) or values["settling_time_phi"] == "inf"
         float(values["residual_rms_tip"])  # numbers or 'nan', never empty
-    record = json.loads((tmp_path / "runs" / rows[1][1] / "metrics.json").read_text())
-    assert record["config"]["arm"]["mp"] == 0.1 and record["parameters"] == {"arm.mp": 0.1}
+    record = read_records(tmp_path)[rows[1][1]]
+    assert record["values"] == {"arm.mp": 0.1} and record["status"] == "completed"
+    point = json.loads((tmp_path / "sweep.json").read_text())["points"][0]
+    assert point["run_id"] == rows[1][1] and "arm.mp=0.1" in point["overrides"]  # what ran, reproducibly
     pandas = pytest.importorskip("pandas")
     frame = pandas.read_csv(tmp_path / "metrics.csv")
     assert list(frame.columns) == header and frame["arm.mp"].tolist() == [0.1, 0.2]
@@ -274,19 +282,19 @@ def test_sigint_to_a_parallel_sweep_keeps_finished_runs_and_a_rerun_resumes(tmp_
     proc = subprocess.Popen(args, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
-    while not list((tmp_path / "runs").glob("*/metrics.json")) and time.monotonic() < deadline:
+    while not read_records(tmp_path) and time.monotonic() < deadline:
         if proc.poll() is not None:
             break
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)
-    done = list((tmp_path / "runs").glob("*/metrics.json"))
+    done = list(read_records(tmp_path).values())
     assert proc.returncode == 130, err
     assert "resume" in err
     assert 1 <= len(done) < 5
     assert len(read_metrics_csv(tmp_path / "metrics.csv")) == len(done)
-    for p in done:
-        assert json.loads(p.read_text())["status"] == "completed"  # no half-written or 'failed' records
+    for r in done:
+        assert r["status"] == "completed"  # no half-written or 'failed' records
     again = subprocess.run(args + ["--json", "--jobs", "1"], env=env, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
     summary = json.loads(again.stdout)

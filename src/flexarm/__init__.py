@@ -9,3 +9,12 @@ See ``docs/`` for the model, the modelling choices and the errata against the re
 """
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name):
+    # lazy exports: ``import flexarm`` stays cheap (no NumPy, xarray or Dask until used)
+    if name == "load_sweep":
+        from .sweep import load_sweep
+
+        return load_sweep
+    raise AttributeError(f"module 'flexarm' has no attribute {name!r}")

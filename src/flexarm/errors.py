@@ -19,7 +19,7 @@ import math
 import numbers
 from typing import Any
 
-__all__ = ["ParameterError", "check_real", "format_value", "range_text"]
+__all__ = ["ParameterError", "MissingExtraError", "check_real", "format_value", "range_text", "require_extra"]
 
 
 class ParameterError(ValueError):
@@ -188,3 +188,23 @@ def check_real(
     if not ok:
         raise ParameterError(f"{name} = {given} is out of range: must be {rng}{suffix}")
     return out
+
+
+class MissingExtraError(ParameterError):
+    """An optional dependency is not installed; the message names the extra that installs it."""
+
+
+def require_extra(modules, extra: str, purpose: str):
+    """Import ``modules`` (a name or a list) or raise :class:`MissingExtraError` naming ``extra``."""
+    import importlib
+
+    names = [modules] if isinstance(modules, str) else list(modules)
+    loaded = []
+    for name in names:
+        try:
+            loaded.append(importlib.import_module(name))
+        except ImportError as exc:
+            raise MissingExtraError(
+                f"{purpose} needs {name}, which is not installed ({exc}); install the '{extra}' extra: "
+                f"python3 -m pip install 'flexarm[{extra}]'") from None
+    return loaded[0] if len(loaded) == 1 else loaded

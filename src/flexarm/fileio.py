@@ -42,3 +42,29 @@ def atomic_write_bytes(path, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically."""
     with atomic_open(path, "wb") as fh:
         fh.write(data)
+
+
+@contextmanager
+def atomic_path(path):
+    """A temporary sibling path for a library that writes a file by name (NetCDF, HDF5); on success it is
+    flushed to disk and renamed to ``path``, on failure removed.
+
+    ::
+
+        with atomic_path("out/sweep.nc") as tmp:
+            dataset.to_netcdf(tmp)
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise

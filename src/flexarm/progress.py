@@ -81,6 +81,12 @@ class Progress:
             self.stream.write(("\r\033[K" if self._tty else "") + self.text() + "\n")
             self.stream.flush()
 
+    def clear(self) -> None:
+        """Remove the progress line from a terminal without a final line (e.g. before a one-line message)."""
+        if self.enabled and self._tty:
+            self.stream.write("\r\033[K")
+            self.stream.flush()
+
     def __enter__(self) -> "Progress":
         return self
 

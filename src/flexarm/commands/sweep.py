@@ -1,12 +1,16 @@
-"""``flexarm sweep``: run a scenario over a grid or list of parameter values, in parallel, resumably.
+"""``flexarm sweep``: run a scenario over a grid, a list or a sample of parameter values, in parallel, resumably.
 
     flexarm sweep examples/sweep_ei_servo.toml --out results/sweep_ei
     flexarm sweep base --grid arm.EI=500,1121.9 --grid servo.omega_phi=8,16 --out results/ei_phi
     flexarm sweep base-g0 --range servo.frequency_scale=0.5:5:10 --set solver.t_end=5 --out results/scale
+    flexarm sweep examples/sample_robustness.toml --out results/robust          # a sampled study
+    flexarm sweep SPEC --scheduler tcp://host:8786                              # on a Dask cluster
+    flexarm sweep SPEC --scheduler local:4                                      # a local Dask cluster
 
-Writes DIR/metrics.csv (one row per point; column units in DIR/metrics.json), DIR/sweep.json and
-DIR/runs/<id>/ (each run's record; with --save-timeseries also its time series).  Re-running the same
-command resumes: finished runs are reused, only the missing ones are computed.
+Writes DIR/records.jsonl (the record), DIR/metrics.csv (one row per point; units in DIR/metrics.json),
+DIR/sweep.nc (the N-dimensional dataset, with the 'data' extra), DIR/sweep.json; a sampled study also
+DIR/summary.csv and DIR/distributions.png.  Re-running the same command resumes: finished runs are
+reused, only the missing ones are computed.
 """
 
 from __future__ import annotations
@@ -18,12 +22,12 @@ from pathlib import Path
 from . import add_overrides
 
 NAME = "sweep"
-HELP = "run a scenario over a grid/list of parameter values (parallel, resumable) -> metrics.csv"
+HELP = "run a scenario over a grid/list/sample of parameter values (parallel, resumable, local or Dask)"
 
 
 def add_arguments(parser) -> None:
     parser.add_argument("spec", help="sweep spec TOML file (with a [sweep] table), or a scenario name/file to "
-                                     "sweep with --grid/--range/--zip")
+                                     "sweep with --grid/--range/--zip/--sample")
     parser.add_argument("--out", type=Path, help="results folder (default: results/sweep_<name>)")
     parser.add_argument("--grid", action="append", default=[], metavar="KEY=v1,v2,...",
                         help="sweep KEY over these values; several --grid give their cartesian product")
@@ -31,28 +35,47 @@ def add_arguments(parser) -> None:
                         help="like --grid with num values from start to stop (inclusive; ':log' geometric)")
     parser.add_argument("--zip", dest="zips", action="append", default=[], metavar="KEY=v1,v2,...",
                         help="lists of one length taken together (point k = k-th values), crossed with the grid")
+    parser.add_argument("--sample", dest="samples", action="append", default=[], metavar="KEY=DIST:ARGS",
+                        help="draw KEY from a distribution: uniform:LOW:HIGH, loguniform:LOW:HIGH, "
+                             "normal:MEAN:STD[:LOW:HIGH], choice:v1,v2 (repeatable)")
+    parser.add_argument("--samples", "-n", dest="n_samples", type=int, default=None,
+                        help="number of samples (with --sample; default 10)")
+    parser.add_argument("--sampling", choices=("lhs", "random"), default=None,
+                        help="Latin hypercube (default) or independent random draws")
+    parser.add_argument("--seed", type=int, default=None, help="seed of the samples (default 0)")
     add_overrides(parser, help="fixed override for every point, e.g. --set solver.t_end=5 (repeatable)")
-    parser.add_argument("--jobs", "-j", type=int, default=None, help="worker processes (default: all cores)")
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="run on Dask: tcp://host:8786 (a running scheduler) or local[:N] (a local cluster of "
+                             "N worker processes); default: local worker processes without Dask")
+    parser.add_argument("--jobs", "-j", type=int, default=None,
+                        help="local worker processes (default: the CPUs this process may use; 1: this process)")
+    parser.add_argument("--batch", type=int, default=None, metavar="RUNS",
+                        help="runs per task (default: automatic, about 0.25 s of work per task)")
     parser.add_argument("--save-timeseries", action="store_true", help="also keep every run's time series")
     parser.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
                         help="wall-time limit per run; a longer run is recorded as failed (timeout)")
     parser.add_argument("--retry-failed", action="store_true", help="recompute runs recorded as failed")
+    parser.add_argument("--no-figures", action="store_true", help="no distribution figure for a sampled study")
     parser.add_argument("--dry-run", action="store_true", help="validate and list the points; run nothing")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--quiet", action="store_true", help="no progress line")
     parser.add_argument("--json", action="store_true", help="print the outcome as JSON")
 
 
 def build_sweep(args):
     """The :class:`flexarm.sweep.Sweep` of the command-line arguments."""
-    from ..sweep import Sweep, load_sweep, parse_grid_option, parse_range_option
+    from ..errors import ParameterError
+    from ..sweep import SampleSpec, Sweep, load_spec, parse_grid_option, parse_range_option, parse_sample_option
+    from ..sweep.spec import tomllib
 
     text = str(args.spec)
     sweep = None
     if text.endswith(".toml") and Path(text).is_file():
-        from ..sweep import tomllib
-
-        if "sweep" in tomllib.loads(Path(text).read_text(encoding="utf-8")):
-            sweep = load_sweep(text)
+        try:
+            has_sweep = "sweep" in tomllib.loads(Path(text).read_text(encoding="utf-8"))
+        except (OSError, tomllib.TOMLDecodeError):
+            has_sweep = True  # let load_spec say what is wrong with it
+        if has_sweep:
+            sweep = load_spec(text)
     if sweep is None:
         sweep = Sweep(scenario=text)
     for opt in args.grid:
@@ -64,26 +87,43 @@ def build_sweep(args):
     for opt in args.zips:
         key, values = parse_grid_option(opt)
         sweep.zipped[key] = values
+    if args.samples:
+        params = dict(sweep.sample.parameters) if sweep.sample else {}
+        params.update(parse_sample_option(opt) for opt in args.samples)
+        base = sweep.sample or SampleSpec(parameters=params)
+        sweep.sample = SampleSpec(parameters=params, n=args.n_samples or base.n, method=args.sampling or base.method,
+                                  seed=base.seed if args.seed is None else args.seed)
+    elif sweep.sample is not None and (args.n_samples or args.sampling or args.seed is not None):
+        s = sweep.sample
+        sweep.sample = SampleSpec(parameters=s.parameters, n=args.n_samples or s.n, method=args.sampling or s.method,
+                                  seed=s.seed if args.seed is None else args.seed)
+    elif args.n_samples or args.sampling or args.seed is not None:
+        raise ParameterError("--samples/--sampling/--seed need sampled parameters (--sample KEY=DIST:ARGS or a "
+                             "[sweep.sample] table)")
     sweep.overrides = list(sweep.overrides) + list(args.overrides)
     return sweep
 
 
 def execute(args) -> int:
-    from ..sweep import SweepInterrupted, run_sweep
+    from ..sweep import SweepInterrupted
 
-    sweep = build_sweep(args)
-    points = sweep.resolve()
-    if args.dry_run:
-        for p in points:
-            shown = ", ".join(f"{k}={v!r}" for k, v in p.values.items())
-            print(f"{p.index:4d}  {p.run_id}  {shown}")
-        print(f"{len(points)} points, {len({p.run_id for p in points})} distinct runs", file=sys.stderr)
-        return 0
     out = args.out or Path("results") / f"sweep_{Path(str(args.spec)).stem}"
-    print(f"flexarm: sweep of {len(points)} points of '{sweep.scenario}' -> {out}", file=sys.stderr)
     try:
+        sweep = build_sweep(args)
+        points = sweep.resolve()
+        if args.dry_run:
+            for p in points:
+                shown = ", ".join(f"{k}={v!r}" for k, v in p.values.items())
+                print(f"{p.index:4d}  {p.run_id}  {shown}")
+            print(f"{len(points)} points, {len({p.run_id for p in points})} distinct runs", file=sys.stderr)
+            return 0
+        from ..sweep import run_sweep
+
+        if not args.quiet:
+            print(f"flexarm: sweep of {len(points)} points of '{sweep.scenario}' -> {out}", file=sys.stderr)
         outcome = run_sweep(sweep, out, jobs=args.jobs, save_timeseries=args.save_timeseries,
-                            retry_failed=args.retry_failed, progress=not args.quiet, timeout=args.timeout)
+                            retry_failed=args.retry_failed, progress=not args.quiet, timeout=args.timeout,
+                            scheduler=args.scheduler, batch=args.batch, figures=not args.no_figures)
     except SweepInterrupted as exc:
         o = exc.outcome
         print(f"flexarm: interrupted: {len(o.records)} of {o.runs} runs recorded in {out}; run the same command "
@@ -91,11 +131,15 @@ def execute(args) -> int:
         if args.json:
             print(json.dumps(o.summary(), indent=2))
         return 130
+    except KeyboardInterrupt:  # before any run started (validation, starting the workers)
+        print(f"flexarm: interrupted before any run was recorded in {out}", file=sys.stderr)
+        return 130
     summary = outcome.summary()
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
-        print(f"{outcome.points} points: {outcome.computed} computed, {outcome.reused} reused, "
-              f"{outcome.failed} failed" + (f", {outcome.lost} lost (worker died; re-run)" if outcome.lost else ""))
-        print(f"table: {Path(out) / 'metrics.csv'} (units: {Path(out) / 'metrics.json'})")
+        print(f"{outcome.points} points: {outcome.computed} computed, {outcome.reused} reused, {outcome.failed} failed"
+              + (f", {outcome.retried} retried after a worker died" if outcome.retried else "")
+              + (f", {outcome.lost} not recorded (re-run)" if outcome.lost else ""))
+        print(f"table: {Path(out) / 'metrics.csv'} (units: {Path(out) / 'metrics.json'}); dataset: {outcome.dataset}")
     return 0 if outcome.failed == 0 and outcome.lost == 0 else 3

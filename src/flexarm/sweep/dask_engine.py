@@ -1,0 +1,338 @@
+"""The Dask engine: batches of runs as tasks on a ``dask.distributed`` cluster (needs the ``dask`` extra).
+
+``DaskEngine(address="tcp://host:8786")`` submits to the workers of a running scheduler (``dask scheduler``
+plus ``dask worker`` processes, ``dask-ssh``, dask-jobqueue, dask-kubernetes: see docs/sweeps.md);
+``DaskEngine(n_workers=N)`` starts a ``LocalCluster`` of N single-threaded worker processes on this
+machine and closes it at the end.
+
+**Workers are prepared once** by a worker plugin (:class:`FlexarmWorkerPlugin`, registered with
+``Client.register_plugin``, so that a worker joining later, or restarted by its nanny, gets it too):
+
+* it checks that the worker runs the same flexarm code (version and model fingerprint) as this process;
+  a mismatch stops the sweep with the worker named, instead of mixing results of two models;
+* it installs the compiled kernel that this process built (the cached machine code of
+  :mod:`flexarm.compiled.build`, shipped inside the plugin) into the worker's own artefact cache when the
+  worker does not have it, so that a worker on another machine loads it instead of compiling it again
+  (numba reuses it when the worker's CPU and toolchain match; the cache key says so, otherwise it compiles);
+* it loads the kernel (:func:`flexarm.sweep.worker.warm_up`) and keeps numba's cache hits and misses, which
+  :meth:`DaskEngine.worker_info` reports (a miss is a compilation);
+* a worker of a ``LocalCluster`` also dies with this process (:func:`flexarm.sweep.worker.watch_parent`).
+
+**Failures.**  A worker that dies mid-task: the scheduler gives its task to another worker (the runs of
+that batch are recomputed there; none is recorded twice, records are written here).  A batch that killed
+``distributed.scheduler.allowed-failures`` workers (3 by default) comes back as ``KilledWorker``; the
+executor then retries its runs one per task, and a single run that kills its workers again is recorded as
+failed (error_kind "worker-died").  A run that raises is an ordinary failed record (never retried).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import queue
+import socket
+import time
+import uuid
+from pathlib import Path
+
+from ..errors import ParameterError, require_extra
+from .engine import UNKNOWN, BatchDone, BatchLost, Engine, Finished
+from .spec import SweepError
+
+distributed = require_extra("distributed", "dask", "flexarm sweep --scheduler (a Dask cluster)")
+from distributed import WorkerPlugin  # noqa: E402  (after the check that gives the clear message)
+
+__all__ = ["DaskEngine", "FlexarmWorkerPlugin", "WorkerMismatch", "kernel_files"]
+
+_PREPARED: dict = {}  # plugin name -> what its setup measured on this worker
+_IDENTITY: dict = {}
+
+
+class WorkerMismatch(RuntimeError):
+    """A worker runs other flexarm code than the coordinating process."""
+
+
+def code_identity() -> dict:
+    """flexarm version and model fingerprint of this process (computed once)."""
+    if not _IDENTITY:
+        from .. import __version__
+        from .record import model_fingerprint
+
+        _IDENTITY.update(flexarm=__version__, model=model_fingerprint())
+    return dict(_IDENTITY)
+
+
+def kernel_files(configs) -> list:
+    """The compiled-kernel artefacts of ``configs`` in this process's cache: ``(name, bytes, mtime)`` of the
+    assembled source (``closed_loop_n<n>_<digest>.py``) and numba's ``__pycache__`` index and code files."""
+    from .worker import representative_configs
+
+    try:
+        from ..compiled import kernel_module, numba_available
+    except ImportError:  # pragma: no cover
+        return []
+    if not numba_available():
+        return []
+    out, seen = [], set()
+    for c in representative_configs(configs):
+        if c.plant == "two-mass" or c.solver.backend == "reference" or c.modes.n in seen:
+            continue
+        seen.add(c.modes.n)
+        try:
+            source = Path(kernel_module(c.modes.n).__file__)
+        except Exception:  # no kernel for this mode count: the run takes the reference path
+            continue
+        files = [source, *sorted((source.parent / "__pycache__").glob(source.stem + ".*"))]
+        for f in files:
+            rel = f.name if f.parent == source.parent else f"__pycache__/{f.name}"
+            out.append((rel, f.read_bytes(), f.stat().st_mtime))
+    return out
+
+
+def install_kernel_files(files) -> int:
+    """Write shipped kernel artefacts into this process's cache where they are missing; returns how many
+    were written.  The source's modification time is kept: numba's index is valid only for that stamp."""
+    from ..compiled import cache_dir
+    from ..fileio import atomic_write_bytes
+
+    root = cache_dir()
+    written = 0
+    sources = [(rel, data, mtime) for rel, data, mtime in files if "/" not in rel]
+    for rel, data, mtime in sources:
+        stem = Path(rel).stem
+        if any((root / "__pycache__").glob(stem + ".*.nbi")):
+            continue  # this worker has (or built) the machine code already
+        for rel2, data2, _ in files:
+            if rel2.startswith("__pycache__/" + stem + "."):
+                atomic_write_bytes(root / rel2, data2)
+                written += 1
+        atomic_write_bytes(root / rel, data)
+        os.utime(root / rel, (mtime, mtime))
+        written += 1
+    return written
+
+
+class FlexarmWorkerPlugin(WorkerPlugin):
+    """Prepares a Dask worker for the runs of one sweep (see the module docstring)."""
+
+    def __init__(self, name: str, configs, files, identity: dict, parent_pid: int | None):
+        self.name = name
+        self.configs = configs
+        self.files = files
+        self.identity = identity
+        self.parent_pid = parent_pid
+
+    def setup(self, worker=None):
+        from .worker import detach_std_streams, warm_up, watch_parent
+
+        mine = code_identity()
+        if mine != self.identity:
+            _PREPARED[self.name] = {"error": f"worker has flexarm {mine['flexarm']} model {mine['model'][:12]}, the "
+                                             f"sweep flexarm {self.identity['flexarm']} model "
+                                             f"{self.identity['model'][:12]}"}
+            return
+        if self.parent_pid is not None and os.getppid() == self.parent_pid:  # a LocalCluster worker
+            watch_parent(self.parent_pid)
+            detach_std_streams()
+        installed = install_kernel_files(self.files) if self.files else 0
+        info = warm_up(self.configs)
+        _PREPARED[self.name] = {**info, "installed_files": installed, "pid": os.getpid(),
+                                "host": socket.gethostname()}
+
+
+def _prepared(name: str) -> dict:
+    return _PREPARED.get(name, {"error": "the flexarm worker plugin did not run on this worker"})
+
+
+def _run_batch(items, context, plugin: str):
+    """The task: check this worker was prepared for the sweep, then run the batch."""
+    from .worker import run_batch
+
+    info = _PREPARED.get(plugin)
+    if info is None or "error" in info:
+        raise WorkerMismatch((info or {}).get("error", "the flexarm worker plugin did not run on this worker"))
+    return run_batch(items, context)
+
+
+class DaskEngine(Engine):
+    """Runs batches as Dask tasks (see the module docstring).
+
+    Parameters
+    ----------
+    address : str, optional
+        Scheduler address (``tcp://host:8786``); None starts a ``LocalCluster``.
+    n_workers : int, optional
+        Worker processes of the ``LocalCluster``.
+    connect_timeout : float
+        Seconds to wait for the scheduler, and for its first worker.
+    """
+
+    name = "dask"
+
+    def __init__(self, address: str | None = None, n_workers: int | None = None, connect_timeout: float = 10.0):
+        self.address = address
+        self.n_workers = n_workers
+        self.connect_timeout = float(connect_timeout)
+        self.client = None
+        self.cluster = None
+        self.workers = n_workers or 1
+        self._futures: dict = {}  # key -> (batch_id, items, future)
+        self._done: queue.Queue = queue.Queue()
+        self._context = None
+        self._token = uuid.uuid4().hex[:8]
+        self._plugin = f"flexarm-sweep-{self._token}"
+        self._batches = 0
+        self.info: dict = {}
+
+    def describe(self) -> str:
+        where = f"the Dask scheduler at {self.address}" if self.address else "a local Dask cluster"
+        return f"{self.workers} worker thread(s) of {where}"
+
+    # ----------------------------------------------------------------- start
+    def _check_reachable(self) -> None:
+        """Fail in seconds, with the address, when nothing listens there (a Client would retry for long)."""
+        proto, _, rest = self.address.partition("://")
+        if proto not in ("tcp", "tls"):
+            return
+        host, _, port = rest.rpartition(":")
+        host = host.strip("[]") or "127.0.0.1"
+        try:
+            port_number = int(port.split("/")[0])
+        except ValueError:
+            raise ParameterError(f"--scheduler {self.address!r} is invalid: no port (tcp://host:8786)") from None
+        try:
+            socket.create_connection((host, port_number), timeout=min(self.connect_timeout, 5.0)).close()
+        except OSError as exc:
+            raise SweepError([f"cannot reach the Dask scheduler at {self.address}: {exc.strerror or exc}; start one "
+                              "(`dask scheduler`, then `dask worker ADDRESS`) or check the address"]) from None
+
+    def start(self, configs, context) -> None:
+        from distributed import Client, LocalCluster
+
+        from .worker import representative_configs
+
+        self._context = context
+        for name in ("distributed", "distributed.worker", "distributed.nanny", "distributed.scheduler",
+                     "distributed.core", "distributed.comm"):
+            logging.getLogger(name).setLevel(logging.ERROR)
+        reps = representative_configs(configs)
+        if self.address is None:
+            self.cluster = LocalCluster(n_workers=self.n_workers, threads_per_worker=1, processes=True,
+                                        dashboard_address=None, silence_logs=logging.ERROR)
+            self.client = Client(self.cluster, set_as_default=False, timeout=self.connect_timeout)
+            files, parent = [], os.getpid()  # same disk: the workers load this process's cache directly
+        else:
+            self._check_reachable()
+            try:
+                self.client = Client(self.address, set_as_default=False, timeout=self.connect_timeout)
+            except (OSError, TimeoutError) as exc:
+                raise SweepError([f"cannot connect to the Dask scheduler at {self.address} within "
+                                  f"{self.connect_timeout:g} s: {exc}"]) from None
+            files, parent = kernel_files(reps), None
+        try:
+            self.client.wait_for_workers(1, timeout=self.connect_timeout)
+        except (TimeoutError, OSError):
+            self.close(cancel=True)
+            raise SweepError([f"no Dask worker connected to the scheduler at {self.address} within "
+                              f"{self.connect_timeout:g} s: start workers with `dask worker {self.address}`"]) from None
+        identity = code_identity()
+        self.client.register_plugin(FlexarmWorkerPlugin(self._plugin, reps, files, identity, parent),
+                                    name=self._plugin)
+        self.info = self.client.run(_prepared, self._plugin)
+        bad = {w: i["error"] for w, i in self.info.items() if "error" in i}
+        if bad:
+            self.close(cancel=True)
+            raise SweepError([f"Dask worker {w}: {why}; install the same flexarm on every worker" for w, why in bad.items()])
+        self.workers = max(1, sum(w.get("nthreads", 1) for w in self.client.scheduler_info()["workers"].values()))
+
+    def worker_info(self) -> dict:
+        """Worker address -> what the plugin measured there (warm-up s, numba cache hits and misses, pid)."""
+        if self.client is not None:
+            try:
+                self.info = self.client.run(_prepared, self._plugin)
+            except Exception:
+                pass
+        return self.info
+
+    # ----------------------------------------------------------------- batches
+    def submit(self, batch_id: int, items: list) -> None:
+        key = f"flexarm-{self._token}-{batch_id}"
+        fut = self.client.submit(_run_batch, items, self._context, self._plugin, key=key, pure=False)
+        self._futures[key] = (batch_id, items, fut)
+        fut.add_done_callback(self._done.put)
+        if self._batches == 0 or self._batches % 16 == 0:  # workers may have joined or left
+            try:
+                self.workers = max(1, sum(w.get("nthreads", 1)
+                                          for w in self.client.scheduler_info()["workers"].values()))
+            except Exception:
+                pass
+        self._batches += 1
+
+    def events(self, timeout: float) -> list:
+        from distributed import KilledWorker
+
+        try:
+            done = [self._done.get(timeout=timeout)]
+        except queue.Empty:
+            return []
+        while True:
+            try:
+                done.append(self._done.get_nowait())
+            except queue.Empty:
+                break
+        out: list = []
+        for fut in done:
+            entry = self._futures.pop(fut.key, None)
+            if entry is None:
+                continue
+            batch_id, items, _ = entry
+            if fut.status == "finished":
+                for k, (record, result) in enumerate(fut.result()):
+                    out.append(Finished(batch_id, k, record, result))
+                out.append(BatchDone(batch_id))
+            elif fut.status == "cancelled":
+                continue
+            else:
+                exc = fut.exception()
+                if isinstance(exc, KilledWorker):
+                    out.append(BatchLost(batch_id, f"its Dask workers died while running it ({exc})", UNKNOWN))
+                elif isinstance(exc, WorkerMismatch):
+                    raise SweepError([f"a Dask worker cannot run this sweep: {exc}; install the same flexarm "
+                                      "on every worker"])
+                else:  # the task itself failed on the worker (not a run: those never raise)
+                    from .worker import worker_identity
+
+                    for k, (rid, _) in enumerate(items):
+                        out.append(Finished(batch_id, k, {
+                            "run_id": rid, "status": "failed", "error_kind": "exception", "metrics": {},
+                            "error": f"the Dask task failed: {type(exc).__name__}: {exc}",
+                            "worker": worker_identity("dask")}))
+                    out.append(BatchDone(batch_id))
+            fut.release()
+        return out
+
+    def close(self, cancel: bool = False) -> None:
+        if self.client is not None:
+            if cancel:
+                for name in ("distributed", "tornado", "asyncio"):
+                    logging.getLogger(name).setLevel(logging.CRITICAL)
+            try:
+                if self._futures:
+                    self.client.cancel([f for _, _, f in self._futures.values()], force=True)
+                self._futures.clear()
+                if self.address is not None:
+                    try:
+                        self.client.unregister_worker_plugin(self._plugin)
+                    except Exception:
+                        pass
+                self.client.close(timeout=5)
+            except Exception:
+                pass
+            self.client = None
+        if self.cluster is not None:
+            try:
+                self.cluster.close(timeout=10)
+            except Exception:
+                pass
+            self.cluster = None
+        time.sleep(0)  # let the loop thread finish closing

@@ -1,0 +1,197 @@
+"""A sweep's results as an N-dimensional :class:`xarray.Dataset`, written as ``sweep.nc`` (``data`` extra).
+
+One dimension per grid variable (its values as the coordinate, with ``units`` and ``description``), in the
+order of the spec, plus a list dimension in front when the sweep has a list part: ``sample`` for drawn
+samples (:mod:`flexarm.sweep.sampling`), ``case`` for explicit or zipped points and for
+:func:`flexarm.sweep.run_configs` (the list variables, e.g. ``label``, are coordinates along it).  Data
+variables:
+
+``status``   "completed", "failed" or "not run" (interrupted before it ran)
+``error``    why a failed run failed ("" otherwise)
+``run_id``   the run's configuration fingerprint
+metrics      every metric of :mod:`flexarm.analysis.metrics` (float, with ``units`` and ``description``);
+             NaN where the run failed or did not run, ``inf`` where an axis did not settle
+
+The global attributes hold the spec (JSON), the flexarm version, the model fingerprint and the counts.
+So ``ds.settling_time_phi.sel({"arm.EI": 500.0})`` is a curve over the other variables, and
+``ds.where(ds.status == "completed")`` drops the failures.
+
+The file is NetCDF-4 written by the netCDF4 library (Unidata's reference implementation; xarray's default
+engine; read by ncdump, MATLAB ``ncread``, R and Julia alike), atomically (:func:`flexarm.fileio.atomic_path`).
+:func:`load_dataset` (also ``flexarm.load_sweep(DIR)``) reads it back, or builds it from the record when
+sweep.nc is absent (a sweep run without the ``data`` extra).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..analysis.metrics import metric_description, metric_unit
+from ..errors import require_extra
+from ..results import jsonable
+from .spec import SweepPoint, variable_doc
+from .tables import metric_names
+
+__all__ = ["build_dataset", "write_dataset", "load_dataset", "DATASET", "EXTRA"]
+
+DATASET = "sweep.nc"
+EXTRA = "data"
+ENGINE = "netcdf4"
+
+
+def _xarray():
+    xr = require_extra("xarray", EXTRA, "the N-dimensional sweep dataset (sweep.nc)")
+    require_extra("netCDF4", EXTRA, "writing and reading sweep.nc (NetCDF-4)")
+    return xr
+
+
+def _column(values: list):
+    """A NumPy array for a coordinate: numbers stay numbers (missing: NaN), booleans booleans, text text,
+    anything else (lists, tables, mixed kinds) its JSON text."""
+    present = [v for v in values if v is not None]
+    if present and all(isinstance(v, (bool, np.bool_)) for v in present) and len(present) == len(values):
+        return np.array(values, dtype=bool)
+    if present and all(isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+                       for v in present):
+        if len(present) == len(values) and all(isinstance(v, (int, np.integer)) for v in present):
+            return np.array(values, dtype=np.int64)
+        return np.array([math.nan if v is None else float(v) for v in values], dtype=float)
+    if all(isinstance(v, str) for v in present):
+        return np.array(["" if v is None else v for v in values], dtype=object)
+    return np.array(["" if v is None else json.dumps(jsonable(v)) for v in values], dtype=object)
+
+
+def _number(value) -> float:
+    if isinstance(value, str):
+        try:
+            return float(value)  # "inf"/"nan" as stored in strict JSON
+        except ValueError:
+            return math.nan
+    if value is None or isinstance(value, bool):
+        return math.nan if value is None else float(value)
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _attrs(unit: str, description: str) -> dict:
+    out = {"description": description} if description else {}
+    if unit:
+        out["units"] = unit
+    return out
+
+
+def build_dataset(plan, records: dict):
+    """The :class:`xarray.Dataset` of ``plan`` with ``records`` (see the module docstring)."""
+    xr = _xarray()
+    grid = plan.grid
+    names = list(grid)
+    G = int(np.prod([len(v) for v in grid.values()])) if grid else 1
+    L = plan.list_size if plan.list_dim else 1
+    if L * G != len(plan.points):  # not a product after all: one point dimension
+        dims, shape, list_dim, names, L, G = ["point"], [len(plan.points)], "point", [], len(plan.points), 1
+    else:
+        list_dim = plan.list_dim
+        dims = ([list_dim] if list_dim else []) + names
+        shape = ([L] if list_dim else []) + [len(grid[k]) for k in names]
+    shape = tuple(shape)
+    coords = {}
+    for k in names:
+        unit, desc = variable_doc(k)
+        coords[k] = (k, _column(list(grid[k])), _attrs(unit, "swept: " + desc if desc else ""))
+    if list_dim:
+        coords[list_dim] = (list_dim, np.arange(L), {"description": {
+            "sample": "index of the drawn sample", "case": "index of the explicit point, zipped entry or "
+            "configuration", "point": "index of the point in the sweep"}[list_dim]})
+        list_vars = [v for v in plan.variables() if v not in names]
+        firsts = [plan.points[i * G] for i in range(L)]
+        for v in list_vars:
+            unit, desc = variable_doc(v)
+            coords[v] = (list_dim, _column([p.values.get(v) for p in firsts]),
+                         _attrs(unit, ("swept: " + desc) if desc else "label"))
+    status = np.empty(len(plan.points), dtype=object)
+    error = np.empty(len(plan.points), dtype=object)
+    rid = np.empty(len(plan.points), dtype=object)
+    metrics = metric_names(plan.points, records)
+    values = {m: np.full(len(plan.points), math.nan) for m in metrics}
+    for i, p in enumerate(plan.points):
+        rec = records.get(p.run_id)
+        rid[i] = p.run_id
+        status[i] = rec.get("status", "failed") if rec else "not run"
+        error[i] = (rec.get("error") or "") if rec else ""
+        if rec and rec.get("status") == "completed":
+            m = rec.get("metrics", {})
+            for k in metrics:
+                values[k][i] = _number(m.get(k))
+    data = {
+        "status": (dims, status.reshape(shape), {"description": "completed, failed, or not run (interrupted)"}),
+        "error": (dims, error.reshape(shape), {"description": "why a failed run failed"}),
+        "run_id": (dims, rid.reshape(shape), {"description": "fingerprint of the resolved configuration"}),
+    }
+    for k in metrics:
+        data[k] = (dims, values[k].reshape(shape), _attrs(metric_unit(k), metric_description(k)))
+    counts = {s: int(np.sum(status == s)) for s in ("completed", "failed", "not run")}
+    attrs = {"title": "flexarm sweep", "flexarm": __version__, "kind": plan.kind,
+             "spec": json.dumps(plan.spec, ensure_ascii=False),
+             "model": next((r.get("model", "") for r in records.values()), ""),
+             "points": len(plan.points), **{f"points_{k.replace(' ', '_')}": v for k, v in counts.items()},
+             "notes": "metrics are NaN where status is not 'completed'; inf = did not settle within the horizon; "
+                      "definitions in flexarm.analysis.metrics and docs/sweeps.md"}
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def write_dataset(directory, plan, records: dict) -> str:
+    """Write ``DIR/sweep.nc`` atomically; returns its path, or why it was not written (no ``data`` extra)."""
+    from ..errors import MissingExtraError
+    from ..fileio import atomic_path
+
+    try:
+        ds = build_dataset(plan, records)
+    except MissingExtraError as exc:
+        return f"not written: {exc}"
+    path = Path(directory) / DATASET
+    with atomic_path(path) as tmp:
+        ds.to_netcdf(tmp, engine=ENGINE)
+    return str(path)
+
+
+def _plan_from_json(doc: dict):
+    from .plan import Plan
+
+    shape = doc.get("shape", {})
+    points = [SweepPoint(p["point"], p.get("values", {}), tuple(p.get("overrides", ())), None, p["run_id"])
+              for p in doc.get("points", [])]
+    return Plan(points=points, spec=doc.get("spec", {}), list_dim=shape.get("list_dim"),
+                list_size=shape.get("list_size", 1), grid=shape.get("grid", {}), kind=doc.get("kind", "sweep"))
+
+
+def load_dataset(directory):
+    """The :class:`xarray.Dataset` of a results folder: ``DIR/sweep.nc``, or built from ``sweep.json`` and the
+    record when there is no sweep.nc (a sweep run without the ``data`` extra, or interrupted early).
+
+    Raises
+    ------
+    MissingExtraError
+        Without xarray and netCDF4 (the ``data`` extra).
+    SweepError
+        If ``directory`` holds no sweep.
+    """
+    from .record import read_records
+    from .spec import SweepError
+
+    xr = _xarray()
+    directory = Path(directory)
+    path = directory / DATASET
+    if path.is_file():
+        return xr.load_dataset(path, engine=ENGINE)
+    try:
+        doc = json.loads((directory / "sweep.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        raise SweepError([f"{directory} holds no sweep results (no {DATASET}, no sweep.json)"]) from None
+    return build_dataset(_plan_from_json(doc), read_records(directory))

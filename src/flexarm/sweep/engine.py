@@ -1,0 +1,219 @@
+"""The engines that run a sweep's batches, behind one small interface.
+
+An engine knows how to get batches of runs computed somewhere; it knows nothing about records, tables or
+resuming (the executor, :mod:`flexarm.sweep.execution`, does that identically for every engine).  The
+interface:
+
+``start(configs, context)``
+    Start or connect to the workers and prepare them (:func:`flexarm.sweep.worker.prepare_worker`: the
+    compiled kernel loaded once per worker); ``configs`` are the plan's configurations (the engine picks the
+    representative ones), ``context`` the :class:`~flexarm.sweep.worker.RunContext`.
+``workers``
+    How many runs it can compute at once (for sizing the batches).
+``submit(batch_id, items)``
+    Queue a batch: a list of ``(run_id, RunConfig)``.
+``events(timeout)``
+    What happened since the last call (waiting up to ``timeout`` s for something): :class:`Finished` (one
+    run of a batch, with its record), :class:`BatchDone`, :class:`BatchLost` (the worker died: the runs of
+    the batch not yet reported must be given to another worker).
+``close(cancel)``
+    Stop the workers (``cancel``: now, abandoning queued and running batches).
+
+The engines: :class:`SerialEngine` (this process; ``jobs = 1``), :class:`flexarm.sweep.pool.ProcessPoolEngine`
+(local worker processes, the default) and :class:`flexarm.sweep.dask_engine.DaskEngine` (a Dask
+``LocalCluster`` or a running ``dask.distributed`` scheduler).  :func:`make_engine` chooses from the
+``scheduler`` and ``jobs`` options.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections import deque
+from dataclasses import dataclass
+
+from ..errors import MissingExtraError, ParameterError, require_extra
+
+__all__ = ["Engine", "Finished", "BatchDone", "BatchLost", "UNKNOWN", "SerialEngine", "make_engine",
+           "parse_scheduler", "default_jobs", "MissingExtraError", "require_extra"]
+
+#: ``BatchLost.running`` when the engine cannot tell which run of the batch was in progress.
+UNKNOWN = -1
+
+
+@dataclass
+class Finished:
+    """Run ``index`` of batch ``batch_id`` finished: its ``record`` and (with save_timeseries) ``result``."""
+
+    batch_id: int
+    index: int
+    record: dict
+    result: object = None
+
+
+@dataclass
+class BatchDone:
+    """Every run of batch ``batch_id`` was reported."""
+
+    batch_id: int
+
+
+@dataclass
+class BatchLost:
+    """The worker of batch ``batch_id`` died (``reason``).
+
+    ``running`` is the index of the run it was computing (its death counts against that run), None if the
+    batch had not started, :data:`UNKNOWN` if the engine cannot tell (a Dask batch that killed its workers).
+    """
+
+    batch_id: int
+    reason: str
+    running: int | None = UNKNOWN
+
+
+class Engine:
+    """Base class of the engines (see the module docstring)."""
+
+    name = "engine"
+    workers = 1
+
+    def start(self, configs, context) -> None:
+        raise NotImplementedError
+
+    def submit(self, batch_id: int, items: list) -> None:
+        raise NotImplementedError
+
+    def events(self, timeout: float) -> list:
+        raise NotImplementedError
+
+    def close(self, cancel: bool = False) -> None:
+        pass
+
+    def describe(self) -> str:
+        """One line for the progress display, e.g. ``2 local worker processes``."""
+        return self.name
+
+
+class SerialEngine(Engine):
+    """Runs every batch in this process, one run per :meth:`events` call (Ctrl-C stops at once)."""
+
+    name = "serial"
+    workers = 1
+
+    def __init__(self):
+        self._queue: deque = deque()
+        self._context = None
+
+    def start(self, configs, context) -> None:
+        self._context = context
+
+    def submit(self, batch_id: int, items: list) -> None:
+        self._queue.append([batch_id, list(items), 0])
+
+    def events(self, timeout: float) -> list:
+        from .worker import run_task
+
+        if not self._queue:
+            return []
+        entry = self._queue[0]
+        batch_id, items, k = entry
+        record, result = run_task(items[k][0], items[k][1], self._context)
+        entry[2] += 1
+        out = [Finished(batch_id, k, record, result)]
+        if entry[2] == len(items):
+            self._queue.popleft()
+            out.append(BatchDone(batch_id))
+        return out
+
+    def close(self, cancel: bool = False) -> None:
+        self._queue.clear()
+
+    def describe(self) -> str:
+        return "in this process"
+
+
+# --------------------------------------------------------------------------- choosing an engine
+
+
+def default_jobs() -> int:
+    """Worker processes by default: the CPUs this process may use (its affinity mask, and the cgroup CPU
+    quota of a container when it is smaller)."""
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        cpus = os.cpu_count() or 1
+    try:  # cgroup v2: "max 100000" (no limit) or "200000 100000" (2 CPUs)
+        quota, period = open("/sys/fs/cgroup/cpu.max", encoding="ascii").read().split()[:2]
+        if quota != "max":
+            cpus = min(cpus, max(1, math.ceil(int(quota) / int(period))))
+    except (OSError, ValueError):
+        pass
+    return max(1, cpus)
+
+
+def parse_scheduler(text: str | None) -> tuple[str, object]:
+    """``None`` -> ("pool", None); ``"local"`` / ``"local:N"`` -> ("local", N or None); an address
+    (``tcp://host:8786``, ``host:8786``, ``tls://…``) -> ("address", text)."""
+    if text is None:
+        return "pool", None
+    text = str(text).strip()
+    if text == "local" or text.startswith("local:"):
+        n = text.partition(":")[2]
+        if not n:
+            return "local", None
+        try:
+            workers = int(n)
+        except ValueError:
+            workers = 0
+        if workers < 1:
+            raise ParameterError(f"--scheduler {text!r} is invalid: local:N needs an integer N >= 1 (worker "
+                                 "processes)")
+        return "local", workers
+    if "://" not in text:
+        if ":" not in text:
+            raise ParameterError(f"--scheduler {text!r} is invalid: must be local, local:N or a scheduler address "
+                                 "such as tcp://host:8786")
+        text = "tcp://" + text
+    proto = text.split("://", 1)[0]
+    if proto not in ("tcp", "tls", "inproc", "ws", "wss", "ucx"):
+        raise ParameterError(f"--scheduler {text!r} is invalid: unknown protocol {proto!r} (tcp://host:8786, "
+                             "tls://host:8786)")
+    return "address", text
+
+
+def make_engine(scheduler: str | None = None, jobs: int | None = None, connect_timeout: float = 10.0) -> Engine:
+    """The engine for the ``--scheduler`` and ``--jobs`` options.
+
+    ============================  ===========================================================
+    scheduler                     engine
+    ============================  ===========================================================
+    None (default)                ``jobs`` local worker processes (default :func:`default_jobs`);
+                                  ``jobs = 1``: this process
+    ``"local"``, ``"local:N"``    a Dask ``LocalCluster`` of N (default ``jobs`` or
+                                  :func:`default_jobs`) single-threaded worker processes
+    ``"tcp://host:port"``         the workers of a running Dask scheduler
+    ============================  ===========================================================
+    """
+    kind, arg = parse_scheduler(scheduler)
+    if jobs is not None and (isinstance(jobs, bool) or int(jobs) != jobs or int(jobs) < 1):
+        raise ParameterError(f"jobs = {jobs!r} is out of range: must be an integer >= 1 (worker processes)")
+    if kind == "pool":
+        n = default_jobs() if jobs is None else int(jobs)
+        if n == 1:
+            return SerialEngine()
+        from .pool import ProcessPoolEngine
+
+        return ProcessPoolEngine(n)
+    if kind == "local":
+        if arg is not None and jobs is not None and int(jobs) != arg:
+            raise ParameterError(f"--jobs {jobs} contradicts --scheduler local:{arg}; give one of them")
+        from .dask_engine import DaskEngine
+
+        return DaskEngine(address=None, n_workers=arg or (int(jobs) if jobs else default_jobs()),
+                          connect_timeout=connect_timeout)
+    if jobs is not None:
+        raise ParameterError(f"--jobs {jobs} does not apply to --scheduler {arg}: the cluster's workers are those "
+                             "connected to its scheduler")
+    from .dask_engine import DaskEngine
+
+    return DaskEngine(address=arg, connect_timeout=connect_timeout)

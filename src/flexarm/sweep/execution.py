@@ -1,0 +1,347 @@
+"""The executor: one code path from a plan to a complete, resumable results folder, for every engine.
+
+:func:`run_sweep` (a :class:`~flexarm.sweep.spec.Sweep`) and :func:`run_configs` (any list of
+``(label, RunConfig)`` pairs) both end in :func:`execute`, which
+
+1. opens the record (:class:`~flexarm.sweep.record.RunStore`: the folder's lock and its journal) and
+   keeps every reusable run;
+2. builds or loads the compiled kernel here, once, before any worker starts
+   (:func:`flexarm.sweep.worker.warm_up`), so that workers only load cached machine code;
+3. feeds the remaining runs to the engine in batches (:func:`batch_size`: about :data:`TASK_SECONDS` of
+   work each, so that the per-task cost of an engine is spread over many short runs, and smaller towards
+   the end so that the workers finish together), at most two batches per worker in flight;
+4. appends each run's record to the journal as it arrives (whichever worker computed it);
+5. gives the runs of a worker that died to another worker; a run during which workers died
+   :data:`MAX_WORKER_DEATHS` times (or, on Dask, a single-run task that came back ``KilledWorker``) is
+   recorded as failed with the reason, not retried forever;
+6. on Ctrl-C (KeyboardInterrupt) stops the engine at once and keeps every record that arrived;
+7. always ends by writing sweep.json ("interrupted"), the tables (metrics.csv, metrics.json), the dataset
+   (sweep.nc, with the ``data`` extra), the summary of a sampled study, and then, if every run is
+   recorded, sweep.json "finished" (the order that keeps the state true, :mod:`flexarm.sweep.record`).
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import sys
+from collections import Counter, deque
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..analysis.metrics import MetricSettings
+from ..errors import ParameterError, check_real
+from .engine import UNKNOWN, BatchDone, BatchLost, Engine, Finished, SerialEngine, make_engine
+from .plan import Plan
+from .record import RunStore, model_fingerprint, write_sweep_json
+from .tables import write_tables
+from .worker import RunContext, warm_up, worker_identity
+
+__all__ = ["SweepOutcome", "SweepInterrupted", "run_sweep", "run_configs", "execute", "batch_size",
+           "TASK_SECONDS", "MAX_BATCH", "MAX_WORKER_DEATHS"]
+
+#: Target wall time of one batch, s: long enough to make an engine's per-task cost (a few ms on Dask)
+#: negligible per run, short enough that a lost batch costs little.
+TASK_SECONDS = 0.25
+#: Largest batch (runs per task).
+MAX_BATCH = 256
+#: Worker deaths during one run after which it is recorded as failed ("worker-died") instead of retried.
+MAX_WORKER_DEATHS = 2
+
+
+@dataclass
+class SweepOutcome:
+    """What a sweep did.
+
+    Attributes
+    ----------
+    directory : Path
+    points : int
+        Points in the plan (rows of metrics.csv when complete).
+    runs : int
+        Distinct run ids.
+    reused : int
+        Runs whose finished record was found and reused.
+    computed : int
+        Runs computed now.
+    failed : int
+        Runs with status "failed" (reused or new).
+    lost : int
+        Runs without a record although the sweep was not interrupted (0 unless an engine misbehaved).
+    retried : int
+        Runs given to another worker because theirs died.
+    interrupted : bool
+    engine : str
+        Where the runs were computed.
+    records : dict
+        run_id -> record.
+    dataset : str
+        Path of sweep.nc, or why it was not written.
+    workers : dict
+        What each worker reported when it was prepared (warm-up seconds, numba cache hits and misses).
+    """
+
+    directory: Path
+    points: int = 0
+    runs: int = 0
+    reused: int = 0
+    computed: int = 0
+    failed: int = 0
+    lost: int = 0
+    retried: int = 0
+    interrupted: bool = False
+    engine: str = ""
+    records: dict = field(default_factory=dict)
+    dataset: str = ""
+    workers: dict = field(default_factory=dict)
+
+    def summary(self) -> dict:
+        return {"directory": str(self.directory), "points": self.points, "runs": self.runs, "reused": self.reused,
+                "computed": self.computed, "failed": self.failed, "lost": self.lost, "retried": self.retried,
+                "interrupted": self.interrupted, "engine": self.engine, "dataset": self.dataset}
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """The sweep was interrupted; finished runs are recorded (``outcome``) and a re-run resumes."""
+
+    def __init__(self, outcome: SweepOutcome):
+        super().__init__("sweep interrupted")
+        self.outcome = outcome
+
+
+def batch_size(mean_run_s: float | None, remaining: int, workers: int) -> int:
+    """Runs per batch: about :data:`TASK_SECONDS` of work (1 until a run time is known), at most
+    :data:`MAX_BATCH`, and at most an eighth of the remaining runs per worker so that the last batches are
+    small and the workers finish together."""
+    if mean_run_s is None:
+        return 1
+    size = int(round(TASK_SECONDS / max(mean_run_s, 1e-6)))
+    return max(1, min(size, MAX_BATCH, math.ceil(remaining / (4 * max(1, workers)))))
+
+
+def run_sweep(sweep, directory, jobs: int | None = None, save_timeseries: bool = False, retry_failed: bool = False,
+              progress: bool = True, stream=None, timeout: float | None = None, scheduler: str | None = None,
+              engine: Engine | None = None, batch: int | None = None, figures: bool = True) -> SweepOutcome:
+    """Run every point of ``sweep`` not already finished in ``directory``; write the tables and the dataset.
+
+    Parameters
+    ----------
+    sweep : Sweep
+    directory : str or Path
+        Results folder (created; an existing one is resumed).
+    jobs : int, optional
+        Local worker processes (default: the CPUs this process may use); 1 runs in this process.
+    save_timeseries : bool
+        Also write each run's ``timeseries.csv`` and ``run.json`` under ``runs/<id>/``.
+    retry_failed : bool
+        Recompute runs recorded as failed (default: reuse them; a failure is a result).
+    progress : bool
+        Show a progress line on ``stream`` (default standard error).
+    timeout : float, optional
+        Wall-time limit of one run, s: a run still going is stopped and recorded as failed ("timeout").
+    scheduler : str, optional
+        ``"local"``, ``"local:N"`` (a Dask LocalCluster) or a Dask scheduler address (``tcp://host:8786``);
+        default: the local worker processes (:func:`flexarm.sweep.engine.make_engine`).
+    engine : Engine, optional
+        An engine object instead of ``scheduler``/``jobs``.
+    batch : int, optional
+        Runs per task (default: sized automatically, :func:`batch_size`).
+    figures : bool
+        Draw the distribution figure of a sampled study.
+
+    Returns
+    -------
+    SweepOutcome
+
+    Raises
+    ------
+    SweepError
+        If the spec or any point is invalid (nothing is run), the folder is being written by another sweep,
+        or the scheduler cannot be reached.
+    SweepInterrupted
+        On KeyboardInterrupt, after the finished runs' tables are written.
+    """
+    return execute(Plan.from_sweep(sweep), directory, settings=sweep.metrics, jobs=jobs,
+                   save_timeseries=save_timeseries, retry_failed=retry_failed, progress=progress, stream=stream,
+                   timeout=timeout, scheduler=scheduler, engine=engine, batch=batch, figures=figures)
+
+
+def run_configs(pairs, directory, metrics: MetricSettings | None = None, spec: dict | None = None, **options):
+    """Run ``(label, RunConfig)`` pairs through the sweep machinery: parallel, resumable, recorded, tabled.
+
+    ``label`` is a string (the ``label`` column) or a dict of columns (``{"controller": "lqr", "arm": 3}``);
+    ``spec`` is kept in sweep.json as what made the list.  Options are those of :func:`run_sweep`
+    (``jobs``, ``scheduler``, ``save_timeseries``, ``retry_failed``, ``timeout``, ``progress``, ``batch``,
+    ...).  Returns the :class:`SweepOutcome`; ``outcome.records[run_id]`` per configuration, the table in
+    ``DIR/metrics.csv`` and the dataset (a ``case`` dimension) in ``DIR/sweep.nc``.
+    """
+    return execute(Plan.from_configs(pairs, spec), directory, settings=metrics or MetricSettings(), **options)
+
+
+def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = None, save_timeseries: bool = False,
+            retry_failed: bool = False, progress: bool = True, stream=None, timeout: float | None = None,
+            scheduler: str | None = None, engine: Engine | None = None, batch: int | None = None,
+            figures: bool = True) -> SweepOutcome:
+    """Run ``plan`` into ``directory`` (see the module docstring; parameters as :func:`run_sweep`)."""
+    from ..progress import Progress
+
+    directory = Path(directory)
+    if timeout is not None:
+        timeout = check_real("timeout", timeout, lo=0.0, lo_open=True, what="wall-time limit of one run, s")
+    if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 1):
+        raise ParameterError(f"batch = {batch!r} is out of range: must be an integer >= 1 (runs per task)")
+    engine = engine if engine is not None else make_engine(scheduler, jobs)
+    created = not directory.exists()
+    store = RunStore(directory, model_fingerprint(), settings.to_dict())
+    store.open()
+    context = RunContext(settings=settings.to_dict(), timeout=timeout, save_timeseries=save_timeseries,
+                         engine=engine.name)
+    unique = plan.unique()
+    outcome = SweepOutcome(directory=directory, points=len(plan.points), runs=len(unique), engine=engine.describe())
+    todo = []
+    for rid in unique:
+        rec = store.reusable(rid, save_timeseries, retry_failed)
+        if rec is not None:
+            outcome.records[rid] = rec
+            outcome.reused += 1
+        else:
+            todo.append(rid)
+    bar = Progress(len(unique), label="sweep", unit="runs", stream=stream, enabled=progress)
+    started = False
+    try:
+        try:
+            if todo:
+                configs = [unique[r].config for r in todo]
+                if not isinstance(engine, SerialEngine):
+                    warm_up(configs)  # compile (or load) here once, before any worker starts
+                engine.start(configs, context)
+                started = True
+                outcome.engine = engine.describe()
+            write_sweep_json(directory, plan, "running", outcome)
+        except (ParameterError, OSError):
+            store.close()
+            engine.close(cancel=True)
+            if created:
+                shutil.rmtree(directory, ignore_errors=True)
+            raise
+        bar.update(done=outcome.reused, note=f"{outcome.reused} reused" if outcome.reused else "")
+        if todo:
+            _dispatch(engine, plan, unique, todo, store, outcome, bar, batch, save_timeseries)
+    except KeyboardInterrupt:
+        outcome.interrupted = True
+    finally:
+        if started:
+            _close_quietly(engine, cancel=True if outcome.interrupted else sys.exc_info()[0] is not None)
+            info = getattr(engine, "worker_info", None)
+            outcome.workers = (info() if callable(info) else {str(i.get("pid")): i for i in (info or [])}) or {}
+        try:
+            _finish(plan, directory, outcome, bar, figures)
+        finally:
+            store.close()
+    if outcome.interrupted:
+        raise SweepInterrupted(outcome)
+    return outcome
+
+
+def _close_quietly(engine: Engine, cancel: bool) -> None:
+    try:
+        engine.close(cancel=cancel)
+    except KeyboardInterrupt:  # a second Ctrl-C while stopping: stop harder
+        engine.close(cancel=True)
+
+
+def _dispatch(engine: Engine, plan: Plan, unique: dict, todo: list, store: RunStore, outcome: SweepOutcome, bar,
+              fixed_batch: int | None, save_timeseries: bool) -> None:
+    """Feed ``todo`` to ``engine`` and record what comes back (steps 3-5 of the module docstring)."""
+    pending: deque = deque((rid, False) for rid in todo)  # (run id, alone: retried after a worker died)
+    deaths: Counter = Counter()
+    inflight: dict = {}  # batch id -> (run ids, indices reported)
+    next_id = 0
+    mean = None
+
+    def record(rid: str, rec: dict, result=None) -> None:
+        nonlocal mean
+        if result is not None and save_timeseries:
+            result.save(outcome.directory / "runs" / rid)
+            rec["timeseries"] = f"runs/{rid}"
+        rec["values"] = unique[rid].values
+        outcome.records[rid] = store.append(rec)
+        outcome.computed += 1
+        t = rec.get("run_wall_time_s")
+        if isinstance(t, (int, float)) and math.isfinite(t):
+            mean = t if mean is None else 0.8 * mean + 0.2 * t
+        bar.update(advance=1, note=f"{rid} {rec.get('status', '')}")
+
+    while pending or inflight:
+        while pending and len(inflight) < 2 * engine.workers:
+            if pending[0][1]:
+                rids = [pending.popleft()[0]]
+            else:
+                size = fixed_batch or batch_size(mean, len(pending), engine.workers)
+                rids = []
+                while pending and len(rids) < size and not pending[0][1]:
+                    rids.append(pending.popleft()[0])
+            engine.submit(next_id, [(r, unique[r].config) for r in rids])
+            inflight[next_id] = (rids, set())
+            next_id += 1
+        for ev in engine.events(timeout=0.2):
+            if isinstance(ev, Finished):
+                entry = inflight.get(ev.batch_id)
+                if entry is None or ev.index in entry[1]:
+                    continue
+                entry[1].add(ev.index)
+                record(entry[0][ev.index], ev.record, ev.result)
+            elif isinstance(ev, BatchDone):
+                inflight.pop(ev.batch_id, None)
+            elif isinstance(ev, BatchLost):
+                rids, reported = inflight.pop(ev.batch_id, ([], set()))
+                again = []
+                for k, rid in enumerate(rids):
+                    if k in reported:
+                        continue
+                    culprit = ev.running == k or (ev.running == UNKNOWN and len(rids) == 1)
+                    if culprit:
+                        deaths[rid] += 1
+                    if culprit and (ev.running == UNKNOWN or deaths[rid] >= MAX_WORKER_DEATHS):
+                        times = "" if ev.running == UNKNOWN else f" {deaths[rid]} times"
+                        record(rid, {"run_id": rid, "status": "failed", "error_kind": "worker-died", "metrics": {},
+                                     "error": f"{ev.reason}{times} while running this run; not retried",
+                                     "worker": worker_identity(engine.name)})
+                    else:
+                        # the culprit (once) or any run of a batch whose culprit is unknown goes alone, so that
+                        # a run that kills its workers is found; runs not yet started are batched as usual
+                        again.append((rid, culprit or ev.running == UNKNOWN))
+                outcome.retried += len(again)
+                pending.extendleft(reversed(again))
+
+
+def _finish(plan: Plan, directory: Path, outcome: SweepOutcome, bar, figures: bool) -> None:
+    """Write the state, the tables, the dataset and the summary, in the order that keeps the state true."""
+    records = outcome.records
+    outcome.failed = sum(1 for r in records.values() if r.get("status") != "completed")
+    missing = outcome.runs - len(records)
+    if not outcome.interrupted:
+        outcome.lost = missing
+    note = f"{outcome.computed} computed, {outcome.reused} reused, {outcome.failed} failed"
+    if outcome.retried:
+        note += f", {outcome.retried} retried after a worker died"
+    if outcome.interrupted:
+        bar.clear()
+    else:
+        bar.close(note=note)
+    # 1. not "running" any more: whatever happens from here, a re-run completes the folder
+    write_sweep_json(directory, plan, "interrupted", outcome,
+                     extra={"recorded": len(records), "note": "stopped before every run was recorded, or while "
+                                                              "writing the tables; run the same sweep to resume"})
+    write_tables(directory, plan, records)
+    from .dataset import write_dataset
+
+    outcome.dataset = write_dataset(directory, plan, records)
+    complete = missing == 0 and not outcome.interrupted
+    extra = {"recorded": len(records)}
+    if complete and plan.list_dim == "sample":
+        from .summary import write_summary
+
+        extra["summary"] = write_summary(directory, plan, records, figures=figures)
+    if complete:  # 2. only now: the tables hold every point
+        write_sweep_json(directory, plan, "finished", outcome, extra=extra)

@@ -1,0 +1,193 @@
+"""The local engine: a pool of worker processes on this machine, each fed batches over its own pipe.
+
+Why not :class:`concurrent.futures.ProcessPoolExecutor`: a worker that dies breaks the whole executor
+(every pending run lost), and its workers outlive a parent killed with SIGKILL (they wait on a queue
+whose other end they hold themselves).  Here every worker is a ``spawn`` process with one duplex pipe:
+
+* the coordinator sends ``("run", batch_id, items)``; the worker streams back one ``("rec", …)`` message
+  per finished run and ``("done", batch_id)``, so a worker that dies loses only the run it was computing:
+  that run is given to another worker (a replacement is started), and a run during which workers died
+  :data:`MAX_WORKER_DEATHS` times is recorded as failed (``error_kind`` "worker-died") instead of being
+  retried forever;
+* a reader thread in the worker drains the pipe, so neither side ever blocks on a full pipe, and exits
+  the worker when the pipe closes (the coordinator is gone);
+* each worker dies with its parent (``PR_SET_PDEATHSIG`` and a watchdog thread) and holds no copy of the
+  parent's standard output or error (:func:`flexarm.sweep.worker.prepare_worker`);
+* SIGINT is ignored by the workers: Ctrl-C reaches the whole process group, and the coordinator, which
+  receives it too, stops them.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import queue
+import signal
+import threading
+from collections import deque
+from multiprocessing.connection import wait
+
+from .engine import BatchDone, BatchLost, Engine, Finished
+
+__all__ = ["ProcessPoolEngine"]
+
+
+def _worker_main(conn, parent_pid, configs, context) -> None:
+    """Body of a worker process (see the module docstring)."""
+    from .worker import prepare_worker, run_task
+
+    info = prepare_worker(parent_pid, configs)
+    conn.send(("ready", info))
+    inbox: queue.Queue = queue.Queue()
+
+    def reader():
+        try:
+            while True:
+                inbox.put(conn.recv())
+        except (EOFError, OSError):  # the coordinator closed the pipe or died
+            os._exit(0)
+
+    threading.Thread(target=reader, name="flexarm-inbox", daemon=True).start()
+    while True:
+        msg = inbox.get()
+        if msg[0] == "stop":
+            break
+        _, batch_id, items = msg
+        for k, (rid, config) in enumerate(items):
+            record, result = run_task(rid, config, context)
+            conn.send(("rec", batch_id, k, record, result))
+        conn.send(("done", batch_id))
+    conn.close()
+
+
+class _Slot:
+    """One worker process and what it was given."""
+
+    def __init__(self, process, conn):
+        self.process = process
+        self.conn = conn
+        self.batches: deque = deque()  # [batch_id, items, reported count], in the order sent
+        self.info: dict | None = None
+
+
+class ProcessPoolEngine(Engine):
+    """``workers`` local worker processes (``spawn``: the same on Linux, macOS and Windows)."""
+
+    name = "pool"
+
+    def __init__(self, workers: int):
+        self.workers = int(workers)
+        self._ctx = multiprocessing.get_context("spawn")
+        self._slots: list[_Slot] = []
+        self._configs = []
+        self._context = None
+        self._closing = False
+        self.worker_info: list[dict] = []  # what each worker reported when ready (warm-up, cache hits/misses)
+        self.deaths = 0
+
+    def describe(self) -> str:
+        return f"{self.workers} local worker processes"
+
+    def start(self, configs, context) -> None:
+        from .worker import representative_configs
+
+        self._configs = representative_configs(configs)
+        self._context = context
+        for _ in range(self.workers):
+            self._spawn()
+
+    def _spawn(self) -> _Slot:
+        parent_conn, child_conn = self._ctx.Pipe(duplex=True)
+        proc = self._ctx.Process(target=_worker_main, args=(child_conn, os.getpid(), self._configs, self._context),
+                                 name="flexarm-sweep-worker", daemon=True)
+        proc.start()
+        child_conn.close()  # the worker holds its end; this process keeps only its own
+        slot = _Slot(proc, parent_conn)
+        self._slots.append(slot)
+        return slot
+
+    def submit(self, batch_id: int, items: list) -> None:
+        slot = min(self._slots, key=lambda s: sum(len(b[1]) - b[2] for b in s.batches))
+        slot.batches.append([batch_id, items, 0])
+        try:
+            slot.conn.send(("run", batch_id, items))
+        except OSError:  # it died just now: its sentinel reports the batch as lost
+            pass
+
+    def events(self, timeout: float) -> list:
+        if not self._slots:
+            return []
+        by_object = {}
+        for s in self._slots:
+            by_object[s.conn] = s
+            by_object[s.process.sentinel] = s
+        out: list = []
+        dead: list[_Slot] = []
+        for obj in wait(list(by_object), timeout):
+            slot = by_object[obj]
+            if obj is slot.conn:
+                try:
+                    while slot.conn.poll():
+                        self._message(slot, slot.conn.recv(), out)
+                except (EOFError, OSError):
+                    dead.append(slot)
+            elif slot not in dead:
+                try:  # drain what it sent before dying
+                    while slot.conn.poll():
+                        self._message(slot, slot.conn.recv(), out)
+                except (EOFError, OSError):
+                    pass
+                dead.append(slot)
+        for slot in dead:
+            self._lost(slot, out)
+        return out
+
+    def _message(self, slot: _Slot, msg, out: list) -> None:
+        kind = msg[0]
+        if kind == "ready":
+            slot.info = msg[1]
+            self.worker_info.append(msg[1])
+        elif kind == "rec":
+            _, batch_id, k, record, result = msg
+            slot.batches[0][2] = k + 1
+            out.append(Finished(batch_id, k, record, result))
+        elif kind == "done":
+            slot.batches.popleft()
+            out.append(BatchDone(msg[1]))
+
+    def _lost(self, slot: _Slot, out: list) -> None:
+        if slot not in self._slots:
+            return
+        self._slots.remove(slot)
+        slot.process.join(timeout=1.0)
+        code = slot.process.exitcode
+        try:
+            why = f"killed by signal {signal.Signals(-code).name}" if code is not None and code < 0 else f"exit code {code}"
+        except ValueError:
+            why = f"exit code {code}"
+        reason = f"the worker process (pid {slot.process.pid}) died ({why})"
+        for n, (batch_id, items, reported) in enumerate(slot.batches):
+            out.append(BatchLost(batch_id, reason, running=reported if n == 0 else None))
+        slot.batches.clear()
+        slot.conn.close()
+        self.deaths += 1
+        if not self._closing:
+            self._spawn()  # keep the pool at its size; the lost runs go to whichever worker is free
+
+    def close(self, cancel: bool = False) -> None:
+        self._closing = True
+        for slot in self._slots:
+            if cancel:
+                slot.process.terminate()
+            else:
+                try:
+                    slot.conn.send(("stop",))
+                except OSError:
+                    pass
+        for slot in self._slots:
+            slot.process.join(timeout=0.5 if cancel else 5.0)
+            if slot.process.is_alive():
+                slot.process.kill()
+                slot.process.join(timeout=2.0)
+            slot.conn.close()
+        self._slots.clear()

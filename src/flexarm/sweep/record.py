@@ -1,0 +1,225 @@
+"""The resumable record of a sweep: what ran, with which configuration fingerprint, and what it gave.
+
+The record is the source of truth of a results folder; the tables and the dataset are rebuilt from it.
+
+``DIR/records.jsonl``
+    One JSON line per finished run (completed or failed), appended by the coordinating process as each
+    result arrives, whatever engine computed it: ``run_id`` (the fingerprint of the resolved
+    configuration, :func:`flexarm.sweep.spec.run_id`), ``status``, ``error``/``error_kind``, the metrics, the
+    metric settings, the model fingerprint (:func:`flexarm.reporting.reproduce.model_fingerprint`: a digest
+    of the code that computes a run), the flexarm version, the worker (pid, host, engine) and the run's wall
+    time.  Each line goes to the file in one ``write`` on a descriptor opened with ``O_APPEND``: a process
+    killed at any instant (SIGKILL included) leaves only whole lines, since written data are in the
+    kernel's page cache; the file is also fsynced every :data:`FSYNC_INTERVAL` s and at the end, so that a
+    machine crash loses at most that much.  A torn last line (power loss) is skipped on reading and its run
+    recomputed.  A run recorded twice (``--retry-failed``) counts by its last line.
+``DIR/sweep.json``
+    The plan (the spec, every point with its run id and overrides, or its configuration for
+    :func:`flexarm.sweep.run_configs`), versions, and the state (below).
+``DIR/.lock``
+    Held (``flock``) by the process writing the folder: a second sweep into the same folder is refused
+    instead of interleaving two record streams.  The kernel releases it when the process dies.
+
+**Reuse.**  A recorded run is reused when its record version, run id, metric settings and model
+fingerprint match (a failed run too: a deterministic failure is a result; ``retry_failed`` recomputes it;
+a run without its time series is recomputed when ``save_timeseries`` is asked for).
+
+**State.**  sweep.json's ``state`` is written so that it never contradicts the table beside it, whenever
+the process is killed: ``"running"`` at the start (with the writer's pid and host: a "running" whose
+process is gone is reported by :func:`sweep_state` as interrupted); ``"interrupted"`` just *before* the
+tables are written at the end; ``"finished"`` only *after* metrics.csv, metrics.json and sweep.nc are in
+place, when every run is recorded.  So a SIGKILL between the table writes leaves "interrupted" (re-run:
+nothing is computed, the tables are rewritten), never "running" beside a complete table, and "finished"
+always means the tables hold every point.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import time
+from pathlib import Path
+
+from .. import __version__
+from ..fileio import atomic_write_text
+from ..results import jsonable, package_versions
+from .spec import SweepError
+
+__all__ = ["RECORD_VERSION", "JOURNAL", "FSYNC_INTERVAL", "RunStore", "read_records", "sweep_state",
+           "write_sweep_json", "model_fingerprint"]
+
+RECORD_VERSION = 2
+JOURNAL = "records.jsonl"
+#: Seconds between fsyncs of the journal while a sweep runs (a kill loses nothing; a machine crash this much).
+FSYNC_INTERVAL = 2.0
+
+
+def model_fingerprint() -> str:
+    """Digest of the code that computes a run (records of other code are recomputed, never mixed in)."""
+    from ..reporting.reproduce import model_fingerprint as fingerprint
+
+    return fingerprint()
+
+
+def _parse_lines(data: bytes) -> dict:
+    records: dict = {}
+    for line in data.splitlines():
+        try:
+            rec = json.loads(line)
+        except ValueError:  # a torn last line (machine crash mid-write): that run is recomputed
+            continue
+        if isinstance(rec, dict) and isinstance(rec.get("run_id"), str):
+            records[rec["run_id"]] = rec
+    return records
+
+
+def read_records(directory) -> dict:
+    """run_id -> the last record of that run in ``DIR/records.jsonl`` (empty if there is none)."""
+    try:
+        data = (Path(directory) / JOURNAL).read_bytes()
+    except OSError:
+        return {}
+    return _parse_lines(data)
+
+
+class RunStore:
+    """The record of one results folder, open for a sweep (see the module docstring).
+
+    Parameters
+    ----------
+    directory : Path
+    model : str
+        Model fingerprint of this code.
+    settings : dict
+        Metric settings (``MetricSettings.to_dict()``) the records must have been computed with.
+    """
+
+    def __init__(self, directory, model: str, settings: dict):
+        self.directory = Path(directory)
+        self.model = model
+        self.settings = settings
+        self._fd = None
+        self._lock_fd = None
+        self._last_sync = time.monotonic()
+        self.existing: dict = {}
+
+    # ----------------------------------------------------------------- opening
+    def open(self) -> None:
+        """Create the folder, take its lock, read the existing records and open the journal for appending."""
+        self.directory.mkdir(parents=True, exist_ok=True)
+        self._lock()
+        self.existing = read_records(self.directory)
+        path = self.directory / JOURNAL
+        self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+        # a torn last line (crash mid-write) would glue onto the next record: end it first
+        size = os.fstat(self._fd).st_size
+        if size:
+            with open(path, "rb") as fh:
+                fh.seek(size - 1)
+                if fh.read(1) != b"\n":
+                    os.write(self._fd, b"\n")
+
+    def _lock(self) -> None:
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - not POSIX: no folder lock
+            return
+        fd = os.open(self.directory / ".lock", os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            other = os.read(fd, 100).decode(errors="replace").strip() or "?"
+            os.close(fd)
+            raise SweepError([f"{self.directory} is being written by another flexarm sweep ({other}); wait for it "
+                              "to finish or choose another --out"]) from None
+        os.ftruncate(fd, 0)
+        os.write(fd, f"pid {os.getpid()} on {socket.gethostname()}".encode())
+        self._lock_fd = fd
+
+    def close(self) -> None:
+        """fsync and close the journal, release the lock."""
+        if self._fd is not None:
+            os.fsync(self._fd)
+            os.close(self._fd)
+            self._fd = None
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)  # closing the descriptor releases the flock
+            self._lock_fd = None
+
+    # ----------------------------------------------------------------- records
+    def reusable(self, run_id: str, save_timeseries: bool, retry_failed: bool) -> dict | None:
+        """The finished record of ``run_id`` if it can be reused (see the module docstring), else None."""
+        rec = self.existing.get(run_id)
+        if rec is None:
+            return None
+        if (rec.get("flexarm_sweep_run") != RECORD_VERSION or rec.get("metric_settings") != self.settings
+                or rec.get("model") != self.model):
+            return None
+        if retry_failed and rec.get("status") != "completed":
+            return None
+        if (save_timeseries and rec.get("error_kind") not in ("exception", "timeout", "worker-died")
+                and not (self.directory / "runs" / run_id / "run.json").is_file()):
+            return None
+        return rec
+
+    def append(self, record: dict) -> dict:
+        """Add ``record`` to the journal (one line, one write); returns the record as stored."""
+        record = jsonable({"flexarm_sweep_run": RECORD_VERSION, **record, "metric_settings": self.settings,
+                           "model": self.model, "flexarm": __version__})
+        line = (json.dumps(record, allow_nan=False, separators=(",", ":")) + "\n").encode("utf-8")
+        view = memoryview(line)
+        while view:  # a regular file takes the whole line in one write; loop only for the pathological case
+            view = view[os.write(self._fd, view):]
+        now = time.monotonic()
+        if now - self._last_sync > FSYNC_INTERVAL:
+            os.fsync(self._fd)
+            self._last_sync = now
+        return record
+
+
+# --------------------------------------------------------------------- sweep.json
+
+
+def write_sweep_json(directory, plan, state: str, outcome=None, extra: dict | None = None) -> None:
+    """Write ``DIR/sweep.json`` (atomically) with ``state`` and, if given, the outcome's counts."""
+    doc = {"flexarm_sweep": 2, "state": state, "kind": plan.kind, "spec": plan.spec,
+           "shape": {"list_dim": plan.list_dim, "list_size": plan.list_size, "grid": jsonable(plan.grid)},
+           "points": plan.point_docs(), "versions": package_versions(),
+           "writer": {"pid": os.getpid(), "host": socket.gethostname()},
+           "written_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    if outcome is not None:
+        doc["outcome"] = outcome.summary()
+    doc.update(jsonable(extra or {}))
+    atomic_write_text(Path(directory) / "sweep.json", json.dumps(doc, indent=1, allow_nan=False) + "\n")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # pragma: no cover - someone else's process
+        return True
+    return True
+
+
+def sweep_state(directory) -> dict:
+    """The truthful state of a results folder: sweep.json's state, corrected for a writer that died.
+
+    Returns a dict with ``state`` ("running", "interrupted", "finished" or "missing"), ``points``, ``recorded``
+    (points with a record) and ``note``.
+    """
+    directory = Path(directory)
+    try:
+        doc = json.loads((directory / "sweep.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {"state": "missing", "points": 0, "recorded": 0, "note": "no sweep.json"}
+    records = read_records(directory)
+    points = doc.get("points", [])
+    recorded = sum(1 for p in points if p.get("run_id") in records)
+    state, note = doc.get("state", "missing"), ""
+    writer = doc.get("writer", {})
+    if state == "running" and writer.get("host") == socket.gethostname() and not _alive(int(writer.get("pid", 0))):
+        state, note = "interrupted", f"its process (pid {writer.get('pid')}) is no longer running; re-run to resume"
+    return {"state": state, "points": len(points), "recorded": recorded, "note": note}

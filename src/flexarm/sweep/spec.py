@@ -1,0 +1,480 @@
+"""What a sweep is: the spec (grid, zip, points, ranges, samples), its validation, and the run ids.
+
+A sweep is a :class:`Sweep` (from a TOML file, a dict or command-line options)::
+
+    [sweep]
+    scenario = "base"                    # bundled scenario or a scenario TOML file
+    set = ["solver.t_end=5"]             # fixed overrides applied to every point
+    [sweep.grid]                         # cartesian product of these lists
+    "arm.EI" = [500.0, 1121.9]
+    "servo.omega_phi" = [8.0, 16.0]
+    [sweep.zip]                          # lists of equal length, taken together (point k = k-th entries)
+    "servo.zeta_r" = [0.9, 1.0]
+    "servo.zeta_theta" = [0.9, 1.0]
+    [[sweep.points]]                     # explicit points
+    "arm.mp" = 0.5
+    [sweep.sample]                       # drawn points (flexarm.sweep.sampling)
+    method = "lhs"
+    n = 50
+    seed = 1
+    [sweep.sample.parameters]
+    "arm.mp" = { distribution = "normal", mean = 0.2, std = 0.02, low = 0.15, high = 0.25 }
+
+The explicit points, the zipped lists and the samples are concatenated into a list of points (none
+given: one empty point); the grid is then crossed with that list.  Every point is validated (all of
+them, before any run; :class:`SweepError` lists every invalid one), resolved to a
+:class:`flexarm.parameters.RunConfig`, and named by a stable run id: the first 12 hex digits of the
+SHA-256 of the resolved configuration (:func:`run_id`, the configuration's fingerprint).  Points that
+resolve to the same configuration are run once.
+
+Besides the parameters of :data:`flexarm.parameters.PARAMETER_DOCS`, a sweep accepts the derived variables
+of :data:`DERIVED_VARIABLES` (``servo.frequency_scale``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from ..analysis.metrics import MetricSettings
+from ..errors import ParameterError, check_real, format_value
+from ..parameters import PARAMETER_DOCS, RunConfig, apply_overrides
+from ..results import jsonable
+from .sampling import SampleSpec
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["Sweep", "SweepPoint", "SweepError", "DERIVED_VARIABLES", "run_id", "load_spec", "load_sweep",
+           "parse_grid_option", "parse_range_option", "variable_doc", "tomllib"]
+
+
+class SweepError(ParameterError):
+    """A sweep specification or some of its points are invalid; ``problems`` lists every one."""
+
+    def __init__(self, problems: list[str]):
+        self.problems = list(problems)
+        head = f"{len(self.problems)} invalid sweep point(s):" if len(self.problems) > 1 else "invalid sweep:"
+        super().__init__(head + "\n  " + "\n  ".join(self.problems))
+
+
+# --------------------------------------------------------------------------- derived variables
+
+
+def _frequency_scale_overrides(config: RunConfig, value: Any) -> list[str]:
+    """Overrides that multiply the servo frequencies by ``value`` and keep the integral design rule.
+
+    ω_k → s·ω_k for r, θ, φ.  With ``servo.ki_rule = "given"`` the integral gains become s³·K^I_k: the
+    closed-loop polynomial m λ³ + 2ζω m λ² + ω² m λ + K^I of each axis then has its roots scaled by s
+    exactly (same pole pattern, s times faster).  That is the report's design rule too: its gains are near
+    the root-locus breakaway gain 4mω³/27 (ζ = 1), also ∝ ω³.  With ``"breakaway"`` the servo recomputes K^I
+    from ω and ζ itself, so only ω is scaled.
+    """
+    s = check_real("servo.frequency_scale", value, lo=0.0, lo_open=True,
+                   what="factor on servo.omega_r, omega_theta, omega_phi (K^I scaled by its cube)")
+    sv = config.servo
+    out = [f"servo.omega_{a}={s * getattr(sv, 'omega_' + a)!r}" for a in ("r", "theta", "phi")]
+    if sv.ki_rule == "given":
+        out += [f"servo.ki_{a}={s ** 3 * getattr(sv, 'ki_' + a)!r}" for a in ("r", "theta", "phi")]
+    return out
+
+
+#: Variables a sweep may vary besides the configuration parameters: name -> (unit, description, the
+#: function giving the overrides of a value, applied after the point's other parameters).
+DERIVED_VARIABLES: dict[str, tuple[str, str, Callable[[RunConfig, Any], list[str]]]] = {
+    "servo.frequency_scale": (
+        "", "factor s on the servo natural frequencies omega_r, omega_theta, omega_phi; with ki_rule = 'given' "
+        "the integral gains are scaled by s³ (same closed-loop pole pattern, s times faster); > 0",
+        _frequency_scale_overrides),
+}
+
+
+# --------------------------------------------------------------------------- values
+
+
+def _toml_literal(value: Any) -> str:
+    """``value`` as a TOML literal, for an override string."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return "nan" if math.isnan(v) else ("inf" if v == math.inf else ("-inf" if v == -math.inf else repr(v)))
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_literal(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {_toml_literal(v)}" for k, v in value.items()) + "}"
+    raise ParameterError(f"sweep value {format_value(value)} is invalid: must be a number, boolean, string, "
+                         "list or table")
+
+
+def _parse_value(text: str) -> Any:
+    """A command-line value: a TOML value (1e3, true, "x", [1, 2]) or else the bare string."""
+    text = text.strip()
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def _split_top_level(text: str) -> list[str]:
+    """Split on commas outside brackets, braces and quotes ("[1,2],[3,4]" -> two items)."""
+    items, depth, quote, cur = [], 0, "", []
+    for ch in text:
+        if quote:
+            quote = "" if ch == quote else quote
+        elif ch in "\"'":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            items.append("".join(cur))
+            cur = []
+            continue
+        cur.append(ch)
+    items.append("".join(cur))
+    return [i.strip() for i in items if i.strip()]
+
+
+def parse_grid_option(text: str) -> tuple[str, list]:
+    """``"arm.EI=500,1121.9"`` -> ``("arm.EI", [500.0, 1121.9])`` (the ``--grid`` and ``--zip`` options)."""
+    key, sep, values = text.partition("=")
+    if not sep or not key.strip():
+        raise ParameterError(f"--grid {text!r} is invalid: must be KEY=v1,v2,... (e.g. arm.EI=500,1121.9)")
+    items = _split_top_level(values)
+    if not items:
+        raise ParameterError(f"--grid {text!r} has no values: must be KEY=v1,v2,...")
+    return key.strip(), [_parse_value(v) for v in items]
+
+
+def parse_range_option(text: str) -> tuple[str, list[float]]:
+    """``"servo.omega_phi=8:40:5"`` -> 5 values from 8 to 40 inclusive (``:log`` appended: geometric)."""
+    key, sep, spec = text.partition("=")
+    parts = spec.split(":")
+    bad = ParameterError(f"--range {text!r} is invalid: must be KEY=start:stop:num or KEY=start:stop:num:log "
+                         "(num an integer >= 1; log needs start, stop > 0)")
+    if not sep or not key.strip() or len(parts) not in (3, 4) or (len(parts) == 4 and parts[3].strip() != "log"):
+        raise bad
+    try:
+        start, stop, num = float(parts[0]), float(parts[1]), int(parts[2])
+    except ValueError:
+        raise bad from None
+    if num < 1 or not (math.isfinite(start) and math.isfinite(stop)):
+        raise bad
+    if len(parts) == 4:
+        if start <= 0 or stop <= 0:
+            raise bad
+        values = np.geomspace(start, stop, num)
+    else:
+        values = np.linspace(start, stop, num)
+    return key.strip(), [float(v) for v in values]
+
+
+# --------------------------------------------------------------------------- spec
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One point of a sweep, resolved.
+
+    Attributes
+    ----------
+    index : int
+        Position in the sweep (0-based), the ``point`` column.
+    values : dict
+        Swept variable -> value, as given.
+    overrides : tuple of str
+        Every override applied to the scenario (fixed ones first), derived variables expanded.
+    config : RunConfig
+        The resolved, validated configuration.
+    run_id : str
+        :func:`run_id` of ``config``.
+    """
+
+    index: int
+    values: dict
+    overrides: tuple
+    config: RunConfig
+    run_id: str
+
+
+def run_id(config: RunConfig) -> str:
+    """Stable id of a resolved configuration: 12 hex digits of the SHA-256 of its canonical JSON."""
+    text = json.dumps(jsonable(config.to_dict()), sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:12]
+
+
+@dataclass
+class Sweep:
+    """What to sweep (see the module docstring for the TOML form).
+
+    Parameters
+    ----------
+    scenario : str
+        Bundled scenario name or scenario TOML file.
+    grid : dict
+        Variable -> list of values; the cartesian product is taken (in the order given, last varying
+        fastest).
+    zipped : dict
+        Variable -> list of values, all of one length; entry k of every list makes point k.
+    points : list of dict
+        Explicit points, variable -> value (appended after the zipped ones).
+    overrides : list of str
+        ``key=value`` overrides applied to every point before its own values.
+    metrics : MetricSettings
+        The settling-band definition used for the metrics.
+    sample : SampleSpec, optional
+        Drawn points (appended after the explicit and zipped ones; :mod:`flexarm.sweep.sampling`).
+    """
+
+    scenario: str = "base"
+    grid: dict = field(default_factory=dict)
+    zipped: dict = field(default_factory=dict)
+    points: list = field(default_factory=list)
+    overrides: list = field(default_factory=list)
+    metrics: MetricSettings = field(default_factory=MetricSettings)
+    sample: SampleSpec | None = None
+
+    # ----------------------------------------------------------- construction
+    @classmethod
+    def from_dict(cls, data: dict, base_dir: Path | None = None) -> "Sweep":
+        """From the ``[sweep]`` table (or a whole file's dict containing it)."""
+        table = data.get("sweep", data) if isinstance(data, dict) else data
+        if not isinstance(table, dict):
+            raise SweepError([f"[sweep] = {format_value(table)} is invalid: must be a table"])
+        known = {"scenario", "set", "grid", "zip", "points", "metrics", "sample"}
+        unknown = sorted(set(table) - known)
+        if unknown:
+            raise SweepError([f"unknown key(s) in [sweep]: {', '.join(unknown)} (known: {', '.join(sorted(known))})"])
+        scenario = table.get("scenario", "base")
+        if not isinstance(scenario, str):
+            raise SweepError([f"sweep.scenario = {format_value(scenario)} is invalid: must be a scenario name or file"])
+        if base_dir is not None and (scenario.endswith(".toml") or "/" in scenario) and not Path(scenario).is_absolute():
+            scenario = str((base_dir / scenario))
+        fixed = table.get("set", [])
+        if isinstance(fixed, str) or not isinstance(fixed, list) or not all(isinstance(s, str) for s in fixed):
+            raise SweepError([f"sweep.set = {format_value(fixed)} is invalid: must be a list of \"key=value\" strings"])
+        grid, zipped = table.get("grid", {}), table.get("zip", {})
+        for name, tab in (("sweep.grid", grid), ("sweep.zip", zipped)):
+            if not isinstance(tab, dict) or not all(isinstance(v, list) for v in _flatten(tab).values()):
+                raise SweepError([f"{name} is invalid: must be a table of lists of values"])
+            empty = [k for k, v in _flatten(tab).items() if not v]
+            if empty:
+                raise SweepError([f"{name}: {', '.join(repr(k) for k in empty)} has no values (an empty list): "
+                                  "give at least one value"])
+        points = table.get("points", [])
+        if not isinstance(points, list) or not all(isinstance(p, dict) for p in points):
+            raise SweepError(["sweep.points is invalid: must be an array of tables ([[sweep.points]])"])
+        metrics = table.get("metrics", {})
+        try:
+            settings = MetricSettings(**metrics)
+        except TypeError:
+            raise SweepError([f"sweep.metrics = {format_value(metrics)} is invalid: keys are settling_fraction, "
+                              "settling_floor"]) from None
+        sample = None
+        if "sample" in table:
+            try:
+                sample = SampleSpec.from_dict(table["sample"], flatten=_flatten)
+            except ParameterError as exc:
+                raise SweepError([str(exc)]) from None
+        return cls(scenario=scenario, grid=_flatten(grid), zipped=_flatten(zipped),
+                   points=[_flatten(p) for p in points], overrides=list(fixed), metrics=settings, sample=sample)
+
+    def to_dict(self) -> dict:
+        """The spec as a ``[sweep]`` table (JSON/TOML-ready)."""
+        out = {"scenario": self.scenario, "set": list(self.overrides), "grid": self.grid, "zip": self.zipped,
+               "points": self.points, "metrics": self.metrics.to_dict()}
+        if self.sample is not None:
+            out["sample"] = self.sample.to_dict()
+        return jsonable(out)
+
+    # ----------------------------------------------------------- expansion
+    def variables(self) -> list[str]:
+        """Swept variable names, in column order (points/zip first, then grid)."""
+        names: list[str] = []
+        sampled = self.sample.parameters if self.sample is not None else {}
+        for source in (*self.points, self.zipped, sampled, self.grid):
+            for k in source:
+                if k not in names:
+                    names.append(k)
+        return names
+
+    def expand(self) -> list[dict]:
+        """The points as variable -> value dicts, in sweep order."""
+        problems = []
+        lengths = {k: len(v) for k, v in self.zipped.items()}
+        if len(set(lengths.values())) > 1:
+            problems.append("sweep.zip lists must have one length; got " +
+                            ", ".join(f"{k}: {n}" for k, n in lengths.items()))
+        sampled = set(self.sample.parameters) if self.sample is not None else set()
+        overlap = sorted(set(self.grid) & ({k for p in self.points for k in p} | set(self.zipped) | sampled))
+        if overlap:
+            problems.append(f"variable(s) {', '.join(overlap)} appear both in the grid and in points/zip/sample")
+        empty = [k for k, v in {**self.grid, **self.zipped}.items() if len(v) == 0]
+        if empty:
+            problems.append(f"empty grid: {', '.join(repr(k) for k in empty)} has no values; give at least one")
+        if problems:
+            raise SweepError(problems)
+        base = self.cases()
+        keys = list(self.grid)
+        combos = list(itertools.product(*(self.grid[k] for k in keys))) if keys else [()]
+        return [{**b, **dict(zip(keys, combo))} for b in base for combo in combos]
+
+    def cases(self) -> list[dict]:
+        """The list part of the sweep (explicit points, zipped entries, samples; none: one empty point),
+        before it is crossed with the grid."""
+        base: list[dict] = [dict(p) for p in self.points]
+        if self.zipped:
+            n = len(next(iter(self.zipped.values())))
+            base += [{k: v[i] for k, v in self.zipped.items()} for i in range(n)]
+        if self.sample is not None:
+            base += self.sample.draw()
+        return base or [{}]
+
+    def shape(self) -> dict:
+        """How the points fill an N-dimensional array (what :mod:`flexarm.sweep.dataset` needs).
+
+        Returns a dict: ``list_dim`` (``"sample"`` when the list part is drawn samples only, ``"case"`` for
+        explicit or zipped points, None when there is no list part), ``list_size``, and ``grid`` (variable ->
+        values, in order, last varying fastest); point k is at (k // G, unravel(k % G)) with G the grid size.
+        """
+        has_list = bool(self.points or self.zipped or self.sample is not None)
+        dim = None
+        if has_list:
+            dim = "sample" if self.sample is not None and not (self.points or self.zipped) else "case"
+        return {"list_dim": dim, "list_size": len(self.cases()) if has_list else 1,
+                "grid": {k: list(v) for k, v in self.grid.items()}}
+
+    def resolve(self) -> list[SweepPoint]:
+        """Validate every point and resolve it; raise :class:`SweepError` listing all invalid points."""
+        from ..scenarios import load_scenario
+
+        problems: list[str] = []
+        canonical = {}  # a bare unique name ("g") becomes its dotted parameter ("arm.g") in the table
+        for name in self.variables():
+            if name in DERIVED_VARIABLES or name in PARAMETER_DOCS:
+                canonical[name] = name
+            elif "." not in name:
+                try:
+                    canonical[name] = _dotted_name(name)
+                except ParameterError as exc:
+                    problems.append(str(exc))
+            elif name.startswith("axes."):
+                canonical[name] = name  # nested axis keys (axes.phi.motion.duration) are checked per point
+            else:
+                problems.append(_unknown_variable(name))
+        if len(set(canonical.values())) < len(canonical):
+            problems.append("the same parameter is swept under two names: " + ", ".join(sorted(canonical)))
+        if problems:
+            raise SweepError(problems)
+        try:
+            base = load_scenario(self.scenario, self.overrides)
+        except ParameterError as exc:
+            raise SweepError([f"scenario {self.scenario!r} with set = {self.overrides}: {exc}"]) from exc
+        out = []
+        expanded = self.expand()
+        if not expanded:
+            raise SweepError(["the sweep has no points"])
+        for index, given in enumerate(expanded):
+            values = {canonical[k]: v for k, v in given.items()}
+            plain = [f"{k}={_toml_literal(v)}" for k, v in values.items() if k not in DERIVED_VARIABLES]
+            try:
+                config = apply_overrides(base, plain)
+                derived = []
+                for k, v in values.items():
+                    if k in DERIVED_VARIABLES:
+                        extra = DERIVED_VARIABLES[k][2](config, v)
+                        config = apply_overrides(config, extra)
+                        derived += extra
+            except ParameterError as exc:
+                shown = ", ".join(f"{k}={format_value(v)}" for k, v in values.items())
+                problems.append(f"point {index} ({shown}): {exc}")
+                continue
+            out.append(SweepPoint(index, dict(values), tuple(self.overrides) + tuple(plain) + tuple(derived),
+                                  config, run_id(config)))
+        if problems:
+            raise SweepError(problems)
+        return out
+
+
+def _flatten(table: dict, prefix: str = "", leaf=None) -> dict:
+    """Flatten nested tables to dotted names: TOML reads a bare ``arm.EI = [...]`` as ``{"arm": {"EI": [...]}}``
+    (a quoted ``"arm.EI"`` stays one key); a table that is itself a parameter's value (a motion), or for which
+    ``leaf(table)`` is true (a distribution), is kept."""
+    out = {}
+    for k, v in table.items():
+        name = f"{prefix}{k}"
+        if (isinstance(v, dict) and name not in PARAMETER_DOCS and name not in DERIVED_VARIABLES
+                and not (leaf is not None and leaf(v))):
+            out.update(_flatten(v, name + ".", leaf))
+        else:
+            out[name] = v
+    return out
+
+
+def _dotted_name(name: str) -> str:
+    """The dotted parameter of a unique bare name (``g`` -> ``arm.g``), as ``--set`` resolves it."""
+    from ..parameters import _resolve_override_key  # the override syntax's own resolution, not a copy
+
+    return ".".join(_resolve_override_key(name))
+
+
+def variable_doc(name: str) -> tuple[str, str]:
+    """(unit, description) of a swept variable: a parameter of ``PARAMETER_DOCS`` or a derived variable."""
+    if name in DERIVED_VARIABLES:
+        return DERIVED_VARIABLES[name][0], DERIVED_VARIABLES[name][1]
+    unit, desc, _ = PARAMETER_DOCS.get(name, ("", "", ""))
+    return unit, desc
+
+
+def _unknown_variable(name: str) -> str:
+    import difflib
+
+    close = difflib.get_close_matches(name, [*PARAMETER_DOCS, *DERIVED_VARIABLES], n=1)
+    return f"unknown sweep variable '{name}'" + (f"; did you mean '{close[0]}'?" if close else "")
+
+
+def load_spec(path) -> Sweep:
+    """Read a sweep spec TOML file (with a ``[sweep]`` table)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise SweepError([f"{path}: cannot read sweep file: {exc.strerror or exc}"]) from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise SweepError([f"{path}: invalid TOML: {exc}"]) from exc
+    if "sweep" not in data:
+        raise SweepError([f"{path}: no [sweep] table (a scenario file? use `flexarm sweep {path} --grid ...`)"])
+    return Sweep.from_dict(data, base_dir=path.parent)
+
+
+
+
+def load_sweep(path):
+    """A sweep spec file, or the results of a finished (or interrupted) sweep.
+
+    ``load_sweep("spec.toml")`` reads a spec (:func:`load_spec`, a :class:`Sweep`); ``load_sweep("DIR")``
+    of a results folder returns its N-dimensional :class:`xarray.Dataset`
+    (:func:`flexarm.sweep.dataset.load_dataset`, needs the ``data`` extra); ``flexarm.load_sweep`` is this
+    function.
+    """
+    if Path(path).is_dir():
+        from .dataset import load_dataset
+
+        return load_dataset(path)
+    return load_spec(path)

@@ -1,0 +1,110 @@
+"""The tidy table of a sweep: ``metrics.csv`` (one row per point) and its column description ``metrics.json``.
+
+Both are rebuilt from the record (:mod:`flexarm.sweep.record`) at the end of every sweep, also an
+interrupted one.  ``metrics.csv`` is plain CSV with one header row: ``point``, ``run_id``, the swept
+variables (or the labels of :func:`flexarm.sweep.run_configs`), ``status``, ``error``, then the metrics
+(:mod:`flexarm.analysis.metrics`).  ``inf`` means "did not settle within the horizon", ``nan`` "undefined";
+a variable that a point does not set is an empty cell.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..analysis.metrics import metric_description, metric_unit
+from ..fileio import atomic_write_text
+from ..results import jsonable
+from .spec import variable_doc
+
+__all__ = ["write_tables", "read_metrics_csv", "metric_names"]
+
+_FIXED_COLUMNS = ("point", "run_id")
+_STATUS_COLUMNS = ("status", "error")
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        return repr(float(value))  # 'inf', 'nan' read back by float() and pandas
+    if isinstance(value, str):  # records store non-finite floats as the strings "inf"/"nan" (strict JSON)
+        return value
+    return json.dumps(jsonable(value))
+
+
+def metric_names(points, records: dict) -> list[str]:
+    """Metric columns of the recorded points, in order of first appearance."""
+    names: list[str] = []
+    seen: set = set()
+    for p in points:
+        rec = records.get(p.run_id)
+        for k in (rec or {}).get("metrics", {}):
+            if k not in seen and k not in ("status", "message"):
+                seen.add(k)
+                names.append(k)
+    return names
+
+
+def write_tables(directory, plan, records: dict) -> Path:
+    """Write ``metrics.csv`` (one row per point with a record) and ``metrics.json`` (every column's unit and
+    description) into ``directory``, atomically; returns the path of the CSV."""
+    directory = Path(directory)
+    points = plan.points
+    variables = plan.variables()
+    metrics = metric_names(points, records)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow([*_FIXED_COLUMNS, *variables, *_STATUS_COLUMNS, *metrics])
+    rows = 0
+    for p in points:
+        rec = records.get(p.run_id)
+        if rec is None:
+            continue
+        m = rec.get("metrics", {})
+        row = [p.index, p.run_id, *(p.values.get(k) for k in variables), rec.get("status", ""),
+               rec.get("error", ""), *(m.get(k, math.nan) for k in metrics)]
+        w.writerow([_cell(v) for v in row])
+        rows += 1
+    atomic_write_text(directory / "metrics.csv", buf.getvalue())
+    columns = [{"name": "point", "unit": "", "description": "index of the point in the sweep (0-based)"},
+               {"name": "run_id", "unit": "", "description": "fingerprint of the resolved configuration (12 hex "
+                                                             "digits of its SHA-256)"}]
+    for k in variables:
+        unit, desc = variable_doc(k)
+        columns.append({"name": k, "unit": unit, "description": ("swept: " + desc) if desc else "label"})
+    columns += [{"name": "status", "unit": "", "description": "completed or failed"},
+                {"name": "error", "unit": "", "description": "why a failed run failed (exception, solver message, "
+                                                             "time limit, worker died)"}]
+    columns += [{"name": k, "unit": metric_unit(k), "description": metric_description(k)} for k in metrics]
+    sidecar = {"table": "metrics.csv", "rows": rows, "points": len(points), "columns": columns,
+               "notes": "plain CSV, one header row; inf = did not settle within the horizon, nan = undefined; "
+                        "definitions in docs/sweeps.md and flexarm.analysis.metrics"}
+    atomic_write_text(directory / "metrics.json", json.dumps(sidecar, indent=2, ensure_ascii=False) + "\n")
+    return directory / "metrics.csv"
+
+
+def read_metrics_csv(path) -> list[dict]:
+    """Rows of a ``metrics.csv`` as dicts, numbers converted to float where they parse (no pandas needed)."""
+    with open(path, newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    out = []
+    for row in rows:
+        conv = {}
+        for k, v in row.items():
+            try:
+                conv[k] = float(v) if k not in ("run_id", "status", "error", "label") else v
+            except ValueError:
+                conv[k] = v
+        out.append(conv)
+    return out

@@ -1,0 +1,212 @@
+"""What one run of a sweep is, wherever it runs, and how a worker process gets ready for runs.
+
+:func:`run_task` is the only definition of a run: simulate the configuration (``runner.run``), compute its
+metrics (:func:`flexarm.analysis.metrics.run_metrics`) and return a record; it never raises for a failing
+run (an exception, a solver failure or the per-run time limit is a record with status "failed" and its
+reason).  Every engine calls it: in this process, in a local worker pool, on Dask workers.
+
+A worker process is prepared once (:func:`prepare_worker`): it loads the compiled kernel of every mode
+count the plan uses by a very short run of a representative configuration (:func:`warm_up`), so that the
+machine code comes from the artefact cache (:mod:`flexarm.compiled.build`) that the coordinating process
+filled before any worker started: a worker loads, it does not compile (:func:`kernel_cache_stats` counts
+numba's cache hits and misses to prove it).  A local worker also dies with its parent
+(:func:`watch_parent`) and lets go of the parent's standard output and error (:func:`detach_std_streams`),
+so that killing ``flexarm sweep`` (even with SIGKILL) leaves no process behind and a pipe reading the sweep
+ends.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import sys
+import threading
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = ["RunContext", "RunTimeout", "run_task", "run_batch", "warm_up", "representative_configs",
+           "kernel_cache_stats", "watch_parent", "detach_std_streams", "prepare_worker", "worker_identity"]
+
+
+class RunTimeout(Exception):
+    """A run took longer (wall time) than the sweep's per-run time limit."""
+
+
+@dataclass(frozen=True)
+class RunContext:
+    """What every run of one sweep shares.
+
+    Attributes
+    ----------
+    settings : dict
+        :class:`flexarm.analysis.metrics.MetricSettings` as a dict.
+    timeout : float or None
+        Wall-time limit of one run, s.
+    save_timeseries : bool
+        Return the run's result with its record (the coordinator writes ``runs/<id>/``).
+    engine : str
+        Name of the engine, for the record.
+    """
+
+    settings: dict
+    timeout: float | None = None
+    save_timeseries: bool = False
+    engine: str = "serial"
+
+
+def worker_identity(engine: str) -> dict:
+    return {"pid": os.getpid(), "host": socket.gethostname(), "engine": engine}
+
+
+def run_task(run_id: str, config, context: RunContext):
+    """Simulate ``config`` and return ``(record, result or None)``; never raises an Exception.
+
+    The record holds ``run_id``, ``status`` ("completed" or "failed"), ``error`` and ``error_kind`` ("",
+    "solver", "exception", "timeout"), ``metrics``, ``worker`` and ``run_wall_time_s``; the result is
+    returned only with ``context.save_timeseries``.
+    """
+    from .. import runner
+    from ..analysis.metrics import MetricSettings, run_metrics
+
+    t0 = time.perf_counter()
+    record = {"run_id": run_id, "worker": worker_identity(context.engine)}
+    result = None
+    try:
+        settings = MetricSettings(**context.settings)
+        if context.timeout:
+            deadline = t0 + context.timeout
+
+            def watchdog(t, t_end):
+                if time.perf_counter() > deadline:
+                    raise RunTimeout(f"run exceeded the time limit of {context.timeout:g} s (wall) at t = {t:.6g} s "
+                                     f"of {t_end:g} s")
+
+            result = runner.run(config, progress=watchdog)
+        else:
+            result = runner.run(config)
+        metrics = run_metrics(result, config, settings)
+        record.update(status=result.status, error="" if result.ok else result.message,
+                      error_kind="" if result.ok else "solver", metrics=metrics)
+    except RunTimeout as exc:
+        result = None
+        record.update(status="failed", error=str(exc), error_kind="timeout", metrics={})
+    except Exception as exc:  # a failed point is data, not the end of the sweep
+        result = None
+        last = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
+        where = f" (at {Path(last.filename).name}:{last.lineno})" if last else ""
+        record.update(status="failed", error=f"{type(exc).__name__}: {exc}{where}", error_kind="exception",
+                      metrics={})
+    record["run_wall_time_s"] = time.perf_counter() - t0
+    record["finished_at"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    return record, (result if context.save_timeseries else None)
+
+
+def run_batch(items, context: RunContext) -> list:
+    """:func:`run_task` of every ``(run_id, config)`` in ``items``: the unit of work sent to a Dask worker."""
+    return [run_task(rid, config, context) for rid, config in items]
+
+
+# --------------------------------------------------------------------------- the compiled kernel
+
+
+def representative_configs(configs) -> list:
+    """One configuration per distinct compiled path (plant, mode count, backend, method family)."""
+    seen, out = set(), []
+    for c in configs:
+        key = (c.plant, c.modes.n, c.solver.backend, c.solver.method == "DOP853")
+        if key not in seen:
+            seen.add(key)
+            out.append(c)
+    return out
+
+
+def _short(config):
+    """``config`` integrated over one output step only (enough to load every compiled function it uses)."""
+    from ..parameters import apply_overrides
+
+    return apply_overrides(config, [f"solver.t_end={config.solver.output_step!r}"])
+
+
+def warm_up(configs) -> dict:
+    """Load (or, in the coordinator with a cold cache, compile) the kernels of ``configs``: a one-step run of
+    each :func:`representative_configs` entry.  Returns seconds spent and numba's cache hits and misses."""
+    from .. import runner
+
+    t0 = time.perf_counter()
+    for config in representative_configs(configs):
+        try:
+            runner.run(_short(config))
+        except Exception:  # the real run will report whatever fails here
+            pass
+    hits, misses = kernel_cache_stats()
+    return {"warm_up_s": time.perf_counter() - t0, "cache_hits": hits, "cache_misses": misses}
+
+
+def kernel_cache_stats() -> tuple[int, int]:
+    """(cache hits, cache misses) of numba over the compiled kernels loaded in this process: a miss is a
+    compilation; a worker of a prepared sweep has none."""
+    hits = misses = 0
+    for name, module in list(sys.modules.items()):
+        if not name.startswith("flexarm_compiled_"):
+            continue
+        for obj in vars(module).values():
+            stats = getattr(obj, "stats", None)
+            if stats is not None and hasattr(stats, "cache_hits"):
+                hits += sum(stats.cache_hits.values())
+                misses += sum(stats.cache_misses.values())
+    return hits, misses
+
+
+# --------------------------------------------------------------------------- a local worker's lifetime
+
+
+def watch_parent(parent_pid: int, interval: float = 0.25) -> None:
+    """Exit this process as soon as ``parent_pid`` is no longer its parent (the parent died).
+
+    On Linux the kernel itself kills this process when its parent dies (``prctl(PR_SET_PDEATHSIG,
+    SIGKILL)``); everywhere, a daemon thread checks ``os.getppid()`` every ``interval`` s, which also covers
+    the instant between the start of this process and the ``prctl`` call.
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+        except Exception:  # pragma: no cover - no libc prctl: the thread below still works
+            pass
+    if os.getppid() != parent_pid:
+        os._exit(1)
+
+    def watch():
+        while True:
+            time.sleep(interval)
+            if os.getppid() != parent_pid:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="flexarm-parent-watch", daemon=True).start()
+
+
+def detach_std_streams() -> None:
+    """Point this process's standard output and error at the null device: a worker must not keep the
+    parent's pipes open (a reader of ``flexarm sweep | ...`` waits for every holder to close them)."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    for fd in (1, 2):
+        try:
+            os.dup2(devnull, fd)
+        except OSError:  # pragma: no cover
+            pass
+    os.close(devnull)
+
+
+def prepare_worker(parent_pid: int | None, configs, ignore_sigint: bool = True) -> dict:
+    """Everything a local worker process does before its first run; returns its :func:`warm_up` figures."""
+    if parent_pid is not None:
+        watch_parent(parent_pid)
+        detach_std_streams()
+    if ignore_sigint:  # Ctrl-C reaches the whole process group; the coordinator decides what stops
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return {**warm_up(configs), "pid": os.getpid(), "host": socket.gethostname()}
