@@ -143,6 +143,60 @@ class StabilityMap:
             "definition": self.definition,
         }
 
+    def to_dataset(self):
+        """The map as an :class:`xarray.Dataset` in the form of a sweep's ``sweep.nc``: one dimension per
+        parameter (``y_name``, ``x_name``; units and descriptions as attributes), ``growth_rate`` (1/s) and
+        ``verdict``, the marks and the definition as JSON attributes.  Needs the ``data`` extra."""
+        import json
+
+        from ..errors import require_extra
+        from ..sweep.spec import variable_doc
+
+        xr = require_extra("xarray", "data", "the stability map as a dataset")
+
+        def coord(name, values):
+            unit, desc = ("", "factor on every servo natural frequency, integral gains × its cube") \
+                if name == "servo_scale" else variable_doc(name)
+            return (name, np.asarray(values, dtype=float), {"units": unit, "description": desc} if unit else
+                    {"description": desc})
+
+        return xr.Dataset(
+            {"growth_rate": ((self.y_name, self.x_name), self.growth,
+                             {"units": "1/s", "description": "largest real part of the closed-loop eigenvalues over "
+                                                            "the operating points"}),
+             "verdict": ((self.y_name, self.x_name), self.verdicts.astype(str),
+                         {"description": "stable, neutral or unstable (flexarm.analysis.stability.verdict)"})},
+            coords={self.x_name: coord(self.x_name, self.x_values), self.y_name: coord(self.y_name, self.y_values)},
+            attrs={"title": "flexarm stability map", "x": self.x_name, "y": self.y_name,
+                   "marks": json.dumps(self.to_dict()["marks"]), "definition": json.dumps(self.definition)})
+
+    @classmethod
+    def from_dataset(cls, ds) -> "StabilityMap":
+        """The map of :meth:`to_dataset` (e.g. read back from its NetCDF file)."""
+        import json
+
+        x, y = ds.attrs["x"], ds.attrs["y"]
+        marks = {k: (v["x"], v["y"], v["growth_rate_per_s"], v["verdict"])
+                 for k, v in json.loads(ds.attrs.get("marks", "{}")).items()}
+        return cls(x, y, ds[x].values.astype(float), ds[y].values.astype(float),
+                   ds["growth_rate"].transpose(y, x).values.astype(float),
+                   ds["verdict"].transpose(y, x).values.astype(object), marks,
+                   json.loads(ds.attrs.get("definition", "{}")))
+
+    def write_dataset(self, path) -> str:
+        """Write :meth:`to_dataset` as NetCDF (atomically); returns the path, or why not (no ``data`` extra)."""
+        from ..errors import MissingExtraError, require_extra
+        from ..fileio import atomic_path
+
+        try:
+            ds = self.to_dataset()
+            require_extra("netCDF4", "data", "writing the stability map (NetCDF-4)")
+        except MissingExtraError as exc:
+            return f"not written: {exc}"
+        with atomic_path(path) as tmp:
+            ds.to_netcdf(tmp, engine="netcdf4")
+        return str(path)
+
     def boundary(self) -> list[dict]:
         """Per x value, the y values where the verdict switches between unstable and not (the midpoint of the
         two grid values, geometric on a positive grid), with the side that is unstable."""

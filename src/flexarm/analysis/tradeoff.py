@@ -136,6 +136,7 @@ def run_tradeoff(out_dir, scenario: str = DEFAULT_SCENARIO, scales=DEFAULT_SCALE
     rows.sort(key=lambda r: r["scale"])
     figure = plot_tradeoff(rows, fast, out_dir / "tradeoff.png",
                            title=f"{scenario}: servo frequency scale s (ω × s, K$^I$ × s³)")
+    dataset = write_tradeoff_dataset(rows, out_dir / "tradeoff.nc", scenario)
     data = {
         "scenario": scenario,
         "overrides": list(sweep.overrides),
@@ -148,11 +149,61 @@ def run_tradeoff(out_dir, scenario: str = DEFAULT_SCENARIO, scales=DEFAULT_SCALE
         "report_fast": fast,
         "finding": finding(rows),
         "figure": str(figure),
+        "dataset": dataset,
         "sweep_dir": str(out_dir / "sweep"),
         "sweep": outcome.summary(),
     }
     atomic_write_text(out_dir / "tradeoff.json", json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n")
     return data
+
+
+def tradeoff_dataset(rows: list[dict], scenario: str = ""):
+    """The curve as an :class:`xarray.Dataset` in the form of a sweep's ``sweep.nc``: dimension
+    ``servo.frequency_scale``, settling times, overshoots, move end and residual vibration as variables with
+    units and descriptions (NaN for a failed run), ``status``, and the servo ω per axis.  Needs the ``data``
+    extra."""
+    from ..errors import require_extra
+    from ..sweep.spec import variable_doc
+    from .metrics import metric_description, metric_unit
+
+    xr = require_extra("xarray", "data", "the trade-off curve as a dataset")
+    dim = "servo.frequency_scale"
+    unit, desc = variable_doc(dim)
+    ok = np.array([r["status"] == "completed" for r in rows])
+
+    def var(name, values, unit=None, description=None):
+        v = np.where(ok, np.asarray(values, dtype=float), np.nan)
+        u = metric_unit(name) if unit is None else unit
+        return (dim, v, {**({"units": u} if u else {}), "description": description or metric_description(name)})
+
+    data = {"status": (dim, np.array([r["status"] for r in rows], dtype=object), {"description": "completed or failed"})}
+    for a in AXES:
+        data[f"settling_time_{a}"] = var(f"settling_time_{a}", [r["settling_time"][a] for r in rows])
+        data[f"overshoot_{a}"] = var(f"overshoot_{a}", [r["overshoot"][a] for r in rows])
+        data[f"omega_{a}"] = (dim, np.array([r["omega"][a] for r in rows], dtype=float),
+                              {"units": "rad/s", "description": f"servo natural frequency of {a}"})
+    data["move_end_time"] = var("move_end_time", [r["move_end_time"] for r in rows])
+    for k in ("residual_peak_tip", "residual_rms_tip", "residual_peak_V", "residual_rms_V", "residual_peak_W",
+              "residual_rms_W", "tip_peak_total"):
+        data[k] = var(k, [r[k] for r in rows])
+    return xr.Dataset(data, coords={dim: (dim, np.array([r["scale"] for r in rows], dtype=float),
+                                          {"description": desc, **({"units": unit} if unit else {})})},
+                      attrs={"title": "flexarm speed-accuracy trade-off", "scenario": scenario})
+
+
+def write_tradeoff_dataset(rows: list[dict], path, scenario: str = "") -> str:
+    """Write :func:`tradeoff_dataset` as NetCDF (atomically); returns the path, or why not (no ``data`` extra)."""
+    from ..errors import MissingExtraError, require_extra
+    from ..fileio import atomic_path
+
+    try:
+        ds = tradeoff_dataset(rows, scenario)
+        require_extra("netCDF4", "data", "writing the trade-off curve (NetCDF-4)")
+    except MissingExtraError as exc:
+        return f"not written: {exc}"
+    with atomic_path(path) as tmp:
+        ds.to_netcdf(tmp, engine="netcdf4")
+    return str(path)
 
 
 def finding(rows: list[dict]) -> dict:

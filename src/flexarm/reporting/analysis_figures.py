@@ -203,6 +203,7 @@ def stability_study(config, out_dir, maps=None, points: int = 5, grids: dict | N
         entry = smap.to_dict()
         entry["boundary"] = smap.boundary()
         entry["figure"] = str(path)
+        entry["dataset"] = smap.write_dataset(out_dir / f"{stem}.nc")  # the sweep dataset form (data extra)
         if check:
             entry["nonlinear_checks"] = []
             for name, (mx, my, _, _) in smap.marks.items():

@@ -28,6 +28,7 @@ from collections import deque
 from multiprocessing.connection import wait
 
 from .engine import BatchDone, BatchLost, Engine, Finished
+from .spec import SweepError
 
 __all__ = ["ProcessPoolEngine"]
 
@@ -84,6 +85,7 @@ class ProcessPoolEngine(Engine):
         self._closing = False
         self.worker_info: list[dict] = []  # what each worker reported when ready (warm-up, cache hits/misses)
         self.deaths = 0
+        self.start_failures = 0
 
     def describe(self) -> str:
         return f"{self.workers} local worker processes"
@@ -166,11 +168,19 @@ class ProcessPoolEngine(Engine):
         except ValueError:
             why = f"exit code {code}"
         reason = f"the worker process (pid {slot.process.pid}) died ({why})"
+        started = slot.info is not None
         for n, (batch_id, items, reported) in enumerate(slot.batches):
-            out.append(BatchLost(batch_id, reason, running=reported if n == 0 else None))
+            # a worker that never became ready was not running anything: no run is to blame
+            out.append(BatchLost(batch_id, reason, running=reported if n == 0 and started else None))
         slot.batches.clear()
         slot.conn.close()
         self.deaths += 1
+        if not started:
+            self.start_failures += 1
+            if not self.worker_info and self.start_failures >= self.workers:
+                raise SweepError([f"the sweep's worker processes cannot start ({why}); a program read from standard "
+                                  "input or an interactive session cannot start spawned workers: run it from a "
+                                  "file, or use jobs=1 (this process)"])
         if not self._closing:
             self._spawn()  # keep the pool at its size; the lost runs go to whichever worker is free
 

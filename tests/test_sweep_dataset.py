@@ -1,0 +1,233 @@
+"""Sweep results as an N-dimensional dataset, sampled studies, configuration lists, and bad input."""
+
+import csv
+import json
+import math
+import sys
+
+import numpy as np
+import pytest
+
+import flexarm
+from flexarm.cli import main
+from flexarm.errors import MissingExtraError, ParameterError
+from flexarm.sweep import (SampleSpec, Sweep, SweepError, load_spec, read_metrics_csv, read_records, run_configs,
+                           run_sweep)
+from flexarm.sweep.sampling import Choice, LogUniform, Normal, Uniform
+
+xr = pytest.importorskip("xarray")
+pytest.importorskip("netCDF4")
+
+FAST = ["solver.t_end=6", "solver.rtol=1e-6"]  # the rigid model: milliseconds per run; the axes settle in 6 s
+
+
+@pytest.fixture(scope="module")
+def grid_sweep(tmp_path_factory):
+    """A 3 x 2 grid of the rigid model whose reference r = -0.5 fails (r reaches 0)."""
+    out = tmp_path_factory.mktemp("grid")
+    sweep = Sweep(scenario="rigid", overrides=list(FAST),
+                  grid={"reference.r": [-0.5, 1.5, 1.8], "servo.frequency_scale": [1.0, 1.5]})
+    outcome = run_sweep(sweep, out, jobs=1, progress=False)
+    return out, outcome
+
+
+def test_grid_sweep_is_a_dataset_with_one_dimension_per_parameter(grid_sweep):
+    out, outcome = grid_sweep
+    ds = flexarm.load_sweep(out)  # reads sweep.nc
+    assert (out / "sweep.nc").is_file() and outcome.dataset == str(out / "sweep.nc")
+    assert ds.sizes == {"reference.r": 3, "servo.frequency_scale": 2}
+    assert ds["reference.r"].values.tolist() == [-0.5, 1.5, 1.8]
+    assert ds["reference.r"].attrs["units"] == "m" and "swept" in ds["reference.r"].attrs["description"]
+    assert "servo natural frequencies" in ds["servo.frequency_scale"].attrs["description"]
+    assert ds["settling_time_theta"].attrs["units"] == "s" and ds["overshoot_r"].attrs["units"] == "%"
+    # the failed runs: NaN metrics, status and reason kept
+    failed = ds.sel({"reference.r": -0.5})
+    assert (failed.status == "failed").all() and all("r reached 0" in e for e in failed.error.values.ravel())
+    assert np.isnan(failed.settling_time_theta).all()
+    good = ds.where(ds.status == "completed", drop=True)
+    assert good.sizes["reference.r"] == 2 and np.isfinite(good.final_error_theta).all()
+    # the same numbers as the table, cell for cell
+    for row in read_metrics_csv(out / "metrics.csv"):
+        cell = ds.sel({"reference.r": row["reference.r"], "servo.frequency_scale": row["servo.frequency_scale"]})
+        assert str(cell.run_id.values) == row["run_id"] and str(cell.status.values) == row["status"]
+        if row["status"] == "completed":
+            for k in ("settling_time_theta", "overshoot_phi", "final_error_r", "steps"):
+                assert float(cell[k]) == pytest.approx(row[k], rel=1e-12, nan_ok=True)
+    # the servo 1.5 times faster settles θ 1.5 times sooner (the rigid loops keep their pole pattern)
+    st = good.settling_time_theta
+    ratio = st.sel({"servo.frequency_scale": 1.0}) / st.sel({"servo.frequency_scale": 1.5})
+    np.testing.assert_allclose(ratio.values, 1.5, rtol=0.05)
+
+
+def test_dataset_is_rebuilt_from_the_record_without_sweep_nc(grid_sweep, tmp_path):
+    import shutil
+
+    out, _ = grid_sweep
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    (copy / "sweep.nc").unlink()
+    a, b = flexarm.load_sweep(out), flexarm.load_sweep(copy)
+    assert a.sizes == b.sizes
+    np.testing.assert_array_equal(a.settling_time_phi.values, b.settling_time_phi.values)
+    assert (a.status.values == b.status.values).all()
+
+
+def test_points_and_zip_crossed_with_a_grid_give_a_case_dimension(tmp_path):
+    sweep = Sweep(scenario="rigid", overrides=list(FAST), points=[{"arm.mp": 0.3}],
+                  zipped={"servo.zeta_r": [0.9, 1.0]}, grid={"servo.omega_r": [3.0, 4.0]})
+    run_sweep(sweep, tmp_path, jobs=1, progress=False)
+    ds = flexarm.load_sweep(tmp_path)
+    assert ds.sizes == {"case": 3, "servo.omega_r": 2}
+    assert np.isnan(ds["servo.zeta_r"].values[0]) and ds["servo.zeta_r"].values[1:].tolist() == [0.9, 1.0]
+    assert ds["arm.mp"].values[0] == 0.3 and ds["arm.mp"].attrs["units"] == "kg"
+    assert ds["servo.omega_r"].attrs["units"] == "rad/s" and ds.status.dims == ("case", "servo.omega_r")
+
+
+def test_run_configs_runs_labelled_configurations_resumably(tmp_path):
+    from flexarm.scenarios import load_scenario
+
+    pairs = [({"controller": f"omega_phi={w:g}", "arm": k}, load_scenario("rigid", [*FAST, f"servo.omega_phi={w}",
+                                                                                     f"arm.mp={0.1 + 0.1 * k}"]))
+             for w in (6.0, 8.0) for k in range(2)]
+    pairs.append(("duplicate of the first", pairs[0][1]))
+    first = run_configs(pairs, tmp_path, jobs=1, progress=False, spec={"study": "test"})
+    assert (first.points, first.runs, first.computed) == (5, 4, 4)  # the duplicate runs once
+    rows = read_metrics_csv(tmp_path / "metrics.csv")
+    assert [r["controller"] for r in rows[:4]] == ["omega_phi=6", "omega_phi=6", "omega_phi=8", "omega_phi=8"]
+    assert rows[4]["label"] == "duplicate of the first" and rows[4]["run_id"] == rows[0]["run_id"]
+    doc = json.loads((tmp_path / "sweep.json").read_text())
+    assert doc["kind"] == "configs" and doc["spec"] == {"study": "test"} and doc["state"] == "finished"
+    assert doc["points"][1]["config"]["arm"]["mp"] == pytest.approx(0.2)  # what ran, in full
+    ds = flexarm.load_sweep(tmp_path)
+    assert ds.sizes == {"case": 5} and ds.controller.values[2] == "omega_phi=8"
+    again = run_configs(pairs, tmp_path, jobs=1, progress=False)
+    assert (again.reused, again.computed) == (4, 0)
+    with pytest.raises(SweepError, match="not a RunConfig"):
+        run_configs([("x", {"arm": {}})], tmp_path / "bad", jobs=1, progress=False)
+
+
+# --------------------------------------------------------------------------- sampling
+
+
+def test_latin_hypercube_puts_one_sample_in_each_stratum_of_every_distribution():
+    n = 40
+    spec = SampleSpec(parameters={"a": Uniform(2.0, 4.0), "b": LogUniform(1.0, 1000.0),
+                                  "c": Normal(0.2, 0.02, 0.15, 0.26), "d": Choice((0, 2))},
+                      n=n, method="lhs", seed=11)
+    u = spec.unit_sample()
+    for k in range(u.shape[1]):  # one entry in each [i/n, (i+1)/n)
+        assert sorted(np.floor(u[:, k] * n).astype(int).tolist()) == list(range(n))
+    pts = spec.draw()
+    a = np.array([p["a"] for p in pts])
+    b = np.array([p["b"] for p in pts])
+    c = np.array([p["c"] for p in pts])
+    assert sorted(np.floor((a - 2.0) / 2.0 * n).astype(int).tolist()) == list(range(n))
+    assert sorted(np.floor(np.log10(b) / 3.0 * n).astype(int).tolist()) == list(range(n))  # strata in log
+    assert c.min() >= 0.15 and c.max() <= 0.26
+    from scipy import stats
+
+    # the truncated normal's CDF maps the samples back onto the strata
+    cdf = stats.truncnorm.cdf(c, (0.15 - 0.2) / 0.02, (0.26 - 0.2) / 0.02, loc=0.2, scale=0.02)
+    assert sorted(np.floor(cdf * n + 1e-9).astype(int).tolist()) == list(range(n))
+    assert sorted(p["d"] for p in pts) == [0] * (n // 2) + [2] * (n // 2)
+    assert spec.draw() == pts  # reproducible from the seed
+    assert SampleSpec(parameters=spec.parameters, n=n, seed=12).draw() != pts
+    rnd = SampleSpec(parameters={"a": Uniform(0.0, 1.0)}, n=2000, method="random", seed=3).draw()
+    x = np.array([p["a"] for p in rnd])
+    assert 0.0 <= x.min() and x.max() <= 1.0 and abs(x.mean() - 0.5) < 0.03
+
+
+def test_sample_spec_errors_name_the_parameter_and_the_rule():
+    with pytest.raises(SweepError, match=r"sweep.sample.parameters.arm.EI.high .* must be > low"):
+        Sweep.from_dict({"sweep": {"sample": {"n": 4, "parameters": {"arm.EI": {
+            "distribution": "uniform", "low": 5.0, "high": 1.0}}}}})
+    with pytest.raises(SweepError, match="distribution = 'gauss' is invalid"):
+        Sweep.from_dict({"sweep": {"sample": {"parameters": {"arm.EI": {"distribution": "gauss"}}}}})
+    with pytest.raises(SweepError, match="loguniform.*low|low.*> 0"):
+        Sweep.from_dict({"sweep": {"sample": {"parameters": {"arm.EI": {
+            "distribution": "loguniform", "low": 0.0, "high": 1.0}}}}})
+    with pytest.raises(ParameterError, match="sweep.sample.n = 0"):
+        SampleSpec(parameters={"a": Uniform(0, 1)}, n=0)
+
+
+def test_the_sampling_example_is_valid_and_crosses_samples_with_the_grid():
+    from pathlib import Path
+
+    sweep = load_spec(Path(__file__).resolve().parent.parent / "examples" / "sample_robustness.toml")
+    points = sweep.resolve()
+    assert len(points) == 400 and sweep.shape() == {"list_dim": "sample", "list_size": 200,
+                                                   "grid": {"servo.frequency_scale": [1.0, 2.0]}}
+    ei = [p.config.arm.EI for p in points[::2]]
+    assert 1010.0 <= min(ei) and max(ei) <= 1235.0 and len(set(ei)) == 200
+    assert points[0].config.arm.EI == points[1].config.arm.EI  # one sample, both servo speeds
+
+
+def test_sampled_study_writes_summary_statistics_and_the_distribution_figure(tmp_path, capsys):
+    args = ["sweep", "rigid", "--sample", "arm.mp=uniform:0.1:0.4", "--sample", "servo.omega_phi=loguniform:5:10",
+            "--samples", "8", "--seed", "4", "--set", "solver.t_end=3", "--set", "solver.rtol=1e-6",
+            "--out", str(tmp_path), "--jobs", "1", "--quiet"]
+    assert main(args) == 0
+    rows = read_metrics_csv(tmp_path / "metrics.csv")
+    assert len(rows) == 8 and len({r["arm.mp"] for r in rows}) == 8
+    stats = {(r["metric"]): r for r in csv.DictReader(open(tmp_path / "summary.csv", newline=""))}
+    x = np.array([r["overshoot_phi"] for r in rows])
+    s = stats["overshoot_phi"]
+    assert float(s["mean"]) == pytest.approx(x.mean(), rel=1e-12) and float(s["p50"]) == pytest.approx(np.median(x))
+    assert float(s["std"]) == pytest.approx(x.std(ddof=1), rel=1e-12) and s["unit"] == "%" and s["completed"] == "8"
+    assert (tmp_path / "distributions.png").stat().st_size > 10_000
+    ds = flexarm.load_sweep(tmp_path)
+    assert ds.sizes == {"sample": 8} and ds["arm.mp"].dims == ("sample",)
+    doc = json.loads((tmp_path / "sweep.json").read_text())
+    assert doc["spec"]["sample"]["seed"] == 4 and doc["summary"]["figure"].endswith("distributions.png")
+    capsys.readouterr()
+    assert main(args + ["--json"]) == 0  # resumed: the same samples, all reused
+    assert json.loads(capsys.readouterr().out)["reused"] == 8
+
+
+# --------------------------------------------------------------------------- bad input, missing extras
+
+
+def test_unknown_parameter_and_empty_grid_are_clear_errors_with_exit_2(tmp_path, capsys):
+    assert main(["sweep", "rigid", "--grid", "arm.EII=1,2", "--out", str(tmp_path / "a")]) == 2
+    err = capsys.readouterr().err
+    assert "unknown sweep variable 'arm.EII'" in err and "did you mean 'arm.EI'" in err and "Traceback" not in err
+    spec = tmp_path / "empty.toml"
+    spec.write_text('[sweep]\nscenario = "rigid"\n[sweep.grid]\n"arm.mp" = []\n')
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "b")]) == 2
+    assert "'arm.mp' has no values" in capsys.readouterr().err
+    with pytest.raises(SweepError, match="empty grid"):
+        Sweep(scenario="rigid", grid={"arm.mp": []}).resolve()
+    assert main(["sweep", "rigid", "--range", "arm.mp=0.1:0.2:0", "--out", str(tmp_path / "c")]) == 2
+    assert not any((tmp_path / d).exists() for d in "abc")
+
+
+def test_a_missing_extra_names_it(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "xarray", None)  # import xarray -> ImportError
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    monkeypatch.delitem(sys.modules, "flexarm.sweep.dask_engine", raising=False)
+    out = run_sweep(Sweep(scenario="rigid", overrides=list(FAST), grid={"arm.mp": [0.2]}), tmp_path / "s", jobs=1,
+                    progress=False)
+    assert out.computed == 1 and not (tmp_path / "s" / "sweep.nc").exists()
+    assert "not written" in out.dataset and "flexarm[data]" in out.dataset  # the sweep itself works without it
+    with pytest.raises(MissingExtraError, match=r"'data' extra"):
+        flexarm.load_sweep(tmp_path / "s")
+    assert main(["sweep", "rigid", "--grid", "arm.mp=0.2", "--scheduler", "local:2", "--out", str(tmp_path / "d")]) == 2
+    err = capsys.readouterr().err
+    assert "'dask' extra" in err and "pip install 'flexarm[dask]'" in err and not (tmp_path / "d").exists()
+
+
+def test_stability_map_and_tradeoff_curve_take_the_dataset_form(tmp_path):
+    from flexarm.analysis.stability import StabilityMap, stability_map
+    from flexarm.scenarios import load_scenario
+
+    smap = stability_map(load_scenario("base-g0"), "servo_scale", [1.0, 4.0], "arm.EI", [2.0, 1121.9], points=1)
+    path = smap.write_dataset(tmp_path / "map.nc")
+    ds = xr.load_dataset(path)
+    assert ds.growth_rate.dims == ("arm.EI", "servo_scale") and ds.growth_rate.attrs["units"] == "1/s"
+    assert ds["arm.EI"].attrs["units"] == "N·m²"
+    back = StabilityMap.from_dataset(ds)
+    np.testing.assert_array_equal(back.growth, smap.growth)
+    assert (back.verdicts == smap.verdicts).all() and back.boundary() == smap.boundary()
+    # the soft beam with a fast servo is the unstable corner (the report's soft-run finding)
+    assert str(ds.verdict.sel({"arm.EI": 2.0, "servo_scale": 4.0}).values) == "unstable"
+    assert str(ds.verdict.sel({"arm.EI": 1121.9, "servo_scale": 1.0}).values) != "unstable"
