@@ -209,21 +209,24 @@ def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = 
     bar = Progress(len(unique), label="sweep", unit="runs", stream=stream, enabled=progress)
     started = False
     try:
-        try:
-            if todo:
-                configs = [unique[r].config for r in todo]
-                if not isinstance(engine, SerialEngine):
-                    warm_up(configs)  # compile (or load) here once, before any worker starts
-                engine.start(configs, context)
-                started = True
-                outcome.engine = engine.describe()
-            write_sweep_json(directory, plan, "running", outcome)
-        except (ParameterError, OSError):
-            store.close()
-            engine.close(cancel=True)
-            if created:
-                shutil.rmtree(directory, ignore_errors=True)
-            raise
+        if todo:
+            configs = [unique[r].config for r in todo]
+            if not isinstance(engine, SerialEngine):
+                warm_up(configs)  # compile (or load) here once, before any worker starts
+            engine.start(configs, context)
+            started = True
+            outcome.engine = engine.describe()
+        write_sweep_json(directory, plan, "running", outcome)
+    except BaseException as exc:  # no engine (unreachable scheduler, missing extra) or Ctrl-C while starting
+        engine.close(cancel=True)
+        store.close()
+        if created:
+            shutil.rmtree(directory, ignore_errors=True)
+        if isinstance(exc, KeyboardInterrupt):
+            outcome.interrupted = True
+            raise SweepInterrupted(outcome) from None
+        raise
+    try:
         bar.update(done=outcome.reused, note=f"{outcome.reused} reused" if outcome.reused else "")
         if todo:
             _dispatch(engine, plan, unique, todo, store, outcome, bar, batch, save_timeseries)

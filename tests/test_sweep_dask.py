@@ -1,0 +1,202 @@
+"""Sweeps on a real Dask cluster: a ``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1.
+
+The workers get an empty artefact cache of their own (``FLEXARM_CACHE``), as on another machine, so the
+compiled kernel they load is the one the sweep ships to them: none of them compiles.  The cluster is
+started once for the module, bounded in time, and torn down in a finalizer even when a test fails.
+"""
+
+import csv
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+import flexarm
+from flexarm.cli import main
+from flexarm.sweep import Sweep, read_records, run_sweep, sweep_state
+
+distributed = pytest.importorskip("distributed")
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="POSIX signals")
+
+SRC = str(Path(flexarm.__file__).resolve().parents[1])
+ENV = {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", "")}
+# the flexible arm (n = 2, compiled), short runs: ~20 ms each
+SPEC = ["base-g0", "--grid", "arm.EI=600,900,1121.9,1500", "--range", "servo.frequency_scale=1:2:6",
+        "--set", "solver.t_end=3"]
+
+
+def sweep_of(args) -> Sweep:
+    from flexarm.commands.sweep import build_sweep
+    from flexarm.cli import _parser
+
+    return build_sweep(_parser().parse_args(["sweep", *args]))
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _descendants(pid: int) -> set:
+    table = {}
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                table[int(d.name)] = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, ValueError, IndexError):
+                pass
+    found, frontier = set(), {pid}
+    while frontier:
+        frontier = {c for c, p in table.items() if p in frontier} - found
+        found |= frontier
+    return found
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    logs = tmp_path_factory.mktemp("dask-logs")
+    cache = tmp_path_factory.mktemp("worker-cache")  # empty: what a worker on another machine has
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    procs = []
+
+    def start(args, env, name):
+        log = open(logs / f"{name}.log", "wb")
+        procs.append(subprocess.Popen([sys.executable, "-m", *args], env=env, stdout=log, stderr=log,
+                                      stdin=subprocess.DEVNULL))
+
+    try:
+        start(["distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"], ENV,
+              "scheduler")
+        for i in range(2):
+            start(["distributed.cli.dask_worker", address, "--nthreads", "1", "--nworkers", "1", "--no-dashboard",
+                   "--name", f"w{i}", "--host", "127.0.0.1", "--death-timeout", "60"],
+                  {**ENV, "FLEXARM_CACHE": str(cache)}, f"worker{i}")
+        with distributed.Client(address, timeout=60, set_as_default=False) as client:
+            client.wait_for_workers(2, timeout=90)
+        yield {"address": address, "logs": logs, "cache": cache}
+    finally:
+        everything = set()
+        for p in procs:
+            everything |= _descendants(p.pid) | {p.pid}
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait(timeout=5)
+        for pid in everything:  # nanny children included
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
+
+@pytest.fixture(scope="module")
+def local_reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("local")
+    run_sweep(sweep_of(SPEC), out, jobs=1, progress=False)
+    return out
+
+
+def _rows(directory):
+    with open(Path(directory) / "metrics.csv", newline="") as fh:
+        return {row["run_id"]: {k: v for k, v in row.items() if k != "wall_time_s"} for row in csv.DictReader(fh)}
+
+
+def test_a_sweep_on_the_cluster_equals_the_local_run_and_no_worker_compiles(cluster, local_reference, tmp_path,
+                                                                            capsys):
+    out = tmp_path / "cluster"
+    assert main(["sweep", *SPEC, "--scheduler", cluster["address"], "--out", str(out), "--quiet", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["computed"] == 24 and summary["failed"] == 0 and "Dask scheduler" in summary["engine"]
+    assert _rows(out) == _rows(local_reference)  # every metric, bit for bit, as text
+    records = read_records(out).values()
+    assert {r["worker"]["engine"] for r in records} == {"dask"}
+    assert len({r["worker"]["pid"] for r in records}) == 2 and os.getpid() not in {r["worker"]["pid"] for r in records}
+    # the kernel came from the sweep: installed into the workers' empty caches, loaded, never compiled
+    with distributed.Client(cluster["address"], set_as_default=False) as client:
+        from flexarm.sweep import dask_engine
+
+        info = client.run(lambda: dict(dask_engine._PREPARED))
+    prepared = [v for per_worker in info.values() for v in per_worker.values()]
+    assert prepared and all(p["cache_misses"] == 0 and p["cache_hits"] > 0 for p in prepared), prepared
+    assert any(p["installed_files"] > 0 for p in prepared)
+    assert list(Path(cluster["cache"]).rglob("closed_loop_n2_*.nbi"))
+    ds = flexarm.load_sweep(out)
+    assert ds.sizes == {"arm.EI": 4, "servo.frequency_scale": 6}
+
+
+def test_killing_a_worker_mid_sweep_loses_and_repeats_nothing(cluster, local_reference, tmp_path):
+    out = tmp_path / "kill"
+    killed = []
+
+    def killer():
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and len(read_records(out)) < 4:
+            time.sleep(0.02)
+        recs = list(read_records(out).values())
+        if recs:
+            pid = recs[-1]["worker"]["pid"]  # a worker that is busy with the next batches
+            os.kill(pid, signal.SIGKILL)
+            killed.append((pid, len(recs)))
+
+    t = threading.Thread(target=killer)
+    t.start()
+    outcome = run_sweep(sweep_of(SPEC), out, scheduler=cluster["address"], progress=False, batch=1)
+    t.join()
+    assert killed and killed[0][1] < 24, "the worker was killed before the end"
+    assert (outcome.computed, outcome.failed, outcome.lost) == (24, 0, 0)
+    ids = [json.loads(line)["run_id"] for line in (out / "records.jsonl").read_text().splitlines()]
+    assert len(ids) == len(set(ids)) == 24  # nothing lost, nothing recorded twice
+    assert _rows(out) == _rows(local_reference)
+    assert json.loads((out / "sweep.json").read_text())["state"] == "finished"
+
+
+def test_an_interrupted_cluster_sweep_resumes_with_nothing_lost_or_repeated(cluster, local_reference, tmp_path, capsys):
+    out = tmp_path / "interrupted"
+    args = [sys.executable, "-m", "flexarm", "sweep", *SPEC, "--scheduler", cluster["address"], "--out", str(out),
+            "--quiet", "--batch", "1"]
+    proc = subprocess.Popen(args, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None and len(read_records(out)) < 3:
+            time.sleep(0.02)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("flexarm: interrupted:") and "resume" in lines[0], err
+    recorded = len(read_records(out))
+    assert 3 <= recorded < 24 and sweep_state(out)["state"] == "interrupted"
+    assert main(["sweep", *SPEC, "--scheduler", cluster["address"], "--out", str(out), "--quiet", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert (summary["reused"], summary["computed"]) == (recorded, 24 - recorded)
+    ids = [json.loads(line)["run_id"] for line in (out / "records.jsonl").read_text().splitlines()]
+    assert len(ids) == len(set(ids)) == 24
+    assert _rows(out) == _rows(local_reference)
+
+
+def test_an_unreachable_scheduler_is_a_fast_clear_error(tmp_path, capsys):
+    port = _free_port()  # nothing listens there
+    t0 = time.monotonic()
+    code = main(["sweep", *SPEC, "--scheduler", f"tcp://127.0.0.1:{port}", "--out", str(tmp_path / "x"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and time.monotonic() - t0 < 10
+    assert f"cannot reach the Dask scheduler at tcp://127.0.0.1:{port}" in err and "Traceback" not in err
+    assert not (tmp_path / "x").exists()
+    assert main(["sweep", *SPEC, "--scheduler", "local:0", "--out", str(tmp_path / "y")]) == 2
+    assert "local:N needs an integer N >= 1" in capsys.readouterr().err
