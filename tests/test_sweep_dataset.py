@@ -202,7 +202,8 @@ def test_unknown_parameter_and_empty_grid_are_clear_errors_with_exit_2(tmp_path,
 
 
 def test_a_missing_extra_names_it(tmp_path, monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "xarray", None)  # import xarray -> ImportError
+    monkeypatch.setitem(sys.modules, "xarray", None)  # import xarray -> ImportError: no 'data' extra
+    monkeypatch.setitem(sys.modules, "netCDF4", None)
     monkeypatch.setitem(sys.modules, "distributed", None)
     monkeypatch.delitem(sys.modules, "flexarm.sweep.dask_engine", raising=False)
     out = run_sweep(Sweep(scenario="rigid", overrides=list(FAST), grid={"arm.mp": [0.2]}), tmp_path / "s", jobs=1,

@@ -17,7 +17,8 @@ So ``ds.settling_time_phi.sel({"arm.EI": 500.0})`` is a curve over the other var
 ``ds.where(ds.status == "completed")`` drops the failures.
 
 The file is NetCDF-4 written by the netCDF4 library (Unidata's reference implementation; xarray's default
-engine; read by ncdump, MATLAB ``ncread``, R and Julia alike), atomically (:func:`flexarm.fileio.atomic_path`).
+engine; read by ncdump, MATLAB ``ncread``, R and Julia alike), atomically (:func:`flexarm.fileio.atomic_path`),
+without importing xarray in the sweep process.
 :func:`load_dataset` (also ``flexarm.load_sweep(DIR)``) reads it back, or builds it from the record when
 sweep.nc is absent (a sweep run without the ``data`` extra).
 """
@@ -87,39 +88,37 @@ def _attrs(unit: str, description: str) -> dict:
     return out
 
 
-def build_dataset(plan, records: dict):
-    """The :class:`xarray.Dataset` of ``plan`` with ``records`` (see the module docstring)."""
-    xr = _xarray()
+def _layout(plan, records: dict) -> tuple[dict, dict, dict]:
+    """(coordinates, data variables, attributes) of the dataset, as ``name -> (dims, array, attrs)``."""
     grid = plan.grid
     names = list(grid)
     G = int(np.prod([len(v) for v in grid.values()])) if grid else 1
     L = plan.list_size if plan.list_dim else 1
     if L * G != len(plan.points):  # not a product after all: one point dimension
-        dims, shape, list_dim, names, L, G = ["point"], [len(plan.points)], "point", [], len(plan.points), 1
+        list_dim, names, L, G = "point", [], len(plan.points), 1
+        dims, shape = ["point"], [len(plan.points)]
     else:
         list_dim = plan.list_dim
         dims = ([list_dim] if list_dim else []) + names
         shape = ([L] if list_dim else []) + [len(grid[k]) for k in names]
-    shape = tuple(shape)
+    dims, shape = tuple(dims), tuple(shape)
     coords = {}
     for k in names:
         unit, desc = variable_doc(k)
-        coords[k] = (k, _column(list(grid[k])), _attrs(unit, "swept: " + desc if desc else ""))
+        coords[k] = ((k,), _column(list(grid[k])), _attrs(unit, "swept: " + desc if desc else ""))
     if list_dim:
-        coords[list_dim] = (list_dim, np.arange(L), {"description": {
+        coords[list_dim] = ((list_dim,), np.arange(L), {"description": {
             "sample": "index of the drawn sample", "case": "index of the explicit point, zipped entry or "
             "configuration", "point": "index of the point in the sweep"}[list_dim]})
-        list_vars = [v for v in plan.variables() if v not in names]
         firsts = [plan.points[i * G] for i in range(L)]
-        for v in list_vars:
+        for v in (v for v in plan.variables() if v not in names):
             unit, desc = variable_doc(v)
-            coords[v] = (list_dim, _column([p.values.get(v) for p in firsts]),
+            coords[v] = ((list_dim,), _column([p.values.get(v) for p in firsts]),
                          _attrs(unit, ("swept: " + desc) if desc else "label"))
-    status = np.empty(len(plan.points), dtype=object)
-    error = np.empty(len(plan.points), dtype=object)
-    rid = np.empty(len(plan.points), dtype=object)
+    n = len(plan.points)
+    status, error, rid = (np.empty(n, dtype=object) for _ in range(3))
     metrics = metric_names(plan.points, records)
-    values = {m: np.full(len(plan.points), math.nan) for m in metrics}
+    values = {m: np.full(n, math.nan) for m in metrics}
     for i, p in enumerate(plan.points):
         rec = records.get(p.run_id)
         rid[i] = p.run_id
@@ -140,10 +139,49 @@ def build_dataset(plan, records: dict):
     attrs = {"title": "flexarm sweep", "flexarm": __version__, "kind": plan.kind,
              "spec": json.dumps(plan.spec, ensure_ascii=False),
              "model": next((r.get("model", "") for r in records.values()), ""),
-             "points": len(plan.points), **{f"points_{k.replace(' ', '_')}": v for k, v in counts.items()},
+             "points": n, **{f"points_{k.replace(' ', '_')}": v for k, v in counts.items()},
              "notes": "metrics are NaN where status is not 'completed'; inf = did not settle within the horizon; "
                       "definitions in flexarm.analysis.metrics and docs/sweeps.md"}
+    return coords, data, attrs
+
+
+def build_dataset(plan, records: dict):
+    """The :class:`xarray.Dataset` of ``plan`` with ``records`` (see the module docstring)."""
+    xr = _xarray()
+    coords, data, attrs = _layout(plan, records)
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def _write_netcdf(path, coords: dict, data: dict, attrs: dict) -> None:
+    """Write the layout with the netCDF4 library itself, in the form xarray reads back (coordinate variables
+    named after their dimension, text as variable-length strings, booleans as int8 with ``dtype = "bool"``):
+    the sweep process does not import xarray (~1.5 s) just to write a file."""
+    import netCDF4
+
+    with netCDF4.Dataset(path, "w", format="NETCDF4") as nc:
+        for name, (dims, values, _) in coords.items():
+            if dims == (name,):
+                nc.createDimension(name, len(values))
+        for dim, size in zip(*next(((d, v.shape) for d, v, _ in data.values()), ((), ()))):
+            if dim not in nc.dimensions:
+                nc.createDimension(dim, size)
+        for name, (dims, values, var_attrs) in {**coords, **data}.items():
+            extra = {}
+            if values.dtype == bool:
+                values, extra = values.astype(np.int8), {"dtype": "bool"}
+            if values.dtype == object:
+                var = nc.createVariable(name, str, dims)
+                flat = np.array([str(v) for v in values.ravel()], dtype=object).reshape(values.shape)
+                var[...] = flat
+            else:
+                var = nc.createVariable(name, values.dtype, dims, fill_value=False)
+                var[...] = values
+            var.setncatts({**var_attrs, **extra})
+        coord_names = " ".join(k for k, (dims, _, _) in coords.items() if dims != (k,))
+        for name in data:
+            if coord_names:
+                nc[name].setncattr("coordinates", coord_names)
+        nc.setncatts(attrs)
 
 
 def write_dataset(directory, plan, records: dict) -> str:
@@ -152,12 +190,13 @@ def write_dataset(directory, plan, records: dict) -> str:
     from ..fileio import atomic_path
 
     try:
-        ds = build_dataset(plan, records)
+        require_extra("netCDF4", EXTRA, "writing the N-dimensional sweep dataset (sweep.nc)")
     except MissingExtraError as exc:
         return f"not written: {exc}"
+    coords, data, attrs = _layout(plan, records)
     path = Path(directory) / DATASET
     with atomic_path(path) as tmp:
-        ds.to_netcdf(tmp, engine=ENGINE)
+        _write_netcdf(tmp, coords, data, attrs)
     return str(path)
 
 

@@ -2,7 +2,9 @@
 
 Why not :class:`concurrent.futures.ProcessPoolExecutor`: a worker that dies breaks the whole executor
 (every pending run lost), and its workers outlive a parent killed with SIGKILL (they wait on a queue
-whose other end they hold themselves).  Here every worker is a ``spawn`` process with one duplex pipe:
+whose other end they hold themselves).  Here every worker is a process with one duplex pipe, started by
+``fork`` on Linux (it inherits the kernel the coordinator loaded) or ``spawn`` elsewhere
+(:func:`default_start_method`):
 
 * the coordinator sends ``("run", batch_id, items)``; the worker streams back one ``("rec", …)`` message
   per finished run and ``("done", batch_id)``, so a worker that dies loses only the run it was computing:
@@ -23,6 +25,7 @@ import multiprocessing
 import os
 import queue
 import signal
+import sys
 import threading
 from collections import deque
 from multiprocessing.connection import wait
@@ -33,10 +36,26 @@ from .spec import SweepError
 __all__ = ["ProcessPoolEngine"]
 
 
-def _worker_main(conn, parent_pid, configs, context) -> None:
+def default_start_method() -> str:
+    """``"fork"`` on Linux when this process runs no other thread (the workers then inherit the kernel the
+    coordinator has loaded: no import, no load, ~10 ms to start), else ``"spawn"`` (each worker imports
+    flexarm and loads the cached kernel, ~1 s; forking a multi-threaded process risks inheriting a held lock)."""
+    if sys.platform.startswith("linux") and threading.active_count() == 1:
+        return "fork"
+    return "spawn"
+
+
+def _worker_main(conn, parent_pid, configs, context, inherited=()) -> None:
     """Body of a worker process (see the module docstring)."""
+    from .record import close_private_descriptors
     from .worker import prepare_worker, run_task
 
+    for fd in inherited:  # a forked worker holds copies of the coordinator's ends of the other pipes
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+    close_private_descriptors()  # and of the folder lock and the journal: never this process's to keep
     info = prepare_worker(parent_pid, configs)
     conn.send(("ready", info))
     inbox: queue.Queue = queue.Queue()
@@ -76,9 +95,10 @@ class ProcessPoolEngine(Engine):
 
     name = "pool"
 
-    def __init__(self, workers: int):
+    def __init__(self, workers: int, start_method: str | None = None):
         self.workers = int(workers)
-        self._ctx = multiprocessing.get_context("spawn")
+        self.start_method = start_method or default_start_method()
+        self._ctx = multiprocessing.get_context(self.start_method)
         self._slots: list[_Slot] = []
         self._configs = []
         self._context = None
@@ -88,7 +108,7 @@ class ProcessPoolEngine(Engine):
         self.start_failures = 0
 
     def describe(self) -> str:
-        return f"{self.workers} local worker processes"
+        return f"{self.workers} local worker processes ({self.start_method})"
 
     def start(self, configs, context) -> None:
         from .worker import representative_configs
@@ -100,8 +120,10 @@ class ProcessPoolEngine(Engine):
 
     def _spawn(self) -> _Slot:
         parent_conn, child_conn = self._ctx.Pipe(duplex=True)
-        proc = self._ctx.Process(target=_worker_main, args=(child_conn, os.getpid(), self._configs, self._context),
-                                 name="flexarm-sweep-worker", daemon=True)
+        inherited = [parent_conn.fileno()] + [s.conn.fileno() for s in self._slots] \
+            if self.start_method == "fork" else []
+        proc = self._ctx.Process(target=_worker_main, name="flexarm-sweep-worker", daemon=True,
+                                 args=(child_conn, os.getpid(), self._configs, self._context, inherited))
         proc.start()
         child_conn.close()  # the worker holds its end; this process keeps only its own
         slot = _Slot(proc, parent_conn)

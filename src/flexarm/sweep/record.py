@@ -39,6 +39,7 @@ import json
 import os
 import socket
 import time
+from functools import lru_cache
 from pathlib import Path
 
 from .. import __version__
@@ -53,6 +54,20 @@ RECORD_VERSION = 2
 JOURNAL = "records.jsonl"
 #: Seconds between fsyncs of the journal while a sweep runs (a kill loses nothing; a machine crash this much).
 FSYNC_INTERVAL = 2.0
+
+
+_PRIVATE_FDS: set = set()  # descriptors a forked worker must close (the lock and the journal)
+
+
+def close_private_descriptors() -> None:
+    """Close, in a forked worker, the descriptors of the folder lock and the journal it inherited: a worker
+    holding the lock's descriptor would keep the folder locked after its coordinator died."""
+    for fd in list(_PRIVATE_FDS):
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+    _PRIVATE_FDS.clear()
 
 
 def model_fingerprint() -> str:
@@ -112,6 +127,7 @@ class RunStore:
         self.existing = read_records(self.directory)
         path = self.directory / JOURNAL
         self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+        _PRIVATE_FDS.add(self._fd)
         # a torn last line (crash mid-write) would glue onto the next record: end it first
         size = os.fstat(self._fd).st_size
         if size:
@@ -136,15 +152,18 @@ class RunStore:
         os.ftruncate(fd, 0)
         os.write(fd, f"pid {os.getpid()} on {socket.gethostname()}".encode())
         self._lock_fd = fd
+        _PRIVATE_FDS.add(fd)
 
     def close(self) -> None:
         """fsync and close the journal, release the lock."""
         if self._fd is not None:
             os.fsync(self._fd)
             os.close(self._fd)
+            _PRIVATE_FDS.discard(self._fd)
             self._fd = None
         if self._lock_fd is not None:
             os.close(self._lock_fd)  # closing the descriptor releases the flock
+            _PRIVATE_FDS.discard(self._lock_fd)
             self._lock_fd = None
 
     # ----------------------------------------------------------------- records
@@ -181,11 +200,16 @@ class RunStore:
 # --------------------------------------------------------------------- sweep.json
 
 
+@lru_cache(maxsize=1)
+def _versions() -> dict:
+    return package_versions()  # importlib.metadata: tens of ms; once per process
+
+
 def write_sweep_json(directory, plan, state: str, outcome=None, extra: dict | None = None) -> None:
     """Write ``DIR/sweep.json`` (atomically) with ``state`` and, if given, the outcome's counts."""
     doc = {"flexarm_sweep": 2, "state": state, "kind": plan.kind, "spec": plan.spec,
            "shape": {"list_dim": plan.list_dim, "list_size": plan.list_size, "grid": jsonable(plan.grid)},
-           "points": plan.point_docs(), "versions": package_versions(),
+           "points": plan.point_docs(), "versions": _versions(),
            "writer": {"pid": os.getpid(), "host": socket.gethostname()},
            "written_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
     if outcome is not None:

@@ -152,9 +152,12 @@ def kernel_cache_stats() -> tuple[int, int]:
     for name, module in list(sys.modules.items()):
         if not name.startswith("flexarm_compiled_"):
             continue
-        for obj in vars(module).values():
-            stats = getattr(obj, "stats", None)
-            if stats is not None and hasattr(stats, "cache_hits"):
+        for obj in list(vars(module).values()):
+            # only numba dispatchers: getattr on a module object could import a lazy submodule (scipy.stats)
+            if isinstance(obj, type(sys)) or not hasattr(type(obj), "stats"):
+                continue
+            stats = obj.stats
+            if hasattr(stats, "cache_hits"):
                 hits += sum(stats.cache_hits.values())
                 misses += sum(stats.cache_misses.values())
     return hits, misses
