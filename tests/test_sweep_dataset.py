@@ -232,3 +232,15 @@ def test_stability_map_and_tradeoff_curve_take_the_dataset_form(tmp_path):
     # the soft beam with a fast servo is the unstable corner (the report's soft-run finding)
     assert str(ds.verdict.sel({"arm.EI": 2.0, "servo_scale": 4.0}).values) == "unstable"
     assert str(ds.verdict.sel({"arm.EI": 1121.9, "servo_scale": 1.0}).values) != "unstable"
+
+
+def test_the_spec_example_in_the_docs_is_valid(tmp_path):
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parent.parent / "docs" / "sweeps.md").read_text(encoding="utf-8")
+    example = text.split("## Spec file", 1)[1].split("```toml\n", 1)[1].split("```", 1)[0]
+    (tmp_path / "spec.toml").write_text(example)
+    sweep = load_spec(tmp_path / "spec.toml")
+    points = sweep.resolve()
+    # (1 point + 2 zipped + 100 samples) x 3 EI x 2 omega_phi
+    assert len(points) == 103 * 6 and sweep.shape()["list_dim"] == "case"

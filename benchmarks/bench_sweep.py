@@ -1,0 +1,161 @@
+"""Speed of the sweep engines (flexarm.sweep); prints one report, no pass/fail.
+
+    PYTHONPATH=src python3 benchmarks/bench_sweep.py            # ~5-10 min on 2 shared cores
+    PYTHONPATH=src python3 benchmarks/bench_sweep.py --quick    # 2 000 short runs, 1 repeat
+
+(1) A 100-run sweep of base-run variants (n = 2, 10 s simulated, EI x servo frequency scale, ~50 ms each)
+    with every engine: in this process, 1 and 2 local worker processes (the default engine), and a Dask
+    LocalCluster of 2 workers; the ratio 1 worker / 2 workers; the per-run overhead beyond the simulation.
+(2) 10 000 short runs (n = 2, 0.5 s simulated, a few ms each) on a local 2-worker Dask cluster and on the
+    2-worker process pool: throughput against a single process running the same simulations in a loop,
+    and the per-run overhead.
+
+Definitions.  t_sim: median wall time of ``runner.run`` of the same configurations in a plain loop in
+this process (the simulation alone, warm).  Per-run overhead of an engine with P workers and wall time W
+for N runs: W·P/N − t_sim, i.e. the worker-seconds a run costs beyond its simulation (metrics, transport,
+the record, the tables, starting the workers, amortised).  CPU time is this process plus its (reaped)
+children.  Medians of ``--repeat`` sweeps, each into a fresh folder; the load average is printed because
+the machine is shared.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import platform
+import resource
+import statistics
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from flexarm import runner
+from flexarm.sweep import Plan, Sweep, run_sweep
+from flexarm.sweep.engine import SerialEngine
+
+
+def _cpu() -> float:
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def _load() -> str:
+    try:
+        return "load average %.2f %.2f %.2f" % os.getloadavg()
+    except OSError:  # pragma: no cover
+        return "load average unknown"
+
+
+def base_variants(n: int, t_end: float | None = None) -> Sweep:
+    side = int(round(np.sqrt(n)))
+    fixed = ["solver.rtol=1e-8"] + ([f"solver.t_end={t_end!r}", "solver.output_step=0.05"] if t_end else [])
+    return Sweep(scenario="base", overrides=fixed,
+                 grid={"arm.EI": [float(v) for v in np.linspace(400.0, 3000.0, side)],
+                       "servo.frequency_scale": [float(v) for v in np.linspace(0.5, 2.0, int(np.ceil(n / side)))]})
+
+
+def simulation_time(sweep: Sweep, limit: int) -> float:
+    """Median wall time of runner.run over (up to ``limit`` of) the sweep's configurations, s."""
+    configs = [p.config for p in sweep.resolve()][:limit]
+    runner.run(configs[0])  # imports and kernel loaded before timing
+    times = []
+    for c in configs:
+        t0 = time.perf_counter()
+        runner.run(c)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def measure(sweep: Sweep, make_engine, repeat: int, label: str, workers: int, t_sim: float, runs: int) -> dict:
+    walls, cpus = [], []
+    for _ in range(repeat):
+        with tempfile.TemporaryDirectory() as tmp:
+            engine = make_engine()
+            c0, w0 = _cpu(), time.perf_counter()
+            out = run_sweep(sweep, tmp, engine=engine, progress=False)
+            walls.append(time.perf_counter() - w0)
+            cpus.append(_cpu() - c0)
+            assert out.computed == runs and out.failed == 0, out.summary()
+    wall, cpu = statistics.median(walls), statistics.median(cpus)
+    overhead = (wall * workers / runs - t_sim) * 1e3
+    print(f"  {label:34s} {wall:8.2f} s wall {cpu:8.2f} s CPU  {runs / wall:7.1f} runs/s  overhead "
+          f"{overhead:6.2f} ms/run  (walls {', '.join(f'{w:.2f}' for w in walls)})", flush=True)
+    return {"wall": wall, "cpu": cpu, "overhead_ms": overhead}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3, help="sweeps per figure (median)")
+    ap.add_argument("--short-runs", type=int, default=10_000, help="runs of section (2)")
+    ap.add_argument("--quick", action="store_true", help="1 repeat, 2 000 short runs")
+    ap.add_argument("--no-dask", action="store_true", help="skip the Dask LocalCluster figures")
+    args = ap.parse_args()
+    if args.quick:
+        args.repeat, args.short_runs = 1, min(args.short_runs, 2000)
+    from flexarm.sweep.engine import default_jobs
+    from flexarm.sweep.pool import ProcessPoolEngine, default_start_method
+
+    dask = None
+    if not args.no_dask:
+        try:
+            from flexarm.sweep.dask_engine import DaskEngine as dask
+        except Exception as exc:  # the dask extra is missing
+            print(f"(no Dask figures: {exc})")
+    print(f"flexarm sweep benchmark, {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
+          f"{platform.machine()}, {os.cpu_count()} cores ({default_jobs()} usable), Python "
+          f"{platform.python_version()}, numba {__import__('numba').__version__}, pool start method "
+          f"{default_start_method()}")
+    print(f"{_load()} at start (timings are inflated when other work shares the cores)")
+
+    # ------------------------------------------------------------------ (1) 100 runs
+    sweep = base_variants(100)
+    t_sim = simulation_time(sweep, 100)
+    print(f"\n(1) 100 base-run variants (n = 2, 10 s simulated); simulation alone t_sim = {t_sim * 1e3:.1f} ms/run "
+          f"(median of runner.run in a loop)")
+    t0 = time.perf_counter()
+    plan = Plan.from_sweep(sweep)
+    print(f"  resolving and validating the 100 points: {(time.perf_counter() - t0) * 1e3 / len(plan.points):.2f} ms/point")
+    res = {"serial": measure(sweep, SerialEngine, args.repeat, "in this process (--jobs 1)", 1, t_sim, 100),
+           "pool1": measure(sweep, lambda: ProcessPoolEngine(1), args.repeat, "1 worker process", 1, t_sim, 100),
+           "pool2": measure(sweep, lambda: ProcessPoolEngine(2), args.repeat, "2 worker processes (default)", 2,
+                            t_sim, 100)}
+    if dask is not None:
+        res["dask2"] = measure(sweep, lambda: dask(n_workers=2), args.repeat, "Dask LocalCluster, 2 workers", 2,
+                               t_sim, 100)
+    print(f"  2 workers vs 1 worker process: {res['pool1']['wall'] / res['pool2']['wall']:.2f}x (target >= 1.7x); "
+          f"vs this process: {res['serial']['wall'] / res['pool2']['wall']:.2f}x")
+    if dask is not None:
+        print(f"  Dask LocalCluster(2) vs the process pool(2): {res['dask2']['wall'] / res['pool2']['wall']:.2f}x "
+              "the wall time")
+    print(f"  {_load()}")
+
+    # ------------------------------------------------------------------ (2) 10 000 short runs
+    n = args.short_runs
+    short = base_variants(n, t_end=0.5)
+    t_short = simulation_time(short, 500)
+    print(f"\n(2) {n} short runs (n = 2, 0.5 s simulated); simulation alone t_sim = {t_short * 1e3:.2f} ms/run: a "
+          f"single process runs {1 / t_short:.0f} runs/s")
+    t0 = time.perf_counter()
+    plan = Plan.from_sweep(short)
+    resolve = (time.perf_counter() - t0) / len(plan.points)
+    print(f"  resolving and validating the points: {resolve * 1e3:.2f} ms/point (in the coordinating process, "
+          "before any run)")
+    rows = {}
+    repeat = 1 if n > 2000 else args.repeat
+    if dask is not None:
+        rows["dask2"] = measure(short, lambda: dask(n_workers=2), repeat, "Dask LocalCluster, 2 workers", 2, t_short,
+                                len(plan.points))
+    rows["pool2"] = measure(short, lambda: ProcessPoolEngine(2), repeat, "2 worker processes (default)", 2, t_short,
+                            len(plan.points))
+    for k, r in rows.items():
+        print(f"  {k}: throughput {len(plan.points) / r['wall']:.0f} runs/s = "
+              f"{len(plan.points) / r['wall'] * t_short:.2f}x the single process")
+    print(f"  {_load()} at the end")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
