@@ -10,7 +10,8 @@ import pytest
 
 import flexarm
 from flexarm.cli import main
-from flexarm.errors import MissingExtraError, ParameterError
+from flexarm.errors import ParameterError
+from flexarm.optional import MissingExtraError
 from flexarm.sweep import (SampleSpec, Sweep, SweepError, load_spec, read_metrics_csv, read_records, run_configs,
                            run_sweep)
 from flexarm.sweep.sampling import Choice, LogUniform, Normal, Uniform
@@ -215,6 +216,7 @@ def test_a_missing_extra_names_it(tmp_path, monkeypatch, capsys):
     assert main(["sweep", "rigid", "--grid", "arm.mp=0.2", "--scheduler", "local:2", "--out", str(tmp_path / "d")]) == 2
     err = capsys.readouterr().err
     assert "'dask' extra" in err and "pip install 'flexarm[dask]'" in err and not (tmp_path / "d").exists()
+    assert "dask[distributed]" in err
 
 
 def test_stability_map_and_tradeoff_curve_take_the_dataset_form(tmp_path):

@@ -10,9 +10,15 @@ See ``docs/`` for the model, the modelling choices and the errata against the re
 
 __version__ = "0.1.0"
 
+__all__ = ["__version__", "load_run", "load_sweep"]
+
 
 def __getattr__(name):
-    # lazy exports: ``import flexarm`` stays cheap (no NumPy, xarray or Dask until used)
+    # flexarm.load_run / flexarm.load_sweep without importing NumPy, xarray or Dask on `import flexarm` (PEP 562)
+    if name == "load_run":
+        from .results import load_run
+
+        return load_run
     if name == "load_sweep":
         from .sweep import load_sweep
 

@@ -149,10 +149,10 @@ class StabilityMap:
         ``verdict``, the marks and the definition as JSON attributes.  Needs the ``data`` extra."""
         import json
 
-        from ..errors import require_extra
+        from ..optional import require
         from ..sweep.spec import variable_doc
 
-        xr = require_extra("xarray", "data", "the stability map as a dataset")
+        xr = require("xarray", "data", "the stability map as a dataset")
 
         def coord(name, values):
             unit, desc = ("", "factor on every servo natural frequency, integral gains × its cube") \
@@ -185,15 +185,15 @@ class StabilityMap:
 
     def write_dataset(self, path) -> str:
         """Write :meth:`to_dataset` as NetCDF (atomically); returns the path, or why not (no ``data`` extra)."""
-        from ..errors import MissingExtraError, require_extra
         from ..fileio import atomic_path
+        from ..optional import MissingExtraError, require
 
         try:
             ds = self.to_dataset()
-            require_extra("netCDF4", "data", "writing the stability map (NetCDF-4)")
+            require("netCDF4", "data", "writing the stability map (NetCDF-4)")
         except MissingExtraError as exc:
             return f"not written: {exc}"
-        with atomic_path(path) as tmp:
+        with atomic_path(path, ".nc") as tmp:
             ds.to_netcdf(tmp, engine="netcdf4")
         return str(path)
 

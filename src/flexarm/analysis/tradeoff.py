@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..fileio import atomic_write_text
+from ..labels import tex_symbol
 from ..results import jsonable
 
 DEFAULT_SCENARIO = "base-g0"
@@ -38,7 +39,6 @@ DEFAULT_SCALES = (0.75, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0)
 FAST_SCALE = 5.0
 DEFAULT_OVERRIDES = ("solver.output_step=0.005",)
 AXES = ("r", "theta", "phi")
-_AXIS_LABEL = {"r": "r", "theta": r"$\vartheta$", "phi": r"$\varphi$"}
 
 
 def _fast_point() -> dict:
@@ -162,11 +162,11 @@ def tradeoff_dataset(rows: list[dict], scenario: str = ""):
     ``servo.frequency_scale``, settling times, overshoots, move end and residual vibration as variables with
     units and descriptions (NaN for a failed run), ``status``, and the servo ω per axis.  Needs the ``data``
     extra."""
-    from ..errors import require_extra
+    from ..optional import require
     from ..sweep.spec import variable_doc
     from .metrics import metric_description, metric_unit
 
-    xr = require_extra("xarray", "data", "the trade-off curve as a dataset")
+    xr = require("xarray", "data", "the trade-off curve as a dataset")
     dim = "servo.frequency_scale"
     unit, desc = variable_doc(dim)
     ok = np.array([r["status"] == "completed" for r in rows])
@@ -193,15 +193,15 @@ def tradeoff_dataset(rows: list[dict], scenario: str = ""):
 
 def write_tradeoff_dataset(rows: list[dict], path, scenario: str = "") -> str:
     """Write :func:`tradeoff_dataset` as NetCDF (atomically); returns the path, or why not (no ``data`` extra)."""
-    from ..errors import MissingExtraError, require_extra
     from ..fileio import atomic_path
+    from ..optional import MissingExtraError, require
 
     try:
         ds = tradeoff_dataset(rows, scenario)
-        require_extra("netCDF4", "data", "writing the trade-off curve (NetCDF-4)")
+        require("netCDF4", "data", "writing the trade-off curve (NetCDF-4)")
     except MissingExtraError as exc:
         return f"not written: {exc}"
-    with atomic_path(path) as tmp:
+    with atomic_path(path, ".nc") as tmp:
         ds.to_netcdf(tmp, engine="netcdf4")
     return str(path)
 
@@ -233,7 +233,7 @@ def plot_tradeoff(rows: list[dict], fast: dict | None, path, title: str = "") ->
                 label="move end (slowest axis)")
         for a, style in zip(AXES, (":", "--", "-.")):
             ax.plot([r["settling_time"][a] for r in ok], y, style, marker="o", ms=4, lw=1.3,
-                    label=f"settling time of {_AXIS_LABEL[a]}")
+                    label=f"settling time of {tex_symbol(a)}")
         for r in ok:
             ax.annotate(f"s={r['scale']:g}", (r["move_end_time"], r[key]), textcoords="offset points",
                         xytext=(5, 4), fontsize=8)
@@ -299,7 +299,7 @@ def tradeoff_section(out_dir, scenario: str = DEFAULT_SCENARIO, scales=DEFAULT_S
             verdict,
         ],
         tables=[Table(caption="Settling times and residual tip vibration against the servo frequency scale",
-                      header=["scale s", "ω_r, ω_θ, ω_φ [rad/s]", "settling r [s]", "settling θ [s]",
+                      header=["scale s [–]", "ω_r, ω_θ, ω_φ [rad/s]", "settling r [s]", "settling θ [s]",
                               "settling φ [s]", "peak vibration [mm]", "RMS vibration [mm]", "status"],
                       rows=rows)],
         figures=[Figure(path=Path(data["figure"]), number="",

@@ -35,11 +35,12 @@ import time
 import uuid
 from pathlib import Path
 
-from ..errors import ParameterError, require_extra
+from ..errors import ParameterError
+from ..optional import require
 from .engine import UNKNOWN, BatchDone, BatchLost, Engine, Finished
 from .spec import SweepError
 
-distributed = require_extra("distributed", "dask", "flexarm sweep --scheduler (a Dask cluster)")
+distributed = require("distributed", "dask", "flexarm sweep --scheduler (a Dask cluster)", package="dask[distributed]")
 from distributed import WorkerPlugin  # noqa: E402  (after the check that gives the clear message)
 
 __all__ = ["DaskEngine", "FlexarmWorkerPlugin", "WorkerMismatch", "kernel_files"]

@@ -33,7 +33,7 @@ import numpy as np
 
 from .. import __version__
 from ..analysis.metrics import metric_description, metric_unit
-from ..errors import require_extra
+from ..optional import require
 from ..results import jsonable
 from .spec import SweepPoint, variable_doc
 from .tables import metric_names
@@ -46,8 +46,8 @@ ENGINE = "netcdf4"
 
 
 def _xarray():
-    xr = require_extra("xarray", EXTRA, "the N-dimensional sweep dataset (sweep.nc)")
-    require_extra("netCDF4", EXTRA, "writing and reading sweep.nc (NetCDF-4)")
+    xr = require("xarray", EXTRA, "the N-dimensional sweep dataset (flexarm.load_sweep)")
+    require("netCDF4", EXTRA, "reading sweep.nc (NetCDF-4)")
     return xr
 
 
@@ -186,16 +186,16 @@ def _write_netcdf(path, coords: dict, data: dict, attrs: dict) -> None:
 
 def write_dataset(directory, plan, records: dict) -> str:
     """Write ``DIR/sweep.nc`` atomically; returns its path, or why it was not written (no ``data`` extra)."""
-    from ..errors import MissingExtraError
     from ..fileio import atomic_path
+    from ..optional import MissingExtraError
 
     try:
-        require_extra("netCDF4", EXTRA, "writing the N-dimensional sweep dataset (sweep.nc)")
+        require("netCDF4", EXTRA, "writing the N-dimensional sweep dataset (sweep.nc)")
     except MissingExtraError as exc:
         return f"not written: {exc}"
     coords, data, attrs = _layout(plan, records)
     path = Path(directory) / DATASET
-    with atomic_path(path) as tmp:
+    with atomic_path(path, ".nc") as tmp:
         _write_netcdf(tmp, coords, data, attrs)
     return str(path)
 

@@ -32,10 +32,10 @@ import os
 from collections import deque
 from dataclasses import dataclass
 
-from ..errors import MissingExtraError, ParameterError, require_extra
+from ..errors import ParameterError
 
 __all__ = ["Engine", "Finished", "BatchDone", "BatchLost", "UNKNOWN", "SerialEngine", "make_engine",
-           "parse_scheduler", "default_jobs", "MissingExtraError", "require_extra"]
+           "parse_scheduler", "default_jobs"]
 
 #: ``BatchLost.running`` when the engine cannot tell which run of the batch was in progress.
 UNKNOWN = -1
