@@ -94,3 +94,19 @@ def test_a_tradeoff_without_any_completed_run_says_why(tmp_path, monkeypatch):
     monkeypatch.setattr(sweep_module, "run_sweep", lost_everything)
     with pytest.raises(RuntimeError, match="2 run\\(s\\) lost"):
         T.run_tradeoff(tmp_path, scales=(1.0, 2.0), t_end=0.5, progress=False)
+
+
+def test_the_curve_is_written_as_a_dataset_like_a_sweep(tradeoff, capsys):
+    xr = pytest.importorskip("xarray")
+    _, args = tradeoff
+    data = run_cli(args, capsys)
+    ds = xr.load_dataset(data["dataset"])
+    assert ds["servo.frequency_scale"].values.tolist() == list(SCALES)
+    assert ds.settling_time_phi.attrs["units"] == "s" and ds.residual_rms_tip.attrs["units"] == "m"
+    for row in data["points"]:
+        cell = ds.sel({"servo.frequency_scale": row["scale"]})
+        assert float(cell.settling_time_phi) == row["settling_time"]["phi"]
+        assert float(cell.residual_rms_tip) == row["residual_rms_tip"] and str(cell.status.values) == "completed"
+    # the sweep under it is a dataset too, with the scales along its case dimension
+    sweep = __import__("flexarm").load_sweep(data["sweep_dir"])
+    assert sweep.sizes["case"] == len(SCALES) + 1 and (sweep.status == "completed").all()

@@ -185,17 +185,9 @@ class StabilityMap:
 
     def write_dataset(self, path) -> str:
         """Write :meth:`to_dataset` as NetCDF (atomically); returns the path, or why not (no ``data`` extra)."""
-        from ..fileio import atomic_path
-        from ..optional import MissingExtraError, require
+        from ..sweep.dataset import save_dataset
 
-        try:
-            ds = self.to_dataset()
-            require("netCDF4", "data", "writing the stability map (NetCDF-4)")
-        except MissingExtraError as exc:
-            return f"not written: {exc}"
-        with atomic_path(path, ".nc") as tmp:
-            ds.to_netcdf(tmp, engine="netcdf4")
-        return str(path)
+        return save_dataset(self.to_dataset, path, "the stability map")
 
     def boundary(self) -> list[dict]:
         """Per x value, the y values where the verdict switches between unstable and not (the midpoint of the

@@ -193,17 +193,9 @@ def tradeoff_dataset(rows: list[dict], scenario: str = ""):
 
 def write_tradeoff_dataset(rows: list[dict], path, scenario: str = "") -> str:
     """Write :func:`tradeoff_dataset` as NetCDF (atomically); returns the path, or why not (no ``data`` extra)."""
-    from ..fileio import atomic_path
-    from ..optional import MissingExtraError, require
+    from ..sweep.dataset import save_dataset
 
-    try:
-        ds = tradeoff_dataset(rows, scenario)
-        require("netCDF4", "data", "writing the trade-off curve (NetCDF-4)")
-    except MissingExtraError as exc:
-        return f"not written: {exc}"
-    with atomic_path(path, ".nc") as tmp:
-        ds.to_netcdf(tmp, engine="netcdf4")
-    return str(path)
+    return save_dataset(lambda: tradeoff_dataset(rows, scenario), path, "the trade-off curve")
 
 
 def finding(rows: list[dict]) -> dict:

@@ -38,7 +38,7 @@ from ..results import jsonable
 from .spec import SweepPoint, variable_doc
 from .tables import metric_names
 
-__all__ = ["build_dataset", "write_dataset", "load_dataset", "DATASET", "EXTRA"]
+__all__ = ["build_dataset", "write_dataset", "load_dataset", "save_dataset", "DATASET", "EXTRA"]
 
 DATASET = "sweep.nc"
 EXTRA = "data"
@@ -197,6 +197,23 @@ def write_dataset(directory, plan, records: dict) -> str:
     path = Path(directory) / DATASET
     with atomic_path(path, ".nc") as tmp:
         _write_netcdf(tmp, coords, data, attrs)
+    return str(path)
+
+
+def save_dataset(build, path, feature: str) -> str:
+    """Write the :class:`xarray.Dataset` that ``build()`` returns to ``path`` (NetCDF-4, atomically); returns
+    the path, or why it was not written when the ``data`` extra is missing (the analysis itself still ran).
+    The stability maps and the trade-off curve are written this way, in the form of sweep.nc."""
+    from ..fileio import atomic_path
+    from ..optional import MissingExtraError
+
+    try:
+        require("netCDF4", EXTRA, f"writing {feature} (NetCDF-4)")
+        ds = build()
+    except MissingExtraError as exc:
+        return f"not written: {exc}"
+    with atomic_path(path, ".nc") as tmp:
+        ds.to_netcdf(tmp, engine=ENGINE)
     return str(path)
 
 
