@@ -195,11 +195,18 @@ def test_interrupted_sweep_keeps_finished_runs_and_resumes(tmp_path, monkeypatch
     assert len(read_metrics_csv(tmp_path / "metrics.csv")) == 4
 
 
-def test_parallel_and_serial_give_identical_metrics(tmp_path):
+@pytest.mark.parametrize("start", ["fork", "forkserver"])
+def test_parallel_and_serial_give_identical_metrics(tmp_path, start):
+    from flexarm.sweep.pool import ProcessPoolEngine
+
+    if start not in __import__("multiprocessing").get_all_start_methods():
+        pytest.skip(f"no {start} start method here")
     sweep = rigid_sweep(grid={"arm.mp": [0.1, 0.3], "servo.omega_theta": [3.0, 5.0]})
     run_sweep(sweep, tmp_path / "serial", jobs=1, progress=False)
-    par = run_sweep(sweep, tmp_path / "parallel", jobs=2, progress=False)
-    assert par.computed == 4 and par.failed == 0
+    par = run_sweep(sweep, tmp_path / "parallel", engine=ProcessPoolEngine(2, start), progress=False)
+    assert par.computed == 4 and par.failed == 0 and start in par.engine
+    # each worker loaded the kernel the coordinator built (inherited or from the cache), none compiled it
+    assert len(par.workers) == 2 and all(w["cache_misses"] == 0 for w in par.workers.values())
     pids = {r["worker"]["pid"] for r in read_records(tmp_path / "parallel").values()}
     import os
 
@@ -264,7 +271,7 @@ def test_cli_sweep_grid_and_resume(tmp_path, capsys):
 
 
 @pytest.mark.skipif(__import__("sys").platform == "win32", reason="POSIX signals")
-def test_sigint_to_a_parallel_sweep_keeps_finished_runs_and_a_rerun_resumes(tmp_path):
+def test_sigint_to_a_parallel_sweep_keeps_finished_runs_and_a_rerun_resumes(tmp_path, capsys):
     import os
     import signal
     import subprocess
@@ -274,28 +281,30 @@ def test_sigint_to_a_parallel_sweep_keeps_finished_runs_and_a_rerun_resumes(tmp_
 
     src = str(Path(__file__).resolve().parent.parent / "src")
     env = {**os.environ, "PYTHONPATH": src + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    args = [sys.executable, "-m", "flexarm", "sweep", "base-g0", "--grid", "arm.mp=0.1,0.15,0.2,0.25,0.3",
-            "--set", "solver.t_end=0.5", "--set", "solver.rtol=1e-5",
-            # the reference path keeps each run long enough (~0.3 s) to interrupt the sweep between runs
-            "--set", "solver.backend=reference", "--out", str(tmp_path), "--jobs", "2", "--quiet"]
+    args = ["sweep", "rigid", "--range", "arm.mp=0.1:0.5:400", "--set", "solver.t_end=6", "--set", "solver.rtol=1e-6",
+            "--out", str(tmp_path), "--jobs", "2", "--quiet"]
     # a shell's background job inherits SIGINT ignored; give the sweep the default (KeyboardInterrupt)
-    proc = subprocess.Popen(args, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    proc = subprocess.Popen([sys.executable, "-m", "flexarm", *args], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
-    while not read_records(tmp_path) and time.monotonic() < deadline:
+    while len(read_records(tmp_path)) < 2 and time.monotonic() < deadline:
         if proc.poll() is not None:
             break
-        time.sleep(0.05)
+        time.sleep(0.02)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)
     done = list(read_records(tmp_path).values())
     assert proc.returncode == 130, err
-    assert "resume" in err
-    assert 1 <= len(done) < 5
+    assert err.strip().count("\n") == 0 and "resume" in err and "Traceback" not in err  # one line
+    assert 2 <= len(done) < 400
     assert len(read_metrics_csv(tmp_path / "metrics.csv")) == len(done)
     for r in done:
         assert r["status"] == "completed"  # no half-written or 'failed' records
-    again = subprocess.run(args + ["--json", "--jobs", "1"], env=env, capture_output=True, text=True, timeout=300)
-    assert again.returncode == 0, again.stderr
-    summary = json.loads(again.stdout)
-    assert summary["reused"] == len(done) and summary["computed"] == 5 - len(done)
+    assert json.loads((tmp_path / "sweep.json").read_text())["state"] == "interrupted"
+    capsys.readouterr()
+    assert main(args + ["--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["reused"] == len(done) and summary["computed"] == 400 - len(done)
+    lines = (tmp_path / "records.jsonl").read_text().splitlines()
+    assert len(lines) == len({json.loads(line)["run_id"] for line in lines}) == 400  # none lost, none repeated

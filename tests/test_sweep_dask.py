@@ -77,7 +77,8 @@ def cluster(tmp_path_factory):
         start(["distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"], ENV,
               "scheduler")
         for i in range(2):
-            start(["distributed.cli.dask_worker", address, "--nthreads", "1", "--nworkers", "1", "--no-dashboard",
+            # no nanny: a worker killed by a test stays dead, and its tasks must go to the other one
+            start(["distributed.cli.dask_worker", address, "--nthreads", "1", "--no-nanny", "--no-dashboard",
                    "--name", f"w{i}", "--host", "127.0.0.1", "--death-timeout", "60"],
                   {**ENV, "FLEXARM_CACHE": str(cache)}, f"worker{i}")
         with distributed.Client(address, timeout=60, set_as_default=False) as client:

@@ -68,12 +68,12 @@ def _wait_for(predicate, timeout: float, proc=None) -> bool:
     return False
 
 
-@pytest.mark.parametrize("engine", [["--jobs", "2"], ["--scheduler", "local:2"]], ids=["pool", "dask-local"])
+@pytest.mark.parametrize("engine", [["--jobs", "2"], ["--scheduler", "local:1"]], ids=["pool", "dask-local"])
 def test_kill_9_of_a_sweep_leaves_no_worker_and_ends_the_pipe(tmp_path, engine):
     if engine[0] == "--scheduler":
         pytest.importorskip("distributed")
     out = tmp_path / "out"
-    args = [sys.executable, "-m", "flexarm", "sweep", "rigid", "--range", "arm.mp=0.1:0.5:2000", *RIGID,
+    args = [sys.executable, "-m", "flexarm", "sweep", "rigid", "--range", "arm.mp=0.1:0.5:400", *RIGID,
             "--out", str(out), *engine]
     proc = subprocess.Popen(args, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
@@ -139,22 +139,24 @@ def test_a_second_sweep_into_the_same_folder_is_refused(tmp_path, capsys):
 
 
 def test_a_pool_worker_killed_mid_sweep_is_replaced_and_nothing_is_lost_or_repeated(tmp_path):
-    import threading
-
     sweep = Sweep(scenario="rigid", overrides=["solver.t_end=6", "solver.rtol=1e-6"],
                   grid={"arm.mp": [0.1 + 0.002 * i for i in range(150)]})
     killed = []
 
-    def killer():
-        if _wait_for(lambda: len(read_records(tmp_path)) >= 5, 120):
-            pid = next(iter(read_records(tmp_path).values()))["worker"]["pid"]
+    def killer(signum, frame):  # a timer signal, not a thread: this process stays single-threaded
+        recs = read_records(tmp_path)
+        if not killed and len(recs) >= 5:
+            pid = next(iter(recs.values()))["worker"]["pid"]
             os.kill(pid, signal.SIGKILL)
             killed.append(pid)
 
-    t = threading.Thread(target=killer)
-    t.start()
-    outcome = run_sweep(sweep, tmp_path, jobs=2, progress=False, batch=2)
-    t.join()
+    previous = signal.signal(signal.SIGALRM, killer)
+    signal.setitimer(signal.ITIMER_REAL, 0.05, 0.05)
+    try:
+        outcome = run_sweep(sweep, tmp_path, jobs=2, progress=False, batch=2)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
     assert killed and outcome.failed == 0 and outcome.lost == 0 and outcome.computed == 150
     lines = (tmp_path / "records.jsonl").read_text().splitlines()
     ids = [json.loads(line)["run_id"] for line in lines]

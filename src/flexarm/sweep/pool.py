@@ -3,7 +3,7 @@
 Why not :class:`concurrent.futures.ProcessPoolExecutor`: a worker that dies breaks the whole executor
 (every pending run lost), and its workers outlive a parent killed with SIGKILL (they wait on a queue
 whose other end they hold themselves).  Here every worker is a process with one duplex pipe, started by
-``fork`` on Linux (it inherits the kernel the coordinator loaded) or ``spawn`` elsewhere
+``fork`` on Linux (it inherits the kernel the coordinator loaded), else by a fork server or ``spawn``
 (:func:`default_start_method`):
 
 * the coordinator sends ``("run", batch_id, items)``; the worker streams back one ``("rec", …)`` message
@@ -29,6 +29,7 @@ import sys
 import threading
 from collections import deque
 from multiprocessing.connection import wait
+from pathlib import Path
 
 from .engine import BatchDone, BatchLost, Engine, Finished
 from .spec import SweepError
@@ -36,12 +37,26 @@ from .spec import SweepError
 __all__ = ["ProcessPoolEngine"]
 
 
+#: What a worker imports; preloaded once by the fork server, so that its workers start without importing.
+#: (A run's first call also imports the generated-code loader's SymPy and SciPy's optimizer: listed too.)
+PRELOAD = ["flexarm.sweep.worker", "flexarm.runner", "flexarm.plant", "flexarm.analysis.metrics",
+           "flexarm.compiled.loop", "flexarm.derivation.codegen", "numba"]
+
+
 def default_start_method() -> str:
-    """``"fork"`` on Linux when this process runs no other thread (the workers then inherit the kernel the
-    coordinator has loaded: no import, no load, ~10 ms to start), else ``"spawn"`` (each worker imports
-    flexarm and loads the cached kernel, ~1 s; forking a multi-threaded process risks inheriting a held lock)."""
-    if sys.platform.startswith("linux") and threading.active_count() == 1:
+    """How worker processes are started.
+
+    ``"fork"`` on Linux when this process runs no other thread: the workers inherit the kernel the
+    coordinator has loaded (no import, no load: ready in ~0.1 s).  With other threads (a notebook kernel, a
+    Dask client) forking could copy a lock another thread holds, so ``"forkserver"`` where available: one
+    fresh server process imports flexarm once (:data:`PRELOAD`) and forks the workers, which then only load
+    the cached kernel.  Elsewhere (Windows) ``"spawn"``: each worker imports flexarm and loads the kernel.
+    """
+    methods = multiprocessing.get_all_start_methods()
+    if sys.platform.startswith("linux") and threading.active_count() == 1 and "fork" in methods:
         return "fork"
+    if "forkserver" in methods:
+        return "forkserver"
     return "spawn"
 
 
@@ -80,6 +95,27 @@ def _worker_main(conn, parent_pid, configs, context, inherited=()) -> None:
     conn.close()
 
 
+def _same_flexarm_in_the_fork_server() -> None:
+    """Start this process's fork server with the flexarm that this process runs.
+
+    The server is a new interpreter that imports :data:`PRELOAD` from its own ``sys.path`` (the
+    environment's), not this process's: a flexarm found through a ``sys.path`` entry added at run time
+    (pytest's ``pythonpath``, a notebook's ``sys.path.insert``) would otherwise be another installed copy.
+    """
+    from multiprocessing import forkserver
+
+    root = str(Path(__file__).resolve().parents[2])
+    saved = os.environ.get("PYTHONPATH")
+    os.environ["PYTHONPATH"] = root + (os.pathsep + saved if saved else "")
+    try:
+        forkserver.ensure_running()
+    finally:
+        if saved is None:
+            del os.environ["PYTHONPATH"]
+        else:
+            os.environ["PYTHONPATH"] = saved
+
+
 class _Slot:
     """One worker process and what it was given."""
 
@@ -99,6 +135,8 @@ class ProcessPoolEngine(Engine):
         self.workers = int(workers)
         self.start_method = start_method or default_start_method()
         self._ctx = multiprocessing.get_context(self.start_method)
+        if self.start_method == "forkserver":
+            self._ctx.set_forkserver_preload(PRELOAD)  # takes effect when this process's server first starts
         self._slots: list[_Slot] = []
         self._configs = []
         self._context = None
@@ -119,6 +157,8 @@ class ProcessPoolEngine(Engine):
             self._spawn()
 
     def _spawn(self) -> _Slot:
+        if self.start_method == "forkserver" and not self._slots and not self.worker_info:
+            _same_flexarm_in_the_fork_server()
         parent_conn, child_conn = self._ctx.Pipe(duplex=True)
         inherited = [parent_conn.fileno()] + [s.conn.fileno() for s in self._slots] \
             if self.start_method == "fork" else []

@@ -166,12 +166,23 @@ def kernel_cache_stats() -> tuple[int, int]:
 # --------------------------------------------------------------------------- a local worker's lifetime
 
 
+def _gone(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:  # pragma: no cover - alive, someone else's
+        return False
+    return False
+
+
 def watch_parent(parent_pid: int, interval: float = 0.25) -> None:
-    """Exit this process as soon as ``parent_pid`` is no longer its parent (the parent died).
+    """Exit this process as soon as the coordinating process ``parent_pid`` is gone.
 
     On Linux the kernel itself kills this process when its parent dies (``prctl(PR_SET_PDEATHSIG,
-    SIGKILL)``); everywhere, a daemon thread checks ``os.getppid()`` every ``interval`` s, which also covers
-    the instant between the start of this process and the ``prctl`` call.
+    SIGKILL)``); everywhere, a daemon thread checks every ``interval`` s that the parent is still the one this
+    process started with and that ``parent_pid`` is alive, which also covers the instant before the
+    ``prctl`` call and a worker whose parent is a fork server (which itself exits with the coordinator).
     """
     if sys.platform.startswith("linux"):
         try:
@@ -181,13 +192,14 @@ def watch_parent(parent_pid: int, interval: float = 0.25) -> None:
             libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
         except Exception:  # pragma: no cover - no libc prctl: the thread below still works
             pass
-    if os.getppid() != parent_pid:
+    parent = os.getppid()
+    if parent == 1 or _gone(parent_pid):
         os._exit(1)
 
     def watch():
         while True:
             time.sleep(interval)
-            if os.getppid() != parent_pid:
+            if os.getppid() != parent or _gone(parent_pid):
                 os._exit(1)
 
     threading.Thread(target=watch, name="flexarm-parent-watch", daemon=True).start()
