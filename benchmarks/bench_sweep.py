@@ -10,11 +10,12 @@
     2-worker process pool: throughput against a single process running the same simulations in a loop,
     and the per-run overhead.
 
-Definitions.  t_sim: median wall time of ``runner.run`` of the same configurations in a plain loop in
-this process (the simulation alone, warm).  Per-run overhead of an engine with P workers and wall time W
-for N runs: W·P/N − t_sim, i.e. the worker-seconds a run costs beyond its simulation (metrics, transport,
-the record, the tables, starting the workers, amortised).  CPU time is this process plus its (reaped)
-children.  Medians of ``--repeat`` sweeps, each into a fresh folder; the load average is printed because
+Definitions.  t_sim: median wall time (and mean CPU time) of ``runner.run`` of the same configurations in
+a plain loop in this process (the simulation alone, warm).  Per-run overhead of an engine with P workers
+and wall time W for N runs: W·P/N − t_sim (wall), i.e. the worker-seconds a run costs beyond its
+simulation (metrics, transport, the record, the tables, starting the workers, amortised), and
+CPU/N − t_sim,CPU (CPU), which a shared machine inflates far less.  CPU time is this process plus its
+(reaped) children.  Medians of ``--repeat`` sweeps, each into a fresh folder; the load average is printed because
 the machine is shared.
 """
 
@@ -58,19 +59,20 @@ def base_variants(n: int, t_end: float | None = None) -> Sweep:
                        "servo.frequency_scale": [float(v) for v in np.linspace(0.5, 2.0, int(np.ceil(n / side)))]})
 
 
-def simulation_time(sweep: Sweep, limit: int) -> float:
-    """Median wall time of runner.run over (up to ``limit`` of) the sweep's configurations, s."""
+def simulation_time(sweep: Sweep, limit: int) -> tuple[float, float]:
+    """(median wall, mean CPU) time of runner.run over (up to ``limit`` of) the sweep's configurations, s."""
     configs = [p.config for p in sweep.resolve()][:limit]
     runner.run(configs[0])  # imports and kernel loaded before timing
     times = []
+    c0 = time.process_time()
     for c in configs:
         t0 = time.perf_counter()
         runner.run(c)
         times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+    return statistics.median(times), (time.process_time() - c0) / len(configs)
 
 
-def measure(sweep: Sweep, make_engine, repeat: int, label: str, workers: int, t_sim: float, runs: int) -> dict:
+def measure(sweep: Sweep, make_engine, repeat: int, label: str, workers: int, t_sim: tuple, runs: int) -> dict:
     walls, cpus = [], []
     for _ in range(repeat):
         with tempfile.TemporaryDirectory() as tmp:
@@ -81,10 +83,12 @@ def measure(sweep: Sweep, make_engine, repeat: int, label: str, workers: int, t_
             cpus.append(_cpu() - c0)
             assert out.computed == runs and out.failed == 0, out.summary()
     wall, cpu = statistics.median(walls), statistics.median(cpus)
-    overhead = (wall * workers / runs - t_sim) * 1e3
-    print(f"  {label:34s} {wall:8.2f} s wall {cpu:8.2f} s CPU  {runs / wall:7.1f} runs/s  overhead "
-          f"{overhead:6.2f} ms/run  (walls {', '.join(f'{w:.2f}' for w in walls)})", flush=True)
-    return {"wall": wall, "cpu": cpu, "overhead_ms": overhead}
+    overhead = (wall * workers / runs - t_sim[0]) * 1e3
+    overhead_cpu = (cpu / runs - t_sim[1]) * 1e3
+    print(f"  {label:30s} {wall:7.2f} s wall {cpu:7.2f} s CPU {runs / wall:7.1f} runs/s; overhead/run "
+          f"{overhead:6.2f} ms wall, {overhead_cpu:6.2f} ms CPU  (walls {', '.join(f'{w:.2f}' for w in walls)})",
+          flush=True)
+    return {"wall": wall, "cpu": cpu, "overhead_ms": overhead, "overhead_cpu_ms": overhead_cpu}
 
 
 def main():
@@ -114,8 +118,8 @@ def main():
     # ------------------------------------------------------------------ (1) 100 runs
     sweep = base_variants(100)
     t_sim = simulation_time(sweep, 100)
-    print(f"\n(1) 100 base-run variants (n = 2, 10 s simulated); simulation alone t_sim = {t_sim * 1e3:.1f} ms/run "
-          f"(median of runner.run in a loop)")
+    print(f"\n(1) 100 base-run variants (n = 2, 10 s simulated); simulation alone t_sim = {t_sim[0] * 1e3:.1f} ms "
+          f"wall (median), {t_sim[1] * 1e3:.1f} ms CPU (mean) per run of runner.run in a loop")
     t0 = time.perf_counter()
     plan = Plan.from_sweep(sweep)
     print(f"  resolving and validating the 100 points: {(time.perf_counter() - t0) * 1e3 / len(plan.points):.2f} ms/point")
@@ -137,8 +141,8 @@ def main():
     n = args.short_runs
     short = base_variants(n, t_end=0.5)
     t_short = simulation_time(short, 500)
-    print(f"\n(2) {n} short runs (n = 2, 0.5 s simulated); simulation alone t_sim = {t_short * 1e3:.2f} ms/run: a "
-          f"single process runs {1 / t_short:.0f} runs/s")
+    print(f"\n(2) {n} short runs (n = 2, 0.5 s simulated); simulation alone t_sim = {t_short[0] * 1e3:.2f} ms wall, "
+          f"{t_short[1] * 1e3:.2f} ms CPU per run: a single process runs {1 / t_short[0]:.0f} runs/s")
     t0 = time.perf_counter()
     plan = Plan.from_sweep(short)
     resolve = (time.perf_counter() - t0) / len(plan.points)
@@ -153,7 +157,7 @@ def main():
                             len(plan.points))
     for k, r in rows.items():
         print(f"  {k}: throughput {len(plan.points) / r['wall']:.0f} runs/s = "
-              f"{len(plan.points) / r['wall'] * t_short:.2f}x the single process")
+              f"{len(plan.points) / r['wall'] * t_short[0]:.2f}x the single process")
     print(f"  {_load()} at the end")
 
 

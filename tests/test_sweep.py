@@ -9,8 +9,17 @@ import pytest
 import flexarm.runner
 from flexarm.cli import main
 from flexarm.errors import ParameterError
-from flexarm.sweep import (Sweep, SweepError, SweepInterrupted, load_sweep, parse_grid_option, parse_range_option,
-                           read_metrics_csv, read_records, run_sweep)
+from flexarm.sweep import (
+    Sweep,
+    SweepError,
+    SweepInterrupted,
+    load_sweep,
+    parse_grid_option,
+    parse_range_option,
+    read_metrics_csv,
+    read_records,
+    run_sweep,
+)
 
 # the rigid model runs in milliseconds; in 6 s of simulated time the axes settle
 FAST = ["solver.t_end=6", "solver.rtol=1e-6"]
@@ -308,3 +317,23 @@ def test_sigint_to_a_parallel_sweep_keeps_finished_runs_and_a_rerun_resumes(tmp_
     assert summary["reused"] == len(done) and summary["computed"] == 400 - len(done)
     lines = (tmp_path / "records.jsonl").read_text().splitlines()
     assert len(lines) == len({json.loads(line)["run_id"] for line in lines}) == 400  # none lost, none repeated
+
+
+def test_the_worker_count_defaults_to_the_cpus_this_process_may_use(monkeypatch):
+    import os
+
+    from flexarm.sweep.engine import SerialEngine, default_jobs, make_engine
+    from flexarm.sweep.pool import ProcessPoolEngine
+
+    if not hasattr(os, "sched_getaffinity"):
+        pytest.skip("no CPU affinity on this platform")
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {3})  # e.g. `taskset -c 3 flexarm sweep ...`
+    assert default_jobs() == 1 and isinstance(make_engine(), SerialEngine)
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(range(64)))
+    engine = make_engine()
+    assert isinstance(engine, ProcessPoolEngine) and engine.workers == default_jobs() <= 64
+    assert make_engine(jobs=3).workers == 3
+    with pytest.raises(ParameterError, match="jobs = 0"):
+        make_engine(jobs=0)
+    with pytest.raises(ParameterError, match="does not apply"):
+        make_engine("tcp://127.0.0.1:8786", jobs=2)

@@ -33,8 +33,8 @@ SPEC = ["base-g0", "--grid", "arm.EI=600,900,1121.9,1500", "--range", "servo.fre
 
 
 def sweep_of(args) -> Sweep:
-    from flexarm.commands.sweep import build_sweep
     from flexarm.cli import _parser
+    from flexarm.commands.sweep import build_sweep
 
     return build_sweep(_parser().parse_args(["sweep", *args]))
 

@@ -2,7 +2,6 @@
 
 import csv
 import json
-import math
 import sys
 
 import numpy as np
@@ -12,8 +11,15 @@ import flexarm
 from flexarm.cli import main
 from flexarm.errors import ParameterError
 from flexarm.optional import MissingExtraError
-from flexarm.sweep import (SampleSpec, Sweep, SweepError, load_spec, read_metrics_csv, read_records, run_configs,
-                           run_sweep)
+from flexarm.sweep import (
+    SampleSpec,
+    Sweep,
+    SweepError,
+    load_spec,
+    read_metrics_csv,
+    run_configs,
+    run_sweep,
+)
 from flexarm.sweep.sampling import Choice, LogUniform, Normal, Uniform
 
 xr = pytest.importorskip("xarray")

@@ -16,7 +16,7 @@ import pytest
 
 import flexarm
 from flexarm.cli import main
-from flexarm.sweep import Sweep, SweepError, read_metrics_csv, read_records, run_sweep, sweep_state
+from flexarm.sweep import Sweep, read_metrics_csv, read_records, run_sweep, sweep_state
 from flexarm.sweep.engine import BatchDone, BatchLost, Engine, Finished
 from flexarm.sweep.execution import MAX_WORKER_DEATHS
 

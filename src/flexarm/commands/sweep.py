@@ -64,7 +64,14 @@ def add_arguments(parser) -> None:
 def build_sweep(args):
     """The :class:`flexarm.sweep.Sweep` of the command-line arguments."""
     from ..errors import ParameterError
-    from ..sweep import SampleSpec, Sweep, load_spec, parse_grid_option, parse_range_option, parse_sample_option
+    from ..sweep import (
+        SampleSpec,
+        Sweep,
+        load_spec,
+        parse_grid_option,
+        parse_range_option,
+        parse_sample_option,
+    )
     from ..sweep.spec import tomllib
 
     text = str(args.spec)

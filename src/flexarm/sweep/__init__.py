@@ -65,8 +65,18 @@ from .execution import SweepInterrupted, SweepOutcome, execute, run_configs, run
 from .plan import Plan
 from .record import read_records, sweep_state
 from .sampling import SampleSpec, parse_sample_option
-from .spec import (DERIVED_VARIABLES, Sweep, SweepError, SweepPoint, load_spec, load_sweep, parse_grid_option,
-                   parse_range_option, run_id, tomllib)
+from .spec import (
+    DERIVED_VARIABLES,
+    Sweep,
+    SweepError,
+    SweepPoint,
+    load_spec,
+    load_sweep,
+    parse_grid_option,
+    parse_range_option,
+    run_id,
+    tomllib,
+)
 from .tables import read_metrics_csv, write_tables
 from .worker import RunTimeout
 
@@ -78,7 +88,31 @@ def load_dataset(directory):
     return load(directory)
 
 
-__all__ = ["Sweep", "SweepPoint", "SweepOutcome", "SweepError", "SweepInterrupted", "DERIVED_VARIABLES", "Plan",
-           "RunTimeout", "SampleSpec", "run_id", "run_sweep", "run_configs", "execute", "load_sweep", "load_spec",
-           "load_dataset", "parse_grid_option", "parse_range_option", "parse_sample_option", "read_metrics_csv",
-           "read_records", "sweep_state", "write_tables", "default_jobs", "make_engine"]
+__all__ = [
+    "DERIVED_VARIABLES",
+    "Plan",
+    "RunTimeout",
+    "SampleSpec",
+    "Sweep",
+    "SweepError",
+    "SweepInterrupted",
+    "SweepOutcome",
+    "SweepPoint",
+    "default_jobs",
+    "execute",
+    "load_dataset",
+    "load_spec",
+    "load_sweep",
+    "make_engine",
+    "parse_grid_option",
+    "parse_range_option",
+    "parse_sample_option",
+    "read_metrics_csv",
+    "read_records",
+    "run_configs",
+    "run_id",
+    "run_sweep",
+    "sweep_state",
+    "tomllib",
+    "write_tables",
+]

@@ -41,7 +41,7 @@ from .engine import UNKNOWN, BatchDone, BatchLost, Engine, Finished
 from .spec import SweepError
 
 distributed = require("distributed", "dask", "flexarm sweep --scheduler (a Dask cluster)", package="dask[distributed]")
-from distributed import WorkerPlugin  # noqa: E402  (after the check that gives the clear message)
+from distributed import WorkerPlugin  # after the check above, which names the extra
 
 __all__ = ["DaskEngine", "FlexarmWorkerPlugin", "WorkerMismatch", "kernel_files"]
 

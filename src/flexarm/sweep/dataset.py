@@ -38,7 +38,7 @@ from ..results import jsonable
 from .spec import SweepPoint, variable_doc
 from .tables import metric_names
 
-__all__ = ["build_dataset", "write_dataset", "load_dataset", "save_dataset", "DATASET", "EXTRA"]
+__all__ = ["DATASET", "EXTRA", "build_dataset", "load_dataset", "save_dataset", "write_dataset"]
 
 DATASET = "sweep.nc"
 EXTRA = "data"

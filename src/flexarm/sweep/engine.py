@@ -34,8 +34,17 @@ from dataclasses import dataclass
 
 from ..errors import ParameterError
 
-__all__ = ["Engine", "Finished", "BatchDone", "BatchLost", "UNKNOWN", "SerialEngine", "make_engine",
-           "parse_scheduler", "default_jobs"]
+__all__ = [
+    "UNKNOWN",
+    "BatchDone",
+    "BatchLost",
+    "Engine",
+    "Finished",
+    "SerialEngine",
+    "default_jobs",
+    "make_engine",
+    "parse_scheduler",
+]
 
 #: ``BatchLost.running`` when the engine cannot tell which run of the batch was in progress.
 UNKNOWN = -1

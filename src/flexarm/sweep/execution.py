@@ -31,14 +31,31 @@ from pathlib import Path
 
 from ..analysis.metrics import MetricSettings
 from ..errors import ParameterError, check_real
-from .engine import UNKNOWN, BatchDone, BatchLost, Engine, Finished, SerialEngine, make_engine
+from .engine import (
+    UNKNOWN,
+    BatchDone,
+    BatchLost,
+    Engine,
+    Finished,
+    SerialEngine,
+    make_engine,
+)
 from .plan import Plan
 from .record import RunStore, model_fingerprint, write_sweep_json
 from .tables import write_tables
 from .worker import RunContext, warm_up, worker_identity
 
-__all__ = ["SweepOutcome", "SweepInterrupted", "run_sweep", "run_configs", "execute", "batch_size",
-           "TASK_SECONDS", "MAX_BATCH", "MAX_WORKER_DEATHS"]
+__all__ = [
+    "MAX_BATCH",
+    "MAX_WORKER_DEATHS",
+    "TASK_SECONDS",
+    "SweepInterrupted",
+    "SweepOutcome",
+    "batch_size",
+    "execute",
+    "run_configs",
+    "run_sweep",
+]
 
 #: Target wall time of one batch, s: long enough to make an engine's per-task cost (a few ms on Dask)
 #: negligible per run, short enough that a lost batch costs little.

@@ -42,7 +42,7 @@ class Plan:
     kind: str = "sweep"
 
     @classmethod
-    def from_sweep(cls, sweep) -> "Plan":
+    def from_sweep(cls, sweep) -> Plan:
         """The plan of a :class:`~flexarm.sweep.spec.Sweep` (every point validated; SweepError otherwise)."""
         points = sweep.resolve()
         shape = sweep.shape()
@@ -50,7 +50,7 @@ class Plan:
                    grid=shape["grid"], kind="sweep")
 
     @classmethod
-    def from_configs(cls, pairs, spec: dict | None = None) -> "Plan":
+    def from_configs(cls, pairs, spec: dict | None = None) -> Plan:
         """The plan of ``(label, RunConfig)`` pairs; a label is a string (the ``label`` column) or a dict of
         column -> value (e.g. ``{"controller": "lqr", "arm": 3}``)."""
         points, problems = [], []

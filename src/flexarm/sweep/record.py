@@ -47,8 +47,16 @@ from ..fileio import atomic_write_text
 from ..results import jsonable, package_versions
 from .spec import SweepError
 
-__all__ = ["RECORD_VERSION", "JOURNAL", "FSYNC_INTERVAL", "RunStore", "read_records", "sweep_state",
-           "write_sweep_json", "model_fingerprint"]
+__all__ = [
+    "FSYNC_INTERVAL",
+    "JOURNAL",
+    "RECORD_VERSION",
+    "RunStore",
+    "model_fingerprint",
+    "read_records",
+    "sweep_state",
+    "write_sweep_json",
+]
 
 RECORD_VERSION = 2
 JOURNAL = "records.jsonl"

@@ -46,8 +46,17 @@ import numpy as np
 
 from ..errors import ParameterError, check_real, format_value
 
-__all__ = ["Distribution", "Uniform", "LogUniform", "Normal", "Choice", "SampleSpec", "METHODS", "MAX_SAMPLES",
-           "parse_sample_option"]
+__all__ = [
+    "MAX_SAMPLES",
+    "METHODS",
+    "Choice",
+    "Distribution",
+    "LogUniform",
+    "Normal",
+    "SampleSpec",
+    "Uniform",
+    "parse_sample_option",
+]
 
 METHODS = ("lhs", "random")
 #: Largest number of samples of one spec (each is a run; a larger study is several sweeps).
@@ -242,7 +251,7 @@ class SampleSpec:
                                  "distribution")
 
     @classmethod
-    def from_dict(cls, table: Any, flatten=None) -> "SampleSpec":
+    def from_dict(cls, table: Any, flatten=None) -> SampleSpec:
         """From the ``[sweep.sample]`` table; ``flatten`` turns nested TOML tables into dotted names."""
         if not isinstance(table, dict):
             raise ParameterError(f"sweep.sample = {format_value(table)} is invalid: must be a table")

@@ -38,9 +38,10 @@ import itertools
 import json
 import math
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -55,8 +56,19 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["Sweep", "SweepPoint", "SweepError", "DERIVED_VARIABLES", "run_id", "load_spec", "load_sweep",
-           "parse_grid_option", "parse_range_option", "variable_doc", "tomllib"]
+__all__ = [
+    "DERIVED_VARIABLES",
+    "Sweep",
+    "SweepError",
+    "SweepPoint",
+    "load_spec",
+    "load_sweep",
+    "parse_grid_option",
+    "parse_range_option",
+    "run_id",
+    "tomllib",
+    "variable_doc",
+]
 
 
 class SweepError(ParameterError):
@@ -252,7 +264,7 @@ class Sweep:
 
     # ----------------------------------------------------------- construction
     @classmethod
-    def from_dict(cls, data: dict, base_dir: Path | None = None) -> "Sweep":
+    def from_dict(cls, data: dict, base_dir: Path | None = None) -> Sweep:
         """From the ``[sweep]`` table (or a whole file's dict containing it)."""
         table = data.get("sweep", data) if isinstance(data, dict) else data
         if not isinstance(table, dict):
@@ -265,7 +277,7 @@ class Sweep:
         if not isinstance(scenario, str):
             raise SweepError([f"sweep.scenario = {format_value(scenario)} is invalid: must be a scenario name or file"])
         if base_dir is not None and (scenario.endswith(".toml") or "/" in scenario) and not Path(scenario).is_absolute():
-            scenario = str((base_dir / scenario))
+            scenario = str(base_dir / scenario)
         fixed = table.get("set", [])
         if isinstance(fixed, str) or not isinstance(fixed, list) or not all(isinstance(s, str) for s in fixed):
             raise SweepError([f"sweep.set = {format_value(fixed)} is invalid: must be a list of \"key=value\" strings"])
@@ -429,7 +441,9 @@ def _flatten(table: dict, prefix: str = "", leaf=None) -> dict:
 
 def _dotted_name(name: str) -> str:
     """The dotted parameter of a unique bare name (``g`` -> ``arm.g``), as ``--set`` resolves it."""
-    from ..parameters import _resolve_override_key  # the override syntax's own resolution, not a copy
+    from ..parameters import (
+        _resolve_override_key,  # the override syntax's own resolution, not a copy
+    )
 
     return ".".join(_resolve_override_key(name))
 

@@ -24,7 +24,7 @@ from ..fileio import atomic_write_text
 from ..results import jsonable
 from .tables import metric_names
 
-__all__ = ["summary_statistics", "write_summary", "plot_distributions", "HEADLINE_METRICS"]
+__all__ = ["HEADLINE_METRICS", "plot_distributions", "summary_statistics", "write_summary"]
 
 HEADLINE_METRICS = ("settling_time_r", "settling_time_theta", "settling_time_phi", "move_end_time",
                     "overshoot_r", "overshoot_theta", "overshoot_phi", "residual_peak_tip", "residual_rms_tip",

@@ -23,7 +23,7 @@ from ..fileio import atomic_write_text
 from ..results import jsonable
 from .spec import variable_doc
 
-__all__ = ["write_tables", "read_metrics_csv", "metric_names"]
+__all__ = ["metric_names", "read_metrics_csv", "write_tables"]
 
 _FIXED_COLUMNS = ("point", "run_id")
 _STATUS_COLUMNS = ("status", "error")

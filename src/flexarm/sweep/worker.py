@@ -27,8 +27,19 @@ import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["RunContext", "RunTimeout", "run_task", "run_batch", "warm_up", "representative_configs",
-           "kernel_cache_stats", "watch_parent", "detach_std_streams", "prepare_worker", "worker_identity"]
+__all__ = [
+    "RunContext",
+    "RunTimeout",
+    "detach_std_streams",
+    "kernel_cache_stats",
+    "prepare_worker",
+    "representative_configs",
+    "run_batch",
+    "run_task",
+    "warm_up",
+    "watch_parent",
+    "worker_identity",
+]
 
 
 class RunTimeout(Exception):
