@@ -72,6 +72,54 @@ def simulation_time(sweep: Sweep, limit: int) -> tuple[float, float]:
     return statistics.median(times), (time.process_time() - c0) / len(configs)
 
 
+def breakdown(sweep: Sweep) -> None:
+    """Where a run's overhead goes, each piece timed alone in this process (insensitive to the engines'
+    start-up and to the load of the machine, unlike the sweep totals)."""
+    import pickle
+
+    from flexarm.analysis.metrics import MetricSettings, run_metrics
+    from flexarm.sweep.dataset import write_dataset
+    from flexarm.sweep.record import RunStore
+    from flexarm.sweep.tables import write_tables
+    from flexarm.sweep.worker import RunContext, run_task
+
+    t0 = time.process_time()
+    plan = Plan.from_sweep(sweep)
+    n = len(plan.points)
+    resolve = (time.process_time() - t0) / n
+    configs = [p.config for p in plan.points]
+    result = runner.run(configs[0])
+    k = 50
+    t0 = time.process_time()
+    for _ in range(k):
+        run_metrics(result, configs[0], MetricSettings())
+    metrics = (time.process_time() - t0) / k
+    record, _ = run_task(plan.points[0].run_id, configs[0], RunContext(settings=MetricSettings().to_dict()))
+    t0 = time.process_time()
+    for _ in range(k):
+        pickle.loads(pickle.dumps((plan.points[0].run_id, configs[0])))
+        pickle.loads(pickle.dumps((record, None)))
+    transport = (time.process_time() - t0) / k
+    with tempfile.TemporaryDirectory() as tmp:
+        store = RunStore(tmp, "model", MetricSettings().to_dict())
+        store.open()
+        records = {}
+        t0 = time.process_time()
+        for p in plan.points:
+            records[p.run_id] = store.append({**record, "run_id": p.run_id})
+        append = (time.process_time() - t0) / n
+        store.close()
+        t0 = time.process_time()
+        write_tables(tmp, plan, records)
+        write_dataset(tmp, plan, records)
+        tables = (time.process_time() - t0) / n
+    total = resolve + metrics + transport + append + tables
+    print(f"  per run, CPU: resolve and validate {resolve * 1e3:.2f} ms, metrics {metrics * 1e3:.2f} ms, pickling "
+          f"the task and its record {transport * 1e3:.3f} ms, appending the record {append * 1e3:.3f} ms, "
+          f"metrics.csv + sweep.nc {tables * 1e3:.3f} ms: {total * 1e3:.2f} ms in all (before an engine's own "
+          "scheduling and start-up)", flush=True)
+
+
 def measure(sweep: Sweep, make_engine, repeat: int, label: str, workers: int, t_sim: tuple, runs: int) -> dict:
     walls, cpus = [], []
     for _ in range(repeat):
@@ -120,9 +168,7 @@ def main():
     t_sim = simulation_time(sweep, 100)
     print(f"\n(1) 100 base-run variants (n = 2, 10 s simulated); simulation alone t_sim = {t_sim[0] * 1e3:.1f} ms "
           f"wall (median), {t_sim[1] * 1e3:.1f} ms CPU (mean) per run of runner.run in a loop")
-    t0 = time.perf_counter()
-    plan = Plan.from_sweep(sweep)
-    print(f"  resolving and validating the 100 points: {(time.perf_counter() - t0) * 1e3 / len(plan.points):.2f} ms/point")
+    breakdown(sweep)
     res = {"serial": measure(sweep, SerialEngine, args.repeat, "in this process (--jobs 1)", 1, t_sim, 100),
            "pool1": measure(sweep, lambda: ProcessPoolEngine(1), args.repeat, "1 worker process", 1, t_sim, 100),
            "pool2": measure(sweep, lambda: ProcessPoolEngine(2), args.repeat, "2 worker processes (default)", 2,

@@ -116,8 +116,11 @@ def execute(args) -> int:
 
     out = args.out or Path("results") / f"sweep_{Path(str(args.spec)).stem}"
     try:
+        from ..sweep import Plan
+
         sweep = build_sweep(args)
-        points = sweep.resolve()
+        plan = Plan.from_sweep(sweep)  # every point validated, once
+        points = plan.points
         if args.dry_run:
             for p in points:
                 shown = ", ".join(f"{k}={v!r}" for k, v in p.values.items())
@@ -130,7 +133,7 @@ def execute(args) -> int:
             print(f"flexarm: sweep of {len(points)} points of '{sweep.scenario}' -> {out}", file=sys.stderr)
         outcome = run_sweep(sweep, out, jobs=args.jobs, save_timeseries=args.save_timeseries,
                             retry_failed=args.retry_failed, progress=not args.quiet, timeout=args.timeout,
-                            scheduler=args.scheduler, batch=args.batch, figures=not args.no_figures)
+                            scheduler=args.scheduler, batch=args.batch, figures=not args.no_figures, plan=plan)
     except SweepInterrupted as exc:
         o = exc.outcome
         print(f"flexarm: interrupted: {len(o.records)} of {o.runs} runs recorded in {out}; run the same command "

@@ -138,7 +138,8 @@ def batch_size(mean_run_s: float | None, remaining: int, workers: int) -> int:
 
 def run_sweep(sweep, directory, jobs: int | None = None, save_timeseries: bool = False, retry_failed: bool = False,
               progress: bool = True, stream=None, timeout: float | None = None, scheduler: str | None = None,
-              engine: Engine | None = None, batch: int | None = None, figures: bool = True) -> SweepOutcome:
+              engine: Engine | None = None, batch: int | None = None, figures: bool = True,
+              plan: Plan | None = None) -> SweepOutcome:
     """Run every point of ``sweep`` not already finished in ``directory``; write the tables and the dataset.
 
     Parameters
@@ -165,6 +166,8 @@ def run_sweep(sweep, directory, jobs: int | None = None, save_timeseries: bool =
         Runs per task (default: sized automatically, :func:`batch_size`).
     figures : bool
         Draw the distribution figure of a sampled study.
+    plan : Plan, optional
+        ``Plan.from_sweep(sweep)`` if the caller has made it already (resolving costs ~1 ms per point).
 
     Returns
     -------
@@ -178,7 +181,7 @@ def run_sweep(sweep, directory, jobs: int | None = None, save_timeseries: bool =
     SweepInterrupted
         On KeyboardInterrupt, after the finished runs' tables are written.
     """
-    return execute(Plan.from_sweep(sweep), directory, settings=sweep.metrics, jobs=jobs,
+    return execute(plan or Plan.from_sweep(sweep), directory, settings=sweep.metrics, jobs=jobs,
                    save_timeseries=save_timeseries, retry_failed=retry_failed, progress=progress, stream=stream,
                    timeout=timeout, scheduler=scheduler, engine=engine, batch=batch, figures=figures)
 
