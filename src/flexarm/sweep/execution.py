@@ -24,8 +24,11 @@ from __future__ import annotations
 
 import math
 import shutil
+import signal
 import sys
+import threading
 from collections import Counter, deque
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -258,12 +261,27 @@ def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = 
             info = getattr(engine, "worker_info", None)
             outcome.workers = (info() if callable(info) else {str(i.get("pid")): i for i in (info or [])}) or {}
         try:
-            _finish(plan, directory, outcome, bar, figures)
+            with _no_second_interrupt():
+                _finish(plan, directory, outcome, bar, figures)
         finally:
             store.close()
     if outcome.interrupted:
         raise SweepInterrupted(outcome)
     return outcome
+
+
+@contextmanager
+def _no_second_interrupt():
+    """Ignore Ctrl-C while the final files are written (a fraction of a second): an impatient second Ctrl-C
+    must not turn the one-line exit into a traceback, nor stop the writes that make the folder resumable."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _close_quietly(engine: Engine, cancel: bool) -> None:
