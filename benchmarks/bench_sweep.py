@@ -9,6 +9,8 @@
 (2) 10 000 short runs (n = 2, 0.5 s simulated, a few ms each) on a local 2-worker Dask cluster and on the
     2-worker process pool: throughput against a single process running the same simulations in a loop,
     and the per-run overhead.
+(3) The floor: runs that simulate almost nothing, so that what a sweep costs per run beyond
+    ``runner.run`` stands out.
 
 Definitions.  t_sim: median wall time (and mean CPU time) of ``runner.run`` of the same configurations in
 a plain loop in this process (the simulation alone, warm).  Per-run overhead of an engine with P workers
@@ -163,6 +165,9 @@ def main():
           f"{default_start_method()}")
     print(f"{_load()} at start (timings are inflated when other work shares the cores)")
 
+    # every process-pool figure first: a Dask client leaves threads in this process, after which the pool
+    # would fork from a fork server, whose children's CPU time this process cannot count
+    pool2 = lambda: ProcessPoolEngine(2, "fork" if default_start_method() == "fork" else None)  # noqa: E731
     # ------------------------------------------------------------------ (1) 100 runs
     sweep = base_variants(100)
     t_sim = simulation_time(sweep, 100)
@@ -171,17 +176,9 @@ def main():
     breakdown(sweep)
     res = {"serial": measure(sweep, SerialEngine, args.repeat, "in this process (--jobs 1)", 1, t_sim, 100),
            "pool1": measure(sweep, lambda: ProcessPoolEngine(1), args.repeat, "1 worker process", 1, t_sim, 100),
-           "pool2": measure(sweep, lambda: ProcessPoolEngine(2), args.repeat, "2 worker processes (default)", 2,
-                            t_sim, 100)}
-    if dask is not None:
-        res["dask2"] = measure(sweep, lambda: dask(n_workers=2), args.repeat, "Dask LocalCluster, 2 workers", 2,
-                               t_sim, 100)
+           "pool2": measure(sweep, pool2, args.repeat, "2 worker processes (default)", 2, t_sim, 100)}
     print(f"  2 workers vs 1 worker process: {res['pool1']['wall'] / res['pool2']['wall']:.2f}x (target >= 1.7x); "
-          f"vs this process: {res['serial']['wall'] / res['pool2']['wall']:.2f}x")
-    if dask is not None:
-        print(f"  Dask LocalCluster(2) vs the process pool(2): {res['dask2']['wall'] / res['pool2']['wall']:.2f}x "
-              "the wall time")
-    print(f"  {_load()}")
+          f"vs this process: {res['serial']['wall'] / res['pool2']['wall']:.2f}x;  {_load()}")
 
     # ------------------------------------------------------------------ (2) 10 000 short runs
     n = args.short_runs
@@ -189,21 +186,31 @@ def main():
     t_short = simulation_time(short, 500)
     print(f"\n(2) {n} short runs (n = 2, 0.5 s simulated); simulation alone t_sim = {t_short[0] * 1e3:.2f} ms wall, "
           f"{t_short[1] * 1e3:.2f} ms CPU per run: a single process runs {1 / t_short[0]:.0f} runs/s")
-    t0 = time.perf_counter()
-    plan = Plan.from_sweep(short)
-    resolve = (time.perf_counter() - t0) / len(plan.points)
-    print(f"  resolving and validating the points: {resolve * 1e3:.2f} ms/point (in the coordinating process, "
-          "before any run)")
-    rows = {}
+    breakdown(short)
     repeat = 1 if n > 2000 else args.repeat
+    rows = {"pool2": measure(short, pool2, repeat, "2 worker processes (default)", 2, t_short, n)}
+
+    # ------------------------------------------------------------------ (3) the floor
+    n_empty = 3000 if not args.quick else 1000
+    empty = Sweep(scenario="rigid", overrides=["solver.t_end=0.05", "solver.output_step=0.05"],
+                  grid={"arm.mp": [0.1 + 1e-5 * i for i in range(n_empty)]})
+    t_empty = simulation_time(empty, 500)
+    print(f"\n(3) the floor: {n_empty} runs that simulate almost nothing (rigid model, 0.05 s): t_sim = "
+          f"{t_empty[0] * 1e3:.2f} ms wall, {t_empty[1] * 1e3:.2f} ms CPU per run (runner.run's own set-up)")
+    measure(empty, SerialEngine, 1, "in this process (--jobs 1)", 1, t_empty, n_empty)
+    measure(empty, pool2, 1, "2 worker processes (default)", 2, t_empty, n_empty)
+
+    # ------------------------------------------------------------------ (4) Dask
     if dask is not None:
-        rows["dask2"] = measure(short, lambda: dask(n_workers=2), repeat, "Dask LocalCluster, 2 workers", 2, t_short,
-                                len(plan.points))
-    rows["pool2"] = measure(short, lambda: ProcessPoolEngine(2), repeat, "2 worker processes (default)", 2, t_short,
-                            len(plan.points))
+        print(f"\n(4) the same on a Dask LocalCluster of 2 worker processes;  {_load()}")
+        res["dask2"] = measure(sweep, lambda: dask(n_workers=2), args.repeat, "(1) 100 base runs", 2, t_sim, 100)
+        print(f"  LocalCluster(2) / process pool(2): {res['dask2']['wall'] / res['pool2']['wall']:.2f}x the wall time, "
+              f"{res['dask2']['cpu'] / res['pool2']['cpu']:.2f}x the CPU time")
+        rows["dask2"] = measure(short, lambda: dask(n_workers=2), repeat, f"(2) {n} short runs", 2, t_short, n)
+        measure(empty, lambda: dask(n_workers=2), 1, f"(3) {n_empty} empty runs", 2, t_empty, n_empty)
     for k, r in rows.items():
-        print(f"  {k}: throughput {len(plan.points) / r['wall']:.0f} runs/s = "
-              f"{len(plan.points) / r['wall'] * t_short[0]:.2f}x the single process")
+        print(f"  (2) {k}: throughput {n / r['wall']:.0f} runs/s = {n / r['wall'] * t_short[0]:.2f}x the single "
+              "process")
     print(f"  {_load()} at the end")
 
 

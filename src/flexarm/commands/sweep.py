@@ -50,7 +50,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--jobs", "-j", type=int, default=None,
                         help="local worker processes (default: the CPUs this process may use; 1: this process)")
     parser.add_argument("--batch", type=int, default=None, metavar="RUNS",
-                        help="runs per task (default: automatic, about 0.25 s of work per task)")
+                        help="runs per task (default: automatic, about 0.25 s of work per task, 1 s on Dask)")
     parser.add_argument("--save-timeseries", action="store_true", help="also keep every run's time series")
     parser.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
                         help="wall-time limit per run; a longer run is recorded as failed (timeout)")

@@ -169,6 +169,9 @@ class DaskEngine(Engine):
     """
 
     name = "dask"
+    #: A Dask task costs ~10-20 ms of CPU between client, scheduler and worker on a 2-core machine (measured,
+    #: docs/performance.md): a second of work per task keeps that within ~2 % of the runs.
+    task_seconds = 1.0
 
     def __init__(self, address: str | None = None, n_workers: int | None = None, connect_timeout: float = 10.0):
         self.address = address

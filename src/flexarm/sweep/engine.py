@@ -8,8 +8,8 @@ interface:
     Start or connect to the workers and prepare them (:func:`flexarm.sweep.worker.prepare_worker`: the
     compiled kernel loaded once per worker); ``configs`` are the plan's configurations (the engine picks the
     representative ones), ``context`` the :class:`~flexarm.sweep.worker.RunContext`.
-``workers``
-    How many runs it can compute at once (for sizing the batches).
+``workers``, ``task_seconds``
+    How many runs it can compute at once, and how much work a batch should hold (for sizing the batches).
 ``submit(batch_id, items)``
     Queue a batch: a list of ``(run_id, RunConfig)``.
 ``events(timeout)``
@@ -85,6 +85,8 @@ class Engine:
 
     name = "engine"
     workers = 1
+    #: CPU seconds of work per batch this engine wants (its per-task cost is spread over them).
+    task_seconds = 0.25
 
     def start(self, configs, context) -> None:
         raise NotImplementedError

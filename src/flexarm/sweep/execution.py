@@ -60,8 +60,8 @@ __all__ = [
     "run_sweep",
 ]
 
-#: Target wall time of one batch, s: long enough to make an engine's per-task cost (a few ms on Dask)
-#: negligible per run, short enough that a lost batch costs little.
+#: Work in one batch by default, s of CPU: long enough to spread an engine's per-task cost over many short runs,
+#: short enough that a lost batch costs little (an engine may ask for more: ``Engine.task_seconds``).
 TASK_SECONDS = 0.25
 #: Largest batch (runs per task).
 MAX_BATCH = 256
@@ -129,13 +129,14 @@ class SweepInterrupted(KeyboardInterrupt):
         self.outcome = outcome
 
 
-def batch_size(mean_run_s: float | None, remaining: int, workers: int) -> int:
-    """Runs per batch: about :data:`TASK_SECONDS` of work (1 until a run time is known), at most
-    :data:`MAX_BATCH`, and at most an eighth of the remaining runs per worker so that the last batches are
-    small and the workers finish together."""
+def batch_size(mean_run_s: float | None, remaining: int, workers: int, task_seconds: float = TASK_SECONDS) -> int:
+    """Runs per batch: about ``task_seconds`` of work (1 until a run's cost is known), at most
+    :data:`MAX_BATCH`, and at most a quarter of the remaining runs per worker so that the last batches are
+    small and the workers finish together.  ``mean_run_s`` is the CPU time of a run (its work, which the
+    load of a shared machine does not inflate the way it inflates wall time)."""
     if mean_run_s is None:
         return 1
-    size = int(round(TASK_SECONDS / max(mean_run_s, 1e-6)))
+    size = int(round(task_seconds / max(mean_run_s, 1e-6)))
     return max(1, min(size, MAX_BATCH, math.ceil(remaining / (4 * max(1, workers)))))
 
 
@@ -308,7 +309,7 @@ def _dispatch(engine: Engine, plan: Plan, unique: dict, todo: list, store: RunSt
         rec["values"] = unique[rid].values
         outcome.records[rid] = store.append(rec)
         outcome.computed += 1
-        t = rec.get("run_wall_time_s")
+        t = rec.get("run_cpu_time_s", rec.get("run_wall_time_s"))
         if isinstance(t, (int, float)) and math.isfinite(t):
             mean = t if mean is None else 0.8 * mean + 0.2 * t
         bar.update(advance=1, note=f"{rid} {rec.get('status', '')}")
@@ -318,7 +319,7 @@ def _dispatch(engine: Engine, plan: Plan, unique: dict, todo: list, store: RunSt
             if pending[0][1]:
                 rids = [pending.popleft()[0]]
             else:
-                size = fixed_batch or batch_size(mean, len(pending), engine.workers)
+                size = fixed_batch or batch_size(mean, len(pending), engine.workers, engine.task_seconds)
                 rids = []
                 while pending and len(rids) < size and not pending[0][1]:
                     rids.append(pending.popleft()[0])

@@ -76,13 +76,13 @@ def run_task(run_id: str, config, context: RunContext):
     """Simulate ``config`` and return ``(record, result or None)``; never raises an Exception.
 
     The record holds ``run_id``, ``status`` ("completed" or "failed"), ``error`` and ``error_kind`` ("",
-    "solver", "exception", "timeout"), ``metrics``, ``worker`` and ``run_wall_time_s``; the result is
-    returned only with ``context.save_timeseries``.
+    "solver", "exception", "timeout"), ``metrics``, ``worker``, ``run_wall_time_s`` and ``run_cpu_time_s``;
+    the result is returned only with ``context.save_timeseries``.
     """
     from .. import runner
     from ..analysis.metrics import MetricSettings, run_metrics
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     record = {"run_id": run_id, "worker": worker_identity(context.engine)}
     result = None
     try:
@@ -111,6 +111,7 @@ def run_task(run_id: str, config, context: RunContext):
         record.update(status="failed", error=f"{type(exc).__name__}: {exc}{where}", error_kind="exception",
                       metrics={})
     record["run_wall_time_s"] = time.perf_counter() - t0
+    record["run_cpu_time_s"] = time.process_time() - c0  # the work itself, whatever else shares the core
     record["finished_at"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     return record, (result if context.save_timeseries else None)
 
