@@ -62,8 +62,10 @@ def base_variants(n: int, t_end: float | None = None) -> Sweep:
 
 
 def simulation_time(sweep: Sweep, limit: int) -> tuple[float, float]:
-    """(median wall, mean CPU) time of runner.run over (up to ``limit`` of) the sweep's configurations, s."""
-    configs = [p.config for p in sweep.resolve()][:limit]
+    """(median wall, mean CPU) time of runner.run over (up to ``limit`` of) the sweep's configurations, spread
+    evenly over the sweep (a stiffer beam or a faster servo takes more steps), s."""
+    configs = [p.config for p in sweep.resolve()]
+    configs = configs[:: max(1, len(configs) // limit)][:limit]
     runner.run(configs[0])  # imports and kernel loaded before timing
     times = []
     c0 = time.process_time()
@@ -147,6 +149,8 @@ def main():
     ap.add_argument("--short-runs", type=int, default=10_000, help="runs of section (2)")
     ap.add_argument("--quick", action="store_true", help="1 repeat, 2 000 short runs")
     ap.add_argument("--no-dask", action="store_true", help="skip the Dask LocalCluster figures")
+    ap.add_argument("--sections", default="123", help="which of the sections 1, 2, 3 to run (default all); "
+                                                      "Dask figures for each unless --no-dask")
     args = ap.parse_args()
     if args.quick:
         args.repeat, args.short_runs = 1, min(args.short_runs, 2000)
@@ -168,49 +172,47 @@ def main():
     # every process-pool figure first: a Dask client leaves threads in this process, after which the pool
     # would fork from a fork server, whose children's CPU time this process cannot count
     pool2 = lambda: ProcessPoolEngine(2, "fork" if default_start_method() == "fork" else None)  # noqa: E731
-    # ------------------------------------------------------------------ (1) 100 runs
-    sweep = base_variants(100)
-    t_sim = simulation_time(sweep, 100)
-    print(f"\n(1) 100 base-run variants (n = 2, 10 s simulated); simulation alone t_sim = {t_sim[0] * 1e3:.1f} ms "
-          f"wall (median), {t_sim[1] * 1e3:.1f} ms CPU (mean) per run of runner.run in a loop")
-    breakdown(sweep)
-    res = {"serial": measure(sweep, SerialEngine, args.repeat, "in this process (--jobs 1)", 1, t_sim, 100),
-           "pool1": measure(sweep, lambda: ProcessPoolEngine(1), args.repeat, "1 worker process", 1, t_sim, 100),
-           "pool2": measure(sweep, pool2, args.repeat, "2 worker processes (default)", 2, t_sim, 100)}
-    print(f"  2 workers vs 1 worker process: {res['pool1']['wall'] / res['pool2']['wall']:.2f}x (target >= 1.7x); "
-          f"vs this process: {res['serial']['wall'] / res['pool2']['wall']:.2f}x;  {_load()}")
-
-    # ------------------------------------------------------------------ (2) 10 000 short runs
-    n = args.short_runs
-    short = base_variants(n, t_end=0.5)
-    t_short = simulation_time(short, 500)
-    print(f"\n(2) {n} short runs (n = 2, 0.5 s simulated); simulation alone t_sim = {t_short[0] * 1e3:.2f} ms wall, "
-          f"{t_short[1] * 1e3:.2f} ms CPU per run: a single process runs {1 / t_short[0]:.0f} runs/s")
-    breakdown(short)
-    repeat = 1 if n > 2000 else args.repeat
-    rows = {"pool2": measure(short, pool2, repeat, "2 worker processes (default)", 2, t_short, n)}
-
-    # ------------------------------------------------------------------ (3) the floor
-    n_empty = 3000 if not args.quick else 1000
-    empty = Sweep(scenario="rigid", overrides=["solver.t_end=0.05", "solver.output_step=0.05"],
-                  grid={"arm.mp": [0.1 + 1e-5 * i for i in range(n_empty)]})
-    t_empty = simulation_time(empty, 500)
-    print(f"\n(3) the floor: {n_empty} runs that simulate almost nothing (rigid model, 0.05 s): t_sim = "
-          f"{t_empty[0] * 1e3:.2f} ms wall, {t_empty[1] * 1e3:.2f} ms CPU per run (runner.run's own set-up)")
-    measure(empty, SerialEngine, 1, "in this process (--jobs 1)", 1, t_empty, n_empty)
-    measure(empty, pool2, 1, "2 worker processes (default)", 2, t_empty, n_empty)
-
-    # ------------------------------------------------------------------ (4) Dask
-    if dask is not None:
+    work = {}  # section -> (label, sweep, t_sim, runs, repeat)
+    if "1" in args.sections:
+        sweep = base_variants(100)
+        t_sim = simulation_time(sweep, 100)
+        print(f"\n(1) 100 base-run variants (n = 2, 10 s simulated); simulation alone t_sim = {t_sim[0] * 1e3:.1f} "
+              f"ms wall (median), {t_sim[1] * 1e3:.1f} ms CPU (mean) per run of runner.run in a loop")
+        breakdown(sweep)
+        serial = measure(sweep, SerialEngine, args.repeat, "in this process (--jobs 1)", 1, t_sim, 100)
+        one = measure(sweep, lambda: ProcessPoolEngine(1), args.repeat, "1 worker process", 1, t_sim, 100)
+        two = measure(sweep, pool2, args.repeat, "2 worker processes (default)", 2, t_sim, 100)
+        print(f"  2 workers vs 1 worker process: {one['wall'] / two['wall']:.2f}x (target >= 1.7x); vs this "
+              f"process: {serial['wall'] / two['wall']:.2f}x;  {_load()}")
+        work["1"] = ("(1) 100 base runs", sweep, t_sim, 100, args.repeat, two)
+    if "2" in args.sections:
+        n = args.short_runs
+        short = base_variants(n, t_end=0.5)
+        t_short = simulation_time(short, 500)
+        print(f"\n(2) {n} short runs (n = 2, 0.5 s simulated); simulation alone t_sim = {t_short[0] * 1e3:.2f} ms "
+              f"wall, {t_short[1] * 1e3:.2f} ms CPU per run: a single process runs {1 / t_short[0]:.0f} runs/s")
+        breakdown(short)
+        repeat = 1 if n > 2000 else args.repeat
+        two = measure(short, pool2, repeat, "2 worker processes (default)", 2, t_short, n)
+        print(f"  throughput {n / two['wall']:.0f} runs/s = {n / two['wall'] * t_short[0]:.2f}x the single process")
+        work["2"] = (f"(2) {n} short runs", short, t_short, n, repeat, two)
+    if "3" in args.sections:
+        n = 3000 if not args.quick else 1000
+        empty = Sweep(scenario="rigid", overrides=["solver.t_end=0.05", "solver.output_step=0.05"],
+                      grid={"arm.mp": [0.1 + 1e-5 * i for i in range(n)]})
+        t_empty = simulation_time(empty, 500)
+        print(f"\n(3) the floor: {n} runs that simulate almost nothing (rigid model, 0.05 s): t_sim = "
+              f"{t_empty[0] * 1e3:.2f} ms wall, {t_empty[1] * 1e3:.2f} ms CPU per run (runner.run's own set-up)")
+        measure(empty, SerialEngine, 1, "in this process (--jobs 1)", 1, t_empty, n)
+        two = measure(empty, pool2, 1, "2 worker processes (default)", 2, t_empty, n)
+        work["3"] = (f"(3) {n} empty runs", empty, t_empty, n, 1, two)
+    if dask is not None and work:
         print(f"\n(4) the same on a Dask LocalCluster of 2 worker processes;  {_load()}")
-        res["dask2"] = measure(sweep, lambda: dask(n_workers=2), args.repeat, "(1) 100 base runs", 2, t_sim, 100)
-        print(f"  LocalCluster(2) / process pool(2): {res['dask2']['wall'] / res['pool2']['wall']:.2f}x the wall time, "
-              f"{res['dask2']['cpu'] / res['pool2']['cpu']:.2f}x the CPU time")
-        rows["dask2"] = measure(short, lambda: dask(n_workers=2), repeat, f"(2) {n} short runs", 2, t_short, n)
-        measure(empty, lambda: dask(n_workers=2), 1, f"(3) {n_empty} empty runs", 2, t_empty, n_empty)
-    for k, r in rows.items():
-        print(f"  (2) {k}: throughput {n / r['wall']:.0f} runs/s = {n / r['wall'] * t_short[0]:.2f}x the single "
-              "process")
+        for label, sweep, t_sim, n, repeat, pool in work.values():
+            d = measure(sweep, lambda: dask(n_workers=2), repeat, label, 2, t_sim, n)
+            print(f"      LocalCluster(2) / process pool(2): {d['wall'] / pool['wall']:.2f}x the wall time, "
+                  f"{d['cpu'] / pool['cpu']:.2f}x the CPU time; throughput {n / d['wall']:.0f} runs/s = "
+                  f"{n / d['wall'] * t_sim[0]:.2f}x the single process")
     print(f"  {_load()} at the end")
 
 
