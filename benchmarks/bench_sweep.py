@@ -186,8 +186,8 @@ def main():
               f"process: {serial['wall'] / two['wall']:.2f}x;  {_load()}")
         work["1"] = ("(1) 100 base runs", sweep, t_sim, 100, args.repeat, two)
     if "2" in args.sections:
-        n = args.short_runs
-        short = base_variants(n, t_end=0.5)
+        short = base_variants(args.short_runs, t_end=0.5)
+        n = len(short.expand())  # the nearest square grid
         t_short = simulation_time(short, 500)
         print(f"\n(2) {n} short runs (n = 2, 0.5 s simulated); simulation alone t_sim = {t_short[0] * 1e3:.2f} ms "
               f"wall, {t_short[1] * 1e3:.2f} ms CPU per run: a single process runs {1 / t_short[0]:.0f} runs/s")
