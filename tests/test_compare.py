@@ -63,8 +63,10 @@ def test_compare_writes_the_table_figures_and_a_self_contained_html(small_compar
     lines = (out / "compare.csv").read_text().splitlines()
     assert lines[0].startswith("controller,arm,run_id,status,error,tip_settling_time_band") and len(lines) == 5
     # the perturbed arm's runs were designed on the nominal payload
-    rec = json.loads(next((out / "perturbed" / "runs").glob("*/metrics.json")).read_text())
-    assert rec["config"]["arm"]["mp"] == 0.2 and rec["config"]["design"]["arm_mp"] == 0.07
+    from flexarm.sweep import read_config, read_records
+
+    config = read_config(out / "perturbed", next(iter(read_records(out / "perturbed"))))  # what that run ran
+    assert config.arm.mp == 0.2 and config.design.arm_mp == 0.07
     # the nominal runs keep their time series for the tip paths
     assert len(list((out / "nominal" / "runs").glob("*/timeseries.csv"))) == 2
 

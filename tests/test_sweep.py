@@ -248,6 +248,9 @@ def test_metrics_csv_is_plain_and_its_units_are_described(tmp_path):
     assert record["values"] == {"arm.mp": 0.1} and record["status"] == "completed"
     point = json.loads((tmp_path / "sweep.json").read_text())["points"][0]
     assert point["run_id"] == rows[1][1] and "arm.mp=0.1" in point["overrides"]  # what ran, reproducibly
+    from flexarm.sweep import read_config
+
+    assert read_config(tmp_path, rows[1][1]).arm.mp == 0.1  # rebuilt, and checked against its fingerprint
     pandas = pytest.importorskip("pandas")
     frame = pandas.read_csv(tmp_path / "metrics.csv")
     assert list(frame.columns) == header and frame["arm.mp"].tolist() == [0.1, 0.2]

@@ -63,7 +63,7 @@ from __future__ import annotations
 from .engine import default_jobs, make_engine
 from .execution import SweepInterrupted, SweepOutcome, execute, run_configs, run_sweep
 from .plan import Plan
-from .record import read_records, sweep_state
+from .record import read_config, read_records, sweep_state
 from .sampling import SampleSpec, parse_sample_option
 from .spec import (
     DERIVED_VARIABLES,
@@ -107,6 +107,7 @@ __all__ = [
     "parse_grid_option",
     "parse_range_option",
     "parse_sample_option",
+    "read_config",
     "read_metrics_csv",
     "read_records",
     "run_configs",

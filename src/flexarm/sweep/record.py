@@ -106,6 +106,40 @@ def read_records(directory) -> dict:
     return _parse_lines(data)
 
 
+def read_config(directory, run_id: str):
+    """The :class:`~flexarm.parameters.RunConfig` that run ``run_id`` of a results folder ran: rebuilt from
+    sweep.json (its scenario and the point's overrides, checked against the run id) or, for
+    :func:`flexarm.sweep.run_configs`, the configuration kept there.
+
+    Raises
+    ------
+    SweepError
+        If the folder has no such run, or the configuration rebuilt today has another fingerprint (the
+        scenario file or the parameter defaults changed since).
+    """
+    from ..parameters import config_from_dict
+    from .spec import run_id as fingerprint
+
+    directory = Path(directory)
+    try:
+        doc = json.loads((directory / "sweep.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        raise SweepError([f"{directory} holds no sweep (no readable sweep.json)"]) from None
+    point = next((p for p in doc.get("points", []) if p.get("run_id") == run_id), None)
+    if point is None:
+        raise SweepError([f"{directory} has no run {run_id!r}"])
+    if "config" in point:
+        config = config_from_dict(point["config"])
+    else:
+        from ..scenarios import load_scenario
+
+        config = load_scenario(doc["spec"]["scenario"], list(point.get("overrides", [])))
+    if fingerprint(config) != run_id:
+        raise SweepError([f"run {run_id} of {directory}: its configuration rebuilt from sweep.json now has the id "
+                          f"{fingerprint(config)} (the scenario or the defaults changed since it ran)"])
+    return config
+
+
 class RunStore:
     """The record of one results folder, open for a sweep (see the module docstring).
 
