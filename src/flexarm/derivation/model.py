@@ -55,6 +55,55 @@ class DerivedModel:
         return 3 + 2 * self.n
 
 
+def body_velocity_squared(axial_rate, thd, phd, s, c, x, V, W, V_dot, W_dot):
+    """|Ṙ|² of a point at R = x i + V j + W k of the body frame, Ṙ = δR/δt + Ω × R (report eqs. 3, 5, 7).
+
+    ``axial_rate`` is ẋ (ṙ for material of beam 2, which slides; 0 for beam 1), ``V_dot``, ``W_dot`` the
+    material rates of the deflections, Ω = φ̇ sinθ i + φ̇ cosθ j + θ̇ k (eq. 2) with ``s``, ``c`` = sinθ, cosθ.
+    """
+    v_i = axial_rate + phd * c * W - thd * V
+    v_j = V_dot + thd * x - phd * s * W
+    v_k = W_dot + phd * s * V - phd * c * x
+    return v_i**2 + v_j**2 + v_k**2
+
+
+def total_derivative(expr, var, dependents=None):
+    """∂expr/∂var including symbols that depend on ``var``: ``dependents`` maps a symbol d to
+    {variable: ∂d/∂variable} (e.g. the start of the overlap of the two beams, a function of r)."""
+    out = sp.diff(expr, var)
+    for d, grads in (dependents or {}).items():
+        g = grads.get(var, 0)
+        if g != 0:
+            out += g * sp.diff(expr, d)
+    return out
+
+
+def lagrange(T, q, qd, dependents=None):
+    """Mass matrix and inertial forces of Lagrange's equations for a kinetic energy T quadratic in q̇.
+
+    Returns ``(M, h)`` with M = ∂²T/∂q̇∂q̇ and h = ∂T/∂q − (∂p/∂q) q̇, p = ∂T/∂q̇, so that
+    M q̈ = h − ∂V/∂q + Q (all constraints scleronomic).  ``dependents`` as :func:`total_derivative`.
+    """
+    dof = len(q)
+    momentum = [sp.diff(T, v) for v in qd]
+    Mmat = sp.Matrix(dof, dof, lambda i, j: sp.diff(momentum[i], qd[j]))
+    h = sp.Matrix(
+        [total_derivative(T, q[k], dependents)
+         - sum(total_derivative(momentum[k], q[l], dependents) * qd[l] for l in range(dof)) for k in range(dof)]
+    )
+    return Mmat, h
+
+
+def negative_gradient(U, q, only_flexible=False, n_rigid=3, dependents=None):
+    """−∂U/∂q as a column; with ``only_flexible`` the rows of the ``n_rigid`` rigid coordinates are 0."""
+    return sp.Matrix(
+        [
+            0 if (only_flexible and k < n_rigid) else -total_derivative(U, q[k], dependents)
+            for k in range(len(q))
+        ]
+    )
+
+
 class _IntegralRegistry:
     """Maps monomials in (ξ, Φ_i, Φ_i', Φ_i'') to named integral symbols over ξ ∈ [0, 1]."""
 
@@ -148,10 +197,7 @@ def derive(n: int) -> DerivedModel:
     W_dot = sum(P[i] * bd[i] + D[i] * (1 - xi) * rd / r * b[i] for i in range(n))
 
     def velocity_squared(x, V, W, V_dot, W_dot):
-        v_i = rd + phd * c * W - thd * V
-        v_j = V_dot + thd * x - phd * s * W
-        v_k = W_dot + phd * s * V - phd * c * x
-        return v_i**2 + v_j**2 + v_k**2
+        return body_velocity_squared(rd, thd, phd, s, c, x, V, W, V_dot, W_dot)
 
     T3 = mu * r / 2 * reg.integrate(velocity_squared(x, V, W, V_dot, W_dot))
     # Payload: point mass at the tip ξ = 1, where the sliding term (1 − ξ) vanishes (eq. 27).
@@ -181,20 +227,10 @@ def derive(n: int) -> DerivedModel:
     U_ax_g = sp.expand(reg.integrate(tension_gravity * slope2) / (2 * r))
 
     # --- Lagrange's equations ----------------------------------------------------------------------
-    dof = len(q)
-    momentum = [sp.diff(T, v) for v in qd]
-    Mmat = sp.Matrix(dof, dof, lambda i, j: sp.diff(momentum[i], qd[j]))
-    h = sp.Matrix(
-        [sp.diff(T, q[k]) - sum(sp.diff(momentum[k], q[l]) * qd[l] for l in range(dof)) for k in range(dof)]
-    )
+    Mmat, h = lagrange(T, q, qd)
 
     def neg_grad(U, only_flexible=False):
-        return sp.Matrix(
-            [
-                0 if (only_flexible and k < 3) else -sp.diff(U, q[k])
-                for k in range(dof)
-            ]
-        )
+        return negative_gradient(U, q, only_flexible=only_flexible)
 
     # Eq. 37 distributed transverse load p(y) (the report's cumulative form), virtual work ∫ p δV dy on the
     # in-plane modes only (eq. 38f: none on q2).

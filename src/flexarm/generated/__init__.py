@@ -45,18 +45,24 @@ def load_generated(prefix: str, n: int, generate, what: str) -> ModuleType:
     what : str
         What is derived, for the message printed on first use.
     """
+    return load_generated_module(f"{prefix}_n{n}", lambda: generate(n), f"{what} for n = {n} modes")
+
+
+def load_generated_module(stem: str, generate, what: str) -> ModuleType:
+    """The generated module ``stem`` (e.g. ``eom_n2``, ``eom_c1_n2_2``): shipped, else generated once into the
+    cache by ``generate() -> str`` (printing ``what`` is derived, on first use)."""
     try:
-        return importlib.import_module(f"{__name__}.{prefix}_n{n}")
+        return importlib.import_module(f"{__name__}.{stem}")
     except ModuleNotFoundError:
         pass
     from .. import __version__
     from ..fileio import atomic_write_text
 
-    path = cache_dir() / f"v{__version__}" / f"{prefix}_n{n}.py"
+    path = cache_dir() / f"v{__version__}" / f"{stem}.py"
     if not path.exists():
-        print(f"flexarm: deriving {what} for n = {n} modes (first use; cached in {path})", file=sys.stderr)
-        atomic_write_text(path, generate(n))
-    spec = importlib.util.spec_from_file_location(f"flexarm_generated_{prefix}_n{n}", path)
+        print(f"flexarm: deriving {what} (first use; cached in {path})", file=sys.stderr)
+        atomic_write_text(path, generate())
+    spec = importlib.util.spec_from_file_location(f"flexarm_generated_{stem}", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

@@ -131,18 +131,8 @@ class CantileverFEM:
         self.tip_mass = _nonnegative("tip_mass", tip_mass)
         self.h = self.length / self.n_elements
         self.nodes = np.linspace(0.0, self.length, self.n_elements + 1)
-        ndof = 2 * (self.n_elements + 1)
-        K = np.zeros((ndof, ndof))
-        M = np.zeros((ndof, ndof))
-        ke = element_stiffness(self.EI, self.h)
-        me = element_mass(self.mass_per_length, self.h)
-        for e in range(self.n_elements):
-            sl = slice(2 * e, 2 * e + 4)
-            K[sl, sl] += ke
-            M[sl, sl] += me
-        M[-2, -2] += self.tip_mass
-        self._K = K[2:, 2:]
-        self._M = M[2:, 2:]
+        n = self.n_elements
+        self._K, self._M = _assemble_clamped(self.nodes, [self.EI] * n, [self.mass_per_length] * n, self.tip_mass)
         self._unit_spin_geometric: dict[float, np.ndarray] = {}
 
     @property
@@ -157,12 +147,7 @@ class CantileverFEM:
 
     def geometric_stiffness(self, tension: Callable) -> np.ndarray:
         """Consistent geometric stiffness of the free DOFs for the axial tension ``tension(x)`` (N, x in m)."""
-        ndof = 2 * (self.n_elements + 1)
-        K = np.zeros((ndof, ndof))
-        for e in range(self.n_elements):
-            sl = slice(2 * e, 2 * e + 4)
-            K[sl, sl] += element_geometric_stiffness(tension, self.nodes[e], self.h)
-        return K[2:, 2:]
+        return _geometric_clamped(self.nodes, tension)
 
     def natural_frequencies(self, count: int | None = None, spin: float = 0.0, hub_radius: float = 0.0,
                             in_plane: bool = False) -> np.ndarray:
@@ -198,6 +183,152 @@ class CantileverFEM:
         """Mass matrix of the lateral translation only (the consistent mass; slopes carry no rotary inertia
         in Euler–Bernoulli theory, so this is the same matrix)."""
         return self._M
+
+
+def _assemble_clamped(nodes, EIs, mus, tip_mass: float) -> tuple[np.ndarray, np.ndarray]:
+    """Stiffness and consistent mass of a clamped (node 0) beam of elements between ``nodes`` with per-element
+    EI and μ and a point mass on the last node's deflection; the clamped DOFs removed."""
+    ndof = 2 * len(nodes)
+    K = np.zeros((ndof, ndof))
+    M = np.zeros((ndof, ndof))
+    for e, (EI, mu) in enumerate(zip(EIs, mus)):
+        h = nodes[e + 1] - nodes[e]
+        sl = slice(2 * e, 2 * e + 4)
+        K[sl, sl] += element_stiffness(EI, h)
+        M[sl, sl] += element_mass(mu, h)
+    M[-2, -2] += tip_mass
+    return K[2:, 2:], M[2:, 2:]
+
+
+def _geometric_clamped(nodes, tension: Callable) -> np.ndarray:
+    ndof = 2 * len(nodes)
+    K = np.zeros((ndof, ndof))
+    for e in range(len(nodes) - 1):
+        sl = slice(2 * e, 2 * e + 4)
+        K[sl, sl] += element_geometric_stiffness(tension, nodes[e], nodes[e + 1] - nodes[e])
+    return K[2:, 2:]
+
+
+def element_load(load_per_length: float, h: float) -> np.ndarray:
+    """Consistent nodal load (N, N·m) of a uniform transverse load (N/m) on one Hermite element."""
+    return load_per_length * h * np.array([0.5, h / 12, 0.5, -h / 12])
+
+
+class SteppedCantileverFEM:
+    """A clamped–free Euler–Bernoulli beam made of uniform segments, with a tip point mass (Hermite elements).
+
+    The case-1 arm clamped at the pivot is such a beam: beam 1 alone, then the overlap of the two tubes (both
+    stiffnesses and both masses), then the protruding part of beam 2 with the payload
+    (:func:`flexarm.models.case1.validation.arm_fem`).  Every segment is cut into equal elements.
+
+    Parameters
+    ----------
+    segments : sequence of (length m, EI N·m², mass per length kg/m)
+        From the clamp outward; lengths >= 0 (empty segments are skipped), EI and μ > 0.
+    elements_per_metre : float
+        Element density; each non-empty segment gets ``max(min_elements, ceil(length · density))`` elements.
+    tip_mass : float, default 0
+        Point mass at the free end (kg).
+    min_elements : int, default 2
+    """
+
+    def __init__(self, segments, elements_per_metre: float = 32.0, tip_mass: float = 0.0, min_elements: int = 2):
+        nodes = [0.0]
+        EIs, mus = [], []
+        self.segments = []
+        for k, (length, EI, mu) in enumerate(segments):
+            length = _nonnegative(f"segments[{k}].length", length)
+            if length == 0.0:
+                continue
+            EI = _positive(f"segments[{k}].EI", EI)
+            mu = _positive(f"segments[{k}].mass_per_length", mu)
+            count = max(int(min_elements), int(math.ceil(length * _positive("elements_per_metre", elements_per_metre))))
+            start = nodes[-1]
+            nodes.extend(start + length * (np.arange(1, count + 1) / count))
+            EIs += [EI] * count
+            mus += [mu] * count
+            self.segments.append((length, EI, mu))
+        if not self.segments:
+            raise ParameterError("segments: at least one segment of positive length is needed")
+        self.nodes = np.array(nodes)
+        self.length = float(self.nodes[-1])
+        self.tip_mass = _nonnegative("tip_mass", tip_mass)
+        self.element_EI = np.array(EIs)
+        self.element_mass_per_length = np.array(mus)
+        self._K, self._M = _assemble_clamped(self.nodes, EIs, mus, self.tip_mass)
+
+    @property
+    def n_elements(self) -> int:
+        return len(self.nodes) - 1
+
+    @property
+    def stiffness(self) -> np.ndarray:
+        """Bending stiffness of the free DOFs (clamped root removed)."""
+        return self._K.copy()
+
+    @property
+    def mass(self) -> np.ndarray:
+        """Consistent mass of the free DOFs including the tip mass."""
+        return self._M.copy()
+
+    def geometric_stiffness(self, tension: Callable) -> np.ndarray:
+        """Consistent geometric stiffness of the free DOFs for the axial tension ``tension(x)`` (N, x in m)."""
+        return _geometric_clamped(self.nodes, tension)
+
+    def natural_frequencies(self, count: int | None = None, tension: Callable | None = None) -> np.ndarray:
+        """Lowest natural frequencies (rad/s, ascending), optionally with the geometric stiffness of ``tension``."""
+        K = self._K if tension is None else self._K + self.geometric_stiffness(tension)
+        n = K.shape[0] if count is None else min(int(count), K.shape[0])
+        w2 = linalg.eigh(K, self._M, eigvals_only=True, subset_by_index=[0, n - 1])
+        return np.sqrt(np.clip(w2, 0.0, None))
+
+    def static_deflection(self, gravity: float) -> np.ndarray:
+        """Nodal deflections (m) and slopes (free DOFs: w1, w1', w2, …) under the weight of the beam and the tip
+        mass, ``gravity`` (m/s²) acting in −w: K u = f with the consistent load."""
+        f = np.zeros(2 * len(self.nodes))
+        for e, mu in enumerate(self.element_mass_per_length):
+            h = self.nodes[e + 1] - self.nodes[e]
+            f[2 * e : 2 * e + 4] -= element_load(mu * gravity, h)
+        f[-2] -= self.tip_mass * gravity
+        return np.linalg.solve(self._K, f[2:])
+
+    def tip_deflection(self, gravity: float) -> float:
+        """Static tip deflection (m, negative downwards) under gravity (m/s²)."""
+        return float(self.static_deflection(gravity)[-2])
+
+
+def stepped_cantilever_tip_deflection(segments, load_per_length, tip_load: float = 0.0) -> float:
+    """Closed-form tip deflection (m) of a stepped cantilever under piecewise uniform loads and a tip load.
+
+    Unit-load (Castigliano) form δ = Σ_segments (1/EI_s) ∫ M(x) (L − x) dx, with the bending moment of the
+    loads outboard of x, M(x) = ∫_x^L w(ξ)(ξ − x) dξ + P (L − x): a piecewise polynomial, integrated exactly
+    segment by segment.  ``segments`` as :class:`SteppedCantileverFEM` (μ is not used); ``load_per_length``
+    one uniform load (N/m) per segment, ``tip_load`` (N) at the end; positive loads give a positive
+    deflection in their direction.
+    """
+    from numpy.polynomial import Polynomial
+
+    bounds = [0.0]
+    for length, _, _ in segments:
+        bounds.append(bounds[-1] + float(length))
+    L = bounds[-1]
+    x = Polynomial([0.0, 1.0])
+    total = 0.0
+    for k, (length, EI, _) in enumerate(segments):
+        if length == 0.0:
+            continue
+        a, b = bounds[k], bounds[k + 1]
+        # M(x) on [a, b]: the rest of this segment from x to b, then every segment outboard, then the tip.
+        w = float(load_per_length[k])
+        M = w * (b - x) ** 2 / 2
+        for j in range(k + 1, len(segments)):
+            c, d = bounds[j], bounds[j + 1]
+            wj = float(load_per_length[j])
+            M = M + wj * (d - c) * ((c + d) / 2 - x)  # resultant of segment j at its midpoint
+        M = M + float(tip_load) * (L - x)
+        integrand = (M * (L - x)).integ()
+        total += (integrand(b) - integrand(a)) / float(EI)
+    return float(total)
 
 
 def nondimensional_frequencies(n_elements: int, tip_mass_ratio: float = 0.0, count: int = 6,
