@@ -26,6 +26,10 @@ def build_plant(config):
         from .two_mass import TwoMassSystem
 
         return TwoMassSystem.from_config(config)
+    if config.model.case == 1:
+        from .models.case1 import plant_from_config
+
+        return plant_from_config(config)
     return FlexibleArm.from_config(config)
 
 

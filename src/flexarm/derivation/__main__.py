@@ -1,10 +1,12 @@
 """Re-run the symbolic derivation and regenerate the shipped equations of motion.
 
-    python -m flexarm.derivation            # regenerate eom_n{0..4}.py in flexarm/generated/
-    python -m flexarm.derivation --n 6      # one mode count
+    python -m flexarm.derivation            # regenerate every shipped module (case 2: eom_n{0..4}.py; case 1:
+                                            # eom_c1_n{n1}_{n2}.py) in flexarm/generated/
+    python -m flexarm.derivation --n 6      # one case-2 mode count
+    python -m flexarm.derivation --case 1   # only case 1 (--case 2: only case 2)
     python -m flexarm.derivation --check    # exit 1 if a shipped file differs from a fresh derivation
 
-Each mode count writes (or checks) both eom_n{n}.py and its exact Jacobians lin_n{n}.py.
+Each mode count writes (or checks) both the equations (eom_*) and their exact Jacobians (lin_*).
 """
 
 import argparse
@@ -17,26 +19,47 @@ from .linear_codegen import generate_linear_source, linear_module_path
 from .model import derive
 
 
+def _jobs(cases, counts):
+    """(label, derive(), [(path, make(model))]) for every module to write or check."""
+    if 2 in cases:
+        for n in counts:
+            yield (f"n={n}", lambda n=n: derive(n),
+                   [(module_path(n), lambda m, n=n: generate_source(n, m)),
+                    (linear_module_path(n), lambda m, n=n: generate_linear_source(n, m))])
+    if 1 in cases:
+        from ..models.case1 import codegen as c1
+        from ..models.case1.derivation import derive as derive_case1
+
+        for n1, n2 in c1.SHIPPED_MODE_COUNTS:
+            yield (f"case 1, n1={n1}, n2={n2}", lambda n1=n1, n2=n2: derive_case1(n1, n2),
+                   [(c1.module_path("eom", n1, n2), lambda m, n1=n1, n2=n2: c1.generate_source(n1, n2, m)),
+                    (c1.module_path("lin", n1, n2), lambda m, n1=n1, n2=n2: c1.generate_linear_source(n1, n2, m))])
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m flexarm.derivation", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--n", type=int, action="append", help="mode count (repeatable); default: the shipped ones")
+    ap.add_argument("--n", type=int, action="append", help="case-2 mode count (repeatable); default: the shipped "
+                    "ones (with --n, only case 2)")
+    ap.add_argument("--case", type=int, choices=(1, 2), action="append",
+                    help="model (repeatable): 2 = the report's case 2, 1 = both beams flexible; default both")
     ap.add_argument("--check", action="store_true", help="compare instead of writing")
     args = ap.parse_args(argv)
+    cases = set(args.case or ((2,) if args.n else (1, 2)))
     counts = args.n or list(SHIPPED_MODE_COUNTS)
     status = 0
-    for n in counts:
+    for label, make_model, outputs in _jobs(cases, counts):
         t0 = time.perf_counter()
-        model = derive(n)
-        for path, make in ((module_path(n), generate_source), (linear_module_path(n), generate_linear_source)):
-            fresh = make(n, model)
+        model = make_model()
+        for path, make in outputs:
+            fresh = make(model)
             if args.check:
                 same = path.exists() and path.read_text(encoding="utf-8") == fresh
-                print(f"n={n}: {'identical' if same else 'DIFFERS'} ({time.perf_counter() - t0:.1f} s) {path}")
+                print(f"{label}: {'identical' if same else 'DIFFERS'} ({time.perf_counter() - t0:.1f} s) {path}")
                 status |= 0 if same else 1
             else:
                 atomic_write_text(path, fresh)
-                print(f"n={n}: wrote {path} ({time.perf_counter() - t0:.1f} s)")
+                print(f"{label}: wrote {path} ({time.perf_counter() - t0:.1f} s)")
     return status
 
 

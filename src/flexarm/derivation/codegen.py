@@ -142,10 +142,12 @@ ENERGY_TERMS = {ENERGY_TERMS!r}
     return header + equation_functions(m, FORCE_TERMS, energy_exprs)
 
 
-def equation_functions(m, force_terms, energy_exprs, preamble: tuple = ()) -> str:
+def equation_functions(m, force_terms, energy_exprs, preamble: tuple = (), inertial_grouped: bool = False) -> str:
     """The four generated functions (mass_matrix, inertial_forces, generalized_forces, energies) of a derived
     model ``m`` (``q``, ``qd``, ``params``, ``modal``, ``mass_matrix``, ``inertial_forces``, ``forces``), the
-    force rows in the order ``force_terms``; shared by every model so that one compiled kernel runs them all."""
+    force rows in the order ``force_terms``; shared by every model so that one compiled kernel runs them all.
+    ``inertial_grouped``: the inertial forces come grouped by the monomials of the rates already
+    (:func:`~flexarm.derivation.model.lagrange_from_mass_matrix`), so the costly regrouping is skipped."""
     dof = m.dof
     q, qd = m.q, m.qd
     p_syms = list(m.params) + list(m.modal)
@@ -165,7 +167,7 @@ def equation_functions(m, force_terms, energy_exprs, preamble: tuple = ()) -> st
             "inertial_forces",
             [(q, "q"), (qd, "qd"), (p_syms, "p")],
             "Velocity-dependent inertial terms h = dT/dq - (dM/dt) qd, shape (DOF,).",
-            [grouped_by_monomials(e, qd) for e in m.inertial_forces],
+            list(m.inertial_forces) if inertial_grouped else [grouped_by_monomials(e, qd) for e in m.inertial_forces],
             (dof,),
             preamble,
         )

@@ -81,7 +81,8 @@ def _coerce(name: str, spec: _Spec, value: Any) -> Any:
             allow_inf=spec.allow_inf, note=spec.note + (" or 'auto'" if spec.auto else ""),
         )
     if spec.kind == "int":
-        return check_real(name, value, what=what, lo=spec.lo, lo_open=spec.lo_open, integer=True)
+        return check_real(name, value, what=what, lo=spec.lo, lo_open=spec.lo_open, hi=spec.hi,
+                          hi_open=spec.hi_open, integer=True)
     if spec.kind == "bool":
         # A string "false" is truthy; accepting it would silently invert the
         # user's intent, so only real booleans pass (--set parses TOML first).

@@ -23,6 +23,8 @@ _ARM_SPECS: dict[str, _Spec] = {
     # The report gives EI in "Pa"; a flexural rigidity is N·m².
     "EI": _real("N·m²", "flexural rigidity of beam 2", **_POS),
     "g": _real("m/s²", "gravitational acceleration", **_NONNEG),
+    "EI1": _real("N·m²", "flexural rigidity of beam 1 (model.case = 1 only; default: beam 1 as the aluminium "
+                 "sleeve of beam 2, docs/model.md)", **_POS),
 }
 
 
@@ -31,7 +33,7 @@ class ArmParameters:
     """Geometry, masses and material of the arm (TOML table ``[arm]``).
 
     The report's standard values are the defaults. Beam 2 is the flexible,
-    telescoping link; beam 1 is rigid. One material (``rho``) is used for the
+    telescoping link; beam 1 is rigid (case 2) or flexible (case 1). One material (``rho``) is used for the
     rigid and flexible parts of beam 2, so its mass is ``m2 = rho·A2·L2``.
 
     Parameters
@@ -61,6 +63,11 @@ class ArmParameters:
         writes the unit as "Pa"; a flexural rigidity is N·m².)
     g : float
         Gravitational acceleration, m/s² (>= 0). Default 9.81.
+    EI1 : float
+        Flexural rigidity of beam 1, N·m² (> 0), used by case 1
+        (``model.case = 1``) only. Default 4806: the report gives none; beam 1
+        taken as the aluminium sleeve beam 2 slides in, with the report's m1 and
+        L1 (:func:`flexarm.models.case1.constants.tube_flexural_rigidity`).
 
     Raises
     ------
@@ -77,6 +84,7 @@ class ArmParameters:
     m2: float | None = 0.9366
     EI: float = 1121.9
     g: float = 9.81
+    EI1: float = 4806.0
 
     def __post_init__(self) -> None:
         given_m2 = self.m2

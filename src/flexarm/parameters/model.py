@@ -9,9 +9,13 @@ from ._spec import _normalise_fields, _Spec
 _MODES_SPECS: dict[str, _Spec] = {
     "n": _Spec("int", "", "number of assumed modes per transverse direction", lo=0),
     "quadrature_points": _Spec("int", "", "quadrature points for the modal integrals along beam 2", lo=2),
+    "n1": _Spec("int", "", "number of assumed modes of beam 1 per transverse direction (model.case = 1; "
+                "polynomial shapes (x/L1)², (x/L1)³, …)", lo=0),
 }
 
 _MODEL_SPECS: dict[str, _Spec] = {
+    "case": _Spec("int", "", "which model of the report's Section 2: 2 = only the protruding part of beam 2 "
+                  "flexible (the report's runs); 1 = both beams flexible (docs/model.md, case 1)", lo=1, hi=2),
     "gravity_on_beam": _Spec(
         "choice", "", "how gravity acts on the protruding part of beam 2 "
         "('lumped': at its midpoint, as the report)", choices=("lumped", "distributed"),
@@ -38,10 +42,15 @@ class ModeSettings:
     quadrature_points : int
         Number of quadrature points for the modal integrals along the beam
         (>= 2). Default 40.
+    n1 : int
+        Number of assumed modes of beam 1 per transverse direction (>= 0), used
+        by case 1 (``model.case = 1``) only; its shapes are the polynomials
+        (x/L1)^(k+1). Default 2.
     """
 
     n: int = 2
     quadrature_points: int = 40
+    n1: int = 2
 
     def __post_init__(self) -> None:
         _normalise_fields(self, _MODES_SPECS, "modes")
@@ -55,6 +64,10 @@ class ModelOptions:
 
     Parameters
     ----------
+    case : {2, 1}
+        The model of the report's Section 2: 2 (default, the report's runs) has
+        only the protruding part of beam 2 flexible; 1 makes both beams flexible
+        (beam 1 clamped at the pivot, beam 2 bending with it over the overlap).
     gravity_on_beam : {"lumped", "distributed"}
         ``"lumped"``: gravity on the protruding part of beam 2 acts at its
         midpoint, as in the report; ``"distributed"``: along the beam.
@@ -68,6 +81,7 @@ class ModelOptions:
         Include the distributed transverse load of the report's eq. 37.
     """
 
+    case: int = 2
     gravity_on_beam: str = "lumped"
     axial_stiffening: bool = True
     axial_gravity_sign: str = "report"

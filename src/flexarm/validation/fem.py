@@ -276,10 +276,19 @@ class SteppedCantileverFEM:
         return _geometric_clamped(self.nodes, tension)
 
     def natural_frequencies(self, count: int | None = None, tension: Callable | None = None) -> np.ndarray:
-        """Lowest natural frequencies (rad/s, ascending), optionally with the geometric stiffness of ``tension``."""
+        """Lowest natural frequencies (rad/s, ascending), optionally with the geometric stiffness of ``tension``.
+
+        Solved as M φ = (1/ω²) K φ for the largest 1/ω²: the lowest frequencies then keep their relative
+        accuracy on fine meshes, where K's condition number (∝ N⁴, and the stiff sections) would cost
+        ``eigh(K, M)`` digits in them (it errs by ε·ω_max² in every ω²)."""
         K = self._K if tension is None else self._K + self.geometric_stiffness(tension)
-        n = K.shape[0] if count is None else min(int(count), K.shape[0])
-        w2 = linalg.eigh(K, self._M, eigvals_only=True, subset_by_index=[0, n - 1])
+        N = K.shape[0]
+        n = N if count is None else min(int(count), N)
+        try:
+            inv = linalg.eigh(self._M, K, eigvals_only=True, subset_by_index=[N - n, N - 1])
+            w2 = np.sort(1.0 / inv)
+        except linalg.LinAlgError:  # K not positive definite (e.g. a compressive axial force)
+            w2 = linalg.eigh(K, self._M, eigvals_only=True, subset_by_index=[0, n - 1])
         return np.sqrt(np.clip(w2, 0.0, None))
 
     def static_deflection(self, gravity: float) -> np.ndarray:

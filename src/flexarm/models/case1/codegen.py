@@ -73,7 +73,7 @@ import numpy
 '''
     energy_exprs = [m.kinetic, m.potential_gravity_distributed, m.potential_gravity_lumped, m.potential_strain,
                     m.axial_energy_centripetal, m.axial_energy_gravity]
-    return header + equation_functions(m, FORCE_TERMS, energy_exprs, PREAMBLE)
+    return header + equation_functions(m, FORCE_TERMS, energy_exprs, PREAMBLE, inertial_grouped=True)
 
 
 def generate_linear_source(n1: int, n2: int, model: DerivedCase1 | None = None) -> str:

@@ -52,7 +52,7 @@ from ...derivation.model import (
     DerivedModel,
     _IntegralRegistry,
     body_velocity_squared,
-    lagrange,
+    lagrange_from_mass_matrix,
     negative_gradient,
 )
 from .shapes import symbolic_shapes
@@ -237,7 +237,7 @@ def derive(n1: int, n2: int) -> DerivedCase1:
         + (_integrate_z(tg_in * slope2_1, z, s_ov, 1) + _integrate_z(tg_out * slope2_1, z, 0, s_ov)) / (2 * L1))
 
     # --- Lagrange's equations ----------------------------------------------------------------------------
-    Mmat, h = lagrange(T, q, qd, dependents)
+    Mmat, h = lagrange_from_mass_matrix(T, q, qd, dependents)
 
     def neg_grad(U, only_flexible=False):
         return negative_gradient(U, q, only_flexible=only_flexible, dependents=dependents)

@@ -1,0 +1,117 @@
+"""The case-1 model a plant runs: generated equations, constant vector, coordinate labels, tip kinematics.
+
+:class:`BothBeamsFlexible` is what :class:`flexarm.plant.FlexibleArm` needs from a model: the generated
+module (same interface as case 2's), the constants ``p`` in its order, the coordinate names and result
+labels, the exact Jacobians, and where the tip is (which, unlike case 2's, depends on r: the protruding part
+turns with beam 1's end slope).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...errors import ParameterError
+from ...modes import ClampedFreeModes
+from . import kinematics
+from .codegen import load_equations, load_jacobians
+from .constants import constant_vector
+from .shapes import end_values
+
+
+def result_labels(n1: int, n2: int) -> list[str]:
+    """Result column names: r, theta, phi, q11.., q21.. (beam 2), v11.., w11.. (beam 1); an underscore
+    separates direction and mode from ten modes on (q1_10)."""
+    s2 = "_" if n2 >= 10 else ""
+    s1 = "_" if n1 >= 10 else ""
+    return (["r", "theta", "phi"] + [f"q1{s2}{i + 1}" for i in range(n2)] + [f"q2{s2}{i + 1}" for i in range(n2)]
+            + [f"v1{s1}{k + 1}" for k in range(n1)] + [f"w1{s1}{k + 1}" for k in range(n1)])
+
+
+class BothBeamsFlexible:
+    """Case 1 of the report: both beams flexible (``model.case = 1``).
+
+    Parameters
+    ----------
+    arm : flexarm.parameters.ArmParameters
+        Arm data; ``arm.EI1`` is beam 1's flexural rigidity (N·m²), ``arm.L1`` must be > 0.
+    modes : flexarm.parameters.ModeSettings
+        ``modes.n1`` modes of beam 1 and ``modes.n`` of beam 2 per transverse direction.
+
+    Attributes
+    ----------
+    case : int
+        1.
+    n, n1 : int
+        Modes of beam 2 and of beam 1 per direction.
+    eom : module
+        Generated equations ``eom_c1_n{n1}_{n}``.
+    modes : flexarm.modes.ClampedFreeModes
+        Beam 2's shapes (its protruding part).
+    p : ndarray
+        Constant vector in the order ``eom.PARAMETERS``.
+    dof, coordinates, labels
+        Number of coordinates, their names in the generated code and the result column names.
+    """
+
+    case = 1
+
+    def __init__(self, arm, modes):
+        if not arm.L1 > 0.0:
+            raise ParameterError(f"arm.L1 = {arm.L1!r} is out of range for model.case = 1: must be > 0 (length of "
+                                 f"beam 1, m; beam 1 is a flexible beam in case 1)")
+        self.arm = arm
+        self.n = int(modes.n)
+        self.n1 = int(modes.n1)
+        self.eom = load_equations(self.n1, self.n)
+        self.modes = ClampedFreeModes(self.n, modes.quadrature_points)
+        self.dof = self.eom.DOF
+        self.coordinates = tuple(self.eom.COORDINATES)
+        self.labels = result_labels(self.n1, self.n)
+        physical = {"m1": arm.m1, "mp": arm.mp, "L1": arm.L1, "L2": arm.L2, "mu": arm.mass_per_length,
+                    "EI": arm.EI, "g": arm.g, "EI1": arm.EI1}
+        self.p = constant_vector(self.eom, physical, self.modes)
+
+    def jacobians(self):
+        """The generated exact Jacobians ``lin_c1_n{n1}_{n}``."""
+        return load_jacobians(self.n1, self.n)
+
+    @property
+    def flexible_groups(self) -> dict:
+        """Indices of q per bending direction and beam: {"V": [...], "W": [...]} (beam 2 then beam 1)."""
+        n, n1 = self.n, self.n1
+        V = list(range(3, 3 + n)) + list(range(3 + 2 * n, 3 + 2 * n + n1))
+        W = list(range(3 + n, 3 + 2 * n)) + list(range(3 + 2 * n + n1, 3 + 2 * n + 2 * n1))
+        return {"V": V, "W": W}
+
+    # ------------------------------------------------------------------ kinematics
+    def tip_deflection(self, q) -> tuple[float, float]:
+        """Tip deflections (V, W), m: beam 1's end displacement and slope × r, plus beam 2's own bending."""
+        return kinematics.tip_deflection(q, self.n1, self.n, self.arm.L1, self.modes.tip_values())
+
+    def tip_deflections(self, X) -> np.ndarray:
+        """Tip deflections (samples, 2), m, for the coordinates in the rows of ``X``."""
+        return kinematics.tip_deflections(X, self.n1, self.n, self.arm.L1, self.modes.tip_values())
+
+    def tip_gradient(self, q) -> np.ndarray:
+        """∂(V_tip, W_tip)/∂q, shape (2, dof): the tip output rows of a linearization at q."""
+        r = float(np.asarray(q, dtype=float)[0])
+        val, slope = end_values(self.n1)
+        tip = self.modes.tip_values()
+        C = np.zeros((2, self.dof))
+        n, n1 = self.n, self.n1
+        _, _, S1, T1 = kinematics.beam1_end(q, n1, n, self.arm.L1)
+        C[0, 0], C[1, 0] = S1, T1
+        C[0, 3 : 3 + n] = tip
+        C[1, 3 + n : 3 + 2 * n] = tip
+        C[0, 3 + 2 * n : 3 + 2 * n + n1] = val + r * slope / self.arm.L1
+        C[1, 3 + 2 * n + n1 :] = val + r * slope / self.arm.L1
+        return C
+
+    def deflection_along(self, q, x) -> np.ndarray:
+        """(V, W) at distances ``x`` (m) from the pivot, shape (2, len(x))."""
+        return kinematics.deflection_along(q, x, self.n1, self.n, self.arm.L1, self.modes)
+
+    def tip_position(self, q) -> np.ndarray:
+        """Payload position in the inertial frame (I horizontal, J vertical up, K), m."""
+        V, W = self.tip_deflection(q)
+        return kinematics.inertial_position(self.arm.L1 + q[0], V, W, q[1], q[2])

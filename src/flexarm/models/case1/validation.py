@@ -1,0 +1,90 @@
+"""Case 1 against independent references: a finite-element model of the stepped, overlapping two-tube
+cantilever and the closed-form static deflection of a stepped cantilever (docs/validation.md, "Case 1").
+
+With the rigid axes clamped at (r, θ = 0, φ = 0) the arm is a cantilever from the pivot:
+
+=============================  ======================  ===========================
+segment                        flexural rigidity       mass per length
+=============================  ======================  ===========================
+beam 1 alone, 0 … x_ov         EI1                     m1/L1
+overlap, x_ov … L1             EI1 + EI2               m1/L1 + ρA2
+protruding part, L1 … L1 + r   EI2                     ρA2
+=============================  ======================  ===========================
+
+(x_ov = max(0, L1 − L2 + r)) with the payload at the tip; beam 2's tail behind the pivot is held by the
+clamp.  :func:`arm_fem` builds it from Hermite elements (:class:`flexarm.validation.fem.SteppedCantileverFEM`,
+no shape functions, no SymPy, no generated code); :func:`model_frequencies` takes the stiffness and mass of
+the flexible coordinates from the case-1 generated equations, the model users run.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import linalg
+
+from ...validation.fem import SteppedCantileverFEM, stepped_cantilever_tip_deflection
+
+
+def arm_segments(arm, r: float) -> list[tuple[float, float, float]]:
+    """(length m, EI N·m², μ kg/m) of the clamped case-1 arm at protruding length ``r`` (m), from the pivot."""
+    x_ov = min(max(0.0, arm.L1 - arm.L2 + r), arm.L1)
+    mu1 = arm.m1 / arm.L1
+    mu2 = arm.mass_per_length
+    return [(x_ov, arm.EI1, mu1), (arm.L1 - x_ov, arm.EI1 + arm.EI, mu1 + mu2), (float(r), arm.EI, mu2)]
+
+
+def arm_fem(arm, r: float, elements_per_metre: float = 40.0) -> SteppedCantileverFEM:
+    """The finite-element model of the clamped case-1 arm at ``r`` (m), payload at the tip."""
+    return SteppedCantileverFEM(arm_segments(arm, r), elements_per_metre=elements_per_metre, tip_mass=arm.mp,
+                                min_elements=4)
+
+
+def fem_frequencies(arm, r: float, count: int = 4, elements_per_metre: float = 40.0) -> np.ndarray:
+    """Lowest ``count`` natural frequencies (rad/s) of the clamped arm by finite elements."""
+    return arm_fem(arm, r, elements_per_metre).natural_frequencies(count)
+
+
+def model_matrices(plant, r: float):
+    """(M, K) of the flexible coordinates of the case-1 plant clamped horizontal at ``r`` (m), at rest,
+    undeflected, from its generated equations (K column by column: the forces are affine at rest)."""
+    q = np.zeros(plant.dof)
+    q[0] = r
+    zero = np.zeros(plant.dof)
+    flex = np.arange(3, plant.dof)
+    M = plant.mass_matrix(q)[np.ix_(flex, flex)]
+    f0 = plant.forces(q, zero)[flex]
+    K = np.empty((flex.size, flex.size))
+    for col, k in enumerate(flex):
+        dq = q.copy()
+        dq[k] = 1.0
+        K[:, col] = f0 - plant.forces(dq, zero)[flex]
+    return M, 0.5 * (K + K.T)
+
+
+def model_frequencies(plant, r: float) -> dict:
+    """Natural frequencies (rad/s) of the case-1 plant clamped at ``r``, per bending direction.
+
+    Returns ``{"V": …, "W": …, "coupling": largest |K_VW|/|K_VV|}``; V and W are uncoupled at rest with
+    θ = 0 and no spin.  The plant should have gravity off (its sag would add second-order terms).
+    """
+    M, K = model_matrices(plant, r)
+    groups = plant.model.flexible_groups
+    out = {}
+    idx = {name: np.array(g) - 3 for name, g in groups.items()}
+    v, w = idx["V"], idx["W"]
+    out["coupling"] = float(np.max(np.abs(K[np.ix_(v, w)])) / np.max(np.abs(K[np.ix_(v, v)]))) if v.size else 0.0
+    for name, s in idx.items():
+        w2 = linalg.eigh(K[np.ix_(s, s)], M[np.ix_(s, s)], eigvals_only=True)
+        out[name] = np.sqrt(np.clip(w2, 0.0, None))
+    return out
+
+
+def closed_form_tip_deflection(arm, r: float, theta: float = 0.0) -> float:
+    """Static tip deflection (m, downwards positive) of the clamped arm under gravity, closed form.
+
+    The stepped cantilever of :func:`arm_segments` with the weights of its segments (g cosθ per unit mass)
+    and of the payload, by :func:`flexarm.validation.fem.stepped_cantilever_tip_deflection`.
+    """
+    segs = arm_segments(arm, r)
+    gc = arm.g * np.cos(theta)
+    return stepped_cantilever_tip_deflection(segs, [mu * gc for _, _, mu in segs], arm.mp * gc)
