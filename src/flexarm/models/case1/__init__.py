@@ -1,7 +1,8 @@
 """Case 1 of the report: both beams flexible (``model.case = 1``).
 
-Entry point: :func:`plant_from_config` (what :func:`flexarm.runner.build_plant` calls for case 1), and
-:class:`BothBeamsFlexible`, the model a plant runs (generated equations, constants, labels, tip kinematics).
+Entry point: :class:`BothBeamsFlexible`, the structural model a :class:`flexarm.plant.FlexibleArm` runs
+(generated equations, their Jacobians, constants, labels, tip kinematics); :func:`flexarm.models.model_for`
+returns it for ``model.case = 1``.
 
 Modules: :mod:`.derivation` (SymPy: kinematics → energies → Lagrange), :mod:`.codegen` (generated
 ``eom_c1_n{n1}_{n2}.py`` / ``lin_c1_…``), :mod:`.shapes` (beam 1's polynomial shapes), :mod:`.constants`
@@ -13,15 +14,4 @@ The model and its choices: ``docs/model.md`` ("Case 1"); checks: ``docs/validati
 
 from .model import BothBeamsFlexible, result_labels
 
-
-def plant_from_config(config):
-    """The flexible arm of ``config`` (:class:`flexarm.parameters.RunConfig`, ``model.case = 1``) running the
-    case-1 model."""
-    from ...plant import RIGID_AXES
-    from ._adapter import Case1Arm
-
-    motions = {a: config.motion_for(a) for a in RIGID_AXES if getattr(config.axes, a).drive == "prescribed"}
-    return Case1Arm(config.arm, config.modes, config.model, config.axes, motions)
-
-
-__all__ = ["BothBeamsFlexible", "plant_from_config", "result_labels"]
+__all__ = ["BothBeamsFlexible", "result_labels"]

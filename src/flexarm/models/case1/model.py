@@ -28,14 +28,15 @@ def result_labels(n1: int, n2: int) -> list[str]:
 
 
 class BothBeamsFlexible:
-    """Case 1 of the report: both beams flexible (``model.case = 1``).
+    """Case 1 of the report: both beams flexible (``model.case = 1``), the structural model of the plant.
 
     Parameters
     ----------
     arm : flexarm.parameters.ArmParameters
-        Arm data; ``arm.EI1`` is beam 1's flexural rigidity (N·m²), ``arm.L1`` must be > 0.
+        Arm data; ``arm.L1`` must be > 0 (beam 1 bends), ``arm.EI1`` is its flexural rigidity (N·m²).
     modes : flexarm.parameters.ModeSettings
-        ``modes.n1`` modes of beam 1 and ``modes.n`` of beam 2 per transverse direction.
+        ``modes.n1`` modes of beam 1 and ``modes.n`` of beam 2 per transverse direction, and the quadrature
+        points of beam 2's modal integrals.
 
     Attributes
     ----------
@@ -44,12 +45,10 @@ class BothBeamsFlexible:
     n, n1 : int
         Modes of beam 2 and of beam 1 per direction.
     eom : module
-        Generated equations ``eom_c1_n{n1}_{n}``.
+        Generated equations ``eom_c1_n{n1}_{n}`` (same interface as case 2's).
     modes : flexarm.modes.ClampedFreeModes
         Beam 2's shapes (its protruding part).
-    p : ndarray
-        Constant vector in the order ``eom.PARAMETERS``.
-    dof, coordinates, labels
+    dof, coordinates, coordinate_labels
         Number of coordinates, their names in the generated code and the result column names.
     """
 
@@ -59,17 +58,23 @@ class BothBeamsFlexible:
         if not arm.L1 > 0.0:
             raise ParameterError(f"arm.L1 = {arm.L1!r} is out of range for model.case = 1: must be > 0 (length of "
                                  f"beam 1, m; beam 1 is a flexible beam in case 1)")
-        self.arm = arm
+        self.L1 = float(arm.L1)
         self.n = int(modes.n)
         self.n1 = int(modes.n1)
         self.eom = load_equations(self.n1, self.n)
         self.modes = ClampedFreeModes(self.n, modes.quadrature_points)
         self.dof = self.eom.DOF
         self.coordinates = tuple(self.eom.COORDINATES)
-        self.labels = result_labels(self.n1, self.n)
+        self.coordinate_labels = result_labels(self.n1, self.n)
+
+    def constant_vector(self, arm) -> np.ndarray:
+        """The constant vector ``p`` of the generated equations (order ``eom.PARAMETERS``): the case-2 physical
+        parameters, EI1, then beam 2's modal integrals, tip and midpoint values."""
+        if float(arm.L1) != self.L1:
+            raise ValueError(f"arm.L1 = {arm.L1} differs from the L1 = {self.L1} this model was built for")
         physical = {"m1": arm.m1, "mp": arm.mp, "L1": arm.L1, "L2": arm.L2, "mu": arm.mass_per_length,
                     "EI": arm.EI, "g": arm.g, "EI1": arm.EI1}
-        self.p = constant_vector(self.eom, physical, self.modes)
+        return constant_vector(self.eom, physical, self.modes)
 
     def jacobians(self):
         """The generated exact Jacobians ``lin_c1_n{n1}_{n}``."""
@@ -77,7 +82,7 @@ class BothBeamsFlexible:
 
     @property
     def flexible_groups(self) -> dict:
-        """Indices of q per bending direction and beam: {"V": [...], "W": [...]} (beam 2 then beam 1)."""
+        """Indices of q per bending direction: {"V": [q1…, v1…], "W": [q2…, w1…]} (beam 2's, then beam 1's)."""
         n, n1 = self.n, self.n1
         V = list(range(3, 3 + n)) + list(range(3 + 2 * n, 3 + 2 * n + n1))
         W = list(range(3 + n, 3 + 2 * n)) + list(range(3 + 2 * n + n1, 3 + 2 * n + 2 * n1))
@@ -86,32 +91,38 @@ class BothBeamsFlexible:
     # ------------------------------------------------------------------ kinematics
     def tip_deflection(self, q) -> tuple[float, float]:
         """Tip deflections (V, W), m: beam 1's end displacement and slope × r, plus beam 2's own bending."""
-        return kinematics.tip_deflection(q, self.n1, self.n, self.arm.L1, self.modes.tip_values())
+        return kinematics.tip_deflection(q, self.n1, self.n, self.L1, self.modes.tip_values())
 
     def tip_deflections(self, X) -> np.ndarray:
         """Tip deflections (samples, 2), m, for the coordinates in the rows of ``X``."""
-        return kinematics.tip_deflections(X, self.n1, self.n, self.arm.L1, self.modes.tip_values())
+        return kinematics.tip_deflections(X, self.n1, self.n, self.L1, self.modes.tip_values())
 
-    def tip_gradient(self, q) -> np.ndarray:
-        """∂(V_tip, W_tip)/∂q, shape (2, dof): the tip output rows of a linearization at q."""
-        r = float(np.asarray(q, dtype=float)[0])
+    def tip_deflection_matrix(self, q=None) -> np.ndarray:
+        """∂(V_tip, W_tip)/∂q at ``q``, shape (2, dof), m per coordinate unit.
+
+        The tip is not linear in q in case 1 (the protruding length r times beam 1's end slope): this is its
+        linearization at q (default: undeflected at r = 0, i.e. without the r-dependent part), the output rows
+        of :mod:`flexarm.analysis.linearize`.
+        """
+        q = np.zeros(self.dof) if q is None else np.asarray(q, dtype=float)
+        r = float(q[0])
         val, slope = end_values(self.n1)
         tip = self.modes.tip_values()
-        C = np.zeros((2, self.dof))
         n, n1 = self.n, self.n1
-        _, _, S1, T1 = kinematics.beam1_end(q, n1, n, self.arm.L1)
+        _, _, S1, T1 = kinematics.beam1_end(q, n1, n, self.L1)
+        C = np.zeros((2, self.dof))
         C[0, 0], C[1, 0] = S1, T1
         C[0, 3 : 3 + n] = tip
         C[1, 3 + n : 3 + 2 * n] = tip
-        C[0, 3 + 2 * n : 3 + 2 * n + n1] = val + r * slope / self.arm.L1
-        C[1, 3 + 2 * n + n1 :] = val + r * slope / self.arm.L1
+        C[0, 3 + 2 * n : 3 + 2 * n + n1] = val + r * slope / self.L1
+        C[1, 3 + 2 * n + n1 :] = val + r * slope / self.L1
         return C
 
     def deflection_along(self, q, x) -> np.ndarray:
         """(V, W) at distances ``x`` (m) from the pivot, shape (2, len(x))."""
-        return kinematics.deflection_along(q, x, self.n1, self.n, self.arm.L1, self.modes)
+        return kinematics.deflection_along(q, x, self.n1, self.n, self.L1, self.modes)
 
     def tip_position(self, q) -> np.ndarray:
         """Payload position in the inertial frame (I horizontal, J vertical up, K), m."""
         V, W = self.tip_deflection(q)
-        return kinematics.inertial_position(self.arm.L1 + q[0], V, W, q[1], q[2])
+        return kinematics.inertial_position(self.L1 + q[0], V, W, q[1], q[2])
