@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass, field
-from functools import lru_cache
 from types import ModuleType
 
 import control
@@ -53,30 +52,35 @@ from ..results import result_labels
 LEADSCREW_MODES = ("auto", "driven", "locked")
 
 
-@lru_cache(maxsize=None)
 def load_jacobians(n: int) -> ModuleType:
-    """The generated exact-Jacobian module ``lin_n{n}`` (shipped for n = 0..4, else derived once and cached).
+    """The generated exact-Jacobian module ``lin_n{n}`` of case 2 (shipped for n = 0..4, else derived once and
+    cached next to the equations of motion in :func:`flexarm.generated.cache_dir`)."""
+    from ..generated import load_jacobians as load
 
-    Other mode counts are derived on first use (SymPy) and cached next to the equations of motion in
-    :func:`flexarm.generated.cache_dir`.
-    """
-    if not isinstance(n, int) or isinstance(n, bool) or n < 0:
-        raise ParameterError(f"modes.n = {n!r} is out of range: must be an integer >= 0")
-    from ..derivation.linear_codegen import generate_linear_source
-    from ..generated import load_generated
+    return load(n)
 
-    return load_generated("lin", n, generate_linear_source, "the exact Jacobians")
+
+def plant_jacobian_module(plant) -> ModuleType:
+    """The generated exact Jacobians of the plant's structural model (``plant.model.jacobians()``; case 2's
+    ``lin_n{n}`` for a plant without a model)."""
+    model = getattr(plant, "model", None)
+    return model.jacobians() if model is not None and hasattr(model, "jacobians") else load_jacobians(plant.n)
 
 
 def state_names(plant) -> list[str]:
     """Plant state names: coordinates (``r, theta, phi, q11, …``) then their rates (``r_dot, …``)."""
-    labels = result_labels(plant.n)
+    labels = list(getattr(plant, "coordinate_labels", None) or result_labels(plant.n))
     return labels + [f"{name}_dot" for name in labels]
 
 
-def tip_output_matrix(plant) -> np.ndarray:
-    """Rows mapping the plant state to the tip deflections (tip_V, tip_W) in m, shape (2, 2·dof)."""
+def tip_output_matrix(plant, q=None) -> np.ndarray:
+    """Rows mapping the plant state to the tip deflections (tip_V, tip_W) in m, shape (2, 2·dof), linearized
+    at the coordinates ``q`` (case 2's tip is linear in q; case 1's depends on r)."""
     C = np.zeros((2, 2 * plant.dof))
+    model = getattr(plant, "model", None)
+    if model is not None and hasattr(model, "tip_deflection_matrix"):
+        C[:, : plant.dof] = model.tip_deflection_matrix(q)
+        return C
     tip = plant.modes.tip_values()
     n = plant.n
     C[0, 3 : 3 + n] = tip
@@ -140,7 +144,7 @@ def plant_jacobians(plant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: 
         raise ParameterError(f"operating point: q and qd need {dof} entries and u 3 (got {q.size}, {qd.size}, {u.size})")
     if not q[0] > 0.0:
         raise ParameterError(f"operating point r = {q[0]!r} m: must be > 0 (the beam model is singular at r = 0)")
-    jac = load_jacobians(plant.n)
+    jac = plant_jacobian_module(plant)
     p = plant.param_values
     ql, qdl = q.tolist(), qd.tolist()
     w = plant.force_weights
@@ -208,7 +212,7 @@ def linearize_plant(plant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: 
     """
     lin = plant_jacobians(plant, q, qd, u, t, leadscrew)
     nx = lin.A.shape[0]
-    C = np.vstack([np.eye(nx), tip_output_matrix(plant)])
+    C = np.vstack([np.eye(nx), tip_output_matrix(plant, q)])
     D = np.zeros((C.shape[0], 3))
     return control.ss(lin.A, lin.B, C, D, states=lin.state_names, inputs=list(INPUT_NAMES),
                       outputs=lin.state_names + ["tip_V", "tip_W"], name="plant")
@@ -318,7 +322,7 @@ def closed_loop_jacobians(plant, controller, q, qd, z=None, t: float = 0.0, refe
     B[nx:, :nr] = cj.Zr
     B[:nx, nr:] = lin.B
     names = lin.state_names + list(controller.state_names)
-    C = np.vstack([np.eye(nx + nz), np.hstack([tip_output_matrix(plant), np.zeros((2, nz))]),
+    C = np.vstack([np.eye(nx + nz), np.hstack([tip_output_matrix(plant, q), np.zeros((2, nz))]),
                    np.hstack([cj.Kx, cj.Kz])])
     D = np.zeros((C.shape[0], nr + 3))
     D[nx + nz + 2 :, :nr] = cj.Kr

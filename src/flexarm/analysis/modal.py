@@ -30,7 +30,7 @@ from ..errors import ParameterError
 from ..parameters import apply_overrides
 from ..plant import FlexibleArm
 from ..results import result_labels
-from .linearize import closed_loop_jacobians, load_jacobians
+from .linearize import closed_loop_jacobians, plant_jacobian_module
 
 
 def flexible_matrices(plant, q, qd, qdd=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -42,7 +42,7 @@ def flexible_matrices(plant, q, qd, qdd=None) -> tuple[np.ndarray, np.ndarray, n
     qd = np.asarray(qd, dtype=float)
     a = np.zeros(plant.dof) if qdd is None else np.asarray(qdd, dtype=float)
     flex = np.arange(3, plant.dof)
-    jac = load_jacobians(plant.n)
+    jac = plant_jacobian_module(plant)
     p, w = plant.param_values, plant.force_weights
     ql, qdl = q.tolist(), qd.tolist()
     dh = jac.inertial_jacobians(ql, qdl, p)
@@ -94,11 +94,12 @@ class ModalAnalysis:
     V_share : ndarray
         Fraction of each mode's kinetic energy in the V coordinates.
     xi : ndarray
-        Positions ξ = y/r where the shapes are sampled.
+        Positions where the shapes are sampled: ξ = y/r along the protruding part of beam 2 (case 2), or
+        x/(L1 + r) along the whole arm from the pivot (case 1; ``plant.model.shape_coordinate`` says which).
     V_shapes, W_shapes : ndarray, shape (modes, len(xi))
         Deflections (m) of each mode, scaled to a largest |deflection| of 1.
-    vectors : ndarray, shape (2n, modes)
-        Modal-coordinate vectors (q11.., q21..), real part after phase alignment.
+    vectors : ndarray, shape (flexible coordinates, modes)
+        Modal-coordinate vectors (q11.., q21.., and for case 1 v11.., w11..), real part after phase alignment.
     """
 
     configuration: dict
@@ -161,7 +162,7 @@ def modal_analysis(plant, rigid, rigid_rates=(0.0, 0.0, 0.0), gyroscopic: bool =
     shape_points : int
         Samples of ξ ∈ [0, 1] for the mode shapes.
     """
-    if plant.n == 0:
+    if plant.dof == 3:
         raise ParameterError("modes.n = 0: the rigid-body model has no flexible modes (use modes.n >= 1)")
     rigid = np.asarray(rigid, dtype=float)
     if not rigid[0] > 0:
@@ -171,8 +172,10 @@ def modal_analysis(plant, rigid, rigid_rates=(0.0, 0.0, 0.0), gyroscopic: bool =
     qd = np.zeros(plant.dof)
     qd[:3] = rates
     M, G, K = flexible_matrices(plant, q, qd)
-    nf, n = M.shape[0], plant.n
-    V, W = np.arange(n), np.arange(n, 2 * n)
+    nf = M.shape[0]
+    groups = getattr(plant.model, "flexible_groups", None) or {
+        "V": list(range(3, 3 + plant.n)), "W": list(range(3 + plant.n, 3 + 2 * plant.n))}
+    V, W = np.array(groups["V"]) - 3, np.array(groups["W"]) - 3  # indices among the flexible coordinates
     coupled = any(np.abs(X[np.ix_(V, W)]).max() > 1e-12 * max(np.abs(X).max(), 1e-300) for X in (M, G, K))
     # Uncoupled directions (e.g. at rest, where the V and W frequencies coincide) are solved separately, so
     # that each mode is purely V or purely W instead of an arbitrary mix of a degenerate pair.
@@ -190,17 +193,20 @@ def modal_analysis(plant, rigid, rigid_rates=(0.0, 0.0, 0.0), gyroscopic: bool =
     # align phases so the largest component is real, then keep the real part
     big = vec[np.argmax(np.abs(vec), axis=0), np.arange(vec.shape[1])]
     vec = (vec * (np.abs(big) / big)).real
-    Vv, Wv = vec[:n], vec[n:]
+    Vv, Wv = vec[V], vec[W]
     ke = np.einsum("im,ij,jm->m", vec, M, vec)
-    keV = np.einsum("im,ij,jm->m", Vv, M[:n, :n], Vv)
+    keV = np.einsum("im,ij,jm->m", Vv, M[np.ix_(V, V)], Vv)
     share = np.clip(keV / np.where(ke > 0, ke, 1.0), 0.0, 1.0)
     directions = ["V" if s > 0.99 else "W" if s < 0.01 else "VW" for s in share]
     xi = np.linspace(0.0, 1.0, int(shape_points))
-    Phi = plant.modes.shape(xi)
+    if hasattr(plant.model, "deflection_basis"):
+        Phi = plant.model.deflection_basis(float(rigid[0]), xi)
+    else:
+        Phi = plant.modes.shape(xi)
     Vs, Ws = Vv.T @ Phi, Wv.T @ Phi
     peak = np.maximum(np.abs(Vs).max(axis=1), np.abs(Ws).max(axis=1))
     peak = np.where(peak > 0, peak, 1.0)
-    labels = result_labels(n)[3:]
+    labels = list(getattr(plant, "coordinate_labels", None) or result_labels(plant.n))[3:]
     return ModalAnalysis(
         configuration={"r": float(rigid[0]), "theta": float(rigid[1]), "phi": float(rigid[2]),
                        "r_dot": float(rates[0]), "theta_dot": float(rates[1]), "phi_dot": float(rates[2])},

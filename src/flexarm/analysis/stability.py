@@ -226,7 +226,6 @@ def perturbation_check(config, rigid, t_end: float = 6.0, amplitude: float = 1e-
     """
     import dataclasses
 
-    from ..results import result_labels
     from ..simulator import simulate
 
     rigid = np.asarray(rigid, dtype=float)
@@ -235,7 +234,7 @@ def perturbation_check(config, rigid, t_end: float = 6.0, amplitude: float = 1e-
     plant = FlexibleArm.from_config(cfg)
     controller = build_controller(cfg)
     q, qd, z = holding_state(plant, controller, rigid, rates)
-    labels = result_labels(plant.n)
+    labels = list(plant.coordinate_labels)
     lin = closed_loop_jacobians(plant, controller, q, qd, z, t=np.inf)
     sigma = float(np.linalg.eigvals(lin.A).real.max())
     lam, vec = np.linalg.eig(lin.A)

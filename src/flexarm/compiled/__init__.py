@@ -6,8 +6,8 @@ integration loop is a numba DOP853 with dense output (:mod:`.loop`), and the ref
 handle.  Machine code is cached in :func:`cache_dir`; :func:`clear_cache` removes it.
 """
 
-from .build import cache_dir, clear_cache, kernel_module, numba_available
+from .build import cache_dir, clear_cache, kernel_for, kernel_module, numba_available
 from .loop import CompiledLoop, simulate, unsupported_reason
 
-__all__ = ["CompiledLoop", "cache_dir", "clear_cache", "kernel_module", "numba_available", "simulate",
+__all__ = ["CompiledLoop", "cache_dir", "clear_cache", "kernel_for", "kernel_module", "numba_available", "simulate",
            "unsupported_reason"]

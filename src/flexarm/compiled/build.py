@@ -1,6 +1,7 @@
-"""Assemble, cache and import the compiled closed loop for one mode count.
+"""Assemble, cache and import the compiled closed loop for one generated equations module.
 
-The compiled module for ``n`` modes is the text of the generated equations ``eom_n{n}.py`` followed by the
+The compiled module for ``n`` modes (case 2) is the text of the generated equations ``eom_n{n}.py`` (any
+model's: :func:`kernel_for`) followed by the
 kernel template (``_kernel_template.py``), written once to the artefact cache and imported from there, so
 that numba's ``cache=True`` keeps the machine code beside it (in its ``__pycache__``).  The file name carries
 a digest of both texts and of the numba, NumPy and Python versions: a changed equation, kernel or toolchain
@@ -47,7 +48,7 @@ def cache_dir() -> Path:
 def clear_cache() -> None:
     """Delete every compiled artefact (they are rebuilt on the next compiled run)."""
     shutil.rmtree(cache_dir(), ignore_errors=True)
-    kernel_module.cache_clear()
+    _kernel_from_file.cache_clear()
 
 
 #: Generated functions that also get an ``<name>_into(..., out)`` variant writing into a given array.
@@ -74,17 +75,23 @@ def into_variant(text: str, name: str) -> str:
     return "\n\n" + new_header + body.rstrip() + "\n"
 
 
-def _source(n: int) -> tuple[str, str]:
+def _describe(eom) -> tuple[str, str]:
+    """(what the module is, name stem of its artefact) for a generated equations module."""
+    if getattr(eom, "CASE", 2) == 1:
+        n1, n2 = eom.N_MODES_BEAM1, eom.N_MODES_BEAM2
+        return f"case 1, n1 = {n1}, n2 = {n2} modes", f"c1_n{n1}_{n2}"
+    return f"n = {eom.N_MODES} modes", f"n{eom.N_MODES}"
+
+
+def _source_for(eom) -> tuple[str, str]:
     import numba
     import numpy
 
-    from ..generated import load_equations
-
-    eom = load_equations(n)
+    what, _ = _describe(eom)
     eom_text = Path(eom.__file__).read_text(encoding="utf-8")
     kernel_text = TEMPLATE.read_text(encoding="utf-8")
     text = (
-        f"# Compiled closed loop for n = {n} modes, ASSEMBLED by flexarm.compiled.build; do not edit.\n"
+        f"# Compiled closed loop for {what}, ASSEMBLED by flexarm.compiled.build; do not edit.\n"
         f"# Part 1: the generated equations {Path(eom.__file__).name}, verbatim.  Part 2: the kernel template.\n"
         + eom_text
         + "\n\n# " + "-" * 70 + " output-argument variants (flexarm.compiled.build.into_variant)\n"
@@ -97,13 +104,33 @@ def _source(n: int) -> tuple[str, str]:
     return text, digest
 
 
-@lru_cache(maxsize=None)
+def _source(n: int) -> tuple[str, str]:
+    from ..generated import load_equations
+
+    return _source_for(load_equations(n))
+
+
 def kernel_module(n: int) -> ModuleType:
-    """The imported compiled-loop module for ``n`` modes (compiled lazily by numba on first call)."""
+    """The imported compiled-loop module for ``n`` modes of case 2 (compiled lazily by numba on first call)."""
+    from ..generated import load_equations
+
+    return kernel_for(load_equations(n))
+
+
+def kernel_for(eom) -> ModuleType:
+    """The imported compiled-loop module of any model's generated equations module ``eom`` (same interface:
+    ``mass_matrix``, ``inertial_forces``, ``generalized_forces``, ``energies``; compiled lazily on first call)."""
+    return _kernel_from_file(str(Path(eom.__file__).resolve()))
+
+
+@lru_cache(maxsize=None)
+def _kernel_from_file(eom_path: str) -> ModuleType:
     from ..fileio import atomic_write_text
 
-    text, digest = _source(n)
-    name = f"closed_loop_n{n}_{digest}"
+    eom = _module_of(eom_path)
+    what, stem = _describe(eom)
+    text, digest = _source_for(eom)
+    name = f"closed_loop_{stem}_{digest}"
     path = cache_dir() / f"{name}.py"
     try:
         if not path.exists():
@@ -112,11 +139,23 @@ def kernel_module(n: int) -> ModuleType:
         path = Path(tempfile.mkdtemp(prefix="flexarm-compiled-")) / f"{name}.py"
         path.write_text(text, encoding="utf-8")
     if not any((path.parent / "__pycache__").glob(f"{name}.*.nbi")):
-        print(f"flexarm: compiling the closed loop for n = {n} modes with numba (first use, about a minute; "
+        print(f"flexarm: compiling the closed loop for {what} with numba (first use, about a minute; "
               f"cached in {path.parent})", file=sys.stderr)
     spec = importlib.util.spec_from_file_location(f"flexarm_compiled_{name}", path)
     module = importlib.util.module_from_spec(spec)
     # numba's cache re-imports the defining module by name when it loads machine code: register it.
     sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def _module_of(path: str):
+    """The already imported generated module at ``path`` (the loaders keep them in sys.modules or cache)."""
+    for module in list(sys.modules.values()):
+        f = getattr(module, "__file__", None)
+        if f and str(Path(f).resolve()) == path and hasattr(module, "mass_matrix"):
+            return module
+    spec = importlib.util.spec_from_file_location(f"flexarm_generated_{Path(path).stem}", path)
+    module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

@@ -19,7 +19,7 @@ from ..controllers.base import Reference
 from ..controllers.integral_state_feedback import IntegralStateFeedback
 from ..controllers.integral_state_feedback import AXES as _SERVO_AXES
 from ..plant import SINGULAR_PIVOT_RATIO, FlexibleArm
-from .build import kernel_module, numba_available
+from .build import kernel_for, numba_available
 
 #: Motion-profile class -> kind code of the kernel's ``_motion_acceleration``.
 _MOTION_KINDS = {_motion.Constant: 0, _motion.Ramp: 1, _motion.Sine: 2, _motion.SpinUp: 3,
@@ -51,8 +51,11 @@ def unsupported_reason(plant, controller) -> str | None:
         return f"reference {type(controller.reference).__name__} is not a step Reference"
     if tuple(controller.axes) != _SERVO_AXES or controller.n_inputs != len(_SERVO_AXES):
         return f"servo on axes {tuple(controller.axes)} is not the arm's (r, theta, phi) servo"
-    if plant.n > MAX_MODES:
-        return f"modes.n = {plant.n} > {MAX_MODES}: compiling the equations would take too long"
+    if plant.dof > 3 + 2 * MAX_MODES:
+        if getattr(plant.model, "case", 2) == 2:
+            return f"modes.n = {plant.n} > {MAX_MODES}: compiling the equations would take too long"
+        return (f"{plant.dof - 3} flexible coordinates > {2 * MAX_MODES} (modes.n = {plant.n}, modes.n1 = "
+                f"{plant.model.n1}): compiling the equations would take too long")
     for axis, kind, m in zip(("r", "theta", "phi"), plant.drive_kinds, plant.motions):
         if kind == "prescribed" and m is not None and type(m) not in _MOTION_KINDS:
             return f"prescribed motion of axis {axis} is a custom {type(m).__name__}"
@@ -76,7 +79,7 @@ class CompiledLoop:
         if reason is not None:
             raise ValueError(f"cannot compile this closed loop: {reason}")
         t0 = _time.perf_counter()
-        self.kernel = kernel_module(plant.n)
+        self.kernel = kernel_for(plant.eom)
         self.plant = plant
         self.controller = controller
         self.dof = plant.dof
@@ -182,12 +185,17 @@ class CompiledLoop:
 
     def derived(self, t, X):
         """Inputs (m, 3), raw energy terms (m, len(ENERGY_TERMS)) and tip deflections (m, 2) per sample."""
-        tip = np.ascontiguousarray(self.plant.modes.tip_values(), dtype=float).reshape(-1)
+        linear_tip = getattr(self.plant.model, "case", 2) == 2  # the kernel's tip: Σ Φ_i(1) q_i
+        tip = (np.ascontiguousarray(self.plant.modes.tip_values(), dtype=float).reshape(-1) if linear_tip
+               else np.zeros((self.dof - 3) // 2))
         if tip.size == 0:
             tip = np.zeros(0)
-        return self.kernel.derived_columns(np.ascontiguousarray(X, dtype=float), self.dof, self.P, self.ctl,
-                                           self.cf, np.ascontiguousarray(t, dtype=float), tip,
-                                           len(self.kernel.ENERGY_TERMS))
+        X = np.ascontiguousarray(X, dtype=float)
+        U, E, T = self.kernel.derived_columns(X, self.dof, self.P, self.ctl, self.cf,
+                                              np.ascontiguousarray(t, dtype=float), tip, len(self.kernel.ENERGY_TERMS))
+        if not linear_tip:  # e.g. case 1: the tip depends on r (beam 1's end slope); the model computes it
+            T = np.asarray(self.plant.model.tip_deflections(X[:, : self.dof]), dtype=float).reshape(-1, 2)
+        return U, E, T
 
     def _new_state(self, x0, grid):
         n = x0.size

@@ -78,6 +78,18 @@ def load_equations(n: int) -> ModuleType:
     return load_generated("eom", n, generate_source, "the equations of motion")
 
 
+@lru_cache(maxsize=None)
+def load_jacobians(n: int) -> ModuleType:
+    """The generated exact-Jacobian module ``lin_n{n}`` (shipped for n = 0..4, else derived once and cached)."""
+    if not isinstance(n, int) or isinstance(n, bool) or n < 0:
+        from ..errors import ParameterError
+
+        raise ParameterError(f"modes.n = {n!r} is out of range: must be an integer >= 0")
+    from ..derivation.linear_codegen import generate_linear_source
+
+    return load_generated("lin", n, generate_linear_source, "the exact Jacobians")
+
+
 _PRIMES = ("", "'", "''", "'''")
 
 

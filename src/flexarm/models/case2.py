@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..generated import load_equations
+from ..generated import load_equations, load_jacobians
 from ..modes import ClampedFreeModes
 from ..results import result_labels
 
@@ -54,8 +54,26 @@ class Case2Model:
             values[name] = self.modes.integral(power, tuple(tuple(f) for f in factors))
         return np.array([values[name] for name in self.eom.PARAMETERS], dtype=float)
 
-    def tip_deflection_matrix(self) -> np.ndarray:
-        """Rows mapping q to the payload's deflections (V, W) in m, shape (2, dof): Σ Φ_i(1) q1_i, Σ Φ_i(1) q2_i."""
+    def jacobians(self):
+        """The generated exact Jacobians ``lin_n{n}`` (:mod:`flexarm.analysis.linearize`)."""
+        return load_jacobians(self.n)
+
+    @property
+    def flexible_groups(self) -> dict:
+        """Indices of q per bending direction: {"V": [q1_1…], "W": [q2_1…]}."""
+        return {"V": list(range(3, 3 + self.n)), "W": list(range(3 + self.n, 3 + 2 * self.n))}
+
+    #: What the positions of :meth:`deflection_basis` are.
+    shape_coordinate = "ξ = y/r along the protruding part of beam 2"
+
+    def deflection_basis(self, r: float, s) -> np.ndarray:
+        """Deflection of one direction at ξ = y/r = ``s`` of the protruding part per unit of each of its
+        modal coordinates, shape (n, len(s)) (the rows of :attr:`flexible_groups` ``["V"]`` or ``["W"]``)."""
+        return self.modes.shape(np.atleast_1d(np.asarray(s, dtype=float))).reshape(self.n, -1)
+
+    def tip_deflection_matrix(self, q=None) -> np.ndarray:
+        """Rows mapping q to the payload's deflections (V, W) in m, shape (2, dof): Σ Φ_i(1) q1_i, Σ Φ_i(1) q2_i
+        (linear in q: the same at every ``q``)."""
         C = np.zeros((2, self.dof))
         tip = self.modes.tip_values()
         C[0, 3 : 3 + self.n] = tip

@@ -15,7 +15,7 @@ from ...modes import ClampedFreeModes
 from . import kinematics
 from .codegen import load_equations, load_jacobians
 from .constants import constant_vector
-from .shapes import end_values
+from .shapes import end_values, shape_values
 
 
 def result_labels(n1: int, n2: int) -> list[str]:
@@ -87,6 +87,23 @@ class BothBeamsFlexible:
         V = list(range(3, 3 + n)) + list(range(3 + 2 * n, 3 + 2 * n + n1))
         W = list(range(3 + n, 3 + 2 * n)) + list(range(3 + 2 * n + n1, 3 + 2 * n + 2 * n1))
         return {"V": V, "W": W}
+
+    #: What the positions of :meth:`deflection_basis` are.
+    shape_coordinate = "s = x/(L1 + r) along the arm from the pivot (beam 1 for x < L1)"
+
+    def deflection_basis(self, r: float, s) -> np.ndarray:
+        """Deflection of one direction at s = x/(L1 + r) (0 at the pivot, 1 at the tip) per unit of each
+        flexible coordinate of that direction (beam 2's modes, then beam 1's), shape (n + n1, len(s))."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        x = s * (self.L1 + r)
+        out = np.zeros((self.n + self.n1, s.size))
+        on1 = x <= self.L1
+        out[self.n :, on1] = shape_values("polynomial", self.n1, x[on1] / self.L1)
+        y = x[~on1] - self.L1
+        val, slope = end_values(self.n1)
+        out[self.n :, ~on1] = val[:, None] + slope[:, None] * y[None, :] / self.L1
+        out[: self.n, ~on1] = self.modes.shape(y / r).reshape(self.n, -1)
+        return out
 
     # ------------------------------------------------------------------ kinematics
     def tip_deflection(self, q) -> tuple[float, float]:
