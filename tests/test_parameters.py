@@ -254,7 +254,7 @@ def test_unknown_key_without_close_match_lists_the_section() -> None:
     with pytest.raises(ParameterError) as info:
         config_from_dict({"arm": {"zzzzzz": 1.0}})
     assert str(info.value) == (
-        "unknown parameter 'arm.zzzzzz'; valid keys of [arm]: m1, mp, A2, L1, L2, rho, m2, EI, g"
+        "unknown parameter 'arm.zzzzzz'; valid keys of [arm]: m1, mp, A2, L1, L2, rho, m2, EI, g, EI1"
     )
 
 

@@ -16,7 +16,8 @@ What it does:
    of the model's source files), and says so in the progress output and in the report; ``force=True``
    reruns everything.
 3. Builds the report from the providers in :data:`REPORT_SECTIONS` (overview, findings, figures, the
-   two-mass model, servo design, Appendix I, flexible frequencies, stability map, speed–accuracy trade-off,
+   two-mass model, servo design, Appendix I, flexible frequencies, both beams flexible (case 1), stability map,
+   speed–accuracy trade-off,
    validation, parameters,
    solver statistics, warnings, versions) and writes ``DIR/report.html`` (self-contained, :mod:`.html`) and
    ``DIR/findings.json``.
@@ -55,7 +56,7 @@ REPRODUCE_OUTPUT_STEP = FINDINGS_OUTPUT_STEP
 REPORT_TITLE = "flexarm: reproduction of “Dynamic simulation of a flexible robot arm and controller”"
 
 _MODEL_SOURCES = ("plant.py", "simulator.py", "runner.py", "modes.py", "motion.py", "parameters",
-                  "controllers", "generated")
+                  "controllers", "generated", "models")
 
 _COORD_TEXT = {"r": "r", "theta": "ϑ", "phi": "φ"}
 
@@ -75,9 +76,10 @@ def report_scenarios() -> list[str]:
     return [name for _, name in sorted(found)]
 
 
-SUPPLEMENTARY_SCENARIOS = ("soft-gear",)
+SUPPLEMENTARY_SCENARIOS = ("soft-gear", "base-case1")
 """Runs of the study that reproduce no report figure but explain one (the soft run integrated as the report
-did, which shows where Figure 26's growth comes from; errata C15)."""
+did, which shows where Figure 26's growth comes from; errata C15) or extend the report (the base run with both
+beams flexible, case 1, which the report derives but does not run)."""
 
 
 def model_fingerprint() -> str:
@@ -431,6 +433,14 @@ def frequencies_provider(study: Study, out_dir: Path) -> Section:
     return frequencies_section(study.configs.get("base") or default_config(), out_dir / "frequencies")
 
 
+def case1_provider(study: Study, out_dir: Path) -> Section:
+    """Both beams flexible (case 1) against case 2: frequencies, static sag and the base run's tip motion for
+    three beam-1 stiffnesses (:mod:`flexarm.models.case1.study`)."""
+    from ..models.case1.study import case1_section
+
+    return case1_section(study, out_dir / "case1")
+
+
 def stability_provider(study: Study, out_dir: Path) -> Section:
     """The closed-loop stability map, with the soft and fast runs marked (:mod:`flexarm.analysis.stability`).
 
@@ -471,6 +481,7 @@ REPORT_SECTIONS: list[Provider] = [
     design_provider,
     equilibrium_provider,
     frequencies_provider,
+    case1_provider,
     stability_provider,
     tradeoff_provider,
     validation_provider,

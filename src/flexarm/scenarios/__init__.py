@@ -14,6 +14,7 @@ scenario          run
 ``soft``          arm.g = 0, arm.EI = 17.04 N·m², Figures 24-28 (unstable)
 ``fast``          arm.g = 0, faster servo and its gains, Figures 29-35
 ``two-mass``      plant = "two-mass": the two-mass model of Figure 19, Figures 20-21
+``base-case1``    the base run with both beams flexible (model.case = 1; the report derives case 1, runs none)
 ================  ==========================================================
 """
 

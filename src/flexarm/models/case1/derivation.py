@@ -15,21 +15,25 @@ Body frame (i, j, k), i along the undeformed arm from the pivot O; x is the dist
     material slides at ṙ, so its transverse rate is the material derivative ∂V1/∂t + ṙ ∂V1/∂x (eq. 5 omits
     the convective part).  Section: both tubes, stiffness EI1 + EI (concentric tubes: bonded or sliding,
     the same), mass per length m1/L1 + μ.
-  - *Tail* behind the pivot, x_e ≤ x < 0, length ℓ_t = x_ov − x_e (only when r < L2 − L1): beam 2 passes the
-    clamp at O, where beam 1's deflection and slope vanish; it is taken as rigid (no deflection: the
-    cantilever behind the clamp is short and stiff, its first frequency far above the arm's).
+  - *Tail* behind the pivot, x_e ≤ x < 0 (only when r < L2 − L1): beam 2 passes the clamp at O, where beam
+    1's deflection and slope vanish; it is taken as rigid (no deflection: the cantilever behind the clamp is
+    short and stiff, its first frequency far above the arm's).
 * **Protruding part**, x = L1 + y, 0 ≤ y ≤ r: a cantilever clamped to beam 1's *deflected* end —
   V = V1(L1) + V1'(L1) y + Σ_i Φ_i(y/r) q1_i (displacement and slope continuous; eqs. 6–7 drop both),
   with the stretching clamped–free shapes Φ_i of case 2 and the material derivative following a point
   (ẏ = ṙ: ξ̇ = ṙ (1 − ξ)/r for ξ = y/r, and the rigid-line part adds V1'(L1) ṙ).
 * **Payload** mp at the tip y = r.
 
-The overlap start x_ov is piecewise in r (it stops at the pivot); the derivation keeps it as the symbol
-``x_ov`` with ∂x_ov/∂r = ``dx_ov`` (1 when beam 2's inner end is inside beam 1, else 0), both computed at the
-top of every generated function.  The Lagrangian is continuous there and so are M and its first
-derivatives (beam 1's deflection and slope vanish at the pivot); only the r-component of the overlap's strain
-force jumps.  For r > L2 (negative inside length) the polynomial expressions continue analytically, as the
-case-2 model's do.
+The overlap start x_ov = min(max(x_e, 0), L1) is piecewise in r; the derivation keeps it as the symbol
+``x_ov`` with ∂x_ov/∂r = ``dx_ov`` (1 while beam 2's inner end is inside beam 1, else 0), both computed at the
+top of every generated function.  At r = L2 − L1 (the inner end passes the pivot) the Lagrangian, M and its
+first derivatives are continuous (beam 1's deflection and slope vanish at the pivot); only the r-component of
+the overlap's strain force jumps.  For r > L2 (the report's base run overshoots to 2.185 m; no physical arm)
+the overlap is empty and the negative length L2 − r is carried as in case 2 (with n1 = 0 exactly case 2's
+continuation), but on beam 1's end tangent rather than at rest: it then cancels the mass of the first r − L2 of
+the protruding part, as if beam 2 occupied [x_e, L1 + r].  Both simpler continuations make M indefinite at
+once: the overlap integrals continued past L1 give beam 1's modes a negative mass, and a negative rod at rest
+meets the arm's low-inertia motion in which beam 1 bends under a nearly still protruding part.
 
 Coordinates, in this order (beam 2's first, so that with n1 = 0 the layout is case 2's)::
 
@@ -64,10 +68,14 @@ PHYSICAL_PARAMETERS = CASE2_PARAMETERS + ("EI1",)
 #: generated code (see :data:`PREAMBLE`).
 OVERLAP_START = "x_ov"
 OVERLAP_START_RATE = "dx_ov"
-#: The lines that open every generated case-1 function (after the arguments are unpacked).
+#: 1 when r > L2 (beam 2's inner end beyond beam 1's end: no physical arm, see the module docstring), else 0.
+BEYOND_BEAM1 = "beyond_L1"
+#: The lines that open every generated case-1 function (after the arguments are unpacked): the overlap
+#: starts at beam 2's inner end x_e = L1 − L2 + r, held to [0, L1] (the pivot; beam 1's end for r > L2).
 PREAMBLE = (
-    f"    {OVERLAP_START_RATE} = 1.0 if r > L2 - L1 else 0.0",
-    f"    {OVERLAP_START} = {OVERLAP_START_RATE}*(L1 - L2 + r)",
+    f"    {OVERLAP_START} = min(max(L1 - L2 + r, 0.0), L1)",
+    f"    {OVERLAP_START_RATE} = 1.0 if 0.0 < L1 - L2 + r < L1 else 0.0",
+    f"    {BEYOND_BEAM1} = 1.0 if L1 - L2 + r > L1 else 0.0",
 )
 
 
@@ -127,7 +135,7 @@ def derive(n1: int, n2: int) -> DerivedCase1:
     va, wa = q[3 + 2 * n2 : 3 + 2 * n2 + n1], q[3 + 2 * n2 + n1 :]  # beam 1
     vad, wad = qd[3 + 2 * n2 : 3 + 2 * n2 + n1], qd[3 + 2 * n2 + n1 :]
     m1, mp, L1, L2, mu, EI, g, EI1 = params = sp.symbols(PHYSICAL_PARAMETERS, positive=True)
-    x_ov, dx_ov = sp.Symbol(OVERLAP_START), sp.Symbol(OVERLAP_START_RATE)
+    x_ov, dx_ov, beyond = sp.Symbol(OVERLAP_START), sp.Symbol(OVERLAP_START_RATE), sp.Symbol(BEYOND_BEAM1)
     dependents = {x_ov: {r: dx_ov}}
     reg = _IntegralRegistry(n2)
     xi, P, D, E = reg.xi, reg.P, reg.D, reg.E
@@ -167,9 +175,17 @@ def derive(n1: int, n2: int) -> DerivedCase1:
     # Overlap: beam 2's material slides at ṙ through beam 1's deflection field (material derivative).
     T_overlap = mu * L1 / 2 * _integrate_z(
         vel2(rd, x1, V1, W1, V1_t + rd * V1z / L1, W1_t + rd * W1z / L1), z, s_ov, 1)
-    # Tail behind the pivot (rigid), x from x_e = L1 − L2 + r to 0, length ℓ_t = x_ov − x_e.
-    l_tail = x_ov - (L1 - L2 + r)
-    T_tail = mu / 2 * (l_tail * rd**2 + Omega2 * l_tail**3 / 3)
+    # Rest of the inside part, x from x_e = L1 − L2 + r to x_ov, with no bending of its own: the tail behind
+    # the pivot (r < L2 − L1; no deflection), or, for r > L2, the negative length L2 − r that case 2 also
+    # carries, here on beam 1's end tangent (the straight root line of the protruding part), so that it removes
+    # the first r − L2 of the protruding part's mass (a rod at rest would make M indefinite, see above).
+    x_e = L1 - L2 + r
+    xr = sp.Symbol("x_rest")
+    V_rest = beyond * (V1e + V1e_x * (xr - L1))
+    W_rest = beyond * (W1e + W1e_x * (xr - L1))
+    V_rest_dot = beyond * (V1e_t + V1e_xt * (xr - L1) + V1e_x * rd)
+    W_rest_dot = beyond * (W1e_t + W1e_xt * (xr - L1) + W1e_x * rd)
+    T_tail = mu / 2 * _integrate_z(vel2(rd, xr, V_rest, W_rest, V_rest_dot, W_rest_dot), xr, x_e, x_ov)
     # Protruding part: clamped to beam 1's deflected end; the point at y = r ξ slides out at ṙ.
     xp = L1 + r * xi
     Vp = V1e + V1e_x * r * xi + sum((P[i] * a[i] for i in range(n2)), sp.Integer(0))
@@ -192,12 +208,12 @@ def derive(n1: int, n2: int) -> DerivedCase1:
     height_rigid = (m1 * L1 / 2 + mu * inside * (L1 - inside / 2) + mu * r * (L1 + r / 2) + mp * (L1 + r)) * s
     grav_tip = mp * V_tip
     grav_dist = (m1 * _integrate_z(V1, z, 0, 1) + mu * L1 * _integrate_z(V1, z, s_ov, 1)
-                 + mu * r * reg.integrate(Vp) + grav_tip)
+                 + mu * _integrate_z(V_rest, xr, x_e, x_ov) + mu * r * reg.integrate(Vp) + grav_tip)
     # Lumped (eq. 10): each flexible part's mass at its midpoint — beam 1 at L1/2, the overlap at its own
     # midpoint, the protruding part at r/2 (the tail does not deflect).
     Vp_mid = V1e + V1e_x * r / 2 + sum((Pm[i] * a[i] for i in range(n2)), sp.Integer(0))
     grav_lumped = (m1 * V1.subs(z, sp.Rational(1, 2)) + mu * (L1 - x_ov) * V1.subs(z, (1 + s_ov) / 2)
-                   + mu * r * Vp_mid + grav_tip)
+                   + mu * (x_ov - x_e) * V_rest.subs(xr, (x_e + x_ov) / 2) + mu * r * Vp_mid + grav_tip)
     V_grav_dist = sp.expand(g * (height_rigid + c * grav_dist))
     V_grav_lumped = sp.expand(g * (height_rigid + c * grav_lumped))
     curvature2_1 = V1zz**2 + W1zz**2

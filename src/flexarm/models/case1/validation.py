@@ -88,3 +88,48 @@ def closed_form_tip_deflection(arm, r: float, theta: float = 0.0) -> float:
     segs = arm_segments(arm, r)
     gc = arm.g * np.cos(theta)
     return stepped_cantilever_tip_deflection(segs, [mu * gc for _, _, mu in segs], arm.mp * gc)
+
+
+def _clamped_config(r: float, n1: int, n2: int, gravity: float = 0.0, **arm):
+    from ...parameters import config_from_dict
+
+    def locked(value):
+        return {"drive": "prescribed", "motion": {"profile": "constant", "value": value}}
+
+    return config_from_dict({
+        "modes": {"n": n2, "n1": n1}, "arm": {"g": gravity, **arm},
+        "model": {"case": 1, "gravity_on_beam": "distributed", "axial_stiffening": False, "distributed_load": False},
+        "axes": {"r": locked(r), "theta": locked(0.0), "phi": locked(0.0)}, "initial": {"r": r},
+    })
+
+
+def summary(r_values=(0.5, 1.0, 1.5, 1.8, 2.0), elements_per_metre: float = 60.0) -> dict:
+    """Every number of docs/validation.md's case-1 section (the clamped arm against the FEM and the closed
+    form, the convergence in the mode counts and the two beam-1 shape families), JSON-ready."""
+    import dataclasses
+
+    from ...analysis.static import static_deflection
+    from ...plant import FlexibleArm
+    from .ritz import clamped_arm_frequencies
+
+    arm = _clamped_config(1.0, 2, 2).arm
+    out = {"r": list(r_values), "fem": {}, "plant": {}, "ritz": {}, "families": {}, "static": {}}
+    for r in r_values:
+        fem = fem_frequencies(arm, r, 4, elements_per_metre)
+        key = f"{r:g}"
+        out["fem"][key] = fem.tolist()
+        out["plant"][key] = {f"{n1},{n2}": model_frequencies(FlexibleArm.from_config(_clamped_config(r, n1, n2)), r)["V"]
+                             .tolist() for n1, n2 in ((1, 2), (2, 2))}
+        out["ritz"][key] = {f"{n1},{n2}": clamped_arm_frequencies(arm, r, n1, n2).tolist()
+                            for n1, n2 in ((1, 2), (2, 2), (2, 4), (3, 4), (4, 6))}
+        out["families"][key] = {fam: [float(clamped_arm_frequencies(arm, r, n1, 4, fam)[0] / fem[0] - 1)
+                                      for n1 in (1, 2, 3, 4)] for fam in ("polynomial", "clamped-free")}
+        cfg = _clamped_config(r, 2, 2, gravity=9.81)
+        plant = FlexibleArm.from_config(cfg)
+        V = plant.tip_deflection(static_deflection(plant, (r, 0.0, 0.0)))[0]
+        lumped = FlexibleArm.from_config(
+            dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, gravity_on_beam="lumped")))
+        Vl = lumped.tip_deflection(static_deflection(lumped, (r, 0.0, 0.0)))[0]
+        out["static"][key] = {"closed_form": closed_form_tip_deflection(cfg.arm, r), "model": -V, "lumped": -Vl,
+                              "fem": -arm_fem(cfg.arm, r, elements_per_metre).tip_deflection(9.81)}
+    return out
