@@ -338,9 +338,12 @@ def viewers_provider(study: Study, out_dir: Path) -> Section | None:
     from ..viz.geometry import ArmGeometry
     from ..viz.html_viewer import viewer_html
 
-    pages = []
+    pages, undrawn = [], []
     for run in study.runs.values():
         if run.config.plant != "arm" or not len(run.result.t):
+            continue
+        if getattr(run.config.model, "case", 2) != 2:  # the viewers draw case 2's geometry only
+            undrawn.append(run.name)
             continue
         path = run.out_dir / "viewer.html"
         atomic_write_text(path, viewer_html([ArmGeometry.from_result(run.result, run.name)]))
@@ -354,7 +357,9 @@ def viewers_provider(study: Study, out_dir: Path) -> Section | None:
         "Each run of the arm as `flexarm view` draws it: the arm in 3D (the protruding part of beam 2 deflected "
         "from the modal coordinates, its deflection scaled as shown), play/pause, a time scrubber, speed and "
         "deflection-scale controls and linked plots. The pages lie in the run folders and open offline; "
-        "small ones are shown here as well."], pages=pages)
+        "small ones are shown here as well."] + ([f"Not drawn (both beams flexible, model.case = 1, which the "
+                                                 f"viewers do not draw yet): {', '.join(undrawn)}."] if undrawn else []),
+        pages=pages)
 
 
 def findings_provider(study: Study, out_dir: Path) -> Section:

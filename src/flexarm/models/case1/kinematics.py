@@ -8,7 +8,8 @@ deflected by (V, W):
 * behind the pivot (x < 0, the tail of beam 2): 0;
 * the protruding part (x = L1 + y): V = V1(L1) + V1'(L1) y + Σ_i Φ_i(y/r) q1_i;
 
-and W likewise with w1_k and q2_i.  All lengths in m.
+and W likewise with w1_k and q2_i.  All lengths in m.  Inertial positions of such body-frame points:
+:func:`flexarm.kinematics.body_point`.
 """
 
 from __future__ import annotations
@@ -81,16 +82,3 @@ def deflection_along(q, x, n1: int, n2: int, L1: float, modes) -> np.ndarray:
             out[0, prot] += q1 @ Phi
             out[1, prot] += q2 @ Phi
     return out
-
-
-def inertial_position(x, V, W, theta: float, phi: float) -> np.ndarray:
-    """Inertial positions (I horizontal, J vertical up, K), m, of body-frame points x i + V j + W k.
-
-    Same frame convention as :meth:`flexarm.plant.FlexibleArm.tip_position` (rotation about J by φ, then
-    about K by θ).  Arrays broadcast; shape (..., 3).
-    """
-    i_vec = np.array([np.cos(theta) * np.cos(phi), np.sin(theta), -np.cos(theta) * np.sin(phi)])
-    j_vec = np.array([-np.sin(theta) * np.cos(phi), np.cos(theta), np.sin(theta) * np.sin(phi)])
-    k_vec = np.array([np.sin(phi), 0.0, np.cos(phi)])
-    x, V, W = (np.asarray(a, dtype=float)[..., None] for a in (x, V, W))
-    return x * i_vec + V * j_vec + W * k_vec

@@ -138,8 +138,3 @@ class BothBeamsFlexible:
     def deflection_along(self, q, x) -> np.ndarray:
         """(V, W) at distances ``x`` (m) from the pivot, shape (2, len(x))."""
         return kinematics.deflection_along(q, x, self.n1, self.n, self.L1, self.modes)
-
-    def tip_position(self, q) -> np.ndarray:
-        """Payload position in the inertial frame (I horizontal, J vertical up, K), m."""
-        V, W = self.tip_deflection(q)
-        return kinematics.inertial_position(self.L1 + q[0], V, W, q[1], q[2])
