@@ -112,6 +112,8 @@ class ModalAnalysis:
     W_shapes: np.ndarray
     vectors: np.ndarray
     labels: list = field(default_factory=list)
+    #: (symbol, axis label) of the positions ``xi``: ξ = y/r for case 2, x/(L1 + r) for case 1.
+    shape_axis: tuple = ("ξ", "ξ = y / r [–]")
 
     def to_dict(self) -> dict:
         """JSON-ready: frequencies in rad/s with the configuration they belong to."""
@@ -212,6 +214,7 @@ def modal_analysis(plant, rigid, rigid_rates=(0.0, 0.0, 0.0), gyroscopic: bool =
                        "r_dot": float(rates[0]), "theta_dot": float(rates[1]), "phi_dot": float(rates[2])},
         frequencies=omega, growth_rates=sigma, directions=directions, V_share=share, xi=xi,
         V_shapes=Vs / peak[:, None], W_shapes=Ws / peak[:, None], vectors=vec / peak, labels=labels,
+        shape_axis=tuple(getattr(plant.model, "shape_axis", ("ξ", "ξ = y / r [–]"))),
     )
 
 

@@ -284,30 +284,44 @@ def derive(n: int) -> DerivedModel:
     p_load = 2 * mu * thd * rd * (r * xi) + mu * phd**2 * c * s * (L1 * r * xi + (r * xi) ** 2 / 2)
     load = [0, 0, 0] + [r * reg.integrate(p_load * P[i]) for i in range(n)] + [0] * n
 
+    return assemble_model(
+        DerivedModel, n=n, q=q, qd=qd, params=params, registry=reg, tip_values=Pt, midpoint_values=Pm, kinetic=T,
+        gravity_distributed=V_grav_dist, gravity_lumped=V_grav_lumped, strain=V_strain,
+        axial_centripetal=U_ax_c, axial_gravity=U_ax_g, mass_matrix=Mmat, inertial_forces=h, load=load,
+        neg_grad=neg_grad)
+
+
+def assemble_model(cls, *, n, q, qd, params, registry, tip_values, midpoint_values, kinetic, gravity_distributed,
+                   gravity_lumped, strain, axial_centripetal, axial_gravity, mass_matrix, inertial_forces, load,
+                   neg_grad, **extra):
+    """The derived model ``cls(...)`` (:class:`DerivedModel` or a subclass) from the energies, Lagrange's M and h
+    and the eq. 37 load: the generalized forces of every term of
+    :data:`flexarm.derivation.codegen.FORCE_TERMS`, and the modal symbols in the order of the ``p`` vector."""
     forces = {
-        "gravity_distributed": neg_grad(V_grav_dist),
-        "gravity_lumped": neg_grad(V_grav_lumped),
-        "elastic": neg_grad(V_strain),
+        "gravity_distributed": neg_grad(gravity_distributed),
+        "gravity_lumped": neg_grad(gravity_lumped),
+        "elastic": neg_grad(strain),
         # The report applies the axial stiffening to the flexible equations only (Appendix II).
-        "axial_centripetal": neg_grad(U_ax_c, only_flexible=True),
-        "axial_gravity": neg_grad(U_ax_g, only_flexible=True),
+        "axial_centripetal": neg_grad(axial_centripetal, only_flexible=True),
+        "axial_gravity": neg_grad(axial_gravity, only_flexible=True),
         "distributed_load": sp.Matrix([sp.expand(e) for e in load]),
     }
-    modal = sorted(reg.symbols.values(), key=lambda sym: sym.name) + Pt + Pm
-    return DerivedModel(
+    modal = sorted(registry.symbols.values(), key=lambda sym: sym.name) + list(tip_values) + list(midpoint_values)
+    return cls(
         n=n,
         q=q,
         qd=qd,
         params=list(params),
         modal=modal,
-        integrals=dict(sorted(reg.specs.items())),
-        kinetic=T,
-        potential_gravity_distributed=V_grav_dist,
-        potential_gravity_lumped=V_grav_lumped,
-        potential_strain=V_strain,
-        axial_energy_centripetal=U_ax_c,
-        axial_energy_gravity=U_ax_g,
-        mass_matrix=Mmat,
-        inertial_forces=h,
+        integrals=dict(sorted(registry.specs.items())),
+        kinetic=kinetic,
+        potential_gravity_distributed=gravity_distributed,
+        potential_gravity_lumped=gravity_lumped,
+        potential_strain=strain,
+        axial_energy_centripetal=axial_centripetal,
+        axial_energy_gravity=axial_gravity,
+        mass_matrix=mass_matrix,
+        inertial_forces=inertial_forces,
         forces=forces,
+        **extra,
     )

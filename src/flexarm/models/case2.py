@@ -63,8 +63,9 @@ class Case2Model:
         """Indices of q per bending direction: {"V": [q1_1…], "W": [q2_1…]}."""
         return {"V": list(range(3, 3 + self.n)), "W": list(range(3 + self.n, 3 + 2 * self.n))}
 
-    #: What the positions of :meth:`deflection_basis` are.
+    #: What the positions of :meth:`deflection_basis` are, and their symbol on a figure axis.
     shape_coordinate = "ξ = y/r along the protruding part of beam 2"
+    shape_axis = ("ξ", "ξ = y / r [–]")
 
     def deflection_basis(self, r: float, s) -> np.ndarray:
         """Deflection of one direction at ξ = y/r = ``s`` of the protruding part per unit of each of its

@@ -60,16 +60,17 @@ def frequency_figure(sweep: dict, servo_omega: dict, path, title: str = "") -> P
 
 def mode_shape_figure(modal, path, title: str = "", count: int = 4) -> Path:
     """The first ``count`` mode shapes of a :class:`~flexarm.analysis.modal.ModalAnalysis` (solid: V(ξ), in the
-    plane of θ; dashed: W(ξ))."""
+    plane of θ; dashed: W(ξ)); case 1's shapes run along the whole arm (``modal.shape_axis``)."""
+    x, axis_label = getattr(modal, "shape_axis", ("ξ", "ξ = y / r [–]"))
     fig, ax = plt.subplots(figsize=(6.4, 3.8))
     for k in range(min(count, len(modal.frequencies))):
         d = modal.directions[k]
         lbl = f"mode {k + 1}, {_hz(modal.frequencies[k])}"
         if "V" in d:
-            ax.plot(modal.xi, modal.V_shapes[k], color=f"C{k}", lw=1.4, label=f"V(ξ), {lbl}")
+            ax.plot(modal.xi, modal.V_shapes[k], color=f"C{k}", lw=1.4, label=f"V({x}), {lbl}")
         if "W" in d:
-            ax.plot(modal.xi, modal.W_shapes[k], color=f"C{k}", lw=1.1, ls="--", label=f"W(ξ), {lbl}")
-    ax.set_xlabel("ξ = y / r [–]")
+            ax.plot(modal.xi, modal.W_shapes[k], color=f"C{k}", lw=1.1, ls="--", label=f"W({x}), {lbl}")
+    ax.set_xlabel(axis_label)
     ax.set_ylabel("deflection, normalized [–]")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)

@@ -104,7 +104,25 @@ def centrifugal_tension(mass_per_length: float, length: float, spin: float, tip_
     return T
 
 
-class CantileverFEM:
+class _ClampedBeam:
+    """What every clamped Hermite-element beam here offers from its ``nodes`` and assembled ``_K``, ``_M``."""
+
+    @property
+    def stiffness(self) -> np.ndarray:
+        """Bending stiffness of the free DOFs (clamped root removed), ``(2N, 2N)``."""
+        return self._K.copy()
+
+    @property
+    def mass(self) -> np.ndarray:
+        """Consistent mass of the free DOFs including the tip mass, ``(2N, 2N)``."""
+        return self._M.copy()
+
+    def geometric_stiffness(self, tension: Callable) -> np.ndarray:
+        """Consistent geometric stiffness of the free DOFs for the axial tension ``tension(x)`` (N, x in m)."""
+        return _geometric_clamped(self.nodes, tension)
+
+
+class CantileverFEM(_ClampedBeam):
     """Clamped–free Euler–Bernoulli beam with a tip point mass, by N Hermite cubic elements.
 
     Parameters
@@ -134,20 +152,6 @@ class CantileverFEM:
         n = self.n_elements
         self._K, self._M = _assemble_clamped(self.nodes, [self.EI] * n, [self.mass_per_length] * n, self.tip_mass)
         self._unit_spin_geometric: dict[float, np.ndarray] = {}
-
-    @property
-    def stiffness(self) -> np.ndarray:
-        """Bending stiffness of the free DOFs (clamped root removed), ``(2N, 2N)``."""
-        return self._K.copy()
-
-    @property
-    def mass(self) -> np.ndarray:
-        """Consistent mass of the free DOFs including the tip mass, ``(2N, 2N)``."""
-        return self._M.copy()
-
-    def geometric_stiffness(self, tension: Callable) -> np.ndarray:
-        """Consistent geometric stiffness of the free DOFs for the axial tension ``tension(x)`` (N, x in m)."""
-        return _geometric_clamped(self.nodes, tension)
 
     def natural_frequencies(self, count: int | None = None, spin: float = 0.0, hub_radius: float = 0.0,
                             in_plane: bool = False) -> np.ndarray:
@@ -214,7 +218,7 @@ def element_load(load_per_length: float, h: float) -> np.ndarray:
     return load_per_length * h * np.array([0.5, h / 12, 0.5, -h / 12])
 
 
-class SteppedCantileverFEM:
+class SteppedCantileverFEM(_ClampedBeam):
     """A clamped–free Euler–Bernoulli beam made of uniform segments, with a tip point mass (Hermite elements).
 
     The case-1 arm clamped at the pivot is such a beam: beam 1 alone, then the overlap of the two tubes (both
@@ -260,20 +264,6 @@ class SteppedCantileverFEM:
     @property
     def n_elements(self) -> int:
         return len(self.nodes) - 1
-
-    @property
-    def stiffness(self) -> np.ndarray:
-        """Bending stiffness of the free DOFs (clamped root removed)."""
-        return self._K.copy()
-
-    @property
-    def mass(self) -> np.ndarray:
-        """Consistent mass of the free DOFs including the tip mass."""
-        return self._M.copy()
-
-    def geometric_stiffness(self, tension: Callable) -> np.ndarray:
-        """Consistent geometric stiffness of the free DOFs for the axial tension ``tension(x)`` (N, x in m)."""
-        return _geometric_clamped(self.nodes, tension)
 
     def natural_frequencies(self, count: int | None = None, tension: Callable | None = None) -> np.ndarray:
         """Lowest natural frequencies (rad/s, ascending), optionally with the geometric stiffness of ``tension``.

@@ -55,6 +55,7 @@ from ...derivation.model import (
     PHYSICAL_PARAMETERS as CASE2_PARAMETERS,
     DerivedModel,
     _IntegralRegistry,
+    assemble_model,
     body_velocity_squared,
     lagrange_from_mass_matrix,
     negative_gradient,
@@ -265,31 +266,8 @@ def derive(n1: int, n2: int) -> DerivedCase1:
     load_v = [r * reg.integrate(p_load * (psi[k].subs(z, 1) + dpsi[k].subs(z, 1) / L1 * r * xi)) for k in range(n1)]
     load = [0, 0, 0] + load_q + [0] * n2 + load_v + [0] * n1
 
-    forces = {
-        "gravity_distributed": neg_grad(V_grav_dist),
-        "gravity_lumped": neg_grad(V_grav_lumped),
-        "elastic": neg_grad(V_strain),
-        "axial_centripetal": neg_grad(U_ax_c, only_flexible=True),
-        "axial_gravity": neg_grad(U_ax_g, only_flexible=True),
-        "distributed_load": sp.Matrix([sp.expand(e) for e in load]),
-    }
-    modal = sorted(reg.symbols.values(), key=lambda sym: sym.name) + Pt + Pm
-    return DerivedCase1(
-        n=n2,
-        n1=n1,
-        q=q,
-        qd=qd,
-        params=list(params),
-        modal=modal,
-        integrals=dict(sorted(reg.specs.items())),
-        kinetic=T,
-        potential_gravity_distributed=V_grav_dist,
-        potential_gravity_lumped=V_grav_lumped,
-        potential_strain=V_strain,
-        axial_energy_centripetal=U_ax_c,
-        axial_energy_gravity=U_ax_g,
-        mass_matrix=Mmat,
-        inertial_forces=h,
-        forces=forces,
-        dependents=dependents,
-    )
+    return assemble_model(
+        DerivedCase1, n=n2, q=q, qd=qd, params=params, registry=reg, tip_values=Pt, midpoint_values=Pm, kinetic=T,
+        gravity_distributed=V_grav_dist, gravity_lumped=V_grav_lumped, strain=V_strain,
+        axial_centripetal=U_ax_c, axial_gravity=U_ax_g, mass_matrix=Mmat, inertial_forces=h, load=load,
+        neg_grad=neg_grad, n1=n1, dependents=dependents)

@@ -88,8 +88,9 @@ class BothBeamsFlexible:
         W = list(range(3 + n, 3 + 2 * n)) + list(range(3 + 2 * n + n1, 3 + 2 * n + 2 * n1))
         return {"V": V, "W": W}
 
-    #: What the positions of :meth:`deflection_basis` are.
+    #: What the positions of :meth:`deflection_basis` are, and their symbol on a figure axis.
     shape_coordinate = "s = x/(L1 + r) along the arm from the pivot (beam 1 for x < L1)"
+    shape_axis = ("s", "s = x / (L1 + r), from the pivot [–]")
 
     def deflection_basis(self, r: float, s) -> np.ndarray:
         """Deflection of one direction at s = x/(L1 + r) (0 at the pivot, 1 at the tip) per unit of each

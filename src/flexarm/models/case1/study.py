@@ -158,8 +158,9 @@ def case1_section(study, out_dir, r_values=R_VALUES):
     sag = sag_curves(case1_config, case2_config, r_values)
     metrics = {"case2": tip_metrics(base, settle)}
     for f, res in runs:
-        metrics[f"{f:g}"] = {**tip_metrics(res, settle), "EI1": EI1 * f, "difference_from_case2": _differences(res, base),
-                             "status": res.status, "message": res.message, "steps": res.solver_stats.get("steps")}
+        metrics[f"{f:g}"] = {**tip_metrics(res, settle), "EI1": EI1 * f,
+                             "difference_from_case2": _differences(res, base), "status": res.status,
+                             "message": res.message, "steps": res.solver_stats.get("steps")}
     figs = _figures(freq, sag, [("case 2 (beam 1 rigid)", base, "k-")]
                     + [(f"case 1, EI1 × {f:g}", res, f"C{c}-") for c, (f, res) in enumerate(runs)], out_dir)
     atomic_write_text(out_dir / "case1.json", json.dumps({"frequencies": freq, "static_sag": sag, "runs": metrics,

@@ -118,8 +118,9 @@ def summary(r_values=(0.5, 1.0, 1.5, 1.8, 2.0), elements_per_metre: float = 60.0
         fem = fem_frequencies(arm, r, 4, elements_per_metre)
         key = f"{r:g}"
         out["fem"][key] = fem.tolist()
-        out["plant"][key] = {f"{n1},{n2}": model_frequencies(FlexibleArm.from_config(_clamped_config(r, n1, n2)), r)["V"]
-                             .tolist() for n1, n2 in ((1, 2), (2, 2))}
+        out["plant"][key] = {
+            f"{n1},{n2}": model_frequencies(FlexibleArm.from_config(_clamped_config(r, n1, n2)), r)["V"].tolist()
+            for n1, n2 in ((1, 2), (2, 2))}
         out["ritz"][key] = {f"{n1},{n2}": clamped_arm_frequencies(arm, r, n1, n2).tolist()
                             for n1, n2 in ((1, 2), (2, 2), (2, 4), (3, 4), (4, 6))}
         out["families"][key] = {fam: [float(clamped_arm_frequencies(arm, r, n1, 4, fam)[0] / fem[0] - 1)
