@@ -45,6 +45,8 @@ EXPECTED = {
     "two-mass": {"plant": "two-mass", "solver.output_step": 0.01},
     # the soft run with the report's integrator (errata C15)
     "soft-gear": {"arm.g": 0.0, "arm.EI": 17.04, "solver.method": "BDF", "solver.rtol": 1e-5, "solver.atol": 1e-5},
+    # the base run with both beams flexible (case 1; its EI1 and n1 are pinned in the file at the defaults)
+    "base-case1": {"model.case": 1},
 }
 
 
