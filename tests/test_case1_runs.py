@@ -51,6 +51,14 @@ def test_base_case1_runs_compiled_with_both_beams_bending(case2_base):
     k = len(res.t) // 2
     q = [res[c][k] for c in res.metadata["coordinates"]]
     assert res["tip_V"][k] == pytest.approx(plant.tip_deflection(q)[0], rel=1e-12)
+    tip = [res[c][k] for c in ("tip_x", "tip_y", "tip_z")]
+    np.testing.assert_allclose(tip, plant.tip_position(q), rtol=0, atol=1e-14)
+
+
+def test_the_lqr_controller_designs_on_the_case1_plant():
+    res = run(load_scenario("base-case1", ["solver.t_end=0.02", "solver.output_step=0.01", "controller.type=lqr"]))
+    assert res.ok, res.message
+    assert np.all(np.isfinite(res["v11"])) and np.any(res["T_c_phi"] != 0.0)
 
 
 def test_compiled_and_reference_paths_agree():

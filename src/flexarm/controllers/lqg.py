@@ -36,7 +36,6 @@ from scipy import linalg
 
 from ..errors import ParameterError
 from ..references.base import ReferenceSignal
-from ..results import result_labels
 from ..sensors import JointEncoders, RootStrainGauges
 from .implementation import implement
 from .linear import LinearController
@@ -173,7 +172,7 @@ def lqg_block(config, plant, reference: ReferenceSignal, sample_time=None) -> tu
     dof = plant.dof
     nx, ny = 2 * dof, kal.C.shape[0]
     goal = goal_of(config)
-    labels = result_labels(plant.n)
+    labels = list(plant.coordinate_labels)
     inputs = [(name, float(v)) for name, v in zip(kal.names, kal.y_goal)]  # δy
     inputs += [(labels[k], f"ref_{a}") for k, a in enumerate(AXES)]         # y_joint − ref (integrators)
     inputs += [(f"ref_{a}", float(goal[k])) for k, a in enumerate(AXES)]    # ref − goal

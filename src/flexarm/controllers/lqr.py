@@ -42,7 +42,6 @@ import numpy as np
 
 from ..analysis.linearize import tip_output_matrix
 from ..references.base import ReferenceSignal
-from ..results import result_labels
 from ..sensors import CoordinateSensor
 from .implementation import implement
 from .linear import LinearController
@@ -142,7 +141,7 @@ def lqr_design(config, sample_time: float | None = None, plant=None) -> LQRDesig
 
 def full_state_sensors(plant) -> list:
     """The idealised full-state measurement: every coordinate and every rate (channels r, …, q22, r_dot, …)."""
-    labels = result_labels(plant.n)
+    labels = list(plant.coordinate_labels)
     units = ["m", "rad", "rad"] + ["m"] * (plant.dof - 3)
     idx = np.arange(plant.dof)
     return [CoordinateSensor(idx, labels, units), CoordinateSensor(idx, labels, units, rates=True)]
@@ -161,7 +160,7 @@ def lqr_block(design: LQRDesign, plant, reference: ReferenceSignal, feedforward:
               z0=None) -> LinearController:
     """The LQR as a LinearController (see the module docstring); discrete matrices for a sampled design."""
     dof = plant.dof
-    labels = result_labels(plant.n)
+    labels = list(plant.coordinate_labels)
     inputs = [(labels[k], f"ref_{a}") for k, a in enumerate(AXES)]
     inputs += [(labels[i], float(design.goal_q[i])) for i in range(3, dof)]
     inputs += [(f"{labels[k]}_dot", f"ref_{a}_dot") for k, a in enumerate(AXES)]
