@@ -93,8 +93,9 @@ class LQRDesign:
                 "states": self.state_names}
 
 
-def lqr_weights(plant, weights) -> tuple[np.ndarray, np.ndarray]:
-    """(Q on [q, q̇, z], R) from the Bryson scales of ``weights`` (:class:`flexarm.parameters.LQRWeights`)."""
+def lqr_weights(plant, weights, q=None) -> tuple[np.ndarray, np.ndarray]:
+    """(Q on [q, q̇, z], R) from the Bryson scales of ``weights`` (:class:`flexarm.parameters.LQRWeights`); the tip
+    weight uses the tip linearized at the coordinates ``q`` (the same at every q in case 2)."""
     dof = plant.dof
     nx = 2 * dof + 3
     Q = np.zeros((nx, nx))
@@ -106,7 +107,7 @@ def lqr_weights(plant, weights) -> tuple[np.ndarray, np.ndarray]:
         Q[k, k] = inv2(getattr(weights, f"position_scale_{a}"))
         Q[dof + k, dof + k] = inv2(getattr(weights, f"rate_scale_{a}"))
         Q[2 * dof + k, 2 * dof + k] = inv2(getattr(weights, f"integral_scale_{a}"))
-    Ct = tip_output_matrix(plant)[:, :dof]
+    Ct = tip_output_matrix(plant, q)[:, :dof]  # the tip linearized at q (the goal; case 1's depends on r)
     Q[:dof, :dof] += Ct.T @ Ct * inv2(weights.tip_scale)
     Q[dof : 2 * dof, dof : 2 * dof] += Ct.T @ Ct * inv2(weights.tip_rate_scale)
     R = np.diag([1.0 / weights.effort_scale_F_c**2, 1.0 / weights.effort_scale_T_c_theta**2,
@@ -123,7 +124,7 @@ def lqr_design(config, sample_time: float | None = None, plant=None) -> LQRDesig
     nx = 2 * dof
     S = np.zeros((3, nx))
     S[:, :3] = np.eye(3)
-    Q, R = lqr_weights(plant, config.lqr)
+    Q, R = lqr_weights(plant, config.lqr, gl.q)
     if sample_time is None:
         Aa = np.block([[gl.A, np.zeros((nx, 3))], [-S, np.zeros((3, 3))]])
         Ba = np.vstack([gl.B, np.zeros((3, 3))])

@@ -68,7 +68,7 @@ def excited_modes(config, factory=None) -> list[list[dict]]:
     A, B = lin.A, lin.B[:, :3]
     n = A.shape[0]
     C = np.zeros((2, n))
-    C[:, : 2 * plant.dof] = tip_output_matrix(plant)
+    C[:, : 2 * plant.dof] = tip_output_matrix(plant, gl.q)
     lam, vl, vr = linalg.eig(A, left=True, right=True)
     s = config.shaper
     out = []
