@@ -82,7 +82,8 @@ def _coerce(name: str, spec: _Spec, value: Any) -> Any:
             allow_inf=spec.allow_inf, note=spec.note + (f" or '{spec.auto_word}'" if spec.auto else ""),
         )
     if spec.kind == "int":
-        return check_real(name, value, what=what, lo=spec.lo, lo_open=spec.lo_open, hi=spec.hi, integer=True)
+        return check_real(name, value, what=what, lo=spec.lo, lo_open=spec.lo_open, hi=spec.hi,
+                          hi_open=spec.hi_open, integer=True)
     if spec.kind == "bool":
         # A string "false" is truthy; accepting it would silently invert the
         # user's intent, so only real booleans pass (--set parses TOML first).
