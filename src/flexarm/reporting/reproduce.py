@@ -16,7 +16,8 @@ What it does:
    of the model's source files), and says so in the progress output and in the report; ``force=True``
    reruns everything.
 3. Builds the report from the providers in :data:`REPORT_SECTIONS` (overview, findings, figures, the
-   two-mass model, servo design, Appendix I, flexible frequencies, stability map, speed–accuracy trade-off,
+   two-mass model, servo design, Appendix I, flexible frequencies, both beams flexible (case 1), stability map,
+   speed–accuracy trade-off,
    validation, parameters,
    solver statistics, warnings, versions) and writes ``DIR/report.html`` (self-contained, :mod:`.html`) and
    ``DIR/findings.json``.
@@ -56,7 +57,7 @@ REPRODUCE_OUTPUT_STEP = FINDINGS_OUTPUT_STEP
 REPORT_TITLE = "flexarm: reproduction of “Dynamic simulation of a flexible robot arm and controller”"
 
 _MODEL_SOURCES = ("plant.py", "simulator.py", "runner.py", "modes.py", "motion.py", "parameters",
-                  "controllers", "generated")
+                  "controllers", "generated", "models")
 
 
 
@@ -75,9 +76,10 @@ def report_scenarios() -> list[str]:
     return [name for _, name in sorted(found)]
 
 
-SUPPLEMENTARY_SCENARIOS = ("soft-gear",)
+SUPPLEMENTARY_SCENARIOS = ("soft-gear", "base-case1")
 """Runs of the study that reproduce no report figure but explain one (the soft run integrated as the report
-did, which shows where Figure 26's growth comes from; errata C15)."""
+did, which shows where Figure 26's growth comes from; errata C15) or extend the report (the base run with both
+beams flexible, case 1, which the report derives but does not run)."""
 
 
 def model_fingerprint() -> str:
@@ -336,9 +338,12 @@ def viewers_provider(study: Study, out_dir: Path) -> Section | None:
     from ..viz.geometry import ArmGeometry
     from ..viz.html_viewer import viewer_html
 
-    pages = []
+    pages, undrawn = [], []
     for run in study.runs.values():
         if run.config.plant != "arm" or not len(run.result.t):
+            continue
+        if getattr(run.config.model, "case", 2) != 2:  # the viewers draw case 2's geometry only
+            undrawn.append(run.name)
             continue
         path = run.out_dir / "viewer.html"
         atomic_write_text(path, viewer_html([ArmGeometry.from_result(run.result, run.name)]))
@@ -352,7 +357,9 @@ def viewers_provider(study: Study, out_dir: Path) -> Section | None:
         "Each run of the arm as `flexarm view` draws it: the arm in 3D (the protruding part of beam 2 deflected "
         "from the modal coordinates, its deflection scaled as shown), play/pause, a time scrubber, speed and "
         "deflection-scale controls and linked plots. The pages lie in the run folders and open offline; "
-        "small ones are shown here as well."], pages=pages)
+        "small ones are shown here as well."] + ([f"Not drawn (both beams flexible, model.case = 1, which the "
+                                                 f"viewers do not draw yet): {', '.join(undrawn)}."] if undrawn else []),
+        pages=pages)
 
 
 def findings_provider(study: Study, out_dir: Path) -> Section:
@@ -453,6 +460,14 @@ def frequencies_provider(study: Study, out_dir: Path) -> Section:
     return frequencies_section(study.configs.get("base") or default_config(), out_dir / "frequencies")
 
 
+def case1_provider(study: Study, out_dir: Path) -> Section:
+    """Both beams flexible (case 1) against case 2: frequencies, static sag and the base run's tip motion for
+    three beam-1 stiffnesses (:mod:`flexarm.models.case1.study`)."""
+    from ..models.case1.study import case1_section
+
+    return case1_section(study, out_dir / "case1")
+
+
 def stability_provider(study: Study, out_dir: Path) -> Section:
     """The closed-loop stability map, with the soft and fast runs marked (:mod:`flexarm.analysis.stability`).
 
@@ -494,6 +509,7 @@ REPORT_SECTIONS: list[Provider] = [
     design_provider,
     equilibrium_provider,
     frequencies_provider,
+    case1_provider,
     stability_provider,
     tradeoff_provider,
     validation_provider,
