@@ -10,8 +10,8 @@ machine and closes it at the end.
 
 * it checks that the worker runs the same flexarm code (version and model fingerprint) as this process;
   a mismatch stops the sweep with the worker named, instead of mixing results of two models;
-* it installs the compiled kernel that this process built (the cached machine code of
-  :mod:`flexarm.compiled.build`, shipped inside the plugin) into the worker's own artefact cache when the
+* it installs the compiled kernels that this process built or loaded for the plan (the cached machine code
+  of :mod:`flexarm.compiled.build`, shipped inside the plugin) into the worker's own artefact cache when the
   worker does not have it, so that a worker on another machine loads it instead of compiling it again
   (numba reuses it when the worker's CPU and toolchain match; the cache key says so, otherwise it compiles);
 * it loads the kernel (:func:`flexarm.sweep.worker.warm_up`) and keeps numba's cache hits and misses, which
@@ -31,6 +31,7 @@ import logging
 import os
 import queue
 import socket
+import sys
 import time
 import uuid
 from pathlib import Path
@@ -63,26 +64,16 @@ def code_identity() -> dict:
     return dict(_IDENTITY)
 
 
-def kernel_files(configs) -> list:
-    """The compiled-kernel artefacts of ``configs`` in this process's cache: ``(name, bytes, mtime)`` of the
-    assembled source (``closed_loop_n<n>_<digest>.py``) and numba's ``__pycache__`` index and code files."""
-    from .worker import representative_configs
-
-    try:
-        from ..compiled import kernel_module, numba_available
-    except ImportError:  # pragma: no cover
-        return []
-    if not numba_available():
-        return []
-    out, seen = [], set()
-    for c in representative_configs(configs):
-        if c.plant == "two-mass" or c.solver.backend == "reference" or c.modes.n in seen:
+def kernel_files(configs=None) -> list:
+    """The compiled-kernel artefacts this process has loaded (after :func:`flexarm.sweep.worker.warm_up` of
+    the plan: every kernel the sweep's runs use, whatever the structural model), from its cache:
+    ``(name, bytes, mtime)`` of each assembled source (``closed_loop_<model>_<digest>.py``) and of numba's
+    ``__pycache__`` index and code files beside it."""
+    out = []
+    for name, module in sorted(sys.modules.items()):
+        if not name.startswith("flexarm_compiled_closed_loop_") or not getattr(module, "__file__", None):
             continue
-        seen.add(c.modes.n)
-        try:
-            source = Path(kernel_module(c.modes.n).__file__)
-        except Exception:  # no kernel for this mode count: the run takes the reference path
-            continue
+        source = Path(module.__file__)
         files = [source, *sorted((source.parent / "__pycache__").glob(source.stem + ".*"))]
         for f in files:
             rel = f.name if f.parent == source.parent else f"__pycache__/{f.name}"

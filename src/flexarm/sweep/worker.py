@@ -125,10 +125,13 @@ def run_batch(items, context: RunContext) -> list:
 
 
 def representative_configs(configs) -> list:
-    """One configuration per distinct compiled path (plant, mode count, backend, method family)."""
+    """One configuration per distinct compiled path (plant, structural model, mode counts, backend, method
+    family): each loads another kernel, or other functions of one."""
     seen, out = set(), []
     for c in configs:
-        key = (c.plant, c.modes.n, c.solver.backend, c.solver.method == "DOP853")
+        model = getattr(c, "model", None)
+        key = (c.plant, getattr(model, "case", None), getattr(model, "n1", None), c.modes.n, c.solver.backend,
+               c.solver.method == "DOP853")
         if key not in seen:
             seen.add(key)
             out.append(c)
