@@ -10,13 +10,17 @@ See ``docs/`` for the model, the modelling choices and the errata against the re
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__", "load_run"]
+__all__ = ["__version__", "load_run", "load_sweep"]
 
 
 def __getattr__(name):
-    # flexarm.load_run without importing NumPy and the results module on `import flexarm` (PEP 562)
+    # flexarm.load_run / flexarm.load_sweep without importing NumPy, xarray or Dask on `import flexarm` (PEP 562)
     if name == "load_run":
         from .results import load_run
 
         return load_run
+    if name == "load_sweep":
+        from .sweep import load_sweep
+
+        return load_sweep
     raise AttributeError(f"module 'flexarm' has no attribute {name!r}")
