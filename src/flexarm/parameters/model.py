@@ -19,9 +19,13 @@ _MODES_SPECS: dict[str, _Spec] = {
                "use, minutes)", lo=0, hi=MAX_MODES),
     "quadrature_points": _Spec("int", "", "quadrature points for the modal integrals along beam 2", lo=2,
                                hi=MAX_QUADRATURE_POINTS),
+    "n1": _Spec("int", "", "number of assumed modes of beam 1 per transverse direction (model.case = 1; "
+                "polynomial shapes (x/L1)², (x/L1)³, …)", lo=0, hi=MAX_MODES),
 }
 
 _MODEL_SPECS: dict[str, _Spec] = {
+    "case": _Spec("int", "", "which model of the report's Section 2: 2 = only the protruding part of beam 2 "
+                  "flexible (the report's runs); 1 = both beams flexible (docs/model.md, case 1)", lo=1, hi=2),
     "gravity_on_beam": _Spec(
         "choice", "", "how gravity acts on the protruding part of beam 2 "
         "('lumped': at its midpoint, as the report)", choices=("lumped", "distributed"),
@@ -50,10 +54,15 @@ class ModeSettings:
     quadrature_points : int
         Number of quadrature points for the modal integrals along the beam
         (2 <= points <= :data:`MAX_QUADRATURE_POINTS`). Default 40.
+    n1 : int
+        Number of assumed modes of beam 1 per transverse direction
+        (0 <= n1 <= :data:`MAX_MODES`), used by case 1 (``model.case = 1``) only; its shapes are the polynomials
+        (x/L1)^(k+1). Default 2.
     """
 
     n: int = 2
     quadrature_points: int = 40
+    n1: int = 2
 
     def __post_init__(self) -> None:
         _normalise_fields(self, _MODES_SPECS, "modes")
@@ -67,6 +76,10 @@ class ModelOptions:
 
     Parameters
     ----------
+    case : {2, 1}
+        The model of the report's Section 2: 2 (default, the report's runs) has
+        only the protruding part of beam 2 flexible; 1 makes both beams flexible
+        (beam 1 clamped at the pivot, beam 2 bending with it over the overlap).
     gravity_on_beam : {"lumped", "distributed"}
         ``"lumped"``: gravity on the protruding part of beam 2 acts at its
         midpoint, as in the report; ``"distributed"``: along the beam.
@@ -80,6 +93,7 @@ class ModelOptions:
         Include the distributed transverse load of the report's eq. 37.
     """
 
+    case: int = 2
     gravity_on_beam: str = "lumped"
     axial_stiffening: bool = True
     axial_gravity_sign: str = "report"
