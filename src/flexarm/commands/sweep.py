@@ -115,6 +115,10 @@ def execute(args) -> int:
     from ..sweep import SweepInterrupted
 
     out = args.out or Path("results") / f"sweep_{Path(str(args.spec)).stem}"
+    from . import output_folder
+
+    if not args.dry_run:
+        output_folder(out)  # before any run: exit 2 with one line
     try:
         from ..sweep import Plan
 

@@ -51,3 +51,4 @@ class Section:
     figures: list[Figure] = field(default_factory=list)
     pages: list[Page] = field(default_factory=list)
     subsections: list["Section"] = field(default_factory=list)
+    anchor: str = ""  # link target in the rendered report (default: made from the title)
