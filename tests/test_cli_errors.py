@@ -40,13 +40,28 @@ def one_line_error(capsys, code, *needles):
 @pytest.mark.parametrize("command", [
     ["run", "base", "--no-figures"], ["design"], ["validate", "--quick"], ["reproduce"],
     ["analyze", "frequencies"], ["analyze", "stability"], ["analyze", "tradeoff"],
-    ["sweep", "base", "--grid", "arm.EI=500,1000"],
+    ["sweep", "base", "--grid", "arm.EI=500,1000"], ["compare", "fast", "--controllers", "servo"],
+    ["shaper", "fast"],
 ])
 def test_an_unusable_out_is_one_line_before_any_work(tmp_path, capsys, command):
     afile = tmp_path / "afile"
     afile.write_text("mine")
     one_line_error(capsys, main(command + ["--out", str(afile)]), "is an existing file")
     one_line_error(capsys, main(command + ["--out", str(afile / "sub")]), "is a file, not a folder")
+    assert afile.read_text() == "mine"
+
+
+@pytest.mark.parametrize("command", ["animate", "view"])
+def test_an_unusable_output_file_is_one_line_before_any_work(tmp_path, capsys, command):
+    assert main(["run", "rigid", "--no-figures", "--set", "solver.t_end=0.1", "--out", str(tmp_path / "run")]) == 0
+    capsys.readouterr()
+    afile = tmp_path / "afile"
+    afile.write_text("mine")
+    name = "a.gif" if command == "animate" else "v.html"
+    one_line_error(capsys, main([command, str(tmp_path / "run"), "--out", str(afile / name)]),
+                   "cannot be written", "is a file, not a folder")
+    one_line_error(capsys, main([command, str(tmp_path / "run"), "--out", str(tmp_path / "run")]),
+                   "is an existing folder, not a file")
     assert afile.read_text() == "mine"
 
 

@@ -43,6 +43,24 @@ def output_folder(path, what: str = "--out"):
     return check_output_dir(path, what)
 
 
+def output_file(path, what: str = "--out"):
+    """``path`` checked as an output file before any work: not an existing folder, and its folder usable
+    (:func:`flexarm.fileio.check_output_dir`)."""
+    from pathlib import Path
+
+    from ..errors import ParameterError
+    from ..fileio import check_output_dir
+
+    path = Path(path)
+    if path.is_dir():
+        raise ParameterError(f"{what} {str(path)!r} is an existing folder, not a file: give a file path")
+    folder = path.parent
+    if folder.exists() and not folder.is_dir():
+        raise ParameterError(f"{what} {str(path)!r} cannot be written: {str(folder)!r} is a file, not a folder")
+    check_output_dir(folder, what)  # a path under a file, or a folder that is not writable: it says which
+    return path
+
+
 def load_variant(args):
     """The configuration of ``args.scenario`` with ``args.overrides``, named and captioned as a variant of
     the scenario when the overrides change it (:func:`flexarm.scenarios.load_variant`)."""

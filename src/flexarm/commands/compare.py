@@ -42,6 +42,7 @@ def add_arguments(parser) -> None:
 
 
 def execute(args) -> int:
+    from . import output_folder
     from ..compare import parse_perturbation, run_compare
     from ..errors import check_real
     from ..results import jsonable
@@ -49,7 +50,7 @@ def execute(args) -> int:
 
     step = check_real("--output-step", args.output_step, lo=0.0, lo_open=True, what="sampling of the runs, s")
     perturb = [parse_perturbation(p) for p in args.perturb]
-    out = args.out or Path("results") / f"compare_{Path(str(args.scenario)).stem}"
+    out = output_folder(args.out or Path("results") / f"compare_{Path(str(args.scenario)).stem}")
     print(f"flexarm: comparing {args.controllers} on '{args.scenario}' -> {out}", file=sys.stderr)
     try:
         result = run_compare(args.scenario, args.controllers, perturb, out, jobs=args.jobs, overrides=args.overrides,

@@ -77,7 +77,10 @@ def _text(design: dict) -> str:
 
 def execute(args) -> int:
     from ..scenarios import load_scenario
+    from . import output_folder
 
+    if args.out is not None:
+        output_folder(args.out)
     config = load_scenario(args.scenario, args.overrides)
     if args.type is not None or config.shaper.type == "none":
         config = load_scenario(args.scenario, list(args.overrides) + [f"shaper.type={args.type or 'zvd'}"])

@@ -21,7 +21,9 @@ def add_arguments(parser) -> None:
 def execute(args) -> int:
     from ..viz.html_viewer import write_viewer
 
-    out = args.out or (args.runs[0] / "viewer.html" if len(args.runs) == 1 else Path("viewer.html"))
+    from . import output_file
+
+    out = output_file(args.out or (args.runs[0] / "viewer.html" if len(args.runs) == 1 else Path("viewer.html")))
     path = write_viewer(args.runs, out, title=args.title, signals=args.signals)
     size = path.stat().st_size
     print(f"flexarm: wrote {path} ({size / 1024:.0f} kB, self-contained: open it in any browser, offline)",
