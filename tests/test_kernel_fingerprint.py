@@ -16,7 +16,7 @@ pytest.importorskip("numba")
 
 DATA = Path(__file__).with_name("data")
 sys.path.insert(0, str(DATA))
-from make_kernel_fingerprint import PATH, RUNS, compute, summary  # noqa: E402
+from make_kernel_fingerprint import PATH, RUNS, compute, summary
 
 FINGERPRINT = np.load(PATH)
 META = json.loads(str(FINGERPRINT["meta"]))

@@ -1,34 +1,65 @@
 # Template of the compiled closed loop (numba); NOT imported on its own.
 #
-# flexarm.compiled.build appends this text to the generated equations module ``eom_n{n}.py`` (verbatim)
-# and imports the result from the compiled-artefact cache.  The names mass_matrix, inertial_forces,
-# generalized_forces and energies below are therefore the generated functions themselves: the
-# equations have one source of truth, the derivation.  Everything here is numba-compiled with
-# ``cache=True``, so the machine code is kept next to the assembled file.
+# flexarm.compiled.build writes a header (EOM_SOURCE: the text of the generated equations module, verbatim;
+# N_MODES; the digest) followed by this text into the artefact cache and imports it from there, so that numba's
+# ``cache=True`` keeps the machine code beside it.  The equations enter as in-place LLVM IR emitted from
+# EOM_SOURCE by flexarm.compiled._intrinsics (one source of truth: the derivation's generated code).
+#
+# ONE generic closed loop: plant (generated equations + axis drives) + LinearController (reference PPolys and
+# sensors on a signal bus, one linear block, saturation) + DOP853, in ONE jitted function ``kernel(mode, ...)``
+# on flat arrays built by flexarm.compiled.loop: CF (float configuration), CI (int configuration and the offsets
+# of every table), W (float work: integrator state, stages, scratch), IW (int counters), S (samples), grid
+# (sample times) and ``out`` (results of the Python-called modes).  Why one function: numba compiles every jitted
+# callee on its own and then again inside each caller (optimisation and machine code), at ~0.2-0.5 s CPU per
+# function even for small ones, and a call that is not inlined costs atomic reference counting of each array
+# argument; inlining at numba's IR level ("inline='always'") copies the IR and costs far more.  So the kernel
+# is a state machine with ONE copy of the right-hand side: the integration loop (MODE_ADVANCE: first
+# derivative, Euler step of the initial-step rule, the 12 stages of a step, the 3 of the interpolant), a
+# Python-called evaluation (MODE_RHS), the result columns (MODE_DERIVED: the controller part of the same code,
+# the energies, the tip), the dense output (MODE_DENSE) and the sampling after an event (MODE_SAMPLE).
 #
 # Semantics mirror flexarm.simulator.ClosedLoop.derivative, flexarm.plant.FlexibleArm.state_derivative,
-# flexarm.controllers.IntegralStateFeedback and scipy.integrate.DOP853 (with SciPy's own coefficient
-# arrays, passed in at run time); see docs/performance.md.
+# flexarm.controllers.linear.LinearController and scipy.integrate.DOP853; every floating-point operation of the
+# equations, the drive logic, the Cholesky solve, the controller and the DOP853 step is the one of the
+# reference, in its order (see docs/performance.md).  No fastmath: with it, freshly compiled and cache-loaded
+# machine code rounded differently (numba 0.68), for ~5 %.
+#
+# HOW TO EXTEND
+# - A sensor kind: a small function ``_sensor_<name>(c, ip, fp, xo, W, CF, CI)`` returning its channel c from
+#   the state at W[xo:] (dof = CI[CI_DOF]), its int parameters at CI[ip:] and float parameters at CF[fp:],
+#   decorated @_small (inlined: it adds nothing to compile time); a code SENSOR_<NAME>; one branch in the
+#   "sensors" block of ``kernel``; and in flexarm/compiled/loop.py one entry of SENSOR_PACKERS (sensor class ->
+#   packer returning (code, int parameters, float parameters)).
+# - A reference profile needs nothing here: the kernel evaluates ReferenceSignal.to_ppoly().
+# - A plant variant with the same generated function names, signatures and constants (DOF, COORDINATES,
+#   PARAMETERS, FORCE_TERMS, ENERGY_TERMS) needs nothing here: flexarm/compiled/loop.py reads the axis drives,
+#   free/driven coordinates, force weights and tip rows from the plant (``_plant_tables``).
+# - An event witness (a function of the state whose sign change is an event, like r - L2): evaluate it where
+#   ``attention`` is computed after an accepted step (MODE_ADVANCE) and return ADV_ATTENTION when its sign
+#   changed; Python locates the crossing on the dense output (MODE_DENSE) like the geometry events in
+#   flexarm.compiled.loop.simulate.
 # ruff: noqa: F821
 import math as _math
 
 import numba as _numba
 import numpy as _np
 
+from flexarm.compiled._intrinsics import data_intrinsic as _data_intrinsic
+from flexarm.compiled._intrinsics import equation_intrinsic as _equation_intrinsic
+
 _jit = _numba.njit(cache=True, error_model="numpy", nogil=True)
-# No fastmath on the equations: reassociation/contraction made freshly compiled and cache-loaded machine code
-# round differently (observed with numba 0.68: cold and warm cache gave different last bits); it gained ~5 %.
-_jit_equations = _jit
+# The right-hand side: compiled into the kernel, called with data pointers (no reference counting).
+_helper = _numba.njit(error_model="numpy", nogil=True)
+# Tiny helpers (a few statements) inlined at numba's IR level: cheap for functions this small.
+_small = _numba.njit(error_model="numpy", nogil=True, inline="always")
+# Data pointers of the argument arrays: plain loads and stores (no wrap-around test, no reference counting).
+_data = _data_intrinsic()
 
-mass_matrix = _jit_equations(mass_matrix)
-inertial_forces = _jit_equations(inertial_forces)
-generalized_forces = _jit_equations(generalized_forces)
-energies = _jit_equations(energies)
-mass_matrix_into = _jit_equations(mass_matrix_into)
-inertial_forces_into = _jit_equations(inertial_forces_into)
-generalized_forces_into = _jit_equations(generalized_forces_into)
+# The generated equations, emitted in place: f(x, x_offset, p, p_offset, out, (out_offset, ...)).
+_equations = _equation_intrinsic(EOM_SOURCE, ("mass_matrix", "inertial_forces", "generalized_forces"))
+_energies = _equation_intrinsic(EOM_SOURCE, ("energies",))
 
-# Right-hand-side status codes (see flexarm.compiled.simulate).
+# Right-hand-side status codes (see flexarm.compiled.loop.simulate).
 RHS_OK = 0
 RHS_NONFINITE_STATE = 1
 RHS_NO_BEAM = 2
@@ -40,427 +71,723 @@ ADV_FINISHED = 11  # reached t_end
 ADV_ATTENTION = 12  # accepted step crossed r = L2 or r <= 0: the caller handles the events of that step
 ADV_NONFINITE_STEP = 13  # accepted step produced a non-finite state
 ADV_TOO_SMALL_STEP = 14  # step size fell below the spacing of floating-point numbers
+ADV_BUDGET = 15  # used its budget of evaluations: return to Python (Ctrl-C, time limits), then continue
 
-# Layout of the integer configuration vector ``ci``.
+# Drive kinds, motion kinds (flexarm.motion), sensor kinds.
+DRIVE_LEADSCREW, DRIVE_FREE, DRIVE_PRESCRIBED = 0, 1, 2
+MOTION_NONE, MOTION_RAMP, MOTION_SINE, MOTION_SPINUP, MOTION_POLYNOMIAL, MOTION_SMOOTHSTEP = 0, 1, 2, 3, 4, 5
+SENSOR_COORDINATE = 0  # positions q[i] of listed coordinates (CoordinateSensor)
+SENSOR_RATE = 1  # rates q̇[i] of listed coordinates (CoordinateSensor with rates=True)
+
+# ---------------------------------------------------------------- layout of CI (int configuration)
+# Sizes.
 CI_DOF = 0
-CI_NFREE = 1
-CI_NDRIVEN = 2
-CI_KIND = 3  # 3 entries: 0 leadscrew, 1 free, 2 prescribed
-CI_MOTION = 6  # 3 entries: motion kind (see _motion_acceleration)
-CI_MCOUNT = 9  # 3 entries: number of motion parameters
-CI_SIZE = 12
-# Layout of the real configuration vector ``cf``.
-CF_LOCK = 0  # 3 lock thresholds (N, N*m, N*m)
-CF_MASS_R = 3  # m2 + mp (kg)
-CF_PIVOT = 4  # 3 coefficients of D(r) = c0 + c1 r + c2 r^2 (kg m^2)
-CF_REF_START = 7  # time the reference steps from its initial to its final value (s)
-CF_PIVOT_RATIO = 8  # flexarm.plant.SINGULAR_PIVOT_RATIO
-CF_SIZE = 9
-# Rows of the controller matrix ``ctl`` (3 columns: r, theta, phi).
-CTL_KP, CTL_KD, CTL_KI, CTL_USE_REF, CTL_REF, CTL_REF_INITIAL, CTL_LIN = 0, 1, 2, 3, 4, 5, 6
+CI_NX = 1  # states: 2 dof + controller states
+CI_NZ = 2  # controller states
+CI_NU = 3  # plant inputs
+CI_NW = 4  # block inputs w
+CI_NCH = 5  # bus channels
+CI_NAXES = 6  # rigid axes with a drive
+CI_NFREE = 7
+CI_NDRIVEN = 8
+CI_NTERMS = 9  # rows of generalized_forces
+CI_GEOM = 10  # index of the telescoping coordinate r checked > 0 (-1: no such check)
+CI_NREF = 11  # referenced axes (PPolys)
+CI_NSENSORS = 12
+CI_NENERGY = 13  # entries of energies
+CI_NTIP = 14  # tip-deflection columns
+# Offsets of int tables in CI.
+CI_I_FREE = 15  # nfree coordinate indices
+CI_I_DRIVEN = 16  # ndriven coordinate indices
+CI_I_AXES = 17  # naxes records of AXIS_REC ints
+CI_I_INPUTS = 18  # nu coordinate indices the inputs act on
+CI_I_SENSORS = 19  # nsensors records of SENSOR_REC ints
+CI_I_WIN = 20  # nw pairs (channel, setpoint channel or -1)
+CI_I_REFUSE = 21  # 3 nref flags: channel ref_<axis>(_dot, _ddot) needed
+CI_I_PPOLY = 22  # nref records (breakpoints, order, CF offset of breakpoints, CF offset of coefficients)
+CI_I_COLS = 23  # nonzero columns of D, C, A, B, K_aw: five lists, each [count, columns...]
+CI_I_TABLEAU = 24  # per row of DOP853 (0..15) and the Euler row 16: (CI offset of [count, columns...], CF offset
+#                    of their coefficients); zero coefficients are left out (exact: every K is finite)
+CI_I_TIP = 25  # ntip lists [count, coordinate indices...]
+# Offsets of float tables in CF.
+CI_F_P = 26  # the constant vector p of the generated code
+CI_F_FW = 27  # force weights (nterms)
+CI_F_AXES = 28  # naxes records of AXIS_FREC floats
+CI_F_SETPOINT = 29  # nw constant setpoints
+CI_F_D = 30  # D (nu x nw), row-major
+CI_F_C = 31  # C (nu x nz)
+CI_F_A = 32  # A (nz x nz)
+CI_F_B = 33  # B (nz x nw)
+CI_F_K = 34  # K_aw (nz x nu)
+CI_F_UMAX = 35  # u_max (nu)
+CI_F_SPARE = 36  # (unused)
+CI_F_TAB_C = 37  # nodes c of the TAB_ROWS rows
+CI_F_SPARE2 = 38  # (unused)
+CI_F_SPARE3 = 39  # (unused)
+CI_F_SPARE4 = 40  # (unused)
+CI_F_TIP = 41  # tip coefficients aligned with the CI_I_TIP lists
+# Offsets of the work arrays in W.
+CI_W_Y = 42
+CI_W_F = 43
+CI_W_YOLD = 44
+CI_W_K = 45  # 16 x nx stages
+CI_W_DENSE = 46  # 7 x nx dense-output coefficients
+CI_W_X = 47  # the state of the evaluation (nx)
+CI_W_FAILX = 48  # the state at which the right-hand side failed (nx)
+CI_W_OUT = 49  # derivative of a Python-called evaluation (nx)
+CI_W_M = 50  # dof x dof
+CI_W_H = 51  # dof: inertial forces, then f
+CI_W_G = 52  # nterms x dof
+CI_W_L = 53  # nfree x nfree Cholesky factor
+CI_W_B = 54  # nfree
+CI_W_QDD = 55  # dof
+CI_W_U = 56  # nu block output u
+CI_W_USAT = 57  # nu sat(u)
+CI_W_BUS = 58  # nch
+CI_W_WIN = 59  # nw block inputs
+CI_W_SCR = 60  # 2 nx scratch (error estimates)
+CI_SIZE = 61
+
+AXIS_REC = 7  # coordinate, input, drive kind, motion kind, motion parameter count, CF offset of the motion
+#              parameters, inertia variable (coordinate index)
+AXIS_FREC = 4  # lock threshold, inertia c0, c1, c2 (c0 + c1 v + c2 v^2 with v = q[inertia variable])
+SENSOR_REC = 5  # kind, channels, bus offset, CI offset of int parameters, CF offset of float parameters
+PPOLY_REC = 4
+TAB_ROWS = 23  # DOP853 rows 0..15 of A, the Euler row of the initial-step rule, E5, E3, the 4 rows of D
+EULER_ROW = 16
+E5_ROW, E3_ROW, DENSE_ROW = 17, 18, 19
+
+# ---------------------------------------------------------------- CF scalars, W scalars, IW counters
+CF_T_END = 0
+CF_RTOL = 1
+CF_ATOL = 2
+CF_MAX_STEP = 3
+CF_L2 = 4
+CF_PIVOT_RATIO = 5  # flexarm.plant.SINGULAR_PIVOT_RATIO
+CF_SAFETY = 6  # step-size control: safety, min factor, max factor, PI beta (flexarm.compiled.loop.STEP_CONTROL)
+CF_MIN_FACTOR = 7
+CF_MAX_FACTOR = 8
+CF_BETA = 9
+CF_SCALARS = 10
+
+W_T = 0  # time of the current state y
+W_H = 1  # next step size (absolute)
+W_T_OLD = 2  # start of the last accepted step
+W_H_STEP = 3  # its step size
+W_FAIL_T = 4  # time of a failed evaluation
+W_ERR_PREV = 5  # error norm of the last accepted step (PI control)
+W_SCALARS = 6
+
+IW_STEPS = 0
+IW_NFEV = 1
+IW_FILLED = 2  # samples written
+IW_OUTSIDE = 3  # r > L2 at the current state
+IW_RHS_CODE = 4
+IW_DENSE_READY = 5
+IW_REJECTED = 6
+IW_PHASE = 7  # PH_START before the first call, then PH_STEP between calls
+IW_SIZE = 8
+
+PH_START, PH_STEP = 0, 1
+
+# kernel() modes
+MODE_ADVANCE = 0  # integrate until t >= t_arg (t_stop), an event, or n_arg evaluations (the budget)
+MODE_RHS = 1  # derivative at (t_arg, out[0:nx]) into out[nx:2 nx], n_arg times (benchmarks: n_arg > 1)
+MODE_DERIVED = 2  # result columns of samples S[0:n_arg] at times grid[0:n_arg] into out (U, E, T blocks)
+MODE_DENSE = 3  # dense output of the last accepted step at t_arg into out[0:nx]
+MODE_SAMPLE = 4  # write the grid samples up to t_arg from the dense output of the last accepted step
 
 
-@_jit
-def _motion_acceleration(kind, par, count, t):
-    """Acceleration (m/s^2 or rad/s^2) of a prescribed motion of flexarm.motion, by kind code.
+# ================================================================ small helpers (inlined)
+@_small
+def _sensor_coordinate(c, ip, fp, xo, W, CF, CI):
+    """CoordinateSensor: channel c is q[i] of the c-th listed coordinate CI[ip + c]."""
+    return W[xo + CI[ip + c]]
 
-    0 none / Constant, 1 Ramp, 2 Sine(offset, amplitude, frequency, phase), 3 SpinUp(final_rate, duration,
-    offset), 4 Polynomial(c0, c1, ...), 5 SmoothStep(start, end, duration).
+
+@_small
+def _sensor_rate(c, ip, fp, xo, W, CF, CI):
+    """CoordinateSensor(rates=True): channel c is q̇[i] of the c-th listed coordinate."""
+    return W[xo + CI[CI_DOF] + CI[ip + c]]
+
+
+# ================================================================ the right-hand side
+@_helper
+def _rhs(controller_only, t_eval, oX, dest, W, CF, CI):
+    """Closed-loop derivative of the state W[oX:oX+nx] at t_eval into W[dest:dest+nx]; returns an RHS_* code.
+
+    The controller (LinearController.output order: the bus of reference PPolys and sensors, w, u = D w then
+    + C z, sat(u) into W), then the order of ClosedLoop.derivative and FlexibleArm.state_derivative: finiteness
+    and r > 0 checks, the drive logic per rigid axis, M, h and the weighted force rows, the inputs, the free
+    block M_FF q̈_F = f_F − M_FC q̈_C by Cholesky (also the singularity test), then ż = A z then + B w then
+    + K_aw (sat(u) − u).  ``controller_only``: stop after sat(u) (the result columns).  W, CF, CI are data
+    pointers (see ``kernel``).
     """
-    if kind == 2:
-        return -par[1] * par[2] ** 2 * _math.sin(par[2] * t + par[3])
-    if kind == 3:
-        w, T = par[0], par[1]
-        if t <= 0.0 or t >= T:
-            return 0.0
-        return (w / T) * (1.0 - _math.cos(2.0 * _math.pi * t / T))
-    if kind == 4:
-        acc = 0.0
-        for k in range(count - 1, 1, -1):
-            acc = acc * t + k * (k - 1) * par[k]
-        return acc
-    if kind == 5:
-        start, end, T = par[0], par[1], par[2]
-        if t <= 0.0 or t >= T:
-            return 0.0
-        s = min(max(t / T, 0.0), 1.0)
-        return (end - start) / T**2 * 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s)
-    return 0.0
-
-
-@_jit
-def controls(t, x, dof, ctl, cf, u):
-    """Servo inputs u = (F_c N, T_c_theta N*m, T_c_phi N*m) of IntegralStateFeedback at state x, into u."""
-    row = CTL_REF if t >= cf[CF_REF_START] else CTL_REF_INITIAL
-    for k in range(3):
-        setpoint = ctl[row, k] if ctl[CTL_USE_REF, k] != 0.0 else ctl[CTL_LIN, k]
-        u[k] = -ctl[CTL_KP, k] * (x[k] - setpoint) - ctl[CTL_KD, k] * x[dof + k] + ctl[CTL_KI, k] * x[2 * dof + k]
-
-
-@_jit
-def rhs(t, x, out, P, fw, ci, cf, free, driven, mpar, ctl, work):
-    """Closed-loop state derivative into ``out``; returns an RHS_* status code.
-
-    ``work`` is the scratch tuple of :func:`new_work` (q, q̇, u, q̈, b, L, M, f, G): separate arrays, so that
-    nothing is allocated or sliced per call.
-    """
-    nx = x.shape[0]
-    for i in range(nx):
-        if not _math.isfinite(x[i]):
-            return RHS_NONFINITE_STATE
-    dof = ci[CI_DOF]
-    if not x[0] > 0.0:
-        return RHS_NO_BEAM
-    q, qd, u, qdd, b, L, M, f, G = work
-    for i in range(dof):
-        q[i] = x[i]
-        qd[i] = x[dof + i]
-    nf = ci[CI_NFREE]
-    nd = ci[CI_NDRIVEN]
-    controls(t, x, dof, ctl, cf, u)
-    for i in range(dof):
-        qdd[i] = 0.0
-    for i in range(dof):
-        out[i] = qd[i]
-    for k in range(3):
-        kind = ci[CI_KIND + k]
-        if kind == 0:  # leadscrew
-            if abs(u[k]) <= cf[CF_LOCK + k]:
-                out[k] = 0.0
-            else:
-                if k == 0:
-                    inertia = cf[CF_MASS_R]
+    nx, dof, nz, nu, nw = CI[CI_NX], CI[CI_DOF], CI[CI_NZ], CI[CI_NU], CI[CI_NW]
+    oqdd, om, oh, og, ob, oL = CI[CI_W_QDD], CI[CI_W_M], CI[CI_W_H], CI[CI_W_G], CI[CI_W_B], CI[CI_W_L]
+    nf, nd, ofree, odriven = CI[CI_NFREE], CI[CI_NDRIVEN], CI[CI_I_FREE], CI[CI_I_DRIVEN]
+    obus, owin, ou, ousat = CI[CI_W_BUS], CI[CI_W_WIN], CI[CI_W_U], CI[CI_W_USAT]
+    geom = CI[CI_GEOM]
+    nref = CI[CI_NREF]
+    iuse, ipp = CI[CI_I_REFUSE], CI[CI_I_PPOLY]
+    for d in range(3):
+        for a in range(nref):
+            if CI[iuse + d * nref + a] == 0:
+                continue
+            # derivative d of the reference PPoly of axis a at t_eval, as scipy's PPoly(t, nu=d):
+            # find_interval_ascending (extrapolating) then evaluate_poly1
+            rec = ipp + a * PPOLY_REC
+            m, k, obr, oc = CI[rec], CI[rec + 1], CI[rec + 2], CI[rec + 3]
+            xa = CF[obr]
+            xb = CF[obr + m - 1]
+            interval = 0
+            if not (xa <= t_eval <= xb):
+                if t_eval < xa:
+                    interval = 0
+                elif t_eval > xb:
+                    interval = m - 2
                 else:
-                    r = q[0]
-                    inertia = cf[CF_PIVOT] + cf[CF_PIVOT + 1] * r + cf[CF_PIVOT + 2] * r * r
-                qdd[k] = u[k] / inertia
-        elif kind == 2:  # prescribed
-            qdd[k] = _motion_acceleration(ci[CI_MOTION + k], mpar[k], ci[CI_MCOUNT + k], t)
-    mass_matrix_into(q, P, M)
-    inertial_forces_into(q, qd, P, f)
-    generalized_forces_into(q, qd, P, G)
-    for j in range(G.shape[0]):
-        w = fw[j]
-        if w != 0.0:
-            for i in range(dof):
-                f[i] += w * G[j, i]
-    for k in range(3):
-        f[k] += u[k]
-    for a in range(nf):
-        i = free[a]
-        s = f[i]
-        for c in range(nd):
-            j = driven[c]
-            s -= M[i, j] * qdd[j]
-        b[a] = s
-    # Cholesky factor of the free block: the positive-definiteness test (the report's S flag, as in
-    # FlexibleArm.state_derivative: not PD, or pivot ratio <= SINGULAR_PIVOT_RATIO) and the solve.
-    dmin = _np.inf
-    dmax = 0.0
-    for j in range(nf):
-        s = M[free[j], free[j]]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        if not s > 0.0:
-            return RHS_SINGULAR
-        d = _math.sqrt(s)
-        L[j, j] = d
-        dmin = min(dmin, d)
-        dmax = max(dmax, d)
-        for i in range(j + 1, nf):
-            s = M[free[i], free[j]]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            L[i, j] = s / d
-    if nf > 0 and dmin <= cf[CF_PIVOT_RATIO] * dmax:
-        return RHS_SINGULAR
-    for i in range(nf):  # forward substitution L y = b
-        s = b[i]
-        for k in range(i):
-            s -= L[i, k] * b[k]
-        b[i] = s / L[i, i]
-    for i in range(nf - 1, -1, -1):  # back substitution L^T x = y
-        s = b[i]
-        for k in range(i + 1, nf):
-            s -= L[k, i] * b[k]
-        b[i] = s / L[i, i]
-    for a in range(nf):
-        qdd[free[a]] = b[a]
-    for i in range(dof):
-        out[dof + i] = qdd[i]
-    row = CTL_REF if t >= cf[CF_REF_START] else CTL_REF_INITIAL
-    for k in range(nx - 2 * dof):
-        out[2 * dof + k] = ctl[row, k] - q[k]
+                    interval = -1
+            elif t_eval == xb:
+                interval = m - 2
+            else:
+                low = 0
+                high = m - 2
+                if t_eval < CF[obr + 1]:
+                    high = low
+                while low < high:
+                    mid = (high + low) // 2
+                    if t_eval < CF[obr + mid]:
+                        high = mid
+                    elif t_eval >= CF[obr + mid + 1]:
+                        low = mid + 1
+                    else:
+                        low = mid
+                        break
+                interval = low
+            if interval < 0:
+                W[obus + d * nref + a] = _np.nan
+                continue
+            sx = t_eval - CF[obr + interval]
+            res = 0.0
+            z = 1.0
+            for kp in range(k):
+                if d == 0:
+                    prefactor = 1.0
+                elif kp < d:
+                    continue
+                else:
+                    prefactor = 1.0
+                    for j in range(kp, kp - d, -1):
+                        prefactor *= j
+                res = res + CF[oc + (k - kp - 1) * (m - 1) + interval] * z * prefactor
+                if kp < k - 1 and kp >= d:
+                    z *= sx
+            W[obus + d * nref + a] = res
+    # ---------------------------------------------------------------- controller: the sensors
+    isens = CI[CI_I_SENSORS]
+    for sn in range(CI[CI_NSENSORS]):
+        rs = isens + sn * SENSOR_REC
+        kind, channels, bo, ip, fp = CI[rs], CI[rs + 1], obus + CI[rs + 2], CI[rs + 3], CI[rs + 4]
+        for c in range(channels):
+            if kind == SENSOR_COORDINATE:
+                W[bo + c] = _sensor_coordinate(c, ip, fp, oX, W, CF, CI)
+            elif kind == SENSOR_RATE:
+                W[bo + c] = _sensor_rate(c, ip, fp, oX, W, CF, CI)
+    # ---------------------------------------------------------------- controller: w, u = D w + C z, sat(u)
+    iwin, fset = CI[CI_I_WIN], CI[CI_F_SETPOINT]
+    for j in range(nw):
+        b = CI[iwin + 2 * j + 1]
+        setpoint = W[obus + b] if b >= 0 else CF[fset + j]
+        W[owin + j] = W[obus + CI[iwin + 2 * j]] - setpoint
+    icol_d = CI[CI_I_COLS]  # columns of D, C, A, B, K_aw with a nonzero entry: five lists [count, columns...]
+    icol_c = icol_d + 1 + CI[icol_d]
+    icol_a = icol_c + 1 + CI[icol_c]
+    icol_b = icol_a + 1 + CI[icol_a]
+    icol_k = icol_b + 1 + CI[icol_b]
+    fD, fC = CI[CI_F_D], CI[CI_F_C]
+    oz = oX + 2 * dof
+    for kk in range(nu):  # u_k = (0 + sum over D's columns j of D[k, j] w_j) + sum over C's columns of C[k, m] z_m
+        acc = 0.0
+        for c in range(CI[icol_d]):
+            j = CI[icol_d + 1 + c]
+            acc = acc + CF[fD + kk * nw + j] * W[owin + j]
+        for c in range(CI[icol_c]):
+            j = CI[icol_c + 1 + c]
+            acc = acc + CF[fC + kk * nz + j] * W[oz + j]
+        W[ou + kk] = acc
+    fmax = CI[CI_F_UMAX]
+    for kk in range(nu):  # sat(u) = clip(u, -u_max, u_max); NaN stays NaN
+        v = W[ou + kk]
+        if v < -CF[fmax + kk]:  # noqa: PLR1730 (not max(): the comparison keeps a NaN, as np.clip does)
+            v = -CF[fmax + kk]
+        if v > CF[fmax + kk]:  # noqa: PLR1730
+            v = CF[fmax + kk]
+        W[ousat + kk] = v
+    if controller_only:
+        return RHS_OK
+    # ---------------------------------------------------------------- plant: checks, drives
+    code = RHS_OK
     for i in range(nx):
-        if not _math.isfinite(out[i]):
-            return RHS_NONFINITE_DERIVATIVE
-    return RHS_OK
-
-
-def new_work(dof, nfree, nterms):
-    """The scratch arrays of :func:`rhs`: q, q̇, u, q̈, b, L (nfree²), M (dof²), f, G (nterms × dof)."""
-    z = _np.zeros
-    return (z(dof), z(dof), z(3), z(dof), z(nfree), z((nfree, nfree)), z((dof, dof)), z(dof), z((nterms, dof)))
-
-
-@_jit
-def _rms(v):
-    s = 0.0
-    for i in range(v.shape[0]):
-        s += v[i] * v[i]
-    return _math.sqrt(s / v.shape[0])
-
-
-@_jit
-def dense_eval(F, y_old, t_old, h, t, out):
-    """DOP853 dense output at t in [t_old, t_old + h] (SciPy's Dop853DenseOutput)."""
-    x = (t - t_old) / h
-    n = y_old.shape[0]
-    for i in range(n):
-        out[i] = 0.0
-    nF = F.shape[0]
-    for m in range(nF):
-        row = nF - 1 - m
-        for i in range(n):
-            out[i] += F[row, i]
-        if m % 2 == 0:
-            for i in range(n):
-                out[i] *= x
-        else:
-            for i in range(n):
-                out[i] *= 1.0 - x
-    for i in range(n):
-        out[i] += y_old[i]
-
-
-@_jit
-def _stages(first, last, t, base, h, K, stage_x, fail_x, fs, ist, A, C, P, fw, ci, cf, free, driven, mpar, ctl, work):
-    """Runge-Kutta stages first..last: K[s] = F(t + C[s] h, base + h sum_j A[s, j] K[j]) (one RHS call site)."""
-    n = base.shape[0]
-    for s in range(first, last + 1):
-        for i in range(n):
+        if not _math.isfinite(W[oX + i]):
+            code = RHS_NONFINITE_STATE
+            break
+    if code == RHS_OK and geom >= 0 and not W[oX + geom] > 0.0:
+        code = RHS_NO_BEAM
+    if code == RHS_OK:
+        for i in range(dof):
+            W[oqdd + i] = 0.0
+        for i in range(dof):
+            W[dest + i] = W[oX + dof + i]
+        ia, fa = CI[CI_I_AXES], CI[CI_F_AXES]
+        for a in range(CI[CI_NAXES]):
+            ra, fra = ia + a * AXIS_REC, fa + a * AXIS_FREC
+            ca = CI[ra]
+            kind = CI[ra + 2]
+            if kind == DRIVE_LEADSCREW:
+                ua = W[ousat + CI[ra + 1]]
+                if abs(ua) <= CF[fra]:
+                    W[dest + ca] = 0.0  # self-locking: the screw does not turn without input
+                else:
+                    v = W[oX + CI[ra + 6]]
+                    W[oqdd + ca] = ua / (CF[fra + 1] + CF[fra + 2] * v + CF[fra + 3] * v * v)
+            elif kind == DRIVE_PRESCRIBED:
+                # acceleration (m/s^2 or rad/s^2) of the prescribed motion of flexarm.motion
+                mk, mcount, mo = CI[ra + 3], CI[ra + 4], CI[ra + 5]
+                acc = 0.0
+                if mk == MOTION_SINE:  # (offset, amplitude, frequency, phase)
+                    acc = -CF[mo + 1] * CF[mo + 2] ** 2 * _math.sin(CF[mo + 2] * t_eval + CF[mo + 3])
+                elif mk == MOTION_SPINUP:  # (final_rate, duration, offset)
+                    w_s, T_s = CF[mo], CF[mo + 1]
+                    if not (t_eval <= 0.0 or t_eval >= T_s):
+                        acc = (w_s / T_s) * (1.0 - _math.cos(2.0 * _math.pi * t_eval / T_s))
+                elif mk == MOTION_POLYNOMIAL:  # (c0, c1, ...)
+                    for kk in range(mcount - 1, 1, -1):
+                        acc = acc * t_eval + kk * (kk - 1) * CF[mo + kk]
+                elif mk == MOTION_SMOOTHSTEP:  # (start, end, duration)
+                    st, en, T_s = CF[mo], CF[mo + 1], CF[mo + 2]
+                    if not (t_eval <= 0.0 or t_eval >= T_s):
+                        sm = min(max(t_eval / T_s, 0.0), 1.0)
+                        acc = (en - st) / T_s**2 * 60.0 * sm * (1.0 - sm) * (1.0 - 2.0 * sm)
+                W[oqdd + ca] = acc
+        # ------------------------------------------------------------ plant: the equations
+        op = CI[CI_F_P]
+        _equations(W, oX, CF, op, W, (om, oh, og))  # M into W[om:], h into W[oh:], the force rows into W[og:]
+        ofw = CI[CI_F_FW]
+        nterms = CI[CI_NTERMS]
+        for i in range(dof):  # f_i = h_i + sum over the selected rows j (in order) of w_j G[j, i]
+            acc = W[oh + i]
+            for j in range(nterms):
+                wt = CF[ofw + j]
+                if wt != 0.0:
+                    acc += wt * W[og + j * dof + i]
+            W[oh + i] = acc
+        oin = CI[CI_I_INPUTS]
+        for kk in range(nu):
+            W[oh + CI[oin + kk]] += W[ousat + kk]
+        # ------------------------------------------------------------ plant: M_FF q̈_F = f_F − M_FC q̈_C
+        for a in range(nf):
+            i = CI[ofree + a]
+            sm = W[oh + i]
+            for c in range(nd):
+                j = CI[odriven + c]
+                sm -= W[om + i * dof + j] * W[oqdd + j]
+            W[ob + a] = sm
+        # Cholesky factor of the free block: the positive-definiteness test (the report's S flag, as in
+        # FlexibleArm.state_derivative: not PD, or pivot ratio <= SINGULAR_PIVOT_RATIO) and the solve.
+        dmin = _np.inf
+        dmax = 0.0
+        for j in range(nf):
+            fj = CI[ofree + j]
+            sm = W[om + fj * dof + fj]
+            for kk in range(j):
+                sm -= W[oL + j * nf + kk] * W[oL + j * nf + kk]
+            if not sm > 0.0:
+                code = RHS_SINGULAR
+                break
+            dj = _math.sqrt(sm)
+            W[oL + j * nf + j] = dj
+            dmin = min(dmin, dj)
+            dmax = max(dmax, dj)
+            for i in range(j + 1, nf):
+                sm = W[om + CI[ofree + i] * dof + fj]
+                for kk in range(j):
+                    sm -= W[oL + i * nf + kk] * W[oL + j * nf + kk]
+                W[oL + i * nf + j] = sm / dj
+        if code == RHS_OK and nf > 0 and dmin <= CF[CF_PIVOT_RATIO] * dmax:
+            code = RHS_SINGULAR
+    if code == RHS_OK:
+        for i in range(nf):  # forward substitution L y = b
+            sm = W[ob + i]
+            for kk in range(i):
+                sm -= W[oL + i * nf + kk] * W[ob + kk]
+            W[ob + i] = sm / W[oL + i * nf + i]
+        for i in range(nf - 1, -1, -1):  # back substitution L^T x = y
+            sm = W[ob + i]
+            for kk in range(i + 1, nf):
+                sm -= W[oL + kk * nf + i] * W[ob + kk]
+            W[ob + i] = sm / W[oL + i * nf + i]
+        for a in range(nf):
+            W[oqdd + CI[ofree + a]] = W[ob + a]
+        for i in range(dof):
+            W[dest + dof + i] = W[oqdd + i]
+        # ------------------------------------------------------------ controller: ż
+        ozd = dest + 2 * dof
+        fA, fB, fK = CI[CI_F_A], CI[CI_F_B], CI[CI_F_K]
+        for m in range(nz):  # per state: A's columns, then B's, then K_aw's, each in order
             acc = 0.0
-            for j in range(s):
-                acc += K[j, i] * A[s, j]
-            stage_x[i] = base[i] + acc * h
-        ist[1] += 1
-        code = rhs(t + C[s] * h, stage_x, K[s], P, fw, ci, cf, free, driven, mpar, ctl, work)
-        if code != RHS_OK:
-            fs[4] = t + C[s] * h
-            for i in range(n):
-                fail_x[i] = stage_x[i]
-            ist[4] = code
-            return code
-    return RHS_OK
+            for c in range(CI[icol_a]):
+                j = CI[icol_a + 1 + c]
+                acc = acc + CF[fA + m * nz + j] * W[oz + j]
+            for c in range(CI[icol_b]):
+                j = CI[icol_b + 1 + c]
+                acc = acc + CF[fB + m * nw + j] * W[owin + j]
+            for c in range(CI[icol_k]):
+                kk = CI[icol_k + 1 + c]
+                acc = acc + CF[fK + m * nu + kk] * (W[ousat + kk] - W[ou + kk])
+            W[ozd + m] = acc
+        for i in range(nx):
+            if not _math.isfinite(W[dest + i]):
+                code = RHS_NONFINITE_DERIVATIVE
+                break
+    return code
 
 
+# ================================================================ the kernel
 @_jit
-def advance(fs, ist, y, f, y_old, K, F, stage_x, fail_x, samples, grid, t_stop, t_end, rtol, atol, max_step,
-            L2, ctrl, A, C, E3, E5, D, P, fw, ci, cf, free, driven, mpar, ctl, work):
-    """Integrate with DOP853 from the state in (fs, ist, y, f) until t >= t_stop or an event.
+def kernel(mode, W, IW, CF, CI, S, grid, out, t_arg, n_arg):
+    """The compiled closed loop; ``mode`` says what to do (MODE_*), see the modes above.
 
-    fs: [t, h_abs, t_old, h_previous, fail_t, previous accepted error norm]; ctrl: step-size control
-    [safety, min_factor, max_factor, beta]: h_new = h safety err^-(1/8 - beta/5) err_previous^beta (Hairer's
-    DOP853 with the PI stabilisation beta; beta = 0 with (0.9, 0.2, 10) is SciPy's rule).  ist: [steps, nfev, filled, outside, rhs_code, dense_ready,
-    rejected, started].  On the first call (ist[7] == 0) it evaluates F(0, y) and, if fs[1] <= 0, SciPy's
-    initial step.  Grid samples in the accepted steps are written into ``samples``; ``F`` keeps the
-    dense-output coefficients of the last accepted step.  Returns an ADV_* code, or an RHS_* code when the
-    right-hand side failed (fail_x / fs[4] then hold the failing state and its time).  The 12 stages of a
-    step are rows 0..11 of A, the solution is row 12 (A[12, :12] = B, C[12] = 1), rows 13..15 the interpolant.
+    MODE_ADVANCE integrates with DOP853 from the state in (W, IW) until t >= t_arg, an event, or n_arg
+    evaluations, and returns an ADV_* code, or an RHS_* code when the right-hand side failed
+    (W[CI_W_FAILX:] / W[W_FAIL_T] then hold the failing state and its time).  It returns only between steps, so
+    the steps taken do not depend on t_arg or the budget.  On the first call (IW[IW_PHASE] == PH_START) it
+    evaluates F(0, y) and, if W[W_H] <= 0, SciPy's initial step (Hairer, Norsett & Wanner II.4, error order 7).
+    Step-size control: h_new = h safety err^-(1/8 - beta/5) err_previous^beta (Hairer's DOP853 with the PI
+    stabilisation beta; beta = 0 with (0.9, 0.2, 10) is SciPy's rule).  An evaluation in the integration is row
+    ``row`` of the tableau (CI_I_TABLEAU; DOP853's zero coefficients left out) from ``base`` at
+    t_base + c h_eval, into stage ``dest``.  MODE_RHS returns the RHS_* code of its evaluation; the other modes 0.
     """
-    n = y.shape[0]
+    ngrid = grid.shape[0]
+    W, IW, CF, CI, S, grid, out = _data(W), _data(IW), _data(CF), _data(CI), _data(S), _data(grid), _data(out)
+    nx, nu = CI[CI_NX], CI[CI_NU]
+    oy, of, oyo, oK, oX = CI[CI_W_Y], CI[CI_W_F], CI[CI_W_YOLD], CI[CI_W_K], CI[CI_W_X]
+    oF, ousat = CI[CI_W_DENSE], CI[CI_W_USAT]
     n_stages = 12
-    safety, min_factor, max_factor, beta = ctrl[0], ctrl[1], ctrl[2], ctrl[3]
-    exponent = -(1.0 / 8.0 - 0.2 * beta)
-    if ist[7] == 0:
-        ist[7] = 1
-        # F(t0, y0) through the same stage routine (stage 0: no sum) into K[0].
-        code = _stages(0, 0, fs[0], y, 0.0, K, stage_x, fail_x, fs, ist, A, C, P, fw, ci, cf, free, driven,
-                       mpar, ctl, work)
-        if code != RHS_OK:
-            return code
-        for i in range(n):
-            f[i] = K[0, i]
-        if fs[1] <= 0.0:
-            code = _initial_step(fs, ist, y, f, K, stage_x, fail_x, t_end, max_step, rtol, atol, A, C, P, fw, ci,
-                                 cf, free, driven, mpar, ctl, work)
-            if code != RHS_OK:
-                return code
-    while True:
-        t = fs[0]
-        if t >= t_end:
-            return ADV_FINISHED
-        if t >= t_stop:
-            return ADV_CHUNK
-        min_step = 10.0 * abs(_np.nextafter(t, _np.inf) - t)
-        h_abs = fs[1]
-        if h_abs > max_step:
-            h_abs = max_step
-        elif h_abs < min_step:
-            h_abs = min_step
-        rejected = False
+    # -------------------------------------------------------------------------- dense output, sampling
+    if mode == MODE_DENSE or mode == MODE_SAMPLE:
+        t_new = W[W_T]
+        filled = IW[IW_FILLED] if mode == MODE_SAMPLE else 0
         while True:
-            if h_abs < min_step:
-                return ADV_TOO_SMALL_STEP
-            h = h_abs
-            t_new = t + h
-            if t_new - t_end > 0:
-                t_new = t_end
-            h = t_new - t
-            h_abs = abs(h)
-            for i in range(n):
-                K[0, i] = f[i]
-            code = _stages(1, n_stages, t, y, h, K, stage_x, fail_x, fs, ist, A, C, P, fw, ci, cf, free, driven,
-                           mpar, ctl, work)
-            if code != RHS_OK:
-                return code
-            # stage_x is now y_new (row 12 of A is B) and K[12] = F(t + h, y_new).
+            if mode == MODE_SAMPLE:
+                if not (filled < ngrid and grid[filled] <= t_arg + 1e-12 * max(1.0, t_arg)):
+                    break
+                t = min(grid[filled], t_new)
+            else:
+                t = t_arg
+            # DOP853 dense output (SciPy's Dop853DenseOutput) at t into W[oX]
+            x = (t - W[W_T_OLD]) / W[W_H_STEP]
+            for i in range(nx):
+                W[oX + i] = 0.0
+            for m in range(7):
+                r = 6 - m
+                for i in range(nx):
+                    W[oX + i] += W[oF + r * nx + i]
+                if m % 2 == 0:
+                    for i in range(nx):
+                        W[oX + i] *= x
+                else:
+                    for i in range(nx):
+                        W[oX + i] *= 1.0 - x
+            for i in range(nx):
+                W[oX + i] += W[oyo + i]
+            if mode == MODE_DENSE:
+                for i in range(nx):
+                    out[i] = W[oX + i]
+                return 0
+            for i in range(nx):
+                S[filled * nx + i] = W[oX + i]
+            filled += 1
+        IW[IW_FILLED] = filled
+        return 0
+    # -------------------------------------------------------------------------- the evaluations
+    itab, fc = CI[CI_I_TABLEAU], CI[CI_F_TAB_C]
+    t_end = CF[CF_T_END]
+    rtol, atol, max_step = CF[CF_RTOL], CF[CF_ATOL], CF[CF_MAX_STEP]
+    safety, min_factor, max_factor, beta = CF[CF_SAFETY], CF[CF_MIN_FACTOR], CF[CF_MAX_FACTOR], CF[CF_BETA]
+    exponent = -(1.0 / 8.0 - 0.2 * beta)
+    L2 = CF[CF_L2]
+    geom = CI[CI_GEOM]
+    nfev0 = IW[IW_NFEV]
+    # the next evaluation (MODE_ADVANCE): task 0 first derivative, 1 Euler step of the initial-step rule, 2 a
+    # stage of a step (row 0: a new attempt still to set up), 3 a stage of the interpolant; -1 at a step boundary
+    task = -1
+    row = 0
+    dest = oK
+    base = oy
+    t_base = 0.0
+    h_eval = 0.0
+    t = W[W_T]
+    h = 0.0
+    h_abs = 0.0
+    t_new = t
+    min_step = 0.0
+    rejected = False
+    attention = False
+    h0 = 0.0
+    d1 = 0.0
+    t_eval = t_arg
+    sample = 0
+    repeats = n_arg
+    controller_only = mode == MODE_DERIVED  # (a variable: one compiled _rhs for both calls)
+    if mode == MODE_ADVANCE and IW[IW_PHASE] == PH_START:
+        IW[IW_PHASE] = PH_STEP
+        task, row, dest, base, t_base, h_eval = 0, 0, oK, oy, t, 0.0
+    if mode == MODE_RHS:
+        for i in range(nx):
+            W[oX + i] = out[i]
+        dest = CI[CI_W_OUT]
+    while True:
+        # ====================================================================== choose the evaluation point
+        if mode == MODE_DERIVED:
+            if sample >= n_arg:
+                return 0
+            for i in range(nx):
+                W[oX + i] = S[sample * nx + i]
+            t_eval = grid[sample]
+        elif mode == MODE_ADVANCE:
+            if task < 0:
+                # at a step boundary: stop here, or begin a step
+                t = W[W_T]
+                if t >= t_end:
+                    return ADV_FINISHED
+                if t >= t_arg:
+                    return ADV_CHUNK
+                if IW[IW_NFEV] - nfev0 >= n_arg:
+                    return ADV_BUDGET
+                min_step = 10.0 * abs(_np.nextafter(t, _np.inf) - t)
+                h_abs = W[W_H]
+                if h_abs > max_step:
+                    h_abs = max_step
+                elif h_abs < min_step:
+                    h_abs = min_step
+                rejected = False
+                task = 2
+                row = 0
+            if task == 2 and row == 0:
+                # a new attempt with step size h_abs
+                if h_abs < min_step:
+                    return ADV_TOO_SMALL_STEP
+                h = h_abs
+                t_new = t + h
+                if t_new - t_end > 0:
+                    t_new = t_end
+                h = t_new - t
+                h_abs = abs(h)
+                for i in range(nx):
+                    W[oK + i] = W[of + i]
+                row, dest, base, t_base, h_eval = 1, oK + nx, oy, t, h
+            # X = base + (sum_j a_j K[j]) h_eval, the sum in the order of the tableau's columns (accumulated in
+            # X itself: one vectorisable pass over the state per coefficient)
+            lr, fr = CI[itab + 2 * row], CI[itab + 2 * row + 1]
+            for i in range(nx):
+                W[oX + i] = 0.0
+            for c in range(CI[lr]):
+                ok, a_c = oK + CI[lr + 1 + c] * nx, CF[fr + c]
+                for i in range(nx):
+                    W[oX + i] += W[ok + i] * a_c
+            for i in range(nx):
+                W[oX + i] = W[base + i] + W[oX + i] * h_eval
+            t_eval = t_base + CF[fc + row] * h_eval
+            IW[IW_NFEV] += 1
+        if mode == MODE_DERIVED:
+            _rhs(controller_only, t_eval, oX, dest, W, CF, CI)
+            # result columns of sample ``sample``: sat(u), the raw energy terms, the tip deflections
+            ne, nt = CI[CI_NENERGY], CI[CI_NTIP]
+            for kk in range(nu):
+                out[sample * nu + kk] = W[ousat + kk]
+            _energies(W, oX, CF, CI[CI_F_P], out, (n_arg * nu + sample * ne,))
+            it, ft = CI[CI_I_TIP], CI[CI_F_TIP]
+            for c in range(nt):
+                v = 0.0
+                count = CI[it]
+                for kk in range(count):
+                    v += CF[ft + kk] * W[oX + CI[it + 1 + kk]]
+                out[n_arg * (nu + ne) + sample * nt + c] = v
+                it += 1 + count
+                ft += count
+            sample += 1
+            continue
+        code = _rhs(controller_only, t_eval, oX, dest, W, CF, CI)
+        # ====================================================================== after the evaluation
+        if mode == MODE_RHS:
+            repeats -= 1
+            if repeats > 0:
+                continue
+            oo = CI[CI_W_OUT]
+            for i in range(nx):
+                out[nx + i] = W[oo + i]
+            return code
+        if code != RHS_OK:
+            W[W_FAIL_T] = t_eval
+            ofx = CI[CI_W_FAILX]
+            for i in range(nx):
+                W[ofx + i] = W[oX + i]
+            IW[IW_RHS_CODE] = code
+            return code
+        if task == 0:  # F(t0, y0) is in K[0]
+            for i in range(nx):
+                W[of + i] = W[oK + i]
+            task = -1
+            if W[W_H] <= 0.0:
+                # SciPy's select_initial_step: h0 from the scales of y0 and f0, then F(t0 + h0, y0 + h0 f0)
+                interval = abs(t_end - t)
+                if interval == 0.0:
+                    W[W_H] = 0.0
+                    continue
+                d0 = 0.0
+                d1 = 0.0
+                for i in range(nx):
+                    scale = atol + abs(W[oy + i]) * rtol
+                    v = W[oy + i] / scale
+                    d0 += v * v
+                    v = W[of + i] / scale
+                    d1 += v * v
+                d0 = _math.sqrt(d0 / nx)
+                d1 = _math.sqrt(d1 / nx)
+                if d0 < 1e-5 or d1 < 1e-5:
+                    h0 = 1e-6
+                else:
+                    h0 = 0.01 * d0 / d1
+                h0 = min(h0, interval)
+                task, row, dest, base, t_base, h_eval = 1, EULER_ROW, oK + nx, oy, t, h0
+            continue
+        if task == 1:  # F(t0 + h0, y0 + h0 f0) is in K[1]
+            d2 = 0.0
+            for i in range(nx):
+                scale = atol + abs(W[oy + i]) * rtol
+                v = (W[oK + nx + i] - W[of + i]) / scale
+                d2 += v * v
+            d2 = _math.sqrt(d2 / nx) / h0
+            if d1 <= 1e-15 and d2 <= 1e-15:
+                h1 = max(1e-6, h0 * 1e-3)
+            else:
+                h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+            W[W_H] = min(100 * h0, h1, abs(t_end - t), max_step)
+            task = -1
+            continue
+        if task == 2:
+            if row < n_stages:
+                row += 1
+                dest = oK + row * nx
+                continue
+            # X is now y_new (row 12 of A is B) and K[12] = F(t + h, y_new): the error estimate
+            # the two error estimates sum_j K[j] E5[j] and sum_j K[j] E3[j] per state (into the scratch)
+            osc = CI[CI_W_SCR]
+            for e in range(2):
+                lr, fr = CI[itab + 2 * (E5_ROW + e)], CI[itab + 2 * (E5_ROW + e) + 1]
+                oe = osc + e * nx
+                for i in range(nx):
+                    W[oe + i] = 0.0
+                for c in range(CI[lr]):
+                    ok, a_c = oK + CI[lr + 1 + c] * nx, CF[fr + c]
+                    for i in range(nx):
+                        W[oe + i] += W[ok + i] * a_c
             n5 = 0.0
             n3 = 0.0
-            for i in range(n):
-                sc = atol + max(abs(y[i]), abs(stage_x[i])) * rtol
-                a5 = 0.0
-                a3 = 0.0
-                for j in range(n_stages + 1):
-                    a5 += K[j, i] * E5[j]
-                    a3 += K[j, i] * E3[j]
-                a5 /= sc
-                a3 /= sc
+            for i in range(nx):
+                sc = atol + max(abs(W[oy + i]), abs(W[oX + i])) * rtol
+                a5 = W[osc + i] / sc
+                a3 = W[osc + nx + i] / sc
                 n5 += a5 * a5
                 n3 += a3 * a3
             if n5 == 0.0 and n3 == 0.0:
                 error_norm = 0.0
             else:
-                error_norm = abs(h) * n5 / _math.sqrt((n5 + 0.01 * n3) * n)
-            if error_norm < 1.0:
-                if error_norm == 0.0:
-                    factor = max_factor
+                error_norm = abs(h) * n5 / _math.sqrt((n5 + 0.01 * n3) * nx)
+            if error_norm >= 1.0:  # rejected: a new attempt with a smaller step
+                h_abs *= max(min_factor, safety * error_norm**exponent)
+                rejected = True
+                IW[IW_REJECTED] += 1
+                row = 0
+                continue
+            if error_norm == 0.0:
+                factor = max_factor
+            else:
+                factor = min(max_factor, safety * error_norm**exponent * W[W_ERR_PREV] ** beta)
+            if rejected:
+                factor = min(1.0, factor)
+            h_abs *= factor
+            W[W_ERR_PREV] = max(error_norm, 1e-4)
+            # accepted
+            W[W_T_OLD] = t
+            W[W_H_STEP] = h
+            W[W_T] = t_new
+            W[W_H] = h_abs
+            for i in range(nx):
+                W[oyo + i] = W[oy + i]
+                W[oy + i] = W[oX + i]
+                W[of + i] = W[oK + n_stages * nx + i]
+            IW[IW_STEPS] += 1
+            IW[IW_DENSE_READY] = 0
+            for i in range(nx):
+                if not _math.isfinite(W[oy + i]):
+                    return ADV_NONFINITE_STEP
+            attention = False
+            if geom >= 0:
+                r_new = W[oy + geom]
+                attention = (r_new > L2) != (IW[IW_OUTSIDE] != 0) or r_new <= 0.0
+            filled = IW[IW_FILLED]
+            if attention or (filled < ngrid and grid[filled] <= t_new + 1e-12 * max(1.0, t_new)):
+                # the interpolant: three more stages from y_old (K[12] = f_new is already in place)
+                task, row, dest, base, t_base, h_eval = 3, n_stages + 1, oK + (n_stages + 1) * nx, oyo, t, h
+                continue
+            task = -1
+            continue
+        # task == 3: a stage of the interpolant
+        if row < 15:
+            row += 1
+            dest = oK + row * nx
+            continue
+        for i in range(nx):
+            delta = W[oy + i] - W[oyo + i]
+            W[oF + i] = delta
+            W[oF + nx + i] = h * W[oK + i] - delta
+            W[oF + 2 * nx + i] = 2.0 * delta - h * (W[oK + n_stages * nx + i] + W[oK + i])
+        for rr in range(4):  # F[3 + rr] = h sum_j D[rr, j] K[j]
+            lr, fr = CI[itab + 2 * (DENSE_ROW + rr)], CI[itab + 2 * (DENSE_ROW + rr) + 1]
+            od = oF + (3 + rr) * nx
+            for i in range(nx):
+                W[od + i] = 0.0
+            for c in range(CI[lr]):
+                ok, a_c = oK + CI[lr + 1 + c] * nx, CF[fr + c]
+                for i in range(nx):
+                    W[od + i] += a_c * W[ok + i]
+            for i in range(nx):
+                W[od + i] = h * W[od + i]
+        IW[IW_DENSE_READY] = 1
+        task = -1
+        if attention:
+            return ADV_ATTENTION
+        # the grid samples in this step from its dense output
+        filled = IW[IW_FILLED]
+        while filled < ngrid and grid[filled] <= t_new + 1e-12 * max(1.0, t_new):
+            tg = min(grid[filled], t_new)
+            xg = (tg - W[W_T_OLD]) / W[W_H_STEP]
+            os = filled * nx
+            for i in range(nx):
+                S[os + i] = 0.0
+            for m in range(7):
+                r = 6 - m
+                for i in range(nx):
+                    S[os + i] += W[oF + r * nx + i]
+                if m % 2 == 0:
+                    for i in range(nx):
+                        S[os + i] *= xg
                 else:
-                    factor = min(max_factor, safety * error_norm**exponent * fs[5] ** beta)
-                if rejected:
-                    factor = min(1.0, factor)
-                h_abs *= factor
-                fs[5] = max(error_norm, 1e-4)
-                break
-            h_abs *= max(min_factor, safety * error_norm**exponent)
-            rejected = True
-            ist[6] += 1
-        # accepted
-        fs[2] = t
-        fs[3] = h
-        fs[0] = t_new
-        fs[1] = h_abs
-        for i in range(n):
-            y_old[i] = y[i]
-            y[i] = stage_x[i]
-            f[i] = K[n_stages, i]
-        ist[0] += 1
-        ist[5] = 0
-        for i in range(n):
-            if not _math.isfinite(y[i]):
-                return ADV_NONFINITE_STEP
-        r_new = y[0]
-        attention = (r_new > L2) != (ist[3] != 0) or r_new <= 0.0
-        filled = ist[2]
-        if attention or (filled < grid.shape[0] and grid[filled] <= t_new + 1e-12 * max(1.0, t_new)):
-            # the interpolant: three more stages from y_old (K[12] = f_new is already in place)
-            code = _stages(n_stages + 1, A.shape[0] - 1, t, y_old, h, K, stage_x, fail_x, fs, ist, A, C, P, fw,
-                           ci, cf, free, driven, mpar, ctl, work)
-            if code != RHS_OK:
-                return code
-            for i in range(n):
-                delta = y[i] - y_old[i]
-                F[0, i] = delta
-                F[1, i] = h * K[0, i] - delta
-                F[2, i] = 2.0 * delta - h * (K[n_stages, i] + K[0, i])
-            for r in range(D.shape[0]):
-                for i in range(n):
-                    acc = 0.0
-                    for j in range(A.shape[0]):
-                        acc += D[r, j] * K[j, i]
-                    F[3 + r, i] = h * acc
-            ist[5] = 1
-            if attention:
-                return ADV_ATTENTION
-            sample(fs, ist, y_old, F, samples, grid, t_new)
-
-
-@_jit
-def sample(fs, ist, y_old, F, samples, grid, t_limit):
-    """Write the grid samples up to t_limit from the dense output of the last accepted step."""
-    t_old = fs[2]
-    h = fs[3]
-    t_new = fs[0]
-    filled = ist[2]
-    while filled < grid.shape[0] and grid[filled] <= t_limit + 1e-12 * max(1.0, t_limit):
-        dense_eval(F, y_old, t_old, h, min(grid[filled], t_new), samples[filled])
-        filled += 1
-    ist[2] = filled
-
-
-@_jit
-def derived_columns(X, dof, P, ctl, cf, t, tip, n_energy):
-    """Per sample: the inputs u (3), the raw energy terms (ENERGY_TERMS) and the tip deflections (V, W)."""
-    m = X.shape[0]
-    n = (dof - 3) // 2
-    U = _np.empty((m, 3))
-    E = _np.empty((m, n_energy))
-    T = _np.empty((m, 2))
-    for s in range(m):
-        x = X[s]
-        controls(t[s], x, dof, ctl, cf, U[s])
-        E[s] = energies(x[:dof], x[dof : 2 * dof], P)
-        v = 0.0
-        w = 0.0
-        for i in range(n):
-            v += tip[i] * x[3 + i]
-            w += tip[i] * x[3 + n + i]
-        T[s, 0] = v
-        T[s, 1] = w
-    return U, E, T
-
-
-@_jit
-def _initial_step(fs, ist, y0, f0, K, stage_x, fail_x, t_bound, max_step, rtol, atol, A, C, P, fw, ci, cf, free,
-                  driven, mpar, ctl, work):
-    """SciPy's select_initial_step (Hairer, Norsett & Wanner, II.4, error order 7) into fs[1]."""
-    n = y0.shape[0]
-    t0 = fs[0]
-    interval = abs(t_bound - t0)
-    if interval == 0.0:
-        fs[1] = 0.0
-        return RHS_OK
-    scale = atol + _np.abs(y0) * rtol
-    d0 = _rms(y0 / scale)
-    d1 = _rms(f0 / scale)
-    if d0 < 1e-5 or d1 < 1e-5:
-        h0 = 1e-6
-    else:
-        h0 = 0.01 * d0 / d1
-    h0 = min(h0, interval)
-    # y1 = y0 + h0 f0 and F(t0 + h0, y1) through the stage routine, with the Euler tableau A = [[0], [1]].
-    A_e = _np.zeros((2, 2))
-    A_e[1, 0] = 1.0
-    C_e = _np.array([0.0, 1.0])
-    for i in range(n):
-        K[0, i] = f0[i]
-    code = _stages(1, 1, t0, y0, h0, K, stage_x, fail_x, fs, ist, A_e, C_e, P, fw, ci, cf, free, driven, mpar,
-                   ctl, work)
-    if code != RHS_OK:
-        return code
-    d2 = _rms((K[1] - f0) / scale) / h0
-    if d1 <= 1e-15 and d2 <= 1e-15:
-        h1 = max(1e-6, h0 * 1e-3)
-    else:
-        h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
-    fs[1] = min(100 * h0, h1, interval, max_step)
-    return RHS_OK
-
-
-@_jit
-def rhs_repeat(count, t, x, out, P, fw, ci, cf, free, driven, mpar, ctl, work):
-    """``count`` right-hand-side evaluations in machine code (benchmarks: the cost of one evaluation)."""
-    code = RHS_OK
-    for _ in range(count):
-        code = rhs(t, x, out, P, fw, ci, cf, free, driven, mpar, ctl, work)
-    return code
+                    for i in range(nx):
+                        S[os + i] *= 1.0 - xg
+            for i in range(nx):
+                S[os + i] += W[oyo + i]
+            filled += 1
+        IW[IW_FILLED] = filled

@@ -1,10 +1,13 @@
-"""Assemble, cache and import the compiled closed loop for one mode count.
+"""Assemble, cache and import the compiled closed loop for one generated equations module.
 
-The compiled module for ``n`` modes is the text of the generated equations ``eom_n{n}.py`` followed by the
-kernel template (``_kernel_template.py``), written once to the artefact cache and imported from there, so
-that numba's ``cache=True`` keeps the machine code beside it (in its ``__pycache__``).  The file name carries
-a digest of both texts and of the numba, NumPy and Python versions: a changed equation, kernel or toolchain
-gives a new file and a fresh compilation, never a stale artefact.
+The compiled module is a header (the text of the generated equations ``eom_n{n}.py`` as the string
+``EOM_SOURCE``, verbatim, and the mode count) followed by the kernel template (``_kernel_template.py``), written
+once to the artefact cache and imported from there, so that numba's ``cache=True`` keeps the machine code beside
+it (in its ``__pycache__``).  The file name carries a digest of the equations, the template, the emitter
+(``_intrinsics.py``) and the numba, llvmlite, NumPy and Python versions: a changed equation, kernel or
+toolchain gives a new file and a fresh compilation, never a stale artefact.  Each jitted entry point of the
+template (the integration loop, the result columns, the Python-callable right-hand side) is compiled or loaded
+on its first call, so a run loads only what it uses.
 
 Cache location: ``$FLEXARM_CACHE/v<version>/compiled`` (default ``~/.cache/flexarm/v<version>/compiled``);
 :func:`clear_cache` (or ``rm -r`` of that folder) removes it.  If the folder cannot be written, a temporary
@@ -16,22 +19,28 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import platform
-import re
 import shutil
 import sys
 import tempfile
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 from types import ModuleType
 
-TEMPLATE = Path(__file__).with_name("_kernel_template.py")
+HERE = Path(__file__).parent
+TEMPLATE = HERE / "_kernel_template.py"
+#: Sources whose text determines the machine code besides the equations (part of the digest).
+KERNEL_SOURCES = (TEMPLATE, HERE / "_intrinsics.py")
+
+#: Rough cold-compile CPU time (s) per entry point and mode count on the project's machine
+#: (docs/performance.md, "Cache"); used only for the message printed while compiling.
+COLD_COMPILE_ESTIMATE_S = {"advance": (2.0, 0.5), "derived_columns": (1.0, 0.25), "rhs": (1.5, 0.4)}
 
 
 def numba_available() -> bool:
     """Whether numba can be imported (the compiled path needs it)."""
     try:
         import numba  # noqa: F401
-    except Exception:  # ImportError, or a broken install (e.g. llvmlite mismatch)
+    except Exception:  # noqa: BLE001 (ImportError, or a broken install, e.g. an llvmlite mismatch)
         return False
     return True
 
@@ -47,63 +56,49 @@ def cache_dir() -> Path:
 def clear_cache() -> None:
     """Delete every compiled artefact (they are rebuilt on the next compiled run)."""
     shutil.rmtree(cache_dir(), ignore_errors=True)
-    kernel_module.cache_clear()
+    kernel_for.cache_clear()
 
 
-#: Generated functions that also get an ``<name>_into(..., out)`` variant writing into a given array.
-INTO_VARIANTS = ("mass_matrix", "inertial_forces", "generalized_forces")
-
-
-def into_variant(text: str, name: str) -> str:
-    """The generated function ``name`` rewritten to fill a caller's ``out`` instead of allocating it.
-
-    A mechanical transformation of the generated text (signature gains ``out``; the one
-    ``out = numpy.empty(...)`` line goes), so the compiled right-hand side allocates nothing per call.  Every
-    entry of ``out`` is assigned by the generated code (zeros included), so no clearing is needed.
-    """
-    start = text.index(f"\ndef {name}(")
-    end = text.find("\ndef ", start + 1)
-    block = text[start:] if end < 0 else text[start:end]
-    header, rest = block.split("\n", 2)[1], block.split("\n", 2)[2]
-    if not header.endswith("):"):
-        raise ValueError(f"unexpected generated signature {header!r}")
-    new_header = header[: -len("):")].replace(f"def {name}(", f"def {name}_into(", 1) + ", out):"
-    body, count = re.subn(r"\n    out = numpy\.empty\([^\n]*\)\n", "\n", "\n" + rest, count=1)
-    if count != 1:
-        raise ValueError(f"generated function {name} does not allocate its output as expected")
-    return "\n\n" + new_header + body.rstrip() + "\n"
-
-
-def _source(n: int) -> tuple[str, str]:
+def _toolchain() -> str:
+    import llvmlite
     import numba
     import numpy
 
-    from ..generated import load_equations
+    return f"{numba.__version__}|{llvmlite.__version__}|{numpy.__version__}|{sys.version}|{platform.machine()}"
 
-    eom = load_equations(n)
-    eom_text = Path(eom.__file__).read_text(encoding="utf-8")
+
+def assemble(eom_text: str, n: int) -> tuple[str, str]:
+    """(module text, digest) of the compiled closed loop for the generated equations ``eom_text``."""
     kernel_text = TEMPLATE.read_text(encoding="utf-8")
-    text = (
+    header = (
         f"# Compiled closed loop for n = {n} modes, ASSEMBLED by flexarm.compiled.build; do not edit.\n"
-        f"# Part 1: the generated equations {Path(eom.__file__).name}, verbatim.  Part 2: the kernel template.\n"
-        + eom_text
-        + "\n\n# " + "-" * 70 + " output-argument variants (flexarm.compiled.build.into_variant)\n"
-        + "".join(into_variant(eom_text, name) for name in INTO_VARIANTS)
-        + "\n\n# " + "-" * 70 + " kernel (flexarm/compiled/_kernel_template.py)\n"
-        + kernel_text
+        "# EOM_SOURCE: the generated equations, verbatim (emitted as LLVM IR by flexarm.compiled._intrinsics).\n"
+        f"N_MODES = {n}\n"
+        f"EOM_SOURCE = {eom_text!r}\n\n"
     )
-    toolchain = f"{numba.__version__}|{numpy.__version__}|{sys.version}|{platform.machine()}"
-    digest = hashlib.sha256((text + toolchain).encode("utf-8")).hexdigest()[:16]
+    text = header + "# " + "-" * 70 + " kernel (flexarm/compiled/_kernel_template.py)\n" + kernel_text
+    extra = "".join(p.read_text(encoding="utf-8") for p in KERNEL_SOURCES[1:])
+    digest = hashlib.sha256((text + extra + _toolchain()).encode("utf-8")).hexdigest()[:16]
     return text, digest
 
 
-@lru_cache(maxsize=None)
 def kernel_module(n: int) -> ModuleType:
-    """The imported compiled-loop module for ``n`` modes (compiled lazily by numba on first call)."""
+    """The imported compiled-loop module for the arm's generated equations with ``n`` modes."""
+    from ..generated import load_equations
+
+    return kernel_for(load_equations(n))
+
+
+@cache
+def kernel_for(eom: ModuleType) -> ModuleType:
+    """The imported compiled-loop module for the generated equations module ``eom`` (any model whose generated
+    module has the functions mass_matrix, inertial_forces, generalized_forces, energies and the constants DOF,
+    PARAMETERS, FORCE_TERMS, ENERGY_TERMS).  Its entry points compile (or load from the cache) on first call."""
     from ..fileio import atomic_write_text
 
-    text, digest = _source(n)
-    name = f"closed_loop_n{n}_{digest}"
+    text, digest = assemble(Path(eom.__file__).read_text(encoding="utf-8"), int(getattr(eom, "N_MODES", 0)))
+    stem = Path(eom.__file__).stem
+    name = f"closed_loop_{stem}_{digest}"
     path = cache_dir() / f"{name}.py"
     try:
         if not path.exists():
@@ -111,12 +106,30 @@ def kernel_module(n: int) -> ModuleType:
     except OSError:  # read-only home: compile in a private temporary folder (no reuse across processes)
         path = Path(tempfile.mkdtemp(prefix="flexarm-compiled-")) / f"{name}.py"
         path.write_text(text, encoding="utf-8")
-    if not any((path.parent / "__pycache__").glob(f"{name}.*.nbi")):
-        print(f"flexarm: compiling the closed loop for n = {n} modes with numba (first use, about a minute; "
-              f"cached in {path.parent})", file=sys.stderr)
     spec = importlib.util.spec_from_file_location(f"flexarm_compiled_{name}", path)
     module = importlib.util.module_from_spec(spec)
     # numba's cache re-imports the defining module by name when it loads machine code: register it.
     sys.modules[spec.name] = module
     spec.loader.exec_module(module)
+    module.KERNEL_PATH = path
+    module.KERNEL_DIGEST = digest
     return module
+
+
+def is_cached(module: ModuleType, entry: str) -> bool:
+    """Whether numba's cache holds machine code of ``module``'s entry point ``entry`` (an index file)."""
+    path = Path(module.KERNEL_PATH)
+    return any((path.parent / "__pycache__").glob(f"{path.stem}.{entry}-*.nbi"))
+
+
+def announce_compile(module: ModuleType, entries, n: int, stream=None) -> None:
+    """Print what is about to be compiled (first use of a model) and roughly how long it takes."""
+    missing = [e for e in entries if not is_cached(module, e)]
+    if not missing:
+        return
+    seconds = sum(COLD_COMPILE_ESTIMATE_S.get(e, (1.0, 0.3))[0] + COLD_COMPILE_ESTIMATE_S.get(e, (1.0, 0.3))[1] * n
+                  for e in missing)
+    what = ", ".join({"advance": "integration loop", "derived_columns": "result columns",
+                      "rhs": "right-hand side"}.get(e, e) for e in missing)
+    print(f"flexarm: compiling the closed loop for n = {n} modes with numba ({what}; first use, about "
+          f"{seconds:.0f} s of CPU; cached in {Path(module.KERNEL_PATH).parent})", file=stream or sys.stderr)

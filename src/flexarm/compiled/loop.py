@@ -1,10 +1,19 @@
-"""The compiled closed loop: plant + servo right-hand side and a DOP853 integration loop in numba.
+"""The compiled closed loop: plant + linear controller right-hand side and a DOP853 integration loop in numba.
 
 :func:`simulate` has the interface and the behaviour of :func:`flexarm.simulator.simulate` (uniform output
 grid, events with the run kept up to a failure, solver statistics, progress callback) but runs the whole
-integration in machine code.  It handles the report's servo (:class:`~flexarm.controllers.
-IntegralStateFeedback` with a step :class:`~flexarm.controllers.Reference`) and the motion profiles of
-:mod:`flexarm.motion`; :func:`unsupported_reason` says why anything else must take the reference path.
+integration in machine code.  The controller is the generic linear block of
+:class:`~flexarm.controllers.linear.LinearController` (continuous time): the report's servo runs as
+``IntegralStateFeedback.to_linear()``; references are evaluated from ``ReferenceSignal.to_ppoly()``, sensors by
+kind code (:data:`SENSOR_PACKERS`).  :func:`unsupported_reason` says why anything else must take the reference
+path.
+
+The kernel (``_kernel_template.py``) works on flat arrays that :class:`CompiledLoop` builds here: the
+configuration ``CF``/``CI`` (model constants, drive table, controller matrices, PPolys, DOP853 coefficients and
+the offsets of everything) and the work arrays ``W``/``IW`` (integrator state, stages, scratch).  The loop
+returns to Python after a budget of evaluations sized to about :data:`CALL_SECONDS` of wall time, so Ctrl-C and
+a progress callback's exceptions (``flexarm sweep --timeout``) act within a fraction of a second; the steps
+taken do not depend on it.
 """
 
 from __future__ import annotations
@@ -12,25 +21,23 @@ from __future__ import annotations
 import time as _time
 
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _dop
 
-from .. import motion as _motion
-from ..controllers.base import Reference
-from ..controllers.integral_state_feedback import IntegralStateFeedback
-from ..controllers.integral_state_feedback import AXES as _SERVO_AXES
-from ..plant import SINGULAR_PIVOT_RATIO, FlexibleArm
-from .build import kernel_module, numba_available
+from . import _dop853 as _dop
+from .build import announce_compile, kernel_for, numba_available
 
-#: Motion-profile class -> kind code of the kernel's ``_motion_acceleration``.
-_MOTION_KINDS = {_motion.Constant: 0, _motion.Ramp: 1, _motion.Sine: 2, _motion.SpinUp: 3,
-                 _motion.Polynomial: 4, _motion.SmoothStep: 5}
+_MOTION_KINDS = {"Constant": 0, "Ramp": 1, "Sine": 2, "SpinUp": 3, "Polynomial": 4, "SmoothStep": 5}
 _DRIVE_KINDS = {"leadscrew": 0, "free": 1, "prescribed": 2}
-#: Largest mode count the compiled path is offered for (the generated code grows ~ n^2.5; n = 6 takes
-#: ~1 min to compile once).
+#: Largest mode count the compiled path is offered for.
 MAX_MODES = 6
 INTEGRATOR = "DOP853"
-#: Number of progress reports over a run (the loop returns to Python this often when a callback is given).
+#: Number of progress reports over a run at fixed simulated times (t_end / PROGRESS_REPORTS apart).
 PROGRESS_REPORTS = 100
+#: Wall time (s) the kernel runs before it returns to Python (its evaluation budget is adapted to this).
+CALL_SECONDS = 0.05
+#: A progress callback is also called when this much wall time (s) passed since its last call.
+PROGRESS_SECONDS = 0.1
+#: Evaluations of the first call of a run (before the time per evaluation is known).
+FIRST_BUDGET = 2000
 #: Step-size control of the compiled DOP853: (safety, min factor, max factor, PI beta); see _kernel_template.
 #: beta = 0.04 (Hairer's value for DOPRI5) halves the rejected steps of the base run against SciPy's rule
 #: (0.9, 0.2, 10.0, 0.0), which :func:`simulate` reproduces with ``step_control="scipy"``.
@@ -39,36 +46,205 @@ SCIPY_STEP_CONTROL = (0.9, 0.2, 10.0, 0.0)
 _TOO_SMALL_STEP = "Required step size is less than spacing between numbers."
 
 
+# ---------------------------------------------------------------------------------------------- sensors
+def _pack_coordinate_sensor(sensor, k, dof):
+    """CoordinateSensor: positions (SENSOR_COORDINATE) or rates (SENSOR_RATE) of listed coordinates."""
+    indices = [int(i) for i in np.asarray(sensor.indices).ravel()]
+    if any(not 0 <= i < dof for i in indices):
+        raise _Unsupported(f"sensor coordinates {indices} outside 0..{dof - 1}")
+    return (k.SENSOR_RATE if sensor.rates else k.SENSOR_COORDINATE), indices, []
+
+
+def _sensor_packers():
+    from ..sensors import CoordinateSensor
+
+    return {CoordinateSensor: _pack_coordinate_sensor}
+
+
+#: Sensor class -> packer(sensor, kernel module, dof) returning (kind code, int parameters, float parameters):
+#: how a sensor's channels are computed in the kernel (see "HOW TO EXTEND" in _kernel_template.py).
+SENSOR_PACKERS = None  # filled on first use (the sensors module is imported lazily)
+
+
+def _packers():
+    global SENSOR_PACKERS
+    if SENSOR_PACKERS is None:
+        SENSOR_PACKERS = _sensor_packers()
+    return SENSOR_PACKERS
+
+
+class _Unsupported(Exception):
+    """The closed loop has something the kernel does not compute (the message says what)."""
+
+
+# ---------------------------------------------------------------------------------------------- support
+def linear_form(controller):
+    """The controller as the LinearController the kernel runs, or None (the report's servo: ``to_linear()``)."""
+    from ..controllers.integral_state_feedback import IntegralStateFeedback
+    from ..controllers.linear import LinearController
+
+    if type(controller) is LinearController:
+        return controller
+    if type(controller) is IntegralStateFeedback:
+        return controller.to_linear()
+    return None
+
+
+def _reference_ppolys(linear):
+    """The reference's PPolys (one per referenced axis), checked to be what the kernel evaluates."""
+    from scipy.interpolate import PPoly
+
+    ref = linear.reference
+    try:
+        ppolys = list(ref.to_ppoly())
+    except Exception as exc:  # noqa: BLE001 (a user's reference that cannot give its PPoly form: fall back)
+        raise _Unsupported(f"reference {type(ref).__name__} has no PPoly form ({type(exc).__name__}: {exc})") \
+            from None
+    if len(ppolys) != len(linear.axes):
+        raise _Unsupported(f"reference {type(ref).__name__} gives {len(ppolys)} PPolys for {len(linear.axes)} axes")
+    for pp in ppolys:
+        if type(pp) is not PPoly or pp.c.ndim != 2 or pp.x.size < 2 or not pp.x[-1] >= pp.x[0]:
+            raise _Unsupported(f"reference {type(ref).__name__}: to_ppoly() must give 1-D ascending "
+                               "scipy.interpolate.PPoly objects")
+        if pp.extrapolate is not True:
+            raise _Unsupported(f"reference {type(ref).__name__}: PPoly extrapolate={pp.extrapolate!r} "
+                               "(the kernel extrapolates)")
+        if not (np.all(np.isfinite(pp.x)) and np.all(np.diff(pp.x) >= 0)):
+            raise _Unsupported(f"reference {type(ref).__name__}: PPoly breakpoints not finite and increasing")
+    return ppolys
+
+
 def unsupported_reason(plant, controller) -> str | None:
     """Why ``(plant, controller)`` cannot run compiled, or None if it can."""
+    from ..plant import FlexibleArm
+
     if not numba_available():
         return "numba is not installed (pip install numba)"
     if type(plant) is not FlexibleArm:
         return f"plant {type(plant).__name__} is not the flexible arm (FlexibleArm)"
-    if type(controller) is not IntegralStateFeedback:
-        return f"controller {type(controller).__name__} is not the report's IntegralStateFeedback servo"
-    if type(controller.reference) is not Reference:
-        return f"reference {type(controller.reference).__name__} is not a step Reference"
-    if tuple(controller.axes) != _SERVO_AXES or controller.n_inputs != len(_SERVO_AXES):
-        return f"servo on axes {tuple(controller.axes)} is not the arm's (r, theta, phi) servo"
     if plant.n > MAX_MODES:
         return f"modes.n = {plant.n} > {MAX_MODES}: compiling the equations would take too long"
     for axis, kind, m in zip(("r", "theta", "phi"), plant.drive_kinds, plant.motions):
-        if kind == "prescribed" and m is not None and type(m) not in _MOTION_KINDS:
+        if kind == "prescribed" and m is not None and type(m).__name__ not in _MOTION_KINDS:
             return f"prescribed motion of axis {axis} is a custom {type(m).__name__}"
+        if kind == "prescribed" and m is not None and type(m).__module__ != "flexarm.motion":
+            return f"prescribed motion of axis {axis} is a custom {type(m).__name__}"
+    linear = linear_form(controller)
+    if linear is None:
+        return (f"controller {type(controller).__name__} is neither a LinearController nor the report's "
+                "IntegralStateFeedback servo")
+    if linear.sample_time is not None:
+        return "sampled controllers (controller.sample_time) run on the reference path for now"
+    if len(linear.input_names) != 3:
+        return f"controller drives {len(linear.input_names)} inputs; the arm has 3 (F_c, T_c_theta, T_c_phi)"
+    packers = _packers()
+    for sensor in linear.sensors:
+        if type(sensor) not in packers:
+            return f"sensor {type(sensor).__name__} has no kernel kind (flexarm.compiled.loop.SENSOR_PACKERS)"
+    try:
+        _reference_ppolys(linear)
+        for sensor in linear.sensors:
+            packers[type(sensor)](sensor, _KindCodes, plant.dof)
+    except _Unsupported as exc:
+        return str(exc)
     return None
 
 
+class _KindCodes:
+    """Sensor kind codes without importing the kernel (the same values as in _kernel_template.py)."""
+
+    SENSOR_COORDINATE = 0
+    SENSOR_RATE = 1
+
+
+# ---------------------------------------------------------------------------------------------- tables
+class _Tables:
+    """Builds CI, CF and the size of W: appends tables and writes their offsets into the named CI slots."""
+
+    def __init__(self, k):
+        self.k = k
+        self.ci = [0] * k.CI_SIZE
+        self.cf = [0.0] * k.CF_SCALARS
+        self.w = k.W_SCALARS
+
+    def ints(self, slot, values):
+        offset = len(self.ci)
+        if slot is not None:
+            self.ci[slot] = offset
+        self.ci.extend(int(v) for v in values)
+        return offset
+
+    def floats(self, slot, values):
+        offset = len(self.cf)
+        if slot is not None:
+            self.ci[slot] = offset
+        self.cf.extend(float(v) for v in np.asarray(values, dtype=float).ravel())
+        return offset
+
+    def work(self, slot, size):
+        self.ci[slot] = self.w
+        self.w += int(size)
+
+
+def _plant_tables(plant):
+    """What the kernel needs of the plant, read from its documented attributes (FlexibleArm).
+
+    Returns a dict: dof, p, force_weights, free, driven, axes (per rigid axis: coordinate, input, drive kind
+    code, motion kind code, motion parameters, lock threshold, leadscrew inertia polynomial (c0, c1, c2) and
+    its variable's coordinate), inputs (the coordinate each input acts on), geometry (index of r, or -1), tip
+    (the tip-deflection columns as (indices, coefficients)) and the number of energy terms.
+    """
+    from .. import motion as _motion
+
+    arm = plant.arm
+    # D(r) is a quadratic in r (ArmParameters.pivot_inertia): its coefficients from three values.
+    d_m, d_0, d_p = (arm.pivot_inertia(r) for r in (-1.0, 0.0, 1.0))
+    pivot = (d_0, (d_p - d_m) / 2, (d_p + d_m) / 2 - d_0)
+    axes = []
+    for a, (kind, drive, m) in enumerate(zip(plant.drive_kinds, plant.drives, plant.motions)):
+        motion_kind, values = 0, []
+        if kind == "prescribed" and m is not None:
+            motion_kind = _MOTION_KINDS[type(m).__name__]
+            values = list(m.coefficients) if isinstance(m, _motion.Polynomial) else [
+                float(getattr(m, f)) for f in type(m)._FIELDS]
+        inertia = (arm.m2 + arm.mp, 0.0, 0.0) if a == 0 else pivot
+        axes.append({"coordinate": a, "input": a, "kind": _DRIVE_KINDS[kind], "motion": motion_kind,
+                     "motion_parameters": values, "lock": float(drive.lock_threshold), "inertia": inertia,
+                     "inertia_variable": 0})
+    return {
+        "dof": plant.dof, "p": np.asarray(plant.p, dtype=float), "force_weights": np.asarray(plant.force_weights),
+        "free": [int(i) for i in plant.free_coordinates], "driven": [int(i) for i in plant.driven_coordinates],
+        "axes": axes, "inputs": [0, 1, 2],
+        "geometry": 0 if getattr(plant, "checks_telescoping_geometry", True) else -1,
+        "tip": _tip_rows(plant), "energy_terms": len(plant.eom.ENERGY_TERMS), "L2": float(arm.L2),
+    }
+
+
+def _tip_rows(plant):
+    """Tip deflections (V, W) as sums coefficient x coordinate: Φ_i(1) q1_i and Φ_i(1) q2_i (the arm's layout
+    r, θ, φ, q1_1..q1_n, q2_1..q2_n)."""
+    n = plant.n
+    tip = [float(v) for v in np.asarray(plant.modes.tip_values(), dtype=float).ravel()[:n]]
+    return [(list(range(3, 3 + n)), tip), (list(range(3 + n, 3 + 2 * n)), tip)]
+
+
+def _nonzero_columns(M):
+    """Columns of M with a nonzero entry, in order (LinearController's _ordered_sum skips the others)."""
+    M = np.asarray(M, dtype=float)
+    return [int(j) for j in range(M.shape[1]) if M[:, j].any()] if M.ndim == 2 and M.size else []
+
+
 class CompiledLoop:
-    """The closed loop of ``plant`` and ``controller`` as arrays for the compiled kernel.
+    """The closed loop of ``plant`` and ``controller`` as flat arrays for the compiled kernel.
 
     Parameters
     ----------
     plant : flexarm.plant.FlexibleArm
-    controller : flexarm.controllers.IntegralStateFeedback
+    controller : flexarm.controllers.LinearController or flexarm.controllers.IntegralStateFeedback
+        A continuous LinearController with supported sensors, or the report's servo (run as ``to_linear()``).
     purpose : {"loop", "rhs"}
-        What to compile (or load) at once: the whole integration loop (:func:`simulate`), or only the
-        right-hand side (:meth:`derivative`, for SciPy's solvers).
+        What to compile (or load) at once: the integration loop and the result columns (:func:`simulate`), or
+        only the Python-callable right-hand side (:meth:`derivative`, for SciPy's solvers).
     """
 
     def __init__(self, plant, controller, purpose: str = "loop"):
@@ -76,76 +252,139 @@ class CompiledLoop:
         if reason is not None:
             raise ValueError(f"cannot compile this closed loop: {reason}")
         t0 = _time.perf_counter()
-        self.kernel = kernel_module(plant.n)
+        self.kernel = k = kernel_for(plant.eom)
         self.plant = plant
         self.controller = controller
+        self.linear = linear_form(controller)
         self.dof = plant.dof
         self.n_states = 2 * plant.dof + controller.n_states
         self.rhs_evaluations = 0
-        k = self.kernel
-        self.P = np.ascontiguousarray(plant.p, dtype=float)
-        self.fw = np.ascontiguousarray(plant.force_weights, dtype=float)
-        ci = np.zeros(k.CI_SIZE, dtype=np.int64)
-        cf = np.zeros(k.CF_SIZE)
-        mcount = max([len(m.coefficients) for m in plant.motions if isinstance(m, _motion.Polynomial)] + [4])
-        mpar = np.zeros((3, mcount))
-        ci[k.CI_DOF] = plant.dof
-        ci[k.CI_NFREE] = len(plant.free_coordinates)
-        ci[k.CI_NDRIVEN] = len(plant.driven_coordinates)
-        for a, (kind, drive, m) in enumerate(zip(plant.drive_kinds, plant.drives, plant.motions)):
-            ci[k.CI_KIND + a] = _DRIVE_KINDS[kind]
-            cf[k.CF_LOCK + a] = drive.lock_threshold
-            if kind == "prescribed" and m is not None:
-                ci[k.CI_MOTION + a] = _MOTION_KINDS[type(m)]
-                values = list(m.coefficients) if isinstance(m, _motion.Polynomial) else [
-                    float(getattr(m, f)) for f in type(m)._FIELDS]
-                ci[k.CI_MCOUNT + a] = len(values)
-                mpar[a, : len(values)] = values
-        arm = plant.arm
-        cf[k.CF_MASS_R] = arm.m2 + arm.mp
-        # D(r) is a quadratic in r (ArmParameters.pivot_inertia): its coefficients from three values.
-        d_m, d_0, d_p = (arm.pivot_inertia(r) for r in (-1.0, 0.0, 1.0))
-        cf[k.CF_PIVOT : k.CF_PIVOT + 3] = (d_0, (d_p - d_m) / 2, (d_p + d_m) / 2 - d_0)
-        ref = controller.reference
-        cf[k.CF_REF_START] = ref.start
-        cf[k.CF_PIVOT_RATIO] = SINGULAR_PIVOT_RATIO
-        ctl = np.zeros((7, 3))
-        ctl[k.CTL_KP], ctl[k.CTL_KD], ctl[k.CTL_KI] = controller.kp, controller.kd, controller.ki
-        ctl[k.CTL_USE_REF] = controller.uses_reference.astype(float)
-        ctl[k.CTL_REF], ctl[k.CTL_REF_INITIAL] = ref.values, ref.initial
-        ctl[k.CTL_LIN] = controller.linearization_point
-        self.ci, self.cf, self.mpar, self.ctl = ci, cf, mpar, ctl
-        self.free = np.ascontiguousarray(plant.free_coordinates, dtype=np.int64)
-        self.driven = np.ascontiguousarray(plant.driven_coordinates, dtype=np.int64)
-        self.step_control = np.array(STEP_CONTROL, dtype=float)  # see simulate(step_control=...)
-        nf = len(plant.free_coordinates)
-        self.work = k.new_work(plant.dof, nf, len(self.fw))
-        self.params = (self.P, self.fw, ci, cf, self.free, self.driven, mpar, ctl, self.work)
-        if purpose == "loop":
-            self._warm_up()
-        else:
-            x = np.zeros(self.n_states)
-            x[0] = 1.0
-            self.rhs(0.0, x)
+        self._build_tables()
+        self._grid1 = np.zeros(1)
+        self._S1 = np.zeros((1, self.nx))
+        announce_compile(k, ["kernel"], plant.n)
+        x = np.zeros(self.n_states)
+        x[0] = 1.0
+        self.rhs(0.0, x)  # compiles, or loads from the cache, the one kernel function
         #: Seconds spent importing and (on first use) compiling or loading the machine code.
         self.load_time_s = _time.perf_counter() - t0
 
-    def _warm_up(self):
-        """Compile (or load from the cache) the integration loop now, outside the timed integration."""
-        x = np.zeros(self.n_states)
-        x[0] = 1.0
-        state = self._new_state(x, np.array([0.0, 1.0]))
-        state["ist"][7] = 1  # skip the start-up evaluation: return at once
-        self._advance(state, 0.0, 1.0, 1e-6, 1e-9, np.inf, np.inf)
-        self.kernel.sample(state["fs"], state["ist"], state["y_old"], state["F"], state["samples"], state["grid"],
-                           -1.0)
-        self.derived(np.zeros(1), x[None, :])
+    # ------------------------------------------------------------------ configuration
+    def _build_tables(self):
+        k, lin = self.kernel, self.linear
+        pt = _plant_tables(self.plant)
+        tb = _Tables(k)
+        ci, cf = tb.ci, tb.cf
+        dof = pt["dof"]
+        nz, nu, nw = lin.n_block_states, len(lin.input_names), len(lin.inputs)
+        nx = 2 * dof + nz
+        ppolys = _reference_ppolys(lin)
+        nref = len(ppolys)
+        packers = _packers()
+        sensors = [packers[type(s)](s, k, dof) for s in lin.sensors]
+        nch = len(lin.channels)
+        nf, nd = len(pt["free"]), len(pt["driven"])
+        nterms = len(pt["force_weights"])
+        for slot, value in ((k.CI_DOF, dof), (k.CI_NX, nx), (k.CI_NZ, nz), (k.CI_NU, nu), (k.CI_NW, nw),
+                            (k.CI_NCH, nch), (k.CI_NAXES, len(pt["axes"])), (k.CI_NFREE, nf),
+                            (k.CI_NDRIVEN, nd), (k.CI_NTERMS, nterms), (k.CI_GEOM, pt["geometry"]),
+                            (k.CI_NREF, nref), (k.CI_NSENSORS, len(sensors)), (k.CI_NENERGY, pt["energy_terms"]),
+                            (k.CI_NTIP, len(pt["tip"]))):
+            ci[slot] = int(value)
+        # plant
+        tb.ints(k.CI_I_FREE, pt["free"])
+        tb.ints(k.CI_I_DRIVEN, pt["driven"])
+        tb.floats(k.CI_F_P, pt["p"])
+        tb.floats(k.CI_F_FW, pt["force_weights"])
+        motion_offsets = [tb.floats(None, a["motion_parameters"]) for a in pt["axes"]]
+        tb.ints(k.CI_I_AXES, [v for a, mo in zip(pt["axes"], motion_offsets) for v in (
+            a["coordinate"], a["input"], a["kind"], a["motion"], len(a["motion_parameters"]), mo,
+            a["inertia_variable"])])
+        tb.floats(k.CI_F_AXES, [v for a in pt["axes"] for v in (a["lock"], *a["inertia"])])
+        tb.ints(k.CI_I_INPUTS, pt["inputs"])
+        tb.ints(k.CI_I_TIP, [v for idx, _ in pt["tip"] for v in (len(idx), *idx)])
+        tb.floats(k.CI_F_TIP, [c for _, coef in pt["tip"] for c in coef])
+        # controller: bus (reference channels, then the sensors' channels), inputs, matrices, limits
+        used = {int(c) for c in lin.input_channel} | {int(c) for c in lin.setpoint_channel if c >= 0}
+        tb.ints(k.CI_I_REFUSE, [1 if c in used else 0 for c in range(3 * nref)])
+        records = []
+        for pp in ppolys:
+            ob = tb.floats(None, pp.x)
+            oc = tb.floats(None, np.ascontiguousarray(pp.c, dtype=float))
+            records += [pp.x.size, pp.c.shape[0], ob, oc]
+        tb.ints(k.CI_I_PPOLY, records)
+        bus, records = 3 * nref, []
+        for sensor, (code, ints, floats) in zip(lin.sensors, sensors):
+            channels = len(sensor.channels)
+            records += [code, channels, bus, tb.ints(None, ints), tb.floats(None, floats)]
+            bus += channels
+        if bus != nch:
+            raise ValueError(f"sensor channels {bus - 3 * nref} do not fill the bus ({nch - 3 * nref})")
+        tb.ints(k.CI_I_SENSORS, records)
+        tb.ints(k.CI_I_WIN, [v for a, b in zip(lin.input_channel, lin.setpoint_channel) for v in (a, b)])
+        tb.floats(k.CI_F_SETPOINT, lin.setpoint_value)
+        mats = {"D": lin.D.reshape(nu, nw), "C": lin.C.reshape(nu, nz), "A": lin.A.reshape(nz, nz),
+                "B": lin.B.reshape(nz, nw), "K": lin.K_aw.reshape(nz, nu)}
+        for name in ("D", "C", "A", "B", "K"):
+            tb.floats(getattr(k, f"CI_F_{name}"), mats[name])
+        cols = []
+        for name in ("D", "C", "A", "B", "K"):
+            c = _nonzero_columns(mats[name])
+            cols += [len(c), *c]
+        tb.ints(k.CI_I_COLS, cols)
+        tb.floats(k.CI_F_UMAX, lin.u_max)
+        # DOP853: the rows of A without their zero coefficients, the Euler row of the initial-step rule
+        A = np.array(_dop.A, dtype=float)
+        rows = [[(j, A[r, j]) for j in range(r) if A[r, j] != 0.0] for r in range(A.shape[0])] + [[(0, 1.0)]]
+        rows += [[(j, float(v)) for j, v in enumerate(E) if v != 0.0] for E in (_dop.E5, _dop.E3)]
+        rows += [[(j, float(v)) for j, v in enumerate(row) if v != 0.0] for row in _dop.D]
+        assert len(rows) == k.TAB_ROWS
+        index = tb.ints(k.CI_I_TABLEAU, [0] * (2 * len(rows)))
+        for r, entries in enumerate(rows):
+            ci[index + 2 * r] = tb.ints(None, [len(entries)] + [j for j, _ in entries])
+            ci[index + 2 * r + 1] = tb.floats(None, [a for _, a in entries])
+        tb.floats(k.CI_F_TAB_C, list(_dop.C) + [1.0])
+        # work arrays
+        for slot, size in ((k.CI_W_Y, nx), (k.CI_W_F, nx), (k.CI_W_YOLD, nx), (k.CI_W_K, 16 * nx),
+                           (k.CI_W_DENSE, 7 * nx), (k.CI_W_X, nx), (k.CI_W_FAILX, nx), (k.CI_W_OUT, nx),
+                           (k.CI_W_M, dof * dof), (k.CI_W_H, dof), (k.CI_W_G, nterms * dof), (k.CI_W_L, nf * nf),
+                           (k.CI_W_B, nf), (k.CI_W_QDD, dof), (k.CI_W_U, nu), (k.CI_W_USAT, nu),
+                           (k.CI_W_BUS, nch), (k.CI_W_WIN, nw), (k.CI_W_SCR, 2 * nx)):
+            tb.work(slot, size)
+        from ..plant import SINGULAR_PIVOT_RATIO
+
+        cf[k.CF_PIVOT_RATIO] = SINGULAR_PIVOT_RATIO
+        cf[k.CF_L2] = pt["L2"]
+        self.CI = np.array(ci, dtype=np.int64)
+        self.CF = np.array(cf, dtype=float)
+        self.W = np.zeros(tb.w)
+        self.IW = np.zeros(k.IW_SIZE, dtype=np.int64)
+        self.set_step_control(STEP_CONTROL)
+        self.nx = nx
+
+    def set_step_control(self, control):
+        """(safety, min factor, max factor, PI beta) of the step-size rule (see :data:`STEP_CONTROL`)."""
+        k = self.kernel
+        self.CF[[k.CF_SAFETY, k.CF_MIN_FACTOR, k.CF_MAX_FACTOR, k.CF_BETA]] = np.asarray(control, dtype=float)
+
+    def _view(self, slot, size=None):
+        o = int(self.CI[slot])
+        return self.W[o : o + (self.nx if size is None else size)]
 
     # ------------------------------------------------------------------ pieces
+    def evaluate(self, t: float, x, repeat: int = 1):
+        """(RHS_* code, derivative) at (t, x) from the kernel (``repeat`` > 1: that many evaluations, for
+        benchmarks)."""
+        k = self.kernel
+        buf = np.empty(2 * self.nx)
+        buf[: self.nx] = x
+        code = k.kernel(k.MODE_RHS, self.W, self.IW, self.CF, self.CI, self._S1, self._grid1, buf, float(t),
+                        int(repeat))
+        return code, buf[self.nx :]
+
     def rhs(self, t: float, x) -> np.ndarray:
         """Closed-loop state derivative (for checks and benchmarks; Python-callable, one call per state)."""
-        out = np.empty(self.n_states)
-        code = self.kernel.rhs(float(t), np.asarray(x, dtype=float), out, *self.params)
+        code, out = self.evaluate(t, x)
         if code != self.kernel.RHS_OK:
             out[:] = np.nan
         return out
@@ -160,8 +399,7 @@ class CompiledLoop:
 
         self.rhs_evaluations += 1
         x = np.asarray(x, dtype=float)
-        out = np.empty(self.n_states)
-        code = self.kernel.rhs(float(t), x, out, *self.params)
+        code, out = self.evaluate(t, x)
         if code == 0:
             return out
         k = self.kernel
@@ -176,54 +414,55 @@ class CompiledLoop:
         raise _NonFinite(f"the state derivative became NaN or infinite at t = {t:.6g} s")
 
     def inputs(self, t, x) -> np.ndarray:
-        """Servo inputs u (N, N·m, N·m) at (t, x), from the Python controller."""
+        """Controller inputs u (N, N·m, N·m) at (t, x), from the Python controller."""
         d = self.dof
         return np.asarray(self.controller.output(t, x[:d], x[d : 2 * d], x[2 * d :]), dtype=float)
 
     def derived(self, t, X):
-        """Inputs (m, 3), raw energy terms (m, len(ENERGY_TERMS)) and tip deflections (m, 2) per sample."""
-        tip = np.ascontiguousarray(self.plant.modes.tip_values(), dtype=float).reshape(-1)
-        if tip.size == 0:
-            tip = np.zeros(0)
-        return self.kernel.derived_columns(np.ascontiguousarray(X, dtype=float), self.dof, self.P, self.ctl,
-                                           self.cf, np.ascontiguousarray(t, dtype=float), tip,
-                                           len(self.kernel.ENERGY_TERMS))
+        """Inputs (m, nu), raw energy terms (m, len(ENERGY_TERMS)) and tip deflections (m, ntip) per sample."""
+        k = self.kernel
+        X = np.ascontiguousarray(X, dtype=float)
+        m = X.shape[0]
+        nu, ne, nt = (int(self.CI[s]) for s in (k.CI_NU, k.CI_NENERGY, k.CI_NTIP))
+        out = np.empty(m * (nu + ne + nt))
+        k.kernel(k.MODE_DERIVED, self.W, self.IW, self.CF, self.CI, X, np.ascontiguousarray(t, dtype=float), out,
+                 0.0, m)
+        return (out[: m * nu].reshape(m, nu), out[m * nu : m * (nu + ne)].reshape(m, ne),
+                out[m * (nu + ne) :].reshape(m, nt))
 
-    def _new_state(self, x0, grid):
-        n = x0.size
-        samples = np.full((grid.size, n), np.nan)
-        samples[0] = x0
-        return {
-            "fs": np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1e-4]), "ist": np.array([0, 0, 1, 0, 0, 0, 0, 0], dtype=np.int64), "y": x0.copy(),
-            "f": np.zeros(n), "y_old": x0.copy(), "K": np.zeros((_dop.N_STAGES_EXTENDED, n)),
-            "F": np.zeros((_dop.INTERPOLATOR_POWER, n)), "stage_x": np.zeros(n), "fail_x": np.zeros(n),
-            "samples": samples, "grid": grid,
-        }
+    def advance(self, S, grid, t_stop: float, budget: int) -> int:
+        """Integrate (the kernel's MODE_ADVANCE) until t_stop, an event or ``budget`` evaluations."""
+        k = self.kernel
+        return int(k.kernel(k.MODE_ADVANCE, self.W, self.IW, self.CF, self.CI, S, grid, self._grid1, float(t_stop),
+                            int(budget)))
 
-    def _advance(self, s, t_stop, t_end, rtol, atol, max_step, L2):
-        return self.kernel.advance(
-            s["fs"], s["ist"], s["y"], s["f"], s["y_old"], s["K"], s["F"], s["stage_x"], s["fail_x"],
-            s["samples"], s["grid"], float(t_stop), float(t_end), float(rtol), float(atol), float(max_step),
-            float(L2), self.step_control, _dop.A, _dop.C, _dop.E3, _dop.E5, _dop.D, *self.params)
+    def sample_until(self, S, grid, t_limit: float) -> None:
+        """Write the grid samples up to t_limit from the dense output of the last accepted step."""
+        k = self.kernel
+        k.kernel(k.MODE_SAMPLE, self.W, self.IW, self.CF, self.CI, S, grid, self._grid1, float(t_limit), 0)
 
-    def dense(self, s, t: float) -> np.ndarray:
+    def dense(self, t: float) -> np.ndarray:
         """Dense output of the last accepted step at time t (s)."""
-        out = np.empty(self.n_states)
-        self.kernel.dense_eval(s["F"], s["y_old"], s["fs"][2], s["fs"][3], float(t), out)
+        k = self.kernel
+        out = np.empty(self.nx)
+        k.kernel(k.MODE_DENSE, self.W, self.IW, self.CF, self.CI, self._S1, self._grid1, out, float(t), 0)
         return out
 
 
 def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: float = 0.05,
              method: str = INTEGRATOR, rtol: float = 1e-7, atol: float = 1e-9, max_step: float = np.inf,
              first_step: float | None = None, strict_geometry: bool = False, z0=None, coordinate_labels=None,
-             metadata: dict | None = None, progress=None, step_control=None):
+             metadata: dict | None = None, progress=None, step_control=None, call_budget: int | None = None):
     """Simulate the closed loop with the compiled DOP853 loop; same contract as :func:`flexarm.simulator.simulate`.
 
     ``method`` is the SciPy method the caller asked for; the compiled path always integrates with DOP853
     (see docs/performance.md) and records a different request as ``solver_stats["requested_method"]``.
-    ``progress(t, t_end)`` is called about :data:`PROGRESS_REPORTS` times per run (not after every step).
-    ``step_control``: None (:data:`STEP_CONTROL`), ``"scipy"`` (SciPy's DOP853 rule: the same steps as the
-    reference path's DOP853 up to rounding) or a tuple (safety, min factor, max factor, beta).
+    ``progress(t, t_end)`` is called at t_end/:data:`PROGRESS_REPORTS` intervals of simulated time and whenever
+    :data:`PROGRESS_SECONDS` of wall time passed since its last call; an exception it raises ends the run
+    (e.g. a sweep's time limit).  ``step_control``: None (:data:`STEP_CONTROL`), ``"scipy"`` (SciPy's DOP853
+    rule: the same steps as the reference path's DOP853 up to rounding) or a tuple (safety, min factor, max
+    factor, beta).  ``call_budget``: evaluations per return to Python (default: adapted to
+    :data:`CALL_SECONDS` of wall time); the results do not depend on it.
 
     Raises
     ------
@@ -234,24 +473,35 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
 
     loop = CompiledLoop(plant, controller)
     if step_control is not None:
-        loop.step_control = np.array(SCIPY_STEP_CONTROL if step_control == "scipy" else step_control, dtype=float)
+        loop.set_step_control(SCIPY_STEP_CONTROL if step_control == "scipy" else step_control)
     k = loop.kernel
+    CF, W, IW = loop.CF, loop.W, loop.IW
+    nx = loop.nx
     z0 = controller.initial_state() if z0 is None else np.asarray(z0, dtype=float)
     x0 = np.concatenate([np.asarray(q0, float), np.asarray(qd0, float), z0])
     grid = output_grid(t_end, output_step)
-    s = loop._new_state(x0, grid)
-    fs, ist, y = s["fs"], s["ist"], s["y"]
+    S = np.full((grid.size, nx), np.nan)
+    S[0] = x0
+    y = loop._view(k.CI_W_Y)
+    y[:] = x0
+    W[k.W_H] = 0.0 if first_step is None else float(first_step)  # 0: SciPy's initial-step rule
+    W[k.W_ERR_PREV] = 1e-4
+    IW[:] = 0
+    IW[k.IW_PHASE] = k.PH_START
+    IW[k.IW_FILLED] = 1
     L2 = plant.arm.L2
+    CF[k.CF_T_END], CF[k.CF_RTOL], CF[k.CF_ATOL] = t_end, rtol, atol
+    CF[k.CF_MAX_STEP], CF[k.CF_L2] = max_step, L2
     events: list[dict] = []
     warns: list[str] = []
     status, message = "completed", "reached t_end"
-    ist[3] = int(x0[0] > L2)
+    IW[k.IW_OUTSIDE] = int(x0[0] > L2)
     chunk = t_end / PROGRESS_REPORTS if progress is not None else np.inf
 
     def rhs_failure(code, t_stage, x_stage):
         """The reference path's handling of an exception raised in the right-hand side."""
         nonlocal status, message
-        t_fail, x_fail = float(fs[0]), y.copy()
+        t_fail, x_fail = float(W[k.W_T]), y.copy()
         status = "failed"
         if code == k.RHS_NO_BEAM and x_fail[0] > 0:
             rate = x_fail[plant.dof]
@@ -275,71 +525,85 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
         events.append(_event(kind, t_fail, x_fail, text))
 
     wall0 = _time.perf_counter()
-    fs[1] = 0.0 if first_step is None else float(first_step)  # 0: SciPy's initial-step rule
+    last_progress = wall0
+    budget = FIRST_BUDGET if call_budget is None else int(call_budget)
     t_stop = min(chunk, t_end)
     while status == "completed":
-        code = loop._advance(s, t_stop, t_end, rtol, atol, max_step, L2)
+        nfev = int(IW[k.IW_NFEV])
+        c0 = _time.perf_counter()
+        code = loop.advance(S, grid, t_stop, budget)
+        now = _time.perf_counter()
+        if code == k.ADV_BUDGET:
+            if call_budget is None:  # evaluations that take about CALL_SECONDS of wall time
+                done, spent = int(IW[k.IW_NFEV]) - nfev, now - c0
+                budget = int(min(max(done * CALL_SECONDS / spent if spent > 0 else 10 * budget, 100), 1e9))
+            if progress is not None and now - last_progress >= PROGRESS_SECONDS:
+                last_progress = now
+                progress(float(W[k.W_T]), t_end)
+            continue
         if code == k.ADV_CHUNK:
-            progress(float(fs[0]), t_end)
+            last_progress = now
+            progress(float(W[k.W_T]), t_end)
             t_stop = min(t_stop + chunk, t_end)
             continue
         if code == k.ADV_FINISHED:
             if progress is not None:
-                progress(float(fs[0]), t_end)
+                progress(float(W[k.W_T]), t_end)
             break
-        t_new = float(fs[0])
+        t_new = float(W[k.W_T])
         if code == k.ADV_TOO_SMALL_STEP:
             status, message = "failed", f"solver failure at t = {t_new:.6g} s: {_TOO_SMALL_STEP}"
             events.append(_event("solver_failure", t_new, y, _TOO_SMALL_STEP))
         elif code == k.ADV_NONFINITE_STEP:
             status, message = "failed", f"non-finite state at t = {t_new:.6g} s"
-            events.append(_event("non_finite_state", t_new, s["y_old"], "state became NaN/inf after this time"))
+            events.append(_event("non_finite_state", t_new, loop._view(k.CI_W_YOLD),
+                                 "state became NaN/inf after this time"))
         elif code == k.ADV_ATTENTION:
             # The events of this accepted step, exactly as flexarm.simulator.simulate handles them.
-            t_old = float(fs[2])
-            outside = bool(ist[3])
+            t_old = float(W[k.W_T_OLD])
+            outside = bool(IW[k.IW_OUTSIDE])
             r_new = y[0]
             stop_here = None
             if (r_new > L2) != outside:
-                tc = _crossing(lambda t: loop.dense(s, t)[0] - L2, t_old, t_new)
+                tc = _crossing(lambda t: loop.dense(t)[0] - L2, t_old, t_new)
                 kind = "geometry_exit" if not outside else "geometry_return"
                 text = (f"protruding length r exceeded L2 = {L2:g} m at t = {tc:.6g} s (the inside part of "
                         f"beam 2 would have negative length)" if not outside else
                         f"r returned inside (0, L2] at t = {tc:.6g} s")
-                events.append(_event(kind, tc, loop.dense(s, tc), text))
+                events.append(_event(kind, tc, loop.dense(tc), text))
                 if not outside:
                     warns.append(text)
                     if strict_geometry:
                         status, message = "failed", text + "; stopped (strict_geometry)"
                         stop_here = tc
-                ist[3] = int(not outside)
+                IW[k.IW_OUTSIDE] = int(not outside)
             if r_new <= 0.0 and stop_here is None:
-                tc = _crossing(lambda t: loop.dense(s, t)[0], t_old, t_new)
+                tc = _crossing(lambda t: loop.dense(t)[0], t_old, t_new)
                 text = f"protruding length r reached 0 at t = {tc:.6g} s; the beam model is singular there"
-                events.append(_event("geometry_exit", tc, loop.dense(s, tc), text))
+                events.append(_event("geometry_exit", tc, loop.dense(tc), text))
                 status, message = "failed", text
                 stop_here = tc
-            k.sample(fs, ist, s["y_old"], s["F"], s["samples"], grid, t_new if stop_here is None else stop_here)
+            loop.sample_until(S, grid, t_new if stop_here is None else stop_here)
         else:  # a right-hand-side failure inside a step
-            rhs_failure(code, float(fs[4]), s["fail_x"].copy())
+            rhs_failure(code, float(W[k.W_FAIL_T]), loop._view(k.CI_W_FAILX).copy())
     wall = _time.perf_counter() - wall0
-    filled = int(ist[2])
+    filled = int(IW[k.IW_FILLED])
     t = grid[:filled]
-    X = s["samples"][:filled]
+    X = S[:filled]
     stats = {
         "method": INTEGRATOR,
         "rtol": rtol,
         "atol": atol,
         "max_step": max_step,
         "first_step": first_step,
-        "steps": int(ist[0]),
-        "rhs_evaluations": int(ist[1]),
-        "rhs_evaluations_total": int(ist[1]),
+        "steps": int(IW[k.IW_STEPS]),
+        "rhs_evaluations": int(IW[k.IW_NFEV]),
+        "rhs_evaluations_total": int(IW[k.IW_NFEV]),
         "jacobian_evaluations": 0,
         "lu_decompositions": 0,
-        "rejected_steps": int(ist[6]),
+        "rejected_steps": int(IW[k.IW_REJECTED]),
         "wall_time_s": wall,
-        "final_time": float(fs[0]),
+        "final_time": float(W[k.W_T]),
         "backend": "compiled",
         "integrator": "DOP853 with dense output, numba-compiled loop (flexarm.compiled)",
         "compile_or_load_s": loop.load_time_s,
