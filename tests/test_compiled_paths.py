@@ -173,6 +173,7 @@ from flexarm.runner import run
 from flexarm.scenarios import load_scenario
 res = run(load_scenario("rigid", ["solver.t_end=2.0", "solver.method=DOP853"]))
 print(json.dumps({"backend": res.solver_stats["backend"], "load": res.solver_stats["compile_or_load_s"],
+                  "numba_imported": "numba" in sys.modules,
                   "r": res["r"].tolist(), "theta": res["theta"].tolist(), "F_c": res["F_c"].tolist()}))
 """
 
@@ -188,6 +189,7 @@ def test_cold_and_warm_cache_give_identical_results(tmp_path):
     cold, warm = outs
     assert cold["backend"] == warm["backend"] == "compiled"
     assert cold["r"] == warm["r"] and cold["theta"] == warm["theta"] and cold["F_c"] == warm["F_c"]
-    artefacts = list((tmp_path).rglob("*.nbi"))
-    assert artefacts, "no numba cache index written"
+    records = list(tmp_path.rglob("closed_loop_*.json"))
+    assert records and all(r.with_suffix(".kernel.o").is_file() for r in records), "no kernel artefacts written"
     assert warm["load"] < cold["load"]
+    assert not warm["numba_imported"], "a cached kernel is loaded without importing numba"

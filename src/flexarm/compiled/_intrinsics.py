@@ -28,7 +28,7 @@ import math
 import operator
 from dataclasses import dataclass
 
-__all__ = ["EquationBlock", "UnsupportedEquation", "data_intrinsic", "equation_intrinsic", "parse_block"]
+__all__ = ["EquationBlock", "UnsupportedEquation", "call_intrinsic", "data_intrinsic", "equation_intrinsic", "parse_block"]
 
 _BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv,
            ast.Pow: operator.pow}
@@ -298,4 +298,34 @@ def data_intrinsic():
         return types.CPointer(a.dtype)(a), codegen
 
     typer.__name__ = "data"
+    return intrinsic(typer)
+
+
+def call_intrinsic(signature):
+    """A numba intrinsic ``call(address, *args)``: call the C function at ``address`` (an integer) with the numba
+    signature ``signature`` (a ``numba.cfunc``'s ``address``).  The callee is compiled once, on its own; a jitted
+    callee would be optimised and compiled to machine code again inside every jitted caller."""
+    from llvmlite import ir
+    from numba.core import types
+    from numba.core.extending import intrinsic
+
+    def typing(address, args):
+        if not isinstance(address, types.Integer) or len(args) != len(signature.args):
+            return None
+
+        def codegen(context, builder, sig, llargs):
+            argtypes = [context.get_value_type(t) for t in signature.args]
+            fnty = ir.FunctionType(context.get_value_type(signature.return_type), argtypes)
+            fn = builder.inttoptr(llargs[0], fnty.as_pointer())
+            values = [context.cast(builder, v, t, want) for v, t, want in zip(llargs[1:], sig.args[1:], signature.args)]
+            return builder.call(fn, values)
+
+        return signature.return_type(address, *signature.args), codegen
+
+    # numba's intrinsics take a fixed number of arguments: define the typer with one per argument
+    names = ", ".join(f"a{i}" for i in range(len(signature.args)))
+    namespace = {"typing": typing}
+    exec(f"def typer(typingctx, address, {names}):\n    return typing(address, ({names},))\n", namespace)  # noqa: S102
+    typer = namespace["typer"]
+    typer.__name__ = "call"
     return intrinsic(typer)

@@ -38,165 +38,33 @@
 #   ``attention`` is computed after an accepted step (MODE_ADVANCE) and return ADV_ATTENTION when its sign
 #   changed; Python locates the crossing on the dense output (MODE_DENSE) like the geometry events in
 #   flexarm.compiled.loop.simulate.
-# ruff: noqa: F821
+# ruff: noqa: F403, F405, F821
 import math as _math
 
 import numba as _numba
 import numpy as _np
 
-from flexarm.compiled._intrinsics import data_intrinsic as _data_intrinsic
+from flexarm.compiled._intrinsics import call_intrinsic as _call_intrinsic
 from flexarm.compiled._intrinsics import equation_intrinsic as _equation_intrinsic
+from flexarm.compiled._layout import *  # the layout constants, compile-time constants for numba
 
-_jit = _numba.njit(cache=True, error_model="numpy", nogil=True)
-# The right-hand side: compiled into the kernel, called with data pointers (no reference counting).
-_helper = _numba.njit(error_model="numpy", nogil=True)
+# The two compiled functions are C callbacks (numba.cfunc) on raw pointers: plain loads and stores (no
+# negative-index wrap-around test, no reference counting), a stable C ABI, and machine code that
+# flexarm.compiled.build stores and loads itself with llvmlite (a warm start imports neither numba nor SciPy).
+# The kernel calls the right-hand side through its address: numba would otherwise compile a jitted callee
+# twice, on its own and again inside its caller.
+_i64, _f64 = _numba.types.int64, _numba.types.float64
+_pf, _pi = _numba.types.CPointer(_f64), _numba.types.CPointer(_i64)
+RHS_SIGNATURE = _i64(_i64, _f64, _i64, _i64, _pf, _pf, _pi)
+#: kernel(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_address) -> code
+KERNEL_SIGNATURE = _i64(_i64, _pf, _pi, _pf, _pi, _pf, _pf, _i64, _pf, _f64, _i64, _i64)
+_OPTIONS = {"error_model": "numpy"}
 # Tiny helpers (a few statements) inlined at numba's IR level: cheap for functions this small.
 _small = _numba.njit(error_model="numpy", nogil=True, inline="always")
-# Data pointers of the argument arrays: plain loads and stores (no wrap-around test, no reference counting).
-_data = _data_intrinsic()
 
 # The generated equations, emitted in place: f(x, x_offset, p, p_offset, out, (out_offset, ...)).
 _equations = _equation_intrinsic(EOM_SOURCE, ("mass_matrix", "inertial_forces", "generalized_forces"))
 _energies = _equation_intrinsic(EOM_SOURCE, ("energies",))
-
-# Right-hand-side status codes (see flexarm.compiled.loop.simulate).
-RHS_OK = 0
-RHS_NONFINITE_STATE = 1
-RHS_NO_BEAM = 2
-RHS_SINGULAR = 3
-RHS_NONFINITE_DERIVATIVE = 4
-# advance() return codes
-ADV_CHUNK = 10  # reached t_stop (progress report), continue
-ADV_FINISHED = 11  # reached t_end
-ADV_ATTENTION = 12  # accepted step crossed r = L2 or r <= 0: the caller handles the events of that step
-ADV_NONFINITE_STEP = 13  # accepted step produced a non-finite state
-ADV_TOO_SMALL_STEP = 14  # step size fell below the spacing of floating-point numbers
-ADV_BUDGET = 15  # used its budget of evaluations: return to Python (Ctrl-C, time limits), then continue
-
-# Drive kinds, motion kinds (flexarm.motion), sensor kinds.
-DRIVE_LEADSCREW, DRIVE_FREE, DRIVE_PRESCRIBED = 0, 1, 2
-MOTION_NONE, MOTION_RAMP, MOTION_SINE, MOTION_SPINUP, MOTION_POLYNOMIAL, MOTION_SMOOTHSTEP = 0, 1, 2, 3, 4, 5
-SENSOR_COORDINATE = 0  # positions q[i] of listed coordinates (CoordinateSensor)
-SENSOR_RATE = 1  # rates q̇[i] of listed coordinates (CoordinateSensor with rates=True)
-
-# ---------------------------------------------------------------- layout of CI (int configuration)
-# Sizes.
-CI_DOF = 0
-CI_NX = 1  # states: 2 dof + controller states
-CI_NZ = 2  # controller states
-CI_NU = 3  # plant inputs
-CI_NW = 4  # block inputs w
-CI_NCH = 5  # bus channels
-CI_NAXES = 6  # rigid axes with a drive
-CI_NFREE = 7
-CI_NDRIVEN = 8
-CI_NTERMS = 9  # rows of generalized_forces
-CI_GEOM = 10  # index of the telescoping coordinate r checked > 0 (-1: no such check)
-CI_NREF = 11  # referenced axes (PPolys)
-CI_NSENSORS = 12
-CI_NENERGY = 13  # entries of energies
-CI_NTIP = 14  # tip-deflection columns
-# Offsets of int tables in CI.
-CI_I_FREE = 15  # nfree coordinate indices
-CI_I_DRIVEN = 16  # ndriven coordinate indices
-CI_I_AXES = 17  # naxes records of AXIS_REC ints
-CI_I_INPUTS = 18  # nu coordinate indices the inputs act on
-CI_I_SENSORS = 19  # nsensors records of SENSOR_REC ints
-CI_I_WIN = 20  # nw pairs (channel, setpoint channel or -1)
-CI_I_REFUSE = 21  # 3 nref flags: channel ref_<axis>(_dot, _ddot) needed
-CI_I_PPOLY = 22  # nref records (breakpoints, order, CF offset of breakpoints, CF offset of coefficients)
-CI_I_COLS = 23  # nonzero columns of D, C, A, B, K_aw: five lists, each [count, columns...]
-CI_I_TABLEAU = 24  # per row of DOP853 (0..15) and the Euler row 16: (CI offset of [count, columns...], CF offset
-#                    of their coefficients); zero coefficients are left out (exact: every K is finite)
-CI_I_TIP = 25  # ntip lists [count, coordinate indices...]
-# Offsets of float tables in CF.
-CI_F_P = 26  # the constant vector p of the generated code
-CI_F_FW = 27  # force weights (nterms)
-CI_F_AXES = 28  # naxes records of AXIS_FREC floats
-CI_F_SETPOINT = 29  # nw constant setpoints
-CI_F_D = 30  # D (nu x nw), row-major
-CI_F_C = 31  # C (nu x nz)
-CI_F_A = 32  # A (nz x nz)
-CI_F_B = 33  # B (nz x nw)
-CI_F_K = 34  # K_aw (nz x nu)
-CI_F_UMAX = 35  # u_max (nu)
-CI_F_SPARE = 36  # (unused)
-CI_F_TAB_C = 37  # nodes c of the TAB_ROWS rows
-CI_F_SPARE2 = 38  # (unused)
-CI_F_SPARE3 = 39  # (unused)
-CI_F_SPARE4 = 40  # (unused)
-CI_F_TIP = 41  # tip coefficients aligned with the CI_I_TIP lists
-# Offsets of the work arrays in W.
-CI_W_Y = 42
-CI_W_F = 43
-CI_W_YOLD = 44
-CI_W_K = 45  # 16 x nx stages
-CI_W_DENSE = 46  # 7 x nx dense-output coefficients
-CI_W_X = 47  # the state of the evaluation (nx)
-CI_W_FAILX = 48  # the state at which the right-hand side failed (nx)
-CI_W_OUT = 49  # derivative of a Python-called evaluation (nx)
-CI_W_M = 50  # dof x dof
-CI_W_H = 51  # dof: inertial forces, then f
-CI_W_G = 52  # nterms x dof
-CI_W_L = 53  # nfree x nfree Cholesky factor
-CI_W_B = 54  # nfree
-CI_W_QDD = 55  # dof
-CI_W_U = 56  # nu block output u
-CI_W_USAT = 57  # nu sat(u)
-CI_W_BUS = 58  # nch
-CI_W_WIN = 59  # nw block inputs
-CI_W_SCR = 60  # 2 nx scratch (error estimates)
-CI_SIZE = 61
-
-AXIS_REC = 7  # coordinate, input, drive kind, motion kind, motion parameter count, CF offset of the motion
-#              parameters, inertia variable (coordinate index)
-AXIS_FREC = 4  # lock threshold, inertia c0, c1, c2 (c0 + c1 v + c2 v^2 with v = q[inertia variable])
-SENSOR_REC = 5  # kind, channels, bus offset, CI offset of int parameters, CF offset of float parameters
-PPOLY_REC = 4
-TAB_ROWS = 23  # DOP853 rows 0..15 of A, the Euler row of the initial-step rule, E5, E3, the 4 rows of D
-EULER_ROW = 16
-E5_ROW, E3_ROW, DENSE_ROW = 17, 18, 19
-
-# ---------------------------------------------------------------- CF scalars, W scalars, IW counters
-CF_T_END = 0
-CF_RTOL = 1
-CF_ATOL = 2
-CF_MAX_STEP = 3
-CF_L2 = 4
-CF_PIVOT_RATIO = 5  # flexarm.plant.SINGULAR_PIVOT_RATIO
-CF_SAFETY = 6  # step-size control: safety, min factor, max factor, PI beta (flexarm.compiled.loop.STEP_CONTROL)
-CF_MIN_FACTOR = 7
-CF_MAX_FACTOR = 8
-CF_BETA = 9
-CF_SCALARS = 10
-
-W_T = 0  # time of the current state y
-W_H = 1  # next step size (absolute)
-W_T_OLD = 2  # start of the last accepted step
-W_H_STEP = 3  # its step size
-W_FAIL_T = 4  # time of a failed evaluation
-W_ERR_PREV = 5  # error norm of the last accepted step (PI control)
-W_SCALARS = 6
-
-IW_STEPS = 0
-IW_NFEV = 1
-IW_FILLED = 2  # samples written
-IW_OUTSIDE = 3  # r > L2 at the current state
-IW_RHS_CODE = 4
-IW_DENSE_READY = 5
-IW_REJECTED = 6
-IW_PHASE = 7  # PH_START before the first call, then PH_STEP between calls
-IW_SIZE = 8
-
-PH_START, PH_STEP = 0, 1
-
-# kernel() modes
-MODE_ADVANCE = 0  # integrate until t >= t_arg (t_stop), an event, or n_arg evaluations (the budget)
-MODE_RHS = 1  # derivative at (t_arg, out[0:nx]) into out[nx:2 nx], n_arg times (benchmarks: n_arg > 1)
-MODE_DERIVED = 2  # result columns of samples S[0:n_arg] at times grid[0:n_arg] into out (U, E, T blocks)
-MODE_DENSE = 3  # dense output of the last accepted step at t_arg into out[0:nx]
-MODE_SAMPLE = 4  # write the grid samples up to t_arg from the dense output of the last accepted step
-
 
 # ================================================================ small helpers (inlined)
 @_small
@@ -212,8 +80,7 @@ def _sensor_rate(c, ip, fp, xo, W, CF, CI):
 
 
 # ================================================================ the right-hand side
-@_helper
-def _rhs(controller_only, t_eval, oX, dest, W, CF, CI):
+def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
     """Closed-loop derivative of the state W[oX:oX+nx] at t_eval into W[dest:dest+nx]; returns an RHS_* code.
 
     The controller (LinearController.output order: the bus of reference PPolys and sensors, w, u = D w then
@@ -453,9 +320,11 @@ def _rhs(controller_only, t_eval, oX, dest, W, CF, CI):
     return code
 
 
+_call_rhs = _call_intrinsic(RHS_SIGNATURE)
+
+
 # ================================================================ the kernel
-@_jit
-def kernel(mode, W, IW, CF, CI, S, grid, out, t_arg, n_arg):
+def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_address):
     """The compiled closed loop; ``mode`` says what to do (MODE_*), see the modes above.
 
     MODE_ADVANCE integrates with DOP853 from the state in (W, IW) until t >= t_arg, an event, or n_arg
@@ -468,8 +337,6 @@ def kernel(mode, W, IW, CF, CI, S, grid, out, t_arg, n_arg):
     ``row`` of the tableau (CI_I_TABLEAU; DOP853's zero coefficients left out) from ``base`` at
     t_base + c h_eval, into stage ``dest``.  MODE_RHS returns the RHS_* code of its evaluation; the other modes 0.
     """
-    ngrid = grid.shape[0]
-    W, IW, CF, CI, S, grid, out = _data(W), _data(IW), _data(CF), _data(CI), _data(S), _data(grid), _data(out)
     nx, nu = CI[CI_NX], CI[CI_NU]
     oy, of, oyo, oK, oX = CI[CI_W_Y], CI[CI_W_F], CI[CI_W_YOLD], CI[CI_W_K], CI[CI_W_X]
     oF, ousat = CI[CI_W_DENSE], CI[CI_W_USAT]
@@ -539,7 +406,7 @@ def kernel(mode, W, IW, CF, CI, S, grid, out, t_arg, n_arg):
     t_eval = t_arg
     sample = 0
     repeats = n_arg
-    controller_only = mode == MODE_DERIVED  # (a variable: one compiled _rhs for both calls)
+    controller_only = 1 if mode == MODE_DERIVED else 0
     if mode == MODE_ADVANCE and IW[IW_PHASE] == PH_START:
         IW[IW_PHASE] = PH_STEP
         task, row, dest, base, t_base, h_eval = 0, 0, oK, oy, t, 0.0
@@ -601,7 +468,7 @@ def kernel(mode, W, IW, CF, CI, S, grid, out, t_arg, n_arg):
             t_eval = t_base + CF[fc + row] * h_eval
             IW[IW_NFEV] += 1
         if mode == MODE_DERIVED:
-            _rhs(controller_only, t_eval, oX, dest, W, CF, CI)
+            _call_rhs(rhs_address, controller_only, t_eval, oX, dest, W, CF, CI)
             # result columns of sample ``sample``: sat(u), the raw energy terms, the tip deflections
             ne, nt = CI[CI_NENERGY], CI[CI_NTIP]
             for kk in range(nu):
@@ -618,7 +485,7 @@ def kernel(mode, W, IW, CF, CI, S, grid, out, t_arg, n_arg):
                 ft += count
             sample += 1
             continue
-        code = _rhs(controller_only, t_eval, oX, dest, W, CF, CI)
+        code = _call_rhs(rhs_address, controller_only, t_eval, oX, dest, W, CF, CI)
         # ====================================================================== after the evaluation
         if mode == MODE_RHS:
             repeats -= 1
@@ -791,3 +658,19 @@ def kernel(mode, W, IW, CF, CI, S, grid, out, t_arg, n_arg):
                 S[os + i] += W[oyo + i]
             filled += 1
         IW[IW_FILLED] = filled
+
+
+def compile_objects(optimisation):
+    """Compile the right-hand side and the kernel: ({name: (object code, C symbol)}, the external symbols they
+    declare); flexarm.compiled.build stores them in the artefact cache and loads them with llvmlite.
+    ``optimisation(name)`` is the context (LLVM optimisation level) in which function ``name`` is compiled."""
+    out, undefined = {}, set()
+    for name, body, signature in (("rhs", _rhs_body, RHS_SIGNATURE), ("kernel", _kernel_body, KERNEL_SIGNATURE)):
+        with optimisation(name):
+            compiled = _numba.cfunc(signature, **_OPTIONS)(body)
+        library = compiled._library
+        out[name] = (bytes(library._get_compiled_object()), compiled.native_name)
+        module = library._final_module
+        undefined.update(f.name for f in module.functions if f.is_declaration and not f.name.startswith("llvm."))
+        undefined.update(g.name for g in module.global_variables if g.is_declaration)
+    return out, sorted(undefined)

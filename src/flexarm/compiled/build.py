@@ -1,52 +1,66 @@
-"""Assemble, cache and import the compiled closed loop for one generated equations module.
+"""Build, cache and load the compiled closed loop for one generated equations module.
 
-The compiled module is a header (the text of the generated equations ``eom_n{n}.py`` as the string
-``EOM_SOURCE``, verbatim, and the mode count) followed by the kernel template (``_kernel_template.py``), written
-once to the artefact cache and imported from there, so that numba's ``cache=True`` keeps the machine code beside
-it (in its ``__pycache__``).  The file name carries a digest of the equations, the template, the emitter
-(``_intrinsics.py``) and the numba, llvmlite, NumPy and Python versions: a changed equation, kernel or
-toolchain gives a new file and a fresh compilation, never a stale artefact.  Each jitted entry point of the
-template (the integration loop, the result columns, the Python-callable right-hand side) is compiled or loaded
-on its first call, so a run loads only what it uses.
+Building (once per model, toolchain and CPU): the text of the generated equations ``eom_n{n}.py`` (as the
+string ``EOM_SOURCE``, verbatim) followed by the kernel template (``_kernel_template.py``) is written to the
+artefact cache and imported; numba compiles its two C callbacks (the right-hand side and the kernel) and the
+machine code (ELF object code) is stored beside it with a small JSON record of the symbols.
+
+Loading (every later process): the object code is loaded with llvmlite's MCJIT and called through ctypes —
+numba itself is not imported, which saves most of a second of start-up per process (importing numba and
+initialising its compiler cost ~0.7 s CPU; loading the two objects ~0.04 s).
+
+The file names carry a digest of the equations, the template, the emitter and layout modules, the numba,
+llvmlite, NumPy and Python versions and the CPU the code was compiled for: a changed equation, kernel, toolchain
+or machine gives a new build, never a stale artefact.
 
 Cache location: ``$FLEXARM_CACHE/v<version>/compiled`` (default ``~/.cache/flexarm/v<version>/compiled``);
 :func:`clear_cache` (or ``rm -r`` of that folder) removes it.  If the folder cannot be written, a temporary
-folder is used for this process (compiled again in every process then).
+folder is used for this process (built again in every process then).
 """
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import hashlib
 import importlib.util
+import json
+import os
 import platform
 import shutil
 import sys
 import tempfile
+import time
+from contextlib import contextmanager
 from functools import cache
 from pathlib import Path
 from types import ModuleType
 
+from . import _layout
+
 HERE = Path(__file__).parent
 TEMPLATE = HERE / "_kernel_template.py"
 #: Sources whose text determines the machine code besides the equations (part of the digest).
-KERNEL_SOURCES = (TEMPLATE, HERE / "_intrinsics.py")
-
-#: Rough cold-compile CPU time (s) per entry point and mode count on the project's machine
-#: (docs/performance.md, "Cache"); used only for the message printed while compiling.
-COLD_COMPILE_ESTIMATE_S = {"advance": (2.0, 0.5), "derived_columns": (1.0, 0.25), "rhs": (1.5, 0.4)}
+KERNEL_SOURCES = (TEMPLATE, HERE / "_intrinsics.py", HERE / "_layout.py")
+#: LLVM optimisation level of each compiled function (docs/performance.md "Cache": measured build time against
+#: run time); the answers do not depend on it (no fastmath).
+OPTIMISATION_LEVEL = {"rhs": 3, "kernel": 3}
+#: Rough CPU seconds of a build on the project's machine: a + b n (docs/performance.md); for the message only.
+BUILD_ESTIMATE_S = (6.0, 0.7)
+#: Entry points of the kernel: name -> ctypes prototype (see KERNEL_SIGNATURE / RHS_SIGNATURE in the template).
+_PROTOTYPES = {
+    "kernel": ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64, *[ctypes.c_void_p] * 6, ctypes.c_int64,
+                               ctypes.c_void_p, ctypes.c_double, ctypes.c_int64, ctypes.c_int64),
+}
 
 
 def numba_available() -> bool:
-    """Whether numba can be imported (the compiled path needs it)."""
-    try:
-        import numba  # noqa: F401
-    except Exception:  # noqa: BLE001 (ImportError, or a broken install, e.g. an llvmlite mismatch)
-        return False
-    return True
+    """Whether the compiled path can be used: numba and llvmlite are installed (neither is imported here)."""
+    return importlib.util.find_spec("numba") is not None and importlib.util.find_spec("llvmlite") is not None
 
 
 def cache_dir() -> Path:
-    """Folder of the compiled artefacts (assembled sources and numba's machine code)."""
+    """Folder of the compiled artefacts (assembled sources, object code, records)."""
     from .. import __version__
     from ..generated import cache_dir as generated_cache
 
@@ -59,12 +73,131 @@ def clear_cache() -> None:
     kernel_for.cache_clear()
 
 
+# ---------------------------------------------------------------------------------------------- llvmlite
+@cache
+def _llvm():
+    """llvmlite.binding, initialised, with the shim module of the numba helpers the object code refers to."""
+    import llvmlite.binding as llvm
+
+    llvm.initialize_native_target()
+    llvm.initialize_native_asmprinter()
+    return llvm
+
+
+#: numba's C helpers that a cfunc's object code calls (numba defines them in its _helperlib extension, whose
+#: symbols are not exported): the same functions in LLVM IR, so that loading needs no numba.  The GIL pair is
+#: only used on a C callback's error path (the kernel raises nothing); nextafter is the C library's.
+_SHIM_IR = """
+declare i32 @PyGILState_Ensure()
+declare void @PyGILState_Release(i32)
+declare double @nextafter(double, double)
+define void @numba_gil_ensure(ptr %state) {
+  %v = call i32 @PyGILState_Ensure()
+  store i32 %v, ptr %state
+  ret void
+}
+define void @numba_gil_release(ptr %state) {
+  %v = load i32, ptr %state
+  call void @PyGILState_Release(i32 %v)
+  ret void
+}
+define double @numba_nextafter(double %a, double %b) {
+  %v = call double @nextafter(double %a, double %b)
+  ret double %v
+}
+"""
+_SHIM_SYMBOLS = ("numba_gil_ensure", "numba_gil_release", "numba_nextafter")
+
+
+def _undefined_symbols(code: bytes) -> list[str]:
+    """Names of the undefined symbols of an ELF64 little-endian object (the .o numba produces on Linux)."""
+    import struct
+
+    if code[:4] != b"\x7fELF" or code[4] != 2 or code[5] != 1:
+        return []
+    shoff, = struct.unpack_from("<Q", code, 0x28)
+    shentsize, shnum = struct.unpack_from("<HH", code, 0x3A)
+    sections = [struct.unpack_from("<IIQQQQIIQQ", code, shoff + i * shentsize) for i in range(shnum)]
+    names = []
+    for _, kind, _, _, offset, size, link, _, _, entsize in sections:
+        if kind != 2:  # SHT_SYMTAB
+            continue
+        strtab = sections[link][4]
+        for k in range(size // entsize):
+            name_off, _, _, shndx, _, _ = struct.unpack_from("<IBBHQQ", code, offset + k * entsize)
+            if shndx == 0 and name_off:  # SHN_UNDEF
+                end = code.index(b"\0", strtab + name_off)
+                names.append(code[strtab + name_off : end].decode())
+    return names
+
+
+def _resolve(names) -> None:
+    """Give MCJIT the address of each symbol the object code needs (the process's libpython, libc, libm)."""
+    llvm = _llvm()
+    process = ctypes.CDLL(None)
+    libm = ctypes.util.find_library("m")
+    libraries = [process] + ([ctypes.CDLL(libm)] if libm else [])
+    for name in names:
+        if name in _SHIM_SYMBOLS or llvm.address_of_symbol(name):
+            continue
+        for lib in libraries:
+            try:
+                llvm.add_symbol(name, ctypes.addressof(ctypes.c_char.in_dll(lib, name)))
+                break
+            except ValueError:
+                continue
+        else:
+            raise RuntimeError(f"compiled kernel: symbol {name!r} of the object code not found in this process")
+
+
+_ENGINES = []  # the execution engines of loaded kernels: their machine code lives as long as they do
+
+
+def _load_objects(objects: dict, undefined) -> dict:
+    """Load ``{name: (object code, symbol)}`` into a new MCJIT engine; ``{name: address}``."""
+    llvm = _llvm()
+    names = set(undefined)
+    for code, _ in objects.values():
+        names.update(_undefined_symbols(code))
+    _resolve(sorted(names))
+    target = llvm.Target.from_default_triple()
+    tm = target.create_target_machine(cpu=llvm.get_host_cpu_name(), features=llvm.get_host_cpu_features().flatten())
+    shim = llvm.parse_assembly(_SHIM_IR)
+    shim.triple = llvm.get_process_triple()
+    engine = llvm.create_mcjit_compiler(shim, tm)
+    for code, _ in objects.values():
+        engine.add_object_file(llvm.ObjectFileRef.from_data(code))
+    engine.finalize_object()
+    _ENGINES.append(engine)
+    addresses = {name: engine.get_function_address(symbol) for name, (_, symbol) in objects.items()}
+    missing = [name for name, a in addresses.items() if not a]
+    if missing:
+        raise RuntimeError(f"compiled kernel: symbols {missing} not found in the object code")
+    return addresses
+
+
+def _host_cpu() -> str:
+    """What numba compiles for: the host CPU and its features (or NUMBA_CPU_NAME / NUMBA_CPU_FEATURES)."""
+    llvm = _llvm()
+    name = os.environ.get("NUMBA_CPU_NAME") or llvm.get_host_cpu_name()
+    features = os.environ.get("NUMBA_CPU_FEATURES") or llvm.get_host_cpu_features().flatten()
+    return f"{name}|{features}"
+
+
+# ---------------------------------------------------------------------------------------------- building
 def _toolchain() -> str:
-    import llvmlite
-    import numba
     import numpy
 
-    return f"{numba.__version__}|{llvmlite.__version__}|{numpy.__version__}|{sys.version}|{platform.machine()}"
+    def version(name):
+        try:
+            from importlib.metadata import version as v
+
+            return v(name)
+        except Exception:  # noqa: BLE001 (not installed as a distribution: still part of the key)
+            return "?"
+
+    return (f"numba {version('numba')}|llvmlite {version('llvmlite')}|numpy {numpy.__version__}|{sys.version}|"
+            f"{platform.machine()}|{_host_cpu()}|O{sorted(OPTIMISATION_LEVEL.items())}")
 
 
 def assemble(eom_text: str, n: int) -> tuple[str, str]:
@@ -82,54 +215,132 @@ def assemble(eom_text: str, n: int) -> tuple[str, str]:
     return text, digest
 
 
-def kernel_module(n: int) -> ModuleType:
-    """The imported compiled-loop module for the arm's generated equations with ``n`` modes."""
-    from ..generated import load_equations
+@contextmanager
+def _optimisation_level(name: str):
+    """numba's LLVM optimisation level while function ``name`` is built (unless the user set NUMBA_OPT)."""
+    from numba.core import config
 
-    return kernel_for(load_equations(n))
+    saved = config.OPT
+    if "NUMBA_OPT" not in os.environ:
+        config.OPT = type(saved)(OPTIMISATION_LEVEL[name])
+    try:
+        yield
+    finally:
+        config.OPT = saved
+
+
+def _build(path: Path, text: str, n: int, stream=None):
+    """Compile the assembled kernel ``text`` (written to ``path``); ({name: (object code, symbol)}, the
+    external symbols the code declares)."""
+    from ..fileio import atomic_write_text
+
+    seconds = BUILD_ESTIMATE_S[0] + BUILD_ESTIMATE_S[1] * n
+    print(f"flexarm: compiling the closed loop for n = {n} modes with numba (first use of this model, numba "
+          f"version and CPU; about {seconds:.0f} s of CPU, once; cached in {path.parent})",
+          file=stream or sys.stderr)
+    if not path.exists():
+        atomic_write_text(path, text)
+    name = f"flexarm_compiled_{path.stem}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module.compile_objects(_optimisation_level)
+
+
+class Kernel:
+    """A loaded compiled closed loop for one generated equations module.
+
+    Attributes
+    ----------
+    kernel : ctypes function
+        ``kernel(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_address) -> code`` on raw data
+        pointers (see ``_kernel_template.py``).
+    rhs_address : int
+        Address of the compiled right-hand side, passed to ``kernel``.
+    path : pathlib.Path
+        The assembled source in the artefact cache (the object code and record are beside it).
+    built_s, load_s : float
+        CPU seconds this process spent building (0 if loaded from the cache) and loading the machine code.
+
+    The layout constants of :mod:`flexarm.compiled._layout` are attributes too (``k.CI_NX``, ``k.MODE_RHS``).
+    """
+
+    def __init__(self, addresses: dict, path: Path, built_s: float, load_s: float):
+        self.kernel = _PROTOTYPES["kernel"](addresses["kernel"])
+        self.rhs_address = int(addresses["rhs"])
+        self.path = path
+        self.built_s = built_s
+        self.load_s = load_s
+
+    def __getattr__(self, name):
+        return getattr(_layout, name)
+
+
+def _record_path(path: Path) -> Path:
+    return path.with_suffix(".json")
+
+
+def is_cached(eom: ModuleType) -> bool:
+    """Whether the artefact cache holds the machine code of the kernel for ``eom`` (no build needed)."""
+    _, digest = assemble(Path(eom.__file__).read_text(encoding="utf-8"), int(getattr(eom, "N_MODES", 0)))
+    return _record_path(cache_dir() / f"closed_loop_{Path(eom.__file__).stem}_{digest}.py").is_file()
+
+
+def _read_artefacts(path: Path):
+    """({name: (object code, symbol)}, undefined symbols) from the cache, or None."""
+    try:
+        record = json.loads(_record_path(path).read_text(encoding="utf-8"))
+        return ({name: (path.with_suffix(f".{name}.o").read_bytes(), symbol)
+                 for name, symbol in record["symbols"].items()}, record.get("undefined", []))
+    except (OSError, ValueError, KeyError):
+        return None
+
+
+def _write_artefacts(path: Path, objects: dict, undefined, built_s: float) -> None:
+    from ..fileio import atomic_write_text
+
+    for name, (code, _) in objects.items():
+        target = path.with_suffix(f".{name}.o")
+        tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
+        tmp.write_bytes(code)
+        os.replace(tmp, target)
+    record = {"symbols": {name: symbol for name, (_, symbol) in objects.items()}, "toolchain": _toolchain(),
+              "undefined": sorted(set(undefined)),
+              "build_cpu_s": round(built_s, 2), "built_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    atomic_write_text(_record_path(path), json.dumps(record, indent=1) + "\n")  # last: marks the build complete
 
 
 @cache
-def kernel_for(eom: ModuleType) -> ModuleType:
-    """The imported compiled-loop module for the generated equations module ``eom`` (any model whose generated
+def kernel_for(eom: ModuleType) -> Kernel:
+    """The loaded compiled closed loop for the generated equations module ``eom`` (any model whose generated
     module has the functions mass_matrix, inertial_forces, generalized_forces, energies and the constants DOF,
-    PARAMETERS, FORCE_TERMS, ENERGY_TERMS).  Its entry points compile (or load from the cache) on first call."""
-    from ..fileio import atomic_write_text
-
-    text, digest = assemble(Path(eom.__file__).read_text(encoding="utf-8"), int(getattr(eom, "N_MODES", 0)))
-    stem = Path(eom.__file__).stem
-    name = f"closed_loop_{stem}_{digest}"
-    path = cache_dir() / f"{name}.py"
-    try:
-        if not path.exists():
-            atomic_write_text(path, text)
-    except OSError:  # read-only home: compile in a private temporary folder (no reuse across processes)
-        path = Path(tempfile.mkdtemp(prefix="flexarm-compiled-")) / f"{name}.py"
-        path.write_text(text, encoding="utf-8")
-    spec = importlib.util.spec_from_file_location(f"flexarm_compiled_{name}", path)
-    module = importlib.util.module_from_spec(spec)
-    # numba's cache re-imports the defining module by name when it loads machine code: register it.
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    module.KERNEL_PATH = path
-    module.KERNEL_DIGEST = digest
-    return module
-
-
-def is_cached(module: ModuleType, entry: str) -> bool:
-    """Whether numba's cache holds machine code of ``module``'s entry point ``entry`` (an index file)."""
-    path = Path(module.KERNEL_PATH)
-    return any((path.parent / "__pycache__").glob(f"{path.stem}.{entry}-*.nbi"))
+    PARAMETERS, FORCE_TERMS, ENERGY_TERMS): loaded from the artefact cache, or built once and cached."""
+    n = int(getattr(eom, "N_MODES", 0))
+    text, digest = assemble(Path(eom.__file__).read_text(encoding="utf-8"), n)
+    path = cache_dir() / f"closed_loop_{Path(eom.__file__).stem}_{digest}.py"
+    cached = _read_artefacts(path)
+    built = 0.0
+    if cached is None:
+        c0 = time.process_time()
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            objects, undefined = _build(path, text, n)
+            built = time.process_time() - c0
+            _write_artefacts(path, objects, undefined, built)
+        except OSError:  # read-only cache folder: build in a private temporary folder (no reuse across processes)
+            path = Path(tempfile.mkdtemp(prefix="flexarm-compiled-")) / path.name
+            objects, undefined = _build(path, text, n)
+            built = time.process_time() - c0
+    else:
+        objects, undefined = cached
+    c0 = time.process_time()
+    addresses = _load_objects(objects, undefined)
+    return Kernel(addresses, path, built, time.process_time() - c0)
 
 
-def announce_compile(module: ModuleType, entries, n: int, stream=None) -> None:
-    """Print what is about to be compiled (first use of a model) and roughly how long it takes."""
-    missing = [e for e in entries if not is_cached(module, e)]
-    if not missing:
-        return
-    seconds = sum(COLD_COMPILE_ESTIMATE_S.get(e, (1.0, 0.3))[0] + COLD_COMPILE_ESTIMATE_S.get(e, (1.0, 0.3))[1] * n
-                  for e in missing)
-    what = ", ".join({"advance": "integration loop", "derived_columns": "result columns",
-                      "rhs": "right-hand side"}.get(e, e) for e in missing)
-    print(f"flexarm: compiling the closed loop for n = {n} modes with numba ({what}; first use, about "
-          f"{seconds:.0f} s of CPU; cached in {Path(module.KERNEL_PATH).parent})", file=stream or sys.stderr)
+def kernel_module(n: int) -> Kernel:
+    """The loaded compiled closed loop for the arm's generated equations with ``n`` modes."""
+    from ..generated import load_equations
+
+    return kernel_for(load_equations(n))

@@ -23,7 +23,7 @@ import time as _time
 import numpy as np
 
 from . import _dop853 as _dop
-from .build import announce_compile, kernel_for, numba_available
+from .build import kernel_for, numba_available
 
 _MOTION_KINDS = {"Constant": 0, "Ramp": 1, "Sine": 2, "SpinUp": 3, "Polynomial": 4, "SmoothStep": 5}
 _DRIVE_KINDS = {"leadscrew": 0, "free": 1, "prescribed": 2}
@@ -252,7 +252,7 @@ class CompiledLoop:
         if reason is not None:
             raise ValueError(f"cannot compile this closed loop: {reason}")
         t0 = _time.perf_counter()
-        self.kernel = k = kernel_for(plant.eom)
+        self.kernel = kernel_for(plant.eom)
         self.plant = plant
         self.controller = controller
         self.linear = linear_form(controller)
@@ -260,12 +260,14 @@ class CompiledLoop:
         self.n_states = 2 * plant.dof + controller.n_states
         self.rhs_evaluations = 0
         self._build_tables()
-        self._grid1 = np.zeros(1)
-        self._S1 = np.zeros((1, self.nx))
-        announce_compile(k, ["kernel"], plant.n)
-        x = np.zeros(self.n_states)
-        x[0] = 1.0
-        self.rhs(0.0, x)  # compiles, or loads from the cache, the one kernel function
+        self._spare = np.zeros(max(2 * self.nx, 1))  # S / grid / out of the modes that do not use them
+        # raw data pointers of the kernel's arrays (they are never reallocated)
+        self._args = (self.W.ctypes.data, self.IW.ctypes.data, self.CF.ctypes.data, self.CI.ctypes.data)
+        self._spare_ptr = self._spare.ctypes.data
+        if purpose == "rhs":
+            x = np.zeros(self.n_states)
+            x[0] = 1.0
+            self.rhs(0.0, x)
         #: Seconds spent importing and (on first use) compiling or loading the machine code.
         self.load_time_s = _time.perf_counter() - t0
 
@@ -372,14 +374,18 @@ class CompiledLoop:
         return self.W[o : o + (self.nx if size is None else size)]
 
     # ------------------------------------------------------------------ pieces
+    def _call(self, mode, S, grid, ngrid, out, t_arg, n_arg) -> int:
+        """The kernel in ``mode`` (S, grid, out: data pointers)."""
+        k = self.kernel
+        return int(k.kernel(mode, *self._args, S, grid, int(ngrid), out, float(t_arg), int(n_arg), k.rhs_address))
+
     def evaluate(self, t: float, x, repeat: int = 1):
         """(RHS_* code, derivative) at (t, x) from the kernel (``repeat`` > 1: that many evaluations, for
         benchmarks)."""
-        k = self.kernel
         buf = np.empty(2 * self.nx)
         buf[: self.nx] = x
-        code = k.kernel(k.MODE_RHS, self.W, self.IW, self.CF, self.CI, self._S1, self._grid1, buf, float(t),
-                        int(repeat))
+        sp = self._spare_ptr
+        code = self._call(self.kernel.MODE_RHS, sp, sp, 0, buf.ctypes.data, t, repeat)
         return code, buf[self.nx :]
 
     def rhs(self, t: float, x) -> np.ndarray:
@@ -422,30 +428,38 @@ class CompiledLoop:
         """Inputs (m, nu), raw energy terms (m, len(ENERGY_TERMS)) and tip deflections (m, ntip) per sample."""
         k = self.kernel
         X = np.ascontiguousarray(X, dtype=float)
+        t = np.ascontiguousarray(t, dtype=float)
         m = X.shape[0]
+        if X.shape != (m, self.nx) or t.shape != (m,):
+            raise ValueError(f"samples of shape {X.shape} and times {t.shape}: expected ({m}, {self.nx}) and ({m},)")
         nu, ne, nt = (int(self.CI[s]) for s in (k.CI_NU, k.CI_NENERGY, k.CI_NTIP))
-        out = np.empty(m * (nu + ne + nt))
-        k.kernel(k.MODE_DERIVED, self.W, self.IW, self.CF, self.CI, X, np.ascontiguousarray(t, dtype=float), out,
-                 0.0, m)
+        out = np.empty(max(m * (nu + ne + nt), 1))
+        self._call(k.MODE_DERIVED, X.ctypes.data, t.ctypes.data, m, out.ctypes.data, 0.0, m)
         return (out[: m * nu].reshape(m, nu), out[m * nu : m * (nu + ne)].reshape(m, ne),
-                out[m * (nu + ne) :].reshape(m, nt))
+                out[m * (nu + ne) : m * (nu + ne + nt)].reshape(m, nt))
 
-    def advance(self, S, grid, t_stop: float, budget: int) -> int:
+    def attach(self, S, grid) -> None:
+        """Use the sample matrix S (m, nx) and the grid (m,) in the following integration calls."""
+        if S.shape != (grid.size, self.nx) or not (S.flags.c_contiguous and grid.flags.c_contiguous):
+            raise ValueError("samples and grid must be C-contiguous, of shapes (m, nx) and (m,)")
+        self._S, self._grid = S, grid  # keep them alive while the kernel writes into them
+        self._run = (S.ctypes.data, grid.ctypes.data, grid.size)
+
+    def advance(self, t_stop: float, budget: int) -> int:
         """Integrate (the kernel's MODE_ADVANCE) until t_stop, an event or ``budget`` evaluations."""
-        k = self.kernel
-        return int(k.kernel(k.MODE_ADVANCE, self.W, self.IW, self.CF, self.CI, S, grid, self._grid1, float(t_stop),
-                            int(budget)))
+        S, grid, ngrid = self._run
+        return self._call(self.kernel.MODE_ADVANCE, S, grid, ngrid, self._spare_ptr, t_stop, budget)
 
-    def sample_until(self, S, grid, t_limit: float) -> None:
+    def sample_until(self, t_limit: float) -> None:
         """Write the grid samples up to t_limit from the dense output of the last accepted step."""
-        k = self.kernel
-        k.kernel(k.MODE_SAMPLE, self.W, self.IW, self.CF, self.CI, S, grid, self._grid1, float(t_limit), 0)
+        S, grid, ngrid = self._run
+        self._call(self.kernel.MODE_SAMPLE, S, grid, ngrid, self._spare_ptr, t_limit, 0)
 
     def dense(self, t: float) -> np.ndarray:
         """Dense output of the last accepted step at time t (s)."""
-        k = self.kernel
         out = np.empty(self.nx)
-        k.kernel(k.MODE_DENSE, self.W, self.IW, self.CF, self.CI, self._S1, self._grid1, out, float(t), 0)
+        sp = self._spare_ptr
+        self._call(self.kernel.MODE_DENSE, sp, sp, 0, out.ctypes.data, t, 0)
         return out
 
 
@@ -482,6 +496,7 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     grid = output_grid(t_end, output_step)
     S = np.full((grid.size, nx), np.nan)
     S[0] = x0
+    loop.attach(S, grid)
     y = loop._view(k.CI_W_Y)
     y[:] = x0
     W[k.W_H] = 0.0 if first_step is None else float(first_step)  # 0: SciPy's initial-step rule
@@ -531,7 +546,7 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     while status == "completed":
         nfev = int(IW[k.IW_NFEV])
         c0 = _time.perf_counter()
-        code = loop.advance(S, grid, t_stop, budget)
+        code = loop.advance(t_stop, budget)
         now = _time.perf_counter()
         if code == k.ADV_BUDGET:
             if call_budget is None:  # evaluations that take about CALL_SECONDS of wall time
@@ -583,7 +598,7 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
                 events.append(_event("geometry_exit", tc, loop.dense(tc), text))
                 status, message = "failed", text
                 stop_here = tc
-            loop.sample_until(S, grid, t_new if stop_here is None else stop_here)
+            loop.sample_until(t_new if stop_here is None else stop_here)
         else:  # a right-hand-side failure inside a step
             rhs_failure(code, float(W[k.W_FAIL_T]), loop._view(k.CI_W_FAILX).copy())
     wall = _time.perf_counter() - wall0

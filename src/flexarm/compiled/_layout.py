@@ -1,0 +1,147 @@
+"""Layout of the compiled closed loop's flat arrays and its codes, shared by the kernel and its Python side.
+
+The kernel (``_kernel_template.py``, numba) reads these names as compile-time constants; flexarm.compiled.loop
+builds the arrays with them.  Pure Python: loading a cached kernel imports neither numba nor SciPy.
+
+Arrays: CF (float configuration), CI (int configuration: sizes, then the offsets of every table in CI, CF and
+W), W (float work: integrator state, stages, scratch), IW (int counters), S (samples, row-major), grid (sample
+times), out (results of the Python-called modes).
+"""
+
+# Right-hand-side status codes (see flexarm.compiled.loop.simulate).
+RHS_OK = 0
+RHS_NONFINITE_STATE = 1
+RHS_NO_BEAM = 2
+RHS_SINGULAR = 3
+RHS_NONFINITE_DERIVATIVE = 4
+# advance() return codes
+ADV_CHUNK = 10  # reached t_stop (progress report), continue
+ADV_FINISHED = 11  # reached t_end
+ADV_ATTENTION = 12  # accepted step crossed r = L2 or r <= 0: the caller handles the events of that step
+ADV_NONFINITE_STEP = 13  # accepted step produced a non-finite state
+ADV_TOO_SMALL_STEP = 14  # step size fell below the spacing of floating-point numbers
+ADV_BUDGET = 15  # used its budget of evaluations: return to Python (Ctrl-C, time limits), then continue
+
+# Drive kinds, motion kinds (flexarm.motion), sensor kinds.
+DRIVE_LEADSCREW, DRIVE_FREE, DRIVE_PRESCRIBED = 0, 1, 2
+MOTION_NONE, MOTION_RAMP, MOTION_SINE, MOTION_SPINUP, MOTION_POLYNOMIAL, MOTION_SMOOTHSTEP = 0, 1, 2, 3, 4, 5
+SENSOR_COORDINATE = 0  # positions q[i] of listed coordinates (CoordinateSensor)
+SENSOR_RATE = 1  # rates q̇[i] of listed coordinates (CoordinateSensor with rates=True)
+
+# ---------------------------------------------------------------- layout of CI (int configuration)
+# Sizes.
+CI_DOF = 0
+CI_NX = 1  # states: 2 dof + controller states
+CI_NZ = 2  # controller states
+CI_NU = 3  # plant inputs
+CI_NW = 4  # block inputs w
+CI_NCH = 5  # bus channels
+CI_NAXES = 6  # rigid axes with a drive
+CI_NFREE = 7
+CI_NDRIVEN = 8
+CI_NTERMS = 9  # rows of generalized_forces
+CI_GEOM = 10  # index of the telescoping coordinate r checked > 0 (-1: no such check)
+CI_NREF = 11  # referenced axes (PPolys)
+CI_NSENSORS = 12
+CI_NENERGY = 13  # entries of energies
+CI_NTIP = 14  # tip-deflection columns
+# Offsets of int tables in CI.
+CI_I_FREE = 15  # nfree coordinate indices
+CI_I_DRIVEN = 16  # ndriven coordinate indices
+CI_I_AXES = 17  # naxes records of AXIS_REC ints
+CI_I_INPUTS = 18  # nu coordinate indices the inputs act on
+CI_I_SENSORS = 19  # nsensors records of SENSOR_REC ints
+CI_I_WIN = 20  # nw pairs (channel, setpoint channel or -1)
+CI_I_REFUSE = 21  # 3 nref flags: channel ref_<axis>(_dot, _ddot) needed
+CI_I_PPOLY = 22  # nref records (breakpoints, order, CF offset of breakpoints, CF offset of coefficients)
+CI_I_COLS = 23  # nonzero columns of D, C, A, B, K_aw: five lists, each [count, columns...]
+CI_I_TABLEAU = 24  # per row of DOP853 (0..15) and the Euler row 16: (CI offset of [count, columns...], CF offset
+#                    of their coefficients); zero coefficients are left out (exact: every K is finite)
+CI_I_TIP = 25  # ntip lists [count, coordinate indices...]
+# Offsets of float tables in CF.
+CI_F_P = 26  # the constant vector p of the generated code
+CI_F_FW = 27  # force weights (nterms)
+CI_F_AXES = 28  # naxes records of AXIS_FREC floats
+CI_F_SETPOINT = 29  # nw constant setpoints
+CI_F_D = 30  # D (nu x nw), row-major
+CI_F_C = 31  # C (nu x nz)
+CI_F_A = 32  # A (nz x nz)
+CI_F_B = 33  # B (nz x nw)
+CI_F_K = 34  # K_aw (nz x nu)
+CI_F_UMAX = 35  # u_max (nu)
+CI_F_SPARE = 36  # (unused)
+CI_F_TAB_C = 37  # nodes c of the TAB_ROWS rows
+CI_F_SPARE2 = 38  # (unused)
+CI_F_SPARE3 = 39  # (unused)
+CI_F_SPARE4 = 40  # (unused)
+CI_F_TIP = 41  # tip coefficients aligned with the CI_I_TIP lists
+# Offsets of the work arrays in W.
+CI_W_Y = 42
+CI_W_F = 43
+CI_W_YOLD = 44
+CI_W_K = 45  # 16 x nx stages
+CI_W_DENSE = 46  # 7 x nx dense-output coefficients
+CI_W_X = 47  # the state of the evaluation (nx)
+CI_W_FAILX = 48  # the state at which the right-hand side failed (nx)
+CI_W_OUT = 49  # derivative of a Python-called evaluation (nx)
+CI_W_M = 50  # dof x dof
+CI_W_H = 51  # dof: inertial forces, then f
+CI_W_G = 52  # nterms x dof
+CI_W_L = 53  # nfree x nfree Cholesky factor
+CI_W_B = 54  # nfree
+CI_W_QDD = 55  # dof
+CI_W_U = 56  # nu block output u
+CI_W_USAT = 57  # nu sat(u)
+CI_W_BUS = 58  # nch
+CI_W_WIN = 59  # nw block inputs
+CI_W_SCR = 60  # 2 nx scratch (error estimates)
+CI_SIZE = 61
+
+AXIS_REC = 7  # coordinate, input, drive kind, motion kind, motion parameter count, CF offset of the motion
+#              parameters, inertia variable (coordinate index)
+AXIS_FREC = 4  # lock threshold, inertia c0, c1, c2 (c0 + c1 v + c2 v^2 with v = q[inertia variable])
+SENSOR_REC = 5  # kind, channels, bus offset, CI offset of int parameters, CF offset of float parameters
+PPOLY_REC = 4
+TAB_ROWS = 23  # DOP853 rows 0..15 of A, the Euler row of the initial-step rule, E5, E3, the 4 rows of D
+EULER_ROW = 16
+E5_ROW, E3_ROW, DENSE_ROW = 17, 18, 19
+
+# ---------------------------------------------------------------- CF scalars, W scalars, IW counters
+CF_T_END = 0
+CF_RTOL = 1
+CF_ATOL = 2
+CF_MAX_STEP = 3
+CF_L2 = 4
+CF_PIVOT_RATIO = 5  # flexarm.plant.SINGULAR_PIVOT_RATIO
+CF_SAFETY = 6  # step-size control: safety, min factor, max factor, PI beta (flexarm.compiled.loop.STEP_CONTROL)
+CF_MIN_FACTOR = 7
+CF_MAX_FACTOR = 8
+CF_BETA = 9
+CF_SCALARS = 10
+
+W_T = 0  # time of the current state y
+W_H = 1  # next step size (absolute)
+W_T_OLD = 2  # start of the last accepted step
+W_H_STEP = 3  # its step size
+W_FAIL_T = 4  # time of a failed evaluation
+W_ERR_PREV = 5  # error norm of the last accepted step (PI control)
+W_SCALARS = 6
+
+IW_STEPS = 0
+IW_NFEV = 1
+IW_FILLED = 2  # samples written
+IW_OUTSIDE = 3  # r > L2 at the current state
+IW_RHS_CODE = 4
+IW_DENSE_READY = 5
+IW_REJECTED = 6
+IW_PHASE = 7  # PH_START before the first call, then PH_STEP between calls
+IW_SIZE = 8
+
+PH_START, PH_STEP = 0, 1
+
+# kernel() modes
+MODE_ADVANCE = 0  # integrate until t >= t_arg (t_stop), an event, or n_arg evaluations (the budget)
+MODE_RHS = 1  # derivative at (t_arg, out[0:nx]) into out[nx:2 nx], n_arg times (benchmarks: n_arg > 1)
+MODE_DERIVED = 2  # result columns of samples S[0:n_arg] at times grid[0:n_arg] into out (U, E, T blocks)
+MODE_DENSE = 3  # dense output of the last accepted step at t_arg into out[0:nx]
+MODE_SAMPLE = 4  # write the grid samples up to t_arg from the dense output of the last accepted step
