@@ -58,7 +58,8 @@ _pf, _pi = _numba.types.CPointer(_f64), _numba.types.CPointer(_i64)
 RHS_SIGNATURE = _i64(_i64, _f64, _i64, _i64, _pf, _pf, _pi)
 #: kernel(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_address) -> code
 KERNEL_SIGNATURE = _i64(_i64, _pf, _pi, _pf, _pi, _pf, _pf, _i64, _pf, _f64, _i64, _i64)
-_OPTIONS = {"error_model": "numpy"}
+# no_rewrites: numba's IR rewrites (constant getitem, array expressions, ...) do nothing for this code
+_OPTIONS = {"error_model": "numpy", "no_rewrites": True}
 # Tiny helpers (a few statements) inlined at numba's IR level: cheap for functions this small.
 _small = _numba.njit(error_model="numpy", nogil=True, inline="always")
 

@@ -42,9 +42,10 @@ HERE = Path(__file__).parent
 TEMPLATE = HERE / "_kernel_template.py"
 #: Sources whose text determines the machine code besides the equations (part of the digest).
 KERNEL_SOURCES = (TEMPLATE, HERE / "_intrinsics.py", HERE / "_layout.py")
-#: LLVM optimisation level of each compiled function (docs/performance.md "Cache": measured build time against
-#: run time); the answers do not depend on it (no fastmath).
-OPTIMISATION_LEVEL = {"rhs": 3, "kernel": 3}
+#: LLVM optimisation level of each compiled function; the answers do not depend on it (no fastmath).  O2 builds
+#: with ~40 % less LLVM time than numba's default O3 and runs as fast (O1: ~4 % slower RHS); measured in
+#: docs/performance.md "Cache".
+OPTIMISATION_LEVEL = {"rhs": 2, "kernel": 2}
 #: Rough CPU seconds of a build on the project's machine: a + b n (docs/performance.md); for the message only.
 BUILD_ESTIMATE_S = (6.0, 0.7)
 #: Entry points of the kernel: name -> ctypes prototype (see KERNEL_SIGNATURE / RHS_SIGNATURE in the template).
