@@ -1,0 +1,270 @@
+"""The generic compiled kernel (flexarm.compiled): its DOP853 coefficients, its equations, its linear controller,
+its imports, and that Ctrl-C and time limits act within a fraction of a second without changing the steps.
+
+Every test runs the n = 2 arm (the kernel the rest of the suite builds too) except the equation emitter's,
+which compares with numba-compiled generated code for n = 0 (cheap to compile).
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("numba")
+
+from flexarm import compiled
+from flexarm.compiled import _dop853
+from flexarm.controllers import LinearController
+from flexarm.plant import FlexibleArm
+from flexarm.references import ReferenceSignal
+from flexarm.runner import build_controller, run
+from flexarm.scenarios import load_scenario
+from flexarm.sensors import CoordinateSensor, Sensor
+from flexarm.simulator import ClosedLoop
+
+SRC = str(Path(compiled.__file__).resolve().parents[2])
+
+
+def _env():
+    return dict(os.environ, PYTHONPATH=SRC)
+
+
+def test_dop853_coefficients_are_scipys():
+    from scipy.integrate._ivp import dop853_coefficients as scipy_dop
+
+    for name in ("A", "C", "E3", "E5", "D"):
+        assert np.array_equal(np.array(getattr(_dop853, name)), getattr(scipy_dop, name)), name
+    assert (_dop853.N_STAGES, _dop853.N_STAGES_EXTENDED, _dop853.INTERPOLATOR_POWER) == (
+        scipy_dop.N_STAGES, scipy_dop.N_STAGES_EXTENDED, scipy_dop.INTERPOLATOR_POWER)
+
+
+def test_importing_the_compiled_package_imports_neither_numba_nor_scipy_integrate():
+    code = ("import sys, flexarm.compiled; "
+            "print([m for m in ('numba', 'scipy.integrate', 'scipy') if m in sys.modules])")
+    out = subprocess.run([sys.executable, "-c", code], env=_env(), capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_emitted_equations_equal_numba_compiled_generated_code(rng):
+    """The in-place LLVM IR of the generated equations computes the very bits numba computes for the generated
+    functions themselves (n = 0: cheap to compile)."""
+    import numba
+
+    from flexarm.compiled._intrinsics import equation_intrinsic
+    from flexarm.generated import load_equations
+
+    eom = load_equations(0)
+    text = Path(eom.__file__).read_text(encoding="utf-8")
+    names = ("mass_matrix", "energies")  # between them: powers, sin and cos, divisions, folded constants
+    blocks = equation_intrinsic(text, names)
+    dof, npar = eom.DOF, len(eom.PARAMETERS)
+    sizes = [dof * dof, len(eom.ENERGY_TERMS)]
+    offsets = tuple(int(o) for o in np.cumsum([0] + sizes[:-1]))
+
+    @numba.njit(error_model="numpy")
+    def emitted(x, p, out):
+        blocks(x, 0, p, 0, out, offsets)
+
+    reference = {name: numba.njit(error_model="numpy")(getattr(eom, name)) for name in names}
+    for _ in range(5):
+        x = rng.normal(size=2 * dof)
+        x[0] = rng.uniform(0.5, 2.0)
+        p = rng.uniform(0.1, 3.0, size=npar)
+        out = np.zeros(sum(sizes))
+        emitted(x, p, out)
+        want = [reference["mass_matrix"](x[:dof].copy(), p), reference["energies"](x[:dof].copy(), x[dof:].copy(), p)]
+        assert np.array_equal(out, np.concatenate([np.ravel(w) for w in want]))
+
+
+# ---------------------------------------------------------------------------------------------- controllers
+class _PPolyReference(ReferenceSignal):
+    """A smooth move of every axis given as PPolys (so both paths evaluate the same polynomials)."""
+
+    def __init__(self, start, end, duration):
+        from scipy.interpolate import CubicHermiteSpline, PPoly
+
+        self.pps = []
+        for a, b in zip(start, end):
+            s = CubicHermiteSpline([0.0, duration], [a, b], [0.0, 0.0])
+            c = np.hstack([np.array([[0.0], [0.0], [0.0], [a]]), s.c, np.array([[0.0], [0.0], [0.0], [b]])])
+            self.pps.append(PPoly(c, np.array([-1.0, 0.0, duration, duration + 1.0]), extrapolate=True))
+        self.n_axes = len(self.pps)
+
+    def position(self, t):
+        return np.array([float(pp(t)) for pp in self.pps])
+
+    def velocity(self, t):
+        return np.array([float(pp(t, 1)) for pp in self.pps])
+
+    def acceleration(self, t):
+        return np.array([float(pp(t, 2)) for pp in self.pps])
+
+    def to_ppoly(self):
+        return list(self.pps)
+
+
+def _linear_controller(servo, u_max=(20.0, 8.0, 30.0)):
+    """A LinearController that uses every part of the block: reference position and velocity feedforward, a
+    modal-coordinate sensor, integrators with leakage (A), saturation and back-calculation anti-windup."""
+    ref = _PPolyReference([1.2, 0.0, 0.0], [1.8, 0.4, 0.3], 0.4)
+    sensors = [CoordinateSensor([0, 1, 2], ["r", "theta", "phi"], ["m", "rad", "rad"]),
+               CoordinateSensor([0, 1, 2], ["r", "theta", "phi"], ["m", "rad", "rad"], rates=True),
+               CoordinateSensor([3], ["q11"], ["m"])]
+    axes = ("r", "theta", "phi")
+    inputs = ([(a, f"ref_{a}") for a in axes] + [(f"{a}_dot", f"ref_{a}_dot") for a in axes]
+              + [("q11", 0.0)] + [(a, f"ref_{a}") for a in axes])
+    kp, kd, ki = servo.kp, servo.kd, servo.ki
+    D = np.zeros((3, 10))
+    D[range(3), range(3)] = -kp
+    D[range(3), range(3, 6)] = -kd
+    D[2, 6] = 50.0  # modal feedback into φ
+    C = np.diag(ki)
+    A = -0.1 * np.eye(3)
+    B = np.hstack([np.zeros((3, 7)), -np.eye(3)])
+    K_aw = np.diag(1.0 / ki) * 0.5
+    return LinearController(ref, sensors, inputs, A, B, C, D, u_max=u_max, K_aw=K_aw,
+                            state_names=("z_r", "z_theta", "z_phi"), state_units=("m*s", "rad*s", "rad*s"))
+
+
+def test_linear_controller_rhs_equals_the_reference_rhs(rng):
+    config = load_scenario("base", [])
+    plant = FlexibleArm.from_config(config)
+    controller = _linear_controller(build_controller(config))
+    assert compiled.unsupported_reason(plant, controller) is None
+    reference = ClosedLoop(plant, controller)
+    fast = compiled.CompiledLoop(plant, controller, purpose="rhs")
+    saturated = 0
+    for _ in range(20):
+        x = np.concatenate([[rng.uniform(0.8, 2.0), rng.uniform(-0.5, 0.8), rng.uniform(-1, 1)],
+                            rng.normal(0, 3e-3, 2 * plant.n), rng.normal(0, 0.5, plant.dof), rng.normal(0, 0.1, 3)])
+        t = rng.uniform(-0.2, 0.7)
+        want = reference.derivative(t, x)
+        np.testing.assert_allclose(fast.derivative(t, x), want, rtol=1e-10, atol=1e-10 * np.max(np.abs(want)))
+        u = reference.inputs(t, x)
+        saturated += int(np.any(np.abs(u) >= controller.u_max))
+    assert saturated > 0, "the states should saturate some inputs (anti-windup path)"
+
+
+def test_linear_controller_runs_compiled_within_its_limits():
+    config = load_scenario("base", ["solver.t_end=0.6", "solver.method=DOP853"])
+    controller = _linear_controller(build_controller(config), u_max=(8.0, 3.0, 3.0))  # unlimited peaks 11, 4.4, 4.6
+    res = run(config, controller=controller)
+    assert res.solver_stats["backend"] == "compiled" and res.ok
+    for name, limit in zip(("F_c", "T_c_theta", "T_c_phi"), controller.u_max):
+        assert np.max(np.abs(res[name])) == limit, name  # reached, never exceeded
+
+
+def test_the_servo_as_a_linear_block_gives_the_servos_compiled_run():
+    config = load_scenario("base", ["solver.t_end=0.4"])
+    servo = build_controller(config)
+    a = run(config, controller=servo)
+    b = run(config, controller=servo.to_linear())
+    assert a.solver_stats["backend"] == b.solver_stats["backend"] == "compiled"
+    for name in a.data:
+        assert np.array_equal(a[name], b[name]), name
+
+
+class _StrainGauge(Sensor):
+    channels = ("strain",)
+    units = ("",)
+
+    def measure(self, t, q, qd, qdd=None):
+        return np.array([q[3]])
+
+
+def test_unsupported_controllers_fall_back_with_a_reason():
+    config = load_scenario("base", [])
+    plant = FlexibleArm.from_config(config)
+    servo = build_controller(config)
+    lin = servo.to_linear()
+    sampled = LinearController(lin.reference, lin.sensors, lin.inputs, lin.A, lin.B, lin.C, lin.D,
+                               sample_time=0.01, state_names=lin.state_names[:3])
+    assert "sampled" in compiled.unsupported_reason(plant, sampled)
+    gauge = LinearController(lin.reference, [_StrainGauge()], [("strain", 0.0)], np.zeros((0, 0)),
+                             np.zeros((0, 1)), np.zeros((3, 0)), np.ones((3, 1)))
+    assert "_StrainGauge" in compiled.unsupported_reason(plant, gauge)
+
+
+# ---------------------------------------------------------------------------------------------- interrupts
+def test_returning_to_python_does_not_change_the_steps():
+    """The kernel returns to Python after a budget of evaluations (for Ctrl-C and time limits); one step per
+    call, the adaptive budget and no return at all give the same run, bit for bit."""
+    config = load_scenario("base", ["solver.t_end=1.0"])
+    plant = FlexibleArm.from_config(config)
+    controller = build_controller(config)
+    from flexarm.runner import initial_state
+
+    q0, qd0 = initial_state(config, plant)
+    s = config.solver
+    kwargs = dict(t_end=s.t_end, output_step=s.output_step, rtol=s.rtol, atol=s.atol)
+    runs = [compiled.simulate(plant, controller, q0, qd0, call_budget=b, **kwargs) for b in (1, None, 10**12)]
+    for other in runs[1:]:
+        assert other.solver_stats["steps"] == runs[0].solver_stats["steps"]
+        assert other.solver_stats["rhs_evaluations"] == runs[0].solver_stats["rhs_evaluations"]
+        for name in runs[0].data:
+            assert np.array_equal(other[name], runs[0][name]), name
+    assert [e["kind"] for e in runs[0].events] == [e["kind"] for e in runs[-1].events]
+
+
+class _Deadline(Exception):
+    pass
+
+
+def test_a_progress_callback_that_raises_stops_a_long_compiled_run_promptly():
+    """What `flexarm sweep --timeout` relies on: the compiled loop calls progress often enough in wall time."""
+    config = load_scenario("base", ["solver.t_end=3000", "solver.output_step=1"])
+    started = []
+
+    def watchdog(t, t_end):
+        now = time.perf_counter()
+        if not started:
+            started.append(now)
+        if now - started[0] > 0.2:
+            raise _Deadline(t)
+
+    with pytest.raises(_Deadline) as info:
+        run(config, progress=watchdog)
+    stopped = time.perf_counter()
+    assert stopped - started[0] < 0.2 + 0.5
+    assert 0.0 < info.value.args[0] < 3000.0
+
+
+_SIGINT_SCRIPT = """
+import sys, time
+from flexarm.runner import run
+from flexarm.scenarios import load_scenario
+run(load_scenario("base", ["solver.t_end=0.1"]))  # load the kernel first
+print("ready", flush=True)
+try:
+    res = run(load_scenario("base", ["solver.t_end=3000", "solver.output_step=1"]))
+except KeyboardInterrupt:
+    print(time.perf_counter(), flush=True)  # CLOCK_MONOTONIC: comparable with the parent's clock on Linux
+    sys.exit(130)
+print("finished", res.solver_stats["backend"], flush=True)
+"""
+
+
+def test_ctrl_c_stops_a_compiled_run_within_a_second():
+    proc = subprocess.Popen([sys.executable, "-c", _SIGINT_SCRIPT], env=_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "ready"
+        time.sleep(0.3)  # well inside the long run's integration (~10 s)
+        sent = time.perf_counter()
+        proc.send_signal(signal.SIGINT)
+        line = proc.stdout.readline().strip()
+        code = proc.wait(timeout=10)
+        exited = time.perf_counter() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert code == 130, (code, line, proc.stderr.read()[-2000:])
+    assert float(line) - sent < 1.0  # KeyboardInterrupt raised in the run (typically 0.01 s after the signal)
+    assert exited < 3.0  # and the process ended (interpreter teardown takes 0.3-0.7 s on the shared machine)
