@@ -98,60 +98,59 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
     geom = CI[CI_GEOM]
     nref = CI[CI_NREF]
     iuse, ipp = CI[CI_I_REFUSE], CI[CI_I_PPOLY]
-    for d in range(3):
-        for a in range(nref):
-            if CI[iuse + d * nref + a] == 0:
-                continue
-            # derivative d of the reference PPoly of axis a at t_eval, as scipy's PPoly(t, nu=d):
-            # find_interval_ascending (extrapolating) then evaluate_poly1
-            rec = ipp + a * PPOLY_REC
-            m, k, obr, oc = CI[rec], CI[rec + 1], CI[rec + 2], CI[rec + 3]
-            xa = CF[obr]
-            xb = CF[obr + m - 1]
-            interval = 0
-            if not (xa <= t_eval <= xb):
-                if t_eval < xa:
-                    interval = 0
-                elif t_eval > xb:
-                    interval = m - 2
-                else:
-                    interval = -1
-            elif t_eval == xb:
+    for c_ in range(CI[iuse]):  # the reference channels the block uses: (derivative d, axis a), bus order
+        d = CI[iuse + 1 + 2 * c_]
+        a = CI[iuse + 2 + 2 * c_]
+        # derivative d of the reference PPoly of axis a at t_eval, as scipy's PPoly(t, nu=d):
+        # find_interval_ascending (extrapolating) then evaluate_poly1
+        rec = ipp + a * PPOLY_REC
+        m, k, obr, oc = CI[rec], CI[rec + 1], CI[rec + 2], CI[rec + 3]
+        xa = CF[obr]
+        xb = CF[obr + m - 1]
+        interval = 0
+        if not (xa <= t_eval <= xb):
+            if t_eval < xa:
+                interval = 0
+            elif t_eval > xb:
                 interval = m - 2
             else:
-                low = 0
-                high = m - 2
-                if t_eval < CF[obr + 1]:
-                    high = low
-                while low < high:
-                    mid = (high + low) // 2
-                    if t_eval < CF[obr + mid]:
-                        high = mid
-                    elif t_eval >= CF[obr + mid + 1]:
-                        low = mid + 1
-                    else:
-                        low = mid
-                        break
-                interval = low
-            if interval < 0:
-                W[obus + d * nref + a] = _np.nan
-                continue
-            sx = t_eval - CF[obr + interval]
-            res = 0.0
-            z = 1.0
-            for kp in range(k):
-                if d == 0:
-                    prefactor = 1.0
-                elif kp < d:
-                    continue
+                interval = -1
+        elif t_eval == xb:
+            interval = m - 2
+        else:
+            low = 0
+            high = m - 2
+            if t_eval < CF[obr + 1]:
+                high = low
+            while low < high:
+                mid = (high + low) // 2
+                if t_eval < CF[obr + mid]:
+                    high = mid
+                elif t_eval >= CF[obr + mid + 1]:
+                    low = mid + 1
                 else:
-                    prefactor = 1.0
-                    for j in range(kp, kp - d, -1):
-                        prefactor *= j
-                res = res + CF[oc + (k - kp - 1) * (m - 1) + interval] * z * prefactor
-                if kp < k - 1 and kp >= d:
-                    z *= sx
-            W[obus + d * nref + a] = res
+                    low = mid
+                    break
+            interval = low
+        if interval < 0:
+            W[obus + d * nref + a] = _np.nan
+            continue
+        sx = t_eval - CF[obr + interval]
+        res = 0.0
+        z = 1.0
+        for kp in range(k):
+            if d == 0:
+                prefactor = 1.0
+            elif kp < d:
+                continue
+            else:
+                prefactor = 1.0
+                for j in range(kp, kp - d, -1):
+                    prefactor *= j
+            res = res + CF[oc + (k - kp - 1) * (m - 1) + interval] * z * prefactor
+            if kp < k - 1 and kp >= d:
+                z *= sx
+        W[obus + d * nref + a] = res
     # ---------------------------------------------------------------- controller: the sensors
     isens = CI[CI_I_SENSORS]
     for sn in range(CI[CI_NSENSORS]):
@@ -241,14 +240,12 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
         # ------------------------------------------------------------ plant: the equations
         op = CI[CI_F_P]
         _equations(W, oX, CF, op, W, (om, oh, og))  # M into W[om:], h into W[oh:], the force rows into W[og:]
-        ofw = CI[CI_F_FW]
-        nterms = CI[CI_NTERMS]
-        for i in range(dof):  # f_i = h_i + sum over the selected rows j (in order) of w_j G[j, i]
+        ofw, irows = CI[CI_F_FW], CI[CI_I_ROWS]
+        for i in range(dof):  # f_i = h_i + sum over the rows j with a nonzero weight (in order) of w_j G[j, i]
             acc = W[oh + i]
-            for j in range(nterms):
-                wt = CF[ofw + j]
-                if wt != 0.0:
-                    acc += wt * W[og + j * dof + i]
+            for c in range(CI[irows]):
+                j = CI[irows + 1 + c]
+                acc += CF[ofw + j] * W[og + j * dof + i]
             W[oh + i] = acc
         oin = CI[CI_I_INPUTS]
         for kk in range(nu):

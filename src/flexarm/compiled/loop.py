@@ -298,6 +298,8 @@ class CompiledLoop:
         tb.ints(k.CI_I_DRIVEN, pt["driven"])
         tb.floats(k.CI_F_P, pt["p"])
         tb.floats(k.CI_F_FW, pt["force_weights"])
+        rows = [j for j, w in enumerate(pt["force_weights"]) if w != 0.0]
+        tb.ints(k.CI_I_ROWS, [len(rows)] + rows)
         motion_offsets = [tb.floats(None, a["motion_parameters"]) for a in pt["axes"]]
         tb.ints(k.CI_I_AXES, [v for a, mo in zip(pt["axes"], motion_offsets) for v in (
             a["coordinate"], a["input"], a["kind"], a["motion"], len(a["motion_parameters"]), mo,
@@ -308,7 +310,8 @@ class CompiledLoop:
         tb.floats(k.CI_F_TIP, [c for _, coef in pt["tip"] for c in coef])
         # controller: bus (reference channels, then the sensors' channels), inputs, matrices, limits
         used = {int(c) for c in lin.input_channel} | {int(c) for c in lin.setpoint_channel if c >= 0}
-        tb.ints(k.CI_I_REFUSE, [1 if c in used else 0 for c in range(3 * nref)])
+        pairs = [(c // nref, c % nref) for c in range(3 * nref) if c in used]  # (derivative, axis), bus order
+        tb.ints(k.CI_I_REFUSE, [len(pairs)] + [v for pair in pairs for v in pair])
         records = []
         for pp in ppolys:
             ob = tb.floats(None, pp.x)
