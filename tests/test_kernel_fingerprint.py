@@ -27,8 +27,10 @@ def test_compiled_results_equal_the_stored_fingerprint(name):
     res = compute(name)
     want = META[name]
     got = summary(res)
-    for key in ("status", "steps", "rhs_evaluations", "rejected_steps", "columns"):
+    for key in ("status", "steps", "rhs_evaluations", "rejected_steps"):
         assert got[key] == want[key], key
+    missing = [c for c in want["columns"] if c not in got["columns"]]
+    assert not missing, missing  # (columns added since, e.g. the tip position, are not the kernel's answers)
     assert got["final_time"] == pytest.approx(want["final_time"], rel=1e-12, abs=0)
     assert [k for k, _ in got["events"]] == [k for k, _ in want["events"]]
     for (_, a), (_, b) in zip(got["events"], want["events"]):

@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass, field
-from functools import lru_cache
 from types import ModuleType
 
 import control
@@ -53,30 +52,35 @@ from ..results import result_labels
 LEADSCREW_MODES = ("auto", "driven", "locked")
 
 
-@lru_cache(maxsize=None)
 def load_jacobians(n: int) -> ModuleType:
-    """The generated exact-Jacobian module ``lin_n{n}`` (shipped for n = 0..4, else derived once and cached).
+    """The generated exact-Jacobian module ``lin_n{n}`` of case 2 (shipped for n = 0..4, else derived once and
+    cached next to the equations of motion in :func:`flexarm.generated.cache_dir`)."""
+    from ..generated import load_jacobians as load
 
-    Other mode counts are derived on first use (SymPy) and cached next to the equations of motion in
-    :func:`flexarm.generated.cache_dir`.
-    """
-    if not isinstance(n, int) or isinstance(n, bool) or n < 0:
-        raise ParameterError(f"modes.n = {n!r} is out of range: must be an integer >= 0")
-    from ..derivation.linear_codegen import generate_linear_source
-    from ..generated import load_generated
+    return load(n)
 
-    return load_generated("lin", n, generate_linear_source, "the exact Jacobians")
+
+def plant_jacobian_module(plant) -> ModuleType:
+    """The generated exact Jacobians of the plant's structural model (``plant.model.jacobians()``; case 2's
+    ``lin_n{n}`` for a plant without a model)."""
+    model = getattr(plant, "model", None)
+    return model.jacobians() if model is not None and hasattr(model, "jacobians") else load_jacobians(plant.n)
 
 
 def state_names(plant) -> list[str]:
     """Plant state names: coordinates (``r, theta, phi, q11, …``) then their rates (``r_dot, …``)."""
-    labels = result_labels(plant.n)
+    labels = list(getattr(plant, "coordinate_labels", None) or result_labels(plant.n))
     return labels + [f"{name}_dot" for name in labels]
 
 
-def tip_output_matrix(plant) -> np.ndarray:
-    """Rows mapping the plant state to the tip deflections (tip_V, tip_W) in m, shape (2, 2·dof)."""
+def tip_output_matrix(plant, q=None) -> np.ndarray:
+    """Rows mapping the plant state to the tip deflections (tip_V, tip_W) in m, shape (2, 2·dof), linearized
+    at the coordinates ``q`` (case 2's tip is linear in q; case 1's depends on r)."""
     C = np.zeros((2, 2 * plant.dof))
+    model = getattr(plant, "model", None)
+    if model is not None and hasattr(model, "tip_deflection_matrix"):
+        C[:, : plant.dof] = model.tip_deflection_matrix(q)
+        return C
     tip = plant.modes.tip_values()
     n = plant.n
     C[0, 3 : 3 + n] = tip
@@ -140,7 +144,7 @@ def plant_jacobians(plant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: 
         raise ParameterError(f"operating point: q and qd need {dof} entries and u 3 (got {q.size}, {qd.size}, {u.size})")
     if not q[0] > 0.0:
         raise ParameterError(f"operating point r = {q[0]!r} m: must be > 0 (the beam model is singular at r = 0)")
-    jac = load_jacobians(plant.n)
+    jac = plant_jacobian_module(plant)
     p = plant.param_values
     ql, qdl = q.tolist(), qd.tolist()
     w = plant.force_weights
@@ -208,7 +212,7 @@ def linearize_plant(plant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: 
     """
     lin = plant_jacobians(plant, q, qd, u, t, leadscrew)
     nx = lin.A.shape[0]
-    C = np.vstack([np.eye(nx), tip_output_matrix(plant)])
+    C = np.vstack([np.eye(nx), tip_output_matrix(plant, q)])
     D = np.zeros((C.shape[0], 3))
     return control.ss(lin.A, lin.B, C, D, states=lin.state_names, inputs=list(INPUT_NAMES),
                       outputs=lin.state_names + ["tip_V", "tip_W"], name="plant")
@@ -230,12 +234,18 @@ class ControllerJacobians:
 def controller_jacobians(controller, t, q, qd, z) -> ControllerJacobians:
     """Jacobians of a controller's output and state derivative.
 
-    Exact for :class:`~flexarm.controllers.IntegralStateFeedback` (it is linear); for any other
+    Exact for :class:`~flexarm.controllers.IntegralStateFeedback` and for a continuous
+    :class:`~flexarm.controllers.LinearController` (linear in its bus; the sensors' own Jacobians, the
+    reference inputs being the position channels ``ref_<axis>``; unsaturated); for any other
     :class:`~flexarm.controllers.Controller`, central differences (the plant part stays exact), and no
     reference input.
     """
+    from ..controllers.linear import LinearController
+
     dof = len(q)
     nz = controller.n_states
+    if isinstance(controller, LinearController):
+        return _linear_controller_jacobians(controller, t, q, qd)
     if isinstance(controller, IntegralStateFeedback):
         Kx = np.zeros((3, 2 * dof))
         Kx[:, :3] = -np.diag(controller.kp)
@@ -259,6 +269,66 @@ def controller_jacobians(controller, t, q, qd, z) -> ControllerJacobians:
         J[:, j] = (both(x + e) - both(x - e)) / (2 * h)
     return ControllerJacobians(J[:3, : 2 * dof], J[:3, 2 * dof :], np.zeros((3, 0)),
                                J[3:, : 2 * dof], J[3:, 2 * dof :], np.zeros((nz, 0)), False)
+
+
+def sensor_jacobian(sensor, t, q, qd) -> tuple[np.ndarray, np.ndarray]:
+    """(∂y/∂q, ∂y/∂q̇) of a sensor's channels at (t, q, q̇): its own ``jacobian`` if it has one, a selection for
+    a :class:`~flexarm.sensors.CoordinateSensor`, central differences otherwise.
+
+    Raises
+    ------
+    ParameterError
+        For a sensor that needs q̈ (its feedback is an algebraic loop in continuous time).
+    """
+    from ..sensors import CoordinateSensor
+
+    q = np.asarray(q, dtype=float)
+    qd = np.asarray(qd, dtype=float)
+    if hasattr(sensor, "jacobian"):
+        return sensor.jacobian(t, q, qd)
+    if sensor.needs_acceleration:
+        raise ParameterError(f"sensor {type(sensor).__name__} measures accelerations: a continuous linearization "
+                             "cannot include it")
+    n = len(sensor.channels)
+    if isinstance(sensor, CoordinateSensor):
+        sel = np.zeros((n, q.size))
+        sel[np.arange(n), sensor.indices] = 1.0
+        return (np.zeros_like(sel), sel) if sensor.rates else (sel, np.zeros_like(sel))
+    Jq, Jqd = np.zeros((n, q.size)), np.zeros((n, q.size))
+    for j in range(q.size):
+        e = np.zeros(q.size)
+        e[j] = h = 1e-6 * max(1.0, abs(q[j]))
+        Jq[:, j] = (sensor.measure(t, q + e, qd) - sensor.measure(t, q - e, qd)) / (2 * h)
+        e[j] = h = 1e-6 * max(1.0, abs(qd[j]))
+        Jqd[:, j] = (sensor.measure(t, q, qd + e) - sensor.measure(t, q, qd - e)) / (2 * h)
+    return Jq, Jqd
+
+
+def _linear_controller_jacobians(controller, t, q, qd) -> ControllerJacobians:
+    """Exact Jacobians of a continuous LinearController (see :func:`controller_jacobians`)."""
+    if controller.sample_time is not None:
+        raise ParameterError("a sampled controller (controller.sample_time > 0) makes a hybrid closed loop: "
+                             "linearize its continuous design instead")
+    dof = len(q)
+    nch = len(controller.channels)
+    S = np.zeros((nch, 2 * dof))
+    row = 3 * len(controller.axes)
+    for sensor in controller.sensors:
+        Jq, Jqd = sensor_jacobian(sensor, t, q, qd)
+        k = len(sensor.channels)
+        S[row : row + k, :dof], S[row : row + k, dof:] = Jq, Jqd
+        row += k
+    Sr = np.zeros((nch, len(controller.axes)))
+    Sr[np.arange(len(controller.axes)), np.arange(len(controller.axes))] = 1.0  # ref_<axis> positions come first
+    W = np.zeros((len(controller.inputs), nch))
+    for j, (a, b) in enumerate(zip(controller.input_channel, controller.setpoint_channel)):
+        W[j, a] += 1.0
+        if b >= 0:
+            W[j, b] -= 1.0
+    nb = controller.n_block_states
+    Kx, Kr = controller.D @ W @ S, controller.D @ W @ Sr
+    Zx, Zr = controller.B @ W @ S, controller.B @ W @ Sr
+    return ControllerJacobians(Kx, controller.C[:, :nb], Kr, Zx, controller.A, Zr, True)
 
 
 @dataclass
@@ -318,7 +388,7 @@ def closed_loop_jacobians(plant, controller, q, qd, z=None, t: float = 0.0, refe
     B[nx:, :nr] = cj.Zr
     B[:nx, nr:] = lin.B
     names = lin.state_names + list(controller.state_names)
-    C = np.vstack([np.eye(nx + nz), np.hstack([tip_output_matrix(plant), np.zeros((2, nz))]),
+    C = np.vstack([np.eye(nx + nz), np.hstack([tip_output_matrix(plant, q), np.zeros((2, nz))]),
                    np.hstack([cj.Kx, cj.Kz])])
     D = np.zeros((C.shape[0], nr + 3))
     D[nx + nz + 2 :, :nr] = cj.Kr

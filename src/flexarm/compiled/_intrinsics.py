@@ -16,9 +16,9 @@ a call, and without reference counting of the output array.
 
 Constant subexpressions are folded as CPython folds them when it compiles the generated module (a binary or
 unary operation on constants only: ``(1/3)`` is the double nearest 1/3), which is what numba sees in the
-bytecode.  Anything outside the small language the SymPy printer emits (names, int/float constants, ``+ - *
-/ **``, unary ``-``, calls of ``math.<function>``) raises :class:`UnsupportedEquation` when the kernel is built,
-naming the construct.
+bytecode.  Anything outside the small language the generated code uses (names, int/float constants, ``+ - *
+/ **``, unary ``-``, calls of ``math.<function>``, ``min``/``max``, ``x if a < b < c else y`` — case 1's overlap
+terms) raises :class:`UnsupportedEquation` when the kernel is built, naming the construct.
 """
 
 from __future__ import annotations
@@ -33,6 +33,8 @@ __all__ = ["EquationBlock", "UnsupportedEquation", "call_intrinsic", "data_intri
 _BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv,
            ast.Pow: operator.pow}
 _UNARY = {ast.USub: operator.neg, ast.UAdd: operator.pos}
+_COMPARE = {ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt, ast.GtE: operator.ge, ast.Eq: operator.eq,
+            ast.NotEq: operator.ne}
 
 
 class UnsupportedEquation(ValueError):
@@ -158,15 +160,27 @@ class _Emitter:
                 return ("f", v)
             return ("f", self._call(operator.neg, [v], [self.f64]))
         if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
-            op = _BINARY[type(node.op)]
-            left, right = self.value(node.left), self.value(node.right)
-            if left[0] == "c" and right[0] == "c":
-                return ("c", op(left[1], right[1]))
-            if op is operator.pow and right[0] == "c" and isinstance(right[1], int):
-                # ``x ** <int constant>``: numba types the exponent as an integer and multiplies (int_power_impl)
-                return ("f", self._call(op, [self._float(left), self.context.get_constant(self.types.int64, right[1])],
-                                        [self.f64, self.types.int64]))
-            return ("f", self._call(op, [self._float(left), self._float(right)], [self.f64, self.f64]))
+            # a + b + c + ... nests to the left (hundreds deep in case 1's sums): walk its left spine iteratively
+            chain = []
+            while isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
+                chain.append(node)
+                node = node.left
+            acc = self.value(node)
+            for b in reversed(chain):
+                acc = self._binary(_BINARY[type(b.op)], acc, self.value(b.right))
+            return acc
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in ("min", "max") \
+                and len(node.args) >= 2 and not node.keywords:
+            # numba's min/max of floats: fold left with ``v if v < acc else acc`` (do_minmax: Python's algorithm)
+            from numba.cpython.builtins import do_minmax
+
+            args = [self._float(self.value(a)) for a in node.args]
+            op = operator.lt if node.func.id == "min" else operator.gt
+            return ("f", do_minmax(self.context, self.builder, [self.f64] * len(args), args, op))
+        if isinstance(node, ast.IfExp):
+            test = self._condition(node.test)
+            return ("f", self.builder.select(test, self._float(self.value(node.body)),
+                                             self._float(self.value(node.orelse))))
         if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and isinstance(
                 node.func.value, ast.Name) and node.func.value.id == "math" and not node.keywords:
             fn = getattr(math, node.func.attr, None)
@@ -177,6 +191,31 @@ class _Emitter:
                 raise UnsupportedEquation(f"math.{node.func.attr} of constants (CPython does not fold it)")
             return ("f", self._call(fn, [self._float(a) for a in args], [self.f64] * len(args)))
         raise UnsupportedEquation(f"expression {ast.unparse(node)[:80]!r}")
+
+    def _binary(self, op, left, right):
+        if left[0] == "c" and right[0] == "c":  # CPython folds an operation on two constants
+            return ("c", op(left[1], right[1]))
+        if op is operator.pow and right[0] == "c" and isinstance(right[1], int):
+            # ``x ** <int constant>``: numba types the exponent as an integer and multiplies (int_power_impl)
+            return ("f", self._call(op, [self._float(left), self.context.get_constant(self.types.int64, right[1])],
+                                    [self.f64, self.types.int64]))
+        return ("f", self._call(op, [self._float(left), self._float(right)], [self.f64, self.f64]))
+
+    def _condition(self, node):
+        """An i1 for a comparison (chained ``a < b < c``: each operand evaluated once, the results and-ed)."""
+        from numba.core.typing import signature
+
+        if not isinstance(node, ast.Compare) or any(type(op) not in _COMPARE for op in node.ops):
+            raise UnsupportedEquation(f"condition {ast.unparse(node)[:80]!r}")
+        left = self._float(self.value(node.left))
+        result = None
+        for op, comparator in zip(node.ops, node.comparators):
+            right = self._float(self.value(comparator))
+            impl = self.context.get_function(_COMPARE[type(op)], signature(self.types.boolean, self.f64, self.f64))
+            bit = impl(self.builder, (left, right))
+            result = bit if result is None else self.builder.and_(result, bit)
+            left = right
+        return result
 
     def _float(self, value):
         kind, v = value

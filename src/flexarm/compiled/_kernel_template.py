@@ -38,7 +38,7 @@
 #   ``attention`` is computed after an accepted step (MODE_ADVANCE) and return ADV_ATTENTION when its sign
 #   changed; Python locates the crossing on the dense output (MODE_DENSE) like the geometry events in
 #   flexarm.compiled.loop.simulate.
-# ruff: noqa: F403, F405, F821
+# (EOM_SOURCE is defined by the header flexarm.compiled.build writes before this text.)
 import math as _math
 
 import numba as _numba

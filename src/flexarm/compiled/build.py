@@ -71,7 +71,7 @@ def cache_dir() -> Path:
 def clear_cache() -> None:
     """Delete every compiled artefact (they are rebuilt on the next compiled run)."""
     shutil.rmtree(cache_dir(), ignore_errors=True)
-    kernel_for.cache_clear()
+    _kernel_from_file.cache_clear()
 
 
 # ---------------------------------------------------------------------------------------------- llvmlite
@@ -201,13 +201,13 @@ def _toolchain() -> str:
             f"{platform.machine()}|{_host_cpu()}|O{sorted(OPTIMISATION_LEVEL.items())}")
 
 
-def assemble(eom_text: str, n: int) -> tuple[str, str]:
-    """(module text, digest) of the compiled closed loop for the generated equations ``eom_text``."""
+def assemble(eom_text: str, what: str) -> tuple[str, str]:
+    """(module text, digest) of the compiled closed loop for the generated equations ``eom_text`` (``what``:
+    :func:`describe_equations`)."""
     kernel_text = TEMPLATE.read_text(encoding="utf-8")
     header = (
-        f"# Compiled closed loop for n = {n} modes, ASSEMBLED by flexarm.compiled.build; do not edit.\n"
+        f"# Compiled closed loop for {what}, ASSEMBLED by flexarm.compiled.build; do not edit.\n"
         "# EOM_SOURCE: the generated equations, verbatim (emitted as LLVM IR by flexarm.compiled._intrinsics).\n"
-        f"N_MODES = {n}\n"
         f"EOM_SOURCE = {eom_text!r}\n\n"
     )
     text = header + "# " + "-" * 70 + " kernel (flexarm/compiled/_kernel_template.py)\n" + kernel_text
@@ -230,15 +230,14 @@ def _optimisation_level(name: str):
         config.OPT = saved
 
 
-def _build(path: Path, text: str, n: int, stream=None):
+def _build(path: Path, text: str, what: str, modes: int, stream=None):
     """Compile the assembled kernel ``text`` (written to ``path``); ({name: (object code, symbol)}, the
     external symbols the code declares)."""
     from ..fileio import atomic_write_text
 
-    seconds = BUILD_ESTIMATE_S[0] + BUILD_ESTIMATE_S[1] * n
-    print(f"flexarm: compiling the closed loop for n = {n} modes with numba (first use of this model, numba "
-          f"version and CPU; about {seconds:.0f} s of CPU, once; cached in {path.parent})",
-          file=stream or sys.stderr)
+    seconds = BUILD_ESTIMATE_S[0] + BUILD_ESTIMATE_S[1] * modes
+    print(f"flexarm: compiling the closed loop for {what} with numba (first use of this model, numba version "
+          f"and CPU; about {seconds:.0f} s of CPU, once; cached in {path.parent})", file=stream or sys.stderr)
     if not path.exists():
         atomic_write_text(path, text)
     name = f"flexarm_compiled_{path.stem}"
@@ -284,7 +283,7 @@ def _record_path(path: Path) -> Path:
 
 def is_cached(eom: ModuleType) -> bool:
     """Whether the artefact cache holds the machine code of the kernel for ``eom`` (no build needed)."""
-    _, digest = assemble(Path(eom.__file__).read_text(encoding="utf-8"), int(getattr(eom, "N_MODES", 0)))
+    _, digest = assemble(Path(eom.__file__).read_text(encoding="utf-8"), describe_equations(eom))
     return _record_path(cache_dir() / f"closed_loop_{Path(eom.__file__).stem}_{digest}.py").is_file()
 
 
@@ -312,26 +311,39 @@ def _write_artefacts(path: Path, objects: dict, undefined, built_s: float) -> No
     atomic_write_text(_record_path(path), json.dumps(record, indent=1) + "\n")  # last: marks the build complete
 
 
-@cache
+def describe_equations(eom) -> str:
+    """What a generated equations module is, for messages (``n = 2 modes``, ``case 1, n1 = 2, n2 = 2 modes``)."""
+    if getattr(eom, "CASE", 2) == 1:
+        return f"case 1, n1 = {eom.N_MODES_BEAM1}, n2 = {eom.N_MODES_BEAM2} modes"
+    return f"n = {getattr(eom, 'N_MODES', '?')} modes"
+
+
 def kernel_for(eom: ModuleType) -> Kernel:
     """The loaded compiled closed loop for the generated equations module ``eom`` (any model whose generated
     module has the functions mass_matrix, inertial_forces, generalized_forces, energies and the constants DOF,
-    PARAMETERS, FORCE_TERMS, ENERGY_TERMS): loaded from the artefact cache, or built once and cached."""
-    n = int(getattr(eom, "N_MODES", 0))
-    text, digest = assemble(Path(eom.__file__).read_text(encoding="utf-8"), n)
-    path = cache_dir() / f"closed_loop_{Path(eom.__file__).stem}_{digest}.py"
+    PARAMETERS, FORCE_TERMS, ENERGY_TERMS, e.g. case 1's): loaded from the artefact cache, or built once and
+    cached.  One kernel per generated file and process (the modules may be imported more than once)."""
+    return _kernel_from_file(str(Path(eom.__file__).resolve()), describe_equations(eom),
+                             int(getattr(eom, "N_MODES", 0)) + int(getattr(eom, "N_MODES_BEAM1", 0)))
+
+
+@cache
+def _kernel_from_file(eom_path: str, what: str, modes: int) -> Kernel:
+    eom_file = Path(eom_path)
+    text, digest = assemble(eom_file.read_text(encoding="utf-8"), what)
+    path = cache_dir() / f"closed_loop_{eom_file.stem}_{digest}.py"
     cached = _read_artefacts(path)
     built = 0.0
     if cached is None:
         c0 = time.process_time()
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            objects, undefined = _build(path, text, n)
+            objects, undefined = _build(path, text, what, modes)
             built = time.process_time() - c0
             _write_artefacts(path, objects, undefined, built)
         except OSError:  # read-only cache folder: build in a private temporary folder (no reuse across processes)
             path = Path(tempfile.mkdtemp(prefix="flexarm-compiled-")) / path.name
-            objects, undefined = _build(path, text, n)
+            objects, undefined = _build(path, text, what, modes)
             built = time.process_time() - c0
     else:
         objects, undefined = cached

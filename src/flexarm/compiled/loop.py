@@ -56,9 +56,12 @@ def _pack_coordinate_sensor(sensor, k, dof):
 
 
 def _sensor_packers():
-    from ..sensors import CoordinateSensor
+    from .. import sensors
 
-    return {CoordinateSensor: _pack_coordinate_sensor}
+    packers = {sensors.CoordinateSensor: _pack_coordinate_sensor}
+    if hasattr(sensors, "JointEncoders"):  # a CoordinateSensor of the rigid axes (same measure)
+        packers[sensors.JointEncoders] = _pack_coordinate_sensor
+    return packers
 
 
 #: Sensor class -> packer(sensor, kernel module, dof) returning (kind code, int parameters, float parameters):
@@ -122,8 +125,18 @@ def unsupported_reason(plant, controller) -> str | None:
         return "numba is not installed (pip install numba)"
     if type(plant) is not FlexibleArm:
         return f"plant {type(plant).__name__} is not the flexible arm (FlexibleArm)"
-    if plant.n > MAX_MODES:
-        return f"modes.n = {plant.n} > {MAX_MODES}: compiling the equations would take too long"
+    if plant.dof > 3 + 2 * MAX_MODES:
+        if getattr(plant.model, "case", 2) == 2:
+            return f"modes.n = {plant.n} > {MAX_MODES}: compiling the equations would take too long"
+        return (f"{plant.dof - 3} flexible coordinates > {2 * MAX_MODES} (modes.n = {plant.n}, modes.n1 = "
+                f"{plant.model.n1}): compiling the equations would take too long")
+    drives = _drive_kinds()
+    for axis, drive in zip(("r", "theta", "phi"), getattr(plant, "axis_drives", ())):
+        if type(drive) not in drives:
+            return f"drive {type(drive).__name__} of axis {axis} has no kernel code (flexarm.compiled.loop)"
+    if getattr(plant, "force_elements", None):
+        names = ", ".join(getattr(e, "name", type(e).__name__) for e in plant.force_elements)
+        return f"force elements ({names}) are evaluated in Python only"
     for axis, kind, m in zip(("r", "theta", "phi"), plant.drive_kinds, plant.motions):
         if kind == "prescribed" and m is not None and type(m).__name__ not in _MOTION_KINDS:
             return f"prescribed motion of axis {axis} is a custom {type(m).__name__}"
@@ -148,6 +161,14 @@ def unsupported_reason(plant, controller) -> str | None:
     except _Unsupported as exc:
         return str(exc)
     return None
+
+
+def _drive_kinds():
+    """Drive class -> kernel drive code (flexarm.drives; the kernel implements these three)."""
+    from ..drives import FreeDrive, LeadscrewDrive, PrescribedDrive
+
+    return {LeadscrewDrive: _DRIVE_KINDS["leadscrew"], FreeDrive: _DRIVE_KINDS["free"],
+            PrescribedDrive: _DRIVE_KINDS["prescribed"]}
 
 
 class _KindCodes:
@@ -187,7 +208,8 @@ class _Tables:
 
 
 def _plant_tables(plant):
-    """What the kernel needs of the plant, read from its documented attributes (FlexibleArm).
+    """What the kernel needs of the plant, read from its documented attributes (FlexibleArm; the drives of
+    flexarm.drives, checked by :func:`unsupported_reason`).
 
     Returns a dict: dof, p, force_weights, free, driven, axes (per rigid axis: coordinate, input, drive kind
     code, motion kind code, motion parameters, lock threshold, leadscrew inertia polynomial (c0, c1, c2) and
@@ -216,16 +238,19 @@ def _plant_tables(plant):
         "free": [int(i) for i in plant.free_coordinates], "driven": [int(i) for i in plant.driven_coordinates],
         "axes": axes, "inputs": [0, 1, 2],
         "geometry": 0 if getattr(plant, "checks_telescoping_geometry", True) else -1,
-        "tip": _tip_rows(plant), "energy_terms": len(plant.eom.ENERGY_TERMS), "L2": float(arm.L2),
+        "tip": _tip_rows(plant) or [], "energy_terms": len(plant.eom.ENERGY_TERMS), "L2": float(arm.L2),
     }
 
 
 def _tip_rows(plant):
-    """Tip deflections (V, W) as sums coefficient x coordinate: Φ_i(1) q1_i and Φ_i(1) q2_i (the arm's layout
-    r, θ, φ, q1_1..q1_n, q2_1..q2_n)."""
-    n = plant.n
-    tip = [float(v) for v in np.asarray(plant.modes.tip_values(), dtype=float).ravel()[:n]]
-    return [(list(range(3, 3 + n)), tip), (list(range(3 + n, 3 + 2 * n)), tip)]
+    """The tip deflections (V, W) as sums coefficient x coordinate, the rows of the model's
+    ``tip_deflection_matrix()``, when the tip is linear in q (case 2: Φ_i(1) q1_i and Φ_i(1) q2_i); None when it
+    is not (case 1: beam 1's end slope times r), and the model computes them (``tip_deflections``)."""
+    model = getattr(plant, "model", None)
+    if model is None or getattr(model, "case", 2) != 2:
+        return None
+    rows = np.asarray(model.tip_deflection_matrix(), dtype=float)
+    return [([int(i) for i in np.flatnonzero(row)], [float(v) for v in row[np.flatnonzero(row)]]) for row in rows]
 
 
 def _nonzero_columns(M):
@@ -438,8 +463,12 @@ class CompiledLoop:
         nu, ne, nt = (int(self.CI[s]) for s in (k.CI_NU, k.CI_NENERGY, k.CI_NTIP))
         out = np.empty(max(m * (nu + ne + nt), 1))
         self._call(k.MODE_DERIVED, X.ctypes.data, t.ctypes.data, m, out.ctypes.data, 0.0, m)
-        return (out[: m * nu].reshape(m, nu), out[m * nu : m * (nu + ne)].reshape(m, ne),
-                out[m * (nu + ne) : m * (nu + ne + nt)].reshape(m, nt))
+        U, E = out[: m * nu].reshape(m, nu), out[m * nu : m * (nu + ne)].reshape(m, ne)
+        if nt:
+            T = out[m * (nu + ne) : m * (nu + ne + nt)].reshape(m, nt)
+        else:  # a tip that is not linear in q (case 1): the model's
+            T = np.asarray(self.plant.model.tip_deflections(X[:, : self.dof]), dtype=float).reshape(m, 2)
+        return U, E, T
 
     def attach(self, S, grid) -> None:
         """Use the sample matrix S (m, nx) and the grid (m,) in the following integration calls."""
