@@ -82,6 +82,47 @@ def test_emitted_equations_equal_numba_compiled_generated_code(rng):
         assert np.array_equal(out, np.concatenate([np.ravel(w) for w in want]))
 
 
+_OVERLAP_SOURCE = '''
+import numpy
+def f(q, p):
+    """The constructs of case 1's overlap terms (the protruding beam passing beam 1's end)."""
+    (r, s) = q
+    (L1, L2) = p
+    x_ov = min(max(L1 - L2 + r, 0.0), L1)
+    dx_ov = 1.0 if 0.0 < L1 - L2 + r < L1 else 0.0
+    beyond = 1.0 if L1 - L2 + r > L1 else 0.0
+    out = numpy.empty(4)
+    out[0] = x_ov
+    out[1] = dx_ov*s + 2*r*s*r*s
+    out[2] = beyond + x_ov**3 - (1/3)*L1
+    out[3] = max(s, r, 0.5) - min(r, s) + (2 if r <= s else 3)*r
+    return out
+'''
+
+
+def test_emitted_min_max_and_conditions_equal_numba_compiled_code(rng):
+    import numba
+
+    from flexarm.compiled._intrinsics import equation_intrinsic
+
+    namespace = {}
+    exec(compile(_OVERLAP_SOURCE, "overlap", "exec"), namespace)
+    reference = numba.njit(error_model="numpy")(namespace["f"])
+    block = equation_intrinsic(_OVERLAP_SOURCE, ("f",))
+
+    @numba.njit(error_model="numpy")
+    def emitted(x, p, out):
+        block(x, 0, p, 0, out, (0,))
+
+    for k in range(300):
+        x, p = 2.0 * rng.normal(size=2), np.abs(rng.normal(size=2)) + 0.1
+        if k % 30 == 0:
+            x[k % 2] = np.nan  # Python's min/max and comparisons with a NaN, as numba implements them
+        out = np.zeros(4)
+        emitted(x, p, out)
+        assert np.array_equal(out, reference(x.copy(), p), equal_nan=True), (x, p)
+
+
 # ---------------------------------------------------------------------------------------------- controllers
 class _PPolyReference(ReferenceSignal):
     """A smooth move of every axis given as PPolys (so both paths evaluate the same polynomials)."""
