@@ -145,7 +145,7 @@ def test_failed_points_are_recorded_and_the_rest_finish(tmp_path):
 
 
 def test_a_run_over_the_time_limit_is_recorded_as_failed(tmp_path):
-    sweep = Sweep(scenario="base-g0", overrides=["solver.t_end=2", "solver.max_step=1e-4"],
+    sweep = Sweep(scenario="base-g0", overrides=["solver.t_end=20", "solver.max_step=1e-4"],  # ~1.5 s compiled
                   grid={"arm.mp": [0.1]})
     out = run_sweep(sweep, tmp_path, jobs=1, progress=False, timeout=0.2)
     (record,) = out.records.values()

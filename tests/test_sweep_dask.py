@@ -132,7 +132,7 @@ def test_a_sweep_on_the_cluster_equals_the_local_run_and_no_worker_compiles(clus
     prepared = [v for per_worker in info.values() for v in per_worker.values()]
     assert prepared and all(p["cache_misses"] == 0 and p["cache_hits"] > 0 for p in prepared), prepared
     assert any(p["installed_files"] > 0 for p in prepared)
-    assert list(Path(cluster["cache"]).rglob("closed_loop_n2_*.nbi"))
+    assert list(Path(cluster["cache"]).rglob("closed_loop_eom_n2_*.json"))
     ds = flexarm.load_sweep(out)
     assert ds.sizes == {"arm.EI": 4, "servo.frequency_scale": 6}
 

@@ -327,6 +327,44 @@ def kernel_for(eom: ModuleType) -> Kernel:
                              int(getattr(eom, "N_MODES", 0)) + int(getattr(eom, "N_MODES_BEAM1", 0)))
 
 
+#: Kernels this process loaded from the artefact cache and built (a sweep's workers must build none).
+_STATS = {"loaded": 0, "built": 0}
+_LOADED: list = []  # paths of the assembled sources of the kernels this process loaded or built
+
+
+def kernel_stats() -> dict:
+    """``{"loaded": kernels loaded from the artefact cache, "built": kernels compiled}`` by this process (a
+    forked process inherits its parent's kernels and counts neither)."""
+    return dict(_STATS)
+
+
+def artefact_files() -> list:
+    """``(name, bytes, mtime)`` of every artefact of the kernels this process has loaded or built (record,
+    object code, assembled source), to install them in another cache (:func:`install_artefacts`)."""
+    out = []
+    for path in _LOADED:
+        for f in sorted(path.parent.glob(path.stem + ".*")):
+            out.append((f.name, f.read_bytes(), f.stat().st_mtime))
+    return out
+
+
+def install_artefacts(files) -> int:
+    """Write artefacts of :func:`artefact_files` into this process's cache where they are missing (the record
+    last, so that a kernel is complete or absent); returns how many files were written."""
+    from ..fileio import atomic_write_bytes
+
+    root = cache_dir()
+    written = 0
+    records = [f for f in files if f[0].endswith(".json")]
+    for name, data, _ in [f for f in files if not f[0].endswith(".json")] + records:
+        stem = name.split(".", 1)[0]
+        if (root / f"{stem}.json").is_file():
+            continue  # this process has (or built) this kernel already
+        atomic_write_bytes(root / name, data)
+        written += 1
+    return written
+
+
 @cache
 def _kernel_from_file(eom_path: str, what: str, modes: int) -> Kernel:
     eom_file = Path(eom_path)
@@ -347,8 +385,10 @@ def _kernel_from_file(eom_path: str, what: str, modes: int) -> Kernel:
             built = time.process_time() - c0
     else:
         objects, undefined = cached
+    _STATS["built" if cached is None else "loaded"] += 1
     c0 = time.process_time()
     addresses = _load_objects(objects, undefined)
+    _LOADED.append(path)
     return Kernel(addresses, path, built, time.process_time() - c0)
 
 

@@ -13,8 +13,8 @@ machine and closes it at the end.
 * it installs the compiled kernels that this process built or loaded for the plan (the cached machine code
   of :mod:`flexarm.compiled.build`, shipped inside the plugin) into the worker's own artefact cache when the
   worker does not have it, so that a worker on another machine loads it instead of compiling it again
-  (numba reuses it when the worker's CPU and toolchain match; the cache key says so, otherwise it compiles);
-* it loads the kernel (:func:`flexarm.sweep.worker.warm_up`) and keeps numba's cache hits and misses, which
+  (reused when the worker's CPU and toolchain match; the cache key says so, otherwise it compiles);
+* it loads the kernel (:func:`flexarm.sweep.worker.warm_up`) and keeps the kernels it loaded and built, which
   :meth:`DaskEngine.worker_info` reports (a miss is a compilation);
 * a worker of a ``LocalCluster`` also dies with this process (:func:`flexarm.sweep.worker.watch_parent`).
 
@@ -67,41 +67,19 @@ def code_identity() -> dict:
 def kernel_files(configs=None) -> list:
     """The compiled-kernel artefacts this process has loaded (after :func:`flexarm.sweep.worker.warm_up` of
     the plan: every kernel the sweep's runs use, whatever the structural model), from its cache:
-    ``(name, bytes, mtime)`` of each assembled source (``closed_loop_<model>_<digest>.py``) and of numba's
-    ``__pycache__`` index and code files beside it."""
-    out = []
-    for name, module in sorted(sys.modules.items()):
-        if not name.startswith("flexarm_compiled_closed_loop_") or not getattr(module, "__file__", None):
-            continue
-        source = Path(module.__file__)
-        files = [source, *sorted((source.parent / "__pycache__").glob(source.stem + ".*"))]
-        for f in files:
-            rel = f.name if f.parent == source.parent else f"__pycache__/{f.name}"
-            out.append((rel, f.read_bytes(), f.stat().st_mtime))
-    return out
+    ``(name, bytes, mtime)`` of each kernel's record, object code and assembled source
+    (:func:`flexarm.compiled.build.artefact_files`)."""
+    from ..compiled.build import artefact_files
+
+    return artefact_files()
 
 
 def install_kernel_files(files) -> int:
     """Write shipped kernel artefacts into this process's cache where they are missing; returns how many
-    were written.  The source's modification time is kept: numba's index is valid only for that stamp."""
-    from ..compiled import cache_dir
-    from ..fileio import atomic_write_bytes
+    were written (:func:`flexarm.compiled.build.install_artefacts`)."""
+    from ..compiled.build import install_artefacts
 
-    root = cache_dir()
-    written = 0
-    sources = [(rel, data, mtime) for rel, data, mtime in files if "/" not in rel]
-    for rel, data, mtime in sources:
-        stem = Path(rel).stem
-        if any((root / "__pycache__").glob(stem + ".*.nbi")):
-            continue  # this worker has (or built) the machine code already
-        for rel2, data2, _ in files:
-            if rel2.startswith("__pycache__/" + stem + "."):
-                atomic_write_bytes(root / rel2, data2)
-                written += 1
-        atomic_write_bytes(root / rel, data)
-        os.utime(root / rel, (mtime, mtime))
-        written += 1
-    return written
+    return install_artefacts(files)
 
 
 class FlexarmWorkerPlugin(WorkerPlugin):
@@ -241,7 +219,7 @@ class DaskEngine(Engine):
         self.workers = max(1, sum(w.get("nthreads", 1) for w in self.client.scheduler_info()["workers"].values()))
 
     def worker_info(self) -> dict:
-        """Worker address -> what the plugin measured there (warm-up s, numba cache hits and misses, pid)."""
+        """Worker address -> what the plugin measured there (warm-up s, kernels loaded and built, pid)."""
         if self.client is not None:
             try:
                 self.info = self.client.run(_prepared, self._plugin)

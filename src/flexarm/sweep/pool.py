@@ -38,9 +38,10 @@ __all__ = ["ProcessPoolEngine"]
 
 
 #: What a worker imports; preloaded once by the fork server, so that its workers start without importing.
-#: (A run's first call also imports the generated-code loader's SymPy and SciPy's optimizer: listed too.)
+#: (A run's first call also imports the generated-code loader's SymPy and SciPy's optimizer: listed too.  numba
+#: is not: a worker loads the cached kernel with llvmlite, flexarm.compiled.build.)
 PRELOAD = ["flexarm.sweep.worker", "flexarm.runner", "flexarm.plant", "flexarm.analysis.metrics",
-           "flexarm.compiled.loop", "flexarm.derivation.codegen", "numba"]
+           "flexarm.compiled.loop", "flexarm.derivation.codegen"]
 
 
 def default_start_method() -> str:

@@ -9,7 +9,7 @@ A worker process is prepared once (:func:`prepare_worker`): it loads the compile
 count the plan uses by a very short run of a representative configuration (:func:`warm_up`), so that the
 machine code comes from the artefact cache (:mod:`flexarm.compiled.build`) that the coordinating process
 filled before any worker started: a worker loads, it does not compile (:func:`kernel_cache_stats` counts
-numba's cache hits and misses to prove it).  A local worker also dies with its parent
+kernels loaded and built to prove it).  A local worker also dies with its parent
 (:func:`watch_parent`) and lets go of the parent's standard output and error (:func:`detach_std_streams`),
 so that killing ``flexarm sweep`` (even with SIGKILL) leaves no process behind and a pipe reading the sweep
 ends.
@@ -147,7 +147,7 @@ def _short(config):
 
 def warm_up(configs) -> dict:
     """Load (or, in the coordinator with a cold cache, compile) the kernels of ``configs``: a one-step run of
-    each :func:`representative_configs` entry.  Returns seconds spent and numba's cache hits and misses."""
+    each :func:`representative_configs` entry.  Returns seconds spent and the kernels loaded (hits) and built (misses)."""
     from .. import runner
 
     t0 = time.perf_counter()
@@ -161,21 +161,12 @@ def warm_up(configs) -> dict:
 
 
 def kernel_cache_stats() -> tuple[int, int]:
-    """(cache hits, cache misses) of numba over the compiled kernels loaded in this process: a miss is a
-    compilation; a worker of a prepared sweep has none."""
-    hits = misses = 0
-    for name, module in list(sys.modules.items()):
-        if not name.startswith("flexarm_compiled_"):
-            continue
-        for obj in list(vars(module).values()):
-            # only numba dispatchers: getattr on a module object could import a lazy submodule (scipy.stats)
-            if isinstance(obj, type(sys)) or not hasattr(type(obj), "stats"):
-                continue
-            stats = obj.stats
-            if hasattr(stats, "cache_hits"):
-                hits += sum(stats.cache_hits.values())
-                misses += sum(stats.cache_misses.values())
-    return hits, misses
+    """(kernels loaded from the artefact cache, kernels compiled) by this process (flexarm.compiled.build): a
+    compilation is a miss; a worker of a prepared sweep has none."""
+    from ..compiled.build import kernel_stats
+
+    stats = kernel_stats()
+    return stats["loaded"], stats["built"]
 
 
 # --------------------------------------------------------------------------- a local worker's lifetime
