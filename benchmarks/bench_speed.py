@@ -1,101 +1,170 @@
-"""Speed of the reference and compiled paths (flexarm.compiled); prints one report, no pass/fail.
+"""Speed of the compiled kernel (flexarm.compiled) and the reference path; prints one report, no pass/fail.
 
-    PYTHONPATH=src python3 benchmarks/bench_speed.py            # everything (~3 min warm; first run compiles)
-    PYTHONPATH=src python3 benchmarks/bench_speed.py --quick    # skip n = 6 and use a 200-run sweep
+    PYTHONPATH=src python3 benchmarks/bench_speed.py            # every section (~5-10 min on the shared machine)
+    PYTHONPATH=src python3 benchmarks/bench_speed.py --quick    # n = 0/2/4 only, no reference-path runs, no n = 4 build
 
-Sections: (1) cost of one right-hand-side evaluation per path, (2) the base run (10 s simulated, n = 2,
-rtol 1e-8, the report's 0.05 s grid) with each path and solver, its ratio to the reference path, its
-accuracy against a tight reference and the floor (RHS evaluations x cost per evaluation), (3) n = 2/4/6 with
-the compiled loop, (4) a sweep of base-run variants (EI x servo frequency) on a 2-worker process pool.
-Times are medians of ``--repeat`` runs in this process (the reference path: ``--repeat-reference``).
+Each row of issue 12's kernel table, with CPU time beside wall time, medians (and minima, the figure least
+disturbed by other work on a shared machine) and the ratio to its target:
+
+(1) one closed-loop RHS evaluation per mode count (machine code, the kernel's MODE_RHS in a loop), the
+    reference path's Python RHS beside it; target n = 2: <= 0.45 us.
+(2) the base run (10 s simulated, n = 2, the defaults): the integration against (RHS evaluations x RHS cost);
+    target <= 1.2; the whole runner.run call; with --full also the reference path and SciPy over the compiled
+    RHS, and the accuracy against a tight reference.
+(3) where the time goes: RHS cost per n, reference counting in the machine code, the integration's own work,
+    the split of a cold build by part, the load of a cached kernel.
+(4) the first run after a fresh install: a new process with an empty FLEXARM_CACHE (target n = 2: <= 8 s CPU),
+    and a new process with the cache warm (the load time).
+(5) mode count: the base run with n = 2, 4 (and 6 with --full).
 """
 
 from __future__ import annotations
 
 import argparse
 import datetime
+import json
 import os
 import platform
+import resource
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
-import timeit
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
 
 import numpy as np
 
 from flexarm import compiled
 from flexarm.plant import FlexibleArm
-from flexarm.progress import Progress
-from flexarm.runner import build_controller, run
+from flexarm.runner import build_controller, initial_state, run
 from flexarm.scenarios import load_scenario
 from flexarm.simulator import ClosedLoop
 
-BASE = ["solver.rtol=1e-8"]  # the issue's base run: 10 s, n = 2, rtol 1e-8, output grid 0.05 s
+SRC = str(Path(compiled.__file__).resolve().parents[2])
+TARGET_RHS_US = 0.45  # one RHS evaluation, n = 2 (issue 12)
+TARGET_OVERHEAD = 1.2  # integration / (evaluations x RHS cost)
+TARGET_COLD_CPU_S = 8.0  # first run after a fresh install, n = 2
+
+
+def _stats(values):
+    return statistics.median(values), min(values)
 
 
 def _state(plant, rng):
     n = plant.n
-    return np.concatenate([[1.3, 0.3, 0.2], rng.normal(0, 1e-3, 2 * n), rng.normal(0, 0.1, plant.dof),
+    return np.concatenate([[1.3, 0.3, 0.2], rng.normal(0, 1e-3, plant.dof - 3), rng.normal(0, 0.1, plant.dof),
                            [0.01, 0.02, 0.03]])
 
 
-def rhs_costs(n: int) -> dict:
-    """Seconds per closed-loop RHS evaluation: reference (Python), compiled called from Python, compiled."""
+def rhs_costs(n: int, repeat: int, reference: bool = True) -> dict:
+    """CPU and wall seconds per closed-loop RHS evaluation (median, min over ``repeat`` loops)."""
     config = load_scenario("base", [f"modes.n={n}"])
     plant = FlexibleArm.from_config(config)
     controller = build_controller(config)
     x = _state(plant, np.random.default_rng(0))
-    ref = ClosedLoop(plant, controller)
     loop = compiled.CompiledLoop(plant, controller, purpose="rhs")
-    out = np.empty(x.size)
-    k = loop.kernel
-    k.rhs_repeat(1, 0.1, x, out, *loop.params)  # compile / load
-    count = 200_000 // max(1, n)
-    t_ref = min(timeit.repeat(lambda: ref.derivative(0.1, x), number=max(200, 4000 // max(1, n)), repeat=3))
-    t_ref /= max(200, 4000 // max(1, n))
-    t_py = min(timeit.repeat(lambda: loop.derivative(0.1, x), number=20000, repeat=3)) / 20000
-    t_c = min(timeit.repeat(lambda: k.rhs_repeat(count, 0.1, x, out, *loop.params), number=1, repeat=3)) / count
-    return {"reference": t_ref, "compiled_from_python": t_py, "compiled": t_c}
-
-
-def timed_runs(overrides, repeat: int):
-    """(median wall time of the integration s, last result) over ``repeat`` runs of the base scenario."""
-    walls, res = [], None
+    count = 100_000 // max(1, n)
+    cpu, wall = [], []
     for _ in range(repeat):
-        res = run(load_scenario("base", overrides))
-        walls.append(res.solver_stats["wall_time_s"])
-    return statistics.median(walls), res
+        c0, w0 = time.process_time(), time.perf_counter()
+        loop.evaluate(0.1, x, count)
+        cpu.append((time.process_time() - c0) / count)
+        wall.append((time.perf_counter() - w0) / count)
+    out = {"cpu": _stats(cpu), "wall": _stats(wall)}
+    if reference:
+        ref = ClosedLoop(plant, controller)
+        k = max(100, 2000 // max(1, n))
+        c0 = time.process_time()
+        for _ in range(k):
+            ref.derivative(0.1, x)
+        out["reference_cpu"] = (time.process_time() - c0) / k
+    return out
 
 
-def scipy_over_compiled_rhs(overrides, method: str, repeat: int):
-    """Like :func:`timed_runs` for SciPy's ``method`` stepping over the compiled right-hand side."""
-    from flexarm.runner import initial_state
-    from flexarm.simulator import simulate
+class _Advance:
+    """Times the kernel's integration calls (CPU) inside runner.run."""
 
-    config = load_scenario("base", overrides)
-    plant = FlexibleArm.from_config(config)
-    controller = build_controller(config)
-    q0, qd0 = initial_state(config, plant)
-    s = config.solver
-    walls, res = [], None
+    def __enter__(self):
+        self.cpu = 0.0
+        self._orig = compiled.CompiledLoop.advance
+        outer = self
+
+        def timed(loop, t_stop, budget):
+            c0 = time.process_time()
+            try:
+                return outer._orig(loop, t_stop, budget)
+            finally:
+                outer.cpu += time.process_time() - c0
+
+        compiled.CompiledLoop.advance = timed
+        return self
+
+    def __exit__(self, *exc):
+        compiled.CompiledLoop.advance = self._orig
+
+
+def base_runs(overrides, repeat: int) -> dict:
+    """Median/min of the compiled integration (CPU: the kernel's calls; wall: solver_stats) and of the whole
+    runner.run call, over ``repeat`` runs of the base scenario."""
+    cpu, wall, whole_cpu, whole_wall, res = [], [], [], [], None
     for _ in range(repeat):
-        loop = compiled.CompiledLoop(plant, controller, purpose="rhs")
-        res = simulate(plant, controller, q0, qd0, t_end=s.t_end, output_step=s.output_step, method=method,
-                       rtol=s.rtol, atol=s.atol, closed_loop=loop, coordinate_labels=None)
-        res.solver_stats["backend"] = "compiled-rhs"
-        walls.append(res.solver_stats["wall_time_s"])
-    return statistics.median(walls), res
+        with _Advance() as timer:
+            c0, w0 = time.process_time(), time.perf_counter()
+            res = run(load_scenario("base", overrides))
+            whole_cpu.append(time.process_time() - c0)
+            whole_wall.append(time.perf_counter() - w0)
+        cpu.append(timer.cpu)
+        wall.append(res.solver_stats["wall_time_s"])
+    return {"cpu": _stats(cpu), "wall": _stats(wall), "whole_cpu": _stats(whole_cpu),
+            "whole_wall": _stats(whole_wall), "result": res}
 
 
-def end_to_end(overrides, repeat: int) -> float:
-    """Median wall time of the whole runner.run call (building the plant, integration, result columns), s."""
-    walls = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        run(load_scenario("base", overrides))
-        walls.append(time.perf_counter() - t0)
-    return statistics.median(walls)
+_FRESH = """
+import json, sys, time
+c0, w0 = time.process_time(), time.perf_counter()
+import flexarm.runner, flexarm.scenarios
+c1, w1 = time.process_time(), time.perf_counter()
+res = flexarm.runner.run(flexarm.scenarios.load_scenario("base", sys.argv[1:]))
+c2, w2 = time.process_time(), time.perf_counter()
+from flexarm import compiled
+from flexarm.generated import load_equations
+n = res.metadata["config"]["modes"]["n"]
+k = compiled.kernel_for(load_equations(n))
+print(json.dumps({"import_cpu": c1 - c0, "import_wall": w1 - w0, "run_cpu": c2 - c1, "run_wall": w2 - w1,
+                  "load_s": res.solver_stats["compile_or_load_s"], "backend": res.solver_stats["backend"],
+                  "numba_imported": "numba" in sys.modules, "kernel_load_cpu": k.load_s, "built_cpu": k.built_s,
+                  "record": k.record}))
+"""
+
+
+def fresh_process(n: int, cache: str | None) -> dict:
+    """A new Python process: import flexarm, run the base run (1 s simulated) with ``modes.n = n``; the
+    process's total CPU (its rusage) and wall time, and what it measured itself.  ``cache``: FLEXARM_CACHE
+    (None: the usual one)."""
+    env = dict(os.environ, PYTHONPATH=SRC)
+    if cache is not None:
+        env["FLEXARM_CACHE"] = cache
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    w0 = time.perf_counter()
+    out = subprocess.run([sys.executable, "-c", _FRESH, f"modes.n={n}", "solver.t_end=1.0"], env=env,
+                         capture_output=True, text=True, check=True)
+    wall = time.perf_counter() - w0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    info = json.loads(out.stdout.strip().splitlines()[-1])
+    info["process_cpu"] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    info["process_wall"] = wall
+    return info
+
+
+def machine_code_refcounts() -> str:
+    """How many NRT reference-counting symbols the loaded kernels' object code refers to (the old kernel's
+    RHS spent 42-48 % of its samples in NRT incref/decref)."""
+    names = []
+    for name, data, _ in compiled.build.artefact_files():
+        if name.endswith(".o"):
+            names += [s for s in compiled.build._undefined_symbols(data) if s.startswith("NRT_")]
+    return f"{len(names)} NRT symbols referenced" + (f" ({', '.join(sorted(set(names)))})" if names else "")
 
 
 def accuracy(res, ref) -> tuple[str, float]:
@@ -105,167 +174,120 @@ def accuracy(res, ref) -> tuple[str, float]:
     return worst, d[worst]
 
 
-_FRESH = """
-import json, sys, time
-t0 = time.perf_counter()
-import flexarm.runner, flexarm.scenarios
-t1 = time.perf_counter()
-res = flexarm.runner.run(flexarm.scenarios.load_scenario("base", sys.argv[1:]))
-t2 = time.perf_counter()
-print(json.dumps({"import_s": t1 - t0, "first_run_s": t2 - t1, "load_s": res.solver_stats["compile_or_load_s"],
-                  "wall_s": res.solver_stats["wall_time_s"]}))
-"""
-
-
-def fresh_process(n: int) -> dict:
-    """Import and first-run times in a new Python process (the artefact cache as it is)."""
-    import json
-    import subprocess
-
-    args = BASE + ["solver.method=DOP853", f"modes.n={n}"]
-    out = subprocess.run([sys.executable, "-c", _FRESH, *args], capture_output=True, text=True, check=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
-
-
-# ---------------------------------------------------------------------------------------------- sweep
-def _sweep_variant(overrides):
-    res = run(load_scenario("base", overrides))
-    return res.status, float(np.max(np.abs(res["tip_W"]))), res.solver_stats["backend"]
-
-
-def _warm_worker():
-    # load the compiled kernel once per worker (from the cache) before the timed runs
-    run(load_scenario("base", BASE + ["solver.method=DOP853", "solver.t_end=0.1"]))
-
-
-def sweep(runs: int, workers: int = 2) -> dict:
-    side = int(round(np.sqrt(runs)))
-    EI = np.linspace(400.0, 3000.0, side)
-    omega = np.linspace(4.0, 12.0, int(np.ceil(runs / side)))
-    variants = [BASE + ["solver.method=DOP853", f"arm.EI={e:.6g}", f"servo.omega_phi={w:.6g}"]
-                for e in EI for w in omega][:runs]
-    t0 = time.perf_counter()
-    statuses = []
-    with ProcessPoolExecutor(max_workers=workers, initializer=_warm_worker) as pool:
-        futures = [pool.submit(_sweep_variant, v) for v in variants]
-        with Progress(len(variants), label="sweep", unit="runs") as bar:
-            for f in as_completed(futures):
-                statuses.append(f.result())
-                bar.update(advance=1)
-    wall = time.perf_counter() - t0
-    return {"runs": len(variants), "wall_s": wall,
-            "completed": sum(s[0] == "completed" for s in statuses),
-            "compiled": sum(s[2] == "compiled" for s in statuses)}
-
-
-def flexarm_sweep(runs: int, workers: int = 2) -> dict:
-    """The same kind of sweep through :func:`flexarm.sweep.run_sweep` (what ``flexarm sweep`` runs): validation
-    of every point, per-run metrics and atomic per-run records, the tidy table."""
-    import tempfile
-
-    from flexarm.sweep import Sweep, run_sweep
-
-    side = int(round(np.sqrt(runs)))
-    spec = Sweep(scenario="base", overrides=list(BASE),
-                 grid={"arm.EI": [float(v) for v in np.linspace(400.0, 3000.0, side)],
-                       "servo.frequency_scale": [float(v) for v in
-                                                 np.linspace(0.5, 2.0, int(np.ceil(runs / side)))]})
-    with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        outcome = run_sweep(spec, tmp, jobs=workers, progress=True)
-        wall = time.perf_counter() - t0
-    return {"runs": outcome.runs,
-            "wall_s": wall, "outcome": outcome}
+def _load():
+    try:
+        return "load average %.2f %.2f %.2f" % os.getloadavg()
+    except OSError:
+        return "load average unknown"
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=5, help="runs per compiled timing (median)")
-    ap.add_argument("--repeat-reference", type=int, default=1, help="runs per reference timing (median)")
-    ap.add_argument("--sweep", type=int, default=1000, help="number of sweep runs")
-    ap.add_argument("--quick", action="store_true", help="skip n = 6, 200-run sweep, no tight reference")
+    ap.add_argument("--repeat", type=int, default=9, help="repetitions of each compiled timing (median, min)")
+    ap.add_argument("--quick", action="store_true", help="n = 0/2/4, no reference-path runs, no n = 4 build")
+    ap.add_argument("--full", action="store_true", help="also n = 6, the reference path and the accuracy")
     args = ap.parse_args()
-    if args.quick:
-        args.sweep = min(args.sweep, 200)
-    print(f"flexarm speed benchmark, {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
-          f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python "
-          f"{platform.python_version()}, numba {__import__('numba').__version__}, numpy {np.__version__}")
-    try:
-        load = os.getloadavg()
-        print(f"load average at start: {load[0]:.2f} (timings are inflated when other work shares the cores)")
-    except OSError:
-        pass
+    import numba  # only for the version line (the kernel itself does not need it once built)
 
-    print("\n(1) one closed-loop right-hand-side evaluation (plant + servo), us")
-    print(f"  {'n':>2s} {'reference':>10s} {'compiled via Python':>20s} {'compiled':>9s} {'speed-up':>9s}")
+    print(f"flexarm kernel benchmark, {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
+          f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, numba "
+          f"{numba.__version__}, numpy {np.__version__}")
+    print(f"{_load()} at the start (CPU times are the reliable figures when other work shares the cores)")
+    R = args.repeat
+    ns = (0, 2, 4) + ((6,) if args.full else ())
+
+    print("\n(1) one closed-loop RHS evaluation (plant + controller), machine code; us; median (min) of "
+          f"{R} loops")
+    print(f"  {'n':>2s} {'CPU':>16s} {'wall':>16s} {'reference (Python) CPU':>24s}")
     costs = {}
-    for n in (0, 2, 4) + (() if args.quick else (6,)):
-        c = costs[n] = rhs_costs(n)
-        print(f"  {n:2d} {c['reference'] * 1e6:10.1f} {c['compiled_from_python'] * 1e6:20.2f} "
-              f"{c['compiled'] * 1e6:9.3f} {c['reference'] / c['compiled']:8.0f}x")
+    for n in ns:
+        c = costs[n] = rhs_costs(n, R, reference=not (args.quick and n > 2))
+        ref = f"{c['reference_cpu'] * 1e6:20.1f}" if "reference_cpu" in c else f"{'-':>20s}"
+        print(f"  {n:2d} {c['cpu'][0] * 1e6:8.3f} ({c['cpu'][1] * 1e6:5.3f}) {c['wall'][0] * 1e6:8.3f} "
+              f"({c['wall'][1] * 1e6:5.3f}) {ref}")
+    rhs2 = costs[2]["cpu"]
+    print(f"  n = 2 against the target {TARGET_RHS_US} us: {rhs2[0] * 1e6 / TARGET_RHS_US:.2f} (median), "
+          f"{rhs2[1] * 1e6 / TARGET_RHS_US:.2f} (min) of the target")
 
-    print("\n(2) base run (10 s simulated, n = 2, rtol 1e-8, atol 3e-11 (the defaults) unless noted), wall time of the integration")
-    print(f"  {'path':14s} {'method':7s} {'steps':>6s} {'RHS':>7s} {'wall s':>9s} {'vs ref':>7s} {'us/RHS':>7s}")
-    rows = [("reference", "LSODA", args.repeat_reference), ("reference", "DOP853", args.repeat_reference),
-            ("compiled", "LSODA", args.repeat), ("compiled-rhs", "DOP853", args.repeat),
-            ("compiled", "DOP853", args.repeat)]
-    results = {}
-    for backend, method, rep in rows:
-        if backend == "compiled-rhs":  # SciPy's DOP853 over the compiled RHS (runner.run takes the loop)
-            wall, res = scipy_over_compiled_rhs(BASE, method, rep)
-        else:
-            wall, res = timed_runs(BASE + [f"solver.backend={backend}", f"solver.method={method}"], rep)
-        s = res.solver_stats
-        results[(backend, method)] = (wall, res)
-        ref_wall = results.get(("reference", method), results[("reference", "LSODA")])[0]
-        print(f"  {s['backend']:14s} {method:7s} {s['steps']:6d} {s['rhs_evaluations']:7d} {wall:9.4f} "
-              f"{ref_wall / wall:6.0f}x {wall / s['rhs_evaluations'] * 1e6:7.2f}")
-    fast_wall, fast = results[("compiled", "DOP853")]
-    e2e = end_to_end(BASE + ["solver.method=DOP853"], args.repeat)
-    wall11, res11 = timed_runs(BASE + ["solver.method=DOP853", "solver.atol=1e-11"], args.repeat)
-    print(f"  compiled DOP853 with atol 1e-11: {res11.solver_stats['rhs_evaluations']} RHS, {wall11:.4f} s")
-    print(f"  whole runner.run call (plant, integration, result columns), compiled DOP853: {e2e:.4f} s")
-    cost = rhs_costs(2)["compiled"]  # measured again now, under the same load as the run above
-    floor = fast.solver_stats["rhs_evaluations"] * cost
-    print(f"  floor of the compiled loop: {fast.solver_stats['rhs_evaluations']} RHS x {cost * 1e6:.3f} us = "
-          f"{floor:.4f} s = {floor / fast_wall:.0%} of its wall time (the rest: DOP853 stage sums, error "
-          "norm, dense output)")
-    if not args.quick:
-        t0 = time.perf_counter()
-        tight = run(load_scenario("base", BASE + ["solver.backend=reference", "solver.method=DOP853",
-                                                  "solver.rtol=1e-11", "solver.atol=1e-14"]))
-        print(f"  accuracy against the reference path at rtol 1e-11, atol 1e-14 ({time.perf_counter() - t0:.0f} s), "
-              "max |difference| / peak over the coordinates:")
-        for label, res in [("reference LSODA", results[("reference", "LSODA")][1]),
-                           ("reference DOP853", results[("reference", "DOP853")][1]),
-                           ("compiled DOP853", fast), ("compiled DOP853, atol 1e-11", res11)]:
-            worst, value = accuracy(res, tight)
-            print(f"    {label:28s} {value:8.1e} (worst: {worst})")
+    print(f"\n(2) base run (10 s simulated, n = 2, DOP853, rtol 1e-8, atol 3e-11: the defaults); {R} runs")
+    base = base_runs([], R)
+    res = base["result"]
+    s = res.solver_stats
+    ev = s["rhs_evaluations"]
+    floor = ev * rhs2[0], ev * rhs2[1]
+    print(f"  {s['steps']} steps, {s['rejected_steps']} rejected, {ev} RHS evaluations")
+    print(f"  integration {base['cpu'][0] * 1e3:.1f} ms CPU ({base['cpu'][1] * 1e3:.1f} min), "
+          f"{base['wall'][0] * 1e3:.1f} ms wall ({base['wall'][1] * 1e3:.1f} min)")
+    print(f"  evaluations x RHS cost {floor[0] * 1e3:.1f} ms ({floor[1] * 1e3:.1f} min): integration / floor = "
+          f"{base['cpu'][0] / floor[0]:.2f} (median), {base['cpu'][1] / floor[1]:.2f} (min); target <= "
+          f"{TARGET_OVERHEAD}")
+    print(f"  whole runner.run call {base['whole_cpu'][0] * 1e3:.1f} ms CPU, {base['whole_wall'][0] * 1e3:.1f} ms "
+          "wall (plant, controller, tables, integration, result columns)")
+    if args.full:
+        config = load_scenario("base", [])
+        plant = FlexibleArm.from_config(config)
+        ctl = build_controller(config)
+        q0, qd0 = initial_state(config, plant)
+        so = config.solver
+        kw = dict(t_end=so.t_end, output_step=so.output_step, rtol=so.rtol, atol=so.atol)
+        from flexarm.simulator import simulate
 
-    print("\n(3) mode count, compiled DOP853 loop (base run otherwise)")
-    print(f"  {'n':>2s} {'steps':>6s} {'RHS':>7s} {'wall s':>8s} {'vs n=2':>7s} {'us/RHS':>7s}")
-    for n in (2, 4) + (() if args.quick else (6,)):
-        wall, res = timed_runs(BASE + ["solver.method=DOP853", f"modes.n={n}"], args.repeat)
-        s = res.solver_stats
-        print(f"  {n:2d} {s['steps']:6d} {s['rhs_evaluations']:7d} {wall:8.4f} {wall / fast_wall:6.1f}x "
-              f"{wall / s['rhs_evaluations'] * 1e6:7.2f}")
+        rows = {}
+        for label, method, closed in (("reference LSODA", "LSODA", None), ("reference DOP853", "DOP853", None),
+                                      ("SciPy DOP853 over the compiled RHS", "DOP853", "rhs")):
+            loop = compiled.CompiledLoop(plant, ctl, purpose="rhs") if closed else None
+            c0 = time.process_time()
+            r = simulate(plant, ctl, q0, qd0, method=method, closed_loop=loop, **kw)
+            rows[label] = r
+            print(f"  {label:36s} {r.solver_stats['steps']:6d} steps {r.solver_stats['rhs_evaluations']:7d} RHS "
+                  f"{time.process_time() - c0:8.3f} s CPU  {base['cpu'][0] and (time.process_time() - c0) / base['cpu'][0]:6.0f}x "
+                  "the compiled loop")
+        tight = run(load_scenario("base", ["solver.backend=reference", "solver.rtol=1e-11", "solver.atol=1e-14"]))
+        print("  accuracy against the reference path at rtol 1e-11, atol 1e-14, max |difference| / peak:")
+        for label, r in [*rows.items(), ("compiled DOP853", res)]:
+            worst, value = accuracy(r, tight)
+            print(f"    {label:36s} {value:8.1e} (worst: {worst})")
 
-    print("\n(4) a fresh process (warm artefact cache): import flexarm, then the first base run (compiled DOP853)")
-    for n in (2,) + (() if args.quick else (6,)):
-        fresh = fresh_process(n)
-        print(f"  n = {n}: import {fresh['import_s']:.2f} s, first run.run {fresh['first_run_s']:.2f} s "
-              f"(of which loading the compiled kernel {fresh['load_s']:.2f} s, integration {fresh['wall_s']:.3f} s)")
+    print("\n(3) where the time goes")
+    print("  RHS cost per n (CPU, median): " + ", ".join(f"n = {n}: {costs[n]['cpu'][0] * 1e6:.3f} us" for n in ns))
+    print(f"  reference counting in the kernels' machine code: {machine_code_refcounts()}")
+    own = base["cpu"][0] - floor[0]
+    print(f"  the integration's own work (stage sums, error norm, step control, dense output, sampling): "
+          f"{own * 1e3:.1f} ms = {own / ev * 1e9:.0f} ns per evaluation = {own / base['cpu'][0]:.0%} of the "
+          "integration")
 
-    print(f"\n(5) sweep: {args.sweep} base-run variants (EI x servo.omega_phi), compiled DOP853, 2 worker processes")
-    sw = sweep(args.sweep)
-    print(f"  {sw['runs']} runs in {sw['wall_s']:.1f} s wall ({sw['runs'] / sw['wall_s']:.1f} runs/s; "
-          f"{sw['completed']} completed, {sw['compiled']} on the compiled path; wall includes starting "
-          "the workers and loading the cached kernel in each)")
+    print("\n(4) a new process: import flexarm, then the first run (base, 1 s simulated)")
+    with tempfile.TemporaryDirectory(prefix="flexarm-bench-cache-") as tmp:
+        cold_ns = (2,) if args.quick else (2, 4)
+        for n in cold_ns:
+            f = fresh_process(n, tmp)
+            split = f["record"].get("build_split_cpu_s", {})
+            print(f"  n = {n}, EMPTY cache (first run after a fresh install): {f['process_cpu']:.2f} s CPU, "
+                  f"{f['process_wall']:.2f} s wall for the whole process"
+                  + (f" = {f['process_cpu'] / TARGET_COLD_CPU_S:.2f} of the {TARGET_COLD_CPU_S:g} s target"
+                     if n == 2 else ""))
+            print(f"    build {f['built_cpu']:.2f} s CPU: " + ", ".join(f"{k} {v:.2f}" for k, v in split.items())
+                  + f"; imports {f['import_cpu']:.2f} s CPU")
+        for n in (2,):
+            fresh_process(n, None)  # make sure the usual cache holds it
+            w = [fresh_process(n, None) for _ in range(3)]
+            med = {k: statistics.median(x[k] for x in w) for k in ("process_cpu", "process_wall", "import_cpu",
+                                                                    "run_cpu", "load_s", "kernel_load_cpu")}
+            print(f"  n = {n}, WARM cache (median of 3): whole process {med['process_cpu']:.2f} s CPU, "
+                  f"{med['process_wall']:.2f} s wall; import {med['import_cpu']:.2f} s CPU, first runner.run "
+                  f"{med['run_cpu']:.2f} s CPU; loading the kernel {med['load_s'] * 1e3:.0f} ms wall "
+                  f"({med['kernel_load_cpu'] * 1e3:.0f} ms CPU in MCJIT); numba imported: "
+                  f"{any(x['numba_imported'] for x in w)}")
 
-    print("\n(6) the same through flexarm.sweep.run_sweep (`flexarm sweep`: validation, metrics, per-run records, "
-          "metrics.csv), EI x servo.frequency_scale, 2 workers")
-    fs = flexarm_sweep(args.sweep)
-    print(f"  {fs['runs']} runs in {fs['wall_s']:.1f} s wall ({fs['runs'] / fs['wall_s']:.1f} runs/s): {fs['outcome'].computed} computed, {fs['outcome'].failed} failed")
+    print("\n(5) mode count, the base run (compiled DOP853); median of "
+          f"{max(3, R // 3)} runs")
+    print(f"  {'n':>2s} {'steps':>6s} {'RHS':>7s} {'CPU ms':>8s} {'wall ms':>8s} {'vs n=2':>7s} {'us/RHS':>7s}")
+    for n in (2, 4) + ((6,) if args.full else ()):
+        b = base_runs([f"modes.n={n}"], max(3, R // 3))
+        st = b["result"].solver_stats
+        print(f"  {n:2d} {st['steps']:6d} {st['rhs_evaluations']:7d} {b['cpu'][0] * 1e3:8.1f} {b['wall'][0] * 1e3:8.1f} "
+              f"{b['cpu'][0] / base['cpu'][0]:6.1f}x {b['cpu'][0] / st['rhs_evaluations'] * 1e6:7.3f}")
+    print(f"\n{_load()} at the end")
     return 0
 
 

@@ -243,9 +243,10 @@ class _Emitter:
             store(flat, self._float(self.value(expr)))
 
 
-def equation_intrinsic(source: str, names: tuple):
-    """A numba intrinsic ``f(x, x_offset, p, p_offset, out, out_offsets)`` computing the generated functions
-    ``names`` (e.g. ``("mass_matrix", "inertial_forces", "generalized_forces")``) of the module text ``source``.
+def equation_intrinsic(source: str, names: tuple, weighted_rows: str | None = None):
+    """A numba intrinsic ``f(x, x_offset, p, p_offset, out, out_offsets[, weights, w_offset])`` computing the
+    generated functions ``names`` (e.g. ``("mass_matrix", "inertial_forces", "generalized_forces")``) of the
+    module text ``source``.
 
     ``x``, ``p`` and ``out`` are 1-D float64 arrays or pointers to float64 (:func:`data_intrinsic`); the
     generated arguments are read as ``q[k] = x[x_offset + k]``, ``qd[k] = x[x_offset + dof + k]`` (dof = the
@@ -255,19 +256,29 @@ def equation_intrinsic(source: str, names: tuple):
     operations the blocks have in common (``sin θ``, ``1/r``, …: the same operation on the same operands gives
     the same bits) without having to prove that ``out`` and ``x`` do not overlap.  The blocks are parsed when
     the intrinsic is first compiled, never when a cached kernel is loaded.
+
+    ``weighted_rows`` (the name of the last block, e.g. ``"generalized_forces"``, shape (rows, n)): that block
+    is not stored; instead the previous block (``inertial_forces``, shape (n,)) is stored as
+    f_i = h_i + Σ_j w_j G[j, i] over the rows j with w_j != 0, in ascending j, the weights read from
+    ``weights[w_offset + j]`` — the operations of ``FlexibleArm``'s ``h + weights @ G`` as the kernel did them
+    (a row of weight 0 is not added, even if it is not finite), without storing and reloading G.
     """
     from numba.core import cgutils, types
     from numba.core.extending import intrinsic
+    from numba.core.typing import signature
 
     names = tuple(names)
+    if weighted_rows is not None and (len(names) < 2 or names[-1] != weighted_rows):
+        raise ValueError("weighted_rows must name the last block, after the block it is added to")
 
     def codegen(context, builder, sig, args):
         blocks = [parse_block(source, name) for name in names]
-        x, xo, p, po, out, offsets = args
-        xt, _, pt, _, outt, _ = sig.args
+        x, xo, p, po, out, offsets = args[:6]
+        xt, _, pt, _, outt, _ = sig.args[:6]
         xdata, pdata, odata = (_data_pointer(context, builder, t, v) for t, v in ((xt, x), (pt, p), (outt, out)))
         loaded = {}
         stores = []
+        count = sig.args[5].count
         for b, block in enumerate(blocks):
             dof = len(dict(block.arguments).get("q", ()))
 
@@ -283,25 +294,56 @@ def equation_intrinsic(source: str, names: tuple):
                     loaded[key] = builder.load(ptr)
                 return loaded[key]
 
-            base = builder.extract_value(offsets, b)
-            _Emitter(context, builder, load).emit(block, lambda flat, value, base=base: stores.append(
-                (base, flat, value)))
-        for base, flat, value in stores:
+            base = builder.extract_value(offsets, b) if b < count else None
+            emitter = _Emitter(context, builder, load)
+            emitter.emit(block, lambda flat, value, base=base, b=b: stores.append((b, base, flat, value)))
+        if weighted_rows is not None:
+            weights, wo = args[6], args[7]
+            wdata = _data_pointer(context, builder, sig.args[6], weights)
+            last, target = len(blocks) - 1, len(blocks) - 2
+            rows, n = blocks[last].shape
+            G = {flat: value for b, _, flat, value in stores if b == last}
+            f = {flat: (base, value) for b, base, flat, value in stores if b == target}
+            f64 = types.float64
+            ne = context.get_function(operator.ne, signature(types.boolean, f64, f64))
+            mul = context.get_function(operator.mul, signature(f64, f64, f64))
+            add = context.get_function(operator.add, signature(f64, f64, f64))
+            zero = context.get_constant(f64, 0.0)
+            for j in range(rows):
+                w = builder.load(cgutils.gep(builder, wdata, builder.add(wo, wo.type(j))))
+                used = ne(builder, (w, zero))
+                for i in range(n):
+                    base, acc = f[i]
+                    f[i] = (base, builder.select(used, add(builder, (acc, mul(builder, (w, G[j * n + i])))), acc))
+            stores = [(b, base, flat, value) for b, base, flat, value in stores if b < target]
+            stores += [(target, base, i, value) for i, (base, value) in f.items()]
+        for _, base, flat, value in stores:
             builder.store(value, cgutils.gep(builder, odata, builder.add(base, base.type(flat))))
         return context.get_dummy_value()
 
-    def typer(typingctx, x, xo, p, po, out, offsets):
-        for a in (x, p, out):
+    stored = len(names) - (1 if weighted_rows is not None else 0)
+
+    def check(x, xo, p, po, out, offsets, extra=()):
+        for a in (x, p, out) + tuple(extra[:1]):
             if not (isinstance(a, (types.Array, types.CPointer)) and a.dtype == types.float64
                     and getattr(a, "ndim", 1) == 1):
-                return None
-        for i in (xo, po):
+                return False
+        for i in (xo, po) + tuple(extra[1:]):
             if not isinstance(i, types.Integer):
+                return False
+        return (isinstance(offsets, types.UniTuple) and isinstance(offsets.dtype, types.Integer)
+                and offsets.count == stored)
+
+    if weighted_rows is None:
+        def typer(typingctx, x, xo, p, po, out, offsets):
+            if not check(x, xo, p, po, out, offsets):
                 return None
-        if not (isinstance(offsets, types.UniTuple) and isinstance(offsets.dtype, types.Integer)
-                and offsets.count == len(names)):
-            return None
-        return types.none(x, xo, p, po, out, offsets), codegen
+            return types.none(x, xo, p, po, out, offsets), codegen
+    else:
+        def typer(typingctx, x, xo, p, po, out, offsets, weights, wo):
+            if not check(x, xo, p, po, out, offsets, (weights, wo)):
+                return None
+            return types.none(x, xo, p, po, out, offsets, weights, wo), codegen
 
     typer.__name__ = "_".join(names) + "_blocks"
     return intrinsic(typer)

@@ -64,7 +64,9 @@ _OPTIONS = {"error_model": "numpy", "no_rewrites": True}
 _small = _numba.njit(error_model="numpy", nogil=True, inline="always")
 
 # The generated equations, emitted in place: f(x, x_offset, p, p_offset, out, (out_offset, ...)).
-_equations = _equation_intrinsic(EOM_SOURCE, ("mass_matrix", "inertial_forces", "generalized_forces"))
+# M, then f = h + the weighted force rows (FORCE_TERMS; rows of weight 0 skipped), without storing the rows.
+_equations = _equation_intrinsic(EOM_SOURCE, ("mass_matrix", "inertial_forces", "generalized_forces"),
+                                 weighted_rows="generalized_forces")
 _energies = _equation_intrinsic(EOM_SOURCE, ("energies",))
 
 # ================================================================ small helpers (inlined)
@@ -92,7 +94,7 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
     pointers (see ``kernel``).
     """
     nx, dof, nz, nu, nw = CI[CI_NX], CI[CI_DOF], CI[CI_NZ], CI[CI_NU], CI[CI_NW]
-    oqdd, om, oh, og, ob, oL = CI[CI_W_QDD], CI[CI_W_M], CI[CI_W_H], CI[CI_W_G], CI[CI_W_B], CI[CI_W_L]
+    oqdd, om, oh, ob, oL = CI[CI_W_QDD], CI[CI_W_M], CI[CI_W_H], CI[CI_W_B], CI[CI_W_L]
     nf, nd, ofree, odriven = CI[CI_NFREE], CI[CI_NDRIVEN], CI[CI_I_FREE], CI[CI_I_DRIVEN]
     obus, owin, ou, ousat = CI[CI_W_BUS], CI[CI_W_WIN], CI[CI_W_U], CI[CI_W_USAT]
     geom = CI[CI_GEOM]
@@ -156,10 +158,11 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
     for sn in range(CI[CI_NSENSORS]):
         rs = isens + sn * SENSOR_REC
         kind, channels, bo, ip, fp = CI[rs], CI[rs + 1], obus + CI[rs + 2], CI[rs + 3], CI[rs + 4]
-        for c in range(channels):
-            if kind == SENSOR_COORDINATE:
+        if kind == SENSOR_COORDINATE:
+            for c in range(channels):
                 W[bo + c] = _sensor_coordinate(c, ip, fp, oX, W, CF, CI)
-            elif kind == SENSOR_RATE:
+        elif kind == SENSOR_RATE:
+            for c in range(channels):
                 W[bo + c] = _sensor_rate(c, ip, fp, oX, W, CF, CI)
     # ---------------------------------------------------------------- controller: w, u = D w + C z, sat(u)
     iwin, fset = CI[CI_I_WIN], CI[CI_F_SETPOINT]
@@ -167,22 +170,18 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
         b = CI[iwin + 2 * j + 1]
         setpoint = W[obus + b] if b >= 0 else CF[fset + j]
         W[owin + j] = W[obus + CI[iwin + 2 * j]] - setpoint
-    icol_d = CI[CI_I_COLS]  # columns of D, C, A, B, K_aw with a nonzero entry: five lists [count, columns...]
-    icol_c = icol_d + 1 + CI[icol_d]
-    icol_a = icol_c + 1 + CI[icol_c]
-    icol_b = icol_a + 1 + CI[icol_a]
-    icol_k = icol_b + 1 + CI[icol_b]
-    fD, fC = CI[CI_F_D], CI[CI_F_C]
+    # The matrices D, C, A, B, K_aw as their nonzero entries in column order: CI[CI_I_COLS + m] is the CI offset of
+    # [count, (column, row) ...] of matrix m, CF[CI[CI_F_D + m] + e] the value of entry e.  Adding them to the rows
+    # in this order is LinearController's column order (a zero entry adds nothing to a finite sum).
     oz = oX + 2 * dof
-    for kk in range(nu):  # u_k = (0 + sum over D's columns j of D[k, j] w_j) + sum over C's columns of C[k, m] z_m
-        acc = 0.0
-        for c in range(CI[icol_d]):
-            j = CI[icol_d + 1 + c]
-            acc = acc + CF[fD + kk * nw + j] * W[owin + j]
-        for c in range(CI[icol_c]):
-            j = CI[icol_c + 1 + c]
-            acc = acc + CF[fC + kk * nz + j] * W[oz + j]
-        W[ou + kk] = acc
+    for kk in range(nu):
+        W[ou + kk] = 0.0
+    for m_ in range(2):  # u = D w, then + C z
+        le, fe = CI[CI_I_COLS + m_], CI[CI_F_D + m_]
+        src = owin if m_ == 0 else oz
+        for e in range(CI[le]):
+            j, kk = CI[le + 1 + 2 * e], CI[le + 2 + 2 * e]
+            W[ou + kk] = W[ou + kk] + CF[fe + e] * W[src + j]
     fmax = CI[CI_F_UMAX]
     for kk in range(nu):  # sat(u) = clip(u, -u_max, u_max); NaN stays NaN
         v = W[ou + kk]
@@ -239,14 +238,7 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
                 W[oqdd + ca] = acc
         # ------------------------------------------------------------ plant: the equations
         op = CI[CI_F_P]
-        _equations(W, oX, CF, op, W, (om, oh, og))  # M into W[om:], h into W[oh:], the force rows into W[og:]
-        ofw, irows = CI[CI_F_FW], CI[CI_I_ROWS]
-        for i in range(dof):  # f_i = h_i + sum over the rows j with a nonzero weight (in order) of w_j G[j, i]
-            acc = W[oh + i]
-            for c in range(CI[irows]):
-                j = CI[irows + 1 + c]
-                acc += CF[ofw + j] * W[og + j * dof + i]
-            W[oh + i] = acc
+        _equations(W, oX, CF, op, W, (om, oh), CF, CI[CI_F_FW])  # M into W[om:], f = h + Σ w_j G_j into W[oh:]
         oin = CI[CI_I_INPUTS]
         for kk in range(nu):
             W[oh + CI[oin + kk]] += W[ousat + kk]
@@ -259,26 +251,32 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
                 sm -= W[om + i * dof + j] * W[oqdd + j]
             W[ob + a] = sm
         # Cholesky factor of the free block: the positive-definiteness test (the report's S flag, as in
-        # FlexibleArm.state_derivative: not PD, or pivot ratio <= SINGULAR_PIVOT_RATIO) and the solve.
+        # FlexibleArm.state_derivative: not PD, or pivot ratio <= SINGULAR_PIVOT_RATIO) and the solve.  The
+        # block's lower triangle is gathered into L first, then factored in place (the same numbers).
+        for i in range(nf):
+            fi = om + CI[ofree + i] * dof
+            for j in range(i + 1):
+                W[oL + i * nf + j] = W[fi + CI[ofree + j]]
         dmin = _np.inf
         dmax = 0.0
         for j in range(nf):
-            fj = CI[ofree + j]
-            sm = W[om + fj * dof + fj]
+            oj = oL + j * nf
+            sm = W[oj + j]
             for kk in range(j):
-                sm -= W[oL + j * nf + kk] * W[oL + j * nf + kk]
+                sm -= W[oj + kk] * W[oj + kk]
             if not sm > 0.0:
                 code = RHS_SINGULAR
                 break
             dj = _math.sqrt(sm)
-            W[oL + j * nf + j] = dj
+            W[oj + j] = dj
             dmin = min(dmin, dj)
             dmax = max(dmax, dj)
             for i in range(j + 1, nf):
-                sm = W[om + CI[ofree + i] * dof + fj]
+                oi = oL + i * nf
+                sm = W[oi + j]
                 for kk in range(j):
-                    sm -= W[oL + i * nf + kk] * W[oL + j * nf + kk]
-                W[oL + i * nf + j] = sm / dj
+                    sm -= W[oi + kk] * W[oj + kk]
+                W[oi + j] = sm / dj
         if code == RHS_OK and nf > 0 and dmin <= CF[CF_PIVOT_RATIO] * dmax:
             code = RHS_SINGULAR
     if code == RHS_OK:
@@ -298,19 +296,19 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
             W[dest + dof + i] = W[oqdd + i]
         # ------------------------------------------------------------ controller: ż
         ozd = dest + 2 * dof
-        fA, fB, fK = CI[CI_F_A], CI[CI_F_B], CI[CI_F_K]
-        for m in range(nz):  # per state: A's columns, then B's, then K_aw's, each in order
-            acc = 0.0
-            for c in range(CI[icol_a]):
-                j = CI[icol_a + 1 + c]
-                acc = acc + CF[fA + m * nz + j] * W[oz + j]
-            for c in range(CI[icol_b]):
-                j = CI[icol_b + 1 + c]
-                acc = acc + CF[fB + m * nw + j] * W[owin + j]
-            for c in range(CI[icol_k]):
-                kk = CI[icol_k + 1 + c]
-                acc = acc + CF[fK + m * nu + kk] * (W[ousat + kk] - W[ou + kk])
-            W[ozd + m] = acc
+        for m in range(nz):
+            W[ozd + m] = 0.0
+        for m_ in range(2, 5):  # ż = A z, then + B w, then + K_aw (sat(u) - u)
+            le, fe = CI[CI_I_COLS + m_], CI[CI_F_D + m_]
+            for e in range(CI[le]):
+                j, m = CI[le + 1 + 2 * e], CI[le + 2 + 2 * e]
+                if m_ == 2:
+                    v = W[oz + j]
+                elif m_ == 3:
+                    v = W[owin + j]
+                else:
+                    v = W[ousat + j] - W[ou + j]
+                W[ozd + m] = W[ozd + m] + CF[fe + e] * v
         for i in range(nx):
             if not _math.isfinite(W[dest + i]):
                 code = RHS_NONFINITE_DERIVATIVE
@@ -658,14 +656,22 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
         IW[IW_FILLED] = filled
 
 
+#: CPU seconds of each function's compilation in this process (numba's front end, LLVM and machine code).
+BUILD_CPU_S = {}
+
+
 def compile_objects(optimisation):
     """Compile the right-hand side and the kernel: ({name: (object code, C symbol)}, the external symbols they
     declare); flexarm.compiled.build stores them in the artefact cache and loads them with llvmlite.
     ``optimisation(name)`` is the context (LLVM optimisation level) in which function ``name`` is compiled."""
+    import time
+
     out, undefined = {}, set()
     for name, body, signature in (("rhs", _rhs_body, RHS_SIGNATURE), ("kernel", _kernel_body, KERNEL_SIGNATURE)):
+        c0 = time.process_time()
         with optimisation(name):
             compiled = _numba.cfunc(signature, **_OPTIONS)(body)
+        BUILD_CPU_S[name] = time.process_time() - c0
         library = compiled._library
         out[name] = (bytes(library._get_compiled_object()), compiled.native_name)
         module = library._final_module

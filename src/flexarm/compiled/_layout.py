@@ -54,7 +54,7 @@ CI_I_SENSORS = 19  # nsensors records of SENSOR_REC ints
 CI_I_WIN = 20  # nw pairs (channel, setpoint channel or -1)
 CI_I_REFUSE = 21  # [count, (d, a) ...]: the reference channels ref_<axis a>(_dot, _ddot: derivative d) used
 CI_I_PPOLY = 22  # nref records (breakpoints, order, CF offset of breakpoints, CF offset of coefficients)
-CI_I_COLS = 23  # nonzero columns of D, C, A, B, K_aw: five lists, each [count, columns...]
+CI_SPARE1 = 23  # (unused)
 CI_I_TABLEAU = 24  # per row of DOP853 (0..15) and the Euler row 16: (CI offset of [count, columns...], CF offset
 #                    of their coefficients); zero coefficients are left out (exact: every K is finite)
 CI_I_TIP = 25  # ntip lists [count, coordinate indices...]
@@ -63,13 +63,14 @@ CI_F_P = 26  # the constant vector p of the generated code
 CI_F_FW = 27  # force weights (nterms)
 CI_F_AXES = 28  # naxes records of AXIS_FREC floats
 CI_F_SETPOINT = 29  # nw constant setpoints
-CI_F_D = 30  # D (nu x nw), row-major
-CI_F_C = 31  # C (nu x nz)
-CI_F_A = 32  # A (nz x nz)
-CI_F_B = 33  # B (nz x nw)
-CI_F_K = 34  # K_aw (nz x nu)
+CI_F_D = 30  # 5 slots (D, C, A, B, K_aw): CF offsets of the values of the nonzero entries of each matrix, in the
+#              order of the CI_I_COLS lists
+CI_F_C = 31
+CI_F_A = 32
+CI_F_B = 33
+CI_F_K = 34
 CI_F_UMAX = 35  # u_max (nu)
-CI_I_ROWS = 36  # [count, rows...]: the rows of generalized_forces with a nonzero force weight
+CI_SPARE5 = 36  # (unused)
 CI_F_TAB_C = 37  # nodes c of the TAB_ROWS rows
 CI_F_SPARE2 = 38  # (unused)
 CI_F_SPARE3 = 39  # (unused)
@@ -85,8 +86,8 @@ CI_W_X = 47  # the state of the evaluation (nx)
 CI_W_FAILX = 48  # the state at which the right-hand side failed (nx)
 CI_W_OUT = 49  # derivative of a Python-called evaluation (nx)
 CI_W_M = 50  # dof x dof
-CI_W_H = 51  # dof: inertial forces, then f
-CI_W_G = 52  # nterms x dof
+CI_W_H = 51  # dof: f = inertial forces + the weighted force rows, then + the inputs
+CI_W_SPARE = 52  # (unused)
 CI_W_L = 53  # nfree x nfree Cholesky factor
 CI_W_B = 54  # nfree
 CI_W_QDD = 55  # dof
@@ -95,7 +96,9 @@ CI_W_USAT = 57  # nu sat(u)
 CI_W_BUS = 58  # nch
 CI_W_WIN = 59  # nw block inputs
 CI_W_SCR = 60  # 2 nx scratch (error estimates)
-CI_SIZE = 61
+CI_I_COLS = 61  # 5 slots (D, C, A, B, K_aw): CI offsets of [count, (column, row) ...], the nonzero entries in
+#                column order
+CI_SIZE = 66
 
 AXIS_REC = 7  # coordinate, input, drive kind, motion kind, motion parameter count, CF offset of the motion
 #              parameters, inertia variable (coordinate index)

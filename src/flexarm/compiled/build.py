@@ -46,8 +46,13 @@ KERNEL_SOURCES = (TEMPLATE, HERE / "_intrinsics.py", HERE / "_layout.py")
 #: with ~40 % less LLVM time than numba's default O3 and runs as fast (O1: ~4 % slower RHS); measured in
 #: docs/performance.md "Cache".
 OPTIMISATION_LEVEL = {"rhs": 2, "kernel": 2}
-#: Rough CPU seconds of a build on the project's machine: a + b n (docs/performance.md); for the message only.
-BUILD_ESTIMATE_S = (6.0, 0.7)
+#: LLVM's (loop, SLP) vectorisers per function: the kernel's passes over the state vectorise (3.4 % fewer
+#: instructions in the base run); the right-hand side's straight-line code gains < 1 % from them, and they cost
+#: ~0.5 s CPU of LLVM per build (docs/performance.md "Cache").
+VECTORIZE = {"rhs": (False, False), "kernel": (True, False)}
+#: Rough CPU seconds of a build on the project's machine: a + b × (kB of generated equations); n = 2 (32 kB):
+#: ~6 s, case 1 n1 = n2 = 2 (178 kB): ~15 s (docs/performance.md "Cache"); for the message only.
+BUILD_ESTIMATE_S = (4.0, 0.065)
 #: Entry points of the kernel: name -> ctypes prototype (see KERNEL_SIGNATURE / RHS_SIGNATURE in the template).
 _PROTOTYPES = {
     "kernel": ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64, *[ctypes.c_void_p] * 6, ctypes.c_int64,
@@ -198,7 +203,7 @@ def _toolchain() -> str:
             return "?"
 
     return (f"numba {version('numba')}|llvmlite {version('llvmlite')}|numpy {numpy.__version__}|{sys.version}|"
-            f"{platform.machine()}|{_host_cpu()}|O{sorted(OPTIMISATION_LEVEL.items())}")
+            f"{platform.machine()}|{_host_cpu()}|O{sorted(OPTIMISATION_LEVEL.items())}|{sorted(VECTORIZE.items())}")
 
 
 def assemble(eom_text: str, what: str) -> tuple[str, str]:
@@ -221,31 +226,43 @@ def _optimisation_level(name: str):
     """numba's LLVM optimisation level while function ``name`` is built (unless the user set NUMBA_OPT)."""
     from numba.core import config
 
-    saved = config.OPT
+    saved = config.OPT, config.LOOP_VECTORIZE, config.SLP_VECTORIZE
     if "NUMBA_OPT" not in os.environ:
-        config.OPT = type(saved)(OPTIMISATION_LEVEL[name])
+        config.OPT = type(saved[0])(OPTIMISATION_LEVEL[name])
+    config.LOOP_VECTORIZE, config.SLP_VECTORIZE = VECTORIZE[name]
     try:
         yield
     finally:
-        config.OPT = saved
+        config.OPT, config.LOOP_VECTORIZE, config.SLP_VECTORIZE = saved
 
 
-def _build(path: Path, text: str, what: str, modes: int, stream=None):
+def _build(path: Path, text: str, what: str, size_kb: float, stream=None):
     """Compile the assembled kernel ``text`` (written to ``path``); ({name: (object code, symbol)}, the
     external symbols the code declares)."""
     from ..fileio import atomic_write_text
 
-    seconds = BUILD_ESTIMATE_S[0] + BUILD_ESTIMATE_S[1] * modes
+    seconds = BUILD_ESTIMATE_S[0] + BUILD_ESTIMATE_S[1] * size_kb
     print(f"flexarm: compiling the closed loop for {what} with numba (first use of this model, numba version "
           f"and CPU; about {seconds:.0f} s of CPU, once; cached in {path.parent})", file=stream or sys.stderr)
     if not path.exists():
         atomic_write_text(path, text)
+    c0 = time.process_time()
+    import numba  # noqa: F401
+
+    c1 = time.process_time()
     name = f"flexarm_compiled_{path.stem}"
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     spec.loader.exec_module(module)
-    return module.compile_objects(_optimisation_level)
+    c2 = time.process_time()
+    result = module.compile_objects(_optimisation_level)
+    _BUILD_SPLIT.clear()
+    _BUILD_SPLIT.update({"import numba": c1 - c0, "template": c2 - c1, **module.BUILD_CPU_S})
+    return result
+
+
+_BUILD_SPLIT: dict = {}  # CPU seconds of the last build's parts (recorded with its artefacts)
 
 
 class Kernel:
@@ -272,6 +289,14 @@ class Kernel:
         self.path = path
         self.built_s = built_s
         self.load_s = load_s
+
+    @property
+    def record(self) -> dict:
+        """The artefact record (symbols, toolchain, build CPU seconds and their split by part)."""
+        try:
+            return json.loads(_record_path(self.path).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return {}
 
     def __getattr__(self, name):
         return getattr(_layout, name)
@@ -307,7 +332,8 @@ def _write_artefacts(path: Path, objects: dict, undefined, built_s: float) -> No
         os.replace(tmp, target)
     record = {"symbols": {name: symbol for name, (_, symbol) in objects.items()}, "toolchain": _toolchain(),
               "undefined": sorted(set(undefined)),
-              "build_cpu_s": round(built_s, 2), "built_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+              "build_cpu_s": round(built_s, 2), "build_split_cpu_s": {k: round(v, 3) for k, v in _BUILD_SPLIT.items()},
+              "built_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
     atomic_write_text(_record_path(path), json.dumps(record, indent=1) + "\n")  # last: marks the build complete
 
 
@@ -323,8 +349,7 @@ def kernel_for(eom: ModuleType) -> Kernel:
     module has the functions mass_matrix, inertial_forces, generalized_forces, energies and the constants DOF,
     PARAMETERS, FORCE_TERMS, ENERGY_TERMS, e.g. case 1's): loaded from the artefact cache, or built once and
     cached.  One kernel per generated file and process (the modules may be imported more than once)."""
-    return _kernel_from_file(str(Path(eom.__file__).resolve()), describe_equations(eom),
-                             int(getattr(eom, "N_MODES", 0)) + int(getattr(eom, "N_MODES_BEAM1", 0)))
+    return _kernel_from_file(str(Path(eom.__file__).resolve()), describe_equations(eom))
 
 
 #: Kernels this process loaded from the artefact cache and built (a sweep's workers must build none).
@@ -366,9 +391,11 @@ def install_artefacts(files) -> int:
 
 
 @cache
-def _kernel_from_file(eom_path: str, what: str, modes: int) -> Kernel:
+def _kernel_from_file(eom_path: str, what: str) -> Kernel:
     eom_file = Path(eom_path)
-    text, digest = assemble(eom_file.read_text(encoding="utf-8"), what)
+    eom_text = eom_file.read_text(encoding="utf-8")
+    size_kb = len(eom_text) / 1000
+    text, digest = assemble(eom_text, what)
     path = cache_dir() / f"closed_loop_{eom_file.stem}_{digest}.py"
     cached = _read_artefacts(path)
     built = 0.0
@@ -376,12 +403,12 @@ def _kernel_from_file(eom_path: str, what: str, modes: int) -> Kernel:
         c0 = time.process_time()
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            objects, undefined = _build(path, text, what, modes)
+            objects, undefined = _build(path, text, what, size_kb)
             built = time.process_time() - c0
             _write_artefacts(path, objects, undefined, built)
         except OSError:  # read-only cache folder: build in a private temporary folder (no reuse across processes)
             path = Path(tempfile.mkdtemp(prefix="flexarm-compiled-")) / path.name
-            objects, undefined = _build(path, text, what, modes)
+            objects, undefined = _build(path, text, what, size_kb)
             built = time.process_time() - c0
     else:
         objects, undefined = cached

@@ -253,10 +253,14 @@ def _tip_rows(plant):
     return [([int(i) for i in np.flatnonzero(row)], [float(v) for v in row[np.flatnonzero(row)]]) for row in rows]
 
 
-def _nonzero_columns(M):
-    """Columns of M with a nonzero entry, in order (LinearController's _ordered_sum skips the others)."""
+def _nonzero_entries(M):
+    """The nonzero entries (column, row, value) of M in column order, rows ascending: LinearController adds the
+    nonzero columns in order (``_ordered_sum``); a zero entry adds nothing to a finite sum."""
     M = np.asarray(M, dtype=float)
-    return [int(j) for j in range(M.shape[1]) if M[:, j].any()] if M.ndim == 2 and M.size else []
+    if M.ndim != 2 or not M.size:
+        return []
+    return [(int(j), int(i), float(M[i, j])) for j in range(M.shape[1]) if M[:, j].any()
+            for i in range(M.shape[0]) if M[i, j] != 0.0]
 
 
 class CompiledLoop:
@@ -323,8 +327,6 @@ class CompiledLoop:
         tb.ints(k.CI_I_DRIVEN, pt["driven"])
         tb.floats(k.CI_F_P, pt["p"])
         tb.floats(k.CI_F_FW, pt["force_weights"])
-        rows = [j for j, w in enumerate(pt["force_weights"]) if w != 0.0]
-        tb.ints(k.CI_I_ROWS, [len(rows)] + rows)
         motion_offsets = [tb.floats(None, a["motion_parameters"]) for a in pt["axes"]]
         tb.ints(k.CI_I_AXES, [v for a, mo in zip(pt["axes"], motion_offsets) for v in (
             a["coordinate"], a["input"], a["kind"], a["motion"], len(a["motion_parameters"]), mo,
@@ -355,13 +357,10 @@ class CompiledLoop:
         tb.floats(k.CI_F_SETPOINT, lin.setpoint_value)
         mats = {"D": lin.D.reshape(nu, nw), "C": lin.C.reshape(nu, nz), "A": lin.A.reshape(nz, nz),
                 "B": lin.B.reshape(nz, nw), "K": lin.K_aw.reshape(nz, nu)}
-        for name in ("D", "C", "A", "B", "K"):
-            tb.floats(getattr(k, f"CI_F_{name}"), mats[name])
-        cols = []
-        for name in ("D", "C", "A", "B", "K"):
-            c = _nonzero_columns(mats[name])
-            cols += [len(c), *c]
-        tb.ints(k.CI_I_COLS, cols)
+        for m, name in enumerate(("D", "C", "A", "B", "K")):
+            entries = _nonzero_entries(mats[name])
+            ci[k.CI_I_COLS + m] = tb.ints(None, [len(entries)] + [v for j, i, _ in entries for v in (j, i)])
+            ci[k.CI_F_D + m] = tb.floats(None, [value for _, _, value in entries])
         tb.floats(k.CI_F_UMAX, lin.u_max)
         # DOP853: the rows of A without their zero coefficients, the Euler row of the initial-step rule
         A = np.array(_dop.A, dtype=float)
@@ -377,7 +376,7 @@ class CompiledLoop:
         # work arrays
         for slot, size in ((k.CI_W_Y, nx), (k.CI_W_F, nx), (k.CI_W_YOLD, nx), (k.CI_W_K, 16 * nx),
                            (k.CI_W_DENSE, 7 * nx), (k.CI_W_X, nx), (k.CI_W_FAILX, nx), (k.CI_W_OUT, nx),
-                           (k.CI_W_M, dof * dof), (k.CI_W_H, dof), (k.CI_W_G, nterms * dof), (k.CI_W_L, nf * nf),
+                           (k.CI_W_M, dof * dof), (k.CI_W_H, dof), (k.CI_W_L, nf * nf),
                            (k.CI_W_B, nf), (k.CI_W_QDD, dof), (k.CI_W_U, nu), (k.CI_W_USAT, nu),
                            (k.CI_W_BUS, nch), (k.CI_W_WIN, nw), (k.CI_W_SCR, 2 * nx)):
             tb.work(slot, size)
