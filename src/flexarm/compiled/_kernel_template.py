@@ -26,7 +26,7 @@
 #
 # HOW TO EXTEND
 # - A sensor kind: a small function ``_sensor_<name>(c, ip, fp, xo, W, CF, CI)`` returning its channel c from
-#   the state at W[xo:] (dof = CI[CI_DOF]), its int parameters at CI[ip:] and float parameters at CF[fp:],
+#   the state at W[xo:] (dof = DOF), its int parameters at CI[ip:] and float parameters at CF[fp:],
 #   decorated @_small (inlined: it adds nothing to compile time); a code SENSOR_<NAME>; one branch in the
 #   "sensors" block of ``kernel``; and in flexarm/compiled/loop.py one entry of SENSOR_PACKERS (sensor class ->
 #   packer returning (code, int parameters, float parameters)).
@@ -38,7 +38,7 @@
 #   ``attention`` is computed after an accepted step (MODE_ADVANCE) and return ADV_ATTENTION when its sign
 #   changed; Python locates the crossing on the dense output (MODE_DENSE) like the geometry events in
 #   flexarm.compiled.loop.simulate.
-# (EOM_SOURCE is defined by the header flexarm.compiled.build writes before this text.)
+# (EOM_SOURCE and DOF are defined by the header flexarm.compiled.build writes before this text.)
 import math as _math
 
 import numba as _numba
@@ -79,7 +79,7 @@ def _sensor_coordinate(c, ip, fp, xo, W, CF, CI):
 @_small
 def _sensor_rate(c, ip, fp, xo, W, CF, CI):
     """CoordinateSensor(rates=True): channel c is q̇[i] of the c-th listed coordinate."""
-    return W[xo + CI[CI_DOF] + CI[ip + c]]
+    return W[xo + DOF + CI[ip + c]]
 
 
 # ================================================================ the right-hand side
@@ -93,7 +93,8 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
     + K_aw (sat(u) − u).  ``controller_only``: stop after sat(u) (the result columns).  W, CF, CI are data
     pointers (see ``kernel``).
     """
-    nx, dof, nz, nu, nw = CI[CI_NX], CI[CI_DOF], CI[CI_NZ], CI[CI_NU], CI[CI_NW]
+    nx, nz, nu, nw = CI[CI_NX], CI[CI_NZ], CI[CI_NU], CI[CI_NW]
+    dof = DOF  # a constant of the generated module: its loops unroll
     oqdd, om, oh, ob, oL = CI[CI_W_QDD], CI[CI_W_M], CI[CI_W_H], CI[CI_W_B], CI[CI_W_L]
     nf, nd, ofree, odriven = CI[CI_NFREE], CI[CI_NDRIVEN], CI[CI_I_FREE], CI[CI_I_DRIVEN]
     obus, owin, ou, ousat = CI[CI_W_BUS], CI[CI_W_WIN], CI[CI_W_U], CI[CI_W_USAT]

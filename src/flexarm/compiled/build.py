@@ -213,12 +213,23 @@ def assemble(eom_text: str, what: str) -> tuple[str, str]:
     header = (
         f"# Compiled closed loop for {what}, ASSEMBLED by flexarm.compiled.build; do not edit.\n"
         "# EOM_SOURCE: the generated equations, verbatim (emitted as LLVM IR by flexarm.compiled._intrinsics).\n"
-        f"EOM_SOURCE = {eom_text!r}\n\n"
+        f"EOM_SOURCE = {eom_text!r}\n"
+        f"DOF = {_dof_of(eom_text)}\n\n"
     )
     text = header + "# " + "-" * 70 + " kernel (flexarm/compiled/_kernel_template.py)\n" + kernel_text
     extra = "".join(p.read_text(encoding="utf-8") for p in KERNEL_SOURCES[1:])
     digest = hashlib.sha256((text + extra + _toolchain()).encode("utf-8")).hexdigest()[:16]
     return text, digest
+
+
+def _dof_of(eom_text: str) -> int:
+    """The DOF constant of a generated equations module's text (a line ``DOF = <int>``)."""
+    import re
+
+    found = re.search(r"^DOF = (\d+)$", eom_text, re.MULTILINE)
+    if found is None:
+        raise ValueError("the generated equations module has no DOF constant")
+    return int(found.group(1))
 
 
 @contextmanager
