@@ -1,22 +1,28 @@
 # Template of the compiled closed loop (numba); NOT imported on its own.
 #
-# flexarm.compiled.build writes a header (EOM_SOURCE: the text of the generated equations module, verbatim;
-# N_MODES; the digest) followed by this text into the artefact cache and imports it from there, so that numba's
-# ``cache=True`` keeps the machine code beside it.  The equations enter as in-place LLVM IR emitted from
-# EOM_SOURCE by flexarm.compiled._intrinsics (one source of truth: the derivation's generated code).
+# flexarm.compiled.build writes a header (EOM_SOURCE: the text of the generated equations module, verbatim; DOF)
+# followed by this text into the artefact cache, imports it once to compile it (compile_objects) and stores the
+# machine code beside it; later processes load that code with llvmlite and never import this module or numba.
+# The equations enter as in-place LLVM IR emitted from EOM_SOURCE by flexarm.compiled._intrinsics (one source
+# of truth: the derivation's generated code).
 #
 # ONE generic closed loop: plant (generated equations + axis drives) + LinearController (reference PPolys and
-# sensors on a signal bus, one linear block, saturation) + DOP853, in ONE jitted function ``kernel(mode, ...)``
-# on flat arrays built by flexarm.compiled.loop: CF (float configuration), CI (int configuration and the offsets
-# of every table), W (float work: integrator state, stages, scratch), IW (int counters), S (samples), grid
-# (sample times) and ``out`` (results of the Python-called modes).  Why one function: numba compiles every jitted
-# callee on its own and then again inside each caller (optimisation and machine code), at ~0.2-0.5 s CPU per
-# function even for small ones, and a call that is not inlined costs atomic reference counting of each array
-# argument; inlining at numba's IR level ("inline='always'") copies the IR and costs far more.  So the kernel
-# is a state machine with ONE copy of the right-hand side: the integration loop (MODE_ADVANCE: first
-# derivative, Euler step of the initial-step rule, the 12 stages of a step, the 3 of the interpolant), a
-# Python-called evaluation (MODE_RHS), the result columns (MODE_DERIVED: the controller part of the same code,
-# the energies, the tip), the dense output (MODE_DENSE) and the sampling after an event (MODE_SAMPLE).
+# sensors on a signal bus, one linear block, saturation) + DOP853, as two C callbacks on the flat arrays that
+# flexarm.compiled.loop builds (layout: flexarm.compiled._layout): CF (float configuration), CI (int
+# configuration and the offsets of every table), W (float work: integrator state, stages, scratch), IW (int
+# counters), S (samples), grid (sample times) and ``out`` (results of the Python-called modes).
+#   _rhs_body    the closed-loop right-hand side (controller, drives, equations, Cholesky solve, ż);
+#   _kernel_body a state machine with ONE call of _rhs_body: the integration loop (MODE_ADVANCE: first
+#                derivative, Euler step of the initial-step rule, the 12 stages of a step, the 3 of the
+#                interpolant), a Python-called evaluation (MODE_RHS), the result columns (MODE_DERIVED: the
+#                controller part of the same code, the energies, the tip), the dense output (MODE_DENSE) and the
+#                sampling after an event (MODE_SAMPLE).
+# Why so few functions: numba compiles every jitted callee on its own and again inside each caller
+# (optimisation and machine code), at ~0.2-0.5 s CPU per function even for small ones, and a call that is not
+# inlined costs atomic reference counting of each array argument; inlining at numba's IR level
+# (inline='always') copies the IR and costs far more for anything but tiny helpers; one function for everything
+# made numba's analyses quadratic.  Two functions, the second calling the first through its address, compile
+# each piece once.
 #
 # Semantics mirror flexarm.simulator.ClosedLoop.derivative, flexarm.plant.FlexibleArm.state_derivative,
 # flexarm.controllers.linear.LinearController and scipy.integrate.DOP853; every floating-point operation of the
@@ -27,17 +33,22 @@
 # HOW TO EXTEND
 # - A sensor kind: a small function ``_sensor_<name>(c, ip, fp, xo, W, CF, CI)`` returning its channel c from
 #   the state at W[xo:] (dof = DOF), its int parameters at CI[ip:] and float parameters at CF[fp:],
-#   decorated @_small (inlined: it adds nothing to compile time); a code SENSOR_<NAME>; one branch in the
-#   "sensors" block of ``kernel``; and in flexarm/compiled/loop.py one entry of SENSOR_PACKERS (sensor class ->
-#   packer returning (code, int parameters, float parameters)).
+#   decorated @_small (inlined: it adds nothing to compile time); a code SENSOR_<NAME> in _layout.py; one branch
+#   in the "sensors" block of ``_rhs_body``; and in flexarm/compiled/loop.py one entry of SENSOR_PACKERS (sensor
+#   class -> packer returning (code, int parameters, float parameters)).  The Python reference path keeps using
+#   the sensor's own ``measure``; a test should compare the two RHS (tests/test_compiled_kernel.py does for
+#   CoordinateSensor).
 # - A reference profile needs nothing here: the kernel evaluates ReferenceSignal.to_ppoly().
 # - A plant variant with the same generated function names, signatures and constants (DOF, COORDINATES,
 #   PARAMETERS, FORCE_TERMS, ENERGY_TERMS) needs nothing here: flexarm/compiled/loop.py reads the axis drives,
 #   free/driven coordinates, force weights and tip rows from the plant (``_plant_tables``).
+# - A drive kind (flexarm.drives): a code DRIVE_<NAME> in _layout.py, one branch in the drives block of
+#   ``_rhs_body`` (driven: set q̈ and the rate; free: add its force to f), one entry in loop._drive_kinds.
 # - An event witness (a function of the state whose sign change is an event, like r - L2): evaluate it where
-#   ``attention`` is computed after an accepted step (MODE_ADVANCE) and return ADV_ATTENTION when its sign
-#   changed; Python locates the crossing on the dense output (MODE_DENSE) like the geometry events in
-#   flexarm.compiled.loop.simulate.
+#   ``attention`` is computed after an accepted step (MODE_ADVANCE, in _kernel_body) and return ADV_ATTENTION
+#   when its sign changed; Python locates the crossing on the dense output (MODE_DENSE) like the geometry events
+#   in flexarm.compiled.loop.simulate.  Returns happen only at step boundaries, so the steps do not change.
+# - A new mode or scalar: a MODE_* / CI_* / CF_* / W_* / IW_* name in _layout.py (pure Python, shared with loop.py).
 # (EOM_SOURCE and DOF are defined by the header flexarm.compiled.build writes before this text.)
 import math as _math
 

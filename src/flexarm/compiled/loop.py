@@ -23,10 +23,16 @@ import time as _time
 import numpy as np
 
 from . import _dop853 as _dop
+from . import _layout
 from .build import kernel_for, numba_available
 
-_MOTION_KINDS = {"Constant": 0, "Ramp": 1, "Sine": 2, "SpinUp": 3, "Polynomial": 4, "SmoothStep": 5}
-_DRIVE_KINDS = {"leadscrew": 0, "free": 1, "prescribed": 2}
+#: flexarm.motion profile class name -> the kernel's motion code.
+_MOTION_KINDS = {"Constant": _layout.MOTION_NONE, "Ramp": _layout.MOTION_RAMP, "Sine": _layout.MOTION_SINE,
+                 "SpinUp": _layout.MOTION_SPINUP, "Polynomial": _layout.MOTION_POLYNOMIAL,
+                 "SmoothStep": _layout.MOTION_SMOOTHSTEP}
+#: axes.<axis>.drive -> the kernel's drive code.
+_DRIVE_KINDS = {"leadscrew": _layout.DRIVE_LEADSCREW, "free": _layout.DRIVE_FREE,
+                "prescribed": _layout.DRIVE_PRESCRIBED}
 #: Largest mode count the compiled path is offered for.
 MAX_MODES = 6
 INTEGRATOR = "DOP853"
@@ -64,8 +70,9 @@ def _sensor_packers():
     return packers
 
 
-#: Sensor class -> packer(sensor, kernel module, dof) returning (kind code, int parameters, float parameters):
-#: how a sensor's channels are computed in the kernel (see "HOW TO EXTEND" in _kernel_template.py).
+#: Sensor class -> packer(sensor, layout, dof) returning (kind code, int parameters, float parameters): how a
+#: sensor's channels are computed in the kernel (see "HOW TO EXTEND" in _kernel_template.py; ``layout`` has the
+#: codes SENSOR_* of flexarm.compiled._layout).
 SENSOR_PACKERS = None  # filled on first use (the sensors module is imported lazily)
 
 
@@ -157,7 +164,7 @@ def unsupported_reason(plant, controller) -> str | None:
     try:
         _reference_ppolys(linear)
         for sensor in linear.sensors:
-            packers[type(sensor)](sensor, _KindCodes, plant.dof)
+            packers[type(sensor)](sensor, _layout, plant.dof)
     except _Unsupported as exc:
         return str(exc)
     return None
@@ -169,13 +176,6 @@ def _drive_kinds():
 
     return {LeadscrewDrive: _DRIVE_KINDS["leadscrew"], FreeDrive: _DRIVE_KINDS["free"],
             PrescribedDrive: _DRIVE_KINDS["prescribed"]}
-
-
-class _KindCodes:
-    """Sensor kind codes without importing the kernel (the same values as in _kernel_template.py)."""
-
-    SENSOR_COORDINATE = 0
-    SENSOR_RATE = 1
 
 
 # ---------------------------------------------------------------------------------------------- tables
