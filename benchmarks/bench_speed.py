@@ -52,7 +52,6 @@ def _stats(values):
 
 
 def _state(plant, rng):
-    n = plant.n
     return np.concatenate([[1.3, 0.3, 0.2], rng.normal(0, 1e-3, plant.dof - 3), rng.normal(0, 0.1, plant.dof),
                            [0.01, 0.02, 0.03]])
 
@@ -104,11 +103,14 @@ class _Advance:
         compiled.CompiledLoop.advance = self._orig
 
 
-def base_runs(overrides, repeat: int) -> dict:
+def base_runs(overrides, repeat: int, rhs_loop=None) -> dict:
     """Median/min of the compiled integration (CPU: the kernel's calls; wall: solver_stats) and of the whole
-    runner.run call, over ``repeat`` runs of the base scenario."""
-    cpu, wall, whole_cpu, whole_wall, res = [], [], [], [], None
+    runner.run call, over ``repeat`` runs of the base scenario.  ``rhs_loop()`` (seconds per RHS evaluation, CPU),
+    if given, is timed before each run, so that both are measured under the same load."""
+    cpu, wall, whole_cpu, whole_wall, rhs, res = [], [], [], [], [], None
     for _ in range(repeat):
+        if rhs_loop is not None:
+            rhs.append(rhs_loop())
         with _Advance() as timer:
             c0, w0 = time.process_time(), time.perf_counter()
             res = run(load_scenario("base", overrides))
@@ -116,8 +118,29 @@ def base_runs(overrides, repeat: int) -> dict:
             whole_wall.append(time.perf_counter() - w0)
         cpu.append(timer.cpu)
         wall.append(res.solver_stats["wall_time_s"])
-    return {"cpu": _stats(cpu), "wall": _stats(wall), "whole_cpu": _stats(whole_cpu),
-            "whole_wall": _stats(whole_wall), "result": res}
+    out = {"cpu": _stats(cpu), "wall": _stats(wall), "whole_cpu": _stats(whole_cpu),
+           "whole_wall": _stats(whole_wall), "result": res}
+    if rhs:
+        out["rhs"] = _stats(rhs)
+        ratios = [c / (res.solver_stats["rhs_evaluations"] * r) for c, r in zip(cpu, rhs)]
+        out["ratio"] = _stats(ratios)
+    return out
+
+
+def rhs_loop(n: int = 2):
+    """A function timing one loop of RHS evaluations (CPU seconds per evaluation) for ``modes.n = n``."""
+    config = load_scenario("base", [f"modes.n={n}"])
+    plant = FlexibleArm.from_config(config)
+    loop = compiled.CompiledLoop(plant, build_controller(config), purpose="rhs")
+    x = _state(plant, np.random.default_rng(0))
+    count = 50_000
+
+    def timed():
+        c0 = time.process_time()
+        loop.evaluate(0.1, x, count)
+        return (time.process_time() - c0) / count
+
+    return timed
 
 
 _FRESH = """
@@ -142,7 +165,7 @@ def fresh_process(n: int, cache: str | None) -> dict:
     """A new Python process: import flexarm, run the base run (1 s simulated) with ``modes.n = n``; the
     process's total CPU (its rusage) and wall time, and what it measured itself.  ``cache``: FLEXARM_CACHE
     (None: the usual one)."""
-    env = dict(os.environ, PYTHONPATH=SRC)
+    env = {**os.environ, "PYTHONPATH": SRC}
     if cache is not None:
         env["FLEXARM_CACHE"] = cache
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -176,7 +199,7 @@ def accuracy(res, ref) -> tuple[str, float]:
 
 def _load():
     try:
-        return "load average %.2f %.2f %.2f" % os.getloadavg()
+        return "load average {:.2f} {:.2f} {:.2f}".format(*os.getloadavg())
     except OSError:
         return "load average unknown"
 
@@ -210,17 +233,17 @@ def main():
           f"{rhs2[1] * 1e6 / TARGET_RHS_US:.2f} (min) of the target")
 
     print(f"\n(2) base run (10 s simulated, n = 2, DOP853, rtol 1e-8, atol 3e-11: the defaults); {R} runs")
-    base = base_runs([], R)
+    base = base_runs([], R, rhs_loop(2))
     res = base["result"]
     s = res.solver_stats
     ev = s["rhs_evaluations"]
-    floor = ev * rhs2[0], ev * rhs2[1]
+    floor = ev * base["rhs"][0], ev * base["rhs"][1]
     print(f"  {s['steps']} steps, {s['rejected_steps']} rejected, {ev} RHS evaluations")
     print(f"  integration {base['cpu'][0] * 1e3:.1f} ms CPU ({base['cpu'][1] * 1e3:.1f} min), "
           f"{base['wall'][0] * 1e3:.1f} ms wall ({base['wall'][1] * 1e3:.1f} min)")
-    print(f"  evaluations x RHS cost {floor[0] * 1e3:.1f} ms ({floor[1] * 1e3:.1f} min): integration / floor = "
-          f"{base['cpu'][0] / floor[0]:.2f} (median), {base['cpu'][1] / floor[1]:.2f} (min); target <= "
-          f"{TARGET_OVERHEAD}")
+    print(f"  RHS cost timed before each run {base['rhs'][0] * 1e6:.3f} us ({base['rhs'][1] * 1e6:.3f} min): "
+          f"evaluations x RHS cost {floor[0] * 1e3:.1f} ms; integration / (evaluations x RHS cost) = "
+          f"{base['ratio'][0]:.2f} (median of the runs), {base['ratio'][1]:.2f} (min); target <= {TARGET_OVERHEAD}")
     print(f"  whole runner.run call {base['whole_cpu'][0] * 1e3:.1f} ms CPU, {base['whole_wall'][0] * 1e3:.1f} ms "
           "wall (plant, controller, tables, integration, result columns)")
     if args.full:
@@ -229,7 +252,7 @@ def main():
         ctl = build_controller(config)
         q0, qd0 = initial_state(config, plant)
         so = config.solver
-        kw = dict(t_end=so.t_end, output_step=so.output_step, rtol=so.rtol, atol=so.atol)
+        kw = {"t_end": so.t_end, "output_step": so.output_step, "rtol": so.rtol, "atol": so.atol}
         from flexarm.simulator import simulate
 
         rows = {}
@@ -251,10 +274,10 @@ def main():
     print("\n(3) where the time goes")
     print("  RHS cost per n (CPU, median): " + ", ".join(f"n = {n}: {costs[n]['cpu'][0] * 1e6:.3f} us" for n in ns))
     print(f"  reference counting in the kernels' machine code: {machine_code_refcounts()}")
-    own = base["cpu"][0] - floor[0]
+    own = base["cpu"][0] * (1.0 - 1.0 / base["ratio"][0])
     print(f"  the integration's own work (stage sums, error norm, step control, dense output, sampling): "
-          f"{own * 1e3:.1f} ms = {own / ev * 1e9:.0f} ns per evaluation = {own / base['cpu'][0]:.0%} of the "
-          "integration")
+          f"~{own * 1e3:.1f} ms = {own / ev * 1e9:.0f} ns per evaluation = {1.0 - 1.0 / base['ratio'][0]:.0%} of "
+          "the integration (from the median ratio)")
 
     print("\n(4) a new process: import flexarm, then the first run (base, 1 s simulated)")
     with tempfile.TemporaryDirectory(prefix="flexarm-bench-cache-") as tmp:

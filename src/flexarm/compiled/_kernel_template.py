@@ -82,6 +82,26 @@ _energies = _equation_intrinsic(EOM_SOURCE, ("energies",))
 
 # ================================================================ small helpers (inlined)
 @_small
+def _dense_output(t, W, oF, oyo, nx, out, oo):
+    """DOP853 dense output of the last accepted step at t into out[oo:oo+nx] (SciPy's Dop853DenseOutput)."""
+    x = (t - W[W_T_OLD]) / W[W_H_STEP]
+    for i in range(nx):
+        out[oo + i] = 0.0
+    for m in range(7):
+        r = 6 - m
+        for i in range(nx):
+            out[oo + i] += W[oF + r * nx + i]
+        if m % 2 == 0:
+            for i in range(nx):
+                out[oo + i] *= x
+        else:
+            for i in range(nx):
+                out[oo + i] *= 1.0 - x
+    for i in range(nx):
+        out[oo + i] += W[oyo + i]
+
+
+@_small
 def _sensor_coordinate(c, ip, fp, xo, W, CF, CI):
     """CoordinateSensor: channel c is q[i] of the c-th listed coordinate CI[ip + c]."""
     return W[xo + CI[ip + c]]
@@ -360,22 +380,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                 t = min(grid[filled], t_new)
             else:
                 t = t_arg
-            # DOP853 dense output (SciPy's Dop853DenseOutput) at t into W[oX]
-            x = (t - W[W_T_OLD]) / W[W_H_STEP]
-            for i in range(nx):
-                W[oX + i] = 0.0
-            for m in range(7):
-                r = 6 - m
-                for i in range(nx):
-                    W[oX + i] += W[oF + r * nx + i]
-                if m % 2 == 0:
-                    for i in range(nx):
-                        W[oX + i] *= x
-                else:
-                    for i in range(nx):
-                        W[oX + i] *= 1.0 - x
-            for i in range(nx):
-                W[oX + i] += W[oyo + i]
+            _dense_output(t, W, oF, oyo, nx, W, oX)  # at t into W[oX]
             if mode == MODE_DENSE:
                 for i in range(nx):
                     out[i] = W[oX + i]
@@ -647,23 +652,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
         # the grid samples in this step from its dense output
         filled = IW[IW_FILLED]
         while filled < ngrid and grid[filled] <= t_new + 1e-12 * max(1.0, t_new):
-            tg = min(grid[filled], t_new)
-            xg = (tg - W[W_T_OLD]) / W[W_H_STEP]
-            os = filled * nx
-            for i in range(nx):
-                S[os + i] = 0.0
-            for m in range(7):
-                r = 6 - m
-                for i in range(nx):
-                    S[os + i] += W[oF + r * nx + i]
-                if m % 2 == 0:
-                    for i in range(nx):
-                        S[os + i] *= xg
-                else:
-                    for i in range(nx):
-                        S[os + i] *= 1.0 - xg
-            for i in range(nx):
-                S[os + i] += W[oyo + i]
+            _dense_output(min(grid[filled], t_new), W, oF, oyo, nx, S, filled * nx)
             filled += 1
         IW[IW_FILLED] = filled
 
