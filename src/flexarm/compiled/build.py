@@ -1,44 +1,72 @@
-"""Assemble, cache and import the compiled closed loop for one generated equations module.
+"""Build, cache and load the compiled closed loop for one generated equations module.
 
-The compiled module for ``n`` modes (case 2) is the text of the generated equations ``eom_n{n}.py`` (any
-model's: :func:`kernel_for`) followed by the
-kernel template (``_kernel_template.py``), written once to the artefact cache and imported from there, so
-that numba's ``cache=True`` keeps the machine code beside it (in its ``__pycache__``).  The file name carries
-a digest of both texts and of the numba, NumPy and Python versions: a changed equation, kernel or toolchain
-gives a new file and a fresh compilation, never a stale artefact.
+Building (once per model, toolchain and CPU): the text of the generated equations ``eom_n{n}.py`` (as the
+string ``EOM_SOURCE``, verbatim) followed by the kernel template (``_kernel_template.py``) is written to the
+artefact cache and imported; numba compiles its two C callbacks (the right-hand side and the kernel) and the
+machine code (ELF object code) is stored beside it with a small JSON record of the symbols.
+
+Loading (every later process): the object code is loaded with llvmlite's MCJIT and called through ctypes —
+numba itself is not imported, which saves most of a second of start-up per process (importing numba and
+initialising its compiler cost ~0.7 s CPU; loading the two objects ~0.04 s).
+
+The file names carry a digest of the equations, the template, the emitter and layout modules, the numba,
+llvmlite, NumPy and Python versions and the CPU the code was compiled for: a changed equation, kernel, toolchain
+or machine gives a new build, never a stale artefact.
 
 Cache location: ``$FLEXARM_CACHE/v<version>/compiled`` (default ``~/.cache/flexarm/v<version>/compiled``);
 :func:`clear_cache` (or ``rm -r`` of that folder) removes it.  If the folder cannot be written, a temporary
-folder is used for this process (compiled again in every process then).
+folder is used for this process (built again in every process then).
 """
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import hashlib
 import importlib.util
+import json
+import os
 import platform
-import re
 import shutil
 import sys
 import tempfile
-from functools import lru_cache
+import time
+from contextlib import contextmanager
+from functools import cache
 from pathlib import Path
 from types import ModuleType
 
-TEMPLATE = Path(__file__).with_name("_kernel_template.py")
+from . import _layout
+
+HERE = Path(__file__).parent
+TEMPLATE = HERE / "_kernel_template.py"
+#: Sources whose text determines the machine code besides the equations (part of the digest).
+KERNEL_SOURCES = (TEMPLATE, HERE / "_intrinsics.py", HERE / "_layout.py")
+#: LLVM optimisation level of each compiled function; the answers do not depend on it (no fastmath).  O2 builds
+#: with ~40 % less LLVM time than numba's default O3 and runs as fast (O1: ~4 % slower RHS); measured in
+#: docs/performance.md "Cache".
+OPTIMISATION_LEVEL = {"rhs": 2, "kernel": 2}
+#: LLVM's (loop, SLP) vectorisers per function: the kernel's passes over the state vectorise (3.4 % fewer
+#: instructions in the base run); the right-hand side's straight-line code gains < 1 % from them, and they cost
+#: ~0.5 s CPU of LLVM per build (docs/performance.md "Cache").
+VECTORIZE = {"rhs": (False, False), "kernel": (True, False)}
+#: Rough CPU seconds of a build on the project's machine: a + b × (kB of generated equations); n = 2 (32 kB):
+#: ~6 s, case 1 n1 = n2 = 2 (178 kB): ~15 s (docs/performance.md "Cache"); for the message only.
+BUILD_ESTIMATE_S = (4.0, 0.065)
+#: Entry points of the kernel: name -> ctypes prototype (see KERNEL_SIGNATURE / RHS_SIGNATURE in the template).
+_PROTOTYPES = {
+    "kernel": ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64, *[ctypes.c_void_p] * 6, ctypes.c_int64,
+                               ctypes.c_void_p, ctypes.c_double, ctypes.c_int64, ctypes.c_int64),
+}
 
 
 def numba_available() -> bool:
-    """Whether numba can be imported (the compiled path needs it)."""
-    try:
-        import numba  # noqa: F401
-    except Exception:  # ImportError, or a broken install (e.g. llvmlite mismatch)
-        return False
-    return True
+    """Whether the compiled path can be used: numba and llvmlite are installed (neither is imported here)."""
+    return importlib.util.find_spec("numba") is not None and importlib.util.find_spec("llvmlite") is not None
 
 
 def cache_dir() -> Path:
-    """Folder of the compiled artefacts (assembled sources and numba's machine code)."""
+    """Folder of the compiled artefacts (assembled sources, object code, records)."""
     from .. import __version__
     from ..generated import cache_dir as generated_cache
 
@@ -51,111 +79,368 @@ def clear_cache() -> None:
     _kernel_from_file.cache_clear()
 
 
-#: Generated functions that also get an ``<name>_into(..., out)`` variant writing into a given array.
-INTO_VARIANTS = ("mass_matrix", "inertial_forces", "generalized_forces")
+# ---------------------------------------------------------------------------------------------- llvmlite
+@cache
+def _llvm():
+    """llvmlite.binding, initialised, with the shim module of the numba helpers the object code refers to."""
+    import llvmlite.binding as llvm
+
+    llvm.initialize_native_target()
+    llvm.initialize_native_asmprinter()
+    return llvm
 
 
-def into_variant(text: str, name: str) -> str:
-    """The generated function ``name`` rewritten to fill a caller's ``out`` instead of allocating it.
-
-    A mechanical transformation of the generated text (signature gains ``out``; the one
-    ``out = numpy.empty(...)`` line goes), so the compiled right-hand side allocates nothing per call.  Every
-    entry of ``out`` is assigned by the generated code (zeros included), so no clearing is needed.
-    """
-    start = text.index(f"\ndef {name}(")
-    end = text.find("\ndef ", start + 1)
-    block = text[start:] if end < 0 else text[start:end]
-    header, rest = block.split("\n", 2)[1], block.split("\n", 2)[2]
-    if not header.endswith("):"):
-        raise ValueError(f"unexpected generated signature {header!r}")
-    new_header = header[: -len("):")].replace(f"def {name}(", f"def {name}_into(", 1) + ", out):"
-    body, count = re.subn(r"\n    out = numpy\.empty\([^\n]*\)\n", "\n", "\n" + rest, count=1)
-    if count != 1:
-        raise ValueError(f"generated function {name} does not allocate its output as expected")
-    return "\n\n" + new_header + body.rstrip() + "\n"
-
-
-def _describe(eom) -> tuple[str, str]:
-    """(what the module is, name stem of its artefact) for a generated equations module."""
-    if getattr(eom, "CASE", 2) == 1:
-        n1, n2 = eom.N_MODES_BEAM1, eom.N_MODES_BEAM2
-        return f"case 1, n1 = {n1}, n2 = {n2} modes", f"c1_n{n1}_{n2}"
-    return f"n = {eom.N_MODES} modes", f"n{eom.N_MODES}"
+#: numba's C helpers that a cfunc's object code calls (numba defines them in its _helperlib extension, whose
+#: symbols are not exported): the same functions in LLVM IR, so that loading needs no numba.  The GIL pair is
+#: only used on a C callback's error path (the kernel raises nothing); nextafter is the C library's.
+_SHIM_IR = """
+declare i32 @PyGILState_Ensure()
+declare void @PyGILState_Release(i32)
+declare double @nextafter(double, double)
+define void @numba_gil_ensure(ptr %state) {
+  %v = call i32 @PyGILState_Ensure()
+  store i32 %v, ptr %state
+  ret void
+}
+define void @numba_gil_release(ptr %state) {
+  %v = load i32, ptr %state
+  call void @PyGILState_Release(i32 %v)
+  ret void
+}
+define double @numba_nextafter(double %a, double %b) {
+  %v = call double @nextafter(double %a, double %b)
+  ret double %v
+}
+"""
+_SHIM_SYMBOLS = ("numba_gil_ensure", "numba_gil_release", "numba_nextafter")
 
 
-def _source_for(eom) -> tuple[str, str]:
-    import numba
+def _undefined_symbols(code: bytes) -> list[str]:
+    """Names of the undefined symbols of an ELF64 little-endian object (the .o numba produces on Linux)."""
+    import struct
+
+    if code[:4] != b"\x7fELF" or code[4] != 2 or code[5] != 1:
+        return []
+    shoff, = struct.unpack_from("<Q", code, 0x28)
+    shentsize, shnum = struct.unpack_from("<HH", code, 0x3A)
+    sections = [struct.unpack_from("<IIQQQQIIQQ", code, shoff + i * shentsize) for i in range(shnum)]
+    names = []
+    for _, kind, _, _, offset, size, link, _, _, entsize in sections:
+        if kind != 2:  # SHT_SYMTAB
+            continue
+        strtab = sections[link][4]
+        for k in range(size // entsize):
+            name_off, _, _, shndx, _, _ = struct.unpack_from("<IBBHQQ", code, offset + k * entsize)
+            if shndx == 0 and name_off:  # SHN_UNDEF
+                end = code.index(b"\0", strtab + name_off)
+                names.append(code[strtab + name_off : end].decode())
+    return names
+
+
+def _resolve(names) -> None:
+    """Give MCJIT the address of each symbol the object code needs (the process's libpython, libc, libm)."""
+    llvm = _llvm()
+    process = ctypes.CDLL(None)
+    libm = ctypes.util.find_library("m")
+    libraries = [process] + ([ctypes.CDLL(libm)] if libm else [])
+    for name in names:
+        if name in _SHIM_SYMBOLS or llvm.address_of_symbol(name):
+            continue
+        for lib in libraries:
+            try:
+                llvm.add_symbol(name, ctypes.addressof(ctypes.c_char.in_dll(lib, name)))
+                break
+            except ValueError:
+                continue
+        else:
+            raise RuntimeError(f"compiled kernel: symbol {name!r} of the object code not found in this process")
+
+
+_ENGINES = []  # the execution engines of loaded kernels: their machine code lives as long as they do
+
+
+def _load_objects(objects: dict, undefined) -> dict:
+    """Load ``{name: (object code, symbol)}`` into a new MCJIT engine; ``{name: address}``."""
+    llvm = _llvm()
+    names = set(undefined)
+    for code, _ in objects.values():
+        names.update(_undefined_symbols(code))
+    _resolve(sorted(names))
+    target = llvm.Target.from_default_triple()
+    tm = target.create_target_machine(cpu=llvm.get_host_cpu_name(), features=llvm.get_host_cpu_features().flatten())
+    shim = llvm.parse_assembly(_SHIM_IR)
+    shim.triple = llvm.get_process_triple()
+    engine = llvm.create_mcjit_compiler(shim, tm)
+    for code, _ in objects.values():
+        engine.add_object_file(llvm.ObjectFileRef.from_data(code))
+    engine.finalize_object()
+    _ENGINES.append(engine)
+    addresses = {name: engine.get_function_address(symbol) for name, (_, symbol) in objects.items()}
+    missing = [name for name, a in addresses.items() if not a]
+    if missing:
+        raise RuntimeError(f"compiled kernel: symbols {missing} not found in the object code")
+    return addresses
+
+
+def _host_cpu() -> str:
+    """What numba compiles for: the host CPU and its features (or NUMBA_CPU_NAME / NUMBA_CPU_FEATURES)."""
+    llvm = _llvm()
+    name = os.environ.get("NUMBA_CPU_NAME") or llvm.get_host_cpu_name()
+    features = os.environ.get("NUMBA_CPU_FEATURES") or llvm.get_host_cpu_features().flatten()
+    return f"{name}|{features}"
+
+
+# ---------------------------------------------------------------------------------------------- building
+def _toolchain() -> str:
     import numpy
 
-    what, _ = _describe(eom)
-    eom_text = Path(eom.__file__).read_text(encoding="utf-8")
+    def version(name):
+        try:
+            from importlib.metadata import version as v
+
+            return v(name)
+        except Exception:  # noqa: BLE001 (not installed as a distribution: still part of the key)
+            return "?"
+
+    return (f"numba {version('numba')}|llvmlite {version('llvmlite')}|numpy {numpy.__version__}|{sys.version}|"
+            f"{platform.machine()}|{_host_cpu()}|O{sorted(OPTIMISATION_LEVEL.items())}|{sorted(VECTORIZE.items())}")
+
+
+def assemble(eom_text: str, what: str) -> tuple[str, str]:
+    """(module text, digest) of the compiled closed loop for the generated equations ``eom_text`` (``what``:
+    :func:`describe_equations`)."""
     kernel_text = TEMPLATE.read_text(encoding="utf-8")
-    text = (
+    header = (
         f"# Compiled closed loop for {what}, ASSEMBLED by flexarm.compiled.build; do not edit.\n"
-        f"# Part 1: the generated equations {Path(eom.__file__).name}, verbatim.  Part 2: the kernel template.\n"
-        + eom_text
-        + "\n\n# " + "-" * 70 + " output-argument variants (flexarm.compiled.build.into_variant)\n"
-        + "".join(into_variant(eom_text, name) for name in INTO_VARIANTS)
-        + "\n\n# " + "-" * 70 + " kernel (flexarm/compiled/_kernel_template.py)\n"
-        + kernel_text
+        "# EOM_SOURCE: the generated equations, verbatim (emitted as LLVM IR by flexarm.compiled._intrinsics).\n"
+        f"EOM_SOURCE = {eom_text!r}\n"
+        f"DOF = {_dof_of(eom_text)}\n\n"
     )
-    toolchain = f"{numba.__version__}|{numpy.__version__}|{sys.version}|{platform.machine()}"
-    digest = hashlib.sha256((text + toolchain).encode("utf-8")).hexdigest()[:16]
+    text = header + "# " + "-" * 70 + " kernel (flexarm/compiled/_kernel_template.py)\n" + kernel_text
+    extra = "".join(p.read_text(encoding="utf-8") for p in KERNEL_SOURCES[1:])
+    digest = hashlib.sha256((text + extra + _toolchain()).encode("utf-8")).hexdigest()[:16]
     return text, digest
 
 
-def _source(n: int) -> tuple[str, str]:
-    from ..generated import load_equations
+def _dof_of(eom_text: str) -> int:
+    """The DOF constant of a generated equations module's text (a line ``DOF = <int>``)."""
+    import re
 
-    return _source_for(load_equations(n))
+    found = re.search(r"^DOF = (\d+)$", eom_text, re.MULTILINE)
+    if found is None:
+        raise ValueError("the generated equations module has no DOF constant")
+    return int(found.group(1))
 
 
-def kernel_module(n: int) -> ModuleType:
-    """The imported compiled-loop module for ``n`` modes of case 2 (compiled lazily by numba on first call)."""
+@contextmanager
+def _optimisation_level(name: str):
+    """numba's LLVM optimisation level while function ``name`` is built (unless the user set NUMBA_OPT)."""
+    from numba.core import config
+
+    saved = config.OPT, config.LOOP_VECTORIZE, config.SLP_VECTORIZE
+    if "NUMBA_OPT" not in os.environ:
+        config.OPT = type(saved[0])(OPTIMISATION_LEVEL[name])
+    config.LOOP_VECTORIZE, config.SLP_VECTORIZE = VECTORIZE[name]
+    try:
+        yield
+    finally:
+        config.OPT, config.LOOP_VECTORIZE, config.SLP_VECTORIZE = saved
+
+
+def _build(path: Path, text: str, what: str, size_kb: float, stream=None):
+    """Compile the assembled kernel ``text`` (written to ``path``); ({name: (object code, symbol)}, the
+    external symbols the code declares)."""
+    from ..fileio import atomic_write_text
+
+    seconds = BUILD_ESTIMATE_S[0] + BUILD_ESTIMATE_S[1] * size_kb
+    print(f"flexarm: compiling the closed loop for {what} with numba (first use of this model, numba version "
+          f"and CPU; about {seconds:.0f} s of CPU, once; cached in {path.parent})", file=stream or sys.stderr)
+    if not path.exists():
+        atomic_write_text(path, text)
+    c0 = time.process_time()
+    import numba  # noqa: F401
+
+    c1 = time.process_time()
+    name = f"flexarm_compiled_{path.stem}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    c2 = time.process_time()
+    result = module.compile_objects(_optimisation_level)
+    _BUILD_SPLIT.clear()
+    _BUILD_SPLIT.update({"import numba": c1 - c0, "template": c2 - c1, **module.BUILD_CPU_S})
+    return result
+
+
+_BUILD_SPLIT: dict = {}  # CPU seconds of the last build's parts (recorded with its artefacts)
+
+
+class Kernel:
+    """A loaded compiled closed loop for one generated equations module.
+
+    Attributes
+    ----------
+    kernel : ctypes function
+        ``kernel(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_address) -> code`` on raw data
+        pointers (see ``_kernel_template.py``).
+    rhs_address : int
+        Address of the compiled right-hand side, passed to ``kernel``.
+    path : pathlib.Path
+        The assembled source in the artefact cache (the object code and record are beside it).
+    built_s, load_s : float
+        CPU seconds this process spent building (0 if loaded from the cache) and loading the machine code.
+
+    The layout constants of :mod:`flexarm.compiled._layout` are attributes too (``k.CI_NX``, ``k.MODE_RHS``).
+    """
+
+    def __init__(self, addresses: dict, path: Path, built_s: float, load_s: float):
+        self.kernel = _PROTOTYPES["kernel"](addresses["kernel"])
+        self.rhs_address = int(addresses["rhs"])
+        self.path = path
+        self.built_s = built_s
+        self.load_s = load_s
+
+    @property
+    def record(self) -> dict:
+        """The artefact record (symbols, toolchain, build CPU seconds and their split by part)."""
+        try:
+            return json.loads(_record_path(self.path).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return {}
+
+    def __getattr__(self, name):
+        return getattr(_layout, name)
+
+
+def _record_path(path: Path) -> Path:
+    return path.with_suffix(".json")
+
+
+def is_cached(eom: ModuleType) -> bool:
+    """Whether the artefact cache holds the machine code of the kernel for ``eom`` (no build needed)."""
+    _, digest = assemble(Path(eom.__file__).read_text(encoding="utf-8"), describe_equations(eom))
+    return _record_path(cache_dir() / f"closed_loop_{Path(eom.__file__).stem}_{digest}.py").is_file()
+
+
+def _read_artefacts(path: Path):
+    """({name: (object code, symbol)}, undefined symbols) from the cache, or None."""
+    try:
+        record = json.loads(_record_path(path).read_text(encoding="utf-8"))
+        return ({name: (path.with_suffix(f".{name}.o").read_bytes(), symbol)
+                 for name, symbol in record["symbols"].items()}, record.get("undefined", []))
+    except (OSError, ValueError, KeyError):
+        return None
+
+
+def _write_artefacts(path: Path, objects: dict, undefined, built_s: float) -> None:
+    from ..fileio import atomic_write_text
+
+    for name, (code, _) in objects.items():
+        target = path.with_suffix(f".{name}.o")
+        tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
+        tmp.write_bytes(code)
+        os.replace(tmp, target)
+    record = {"symbols": {name: symbol for name, (_, symbol) in objects.items()}, "toolchain": _toolchain(),
+              "undefined": sorted(set(undefined)),
+              "build_cpu_s": round(built_s, 2), "build_split_cpu_s": {k: round(v, 3) for k, v in _BUILD_SPLIT.items()},
+              "built_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    atomic_write_text(_record_path(path), json.dumps(record, indent=1) + "\n")  # last: marks the build complete
+
+
+def describe_equations(eom) -> str:
+    """What a generated equations module is, for messages (``n = 2 modes``, ``case 1, n1 = 2, n2 = 2 modes``)."""
+    if getattr(eom, "CASE", 2) == 1:
+        return f"case 1, n1 = {eom.N_MODES_BEAM1}, n2 = {eom.N_MODES_BEAM2} modes"
+    return f"n = {getattr(eom, 'N_MODES', '?')} modes"
+
+
+def kernel_for(eom: ModuleType) -> Kernel:
+    """The loaded compiled closed loop for the generated equations module ``eom`` (any model whose generated
+    module has the functions mass_matrix, inertial_forces, generalized_forces, energies and the constants DOF,
+    PARAMETERS, FORCE_TERMS, ENERGY_TERMS, e.g. case 1's): loaded from the artefact cache, or built once and
+    cached.  One kernel per generated file and process (the modules may be imported more than once)."""
+    return _kernel_from_file(str(Path(eom.__file__).resolve()), describe_equations(eom))
+
+
+#: Kernels this process loaded from the artefact cache and built (a sweep's workers must build none).
+_STATS = {"loaded": 0, "built": 0}
+
+
+def _reset_stats_in_child() -> None:
+    # a forked process inherits its parent's kernels: it neither loaded nor built them itself
+    _STATS.update(loaded=0, built=0)
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_reset_stats_in_child)
+_LOADED: list = []  # paths of the assembled sources of the kernels this process loaded or built
+
+
+def kernel_stats() -> dict:
+    """``{"loaded": kernels loaded from the artefact cache, "built": kernels compiled}`` by this process (a
+    forked process inherits its parent's kernels and counts neither)."""
+    return dict(_STATS)
+
+
+def artefact_files() -> list:
+    """``(name, bytes, mtime)`` of every artefact of the kernels this process has loaded or built (record,
+    object code, assembled source), to install them in another cache (:func:`install_artefacts`)."""
+    out = []
+    for path in _LOADED:
+        for f in sorted(path.parent.glob(path.stem + ".*")):
+            out.append((f.name, f.read_bytes(), f.stat().st_mtime))
+    return out
+
+
+def install_artefacts(files) -> int:
+    """Write artefacts of :func:`artefact_files` into this process's cache where they are missing (the record
+    last, so that a kernel is complete or absent); returns how many files were written."""
+    from ..fileio import atomic_write_bytes
+
+    root = cache_dir()
+    written = 0
+    records = [f for f in files if f[0].endswith(".json")]
+    for name, data, _ in [f for f in files if not f[0].endswith(".json")] + records:
+        stem = name.split(".", 1)[0]
+        if (root / f"{stem}.json").is_file():
+            continue  # this process has (or built) this kernel already
+        atomic_write_bytes(root / name, data)
+        written += 1
+    return written
+
+
+@cache
+def _kernel_from_file(eom_path: str, what: str) -> Kernel:
+    eom_file = Path(eom_path)
+    eom_text = eom_file.read_text(encoding="utf-8")
+    size_kb = len(eom_text) / 1000
+    text, digest = assemble(eom_text, what)
+    path = cache_dir() / f"closed_loop_{eom_file.stem}_{digest}.py"
+    cached = _read_artefacts(path)
+    built = 0.0
+    if cached is None:
+        c0 = time.process_time()
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            objects, undefined = _build(path, text, what, size_kb)
+            built = time.process_time() - c0
+            _write_artefacts(path, objects, undefined, built)
+        except OSError:  # read-only cache folder: build in a private temporary folder (no reuse across processes)
+            path = Path(tempfile.mkdtemp(prefix="flexarm-compiled-")) / path.name
+            objects, undefined = _build(path, text, what, size_kb)
+            built = time.process_time() - c0
+    else:
+        objects, undefined = cached
+    _STATS["built" if cached is None else "loaded"] += 1
+    c0 = time.process_time()
+    addresses = _load_objects(objects, undefined)
+    _LOADED.append(path)
+    return Kernel(addresses, path, built, time.process_time() - c0)
+
+
+def kernel_module(n: int) -> Kernel:
+    """The loaded compiled closed loop for the arm's generated equations with ``n`` modes."""
     from ..generated import load_equations
 
     return kernel_for(load_equations(n))
-
-
-def kernel_for(eom) -> ModuleType:
-    """The imported compiled-loop module of any model's generated equations module ``eom`` (same interface:
-    ``mass_matrix``, ``inertial_forces``, ``generalized_forces``, ``energies``; compiled lazily on first call)."""
-    return _kernel_from_file(str(Path(eom.__file__).resolve()))
-
-
-@lru_cache(maxsize=None)
-def _kernel_from_file(eom_path: str) -> ModuleType:
-    from ..fileio import atomic_write_text
-
-    eom = _module_of(eom_path)
-    what, stem = _describe(eom)
-    text, digest = _source_for(eom)
-    name = f"closed_loop_{stem}_{digest}"
-    path = cache_dir() / f"{name}.py"
-    try:
-        if not path.exists():
-            atomic_write_text(path, text)
-    except OSError:  # read-only home: compile in a private temporary folder (no reuse across processes)
-        path = Path(tempfile.mkdtemp(prefix="flexarm-compiled-")) / f"{name}.py"
-        path.write_text(text, encoding="utf-8")
-    if not any((path.parent / "__pycache__").glob(f"{name}.*.nbi")):
-        print(f"flexarm: compiling the closed loop for {what} with numba (first use, about a minute; "
-              f"cached in {path.parent})", file=sys.stderr)
-    spec = importlib.util.spec_from_file_location(f"flexarm_compiled_{name}", path)
-    module = importlib.util.module_from_spec(spec)
-    # numba's cache re-imports the defining module by name when it loads machine code: register it.
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-def _module_of(path: str):
-    """The already imported generated module at ``path`` (the loaders keep them in sys.modules or cache)."""
-    for module in list(sys.modules.values()):
-        f = getattr(module, "__file__", None)
-        if f and str(Path(f).resolve()) == path and hasattr(module, "mass_matrix"):
-            return module
-    spec = importlib.util.spec_from_file_location(f"flexarm_generated_{Path(path).stem}", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
