@@ -82,18 +82,32 @@ def test_strict_geometry_stops_at_the_crossing():
     assert np.all(res["r"] <= 2.0 + 1e-12)
 
 
-def test_r_reaching_zero_always_stops(make_config):
-    # rigid model (n = 0): the beam slides in under gravity until nothing protrudes
+def test_r_reaching_r_min_always_stops_at_the_located_crossing(make_config):
+    # rigid model (n = 0): the beam slides in under gravity towards r = 0, outside the beam model
     config = make_config(modes={"n": 0}, axes={"r": "free", "theta": locked(1.2), "phi": locked(0.0)},
-                         initial={"r": 0.2, "theta": 1.2, "r_dot": -1.0})
+                         initial={"r": 0.3, "theta": 1.2, "r_dot": -1.0})
     plant = FlexibleArm.from_config(config)
     q0, qd0 = initial_state(config, plant)
     res = simulate(plant, ZeroInput(), q0, qd0, t_end=2.0, output_step=0.01, method="RK45")
-    assert res.status == "failed" and "reached 0" in res.message
-    assert res.events[-1]["kind"] == "geometry_exit"
-    assert 0 < res.events[-1]["state"][0] < 0.1  # the last accepted state, before the crossing
-    assert res.t[-1] < 0.25
-    assert np.all(res["r"] > 0)
+    r_min = 10 * np.sqrt(config.arm.A2)  # solver.r_min = "auto"
+    assert res.status == "failed" and "solver.r_min" in res.message
+    assert res.events[-1]["kind"] == res.solver_stats["stop_reason"] == "r_min"
+    assert res.events[-1]["state"][0] == pytest.approx(r_min, abs=1e-9)
+    # r(t) = r0 + ṙ0 t − g sinθ t²/2 reaches r_min at the root of the quadratic
+    a, b, c = -0.5 * 9.81 * np.sin(1.2), -1.0, 0.3 - r_min
+    t_cross = (-b - np.sqrt(b * b - 4 * a * c)) / (2 * a)
+    assert res.events[-1]["time"] == pytest.approx(t_cross, abs=1e-6)
+    assert res.t[-1] <= t_cross < res.t[-1] + 0.01
+    assert np.all(res["r"] >= r_min)
+
+
+def test_an_initial_r_below_r_min_stops_at_once(make_config):
+    config = make_config(modes={"n": 0}, initial={"r": 0.1})
+    plant = FlexibleArm.from_config(config)
+    q0, qd0 = initial_state(config, plant)
+    res = simulate(plant, ZeroInput(), q0, qd0, t_end=1.0, output_step=0.1)
+    assert res.status == "failed" and res.solver_stats["stop_reason"] == "r_min"
+    assert "initial protruding length r = 0.1 m" in res.message and len(res.t) == 1
 
 
 def test_solver_statistics_recorded():

@@ -38,7 +38,30 @@ SINGULAR_PIVOT_RATIO = 1e-7
 
 
 class SingularMassMatrixError(np.linalg.LinAlgError):
-    """The free-coordinate block of the mass matrix is not positive definite (the report's S flag)."""
+    """The free-coordinate block of the mass matrix is not positive definite (the report's S flag).
+
+    ``condition`` is its 2-norm condition number (inf when it is not positive definite), if known.
+    """
+
+    def __init__(self, message: str, condition: float | None = None):
+        super().__init__(message)
+        self.condition = condition
+
+
+class NonFiniteModelError(FloatingPointError):
+    """The mass matrix or the generalized forces are not finite at a finite state (overflow, infinite mass)."""
+
+
+def condition_number(M) -> float:
+    """2-norm condition number λmax/λmin of a symmetric matrix; inf if it is not positive definite."""
+    if M.shape[0] == 0:
+        return 1.0
+    with np.errstate(all="ignore"):
+        try:
+            ev = np.linalg.eigvalsh(M)
+        except np.linalg.LinAlgError:
+            return np.inf
+    return float(ev[-1] / ev[0]) if ev[0] > 0 and np.isfinite(ev[-1]) else np.inf
 
 
 class FlexibleArm:
@@ -195,8 +218,21 @@ class FlexibleArm:
             elif kind == "prescribed":
                 motion = self.motions[k]
                 qdd[k] = motion.acceleration(t) if motion is not None else 0.0
-        M = self.mass_matrix(q)
-        f = self.forces(q, qd, u)
+        # Checks in the simulator's documented order (flexarm.simulator): M finite, f finite, then the
+        # positive-definiteness test.  The generated code runs on Python floats, whose ** raises
+        # OverflowError where NumPy would give inf: both are the same non-finite model.
+        try:
+            M = self.mass_matrix(q)
+        except OverflowError:
+            M = None
+        if M is None or not np.all(np.isfinite(M)):
+            raise NonFiniteModelError(f"the mass matrix is not finite at t = {t:.6g} s (r = {q[0]:.6g} m)")
+        try:
+            f = self.forces(q, qd, u)
+        except OverflowError:
+            f = None
+        if f is None or not np.all(np.isfinite(f)):
+            raise NonFiniteModelError(f"the generalized forces are not finite at t = {t:.6g} s")
         F, C = self.free_coordinates, self.driven_coordinates
         rhs = f[F] - M[self._ix_fc] @ qdd[C]
         M_ff = M[self._ix_ff]
@@ -208,12 +244,27 @@ class FlexibleArm:
         except np.linalg.LinAlgError:
             singular = True
         if singular:
+            kappa = condition_number(M_ff)
+            what = "not positive definite" if not np.isfinite(kappa) else f"condition number {kappa:.3g}"
             raise SingularMassMatrixError(
-                f"mass matrix of the free coordinates is singular (not positive definite) at t = {t:.6g} s, "
-                f"r = {q[0]:.6g} m, theta = {q[1]:.6g} rad"
-            )
+                f"mass matrix of the free coordinates is singular ({what}) at t = {t:.6g} s, "
+                f"r = {q[0]:.6g} m, theta = {q[1]:.6g} rad", kappa)
         qdd[F] = np.linalg.solve(M_ff, rhs)
         return q_rate, qdd
+
+    def free_block_condition(self, q) -> float:
+        """2-norm condition number of the free-coordinate block of M(q) (inf: not positive definite; NaN: M
+        is not finite, which the simulator names as such before it asks for the condition).
+
+        The simulator stops a run when it passes ``solver.max_condition`` (the report's singular-matrix flag).
+        """
+        try:
+            M = self.mass_matrix(q)
+        except OverflowError:
+            return np.nan
+        if not np.all(np.isfinite(M)):
+            return np.nan
+        return condition_number(M[self._ix_ff])
 
     # ------------------------------------------------------------------ invariants
     def energies(self, q, qd) -> dict:

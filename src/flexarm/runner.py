@@ -91,6 +91,7 @@ def run(config, controller=None, progress=None) -> SimulationResult:
         from . import compiled
 
         return compiled.simulate(plant, controller, q0, qd0, **kwargs)
+    kwargs.update(stop_criteria(s))
     closed_loop = None
     if backend == "compiled":
         from .compiled import CompiledLoop
@@ -103,6 +104,12 @@ def run(config, controller=None, progress=None) -> SimulationResult:
     if reason is not None:
         result.solver_stats["fallback_reason"] = reason
     return result
+
+
+def stop_criteria(solver) -> dict:
+    """The stop criteria of ``config.solver`` as keyword arguments of :func:`flexarm.simulator.simulate`."""
+    return {"r_min": solver.r_min, "max_condition": solver.max_condition, "min_step_ratio": solver.min_step_ratio,
+            "max_wall_time": solver.max_wall_time}
 
 
 def select_backend(requested: str, plant: FlexibleArm, controller) -> tuple[str, str | None]:

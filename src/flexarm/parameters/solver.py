@@ -25,6 +25,14 @@ _SOLVER_SPECS: dict[str, _Spec] = {
     "backend": _Spec("choice", "", "evaluation path: 'compiled' = numba right-hand side (with method = "
                      "'DOP853' also a compiled integration loop), 'reference' = NumPy/SciPy, 'auto' = compiled "
                      "when numba is installed (see docs/performance.md)", choices=_BACKENDS),
+    # Stop criteria of a run that would not end (flexarm.simulator; docs/model.md "Stop criteria").
+    "r_min": _real("m", "smallest protruding length r of the beam model: the run stops when r reaches it "
+                   "('auto': 10·sqrt(arm.A2), a protruding part ten cross-section depths long)", auto=True, **_POS),
+    "max_condition": _real("", "largest condition number of the free block of the mass matrix: beyond it the "
+                           "run stops with the singular-matrix flag", lo=1.0, lo_open=True, allow_inf=True),
+    "min_step_ratio": _real("", "step-size collapse: the run stops after 100 consecutive accepted steps "
+                            "shorter than min_step_ratio·solver.t_end", lo=0.0, hi=1.0, hi_open=True),
+    "max_wall_time": _real("s", "wall-clock limit of one run (inf: none)", allow_inf=True, **_POS),
 }
 
 #: Flat sections: TOML table -> field specs (``axes`` is nested, see _axis_specs).
@@ -70,6 +78,34 @@ class SolverSettings:
         is ``"compiled"`` when numba can be imported. Inputs the compiled
         path cannot handle fall back to the reference path (recorded in
         ``solver_stats["fallback_reason"]``). Default "auto".
+    r_min : float or None
+        Smallest protruding length of beam 2, m (> 0), or ``None`` (written
+        ``"auto"``): 10·sqrt(arm.A2), the length at which the protruding
+        part is ten cross-section depths long, below which it is no beam
+        (0.132 m for the report's arm). The run stops (exit 3) when r
+        reaches it; r -> 0 is outside the beam model, whose stiffness grows
+        like 1/r³ there so that the steps would shrink without end.
+        Default "auto".
+    max_condition : float
+        Largest 2-norm condition number of the free-coordinate block of the
+        mass matrix (> 1; inf: only a matrix that is not positive definite
+        stops). Beyond it the run stops with the report's singular-matrix
+        flag and the number. Default 1e7: the accelerations then keep a
+        relative accuracy of about 1e7·2.2e-16 = 2e-9, better than the
+        default rtol; the report's runs stay below 250.
+    min_step_ratio : float
+        Step-size collapse: the run stops when 100 consecutive accepted
+        steps are each shorter than min_step_ratio·t_end (0 <= ratio < 1;
+        0 disables). Default 1e-9: at that step the run would need 1e9
+        more steps (hours even on the compiled path) to finish, while the
+        stiffest physical arm flexarm models (n = 6 modes at r = r_min)
+        steps at ~1e-5 s. It ends runs whose steps shrink towards a
+        finite-time singularity that no other check names (e.g. a single
+        free rigid coordinate whose inertia vanishes: a 1×1 free block has
+        condition number 1).
+    max_wall_time : float
+        Wall-clock limit of one run, s (> 0; ``inf`` for none). The run
+        stops with what it computed when it is reached. Default 3600.
     """
 
     method: str = "DOP853"
@@ -81,6 +117,10 @@ class SolverSettings:
     first_step: float | None = None
     strict_geometry: bool = False
     backend: str = "auto"
+    r_min: float | None = None
+    max_condition: float = 1e7
+    min_step_ratio: float = 1e-9
+    max_wall_time: float = 3600.0
 
     def __post_init__(self) -> None:
         _normalise_fields(self, _SOLVER_SPECS, "solver")
