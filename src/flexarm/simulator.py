@@ -245,7 +245,7 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     loop = ClosedLoop(plant, controller) if closed_loop is None else closed_loop
     z0 = controller.initial_state() if z0 is None else np.asarray(z0, dtype=float)
     x0 = np.concatenate([np.asarray(q0, float), np.asarray(qd0, float), z0])
-    every = (validity_events(loop.plant, x0.size, strict_geometry=strict_geometry, r_min=r_min,
+    every = (validity_events(loop, x0.size, strict_geometry=strict_geometry, r_min=r_min,
                              max_condition=max_condition)
              + list(_declared_events(loop.plant)) + list(_declared_events(controller)) + list(events))
     run = _Run(loop, x0, t_end=t_end, grid=output_grid(t_end, output_step), method=method,

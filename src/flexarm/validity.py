@@ -69,24 +69,31 @@ class ConditionLimit(StateEvent):
     kind = "singular_mass_matrix"
     direction = -1
 
-    def __init__(self, plant, limit: float):
-        self.plant = plant
+    def __init__(self, loop, limit: float):
+        self.loop, self.plant = loop, loop.plant
         self.limit = float(limit)
         self._log_limit = math.log(self.limit)
-        self.dof = plant.dof
+        self.dof = self.plant.dof
 
-    def condition(self, x) -> float:
-        return float(self.plant.free_block_condition(x[: self.dof]))
+    def condition(self, t, x) -> float:
+        """κ₂ of the free block the plant solves at (t, x) (its partition and added inertia follow the drives'
+        equations under the controller's inputs there)."""
+        d = self.dof
+        try:
+            u = self.loop.inputs(t, x)
+        except (OverflowError, FloatingPointError, ValueError):
+            return math.nan
+        return float(self.plant.free_block_condition(t, x[:d], x[d : 2 * d], u))
 
     def witness(self, t, x):
-        kappa = self.condition(x)
+        kappa = self.condition(t, x)
         if math.isnan(kappa):  # M itself is not finite: the right-hand-side check names that (it comes first)
             return 1.0
         # log κ: smooth for Brent's method; a matrix that is not positive definite counts as κ = 1e300.
         return self._log_limit - math.log(kappa if math.isfinite(kappa) else 1e300)
 
     def _action(self, t, x):
-        kappa = self.condition(x)
+        kappa = self.condition(t, x)
         return EventAction(stop=True, data={"condition": kappa, "max_condition": self.limit},
                            message=(f"singular mass matrix: the condition number of the free block reached "
                                     f"{kappa:.3g} > solver.max_condition = {self.limit:.3g} at t = {t:.6g} s "
@@ -118,14 +125,18 @@ class BeyondL2(LinearEvent):
         return EventAction(message=text, warning=text)
 
 
-def validity_events(plant, n_states: int, *, strict_geometry: bool = False, r_min: float | None = None,
+def validity_events(loop, n_states: int, *, strict_geometry: bool = False, r_min: float | None = None,
                     max_condition: float = MAX_CONDITION) -> list[StateEvent]:
-    """The model-validity events of ``plant``, in the order they are handled when simultaneous."""
+    """The model-validity events of the closed loop's plant, in the order they are handled when simultaneous.
+
+    ``loop`` is the closed loop (:class:`flexarm.simulator.ClosedLoop` or alike: ``plant``, ``inputs(t, x)``).
+    """
+    plant = loop.plant
     out: list[StateEvent] = []
     if getattr(plant, "checks_telescoping_geometry", True) and hasattr(plant, "arm"):
         out.append(MinimumLength(n_states, default_r_min(plant.arm) if r_min is None else r_min))
     if hasattr(plant, "free_block_condition") and math.isfinite(max_condition):
-        out.append(ConditionLimit(plant, max_condition))
+        out.append(ConditionLimit(loop, max_condition))
     if getattr(plant, "checks_telescoping_geometry", True) and hasattr(plant, "arm"):
         out.append(BeyondL2(n_states, plant.arm.L2, strict_geometry))
     return out
