@@ -10,7 +10,7 @@ from flexarm.runner import build_controller, build_plant, initial_state
 from flexarm.scenarios import load_scenario
 from flexarm.simulator import output_grid, simulate
 
-KW = dict(method="DOP853", rtol=1e-10, atol=1e-12)
+KW = {"method": "DOP853", "rtol": 1e-10, "atol": 1e-12}
 
 
 @pytest.fixture(scope="module")

@@ -2,14 +2,13 @@
 
 import numpy as np
 import pytest
+from conftest import locked
 
 from flexarm.controllers import ZeroInput
 from flexarm.plant import FlexibleArm, SingularMassMatrixError
 from flexarm.runner import initial_state, run
 from flexarm.scenarios import load_scenario
 from flexarm.simulator import output_grid, simulate
-
-from conftest import locked
 
 
 class _FailingPlant:

@@ -13,7 +13,7 @@ G = 9.81
 H0 = 1.0  # drop height, m
 T1 = np.sqrt(2 * H0 / G)  # first impact, s
 V1 = G * T1  # first impact speed, m/s
-TIGHT = dict(method="DOP853", rtol=1e-11, atol=1e-13)
+TIGHT = {"method": "DOP853", "rtol": 1e-11, "atol": 1e-13}
 
 
 class Floor(StateEvent):
@@ -47,9 +47,9 @@ class Ball:
     dof = 1
     n = 0
     checks_telescoping_geometry = False
-    coordinate_labels = ["y"]
-    coordinate_units = ["m"]
-    rate_units = ["m/s"]
+    coordinate_labels = ("y",)
+    coordinate_units = ("m",)
+    rate_units = ("m/s",)
     input_names = ("F",)
     input_units = ("N",)
 
@@ -151,7 +151,6 @@ def test_simultaneous_events_are_handled_in_declared_order_on_the_updated_state(
 
     def probe(t, x, context):
         seen.append(("probe", t, x[1]))
-        return None
 
     probe_event = LinearEvent("probe", [1.0, 0.0], 0.0, direction=-1, handler=probe)
     res = _drop(Ball(0.8, extra_events=[probe_event]), 0.5)

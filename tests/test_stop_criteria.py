@@ -107,7 +107,7 @@ def test_stop_criteria_defaults_and_inf():
 def _cli(args, tmp_path, timeout=120):
     env = {"PYTHONPATH": SRC, "PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "MPLBACKEND": "Agg"}
     return subprocess.run([sys.executable, "-m", "flexarm", *args], capture_output=True, text=True, env=env,
-                          timeout=timeout, cwd=tmp_path)
+                          timeout=timeout, cwd=tmp_path, check=False)
 
 
 def test_overflow_in_the_generated_code_is_the_runs_failure_event(tmp_path):

@@ -85,8 +85,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["StateEvent", "LinearEvent", "EventAction", "EventContext", "ZENO_COUNT", "ZENO_SPAN_RATIO",
-           "CROSSING_XTOL", "SIMULTANEOUS_TOL", "REARM_PROBES"]
+__all__ = [
+    "CROSSING_XTOL",
+    "REARM_PROBES",
+    "SIMULTANEOUS_TOL",
+    "ZENO_COUNT",
+    "ZENO_SPAN_RATIO",
+    "EventAction",
+    "EventContext",
+    "LinearEvent",
+    "StateEvent",
+]
 
 #: Crossings of one kind that, lying within ZENO_SPAN_RATIO·t_end, stop the run as Zeno behaviour.
 ZENO_COUNT = 100
@@ -161,11 +170,11 @@ class StateEvent:
         """g(t, x): a continuous function of time (s) and the closed-loop state x = [q, q̇, z]."""
         raise NotImplementedError
 
-    def handle(self, t: float, x: np.ndarray, context: "EventContext") -> EventAction | None:
+    def handle(self, t: float, x: np.ndarray, context: EventContext) -> EventAction | None:
         """Called at the located crossing time t (s) with the state x there; None records the event."""
         return None
 
-    def initialize(self, t: float, x: np.ndarray, context: "EventContext") -> EventAction | None:
+    def initialize(self, t: float, x: np.ndarray, context: EventContext) -> EventAction | None:
         """Called once before the integration starts (t = 0): e.g. set the initial mode from x, or stop a run
         that starts outside the model.  None: nothing to do."""
         return None

@@ -34,7 +34,7 @@ SINGULAR_PIVOT_RATIO = 1e-7
 class SingularMassMatrixError(np.linalg.LinAlgError):
     """The free-coordinate block of the mass matrix is not positive definite (the report's S flag).
 
-    ``condition`` is its 2-norm condition number (inf when it is not positive definite), if known.
+    ``condition`` is its 1-norm condition number (inf when it is not positive definite), if known.
     """
 
     def __init__(self, message: str, condition: float | None = None):
@@ -47,15 +47,17 @@ class NonFiniteModelError(FloatingPointError):
 
 
 def condition_number(M) -> float:
-    """2-norm condition number λmax/λmin of a symmetric matrix; inf if it is not positive definite."""
+    """1-norm condition number ‖M‖₁‖M⁻¹‖₁ of a symmetric matrix (M⁻¹ from its Cholesky factor, as the compiled
+    path computes it); inf if it is not positive definite."""
     if M.shape[0] == 0:
         return 1.0
     with np.errstate(all="ignore"):
         try:
-            ev = np.linalg.eigvalsh(M)
+            L_inv = np.linalg.inv(np.linalg.cholesky(M))
         except np.linalg.LinAlgError:
             return np.inf
-    return float(ev[-1] / ev[0]) if ev[0] > 0 and np.isfinite(ev[-1]) else np.inf
+        kappa = float(np.linalg.norm(M, 1) * np.linalg.norm(L_inv.T @ L_inv, 1))
+    return kappa if np.isfinite(kappa) else np.inf
 
 
 class FlexibleArm:
@@ -272,7 +274,7 @@ class FlexibleArm:
         return M[self._partition(tuple(eq.driven for eq in equations))[2]]
 
     def free_block_condition(self, t: float, q, qd, u) -> float:
-        """2-norm condition number of :meth:`free_mass_block` (inf: not positive definite; NaN: M is not finite,
+        """1-norm condition number of :meth:`free_mass_block` (inf: not positive definite; NaN: M is not finite,
         which the simulator names as such before it asks for the condition).
 
         The simulator stops a run when it passes ``solver.max_condition`` (the report's singular-matrix flag).

@@ -93,9 +93,22 @@ import warnings as _warnings
 import numpy as np
 from scipy import integrate, optimize
 
-from .events import (CROSSING_XTOL, REARM_PROBES, SIMULTANEOUS_TOL, ZENO_COUNT, ZENO_SPAN_RATIO, EventAction,
-                     EventContext, modes_of)
-from .plant import INPUT_NAMES, INPUT_UNITS, NonFiniteModelError, SingularMassMatrixError
+from .events import (
+    CROSSING_XTOL,
+    REARM_PROBES,
+    SIMULTANEOUS_TOL,
+    ZENO_COUNT,
+    ZENO_SPAN_RATIO,
+    EventAction,
+    EventContext,
+    modes_of,
+)
+from .plant import (
+    INPUT_NAMES,
+    INPUT_UNITS,
+    NonFiniteModelError,
+    SingularMassMatrixError,
+)
 from .results import SimulationResult, result_labels
 from .validity import MAX_CONDITION, validity_events
 
@@ -665,12 +678,12 @@ def _event(kind: str, t: float, x, text: str) -> dict:
     return {"kind": kind, "time": float(t), "message": text, "state": [float(v) for v in np.asarray(x)]}
 
 
-def _finite_or_nan(fn, size):
-    """``fn()`` as a float array of ``size``; NaN where the model cannot be evaluated (overflow) or is not
+def _finite_or_nan(fn, size, *args):
+    """``fn(*args)`` as a float array of ``size``; NaN where the model cannot be evaluated (overflow) or is not
     finite, so that result columns of a failed run never raise."""
     try:
         with np.errstate(all="ignore"):
-            value = np.asarray(fn(), dtype=float).reshape(size)
+            value = np.asarray(fn(*args), dtype=float).reshape(size)
     except (OverflowError, FloatingPointError, ValueError, ZeroDivisionError, np.linalg.LinAlgError):
         return np.full(size, np.nan)
     return np.where(np.isfinite(value), value, np.nan)
@@ -716,10 +729,10 @@ def _build_result(loop, t, X, status, message, events, warns, stats, labels, met
         units[name] = controller.state_units[k]
     if derived is None:
         nu = len(input_names)
-        U = np.array([_finite_or_nan(lambda: loop.inputs(ti, xi), nu) for ti, xi in zip(t, X)]).reshape(len(t), nu)
+        U = np.array([_finite_or_nan(loop.inputs, nu, ti, xi) for ti, xi in zip(t, X)]).reshape(len(t), nu)
         E = [_energies_or_nan(plant, xi[:d], xi[d : 2 * d]) for xi in X]
         energy = {key: np.array([e[key] for e in E]) for key in _ENERGY_KEYS}
-        tip = (np.array([_finite_or_nan(lambda: plant.tip_deflection(xi[:d]), 2) for xi in X]).reshape(len(t), 2)
+        tip = (np.array([_finite_or_nan(plant.tip_deflection, 2, xi[:d]) for xi in X]).reshape(len(t), 2)
                if hasattr(plant, "tip_deflection") else None)
     else:
         U, energy, tip = derived["inputs"], derived["energies"], derived["tip"]

@@ -13,7 +13,7 @@ For a plant with the telescoping geometry (``checks_telescoping_geometry``, true
 For a plant with ``free_block_condition(q)`` (the arm):
 
 ``singular_mass_matrix``
-    the 2-norm condition number of the free-coordinate block of M(q) passes ``solver.max_condition``
+    the 1-norm condition number ‖M‖₁‖M⁻¹‖₁ of the free-coordinate block of M(q) passes ``solver.max_condition``
     (default 1e7): the report's singular-matrix flag, with the number.  Located like any crossing (on
     log κ), so the run stops at the instant the limit is passed, not after the solver has crawled towards
     the singularity (e.g. a free azimuth with the arm approaching the vertical).
@@ -76,7 +76,7 @@ class ConditionLimit(StateEvent):
         self.dof = self.plant.dof
 
     def condition(self, t, x) -> float:
-        """κ₂ of the free block the plant solves at (t, x) (its partition and added inertia follow the drives'
+        """κ₁ of the free block the plant solves at (t, x) (its partition and added inertia follow the drives'
         equations under the controller's inputs there)."""
         d = self.dof
         try:

@@ -87,7 +87,7 @@ class SolverSettings:
         like 1/r³ there so that the steps would shrink without end.
         Default "auto".
     max_condition : float
-        Largest 2-norm condition number of the free-coordinate block of the
+        Largest 1-norm condition number ‖M‖₁‖M⁻¹‖₁ of the free-coordinate block of the
         mass matrix (> 1; inf: only a matrix that is not positive definite
         stops). Beyond it the run stops with the report's singular-matrix
         flag and the number. Default 1e7: the accelerations then keep a
