@@ -1,0 +1,544 @@
+"""The hybrid integration of a closed loop: continuous segments between restarts, events, samples and stops.
+
+:func:`flexarm.simulator.simulate` documents what a run does (the order of checks, the stop criteria, state
+events, sampled controllers); this module is how.  :class:`HybridIntegration` holds everything that does not
+depend on the integrator: the witnesses' signs and the handling of located crossings, the output samples,
+the sample instants of a digital controller, the stop criteria after a step, the classification of a
+failure.  A driver integrates one segment at a time: :class:`ScipyIntegration` with a SciPy solver here, the
+compiled path (:mod:`flexarm.compiled`) with its machine-code loop, so that both handle events, samples and
+stops alike.
+"""
+
+from __future__ import annotations
+
+import collections
+import time as _time
+
+import numpy as np
+from scipy import integrate, optimize
+
+from .events import (
+    CROSSING_XTOL,
+    REARM_PROBES,
+    SIMULTANEOUS_TOL,
+    ZENO_COUNT,
+    ZENO_SPAN_RATIO,
+    EventAction,
+    EventContext,
+    modes_of,
+)
+from .plant import NonFiniteModelError, SingularMassMatrixError
+
+SOLVERS = {
+    "LSODA": integrate.LSODA,
+    "BDF": integrate.BDF,
+    "Radau": integrate.Radau,
+    "RK45": integrate.RK45,
+    "DOP853": integrate.DOP853,
+}
+
+#: Default ``solver.min_step_ratio``: a step shorter than this × t_end counts towards a step-size collapse.
+MIN_STEP_RATIO = 1e-9
+#: Consecutive accepted steps below ``min_step_ratio``·t_end that stop the run (``step_collapse``).
+STEP_COLLAPSE_STEPS = 100
+#: Default ``solver.max_wall_time``, s.
+MAX_WALL_TIME = 3600.0
+#: Consecutive retries of a step whose trial stage failed (from the last accepted state, with 1/4 of the step).
+STAGE_RETRIES = 8
+#: Relative tolerance within which a grid time counts as reached by a step end (s per s).
+GRID_TOL = 1e-12
+#: Keys of an event record the handler's ``data`` may not replace.
+_RESERVED = {"kind", "time", "message", "state", "state_after", "modes"}
+
+
+class _Stop(Exception):
+    """Raised inside the right-hand side to end the run cleanly."""
+
+
+class _NoBeam(_Stop):
+    """A solver stage reached r <= 0, where the beam model is singular."""
+
+
+class _NonFinite(_Stop):
+    """The state, the inputs or the state derivative became NaN or infinite."""
+
+
+#: The exceptions that are failures of the model or the controller (a right-hand-side check, or arithmetic).
+MODEL_FAILURES = (SingularMassMatrixError, _Stop, NonFiniteModelError, FloatingPointError, np.linalg.LinAlgError,
+                  ZeroDivisionError, OverflowError, ValueError)
+
+
+def failure_kind(exc) -> str:
+    """The stop reason of an exception raised by the closed loop's right-hand side."""
+    if isinstance(exc, _NoBeam):
+        return "r_min"
+    if isinstance(exc, SingularMassMatrixError):
+        return "singular_mass_matrix"
+    if isinstance(exc, (_NonFinite, NonFiniteModelError, FloatingPointError, OverflowError)):
+        return "non_finite_state"
+    return "model_failure"
+
+
+class HybridIntegration:
+    """One run of a hybrid closed loop: segments of continuous integration between restarts (events, sample
+    instants), the output samples, the events and the stop.
+
+    A driver subclass integrates one segment in :meth:`_segment` (from ``self.t``, ``self.x`` to the next
+    restart or stop), keeping ``self.t_acc``/``self.x_acc`` (the last accepted state) and ``self.t_reached``
+    (the time the integrator reached) current and calling :meth:`_events_in_step`, :meth:`_sample_dense`,
+    :meth:`_after_step`, :meth:`_stage_failed` as it goes.
+
+    Parameters
+    ----------
+    loop : flexarm.simulator.ClosedLoop or alike
+        ``plant``, ``controller``, ``derivative(t, x)``, ``inputs(t, x)``.
+    x0 : ndarray
+        Initial state [q, q̇, z].
+    t_end : float
+        Final time, s.
+    grid : ndarray
+        Output sample times, s.
+    events : sequence of flexarm.events.StateEvent
+        In the order simultaneous events are handled.
+    progress : callable, optional
+        ``progress(t, t_end)`` after accepted steps.
+    min_step : float
+        Step-size collapse threshold, s (0: off).
+    max_wall_time : float
+        Wall-clock limit, s.
+    first_step : float, optional
+        First step of the first segment, s (None: the integrator's choice).
+    """
+
+    def __init__(self, loop, x0, *, t_end, grid, events, progress=None, min_step=0.0, max_wall_time=np.inf,
+                 first_step=None):
+        self.loop, self.plant, self.controller = loop, loop.plant, loop.controller
+        self.dof = loop.plant.dof
+        self.t_end, self.grid = float(t_end), grid
+        self.first_step = first_step
+        self.event_list = list(events)
+        self.progress, self.min_step, self.max_wall_time = progress, float(min_step), float(max_wall_time)
+        self.context = EventContext(plant=self.plant, controller=self.controller, loop=loop, t_end=self.t_end)
+        self.t, self.x = 0.0, np.array(x0, dtype=float)
+        self.t_acc, self.x_acc, self.t_reached = self.t, self.x, self.t
+        self.samples = np.full((grid.size, self.x.size), np.nan)
+        self.filled = 0
+        self.events: list[dict] = []
+        self.warns: list[str] = []
+        self.status, self.message, self.stop_reason = "completed", "reached t_end", "t_end"
+        self.steps = self.nfev = self.njev = self.nlu = 0
+        self.restarts = self.updates = self.suppressed = 0
+        self.small_steps = 0
+        self.retries_left, self.stage_retries = STAGE_RETRIES, 0
+        self.h_last = self.h_next = None
+        self.wall0 = _time.perf_counter()
+        self.wall = 0.0
+        T = getattr(self.controller, "sample_time", None)
+        self.sample_time = float(T) if T else None
+        self.k_next = 0  # index of the next sample instant t_k = k T
+        n = len(self.event_list)
+        self.signs = [False] * n
+        self.rearmed = [False] * n
+        self.last_handled = [-np.inf] * n
+        self.recent = collections.defaultdict(lambda: collections.deque(maxlen=ZENO_COUNT))
+        self.mode_history: list[dict] = []
+
+    # ------------------------------------------------------------------ driver
+    def execute(self):
+        """Integrate to t_end or to a stop."""
+        try:
+            self._start()
+            while self.status == "completed" and self.t < self.t_end:
+                self._segment()
+        except MODEL_FAILURES as exc:
+            self._fail_in_rhs(exc)
+        if self.filled == 0:  # the initial state is always kept
+            self.samples[0] = self.x
+            self.filled = 1
+        if self.status == "completed":
+            self._sample_state(self.t, self.x)  # the last grid point, reached by the last step
+        self.wall = _time.perf_counter() - self.wall0
+
+    def _segment(self):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _start(self):
+        self._record_modes(0.0)
+        # The right-hand-side checks come first, at t = 0 as in every step; then the state checks (events).
+        self.loop.derivative(0.0, self.x)
+        for i, ev in enumerate(self.event_list):
+            self.context.crossing = 0
+            action = ev.initialize(0.0, self.x.copy(), self.context)
+            if action is not None:
+                self._apply(i, 0.0, action, self.x)
+                if self.status != "completed":
+                    self._sample_state(0.0, self.x)
+                    return
+                if action.state is not None:
+                    self.x = np.asarray(action.state, dtype=float).copy()
+        if self.sample_time is not None:
+            self._update_controller()
+        self.t_acc, self.x_acc = self.t, self.x
+        self._sample_state(0.0, self.x)
+
+    def segment_bound(self):
+        """(t_bound, at_instant): where the next segment ends, a sample instant t_k < t_end or t_end."""
+        if self.sample_time is not None:
+            t_k = self.k_next * self.sample_time
+            if t_k < self.t_end * (1 - 1e-15):
+                return t_k, True
+        return self.t_end, False
+
+    def first_step_of_segment(self, t_bound):
+        """The first step of a segment, s: after a restart the step size the integrator had reached (capped at
+        the segment), else ``first_step``; None for the integrator's own choice."""
+        first = self.first_step
+        if self.h_next is not None:
+            first = min(self.h_next, t_bound - self.t)
+        return first if first is not None and first > 0 else None
+
+    def _stage_failed(self, t_old, x_old, h_try, t_bound) -> bool:
+        """A trial stage of the step from (t_old, x_old) failed: True to retry from there with a quarter of the
+        step (the driver restarts the segment), False when the retries are used up (the failure stands)."""
+        if self.retries_left <= 0:
+            return False
+        self.retries_left -= 1
+        self.stage_retries += 1
+        self.t, self.x, self.h_next = t_old, x_old, 0.25 * min(h_try, t_bound - t_old)
+        return True
+
+    def _after_step(self, t_new, x_new, h, cut_short) -> bool:
+        """The checks after an accepted step's events and samples: step collapse, wall time, progress.
+        ``cut_short``: the step was shortened to end at the segment's bound (it does not count as collapsing).
+        False if the run stopped."""
+        self.retries_left = STAGE_RETRIES
+        if not cut_short:
+            self.small_steps = self.small_steps + 1 if h < self.min_step else 0
+            if self.small_steps >= STEP_COLLAPSE_STEPS:
+                self._stop("step_collapse", t_new, x_new,
+                           f"step-size collapse at t = {t_new:.6g} s: {STEP_COLLAPSE_STEPS} consecutive steps "
+                           f"shorter than solver.min_step_ratio x t_end = {self.min_step:.3g} s (last {h:.3g} s); "
+                           "the run would not end", data={"step": h})
+                return False
+        if not self._within_wall_time(t_new, x_new):
+            return False
+        if self.progress is not None:
+            self.progress(t_new, self.t_end)
+        return True
+
+    def _within_wall_time(self, t, x) -> bool:
+        elapsed = _time.perf_counter() - self.wall0
+        if elapsed > self.max_wall_time:
+            self._stop("wall_time", t, x, f"wall-clock limit solver.max_wall_time = {self.max_wall_time:g} s reached "
+                                          f"at t = {t:.6g} s of {self.t_end:g} s", data={"wall_time_s": elapsed})
+            return False
+        return True
+
+    def statistics(self) -> dict:
+        """The run's counters for ``solver_stats``."""
+        return {
+            "steps": self.steps,
+            "rhs_evaluations": self.nfev,
+            "rhs_evaluations_total": self.loop.rhs_evaluations,
+            "jacobian_evaluations": self.njev,
+            "lu_decompositions": self.nlu,
+            "wall_time_s": self.wall,
+            "final_time": float(self.t_reached),
+            "stop_reason": self.stop_reason,
+            "restarts": self.restarts,
+            "controller_updates": self.updates,
+            "suppressed_events": self.suppressed,
+            "stage_retries": self.stage_retries,
+        }
+
+    # ------------------------------------------------------------------ events
+    def _read_signs(self):
+        """The witnesses' signs at the start of a segment (except the events re-armed by their reset)."""
+        for i, ev in enumerate(self.event_list):
+            if not self.rearmed[i]:
+                self.signs[i] = bool(ev.witness(self.t, self.x) > 0)
+
+    def _events_in_step(self, dense, t_old, t_new, x_new, signs_new=None) -> str:
+        """Handle the crossings of the accepted step [t_old, t_new]: "stop", "restart" or "continue".
+
+        ``dense(t)`` is the step's dense output; ``signs_new``, if given, the witnesses' signs at t_new
+        (computed by the driver, e.g. in machine code), else they are evaluated here.
+        """
+        if not self.event_list:
+            return "continue"
+        crossings = []
+        new_signs = []
+        for i, ev in enumerate(self.event_list):
+            s_new = bool(ev.witness(t_new, x_new) > 0) if signs_new is None else bool(signs_new[i])
+            new_signs.append(s_new)
+            if s_new == self.signs[i]:
+                continue
+            direction = 1 if s_new else -1
+            if ev.direction not in (0, direction):
+                continue
+            tc = self._locate(ev, i, dense, t_old, t_new)
+            crossings.append((tc, i, direction))
+        self.rearmed = [False] * len(self.event_list)
+        crossings.sort(key=lambda c: (c[0], c[1]))
+        while crossings:
+            t_star = crossings[0][0]
+            group = [c for c in crossings if c[0] <= t_star + SIMULTANEOUS_TOL]
+            crossings = crossings[len(group):]
+            self._sample_dense(dense, t_star, t_new)
+            x = dense(t_star)
+            changed, fired = False, []
+            for _, i, direction in group:
+                ev = self.event_list[i]
+                if t_star - self.last_handled[i] < ev.min_interval:
+                    self.suppressed += 1
+                    continue
+                self.last_handled[i] = t_star
+                self.context.crossing = direction
+                action = ev.handle(t_star, x.copy(), self.context) or EventAction()
+                x_before = x
+                if action.state is not None:
+                    x = np.asarray(action.state, dtype=float).copy()
+                self._apply(i, t_star, action, x_before, x_after=x if action.state is not None else None)
+                if self.status != "completed" or self._zeno(ev, action, t_star, x):
+                    return "stop"
+                if action.state is not None or action.restart:
+                    changed = True
+                    rearm = action.state is not None if action.rearm is None else action.rearm
+                    if rearm:
+                        fired.append((i, direction))
+            if changed:
+                self.t, self.x = t_star, x
+                self.restarts += 1
+                self._record_modes(t_star)
+                for i, direction in fired:
+                    ev = self.event_list[i]
+                    # re-arm on the side the next crossing starts from (the reset left x on g = 0)
+                    self.signs[i] = ev.direction < 0 if ev.direction else direction < 0
+                    self.rearmed[i] = True
+                return "restart"
+        self.signs = new_signs
+        return "continue"
+
+    def _locate(self, ev, i, dense, t_a, t_b) -> float:
+        def g(t):
+            return ev.witness(t, dense(t))
+
+        if self.rearmed[i] and (g(t_a) > 0) != self.signs[i]:
+            # The witness starts on its surface (just reset): the crossing is the one out of the first probe on
+            # the re-armed side, probing at t_a + h/2^j (a short excursion right after the reset, e.g. a ball's
+            # flight in a long step) and at t_a + h·j/REARM_PROBES; none means it never left the surface (an
+            # event at t_a, counted towards the Zeno rule).
+            h = t_b - t_a
+            probes = sorted({t_a + h * 0.5**j for j in range(1, 41)} | {t_a + h * j / REARM_PROBES
+                                                                        for j in range(1, REARM_PROBES)})
+            for tj in probes:
+                if tj > t_a and (g(tj) > 0) == self.signs[i]:
+                    return crossing(g, tj, t_b)
+            return t_a
+        return crossing(g, t_a, t_b)
+
+    def _apply(self, i, t, action: EventAction, x, x_after=None):
+        ev = self.event_list[i]
+        kind = action.kind or ev.kind
+        if action.warning:
+            self.warns.append(action.warning)
+        if action.record or action.stop:
+            record = event_record(kind, t, x, action.message or f"{kind} at t = {t:.6g} s")
+            if x_after is not None:
+                record["state_after"] = [float(v) for v in x_after]
+            for key, value in action.data.items():
+                if key in _RESERVED:
+                    raise ValueError(f"event data may not set {key!r} (reserved)")
+                record[key] = value
+            modes = self._modes()
+            if modes:
+                record["modes"] = modes
+            self.events.append(record)
+        if action.stop:
+            self.status, self.message, self.stop_reason = "failed", action.message or f"{kind} at t = {t:.6g} s", kind
+
+    def _zeno(self, ev, action, t, x) -> bool:
+        kind = action.kind or ev.kind
+        recent = self.recent[kind]
+        recent.append(t)
+        span = ZENO_SPAN_RATIO * self.t_end
+        if len(recent) == ZENO_COUNT and t - recent[0] < span:
+            self._stop("zeno", t, x, f"Zeno behaviour at t = {t:.6g} s: {ZENO_COUNT} '{kind}' events within "
+                                     f"{t - recent[0]:.3g} s (< {span:.3g} s); the events accumulate at one instant")
+            return True
+        return False
+
+    def _modes(self) -> dict:
+        out = {}
+        for name, obj in (("plant", self.plant), ("controller", self.controller)):
+            modes = modes_of(obj)
+            if modes:
+                out[name] = modes
+        return out
+
+    def _record_modes(self, t):
+        modes = self._modes()
+        if modes:
+            self.mode_history.append({"time": float(t), **modes})
+
+    # ------------------------------------------------------------------ sampled controllers
+    def _update_controller(self, f_end=None):
+        """z ← controller.update(t_k, q, q̇, z, q̈) at the sample instant t_k = k·T (self.x is the state there);
+        ``f_end``, if given, is F(t_k, x) with the inputs held until t_k (e.g. a Runge-Kutta solver's last
+        derivative), else it is evaluated."""
+        t_k = self.k_next * self.sample_time
+        q, qd, z = split(self.x, self.dof)
+        xd = f_end if f_end is not None else self.loop.derivative(t_k, self.x)
+        qdd = np.array(xd[self.dof : 2 * self.dof])
+        z_new = np.asarray(self.controller.update(t_k, q, qd, z, qdd), dtype=float)
+        self.x = np.concatenate([q, qd, z_new])
+        self.t = t_k
+        self.updates += 1
+        self.k_next += 1
+
+    # ------------------------------------------------------------------ samples and stops
+    def _sample_dense(self, dense, t_limit, t_new, exclusive=False):
+        """Grid samples with t <= t_limit (< t_limit if ``exclusive``) from the dense output of the step."""
+        tol = GRID_TOL * max(1.0, t_limit)
+        while self.filled < self.grid.size:
+            tg = self.grid[self.filled]
+            if tg > t_limit + tol or (exclusive and tg >= t_limit - tol):
+                break
+            self.samples[self.filled] = dense(min(tg, t_new))
+            self.filled += 1
+
+    def _sample_state(self, t, x):
+        """Grid samples at t (within the grid tolerance) from the state x."""
+        tol = GRID_TOL * max(1.0, t)
+        while self.filled < self.grid.size and self.grid[self.filled] <= t + tol:
+            self.samples[self.filled] = x
+            self.filled += 1
+
+    def _stop(self, kind, t, x, message, event_message=None, data=None):
+        self.status, self.message, self.stop_reason = "failed", message, kind
+        record = event_record(kind, t, x, event_message or message)
+        record.update(data or {})
+        self.events.append(record)
+
+    def _fail_in_rhs(self, exc):
+        """A failure raised while evaluating the closed loop: the run ends at the last accepted step."""
+        kind = failure_kind(exc)
+        text = str(exc) if kind != "model_failure" else f"{type(exc).__name__}: {exc}"
+        self._fail(kind, text, getattr(exc, "condition", None))
+
+    def _fail(self, kind, text, condition=None):
+        """End the run at the last accepted step with a right-hand-side failure of ``kind``."""
+        t_fail, x_fail = self.t_acc, np.array(self.x_acc)
+        self.t = t_fail
+        if kind == "r_min":
+            # A trial stage went past r = 0 before the step could finish: estimate the crossing of r_min from
+            # the last accepted state (r, ṙ) and keep everything up to that step.
+            r_min = next((getattr(ev, "r_min", 0.0) for ev in self.event_list if ev.kind == "r_min"), 0.0)
+            rate = x_fail[self.dof]
+            tc = t_fail + (max(x_fail[0] - r_min, 0.0) / -rate if rate < 0 and x_fail[0] > 0 else 0.0)
+            text = (f"protruding length r reached solver.r_min = {r_min:.6g} m at t ~ {tc:.6g} s (extrapolated "
+                    f"from the last accepted step at t = {t_fail:.6g} s, r = {x_fail[0]:.6g} m); r -> 0 is outside "
+                    "the beam model")
+            self._stop("r_min", t_fail, x_fail, text)
+            return
+        data = {} if condition is None else {"condition": float(condition)}
+        self._stop(kind, t_fail, x_fail, f"{kind.replace('_', ' ')} after t = {t_fail:.6g} s (last accepted "
+                                         f"step): {text}", event_message=text, data=data)
+
+
+class ScipyIntegration(HybridIntegration):
+    """The hybrid integration with a SciPy solver (:data:`SOLVERS`), restarted at every event and sample instant.
+
+    ``method`` is the solver's name, ``options`` its keyword arguments (rtol, atol, max_step).
+    """
+
+    def __init__(self, loop, x0, *, method, options, **kwargs):
+        super().__init__(loop, x0, **kwargs)
+        self.method, self.options = method, options
+
+    def _segment(self):
+        """Integrate from (self.t, self.x) to the next restart: a sample instant, t_end, an event or a stop."""
+        t_bound, at_instant = self.segment_bound()
+        kwargs = dict(self.options)
+        first = self.first_step_of_segment(t_bound)
+        if first is not None:
+            kwargs["first_step"] = first
+        self.t_acc, self.x_acc = self.t, self.x  # a failure in the solver's first evaluation fails here
+        solver = SOLVERS[self.method](self.loop.derivative, self.t, self.x, t_bound, **kwargs)
+        try:
+            self._read_signs()
+            restarted = self._steps(solver, t_bound, at_instant)
+        finally:
+            self.nfev += int(solver.nfev)
+            self.njev += int(getattr(solver, "njev", 0))
+            self.nlu += int(getattr(solver, "nlu", 0))
+        if restarted or self.status != "completed":
+            return
+        # the solver reached t_bound
+        self.t, self.x = float(solver.t), solver.y.copy()
+        if at_instant:
+            # a Runge-Kutta solver's last derivative is F(t_k, x_k) with the inputs held until t_k
+            f_end = solver.f if isinstance(solver, (integrate.RK23, integrate.RK45, integrate.DOP853)) else None
+            self._update_controller(f_end)
+            self._sample_state(self.t, self.x)
+
+    def _steps(self, solver, t_bound, at_instant) -> bool:
+        """Step ``solver`` until it finishes (False) or an event or a retry restarts the integration (True)."""
+        while solver.status == "running":
+            t_old = float(solver.t)
+            x_old = solver.y.copy()
+            h_try = float(getattr(solver, "h_abs", 0.0) or solver.step_size or (t_bound - t_old))
+            try:
+                msg = solver.step()
+            except MODEL_FAILURES:
+                # A trial stage failed (e.g. it went past r = 0 or into a singular configuration) before the
+                # step was accepted: retry from the last accepted state with a quarter of the step, so that a
+                # crossing of the limit is located on accepted steps.
+                if self._stage_failed(t_old, x_old, h_try, t_bound):
+                    return True
+                raise
+            if solver.status == "failed":
+                self._stop("solver_failure", solver.t, solver.y, f"solver failure at t = {solver.t:.6g} s: {msg}",
+                           event_message=msg)
+                return False
+            self.steps += 1
+            t_new, x_new = float(solver.t), solver.y
+            self.t_acc, self.x_acc, self.t_reached = t_new, x_new, t_new
+            self.h_last = t_new - t_old
+            # the step the solver would take next (a step cut short by t_bound says nothing about the dynamics)
+            self.h_next = float(getattr(solver, "h_abs", self.h_last))
+            if not np.all(np.isfinite(x_new)):
+                self._stop("non_finite_state", t_new, x_old, f"non-finite state at t = {t_new:.6g} s",
+                           event_message="state became NaN/inf after this time")
+                return False
+            dense = solver.dense_output()
+            outcome = self._events_in_step(dense, t_old, t_new, x_new)
+            if outcome == "stop":
+                return False
+            if outcome == "restart":
+                return True
+            self.t, self.x = t_new, x_new.copy()
+            # samples up to t_new; at a sample instant the sample at t_k is taken after the update
+            end_of_interval = at_instant and solver.status == "finished"
+            self._sample_dense(dense, t_new, t_new, exclusive=end_of_interval)
+            if not self._after_step(t_new, x_new, self.h_last, cut_short=t_new >= t_bound):
+                return False
+        return False
+
+
+def split(x, dof):
+    """(q, q̇, z) views of a state x."""
+    return x[:dof], x[dof : 2 * dof], x[2 * dof :]
+
+
+def crossing(f, a: float, b: float) -> float:
+    """The zero of f in [a, b] by Brent's method (to CROSSING_XTOL), or b if f does not change sign there."""
+    try:
+        return float(optimize.brentq(f, a, b, xtol=CROSSING_XTOL))
+    except ValueError:  # no sign change inside the step (the crossing was at an end point)
+        return float(b)
+
+
+def event_record(kind: str, t: float, x, text: str) -> dict:
+    """An entry of ``result.events``: kind, time (s), message and the state x."""
+    return {"kind": kind, "time": float(t), "message": text, "state": [float(v) for v in np.asarray(x)]}
