@@ -95,6 +95,8 @@ __all__ = [
     "EventContext",
     "LinearEvent",
     "StateEvent",
+    "linear_form",
+    "modes_of",
 ]
 
 #: Crossings of one kind that, lying within ZENO_SPAN_RATIO·t_end, stop the run as Zeno behaviour.
@@ -241,6 +243,15 @@ class EventContext:
     def derivative(self, t: float, x) -> np.ndarray:
         """ẋ = F(t, x) of the closed loop in its current modes."""
         return self.loop.derivative(t, np.asarray(x, dtype=float))
+
+
+def linear_form(event) -> tuple[np.ndarray, float] | None:
+    """(weights, offset) if ``event``'s witness is the linear one of :class:`LinearEvent` (not overridden by a
+    subclass or on the instance): the form the compiled path evaluates in machine code; else None."""
+    if (isinstance(event, LinearEvent) and type(event).witness is LinearEvent.witness
+            and "witness" not in vars(event)):
+        return event.weights, event.offset
+    return None
 
 
 def modes_of(obj) -> dict:
