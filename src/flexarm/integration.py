@@ -44,7 +44,7 @@ STEP_COLLAPSE_STEPS = 100
 #: Default ``solver.max_wall_time``, s.
 MAX_WALL_TIME = 3600.0
 #: Consecutive retries of a step whose trial stage failed (from the last accepted state, with 1/4 of the step).
-STAGE_RETRIES = 8
+STAGE_RETRIES = 20
 #: Relative tolerance within which a grid time counts as reached by a step end (s per s).
 GRID_TOL = 1e-12
 #: Keys of an event record the handler's ``data`` may not replace.
@@ -130,6 +130,9 @@ class HybridIntegration:
         self.restarts = self.updates = self.suppressed = 0
         self.small_steps = 0
         self.retries_left, self.stage_retries = STAGE_RETRIES, 0
+        self.chain_step = None  # the step the integrator proposed when its trial stages began to fail
+        self.free_step = None  # the last step the integrator took on its own (not right after a retry)
+        self.accepted_since_retry = 0
         self.h_last = self.h_next = None
         self.wall0 = _time.perf_counter()
         self.wall = 0.0
@@ -197,9 +200,20 @@ class HybridIntegration:
             first = min(self.h_next, t_bound - self.t)
         return first if first is not None and first > 0 else None
 
+    def _step_accepted(self, h, count=1):
+        """``count`` steps were accepted, the last of length h (s): a new chain of stage-failure retries may
+        begin; a step that does not directly follow a retry is the integrator's own choice."""
+        self.retries_left, self.chain_step = STAGE_RETRIES, None
+        self.accepted_since_retry += count
+        if self.accepted_since_retry >= 2 or self.stage_retries == 0:
+            self.free_step = h
+
     def _stage_failed(self, t_old, x_old, h_try, t_bound) -> bool:
         """A trial stage of the step from (t_old, x_old) failed: True to retry from there with a quarter of the
         step (the driver restarts the segment), False when the retries are used up (the failure stands)."""
+        if self.retries_left == STAGE_RETRIES:  # the first failure since the last accepted step
+            self.chain_step = h_try
+        self.accepted_since_retry = 0
         if self.retries_left <= 0:
             return False
         self.retries_left -= 1
@@ -211,20 +225,23 @@ class HybridIntegration:
         """The checks after an accepted step's events and samples: step collapse, wall time, progress.
         ``cut_short``: the step was shortened to end at the segment's bound (it does not count as collapsing).
         False if the run stopped."""
-        self.retries_left = STAGE_RETRIES
+        self._step_accepted(h)
         if not cut_short:
             self.small_steps = self.small_steps + 1 if h < self.min_step else 0
             if self.small_steps >= STEP_COLLAPSE_STEPS:
-                self._stop("step_collapse", t_new, x_new,
-                           f"step-size collapse at t = {t_new:.6g} s: {STEP_COLLAPSE_STEPS} consecutive steps "
-                           f"shorter than solver.min_step_ratio x t_end = {self.min_step:.3g} s (last {h:.3g} s); "
-                           "the run would not end", data={"step": h})
+                self._stop_collapse(t_new, x_new, h)
                 return False
         if not self._within_wall_time(t_new, x_new):
             return False
         if self.progress is not None:
             self.progress(t_new, self.t_end)
         return True
+
+    def _stop_collapse(self, t, x, h):
+        self._stop("step_collapse", t, x,
+                   f"step-size collapse at t = {t:.6g} s: {STEP_COLLAPSE_STEPS} consecutive steps shorter than "
+                   f"solver.min_step_ratio x t_end = {self.min_step:.3g} s (last {h:.3g} s); the run would not end",
+                   data={"step": h})
 
     def _within_wall_time(self, t, x) -> bool:
         elapsed = _time.perf_counter() - self.wall0
@@ -421,9 +438,25 @@ class HybridIntegration:
         self.events.append(record)
 
     def _fail_in_rhs(self, exc):
-        """A failure raised while evaluating the closed loop: the run ends at the last accepted step."""
+        """A failure raised while evaluating the closed loop: the run ends at the last accepted step.
+
+        If the steps had already collapsed before the trial stages began to fail (the last step the integrator
+        took on its own, or before any step the first it proposed, was below the collapse threshold), the
+        failure is a symptom and the run's reason is ``step_collapse``: so the two paths, whose integrators
+        fail differently at such steps, agree.  Steps shortened by the retries themselves (a model that fails
+        beyond some instant) do not count: the failure then keeps its own kind.
+        """
         kind = failure_kind(exc)
         text = str(exc) if kind != "model_failure" else f"{type(exc).__name__}: {exc}"
+        own = self.free_step if self.free_step is not None else self.chain_step
+        if own is not None and own < self.min_step:
+            t = self.t_acc
+            self._stop("step_collapse", t, np.array(self.x_acc),
+                       f"step-size collapse at t = {t:.6g} s: the steps had fallen to {own:.3g} s (< "
+                       f"solver.min_step_ratio x t_end = {self.min_step:.3g} s) when the trial stages failed "
+                       f"({kind.replace('_', ' ')}: {text}); the run would not end",
+                       data={"step": own, "stage_failure": kind})
+            return
         self._fail(kind, text, getattr(exc, "condition", None))
 
     def _fail(self, kind, text, condition=None):

@@ -33,10 +33,14 @@ In every evaluation of the right-hand side F(t, x) (also the trial stages of a s
 7. ẋ is finite — else ``non_finite_state``.
 
 A failure in a trial stage of a step is retried from the last accepted state with a quarter of the step
-(STAGE_RETRIES = 8 times in a row at most), so that a limit is located on accepted steps (e.g. r reaching
-r_min although a long stage went past r = 0); after that the failure ends the run at the last accepted step.  Any other exception of the model or the
-controller (ValueError, ZeroDivisionError, LinAlgError) is ``model_failure``; a failure the SciPy solver
-reports itself is ``solver_failure``.
+(STAGE_RETRIES = 20 times in a row at most, a factor 1e-12), so that a limit is located on accepted steps
+(e.g. r reaching r_min although a long stage went past r = 0); after that the failure ends the run at the
+last accepted step, with its own kind, unless the step the integrator proposed when its stages began to fail
+was already below the step-collapse threshold: the failure is then a symptom and the reason is
+``step_collapse`` (the reference and compiled integrators, whose step-size rules differ, fail differently at
+such steps, e.g. ``servo.zeta_r = 1e300``).  Any other exception of the model or the controller (ValueError,
+ZeroDivisionError, LinAlgError) is ``model_failure``; a failure the SciPy solver reports itself is
+``solver_failure``.
 
 At t = 0, before the integration: the right-hand-side checks at x0, then the events' ``initialize`` (r0
 above r_min, the condition number within its limit, the plant's and controller's own), then a sampled
