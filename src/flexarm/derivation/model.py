@@ -55,6 +55,102 @@ class DerivedModel:
         return 3 + 2 * self.n
 
 
+def body_velocity_squared(axial_rate, thd, phd, s, c, x, V, W, V_dot, W_dot):
+    """|Ṙ|² of a point at R = x i + V j + W k of the body frame, Ṙ = δR/δt + Ω × R (report eqs. 3, 5, 7).
+
+    ``axial_rate`` is ẋ (ṙ for material of beam 2, which slides; 0 for beam 1), ``V_dot``, ``W_dot`` the
+    material rates of the deflections, Ω = φ̇ sinθ i + φ̇ cosθ j + θ̇ k (eq. 2) with ``s``, ``c`` = sinθ, cosθ.
+    """
+    v_i = axial_rate + phd * c * W - thd * V
+    v_j = V_dot + thd * x - phd * s * W
+    v_k = W_dot + phd * s * V - phd * c * x
+    return v_i**2 + v_j**2 + v_k**2
+
+
+def total_derivative(expr, var, dependents=None):
+    """∂expr/∂var including symbols that depend on ``var``: ``dependents`` maps a symbol d to
+    {variable: ∂d/∂variable} (e.g. the start of the overlap of the two beams, a function of r)."""
+    out = sp.diff(expr, var)
+    for d, grads in (dependents or {}).items():
+        g = grads.get(var, 0)
+        if g != 0:
+            out += g * sp.diff(expr, d)
+    return out
+
+
+def lagrange(T, q, qd, dependents=None):
+    """Mass matrix and inertial forces of Lagrange's equations for a kinetic energy T quadratic in q̇.
+
+    Returns ``(M, h)`` with M = ∂²T/∂q̇∂q̇ and h = ∂T/∂q − (∂p/∂q) q̇, p = ∂T/∂q̇, so that
+    M q̈ = h − ∂V/∂q + Q (all constraints scleronomic).  ``dependents`` as :func:`total_derivative`.
+    """
+    dof = len(q)
+    momentum = [sp.diff(T, v) for v in qd]
+    Mmat = sp.Matrix(dof, dof, lambda i, j: sp.diff(momentum[i], qd[j]))
+    h = sp.Matrix(
+        [total_derivative(T, q[k], dependents)
+         - sum(total_derivative(momentum[k], q[l], dependents) * qd[l] for l in range(dof)) for k in range(dof)]
+    )
+    return Mmat, h
+
+
+def lagrange_from_mass_matrix(T, q, qd, dependents=None):
+    """:func:`lagrange` by way of the mass matrix: M read off T's coefficients in q̇, then
+    h_k = −Σ_ij Γ_kij q̇_i q̇_j with Γ_kij = ∂M_kj/∂q_i − ½ ∂M_ij/∂q_k (M symmetric), each h_k returned
+    grouped by the monomials q̇_i q̇_j (as :func:`flexarm.derivation.codegen.grouped_by_monomials` would).
+
+    The same equations in a different symbolic form, about 2.5 times faster to derive for the larger case-1
+    models than differentiating the whole expanded T (case 2 keeps :func:`lagrange`, so its generated code
+    stays as shipped).
+    """
+    dof = len(q)
+    M = sp.zeros(dof, dof)
+    for monomial, coeff in sp.Poly(T, *qd).terms():
+        idx = [i for i, e in enumerate(monomial) for _ in range(e)]
+        if len(idx) != 2:
+            raise ValueError("the kinetic energy is not a quadratic form in the rates")
+        i, j = idx
+        if i == j:
+            M[i, i] += 2 * coeff
+        else:
+            M[i, j] += coeff
+            M[j, i] += coeff
+    dM = [[[sp.Integer(0)] * dof for _ in range(dof)] for _ in range(dof)]
+    for i in range(dof):
+        for j in range(i, dof):
+            if M[i, j] == 0:
+                continue
+            present = M[i, j].free_symbols
+            for l in range(dof):
+                if q[l] in present or any(q[l] in g and d in present for d, g in (dependents or {}).items()):
+                    dM[l][i][j] = dM[l][j][i] = total_derivative(M[i, j], q[l], dependents)
+    h = []
+    for k in range(dof):
+        terms = []
+        for i in range(dof):
+            for j in range(i, dof):
+                gamma = dM[k][i][j] / 2 - dM[i][k][j]
+                if j != i:
+                    gamma += dM[k][j][i] / 2 - dM[j][k][i]
+                if gamma != 0:
+                    coeff = sp.expand(gamma)
+                    if coeff != 0:
+                        # already in the form codegen.grouped_by_monomials gives (common factors pulled out)
+                        terms.append(sp.factor_terms(coeff) * qd[i] * qd[j])
+        h.append(sp.Add(*terms))
+    return M, sp.Matrix(h)
+
+
+def negative_gradient(U, q, only_flexible=False, n_rigid=3, dependents=None):
+    """−∂U/∂q as a column; with ``only_flexible`` the rows of the ``n_rigid`` rigid coordinates are 0."""
+    return sp.Matrix(
+        [
+            0 if (only_flexible and k < n_rigid) else -total_derivative(U, q[k], dependents)
+            for k in range(len(q))
+        ]
+    )
+
+
 class _IntegralRegistry:
     """Maps monomials in (ξ, Φ_i, Φ_i', Φ_i'') to named integral symbols over ξ ∈ [0, 1]."""
 
@@ -148,10 +244,7 @@ def derive(n: int) -> DerivedModel:
     W_dot = sum(P[i] * bd[i] + D[i] * (1 - xi) * rd / r * b[i] for i in range(n))
 
     def velocity_squared(x, V, W, V_dot, W_dot):
-        v_i = rd + phd * c * W - thd * V
-        v_j = V_dot + thd * x - phd * s * W
-        v_k = W_dot + phd * s * V - phd * c * x
-        return v_i**2 + v_j**2 + v_k**2
+        return body_velocity_squared(rd, thd, phd, s, c, x, V, W, V_dot, W_dot)
 
     T3 = mu * r / 2 * reg.integrate(velocity_squared(x, V, W, V_dot, W_dot))
     # Payload: point mass at the tip ξ = 1, where the sliding term (1 − ξ) vanishes (eq. 27).
@@ -181,50 +274,54 @@ def derive(n: int) -> DerivedModel:
     U_ax_g = sp.expand(reg.integrate(tension_gravity * slope2) / (2 * r))
 
     # --- Lagrange's equations ----------------------------------------------------------------------
-    dof = len(q)
-    momentum = [sp.diff(T, v) for v in qd]
-    Mmat = sp.Matrix(dof, dof, lambda i, j: sp.diff(momentum[i], qd[j]))
-    h = sp.Matrix(
-        [sp.diff(T, q[k]) - sum(sp.diff(momentum[k], q[l]) * qd[l] for l in range(dof)) for k in range(dof)]
-    )
+    Mmat, h = lagrange(T, q, qd)
 
     def neg_grad(U, only_flexible=False):
-        return sp.Matrix(
-            [
-                0 if (only_flexible and k < 3) else -sp.diff(U, q[k])
-                for k in range(dof)
-            ]
-        )
+        return negative_gradient(U, q, only_flexible=only_flexible)
 
     # Eq. 37 distributed transverse load p(y) (the report's cumulative form), virtual work ∫ p δV dy on the
     # in-plane modes only (eq. 38f: none on q2).
     p_load = 2 * mu * thd * rd * (r * xi) + mu * phd**2 * c * s * (L1 * r * xi + (r * xi) ** 2 / 2)
     load = [0, 0, 0] + [r * reg.integrate(p_load * P[i]) for i in range(n)] + [0] * n
 
+    return assemble_model(
+        DerivedModel, n=n, q=q, qd=qd, params=params, registry=reg, tip_values=Pt, midpoint_values=Pm, kinetic=T,
+        gravity_distributed=V_grav_dist, gravity_lumped=V_grav_lumped, strain=V_strain,
+        axial_centripetal=U_ax_c, axial_gravity=U_ax_g, mass_matrix=Mmat, inertial_forces=h, load=load,
+        neg_grad=neg_grad)
+
+
+def assemble_model(cls, *, n, q, qd, params, registry, tip_values, midpoint_values, kinetic, gravity_distributed,
+                   gravity_lumped, strain, axial_centripetal, axial_gravity, mass_matrix, inertial_forces, load,
+                   neg_grad, **extra):
+    """The derived model ``cls(...)`` (:class:`DerivedModel` or a subclass) from the energies, Lagrange's M and h
+    and the eq. 37 load: the generalized forces of every term of
+    :data:`flexarm.derivation.codegen.FORCE_TERMS`, and the modal symbols in the order of the ``p`` vector."""
     forces = {
-        "gravity_distributed": neg_grad(V_grav_dist),
-        "gravity_lumped": neg_grad(V_grav_lumped),
-        "elastic": neg_grad(V_strain),
+        "gravity_distributed": neg_grad(gravity_distributed),
+        "gravity_lumped": neg_grad(gravity_lumped),
+        "elastic": neg_grad(strain),
         # The report applies the axial stiffening to the flexible equations only (Appendix II).
-        "axial_centripetal": neg_grad(U_ax_c, only_flexible=True),
-        "axial_gravity": neg_grad(U_ax_g, only_flexible=True),
+        "axial_centripetal": neg_grad(axial_centripetal, only_flexible=True),
+        "axial_gravity": neg_grad(axial_gravity, only_flexible=True),
         "distributed_load": sp.Matrix([sp.expand(e) for e in load]),
     }
-    modal = sorted(reg.symbols.values(), key=lambda sym: sym.name) + Pt + Pm
-    return DerivedModel(
+    modal = sorted(registry.symbols.values(), key=lambda sym: sym.name) + list(tip_values) + list(midpoint_values)
+    return cls(
         n=n,
         q=q,
         qd=qd,
         params=list(params),
         modal=modal,
-        integrals=dict(sorted(reg.specs.items())),
-        kinetic=T,
-        potential_gravity_distributed=V_grav_dist,
-        potential_gravity_lumped=V_grav_lumped,
-        potential_strain=V_strain,
-        axial_energy_centripetal=U_ax_c,
-        axial_energy_gravity=U_ax_g,
-        mass_matrix=Mmat,
-        inertial_forces=h,
+        integrals=dict(sorted(registry.specs.items())),
+        kinetic=kinetic,
+        potential_gravity_distributed=gravity_distributed,
+        potential_gravity_lumped=gravity_lumped,
+        potential_strain=strain,
+        axial_energy_centripetal=axial_centripetal,
+        axial_energy_gravity=axial_gravity,
+        mass_matrix=mass_matrix,
+        inertial_forces=inertial_forces,
         forces=forces,
+        **extra,
     )
