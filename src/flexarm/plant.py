@@ -238,11 +238,11 @@ class FlexibleArm:
                 f[k] += eq.force
                 if eq.added_inertia:
                     M[k, k] += eq.added_inertia
-        if M is None or not np.all(np.isfinite(M)):
+        if M is None or not np.isfinite(M).all():
             raise NonFiniteModelError(f"the mass matrix is not finite at t = {t:.6g} s (r = {q[0]:.6g} m)")
         for element in self.force_elements:
             f += element.generalized_force(t, q, qd)
-        if not np.all(np.isfinite(f)):
+        if not np.isfinite(f).all():
             raise NonFiniteModelError(f"the generalized forces are not finite at t = {t:.6g} s")
         F, C, ix_ff, ix_fc = self._partition(tuple(eq.driven for eq in equations))
         rhs = f[F] - M[ix_fc] @ qdd[C]
@@ -283,7 +283,7 @@ class FlexibleArm:
             M_ff = self.free_mass_block(t, q, qd, u)
         except OverflowError:
             return np.nan
-        if not np.all(np.isfinite(M_ff)):
+        if not np.isfinite(M_ff).all():
             return np.nan
         return condition_number(M_ff)
 

@@ -144,7 +144,7 @@ class ClosedLoop:
 
     def derivative(self, t, x) -> np.ndarray:
         self.rhs_evaluations += 1
-        if not np.all(np.isfinite(x)):
+        if not np.isfinite(x).all():
             raise _NonFinite("the state became NaN or infinite")
         q, qd, z = self.split(x)
         if self.checks_geometry and not q[0] > 0.0:
@@ -153,12 +153,12 @@ class ClosedLoop:
             u = np.asarray(self.controller.output(t, q, qd, z), dtype=float)
         except OverflowError:
             u = np.array([np.inf])
-        if not np.all(np.isfinite(u)):
+        if not np.isfinite(u).all():
             raise _NonFinite(f"the controller's inputs u are not finite at t = {t:.6g} s")
         q_rate, qdd = self.plant.state_derivative(t, q, qd, u)
         zd = self.controller.state_derivative(t, q, qd, z)
         out = np.concatenate([q_rate, qdd, zd])
-        if not np.all(np.isfinite(out)):
+        if not np.isfinite(out).all():
             raise _NonFinite(f"the state derivative became NaN or infinite at t = {t:.6g} s")
         return out
 
