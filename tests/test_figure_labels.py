@@ -3,8 +3,11 @@ symbol and an SI unit (θ, φ, q₁₁, F_c [N], T_c,θ [N·m]), no axis carries
 (the "1e−6" that collided with the panel above), and the frequency figures tell V from W and show Hz beside
 rad/s."""
 
+import pickle
+
 import matplotlib
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 import pytest
 
 from flexarm import labels
@@ -19,6 +22,11 @@ def captured(monkeypatch):
 
     def keep(fig, path):
         fig.canvas.draw()
+        try:  # a snapshot: the run's coordinate figures are one figure redrawn for every coordinate
+            fig = pickle.loads(pickle.dumps(fig))
+            FigureCanvasAgg(fig).draw()
+        except (AttributeError, TypeError, pickle.PicklingError):  # a figure with a local formatter: drawn once
+            pass
         figs.append(fig)
         return path
 

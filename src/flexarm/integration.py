@@ -15,7 +15,6 @@ import collections
 import time as _time
 
 import numpy as np
-from scipy import integrate, optimize
 
 from .events import (
     CROSSING_XTOL,
@@ -28,14 +27,13 @@ from .events import (
     modes_of,
 )
 from .plant import NonFiniteModelError, SingularMassMatrixError
+from .roots import brentq
 
-SOLVERS = {
-    "LSODA": integrate.LSODA,
-    "BDF": integrate.BDF,
-    "Radau": integrate.Radau,
-    "RK45": integrate.RK45,
-    "DOP853": integrate.DOP853,
-}
+#: solve_ivp methods; their classes come from scipy.integrate when a SciPy run starts (importing scipy.integrate
+#: costs ~0.4 s, which the compiled path, also using this module, does not need)
+SOLVER_NAMES = ("LSODA", "BDF", "Radau", "RK45", "DOP853")
+#: The Runge-Kutta methods, whose last derivative (FSAL) is F(t_new, y_new).
+_RUNGE_KUTTA = ("RK23", "RK45", "DOP853")
 
 #: Default ``solver.min_step_ratio``: a step shorter than this × t_end counts towards a step-size collapse.
 MIN_STEP_RATIO = 1e-9
@@ -480,14 +478,18 @@ class HybridIntegration:
 
 
 class ScipyIntegration(HybridIntegration):
-    """The hybrid integration with a SciPy solver (:data:`SOLVERS`), restarted at every event and sample instant.
+    """The hybrid integration with a SciPy solver (:data:`SOLVER_NAMES`), restarted at every event and sample
+    instant.
 
     ``method`` is the solver's name, ``options`` its keyword arguments (rtol, atol, max_step).
     """
 
     def __init__(self, loop, x0, *, method, options, **kwargs):
+        from scipy import integrate
+
         super().__init__(loop, x0, **kwargs)
         self.method, self.options = method, options
+        self.solver_class = getattr(integrate, method)
 
     def _segment(self):
         """Integrate from (self.t, self.x) to the next restart: a sample instant, t_end, an event or a stop."""
@@ -497,7 +499,7 @@ class ScipyIntegration(HybridIntegration):
         if first is not None:
             kwargs["first_step"] = first
         self.t_acc, self.x_acc = self.t, self.x  # a failure in the solver's first evaluation fails here
-        solver = SOLVERS[self.method](self.loop.derivative, self.t, self.x, t_bound, **kwargs)
+        solver = self.solver_class(self.loop.derivative, self.t, self.x, t_bound, **kwargs)
         try:
             self._read_signs()
             restarted = self._steps(solver, t_bound, at_instant)
@@ -511,7 +513,7 @@ class ScipyIntegration(HybridIntegration):
         self.t, self.x = float(solver.t), solver.y.copy()
         if at_instant:
             # a Runge-Kutta solver's last derivative is F(t_k, x_k) with the inputs held until t_k
-            f_end = solver.f if isinstance(solver, (integrate.RK23, integrate.RK45, integrate.DOP853)) else None
+            f_end = solver.f if self.method in _RUNGE_KUTTA else None
             self._update_controller(f_end)
             self._sample_state(self.t, self.x)
 
@@ -567,7 +569,7 @@ def split(x, dof):
 def crossing(f, a: float, b: float) -> float:
     """The zero of f in [a, b] by Brent's method (to CROSSING_XTOL), or b if f does not change sign there."""
     try:
-        return float(optimize.brentq(f, a, b, xtol=CROSSING_XTOL))
+        return float(brentq(f, a, b, xtol=CROSSING_XTOL))
     except ValueError:  # no sign change inside the step (the crossing was at an end point)
         return float(b)
 

@@ -98,7 +98,7 @@ import numpy as np
 from .integration import (  # noqa: F401 - the compiled path and tests use these names from here
     MAX_WALL_TIME,
     MIN_STEP_RATIO,
-    SOLVERS,
+    SOLVER_NAMES,
     STAGE_RETRIES,
     STEP_COLLAPSE_STEPS,
     ScipyIntegration,
@@ -111,6 +111,14 @@ from .integration import event_record as _event  # noqa: F401
 from .plant import INPUT_NAMES, INPUT_UNITS
 from .results import SimulationResult, result_labels
 from .validity import MAX_CONDITION, validity_events
+
+
+def __getattr__(name):
+    if name == "SOLVERS":  # name -> scipy.integrate solver class (imported when asked for: ~0.4 s)
+        from scipy import integrate
+
+        return {m: getattr(integrate, m) for m in SOLVER_NAMES}
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def output_grid(t_end: float, output_step: float) -> np.ndarray:
@@ -214,8 +222,8 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
         Always returned, also when the run stopped: ``status`` is then ``"failed"``, ``message`` says when
         and why, ``solver_stats["stop_reason"]`` names it; the samples computed up to then are kept.
     """
-    if method not in SOLVERS:
-        raise ValueError(f"solver.method = {method!r}: must be one of {', '.join(SOLVERS)}")
+    if method not in SOLVER_NAMES:
+        raise ValueError(f"solver.method = {method!r}: must be one of {', '.join(SOLVER_NAMES)}")
     loop = ClosedLoop(plant, controller) if closed_loop is None else closed_loop
     z0 = controller.initial_state() if z0 is None else np.asarray(z0, dtype=float)
     x0 = np.concatenate([np.asarray(q0, float), np.asarray(qd0, float), z0])
