@@ -37,7 +37,9 @@ REPRODUCERS = {
                                     "step_collapse", ["solver.min_step_ratio=1e-7"]),
     "huge-damping": ("fast", ["servo.zeta_r=1e300", "solver.t_end=0.2"], "step_collapse", []),
     "overflowing-rate": ("base", ["initial.theta_dot=1e300"], "non_finite_state", []),
-    "infinite-mass": ("base", ["arm.A2=1e300", "arm.rho=1e300", "solver.r_min=0.1"], "non_finite_state", []),
+    # (issue 10's arm.A2 = arm.rho = 1e300, an infinite m2, is now refused as bad input before any run; a payload
+    # of 1e307 kg passes the checks and overflows the servo's gains and the mass matrix)
+    "infinite-mass": ("base", ["arm.mp=1e307"], "non_finite_state", []),
     "huge-azimuth-gain": ("base", ["servo.omega_phi=1e100"], "non_finite_state", []),
 }
 
