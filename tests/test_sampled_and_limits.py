@@ -124,16 +124,9 @@ def test_anti_windup_reduces_the_overshoot_of_a_saturating_move(saturating_runs)
     assert np.max(np.abs(with_aw["z_r"])) < np.max(np.abs(without["z_r"]))
 
 
-def test_a_sampled_run_holds_its_inputs_between_samples_or_is_refused():
-    from flexarm.errors import ParameterError
-    from flexarm.runner import _simulator_runs_sampled_controllers
-
+def test_a_sampled_run_holds_its_inputs_between_samples():
     config = load_scenario("fast", ["controller.type=lqr", "controller.sample_time=0.005", "solver.t_end=0.1",
                                     "solver.output_step=0.001", "solver.backend=reference"])
-    if not _simulator_runs_sampled_controllers():
-        with pytest.raises(ParameterError, match="sample instants"):
-            run(config)
-        return
     res = run(config)
     assert res.ok
     u = res["T_c_phi"]

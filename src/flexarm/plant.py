@@ -32,7 +32,32 @@ SINGULAR_PIVOT_RATIO = 1e-7
 
 
 class SingularMassMatrixError(np.linalg.LinAlgError):
-    """The free-coordinate block of the mass matrix is not positive definite (the report's S flag)."""
+    """The free-coordinate block of the mass matrix is not positive definite (the report's S flag).
+
+    ``condition`` is its 1-norm condition number (inf when it is not positive definite), if known.
+    """
+
+    def __init__(self, message: str, condition: float | None = None):
+        super().__init__(message)
+        self.condition = condition
+
+
+class NonFiniteModelError(FloatingPointError):
+    """The mass matrix or the generalized forces are not finite at a finite state (overflow, infinite mass)."""
+
+
+def condition_number(M) -> float:
+    """1-norm condition number ‖M‖₁‖M⁻¹‖₁ of a symmetric matrix (M⁻¹ from its Cholesky factor, as the compiled
+    path computes it); inf if it is not positive definite."""
+    if M.shape[0] == 0:
+        return 1.0
+    with np.errstate(all="ignore"):
+        try:
+            L_inv = np.linalg.inv(np.linalg.cholesky(M))
+        except np.linalg.LinAlgError:
+            return np.inf
+        kappa = float(np.linalg.norm(M, 1) * np.linalg.norm(L_inv.T @ L_inv, 1))
+    return kappa if np.isfinite(kappa) else np.inf
 
 
 class FlexibleArm:
@@ -196,19 +221,29 @@ class FlexibleArm:
         q_rate = qd.copy()
         qdd = np.zeros(self.dof)
         equations = self.axis_equations(t, q, qd, u)
-        M = self.mass_matrix(q)
-        f = self._model_forces(q, qd)
+        # Checks in the simulator's documented order (flexarm.simulator): M finite, f finite, then the
+        # positive-definiteness test.  The generated code runs on Python floats, whose ** raises
+        # OverflowError where NumPy would give inf: both are the same non-finite model.
+        try:
+            M = self.mass_matrix(q)
+            f = self._model_forces(q, qd)
+        except OverflowError:
+            M = f = None
         for k, eq in enumerate(equations):
             if eq.driven:
                 qdd[k] = eq.acceleration
                 if eq.held:
                     q_rate[k] = 0.0  # e.g. self-locking: the screw does not turn without input
-            else:
+            elif f is not None:
                 f[k] += eq.force
                 if eq.added_inertia:
                     M[k, k] += eq.added_inertia
+        if M is None or not np.isfinite(M).all():
+            raise NonFiniteModelError(f"the mass matrix is not finite at t = {t:.6g} s (r = {q[0]:.6g} m)")
         for element in self.force_elements:
             f += element.generalized_force(t, q, qd)
+        if not np.isfinite(f).all():
+            raise NonFiniteModelError(f"the generalized forces are not finite at t = {t:.6g} s")
         F, C, ix_ff, ix_fc = self._partition(tuple(eq.driven for eq in equations))
         rhs = f[F] - M[ix_fc] @ qdd[C]
         M_ff = M[ix_ff]
@@ -220,12 +255,37 @@ class FlexibleArm:
         except np.linalg.LinAlgError:
             singular = True
         if singular:
+            kappa = condition_number(M_ff)
+            what = "not positive definite" if not np.isfinite(kappa) else f"condition number {kappa:.3g}"
             raise SingularMassMatrixError(
-                f"mass matrix of the free coordinates is singular (not positive definite) at t = {t:.6g} s, "
-                f"r = {q[0]:.6g} m, theta = {q[1]:.6g} rad"
-            )
+                f"mass matrix of the free coordinates is singular ({what}) at t = {t:.6g} s, "
+                f"r = {q[0]:.6g} m, theta = {q[1]:.6g} rad", kappa)
         qdd[F] = np.linalg.solve(M_ff, rhs)
         return q_rate, qdd
+
+    def free_mass_block(self, t: float, q, qd, u) -> np.ndarray:
+        """The block of M that :meth:`state_derivative` solves at (t, q, q̇, u): the rows and columns of the free
+        coordinates (as the drives' equations partition them), with the drives' added inertia."""
+        equations = self.axis_equations(t, q, qd, u)
+        M = self.mass_matrix(q)
+        for k, eq in enumerate(equations):
+            if not eq.driven and eq.added_inertia:
+                M[k, k] += eq.added_inertia
+        return M[self._partition(tuple(eq.driven for eq in equations))[2]]
+
+    def free_block_condition(self, t: float, q, qd, u) -> float:
+        """1-norm condition number of :meth:`free_mass_block` (inf: not positive definite; NaN: M is not finite,
+        which the simulator names as such before it asks for the condition).
+
+        The simulator stops a run when it passes ``solver.max_condition`` (the report's singular-matrix flag).
+        """
+        try:
+            M_ff = self.free_mass_block(t, q, qd, u)
+        except OverflowError:
+            return np.nan
+        if not np.isfinite(M_ff).all():
+            return np.nan
+        return condition_number(M_ff)
 
     # ------------------------------------------------------------------ invariants
     def energies(self, q, qd) -> dict:

@@ -76,10 +76,6 @@ def run(config, controller=None, progress=None) -> SimulationResult:
     """
     plant = build_plant(config)
     controller = controller if controller is not None else build_controller(config, plant)
-    if getattr(controller, "sample_time", None) is not None and not _simulator_runs_sampled_controllers():
-        raise ParameterError(f"controller.sample_time = {controller.sample_time!r}: this version's simulator does not "
-                             "yet stop at the sample instants of a sampled controller (Controller.update); the "
-                             "controller can be built and analysed, not simulated — use a continuous controller")
     q0, qd0 = initial_state(config, plant)
     s = config.solver
     labels = list(getattr(plant, "coordinate_labels", None) or result_labels(plant.n))
@@ -102,6 +98,7 @@ def run(config, controller=None, progress=None) -> SimulationResult:
         from . import compiled
 
         return _with_tip(compiled.simulate(plant, controller, q0, qd0, **kwargs), plant, config)
+    kwargs.update(stop_criteria(s))
     closed_loop = None
     if backend == "compiled":
         from .compiled import CompiledLoop
@@ -116,14 +113,6 @@ def run(config, controller=None, progress=None) -> SimulationResult:
     return _with_tip(result, plant, config)
 
 
-def _simulator_runs_sampled_controllers() -> bool:
-    """Whether :func:`flexarm.simulator.simulate` stops at sample instants and calls ``Controller.update`` (the
-    hybrid integration of :mod:`flexarm.integration`); a sampled controller cannot run without it."""
-    import importlib.util
-
-    return importlib.util.find_spec("flexarm.integration") is not None
-
-
 def _with_tip(result: SimulationResult, plant, config) -> SimulationResult:
     """The result with the tip columns (:mod:`flexarm.tip`) of an arm run."""
     if config.plant != "two-mass":
@@ -132,6 +121,12 @@ def _with_tip(result: SimulationResult, plant, config) -> SimulationResult:
         ref = config.reference
         add_tip_columns(result, plant, goal=(ref.r, ref.theta, ref.phi))
     return result
+
+
+def stop_criteria(solver) -> dict:
+    """The stop criteria of ``config.solver`` as keyword arguments of :func:`flexarm.simulator.simulate`."""
+    return {"r_min": solver.r_min, "max_condition": solver.max_condition, "min_step_ratio": solver.min_step_ratio,
+            "max_wall_time": solver.max_wall_time}
 
 
 def select_backend(requested: str, plant: FlexibleArm, controller) -> tuple[str, str | None]:

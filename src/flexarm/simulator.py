@@ -6,56 +6,119 @@ State vector (the report's 17 states for n = 2)::
 
 The simulator knows only the plant's ``state_derivative`` and the :class:`~flexarm.controllers.Controller`
 interface, so a new controller or arm needs no change here.  It steps the solver itself (as
-``scipy.integrate.solve_ivp`` does) so that whatever was computed before a failure is kept:
+``scipy.integrate.solve_ivp`` does; the machinery is :mod:`flexarm.integration`) so that whatever was
+computed before a failure is kept, and so that it can stop at events and at the sample instants of a
+digital controller.  A plant may name its coordinates,
+their units and its inputs (``coordinate_labels``, ``coordinate_units``, ``rate_units``, ``input_names``,
+``input_units``); one without the telescoping geometry (``checks_telescoping_geometry = False``, e.g. the
+two-mass model) skips the r checks.
 
-- solver failure (step size too small, ...),
-- a singular mass matrix (the report's S flag),
-- a non-finite state,
-- the protruding length r leaving (0, L2]: r > L2 is recorded as a warning (or stops the run with
-  ``strict_geometry``); r <= 0 always stops it, the beam model being singular there.
-  (Skipped for a plant whose ``checks_telescoping_geometry`` is False, e.g. the two-mass model; a plant may
-  also name its coordinates, their units and its inputs: ``coordinate_labels``, ``coordinate_units``,
-  ``rate_units``, ``input_names``, ``input_units``.)
+Every run ends, with a named reason
+-----------------------------------
+A run reaches t_end (status "completed") or stops (status "failed", exit 3 from the command line) with an
+event of one of these kinds, carrying the time, the state and a message; the samples up to then are kept.
+The checks, in the order they are made (the compiled path, :mod:`flexarm.compiled`, makes the same ones in
+the same order, so both paths give one diagnosis per failure):
 
-Every event carries the time and the state.  Results are sampled on a uniform grid by the solver's dense
-output, and the solver statistics (steps, RHS and Jacobian evaluations, LU decompositions, wall time) are
-recorded with every run.
+In every evaluation of the right-hand side F(t, x) (also the trial stages of a step):
+
+1. the state x is finite — else ``non_finite_state``;
+2. r > 0 (telescoping plants) — else ``r_min`` (the beam model is singular at r ≤ 0; the crossing of
+   ``solver.r_min`` is extrapolated from the last accepted step);
+3. the controller's inputs u are finite — else ``non_finite_state``;
+4. the mass matrix M(q) is finite, 5. the generalized forces f(q, q̇, u) are finite — else
+   ``non_finite_state`` (overflow, infinite mass);
+6. the free block of M is positive definite (Cholesky; pivot ratio > SINGULAR_PIVOT_RATIO) — else
+   ``singular_mass_matrix`` with its condition number;
+7. ẋ is finite — else ``non_finite_state``.
+
+A failure in a trial stage of a step is retried from the last accepted state with a quarter of the step
+(STAGE_RETRIES = 20 times in a row at most, a factor 1e-12), so that a limit is located on accepted steps
+(e.g. r reaching r_min although a long stage went past r = 0); after that the failure ends the run at the
+last accepted step, with its own kind, unless the step the integrator proposed when its stages began to fail
+was already below the step-collapse threshold: the failure is then a symptom and the reason is
+``step_collapse`` (the reference and compiled integrators, whose step-size rules differ, fail differently at
+such steps, e.g. ``servo.zeta_r = 1e300``).  Any other exception of the model or the controller (ValueError,
+ZeroDivisionError, LinAlgError) is ``model_failure``; a failure the SciPy solver reports itself is
+``solver_failure``.
+
+At t = 0, before the integration: the right-hand-side checks at x0, then the events' ``initialize`` (r0
+above r_min, the condition number within its limit, the plant's and controller's own), then a sampled
+controller's first update.
+
+After every accepted step [t_a, t_b]:
+
+1. ``solver_failure`` (the step could not be taken);
+2. the new state is finite — else ``non_finite_state``;
+3. state events (:mod:`flexarm.events`), crossings located in time, the earliest first; on a tie the
+   model-validity events (:mod:`flexarm.validity`) in this order — ``r_min`` (r reaches
+   ``solver.r_min``: stop), ``singular_mass_matrix`` (the free block's condition number passes
+   ``solver.max_condition``: stop), ``geometry_exit``/``geometry_return`` (r passes L2: a warning, or a stop
+   with ``solver.strict_geometry``) — then the plant's events, then the controller's;
+4. the output samples up to t_b (or up to the event);
+5. ``step_collapse``: STEP_COLLAPSE_STEPS (100) consecutive accepted steps each shorter than
+   ``solver.min_step_ratio`` × t_end (default 1e-9: the run would need 1e9 more steps; steps cut short by
+   a sample instant or t_end do not count);
+6. ``wall_time``: the run has taken ``solver.max_wall_time`` seconds of wall-clock time (default 3600);
+7. the progress callback;
+8. at a sample instant of a sampled controller, its update (below).
+
+Other stops: ``zeno`` (events accumulating at one instant, see :mod:`flexarm.events`) and any event whose
+handler stops the run.  ``solver_stats["stop_reason"]`` is the kind that ended the run ("t_end" if none).
+
+State events
+------------
+A plant or controller with a method ``events()`` (a sequence of :class:`flexarm.events.StateEvent`) gets
+its witnesses checked after every accepted step; a crossing is located on the dense output (Brent's
+method), the samples run up to it, the handler may reset the state, switch a discrete mode (kept by the
+plant in ``discrete_modes``), record, warn or stop, and the integrator restarts from there.  Simultaneous
+events, re-arming, chattering and Zeno rules: :mod:`flexarm.events`.
+
+Sampled controllers
+-------------------
+A controller with ``sample_time`` = T > 0 (:class:`~flexarm.controllers.Controller`): the integration stops
+exactly at every t_k = k·T < t_end (k = 0, 1, …; the solver's end point is set there), the plant's
+acceleration q̈(t_k) is computed with the inputs held until then, z is replaced by
+``controller.update(t_k, q, q̇, z, q̈)`` and the solver restarts (with the last step size as its first step).
+Between instants ż = 0, so the held inputs are piecewise constant with jumps only at t_k.  Output samples
+are right-continuous: a sample at t_k shows the updated z.  Events inside a sampling interval are handled as
+for a continuous controller.
+
+Results are sampled on a uniform grid by the solver's dense output, and the solver statistics (steps, RHS
+and Jacobian evaluations, LU decompositions, restarts, controller updates, wall time) are recorded with every
+run.
 """
 
 from __future__ import annotations
 
-import time as _time
 import warnings as _warnings
 
 import numpy as np
 
-from .plant import INPUT_NAMES, INPUT_UNITS, SingularMassMatrixError
+from .integration import (  # noqa: F401 - the compiled path and tests use these names from here
+    MAX_WALL_TIME,
+    MIN_STEP_RATIO,
+    SOLVER_NAMES,
+    STAGE_RETRIES,
+    STEP_COLLAPSE_STEPS,
+    ScipyIntegration,
+    _NoBeam,
+    _NonFinite,
+    _Stop,
+)
+from .integration import crossing as _crossing  # noqa: F401
+from .integration import event_record as _event  # noqa: F401
+from .plant import INPUT_NAMES, INPUT_UNITS
 from .results import SimulationResult, result_labels
-from .roots import brentq
-
-#: solve_ivp methods; their classes come from scipy.integrate when this path runs (importing scipy.integrate
-#: costs ~0.4 s, which the compiled path, also using this module's helpers, does not need)
-SOLVER_NAMES = ("LSODA", "BDF", "Radau", "RK45", "DOP853")
+from .validity import MAX_CONDITION, validity_events
 
 
 def __getattr__(name):
-    if name == "SOLVERS":  # name -> scipy.integrate solver class
+    if name == "SOLVERS":  # name -> scipy.integrate solver class (imported when asked for: ~0.4 s)
         from scipy import integrate
 
         return {m: getattr(integrate, m) for m in SOLVER_NAMES}
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-class _Stop(Exception):
-    """Raised inside the right-hand side to end the run cleanly."""
-
-
-class _NoBeam(_Stop):
-    """A solver stage reached r <= 0, where the beam model is singular."""
-
-
-class _NonFinite(_Stop):
-    """The state or its derivative became NaN or infinite."""
 
 
 def output_grid(t_end: float, output_step: float) -> np.ndarray:
@@ -65,7 +128,10 @@ def output_grid(t_end: float, output_step: float) -> np.ndarray:
 
 
 class ClosedLoop:
-    """The diagram: plant and controller wired together as one continuous system ẋ = F(t, x)."""
+    """The diagram: plant and controller wired together as one continuous system ẋ = F(t, x).
+
+    :meth:`derivative` makes the right-hand-side checks 1–7 of the module docstring, in that order.
+    """
 
     def __init__(self, plant, controller):
         self.plant = plant
@@ -86,16 +152,21 @@ class ClosedLoop:
 
     def derivative(self, t, x) -> np.ndarray:
         self.rhs_evaluations += 1
-        if not np.all(np.isfinite(x)):
+        if not np.isfinite(x).all():
             raise _NonFinite("the state became NaN or infinite")
         q, qd, z = self.split(x)
         if self.checks_geometry and not q[0] > 0.0:
             raise _NoBeam(f"protruding length r = {q[0]:.6g} m <= 0: the beam model is singular there")
-        u = np.asarray(self.controller.output(t, q, qd, z), dtype=float)
+        try:
+            u = np.asarray(self.controller.output(t, q, qd, z), dtype=float)
+        except OverflowError:
+            u = np.array([np.inf])
+        if not np.isfinite(u).all():
+            raise _NonFinite(f"the controller's inputs u are not finite at t = {t:.6g} s")
         q_rate, qdd = self.plant.state_derivative(t, q, qd, u)
         zd = self.controller.state_derivative(t, q, qd, z)
         out = np.concatenate([q_rate, qdd, zd])
-        if not np.all(np.isfinite(out)):
+        if not np.isfinite(out).all():
             raise _NonFinite(f"the state derivative became NaN or infinite at t = {t:.6g} s")
         return out
 
@@ -104,7 +175,9 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
              method: str = "LSODA", rtol: float = 1e-7, atol: float = 1e-9, max_step: float = np.inf,
              first_step: float | None = None, strict_geometry: bool = False, z0=None,
              coordinate_labels=None, metadata: dict | None = None, progress=None,
-             closed_loop=None) -> SimulationResult:
+             closed_loop=None, r_min: float | None = None, max_condition: float = MAX_CONDITION,
+             min_step_ratio: float = MIN_STEP_RATIO, max_wall_time: float = MAX_WALL_TIME,
+             events=()) -> SimulationResult:
     """Simulate the closed loop from (q0, q̇0) and return the sampled, labelled result.
 
     Parameters
@@ -122,143 +195,91 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     max_step, first_step : float
         Solver step limits (s).
     strict_geometry : bool
-        Stop (instead of warning) when r leaves (0, L2].
+        Stop (instead of warning) when r passes L2.
     coordinate_labels : sequence of str, optional
         Result column names of the coordinates (default: the report's r, theta, phi, q11, q12, …).
     progress : callable, optional
-        ``progress(t, t_end)`` is called after every accepted step (s); for progress displays.
+        ``progress(t, t_end)`` is called after every accepted step (s); for progress displays.  An exception
+        it raises (e.g. a sweep's time limit) propagates.
     closed_loop : ClosedLoop-like, optional
         Replaces ``ClosedLoop(plant, controller)``: an object with the same ``derivative(t, x)`` (raising the
         same exceptions), ``inputs``, ``rhs_evaluations``, ``plant`` and ``controller``, e.g. the compiled
         right-hand side of :class:`flexarm.compiled.CompiledLoop`.
+    r_min : float, optional
+        Smallest protruding length r, m (default 10·sqrt(arm.A2), :func:`flexarm.validity.default_r_min`).
+    max_condition : float
+        Largest condition number of the free block of the mass matrix (inf: only the Cholesky test).
+    min_step_ratio : float
+        Step-size collapse threshold, relative to t_end (0: off).
+    max_wall_time : float
+        Wall-clock limit of the run, s (inf: none).
+    events : sequence of flexarm.events.StateEvent
+        Extra state events, handled after the plant's and the controller's.
 
     Returns
     -------
     SimulationResult
-        Always returned, also when the run failed: ``status`` is then ``"failed"`` and ``message`` says when
-        and why; the samples computed up to then are kept.
+        Always returned, also when the run stopped: ``status`` is then ``"failed"``, ``message`` says when
+        and why, ``solver_stats["stop_reason"]`` names it; the samples computed up to then are kept.
     """
     if method not in SOLVER_NAMES:
         raise ValueError(f"solver.method = {method!r}: must be one of {', '.join(SOLVER_NAMES)}")
-    from scipy import integrate
-
     loop = ClosedLoop(plant, controller) if closed_loop is None else closed_loop
     z0 = controller.initial_state() if z0 is None else np.asarray(z0, dtype=float)
     x0 = np.concatenate([np.asarray(q0, float), np.asarray(qd0, float), z0])
-    grid = output_grid(t_end, output_step)
-    samples = np.full((grid.size, x0.size), np.nan)
-    samples[0] = x0
-    filled = 1
-    checks = getattr(loop.plant, "checks_telescoping_geometry", True)
-    L2 = plant.arm.L2 if checks else np.inf
-    events: list[dict] = []
-    warns: list[str] = []
-    status, message = "completed", "reached t_end"
-    outside = x0[0] > L2  # currently beyond the valid range (r > L2)?
-
-    kwargs = {"rtol": rtol, "atol": atol, "max_step": max_step}
-    if first_step is not None:
-        kwargs["first_step"] = first_step
-    wall0 = _time.perf_counter()
-    steps = 0
-    solver = None
-    with _warnings.catch_warnings():
+    every = run_events(loop, x0.size, strict_geometry=strict_geometry, r_min=r_min, max_condition=max_condition,
+                       extra=events)
+    run = ScipyIntegration(loop, x0, method=method, options={"rtol": rtol, "atol": atol, "max_step": max_step},
+                           t_end=t_end, grid=output_grid(t_end, output_step), events=every, progress=progress,
+                           min_step=min_step_ratio * t_end, max_wall_time=max_wall_time, first_step=first_step)
+    with _warnings.catch_warnings(), np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         _warnings.simplefilter("ignore", category=UserWarning)  # LSODA's "excess work" chatter -> status
-        try:
-            solver = getattr(integrate, method)(loop.derivative, 0.0, x0, t_end, **kwargs)
-            while solver.status == "running":
-                t_old, x_old = solver.t, solver.y.copy()
-                msg = solver.step()
-                if solver.status == "failed":
-                    status, message = "failed", f"solver failure at t = {solver.t:.6g} s: {msg}"
-                    events.append(_event("solver_failure", solver.t, solver.y, msg))
-                    break
-                steps += 1
-                t_new, x_new = solver.t, solver.y
-                if progress is not None:
-                    progress(t_new, t_end)
-                if not np.all(np.isfinite(x_new)):
-                    status, message = "failed", f"non-finite state at t = {t_new:.6g} s"
-                    events.append(_event("non_finite_state", t_new, x_old, "state became NaN/inf after this time"))
-                    break
-                dense = solver.dense_output()
-                # Geometry: r must stay in (0, L2].
-                r_new = x_new[0]
-                stop_here = None
-                if (r_new > L2) != outside:
-                    tc = _crossing(lambda t: dense(t)[0] - L2, t_old, t_new)
-                    kind = "geometry_exit" if not outside else "geometry_return"
-                    text = (f"protruding length r exceeded L2 = {L2:g} m at t = {tc:.6g} s (the inside part of "
-                            f"beam 2 would have negative length)" if not outside else
-                            f"r returned inside (0, L2] at t = {tc:.6g} s")
-                    events.append(_event(kind, tc, dense(tc), text))
-                    if not outside:
-                        warns.append(text)
-                        if strict_geometry:
-                            status, message = "failed", text + "; stopped (strict_geometry)"
-                            stop_here = tc
-                    outside = not outside
-                if checks and r_new <= 0.0 and stop_here is None:
-                    tc = _crossing(lambda t: dense(t)[0], t_old, t_new)
-                    text = f"protruding length r reached 0 at t = {tc:.6g} s; the beam model is singular there"
-                    events.append(_event("geometry_exit", tc, dense(tc), text))
-                    status, message = "failed", text
-                    stop_here = tc
-                t_limit = t_new if stop_here is None else stop_here
-                while filled < grid.size and grid[filled] <= t_limit + 1e-12 * max(1.0, t_limit):
-                    samples[filled] = dense(min(grid[filled], t_new))
-                    filled += 1
-                if stop_here is not None:
-                    break
-        except (SingularMassMatrixError, _Stop, FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError,
-                OverflowError, ValueError) as exc:
-            t_fail = solver.t if solver is not None else 0.0
-            x_fail = solver.y if solver is not None else x0
-            if isinstance(exc, _NoBeam) and x_fail[0] > 0:
-                # A trial stage went past r = 0 before the step could finish: estimate the crossing from
-                # the last accepted state (r, ṙ) and keep everything up to that step.
-                rate = x_fail[plant.dof]
-                tc = t_fail + (x_fail[0] / -rate if rate < 0 else 0.0)
-                text = (f"protruding length r reached 0 at t ~ {tc:.6g} s (extrapolated from the last accepted "
-                        f"step at t = {t_fail:.6g} s, r = {x_fail[0]:.6g} m); the beam model is singular there")
-                events.append(_event("geometry_exit", t_fail, x_fail, text))
-                status, message = "failed", text
-                exc = None
-            if exc is not None:
-                kind = ("singular_mass_matrix" if isinstance(exc, SingularMassMatrixError)
-                        else "non_finite_state" if isinstance(exc, _NonFinite) else "model_failure")
-                status = "failed"
-                message = f"{kind.replace('_', ' ')} after t = {t_fail:.6g} s (last accepted step): {exc}"
-                events.append(_event(kind, t_fail, x_fail, str(exc)))
-    wall = _time.perf_counter() - wall0
-    t = grid[:filled]
-    X = samples[:filled]
-    stats = {
-        "method": method,
-        "rtol": rtol,
-        "atol": atol,
-        "max_step": max_step,
-        "first_step": first_step,
-        "steps": steps,
-        "rhs_evaluations": int(solver.nfev) if solver is not None else 0,
-        "rhs_evaluations_total": loop.rhs_evaluations,
-        "jacobian_evaluations": int(getattr(solver, "njev", 0)) if solver is not None else 0,
-        "lu_decompositions": int(getattr(solver, "nlu", 0)) if solver is not None else 0,
-        "wall_time_s": wall,
-        "final_time": float(solver.t) if solver is not None else 0.0,
-    }
-    return _build_result(loop, t, X, status, message, events, warns, stats, coordinate_labels, metadata or {})
+        run.execute()
+    stats = {"method": method, "rtol": rtol, "atol": atol, "max_step": max_step, "first_step": first_step,
+             **run.statistics()}
+    metadata = dict(metadata or {})
+    if run.mode_history:
+        metadata["modes"] = run.mode_history
+    t = run.grid[: run.filled]
+    X = run.samples[: run.filled]
+    return _build_result(loop, t, X, run.status, run.message, run.events, run.warns, stats, coordinate_labels,
+                         metadata)
 
 
-def _crossing(f, a: float, b: float) -> float:
+def run_events(loop, n_states: int, *, strict_geometry=False, r_min=None, max_condition=MAX_CONDITION,
+               extra=()) -> list:
+    """The state events of a run, in the order simultaneous ones are handled: the model-validity events
+    (:func:`flexarm.validity.validity_events`), the plant's ``events()``, the controller's, then ``extra``."""
+    def declared(obj):
+        method = getattr(obj, "events", None)
+        return list(method()) if callable(method) else []
+
+    return (validity_events(loop, n_states, strict_geometry=strict_geometry, r_min=r_min,
+                            max_condition=max_condition)
+            + declared(loop.plant) + declared(loop.controller) + list(extra))
+
+
+def _finite_or_nan(fn, size, *args):
+    """``fn(*args)`` as a float array of ``size``; NaN where the model cannot be evaluated (overflow) or is not
+    finite, so that result columns of a failed run never raise."""
     try:
-        return float(brentq(f, a, b, xtol=1e-12))
-    except ValueError:  # no sign change inside the step (the crossing was at an end point)
-        return float(b)
+        with np.errstate(all="ignore"):
+            value = np.asarray(fn(*args), dtype=float).reshape(size)
+    except (OverflowError, FloatingPointError, ValueError, ZeroDivisionError, np.linalg.LinAlgError):
+        return np.full(size, np.nan)
+    return np.where(np.isfinite(value), value, np.nan)
 
 
-def _event(kind: str, t: float, x, text: str) -> dict:
-    return {"kind": kind, "time": float(t), "message": text, "state": [float(v) for v in np.asarray(x)]}
+_ENERGY_KEYS = ("kinetic", "gravity", "strain", "total")
+
+
+def _energies_or_nan(plant, q, qd) -> dict:
+    try:
+        with np.errstate(all="ignore"):
+            e = plant.energies(q, qd)
+        return {k: float(e[k]) if np.isfinite(e[k]) else np.nan for k in _ENERGY_KEYS}
+    except (OverflowError, FloatingPointError, ValueError, ZeroDivisionError):
+        return {k: np.nan for k in _ENERGY_KEYS}
 
 
 def _build_result(loop, t, X, status, message, events, warns, stats, labels, metadata,
@@ -266,7 +287,8 @@ def _build_result(loop, t, X, status, message, events, warns, stats, labels, met
     """Label the samples and add inputs, energies and tip deflections.
 
     ``derived``, if given, holds those columns precomputed (``{"inputs": (m, 3), "energies": {"kinetic": …,
-    "gravity": …, "strain": …, "total": …}, "tip": (m, 2)}``, as the compiled path computes them).
+    "gravity": …, "strain": …, "total": …}, "tip": (m, 2)}``, as the compiled path computes them).  Where the
+    model cannot be evaluated at a sample (overflow after a failure) the derived columns hold NaN.
     """
     plant, controller = loop.plant, loop.controller
     d = plant.dof
@@ -287,17 +309,18 @@ def _build_result(loop, t, X, status, message, events, warns, stats, labels, met
         data[name] = X[:, 2 * d + k]
         units[name] = controller.state_units[k]
     if derived is None:
-        U = np.array([loop.inputs(ti, xi) for ti, xi in zip(t, X)]).reshape(len(t), len(input_names))
-        E = [plant.energies(xi[:d], xi[d : 2 * d]) for xi in X]
-        energy = {key: np.array([e[key] for e in E]) for key in ("kinetic", "gravity", "strain", "total")}
-        tip = (np.array([plant.tip_deflection(xi[:d]) for xi in X]).reshape(len(t), 2)
+        nu = len(input_names)
+        U = np.array([_finite_or_nan(loop.inputs, nu, ti, xi) for ti, xi in zip(t, X)]).reshape(len(t), nu)
+        E = [_energies_or_nan(plant, xi[:d], xi[d : 2 * d]) for xi in X]
+        energy = {key: np.array([e[key] for e in E]) for key in _ENERGY_KEYS}
+        tip = (np.array([_finite_or_nan(plant.tip_deflection, 2, xi[:d]) for xi in X]).reshape(len(t), 2)
                if hasattr(plant, "tip_deflection") else None)
     else:
         U, energy, tip = derived["inputs"], derived["energies"], derived["tip"]
     for k, name in enumerate(input_names):
         data[name] = U[:, k]
         units[name] = input_units[k]
-    for key in ("kinetic", "gravity", "strain", "total"):
+    for key in _ENERGY_KEYS:
         name = f"energy_{key}"
         data[name] = np.asarray(energy[key])
         units[name] = "J"
