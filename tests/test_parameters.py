@@ -254,7 +254,8 @@ def test_unknown_key_without_close_match_lists_the_section() -> None:
     with pytest.raises(ParameterError) as info:
         config_from_dict({"arm": {"zzzzzz": 1.0}})
     assert str(info.value) == (
-        "unknown parameter 'arm.zzzzzz'; valid keys of [arm]: m1, mp, A2, L1, L2, rho, m2, EI, g"
+        "unknown parameter 'arm.zzzzzz'; valid keys of [arm]: m1, mp, A2, L1, L2, rho, m2, EI, g, min_overlap, "
+        "damping_ratio"
     )
 
 
@@ -395,12 +396,15 @@ def test_to_dict_round_trip_through_json_and_toml(tmp_path) -> None:
 
 
 def test_parameter_docs_cover_every_field() -> None:
+    from flexarm.parameters.axes import R_AXIS_ONLY
+
     c = default_config()
     expected = {"name", "description", "plant"}
     for section in ("arm", "modes", "model", "initial", "reference", "servo", "solver", "report", "two_mass"):
         expected |= {f"{section}.{f.name}" for f in fields(getattr(c, section))}
     for axis in ("r", "theta", "phi"):
-        expected |= {f"axes.{axis}.{f.name}" for f in fields(AxisDrive)}
+        expected |= {f"axes.{axis}.{f.name}" for f in fields(AxisDrive)
+                     if axis == "r" or f.name not in R_AXIS_ONLY}  # stroke and end stops: r only
     assert set(PARAMETER_DOCS) == expected
     for name, (unit, description, allowed) in PARAMETER_DOCS.items():
         assert description and allowed, name

@@ -191,11 +191,26 @@ class FlexibleArm:
         """
         q = np.asarray(q, dtype=float)
         qd = np.asarray(qd, dtype=float)
+        q_rate, qdd, _, _ = self.solve(t, q, qd, self.axis_equations(t, q, qd, u))
+        return q_rate, qdd
+
+    def solve(self, t: float, q, qd, equations):
+        """(q̇, q̈, M, f) of the arm with the rigid axes' ``equations`` (one
+        :class:`~flexarm.drives.AxisEquation` per axis): M with the drives' added inertias and f with the drive
+        forces and the force elements, so that the reaction on a driven axis k is (M q̈ − f)_k.
+
+        Raises
+        ------
+        SingularMassMatrixError
+            if the free block of the arm's mass matrix is not positive definite.
+        """
+        q = np.asarray(q, dtype=float)
+        qd = np.asarray(qd, dtype=float)
         q_rate = qd.copy()
         qdd = np.zeros(self.dof)
-        equations = self.axis_equations(t, q, qd, u)
         M = self.mass_matrix(q)
         f = self._model_forces(q, qd)
+        negative = False  # a drive adding a negative inertia (a back-driven self-locking screw)
         for k, eq in enumerate(equations):
             if eq.driven:
                 qdd[k] = eq.acceleration
@@ -204,12 +219,33 @@ class FlexibleArm:
             else:
                 f[k] += eq.force
                 if eq.added_inertia:
+                    negative = negative or eq.added_inertia < 0
                     M[k, k] += eq.added_inertia
-        for element in self.force_elements:
-            f += element.generalized_force(t, q, qd)
+        if self.force_elements:
+            applied = np.zeros(self.dof)
+            for element in self.force_elements:
+                applied += element.generalized_force(t, q, qd)
+            f += applied
+            for k, eq in enumerate(equations):
+                if eq.driven and eq.mobility and not eq.held:
+                    qdd[k] += eq.mobility * applied[k]
         F, C, ix_ff, ix_fc = self._partition(tuple(eq.driven for eq in equations))
         rhs = f[F] - M[ix_fc] @ qdd[C]
         M_ff = M[ix_ff]
+        if negative:  # the arm's own block decides the S flag; the drive's equation may make the sum indefinite
+            arm_ff = M_ff.copy()
+            for i, k in enumerate(F):
+                if k < len(equations) and not equations[k].driven:
+                    arm_ff[i, i] -= equations[k].added_inertia
+            self._check_positive_definite(arm_ff, t, q)
+            qdd[F] = np.linalg.solve(M_ff, rhs)
+            return q_rate, qdd, M, f
+        self._check_positive_definite(M_ff, t, q)
+        qdd[F] = np.linalg.solve(M_ff, rhs)
+        return q_rate, qdd, M, f
+
+    @staticmethod
+    def _check_positive_definite(M_ff, t, q) -> None:
         try:
             # Cholesky only as the positive-definiteness test (the report's S flag): it is cheap at this
             # size, and cond(M_ff) >= (max/min of its diagonal)²; beyond 1e14 a solve would be noise.
@@ -222,9 +258,30 @@ class FlexibleArm:
                 f"mass matrix of the free coordinates is singular (not positive definite) at t = {t:.6g} s, "
                 f"r = {q[0]:.6g} m, theta = {q[1]:.6g} rad"
             )
-        qdd[F] = np.linalg.solve(M_ff, rhs)
-        return q_rate, qdd
 
+    def reactions(self, t: float, q, qd, u) -> np.ndarray:
+        """Generalized force each driven rigid axis' drive applies to produce its motion, (M q̈ − f)_k (N or
+        N·m; NaN for a free axis): e.g. the holding force of a locked screw, including what the force
+        elements (an end stop) push on it."""
+        equations = self.axis_equations(t, q, qd, u)
+        _, qdd, M, f = self.solve(t, q, qd, equations)
+        out = (M @ qdd - f)[: len(RIGID_AXES)]
+        out[[not eq.driven for eq in equations]] = np.nan
+        return out
+
+    def axis_response(self, t: float, q, qd, u, k: int, equations=None) -> tuple[float, float]:
+        """(a0, c) of rigid axis ``k`` set free with no drive force on it, the other axes as their drives say:
+        q̈_k = a0 + c·F for a generalized force F on the axis (a0 in m/s² or rad/s², c = (M_FF⁻¹)_kk in 1/kg or
+        1/(kg·m²)). The holding force of the axis at rest is −a0/c; an impulse P along it changes q̇_k by c·P."""
+        from .drives import AxisEquation
+
+        equations = list(self.axis_equations(t, q, qd, u) if equations is None else equations)
+        equations[k] = AxisEquation(driven=False)
+        _, qdd, M, f = self.solve(t, q, qd, equations)
+        F, _, ix_ff, _ = self._partition(tuple(eq.driven for eq in equations))
+        unit = (F == k).astype(float)
+        c = float(np.linalg.solve(M[ix_ff], unit) @ unit)
+        return float(qdd[k]), c
     # ------------------------------------------------------------------ invariants
     def energies(self, q, qd) -> dict:
         """Energies (J): kinetic, gravity (the selected model), strain, axial, and their total.

@@ -22,8 +22,15 @@ class AxisEquation:
         Driven axes: the axis is held still (its rate is zero in the state derivative), e.g. a locked screw.
     added_inertia : float
         Free axes: inertia the drive adds to M_kk, kg (r) or kg·m² (θ, φ), e.g. a screw's reflected inertia.
+        It may be negative (a self-locking screw driven backwards, :mod:`.leadscrew_friction`); the plant then
+        checks the arm's own free block for singularity and solves the whole block by LU.
     force : float
         Free axes: generalized force of the drive on the axis, N (r) or N·m (θ, φ).
+    mobility : float
+        Driven, not held axes: acceleration per unit generalized force that the force elements
+        (:attr:`flexarm.plant.FlexibleArm.force_elements`, e.g. an end stop) apply to the axis, 1/kg or
+        1/(kg·m²). 0 (default): the drive takes such forces up (a prescribed motion); the report's leadscrew
+        cancels the arm's own reactions but not an end stop, so it moves with 1/(m2 + mp) (or 1/D(r)).
     """
 
     driven: bool
@@ -31,6 +38,7 @@ class AxisEquation:
     held: bool = False
     added_inertia: float = 0.0
     force: float = 0.0
+    mobility: float = 0.0
 
 
 class Drive(ABC):

@@ -23,7 +23,7 @@ _AXIS_KI_UNIT = {"r": "N/(m·s)", "theta": "N·m/(rad·s)", "phi": "N·m/(rad·s
 class _Spec:
     """How one parameter is checked and documented (internal)."""
 
-    kind: str  # "real", "int", "bool", "choice", "str", "reals", "motion"
+    kind: str  # "real", "int", "bool", "choice", "str", "reals", "motion", "interval", "real_or_reals"
     unit: str
     description: str
     lo: float | None = None
@@ -58,6 +58,12 @@ class _Spec:
             return "a list of finite numbers" + self.note
         if self.kind == "motion":
             return "a table with profile = " + " | ".join(PROFILES)
+        if self.kind == "interval":
+            bound = range_text(self.lo, self.lo_open, self.hi, self.hi_open)
+            return f"[low, high] with low < high, each {bound}" + self.note + (" or 'auto'" if self.auto else "")
+        if self.kind == "real_or_reals":
+            bound = range_text(self.lo, self.lo_open, self.hi, self.hi_open)
+            return f"a number {bound}, or a list of them" + self.note
         raise AssertionError(self.kind)  # pragma: no cover
 
 
@@ -110,7 +116,38 @@ def _coerce(name: str, spec: _Spec, value: Any) -> Any:
         return tuple(check_real(f"{name}[{i}]", v, what=what) for i, v in enumerate(items))
     if spec.kind == "motion":
         return None if value is None else profile_from_dict(value, name)
+    if spec.kind == "interval":
+        if spec.auto and (value is None or (isinstance(value, str) and value.strip().lower() == "auto")):
+            return None
+        items = _as_list(value)
+        if items is None or len(items) != 2:
+            raise ParameterError(f"{name} = {format_value(value)} is invalid: must be {spec.range_text}{suffix}")
+        low, high = (check_real(f"{name}[{i}]", v, what=what, lo=spec.lo, lo_open=spec.lo_open, hi=spec.hi,
+                                hi_open=spec.hi_open) for i, v in enumerate(items))
+        if not low < high:
+            raise ParameterError(f"{name} = {format_value(value)} is out of range: must be {spec.range_text}{suffix}")
+        return (low, high)
+    if spec.kind == "real_or_reals":
+        bounds = dict(what=what, lo=spec.lo, lo_open=spec.lo_open, hi=spec.hi, hi_open=spec.hi_open)
+        items = None if isinstance(value, (int, float)) or _is_scalar_number(value) else _as_list(value)
+        if items is None:
+            return check_real(name, value, **bounds)
+        if not items:
+            raise ParameterError(f"{name} = {format_value(value)} is invalid: must be {spec.range_text}{suffix}")
+        return tuple(check_real(f"{name}[{i}]", v, **bounds) for i, v in enumerate(items))
     raise AssertionError(spec.kind)  # pragma: no cover
+
+
+def _as_list(value: Any) -> list | None:
+    """``value`` as a list if it is a sequence of values (not a string or table), else None."""
+    if isinstance(value, (str, bytes, Mapping)) or not (isinstance(value, Iterable) or hasattr(value, "tolist")):
+        return None
+    items = value.tolist() if hasattr(value, "tolist") else list(value)
+    return items if isinstance(items, list) else None
+
+
+def _is_scalar_number(value: Any) -> bool:
+    return hasattr(value, "tolist") and not isinstance(value.tolist(), list)
 
 
 def _normalise_fields(obj: Any, specs: Mapping[str, _Spec], prefix: str, skip_none: Iterable[str] = ()) -> None:

@@ -23,6 +23,11 @@ _ARM_SPECS: dict[str, _Spec] = {
     # The report gives EI in "Pa"; a flexural rigidity is N·m².
     "EI": _real("N·m²", "flexural rigidity of beam 2", **_POS),
     "g": _real("m/s²", "gravitational acceleration", **_NONNEG),
+    "min_overlap": _real("m", "shortest length of beam 2 that must stay inside beam 1 for the telescope to hold "
+                         "(bounds the stroke of r: axes.r.stroke)", note=" and < arm.L2", **_NONNEG),
+    "damping_ratio": _Spec("real_or_reals", "", "modal damping ratio ζ of the flexible modes of beam 2 (one value "
+                           "for every mode, or one per mode i = 1..modes.n, the same for V and W; 0: undamped as the "
+                           "report)", lo=0.0, hi=1.0, hi_open=True, note=" (a list: modes.n entries)"),
 }
 
 
@@ -61,6 +66,14 @@ class ArmParameters:
         writes the unit as "Pa"; a flexural rigidity is N·m².)
     g : float
         Gravitational acceleration, m/s² (>= 0). Default 9.81.
+    min_overlap : float
+        Shortest length of beam 2 that must stay inside beam 1, m (>= 0, < L2): the stroke of r ends at
+        L2 − min_overlap (``axes.r.stroke``). Default 0.1. It only bounds the stroke; the model's own
+        geometry stays valid up to r = L2.
+    damping_ratio : float or tuple of float
+        Modal damping ratio ζ of the flexible modes (0 <= ζ < 1): one value for every mode, or one per
+        mode index i = 1..n (the V and W modes i get the same ζ). Each mode of the clamped arm then decays
+        with its ζ at the current r (:mod:`flexarm.elements.damping`). Default 0 (undamped, as the report).
 
     Raises
     ------
@@ -77,6 +90,8 @@ class ArmParameters:
     m2: float | None = 0.9366
     EI: float = 1121.9
     g: float = 9.81
+    min_overlap: float = 0.1
+    damping_ratio: float | tuple = 0.0
 
     def __post_init__(self) -> None:
         given_m2 = self.m2
@@ -97,6 +112,17 @@ class ArmParameters:
                     f"{product:.6g} kg (relative tolerance 1e-3): give one of them"
                 )
         object.__setattr__(self, "m2", self.rho * area_length)
+
+    def damping_ratios(self, n: int) -> tuple:
+        """ζ of each of the ``n`` modes per direction (a single value repeated)."""
+        z = self.damping_ratio
+        return tuple(z) if isinstance(z, tuple) else (float(z),) * int(n)
+
+    @property
+    def damped(self) -> bool:
+        """Whether any flexible mode is damped (ζ > 0)."""
+        z = self.damping_ratio
+        return any(v > 0 for v in z) if isinstance(z, tuple) else z > 0
 
     @property
     def mass_per_length(self) -> float:

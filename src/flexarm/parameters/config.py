@@ -17,6 +17,10 @@ from .servo import _SERVO_SPECS, ServoParameters
 from .solver import _SOLVER_SPECS, SolverSettings
 from .two_mass import _TWO_MASS_SPECS, TwoMassParameters
 
+#: Lower end of the "auto" stroke of r as a fraction of L2 (the beam model needs r > 0; its bending
+#: frequencies grow as 1/r², 100 times those at L2 at this end).
+AUTO_STROKE_MIN_FRACTION = 0.1
+
 _TOP_SPECS: dict[str, _Spec] = {
     "name": _Spec("str", "", "name of the run (used for output file names)"),
     "description": _Spec("str", "", "free-text description of the run"),
@@ -138,6 +142,13 @@ class RunConfig:
                 f"({_INITIAL_SPECS['r'].what})"
             )
         n = self.modes.n
+        zeta = self.arm.damping_ratio
+        if isinstance(zeta, tuple) and len(zeta) != n:
+            raise ParameterError(
+                f"arm.damping_ratio = {format_value(list(zeta))} is out of range: must be one value or have "
+                f"modes.n = {n} entries, not {len(zeta)} ({_ARM_SPECS['damping_ratio'].what})"
+            )
+        self._check_stroke()
         for name in ("q1", "q2", "q1_dot", "q2_dot"):
             value = getattr(self.initial, name)
             if value and len(value) != n:
@@ -145,6 +156,46 @@ class RunConfig:
                     f"initial.{name} = {format_value(list(value))} is out of range: must be empty (zeros) or "
                     f"have modes.n = {n} entries, not {len(value)} ({_INITIAL_SPECS[name].what})"
                 )
+
+    def _check_stroke(self) -> None:
+        r_axis, arm = self.axes.r, self.arm
+        if r_axis.stroke is None and r_axis.end_stop == "none":
+            return  # no stroke in use: the report's arm (r anywhere in (0, L2])
+        if not arm.min_overlap < arm.L2:
+            raise ParameterError(
+                f"arm.min_overlap = {format_value(arm.min_overlap)} is out of range: must be >= 0 and < arm.L2 = "
+                f"{arm.L2:g} ({_ARM_SPECS['min_overlap'].what})"
+            )
+        r_min, r_max = self.stroke()
+        top = arm.L2 - arm.min_overlap
+        what = _axis_specs("r")["stroke"].what
+        if r_axis.stroke is not None and r_max > top * (1 + 1e-12):
+            raise ParameterError(
+                f"axes.r.stroke = {format_value(list(r_axis.stroke))} is out of range: r_max must be <= arm.L2 − "
+                f"arm.min_overlap = {top:g} ({what})"
+            )
+        if r_axis.stroke is None and not r_min < r_max:
+            raise ParameterError(
+                f"axes.r.stroke = 'auto' is out of range: [0.1·arm.L2, arm.L2 − arm.min_overlap] = [{r_min:g}, "
+                f"{r_max:g}] is empty; give axes.r.stroke or a smaller arm.min_overlap ({what})"
+            )
+        if self.end_stops_active and not r_min <= self.initial.r <= r_max:
+            raise ParameterError(
+                f"initial.r = {format_value(self.initial.r)} is out of range: must lie within axes.r.stroke = "
+                f"[{r_min:g}, {r_max:g}] m when axes.r.end_stop = {r_axis.end_stop!r} ({_INITIAL_SPECS['r'].what})"
+            )
+
+    def stroke(self) -> tuple[float, float]:
+        """(r_min, r_max) of r, m: ``axes.r.stroke``, or for "auto" [0.1·L2, L2 − arm.min_overlap]."""
+        if self.axes.r.stroke is not None:
+            return tuple(self.axes.r.stroke)
+        return (AUTO_STROKE_MIN_FRACTION * self.arm.L2, self.arm.L2 - self.arm.min_overlap)
+
+    @property
+    def end_stops_active(self) -> bool:
+        """Whether r has end stops that act: ``axes.r.end_stop`` is not "none" and r is not prescribed (a
+        prescribed motion is kinematic: no force acts on it)."""
+        return self.axes.r.end_stop != "none" and self.axes.r.drive != "prescribed" and self.plant == "arm"
 
     def motion_for(self, axis: str) -> MotionProfile:
         """Prescribed motion of ``axis``: its profile, or a constant at the initial value.

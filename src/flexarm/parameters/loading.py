@@ -12,6 +12,7 @@ from typing import Any
 from ..errors import ParameterError, format_value
 from ._spec import AXES, _coerce
 from .axes import AxesSettings, AxisDrive, _axis_specs
+from .presets import FILE_DEFAULT_PRESET, apply_preset, given_preset
 from .config import (
     _ALL_NAMES,
     _SECTION_CLASSES,
@@ -147,11 +148,19 @@ def config_from_dict(data: Mapping[str, Any], base: RunConfig | None = None) -> 
         else:
             merged[key].update(value)
 
+    apply_preset(merged, given)
+
     arm_given = given.get("arm", {})
     if "m2" in arm_given and "rho" not in arm_given:
         merged["arm"]["rho"] = None
     elif "m2" not in arm_given:
         merged["arm"]["m2"] = None
+    for axis, table in given.get("axes", {}).items():
+        # As m2 and rho: a new lead or pitch diameter re-derives the lead angle, a new lead angle replaces them.
+        if ("lead" in table or "pitch_diameter" in table) and "lead_angle" not in table:
+            merged["axes"][axis]["lead_angle"] = None
+        elif "lead_angle" in table and "lead" not in table and "pitch_diameter" not in table:
+            merged["axes"][axis]["lead"] = merged["axes"][axis]["pitch_diameter"] = None
 
     sections: dict[str, Any] = {}
     for section in _SECTIONS:
@@ -163,7 +172,11 @@ def config_from_dict(data: Mapping[str, Any], base: RunConfig | None = None) -> 
                 # Checked here with the full name ("axes.phi.motion.duration");
                 # AxisDrive itself only knows it is "an axis".
                 values = {k: _coerce(f"axes.{axis}.{k}", specs[k], v) for k, v in table.items()}
-                drives[axis] = AxisDrive(**values)
+                try:
+                    drives[axis] = AxisDrive(**values)
+                except ParameterError as exc:  # a cross-field rule of the table: name the axis
+                    text = str(exc)
+                    raise ParameterError(f"axes.{axis}.{text[5:]}" if text.startswith("axis ") else text) from None
             sections["axes"] = AxesSettings(**drives)
         else:
             sections[section] = _SECTION_CLASSES[section](**merged[section])
@@ -183,8 +196,11 @@ def _read_toml(path: Any) -> dict[str, Any]:
         raise ParameterError(f"{path}: invalid TOML: {exc}") from exc
 
 
-def load_config(path: Any, base: RunConfig | None = None) -> RunConfig:
+def load_config(path: Any, base: RunConfig | None = None, overrides: Iterable[str] = ()) -> RunConfig:
     """Load a (partial) configuration from a TOML file, merged over ``base``.
+
+    A file that names no ``model.preset`` and is not merged over a ``base`` gets the preset
+    :data:`~flexarm.parameters.presets.FILE_DEFAULT_PRESET` (``"physical"``; docs/model.md).
 
     Parameters
     ----------
@@ -192,6 +208,9 @@ def load_config(path: Any, base: RunConfig | None = None) -> RunConfig:
         The TOML file.
     base : RunConfig, optional
         Configuration to merge over; default :func:`default_config`.
+    overrides : iterable of str
+        ``--set`` style overrides (see :func:`apply_overrides`), taken together with the file's values: both
+        count as given explicitly, so both win over a preset either of them names.
 
     Returns
     -------
@@ -205,10 +224,18 @@ def load_config(path: Any, base: RunConfig | None = None) -> RunConfig:
         key; the message starts with the file name.
     """
     data = _read_toml(path)
+    if base is None and given_preset(data) is None and isinstance(data.get("model", {}), Mapping):
+        data.setdefault("model", {})["preset"] = FILE_DEFAULT_PRESET
     try:
-        return config_from_dict(data, base)
+        config = config_from_dict(data, base)
     except ParameterError as exc:
         raise ParameterError(f"{path}: {exc}") from exc
+    overrides = list(overrides)
+    if overrides:
+        combined = copy.deepcopy(data)
+        _merge_override_items(combined, overrides)
+        config = config_from_dict(combined, base)
+    return config
 
 
 def _parse_override_value(text: str) -> Any:
@@ -290,6 +317,14 @@ def apply_overrides(config: RunConfig, overrides: Iterable[str]) -> RunConfig:
         value; the message quotes the override.
     """
     data: dict[str, Any] = {}
+    _merge_override_items(data, overrides)
+    if not data:
+        return config
+    return config_from_dict(data, base=config)
+
+
+def _merge_override_items(data: dict[str, Any], overrides: Iterable[str]) -> None:
+    """Set each ``"dotted.key=value"`` of ``overrides`` in the nested dict ``data`` (in place)."""
     for item in overrides:
         if not isinstance(item, str) or "=" not in item:
             raise ParameterError(f"override {item!r} is not of the form key=value (e.g. arm.g=0)")
@@ -299,7 +334,4 @@ def apply_overrides(config: RunConfig, overrides: Iterable[str]) -> RunConfig:
             raise ParameterError(f"override {item!r} has no key: expected key=value (e.g. arm.g=0)")
         path = _resolve_override_key(key)
         _deep_set(data, path, _parse_override_value(raw.strip()))
-    if not data:
-        return config
-    return config_from_dict(data, base=config)
 

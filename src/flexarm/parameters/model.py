@@ -12,6 +12,12 @@ _MODES_SPECS: dict[str, _Spec] = {
 }
 
 _MODEL_SPECS: dict[str, _Spec] = {
+    "preset": _Spec(
+        "choice", "", "set of model choices: 'report' (the report's terms, no end stops, validity warnings only) "
+        "or 'physical' (each load once, distributed gravity, the physical sign of the axial gravity force, elastic "
+        "end stops on r, strict validity monitor); values given explicitly win over the preset's (docs/model.md)",
+        choices=("report", "physical"),
+    ),
     "gravity_on_beam": _Spec(
         "choice", "", "how gravity acts on the protruding part of beam 2 "
         "('lumped': at its midpoint, as the report)", choices=("lumped", "distributed"),
@@ -55,6 +61,13 @@ class ModelOptions:
 
     Parameters
     ----------
+    preset : {"report", "physical"}
+        A named set of defaults for the model's choices (:data:`flexarm.parameters.presets.PRESETS`),
+        applied when the preset is given: ``"report"`` is the report's model (the dataclass default, and
+        pinned in every report scenario file); ``"physical"`` counts every load once (distributed gravity,
+        no eq. 37 load), gives the axial gravity force its physical sign, puts elastic end stops at the
+        stroke of r and makes the validity monitor strict. A TOML file that names no preset gets
+        ``"physical"`` (docs/model.md). Values given explicitly win over the preset's.
     gravity_on_beam : {"lumped", "distributed"}
         ``"lumped"``: gravity on the protruding part of beam 2 acts at its
         midpoint, as in the report; ``"distributed"``: along the beam.
@@ -68,6 +81,7 @@ class ModelOptions:
         Include the distributed transverse load of the report's eq. 37.
     """
 
+    preset: str = "report"
     gravity_on_beam: str = "lumped"
     axial_stiffening: bool = True
     axial_gravity_sign: str = "report"

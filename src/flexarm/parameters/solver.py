@@ -22,6 +22,14 @@ _SOLVER_SPECS: dict[str, _Spec] = {
     "max_step": _real("s", "largest integrator step", allow_inf=True, **_POS),
     "first_step": _real("s", "first integrator step ('auto': chosen by the integrator)", auto=True, **_POS),
     "strict_geometry": _Spec("bool", "", "stop when r leaves (0, arm.L2] instead of warning"),
+    "validity": _Spec("choice", "", "validity monitor: 'warn' records when the run leaves the model's range "
+                      "(small deflection, 0 < r <= L2) and carries on; 'strict' stops the run there",
+                      choices=("warn", "strict")),
+    "max_relative_deflection": _real("", "|tip deflection|/r above which the small-deflection beam model is "
+                                     "flagged (a warning; 'strict': the run stops)", **_POS),
+    "diverged_relative_deflection": _real("", "|tip deflection|/r at which the run stops as diverged "
+                                          "(exit status 3)", note=" and >= solver.max_relative_deflection",
+                                          allow_inf=True, **_POS),
     "backend": _Spec("choice", "", "evaluation path: 'compiled' = numba right-hand side (with method = "
                      "'DOP853' also a compiled integration loop), 'reference' = NumPy/SciPy, 'auto' = compiled "
                      "when numba is installed (see docs/performance.md)", choices=_BACKENDS),
@@ -62,6 +70,15 @@ class SolverSettings:
     strict_geometry : bool
         Stop the run when r leaves (0, arm.L2] instead of warning.
         Default false.
+    validity : {"warn", "strict"}
+        Validity monitor (:mod:`flexarm.validity`): ``"warn"`` records, with time and state, when
+        |tip deflection|/r exceeds ``max_relative_deflection`` and when r leaves (0, L2], and carries on;
+        ``"strict"`` stops the run there. Default "warn" (the report's runs leave L2).
+    max_relative_deflection : float
+        |tip deflection|/r above which the small-deflection model is flagged (> 0). Default 0.1.
+    diverged_relative_deflection : float
+        |tip deflection|/r at which the run stops with status ``"diverged"`` (>= max_relative_deflection;
+        ``inf`` disables it). A non-finite state always ends the run as diverged. Default 1.
     backend : {"auto", "compiled", "reference"}
         Evaluation path of :func:`flexarm.runner.run`: ``"compiled"`` evaluates
         plant and servo in numba-compiled code generated from the same
@@ -80,6 +97,9 @@ class SolverSettings:
     max_step: float = math.inf
     first_step: float | None = None
     strict_geometry: bool = False
+    validity: str = "warn"
+    max_relative_deflection: float = 0.1
+    diverged_relative_deflection: float = 1.0
     backend: str = "auto"
 
     def __post_init__(self) -> None:
@@ -89,5 +109,12 @@ class SolverSettings:
             raise ParameterError(
                 f"solver.output_step = {format_value(self.output_step)} is out of range: must be > 0 and "
                 f"<= solver.t_end = {self.t_end:g} ({spec.what})"
+            )
+        if self.diverged_relative_deflection < self.max_relative_deflection:
+            spec = _SOLVER_SPECS["diverged_relative_deflection"]
+            raise ParameterError(
+                f"solver.diverged_relative_deflection = {format_value(self.diverged_relative_deflection)} is out "
+                f"of range: must be >= solver.max_relative_deflection = {self.max_relative_deflection:g} "
+                f"({spec.what})"
             )
 

@@ -31,7 +31,7 @@ except ImportError:  # pragma: no cover - Python 3.10 keeps it in importlib.abc
     from importlib.abc import Traversable
 
 from ..errors import ParameterError
-from ..parameters import RunConfig, apply_overrides, load_config
+from ..parameters import RunConfig, load_config
 
 __all__ = ["list_scenarios", "scenario_path", "load_scenario"]
 
@@ -124,7 +124,5 @@ def load_scenario(name_or_path: str | os.PathLike[str], overrides: Iterable[str]
             raise ParameterError(
                 f"{path}: scenario file not found (bundled scenarios: {', '.join(list_scenarios())})"
             )
-        config = load_config(path)
-    else:
-        config = load_config(scenario_path(str(name_or_path)))
-    return apply_overrides(config, list(overrides))
+        return load_config(path, overrides=list(overrides))
+    return load_config(scenario_path(str(name_or_path)), overrides=list(overrides))
