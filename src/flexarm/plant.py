@@ -105,6 +105,9 @@ class FlexibleArm:
                                  for k, (name, d, m) in enumerate(zip(RIGID_AXES, self.drives, self.motions)))
         self.force_elements: list = []
         self._partitions: dict = {}
+        for drive in self.axis_drives:  # a drive that needs the plant (a holding force, a response)
+            if hasattr(drive, "attach"):
+                drive.attach(self)
         fixed = tuple(d.always_driven for d in self.axis_drives)
         F, C, self._ix_ff, self._ix_fc = self._partition(fixed)
         self.free_coordinates, self.driven_coordinates = F, C
@@ -114,8 +117,12 @@ class FlexibleArm:
         """Build the plant from a :class:`flexarm.parameters.RunConfig`."""
         from .models import model_for
 
+        from .elements import install
+
         motions = {a: config.motion_for(a) for a in RIGID_AXES if getattr(config.axes, a).drive == "prescribed"}
-        return cls(config.arm, config.modes, config.model, config.axes, motions, model=model_for(config))
+        plant = cls(config.arm, config.modes, config.model, config.axes, motions, model=model_for(config))
+        install(plant, config)  # end stops and damping, if the configuration asks for them
+        return plant
 
     def _partition(self, driven: tuple):
         """(free indices, driven indices, ix_ff, ix_fc) for the rigid axes' driven flags (cached)."""
@@ -178,7 +185,11 @@ class FlexibleArm:
         )
 
     def axis_equations(self, t: float, q, qd, u) -> tuple:
-        """Each rigid axis' :class:`~flexarm.drives.AxisEquation` at (t, q, q̇, u), from its drive."""
+        """Each rigid axis' :class:`~flexarm.drives.AxisEquation` at (t, q, q̇, u), from its drive.
+
+        ``last_inputs`` keeps ``u`` (all axes) for a drive whose equation needs the others' inputs.
+        """
+        self.last_inputs = u
         return tuple(d.equation(t, q, qd, u[k]) for k, d in enumerate(self.axis_drives))
 
     def state_derivative(self, t: float, q, qd, u):

@@ -120,5 +120,7 @@ def select_backend(requested: str, plant: FlexibleArm, controller) -> tuple[str,
     if requested == "compiled" and not numba_available():
         raise ParameterError("solver.backend = 'compiled' needs numba (pip install numba); use 'auto' or "
                              "'reference'")
-    reason = unsupported_reason(plant, controller)
+    from .elements import compiled_unsupported_reason
+
+    reason = unsupported_reason(plant, controller) or compiled_unsupported_reason(plant)
     return ("reference", reason) if reason is not None else ("compiled", None)

@@ -13,7 +13,11 @@ assembles the free coordinates' equations from these, so a new drive is a new mo
 ``leadscrew``     :mod:`.leadscrew`                                driven: the report's idealised self-locking screw
 ``free``          :mod:`.free`                                     free: u acts as a generalized force
 ``prescribed``    :mod:`.prescribed`                               driven: follows a motion profile exactly
+``leadscrew_friction`` :mod:`.leadscrew_friction`                  a power screw with thread friction: stuck
+                                                                   (driven, held) or sliding (free), by events
 ================  ===============================================  ===========================================
+
+A drive that needs the plant (e.g. a holding force) defines ``attach(plant)``; the plant calls it once built.
 """
 
 from __future__ import annotations
@@ -21,12 +25,15 @@ from __future__ import annotations
 from .base import AxisEquation, Drive
 from .free import FreeDrive
 from .leadscrew import LeadscrewDrive
+from .leadscrew_friction import FrictionLeadscrewDrive
 from .prescribed import PrescribedDrive
 
 #: ``axes.<axis>.drive`` name -> Drive class.
-DRIVES: dict[str, type[Drive]] = {cls.kind: cls for cls in (LeadscrewDrive, FreeDrive, PrescribedDrive)}
+DRIVES: dict[str, type[Drive]] = {cls.kind: cls for cls in (LeadscrewDrive, FreeDrive, PrescribedDrive,
+                                                            FrictionLeadscrewDrive)}
 
-__all__ = ["DRIVES", "AxisEquation", "Drive", "FreeDrive", "LeadscrewDrive", "PrescribedDrive", "make_drive"]
+__all__ = ["DRIVES", "AxisEquation", "Drive", "FreeDrive", "FrictionLeadscrewDrive", "LeadscrewDrive",
+           "PrescribedDrive", "make_drive"]
 
 
 def make_drive(axis: str, index: int, settings, arm, motion=None) -> Drive:

@@ -54,6 +54,22 @@ class Case2Model:
             values[name] = self.modes.integral(power, tuple(tuple(f) for f in factors))
         return np.array([values[name] for name in self.eom.PARAMETERS], dtype=float)
 
+    @property
+    def flexible_groups(self) -> list[np.ndarray]:
+        """Indices of the flexible coordinates by direction: [q1_1..q1_n (V), q2_1..q2_n (W)]; the two
+        directions have the same modes (and are uncoupled with the axes at rest)."""
+        return [np.arange(3, 3 + self.n), np.arange(3 + self.n, 3 + 2 * self.n)]
+
+    #: The flexible block of M and the bending stiffness depend on the configuration only through r
+    #: (M_ff = ρA2 r I + m_p Φ(1)Φ(1)ᵀ per direction; K = EI/r³ diag(ε_i⁴)).
+    flexible_matrices_depend_on_r_only = True
+
+    def bending_stiffness(self, arm, r: float) -> np.ndarray:
+        """K of the bending strain energy ½ EI ∫₀ʳ (V_yy² + W_yy²) dy = ½ qᵀ K q on the flexible coordinates,
+        shape (2n, 2n), N/m: EI ε_i⁴ / r³ on the diagonal (the clamped–free modes have ∫Φ_i''Φ_j'' = ε_i⁴ δ_ij)."""
+        k = arm.EI * self.modes.eigenvalues**4 / r**3
+        return np.diag(np.concatenate([k, k]))
+
     def tip_deflection_matrix(self) -> np.ndarray:
         """Rows mapping q to the payload's deflections (V, W) in m, shape (2, dof): Σ Φ_i(1) q1_i, Σ Φ_i(1) q2_i."""
         C = np.zeros((2, self.dof))

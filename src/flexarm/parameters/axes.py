@@ -31,6 +31,11 @@ DEFAULT_LEAD_ANGLE = 0.05
 LEAD_ANGLE_TOLERANCE = 1e-6
 #: Keys of ``[axes.r]`` only: the stroke and end stops of the telescoping axis.
 R_AXIS_ONLY = ("stroke", "end_stop", "stop_stiffness", "stop_damping", "restitution")
+#: Reflected screw-and-motor inertia of ``leadscrew_friction`` for "auto", kg (r) or kg·m² (θ, φ): 5 kg is a
+#: rotor and screw of 1.25e-6 kg·m² on a 3.14 mm lead (λ = 0.05 rad at 20 mm pitch diameter), J·(2π/lead)².
+#: It keeps the back-driven self-locking screw consistent for the report's arm (m_s > |η_b|·M of the axis;
+#: a lighter screw jams, docs/model.md).
+DEFAULT_SCREW_INERTIA = {"r": 5.0, "theta": 10.0, "phi": 10.0}
 _INERTIA_UNIT = {"r": "kg", "theta": "kg·m²", "phi": "kg·m²"}
 
 
@@ -59,7 +64,9 @@ def _axis_specs(axis: str | None) -> dict[str, _Spec]:
                                    "thread; Acme 0.2531): the friction acts as μ/cos α", lo=0.0,
                                    hi=1.5707963267948966, hi_open=True),
         "screw_inertia": _real(inertia, f"inertia of screw and motor of {word}, reflected to the axis "
-                               f"{friction}: J·(2π/lead)² for a linear axis", **_NONNEG),
+                               f"{friction}: J·(2π/lead)² for a linear axis ('auto': "
+                               + (f"{DEFAULT_SCREW_INERTIA[axis]:g} {inertia})" if axis else "per axis)"),
+                               auto=True, **_NONNEG),
         "max_force": _real(force, f"largest force the motor of {word} gives, as the ideal force on the axis "
                            f"{friction}; the input is clipped to ±this", allow_inf=True, **_POS),
     }
@@ -107,9 +114,9 @@ class AxisDrive:
         ``leadscrew_friction``: thread friction coefficient μ (>= 0). Default 0.1 (lubricated steel on bronze).
     thread_half_angle : float
         ``leadscrew_friction``: thread half-angle α, rad (0 <= α < π/2; 0 = square thread). Default 0.
-    screw_inertia : float
+    screw_inertia : float or None
         ``leadscrew_friction``: inertia of screw and motor reflected to the axis, kg (r) or kg·m² (θ, φ);
-        >= 0. Default 0 (a massless screw).
+        >= 0. ``None`` ("auto"): :data:`DEFAULT_SCREW_INERTIA` of the axis (5 kg, 10 kg·m²).
     max_force : float
         ``leadscrew_friction``: the motor's largest force as the ideal (frictionless) force on the axis,
         N or N·m (> 0, inf = unlimited); the input is clipped to ±max_force. Default inf.
@@ -134,7 +141,7 @@ class AxisDrive:
     pitch_diameter: float | None = None
     friction: float = 0.1
     thread_half_angle: float = 0.0
-    screw_inertia: float = 0.0
+    screw_inertia: float | None = None
     max_force: float = math.inf
     stroke: tuple | None = None
     end_stop: str = "none"
@@ -159,6 +166,17 @@ class AxisDrive:
                     f"axis lead_angle = {format_value(self.lead_angle)} is inconsistent with atan(lead/(π·"
                     f"pitch_diameter)) = {derived:.9g} rad (relative tolerance {LEAD_ANGLE_TOLERANCE:g}): give "
                     "either the lead angle or lead and pitch diameter"
+                )
+
+        if self.drive == "leadscrew_friction":
+            lam = self.screw_lead_angle
+            rho = math.atan(self.friction / math.cos(self.thread_half_angle))
+            if lam + rho >= math.pi / 2:
+                raise ParameterError(
+                    f"axis friction = {format_value(self.friction)} is out of range: with lead_angle = {lam:.6g} rad "
+                    f"and thread_half_angle = {self.thread_half_angle:g} rad the friction angle atan(μ/cos α) = "
+                    f"{rho:.6g} rad must be < π/2 − lead_angle = {math.pi / 2 - lam:.6g} rad: the screw could not be "
+                    "driven at all"
                 )
 
     @property

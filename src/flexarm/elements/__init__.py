@@ -1,0 +1,47 @@
+"""Physical elements of the arm beyond the report's model: end stops on r and structural damping.
+
+:func:`install` adds to a :class:`~flexarm.plant.FlexibleArm` what its configuration asks for, through the
+plant's seams only (force elements, drive wrappers, events), so that the report's runs, which ask for none,
+are unchanged:
+
+=====================  ====================================  ==============================================
+setting                element                               kind
+=====================  ====================================  ==============================================
+``arm.damping_ratio``  :class:`.damping.ModalDamping`        force element (dissipative)
+``axes.r.end_stop``    :class:`.end_stop.ElasticEndStops`    force element (potential ½ k δ²) + contact events
+ = "elastic"
+``axes.r.end_stop``    :mod:`.contact` (rigid stops)         events: impacts (velocity jumps), resting contact
+ = "impact"
+=====================  ====================================  ==============================================
+"""
+
+from __future__ import annotations
+
+from .damping import ModalDamping
+from .end_stop import ElasticEndStops
+
+__all__ = ["ElasticEndStops", "ModalDamping", "install", "compiled_unsupported_reason"]
+
+
+def install(plant, config) -> None:
+    """Add the damping, end stops and their events that ``config`` (a :class:`~flexarm.parameters.RunConfig`)
+    asks for to ``plant`` (in place)."""
+    if config.arm.damped and plant.n > 0:
+        plant.force_elements.append(ModalDamping(plant, config.arm.damping_ratios(plant.n)))
+    if config.end_stops_active:
+        r_min, r_max = config.stroke()
+        r_axis = config.axes.r
+        if r_axis.end_stop == "elastic":
+            plant.force_elements.append(ElasticEndStops(plant.dof, r_min, r_max, r_axis.stop_stiffness,
+                                                        r_axis.stop_damping))
+
+
+def compiled_unsupported_reason(plant) -> str | None:
+    """Why the compiled path cannot run ``plant``'s physical elements and drives yet, or None."""
+    kinds = [d.kind for d in getattr(plant, "axis_drives", ())]
+    if "leadscrew_friction" in kinds:
+        return "drive 'leadscrew_friction' runs on the reference path (its stick-slip events are not compiled yet)"
+    names = [getattr(e, "name", type(e).__name__) for e in getattr(plant, "force_elements", ())]
+    if names:
+        return f"force elements ({', '.join(names)}) run on the reference path (not compiled yet)"
+    return None

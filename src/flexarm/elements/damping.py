@@ -1,0 +1,99 @@
+"""Structural damping of the flexible modes: modal (per-mode) viscous damping, a dissipative force element.
+
+``arm.damping_ratio`` gives ζ_i for mode i (one value for all modes, or one per mode; the V and W modes i get
+the same). At the current r the *clamped arm's* modes are those of the bending stiffness K(r) and the flexible
+block of the mass matrix M_ff(r) (per direction), K φ_i = ω_i² M_ff φ_i with φ_iᵀ M_ff φ_j = δ_ij, and the
+damping matrix
+
+    C(r) = M_ff Φ diag(2 ζ_i ω_i) Φᵀ M_ff,     Q_f = −C(r) q̇_f
+
+makes each of them decay with its own ζ_i: Φᵀ C Φ = diag(2 ζ_i ω_i). It dissipates, −q̇_fᵀ C q̇_f <= 0, and
+stores no energy.
+
+Why per-mode and not stiffness-proportional (C = βK): the loss factor of a metal beam's material damping is
+nearly independent of frequency, i.e. about the same ζ in every mode, and ζ is what a user measures (a
+logarithmic decrement) or finds in a table. C = βK gives ζ_i = βω_i/2: the second bending mode (6.2 times
+the first at r = 2 m) would be six times as damped as the first, and every ζ would change with r (ω ∝ 1/r²
+without payload) and with the number of modes kept. The per-mode form keeps each ζ_i where the user put it,
+at every r, for every n.
+
+The damping acts on the modal rates q̇_f; the part of the strain rate due to the sliding (ṙ) of the
+stretching mode shapes is not damped (assumed-modes practice).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import linalg
+
+
+class ModalDamping:
+    """Per-mode viscous damping of the flexible coordinates (a force element of :class:`flexarm.plant.FlexibleArm`).
+
+    Parameters
+    ----------
+    plant : flexarm.plant.FlexibleArm
+        The arm (its structural model supplies ``flexible_groups`` and ``bending_stiffness``).
+    ratios : sequence of float
+        ζ_i of mode i = 1..n of each direction (0 <= ζ < 1).
+    """
+
+    name = "structural_damping"
+
+    def __init__(self, plant, ratios):
+        self.plant = plant
+        self.model = plant.model
+        self.ratios = np.asarray(ratios, dtype=float)
+        self.groups = [np.asarray(g) for g in self.model.flexible_groups]
+        self._by_r = bool(getattr(self.model, "flexible_matrices_depend_on_r_only", False))
+        self._cache_key = None
+        self._cache = None
+
+    def modes(self, q) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Per direction: (ω_i in rad/s ascending, mass-normalised Φ (columns), indices) of the clamped arm at q."""
+        q = np.asarray(q, dtype=float)
+        M = self.plant.mass_matrix(q)
+        K = np.zeros_like(M)
+        flex = np.arange(3, self.plant.dof)
+        K[np.ix_(flex, flex)] = self.model.bending_stiffness(self.plant.arm, float(q[0]))
+        out = []
+        for g in self.groups:
+            ix = np.ix_(g, g)
+            w2, phi = linalg.eigh(K[ix], M[ix])
+            out.append((np.sqrt(np.clip(w2, 0.0, None)), phi, g))
+        return out
+
+    def damping_blocks(self, q) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(indices, C block in N·s/m) per direction at q."""
+        key = float(q[0]) if self._by_r else None
+        if key is not None and key == self._cache_key:
+            return self._cache
+        blocks = []
+        M = self.plant.mass_matrix(np.asarray(q, dtype=float))
+        for omega, phi, g in self.modes(q):
+            Mphi = M[np.ix_(g, g)] @ phi
+            blocks.append((g, (Mphi * (2.0 * self.ratios[: len(omega)] * omega)) @ Mphi.T))
+        if key is not None:
+            self._cache_key, self._cache = key, blocks
+        return blocks
+
+    def damping_matrix(self, q) -> np.ndarray:
+        """C (dof × dof, N·s/m on the flexible coordinates, zero elsewhere) at q."""
+        C = np.zeros((self.plant.dof, self.plant.dof))
+        for g, block in self.damping_blocks(q):
+            C[np.ix_(g, g)] = block
+        return C
+
+    def generalized_force(self, t, q, qd) -> np.ndarray:
+        f = np.zeros(self.plant.dof)
+        qd = np.asarray(qd, dtype=float)
+        for g, block in self.damping_blocks(q):
+            f[g] = -block @ qd[g]
+        return f
+
+    def energy(self, q, qd) -> float:
+        """Dissipative: no potential energy."""
+        return 0.0
+
+    def describe(self) -> dict:
+        return {"element": self.name, "model": "modal (per-mode viscous)", "damping_ratios": self.ratios.tolist()}
