@@ -45,6 +45,10 @@ EXPECTED = {
     "two-mass": {"plant": "two-mass", "solver.output_step": 0.01},
     # the soft run with the report's integrator (errata C15)
     "soft-gear": {"arm.g": 0.0, "arm.EI": 17.04, "solver.method": "BDF", "solver.rtol": 1e-5, "solver.atol": 1e-5},
+    # the base run on the physical model (issue 11): the preset's choices, nothing else
+    "base-physical": {"model.preset": "physical", "model.gravity_on_beam": "distributed",
+                      "model.axial_gravity_sign": "physical", "model.distributed_load": False,
+                      "axes.r.end_stop": "elastic", "solver.validity": "strict"},
 }
 
 

@@ -14,7 +14,12 @@ scenario          run
 ``soft``          arm.g = 0, arm.EI = 17.04 N·m², Figures 24-28 (unstable)
 ``fast``          arm.g = 0, faster servo and its gains, Figures 29-35
 ``two-mass``      plant = "two-mass": the two-mass model of Figure 19, Figures 20-21
+``soft-gear``     the soft run integrated as the report did (errata C15)
+``base-physical`` the base run on the physical model (``model.preset = "physical"``)
 ================  ==========================================================
+
+Every file names its ``model.preset``: a file without one gets ``"physical"`` (docs/model.md), so the
+report's runs pin ``"report"``.
 """
 
 from __future__ import annotations
