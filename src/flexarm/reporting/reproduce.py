@@ -15,8 +15,8 @@ What it does:
    flexarm version and model fingerprint (:func:`model_fingerprint`: a digest of the generated equations and
    of the model's source files), and says so in the progress output and in the report; ``force=True``
    reruns everything.
-3. Builds the report from the providers in :data:`REPORT_SECTIONS` (overview, findings, figures, the
-   two-mass model, servo design, Appendix I, flexible frequencies, stability map, speed–accuracy trade-off,
+3. Builds the report from the providers in :data:`REPORT_SECTIONS` (overview, findings, figures, the base
+   run on the physical model, the two-mass model, servo design, Appendix I, flexible frequencies, stability map, speed–accuracy trade-off,
    validation, parameters,
    solver statistics, warnings, versions) and writes ``DIR/report.html`` (self-contained, :mod:`.html`) and
    ``DIR/findings.json``.
@@ -55,7 +55,7 @@ REPRODUCE_OUTPUT_STEP = FINDINGS_OUTPUT_STEP
 REPORT_TITLE = "flexarm: reproduction of “Dynamic simulation of a flexible robot arm and controller”"
 
 _MODEL_SOURCES = ("plant.py", "simulator.py", "runner.py", "modes.py", "motion.py", "parameters",
-                  "controllers", "generated")
+                  "controllers", "generated", "drives", "models", "elements")
 
 _COORD_TEXT = {"r": "r", "theta": "ϑ", "phi": "φ"}
 
@@ -75,9 +75,9 @@ def report_scenarios() -> list[str]:
     return [name for _, name in sorted(found)]
 
 
-SUPPLEMENTARY_SCENARIOS = ("soft-gear",)
-"""Runs of the study that reproduce no report figure but explain one (the soft run integrated as the report
-did, which shows where Figure 26's growth comes from; errata C15)."""
+SUPPLEMENTARY_SCENARIOS = ("soft-gear", "base-physical")
+"""Runs of the study that reproduce no report figure but explain one: the soft run integrated as the report
+did, which shows where Figure 26's growth comes from (errata C15), and the base run on the physical model."""
 
 
 def model_fingerprint() -> str:
@@ -392,6 +392,16 @@ def versions_section(study: Study, out_dir: Path) -> Section:
     return Section("Versions", tables=[Table("Software used", ["Package", "Version"], rows)])
 
 
+def physical_provider(study: Study, out_dir: Path):
+    """The base run beside the same run on the physical model (:mod:`flexarm.reporting.physical`), if both ran."""
+    from .physical import physical_section
+
+    base, physical = study.runs.get("base"), study.runs.get("base-physical")
+    if base is None or physical is None:
+        return None
+    return physical_section(base.result, physical.result, base.config, physical.config, out_dir / "physical")
+
+
 def two_mass_provider(study: Study, out_dir: Path):
     """The two-mass model of Figure 19 (:func:`flexarm.two_mass.two_mass_section`), if it is part of flexarm.
 
@@ -467,6 +477,7 @@ REPORT_SECTIONS: list[Provider] = [
     study_overview_section,
     findings_provider,
     figures_section,
+    physical_provider,
     two_mass_provider,
     design_provider,
     equilibrium_provider,

@@ -1,0 +1,123 @@
+"""The physical preset (issue 11 §5) and the stroke of r: which preset a run gets, explicit values winning,
+the report scenarios pinned, `flexarm run base --set model.preset=physical` keeping r inside its stroke, and
+clear errors for a stroke that does not fit the arm."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import flexarm
+from flexarm.errors import ParameterError
+from flexarm.parameters import config_from_dict, default_config
+from flexarm.parameters.presets import PRESETS
+from flexarm.reporting.reproduce import report_scenarios
+from flexarm.scenarios import list_scenarios, load_scenario, scenario_path
+
+SRC = str(Path(flexarm.__file__).resolve().parents[1])
+
+
+def _preset_values(config) -> dict:
+    flat = {}
+    for dotted in PRESETS["report"]:
+        node = config
+        for part in dotted.split("."):
+            node = getattr(node, part)
+        flat[dotted] = node
+    return flat
+
+
+def test_every_bundled_scenario_names_its_preset_and_the_report_runs_pin_report():
+    for name in list_scenarios():
+        text = scenario_path(name).read_text(encoding="utf-8")
+        assert "preset = " in text, f"scenario {name} must name model.preset (a file without one gets 'physical')"
+    for name in report_scenarios() + ["soft-gear"]:
+        config = load_scenario(name)
+        assert config.model.preset == "report" and _preset_values(config) == PRESETS["report"], name
+    assert _preset_values(load_scenario("base-physical")) == PRESETS["physical"]
+
+
+def test_python_defaults_are_the_report_and_a_toml_file_without_a_preset_is_physical(tmp_path):
+    assert default_config().model.preset == "report" and _preset_values(default_config()) == PRESETS["report"]
+    assert config_from_dict({"arm": {"EI": 2000.0}}).model.preset == "report"
+    mine = tmp_path / "my_arm.toml"
+    mine.write_text('name = "mine"\n[arm]\nEI = 2000.0\n[model]\ngravity_on_beam = "lumped"\n', encoding="utf-8")
+    config = load_scenario(str(mine))
+    assert config.model.preset == "physical"
+    expected = {**PRESETS["physical"], "model.gravity_on_beam": "lumped"}  # the file's own value wins
+    assert _preset_values(config) == expected
+    # the report's model on request, the file's explicit value still winning over that preset
+    back = load_scenario(str(mine), ["model.preset=report"])
+    assert _preset_values(back) == {**PRESETS["report"], "model.gravity_on_beam": "lumped"}
+    # and --set values win over a preset named in the same overrides
+    over = load_scenario("base", ["model.preset=physical", "axes.r.end_stop=impact"])
+    assert over.axes.r.end_stop == "impact" and over.model.gravity_on_beam == "distributed"
+
+
+def test_base_with_the_physical_preset_is_the_base_physical_scenario():
+    a = load_scenario("base", ["model.preset=physical"]).to_dict()
+    b = load_scenario("base-physical").to_dict()
+    for d in (a, b):
+        for key in ("name", "description", "report"):
+            d.pop(key)
+    assert a == b
+
+
+def test_the_auto_stroke_and_its_checks():
+    config = load_scenario("base-physical")
+    assert config.stroke() == pytest.approx((0.2, 1.9))
+    assert config.end_stops_active
+    assert not load_scenario("base-physical", ["axes.r=prescribed"]).end_stops_active  # kinematic: no stop acts
+    cases = [
+        (["axes.r.stroke=[0.5, 1.95]"], r"axes\.r\.stroke = \[0\.5, 1\.95\] is out of range: r_max must be <= arm\.L2 "
+                                        r"− arm\.min_overlap = 1\.9"),
+        (["axes.r.stroke=[0, 1.5]"], r"axes\.r\.stroke\[0\] = 0 is out of range: must be > 0"),
+        (["axes.r.stroke=[1.5, 1.2]"], r"axes\.r\.stroke = \[1\.5, 1\.2\] is out of range: must be \[low, high\] "
+                                       r"with low < high"),
+        (["axes.r.stroke=[1.2, 1.8]"], r"initial\.r = 1(\.0)? is out of range: must lie within axes\.r\.stroke"),
+        (["arm.min_overlap=2.5"], r"arm\.min_overlap = 2\.5 is out of range: must be >= 0 and < arm\.L2 = 2"),
+        (["arm.min_overlap=-0.1"], r"arm\.min_overlap = -0\.1 is out of range: must be >= 0"),
+        (["axes.r.stop_stiffness=0"], r"axes\.r\.stop_stiffness = 0 is out of range: must be > 0"),
+        (["axes.r.restitution=1.2"], r"axes\.r\.restitution = 1\.2 is out of range: must be >= 0 and <= 1"),
+        (["axes.r.end_stop=soft"], r"axes\.r\.end_stop = 'soft' is out of range: must be one of 'none', 'elastic', "
+                                   r"'impact'"),
+        (["model.preset=realistic"], r"model\.preset = 'realistic' is out of range: must be one of 'report', "
+                                     r"'physical'"),
+        (["axes.theta.end_stop=elastic"], r"unknown parameter 'axes\.theta\.end_stop'"),
+    ]
+    for overrides, message in cases:
+        with pytest.raises(ParameterError, match=message):
+            load_scenario("base-physical", overrides)
+    # the report's arm may use its whole length when the overlap is zero
+    assert load_scenario("base-physical", ["arm.min_overlap=0", "axes.r.stroke=[0.5, 2.0]"]).stroke() == (0.5, 2.0)
+
+
+def _cli(*args, cwd):
+    env = {"PYTHONPATH": SRC, "PATH": "/usr/bin:/bin", "HOME": str(cwd), "MPLBACKEND": "Agg"}
+    return subprocess.run([sys.executable, "-m", "flexarm", *args], capture_output=True, text=True, cwd=cwd,
+                          env=env, timeout=600)
+
+
+def test_cli_run_base_with_the_physical_preset_keeps_r_inside_the_stroke(tmp_path):
+    out = tmp_path / "phys"
+    done = _cli("run", "base", "--set", "model.preset=physical", "--set", "solver.t_end=1.2", "--out", str(out),
+                "--no-figures", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    record = json.loads((out / "run.json").read_text())
+    assert record["config"]["model"]["preset"] == "physical" and record["status"] == "completed"
+    header, *rows = (out / "timeseries.csv").read_text().splitlines()
+    column = header.split(",").index("r")
+    r = [float(row.split(",")[column]) for row in rows]
+    # the report's run passes L2 = 2 m at 0.85 s; here r reaches the stop (1.9 m) and stays within its
+    # elastic give (a few mm at the impact)
+    assert max(r) > 1.899 and max(r) < 1.905 and r[-1] == pytest.approx(1.9, abs=1e-3)
+    assert not any("exceeded L2" in w for w in record["warnings"])
+
+
+def test_cli_bad_stroke_is_exit_2_with_the_parameter_named(tmp_path):
+    done = _cli("run", "base", "--set", "axes.r.end_stop=elastic", "--set", "axes.r.stroke=[0.1, 2.5]",
+                cwd=tmp_path)
+    assert done.returncode == 2
+    assert "axes.r.stroke = [0.1, 2.5] is out of range" in done.stderr and "Traceback" not in done.stderr
