@@ -104,6 +104,9 @@ class FlexibleArm:
         self.axis_drives = tuple(make_drive(name, k, d, arm, m)
                                  for k, (name, d, m) in enumerate(zip(RIGID_AXES, self.drives, self.motions)))
         self.force_elements: list = []
+        #: Objects with ``events()`` (state events, :mod:`flexarm.events`) beyond the drives and force elements,
+        #: e.g. the contacts of the end stops (:mod:`flexarm.elements.contact`).
+        self.event_sources: list = []
         self._partitions: dict = {}
         for drive in self.axis_drives:  # a drive that needs the plant (a holding force, a response)
             if hasattr(drive, "attach"):
@@ -111,6 +114,27 @@ class FlexibleArm:
         fixed = tuple(d.always_driven for d in self.axis_drives)
         F, C, self._ix_ff, self._ix_fc = self._partition(fixed)
         self.free_coordinates, self.driven_coordinates = F, C
+
+    def events(self) -> list:
+        """The plant's state events (:mod:`flexarm.events`): those of its drives (e.g. stick and slip of a friction
+        screw), force elements and event sources (end-stop contacts), in that order."""
+        out = []
+        for source in (*self.axis_drives, *self.force_elements, *self.event_sources):
+            if hasattr(source, "events"):
+                out.extend(source.events())
+        return out
+
+    @property
+    def discrete_modes(self) -> dict:
+        """The discrete modes of the drives and stops that have them (e.g. ``{"r_drive": "stuck"}``)."""
+        modes = {}
+        for drive in self.axis_drives:
+            if getattr(drive, "mode", None) is not None:
+                modes[f"{drive.axis}_drive"] = drive.mode
+        for source in self.event_sources:
+            if hasattr(source, "resting"):
+                modes["r_stop"] = source.resting or "free"
+        return modes
 
     @classmethod
     def from_config(cls, config) -> FlexibleArm:

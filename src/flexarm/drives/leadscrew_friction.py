@@ -100,6 +100,10 @@ class FrictionLeadscrewDrive(Drive):
         self.max_force = float(settings.max_force)
         self.self_locking = is_self_locking(self.lead_angle, settings.friction, settings.thread_half_angle)
         self.mode: str | None = None
+        #: Sign of ẋ while sliding (the way the slip began).
+        self.direction = 1.0
+        #: Number of jams in the run (the summary reports them).
+        self.jams = 0
         self.plant = None
 
     # ------------------------------------------------------------------ wiring
@@ -110,6 +114,13 @@ class FrictionLeadscrewDrive(Drive):
     def reset(self) -> None:
         """Forget the mode (a new run selects it again from its initial state)."""
         self.mode = None
+        self.jams = 0
+
+    def events(self) -> list:
+        """The stick-slip events (:mod:`.friction_events`) that switch this drive's mode."""
+        from .friction_events import friction_events
+
+        return friction_events(self)
 
     def input_force(self, u: float) -> float:
         """The motor's ideal force: u clipped to ±max_force (N or N·m)."""
@@ -195,14 +206,14 @@ class FrictionLeadscrewDrive(Drive):
             # the nut pushes the way of F_h at the start of the motion (F_c = F_h + O(ẍ))
             mode = self.branch_for(direction, F_h if F_h != 0.0 else direction)
             if self.consistent(mode, direction, t, q, qd, u):
-                self.mode = mode
+                self.mode, self.direction = mode, direction
                 return {**info, "mode": mode, "direction": direction}
             self.mode = STICK
             return {**info, "mode": STICK, "jam": True}
         direction = float(np.sign(qd[k]))
         for mode in (FORWARD, BACKWARD):
             if self.consistent(mode, direction, t, q, qd, u):
-                self.mode = mode
+                self.mode, self.direction = mode, direction
                 return {"mode": mode, "jam": False}
         self.mode = STICK  # no consistent sliding: jammed (the caller stops the axis)
         return {"mode": STICK, "jam": True}

@@ -32,8 +32,22 @@ def install(plant, config) -> None:
         r_min, r_max = config.stroke()
         r_axis = config.axes.r
         if r_axis.end_stop == "elastic":
-            plant.force_elements.append(ElasticEndStops(plant.dof, r_min, r_max, r_axis.stop_stiffness,
-                                                        r_axis.stop_damping))
+            stops = ElasticEndStops(plant.dof, r_min, r_max, r_axis.stop_stiffness, r_axis.stop_damping)
+            plant.force_elements.append(stops)
+            try:  # TEMPORARY until flexarm.events lands on main
+                plant.event_sources.append(_contacts(stops))
+            except ImportError:
+                pass
+        elif r_axis.end_stop == "impact":
+            from .contact import ImpactEndStops
+
+            plant.event_sources.append(ImpactEndStops(plant, r_min, r_max, r_axis.restitution))
+
+
+def _contacts(stops):
+    from .contact import ElasticContactEvents
+
+    return ElasticContactEvents(stops)
 
 
 def compiled_unsupported_reason(plant) -> str | None:
@@ -41,7 +55,8 @@ def compiled_unsupported_reason(plant) -> str | None:
     kinds = [d.kind for d in getattr(plant, "axis_drives", ())]
     if "leadscrew_friction" in kinds:
         return "drive 'leadscrew_friction' runs on the reference path (its stick-slip events are not compiled yet)"
-    names = [getattr(e, "name", type(e).__name__) for e in getattr(plant, "force_elements", ())]
+    names = [getattr(e, "name", type(e).__name__) for e in (*getattr(plant, "force_elements", ()),
+                                                             *getattr(plant, "event_sources", ()))]
     if names:
         return f"force elements ({', '.join(names)}) run on the reference path (not compiled yet)"
     return None

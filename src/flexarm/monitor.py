@@ -1,0 +1,310 @@
+"""The model's validity, monitored (issue 11 §4): where a run stops describing the arm, and the summary that
+says so first.
+
+Events (:mod:`flexarm.events`), added by :func:`monitor_events` to every arm run beside the simulator's own
+(:mod:`flexarm.validity`: r_min, the singular-matrix flag with its condition number, r leaving (0, L2] and
+coming back):
+
+``small_deflection`` / ``small_deflection_return``
+    |tip deflection|/r passes ``solver.max_relative_deflection`` (default 0.1; the Euler–Bernoulli beam of
+    small deflections and the linear assumed-modes kinematics are then no longer accurate) and comes back:
+    a warning with the time and state (``solver.validity = "strict"``: the run stops there).
+``diverged``
+    |tip deflection|/r reaches ``solver.diverged_relative_deflection`` (default 1: the tip has moved by as
+    much as the beam is long): the run stops with status ``"diverged"`` (exit 3), everything up to then kept.
+    A state that stops being finite ends the run as diverged too.
+``geometry_peak``
+    each local maximum of r while r > L2 (ṙ falling through 0): the excursion's peak, exactly.
+
+:func:`finalize` turns a stop of kind ``diverged`` or a non-finite state into status ``"diverged"``, closes
+contacts still on at the end (:mod:`flexarm.elements.contact`), checks the output samples where the run took
+a path that does not evaluate these events (the compiled kernel, until they are ported), and writes the
+validity record ``result.metadata["validity"]``: the largest |tip|/r and when, the geometry excursions (peak r
+and its time, total time outside, whether r came back), the end-stop contacts and the friction screws' events.
+:func:`validity_lines` is what the run summary prints first.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .events import EventAction, LinearEvent, StateEvent
+
+DIVERGED = "diverged"
+
+
+class SmallDeflection(StateEvent):
+    """|tip|/r passes ``limit`` (warning, or stop if strict) and comes back below it."""
+
+    kind = "small_deflection"
+    direction = 0
+
+    def __init__(self, plant, limit: float, strict: bool):
+        self.plant, self.limit, self.strict = plant, float(limit), bool(strict)
+        self.dof = plant.dof
+
+    def ratio(self, x) -> float:
+        V, W = self.plant.tip_deflection(x[: self.dof])
+        return math.hypot(V, W) / float(x[0])
+
+    def witness(self, t, x):
+        V, W = self.plant.tip_deflection(x[: self.dof])
+        return self.limit * float(x[0]) - math.hypot(V, W)
+
+    def handle(self, t, x, context):
+        data = {"relative_deflection": self.ratio(x), "limit": self.limit, "r": float(x[0])}
+        if context.crossing > 0:
+            return EventAction(kind="small_deflection_return", data=data,
+                               message=f"|tip deflection|/r fell back below {self.limit:g} at t = {t:.6g} s")
+        text = (f"|tip deflection|/r exceeded solver.max_relative_deflection = {self.limit:g} at t = {t:.6g} s "
+                f"(r = {x[0]:.6g} m): the small-deflection beam model is no longer accurate")
+        return EventAction(data=data, message=text, warning=text, stop=self.strict)
+
+    def initialize(self, t, x, context):
+        if self.witness(t, x) < 0:
+            text = f"|tip deflection|/r = {self.ratio(x):.3g} exceeds {self.limit:g} at the start"
+            return EventAction(data={"relative_deflection": self.ratio(x), "limit": self.limit}, message=text,
+                               warning=text, stop=self.strict)
+        return None
+
+
+class Divergence(StateEvent):
+    """|tip|/r reaches the hard limit: the run stops as diverged."""
+
+    kind = DIVERGED
+    direction = -1
+
+    def __init__(self, plant, limit: float):
+        self.plant, self.limit, self.dof = plant, float(limit), plant.dof
+
+    def witness(self, t, x):
+        V, W = self.plant.tip_deflection(x[: self.dof])
+        return self.limit * float(x[0]) - math.hypot(V, W)
+
+    def handle(self, t, x, context):
+        V, W = self.plant.tip_deflection(x[: self.dof])
+        ratio = math.hypot(V, W) / float(x[0])
+        return EventAction(stop=True, data={"relative_deflection": ratio, "limit": self.limit, "tip_V": V, "tip_W": W},
+                           message=(f"diverged: |tip deflection|/r reached solver.diverged_relative_deflection = "
+                                    f"{self.limit:g} at t = {t:.6g} s (tip V = {V:.4g} m, W = {W:.4g} m, r = "
+                                    f"{x[0]:.6g} m): the result no longer describes the arm"))
+
+
+class GeometryPeak(LinearEvent):
+    """A local maximum of r (ṙ falling through 0), recorded while r is beyond L2."""
+
+    def __init__(self, n_states: int, dof: int, L2: float):
+        weights = np.zeros(n_states)
+        weights[dof] = 1.0
+        super().__init__("geometry_peak", weights, 0.0, direction=-1, handler=self._peak)
+        self.L2 = float(L2)
+
+    def _peak(self, t, x, context):
+        if not x[0] > self.L2:
+            return EventAction(record=False)
+        return EventAction(data={"r": float(x[0]), "beyond_L2": float(x[0]) - self.L2},
+                           message=f"r peaks at {x[0]:.6g} m, {x[0] - self.L2:.4g} m beyond L2, at t = {t:.6g} s")
+
+
+def monitor_events(plant, config, n_states: int) -> list:
+    """The validity events of an arm run of ``config`` (none for a plant without the telescoping geometry)."""
+    if not getattr(plant, "checks_telescoping_geometry", True) or not hasattr(plant, "tip_deflection"):
+        return []
+    s = config.solver
+    out = [SmallDeflection(plant, s.max_relative_deflection, s.validity == "strict")]
+    if math.isfinite(s.diverged_relative_deflection):
+        out.append(Divergence(plant, s.diverged_relative_deflection))
+    out.append(GeometryPeak(n_states, plant.dof, plant.arm.L2))
+    return out
+
+
+# --------------------------------------------------------------------------- after the run
+
+
+def _relative_deflection(result) -> np.ndarray:
+    if "tip_V" not in result.data or not len(result.t):
+        return np.zeros(0)
+    with np.errstate(all="ignore"):
+        return np.hypot(result["tip_V"], result["tip_W"]) / result["r"]
+
+
+def _truncate(result, count: int) -> None:
+    for key in list(result.data):
+        result.data[key] = result.data[key][:count]
+
+
+def _check_samples(result, config, plant) -> None:
+    """The validity limits on the output samples, for a run whose path did not evaluate the events."""
+    s = config.solver
+    ratio = _relative_deflection(result)
+    bad = ~np.isfinite(ratio)
+    over_hard = np.flatnonzero(bad | (ratio >= s.diverged_relative_deflection))
+    over_soft = np.flatnonzero(bad | (ratio > s.max_relative_deflection))
+    labels = [k for k in result.data if k != "t"]
+    if over_soft.size:
+        i = int(over_soft[0])
+        text = (f"|tip deflection|/r exceeded solver.max_relative_deflection = {s.max_relative_deflection:g} by "
+                f"t = {result.t[i]:.6g} s (seen on the output samples)")
+        result.warnings.append(text)
+        result.events.append({"kind": "small_deflection", "time": float(result.t[i]), "message": text,
+                              "state": [float(result[k][i]) for k in labels[: 2 * plant.dof]],
+                              "relative_deflection": float(ratio[i]) if np.isfinite(ratio[i]) else None})
+        if s.validity == "strict" and result.status == "completed":
+            _truncate(result, i + 1)
+            result.status, result.message = "failed", text + "; stopped (solver.validity = 'strict')"
+    if over_hard.size:
+        i = int(over_hard[0])
+        text = (f"diverged: |tip deflection|/r reached solver.diverged_relative_deflection = "
+                f"{s.diverged_relative_deflection:g} by t = {result.t[i]:.6g} s (seen on the output samples)")
+        result.events.append({"kind": DIVERGED, "time": float(result.t[i]), "message": text,
+                              "state": [float(result[k][i]) for k in labels[: 2 * plant.dof]]})
+        _truncate(result, i + 1)
+        result.status, result.message = DIVERGED, text
+
+
+def finalize(result, config, plant, controller=None, evaluated_events: bool = True) -> None:
+    """Status ``diverged``, contacts still on, the sample checks and the validity record (in place)."""
+    if not getattr(plant, "checks_telescoping_geometry", True) or not hasattr(plant, "tip_deflection"):
+        return
+    kinds = [e.get("kind") for e in result.events]
+    if not evaluated_events:
+        _check_samples(result, config, plant)
+    elif result.status != "completed" and kinds and kinds[-1] in (DIVERGED, "non_finite_state"):
+        result.status = DIVERGED
+        if not result.message.startswith("diverged"):
+            result.message = "diverged: " + result.message
+    if controller is not None and len(result.t):
+        _finish_contacts(result, plant, controller)
+    result.metadata["validity"] = validity_record(result, config, plant)
+
+
+def _finish_contacts(result, plant, controller) -> None:
+    from .events import EventContext
+    from .simulator import ClosedLoop
+
+    sources = [s for s in getattr(plant, "event_sources", ()) if hasattr(s, "finish")]
+    if not sources:
+        return
+    loop = ClosedLoop(plant, controller)
+    d = plant.dof
+    labels = list(plant.coordinate_labels)
+    names = labels + [c + "_dot" for c in labels] + list(controller.state_names)
+    x = np.array([result[c][-1] for c in names], dtype=float)
+    t = float(result.t[-1])
+    context = EventContext(plant=plant, controller=controller, loop=loop, t_end=t)
+    for source in sources:
+        for record in source.finish(t, x, context):
+            result.events.append({**record, "state": [float(v) for v in x[: 2 * d]]})
+
+
+def _excursions(result, L2: float) -> dict:
+    """r beyond L2: first exit, the peak (exact from geometry_peak events when there are any), total time
+    outside, whether r came back."""
+    events = result.events
+    exits = [e["time"] for e in events if e.get("kind") == "geometry_exit" and "exceeded" in e.get("message", "")]
+    returns = [e["time"] for e in events if e.get("kind") == "geometry_return"]
+    r = np.asarray(result["r"]) if len(result.t) else np.zeros(0)
+    outside_now = bool(r.size and r[-1] > L2)
+    if not exits and not (r.size and r.max() > L2):
+        return {"left": False}
+    peaks = [e for e in events if e.get("kind") == "geometry_peak"]
+    if peaks:
+        best = max(peaks, key=lambda e: e.get("r", e["state"][0]))
+        peak, peak_time, exact = float(best.get("r", best["state"][0])), float(best["time"]), True
+    else:
+        i = int(np.argmax(r))
+        peak, peak_time, exact = float(r[i]), float(result.t[i]), False
+    # time outside: the exit/return intervals, the last one open until the end if r is still outside
+    end = float(result.t[-1]) if len(result.t) else 0.0
+    spans, total = sorted([(t, 1) for t in exits] + [(t, -1) for t in returns]), 0.0
+    start = None
+    for t, kind in spans:
+        if kind == 1 and start is None:
+            start = t
+        elif kind == -1 and start is not None:
+            total, start = total + t - start, None
+    if start is not None:
+        total += end - start
+    if not exits:  # no events (sampled check): from the samples
+        dt = np.diff(result.t)
+        total = float(np.sum(dt[(r[:-1] > L2) & (r[1:] > L2)]))
+    return {"left": True, "first_exit": exits[0] if exits else None, "peak_r": peak, "peak_time": peak_time,
+            "peak_exact": exact, "time_outside": total, "came_back": bool(returns) and not outside_now,
+            "outside_at_end": outside_now, "returns": len(returns)}
+
+
+def validity_record(result, config, plant) -> dict:
+    """The run's validity in numbers (SI): deflection ratio, geometry excursions, contacts, friction events."""
+    ratio = _relative_deflection(result)
+    finite = ratio[np.isfinite(ratio)]
+    record = {"status": result.status, "max_relative_deflection": config.solver.max_relative_deflection,
+              "diverged_relative_deflection": config.solver.diverged_relative_deflection,
+              "validity": config.solver.validity, "L2": plant.arm.L2}
+    if finite.size:
+        i = int(np.nanargmax(np.where(np.isfinite(ratio), ratio, -np.inf)))
+        record["relative_deflection_peak"] = float(ratio[i])
+        record["relative_deflection_peak_time"] = float(result.t[i])
+    record["geometry"] = _excursions(result, plant.arm.L2)
+    if config.end_stops_active:
+        r_min, r_max = config.stroke()
+        record["end_stops"] = {"kind": config.axes.r.end_stop, "stroke": [r_min, r_max],
+                               "contacts": [e for e in result.events if e.get("kind") == "end_stop_contact"],
+                               "impacts": [e for e in result.events if e.get("kind") == "end_stop_impact"],
+                               "releases": [e for e in result.events if e.get("kind") == "end_stop_release"]}
+    friction = [e for e in result.events if str(e.get("kind", "")).startswith("friction_")]
+    if friction:
+        counts = {}
+        for e in friction:
+            counts[e["kind"]] = counts.get(e["kind"], 0) + 1
+        record["friction_events"] = counts
+    return record
+
+
+def validity_lines(result) -> list[str]:
+    """The summary's validity block: what the run says about the model's validity, before any final value."""
+    v = result.metadata.get("validity")
+    if not v:
+        return []
+    lines = ["validity:"]
+    if "relative_deflection_peak" in v:
+        lines.append(f"  |tip deflection|/r: largest {v['relative_deflection_peak']:.3g} at t = "
+                     f"{v['relative_deflection_peak_time']:.4g} s (warn above {v['max_relative_deflection']:g}, "
+                     f"diverged at {v['diverged_relative_deflection']:g})")
+    g = v.get("geometry", {})
+    if g.get("left"):
+        how = "" if g.get("peak_exact") else " (on the output samples)"
+        back = ("came back" if g.get("came_back") else "still beyond L2 at the end" if g.get("outside_at_end")
+                else "run stopped")
+        first = f"from t = {g['first_exit']:.4g} s, " if g.get("first_exit") is not None else ""
+        lines.append(f"  r beyond L2 = {v['L2']:g} m (the inside part of beam 2 would have negative length): {first}"
+                     f"peak {g['peak_r']:.6g} m at t = {g['peak_time']:.4g} s{how}, {g['time_outside']:.4g} s "
+                     f"outside in total, {back}")
+    else:
+        lines.append(f"  r stayed within (0, L2 = {v['L2']:g} m]")
+    stops = v.get("end_stops")
+    if stops:
+        lo, hi = stops["stroke"]
+        releases = stops["releases"]
+        lines.append(f"  end stops ({stops['kind']}) at [{lo:g}, {hi:g}] m: {len(stops['contacts'])} contacts, "
+                     f"{len(stops['impacts'])} impacts, {len(releases)} releases")
+        for e in releases[:5]:
+            text = (f"    {e.get('stop')} stop from t = {e.get('start_time', 0.0):.4g} s for {e.get('duration', 0.0):.4g} s"
+                    f"{' (still on at the end)' if e.get('ongoing') else ''}")
+            if e.get("impact_speed") is not None:
+                text += f", impact at {e['impact_speed']:.3g} m/s"
+            if e.get("peak_force") is not None:
+                text += f", peak force {e['peak_force']:.4g} N"
+            if e.get("z_r_start") is not None:
+                text += (f"; r servo integrator z_r {e['z_r_start']:.3g} -> {e['z_r_end']:.3g} m·s, F_c "
+                         f"{e['F_c_start']:.3g} -> {e['F_c_end']:.3g} N" + (" (winding up against the stop)"
+                                                                          if abs(e["z_r_end"]) > abs(e["z_r_start"])
+                                                                          else ""))
+            lines.append(text)
+        if len(releases) > 5:
+            lines.append(f"    … {len(releases) - 5} more in run.json")
+    if v.get("friction_events"):
+        counts = ", ".join(f"{n} {k.removeprefix('friction_')}" for k, n in sorted(v["friction_events"].items()))
+        lines.append(f"  friction screws: {counts}")
+    return lines
