@@ -115,7 +115,9 @@ class _ElasticTouch(_ElasticEvent):
     direction = +1
 
     def witness(self, t, x):
-        return self.owner.penetration(self.side, x)
+        # gated by the contact's state (the handlers switch it), so that a restart on the surface δ = 0
+        # cannot count the same contact twice
+        return 1.0 if self.owner.contacts[self.side].active else self.owner.penetration(self.side, x)
 
     def handle(self, t, x, context):
         c = self.owner.contacts[self.side]
@@ -152,7 +154,7 @@ class _ElasticRelease(_ElasticEvent):
     direction = -1
 
     def witness(self, t, x):
-        return self.owner.penetration(self.side, x)
+        return self.owner.penetration(self.side, x) if self.owner.contacts[self.side].active else -1.0
 
     def handle(self, t, x, context):
         data = self.owner.close(self.side, t, x, context)
