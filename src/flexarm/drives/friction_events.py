@@ -30,7 +30,7 @@ def stop_axis(plant, t, x, k: int, u, restitution: float = 0.0):
     the inputs u (3,): q̇_k ← −e q̇_k, the free coordinates Δq̇_F = −M_FF⁻¹ M_FC Δq̇_C (their momentum kept)."""
     d = plant.dof
     x = np.array(x, dtype=float)
-    q, qd = x[:d], x[d : 2 * d]
+    q, qd = x[:d].copy(), x[d : 2 * d].copy()
     equations = list(plant.axis_equations(t, q, qd, np.asarray(u, dtype=float)))
     from . import AxisEquation
 
@@ -65,11 +65,11 @@ class _FrictionEvent(StateEvent):
         u = np.asarray(self.loop.inputs(t, x), dtype=float)
         return q, qd, u
 
-    def _switch(self, t, x, cause: str) -> EventAction:
+    def _switch(self, t, x, cause: str, leaving: float | None = None) -> EventAction:
         """The stick test (or the branch found) at x with ẋ = 0 exactly; a jam has already stopped the axis."""
         drive = self.drive
         q, qd, u = self._qu(t, x)
-        info = drive.select_mode(t, q, qd, u)
+        info = drive.select_mode(t, q, qd, u, leaving=leaving)
         mode = info["mode"]
         data = {"axis": drive.axis, "cause": cause, "mode": mode, "input_force": drive.input_force(u[drive.index])}
         if "holding_force" in info:
@@ -178,7 +178,8 @@ class Breakaway(_FrictionEvent):
     def handle(self, t, x, context):
         x = np.array(x, dtype=float)
         x[self.d + self.drive.index] = 0.0
-        action = self._switch(t, x, f"input left the friction cone ({self.side} side)")
+        action = self._switch(t, x, f"input left the friction cone ({self.side} side)",
+                              leaving=-1.0 if self.side == "low" else 1.0)
         if action.kind == "friction_jam":
             action.state = None
             action.restart = False  # still stuck: nothing changed but the record

@@ -41,6 +41,8 @@ import numpy as np
 from .base import AxisEquation, Drive
 
 STICK, FORWARD, BACKWARD = "stuck", "forward", "backward"
+#: At a breakaway located on the friction cone's edge the acceleration is zero to rounding: relative tolerance.
+EDGE_TOLERANCE = 1e-6
 #: Branch -> s.
 _SIGN = {FORWARD: 1.0, BACKWARD: -1.0}
 
@@ -167,9 +169,10 @@ class FrictionLeadscrewDrive(Drive):
         _, qdd = self._with_mode(mode, lambda: self.plant.state_derivative(t, q, qd, np.array(u, dtype=float)))
         return (self.input_force(u[self.index]) - self.screw_inertia * qdd[self.index]) / self.g(mode)
 
-    def consistent(self, mode: str, direction: float, t, q, qd, u) -> bool:
+    def consistent(self, mode: str, direction: float, t, q, qd, u, at_edge: bool = False) -> bool:
         """Whether sliding in ``direction`` (sign of ẋ) on branch ``mode`` is consistent: sign(ẋ F_c) = s and, at
-        rest, the acceleration points the way of the motion."""
+        rest, the acceleration points the way of the motion (``at_edge``: u is on the friction cone's edge, where
+        the acceleration starts from zero, so it must only not point the other way)."""
         a0, c = self.plant.axis_response(t, q, qd, u, self.index, self._others(t, q, qd, u))
         g, uk = self.g(mode), self.input_force(u[self.index])
         denominator = g + c * self.screw_inertia
@@ -177,7 +180,11 @@ class FrictionLeadscrewDrive(Drive):
             return False
         acceleration = (g * a0 + c * uk) / denominator
         nut = (uk - self.screw_inertia * a0) / denominator
-        return nut * direction * _SIGN[mode] >= 0.0 and (qd[self.index] != 0.0 or acceleration * direction > 0.0)
+        if qd[self.index] != 0.0:
+            return nut * direction * _SIGN[mode] >= 0.0
+        scale = (abs(g * a0) + abs(c * uk)) / abs(denominator)
+        floor = -EDGE_TOLERANCE * scale if at_edge else 0.0
+        return nut * direction * _SIGN[mode] >= 0.0 and acceleration * direction > floor
 
     def _others(self, t, q, qd, u):
         """The other axes' equations (this one's is replaced by the caller)."""
@@ -188,10 +195,11 @@ class FrictionLeadscrewDrive(Drive):
         return FORWARD if direction * nut_force >= 0.0 else BACKWARD
 
     # ------------------------------------------------------------------ mode selection
-    def select_mode(self, t, q, qd, u) -> dict:
+    def select_mode(self, t, q, qd, u, leaving: float | None = None) -> dict:
         """Choose the mode for the state (q, q̇) and inputs u (all three axes), set it and return what was found:
         ``{"mode", "holding_force", "cone", "jam"}``. At rest: stuck if u lies in the friction cone, else sliding
-        the way u overcomes it (or jammed if that is inconsistent). Moving: the consistent branch."""
+        the way u overcomes it (or jammed if that is inconsistent); ``leaving`` (+1: above the cone, −1: below)
+        says that u is crossing the cone's edge now (a breakaway located on it). Moving: the consistent branch."""
         u = np.asarray(u, dtype=float)
         k = self.index
         uk = self.input_force(u[k])
@@ -199,13 +207,13 @@ class FrictionLeadscrewDrive(Drive):
             F_h = self.holding_force(t, q, qd, u)
             low, high = self.friction_cone(F_h)
             info = {"holding_force": F_h, "cone": (low, high), "jam": False}
-            if low <= uk <= high:
+            if leaving is None and low <= uk <= high:
                 self.mode = STICK
                 return {**info, "mode": STICK}
-            direction = 1.0 if uk > high else -1.0
+            direction = float(leaving) if leaving is not None else (1.0 if uk > high else -1.0)
             # the nut pushes the way of F_h at the start of the motion (F_c = F_h + O(ẍ))
             mode = self.branch_for(direction, F_h if F_h != 0.0 else direction)
-            if self.consistent(mode, direction, t, q, qd, u):
+            if self.consistent(mode, direction, t, q, qd, u, at_edge=leaving is not None):
                 self.mode, self.direction = mode, direction
                 return {**info, "mode": mode, "direction": direction}
             self.mode = STICK

@@ -33,6 +33,8 @@ from .end_stop import LOWER, UPPER
 #: rises by v²/2a ~ 1e-13 m).
 REST_SPEED = 1e-6
 _SIDE = {UPPER: 1.0, LOWER: -1.0}
+#: The clear side's witness value on the surface of a rigid stop just left, m.
+_SURFACE = 1e-15
 
 
 def _servo_state(context, x, name="z_r"):
@@ -247,12 +249,18 @@ class _Impact(StateEvent):
     def witness(self, t, x):
         if self.stops.resting == self.side:
             return -1.0
-        return self.stops.gap(self.side, x)
+        gap = self.stops.gap(self.side, x)
+        # Moving away from the stop (just after a rebound, which leaves r on the surface) the witness is kept
+        # strictly on the clear side, so the next landing is located as a crossing from below even when the
+        # rebound is so small that r lands again within the integrator's next step.
+        if self.n * float(x[self.stops.plant.dof]) <= 0.0:
+            return min(gap, -_SURFACE)
+        return gap
 
     def handle(self, t, x, context):
         stops, plant, d = self.stops, self.stops.plant, context.dof
         x = np.array(x, dtype=float)
-        q, qd = x[:d], x[d : 2 * d]
+        q, qd = x[:d].copy(), x[d : 2 * d].copy()
         v = float(qd[0])
         if self.n * v <= 0.0:  # touched without approaching (e.g. at the end of a rest): nothing to do
             return EventAction(record=False)
