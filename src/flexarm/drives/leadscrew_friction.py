@@ -41,8 +41,6 @@ import numpy as np
 from .base import AxisEquation, Drive
 
 STICK, FORWARD, BACKWARD = "stuck", "forward", "backward"
-#: At a breakaway located on the friction cone's edge the acceleration is zero to rounding: relative tolerance.
-EDGE_TOLERANCE = 1e-6
 #: Branch -> s.
 _SIGN = {FORWARD: 1.0, BACKWARD: -1.0}
 
@@ -171,8 +169,8 @@ class FrictionLeadscrewDrive(Drive):
 
     def consistent(self, mode: str, direction: float, t, q, qd, u, at_edge: bool = False) -> bool:
         """Whether sliding in ``direction`` (sign of ẋ) on branch ``mode`` is consistent: sign(ẋ F_c) = s and, at
-        rest, the acceleration points the way of the motion (``at_edge``: u is on the friction cone's edge, where
-        the acceleration starts from zero, so it must only not point the other way)."""
+        rest, the acceleration points the way of the motion (``at_edge``: u is on the friction cone's edge and
+        moving past it, where the acceleration starts from zero)."""
         a0, c = self.plant.axis_response(t, q, qd, u, self.index, self._others(t, q, qd, u))
         g, uk = self.g(mode), self.input_force(u[self.index])
         denominator = g + c * self.screw_inertia
@@ -182,9 +180,11 @@ class FrictionLeadscrewDrive(Drive):
         nut = (uk - self.screw_inertia * a0) / denominator
         if qd[self.index] != 0.0:
             return nut * direction * _SIGN[mode] >= 0.0
-        scale = (abs(g * a0) + abs(c * uk)) / abs(denominator)
-        floor = -EDGE_TOLERANCE * scale if at_edge else 0.0
-        return nut * direction * _SIGN[mode] >= 0.0 and acceleration * direction > floor
+        if at_edge:
+            # ẍ starts from zero on the edge and grows as c·Δu/(g_s + c m_s) while u moves on past it: the way
+            # of the motion iff g_s + c m_s > 0 (else the jam regime)
+            return nut * direction * _SIGN[mode] >= 0.0 and denominator > 0.0
+        return nut * direction * _SIGN[mode] >= 0.0 and acceleration * direction > 0.0
 
     def _others(self, t, q, qd, u):
         """The other axes' equations (this one's is replaced by the caller)."""
