@@ -3,6 +3,7 @@ the report scenarios pinned, `flexarm run base --set model.preset=physical` keep
 clear errors for a stroke that does not fit the arm."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -95,7 +96,7 @@ def test_the_auto_stroke_and_its_checks():
 
 
 def _cli(*args, cwd):
-    env = {"PYTHONPATH": SRC, "PATH": "/usr/bin:/bin", "HOME": str(cwd), "MPLBACKEND": "Agg"}
+    env = {**os.environ, "PYTHONPATH": SRC, "MPLBACKEND": "Agg"}
     return subprocess.run([sys.executable, "-m", "flexarm", *args], capture_output=True, text=True, cwd=cwd,
                           env=env, timeout=600)
 
