@@ -177,6 +177,13 @@ def finalize(result, config, plant, controller=None, evaluated_events: bool = Tr
             result.message = "diverged: " + result.message
     if controller is not None and len(result.t):
         _finish_contacts(result, plant, controller)
+    if config.end_stops_active:
+        r_min, r_max = config.stroke()
+        target = float(config.reference.r)
+        if not r_min <= target <= r_max:
+            end = r_max if target > r_max else r_min
+            result.warnings.insert(0, f"the r reference {target:g} m lies beyond the stroke's end {end:g} m: r stops "
+                                      "on the end stop and the r servo's integrator winds up against it")
     result.metadata["validity"] = validity_record(result, config, plant)
 
 

@@ -55,8 +55,8 @@ def compiled_unsupported_reason(plant) -> str | None:
     kinds = [d.kind for d in getattr(plant, "axis_drives", ())]
     if "leadscrew_friction" in kinds:
         return "drive 'leadscrew_friction' runs on the reference path (its stick-slip events are not compiled yet)"
-    names = [getattr(e, "name", type(e).__name__) for e in (*getattr(plant, "force_elements", ()),
-                                                             *getattr(plant, "event_sources", ()))]
+    names = [e.name for e in (*getattr(plant, "force_elements", ()), *getattr(plant, "event_sources", ()))
+             if getattr(e, "name", None)]
     if names:
         return f"force elements ({', '.join(names)}) run on the reference path (not compiled yet)"
     return None
