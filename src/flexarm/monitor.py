@@ -12,7 +12,8 @@ coming back):
 ``diverged``
     |tip deflection|/r reaches ``solver.diverged_relative_deflection`` (default 1: the tip has moved by as
     much as the beam is long): the run stops with status ``"diverged"`` (exit 3), everything up to then kept.
-    A state that stops being finite ends the run as diverged too.
+    A state that stops being finite after t = 0 ends the run as diverged too (one that cannot be evaluated at
+    its initial state has failed).
 ``geometry_peak``
     each local maximum of r while r > L2 (ṙ falling through 0): the excursion's peak, exactly.
 
@@ -168,10 +169,13 @@ def finalize(result, config, plant, controller=None, evaluated_events: bool = Tr
     """Status ``diverged``, contacts still on, the sample checks and the validity record (in place)."""
     if not getattr(plant, "checks_telescoping_geometry", True) or not hasattr(plant, "tip_deflection"):
         return
-    kinds = [e.get("kind") for e in result.events]
+    last = result.events[-1] if result.events else {}
+    # A run diverges while it runs: a state (or its derivative) that stops being finite after t = 0. One that
+    # cannot be evaluated at its initial state (an absurd input) has failed, not diverged.
+    ran_away = last.get("kind") == DIVERGED or (last.get("kind") == "non_finite_state" and last.get("time", 0.0) > 0.0)
     if not evaluated_events:
         _check_samples(result, config, plant)
-    elif result.status != "completed" and kinds and kinds[-1] in (DIVERGED, "non_finite_state"):
+    if result.status not in ("completed", DIVERGED) and ran_away:
         result.status = DIVERGED
         if not result.message.startswith("diverged"):
             result.message = "diverged: " + result.message
