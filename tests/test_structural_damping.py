@@ -89,5 +89,5 @@ def test_bad_damping_values_are_clear_errors(make_config):
         make_config(arm={"damping_ratio": 1.0})
     with pytest.raises(ParameterError, match=r"arm\.damping_ratio\[1\] = -0\.1 is out of range"):
         make_config(arm={"damping_ratio": [0.1, -0.1]})
-    with pytest.raises(ParameterError, match=r"must be one value or have modes\.n = 2 entries, not 3"):
+    with pytest.raises(ParameterError, match=r"must be one value or have modes\.n = 2 entries \(the modes per direction, lowest first\), not 3"):
         make_config(arm={"damping_ratio": [0.1, 0.1, 0.1]})

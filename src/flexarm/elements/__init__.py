@@ -26,8 +26,8 @@ __all__ = ["ElasticEndStops", "ModalDamping", "install", "compiled_unsupported_r
 def install(plant, config) -> None:
     """Add the damping, end stops and their events that ``config`` (a :class:`~flexarm.parameters.RunConfig`)
     asks for to ``plant`` (in place)."""
-    if config.arm.damped and plant.n > 0:
-        plant.force_elements.append(ModalDamping(plant, config.arm.damping_ratios(plant.n)))
+    if config.arm.damped and plant.dof > 3:
+        plant.force_elements.append(ModalDamping(plant, config.arm.damping_ratios(modes_per_direction(config))))
     if config.end_stops_active:
         r_min, r_max = config.stroke()
         r_axis = config.axes.r
@@ -48,6 +48,12 @@ def _contacts(stops):
     from .contact import ElasticContactEvents
 
     return ElasticContactEvents(stops)
+
+
+def modes_per_direction(config) -> int:
+    """Flexible modes per bending direction of the configured model: n (case 2), n1 + n (case 1)."""
+    n = config.modes.n
+    return n + getattr(config.modes, "n1", 0) if getattr(config.model, "case", 2) == 1 else n
 
 
 def compiled_unsupported_reason(plant) -> str | None:

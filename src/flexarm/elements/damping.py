@@ -44,7 +44,8 @@ class ModalDamping:
         self.plant = plant
         self.model = plant.model
         self.ratios = np.asarray(ratios, dtype=float)
-        self.groups = [np.asarray(g) for g in self.model.flexible_groups]
+        groups = self.model.flexible_groups
+        self.groups = [np.asarray(g) for g in (groups.values() if isinstance(groups, dict) else groups)]
         self._by_r = bool(getattr(self.model, "flexible_matrices_depend_on_r_only", False))
         self._cache_key = None
         self._cache = None
@@ -53,15 +54,37 @@ class ModalDamping:
         """Per direction: (ω_i in rad/s ascending, mass-normalised Φ (columns), indices) of the clamped arm at q."""
         q = np.asarray(q, dtype=float)
         M = self.plant.mass_matrix(q)
-        K = np.zeros_like(M)
-        flex = np.arange(3, self.plant.dof)
-        K[np.ix_(flex, flex)] = self.model.bending_stiffness(self.plant.arm, float(q[0]))
+        K = self.stiffness(q)
         out = []
         for g in self.groups:
             ix = np.ix_(g, g)
             w2, phi = linalg.eigh(K[ix], M[ix])
             out.append((np.sqrt(np.clip(w2, 0.0, None)), phi, g))
         return out
+
+    def stiffness(self, q) -> np.ndarray:
+        """The bending stiffness (dof × dof, N/m on the flexible coordinates) at q's configuration: the model's
+        ``bending_stiffness(arm, r)`` if it has one (case 2: EI ε_i⁴/r³), else −∂f/∂q_f of the generated elastic
+        force term, which is linear in the flexible coordinates (any model, e.g. case 1)."""
+        dof = self.plant.dof
+        flex = np.concatenate(self.groups)
+        K = np.zeros((dof, dof))
+        if hasattr(self.model, "bending_stiffness"):
+            flex2 = np.arange(3, dof)
+            K[np.ix_(flex2, flex2)] = self.model.bending_stiffness(self.plant.arm, float(q[0]))
+            return K
+        row = list(self.model.eom.FORCE_TERMS).index("elastic")
+        base = np.array(q, dtype=float)
+        base[flex] = 0.0
+        zero = [0.0] * dof
+        f0 = np.asarray(self.model.eom.generalized_forces(base.tolist(), zero, self.plant.param_values)[row])
+        for j in flex:
+            probe = base.copy()
+            probe[j] = 1.0
+            fj = np.asarray(self.model.eom.generalized_forces(probe.tolist(), zero, self.plant.param_values)[row])
+            K[:, j] = f0 - fj
+        K[np.ix_(flex, flex)] = 0.5 * (K[np.ix_(flex, flex)] + K[np.ix_(flex, flex)].T)
+        return K
 
     def damping_blocks(self, q) -> list[tuple[np.ndarray, np.ndarray]]:
         """(indices, C block in N·s/m) per direction at q."""

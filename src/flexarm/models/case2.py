@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..generated import load_equations
+from ..generated import load_equations, load_jacobians
 from ..modes import ClampedFreeModes
 from ..results import result_labels
 
@@ -54,11 +54,23 @@ class Case2Model:
             values[name] = self.modes.integral(power, tuple(tuple(f) for f in factors))
         return np.array([values[name] for name in self.eom.PARAMETERS], dtype=float)
 
+    def jacobians(self):
+        """The generated exact Jacobians ``lin_n{n}`` (:mod:`flexarm.analysis.linearize`)."""
+        return load_jacobians(self.n)
+
     @property
-    def flexible_groups(self) -> list[np.ndarray]:
-        """Indices of the flexible coordinates by direction: [q1_1..q1_n (V), q2_1..q2_n (W)]; the two
-        directions have the same modes (and are uncoupled with the axes at rest)."""
-        return [np.arange(3, 3 + self.n), np.arange(3 + self.n, 3 + 2 * self.n)]
+    def flexible_groups(self) -> dict:
+        """Indices of q per bending direction: {"V": [q1_1…], "W": [q2_1…]}."""
+        return {"V": list(range(3, 3 + self.n)), "W": list(range(3 + self.n, 3 + 2 * self.n))}
+
+    #: What the positions of :meth:`deflection_basis` are, and their symbol on a figure axis.
+    shape_coordinate = "ξ = y/r along the protruding part of beam 2"
+    shape_axis = ("ξ", "ξ = y / r [–]")
+
+    def deflection_basis(self, r: float, s) -> np.ndarray:
+        """Deflection of one direction at ξ = y/r = ``s`` of the protruding part per unit of each of its
+        modal coordinates, shape (n, len(s)) (the rows of :attr:`flexible_groups` ``["V"]`` or ``["W"]``)."""
+        return self.modes.shape(np.atleast_1d(np.asarray(s, dtype=float))).reshape(self.n, -1)
 
     #: The flexible block of M and the bending stiffness depend on the configuration only through r
     #: (M_ff = ρA2 r I + m_p Φ(1)Φ(1)ᵀ per direction; K = EI/r³ diag(ε_i⁴)).
@@ -70,8 +82,9 @@ class Case2Model:
         k = arm.EI * self.modes.eigenvalues**4 / r**3
         return np.diag(np.concatenate([k, k]))
 
-    def tip_deflection_matrix(self) -> np.ndarray:
-        """Rows mapping q to the payload's deflections (V, W) in m, shape (2, dof): Σ Φ_i(1) q1_i, Σ Φ_i(1) q2_i."""
+    def tip_deflection_matrix(self, q=None) -> np.ndarray:
+        """Rows mapping q to the payload's deflections (V, W) in m, shape (2, dof): Σ Φ_i(1) q1_i, Σ Φ_i(1) q2_i
+        (linear in q: the same at every ``q``)."""
         C = np.zeros((2, self.dof))
         tip = self.modes.tip_values()
         C[0, 3 : 3 + self.n] = tip

@@ -23,11 +23,14 @@ _ARM_SPECS: dict[str, _Spec] = {
     # The report gives EI in "Pa"; a flexural rigidity is N·m².
     "EI": _real("N·m²", "flexural rigidity of beam 2", **_POS),
     "g": _real("m/s²", "gravitational acceleration", **_NONNEG),
+    "EI1": _real("N·m²", "flexural rigidity of beam 1 (model.case = 1 only; default: beam 1 as the aluminium "
+                 "sleeve of beam 2, docs/model.md)", **_POS),
     "min_overlap": _real("m", "shortest length of beam 2 that must stay inside beam 1 for the telescope to hold "
                          "(bounds the stroke of r: axes.r.stroke)", note=" and < arm.L2", **_NONNEG),
-    "damping_ratio": _Spec("real_or_reals", "", "modal damping ratio ζ of the flexible modes of beam 2 (one value "
-                           "for every mode, or one per mode i = 1..modes.n, the same for V and W; 0: undamped as the "
-                           "report)", lo=0.0, hi=1.0, hi_open=True, note=" (a list: modes.n entries)"),
+    "damping_ratio": _Spec("real_or_reals", "", "modal damping ratio ζ of the flexible modes (one value for every "
+                           "mode, or one per mode of a direction, lowest first, the same for V and W; 0: undamped as "
+                           "the report)", lo=0.0, hi=1.0, hi_open=True,
+                           note=" (a list: modes.n entries; case 1: modes.n1 + modes.n)"),
 }
 
 
@@ -36,7 +39,7 @@ class ArmParameters:
     """Geometry, masses and material of the arm (TOML table ``[arm]``).
 
     The report's standard values are the defaults. Beam 2 is the flexible,
-    telescoping link; beam 1 is rigid. One material (``rho``) is used for the
+    telescoping link; beam 1 is rigid (case 2) or flexible (case 1). One material (``rho``) is used for the
     rigid and flexible parts of beam 2, so its mass is ``m2 = rho·A2·L2``.
 
     Parameters
@@ -66,6 +69,11 @@ class ArmParameters:
         writes the unit as "Pa"; a flexural rigidity is N·m².)
     g : float
         Gravitational acceleration, m/s² (>= 0). Default 9.81.
+    EI1 : float
+        Flexural rigidity of beam 1, N·m² (> 0), used by case 1
+        (``model.case = 1``) only. Default 4806: the report gives none; beam 1
+        taken as the aluminium sleeve beam 2 slides in, with the report's m1 and
+        L1 (:func:`flexarm.models.case1.constants.tube_flexural_rigidity`).
     min_overlap : float
         Shortest length of beam 2 that must stay inside beam 1, m (>= 0, < L2): the stroke of r ends at
         L2 − min_overlap (``axes.r.stroke``). Default 0.1. It only bounds the stroke; the model's own
@@ -90,6 +98,7 @@ class ArmParameters:
     m2: float | None = 0.9366
     EI: float = 1121.9
     g: float = 9.81
+    EI1: float = 4806.0
     min_overlap: float = 0.1
     damping_ratio: float | tuple = 0.0
 

@@ -184,10 +184,12 @@ class RunConfig:
             )
         n = self.modes.n
         zeta = self.arm.damping_ratio
-        if isinstance(zeta, tuple) and len(zeta) != n:
+        per_direction, what_n = (n, "modes.n") if self.model.case != 1 else (n + self.modes.n1, "modes.n1 + modes.n")
+        if isinstance(zeta, tuple) and len(zeta) != per_direction:
             raise ParameterError(
                 f"arm.damping_ratio = {format_value(list(zeta))} is out of range: must be one value or have "
-                f"modes.n = {n} entries, not {len(zeta)} ({_ARM_SPECS['damping_ratio'].what})"
+                f"{what_n} = {per_direction} entries (the modes per direction, lowest first), not {len(zeta)} "
+                f"({_ARM_SPECS['damping_ratio'].what})"
             )
         self._check_stroke()
         for name in ("q1", "q2", "q1_dot", "q2_dot"):

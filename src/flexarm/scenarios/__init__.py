@@ -16,6 +16,7 @@ scenario          run
 ``two-mass``      plant = "two-mass": the two-mass model of Figure 19, Figures 20-21
 ``soft-gear``     the soft run integrated as the report did (errata C15)
 ``base-physical`` the base run on the physical model (``model.preset = "physical"``)
+``base-case1``    the base run with both beams flexible (model.case = 1; the report derives case 1, runs none)
 ================  ==========================================================
 
 Every file names its ``model.preset``: a file without one gets ``"physical"`` (docs/model.md), so the
