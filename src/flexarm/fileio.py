@@ -34,6 +34,8 @@ def atomic_path(path, suffix: str = ""):
     os.close(fd)
     try:
         yield tmp
+        with open(tmp, "rb+") as fh:  # what the writer closed is on disk before the rename
+            os.fsync(fh.fileno())
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:

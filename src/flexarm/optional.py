@@ -4,9 +4,12 @@ flexarm's core needs only NumPy, SciPy, SymPy, python-control, Matplotlib and nu
 name a pip extra (``pyproject.toml`` ``[project.optional-dependencies]``):
 
 ``data``
-    xarray + netCDF4 (+ pandas, which xarray requires): labelled results, ``timeseries.nc``.
+    xarray + netCDF4 (+ pandas, which xarray requires): labelled results, ``timeseries.nc``, a sweep's
+    ``sweep.nc``, stability maps and trade-off curves as datasets.
 ``viz``
     imageio-ffmpeg (a wheel-installed ffmpeg) for MP4 animations, Pillow for GIF.
+``dask``
+    dask.distributed: sweeps on a Dask cluster (``flexarm sweep --scheduler``).
 
 A missing one raises :class:`MissingExtraError`, a :class:`~flexarm.errors.ParameterError`, so the command
 line prints the one-line message and exits with status 2.
