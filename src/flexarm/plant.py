@@ -131,18 +131,49 @@ class FlexibleArm:
         self.axis_drives = tuple(make_drive(name, k, d, arm, m)
                                  for k, (name, d, m) in enumerate(zip(RIGID_AXES, self.drives, self.motions)))
         self.force_elements: list = []
+        #: Objects with ``events()`` (state events, :mod:`flexarm.events`) beyond the drives and force elements,
+        #: e.g. the contacts of the end stops (:mod:`flexarm.elements.contact`).
+        self.event_sources: list = []
         self._partitions: dict = {}
+        for drive in self.axis_drives:  # a drive that needs the plant (a holding force, a response)
+            if hasattr(drive, "attach"):
+                drive.attach(self)
         fixed = tuple(d.always_driven for d in self.axis_drives)
         F, C, self._ix_ff, self._ix_fc = self._partition(fixed)
         self.free_coordinates, self.driven_coordinates = F, C
+
+    def events(self) -> list:
+        """The plant's state events (:mod:`flexarm.events`): those of its drives (e.g. stick and slip of a friction
+        screw), force elements and event sources (end-stop contacts), in that order."""
+        out = []
+        for source in (*self.axis_drives, *self.force_elements, *self.event_sources):
+            if hasattr(source, "events"):
+                out.extend(source.events())
+        return out
+
+    @property
+    def discrete_modes(self) -> dict:
+        """The discrete modes of the drives and stops that have them (e.g. ``{"r_drive": "stuck"}``)."""
+        modes = {}
+        for drive in self.axis_drives:
+            if getattr(drive, "mode", None) is not None:
+                modes[f"{drive.axis}_drive"] = drive.mode
+        for source in self.event_sources:
+            if hasattr(source, "resting"):
+                modes["r_stop"] = source.resting or "free"
+        return modes
 
     @classmethod
     def from_config(cls, config) -> FlexibleArm:
         """Build the plant from a :class:`flexarm.parameters.RunConfig`."""
         from .models import model_for
 
+        from .elements import install
+
         motions = {a: config.motion_for(a) for a in RIGID_AXES if getattr(config.axes, a).drive == "prescribed"}
-        return cls(config.arm, config.modes, config.model, config.axes, motions, model=model_for(config))
+        plant = cls(config.arm, config.modes, config.model, config.axes, motions, model=model_for(config))
+        install(plant, config)  # end stops and damping, if the configuration asks for them
+        return plant
 
     def _partition(self, driven: tuple):
         """(free indices, driven indices, ix_ff, ix_fc) for the rigid axes' driven flags (cached)."""
@@ -205,7 +236,11 @@ class FlexibleArm:
         )
 
     def axis_equations(self, t: float, q, qd, u) -> tuple:
-        """Each rigid axis' :class:`~flexarm.drives.AxisEquation` at (t, q, q̇, u), from its drive."""
+        """Each rigid axis' :class:`~flexarm.drives.AxisEquation` at (t, q, q̇, u), from its drive.
+
+        ``last_inputs`` keeps ``u`` (all axes) for a drive whose equation needs the others' inputs.
+        """
+        self.last_inputs = u
         return tuple(d.equation(t, q, qd, u[k]) for k, d in enumerate(self.axis_drives))
 
     def state_derivative(self, t: float, q, qd, u):
@@ -218,9 +253,23 @@ class FlexibleArm:
         """
         q = np.asarray(q, dtype=float)
         qd = np.asarray(qd, dtype=float)
+        q_rate, qdd, _, _ = self.solve(t, q, qd, self.axis_equations(t, q, qd, u))
+        return q_rate, qdd
+
+    def solve(self, t: float, q, qd, equations):
+        """(q̇, q̈, M, f) of the arm with the rigid axes' ``equations`` (one
+        :class:`~flexarm.drives.AxisEquation` per axis): M with the drives' added inertias and f with the drive
+        forces and the force elements, so that the reaction on a driven axis k is (M q̈ − f)_k.
+
+        Raises
+        ------
+        SingularMassMatrixError
+            if the free block of the arm's mass matrix is not positive definite.
+        """
+        q = np.asarray(q, dtype=float)
+        qd = np.asarray(qd, dtype=float)
         q_rate = qd.copy()
         qdd = np.zeros(self.dof)
-        equations = self.axis_equations(t, q, qd, u)
         # Checks in the simulator's documented order (flexarm.simulator): M finite, f finite, then the
         # positive-definiteness test.  The generated code runs on Python floats, whose ** raises
         # OverflowError where NumPy would give inf: both are the same non-finite model.
@@ -229,6 +278,7 @@ class FlexibleArm:
             f = self._model_forces(q, qd)
         except OverflowError:
             M = f = None
+        negative = False  # a drive adding a negative inertia (a back-driven self-locking screw)
         for k, eq in enumerate(equations):
             if eq.driven:
                 qdd[k] = eq.acceleration
@@ -237,16 +287,37 @@ class FlexibleArm:
             elif f is not None:
                 f[k] += eq.force
                 if eq.added_inertia:
+                    negative = negative or eq.added_inertia < 0
                     M[k, k] += eq.added_inertia
         if M is None or not np.isfinite(M).all():
             raise NonFiniteModelError(f"the mass matrix is not finite at t = {t:.6g} s (r = {q[0]:.6g} m)")
-        for element in self.force_elements:
-            f += element.generalized_force(t, q, qd)
+        if self.force_elements:
+            applied = np.zeros(self.dof)
+            for element in self.force_elements:
+                applied += element.generalized_force(t, q, qd)
+            f += applied
+            for k, eq in enumerate(equations):
+                if eq.driven and eq.mobility and not eq.held:
+                    qdd[k] += eq.mobility * applied[k]
         if not np.isfinite(f).all():
             raise NonFiniteModelError(f"the generalized forces are not finite at t = {t:.6g} s")
         F, C, ix_ff, ix_fc = self._partition(tuple(eq.driven for eq in equations))
         rhs = f[F] - M[ix_fc] @ qdd[C]
         M_ff = M[ix_ff]
+        if negative:  # the arm's own block decides the S flag; the drive's equation may make the sum indefinite
+            arm_ff = M_ff.copy()
+            for i, k in enumerate(F):
+                if k < len(equations) and not equations[k].driven:
+                    arm_ff[i, i] -= equations[k].added_inertia
+            self._check_positive_definite(arm_ff, t, q)
+            qdd[F] = np.linalg.solve(M_ff, rhs)
+            return q_rate, qdd, M, f
+        self._check_positive_definite(M_ff, t, q)
+        qdd[F] = np.linalg.solve(M_ff, rhs)
+        return q_rate, qdd, M, f
+
+    @staticmethod
+    def _check_positive_definite(M_ff, t, q) -> None:
         try:
             # Cholesky only as the positive-definiteness test (the report's S flag): it is cheap at this
             # size, and cond(M_ff) >= (max/min of its diagonal)²; beyond 1e14 a solve would be noise.
@@ -260,8 +331,6 @@ class FlexibleArm:
             raise SingularMassMatrixError(
                 f"mass matrix of the free coordinates is singular ({what}) at t = {t:.6g} s, "
                 f"r = {q[0]:.6g} m, theta = {q[1]:.6g} rad", kappa)
-        qdd[F] = np.linalg.solve(M_ff, rhs)
-        return q_rate, qdd
 
     def free_mass_block(self, t: float, q, qd, u) -> np.ndarray:
         """The block of M that :meth:`state_derivative` solves at (t, q, q̇, u): the rows and columns of the free
@@ -269,7 +338,9 @@ class FlexibleArm:
         equations = self.axis_equations(t, q, qd, u)
         M = self.mass_matrix(q)
         for k, eq in enumerate(equations):
-            if not eq.driven and eq.added_inertia:
+            # a negative added inertia (a back-driven self-locking screw) is left out: as in solve(), the
+            # arm's own block decides whether the mass matrix is singular
+            if not eq.driven and eq.added_inertia > 0:
                 M[k, k] += eq.added_inertia
         return M[self._partition(tuple(eq.driven for eq in equations))[2]]
 
@@ -287,6 +358,29 @@ class FlexibleArm:
             return np.nan
         return condition_number(M_ff)
 
+    def reactions(self, t: float, q, qd, u) -> np.ndarray:
+        """Generalized force each driven rigid axis' drive applies to produce its motion, (M q̈ − f)_k (N or
+        N·m; NaN for a free axis): e.g. the holding force of a locked screw, including what the force
+        elements (an end stop) push on it."""
+        equations = self.axis_equations(t, q, qd, u)
+        _, qdd, M, f = self.solve(t, q, qd, equations)
+        out = (M @ qdd - f)[: len(RIGID_AXES)]
+        out[[not eq.driven for eq in equations]] = np.nan
+        return out
+
+    def axis_response(self, t: float, q, qd, u, k: int, equations=None) -> tuple[float, float]:
+        """(a0, c) of rigid axis ``k`` set free with no drive force on it, the other axes as their drives say:
+        q̈_k = a0 + c·F for a generalized force F on the axis (a0 in m/s² or rad/s², c = (M_FF⁻¹)_kk in 1/kg or
+        1/(kg·m²)). The holding force of the axis at rest is −a0/c; an impulse P along it changes q̇_k by c·P."""
+        from .drives import AxisEquation
+
+        equations = list(self.axis_equations(t, q, qd, u) if equations is None else equations)
+        equations[k] = AxisEquation(driven=False)
+        _, qdd, M, f = self.solve(t, q, qd, equations)
+        F, _, ix_ff, _ = self._partition(tuple(eq.driven for eq in equations))
+        unit = (F == k).astype(float)
+        c = float(np.linalg.solve(M[ix_ff], unit) @ unit)
+        return float(qdd[k]), c
     # ------------------------------------------------------------------ invariants
     def energies(self, q, qd) -> dict:
         """Energies (J): kinetic, gravity (the selected model), strain, axial, and their total.

@@ -1,6 +1,7 @@
 """``flexarm init``: start your own arm: NAME.toml, a complete commented configuration to edit and run.
 
-    flexarm init my_arm                        # my_arm.toml from the report's base run
+    flexarm init my_arm                        # my_arm.toml from the base run on the physical model
+    flexarm init my_arm --from base            # ... or from the report's base run (the report's model)
     flexarm init my_arm --from fast --set arm.mp=0.2
     flexarm run my_arm.toml --out results/my_arm
 
@@ -21,8 +22,9 @@ HELP = "write NAME.toml, a complete commented configuration to edit (start your 
 
 def add_arguments(parser) -> None:
     parser.add_argument("name", help="name of the run; the file is NAME.toml (or NAME itself if it ends in .toml)")
-    parser.add_argument("--from", dest="scenario", default="base",
-                        help="scenario (or TOML file) to start from (default: base, the report's base run)")
+    parser.add_argument("--from", dest="scenario", default="base-physical",
+                        help="scenario (or TOML file) to start from (default: base-physical, the report's base run "
+                             "on the physical model, as one's own arm should be; base: the report's model)")
     add_overrides(parser)
     parser.add_argument("--force", action="store_true", help="overwrite an existing file")
 

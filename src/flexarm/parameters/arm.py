@@ -26,6 +26,12 @@ _ARM_SPECS: dict[str, _Spec] = {
     "g": _real("m/s²", "gravitational acceleration", **_NONNEG),
     "EI1": _real("N·m²", "flexural rigidity of beam 1 (model.case = 1 only; default: beam 1 as the aluminium "
                  "sleeve of beam 2, docs/model.md)", **_POS),
+    "min_overlap": _real("m", "shortest length of beam 2 that must stay inside beam 1 for the telescope to hold "
+                         "(bounds the stroke of r: axes.r.stroke)", note=" and < arm.L2", **_NONNEG),
+    "damping_ratio": _Spec("real_or_reals", "", "modal damping ratio ζ of the flexible modes (one value for every "
+                           "mode, or one per mode of a direction, lowest first, the same for V and W; 0: undamped as "
+                           "the report)", lo=0.0, hi=1.0, hi_open=True,
+                           note=" (a list: modes.n entries; case 1: modes.n1 + modes.n)"),
 }
 
 
@@ -69,6 +75,14 @@ class ArmParameters:
         (``model.case = 1``) only. Default 4806: the report gives none; beam 1
         taken as the aluminium sleeve beam 2 slides in, with the report's m1 and
         L1 (:func:`flexarm.models.case1.constants.tube_flexural_rigidity`).
+    min_overlap : float
+        Shortest length of beam 2 that must stay inside beam 1, m (>= 0, < L2): the stroke of r ends at
+        L2 − min_overlap (``axes.r.stroke``). Default 0.1. It only bounds the stroke; the model's own
+        geometry stays valid up to r = L2.
+    damping_ratio : float or tuple of float
+        Modal damping ratio ζ of the flexible modes (0 <= ζ < 1): one value for every mode, or one per
+        mode index i = 1..n (the V and W modes i get the same ζ). Each mode of the clamped arm then decays
+        with its ζ at the current r (:mod:`flexarm.elements.damping`). Default 0 (undamped, as the report).
 
     Raises
     ------
@@ -86,6 +100,8 @@ class ArmParameters:
     EI: float = 1121.9
     g: float = 9.81
     EI1: float = 4806.0
+    min_overlap: float = 0.1
+    damping_ratio: float | tuple = 0.0
 
     def __post_init__(self) -> None:
         given_m2 = self.m2
@@ -131,6 +147,17 @@ class ArmParameters:
                 f"arm.L2 = {self.L2:g}, arm.mp = {self.mp:g}: these values are out of the range a simulation "
                 "can use (the inertia must be finite, kg·m²)"
             )
+
+    def damping_ratios(self, n: int) -> tuple:
+        """ζ of each of the ``n`` modes per direction (a single value repeated)."""
+        z = self.damping_ratio
+        return tuple(z) if isinstance(z, tuple) else (float(z),) * int(n)
+
+    @property
+    def damped(self) -> bool:
+        """Whether any flexible mode is damped (ζ > 0)."""
+        z = self.damping_ratio
+        return any(v > 0 for v in z) if isinstance(z, tuple) else z > 0
 
     @property
     def mass_per_length(self) -> float:

@@ -15,9 +15,9 @@ What it does:
    flexarm version and model fingerprint (:func:`model_fingerprint`: a digest of the generated equations and
    of the model's source files), and says so in the progress output and in the report; ``force=True``
    reruns everything.
-3. Builds the report from the providers in :data:`REPORT_SECTIONS` (overview, findings, figures, the
-   two-mass model, servo design, Appendix I, flexible frequencies, both beams flexible (case 1), stability map,
-   speed–accuracy trade-off,
+3. Builds the report from the providers in :data:`REPORT_SECTIONS` (overview, findings, figures, the base
+   run on the physical model, the two-mass model, servo design, Appendix I, flexible frequencies, both beams
+   flexible (case 1), stability map, speed–accuracy trade-off,
    validation, parameters,
    solver statistics, warnings, versions) and writes ``DIR/report.html`` (self-contained, :mod:`.html`) and
    ``DIR/findings.json``.
@@ -57,7 +57,7 @@ REPRODUCE_OUTPUT_STEP = FINDINGS_OUTPUT_STEP
 REPORT_TITLE = "flexarm: reproduction of “Dynamic simulation of a flexible robot arm and controller”"
 
 _MODEL_SOURCES = ("plant.py", "simulator.py", "runner.py", "modes.py", "motion.py", "parameters",
-                  "controllers", "generated", "models")
+                  "controllers", "generated", "models", "drives", "elements")
 
 
 
@@ -76,10 +76,10 @@ def report_scenarios() -> list[str]:
     return [name for _, name in sorted(found)]
 
 
-SUPPLEMENTARY_SCENARIOS = ("soft-gear", "base-case1")
+SUPPLEMENTARY_SCENARIOS = ("soft-gear", "base-case1", "base-physical")
 """Runs of the study that reproduce no report figure but explain one (the soft run integrated as the report
 did, which shows where Figure 26's growth comes from; errata C15) or extend the report (the base run with both
-beams flexible, case 1, which the report derives but does not run)."""
+beams flexible, case 1, which the report derives but does not run; the base run on the physical model)."""
 
 
 def model_fingerprint() -> str:
@@ -417,6 +417,16 @@ def versions_section(study: Study, out_dir: Path) -> Section:
     return Section("Versions", tables=[Table("Software used", ["Package", "Version"], rows)])
 
 
+def physical_provider(study: Study, out_dir: Path):
+    """The base run beside the same run on the physical model (:mod:`flexarm.reporting.physical`), if both ran."""
+    from .physical import physical_section
+
+    base, physical = study.runs.get("base"), study.runs.get("base-physical")
+    if base is None or physical is None:
+        return None
+    return physical_section(base.result, physical.result, base.config, physical.config, out_dir / "physical")
+
+
 def two_mass_provider(study: Study, out_dir: Path):
     """The two-mass model of Figure 19 (:func:`flexarm.two_mass.two_mass_section`), if it is part of flexarm.
 
@@ -501,6 +511,7 @@ REPORT_SECTIONS: list[Provider] = [
     findings_provider,
     figures_section,
     viewers_provider,
+    physical_provider,
     two_mass_provider,
     design_provider,
     equilibrium_provider,

@@ -14,8 +14,13 @@ scenario          run
 ``soft``          arm.g = 0, arm.EI = 17.04 N·m², Figures 24-28 (unstable)
 ``fast``          arm.g = 0, faster servo and its gains, Figures 29-35
 ``two-mass``      plant = "two-mass": the two-mass model of Figure 19, Figures 20-21
+``soft-gear``     the soft run integrated as the report did (errata C15)
+``base-physical`` the base run on the physical model (``model.preset = "physical"``)
 ``base-case1``    the base run with both beams flexible (model.case = 1; the report derives case 1, runs none)
 ================  ==========================================================
+
+Every file names its ``model.preset``: a file without one gets ``"physical"`` (docs/model.md), so the
+report's runs pin ``"report"``.
 """
 
 from __future__ import annotations
@@ -37,7 +42,7 @@ except ImportError:  # pragma: no cover - Python 3.10 keeps it in importlib.abc
     from importlib.abc import Traversable
 
 from ..errors import ParameterError, format_value
-from ..parameters import REPORT_FIGURE_COORDINATES, RunConfig, apply_overrides, load_config, tomllib
+from ..parameters import REPORT_FIGURE_COORDINATES, RunConfig, load_config, tomllib
 from ..parameters.config import DESCRIPTION_LENGTH, NAME_LENGTH, NAME_PATTERN
 from ..parameters.report import CAPTION_LENGTH
 from ..parameters.loading import _resolve_override_key
@@ -115,8 +120,10 @@ def load_scenario(name_or_path: str | os.PathLike[str], overrides: Iterable[str]
         contains a directory separator. A file without ``name`` is named
         after the file (``my_arm.toml`` -> ``my_arm``) when that is a valid name.
     overrides : iterable of str
-        ``--set`` style ``"dotted.key=value"`` overrides, applied last (see
-        :func:`flexarm.parameters.apply_overrides`).
+        ``--set`` style ``"dotted.key=value"`` overrides (see
+        :func:`flexarm.parameters.apply_overrides`), taken together with the
+        file's values: both count as given explicitly, so both win over a
+        ``model.preset`` either of them names.
 
     Returns
     -------
@@ -141,12 +148,12 @@ def load_scenario(name_or_path: str | os.PathLike[str], overrides: Iterable[str]
             raise ParameterError(
                 f"{path}: scenario file not found (bundled scenarios: {', '.join(list_scenarios())})"
             )
-        config = load_config(path)
+        # the overrides count as given together with the file's values (both win over a preset either names)
+        config = load_config(path, overrides=list(overrides))
         if config.name == "custom" and re.fullmatch(NAME_PATTERN, path.stem) and len(path.stem) <= NAME_LENGTH:
             config = replace(config, name=path.stem) if not _names_itself(path) else config
-    else:
-        config = load_config(scenario_path(str(name_or_path)))
-    return apply_overrides(config, list(overrides))
+        return config
+    return load_config(scenario_path(str(name_or_path)), overrides=list(overrides))
 
 
 def _names_itself(path: Path) -> bool:
