@@ -145,7 +145,10 @@ def test_every_numeric_table_column_has_a_unit(study):
     for table in parser.tables:
         if table["caption"].startswith("quoted from docs/"):  # the cited docs, included verbatim at the end
             continue
+        per_row_unit = "Unit" in table["header"]  # a table of quantities, each row in its own stated unit
         for c, head in enumerate(table["header"]):
+            if per_row_unit:
+                break
             cells = [row[c] for row in table["rows"] if c < len(row)]
             numbers = [x for x in cells if x not in ("", "—", "–", "-")]
             if numbers and all(_numeric(x) for x in cells) and not ("[" in head and "]" in head):

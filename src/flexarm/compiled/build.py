@@ -92,9 +92,17 @@ def _llvm():
 
 #: numba's C helpers that a cfunc's object code calls (numba defines them in its _helperlib extension, whose
 #: symbols are not exported): the same functions in LLVM IR, so that loading needs no numba.  The GIL pair is
-#: only used on a C callback's error path (the kernel raises nothing); nextafter is the C library's.
+#: only used on a C callback's error path (the kernel raises nothing); nextafter is the C library's.  NRT_Free
+#: (numba's runtime) appears in a callback wrapper whose body can raise (case 1's generated code lowered by
+#: numba): it frees a dynamically allocated exception record, which this code never allocates (no NRT_Allocate
+#: in it), so the C library's free stands in and loading still needs no numba.
 _SHIM_IR = """
 declare i32 @PyGILState_Ensure()
+declare void @free(ptr)
+define void @NRT_Free(ptr %p) {
+  call void @free(ptr %p)
+  ret void
+}
 declare void @PyGILState_Release(i32)
 declare double @nextafter(double, double)
 define void @numba_gil_ensure(ptr %state) {
@@ -112,7 +120,7 @@ define double @numba_nextafter(double %a, double %b) {
   ret double %v
 }
 """
-_SHIM_SYMBOLS = ("numba_gil_ensure", "numba_gil_release", "numba_nextafter")
+_SHIM_SYMBOLS = ("numba_gil_ensure", "numba_gil_release", "numba_nextafter", "NRT_Free")
 
 
 def _undefined_symbols(code: bytes) -> list[str]:
@@ -153,7 +161,25 @@ def _resolve(names) -> None:
             except ValueError:
                 continue
         else:
-            raise RuntimeError(f"compiled kernel: symbol {name!r} of the object code not found in this process")
+            address = _numba_helper(name)
+            if address is None:
+                raise RuntimeError(f"compiled kernel: symbol {name!r} of the object code not found in this process")
+            llvm.add_symbol(name, address)
+
+
+def _numba_helper(name: str):
+    """Address of one of numba's C helpers (``numba_<name>`` of its _helperlib), or None.
+
+    Code with a raise path that numba lowers itself (case 1's generated equations) refers to numba's exception
+    helpers (numba_do_raise, numba_unpickle, ...); only such a kernel imports numba to load them (~0.5 s).
+    """
+    if not name.startswith("numba_"):
+        return None
+    try:
+        from numba import _helperlib
+    except ImportError:  # pragma: no cover - the artefact was built with numba; loading it elsewhere needs it
+        return None
+    return _helperlib.c_helpers.get(name[len("numba_"):])
 
 
 _ENGINES = []  # the execution engines of loaded kernels: their machine code lives as long as they do

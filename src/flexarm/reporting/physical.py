@@ -33,7 +33,7 @@ def physical_section(base, physical, base_config, physical_config, out_dir) -> S
     theta = float(physical_config.reference.theta)
     sag = static_sag_breakdown(base_config, physical_config, float(base["r"][-1]), float(physical["r"][-1]), theta)
     sag_table = Table(f"Static tip deflection V at rest (θ = {theta:g} rad): the shorter beam and the gravity "
-                      "model, separated", ["Model", "r [m]", "tip V [m]", "change from the row above"],
+                      "model, separated", ["Model", "r [m]", "tip V [m]", "change from the row above [m]"],
                       [[s["model"], _fmt(s["r"]), _fmt(s["tip_V"]),
                         _fmt(s["tip_V"] - sag[i - 1]["tip_V"]) if i else "—"] for i, s in enumerate(sag)])
     fig, (ax_r, ax_v) = plt.subplots(2, 1, figsize=(7.0, 5.2), sharex=True)
