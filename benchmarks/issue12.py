@@ -1,0 +1,193 @@
+"""Every row of issue 12's speed table in one invocation: measured CPU and wall time, the target, the ratio.
+
+    PYTHONPATH=src python3 benchmarks/issue12.py                       # all rows except the test suite (~6 min)
+    PYTHONPATH=src python3 benchmarks/issue12.py --suite               # also time `python3 -m pytest` (+3-5 min)
+    PYTHONPATH=src python3 benchmarks/issue12.py --study results/study # reuse a reproduce study (else a fresh one)
+
+It calls the measuring functions of the topic benchmarks (bench_startup.py, bench_speed.py, bench_sweep.py,
+which print the detail of where the time goes) and prints one table at the end.  Every figure is a median
+over ``--repeat`` repetitions measured in this one invocation (ratios such as 2 workers against 1 are taken
+from the same invocation, under the same load); CPU time is user + system of the processes concerned.  The
+machine is shared: the load average is printed at the start and the end, and a wall-clock figure means
+little when the load exceeds the core count.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import platform
+import resource
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import bench_speed  # noqa: E402
+import bench_startup  # noqa: E402
+import bench_sweep  # noqa: E402
+
+
+def _load() -> str:
+    return "load average " + " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def _children_cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+class Table:
+    """Rows of (what, measured, CPU s, wall s, target, ratio, met)."""
+
+    def __init__(self):
+        self.rows = []
+
+    def add(self, what: str, measured: str, cpu, wall, target: str, ratio, met):
+        self.rows.append((what, measured, cpu, wall, target, ratio, met))
+        print(f"  -> {what}: {measured}; target {target}; " + ("met" if met else "NOT met"), flush=True)
+
+    def print(self):
+        head = ("issue 12 row", "measured", "CPU [s]", "wall [s]", "target", "ratio", "met")
+        widths = (44, 40, 8, 8, 30, 6, 4)
+        print("\n" + "  ".join(h.ljust(w) for h, w in zip(head, widths)))
+        for what, measured, cpu, wall, target, ratio, met in self.rows:
+            cells = (what, measured, "—" if cpu is None else f"{cpu:.3f}", "—" if wall is None else f"{wall:.3f}",
+                     target, "—" if ratio is None else f"{ratio:.2f}", "yes" if met else "NO")
+            print("  ".join(str(c).ljust(w) for c, w in zip(cells, widths)))
+
+
+def startup_rows(table: Table, repeat: int, tmp: str) -> None:
+    for label, args, target in bench_startup.COMMANDS:
+        if target is None:
+            continue
+        cpus, walls = bench_startup.measure(args, repeat, tmp)
+        cpu, wall = statistics.median(cpus), statistics.median(walls)
+        table.add(label + ", whole process", f"{cpu:.2f} s CPU", cpu, wall, f"<= {target} s CPU", cpu / target,
+                  cpu <= target)
+
+
+def cold_rows(table: Table) -> None:
+    for n, target in ((2, bench_speed.TARGET_COLD_CPU_S), (4, None)):
+        cache = tempfile.mkdtemp(prefix="flexarm-cold-")
+        try:
+            info = bench_speed.fresh_process(n, cache)
+        finally:
+            shutil.rmtree(cache, ignore_errors=True)
+        cpu, wall = info["process_cpu"], info["process_wall"]
+        if target is None:
+            table.add(f"first run, empty cache, n = {n}", f"{cpu:.1f} s CPU (no target; was 31 s)", cpu, wall,
+                      "—", None, True)
+        else:
+            table.add(f"first run, empty cache, n = {n}", f"{cpu:.1f} s CPU", cpu, wall, f"<= {target} s CPU",
+                      cpu / target, cpu <= target)
+    warm = bench_speed.fresh_process(2, None)
+    table.add("first run, warm cache, n = 2 (kernel loaded)", f"load {warm['load_s'] * 1e3:.0f} ms, "
+              f"numba imported: {warm['numba_imported']}", warm["process_cpu"], warm["process_wall"],
+              "loaded, not rebuilt", None, warm["built_cpu"] in (None, 0, 0.0))
+
+
+def kernel_rows(table: Table, repeat: int) -> None:
+    rhs = bench_speed.rhs_costs(2, repeat, reference=False)
+    cpu_us, wall_us = rhs["cpu"][0] * 1e6, rhs["wall"][0] * 1e6
+    table.add("one compiled RHS evaluation, n = 2", f"{cpu_us:.3f} us CPU (min {rhs['cpu'][1] * 1e6:.3f})",
+              rhs["cpu"][0], rhs["wall"][0], f"<= {bench_speed.TARGET_RHS_US} us", cpu_us / bench_speed.TARGET_RHS_US,
+              cpu_us <= bench_speed.TARGET_RHS_US)
+    runs = bench_speed.base_runs([], repeat, rhs_loop=bench_speed.rhs_loop(2))
+    ratio = runs["ratio"][0]
+    table.add("base-run integration / (evaluations x RHS)", f"{ratio:.3f} (integration {runs['cpu'][0] * 1e3:.1f} ms "
+              "CPU)", runs["cpu"][0], runs["wall"][0], f"<= {bench_speed.TARGET_OVERHEAD}",
+              ratio / bench_speed.TARGET_OVERHEAD, ratio <= bench_speed.TARGET_OVERHEAD)
+
+
+def sweep_rows(table: Table, repeat: int) -> None:
+    from flexarm.sweep.engine import SerialEngine, default_jobs
+    from flexarm.sweep.pool import ProcessPoolEngine, default_start_method
+
+    start = "fork" if default_start_method() == "fork" else None
+    sweep = bench_sweep.base_variants(100)
+    t_sim = bench_sweep.simulation_time(sweep, 100)
+    bench_sweep.measure(sweep, SerialEngine, 1, "in this process (warm-up)", 1, t_sim, 100)
+    one = bench_sweep.measure(sweep, lambda: ProcessPoolEngine(1, start), repeat, "1 worker process", 1, t_sim, 100)
+    two = bench_sweep.measure(sweep, lambda: ProcessPoolEngine(2, start), repeat, "2 worker processes", 2, t_sim,
+                              100)
+    overhead = two["overhead_cpu_ms"]
+    table.add("100-run sweep: overhead per run", f"{overhead:.2f} ms CPU ({two['overhead_ms']:.2f} ms wall)",
+              two["cpu"], two["wall"], "<= 3 ms", overhead / 3.0, overhead <= 3.0)
+    speedup = one["wall"] / two["wall"]
+    free = os.getloadavg()[0] < 0.5 * (os.cpu_count() or 1)
+    table.add("100-run sweep: 2 workers vs 1", f"{speedup:.2f}x" + ("" if free else " (cores busy)"), two["cpu"],
+              two["wall"], ">= 1.7x when the cores are free", speedup / 1.7, speedup >= 1.7)
+    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    table.add("sweep workers by default", f"{default_jobs()} (CPUs this process may use: {usable})", None, None,
+              "the usable CPUs", None, default_jobs() == usable)
+
+
+def reproduce_row(table: Table, repeat: int, study: Path | None, tmp: str) -> None:
+    study = study or Path(tmp) / "study"
+    cmd = [sys.executable, "-m", "flexarm", "reproduce", "--out", str(study), "--quiet"]
+    c0, w0 = _children_cpu(), time.perf_counter()
+    subprocess.run(cmd, env=bench_startup.ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    print(f"  (reproduce, first call or refresh: {_children_cpu() - c0:.1f} s CPU, {time.perf_counter() - w0:.1f} s "
+          "wall)", flush=True)
+    cpus, walls = bench_startup.measure(["reproduce", "--out", str(study), "--quiet"], repeat, tmp)
+    cpu, wall = statistics.median(cpus), statistics.median(walls)
+    target = bench_startup.REPRODUCE_TARGET
+    table.add("flexarm reproduce again, nothing changed", f"{cpu:.2f} s CPU, {wall:.2f} s wall", cpu, wall,
+              f"<= {target} s", wall / target, wall <= target)
+
+
+def suite_row(table: Table) -> None:
+    root = HERE.parent
+    c0, w0 = _children_cpu(), time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider"], cwd=root,
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    cpu, wall = _children_cpu() - c0, time.perf_counter() - w0
+    last = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else ""
+    table.add("python3 -m pytest", f"{wall / 60:.2f} min wall ({last[-40:]})", cpu, wall,
+              "<= 3 min on 2 cores", wall / 180.0, wall <= 180.0 and proc.returncode == 0)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5, help="repetitions per figure (median)")
+    ap.add_argument("--study", type=Path, help="reproduce study folder to reuse (default: a fresh one)")
+    ap.add_argument("--no-reproduce", action="store_true", help="skip the reproduce row (its first call takes minutes)")
+    ap.add_argument("--suite", action="store_true", help="also time the test suite (python3 -m pytest)")
+    args = ap.parse_args(argv)
+    print(f"flexarm issue-12 benchmark, {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
+          f"{platform.node()}, {platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}; "
+          f"{_load()} at the start", flush=True)
+    table = Table()
+    tmp = tempfile.mkdtemp(prefix="flexarm-bench-")
+    try:
+        print("\n[start-up]", flush=True)
+        startup_rows(table, args.repeat, tmp)
+        print("\n[first run after a fresh install]", flush=True)
+        cold_rows(table)
+        print("\n[kernel]", flush=True)
+        kernel_rows(table, args.repeat)
+        print("\n[sweeps]", flush=True)
+        sweep_rows(table, max(1, args.repeat // 2))
+        if not args.no_reproduce:
+            print("\n[reproduce]", flush=True)
+            reproduce_row(table, args.repeat, args.study, tmp)
+        if args.suite:
+            print("\n[test suite]", flush=True)
+            suite_row(table)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    table.print()
+    print(f"\n{_load()} at the end (a wall-clock figure means little when the load exceeds {os.cpu_count()})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
