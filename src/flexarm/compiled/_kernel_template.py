@@ -113,6 +113,33 @@ def _sensor_rate(c, ip, fp, xo, W, CF, CI):
     return W[xo + DOF + CI[ip + c]]
 
 
+@_small
+def _sensor_strain(c, ip, fp, xo, W, CF, CI):
+    """RootStrainGauges: channel c (0: plane V, 1: plane W) is ε = Σ_i g_i q_i / (r r), g_i = (h/2) Φ_i''(0) at
+    CF[fp:], CI[ip:] = (index of r, first index of q1_i, of q2_i, n).  The sum runs i = 0, 1, ... (numpy's dot in
+    RootStrainGauges.measure may fuse the multiply-adds: equal to rounding)."""
+    o = xo + CI[ip + 1 + c]
+    r = W[xo + CI[ip]]
+    s = 0.0
+    for i in range(CI[ip + 3]):
+        s += CF[fp + i] * W[o + i]
+    return s / (r * r)
+
+
+@_small
+def _sensor_strain_rate(c, ip, fp, xo, W, CF, CI):
+    """RootStrainGauges(rates=True): ε̇ = Σ_i g_i (q̇_i / r² − 2 q_i ṙ / r³), parameters as _sensor_strain."""
+    o = xo + CI[ip + 1 + c]
+    r = W[xo + CI[ip]]
+    rd = W[xo + DOF + CI[ip]]
+    r2 = r ** 2.0
+    r3 = r ** 3.0
+    s = 0.0
+    for i in range(CI[ip + 3]):
+        s += CF[fp + i] * (W[o + DOF + i] / r2 - 2.0 * W[o + i] * rd / r3)
+    return s
+
+
 # ================================================================ the right-hand side
 def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
     """Closed-loop derivative of the state W[oX:oX+nx] at t_eval into W[dest:dest+nx]; returns an RHS_* code.
@@ -196,6 +223,12 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
         elif kind == SENSOR_RATE:
             for c in range(channels):
                 W[bo + c] = _sensor_rate(c, ip, fp, oX, W, CF, CI)
+        elif kind == SENSOR_STRAIN:
+            for c in range(channels):
+                W[bo + c] = _sensor_strain(c, ip, fp, oX, W, CF, CI)
+        elif kind == SENSOR_STRAIN_RATE:
+            for c in range(channels):
+                W[bo + c] = _sensor_strain_rate(c, ip, fp, oX, W, CF, CI)
     # ---------------------------------------------------------------- controller: w, u = D w + C z, sat(u)
     iwin, fset = CI[CI_I_WIN], CI[CI_F_SETPOINT]
     for j in range(nw):

@@ -27,6 +27,8 @@ DRIVE_LEADSCREW, DRIVE_FREE, DRIVE_PRESCRIBED = 0, 1, 2
 MOTION_NONE, MOTION_RAMP, MOTION_SINE, MOTION_SPINUP, MOTION_POLYNOMIAL, MOTION_SMOOTHSTEP = 0, 1, 2, 3, 4, 5
 SENSOR_COORDINATE = 0  # positions q[i] of listed coordinates (CoordinateSensor)
 SENSOR_RATE = 1  # rates q̇[i] of listed coordinates (CoordinateSensor with rates=True)
+SENSOR_STRAIN = 2  # root bending strains ε_V, ε_W (RootStrainGauges)
+SENSOR_STRAIN_RATE = 3  # their rates ε̇_V, ε̇_W (RootStrainGauges with rates=True)
 
 # ---------------------------------------------------------------- layout of CI (int configuration)
 # Sizes.

@@ -61,13 +61,44 @@ def _pack_coordinate_sensor(sensor, k, dof):
     return (k.SENSOR_RATE if sensor.rates else k.SENSOR_COORDINATE), indices, []
 
 
+def _pack_strain_gauges(sensor, k, dof):
+    """RootStrainGauges: strains (SENSOR_STRAIN) or strain rates (SENSOR_STRAIN_RATE) at the root, from the
+    sensor's own gains (h/2) Φ_i''(0) and coordinate layout (``gain``, ``r_index``, ``first``)."""
+    gain = np.asarray(sensor.gain, dtype=float).ravel()
+    n, (o1, o2), ir = int(sensor.n), sensor.first, int(sensor.r_index)
+    if gain.size != n or not (0 <= ir < dof and 0 <= min(o1, o2) and max(o1, o2) + n <= dof):
+        raise _Unsupported(f"strain gauges of {n} modes at coordinates {o1}, {o2} outside 0..{dof - 1}")
+    return (k.SENSOR_STRAIN_RATE if sensor.rates else k.SENSOR_STRAIN), [ir, int(o1), int(o2), n], gain
+
+
+def _pack_tip_accelerometer(sensor, k, dof):
+    """TipAccelerometer: no kernel kind (it reads q̈ and the tip's kinematics; sampled controllers only)."""
+    raise _Unsupported("sensor TipAccelerometer has no kernel kind: it differentiates the tip kinematics "
+                       "(flexarm.kinematics) along q̈, which the kernel does not have; it runs on the reference path")
+
+
 def _sensor_packers():
     from .. import sensors
 
-    packers = {sensors.CoordinateSensor: _pack_coordinate_sensor}
-    if hasattr(sensors, "JointEncoders"):  # a CoordinateSensor of the rigid axes (same measure)
-        packers[sensors.JointEncoders] = _pack_coordinate_sensor
-    return packers
+    packers = {sensors.CoordinateSensor: _pack_coordinate_sensor,
+               sensors.JointEncoders: _pack_coordinate_sensor,  # a CoordinateSensor of the rigid axes
+               sensors.RootStrainGauges: _pack_strain_gauges,
+               sensors.TipAccelerometer: _pack_tip_accelerometer}
+    return {cls: _ideal_only(packer) for cls, packer in packers.items()}
+
+
+def _ideal_only(packer):
+    """``packer`` for ideal sensors: quantization and noise act at a sampled controller's sample instants
+    (LinearController.measured), which the kernel does not run; such a sensor keeps the reference path."""
+
+    def pack(sensor, k, dof):
+        if np.any(np.asarray(sensor.resolution) > 0) or np.any(np.asarray(sensor.noise_std) > 0):
+            raise _Unsupported(f"sensor {type(sensor).__name__} has quantization or noise (sensors.*_resolution, "
+                               "*_noise): applied at sample instants on the reference path only")
+        return packer(sensor, k, dof)
+
+    pack.__doc__ = packer.__doc__
+    return pack
 
 
 #: Sensor class -> packer(sensor, layout, dof) returning (kind code, int parameters, float parameters): how a

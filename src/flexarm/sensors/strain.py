@@ -48,39 +48,44 @@ class RootStrainGauges(Sensor):
         self.half_depth = float(half_depth)
         self.rates = bool(rates)
         self.curvature = np.asarray(modes.shape(0.0, 2), dtype=float)  # Φ_i''(0), dimensionless
-        self._gain = self.half_depth * self.curvature
+        #: (h/2) Φ_i''(0) per mode, m: the strain per unit modal coordinate is gain / r²
+        self.gain = self.half_depth * self.curvature
+        #: Index of r in q and the first indices of q1_i (plane V) and q2_i (plane W), read by measure() and by
+        #: the compiled path's kernel kind (flexarm.compiled.loop.SENSOR_PACKERS)
+        self.r_index = 0
+        self.first = (3, 3 + self.n)
         suffix = "_dot" if rates else ""
         self.channels = (f"strain_V{suffix}", f"strain_W{suffix}")
         self.units = ("1/s", "1/s") if rates else ("", "")
         super().__init__(resolution, noise_std)
 
     def measure(self, t, q, qd, qdd=None):
-        n = self.n
-        r = float(q[0])
-        q1, q2 = np.asarray(q[3 : 3 + n], float), np.asarray(q[3 + n : 3 + 2 * n], float)
+        n, (o1, o2), ir = self.n, self.first, self.r_index
+        r = float(q[ir])
+        q1, q2 = np.asarray(q[o1 : o1 + n], float), np.asarray(q[o2 : o2 + n], float)
         if not self.rates:
-            return np.array([self._gain @ q1, self._gain @ q2]) / (r * r)
-        rd = float(qd[0])
-        d1, d2 = np.asarray(qd[3 : 3 + n], float), np.asarray(qd[3 + n : 3 + 2 * n], float)
-        return np.array([self._gain @ (d1 / r**2 - 2 * q1 * rd / r**3),
-                         self._gain @ (d2 / r**2 - 2 * q2 * rd / r**3)])
+            return np.array([self.gain @ q1, self.gain @ q2]) / (r * r)
+        rd = float(qd[ir])
+        d1, d2 = np.asarray(qd[o1 : o1 + n], float), np.asarray(qd[o2 : o2 + n], float)
+        return np.array([self.gain @ (d1 / r**2 - 2 * q1 * rd / r**3),
+                         self.gain @ (d2 / r**2 - 2 * q2 * rd / r**3)])
 
     def jacobian(self, t, q, qd):
         """(∂y/∂q, ∂y/∂q̇), each shape (2, dof), exact."""
-        n, dof = self.n, len(q)
-        r, rd = float(q[0]), float(qd[0])
+        n, dof, ir = self.n, len(q), self.r_index
+        r, rd = float(q[ir]), float(qd[ir])
         Jq, Jqd = np.zeros((2, dof)), np.zeros((2, dof))
-        for row, lo in ((0, 3), (1, 3 + n)):
+        for row, lo in enumerate(self.first):
             qi = np.asarray(q[lo : lo + n], float)
             if not self.rates:
-                Jq[row, lo : lo + n] = self._gain / r**2
-                Jq[row, 0] = -2 * (self._gain @ qi) / r**3
+                Jq[row, lo : lo + n] = self.gain / r**2
+                Jq[row, ir] = -2 * (self.gain @ qi) / r**3
             else:
                 di = np.asarray(qd[lo : lo + n], float)
-                Jqd[row, lo : lo + n] = self._gain / r**2
-                Jq[row, lo : lo + n] = -2 * self._gain * rd / r**3
-                Jq[row, 0] = self._gain @ (-2 * di / r**3 + 6 * qi * rd / r**4)
-                Jqd[row, 0] = -2 * (self._gain @ qi) / r**3
+                Jqd[row, lo : lo + n] = self.gain / r**2
+                Jq[row, lo : lo + n] = -2 * self.gain * rd / r**3
+                Jq[row, ir] = self.gain @ (-2 * di / r**3 + 6 * qi * rd / r**4)
+                Jqd[row, ir] = -2 * (self.gain @ qi) / r**3
         return Jq, Jqd
 
     def describe(self) -> dict:
