@@ -1,12 +1,20 @@
 """Speed of each controller on the report's fast case, against the report's servo (issue 13 §8); no pass/fail.
 
-    PYTHONPATH=src python3 benchmarks/bench_controllers.py            # 10 s fast runs, 3 repeats each
-    PYTHONPATH=src python3 benchmarks/bench_controllers.py --quick    # 2 s runs, 1 repeat
+    PYTHONPATH=src python3 benchmarks/bench_controllers.py            # 10 s fast runs, 5 repeats each
+    PYTHONPATH=src python3 benchmarks/bench_controllers.py --quick    # 2 s runs, 3 repeats
 
-For each controller label (as ``flexarm compare`` reads them): the path that ran (compiled / reference and
-why), median wall and CPU time of the run (controller design included, as a user sees it), integrator
-steps, and the ratios to the report servo's wall and CPU time measured in the same invocation.  The target
-is a ratio <= 2; until the compiled path runs the linear-block controllers they use the reference path.
+For each controller label (as ``flexarm compare`` reads them), in one invocation: the path that ran (compiled /
+reference and why), the integrator steps, and median wall and CPU times of
+
+- ``sim``: the run of the built controller (``run(config, controller=...)``: integration and result columns);
+- ``design``: building the controller from the configuration (``build_controller``: linearizations, LQR/Kalman
+  designs, automatic gains, shaper design) — once per configuration, not per simulated second;
+- ``total``: ``run(config)`` as a user runs it (design included),
+
+and the ratios of sim and total to the report servo's.  Issue 13 §8's target is sim/servo <= 2 on the compiled
+path (printed with whether it is met); the total is shown beside it because the design of ``servo+strain``
+(a search over linearizations) costs more than a 10 s run.  Each timing is preceded by one untimed call of the
+same thing (imports of python-control, the kernel load), so the medians are warm.
 """
 
 from __future__ import annotations
@@ -18,17 +26,20 @@ import statistics
 import time
 
 from flexarm.compare import parse_controllers
-from flexarm.runner import run
+from flexarm.runner import build_controller, run
 from flexarm.scenarios import load_scenario
 
 LABELS = "servo,servo+zvd,servo+strain,lqr,lqg"
+TARGET = 2.0
 
 
-def measure(overrides, repeat):
-    walls, cpus, res = [], [], None
+def timed(fn, repeat):
+    """(median wall s, median CPU s, last result) of ``repeat`` calls of fn, after one untimed call."""
+    res = fn()
+    walls, cpus = [], []
     for _ in range(repeat):
         w0, c0 = time.perf_counter(), time.process_time()
-        res = run(load_scenario("fast", overrides))
+        res = fn()
         walls.append(time.perf_counter() - w0)
         cpus.append(time.process_time() - c0)
     return statistics.median(walls), statistics.median(cpus), res
@@ -40,26 +51,39 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=None)
     ap.add_argument("--controllers", default=LABELS)
     args = ap.parse_args()
-    repeat = args.repeat or (1 if args.quick else 3)
+    repeat = args.repeat or (3 if args.quick else 5)
     t_end = 2.0 if args.quick else 10.0
-    print(f"# flexarm controllers on the fast case, t_end = {t_end:g} s, {repeat} repeat(s), "
+    print(f"# flexarm controllers on the fast case, t_end = {t_end:g} s, medians of {repeat}, "
           f"{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, {platform.processor() or platform.machine()}")
-    run(load_scenario("fast", ["solver.t_end=0.1"]))  # load the compiled kernel once (not timed)
     rows = []
     for c in parse_controllers(args.controllers):
-        ov = [f"solver.t_end={t_end}", f"controller.type={c.controller}", f"shaper.type={c.shaper}"]
-        wall, cpu, res = measure(ov, repeat)
-        rows.append((c.label, res.solver_stats.get("backend"), res.solver_stats.get("fallback_reason", ""), wall, cpu,
-                     res.solver_stats["steps"]))
-    base = rows[0] if rows and rows[0][0] == "servo" else None
-    print(f"{'controller':14s} {'path':10s} {'wall s':>8s} {'cpu s':>8s} {'steps':>7s} {'wall/servo':>10s} {'cpu/servo':>9s}")
-    for label, path, _why, wall, cpu, steps in rows:
-        rw = f"{wall / base[3]:10.1f}" if base else " " * 10
-        rc = f"{cpu / base[4]:9.1f}" if base else " " * 9
-        print(f"{label:14s} {path:10s} {wall:8.2f} {cpu:8.2f} {steps:7d} {rw} {rc}")
-    for label, _path, why, *_ in rows:
-        if why:
-            print(f"  {label}: {why}")
+        config = load_scenario("fast", [f"solver.t_end={t_end}", f"controller.type={c.controller}",
+                                        f"shaper.type={c.shaper}"])
+        d_wall, d_cpu, controller = timed(lambda: build_controller(config), repeat)
+        s_wall, s_cpu, res = timed(lambda: run(config, controller=controller), repeat)
+        t_wall, t_cpu, _ = timed(lambda: run(config), repeat)
+        rows.append({"label": c.label, "path": res.solver_stats.get("backend"),
+                     "why": res.solver_stats.get("fallback_reason", ""), "steps": res.solver_stats["steps"],
+                     "sim": (s_wall, s_cpu), "design": (d_wall, d_cpu), "total": (t_wall, t_cpu)})
+    base = rows[0] if rows and rows[0]["label"] == "servo" else None
+    print(f"{'controller':13s} {'path':9s} {'steps':>6s} | {'sim wall':>8s} {'cpu':>6s} | {'design wall':>11s} "
+          f"{'cpu':>6s} | {'total wall':>10s} {'cpu':>6s} | {'sim/servo wall':>14s} {'cpu':>5s} | "
+          f"{'total/servo wall':>16s} {'cpu':>5s}")
+    for r in rows:
+        ratio = [r[k][i] / base[k][i] for k in ("sim", "total") for i in (0, 1)] if base else [float("nan")] * 4
+        print(f"{r['label']:13s} {r['path']:9s} {r['steps']:6d} | {r['sim'][0]:8.3f} {r['sim'][1]:6.3f} | "
+              f"{r['design'][0]:11.3f} {r['design'][1]:6.3f} | {r['total'][0]:10.3f} {r['total'][1]:6.3f} | "
+              f"{ratio[0]:14.2f} {ratio[1]:5.2f} | {ratio[2]:16.2f} {ratio[3]:5.2f}")
+    if base:
+        print(f"target (issue 13 §8): sim/servo <= {TARGET:g} on the compiled path")
+        for r in rows[1:]:
+            cpu = r["sim"][1] / base["sim"][1]
+            met = r["path"] == "compiled" and cpu <= TARGET
+            print(f"  {r['label']:13s} sim cpu ratio {cpu:5.2f}, path {r['path']}: {'met' if met else 'NOT met'}"
+                  f"; with design {r['total'][1] / base['total'][1]:.1f}x")
+    for r in rows:
+        if r["why"]:
+            print(f"  {r['label']}: {r['why']}")
 
 
 if __name__ == "__main__":
