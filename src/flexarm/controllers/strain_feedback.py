@@ -58,13 +58,14 @@ def strain_block(config, plant, reference, gains):
     return rebuild(block, sensors=sensors, inputs=inputs, B=B, D=D, name="servo+strain", description=desc), servo
 
 
-def _closed_loop(config, plant, gains, point):
-    """The closed loop linearized with the joints held at ``point`` (the reference there too)."""
+def _closed_loop(config, plant, gains, point, gl=None):
+    """The closed loop linearized with the joints held at ``point`` (the reference there too); ``gl``: the
+    plant's ``goal_linearization`` there, if already computed (it does not depend on the gains)."""
     from ..analysis.linearize import closed_loop_jacobians
     from ..references.base import StepReference
     from .shaping import holding_controller_state
 
-    gl = goal_linearization(plant, point)
+    gl = goal_linearization(plant, point) if gl is None else gl
     block, _ = strain_block(config, plant, StepReference(point), gains)
     z = holding_controller_state(block, plant, gl.q, gl.u_hold)
     return closed_loop_jacobians(plant, block, gl.q, np.zeros(plant.dof), z, reference=point)
@@ -93,6 +94,7 @@ def auto_gains(config, plant=None, points: int = 3) -> tuple[float, float, dict]
     config = design_config(config)
     plant = plant if plant is not None else design_plant(config)
     where = path_points(config, points)
+    held = [goal_linearization(plant, pt) for pt in where]  # computed once: the search changes only the gains
     given = (config.strain_feedback.gain_theta, config.strain_feedback.gain_phi)
     found, report = [float(given[0] or 0.0), float(given[1] or 0.0)], {}
     for k, axis in enumerate(("theta", "phi")):
@@ -102,7 +104,7 @@ def auto_gains(config, plant=None, points: int = 3) -> tuple[float, float, dict]
         def damping(x, k=k):
             gains = list(found)
             gains[k] = x
-            return min(_min_damping(_closed_loop(config, plant, gains, pt)) for pt in where)
+            return min(_min_damping(_closed_loop(config, plant, gains, pt, gl)) for pt, gl in zip(where, held))
 
         zeta0 = damping(0.0)
         logs = np.linspace(math.log10(GAIN_RANGE[0]), math.log10(GAIN_RANGE[1]), 21)
