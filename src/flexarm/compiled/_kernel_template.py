@@ -37,7 +37,7 @@
 #   in the "sensors" block of ``_rhs_body``; and in flexarm/compiled/loop.py one entry of SENSOR_PACKERS (sensor
 #   class -> packer returning (code, int parameters, float parameters)).  The Python reference path keeps using
 #   the sensor's own ``measure``; a test should compare the two RHS (tests/test_compiled_kernel.py does for
-#   CoordinateSensor).
+#   CoordinateSensor, tests/test_compiled_sensors.py for RootStrainGauges).
 # - A reference profile needs nothing here: the kernel evaluates ReferenceSignal.to_ppoly().
 # - A plant variant with the same generated function names, signatures and constants (DOF, COORDINATES,
 #   PARAMETERS, FORCE_TERMS, ENERGY_TERMS) needs nothing here: flexarm/compiled/loop.py reads the axis drives,
@@ -217,18 +217,17 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
     for sn in range(CI[CI_NSENSORS]):
         rs = isens + sn * SENSOR_REC
         kind, channels, bo, ip, fp = CI[rs], CI[rs + 1], obus + CI[rs + 2], CI[rs + 3], CI[rs + 4]
-        if kind == SENSOR_COORDINATE:
-            for c in range(channels):
-                W[bo + c] = _sensor_coordinate(c, ip, fp, oX, W, CF, CI)
-        elif kind == SENSOR_RATE:
-            for c in range(channels):
-                W[bo + c] = _sensor_rate(c, ip, fp, oX, W, CF, CI)
-        elif kind == SENSOR_STRAIN:
-            for c in range(channels):
-                W[bo + c] = _sensor_strain(c, ip, fp, oX, W, CF, CI)
-        elif kind == SENSOR_STRAIN_RATE:
-            for c in range(channels):
-                W[bo + c] = _sensor_strain_rate(c, ip, fp, oX, W, CF, CI)
+        for c in range(channels):
+            v = 0.0
+            if kind == SENSOR_COORDINATE:
+                v = _sensor_coordinate(c, ip, fp, oX, W, CF, CI)
+            elif kind == SENSOR_RATE:
+                v = _sensor_rate(c, ip, fp, oX, W, CF, CI)
+            elif kind == SENSOR_STRAIN:
+                v = _sensor_strain(c, ip, fp, oX, W, CF, CI)
+            elif kind == SENSOR_STRAIN_RATE:
+                v = _sensor_strain_rate(c, ip, fp, oX, W, CF, CI)
+            W[bo + c] = v
     # ---------------------------------------------------------------- controller: w, u = D w + C z, sat(u)
     iwin, fset = CI[CI_I_WIN], CI[CI_F_SETPOINT]
     for j in range(nw):
