@@ -40,8 +40,10 @@ def _gauge_controller(config, plant):
                             D, state_names=("z_strain",), state_units=("s",))
 
 
-def test_strain_sensor_kinds_give_the_reference_rhs_and_inputs(rng):
-    config = load_scenario("base", [])
+@pytest.mark.parametrize("scenario", ["base", "base-case1"])
+def test_strain_sensor_kinds_give_the_reference_rhs_and_inputs(scenario, rng):
+    """Case 1's gauges read beam 2's modal coordinates at the same places (RootStrainGauges.first)."""
+    config = load_scenario(scenario, [])
     plant = FlexibleArm.from_config(config)
     controller = _gauge_controller(config, plant)
     assert compiled.unsupported_reason(plant, controller) is None
