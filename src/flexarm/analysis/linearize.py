@@ -309,6 +309,17 @@ def _linear_controller_jacobians(controller, t, q, qd) -> ControllerJacobians:
     if controller.sample_time is not None:
         raise ParameterError("a sampled controller (controller.sample_time > 0) makes a hybrid closed loop: "
                              "linearize its continuous design instead")
+    W, S, Sr = linear_controller_bus(controller, t, q, qd)
+    nb = controller.n_block_states
+    Kx, Kr = controller.D @ W @ S, controller.D @ W @ Sr
+    Zx, Zr = controller.B @ W @ S, controller.B @ W @ Sr
+    return ControllerJacobians(Kx, controller.C[:, :nb], Kr, Zx, controller.A, Zr, True)
+
+
+def linear_controller_bus(controller, t, q, qd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(W, S, Sr) of a LinearController at (t, q, q̇): its inputs w = W·bus, the bus's Jacobian S = ∂bus/∂(q, q̇)
+    (the sensors' exact Jacobians) and Sr = ∂bus/∂ref; the controller's Jacobians are D W S, B W S, D W Sr, …
+    (so a design that changes only D or B, e.g. a gain search, reuses them)."""
     dof = len(q)
     nch = len(controller.channels)
     S = np.zeros((nch, 2 * dof))
@@ -325,10 +336,7 @@ def _linear_controller_jacobians(controller, t, q, qd) -> ControllerJacobians:
         W[j, a] += 1.0
         if b >= 0:
             W[j, b] -= 1.0
-    nb = controller.n_block_states
-    Kx, Kr = controller.D @ W @ S, controller.D @ W @ Sr
-    Zx, Zr = controller.B @ W @ S, controller.B @ W @ Sr
-    return ControllerJacobians(Kx, controller.C[:, :nb], Kr, Zx, controller.A, Zr, True)
+    return W, S, Sr
 
 
 @dataclass

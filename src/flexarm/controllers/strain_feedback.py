@@ -29,6 +29,7 @@ import math
 import numpy as np
 from scipy import optimize
 
+from ..references.base import StepReference
 from ..sensors import RootStrainGauges
 from .implementation import implement, rebuild
 from .model import design_config, design_plant, goal_linearization, goal_of, initial_of
@@ -62,7 +63,6 @@ def _closed_loop(config, plant, gains, point, gl=None):
     """The closed loop linearized with the joints held at ``point`` (the reference there too); ``gl``: the
     plant's ``goal_linearization`` there, if already computed (it does not depend on the gains)."""
     from ..analysis.linearize import closed_loop_jacobians
-    from ..references.base import StepReference
     from .shaping import holding_controller_state
 
     gl = goal_linearization(plant, point) if gl is None else gl
@@ -71,9 +71,39 @@ def _closed_loop(config, plant, gains, point, gl=None):
     return closed_loop_jacobians(plant, block, gl.q, np.zeros(plant.dof), z, reference=point)
 
 
-def _min_damping(lin) -> float:
-    """Smallest damping ratio of the oscillatory closed-loop modes; −inf if any pole is unstable."""
-    lam = np.linalg.eigvals(lin.A)
+class _GainFamily:
+    """The closed loops at one held configuration for every pair of gains, from one linearization.
+
+    The gains enter only two entries of the controller's D (the strain rates, which are zero at rest, so the
+    operating point, the holding state and the plant's Jacobians do not depend on them): the loop's
+    state matrix is the one at zero gains with its plant block replaced by A_p + B_p (D(g) W S), computed
+    by the same expression as :func:`~flexarm.analysis.linearize.closed_loop_jacobians` — the same
+    floating-point result as a new linearization at those gains, at the cost of two small products.
+    """
+
+    def __init__(self, config, plant, point, gl):
+        from ..analysis.linearize import linear_controller_bus, plant_jacobians
+
+        zero = _closed_loop(config, plant, (0.0, 0.0), point, gl)
+        block, _ = strain_block(config, plant, StepReference(point), (0.0, 0.0))
+        qd = np.zeros(plant.dof)
+        self._plant = plant_jacobians(plant, gl.q, qd, zero.u, 0.0, "driven")
+        W, self._S, _ = linear_controller_bus(block, 0.0, gl.q, qd)
+        self._D, self._W = block.D, W
+        self._A = zero.A
+        self._nx = 2 * plant.dof
+
+    def state_matrix(self, gains) -> np.ndarray:
+        D = self._D.copy()
+        D[1, -2], D[2, -1] = float(gains[0]), float(gains[1])
+        A = self._A.copy()
+        A[: self._nx, : self._nx] = self._plant.A + self._plant.B @ (D @ self._W @ self._S)
+        return A
+
+
+def _min_damping(A) -> float:
+    """Smallest damping ratio of the oscillatory modes of the state matrix A; −inf if any pole is unstable."""
+    lam = np.linalg.eigvals(A)
     scale = max(1.0, float(np.max(np.abs(lam))))
     if np.max(lam.real) > 1e-9 * scale:
         return -math.inf
@@ -94,7 +124,8 @@ def auto_gains(config, plant=None, points: int = 3) -> tuple[float, float, dict]
     config = design_config(config)
     plant = plant if plant is not None else design_plant(config)
     where = path_points(config, points)
-    held = [goal_linearization(plant, pt) for pt in where]  # computed once: the search changes only the gains
+    # linearized once per configuration: the search changes only the gains (see _GainFamily)
+    loops = [_GainFamily(config, plant, pt, goal_linearization(plant, pt)) for pt in where]
     given = (config.strain_feedback.gain_theta, config.strain_feedback.gain_phi)
     found, report = [float(given[0] or 0.0), float(given[1] or 0.0)], {}
     for k, axis in enumerate(("theta", "phi")):
@@ -104,7 +135,7 @@ def auto_gains(config, plant=None, points: int = 3) -> tuple[float, float, dict]
         def damping(x, k=k):
             gains = list(found)
             gains[k] = x
-            return min(_min_damping(_closed_loop(config, plant, gains, pt, gl)) for pt, gl in zip(where, held))
+            return min(_min_damping(loop.state_matrix(gains)) for loop in loops)
 
         zeta0 = damping(0.0)
         logs = np.linspace(math.log10(GAIN_RANGE[0]), math.log10(GAIN_RANGE[1]), 21)
