@@ -31,6 +31,7 @@ from scipy import optimize
 
 from ..references.base import StepReference
 from ..sensors import RootStrainGauges
+from .design_cache import cached_design, design_inputs
 from .implementation import implement, rebuild
 from .model import design_config, design_plant, goal_linearization, goal_of, initial_of
 from .servo import servo_block
@@ -117,12 +118,28 @@ def path_points(config, points: int = 3) -> list:
     return [x0 + s * (x1 - x0) for s in np.linspace(0.0, 1.0, points)]
 
 
+#: Sections of the configuration the gain search does not read (the rest keys its design cache).
+UNREAD_SECTIONS = ("name", "description", "solver", "report", "controller", "shaper", "limits", "lqr", "lqg")
+
+
 def auto_gains(config, plant=None, points: int = 3) -> tuple[float, float, dict]:
     """(g_θ, g_φ, report): each automatic gain maximises the smallest damping ratio of all oscillatory
     closed-loop modes over ``points`` configurations from the initial joints to the goal, every pole stable
-    at every one of them (the θ gain first, then the φ gain with it)."""
+    at every one of them (the θ gain first, then the φ gain with it).
+
+    On the design arm (``plant`` None) the result is cached (:mod:`.design_cache`): equal design inputs
+    (every section but :data:`UNREAD_SECTIONS`) and equal code give the same gains without a new search."""
     config = design_config(config)
-    plant = plant if plant is not None else design_plant(config)
+    if plant is not None:
+        return _search_gains(config, plant, points)
+    inputs = {"config": design_inputs(config, UNREAD_SECTIONS), "points": points}
+    g_theta, g_phi, report = cached_design("strain_feedback_gains", inputs,
+                                           lambda: list(_search_gains(config, design_plant(config), points)))
+    return g_theta, g_phi, report
+
+
+def _search_gains(config, plant, points: int) -> tuple[float, float, dict]:
+    """:func:`auto_gains` on ``plant`` (no cache)."""
     where = path_points(config, points)
     # linearized once per configuration: the search changes only the gains (see _GainFamily)
     loops = [_GainFamily(config, plant, pt, goal_linearization(plant, pt)) for pt in where]

@@ -42,6 +42,7 @@ from typing import Callable
 
 from .. import __version__
 from ..analysis.findings import FINDINGS_OUTPUT_STEP, evaluate_findings, findings_section
+from ..cache import MISSING, JsonRecords, code_fingerprint, input_key
 from ..fileio import atomic_write_text
 from ..labels import text_symbol
 from ..progress import Progress
@@ -544,16 +545,6 @@ _SECTION_WORDS = {
 }
 
 
-def code_fingerprint() -> str:
-    """SHA-256 over every Python source file of flexarm: any change to the code invalidates cached sections."""
-    root = Path(__file__).resolve().parent.parent
-    digest = hashlib.sha256()
-    for f in sorted(root.rglob("*.py")):
-        digest.update(str(f.relative_to(root)).encode())
-        digest.update(f.read_bytes())
-    return digest.hexdigest()
-
-
 def _section_json(section) -> dict:
     return {"title": section.title, "paragraphs": list(section.paragraphs),
             "tables": [{"caption": t.caption, "header": list(t.header), "rows": [list(r) for r in t.rows],
@@ -588,35 +579,29 @@ class SectionCache:
     and :func:`code_fingerprint` (so a code change recomputes it); and every figure it shows still exists.
     """
 
-    MISSING = object()
+    MISSING = MISSING
 
     def __init__(self, out_dir, study):
-        self.dir = Path(out_dir) / ".cache" / "sections"
+        self.records = JsonRecords(Path(out_dir) / ".cache" / "sections")
+        self.dir = self.records.dir
         self.study = study
-        self._key_base = None
+        self._inputs = None
         self.reused: list[str] = []
         self.computed: list[str] = []
 
     def _key(self, name: str) -> str:
-        if self._key_base is None:
-            inputs = {"configs": {n: c.to_dict() for n, c in self.study.configs.items()}, "t_end": self.study.t_end,
-                      "output_step": self.study.output_step, "version": __version__,
-                      "model": self.study.fingerprint, "code": code_fingerprint()}
-            self._key_base = json.dumps(inputs, sort_keys=True, default=str)
-        return hashlib.sha256((name + "\n" + self._key_base).encode()).hexdigest()
+        if self._inputs is None:
+            self._inputs = {"configs": {n: c.to_dict() for n, c in self.study.configs.items()},
+                            "t_end": self.study.t_end, "output_step": self.study.output_step,
+                            "version": __version__, "model": self.study.fingerprint, "code": code_fingerprint()}
+        return input_key(name, self._inputs)
 
     def get(self, provider):
         name = getattr(provider, "__name__", "")
         if name not in CACHED_SECTIONS:
             return self.MISSING
-        path = self.dir / f"{name}.json"
-        try:
-            stored = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            return self.MISSING
-        if stored.get("key") != self._key(name):
-            return self.MISSING
-        items = stored.get("sections")
+        stored = self.records.get(name, self._key(name))
+        items = stored.get("sections") if isinstance(stored, dict) else None
         if not isinstance(items, list) or not all(Path(p).exists() for d in items for p in _figure_paths(d)):
             return self.MISSING
         self.reused.append(name)
@@ -629,9 +614,8 @@ class SectionCache:
             return
         self.computed.append(name)
         items = [] if made is None else (made if isinstance(made, list) else [made])
-        record = {"key": self._key(name), "list": isinstance(made, list),
-                  "sections": [_section_json(s) for s in items]}
-        atomic_write_text(self.dir / f"{name}.json", json.dumps(record, ensure_ascii=False) + "\n")
+        self.records.put(name, self._key(name), {"list": isinstance(made, list),
+                                                 "sections": [_section_json(s) for s in items]})
 
     def summary(self) -> str:
         return f"{len(self.reused)} analyses reused, {len(self.computed)} computed"

@@ -1,0 +1,83 @@
+"""Designs computed once per set of inputs: in memory for the process and on disk across processes.
+
+A controller's design (e.g. ``servo+strain``'s automatic gains, a search over closed-loop eigenvalues) depends
+only on some sections of the configuration and on the code, not on the run: a sweep of 100 runs with equal
+design inputs designs once, and a second ``flexarm run`` with them reads the design back.
+:func:`cached_design` keys a design on
+
+- the configuration's sections the design reads (:func:`design_inputs`: every section but those listed as
+  unread, so a section added later is part of the key until someone says otherwise — a needless
+  recomputation rather than a stale design),
+- flexarm's version and :func:`flexarm.cache.code_fingerprint` (any change to the code),
+
+and keeps it in a per-process dictionary and in the JSON records of :mod:`flexarm.cache` under
+``<cache_dir>/designs/`` (:func:`flexarm.generated.cache_dir`, ``FLEXARM_CACHE``).  ``FLEXARM_DESIGN_CACHE=0``
+turns the disk records off (the per-process memory stays).  Values are JSON (floats round-trip exactly).
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+
+from ..cache import MISSING, JsonRecords, code_fingerprint, input_key
+
+__all__ = ["cached_design", "design_inputs", "clear_memory", "records"]
+
+_MEMORY: dict[str, object] = {}
+
+
+def design_inputs(config, unread=(), only: dict | None = None) -> dict:
+    """The configuration's sections as a dict, without the top-level ``unread`` ones; ``only`` maps a section
+    to the fields of it that are kept (e.g. ``{"sensors": ("strain_half_depth",)}``)."""
+    data = config.to_dict()
+    out = {k: v for k, v in data.items() if k not in set(unread)}
+    for section, fields in (only or {}).items():
+        if section in out:
+            out[section] = {f: out[section].get(f) for f in fields}
+    return out
+
+
+def records() -> JsonRecords | None:
+    """The on-disk design records, or None when ``FLEXARM_DESIGN_CACHE=0``."""
+    if os.environ.get("FLEXARM_DESIGN_CACHE", "1") == "0":
+        return None
+    from ..generated import cache_dir
+
+    return JsonRecords(cache_dir() / "designs")
+
+
+def clear_memory() -> None:
+    """Forget the designs kept in this process (the disk records stay)."""
+    _MEMORY.clear()
+
+
+def cached_design(kind: str, inputs: dict, compute):
+    """``compute()`` (a JSON-able design) for ``inputs``, or the design stored for equal inputs and code.
+
+    Parameters
+    ----------
+    kind : str
+        The design's name (records are ``<kind>-<key>.json``, one per set of inputs).
+    inputs : dict
+        Everything the design depends on besides the code (see :func:`design_inputs`).
+    compute : callable
+        ``compute() -> value``, JSON-able (dicts, lists, floats, str).
+    """
+    from .. import __version__
+
+    key = input_key(kind, {"inputs": inputs, "version": __version__, "code": code_fingerprint()})
+    if key in _MEMORY:
+        return copy.deepcopy(_MEMORY[key])
+    disk = records()
+    name = f"{kind}-{key[:24]}"
+    value = disk.get(name, key) if disk is not None else MISSING
+    if value is MISSING:
+        value = compute()
+        if disk is not None:
+            try:
+                disk.put(name, key, value)
+            except OSError:
+                pass  # a read-only cache folder costs a recomputation next time, nothing else
+    _MEMORY[key] = copy.deepcopy(value)
+    return value
