@@ -13,16 +13,22 @@ design inputs designs once, and a second ``flexarm run`` with them reads the des
 and keeps it in a per-process dictionary and in the JSON records of :mod:`flexarm.cache` under
 ``<cache_dir>/designs/`` (:func:`flexarm.generated.cache_dir`, ``FLEXARM_CACHE``).  ``FLEXARM_DESIGN_CACHE=0``
 turns the disk records off (the per-process memory stays).  Values are JSON (floats round-trip exactly).
+
+:func:`cached_solution` keys a matrix computation (a Riccati solve: python-control ``lqr``, ``lqe``, …) on
+its input matrices' exact bytes instead: the same matrices give the stored solution, bit for bit.
 """
 
 from __future__ import annotations
 
 import copy
+import hashlib
 import os
+
+import numpy as np
 
 from ..cache import MISSING, JsonRecords, code_fingerprint, input_key
 
-__all__ = ["cached_design", "design_inputs", "clear_memory", "records"]
+__all__ = ["cached_design", "cached_solution", "design_inputs", "clear_memory", "records"]
 
 _MEMORY: dict[str, object] = {}
 
@@ -81,3 +87,27 @@ def cached_design(kind: str, inputs: dict, compute):
                 pass  # a read-only cache folder costs a recomputation next time, nothing else
     _MEMORY[key] = copy.deepcopy(value)
     return value
+
+
+def _encode(a) -> dict:
+    a = np.asarray(a)
+    out = {"shape": list(a.shape), "re": a.real.ravel().tolist()}
+    if np.iscomplexobj(a):
+        out["im"] = a.imag.ravel().tolist()
+    return out
+
+
+def _decode(d) -> np.ndarray:
+    re = np.asarray(d["re"], dtype=float).reshape(d["shape"])
+    return re + 1j * np.asarray(d["im"], dtype=float).reshape(d["shape"]) if "im" in d else re
+
+
+def cached_solution(kind: str, matrices: dict, compute) -> tuple:
+    """``compute()`` (a tuple of arrays, real or complex) for the input ``matrices`` (name -> array), or the
+    stored tuple for matrices equal to the last bit (keyed on their shapes, dtypes and bytes)."""
+    digests = {}
+    for name, m in matrices.items():
+        m = np.ascontiguousarray(m, dtype=float)
+        digests[name] = [list(m.shape), hashlib.sha256(m.tobytes()).hexdigest()]
+    value = cached_design(kind, digests, lambda: [_encode(a) for a in compute()])
+    return tuple(_decode(d) for d in value)

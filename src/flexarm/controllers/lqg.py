@@ -37,6 +37,7 @@ from scipy import linalg
 from ..errors import ParameterError
 from ..references.base import ReferenceSignal
 from ..sensors import JointEncoders, RootStrainGauges
+from .design_cache import cached_solution
 from .implementation import implement
 from .linear import LinearController
 from .lqr import bumpless_integrators, lqr_design, tracking_time
@@ -151,7 +152,9 @@ def kalman_design(config, sample_time: float | None = None, plant=None) -> Kalma
                  + [k.modal_disturbance**2] * n_modal)
     if sample_time is None:
         W = G @ QN @ G.T
-        L, _, poles = control.lqe(gl.A, np.eye(W.shape[0]), C, 0.5 * (W + W.T), RN)  # symmetric to the last bit
+        Ws = 0.5 * (W + W.T)  # symmetric to the last bit
+        L, _, poles = cached_solution("lqe", {"A": gl.A, "C": C, "W": Ws, "RN": RN},
+                                      lambda: control.lqe(gl.A, np.eye(W.shape[0]), C, Ws, RN))
         A, B = gl.A, gl.B
     else:
         nx = gl.A.shape[0]
@@ -160,7 +163,9 @@ def kalman_design(config, sample_time: float | None = None, plant=None) -> Kalma
         A, Bfull = np.asarray(d.A), np.asarray(d.B)
         B, Gd = Bfull[:, :3], Bfull[:, 3:]
         W = Gd @ (QN / sample_time) @ Gd.T
-        L, _, poles = control.dlqe(A, np.eye(W.shape[0]), C, 0.5 * (W + W.T), RN / sample_time)
+        Ws, RNd = 0.5 * (W + W.T), RN / sample_time
+        L, _, poles = cached_solution("dlqe", {"A": A, "C": C, "W": Ws, "RN": RNd},
+                                      lambda: control.dlqe(A, np.eye(W.shape[0]), C, Ws, RNd))
     return KalmanDesign(np.asarray(L), np.asarray(poles), C, y_goal, sensors, names, modes, A, B, sample_time)
 
 

@@ -43,6 +43,7 @@ import numpy as np
 from ..analysis.linearize import tip_output_matrix
 from ..references.base import ReferenceSignal
 from ..sensors import CoordinateSensor
+from .design_cache import cached_solution
 from .implementation import implement
 from .linear import LinearController
 from .model import axis_inertias, design_config, design_plant, goal_linearization, goal_of, initial_of
@@ -128,12 +129,12 @@ def lqr_design(config, sample_time: float | None = None, plant=None) -> LQRDesig
     if sample_time is None:
         Aa = np.block([[gl.A, np.zeros((nx, 3))], [-S, np.zeros((3, 3))]])
         Ba = np.vstack([gl.B, np.zeros((3, 3))])
-        K, _, poles = control.lqr(Aa, Ba, Q, R)
+        K, _, poles = cached_solution("lqr", {"A": Aa, "B": Ba, "Q": Q, "R": R}, lambda: control.lqr(Aa, Ba, Q, R))
     else:
         d = control.sample_system(control.ss(gl.A, gl.B, np.eye(nx), np.zeros((nx, 3))), sample_time, method="zoh")
         Aa = np.block([[np.asarray(d.A), np.zeros((nx, 3))], [-sample_time * S, np.eye(3)]])
         Ba = np.vstack([np.asarray(d.B), np.zeros((3, 3))])
-        K, _, poles = control.dlqr(Aa, Ba, Q, R)
+        K, _, poles = cached_solution("dlqr", {"A": Aa, "B": Ba, "Q": Q, "R": R}, lambda: control.dlqr(Aa, Ba, Q, R))
     names = gl.state_names + [f"z_{a}" for a in AXES]
     return LQRDesign(K=np.asarray(K), A=Aa, B=Ba, Q=Q, R=R, poles=np.asarray(poles), sample_time=sample_time,
                      goal_q=gl.q, inertias=axis_inertias(plant, gl.q), state_names=names, plant_A=gl.A,
