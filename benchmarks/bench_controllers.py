@@ -8,24 +8,28 @@ reference and why), the integrator steps, and median wall and CPU times of
 
 - ``sim``: the run of the built controller (``run(config, controller=...)``: integration and result columns);
 - ``design``: building the controller from the configuration (``build_controller``: linearizations, LQR/Kalman
-  designs, automatic gains, shaper design) — once per configuration, not per simulated second;
-- ``total``: ``run(config)`` as a user runs it (design included),
+  designs, automatic gains, shaper design) with the design cache (:mod:`flexarm.controllers.design_cache`)
+  holding this configuration's design, as for every run after the first with equal design inputs;
+- ``cold``: the same with the cache emptied and off before each call (a first run, or a new design input);
+- ``total``: ``run(config)`` as a user runs it (design included, cache warm),
 
-and the ratios of sim and total to the report servo's.  Issue 13 §8's target is sim/servo <= 2 on the compiled
-path (printed with whether it is met); the total is shown beside it because the design of ``servo+strain``
-(a search over linearizations) costs more than a 10 s run.  Each timing is preceded by one untimed call of the
-same thing (imports of python-control, the kernel load), so the medians are warm.
+and the ratios of sim, total and sim + cold design to the report servo's.  Issue 13 §8's target is sim/servo <= 2
+on the compiled path (printed with whether it is met); the totals are shown beside it: what a user waits for
+includes the design.  Each timing is preceded by one untimed call of the same thing (imports of python-control,
+the kernel load), so the medians are warm.
 """
 
 from __future__ import annotations
 
 import argparse
 import datetime
+import os
 import platform
 import statistics
 import time
 
 from flexarm.compare import parse_controllers
+from flexarm.controllers import design_cache
 from flexarm.runner import build_controller, run
 from flexarm.scenarios import load_scenario
 
@@ -45,6 +49,21 @@ def timed(fn, repeat):
     return statistics.median(walls), statistics.median(cpus), res
 
 
+def _cold(fn, *args):
+    """fn(*args) with the design cache empty and off (what the first run of a configuration pays)."""
+    saved = os.environ.get("FLEXARM_DESIGN_CACHE")
+    os.environ["FLEXARM_DESIGN_CACHE"] = "0"
+    design_cache.clear_memory()
+    try:
+        return fn(*args)
+    finally:
+        design_cache.clear_memory()
+        if saved is None:
+            del os.environ["FLEXARM_DESIGN_CACHE"]
+        else:
+            os.environ["FLEXARM_DESIGN_CACHE"] = saved
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
@@ -60,27 +79,32 @@ def main() -> None:
         config = load_scenario("fast", [f"solver.t_end={t_end}", f"controller.type={c.controller}",
                                         f"shaper.type={c.shaper}"])
         d_wall, d_cpu, controller = timed(lambda: build_controller(config), repeat)
+        c_wall, c_cpu, _ = timed(lambda: _cold(build_controller, config), repeat)
         s_wall, s_cpu, res = timed(lambda: run(config, controller=controller), repeat)
         t_wall, t_cpu, _ = timed(lambda: run(config), repeat)
         rows.append({"label": c.label, "path": res.solver_stats.get("backend"),
                      "why": res.solver_stats.get("fallback_reason", ""), "steps": res.solver_stats["steps"],
-                     "sim": (s_wall, s_cpu), "design": (d_wall, d_cpu), "total": (t_wall, t_cpu)})
+                     "sim": (s_wall, s_cpu), "design": (d_wall, d_cpu), "cold": (c_wall, c_cpu),
+                     "total": (t_wall, t_cpu), "first": (s_wall + c_wall, s_cpu + c_cpu)})
     base = rows[0] if rows and rows[0]["label"] == "servo" else None
     print(f"{'controller':13s} {'path':9s} {'steps':>6s} | {'sim wall':>8s} {'cpu':>6s} | {'design wall':>11s} "
-          f"{'cpu':>6s} | {'total wall':>10s} {'cpu':>6s} | {'sim/servo wall':>14s} {'cpu':>5s} | "
-          f"{'total/servo wall':>16s} {'cpu':>5s}")
+          f"{'cpu':>6s} | {'cold wall':>9s} {'cpu':>6s} | {'total wall':>10s} {'cpu':>6s} | {'sim/servo wall':>14s} "
+          f"{'cpu':>5s} | {'total/servo wall':>16s} {'cpu':>5s} | {'sim+cold/servo wall':>19s} {'cpu':>5s}")
     for r in rows:
-        ratio = [r[k][i] / base[k][i] for k in ("sim", "total") for i in (0, 1)] if base else [float("nan")] * 4
+        ratio = ([r[k][i] / base[k][i] for k in ("sim", "total", "first") for i in (0, 1)] if base
+                 else [float("nan")] * 6)
         print(f"{r['label']:13s} {r['path']:9s} {r['steps']:6d} | {r['sim'][0]:8.3f} {r['sim'][1]:6.3f} | "
-              f"{r['design'][0]:11.3f} {r['design'][1]:6.3f} | {r['total'][0]:10.3f} {r['total'][1]:6.3f} | "
-              f"{ratio[0]:14.2f} {ratio[1]:5.2f} | {ratio[2]:16.2f} {ratio[3]:5.2f}")
+              f"{r['design'][0]:11.3f} {r['design'][1]:6.3f} | {r['cold'][0]:9.3f} {r['cold'][1]:6.3f} | "
+              f"{r['total'][0]:10.3f} {r['total'][1]:6.3f} | {ratio[0]:14.2f} {ratio[1]:5.2f} | "
+              f"{ratio[2]:16.2f} {ratio[3]:5.2f} | {ratio[4]:19.2f} {ratio[5]:5.2f}")
     if base:
         print(f"target (issue 13 §8): sim/servo <= {TARGET:g} on the compiled path")
         for r in rows[1:]:
             cpu = r["sim"][1] / base["sim"][1]
             met = r["path"] == "compiled" and cpu <= TARGET
             print(f"  {r['label']:13s} sim cpu ratio {cpu:5.2f}, path {r['path']}: {'met' if met else 'NOT met'}"
-                  f"; with design {r['total'][1] / base['total'][1]:.1f}x")
+                  f"; with design {r['total'][1] / base['total'][1]:.1f}x (cache warm), "
+                  f"{r['first'][1] / base['first'][1]:.1f}x (first run, design computed)")
     for r in rows:
         if r["why"]:
             print(f"  {r['label']}: {r['why']}")
