@@ -1,124 +1,48 @@
-"""The model's validity, monitored (issue 11 §4): where a run stops describing the arm, and the summary that
-says so first.
+"""The model's validity, monitored (issue 11 §4): what a run says, after it ended, about where it stopped
+describing the arm, and the summary that says so first.
 
-Events (:mod:`flexarm.events`), added by :func:`monitor_events` to every arm run beside the simulator's own
-(:mod:`flexarm.validity`: r_min, the singular-matrix flag with its condition number, r leaving (0, L2] and
-coming back):
+The checks themselves are state events of every arm run, evaluated while it runs (:mod:`flexarm.validity`:
+r_min, the singular-matrix flag with its condition number, r leaving (0, L2] and coming back, the peaks of r
+beyond L2, |tip deflection|/r beyond ``solver.max_relative_deflection`` and the divergence limit).  This
+module reads what they found:
 
-``small_deflection`` / ``small_deflection_return``
-    |tip deflection|/r passes ``solver.max_relative_deflection`` (default 0.1; the Euler–Bernoulli beam of
-    small deflections and the linear assumed-modes kinematics are then no longer accurate) and comes back:
-    a warning with the time and state (``solver.validity = "strict"``: the run stops there).
-``diverged``
-    |tip deflection|/r reaches ``solver.diverged_relative_deflection`` (default 1: the tip has moved by as
-    much as the beam is long): the run stops with status ``"diverged"`` (exit 3), everything up to then kept.
-    A state that stops being finite after t = 0 ends the run as diverged too (one that cannot be evaluated at
-    its initial state has failed).
-``geometry_peak``
-    each local maximum of r while r > L2 (ṙ falling through 0): the excursion's peak, exactly.
-
-:func:`finalize` turns a stop of kind ``diverged`` or a non-finite state into status ``"diverged"``, closes
-contacts still on at the end (:mod:`flexarm.elements.contact`), checks the output samples where the run took
-a path that does not evaluate these events (the compiled kernel, until they are ported), and writes the
-validity record ``result.metadata["validity"]``: the largest |tip|/r and when, the geometry excursions (peak r
-and its time, total time outside, whether r came back), the end-stop contacts and the friction screws' events.
-:func:`validity_lines` is what the run summary prints first.
+- :func:`mark_diverged` gives a run that stopped on the ``diverged`` event, or whose state stopped being finite
+  after t = 0 with its tip deflection already running away, the status ``"diverged"`` (exit 3; everything
+  computed up to then is kept);
+- :func:`finalize` (called by :func:`flexarm.runner.run` on every path) closes the end-stop contacts still on
+  at the end (:mod:`flexarm.elements.contact`), applies the deflection limits to the output samples where the
+  run took a path that does not evaluate the events (the compiled kernel, until they are ported), and writes
+  the validity record ``result.metadata["validity"]``: the largest |tip|/r and when, the geometry excursions
+  (peak r and its time, total time outside, whether r came back), the end-stop contacts and the friction
+  screws' events;
+- :func:`validity_lines` is what the run summary prints first, before any final value.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from .events import EventAction, LinearEvent, StateEvent
-
-DIVERGED = "diverged"
+from .validity import DIVERGED, MAX_RELATIVE_DEFLECTION, relative_deflection
 
 
-class SmallDeflection(StateEvent):
-    """|tip|/r passes ``limit`` (warning, or stop if strict) and comes back below it."""
-
-    kind = "small_deflection"
-    direction = 0
-
-    def __init__(self, plant, limit: float, strict: bool):
-        self.plant, self.limit, self.strict = plant, float(limit), bool(strict)
-        self.dof = plant.dof
-
-    def ratio(self, x) -> float:
-        V, W = self.plant.tip_deflection(x[: self.dof])
-        return math.hypot(V, W) / float(x[0])
-
-    def witness(self, t, x):
-        V, W = self.plant.tip_deflection(x[: self.dof])
-        return self.limit * float(x[0]) - math.hypot(V, W)
-
-    def handle(self, t, x, context):
-        data = {"relative_deflection": self.ratio(x), "limit": self.limit, "r": float(x[0])}
-        if context.crossing > 0:
-            return EventAction(kind="small_deflection_return", data=data,
-                               message=f"|tip deflection|/r fell back below {self.limit:g} at t = {t:.6g} s")
-        text = (f"|tip deflection|/r exceeded solver.max_relative_deflection = {self.limit:g} at t = {t:.6g} s "
-                f"(r = {x[0]:.6g} m): the small-deflection beam model is no longer accurate")
-        return EventAction(data=data, message=text, warning=text, stop=self.strict)
-
-    def initialize(self, t, x, context):
-        if self.witness(t, x) < 0:
-            text = f"|tip deflection|/r = {self.ratio(x):.3g} exceeds {self.limit:g} at the start"
-            return EventAction(data={"relative_deflection": self.ratio(x), "limit": self.limit}, message=text,
-                               warning=text, stop=self.strict)
-        return None
-
-
-class Divergence(StateEvent):
-    """|tip|/r reaches the hard limit: the run stops as diverged."""
-
-    kind = DIVERGED
-    direction = -1
-
-    def __init__(self, plant, limit: float):
-        self.plant, self.limit, self.dof = plant, float(limit), plant.dof
-
-    def witness(self, t, x):
-        V, W = self.plant.tip_deflection(x[: self.dof])
-        return self.limit * float(x[0]) - math.hypot(V, W)
-
-    def handle(self, t, x, context):
-        V, W = self.plant.tip_deflection(x[: self.dof])
-        ratio = math.hypot(V, W) / float(x[0])
-        return EventAction(stop=True, data={"relative_deflection": ratio, "limit": self.limit, "tip_V": V, "tip_W": W},
-                           message=(f"diverged: |tip deflection|/r reached solver.diverged_relative_deflection = "
-                                    f"{self.limit:g} at t = {t:.6g} s (tip V = {V:.4g} m, W = {W:.4g} m, r = "
-                                    f"{x[0]:.6g} m): the result no longer describes the arm"))
-
-
-class GeometryPeak(LinearEvent):
-    """A local maximum of r (ṙ falling through 0), recorded while r is beyond L2."""
-
-    def __init__(self, n_states: int, dof: int, L2: float):
-        weights = np.zeros(n_states)
-        weights[dof] = 1.0
-        super().__init__("geometry_peak", weights, 0.0, direction=-1, handler=self._peak)
-        self.L2 = float(L2)
-
-    def _peak(self, t, x, context):
-        if not x[0] > self.L2:
-            return EventAction(record=False)
-        return EventAction(data={"r": float(x[0]), "beyond_L2": float(x[0]) - self.L2},
-                           message=f"r peaks at {x[0]:.6g} m, {x[0] - self.L2:.4g} m beyond L2, at t = {t:.6g} s")
-
-
-def monitor_events(plant, config, n_states: int) -> list:
-    """The validity events of an arm run of ``config`` (none for a plant without the telescoping geometry)."""
-    if not getattr(plant, "checks_telescoping_geometry", True) or not hasattr(plant, "tip_deflection"):
-        return []
-    s = config.solver
-    out = [SmallDeflection(plant, s.max_relative_deflection, s.validity == "strict")]
-    if math.isfinite(s.diverged_relative_deflection):
-        out.append(Divergence(plant, s.diverged_relative_deflection))
-    out.append(GeometryPeak(n_states, plant.dof, plant.arm.L2))
-    return out
+def mark_diverged(result, max_relative_deflection: float = MAX_RELATIVE_DEFLECTION) -> None:
+    """Status ``"diverged"`` (in place) for a run that stopped on the ``diverged`` event, or whose state stopped
+    being finite after t = 0 while its tip deflection was already running away (|tip|/r above
+    ``max_relative_deflection`` at the last sample).  A state that is not finite otherwise (an absurd input
+    that overflows the model at once, a model that cannot be evaluated) keeps the engine's ``failed`` with
+    ``non_finite_state``."""
+    if result.status in ("completed", DIVERGED) or not result.events:
+        return
+    last = result.events[-1]
+    kind = last.get("kind")
+    ran_away = kind == DIVERGED
+    if kind == "non_finite_state" and last.get("time", 0.0) > 0.0 and len(result.t) and "tip_V" in result.data:
+        ratio = _relative_deflection(result)[-1]
+        ran_away = not ratio <= max_relative_deflection  # NaN: the tip itself is no longer finite
+    if ran_away:
+        result.status = DIVERGED
+        if not result.message.startswith("diverged"):
+            result.message = "diverged: " + result.message
 
 
 # --------------------------------------------------------------------------- after the run
@@ -128,7 +52,7 @@ def _relative_deflection(result) -> np.ndarray:
     if "tip_V" not in result.data or not len(result.t):
         return np.zeros(0)
     with np.errstate(all="ignore"):
-        return np.hypot(result["tip_V"], result["tip_W"]) / result["r"]
+        return relative_deflection(result["tip_V"], result["tip_W"], result["r"])
 
 
 def _truncate(result, count: int) -> None:
@@ -166,19 +90,15 @@ def _check_samples(result, config, plant) -> None:
 
 
 def finalize(result, config, plant, controller=None, evaluated_events: bool = True) -> None:
-    """Status ``diverged``, contacts still on, the sample checks and the validity record (in place)."""
+    """Status ``diverged``, contacts still on, the sample checks and the validity record (in place).
+
+    ``evaluated_events``: whether the run's path evaluated the validity events (False: the compiled kernel;
+    the deflection limits are then applied to the output samples)."""
     if not getattr(plant, "checks_telescoping_geometry", True) or not hasattr(plant, "tip_deflection"):
         return
-    last = result.events[-1] if result.events else {}
-    # A run diverges while it runs: a state (or its derivative) that stops being finite after t = 0. One that
-    # cannot be evaluated at its initial state (an absurd input) has failed, not diverged.
-    ran_away = last.get("kind") == DIVERGED or (last.get("kind") == "non_finite_state" and last.get("time", 0.0) > 0.0)
     if not evaluated_events:
         _check_samples(result, config, plant)
-    if result.status not in ("completed", DIVERGED) and ran_away:
-        result.status = DIVERGED
-        if not result.message.startswith("diverged"):
-            result.message = "diverged: " + result.message
+    mark_diverged(result, config.solver.max_relative_deflection)
     if controller is not None and len(result.t):
         _finish_contacts(result, plant, controller)
     if config.end_stops_active:

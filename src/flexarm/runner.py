@@ -80,6 +80,7 @@ def run(config, controller=None, progress=None) -> SimulationResult:
     s = config.solver
     labels = list(getattr(plant, "coordinate_labels", None) or result_labels(plant.n))
     backend, reason = select_backend(s.backend, plant, controller)
+    # the validity monitor (flexarm.validity's checks, flexarm.monitor's record) reads these on every path
     kwargs = dict(
         t_end=s.t_end,
         output_step=s.output_step,
@@ -88,7 +89,7 @@ def run(config, controller=None, progress=None) -> SimulationResult:
         atol=s.atol,
         max_step=s.max_step,
         first_step=s.first_step,
-        strict_geometry=s.strict_geometry,
+        strict_geometry=s.strict_geometry or s.validity == "strict",
         coordinate_labels=labels,
         progress=progress,
         metadata={"name": config.name, "description": config.description, "coordinates": labels,
@@ -97,7 +98,8 @@ def run(config, controller=None, progress=None) -> SimulationResult:
     if backend == "compiled" and s.method == "DOP853":
         from . import compiled
 
-        return _with_tip(compiled.simulate(plant, controller, q0, qd0, **kwargs), plant, config)
+        result = compiled.simulate(plant, controller, q0, qd0, **kwargs)
+        return _finish(result, plant, controller, config, evaluated_events=False)
     kwargs.update(stop_criteria(s))
     closed_loop = None
     if backend == "compiled":
@@ -110,14 +112,17 @@ def run(config, controller=None, progress=None) -> SimulationResult:
         result.solver_stats["compile_or_load_s"] = closed_loop.load_time_s
     if reason is not None:
         result.solver_stats["fallback_reason"] = reason
-    return _with_tip(result, plant, config)
+    return _finish(result, plant, controller, config, evaluated_events=True)
 
 
-def _with_tip(result: SimulationResult, plant, config) -> SimulationResult:
-    """The result with the tip columns (:mod:`flexarm.tip`) of an arm run."""
+def _finish(result: SimulationResult, plant, controller, config, evaluated_events: bool) -> SimulationResult:
+    """The result with the validity record (:func:`flexarm.monitor.finalize`) and the tip columns
+    (:mod:`flexarm.tip`) of an arm run."""
     if config.plant != "two-mass":
+        from .monitor import finalize
         from .tip import add_tip_columns
 
+        finalize(result, config, plant, controller, evaluated_events=evaluated_events)
         ref = config.reference
         add_tip_columns(result, plant, goal=(ref.r, ref.theta, ref.phi))
     return result
@@ -126,7 +131,9 @@ def _with_tip(result: SimulationResult, plant, config) -> SimulationResult:
 def stop_criteria(solver) -> dict:
     """The stop criteria of ``config.solver`` as keyword arguments of :func:`flexarm.simulator.simulate`."""
     return {"r_min": solver.r_min, "max_condition": solver.max_condition, "min_step_ratio": solver.min_step_ratio,
-            "max_wall_time": solver.max_wall_time}
+            "max_wall_time": solver.max_wall_time, "max_relative_deflection": solver.max_relative_deflection,
+            "diverged_relative_deflection": solver.diverged_relative_deflection,
+            "strict_deflection": solver.validity == "strict"}
 
 
 def select_backend(requested: str, plant: FlexibleArm, controller) -> tuple[str, str | None]:
@@ -146,5 +153,6 @@ def select_backend(requested: str, plant: FlexibleArm, controller) -> tuple[str,
                              "'reference'")
     from .elements import compiled_unsupported_reason
 
-    reason = unsupported_reason(plant, controller) or compiled_unsupported_reason(plant)
+    # the physical elements first: their reason names the element, the kernel's only the code it lacks
+    reason = compiled_unsupported_reason(plant) or unsupported_reason(plant, controller)
     return ("reference", reason) if reason is not None else ("compiled", None)

@@ -54,7 +54,12 @@ After every accepted step [t_a, t_b]:
    model-validity events (:mod:`flexarm.validity`) in this order — ``r_min`` (r reaches
    ``solver.r_min``: stop), ``singular_mass_matrix`` (the free block's condition number passes
    ``solver.max_condition``: stop), ``geometry_exit``/``geometry_return`` (r passes L2: a warning, or a stop
-   with ``solver.strict_geometry``) — then the plant's events, then the controller's;
+   with ``solver.strict_geometry``), ``small_deflection`` (|tip deflection|/r passes
+   ``solver.max_relative_deflection``: a warning, or a stop with ``solver.validity = "strict"``),
+   ``diverged`` (|tip deflection|/r reaches ``solver.diverged_relative_deflection``: stop, status
+   ``"diverged"``), ``geometry_peak`` (a peak of r beyond L2: recorded) — then the plant's events (its
+   drives', e.g. a friction screw's stick and slip, then its force elements' and event sources', e.g. the
+   end stops' contacts and impacts), then the controller's;
 4. the output samples up to t_b (or up to the event);
 5. ``step_collapse``: STEP_COLLAPSE_STEPS (100) consecutive accepted steps each shorter than
    ``solver.min_step_ratio`` × t_end (default 1e-9: the run would need 1e9 more steps; steps cut short by
@@ -64,7 +69,10 @@ After every accepted step [t_a, t_b]:
 8. at a sample instant of a sampled controller, its update (below).
 
 Other stops: ``zeno`` (events accumulating at one instant, see :mod:`flexarm.events`) and any event whose
-handler stops the run.  ``solver_stats["stop_reason"]`` is the kind that ended the run ("t_end" if none).
+handler stops the run.  A run that stopped on ``diverged``, or whose state stopped being finite after t = 0
+with |tip deflection|/r already beyond ``solver.max_relative_deflection``, has the status ``"diverged"``
+(:func:`flexarm.monitor.mark_diverged`), not ``"failed"``.  ``solver_stats["stop_reason"]`` is the kind that
+ended the run ("t_end" if none).
 
 State events
 ------------
@@ -109,8 +117,9 @@ from .integration import (  # noqa: F401 - the compiled path and tests use these
 from .integration import crossing as _crossing  # noqa: F401
 from .integration import event_record as _event  # noqa: F401
 from .plant import INPUT_NAMES, INPUT_UNITS
+from .monitor import mark_diverged
 from .results import SimulationResult, result_labels
-from .validity import MAX_CONDITION, validity_events
+from .validity import DIVERGED_RELATIVE_DEFLECTION, MAX_CONDITION, MAX_RELATIVE_DEFLECTION, validity_events
 
 
 def __getattr__(name):
@@ -177,6 +186,8 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
              coordinate_labels=None, metadata: dict | None = None, progress=None,
              closed_loop=None, r_min: float | None = None, max_condition: float = MAX_CONDITION,
              min_step_ratio: float = MIN_STEP_RATIO, max_wall_time: float = MAX_WALL_TIME,
+             max_relative_deflection: float = MAX_RELATIVE_DEFLECTION,
+             diverged_relative_deflection: float = DIVERGED_RELATIVE_DEFLECTION, strict_deflection: bool = False,
              events=()) -> SimulationResult:
     """Simulate the closed loop from (q0, q̇0) and return the sampled, labelled result.
 
@@ -213,13 +224,19 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
         Step-size collapse threshold, relative to t_end (0: off).
     max_wall_time : float
         Wall-clock limit of the run, s (inf: none).
+    max_relative_deflection, diverged_relative_deflection : float
+        |tip deflection|/r beyond which the small-deflection model is flagged (a warning; a stop with
+        ``strict_deflection``) and at which the run stops with status ``"diverged"`` (inf: no such check).
+    strict_deflection : bool
+        Stop (instead of warning) when |tip deflection|/r passes ``max_relative_deflection``.
     events : sequence of flexarm.events.StateEvent
         Extra state events, handled after the plant's and the controller's.
 
     Returns
     -------
     SimulationResult
-        Always returned, also when the run stopped: ``status`` is then ``"failed"``, ``message`` says when
+        Always returned, also when the run stopped: ``status`` is then ``"failed"`` (``"diverged"`` for a
+        tip deflection that ran away, :func:`flexarm.monitor.mark_diverged`), ``message`` says when
         and why, ``solver_stats["stop_reason"]`` names it; the samples computed up to then are kept.
     """
     if method not in SOLVER_NAMES:
@@ -228,7 +245,9 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     z0 = controller.initial_state() if z0 is None else np.asarray(z0, dtype=float)
     x0 = np.concatenate([np.asarray(q0, float), np.asarray(qd0, float), z0])
     every = run_events(loop, x0.size, strict_geometry=strict_geometry, r_min=r_min, max_condition=max_condition,
-                       extra=events)
+                       max_relative_deflection=max_relative_deflection,
+                       diverged_relative_deflection=diverged_relative_deflection,
+                       strict_deflection=strict_deflection, extra=events)
     run = ScipyIntegration(loop, x0, method=method, options={"rtol": rtol, "atol": atol, "max_step": max_step},
                            t_end=t_end, grid=output_grid(t_end, output_step), events=every, progress=progress,
                            min_step=min_step_ratio * t_end, max_wall_time=max_wall_time, first_step=first_step)
@@ -242,11 +261,15 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
         metadata["modes"] = run.mode_history
     t = run.grid[: run.filled]
     X = run.samples[: run.filled]
-    return _build_result(loop, t, X, run.status, run.message, run.events, run.warns, stats, coordinate_labels,
-                         metadata)
+    result = _build_result(loop, t, X, run.status, run.message, run.events, run.warns, stats, coordinate_labels,
+                           metadata)
+    mark_diverged(result, max_relative_deflection)
+    return result
 
 
 def run_events(loop, n_states: int, *, strict_geometry=False, r_min=None, max_condition=MAX_CONDITION,
+               max_relative_deflection=MAX_RELATIVE_DEFLECTION,
+               diverged_relative_deflection=DIVERGED_RELATIVE_DEFLECTION, strict_deflection=False,
                extra=()) -> list:
     """The state events of a run, in the order simultaneous ones are handled: the model-validity events
     (:func:`flexarm.validity.validity_events`), the plant's ``events()``, the controller's, then ``extra``."""
@@ -255,7 +278,9 @@ def run_events(loop, n_states: int, *, strict_geometry=False, r_min=None, max_co
         return list(method()) if callable(method) else []
 
     return (validity_events(loop, n_states, strict_geometry=strict_geometry, r_min=r_min,
-                            max_condition=max_condition)
+                            max_condition=max_condition, max_relative_deflection=max_relative_deflection,
+                            diverged_relative_deflection=diverged_relative_deflection,
+                            strict_deflection=strict_deflection)
             + declared(loop.plant) + declared(loop.controller) + list(extra))
 
 
