@@ -173,10 +173,23 @@ def validity_record(result, config, plant) -> dict:
     record = {"status": result.status, "max_relative_deflection": config.solver.max_relative_deflection,
               "diverged_relative_deflection": config.solver.diverged_relative_deflection,
               "validity": config.solver.validity, "L2": plant.arm.L2}
+    # the largest |tip|/r: on the samples, or at a located crossing (the divergence stop lies between samples)
+    peaks = [(float(e["relative_deflection"]), float(e["time"])) for e in result.events
+             if isinstance(e.get("relative_deflection"), float) and np.isfinite(e["relative_deflection"])]
     if finite.size:
         i = int(np.nanargmax(np.where(np.isfinite(ratio), ratio, -np.inf)))
-        record["relative_deflection_peak"] = float(ratio[i])
-        record["relative_deflection_peak_time"] = float(result.t[i])
+        peaks.append((float(ratio[i]), float(result.t[i])))
+    if peaks:
+        best = max(peaks)
+        record["relative_deflection_peak"], record["relative_deflection_peak_time"] = best
+    exceeded = [e for e in result.events if e.get("kind") == "small_deflection"]
+    if exceeded:
+        record["small_deflection"] = {"first_time": float(exceeded[0]["time"]), "count": len(exceeded),
+                                      "returns": sum(e.get("kind") == "small_deflection_return"
+                                                     for e in result.events)}
+    stop = next((e for e in result.events if e.get("kind") == DIVERGED), None)
+    if stop is not None:
+        record["diverged_time"] = float(stop["time"])
     record["geometry"] = _excursions(result, plant.arm.L2)
     if config.end_stops_active:
         r_min, r_max = config.stroke()
@@ -203,6 +216,12 @@ def validity_lines(result) -> list[str]:
         lines.append(f"  |tip deflection|/r: largest {v['relative_deflection_peak']:.3g} at t = "
                      f"{v['relative_deflection_peak_time']:.4g} s (warn above {v['max_relative_deflection']:g}, "
                      f"diverged at {v['diverged_relative_deflection']:g})")
+    if v.get("small_deflection"):
+        sd = v["small_deflection"]
+        lines.append(f"  beyond the small-deflection model (|tip|/r > {v['max_relative_deflection']:g}) from t = "
+                     f"{sd['first_time']:.4g} s" + (f", {sd['count']} times" if sd["count"] > 1 else ""))
+    if "diverged_time" in v:
+        lines.append(f"  diverged at t = {v['diverged_time']:.6g} s: the run stopped there (outputs kept)")
     g = v.get("geometry", {})
     if g.get("left"):
         how = "" if g.get("peak_exact") else " (on the output samples)"
@@ -220,6 +239,12 @@ def validity_lines(result) -> list[str]:
         releases = stops["releases"]
         lines.append(f"  end stops ({stops['kind']}) at [{lo:g}, {hi:g}] m: {len(stops['contacts'])} contacts, "
                      f"{len(stops['impacts'])} impacts, {len(releases)} releases")
+        for e in stops["impacts"][:5]:
+            lines.append(f"    {e.get('stop')} stop impact at t = {e['time']:.6g} s at {e['impact_speed']:.3g} m/s, "
+                         f"rebound {e.get('rebound_speed', 0.0):.3g} m/s (e = {e.get('restitution', 0.0):g})"
+                         + ("; comes to rest" if e.get("rest") else ""))
+        if len(stops["impacts"]) > 5:
+            lines.append(f"    … {len(stops['impacts']) - 5} more impacts in run.json")
         for e in releases[:5]:
             text = (f"    {e.get('stop')} stop from t = {e.get('start_time', 0.0):.4g} s for {e.get('duration', 0.0):.4g} s"
                     f"{' (still on at the end)' if e.get('ongoing') else ''}")
