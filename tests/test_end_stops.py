@@ -47,6 +47,16 @@ def test_energy_is_conserved_through_an_undamped_elastic_contact(make_config):
     assert stored.max() == pytest.approx(0.5 * 2e4 * depth.max() ** 2, rel=1e-9)  # the stop's potential is counted
     E = res["energy_total"]
     assert np.ptp(E) < 1e-8 * stored.max()
+    # the contact is a pair of events of the integration: its start (impact speed), its end (duration, the
+    # peak force, located where dF/dt = 0: k times the deepest penetration, at least that of the samples)
+    kinds = [e["kind"] for e in res.events]
+    assert kinds == ["end_stop_contact", "end_stop_release"]
+    touch, release = res.events
+    assert touch["state"][0] == pytest.approx(1.6, abs=1e-9) and touch["impact_speed"] == pytest.approx(
+        touch["state"][plant.dof], rel=1e-12)
+    assert release["duration"] == pytest.approx(release["time"] - touch["time"], rel=1e-12)
+    assert release["rebound_speed"] == pytest.approx(touch["impact_speed"], rel=1e-4)  # elastic: v out = v in
+    assert 2e4 * depth.max() <= release["peak_force"] < 2e4 * depth.max() * (1 + 1e-3)
 
 
 def test_the_stop_damper_dissipates_and_never_pulls(make_config):

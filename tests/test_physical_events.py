@@ -182,3 +182,23 @@ def test_a_spinning_beam_without_axial_stiffening_stops_as_diverged_from_the_com
     first_final = next(i for i, line in enumerate(lines) if line.startswith("final values"))
     assert any("diverged at t = " in line for line in lines[:first_final])
     assert any("small-deflection model" in line for line in lines[:first_final])
+
+
+@pytest.mark.parametrize("overrides, named", [
+    (["model.preset=physical"], "physical elements (end_stop)"),
+    (["model.preset=physical", "axes.r.end_stop=impact"], "physical elements (impact_end_stop)"),
+    (["axes.r.drive=leadscrew_friction"], "drive 'leadscrew_friction' of axis r"),
+    (["arm.damping_ratio=0.02"], "physical elements (structural_damping)"),
+])
+def test_physical_elements_fall_back_to_the_reference_path_with_a_named_reason(overrides, named):
+    """The compiled path does not evaluate the physical elements' forces and events yet: such a run asked for the
+    compiled path runs on the reference path, and says which element made it."""
+    pytest.importorskip("numba")
+    from flexarm.runner import run
+    from flexarm.scenarios import load_scenario
+
+    res = run(load_scenario("base", overrides + ["solver.t_end=0.02", "solver.output_step=0.01",
+                                                 "solver.backend=compiled"]))
+    assert res.ok, res.message
+    assert res.solver_stats["backend"] == "reference"
+    assert res.solver_stats["fallback_reason"].startswith(named) and "reference path" in res.solver_stats["fallback_reason"]

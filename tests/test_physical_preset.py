@@ -115,6 +115,20 @@ def test_cli_run_base_with_the_physical_preset_keeps_r_inside_the_stroke(tmp_pat
     # elastic give (a few mm at the impact)
     assert max(r) > 1.899 and max(r) < 1.905 and r[-1] == pytest.approx(1.9, abs=1e-3)
     assert not any("exceeded L2" in w for w in record["warnings"])
+    # every contact is an event in run.json (time, impact speed; its release: duration, peak stop force) and in
+    # the summary, whose validity block comes before the final values
+    contacts = [e for e in record["events"] if e["kind"] == "end_stop_contact"]
+    releases = [e for e in record["events"] if e["kind"] == "end_stop_release"]
+    assert contacts and len(releases) == len(contacts)  # the last one closed at the end if still on
+    assert contacts[0]["time"] == pytest.approx(0.72, abs=0.02) and contacts[0]["impact_speed"] > 0.1
+    assert all(e["peak_force"] > 0 and e["duration"] > 0 for e in releases)
+    v = record["validity"]["end_stops"]
+    assert v["kind"] == "elastic" and v["stroke"] == pytest.approx([0.2, 1.9])
+    lines = done.stdout.splitlines()
+    final = next(i for i, line in enumerate(lines) if line.startswith("final values"))
+    assert any(line.startswith("  end stops (elastic) at [0.2, 1.9] m") for line in lines[:final])
+    assert any("peak force" in line for line in lines[:final])
+    assert record["solver"]["backend"] == "reference" and "end_stop" in record["solver"]["fallback_reason"]
 
 
 def test_cli_bad_stroke_is_exit_2_with_the_parameter_named(tmp_path):

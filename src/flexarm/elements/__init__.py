@@ -17,10 +17,12 @@ setting                element                               kind
 
 from __future__ import annotations
 
+from .contact import ElasticContactEvents, ImpactEndStops
 from .damping import ModalDamping
 from .end_stop import ElasticEndStops
 
-__all__ = ["ElasticEndStops", "ModalDamping", "install", "compiled_unsupported_reason"]
+__all__ = ["ElasticContactEvents", "ElasticEndStops", "ImpactEndStops", "ModalDamping", "install",
+           "compiled_unsupported_reason"]
 
 
 def install(plant, config) -> None:
@@ -34,20 +36,9 @@ def install(plant, config) -> None:
         if r_axis.end_stop == "elastic":
             stops = ElasticEndStops(plant.dof, r_min, r_max, r_axis.stop_stiffness, r_axis.stop_damping)
             plant.force_elements.append(stops)
-            try:  # TEMPORARY until flexarm.events lands on main
-                plant.event_sources.append(_contacts(stops))
-            except ImportError:
-                pass
+            plant.event_sources.append(ElasticContactEvents(stops))  # the contact records
         elif r_axis.end_stop == "impact":
-            from .contact import ImpactEndStops
-
             plant.event_sources.append(ImpactEndStops(plant, r_min, r_max, r_axis.restitution))
-
-
-def _contacts(stops):
-    from .contact import ElasticContactEvents
-
-    return ElasticContactEvents(stops)
 
 
 def modes_per_direction(config) -> int:
@@ -57,12 +48,16 @@ def modes_per_direction(config) -> int:
 
 
 def compiled_unsupported_reason(plant) -> str | None:
-    """Why the compiled path cannot run ``plant``'s physical elements and drives yet, or None."""
-    kinds = [d.kind for d in getattr(plant, "axis_drives", ())]
-    if "leadscrew_friction" in kinds:
-        return "drive 'leadscrew_friction' runs on the reference path (its stick-slip events are not compiled yet)"
+    """Why the compiled path cannot run ``plant``'s physical elements and drives yet, or None.
+
+    :func:`flexarm.runner.select_backend` asks this before the kernel's own checks, so the reason a run falls
+    back to the reference path (``solver_stats["fallback_reason"]``) names the element (docs/performance.md)."""
+    drives = [d.axis for d in getattr(plant, "axis_drives", ()) if getattr(d, "kind", "") == "leadscrew_friction"]
+    if drives:
+        return (f"drive 'leadscrew_friction' of axis {', '.join(drives)} runs on the reference path (its stick-slip "
+                "events are not compiled yet)")
     names = [e.name for e in (*getattr(plant, "force_elements", ()), *getattr(plant, "event_sources", ()))
              if getattr(e, "name", None)]
     if names:
-        return f"force elements ({', '.join(names)}) run on the reference path (not compiled yet)"
+        return f"physical elements ({', '.join(names)}) run on the reference path (their forces and events are not compiled yet)"
     return None
