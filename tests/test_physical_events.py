@@ -94,6 +94,13 @@ def test_a_bouncing_leadscrew_follows_the_bouncing_ball_and_comes_to_rest_on_the
         assert gap == pytest.approx(2 * e * impacts[k]["impact_speed"] / a, rel=1e-7)
         assert impacts[k + 1]["impact_speed"] == pytest.approx(e * impacts[k]["impact_speed"], rel=1e-7)
     assert impacts[-1].get("rest") and len(impacts) < 40
+    # a driven r: only ṙ jumps, the free (flexible) coordinates keep their generalized momentum
+    d = plant.dof
+    before, after = np.array(impacts[0]["state"]), np.array(impacts[0]["state_after"])
+    M = plant.mass_matrix(before[:d])
+    p_before, p_after = (M @ before[d:2 * d])[3:], (M @ after[d:2 * d])[3:]
+    assert np.abs(after[d:2 * d] - before[d:2 * d])[3:].max() > 1e-4  # the beam's rates do jump
+    assert np.allclose(p_after, p_before, rtol=0, atol=1e-12 * np.abs(M[0] @ before[d:2 * d]))
     assert impacts[-1]["time"] == pytest.approx(t1 + 2 * e * v1 / (a * (1 - e)), abs=1e-6)
     resting = res.t > impacts[-1]["time"]
     assert np.all(res["r"][resting] == 1.6) and np.all(res["r_dot"][resting] == 0.0)
