@@ -42,7 +42,8 @@ class SimulationResult:
         Column name -> samples (all of equal length; ``"t"`` is time in s).
     units : dict[str, str]
         Column name -> SI unit.
-    status : {"completed", "failed"}
+    status : {"completed", "failed", "diverged"}
+        "diverged": the tip deflection ran away (:func:`flexarm.monitor.mark_diverged`); not ``ok`` either.
     message : str
         Why the run ended (with the time, for a failure).
     events : list of dict

@@ -6,7 +6,8 @@ samples (:mod:`flexarm.sweep.sampling`), ``case`` for explicit or zipped points 
 :func:`flexarm.sweep.run_configs` (the list variables, e.g. ``label``, are coordinates along it).  Data
 variables:
 
-``status``   "completed", "failed" or "not run" (interrupted before it ran)
+``status``   "completed", "failed", "diverged" (the tip deflection ran away, :mod:`flexarm.monitor`) or
+             "not run" (interrupted before it ran)
 ``error``    why a failed run failed ("" otherwise)
 ``run_id``   the run's configuration fingerprint
 metrics      every metric of :mod:`flexarm.analysis.metrics` (float, with ``units`` and ``description``);
@@ -129,13 +130,13 @@ def _layout(plan, records: dict) -> tuple[dict, dict, dict]:
             for k in metrics:
                 values[k][i] = _number(m.get(k))
     data = {
-        "status": (dims, status.reshape(shape), {"description": "completed, failed, or not run (interrupted)"}),
+        "status": (dims, status.reshape(shape), {"description": "completed, failed, diverged, or not run (interrupted)"}),
         "error": (dims, error.reshape(shape), {"description": "why a failed run failed"}),
         "run_id": (dims, rid.reshape(shape), {"description": "fingerprint of the resolved configuration"}),
     }
     for k in metrics:
         data[k] = (dims, values[k].reshape(shape), _attrs(metric_unit(k), metric_description(k)))
-    counts = {s: int(np.sum(status == s)) for s in ("completed", "failed", "not run")}
+    counts = {s: int(np.sum(status == s)) for s in ("completed", "failed", "diverged", "not run")}
     attrs = {"title": "flexarm sweep", "flexarm": __version__, "kind": plan.kind,
              "spec": json.dumps(plan.spec, ensure_ascii=False),
              "model": next((r.get("model", "") for r in records.values()), ""),
