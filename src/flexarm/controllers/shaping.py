@@ -136,11 +136,16 @@ def axis_shapers(config, factory=None) -> tuple[list[Shaper], list]:
     return [design_shaper(s.type, given, s.ei_vtol) if a in shaped else Shaper.identity() for a in AXES], None
 
 
-def shaped_reference(config, reference, factory=None) -> ShapedReference:
-    """``reference`` shaped per axis as ``config.shaper`` says (a step is shaped from the initial values)."""
+def shaped_reference(config, reference, factory=None, shapers=None) -> ShapedReference:
+    """``reference`` shaped per axis as ``config.shaper`` says (a step is shaped from the initial values).
+
+    ``shapers`` (one :class:`Shaper` per axis, e.g. those a run recorded) replace the design from
+    ``config.shaper``.
+    """
     if type(reference) is StepReference and np.array_equal(reference.initial, reference.values):
         reference = StepReference(reference.values, initial=initial_of(config), start=reference.start)
     if reference.n_axes != 3:
         raise ParameterError("input shaping needs the arm's three reference axes")
-    shapers, _ = axis_shapers(config, factory)
+    if shapers is None:
+        shapers, _ = axis_shapers(config, factory)
     return ShapedReference(reference, shapers)

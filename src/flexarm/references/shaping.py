@@ -92,6 +92,12 @@ class Shaper:
         return {"times_s": self.times.tolist(), "amplitudes": self.amplitudes.tolist(), "duration_s": self.duration,
                 "modes": [dict(m) for m in self.modes]}
 
+    @classmethod
+    def from_dict(cls, data: dict) -> "Shaper":
+        """The shaper :meth:`to_dict` described (as a run records it in run.json)."""
+        return cls(np.asarray(data["times_s"], dtype=float), np.asarray(data["amplitudes"], dtype=float),
+                   [dict(m) for m in data.get("modes", [])])
+
 
 def _damped(omega: float, zeta: float) -> tuple[float, float]:
     if not (omega > 0 and math.isfinite(omega)):
