@@ -5,9 +5,12 @@ or GIF (Pillow, no ffmpeg needed).
     info = animate("results/base", "results/base/arm.mp4", scale="auto", fps=25, speed=1.0)
 
 Each frame shows the pivot, beam 1, the part of beam 2 inside it, the protruding part drawn through
-:data:`~flexarm.viz.geometry.DRAW_XI` along its length from the modal coordinates and the mode shapes
-(:mod:`flexarm.kinematics`) with its deflection times the scale, the undeflected line for comparison, the
-payload, the tip's path so far, the goal (the reference), the time, r/θ/φ and the deflection scale.  Frame k
+:data:`~flexarm.viz.geometry.DRAW_XI` along its length from the modal coordinates and the shape functions
+of the run's model (:class:`~flexarm.viz.geometry.ArmGeometry`; in case 1 beam 1 and the overlap bend too,
+and the protruding part leaves beam 1's deflected end with its slope) with the deflection times the scale,
+the undeflected protruding part for comparison, the payload, the tip's path so far, the goal (the tip at the
+reference's final value), for a moving reference (a profile or a shaped step) the tip at its current value,
+the time, r/θ/φ and the deflection scale.  Frame k
 shows simulated time t0 + k·speed/fps (the coordinates linearly interpolated between samples), so the video
 lasts (t_end − t0)/speed seconds.
 
@@ -121,12 +124,17 @@ class ArmAnimator:
         ax.plot([0], [0], [0], "o", color=c["pivot"], ms=6, zorder=5, label="pivot O")
         goal = g.goal_position()
         if goal is not None:
-            ax.plot(*_to_plot(goal), "*", color=c["goal"], ms=13, zorder=4, label="goal (reference)")
+            ax.plot(*_to_plot(goal), "*", color=c["goal"], ms=13, zorder=4, label="goal (reference's final value)")
+        self.reference_path = g.reference_tip_path() if g.reference_moves() else None
+        self.reference = None
+        if self.reference_path is not None:
+            self.reference, = ax.plot([], [], [], "o", mfc="none", mec=c["goal"], mew=1.5, ms=9, zorder=4,
+                                      label="reference tip (moving)")
         self.path, = ax.plot([], [], [], "-", color=c["path"], lw=1.0, zorder=3, label="tip path")
         self.undeflected, = ax.plot([], [], [], ":", color=c["undeflected"], lw=1.0, zorder=4,
                                     label="beam 2 undeflected")
         self.beam1, = ax.plot([], [], [], "-", color=c["beam1"], lw=7, solid_capstyle="butt", zorder=6,
-                              label="beam 1")
+                              label="beam 1 (deflected)" if g.case == 1 else "beam 1")
         self.inside, = ax.plot([], [], [], "-", color=c["inside"], lw=3, zorder=7, label="beam 2, inside part")
         self.beam2, = ax.plot([], [], [], "-", color=c["beam2"], lw=3, zorder=8,
                               label="beam 2, protruding (deflected)")
@@ -159,6 +167,9 @@ class ArmAnimator:
                           (self.undeflected, "undeflected")):
             line.set_data_3d(*_to_plot(parts[key]))
         self.payload.set_data_3d(*_to_plot(parts["tip"]))
+        if self.reference is not None:
+            self.reference.set_data_3d(*_to_plot(np.stack([np.interp(t, g.t, self.reference_path[:, c])
+                                                           for c in range(3)])))
         upto = np.searchsorted(g.t, t, side="right")
         path = np.concatenate([self.path_all[:upto], parts["tip"][None, :]])
         self.path.set_data_3d(*_to_plot(path))

@@ -243,6 +243,46 @@ class ArmGeometry:
         out["tip"] = out["beam2"][-1]
         return out
 
+    def deflection_table(self, xi=DRAW_XI) -> dict:
+        """The deflection at fixed drawn stations as the page computes it, from :meth:`deflection_along`.
+
+        Stations: beam 1 at x = L1 z (z in :data:`DRAW_Z`), the protruding part at x = L1 + r ξ; in general
+        x_s = ``x0[s]`` + r ``x1[s]``.  At a station the deflections are linear in the flexible coordinates
+        q_c (c = 3 … dof − 1) with coefficients affine in r (case 2: Φ_i(ξ); case 1 adds beam 1's end value
+        and slope × r ξ):  V_s = Σ_c (``A[0][c][s]`` + r ``B[0][c][s]``) q_c, W likewise with index 1.
+        A and B are read off the model's deflection at unit coordinates at two lengths r and checked at a
+        third and at a random configuration, so the page draws what :meth:`deflection_along` says.
+
+        Returns
+        -------
+        dict
+            ``x0``, ``x1`` (m, –) per station, ``beam1`` and ``beam2`` ([first, end) station indices), ``A``
+            (m per coordinate unit) and ``B`` (per m), each (2, dof − 3, stations).
+        """
+        K1 = DRAW_Z.size
+        x0 = np.concatenate([self.L1 * DRAW_Z, np.full(len(xi), self.L1)])
+        x1 = np.concatenate([np.zeros(K1), np.asarray(xi, dtype=float)])
+        dof = self.q.shape[1]
+
+        def at(r, coordinates):
+            q = np.zeros(dof)
+            q[0], q[3:] = r, coordinates
+            return self.deflection_along(q, x0 + x1 * r)
+
+        ra, rb = 0.5 * self.L2, self.L2
+        unit = np.eye(dof - 3)
+        fa = np.stack([at(ra, e) for e in unit], axis=1)  # (2, dof - 3, stations)
+        fb = np.stack([at(rb, e) for e in unit], axis=1)
+        B = (fb - fa) / (rb - ra)
+        A = fa - ra * B
+        rc, qc = 0.8 * self.L2, np.random.default_rng(0).standard_normal(dof - 3)
+        expected = at(rc, qc)
+        if not np.allclose(np.einsum("dcs,c->ds", A + rc * B, qc), expected, rtol=1e-9,
+                           atol=1e-12 * max(1.0, float(np.abs(expected).max()))):
+            raise RuntimeError(f"model.case = {self.case}: the deflection at the drawn stations is not linear in "
+                               "the flexible coordinates with coefficients affine in r; the page cannot draw it")
+        return {"x0": x0, "x1": x1, "beam1": [0, K1], "beam2": [K1, K1 + len(xi)], "A": A, "B": B}
+
     def tip_path(self, scale: float = 1.0) -> np.ndarray:
         """Tip position at every sample with the deflection times ``scale``, shape (T, 3), m."""
         VW = self.tip_deflections(self.q)

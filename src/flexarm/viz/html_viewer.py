@@ -8,10 +8,13 @@ canvas with a small vanilla-JavaScript renderer (no library, no network: a Conte
 any request), with play/pause, a time scrubber, playback speed, the deflection scale (automatic or chosen),
 several runs overlaid or side by side, and plots of chosen signals whose cursor follows the animation.
 
-The data are embedded as JSON: per run its lengths, the mode shapes Φ_i(ξ) tabulated at
-:data:`~flexarm.viz.geometry.DRAW_XI` by :class:`flexarm.modes.ClampedFreeModes` (so the page computes no
-mode shape of its own), the sample times (float64) and the coordinates and signals (float32, base64: about
-5.3 characters a value; a 10 s run sampled every 2 ms is about 0.4 MB).  ``window.flexarm`` in the page
+The data are embedded as JSON: per run its lengths, the deflection at fixed drawn stations along both
+beams as tables linear in the flexible coordinates (:meth:`~flexarm.viz.geometry.ArmGeometry.
+deflection_table`, read off the run's structural model, case 1 or case 2: so the page computes no shape
+function of its own), the goal (the undeflected tip at the reference's final value) and, for a reference that
+moves (a profile or a shaped step), the undeflected tip at the reference at every sample, the sample times
+(float64) and the coordinates and signals (float32, base64: about 5.3 characters a value; a 10 s run sampled
+every 2 ms is about 0.4 MB).  ``window.flexarm`` in the page
 exposes the time, the controls and the projection of a 3D point to pixels (used by the browser tests).
 """
 
@@ -29,7 +32,7 @@ from .. import __version__
 from ..errors import ParameterError
 from ..fileio import atomic_write_text
 from ..labels import describe, text_label
-from .geometry import DRAW_XI, ArmGeometry
+from .geometry import ArmGeometry
 
 __all__ = ["viewer_html", "write_viewer", "viewer_payload", "DEFAULT_SIGNALS", "SHOWN_SIGNALS"]
 
@@ -48,10 +51,17 @@ def _b64(values, dtype) -> str:
 def _run_payload(g: ArmGeometry, columns: list[str]) -> dict:
     res = g.result
     names = list(res.metadata["coordinates"])
+    table = g.deflection_table()
+    goal = g.goal_position()
+    moving = g.reference_tip_path() if g.reference_moves() else None
     return {
         "name": g.name, "description": g.description, "status": res.status, "message": res.message,
-        "L1": g.L1, "L2": g.L2, "n": g.n, "xi": DRAW_XI.tolist(), "shapes": g.shapes().tolist(),
-        "coordinates": names, "goal": list(g.goal) if g.goal is not None else None,
+        "case": g.case, "L1": g.L1, "L2": g.L2,
+        "stations": {"x0": table["x0"].tolist(), "x1": table["x1"].tolist(), "beam1": table["beam1"],
+                     "beam2": table["beam2"]},
+        "A": table["A"].tolist(), "B": table["B"].tolist(),
+        "coordinates": names, "goal_tip": goal.tolist() if goal is not None else None,
+        "reference_tip": _b64(moving, "<f4") if moving is not None else None,
         "auto_scale": g.auto_scale(),
         "bounds": [b.tolist() for b in g.bounds(g.auto_scale())],
         "t": _b64(g.t, "<f8"),

@@ -1,7 +1,9 @@
 /* flexarm viewer: the arm of one or more runs in 3D on a canvas, with linked signal plots.
  * No libraries, no network: the data are the JSON in #flexarm-data (written by flexarm.viz.html_viewer).
- * The arm's points follow flexarm.kinematics: body frame i, j, k from theta, phi; beam 2 at xi in [0, 1] is
- * (L1 + r xi) i + s (V(xi) j + W(xi) k), V = sum_i Phi_i(xi) q1_i, with Phi_i(xi) tabulated by Python.
+ * The arm's points follow flexarm.kinematics.body_point: body frame i, j, k from theta, phi; a station at
+ * x = x0 + r x1 from the pivot is x i + s (V j + W k), with V = sum_c (A[0][c] + r B[0][c]) q_c (W: index 1)
+ * over the flexible coordinates, the tables read off the run's structural model by Python (case 2: only the
+ * protruding part bends; case 1: beam 1 too, and beam 2 leaves it at its deflected end with its slope).
  * window.flexarm exposes the state and the projection (for the browser tests and for users' scripts). */
 (function () {
   'use strict';
@@ -20,14 +22,15 @@
     var cols = {};
     Object.keys(r.columns).forEach(function (name) { cols[name] = decode(r.columns[name], 'f4'); });
     return {name: r.name, description: r.description, status: r.status, message: r.message, L1: r.L1, L2: r.L2,
-            n: r.n, xi: r.xi, shapes: r.shapes, t: decode(r.t, 'f8'), cols: cols, coords: r.coordinates,
-            goal: r.goal, autoScale: r.auto_scale, color: RUN_COLORS[idx % RUN_COLORS.length], drawnTip: null};
+            case: r.case, stations: r.stations, A: r.A, B: r.B, t: decode(r.t, 'f8'), cols: cols,
+            coords: r.coordinates, goal: r.goal_tip, referenceTip: r.reference_tip ? decode(r.reference_tip, 'f4') : null,
+            autoScale: r.auto_scale, color: RUN_COLORS[idx % RUN_COLORS.length], drawnTip: null, drawnReference: null};
   });
   var t0 = Math.min.apply(null, runs.map(function (r) { return r.t[0]; }));
   var t1 = Math.max.apply(null, runs.map(function (r) { return r.t[r.t.length - 1]; }));
   var minStep = Math.min.apply(null, runs.map(function (r) { return r.t.length > 1 ? (r.t[r.t.length - 1] - r.t[0]) / (r.t.length - 1) : 1; }));
   var autoScale = Math.min.apply(null, runs.map(function (r) { return r.autoScale; }));
-  var S = {t: t0, playing: false, speed: 1, scaleMode: 'auto', scale: autoScale, layout: 'overlay',
+  var S = {t: t0, playing: false, speed: 1, scaleMode: 'auto', scale: autoScale, layout: 'overlay', showReference: true,
            yaw: DATA.camera.yaw, pitch: DATA.camera.pitch, zoom: 1, frames: 0, selected: DATA.shown.slice()};
 
   // ---------------------------------------------------------------- samples
@@ -51,24 +54,41 @@
     return [[ct * cp, st, -ct * sp], [-st * cp, ct, st * sp], [sp, 0, cp]];
   }
   function comb(a, i, b, j, c, k) { return [a * i[0] + b * j[0] + c * k[0], a * i[1] + b * j[1] + c * k[1], a * i[2] + b * j[2] + c * k[2]]; }
-  function armParts(run, q, scale) {
-    var r = q[0], f = bodyFrame(q[1], q[2]), n = run.n, beam2 = [], straight = [];
-    for (var m = 0; m < run.xi.length; m++) {
-      var V = 0, W = 0;
-      for (var i = 0; i < n; i++) { V += run.shapes[i][m] * q[3 + i]; W += run.shapes[i][m] * q[3 + n + i]; }
-      var x = run.L1 + r * run.xi[m];
-      beam2.push(comb(x, f[0], scale * V, f[1], scale * W, f[2]));
-      straight.push(comb(x, f[0], 0, f[1], 0, f[2]));
+  function stationPoint(run, q, f, s, scale) {   // station s at coordinates q, deflection times scale
+    var r = q[0], st = run.stations, V = 0, W = 0, A = run.A, B = run.B;
+    for (var c = 0; c < A[0].length; c++) {
+      var qc = q[3 + c];
+      if (qc) { V += (A[0][c][s] + r * B[0][c][s]) * qc; W += (A[1][c][s] + r * B[1][c][s]) * qc; }
     }
-    var inside = Math.max(run.L2 - r, 0);
-    return {beam1: [[0, 0, 0], comb(run.L1, f[0], 0, f[1], 0, f[2])],
-            inside: [comb(run.L1 - inside, f[0], 0, f[1], 0, f[2]), comb(run.L1, f[0], 0, f[1], 0, f[2])],
-            beam2: beam2, undeflected: straight, tip: beam2[beam2.length - 1]};
+    return {x: st.x0[s] + r * st.x1[s], p: comb(st.x0[s] + r * st.x1[s], f[0], scale * V, f[1], scale * W, f[2])};
   }
-  function goalPoint(run) {
-    if (!run.goal) return null;
-    var f = bodyFrame(run.goal[1], run.goal[2]);
-    return comb(run.L1 + run.goal[0], f[0], 0, f[1], 0, f[2]);
+  function armParts(run, q, scale) {
+    var r = q[0], f = bodyFrame(q[1], q[2]), st = run.stations, beam1 = [], beam2 = [], straight = [], inside = [];
+    for (var s = st.beam1[0]; s < st.beam1[1]; s++) beam1.push(stationPoint(run, q, f, s, scale));
+    for (s = st.beam2[0]; s < st.beam2[1]; s++) {
+      var sp = stationPoint(run, q, f, s, scale);
+      beam2.push(sp.p);
+      straight.push(comb(sp.x, f[0], 0, f[1], 0, f[2]));
+    }
+    // beam 2 inside beam 1, from L1 - (L2 - r): straight behind the pivot, on beam 1 over the overlap
+    var start = run.L1 - Math.max(run.L2 - r, 0);
+    if (start < 0) { inside.push(comb(start, f[0], 0, f[1], 0, f[2])); inside.push([0, 0, 0]); }
+    for (var k = 0; k < beam1.length; k++) {
+      if (beam1[k].x < start) continue;
+      if (!inside.length && k > 0) {       // the overlap starts between two stations of beam 1
+        var a = beam1[k - 1], b = beam1[k], w = (start - a.x) / (b.x - a.x);
+        inside.push([0, 1, 2].map(function (c) { return a.p[c] + w * (b.p[c] - a.p[c]); }));
+      }
+      inside.push(beam1[k].p);
+    }
+    return {beam1: beam1.map(function (b) { return b.p; }), inside: inside, beam2: beam2, undeflected: straight,
+            tip: beam2[beam2.length - 1]};
+  }
+  function tipAt(run, q, scale) { return stationPoint(run, q, bodyFrame(q[1], q[2]), run.stations.beam2[1] - 1, scale).p; }
+  function referenceTip(run, t) {      // undeflected tip at the reference's value at t (Python's kinematics)
+    var a = run.referenceTip, p = locate(run, t), k = p.k, w = p.w;
+    if (!a) return null;
+    return [0, 1, 2].map(function (c) { return w === 0 ? a[3 * k + c] : a[3 * k + c] + w * (a[3 * (k + 1) + c] - a[3 * k + c]); });
   }
 
   // ---------------------------------------------------------------- camera
@@ -163,10 +183,18 @@
     var gridStep = drawGrid(ctx, P);
     sc.runs.forEach(function (i) {
       var run = runs[i], q = coordinates(run, S.t), parts = armParts(run, q, S.scale);
-      var g = goalPoint(run);
-      if (g) star(ctx, P(g), 9, C.goal);
+      if (run.goal) star(ctx, P(run.goal), 9, C.goal);
       var path = [], ts = run.t, last = locate(run, S.t).k, stride = Math.max(1, Math.floor(ts.length / 1500));
-      for (var k = 0; k <= last; k += stride) path.push(armParts(run, run.coords.map(function (c) { return run.cols[c][k]; }), S.scale).tip);
+      run.drawnReference = null;
+      if (run.referenceTip && S.showReference) {  // the reference's tip along its path, and where it is now
+        var ref = [];
+        for (var m = 0; m < ts.length; m += stride) ref.push([0, 1, 2].map(function (c) { return run.referenceTip[3 * m + c]; }));
+        line(ctx, P, ref, C.goal, 1, [2, 4]);
+        var rs = P(referenceTip(run, S.t));
+        ctx.beginPath(); ctx.arc(rs[0], rs[1], 6, 0, 2 * Math.PI); ctx.strokeStyle = C.goal; ctx.lineWidth = 2; ctx.stroke();
+        run.drawnReference = {x: rs[0], y: rs[1], canvas: sc.canvas.id};
+      }
+      for (var k = 0; k <= last; k += stride) path.push(tipAt(run, run.coords.map(function (c) { return run.cols[c][k]; }), S.scale));
       path.push(parts.tip);
       line(ctx, P, path, C.path, 1.2);
       line(ctx, P, parts.undeflected, C.undeflected, 1, [3, 3]);
@@ -284,6 +312,7 @@
     el('scale').value = S.scaleMode === 'auto' ? 'auto' : String(S.scale);
     render();
   }
+  function setShowReference(on) { S.showReference = !!on; el('show-reference').checked = S.showReference; render(); }
   function setLayout(l) { S.layout = l; el('layout').value = l; buildScenes(); }
 
   function attachOrbit(cv) {
@@ -315,6 +344,10 @@
     scale.addEventListener('change', function () { setScale(scale.value); });
     el('layout').addEventListener('change', function () { setLayout(el('layout').value); });
     if (runs.length < 2) el('layout-box').style.display = 'none';
+    var showRef = el('show-reference');
+    showRef.checked = S.showReference;
+    showRef.addEventListener('change', function () { setShowReference(showRef.checked); });
+    if (!runs.some(function (r) { return r.referenceTip; })) el('reference-box').style.display = 'none';
     el('reset-view').addEventListener('click', function () { S.yaw = DATA.camera.yaw; S.pitch = DATA.camera.pitch; S.zoom = 1; render(); });
     var box = el('signals');
     Object.keys(DATA.signals).forEach(function (name) {
@@ -359,6 +392,10 @@
       return {x: s[0], y: s[1], canvas: sc.canvas.id};
     },
     drawnTip: function (i) { return runs[i].drawnTip; },
+    /* where the moving reference's tip is drawn (null: no moving reference, or hidden) */
+    drawnReference: function (i) { return runs[i].drawnReference; },
+    setShowReference: setShowReference, showReference: function () { return S.showReference; },
+    goal: function (i) { return runs[i].goal; },
     /* x (CSS px in the plot's canvas) of time t on the plot of signal name, where its cursor is drawn at t */
     plotX: function (name, t) { var p = plots.filter(function (q) { return q.name === name; })[0]; return p ? {x: plotX(p, t), canvas: p.canvas.id} : null; },
     frames: function () { return S.frames; },
