@@ -155,6 +155,115 @@ def test_a_run_of_another_structural_model_is_refused(short_runs):
     from flexarm.results import load_run
 
     result = load_run(short_runs["base"])
-    result.metadata["config"]["model"]["case"] = 1
-    with pytest.raises(ParameterError, match="model.case = 1"):
+    result.metadata["config"]["model"]["case"] = 3
+    with pytest.raises(ParameterError, match="model.case = 3 is not a model the viewers draw"):
         ArmGeometry.from_result(result)
+
+
+# --------------------------------------------------------------------------- case 1: both beams bend
+def _columns(result, names):
+    return np.column_stack([np.asarray(result.data[c], dtype=float) for c in names])
+
+
+@pytest.fixture(scope="module")
+def case1(viewer_runs):
+    return ArmGeometry.from_run(viewer_runs["case1"])
+
+
+def test_case1_drawn_tip_is_the_runs_tip_columns_at_every_scale(case1):
+    """The payload drawn for a case-1 run is the run's tip_x/y/z (the model's tip, written by the run), and at
+    scale s it is the rigid tip plus s times the deflection."""
+    g = case1
+    assert g.case == 1 and g.n1 == 2 and g.q.shape[1] == 3 + 2 * 2 + 2 * 2
+    tip = _columns(g.result, ("tip_x", "tip_y", "tip_z"))
+    rigid = _columns(g.result, ("tip_rigid_x", "tip_rigid_y", "tip_rigid_z"))
+    assert np.abs(tip - rigid).max() > 1e-4  # the run bends
+    for k in (3, len(g.t) // 2, len(g.t) - 1):
+        for scale in (1.0, 20.0):
+            np.testing.assert_allclose(g.parts(g.q[k], scale)["tip"], rigid[k] + scale * (tip[k] - rigid[k]),
+                                       rtol=0, atol=1e-12)
+    np.testing.assert_allclose(g.tip_path(), tip, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(g.peak_tip_deflection(), np.hypot(g.result.data["tip_V"], g.result.data["tip_W"]).max())
+
+
+def test_case1_beam1_is_drawn_bent_and_beam2_leaves_its_deflected_end_with_its_slope(case1):
+    from flexarm.models.case1.kinematics import beam1_end
+
+    g = case1
+    k = len(g.t) - 1
+    q = g.q[k]
+    parts = g.parts(q, 1.0)
+    V1, W1, S1, T1 = beam1_end(q, g.n1, g.n, g.L1)
+    assert math.hypot(V1, W1) > 1e-6  # beam 1's own deflection is in the run
+    frame = kinematics.body_frame(q[1], q[2])
+    end = parts["beam1"][-1]
+    np.testing.assert_allclose(end, g.L1 * frame[0] + V1 * frame[1] + W1 * frame[2], atol=1e-14)
+    np.testing.assert_allclose(parts["beam2"][0], end, atol=1e-14)  # beam 2's root on beam 1's deflected end
+    # the slope is continuous at beam 1's end: one-sided difference quotients of the drawn deflection
+    h = 1e-6
+    V_left, V_at, V_right = g.deflection_along(q, [g.L1 - h, g.L1, g.L1 + h])[0]
+    assert (V_at - V_left) / h == pytest.approx(S1, rel=1e-3)
+    assert (V_right - V_at) / h == pytest.approx(S1, rel=1e-3)
+    # beam 1 is a curve: its middle is off the chord from the pivot to its end (deflection ∝ z², z³)
+    mid = parts["beam1"][len(parts["beam1"]) // 2]
+    assert np.linalg.norm(mid - 0.5 * end) > 0.05 * math.hypot(V1, W1)
+    # the inside part bends with beam 1 over the overlap and is straight behind the pivot
+    inside = parts["inside"]
+    assert inside[-1] == pytest.approx(end, abs=1e-14)
+    assert (g.L1 - (g.L2 - q[0])) < 0 and inside[1] == pytest.approx(np.zeros(3), abs=1e-14)
+
+
+def test_case1_run_animates_to_a_gif_with_the_payload_where_the_data_say(viewer_runs, case1, tmp_path):
+    from PIL import Image
+
+    out = tmp_path / "case1.gif"
+    info = animate(viewer_runs["case1"], out, fps=1, speed=0.01, size=SMALL, progress=False)  # 0.03 s: 4 frames
+    assert info.frames == 4 and out.exists()
+    with Image.open(out) as gif:
+        assert gif.n_frames == 4
+    anim = ArmAnimator(case1, 20.0, SMALL)
+    assert anim.beam1.get_label() == "beam 1 (deflected)"
+    k = len(case1.t) - 1
+    image = anim.frame(case1.t[k])
+    res = case1.result
+    tip = _columns(res, ("tip_x", "tip_y", "tip_z"))[k]
+    rigid = _columns(res, ("tip_rigid_x", "tip_rigid_y", "tip_rigid_z"))[k]
+    where = anim.project(rigid + 20.0 * (tip - rigid))[0]
+    centre = _blob_centre(_payload_pixels(image), where)
+    assert math.hypot(centre[0] - where[0], centre[1] - where[1]) <= 2.0
+
+
+# --------------------------------------------------------------------------- goal and moving reference
+def test_goal_is_the_references_final_value_and_the_moving_reference_tip_follows_the_profile(viewer_runs):
+    """A trapezoid reference (a_max = 4, v_max = 1 on every axis, from r = 1, θ = φ = 0 to 2, 0.5, 0.5): the
+    goal marker is the rigid tip at the final value (the plant's tip_goal in run.json); the moving marker at
+    t = 0.25 s, the end of the acceleration phase, is at r = 1.125 m, θ = φ = 0.125 rad (½ a t²)."""
+    g = ArmGeometry.from_run(viewer_runs["trapezoid"])
+    assert g.reference_moves()
+    np.testing.assert_allclose(g.goal_position(), g.result.metadata["tip_goal"], atol=1e-12)
+    np.testing.assert_allclose(g.reference_tip_path([g.reference.end_time])[0], g.goal_position(), atol=1e-12)
+    frame = kinematics.body_frame(0.125, 0.125)
+    np.testing.assert_allclose(g.reference_tip_path([0.25])[0], (g.L1 + 1.125) * frame[0], atol=1e-12)
+    np.testing.assert_allclose(g.reference_tip_path([0.0])[0], [g.L1 + 1.0, 0, 0], atol=1e-12)
+    anim = ArmAnimator(g, None, SMALL)
+    anim.draw(0.25)
+    x, y, z = anim.reference.get_data_3d()
+    np.testing.assert_allclose(np.ravel([x, z, -y]), (g.L1 + 1.125) * frame[0], atol=1e-12)
+    assert ArmAnimator(ArmGeometry.from_run(viewer_runs["case1"]), None, SMALL).reference is None  # a step
+
+
+def test_a_shaped_reference_is_rebuilt_from_the_shapers_the_run_recorded(viewer_runs):
+    from flexarm.references.shaping import zv_shaper
+    from flexarm.results import load_run
+
+    result = load_run(viewer_runs["trapezoid"])
+    shapers = [zv_shaper(20.0), zv_shaper(30.0, 0.1), zv_shaper(40.0)]
+    result.metadata["config"]["shaper"]["type"] = "zv"
+    result.metadata["controller"]["reference"] = {"type": "shaped", "shapers": [s.to_dict() for s in shapers]}
+    g = ArmGeometry.from_result(result)
+    assert type(g.reference).__name__ == "ShapedReference" and g.reference_moves()
+    for t in (0.1, 0.3, 0.6):
+        ref = g.reference.unshaped_sum(t)  # Σ A_i ref(t − t_i), the definition
+        frame = kinematics.body_frame(ref[1], ref[2])
+        np.testing.assert_allclose(g.reference_tip_path([t])[0], (g.L1 + ref[0]) * frame[0], atol=1e-12)
+    np.testing.assert_allclose(g.reference_tip_path([g.reference.end_time])[0], g.goal_position(), atol=1e-12)
