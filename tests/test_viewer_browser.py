@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flexarm import kinematics
 from flexarm.cli import main
 from flexarm.viz.geometry import ArmGeometry
 from flexarm.viz.html_viewer import write_viewer
@@ -55,11 +54,13 @@ def browser(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def pages(short_runs, tmp_path_factory):
+def pages(short_runs, viewer_runs, tmp_path_factory):
     out = tmp_path_factory.mktemp("viewers")
     one = write_viewer([short_runs["base"]], out / "base.html")
     two = write_viewer([short_runs["base"], short_runs["fast"]], out / "base_fast.html")
-    return {"one": one, "two": two}
+    case1 = write_viewer([viewer_runs["case1"]], out / "case1.html")
+    trapezoid = write_viewer([viewer_runs["trapezoid"]], out / "trapezoid.html")
+    return {"one": one, "two": two, "case1": case1, "trapezoid": trapezoid}
 
 
 class Page:
@@ -115,6 +116,20 @@ def two(browser, pages):
     page.close()
 
 
+@pytest.fixture
+def opened(browser, pages):
+    """Open the page of ``pages`` named ``name`` (closed after the test)."""
+    loaded = []
+
+    def _open(name):
+        loaded.append(Page(browser, pages[name]))
+        return loaded[-1]
+
+    yield _open
+    for page in loaded:
+        page.close()
+
+
 def _payload_near(pixels, x, y, dpr, radius=3):
     """Whether a payload-coloured pixel lies within ``radius`` CSS px of (x, y)."""
     cx, cy = int(round(x * dpr)), int(round(y * dpr))
@@ -128,6 +143,7 @@ def test_page_loads_offline_with_no_console_errors_and_no_requests(one, pages):
     assert one.errors == []
     assert [m for m in one.console if m[0] in ("error", "warning")] == []
     assert one.requests == [one.url]  # the file itself, nothing else: no script, font or image is fetched
+    assert not one.page.is_visible("#show-reference")  # a step reference: only the goal is drawn
     text = pages["one"].read_text(encoding="utf-8")
     assert "default-src 'none'" in text and "<script src" not in text and "http://" not in text.split("<script")[0]
     size = pages["one"].stat().st_size
@@ -158,36 +174,68 @@ def test_play_changes_the_picture_and_the_time(one):
     one.shot("after_play")
 
 
-@pytest.mark.parametrize("fraction", [0.3, 0.62, 1.0])
-def test_scrubbing_puts_the_drawn_tip_where_the_data_say(one, short_runs, fraction):
-    """Move the time slider as a user does; the payload is drawn within a few pixels of the data's deflected
-    tip (Python kinematics, projected by the page's camera), and visibly away from the undeflected tip."""
-    g = ArmGeometry.from_run(short_runs["base"])
+def _columns(result, names, k):
+    return np.array([float(result.data[c][k]) for c in names])
+
+
+@pytest.mark.parametrize("name, run, fraction", [("one", "base", 0.3), ("one", "base", 0.62), ("one", "base", 1.0),
+                                                  ("case1", "case1", 0.5), ("case1", "case1", 1.0)])
+def test_scrubbing_puts_the_drawn_tip_where_the_data_say(opened, short_runs, viewer_runs, name, run, fraction):
+    """Move the time slider as a user does; the payload is drawn within a few pixels of the run's tip (its
+    tip_x/y/z columns, the model's tip: case 2, and case 1 with both beams bending), at the page's deflection
+    scale (rigid tip + scale × deflection), projected by the page's camera, and visibly away from the
+    undeflected tip; at true scale it is the tip column itself."""
+    page = opened(name)
+    folder = (viewer_runs if run in viewer_runs else short_runs)[run]
+    g = ArmGeometry.from_run(folder)
     k = int(round(fraction * (len(g.t) - 1)))
     t = float(g.t[k])
-    one.page.eval_on_selector("#scrub", "(el, t) => { el.value = String(t); el.dispatchEvent(new Event('input')); }", t)
-    assert one.js("flexarm.time()") == pytest.approx(t, abs=1e-9)
-    assert one.page.inner_text("#time-label").startswith(f"t = {t:.3f} s")
-    scale = one.js("flexarm.scale()")
+    page.page.eval_on_selector("#scrub", "(el, t) => { el.value = String(t); el.dispatchEvent(new Event('input')); }", t)
+    assert page.js("flexarm.time()") == pytest.approx(t, abs=1e-9)
+    assert page.page.inner_text("#time-label").startswith(f"t = {t:.3f} s")
+    scale = page.js("flexarm.scale()")
     assert scale == g.auto_scale()
-    tip_values = g.modes.tip_values()
-    data_tip = kinematics.tip_position(g.q[k], g.L1, tip_values, scale)
-    rigid_tip = kinematics.tip_position(g.q[k], g.L1, tip_values, 0.0)
-    projected = one.js("p => flexarm.project(0, p)", data_tip.tolist())
-    undeflected = one.js("p => flexarm.project(0, p)", rigid_tip.tolist())
-    drawn = one.js("flexarm.drawnTip(0)")
+    tip = _columns(g.result, ("tip_x", "tip_y", "tip_z"), k)
+    rigid_tip = _columns(g.result, ("tip_rigid_x", "tip_rigid_y", "tip_rigid_z"), k)
+    data_tip = rigid_tip + scale * (tip - rigid_tip)
+    projected = page.js("p => flexarm.project(0, p)", data_tip.tolist())
+    undeflected = page.js("p => flexarm.project(0, p)", rigid_tip.tolist())
+    drawn = page.js("flexarm.drawnTip(0)")
     assert drawn["canvas"] == projected["canvas"] == "scene-0"
     # float32 data in the page: the same point to well under a pixel
     assert math.hypot(drawn["x"] - projected["x"], drawn["y"] - projected["y"]) < 0.5
-    pixels = one.canvas_pixels("scene-0")
-    dpr = one.js("window.devicePixelRatio")
+    pixels = page.canvas_pixels("scene-0")
+    dpr = page.js("window.devicePixelRatio")
     assert _payload_near(pixels, projected["x"], projected["y"], dpr, radius=3)
     separation = math.hypot(projected["x"] - undeflected["x"], projected["y"] - undeflected["y"])
     if separation > 12:  # the deflection is visible at this time: nothing is drawn where the rigid tip is
         assert not _payload_near(pixels, undeflected["x"], undeflected["y"], dpr, radius=3)
     if fraction == 1.0:
         assert separation > 12  # at the end of the short run the scaled deflection is plainly visible
-        one.shot("scrubbed_end")
+        page.shot(f"scrubbed_end_{run}")
+        page.js("flexarm.setScale(1)")  # true size: the drawn tip is the tip column
+        true_size = page.js("p => flexarm.project(0, p)", tip.tolist())
+        drawn = page.js("flexarm.drawnTip(0)")
+        assert math.hypot(drawn["x"] - true_size["x"], drawn["y"] - true_size["y"]) < 0.5
+    assert page.errors == [] and [m for m in page.console if m[0] in ("error", "warning")] == []
+
+
+def test_goal_and_moving_reference_tip(opened, viewer_runs):
+    """A trapezoid reference: the star is at the rigid tip at the reference's final value (run.json's
+    tip_goal), the circle at the rigid tip at the reference's value now; the toggle hides it."""
+    page = opened("trapezoid")
+    g = ArmGeometry.from_run(viewer_runs["trapezoid"])
+    np.testing.assert_allclose(page.js("flexarm.goal(0)"), g.result.metadata["tip_goal"], atol=1e-12)
+    assert page.js("flexarm.showReference()") and page.page.is_visible("#show-reference")
+    for t in (0.1, 0.25):
+        page.js(f"flexarm.seek({t})")
+        expected = page.js("p => flexarm.project(0, p)", g.reference_tip_path([t])[0].tolist())
+        drawn = page.js("flexarm.drawnReference(0)")
+        assert math.hypot(drawn["x"] - expected["x"], drawn["y"] - expected["y"]) < 0.5, t
+    page.shot("moving_reference")
+    page.page.uncheck("#show-reference")
+    assert page.js("flexarm.drawnReference(0)") is None and not page.js("flexarm.showReference()")
+    assert page.errors == []
 
 
 def test_controls_change_what_they_say(one):
