@@ -156,12 +156,10 @@ def test_every_numeric_table_column_has_a_unit(study):
 def test_report_links_and_embeds_each_runs_viewer(study):
     out, _, _ = study
     text = (out / "report.html").read_text(encoding="utf-8")
-    arm_runs = [n for n in R.report_scenarios() + list(R.SUPPLEMENTARY_SCENARIOS)
-                if load_scenario(n).plant == "arm" and load_scenario(n).model.case == 2]
-    # the viewers draw case 2; the case-1 run is named as not drawn instead of failing the section
-    assert "base-case1" in R.SUPPLEMENTARY_SCENARIOS and not (out / "base-case1" / "viewer.html").exists()
-    assert "Not drawn (both beams flexible" in text and "base-case1" in text
-    assert "two-mass" not in arm_runs and len(arm_runs) >= 5
+    arm_runs = [n for n in R.report_scenarios() + list(R.SUPPLEMENTARY_SCENARIOS) if load_scenario(n).plant == "arm"]
+    # the viewers draw both models: the case-1 run (both beams flexible) has its viewer too
+    assert "base-case1" in arm_runs and load_scenario("base-case1").model.case == 1
+    assert "two-mass" not in arm_runs and len(arm_runs) >= 6
     for name in arm_runs:
         viewer = out / name / "viewer.html"
         assert viewer.exists() and viewer.stat().st_size <= R.VIEWER_EMBED_LIMIT  # short runs: small

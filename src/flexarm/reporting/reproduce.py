@@ -334,12 +334,9 @@ def viewers_provider(study: Study, out_dir: Path) -> Section | None:
     from ..viz.geometry import ArmGeometry
     from ..viz.html_viewer import viewer_html
 
-    pages, undrawn = [], []
+    pages = []
     for run in study.runs.values():
         if run.config.plant != "arm" or not len(run.result.t):
-            continue
-        if getattr(run.config.model, "case", 2) != 2:  # the viewers draw case 2's geometry only
-            undrawn.append(run.name)
             continue
         path = run.out_dir / "viewer.html"
         atomic_write_text(path, viewer_html([ArmGeometry.from_result(run.result, run.name)]))
@@ -350,11 +347,11 @@ def viewers_provider(study: Study, out_dir: Path) -> Section | None:
     if not pages:
         return None
     return Section("Interactive 3D viewers", paragraphs=[
-        "Each run of the arm as `flexarm view` draws it: the arm in 3D (the protruding part of beam 2 deflected "
-        "from the modal coordinates, its deflection scaled as shown), play/pause, a time scrubber, speed and "
+        "Each run of the arm as `flexarm view` draws it: the arm in 3D (the beams deflected from the modal "
+        "coordinates and the shape functions of the run's model, the protruding part of beam 2 in case 2 and "
+        "both beams in case 1, the deflection scaled as shown), play/pause, a time scrubber, speed and "
         "deflection-scale controls and linked plots. The pages lie in the run folders and open offline; "
-        "small ones are shown here as well."] + ([f"Not drawn (both beams flexible, model.case = 1, which the "
-                                                 f"viewers do not draw yet): {', '.join(undrawn)}."] if undrawn else []),
+        "small ones are shown here as well."],
         pages=pages)
 
 
