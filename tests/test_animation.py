@@ -128,6 +128,10 @@ def test_rigid_model_is_drawn_straight_at_true_scale(short_runs, tmp_path):
     np.testing.assert_allclose(parts["beam2"], parts["undeflected"], atol=0)
     info = animate(short_runs["rigid"], tmp_path / "rigid.gif", fps=4, size=SMALL, progress=False)
     assert info.frames == 3 and info.scale == 1.0
+    from flexarm.viz.html_viewer import write_viewer
+
+    assert g.deflection_table()["A"].shape == (2, 0, 13 + 25)  # nothing bends: no flexible coordinate
+    assert write_viewer([short_runs["rigid"]], tmp_path / "rigid.html").stat().st_size > 0
 
 
 def test_command_line_and_its_errors(short_runs, tmp_path, capsys):

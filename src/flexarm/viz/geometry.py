@@ -271,8 +271,9 @@ class ArmGeometry:
 
         ra, rb = 0.5 * self.L2, self.L2
         unit = np.eye(dof - 3)
-        fa = np.stack([at(ra, e) for e in unit], axis=1)  # (2, dof - 3, stations)
-        fb = np.stack([at(rb, e) for e in unit], axis=1)
+        shape = (2, dof - 3, x0.size)  # (direction, coordinate, station); no coordinate for a rigid arm (n = 0)
+        fa = np.stack([at(ra, e) for e in unit], axis=1).reshape(shape) if dof > 3 else np.zeros(shape)
+        fb = np.stack([at(rb, e) for e in unit], axis=1).reshape(shape) if dof > 3 else np.zeros(shape)
         B = (fb - fa) / (rb - ra)
         A = fa - ra * B
         rc, qc = 0.8 * self.L2, np.random.default_rng(0).standard_normal(dof - 3)
