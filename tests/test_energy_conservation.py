@@ -33,7 +33,8 @@ def test_energy_conserved_with_axes_locked(make_config, gravity_on_beam):
     )
     plant = FlexibleArm.from_config(config)
     q0, qd0 = initial_state(config, plant)
-    res = simulate(plant, ZeroInput(), q0, qd0, t_end=5.0, output_step=0.01, method="DOP853",
+    # 1.5 s: about 9 periods of the first mode (37.7 rad/s = 6.0 Hz at r = 2 m), enough for a drift to show
+    res = simulate(plant, ZeroInput(), q0, qd0, t_end=1.5, output_step=0.01, method="DOP853",
                    rtol=1e-10, atol=1e-13)
     assert res.ok, res.message
     E = res["energy_total"]

@@ -140,9 +140,10 @@ def test_shipped_jacobians_equal_fresh_derivation_n0():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("n", [1, 2])
+@pytest.mark.parametrize("n", [2])
 def test_shipped_jacobians_equal_fresh_derivation(n):
-    """Byte-for-byte for n = 1, 2 (n = 3, 4 take a minute more: `flexarm derive --check` compares them, and
+    """Byte-for-byte for the default n = 2 (the same generator writes n = 1, 3, 4, which take 7 s to a minute
+    more: `flexarm derive --check` compares them, and
     the next test catches a stale file numerically)."""
     from flexarm.derivation.linear_codegen import generate_linear_source, linear_module_path
 

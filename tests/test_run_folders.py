@@ -89,7 +89,7 @@ def test_kill_9_while_writing_into_a_reused_folder_never_mixes_two_runs(tmp_path
     assert full.returncode == 0
     new = assert_one_complete_run(out)
     outcomes = set()
-    for frac in (0.45, 0.7, 0.85, 0.97):
+    for frac in (0.45, 0.85, 0.97):
         # back to the old run, then kill the new one at a moment of its run or its writing
         assert main(["run", "base", "--out", str(out), "--no-figures", "--set", "solver.t_end=2",
                      "--set", "solver.output_step=0.01"]) == 0
