@@ -94,11 +94,11 @@ def run(config, controller=None, progress=None) -> SimulationResult:
         metadata={"name": config.name, "description": config.description, "coordinates": labels,
                   "config": config.to_dict()},
     )
+    kwargs.update(stop_criteria(s))
     if backend == "compiled" and s.method == "DOP853":
         from . import compiled
 
         return _with_tip(compiled.simulate(plant, controller, q0, qd0, **kwargs), plant, config)
-    kwargs.update(stop_criteria(s))
     closed_loop = None
     if backend == "compiled":
         from .compiled import CompiledLoop

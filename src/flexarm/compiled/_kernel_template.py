@@ -44,10 +44,12 @@
 #   free/driven coordinates, force weights and tip rows from the plant (``_plant_tables``).
 # - A drive kind (flexarm.drives): a code DRIVE_<NAME> in _layout.py, one branch in the drives block of
 #   ``_rhs_body`` (driven: set q̈ and the rate; free: add its force to f), one entry in loop._drive_kinds.
-# - An event witness (a function of the state whose sign change is an event, like r - L2): evaluate it where
-#   ``attention`` is computed after an accepted step (MODE_ADVANCE, in _kernel_body) and return ADV_ATTENTION
-#   when its sign changed; Python locates the crossing on the dense output (MODE_DENSE) like the geometry events
-#   in flexarm.compiled.loop.simulate.  Returns happen only at step boundaries, so the steps do not change.
+# - An event witness (a function of the state whose sign change is an event): a LinearEvent (flexarm.events) needs
+#   nothing here (EVENT_LINEAR rows of the event table); another kind is a code EVENT_<NAME> in _layout.py, one
+#   branch where ``attention`` is computed after an accepted step (MODE_ADVANCE, in _kernel_body; EVENT_CONDITION
+#   is the example) and one case in flexarm.compiled.hybrid.kernel_event.  A sign change returns ADV_ATTENTION;
+#   Python (flexarm.integration.HybridIntegration) locates and handles the crossing on the dense output
+#   (MODE_DENSE).  Returns happen only at step boundaries, so the steps do not change.
 # - A new mode or scalar: a MODE_* / CI_* / CF_* / W_* / IW_* name in _layout.py (pure Python, shared with loop.py).
 # (EOM_SOURCE and DOF are defined by the header flexarm.compiled.build writes before this text.)
 import math as _math
@@ -233,6 +235,11 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
     if code == RHS_OK and geom >= 0 and not W[oX + geom] > 0.0:
         code = RHS_NO_BEAM
     if code == RHS_OK:
+        for kk in range(nu):
+            if not _math.isfinite(W[ousat + kk]):
+                code = RHS_NONFINITE_INPUTS
+                break
+    if code == RHS_OK:
         for i in range(dof):
             W[oqdd + i] = 0.0
         for i in range(dof):
@@ -274,6 +281,16 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
         oin = CI[CI_I_INPUTS]
         for kk in range(nu):
             W[oh + CI[oin + kk]] += W[ousat + kk]
+        # the reference's order: M finite, then f finite, then the positive-definiteness test
+        for i in range(dof * dof):
+            if not _math.isfinite(W[om + i]):
+                code = RHS_NONFINITE_MASS
+                break
+        if code == RHS_OK:
+            for i in range(dof):
+                if not _math.isfinite(W[oh + i]):
+                    code = RHS_NONFINITE_FORCES
+                    break
         # ------------------------------------------------------------ plant: M_FF q̈_F = f_F − M_FC q̈_C
         for a in range(nf):
             i = CI[ofree + a]
@@ -291,7 +308,7 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
                 W[oL + i * nf + j] = W[fi + CI[ofree + j]]
         dmin = _np.inf
         dmax = 0.0
-        for j in range(nf):
+        for j in range(nf if code == RHS_OK else 0):
             oj = oL + j * nf
             sm = W[oj + j]
             for kk in range(j):
@@ -396,8 +413,9 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
     rtol, atol, max_step = CF[CF_RTOL], CF[CF_ATOL], CF[CF_MAX_STEP]
     safety, min_factor, max_factor, beta = CF[CF_SAFETY], CF[CF_MIN_FACTOR], CF[CF_MAX_FACTOR], CF[CF_BETA]
     exponent = -(1.0 / 8.0 - 0.2 * beta)
-    L2 = CF[CF_L2]
-    geom = CI[CI_GEOM]
+    min_step_collapse = CF[CF_MIN_STEP]
+    iev = CI[CI_I_EVENTS]
+    osg = CI[CI_W_SIGNS]
     nfev0 = IW[IW_NFEV]
     # the next evaluation (MODE_ADVANCE): task 0 first derivative, 1 Euler step of the initial-step rule, 2 a
     # stage of a step (row 0: a new attempt still to set up), 3 a stage of the interpolant; -1 at a step boundary
@@ -439,6 +457,8 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
             if task < 0:
                 # at a step boundary: stop here, or begin a step
                 t = W[W_T]
+                if IW[IW_SMALL] >= STEP_COLLAPSE_STEPS:
+                    return ADV_COLLAPSE
                 if t >= t_end:
                     return ADV_FINISHED
                 if t >= t_arg:
@@ -514,6 +534,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
             for i in range(nx):
                 W[ofx + i] = W[oX + i]
             IW[IW_RHS_CODE] = code
+            IW[IW_FAIL_TASK] = task
             return code
         if task == 0:  # F(t0, y0) is in K[0]
             for i in range(nx):
@@ -613,10 +634,57 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
             for i in range(nx):
                 if not _math.isfinite(W[oy + i]):
                     return ADV_NONFINITE_STEP
+            # the event witnesses at the new state (flexarm.events): a sign change returns to Python, which
+            # locates and handles the crossing; the step-collapse count is then Python's too
             attention = False
-            if geom >= 0:
-                r_new = W[oy + geom]
-                attention = (r_new > L2) != (IW[IW_OUTSIDE] != 0) or r_new <= 0.0
+            kappa = -1.0  # not computed yet
+            for ev in range(CI[iev]):
+                rec = iev + 1 + ev * EVENT_REC
+                nnz, oi, ofw = CI[rec + 1], CI[rec + 2], CI[rec + 3]
+                if CI[rec] == EVENT_LINEAR:  # as LinearEvent.witness: sum of w_i x_i (from 0), minus the offset
+                    g = 0.0
+                    for c in range(nnz):
+                        g += CF[ofw + c] * W[oy + CI[oi + c]]
+                    g = g - CF[ofw + nnz]
+                else:  # EVENT_CONDITION: kappa_1 of the free block at y_new, from the last evaluation (row 12
+                    # of the step was F(t_new, y_new)): M in W[om:], its Cholesky factor L in W[oL:], as
+                    # flexarm.plant.condition_number (||M_FF||_1 ||L^-T L^-1||_1)
+                    if kappa < 0.0:
+                        kappa = 1.0
+                        nf = CI[CI_NFREE]
+                        if nf > 0:
+                            om, oL, oLi, ofree = CI[CI_W_M], CI[CI_W_L], CI[CI_W_LINV], CI[CI_I_FREE]
+                            n1 = 0.0
+                            for j in range(nf):
+                                col = 0.0
+                                fj = CI[ofree + j]
+                                for i in range(nf):
+                                    col += abs(W[om + CI[ofree + i] * DOF + fj])
+                                n1 = max(n1, col)
+                            for c in range(nf):  # X = L^-1, column by column (lower triangular)
+                                for i in range(nf):
+                                    if i < c:
+                                        W[oLi + i * nf + c] = 0.0
+                                        continue
+                                    sm = 1.0 if i == c else 0.0
+                                    for kk in range(c, i):
+                                        sm -= W[oL + i * nf + kk] * W[oLi + kk * nf + c]
+                                    W[oLi + i * nf + c] = sm / W[oL + i * nf + i]
+                            n_inv = 0.0
+                            for j in range(nf):  # ||X^T X||_1
+                                col = 0.0
+                                for i in range(nf):
+                                    v = 0.0
+                                    for kk in range(max(i, j), nf):
+                                        v += W[oLi + kk * nf + i] * W[oLi + kk * nf + j]
+                                    col += abs(v)
+                                n_inv = max(n_inv, col)
+                            kappa = n1 * n_inv
+                    g = CF[ofw] - _math.log(kappa if _math.isfinite(kappa) else 1e300)
+                if (g > 0.0) != (W[osg + ev] != 0.0):
+                    attention = True
+            if not attention and t_new < t_end:  # a step cut short by the segment's end does not count
+                IW[IW_SMALL] = IW[IW_SMALL] + 1 if h < min_step_collapse else 0
             filled = IW[IW_FILLED]
             if attention or (filled < ngrid and grid[filled] <= t_new + 1e-12 * max(1.0, t_new)):
                 # the interpolant: three more stages from y_old (K[12] = f_new is already in place)

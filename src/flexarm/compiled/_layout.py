@@ -14,13 +14,23 @@ RHS_NONFINITE_STATE = 1
 RHS_NO_BEAM = 2
 RHS_SINGULAR = 3
 RHS_NONFINITE_DERIVATIVE = 4
+RHS_NONFINITE_INPUTS = 5  # the controller's inputs sat(u)
+RHS_NONFINITE_MASS = 6  # the mass matrix M(q)
+RHS_NONFINITE_FORCES = 7  # the generalized forces f (with the inputs)
 # advance() return codes
 ADV_CHUNK = 10  # reached t_stop (progress report), continue
 ADV_FINISHED = 11  # reached t_end
-ADV_ATTENTION = 12  # accepted step crossed r = L2 or r <= 0: the caller handles the events of that step
+ADV_ATTENTION = 12  # a witness of the event table changed sign in the accepted step: the caller handles it
 ADV_NONFINITE_STEP = 13  # accepted step produced a non-finite state
 ADV_TOO_SMALL_STEP = 14  # step size fell below the spacing of floating-point numbers
 ADV_BUDGET = 15  # used its budget of evaluations: return to Python (Ctrl-C, time limits), then continue
+ADV_COLLAPSE = 16  # STEP_COLLAPSE_STEPS consecutive accepted steps shorter than CF_MIN_STEP (step_collapse)
+
+# Event witnesses the kernel evaluates after every accepted step (flexarm.events.linear_form, flexarm.validity).
+EVENT_LINEAR = 0  # g = sum_i w_i x[i] - offset (LinearEvent: r_min, geometry, a plant's or controller's)
+EVENT_CONDITION = 1  # g = log(max_condition) - log(kappa_1(M_FF)) (flexarm.validity.ConditionLimit)
+EVENT_REC = 4  # kind, nonzero weights, CI offset of their state indices, CF offset of [weights..., constant]
+STEP_COLLAPSE_STEPS = 100  # flexarm.integration.STEP_COLLAPSE_STEPS (checked equal by flexarm.compiled.hybrid)
 
 # Drive kinds, motion kinds (flexarm.motion), sensor kinds.
 DRIVE_LEADSCREW, DRIVE_FREE, DRIVE_PRESCRIBED = 0, 1, 2
@@ -54,7 +64,7 @@ CI_I_SENSORS = 19  # nsensors records of SENSOR_REC ints
 CI_I_WIN = 20  # nw pairs (channel, setpoint channel or -1)
 CI_I_REFUSE = 21  # [count, (d, a) ...]: the reference channels ref_<axis a>(_dot, _ddot: derivative d) used
 CI_I_PPOLY = 22  # nref records (breakpoints, order, CF offset of breakpoints, CF offset of coefficients)
-CI_SPARE1 = 23  # (unused)
+CI_I_EVENTS = 23  # [count, count records of EVENT_REC ints]: the event witnesses
 CI_I_TABLEAU = 24  # per row of DOP853 (0..15) and the Euler row 16: (CI offset of [count, columns...], CF offset
 #                    of their coefficients); zero coefficients are left out (exact: every K is finite)
 CI_I_TIP = 25  # ntip lists [count, coordinate indices...]
@@ -70,7 +80,7 @@ CI_F_A = 32
 CI_F_B = 33
 CI_F_K = 34
 CI_F_UMAX = 35  # u_max (nu)
-CI_SPARE5 = 36  # (unused)
+CI_W_SIGNS = 36  # W offset of the witnesses' signs (1.0: g > 0) at the current state, one per event
 CI_F_TAB_C = 37  # nodes c of the TAB_ROWS rows
 CI_F_SPARE2 = 38  # (unused)
 CI_F_SPARE3 = 39  # (unused)
@@ -87,7 +97,7 @@ CI_W_FAILX = 48  # the state at which the right-hand side failed (nx)
 CI_W_OUT = 49  # derivative of a Python-called evaluation (nx)
 CI_W_M = 50  # dof x dof
 CI_W_H = 51  # dof: f = inertial forces + the weighted force rows, then + the inputs
-CI_W_SPARE = 52  # (unused)
+CI_W_LINV = 52  # nfree x nfree inverse of the Cholesky factor (condition witness)
 CI_W_L = 53  # nfree x nfree Cholesky factor
 CI_W_B = 54  # nfree
 CI_W_QDD = 55  # dof
@@ -110,17 +120,18 @@ EULER_ROW = 16
 E5_ROW, E3_ROW, DENSE_ROW = 17, 18, 19
 
 # ---------------------------------------------------------------- CF scalars, W scalars, IW counters
-CF_T_END = 0
+CF_T_END = 0  # end of the segment being integrated (t_end, or the next restart: a sample instant)
 CF_RTOL = 1
 CF_ATOL = 2
 CF_MAX_STEP = 3
-CF_L2 = 4
+CF_L2 = 4  # (informative: the geometry events are in the event table)
 CF_PIVOT_RATIO = 5  # flexarm.plant.SINGULAR_PIVOT_RATIO
 CF_SAFETY = 6  # step-size control: safety, min factor, max factor, PI beta (flexarm.compiled.loop.STEP_CONTROL)
 CF_MIN_FACTOR = 7
 CF_MAX_FACTOR = 8
 CF_BETA = 9
-CF_SCALARS = 10
+CF_MIN_STEP = 10  # step-collapse threshold, s (solver.min_step_ratio x t_end; 0: off)
+CF_SCALARS = 11
 
 W_T = 0  # time of the current state y
 W_H = 1  # next step size (absolute)
@@ -133,12 +144,13 @@ W_SCALARS = 6
 IW_STEPS = 0
 IW_NFEV = 1
 IW_FILLED = 2  # samples written
-IW_OUTSIDE = 3  # r > L2 at the current state
+IW_SMALL = 3  # consecutive accepted steps shorter than CF_MIN_STEP (not cut short by the segment's end)
 IW_RHS_CODE = 4
 IW_DENSE_READY = 5
 IW_REJECTED = 6
 IW_PHASE = 7  # PH_START before the first call, then PH_STEP between calls
-IW_SIZE = 8
+IW_FAIL_TASK = 8  # what the failed evaluation was: 0 first derivative, 1 initial-step rule, 2 a stage, 3 interpolant
+IW_SIZE = 9
 
 PH_START, PH_STEP = 0, 1
 

@@ -1,19 +1,14 @@
-"""The compiled closed loop: plant + linear controller right-hand side and a DOP853 integration loop in numba.
+"""The compiled closed loop's tables: plant + linear controller + event witnesses as flat arrays for the kernel.
 
-:func:`simulate` has the interface and the behaviour of :func:`flexarm.simulator.simulate` (uniform output
-grid, events with the run kept up to a failure, solver statistics, progress callback) but runs the whole
-integration in machine code.  The controller is the generic linear block of
-:class:`~flexarm.controllers.linear.LinearController` (continuous time): the report's servo runs as
+:class:`CompiledLoop` builds the configuration ``CF``/``CI`` (model constants, drive table, controller matrices,
+PPolys, event witnesses, DOP853 coefficients and the offsets of everything) and the work arrays ``W``/``IW``
+(integrator state, stages, scratch) of the kernel (``_kernel_template.py``), and calls its modes; the run itself
+(segments, events, sample instants, stops) is :mod:`flexarm.compiled.hybrid`.  The controller is the generic
+linear block of :class:`~flexarm.controllers.linear.LinearController`, continuous or sampled (between the sample
+instants the kernel holds z; the update runs at t_k in Python): the report's servo runs as
 ``IntegralStateFeedback.to_linear()``; references are evaluated from ``ReferenceSignal.to_ppoly()``, sensors by
-kind code (:data:`SENSOR_PACKERS`).  :func:`unsupported_reason` says why anything else must take the reference
-path.
-
-The kernel (``_kernel_template.py``) works on flat arrays that :class:`CompiledLoop` builds here: the
-configuration ``CF``/``CI`` (model constants, drive table, controller matrices, PPolys, DOP853 coefficients and
-the offsets of everything) and the work arrays ``W``/``IW`` (integrator state, stages, scratch).  The loop
-returns to Python after a budget of evaluations sized to about :data:`CALL_SECONDS` of wall time, so Ctrl-C and
-a progress callback's exceptions (``flexarm sweep --timeout``) act within a fraction of a second; the steps
-taken do not depend on it.
+kind code (:data:`SENSOR_PACKERS`), event witnesses by :func:`kernel_event`.  :func:`unsupported_reason` says
+why anything else must take the reference path.
 """
 
 from __future__ import annotations
@@ -153,8 +148,6 @@ def unsupported_reason(plant, controller) -> str | None:
     if linear is None:
         return (f"controller {type(controller).__name__} is neither a LinearController nor the report's "
                 "IntegralStateFeedback servo")
-    if linear.sample_time is not None:
-        return "sampled controllers (controller.sample_time) run on the reference path for now"
     if len(linear.input_names) != 3:
         return f"controller drives {len(linear.input_names)} inputs; the arm has 3 (F_c, T_c_theta, T_c_phi)"
     packers = _packers()
@@ -167,6 +160,42 @@ def unsupported_reason(plant, controller) -> str | None:
             packers[type(sensor)](sensor, _layout, plant.dof)
     except _Unsupported as exc:
         return str(exc)
+    return events_unsupported_reason(declared_events(plant) + declared_events(controller))
+
+
+def declared_events(obj) -> list:
+    """The state events ``obj`` (a plant or a controller) declares with ``events()`` (flexarm.events)."""
+    method = getattr(obj, "events", None)
+    return list(method()) if callable(method) else []
+
+
+def kernel_event(event):
+    """(EVENT_* code, state indices, floats) of the witness of ``event`` as the kernel evaluates it, or None.
+
+    A :class:`~flexarm.events.LinearEvent` (``flexarm.events.linear_form``): the nonzero weights and their state
+    indices, then the offset; the condition limit of :mod:`flexarm.validity`: log(max_condition).
+    """
+    import math
+
+    from ..events import linear_form as linear_event
+    from ..validity import ConditionLimit
+
+    form = linear_event(event)
+    if form is not None:
+        weights, offset = form
+        nonzero = [int(i) for i in np.flatnonzero(weights)]
+        return _layout.EVENT_LINEAR, nonzero, [float(weights[i]) for i in nonzero] + [float(offset)]
+    if type(event) is ConditionLimit:
+        return _layout.EVENT_CONDITION, [], [math.log(event.limit)]
+    return None
+
+
+def events_unsupported_reason(events) -> str | None:
+    """Why the kernel cannot evaluate these state events' witnesses (naming them), or None."""
+    names = [f"{getattr(e, 'kind', '?')} ({type(e).__name__})" for e in events if kernel_event(e) is None]
+    if names:
+        return (f"events {', '.join(names)} have witnesses the kernel cannot evaluate (only linear ones, "
+                "flexarm.events.linear_form, and the condition limit): they run on the reference path")
     return None
 
 
@@ -276,7 +305,7 @@ class CompiledLoop:
         only the Python-callable right-hand side (:meth:`derivative`, for SciPy's solvers).
     """
 
-    def __init__(self, plant, controller, purpose: str = "loop"):
+    def __init__(self, plant, controller, purpose: str = "loop", events=()):
         reason = unsupported_reason(plant, controller)
         if reason is not None:
             raise ValueError(f"cannot compile this closed loop: {reason}")
@@ -288,10 +317,8 @@ class CompiledLoop:
         self.dof = plant.dof
         self.n_states = 2 * plant.dof + controller.n_states
         self.rhs_evaluations = 0
-        self._build_tables()
+        self.set_events(events)
         self._spare = np.zeros(max(2 * self.nx, 1))  # S / grid / out of the modes that do not use them
-        # raw data pointers of the kernel's arrays (they are never reallocated)
-        self._args = (self.W.ctypes.data, self.IW.ctypes.data, self.CF.ctypes.data, self.CI.ctypes.data)
         self._spare_ptr = self._spare.ctypes.data
         if purpose == "rhs":
             x = np.zeros(self.n_states)
@@ -301,13 +328,23 @@ class CompiledLoop:
         self.load_time_s = _time.perf_counter() - t0
 
     # ------------------------------------------------------------------ configuration
-    def _build_tables(self):
+    def set_events(self, events) -> None:
+        """Rebuild the tables with the witnesses of ``events`` (flexarm.events.StateEvent objects, each one
+        :func:`kernel_event` can pack) in the event table; the integration state is reset."""
+        packed = [kernel_event(e) for e in events]
+        if any(p is None for p in packed):
+            raise ValueError(f"cannot compile this closed loop: {events_unsupported_reason(events)}")
+        self._build_tables(packed)
+        # raw data pointers of the kernel's arrays (they are not reallocated until the next set_events)
+        self._args = (self.W.ctypes.data, self.IW.ctypes.data, self.CF.ctypes.data, self.CI.ctypes.data)
+
+    def _build_tables(self, events=()):
         k, lin = self.kernel, self.linear
         pt = _plant_tables(self.plant)
         tb = _Tables(k)
         ci, cf = tb.ci, tb.cf
         dof = pt["dof"]
-        nz, nu, nw = lin.n_block_states, len(lin.input_names), len(lin.inputs)
+        nz, nu, nw = lin.n_states, len(lin.input_names), len(lin.inputs)
         nx = 2 * dof + nz
         ppolys = _reference_ppolys(lin)
         nref = len(ppolys)
@@ -355,8 +392,14 @@ class CompiledLoop:
         tb.ints(k.CI_I_SENSORS, records)
         tb.ints(k.CI_I_WIN, [v for a, b in zip(lin.input_channel, lin.setpoint_channel) for v in (a, b)])
         tb.floats(k.CI_F_SETPOINT, lin.setpoint_value)
-        mats = {"D": lin.D.reshape(nu, nw), "C": lin.C.reshape(nu, nz), "A": lin.A.reshape(nz, nz),
-                "B": lin.B.reshape(nz, nw), "K": lin.K_aw.reshape(nz, nu)}
+        if lin.sample_time is None:
+            mats = {"D": lin.D.reshape(nu, nw), "C": lin.C.reshape(nu, nz), "A": lin.A.reshape(nz, nz),
+                    "B": lin.B.reshape(nz, nw), "K": lin.K_aw.reshape(nz, nu)}
+        else:  # between the sample instants: u = the held inputs z[nb : nb + nu] (already saturated), ż = 0
+            C = np.zeros((nu, nz))
+            C[np.arange(nu), lin.n_block_states + np.arange(nu)] = 1.0
+            mats = {"D": np.zeros((nu, nw)), "C": C, "A": np.zeros((nz, nz)), "B": np.zeros((nz, nw)),
+                    "K": np.zeros((nz, nu))}
         for m, name in enumerate(("D", "C", "A", "B", "K")):
             entries = _nonzero_entries(mats[name])
             ci[k.CI_I_COLS + m] = tb.ints(None, [len(entries)] + [v for j, i, _ in entries for v in (j, i)])
@@ -373,12 +416,18 @@ class CompiledLoop:
             ci[index + 2 * r] = tb.ints(None, [len(entries)] + [j for j, _ in entries])
             ci[index + 2 * r + 1] = tb.floats(None, [a for _, a in entries])
         tb.floats(k.CI_F_TAB_C, list(_dop.C) + [1.0])
+        # event witnesses (kernel_event)
+        records = []
+        for code, indices, floats in events:
+            records += [code, len(indices), tb.ints(None, indices), tb.floats(None, floats)]
+        tb.ints(k.CI_I_EVENTS, [len(events)] + records)
         # work arrays
         for slot, size in ((k.CI_W_Y, nx), (k.CI_W_F, nx), (k.CI_W_YOLD, nx), (k.CI_W_K, 16 * nx),
                            (k.CI_W_DENSE, 7 * nx), (k.CI_W_X, nx), (k.CI_W_FAILX, nx), (k.CI_W_OUT, nx),
                            (k.CI_W_M, dof * dof), (k.CI_W_H, dof), (k.CI_W_L, nf * nf),
                            (k.CI_W_B, nf), (k.CI_W_QDD, dof), (k.CI_W_U, nu), (k.CI_W_USAT, nu),
-                           (k.CI_W_BUS, nch), (k.CI_W_WIN, nw), (k.CI_W_SCR, 2 * nx)):
+                           (k.CI_W_BUS, nch), (k.CI_W_WIN, nw), (k.CI_W_SCR, 2 * nx), (k.CI_W_LINV, nf * nf),
+                           (k.CI_W_SIGNS, len(events))):
             tb.work(slot, size)
         from ..plant import SINGULAR_PIVOT_RATIO
 
@@ -427,24 +476,41 @@ class CompiledLoop:
 
         For SciPy's solvers stepping over the compiled right-hand side (``simulate(..., closed_loop=self)``).
         """
-        from ..plant import SingularMassMatrixError
-        from ..simulator import _NoBeam, _NonFinite
-
         self.rhs_evaluations += 1
         x = np.asarray(x, dtype=float)
         code, out = self.evaluate(t, x)
         if code == 0:
             return out
+        raise self.failure(code, t, x)
+
+    def failure(self, code: int, t: float, x) -> Exception:
+        """The exception :meth:`flexarm.simulator.ClosedLoop.derivative` raises for the failed check ``code``
+        (RHS_*) at (t, x): the same classes and messages, so both paths name a failure alike."""
+        from ..plant import NonFiniteModelError, SingularMassMatrixError
+        from ..simulator import _NoBeam, _NonFinite
+
         k = self.kernel
         if code == k.RHS_NONFINITE_STATE:
-            raise _NonFinite("the state became NaN or infinite")
+            return _NonFinite("the state became NaN or infinite")
         if code == k.RHS_NO_BEAM:
-            raise _NoBeam(f"protruding length r = {x[0]:.6g} m <= 0: the beam model is singular there")
+            return _NoBeam(f"protruding length r = {x[0]:.6g} m <= 0: the beam model is singular there")
+        if code == k.RHS_NONFINITE_INPUTS:
+            return _NonFinite(f"the controller's inputs u are not finite at t = {t:.6g} s")
+        if code == k.RHS_NONFINITE_MASS:
+            return NonFiniteModelError(f"the mass matrix is not finite at t = {t:.6g} s (r = {x[0]:.6g} m)")
+        if code == k.RHS_NONFINITE_FORCES:
+            return NonFiniteModelError(f"the generalized forces are not finite at t = {t:.6g} s")
         if code == k.RHS_SINGULAR:
-            raise SingularMassMatrixError(
-                f"mass matrix of the free coordinates is singular (not positive definite) at t = {t:.6g} s, "
-                f"r = {x[0]:.6g} m, theta = {x[1]:.6g} rad")
-        raise _NonFinite(f"the state derivative became NaN or infinite at t = {t:.6g} s")
+            d = self.dof
+            try:
+                kappa = float(self.plant.free_block_condition(t, x[:d], x[d : 2 * d], self.inputs(t, x)))
+            except (ArithmeticError, ValueError):
+                kappa = np.inf
+            what = "not positive definite" if not np.isfinite(kappa) else f"condition number {kappa:.3g}"
+            return SingularMassMatrixError(
+                f"mass matrix of the free coordinates is singular ({what}) at t = {t:.6g} s, "
+                f"r = {x[0]:.6g} m, theta = {x[1]:.6g} rad", kappa)
+        return _NonFinite(f"the state derivative became NaN or infinite at t = {t:.6g} s")
 
     def inputs(self, t, x) -> np.ndarray:
         """Controller inputs u (N, N·m, N·m) at (t, x), from the Python controller."""
@@ -492,177 +558,3 @@ class CompiledLoop:
         sp = self._spare_ptr
         self._call(self.kernel.MODE_DENSE, sp, sp, 0, out.ctypes.data, t, 0)
         return out
-
-
-def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: float = 0.05,
-             method: str = INTEGRATOR, rtol: float = 1e-7, atol: float = 1e-9, max_step: float = np.inf,
-             first_step: float | None = None, strict_geometry: bool = False, z0=None, coordinate_labels=None,
-             metadata: dict | None = None, progress=None, step_control=None, call_budget: int | None = None):
-    """Simulate the closed loop with the compiled DOP853 loop; same contract as :func:`flexarm.simulator.simulate`.
-
-    ``method`` is the SciPy method the caller asked for; the compiled path always integrates with DOP853
-    (see docs/performance.md) and records a different request as ``solver_stats["requested_method"]``.
-    ``progress(t, t_end)`` is called at t_end/:data:`PROGRESS_REPORTS` intervals of simulated time and whenever
-    :data:`PROGRESS_SECONDS` of wall time passed since its last call; an exception it raises ends the run
-    (e.g. a sweep's time limit).  ``step_control``: None (:data:`STEP_CONTROL`), ``"scipy"`` (SciPy's DOP853
-    rule: the same steps as the reference path's DOP853 up to rounding) or a tuple (safety, min factor, max
-    factor, beta).  ``call_budget``: evaluations per return to Python (default: adapted to
-    :data:`CALL_SECONDS` of wall time); the results do not depend on it.
-
-    Raises
-    ------
-    ValueError
-        if the closed loop cannot be compiled (see :func:`unsupported_reason`).
-    """
-    from ..simulator import _build_result, _crossing, _event, output_grid
-
-    loop = CompiledLoop(plant, controller)
-    if step_control is not None:
-        loop.set_step_control(SCIPY_STEP_CONTROL if step_control == "scipy" else step_control)
-    k = loop.kernel
-    CF, W, IW = loop.CF, loop.W, loop.IW
-    nx = loop.nx
-    z0 = controller.initial_state() if z0 is None else np.asarray(z0, dtype=float)
-    x0 = np.concatenate([np.asarray(q0, float), np.asarray(qd0, float), z0])
-    grid = output_grid(t_end, output_step)
-    S = np.full((grid.size, nx), np.nan)
-    S[0] = x0
-    loop.attach(S, grid)
-    y = loop._view(k.CI_W_Y)
-    y[:] = x0
-    W[k.W_H] = 0.0 if first_step is None else float(first_step)  # 0: SciPy's initial-step rule
-    W[k.W_ERR_PREV] = 1e-4
-    IW[:] = 0
-    IW[k.IW_PHASE] = k.PH_START
-    IW[k.IW_FILLED] = 1
-    L2 = plant.arm.L2
-    CF[k.CF_T_END], CF[k.CF_RTOL], CF[k.CF_ATOL] = t_end, rtol, atol
-    CF[k.CF_MAX_STEP], CF[k.CF_L2] = max_step, L2
-    events: list[dict] = []
-    warns: list[str] = []
-    status, message = "completed", "reached t_end"
-    IW[k.IW_OUTSIDE] = int(x0[0] > L2)
-    chunk = t_end / PROGRESS_REPORTS if progress is not None else np.inf
-
-    def rhs_failure(code, t_stage, x_stage):
-        """The reference path's handling of an exception raised in the right-hand side."""
-        nonlocal status, message
-        t_fail, x_fail = float(W[k.W_T]), y.copy()
-        status = "failed"
-        if code == k.RHS_NO_BEAM and x_fail[0] > 0:
-            rate = x_fail[plant.dof]
-            tc = t_fail + (x_fail[0] / -rate if rate < 0 else 0.0)
-            message = (f"protruding length r reached 0 at t ~ {tc:.6g} s (extrapolated from the last accepted "
-                       f"step at t = {t_fail:.6g} s, r = {x_fail[0]:.6g} m); the beam model is singular there")
-            events.append(_event("geometry_exit", t_fail, x_fail, message))
-            return
-        if code == k.RHS_SINGULAR:
-            kind = "singular_mass_matrix"
-            text = (f"mass matrix of the free coordinates is singular (not positive definite) at t = {t_stage:.6g} "
-                    f"s, r = {x_stage[0]:.6g} m, theta = {x_stage[1]:.6g} rad")
-        elif code == k.RHS_NO_BEAM:
-            kind = "model_failure"
-            text = f"protruding length r = {x_stage[0]:.6g} m <= 0: the beam model is singular there"
-        else:
-            kind = "non_finite_state"
-            text = ("the state became NaN or infinite" if code == k.RHS_NONFINITE_STATE
-                    else f"the state derivative became NaN or infinite at t = {t_stage:.6g} s")
-        message = f"{kind.replace('_', ' ')} after t = {t_fail:.6g} s (last accepted step): {text}"
-        events.append(_event(kind, t_fail, x_fail, text))
-
-    wall0 = _time.perf_counter()
-    last_progress = wall0
-    budget = FIRST_BUDGET if call_budget is None else int(call_budget)
-    t_stop = min(chunk, t_end)
-    while status == "completed":
-        nfev = int(IW[k.IW_NFEV])
-        c0 = _time.perf_counter()
-        code = loop.advance(t_stop, budget)
-        now = _time.perf_counter()
-        if code == k.ADV_BUDGET:
-            if call_budget is None:  # evaluations that take about CALL_SECONDS of wall time
-                done, spent = int(IW[k.IW_NFEV]) - nfev, now - c0
-                budget = int(min(max(done * CALL_SECONDS / spent if spent > 0 else 10 * budget, 100), 1e9))
-            if progress is not None and now - last_progress >= PROGRESS_SECONDS:
-                last_progress = now
-                progress(float(W[k.W_T]), t_end)
-            continue
-        if code == k.ADV_CHUNK:
-            last_progress = now
-            progress(float(W[k.W_T]), t_end)
-            t_stop = min(t_stop + chunk, t_end)
-            continue
-        if code == k.ADV_FINISHED:
-            if progress is not None:
-                progress(float(W[k.W_T]), t_end)
-            break
-        t_new = float(W[k.W_T])
-        if code == k.ADV_TOO_SMALL_STEP:
-            status, message = "failed", f"solver failure at t = {t_new:.6g} s: {_TOO_SMALL_STEP}"
-            events.append(_event("solver_failure", t_new, y, _TOO_SMALL_STEP))
-        elif code == k.ADV_NONFINITE_STEP:
-            status, message = "failed", f"non-finite state at t = {t_new:.6g} s"
-            events.append(_event("non_finite_state", t_new, loop._view(k.CI_W_YOLD),
-                                 "state became NaN/inf after this time"))
-        elif code == k.ADV_ATTENTION:
-            # The events of this accepted step, exactly as flexarm.simulator.simulate handles them.
-            t_old = float(W[k.W_T_OLD])
-            outside = bool(IW[k.IW_OUTSIDE])
-            r_new = y[0]
-            stop_here = None
-            if (r_new > L2) != outside:
-                tc = _crossing(lambda t: loop.dense(t)[0] - L2, t_old, t_new)
-                kind = "geometry_exit" if not outside else "geometry_return"
-                text = (f"protruding length r exceeded L2 = {L2:g} m at t = {tc:.6g} s (the inside part of "
-                        f"beam 2 would have negative length)" if not outside else
-                        f"r returned inside (0, L2] at t = {tc:.6g} s")
-                events.append(_event(kind, tc, loop.dense(tc), text))
-                if not outside:
-                    warns.append(text)
-                    if strict_geometry:
-                        status, message = "failed", text + "; stopped (strict_geometry)"
-                        stop_here = tc
-                IW[k.IW_OUTSIDE] = int(not outside)
-            if r_new <= 0.0 and stop_here is None:
-                tc = _crossing(lambda t: loop.dense(t)[0], t_old, t_new)
-                text = f"protruding length r reached 0 at t = {tc:.6g} s; the beam model is singular there"
-                events.append(_event("geometry_exit", tc, loop.dense(tc), text))
-                status, message = "failed", text
-                stop_here = tc
-            loop.sample_until(t_new if stop_here is None else stop_here)
-        else:  # a right-hand-side failure inside a step
-            rhs_failure(code, float(W[k.W_FAIL_T]), loop._view(k.CI_W_FAILX).copy())
-    wall = _time.perf_counter() - wall0
-    filled = int(IW[k.IW_FILLED])
-    t = grid[:filled]
-    X = S[:filled]
-    stats = {
-        "method": INTEGRATOR,
-        "rtol": rtol,
-        "atol": atol,
-        "max_step": max_step,
-        "first_step": first_step,
-        "steps": int(IW[k.IW_STEPS]),
-        "rhs_evaluations": int(IW[k.IW_NFEV]),
-        "rhs_evaluations_total": int(IW[k.IW_NFEV]),
-        "jacobian_evaluations": 0,
-        "lu_decompositions": 0,
-        "rejected_steps": int(IW[k.IW_REJECTED]),
-        "wall_time_s": wall,
-        "final_time": float(W[k.W_T]),
-        "backend": "compiled",
-        "integrator": "DOP853 with dense output, numba-compiled loop (flexarm.compiled)",
-        "compile_or_load_s": loop.load_time_s,
-    }
-    if method != INTEGRATOR:
-        stats["requested_method"] = method
-    U, E, tip = loop.derived(t, X)
-    derived = {"inputs": U, "energies": _energy_columns(plant, E), "tip": tip}
-    return _build_result(loop, t, X, status, message, events, warns, stats, coordinate_labels, metadata or {},
-                         derived=derived)
-
-
-def _energy_columns(plant, E) -> dict:
-    """The energy columns of :meth:`flexarm.plant.FlexibleArm.energies` from the raw generated terms
-    (``E``: one row per sample)."""
-    return plant.combine_energies(E.T)

@@ -1,0 +1,256 @@
+"""The compiled path's run: the hybrid integration of :mod:`flexarm.integration` driven by the machine-code loop.
+
+:class:`CompiledIntegration` is the compiled driver of :class:`flexarm.integration.HybridIntegration`, as
+:class:`~flexarm.integration.ScipyIntegration` is the SciPy one: the same events, sample instants, stop criteria
+and failure classification (one diagnosis per failure on both paths, issue 10 §7), with the steps taken by the
+kernel (``_kernel_template.py``).  The kernel integrates a segment (to t_end or to the next sample instant of a
+sampled controller) in machine code and returns to Python only
+
+- every ~:data:`~flexarm.compiled.loop.CALL_SECONDS` of wall time (Ctrl-C, ``solver.max_wall_time``, progress),
+- when a witness of its event table changed sign in an accepted step (``r_min``, ``singular_mass_matrix``,
+  the geometry events, a plant's or controller's :class:`~flexarm.events.LinearEvent`): Python locates and
+  handles the crossings on the kernel's dense output, as on the reference path,
+- at the end of a segment (a sampled controller's update runs here, in Python: ``controller.update`` with its
+  quantization and seeded noise), and at a stop or failure of the kernel (a step-size collapse, a step too
+  small for the floating-point spacing, a non-finite step, a right-hand-side check that failed: a failed trial
+  stage is retried from the last accepted state with a quarter of the step, as on the reference path).
+
+A run with nothing of this (the report's runs) is one segment: the kernel takes the same steps, evaluations and
+samples as before these stops existed (tests/test_kernel_fingerprint.py).
+"""
+
+from __future__ import annotations
+
+import time as _time
+
+import numpy as np
+
+from ..integration import GRID_TOL, MAX_WALL_TIME, MIN_STEP_RATIO, STEP_COLLAPSE_STEPS, HybridIntegration
+from ..validity import MAX_CONDITION
+from . import _layout
+from .loop import (
+    _TOO_SMALL_STEP,
+    CALL_SECONDS,
+    FIRST_BUDGET,
+    INTEGRATOR,
+    PROGRESS_REPORTS,
+    PROGRESS_SECONDS,
+    SCIPY_STEP_CONTROL,
+    CompiledLoop,
+)
+
+if _layout.STEP_COLLAPSE_STEPS != STEP_COLLAPSE_STEPS:  # the kernel's copy of the engine's constant
+    raise ImportError("flexarm.compiled._layout.STEP_COLLAPSE_STEPS differs from flexarm.integration's")
+
+#: The kernel's "what failed" codes (IW_FAIL_TASK): a trial stage of a step is retried like the reference's.
+_TASK_STAGE = 2
+
+
+class CompiledIntegration(HybridIntegration):
+    """The hybrid integration with the compiled DOP853 loop of ``loop`` (:class:`CompiledLoop`, whose event
+    table holds ``events``' witnesses, in that order).
+
+    ``call_budget``: evaluations per return to Python (None: adapted to ``CALL_SECONDS`` of wall time); the
+    results do not depend on it.  Other parameters: :class:`flexarm.integration.HybridIntegration`.
+    """
+
+    def __init__(self, loop: CompiledLoop, x0, *, call_budget=None, **kwargs):
+        super().__init__(loop, x0, **kwargs)
+        k = self.k = loop.kernel
+        loop.attach(self.samples, self.grid)
+        self.y, self.f = loop._view(k.CI_W_Y), loop._view(k.CI_W_F)
+        o = int(loop.CI[k.CI_W_SIGNS])
+        self.kernel_signs = loop.W[o : o + len(self.event_list)]
+        loop.IW[:] = 0
+        loop.CF[k.CF_MIN_STEP] = self.min_step
+        self.call_budget = call_budget
+        self.budget = FIRST_BUDGET if call_budget is None else int(call_budget)
+        self.chunk = self.t_end / PROGRESS_REPORTS if self.progress is not None else np.inf
+        self.t_stop = min(self.chunk, self.t_end)
+        self.last_progress = _time.perf_counter()
+        self.steps_seen = 0
+
+    # ------------------------------------------------------------------ one segment
+    def _segment(self):
+        """Integrate from (self.t, self.x) to the next restart: a sample instant, t_end, an event or a stop."""
+        k, loop = self.k, self.loop
+        W, IW, CF = loop.W, loop.IW, loop.CF
+        t_bound, at_instant = self.segment_bound()
+        first = self.first_step_of_segment(t_bound)
+        self.t_acc, self.x_acc = self.t, self.x
+        self._read_signs()
+        self.kernel_signs[:] = self.signs
+        self.y[:] = self.x
+        W[k.W_T] = self.t
+        W[k.W_H] = 0.0 if first is None else first  # 0: SciPy's initial-step rule
+        W[k.W_ERR_PREV] = 1e-4
+        CF[k.CF_T_END] = t_bound
+        IW[k.IW_PHASE] = k.PH_START
+        IW[k.IW_SMALL] = self.small_steps
+        IW[k.IW_FILLED] = self.filled
+        while True:
+            nfev, c0 = int(IW[k.IW_NFEV]), _time.perf_counter()
+            code = loop.advance(self.t_stop, self.budget)
+            now = _time.perf_counter()
+            self.filled = int(IW[k.IW_FILLED])
+            t_now = float(W[k.W_T])
+            self._count_steps(last_pending=code == k.ADV_ATTENTION)
+            if code in (k.ADV_BUDGET, k.ADV_CHUNK):
+                if code == k.ADV_BUDGET and self.call_budget is None:  # evaluations of ~CALL_SECONDS wall time
+                    done, spent = int(IW[k.IW_NFEV]) - nfev, now - c0
+                    self.budget = int(min(max(done * CALL_SECONDS / spent if spent > 0 else 10 * self.budget, 100),
+                                          1e9))
+                if not self._within_wall_time(t_now, self.y.copy()):
+                    return
+                if code == k.ADV_CHUNK:
+                    self.t_stop = min(self.t_stop + self.chunk, self.t_end)
+                if self.progress is not None and (code == k.ADV_CHUNK or now - self.last_progress >= PROGRESS_SECONDS):
+                    self.last_progress = now
+                    self.progress(t_now, self.t_end)
+                continue
+            if code == k.ADV_FINISHED:
+                self.t, self.x = t_now, self.y.copy()
+                self.h_next = float(W[k.W_H])
+                if at_instant:
+                    self._unsample(t_now)  # the sample at t_k shows the updated z
+                    self._update_controller(self.f.copy())
+                    self._sample_state(self.t, self.x)
+                    self._within_wall_time(self.t, self.x)
+                elif self.progress is not None:
+                    self.progress(t_now, self.t_end)
+                return
+            if code == k.ADV_ATTENTION:
+                if not self._attention(t_now, t_bound, at_instant):
+                    return
+                continue
+            self._kernel_stop(code, t_now, t_bound)
+            return
+
+    def _count_steps(self, last_pending=False):
+        """The retry bookkeeping of the steps the kernel accepted since the last return (the last one later if
+        its events are still to be handled)."""
+        k, W, IW = self.k, self.loop.W, self.loop.IW
+        steps = int(IW[k.IW_STEPS])
+        new = steps - self.steps_seen - (1 if last_pending else 0)
+        if steps > self.steps_seen:
+            self.t_acc = self.t_reached = float(W[k.W_T])
+            self.h_last = float(W[k.W_H_STEP])
+        if new > 0:
+            self._step_accepted(self.h_last, new)
+        self.steps_seen = steps - (1 if last_pending else 0)
+        self.small_steps = int(IW[k.IW_SMALL])
+
+    def _attention(self, t_new, t_bound, at_instant) -> bool:
+        """The events of the accepted step that ended at t_new, then its samples and the step-collapse count
+        (the reference's order); False if the segment ended (a stop or a restart)."""
+        k, loop = self.k, self.loop
+        W, IW = loop.W, loop.IW
+        x_new = self.y.copy()
+        h = float(W[k.W_H_STEP])
+        self.x_acc = x_new
+        self.steps_seen += 1
+        outcome = self._events_in_step(loop.dense, float(W[k.W_T_OLD]), t_new, x_new)
+        if outcome != "continue":
+            return False
+        self.t, self.x = t_new, x_new
+        self._sample_dense(loop.dense, t_new, t_new, exclusive=at_instant and t_new >= t_bound)
+        IW[k.IW_FILLED] = self.filled
+        self._step_accepted(h)
+        if t_new < t_bound:  # a step cut short by the segment's end does not count
+            self.small_steps = self.small_steps + 1 if h < self.min_step else 0
+            if self.small_steps >= STEP_COLLAPSE_STEPS:
+                self._stop_collapse(t_new, x_new, h)
+                return False
+        IW[k.IW_SMALL] = self.small_steps
+        self.kernel_signs[:] = self.signs
+        return self._within_wall_time(t_new, x_new)
+
+    def _kernel_stop(self, code, t_now, t_bound):
+        """A stop or failure the kernel returned (ADV_* or RHS_* code)."""
+        k, loop = self.k, self.loop
+        W, IW = loop.W, loop.IW
+        if code == k.ADV_COLLAPSE:
+            self._stop_collapse(t_now, self.y.copy(), float(W[k.W_H_STEP]))
+        elif code == k.ADV_TOO_SMALL_STEP:
+            self._stop("solver_failure", t_now, self.y.copy(), f"solver failure at t = {t_now:.6g} s: {_TOO_SMALL_STEP}",
+                       event_message=_TOO_SMALL_STEP)
+        elif code == k.ADV_NONFINITE_STEP:
+            self._stop("non_finite_state", t_now, loop._view(k.CI_W_YOLD).copy(),
+                       f"non-finite state at t = {t_now:.6g} s", event_message="state became NaN/inf after this time")
+        else:  # a right-hand-side check failed (RHS_*): in a trial stage, retried as on the reference path
+            x_old = self.y.copy()
+            self.t_acc, self.x_acc = t_now, x_old
+            if int(IW[k.IW_FAIL_TASK]) == _TASK_STAGE and self._stage_failed(t_now, x_old, float(W[k.W_H]), t_bound):
+                return
+            raise loop.failure(code, float(W[k.W_FAIL_T]), loop._view(k.CI_W_FAILX).copy())
+
+    def _unsample(self, t_k):
+        """Forget the grid samples the kernel took at t_k (within the grid tolerance) before the update."""
+        tol = GRID_TOL * max(1.0, t_k)
+        while self.filled > 1 and self.grid[self.filled - 1] >= t_k - tol:
+            self.filled -= 1
+            self.samples[self.filled] = np.nan
+
+    def statistics(self) -> dict:
+        k, IW = self.k, self.loop.IW
+        stats = super().statistics()
+        stats.update(steps=int(IW[k.IW_STEPS]), rhs_evaluations=int(IW[k.IW_NFEV]),
+                     rhs_evaluations_total=int(IW[k.IW_NFEV]), rejected_steps=int(IW[k.IW_REJECTED]))
+        return stats
+
+
+def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: float = 0.05,
+             method: str = INTEGRATOR, rtol: float = 1e-7, atol: float = 1e-9, max_step: float = np.inf,
+             first_step: float | None = None, strict_geometry: bool = False, z0=None, coordinate_labels=None,
+             metadata: dict | None = None, progress=None, step_control=None, call_budget: int | None = None,
+             r_min: float | None = None, max_condition: float = MAX_CONDITION,
+             min_step_ratio: float = MIN_STEP_RATIO, max_wall_time: float = MAX_WALL_TIME, events=()):
+    """Simulate the closed loop with the compiled DOP853 loop; same contract as :func:`flexarm.simulator.simulate`
+    (the same stop criteria ``r_min``, ``max_condition``, ``min_step_ratio``, ``max_wall_time``, events and
+    sampled controllers).
+
+    ``method`` is the SciPy method the caller asked for; the compiled path always integrates with DOP853
+    (see docs/performance.md) and records a different request as ``solver_stats["requested_method"]``.
+    ``progress(t, t_end)`` is called at t_end/:data:`PROGRESS_REPORTS` intervals of simulated time and whenever
+    :data:`PROGRESS_SECONDS` of wall time passed since its last call; an exception it raises ends the run
+    (e.g. a sweep's time limit).  ``step_control``: None (:data:`STEP_CONTROL`), ``"scipy"`` (SciPy's DOP853
+    rule: the same steps as the reference path's DOP853 up to rounding) or a tuple (safety, min factor, max
+    factor, beta).  ``call_budget``: evaluations per return to Python (default: adapted to
+    :data:`CALL_SECONDS` of wall time); the results do not depend on it.
+
+    Raises
+    ------
+    ValueError
+        if the closed loop or one of its events cannot be compiled (see :func:`unsupported_reason`).
+    """
+    from ..simulator import _build_result, output_grid, run_events
+
+    loop = CompiledLoop(plant, controller)
+    z0 = controller.initial_state() if z0 is None else np.asarray(z0, dtype=float)
+    x0 = np.concatenate([np.asarray(q0, float), np.asarray(qd0, float), z0])
+    every = run_events(loop, x0.size, strict_geometry=strict_geometry, r_min=r_min, max_condition=max_condition,
+                       extra=events)
+    loop.set_events(every)
+    if step_control is not None:
+        loop.set_step_control(SCIPY_STEP_CONTROL if step_control == "scipy" else step_control)
+    k = loop.kernel
+    loop.CF[k.CF_RTOL], loop.CF[k.CF_ATOL], loop.CF[k.CF_MAX_STEP] = rtol, atol, max_step
+    run = CompiledIntegration(loop, x0, t_end=t_end, grid=output_grid(t_end, output_step), events=every,
+                              progress=progress, min_step=min_step_ratio * t_end, max_wall_time=max_wall_time,
+                              first_step=first_step, call_budget=call_budget)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        run.execute()
+    stats = {"method": INTEGRATOR, "rtol": rtol, "atol": atol, "max_step": max_step, "first_step": first_step,
+             **run.statistics(), "backend": "compiled",
+             "integrator": "DOP853 with dense output, numba-compiled loop (flexarm.compiled)",
+             "compile_or_load_s": loop.load_time_s}
+    if method != INTEGRATOR:
+        stats["requested_method"] = method
+    metadata = dict(metadata or {})
+    if run.mode_history:
+        metadata["modes"] = run.mode_history
+    t, X = run.grid[: run.filled], run.samples[: run.filled]
+    U, E, tip = loop.derived(t, X)
+    derived = {"inputs": U, "energies": plant.combine_energies(E.T), "tip": tip}
+    return _build_result(loop, t, X, run.status, run.message, run.events, run.warns, stats, coordinate_labels,
+                         metadata, derived=derived)
