@@ -137,6 +137,8 @@ class CompiledIntegration(HybridIntegration):
             self.h_last = float(W[k.W_H_STEP])
         if new > 0:
             self._step_accepted(self.h_last, new)
+            # steps without a sign change: as after such a step on the reference path, no event is re-armed now
+            self.rearmed = [False] * len(self.event_list)
         self.steps_seen = steps - (1 if last_pending else 0)
         self.small_steps = int(IW[k.IW_SMALL])
 

@@ -151,12 +151,15 @@ def unsupported_reason(plant, controller) -> str | None:
     if len(linear.input_names) != 3:
         return f"controller drives {len(linear.input_names)} inputs; the arm has 3 (F_c, T_c_theta, T_c_phi)"
     packers = _packers()
-    for sensor in linear.sensors:
+    # a sampled controller reads its sensors only at the sample instants, in Python (controller.update): the
+    # kernel holds z between them and needs no sensor code
+    kernel_sensors = linear.sensors if linear.sample_time is None else []
+    for sensor in kernel_sensors:
         if type(sensor) not in packers:
             return f"sensor {type(sensor).__name__} has no kernel kind (flexarm.compiled.loop.SENSOR_PACKERS)"
     try:
         _reference_ppolys(linear)
-        for sensor in linear.sensors:
+        for sensor in kernel_sensors:
             packers[type(sensor)](sensor, _layout, plant.dof)
     except _Unsupported as exc:
         return str(exc)
@@ -349,7 +352,7 @@ class CompiledLoop:
         ppolys = _reference_ppolys(lin)
         nref = len(ppolys)
         packers = _packers()
-        sensors = [packers[type(s)](s, k, dof) for s in lin.sensors]
+        sensors = [packers[type(s)](s, k, dof) for s in lin.sensors] if lin.sample_time is None else []
         nch = len(lin.channels)
         nf, nd = len(pt["free"]), len(pt["driven"])
         nterms = len(pt["force_weights"])
@@ -387,7 +390,7 @@ class CompiledLoop:
             channels = len(sensor.channels)
             records += [code, channels, bus, tb.ints(None, ints), tb.floats(None, floats)]
             bus += channels
-        if bus != nch:
+        if sensors and bus != nch:
             raise ValueError(f"sensor channels {bus - 3 * nref} do not fill the bus ({nch - 3 * nref})")
         tb.ints(k.CI_I_SENSORS, records)
         tb.ints(k.CI_I_WIN, [v for a, b in zip(lin.input_channel, lin.setpoint_channel) for v in (a, b)])
