@@ -226,7 +226,7 @@ def test_unsupported_controllers_fall_back_with_a_reason():
     lin = servo.to_linear()
     sampled = LinearController(lin.reference, lin.sensors, lin.inputs, lin.A, lin.B, lin.C, lin.D,
                                sample_time=0.01, state_names=lin.state_names[:3])
-    assert "sampled" in compiled.unsupported_reason(plant, sampled)
+    assert compiled.unsupported_reason(plant, sampled) is None  # runs compiled now (tests/test_compiled_stops.py)
     gauge = LinearController(lin.reference, [_StrainGauge()], [("strain", 0.0)], np.zeros((0, 0)),
                              np.zeros((0, 1)), np.zeros((3, 0)), np.ones((3, 1)))
     assert "_StrainGauge" in compiled.unsupported_reason(plant, gauge)

@@ -24,7 +24,7 @@ from flexarm.scenarios import load_scenario
 from flexarm.simulator import simulate
 
 pytest.importorskip("numba")
-from flexarm import compiled  # noqa: E402
+from flexarm import compiled
 
 SRC = str(Path(flexarm.__file__).parents[1])
 

@@ -25,7 +25,13 @@ import time as _time
 
 import numpy as np
 
-from ..integration import GRID_TOL, MAX_WALL_TIME, MIN_STEP_RATIO, STEP_COLLAPSE_STEPS, HybridIntegration
+from ..integration import (
+    GRID_TOL,
+    MAX_WALL_TIME,
+    MIN_STEP_RATIO,
+    STEP_COLLAPSE_STEPS,
+    HybridIntegration,
+)
 from ..validity import MAX_CONDITION
 from . import _layout
 from .loop import (
@@ -132,9 +138,9 @@ class CompiledIntegration(HybridIntegration):
         k, W, IW = self.k, self.loop.W, self.loop.IW
         steps = int(IW[k.IW_STEPS])
         new = steps - self.steps_seen - (1 if last_pending else 0)
-        if steps > self.steps_seen:
-            self.t_acc = self.t_reached = float(W[k.W_T])
-            self.h_last = float(W[k.W_H_STEP])
+        if steps > self.steps_seen:  # the last accepted state (where a failure raised in Python would end the run)
+            self.t_acc, self.x_acc = float(W[k.W_T]), self.y.copy()
+            self.t_reached, self.h_last = self.t_acc, float(W[k.W_H_STEP])
         if new > 0:
             self._step_accepted(self.h_last, new)
             # steps without a sign change: as after such a step on the reference path, no event is re-armed now
