@@ -43,6 +43,7 @@ from .loop import (
     PROGRESS_SECONDS,
     SCIPY_STEP_CONTROL,
     CompiledLoop,
+    kernel_event,
 )
 
 if _layout.STEP_COLLAPSE_STEPS != STEP_COLLAPSE_STEPS:  # the kernel's copy of the engine's constant
@@ -75,8 +76,23 @@ class CompiledIntegration(HybridIntegration):
         self.t_stop = min(self.chunk, self.t_end)
         self.last_progress = _time.perf_counter()
         self.steps_seen = 0
+        # the witnesses that depend on neither z nor t (linear ones without z weights, the condition number):
+        # at a sample instant only z jumps, so they keep the sign the kernel saw at the segment's end
+        d2 = 2 * self.dof
+        self.z_free = [all(i < d2 for i in kernel_event(ev)[1]) for ev in self.event_list]
+        self.end_state = None  # (q, q̇) at the end of the last segment, if it ended at a sample instant
 
     # ------------------------------------------------------------------ one segment
+    def _read_signs(self):
+        """The witnesses' signs at the segment's start, as on the reference path; after a sample instant those
+        that do not depend on z keep their sign at the (same) state the kernel ended at: a Python evaluation of
+        the condition number at every instant would double a sampled run's cost."""
+        same = self.end_state is not None and np.array_equal(self.x[: 2 * self.dof], self.end_state)
+        self.end_state = None
+        for i, ev in enumerate(self.event_list):
+            if not self.rearmed[i] and not (same and self.z_free[i]):
+                self.signs[i] = bool(ev.witness(self.t, self.x) > 0)
+
     def _segment(self):
         """Integrate from (self.t, self.x) to the next restart: a sample instant, t_end, an event or a stop."""
         k, loop = self.k, self.loop
@@ -118,6 +134,7 @@ class CompiledIntegration(HybridIntegration):
                 self.t, self.x = t_now, self.y.copy()
                 self.h_next = float(W[k.W_H])
                 if at_instant:
+                    self.end_state = self.x[: 2 * self.dof].copy()
                     self._unsample(t_now)  # the sample at t_k shows the updated z
                     self._update_controller(self.f.copy())
                     self._sample_state(self.t, self.x)
