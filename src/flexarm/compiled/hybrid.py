@@ -32,7 +32,14 @@ from ..integration import (
     STEP_COLLAPSE_STEPS,
     HybridIntegration,
 )
-from ..validity import MAX_CONDITION
+from ..validity import (
+    DIVERGED_RELATIVE_DEFLECTION,
+    MAX_CONDITION,
+    MAX_RELATIVE_DEFLECTION,
+    Divergence,
+    GeometryPeak,
+    SmallDeflection,
+)
 from . import _layout
 from .loop import (
     _TOO_SMALL_STEP,
@@ -49,6 +56,9 @@ from .loop import (
 if _layout.STEP_COLLAPSE_STEPS != STEP_COLLAPSE_STEPS:  # the kernel's copy of the engine's constant
     raise ImportError("flexarm.compiled._layout.STEP_COLLAPSE_STEPS differs from flexarm.integration's")
 
+#: Validity events the compiled path leaves to flexarm.monitor.finalize (checked on the output samples after the
+#: run): the tip-deflection ratio has no kernel witness yet, and the peak of r is found from the samples.
+AFTER_THE_RUN = (SmallDeflection, Divergence, GeometryPeak)
 #: The kernel's "what failed" codes (IW_FAIL_TASK): a trial stage of a step is retried like the reference's.
 _TASK_STAGE = 2
 
@@ -229,10 +239,15 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
              first_step: float | None = None, strict_geometry: bool = False, z0=None, coordinate_labels=None,
              metadata: dict | None = None, progress=None, step_control=None, call_budget: int | None = None,
              r_min: float | None = None, max_condition: float = MAX_CONDITION,
-             min_step_ratio: float = MIN_STEP_RATIO, max_wall_time: float = MAX_WALL_TIME, events=()):
+             min_step_ratio: float = MIN_STEP_RATIO, max_wall_time: float = MAX_WALL_TIME,
+             max_relative_deflection: float = MAX_RELATIVE_DEFLECTION,
+             diverged_relative_deflection: float = DIVERGED_RELATIVE_DEFLECTION, strict_deflection: bool = False,
+             events=()):
     """Simulate the closed loop with the compiled DOP853 loop; same contract as :func:`flexarm.simulator.simulate`
     (the same stop criteria ``r_min``, ``max_condition``, ``min_step_ratio``, ``max_wall_time``, events and
-    sampled controllers).
+    sampled controllers).  The deflection checks (``max_relative_deflection``, ``diverged_relative_deflection``,
+    ``strict_deflection``: :data:`AFTER_THE_RUN`) are not evaluated here: flexarm.monitor.finalize makes them on
+    the output samples (``evaluated_events=False``).
 
     ``method`` is the SciPy method the caller asked for; the compiled path always integrates with DOP853
     (see docs/performance.md) and records a different request as ``solver_stats["requested_method"]``.
@@ -254,7 +269,10 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     z0 = controller.initial_state() if z0 is None else np.asarray(z0, dtype=float)
     x0 = np.concatenate([np.asarray(q0, float), np.asarray(qd0, float), z0])
     every = run_events(loop, x0.size, strict_geometry=strict_geometry, r_min=r_min, max_condition=max_condition,
-                       extra=events)
+                       max_relative_deflection=max_relative_deflection,
+                       diverged_relative_deflection=diverged_relative_deflection,
+                       strict_deflection=strict_deflection, extra=events)
+    every = [e for e in every if type(e) not in AFTER_THE_RUN]
     loop.set_events(every)
     if step_control is not None:
         loop.set_step_control(SCIPY_STEP_CONTROL if step_control == "scipy" else step_control)
