@@ -197,3 +197,34 @@ def test_events_the_kernel_cannot_evaluate_fall_back_to_the_reference_path_with_
     q0, qd0 = initial_state(config, plant)
     with pytest.raises(ValueError, match="r_squared"):
         compiled.simulate(plant, build_controller(config), q0, qd0, t_end=0.05, events=[_Custom()])
+
+
+def test_a_sampled_controller_reads_sensors_the_kernel_has_no_kind_for():
+    """A noisy tip accelerometer (no kernel kind: it needs q̈) in a sampled controller: read at
+    the instants in Python, so the run is compiled and equals the reference path's."""
+    from scipy.signal import cont2discrete
+
+    from flexarm.controllers import LinearController
+    from flexarm.sensors.accelerometer import TipAccelerometer
+
+    config = load_scenario("base", ["solver.t_end=0.05"])
+    plant = build_plant(config)
+    lin = build_controller(config).to_linear()
+    nb, T = lin.n_block_states, 0.002
+    Ad, Bd, Cd, Dd, _ = cont2discrete((lin.A, lin.B, lin.C, lin.D), T, method="zoh")
+    D = np.hstack([Dd, np.zeros((3, 1))])
+    D[2, -1] = -0.5  # a little azimuth torque from the tip's lateral acceleration (N·m per m/s²)
+    c = LinearController(lin.reference, [*lin.sensors, TipAccelerometer(plant, noise_std=0.01)],
+                         [*lin.inputs, ("accel_V", 0.0)], Ad, np.hstack([Bd, np.zeros((nb, 1))]), Cd, D,
+                         sample_time=T, state_names=lin.state_names[:nb], state_units=lin.state_units[:nb],
+                         axes=lin.axes, input_names=lin.input_names)
+    assert compiled.unsupported_reason(plant, c) is None
+    q0, qd0 = initial_state(config, plant)
+    kw = {"t_end": 0.05, "output_step": 0.005, "rtol": 1e-7, "atol": 1e-9}
+    ref = simulate(plant, c, q0, qd0, method="DOP853", **kw)
+    res = compiled.simulate(plant, c, q0, qd0, step_control="scipy", **kw)
+    assert ref.ok and res.ok and res.solver_stats["backend"] == "compiled"
+    assert np.ptp(res["T_c_phi"]) > 0  # the accelerometer's noise reaches the held torque
+    for column in ("r", "theta", "phi", "T_c_phi"):
+        a, b = np.asarray(ref[column], float), np.asarray(res[column], float)
+        assert np.max(np.abs(a - b)) <= 1e-8 * np.max(np.abs(a)), column
