@@ -135,10 +135,10 @@ def test_failed_points_are_recorded_and_the_rest_finish(tmp_path):
             for r in read_metrics_csv(tmp_path / "metrics.csv")}
     assert len(rows) == 4 and out.computed == 4
     geometry = rows[("true", "", -0.5)]
-    assert geometry["status"] == "failed" and "r reached 0" in geometry["error"]
+    assert geometry["status"] == "failed" and "r reached solver.r_min" in geometry["error"]
     assert rows[("true", "", 1.8)]["status"] == "completed"
     # without strict geometry a reference below 0 still drives r to 0: recorded as failed, the rest finish
-    assert rows[("", "breakaway", -0.5)]["status"] == "failed" and "r reached 0" in rows[("", "breakaway", -0.5)]["error"]
+    assert rows[("", "breakaway", -0.5)]["status"] == "failed" and "r reached solver.r_min" in rows[("", "breakaway", -0.5)]["error"]
     assert rows[("", "breakaway", 1.8)]["status"] == "completed"
     assert out.failed == 2
     # zeta < sqrt(3)/2 has no breakaway gain: bad input, refused before any run (issue 9)

@@ -49,7 +49,7 @@ def test_grid_sweep_is_a_dataset_with_one_dimension_per_parameter(grid_sweep):
     assert ds["settling_time_theta"].attrs["units"] == "s" and ds["overshoot_r"].attrs["units"] == "%"
     # the failed runs: NaN metrics, status and reason kept
     failed = ds.sel({"reference.r": -0.5})
-    assert (failed.status == "failed").all() and all("r reached 0" in e for e in failed.error.values.ravel())
+    assert (failed.status == "failed").all() and all("r reached solver.r_min" in e for e in failed.error.values.ravel())
     assert np.isnan(failed.settling_time_theta).all()
     good = ds.where(ds.status == "completed", drop=True)
     assert good.sizes["reference.r"] == 2 and np.isfinite(good.final_error_theta).all()
