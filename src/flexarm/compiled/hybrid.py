@@ -268,11 +268,10 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     loop = CompiledLoop(plant, controller)
     z0 = controller.initial_state() if z0 is None else np.asarray(z0, dtype=float)
     x0 = np.concatenate([np.asarray(q0, float), np.asarray(qd0, float), z0])
-    every = run_events(loop, x0.size, strict_geometry=strict_geometry, r_min=r_min, max_condition=max_condition,
-                       max_relative_deflection=max_relative_deflection,
-                       diverged_relative_deflection=diverged_relative_deflection,
-                       strict_deflection=strict_deflection, extra=events)
-    every = [e for e in every if type(e) not in AFTER_THE_RUN]
+    # the deflection limits are checked on the samples after the run (AFTER_THE_RUN, flexarm.monitor.finalize)
+    del max_relative_deflection, diverged_relative_deflection, strict_deflection
+    every = [e for e in run_events(loop, x0.size, strict_geometry=strict_geometry, r_min=r_min,
+                                   max_condition=max_condition, extra=events) if type(e) not in AFTER_THE_RUN]
     loop.set_events(every)
     if step_control is not None:
         loop.set_step_control(SCIPY_STEP_CONTROL if step_control == "scipy" else step_control)
