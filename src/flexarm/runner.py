@@ -95,12 +95,12 @@ def run(config, controller=None, progress=None) -> SimulationResult:
         metadata={"name": config.name, "description": config.description, "coordinates": labels,
                   "config": config.to_dict()},
     )
+    kwargs.update(stop_criteria(s))
     if backend == "compiled" and s.method == "DOP853":
         from . import compiled
 
         result = compiled.simulate(plant, controller, q0, qd0, **kwargs)
         return _finish(result, plant, controller, config, evaluated_events=False)
-    kwargs.update(stop_criteria(s))
     closed_loop = None
     if backend == "compiled":
         from .compiled import CompiledLoop
