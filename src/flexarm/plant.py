@@ -275,22 +275,28 @@ class FlexibleArm:
         # OverflowError where NumPy would give inf: both are the same non-finite model.
         try:
             M = self.mass_matrix(q)
+        except OverflowError:
+            M = None
+        try:
             f = self._model_forces(q, qd)
         except OverflowError:
-            M = f = None
+            f = None
         negative = False  # a drive adding a negative inertia (a back-driven self-locking screw)
         for k, eq in enumerate(equations):
             if eq.driven:
                 qdd[k] = eq.acceleration
                 if eq.held:
                     q_rate[k] = 0.0  # e.g. self-locking: the screw does not turn without input
-            elif f is not None:
-                f[k] += eq.force
-                if eq.added_inertia:
+            else:
+                if f is not None:
+                    f[k] += eq.force
+                if eq.added_inertia and M is not None:
                     negative = negative or eq.added_inertia < 0
                     M[k, k] += eq.added_inertia
         if M is None or not np.isfinite(M).all():
             raise NonFiniteModelError(f"the mass matrix is not finite at t = {t:.6g} s (r = {q[0]:.6g} m)")
+        if f is None:
+            raise NonFiniteModelError(f"the generalized forces are not finite at t = {t:.6g} s")
         if self.force_elements:
             applied = np.zeros(self.dof)
             for element in self.force_elements:
