@@ -105,3 +105,20 @@ def test_geometry_events_and_output_sampling_are_unaffected_by_sampling():
     assert len(exits[0]) == len(exits[1]) == 1
     assert exits[1][0] == pytest.approx(exits[0][0], abs=5e-3)
     assert sampled.warnings and "exceeded L2" in sampled.warnings[0]
+
+
+def test_the_configured_servo_and_servo_strain_take_quantized_noisy_sensors_when_sampled():
+    """[sensors] resolution and noise reach the implemented controller of the built-in plug-ins (the design
+    block is continuous and ideal); without a sample time they are refused with the parameter named."""
+    from flexarm.errors import ParameterError
+
+    sampled = ["controller.sample_time=0.002", "sensors.encoder_resolution_theta=1e-3", "solver.t_end=0.1"]
+    servo = build_controller(load_scenario("base", sampled))
+    assert servo.sample_time == 0.002
+    encoders = servo.sensors[0]
+    assert np.allclose(encoders.resolution, [0.0, 1e-3, 0.0])
+    strain = build_controller(load_scenario("fast", ["controller.type=servo+strain", "controller.sample_time=0.002",
+                                                     "sensors.strain_noise=1e-7", "solver.t_end=0.1"]))
+    assert [float(np.max(s.noise_std)) for s in strain.sensors][-1] == 1e-7
+    with pytest.raises(ParameterError, match="sample_time"):
+        build_controller(load_scenario("base", sampled[1:]))

@@ -65,7 +65,7 @@ def rebuild(block: LinearController, **changes) -> LinearController:
 
 
 def implement(block: LinearController, config, integrators=(), tracking_times=None, K_aw_extra=None,
-              discrete=None) -> LinearController:
+              discrete=None, sensors=None) -> LinearController:
     """The implemented controller: ``block`` with limits, anti-windup and (if asked) sampling.
 
     Parameters
@@ -83,7 +83,13 @@ def implement(block: LinearController, config, integrators=(), tracking_times=No
     discrete : tuple, optional
         (A_d, B_d, C_d, D_d, K_aw_d) already designed in discrete time (LQR/LQG by dlqr/dlqe); otherwise the
         block is discretised by zero-order hold.
+    sensors : list, optional
+        The sensors as implemented, with the ``[sensors]`` resolution and noise (default: the block's).  The
+        design block uses ideal ones, so that it can be linearized in continuous time; a continuous controller
+        with quantized or noisy sensors is refused (they act at sample instants).
     """
+    if sensors is not None:
+        block = rebuild(block, sensors=list(sensors)) if config.controller.sample_time is None else block
     limits = config.limits
     nz, nu = block.n_block_states, len(block.input_names)
     u_max = np.asarray(limits.u_max(), dtype=float)[:nu]
@@ -113,4 +119,5 @@ def implement(block: LinearController, config, integrators=(), tracking_times=No
     description["sampling"] = {"sample_time_s": T, "delay_samples": config.controller.delay,
                                "method": "dlqr/dlqe" if discrete is not None else "zero-order hold (sample_system)"}
     return rebuild(block, A=Ad, B=Bd, C=Cd, D=Dd, u_max=u_max, K_aw=Kd, sample_time=T,
-                   delay=config.controller.delay, seed=config.controller.seed, description=description)
+                   delay=config.controller.delay, seed=config.controller.seed, description=description,
+                   **({} if sensors is None else {"sensors": list(sensors)}))

@@ -20,7 +20,7 @@ from .implementation import implement, rebuild, sensor_options
 from .integral_state_feedback import IntegralStateFeedback
 from .model import design_config
 
-__all__ = ["build", "servo_block", "is_report_servo"]
+__all__ = ["build", "servo_block", "measured_encoders", "is_report_servo"]
 
 
 def is_report_servo(config, reference) -> bool:
@@ -43,10 +43,14 @@ def servo_block(config, reference):
     servo = report_servo(config)
     servo.reference = reference
     lin = servo.to_linear()
+    return rebuild(lin, sensors=[JointEncoders(), JointEncoders(rates=True)]), servo
+
+
+def measured_encoders(config) -> list:
+    """The servo's encoders as implemented: positions with ``[sensors]`` resolution and noise, and rates."""
     opts = sensor_options(config)
-    sensors = [JointEncoders(resolution=opts["encoder_resolution"], noise_std=opts["encoder_noise"]),
-               JointEncoders(rates=True)]
-    return rebuild(lin, sensors=sensors), servo
+    return [JointEncoders(resolution=opts["encoder_resolution"], noise_std=opts["encoder_noise"]),
+            JointEncoders(rates=True)]
 
 
 def build(config, plant, reference):
@@ -56,4 +60,5 @@ def build(config, plant, reference):
         servo.reference = reference
         return servo
     block, servo = servo_block(config, reference)
-    return implement(block, config, integrators=[0, 1, 2], tracking_times=1.0 / servo.omega)
+    return implement(block, config, integrators=[0, 1, 2], tracking_times=1.0 / servo.omega,
+                     sensors=measured_encoders(config))

@@ -34,7 +34,7 @@ from ..sensors import RootStrainGauges
 from .design_cache import cached_design, design_inputs
 from .implementation import implement, rebuild
 from .model import design_config, design_plant, goal_linearization, goal_of, initial_of
-from .servo import servo_block
+from .servo import measured_encoders, servo_block
 
 __all__ = ["build", "strain_block", "auto_gains", "GAIN_RANGE"]
 
@@ -185,4 +185,8 @@ def build(config, plant, reference):
     desc = dict(block._description)
     desc["strain_rate_feedback"]["design"] = report or "given gains"
     block = rebuild(block, description=desc)
-    return implement(block, config, integrators=[0, 1, 2], tracking_times=1.0 / servo.omega)
+    s = config.sensors
+    gauges = RootStrainGauges(plant.modes, s.strain_half_depth, rates=True, resolution=s.strain_resolution,
+                              noise_std=s.strain_noise)
+    return implement(block, config, integrators=[0, 1, 2], tracking_times=1.0 / servo.omega,
+                     sensors=measured_encoders(config) + [gauges])
