@@ -87,6 +87,10 @@ def _check_samples(result, config, plant) -> None:
                               "state": [float(result[k][i]) for k in labels[: 2 * plant.dof]]})
         _truncate(result, i + 1)
         result.status, result.message = DIVERGED, text
+        # what the run found after the samples end is not part of this (truncated) run
+        result.events[:] = [e for e in result.events if e is result.events[-1] or e.get("time", 0.0) <= result.t[i]]
+    # the findings on the samples join the run's events in time order (a stable sort keeps simultaneous ones)
+    result.events.sort(key=lambda e: float(e.get("time", 0.0)))
 
 
 def finalize(result, config, plant, controller=None, evaluated_events: bool = True) -> None:
