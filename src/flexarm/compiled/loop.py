@@ -126,11 +126,26 @@ def linear_form(controller):
     return None
 
 
+class _StepPieces:
+    """A step reference's two constant pieces in PPoly form (``c``, ``x``), without importing
+    scipy.interpolate (~0.2-0.4 s) for the report's runs: the same arrays as StepReference.to_ppoly()."""
+
+    extrapolate = True
+
+    def __init__(self, before: float, after: float, start: float):
+        self.x = np.array([start - 1.0, start, start + 1.0])
+        self.c = np.array([[before, after]])
+
+
 def _reference_ppolys(linear):
     """The reference's PPolys (one per referenced axis), checked to be what the kernel evaluates."""
-    from scipy.interpolate import PPoly
+    from ..references.base import StepReference
 
     ref = linear.reference
+    if type(ref) is StepReference and len(linear.axes) == ref.n_axes:
+        return [_StepPieces(a, b, ref.start) for a, b in zip(ref.initial, ref.values)]
+    from scipy.interpolate import PPoly
+
     try:
         ppolys = list(ref.to_ppoly())
     except Exception as exc:  # noqa: BLE001 (a user's reference that cannot give its PPoly form: fall back)

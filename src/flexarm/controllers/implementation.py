@@ -17,7 +17,6 @@ already discrete matrices) and hands it to :func:`implement`, which
 
 from __future__ import annotations
 
-import control
 import numpy as np
 
 from ..errors import ParameterError
@@ -38,6 +37,8 @@ def zoh_block(A, B, C, D, T: float):
     B = np.atleast_2d(np.asarray(B, float))
     if A.shape[0] == 0:
         return A, B
+    import control  # python-control (~0.9 s to import, with matplotlib): only when a block is sampled
+
     sys = control.ss(A, B, np.zeros((1, A.shape[0])), np.zeros((1, B.shape[1])))
     d = control.sample_system(sys, T, method="zoh")
     return np.asarray(d.A), np.asarray(d.B)

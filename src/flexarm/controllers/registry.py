@@ -68,11 +68,12 @@ def build_controller(config, plant=None):
     """
     from ..plant import FlexibleArm
     from ..references.profiles import reference_from_config
-    from .shaping import shaped_reference
 
     plant = plant if plant is not None else FlexibleArm.from_config(config)
     factory = get(config.controller.type)
     reference = reference_from_config(config)
     if config.shaper.type != "none":
+        from .shaping import shaped_reference  # the linearization and SciPy's eig: only for a shaped reference
+
         reference = shaped_reference(config, reference, factory)
     return factory(config, plant, reference)

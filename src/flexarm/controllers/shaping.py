@@ -26,7 +26,6 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from scipy import linalg
 
 from ..errors import ParameterError
 from ..references.base import StepReference
@@ -69,6 +68,8 @@ def excited_modes(config, factory=None) -> list[list[dict]]:
     n = A.shape[0]
     C = np.zeros((2, n))
     C[:, : 2 * plant.dof] = tip_output_matrix(plant, gl.q)
+    from scipy import linalg
+
     lam, vl, vr = linalg.eig(A, left=True, right=True)
     s = config.shaper
     out = []

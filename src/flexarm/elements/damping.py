@@ -24,7 +24,6 @@ stretching mode shapes is not damped (assumed-modes practice).
 from __future__ import annotations
 
 import numpy as np
-from scipy import linalg
 
 
 class ModalDamping:
@@ -55,6 +54,8 @@ class ModalDamping:
         q = np.asarray(q, dtype=float)
         M = self.plant.mass_matrix(q)
         K = self.stiffness(q)
+        from scipy import linalg  # the generalized symmetric eigenproblem; imported when damping is used
+
         out = []
         for g in self.groups:
             ix = np.ix_(g, g)

@@ -34,10 +34,16 @@ import math
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline, PchipInterpolator, PPoly
 
 from ..errors import ParameterError, format_value
 from .base import ReferenceSignal, StepReference
+
+
+def _interpolate():
+    # scipy.interpolate costs ~0.2 s to import: only when a profile is built, not for the report's steps
+    import scipy.interpolate
+
+    return scipy.interpolate
 
 __all__ = ["PPolyReference", "evaluate_ppoly", "trapezoid_ppoly", "scurve_ppoly", "minimum_jerk_ppoly",
            "table_ppolys", "read_table", "reference_from_config", "AXES", "PROFILE_NAMES"]
@@ -78,7 +84,7 @@ def evaluate_ppoly(pp: PPoly, t: float) -> float:
 
 def _derivative(pp: PPoly, order: int) -> PPoly:
     if pp.c.shape[0] <= order:  # scipy keeps one zero coefficient row
-        return PPoly(np.zeros((1, pp.c.shape[1])), pp.x, extrapolate=True)
+        return _interpolate().PPoly(np.zeros((1, pp.c.shape[1])), pp.x, extrapolate=True)
     return pp.derivative(order)
 
 
@@ -96,7 +102,7 @@ class PPolyReference(ReferenceSignal):
     """
 
     def __init__(self, ppolys, description: dict | None = None):
-        self.ppolys = [p if p.extrapolate else PPoly(p.c, p.x, extrapolate=True) for p in ppolys]
+        self.ppolys = [p if p.extrapolate else _interpolate().PPoly(p.c, p.x, extrapolate=True) for p in ppolys]
         self.n_axes = len(self.ppolys)
         self._description = dict(description or {"type": "ppoly"})
         self._pos = [_FastPPoly(p) for p in self.ppolys]
@@ -141,7 +147,7 @@ def rest_time(pp: PPoly) -> float:
 
 
 def _constant(value: float, at: float) -> PPoly:
-    return PPoly(np.array([[float(value)]]), np.array([at - 1.0, at]), extrapolate=True)
+    return _interpolate().PPoly(np.array([[float(value)]]), np.array([at - 1.0, at]), extrapolate=True)
 
 
 def _from_segments(x0: float, start: float, segments, x1: float) -> PPoly:
@@ -164,7 +170,7 @@ def _from_segments(x0: float, start: float, segments, x1: float) -> PPoly:
         breaks.append(t)
     coeffs.append([0.0, 0.0, 0.0, float(x1)])
     breaks.append(t + 1.0)
-    return PPoly(np.array(coeffs).T, np.array(breaks), extrapolate=True)
+    return _interpolate().PPoly(np.array(coeffs).T, np.array(breaks), extrapolate=True)
 
 
 def _check_limit(name: str, value: float) -> float:
@@ -235,7 +241,7 @@ def minimum_jerk_ppoly(x0: float, x1: float, duration: float, start: float = 0.0
     move = [6 * d / T**5, -15 * d / T**4, 10 * d / T**3, 0.0, 0.0, float(x0)]
     rest0 = [0.0] * 5 + [float(x0)]
     rest1 = [0.0] * 5 + [float(x1)]
-    return PPoly(np.array([rest0, move, rest1]).T, np.array([start - 1.0, start, start + T, start + T + 1.0]),
+    return _interpolate().PPoly(np.array([rest0, move, rest1]).T, np.array([start - 1.0, start, start + T, start + T + 1.0]),
                  extrapolate=True)
 
 
@@ -302,9 +308,9 @@ def table_ppolys(t, values, interpolation: str = "linear") -> PPoly:
         slope = np.diff(x) / np.diff(t)
         inner = np.vstack([np.zeros_like(slope), slope, x[:-1]])
     elif interpolation == "pchip":
-        inner = _cubic_rows(PchipInterpolator(t, x))
+        inner = _cubic_rows(_interpolate().PchipInterpolator(t, x))
     elif interpolation == "cubic":
-        inner = _cubic_rows(CubicSpline(t, x, bc_type="clamped"))
+        inner = _cubic_rows(_interpolate().CubicSpline(t, x, bc_type="clamped"))
     else:
         raise ParameterError(f"reference.table_interpolation = {format_value(interpolation)} is out of range: "
                              f"must be one of {', '.join(repr(i) for i in INTERPOLATIONS)}")
@@ -315,7 +321,7 @@ def table_ppolys(t, values, interpolation: str = "linear") -> PPoly:
     after[-1, 0] = x[-1]
     c = np.hstack([before, inner, after])
     breaks = np.concatenate([[t[0] - 1.0], t, [t[-1] + 1.0]])
-    return PPoly(c, breaks, extrapolate=True)
+    return _interpolate().PPoly(c, breaks, extrapolate=True)
 
 
 def _cubic_rows(pp) -> np.ndarray:
@@ -364,7 +370,7 @@ def reference_from_config(config, table_dir=None) -> ReferenceSignal:
     for axis, kind, x0, x1 in zip(AXES, kinds, starts, goals):
         if kind == "step":
             # the report's step, at the start time: x0 before, the goal from then on
-            pp = PPoly(np.array([[x0, x1]]), np.array([ref.start - 1.0, ref.start, ref.start + 1.0]), extrapolate=True)
+            pp = _interpolate().PPoly(np.array([[x0, x1]]), np.array([ref.start - 1.0, ref.start, ref.start + 1.0]), extrapolate=True)
             described[axis] = {"profile": "step", "initial": x0, "goal": x1, "start": ref.start}
         elif kind == "trapezoid":
             names = (f"reference.v_max_{axis}", f"reference.a_max_{axis}")

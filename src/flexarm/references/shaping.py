@@ -30,8 +30,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import optimize
-from scipy.interpolate import PPoly
 
 from ..errors import ParameterError
 from .base import ReferenceSignal
@@ -41,6 +39,12 @@ __all__ = ["Shaper", "ShapedReference", "SHAPER_TYPES", "zv_shaper", "zvd_shaper
            "design_shaper", "residual_vibration", "insensitivity_width", "shape_ppoly"]
 
 SHAPER_TYPES = ("zv", "zvd", "zvdd", "ei")
+
+
+def _ppoly():
+    from scipy.interpolate import PPoly  # imported when a reference is shaped
+
+    return PPoly
 
 
 @dataclass
@@ -181,6 +185,8 @@ def ei_shaper(omega: float, zeta: float = 0.0, v_tol: float = 0.05) -> Shaper:
         ch, sh = vib(x, x[6])
         return [x[0] + x[1] + x[2] - 1.0, math.hypot(c0, s0) - v_tol, (vp - vm) / (2 * h), cl, sl, ch, sh]
 
+    from scipy import optimize  # imported when an EI shaper is designed (scipy.optimize: ~0.4 s)
+
     sol = optimize.root(equations, x0, method="hybr", options={"xtol": 1e-13})
     if not sol.success or np.max(np.abs(equations(sol.x))) > 1e-8:
         raise ParameterError(f"shaper.type = 'ei': no extra-insensitive shaper found for omega = {omega:g} rad/s, "
@@ -229,8 +235,10 @@ def insensitivity_width(shaper: Shaper, omega: float, zeta: float = 0.0, level: 
     def f(x):
         return residual_vibration(shaper, x * omega, zeta) - level
 
-    left = optimize.brentq(f, ratios[lo - 1], ratios[lo]) if lo > 0 else ratios[0]
-    right = optimize.brentq(f, ratios[hi], ratios[hi + 1]) if hi < points - 1 else ratios[-1]
+    from ..roots import brentq  # flexarm's port of SciPy's brentq (no scipy.optimize import)
+
+    left = brentq(f, ratios[lo - 1], ratios[lo]) if lo > 0 else ratios[0]
+    right = brentq(f, ratios[hi], ratios[hi + 1]) if hi < points - 1 else ratios[-1]
     return float(right - left)
 
 
@@ -273,7 +281,7 @@ def shape_ppoly(pp: PPoly, shaper: Shaper) -> PPoly:
     for piece, source in ((0, 0), (-1, -1)):
         if not np.any(c[:-1, piece]) and not np.any(pp.c[:-1, source]):
             c[-1, piece] = pp.c[-1, source]
-    return _merge_constant_pieces(PPoly(c, breaks, extrapolate=True))
+    return _merge_constant_pieces(_ppoly()(c, breaks, extrapolate=True))
 
 
 def _merge_constant_pieces(pp: PPoly) -> PPoly:
@@ -288,7 +296,7 @@ def _merge_constant_pieces(pp: PPoly) -> PPoly:
     if len(keep) == c.shape[1]:
         return pp
     xs = np.append(x[keep], x[-1])
-    return PPoly(c[:, keep], xs, extrapolate=True)
+    return _ppoly()(c[:, keep], xs, extrapolate=True)
 
 
 class ShapedReference(PPolyReference):
