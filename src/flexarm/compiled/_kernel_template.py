@@ -306,6 +306,148 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
         oin = CI[CI_I_INPUTS]
         for kk in range(nu):
             W[oh + CI[oin + kk]] += W[ousat + kk]
+        # ------------------------------------------------------------ plant: the force elements
+        # FlexibleArm.solve: applied = the sum of the elements' generalized forces (in their order), f += applied,
+        # and a driven axis that is not held moves by its mobility x applied (the leadscrew: 1 / its inertia).
+        iel = CI[CI_I_ELEMENTS]
+        if CI[iel] > 0:
+            oap, oes = CI[CI_W_APPLIED], CI[CI_W_ELEMENT]
+            for i in range(dof):
+                W[oap + i] = 0.0
+            for el in range(CI[iel]):
+                rec = iel + 1 + el * ELEMENT_REC
+                e_kind, e_ip, e_fp = CI[rec], CI[rec + 1], CI[rec + 2]
+                if e_kind == ELEMENT_END_STOP:
+                    # ElasticEndStops.stop_force: F = -n max(0, k δ + c δ̇) while the penetration δ > 0
+                    e_i = CI[e_ip]
+                    e_r = W[oX + e_i]
+                    e_rate = W[oX + dof + e_i]
+                    e_up = e_r - CF[e_fp + 1]
+                    e_low = CF[e_fp] - e_r
+                    e_f = 0.0
+                    if e_up > 0.0:
+                        e_v = CF[e_fp + 2] * e_up + CF[e_fp + 3] * e_rate
+                        e_f = -(e_v if e_v > 0.0 else 0.0)  # Python's max(0.0, v): 0.0 unless v > 0 (NaN too)
+                    elif e_low > 0.0:
+                        e_v = CF[e_fp + 2] * e_low - CF[e_fp + 3] * e_rate
+                        e_f = e_v if e_v > 0.0 else 0.0
+                    W[oap + e_i] += e_f
+                elif e_kind == ELEMENT_MODAL_DAMPING:
+                    # ModalDamping: per direction g, Q_g = -C q̇_g with C = M_gg Φ diag(2 ζ_i ω_i) Φᵀ M_gg and
+                    # K φ = ω² M_gg φ, K = diag(k_i / r³).  With M_gg = L Lᵀ (Cholesky) and L⁻¹ K L⁻ᵀ = V Λ Vᵀ
+                    # (cyclic Jacobi, ascending), Φ = L⁻ᵀ V and M_gg Φ = L V =: G: Q_g = -G diag(2 ζ_i √λ_i) Gᵀ q̇_g.
+                    e_r3 = W[oX + CI[e_ip]] ** 3.0
+                    e_ii = e_ip + 2
+                    e_ff = e_fp
+                    for e_g in range(CI[e_ip + 1]):
+                        e_n = CI[e_ii]
+                        e_ix = e_ii + 1
+                        nn = e_n * e_n
+                        oLg, oBg, oVg, oGg = oes, oes + nn, oes + 2 * nn, oes + 3 * nn
+                        olam, oyg = oes + 4 * nn, oes + 4 * nn + e_n
+                        for i in range(e_n):  # L: Cholesky factor of M_gg (lower, row-major)
+                            for j in range(i + 1):
+                                sm = W[om + CI[e_ix + i] * dof + CI[e_ix + j]]
+                                for kk in range(j):
+                                    sm -= W[oLg + i * e_n + kk] * W[oLg + j * e_n + kk]
+                                if i == j:
+                                    if not sm > 0.0:
+                                        code = RHS_SINGULAR
+                                        sm = 1.0
+                                    W[oLg + i * e_n + i] = _math.sqrt(sm)
+                                else:
+                                    W[oLg + i * e_n + j] = sm / W[oLg + j * e_n + j]
+                                    W[oLg + j * e_n + i] = 0.0
+                        for c in range(e_n):  # L⁻¹ into G, column by column (lower triangular)
+                            for i in range(e_n):
+                                sm = 1.0 if i == c else 0.0
+                                for kk in range(c, i):
+                                    sm -= W[oLg + i * e_n + kk] * W[oGg + kk * e_n + c]
+                                W[oGg + i * e_n + c] = sm / W[oLg + i * e_n + i] if i >= c else 0.0
+                        for i in range(e_n):  # B = L⁻¹ K L⁻ᵀ (symmetric), V = I
+                            for j in range(e_n):
+                                sm = 0.0
+                                for kk in range(min(i, j) + 1):
+                                    sm += W[oGg + i * e_n + kk] * (CF[e_ff + kk] / e_r3) * W[oGg + j * e_n + kk]
+                                W[oBg + i * e_n + j] = sm
+                                W[oVg + i * e_n + j] = 1.0 if i == j else 0.0
+                        for sweep in range(50):  # cyclic Jacobi: rotations zero B[p, q], accumulated in V
+                            off = 0.0
+                            for i in range(e_n):
+                                for j in range(i + 1, e_n):
+                                    off += W[oBg + i * e_n + j] ** 2
+                            if not off > 0.0:
+                                break
+                            for p_ in range(e_n):
+                                for q_ in range(p_ + 1, e_n):
+                                    apq = W[oBg + p_ * e_n + q_]
+                                    app, aqq = W[oBg + p_ * e_n + p_], W[oBg + q_ * e_n + q_]
+                                    if abs(apq) <= 1e-18 * _math.sqrt(abs(app * aqq)):
+                                        W[oBg + p_ * e_n + q_] = 0.0  # negligible: changes λ by ~1e-36 relative
+                                        W[oBg + q_ * e_n + p_] = 0.0
+                                        continue
+                                    th = (aqq - app) / (2.0 * apq)
+                                    tn = 1.0 / (abs(th) + _math.sqrt(th * th + 1.0))
+                                    if th < 0.0:
+                                        tn = -tn
+                                    cs = 1.0 / _math.sqrt(tn * tn + 1.0)
+                                    sn = tn * cs
+                                    for kk in range(e_n):  # B J (columns p, q)
+                                        bp, bq = W[oBg + kk * e_n + p_], W[oBg + kk * e_n + q_]
+                                        W[oBg + kk * e_n + p_] = cs * bp - sn * bq
+                                        W[oBg + kk * e_n + q_] = sn * bp + cs * bq
+                                    for kk in range(e_n):  # Jᵀ (B J) (rows p, q)
+                                        bp, bq = W[oBg + p_ * e_n + kk], W[oBg + q_ * e_n + kk]
+                                        W[oBg + p_ * e_n + kk] = cs * bp - sn * bq
+                                        W[oBg + q_ * e_n + kk] = sn * bp + cs * bq
+                                    for kk in range(e_n):  # V J
+                                        bp, bq = W[oVg + kk * e_n + p_], W[oVg + kk * e_n + q_]
+                                        W[oVg + kk * e_n + p_] = cs * bp - sn * bq
+                                        W[oVg + kk * e_n + q_] = sn * bp + cs * bq
+                                    W[oBg + p_ * e_n + q_] = 0.0  # zero by the choice of the rotation
+                                    W[oBg + q_ * e_n + p_] = 0.0
+                        for i in range(e_n):
+                            W[olam + i] = W[oBg + i * e_n + i]
+                        for i in range(e_n):  # ascending eigenvalues (scipy.linalg.eigh's order: ζ_i of mode i)
+                            best = i
+                            for j in range(i + 1, e_n):
+                                if W[olam + j] < W[olam + best]:
+                                    best = j
+                            if best != i:
+                                lv = W[olam + i]
+                                W[olam + i] = W[olam + best]
+                                W[olam + best] = lv
+                                for kk in range(e_n):
+                                    lv = W[oVg + kk * e_n + i]
+                                    W[oVg + kk * e_n + i] = W[oVg + kk * e_n + best]
+                                    W[oVg + kk * e_n + best] = lv
+                        for i in range(e_n):  # G = L V
+                            for j in range(e_n):
+                                sm = 0.0
+                                for kk in range(i + 1):
+                                    sm += W[oLg + i * e_n + kk] * W[oVg + kk * e_n + j]
+                                W[oGg + i * e_n + j] = sm
+                        for j in range(e_n):  # y = diag(2 ζ_j ω_j) Gᵀ q̇_g, ω_j = √max(λ_j, 0)
+                            sm = 0.0
+                            for i in range(e_n):
+                                sm += W[oGg + i * e_n + j] * W[oX + dof + CI[e_ix + i]]
+                            lv = W[olam + j]
+                            W[oyg + j] = sm * (2.0 * CF[e_ff + e_n + j] * _math.sqrt(lv if lv > 0.0 else 0.0))
+                        for i in range(e_n):  # applied_g -= G y
+                            sm = 0.0
+                            for j in range(e_n):
+                                sm += W[oGg + i * e_n + j] * W[oyg + j]
+                            W[oap + CI[e_ix + i]] -= sm
+                        e_ii = e_ix + e_n
+                        e_ff += 2 * e_n
+            for i in range(dof):
+                W[oh + i] += W[oap + i]
+            for a in range(CI[CI_NAXES]):
+                ra, fra = ia + a * AXIS_REC, fa + a * AXIS_FREC
+                if CI[ra + 2] == DRIVE_LEADSCREW and not abs(W[ousat + CI[ra + 1]]) <= CF[fra]:
+                    ca = CI[ra]
+                    v = W[oX + CI[ra + 6]]
+                    W[oqdd + ca] += (1.0 / (CF[fra + 1] + CF[fra + 2] * v + CF[fra + 3] * v * v)) * W[oap + ca]
         # ------------------------------------------------------------ plant: M_FF q̈_F = f_F − M_FC q̈_C
         for a in range(nf):
             i = CI[ofree + a]

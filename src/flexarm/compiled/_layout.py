@@ -29,6 +29,11 @@ SENSOR_COORDINATE = 0  # positions q[i] of listed coordinates (CoordinateSensor)
 SENSOR_RATE = 1  # rates q̇[i] of listed coordinates (CoordinateSensor with rates=True)
 SENSOR_STRAIN = 2  # root bending strains ε_V, ε_W (RootStrainGauges)
 SENSOR_STRAIN_RATE = 3  # their rates ε̇_V, ε̇_W (RootStrainGauges with rates=True)
+# Force-element kinds (flexarm.elements; packers: flexarm.compiled.loop.ELEMENT_PACKERS).
+ELEMENT_END_STOP = 0  # elastic end stops on r (ElasticEndStops): ints (index of r), floats (r_min, r_max, k, c)
+ELEMENT_MODAL_DAMPING = 1  # modal structural damping (ModalDamping): ints (groups, then per group: size, its
+#                            indices), floats (per group: the stiffness coefficients k_i of K_ii = k_i / r³, ζ_i)
+ELEMENT_REC = 3  # kind, CI offset of int parameters, CF offset of float parameters
 
 # ---------------------------------------------------------------- layout of CI (int configuration)
 # Sizes.
@@ -74,9 +79,9 @@ CI_F_K = 34
 CI_F_UMAX = 35  # u_max (nu)
 CI_SPARE5 = 36  # (unused)
 CI_F_TAB_C = 37  # nodes c of the TAB_ROWS rows
-CI_F_SPARE2 = 38  # (unused)
-CI_F_SPARE3 = 39  # (unused)
-CI_F_SPARE4 = 40  # (unused)
+CI_I_ELEMENTS = 38  # [count, count records of ELEMENT_REC ints]: the force elements
+CI_W_APPLIED = 39  # dof: the force elements' generalized forces (FlexibleArm.solve's ``applied``)
+CI_W_ELEMENT = 40  # scratch of the force elements (modal damping: 4 n² + 2 n for the largest group)
 CI_F_TIP = 41  # tip coefficients aligned with the CI_I_TIP lists
 # Offsets of the work arrays in W.
 CI_W_Y = 42

@@ -118,6 +118,74 @@ class _Unsupported(Exception):
     """The closed loop has something the kernel does not compute (the message says what)."""
 
 
+# ---------------------------------------------------------------------------------------------- force elements
+def _pack_end_stops(element, k, plant):
+    """ElasticEndStops: its stroke (r_min, r_max), stiffness k and damping c, on r (q[0], as
+    ``ElasticEndStops.penetration`` reads it)."""
+    if element.dof != plant.dof:
+        raise _Unsupported(f"end stops built for {element.dof} coordinates on a plant of {plant.dof}")
+    return k.ELEMENT_END_STOP, [0], [element.r_min, element.r_max, element.stiffness, element.damping], 0
+
+
+def _pack_modal_damping(element, k, plant):
+    """ModalDamping: per direction its coordinates, the coefficients k_i of its bending stiffness K_ii(r) = k_i / r³
+    (the element's own ``stiffness`` at r = 1 m, checked to scale as 1/r³ and to be diagonal in the direction) and
+    its ζ_i; the kernel solves K φ = ω² M φ at each evaluation (M from the generated equations)."""
+    name = type(element.model).__name__
+    if not (hasattr(element.model, "bending_stiffness") and element._by_r):
+        raise _Unsupported(f"structural damping of {name} runs on the reference path: its bending stiffness has "
+                           "no closed form in r (the kernel has K(r) = diag(k_i) / r³ only)")
+    q = np.zeros(plant.dof)
+    q[0] = 1.0
+    K1 = element.stiffness(q)
+    q[0] = 2.0
+    K2 = element.stiffness(q)
+    ints, floats, largest = [0, len(element.groups)], [], 0
+    for g in element.groups:
+        block1, block2 = K1[np.ix_(g, g)], K2[np.ix_(g, g)]
+        diagonal = np.diag(block1)
+        if (np.any(block1 != np.diag(diagonal)) or not np.allclose(8.0 * block2, block1, rtol=1e-13, atol=0.0)
+                or len(element.ratios) < len(g)):
+            raise _Unsupported(f"structural damping of {name}: its bending stiffness is not diag(k_i) / r³ "
+                               "(the kernel's form); it runs on the reference path")
+        ints += [len(g), *(int(i) for i in g)]
+        floats += [*diagonal, *element.ratios[: len(g)]]
+        largest = max(largest, len(g))
+    return k.ELEMENT_MODAL_DAMPING, ints, floats, 4 * largest * largest + 2 * largest
+
+
+def _element_packers():
+    from ..elements import ElasticEndStops, ModalDamping
+
+    return {ElasticEndStops: _pack_end_stops, ModalDamping: _pack_modal_damping}
+
+
+#: Force-element class -> packer(element, layout, plant) returning (ELEMENT_* code, int parameters, float
+#: parameters, W scratch size): how the kernel evaluates the element's generalized force (the force section of
+#: ``_rhs_body``); the parameters are read from the element object.
+ELEMENT_PACKERS = None  # filled on first use (flexarm.elements imports SciPy)
+
+
+def kernel_element(element, plant):
+    """(code, ints, floats, scratch) of a force element the kernel evaluates, or None if it has no kernel kind.
+
+    Raises
+    ------
+    _Unsupported
+        if it has a kind but these parameters are outside what the kernel computes (the message says why).
+    """
+    packer = element_kinds().get(type(element))
+    return None if packer is None else packer(element, _layout, plant)
+
+
+def element_kinds() -> dict:
+    """:data:`ELEMENT_PACKERS` (filled on first use)."""
+    global ELEMENT_PACKERS
+    if ELEMENT_PACKERS is None:
+        ELEMENT_PACKERS = _element_packers()
+    return ELEMENT_PACKERS
+
+
 # ---------------------------------------------------------------------------------------------- support
 def linear_form(controller):
     """The controller as the LinearController the kernel runs, or None (the report's servo: ``to_linear()``)."""
@@ -172,9 +240,13 @@ def unsupported_reason(plant, controller) -> str | None:
     for axis, drive in zip(("r", "theta", "phi"), getattr(plant, "axis_drives", ())):
         if type(drive) not in drives:
             return f"drive {type(drive).__name__} of axis {axis} has no kernel code (flexarm.compiled.loop)"
-    if getattr(plant, "force_elements", None):
-        names = ", ".join(getattr(e, "name", type(e).__name__) for e in plant.force_elements)
-        return f"force elements ({names}) are evaluated in Python only"
+    try:
+        without = [e for e in getattr(plant, "force_elements", ()) if kernel_element(e, plant) is None]
+    except _Unsupported as exc:
+        return str(exc)
+    if without:
+        names = ", ".join(getattr(e, "name", type(e).__name__) for e in without)
+        return f"force elements ({names}) are evaluated in Python only (no kernel kind: loop.ELEMENT_PACKERS)"
     for axis, kind, m in zip(("r", "theta", "phi"), plant.drive_kinds, plant.motions):
         if kind == "prescribed" and m is not None and type(m).__name__ not in _MOTION_KINDS:
             return f"prescribed motion of axis {axis} is a custom {type(m).__name__}"
@@ -365,6 +437,10 @@ class CompiledLoop:
         tb.floats(k.CI_F_AXES, [v for a in pt["axes"] for v in (a["lock"], *a["inertia"])])
         tb.ints(k.CI_I_INPUTS, pt["inputs"])
         tb.ints(k.CI_I_TIP, [v for idx, _ in pt["tip"] for v in (len(idx), *idx)])
+        # force elements (kernel_element): [count, (kind, CI offset of ints, CF offset of floats) ...]
+        elements = [kernel_element(e, self.plant) for e in self.plant.force_elements]
+        tb.ints(k.CI_I_ELEMENTS, [len(elements)] + [v for code, ints, floats, _ in elements
+                                                    for v in (code, tb.ints(None, ints), tb.floats(None, floats))])
         tb.floats(k.CI_F_TIP, [c for _, coef in pt["tip"] for c in coef])
         # controller: bus (reference channels, then the sensors' channels), inputs, matrices, limits
         used = {int(c) for c in lin.input_channel} | {int(c) for c in lin.setpoint_channel if c >= 0}
@@ -409,7 +485,8 @@ class CompiledLoop:
                            (k.CI_W_DENSE, 7 * nx), (k.CI_W_X, nx), (k.CI_W_FAILX, nx), (k.CI_W_OUT, nx),
                            (k.CI_W_M, dof * dof), (k.CI_W_H, dof), (k.CI_W_L, nf * nf),
                            (k.CI_W_B, nf), (k.CI_W_QDD, dof), (k.CI_W_U, nu), (k.CI_W_USAT, nu),
-                           (k.CI_W_BUS, nch), (k.CI_W_WIN, nw), (k.CI_W_SCR, 2 * nx)):
+                           (k.CI_W_BUS, nch), (k.CI_W_WIN, nw), (k.CI_W_SCR, 2 * nx), (k.CI_W_APPLIED, dof),
+                           (k.CI_W_ELEMENT, max([e[3] for e in elements], default=0))):
             tb.work(slot, size)
         from ..plant import SINGULAR_PIVOT_RATIO
 
@@ -688,12 +765,20 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     if method != INTEGRATOR:
         stats["requested_method"] = method
     U, E, tip = loop.derived(t, X)
-    derived = {"inputs": U, "energies": _energy_columns(plant, E), "tip": tip}
+    derived = {"inputs": U, "energies": _energy_columns(plant, E, X), "tip": tip}
     return _build_result(loop, t, X, status, message, events, warns, stats, coordinate_labels, metadata or {},
                          derived=derived)
 
 
-def _energy_columns(plant, E) -> dict:
+def _energy_columns(plant, E, X=None) -> dict:
     """The energy columns of :meth:`flexarm.plant.FlexibleArm.energies` from the raw generated terms
-    (``E``: one row per sample)."""
-    return plant.combine_energies(E.T)
+    (``E``: one row per sample) and, for the force elements' potentials (``element.energy``, an end stop's
+    ½ k δ²), the samples ``X``."""
+    out = plant.combine_energies(E.T)
+    if X is not None and plant.force_elements:
+        d = plant.dof
+        for element in plant.force_elements:
+            e = np.array([float(element.energy(x[:d], x[d : 2 * d])) for x in X])
+            out[element.name] = e
+            out["total"] = out["total"] + e
+    return out

@@ -61,8 +61,16 @@ def compiled_unsupported_reason(plant) -> str | None:
     kinds = [d.kind for d in getattr(plant, "axis_drives", ())]
     if "leadscrew_friction" in kinds:
         return "drive 'leadscrew_friction' runs on the reference path (its stick-slip events are not compiled yet)"
-    names = [e.name for e in (*getattr(plant, "force_elements", ()), *getattr(plant, "event_sources", ()))
-             if getattr(e, "name", None)]
+    from ..compiled.loop import element_kinds
+
+    # force elements with a kernel kind are the kernel's to judge (flexarm.compiled.loop.unsupported_reason); event
+    # sources (contact records, impacts) are evaluated in Python only
+    kinds = element_kinds()
+    names = [e.name for e in getattr(plant, "force_elements", ()) if type(e) not in kinds]
     if names:
         return f"force elements ({', '.join(names)}) run on the reference path (not compiled yet)"
+    sources = [getattr(e, "name", None) or type(e).__name__ for e in getattr(plant, "event_sources", ())]
+    if sources:
+        return (f"the events of {', '.join(sources)} (contacts, impacts) are evaluated on the reference path only "
+                "(not compiled yet)")
     return None
