@@ -27,6 +27,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench_controllers import timed  # (median wall, median CPU, last result) after one untimed call
 from flexarm import compiled
 from flexarm.plant import FlexibleArm
 from flexarm.runner import build_controller, initial_state
@@ -34,18 +35,6 @@ from flexarm.scenarios import load_scenario
 from flexarm.simulator import simulate
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")
-
-
-def timed(fn, repeat):
-    """(median CPU s, median wall s, last result) of ``repeat`` calls of fn after one untimed call."""
-    res = fn()
-    cpus, walls = [], []
-    for _ in range(repeat):
-        c0, w0 = time.process_time(), time.perf_counter()
-        res = fn()
-        cpus.append(time.process_time() - c0)
-        walls.append(time.perf_counter() - w0)
-    return statistics.median(cpus), statistics.median(walls), res
 
 
 def cli(repeat, t_end):
@@ -62,7 +51,7 @@ def cli(repeat, t_end):
             walls.append(time.perf_counter() - w0)
             after = resource.getrusage(resource.RUSAGE_CHILDREN)
             cpus.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
-            stats = json.loads((out / "run.json").read_text()).get("solver_stats", {})
+            stats = json.loads((out / "run.json").read_text()).get("solver", {})
     return statistics.median(cpus), statistics.median(walls), stats
 
 
@@ -75,7 +64,7 @@ def loops(overrides, t_end, repeat):
     kw = dict(t_end=t_end, output_step=config.solver.output_step, rtol=config.solver.rtol, atol=config.solver.atol)
     ref = timed(lambda: simulate(plant, controller, q0, qd0, method="DOP853", **kw), repeat)
     fast = timed(lambda: compiled.simulate(plant, controller, q0, qd0, **kw), repeat)
-    return ref, fast
+    return ref, fast  # each (wall, CPU, result)
 
 
 def main(argv=None):
@@ -89,7 +78,7 @@ def main(argv=None):
     print(f"cli  flexarm run base-physical --no-figures: CPU {cpu:.2f}  wall {wall:.2f}  path "
           f"{stats.get('backend')}  ({stats.get('fallback_reason', '')})")
     for label, overrides in (("end stops", []), ("end stops+damping", ["arm.damping_ratio=0.02"])):
-        (rc, rw, ref), (fc, fw, fast) = loops(overrides, t_end, args.repeat)
+        (rw, rc, ref), (fw, fc, fast) = loops(overrides, t_end, args.repeat)
         print(f"loop {label:18s} reference CPU {rc:.2f} wall {rw:.2f} ({ref.solver_stats['steps']} steps) | "
               f"compiled CPU {fc:.3f} wall {fw:.3f} ({fast.solver_stats['steps']} steps, "
               f"{fast.solver_stats['backend']}) | ratio CPU {rc / fc:.0f}x wall {rw / fw:.0f}x")

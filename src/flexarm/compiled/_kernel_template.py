@@ -42,6 +42,11 @@
 # - A plant variant with the same generated function names, signatures and constants (DOF, COORDINATES,
 #   PARAMETERS, FORCE_TERMS, ENERGY_TERMS) needs nothing here: flexarm/compiled/loop.py reads the axis drives,
 #   free/driven coordinates, force weights and tip rows from the plant (``_plant_tables``).
+# - A force element (FlexibleArm.force_elements, flexarm.elements): a code ELEMENT_<NAME> in _layout.py, one branch
+#   in the force-element block of ``_rhs_body`` that adds its generalized force to W[CI_W_APPLIED:] (the block then
+#   adds the sum to f and moves a driven leadscrew axis by its mobility, as FlexibleArm.solve), and one entry of
+#   loop.ELEMENT_PACKERS (element class -> packer returning (code, int parameters, float parameters, W scratch
+#   size), read from the element object).  A test compares the two RHS (tests/test_compiled_force_elements.py).
 # - A drive kind (flexarm.drives): a code DRIVE_<NAME> in _layout.py, one branch in the drives block of
 #   ``_rhs_body`` (driven: set q̈ and the rate; free: add its force to f), one entry in loop._drive_kinds.
 # - An event witness (a function of the state whose sign change is an event, like r - L2): evaluate it where
