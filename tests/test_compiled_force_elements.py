@@ -132,7 +132,8 @@ def test_what_the_kernel_cannot_evaluate_keeps_the_reference_path_with_a_reason(
     config = load_scenario("base-physical", ["solver.t_end=0.1"])
     plant = FlexibleArm.from_config(config)
     assert compiled.unsupported_reason(plant, build_controller(config, plant)) is None
-    assert "ElasticContactEvents" in compiled_unsupported_reason(plant)
+    assert compiled_unsupported_reason(plant).startswith("physical elements (end_stop) run on the reference path "
+                                                         "(their events")
     # a force element without a kernel kind
     class Spring:
         name = "user_spring"

@@ -29,7 +29,9 @@ import math
 import numpy as np
 from scipy import optimize
 
+from ..references.base import StepReference
 from ..sensors import RootStrainGauges
+from .design_cache import cached_design, design_inputs
 from .implementation import implement, rebuild
 from .model import design_config, design_plant, goal_linearization, goal_of, initial_of
 from .servo import servo_block
@@ -62,7 +64,6 @@ def _closed_loop(config, plant, gains, point, gl=None):
     """The closed loop linearized with the joints held at ``point`` (the reference there too); ``gl``: the
     plant's ``goal_linearization`` there, if already computed (it does not depend on the gains)."""
     from ..analysis.linearize import closed_loop_jacobians
-    from ..references.base import StepReference
     from .shaping import holding_controller_state
 
     gl = goal_linearization(plant, point) if gl is None else gl
@@ -71,9 +72,39 @@ def _closed_loop(config, plant, gains, point, gl=None):
     return closed_loop_jacobians(plant, block, gl.q, np.zeros(plant.dof), z, reference=point)
 
 
-def _min_damping(lin) -> float:
-    """Smallest damping ratio of the oscillatory closed-loop modes; −inf if any pole is unstable."""
-    lam = np.linalg.eigvals(lin.A)
+class _GainFamily:
+    """The closed loops at one held configuration for every pair of gains, from one linearization.
+
+    The gains enter only two entries of the controller's D (the strain rates, which are zero at rest, so the
+    operating point, the holding state and the plant's Jacobians do not depend on them): the loop's
+    state matrix is the one at zero gains with its plant block replaced by A_p + B_p (D(g) W S), computed
+    by the same expression as :func:`~flexarm.analysis.linearize.closed_loop_jacobians` — the same
+    floating-point result as a new linearization at those gains, at the cost of two small products.
+    """
+
+    def __init__(self, config, plant, point, gl):
+        from ..analysis.linearize import linear_controller_bus, plant_jacobians
+
+        zero = _closed_loop(config, plant, (0.0, 0.0), point, gl)
+        block, _ = strain_block(config, plant, StepReference(point), (0.0, 0.0))
+        qd = np.zeros(plant.dof)
+        self._plant = plant_jacobians(plant, gl.q, qd, zero.u, 0.0, "driven")
+        W, self._S, _ = linear_controller_bus(block, 0.0, gl.q, qd)
+        self._D, self._W = block.D, W
+        self._A = zero.A
+        self._nx = 2 * plant.dof
+
+    def state_matrix(self, gains) -> np.ndarray:
+        D = self._D.copy()
+        D[1, -2], D[2, -1] = float(gains[0]), float(gains[1])
+        A = self._A.copy()
+        A[: self._nx, : self._nx] = self._plant.A + self._plant.B @ (D @ self._W @ self._S)
+        return A
+
+
+def _min_damping(A) -> float:
+    """Smallest damping ratio of the oscillatory modes of the state matrix A; −inf if any pole is unstable."""
+    lam = np.linalg.eigvals(A)
     scale = max(1.0, float(np.max(np.abs(lam))))
     if np.max(lam.real) > 1e-9 * scale:
         return -math.inf
@@ -87,14 +118,31 @@ def path_points(config, points: int = 3) -> list:
     return [x0 + s * (x1 - x0) for s in np.linspace(0.0, 1.0, points)]
 
 
+#: Sections of the configuration the gain search does not read (the rest keys its design cache).
+UNREAD_SECTIONS = ("name", "description", "solver", "report", "controller", "shaper", "limits", "lqr", "lqg")
+
+
 def auto_gains(config, plant=None, points: int = 3) -> tuple[float, float, dict]:
     """(g_θ, g_φ, report): each automatic gain maximises the smallest damping ratio of all oscillatory
     closed-loop modes over ``points`` configurations from the initial joints to the goal, every pole stable
-    at every one of them (the θ gain first, then the φ gain with it)."""
+    at every one of them (the θ gain first, then the φ gain with it).
+
+    On the design arm (``plant`` None) the result is cached (:mod:`.design_cache`): equal design inputs
+    (every section but :data:`UNREAD_SECTIONS`) and equal code give the same gains without a new search."""
     config = design_config(config)
-    plant = plant if plant is not None else design_plant(config)
+    if plant is not None:
+        return _search_gains(config, plant, points)
+    inputs = {"config": design_inputs(config, UNREAD_SECTIONS), "points": points}
+    g_theta, g_phi, report = cached_design("strain_feedback_gains", inputs,
+                                           lambda: list(_search_gains(config, design_plant(config), points)))
+    return g_theta, g_phi, report
+
+
+def _search_gains(config, plant, points: int) -> tuple[float, float, dict]:
+    """:func:`auto_gains` on ``plant`` (no cache)."""
     where = path_points(config, points)
-    held = [goal_linearization(plant, pt) for pt in where]  # computed once: the search changes only the gains
+    # linearized once per configuration: the search changes only the gains (see _GainFamily)
+    loops = [_GainFamily(config, plant, pt, goal_linearization(plant, pt)) for pt in where]
     given = (config.strain_feedback.gain_theta, config.strain_feedback.gain_phi)
     found, report = [float(given[0] or 0.0), float(given[1] or 0.0)], {}
     for k, axis in enumerate(("theta", "phi")):
@@ -104,7 +152,7 @@ def auto_gains(config, plant=None, points: int = 3) -> tuple[float, float, dict]
         def damping(x, k=k):
             gains = list(found)
             gains[k] = x
-            return min(_min_damping(_closed_loop(config, plant, gains, pt, gl)) for pt, gl in zip(where, held))
+            return min(_min_damping(loop.state_matrix(gains)) for loop in loops)
 
         zeta0 = damping(0.0)
         logs = np.linspace(math.log10(GAIN_RANGE[0]), math.log10(GAIN_RANGE[1]), 21)

@@ -58,6 +58,8 @@ class ElasticContactEvents:
 
     def __init__(self, stops):
         self.stops = stops
+        #: The element whose contacts these are (``"end_stop"``), named by a fallback reason.
+        self.name = stops.name
         self.contacts = {UPPER: _Contact(), LOWER: _Contact()}
         self.loop = None
 
