@@ -21,6 +21,7 @@ from flexarm.simulator import ClosedLoop, simulate  # noqa: E402
 def _loops(overrides, scenario="base-physical"):
     config = load_scenario(scenario, overrides)
     plant = FlexibleArm.from_config(config)
+    plant.event_sources.clear()  # the contact records: events, not forces (the RHS is the same without them)
     controller = build_controller(config, plant)
     assert compiled.unsupported_reason(plant, controller) is None
     return plant, ClosedLoop(plant, controller), compiled.CompiledLoop(plant, controller, purpose="rhs")
@@ -131,9 +132,14 @@ def test_what_the_kernel_cannot_evaluate_keeps_the_reference_path_with_a_reason(
     # the contact records of the elastic stops are events: base-physical still falls back, naming them
     config = load_scenario("base-physical", ["solver.t_end=0.1"])
     plant = FlexibleArm.from_config(config)
-    assert compiled.unsupported_reason(plant, build_controller(config, plant)) is None
+    assert "events" in compiled.unsupported_reason(plant, build_controller(config, plant))
     assert compiled_unsupported_reason(plant).startswith("physical elements (end_stop) run on the reference path "
                                                          "(their events")
+    res = run(config)
+    assert res.solver_stats["backend"] == "reference" and "end_stop" in res.solver_stats["fallback_reason"]
+    plant.event_sources.clear()  # the stops' force alone is the kernel's
+    assert compiled.unsupported_reason(plant, build_controller(config, plant)) is None
+    assert compiled_unsupported_reason(plant) is None
     # a force element without a kernel kind
     class Spring:
         name = "user_spring"
