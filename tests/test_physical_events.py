@@ -195,11 +195,11 @@ def test_a_spinning_beam_without_axial_stiffening_stops_as_diverged_from_the_com
     (["model.preset=physical"], "physical elements (end_stop)"),
     (["model.preset=physical", "axes.r.end_stop=impact"], "physical elements (impact_end_stop)"),
     (["axes.r.drive=leadscrew_friction"], "drive 'leadscrew_friction' of axis r"),
-    (["arm.damping_ratio=0.02"], "physical elements (structural_damping)"),
 ])
 def test_physical_elements_fall_back_to_the_reference_path_with_a_named_reason(overrides, named):
-    """The compiled path does not evaluate the physical elements' forces and events yet: such a run asked for the
-    compiled path runs on the reference path, and says which element made it."""
+    """The compiled path does not evaluate the physical elements' events yet (the end stops' force and structural
+    damping it does: tests/test_compiled_force_elements.py): such a run asked for the compiled path runs on the
+    reference path, and says which element made it."""
     pytest.importorskip("numba")
     from flexarm.runner import run
     from flexarm.scenarios import load_scenario

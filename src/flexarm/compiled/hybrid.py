@@ -293,6 +293,6 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
         metadata["modes"] = run.mode_history
     t, X = run.grid[: run.filled], run.samples[: run.filled]
     U, E, tip = loop.derived(t, X)
-    derived = {"inputs": U, "energies": plant.combine_energies(E.T), "tip": tip}
+    derived = {"inputs": U, "energies": loop.energy_columns(E, X), "tip": tip}
     return _build_result(loop, t, X, run.status, run.message, run.events, run.warns, stats, coordinate_labels,
                          metadata, derived=derived)

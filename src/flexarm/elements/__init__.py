@@ -51,13 +51,21 @@ def compiled_unsupported_reason(plant) -> str | None:
     """Why the compiled path cannot run ``plant``'s physical elements and drives yet, or None.
 
     :func:`flexarm.runner.select_backend` asks this before the kernel's own checks, so the reason a run falls
-    back to the reference path (``solver_stats["fallback_reason"]``) names the element (docs/performance.md)."""
+    back to the reference path (``solver_stats["fallback_reason"]``) names the element (docs/performance.md).
+    Force elements with a kernel kind (:func:`flexarm.compiled.loop.element_kinds`: the elastic stops' force,
+    structural damping) are the kernel's to judge; event sources (the elastic stops' contact records, rigid
+    stops) are evaluated in Python only."""
     drives = [d.axis for d in getattr(plant, "axis_drives", ()) if getattr(d, "kind", "") == "leadscrew_friction"]
     if drives:
         return (f"drive 'leadscrew_friction' of axis {', '.join(drives)} runs on the reference path (its stick-slip "
                 "events are not compiled yet)")
-    names = [e.name for e in (*getattr(plant, "force_elements", ()), *getattr(plant, "event_sources", ()))
-             if getattr(e, "name", None)]
+    from ..compiled.loop import element_kinds
+
+    kinds = element_kinds()
+    names = [e.name for e in getattr(plant, "force_elements", ()) if type(e) not in kinds]
     if names:
-        return f"physical elements ({', '.join(names)}) run on the reference path (their forces and events are not compiled yet)"
+        return f"physical elements ({', '.join(names)}) run on the reference path (their forces are not compiled yet)"
+    names = [e.name for e in getattr(plant, "event_sources", ()) if getattr(e, "name", None)]
+    if names:
+        return f"physical elements ({', '.join(names)}) run on the reference path (their events are not compiled yet)"
     return None
