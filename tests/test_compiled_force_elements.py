@@ -133,10 +133,9 @@ def test_what_the_kernel_cannot_evaluate_keeps_the_reference_path_with_a_reason(
     config = load_scenario("base-physical", ["solver.t_end=0.1"])
     plant = FlexibleArm.from_config(config)
     assert "events" in compiled.unsupported_reason(plant, build_controller(config, plant))
-    assert compiled_unsupported_reason(plant).startswith("physical elements (end_stop) run on the reference path "
-                                                         "(their events")
-    res = run(config)
-    assert res.solver_stats["backend"] == "reference" and "end_stop" in res.solver_stats["fallback_reason"]
+    assert compiled_unsupported_reason(plant).startswith("physical elements (end_stop) have events")
+    res = run(config)  # the RHS compiled, the contact records in Python (SciPy's DOP853 over the kernel's RHS)
+    assert res.solver_stats["backend"] == "compiled-rhs" and "end_stop" in res.solver_stats["fallback_reason"]
     plant.event_sources.clear()  # the stops' force alone is the kernel's
     assert compiled.unsupported_reason(plant, build_controller(config, plant)) is None
     assert compiled_unsupported_reason(plant) is None
@@ -158,3 +157,18 @@ def test_what_the_kernel_cannot_evaluate_keeps_the_reference_path_with_a_reason(
     case1 = load_scenario("base-case1", ["arm.damping_ratio=0.02"])
     plant = FlexibleArm.from_config(case1)
     assert "structural damping" in compiled.unsupported_reason(plant, build_controller(case1, plant))
+
+
+def test_base_physical_runs_on_the_compiled_rhs_with_the_reference_contacts():
+    """The elastic stops' contact records stay Python events over the compiled right-hand side: the same
+    contacts and releases (times within 1e-6 s) and the same motion as the reference path."""
+    over = ["solver.t_end=1.0", "solver.output_step=0.01"]
+    fast = run(load_scenario("base-physical", over))
+    ref = run(load_scenario("base-physical", over + ["solver.backend=reference"]))
+    assert fast.solver_stats["backend"] == "compiled-rhs" and ref.solver_stats["backend"] == "reference"
+    contacts = [[(e["kind"], e["time"]) for e in res.events if e["kind"].startswith("end_stop")]
+                for res in (fast, ref)]
+    assert len(contacts[1]) >= 2 and [k for k, _ in contacts[0]] == [k for k, _ in contacts[1]]
+    assert max(abs(a[1] - b[1]) for a, b in zip(*contacts)) <= 1e-6
+    for c in ("r", "theta", "q11", "q21"):
+        assert np.max(np.abs(fast[c] - ref[c])) <= 1e-5 * np.max(np.abs(ref[c])), c

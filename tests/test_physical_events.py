@@ -192,7 +192,6 @@ def test_a_spinning_beam_without_axial_stiffening_stops_as_diverged_from_the_com
 
 
 @pytest.mark.parametrize("overrides, named", [
-    (["model.preset=physical"], "physical elements (end_stop)"),
     (["model.preset=physical", "axes.r.end_stop=impact"], "physical elements (impact_end_stop)"),
     (["axes.r.drive=leadscrew_friction"], "drive 'leadscrew_friction' of axis r"),
 ])

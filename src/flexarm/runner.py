@@ -102,7 +102,7 @@ def run(config, controller=None, progress=None) -> SimulationResult:
         result = compiled.simulate(plant, controller, q0, qd0, **kwargs)
         return _finish(result, plant, controller, config, evaluated_events=False)
     closed_loop = None
-    if backend == "compiled":
+    if backend in ("compiled", "compiled-rhs"):
         from .compiled import CompiledLoop
 
         closed_loop = CompiledLoop(plant, controller, purpose="rhs")
@@ -137,7 +137,10 @@ def stop_criteria(solver) -> dict:
 
 
 def select_backend(requested: str, plant: FlexibleArm, controller) -> tuple[str, str | None]:
-    """("compiled" or "reference", reason the compiled path was not taken or None) for ``solver.backend``.
+    """("compiled", "compiled-rhs" or "reference", reason the compiled loop was not taken or None) for
+    ``solver.backend``.  "compiled-rhs": the closed loop's right-hand side is compiled but some of its events
+    are not (the elastic end stops' contact records): SciPy's solver steps over the compiled RHS and the
+    events stay in Python, about ten times faster than the reference path.
 
     Raises
     ------
@@ -151,8 +154,12 @@ def select_backend(requested: str, plant: FlexibleArm, controller) -> tuple[str,
     if requested == "compiled" and not numba_available():
         raise ParameterError("solver.backend = 'compiled' needs numba (pip install numba); use 'auto' or "
                              "'reference'")
-    from .elements import compiled_unsupported_reason
+    from .elements import compiled_unsupported_reason, events_only_in_python
 
     # the physical elements first: their reason names the element, the kernel's only the code it lacks
     reason = compiled_unsupported_reason(plant) or unsupported_reason(plant, controller)
-    return ("reference", reason) if reason is not None else ("compiled", None)
+    if reason is None:
+        return "compiled", None
+    if events_only_in_python(plant) and unsupported_reason(plant, controller, events=False) is None:
+        return "compiled-rhs", reason + ": SciPy's solver steps over the compiled right-hand side, events in Python"
+    return "reference", reason if "reference path" in reason else reason + ": the run takes the reference path"

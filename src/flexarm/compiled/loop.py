@@ -233,8 +233,9 @@ def _reference_ppolys(linear):
     return ppolys
 
 
-def unsupported_reason(plant, controller) -> str | None:
-    """Why ``(plant, controller)`` cannot run compiled, or None if it can."""
+def unsupported_reason(plant, controller, events: bool = True) -> str | None:
+    """Why ``(plant, controller)`` cannot run compiled, or None if it can.  ``events=False``: the closed loop's
+    right-hand side alone (its state events then stay in Python: the ``compiled-rhs`` path)."""
     from ..plant import FlexibleArm
 
     if not numba_available():
@@ -281,6 +282,8 @@ def unsupported_reason(plant, controller) -> str | None:
             packers[type(sensor)](sensor, _layout, plant.dof)
     except _Unsupported as exc:
         return str(exc)
+    if not events:
+        return None
     return events_unsupported_reason(declared_events(plant) + declared_events(controller))
 
 
@@ -427,7 +430,8 @@ class CompiledLoop:
     """
 
     def __init__(self, plant, controller, purpose: str = "loop", events=()):
-        reason = unsupported_reason(plant, controller)
+        # as a right-hand side for SciPy's solvers the events are the Python integration's, not the kernel's
+        reason = unsupported_reason(plant, controller, events=purpose != "rhs")
         if reason is not None:
             raise ValueError(f"cannot compile this closed loop: {reason}")
         t0 = _time.perf_counter()

@@ -67,5 +67,22 @@ def compiled_unsupported_reason(plant) -> str | None:
         return f"physical elements ({', '.join(names)}) run on the reference path (their forces are not compiled yet)"
     names = [e.name for e in getattr(plant, "event_sources", ()) if getattr(e, "name", None)]
     if names:
-        return f"physical elements ({', '.join(names)}) run on the reference path (their events are not compiled yet)"
+        return f"physical elements ({', '.join(names)}) have events the compiled loop does not evaluate yet"
     return None
+
+
+def events_only_in_python(plant) -> bool:
+    """Whether ``plant``'s physical elements can run on the compiled right-hand side with their events left
+    to the Python integration (SciPy's solver over the compiled RHS, ``solver_stats["backend"] =
+    "compiled-rhs"``): every force element has a kernel kind, no friction screw (its stick-slip switches the
+    drive's equation, which the kernel would not see), and the event sources only record (the elastic stops'
+    contacts, peaks and releases).  The rigid stops' rests hold r by a mode of their own, so they stay on the
+    reference path."""
+    if any(getattr(d, "kind", "") == "leadscrew_friction" for d in getattr(plant, "axis_drives", ())):
+        return False
+    from ..compiled.loop import element_kinds
+
+    kinds = element_kinds()
+    if any(type(e) not in kinds for e in getattr(plant, "force_elements", ())):
+        return False
+    return all(type(e) in (ElasticContactEvents,) for e in getattr(plant, "event_sources", ()))
