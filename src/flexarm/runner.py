@@ -160,6 +160,6 @@ def select_backend(requested: str, plant: FlexibleArm, controller) -> tuple[str,
     reason = compiled_unsupported_reason(plant) or unsupported_reason(plant, controller)
     if reason is None:
         return "compiled", None
-    if events_only_in_python(plant) and unsupported_reason(plant, controller, events=False) is None:
+    if events_only_in_python(plant, controller) and unsupported_reason(plant, controller, events=False) is None:
         return "compiled-rhs", reason + ": SciPy's solver steps over the compiled right-hand side, events in Python"
     return "reference", reason if "reference path" in reason else reason + ": the run takes the reference path"

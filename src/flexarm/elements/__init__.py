@@ -71,7 +71,7 @@ def compiled_unsupported_reason(plant) -> str | None:
     return None
 
 
-def events_only_in_python(plant) -> bool:
+def events_only_in_python(plant, controller=None) -> bool:
     """Whether ``plant``'s physical elements can run on the compiled right-hand side with their events left
     to the Python integration (SciPy's solver over the compiled RHS, ``solver_stats["backend"] =
     "compiled-rhs"``): every force element has a kernel kind, no friction screw (its stick-slip switches the
@@ -82,7 +82,14 @@ def events_only_in_python(plant) -> bool:
         return False
     from ..compiled.loop import element_kinds
 
+    from ..compiled.loop import declared_events, kernel_event
+    from .contact import recording_event
+
     kinds = element_kinds()
     if any(type(e) not in kinds for e in getattr(plant, "force_elements", ())):
         return False
-    return all(type(e) in (ElasticContactEvents,) for e in getattr(plant, "event_sources", ()))
+    if not all(type(e) in (ElasticContactEvents,) for e in getattr(plant, "event_sources", ())):
+        return False
+    # any other event the kernel cannot evaluate (a user's) may switch what the compiled RHS does not see
+    events = declared_events(plant) + (declared_events(controller) if controller is not None else [])
+    return all(recording_event(e) for e in events if kernel_event(e) is None)

@@ -114,6 +114,12 @@ class _ElasticEvent(StateEvent):
         return None
 
 
+def recording_event(event) -> bool:
+    """Whether ``event`` only records (an elastic stop's contact, force peak or release): its handler changes
+    neither the state nor anything the closed loop's right-hand side reads."""
+    return isinstance(event, _ElasticEvent)
+
+
 class _ElasticTouch(_ElasticEvent):
     kind = "end_stop_contact"
     direction = +1
