@@ -528,16 +528,19 @@ REPORT_SECTIONS: list[Provider] = [
 
 # --------------------------------------------------------------------------- cached analyses
 
-#: Providers whose sections depend only on the study's configurations and the code (not on the runs'
-#: samples), and take seconds to compute: cached like the runs, in DIR/.cache/sections/.
+#: Providers whose sections take seconds to compute and depend only on the study's configurations and the
+#: code: cached like the runs, in DIR/.cache/sections/.  The findings and the case-1 comparison read runs,
+#: but a run is itself a function of its configuration and the code (the key holds both), so they are
+#: cached too (they were 3.3 s and 10 s of the 13 s of a `reproduce` with nothing changed).
 CACHED_SECTIONS = ("two_mass_provider", "design_provider", "equilibrium_provider", "frequencies_provider",
-                   "stability_provider", "tradeoff_provider", "validation_provider")
+                   "stability_provider", "tradeoff_provider", "validation_provider", "findings_provider",
+                   "case1_provider")
 
 _SECTION_WORDS = {
     "study_overview_section": "overview", "findings_provider": "findings", "figures_section": "figures",
     "two_mass_provider": "two-mass model", "design_provider": "servo design", "equilibrium_provider":
     "static reactions", "frequencies_provider": "frequencies", "stability_provider": "stability map",
-    "tradeoff_provider": "trade-off", "validation_provider": "validation", "parameters_section": "parameters",
+    "tradeoff_provider": "trade-off", "validation_provider": "validation", "case1_provider": "case 1", "parameters_section": "parameters",
     "solver_section": "solver statistics", "warnings_section": "warnings", "versions_section": "versions",
 }
 
