@@ -89,8 +89,7 @@ def implement(block: LinearController, config, integrators=(), tracking_times=No
         design block uses ideal ones, so that it can be linearized in continuous time; a continuous controller
         with quantized or noisy sensors is refused (they act at sample instants).
     """
-    if sensors is not None:
-        block = rebuild(block, sensors=list(sensors)) if config.controller.sample_time is None else block
+    measured = {} if sensors is None else {"sensors": list(sensors)}
     limits = config.limits
     nz, nu = block.n_block_states, len(block.input_names)
     u_max = np.asarray(limits.u_max(), dtype=float)[:nu]
@@ -107,7 +106,7 @@ def implement(block: LinearController, config, integrators=(), tracking_times=No
                              "K_aw": K_aw.tolist()}
     T = config.controller.sample_time
     if T is None:
-        return rebuild(block, u_max=u_max, K_aw=K_aw, description=description)
+        return rebuild(block, u_max=u_max, K_aw=K_aw, description=description, **measured)
     if discrete is not None:
         Ad, Bd, Cd, Dd, Kd = discrete
         Kd = np.array(Kd, dtype=float)
@@ -120,5 +119,4 @@ def implement(block: LinearController, config, integrators=(), tracking_times=No
     description["sampling"] = {"sample_time_s": T, "delay_samples": config.controller.delay,
                                "method": "dlqr/dlqe" if discrete is not None else "zero-order hold (sample_system)"}
     return rebuild(block, A=Ad, B=Bd, C=Cd, D=Dd, u_max=u_max, K_aw=Kd, sample_time=T,
-                   delay=config.controller.delay, seed=config.controller.seed, description=description,
-                   **({} if sensors is None else {"sensors": list(sensors)}))
+                   delay=config.controller.delay, seed=config.controller.seed, description=description, **measured)

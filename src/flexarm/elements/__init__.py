@@ -47,14 +47,8 @@ def modes_per_direction(config) -> int:
     return n + getattr(config.modes, "n1", 0) if getattr(config.model, "case", 2) == 1 else n
 
 
-def compiled_unsupported_reason(plant) -> str | None:
-    """Why the compiled path cannot run ``plant``'s physical elements and drives yet, or None.
-
-    :func:`flexarm.runner.select_backend` asks this before the kernel's own checks, so the reason a run falls
-    back to the reference path (``solver_stats["fallback_reason"]``) names the element (docs/performance.md).
-    Force elements with a kernel kind (:func:`flexarm.compiled.loop.element_kinds`: the elastic stops' force,
-    structural damping) are the kernel's to judge; event sources (the elastic stops' contact records, rigid
-    stops) are evaluated in Python only."""
+def _rhs_unsupported_reason(plant) -> str | None:
+    """Why the compiled right-hand side cannot evaluate ``plant``'s drives and force elements, or None."""
     drives = [d.axis for d in getattr(plant, "axis_drives", ()) if getattr(d, "kind", "") == "leadscrew_friction"]
     if drives:
         return (f"drive 'leadscrew_friction' of axis {', '.join(drives)} runs on the reference path (its stick-slip "
@@ -65,6 +59,20 @@ def compiled_unsupported_reason(plant) -> str | None:
     names = [e.name for e in getattr(plant, "force_elements", ()) if type(e) not in kinds]
     if names:
         return f"physical elements ({', '.join(names)}) run on the reference path (their forces are not compiled yet)"
+    return None
+
+
+def compiled_unsupported_reason(plant) -> str | None:
+    """Why the compiled path cannot run ``plant``'s physical elements and drives yet, or None.
+
+    :func:`flexarm.runner.select_backend` asks this before the kernel's own checks, so the reason a run falls
+    back to the reference path (``solver_stats["fallback_reason"]``) names the element (docs/performance.md).
+    Force elements with a kernel kind (:func:`flexarm.compiled.loop.element_kinds`: the elastic stops' force,
+    structural damping) are the kernel's to judge; event sources (the elastic stops' contact records, rigid
+    stops) are evaluated in Python only."""
+    reason = _rhs_unsupported_reason(plant)
+    if reason is not None:
+        return reason
     names = [e.name for e in getattr(plant, "event_sources", ()) if getattr(e, "name", None)]
     if names:
         return f"physical elements ({', '.join(names)}) have events the compiled loop does not evaluate yet"
@@ -74,22 +82,17 @@ def compiled_unsupported_reason(plant) -> str | None:
 def events_only_in_python(plant, controller=None) -> bool:
     """Whether ``plant``'s physical elements can run on the compiled right-hand side with their events left
     to the Python integration (SciPy's solver over the compiled RHS, ``solver_stats["backend"] =
-    "compiled-rhs"``): every force element has a kernel kind, no friction screw (its stick-slip switches the
-    drive's equation, which the kernel would not see), and the event sources only record (the elastic stops'
-    contacts, peaks and releases).  The rigid stops' rests hold r by a mode of their own, so they stay on the
-    reference path."""
-    if any(getattr(d, "kind", "") == "leadscrew_friction" for d in getattr(plant, "axis_drives", ())):
+    "compiled-rhs"``): the drives and force elements have kernel kinds (:func:`_rhs_unsupported_reason`: no
+    friction screw, whose stick-slip switches the drive's equation, which the kernel would not see), and the
+    events the kernel cannot evaluate only record (the elastic stops' contacts, peaks and releases).  The
+    rigid stops' rests hold r by a mode of their own, so they stay on the reference path."""
+    if _rhs_unsupported_reason(plant) is not None:
         return False
-    from ..compiled.loop import element_kinds
-
+    if not all(type(e) is ElasticContactEvents for e in getattr(plant, "event_sources", ())):
+        return False
     from ..compiled.loop import declared_events, kernel_event
     from .contact import recording_event
 
-    kinds = element_kinds()
-    if any(type(e) not in kinds for e in getattr(plant, "force_elements", ())):
-        return False
-    if not all(type(e) in (ElasticContactEvents,) for e in getattr(plant, "event_sources", ())):
-        return False
     # any other event the kernel cannot evaluate (a user's) may switch what the compiled RHS does not see
     events = declared_events(plant) + (declared_events(controller) if controller is not None else [])
     return all(recording_event(e) for e in events if kernel_event(e) is None)

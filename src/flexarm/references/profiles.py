@@ -39,11 +39,13 @@ from ..errors import ParameterError, format_value
 from .base import ReferenceSignal, StepReference
 
 
-def _interpolate():
+def scipy_interpolate():
+    """The :mod:`scipy.interpolate` module, imported on first use."""
     # scipy.interpolate costs ~0.2 s to import: only when a profile is built, not for the report's steps
     import scipy.interpolate
 
     return scipy.interpolate
+
 
 __all__ = ["PPolyReference", "evaluate_ppoly", "trapezoid_ppoly", "scurve_ppoly", "minimum_jerk_ppoly",
            "table_ppolys", "read_table", "reference_from_config", "AXES", "PROFILE_NAMES"]
@@ -84,7 +86,7 @@ def evaluate_ppoly(pp: PPoly, t: float) -> float:
 
 def _derivative(pp: PPoly, order: int) -> PPoly:
     if pp.c.shape[0] <= order:  # scipy keeps one zero coefficient row
-        return _interpolate().PPoly(np.zeros((1, pp.c.shape[1])), pp.x, extrapolate=True)
+        return scipy_interpolate().PPoly(np.zeros((1, pp.c.shape[1])), pp.x, extrapolate=True)
     return pp.derivative(order)
 
 
@@ -102,7 +104,8 @@ class PPolyReference(ReferenceSignal):
     """
 
     def __init__(self, ppolys, description: dict | None = None):
-        self.ppolys = [p if p.extrapolate else _interpolate().PPoly(p.c, p.x, extrapolate=True) for p in ppolys]
+        self.ppolys = [p if p.extrapolate else scipy_interpolate().PPoly(p.c, p.x, extrapolate=True)
+                       for p in ppolys]
         self.n_axes = len(self.ppolys)
         self._description = dict(description or {"type": "ppoly"})
         self._pos = [_FastPPoly(p) for p in self.ppolys]
@@ -147,7 +150,7 @@ def rest_time(pp: PPoly) -> float:
 
 
 def _constant(value: float, at: float) -> PPoly:
-    return _interpolate().PPoly(np.array([[float(value)]]), np.array([at - 1.0, at]), extrapolate=True)
+    return scipy_interpolate().PPoly(np.array([[float(value)]]), np.array([at - 1.0, at]), extrapolate=True)
 
 
 def _from_segments(x0: float, start: float, segments, x1: float) -> PPoly:
@@ -170,7 +173,7 @@ def _from_segments(x0: float, start: float, segments, x1: float) -> PPoly:
         breaks.append(t)
     coeffs.append([0.0, 0.0, 0.0, float(x1)])
     breaks.append(t + 1.0)
-    return _interpolate().PPoly(np.array(coeffs).T, np.array(breaks), extrapolate=True)
+    return scipy_interpolate().PPoly(np.array(coeffs).T, np.array(breaks), extrapolate=True)
 
 
 def _check_limit(name: str, value: float) -> float:
@@ -241,8 +244,8 @@ def minimum_jerk_ppoly(x0: float, x1: float, duration: float, start: float = 0.0
     move = [6 * d / T**5, -15 * d / T**4, 10 * d / T**3, 0.0, 0.0, float(x0)]
     rest0 = [0.0] * 5 + [float(x0)]
     rest1 = [0.0] * 5 + [float(x1)]
-    return _interpolate().PPoly(np.array([rest0, move, rest1]).T, np.array([start - 1.0, start, start + T, start + T + 1.0]),
-                 extrapolate=True)
+    return scipy_interpolate().PPoly(np.array([rest0, move, rest1]).T,
+                                     np.array([start - 1.0, start, start + T, start + T + 1.0]), extrapolate=True)
 
 
 # --------------------------------------------------------------------------- tables
@@ -308,9 +311,9 @@ def table_ppolys(t, values, interpolation: str = "linear") -> PPoly:
         slope = np.diff(x) / np.diff(t)
         inner = np.vstack([np.zeros_like(slope), slope, x[:-1]])
     elif interpolation == "pchip":
-        inner = _cubic_rows(_interpolate().PchipInterpolator(t, x))
+        inner = _cubic_rows(scipy_interpolate().PchipInterpolator(t, x))
     elif interpolation == "cubic":
-        inner = _cubic_rows(_interpolate().CubicSpline(t, x, bc_type="clamped"))
+        inner = _cubic_rows(scipy_interpolate().CubicSpline(t, x, bc_type="clamped"))
     else:
         raise ParameterError(f"reference.table_interpolation = {format_value(interpolation)} is out of range: "
                              f"must be one of {', '.join(repr(i) for i in INTERPOLATIONS)}")
@@ -321,7 +324,7 @@ def table_ppolys(t, values, interpolation: str = "linear") -> PPoly:
     after[-1, 0] = x[-1]
     c = np.hstack([before, inner, after])
     breaks = np.concatenate([[t[0] - 1.0], t, [t[-1] + 1.0]])
-    return _interpolate().PPoly(c, breaks, extrapolate=True)
+    return scipy_interpolate().PPoly(c, breaks, extrapolate=True)
 
 
 def _cubic_rows(pp) -> np.ndarray:
@@ -370,7 +373,7 @@ def reference_from_config(config, table_dir=None) -> ReferenceSignal:
     for axis, kind, x0, x1 in zip(AXES, kinds, starts, goals):
         if kind == "step":
             # the report's step, at the start time: x0 before, the goal from then on
-            pp = _interpolate().PPoly(np.array([[x0, x1]]), np.array([ref.start - 1.0, ref.start, ref.start + 1.0]), extrapolate=True)
+            (pp,) = StepReference([x1], initial=[x0], start=ref.start).to_ppoly()
             described[axis] = {"profile": "step", "initial": x0, "goal": x1, "start": ref.start}
         elif kind == "trapezoid":
             names = (f"reference.v_max_{axis}", f"reference.a_max_{axis}")

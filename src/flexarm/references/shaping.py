@@ -33,18 +33,12 @@ import numpy as np
 
 from ..errors import ParameterError
 from .base import ReferenceSignal
-from .profiles import PPolyReference
+from .profiles import PPolyReference, scipy_interpolate
 
 __all__ = ["Shaper", "ShapedReference", "SHAPER_TYPES", "zv_shaper", "zvd_shaper", "zvdd_shaper", "ei_shaper",
            "design_shaper", "residual_vibration", "insensitivity_width", "shape_ppoly"]
 
 SHAPER_TYPES = ("zv", "zvd", "zvdd", "ei")
-
-
-def _ppoly():
-    from scipy.interpolate import PPoly  # imported when a reference is shaped
-
-    return PPoly
 
 
 @dataclass
@@ -281,7 +275,7 @@ def shape_ppoly(pp: PPoly, shaper: Shaper) -> PPoly:
     for piece, source in ((0, 0), (-1, -1)):
         if not np.any(c[:-1, piece]) and not np.any(pp.c[:-1, source]):
             c[-1, piece] = pp.c[-1, source]
-    return _merge_constant_pieces(_ppoly()(c, breaks, extrapolate=True))
+    return _merge_constant_pieces(scipy_interpolate().PPoly(c, breaks, extrapolate=True))
 
 
 def _merge_constant_pieces(pp: PPoly) -> PPoly:
@@ -296,7 +290,7 @@ def _merge_constant_pieces(pp: PPoly) -> PPoly:
     if len(keep) == c.shape[1]:
         return pp
     xs = np.append(x[keep], x[-1])
-    return _ppoly()(c[:, keep], xs, extrapolate=True)
+    return scipy_interpolate().PPoly(c[:, keep], xs, extrapolate=True)
 
 
 class ShapedReference(PPolyReference):
