@@ -194,43 +194,24 @@ def linear_form(controller):
     return None
 
 
-class _StepPieces:
-    """A step reference's two constant pieces in PPoly form (``c``, ``x``), without importing
-    scipy.interpolate (~0.2-0.4 s) for the report's runs: the same arrays as StepReference.to_ppoly()."""
-
-    extrapolate = True
-
-    def __init__(self, before: float, after: float, start: float):
-        self.x = np.array([start - 1.0, start, start + 1.0])
-        self.c = np.array([[before, after]])
-
-
-def _reference_ppolys(linear):
-    """The reference's PPolys (one per referenced axis), checked to be what the kernel evaluates."""
-    from ..references.base import StepReference
-
+def _reference_pieces(linear):
+    """The reference's ``(c, x)`` PPoly pieces (one pair per referenced axis, ``ReferenceSignal.pieces()``),
+    checked to be what the kernel evaluates."""
     ref = linear.reference
-    if type(ref) is StepReference and len(linear.axes) == ref.n_axes:
-        return [_StepPieces(a, b, ref.start) for a, b in zip(ref.initial, ref.values)]
-    from scipy.interpolate import PPoly
-
     try:
-        ppolys = list(ref.to_ppoly())
+        pieces = [(np.asarray(c, dtype=float), np.asarray(x, dtype=float)) for c, x in ref.pieces()]
     except Exception as exc:  # noqa: BLE001 (a user's reference that cannot give its PPoly form: fall back)
         raise _Unsupported(f"reference {type(ref).__name__} has no PPoly form ({type(exc).__name__}: {exc})") \
             from None
-    if len(ppolys) != len(linear.axes):
-        raise _Unsupported(f"reference {type(ref).__name__} gives {len(ppolys)} PPolys for {len(linear.axes)} axes")
-    for pp in ppolys:
-        if type(pp) is not PPoly or pp.c.ndim != 2 or pp.x.size < 2 or not pp.x[-1] >= pp.x[0]:
+    if len(pieces) != len(linear.axes):
+        raise _Unsupported(f"reference {type(ref).__name__} gives {len(pieces)} PPolys for {len(linear.axes)} axes")
+    for c, x in pieces:
+        if np.ndim(c) != 2 or np.ndim(x) != 1 or np.size(x) < 2 or not x[-1] >= x[0]:
             raise _Unsupported(f"reference {type(ref).__name__}: to_ppoly() must give 1-D ascending "
                                "scipy.interpolate.PPoly objects")
-        if pp.extrapolate is not True:
-            raise _Unsupported(f"reference {type(ref).__name__}: PPoly extrapolate={pp.extrapolate!r} "
-                               "(the kernel extrapolates)")
-        if not (np.all(np.isfinite(pp.x)) and np.all(np.diff(pp.x) >= 0)):
+        if not (np.all(np.isfinite(x)) and np.all(np.diff(x) >= 0)):
             raise _Unsupported(f"reference {type(ref).__name__}: PPoly breakpoints not finite and increasing")
-    return ppolys
+    return pieces
 
 
 def unsupported_reason(plant, controller, events: bool = True) -> str | None:
@@ -277,7 +258,7 @@ def unsupported_reason(plant, controller, events: bool = True) -> str | None:
         if type(sensor) not in packers:
             return f"sensor {type(sensor).__name__} has no kernel kind (flexarm.compiled.loop.SENSOR_PACKERS)"
     try:
-        _reference_ppolys(linear)
+        _reference_pieces(linear)
         for sensor in kernel_sensors:
             packers[type(sensor)](sensor, _layout, plant.dof)
     except _Unsupported as exc:
@@ -471,8 +452,8 @@ class CompiledLoop:
         dof = pt["dof"]
         nz, nu, nw = lin.n_states, len(lin.input_names), len(lin.inputs)
         nx = 2 * dof + nz
-        ppolys = _reference_ppolys(lin)
-        nref = len(ppolys)
+        pieces = _reference_pieces(lin)
+        nref = len(pieces)
         packers = _packers()
         sensors = [packers[type(s)](s, k, dof) for s in lin.sensors] if lin.sample_time is None else []
         nch = len(lin.channels)
@@ -506,10 +487,10 @@ class CompiledLoop:
         pairs = [(c // nref, c % nref) for c in range(3 * nref) if c in used]  # (derivative, axis), bus order
         tb.ints(k.CI_I_REFUSE, [len(pairs)] + [v for pair in pairs for v in pair])
         records = []
-        for pp in ppolys:
-            ob = tb.floats(None, pp.x)
-            oc = tb.floats(None, np.ascontiguousarray(pp.c, dtype=float))
-            records += [pp.x.size, pp.c.shape[0], ob, oc]
+        for c, x in pieces:
+            ob = tb.floats(None, x)
+            oc = tb.floats(None, np.ascontiguousarray(c, dtype=float))
+            records += [x.size, c.shape[0], ob, oc]
         tb.ints(k.CI_I_PPOLY, records)
         bus, records = 3 * nref, []
         for sensor, (code, ints, floats) in zip(lin.sensors, sensors):

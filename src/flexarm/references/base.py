@@ -50,6 +50,25 @@ class ReferenceSignal(ABC):
         must equal ``position(t)[k]`` for every t, including before the first and after the last breakpoint.
         """
 
+    def pieces(self) -> list:
+        """``(c, x)`` per axis: the coefficient and breakpoint arrays of :meth:`to_ppoly` (PPoly semantics,
+        extrapolating), which the compiled path evaluates.
+
+        Taken from :meth:`to_ppoly`, which must give extrapolating :class:`scipy.interpolate.PPoly` objects
+        (TypeError or ValueError otherwise); a reference that knows its pieces without SciPy overrides this
+        (the step, so that the report's runs do not import scipy.interpolate, ~0.2-0.4 s).
+        """
+        from scipy.interpolate import PPoly
+
+        out = []
+        for pp in self.to_ppoly():
+            if type(pp) is not PPoly:
+                raise TypeError(f"to_ppoly() gave a {type(pp).__name__}, not a scipy.interpolate.PPoly")
+            if pp.extrapolate is not True:
+                raise ValueError(f"PPoly extrapolate={pp.extrapolate!r} (the compiled path extrapolates)")
+            out.append((pp.c, pp.x))
+        return out
+
     def describe(self) -> dict:
         """JSON-ready description recorded in run.json."""
         return {"type": type(self).__name__}
@@ -77,13 +96,16 @@ class StepReference(ReferenceSignal):
     def position(self, t: float) -> np.ndarray:
         return self.values if t >= self.start else self.initial
 
-    def to_ppoly(self) -> list:
-        from scipy.interpolate import PPoly
-
+    def pieces(self) -> list:
         # Two constant pieces meeting at ``start`` (PPoly's intervals are closed on the left, like ``t >= start``);
         # extrapolation continues the first piece before and the last after.
         breaks = np.array([self.start - 1.0, self.start, self.start + 1.0])
-        return [PPoly(np.array([[a, b]]), breaks, extrapolate=True) for a, b in zip(self.initial, self.values)]
+        return [(np.array([[a, b]]), breaks) for a, b in zip(self.initial, self.values)]
+
+    def to_ppoly(self) -> list:
+        from scipy.interpolate import PPoly
+
+        return [PPoly(c, x, extrapolate=True) for c, x in self.pieces()]
 
     def describe(self) -> dict:
         return {"type": "step", "values": self.values.tolist(), "initial": self.initial.tolist(),
