@@ -5,6 +5,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -38,15 +39,29 @@ def test_every_command_turns_ctrl_c_into_one_line_and_130(mod, monkeypatch, caps
 
 
 def interrupt_after(cmd, ready, cwd, timeout=240):
-    """Start ``cmd``, send SIGINT once ``ready()`` is true, return (exit status, stderr)."""
-    proc = subprocess.Popen(cmd, env=ENV, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    """Start ``cmd``, send SIGINT once ``ready(stderr so far)`` is true, return (exit status, stderr).
+
+    Readiness is a sign from the command itself (a file it wrote, a progress line it printed), never a
+    wall-clock delay: how long a command takes depends on the machine and its load.
+    """
+    proc = subprocess.Popen(cmd, env=ENV, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    lines = []
+
+    def read():
+        for line in proc.stderr:
+            lines.append(line)
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
     deadline = time.time() + timeout
-    while not ready():
-        assert proc.poll() is None, proc.communicate()
+    while not ready("".join(lines)):
+        assert proc.poll() is None, "".join(lines)
         assert time.time() < deadline
-        time.sleep(0.05)
+        time.sleep(0.02)
     proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=120)
+    proc.wait(timeout=120)
+    reader.join(timeout=10)
+    err = "".join(lines)
     # Exit status as a shell reports it: 130 is the command's own status after Ctrl-C, and also what a shell
     # shows (128 + SIGINT) for a process whose interpreter re-raises SIGINT at exit.  CPython does that when a
     # KeyboardInterrupt passed through interpreter-level evaluation (seen here in ~1 of 3 runs under pytest,
@@ -62,7 +77,7 @@ def test_ctrl_c_during_a_run_keeps_the_previous_run(tmp_path):
     lock = tmp_path / ".D.lock"
     lock.unlink()
     code, err = interrupt_after([sys.executable, "-m", "flexarm", "run", "base", "--out", str(out),
-                                 "--set", "solver.backend=reference"], lambda: lock.exists(), tmp_path)
+                                 "--set", "solver.backend=reference"], lambda err: lock.exists(), tmp_path)
     assert code == 130 and "Traceback" not in err
     assert err.strip().splitlines()[-1] == f"flexarm: interrupted; no run was written; {out} is as it was"
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
@@ -74,7 +89,7 @@ def test_ctrl_c_during_reproduce_says_it_resumes_and_it_does(tmp_path):
     code, err = interrupt_after(
         [sys.executable, "-m", "flexarm", "reproduce", "--out", str(study), "--only", "rigid", "base",
          "--t-end", "0.5", "--quiet"],
-        lambda: (study / "base" / "run.json").exists(), tmp_path)
+        lambda err: (study / "base" / "run.json").exists(), tmp_path)
     assert code == 130 and "Traceback" not in err
     last = err.strip().splitlines()[-1]
     assert last.startswith(f"flexarm: interrupted; the finished runs and analyses are kept in {study}")
@@ -90,12 +105,15 @@ def test_ctrl_c_during_reproduce_says_it_resumes_and_it_does(tmp_path):
     assert all(run.reused for run in summary.study.runs.values()), log.getvalue()
 
 
-@pytest.mark.parametrize("command", [["validate", "--quick"], ["analyze", "stability", "--points", "3"]])
-def test_ctrl_c_during_an_analysis(tmp_path, command):
+# Each command prints a first progress line as its work starts and then computes for several seconds more.
+@pytest.mark.parametrize("command, started", [
+    (["validate", "--quick"], "flexarm: FEM convergence"),
+    (["analyze", "stability", "--points", "3"], "flexarm: stability over"),
+])
+def test_ctrl_c_during_an_analysis(tmp_path, command, started):
     out = tmp_path / "o"
-    start = time.time()
     code, err = interrupt_after([sys.executable, "-m", "flexarm", *command, "--out", str(out)],
-                                lambda: time.time() - start > 4, tmp_path)
+                                lambda err: started in err, tmp_path)
     assert code == 130 and "Traceback" not in err
     assert err.strip().splitlines()[-1].startswith("flexarm: interrupted")
     assert not list(tmp_path.rglob("*.tmp"))

@@ -51,6 +51,7 @@ def add_arguments(parser) -> None:
                         help="also simulate the marked runs' worst operating point with the nonlinear model (slower)")
     parser.add_argument("--out", type=Path, help="output folder (default results/analysis/<scenario>)")
     parser.add_argument("--json", action="store_true", help="print the map grid, growth rates and verdicts as JSON")
+    parser.add_argument("--quiet", action="store_true", help="no progress on standard error")
 
 
 def execute(args) -> int:
@@ -69,8 +70,9 @@ def execute(args) -> int:
     if args.y_grid:
         grids.update({y: args.y_grid for y in ys})
     out = output_folder(args.out or Path("results") / "analysis" / config.name)
+    log = None if args.quiet else (lambda s: print(f"flexarm: {s}", file=sys.stderr, flush=True))
     data = stability_study(config, out, maps=[(args.x, y) for y in ys], points=args.points, grids=grids,
-                           check=args.check)
+                           check=args.check, log=log)
     if args.json:
         print(json.dumps(data, indent=1))
     else:

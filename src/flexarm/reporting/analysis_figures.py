@@ -192,8 +192,12 @@ def report_marks(config, x_name: str, y_name: str) -> dict:
 
 
 def stability_study(config, out_dir, maps=None, points: int = 5, grids: dict | None = None, check: bool = False,
-                    progress=None) -> dict:
-    """Stability maps (``stability_{x}_{y}.png``) with boundary and marks; optional nonlinear checks."""
+                    progress=None, log=None) -> dict:
+    """Stability maps (``stability_{x}_{y}.png``) with boundary and marks; optional nonlinear checks.
+
+    ``progress(done, total)`` is called after each grid point; ``log(text)``, when given, receives one line
+    as each map starts and, unless ``progress`` is given, a progress line every few seconds of wall time.
+    """
     from ..analysis.stability import DEFAULT_MAPS, perturbation_check, stability_map, trajectory_stability
     from ..analysis.modal import configured
     from ..scenarios import load_scenario
@@ -203,8 +207,19 @@ def stability_study(config, out_dir, maps=None, points: int = 5, grids: dict | N
     results = []
     for x_name, y_name in maps or DEFAULT_MAPS:
         marks = report_marks(config, x_name, y_name)
-        smap = stability_map(config, x_name, grid(x_name, grids.get(x_name)), y_name, grid(y_name, grids.get(y_name)),
-                             points=points, marks=marks, progress=progress)
+        xs, ys = grid(x_name, grids.get(x_name)), grid(y_name, grids.get(y_name))
+        step = progress
+        if log is not None:
+            log(f"stability over {x_name} x {y_name}: {len(xs)} x {len(ys)} grid, {points} operating points each")
+            if progress is None:
+                from ..progress import Progress
+
+                bar = Progress(len(xs) * len(ys), label=f"flexarm: {x_name} x {y_name}", unit="points",
+                               delay=2.0)
+                step = lambda done, total: bar.update(done)  # noqa: E731
+        smap = stability_map(config, x_name, xs, y_name, ys, points=points, marks=marks, progress=step)
+        if log is not None and progress is None:
+            bar.close()
         # a mark that is a scenario of its own is judged with its own configuration (its own gains)
         for name in list(smap.marks):
             if name != config.name:
