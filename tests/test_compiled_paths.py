@@ -193,3 +193,40 @@ def test_cold_and_warm_cache_give_identical_results(tmp_path):
     assert records and all(r.with_suffix(".kernel.o").is_file() for r in records), "no kernel artefacts written"
     assert warm["load"] < cold["load"]
     assert not warm["numba_imported"], "a cached kernel is loaded without importing numba"
+
+
+_PARTS = """
+import json, pickle, sys
+from flexarm.compiled import build
+from flexarm.runner import run
+from flexarm.scenarios import load_scenario
+if sys.argv[1] == "parent":
+    run(load_scenario("base", ["solver.t_end=0.05"]))
+    undamped = sorted(build.kernel_module(2)._parts)
+    res = run(load_scenario("base", ["solver.t_end=0.05", "arm.damping_ratio=0.02"]))
+    pickle.dump(build.artefact_files(), open(sys.argv[2], "wb"))
+    print(json.dumps({"undamped": undamped, "damped": sorted(build.kernel_module(2)._parts),
+                      "backend": res.solver_stats["backend"], "files": [f[0] for f in build.artefact_files()]}))
+else:  # a worker with an empty cache: the parent's artefacts installed, then the damped run
+    build.install_artefacts(pickle.load(open(sys.argv[2], "rb")))
+    res = run(load_scenario("base", ["solver.t_end=0.05", "arm.damping_ratio=0.02"]))
+    print(json.dumps({"backend": res.solver_stats["backend"], **build.kernel_stats()}))
+"""
+
+
+def test_structural_damping_is_a_kernel_part_loaded_only_by_the_runs_that_use_it(tmp_path):
+    """The modal-damping element is compiled as a part of its own (so that its ~2 s of compilation is not in
+    everybody's first run): an undamped run neither builds nor loads it, a damped one does, compiled; its
+    artefacts travel with the kernel's to a sweep worker, which then compiles nothing."""
+    files = tmp_path / "artefacts.pickle"
+    parent = subprocess.run([sys.executable, "-c", _PARTS, "parent", str(files)], capture_output=True, text=True,
+                            timeout=300, check=True, env=dict(os.environ, PYTHONPATH=str(SRC)))
+    seen = json.loads(parent.stdout.strip().splitlines()[-1])
+    assert seen["undamped"] == [] and seen["damped"] == ["modal_damping"]
+    assert seen["backend"] == "compiled"
+    assert any("+modal_damping" in name and name.endswith(".o") for name in seen["files"]), seen["files"]
+    worker = subprocess.run([sys.executable, "-c", _PARTS, "worker", str(files)], capture_output=True, text=True,
+                            timeout=300, check=True,
+                            env=dict(os.environ, PYTHONPATH=str(SRC), FLEXARM_CACHE=str(tmp_path / "cache")))
+    stats = json.loads(worker.stdout.strip().splitlines()[-1])
+    assert stats == {"backend": "compiled", "loaded": 2, "built": 0}, worker.stderr

@@ -12,6 +12,7 @@
 # configuration and the offsets of every table), W (float work: integrator state, stages, scratch), IW (int
 # counters), S (samples), grid (sample times) and ``out`` (results of the Python-called modes).
 #   _rhs_body    the closed-loop right-hand side (controller, drives, equations, Cholesky solve, ż);
+#   parts        force elements compiled on first use, called by _rhs_body through their address (PARTS);
 #   _kernel_body a state machine with ONE call of _rhs_body: the integration loop (MODE_ADVANCE: first
 #                derivative, Euler step of the initial-step rule, the 12 stages of a step, the 3 of the
 #                interpolant), a Python-called evaluation (MODE_RHS), the result columns (MODE_DERIVED: the
@@ -47,6 +48,10 @@
 #   adds the sum to f and moves a driven leadscrew axis by its mobility, as FlexibleArm.solve), and one entry of
 #   loop.ELEMENT_PACKERS (element class -> packer returning (code, int parameters, float parameters, W scratch
 #   size), read from the element object).  A test compares the two RHS (tests/test_compiled_force_elements.py).
+#   An element with much code that few runs use (modal damping) is instead a PART: a function with
+#   ELEMENT_SIGNATURE, listed in FUNCTIONS, its kind in _layout.ELEMENT_PARTS and an optimisation level in
+#   build.OPTIMISATION_LEVEL; _rhs_body calls it through the address in its element record, and it is compiled
+#   only when a run first uses it (a few seconds that every other run's first build does not pay).
 # - A drive kind (flexarm.drives): a code DRIVE_<NAME> in _layout.py, one branch in the drives block of
 #   ``_rhs_body`` (driven: set q̈ and the rate; free: add its force to f), one entry in loop._drive_kinds.
 # - An event witness (a function of the state whose sign change is an event): a LinearEvent (flexarm.events) needs
@@ -349,114 +354,10 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
                         e_v = CF[e_fp + 2] * e_low - CF[e_fp + 3] * e_rate
                         e_f = e_v if e_v > 0.0 else 0.0
                     W[oap + e_i] += e_f
-                elif e_kind == ELEMENT_MODAL_DAMPING:
-                    # ModalDamping: per direction g, Q_g = -C q̇_g with C = M_gg Φ diag(2 ζ_i ω_i) Φᵀ M_gg and
-                    # K φ = ω² M_gg φ, K = diag(k_i / r³).  With M_gg = L Lᵀ (Cholesky) and L⁻¹ K L⁻ᵀ = V Λ Vᵀ
-                    # (cyclic Jacobi, ascending), Φ = L⁻ᵀ V and M_gg Φ = L V =: G: Q_g = -G diag(2 ζ_i √λ_i) Gᵀ q̇_g.
-                    e_r3 = W[oX + CI[e_ip]] ** 3.0
-                    e_ii = e_ip + 2
-                    e_ff = e_fp
-                    for e_g in range(CI[e_ip + 1]):
-                        e_n = CI[e_ii]
-                        e_ix = e_ii + 1
-                        nn = e_n * e_n
-                        oLg, oBg, oVg, oGg = oes, oes + nn, oes + 2 * nn, oes + 3 * nn
-                        olam, oyg = oes + 4 * nn, oes + 4 * nn + e_n
-                        for i in range(e_n):  # L: Cholesky factor of M_gg (lower, row-major)
-                            for j in range(i + 1):
-                                sm = W[om + CI[e_ix + i] * dof + CI[e_ix + j]]
-                                for kk in range(j):
-                                    sm -= W[oLg + i * e_n + kk] * W[oLg + j * e_n + kk]
-                                if i == j:
-                                    if not sm > 0.0:
-                                        code = RHS_SINGULAR
-                                        sm = 1.0
-                                    W[oLg + i * e_n + i] = _math.sqrt(sm)
-                                else:
-                                    W[oLg + i * e_n + j] = sm / W[oLg + j * e_n + j]
-                                    W[oLg + j * e_n + i] = 0.0
-                        for c in range(e_n):  # L⁻¹ into G, column by column (lower triangular)
-                            for i in range(e_n):
-                                sm = 1.0 if i == c else 0.0
-                                for kk in range(c, i):
-                                    sm -= W[oLg + i * e_n + kk] * W[oGg + kk * e_n + c]
-                                W[oGg + i * e_n + c] = sm / W[oLg + i * e_n + i] if i >= c else 0.0
-                        for i in range(e_n):  # B = L⁻¹ K L⁻ᵀ (symmetric), V = I
-                            for j in range(e_n):
-                                sm = 0.0
-                                for kk in range(min(i, j) + 1):
-                                    sm += W[oGg + i * e_n + kk] * (CF[e_ff + kk] / e_r3) * W[oGg + j * e_n + kk]
-                                W[oBg + i * e_n + j] = sm
-                                W[oVg + i * e_n + j] = 1.0 if i == j else 0.0
-                        for sweep in range(50):  # cyclic Jacobi: rotations zero B[p, q], accumulated in V
-                            off = 0.0
-                            for i in range(e_n):
-                                for j in range(i + 1, e_n):
-                                    off += W[oBg + i * e_n + j] ** 2
-                            if not off > 0.0:
-                                break
-                            for p_ in range(e_n):
-                                for q_ in range(p_ + 1, e_n):
-                                    apq = W[oBg + p_ * e_n + q_]
-                                    app, aqq = W[oBg + p_ * e_n + p_], W[oBg + q_ * e_n + q_]
-                                    if abs(apq) <= 1e-18 * _math.sqrt(abs(app * aqq)):
-                                        W[oBg + p_ * e_n + q_] = 0.0  # negligible: changes λ by ~1e-36 relative
-                                        W[oBg + q_ * e_n + p_] = 0.0
-                                        continue
-                                    th = (aqq - app) / (2.0 * apq)
-                                    tn = 1.0 / (abs(th) + _math.sqrt(th * th + 1.0))
-                                    if th < 0.0:
-                                        tn = -tn
-                                    cs = 1.0 / _math.sqrt(tn * tn + 1.0)
-                                    sn = tn * cs
-                                    for kk in range(e_n):  # B J (columns p, q)
-                                        bp, bq = W[oBg + kk * e_n + p_], W[oBg + kk * e_n + q_]
-                                        W[oBg + kk * e_n + p_] = cs * bp - sn * bq
-                                        W[oBg + kk * e_n + q_] = sn * bp + cs * bq
-                                    for kk in range(e_n):  # Jᵀ (B J) (rows p, q)
-                                        bp, bq = W[oBg + p_ * e_n + kk], W[oBg + q_ * e_n + kk]
-                                        W[oBg + p_ * e_n + kk] = cs * bp - sn * bq
-                                        W[oBg + q_ * e_n + kk] = sn * bp + cs * bq
-                                    for kk in range(e_n):  # V J
-                                        bp, bq = W[oVg + kk * e_n + p_], W[oVg + kk * e_n + q_]
-                                        W[oVg + kk * e_n + p_] = cs * bp - sn * bq
-                                        W[oVg + kk * e_n + q_] = sn * bp + cs * bq
-                                    W[oBg + p_ * e_n + q_] = 0.0  # zero by the choice of the rotation
-                                    W[oBg + q_ * e_n + p_] = 0.0
-                        for i in range(e_n):
-                            W[olam + i] = W[oBg + i * e_n + i]
-                        for i in range(e_n):  # ascending eigenvalues (scipy.linalg.eigh's order: ζ_i of mode i)
-                            best = i
-                            for j in range(i + 1, e_n):
-                                if W[olam + j] < W[olam + best]:
-                                    best = j
-                            if best != i:
-                                lv = W[olam + i]
-                                W[olam + i] = W[olam + best]
-                                W[olam + best] = lv
-                                for kk in range(e_n):
-                                    lv = W[oVg + kk * e_n + i]
-                                    W[oVg + kk * e_n + i] = W[oVg + kk * e_n + best]
-                                    W[oVg + kk * e_n + best] = lv
-                        for i in range(e_n):  # G = L V
-                            for j in range(e_n):
-                                sm = 0.0
-                                for kk in range(i + 1):
-                                    sm += W[oLg + i * e_n + kk] * W[oVg + kk * e_n + j]
-                                W[oGg + i * e_n + j] = sm
-                        for j in range(e_n):  # y = diag(2 ζ_j ω_j) Gᵀ q̇_g, ω_j = √max(λ_j, 0)
-                            sm = 0.0
-                            for i in range(e_n):
-                                sm += W[oGg + i * e_n + j] * W[oX + dof + CI[e_ix + i]]
-                            lv = W[olam + j]
-                            W[oyg + j] = sm * (2.0 * CF[e_ff + e_n + j] * _math.sqrt(lv if lv > 0.0 else 0.0))
-                        for i in range(e_n):  # applied_g -= G y
-                            sm = 0.0
-                            for j in range(e_n):
-                                sm += W[oGg + i * e_n + j] * W[oyg + j]
-                            W[oap + CI[e_ix + i]] -= sm
-                        e_ii = e_ix + e_n
-                        e_ff += 2 * e_n
+                elif CI[rec + 3] != 0:  # an element compiled as a part of its own (PARTS), at this address
+                    e_code = _call_element(CI[rec + 3], e_ip, e_fp, oX, om, oap, oes, W, CF, CI)
+                    if e_code != RHS_OK:
+                        code = e_code
             for i in range(dof):
                 W[oh + i] += W[oap + i]
             for a in range(CI[CI_NAXES]):
@@ -541,6 +442,132 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
             if not _math.isfinite(W[dest + i]):
                 code = RHS_NONFINITE_DERIVATIVE
                 break
+    return code
+
+
+# ================================================================ parts compiled on first use
+# A force element whose code is large and which few runs use is a C callback of its own (ELEMENT_SIGNATURE),
+# compiled (and cached) only when a run first uses it: its compilation does not weigh on everybody's first
+# run.  ``_rhs_body`` calls it through the address in its element record (ELEMENT_REC), which
+# flexarm.compiled.loop fills from ``Kernel.part`` (flexarm.compiled.build).
+#: element(e_ip, e_fp, oX, om, oap, oes, W, CF, CI) -> RHS_* code: adds the element's generalized force at the
+#: state W[oX:] (M at W[om:], scratch at W[oes:]) to W[oap:]; its int and float parameters at CI[e_ip:], CF[e_fp:].
+ELEMENT_SIGNATURE = _i64(_i64, _i64, _i64, _i64, _i64, _i64, _pf, _pf, _pi)
+_call_element = _call_intrinsic(ELEMENT_SIGNATURE)
+
+
+def _element_modal_damping(e_ip, e_fp, oX, om, oap, oes, W, CF, CI):
+    """ModalDamping (ELEMENT_MODAL_DAMPING): its generalized force added to W[oap:]; RHS_SINGULAR when a
+    direction's mass block is not positive definite (the force is then computed with a unit pivot)."""
+    dof = DOF
+    code = RHS_OK
+    # ModalDamping: per direction g, Q_g = -C q̇_g with C = M_gg Φ diag(2 ζ_i ω_i) Φᵀ M_gg and
+    # K φ = ω² M_gg φ, K = diag(k_i / r³).  With M_gg = L Lᵀ (Cholesky) and L⁻¹ K L⁻ᵀ = V Λ Vᵀ
+    # (cyclic Jacobi, ascending), Φ = L⁻ᵀ V and M_gg Φ = L V =: G: Q_g = -G diag(2 ζ_i √λ_i) Gᵀ q̇_g.
+    e_r3 = W[oX + CI[e_ip]] ** 3.0
+    e_ii = e_ip + 2
+    e_ff = e_fp
+    for e_g in range(CI[e_ip + 1]):
+        e_n = CI[e_ii]
+        e_ix = e_ii + 1
+        nn = e_n * e_n
+        oLg, oBg, oVg, oGg = oes, oes + nn, oes + 2 * nn, oes + 3 * nn
+        olam, oyg = oes + 4 * nn, oes + 4 * nn + e_n
+        for i in range(e_n):  # L: Cholesky factor of M_gg (lower, row-major)
+            for j in range(i + 1):
+                sm = W[om + CI[e_ix + i] * dof + CI[e_ix + j]]
+                for kk in range(j):
+                    sm -= W[oLg + i * e_n + kk] * W[oLg + j * e_n + kk]
+                if i == j:
+                    if not sm > 0.0:
+                        code = RHS_SINGULAR
+                        sm = 1.0
+                    W[oLg + i * e_n + i] = _math.sqrt(sm)
+                else:
+                    W[oLg + i * e_n + j] = sm / W[oLg + j * e_n + j]
+                    W[oLg + j * e_n + i] = 0.0
+        for c in range(e_n):  # L⁻¹ into G, column by column (lower triangular)
+            for i in range(e_n):
+                sm = 1.0 if i == c else 0.0
+                for kk in range(c, i):
+                    sm -= W[oLg + i * e_n + kk] * W[oGg + kk * e_n + c]
+                W[oGg + i * e_n + c] = sm / W[oLg + i * e_n + i] if i >= c else 0.0
+        for i in range(e_n):  # B = L⁻¹ K L⁻ᵀ (symmetric), V = I
+            for j in range(e_n):
+                sm = 0.0
+                for kk in range(min(i, j) + 1):
+                    sm += W[oGg + i * e_n + kk] * (CF[e_ff + kk] / e_r3) * W[oGg + j * e_n + kk]
+                W[oBg + i * e_n + j] = sm
+                W[oVg + i * e_n + j] = 1.0 if i == j else 0.0
+        for sweep in range(50):  # cyclic Jacobi: rotations zero B[p, q], accumulated in V
+            off = 0.0
+            for i in range(e_n):
+                for j in range(i + 1, e_n):
+                    off += W[oBg + i * e_n + j] ** 2
+            if not off > 0.0:
+                break
+            for p_ in range(e_n):
+                for q_ in range(p_ + 1, e_n):
+                    apq = W[oBg + p_ * e_n + q_]
+                    app, aqq = W[oBg + p_ * e_n + p_], W[oBg + q_ * e_n + q_]
+                    if abs(apq) <= 1e-18 * _math.sqrt(abs(app * aqq)):
+                        W[oBg + p_ * e_n + q_] = 0.0  # negligible: changes λ by ~1e-36 relative
+                        W[oBg + q_ * e_n + p_] = 0.0
+                        continue
+                    th = (aqq - app) / (2.0 * apq)
+                    tn = 1.0 / (abs(th) + _math.sqrt(th * th + 1.0))
+                    if th < 0.0:
+                        tn = -tn
+                    cs = 1.0 / _math.sqrt(tn * tn + 1.0)
+                    sn = tn * cs
+                    for kk in range(e_n):  # B J (columns p, q)
+                        bp, bq = W[oBg + kk * e_n + p_], W[oBg + kk * e_n + q_]
+                        W[oBg + kk * e_n + p_] = cs * bp - sn * bq
+                        W[oBg + kk * e_n + q_] = sn * bp + cs * bq
+                    for kk in range(e_n):  # Jᵀ (B J) (rows p, q)
+                        bp, bq = W[oBg + p_ * e_n + kk], W[oBg + q_ * e_n + kk]
+                        W[oBg + p_ * e_n + kk] = cs * bp - sn * bq
+                        W[oBg + q_ * e_n + kk] = sn * bp + cs * bq
+                    for kk in range(e_n):  # V J
+                        bp, bq = W[oVg + kk * e_n + p_], W[oVg + kk * e_n + q_]
+                        W[oVg + kk * e_n + p_] = cs * bp - sn * bq
+                        W[oVg + kk * e_n + q_] = sn * bp + cs * bq
+                    W[oBg + p_ * e_n + q_] = 0.0  # zero by the choice of the rotation
+                    W[oBg + q_ * e_n + p_] = 0.0
+        for i in range(e_n):
+            W[olam + i] = W[oBg + i * e_n + i]
+        for i in range(e_n):  # ascending eigenvalues (scipy.linalg.eigh's order: ζ_i of mode i)
+            best = i
+            for j in range(i + 1, e_n):
+                if W[olam + j] < W[olam + best]:
+                    best = j
+            if best != i:
+                lv = W[olam + i]
+                W[olam + i] = W[olam + best]
+                W[olam + best] = lv
+                for kk in range(e_n):
+                    lv = W[oVg + kk * e_n + i]
+                    W[oVg + kk * e_n + i] = W[oVg + kk * e_n + best]
+                    W[oVg + kk * e_n + best] = lv
+        for i in range(e_n):  # G = L V
+            for j in range(e_n):
+                sm = 0.0
+                for kk in range(i + 1):
+                    sm += W[oLg + i * e_n + kk] * W[oVg + kk * e_n + j]
+                W[oGg + i * e_n + j] = sm
+        for j in range(e_n):  # y = diag(2 ζ_j ω_j) Gᵀ q̇_g, ω_j = √max(λ_j, 0)
+            sm = 0.0
+            for i in range(e_n):
+                sm += W[oGg + i * e_n + j] * W[oX + dof + CI[e_ix + i]]
+            lv = W[olam + j]
+            W[oyg + j] = sm * (2.0 * CF[e_ff + e_n + j] * _math.sqrt(lv if lv > 0.0 else 0.0))
+        for i in range(e_n):  # applied_g -= G y
+            sm = 0.0
+            for j in range(e_n):
+                sm += W[oGg + i * e_n + j] * W[oyg + j]
+            W[oap + CI[e_ix + i]] -= sm
+        e_ii = e_ix + e_n
+        e_ff += 2 * e_n
     return code
 
 
@@ -906,19 +933,42 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
 
 #: CPU seconds of each function's compilation in this process (numba's front end, LLVM and machine code).
 BUILD_CPU_S = {}
+#: The C callbacks: name -> (function, signature).  "rhs" and "kernel" are every run's; the others are PARTS,
+#: built when a run first needs one (flexarm.compiled.build.Kernel.part).
+FUNCTIONS = {"rhs": (_rhs_body, RHS_SIGNATURE), "kernel": (_kernel_body, KERNEL_SIGNATURE),
+             "modal_damping": (_element_modal_damping, ELEMENT_SIGNATURE)}
+PARTS = tuple(name for name in FUNCTIONS if name not in ("rhs", "kernel"))
 
 
-def compile_objects(optimisation):
-    """Compile the right-hand side and the kernel: ({name: (object code, C symbol)}, the external symbols they
-    declare); flexarm.compiled.build stores them in the artefact cache and loads them with llvmlite.
+def _pipeline():
+    """numba's nopython pipeline without the pass that inlines locally defined closures: this code defines none,
+    and the pass costs ~0.4 s CPU of a build (the object code is byte for byte the same without it)."""
+    from numba.core import compiler, untyped_passes
+
+    class Pipeline(compiler.CompilerBase):
+        def define_pipelines(self):
+            pm = compiler.DefaultPassBuilder.define_nopython_pipeline(self.state)
+            pm.passes = [(p, d) for p, d in pm.passes if p is not untyped_passes.InlineClosureLikes]
+            pm._finalized = False
+            pm.finalize()
+            return [pm]
+
+    return Pipeline
+
+
+def compile_objects(optimisation, names=("rhs", "kernel")):
+    """Compile the C callbacks ``names`` (of FUNCTIONS): ({name: (object code, C symbol)}, the external symbols
+    they declare); flexarm.compiled.build stores them in the artefact cache and loads them with llvmlite.
     ``optimisation(name)`` is the context (LLVM optimisation level) in which function ``name`` is compiled."""
     import time
 
     out, undefined = {}, set()
-    for name, body, signature in (("rhs", _rhs_body, RHS_SIGNATURE), ("kernel", _kernel_body, KERNEL_SIGNATURE)):
+    pipeline = _pipeline()
+    for name in names:
+        body, signature = FUNCTIONS[name]
         c0 = time.process_time()
         with optimisation(name):
-            compiled = _numba.cfunc(signature, **_OPTIONS)(body)
+            compiled = _numba.cfunc(signature, pipeline_class=pipeline, **_OPTIONS)(body)
         BUILD_CPU_S[name] = time.process_time() - c0
         library = compiled._library
         out[name] = (bytes(library._get_compiled_object()), compiled.native_name)

@@ -45,14 +45,16 @@ KERNEL_SOURCES = (TEMPLATE, HERE / "_intrinsics.py", HERE / "_layout.py")
 #: LLVM optimisation level of each compiled function; the answers do not depend on it (no fastmath).  O2 builds
 #: with ~40 % less LLVM time than numba's default O3 and runs as fast (O1: ~4 % slower RHS); measured in
 #: docs/performance.md "Cache".
-OPTIMISATION_LEVEL = {"rhs": 2, "kernel": 2}
+OPTIMISATION_LEVEL = {"rhs": 2, "kernel": 2, "modal_damping": 2}
 #: LLVM's (loop, SLP) vectorisers per function: the kernel's passes over the state vectorise (3.4 % fewer
 #: instructions in the base run); the right-hand side's straight-line code gains < 1 % from them, and they cost
 #: ~0.5 s CPU of LLVM per build (docs/performance.md "Cache").
-VECTORIZE = {"rhs": (False, False), "kernel": (True, False)}
+VECTORIZE = {"rhs": (False, False), "kernel": (True, False), "modal_damping": (False, False)}
 #: Rough CPU seconds of a build on the project's machine: a + b × (kB of generated equations); n = 2 (32 kB):
 #: ~6 s, case 1 n1 = n2 = 2 (178 kB): ~15 s (docs/performance.md "Cache"); for the message only.
 BUILD_ESTIMATE_S = (4.0, 0.065)
+#: Rough CPU seconds of building one part (the template's PARTS, e.g. modal damping), for the message only.
+PART_ESTIMATE_S = 2.0
 #: Entry points of the kernel: name -> ctypes prototype (see KERNEL_SIGNATURE / RHS_SIGNATURE in the template).
 _PROTOTYPES = {
     "kernel": ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64, *[ctypes.c_void_p] * 6, ctypes.c_int64,
@@ -273,14 +275,12 @@ def _optimisation_level(name: str):
         config.OPT, config.LOOP_VECTORIZE, config.SLP_VECTORIZE = saved
 
 
-def _build(path: Path, text: str, what: str, size_kb: float, stream=None):
-    """Compile the assembled kernel ``text`` (written to ``path``); ({name: (object code, symbol)}, the
-    external symbols the code declares)."""
+def _build(path: Path, text: str, message: str, names=("rhs", "kernel"), stream=None):
+    """Compile the C callbacks ``names`` of the assembled kernel ``text`` (written to ``path``); ({name: (object
+    code, symbol)}, the external symbols the code declares).  ``message`` is printed first (what is compiled)."""
     from ..fileio import atomic_write_text
 
-    seconds = BUILD_ESTIMATE_S[0] + BUILD_ESTIMATE_S[1] * size_kb
-    print(f"flexarm: compiling the closed loop for {what} with numba (first use of this model, numba version "
-          f"and CPU; about {seconds:.0f} s of CPU, once; cached in {path.parent})", file=stream or sys.stderr)
+    print(message, file=stream or sys.stderr)
     if not path.exists():
         atomic_write_text(path, text)
     c0 = time.process_time()
@@ -293,7 +293,8 @@ def _build(path: Path, text: str, what: str, size_kb: float, stream=None):
     sys.modules[name] = module
     spec.loader.exec_module(module)
     c2 = time.process_time()
-    result = module.compile_objects(_optimisation_level)
+    module.BUILD_CPU_S.clear()
+    result = module.compile_objects(_optimisation_level, names)
     _BUILD_SPLIT.clear()
     _BUILD_SPLIT.update({"import numba": c1 - c0, "template": c2 - c1, **module.BUILD_CPU_S})
     return result
@@ -315,17 +316,36 @@ class Kernel:
     path : pathlib.Path
         The assembled source in the artefact cache (the object code and record are beside it).
     built_s, load_s : float
-        CPU seconds this process spent building (0 if loaded from the cache) and loading the machine code.
+        CPU seconds this process spent building (0 if loaded from the cache) and loading the machine code
+        (parts included, see :meth:`part`).
 
     The layout constants of :mod:`flexarm.compiled._layout` are attributes too (``k.CI_NX``, ``k.MODE_RHS``).
     """
 
-    def __init__(self, addresses: dict, path: Path, built_s: float, load_s: float):
+    def __init__(self, addresses: dict, path: Path, built_s: float, load_s: float, text: str = "", what: str = ""):
         self.kernel = _PROTOTYPES["kernel"](addresses["kernel"])
         self.rhs_address = int(addresses["rhs"])
         self.path = path
         self.built_s = built_s
         self.load_s = load_s
+        self._text, self._what = text, what
+        self._parts = {}
+
+    def part(self, name: str) -> int:
+        """Address of the part ``name`` of this kernel (one of the template's PARTS, e.g. ``"modal_damping"``):
+        a C callback that only some runs need, loaded from the artefact cache or, on its first use with this
+        model, toolchain and CPU, compiled (a few seconds) and cached beside the kernel."""
+        if name not in self._parts:
+            if name not in OPTIMISATION_LEVEL or name in ("rhs", "kernel"):
+                raise ValueError(f"no kernel part {name!r}")
+            path = self.path.with_name(f"{self.path.stem}+{name}{self.path.suffix}")
+            message = (f"flexarm: compiling the {name.replace('_', ' ')} part of the closed loop for {self._what} "
+                       f"with numba (first run that uses it; about {PART_ESTIMATE_S:.0f} s of CPU, once)")
+            addresses, built, loaded, _ = _load_or_build(path, self.path, self._text, message, (name,))
+            self.built_s += built
+            self.load_s += loaded
+            self._parts[name] = int(addresses[name])
+        return self._parts[name]
 
     @property
     def record(self) -> dict:
@@ -400,12 +420,13 @@ def _reset_stats_in_child() -> None:
 
 if hasattr(os, "register_at_fork"):
     os.register_at_fork(after_in_child=_reset_stats_in_child)
-_LOADED: list = []  # paths of the assembled sources of the kernels this process loaded or built
+_LOADED: list = []  # the kernels (assembled sources) and parts (<stem>+<part>.py) this process loaded or built
 
 
 def kernel_stats() -> dict:
-    """``{"loaded": kernels loaded from the artefact cache, "built": kernels compiled}`` by this process (a
-    forked process inherits its parent's kernels and counts neither)."""
+    """``{"loaded": kernels loaded from the artefact cache, "built": kernels compiled}`` by this process, a
+    kernel's parts (:meth:`Kernel.part`) counted like kernels (a forked process inherits its parent's kernels and
+    counts neither)."""
     return dict(_STATS)
 
 
@@ -443,26 +464,38 @@ def _kernel_from_file(eom_path: str, what: str) -> Kernel:
     size_kb = len(eom_text) / 1000
     text, digest = assemble(eom_text, what)
     path = cache_dir() / f"closed_loop_{eom_file.stem}_{digest}.py"
-    cached = _read_artefacts(path)
+    seconds = BUILD_ESTIMATE_S[0] + BUILD_ESTIMATE_S[1] * size_kb
+    message = (f"flexarm: compiling the closed loop for {what} with numba (first use of this model, numba version "
+               f"and CPU; about {seconds:.0f} s of CPU, once; cached in {path.parent})")
+    addresses, built, loaded, path = _load_or_build(path, path, text, message, ("rhs", "kernel"))
+    return Kernel(addresses, path, built, loaded, text, what)
+
+
+def _load_or_build(artefacts: Path, source: Path, text: str, message: str, names):
+    """Load the C callbacks ``names`` whose record is ``artefacts`` (its ``.json``; object code beside it), or
+    build them from the assembled kernel ``text`` at ``source`` and cache them: ({name: address}, CPU seconds
+    built, CPU seconds loading, the artefacts' path: a private temporary folder's if the cache is read-only)."""
+    cached = _read_artefacts(artefacts)
     built = 0.0
     if cached is None:
         c0 = time.process_time()
         try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            objects, undefined = _build(path, text, what, size_kb)
+            artefacts.parent.mkdir(parents=True, exist_ok=True)
+            objects, undefined = _build(source, text, message, names)
             built = time.process_time() - c0
-            _write_artefacts(path, objects, undefined, built)
+            _write_artefacts(artefacts, objects, undefined, built)
         except OSError:  # read-only cache folder: build in a private temporary folder (no reuse across processes)
-            path = Path(tempfile.mkdtemp(prefix="flexarm-compiled-")) / path.name
-            objects, undefined = _build(path, text, what, size_kb)
+            private = Path(tempfile.mkdtemp(prefix="flexarm-compiled-"))
+            artefacts, source = private / artefacts.name, private / source.name
+            objects, undefined = _build(source, text, message, names)
             built = time.process_time() - c0
     else:
         objects, undefined = cached
     _STATS["built" if cached is None else "loaded"] += 1
     c0 = time.process_time()
     addresses = _load_objects(objects, undefined)
-    _LOADED.append(path)
-    return Kernel(addresses, path, built, time.process_time() - c0)
+    _LOADED.append(artefacts)
+    return addresses, built, time.process_time() - c0, artefacts
 
 
 def kernel_module(n: int) -> Kernel:

@@ -477,10 +477,13 @@ class CompiledLoop:
         tb.floats(k.CI_F_AXES, [v for a in pt["axes"] for v in (a["lock"], *a["inertia"])])
         tb.ints(k.CI_I_INPUTS, pt["inputs"])
         tb.ints(k.CI_I_TIP, [v for idx, _ in pt["tip"] for v in (len(idx), *idx)])
-        # force elements (kernel_element): [count, (kind, CI offset of ints, CF offset of floats) ...]
+        # force elements (kernel_element): [count, (kind, CI offset of ints, CF offset of floats, address of the
+        # kernel part that computes the kind, or 0 when _rhs_body does) ...]; a part is compiled on first use
         elements = [kernel_element(e, self.plant) for e in self.plant.force_elements]
-        tb.ints(k.CI_I_ELEMENTS, [len(elements)] + [v for code, ints, floats, _ in elements
-                                                    for v in (code, tb.ints(None, ints), tb.floats(None, floats))])
+        tb.ints(k.CI_I_ELEMENTS, [len(elements)] + [
+            v for code, ints, floats, _ in elements
+            for v in (code, tb.ints(None, ints), tb.floats(None, floats),
+                      k.part(_layout.ELEMENT_PARTS[code]) if code in _layout.ELEMENT_PARTS else 0)])
         tb.floats(k.CI_F_TIP, [c for _, coef in pt["tip"] for c in coef])
         # controller: bus (reference channels, then the sensors' channels), inputs, matrices, limits
         used = {int(c) for c in lin.input_channel} | {int(c) for c in lin.setpoint_channel if c >= 0}

@@ -131,7 +131,7 @@ def representative_configs(configs) -> list:
     for c in configs:
         model = getattr(c, "model", None)
         key = (c.plant, getattr(model, "case", None), getattr(model, "n1", None), c.modes.n, c.solver.backend,
-               c.solver.method == "DOP853")
+               c.solver.method == "DOP853", getattr(getattr(c, "arm", None), "damped", False))  # damping: a kernel part
         if key not in seen:
             seen.add(key)
             out.append(c)
