@@ -13,7 +13,9 @@
     ``runner.run`` stands out.
 
 Definitions.  t_sim: median wall time (and mean CPU time) of ``runner.run`` of the same configurations in
-a plain loop in this process (the simulation alone, warm).  Per-run overhead of an engine with P workers
+a plain loop in this process (the simulation alone, warm).  Accounted overhead: a sweep's CPU time less the
+CPU time its workers measured around each run (simulation and metrics), per run; measured within the same
+sweep, it does not drift with the machine's speed as the difference from t_sim does.  Per-run overhead of an engine with P workers
 and wall time W for N runs: W·P/N − t_sim (wall), i.e. the worker-seconds a run costs beyond its
 simulation (metrics, transport, the record, the tables, starting the workers, amortised), and
 CPU/N − t_sim,CPU (CPU), which a shared machine inflates far less.  CPU time is this process plus its
@@ -122,10 +124,17 @@ def breakdown(sweep: Sweep) -> None:
           f"the task and its record {transport * 1e3:.3f} ms, appending the record {append * 1e3:.3f} ms, "
           f"metrics.csv + sweep.nc {tables * 1e3:.3f} ms: {total * 1e3:.2f} ms in all (before an engine's own "
           "scheduling and start-up)", flush=True)
+    return {"resolve_ms": resolve * 1e3, "metrics_ms": metrics * 1e3, "transport_ms": transport * 1e3,
+            "append_ms": append * 1e3, "tables_ms": tables * 1e3, "total_ms": total * 1e3}
 
 
 def measure(sweep: Sweep, make_engine, repeat: int, label: str, workers: int, t_sim: tuple, runs: int) -> dict:
-    walls, cpus = [], []
+    """Median wall and CPU time of ``repeat`` sweeps, and the per-run overhead two ways: against ``t_sim``
+    measured beforehand (``overhead_cpu_ms``), and accounted within each sweep (``accounted_cpu_ms``: the
+    sweep's CPU time, coordinator and workers, less the CPU time each worker measured around each of its runs
+    (``run_cpu_time_s``: the simulation and its metrics), over the runs).  The accounted figure does not move
+    when the machine's speed drifts between the measurement of t_sim and the sweep, as a shared VM's does."""
+    walls, cpus, accounted = [], [], []
     for _ in range(repeat):
         with tempfile.TemporaryDirectory() as tmp:
             engine = make_engine()
@@ -134,13 +143,17 @@ def measure(sweep: Sweep, make_engine, repeat: int, label: str, workers: int, t_
             walls.append(time.perf_counter() - w0)
             cpus.append(_cpu() - c0)
             assert out.computed == runs and out.failed == 0, out.summary()
+            work = sum(r["run_cpu_time_s"] for r in out.records.values())
+            accounted.append((cpus[-1] - work) / runs * 1e3)
     wall, cpu = statistics.median(walls), statistics.median(cpus)
     overhead = (wall * workers / runs - t_sim[0]) * 1e3
     overhead_cpu = (cpu / runs - t_sim[1]) * 1e3
+    acct = statistics.median(accounted)
     print(f"  {label:30s} {wall:7.2f} s wall {cpu:7.2f} s CPU {runs / wall:7.1f} runs/s; overhead/run "
-          f"{overhead:6.2f} ms wall, {overhead_cpu:6.2f} ms CPU  (walls {', '.join(f'{w:.2f}' for w in walls)})",
-          flush=True)
-    return {"wall": wall, "cpu": cpu, "overhead_ms": overhead, "overhead_cpu_ms": overhead_cpu}
+          f"{overhead:6.2f} ms wall, {overhead_cpu:6.2f} ms CPU against t_sim, {acct:5.2f} ms CPU accounted  "
+          f"(walls {', '.join(f'{w:.2f}' for w in walls)})", flush=True)
+    return {"wall": wall, "cpu": cpu, "overhead_ms": overhead, "overhead_cpu_ms": overhead_cpu,
+            "accounted_cpu_ms": acct}
 
 
 def main():

@@ -114,17 +114,29 @@ def sweep_rows(table: Table, repeat: int) -> None:
     start = "fork" if default_start_method() == "fork" else None
     sweep = bench_sweep.base_variants(100)
     t_sim = bench_sweep.simulation_time(sweep, 100)
+    parts = bench_sweep.breakdown(sweep)
     bench_sweep.measure(sweep, SerialEngine, 1, "in this process (warm-up)", 1, t_sim, 100)
-    one = bench_sweep.measure(sweep, lambda: ProcessPoolEngine(1, start), repeat, "1 worker process", 1, t_sim, 100)
-    two = bench_sweep.measure(sweep, lambda: ProcessPoolEngine(2, start), repeat, "2 worker processes", 2, t_sim,
-                              100)
-    overhead = two["overhead_cpu_ms"]
-    table.add("100-run sweep: overhead per run", f"{overhead:.2f} ms CPU ({two['overhead_ms']:.2f} ms wall)",
-              two["cpu"], two["wall"], "<= 3 ms", overhead / 3.0, overhead <= 3.0)
-    speedup = one["wall"] / two["wall"]
+    # 1 and 2 workers interleaved, sweep by sweep: the VM's speed drifts by tens of per cent within minutes
+    # (other guests on the host), so each ratio is taken between neighbouring sweeps, and the median of them
+    ones, twos = [], []
+    for _ in range(repeat):
+        ones.append(bench_sweep.measure(sweep, lambda: ProcessPoolEngine(1, start), 1, "1 worker process", 1, t_sim,
+                                        100))
+        twos.append(bench_sweep.measure(sweep, lambda: ProcessPoolEngine(2, start), 1, "2 worker processes", 2,
+                                        t_sim, 100))
+    ratios = [a["wall"] / b["wall"] for a, b in zip(ones, twos)]
+    two = {key: statistics.median(m[key] for m in twos) for key in twos[0]}
+    # everything but the simulation: the accounted overhead plus the metrics, which the workers' own
+    # per-run CPU time includes (bench_sweep.measure)
+    overhead = two["accounted_cpu_ms"] + parts["metrics_ms"]
+    table.add("100-run sweep: overhead per run", f"{overhead:.2f} ms CPU accounted ({two['overhead_cpu_ms']:.2f} "
+              f"ms against t_sim, {two['overhead_ms']:.2f} ms wall)", two["cpu"], two["wall"], "<= 3 ms",
+              overhead / 3.0, overhead <= 3.0)
+    speedup = statistics.median(ratios)
     free = os.getloadavg()[0] < 0.5 * (os.cpu_count() or 1)
-    table.add("100-run sweep: 2 workers vs 1", f"{speedup:.2f}x" + ("" if free else " (cores busy)"), two["cpu"],
-              two["wall"], ">= 1.7x when the cores are free", speedup / 1.7, speedup >= 1.7)
+    table.add("100-run sweep: 2 workers vs 1", f"{speedup:.2f}x (pairs {', '.join(f'{r:.2f}' for r in ratios)})"
+              + ("" if free else " (cores busy)"), two["cpu"], two["wall"], ">= 1.7x when the cores are free",
+              speedup / 1.7, speedup >= 1.7)
     usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     table.add("sweep workers by default", f"{default_jobs()} (CPUs this process may use: {usable})", None, None,
               "the usable CPUs", None, default_jobs() == usable)

@@ -86,6 +86,18 @@ def test_run_ids_are_stable_and_follow_the_resolved_configuration():
     assert same[0].run_id == a[0].run_id  # the same configuration reached another way
 
 
+def test_a_run_id_is_the_hash_of_the_canonical_json_of_its_configuration():
+    """The definition a sweep folder's records rely on to resume (computed here independently of run_id)."""
+    import hashlib
+
+    points = Sweep(scenario="base", overrides=["solver.t_end=1"],
+                   grid={"arm.EI": [400.0, 900.0], "servo.frequency_scale": [0.5, 2.0]}).resolve()
+    for p in points:
+        text = json.dumps(p.config.to_dict(), sort_keys=True, separators=(",", ":"), allow_nan=False)
+        assert p.run_id == hashlib.sha256(text.encode("utf-8")).hexdigest()[:12]
+    assert len({p.run_id for p in points}) == 4
+
+
 def test_every_invalid_point_is_reported_before_anything_runs(tmp_path, monkeypatch):
     calls = []
     monkeypatch.setattr(flexarm.runner, "run", lambda config, **kw: calls.append(config))

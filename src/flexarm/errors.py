@@ -178,30 +178,35 @@ def check_real(
     ParameterError
         If the value has the wrong type, is not finite, or is out of range.
     """
-    rng = range_text(lo, lo_open, hi, hi_open, allow_inf, integer) + note
-    suffix = f" ({what})" if what else ""
-    given = format_value(value)
-    # "must be > 0" alone would not tell a user who wrote "abc" or nan what is
-    # wrong, so type/finiteness failures name the kind of value expected.
-    kind = "a number" if allow_inf else "a finite number"
-    full = rng if rng.startswith(("a ", "an ")) else f"{kind} {rng}"
+    # The message parts are built only when the value is refused: this runs for every number of every
+    # configuration (a sweep resolves thousands), and formatting them costs more than the checks.
+    def refused(reason: str, expected_kind: bool) -> ParameterError:
+        rng = range_text(lo, lo_open, hi, hi_open, allow_inf, integer) + note
+        suffix = f" ({what})" if what else ""
+        # "must be > 0" alone would not tell a user who wrote "abc" or nan what is
+        # wrong, so type/finiteness failures name the kind of value expected.
+        kind = "a number" if allow_inf else "a finite number"
+        full = rng if rng.startswith(("a ", "an ")) or not expected_kind else f"{kind} {rng}"
+        return ParameterError(f"{name} = {format_value(given)} is {reason}: must be {full}{suffix}")
+
+    given = value
     if allow_inf and isinstance(value, str) and value.strip().lower() in ("inf", "+inf", "infinity"):
         value = math.inf
     if integer:
         if not (isinstance(value, numbers.Integral) and _is_real(value)):
-            raise ParameterError(f"{name} = {given} is invalid: must be {rng}{suffix}")
+            raise refused("invalid", False)
         out: float | int = int(value)
     else:
         if not _is_real(value):
-            raise ParameterError(f"{name} = {given} is invalid: must be {full}{suffix}")
+            raise refused("invalid", True)
         out = float(value)
         if math.isnan(out) or (math.isinf(out) and not (allow_inf and out > 0)):
-            raise ParameterError(f"{name} = {given} is invalid: must be {full}{suffix}")
+            raise refused("invalid", True)
     ok = True
     if lo is not None:
         ok &= out > lo if lo_open else out >= lo
     if hi is not None:
         ok &= out < hi if hi_open else out <= hi
     if not ok:
-        raise ParameterError(f"{name} = {given} is out of range: must be {rng}{suffix}")
+        raise refused("out of range", False)
     return out

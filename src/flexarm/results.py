@@ -274,6 +274,11 @@ def jsonable(obj, nonfinite: str = "string"):
     a settling time that is infinite) or ``None`` (``nonfinite="null"``: the quantity does not exist).
     NumPy scalars and arrays become Python numbers and lists; anything else its ``str``.
     """
+    kind = type(obj)  # the plain types first, by identity: records and configurations are made of them
+    if kind is str or kind is int or kind is bool or obj is None:
+        return obj
+    if kind is float:
+        return obj if math.isfinite(obj) else (str(obj) if nonfinite == "string" else None)
     if isinstance(obj, dict):
         return {str(k): jsonable(v, nonfinite) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):

@@ -301,12 +301,15 @@ class RunConfig:
         """
         out: dict[str, Any] = {"name": self.name, "description": self.description, "plant": self.plant}
         for section in _SECTIONS:
-            obj = getattr(self, section)
-            if section == "axes":
-                out["axes"] = {a: _section_dict(obj[a], _axis_specs(a)) for a in AXES}
-            else:
-                out[section] = _section_dict(obj, _SECTION_SPECS[section])
+            out[section] = self.section_dict(section)
         return out
+
+    def section_dict(self, section: str) -> dict[str, Any]:
+        """One section of :meth:`to_dict` (``"arm"``, ``"axes"``, ...), a new plain dict."""
+        obj = getattr(self, section)
+        if section == "axes":
+            return {a: _section_dict(obj[a], _axis_specs(a)) for a in AXES}
+        return _section_dict(obj, _SECTION_SPECS[section])
 
 
 # --------------------------------------------------------------------------- loading

@@ -94,6 +94,18 @@ def _check_keys(data: Any) -> dict[str, Any]:
     return out
 
 
+def _identical(a: Any, b: Any) -> bool:
+    """``a == b`` with equal types throughout (``2.0`` is not ``2``, ``True`` not ``1``: a value of another type
+    must still be validated); for the plain trees of :meth:`RunConfig.to_dict`."""
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_identical(v, b[k]) for k, v in a.items())
+    if isinstance(a, (list, tuple)):
+        return len(a) == len(b) and all(_identical(x, y) for x, y in zip(a, b))
+    return a == b
+
+
 def _merge_axis(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
     merged = dict(base)
     for key, value in over.items():
@@ -139,7 +151,16 @@ def config_from_dict(data: Mapping[str, Any], base: RunConfig | None = None) -> 
     """
     given = _check_keys(data)
     base = default_config() if base is None else base
-    merged = base.to_dict()
+    # Only the sections the input touches are taken apart and validated again (a preset may touch any); the
+    # others are the base's own, already validated, objects, and so is a touched section that comes out
+    # unchanged.  A sweep resolves thousands of configurations that differ in one or two sections: converting
+    # and validating every field of every section dominated its set-up.
+    touched = set(_SECTIONS) if given_preset(given) is not None else {k for k in given if k in _SECTIONS}
+    merged: dict[str, Any] = {"name": base.name, "description": base.description, "plant": base.plant}
+    merged.update({section: base.section_dict(section) for section in _SECTIONS if section in touched})
+    # what the base had, two levels deep (the merge below replaces values, it never edits one in place)
+    pristine = {key: ({a: dict(t) for a, t in merged[key].items()} if key == "axes" else dict(merged[key]))
+                for key in touched}
     for key, value in given.items():
         if key == "axes":
             for axis, table in value.items():
@@ -154,8 +175,8 @@ def config_from_dict(data: Mapping[str, Any], base: RunConfig | None = None) -> 
     arm_given = given.get("arm", {})
     if "m2" in arm_given and "rho" not in arm_given:
         merged["arm"]["rho"] = None
-    elif "m2" not in arm_given:
-        merged["arm"]["m2"] = None
+    elif "m2" not in arm_given and "arm" in touched and not _identical(merged["arm"], pristine["arm"]):
+        merged["arm"]["m2"] = None  # (an arm that comes out unchanged is kept as it is)
     for axis, table in given.get("axes", {}).items():
         # As m2 and rho: a new lead or pitch diameter re-derives the lead angle, a new lead angle replaces them.
         if ("lead" in table or "pitch_diameter" in table) and "lead_angle" not in table:
@@ -165,7 +186,9 @@ def config_from_dict(data: Mapping[str, Any], base: RunConfig | None = None) -> 
 
     sections: dict[str, Any] = {}
     for section in _SECTIONS:
-        if section == "axes":
+        if section not in touched or _identical(merged[section], pristine[section]):
+            sections[section] = getattr(base, section)
+        elif section == "axes":
             drives = {}
             for axis in AXES:
                 table = merged["axes"][axis]

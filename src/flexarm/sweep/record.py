@@ -251,13 +251,17 @@ def write_sweep_json(directory, plan, state: str, outcome=None, extra: dict | No
     """Write ``DIR/sweep.json`` (atomically) with ``state`` and, if given, the outcome's counts."""
     doc = {"flexarm_sweep": 2, "state": state, "kind": plan.kind, "spec": plan.spec,
            "shape": {"list_dim": plan.list_dim, "list_size": plan.list_size, "grid": jsonable(plan.grid)},
-           "points": plan.point_docs(), "versions": _versions(),
-           "writer": {"pid": os.getpid(), "host": socket.gethostname()},
+           "versions": _versions(), "writer": {"pid": os.getpid(), "host": socket.gethostname()},
            "written_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
     if outcome is not None:
         doc["outcome"] = outcome.summary()
     doc.update(jsonable(extra or {}))
-    atomic_write_text(Path(directory) / "sweep.json", json.dumps(doc, indent=1, allow_nan=False) + "\n")
+    # The points last, one per line: json's indented output is its pure-Python encoder, which took most of
+    # a sweep's bookkeeping time for thousands of points; a point per line is as readable.
+    head = json.dumps(doc, indent=1, allow_nan=False)
+    points = ",\n  ".join(json.dumps(point, allow_nan=False) for point in plan.point_docs())
+    text = f'{head[:-2]},\n "points": [\n  {points}\n ]\n}}\n' if points else f'{head[:-2]},\n "points": []\n}}\n'
+    atomic_write_text(Path(directory) / "sweep.json", text)
 
 
 def _alive(pid: int) -> bool:

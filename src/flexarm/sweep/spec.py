@@ -48,6 +48,7 @@ import numpy as np
 from ..analysis.metrics import MetricSettings
 from ..errors import ParameterError, check_real, format_value
 from ..parameters import PARAMETER_DOCS, RunConfig, apply_overrides
+from ..parameters.config import _SECTIONS
 from ..results import jsonable
 from .sampling import SampleSpec
 
@@ -225,10 +226,32 @@ class SweepPoint:
     run_id: str
 
 
-def run_id(config: RunConfig) -> str:
-    """Stable id of a resolved configuration: 12 hex digits of the SHA-256 of its canonical JSON."""
-    text = json.dumps(jsonable(config.to_dict()), sort_keys=True, separators=(",", ":"), allow_nan=False)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:12]
+def run_id(config: RunConfig, memo: dict | None = None) -> str:
+    """Stable id of a resolved configuration: 12 hex digits of the SHA-256 of its canonical JSON
+    (``json.dumps(config.to_dict(), sort_keys=True, separators=(",", ":"))``).
+
+    ``memo`` (a dict kept while the configurations it has seen are alive, e.g. for one sweep's points): the
+    canonical text of each section object is computed once; the points of a sweep share most of their sections
+    with their base configuration, and the text is the same, piece by piece.
+    """
+    parts = []
+    for key in sorted(("name", "description", "plant") + _SECTIONS):
+        if key in _SECTIONS:
+            obj = getattr(config, key)
+            fragment = None if memo is None else memo.get(id(obj))
+            if fragment is None or fragment[0] is not obj:
+                fragment = (obj, _canonical(config.section_dict(key)))
+                if memo is not None:
+                    memo[id(obj)] = fragment
+            text = fragment[1]
+        else:
+            text = _canonical(getattr(config, key))
+        parts.append(f"{_canonical(key)}:{text}")
+    return hashlib.sha256(("{" + ",".join(parts) + "}").encode("utf-8")).hexdigest()[:12]
+
+
+def _canonical(value) -> str:
+    return json.dumps(jsonable(value), sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
 @dataclass
@@ -399,6 +422,7 @@ class Sweep:
         except ParameterError as exc:
             raise SweepError([f"scenario {self.scenario!r} with set = {self.overrides}: {exc}"]) from exc
         out = []
+        memo: dict = {}  # run_id's canonical text of the section objects the points share
         expanded = self.expand()
         if not expanded:
             raise SweepError(["the sweep has no points"])
@@ -418,7 +442,7 @@ class Sweep:
                 problems.append(f"point {index} ({shown}): {exc}")
                 continue
             out.append(SweepPoint(index, dict(values), tuple(self.overrides) + tuple(plain) + tuple(derived),
-                                  config, run_id(config)))
+                                  config, run_id(config, memo)))
         if problems:
             raise SweepError(problems)
         return out
