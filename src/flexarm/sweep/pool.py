@@ -163,8 +163,11 @@ class ProcessPoolEngine(Engine):
         parent_conn, child_conn = self._ctx.Pipe(duplex=True)
         inherited = [parent_conn.fileno()] + [s.conn.fileno() for s in self._slots] \
             if self.start_method == "fork" else []
+        # A forked worker inherits what the coordinator's own warm-up loaded (run_sweep warms up before it
+        # starts an engine): its warm-up would only repeat the short runs (~20-40 ms CPU per worker).
+        configs = () if self.start_method == "fork" else self._configs
         proc = self._ctx.Process(target=_worker_main, name="flexarm-sweep-worker", daemon=True,
-                                 args=(child_conn, os.getpid(), self._configs, self._context, inherited))
+                                 args=(child_conn, os.getpid(), configs, self._context, inherited))
         proc.start()
         child_conn.close()  # the worker holds its end; this process keeps only its own
         slot = _Slot(proc, parent_conn)
