@@ -198,6 +198,29 @@ def test_resume_recomputes_only_missing_runs(tmp_path):
     assert state["state"] == "finished" and state["outcome"]["reused"] == 2
 
 
+@pytest.mark.skipif(__import__("sys").platform == "win32", reason="POSIX signals")
+def test_ctrl_c_while_the_final_files_are_written_is_held_then_ends_the_sweep(tmp_path, monkeypatch):
+    """Ctrl-C during the last writes neither tears the files nor is lost: the sweep ends as interrupted after
+    them (a sweep inside a longer job, such as the trade-off section of ``flexarm reproduce``, stops there)."""
+    import os
+    import signal
+
+    from flexarm.sweep import execution
+
+    real_tables = execution.write_tables
+
+    def ctrl_c_while_writing(*args, **kw):
+        os.kill(os.getpid(), signal.SIGINT)  # delivered at once, in the middle of the writes
+        return real_tables(*args, **kw)
+
+    monkeypatch.setattr(execution, "write_tables", ctrl_c_while_writing)
+    with pytest.raises(SweepInterrupted) as info:
+        run_sweep(rigid_sweep(grid={"arm.mp": [0.1, 0.2]}), tmp_path, jobs=1, progress=False)
+    assert info.value.outcome.computed == 2
+    assert len(read_metrics_csv(tmp_path / "metrics.csv")) == 2  # the writes completed
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # and Ctrl-C is Ctrl-C again
+
+
 def test_interrupted_sweep_keeps_finished_runs_and_resumes(tmp_path, monkeypatch):
     real_run = flexarm.runner.run
     calls = []

@@ -291,7 +291,11 @@ def _build(path: Path, text: str, message: str, names=("rhs", "kernel"), stream=
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
-    spec.loader.exec_module(module)
+    writes, sys.dont_write_bytecode = sys.dont_write_bytecode, True  # its bytecode would never be read again
+    try:
+        spec.loader.exec_module(module)
+    finally:
+        sys.dont_write_bytecode = writes
     c2 = time.process_time()
     module.BUILD_CPU_S.clear()
     result = module.compile_objects(_optimisation_level, names)
@@ -496,6 +500,53 @@ def _load_or_build(artefacts: Path, source: Path, text: str, message: str, names
     addresses = _load_objects(objects, undefined)
     _LOADED.append(artefacts)
     return addresses, built, time.process_time() - c0, artefacts
+
+
+def current_kernel_stems() -> dict:
+    """``{eom stem: artefact stem}`` of the kernels this installation would load, for every generated
+    equations module it has (shipped, or generated into the cache): ``closed_loop_<eom>_<digest>`` with the
+    digest of today's template, toolchain and CPU.  Imports each generated module (no numba)."""
+    import importlib.util as util
+
+    from .. import __version__
+    from ..generated import cache_dir as generated_cache
+
+    folders = [Path(__file__).resolve().parents[1] / "generated", generated_cache() / f"v{__version__}"]
+    out = {}
+    for folder in folders:
+        for f in sorted(folder.glob("eom_*.py")):
+            if f.stem in out:
+                continue
+            spec = util.spec_from_file_location(f"_flexarm_inventory_{f.stem}", f)
+            module = util.module_from_spec(spec)
+            try:
+                spec.loader.exec_module(module)
+            except Exception:  # noqa: BLE001 (a damaged generated file: its kernels are not this installation's)
+                continue
+            _, digest = assemble(f.read_text(encoding="utf-8"), describe_equations(module))
+            out[f.stem] = f"closed_loop_{f.stem}_{digest}"
+    return out
+
+
+def stale_artefacts() -> list[Path]:
+    """Files of this version's compiled-artefact cache that this installation never loads: kernels (and their
+    parts) built by another template, toolchain or CPU, or for equations it does not have.  Another
+    environment sharing the cache folder (another numba, another machine's CPU) may still use some of them;
+    removing them costs that environment one build."""
+    folder = cache_dir()
+    if not folder.is_dir():
+        return []
+    keep = set(current_kernel_stems().values())
+    stale = []
+    for f in sorted(folder.iterdir()):
+        if not f.is_file():
+            continue
+        stem = f.name.split(".", 1)[0].split("+", 1)[0]  # the kernel a part or object file belongs to
+        if stem not in keep:
+            stale.append(f)
+    # bytecode of assembled sources and numba's own cache files of earlier flexarm versions: never loaded
+    stale += sorted(f for f in (folder / "__pycache__").glob("*") if f.is_file())
+    return stale
 
 
 def kernel_module(n: int) -> Kernel:

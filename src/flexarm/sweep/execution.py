@@ -262,7 +262,7 @@ def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = 
             info = getattr(engine, "worker_info", None)
             outcome.workers = (info() if callable(info) else {str(i.get("pid")): i for i in (info or [])}) or {}
         try:
-            with _no_second_interrupt():
+            with _interrupt_after_writing(outcome):
                 _finish(plan, directory, outcome, bar, figures)
         finally:
             store.close()
@@ -272,17 +272,22 @@ def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = 
 
 
 @contextmanager
-def _no_second_interrupt():
-    """Ignore Ctrl-C while the final files are written (a fraction of a second): an impatient second Ctrl-C
-    must not turn the one-line exit into a traceback, nor stop the writes that make the folder resumable."""
+def _interrupt_after_writing(outcome: SweepOutcome):
+    """Hold Ctrl-C while the final files are written (a fraction of a second): an impatient second Ctrl-C must
+    not turn the one-line exit into a traceback, nor stop the writes that make the folder resumable.  A Ctrl-C
+    that arrives meanwhile is not lost: the sweep then ends as interrupted once the files are written (a
+    program running a sweep as one step of a longer job, ``flexarm reproduce``, stops there)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    received = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: received.append(signum))
     try:
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
+        if received:
+            outcome.interrupted = True
 
 
 def _close_quietly(engine: Engine, cancel: bool) -> None:
