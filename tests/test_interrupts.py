@@ -117,3 +117,28 @@ def test_ctrl_c_during_an_analysis(tmp_path, command, started):
     assert code == 130 and "Traceback" not in err
     assert err.strip().splitlines()[-1].startswith("flexarm: interrupted")
     assert not list(tmp_path.rglob("*.tmp"))
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+def test_a_ctrl_c_swallowed_by_a_finaliser_still_ends_the_command_with_130(monkeypatch, capsys):
+    """Python raises KeyboardInterrupt wherever the code is; inside a finaliser it is printed and dropped, and
+    the command would go on to the end as if Ctrl-C had not been pressed (flexarm.interrupts)."""
+    mod = next(m for m in command_modules() if m.NAME == "list" and not getattr(m, "GROUP", None))
+    after = []
+
+    class Finalised:
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGINT)
+            for _ in range(10_000):  # the handler runs in here: its KeyboardInterrupt is swallowed
+                pass
+
+    def execute(args):
+        Finalised()  # collected at once
+        after.append("the command went on")
+        return 0
+
+    monkeypatch.setattr(mod, "execute", execute)
+    assert main(["list"]) == 130
+    assert after == ["the command went on"]  # the interrupt was indeed swallowed on the way
+    assert capsys.readouterr().err.strip().splitlines()[-1].startswith("flexarm: interrupted")
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is put back

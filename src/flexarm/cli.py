@@ -81,7 +81,10 @@ def _quiet_broken_pipe() -> int:
 
 def main(argv=None) -> int:
     """Run the ``flexarm`` command with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
+    from . import interrupts
+
     args = None
+    previous = interrupts.install()
     try:
         parser = _parser()
         args = parser.parse_args(argv)
@@ -94,16 +97,24 @@ def main(argv=None) -> int:
         if execute is None:
             parser.print_help()
             return 1
-        return execute(args)
+        code = execute(args)
+        if code == EXIT_INTERRUPTED:  # the command dealt with Ctrl-C itself (sweep, compare)
+            interrupts.handled()
+        else:
+            interrupts.check()  # a Ctrl-C swallowed on the way is still a Ctrl-C
+        return code
     except ParameterError as exc:
         print(f"flexarm: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
+        interrupts.handled()
         print(file=sys.stderr)
         print(_interrupted_message(args) if args is not None else "flexarm: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:
         return _quiet_broken_pipe()
+    finally:
+        interrupts.restore(previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from .. import __version__
+from .. import __version__, interrupts
 from ..analysis.findings import FINDINGS_OUTPUT_STEP, evaluate_findings, findings_section
 from ..cache import MISSING, JsonRecords, code_fingerprint, input_key
 from ..fileio import atomic_write_text
@@ -644,6 +644,7 @@ def write_report(study: Study, providers: list[Provider] | None = None, path=Non
     with Progress(len(chosen), label="report sections", unit="sections", stream=stream,
                   enabled=show_progress, delay=1.0) as bar:
         for k, provider in enumerate(chosen):
+            interrupts.check()  # between sections: a Ctrl-C that a finaliser swallowed still stops the report
             pname = getattr(provider, "__name__", repr(provider))
             bar.update(k, note=_SECTION_WORDS.get(pname, pname))
             try:
@@ -754,6 +755,7 @@ def reproduce(out_dir, force: bool = False, only=None, t_end: float | None = Non
     fingerprint = model_fingerprint()
     runs = {}
     for k, name in enumerate(names, 1):
+        interrupts.check()  # between runs (see flexarm.interrupts)
         runs[name] = run_scenario(name, out_dir / name, overrides, force=force, label=f"[{k}/{len(names)}]",
                                   stream=stream, show_progress=show_progress, fingerprint=fingerprint)
     study = Study(runs=runs, out_dir=out_dir, t_end=t_end, output_step=REPRODUCE_OUTPUT_STEP,

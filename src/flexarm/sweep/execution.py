@@ -45,6 +45,7 @@ from .engine import (
 )
 from .plan import Plan
 from .record import RunStore, model_fingerprint, write_sweep_json
+from .. import interrupts
 from .tables import write_tables
 from .worker import RunContext, warm_up, worker_identity
 
@@ -255,6 +256,7 @@ def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = 
         if todo:
             _dispatch(engine, plan, unique, todo, store, outcome, bar, batch, save_timeseries)
     except KeyboardInterrupt:
+        interrupts.handled()  # acted on here: the sweep ends as interrupted (SweepInterrupted)
         outcome.interrupted = True
     finally:
         if started:
