@@ -156,6 +156,26 @@ def reproduce_row(table: Table, repeat: int, study: Path | None, tmp: str) -> No
               f"<= {target} s", wall / target, wall <= target)
 
 
+def speed_index(repeat: int = 5) -> float:
+    """Median CPU seconds of a fixed workload (pure-Python arithmetic and a small NumPy kernel, ~0.1 s): the
+    shared VM's speed drifts by tens of per cent within minutes (other guests on the host), and every CPU
+    figure of the table moves with it; the index, printed at the start and the end, says how fast the machine
+    was during this invocation."""
+    import numpy as np
+
+    a = np.linspace(0.0, 1.0, 2000)
+    times = []
+    for _ in range(repeat):
+        c0 = time.process_time()
+        x = 0.0
+        for i in range(1_000_000):
+            x += (i % 7) * 0.5
+        for _ in range(1000):
+            a = np.sin(a) * 0.999 + 0.001
+        times.append(time.process_time() - c0)
+    return statistics.median(times)
+
+
 def suite_row(table: Table) -> None:
     root = HERE.parent
     c0, w0 = _children_cpu(), time.perf_counter()
@@ -177,6 +197,9 @@ def main(argv=None) -> int:
     print(f"flexarm issue-12 benchmark, {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
           f"{platform.node()}, {platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}; "
           f"{_load()} at the start", flush=True)
+    start_index = speed_index()
+    print(f"machine speed index at the start: {start_index * 1e3:.1f} ms CPU of a fixed workload "
+          f"(smaller is faster; see speed_index)", flush=True)
     table = Table()
     tmp = tempfile.mkdtemp(prefix="flexarm-bench-")
     try:
@@ -197,7 +220,10 @@ def main(argv=None) -> int:
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     table.print()
+    end_index = speed_index()
     print(f"\n{_load()} at the end (a wall-clock figure means little when the load exceeds {os.cpu_count()})")
+    print(f"machine speed index: {start_index * 1e3:.1f} ms at the start, {end_index * 1e3:.1f} ms at the end "
+          "(the same fixed workload; the CPU figures above scale with it)")
     return 0
 
 
