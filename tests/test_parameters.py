@@ -421,3 +421,25 @@ def test_parameter_table_markdown() -> None:
     assert "| `arm.EI` | 1121.9 | N·m² | > 0 | flexural rigidity of beam 2 |" in lines
     assert any(line.startswith("| `solver.max_step` | inf |") for line in lines)
     assert any(line.startswith('| `model.gravity_on_beam` | "lumped" |') for line in lines)
+
+
+@pytest.mark.parametrize("override", [
+    "arm.EI=900.0", "arm.m2=30.0", "arm.rho=2500.0", "servo.omega_r=6.0", "modes.n=3", "solver.t_end=1.5",
+    "axes.phi.drive=prescribed", "axes.theta.drive=free", "model.preset=physical", "initial.theta=0.2",
+    "arm.damping_ratio=0.02", "controller.type=lqr",
+])
+def test_an_override_rebuilds_what_it_touches_and_equals_a_full_rebuild(override) -> None:
+    """apply_overrides validates only the sections an override touches and reuses the base's others; the
+    result must be the configuration that a complete rebuild from its full tree gives (every section
+    validated again), for every bundled scenario."""
+    from flexarm.scenarios import list_scenarios, load_scenario
+
+    for name in list_scenarios():
+        base = load_scenario(name)
+        changed = apply_overrides(base, [override])
+        assert config_from_dict(changed.to_dict()) == changed, (name, override)  # from the defaults, everything
+        untouched = {s for s in ("arm", "servo", "solver", "initial") if s != override.split(".")[0]
+                     and override.split(".")[0] != "model"}
+        for section in untouched:
+            if getattr(changed, section) == getattr(base, section):
+                assert getattr(changed, section) is getattr(base, section)  # reused, not rebuilt
