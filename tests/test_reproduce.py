@@ -76,7 +76,14 @@ def _parse(text):
 def study(tmp_path_factory):
     out = tmp_path_factory.mktemp("study")
     log = io.StringIO()
-    summary = R.reproduce(out, t_end=T_END, stream=log, show_progress=True)
+    # The stability maps on 4 x 4 grids instead of 21 x 19 and 21 x 11 (6-7 s of the study): this file checks
+    # the report's structure; the maps themselves are tested in test_stability.py and test_findings.py.
+    from flexarm.reporting import analysis_figures
+
+    coarse = {name: (kind, lo, hi, 4) for name, (kind, lo, hi, _) in analysis_figures.DEFAULT_GRIDS.items()}
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(analysis_figures, "DEFAULT_GRIDS", coarse)
+        summary = R.reproduce(out, t_end=T_END, stream=log, show_progress=True)
     return out, summary, log.getvalue()
 
 
