@@ -1,5 +1,6 @@
 """``flexarm cache``: the cache folder's parts and sizes; --prune removes exactly what this installation never
-loads (kernels of another template or toolchain, other versions' folders); --clear removes everything."""
+loads (kernels of another template or toolchain, designs computed by other code, other versions' folders);
+--clear removes everything."""
 
 import pytest
 
@@ -31,7 +32,11 @@ def cache(tmp_path, monkeypatch):
     other.parent.mkdir(parents=True)
     other.write_bytes(b"x" * 1000)
     (tmp_path / "designs").mkdir()
-    (tmp_path / "designs" / "lqr-abc.json").write_text('{"key": "k", "value": 1}')
+    from flexarm.cache import JsonRecords
+
+    JsonRecords(tmp_path / "designs").put("lqr-current", "k", 1)  # computed by this code
+    (tmp_path / "designs" / "lqr-abc.json").write_text('{"key": "k", "value": 1}')  # by code before the field
+    (tmp_path / "designs" / "lqg-old.json").write_text('{"key": "k", "value": 2, "code": "0ld"}')  # other code
     return tmp_path, current, stale, files, old_numba, other
 
 
@@ -44,25 +49,26 @@ def test_the_listing_names_each_part_with_its_size_and_what_is_unused(cache, cap
     # 11 kernel files (2 x 4 + 2 parts + 1 old numba file) of 176.9 kB; the stale kernel, its part and the
     # numba file are never used: 6 files, 88.7 kB
     assert "11 files" in kernels and "176.9 kB" in kernels and "6 files, 88.7 kB never used" in kernels
-    assert "1 files" in next(line for line in out.splitlines() if "controller designs" in line)
+    designs = next(line for line in out.splitlines() if "controller designs" in line)
+    assert "3 files" in designs and "2 files, 63 bytes never used" in designs  # the old-format and other-code records
     assert "1.0 kB" in next(line for line in out.splitlines() if "other flexarm versions" in line)
-    assert "--prune removes the 89.7 kB never used" in out
+    assert "--prune removes the 89.8 kB never used" in out
 
 
 def test_prune_removes_only_what_this_installation_never_loads(cache, capsys):
     root, current, stale, files, old_numba, other = cache
     assert main(["cache", "--prune"]) == 0
-    assert "removed 7 files (89.7 kB)" in capsys.readouterr().out
+    assert "removed 9 files (89.8 kB)" in capsys.readouterr().out
     kept = {name for name, f in files.items() if f.exists()}
     assert kept == {name for name in files if name.startswith(current)}
     assert not old_numba.exists() and not other.exists() and not (root / "v0.0.9").exists()
-    assert (root / "designs" / "lqr-abc.json").exists()
+    assert sorted(f.name for f in (root / "designs").iterdir()) == ["lqr-current.json"]
 
 
 def test_clear_removes_everything(cache, capsys):
     root, *_ = cache
     assert main(["cache", "--clear"]) == 0
-    assert "removed 13 files (177.9 kB)" in capsys.readouterr().out
+    assert "removed 15 files (178.1 kB)" in capsys.readouterr().out
     assert list(root.iterdir()) == []
 
 

@@ -58,6 +58,23 @@ class JsonRecords:
         return stored["value"]
 
     def put(self, name: str, key: str, value) -> None:
-        """Store the JSON-able ``value`` as ``name`` under ``key`` (atomically; replaces the previous record)."""
+        """Store the JSON-able ``value`` as ``name`` under ``key`` (atomically; replaces the previous record).
+
+        The record also names the :func:`code_fingerprint` it was computed with (``"code"``): a key includes it,
+        so a record of other code is never reused, and :func:`stale_records` can tell which to remove."""
         atomic_write_text(self.dir / f"{name}.json",
-                          json.dumps({"key": key, "value": value}, ensure_ascii=False) + "\n")
+                          json.dumps({"key": key, "value": value, "code": code_fingerprint()},
+                                     ensure_ascii=False) + "\n")
+
+    def stale_records(self) -> list[Path]:
+        """Records computed by other code than this (or unreadable): they can never be reused."""
+        current = code_fingerprint()
+        stale = []
+        for f in sorted(self.dir.glob("*.json")) if self.dir.is_dir() else ():
+            try:
+                code = json.loads(f.read_text(encoding="utf-8")).get("code")
+            except (OSError, ValueError, AttributeError):
+                code = None
+            if code != current:
+                stale.append(f)
+        return stale

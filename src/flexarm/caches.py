@@ -14,9 +14,10 @@ part                        what                                             reb
 ``v<other version>/``       the same for another flexarm version              that version
 ==========================  ===============================================  ==============================
 
-Compiled artefacts accumulate: a new flexarm, numba or CPU builds new kernels beside the old ones.
-:func:`prune` removes the files this installation never loads (:func:`flexarm.compiled.build.stale_artefacts`);
-another environment sharing the folder may still use some of them (it then builds once more).
+Compiled artefacts accumulate: a new flexarm, numba or CPU builds new kernels beside the old ones, and designs
+are keyed on the code that computed them.  :func:`prune` removes the files this installation never loads
+(:func:`flexarm.compiled.build.stale_artefacts`, :meth:`flexarm.cache.JsonRecords.stale_records`); another
+environment sharing the folder may still use some of them (it then builds once more).
 """
 
 from __future__ import annotations
@@ -77,8 +78,11 @@ def _stale() -> dict[str, list[Path]]:
     from . import __version__
     from .compiled.build import stale_artefacts
 
+    from .cache import JsonRecords
+
     other = [f for d in root().glob("v*") if d.is_dir() and d.name != f"v{__version__}" for f in _files(d)]
-    return {"compiled kernels": stale_artefacts(), "other flexarm versions": other}
+    return {"compiled kernels": stale_artefacts(), "controller designs": JsonRecords(root() / "designs").stale_records(),
+            "other flexarm versions": other}
 
 
 def inventory() -> list[CachePart]:
@@ -103,8 +107,8 @@ def inventory() -> list[CachePart]:
 
 
 def prune() -> tuple[int, int]:
-    """Remove the files this installation never uses (stale compiled kernels, other flexarm versions' caches);
-    returns (files removed, bytes freed)."""
+    """Remove the files this installation never uses (stale compiled kernels, controller designs computed by
+    other code, other flexarm versions' caches); returns (files removed, bytes freed)."""
     count = freed = 0
     for files in _stale().values():
         for f in files:

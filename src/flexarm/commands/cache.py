@@ -10,7 +10,7 @@ def add_arguments(parser) -> None:
     what = parser.add_mutually_exclusive_group()
     what.add_argument("--prune", action="store_true",
                       help="remove what this installation never uses (kernels of other flexarm, numba or CPU "
-                           "versions; other flexarm versions' caches)")
+                           "versions; designs computed by other code; other flexarm versions' caches)")
     what.add_argument("--clear", action="store_true",
                       help="remove everything (rebuilt on demand: the next compiled run compiles again)")
 
