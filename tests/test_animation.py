@@ -253,7 +253,12 @@ def test_goal_is_the_references_final_value_and_the_moving_reference_tip_follows
     anim.draw(0.25)
     x, y, z = anim.reference.get_data_3d()
     np.testing.assert_allclose(np.ravel([x, z, -y]), (g.L1 + 1.125) * frame[0], atol=1e-12)
-    assert ArmAnimator(ArmGeometry.from_run(viewer_runs["case1"]), None, SMALL).reference is None  # a step
+    x, y, z = anim.reference_line.get_data_3d()  # the whole planned path, start to goal, though the run is shorter
+    assert g.t[-1] < g.reference.end_time
+    np.testing.assert_allclose([x[0], z[0], -y[0]], [g.L1 + 1.0, 0, 0], atol=1e-12)
+    np.testing.assert_allclose([x[-1], z[-1], -y[-1]], g.goal_position(), atol=1e-12)
+    step = ArmAnimator(ArmGeometry.from_run(viewer_runs["case1"]), None, SMALL)
+    assert step.reference is None and step.reference_line is None  # a step: the goal star says it all
 
 
 def test_a_shaped_reference_is_rebuilt_from_the_shapers_the_run_recorded(viewer_runs):

@@ -9,7 +9,8 @@ Each frame shows the pivot, beam 1, the part of beam 2 inside it, the protruding
 of the run's model (:class:`~flexarm.viz.geometry.ArmGeometry`; in case 1 beam 1 and the overlap bend too,
 and the protruding part leaves beam 1's deflected end with its slope) with the deflection times the scale,
 the undeflected protruding part for comparison, the payload, the tip's path so far, the goal (the tip at the
-reference's final value), for a moving reference (a profile or a shaped step) the tip at its current value,
+reference's final value), for a moving reference (a profile or a shaped step) its whole tip path (dashed) and
+the tip at its current value,
 the time, r/θ/φ and the deflection scale.  Frame k
 shows simulated time t0 + k·speed/fps (the coordinates linearly interpolated between samples), so the video
 lasts (t_end − t0)/speed seconds.
@@ -126,8 +127,12 @@ class ArmAnimator:
         if goal is not None:
             ax.plot(*_to_plot(goal), "*", color=c["goal"], ms=13, zorder=4, label="goal (reference's final value)")
         self.reference_path = g.reference_tip_path() if g.reference_moves() else None
-        self.reference = None
+        self.reference = self.reference_line = None
         if self.reference_path is not None:
+            # the whole planned path, faint, under the marker that moves along it
+            plan = g.reference_tip_path(g.reference_plan_times())
+            self.reference_line, = ax.plot(*_to_plot(plan), "--", color=c["goal"], lw=0.9, alpha=0.6, zorder=2,
+                                           label="reference tip path")
             self.reference, = ax.plot([], [], [], "o", mfc="none", mec=c["goal"], mew=1.5, ms=9, zorder=4,
                                       label="reference tip (moving)")
         self.path, = ax.plot([], [], [], "-", color=c["path"], lw=1.0, zorder=3, label="tip path")

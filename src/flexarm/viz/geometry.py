@@ -313,9 +313,19 @@ class ArmGeometry:
         return self.reference is not None and not (type(self.reference) is StepReference
                                                    and float(self.reference.start) <= float(self.t[0]))
 
+    def reference_plan_times(self, count: int = 400) -> np.ndarray:
+        """Times (s) at which to draw the moving reference's whole tip path: from the run's start to the later of
+        its end and the reference's (a run shorter than its reference still shows where the plan goes)."""
+        end = float(self.t[-1])
+        ref_end = getattr(self.reference, "end_time", None)
+        if ref_end is not None and np.isfinite(ref_end):
+            end = max(end, float(ref_end))
+        return np.linspace(float(self.t[0]), end, count)
+
     def bounds(self, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
         """Smallest and largest inertial coordinates (I, J, K) of everything drawn over the run (pivot, both
-        beams with the deflection times ``scale``, tip path, goal, moving reference), each shape (3,), m."""
+        beams with the deflection times ``scale``, tip path, goal, the moving reference's whole path), each
+        shape (3,), m."""
         q = self.q[:: max(1, len(self.t) // 400)]
         parts = self.parts(q, scale)
         pts = [np.zeros((1, 3)), parts["beam1"].reshape(-1, 3), parts["inside"].reshape(-1, 3),
@@ -324,7 +334,7 @@ class ArmGeometry:
         if goal is not None:
             pts.append(goal[None, :])
         if self.reference_moves():
-            pts.append(self.reference_tip_path())
+            pts.append(self.reference_tip_path(self.reference_plan_times()))
         pts = np.concatenate(pts)
         pts = pts[np.all(np.isfinite(pts), axis=1)]
         return pts.min(axis=0), pts.max(axis=0)
