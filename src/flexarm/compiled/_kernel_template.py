@@ -114,6 +114,19 @@ def _dense_output(t, W, oF, oyo, nx, out, oo):
 
 
 @_small
+def _tableau_sum(W, CI, CF, itab, row, oK, nx, od):
+    """W[od:od+nx] = sum_j a_j K[j] over the nonzero entries of tableau row ``row`` (CI_I_TABLEAU), in the order
+    of its columns, accumulated in place (one vectorisable pass over the state per coefficient)."""
+    lr, fr = CI[itab + 2 * row], CI[itab + 2 * row + 1]
+    for i in range(nx):
+        W[od + i] = 0.0
+    for c in range(CI[lr]):
+        ok, a_c = oK + CI[lr + 1 + c] * nx, CF[fr + c]
+        for i in range(nx):
+            W[od + i] += W[ok + i] * a_c
+
+
+@_small
 def _sensor_coordinate(c, ip, fp, xo, W, CF, CI):
     """CoordinateSensor: channel c is q[i] of the c-th listed coordinate CI[ip + c]."""
     return W[xo + CI[ip + c]]
@@ -693,15 +706,8 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                 for i in range(nx):
                     W[oK + i] = W[of + i]
                 row, dest, base, t_base, h_eval = 1, oK + nx, oy, t, h
-            # X = base + (sum_j a_j K[j]) h_eval, the sum in the order of the tableau's columns (accumulated in
-            # X itself: one vectorisable pass over the state per coefficient)
-            lr, fr = CI[itab + 2 * row], CI[itab + 2 * row + 1]
-            for i in range(nx):
-                W[oX + i] = 0.0
-            for c in range(CI[lr]):
-                ok, a_c = oK + CI[lr + 1 + c] * nx, CF[fr + c]
-                for i in range(nx):
-                    W[oX + i] += W[ok + i] * a_c
+            # X = base + (sum_j a_j K[j]) h_eval, the sum in the order of the tableau's columns
+            _tableau_sum(W, CI, CF, itab, row, oK, nx, oX)
             for i in range(nx):
                 W[oX + i] = W[base + i] + W[oX + i] * h_eval
             t_eval = t_base + CF[fc + row] * h_eval
@@ -792,14 +798,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
             # the two error estimates sum_j K[j] E5[j] and sum_j K[j] E3[j] per state (into the scratch)
             osc = CI[CI_W_SCR]
             for e in range(2):
-                lr, fr = CI[itab + 2 * (E5_ROW + e)], CI[itab + 2 * (E5_ROW + e) + 1]
-                oe = osc + e * nx
-                for i in range(nx):
-                    W[oe + i] = 0.0
-                for c in range(CI[lr]):
-                    ok, a_c = oK + CI[lr + 1 + c] * nx, CF[fr + c]
-                    for i in range(nx):
-                        W[oe + i] += W[ok + i] * a_c
+                _tableau_sum(W, CI, CF, itab, E5_ROW + e, oK, nx, osc + e * nx)
             n5 = 0.0
             n3 = 0.0
             for i in range(nx):
@@ -909,14 +908,8 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
             W[oF + nx + i] = h * W[oK + i] - delta
             W[oF + 2 * nx + i] = 2.0 * delta - h * (W[oK + n_stages * nx + i] + W[oK + i])
         for rr in range(4):  # F[3 + rr] = h sum_j D[rr, j] K[j]
-            lr, fr = CI[itab + 2 * (DENSE_ROW + rr)], CI[itab + 2 * (DENSE_ROW + rr) + 1]
             od = oF + (3 + rr) * nx
-            for i in range(nx):
-                W[od + i] = 0.0
-            for c in range(CI[lr]):
-                ok, a_c = oK + CI[lr + 1 + c] * nx, CF[fr + c]
-                for i in range(nx):
-                    W[od + i] += a_c * W[ok + i]
+            _tableau_sum(W, CI, CF, itab, DENSE_ROW + rr, oK, nx, od)
             for i in range(nx):
                 W[od + i] = h * W[od + i]
         IW[IW_DENSE_READY] = 1
