@@ -89,6 +89,35 @@ def test_modal_damping_gives_the_reference_rhs(n, rng):
         assert np.max(np.abs(effect[flexible])) > 1e-5 * np.max(np.abs(want[flexible]))  # far above 1e-12
 
 
+def test_case1_modal_damping_gives_the_reference_rhs(rng):
+    """Case 1 has no closed form of its bending stiffness: the kernel probes the generated elastic force for it,
+    as ModalDamping.stiffness does (both beams' modes in each direction, the overlap's coupling included)."""
+    plant, reference, fast = _loops(["arm.damping_ratio=[0.3, 0.05, 0.12, 0.08]"], scenario="base-case1")
+    assert [e.name for e in plant.force_elements] == ["structural_damping"]
+    assert len(plant.force_elements[0].groups[0]) == 4  # n1 + n2 modes bend together in each direction
+    for r in (0.4, 1.0, 1.6, 1.95):
+        x = _state(rng, plant, r, rng.normal(0, 0.3))
+        t = rng.uniform(0.0, 2.0)
+        want, effect = _element_effect(reference, t, x)
+        got = fast.derivative(t, x)
+        # the kernel solves each direction's eigenproblem by Jacobi, the reference by LAPACK's eigh: with four
+        # coupled modes per direction (both beams) they agree to ~1e-9 of the damping force (measured 4e-11 to
+        # 1.2e-9 over the stroke), ~1e-11 of the derivative; the undamped case-1 kernel to ~6e-13
+        np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-10 * np.max(np.abs(want)))
+        flexible = slice(plant.dof + 3, 2 * plant.dof)
+        assert np.max(np.abs(got - want)[flexible]) <= 1e-8 * np.max(np.abs(effect[flexible]))
+        assert np.max(np.abs(effect[flexible])) > 1e-5 * np.max(np.abs(want[flexible]))
+
+
+def test_a_damped_case1_arm_runs_compiled_and_agrees_with_the_reference_path():
+    overrides = ["solver.t_end=0.1", "arm.damping_ratio=0.05"]
+    res = run(load_scenario("base-case1", overrides))
+    assert res.solver_stats["backend"] == "compiled" and "fallback_reason" not in res.solver_stats
+    ref = run(load_scenario("base-case1", [*overrides, "solver.backend=reference"]))
+    for c in ("r", "theta", "F_c", *[c for c in res.data if c.startswith("q") and not c.endswith("_dot")][:4]):
+        assert np.max(np.abs(res[c] - ref[c])) <= 1e-6 * np.max(np.abs(ref[c])), c
+
+
 def test_physical_run_takes_the_reference_steps_on_the_compiled_path():
     """base-physical into the upper stop (contact at t ≈ 0.73 s): with SciPy's step rule the compiled DOP853
     takes the reference's steps up to the contact (agreement to rounding propagation: 1e-8 relative in q12); the contact is a kink of the right-hand
@@ -153,10 +182,6 @@ def test_what_the_kernel_cannot_evaluate_keeps_the_reference_path_with_a_reason(
     reason = compiled.unsupported_reason(plant, build_controller(config, plant))
     assert "user_spring" in reason and "end_stop" not in reason
     assert "user_spring" in compiled_unsupported_reason(plant)
-    # case 1's bending stiffness has no closed form in r: its damping keeps the reference path
-    case1 = load_scenario("base-case1", ["arm.damping_ratio=0.02"])
-    plant = FlexibleArm.from_config(case1)
-    assert "structural damping" in compiled.unsupported_reason(plant, build_controller(case1, plant))
 
 
 def test_base_physical_runs_on_the_compiled_rhs_with_the_reference_contacts():

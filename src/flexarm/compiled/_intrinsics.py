@@ -233,17 +233,18 @@ class _Emitter:
         impl = self.context.get_function(fn, signature(self.f64, *argtypes))
         return impl(self.builder, args)
 
-    def emit(self, block, store):
+    def emit(self, block, store, wanted=None):
         for arg, names in block.arguments:
             for k, name in enumerate(names):
                 self.env[name] = ("f", self.load(arg, k))
         for name, expr in block.body:
             self.env[name] = self.value(expr)
         for flat, expr in block.outputs:
-            store(flat, self._float(self.value(expr)))
+            if wanted is None or flat in wanted:  # (the subexpressions only the others use are dead: LLVM drops them)
+                store(flat, self._float(self.value(expr)))
 
 
-def equation_intrinsic(source: str, names: tuple, weighted_rows: str | None = None):
+def equation_intrinsic(source: str, names: tuple, weighted_rows: str | None = None, outputs: tuple | None = None):
     """A numba intrinsic ``f(x, x_offset, p, p_offset, out, out_offsets[, weights, w_offset])`` computing the
     generated functions ``names`` (e.g. ``("mass_matrix", "inertial_forces", "generalized_forces")``) of the
     module text ``source``.
@@ -256,6 +257,9 @@ def equation_intrinsic(source: str, names: tuple, weighted_rows: str | None = No
     operations the blocks have in common (``sin θ``, ``1/r``, …: the same operation on the same operands gives
     the same bits) without having to prove that ``out`` and ``x`` do not overlap.  The blocks are parsed when
     the intrinsic is first compiled, never when a cached kernel is loaded.
+
+    ``outputs`` (one block only): the flat output indices to compute, stored in that order at
+    ``out[out_offsets[0] + k]`` (e.g. one row of ``generalized_forces``); the others are not computed.
 
     ``weighted_rows`` (the name of the last block, e.g. ``"generalized_forces"``, shape (rows, n)): that block
     is not stored; instead the previous block (``inertial_forces``, shape (n,)) is stored as
@@ -270,6 +274,9 @@ def equation_intrinsic(source: str, names: tuple, weighted_rows: str | None = No
     names = tuple(names)
     if weighted_rows is not None and (len(names) < 2 or names[-1] != weighted_rows):
         raise ValueError("weighted_rows must name the last block, after the block it is added to")
+    if outputs is not None and (len(names) != 1 or weighted_rows is not None):
+        raise ValueError("outputs selects the entries of a single block")
+    position = None if outputs is None else {int(flat): k for k, flat in enumerate(outputs)}
 
     def codegen(context, builder, sig, args):
         blocks = [parse_block(source, name) for name in names]
@@ -296,7 +303,11 @@ def equation_intrinsic(source: str, names: tuple, weighted_rows: str | None = No
 
             base = builder.extract_value(offsets, b) if b < count else None
             emitter = _Emitter(context, builder, load)
-            emitter.emit(block, lambda flat, value, base=base, b=b: stores.append((b, base, flat, value)))
+            if position is None:
+                emitter.emit(block, lambda flat, value, base=base, b=b: stores.append((b, base, flat, value)))
+            else:
+                emitter.emit(block, lambda flat, value, base=base, b=b: stores.append((b, base, position[flat], value)),
+                             wanted=position)
         if weighted_rows is not None:
             weights, wo = args[6], args[7]
             wdata = _data_pointer(context, builder, sig.args[6], weights)

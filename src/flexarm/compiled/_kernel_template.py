@@ -469,17 +469,58 @@ ELEMENT_SIGNATURE = _i64(_i64, _i64, _i64, _i64, _i64, _i64, _pf, _pf, _pi)
 _call_element = _call_intrinsic(ELEMENT_SIGNATURE)
 
 
+# The generated elastic force alone (its row of generalized_forces), for the stiffness of a model that has no
+# closed form of it (case 1): K = -dQ_el/dq_f, the force being linear in the flexible coordinates.
+_elastic_force = (_equation_intrinsic(EOM_SOURCE, ("generalized_forces",),
+                                      outputs=tuple(ELASTIC_ROW * DOF + i for i in range(DOF)))
+                  if ELASTIC_ROW >= 0 else None)
+
+
 def _element_modal_damping(e_ip, e_fp, oX, om, oap, oes, W, CF, CI):
     """ModalDamping (ELEMENT_MODAL_DAMPING): its generalized force added to W[oap:]; RHS_SINGULAR when a
-    direction's mass block is not positive definite (the force is then computed with a unit pivot)."""
+    direction's mass block is not positive definite (the force is then computed with a unit pivot).
+
+    int parameters: index of r, number of directions, ``probed``; if probed, the count and indices of every
+    flexible coordinate; then per direction its size and coordinates.  float parameters per direction: the
+    coefficients k_i of K_ii = k_i / r³ (not probed) and the ratios ζ_i.
+    """
     dof = DOF
     code = RHS_OK
     # ModalDamping: per direction g, Q_g = -C q̇_g with C = M_gg Φ diag(2 ζ_i ω_i) Φᵀ M_gg and
-    # K φ = ω² M_gg φ, K = diag(k_i / r³).  With M_gg = L Lᵀ (Cholesky) and L⁻¹ K L⁻ᵀ = V Λ Vᵀ
+    # K φ = ω² M_gg φ, K = diag(k_i / r³) (case 2) or probed.  With M_gg = L Lᵀ (Cholesky) and L⁻¹ K L⁻ᵀ = V Λ Vᵀ
     # (cyclic Jacobi, ascending), Φ = L⁻ᵀ V and M_gg Φ = L V =: G: Q_g = -G diag(2 ζ_i √λ_i) Gᵀ q̇_g.
     e_r3 = W[oX + CI[e_ip]] ** 3.0
-    e_ii = e_ip + 2
+    probed = CI[e_ip + 2]
+    e_ii = e_ip + 3
     e_ff = e_fp
+    nfx = 0
+    oD = oes
+    if probed:
+        # ModalDamping.stiffness of a model without a closed form: D[:, j] = Q_el(base) - Q_el(base + e_j) over
+        # the flexible coordinates j, base = q with every flexible coordinate 0 and q̇ = 0; K = (D + Dᵀ) / 2
+        nfx = CI[e_ip + 3]
+        ifx = e_ip + 4
+        e_ii = ifx + nfx
+        oxp = oD + nfx * nfx
+        of0, ofj = oxp + 2 * dof, oxp + 3 * dof
+        oes = oxp + 4 * dof  # the directions' scratch after the probes'
+        for i in range(dof):
+            W[oxp + i] = W[oX + i]
+            W[oxp + dof + i] = 0.0
+        for c in range(nfx):
+            W[oxp + CI[ifx + c]] = 0.0
+        for pj in range(-1, nfx):  # one evaluation site: the elastic force's code is emitted once
+            if pj >= 0:
+                W[oxp + CI[ifx + pj]] = 1.0
+            _elastic_force(W, oxp, CF, CI[CI_F_P], W, (ofj,))
+            if pj < 0:
+                for i in range(dof):
+                    W[of0 + i] = W[ofj + i]
+            else:
+                W[oxp + CI[ifx + pj]] = 0.0
+                for a in range(nfx):
+                    W[oD + a * nfx + pj] = W[of0 + CI[ifx + a]] - W[ofj + CI[ifx + a]]
+    e_pos = 0  # position of the direction's first coordinate among the flexible ones
     for e_g in range(CI[e_ip + 1]):
         e_n = CI[e_ii]
         e_ix = e_ii + 1
@@ -505,13 +546,31 @@ def _element_modal_damping(e_ip, e_fp, oX, om, oap, oes, W, CF, CI):
                 for kk in range(c, i):
                     sm -= W[oLg + i * e_n + kk] * W[oGg + kk * e_n + c]
                 W[oGg + i * e_n + c] = sm / W[oLg + i * e_n + i] if i >= c else 0.0
-        for i in range(e_n):  # B = L⁻¹ K L⁻ᵀ (symmetric), V = I
-            for j in range(e_n):
-                sm = 0.0
-                for kk in range(min(i, j) + 1):
-                    sm += W[oGg + i * e_n + kk] * (CF[e_ff + kk] / e_r3) * W[oGg + j * e_n + kk]
-                W[oBg + i * e_n + j] = sm
-                W[oVg + i * e_n + j] = 1.0 if i == j else 0.0
+        if probed:  # B = L⁻¹ K L⁻ᵀ with the probed K: T = L⁻¹ K (in V's place), B = T L⁻ᵀ, V = I
+            for i in range(e_n):
+                for j in range(e_n):
+                    sm = 0.0
+                    for kk in range(i + 1):
+                        a, b = e_pos + kk, e_pos + j
+                        sm += W[oGg + i * e_n + kk] * (0.5 * (W[oD + a * nfx + b] + W[oD + b * nfx + a]))
+                    W[oVg + i * e_n + j] = sm
+            for i in range(e_n):
+                for j in range(e_n):
+                    sm = 0.0
+                    for kk in range(j + 1):
+                        sm += W[oVg + i * e_n + kk] * W[oGg + j * e_n + kk]
+                    W[oBg + i * e_n + j] = sm
+            for i in range(e_n):
+                for j in range(e_n):
+                    W[oVg + i * e_n + j] = 1.0 if i == j else 0.0
+        else:
+            for i in range(e_n):  # B = L⁻¹ K L⁻ᵀ (symmetric), V = I
+                for j in range(e_n):
+                    sm = 0.0
+                    for kk in range(min(i, j) + 1):
+                        sm += W[oGg + i * e_n + kk] * (CF[e_ff + kk] / e_r3) * W[oGg + j * e_n + kk]
+                    W[oBg + i * e_n + j] = sm
+                    W[oVg + i * e_n + j] = 1.0 if i == j else 0.0
         for sweep in range(50):  # cyclic Jacobi: rotations zero B[p, q], accumulated in V
             off = 0.0
             for i in range(e_n):
@@ -568,19 +627,21 @@ def _element_modal_damping(e_ip, e_fp, oX, om, oap, oes, W, CF, CI):
                 for kk in range(i + 1):
                     sm += W[oLg + i * e_n + kk] * W[oVg + kk * e_n + j]
                 W[oGg + i * e_n + j] = sm
+        ozeta = e_ff if probed else e_ff + e_n  # the ζ_i of the direction
         for j in range(e_n):  # y = diag(2 ζ_j ω_j) Gᵀ q̇_g, ω_j = √max(λ_j, 0)
             sm = 0.0
             for i in range(e_n):
                 sm += W[oGg + i * e_n + j] * W[oX + dof + CI[e_ix + i]]
             lv = W[olam + j]
-            W[oyg + j] = sm * (2.0 * CF[e_ff + e_n + j] * _math.sqrt(lv if lv > 0.0 else 0.0))
+            W[oyg + j] = sm * (2.0 * CF[ozeta + j] * _math.sqrt(lv if lv > 0.0 else 0.0))
         for i in range(e_n):  # applied_g -= G y
             sm = 0.0
             for j in range(e_n):
                 sm += W[oGg + i * e_n + j] * W[oyg + j]
             W[oap + CI[e_ix + i]] -= sm
         e_ii = e_ix + e_n
-        e_ff += 2 * e_n
+        e_ff += e_n if probed else 2 * e_n
+        e_pos += e_n
     return code
 
 

@@ -41,8 +41,9 @@ SENSOR_STRAIN = 2  # root bending strains ε_V, ε_W (RootStrainGauges)
 SENSOR_STRAIN_RATE = 3  # their rates ε̇_V, ε̇_W (RootStrainGauges with rates=True)
 # Force-element kinds (flexarm.elements; packers: flexarm.compiled.loop.ELEMENT_PACKERS).
 ELEMENT_END_STOP = 0  # elastic end stops on r (ElasticEndStops): ints (index of r), floats (r_min, r_max, k, c)
-ELEMENT_MODAL_DAMPING = 1  # modal structural damping (ModalDamping): ints (groups, then per group: size, its
-#                            indices), floats (per group: the stiffness coefficients k_i of K_ii = k_i / r³, ζ_i)
+ELEMENT_MODAL_DAMPING = 1  # modal structural damping (ModalDamping): ints (index of r, groups, probed, [if probed:
+#                            count and indices of the flexible coordinates], per group: size, its indices), floats
+#                            (per group: the coefficients k_i of K_ii = k_i / r³ unless probed, ζ_i)
 ELEMENT_REC = 4  # kind, CI offset of int parameters, CF offset of float parameters, address of its part (or 0)
 #: Element kinds computed by a part of the kernel of their own, compiled on first use (the template's PARTS).
 ELEMENT_PARTS = {ELEMENT_MODAL_DAMPING: "modal_damping"}

@@ -242,12 +242,23 @@ def assemble(eom_text: str, what: str) -> tuple[str, str]:
         f"# Compiled closed loop for {what}, ASSEMBLED by flexarm.compiled.build; do not edit.\n"
         "# EOM_SOURCE: the generated equations, verbatim (emitted as LLVM IR by flexarm.compiled._intrinsics).\n"
         f"EOM_SOURCE = {eom_text!r}\n"
-        f"DOF = {_dof_of(eom_text)}\n\n"
+        f"DOF = {_dof_of(eom_text)}\n"
+        f"ELASTIC_ROW = {_elastic_row_of(eom_text)}  # row of generalized_forces that is the elastic force (-1: none)\n\n"
     )
     text = header + "# " + "-" * 70 + " kernel (flexarm/compiled/_kernel_template.py)\n" + kernel_text
     extra = "".join(p.read_text(encoding="utf-8") for p in KERNEL_SOURCES[1:])
     digest = hashlib.sha256((text + extra + _toolchain()).encode("utf-8")).hexdigest()[:16]
     return text, digest
+
+
+def _elastic_row_of(eom_text: str) -> int:
+    """Index of ``"elastic"`` in the generated module's FORCE_TERMS (a line ``FORCE_TERMS = (...)``), or -1."""
+    import ast
+    import re
+
+    found = re.search(r"^FORCE_TERMS = (.+)$", eom_text, re.MULTILINE)
+    terms = tuple(ast.literal_eval(found.group(1))) if found else ()
+    return terms.index("elastic") if "elastic" in terms else -1
 
 
 def _dof_of(eom_text: str) -> int:

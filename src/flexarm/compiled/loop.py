@@ -123,30 +123,44 @@ def _pack_end_stops(element, k, plant):
 
 
 def _pack_modal_damping(element, k, plant):
-    """ModalDamping: per direction its coordinates, the coefficients k_i of its bending stiffness K_ii(r) = k_i / r³
-    (the element's own ``stiffness`` at r = 1 m, checked to scale as 1/r³ and to be diagonal in the direction) and
-    its ζ_i; the kernel solves K φ = ω² M φ at each evaluation (M from the generated equations)."""
+    """ModalDamping: per direction its coordinates and ζ_i, and its bending stiffness either as the coefficients
+    k_i of K_ii(r) = k_i / r³ (case 2: the element's own ``stiffness`` at r = 1 m, checked to scale as 1/r³ and to
+    be diagonal in the direction) or, for a model without that closed form (case 1), probed in the kernel from
+    the generated elastic force exactly as ``ModalDamping.stiffness`` does; the kernel solves K φ = ω² M φ at
+    each evaluation (M from the generated equations)."""
     name = type(element.model).__name__
-    if not (hasattr(element.model, "bending_stiffness") and element._by_r):
-        raise _Unsupported(f"structural damping of {name} runs on the reference path: its bending stiffness has "
-                           "no closed form in r (the kernel has K(r) = diag(k_i) / r³ only)")
-    q = np.zeros(plant.dof)
-    q[0] = 1.0
-    K1 = element.stiffness(q)
-    q[0] = 2.0
-    K2 = element.stiffness(q)
-    ints, floats, largest = [0, len(element.groups)], [], 0
-    for g in element.groups:
-        block1, block2 = K1[np.ix_(g, g)], K2[np.ix_(g, g)]
-        diagonal = np.diag(block1)
-        if (np.any(block1 != np.diag(diagonal)) or not np.allclose(8.0 * block2, block1, rtol=1e-13, atol=0.0)
-                or len(element.ratios) < len(g)):
-            raise _Unsupported(f"structural damping of {name}: its bending stiffness is not diag(k_i) / r³ "
-                               "(the kernel's form); it runs on the reference path")
-        ints += [len(g), *(int(i) for i in g)]
-        floats += [*diagonal, *element.ratios[: len(g)]]
-        largest = max(largest, len(g))
-    return k.ELEMENT_MODAL_DAMPING, ints, floats, 4 * largest * largest + 2 * largest
+    groups = [[int(i) for i in g] for g in element.groups]
+    if any(len(element.ratios) < len(g) for g in groups):
+        raise _Unsupported(f"structural damping of {name}: fewer damping ratios than modes in a direction")
+    largest = max((len(g) for g in groups), default=0)
+    scratch = 4 * largest * largest + 2 * largest
+    if hasattr(element.model, "bending_stiffness") and element._by_r:
+        q = np.zeros(plant.dof)
+        q[0] = 1.0
+        K1 = element.stiffness(q)
+        q[0] = 2.0
+        K2 = element.stiffness(q)
+        ints, floats = [0, len(groups), 0], []
+        closed_form = True
+        for g in groups:
+            block1, block2 = K1[np.ix_(g, g)], K2[np.ix_(g, g)]
+            diagonal = np.diag(block1)
+            if np.any(block1 != np.diag(diagonal)) or not np.allclose(8.0 * block2, block1, rtol=1e-13, atol=0.0):
+                closed_form = False
+                break
+            ints += [len(g), *g]
+            floats += [*diagonal, *element.ratios[: len(g)]]
+        if closed_form:
+            return k.ELEMENT_MODAL_DAMPING, ints, floats, scratch
+    if "elastic" not in tuple(getattr(plant.eom, "FORCE_TERMS", ())):
+        raise _Unsupported(f"structural damping of {name}: its equations have no elastic force term to take the "
+                           "stiffness from; it runs on the reference path")
+    flex = [i for g in groups for i in g]
+    ints, floats = [0, len(groups), 1, len(flex), *flex], []
+    for g in groups:
+        ints += [len(g), *g]
+        floats += [*element.ratios[: len(g)]]
+    return k.ELEMENT_MODAL_DAMPING, ints, floats, len(flex) ** 2 + 4 * plant.dof + scratch
 
 
 def _element_packers():
