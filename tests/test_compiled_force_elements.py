@@ -110,8 +110,8 @@ def test_case1_modal_damping_gives_the_reference_rhs(rng):
 
 
 def test_a_damped_case1_arm_runs_compiled_and_agrees_with_the_reference_path():
-    # 30 ms: the reference path takes ~100 s of CPU per simulated second here (what the kernel part saves)
-    overrides = ["solver.t_end=0.03", "solver.output_step=0.001", "arm.damping_ratio=0.05"]
+    # 10 ms: the reference path takes ~100 s of CPU per simulated second here (what the kernel part saves)
+    overrides = ["solver.t_end=0.01", "solver.output_step=0.0005", "arm.damping_ratio=0.05"]
     res = run(load_scenario("base-case1", overrides))
     assert res.solver_stats["backend"] == "compiled" and "fallback_reason" not in res.solver_stats
     ref = run(load_scenario("base-case1", [*overrides, "solver.backend=reference"]))
