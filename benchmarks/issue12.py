@@ -210,7 +210,7 @@ def main(argv=None) -> int:
         print("\n[kernel]", flush=True)
         kernel_rows(table, args.repeat)
         print("\n[sweeps]", flush=True)
-        sweep_rows(table, max(1, args.repeat // 2))
+        sweep_rows(table, args.repeat)  # pairs of 1- and 2-worker sweeps: the ratio is the noisiest figure
         if not args.no_reproduce:
             print("\n[reproduce]", flush=True)
             reproduce_row(table, args.repeat, args.study, tmp)
