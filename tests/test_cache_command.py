@@ -65,11 +65,17 @@ def test_prune_removes_only_what_this_installation_never_loads(cache, capsys):
     assert sorted(f.name for f in (root / "designs").iterdir()) == ["lqr-current.json"]
 
 
-def test_clear_removes_everything(cache, capsys):
+def test_clear_removes_everything_flexarm_keeps_and_nothing_else(cache, capsys):
     root, *_ = cache
+    # FLEXARM_CACHE may point at a folder other programs use too: what flexarm did not make there stays
+    (root / "notes.txt").write_text("not flexarm's")
+    (root / "vscode-server").mkdir()
+    (root / "vscode-server" / "state.json").write_text("{}")
+    (root / "v2.0").mkdir()  # a version-like name that holds no kernels nor equations
     assert main(["cache", "--clear"]) == 0
     assert "removed 15 files (178.1 kB)" in capsys.readouterr().out
-    assert list(root.iterdir()) == []
+    assert sorted(p.name for p in root.iterdir()) == ["notes.txt", "v2.0", "vscode-server"]
+    assert (root / "vscode-server" / "state.json").exists()
 
 
 def test_prune_and_clear_together_is_a_usage_error(cache, capsys):

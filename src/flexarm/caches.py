@@ -22,6 +22,7 @@ environment sharing the folder may still use some of them (it then builds once m
 
 from __future__ import annotations
 
+import re
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -73,6 +74,18 @@ def root() -> Path:
     return cache_dir()
 
 
+_VERSION_FOLDER = re.compile(r"v\d+(\.\d+)+[0-9A-Za-z.+-]*")
+
+
+def _version_folders() -> list[Path]:
+    """The per-version folders flexarm made in the cache folder (``v0.1.0``: a version name holding compiled
+    kernels or generated equations); nothing else there is touched, whatever ``FLEXARM_CACHE`` points at."""
+    if not root().is_dir():
+        return []
+    return [d for d in sorted(root().iterdir()) if d.is_dir() and _VERSION_FOLDER.fullmatch(d.name)
+            and ((d / "compiled").is_dir() or any(d.glob("eom_*.py")) or any(d.glob("lin_*.py")))]
+
+
 def _stale() -> dict[str, list[Path]]:
     """Part name -> the files of it this installation never uses."""
     from . import __version__
@@ -80,7 +93,7 @@ def _stale() -> dict[str, list[Path]]:
 
     from .cache import JsonRecords
 
-    other = [f for d in root().glob("v*") if d.is_dir() and d.name != f"v{__version__}" for f in _files(d)]
+    other = [f for d in _version_folders() if d.name != f"v{__version__}" for f in _files(d)]
     return {"compiled kernels": stale_artefacts(), "controller designs": JsonRecords(root() / "designs").stale_records(),
             "other flexarm versions": other}
 
@@ -119,20 +132,20 @@ def prune() -> tuple[int, int]:
                 continue
             count += 1
             freed += size
-    for d in root().glob("v*"):  # the emptied folders of other versions
-        _remove_empty_folders(d)
+    for d in _version_folders() + [d for d in root().glob("v*") if d.is_dir() and _VERSION_FOLDER.fullmatch(d.name)]:
+        _remove_empty_folders(d)  # the emptied folders of other versions
     return count, freed
 
 
 def clear() -> tuple[int, int]:
-    """Remove the whole cache folder's content (every part is rebuilt on demand); returns (files, bytes)."""
-    files = _files(root())
+    """Remove everything flexarm keeps in the cache folder (every part is rebuilt on demand): its version folders
+    and its controller designs, nothing else (``FLEXARM_CACHE`` may point at a folder shared with other
+    programs); returns (files, bytes)."""
+    folders = _version_folders() + ([root() / "designs"] if (root() / "designs").is_dir() else [])
+    files = [f for d in folders for f in _files(d)]
     size = _size(files)
-    for child in root().iterdir() if root().is_dir() else ():
-        if child.is_dir():
-            shutil.rmtree(child, ignore_errors=True)
-        else:
-            child.unlink(missing_ok=True)
+    for folder in folders:
+        shutil.rmtree(folder, ignore_errors=True)
     from .compiled.build import clear_cache
 
     clear_cache()  # and forget the kernels this process loaded from it
