@@ -25,9 +25,8 @@ import argparse
 import datetime
 import os
 import platform
-import statistics
-import time
 
+from _timing import medians
 from flexarm.compare import parse_controllers
 from flexarm.controllers import design_cache
 from flexarm.runner import build_controller, run
@@ -35,18 +34,6 @@ from flexarm.scenarios import load_scenario
 
 LABELS = "servo,servo+zvd,servo+strain,lqr,lqg"
 TARGET = 2.0
-
-
-def timed(fn, repeat):
-    """(median wall s, median CPU s, last result) of ``repeat`` calls of fn, after one untimed call."""
-    res = fn()
-    walls, cpus = [], []
-    for _ in range(repeat):
-        w0, c0 = time.perf_counter(), time.process_time()
-        res = fn()
-        walls.append(time.perf_counter() - w0)
-        cpus.append(time.process_time() - c0)
-    return statistics.median(walls), statistics.median(cpus), res
 
 
 def _cold(fn, *args):
@@ -78,10 +65,10 @@ def main() -> None:
     for c in parse_controllers(args.controllers):
         config = load_scenario("fast", [f"solver.t_end={t_end}", f"controller.type={c.controller}",
                                         f"shaper.type={c.shaper}"])
-        d_wall, d_cpu, controller = timed(lambda: build_controller(config), repeat)
-        c_wall, c_cpu, _ = timed(lambda: _cold(build_controller, config), repeat)
-        s_wall, s_cpu, res = timed(lambda: run(config, controller=controller), repeat)
-        t_wall, t_cpu, _ = timed(lambda: run(config), repeat)
+        d_cpu, d_wall, controller = medians(lambda: build_controller(config), repeat)
+        c_cpu, c_wall, _ = medians(lambda: _cold(build_controller, config), repeat)
+        s_cpu, s_wall, res = medians(lambda: run(config, controller=controller), repeat)
+        t_cpu, t_wall, _ = medians(lambda: run(config), repeat)
         rows.append({"label": c.label, "path": res.solver_stats.get("backend"),
                      "why": res.solver_stats.get("fallback_reason", ""), "steps": res.solver_stats["steps"],
                      "sim": (s_wall, s_cpu), "design": (d_wall, d_cpu), "cold": (c_wall, c_cpu),

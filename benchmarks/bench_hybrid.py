@@ -24,27 +24,16 @@ import time
 from pathlib import Path
 
 import numpy as np
-from scipy.signal import cont2discrete
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
+from _timing import medians as measure  # noqa: E402
 from flexarm.controllers import LinearController, ZeroInput
+from flexarm.controllers.implementation import rebuild, zoh_block
 from flexarm.events import EventAction, StateEvent
 from flexarm.runner import build_controller, build_plant, initial_state, run
 from flexarm.scenarios import load_scenario
 from flexarm.simulator import simulate
-
-
-def measure(fn, repeat):
-    """(median CPU s, median wall s, last result) of ``repeat`` calls after one warm-up."""
-    fn()
-    cpu, wall, out = [], [], None
-    for _ in range(repeat):
-        c0, w0 = time.process_time(), time.perf_counter()
-        out = fn()
-        cpu.append(time.process_time() - c0)
-        wall.append(time.perf_counter() - w0)
-    return statistics.median(cpu), statistics.median(wall), out
 
 
 def measure_pair(fa, fb, repeat):
@@ -60,11 +49,9 @@ def measure_pair(fa, fb, repeat):
 
 
 def zoh(servo: LinearController, T: float) -> LinearController:
-    nz = servo.n_block_states
-    Ad, Bd, Cd, Dd, _ = cont2discrete((servo.A, servo.B, servo.C, servo.D), T, method="zoh")
-    return LinearController(servo.reference, servo.sensors, servo.inputs, Ad, Bd, Cd, Dd, sample_time=T,
-                            state_names=servo.state_names[:nz], state_units=servo.state_units[:nz], axes=servo.axes,
-                            input_names=servo.input_names)
+    """The servo sampled every T s with its inputs held (the discretisation flexarm's sampled controllers use)."""
+    Ad, Bd = zoh_block(servo.A, servo.B, servo.C, servo.D, T)
+    return rebuild(servo, A=Ad, B=Bd, sample_time=T)
 
 
 class _Floor(StateEvent):

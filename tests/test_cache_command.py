@@ -57,12 +57,14 @@ def test_the_listing_names_each_part_with_its_size_and_what_is_unused(cache, cap
 
 def test_prune_removes_only_what_this_installation_never_loads(cache, capsys):
     root, current, stale, files, old_numba, other = cache
+    (root / "v2.0").mkdir()
     assert main(["cache", "--prune"]) == 0
     assert "removed 9 files (89.8 kB)" in capsys.readouterr().out
     kept = {name for name, f in files.items() if f.exists()}
     assert kept == {name for name in files if name.startswith(current)}
     assert not old_numba.exists() and not other.exists() and not (root / "v0.0.9").exists()
     assert sorted(f.name for f in (root / "designs").iterdir()) == ["lqr-current.json"]
+    assert (root / "v2.0").is_dir()  # a version-like folder flexarm did not make stays, even empty
 
 
 def test_clear_removes_everything_flexarm_keeps_and_nothing_else(cache, capsys):

@@ -89,9 +89,8 @@ def _version_folders() -> list[Path]:
 def _stale() -> dict[str, list[Path]]:
     """Part name -> the files of it this installation never uses."""
     from . import __version__
-    from .compiled.build import stale_artefacts
-
     from .cache import JsonRecords
+    from .compiled.build import stale_artefacts
 
     other = [f for d in _version_folders() if d.name != f"v{__version__}" for f in _files(d)]
     return {"compiled kernels": stale_artefacts(), "controller designs": JsonRecords(root() / "designs").stale_records(),
@@ -123,6 +122,7 @@ def prune() -> tuple[int, int]:
     """Remove the files this installation never uses (stale compiled kernels, controller designs computed by
     other code, other flexarm versions' caches); returns (files removed, bytes freed)."""
     count = freed = 0
+    folders = _version_folders()  # before their files go: an emptied one no longer looks like flexarm's
     for files in _stale().values():
         for f in files:
             try:
@@ -132,7 +132,7 @@ def prune() -> tuple[int, int]:
                 continue
             count += 1
             freed += size
-    for d in _version_folders() + [d for d in root().glob("v*") if d.is_dir() and _VERSION_FOLDER.fullmatch(d.name)]:
+    for d in folders:
         _remove_empty_folders(d)  # the emptied folders of other versions
     return count, freed
 

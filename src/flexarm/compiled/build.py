@@ -251,24 +251,34 @@ def assemble(eom_text: str, what: str) -> tuple[str, str]:
     return text, digest
 
 
-def _elastic_row_of(eom_text: str) -> int:
-    """Index of ``"elastic"`` in the generated module's FORCE_TERMS (a line ``FORCE_TERMS = (...)``), or -1."""
+def _module_constants(eom_text: str):
+    """The constants of a generated equations module's text (its top-level lines ``NAME = <literal>``: DOF,
+    N_MODES, CASE, FORCE_TERMS, ...) as attributes, without executing the module."""
     import ast
     import re
+    from types import SimpleNamespace
 
-    found = re.search(r"^FORCE_TERMS = (.+)$", eom_text, re.MULTILINE)
-    terms = tuple(ast.literal_eval(found.group(1))) if found else ()
+    found = {}
+    for name, value in re.findall(r"^([A-Z][A-Z0-9_]*) = (.+)$", eom_text, re.MULTILINE):
+        try:
+            found[name] = ast.literal_eval(value)
+        except (ValueError, SyntaxError):  # not a one-line literal
+            continue
+    return SimpleNamespace(**found)
+
+
+def _elastic_row_of(eom_text: str) -> int:
+    """Index of ``"elastic"`` in the generated module's FORCE_TERMS, or -1."""
+    terms = tuple(getattr(_module_constants(eom_text), "FORCE_TERMS", ()))
     return terms.index("elastic") if "elastic" in terms else -1
 
 
 def _dof_of(eom_text: str) -> int:
     """The DOF constant of a generated equations module's text (a line ``DOF = <int>``)."""
-    import re
-
-    found = re.search(r"^DOF = (\d+)$", eom_text, re.MULTILINE)
-    if found is None:
+    dof = getattr(_module_constants(eom_text), "DOF", None)
+    if not isinstance(dof, int):
         raise ValueError("the generated equations module has no DOF constant")
-    return int(found.group(1))
+    return dof
 
 
 @contextmanager
@@ -351,7 +361,7 @@ class Kernel:
         a C callback that only some runs need, loaded from the artefact cache or, on its first use with this
         model, toolchain and CPU, compiled (a few seconds) and cached beside the kernel."""
         if name not in self._parts:
-            if name not in OPTIMISATION_LEVEL or name in ("rhs", "kernel"):
+            if name not in _layout.ELEMENT_PARTS.values():
                 raise ValueError(f"no kernel part {name!r}")
             path = self.path.with_name(f"{self.path.stem}+{name}{self.path.suffix}")
             message = (f"flexarm: compiling the {name.replace('_', ' ')} part of the closed loop for {self._what} "
@@ -516,9 +526,7 @@ def _load_or_build(artefacts: Path, source: Path, text: str, message: str, names
 def current_kernel_stems() -> dict:
     """``{eom stem: artefact stem}`` of the kernels this installation would load, for every generated
     equations module it has (shipped, or generated into the cache): ``closed_loop_<eom>_<digest>`` with the
-    digest of today's template, toolchain and CPU.  Imports each generated module (no numba)."""
-    import importlib.util as util
-
+    digest of today's template, toolchain and CPU (computed from the modules' text; nothing is imported)."""
     from .. import __version__
     from ..generated import cache_dir as generated_cache
 
@@ -528,13 +536,11 @@ def current_kernel_stems() -> dict:
         for f in sorted(folder.glob("eom_*.py")):
             if f.stem in out:
                 continue
-            spec = util.spec_from_file_location(f"_flexarm_inventory_{f.stem}", f)
-            module = util.module_from_spec(spec)
+            text = f.read_text(encoding="utf-8")
             try:
-                spec.loader.exec_module(module)
-            except Exception:  # noqa: BLE001 (a damaged generated file: its kernels are not this installation's)
+                _, digest = assemble(text, describe_equations(_module_constants(text)))
+            except (ValueError, AttributeError):  # a damaged generated file: its kernels are not this installation's
                 continue
-            _, digest = assemble(f.read_text(encoding="utf-8"), describe_equations(module))
             out[f.stem] = f"closed_loop_{f.stem}_{digest}"
     return out
 

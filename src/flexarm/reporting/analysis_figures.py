@@ -208,7 +208,7 @@ def stability_study(config, out_dir, maps=None, points: int = 5, grids: dict | N
     for x_name, y_name in maps or DEFAULT_MAPS:
         marks = report_marks(config, x_name, y_name)
         xs, ys = grid(x_name, grids.get(x_name)), grid(y_name, grids.get(y_name))
-        step = progress
+        step, bar = progress, None
         if log is not None:
             log(f"stability over {x_name} x {y_name}: {len(xs)} x {len(ys)} grid, {points} operating points each")
             if progress is None:
@@ -218,7 +218,7 @@ def stability_study(config, out_dir, maps=None, points: int = 5, grids: dict | N
                                delay=2.0)
                 step = lambda done, total: bar.update(done)  # noqa: E731
         smap = stability_map(config, x_name, xs, y_name, ys, points=points, marks=marks, progress=step)
-        if log is not None and progress is None:
+        if bar is not None:
             bar.close()
         # a mark that is a scenario of its own is judged with its own configuration (its own gains)
         for name in list(smap.marks):

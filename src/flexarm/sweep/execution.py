@@ -32,6 +32,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .. import interrupts
 from ..analysis.metrics import MetricSettings
 from ..errors import ParameterError, check_real
 from .engine import (
@@ -45,7 +46,6 @@ from .engine import (
 )
 from .plan import Plan
 from .record import RunStore, model_fingerprint, write_sweep_json
-from .. import interrupts
 from .tables import write_tables
 from .worker import RunContext, warm_up, worker_identity
 

@@ -258,9 +258,10 @@ def write_sweep_json(directory, plan, state: str, outcome=None, extra: dict | No
     doc.update(jsonable(extra or {}))
     # The points last, one per line: json's indented output is its pure-Python encoder, which took most of
     # a sweep's bookkeeping time for thousands of points; a point per line is as readable.
-    head = json.dumps(doc, indent=1, allow_nan=False)
-    points = ",\n  ".join(json.dumps(point, allow_nan=False) for point in plan.point_docs())
-    text = f'{head[:-2]},\n "points": [\n  {points}\n ]\n}}\n' if points else f'{head[:-2]},\n "points": []\n}}\n'
+    head = json.dumps(doc, indent=1, allow_nan=False)  # ends with "\n}"
+    points = "".join(f"{',' if k else ''}\n  {json.dumps(point, allow_nan=False)}"
+                     for k, point in enumerate(plan.point_docs()))
+    text = f'{head[:-2]},\n "points": [{points}\n ]\n}}\n'
     atomic_write_text(Path(directory) / "sweep.json", text)
 
 

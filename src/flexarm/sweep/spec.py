@@ -48,7 +48,7 @@ import numpy as np
 from ..analysis.metrics import MetricSettings
 from ..errors import ParameterError, check_real, format_value
 from ..parameters import PARAMETER_DOCS, RunConfig, apply_overrides
-from ..parameters.config import _SECTIONS
+from ..parameters.config import _SECTIONS, _TOP_SPECS
 from ..results import jsonable
 from .sampling import SampleSpec
 
@@ -235,7 +235,7 @@ def run_id(config: RunConfig, memo: dict | None = None) -> str:
     with their base configuration, and the text is the same, piece by piece.
     """
     parts = []
-    for key in sorted(("name", "description", "plant") + _SECTIONS):
+    for key in sorted((*_TOP_SPECS, *_SECTIONS)):
         if key in _SECTIONS:
             obj = getattr(config, key)
             fragment = None if memo is None else memo.get(id(obj))
