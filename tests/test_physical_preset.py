@@ -102,11 +102,18 @@ def _cli(*args, cwd):
                           env=env, timeout=600)
 
 
-def test_cli_run_base_with_the_physical_preset_keeps_r_inside_the_stroke(tmp_path):
+def test_cli_run_base_with_the_physical_preset_keeps_r_inside_the_stroke(tmp_path, capsys):
+    """``flexarm run`` in this process (``flexarm.cli.main``, the console script's own entry): the same command,
+    folder and summary as a subprocess, without a second interpreter importing flexarm and loading the compiled
+    kernel again (~10 s of CPU); the exit statuses of a real subprocess are tested below (2) and in
+    test_run_folders.py / test_interrupts.py (0, 130)."""
+    from flexarm.cli import main
+
     out = tmp_path / "phys"
-    done = _cli("run", "base", "--set", "model.preset=physical", "--set", "solver.t_end=1.2", "--out", str(out),
-                "--no-figures", cwd=tmp_path)
-    assert done.returncode == 0, done.stderr
+    status = main(["run", "base", "--set", "model.preset=physical", "--set", "solver.t_end=1.2", "--out", str(out),
+                   "--no-figures"])
+    done = capsys.readouterr()
+    assert status == 0, done.err
     record = json.loads((out / "run.json").read_text())
     assert record["config"]["model"]["preset"] == "physical" and record["status"] == "completed"
     header, *rows = (out / "timeseries.csv").read_text().splitlines()
@@ -125,7 +132,7 @@ def test_cli_run_base_with_the_physical_preset_keeps_r_inside_the_stroke(tmp_pat
     assert all(e["peak_force"] > 0 and e["duration"] > 0 for e in releases)
     v = record["validity"]["end_stops"]
     assert v["kind"] == "elastic" and v["stroke"] == pytest.approx([0.2, 1.9])
-    lines = done.stdout.splitlines()
+    lines = done.out.splitlines()
     final = next(i for i, line in enumerate(lines) if line.startswith("final values"))
     assert any(line.startswith("  end stops (elastic) at [0.2, 1.9] m") for line in lines[:final])
     assert any("peak force" in line for line in lines[:final])
