@@ -15,8 +15,15 @@ def _derived(n: int):
     return derive(n)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("n", SHIPPED_MODE_COUNTS)
+#: Mode counts whose fresh derivation is deselected from the default command (``-m "not slow"`` in pyproject.toml)
+#: and run as its own step of .ci/run (``pytest -m slow``): n = 3 and 4 take 13.5 and 21.8 s of CPU (derivation
+#: and code generation, cold, measured in the full suite on the shared 2-core machine), a tenth of the ~3 min
+#: budget; n = 0…2 (the default n = 2 included) stay in the default command.
+SLOW_COUNTS = (3, 4)
+
+
+@pytest.mark.parametrize("n", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW_COUNTS else n
+                               for n in SHIPPED_MODE_COUNTS])
 def test_shipped_module_equals_fresh_derivation(n):
     shipped = module_path(n).read_text(encoding="utf-8")
     fresh = generate_source(n, _derived(n))
@@ -25,7 +32,6 @@ def test_shipped_module_equals_fresh_derivation(n):
     )
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("n", [2])
 def test_shipped_jacobians_equal_fresh_derivation(n):
     """Byte-for-byte for the default n = 2 (the same generator writes n = 1, 3, 4, which take 7 s to a minute
@@ -50,7 +56,6 @@ def test_generated_module_interface_matches_derivation_for_n2():
     assert all(name in eom.INTEGRALS or name[:2] in ("Pt", "Pm") for name in modal)
 
 
-@pytest.mark.slow
 def test_generated_code_evaluates_the_derived_expressions():
     """The code generator regroups the expressions (by monomials, then common subexpressions) for speed; the
     numbers must be those of the derivation's own expressions, evaluated directly by SymPy."""
