@@ -105,8 +105,30 @@ class Worker:
             self.proc = None
 
 
+#: Short runs that load (or build, once, under the kernel cache's lock) the compiled kernels the cases run on:
+#: n = 0 (rigid), n = 2 (base, base-g0), and n = 1 (the spin-ups, which also draw n = 2).
+WARM_RUNS = [("rigid", []), ("base", []), ("spin-up n=1", ["modes.n=1"])]
+
+
+def _warm_the_kernels(folder):
+    """Build the kernels in this process before any case is timed: a cold build (15-21 s of CPU each) inside a
+    case's CASE_TIMEOUT failed the first case under load (the build outlived 60 s of wall on the shared machine,
+    the worker was killed mid-build and Hypothesis's replays started it again). A build is paid once in either
+    process; the worker then loads it from the suite's cache."""
+    from flexarm.runner import run
+    from flexarm.scenarios import load_scenario
+
+    spin = folder / "spin.toml"
+    spin.write_text(spin_up_toml({"n": 2, "EI": 2000.0, "g": 0.0, "r": 6.0, "rate": 3.0, "duration": 1.0,
+                                  "step": 0.002, "validity": "warn", "soft": 0.5, "hard": 1.0}), encoding="utf-8")
+    for name, extra in WARM_RUNS:
+        scenario = str(spin) if name.startswith("spin-up") else name
+        run(load_scenario(scenario, ["solver.t_end=0.002", "solver.output_step=0.001", *extra]))
+
+
 @pytest.fixture(scope="module")
-def worker():
+def worker(tmp_path_factory):
+    _warm_the_kernels(tmp_path_factory.mktemp("warm"))
     w = Worker()
     yield w
     w.close()
