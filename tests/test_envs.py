@@ -164,8 +164,7 @@ def test_a_recorded_episode_gives_flexarm_compare_metrics():
 def test_noisy_episodes_are_a_function_of_the_seed():
     """With encoder and gauge noise: the same seed and actions give the same episode, bit for bit (also in the
     vector environment, whose noise rows are each arm's own); another seed other observations, the same arm."""
-    noisy = ["controller.sample_time=0.001", "sensors.encoder_noise_r=1e-4", "sensors.strain_noise=1e-6",
-             "sensors.strain_resolution=1e-7"]  # (the configuration asks a sampled servo of noisy sensors)
+    noisy = {"encoder_noise_r": 1e-4, "strain_noise": 1e-6, "strain_resolution": 1e-7}  # (no sample_time needed)
     rng = np.random.default_rng(5)
     actions = (rng.uniform(-1, 1, (300, 3)) * 0.05).astype(np.float32)  # 300 steps: past a 256-row noise block
 
@@ -174,13 +173,13 @@ def test_noisy_episodes_are_a_function_of_the_seed():
         obs += [env.step(a)[0] for a in actions]
         return np.array(obs), env.arm.x.copy()
 
-    one, two = ReachEnv(overrides=noisy, horizon=0.5), ReachEnv(overrides=noisy, horizon=0.5)
+    one, two = ReachEnv(sensors=noisy, horizon=0.5), ReachEnv(sensors=noisy, horizon=0.5)
     (o1, x1), (o2, x2), (o3, x3) = episode(one, 7), episode(two, 7), episode(one, 8)
     np.testing.assert_array_equal(o1, o2)
     np.testing.assert_array_equal(x1, x2)
     assert not np.array_equal(o1, o3)
     np.testing.assert_array_equal(x1, x3)  # the noise is in the observations only; the actions are the same
-    venv = ReachVectorEnv(2, overrides=noisy, horizon=0.5)
+    venv = ReachVectorEnv(2, sensors=noisy, horizon=0.5)
     vobs = [venv.reset(seed=7)[0]]
     vobs += [venv.step(np.stack([a, a]))[0] for a in actions]
     vobs = np.array(vobs)

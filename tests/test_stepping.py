@@ -165,10 +165,18 @@ def test_reset_and_saved_states_restore_exactly(base):
 
 
 def test_observations_are_seeded_and_read_the_sensors():
-    # (the configuration allows noisy sensors only with a sampled controller; the efforts arm runs none)
-    config = load_scenario("base", ["solver.t_end=0.2", "controller.sample_time=0.001", "sensors.encoder_noise_r=1e-4",
-                                    "sensors.strain_resolution=1e-6", "sensors.accelerometer_noise=0.01"])
-    arm = SimulatedArm(config, inputs="efforts", seed=7)
+    # the observed sensors' noise needs no controller.sample_time (no servo runs with held efforts; the caller's
+    # loop samples the sensors), though flexarm run's configuration refuses it with a continuous controller
+    noisy = {"encoder_noise_r": 1e-4, "strain_resolution": 1e-6, "accelerometer_noise": 0.01}
+    config = load_scenario("base", ["solver.t_end=0.2"])
+    with pytest.raises(ParameterError, match="controller.sample_time"):
+        load_scenario("base", ["sensors.encoder_noise_r=1e-4"])
+    with pytest.raises(ParameterError, match="unknown"):
+        SimulatedArm(config, inputs="efforts", sensors={"encoder_noise_x": 1e-4})
+    with pytest.raises(ParameterError, match="encoder_noise_r"):
+        SimulatedArm(config, inputs="efforts", sensors={"encoder_noise_r": -1.0})
+    arm = SimulatedArm(config, inputs="efforts", seed=7, sensors=noisy)
+    assert arm.sensor_settings.encoder_noise_r == 1e-4 and config.sensors.encoder_noise_r == 0.0
 
     def rollout(seed):
         arm.reset(seed=seed)
@@ -193,7 +201,7 @@ def test_observations_are_seeded_and_read_the_sensors():
 
     qdd = arm.acceleration()
     ideal = arm.sensors.ideal(obs.t, obs.q, obs.qd, qdd)
-    gauges = RootStrainGauges(arm.plant.modes, config.sensors.strain_half_depth)
+    gauges = RootStrainGauges(arm.plant.modes, arm.sensor_settings.strain_half_depth)
     np.testing.assert_allclose(ideal[6:8], gauges.measure(obs.t, obs.q, obs.qd), rtol=1e-13)
     np.testing.assert_allclose(ideal[-2:], TipAccelerometer(arm.plant).measure(obs.t, obs.q, obs.qd, qdd),
                                rtol=1e-9, atol=1e-9)

@@ -121,6 +121,9 @@ class ArmEnv(_gym().Env):
         End-stop impact speed that ends the episode, m/s.
     randomize : dict, optional
         Randomisation applied at every reset (same keys as ``reset``'s ``options``).
+    sensors : SensorSettings or dict, optional
+        The observed sensors' resolution and noise (``[sensors]`` keys over the configuration's; no
+        ``controller.sample_time`` needed: :class:`flexarm.SimulatedArm`'s ``sensors``).
     """
 
     metadata = {"render_modes": []}
@@ -128,7 +131,7 @@ class ArmEnv(_gym().Env):
     def __init__(self, config=None, *, task: Task = REACH, overrides=(), action: str | None = None,
                  dt: float = 1e-3, horizon: float | None = None, goal=None, observe_goal: bool = True,
                  channels=None, effort_limits=None, residual_fraction: float = 0.25, reward_weights=None,
-                 hard_stop_speed: float = 0.2, randomize=None, render_mode=None):
+                 hard_stop_speed: float = 0.2, randomize=None, sensors=None, render_mode=None):
         gym = _gym()
         if render_mode is not None:
             raise ParameterError(f"render_mode = {format_value(render_mode)}: flexarm's environments do not render "
@@ -167,6 +170,7 @@ class ArmEnv(_gym().Env):
         self.randomize = self._check_random(randomize or {}, "randomize")
         self.channels = tuple(CHANNELS if channels is None else channels)
         self.observe_goal = bool(observe_goal)
+        self.sensor_spec = sensors
         self._arms: dict = {}
         self.arm = self._arm(None, None)
         missing = [c for c in self.channels if c not in self.arm.channels]
@@ -202,7 +206,7 @@ class ArmEnv(_gym().Env):
                     changes += [f"arm.EI={EI!r}", f"design.arm_EI={d.arm_EI if d.arm_EI is not None else a.EI!r}"]
                 config = apply_overrides(config, changes)
             inputs = "efforts" if self.action_mode == "efforts" else "reference+residual"
-            arm = SimulatedArm(config, inputs=inputs)
+            arm = SimulatedArm(config, inputs=inputs, sensors=self.sensor_spec)
             if len(self._arms) >= _ARM_CACHE:
                 self._arms.pop(next(iter(self._arms)))
         self._arms[key] = arm

@@ -36,11 +36,12 @@ from __future__ import annotations
 import copy
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
 from ..errors import ParameterError, format_value
+from ..parameters.sensors import SensorSettings
 from ..runner import build_controller, build_plant, check_inputs, initial_state
 from ..scenarios import load_scenario
 from ..simulator import ClosedLoop, _build_result, run_events
@@ -101,6 +102,12 @@ class SimulatedArm:
         The run's nominal length, s (default ``solver.t_end``): it scales the step-collapse threshold
         (``solver.min_step_ratio`` × horizon) and the Zeno rule as in ``flexarm run``; stepping beyond it is
         allowed.
+    sensors : flexarm.parameters.SensorSettings or dict, optional
+        The sensors :meth:`observe` reads (resolution, noise, calibration; a dict: ``[sensors]`` keys over the
+        configuration's).  Default ``config.sensors``.  They need no ``controller.sample_time``: the caller's
+        loop samples them at each observation, whatever the controller (a configuration for ``flexarm run``
+        refuses noise with a continuous controller, which would read ideal sensors; here the observations are
+        the samples).  A sampled controller running inside keeps reading ``config.sensors``.
 
     Attributes
     ----------
@@ -112,7 +119,8 @@ class SimulatedArm:
         The sensor channels of :meth:`observe`.
     """
 
-    def __init__(self, config, inputs: str = "efforts", *, seed: int = 0, horizon: float | None = None):
+    def __init__(self, config, inputs: str = "efforts", *, seed: int = 0, horizon: float | None = None,
+                 sensors=None):
         config = _load(config)
         if inputs not in INPUT_MODES:
             raise ParameterError(f"inputs = {format_value(inputs)} is out of range: must be one of "
@@ -162,7 +170,8 @@ class SimulatedArm:
 
         self.backend, self.fallback_reason = run_path(s.backend, s.method, plant, controller)
         self._build_loop()
-        self.sensors = SensorSuite(plant, config.sensors)
+        self.sensor_settings = observation_sensors(config.sensors, sensors)
+        self.sensors = SensorSuite(plant, self.sensor_settings)
         self.tip = self.sensors.kinematics
         self.channels, self.channel_units = self.sensors.channels, self.sensors.units
         self.seed = int(seed)
@@ -515,6 +524,23 @@ class SimulatedArm:
         self.steps, self._largest, self._status, self._message = a["steps"], a["largest"], a["status"], a["message"]
         self._warned, self.seed = a["warned"], a["seed"]
         self._record = None if a["record"] is None else list(a["record"])
+
+
+def observation_sensors(configured: SensorSettings, sensors) -> SensorSettings:
+    """The sensors a stepped arm observes: ``sensors`` (a SensorSettings, or a dict of ``[sensors]`` keys over
+    ``configured``), default ``configured``; ParameterError naming an unknown key or a bad value."""
+    if sensors is None:
+        return configured
+    if isinstance(sensors, SensorSettings):
+        return sensors
+    if not isinstance(sensors, dict):
+        raise ParameterError(f"sensors = {format_value(sensors)} is invalid: must be a SensorSettings or a dict of "
+                             "[sensors] keys")
+    known = {f.name for f in fields(SensorSettings)}
+    unknown = sorted(set(sensors) - known)
+    if unknown:
+        raise ParameterError(f"sensors keys {unknown} are unknown: must be among {', '.join(sorted(known))}")
+    return replace(configured, **sensors)
 
 
 def _numeric(value) -> bool:
