@@ -72,6 +72,34 @@ def test_vector_env_steps_each_arm_as_the_single_env(vector, single, scale):
         np.testing.assert_array_equal(venv.envs[i].arm.x, env.arm.x)
 
 
+@pytest.mark.parametrize("env_class, noisy", [(ReachEnv, False), (SettleEnv, True)])
+def test_the_fast_step_is_the_step_through_the_arm(env_class, noisy):
+    """The single environment's fast step (one compiled call: held inputs, the kernel resumed, the end state;
+    the arm's bookkeeping lazily) against every step through SimulatedArm.advance_held: observations, rewards,
+    terminations, reasons, the arm's state and step statistics, bit for bit.  Full-scale random efforts stop
+    the Reach arm (a singular mass matrix, r at r_min: the fast step puts the loop back, the arm's driver stops
+    it) and autoreset it; Settle with noisy and quantized sensors."""
+    sensors = {"encoder_noise_r": 1e-4, "strain_noise": 1e-6, "strain_resolution": 1e-7} if noisy else None
+    fast, slow = env_class(horizon=0.5, sensors=sensors), env_class(horizon=0.5, sensors=sensors)
+    slow._fast_step = lambda: None
+    rng = np.random.default_rng(3)
+    actions = rng.uniform(-1, 1, (900, 3)).astype(np.float32)
+    a, b = fast.reset(seed=4)[0], slow.reset(seed=4)[0]
+    np.testing.assert_array_equal(a, b)
+    assert fast._fast is not None and slow._fast is None
+    ends = []
+    for action in actions:
+        one, two = fast.step(action), slow.step(action)
+        np.testing.assert_array_equal(one[0], two[0])
+        assert one[1:4] == two[1:4] and one[4].get("reason") == two[4].get("reason"), (one[1:], two[1:])
+        if one[2] or one[3]:
+            ends.append(one[4].get("status", "truncated"))
+            np.testing.assert_array_equal(fast.arm.x, slow.arm.x)
+            assert fast.arm.run.statistics() == slow.arm.run.statistics() and fast.arm.steps == slow.arm.steps
+            np.testing.assert_array_equal(fast.reset()[0], slow.reset()[0])
+    assert ends and (noisy or "failed" in ends), ends
+
+
 def test_a_diverging_action_terminates_with_a_reason():
     env = ReachEnv()
     env.reset(seed=0)

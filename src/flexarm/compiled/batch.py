@@ -10,6 +10,7 @@ step did not reach its end (an event, a stop, a failure) can be put back and ste
 from __future__ import annotations
 
 import ctypes
+import functools
 
 import numpy as np
 
@@ -93,6 +94,22 @@ class BatchAdvance:
                  self.codes.ctypes.data,
                  self.fsave.ctypes.data, self.isave.ctypes.data, self.yout.ctypes.data, BATCH_BUDGET)
         return self.codes
+
+    def bound(self, values: np.ndarray, t_ends: np.ndarray):
+        """The call of :meth:`__call__` on these buffers (float64, C-contiguous, shapes (n, nheld) and (n,), kept
+        alive by the caller and rewritten in place before each call), its arguments converted once: ``call()``
+        advances the active loops (the codes are in :attr:`codes`).  A single environment's step,
+        where converting the arguments at each call costs as much as the Python around it."""
+        if values.shape != (self.n, self.nheld) or t_ends.shape != (self.n,) or not (
+                values.flags.c_contiguous and t_ends.flags.c_contiguous and values.dtype == t_ends.dtype == np.float64):
+            raise ValueError("bound() needs float64 C-contiguous buffers of shapes (n, nheld) and (n,)")
+        args = [ctypes.c_int64(self.n), ctypes.c_void_p(self.records.ctypes.data), ctypes.c_void_p(values.ctypes.data),
+                ctypes.c_int64(self.nheld), ctypes.c_void_p(t_ends.ctypes.data),
+                ctypes.c_void_p(self.codes.ctypes.data), ctypes.c_void_p(self.fsave.ctypes.data),
+                ctypes.c_void_p(self.isave.ctypes.data), ctypes.c_void_p(self.yout.ctypes.data),
+                ctypes.c_int64(BATCH_BUDGET)]
+        self._bound_buffers = (values, t_ends)  # alive while the call may run
+        return functools.partial(self._fn, *args)
 
     def put_back(self, i: int) -> None:
         """Restore loop ``i``'s start (t, step size, y and counters) as saved by the last call."""

@@ -30,6 +30,7 @@ import math
 
 import numpy as np
 
+from ..compiled._layout import ADV_FINISHED as _FINISHED
 from ..errors import ParameterError, format_value
 from ..parameters import apply_overrides
 from ..stepping import SimulatedArm
@@ -166,13 +167,18 @@ class ArmEnv(_gym().Env):
             raise ParameterError(f"reward_weights keys {sorted(unknown)} are unknown: must be among {sorted(weights)}")
         weights.update(reward_weights or {})
         self.weights = weights
+        self._w3 = (float(weights["tip"]), float(weights["vibration"]), float(weights["effort"]))
+        self._scale3 = tuple(float(v) for v in self.scale)
         self.hard_stop_speed = float(hard_stop_speed)
         self.randomize = self._check_random(randomize or {}, "randomize")
         self.channels = tuple(CHANNELS if channels is None else channels)
         self.observe_goal = bool(observe_goal)
         self.sensor_spec = sensors
         self._arms: dict = {}
-        self.arm = self._arm(None, None)
+        self._stale = False  # the arm's Python bookkeeping lags its kernel (after fast steps): see the arm property
+        self._fast = None  # the fast step's (batch, bound call, values, t_end) for the arm of this episode
+        self._fasts: dict = {}  # id(arm) -> its BatchAdvance of one loop
+        self._arm_now = self._arm(None, None)
         missing = [c for c in self.channels if c not in self.arm.channels]
         if missing:
             raise ParameterError(f"channels {missing} are not sensors of this arm (it has {', '.join(self.arm.channels)})")
@@ -191,6 +197,57 @@ class ArmEnv(_gym().Env):
         self._records = 0
 
     # ------------------------------------------------------------------ the arm
+    @property
+    def arm(self) -> SimulatedArm:
+        """The stepped arm of this episode (:class:`flexarm.SimulatedArm`), its bookkeeping up to date."""
+        if self._stale:
+            self._sync()
+        return self._arm_now
+
+    @arm.setter
+    def arm(self, arm: SimulatedArm) -> None:
+        self._sync()
+        self._arm_now = arm
+        self._fast = None
+
+    def _sync(self) -> None:
+        """Bring the arm's Python bookkeeping (time, state, step statistics, steps taken) up to its kernel's state
+        after fast steps (:meth:`step`): what :meth:`SimulatedArm.advance_held` would have kept."""
+        if self._stale:
+            arm = self._arm_now
+            arm.run.sync_from_kernel()
+            arm.steps = self._k
+            self._stale = False
+
+    def _fast_step(self):
+        """(bound call, values (1, nheld), t_end (1,), batch) of the fast step for this episode's arm, or None.
+
+        The fast step (issue 25): the held inputs written, the kernel resumed where the last step ended and the
+        end state read in one compiled call (:class:`flexarm.compiled.batch.BatchAdvance` of one loop, the vector
+        environment's), with the arm's Python bookkeeping left to :meth:`_sync` (done when anything reads the arm).
+        It applies to the compiled kernel's fast resume (:attr:`SteppedCompiled.fast`), the outputs linear in the
+        state (:meth:`SensorSuite.linear_outputs`) and no accelerometer or recording; anything but a step's plain
+        end (an event, a stop, a failure) puts the loop back and takes the step through
+        :meth:`SimulatedArm.advance_held`, which takes the same kernel steps (tests/test_envs.py)."""
+        arm = self._arm_now
+        run = arm.run
+        if not (arm.kernel_loop and run.fast and arm._record is None and not self._needs_qdd
+                and arm.sensors.linear_outputs() is not None and arm.n_inputs):
+            return None
+        fast = self._fasts.get(id(arm))
+        if fast is None or fast[4] is not arm:
+            from ..compiled.batch import BatchAdvance
+
+            batch = BatchAdvance(arm.loop.kernel, 1, arm.loop.nx, arm.n_inputs)
+            values, t_end = np.zeros((1, arm.n_inputs)), np.zeros(1)
+            fast = (batch.bound(values, t_end), values, t_end, batch, arm)
+            self._fasts = {k: v for k, v in self._fasts.items() if any(v[4] is a for a in self._arms.values())}
+            self._fasts[id(arm)] = fast
+        batch = fast[3]
+        batch.attach(0, arm.loop, int(arm.held_indices[0]))  # the run's sample arrays are new at each reset
+        batch.set_active([True])
+        return fast
+
     def _arm(self, payload, EI) -> SimulatedArm:
         """The stepped arm with this payload (kg) and EI (N·m²) (None: the configuration's), cached."""
         key = (payload, EI)
@@ -245,7 +302,7 @@ class ArmEnv(_gym().Env):
         spec.update(self._check_random(options, "options"))
         payload = None if spec.get("payload") is None else self._draw(spec["payload"], "payload")
         EI = None if spec.get("EI") is None else self._draw(spec["EI"], "EI")
-        self.arm = arm = self._arm(payload, EI)
+        self.arm = arm = self._arm(payload, EI)  # (the last episode's bookkeeping brought up to date first)
         goal = self.nominal_goal.copy()
         for k, value in dict(spec.get("goal") or {}).items():
             if k not in _GOAL_KEYS:
@@ -274,6 +331,15 @@ class ArmEnv(_gym().Env):
             arm.run.hold(self._held) if arm.running else None
         self._k = 0
         self._records = len(arm.records)
+        self._fast = self._fast_step()
+        if self._fast is not None:
+            fast = self._fast
+            fast[1][0, :] = self._held if self.action_mode == "residual" else 0.0
+            L = arm.sensors.linear_outputs()
+            self._fast_obs = (L, arm.dof, arm.tip.L1, arm.config.solver.max_relative_deflection,
+                              fast[3].yout[0], arm.sensors.noisy or arm.sensors.quantized,
+                              self.goal.tolist() if self.observe_goal else [],
+                              [(int(j), float(c)) for j, c in zip(self._select, self._obs_scale)])
         obs = self._observation()
         return obs, {"t": 0.0, "tip_error": self._tip_error(), "goal": goal.copy(), "payload": payload, "EI": EI}
 
@@ -288,6 +354,11 @@ class ArmEnv(_gym().Env):
 
     def step(self, action):
         a = self._check_action(action)
+        fast = self._fast
+        if fast is not None and self._arm_now._status == "running" and self._arm_now.run.resumable:
+            out = self._step_fast(a, fast)
+            if out is not None:
+                return out
         arm = self.arm
         if self.action_mode == "efforts":
             held = a * self.scale
@@ -322,6 +393,67 @@ class ArmEnv(_gym().Env):
             reward = -self.dt * 1e3
         truncated = self._k >= self.max_steps and not terminated
         return obs, reward, terminated, truncated, info
+
+    def _step_fast(self, a, fast):
+        """:meth:`step` by the fast step (:meth:`_fast_step`); None when the kernel did not reach the step's end
+        (the loop put back: :meth:`step` takes the step through the arm)."""
+        call, values, t_end, batch, arm = fast
+        a0, a1, a2 = a.tolist()
+        s0, s1, s2 = self._scale3
+        off = 3 if self.action_mode == "residual" else 0
+        values[0, off] = a0 * s0
+        values[0, off + 1] = a1 * s1
+        values[0, off + 2] = a2 * s2
+        k = self._k + 1
+        t_end[0] = k * self.dt  # times k·dt: no drift, the same in the vector env
+        call()
+        if batch.codes[0] != _FINISHED:  # an event, a stop or a failure: put back, step through the arm
+            batch.put_back(0)
+            self._sync()
+            return None
+        self._stale = True
+        self._k = k
+        L, d, L1, max_rel, yout, corrupted, goal, select = self._fast_obs
+        x = yout[1 : 1 + 2 * d]
+        V, W, Vd, Wd, g1, g2, h1, h2 = (L @ x).tolist()
+        r, th, ph = x[0], x[1], x[2]
+        rd, thd, phd = x[d], x[d + 1], x[d + 2]
+        r2, r3 = r * r, r**3  # (the arithmetic of _measure, bit for bit)
+        y = [r, th, ph, rd, thd, phd, g1 / r2, g2 / r2, h1 / r2 - 2 * g1 * rd / r3, h2 / r2 - 2 * g2 * rd / r3]
+        ratio = math.hypot(V, W) / r
+        arm = self._arm_now
+        info = {"t": float(yout[0])}
+        if ratio > arm._largest[0]:
+            arm._largest = (ratio, float(yout[0]))
+        terminated = False
+        if not ratio <= max_rel:  # beyond the small-deflection limit: the arm's own check (a warning, a stop)
+            self._sync()
+            arm._after_advance()
+            if not arm.running:
+                terminated = True
+                info["reason"], info["status"] = arm.message, arm.status
+            self._records = len(arm.records)
+        if corrupted:
+            y = arm.sensors.corrupt(np.array(y + [math.nan, math.nan] if arm.sensors.accelerometer is not None
+                                             else y), arm.seed, k).tolist()
+        obs = [y[j] / c for j, c in select] + goal
+        if not math.isfinite(math.fsum(obs)):
+            obs = np.nan_to_num(np.array(obs), nan=0.0, posinf=1e6, neginf=-1e6).tolist()
+        ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph)
+        xr = L1 + r
+        g = self._tip_goal
+        e = math.sqrt((xr * (ct * cp) + V * (-st * cp) + W * sp - g[0]) ** 2 + (xr * st + V * ct - g[1]) ** 2
+                      + (xr * (-ct * sp) + V * (st * sp) + W * cp - g[2]) ** 2)
+        if not math.isfinite(e):
+            e = 1e3
+        vib = math.hypot(Vd, Wd)
+        w = self._w3
+        cost = w[0] * e / TIP_SCALE + w[1] * vib / VIBRATION_SCALE + w[2] * ((a0 * a0 + a1 * a1 + a2 * a2) / 3.0)
+        reward = -self.dt * cost
+        if not math.isfinite(reward):
+            reward = -self.dt * 1e3
+        info["tip_error"], info["vibration"] = e, vib
+        return (np.array(obs, dtype=np.float32), reward, terminated, k >= self.max_steps and not terminated, info)
 
     def _measure(self):
         """(observation, tip error m, deflection speed m/s) now: with the arm's outputs linear in the state
