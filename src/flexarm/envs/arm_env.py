@@ -125,6 +125,11 @@ class ArmEnv(_gym().Env):
     sensors : SensorSettings or dict, optional
         The observed sensors' resolution and noise (``[sensors]`` keys over the configuration's; no
         ``controller.sample_time`` needed: :class:`flexarm.SimulatedArm`'s ``sensors``).
+    fixed_substeps : int, optional
+        A cheaper, less accurate integration for learning, asked for explicitly: this many DOP853 steps of
+        dt / fixed_substeps per control step without error control (:class:`flexarm.SimulatedArm`'s
+        ``fixed_step``; its error against the adaptive steps: docs/stepping.md).  Default None: the adaptive
+        steps of ``flexarm run`` at ``solver.rtol``.
     """
 
     metadata = {"render_modes": []}
@@ -132,7 +137,8 @@ class ArmEnv(_gym().Env):
     def __init__(self, config=None, *, task: Task = REACH, overrides=(), action: str | None = None,
                  dt: float = 1e-3, horizon: float | None = None, goal=None, observe_goal: bool = True,
                  channels=None, effort_limits=None, residual_fraction: float = 0.25, reward_weights=None,
-                 hard_stop_speed: float = 0.2, randomize=None, sensors=None, render_mode=None):
+                 hard_stop_speed: float = 0.2, randomize=None, sensors=None, fixed_substeps: int | None = None,
+                 render_mode=None):
         gym = _gym()
         if render_mode is not None:
             raise ParameterError(f"render_mode = {format_value(render_mode)}: flexarm's environments do not render "
@@ -174,6 +180,11 @@ class ArmEnv(_gym().Env):
         self.channels = tuple(CHANNELS if channels is None else channels)
         self.observe_goal = bool(observe_goal)
         self.sensor_spec = sensors
+        if fixed_substeps is not None and (isinstance(fixed_substeps, bool) or not isinstance(
+                fixed_substeps, (int, np.integer)) or fixed_substeps < 1):
+            raise ParameterError(f"fixed_substeps = {format_value(fixed_substeps)} is invalid: must be an integer >= 1 "
+                                 "or None (adaptive steps)")
+        self.fixed_substeps = None if fixed_substeps is None else int(fixed_substeps)
         self._arms: dict = {}
         self._stale = False  # the arm's Python bookkeeping lags its kernel (after fast steps): see the arm property
         self._fast = None  # the fast step's (batch, bound call, values, t_end) for the arm of this episode
@@ -263,7 +274,8 @@ class ArmEnv(_gym().Env):
                     changes += [f"arm.EI={EI!r}", f"design.arm_EI={d.arm_EI if d.arm_EI is not None else a.EI!r}"]
                 config = apply_overrides(config, changes)
             inputs = "efforts" if self.action_mode == "efforts" else "reference+residual"
-            arm = SimulatedArm(config, inputs=inputs, sensors=self.sensor_spec)
+            fixed = None if self.fixed_substeps is None else self.dt / self.fixed_substeps
+            arm = SimulatedArm(config, inputs=inputs, sensors=self.sensor_spec, fixed_step=fixed)
             if len(self._arms) >= _ARM_CACHE:
                 self._arms.pop(next(iter(self._arms)))
         self._arms[key] = arm

@@ -58,6 +58,9 @@ INPUT_MODES = {"efforts": (True, False, False), "reference": (False, True, True)
                "reference+residual": (True, True, True), "none": (False, False, True)}
 #: Stops at which the model broke down (flexarm.monitor.BREAKDOWNS): after a tip deflection beyond the
 #: small-deflection model they are a divergence.
+#: The kernel's absolute tolerance with ``fixed_step``: every error estimate is ~0 against it, so every step is
+#: accepted and grows to the cap (solver.max_step = fixed_step).  The tolerances enter the step-size control only.
+FIXED_STEP_ATOL = 1e300
 _BREAKDOWNS = ("non_finite_state", "singular_mass_matrix", "step_collapse", "solver_failure", "model_failure")
 
 
@@ -108,6 +111,14 @@ class SimulatedArm:
         loop samples them at each observation, whatever the controller (a configuration for ``flexarm run``
         refuses noise with a continuous controller, which would read ideal sensors; here the observations are
         the samples).  A sampled controller running inside keeps reading ``config.sensors``.
+    fixed_step : float, optional
+        A cheaper, less accurate integration for learning, asked for explicitly: DOP853 steps of this size (s),
+        without error control (the kernel's tolerances set to accept every step; ``solver.max_step`` =
+        ``fixed_step``), ending at each step's end.  Its error against the adaptive steps is measured in
+        docs/stepping.md (``benchmarks/bench_stepping.py``); too long a step for the arm's fastest mode makes
+        the integration blow up, which stops the run (``status`` "failed").  Default None: the adaptive steps
+        at ``solver.rtol`` and ``solver.atol``, the integration of ``flexarm run`` (the equality of stepped and
+        whole runs holds for it only).  Compiled kernel only.
 
     Attributes
     ----------
@@ -120,7 +131,7 @@ class SimulatedArm:
     """
 
     def __init__(self, config, inputs: str = "efforts", *, seed: int = 0, horizon: float | None = None,
-                 sensors=None):
+                 sensors=None, fixed_step: float | None = None):
         config = _load(config)
         if inputs not in INPUT_MODES:
             raise ParameterError(f"inputs = {format_value(inputs)} is out of range: must be one of "
@@ -169,6 +180,15 @@ class SimulatedArm:
         from ..compiled.support import run_path  # (as in the runner: the compiled package is loaded by runs only)
 
         self.backend, self.fallback_reason = run_path(s.backend, s.method, plant, controller)
+        if fixed_step is not None:
+            if isinstance(fixed_step, bool) or not isinstance(fixed_step, (int, float)) or not (
+                    fixed_step > 0 and math.isfinite(fixed_step)):
+                raise ParameterError(f"fixed_step = {format_value(fixed_step)} is out of range: must be > 0 s and "
+                                     "finite, or None (adaptive steps)")
+            if self.backend != "compiled":
+                raise ParameterError(f"fixed_step = {fixed_step!r} needs the compiled kernel (solver.backend); this "
+                                     f"arm runs on the {self.backend!r} path: {self.fallback_reason}")
+        self.fixed_step = None if fixed_step is None else float(fixed_step)
         self._build_loop()
         self.sensor_settings = observation_sensors(config.sensors, sensors)
         self.sensors = SensorSuite(plant, self.sensor_settings)
@@ -206,6 +226,10 @@ class SimulatedArm:
             loop.set_events(events)
             k = loop.kernel
             loop.CF[k.CF_RTOL], loop.CF[k.CF_ATOL], loop.CF[k.CF_MAX_STEP] = s.rtol, s.atol, s.max_step
+            if self.fixed_step is not None:  # every step accepted (its error estimate ~0 against atol), h capped
+                # (a cap a little above the step: a control step of m fixed steps takes m, not m and a sliver
+                # where the sum of m steps rounds below the step's end)
+                loop.CF[k.CF_ATOL], loop.CF[k.CF_MAX_STEP] = FIXED_STEP_ATOL, self.fixed_step * (1 + 1e-6)
         else:
             if self.backend in ("compiled", "compiled-rhs"):
                 from ..compiled import CompiledLoop
@@ -220,8 +244,9 @@ class SimulatedArm:
 
     def _new_run(self, x0):
         s = self.config.solver
+        first = s.first_step if self.fixed_step is None else self.fixed_step
         common = dict(t_end=self.horizon, grid=np.zeros(1), events=self.events, progress=None,
-                      min_step=s.min_step_ratio * self.horizon, max_wall_time=np.inf, first_step=s.first_step)
+                      min_step=s.min_step_ratio * self.horizon, max_wall_time=np.inf, first_step=first)
         if self.kernel_loop:
             return stepped_compiled()(self.loop, x0, held=self.held_indices, **common)
         return SteppedScipy(self.loop, x0, held=self.held_indices, method=s.method,
