@@ -138,6 +138,36 @@ def test_fast_path_takes_the_steps_of_the_full_driver(base):
     assert np.array_equal(runs[0][0], runs[1][0]) and runs[0][1:] == runs[1][1:]
 
 
+def test_fixed_steps_are_an_explicit_option_with_a_small_error(base):
+    """fixed_step = h: exactly dt/h DOP853 steps per control step (no error control), the tip within 1e-8 m of
+    the adaptive steps' on a gentle input over 0.3 s (the tip moves ~3 cm; seen: 1.3e-10 m at h = 1 ms, 4e-12 m
+    at 0.5 ms); the default stays
+    adaptive; bad values and other paths are refused."""
+    u = np.array([[3.0 * np.sin(0.05 * k), 0.2, -0.1] for k in range(300)])
+    adaptive = SimulatedArm(base, inputs="efforts")
+    assert adaptive.fixed_step is None
+    ends = {}
+    for h in (None, DT, DT / 2):
+        arm = SimulatedArm(base, inputs="efforts", fixed_step=h)
+        steps = []
+        for uk in u:
+            before = arm.run.statistics()["steps"]
+            arm.step(uk, DT)
+            steps.append(arm.run.statistics()["steps"] - before)
+        if h is not None:
+            assert set(steps) == {round(DT / h)}, (h, set(steps))
+        ends[h] = arm.tip.position(arm.x[: arm.dof])
+    travel = np.linalg.norm(ends[None] - SimulatedArm(base, inputs="efforts").observe().tip)
+    assert travel > 0.02
+    for h in (DT, DT / 2):
+        assert 0 < np.linalg.norm(ends[h] - ends[None]) < 1e-8
+    for bad in (0.0, -1e-3, float("nan"), True):
+        with pytest.raises(ParameterError, match="fixed_step"):
+            SimulatedArm(base, inputs="efforts", fixed_step=bad)
+    with pytest.raises(ParameterError, match="compiled kernel"):
+        SimulatedArm(load_scenario("base", ["solver.backend=reference"]), inputs="efforts", fixed_step=DT)
+
+
 def test_reset_and_saved_states_restore_exactly(base):
     arm = SimulatedArm(base, inputs="efforts")
     u = [np.array([5.0 * np.cos(0.1 * k), 0.1, 0.2]) for k in range(120)]
