@@ -3,6 +3,7 @@
     PYTHONPATH=src python3 benchmarks/bench_stepping.py              # ~2-3 min on the shared 2-core machine
     PYTHONPATH=src python3 benchmarks/bench_stepping.py --no-mujoco  # flexarm only
     PYTHONPATH=src python3 benchmarks/bench_stepping.py --repeat 9 --steps 2000
+    PYTHONPATH=src python3 benchmarks/bench_stepping.py --record     # and write benchmarks/records/bench_stepping.md
 
 What it measures, in one invocation (CPU time of the process doing the work, user + system, with wall time
 beside it; medians of ``--repeat`` measurements after one untimed warm-up; the flexarm and Reacher
@@ -15,14 +16,28 @@ measurements interleaved so that the shared machine's load hits both alike; read
    :func:`flexarm.runner.run` (``flexarm run``'s simulation, without writing files), the stepped run's CPU
    minus it, per step;
 3. environment steps per second: ``gymnasium.make("flexarm/Reach-v0")`` (scenario ``fast``, n = 2, 1 ms
-   control step, Gymnasium's default wrappers: order enforcing, passive checker; Reacher's time limit) with seeded
-   random actions (and zero actions: the arm at rest, one kernel step per control step; the kernel's steps per
-   control step are counted), and Gymnasium's MuJoCo ``Reacher-v5`` made the same way (its own 20 ms control
-   step), run in a virtual environment under the temporary folder (``--venv``, made with ``--system-site-packages``
-   and ``pip install gymnasium[mujoco]``: MuJoCo is installed for this benchmark only, never into the project's
-   environment or extras), timed inside its process;
+   control step, Gymnasium's default wrappers: order enforcing, passive checker; Reacher's time limit) under
+   three seeded policies (:data:`POLICIES`), and Gymnasium's MuJoCo ``Reacher-v5`` made the same way with uniform
+   random actions (its own 20 ms control step), run in a virtual environment under the temporary folder
+   (``--venv``, made with ``--system-site-packages`` and ``pip install gymnasium[mujoco]``: MuJoCo is installed
+   for this benchmark only, never into the project's environment or extras), timed inside its process; the
+   same with ``fixed_substeps=1`` (the explicit fixed-step option for learning); the kernel's DOP853 steps per
+   control step are counted;
 4. ``gymnasium.make_vec("flexarm/Reach-v0", num_envs=64, vectorization_mode="vector_entry_point")``: arm steps per
-   second (64 per call) against the single environment's.
+   second (64 per call) against the single environment's, adaptive and fixed-step;
+5. the fixed-step option's error: the tip's largest distance from the adaptive path's over an episode of each
+   policy (untimed).
+
+The headline policy is uniform random actions in [-1, 1]³ drawn every 1 ms: the way Gymnasium's environments are
+benchmarked (Reacher here too) and what an agent's first exploration looks like (PPO's and SAC's initial
+Gaussian has σ ≈ 1 in the action's units).  It is the hardest of the three for the integrator (full-scale
+efforts switched every ms excite the beam and drive r out of the model within ~0.4 s: the episodes end and
+reset); the gentler ones (exploration noise σ = 0.1, and the servo's move with a residual of σ = 0.3: a policy
+that does the task) and the arm at rest bracket it.  None is chosen to flatter: they are all printed.
+
+``--record`` writes the printed report with its measurements (JSON) to ``benchmarks/records/bench_stepping.md``:
+the dated record docs/stepping.md points to (tests/test_stepping_records.py checks that its text is what
+:func:`render` makes of its measurements).
 
 The goals (issue 25): the single environment at least Reacher's steps per second; the vector environment of
 64 arms at least 10x the single environment's arm steps per second.  Exit status 0 either way (a benchmark
@@ -33,6 +48,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import json
 import os
 import platform
 import statistics
@@ -53,6 +69,7 @@ import flexarm.envs  # noqa: F401 - registers flexarm/Reach-v0
 from flexarm.parameters import apply_overrides
 from flexarm.runner import run
 from flexarm.scenarios import load_scenario
+from flexarm.envs.arm_env import ReachEnv, SettleEnv
 from flexarm.stepping import SimulatedArm
 
 GYMNASIUM_VERSION = gym.__version__
@@ -82,6 +99,26 @@ print(statistics.median(cpu) / steps, statistics.median(wall) / steps, env.unwra
 '''
 
 
+RECORD = HERE / "records" / "bench_stepping.md"
+
+#: name -> (environment id, how the actions are drawn): the benchmark's policies (see the module docstring).
+POLICIES = {
+    "uniform random": ("flexarm/Reach-v0", "uniform"),
+    "exploration sigma 0.1": ("flexarm/Reach-v0", "gauss0.1"),
+    "at rest (zero actions)": ("flexarm/Reach-v0", "zeros"),
+}
+
+
+def actions_of(kind: str, shape, rng) -> np.ndarray:
+    if kind == "uniform":
+        a = rng.uniform(-1, 1, shape)
+    elif kind.startswith("gauss"):
+        a = np.clip(rng.normal(0.0, float(kind[5:]), shape), -1, 1)
+    else:
+        a = np.zeros(shape)
+    return a.astype(np.float32)
+
+
 def timed(fn):
     c0, w0 = time.process_time(), time.perf_counter()
     fn()
@@ -107,29 +144,54 @@ def mujoco_python(venv: Path) -> Path | None:
     return python
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--steps", type=int, default=1000, help="1 ms steps per measurement (single arm)")
-    ap.add_argument("--arms", type=int, default=64, help="arms of the vector environment")
-    ap.add_argument("--no-mujoco", action="store_true", help="do not measure Reacher-v5")
-    ap.add_argument("--venv", type=Path, default=Path(tempfile.gettempdir())
-                    / f"flexarm-bench-mujoco-gymnasium-{GYMNASIUM_VERSION}")
-    args = ap.parse_args(argv)
+def kernel_steps(env, acts) -> float:
+    """The kernel's DOP853 steps per environment step (untimed)."""
+    raw = env.unwrapped
+    env.reset(seed=0)
+    total = 0
+    for a in acts:
+        _, _, terminated, truncated, _ = env.step(a)
+        if terminated or truncated:
+            total += raw.arm.run.statistics()["steps"]
+            env.reset()
+    return (total + raw.arm.run.statistics()["steps"]) / len(acts)
+
+
+def fixed_step_error(env_class, acts, substeps) -> tuple[float, float, int]:
+    """(largest tip distance, m, between the fixed-step and the adaptive episode; the tip's travel, m; steps
+    compared) under the same actions, up to the first end of either."""
+    tips = []
+    for m in (None, substeps):
+        env = env_class(fixed_substeps=m)
+        env.reset(seed=0)
+        out = [env.arm.observe().tip]
+        for a in acts:
+            _, _, terminated, truncated, _ = env.step(a)
+            out.append(env.arm.tip.position(env.arm.x[: env.arm.dof]))
+            if terminated or truncated:
+                break
+        tips.append(np.array(out))
+    n = min(len(tips[0]), len(tips[1]))
+    a, b = tips[0][:n], tips[1][:n]
+    return float(np.max(np.linalg.norm(a - b, axis=1))), float(np.max(np.linalg.norm(a - a[0], axis=1))), n - 1
+
+
+def measure(args) -> dict:
+    """Every measurement of the report (see the module docstring), as a dict of plain numbers and text."""
     dt, steps, repeat = 1e-3, args.steps, args.repeat
     horizon = steps * dt
-    print(f"flexarm stepping benchmark, {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
-          f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, "
-          f"gymnasium {GYMNASIUM_VERSION}, load average {os.getloadavg()[0]:.2f} (shared machine: read the ratios)")
-    print(f"CPU = process time (user + system); medians of {repeat} after one warm-up; dt = 1 ms, "
-          f"{steps} steps ({horizon:g} s)\n")
+    data = {"date": f"{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC",
+            "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs",
+            "python": platform.python_version(), "gymnasium": GYMNASIUM_VERSION,
+            "load": round(os.getloadavg()[0], 2), "repeat": repeat, "steps": steps, "arms": args.arms,
+            "commit": _commit(), "arm": {}, "env": {}, "vector": {}, "kernel_steps": {}, "fixed_error": {}}
 
     # ---- 1 and 2: SimulatedArm.step alone, and the whole run of the same horizon
-    print(f"{'SimulatedArm.step, n = 2':44s} {'CPU us/step':>12s} {'wall us/step':>13s}")
     for scenario in ("base", "fast"):
         config = apply_overrides(load_scenario(scenario), [f"solver.t_end={horizon!r}"])
         stepped = SimulatedArm(config, inputs="none")
         held = SimulatedArm(config, inputs="efforts")
+        fixed = SimulatedArm(config, inputs="efforts", fixed_step=dt)
         stepped.reset()
         u0 = np.asarray(stepped.efforts(), dtype=float)  # the servo's first efforts, held by the caller
 
@@ -143,94 +205,182 @@ def main(argv=None) -> int:
             for k in range(1, steps + 1):
                 arm.step(u, dt)
 
+        def run_fixed(arm=fixed, u=u0):
+            arm.reset()
+            for k in range(1, steps + 1):
+                arm.step(u, dt)
+
         def run_whole(c=config):
             run(c)
 
-        for fn in (run_stepped, run_held, run_whole):
+        fns = {"servo inside (inputs=none)": run_stepped, "held efforts (inputs=efforts)": run_held,
+               "held efforts, fixed_step = 1 ms": run_fixed, "whole run (runner.run), per ms": run_whole}
+        for fn in fns.values():
             fn()  # warm-up: kernels loaded, caches filled
-        samples = {"stepped": [], "held": [], "whole": []}
+        samples: dict = {k: [] for k in fns}
         for _ in range(repeat):  # interleaved
-            samples["stepped"].append(timed(run_stepped))
-            samples["held"].append(timed(run_held))
-            samples["whole"].append(timed(run_whole))
-        (sc, sw), (hc, hw), (wc, ww) = (median_pair(samples[k]) for k in ("stepped", "held", "whole"))
+            for k, fn in fns.items():
+                samples[k].append(timed(fn))
         assert stepped.backend.startswith("compiled"), stepped.backend
-        print(f"{scenario + ', servo inside (inputs=none)':44s} {sc / steps * 1e6:12.1f} {sw / steps * 1e6:13.1f}")
-        print(f"{scenario + ', held efforts (inputs=efforts)':44s} {hc / steps * 1e6:12.1f} {hw / steps * 1e6:13.1f}")
-        print(f"{scenario + ', whole run (runner.run), per ms':44s} {wc / steps * 1e6:12.1f} {ww / steps * 1e6:13.1f}")
-        print(f"{'  per-step overhead (stepped - whole)':44s} {(sc - wc) / steps * 1e6:12.1f} "
-              f"{(sw - ww) / steps * 1e6:13.1f}   stepped / whole = {sc / wc:.2f} (CPU)")
-    print()
+        data["arm"][scenario] = {k: [c / steps * 1e6, w / steps * 1e6] for k, (c, w) in
+                                 ((k, median_pair(v)) for k, v in samples.items())}
 
     # ---- 3 and 4: environments, interleaved with Reacher-v5 in its own process
     python = None if args.no_mujoco else mujoco_python(args.venv)
-    env = gym.make("flexarm/Reach-v0")
     rng = np.random.default_rng(0)
-    actions = rng.uniform(-1, 1, (steps, 3)).astype(np.float32)
+    envs = {"adaptive": gym.make("flexarm/Reach-v0"), "fixed_substeps=1": gym.make("flexarm/Reach-v0", fixed_substeps=1)}
+    acts = {name: actions_of(kind, (steps, 3), rng) for name, (_, kind) in POLICIES.items()}
 
-    def single():
-        env.reset(seed=0)
-        for a in actions:
-            _, _, terminated, truncated, _ = env.step(a)
-            if terminated or truncated:
-                env.reset()
+    def episode(env, a):
+        def fn():
+            env.reset(seed=0)
+            for action in a:
+                _, _, terminated, truncated, _ = env.step(action)
+                if terminated or truncated:
+                    env.reset()
+        return fn
 
-    zeros = np.zeros((steps, 3), dtype=np.float32)
-
-    def single_at_rest():
-        env.reset(seed=0)
-        for a in zeros:
-            env.step(a)
-
-    def kernel_steps(acts) -> float:
-        """The kernel's DOP853 steps per environment step (untimed)."""
-        raw = env.unwrapped
-        env.reset(seed=0)
-        total = 0
-        for a in acts:
-            _, _, terminated, truncated, _ = env.step(a)
-            if terminated or truncated:
-                total += raw.arm.run.statistics()["steps"]
-                env.reset()
-        return (total + raw.arm.run.statistics()["steps"]) / len(acts)
-
-    arms = args.arms
+    single = {(mode, name): episode(env, acts[name]) for mode, env in envs.items() for name in POLICIES}
     vec_steps = max(50, steps // 4)
-    venv = gym.make_vec("flexarm/Reach-v0", num_envs=arms, vectorization_mode="vector_entry_point")
-    vec_actions = rng.uniform(-1, 1, (vec_steps, arms, 3)).astype(np.float32)
+    vec_actions = actions_of("uniform", (vec_steps, args.arms, 3), rng)
+    venvs = {mode: gym.make_vec("flexarm/Reach-v0", num_envs=args.arms, vectorization_mode="vector_entry_point",
+                                **({} if mode == "adaptive" else {"fixed_substeps": 1})) for mode in envs}
 
-    def vector():
-        venv.reset(seed=0)
-        for a in vec_actions:
-            venv.step(a)
+    def vector(v):
+        def fn():
+            v.reset(seed=0)
+            for a in vec_actions:
+                v.step(a)
+        return fn
 
-    single(), vector(), single_at_rest()
-    s_samples, v_samples, z_samples, reacher = [], [], [], []
+    vectors = {mode: vector(v) for mode, v in venvs.items()}
+    for fn in (*single.values(), *vectors.values()):
+        fn()
+    s_samples: dict = {k: [] for k in single}
+    v_samples: dict = {k: [] for k in vectors}
+    reacher = []
     for _ in range(repeat):
-        s_samples.append(timed(single))
-        z_samples.append(timed(single_at_rest))
-        v_samples.append(timed(vector))
+        for k, fn in single.items():
+            s_samples[k].append(timed(fn))
+        for k, fn in vectors.items():
+            v_samples[k].append(timed(fn))
         if python is not None:
             out = subprocess.run([str(python), "-c", REACHER_SCRIPT, str(steps), "1"], capture_output=True,
                                  text=True, check=True)
             c, w, reacher_dt = (float(v) for v in out.stdout.split())
             reacher.append((c, w))
-    sc, sw = median_pair(s_samples)
-    vc, vw = median_pair(v_samples)
-    single_rate, vector_rate = steps / sc, vec_steps * arms / vc
-    print(f"{'environment':44s} {'CPU steps/s':>12s} {'wall steps/s':>13s} {'CPU us/step':>12s}")
-    print(f"{'flexarm/Reach-v0 (dt = 1 ms, n = 2)':44s} {single_rate:12.0f} {steps / sw:13.0f} {sc / steps * 1e6:12.1f}")
-    zc, zw = median_pair(z_samples)
-    print(f"{'flexarm/Reach-v0, zero actions (at rest)':44s} {steps / zc:12.0f} {steps / zw:13.0f} {zc / steps * 1e6:12.1f}")
-    label = f"flexarm/Reach-v0 x {arms} (make_vec), arm steps"
-    print(f"{label:44s} {vector_rate:12.0f} {vec_steps * arms / vw:13.0f} {vc / (vec_steps * arms) * 1e6:12.2f}")
+            data["reacher_dt"] = reacher_dt
+    for (mode, name), v in s_samples.items():
+        c, w = median_pair(v)
+        data["env"][f"{mode}: {name}"] = [c / steps * 1e6, w / steps * 1e6]
+    for mode, v in v_samples.items():
+        c, w = median_pair(v)
+        data["vector"][mode] = [c / (vec_steps * args.arms) * 1e6, w / (vec_steps * args.arms) * 1e6]
     if reacher:
         rc, rw = median_pair(reacher)
-        print(f"{f'Reacher-v5 (MuJoCo, dt = {reacher_dt * 1e3:g} ms)':44s} {1 / rc:12.0f} {1 / rw:13.0f} {rc * 1e6:12.1f}")
-        print(f"\nReach-v0 / Reacher-v5 steps/s (CPU): {single_rate * rc:.2f}  (goal >= 1)")
-    print(f"vector x {arms} / single, arm steps/s (CPU): {vector_rate / single_rate:.1f}  (goal >= 10)")
-    print(f"kernel (DOP853) steps per 1 ms environment step: {kernel_steps(actions):.2f} with the random actions, "
-          f"{kernel_steps(zeros):.2f} at rest")
+        data["reacher"] = [rc * 1e6, rw * 1e6]
+    for mode, env in envs.items():
+        for name in POLICIES:
+            data["kernel_steps"][f"{mode}: {name}"] = kernel_steps(env, acts[name])
+
+    # ---- 5: the fixed-step option's error (untimed)
+    cases = {"Reach-v0, uniform random": (ReachEnv, acts["uniform random"]),
+             "Reach-v0, exploration sigma 0.1": (ReachEnv, acts["exploration sigma 0.1"]),
+             "Settle-v0 (the servo's move), residual sigma 0.3": (SettleEnv, actions_of("gauss0.3", (steps, 3), rng))}
+    for name, (cls, a) in cases.items():
+        data["fixed_error"][name] = fixed_step_error(cls, a, 1)
+    return data
+
+
+def _commit() -> str:
+    try:
+        out = subprocess.run(["git", "-C", str(HERE), "describe", "--always", "--dirty"], capture_output=True,
+                             text=True, timeout=10)
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def render(data: dict) -> str:
+    """The report of the measurements ``data`` (:func:`measure`), as printed and recorded."""
+    steps = data["steps"]
+    arms = data["arms"]
+    lines = [f"flexarm stepping benchmark, {data['date']}, commit {data['commit']}, {data['machine']}, Python "
+             f"{data['python']}, gymnasium {data['gymnasium']}, load average {data['load']:.2f} (shared machine: "
+             "read the ratios)",
+             f"CPU = process time (user + system); medians of {data['repeat']} after one warm-up; dt = 1 ms, "
+             f"{steps} steps ({steps * 1e-3:g} s)", ""]
+    lines.append(f"{'SimulatedArm.step, n = 2':48s} {'CPU us/step':>12s} {'wall us/step':>13s}")
+    for scenario, rows in data["arm"].items():
+        for name, (c, w) in rows.items():
+            lines.append(f"{scenario + ', ' + name:48s} {c:12.1f} {w:13.1f}")
+        stepped, whole = rows["servo inside (inputs=none)"], rows["whole run (runner.run), per ms"]
+        lines.append(f"{'  per-step overhead (servo inside - whole)':48s} {stepped[0] - whole[0]:12.1f} "
+                     f"{stepped[1] - whole[1]:13.1f}   stepped / whole = {stepped[0] / whole[0]:.2f} (CPU)")
+    lines += ["", f"{'environment (gym.make, Reach-v0: dt = 1 ms, n = 2)':64s} {'CPU steps/s':>12s} "
+              f"{'wall steps/s':>13s} {'CPU us/step':>12s} {'DOP853/step':>12s}"]
+    for key, (c, w) in data["env"].items():
+        lines.append(f"{key:64s} {1e6 / c:12.0f} {1e6 / w:13.0f} {c:12.1f} {data['kernel_steps'][key]:12.2f}")
+    for mode, (c, w) in data["vector"].items():
+        label = f"x {arms} (make_vec), {mode}: uniform random, per arm step"
+        lines.append(f"{label:64s} {1e6 / c:12.0f} {1e6 / w:13.0f} {c:12.2f}")
+    if "reacher" in data:
+        c, w = data["reacher"]
+        label = f"Reacher-v5 (MuJoCo, dt = {data['reacher_dt'] * 1e3:g} ms), uniform random"
+        lines.append(f"{label:64s} {1e6 / c:12.0f} {1e6 / w:13.0f} {c:12.1f}")
+    lines.append("")
+    env = data["env"]
+    for mode in ("adaptive", "fixed_substeps=1"):
+        single = env[f"{mode}: uniform random"][0]
+        if "reacher" in data:
+            ratios = ", ".join(f"{name} {data['reacher'][0] / env[f'{mode}: {name}'][0]:.2f}" for name in POLICIES)
+            lines.append(f"Reach-v0 ({mode}) / Reacher-v5 steps/s (CPU; goal >= 1 for uniform random): {ratios}")
+        lines.append(f"vector x {arms} ({mode}) / single, arm steps/s (CPU; goal >= 10): "
+                     f"{single / data['vector'][mode][0]:.2f}, wall: "
+                     f"{env[f'{mode}: uniform random'][1] / data['vector'][mode][1]:.2f}")
+    lines += ["", "fixed_substeps=1 against the adaptive steps (same actions, up to the first episode end):"]
+    for name, (err, travel, n) in data["fixed_error"].items():
+        lines.append(f"  {name:52s} tip apart by at most {err:.2e} m over {n} steps (tip travel {travel:.3f} m)")
+    return "\n".join(lines) + "\n"
+
+
+def record_text(data: dict) -> str:
+    """benchmarks/records/bench_stepping.md: the dated report and its measurements."""
+    return ("# benchmarks/bench_stepping.py: a dated record\n\n"
+            f"Written by `PYTHONPATH=src python3 benchmarks/bench_stepping.py --record` on {data['date']} (commit "
+            f"{data['commit']}, load average {data['load']:.2f} on a shared machine: one measurement, read the "
+            "ratios, not the absolute figures). tests/test_stepping_records.py checks that the report below is "
+            "what the script renders of the measurements under it.\n\n"
+            "```text\n" + render(data) + "```\n\n"
+            "Measurements (CPU and wall µs per step; the script's `measure()`):\n\n"
+            "```json\n" + json.dumps(data, indent=1, sort_keys=True) + "\n```\n")
+
+
+def read_record(text: str) -> tuple[str, dict]:
+    """(the report, the measurements) of a record (:func:`record_text`)."""
+    report = text.split("```text\n", 1)[1].split("```", 1)[0]
+    data = json.loads(text.split("```json\n", 1)[1].split("\n```", 1)[0])
+    return report, data
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--steps", type=int, default=1000, help="1 ms steps per measurement (single arm)")
+    ap.add_argument("--arms", type=int, default=64, help="arms of the vector environment")
+    ap.add_argument("--no-mujoco", action="store_true", help="do not measure Reacher-v5")
+    ap.add_argument("--record", action="store_true", help=f"write the report to {RECORD.relative_to(HERE.parent)}")
+    ap.add_argument("--venv", type=Path, default=Path(tempfile.gettempdir())
+                    / f"flexarm-bench-mujoco-gymnasium-{GYMNASIUM_VERSION}")
+    args = ap.parse_args(argv)
+    data = measure(args)
+    print(render(data), end="")
+    if args.record:
+        from flexarm.fileio import atomic_write_text
+
+        RECORD.parent.mkdir(exist_ok=True)
+        atomic_write_text(RECORD, record_text(data))
+        print(f"\nrecorded in {RECORD}")
     return 0
 
 
