@@ -157,23 +157,27 @@ def kernel_steps(env, acts) -> float:
     return (total + raw.arm.run.statistics()["steps"]) / len(acts)
 
 
-def fixed_step_error(env_class, acts, substeps) -> tuple[float, float, int]:
-    """(largest tip distance, m, between the fixed-step and the adaptive episode; the tip's travel, m; steps
-    compared) under the same actions, up to the first end of either."""
-    tips = []
+def fixed_step_error(env_class, acts, substeps) -> dict:
+    """The fixed-step episode against the adaptive one under the same actions: ``error`` the tip's largest
+    distance between them (m) over the steps both ran, ``travel`` the adaptive tip's (m), ``steps`` compared, and
+    each one's end (step, status; the step is None if the episode ran through)."""
+    tips, ends = [], []
     for m in (None, substeps):
         env = env_class(fixed_substeps=m)
         env.reset(seed=0)
-        out = [env.arm.observe().tip]
-        for a in acts:
+        out, end = [env.arm.observe().tip], (None, "running")
+        for k, a in enumerate(acts, 1):
             _, _, terminated, truncated, _ = env.step(a)
-            out.append(env.arm.tip.position(env.arm.x[: env.arm.dof]))
             if terminated or truncated:
+                end = (k, env.arm.status if terminated else "truncated")
                 break
+            out.append(env.arm.tip.position(env.arm.x[: env.arm.dof]))
         tips.append(np.array(out))
+        ends.append(end)
     n = min(len(tips[0]), len(tips[1]))
     a, b = tips[0][:n], tips[1][:n]
-    return float(np.max(np.linalg.norm(a - b, axis=1))), float(np.max(np.linalg.norm(a - a[0], axis=1))), n - 1
+    return {"error": float(np.max(np.linalg.norm(a - b, axis=1))), "travel": float(np.max(np.linalg.norm(a - a[0],
+            axis=1))), "steps": n - 1, "adaptive_end": ends[0], "fixed_end": ends[1]}
 
 
 def measure(args) -> dict:
@@ -241,7 +245,7 @@ def measure(args) -> dict:
         return fn
 
     single = {(mode, name): episode(env, acts[name]) for mode, env in envs.items() for name in POLICIES}
-    vec_steps = max(50, steps // 4)
+    vec_steps = steps  # (the same episodes as the single environment's: one reset per arm per measurement)
     vec_actions = actions_of("uniform", (vec_steps, args.arms, 3), rng)
     venvs = {mode: gym.make_vec("flexarm/Reach-v0", num_envs=args.arms, vectorization_mode="vector_entry_point",
                                 **({} if mode == "adaptive" else {"fixed_substeps": 1})) for mode in envs}
@@ -338,9 +342,15 @@ def render(data: dict) -> str:
         lines.append(f"vector x {arms} ({mode}) / single, arm steps/s (CPU; goal >= 10): "
                      f"{single / data['vector'][mode][0]:.2f}, wall: "
                      f"{env[f'{mode}: uniform random'][1] / data['vector'][mode][1]:.2f}")
-    lines += ["", "fixed_substeps=1 against the adaptive steps (same actions, up to the first episode end):"]
-    for name, (err, travel, n) in data["fixed_error"].items():
-        lines.append(f"  {name:52s} tip apart by at most {err:.2e} m over {n} steps (tip travel {travel:.3f} m)")
+    lines += ["", "fixed_substeps=1 against the adaptive steps (same actions; the tip's largest distance over the steps "
+              "both ran; how each episode ended):"]
+
+    def end(e):
+        return "ran through" if e[0] is None else f"{e[1]} at step {e[0]}"
+
+    for name, f in data["fixed_error"].items():
+        lines.append(f"  {name:52s} {f['error']:.2e} m over {f['steps']} steps (tip travel {f['travel']:.3f} m); "
+                     f"adaptive {end(f['adaptive_end'])}, fixed {end(f['fixed_end'])}")
     return "\n".join(lines) + "\n"
 
 

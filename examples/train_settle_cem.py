@@ -14,6 +14,7 @@ the servo with the trained damper are run once more, recorded (``reset(options={
 after the move, RMS and peak, and the tip's late error.
 
     PYTHONPATH=src python3 examples/train_settle_cem.py [--generations 12] [--population 32] [--seed 0]
+    PYTHONPATH=src python3 examples/train_settle_cem.py --record   # and write docs/stepping.md's recorded run
 
 Needs the ``gym`` extra (``pip install 'flexarm[gym]'``).  Prints the table and exits 0 when the damper beats the
 servo on the residual vibration (RMS), 1 otherwise.
@@ -22,8 +23,13 @@ servo on the residual vibration (RMS), 1 otherwise.
 from __future__ import annotations
 
 import argparse
+import datetime
+import json
+import os
+import platform
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -62,12 +68,61 @@ def rollout(K: np.ndarray, index, horizon: float):
     return run_metrics(env.arm.result(goal=env.goal), env.arm.config), total
 
 
+#: The example's budget (docs/stepping.md records a run of it).
+DEFAULTS = {"generations": 12, "population": 32, "horizon": 2.0, "seed": 0}
+#: docs/stepping.md's block of the recorded run (``--record``; tests/test_stepping_records.py re-renders it).
+DOC = Path(__file__).resolve().parents[1] / "docs" / "stepping.md"
+BLOCK = "train-settle-cem"
+#: The metrics of the table: run_metrics key, what docs/stepping.md calls it, unit.
+TABLE = (("residual_rms_tip", "residual tip vibration after the move, RMS", "m"),
+         ("residual_peak_tip", "residual tip vibration after the move, peak", "m"),
+         ("move_end_time", "move end", "s"), ("peak_T_c_phi", "peak T_c_phi", "N·m"))
+
+
+def render_record(data: dict) -> str:
+    """The text of docs/stepping.md's recorded run from its measurements ``data`` (what ``--record`` writes)."""
+    better = data["damped"]["residual_rms_tip"] < data["servo"]["residual_rms_tip"]
+    lines = [f"Recorded {data['date']} ({data['machine']}, load average {data['load']:.2f}, shared; seed "
+             f"{data['seed']}, {data['generations']} generations x {data['population']} episodes of "
+             f"{data['horizon']:g} s: the script's own output, written by `--record`): {data['cpu']:.1f} s CPU "
+             f"({data['wall']:.1f} s wall) for {data['generations'] * data['population']} episodes "
+             f"({data['arm_steps']:,} arm steps); the episode return rose from {data['servo_return']:.3f} (the servo "
+             f"alone, K = 0) to {data['damped_return']:.3f}, and the damper "
+             + ("beats" if better else "does NOT beat") + " the servo on the residual vibration:", "",
+             "| metric (`flexarm compare`) | servo | servo + damper |", "|---|---|---|"]
+    for key, name, unit in TABLE:
+        lines.append(f"| {name} ({unit}) | {data['servo'][key]:.3g} | {data['damped'][key]:.3g} |")
+    return "\n".join(lines) + "\n"
+
+
+def recorded_block(text: str) -> tuple[str, dict]:
+    """(the text, the measurements) of the recorded block in ``text`` (docs/stepping.md)."""
+    begin = f"<!-- begin recorded {BLOCK} "
+    body = text.split(begin, 1)[1].split("-->\n", 1)[1].split(f"<!-- end recorded {BLOCK} -->", 1)[0]
+    data_line, rendered = body.split("\n", 1)
+    return rendered, json.loads(data_line.removeprefix("<!-- data ").removesuffix(" -->"))
+
+
+def write_record(data: dict) -> None:
+    """Replace docs/stepping.md's recorded block by ``data`` and its text (atomically)."""
+    from flexarm.fileio import atomic_write_text
+
+    text = DOC.read_text(encoding="utf-8")
+    head, rest = text.split(f"<!-- begin recorded {BLOCK} ", 1)
+    rest = rest.split(f"<!-- end recorded {BLOCK} -->", 1)[1]
+    block = (f"<!-- begin recorded {BLOCK} (PYTHONPATH=src python3 examples/train_settle_cem.py --record) -->\n"
+             f"<!-- data {json.dumps(data, sort_keys=True)} -->\n{render_record(data)}"
+             f"<!-- end recorded {BLOCK} -->")
+    atomic_write_text(DOC, head + block + rest)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--generations", type=int, default=12)
-    parser.add_argument("--population", type=int, default=32)
-    parser.add_argument("--horizon", type=float, default=2.0, help="episode length, s")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--generations", type=int, default=DEFAULTS["generations"])
+    parser.add_argument("--population", type=int, default=DEFAULTS["population"])
+    parser.add_argument("--horizon", type=float, default=DEFAULTS["horizon"], help="episode length, s")
+    parser.add_argument("--seed", type=int, default=DEFAULTS["seed"])
+    parser.add_argument("--record", action="store_true", help=f"write the run into {DOC.name}'s recorded block")
     args = parser.parse_args(argv)
 
     import gymnasium as gym
@@ -103,6 +158,16 @@ def main(argv=None) -> int:
     print(f"{'episode return':28s} {servo_return:12.5f} {damped_return:14.5f}")
     better = damped["residual_rms_tip"] < servo["residual_rms_tip"]
     print("\nthe damper " + ("beats" if better else "does NOT beat") + " the servo on residual vibration (RMS)")
+    if args.record:
+        data = {"date": f"{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC",
+                "machine": f"{platform.machine()}, {os.cpu_count()} CPUs", "load": round(os.getloadavg()[0], 2),
+                "seed": args.seed, "generations": args.generations, "population": args.population,
+                "horizon": args.horizon, "cpu": train_cpu, "wall": train_wall,
+                "arm_steps": args.generations * args.population * int(round(args.horizon / 1e-3)),
+                "servo_return": servo_return, "damped_return": damped_return,
+                "servo": {k: float(servo[k]) for k, _, _ in TABLE}, "damped": {k: float(damped[k]) for k, _, _ in TABLE}}
+        write_record(data)
+        print(f"recorded in {DOC}")
     return 0 if better else 1
 
 

@@ -171,7 +171,8 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             self._autoreset = terminated | truncated
             return self._obs.copy(), rewards, terminated, truncated, infos
         # the batched arms: running, resumable (their last step reached its end); the others step on their own
-        fast = np.array([s and e.arm.running and e.arm.run.resumable for s, e in zip(stepping, self.envs)])
+        fast = np.array([s and e._arm_now._status == "running" and e._arm_now.run.resumable  # (no sync: read only)
+                         for s, e in zip(stepping.tolist(), self.envs)])
         values = self._values
         if self.residual:  # the goals (held references) were written at each arm's reset
             values[:, 3:] = a * self._scale
