@@ -66,10 +66,10 @@ sys.path.insert(0, str(HERE.parent / "src"))
 import gymnasium as gym
 
 import flexarm.envs  # noqa: F401 - registers flexarm/Reach-v0
+from flexarm.envs.arm_env import ReachEnv, SettleEnv
 from flexarm.parameters import apply_overrides
 from flexarm.runner import run
 from flexarm.scenarios import load_scenario
-from flexarm.envs.arm_env import ReachEnv, SettleEnv
 from flexarm.stepping import SimulatedArm
 
 GYMNASIUM_VERSION = gym.__version__

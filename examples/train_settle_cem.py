@@ -163,7 +163,7 @@ def main(argv=None) -> int:
                 "machine": f"{platform.machine()}, {os.cpu_count()} CPUs", "load": round(os.getloadavg()[0], 2),
                 "seed": args.seed, "generations": args.generations, "population": args.population,
                 "horizon": args.horizon, "cpu": train_cpu, "wall": train_wall,
-                "arm_steps": args.generations * args.population * int(round(args.horizon / 1e-3)),
+                "arm_steps": args.generations * args.population * round(args.horizon / 1e-3),
                 "servo_return": servo_return, "damped_return": damped_return,
                 "servo": {k: float(servo[k]) for k, _, _ in TABLE}, "damped": {k: float(damped[k]) for k, _, _ in TABLE}}
         write_record(data)
