@@ -157,6 +157,11 @@ def kernel_steps(env, acts) -> float:
     return (total + raw.arm.run.statistics()["steps"]) / len(acts)
 
 
+#: Steps before an episode's end left out of the fixed-step error's second figure: the approach to the model's
+#: limit (a near-singular mass matrix, short r), where the adaptive steps shrink and fixed steps blow up.
+EARLY = 10
+
+
 def fixed_step_error(env_class, acts, substeps) -> dict:
     """The fixed-step episode against the adaptive one under the same actions: ``error`` the tip's largest
     distance between them (m) over the steps both ran, ``travel`` the adaptive tip's (m), ``steps`` compared, and
@@ -176,8 +181,12 @@ def fixed_step_error(env_class, acts, substeps) -> dict:
         ends.append(end)
     n = min(len(tips[0]), len(tips[1]))
     a, b = tips[0][:n], tips[1][:n]
-    return {"error": float(np.max(np.linalg.norm(a - b, axis=1))), "travel": float(np.max(np.linalg.norm(a - a[0],
-            axis=1))), "steps": n - 1, "adaptive_end": ends[0], "fixed_end": ends[1]}
+    apart = np.linalg.norm(a - b, axis=1)
+    ended = ends[0][0] is not None or ends[1][0] is not None
+    early = apart[: max(1, n - EARLY)] if ended else apart  # until EARLY steps before the first end
+    return {"error": float(apart.max()), "error_early": float(early.max()),
+            "travel": float(np.max(np.linalg.norm(a - a[0], axis=1))), "steps": n - 1, "adaptive_end": ends[0],
+            "fixed_end": ends[1]}
 
 
 def measure(args) -> dict:
@@ -351,6 +360,8 @@ def render(data: dict) -> str:
     for name, f in data["fixed_error"].items():
         lines.append(f"  {name:52s} {f['error']:.2e} m over {f['steps']} steps (tip travel {f['travel']:.3f} m); "
                      f"adaptive {end(f['adaptive_end'])}, fixed {end(f['fixed_end'])}")
+        if f["adaptive_end"][0] is not None or f["fixed_end"][0] is not None:
+            lines.append(f"  {'':52s} {f['error_early']:.2e} m until {EARLY} steps before the first end")
     return "\n".join(lines) + "\n"
 
 
