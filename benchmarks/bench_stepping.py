@@ -109,6 +109,15 @@ POLICIES = {
 }
 
 
+#: The rows of the report, in order.
+SCENARIOS = ("base", "fast")
+ARM_ROWS = ("servo inside (inputs=none)", "held efforts (inputs=efforts)", "held efforts, fixed_step = 1 ms",
+            "whole run (runner.run), per ms")
+MODES = ("adaptive", "fixed_substeps=1")
+FIXED_CASES = ("Reach-v0, uniform random", "Reach-v0, exploration sigma 0.1",
+               "Settle-v0 (the servo's move), residual sigma 0.3")
+
+
 def actions_of(kind: str, shape, rng) -> np.ndarray:
     if kind == "uniform":
         a = rng.uniform(-1, 1, shape)
@@ -200,7 +209,7 @@ def measure(args) -> dict:
             "commit": _commit(), "arm": {}, "env": {}, "vector": {}, "kernel_steps": {}, "fixed_error": {}}
 
     # ---- 1 and 2: SimulatedArm.step alone, and the whole run of the same horizon
-    for scenario in ("base", "fast"):
+    for scenario in SCENARIOS:
         config = apply_overrides(load_scenario(scenario), [f"solver.t_end={horizon!r}"])
         stepped = SimulatedArm(config, inputs="none")
         held = SimulatedArm(config, inputs="efforts")
@@ -226,8 +235,7 @@ def measure(args) -> dict:
         def run_whole(c=config):
             run(c)
 
-        fns = {"servo inside (inputs=none)": run_stepped, "held efforts (inputs=efforts)": run_held,
-               "held efforts, fixed_step = 1 ms": run_fixed, "whole run (runner.run), per ms": run_whole}
+        fns = dict(zip(ARM_ROWS, (run_stepped, run_held, run_fixed, run_whole)))
         for fn in fns.values():
             fn()  # warm-up: kernels loaded, caches filled
         samples: dict = {k: [] for k in fns}
@@ -241,7 +249,7 @@ def measure(args) -> dict:
     # ---- 3 and 4: environments, interleaved with Reacher-v5 in its own process
     python = None if args.no_mujoco else mujoco_python(args.venv)
     rng = np.random.default_rng(0)
-    envs = {"adaptive": gym.make("flexarm/Reach-v0"), "fixed_substeps=1": gym.make("flexarm/Reach-v0", fixed_substeps=1)}
+    envs = dict(zip(MODES, (gym.make("flexarm/Reach-v0"), gym.make("flexarm/Reach-v0", fixed_substeps=1))))
     acts = {name: actions_of(kind, (steps, 3), rng) for name, (_, kind) in POLICIES.items()}
 
     def episode(env, a):
@@ -297,9 +305,8 @@ def measure(args) -> dict:
             data["kernel_steps"][f"{mode}: {name}"] = kernel_steps(env, acts[name])
 
     # ---- 5: the fixed-step option's error (untimed)
-    cases = {"Reach-v0, uniform random": (ReachEnv, acts["uniform random"]),
-             "Reach-v0, exploration sigma 0.1": (ReachEnv, acts["exploration sigma 0.1"]),
-             "Settle-v0 (the servo's move), residual sigma 0.3": (SettleEnv, actions_of("gauss0.3", (steps, 3), rng))}
+    cases = dict(zip(FIXED_CASES, ((ReachEnv, acts["uniform random"]), (ReachEnv, acts["exploration sigma 0.1"]),
+                                   (SettleEnv, actions_of("gauss0.3", (steps, 3), rng)))))
     for name, (cls, a) in cases.items():
         data["fixed_error"][name] = fixed_step_error(cls, a, 1)
     return data
@@ -324,17 +331,21 @@ def render(data: dict) -> str:
              f"CPU = process time (user + system); medians of {data['repeat']} after one warm-up; dt = 1 ms, "
              f"{steps} steps ({steps * 1e-3:g} s)", ""]
     lines.append(f"{'SimulatedArm.step, n = 2':48s} {'CPU us/step':>12s} {'wall us/step':>13s}")
-    for scenario, rows in data["arm"].items():
-        for name, (c, w) in rows.items():
+    for scenario in SCENARIOS:  # (fixed orders: the record's JSON has its keys sorted)
+        rows = data["arm"][scenario]
+        for name in ARM_ROWS:
+            c, w = rows[name]
             lines.append(f"{scenario + ', ' + name:48s} {c:12.1f} {w:13.1f}")
         stepped, whole = rows["servo inside (inputs=none)"], rows["whole run (runner.run), per ms"]
         lines.append(f"{'  per-step overhead (servo inside - whole)':48s} {stepped[0] - whole[0]:12.1f} "
                      f"{stepped[1] - whole[1]:13.1f}   stepped / whole = {stepped[0] / whole[0]:.2f} (CPU)")
     lines += ["", f"{'environment (gym.make, Reach-v0: dt = 1 ms, n = 2)':64s} {'CPU steps/s':>12s} "
               f"{'wall steps/s':>13s} {'CPU us/step':>12s} {'DOP853/step':>12s}"]
-    for key, (c, w) in data["env"].items():
+    for key in (f"{mode}: {name}" for mode in MODES for name in POLICIES):
+        c, w = data["env"][key]
         lines.append(f"{key:64s} {1e6 / c:12.0f} {1e6 / w:13.0f} {c:12.1f} {data['kernel_steps'][key]:12.2f}")
-    for mode, (c, w) in data["vector"].items():
+    for mode in MODES:
+        c, w = data["vector"][mode]
         label = f"x {arms} (make_vec), {mode}: uniform random, per arm step"
         lines.append(f"{label:64s} {1e6 / c:12.0f} {1e6 / w:13.0f} {c:12.2f}")
     if "reacher" in data:
@@ -343,7 +354,7 @@ def render(data: dict) -> str:
         lines.append(f"{label:64s} {1e6 / c:12.0f} {1e6 / w:13.0f} {c:12.1f}")
     lines.append("")
     env = data["env"]
-    for mode in ("adaptive", "fixed_substeps=1"):
+    for mode in MODES:
         single = env[f"{mode}: uniform random"][0]
         if "reacher" in data:
             ratios = ", ".join(f"{name} {data['reacher'][0] / env[f'{mode}: {name}'][0]:.2f}" for name in POLICIES)
@@ -357,7 +368,8 @@ def render(data: dict) -> str:
     def end(e):
         return "ran through" if e[0] is None else f"{e[1]} at step {e[0]}"
 
-    for name, f in data["fixed_error"].items():
+    for name in FIXED_CASES:
+        f = data["fixed_error"][name]
         lines.append(f"  {name:52s} {f['error']:.2e} m over {f['steps']} steps (tip travel {f['travel']:.3f} m); "
                      f"adaptive {end(f['adaptive_end'])}, fixed {end(f['fixed_end'])}")
         if f["adaptive_end"][0] is not None or f["fixed_end"][0] is not None:

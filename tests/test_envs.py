@@ -70,6 +70,9 @@ def test_vector_env_steps_each_arm_as_the_single_env(vector, single, scale):
     for i, env in enumerate(envs):
         venv._sync(i)
         np.testing.assert_array_equal(venv.envs[i].arm.x, env.arm.x)
+        largest, at = venv.envs[i].arm.observe().validity["max_relative_deflection"], env.arm._largest[1]
+        assert largest == pytest.approx(env.arm._largest[0], rel=1e-12) and largest > 0  # the validity record
+        assert venv.envs[i].arm._largest[1] == at
 
 
 @pytest.mark.parametrize("env_class, noisy", [(ReachEnv, False), (SettleEnv, True)])

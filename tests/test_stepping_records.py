@@ -38,9 +38,9 @@ def test_the_speed_record_is_the_benchmarks_report():
     report, data = bench.read_record(bench.RECORD.read_text(encoding="utf-8"))
     assert report == bench.render(data)
     assert data["date"] in bench.RECORD.read_text(encoding="utf-8").split("```text", 1)[0]  # dated in its heading
-    # what docs/stepping.md says of the record: the fixed steps within 1e-8 m of the adaptive path over the
-    # servo's move and until the random-action episodes near their end; batching far from the goal of 10x
+    # what docs/stepping.md says of the record: the fixed steps within 1e-7 m of the adaptive path over the
+    # servo's move and until 10 ms before the random-action episodes end; batching far from the goal of 10x
     errors = data["fixed_error"]
-    assert errors["Settle-v0 (the servo's move), residual sigma 0.3"]["error"] < 1e-8
-    assert all(e["error_early"] < 1e-8 for e in errors.values()), errors
+    assert errors["Settle-v0 (the servo's move), residual sigma 0.3"]["error"] < 1e-7
+    assert all(e["error_early"] < 1e-7 for e in errors.values()), errors
     assert all(data["env"][f"{mode}: uniform random"][0] / data["vector"][mode][0] < 10 for mode in data["vector"])

@@ -217,6 +217,10 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         r = Q[:, 0]
         ratio = np.hypot(VW[:, 0], VW[:, 1]) / r
         beyond = ~(ratio <= self._max_rel)
+        # the validity record's largest |tip|/r and when (SimulatedArm._deflection's, for observe())
+        largest = np.array([self.envs[int(i)]._arm_now._largest[0] for i in idx])
+        for j in np.flatnonzero(ratio > largest):
+            self.envs[int(idx[j])]._arm_now._largest = (float(ratio[j]), float(self._batch.yout[idx[j], 0]))
         for j in np.flatnonzero(beyond):  # past the small-deflection limit: the arm's own check (warning, stop)
             i = int(idx[j])
             self._sync(i)
