@@ -365,12 +365,15 @@ class ArmEnv(_gym().Env):
                                "(F_c, T_c_theta, T_c_phi)")
 
     def step(self, action):
-        a = self._check_action(action)
         fast = self._fast
         if fast is not None and self._arm_now._status == "running" and self._arm_now.run.resumable:
-            out = self._step_fast(a, fast)
-            if out is not None:
-                return out
+            if type(action) is np.ndarray and action.shape == (3,) and action.dtype.kind == "f":
+                a0, a1, a2 = action.tolist()  # the common case in scalars (a few numpy calls cost as much)
+                if math.isfinite(a0 + a1 + a2):
+                    out = self._step_fast(_clip(a0), _clip(a1), _clip(a2), fast)
+                    if out is not None:
+                        return out
+        a = self._check_action(action)
         arm = self.arm
         if self.action_mode == "efforts":
             held = a * self.scale
@@ -406,11 +409,10 @@ class ArmEnv(_gym().Env):
         truncated = self._k >= self.max_steps and not terminated
         return obs, reward, terminated, truncated, info
 
-    def _step_fast(self, a, fast):
-        """:meth:`step` by the fast step (:meth:`_fast_step`); None when the kernel did not reach the step's end
-        (the loop put back: :meth:`step` takes the step through the arm)."""
+    def _step_fast(self, a0: float, a1: float, a2: float, fast):
+        """:meth:`step` of the action (a0, a1, a2) (clipped) by the fast step (:meth:`_fast_step`); None when the
+        kernel did not reach the step's end (the loop put back: :meth:`step` takes the step through the arm)."""
         call, values, t_end, batch, arm = fast
-        a0, a1, a2 = a.tolist()
         s0, s1, s2 = self._scale3
         off = 3 if self.action_mode == "residual" else 0
         values[0, off] = a0 * s0
@@ -428,15 +430,17 @@ class ArmEnv(_gym().Env):
         L, d, L1, max_rel, yout, corrupted, goal, select = self._fast_obs
         x = yout[1 : 1 + 2 * d]
         V, W, Vd, Wd, g1, g2, h1, h2 = (L @ x).tolist()
-        r, th, ph = x[0], x[1], x[2]
-        rd, thd, phd = x[d], x[d + 1], x[d + 2]
+        xs = x.tolist()  # (Python floats: scalar arithmetic on NumPy's costs several times more)
+        r, th, ph = xs[0], xs[1], xs[2]
+        rd, thd, phd = xs[d], xs[d + 1], xs[d + 2]
         r2, r3 = r * r, r**3  # (the arithmetic of _measure, bit for bit)
         y = [r, th, ph, rd, thd, phd, g1 / r2, g2 / r2, h1 / r2 - 2 * g1 * rd / r3, h2 / r2 - 2 * g2 * rd / r3]
         ratio = math.hypot(V, W) / r
         arm = self._arm_now
-        info = {"t": float(yout[0])}
+        t = float(yout[0])
+        info = {"t": t}
         if ratio > arm._largest[0]:
-            arm._largest = (ratio, float(yout[0]))
+            arm._largest = (ratio, t)
         terminated = False
         if not ratio <= max_rel:  # beyond the small-deflection limit: the arm's own check (a warning, a stop)
             self._sync()
@@ -449,7 +453,7 @@ class ArmEnv(_gym().Env):
             y = arm.sensors.corrupt(np.array(y + [math.nan, math.nan] if arm.sensors.accelerometer is not None
                                              else y), arm.seed, k).tolist()
         obs = [y[j] / c for j, c in select] + goal
-        if not math.isfinite(math.fsum(obs)):
+        if not math.isfinite(sum(obs)):
             obs = np.nan_to_num(np.array(obs), nan=0.0, posinf=1e6, neginf=-1e6).tolist()
         ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph)
         xr = L1 + r
