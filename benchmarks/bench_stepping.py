@@ -17,7 +17,7 @@ measurements interleaved so that the shared machine's load hits both alike; read
    minus it, per step;
 3. environment steps per second: ``gymnasium.make("flexarm/Reach-v0")`` (scenario ``fast``, n = 2, 1 ms
    control step, Gymnasium's default wrappers: order enforcing, passive checker; Reacher's time limit) under
-   three seeded policies (:data:`POLICIES`), and Gymnasium's MuJoCo ``Reacher-v5`` made the same way with uniform
+   four seeded policies (:data:`POLICIES`), and Gymnasium's MuJoCo ``Reacher-v5`` made the same way with uniform
    random actions (its own 20 ms control step), run in a virtual environment under the temporary folder
    (``--venv``, made with ``--system-site-packages`` and ``pip install gymnasium[mujoco]``: MuJoCo is installed
    for this benchmark only, never into the project's environment or extras), timed inside its process; the
@@ -32,8 +32,9 @@ The headline policy is uniform random actions in [-1, 1]³ drawn every 1 ms: the
 benchmarked (Reacher here too) and what an agent's first exploration looks like (PPO's and SAC's initial
 Gaussian has σ ≈ 1 in the action's units).  It is the hardest of the three for the integrator (full-scale
 efforts switched every ms excite the beam and drive r out of the model within ~0.4 s: the episodes end and
-reset); the gentler ones (exploration noise σ = 0.1, and the servo's move with a residual of σ = 0.3: a policy
-that does the task) and the arm at rest bracket it.  None is chosen to flatter: they are all printed.
+reset); the gentler ones bracket it: exploration noise σ = 0.1, the arm at rest, and ``flexarm/Settle-v0``'s
+servo move with a residual of σ = 0.3 (the training example's task: a policy that does the task, the arm inside
+its model, the workload of learning on this arm).  None is chosen to flatter: they are all printed.
 
 ``--record`` writes the printed report with its measurements (JSON) to ``benchmarks/records/bench_stepping.md``:
 the dated record docs/stepping.md points to (tests/test_stepping_records.py checks that its text is what
@@ -106,6 +107,7 @@ POLICIES = {
     "uniform random": ("flexarm/Reach-v0", "uniform"),
     "exploration sigma 0.1": ("flexarm/Reach-v0", "gauss0.1"),
     "at rest (zero actions)": ("flexarm/Reach-v0", "zeros"),
+    "Settle-v0: servo + residual sigma 0.3": ("flexarm/Settle-v0", "gauss0.3"),
 }
 
 
@@ -249,7 +251,8 @@ def measure(args) -> dict:
     # ---- 3 and 4: environments, interleaved with Reacher-v5 in its own process
     python = None if args.no_mujoco else mujoco_python(args.venv)
     rng = np.random.default_rng(0)
-    envs = dict(zip(MODES, (gym.make("flexarm/Reach-v0"), gym.make("flexarm/Reach-v0", fixed_substeps=1))))
+    envs = {(mode, env_id): gym.make(env_id, **({} if mode == "adaptive" else {"fixed_substeps": 1}))
+            for mode in MODES for env_id in {e for e, _ in POLICIES.values()}}
     acts = {name: actions_of(kind, (steps, 3), rng) for name, (_, kind) in POLICIES.items()}
 
     def episode(env, a):
@@ -261,11 +264,12 @@ def measure(args) -> dict:
                     env.reset()
         return fn
 
-    single = {(mode, name): episode(env, acts[name]) for mode, env in envs.items() for name in POLICIES}
+    single = {(mode, name): episode(envs[mode, env_id], acts[name]) for mode in MODES
+              for name, (env_id, _) in POLICIES.items()}
     vec_steps = steps  # (the same episodes as the single environment's: one reset per arm per measurement)
     vec_actions = actions_of("uniform", (vec_steps, args.arms, 3), rng)
     venvs = {mode: gym.make_vec("flexarm/Reach-v0", num_envs=args.arms, vectorization_mode="vector_entry_point",
-                                **({} if mode == "adaptive" else {"fixed_substeps": 1})) for mode in envs}
+                                **({} if mode == "adaptive" else {"fixed_substeps": 1})) for mode in MODES}
 
     def vector(v):
         def fn():
@@ -300,9 +304,9 @@ def measure(args) -> dict:
     if reacher:
         rc, rw = median_pair(reacher)
         data["reacher"] = [rc * 1e6, rw * 1e6]
-    for mode, env in envs.items():
-        for name in POLICIES:
-            data["kernel_steps"][f"{mode}: {name}"] = kernel_steps(env, acts[name])
+    for mode in MODES:
+        for name, (env_id, _) in POLICIES.items():
+            data["kernel_steps"][f"{mode}: {name}"] = kernel_steps(envs[mode, env_id], acts[name])
 
     # ---- 5: the fixed-step option's error (untimed)
     cases = dict(zip(FIXED_CASES, ((ReachEnv, acts["uniform random"]), (ReachEnv, acts["exploration sigma 0.1"]),
@@ -339,7 +343,7 @@ def render(data: dict) -> str:
         stepped, whole = rows["servo inside (inputs=none)"], rows["whole run (runner.run), per ms"]
         lines.append(f"{'  per-step overhead (servo inside - whole)':48s} {stepped[0] - whole[0]:12.1f} "
                      f"{stepped[1] - whole[1]:13.1f}   stepped / whole = {stepped[0] / whole[0]:.2f} (CPU)")
-    lines += ["", f"{'environment (gym.make, Reach-v0: dt = 1 ms, n = 2)':64s} {'CPU steps/s':>12s} "
+    lines += ["", f"{'environment (gym.make; Reach-v0 unless named; dt = 1 ms, n = 2)':64s} {'CPU steps/s':>12s} "
               f"{'wall steps/s':>13s} {'CPU us/step':>12s} {'DOP853/step':>12s}"]
     for key in (f"{mode}: {name}" for mode in MODES for name in POLICIES):
         c, w = data["env"][key]
