@@ -424,6 +424,9 @@ class ArmEnv(_gym().Env):
         if batch.codes[0] != _FINISHED:  # an event, a stop or a failure: put back, step through the arm
             batch.put_back(0)
             self._sync()
+            # the arm's driver takes the step from this start: not resumed again (the same step the kernel just
+            # failed to finish: near a stop, many short steps), but through the full driver at once
+            arm.run.resumable = False
             return None
         self._stale = True
         self._k = k

@@ -190,6 +190,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             for i in np.flatnonzero(fast & ~done):  # an event, a stop or a failure: put back, step on its own
                 batch.put_back(int(i))
                 self._sync(int(i))  # (its bookkeeping was at the start already: nothing lags)
+                self.envs[int(i)]._arm_now.run.resumable = False  # the full driver at once, not resumed again
                 slow.append(int(i))
             self._stale |= done
             self._k[done] += 1
