@@ -31,6 +31,11 @@ How the move starts (``lqr.proportional_on_<axis>``, by default as the report's 
 integrators at z0 with −K_z z0 = K_x[:, S] (x0 − goal)_S, which cancels the kick of those axes, so the
 integral action drives their move — for a step exactly the report's servo structure
 u = −k_p (x − x0) − k_d ẋ + K^I z rewritten about the goal.
+
+On a planned move (``feedforward.states``, written by ``flexarm plan``): the flexible coordinates' errors are
+taken about the plan's bending, q_flex − q_flex,plan(t) and q̇_flex − q̇_flex,plan(t), not about the goal's
+equilibrium: the beam bends by design during a fast move, and regulating it to the goal's shape fights the plan
+(the fast case: 11.7 mm residual left instead of 0.04 mm).
 """
 
 from __future__ import annotations
@@ -42,7 +47,8 @@ import numpy as np
 
 from ..linear.linearize import tip_output_matrix
 from ..plant import INPUT_NAMES
-from ..references.base import ReferenceSignal
+from ..references.base import ReferenceSignal, StackedReference
+from ..references.efforts import state_signal_from_config
 from ..sensors import CoordinateSensor
 from .implementation import implement
 from ..controllers.linear import LinearController
@@ -177,14 +183,28 @@ def bumpless_integrators(K: np.ndarray, dof: int, offset, state_axes) -> np.ndar
 
 
 def lqr_block(design: LQRDesign, plant, reference: ReferenceSignal, feedforward: bool, name="lqr",
-              z0=None) -> LinearController:
-    """The LQR as a LinearController (see the module docstring); discrete matrices for a sampled design."""
+              z0=None, planned=((), None)) -> LinearController:
+    """The LQR as a LinearController (see the module docstring); discrete matrices for a sampled design.
+
+    ``planned``: (names, signal) of the planned motion of flexible coordinates
+    (:func:`flexarm.references.efforts.state_signal_from_config`): their errors (and their rates') are taken
+    about it, not about the goal's equilibrium."""
     dof = plant.dof
     labels = list(plant.coordinate_labels)
+    planned_names, planned_signal = planned
+    axes = AXES + tuple(planned_names)
+    if planned_signal is not None:
+        reference = StackedReference([reference, planned_signal])
+
+    def setpoint(i, rate=""):
+        if labels[i] in planned_names:
+            return f"ref_{labels[i]}{rate}"
+        return 0.0 if rate else float(design.goal_q[i])
+
     inputs = [(labels[k], f"ref_{a}") for k, a in enumerate(AXES)]
-    inputs += [(labels[i], float(design.goal_q[i])) for i in range(3, dof)]
+    inputs += [(labels[i], setpoint(i)) for i in range(3, dof)]
     inputs += [(f"{labels[k]}_dot", f"ref_{a}_dot") for k, a in enumerate(AXES)]
-    inputs += [(f"{labels[i]}_dot", 0.0) for i in range(3, dof)]
+    inputs += [(f"{labels[i]}_dot", setpoint(i, "_dot")) for i in range(3, dof)]
     inputs += [(f"ref_{a}_ddot", 0.0) for a in AXES]
     Kx, Kz = design.K[:, : 2 * dof], design.K[:, 2 * dof :]
     ff = np.diag(design.inertias) if feedforward else np.zeros((3, 3))
@@ -194,7 +214,7 @@ def lqr_block(design: LQRDesign, plant, reference: ReferenceSignal, feedforward:
     A = np.eye(3) if T is not None else np.zeros((3, 3))
     B = np.zeros((3, len(inputs)))
     B[:, :3] = -(T if T is not None else 1.0) * np.eye(3)
-    return LinearController(reference, full_state_sensors(plant), inputs, A, B, C, D,
+    return LinearController(reference, full_state_sensors(plant), inputs, A, B, C, D, axes=axes,
                             state_names=[f"z_{a}" for a in AXES], state_units=["m*s", "rad*s", "rad*s"],
                             name=name, z0=z0, description={"lqr": design.to_dict(), "feedforward": bool(feedforward),
                                                            "initial_integrators": None if z0 is None else list(z0)})
@@ -215,12 +235,15 @@ def build(config, plant, reference):
     state_axes = config.lqr.state_axes(config.servo)
     offset = initial_of(config) - goal_of(config)
     z0 = bumpless_integrators(continuous.K, plant.dof, offset, state_axes)
-    block = lqr_block(continuous, plant, reference, config.lqr.feedforward, z0=z0)
+    # a planned motion's bending (flexarm plan): the flexible coordinates regulated about it, not about the goal's
+    # equilibrium (which the feedback would otherwise pull the bent beam to during the move, fighting the plan)
+    planned = state_signal_from_config(config, tuple(plant.coordinate_labels[3:]))
+    block = lqr_block(continuous, plant, reference, config.lqr.feedforward, z0=z0, planned=planned)
     discrete = None
     if T is not None:
         d = lqr_design(config, sample_time=T)
         db = lqr_block(d, plant, reference, config.lqr.feedforward,
-                       z0=bumpless_integrators(d.K, plant.dof, offset, state_axes))
+                       z0=bumpless_integrators(d.K, plant.dof, offset, state_axes), planned=planned)
         discrete = (db.A, db.B, db.C, db.D, np.zeros((3, 3)))
         block = db
     return implement(block, config, integrators=[0, 1, 2], tracking_times=tracking_time(continuous),

@@ -20,6 +20,12 @@ _FEEDFORWARD_SPECS: dict[str, _Spec] = {
                            "them), 'linear', 'pchip' (monotone cubic) or 'cubic' (spline)",
                            choices=FEEDFORWARD_INTERPOLATIONS),
     "start": _real("s", "run time at which the table's t = 0 falls", **_NONNEG),
+    "states": _Spec("str", "", "CSV file of the planned motion of the coordinates the reference does not give "
+                    "(the flexible ones: header t and any of q11, q21, …, m; a cubic spline, its derivative the "
+                    "rates, held at the first and last rows outside), the bending the efforts of "
+                    "feedforward.table drive the arm along: a controller that feeds back those coordinates "
+                    "(controller.type = 'lqr') takes its error about it rather than about the goal's "
+                    "equilibrium; '' : none (flexarm plan writes it); relative to the working folder"),
 }
 
 
@@ -40,11 +46,15 @@ class FeedforwardSettings:
         Default "previous" (zero-order hold).
     start : float
         Run time of the table's t = 0, s (>= 0). Default 0.
+    states : str
+        CSV file: header ``t`` and flexible coordinates (``q11``, …, m), the planned motion the efforts drive;
+        a full-state controller (``lqr``) regulates about it instead of the goal's equilibrium. Default "".
     """
 
     table: str = ""
     interpolation: str = "previous"
     start: float = 0.0
+    states: str = ""
 
     def __post_init__(self) -> None:
         _normalise_fields(self, _FEEDFORWARD_SPECS, "feedforward")

@@ -8,9 +8,9 @@
   Σ A_i ref(t − t_i), again a :class:`PPolyReference`.
 """
 
-from .base import ReferenceSignal, StepReference
+from .base import ReferenceSignal, StackedReference, StepReference
 from .profiles import PPolyReference, reference_from_config
 from .shaping import Shaper, ShapedReference, design_shaper, residual_vibration
 
-__all__ = ["ReferenceSignal", "StepReference", "PPolyReference", "reference_from_config", "Shaper",
+__all__ = ["ReferenceSignal", "StackedReference", "StepReference", "PPolyReference", "reference_from_config", "Shaper",
            "ShapedReference", "design_shaper", "residual_vibration"]

@@ -110,3 +110,35 @@ class StepReference(ReferenceSignal):
     def describe(self) -> dict:
         return {"type": "step", "values": self.values.tolist(), "initial": self.initial.tolist(),
                 "start": self.start}
+
+
+class StackedReference(ReferenceSignal):
+    """Several references side by side, as one: the axes of the first, then those of the next, … (e.g. the
+    rigid axes' reference and the planned motion of the flexible coordinates, :mod:`flexarm.references.efforts`).
+
+    Parameters
+    ----------
+    parts : sequence of ReferenceSignal
+    """
+
+    def __init__(self, parts):
+        self.parts = list(parts)
+        self.n_axes = sum(p.n_axes for p in self.parts)
+
+    def position(self, t: float) -> np.ndarray:
+        return np.concatenate([p.position(t) for p in self.parts])
+
+    def velocity(self, t: float) -> np.ndarray:
+        return np.concatenate([p.velocity(t) for p in self.parts])
+
+    def acceleration(self, t: float) -> np.ndarray:
+        return np.concatenate([p.acceleration(t) for p in self.parts])
+
+    def to_ppoly(self) -> list:
+        return [pp for p in self.parts for pp in p.to_ppoly()]
+
+    def pieces(self) -> list:
+        return [piece for p in self.parts for piece in p.pieces()]
+
+    def describe(self) -> dict:
+        return {"type": "stacked", "parts": [p.describe() for p in self.parts]}

@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import ParameterError, format_value
 from .profiles import PPolyReference, read_table, table_ppolys
 
-__all__ = ["effort_signal", "effort_signal_from_config", "write_effort_table"]
+__all__ = ["effort_signal", "effort_signal_from_config", "state_signal_from_config", "write_effort_table"]
 
 
 def effort_signal(t, efforts: dict, input_names, interpolation: str = "previous", start: float = 0.0,
@@ -73,6 +73,37 @@ def effort_signal_from_config(config, input_names, table_dir=None) -> PPolyRefer
             _SIGNALS.pop(next(iter(_SIGNALS)))
         _SIGNALS[key] = signal
     return signal
+
+
+def state_signal_from_config(config, coordinates, table_dir=None) -> tuple[tuple, PPolyReference | None]:
+    """The planned motion of ``config.feedforward.states``: (the names it gives, of ``coordinates``, in that
+    order; one PPoly per name, a not-a-knot cubic spline through the rows shifted by ``feedforward.start`` and
+    held at the first and last rows outside), or ((), None) when no table is given.  ``coordinates``: the
+    result names a controller could take about the table (e.g. the flexible q11, q21, …, m).
+
+    Raises
+    ------
+    ParameterError
+        If the table cannot be read or is malformed, or names something that is not one of ``coordinates``, or
+        nothing.
+    """
+    ff = config.feedforward
+    if not ff.states:
+        return (), None
+    path = Path(ff.states)
+    if not path.is_absolute() and table_dir is not None:
+        path = Path(table_dir) / path
+    columns = read_table(path, name="feedforward.states", columns=None)
+    unknown = [c for c in columns if c != "t" and c not in coordinates]
+    if unknown or len(columns) < 2:
+        raise ParameterError(f"feedforward.states = {format_value(str(ff.states))}: column(s) "
+                             f"{', '.join(repr(c) for c in unknown) or '(none)'} name no coordinate the controller "
+                             f"feeds back beside the reference (give t and any of {', '.join(coordinates)}; m)")
+    t = np.asarray(columns["t"], dtype=float) + float(ff.start)
+    names = tuple(c for c in coordinates if c in columns)
+    ppolys = [table_ppolys(t, columns[name], "cubic", axis=name, cubic_ends="not-a-knot") for name in names]
+    return names, PPolyReference(ppolys, {"type": "planned states", "coordinates": list(names),
+                                          "table": str(ff.states), "rows": int(t.size)})
 
 
 #: Signals of the last tables read, by file (path, size, modification time) and settings: the runs of a fit or

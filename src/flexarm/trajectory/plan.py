@@ -92,6 +92,7 @@ class Plan:
     highest_frequency: float = 0.0
     notes: list = field(default_factory=list)
     degree: int = 3
+    rest_state: np.ndarray | None = None  # q at rest at the goal (the flexible coordinates' static equilibrium)
 
     @property
     def T(self) -> float:
@@ -175,6 +176,20 @@ class Plan:
             rows[-1, list(self.model.actuated)] = sol.u_hold
         return {"t": t, **{name: rows[:, k] for k, name in enumerate(self.model.inputs)}}
 
+    def state_table(self) -> dict | None:
+        """The planned bending: ``t`` (s) and one column per flexible coordinate (m) at every grid and collocation
+        time, the last row (T) the goal's static equilibrium (where the plan ends, within its residual bound):
+        what a controller that feeds the flexible coordinates back takes its error about
+        (``feedforward.states``).  None for a model without flexible coordinates or a reference table."""
+        flex = list(self.model.flexible)
+        if not flex or not self.model.feedback_replay or self.model.kind != "arm":
+            return None
+        sol = self.solution
+        q = np.array(sol.q[:, flex], dtype=float)
+        if self.rest_state is not None:
+            q[-1] = np.asarray(self.rest_state, dtype=float)[flex]
+        return {"t": sol.t_points, **{self.model.coordinates[i]: q[:, k] for k, i in enumerate(flex)}}
+
     @property
     def effort_interpolation(self) -> str:
         return "linear" if self.solution.continuous_efforts else "previous"
@@ -188,7 +203,8 @@ class Plan:
         as the reference (``reference.profile = "table"``), the planned efforts as feed-forward, the limits it
         was planned for, no feedback (``controller.type = "open-loop"``; put a controller on top with
         ``controller.type = ...``), and the feedback of the shipped controllers acting on the tracking error
-        (servo and LQR proportional and rate terms on x − ref, no LQR feed-forward of its own)."""
+        (servo and LQR proportional and rate terms on x − ref, no LQR feed-forward of its own; the LQR's flexible
+        coordinates about the planned bending, ``feedforward.states``)."""
         folder = Path(folder).resolve()
         out = {}
         if self.model.kind == "arm":
@@ -199,6 +215,8 @@ class Plan:
                 out.update({f"servo.proportional_on_{axis}": "error", f"servo.rate_on_{axis}": "error",
                             f"lqr.proportional_on_{axis}": "error"})
             out["lqr.feedforward"] = False
+            if self.state_table() is not None:
+                out["feedforward.states"] = str(folder / "states.csv")
         else:
             out["two_mass.reference_x1"] = float(self.goal["x1"])
         out.update({"feedforward.table": str(folder / "efforts.csv"),
@@ -276,6 +294,10 @@ class Plan:
         ref = self.reference_table()
         names = [k for k in ref if k != "t"]
         write_effort_table(paths["reference"], ref["t"], ref, names)
+        states = self.state_table()
+        if states is not None:
+            paths["states"] = folder / "states.csv"
+            write_effort_table(paths["states"], states["t"], states, [k for k in states if k != "t"])
         eff = self.effort_table()
         write_effort_table(paths["efforts"], eff["t"], eff, list(self.model.inputs))
         atomic_write_text(paths["json"], json.dumps(jsonable(self.to_dict()), indent=2) + "\n")
@@ -499,6 +521,7 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
     plan = Plan(config=config, request=request, model=model, solution=solution, limits=limits, rate_limits=rates,
                 goal=goal, lower_bound_s=lower, warm_start_s=float(warm_s),
                 shaped_frequency=omega, residual_bound=request.residual, tip_gain=tip_gain, highest_frequency=omega_max, degree=degree,
+                rest_state=q_goal,
                 notes=[f"effort rate limits of {', '.join(auto_rates)} set automatically (a full swing over "
                        f"{SWING_FRACTION:g} of the rigid bound): the grid does not resolve the fastest flexible mode "
                        f"({omega_max:.4g} rad/s)"] if auto_rates else [])
