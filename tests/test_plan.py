@@ -36,21 +36,25 @@ BOUND = 1e-4  # m: 0.1 mm residual tip vibration
 
 
 @pytest.fixture(scope="module")
-def fast_plan(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("plan_fast")
-    config = load_scenario("fast", ["modes.n=1", *LIMITS])
-    # 24 intervals: the replayed residuals (open loop and servo) stand ~20 % under the bound, as on 30 intervals
-    # (which took 1.7x the CPU); on 20 the open-loop replay misses it (1.8e-4 m)
-    plan = plan_motion(config, PlanRequest(residual=BOUND, intervals=24))
-    plan.write(folder)
-    return plan, folder
+def study(tmp_path_factory):
+    """The plans docs/planning.md quotes (flexarm.reporting.planning_numbers), computed once: the fast case
+    (n = 1, 24 intervals) planned, written and simulated open loop, with the servo and with the LQR on top, and the
+    rigid closed-form move; the tests below prove their properties and check the document's numbers with them."""
+    from flexarm.reporting.planning_numbers import PlanningStudy
+
+    return PlanningStudy(tmp_path_factory.mktemp("planning"))
 
 
-def test_rigid_axis_moves_in_the_bang_bang_time():
-    force, distance = 20.0, 0.6
-    config = load_scenario("rigid", [f"limits.F_c={force}", "limits.T_c_theta=15", "limits.T_c_phi=15"])
-    goal = {"r": config.initial.r + distance, "theta": config.initial.theta, "phi": config.initial.phi}
-    plan = plan_motion(config, PlanRequest(goal=goal, intervals=20))
+@pytest.fixture(scope="module")
+def fast_plan(study):
+    plan, checks, history = study.fast
+    return plan, study.fast_folder
+
+
+def test_rigid_axis_moves_in_the_bang_bang_time(study):
+    plan, _, distance = study.rigid
+    force = plan.limits["F_c"]
+    config = plan.config
     mass = config.arm.m2 + config.arm.mp  # the nut moves the telescoping link and the payload
     closed_form = 2.0 * math.sqrt(mass * distance / force)
     assert plan.success
@@ -105,6 +109,12 @@ def test_two_mass_time_optimal_move_matches_the_switching_equations(tmp_path):
     plan.write(tmp_path)
     check = verify_plan(plan, tmp_path, "open-loop")
     assert check.passed and check.residual < 1e-6 and abs(check.final_errors["x1"]) < 1e-6
+    # with the model's servo on top (plan+servo): it tracks the planned x1(t) (feedforward.states), not the step,
+    # so its feedback only corrects what the efforts miss: the spring still at rest, x1 at the goal; the
+    # two-mass runs have no actuator limits (no limits.F1 to clip at), so F1 exceeds 1 N by that correction
+    servo = verify_plan(plan, tmp_path, "servo")
+    assert servo.status == "completed" and servo.residual < 1e-6 and abs(servo.final_errors["x1"]) < 1e-6
+    assert servo.peak_efforts["F1"] <= 1.02
 
 
 def test_fast_plan_is_shorter_than_the_shaped_s_curve(fast_plan):
@@ -116,10 +126,12 @@ def test_fast_plan_is_shorter_than_the_shaped_s_curve(fast_plan):
     assert plan.predicted_residual <= BOUND
 
 
-@pytest.mark.parametrize("controller", ["open-loop", "servo"])
-def test_fast_plan_replayed_by_the_simulator_meets_the_residual_bound(fast_plan, controller):
-    plan, folder = fast_plan
-    check = verify_plan(plan, folder, controller)
+# lqr: its flexible coordinates regulated about the plan's bending (feedforward.states); about the goal's
+# equilibrium it fought the bent beam during the move and left 11.7 mm
+@pytest.mark.parametrize("controller", ["open-loop", "servo", "lqr"])
+def test_fast_plan_replayed_by_the_simulator_meets_the_residual_bound(study, controller):
+    plan, checks, history = study.fast
+    check = checks[controller]  # verify_plan on the written plan (plan.toml), with that controller on top
     assert check.status == "completed"
     assert check.residual <= BOUND, check.line()
     for name, peak in check.peak_efforts.items():
@@ -184,7 +196,7 @@ def test_compare_takes_a_planned_move_with_feedback_on_top(tmp_path):
     with pytest.raises(ParameterError, match="not shaped again"):
         parse_controllers("plan+servo+zvd")
     # the plumbing is under test, not the optimum: the rigid move planned on 20 intervals (the bang-bang time to
-    # 0.5 %, test_rigid_axis_moves_in_the_bang_bang_time) instead of the default 60 with its coarse first stage
+    # 0.5 %, test_rigid_axis_moves_in_the_bang_bang_time) instead of the default 40
     result = run_compare("rigid", choices, out=tmp_path / "cmp", jobs=1, progress=False,
                          overrides=["limits.F_c=20", "limits.T_c_theta=15", "limits.T_c_phi=15", "solver.t_end=1.5"],
                          plan_request=PlanRequest(intervals=20))
@@ -197,3 +209,17 @@ def test_compare_takes_a_planned_move_with_feedback_on_top(tmp_path):
     for label in ("plan+servo", "plan+open-loop"):
         assert rows[label]["move_end_time"] <= T + 0.05
     assert not number(rows["servo"]["move_end_time"]) <= 1.5
+
+
+def test_the_numbers_docs_planning_quotes_are_current(study):
+    """docs/planning.md's generated blocks against the study the tests above ran (python3 -m
+    flexarm.reporting.planning_numbers --write regenerates them)."""
+    from flexarm.reporting import planning_numbers as pn
+    from flexarm.reporting.doc_numbers import ROOT, blocks_in, compare
+
+    text = (ROOT / pn.DOCUMENT).read_text(encoding="utf-8")
+    names = [name for name, _, _ in blocks_in(text)]
+    assert sorted(names) == sorted(pn.BLOCKS)
+    problems = [f"{name}: {p}" for name, start, end in blocks_in(text)
+                for p in compare(pn.generate(name, study), text[start:end].strip())]
+    assert not problems, problems

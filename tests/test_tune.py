@@ -68,3 +68,21 @@ def test_bad_range_exits_2(tmp_path, capsys):
     code = main(["tune", "fast", "--tune", "servo.omega_phi=50:10", "--out", str(tmp_path / "x")])
     assert code == 2
     assert "servo.omega_phi = 50:10 is out of range" in capsys.readouterr().err
+
+
+def test_tuning_on_a_dask_local_cluster_gives_the_process_pools_results(tmp_path):
+    """--scheduler local:2: a real LocalCluster (two worker processes on 127.0.0.1, torn down by the engine when
+    the sweep ends; each sweep bounded by the engine's timeouts) evaluates the same candidates to the same
+    numbers as the local process pool: the optimiser's path, the best and the front are equal."""
+    pytest.importorskip("distributed")
+    from flexarm.optimize.tune import TuneProblem, tune
+
+    problem = TuneProblem("fast", parameters={"servo.omega_phi": (10, 50)}, objective="tip_peak_total",
+                          constraints={"peak_T_c_phi": 60.0}, overrides=["modes.n=1", "solver.t_end=1"])
+    pool = tune(problem, tmp_path / "pool", budget=4, jobs=2)
+    dask = tune(problem, tmp_path / "dask", budget=4, scheduler="local:2")
+    assert dask.evaluations == pool.evaluations == 8 and dask.runs == pool.runs
+    assert dask.best == pool.best and dask.best_value == pool.best_value
+    assert dask.front == pool.front
+    assert json.loads((tmp_path / "dask" / "tune.json").read_text())["per_arm"] == \
+        json.loads((tmp_path / "pool" / "tune.json").read_text())["per_arm"]

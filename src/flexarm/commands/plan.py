@@ -47,7 +47,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--velocity-limit", default=None, metavar="AXIS=VALUE,...", help="joint rate limits, m/s, rad/s")
     parser.add_argument("--bound", default=None, metavar="AXIS=LOW:HIGH,...",
                         help="keep-out bounds: the joint stays within [LOW, HIGH] (m, rad), e.g. theta=-0.1:0.6")
-    parser.add_argument("--intervals", type=int, default=None, help="collocation intervals (default 60; two-mass 40)")
+    parser.add_argument("--intervals", type=int, default=None, help="collocation intervals (default 40)")
     parser.add_argument("--degree", type=int, default=None,
                         help="collocation points per interval (Radau IIA; default 5 for a flexible arm, else 3)")
     parser.add_argument("--max-iterations", type=int, default=3000, help="IPOPT iterations (default 3000)")

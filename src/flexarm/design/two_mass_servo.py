@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 from ..controllers import IntegralStateFeedback, Reference, breakaway_integral_gain
+from ..references.efforts import state_signal_from_config
+from ..references.profiles import PPolyReference
 
 __all__ = ["two_mass_servo", "build"]
 
@@ -12,14 +14,24 @@ def two_mass_servo(config) -> IntegralStateFeedback:
 
     Designed on the rigid-body model (mass m = m1 + m2); K^I is the root-locus breakaway gain 4mω³/27 (for
     ζ = 1) unless ``two_mass.gain_rule = "given"``.
+
+    On a planned move (``feedforward.states`` with an ``x1`` column, written by ``flexarm plan``): the servo
+    tracks the planned x1(t) instead of the step, its position and rate errors about it (the feedback then acts
+    only on what the plan's efforts do not achieve).
     """
     p = config.two_mass
     m = p.m_rigid + p.m_flexible
     ki = breakaway_integral_gain(p.omega, p.zeta, m) if p.gain_rule == "breakaway" else p.ki
+    names, planned = state_signal_from_config(config, ("x1", "x2"))
+    reference, rate_on = Reference((p.reference_x1,)), ("state",)
+    if "x1" in names:
+        reference = PPolyReference([planned.ppolys[names.index("x1")]], {"type": "planned x1",
+                                                                         "table": config.feedforward.states})
+        rate_on = ("error",)
     return IntegralStateFeedback(
         omega=(p.omega,), zeta=(p.zeta,), ki=(ki,), nominal_inertia=(m,),
-        reference=Reference((p.reference_x1,)), linearization_point=(0.0,), proportional_on=("error",),
-        axes=("x1",), coordinates=(0,), n_inputs=2, state_units=("m*s",),
+        reference=reference, linearization_point=(0.0,), proportional_on=("error",),
+        axes=("x1",), coordinates=(0,), n_inputs=2, state_units=("m*s",), rate_on=rate_on,
     )
 
 

@@ -3,8 +3,9 @@
 ``python3 -m flexarm.reporting.planning_numbers --write`` regenerates the blocks of docs/planning.md in place;
 ``--check`` (the default) reports a stale one (exit 1).  The blocks, their delimiters, the tolerance of a
 number (one unit of its last printed digit) and the claims work as in :mod:`flexarm.reporting.doc_numbers`.
-This document has its own script because its study plans the fast case (n = 2) with IPOPT, ~2 minutes of CPU:
-too slow for the test suite, which proves the same properties on the n = 1 arm (tests/test_plan.py).
+The study plans the fast case with one mode per direction (n = 1) on 24 intervals, ~10 s of CPU: the same plan
+and simulations as tests/test_plan.py, which builds its fixtures from :class:`PlanningStudy` and checks this
+document with them (no plan computed twice).  The n = 2 fast case is the benchmark (benchmarks/bench_plan.py).
 """
 
 from __future__ import annotations
@@ -24,6 +25,15 @@ DOCUMENT = "docs/planning.md"
 #: The fast case's limits the document plans for (N, N·m) and the residual bound (m).
 LIMITS = {"F_c": 20.0, "T_c_theta": 15.0, "T_c_phi": 15.0}
 BOUND = 1e-4
+#: The fast case as the document plans it: one mode per direction, 24 intervals (the replayed residuals stand
+#: ~20 % under the bound, as on 30 intervals, which take 1.7x the CPU; on 20 the open-loop replay misses it).
+FAST_MODES = 1
+FAST_INTERVALS = 24
+#: The controllers the fast plan is simulated with (the first: the one the re-plan loop watches).
+FAST_CONTROLLERS = ("open-loop", "servo", "lqr")
+#: The rigid closed form's move: r by this much, m, on 20 intervals.
+RIGID_DISTANCE = 0.6
+RIGID_INTERVALS = 20
 
 
 class PlanningStudy:
@@ -38,10 +48,24 @@ class PlanningStudy:
         from ..scenarios import load_scenario
         from ..trajectory import PlanRequest
 
-        config = load_scenario("fast", [f"limits.{k}={v!r}" for k, v in LIMITS.items()])
-        plan, checks, history, _ = plan_and_verify(config, PlanRequest(residual=BOUND), self.workdir / "fast",
-                                                   controllers=("open-loop", "servo"))
+        config = load_scenario("fast", [f"modes.n={FAST_MODES}", *(f"limits.{k}={v!r}" for k, v in LIMITS.items())])
+        plan, checks, history, _ = plan_and_verify(config, PlanRequest(residual=BOUND, intervals=FAST_INTERVALS),
+                                                   self.fast_folder, controllers=FAST_CONTROLLERS)
         return plan, {c.controller: c for c in checks}, history
+
+    @cached_property
+    def lqr_about_goal(self):
+        """The fast plan simulated with the LQR regulating the bending to the goal's equilibrium (no
+        feedforward.states): what the planned bending is for."""
+        from ..optimize import verify_plan
+
+        plan, _, _ = self.fast
+        return verify_plan(plan, self.fast_folder, "lqr", overrides=['feedforward.states=""'])
+
+    @property
+    def fast_folder(self) -> Path:
+        """Where the fast plan is written (reference.csv, efforts.csv, states.csv, plan.json, plan.toml)."""
+        return self.workdir / "fast"
 
     @cached_property
     def rigid(self):
@@ -49,9 +73,9 @@ class PlanningStudy:
         from ..trajectory import PlanRequest, plan_motion
 
         config = load_scenario("rigid", [f"limits.{k}={v!r}" for k, v in LIMITS.items()])
-        distance = 0.6
+        distance = RIGID_DISTANCE
         goal = {"r": config.initial.r + distance, "theta": config.initial.theta, "phi": config.initial.phi}
-        plan = plan_motion(config, PlanRequest(goal=goal, intervals=20))
+        plan = plan_motion(config, PlanRequest(goal=goal, intervals=RIGID_INTERVALS))
         closed = 2.0 * math.sqrt((config.arm.m2 + config.arm.mp) * distance / LIMITS["F_c"])
         return plan, closed, distance
 
@@ -61,15 +85,18 @@ def fast_table(s: PlanningStudy) -> list:
     claim(plan.success, "the fast case's plan converges")
     claim(all(c.passed for c in checks.values()), "the simulated plan meets the bound and the limits")
     claim(plan.T < plan.warm_start_s, "the plan is shorter than the ZVD-shaped S-curve")
-    out = ["| move to r = 2 m, θ = φ = 0.5 rad (fast case, n = 2) | duration [s] | residual tip vibration [mm] |\n"
-           "|---|---|---|\n"]
+    out = [f"| move to r = 2 m, θ = φ = 0.5 rad (fast case, n = {FAST_MODES}) | duration [s] | residual tip vibration "
+           "[mm] |\n|---|---|---|\n"]
     out += fill("| rigid bang-bang bound (each axis at its limit, no bending) | {t:.4f} | — |\n", t=plan.lower_bound_s)
     out += fill("| ZVD-shaped S-curve at the same limits (the planner's warm start) | {t:.4f} | — |\n",
                 t=plan.warm_start_s)
-    out += fill("| **plan**, replayed open loop by flexarm | **{t:.4f}** | {r:.4f} |\n", t=plan.T,
+    # residuals to the micrometre: the plan's last bits follow IPOPT's pivoting (thread counts, CPUs)
+    out += fill("| **plan**, replayed open loop by flexarm | **{t:.4f}** | {r:.3f} |\n", t=plan.T,
                 r=1e3 * checks["open-loop"].residual)
-    out += fill("| **plan** + servo (feedback on the tracking error) | **{t:.4f}** | {r:.4f} |", t=plan.T,
+    out += fill("| **plan** + servo (feedback on the tracking error) | **{t:.4f}** | {r:.3f} |\n", t=plan.T,
                 r=1e3 * checks["servo"].residual)
+    out += fill("| **plan** + LQR (the bending regulated about the plan's) | **{t:.4f}** | {r:.3f} |", t=plan.T,
+                r=1e3 * checks["lqr"].residual)
     return out
 
 
@@ -89,6 +116,15 @@ def fast_solver(s: PlanningStudy) -> list:
                 hz0=plan.shaped_frequency / (2 * math.pi))
 
 
+def lqr_goal_line(s: PlanningStudy) -> list:
+    plan, checks, _ = s.fast
+    about_goal = s.lqr_about_goal
+    claim(about_goal.residual > 10 * checks["lqr"].residual, "the LQR about the goal leaves far more than about the plan")
+    return fill("on the fast case below, the LQR regulating the bending to the goal's equilibrium leaves {g:.1f} mm of "
+                "residual tip vibration, about the plan's bending {p:.3f} mm (bound {b:g} mm).",
+                g=1e3 * about_goal.residual, p=1e3 * checks["lqr"].residual, b=1e3 * BOUND)
+
+
 def rigid_line(s: PlanningStudy) -> list:
     plan, closed, distance = s.rigid
     claim(abs(plan.T / closed - 1) < 5e-3, "the rigid plan is within 0.5 % of the closed form")
@@ -96,7 +132,8 @@ def rigid_line(s: PlanningStudy) -> list:
                 "2√(m d/F) = {c:.5f} s (m = m2 + mp).", d=f"{distance:g}", t=plan.T, c=closed)
 
 
-BLOCKS = {"planning-fast-table": fast_table, "planning-fast-solver": fast_solver, "planning-rigid": rigid_line}
+BLOCKS = {"planning-fast-table": fast_table, "planning-fast-solver": fast_solver, "planning-lqr-goal": lqr_goal_line,
+          "planning-rigid": rigid_line}
 
 
 def generate(name: str, study: PlanningStudy) -> list:

@@ -81,6 +81,7 @@ class PlanningModel:
     notes: list = field(default_factory=list)
     rigid_bound: tuple | None = None  # per controlled coordinate: whether inertia() bounds its rest-to-rest time
     feedback_replay: bool = True  # whether a run replays the planned reference (a feedback controller on top)
+    referenced: tuple = ()  # indices of the coordinates a replay's reference table gives (the arm's joints)
 
     def bounds_time(self, k: int) -> bool:
         """Whether controlled coordinate k's rest-to-rest time is bounded below by its input's limit and
@@ -264,7 +265,8 @@ def _arm(config) -> PlanningModel:
     return PlanningModel(kind="arm", coordinates=tuple(plant.coordinate_labels), units=_arm_units(plant.dof),
                          inputs=INPUT_NAMES, actuated=(0, 1, 2), controlled=(0, 1, 2), driven=tuple(driven),
                          residual=residual, inertia=inertia, tip=np.asarray(plant.model.tip_deflection_matrix()),
-                         dof=dof, q0=q0, qd0=qd0, stroke=stroke, notes=list(dict.fromkeys(notes)))
+                         dof=dof, q0=q0, qd0=qd0, stroke=stroke, notes=list(dict.fromkeys(notes)),
+                         referenced=(0, 1, 2))
 
 
 def _arm_units(dof: int) -> tuple:
@@ -299,7 +301,7 @@ def _two_mass(config) -> PlanningModel:
     # the input F1 moves both masses: the rigid-body inertia m1 + m2 (what the report's servo design uses)
     inertia = ca.Function("inertia", [q], [ca.DM([plant.m1 + plant.m2])], ["q"], ["inertia"])
     return PlanningModel(kind="two-mass", coordinates=tuple(plant.coordinate_labels), units=("m", "m"),
-                         inputs=tuple(plant.input_names), actuated=(0,), controlled=(0,), driven=(False,), rigid_bound=(True,), feedback_replay=False,
+                         inputs=tuple(plant.input_names), actuated=(0,), controlled=(0,), driven=(False,), rigid_bound=(True,),
                          residual=residual, inertia=inertia, tip=np.array([[-1.0, 1.0]]), dof=2,
                          q0=q0, qd0=qd0, stroke=None)
 

@@ -28,8 +28,11 @@ from .request import PlanRequest
 
 __all__ = ["Plan", "plan_motion", "PlanningFailed", "minimum_rigid_time"]
 
-#: Default collocation intervals per model kind.
-DEFAULT_INTERVALS = {"arm": 60, "two-mass": 40}
+#: Default collocation intervals per model kind.  The arm's 40 (degree 5): the fast case (n = 2) replayed by
+#: flexarm leaves 0.080 mm with the 0.1 mm bound (60 intervals: 0.067 mm, T 0.23 % shorter) and plans in 35 s CPU
+#: instead of 128 s (IPOPT's linear algebra grows with the grid, and the larger problem needed 359 iterations
+#: instead of 159); a plan the simulation does not confirm is planned again on twice the grid (plan_and_verify).
+DEFAULT_INTERVALS = {"arm": 40, "two-mass": 40}
 #: The weight of the squared effort changes of a plan with ramps (PlanRequest.smoothing 'auto').
 RAMP_SMOOTHING = 1e-2
 #: Intervals of the coarse plan that starts a fine one (:func:`plan_motion`).
@@ -177,18 +180,19 @@ class Plan:
         return {"t": t, **{name: rows[:, k] for k, name in enumerate(self.model.inputs)}}
 
     def state_table(self) -> dict | None:
-        """The planned bending: ``t`` (s) and one column per flexible coordinate (m) at every grid and collocation
+        """The planned motion of the coordinates the reference table does not give (the arm's flexible ones, m;
+        both masses of the two-mass model): ``t`` (s) and one column per coordinate at every grid and collocation
         time, the last row (T) the goal's static equilibrium (where the plan ends, within its residual bound):
-        what a controller that feeds the flexible coordinates back takes its error about
-        (``feedforward.states``).  None for a model without flexible coordinates or a reference table."""
-        flex = list(self.model.flexible)
-        if not flex or not self.model.feedback_replay or self.model.kind != "arm":
+        what a controller takes its error about for those coordinates (``feedforward.states``: the LQR's
+        bending, the two-mass servo's x1).  None when the reference gives every coordinate."""
+        rows = [i for i in range(self.model.dof) if i not in self.model.referenced]
+        if not rows or not self.model.feedback_replay:
             return None
         sol = self.solution
-        q = np.array(sol.q[:, flex], dtype=float)
+        q = np.array(sol.q[:, rows], dtype=float)
         if self.rest_state is not None:
-            q[-1] = np.asarray(self.rest_state, dtype=float)[flex]
-        return {"t": sol.t_points, **{self.model.coordinates[i]: q[:, k] for k, i in enumerate(flex)}}
+            q[-1] = np.asarray(self.rest_state, dtype=float)[rows]
+        return {"t": sol.t_points, **{self.model.coordinates[i]: q[:, k] for k, i in enumerate(rows)}}
 
     @property
     def effort_interpolation(self) -> str:
@@ -215,10 +219,10 @@ class Plan:
                 out.update({f"servo.proportional_on_{axis}": "error", f"servo.rate_on_{axis}": "error",
                             f"lqr.proportional_on_{axis}": "error"})
             out["lqr.feedforward"] = False
-            if self.state_table() is not None:
-                out["feedforward.states"] = str(folder / "states.csv")
         else:
             out["two_mass.reference_x1"] = float(self.goal["x1"])
+        if self.state_table() is not None:
+            out["feedforward.states"] = str(folder / "states.csv")
         out.update({"feedforward.table": str(folder / "efforts.csv"),
                     "feedforward.interpolation": self.effort_interpolation, "feedforward.start": 0.0,
                     "controller.type": "open-loop"})

@@ -53,7 +53,8 @@ class PlanRequest:
         Coordinate -> (low, high) the coordinate must stay within throughout the move (m, rad): keep-out bounds
         on θ and φ; r always stays within its stroke.
     intervals : int
-        Collocation intervals of the move (>= 4; the default 'auto': 90 for the arm, 40 for the two-mass model).
+        Collocation intervals of the move (>= 4; default None: 40 for the arm and the two-mass model,
+        :data:`flexarm.trajectory.plan.DEFAULT_INTERVALS`).
     degree : int or None
         Collocation points per interval (Radau IIA, 1..6; default None: 5 for a flexible arm, whose free joint
         couples to bending modes the grid cannot resolve (degree 3 on the fast case left 3x the residual bound
