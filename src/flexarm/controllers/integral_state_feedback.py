@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..references.base import ReferenceSignal
 from .base import Controller, Reference
 
 AXES = ("r", "theta", "phi")
@@ -58,8 +59,9 @@ class IntegralStateFeedback(Controller):
         Integral gains K^I (N/(m·s), N·m/(rad·s), N·m/(rad·s)); None means the breakaway gains.
     nominal_inertia : sequence of 3 floats
         m_k: (m2 + mp) in kg, α in kg·m², α in kg·m².
-    reference : Reference
-        Step references (r m, θ rad, φ rad).
+    reference : flexarm.references.ReferenceSignal
+        References of the loops (r m, θ rad, φ rad): the step :class:`Reference`, or any reference signal (a
+        profile, a table, a planned motion).
     linearization_point : sequence of 3 floats
         (r_lin m, 0, 0): the equilibrium the design linearizes about.
     proportional_on : sequence of 3 str
@@ -89,7 +91,7 @@ class IntegralStateFeedback(Controller):
     state_names: tuple[str, ...] = ("z_r", "z_theta", "z_phi")
     state_units: tuple[str, ...] = ("m*s", "rad*s", "rad*s")
 
-    def __init__(self, omega, zeta, ki, nominal_inertia, reference: Reference, linearization_point,
+    def __init__(self, omega, zeta, ki, nominal_inertia, reference: ReferenceSignal, linearization_point,
                  proportional_on=("error", "state", "state"), axes=AXES, coordinates=None, n_inputs=None,
                  state_units=None, rate_on=None):
         self.omega = np.asarray(omega, dtype=float)

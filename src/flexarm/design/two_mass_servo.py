@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ..controllers import IntegralStateFeedback, Reference, breakaway_integral_gain
 from ..references.efforts import state_signal_from_config
+from ..references.base import ReferenceSignal
 from ..references.profiles import PPolyReference
 
 __all__ = ["two_mass_servo", "build"]
@@ -23,8 +24,9 @@ def two_mass_servo(config) -> IntegralStateFeedback:
     m = p.m_rigid + p.m_flexible
     ki = breakaway_integral_gain(p.omega, p.zeta, m) if p.gain_rule == "breakaway" else p.ki
     names, planned = state_signal_from_config(config, ("x1", "x2"))
-    reference, rate_on = Reference((p.reference_x1,)), ("state",)
-    if "x1" in names:
+    reference: ReferenceSignal = Reference((p.reference_x1,))
+    rate_on = ("state",)
+    if planned is not None and "x1" in names:
         reference = PPolyReference([planned.ppolys[names.index("x1")]], {"type": "planned x1",
                                                                          "table": config.feedforward.states})
         rate_on = ("error",)

@@ -133,7 +133,7 @@ def plan_and_verify(config, request, folder, refinements: int = 1, controllers=(
                     progress=None):
     """Plan ``request`` on ``config``, write it to ``folder``, verify it by simulation with each of
     ``controllers``; with a residual bound the simulation does not confirm, plan again with twice the
-    intervals (at most ``refinements`` times).  Returns (plan, verifications, history); the plan report
+    intervals (at most ``refinements`` times), from the plan it refines.  Returns (plan, verifications, history); the plan report
     (``plan.json``) gets the verifications and the history of the attempts.
 
     Raises
@@ -147,9 +147,11 @@ def plan_and_verify(config, request, folder, refinements: int = 1, controllers=(
     folder = Path(folder)
     history = []
     attempt = request
+    previous = None
     while True:
         try:
-            plan = plan_motion(config, attempt, verbose=verbose)
+            # a re-plan starts from the plan it refines (its grid twice as fine), not from the S-curve again
+            plan = plan_motion(config, attempt, verbose=verbose, warm=previous)
         except PlanningFailed as exc:
             exc.plan.write(folder)
             _annotate(folder, [], history)
@@ -165,6 +167,7 @@ def plan_and_verify(config, request, folder, refinements: int = 1, controllers=(
         if confirmed or len(history) > refinements:
             break
         attempt = attempt.with_changes(intervals=2 * intervals)
+        previous = plan
     _annotate(folder, checks, history)
     return plan, checks, history, paths
 

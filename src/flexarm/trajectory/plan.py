@@ -337,8 +337,11 @@ def minimum_rigid_time(distance: float, inertia: float, u_max: float, v_max: flo
     return 2.0 * math.sqrt(d / a)
 
 
-def plan_motion(config, request: PlanRequest | None = None, verbose: bool = False) -> Plan:
+def plan_motion(config, request: PlanRequest | None = None, verbose: bool = False, warm: "Plan | None" = None) -> Plan:
     """Plan the move ``request`` asks for on the arm (or two-mass model) of ``config``.
+
+    ``warm``: a plan of the same move (e.g. on a coarser grid, which the simulation did not confirm) to start
+    from instead of the ZVD-shaped S-curve: its states, accelerations and efforts interpolated onto the new grid.
 
     Raises
     ------
@@ -513,6 +516,14 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
             setup = replace(setup, guess=SolutionGuess(coarse), options={**setup.options, "ipopt.mu_init": 1e-5,
                                                                          "ipopt.bound_push": 1e-6,
                                                                          "ipopt.bound_frac": 1e-6})
+    if warm is not None and coarse is None:
+        from dataclasses import replace
+
+        from .warm_start import SolutionGuess
+
+        # near a solution: a small barrier parameter keeps IPOPT from pushing the start away from the bounds
+        setup = replace(setup, guess=SolutionGuess(warm.solution), options={
+            **setup.options, "ipopt.mu_init": 1e-5, "ipopt.bound_push": 1e-6, "ipopt.bound_frac": 1e-6})
     solution = solve(model, setup)
     if coarse is not None:
         solution.cpu_time_s += coarse.cpu_time_s
