@@ -113,6 +113,6 @@ def execute(args) -> int:
     if args.json:
         print(json.dumps(report, indent=2))
     else:
-        print(f"plan: {paths['json']}  replay: flexarm run {paths.get('toml', '')}  (tables {paths['reference']}, "
-              f"{paths['efforts']})")
+        tables = ", ".join(paths[k] for k in ("reference", "efforts", "states") if k in paths)
+        print(f"plan: {paths['json']}  replay: flexarm run {paths.get('toml', '')}  (tables {tables})")
     return 0 if all(c.passed for c in checks) else 3
