@@ -507,23 +507,12 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
         # of the iterations it needs from the S-curve
         from dataclasses import replace
 
-        from .warm_start import SolutionGuess
-
         coarse_mesh = graded_mesh(model, guess, COARSE_INTERVALS) if mesh is not None else None
         coarse = solve(model, replace(setup, intervals=COARSE_INTERVALS, degree=3, mesh=coarse_mesh))
         if coarse.status in SOLVED:
-            # near a solution: a small barrier parameter keeps IPOPT from pushing the start away from the bounds
-            setup = replace(setup, guess=SolutionGuess(coarse), options={**setup.options, "ipopt.mu_init": 1e-5,
-                                                                         "ipopt.bound_push": 1e-6,
-                                                                         "ipopt.bound_frac": 1e-6})
+            setup = _started_from(setup, coarse)
     if warm is not None and coarse is None:
-        from dataclasses import replace
-
-        from .warm_start import SolutionGuess
-
-        # near a solution: a small barrier parameter keeps IPOPT from pushing the start away from the bounds
-        setup = replace(setup, guess=SolutionGuess(warm.solution), options={
-            **setup.options, "ipopt.mu_init": 1e-5, "ipopt.bound_push": 1e-6, "ipopt.bound_frac": 1e-6})
+        setup = _started_from(setup, warm.solution)
     solution = solve(model, setup)
     if coarse is not None:
         solution.cpu_time_s += coarse.cpu_time_s
@@ -543,6 +532,17 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
     if not plan.success:
         raise PlanningFailed(plan.failure_message(), plan)
     return plan
+
+
+def _started_from(setup, solution):
+    """``setup`` started from a solved plan of the same move (another grid) instead of the S-curve."""
+    from dataclasses import replace
+
+    from .warm_start import SolutionGuess
+
+    # near a solution: a small barrier parameter keeps IPOPT from pushing the start away from the bounds
+    return replace(setup, guess=SolutionGuess(solution), options={
+        **setup.options, "ipopt.mu_init": 1e-5, "ipopt.bound_push": 1e-6, "ipopt.bound_frac": 1e-6})
 
 
 def graded_mesh(model, guess, intervals: int, floor: float = 0.3, samples: int = 41) -> np.ndarray:
