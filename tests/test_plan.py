@@ -199,7 +199,7 @@ def test_compare_takes_a_planned_move_with_feedback_on_top(tmp_path):
     # 0.5 %, test_rigid_axis_moves_in_the_bang_bang_time) instead of the default 40
     result = run_compare("rigid", choices, out=tmp_path / "cmp", jobs=1, progress=False,
                          overrides=["limits.F_c=20", "limits.T_c_theta=15", "limits.T_c_phi=15", "solver.t_end=1.5"],
-                         plan_request=PlanRequest(intervals=20))
+                         plan_request=PlanRequest(intervals=20), write=False)  # no report: the rows are under test
     assert result.failed == 0
     rows = {r["controller"]: r for r in result.rows}
     T = result.plan["duration_s"]
