@@ -832,6 +832,21 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
     sample = 0
     repeats = n_arg
     reread = False  # after an update at a sample instant: the witnesses' signs are read at the new state
+    # A step that ends at a sample instant whose update follows here needs F(t_new, y_new) under the old inputs
+    # (DOP853's last stage, K[12]) only for its dense output and for witnesses that read the last evaluation
+    # (F, M, q̈: EVENT_CONDITION, EVENT_FRICTION_*, an EVENT_AFFINE with x-dot terms): its error estimate does not
+    # use it (E5[12] = E3[12] = 0) and the segment after the update starts from F(t_k, y) under the new inputs.
+    # Without such witnesses that stage is evaluated only when the dense output is asked for (task 4), one
+    # evaluation of the 13 per sample interval less; the steps and states are the same bits.
+    lazy_last = updates
+    for ev in range(CI[iev] if updates else 0):
+        rec = iev + 1 + ev * EVENT_REC
+        e_kind = CI[rec]
+        if (e_kind == EVENT_CONDITION or e_kind == EVENT_FRICTION_BRANCH or e_kind == EVENT_FRICTION_BREAKAWAY
+                or (e_kind == EVENT_AFFINE and CI[CI[rec + 2]] < CI[rec + 1])):
+            lazy_last = False
+    pending_last = False  # the accepted step's K[12] (and so W[of]) is not evaluated yet
+    skip = False
     controller_only = 1 if mode == MODE_DERIVED else 0
     if mode == MODE_ADVANCE and IW[IW_PHASE] == PH_START:
         IW[IW_PHASE] = PH_STEP
@@ -1022,6 +1037,9 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                 exclusive = updates and t_new >= t_end and t_end < t_final
                 if attention or (filled < ngrid and (grid[filled] < t_new - tol if exclusive
                                                      else grid[filled] <= t_new + tol)):
+                    if pending_last:  # K[12] first: row 12 from y_old again (X = y_new, the same bits)
+                        task, row, dest, base, t_base, h_eval = 4, n_stages, oK + n_stages * nx, oyo, t, h
+                        continue
                     # the interpolant: three more stages from y_old (K[12] = f_new is already in place)
                     task, row, dest, base, t_base, h_eval = 3, n_stages + 1, oK + (n_stages + 1) * nx, oyo, t, h
                     continue
@@ -1099,7 +1117,9 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
             for i in range(nx):
                 W[oX + i] = W[base + i] + W[oX + i] * h_eval
             t_eval = t_base + CF[fc + row] * h_eval
-            IW[IW_NFEV] += 1
+            skip = lazy_last and task == 2 and row == n_stages and t_new >= t_end and t_end < t_final
+            if not skip:
+                IW[IW_NFEV] += 1
         if mode == MODE_DERIVED:
             _call_rhs(rhs_address, controller_only, t_eval, oX, dest, W, CF, CI)
             # result columns of sample ``sample``: sat(u), the raw energy terms, the tip deflections
@@ -1118,7 +1138,9 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                 ft += count
             sample += 1
             continue
-        code = _call_rhs(rhs_address, controller_only, t_eval, oX, dest, W, CF, CI)
+        code = RHS_OK if skip else _call_rhs(rhs_address, controller_only, t_eval, oX, dest, W, CF, CI)
+        pending_last = skip
+        skip = False
         # ====================================================================== after the evaluation
         if mode == MODE_RHS:
             repeats -= 1
@@ -1155,6 +1177,12 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                 h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
             W[W_H] = min(100 * h0, h1, abs(t_end - t), max_step)
             task = -1
+            continue
+        if task == 4:  # the accepted step's K[12], asked for by its dense output: then the interpolant
+            pending_last = False
+            for i in range(nx):
+                W[of + i] = W[oK + n_stages * nx + i]
+            task, row, dest, base, t_base, h_eval = 3, n_stages + 1, oK + (n_stages + 1) * nx, oyo, t, h
             continue
         if task == 2:
             if row < n_stages:
@@ -1200,7 +1228,9 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
             for i in range(nx):
                 W[oyo + i] = W[oy + i]
                 W[oy + i] = W[oX + i]
-                W[of + i] = W[oK + n_stages * nx + i]
+            if not pending_last:  # (pending: W[of] is set by task 4 or the F(t_k) after the update)
+                for i in range(nx):
+                    W[of + i] = W[oK + n_stages * nx + i]
             IW[IW_STEPS] += 1
             IW[IW_DENSE_READY] = 0
             for i in range(nx):
