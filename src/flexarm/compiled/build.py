@@ -434,6 +434,8 @@ def _write_artefacts(path: Path, objects: dict, undefined, built_s: float) -> No
 
 def describe_equations(eom) -> str:
     """What a generated equations module is, for messages (``n = 2 modes``, ``case 1, n1 = 2, n2 = 2 modes``)."""
+    if getattr(eom, "DESCRIPTION", None):  # a plant's own equations (the two-mass model)
+        return str(eom.DESCRIPTION)
     if getattr(eom, "CASE", 2) == 1:
         return f"case 1, n1 = {eom.N_MODES_BEAM1}, n2 = {eom.N_MODES_BEAM2} modes"
     return f"n = {getattr(eom, 'N_MODES', '?')} modes"

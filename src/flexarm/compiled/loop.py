@@ -94,8 +94,10 @@ class _Tables:
 
 
 def _plant_tables(plant):
-    """What the kernel needs of the plant, read from its documented attributes (FlexibleArm; the drives of
-    flexarm.drives, checked by :func:`unsupported_reason`).
+    """What the kernel needs of the plant, read from its documented attributes (FlexibleArm, TwoMassSystem: the
+    plant interface's ``kernel_equations``, ``p``, ``force_weights``, free and driven coordinates, the drives of
+    flexarm.drives, checked by :func:`unsupported_reason`).  The arm's parameters (``plant.arm``) are read only
+    for what the arm has: its rigid axes' inertias and its telescoping geometry.
 
     Returns a dict: dof, p, force_weights, free, driven, axes (per rigid axis: coordinate, input, drive kind
     code, motion kind code, motion parameters, lock threshold, leadscrew inertia polynomial (c0, c1, c2) and
@@ -104,11 +106,8 @@ def _plant_tables(plant):
     """
     from .. import motion as _motion
 
-    arm = plant.arm
-    # D(r) is a quadratic in r (ArmParameters.pivot_inertia): its coefficients from three values.
-    d_m, d_0, d_p = (arm.pivot_inertia(r) for r in (-1.0, 0.0, 1.0))
-    pivot = (d_0, (d_p - d_m) / 2, (d_p + d_m) / 2 - d_0)
     axes = []
+    pivot = None
     codes = drive_kinds()
     for a, (drive, wrapped) in enumerate(zip(plant.drives, plant.axis_drives)):
         inner, stops = axis_drive(wrapped)  # the drive itself, and the rigid stops that can hold its axis
@@ -118,6 +117,10 @@ def _plant_tables(plant):
             motion_kind = MOTION_KINDS[type(m).__name__]
             values = list(m.coefficients) if isinstance(m, _motion.Polynomial) else [
                 float(getattr(m, f)) for f in type(m)._FIELDS]
+        arm = plant.arm  # a plant with rigid axes is the arm
+        if a > 0 and pivot is None:  # D(r) is a quadratic in r (ArmParameters.pivot_inertia): from three values
+            d_m, d_0, d_p = (arm.pivot_inertia(r) for r in (-1.0, 0.0, 1.0))
+            pivot = (d_0, (d_p - d_m) / 2, (d_p + d_m) / 2 - d_0)
         inertia = (arm.m2 + arm.mp, 0.0, 0.0) if a == 0 else pivot
         parameters = drive_parameters(inner)
         if parameters is not None:  # the drive's parameters in the motion parameters' slot (a friction screw)
@@ -128,14 +131,16 @@ def _plant_tables(plant):
                      "direction": float(getattr(inner, "direction", 1.0)),
                      "held": 1.0 if stops is not None and stops.resting is not None else 0.0,
                      "switches": inner.switches_by_events or stops is not None})
+    geometry = bool(getattr(plant, "checks_telescoping_geometry", True))
     return {
         "dof": plant.dof, "p": np.asarray(plant.p, dtype=float), "force_weights": np.asarray(plant.force_weights),
         "free": [int(i) for i in plant.free_coordinates], "driven": [int(i) for i in plant.driven_coordinates],
         # the coordinate each input acts on; -1 - a: a friction screw's force on axis record a (_rhs_body)
         "axes": axes, "inputs": [-1 - i if a["kind"] == _layout.DRIVE_FRICTION else i for i, a in enumerate(axes)],
         "dynamic": any(a["switches"] for a in axes),
-        "geometry": 0 if getattr(plant, "checks_telescoping_geometry", True) else -1,
-        "tip": _tip_rows(plant) or [], "energy_terms": len(plant.eom.ENERGY_TERMS), "L2": float(arm.L2),
+        "geometry": 0 if geometry else -1,
+        "tip": _tip_rows(plant) or [], "energy_terms": len(plant.eom.ENERGY_TERMS),
+        "L2": float(plant.arm.L2) if geometry else 0.0,
     }
 
 
@@ -181,7 +186,7 @@ class CompiledLoop:
         if reason is not None:
             raise ValueError(f"cannot compile this closed loop: {reason}")
         t0 = _time.perf_counter()
-        self.kernel = kernel_for(plant.eom)
+        self.kernel = kernel_for(plant.kernel_equations)
         self.plant = plant
         self.controller = controller
         self.linear = linear_form(controller)
@@ -489,7 +494,8 @@ class CompiledLoop:
         return np.asarray(self.controller.output(t, x[:d], x[d : 2 * d], x[2 * d :]), dtype=float)
 
     def derived(self, t, X):
-        """Inputs (m, nu), raw energy terms (m, len(ENERGY_TERMS)) and tip deflections (m, ntip) per sample."""
+        """Inputs (m, nu), raw energy terms (m, len(ENERGY_TERMS)) and tip deflections (m, ntip) per sample (None
+        for a plant without a tip)."""
         k = self.kernel
         X = np.ascontiguousarray(X, dtype=float)
         t = np.ascontiguousarray(t, dtype=float)
@@ -502,8 +508,10 @@ class CompiledLoop:
         U, E = out[: m * nu].reshape(m, nu), out[m * nu : m * (nu + ne)].reshape(m, ne)
         if nt:
             T = out[m * (nu + ne) : m * (nu + ne + nt)].reshape(m, nt)
-        else:  # a tip that is not linear in q (case 1): the model's
+        elif hasattr(self.plant, "tip_deflection"):  # a tip that is not linear in q (case 1): the model's
             T = np.asarray(self.plant.model.tip_deflections(X[:, : self.dof]), dtype=float).reshape(m, 2)
+        else:  # a plant without a tip (the two-mass model): no tip columns, as on the reference path
+            T = None
         return U, E, T
 
     def energy_columns(self, E, X) -> dict:

@@ -34,7 +34,8 @@ def unsupported_reason(plant, controller, events: bool = True) -> str | None:
     if not numba_available():
         return "numba is not installed (pip install numba)"
     if getattr(plant, "kernel_equations", None) is None:  # the plant says whether the kernel may compile it
-        return f"plant {type(plant).__name__} is not the flexible arm (FlexibleArm)"
+        return (f"plant {type(plant).__name__} offers no equations the kernel compiles (kernel_equations: "
+                "the arm's and the two-mass model's classes do, a subclass only if it says so)")
     if plant.dof > 3 + 2 * MAX_MODES:
         if not getattr(plant.model, "n1", 0):  # beam 2's modes alone (case 2)
             return f"modes.n = {plant.n} > {MAX_MODES}: compiling the equations would take too long"
@@ -60,8 +61,10 @@ def unsupported_reason(plant, controller, events: bool = True) -> str | None:
     if linear is None:
         return (f"controller {type(controller).__name__} is neither a LinearController nor the report's "
                 "IntegralStateFeedback servo")
-    if len(linear.input_names) != 3:
-        return f"controller drives {len(linear.input_names)} inputs; the arm has 3 (F_c, T_c_theta, T_c_phi)"
+    plant_inputs = tuple(getattr(plant, "input_names", ()))
+    if len(linear.input_names) != len(plant_inputs):
+        return (f"controller drives {len(linear.input_names)} inputs; the plant has {len(plant_inputs)} "
+                f"({', '.join(plant_inputs)})")
     packers = sensor_packers()
     # a sampled controller reads its sensors only at the sample instants, in Python (controller.update): the
     # kernel holds z between them and needs no sensor code

@@ -17,7 +17,10 @@ choice, m1 = 1 kg, m2 = 0.25 kg, k = 80 N/m (Ω = 20 rad/s), servo ω = 8 rad/s,
 
 :class:`TwoMassSystem` has the plant interface of :class:`flexarm.plant.FlexibleArm` that the simulator uses
 (``dof``, ``n``, ``mass_matrix``, ``forces``, ``state_derivative``, ``energies``) and declares its own
-coordinate names and units and that it has no telescoping geometry to check.
+coordinate names and units and that it has no telescoping geometry to check.  For the compiled kernel it offers
+its equations in the generated modules' form (:mod:`flexarm.models.two_mass_equations`, ``kernel_equations``)
+with what the kernel reads of a plant: the constant vector ``p``, the force rows' weights, both coordinates
+free, no rigid axes with drives, no force elements or events.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ import math
 
 import numpy as np
 
+from . import two_mass_equations
 
 
 class TwoMassSystem:
@@ -55,8 +59,19 @@ class TwoMassSystem:
     #: Its servo follows its own step (``two_mass.reference_x1``), not ``[reference]``.
     follows_reference = False
     generated_equations = False
-    #: No generated equations: the compiled kernel does not run it (the reference path does).
-    kernel_equations = None
+    #: Its equations in the generated modules' form, which the compiled kernel compiles
+    #: (flexarm.models.two_mass_equations).
+    eom = two_mass_equations
+    #: Whether the kernel may compile ``eom`` for this class (as FlexibleArm's: not inherited, a subclass may
+    #: change ``forces`` in Python, which the kernel would not see).
+    kernel_compiles_equations = True
+    #: No rigid axes with drives, force elements or event sources: the kernel's tables of them are empty.
+    drives: tuple = ()
+    axis_drives: tuple = ()
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        cls.kernel_compiles_equations = bool(cls.__dict__.get("kernel_compiles_equations", False))
 
     def __init__(self, m_rigid: float, m_flexible: float, stiffness: float, damping: float = 0.0):
         self.m1 = float(m_rigid)
@@ -65,6 +80,20 @@ class TwoMassSystem:
         self.c = float(damping)
         self.coordinates = self.coordinate_labels
         self._inverse_mass = np.array([1.0 / self.m1, 1.0 / self.m2])
+        #: The constant vector of ``eom`` (order ``eom.PARAMETERS``) and the weights of its force rows.
+        self.p = np.array([self.m1, self.m2, self.k, self.c])
+        self.force_weights = np.ones(len(self.eom.FORCE_TERMS))
+        #: Both coordinates follow their equations (no driven axis).
+        self.free_coordinates = np.arange(self.dof)
+        self.driven_coordinates = np.zeros(0, dtype=int)
+        self.force_elements: list = []
+        self.event_sources: list = []
+
+    @property
+    def kernel_equations(self):
+        """The equations the compiled kernel compiles for this plant (``eom``), or None for a subclass that does
+        not say its equations are these (:attr:`kernel_compiles_equations`)."""
+        return self.eom if self.kernel_compiles_equations else None
 
     @classmethod
     def from_config(cls, config) -> "TwoMassSystem":
@@ -110,6 +139,14 @@ class TwoMassSystem:
         kinetic = 0.5 * (self.m1 * qd[0] ** 2 + self.m2 * qd[1] ** 2)
         strain = 0.5 * self.k * (q[1] - q[0]) ** 2
         return {"kinetic": kinetic, "gravity": 0.0, "strain": strain, "axial": 0.0, "total": kinetic + strain}
+
+    def combine_energies(self, terms) -> dict:
+        """The energies of :meth:`energies` from the terms of ``eom.energies`` (``eom.ENERGY_TERMS`` order;
+        floats, or arrays over time with the terms along the first axis), J."""
+        e = dict(zip(self.eom.ENERGY_TERMS, terms))
+        zero = 0.0 * e["kinetic"]
+        return {"kinetic": e["kinetic"], "gravity": zero, "strain": e["strain"], "axial": zero,
+                "total": e["kinetic"] + e["strain"]}
 
     def initial_state(self, config) -> tuple[np.ndarray, np.ndarray]:
         """(q0, q̇0) = ((x1, x2), (ẋ1, ẋ2)) of ``config.two_mass``, m and m/s."""
