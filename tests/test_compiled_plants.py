@@ -1,0 +1,109 @@
+"""Issue 23: every scenario of ``flexarm list`` runs on the compiled kernel, the two-mass model included (a plant
+like the arm, through the plant interface), and a sampled controller's step into its update is not paid twice.
+
+The two-mass model (the report's Figure 19) and the arm's sampled servo are integrated on the reference path
+(SciPy's DOP853 over the Python plant) and on the kernel (with SciPy's step rule, so both take the same steps
+up to rounding); the answers agree to what the tolerance allows, and the two-mass run is the same physics as
+the closed form of its linear closed loop (the plant's ``state_matrix``, an independent model).
+"""
+
+import functools
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from flexarm.compiled.support import run_path
+from flexarm.runner import build_controller, build_plant, initial_state, run
+from flexarm.scenarios import list_scenarios, load_scenario
+from flexarm.simulator import simulate
+
+pytest.importorskip("numba")
+from flexarm import compiled  # noqa: E402
+
+#: Scenarios that run SciPy's solver over the compiled right-hand side, and why (none may take the reference
+#: path): the kernel integrates with its own DOP853 only.
+COMPILED_RHS = {"soft-gear": "solver.method = BDF: the report's integrator, kept for its errata C15 finding"}
+TOL = {"rtol": 1e-10, "atol": 1e-12}
+
+
+@pytest.mark.parametrize("name", list_scenarios())
+def test_no_scenario_of_flexarm_list_takes_the_reference_path(name):
+    config = load_scenario(name)
+    plant = build_plant(config)
+    controller = build_controller(config, plant)
+    path, reason = run_path(config.solver.backend, config.solver.method, plant, controller)
+    assert path == ("compiled-rhs" if name in COMPILED_RHS else "compiled"), (name, path, reason)
+    assert reason is None, reason
+    if name in COMPILED_RHS:
+        assert config.solver.method != "DOP853"
+
+
+@functools.lru_cache(maxsize=None)
+def _runs(scenario, overrides, t_end):
+    config = load_scenario(scenario, list(overrides) + [f"solver.t_end={t_end}"])
+    out = []
+    for integrate in (lambda *a, **kw: simulate(*a, method="DOP853", **kw),
+                      lambda *a, **kw: compiled.simulate(*a, step_control="scipy", **kw)):
+        plant = build_plant(config)
+        controller = build_controller(config, plant)
+        q0, qd0 = initial_state(config, plant)
+        out.append(integrate(plant, controller, q0, qd0, t_end=t_end, output_step=0.01,
+                             max_condition=config.solver.max_condition, **TOL))
+    return config, out
+
+
+def _agree(ref, res, columns, rel):
+    for column in columns:
+        scale = max(np.max(np.abs(ref[column])), 1e-12)
+        assert np.max(np.abs(res[column] - ref[column])) <= rel * scale, column
+
+
+def test_the_two_mass_model_runs_on_the_kernel_with_the_reference_answers():
+    config, (ref, res) = _runs("two-mass", (), 4.0)
+    assert res.solver_stats["backend"] == "compiled" and ref.solver_stats.get("backend", "reference") == "reference"
+    assert res.ok and res.status == ref.status
+    assert abs(res.solver_stats["steps"] - ref.solver_stats["steps"]) <= 2  # SciPy's steps, up to rounding
+    assert sorted(res.data) == sorted(ref.data) and "tip_V" not in res.data  # the same columns, no tip
+    _agree(ref, res, [c for c in ref.data if c != "t" and np.any(ref[c] != 0.0)], 1e-8)
+    assert np.all(res["F2"] == 0.0)  # the servo acts on x1 alone
+    # the physics: x(t) = exp(A t) x(0) of the linear closed loop (reference 0, no saturation)
+    plant = build_plant(config)
+    controller = build_controller(config, plant)
+    A = plant.state_matrix(controller)
+    x0 = np.array([res["x1"][0], res["x2"][0], res["x1_dot"][0], res["x2_dot"][0], res["z_x1"][0]])
+    assert config.two_mass.reference_x1 == 0.0
+    for k in (50, 150, 400):
+        want = expm(A * res.t[k]) @ x0
+        got = np.array([res[c][k] for c in ("x1", "x2", "x1_dot", "x2_dot", "z_x1")])
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * np.max(np.abs(x0)))
+    # the energy columns are the plant's: ½ m v² and ½ k (x2 − x1)²
+    kinetic = 0.5 * (plant.m1 * res["x1_dot"] ** 2 + plant.m2 * res["x2_dot"] ** 2)
+    np.testing.assert_allclose(res["energy_kinetic"], kinetic, rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(res["energy_strain"], 0.5 * plant.k * (res["x2"] - res["x1"]) ** 2, rtol=1e-12,
+                               atol=1e-18)
+
+
+def test_the_runner_takes_the_kernel_for_the_two_mass_model():
+    res = run(load_scenario("two-mass", ["solver.t_end=1.0"]))
+    assert res.ok and res.solver_stats["backend"] == "compiled" and "fallback_reason" not in res.solver_stats
+
+
+def test_a_sampled_servo_without_witnesses_of_the_last_evaluation_skips_the_stage_its_update_replaces():
+    """The servo sampled at 1 ms without the condition limit (whose witness reads M of the step's last
+    evaluation): a step into an update does not evaluate F(t_k) under the old inputs (DOP853's last stage) when
+    nothing asks for it, only F(t_k) under the new inputs after the update.  The steps and states are the same
+    bits as with that stage evaluated (the condition limit on, which changes nothing else here), one evaluation
+    fewer per update, and the answers are the reference's."""
+    overrides = ("controller.sample_time=0.001", "solver.max_condition=inf")
+    config, (ref, res) = _runs("base", overrides, 0.25)
+    stats = res.solver_stats
+    assert stats["backend"] == "compiled" and res.ok and res.status == ref.status
+    assert stats["controller_updates"] == ref.solver_stats["controller_updates"] == 250
+    _agree(ref, res, list(ref.metadata["coordinates"]) + ["T_c_theta", "F_c", "tip_V"], 1e-7)
+    _, (_, full) = _runs("base", ("controller.sample_time=0.001",), 0.25)
+    assert full.solver_stats["steps"] == stats["steps"]
+    for column in res.data:
+        assert np.array_equal(res[column], full[column]), column
+    # the grid samples (every 10 ms) fall on sample instants: no step's dense output is asked for
+    assert full.solver_stats["rhs_evaluations"] - stats["rhs_evaluations"] == 250
