@@ -44,6 +44,8 @@ ROWS = {
     "friction": ("base", ["axes.r.drive=leadscrew_friction"], 3.0),
     "impact": ("base", ["axes.r.end_stop=impact"], 3.0),
     "sampled": ("base", ["controller.sample_time=0.001"], 2.0),
+    # without the condition limit, whose witness reads the last stage of a step into an update (docs/performance.md)
+    "sampled-nocond": ("base", ["controller.sample_time=0.001", "solver.max_condition=inf"], 2.0),
     "base-case1": ("base-case1", [], None),
     "two-mass": ("two-mass", [], None),
     "soft-gear": ("soft-gear", [], None),

@@ -1,0 +1,100 @@
+"""Would a lower-order pair pay for a sampled controller?  The error norm of one step over each sample interval.
+
+    PYTHONPATH=src python3 benchmarks/sampled_pairs.py                      # base, sample_time = 0.001, 10 s
+    PYTHONPATH=src python3 benchmarks/sampled_pairs.py --t-end 2 --set solver.rtol=1e-6
+
+A sampled controller's run takes (at least) one step per sample interval T: its inputs jump at every t_k.  When
+T caps the step below what DOP853's error control would take, a cheaper pair (fewer stages) could take the same
+step, if its own error estimate at h = T passes the same rtol/atol.  This script integrates the run on the
+compiled loop with a sample on every t_k (the state after the update), then from each sample takes one step of
+h = T with Dormand-Prince 5(4) (SciPy's RK45 tableau, 6 stages + the FSAL one its estimate uses: 7 evaluations
+after a restart) and with DOP853 (SciPy's, 12 evaluations), over the compiled right-hand side under the held
+inputs, and prints each pair's error norm (SciPy's: RK45 the RMS of h E K / scale; DOP853 its combined 5th/3rd
+order estimate) over the intervals: the fraction that passes (< 1) and the evaluations per interval it implies
+(a failing interval costs the failed attempt plus the substeps at the pair's own step).  docs/performance.md
+("Issue 23") quotes its result.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+from scipy.integrate._ivp import dop853_coefficients as dop
+from scipy.integrate._ivp.rk import RK45
+
+from flexarm import compiled
+from flexarm.runner import build_controller, build_plant, initial_state
+from flexarm.scenarios import load_scenario
+
+
+def _stages(rhs, t, y, h, A, C, s):
+    K = np.zeros((s + 1, y.size))
+    K[0] = rhs(t, y)
+    for i in range(1, s):
+        K[i] = rhs(t + C[i] * h, y + h * (A[i, :i] @ K[:i]))
+    return K
+
+
+def rk45_norm(rhs, t, y, h, rtol, atol):
+    K = _stages(rhs, t, y, h, RK45.A, RK45.C, RK45.n_stages)
+    y_new = y + h * (RK45.B @ K[:-1])
+    K[-1] = rhs(t + h, y_new)
+    scale = atol + np.maximum(np.abs(y), np.abs(y_new)) * rtol
+    return float(np.linalg.norm(h * (K.T @ RK45.E) / scale) / math.sqrt(y.size))
+
+
+def dop853_norm(rhs, t, y, h, rtol, atol):
+    n = dop.N_STAGES
+    K = _stages(rhs, t, y, h, dop.A[:n, :n], dop.C[:n], n)
+    y_new = y + h * (dop.B @ K[:-1])
+    K[-1] = rhs(t + h, y_new)
+    scale = atol + np.maximum(np.abs(y), np.abs(y_new)) * rtol
+    e5, e3 = (K.T @ dop.E5) / scale, (K.T @ dop.E3) / scale
+    n5, n3 = float(np.sum(e5 * e5)), float(np.sum(e3 * e3))
+    if n5 == 0.0 and n3 == 0.0:
+        return 0.0
+    return abs(h) * n5 / math.sqrt((n5 + 0.01 * n3) * y.size)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default="base")
+    ap.add_argument("--sample-time", type=float, default=0.001)
+    ap.add_argument("--t-end", type=float, default=10.0)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    args = ap.parse_args(argv)
+    config = load_scenario(args.scenario, [f"controller.sample_time={args.sample_time}",
+                                           f"solver.t_end={args.t_end}", *args.set])
+    s = config.solver
+    plant = build_plant(config)
+    controller = build_controller(config, plant)
+    q0, qd0 = initial_state(config, plant)
+    c0 = time.process_time()
+    res = compiled.simulate(plant, controller, q0, qd0, t_end=args.t_end, output_step=args.sample_time,
+                            rtol=s.rtol, atol=s.atol)
+    cpu = time.process_time() - c0
+    stats = res.solver_stats
+    print(f"{args.scenario}, sample_time = {args.sample_time:g} s, rtol = {s.rtol:g}, atol = {s.atol:g}, "
+          f"t_end = {args.t_end:g} s: the compiled run (DOP853) takes {stats['steps']} steps, "
+          f"{stats['rhs_evaluations']} evaluations, {cpu:.3f} s CPU")
+    loop = compiled.CompiledLoop(plant, controller, purpose="rhs")
+    cols = list(res.metadata["coordinates"])
+    X = np.column_stack([res[c] for c in cols] + [res[c + "_dot"] for c in cols]
+                        + [res[n] for n in controller.state_names])
+    h = args.sample_time
+    for name, norm, evals, order in (("DOP853", dop853_norm, 12, 8), ("Dormand-Prince 5(4)", rk45_norm, 7, 5)):
+        e = np.array([norm(loop.rhs, res.t[k], X[k], h, s.rtol, s.atol) for k in range(len(res.t) - 1)])
+        passing = e < 1.0
+        # a failing interval: the attempt, then ceil(e^(1/order) / 0.9) substeps of the pair
+        substeps = np.ceil(np.maximum(e, 1.0) ** (1.0 / order) / 0.9)
+        per_interval = float(np.mean(np.where(passing, evals, evals + substeps * (evals - 1) + 1)))
+        print(f"  {name}: error norm at h = T median {np.median(e):.3g}, 99 % {np.quantile(e, 0.99):.3g}, "
+              f"max {e.max():.3g}; passes on {100 * passing.mean():.1f} % of {e.size} intervals; "
+              f"~{per_interval:.1f} evaluations per interval")
+
+
+if __name__ == "__main__":
+    main()
