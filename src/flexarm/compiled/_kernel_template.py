@@ -837,16 +837,25 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
     # (F, M, q̈: EVENT_CONDITION, EVENT_FRICTION_*, an EVENT_AFFINE with x-dot terms): its error estimate does not
     # use it (E5[12] = E3[12] = 0) and the segment after the update starts from F(t_k, y) under the new inputs.
     # Without such witnesses that stage is evaluated only when the dense output is asked for (task 4), one
-    # evaluation of the 13 per sample interval less; the steps and states are the same bits.
+    # evaluation of the 13 per sample interval less; the steps and states are the same bits.  The condition
+    # limit's witness reads M and its Cholesky factor, which do not depend on the inputs: it is deferred to the
+    # evaluation of F(t_k, y) after the update (the same M, the same bits); if it changed sign there, the update
+    # is undone (z from y_old, the counters, samples and step size saved before it) and the step ends as it would
+    # have, K[12] evaluated, its interpolant, ADV_ATTENTION.
     lazy_last = updates
     for ev in range(CI[iev] if updates else 0):
         rec = iev + 1 + ev * EVENT_REC
         e_kind = CI[rec]
-        if (e_kind == EVENT_CONDITION or e_kind == EVENT_FRICTION_BRANCH or e_kind == EVENT_FRICTION_BREAKAWAY
+        if (e_kind == EVENT_FRICTION_BRANCH or e_kind == EVENT_FRICTION_BREAKAWAY
                 or (e_kind == EVENT_AFFINE and CI[CI[rec + 2]] < CI[rec + 1])):
             lazy_last = False
     pending_last = False  # the accepted step's K[12] (and so W[of]) is not evaluated yet
     skip = False
+    deferred = False  # F(t_k) after an update of a pending step: the condition witnesses are still to be read
+    deferred_pass = False  # the witness pass over the deferred (condition) witnesses
+    saved_h = 0.0
+    saved_err = 0.0
+    saved_filled = 0
     controller_only = 1 if mode == MODE_DERIVED else 0
     if mode == MODE_ADVANCE and IW[IW_PHASE] == PH_START:
         IW[IW_PHASE] = PH_STEP
@@ -904,6 +913,9 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                         e_kind = CI[rec]
                         if (e_kind == EVENT_FREE_ACCELERATION) != (pass_ == 1):
                             continue
+                        if task == 5 and (e_kind == EVENT_CONDITION) != deferred_pass and (pending_last
+                                                                                         or deferred_pass):
+                            continue  # a pending step's condition witness: read after the update (deferred)
                         nnz, oi, ofw = CI[rec + 1], CI[rec + 2], CI[rec + 3]
                         g = 1.0
                         if e_kind == EVENT_LINEAR:  # LinearEvent.witness: sum of w_i x_i (from 0), minus the offset
@@ -1028,6 +1040,29 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                         return ADV_JUMP
                     task = 7
                     continue
+                if deferred_pass:
+                    deferred_pass = False
+                    oprobe = CI[CI_W_PROBE]
+                    if not attention:  # F(t_k, y) under the new inputs is the segment's first derivative
+                        for i in range(nx):
+                            W[of + i] = W[oprobe + i]
+                        task = 6
+                        continue
+                    # the condition limit was passed in the step before the update: undo the update, then end
+                    # that step as it would have ended (K[12], the interpolant, ADV_ATTENTION)
+                    IW[IW_UPDATES] -= 1
+                    IW[IW_K_NEXT] -= 1
+                    t_end = W[W_T]
+                    CF[CF_T_END] = t_end
+                    W[W_H] = saved_h
+                    W[W_ERR_PREV] = saved_err
+                    IW[IW_FILLED] = saved_filled
+                    reread = False
+                    t = W[W_T_OLD]
+                    h = W[W_H_STEP]
+                    t_new = W[W_T]
+                    task, row, dest, base, t_base, h_eval = 4, n_stages, oK + n_stages * nx, oyo, t, h
+                    continue
                 if not attention and t_new < t_end:  # a step cut short by the segment's end does not count
                     IW[IW_SMALL] = IW[IW_SMALL] + 1 if h < min_step_collapse else 0
                 filled = IW[IW_FILLED]
@@ -1058,6 +1093,8 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                     # with q̈ = F(t_k, x)[dof:2 dof] under the held inputs (the step's last derivative, in W[of]),
                     # then the next segment from t_k with the step size reached (the restart of the reference)
                     oz, nb, oprobe = oy + 2 * DOF, CI[CI_NB], CI[CI_W_PROBE]
+                    deferred = pending_last  # (lazy_last: only the condition witnesses can be deferred)
+                    saved_h, saved_err, saved_filled = W[W_H], W[W_ERR_PREV], IW[IW_FILLED]
                     _call_rhs(rhs_address, 2, t, oy, oprobe, W, CF, CI)
                     for m in range(nb):
                         W[oz + m] = W[oprobe + 2 * DOF + m]
@@ -1083,7 +1120,8 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                     first = min(W[W_H], t_end - t)
                     W[W_H] = first if first > 0.0 else 0.0
                     W[W_ERR_PREV] = 1e-4
-                    task, row, dest, base, t_base, h_eval = 0, 0, oK, oy, t, 0.0
+                    # (deferred: F(t_k, y) into the probe, K[0..12] of the step kept until the witnesses are read)
+                    task, row, dest, base, t_base, h_eval = 0, 0, oprobe if deferred else oK, oy, t, 0.0
                     reread = True
                     continue
                 if t >= t_arg:
@@ -1159,6 +1197,12 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
             IW[IW_FAIL_TASK] = task
             return code
         if task == 0:  # F(t0, y0) is in K[0]
+            if deferred:  # (in the probe) the condition witnesses of the step before the update first
+                deferred = False
+                deferred_pass = True
+                attention = False
+                task = 5
+                continue
             for i in range(nx):
                 W[of + i] = W[oK + i]
             task = 6 if reread else 7  # (the signs after an update), then the initial step
@@ -1182,6 +1226,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
             pending_last = False
             for i in range(nx):
                 W[of + i] = W[oK + n_stages * nx + i]
+                W[oy + i] = W[oX + i]  # y_new (the same bits; after an undone update, z before it)
             task, row, dest, base, t_base, h_eval = 3, n_stages + 1, oK + (n_stages + 1) * nx, oyo, t, h
             continue
         if task == 2:
