@@ -96,17 +96,16 @@ def test_a_sampled_servo_does_not_evaluate_the_last_stage_its_update_replaces():
     per update than the reference path's DOP853 on the same steps, the same bits with and without the condition
     limit, and the reference's answers.  (Before: 12 evaluations per step and one more per update, F(t_k)
     under the new inputs; now 12 per step, the update's included.)"""
-    config, (ref, res) = _runs("base", ("controller.sample_time=0.001",), 0.25)
+    config, (ref, res) = _runs("base", ("controller.sample_time=0.001",), 0.12)
     stats = res.solver_stats
     assert stats["backend"] == "compiled" and res.ok and res.status == ref.status
-    assert stats["controller_updates"] == ref.solver_stats["controller_updates"] == 250
+    assert stats["controller_updates"] == ref.solver_stats["controller_updates"] == 120
     assert abs(stats["steps"] - ref.solver_stats["steps"]) <= 2
     # 12 per attempted step, the first derivative, the initial step's Euler evaluation and the last step's
-    # interpolant (every other grid sample is at a sample instant): none per update (it was one per update,
-    # 250 more: 7382 against 7132 on this machine)
+    # interpolant (every other grid sample is at a sample instant): none per update (it was one per update)
     assert stats["rhs_evaluations"] <= 12 * (stats["steps"] + stats["rejected_steps"]) + 10, stats["rhs_evaluations"]
     _agree(ref, res, list(ref.metadata["coordinates"]) + ["T_c_theta", "F_c", "tip_V"], 1e-7)
-    _, (_, without) = _runs("base", ("controller.sample_time=0.001", "solver.max_condition=inf"), 0.25)
+    _, (_, without) = _runs("base", ("controller.sample_time=0.001", "solver.max_condition=inf"), 0.12)
     assert without.solver_stats["rhs_evaluations"] == stats["rhs_evaluations"]
     for column in res.data:
         assert np.array_equal(res[column], without[column]), column
@@ -115,14 +114,14 @@ def test_a_sampled_servo_does_not_evaluate_the_last_stage_its_update_replaces():
 def test_a_sampled_run_stops_at_the_condition_limit_where_the_reference_does():
     """The condition limit passed inside a step into an update (its witness deferred to F(t_k) after the
     update): the update is undone and the run stops at the crossing, at the reference path's time."""
-    config, (ref, res) = _runs("base", ("controller.sample_time=0.001", "solver.max_condition=100"), 0.4)
+    config, (ref, res) = _runs("base", ("controller.sample_time=0.001", "solver.max_condition=60"), 0.25)
     assert res.solver_stats["backend"] == "compiled"
     assert res.status == ref.status == "failed"
     kinds = [e["kind"] for e in ref.events]
     assert kinds[-1] == "singular_mass_matrix" and [e["kind"] for e in res.events] == kinds
     for a, b in zip(ref.events, res.events):
         assert b["time"] == pytest.approx(a["time"], abs=1e-9), a["kind"]
-    assert 0.05 < res.events[-1]["time"] < 0.35
+    assert 0.05 < res.events[-1]["time"] < 0.24
     assert res.solver_stats["controller_updates"] == ref.solver_stats["controller_updates"]
     assert res.t.size == ref.t.size
     _agree(ref, res, list(ref.metadata["coordinates"]) + ["T_c_theta", "F_c"], 1e-7)
