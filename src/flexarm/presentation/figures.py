@@ -12,6 +12,8 @@ margins (no layout solving, no title-position search); pyplot is imported only b
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import io
 import os
 import sys
@@ -31,9 +33,10 @@ import numpy as np  # noqa: E402
 from .. import labels  # noqa: E402
 from ..fileio import atomic_write_bytes  # noqa: E402
 
-#: PNG resolution and zlib level (level 3 encodes ~3x faster than the default 6 for a few % larger files).
+#: PNG resolution and zlib level (level 1 encodes ~4x faster than the default 6 for ~3 % larger files than
+#: level 3 on a run's figures; the pixels are the same at every level).
 PNG_DPI = 110
-PNG_OPTIONS = {"compress_level": 3}
+PNG_OPTIONS = {"compress_level": 1}
 
 
 def __getattr__(name):
@@ -53,6 +56,20 @@ def new_figure(**kwargs):
     fig = Figure(**kwargs)
     FigureCanvasAgg(fig)
     return fig
+
+
+@contextlib.contextmanager
+def _collector_paused():
+    """Python's cyclic garbage collector paused while a run's figures are drawn: Matplotlib allocates tens of
+    thousands of small objects per figure (ticks, texts, transforms), and the generation-0 collections they
+    trigger are ~5 % of the drawing; the figures' cycles are collected when it resumes."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
 
 
 def axis_label(name: str, unit: str, prefix: str = "") -> str:
@@ -94,6 +111,7 @@ def png_bytes(fig) -> bytes:
     return buf.getvalue()
 
 
+@_collector_paused()
 def coordinate_figures(result, out_dir, numbering: dict | None = None, caption: str = "") -> list[Path]:
     """One PNG per coordinate against time; returns the paths written.
 
@@ -113,7 +131,9 @@ def coordinate_figures(result, out_dir, numbering: dict | None = None, caption: 
     t = result.t
     # One figure for every coordinate: the line, labels and limits change, the margins are set once (the
     # SI-prefixed tick labels are short) instead of solving the layout of each figure.
-    fig = new_figure(figsize=(6.4, 3.6))
+    # created at the PNG's resolution: savefig then draws at the figure's own dpi, and the text layouts cached
+    # in the first draw serve the next ones (drawing at another dpi than the figure's re-lays every text)
+    fig = new_figure(figsize=(6.4, 3.6), dpi=PNG_DPI)
     fig.subplots_adjust(left=0.12, right=0.97, bottom=0.14, top=0.9)
     ax = fig.add_subplot()
     ax.set_xlabel("$t$ [s]")
@@ -139,6 +159,7 @@ def coordinate_figures(result, out_dir, numbering: dict | None = None, caption: 
     return paths
 
 
+@_collector_paused()
 def overview_figure(result, path, caption: str = "") -> Path:
     """All coordinates, the control efforts and the energy on one page."""
     coords = result.metadata.get("coordinates", [])
@@ -146,7 +167,7 @@ def overview_figure(result, path, caption: str = "") -> Path:
     ncols = 2
     nrows = (len(panels) + 1) // 2
     height = 1.9 * nrows + 0.8
-    fig = new_figure(figsize=(10, height))
+    fig = new_figure(figsize=(10, height), dpi=PNG_DPI)  # at the PNG's resolution (coordinate_figures)
     # fixed margins in inches (title above, time label below) instead of solving the layout
     fig.subplots_adjust(left=0.075, right=0.985, top=1 - 0.5 / height, bottom=0.5 / height, hspace=0.18,
                         wspace=0.24)
