@@ -15,7 +15,11 @@ row says otherwise: the 2-worker row is a ratio of wall times, its point).
 
 The kernel's RHS row is explained against the 0.39 us recorded elsewhere (docs/performance.md: 0.388 us with a
 speed index of 58.3 ms, 2026-12-16 09:50) by this machine's CPU and speed index: see :func:`machine` and
-:func:`rhs_expected_us`.
+:func:`rhs_expected_us`; beside it a compiled reference loop (:func:`flop_loop_ns`: multiply-adds and a libm sin
+per iteration, the RHS's kind of work) says what this CPU does per nanosecond now.  What differs between the record
+and now is split in two by ``--rhs-tree SRC`` (e.g. the recorded tree's ``src/``, ``git archive 645dc53 src``):
+the RHS of that tree and of this one, alternating in fresh processes of this invocation (:func:`rhs_between_trees`),
+so that their ratio is the code's change and the rest is the machine's.
 """
 
 from __future__ import annotations
@@ -41,6 +45,7 @@ RECORDED_RHS_US, RECORDED_SPEED_INDEX_MS = 0.388, 58.3
 sys.path.insert(0, str(HERE))
 
 import bench_speed  # noqa: E402
+import json  # noqa: E402
 import bench_startup  # noqa: E402
 import bench_sweep  # noqa: E402
 
@@ -59,6 +64,7 @@ class Table:
 
     def __init__(self):
         self.rows = []
+        self.pool_overhead_ms = None  # the process pool's sweep overhead, for the Dask row
 
     def add(self, what: str, measured: str, cpu, wall, target: str, ratio, met):
         self.rows.append((what, measured, cpu, wall, target, ratio, met))
@@ -145,7 +151,86 @@ def machine_line() -> str:
     return f"CPU: {m['model']}{mhz}, {os.cpu_count()} logical CPUs; {simd}; libm: {m['libm']}"
 
 
-def kernel_rows(table: Table, repeat: int, index_ms: float) -> None:
+def flop_loop_ns(repeat: int = 5, count: int = 2_000_000) -> float:
+    """Median CPU nanoseconds per iteration of a fixed compiled loop (numba, no fastmath): a dependent chain of
+    multiply-adds, a division and one ``math.sin`` per iteration, the kind of work of the RHS (straight-line
+    floating-point code and libm calls).  Unlike :func:`speed_index` (the interpreter and NumPy) it moves with
+    what the kernel's machine code meets on this CPU: its clock, the contention of the shared host, and glibc's
+    libm variant."""
+    import math
+
+    import numba
+
+    @numba.njit(cache=False)
+    def loop(n):
+        x, s = 0.3, 0.0
+        for i in range(n):
+            x = x * 0.9999997 + 1.3e-7
+            s += math.sin(x) * 0.5 + x * x / (1.0 + s * 1e-9)
+        return s
+
+    loop(10)
+    times = []
+    for _ in range(repeat):
+        c0 = time.process_time()
+        loop(count)
+        times.append((time.process_time() - c0) / count * 1e9)
+    return statistics.median(times)
+
+
+#: One process of :func:`rhs_between_trees`: the compiled RHS of the tree on PYTHONPATH (n = 2, the state of
+#: bench_speed.rhs_costs) and the reference loop, each median of 7, as JSON.
+_RHS_PROBE = r"""
+import json, statistics, sys, time
+import numpy as np
+from flexarm import compiled
+from flexarm.plant import FlexibleArm
+from flexarm.runner import build_controller
+from flexarm.scenarios import load_scenario
+sys.path.insert(0, sys.argv[1])
+import speed_targets
+config = load_scenario("base")
+plant = FlexibleArm.from_config(config)
+rng = np.random.default_rng(0)
+x = np.concatenate([[1.3, 0.3, 0.2], rng.normal(0, 1e-3, plant.dof - 3), rng.normal(0, 0.1, plant.dof),
+                    [0.01, 0.02, 0.03]])
+loop = compiled.CompiledLoop(plant, build_controller(config), purpose="rhs")
+loop.evaluate(0.1, x, 1000)
+count, rhs = 50_000, []
+for _ in range(7):
+    c0 = time.process_time(); loop.evaluate(0.1, x, count); rhs.append((time.process_time() - c0) / count * 1e6)
+print(json.dumps({"rhs_us": statistics.median(rhs), "flop_ns": speed_targets.flop_loop_ns(7)}))
+"""
+
+
+def rhs_between_trees(other_src: Path, rounds: int = 5) -> dict:
+    """The compiled RHS (us CPU) of the tree ``other_src`` (its ``src/``) and of this one, and the reference
+    loop in the same processes, alternating the trees round by round (fresh processes; the other tree's kernel
+    is built into a temporary cache first).  Returns the medians and their ratio: this tree / the other, the
+    code's change under the same machine."""
+    cache = tempfile.mkdtemp(prefix="flexarm-rhs-tree-")
+    trees = {"other": (Path(other_src).resolve(), {"FLEXARM_CACHE": cache}), "this": (HERE.parent / "src", {})}
+    out: dict = {name: {"rhs_us": [], "flop_ns": []} for name in trees}
+    try:
+        for k in range(rounds + 1):
+            for name in (("other", "this") if k % 2 else ("this", "other")):
+                src, extra = trees[name]
+                env = {**os.environ, **extra, "PYTHONPATH": str(src)}
+                proc = subprocess.run([sys.executable, "-c", _RHS_PROBE, str(HERE)], env=env, capture_output=True,
+                                      text=True)
+                if proc.returncode != 0:
+                    raise SystemExit(f"RHS probe of {src} failed: {proc.stderr[-800:]}")
+                if k:  # the first round builds the kernels
+                    for key, value in json.loads(proc.stdout.strip().splitlines()[-1]).items():
+                        out[name][key].append(value)
+    finally:
+        shutil.rmtree(cache, ignore_errors=True)
+    med = {name: {key: statistics.median(v) for key, v in d.items()} for name, d in out.items()}
+    med["ratio"] = med["this"]["rhs_us"] / med["other"]["rhs_us"]
+    return med
+
+
+def kernel_rows(table: Table, repeat: int, index_ms: float, rhs_tree: Path | None = None) -> None:
     rhs = bench_speed.rhs_costs(2, repeat, reference=False)
     cpu_us, wall_us = rhs["cpu"][0] * 1e6, rhs["wall"][0] * 1e6
     expected = rhs_expected_us(index_ms)
@@ -153,8 +238,20 @@ def kernel_rows(table: Table, repeat: int, index_ms: float) -> None:
           f"{RECORDED_SPEED_INDEX_MS} ms; scaled by this invocation's index ({index_ms:.1f} ms) the recorded figure is "
           f"{expected:.3f} us: measured / scaled = {cpu_us / expected:.2f} (1 = the same code on a machine as much "
           "slower or faster as its index says; see machine())", flush=True)
+    flop = flop_loop_ns(repeat)
+    print(f"  reference loop (compiled multiply-adds and a sin, flop_loop_ns): {flop:.2f} ns CPU per iteration; the "
+          f"RHS = {cpu_us * 1e3 / flop:.0f} iterations of it", flush=True)
+    if rhs_tree is not None:
+        between = rhs_between_trees(rhs_tree, max(3, repeat))
+        other, this = between["other"], between["this"]
+        code = between["ratio"]
+        machine_factor = other["rhs_us"] / RECORDED_RHS_US
+        print(f"  the RHS of {rhs_tree} and of this tree, alternating in fresh processes: {other['rhs_us']:.3f} us "
+              f"and {this['rhs_us']:.3f} us (reference loop {other['flop_ns']:.2f} / {this['flop_ns']:.2f} ns): "
+              f"this tree / that tree = {code:.2f} (the code's change); that tree here / its record "
+              f"{RECORDED_RHS_US} us = {machine_factor:.2f} (the machine's)", flush=True)
     table.add("one compiled RHS evaluation, n = 2", f"{cpu_us:.3f} us CPU (min {rhs['cpu'][1] * 1e6:.3f}; "
-              f"{expected:.3f} us scaled from the record)",
+              f"{expected:.3f} us scaled from the record; {cpu_us * 1e3 / flop:.0f} reference-loop iterations)",
               rhs["cpu"][0], rhs["wall"][0], f"<= {bench_speed.TARGET_RHS_US} us", cpu_us / bench_speed.TARGET_RHS_US,
               cpu_us <= bench_speed.TARGET_RHS_US)
     runs = bench_speed.base_runs([], repeat, rhs_loop=bench_speed.rhs_loop(2))
@@ -187,6 +284,7 @@ def sweep_rows(table: Table, repeat: int) -> None:
     # everything but the simulation: the accounted overhead plus the metrics, which the workers' own
     # per-run CPU time includes (bench_sweep.measure)
     overhead = two["accounted_cpu_ms"] + parts["metrics_ms"]
+    table.pool_overhead_ms = overhead
     table.add("100-run sweep: overhead per run", f"{overhead:.2f} ms CPU accounted ({two['overhead_cpu_ms']:.2f} "
               f"ms against t_sim, {two['overhead_ms']:.2f} ms wall)", two["cpu"], two["wall"], "<= 3 ms",
               overhead / 3.0, overhead <= 3.0)
@@ -198,6 +296,47 @@ def sweep_rows(table: Table, repeat: int) -> None:
     usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     table.add("sweep workers by default", f"{default_jobs()} (CPUs this process may use: {usable})", None, None,
               "the usable CPUs", None, default_jobs() == usable)
+
+
+def dask_start_cpu(workers: int = 2) -> float:
+    """CPU seconds (this process and its reaped children) of starting a sweep's Dask ``LocalCluster`` of ``workers``
+    spawned processes (flexarm's cluster settings, its worker plugin's warm-up: the kernel loaded) and closing it,
+    with no run: the fixed part of a ``--scheduler local:N`` sweep."""
+    from flexarm.scenarios import load_scenario
+    from flexarm.sweep.dask_engine import DaskEngine
+    from flexarm.sweep.worker import RunContext
+
+    c0 = _children_cpu() + time.process_time()
+    engine = DaskEngine(n_workers=workers, dashboard=False)
+    engine.start([load_scenario("base")], RunContext(settings={}, engine="dask"))
+    engine.close()
+    return _children_cpu() + time.process_time() - c0
+
+
+def dask_rows(table: Table, repeat: int, pool_overhead_ms: float | None) -> None:
+    """``--scheduler local:2`` on the 100-run sweep: the accounted overhead per run (as the pool's row: the
+    sweep's CPU, coordinator and workers, less the runs' own), and the fixed part of it (:func:`dask_start_cpu`),
+    in the same invocation; target <= 5 ms per run (issue 23)."""
+    try:
+        from flexarm.sweep.dask_engine import DaskEngine
+    except Exception as exc:  # the dask extra is missing
+        table.add("100-run sweep on local:2 Dask: overhead per run", f"not measured ({exc})", None, None, "<= 5 ms",
+                  None, False)
+        return
+    sweep = bench_sweep.base_variants(100)
+    t_sim = bench_sweep.simulation_time(sweep, 100)
+    parts = bench_sweep.breakdown(sweep)
+    runs = [bench_sweep.measure(sweep, lambda: DaskEngine(n_workers=2, dashboard=False), 1, "Dask LocalCluster(2)", 2,
+                                t_sim, 100) for _ in range(max(1, repeat // 2))]
+    starts = [dask_start_cpu(2) for _ in range(max(1, repeat // 2))]
+    overhead = statistics.median(r["accounted_cpu_ms"] for r in runs) + parts["metrics_ms"]
+    start_ms = statistics.median(starts) / 100 * 1e3
+    pool = f"; the pool's {pool_overhead_ms:.2f} ms" if pool_overhead_ms is not None else ""
+    table.add("100-run sweep on local:2 Dask: overhead per run",
+              f"{overhead:.2f} ms CPU accounted, of which {start_ms:.1f} ms starting the 2 spawned workers and "
+              f"closing the cluster ({statistics.median(starts):.2f} s per sweep){pool}",
+              statistics.median(r["cpu"] for r in runs), statistics.median(r["wall"] for r in runs), "<= 5 ms",
+              overhead / 5.0, overhead <= 5.0)
 
 
 def reproduce_row(table: Table, repeat: int, study: Path | None, tmp: str) -> None:
@@ -251,6 +390,9 @@ def main(argv=None) -> int:
     ap.add_argument("--study", type=Path, help="reproduce study folder to reuse (default: a fresh one)")
     ap.add_argument("--no-reproduce", action="store_true", help="skip the reproduce row (its first call takes minutes)")
     ap.add_argument("--suite", action="store_true", help="also time the test suite (python3 -m pytest)")
+    ap.add_argument("--no-dask", action="store_true", help="skip the --scheduler local:2 row")
+    ap.add_argument("--rhs-tree", type=Path, help="src/ of the tree the RHS was recorded with (e.g. `git archive "
+                    "645dc53 src`): its RHS and this tree's, alternating, to split code from machine")
     args = ap.parse_args(argv)
     print(f"flexarm speed targets, {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
           f"{platform.node()}, {platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}; "
@@ -267,9 +409,12 @@ def main(argv=None) -> int:
         print("\n[first run after a fresh install]", flush=True)
         cold_rows(table)
         print("\n[kernel]", flush=True)
-        kernel_rows(table, args.repeat, start_index * 1e3)
+        kernel_rows(table, args.repeat, start_index * 1e3, args.rhs_tree)
         print("\n[sweeps]", flush=True)
         sweep_rows(table, args.repeat)  # pairs of 1- and 2-worker sweeps: the ratio is the noisiest figure
+        if not args.no_dask:
+            print("\n[Dask]", flush=True)
+            dask_rows(table, args.repeat, table.pool_overhead_ms)  # after the pool: a Dask client leaves threads
         if not args.no_reproduce:
             print("\n[reproduce]", flush=True)
             reproduce_row(table, args.repeat, args.study, tmp)

@@ -138,6 +138,32 @@ def _run_batch(items, context, plugin: str):
     return run_batch(items, context)
 
 
+#: Dask's periodic background work in the processes of a ``LocalCluster`` that flexarm starts, slowed down: an event-
+#: loop tick every 20 ms (it only detects a blocked loop), the worker's statistical profiler sampling its thread every
+#: 10 ms (the dashboard's profile page), the nanny polling its worker's memory every 100 ms and the system monitor
+#: every 500 ms.  Idle, they cost ~0.095 CPU-s per second of wall time in a 2-worker cluster (0.37 coordinator,
+#: 0.58 workers per 10 s), ~0.014 with these values (measured, docs/performance.md "Sweeps"), which a sweep pays for
+#: as long as it runs.  A key the user's Dask configuration sets (YAML, ``DASK_*`` variables) is left as it is.
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.profile.enabled": False,
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+}
+
+
+def local_cluster_config() -> dict:
+    """The :data:`LOCAL_CLUSTER_CONFIG` entries whose Dask setting is still distributed's default."""
+    import dask.config
+
+    defaults = dask.config.merge(*dask.config.defaults)
+    out = {}
+    for key, value in LOCAL_CLUSTER_CONFIG.items():
+        if dask.config.get(key, None) == dask.config.get(key, None, config=defaults):
+            out[key] = value
+    return out
+
+
 def _dashboard_address(wanted: bool) -> str | None:
     """Where a LocalCluster serves its dashboard: 127.0.0.1:8787 (this machine only; Dask moves to a free port
     when 8787 is taken) when bokeh is installed, else None (Dask would only warn that it is missing)."""
@@ -310,10 +336,14 @@ class DaskEngine(Engine):
             logging.getLogger(name).setLevel(logging.ERROR)
         reps = representative_configs(configs)
         if self.address is None:
-            self.cluster = LocalCluster(n_workers=self.n_workers, threads_per_worker=1, processes=True,
-                                        dashboard_address=_dashboard_address(self.dashboard),
-                                        silence_logs=logging.ERROR)
-            self.client = Client(self.cluster, set_as_default=False, timeout=self.connect_timeout)
+            import dask.config
+
+            # the servers read the intervals when they start, the nannies pass the configuration to their workers
+            with dask.config.set(local_cluster_config()):
+                self.cluster = LocalCluster(n_workers=self.n_workers, threads_per_worker=1, processes=True,
+                                            dashboard_address=_dashboard_address(self.dashboard),
+                                            silence_logs=logging.ERROR)
+                self.client = Client(self.cluster, set_as_default=False, timeout=self.connect_timeout)
             files, parent = [], os.getpid()  # same disk: the workers load this process's cache directly
         else:
             if not self._checked:
