@@ -42,6 +42,7 @@ def test_a_local_cluster_serves_the_dashboard_and_names_its_tasks_after_the_scen
             seen["keys"] = [t["key"] for t in engine.client.get_task_stream()]
             seen["prefixes"] = engine.client.run_on_scheduler(
                 lambda dask_scheduler: sorted(dask_scheduler.task_prefixes))
+            seen["worker_config"] = engine.client.run(_background_settings)
         close(cancel)
 
     engine.start, engine.close = start_and_record_the_task_stream, ask_the_scheduler_then_close
@@ -61,6 +62,36 @@ def test_a_local_cluster_serves_the_dashboard_and_names_its_tasks_after_the_scen
     assert len(runs) == 2, seen["keys"]
     assert {key_split(k) for k in runs} == {"run rigid"} and "run rigid" in seen["prefixes"]
     assert sorted(k.split(": ", 1)[1] for k in runs) == ["rigid points 0-1 (2 runs)", "rigid points 2-3 (2 runs)"]
+    # the workers run with flexarm's slower background intervals (LOCAL_CLUSTER_CONFIG): no profiler, 1 s ticks
+    from flexarm.sweep.dask_engine import LOCAL_CLUSTER_CONFIG
+
+    assert len(seen["worker_config"]) == 2
+    for settings in seen["worker_config"].values():
+        assert settings == {k: LOCAL_CLUSTER_CONFIG[k] for k in settings}, settings
+
+
+def _background_settings() -> dict:
+    import dask.config
+
+    keys = ("distributed.worker.profile.enabled", "distributed.admin.tick.interval",
+            "distributed.worker.memory.monitor-interval")
+    return {k: dask.config.get(k) for k in keys}
+
+
+def test_the_users_dask_settings_win_over_flexarms_background_intervals(monkeypatch):
+    import dask.config
+
+    from flexarm.sweep.dask_engine import LOCAL_CLUSTER_CONFIG, local_cluster_config
+
+    for name in [n for n in __import__("os").environ if n.startswith("DASK_")]:
+        monkeypatch.delenv(name)
+    assert local_cluster_config() == LOCAL_CLUSTER_CONFIG  # Dask's defaults here: all of flexarm's apply
+    # the profiler asked for by an environment variable (at Dask's default value), the tick in this process
+    monkeypatch.setenv("DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED", "True")
+    with dask.config.set({"distributed.admin.tick.interval": "50ms"}):
+        left = local_cluster_config()
+    assert "distributed.admin.tick.interval" not in left and "distributed.worker.profile.enabled" not in left
+    assert left["distributed.worker.memory.monitor-interval"] == "1s"
 
 
 def test_a_batch_of_one_point_names_its_values():

@@ -143,7 +143,7 @@ def _run_batch(items, context, plugin: str):
 #: 10 ms (the dashboard's profile page), the nanny polling its worker's memory every 100 ms and the system monitor
 #: every 500 ms.  Idle, they cost ~0.095 CPU-s per second of wall time in a 2-worker cluster (0.37 coordinator,
 #: 0.58 workers per 10 s), ~0.014 with these values (measured, docs/performance.md "Sweeps"), which a sweep pays for
-#: as long as it runs.  A key the user's Dask configuration sets (YAML, ``DASK_*`` variables) is left as it is.
+#: as long as it runs.  A key the user's Dask configuration sets is left as it is (:func:`local_cluster_config`).
 LOCAL_CLUSTER_CONFIG = {
     "distributed.admin.tick.interval": "1s",
     "distributed.worker.profile.enabled": False,
@@ -153,12 +153,18 @@ LOCAL_CLUSTER_CONFIG = {
 
 
 def local_cluster_config() -> dict:
-    """The :data:`LOCAL_CLUSTER_CONFIG` entries whose Dask setting is still distributed's default."""
+    """The :data:`LOCAL_CLUSTER_CONFIG` entries the user has not set: neither in Dask's configuration files nor
+    its ``DASK_*`` environment variables (``dask.config.collect``), nor, in this process, to a value other than
+    distributed's default (a ``dask.config.set`` to the default value itself cannot be told from no setting)."""
     import dask.config
 
     defaults = dask.config.merge(*dask.config.defaults)
+    users = dask.config.collect()
     out = {}
     for key, value in LOCAL_CLUSTER_CONFIG.items():
+        unset = object()
+        if dask.config.get(key, unset, config=users) is not unset:
+            continue
         if dask.config.get(key, None) == dask.config.get(key, None, config=defaults):
             out[key] = value
     return out
