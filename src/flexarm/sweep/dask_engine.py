@@ -24,6 +24,11 @@ points (:func:`task_key`).
   :meth:`DaskEngine.worker_info` reports (a miss is a compilation);
 * a worker of a ``LocalCluster`` also dies with this process (:func:`flexarm.sweep.worker.watch_parent`).
 
+**A local cluster idles cheaply**: the ``LocalCluster`` this engine starts runs Dask's periodic background work
+(event-loop ticks, the workers' profiler, memory and system monitors) at the slower intervals of
+:data:`LOCAL_CLUSTER_CONFIG`, unless the user's Dask configuration sets them; a scheduler at an address runs as
+it was configured.
+
 **Failures.**  A worker that dies mid-task: the scheduler gives its task to another worker (the runs of
 that batch are recomputed there; none is recorded twice, records are written here).  A batch that killed
 ``distributed.scheduler.allowed-failures`` workers (3 by default) comes back as ``KilledWorker``; the
