@@ -152,8 +152,14 @@ class FlexibleArm:
         self.free_coordinates, self.driven_coordinates = F, C
 
     def events(self) -> list:
-        """The plant's state events (:mod:`flexarm.events`): those of its drives (e.g. stick and slip of a friction
-        screw), force elements and event sources (end-stop contacts), in that order."""
+        """The plant's state events (:mod:`flexarm.events`).
+
+        Returns
+        -------
+        list
+            The events of its drives (e.g. a friction screw's stick and slip), its force elements and its event
+            sources (the end stops' contacts), in that order.
+        """
         out = []
         for source in (*self.axis_drives, *self.force_elements, *self.event_sources):
             if hasattr(source, "events"):
@@ -162,7 +168,14 @@ class FlexibleArm:
 
     @property
     def discrete_modes(self) -> dict:
-        """The discrete modes of the drives and stops that have them (e.g. ``{"r_drive": "stuck"}``)."""
+        """The discrete modes of the drives and stops that have them.
+
+        Returns
+        -------
+        dict
+            Mode name -> its current mode, e.g. ``{"r_drive": "stuck", "r_stop": "free"}``; empty when no drive or
+            stop has one.
+        """
         modes = {}
         for drive in self.axis_drives:
             if getattr(drive, "mode", None) is not None:
@@ -174,7 +187,19 @@ class FlexibleArm:
 
     @classmethod
     def from_config(cls, config) -> FlexibleArm:
-        """Build the plant from a :class:`flexarm.parameters.RunConfig`."""
+        """Build the plant of a configuration, with its end stops and structural damping.
+
+        Parameters
+        ----------
+        config : flexarm.parameters.RunConfig
+            The run's configuration.
+
+        Returns
+        -------
+        FlexibleArm
+            The arm of ``config.arm``, ``config.modes``, ``config.model`` and ``config.axes`` (prescribed motions
+            included), with the force elements the configuration asks for installed.
+        """
         from .models import model_for
 
         from .elements import install
@@ -186,14 +211,36 @@ class FlexibleArm:
 
     @property
     def kernel_equations(self):
-        """The generated equations (``eom``) the compiled kernel may compile for this plant, or None: offered
-        only by a class that says its equations are the generated ones unchanged
-        (:attr:`kernel_compiles_equations`: the arm itself, not a subclass that does not say so)."""
+        """The generated equations the compiled kernel may compile for this plant.
+
+        Offered only by a class that says its equations are the generated ones unchanged
+        (:attr:`kernel_compiles_equations`: the arm itself, not a subclass that does not say so).
+
+        Returns
+        -------
+        module or None
+            ``eom``, or None (the kernel then runs the equations through Python or is not used).
+        """
         return self.eom if self.kernel_compiles_equations else None
 
     # ------------------------------------------------------------------ a run of this plant (Plant protocol)
     def initial_state(self, config) -> tuple[np.ndarray, np.ndarray]:
-        """(q0, q̇0) from ``config.initial``; a prescribed axis starts where its motion says at t = 0."""
+        """The initial state of a run.
+
+        A prescribed axis starts where its motion is at t = 0.
+
+        Parameters
+        ----------
+        config : flexarm.parameters.RunConfig
+            The run's configuration.
+
+        Returns
+        -------
+        q0 : ndarray, shape (dof,)
+            Initial coordinates from ``config.initial`` (m, rad; modal coordinates m).
+        qd0 : ndarray, shape (dof,)
+            Initial rates (m/s, rad/s).
+        """
         ini, n = config.initial, self.n
         q0 = np.zeros(self.dof)
         qd0 = np.zeros(self.dof)
@@ -211,11 +258,37 @@ class FlexibleArm:
         return q0, qd0
 
     def controller_type(self, config) -> str:
-        """``controller.type``: the arm runs any registered controller plug-in."""
+        """The controller a run of this plant uses.
+
+        Parameters
+        ----------
+        config : flexarm.parameters.RunConfig
+            The run's configuration.
+
+        Returns
+        -------
+        str
+            ``config.controller.type``: the arm runs any registered controller plug-in.
+        """
         return config.controller.type
 
     def finish(self, result, config, controller, loop, evaluated_events: bool) -> None:
-        """The validity record (:func:`flexarm.validity.record.finalize`) and the tip columns (:mod:`flexarm.tip`)."""
+        """Complete a finished run's result: the validity record and the tip columns.
+
+        Parameters
+        ----------
+        result : flexarm.results.SimulationResult
+            The run, completed in place (:func:`flexarm.validity.record.finalize`, then the tip columns of
+            :mod:`flexarm.tip` against the reference's goal).
+        config : flexarm.parameters.RunConfig
+            The run's configuration.
+        controller : flexarm.controllers.Controller
+            The controller that ran.
+        loop : object
+            The closed loop that was integrated (its validity bookkeeping is read).
+        evaluated_events : bool
+            Whether the integration evaluated the state events (the validity record says so).
+        """
         from .validity.record import finalize
         from .tip import add_tip_columns
 
@@ -249,11 +322,37 @@ class FlexibleArm:
 
     # ------------------------------------------------------------------ dynamics
     def mass_matrix(self, q) -> np.ndarray:
-        """Generalized mass matrix M(q), shape (dof, dof) (kg, kg·m, kg·m² blocks)."""
+        """Generalized mass matrix M(q) of the arm.
+
+        Parameters
+        ----------
+        q : array_like, shape (dof,)
+            Generalized coordinates (r m, θ rad, φ rad, then the modal coordinates q1·, q2· in m).
+
+        Returns
+        -------
+        ndarray, shape (dof, dof)
+            M(q), symmetric positive definite where the model is valid (kg for r and the modal coordinates, kg·m
+            for their couplings with the angles, kg·m² for θ and φ).
+        """
         return self.eom.mass_matrix(_floats(q), self.param_values)
 
     def force_terms(self, q, qd) -> dict:
-        """Each generalized-force contribution by name (before option weights), shape (dof,) each."""
+        """Each generalized-force contribution by name, before the model options' weights.
+
+        Parameters
+        ----------
+        q : array_like, shape (dof,)
+            Generalized coordinates (r m, θ rad, φ rad, then the modal coordinates q1·, q2· in m).
+        qd : array_like, shape (dof,)
+            Their rates (m/s, rad/s).
+
+        Returns
+        -------
+        dict
+            Term name (``eom.FORCE_TERMS``: gravity, elastic, axial, distributed load, …, and ``"inertial"``, the
+            velocity terms) -> ndarray of shape (dof,), N for r and the modal coordinates, N·m for θ and φ.
+        """
         q, qd = _floats(q), _floats(qd)
         F = self.eom.generalized_forces(q, qd, self.param_values)
         out = {name: F[i] for i, name in enumerate(self.eom.FORCE_TERMS)}
@@ -266,37 +365,114 @@ class FlexibleArm:
                 + self.force_weights @ self.eom.generalized_forces(q, qd, self.param_values))
 
     def forces(self, q, qd, u=None) -> np.ndarray:
-        """Right-hand side f(q, q̇, u) of M q̈ = f for the full (unconstrained) equations, u acting on r, θ, φ
-        as generalized forces (the force elements not included)."""
+        """Right-hand side f(q, q̇, u) of M q̈ = f for the full (unconstrained) equations.
+
+        u acts on r, θ and φ as generalized forces; the drives' equations and the force elements are not included.
+
+        Parameters
+        ----------
+        q : array_like, shape (dof,)
+            Generalized coordinates (r m, θ rad, φ rad, then the modal coordinates q1·, q2· in m).
+        qd : array_like, shape (dof,)
+            Their rates (m/s, rad/s).
+        u : array_like, shape (3,), optional
+            Inputs (F_c N, T_c_theta N·m, T_c_phi N·m); none: no input.
+
+        Returns
+        -------
+        ndarray, shape (dof,)
+            The forces f, N for r and the modal coordinates, N·m for θ and φ.
+        """
         f = self._model_forces(q, qd)
         if u is not None:
             f[:3] += u
         return f
 
     def rigid_inertia_theta(self, r: float) -> float:
-        """D(r) of eq. 42: rigid moment of inertia of the arm about the pivot (kg·m²)."""
+        """Rigid moment of inertia D(r) of the arm about the pivot (the report's eq. 42).
+
+        Parameters
+        ----------
+        r : float
+            Telescoping length, m.
+
+        Returns
+        -------
+        float
+            D(r), kg·m².
+        """
         return self.arm.pivot_inertia(r)
 
     def axis_locked(self, u) -> np.ndarray:
-        """Boolean per rigid axis at rest: a leadscrew axis that its screw holds with the input u (the report's
-        u = 0 at lock threshold 0, |u| < threshold above it; :meth:`flexarm.drives.LeadscrewDrive.holds`)."""
+        """Whether each rigid axis' screw would hold it at rest with the input u.
+
+        The report's u = 0 at lock threshold 0, |u| < threshold above it
+        (:meth:`flexarm.drives.LeadscrewDrive.holds`); an axis whose drive cannot lock is never locked.
+
+        Parameters
+        ----------
+        u : array_like, shape (3,)
+            Inputs (F_c N, T_c_theta N·m, T_c_phi N·m) on r, θ and φ.
+
+        Returns
+        -------
+        ndarray of bool, shape (3,)
+            Per axis r, θ, φ.
+        """
         return np.array([drive.can_lock and drive.holds(u[k]) for k, drive in enumerate(self.axis_drives)])
 
     def axis_equations(self, t: float, q, qd, u) -> tuple:
-        """Each rigid axis' :class:`~flexarm.drives.AxisEquation` at (t, q, q̇, u), from its drive.
+        """Each rigid axis' equation at (t, q, q̇, u), from its drive.
 
-        ``last_inputs`` keeps ``u`` (all axes) for a drive whose equation needs the others' inputs.
+        Keeps ``u`` as ``last_inputs`` for a drive whose equation needs the other axes' inputs.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        q : array_like, shape (dof,)
+            Generalized coordinates (r m, θ rad, φ rad, then the modal coordinates q1·, q2· in m).
+        qd : array_like, shape (dof,)
+            Their rates (m/s, rad/s).
+        u : array_like, shape (3,)
+            Inputs (F_c N, T_c_theta N·m, T_c_phi N·m) on r, θ and φ.
+
+        Returns
+        -------
+        tuple of flexarm.drives.AxisEquation
+            One per axis r, θ, φ: driven (its acceleration given, held or not) or free (with the drive's force
+            and added inertia).
         """
         self.last_inputs = u
         return tuple(d.equation(t, q, qd, u[k]) for k, d in enumerate(self.axis_drives))
 
     def state_derivative(self, t: float, q, qd, u):
-        """(q̇, q̈) for the plant with its axis drives and force elements, given inputs ``u`` (3,).
+        """The state derivative (q̇, q̈) of the arm with its axis drives and force elements.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        q : array_like, shape (dof,)
+            Generalized coordinates (r m, θ rad, φ rad, then the modal coordinates q1·, q2· in m).
+        qd : array_like, shape (dof,)
+            Their rates (m/s, rad/s).
+        u : array_like, shape (3,)
+            Inputs (F_c N, T_c_theta N·m, T_c_phi N·m) on r, θ and φ.
+
+        Returns
+        -------
+        q_rate : ndarray, shape (dof,)
+            The rates dq/dt (m/s, rad/s): q̇, with 0 for an axis its screw holds.
+        qdd : ndarray, shape (dof,)
+            The accelerations q̈ (m/s², rad/s²).
 
         Raises
         ------
         SingularMassMatrixError
-            if the free block of the mass matrix is not positive definite.
+            If the free block of the mass matrix is not positive definite.
+        NonFiniteModelError
+            If M or f is not finite.
         """
         q = np.asarray(q, dtype=float)
         qd = np.asarray(qd, dtype=float)
@@ -304,14 +480,39 @@ class FlexibleArm:
         return q_rate, qdd
 
     def solve(self, t: float, q, qd, equations):
-        """(q̇, q̈, M, f) of the arm with the rigid axes' ``equations`` (one
-        :class:`~flexarm.drives.AxisEquation` per axis): M with the drives' added inertias and f with the drive
-        forces and the force elements, so that the reaction on a driven axis k is (M q̈ − f)_k.
+        """Solve the arm's equations with given rigid-axis equations.
+
+        M carries the drives' added inertias and f the drive forces and the force elements, so that the reaction on
+        a driven axis k is (M q̈ − f)_k.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        q : array_like, shape (dof,)
+            Generalized coordinates (r m, θ rad, φ rad, then the modal coordinates q1·, q2· in m).
+        qd : array_like, shape (dof,)
+            Their rates (m/s, rad/s).
+        equations : sequence of flexarm.drives.AxisEquation
+            One per rigid axis r, θ, φ (:meth:`axis_equations`).
+
+        Returns
+        -------
+        q_rate : ndarray, shape (dof,)
+            The rates dq/dt (m/s, rad/s), 0 for a held axis.
+        qdd : ndarray, shape (dof,)
+            The accelerations q̈ (m/s², rad/s²).
+        M : ndarray, shape (dof, dof)
+            The mass matrix with the drives' added inertias (kg, kg·m, kg·m²).
+        f : ndarray, shape (dof,)
+            The right-hand side with the drive forces and the force elements (N, N·m).
 
         Raises
         ------
         SingularMassMatrixError
-            if the free block of the arm's mass matrix is not positive definite.
+            If the free block of the arm's mass matrix is not positive definite.
+        NonFiniteModelError
+            If M or f is not finite.
         """
         q = np.asarray(q, dtype=float)
         qd = np.asarray(qd, dtype=float)
@@ -383,8 +584,27 @@ class FlexibleArm:
             raise SingularMassMatrixError(failure_messages.singular_mass(kappa, t, q[0], q[1]), kappa)
 
     def free_mass_block(self, t: float, q, qd, u) -> np.ndarray:
-        """The block of M that :meth:`state_derivative` solves at (t, q, q̇, u): the rows and columns of the free
-        coordinates (as the drives' equations partition them), with the drives' added inertia."""
+        """The block of M that :meth:`state_derivative` solves at (t, q, q̇, u).
+
+        The rows and columns of the free coordinates (as the drives' equations partition them), with the drives'
+        positive added inertias.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        q : array_like, shape (dof,)
+            Generalized coordinates (r m, θ rad, φ rad, then the modal coordinates q1·, q2· in m).
+        qd : array_like, shape (dof,)
+            Their rates (m/s, rad/s).
+        u : array_like, shape (3,)
+            Inputs (F_c N, T_c_theta N·m, T_c_phi N·m) on r, θ and φ.
+
+        Returns
+        -------
+        ndarray, shape (n_free, n_free)
+            M_FF (kg, kg·m, kg·m² entries).
+        """
         equations = self.axis_equations(t, q, qd, u)
         M = self.mass_matrix(q)
         for k, eq in enumerate(equations):
@@ -395,10 +615,26 @@ class FlexibleArm:
         return M[self._partition(tuple(eq.driven for eq in equations))[2]]
 
     def free_block_condition(self, t: float, q, qd, u) -> float:
-        """1-norm condition number of :meth:`free_mass_block` (inf: not positive definite; NaN: M is not finite,
-        which the simulator names as such before it asks for the condition).
+        """The 1-norm condition number of :meth:`free_mass_block`.
 
         The simulator stops a run when it passes ``solver.max_condition`` (the report's singular-matrix flag).
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        q : array_like, shape (dof,)
+            Generalized coordinates (r m, θ rad, φ rad, then the modal coordinates q1·, q2· in m).
+        qd : array_like, shape (dof,)
+            Their rates (m/s, rad/s).
+        u : array_like, shape (3,)
+            Inputs (F_c N, T_c_theta N·m, T_c_phi N·m) on r, θ and φ.
+
+        Returns
+        -------
+        float
+            ‖M_FF‖₁ ‖M_FF⁻¹‖₁ (dimensionless); inf when M_FF is not positive definite, NaN when M is not finite
+            (which the simulator names as such before it asks for the condition).
         """
         try:
             M_ff = self.free_mass_block(t, q, qd, u)
@@ -409,9 +645,26 @@ class FlexibleArm:
         return condition_number(M_ff)
 
     def reactions(self, t: float, q, qd, u) -> np.ndarray:
-        """Generalized force each driven rigid axis' drive applies to produce its motion, (M q̈ − f)_k (N or
-        N·m; NaN for a free axis): e.g. the holding force of a locked screw, including what the force
-        elements (an end stop) push on it."""
+        """The generalized force each driven rigid axis' drive applies to produce its motion.
+
+        E.g. the holding force of a locked screw, including what the force elements (an end stop) push on it.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        q : array_like, shape (dof,)
+            Generalized coordinates (r m, θ rad, φ rad, then the modal coordinates q1·, q2· in m).
+        qd : array_like, shape (dof,)
+            Their rates (m/s, rad/s).
+        u : array_like, shape (3,)
+            Inputs (F_c N, T_c_theta N·m, T_c_phi N·m) on r, θ and φ.
+
+        Returns
+        -------
+        ndarray, shape (3,)
+            (M q̈ − f)_k per axis r (N), θ and φ (N·m); NaN for a free axis.
+        """
         equations = self.axis_equations(t, q, qd, u)
         _, qdd, M, f = self.solve(t, q, qd, equations)
         out = (M @ qdd - f)[: len(RIGID_AXES)]
@@ -419,9 +672,33 @@ class FlexibleArm:
         return out
 
     def axis_response(self, t: float, q, qd, u, k: int, equations=None) -> tuple[float, float]:
-        """(a0, c) of rigid axis ``k`` set free with no drive force on it, the other axes as their drives say:
-        q̈_k = a0 + c·F for a generalized force F on the axis (a0 in m/s² or rad/s², c = (M_FF⁻¹)_kk in 1/kg or
-        1/(kg·m²)). The holding force of the axis at rest is −a0/c; an impulse P along it changes q̇_k by c·P."""
+        """How rigid axis k would respond if set free with no drive force on it.
+
+        The other axes move as their drives say. For a generalized force F on the axis, q̈_k = a0 + c·F: the
+        holding force of the axis at rest is −a0/c; an impulse P along it changes q̇_k by c·P.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        q : array_like, shape (dof,)
+            Generalized coordinates (r m, θ rad, φ rad, then the modal coordinates q1·, q2· in m).
+        qd : array_like, shape (dof,)
+            Their rates (m/s, rad/s).
+        u : array_like, shape (3,)
+            Inputs (F_c N, T_c_theta N·m, T_c_phi N·m) on r, θ and φ.
+        k : int
+            The axis (0: r, 1: θ, 2: φ).
+        equations : sequence of flexarm.drives.AxisEquation, optional
+            The axes' equations (default :meth:`axis_equations` at this state).
+
+        Returns
+        -------
+        a0 : float
+            The acceleration q̈_k with no force on the axis, m/s² or rad/s².
+        c : float
+            (M_FF⁻¹)_kk, 1/kg or 1/(kg·m²).
+        """
         from .drives import AxisEquation
 
         equations = list(self.axis_equations(t, q, qd, u) if equations is None else equations)
@@ -433,10 +710,23 @@ class FlexibleArm:
         return float(qdd[k]), c
     # ------------------------------------------------------------------ invariants
     def energies(self, q, qd) -> dict:
-        """Energies (J): kinetic, gravity (the selected model), strain, axial, and their total.
+        """The arm's energies at a state, J.
 
         ``axial`` is ½ qᵀ K_g q of the axial-force stiffening with the current tension; it is a potential only
         when the rigid motion is steady (e.g. axes locked), as used by the energy tests.
+
+        Parameters
+        ----------
+        q : array_like, shape (dof,)
+            Generalized coordinates (r m, θ rad, φ rad, then the modal coordinates q1·, q2· in m).
+        qd : array_like, shape (dof,)
+            Their rates (m/s, rad/s).
+
+        Returns
+        -------
+        dict
+            ``kinetic``, ``gravity`` (the selected gravity model), ``strain``, ``axial``, one entry per force element
+            with a potential (its ``name``), and ``total``, J.
         """
         out = self.combine_energies(self.eom.energies(_floats(q), _floats(qd), self.param_values))
         for element in self.force_elements:
@@ -446,8 +736,19 @@ class FlexibleArm:
         return out
 
     def combine_energies(self, terms) -> dict:
-        """The energies of :meth:`energies` from the generated terms (``eom.ENERGY_TERMS`` order; floats, or
-        arrays over time with the terms along the first axis), combined as the model options select."""
+        """The energies of :meth:`energies` from the generated terms, combined as the model options select.
+
+        Parameters
+        ----------
+        terms : sequence
+            The generated energy terms in ``eom.ENERGY_TERMS`` order: floats, or arrays over time with the terms
+            along the first axis.
+
+        Returns
+        -------
+        dict
+            ``kinetic``, ``gravity``, ``strain``, ``axial`` and ``total``, J (floats or arrays, as ``terms``).
+        """
         e = dict(zip(self.eom.ENERGY_TERMS, terms))
         w = dict(zip(self.eom.FORCE_TERMS, self.force_weights))
         gravity = e["gravity_distributed"] if self.options.gravity_on_beam == "distributed" else e["gravity_lumped"]
@@ -457,15 +758,52 @@ class FlexibleArm:
         return out
 
     def angular_momentum_vertical(self, q, qd) -> float:
-        """∂T/∂φ̇: angular momentum about the vertical axis through O (kg·m²/s)."""
+        """Angular momentum about the vertical axis through the pivot O, ∂T/∂φ̇.
+
+        Parameters
+        ----------
+        q : array_like, shape (dof,)
+            Generalized coordinates (r m, θ rad, φ rad, then the modal coordinates q1·, q2· in m).
+        qd : array_like, shape (dof,)
+            Their rates (m/s, rad/s).
+
+        Returns
+        -------
+        float
+            The angular momentum, kg·m²/s.
+        """
         return float(self.mass_matrix(q)[2] @ np.asarray(qd, dtype=float))
 
     def tip_deflection(self, q) -> tuple[float, float]:
-        """Tip deflections (V along j, W along k) at the payload, m (case 2: Σ Φ_i(1) q1_i and Σ Φ_i(1) q2_i)."""
+        """Tip deflections of beam 2 at the payload.
+
+        Parameters
+        ----------
+        q : array_like, shape (dof,)
+            Generalized coordinates (r m, θ rad, φ rad, then the modal coordinates q1·, q2· in m).
+
+        Returns
+        -------
+        V : float
+            Deflection along the arm's body axis j, m (case 2: Σ Φ_i(1) q1_i).
+        W : float
+            Deflection along k, m (case 2: Σ Φ_i(1) q2_i).
+        """
         return self.model.tip_deflection(q)
 
     def tip_position(self, q) -> np.ndarray:
-        """Payload position in the inertial frame (I horizontal, J vertical up, K), m (:mod:`flexarm.kinematics`)."""
+        """Payload position in the inertial frame (:mod:`flexarm.kinematics`).
+
+        Parameters
+        ----------
+        q : array_like, shape (dof,)
+            Generalized coordinates (r m, θ rad, φ rad, then the modal coordinates q1·, q2· in m).
+
+        Returns
+        -------
+        ndarray, shape (3,)
+            (x, y, z) along I (horizontal), J (vertical up) and K, from the pivot, m.
+        """
         return kinematics.body_point(q, self.arm.L1 + q[0], *self.tip_deflection(q))
 
 
