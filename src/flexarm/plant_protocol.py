@@ -63,36 +63,143 @@ class Plant(Protocol):
 
     @classmethod
     def from_config(cls, config: RunConfig) -> Plant:
-        """The plant of a validated configuration."""
+        """Build the plant of a validated configuration.
+
+        Parameters
+        ----------
+        config : flexarm.parameters.RunConfig
+            A validated configuration.
+
+        Returns
+        -------
+        Plant
+            The plant ``config.plant`` names, with the configuration's parameters.
+        """
         ...
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
-        """M(q), (dof, dof), kg and kg·m²."""
+        """Generalized mass matrix M(q).
+
+        Parameters
+        ----------
+        q : ndarray, shape (dof,)
+            Generalized coordinates (m or rad).
+
+        Returns
+        -------
+        ndarray, shape (dof, dof)
+            M(q), symmetric (kg for translations, kg·m² for rotations, kg·m for their couplings).
+        """
         ...
 
     def forces(self, q: np.ndarray, qd: np.ndarray, u: Any = None) -> np.ndarray:
-        """f(q, q̇, u): every generalized force but the inertial M q̈ (N, N·m)."""
+        """Generalized forces f(q, q̇, u): every one but the inertial M q̈.
+
+        Parameters
+        ----------
+        q : ndarray, shape (dof,)
+            Generalized coordinates (m or rad).
+        qd : ndarray, shape (dof,)
+            Their rates (m/s or rad/s).
+        u : array_like, optional
+            Inputs (``input_names``, in ``input_units``: N or N·m); none: no input.
+
+        Returns
+        -------
+        ndarray, shape (dof,)
+            The forces f, N for translations and N·m for rotations.
+        """
         ...
 
     def state_derivative(self, t: float, q: np.ndarray, qd: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(q̇, q̈) with the plant's drives and constraints at time t (s) for inputs u."""
+        """The state derivative with the plant's drives and constraints.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        q : ndarray, shape (dof,)
+            Generalized coordinates (m or rad).
+        qd : ndarray, shape (dof,)
+            Their rates (m/s or rad/s).
+        u : ndarray
+            Inputs (``input_names``, in ``input_units``: N or N·m).
+
+        Returns
+        -------
+        q_rate : ndarray, shape (dof,)
+            The rates dq/dt (m/s or rad/s; 0 where a drive holds an axis).
+        qdd : ndarray, shape (dof,)
+            The accelerations q̈ (m/s² or rad/s²).
+        """
         ...
 
     def energies(self, q: np.ndarray, qd: np.ndarray) -> dict:
-        """Kinetic, gravity, strain and total energy (J), and any parts the model has."""
+        """The plant's energies at a state.
+
+        Parameters
+        ----------
+        q : ndarray, shape (dof,)
+            Generalized coordinates (m or rad).
+        qd : ndarray, shape (dof,)
+            Their rates (m/s or rad/s).
+
+        Returns
+        -------
+        dict
+            ``kinetic``, ``gravity``, ``strain`` and ``total``, and any further parts the model has, J.
+        """
         ...
 
     def initial_state(self, config: RunConfig) -> tuple[np.ndarray, np.ndarray]:
-        """(q0, q̇0) of a run of ``config``."""
+        """The initial state of a run of a configuration.
+
+        Parameters
+        ----------
+        config : flexarm.parameters.RunConfig
+            A validated configuration.
+
+        Returns
+        -------
+        q0 : ndarray, shape (dof,)
+            Initial coordinates (m or rad).
+        qd0 : ndarray, shape (dof,)
+            Initial rates (m/s or rad/s).
+        """
         ...
 
     def controller_type(self, config: RunConfig) -> str:
-        """The controller plug-in (:mod:`flexarm.design.registry`) a run of ``config`` on this plant uses."""
+        """The controller plug-in a run of a configuration on this plant uses.
+
+        Parameters
+        ----------
+        config : flexarm.parameters.RunConfig
+            A validated configuration.
+
+        Returns
+        -------
+        str
+            A name registered in :mod:`flexarm.design.registry`.
+        """
         ...
 
     def finish(self, result: SimulationResult, config: RunConfig, controller: Any, loop: Any,
                evaluated_events: bool) -> None:
-        """Complete ``result`` in place after the integration (validity record, derived columns such as the
-        tip's); ``loop`` is the closed loop of this plant and ``controller``, ``evaluated_events`` whether the
-        run's path evaluated the validity events itself."""
+        """Complete a run's result in place after the integration.
+
+        The validity record, and derived columns such as the tip's.
+
+        Parameters
+        ----------
+        result : flexarm.results.SimulationResult
+            The run, completed in place.
+        config : flexarm.parameters.RunConfig
+            A validated configuration.
+        controller : flexarm.controllers.Controller
+            The controller that ran.
+        loop : object
+            The closed loop of this plant and ``controller`` that was integrated.
+        evaluated_events : bool
+            Whether the run's path evaluated the validity events itself.
+        """
         ...
