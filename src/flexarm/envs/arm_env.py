@@ -112,7 +112,7 @@ class ArmEnv(_gym().Env):
     channels : sequence of str, optional
         Observed sensor channels (default :data:`CHANNELS`).
     effort_limits : sequence of 3 floats, optional
-        u_max where ``[limits]`` gives none (default :data:`EFFORT_LIMITS`).
+        The u_max (N, N·m, N·m) where ``[limits]`` gives none (default :data:`EFFORT_LIMITS`).
     residual_fraction : float
         Residual actions are this fraction of u_max.
     reward_weights : dict, optional
@@ -121,6 +121,9 @@ class ArmEnv(_gym().Env):
         End-stop impact speed that ends the episode, m/s.
     randomize : dict, optional
         Randomisation applied at every reset (same keys as ``reset``'s ``options``).
+    render_mode : None
+        Gymnasium's argument; only None: the environments do not render (record the run and use
+        ``flexarm animate`` or ``flexarm view``).
     """
 
     metadata = {"render_modes": []}
@@ -234,6 +237,30 @@ class ArmEnv(_gym().Env):
 
     # ------------------------------------------------------------------ Gymnasium
     def reset(self, *, seed=None, options=None):
+        """Start an episode: draw the randomised parameters, reset the arm and observe it.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Seeds the environment's generator (Gymnasium's convention): the draws and the observation noise.
+        options : dict, optional
+            ``payload`` (kg), ``EI`` (N·m²), ``goal`` and ``initial`` (dicts of axis or coordinate -> value), each a
+            value or a (low, high) range drawn uniformly, on top of the constructor's ``randomize``; ``record``
+            (bool) keeps the episode's steps for ``env.arm.result()``.
+
+        Returns
+        -------
+        observation : ndarray of float32
+            The scaled sensor channels, then the goal (``observe_goal``).
+        info : dict
+            ``t`` (s), ``tip_error`` (m), ``goal`` (r m, θ rad, φ rad), ``payload`` (kg) and ``EI`` (N·m²) drawn
+            (None: the configuration's).
+
+        Raises
+        ------
+        flexarm.errors.ParameterError
+            For an unknown option, goal or initial key, or a range that is not (low, high).
+        """
         super().reset(seed=seed)
         options = dict(options or {})
         record = bool(options.pop("record", False))  # keep the steps for arm.result() (flexarm compare's metrics)
@@ -283,6 +310,32 @@ class ArmEnv(_gym().Env):
                                "(F_c, T_c_theta, T_c_phi)")
 
     def step(self, action):
+        """Hold the action for one control step dt and observe the arm.
+
+        Parameters
+        ----------
+        action : array_like, shape (3,)
+            In [-1, 1] (clipped): the efforts (``action="efforts"``) or the residual efforts on the servo
+            (``action="residual"``) over their u_max scale, for F_c, T_c_theta, T_c_phi.
+
+        Returns
+        -------
+        observation : ndarray of float32
+            The scaled sensor channels, then the goal.
+        reward : float
+            −dt times the task's weighted cost (tip error, vibration speed, effort).
+        terminated : bool
+            The run stopped (``info["reason"]`` says why) or an end stop was hit at ``hard_stop_speed`` or more.
+        truncated : bool
+            The horizon is reached.
+        info : dict
+            ``t`` (s), ``tip_error`` (m), ``vibration`` (m/s); ``reason`` and ``status`` when terminated.
+
+        Raises
+        ------
+        flexarm.errors.ParameterError
+            For an action of another shape, not real or not finite.
+        """
         a = self._check_action(action)
         arm = self.arm
         if self.action_mode == "efforts":
@@ -383,18 +436,41 @@ class ArmEnv(_gym().Env):
         return y.astype(np.float32)
 
     def render(self):
+        """Render nothing: the environments have no render mode.
+
+        Returns
+        -------
+        None
+            Always (record the run and use ``flexarm animate`` or ``flexarm view``).
+        """
         return None
 
 
 class ReachEnv(ArmEnv):
-    """``flexarm/Reach-v0``: bring the tip to the goal (:data:`flexarm.envs.tasks.REACH`)."""
+    """``flexarm/Reach-v0``: bring the tip to the goal (:data:`flexarm.envs.tasks.REACH`).
+
+    Parameters
+    ----------
+    config : str, os.PathLike or RunConfig, optional
+        A scenario name, a TOML file or a configuration (default ``"fast"``).
+    **kwargs
+        The keyword arguments of :class:`ArmEnv` (``dt``, ``horizon``, ``goal``, ``action``, …).
+    """
 
     def __init__(self, config=None, **kwargs):
         super().__init__(config, task=kwargs.pop("task", REACH), **kwargs)
 
 
 class SettleEnv(ArmEnv):
-    """``flexarm/Settle-v0``: damp the vibration of the servo's move (:data:`flexarm.envs.tasks.SETTLE`)."""
+    """``flexarm/Settle-v0``: damp the vibration of the servo's move (:data:`flexarm.envs.tasks.SETTLE`).
+
+    Parameters
+    ----------
+    config : str, os.PathLike or RunConfig, optional
+        A scenario name, a TOML file or a configuration (default ``"fast"``).
+    **kwargs
+        The keyword arguments of :class:`ArmEnv` (``dt``, ``horizon``, ``goal``, ``action``, …).
+    """
 
     def __init__(self, config=None, **kwargs):
         super().__init__(config, task=kwargs.pop("task", SETTLE), **kwargs)

@@ -31,7 +31,22 @@ _FINISHED = ADV_FINISHED  # the kernel reached the step's end
 
 
 class ArmVectorEnv(_gymnasium.vector.VectorEnv):
-    """``num_envs`` arms of one configuration (keyword arguments: those of :class:`ArmEnv`)."""
+    """``num_envs`` arms of one configuration, stepped together (Gymnasium's ``VectorEnv``).
+
+    Each arm has its own parameters (``reset(options=...)`` randomises per arm) and seeded generator; arm i's
+    trajectory is bit for bit that of a single :class:`~flexarm.envs.arm_env.ArmEnv` given arm i's actions.
+    Autoreset mode ``NEXT_STEP``.
+
+    Parameters
+    ----------
+    num_envs : int
+        Number of arms, >= 1.
+    config : str, os.PathLike or RunConfig, optional
+        A scenario name, a TOML file or a configuration (default: the task's, ``"fast"``).
+    **kwargs
+        The keyword arguments of :class:`flexarm.envs.arm_env.ArmEnv` (``task``, ``dt``, ``horizon``, …), the
+        same for every arm.
+    """
 
     metadata = {"render_modes": [], "autoreset_mode": _gymnasium.vector.AutoresetMode.NEXT_STEP}
 
@@ -103,6 +118,28 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
 
     # ------------------------------------------------------------------ Gymnasium
     def reset(self, *, seed=None, options=None):
+        """Reset every arm, or those of ``options["reset_mask"]``.
+
+        Parameters
+        ----------
+        seed : int or sequence of int, optional
+            One seed (arm i gets seed + i) or one per arm.
+        options : dict, optional
+            As :meth:`flexarm.envs.arm_env.ArmEnv.reset`'s (drawn per arm), and ``reset_mask`` (bool, one per arm):
+            reset only those.
+
+        Returns
+        -------
+        observations : ndarray of float32, shape (num_envs, m)
+            Every arm's observation.
+        infos : dict
+            Gymnasium's vector info: each key an array over the arms, with its ``_key`` mask.
+
+        Raises
+        ------
+        flexarm.errors.ParameterError
+            For a mask or seeds of the wrong length, or ``record`` (the batched steps are not recorded).
+        """
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
         if options.get("record"):
@@ -152,6 +189,29 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         return checked_actions(actions, (n, 3), f"an array ({n}, 3) of real numbers in [-1, 1]", "")
 
     def step(self, actions):
+        """Hold each arm's action for one control step dt (autoresetting arms that ended last step).
+
+        Parameters
+        ----------
+        actions : array_like, shape (num_envs, 3)
+            Per arm, in [-1, 1] (clipped): efforts or residual efforts over their u_max scale.
+
+        Returns
+        -------
+        observations : ndarray of float32, shape (num_envs, m)
+            Every arm's observation.
+        rewards : ndarray, shape (num_envs,)
+            −dt times each arm's weighted cost.
+        terminated, truncated : ndarray of bool, shape (num_envs,)
+            As the single environment's, per arm.
+        infos : dict
+            Gymnasium's vector info (``t`` s, ``tip_error`` m, ``vibration`` m/s, ``reason`` when terminated).
+
+        Raises
+        ------
+        flexarm.errors.ParameterError
+            For actions of another shape, not real or not finite.
+        """
         a = self._check_actions(actions)
         n = self.num_envs
         rewards = np.zeros(n)
@@ -271,8 +331,22 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         truncated[idx] = (self._k[idx] >= self.envs[0].max_steps) & ~terminated[idx]
 
     def call(self, name, *args, **kwargs):
-        """Call method (or read attribute) ``name`` of every arm's environment (their bookkeeping brought up to
-        date first)."""
+        """Call a method (or read an attribute) of every arm's environment.
+
+        Their bookkeeping is brought up to date first.
+
+        Parameters
+        ----------
+        name : str
+            The method or attribute of :class:`~flexarm.envs.arm_env.ArmEnv`.
+        *args, **kwargs
+            Passed to the method.
+
+        Returns
+        -------
+        tuple
+            One value per arm.
+        """
         out = []
         for i, env in enumerate(self.envs):
             self._sync(i)
@@ -281,14 +355,44 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         return tuple(out)
 
     def get_attr(self, name):
+        """Read an attribute of every arm's environment.
+
+        Parameters
+        ----------
+        name : str
+            The attribute of :class:`~flexarm.envs.arm_env.ArmEnv`.
+
+        Returns
+        -------
+        tuple
+            One value per arm.
+        """
         return self.call(name)
 
     def close_extras(self, **kwargs):
+        """Release the arms' environments (Gymnasium's ``close``).
+
+        Parameters
+        ----------
+        **kwargs
+            Gymnasium's, unused.
+        """
         self.envs = []
 
 
 class ReachVectorEnv(ArmVectorEnv):
-    """``flexarm/Reach-v0`` vectorised."""
+    """``flexarm/Reach-v0`` vectorised.
+
+    Parameters
+    ----------
+    num_envs : int
+        Number of arms, >= 1.
+    config : str, os.PathLike or RunConfig, optional
+        A scenario name, a TOML file or a configuration (default: the task's, ``"fast"``).
+    **kwargs
+        The keyword arguments of :class:`flexarm.envs.arm_env.ArmEnv` (``task``, ``dt``, ``horizon``, …), the
+        same for every arm.
+    """
 
     def __init__(self, num_envs: int = 1, config=None, **kwargs):
         kwargs.setdefault("task", REACH)
@@ -296,7 +400,18 @@ class ReachVectorEnv(ArmVectorEnv):
 
 
 class SettleVectorEnv(ArmVectorEnv):
-    """``flexarm/Settle-v0`` vectorised."""
+    """``flexarm/Settle-v0`` vectorised.
+
+    Parameters
+    ----------
+    num_envs : int
+        Number of arms, >= 1.
+    config : str, os.PathLike or RunConfig, optional
+        A scenario name, a TOML file or a configuration (default: the task's, ``"fast"``).
+    **kwargs
+        The keyword arguments of :class:`flexarm.envs.arm_env.ArmEnv` (``task``, ``dt``, ``horizon``, …), the
+        same for every arm.
+    """
 
     def __init__(self, num_envs: int = 1, config=None, **kwargs):
         kwargs.setdefault("task", SETTLE)

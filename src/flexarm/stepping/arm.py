@@ -62,11 +62,22 @@ _BREAKDOWNS = ("non_finite_state", "singular_mass_matrix", "step_collapse", "sol
 
 @dataclass(frozen=True)
 class ArmState:
-    """A saved state of a :class:`SimulatedArm` (:meth:`SimulatedArm.get_state`): restore it with
-    :meth:`SimulatedArm.set_state` or :meth:`SimulatedArm.reset` (``state=``), as often as wanted.
+    """A saved state of a :class:`SimulatedArm` (:meth:`SimulatedArm.get_state`).
 
-    ``t`` (s) and ``x`` = [q, q̇, z] are for reading; the rest is the integration's and the discrete modes'
-    bookkeeping (drives' lock states, end-stop contacts, event signs, the step size reached).
+    Restore it with :meth:`SimulatedArm.set_state` or :meth:`SimulatedArm.reset` (``state=``), as often as
+    wanted. Made by the arm, not by the caller.
+
+    Attributes
+    ----------
+    t : float
+        The time, s.
+    x : ndarray
+        The closed loop's state [q, q̇, z] (m, rad; m/s, rad/s; the controller's states).
+
+    Notes
+    -----
+    The other fields are the integration's and the discrete modes' bookkeeping (drives' lock states, end-stop
+    contacts, event signs, the step size reached), private to the arm.
     """
 
     t: float
@@ -172,7 +183,13 @@ class SimulatedArm:
 
     # ------------------------------------------------------------------ construction
     def config_reference(self) -> tuple:
-        """The configured reference's target (r m, θ rad, φ rad)."""
+        """The configured reference's target.
+
+        Returns
+        -------
+        tuple of float
+            (r m, θ rad, φ rad).
+        """
         ref = self.config.reference
         return (float(ref.r), float(ref.theta), float(ref.phi))
 
@@ -236,6 +253,13 @@ class SimulatedArm:
 
     @property
     def running(self) -> bool:
+        """Whether the run goes on: False once it stopped (:attr:`status`, :attr:`message`).
+
+        Returns
+        -------
+        bool
+            True while :attr:`status` is ``"running"``.
+        """
         return self._status == "running"
 
     @property
@@ -251,10 +275,26 @@ class SimulatedArm:
     def reset(self, state=None, seed: int | None = None, record: bool = False) -> Observation:
         """Start again at t = 0 (or at ``state``) and return the first observation.
 
-        ``state``: None (the configuration's initial state), an :class:`ArmState` (restored exactly, its time
-        included), or the plant's (q, q̇) as one array of 2·dof values (m, rad; m/s, rad/s), the controller
-        and held inputs at their initial values.  ``seed``: the observation noise's seed (default: unchanged).
-        ``record``: keep the state at every step's end, for :meth:`result`.
+        Parameters
+        ----------
+        state : ArmState or array_like, optional
+            None (the configuration's initial state), an :class:`ArmState` (restored exactly, its time included),
+            or the plant's (q, q̇) as one array of 2·dof values (m, rad; m/s, rad/s), the controller and held
+            inputs at their initial values.
+        seed : int, optional
+            The observation noise's seed, >= 0 (default: unchanged).
+        record : bool
+            Keep the state at every step's end, for :meth:`result`.
+
+        Returns
+        -------
+        Observation
+            The observation at the start.
+
+        Raises
+        ------
+        flexarm.errors.ParameterError
+            For a seed that is not an integer >= 0, or a state of the wrong kind, shape or not finite.
         """
         self._record = [] if record else None
         if seed is not None:
@@ -285,9 +325,17 @@ class SimulatedArm:
         return self.observe()
 
     def step(self, inputs, dt: float) -> None:
-        """Hold ``inputs`` (``input_names``, in ``input_units``) for ``dt`` seconds.
+        """Hold the inputs for dt seconds (a zero-order hold) and integrate over it.
 
         After a stop (:attr:`status` not "running") the arm stays where it stopped and a step does nothing.
+
+        Parameters
+        ----------
+        inputs : array_like or None
+            The held inputs, ``input_names`` in ``input_units`` (efforts N, N·m; a reference m, rad), as many as
+            :attr:`n_inputs`; None when the arm holds none (``inputs="none"``).
+        dt : float
+            How long they are held, s (> 0).
 
         Raises
         ------
@@ -299,7 +347,20 @@ class SimulatedArm:
         self.advance_to(self.run.t + dt, inputs)
 
     def advance_to(self, t: float, inputs=None) -> None:
-        """Hold ``inputs`` (None: keep the held ones) from now until time ``t`` (s) and integrate to it."""
+        """Hold the inputs from now until time t and integrate to it.
+
+        Parameters
+        ----------
+        t : float
+            The time to reach, s (>= :attr:`t`).
+        inputs : array_like, optional
+            The held inputs (``input_names`` in ``input_units``); None: keep the ones held.
+
+        Raises
+        ------
+        flexarm.errors.ParameterError
+            For inputs of the wrong shape, type or not finite, or t before the time reached or not finite.
+        """
         run = self.run
         if inputs is not None or self.n_inputs:
             values = self.check_inputs(inputs)
@@ -318,8 +379,17 @@ class SimulatedArm:
             self._record.append((run.t, run.x.copy()))
 
     def advance_held(self, t: float, values: np.ndarray) -> None:
-        """:meth:`advance_to` for a caller that checked ``values`` itself (a float64 array of ``input_names``, all
-        finite) and ``t`` (>= :attr:`t`): the environments' step, without the checks' cost."""
+        """Do :meth:`advance_to` without checking the inputs (the environments' step).
+
+        For a caller that checked ``values`` and ``t`` itself, without the checks' cost.
+
+        Parameters
+        ----------
+        t : float
+            The time to reach, s (>= :attr:`t`, finite).
+        values : ndarray
+            The held inputs: a float64 array of ``input_names``, all finite.
+        """
         if self._status != "running":
             return
         run = self.run
@@ -331,7 +401,25 @@ class SimulatedArm:
             self._record.append((run.t, run.x.copy()))
 
     def check_inputs(self, inputs) -> np.ndarray:
-        """``inputs`` as the float array the loop holds (ParameterError naming the problem otherwise)."""
+        """Check the inputs and return them as the float array the loop holds.
+
+        Parameters
+        ----------
+        inputs : array_like or None
+            The held inputs, ``input_names`` in ``input_units`` (efforts N, N·m; a reference m, rad), as many as
+            :attr:`n_inputs`; None when the arm holds none (``inputs="none"``).
+
+        Returns
+        -------
+        ndarray, shape (n_inputs,)
+            A float64 copy.
+
+        Raises
+        ------
+        flexarm.errors.ParameterError
+            Naming the problem: inputs given to an arm that holds none, None or the wrong shape, not numbers, not
+            finite.
+        """
         n = self.n_inputs
         if type(inputs) is np.ndarray and inputs.dtype == np.float64 and inputs.shape == (n,) and n:
             if math.isfinite(float(inputs.sum())):  # the fast check; NaN or inf make the sum non-finite
@@ -407,7 +495,13 @@ class SimulatedArm:
 
     # ------------------------------------------------------------------ what the caller reads
     def efforts(self) -> np.ndarray:
-        """The efforts acting now, after the limits (N, N·m, N·m)."""
+        """The efforts acting now, after the actuator limits.
+
+        Returns
+        -------
+        ndarray, shape (3,)
+            (F_c N, T_c_theta N·m, T_c_phi N·m); NaN where the loop cannot evaluate them.
+        """
         run = self.run
         try:
             with np.errstate(all="ignore"):
@@ -416,7 +510,13 @@ class SimulatedArm:
             return np.full(3, np.nan)
 
     def acceleration(self) -> np.ndarray:
-        """q̈ now with the inputs held until now (m/s², rad/s²); NaN where the model cannot be evaluated."""
+        """The accelerations now, with the inputs held until now.
+
+        Returns
+        -------
+        ndarray, shape (dof,)
+            The accelerations q̈ (m/s², rad/s²); NaN where the model cannot be evaluated.
+        """
         run = self.run
         d = self.dof
         try:
@@ -426,7 +526,14 @@ class SimulatedArm:
             return np.full(d, np.nan)
 
     def observe(self) -> Observation:
-        """The sensors (seeded noise and resolution), the state, the tip and the validity record, now."""
+        """Read the arm now: the sensors, the state, the tip and the validity record.
+
+        Returns
+        -------
+        Observation
+            The sensor channels (with the configuration's seeded noise and resolution), q, q̇, z, the tip's position
+            and deflection (m), the efforts acting, the status and the validity record.
+        """
         run = self.run
         d = self.dof
         x = run.x
@@ -447,10 +554,28 @@ class SimulatedArm:
                            inputs=self.efforts(), status=self._status, validity=validity)
 
     def result(self, goal=None):
-        """The steps' ends since a ``reset(record=True)`` as a :class:`flexarm.results.SimulationResult`, the columns
-        of ``flexarm run`` (coordinates, rates, controller states with the held inputs, efforts, energies, tip):
-        :func:`flexarm.analysis.metrics.run_metrics` and ``flexarm compare``'s figures of merit apply.
-        ``goal``: the joint goal (r, θ, φ) whose rigid tip is the tip's goal (default: the configured reference)."""
+        """The recorded steps' ends as a result with the columns of ``flexarm run``.
+
+        The coordinates, rates, controller states with the held inputs, efforts, energies and tip since a
+        ``reset(record=True)``: :func:`flexarm.analysis.metrics.run_metrics` and ``flexarm compare``'s figures of
+        merit apply.
+
+        Parameters
+        ----------
+        goal : tuple of float, optional
+            The joint goal (r m, θ rad, φ rad) whose rigid tip is the tip's goal (default: the configured
+            reference).
+
+        Returns
+        -------
+        flexarm.results.SimulationResult
+            One sample per recorded step end, SI units; its status "completed" while the arm runs, else the stop.
+
+        Raises
+        ------
+        flexarm.errors.ParameterError
+            If the steps were not recorded (``reset(record=True)`` first).
+        """
         if self._record is None:
             raise ParameterError("result() needs the steps recorded: reset(record=True) first")
         t = np.array([t for t, _ in self._record])
@@ -492,7 +617,14 @@ class SimulatedArm:
         return memo
 
     def get_state(self) -> ArmState:
-        """The whole state now (continuous and discrete), to restore with :meth:`set_state` any number of times."""
+        """The whole state now (continuous and discrete), to restore with :meth:`set_state`.
+
+        Returns
+        -------
+        ArmState
+            The time, [q, q̇, z] and the bookkeeping of the integration and the discrete modes; it may be restored
+            any number of times.
+        """
         holders = self._holders()
         memo = self._memo(holders)
         saved = tuple(copy.deepcopy(vars(h), dict(memo)) for h in holders)
@@ -502,7 +634,18 @@ class SimulatedArm:
         return ArmState(t=float(self.run.t), x=self.run.x.copy(), _run=self.run.snapshot(), _holders=saved, _arm=arm)
 
     def set_state(self, state: ArmState) -> None:
-        """Restore a state :meth:`get_state` returned (of this arm)."""
+        """Restore a state :meth:`get_state` returned.
+
+        Parameters
+        ----------
+        state : ArmState
+            A state of this arm.
+
+        Raises
+        ------
+        flexarm.errors.ParameterError
+            If ``state`` is not an ArmState of this arm.
+        """
         if not isinstance(state, ArmState) or len(state._holders) != len(self._holders()):
             raise ParameterError(f"state = {format_value(state)} is invalid: must be an ArmState of this arm "
                                  "(SimulatedArm.get_state)")

@@ -70,7 +70,18 @@ class Observation:
     validity: dict = field(default_factory=dict)
 
     def sensor(self, name: str) -> float:
-        """The channel ``name`` (e.g. ``"strain_V"``)."""
+        """One sensor channel's reading.
+
+        Parameters
+        ----------
+        name : str
+            A channel of :attr:`channels` (e.g. ``"strain_V"``).
+
+        Returns
+        -------
+        float
+            Its reading, in its unit (:attr:`units`).
+        """
         return float(self.sensors[self.channels.index(name)])
 
 
