@@ -117,6 +117,36 @@ def test_sweep_nc_names_its_coordinates_without_dots_and_keeps_the_parameter(fil
     np.testing.assert_array_equal(rebuilt.settling_time_phi.values, ds.settling_time_phi.values)
 
 
+def test_swept_coordinates_are_labelled_shortly_by_parameter_and_unit(files):
+    """A swept coordinate's long_name is a label, not a paragraph (xarray's axis label is ``long_name
+    [units]``): at most 40 characters, naming the parameter (the report's symbol, or its words); the whole
+    description is kept as ``description``.  Likewise the stability map's and the trade-off's axes."""
+    from xarray.plot.utils import label_from_attrs
+
+    from flexarm.sweep.spec import variable_doc
+
+    expected = {"arm_EI": ("EI", "N*m^2"), "arm_mp": ("mp", "kg"), "servo_frequency_scale": ("frequency scale", "1")}
+    ds = flexarm.load_sweep(files["sweep_dir"])
+    with xr.open_dataset(files["stability"]) as smap, xr.open_dataset(files["tradeoff"]) as tradeoff:
+        coords = [ds[c] for c in expected] + [smap["arm_EI"], tradeoff["servo_frequency_scale"]]
+        for coord in coords:
+            name, unit = expected[coord.name]
+            long_name = coord.attrs["long_name"]
+            assert len(long_name) <= 40 and name in long_name, long_name
+            assert coord.attrs["units"] == unit
+            axis = label_from_attrs(coord)  # what a plot's axis says (xarray wraps it at 30 characters)
+            assert " ".join(axis.split()) == f"{long_name} [{unit}]" and axis.count("\n") <= 1, axis
+            assert variable_doc(coord.attrs["parameter"])[1] in coord.attrs["description"]
+    # every parameter and derived variable has such a label
+    from flexarm.parameters import PARAMETER_DOCS, PARAMETER_LABELS
+    from flexarm.sweep.spec import DERIVED_LABELS
+
+    assert set(PARAMETER_LABELS) == set(PARAMETER_DOCS)
+    assert all(0 < len(label) <= 40 for label in [*PARAMETER_LABELS.values(), *DERIVED_LABELS.values()])
+    # the description was a paragraph where the label is short
+    assert len(variable_doc("servo.frequency_scale")[1]) > 100
+
+
 def test_the_stability_map_and_the_tradeoff_curve_name_their_parameters_without_dots(files):
     with xr.open_dataset(files["stability"]) as ds:
         _every_variable_is_labelled(ds)

@@ -136,7 +136,7 @@ class StabilityMap:
         from ..version import __version__
         from ..labels import CF_CONVENTIONS, netcdf_name, udunits
         from ..optional import require
-        from ..sweep.spec import variable_doc
+        from ..sweep.spec import variable_doc, variable_label
 
         xr = require("xarray", "data", "the stability map as a dataset")
         x_dim, y_dim = netcdf_name(self.x_name), netcdf_name(self.y_name)
@@ -145,7 +145,8 @@ class StabilityMap:
             unit, desc = ("1", "factor on every servo natural frequency, integral gains × its cube") \
                 if name == "servo_scale" else variable_doc(name)
             return (netcdf_name(name), np.asarray(values, dtype=float),
-                    {"long_name": desc or name, "units": udunits(unit), "parameter": name, "description": desc})
+                    {"long_name": "servo frequency scale" if name == "servo_scale" else variable_label(name),
+                     "units": udunits(unit), "parameter": name, "description": desc})
 
         return xr.Dataset(
             {"growth_rate": ((y_dim, x_dim), self.growth,

@@ -166,7 +166,7 @@ def tradeoff_dataset(rows: list[dict], scenario: str = ""):
     from ..version import __version__
     from ..labels import CF_CONVENTIONS, netcdf_name, udunits
     from ..optional import require
-    from ..sweep.spec import variable_doc
+    from ..sweep.spec import variable_doc, variable_label
     from .metrics import metric_description, metric_unit
 
     xr = require("xarray", "data", "the trade-off curve as a dataset")
@@ -193,7 +193,7 @@ def tradeoff_dataset(rows: list[dict], scenario: str = ""):
     for k in ("residual_peak_tip", "residual_rms_tip", "residual_peak_V", "residual_rms_V", "residual_peak_W",
               "residual_rms_W", "tip_peak_total"):
         data[k] = var(k, [r[k] for r in rows])
-    scale = {"long_name": desc or parameter, "units": udunits(unit), "parameter": parameter, "description": desc}
+    scale = {"long_name": variable_label(parameter), "units": udunits(unit), "parameter": parameter, "description": desc}
     return xr.Dataset(data, coords={dim: (dim, np.array([r["scale"] for r in rows], dtype=float), scale)},
                       attrs={"Conventions": CF_CONVENTIONS, "title": "flexarm speed-accuracy trade-off",
                              "source": f"flexarm {__version__}",

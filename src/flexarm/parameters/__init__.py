@@ -57,7 +57,7 @@ from ..errors import ParameterError
 from ._spec import AXES
 from .arm import M2_RHO_TOLERANCE, ArmParameters
 from .axes import AxesSettings, AxisDrive
-from .config import PARAMETER_DOCS, RunConfig, default_config
+from .config import PARAMETER_DOCS, PARAMETER_LABELS, RunConfig, default_config
 from .docs import parameter_table_markdown
 from .controller import ControllerSettings
 from .design import DesignModel
@@ -96,6 +96,7 @@ __all__ = [
     "StrainFeedbackSettings",
     "M2_RHO_TOLERANCE",
     "PARAMETER_DOCS",
+    "PARAMETER_LABELS",
     "REPORT_FIGURE_COORDINATES",
     "ArmParameters",
     "AxesSettings",

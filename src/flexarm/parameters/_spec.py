@@ -20,6 +20,10 @@ _AXIS_FORCE_UNIT = {"r": "N", "theta": "N·m", "phi": "N·m"}
 _AXIS_KI_UNIT = {"r": "N/(m·s)", "theta": "N·m/(rad·s)", "phi": "N·m/(rad·s)"}
 
 
+#: Longest short label of a parameter (:meth:`_Spec.short_label`): an axis label, not a paragraph.
+LABEL_LENGTH = 40
+
+
 @dataclass(frozen=True)
 class _Spec:
     """How one parameter is checked and documented (internal)."""
@@ -40,6 +44,15 @@ class _Spec:
     max_length: int | None = None  # "str": most characters; "reals": most entries
     pattern: str = ""  # "str": a regular expression the whole value must match
     pattern_text: str = ""  # "str": the pattern in words, for the message
+    label: str = ""  # a short name (<= 40 characters, naming the parameter) for axis labels, e.g. a long_name
+
+    def short_label(self, name: str) -> str:
+        """A short label of the parameter ``name`` for axes and netCDF ``long_name`` (at most
+        :data:`LABEL_LENGTH` characters): ``label`` if given, else the description if it is that short, else the
+        dotted name itself; the full description stays the ``description``."""
+        if self.label:
+            return self.label
+        return self.description if self.description and len(self.description) <= LABEL_LENGTH else name
 
     @property
     def what(self) -> str:

@@ -21,26 +21,28 @@ M2_RHO_TOLERANCE = 1e-3
 MAX_EI1_RATIO = 1000.0
 
 _ARM_SPECS: dict[str, _Spec] = {
-    "m1": _real("kg", "mass of beam 1 (the rigid inner link)", **_NONNEG),
-    "mp": _real("kg", "payload point mass at the tip of beam 2", **_NONNEG),
-    "A2": _real("m²", "cross-section area of beam 2", **_POS),
-    "L1": _real("m", "length of beam 1", **_NONNEG),
-    "L2": _real("m", "length of beam 2 (flexible, telescoping)", **_POS),
-    "rho": _real("kg/m³", "density of beam 2", **_POS),
+    "m1": _real("kg", "mass of beam 1 (the rigid inner link)", **_NONNEG, label="mass m1 of beam 1"),
+    "mp": _real("kg", "payload point mass at the tip of beam 2", **_NONNEG, label="payload mass mp"),
+    "A2": _real("m²", "cross-section area of beam 2", **_POS, label="cross-section area A2 of beam 2"),
+    "L1": _real("m", "length of beam 1", **_NONNEG, label="length L1 of beam 1"),
+    "L2": _real("m", "length of beam 2 (flexible, telescoping)", **_POS, label="length L2 of beam 2"),
+    "rho": _real("kg/m³", "density of beam 2", **_POS, label="density ρ of beam 2"),
     "m2": _real("kg", "mass of beam 2 (the report prints rho·A2·L2 rounded, 0.9366)",
-             note=" (and = rho·A2·L2 to relative 1e-3)", **_POS),
+             note=" (and = rho·A2·L2 to relative 1e-3)", **_POS, label="mass m2 of beam 2"),
     # The report gives EI in "Pa"; a flexural rigidity is N·m².
-    "EI": _real("N·m²", "flexural rigidity of beam 2", **_POS),
-    "g": _real("m/s²", "gravitational acceleration", **_NONNEG),
+    "EI": _real("N·m²", "flexural rigidity of beam 2", **_POS, label="flexural rigidity EI of beam 2"),
+    "g": _real("m/s²", "gravitational acceleration", **_NONNEG, label="gravitational acceleration g"),
     "EI1": _real("N·m²", "flexural rigidity of beam 1 (model.case = 1 only; default: beam 1 as the aluminium "
                  "sleeve of beam 2, docs/model.md)", note=f" and <= {MAX_EI1_RATIO:g} x arm.EI with model.case = 1",
-                 **_POS),
+                 **_POS, label="flexural rigidity EI1 of beam 1"),
     "min_overlap": _real("m", "shortest length of beam 2 that must stay inside beam 1 for the telescope to hold "
-                         "(bounds the stroke of r: axes.r.stroke)", note=" and < arm.L2", **_NONNEG),
+                         "(bounds the stroke of r: axes.r.stroke)", note=" and < arm.L2", **_NONNEG,
+                         label="minimum overlap of beams 1 and 2"),
     "damping_ratio": _Spec("real_or_reals", "", "modal damping ratio ζ of the flexible modes (one value for every "
                            "mode, or one per mode of a direction, lowest first, the same for V and W; 0: undamped as "
                            "the report)", lo=0.0, hi=1.0, hi_open=True,
-                           note=" (a list: modes.n entries; case 1: modes.n1 + modes.n)"),
+                           note=" (a list: modes.n entries; case 1: modes.n1 + modes.n)",
+                           label="modal damping ratio ζ"),
 }
 
 

@@ -97,6 +97,10 @@ PARAMETER_DOCS: dict[str, tuple[str, str, str]] = {
     name: (spec.unit, spec.description, spec.range_text) for name, spec in _SPECS.items()
 }
 
+#: Dotted parameter name -> its short label (at most 40 characters, naming the parameter; ``_Spec.label`` or
+#: made from the description): an axis label and the netCDF ``long_name`` of a swept parameter.
+PARAMETER_LABELS: dict[str, str] = {name: spec.short_label(name) for name, spec in _SPECS.items()}
+
 #: Every name that may appear as a key: parameters and the tables holding them.
 _TABLE_NAMES: tuple[str, ...] = _SECTIONS + tuple(f"axes.{a}" for a in AXES)
 _ALL_NAMES: tuple[str, ...] = tuple(_SPECS) + _TABLE_NAMES

@@ -25,7 +25,7 @@ _CONTROLLER_SPECS: dict[str, _Spec] = {
     "sample_time": _real("s", "sample time of a digital implementation (zero-order hold; 'continuous': none)",
                          lo=MIN_SAMPLE_TIME, auto=True, auto_word="continuous",
                          note=" (100 kHz: no servo samples faster) and >= solver.t_end/1e6 (at most a million "
-                              "sample instants)"),
+                              "sample instants)", label="controller sample time"),
     "delay": _Spec("int", "", "computation delay of a sampled controller, samples (0 or 1)", lo=0, hi=1),
     "seed": _Spec("int", "", "seed of the measurement noise of a sampled controller", lo=0),
 }

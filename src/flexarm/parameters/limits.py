@@ -7,11 +7,12 @@ from dataclasses import dataclass
 from ._spec import _normalise_fields, _real, _Spec
 
 _LIMIT_SPECS: dict[str, _Spec] = {
-    "F_c": _real("N", "largest |F_c| the r actuator gives (inf: unlimited)", lo=0.0, lo_open=True, allow_inf=True),
+    "F_c": _real("N", "largest |F_c| the r actuator gives (inf: unlimited)", lo=0.0, lo_open=True, allow_inf=True,
+                 label="effort limit of F_c"),
     "T_c_theta": _real("N·m", "largest |T_c_theta| the θ actuator gives (inf: unlimited)", lo=0.0, lo_open=True,
-                       allow_inf=True),
+                       allow_inf=True, label="effort limit of T_c_theta"),
     "T_c_phi": _real("N·m", "largest |T_c_phi| the φ actuator gives (inf: unlimited)", lo=0.0, lo_open=True,
-                     allow_inf=True),
+                     allow_inf=True, label="effort limit of T_c_phi"),
     "anti_windup": _Spec("bool", "", "back-calculation anti-windup on every integrator of the controller"),
     "tracking_time": _real("s", "time constant with which anti-windup pulls a saturated integrator back ('auto': "
                            "1/ω of each servo loop; for LQR/LQG 1/(the slowest integrator pole))", lo=0.0,

@@ -9,9 +9,9 @@ from ._spec import _normalise_fields, _real, _Spec
 _STRAIN_SPECS: dict[str, _Spec] = {
     "gain_theta": _real("N·m·s", "T_c_theta += gain_theta · ε̇_V (root strain rate, in-plane; either sign); "
                         "'auto': the smallest gain whose smallest closed-loop damping ratio along the move is within 1 % "
-                        "of the best any gain reaches", auto=True),
+                        "of the best any gain reaches", auto=True, label="strain-rate gain on T_c_theta"),
     "gain_phi": _real("N·m·s", "T_c_phi += gain_phi · ε̇_W (root strain rate, out of plane); 'auto' as above",
-                      auto=True),
+                      auto=True, label="strain-rate gain on T_c_phi"),
 }
 
 

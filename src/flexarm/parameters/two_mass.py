@@ -10,20 +10,24 @@ from .servo import _ZETA_NOTE, MAX_DAMPING_RATIO
 # The two-mass model of the report's Figure 19 (plant = "two-mass"): the report gives no numbers for it.
 _TWO_MASS_SPECS: dict[str, _Spec] = {
     "m_rigid": _real("kg", "two-mass model: mass m1 of the rigid-body coordinate x1 (carries the control force F1)",
-                     **_POS),
-    "m_flexible": _real("kg", "two-mass model: mass m2 of the flexible coordinate x2 (F2 = 0)", **_POS),
+                     **_POS, label="two-mass: rigid mass m1"),
+    "m_flexible": _real("kg", "two-mass model: mass m2 of the flexible coordinate x2 (F2 = 0)", **_POS,
+                        label="two-mass: flexible mass m2"),
     "stiffness": _real("N/m", "two-mass model: stiffness k of the spring between x1 and x2 "
-                       "(ω_n1² = k/m1, ω_n2² = k/m2)", **_POS),
+                       "(ω_n1² = k/m1, ω_n2² = k/m2)", **_POS, label="two-mass: spring stiffness k"),
     "damping": _real("N·s/m", "two-mass model: viscous damping between x1 and x2 (0: undamped, as the report)",
-                     **_NONNEG),
+                     **_NONNEG, label="two-mass: damping between x1 and x2"),
     "x1": _real("m", "two-mass model: initial x1"),
     "x2": _real("m", "two-mass model: initial x2"),
     "x1_dot": _real("m/s", "two-mass model: initial rate of x1"),
     "x2_dot": _real("m/s", "two-mass model: initial rate of x2"),
     "reference_x1": _real("m", "two-mass model: step reference of the servo on x1"),
-    "omega": _real("rad/s", "two-mass model: servo natural frequency on x1", **_POS),
-    "zeta": _real("", "two-mass model: servo damping ratio on x1", lo=0.0, hi=MAX_DAMPING_RATIO, note=_ZETA_NOTE),
-    "ki": _real("N/(m·s)", "two-mass model: integral gain on x1 (used if gain_rule = 'given')", **_NONNEG),
+    "omega": _real("rad/s", "two-mass model: servo natural frequency on x1", **_POS,
+                   label="two-mass: servo natural frequency ω"),
+    "zeta": _real("", "two-mass model: servo damping ratio on x1", lo=0.0, hi=MAX_DAMPING_RATIO, note=_ZETA_NOTE,
+                  label="two-mass: servo damping ratio ζ"),
+    "ki": _real("N/(m·s)", "two-mass model: integral gain on x1 (used if gain_rule = 'given')", **_NONNEG,
+                label="two-mass: integral gain ki"),
     "gain_rule": _Spec("choice", "", "two-mass model: integral gain 'breakaway' (root-locus breakaway point of the "
                        "rigid-body design, mass m1 + m2) or 'given' (two_mass.ki)", choices=("breakaway", "given")),
 }

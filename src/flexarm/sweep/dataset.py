@@ -44,7 +44,7 @@ from ..input_files import check_file
 from ..labels import CF_CONVENTIONS, netcdf_name, udunits
 from ..optional import require
 from ..json_values import jsonable
-from .spec import SweepPoint, variable_doc
+from .spec import SweepPoint, variable_doc, variable_label
 from .tables import metric_names
 
 __all__ = ["DATASET", "EXTRA", "build_dataset", "load_dataset", "save_dataset", "write_dataset"]
@@ -116,12 +116,13 @@ def _names(variables) -> dict:
 
 
 def _variable_attrs(variable: str, values) -> dict:
-    """Attributes of a swept variable's coordinate: the dotted parameter name kept as ``parameter``."""
+    """Attributes of a swept variable's coordinate: a short ``long_name`` (the parameter's label: an axis label,
+    not a paragraph), the whole description as ``description``, the dotted parameter name as ``parameter``."""
     unit, desc = variable_doc(variable)
     known = bool(desc)
     text = values.dtype == object
     attrs = _attrs(None if text else unit, ("swept: " + desc) if known else "",
-                   desc if known else variable)
+                   variable_label(variable) if known else variable)
     if known:
         attrs["parameter"] = variable
     else:
@@ -288,7 +289,7 @@ def _upgrade(ds):
         if name in ds.coords and name != netcdf_name(name):
             renames[name] = netcdf_name(name)
             attrs["parameter" if desc.startswith("swept: ") else "label"] = name
-        attrs.setdefault("long_name", desc.removeprefix("swept: ") or name)
+        attrs.setdefault("long_name", variable_label(name) if desc.startswith("swept: ") else desc or name)
         if "units" in attrs:
             attrs["units"] = udunits(attrs["units"])
         elif var.dtype.kind in "fiub":

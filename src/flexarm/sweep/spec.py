@@ -46,7 +46,7 @@ from typing import Any
 from ..analysis.metrics import MetricSettings
 from ..errors import ParameterError, check_real, format_value
 from ..input_files import read_text
-from ..parameters import PARAMETER_DOCS, RunConfig, apply_overrides
+from ..parameters import PARAMETER_DOCS, PARAMETER_LABELS, RunConfig, apply_overrides
 from ..parameters.config import _SECTIONS, _TOP_SPECS
 from ..parameters.loading import MAX_TOML_BYTES, TOO_MANY_DIGITS
 from ..json_values import jsonable
@@ -384,6 +384,16 @@ def _dotted_name(name: str) -> str:
     )
 
     return ".".join(_resolve_override_key(name))
+
+
+#: Short labels (axis labels, netCDF ``long_name``) of the derived variables.
+DERIVED_LABELS: dict[str, str] = {"servo.frequency_scale": "servo frequency scale s"}
+
+
+def variable_label(name: str) -> str:
+    """The short label of a swept variable (at most 40 characters, naming it): the parameter's label
+    (:data:`flexarm.parameters.PARAMETER_LABELS`), a derived variable's, else the name itself."""
+    return DERIVED_LABELS.get(name) or PARAMETER_LABELS.get(name) or name
 
 
 def variable_doc(name: str) -> tuple[str, str]:
