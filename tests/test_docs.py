@@ -36,3 +36,23 @@ def test_every_doc_ships_with_the_package_for_the_report():
         assert document_text(name) == (DOCS / f"{name}.md").read_text(encoding="utf-8")
         link = Path(__file__).resolve().parent.parent / "src" / "flexarm" / "reporting" / "docs" / f"{name}.md"
         assert link.is_file(), link
+
+
+def test_every_example_notebook_is_listed_and_checks_what_its_prose_says():
+    """docs/examples/*.md are MyST text notebooks executed at every build: each is in the examples' toctree,
+    and each has a hidden cell (``remove-cell``) that asserts what its text claims, so that the prose cannot
+    drift from what the code does (a notebook whose numbers changed fails the docs build, not just looks
+    wrong).  The four capabilities that came last (identification, stepping, FMU, planning) have theirs."""
+    import re
+
+    examples = DOCS / "examples"
+    toctree = (examples / "index.md").read_text(encoding="utf-8").split("```{toctree}", 1)[1].split("```", 1)[0]
+    listed = {line.strip() for line in toctree.splitlines() if line.strip() and not line.startswith(":")}
+    notebooks = {p.stem for p in examples.glob("*.md") if p.stem != "index"}
+    assert notebooks == listed, notebooks ^ listed
+    assert {"identification", "stepping", "fmu", "planning"} <= notebooks
+    for name in sorted(notebooks):
+        text = (examples / f"{name}.md").read_text(encoding="utf-8")
+        assert text.startswith("---\njupytext:") and "format_name: myst" in text, name
+        hidden = re.findall(r"```\{code-cell\} ipython3\n:tags: \[remove-cell\]\n(.*?)```", text, re.S)
+        assert any("assert " in cell for cell in hidden), f"{name}: no hidden cell asserts its prose"
