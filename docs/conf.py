@@ -63,7 +63,7 @@ nb_merge_streams = True
 
 # --- API reference
 autodoc_typehints = "none"  # numpydoc's Parameters sections say the types and units
-autodoc_default_options = {"members": False}
+autodoc_default_options: dict = {}  # the flexarm-api directive asks for :members: itself
 numpydoc_show_class_members = False
 numpydoc_xref_param_type = False
 

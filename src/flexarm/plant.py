@@ -406,7 +406,7 @@ class FlexibleArm:
     def axis_locked(self, u) -> np.ndarray:
         """Whether each rigid axis' screw would hold it at rest with the input u.
 
-        The report's u = 0 at lock threshold 0, |u| < threshold above it
+        The report's u = 0 at lock threshold 0, ``|u| < threshold`` above it
         (:meth:`flexarm.drives.LeadscrewDrive.holds`); an axis whose drive cannot lock is never locked.
 
         Parameters
