@@ -70,6 +70,37 @@ def test_vector_env_steps_each_arm_as_the_single_env(vector, single, scale):
     for i, env in enumerate(envs):
         venv._sync(i)
         np.testing.assert_array_equal(venv.envs[i].arm.x, env.arm.x)
+        largest, at = venv.envs[i].arm.observe().validity["max_relative_deflection"], env.arm._largest[1]
+        assert largest == pytest.approx(env.arm._largest[0], rel=1e-12) and largest > 0  # the validity record
+        assert venv.envs[i].arm._largest[1] == at
+
+
+@pytest.mark.parametrize("env_class, noisy", [(ReachEnv, False), (SettleEnv, True)])
+def test_the_fast_step_is_the_step_through_the_arm(env_class, noisy):
+    """The single environment's fast step (one compiled call: held inputs, the kernel resumed, the end state;
+    the arm's bookkeeping lazily) against every step through SimulatedArm.advance_held: observations, rewards,
+    terminations, reasons, the arm's state and step statistics, bit for bit.  Full-scale random efforts stop
+    the Reach arm (a singular mass matrix, r at r_min: the fast step puts the loop back, the arm's driver stops
+    it) and autoreset it; Settle with noisy and quantized sensors."""
+    sensors = {"encoder_noise_r": 1e-4, "strain_noise": 1e-6, "strain_resolution": 1e-7} if noisy else None
+    fast, slow = env_class(horizon=0.5, sensors=sensors), env_class(horizon=0.5, sensors=sensors)
+    slow._fast_step = lambda: None
+    rng = np.random.default_rng(3)
+    actions = rng.uniform(-1, 1, (900, 3)).astype(np.float32)
+    a, b = fast.reset(seed=4)[0], slow.reset(seed=4)[0]
+    np.testing.assert_array_equal(a, b)
+    assert fast._fast is not None and slow._fast is None
+    ends = []
+    for action in actions:
+        one, two = fast.step(action), slow.step(action)
+        np.testing.assert_array_equal(one[0], two[0])
+        assert one[1:4] == two[1:4] and one[4].get("reason") == two[4].get("reason"), (one[1:], two[1:])
+        if one[2] or one[3]:
+            ends.append(one[4].get("status", "truncated"))
+            np.testing.assert_array_equal(fast.arm.x, slow.arm.x)
+            assert fast.arm.run.statistics() == slow.arm.run.statistics() and fast.arm.steps == slow.arm.steps
+            np.testing.assert_array_equal(fast.reset()[0], slow.reset()[0])
+    assert ends and (noisy or "failed" in ends), ends
 
 
 def test_a_diverging_action_terminates_with_a_reason():
@@ -164,8 +195,7 @@ def test_a_recorded_episode_gives_flexarm_compare_metrics():
 def test_noisy_episodes_are_a_function_of_the_seed():
     """With encoder and gauge noise: the same seed and actions give the same episode, bit for bit (also in the
     vector environment, whose noise rows are each arm's own); another seed other observations, the same arm."""
-    noisy = ["controller.sample_time=0.001", "sensors.encoder_noise_r=1e-4", "sensors.strain_noise=1e-6",
-             "sensors.strain_resolution=1e-7"]  # (the configuration asks a sampled servo of noisy sensors)
+    noisy = {"encoder_noise_r": 1e-4, "strain_noise": 1e-6, "strain_resolution": 1e-7}  # (no sample_time needed)
     rng = np.random.default_rng(5)
     actions = (rng.uniform(-1, 1, (300, 3)) * 0.05).astype(np.float32)  # 300 steps: past a 256-row noise block
 
@@ -174,13 +204,13 @@ def test_noisy_episodes_are_a_function_of_the_seed():
         obs += [env.step(a)[0] for a in actions]
         return np.array(obs), env.arm.x.copy()
 
-    one, two = ReachEnv(overrides=noisy, horizon=0.5), ReachEnv(overrides=noisy, horizon=0.5)
+    one, two = ReachEnv(sensors=noisy, horizon=0.5), ReachEnv(sensors=noisy, horizon=0.5)
     (o1, x1), (o2, x2), (o3, x3) = episode(one, 7), episode(two, 7), episode(one, 8)
     np.testing.assert_array_equal(o1, o2)
     np.testing.assert_array_equal(x1, x2)
     assert not np.array_equal(o1, o3)
     np.testing.assert_array_equal(x1, x3)  # the noise is in the observations only; the actions are the same
-    venv = ReachVectorEnv(2, overrides=noisy, horizon=0.5)
+    venv = ReachVectorEnv(2, sensors=noisy, horizon=0.5)
     vobs = [venv.reset(seed=7)[0]]
     vobs += [venv.step(np.stack([a, a]))[0] for a in actions]
     vobs = np.array(vobs)
