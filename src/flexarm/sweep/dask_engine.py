@@ -24,6 +24,11 @@ points (:func:`task_key`).
   :meth:`DaskEngine.worker_info` reports (a miss is a compilation);
 * a worker of a ``LocalCluster`` also dies with this process (:func:`flexarm.sweep.worker.watch_parent`).
 
+**A local cluster idles cheaply**: the ``LocalCluster`` this engine starts runs Dask's periodic background work
+(event-loop ticks, the workers' profiler, memory and system monitors) at the slower intervals of
+:data:`LOCAL_CLUSTER_CONFIG`, unless the user's Dask configuration sets them; a scheduler at an address runs as
+it was configured.
+
 **Failures.**  A worker that dies mid-task: the scheduler gives its task to another worker (the runs of
 that batch are recomputed there; none is recorded twice, records are written here).  A batch that killed
 ``distributed.scheduler.allowed-failures`` workers (3 by default) comes back as ``KilledWorker``; the
@@ -136,6 +141,38 @@ def _run_batch(items, context, plugin: str):
     if info is None or "error" in info:
         raise WorkerMismatch((info or {}).get("error", "the flexarm worker plugin did not run on this worker"))
     return run_batch(items, context)
+
+
+#: Dask's periodic background work in the processes of a ``LocalCluster`` that flexarm starts, slowed down: an event-
+#: loop tick every 20 ms (it only detects a blocked loop), the worker's statistical profiler sampling its thread every
+#: 10 ms (the dashboard's profile page), the nanny polling its worker's memory every 100 ms and the system monitor
+#: every 500 ms.  Idle, they cost ~0.095 CPU-s per second of wall time in a 2-worker cluster (0.37 coordinator,
+#: 0.58 workers per 10 s), ~0.014 with these values (measured, docs/performance.md "Sweeps"), which a sweep pays for
+#: as long as it runs.  A key the user's Dask configuration sets is left as it is (:func:`local_cluster_config`).
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.profile.enabled": False,
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+}
+
+
+def local_cluster_config() -> dict:
+    """The :data:`LOCAL_CLUSTER_CONFIG` entries the user has not set: neither in Dask's configuration files nor
+    its ``DASK_*`` environment variables (``dask.config.collect``), nor, in this process, to a value other than
+    distributed's default (a ``dask.config.set`` to the default value itself cannot be told from no setting)."""
+    import dask.config
+
+    defaults = dask.config.merge(*dask.config.defaults)
+    users = dask.config.collect()
+    out = {}
+    for key, value in LOCAL_CLUSTER_CONFIG.items():
+        unset = object()
+        if dask.config.get(key, unset, config=users) is not unset:
+            continue
+        if dask.config.get(key, None) == dask.config.get(key, None, config=defaults):
+            out[key] = value
+    return out
 
 
 def _dashboard_address(wanted: bool) -> str | None:
@@ -310,10 +347,14 @@ class DaskEngine(Engine):
             logging.getLogger(name).setLevel(logging.ERROR)
         reps = representative_configs(configs)
         if self.address is None:
-            self.cluster = LocalCluster(n_workers=self.n_workers, threads_per_worker=1, processes=True,
-                                        dashboard_address=_dashboard_address(self.dashboard),
-                                        silence_logs=logging.ERROR)
-            self.client = Client(self.cluster, set_as_default=False, timeout=self.connect_timeout)
+            import dask.config
+
+            # the servers read the intervals when they start, the nannies pass the configuration to their workers
+            with dask.config.set(local_cluster_config()):
+                self.cluster = LocalCluster(n_workers=self.n_workers, threads_per_worker=1, processes=True,
+                                            dashboard_address=_dashboard_address(self.dashboard),
+                                            silence_logs=logging.ERROR)
+                self.client = Client(self.cluster, set_as_default=False, timeout=self.connect_timeout)
             files, parent = [], os.getpid()  # same disk: the workers load this process's cache directly
         else:
             if not self._checked:
