@@ -17,8 +17,8 @@
     need the generated equations' derivatives with respect to each parameter, which flexarm does not derive).
 (3) --coverage: the full-size coverage: 20 noise seeds of the data of (1), each fitted; how often the stated
     95 % intervals contain the truth, and the errors against the stated standard errors.  The data's model has
-    4 modes, the fit's 2: the intervals state the noise, not the truncation, so this measures how far the model
-    error goes beyond them.  The suite's coverage test (tests/test_identification_coverage.py) checks the
+    4 modes, the fit's 2: the noise's intervals do not cover the truncation's bias; the stated ones add the model
+    error (the shift with one mode more, flexarm.identification.model_error), and this measures whether they hold.  The suite's coverage test (tests/test_identification_coverage.py) checks the
     intervals where the model is the data's.
 
 The machine is shared: CPU time is reported beside wall time, with the load average; medians where repeated.
@@ -129,15 +129,23 @@ def section_coverage(specs) -> None:
         print(f"  seed {seed:2d}: {errors(fits[-1])}", flush=True)
     cpu, wall = _cpu() - c0, time.perf_counter() - w0
     print(f"  {len(fits)} fits, {cpu:.1f} s CPU, {wall:.1f} s wall")
-    print("\n| parameter | truth | mean estimate | mean error | spread of the estimates | stated standard error "
+    print("\n| parameter | truth | mean estimate | mean error | spread of the estimates | noise's standard error "
+          "| model error (one mode more) | noise's 95 % intervals holding the truth | stated standard error "
           "| stated 95 % intervals holding the truth |")
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for k, v in TRUTH.items():
         values = np.array([f.values[k] for f in fits])
+        p = [f.record["parameters"][k] for f in fits]
         se = np.median([f.standard_errors[k] for f in fits])
+        se_noise = np.median([q["standard_error_noise"] for q in p])
+        model = np.median([q["model_error"] for q in p])
+        noise_only = sum(q["interval_95_noise"][0] <= v <= q["interval_95_noise"][1] for q in p)
         inside = sum(f.intervals[k][0] <= v <= f.intervals[k][1] for f in fits)
         print(f"| `{k}` | {v:g} | {values.mean():.6g} | {100 * (values.mean() / v - 1):+.3f} % | "
-              f"{values.std(ddof=1):.3g} | {se:.3g} | {inside} of {len(fits)} |")
+              f"{values.std(ddof=1):.3g} | {se_noise:.3g} | {model:.3g} | {noise_only} of {len(fits)} | {se:.3g} | "
+              f"{inside} of {len(fits)} |")
+    print("(the model error: the median over the seeds of the shift of the estimate with modes.n = 3, counted where "
+          "the data show a model error; docs/identification.md)")
 
 
 #: The block of docs/identification.md that ``--record`` rewrites (tests/test_identification_docs.py checks it).

@@ -1,7 +1,7 @@
 """``flexarm identify`` on the base arm: synthetic truth with honest noise, identified with the default model.
 
 The data: the report's base run (r 1 → 2 m, θ and φ 0 → 0.5 rad, the servo, gravity) of an arm the fit is not
-told (EI = 1050 N·m² instead of 1121.9, payload 0.085 kg instead of 0.07, damping ratio 0.02 instead of 0) and
+told (EI = 1050 N·m² instead of 1121.9, payload 0.085 kg instead of 0.07, damping ratio 0.02 instead of 0), 4 s of it, and
 that is richer than the fit's model: n = 4 assumed modes per direction (the fit has the default n = 2).  It is
 recorded as a logger would, at 1 kHz: encoders quantized to 1 µm and 10 µrad (the fit is told their noise,
 q/√12), one root strain gauge with 1 µε of white noise (high-passed at 1 Hz alike in data and model: a 2-mode
@@ -9,7 +9,8 @@ model's root curvature under the static sag is off by more than the gauge's nois
 accelerometer with 0.01 m/s² of noise (recorded, not fitted), and the efforts the servo applied, which the fit
 replays open loop.  The fit starts where the data say (the ring-down frequency against the frequency map).
 
-Asserted: EI within 1 %, payload within 2 %, damping ratio within 10 %; the residual at the noise; the outputs
+Asserted: EI within 1 %, payload within 2 %, damping ratio within 10 %, and each stated 95 % interval (the
+noise's and the model error's: the fit repeated with n = 3) holding the truth; the residual at the noise; the outputs
 (fit.json, identified.toml, figures, one self-contained identify.html); and the round trip: ``flexarm run
 identified.toml`` reproduces the measured signals to the residual fit.json reports.  The experiment is
 :func:`flexarm.identification.synthetic.base_arm_experiment`, the one of the README's example and of
@@ -34,12 +35,15 @@ from flexarm.results import load_run
 from flexarm.scenarios import load_scenario
 
 TRUTH = BASE_ARM_TRUTH
+#: The record's length, s: the servo's move has settled and the vibration decayed several times (1/(ζω) ≈ 1.3 s)
+#: by 4 s; the benchmark fits 10 s of the same experiment.
+T_END = 4.0
 
 
 @pytest.fixture(scope="module")
 def identified(tmp_path_factory):
     folder = tmp_path_factory.mktemp("base_arm")
-    spec = base_arm_experiment(folder, seed=7)  # move.csv and spec.toml: what a user of a real arm would have
+    spec = base_arm_experiment(folder, seed=7, t_end=T_END)  # move.csv and spec.toml: what a user of a real arm would have
     fit = identify(spec, out=folder / "out", jacobian="serial")
     return folder, fit
 
@@ -51,6 +55,13 @@ def test_ei_payload_and_damping_ratio_are_identified_within_1_2_and_10_percent(i
     assert fit.values["arm.damping_ratio"] == pytest.approx(TRUTH["arm.damping_ratio"], rel=0.10)
     assert fit.non_identifiable == []
     assert all(p["identifiable"] for p in fit.record["parameters"].values())
+    for name, value in TRUTH.items():
+        lo, hi = fit.intervals[name]
+        assert lo <= value <= hi, (name, fit.record["parameters"][name])
+    # the truncation's bias of EI is beyond the noise's interval: the model error (n = 3) is what covers it
+    p = fit.record["parameters"]["arm.EI"]
+    assert not p["interval_95_noise"][0] <= TRUTH["arm.EI"] <= p["interval_95_noise"][1]
+    assert p["model_error"] > p["standard_error_noise"] and "model error" in fit.record["model_error"]["statement"]
 
 
 def test_docs_quote_these_estimates(identified):

@@ -1,18 +1,28 @@
-"""The stated 95 % intervals of ``flexarm identify`` hold: they contain the truth in at least 90 % of 20 noise seeds.
+"""The stated 95 % intervals of ``flexarm identify`` hold: they contain the truth in at least 90 % of 20 noise
+seeds, where the fit's model is the data's and where it is not (issue 24: n = 4 modes in the data, n = 2 in
+the fit).
 
-The experiment is kept cheap so that twenty complete nonlinear fits fit in the suite: a ring-down of the base arm
-held at r = 2 m (the leadscrews locked, no effort applied), released undeformed under gravity so that it rings
-about its sag, 1.5 s at 500 Hz, read by the root strain gauge (1 µε of white noise) and the tip accelerometer
-(0.05 m/s²).  EI, the payload and the damping ratio are fitted from a start 1 %, 1.2 % and 5 % off: the
-intervals are a property of the optimum, not of the way there (the data-driven start is tested with the full
-base run, a far start in tests/test_identification_landscape.py), and a start this close halves each fit's
-iterations (about 5 where a start 5 %, 6 % and 25 % off took 8; the counts below are the same from either).
-Each seed is a full fit (trust-region iterations, the finite-difference Jacobian, the covariance): about 0.5 s
-of CPU each.  The model of
-the data and of the fit is the same (n = 2 modes): this tests the uncertainty the fit states for the noise it is
-told, which is what a coverage can test.  The error of a model the fit does not have (n = 4 modes in the data)
-is measured by benchmarks/bench_identification.py on the full base run (docs/identification.md quotes both).
-The seeds are fixed, so the count is the same on every run.
+The experiment is kept cheap so that the fits fit in the suite: a ring-down of the base arm held at r = 2 m
+(the leadscrews locked, no effort applied), released undeformed under gravity so that it rings about its sag,
+recorded at 500 Hz.  EI, the payload and the damping ratio are fitted.  The intervals are a property of the
+optimum, not of the way there (the data-driven start is tested with the full base run, a far start in
+tests/test_identification_landscape.py): each seed starts where the noise-free record's fit ends, which halves
+each fit's iterations.
+
+*Where the model is the data's* (n = 2 in both; 1.5 s; the root strain gauge with 1 µε of white noise and the
+tip accelerometer with 0.05 m/s²): 10 seeds.  At a true coverage of 95 %, 9 or more of 10 intervals hold the
+truth with probability 0.91 (binomial), as 18 of 20 would with 0.92: ten seeds test the noise's intervals as
+strictly as twenty, at half the cost.  The model-order check (the fit repeated with n = 3) finds no model that
+explains the data better, so the intervals stay the noise's.
+
+*Where it is not* (n = 4 in the data, n = 2 in the fit; 1.2 s; the gauge alone, 1 µε, high-passed at 1 Hz, as
+on a real arm): the truncation biases EI, the payload and ζ by 2-3 of the noise's standard errors in every seed
+alike, so the noise's intervals miss the truth in most seeds; the residual shows it (not white, above the
+noise), the fit with n = 3 explains the data better and moves the estimates, and that shift, added to the
+standard errors, makes the stated intervals hold the truth in 18 or more of 20 seeds (the issue's demand).  The
+seeds' spread is the noise's: the white-noise standard error, checked against it.
+
+The seeds are fixed, so the counts are the same on every run.
 """
 
 from __future__ import annotations
@@ -27,62 +37,123 @@ from flexarm.identification.synthetic import synthetic_record, write_csv
 from identification_ringdown import HELD, record_ringdown, ringdown_spec
 
 TRUTH = {"arm.EI": 1050.0, "arm.mp": 0.085, "arm.damping_ratio": 0.02}
-NOISE = {"strain_V": 1e-6, "accel_V": 0.05}
-SEEDS = range(20)
-SPEC = ringdown_spec('"arm.EI" = { bounds = [700.0, 1500.0], start = 1060.0 }\n'
-                     '"arm.mp" = { bounds = [0.0, 0.3], start = 0.086 }\n'
-                     '"arm.damping_ratio" = { bounds = [0.0, 0.1], start = 0.019 }',
-                     f'strain_V = {{ column = "strain_V", unit = "1", noise = {NOISE["strain_V"]} }}\n'
-                     f'accel_V = {{ column = "accel_V", unit = "m/s^2", noise = {NOISE["accel_V"]} }}',
-                     HELD, data="DATA", name="ringdown")
+PARAMETERS = ('"arm.EI" = {{ bounds = [700.0, 1500.0], start = {} }}\n'
+              '"arm.mp" = {{ bounds = [0.0, 0.3], start = {} }}\n'
+              '"arm.damping_ratio" = {{ bounds = [0.0, 0.1], start = {} }}')
+MATCHED = {"noise": {"strain_V": 1e-6, "accel_V": 0.05}, "seeds": range(10), "t_end": 1.5, "truth_modes": 2,
+           "channels": 'strain_V = { column = "strain_V", unit = "1", noise = 1e-06 }\n'
+                       'accel_V = { column = "accel_V", unit = "m/s^2", noise = 0.05 }'}
+MISMATCH = {"noise": {"strain_V": 1e-6}, "seeds": range(20), "t_end": 1.2, "truth_modes": 4,
+            "channels": 'strain_V = { column = "strain_V", unit = "1", noise = 1e-06, highpass = 1.0 }'}
+DOC = Path(__file__).resolve().parent.parent / "docs" / "identification.md"
+
+
+def _campaign(folder, case) -> dict:
+    """The truth's run and one fit per seed."""
+    truth, result = record_ringdown(folder, HELD + [f"modes.n={case['truth_modes']}"]
+                                    + [f"{k}={v!r}" for k, v in TRUTH.items()], {}, seed=0, t_end=case["t_end"])
+    # starts = 1: the fits start near their optimum (the global stage is tested in test_identification_landscape)
+    fit_options = "[fit]\nstarts = 1\njacobian = \"serial\"\n"
+
+    def fit(name, columns, start):
+        write_csv(folder / f"{name}.csv", columns)
+        spec = folder / f"{name}.toml"
+        spec.write_text(ringdown_spec(PARAMETERS.format(*map(repr, start)), case["channels"], HELD,
+                                      data=f"{name}.csv", name="ringdown") + fit_options, encoding="utf-8")
+        return identify(spec, initial="scenario")
+
+    start = [1060.0, 0.086, 0.019]  # 1 %, 1.2 % and 5 % off
+    fits = [fit(f"seed{seed}", synthetic_record(result, truth, {k: {"noise": v} for k, v in case["noise"].items()},
+                                                seed=seed), start) for seed in case["seeds"]]
+    inside = {k: sum(f.intervals[k][0] <= v <= f.intervals[k][1] for f in fits) for k, v in TRUTH.items()}
+    noise_only = {k: sum(f.record["parameters"][k]["interval_95_noise"][0] <= v
+                         <= f.record["parameters"][k]["interval_95_noise"][1] for f in fits) for k, v in TRUTH.items()}
+    return {"inside": inside, "noise_only": noise_only, "fits": fits}
 
 
 @pytest.fixture(scope="module")
-def coverage(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("coverage")
-    truth, result = record_ringdown(folder, HELD + [f"{k}={v!r}" for k, v in TRUTH.items()], {}, seed=0, t_end=1.5)
-    inside = {k: 0 for k in TRUTH}
-    fits = []
-    for seed in SEEDS:
-        columns = synthetic_record(result, truth, {k: {"noise": v} for k, v in NOISE.items()}, seed=seed)
-        write_csv(folder / f"release{seed}.csv", columns)
-        spec = folder / f"spec{seed}.toml"
-        spec.write_text(SPEC.replace("DATA", f"release{seed}.csv"), encoding="utf-8")
-        fit = identify(spec, initial="scenario", jacobian="serial")
-        fits.append(fit)
-        for k, v in TRUTH.items():
-            lo, hi = fit.intervals[k]
-            inside[k] += lo <= v <= hi
-    return inside, fits
+def matched(tmp_path_factory):
+    return _campaign(tmp_path_factory.mktemp("matched"), MATCHED)
 
 
-def test_stated_95_percent_intervals_contain_the_truth_in_at_least_90_percent_of_20_seeds(coverage):
-    inside, fits = coverage
-    for name, count in inside.items():
-        assert count >= 18, (name, count, [f.values[name] for f in fits], [f.standard_errors[name] for f in fits])
+@pytest.fixture(scope="module")
+def mismatch(tmp_path_factory):
+    return _campaign(tmp_path_factory.mktemp("mismatch"), MISMATCH)
 
 
-def test_docs_quote_this_coverage(coverage):
-    inside, _ = coverage
-    text = (Path(__file__).resolve().parent.parent / "docs" / "identification.md").read_text(encoding="utf-8")
-    line = ("the stated 95 % intervals hold the truth in {}, {} and {} of\n20 noise seeds"
-            .format(*(inside[k] for k in TRUTH)))
-    assert line in text, "docs/identification.md is stale: it should say " + line
+def _table(campaign) -> str:
+    return ", ".join(f"{k} {campaign['inside'][k]}" for k in TRUTH)
 
 
-def test_the_standard_errors_are_the_spread_of_the_estimates(coverage):
-    # the stated standard error and the scatter of the 20 estimates agree (within the sampling error of a
-    # standard deviation from 20 draws: ±16 % at one sigma, so a factor 1.5 either way is a 2.5-sigma band)
-    _, fits = coverage
+def test_where_the_model_is_the_datas_the_intervals_hold_the_truth_in_9_of_10_seeds(matched):
+    for name, count in matched["inside"].items():
+        assert count >= 9, (name, count, [f.values[name] for f in matched["fits"]])
+    # the model-order check sees no model error: the stated intervals are the noise's
+    for fit in matched["fits"]:
+        check = fit.record["model_error"]
+        assert check["done"] and not check["richer_fits_better"], check["statement"]
+        assert check["delta_chi2"] < check["threshold"]
+        assert "no sign" in check["statement"]
+        assert fit.intervals == {k: tuple(fit.record["parameters"][k]["interval_95_noise"]) for k in TRUTH}
+
+
+def test_where_the_model_is_the_datas_the_residual_is_white_noise_at_its_level(matched):
+    for fit in matched["fits"]:
+        for ch in fit.channels:
+            assert 0.9 < ch["rms_over_noise"] < 1.1, ch
+        assert fit.record["cost"]["chi2_reduced"] == pytest.approx(1.0, abs=0.1)
+
+
+def test_with_n_4_in_the_data_and_n_2_in_the_fit_the_intervals_hold_the_truth_in_18_of_20_seeds(mismatch):
+    for name, count in mismatch["inside"].items():
+        assert count >= 18, (name, count, [f.values[name] for f in mismatch["fits"]],
+                             [f.standard_errors[name] for f in mismatch["fits"]])
+
+
+def test_the_noise_alone_does_not_cover_a_truncated_model(mismatch):
+    # the truncation biases EI and the payload by more than two of the noise's standard errors (the long-run
+    # covariance included), the same in every seed, so the noise's intervals miss the truth in most seeds
+    for name in ("arm.EI", "arm.mp"):
+        errors = np.array([f.values[name] - TRUTH[name] for f in mismatch["fits"]])
+        se = np.median([f.record["parameters"][name]["standard_error_noise"] for f in mismatch["fits"]])
+        assert abs(errors.mean()) > 2 * se and np.all(np.sign(errors) == np.sign(errors.mean())), (name, errors, se)
+        assert mismatch["noise_only"][name] < 10, mismatch["noise_only"]
+
+
+def test_the_report_says_the_residual_shows_model_error_and_how_far_it_biases_the_estimates(mismatch):
+    for fit in mismatch["fits"]:
+        (gauge,) = fit.channels
+        assert not gauge["white"]  # the misfit is visible in the residual
+        check = fit.record["model_error"]
+        assert check["done"] and check["richer_fits_better"] and check["modes"] == {"fitted": [2], "richer": [3]}
+        assert check["delta_chi2"] > check["threshold"]
+        text = check["statement"]
+        assert "noise only" in text and "the residual shows a misfit: strain_V" in text and "not white" in text
+        assert "Consider modes.n = 3" in text and "biased" in text
+        assert "model error:" in "\n".join(fit.summary_lines())
+        for name in TRUTH:
+            p = fit.record["parameters"][name]
+            # the shift with one mode more is the model error, of the size of the bias, and enters the interval
+            bias = abs(p["value"] - TRUTH[name])
+            assert p["model_error"] == pytest.approx(abs(p["value_richer_model"] - p["value"]))
+            assert 0.5 * bias < p["model_error"] < 4 * bias + 2 * p["standard_error_noise"], (name, p, bias)
+            assert p["standard_error"] == pytest.approx(np.hypot(p["standard_error_noise"], p["model_error"]))
+            assert name in text
+
+
+def test_the_spread_of_the_estimates_is_the_noises_standard_error(mismatch):
+    # the truncation moves every seed alike; what varies from seed to seed is the noise: the spread of the 20
+    # estimates is the white-noise (Gauss-Newton) standard error, within the sampling error of a standard
+    # deviation from 20 draws (±16 % at one sigma: a factor 1.5 either way is a 2.5-sigma band)
     for name in TRUTH:
-        values = np.array([f.values[name] for f in fits])
-        stated = np.median([f.standard_errors[name] for f in fits])
+        values = np.array([f.values[name] for f in mismatch["fits"]])
+        stated = np.median([f.record["parameters"][name]["standard_error_white_noise"] for f in mismatch["fits"]])
         assert 1 / 1.5 < values.std(ddof=1) / stated < 1.5, (name, values.std(ddof=1), stated)
 
 
-def test_each_fit_reports_the_residual_as_white_noise_at_its_level(coverage):
-    _, fits = coverage
-    for fit in fits:
-        for ch in fit.channels:
-            assert 0.9 < ch["rms_over_noise"] < 1.1, ch
-            assert fit.record["cost"]["chi2_reduced"] == pytest.approx(1.0, abs=0.1)
+def test_docs_quote_this_coverage(matched, mismatch):
+    text = DOC.read_text(encoding="utf-8")
+    line = (f"coverage (tests/test_identification_coverage.py): the model the data's, {_table(matched)} of 10 "
+            f"seeds; n = 4 in the data and n = 2 in the fit, {_table(mismatch)} of 20 seeds (the noise's intervals "
+            f"alone: {', '.join(f'{k} {v}' for k, v in mismatch['noise_only'].items())})")
+    assert " ".join(line.split()) in " ".join(text.split()), "docs/identification.md is stale: it should say " + line

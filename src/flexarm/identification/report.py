@@ -222,20 +222,22 @@ def _sections(result, figures: dict) -> list:
     for name, p in rec["parameters"].items():
         d = significant_digits(p["value"], p["standard_error"])
         rows.append([f"`{name}`", p["unit"] or "–", _fmt(p["value"], d), _fmt(p["standard_error"], 3),
-                     f"{_fmt(p['widening'], 3)} ×",
+                     _fmt(p["standard_error_noise"], 3), f"{_fmt(p['widening'], 3)} ×", _fmt(p["model_error"], 3),
                      f"[{_fmt(p['interval_95'][0], d)}, {_fmt(p['interval_95'][1], d)}]",
+                     f"[{_fmt(p['interval_95_noise'][0], d)}, {_fmt(p['interval_95_noise'][1], d)}]",
                      "yes" if p["identifiable"] else "no", _fmt(p["start"]), p["start_from"]])
     summary = Section("Identified parameters", paragraphs=[
         f"{len(rec['parameters'])} parameters fitted to {len(rec['experiments'])} experiment(s), "
         f"{rec['cost']['residuals']} residuals; cost {_fmt(rec['cost']['final'])}, χ²/(N−p) = "
         f"{_fmt(rec['cost']['chi2_reduced'], 4)} (the covariance is scaled by "
         f"{_fmt(rec['cost']['covariance_scale'], 4)}). "
-        "The standard errors and 95 % intervals are those of the noise and of a coloured residual (the long-run "
-        "covariance: 'widened' is the standard error over the white-noise one); a model error the residual's "
-        "colour does not reveal is not in them: it shows as a residual above the noise (below), and as a change "
-        "of the estimates when the model changes (fit again with modes.n = 3)."],
-        tables=[Table("Estimates (SI units)", ["parameter", "unit", "value", "standard error", "widened",
-                                               "95 % interval",
+        "The noise's standard error ('noise only') is that of a coloured residual (the long-run covariance: "
+        "'widened' is it over the white-noise one); the standard error and the 95 % interval add the model error "
+        "(the shift of the estimate with one assumed mode more, where the data show a model error).",
+        f"Model error: {rec['model_error']['statement']}"],
+        tables=[Table("Estimates (SI units)", ["parameter", "unit", "value", "standard error", "noise only",
+                                               "widened", "model error", "95 % interval",
+                                               "95 % interval, noise only",
                                                "identifiable", "start", "start from"], rows)])
     issues = Section("What the data cannot separate")
     if rec["non_identifiable"]:
@@ -287,17 +289,20 @@ def _sections(result, figures: dict) -> list:
 def estimates_markdown(result, truth: dict) -> str:
     """A Markdown table of the estimates of ``result`` against a known ``truth`` (parameter -> value): what
     docs/identification.md quotes of a synthetic test (checked there against the test's own fit)."""
-    lines = ["| parameter | truth | estimate | error | standard error | widened by the residual's colour | "
-             "error / standard error | 95 % interval | holds the truth |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| parameter | truth | estimate | error | standard error of the noise | model error (one mode more) | "
+             "error / noise's standard error | 95 % interval, noise only | holds the truth | 95 % interval | "
+             "holds the truth |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, value in truth.items():
         p = result.record["parameters"][name]
         lo, hi = p["interval_95"]
-        d = significant_digits(p["value"], p["standard_error"]) - 1  # to the standard error's first digit
+        lo_n, hi_n = p["interval_95_noise"]
+        se_n = p["standard_error_noise"]
+        d = significant_digits(p["value"], se_n) - 1  # to the noise's standard error's first digit
         lines.append(f"| `{name}` | {value:g} | {p['value']:.{d}g} | {100 * (p['value'] / value - 1):+.2g} % | "
-                     f"{p['standard_error']:.2g} | {p['widening']:.2f} × | "
-                     f"{(p['value'] - value) / p['standard_error']:+.1f} | [{lo:.{d}g}, {hi:.{d}g}] | "
-                     f"{'yes' if lo <= value <= hi else 'no'} |")
+                     f"{se_n:.2g} | {p['model_error']:.2g} | {(p['value'] - value) / se_n:+.1f} | "
+                     f"[{lo_n:.{d}g}, {hi_n:.{d}g}] | {'yes' if lo_n <= value <= hi_n else 'no'} | "
+                     f"[{lo:.{d}g}, {hi:.{d}g}] | {'yes' if lo <= value <= hi else 'no'} |")
     return "\n".join(lines)
 
 

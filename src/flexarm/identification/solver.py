@@ -367,7 +367,7 @@ def fit(problem: Problem, x0, start_origin: dict, progress=None) -> FitOutcome:
         best = min(fits, key=lambda f: f.cost)
         final_ratio = noise_ratio(problem, problem.point(best.x))
         strategy.update(kind="multi-start", reason=why, global_samples=count, sampled_costs=[c for c, _ in sampled],
-                        local_fits=len(fits), best_fit=fits.index(best),
+                        local_fits=len(fits), best_fit=next(k for k, f in enumerate(fits) if f is best),
                         best_noise_ratio=final_ratio,
                         note=("the best fit is at the noise level" if final_ratio <= o.landscape_threshold else
                               f"the best fit still leaves a channel at {final_ratio:.3g} × its noise: the model "

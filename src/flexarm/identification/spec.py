@@ -9,6 +9,7 @@ the options of the fit::
     [fit]                               # all optional
     loss = "linear"                     # or soft_l1, huber, cauchy, arctan (robust; f_scale in noise units)
     starts = "auto"                     # "auto": more starts only where the first fit leaves the noise; or N
+    model_error = "order"               # refit with one mode more: its shift is the truncation's bias; or "none"
 
     [parameters]
     "arm.EI" = { bounds = [500, 2000], start = "auto" }     # "auto": from the data where it can, else the scenario
@@ -207,6 +208,11 @@ class FitOptions:
         |correlation| above which two parameters are reported as not separable (0.95).
     landscape_threshold : float
         Residual rms / noise above which the first local fit is not trusted to be the global one (2).
+    model_error : {"order", "none"}
+        ``"order"``: after the fit, the experiments are fitted again with one assumed mode more
+        (:mod:`~flexarm.identification.model_error`); where that explains the data better, the shift of each
+        estimate is its model error and enters its standard error and interval.  ``"none"``: not checked (the
+        intervals state the noise only).
     """
 
     loss: str = "linear"
@@ -221,6 +227,11 @@ class FitOptions:
     scheduler: str | None = None
     correlation_threshold: float = 0.95
     landscape_threshold: float = 2.0
+    model_error: str = "order"
+
+
+#: What ``fit.model_error`` may be.
+MODEL_ERRORS = ("order", "none")
 
 
 @dataclass(frozen=True)
@@ -544,6 +555,9 @@ def _options(raw) -> FitOptions:
     if "jacobian" in out and out["jacobian"] not in ("auto", "serial", "parallel"):
         raise ParameterError(f"fit.jacobian = {out['jacobian']!r} is out of range: must be 'auto', 'serial' or "
                              "'parallel'")
+    if "model_error" in out and out["model_error"] not in MODEL_ERRORS:
+        raise ParameterError(f"fit.model_error = {out['model_error']!r} is out of range: must be one of "
+                             f"{', '.join(map(repr, MODEL_ERRORS))}")
     for key in ("f_scale", "step", "landscape_threshold"):
         if key in out:
             out[key] = _real(out[key], f"fit.{key}", lo=0.0, lo_open=True)

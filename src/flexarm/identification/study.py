@@ -100,6 +100,7 @@ class Identification:
                      f"iterations, {r['total']} runs ({r['engine']}), {self.record['timing']['cpu_s']:.3g} s CPU, "
                      f"{self.record['timing']['wall_s']:.3g} s wall")
         lines.append(f"strategy: {self.record['strategy']['kind']}: {self.record['strategy']['reason']}")
+        lines.append(f"model error: {self.record['model_error']['statement']}")
         return lines
 
 
@@ -160,6 +161,7 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
 
     from .experiment import Experiment
     from .identifiability import diagnose
+    from .model_error import model_error_record, model_order_check
     from .noise import residual_check
     from .runs import RunBatches, RunFailed
     from .solver import FitFailed, Problem, fit
@@ -196,6 +198,11 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
             except RunFailed as exc:  # a run no other point could replace (a worker lost, the final point failed)
                 raise FitFailed(str(exc)) from None
             v = problem.vector(outcome.point)
+            if spec.options.model_error == "order":
+                say("model error: the fit repeated with one assumed mode more")
+                order = model_order_check(problem, outcome.x, J, v)
+            else:
+                order = {"done": False, "reason": "fit.model_error = 'none'"}
             runs.close()
             stats = runs.describe()
             cpu_total = runs.cpu_seconds
@@ -228,15 +235,22 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
                                  "noise_source": ("stated" if stated is not None
                                                   else "estimated from the fit's residual"),
                                  **check})
+        model = model_error_record(order, names, outcome.x, unc.standard_errors, unc.t_factor,
+                                   [c for c in channels])
+        standard_errors, intervals = model.pop("standard_errors"), model.pop("intervals")
         at_bound = np.isclose(outcome.x, problem.lower, rtol=0, atol=1e-9 * (problem.upper - problem.lower)) | \
             np.isclose(outcome.x, problem.upper, rtol=0, atol=1e-9 * (problem.upper - problem.lower))
         parameters = {}
         for k, p in enumerate(spec.parameters):
-            se = float(unc.standard_errors[k])
+            se = float(standard_errors[k])
             parameters[p.name] = {
                 "value": float(outcome.x[k]), "unit": p.unit, "description": p.description,
                 "standard_error": se, "relative_standard_error": se / abs(outcome.x[k]) if outcome.x[k] else None,
-                "interval_95": [float(unc.intervals[k, 0]), float(unc.intervals[k, 1])],
+                "interval_95": [float(intervals[k, 0]), float(intervals[k, 1])],
+                "standard_error_noise": float(unc.standard_errors[k]),
+                "interval_95_noise": [float(unc.intervals[k, 0]), float(unc.intervals[k, 1])],
+                "model_error": model["model_error"][k],
+                "value_richer_model": model["values"][k] if model.get("done") else None,
                 "bounds": [p.lower, p.upper], "at_bound": bool(at_bound[k]),
                 "standard_error_white_noise": float(unc.gauss_newton_standard_errors[k]),
                 "widening": float(unc.widening[k]),
@@ -254,6 +268,7 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
                                      "Andrews' AR(1) bandwidth per channel), each standard error at least the "
                                      "Gauss-Newton one",
                            "bandwidth_samples": [float(b) for b in unc.bandwidths]},
+            "model_error": model,
             "cost": {"final": float(outcome.cost), "initial": problem.history[0]["cost"] if problem.history else None,
                      "chi2": unc.chi2, "residuals": int(v.size), "parameters": len(names), "dof": unc.dof,
                      "chi2_reduced": unc.chi2_reduced, "covariance_scale": unc.scale,
@@ -280,8 +295,8 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
         }
         result = Identification(
             spec=spec, values={n: float(x) for n, x in zip(names, outcome.x)},
-            standard_errors={n: float(s) for n, s in zip(names, unc.standard_errors)},
-            intervals={n: (float(a), float(b)) for n, (a, b) in zip(names, unc.intervals)},
+            standard_errors={n: float(s) for n, s in zip(names, standard_errors)},
+            intervals={n: (float(a), float(b)) for n, (a, b) in zip(names, intervals)},
             correlation=unc.correlation, non_identifiable=issues, channels=channels, record=record, configs=configs,
             results=results, simulated=simulated, measured=measured_, residuals=residuals, times=times)
         if out is not None:
