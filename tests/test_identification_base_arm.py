@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import json
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -33,6 +32,7 @@ from flexarm.identification.channels import simulated_channels
 from flexarm.identification.synthetic import BASE_ARM_TRUTH, base_arm_experiment
 from flexarm.results import load_run
 from flexarm.scenarios import load_scenario
+from identification_docs_blocks import check_or_write
 
 TRUTH = BASE_ARM_TRUTH
 #: The record's length, s: the servo's move has settled and the vibration decayed several times (1/(ζω) ≈ 1.3 s)
@@ -68,9 +68,7 @@ def test_docs_quote_these_estimates(identified):
     from flexarm.identification.report import estimates_markdown
 
     _, fit = identified
-    text = (Path(__file__).resolve().parent.parent / "docs" / "identification.md").read_text(encoding="utf-8")
-    table = estimates_markdown(fit, TRUTH)
-    assert table in text, "docs/identification.md is stale: paste\n" + table
+    check_or_write("base-arm-estimates", estimates_markdown(fit, TRUTH))
 
 
 def test_the_start_comes_from_the_ring_down_against_the_frequency_map(identified):

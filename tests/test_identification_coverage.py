@@ -27,13 +27,12 @@ The seeds are fixed, so the counts are the same on every run.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from flexarm.identification import identify
 from flexarm.identification.synthetic import synthetic_record, write_csv
+from identification_docs_blocks import check_or_write
 from identification_ringdown import HELD, record_ringdown, ringdown_spec
 
 TRUTH = {"arm.EI": 1050.0, "arm.mp": 0.085, "arm.damping_ratio": 0.02}
@@ -45,7 +44,6 @@ MATCHED = {"noise": {"strain_V": 1e-6, "accel_V": 0.05}, "seeds": range(10), "t_
                        'accel_V = { column = "accel_V", unit = "m/s^2", noise = 0.05 }'}
 MISMATCH = {"noise": {"strain_V": 1e-6}, "seeds": range(20), "t_end": 1.2, "truth_modes": 4,
             "channels": 'strain_V = { column = "strain_V", unit = "1", noise = 1e-06, highpass = 1.0 }'}
-DOC = Path(__file__).resolve().parent.parent / "docs" / "identification.md"
 
 
 def _campaign(folder, case) -> dict:
@@ -82,7 +80,7 @@ def mismatch(tmp_path_factory):
 
 
 def _table(campaign) -> str:
-    return ", ".join(f"{k} {campaign['inside'][k]}" for k in TRUTH)
+    return ", ".join(f"`{k}` {campaign['inside'][k]}" for k in TRUTH)
 
 
 def test_where_the_model_is_the_datas_the_intervals_hold_the_truth_in_9_of_10_seeds(matched):
@@ -129,31 +127,46 @@ def test_the_report_says_the_residual_shows_model_error_and_how_far_it_biases_th
         assert check["delta_chi2"] > check["threshold"]
         text = check["statement"]
         assert "noise only" in text and "the residual shows a misfit: strain_V" in text and "not white" in text
-        assert "Consider modes.n = 3" in text and "biased" in text
+        assert "Consider modes.n = 3" in text and "model error (the truncation's bias, not noise)" in text
         assert "model error:" in "\n".join(fit.summary_lines())
         for name in TRUTH:
             p = fit.record["parameters"][name]
-            # the shift with one mode more is the model error, of the size of the bias, and enters the interval
-            bias = abs(p["value"] - TRUTH[name])
+            # the shift with one mode more is the model error, and enters the interval
             assert p["model_error"] == pytest.approx(abs(p["value_richer_model"] - p["value"]))
-            assert 0.5 * bias < p["model_error"] < 4 * bias + 2 * p["standard_error_noise"], (name, p, bias)
             assert p["standard_error"] == pytest.approx(np.hypot(p["standard_error_noise"], p["model_error"]))
             assert name in text
+    # the model error is of the size of the truncation's bias (the mean error over the seeds): enough to cover it,
+    # not an interval made wide enough to hold anything (n = 3 overshoots n = 4: 1.6-1.8 × on EI and the payload)
+    for name in TRUTH:
+        bias = abs(np.mean([f.values[name] for f in mismatch["fits"]]) - TRUTH[name])
+        model = np.median([f.record["parameters"][name]["model_error"] for f in mismatch["fits"]])
+        se = np.median([f.record["parameters"][name]["standard_error_noise"] for f in mismatch["fits"]])
+        assert 0.5 * bias < model < 5 * (bias + se), (name, bias, model, se)
 
 
-def test_the_spread_of_the_estimates_is_the_noises_standard_error(mismatch):
-    # the truncation moves every seed alike; what varies from seed to seed is the noise: the spread of the 20
-    # estimates is the white-noise (Gauss-Newton) standard error, within the sampling error of a standard
-    # deviation from 20 draws (±16 % at one sigma: a factor 1.5 either way is a 2.5-sigma band)
+def test_the_spread_of_the_estimates_is_the_noises_standard_error(matched, mismatch):
+    # where the model is the data's, the spread of the estimates is the stated standard error, within the
+    # sampling error of a standard deviation from 10 draws (±24 % at one sigma: a factor 1.5 either way is a
+    # 1.7-sigma band; the seeds are fixed)
+    for name in TRUTH:
+        values = np.array([f.values[name] for f in matched["fits"]])
+        stated = np.median([f.standard_errors[name] for f in matched["fits"]])
+        assert 1 / 1.5 < values.std(ddof=1) / stated < 1.5, (name, values.std(ddof=1), stated)
+    # with the truncated model the truncation moves every seed alike, the noise varies: EI's and the payload's
+    # spread over 20 seeds is the white-noise standard error (±16 % at one sigma from 20 draws); ζ's is larger
+    # (the model error's residual, twice the noise, makes the cost's curvature in ζ differ from JᵀJ's), and
+    # the stated standard error, the model error in it, is never below the spread
     for name in TRUTH:
         values = np.array([f.values[name] for f in mismatch["fits"]])
-        stated = np.median([f.record["parameters"][name]["standard_error_white_noise"] for f in mismatch["fits"]])
-        assert 1 / 1.5 < values.std(ddof=1) / stated < 1.5, (name, values.std(ddof=1), stated)
+        white = np.median([f.record["parameters"][name]["standard_error_white_noise"] for f in mismatch["fits"]])
+        stated = np.median([f.standard_errors[name] for f in mismatch["fits"]])
+        if name != "arm.damping_ratio":
+            assert 1 / 1.5 < values.std(ddof=1) / white < 1.5, (name, values.std(ddof=1), white)
+        assert values.std(ddof=1) < stated, (name, values.std(ddof=1), stated)
 
 
 def test_docs_quote_this_coverage(matched, mismatch):
-    text = DOC.read_text(encoding="utf-8")
-    line = (f"coverage (tests/test_identification_coverage.py): the model the data's, {_table(matched)} of 10 "
-            f"seeds; n = 4 in the data and n = 2 in the fit, {_table(mismatch)} of 20 seeds (the noise's intervals "
-            f"alone: {', '.join(f'{k} {v}' for k, v in mismatch['noise_only'].items())})")
-    assert " ".join(line.split()) in " ".join(text.split()), "docs/identification.md is stale: it should say " + line
+    noise_only = ", ".join(f"`{k}` {v}" for k, v in mismatch["noise_only"].items())
+    check_or_write("coverage", f"the stated 95 % intervals hold the truth where the model is the data's in "
+                               f"{_table(matched)} of 10 seeds, and with n = 4 in the data and n = 2 in the fit in "
+                               f"{_table(mismatch)} of 20 seeds (the noise's intervals alone: {noise_only} of 20)")
