@@ -35,9 +35,16 @@ def record_ringdown(folder, overrides, channels: dict, seed: int, t_end: float, 
     return truth, result
 
 
+#: The ``[fit]`` options of a ring-down spec unless a test gives its own: the model-order check (a refit with one
+#: mode more) is tested where it is the subject (test_identification_coverage.py, test_identification_base_arm.py);
+#: elsewhere the model is the data's and the check would only add runs.
+FIT = 'model_error = "none"'
+
+
 def ringdown_spec(parameters: str, channels: str, overrides, data: str = "tap.csv", extra: str = "",
-                  name: str = "tap") -> str:
-    """A spec fitting ``parameters`` (TOML lines) to the ``channels`` (TOML lines) of a ring-down record."""
+                  name: str = "tap", fit: str = FIT) -> str:
+    """A spec fitting ``parameters`` (TOML lines) to the ``channels`` (TOML lines) of a ring-down record, with the
+    ``[fit]`` options ``fit`` (TOML lines)."""
     return f"""
 name = "{name}"
 [parameters]
@@ -51,4 +58,6 @@ set = {json.dumps(list(overrides))}
 {EFFORTS}
 [experiment.channels]
 {channels}
+[fit]
+{fit}
 """

@@ -24,6 +24,7 @@ import re
 
 import numpy as np
 import pytest
+from identification_docs_blocks import check_or_write
 from scipy.signal import butter, sosfiltfilt
 
 from flexarm.cli import main
@@ -32,7 +33,6 @@ from flexarm.identification.channels import simulated_channels
 from flexarm.identification.synthetic import BASE_ARM_TRUTH, base_arm_experiment
 from flexarm.results import load_run
 from flexarm.scenarios import load_scenario
-from identification_docs_blocks import check_or_write
 
 TRUTH = BASE_ARM_TRUTH
 #: The record's length, s: the servo's move has settled and the vibration decayed several times (1/(ζω) ≈ 1.3 s)

@@ -28,6 +28,7 @@ SPEC = """
 name = "calibration"
 [fit]
 jacobian = "serial"
+model_error = "none"
 [parameters]
 "feedforward.start" = { bounds = [0.0, 0.02] }
 "sensors.encoder_offset_theta" = { bounds = [-0.01, 0.01] }

@@ -29,11 +29,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from identification_docs_blocks import check_or_write
+from identification_ringdown import HELD, record_ringdown, ringdown_spec
 
 from flexarm.identification import identify
 from flexarm.identification.synthetic import synthetic_record, write_csv
-from identification_docs_blocks import check_or_write
-from identification_ringdown import HELD, record_ringdown, ringdown_spec
 
 TRUTH = {"arm.EI": 1050.0, "arm.mp": 0.085, "arm.damping_ratio": 0.02}
 PARAMETERS = ('"arm.EI" = {{ bounds = [700.0, 1500.0], start = {} }}\n'
@@ -51,13 +51,13 @@ def _campaign(folder, case) -> dict:
     truth, result = record_ringdown(folder, HELD + [f"modes.n={case['truth_modes']}"]
                                     + [f"{k}={v!r}" for k, v in TRUTH.items()], {}, seed=0, t_end=case["t_end"])
     # starts = 1: the fits start near their optimum (the global stage is tested in test_identification_landscape)
-    fit_options = "[fit]\nstarts = 1\njacobian = \"serial\"\n"
+    fit_options = 'starts = 1\njacobian = "serial"'
 
     def fit(name, columns, start):
         write_csv(folder / f"{name}.csv", columns)
         spec = folder / f"{name}.toml"
         spec.write_text(ringdown_spec(PARAMETERS.format(*map(repr, start)), case["channels"], HELD,
-                                      data=f"{name}.csv", name="ringdown") + fit_options, encoding="utf-8")
+                                      data=f"{name}.csv", name="ringdown", fit=fit_options), encoding="utf-8")
         return identify(spec, initial="scenario")
 
     start = [1060.0, 0.086, 0.019]  # 1 %, 1.2 % and 5 % off

@@ -12,14 +12,13 @@ import json
 
 import numpy as np
 import pytest
+from identification_ringdown import HELD, record_ringdown, ringdown_spec
 
 from flexarm.cli import main
 from flexarm.identification import identify
 from flexarm.identification.synthetic import synthetic_record, write_csv
-from flexarm.references.efforts import write_effort_table
 from flexarm.runner import run
 from flexarm.scenarios import load_scenario
-from identification_ringdown import HELD, record_ringdown, ringdown_spec
 
 HOLD = HELD + ["initial.q1=[0.001, 0.0]", "arm.damping_ratio=0.01", "arm.EI=1050.0"]
 
@@ -38,8 +37,8 @@ def _weighted_fit(folder, name: str, strain: str, accel: str):
     path = folder / f"{name}.toml"
     path.write_text(ringdown_spec('"arm.EI" = { bounds = [700.0, 1500.0], start = 1040.0 }',
                                   f"strain_V = {{ column = \"strain_V\", unit = \"1\", {strain} }}\n"
-                                  f"accel_V = {{ column = \"accel_V\", unit = \"m/s^2\", {accel} }}", HOLD)
-                    + '[fit]\nmodel_error = "none"\njacobian = "serial"\n', encoding="utf-8")
+                                  f"accel_V = {{ column = \"accel_V\", unit = \"m/s^2\", {accel} }}", HOLD,
+                                  fit='model_error = "none"\njacobian = "serial"'), encoding="utf-8")
     return identify(path, initial="scenario")
 
 

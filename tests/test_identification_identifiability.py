@@ -94,7 +94,7 @@ def test_a_second_ring_down_at_another_extension_does_not_separate_ei_and_rho(ta
     text = ringdown_spec(pair, channel, HOLD, name="far")
     second = ringdown_spec(pair, channel, near, data="near.csv", name="near")
     path = tap / "two.toml"
-    path.write_text(text + second[second.index("[[experiment]]"):], encoding="utf-8")
+    path.write_text(text[:text.index("[fit]")] + second[second.index("[[experiment]]"):], encoding="utf-8")
     fit = identify(path, initial="scenario", jacobian="serial")
     assert [e["name"] for e in fit.record["experiments"]] == ["far", "near"]  # fitted jointly
     (issue,) = fit.non_identifiable

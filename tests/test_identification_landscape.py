@@ -27,7 +27,7 @@ NOISE = 1e-6
 def _spec(start: float, fit: str = "", data: str = "tap.csv") -> str:
     return ringdown_spec(f'"arm.EI" = {{ bounds = [700.0, 2000.0], start = {start!r} }}',
                          f'strain_V = {{ column = "strain_V", unit = "1", noise = {NOISE!r} }}', HOLD,
-                         data=data) + (f"[fit]\n{fit}\n" if fit else "")
+                         data=data, fit='model_error = "none"\n' + fit)
 
 
 @pytest.fixture(scope="module")

@@ -27,6 +27,8 @@ LOGGED = {"r": ("r_mm", "mm", 1e3), "theta": ("theta_mrad", "mrad", 1e3), "tip_z
           "strain_V": ("gauge", "ue", 1e6)}
 SPEC = f"""
 name = "logged-move"
+[fit]
+model_error = "none"
 [parameters]
 "arm.EI" = {{ bounds = [700.0, 1500.0], start = 1000.0 }}  # a guess 5 % off
 "arm.mp" = {{ bounds = [0.0, 0.3], start = "scenario" }}

@@ -89,8 +89,9 @@ def model_order_check(problem, x, J, v) -> dict:
     x = np.asarray(x, dtype=float)
     p = x.size
     modes = [int(e.base.modes.n) for e in problem.experiments]
-    out = {"done": False, "modes": {"fitted": modes, "richer": [n + 1 for n in modes]},
-           "threshold": float(stats.chi2.ppf(LEVEL, p)), "level": LEVEL}
+    threshold = float(stats.chi2.ppf(LEVEL, p))
+    out: dict = {"done": False, "modes": {"fitted": modes, "richer": [n + 1 for n in modes]},
+                 "threshold": threshold, "level": LEVEL}
     runs_before = problem.runs.runs
 
     def evaluate(values):
@@ -131,7 +132,7 @@ def model_order_check(problem, x, J, v) -> dict:
             channels.append({"experiment": e.name, "channel": name, "rms_over_noise": rms / e.sigma[name]})
     out.update(done=True, values=[float(a) for a in best_x], shift=[float(a) for a in best_x - x],
                chi2=chi2, chi2_richer=chi2_richer, delta_chi2=delta,
-               richer_fits_better=bool(delta > out["threshold"]), steps=steps,
+               richer_fits_better=bool(delta > threshold), steps=steps,
                runs=problem.runs.runs - runs_before, channels=channels)
     return out
 
@@ -169,8 +170,8 @@ def model_error_record(check: dict, names, x, se_noise, t_factor: float, channel
             still = [f"{c['channel']} {c['rms_over_noise']:.2f}" for c in check["channels"]
                      if c["rms_over_noise"] > NOISE_BAND[1]]
             advice = (f" Consider modes.n = {n1} or more for this arm." if better else
-                      f" If the misfit is not the model's truncation (friction, a sensor's model, the stated noise), "
-                      f"the intervals may still be too narrow for it.")
+                      " If the misfit is not the model's truncation (friction, a sensor's model, the stated noise), "
+                      "the intervals may still be too narrow for it.")
             if still:
                 advice += (f" With modes.n = {n1} the residual is still above the noise ({', '.join(still)} × the "
                            f"noise): try modes.n = {n1 + 1} as well.")
