@@ -6,8 +6,9 @@ The experiment is kept cheap so that the fits fit in the suite: a ring-down of t
 (the leadscrews locked, no effort applied), released undeformed under gravity so that it rings about its sag,
 recorded at 500 Hz.  EI, the payload and the damping ratio are fitted.  The intervals are a property of the
 optimum, not of the way there (the data-driven start is tested with the full base run, a far start in
-tests/test_identification_landscape.py): each seed starts where the noise-free record's fit ends, which halves
-each fit's iterations.
+tests/test_identification_landscape.py): the first seed starts 1 %, 1.2 % and 5 % off, the others where the
+first one's fit ended (another seed's optimum, a few noise standard errors from theirs), which saves each
+fit an iteration or two.
 
 *Where the model is the data's* (n = 2 in both; 1.5 s; the root strain gauge with 1 µε of white noise and the
 tip accelerometer with 0.05 m/s²): 10 seeds.  At a true coverage of 95 %, 9 or more of 10 intervals hold the
@@ -60,9 +61,12 @@ def _campaign(folder, case) -> dict:
                                       data=f"{name}.csv", name="ringdown", fit=fit_options), encoding="utf-8")
         return identify(spec, initial="scenario")
 
-    start = [1060.0, 0.086, 0.019]  # 1 %, 1.2 % and 5 % off
-    fits = [fit(f"seed{seed}", synthetic_record(result, truth, {k: {"noise": v} for k, v in case["noise"].items()},
-                                                seed=seed), start) for seed in case["seeds"]]
+    fits, start = [], [1060.0, 0.086, 0.019]  # 1 %, 1.2 % and 5 % off
+    for seed in case["seeds"]:
+        noisy = synthetic_record(result, truth, {k: {"noise": v} for k, v in case["noise"].items()}, seed=seed)
+        fits.append(fit(f"seed{seed}", noisy, start))
+        start = [fits[0].values[k] for k in TRUTH]  # the later seeds start where the first one's fit ended
+
     inside = {k: sum(f.intervals[k][0] <= v <= f.intervals[k][1] for f in fits) for k, v in TRUTH.items()}
     noise_only = {k: sum(f.record["parameters"][k]["interval_95_noise"][0] <= v
                          <= f.record["parameters"][k]["interval_95_noise"][1] for f in fits) for k, v in TRUTH.items()}
