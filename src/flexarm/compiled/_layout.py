@@ -77,7 +77,7 @@ ELEMENT_REC = 4  # kind, CI offset of int parameters, CF offset of float paramet
 #: Element kinds computed by a part of the kernel of their own, compiled on first use (the template's PARTS).
 ELEMENT_PARTS = {ELEMENT_MODAL_DAMPING: "modal_damping"}
 #: Parts that are not force elements: the batched advance of many closed loops (flexarm.compiled.batch).
-OTHER_PARTS = ("batch_advance",)
+OTHER_PARTS = ("batch_advance", "radau_advance")
 # A record of the batched advance (one per closed loop, int64): its arrays' addresses, the kernel's and its
 # right-hand side's addresses, the index of the first held input in y, the offsets of its saved start
 # (t, h, y: FSAVE; IW: ISAVE) and of its result (t, y: YOUT), and whether it advances (ACTIVE).
@@ -232,3 +232,18 @@ MODE_RHS = 1  # derivative at (t_arg, out[0:nx]) into out[nx:2 nx], n_arg times 
 MODE_DERIVED = 2  # result columns of samples S[0:n_arg] at times grid[0:n_arg] into out (U, E, T blocks)
 MODE_DENSE = 3  # dense output of the last accepted step at t_arg into out[0:nx]
 MODE_SAMPLE = 4  # write the grid samples up to t_arg from the dense output of the last accepted step
+
+# The Radau IIA part (flexarm.compiled._radau_template, driven by flexarm.compiled._radau): its float work R
+# (scalars, then y, f, y_old, Z (3 nx), Q (3 nx), J, LU real (nx^2), LU complex ((2 nx)^2), scratch) and int
+# work RI (counters, flags, then the pivots: nx, 2 nx).
+RD_T, RD_H, RD_H_OLD, RD_ERR_OLD, RD_T_OLD, RD_RTOL, RD_ATOL, RD_MAX_STEP = 0, 1, 2, 3, 4, 5, 6, 7
+RD_NEWTON_TOL, RD_T_BOUND, RD_H_STEP, RD_FAIL_T = 8, 9, 10, 11
+RD_ARRAYS = 16
+RDI_HAS_SOL, RDI_CURRENT_JAC, RDI_LU_VALID, RDI_JAC_STALE, RDI_FAIL_STAGE = 0, 1, 2, 3, 4
+RDI_NFEV, RDI_NJEV, RDI_NLU, RDI_STEPS, RDI_REJECTED, RDI_FILLED = 5, 6, 7, 8, 9, 10
+RDI_PIVOTS = 16
+
+
+def radau_sizes(nx: int) -> tuple[int, int]:
+    """Sizes of the Radau part's work arrays (R floats, RI ints) for nx states."""
+    return RD_ARRAYS + 3 * nx + 6 * nx + 6 * nx * nx + 18 * nx, RDI_PIVOTS + 3 * nx

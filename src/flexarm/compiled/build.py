@@ -39,17 +39,19 @@ from . import _layout
 
 HERE = Path(__file__).parent
 TEMPLATE = HERE / "_kernel_template.py"
+#: Templates appended to the kernel's (their functions are parts of it): the Radau IIA integrator.
+APPENDED = (HERE / "_radau_template.py",)
 #: Sources whose text determines the machine code besides the equations (part of the digest).
 KERNEL_SOURCES = (TEMPLATE, HERE / "_intrinsics.py", HERE / "_layout.py")
 #: LLVM optimisation level of each compiled function; the answers do not depend on it (no fastmath).  O2 builds
 #: with ~40 % less LLVM time than numba's default O3 and runs as fast (O1: ~4 % slower RHS); measured in
 #: docs/performance.md "Cache".
-OPTIMISATION_LEVEL = {"rhs": 2, "kernel": 2, "modal_damping": 2, "batch_advance": 2}
+OPTIMISATION_LEVEL = {"rhs": 2, "kernel": 2, "modal_damping": 2, "batch_advance": 2, "radau_advance": 2}
 #: LLVM's (loop, SLP) vectorisers per function: the kernel's passes over the state vectorise (3.4 % fewer
 #: instructions in the base run); the right-hand side's straight-line code gains < 1 % from them, and they cost
 #: ~0.5 s CPU of LLVM per build (docs/performance.md "Cache").
 VECTORIZE = {"rhs": (False, False), "kernel": (True, False), "modal_damping": (False, False),
-             "batch_advance": (False, False)}
+             "batch_advance": (False, False), "radau_advance": (True, False)}
 #: Rough CPU seconds of a build on the project's machine: a + b × (kB of generated equations); n = 2 (32 kB):
 #: ~6 s, case 1 n1 = n2 = 2 (178 kB): ~15 s (docs/performance.md "Cache"); for the message only.
 BUILD_ESTIMATE_S = (4.0, 0.065)
@@ -250,7 +252,8 @@ def _toolchain() -> str:
 def assemble(eom_text: str, what: str) -> tuple[str, str]:
     """(module text, digest) of the compiled closed loop for the generated equations ``eom_text`` (``what``:
     :func:`describe_equations`)."""
-    kernel_text = TEMPLATE.read_text(encoding="utf-8")
+    kernel_text = TEMPLATE.read_text(encoding="utf-8") + "".join(
+        f"\n\n# {'-' * 70} appended: flexarm/compiled/{p.name}\n" + p.read_text(encoding="utf-8") for p in APPENDED)
     header = (
         f"# Compiled closed loop for {what}, ASSEMBLED by flexarm.compiled.build; do not edit.\n"
         "# EOM_SOURCE: the generated equations, verbatim (emitted as LLVM IR by flexarm.compiled._intrinsics).\n"

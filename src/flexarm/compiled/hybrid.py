@@ -50,6 +50,8 @@ from .loop import (
     SCIPY_STEP_CONTROL,
     CompiledLoop,
 )
+from ._radau import INTEGRATOR_TEXT as _RADAU_TEXT
+from ._radau import RADAU, RadauIntegration, radau_events_reason, radau_unsupported_reason
 from .packing import kernel_event
 
 if _layout.STEP_COLLAPSE_STEPS != STEP_COLLAPSE_STEPS:  # the kernel's copy of the engine's constant
@@ -317,16 +319,21 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
         loop.set_step_control(SCIPY_STEP_CONTROL if step_control == "scipy" else step_control)
     k = loop.kernel
     loop.CF[k.CF_RTOL], loop.CF[k.CF_ATOL], loop.CF[k.CF_MAX_STEP] = rtol, atol, max_step
-    run = CompiledIntegration(loop, x0, t_end=t_end, grid=output_grid(t_end, output_step), events=every,
-                              progress=progress, min_step=min_step_ratio * t_end, max_wall_time=max_wall_time,
-                              first_step=first_step, call_budget=call_budget)
+    common = dict(t_end=t_end, grid=output_grid(t_end, output_step), events=every, progress=progress,
+                  min_step=min_step_ratio * t_end, max_wall_time=max_wall_time, first_step=first_step)
+    # the compiled implicit method when the run asks for Radau and the part can watch its events (_radau)
+    radau = method == RADAU and (radau_unsupported_reason(controller) or radau_events_reason(every)) is None
+    if radau:
+        run = RadauIntegration(loop, x0, rtol=rtol, atol=atol, max_step=max_step, **common)
+    else:
+        run = CompiledIntegration(loop, x0, call_budget=call_budget, **common)
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         run.execute()
-    stats = {"method": INTEGRATOR, "rtol": rtol, "atol": atol, "max_step": max_step, "first_step": first_step,
-             **run.statistics(), "backend": "compiled",
-             "integrator": "DOP853 with dense output, numba-compiled loop (flexarm.compiled)",
+    stats = {"method": RADAU if radau else INTEGRATOR, "rtol": rtol, "atol": atol, "max_step": max_step,
+             "first_step": first_step, **run.statistics(), "backend": "compiled",
+             "integrator": _RADAU_TEXT if radau else "DOP853 with dense output, numba-compiled loop (flexarm.compiled)",
              "compile_or_load_s": loop.load_time_s}
-    if method != INTEGRATOR:
+    if method not in (INTEGRATOR, RADAU) or (method == RADAU and not radau):
         stats["requested_method"] = method
     metadata = dict(metadata or {})
     if run.mode_history:

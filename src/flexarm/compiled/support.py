@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from ..errors import ParameterError
 from . import _layout
+from ._radau import RADAU, radau_events_reason, radau_unsupported_reason
 from .build import numba_available
 from .packing import (
     MOTION_KINDS,
@@ -182,6 +183,15 @@ def run_path(requested: str, method: str, plant, controller) -> tuple[str, str |
         for ``requested = "compiled"`` when numba cannot be imported.
     """
     backend, reason = select_backend(requested, plant, controller)
-    if backend == "compiled" and method != "DOP853":
+    if backend == "compiled" and method != "DOP853" and not (method == RADAU and radau_runs(plant, controller)):
         return "compiled-rhs", reason
     return backend, reason
+
+
+def radau_runs(plant, controller) -> bool:
+    """Whether a compiled closed loop asked for ``solver.method = "Radau"`` runs on the kernel's Radau IIA part
+    (flexarm.compiled._radau): a continuous controller, and witnesses the part evaluates for every event the plant
+    and controller declare (the validity events are linear or the condition number)."""
+    if radau_unsupported_reason(controller) is not None:
+        return False
+    return radau_events_reason(declared_events(plant) + declared_events(controller)) is None
