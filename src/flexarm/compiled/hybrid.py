@@ -323,6 +323,7 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
                   min_step=min_step_ratio * t_end, max_wall_time=max_wall_time, first_step=first_step)
     # the compiled implicit method when the run asks for Radau and the part can watch its events (_radau)
     radau = method == RADAU and (radau_unsupported_reason(controller) or radau_events_reason(every)) is None
+    run: HybridIntegration
     if radau:
         run = RadauIntegration(loop, x0, rtol=rtol, atol=atol, max_step=max_step, **common)
     else:
