@@ -26,6 +26,11 @@ first-order centrifugal stiffening), so at large deflection it converges in n to
 the benchmark prints that limit (n = 6) and, without --quick, the same comparison at half the deflection
 (Ωs = 3 rad/s), which says how the difference scales with the amplitude.
 
+flexarm runs the TOML as it is (the compiled Radau IIA at rtol 1e-4, docs/performance.md "The compiled Radau"),
+and beside it the compiled DOP853 at rtol 1e-8 (the spin-up's setting before the Radau); the "integration"
+column is each row's peak against flexarm's own converged solution (DOP853 at rtol 1e-10), which separates
+the integration error from the model's difference to the exact cable.
+
 CPU is process CPU time (user + system); the per-call figures are medians of ``--repeat`` calls after one
 untimed call (flexarm: ``flexarm.runner.run`` of the loaded configuration; Exudyn: building the model and
 ``mbs.SolveDynamic`` inside its script), the whole-process figures medians of ``--repeat`` fresh processes,
@@ -175,7 +180,15 @@ def flexarm_calls(n: int, repeat: int, overrides=()) -> dict:
         cpus.append(time.process_time() - c0)
     peak, t_peak = tip_peak(result)
     return {"cpu": statistics.median(cpus), "peak": peak, "t_peak": t_peak, "steps": result.solver_stats["steps"],
-            "backend": result.solver_stats["backend"]}
+            "backend": result.solver_stats["backend"],
+            "method": f"{result.solver_stats['backend']} {result.solver_stats['method']}"}
+
+
+#: The compiled DOP853 at the tolerance the spin-up ran with before the compiled Radau (rtol 1e-8).
+DOP853_1E8 = ("solver.method='DOP853'", "solver.rtol=1e-8", "solver.atol=3e-11")
+#: flexarm's converged solution of its own model (DOP853 at rtol 1e-10: n = 4's peak moves by < 1e-11 m from
+#: rtol 1e-8 to 1e-12), against which the integration error of a row is measured.
+CONVERGED = ("solver.method='DOP853'", "solver.rtol=1e-10", "solver.atol=1e-13")
 
 
 def processes(python: Path, script: Path, repeat: int, tmp: str) -> dict:
@@ -234,10 +247,14 @@ def main(argv=None) -> int:
           f"{ref['mesh_change']:.1e})", flush=True)
 
     rows = []
+    converged = {}
     for n in (range(2, 5) if args.quick else range(2, 7)):
-        f = flexarm_calls(n, args.repeat)
-        rows.append((f"flexarm n = {n} ({f['backend']}, {f['steps']} steps)", f["cpu"], f["peak"]))
-        print(f"  {rows[-1][0]}: {f['cpu'] * 1e3:.1f} ms CPU per call, peak {f['peak']:.7f} m", flush=True)
+        # the TOML's (the compiled Radau, rtol 1e-4), then the compiled DOP853 at the former rtol 1e-8
+        for label, overrides in (("", ()), (", DOP853 rtol 1e-8", DOP853_1E8)):
+            f = flexarm_calls(n, args.repeat, overrides)
+            rows.append((f"flexarm n = {n} ({f['method']}, {f['steps']} steps{label})", f["cpu"], f["peak"]))
+            print(f"  {rows[-1][0]}: {f['cpu'] * 1e3:.1f} ms CPU per call, peak {f['peak']:.7f} m", flush=True)
+        converged[n] = flexarm_calls(n, 1, CONVERGED)["peak"]
     exu = {}
     for elements in (4, 8):
         e = run_exudyn(python, script, elements, 1e-2, 6.0, args.repeat)
@@ -245,9 +262,15 @@ def main(argv=None) -> int:
         rows.append((f"Exudyn ANCF, {elements} elements, h = 1e-2", exu[elements], e["peak"]))
         print(f"  {rows[-1][0]}: {exu[elements] * 1e3:.1f} ms CPU per call, peak {e['peak']:.7f} m", flush=True)
 
-    print(f"\n{'in-process call':48s} {'CPU [ms]':>9s} {'vs Exudyn 4':>12s} {'peak [m]':>11s} {'error':>9s}")
+    print(f"\n{'in-process call':58s} {'CPU [ms]':>9s} {'vs Exudyn 4':>12s} {'peak [m]':>11s} {'error':>9s}"
+          f" {'integration':>12s}")
     for name, cpu, peak in rows:
-        print(f"{name:48s} {cpu * 1e3:9.1f} {exu[4] / cpu:11.1f}x {peak:11.7f} {(peak / ref['peak'] - 1) * 100:+8.3f}%")
+        n = int(name.split("n = ")[1].split()[0]) if name.startswith("flexarm") else None
+        integ = f"{(peak / converged[n] - 1):+12.1e}" if n is not None else ""
+        print(f"{name:58s} {cpu * 1e3:9.1f} {exu[4] / cpu:11.1f}x {peak:11.7f} {(peak / ref['peak'] - 1) * 100:+8.3f}%"
+              f" {integ}")
+    print("(error: against Exudyn's converged cable; integration: against flexarm's own converged solution, "
+          "DOP853 at rtol 1e-10)")
 
     print("\nwhole processes (CPU, median of fresh processes, interleaved):")
     whole = processes(python, script, args.repeat, tmp)
@@ -260,7 +283,8 @@ def main(argv=None) -> int:
         print("\nhow the difference scales with the deflection (flexarm n = 6 against Exudyn's reference):")
         for omega in (6.0, 3.0):
             r = ref if omega == 6.0 else reference(python, script, omega)
-            f = flexarm_calls(6, 1, [f'axes.phi.motion={{profile="spinup", final_rate={omega}, duration=15.0}}'])
+            f = flexarm_calls(6, 1, [f'axes.phi.motion={{profile="spinup", final_rate={omega}, duration=15.0}}',
+                                     *CONVERGED])
             rel = f["peak"] / r["peak"] - 1
             print(f"  Ωs = {omega:g} rad/s: peak {r['peak']:.6f} m = {r['peak'] / 10.0 * 100:.2f} % of L; flexarm "
                   f"{rel * 100:+.4f} %; (difference)/(peak/L)² = {rel / (r['peak'] / 10.0) ** 2:.3f}", flush=True)
