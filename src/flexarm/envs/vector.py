@@ -171,7 +171,8 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             self._autoreset = terminated | truncated
             return self._obs.copy(), rewards, terminated, truncated, infos
         # the batched arms: running, resumable (their last step reached its end); the others step on their own
-        fast = np.array([s and e.arm.running and e.arm.run.resumable for s, e in zip(stepping, self.envs)])
+        fast = np.array([s and e._arm_now._status == "running" and e._arm_now.run.resumable  # (no sync: read only)
+                         for s, e in zip(stepping.tolist(), self.envs)])
         values = self._values
         if self.residual:  # the goals (held references) were written at each arm's reset
             values[:, 3:] = a * self._scale
@@ -189,6 +190,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             for i in np.flatnonzero(fast & ~done):  # an event, a stop or a failure: put back, step on its own
                 batch.put_back(int(i))
                 self._sync(int(i))  # (its bookkeeping was at the start already: nothing lags)
+                self.envs[int(i)]._arm_now.run.resumable = False  # the full driver at once, not resumed again
                 slow.append(int(i))
             self._stale |= done
             self._k[done] += 1
@@ -216,6 +218,10 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         r = Q[:, 0]
         ratio = np.hypot(VW[:, 0], VW[:, 1]) / r
         beyond = ~(ratio <= self._max_rel)
+        # the validity record's largest |tip|/r and when (SimulatedArm._deflection's, for observe())
+        largest = np.array([self.envs[int(i)]._arm_now._largest[0] for i in idx])
+        for j in np.flatnonzero(ratio > largest):
+            self.envs[int(idx[j])]._arm_now._largest = (float(ratio[j]), float(self._batch.yout[idx[j], 0]))
         for j in np.flatnonzero(beyond):  # past the small-deflection limit: the arm's own check (warning, stop)
             i = int(idx[j])
             self._sync(i)
