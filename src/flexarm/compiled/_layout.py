@@ -234,8 +234,8 @@ MODE_DENSE = 3  # dense output of the last accepted step at t_arg into out[0:nx]
 MODE_SAMPLE = 4  # write the grid samples up to t_arg from the dense output of the last accepted step
 
 # The Radau IIA part (flexarm.compiled._radau_template, driven by flexarm.compiled._radau): its float work R
-# (scalars, then y, f, y_old, Z (3 nx), Q (3 nx), J, LU real (nx^2), LU complex (2 nx^2 as (re, im) pairs, then
-# its right-hand side, 2 nx, in the 4 nx^2 reserved), scratch) and int work RI (counters, flags, then the pivots).
+# (scalars, then y, f, y_old, Z (3 nx), Q (3 nx), J, LU real (nx^2), LU complex ((2 nx)^2), scratch) and int
+# work RI (counters, flags, then the pivots: nx, 2 nx).
 RD_T, RD_H, RD_H_OLD, RD_ERR_OLD, RD_T_OLD, RD_RTOL, RD_ATOL, RD_MAX_STEP = 0, 1, 2, 3, 4, 5, 6, 7
 RD_NEWTON_TOL, RD_T_BOUND, RD_H_STEP, RD_FAIL_T = 8, 9, 10, 11
 RD_ARRAYS = 16

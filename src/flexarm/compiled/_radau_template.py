@@ -8,7 +8,7 @@
 # radau_advance(W, CF, CI, R, RI, S, grid, ngrid, t_stop, max_steps, rhs_address) -> code
 #   The implicit Runge-Kutta method Radau IIA of order 5 (Hairer & Wanner, Solving ODEs II, IV.8), step for step
 #   the algorithm of scipy.integrate.Radau: the same simplified Newton iteration on the transformed collocation
-#   system (one real and one complex linear system, LU-factorised with partial pivoting here), the
+#   system (one real and one complex linear system, here the complex one as a real one of twice the size), the
 #   same Newton tolerance, embedded error estimate (with its second solve after a rejection), step-size rule
 #   (predictive Gustafsson controller, factors 0.2 .. 10), Jacobian reuse and LU refactorisation rule, the
 #   cubic collocation polynomial as dense output and SciPy's initial step (order 3).  The Jacobian of the
@@ -109,61 +109,6 @@ def _rd_solve(A, o, piv, op, n, b, ob):
 
 
 @_small
-def _rd_clu(A, o, piv, op, n):
-    """LU factorisation with partial pivoting of the n x n complex row-major matrix stored as (re, im) pairs at
-    A[o:] in place; False if singular."""
-    for k in range(n):
-        p = k
-        big = abs(complex(A[o + 2 * (k * n + k)], A[o + 2 * (k * n + k) + 1]))
-        for i in range(k + 1, n):
-            v = abs(complex(A[o + 2 * (i * n + k)], A[o + 2 * (i * n + k) + 1]))
-            if v > big:
-                big, p = v, i
-        piv[op + k] = p
-        if big == 0.0:
-            return False
-        if p != k:
-            for j in range(2 * n):
-                a = A[o + 2 * k * n + j]
-                A[o + 2 * k * n + j] = A[o + 2 * p * n + j]
-                A[o + 2 * p * n + j] = a
-        d = complex(A[o + 2 * (k * n + k)], A[o + 2 * (k * n + k) + 1])
-        for i in range(k + 1, n):
-            ik = o + 2 * (i * n + k)
-            m = complex(A[ik], A[ik + 1]) / d
-            A[ik], A[ik + 1] = m.real, m.imag
-            if m != 0.0:
-                for j in range(k + 1, n):
-                    ij, kj = o + 2 * (i * n + j), o + 2 * (k * n + j)
-                    v = complex(A[ij], A[ij + 1]) - m * complex(A[kj], A[kj + 1])
-                    A[ij], A[ij + 1] = v.real, v.imag
-    return True
-
-
-@_small
-def _rd_csolve(A, o, piv, op, n, b, ob):
-    """Solve (complex LU from _rd_clu) x = b in place, b as (re, im) pairs at b[ob:ob+2n]."""
-    for k in range(n):
-        p = piv[op + k]
-        if p != k:
-            for c in range(2):
-                v = b[ob + 2 * k + c]
-                b[ob + 2 * k + c] = b[ob + 2 * p + c]
-                b[ob + 2 * p + c] = v
-    for i in range(n):
-        s = complex(b[ob + 2 * i], b[ob + 2 * i + 1])
-        for j in range(i):
-            s -= complex(A[o + 2 * (i * n + j)], A[o + 2 * (i * n + j) + 1]) * complex(b[ob + 2 * j], b[ob + 2 * j + 1])
-        b[ob + 2 * i], b[ob + 2 * i + 1] = s.real, s.imag
-    for i in range(n - 1, -1, -1):
-        s = complex(b[ob + 2 * i], b[ob + 2 * i + 1])
-        for j in range(i + 1, n):
-            s -= complex(A[o + 2 * (i * n + j)], A[o + 2 * (i * n + j) + 1]) * complex(b[ob + 2 * j], b[ob + 2 * j + 1])
-        s = s / complex(A[o + 2 * (i * n + i)], A[o + 2 * (i * n + i) + 1])
-        b[ob + 2 * i], b[ob + 2 * i + 1] = s.real, s.imag
-
-
-@_small
 def _rd_rms(R, o, sc, n):
     """sqrt(mean((R[o+i] / R[sc+i])^2)): SciPy's norm(x / scale) / sqrt(n)."""
     s = 0.0
@@ -184,7 +129,6 @@ def _radau_body(W, CF, CI, R, RI, S, grid, ngrid, t_stop, max_steps, rhs_address
     oF = oLC + 4 * nx * nx
     oWn, odW, oZ0 = oF + 3 * nx, oF + 6 * nx, oF + 9 * nx
     osc, ob, oe, otmp, of1 = oF + 12 * nx, oF + 13 * nx, oF + 15 * nx, oF + 16 * nx, oF + 17 * nx
-    oc = oLC + 2 * nx * nx  # the complex right-hand side, (re, im) pairs (after the complex LU's 2 nx^2 floats)
     pr, pc = RDI_PIVOTS, RDI_PIVOTS + nx
     rtol, atol, max_step = R[RD_RTOL], R[RD_ATOL], R[RD_MAX_STEP]
     t_bound = R[RD_T_BOUND]
@@ -305,17 +249,20 @@ def _radau_body(W, CF, CI, R, RI, S, grid, ngrid, t_stop, max_steps, rhs_address
                 R[osc + i] = atol + abs(R[oy + i]) * rtol
             converged = False
             while not converged:
-                if RI[RDI_LU_VALID] == 0:  # MU_REAL/h I - J and MU_COMPLEX/h I - J ((re, im) pairs)
+                if RI[RDI_LU_VALID] == 0:  # MU_REAL/h I - J, and the complex MU_COMPLEX/h I - J as a real 2nx block
                     mr, cr, ci_ = _RD_MU_REAL / h, _RD_MU_CR / h, _RD_MU_CI / h
+                    n2 = 2 * nx
                     for i in range(nx):
                         for j in range(nx):
                             jv = R[oJ + i * nx + j]
                             d = 1.0 if i == j else 0.0
                             R[oLR + i * nx + j] = mr * d - jv
-                            R[oLC + 2 * (i * nx + j)] = cr * d - jv
-                            R[oLC + 2 * (i * nx + j) + 1] = ci_ * d
+                            R[oLC + i * n2 + j] = cr * d - jv
+                            R[oLC + (i + nx) * n2 + j + nx] = cr * d - jv
+                            R[oLC + i * n2 + j + nx] = -ci_ * d
+                            R[oLC + (i + nx) * n2 + j] = ci_ * d
                     ok = _rd_lu(R, oLR, RI, pr, nx)
-                    ok = _rd_clu(R, oLC, RI, pc, nx) and ok
+                    ok = _rd_lu(R, oLC, RI, pc, n2) and ok
                     RI[RDI_NLU] += 2
                     RI[RDI_LU_VALID] = 1 if ok else 0
                     if not ok:
@@ -354,16 +301,16 @@ def _radau_body(W, CF, CI, R, RI, S, grid, ngrid, t_stop, max_steps, rhs_address
                         f0, f1, f2 = R[oF + i], R[oF + nx + i], R[oF + 2 * nx + i]
                         w0, w1, w2 = R[oWn + i], R[oWn + nx + i], R[oWn + 2 * nx + i]
                         R[ob + i] = _RD_TI00 * f0 + _RD_TI01 * f1 + _RD_TI02 * f2 - mr * w0
+                        R[odW + i] = 0.0
+                        R[ob + nx + i] = 0.0
                         fr = _RD_TI10 * f0 + _RD_TI11 * f1 + _RD_TI12 * f2 - (cr * w1 - ci_ * w2)
                         fi = _RD_TI20 * f0 + _RD_TI21 * f1 + _RD_TI22 * f2 - (cr * w2 + ci_ * w1)
-                        R[oc + 2 * i] = fr
-                        R[oc + 2 * i + 1] = fi
+                        R[odW + nx + i] = fr
+                        R[odW + 2 * nx + i] = fi
                     _rd_solve(R, oLR, RI, pr, nx, R, ob)
-                    _rd_csolve(R, oLC, RI, pc, nx, R, oc)
+                    _rd_solve(R, oLC, RI, pc, 2 * nx, R, odW + nx)
                     for i in range(nx):
                         R[odW + i] = R[ob + i]
-                        R[odW + nx + i] = R[oc + 2 * i]
-                        R[odW + 2 * nx + i] = R[oc + 2 * i + 1]
                     s2 = 0.0
                     for s in range(3):
                         for i in range(nx):

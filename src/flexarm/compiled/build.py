@@ -51,7 +51,7 @@ OPTIMISATION_LEVEL = {"rhs": 2, "kernel": 2, "modal_damping": 2, "batch_advance"
 #: instructions in the base run); the right-hand side's straight-line code gains < 1 % from them, and they cost
 #: ~0.5 s CPU of LLVM per build (docs/performance.md "Cache").
 VECTORIZE = {"rhs": (False, False), "kernel": (True, False), "modal_damping": (False, False),
-             "batch_advance": (False, False), "radau_advance": (True, False)}
+             "batch_advance": (False, False), "radau_advance": (False, False)}
 #: Rough CPU seconds of a build on the project's machine: a + b × (kB of generated equations); n = 2 (32 kB):
 #: ~6 s, case 1 n1 = n2 = 2 (178 kB): ~15 s (docs/performance.md "Cache"); for the message only.
 BUILD_ESTIMATE_S = (4.0, 0.065)
