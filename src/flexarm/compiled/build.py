@@ -56,7 +56,7 @@ VECTORIZE = {"rhs": (False, False), "kernel": (True, False), "modal_damping": (F
 #: ~6 s, case 1 n1 = n2 = 2 (178 kB): ~15 s (docs/performance.md "Cache"); for the message only.
 BUILD_ESTIMATE_S = (4.0, 0.065)
 #: Rough CPU seconds of building one part (the template's PARTS, e.g. modal damping), for the message only.
-PART_ESTIMATE_S = 2.0
+PART_ESTIMATE_S = {"radau_advance": 12.0}  # (a part not named: 2 s); Radau's measured 13-16 s under load 15-20
 #: Entry points of the kernel: name -> ctypes prototype (see KERNEL_SIGNATURE / RHS_SIGNATURE in the template).
 _PROTOTYPES = {
     "kernel": ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64, *[ctypes.c_void_p] * 6, ctypes.c_int64,
@@ -381,7 +381,8 @@ class Kernel:
                 raise ValueError(f"no kernel part {name!r}")
             path = self.path.with_name(f"{self.path.stem}+{name}{self.path.suffix}")
             message = (f"flexarm: compiling the {name.replace('_', ' ')} part of the closed loop for {self._what} "
-                       f"with numba (first run that uses it; about {PART_ESTIMATE_S:.0f} s of CPU, once; {{where}})")
+                       f"with numba (first run that uses it; about {PART_ESTIMATE_S.get(name, 2.0):.0f} s of CPU, "
+                       "once; {where})")
             addresses, built, loaded, _ = _load_or_build(path, self.path, self._text, message, (name,))
             self.built_s += built
             self.load_s += loaded
