@@ -109,6 +109,31 @@ def _rd_solve(A, o, piv, op, n, b, ob):
 
 
 @_small
+def _rd_jacobian(t, R, RI, oy, of, of1, otmp, oJ, nx, W, CF, CI, rhs_address):
+    """J = dF/dy at (t, R[oy:]) into R[oJ:] (row-major) by forward differences from f = R[of:] (scipy's num_jac
+    without its adaptive increments: sqrt(eps) max(|y_j|, _RD_JAC_FLOOR)); the counters and flags updated; the
+    RHS_* code of a failed evaluation (its time in R[RD_FAIL_T], a trial stage's failure) or 0."""
+    for j in range(nx):
+        yj = R[oy + j]
+        dy = (yj + _math.sqrt(_RD_EPS) * max(abs(yj), _RD_JAC_FLOOR)) - yj
+        for i in range(nx):
+            R[otmp + i] = R[oy + i]
+        R[otmp + j] = yj + dy
+        code = _rd_eval(t, R, otmp, of1, nx, W, CF, CI, rhs_address)
+        RI[RDI_NFEV] += 1
+        if code != 0:
+            R[RD_FAIL_T] = t
+            RI[RDI_FAIL_STAGE] = 1
+            return code
+        for i in range(nx):
+            R[oJ + i * nx + j] = (R[of1 + i] - R[of + i]) / dy
+    RI[RDI_NJEV] += 1
+    RI[RDI_CURRENT_JAC] = 1
+    RI[RDI_LU_VALID] = 0
+    return 0
+
+
+@_small
 def _rd_rms(R, o, sc, n):
     """sqrt(mean((R[o+i] / R[sc+i])^2)): SciPy's norm(x / scale) / sqrt(n)."""
     s = 0.0
@@ -193,25 +218,11 @@ def _radau_body(W, CF, CI, R, RI, S, grid, ngrid, t_stop, max_steps, rhs_address
         t = R[RD_T]
         if t >= t_bound:
             return ADV_FINISHED
-        if RI[RDI_JAC_STALE] != 0:  # J at (t, y) with f = F(t, y) (num_jac's forward differences)
-            for j in range(nx):
-                yj = R[oy + j]
-                dy = (yj + _math.sqrt(_RD_EPS) * max(abs(yj), _RD_JAC_FLOOR)) - yj
-                for i in range(nx):
-                    R[otmp + i] = R[oy + i]
-                R[otmp + j] = yj + dy
-                code = _rd_eval(t, R, otmp, of1, nx, W, CF, CI, rhs_address)
-                RI[RDI_NFEV] += 1
-                if code != 0:
-                    R[RD_FAIL_T] = t
-                    RI[RDI_FAIL_STAGE] = 1
-                    return code
-                for i in range(nx):
-                    R[oJ + i * nx + j] = (R[of1 + i] - R[of + i]) / dy
-            RI[RDI_NJEV] += 1
+        if RI[RDI_JAC_STALE] != 0:  # J at (t, y) with f = F(t, y)
+            code = _rd_jacobian(t, R, RI, oy, of, of1, otmp, oJ, nx, W, CF, CI, rhs_address)
+            if code != 0:
+                return code
             RI[RDI_JAC_STALE] = 0
-            RI[RDI_CURRENT_JAC] = 1
-            RI[RDI_LU_VALID] = 0
         min_step = 10.0 * _RD_EPS * abs(t)  # SciPy: 10 x the spacing of floats at t (here its upper bound)
         h_abs, h_abs_old, err_old = R[RD_H], R[RD_H_OLD], R[RD_ERR_OLD]
         if h_abs > max_step:
@@ -338,23 +349,9 @@ def _radau_body(W, CF, CI, R, RI, S, grid, ngrid, t_stop, max_steps, rhs_address
                     if RI[RDI_CURRENT_JAC] != 0:
                         break
                     # a new Jacobian at (t, y), and the same step again
-                    for j in range(nx):
-                        yj = R[oy + j]
-                        dy = (yj + _math.sqrt(_RD_EPS) * max(abs(yj), _RD_JAC_FLOOR)) - yj
-                        for i in range(nx):
-                            R[otmp + i] = R[oy + i]
-                        R[otmp + j] = yj + dy
-                        code = _rd_eval(t, R, otmp, of1, nx, W, CF, CI, rhs_address)
-                        RI[RDI_NFEV] += 1
-                        if code != 0:
-                            R[RD_FAIL_T] = t
-                            RI[RDI_FAIL_STAGE] = 1
-                            return code
-                        for i in range(nx):
-                            R[oJ + i * nx + j] = (R[of1 + i] - R[of + i]) / dy
-                    RI[RDI_NJEV] += 1
-                    RI[RDI_CURRENT_JAC] = 1
-                    RI[RDI_LU_VALID] = 0
+                    code = _rd_jacobian(t, R, RI, oy, of, of1, otmp, oJ, nx, W, CF, CI, rhs_address)
+                    if code != 0:
+                        return code
             if not converged:
                 h_abs *= 0.5
                 RI[RDI_LU_VALID] = 0
@@ -472,7 +469,9 @@ def _rd_factor(h_abs, h_abs_old, error_norm, error_norm_old):
 @_small
 def _rd_kappa(W, CI):
     """kappa_1 of the free block from the last evaluation's M and Cholesky factor L (flexarm.plant.condition_number:
-    ||M_FF||_1 ||L^-T L^-1||_1, the drives' positive added inertias on the diagonal); 1e300 if not finite."""
+    ||M_FF||_1 ||L^-T L^-1||_1, the drives' positive added inertias on the diagonal); 1e300 if not finite.  A copy of the
+    kernel's EVENT_CONDITION code, which sits inline in _kernel_body: one shared helper would change the kernel's
+    own code, whose results are pinned bit for bit (benchmarks/result_identity.py)."""
     kappa = 1.0
     nf = CI[CI_NFREE]
     if nf > 0:

@@ -285,8 +285,10 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     ``strict_deflection``: :data:`AFTER_THE_RUN`) are not evaluated here: flexarm.validity.record.finalize makes them on
     the output samples (``evaluated_events=False``).
 
-    ``method`` is the SciPy method the caller asked for; the compiled path always integrates with DOP853
-    (see docs/performance.md) and records a different request as ``solver_stats["requested_method"]``.
+    ``method`` is the SciPy method the caller asked for: ``"Radau"`` integrates with the compiled Radau IIA
+    (:mod:`flexarm.compiled._radau`) when it can watch the run's events and the controller is continuous; every
+    other request, and a Radau run it cannot take, integrates with DOP853 (see docs/performance.md) and records
+    the request as ``solver_stats["requested_method"]``.
     ``progress(t, t_end)`` is called at t_end/:data:`PROGRESS_REPORTS` intervals of simulated time and whenever
     :data:`PROGRESS_SECONDS` of wall time passed since its last call; an exception it raises ends the run
     (e.g. a sweep's time limit).  ``step_control``: None (:data:`STEP_CONTROL`), ``"scipy"`` (SciPy's DOP853
