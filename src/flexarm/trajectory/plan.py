@@ -28,8 +28,11 @@ from .request import PlanRequest
 
 __all__ = ["Plan", "plan_motion", "PlanningFailed", "minimum_rigid_time"]
 
-#: Default collocation intervals per model kind.
-DEFAULT_INTERVALS = {"arm": 60, "two-mass": 40}
+#: Default collocation intervals per model kind.  The arm's 40 (degree 5): the fast case (n = 2) replayed by
+#: flexarm leaves 0.080 mm with the 0.1 mm bound (60 intervals: 0.067 mm, T 0.23 % shorter) and plans in 35 s CPU
+#: instead of 128 s (IPOPT's linear algebra grows with the grid, and the larger problem needed 359 iterations
+#: instead of 159); a plan the simulation does not confirm is planned again on twice the grid (plan_and_verify).
+DEFAULT_INTERVALS = {"arm": 40, "two-mass": 40}
 #: The weight of the squared effort changes of a plan with ramps (PlanRequest.smoothing 'auto').
 RAMP_SMOOTHING = 1e-2
 #: Intervals of the coarse plan that starts a fine one (:func:`plan_motion`).
@@ -92,6 +95,7 @@ class Plan:
     highest_frequency: float = 0.0
     notes: list = field(default_factory=list)
     degree: int = 3
+    rest_state: np.ndarray | None = None  # q at rest at the goal (the flexible coordinates' static equilibrium)
 
     @property
     def T(self) -> float:
@@ -175,6 +179,21 @@ class Plan:
             rows[-1, list(self.model.actuated)] = sol.u_hold
         return {"t": t, **{name: rows[:, k] for k, name in enumerate(self.model.inputs)}}
 
+    def state_table(self) -> dict | None:
+        """The planned motion of the coordinates the reference table does not give (the arm's flexible ones, m;
+        both masses of the two-mass model): ``t`` (s) and one column per coordinate at every grid and collocation
+        time, the last row (T) the goal's static equilibrium (where the plan ends, within its residual bound):
+        what a controller takes its error about for those coordinates (``feedforward.states``: the LQR's
+        bending, the two-mass servo's x1).  None when the reference gives every coordinate."""
+        rows = [i for i in range(self.model.dof) if i not in self.model.referenced]
+        if not rows or not self.model.feedback_replay:
+            return None
+        sol = self.solution
+        q = np.array(sol.q[:, rows], dtype=float)
+        if self.rest_state is not None:
+            q[-1] = np.asarray(self.rest_state, dtype=float)[rows]
+        return {"t": sol.t_points, **{self.model.coordinates[i]: q[:, k] for k, i in enumerate(rows)}}
+
     @property
     def effort_interpolation(self) -> str:
         return "linear" if self.solution.continuous_efforts else "previous"
@@ -188,7 +207,8 @@ class Plan:
         as the reference (``reference.profile = "table"``), the planned efforts as feed-forward, the limits it
         was planned for, no feedback (``controller.type = "open-loop"``; put a controller on top with
         ``controller.type = ...``), and the feedback of the shipped controllers acting on the tracking error
-        (servo and LQR proportional and rate terms on x − ref, no LQR feed-forward of its own)."""
+        (servo and LQR proportional and rate terms on x − ref, no LQR feed-forward of its own; the LQR's flexible
+        coordinates about the planned bending, ``feedforward.states``)."""
         folder = Path(folder).resolve()
         out = {}
         if self.model.kind == "arm":
@@ -201,6 +221,8 @@ class Plan:
             out["lqr.feedforward"] = False
         else:
             out["two_mass.reference_x1"] = float(self.goal["x1"])
+        if self.state_table() is not None:
+            out["feedforward.states"] = str(folder / "states.csv")
         out.update({"feedforward.table": str(folder / "efforts.csv"),
                     "feedforward.interpolation": self.effort_interpolation, "feedforward.start": 0.0,
                     "controller.type": "open-loop"})
@@ -276,6 +298,10 @@ class Plan:
         ref = self.reference_table()
         names = [k for k in ref if k != "t"]
         write_effort_table(paths["reference"], ref["t"], ref, names)
+        states = self.state_table()
+        if states is not None:
+            paths["states"] = folder / "states.csv"
+            write_effort_table(paths["states"], states["t"], states, [k for k in states if k != "t"])
         eff = self.effort_table()
         write_effort_table(paths["efforts"], eff["t"], eff, list(self.model.inputs))
         atomic_write_text(paths["json"], json.dumps(jsonable(self.to_dict()), indent=2) + "\n")
@@ -311,8 +337,11 @@ def minimum_rigid_time(distance: float, inertia: float, u_max: float, v_max: flo
     return 2.0 * math.sqrt(d / a)
 
 
-def plan_motion(config, request: PlanRequest | None = None, verbose: bool = False) -> Plan:
+def plan_motion(config, request: PlanRequest | None = None, verbose: bool = False, warm: "Plan | None" = None) -> Plan:
     """Plan the move ``request`` asks for on the arm (or two-mass model) of ``config``.
+
+    ``warm``: a plan of the same move (e.g. on a coarser grid, which the simulation did not confirm) to start
+    from instead of the ZVD-shaped S-curve: its states, accelerations and efforts interpolated onto the new grid.
 
     Raises
     ------
@@ -478,15 +507,12 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
         # of the iterations it needs from the S-curve
         from dataclasses import replace
 
-        from .warm_start import SolutionGuess
-
         coarse_mesh = graded_mesh(model, guess, COARSE_INTERVALS) if mesh is not None else None
         coarse = solve(model, replace(setup, intervals=COARSE_INTERVALS, degree=3, mesh=coarse_mesh))
         if coarse.status in SOLVED:
-            # near a solution: a small barrier parameter keeps IPOPT from pushing the start away from the bounds
-            setup = replace(setup, guess=SolutionGuess(coarse), options={**setup.options, "ipopt.mu_init": 1e-5,
-                                                                         "ipopt.bound_push": 1e-6,
-                                                                         "ipopt.bound_frac": 1e-6})
+            setup = _started_from(setup, coarse)
+    if warm is not None and coarse is None:
+        setup = _started_from(setup, warm.solution)
     solution = solve(model, setup)
     if coarse is not None:
         solution.cpu_time_s += coarse.cpu_time_s
@@ -499,12 +525,24 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
     plan = Plan(config=config, request=request, model=model, solution=solution, limits=limits, rate_limits=rates,
                 goal=goal, lower_bound_s=lower, warm_start_s=float(warm_s),
                 shaped_frequency=omega, residual_bound=request.residual, tip_gain=tip_gain, highest_frequency=omega_max, degree=degree,
+                rest_state=q_goal,
                 notes=[f"effort rate limits of {', '.join(auto_rates)} set automatically (a full swing over "
                        f"{SWING_FRACTION:g} of the rigid bound): the grid does not resolve the fastest flexible mode "
                        f"({omega_max:.4g} rad/s)"] if auto_rates else [])
     if not plan.success:
         raise PlanningFailed(plan.failure_message(), plan)
     return plan
+
+
+def _started_from(setup, solution):
+    """``setup`` started from a solved plan of the same move (another grid) instead of the S-curve."""
+    from dataclasses import replace
+
+    from .warm_start import SolutionGuess
+
+    # near a solution: a small barrier parameter keeps IPOPT from pushing the start away from the bounds
+    return replace(setup, guess=SolutionGuess(solution), options={
+        **setup.options, "ipopt.mu_init": 1e-5, "ipopt.bound_push": 1e-6, "ipopt.bound_frac": 1e-6})
 
 
 def graded_mesh(model, guess, intervals: int, floor: float = 0.3, samples: int = 41) -> np.ndarray:
