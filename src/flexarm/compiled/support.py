@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from ..errors import ParameterError
 from . import _layout
+from ._radau import RADAU, radau_events_reason, radau_unsupported_reason
 from .build import numba_available
 from .packing import (
     MOTION_KINDS,
@@ -34,7 +35,8 @@ def unsupported_reason(plant, controller, events: bool = True) -> str | None:
     if not numba_available():
         return "numba is not installed (pip install numba)"
     if getattr(plant, "kernel_equations", None) is None:  # the plant says whether the kernel may compile it
-        return f"plant {type(plant).__name__} is not the flexible arm (FlexibleArm)"
+        return (f"plant {type(plant).__name__} offers no equations the kernel compiles (kernel_equations: "
+                "the arm's and the two-mass model's classes do, a subclass only if it says so)")
     if plant.dof > 3 + 2 * MAX_MODES:
         if not getattr(plant.model, "n1", 0):  # beam 2's modes alone (case 2)
             return f"modes.n = {plant.n} > {MAX_MODES}: compiling the equations would take too long"
@@ -60,8 +62,10 @@ def unsupported_reason(plant, controller, events: bool = True) -> str | None:
     if linear is None:
         return (f"controller {type(controller).__name__} is neither a LinearController nor the report's "
                 "IntegralStateFeedback servo")
-    if len(linear.input_names) != 3:
-        return f"controller drives {len(linear.input_names)} inputs; the arm has 3 (F_c, T_c_theta, T_c_phi)"
+    plant_inputs = tuple(getattr(plant, "input_names", ()))
+    if len(linear.input_names) != len(plant_inputs):
+        return (f"controller drives {len(linear.input_names)} inputs; the plant has {len(plant_inputs)} "
+                f"({', '.join(plant_inputs)})")
     packers = sensor_packers()
     # a sampled controller reads its sensors only at the sample instants, in Python (controller.update): the
     # kernel holds z between them and needs no sensor code
@@ -182,6 +186,15 @@ def run_path(requested: str, method: str, plant, controller) -> tuple[str, str |
         for ``requested = "compiled"`` when numba cannot be imported.
     """
     backend, reason = select_backend(requested, plant, controller)
-    if backend == "compiled" and method != "DOP853":
+    if backend == "compiled" and method != "DOP853" and not (method == RADAU and radau_runs(plant, controller)):
         return "compiled-rhs", reason
     return backend, reason
+
+
+def radau_runs(plant, controller) -> bool:
+    """Whether a compiled closed loop asked for ``solver.method = "Radau"`` runs on the kernel's Radau IIA part
+    (flexarm.compiled._radau): a continuous controller, and witnesses the part evaluates for every event the plant
+    and controller declare (the validity events are linear or the condition number)."""
+    if radau_unsupported_reason(controller) is not None:
+        return False
+    return radau_events_reason(declared_events(plant) + declared_events(controller)) is None
