@@ -197,6 +197,7 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
     dynamic = CI[CI_DYNAMIC] != 0
     oad = CI[CI_W_ADDED]
     negative = False  # a drive adds a negative inertia (a back-driven self-locking screw): LU solve below
+    # <extended>
     if dynamic:  # FlexibleArm._partition of the drives' equations now: free and driven coordinates, ascending
         ia, fa = CI[CI_I_AXES], CI[CI_F_AXES]
         ofree, odriven = CI[CI_I_FREE], CI[CI_I_DRIVEN]
@@ -219,6 +220,7 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
                 nf += 1
         CI[CI_NFREE] = nf
         CI[CI_NDRIVEN] = nd
+    # </extended>
     nx, nz, nu, nw = CI[CI_NX], CI[CI_NZ], CI[CI_NU], CI[CI_NW]
     oqdd, om, oh, ob, oL = CI[CI_W_QDD], CI[CI_W_M], CI[CI_W_H], CI[CI_W_B], CI[CI_W_L]
     nf, nd, ofree, odriven = CI[CI_NFREE], CI[CI_NDRIVEN], CI[CI_I_FREE], CI[CI_I_DRIVEN]
@@ -367,6 +369,7 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
             ra, fra = ia + a * AXIS_REC, fa + a * AXIS_FREC
             ca = CI[ra]
             kind = CI[ra + 2]
+            # <extended>
             if dynamic and (CF[fra + 6] != 0.0 or (kind == DRIVE_FRICTION and CF[fra + 4] == LOCK_LOCKED)):
                 # held at rest: by a rigid end stop (flexarm.elements.contact._HoldOnStop) or a stuck friction
                 # screw (driven, q̈ = 0, rate 0)
@@ -376,12 +379,15 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
                 po = CI[ra + 5]
                 W[oad + ca] = CF[po + 2] / (CF[po] if CF[fra + 4] == SLIDE_FORWARD else CF[po + 1])
             elif kind == DRIVE_LEADSCREW:
+            #| if kind == DRIVE_LEADSCREW:
+            # </extended>
                 ua = W[ousat + CI[ra + 1]]
                 if _screw_held(ua, W[oX + dof + ca], CF, fra):
                     W[dest + ca] = 0.0  # self-locking: the screw does not turn without input
                 else:
                     v = W[oX + CI[ra + 6]]
                     W[oqdd + ca] = ua / (CF[fra + 1] + CF[fra + 2] * v + CF[fra + 3] * v * v)
+            # <extended>
             elif kind == DRIVE_PRESCRIBED:
                 # acceleration (m/s^2 or rad/s^2) of the prescribed motion of flexarm.motion
                 mk, mcount, mo = CI[ra + 3], CI[ra + 4], CI[ra + 5]
@@ -401,12 +407,14 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
                         sm = min(max(t_eval / T_s, 0.0), 1.0)
                         acc = (en - st) / T_s**2 * 60.0 * sm * (1.0 - sm) * (1.0 - 2.0 * sm)
                 W[oqdd + ca] = acc
+            # </extended>
         # ------------------------------------------------------------ plant: the equations
         op = CI[CI_F_P]
         _equations(W, oX, CF, op, W, (om, oh), CF, CI[CI_F_FW])  # M into W[om:], f = h + Σ w_j G_j into W[oh:]
         oin = CI[CI_I_INPUTS]
         for kk in range(nu):
             target = CI[oin + kk]
+            # <extended>
             if target >= 0:
                 W[oh + target] += W[ousat + kk]
             else:  # the axis record -1 - target is a friction screw's: sliding, the force clip(u) / g_s on its axis
@@ -420,6 +428,8 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
                     if CF[po + 3] < uk:
                         uk = CF[po + 3]
                     W[oh + CI[ra]] += uk / (CF[po] if state == SLIDE_FORWARD else CF[po + 1])
+            #| W[oh + target] += W[ousat + kk]
+            # </extended>
         # the reference's order: M finite, then f finite, then the positive-definiteness test
         for i in range(dof * dof):
             if not _math.isfinite(W[om + i]):
@@ -428,6 +438,7 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
         # ------------------------------------------------------------ plant: the force elements
         # FlexibleArm.solve: applied = the sum of the elements' generalized forces (in their order), f += applied,
         # and a driven axis that is not held moves by its mobility x applied (the leadscrew: 1 / its inertia).
+        # <extended>
         iel = CI[CI_I_ELEMENTS]
         if code == RHS_OK and CI[iel] > 0:  # after the M check, before the f check (as FlexibleArm.solve)
             oap, oes = CI[CI_W_APPLIED], CI[CI_W_ELEMENT]
@@ -464,6 +475,7 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
                         W[ousat + CI[ra + 1]], W[oX + dof + ca], CF, fra):
                     v = W[oX + CI[ra + 6]]
                     W[oqdd + ca] += (1.0 / (CF[fra + 1] + CF[fra + 2] * v + CF[fra + 3] * v * v)) * W[oap + ca]
+        # </extended>
         if code == RHS_OK:
             for i in range(dof):
                 if not _math.isfinite(W[oh + i]):
@@ -484,6 +496,7 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
             fi = om + CI[ofree + i] * dof
             for j in range(i + 1):
                 W[oL + i * nf + j] = W[fi + CI[ofree + j]]
+        # <extended>
         if dynamic:  # the drives' added inertias on the diagonal (FlexibleArm.solve), positive ones in the test
             for i in range(nf):
                 added = W[oad + CI[ofree + i]]
@@ -491,6 +504,7 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
                     negative = True
             for i in range(nf if not negative else 0):
                 W[oL + i * nf + i] += W[oad + CI[ofree + i]]
+        # </extended>
         dmin = _np.inf
         dmax = 0.0
         for j in range(nf if code == RHS_OK else 0):
@@ -513,6 +527,7 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
                 W[oi + j] = sm / dj
         if code == RHS_OK and nf > 0 and dmin <= CF[CF_PIVOT_RATIO] * dmax:
             code = RHS_SINGULAR
+    # <extended>
     if code == RHS_OK and negative:
         # FlexibleArm.solve with a negative added inertia: the arm's own block passed the test above; the block
         # with the drive's equation is solved by Gaussian elimination with partial pivoting (LAPACK's dgesv)
@@ -548,6 +563,8 @@ def _rhs_body(controller_only, t_eval, oX, dest, W, CF, CI):
                 sm -= W[olu + i * nf + j] * W[ob + j]
             W[ob + i] = sm / W[olu + i * nf + i]
     elif code == RHS_OK:
+    #| if code == RHS_OK:
+    # </extended>
         for i in range(nf):  # forward substitution L y = b
             sm = W[ob + i]
             for kk in range(i):
@@ -843,12 +860,14 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
     # is undone (z from y_old, the counters, samples and step size saved before it) and the step ends as it would
     # have, K[12] evaluated, its interpolant, ADV_ATTENTION.
     lazy_last = updates
+    # <extended>
     for ev in range(CI[iev] if updates else 0):
         rec = iev + 1 + ev * EVENT_REC
         e_kind = CI[rec]
         if (e_kind == EVENT_FRICTION_BRANCH or e_kind == EVENT_FRICTION_BREAKAWAY
                 or (e_kind == EVENT_AFFINE and CI[CI[rec + 2]] < CI[rec + 1])):
             lazy_last = False
+    # </extended>
     pending_last = False  # the accepted step's K[12] (and so W[of]) is not evaluated yet
     skip = False
     deferred = False  # F(t_k) after an update of a pending step: the condition witnesses are still to be read
@@ -923,6 +942,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                             for c in range(nnz):
                                 g += CF[ofw + c] * W[oy + CI[oi + c]]
                             g = g - CF[ofw + nnz]
+                        # <extended>
                         elif e_kind == EVENT_AFFINE:  # sum w x + sum v xdot - constant while active
                             if CF[ofw] != 0.0:
                                 nxw = CI[oi]
@@ -990,6 +1010,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                                 g = uk - lo if CI[oi + 1] == 0 else hi - uk
                                 if g == 0.0:
                                     g = 5e-324  # the edge belongs to the closed cone (friction_events.ON_EDGE)
+                        # </extended>
                         else:  # EVENT_CONDITION: kappa_1 of the free block at the state, from its evaluation:
                             # M in W[om:], its Cholesky factor L in W[oL:], as flexarm.plant.condition_number
                             # (||M_FF||_1 ||L^-T L^-1||_1; the drives' positive added inertias on the diagonal)
@@ -1040,6 +1061,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                         return ADV_JUMP
                     task = 7
                     continue
+                # <extended>
                 if deferred_pass:
                     deferred_pass = False
                     oprobe = CI[CI_W_PROBE]
@@ -1063,6 +1085,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                     t_new = W[W_T]
                     task, row, dest, base, t_base, h_eval = 4, n_stages, oK + n_stages * nx, oyo, t, h
                     continue
+                # </extended>
                 if not attention and t_new < t_end:  # a step cut short by the segment's end does not count
                     IW[IW_SMALL] = IW[IW_SMALL] + 1 if h < min_step_collapse else 0
                 filled = IW[IW_FILLED]
@@ -1087,6 +1110,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                     return ADV_COLLAPSE
                 if t >= t_end and not (updates and t_end < t_final):
                     return ADV_FINISHED
+                # <extended>
                 if t >= t_end:
                     # ---------------------------------------------------- a sampled controller's update at t_k
                     # flexarm.integration.HybridIntegration._update_controller: z <- update(t_k, q, q̇, z, q̈)
@@ -1124,6 +1148,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                     task, row, dest, base, t_base, h_eval = 0, 0, oprobe if deferred else oK, oy, t, 0.0
                     reread = True
                     continue
+                # </extended>
                 if t >= t_arg:
                     return ADV_CHUNK
                 if IW[IW_NFEV] - nfev0 >= n_arg:
@@ -1197,12 +1222,14 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
             IW[IW_FAIL_TASK] = task
             return code
         if task == 0:  # F(t0, y0) is in K[0]
+            # <extended>
             if deferred:  # (in the probe) the condition witnesses of the step before the update first
                 deferred = False
                 deferred_pass = True
                 attention = False
                 task = 5
                 continue
+            # </extended>
             for i in range(nx):
                 W[of + i] = W[oK + i]
             task = 6 if reread else 7  # (the signs after an update), then the initial step

@@ -249,15 +249,67 @@ def _toolchain() -> str:
             f"{platform.machine()}|{target_cpu()}|O{sorted(OPTIMISATION_LEVEL.items())}|{sorted(VECTORIZE.items())}")
 
 
-def assemble(eom_text: str, what: str) -> tuple[str, str]:
+#: The template's feature groups: code that only some runs need, kept in a kernel only when its run needs it
+#: (the lines between ``# <name>`` and ``# </name>``; ``#| code`` lines are the code of a kernel without it).
+#: "extended": event witnesses other than the validity checks' (linear, condition), a sampled controller's
+#: updates in the kernel, friction screws, rigid stops, prescribed motions, a partition that follows the drives'
+#: modes, negative added inertia, force elements.  A kernel without it (the report's loops: the base run) compiles
+#: ~40 % less code; flexarm.compiled.loop.required_features says which a run needs.
+FEATURES = ("extended",)
+#: Every feature: the kernel a run gets when it is not asked which it needs, and the one whose text its parts
+#: (PARTS: modal damping, Radau, the batched advance) are built from (one build of a part serves every variant).
+ALL_FEATURES = frozenset(FEATURES)
+
+
+def select_features(template: str, features) -> str:
+    """The template text with the feature groups ``features`` kept and the others taken out (see FEATURES): a
+    line ``# <name>`` begins group ``name``, ``# </name>`` ends it; a line ``#| code`` stands for ``code`` in a
+    kernel without the group it is in front of (``#| `` removed, the indentation kept) and is dropped otherwise.
+    Marker lines are dropped, so the text with every feature is the template's code, line for line."""
+    unknown = set(features) - ALL_FEATURES
+    if unknown:
+        raise ValueError(f"kernel features {sorted(unknown)}: known are {list(FEATURES)}")
+    out, stack = [], []
+    for line in template.splitlines(keepends=True):
+        stripped = line.strip()
+        if stripped.startswith("# <") and stripped.endswith(">") and stripped[3:-1].strip("/") in ALL_FEATURES:
+            name = stripped[3:-1]
+            if name.startswith("/"):
+                if not stack or stack[-1] != name[1:]:
+                    raise ValueError(f"kernel template: {stripped!r} closes no open group")
+                stack.pop()
+            else:
+                stack.append(name)
+            continue
+        kept = all(name in features for name in stack)
+        if stripped.startswith("#| ") or stripped == "#|":
+            # the alternative of a group that is left out: the code of a kernel without the groups around it
+            if not all(name in features for name in stack[:-1]) or stack[-1:] and stack[-1] in features:
+                continue
+            if not stack:
+                raise ValueError("kernel template: a '#| ' line outside a feature group")
+            indent = line[: len(line) - len(line.lstrip())]
+            out.append(indent + line.lstrip()[3:])
+            continue
+        if kept:
+            out.append(line)
+    if stack:
+        raise ValueError(f"kernel template: feature group {stack[-1]!r} is not closed")
+    return "".join(out)
+
+
+def assemble(eom_text: str, what: str, features=ALL_FEATURES) -> tuple[str, str]:
     """(module text, digest) of the compiled closed loop for the generated equations ``eom_text`` (``what``:
-    :func:`describe_equations`)."""
-    kernel_text = TEMPLATE.read_text(encoding="utf-8") + "".join(
+    :func:`describe_equations`) with the template's feature groups ``features`` (FEATURES); the features are
+    part of the text (FEATURES in its header), so of the digest."""
+    features = frozenset(features)
+    kernel_text = select_features(TEMPLATE.read_text(encoding="utf-8"), features) + "".join(
         f"\n\n# {'-' * 70} appended: flexarm/compiled/{p.name}\n" + p.read_text(encoding="utf-8") for p in APPENDED)
     header = (
         f"# Compiled closed loop for {what}, ASSEMBLED by flexarm.compiled.build; do not edit.\n"
         "# EOM_SOURCE: the generated equations, verbatim (emitted as LLVM IR by flexarm.compiled._intrinsics).\n"
         f"EOM_SOURCE = {eom_text!r}\n"
+        f"FEATURES = {tuple(sorted(features))!r}  # the template's feature groups this kernel has\n"
         f"DOF = {_dof_of(eom_text)}\n"
         f"ELASTIC_ROW = {_elastic_row_of(eom_text)}  # row of generalized_forces that is the elastic force (-1: none)\n\n"
     )
@@ -363,13 +415,18 @@ class Kernel:
     The layout constants of :mod:`flexarm.compiled._layout` are attributes too (``k.CI_NX``, ``k.MODE_RHS``).
     """
 
-    def __init__(self, addresses: dict, path: Path, built_s: float, load_s: float, text: str = "", what: str = ""):
+    def __init__(self, addresses: dict, path: Path, built_s: float, load_s: float, text: str = "", what: str = "",
+                 features=ALL_FEATURES, part_source: tuple | None = None):
         self.kernel = _PROTOTYPES["kernel"](addresses["kernel"])
         self.rhs_address = int(addresses["rhs"])
         self.path = path
         self.built_s = built_s
         self.load_s = load_s
+        #: The template's feature groups this kernel has (:data:`FEATURES`).
+        self.features = frozenset(features)
         self._text, self._what = text, what
+        # (path, text) of the kernel with every feature: the parts are built from it, once for every variant
+        self._part_source = part_source or (path, text)
         self._parts = {}
 
     def part(self, name: str) -> int:
@@ -379,11 +436,12 @@ class Kernel:
         if name not in self._parts:
             if name not in (*_layout.ELEMENT_PARTS.values(), *_layout.OTHER_PARTS):
                 raise ValueError(f"no kernel part {name!r}")
-            path = self.path.with_name(f"{self.path.stem}+{name}{self.path.suffix}")
+            source, text = self._part_source
+            path = source.with_name(f"{source.stem}+{name}{source.suffix}")
             message = (f"flexarm: compiling the {name.replace('_', ' ')} part of the closed loop for {self._what} "
                        f"with numba (first run that uses it; about {PART_ESTIMATE_S.get(name, 2.0):.0f} s of CPU, "
                        "once; {where})")
-            addresses, built, loaded, _ = _load_or_build(path, self.path, self._text, message, (name,))
+            addresses, built, loaded, _ = _load_or_build(path, source, text, message, (name,))
             self.built_s += built
             self.load_s += loaded
             self._parts[name] = int(addresses[name])
@@ -405,9 +463,10 @@ def _record_path(path: Path) -> Path:
     return path.with_suffix(".json")
 
 
-def is_cached(eom: ModuleType) -> bool:
-    """Whether the artefact cache holds the machine code of the kernel for ``eom`` (no build needed)."""
-    _, digest = assemble(Path(eom.__file__).read_text(encoding="utf-8"), describe_equations(eom))
+def is_cached(eom: ModuleType, features=ALL_FEATURES) -> bool:
+    """Whether the artefact cache holds the machine code of the kernel for ``eom`` with the template's feature
+    groups ``features`` (no build needed)."""
+    _, digest = assemble(Path(eom.__file__).read_text(encoding="utf-8"), describe_equations(eom), features)
     return _record_path(cache_dir() / f"closed_loop_{Path(eom.__file__).stem}_{digest}.py").is_file()
 
 
@@ -445,12 +504,13 @@ def describe_equations(eom) -> str:
     return f"n = {getattr(eom, 'N_MODES', '?')} modes"
 
 
-def kernel_for(eom: ModuleType) -> Kernel:
+def kernel_for(eom: ModuleType, features=ALL_FEATURES) -> Kernel:
     """The loaded compiled closed loop for the generated equations module ``eom`` (any model whose generated
     module has the functions mass_matrix, inertial_forces, generalized_forces, energies and the constants DOF,
-    PARAMETERS, FORCE_TERMS, ENERGY_TERMS, e.g. case 1's): loaded from the artefact cache, or built once and
-    cached.  One kernel per generated file and process (the modules may be imported more than once)."""
-    return _kernel_from_file(str(Path(eom.__file__).resolve()), describe_equations(eom))
+    PARAMETERS, FORCE_TERMS, ENERGY_TERMS, e.g. case 1's) with the template's feature groups ``features``
+    (:data:`FEATURES`; default all): loaded from the artefact cache, or built once and cached.  One kernel per
+    generated file, features and process (the modules may be imported more than once)."""
+    return _kernel_from_file(str(Path(eom.__file__).resolve()), describe_equations(eom), frozenset(features))
 
 
 #: Kernels this process loaded from the artefact cache and built (a sweep's workers must build none).
@@ -502,17 +562,19 @@ def install_artefacts(files) -> int:
 
 
 @cache
-def _kernel_from_file(eom_path: str, what: str) -> Kernel:
+def _kernel_from_file(eom_path: str, what: str, features=ALL_FEATURES) -> Kernel:
     eom_file = Path(eom_path)
     eom_text = eom_file.read_text(encoding="utf-8")
     size_kb = len(eom_text) / 1000
-    text, digest = assemble(eom_text, what)
+    text, digest = assemble(eom_text, what, features)
     path = cache_dir() / f"closed_loop_{eom_file.stem}_{digest}.py"
+    full_text, full_digest = (text, digest) if features == ALL_FEATURES else assemble(eom_text, what)
     seconds = BUILD_ESTIMATE_S[0] + BUILD_ESTIMATE_S[1] * size_kb
     message = (f"flexarm: compiling the closed loop for {what} with numba (first use of this model, numba version "
                f"and CPU; about {seconds:.0f} s of CPU, once; {{where}})")
     addresses, built, loaded, path = _load_or_build(path, path, text, message, ("rhs", "kernel"))
-    return Kernel(addresses, path, built, loaded, text, what)
+    full_path = path.with_name(f"closed_loop_{eom_file.stem}_{full_digest}.py")
+    return Kernel(addresses, path, built, loaded, text, what, features, (full_path, full_text))
 
 
 def _load_or_build(artefacts: Path, source: Path, text: str, message: str, names):
@@ -601,8 +663,14 @@ def _build_and_cache(artefacts: Path, source: Path, text: str, message: str, nam
 def current_kernel_stems() -> dict:
     """``{eom stem: artefact stem}`` of the kernels this installation would load, for every generated
     equations module it has (shipped, or generated into the cache): ``closed_loop_<eom>_<digest>`` with the
-    digest of today's template, toolchain and CPU (computed from the modules' text; nothing is imported)."""
+    digest of today's template, toolchain and CPU (computed from the modules' text; nothing is imported), the
+    kernel with every feature; the variants with fewer (:data:`FEATURES`) under ``<eom stem>/<features>``
+    (``eom_n2/-`` for none)."""
+    from itertools import combinations
+
     from ..provenance import version_folder
+
+    variants = [frozenset(c) for k in range(len(FEATURES)) for c in combinations(FEATURES, k)]
 
     folders = [Path(__file__).resolve().parents[1] / "generated", version_folder()]
     out = {}
@@ -612,10 +680,14 @@ def current_kernel_stems() -> dict:
                 continue
             text = f.read_text(encoding="utf-8")
             try:
-                _, digest = assemble(text, describe_equations(_module_constants(text)))
+                what = describe_equations(_module_constants(text))
+                _, digest = assemble(text, what)
+                fewer = {"+".join(sorted(v)) or "-": assemble(text, what, v)[1] for v in variants}
             except (ValueError, AttributeError):  # a damaged generated file: its kernels are not this installation's
                 continue
             out[f.stem] = f"closed_loop_{f.stem}_{digest}"
+            for name, d in fewer.items():
+                out[f"{f.stem}/{name}"] = f"closed_loop_{f.stem}_{d}"
     return out
 
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from . import _dop853 as _dop
 from . import _layout
-from .build import kernel_for
+from .build import ALL_FEATURES, kernel_for
 from .packing import (
     MODAL_EVENTS,
     MOTION_KINDS,
@@ -144,6 +144,25 @@ def _plant_tables(plant):
     }
 
 
+#: The event witnesses every kernel evaluates (the validity checks': linear forms, the condition limit); the
+#: others are the template's "extended" feature group (flexarm.compiled.build.FEATURES).
+BASIC_EVENTS = (_layout.EVENT_LINEAR, _layout.EVENT_CONDITION)
+#: The drive kinds every kernel has; the others (friction screws, prescribed motions) are "extended".
+BASIC_DRIVES = (_layout.DRIVE_LEADSCREW, _layout.DRIVE_FREE)
+
+
+def required_features(plant_tables: dict, sampled: bool, n_elements: int, event_codes=()) -> frozenset:
+    """The template's feature groups (flexarm.compiled.build.FEATURES) a closed loop needs: "extended" for a
+    sampled controller, a partition that follows the drives' modes, a drive kind beyond BASIC_DRIVES, a force
+    element, or an event witness beyond BASIC_EVENTS; none for the report's loops (the base run), whose kernel
+    then compiles ~40 % less code (its first build: ~half the CPU time).  The code left out is code those runs
+    never execute, so they compute the same bits with either kernel."""
+    extended = (sampled or bool(plant_tables["dynamic"]) or n_elements > 0
+                or any(a["kind"] not in BASIC_DRIVES for a in plant_tables["axes"])
+                or any(code not in BASIC_EVENTS for code in event_codes))
+    return frozenset({"extended"}) if extended else frozenset()
+
+
 def _tip_rows(plant):
     """The tip deflections (V, W) as sums coefficient x coordinate, the rows of the model's
     ``tip_deflection_matrix()``, when the tip is linear in q (case 2: Φ_i(1) q1_i and Φ_i(1) q2_i); None when it
@@ -186,10 +205,11 @@ class CompiledLoop:
         if reason is not None:
             raise ValueError(f"cannot compile this closed loop: {reason}")
         t0 = _time.perf_counter()
-        self.kernel = kernel_for(plant.kernel_equations)
         self.plant = plant
         self.controller = controller
         self.linear = linear_form(controller)
+        self._kernel = None
+        self._kernel_s = 0.0  # seconds spent loading (or building) kernels after __init__
         self.dof = plant.dof
         self.n_states = 2 * plant.dof + controller.n_states
         self.nx = self.n_states
@@ -205,8 +225,31 @@ class CompiledLoop:
             x = np.zeros(self.n_states)
             x[0] = 1.0
             self.rhs(0.0, x)
-        #: Seconds spent importing and (on first use) compiling or loading the machine code.
-        self.load_time_s = _time.perf_counter() - t0
+        self._setup_s = _time.perf_counter() - t0 - self._kernel_s
+
+    @property
+    def load_time_s(self) -> float:
+        """Seconds spent importing and (on first use) compiling or loading the machine code."""
+        return self._setup_s + self._kernel_s
+
+    @property
+    def kernel(self):
+        """The loaded kernel (flexarm.compiled.build.Kernel) with the feature groups this closed loop needs
+        (:func:`required_features`; its events count from :meth:`set_events` on): take it after set_events."""
+        if self._kernel is None:
+            self._use_kernel(self._features())
+        return self._kernel
+
+    def _features(self, event_codes=()) -> frozenset:
+        return required_features(_plant_tables(self.plant), self.linear is not None and self.linear.sample_time
+                                 is not None, len(self.plant.force_elements), event_codes)
+
+    def _use_kernel(self, features) -> None:
+        """Load (or build) the kernel with at least ``features`` (a kernel has either none or all of them: two
+        variants per model, few builds for a test suite)."""
+        t0 = _time.perf_counter()
+        self._kernel = kernel_for(self.plant.kernel_equations, features and ALL_FEATURES)
+        self._kernel_s += _time.perf_counter() - t0
 
     # ------------------------------------------------------------------ configuration
     def set_events(self, events) -> None:
@@ -215,6 +258,9 @@ class CompiledLoop:
         packed = [kernel_event(e) for e in events]
         if any(p is None for p in packed):
             raise ValueError(f"cannot compile this closed loop: {events_unsupported_reason(events)}")
+        needed = self._features([code for code, _, _ in packed])
+        if self._kernel is None or not needed <= self._kernel.features:
+            self._use_kernel(needed)
         self._build_tables(packed, list(events))
         # raw data pointers of the kernel's arrays (they are not reallocated until the next set_events)
         self._args = (self.W.ctypes.data, self.IW.ctypes.data, self.CF.ctypes.data, self.CI.ctypes.data)
