@@ -61,6 +61,13 @@
 #   Python (flexarm.integration.HybridIntegration) locates and handles the crossing on the dense output
 #   (MODE_DENSE).  Returns happen only at step boundaries, so the steps do not change.
 # - A new mode or scalar: a MODE_* / CI_* / CF_* / W_* / IW_* name in _layout.py (pure Python, shared with loop.py).
+# - Code that only some runs execute (a new event kind, drive kind, element, a sampled controller's path) goes
+#   inside a feature group, ``# <extended>`` ... ``# </extended>`` (lines of their own, any indentation; a line
+#   ``#| code`` in the group is the code of a kernel without it, e.g. the ``if`` that opens a chain whose first
+#   branches are left out), and flexarm.compiled.loop.required_features says which runs need the group: a kernel
+#   without it (the base run's) does not compile that code (flexarm.compiled.build.select_features; FEATURES in
+#   the assembled header, so in the digest).  The raw template stays valid Python with every group (the FMU's C
+#   translator reads it); tests/test_compiled_features.py checks both texts and that each group is needed.
 # (EOM_SOURCE and DOF are defined by the header flexarm.compiled.build writes before this text.)
 import math as _math
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from . import _dop853 as _dop
 from . import _layout
-from .build import ALL_FEATURES, kernel_for
+from .build import ALL_FEATURES, Kernel, kernel_for
 from .packing import (
     MODAL_EVENTS,
     MOTION_KINDS,
@@ -208,7 +208,7 @@ class CompiledLoop:
         self.plant = plant
         self.controller = controller
         self.linear = linear_form(controller)
-        self._kernel = None
+        self._kernel: Kernel | None = None
         self._kernel_s = 0.0  # seconds spent loading (or building) kernels after __init__
         self.dof = plant.dof
         self.n_states = 2 * plant.dof + controller.n_states
