@@ -36,7 +36,7 @@ def test_the_lean_kernel_is_valid_python_without_the_extended_code():
     tree = ast.parse(lean)
     names = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
     for gone in ("EVENT_IMPACT", "EVENT_FRICTION_BREAKAWAY", "EVENT_SCREW_STOP", "DRIVE_FRICTION", "DRIVE_PRESCRIBED",
-                 "ELEMENT_END_STOP", "CI_DELAY", "deferred_pass"):
+                 "ELEMENT_END_STOP", "CI_DELAY", "CF_SAMPLE_TIME"):
         assert gone not in names, gone
     for kept in ("EVENT_CONDITION", "DRIVE_LEADSCREW", "RHS_SINGULAR", "MODE_DENSE"):
         assert kept in names, kept
