@@ -26,6 +26,15 @@ K = the LQR's gains (``[lqr]``), the estimator fed the *saturated* input (its K_
 integrators with back-calculation anti-windup.  The estimate starts at the encoders' reading with the beam
 undeflected and at rest (its error then decays with the filter's poles); the integrators start as the LQR's
 (``lqr.proportional_on_*``).
+
+On a planned move (``flexarm plan``: ``feedforward.table`` and ``feedforward.states``) the filter estimates the
+error about the plan instead, x̂ ≈ x − x_plan(t) with x_plan = (the planned joints, the planned bending, their
+rates): x̂̇ = A x̂ + B (sat(u) − u_ff) + L (y − y_plan(t) − C_y x̂), u = −K_x x̂ − K_z z + u_ff, y_plan the sensors'
+reading along the plan (:func:`planned_measurements`).  The plan's efforts u_ff are the input that moves the arm
+along x_plan, so the filter's prediction is x_plan + x̂ and its linear model, the goal's, acts on the small error
+only.  About the goal — the beam regulated to the goal's shape, and the big move predicted by the goal's linear
+model from sat(u) without the efforts that bend the beam — the LQG fought the plan (the fast case, n = 1 on 24
+intervals: 9.8 mm of residual tip vibration; docs/planning.md).
 """
 
 from __future__ import annotations
@@ -35,7 +44,9 @@ import numpy as np
 from scipy import linalg
 
 from ..errors import ParameterError
-from ..references.base import ReferenceSignal
+from ..references.base import ReferenceSignal, StackedReference
+from ..references.efforts import state_signal_from_config
+from ..references.profiles import PPolyReference, table_ppolys
 from ..sensors import JointEncoders, RootStrainGauges
 from .implementation import implement
 from ..controllers.linear import LinearController
@@ -187,8 +198,33 @@ def kalman_design(config, sample_time: float | None = None, plant=None) -> Kalma
     return KalmanDesign(np.asarray(L), np.asarray(poles), C, y_goal, sensors, names, modes, A, B, sample_time)
 
 
-def lqg_block(config, plant, reference: ReferenceSignal, sample_time=None) -> tuple[LinearController, object]:
-    """(the LQG as a LinearController, its LQR design) for ``reference`` (discrete for a sample time)."""
+def planned_measurements(plant, sensors, reference: ReferenceSignal, planned) -> PPolyReference:
+    """What ``sensors`` read along the planned motion: the rigid axes' ``reference`` and the flexible
+    coordinates' ``planned`` = (names, signal) (:func:`flexarm.references.efforts.state_signal_from_config`), the
+    others at 0; one axis per channel (the encoders': the reference itself; the root strains: a not-a-knot cubic
+    spline through their values at the planned signal's breakpoints, held outside).  Rates are not measured."""
+    names, signal = planned
+    labels = list(plant.coordinate_labels)
+    # the table's rows: the breakpoints inside the hold pieces (one second before the first row, after the last)
+    t = np.unique(np.concatenate([pp.x[1:-1] for pp in signal.to_ppoly()]))
+    q = np.zeros((plant.dof, t.size))
+    q[:3] = np.array([reference.position(tk) for tk in t]).T
+    q[[labels.index(n) for n in names]] = np.array([signal.position(tk) for tk in t]).T
+    qd = np.zeros_like(q)
+    channels = [c for sensor in sensors for c in sensor.channels]
+    values = np.vstack([sensor.measure(0.0, q, qd) for sensor in sensors])
+    ppolys = [table_ppolys(t, values[k], "cubic", axis=f"planned {c}", cubic_ends="not-a-knot")
+              for k, c in enumerate(channels)]
+    return PPolyReference(ppolys, {"type": "planned measurements", "channels": channels, "points": int(t.size)})
+
+
+def lqg_block(config, plant, reference: ReferenceSignal, sample_time=None,
+              planned=((), None)) -> tuple[LinearController, object]:
+    """(the LQG as a LinearController, its LQR design) for ``reference`` (discrete for a sample time).
+
+    ``planned``: (names, signal) of the planned motion of flexible coordinates
+    (:func:`flexarm.references.efforts.state_signal_from_config`): the filter then estimates the error about the
+    plan (module docstring), not the state about the goal."""
     dplant = design_plant(config)
     reg = lqr_design(config, sample_time=sample_time, plant=dplant)
     kal = kalman_design(config, sample_time=sample_time, plant=dplant)
@@ -196,7 +232,18 @@ def lqg_block(config, plant, reference: ReferenceSignal, sample_time=None) -> tu
     nx, ny = 2 * dof, kal.C.shape[0]
     goal = goal_of(config)
     labels = list(plant.coordinate_labels)
-    inputs = [(name, float(v)) for name, v in zip(kal.names, kal.y_goal)]  # δy
+    names_planned, signal_planned = planned
+    about_plan = signal_planned is not None
+    axes = AXES
+    if about_plan:
+        # the measurements along the plan (a bus signal with one axis per channel): δy = y − y_plan(t)
+        expected = planned_measurements(plant, kal.sensors, reference, planned)
+        channels = [c for sensor in kal.sensors for c in sensor.channels]
+        axes = AXES + tuple(f"plan_{c}" for c in channels)
+        reference = StackedReference([reference, expected])
+        inputs = [(c, f"ref_plan_{c}") for c in channels]
+    else:
+        inputs = [(name, float(v)) for name, v in zip(kal.names, kal.y_goal)]  # δy
     inputs += [(labels[k], f"ref_{a}") for k, a in enumerate(AXES)]         # y_joint − ref (integrators)
     inputs += [(f"ref_{a}", float(goal[k])) for k, a in enumerate(AXES)]    # ref − goal
     inputs += [(f"ref_{a}_dot", 0.0) for a in AXES]
@@ -205,8 +252,9 @@ def lqg_block(config, plant, reference: ReferenceSignal, sample_time=None) -> tu
     Kx, Kz = reg.K[:, :nx], reg.K[:, nx:]
     Cb = np.hstack([-Kx, -Kz])
     D = np.zeros((3, len(inputs)))
-    D[:, i_ref : i_ref + 3] = Kx[:, :3]
-    D[:, i_dot : i_dot + 3] = Kx[:, dof : dof + 3]
+    if not about_plan:  # x̂ about the goal: u = −K_x (x̂ − δx_ref) …; about the plan x̂ is the error itself
+        D[:, i_ref : i_ref + 3] = Kx[:, :3]
+        D[:, i_dot : i_dot + 3] = Kx[:, dof : dof + 3]
     if config.lqr.feedforward:
         D[:, i_ff : i_ff + 3] = np.diag(reg.inertias)
     nb = nx + 3
@@ -229,29 +277,36 @@ def lqg_block(config, plant, reference: ReferenceSignal, sample_time=None) -> tu
     units = (["m", "rad", "rad"] + ["m"] * (dof - 3) + ["m/s", "rad/s", "rad/s"] + ["m/s"] * (dof - 3)
              + ["m*s", "rad*s", "rad*s"])
     x0 = np.zeros(nb)
-    x0[:3] = initial_of(config) - reg.goal_q[:3]
-    x0[3:dof] = -reg.goal_q[3:dof]  # the beam assumed undeflected at the start
+    if about_plan:  # the error about the plan's start (the beam assumed undeflected)
+        x0[:3] = initial_of(config) - reference.position(0.0)[:3]
+        x0[[labels.index(n) for n in names_planned]] = -np.asarray(signal_planned.position(0.0))
+    else:
+        x0[:3] = initial_of(config) - reg.goal_q[:3]
+        x0[3:dof] = -reg.goal_q[3:dof]  # the beam assumed undeflected at the start
     x0[nx:] = bumpless_integrators(reg.K, dof, x0[:3], config.lqr.state_axes(config.servo))
     block = LinearController(reference, kal.sensors, inputs, Ab, Bb, Cb, D, K_aw=Kaw, state_names=names,
-                             state_units=units, name="lqg", z0=x0,
+                             state_units=units, name="lqg", z0=x0, axes=axes,
                              description={"lqr": reg.to_dict(), "kalman": kal.to_dict(),
                                           "feedforward": bool(config.lqr.feedforward),
-                                          "goal_state": reg.goal_q.tolist()})
+                                          "goal_state": reg.goal_q.tolist(),
+                                          **({"estimates": "the error about the plan"} if about_plan else {})})
     return block, reg
 
 
 def build(config, plant, reference):
     """The ``lqg`` plug-in (see the module docstring)."""
     T = config.controller.sample_time
+    # a planned motion's bending (flexarm plan): the filter estimates the error about the plan
+    planned = state_signal_from_config(config, tuple(plant.coordinate_labels[3:]))
     if T is None:
-        block, reg = lqg_block(config, plant, reference)
+        block, reg = lqg_block(config, plant, reference, planned=planned)
         return implement(block, config, integrators=list(range(block.n_block_states - 3, block.n_block_states)),
                          tracking_times=tracking_time(reg), K_aw_extra=block.K_aw,
                          sensors=lqg_sensors(config, plant))
     # sampled: the anti-windup tracking time from the continuous LQR alone (a continuous LQG block would read the
     # sensors continuously, which noise and quantization forbid)
     tt = tracking_time(lqr_design(config, plant=design_plant(config)))
-    db, _ = lqg_block(config, plant, reference, sample_time=T)
+    db, _ = lqg_block(config, plant, reference, sample_time=T, planned=planned)
     nb = db.n_block_states
     return implement(db, config, integrators=list(range(nb - 3, nb)), tracking_times=tt,
                      K_aw_extra=db.K_aw, discrete=(db.A, db.B, db.C, db.D, db.K_aw), sensors=lqg_sensors(config, plant))
