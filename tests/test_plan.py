@@ -127,8 +127,9 @@ def test_fast_plan_is_shorter_than_the_shaped_s_curve(fast_plan):
 
 
 # lqr: its flexible coordinates regulated about the plan's bending (feedforward.states); about the goal's
-# equilibrium it fought the bent beam during the move and left 11.7 mm
-@pytest.mark.parametrize("controller", ["open-loop", "servo", "lqr"])
+# equilibrium it fought the bent beam during the move and left 11.7 mm. servo+strain: its automatic gains are
+# zero on this move (so it is the servo here)
+@pytest.mark.parametrize("controller", ["open-loop", "servo", "lqr", "servo+strain"])
 def test_fast_plan_replayed_by_the_simulator_meets_the_residual_bound(study, controller):
     plan, checks, history = study.fast
     check = checks[controller]  # verify_plan on the written plan (plan.toml), with that controller on top
@@ -138,6 +139,20 @@ def test_fast_plan_replayed_by_the_simulator_meets_the_residual_bound(study, con
         assert peak <= plan.limits[name] * (1 + 1e-9)
     # the joints end at the goal (the free φ too: it ends at rest, its holding torque balancing it)
     assert max(abs(e) for e in check.final_errors.values()) < 1e-4
+
+
+def test_lqg_on_a_plan_estimates_the_error_about_it(study):
+    """plan+lqg: the Kalman filter estimates x − x_plan(t) from the measurements' error about their planned
+    reading; estimating the state about the goal (no feedforward.states) it regulated the bent beam to the goal's
+    shape and predicted the move with the goal's linear model (9.8 mm). The bound is not met yet (1.3 mm): this
+    asserts the gain the error form brings and that the joints still end at the goal."""
+    plan, checks, _ = study.fast
+    about_plan, about_goal = checks["lqg"], study.lqg_about_goal
+    assert about_plan.status == "completed" and about_goal.status == "completed"
+    assert about_plan.residual < 0.25 * about_goal.residual, (about_plan.line(), about_goal.line())
+    for name, peak in about_plan.peak_efforts.items():
+        assert peak <= plan.limits[name] * (1 + 1e-9)
+    assert max(abs(e) for e in about_plan.final_errors.values()) < 1e-3
 
 
 def test_written_plan_toml_is_a_run_that_replays_the_plan(fast_plan):

@@ -30,7 +30,9 @@ BOUND = 1e-4
 FAST_MODES = 1
 FAST_INTERVALS = 24
 #: The controllers the fast plan is simulated with (the first: the one the re-plan loop watches).
-FAST_CONTROLLERS = ("open-loop", "servo", "lqr")
+FAST_CONTROLLERS = ("open-loop", "servo", "lqr", "servo+strain", "lqg")
+#: Those of them whose replay the document claims meets the bound (the LQG's does not yet: docs/planning.md).
+FAST_WITHIN_BOUND = ("open-loop", "servo", "lqr", "servo+strain")
 #: The rigid closed form's move: r by this much, m, on 20 intervals.
 RIGID_DISTANCE = 0.6
 RIGID_INTERVALS = 20
@@ -62,6 +64,25 @@ class PlanningStudy:
         plan, _, _ = self.fast
         return verify_plan(plan, self.fast_folder, "lqr", overrides=['feedforward.states=""'])
 
+    @cached_property
+    def lqg_about_goal(self):
+        """The fast plan simulated with the LQG estimating the state about the goal (no feedforward.states): its
+        bending regulated to the goal's shape and the move predicted by the goal's linear model."""
+        from ..optimize import verify_plan
+
+        plan, _, _ = self.fast
+        return verify_plan(plan, self.fast_folder, "lqg", overrides=['feedforward.states=""'])
+
+    @cached_property
+    def strain_gains(self) -> tuple:
+        """The servo+strain plug-in's automatic gains (g_θ, g_φ), N·m·s, on the fast plan's replay."""
+        from ..design.strain_feedback import auto_gains
+        from ..parameters.loading import apply_overrides
+
+        plan, _, _ = self.fast
+        g_theta, g_phi, _ = auto_gains(apply_overrides(plan.config, plan.replay_overrides(self.fast_folder)))
+        return g_theta, g_phi
+
     @property
     def fast_folder(self) -> Path:
         """Where the fast plan is written (reference.csv, efforts.csv, states.csv, plan.json, plan.toml)."""
@@ -83,7 +104,7 @@ class PlanningStudy:
 def fast_table(s: PlanningStudy) -> list:
     plan, checks, history = s.fast
     claim(plan.success, "the fast case's plan converges")
-    claim(all(c.passed for c in checks.values()), "the simulated plan meets the bound and the limits")
+    claim(all(checks[c].passed for c in FAST_WITHIN_BOUND), "the simulated plan meets the bound and the limits")
     claim(plan.T < plan.warm_start_s, "the plan is shorter than the ZVD-shaped S-curve")
     out = [f"| move to r = 2 m, θ = φ = 0.5 rad (fast case, n = {FAST_MODES}) | duration [s] | residual tip vibration "
            "[mm] |\n|---|---|---|\n"]
@@ -95,8 +116,13 @@ def fast_table(s: PlanningStudy) -> list:
                 r=1e3 * checks["open-loop"].residual)
     out += fill("| **plan** + servo (feedback on the tracking error) | **{t:.4f}** | {r:.3f} |\n", t=plan.T,
                 r=1e3 * checks["servo"].residual)
-    out += fill("| **plan** + LQR (the bending regulated about the plan's) | **{t:.4f}** | {r:.3f} |", t=plan.T,
+    out += fill("| **plan** + LQR (the bending regulated about the plan's) | **{t:.4f}** | {r:.3f} |\n", t=plan.T,
                 r=1e3 * checks["lqr"].residual)
+    out += fill("| **plan** + servo+strain (automatic strain-rate gains θ {g1:.3g}, φ {g2:.3g} N·m·s) | **{t:.4f}** | "
+                "{r:.3f} |\n", t=plan.T, r=1e3 * checks["servo+strain"].residual, g1=s.strain_gains[0],
+                g2=s.strain_gains[1])
+    out += fill("| **plan** + LQG (the error about the plan estimated; bound not met) | **{t:.4f}** | {r:.3f} |",
+                t=plan.T, r=1e3 * checks["lqg"].residual)
     return out
 
 
@@ -125,6 +151,15 @@ def lqr_goal_line(s: PlanningStudy) -> list:
                 g=1e3 * about_goal.residual, p=1e3 * checks["lqr"].residual, b=1e3 * BOUND)
 
 
+def lqg_goal_line(s: PlanningStudy) -> list:
+    plan, checks, _ = s.fast
+    about_goal = s.lqg_about_goal
+    claim(about_goal.residual > 3 * checks["lqg"].residual, "the LQG about the goal leaves far more than about the plan")
+    return fill("The LQG estimating the state about the goal leaves {g:.1f} mm on the fast case; estimating the error "
+                "about the plan {p:.2f} mm, still above the bound ({b:g} mm).",
+                g=1e3 * about_goal.residual, p=1e3 * checks["lqg"].residual, b=1e3 * BOUND)
+
+
 def rigid_line(s: PlanningStudy) -> list:
     plan, closed, distance = s.rigid
     claim(abs(plan.T / closed - 1) < 5e-3, "the rigid plan is within 0.5 % of the closed form")
@@ -133,6 +168,7 @@ def rigid_line(s: PlanningStudy) -> list:
 
 
 BLOCKS = {"planning-fast-table": fast_table, "planning-fast-solver": fast_solver, "planning-lqr-goal": lqr_goal_line,
+          "planning-lqg-goal": lqg_goal_line,
           "planning-rigid": rigid_line}
 
 
