@@ -30,7 +30,8 @@ undeflected and at rest (its error then decays with the filter's poles); the int
 On a planned move (``flexarm plan``: ``feedforward.table`` and ``feedforward.states``) the filter estimates the
 error about the plan instead, x̂ ≈ x − x_plan(t) with x_plan = (the planned joints, the planned bending, their
 rates): x̂̇ = A x̂ + B (sat(u) − u_ff) + L (y − y_plan(t) − C_y x̂), u = −K_x x̂ − K_z z + u_ff, y_plan the sensors'
-reading along the plan (:func:`planned_measurements`).  The plan's efforts u_ff are the input that moves the arm
+reading along the plan (:func:`flexarm.design.planned.planned_measurements`).  The plan's efforts u_ff are the
+input that moves the arm
 along x_plan, so the filter's prediction is x_plan + x̂ and its linear model, the goal's, acts on the small error
 only.  About the goal — the beam regulated to the goal's shape, and the big move predicted by the goal's linear
 model from sat(u) without the efforts that bend the beam — the LQG fought the plan (the fast case, n = 1 on 24
@@ -46,11 +47,11 @@ from scipy import linalg
 from ..errors import ParameterError
 from ..references.base import ReferenceSignal, StackedReference
 from ..references.efforts import state_signal_from_config
-from ..references.profiles import PPolyReference, table_ppolys
 from ..sensors import JointEncoders, RootStrainGauges
 from .implementation import implement
 from ..controllers.linear import LinearController
 from .lqr import bumpless_integrators, lqr_design, tracking_time
+from .planned import PLANNED_PREFIX, planned_measurements
 from .model import design_config, design_plant, goal_linearization, goal_of, initial_of
 from .riccati import solve_estimator
 
@@ -198,26 +199,6 @@ def kalman_design(config, sample_time: float | None = None, plant=None) -> Kalma
     return KalmanDesign(np.asarray(L), np.asarray(poles), C, y_goal, sensors, names, modes, A, B, sample_time)
 
 
-def planned_measurements(plant, sensors, reference: ReferenceSignal, planned) -> PPolyReference:
-    """What ``sensors`` read along the planned motion: the rigid axes' ``reference`` and the flexible
-    coordinates' ``planned`` = (names, signal) (:func:`flexarm.references.efforts.state_signal_from_config`), the
-    others at 0; one axis per channel (the encoders': the reference itself; the root strains: a not-a-knot cubic
-    spline through their values at the planned signal's breakpoints, held outside).  Rates are not measured."""
-    names, signal = planned
-    labels = list(plant.coordinate_labels)
-    # the table's rows: the breakpoints inside the hold pieces (one second before the first row, after the last)
-    t = np.unique(np.concatenate([pp.x[1:-1] for pp in signal.to_ppoly()]))
-    q = np.zeros((plant.dof, t.size))
-    q[:3] = np.array([reference.position(tk) for tk in t]).T
-    q[[labels.index(n) for n in names]] = np.array([signal.position(tk) for tk in t]).T
-    qd = np.zeros_like(q)
-    channels = [c for sensor in sensors for c in sensor.channels]
-    values = np.vstack([sensor.measure(0.0, q, qd) for sensor in sensors])
-    ppolys = [table_ppolys(t, values[k], "cubic", axis=f"planned {c}", cubic_ends="not-a-knot")
-              for k, c in enumerate(channels)]
-    return PPolyReference(ppolys, {"type": "planned measurements", "channels": channels, "points": int(t.size)})
-
-
 def lqg_block(config, plant, reference: ReferenceSignal, sample_time=None,
               planned=((), None)) -> tuple[LinearController, object]:
     """(the LQG as a LinearController, its LQR design) for ``reference`` (discrete for a sample time).
@@ -239,9 +220,9 @@ def lqg_block(config, plant, reference: ReferenceSignal, sample_time=None,
         # the measurements along the plan (a bus signal with one axis per channel): δy = y − y_plan(t)
         expected = planned_measurements(plant, kal.sensors, reference, planned)
         channels = [c for sensor in kal.sensors for c in sensor.channels]
-        axes = AXES + tuple(f"plan_{c}" for c in channels)
+        axes = AXES + tuple(PLANNED_PREFIX + c for c in channels)
         reference = StackedReference([reference, expected])
-        inputs = [(c, f"ref_plan_{c}") for c in channels]
+        inputs = [(c, f"ref_{PLANNED_PREFIX}{c}") for c in channels]
     else:
         inputs = [(name, float(v)) for name, v in zip(kal.names, kal.y_goal)]  # δy
     inputs += [(labels[k], f"ref_{a}") for k, a in enumerate(AXES)]         # y_joint − ref (integrators)

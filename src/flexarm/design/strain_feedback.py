@@ -27,6 +27,10 @@ gain that reaches the plateau (within 1 %) is unique and moves with the inputs o
 a rising damping curve with that level, i.e. continuously; beyond it a larger gain only slows the servo
 modes it couples to (docs/controllers.md, "servo+strain").  The servo part is the report's (``[servo]``), as
 in the ``servo`` plug-in.
+
+On a planned move (``flexarm plan``, ``feedforward.states``) the strain rates are fed back about the planned
+bending's, ε̇ − ε̇_plan(t) (:func:`flexarm.design.planned.planned_measurements`): the feedback damps the bending
+the plan did not ask for, not the bending its efforts make by design.
 """
 
 from __future__ import annotations
@@ -37,10 +41,12 @@ import math
 import numpy as np
 from scipy import optimize
 
-from ..references.base import StepReference
+from ..references.base import StackedReference, StepReference
+from ..references.efforts import state_signal_from_config
 from ..sensors import RootStrainGauges
 from .design_cache import cached_design, design_inputs
 from .implementation import implement, rebuild
+from .planned import PLANNED_PREFIX, planned_measurements
 from .model import design_config, design_plant, goal_linearization, goal_of, initial_of
 from .servo import measured_encoders, servo_block
 
@@ -59,12 +65,24 @@ MIN_GAIN_BENEFIT = 0.005
 _BISECTIONS = 34
 
 
-def strain_block(config, plant, reference, gains):
-    """(continuous LinearController: servo + strain-rate feedback, the servo) with gains (g_θ, g_φ) N·m·s."""
+def strain_block(config, plant, reference, gains, planned=((), None)):
+    """(continuous LinearController: servo + strain-rate feedback, the servo) with gains (g_θ, g_φ) N·m·s.
+
+    ``planned``: (names, signal) of the planned bending (:func:`flexarm.references.efforts.
+    state_signal_from_config`): the strain rates are then fed back about their planned values."""
     block, servo = servo_block(config, reference)
     gauges = RootStrainGauges(plant.modes, config.sensors.strain_half_depth, rates=True)
     sensors = list(block.sensors) + [gauges]
-    inputs = list(block.inputs) + [("strain_V_dot", 0.0), ("strain_W_dot", 0.0)]
+    setpoints: list = [0.0, 0.0]
+    changes = {}
+    if planned[1] is not None:
+        strains = RootStrainGauges(plant.modes, config.sensors.strain_half_depth)
+        expected = planned_measurements(plant, [strains], reference, planned)
+        changes = {"reference": StackedReference([block.reference, expected]),
+                   "axes": tuple(block.axes) + tuple(PLANNED_PREFIX + c for c in strains.channels)}
+        # the planned strain's velocity channel is the planned strain rate
+        setpoints = [f"ref_{PLANNED_PREFIX}{c}_dot" for c in strains.channels]
+    inputs = list(block.inputs) + [("strain_V_dot", setpoints[0]), ("strain_W_dot", setpoints[1])]
     D = np.hstack([block.D, np.zeros((3, 2))])
     B = np.hstack([block.B, np.zeros((block.B.shape[0], 2))])
     D[1, -2] = float(gains[0])
@@ -72,7 +90,8 @@ def strain_block(config, plant, reference, gains):
     desc = dict(block._description)
     desc["strain_rate_feedback"] = {"gain_theta_N_m_s": float(gains[0]), "gain_phi_N_m_s": float(gains[1]),
                                     "half_depth_m": config.sensors.strain_half_depth}
-    return rebuild(block, sensors=sensors, inputs=inputs, B=B, D=D, name="servo+strain", description=desc), servo
+    return rebuild(block, sensors=sensors, inputs=inputs, B=B, D=D, name="servo+strain", description=desc,
+                   **changes), servo
 
 
 def _closed_loop(config, plant, gains, point, gl=None):
@@ -257,7 +276,9 @@ def build(config, plant, reference):
     g_theta, g_phi, report = auto_gains(dataclasses.replace(
         config, controller=dataclasses.replace(config.controller, sample_time=None, delay=0),
         sensors=type(config.sensors)(strain_half_depth=config.sensors.strain_half_depth)))
-    block, servo = strain_block(config, plant, reference, (g_theta, g_phi))
+    # a planned move (flexarm plan): the strain rates about the planned bending's, not about zero
+    planned = state_signal_from_config(config, tuple(plant.coordinate_labels[3:]))
+    block, servo = strain_block(config, plant, reference, (g_theta, g_phi), planned=planned)
     desc = dict(block._description)
     desc["strain_rate_feedback"]["design"] = report or "given gains"
     block = rebuild(block, description=desc)
