@@ -33,6 +33,13 @@ FAST_INTERVALS = 24
 FAST_CONTROLLERS = ("open-loop", "servo", "lqr", "servo+strain", "lqg")
 #: Those of them whose replay the document claims meets the bound (the LQG's does not yet: docs/planning.md).
 FAST_WITHIN_BOUND = ("open-loop", "servo", "lqr", "servo+strain")
+#: The modal disturbance intensity (N, ``lqg.modal_disturbance``; the scenario's 0.1) of the faster Kalman filter
+#: the document replays the plan with: the goal's linear model acts on the error about the plan, and the move's
+#: differences from it (r changes by 0.5 m) are the unmodelled loads that intensity stands for.
+LQG_MODAL_DISTURBANCE = 3.0
+#: A given strain-rate gain of θ, N·m·s (the automatic ones are 0 on the fast plan): at the low end of the
+#: plateau of the fast scenario's damping (docs/controllers.md).
+STRAIN_GAIN_THETA = 2000.0
 #: The rigid closed form's move: r by this much, m, on 20 intervals.
 RIGID_DISTANCE = 0.6
 RIGID_INTERVALS = 20
@@ -72,6 +79,26 @@ class PlanningStudy:
 
         plan, _, _ = self.fast
         return verify_plan(plan, self.fast_folder, "lqg", overrides=['feedforward.states=""'])
+
+    @cached_property
+    def lqg_faster_filter(self):
+        """The fast plan simulated with the LQG about the plan, its filter trusting the model less
+        (``lqg.modal_disturbance`` = :data:`LQG_MODAL_DISTURBANCE`)."""
+        from ..optimize import verify_plan
+
+        plan, _, _ = self.fast
+        return verify_plan(plan, self.fast_folder, "lqg", overrides=[f"lqg.modal_disturbance={LQG_MODAL_DISTURBANCE!r}"])
+
+    @cached_property
+    def strain_given_gain(self):
+        """The fast plan simulated with servo+strain at a given θ gain (:data:`STRAIN_GAIN_THETA`), about the
+        planned strain rate (feedforward.states) and about zero (without it)."""
+        from ..optimize import verify_plan
+
+        plan, _, _ = self.fast
+        gains = [f"strain_feedback.gain_theta={STRAIN_GAIN_THETA!r}", "strain_feedback.gain_phi=0.0"]
+        return (verify_plan(plan, self.fast_folder, "servo+strain", overrides=gains),
+                verify_plan(plan, self.fast_folder, "servo+strain", overrides=[*gains, 'feedforward.states=""']))
 
     @cached_property
     def strain_gains(self) -> tuple:
@@ -155,9 +182,22 @@ def lqg_goal_line(s: PlanningStudy) -> list:
     plan, checks, _ = s.fast
     about_goal = s.lqg_about_goal
     claim(about_goal.residual > 3 * checks["lqg"].residual, "the LQG about the goal leaves far more than about the plan")
+    faster = s.lqg_faster_filter
+    claim(faster.passed, "the LQG about the plan with the faster filter meets the bound")
     return fill("The LQG estimating the state about the goal leaves {g:.1f} mm on the fast case; estimating the error "
-                "about the plan {p:.2f} mm, still above the bound ({b:g} mm).",
-                g=1e3 * about_goal.residual, p=1e3 * checks["lqg"].residual, b=1e3 * BOUND)
+                "about the plan {p:.2f} mm with the scenario's filter (lqg.modal_disturbance = {m0:g} N), above the "
+                "bound ({b:g} mm), and {f:.3f} mm with a filter that trusts the goal's model less "
+                "(lqg.modal_disturbance = {m:g} N).",
+                g=1e3 * about_goal.residual, p=1e3 * checks["lqg"].residual, b=1e3 * BOUND,
+                m0=plan.config.lqg.modal_disturbance, f=1e3 * faster.residual, m=LQG_MODAL_DISTURBANCE)
+
+
+def strain_line(s: PlanningStudy) -> list:
+    about_plan, about_zero = s.strain_given_gain
+    claim(about_plan.passed, "servo+strain about the planned strain rate meets the bound")
+    return fill("With a given gain (strain_feedback.gain_theta = {g:g} N·m·s) the strain-rate feedback about zero "
+                "leaves {z:.2f} mm, about the plan's strain rate {p:.3f} mm.",
+                g=STRAIN_GAIN_THETA, z=1e3 * about_zero.residual, p=1e3 * about_plan.residual)
 
 
 def rigid_line(s: PlanningStudy) -> list:
@@ -168,7 +208,7 @@ def rigid_line(s: PlanningStudy) -> list:
 
 
 BLOCKS = {"planning-fast-table": fast_table, "planning-fast-solver": fast_solver, "planning-lqr-goal": lqr_goal_line,
-          "planning-lqg-goal": lqg_goal_line,
+          "planning-lqg-goal": lqg_goal_line, "planning-strain": strain_line,
           "planning-rigid": rigid_line}
 
 
