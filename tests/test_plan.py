@@ -144,15 +144,30 @@ def test_fast_plan_replayed_by_the_simulator_meets_the_residual_bound(study, con
 def test_lqg_on_a_plan_estimates_the_error_about_it(study):
     """plan+lqg: the Kalman filter estimates x − x_plan(t) from the measurements' error about their planned
     reading; estimating the state about the goal (no feedforward.states) it regulated the bent beam to the goal's
-    shape and predicted the move with the goal's linear model (9.8 mm). The bound is not met yet (1.3 mm): this
-    asserts the gain the error form brings and that the joints still end at the goal."""
+    shape and predicted the move with the goal's linear model (9.8 mm). With the scenario's slow filter
+    (lqg.modal_disturbance = 0.1 N) the error form leaves 1.3 mm, above the bound; a filter that trusts the goal's
+    model less (3 N: the move's differences from it are unmodelled loads) meets the bound within the limits."""
     plan, checks, _ = study.fast
     about_plan, about_goal = checks["lqg"], study.lqg_about_goal
     assert about_plan.status == "completed" and about_goal.status == "completed"
     assert about_plan.residual < 0.25 * about_goal.residual, (about_plan.line(), about_goal.line())
+    faster = study.lqg_faster_filter
+    assert faster.status == "completed" and faster.residual <= BOUND, faster.line()
+    for check in (about_plan, faster):
+        for name, peak in check.peak_efforts.items():
+            assert peak <= plan.limits[name] * (1 + 1e-9)
+    assert max(abs(e) for e in faster.final_errors.values()) < 1e-4
+
+
+def test_strain_rate_feedback_on_a_plan_acts_on_the_error_about_the_planned_strain_rate(study):
+    """plan+servo+strain with a given gain: about the planned strain rate it meets the bound; about zero (no
+    feedforward.states) it damps the bending the plan makes by design and leaves millimetres."""
+    plan, _, _ = study.fast
+    about_plan, about_zero = study.strain_given_gain
+    assert about_plan.status == "completed" and about_plan.residual <= BOUND, about_plan.line()
+    assert about_zero.residual > 10 * BOUND, about_zero.line()
     for name, peak in about_plan.peak_efforts.items():
         assert peak <= plan.limits[name] * (1 + 1e-9)
-    assert max(abs(e) for e in about_plan.final_errors.values()) < 1e-3
 
 
 def test_written_plan_toml_is_a_run_that_replays_the_plan(fast_plan):

@@ -35,7 +35,7 @@ FAST_CONTROLLERS = ("open-loop", "servo", "lqr", "servo+strain", "lqg")
 FAST_WITHIN_BOUND = ("open-loop", "servo", "lqr", "servo+strain")
 #: The modal disturbance intensity (N, ``lqg.modal_disturbance``; the scenario's 0.1) of the faster Kalman filter
 #: the document replays the plan with: the goal's linear model acts on the error about the plan, and the move's
-#: differences from it (r changes by 0.5 m) are the unmodelled loads that intensity stands for.
+#: differences from it (r and the beam's frequencies change) are the unmodelled loads that intensity stands for.
 LQG_MODAL_DISTURBANCE = 3.0
 #: A given strain-rate gain of θ, N·m·s (the automatic ones are 0 on the fast plan): at the low end of the
 #: plateau of the fast scenario's damping (docs/controllers.md).
