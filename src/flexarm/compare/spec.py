@@ -5,7 +5,8 @@ plug-in), optionally followed by ``+<shaper>`` (``zv``, ``zvd``, ``zvdd``, ``ei`
 report's servo on a ZVD-shaped reference, ``lqr+ei`` the LQR on an EI-shaped one.  Each becomes the overrides
 ``controller.type=…`` and ``shaper.type=…``.  ``plan+<controller>`` (``plan+servo``, ``plan+lqr``) is that
 controller's feedback on top of a planned move (``flexarm plan``, planned once on the nominal arm: the planned
-reference and its feed-forward efforts, the feedback acting on the tracking error).
+reference and its feed-forward efforts, the feedback acting on the error about the plan — the joints', and the
+planned bending's for ``lqr``, ``lqg`` and ``servo+strain``; docs/planning.md).
 
 The arms: the scenario's own (``nominal``) and, for every ``--perturb KEY=v1,v2,…``, one arm per value with
 only KEY changed (one parameter at a time).  For the arm parameters of ``[design]`` (``arm.m1``, ``arm.mp``,
