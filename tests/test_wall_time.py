@@ -57,15 +57,21 @@ def test_a_run_far_slower_than_its_horizon_should_be_stops_with_what_it_computed
     assert len(res.t) > 1 and np.all(np.isfinite(res["r"]))  # what it computed is kept
 
 
+#: s: a few scheduler time slices of a loaded 2-core machine, far below the default floor (20 s).
+JITTER_FLOOR_S = 0.5
+
 SHIPPED = ["rigid", "base", "two-mass", "base-g0", "soft", "fast", "soft-gear", "base-case1", "base-physical"]
 
 
 @pytest.mark.parametrize("scenario, backend", [(name, "auto") for name in SHIPPED] + [("base", "reference")])
 def test_a_run_at_its_expected_cost_goes_on(scenario, backend, monkeypatch):
-    """With no floor the limit is worked out at the first check and again whenever reached: every shipped run,
-    which costs what its physics says, completes within it (the compiled case-1 arm is the stiffest)."""
+    """With a floor of JITTER_FLOOR_S the limit is worked out at the first check past it and again whenever
+    reached: every shipped run, which costs what its physics says, completes within it (the compiled case-1 arm is
+    the stiffest). The floor is not 0: the cost per evaluation is measured in wall time over the run so far, and a
+    run of a few milliseconds (two-mass on the kernel: ~3 ms) preempted once on a loaded machine took 0.127 s
+    against its 0.077 s limit — scheduling, not the cost model, which is what this test is about."""
     run(load_scenario(scenario, ["solver.t_end=0.001", "solver.output_step=0.001"]))  # compiled or loaded first
-    monkeypatch.setattr(integration, "WALL_TIME_FLOOR", 0.0)
+    monkeypatch.setattr(integration, "WALL_TIME_FLOOR", JITTER_FLOOR_S)
     res = run(load_scenario(scenario, ["solver.t_end=0.5", f"solver.backend={backend}"]))
     assert res.status == "completed", res.message
     limit = res.solver_stats["wall_time_limit_s"]
