@@ -254,7 +254,7 @@ def _toolchain() -> str:
 #: "extended": event witnesses other than the validity checks' (linear, condition), a sampled controller's
 #: updates in the kernel, friction screws, rigid stops, prescribed motions, a partition that follows the drives'
 #: modes, negative added inertia, force elements.  A kernel without it (the report's loops: the base run) compiles
-#: ~40 % less code; flexarm.compiled.loop.required_features says which a run needs.
+#: a fifth less template (30-45 % less build CPU); flexarm.compiled.loop.required_features says which a run needs.
 FEATURES = ("extended",)
 #: Every feature: the kernel a run gets when it is not asked which it needs, and the one whose text its parts
 #: (PARTS: modal damping, Radau, the batched advance) are built from (one build of a part serves every variant).

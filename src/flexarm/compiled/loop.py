@@ -155,7 +155,7 @@ def required_features(plant_tables: dict, sampled: bool, n_elements: int, event_
     """The template's feature groups (flexarm.compiled.build.FEATURES) a closed loop needs: "extended" for a
     sampled controller, a partition that follows the drives' modes, a drive kind beyond BASIC_DRIVES, a force
     element, or an event witness beyond BASIC_EVENTS; none for the report's loops (the base run), whose kernel
-    then compiles ~40 % less code (its first build: ~half the CPU time).  The code left out is code those runs
+    then compiles a fifth less template (its first build: 30-45 % less CPU).  The code left out is code those runs
     never execute, so they compute the same bits with either kernel."""
     extended = (sampled or bool(plant_tables["dynamic"]) or n_elements > 0
                 or any(a["kind"] not in BASIC_DRIVES for a in plant_tables["axes"])
