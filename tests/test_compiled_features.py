@@ -2,7 +2,7 @@
 
 The base run's kernel leaves out the "extended" group (contact and friction witnesses, a sampled controller's
 updates, friction screws, rigid stops, prescribed motions, force elements), so that the first run after an
-install compiles about half as much; a run that needs the group gets the kernel with it.  The code left out is
+install compiles a third less; a run that needs the group gets the kernel with it.  The code left out is
 code such a run never executes: the lean and the full kernel give the same bits.
 """
 
