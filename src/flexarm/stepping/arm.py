@@ -256,6 +256,10 @@ class SimulatedArm:
                 loop = ClosedLoop(plant, controller)
             events = run_events(loop, nx, **limits, **deflection)
         self.loop, self.events = loop, events
+        # observe(): q̈ and the efforts from one evaluation of the compiled right-hand side (a CompiledLoop's)
+        self._kernel_rhs = self.backend in ("compiled", "compiled-rhs")
+        if self._kernel_rhs:
+            self._usat_slot, self._n_efforts = loop.kernel.CI_W_USAT, int(loop.CI[loop.kernel.CI_NU])
         # the deflection checks the kernel leaves to the samples: made here at every step's end
         self.check_deflection = self.kernel_loop
 
@@ -559,6 +563,21 @@ class SimulatedArm:
         except Exception:
             return np.full(d, np.nan)
 
+    def _reading(self):
+        """(q̈, u) now from one evaluation of the compiled right-hand side: what :meth:`acceleration` and
+        :meth:`efforts` return (the kernel's q̈ is what ``loop.derivative`` returns; its sat(u) is the Python
+        controller's, summed in the same order: tests/test_stepping.py compares them bit for bit), or None where
+        the arm has no compiled right-hand side or the evaluation failed (then those two methods answer)."""
+        if not self._kernel_rhs:
+            return None
+        run, loop, d = self.run, self.loop, self.dof
+        loop.rhs_evaluations += 1  # (as loop.derivative counts it)
+        code, out = loop.evaluate(run.t, run.x)
+        if code != 0:
+            return None
+        o = int(loop.CI[self._usat_slot])
+        return out[d : 2 * d].copy(), loop.W[o : o + self._n_efforts].copy()
+
     def observe(self) -> Observation:
         """Read the arm now: the sensors, the state, the tip and the validity record.
 
@@ -567,25 +586,46 @@ class SimulatedArm:
         Observation
             The sensor channels (with the configuration's seeded noise and resolution), q, q̇, z, the tip's position
             and deflection (m), the efforts acting, the status and the validity record.
+
+        Notes
+        -----
+        About a tenth of its former cost (benchmarks/bench_stepping.py, "step + observe"): q̈ and the efforts come
+        from one compiled evaluation (:meth:`_reading`), the tip and its deflection are evaluated once, the
+        accelerometer in scalar arithmetic (:meth:`TipKinematics.specific_force`).  The values are those of
+        :meth:`acceleration`, :meth:`efforts` and the sensors' own ``measure``, bit for bit
+        (tests/test_stepping.py).
         """
         run = self.run
         d = self.dof
         x = run.x
         q, qd, z = x[:d].copy(), x[d : 2 * d].copy(), x[2 * d :].copy()
-        qdd = self.acceleration() if self.sensors.needs_acceleration else None
+        reading = self._reading()
+        if reading is None:
+            qdd = self.acceleration() if self.sensors.needs_acceleration else None
+            inputs = self.efforts()
+        else:
+            qdd = reading[0] if self.sensors.needs_acceleration else None
+            inputs = reading[1]
         with np.errstate(all="ignore"):
             sensors = self.sensors.measure(run.t, q, qd, qdd, self.seed, self.steps)
-        tip = self.tip.position(q)
-        V, W = self.tip.deflection(q)
-        validity = {"relative_deflection": self._ratio(x), "max_relative_deflection": self._largest[0],
+            tip = self.tip
+            if tip.rows is None:
+                V, W = tip.deflection(q)
+                position = np.asarray(tip.position(q), dtype=float)
+            else:
+                V, W = (tip.rows @ q).tolist()
+                position = np.array(tip.point(q, V, W))
+        r = float(q[0])
+        ratio = math.hypot(V, W) / r if r != 0 else math.inf  # (_ratio's)
+        validity = {"relative_deflection": ratio, "max_relative_deflection": self._largest[0],
                     "at": self._largest[1], "events": [e["kind"] for e in run.events], "warnings": list(run.warns)}
         if self._status != "running":
             last = run.events[-1] if run.events else {}
             validity["stop"] = {"kind": run.stop_reason, "time": float(last.get("time", run.t)),
                                 "message": self._message}
         return Observation(t=float(run.t), sensors=sensors, channels=self.channels, units=self.channel_units,
-                           q=q, qd=qd, z=z, tip=np.asarray(tip, dtype=float), tip_deflection=np.array([V, W]),
-                           inputs=self.efforts(), status=self._status, validity=validity)
+                           q=q, qd=qd, z=z, tip=position, tip_deflection=np.array([V, W]), inputs=inputs,
+                           status=self._status, validity=validity)
 
     def result(self, goal=None):
         """The recorded steps' ends as a result with the columns of ``flexarm run``.

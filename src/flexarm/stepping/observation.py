@@ -24,6 +24,9 @@ __all__ = ["Observation", "SensorSuite"]
 NOISE_STREAM = 1
 #: Observations whose noise one generator draws (SensorSuite.noise).
 NOISE_BLOCK = 256
+#: The relative steps of TipAccelerometer's central differences (the same constants, the same bits).
+_EPS = np.finfo(float).eps
+_CBRT_EPS, _QRT_EPS = _EPS ** (1 / 3), _EPS ** (1 / 4)
 
 
 @dataclass
@@ -122,6 +125,58 @@ class TipKinematics:
         x = self.L1 + r
         return np.array([x * (ct * cp) + V * (-st * cp) + W * sp, x * st + V * ct, x * (-ct * sp) + V * (st * sp) + W * cp])
 
+    def point(self, q, V: float, W: float) -> tuple[float, float, float]:
+        """:meth:`position` as three floats, from (V, W) already evaluated (case 2 only: ``rows`` not None)."""
+        r, th, ph = q[:3].tolist()
+        ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph)
+        x = self.L1 + r
+        return (x * (ct * cp) + V * (-st * cp) + W * sp, x * st + V * ct, x * (-ct * sp) + V * (st * sp) + W * cp)
+
+    def _point(self, q) -> tuple[float, float, float]:
+        V, W = (self.rows @ q).tolist()
+        return self.point(q, V, W)
+
+    def specific_force(self, q, qd, qdd, g: float) -> tuple[float, float]:
+        """:meth:`flexarm.sensors.TipAccelerometer.measure` at one state (case 2 only: ``rows`` not None), in the
+        same arithmetic without its arrays: the same central differences of :meth:`position` with the same steps,
+        the same operations in the same order on the same floats (NumPy's own ``cos``, ``sin`` and dot products
+        where the sensor calls them), so the same bits (tests/test_stepping.py compares them).
+
+        Parameters
+        ----------
+        q, qd, qdd : ndarray, shape (dof,)
+            Coordinates, rates and accelerations (m, rad; /s; /s²).
+        g : float
+            Gravity, m/s².
+
+        Returns
+        -------
+        (f_V, f_W) : the specific force along j and k, m/s².
+        """
+        a0 = a1 = a2 = 0.0
+        nq = math.sqrt(q.dot(q))  # np.linalg.norm of a vector: sqrt of its dot product (sqrt correctly rounded)
+        scale = max(1.0, nq)  # (as the sensor's max(1.0, norm): 1.0 for a NaN norm)
+        na = math.sqrt(qdd.dot(qdd))
+        if na > 0:
+            h = _CBRT_EPS * scale / na
+            hq = h * qdd
+            pp, pm = self._point(q + hq), self._point(q - hq)
+            h2 = 2 * h
+            a0, a1, a2 = (a0 + (pp[0] - pm[0]) / h2, a1 + (pp[1] - pm[1]) / h2, a2 + (pp[2] - pm[2]) / h2)
+        nv = math.sqrt(qd.dot(qd))
+        if nv > 0:
+            h = _QRT_EPS * scale / nv
+            hq = h * qd
+            pp, pm = self._point(q + hq), self._point(q - hq)
+            p0 = self._point(q)
+            hh = h * h
+            a0, a1, a2 = (a0 + (pp[0] - 2 * p0[0] + pm[0]) / hh, a1 + (pp[1] - 2 * p0[1] + pm[1]) / hh,
+                          a2 + (pp[2] - 2 * p0[2] + pm[2]) / hh)
+        f = np.array([a0 - 0.0, a1 - -g, a2 - 0.0])  # (the sensor's a - (0, -g, 0): J is vertical, up)
+        th, ph = np.float64(q[1]), np.float64(q[2])
+        ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ph), np.sin(ph)
+        return float(f @ np.array([-st * cp, ct, st * sp])), float(f @ np.array([sp, 0.0, cp]))
+
     # the plant interface TipAccelerometer reads
     def tip_position(self, q) -> np.ndarray:
         return self.position(q)
@@ -166,6 +221,8 @@ class SensorSuite:
         self.needs_acceleration = self.accelerometer is not None
         self.noisy = bool(np.any(self.noise_std > 0))
         self.quantized = bool(np.any(self.resolution > 0))
+        self._quantized_channels = self.resolution > 0
+        self._steps = np.where(self._quantized_channels, self.resolution, 1.0)
         self._noise_key, self._noise_block = None, None
 
     def linear_outputs(self) -> np.ndarray | None:
@@ -201,6 +258,8 @@ class SensorSuite:
         if self.accelerometer is not None:
             if qdd is None:
                 out += [math.nan, math.nan]
+            elif self.kinematics.rows is not None:  # the sensor's own formula, without its arrays (same bits)
+                out += self.kinematics.specific_force(q, qd, qdd, self.accelerometer.g)
             else:
                 out += list(self.accelerometer.measure(t, q, qd, qdd))
         return np.array(out, dtype=float)
@@ -230,6 +289,5 @@ class SensorSuite:
         if self.noisy:
             y = y + self.noise_std * self.noise(seed, k)
         if self.quantized:
-            res = self.resolution
-            y = np.where(res > 0, np.round(y / np.where(res > 0, res, 1.0)) * res, y)
+            y = np.where(self._quantized_channels, np.round(y / self._steps) * self.resolution, y)
         return y
