@@ -606,15 +606,17 @@ class SimulatedArm:
         else:
             qdd = reading[0] if self.sensors.needs_acceleration else None
             inputs = reading[1]
+        tip = self.tip
         with np.errstate(all="ignore"):
-            sensors = self.sensors.measure(run.t, q, qd, qdd, self.seed, self.steps)
-            tip = self.tip
             if tip.rows is None:
                 V, W = tip.deflection(q)
                 position = np.asarray(tip.position(q), dtype=float)
+                sensors = self.sensors.measure(run.t, q, qd, qdd, self.seed, self.steps)
             else:
                 V, W = (tip.rows @ q).tolist()
-                position = np.array(tip.point(q, V, W))
+                point = tip.point(q, V, W)
+                position = np.array(point)
+                sensors = self.sensors.measure(run.t, q, qd, qdd, self.seed, self.steps, point)
         r = float(q[0])
         ratio = math.hypot(V, W) / r if r != 0 else math.inf  # (_ratio's)
         validity = {"relative_deflection": ratio, "max_relative_deflection": self._largest[0],

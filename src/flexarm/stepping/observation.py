@@ -136,7 +136,7 @@ class TipKinematics:
         V, W = (self.rows @ q).tolist()
         return self.point(q, V, W)
 
-    def specific_force(self, q, qd, qdd, g: float) -> tuple[float, float]:
+    def specific_force(self, q, qd, qdd, g: float, p0=None) -> tuple[float, float]:
         """:meth:`flexarm.sensors.TipAccelerometer.measure` at one state (case 2 only: ``rows`` not None), in the
         same arithmetic without its arrays: the same central differences of :meth:`position` with the same steps,
         the same operations in the same order on the same floats (NumPy's own ``cos``, ``sin`` and dot products
@@ -148,6 +148,8 @@ class TipKinematics:
             Coordinates, rates and accelerations (m, rad; /s; /s²).
         g : float
             Gravity, m/s².
+        p0 : tuple of float, optional
+            :meth:`point` at q, when the caller has it (else evaluated here).
 
         Returns
         -------
@@ -168,7 +170,8 @@ class TipKinematics:
             h = _QRT_EPS * scale / nv
             hq = h * qd
             pp, pm = self._point(q + hq), self._point(q - hq)
-            p0 = self._point(q)
+            if p0 is None:
+                p0 = self._point(q)
             hh = h * h
             a0, a1, a2 = (a0 + (pp[0] - 2 * p0[0] + pm[0]) / hh, a1 + (pp[1] - 2 * p0[1] + pm[1]) / hh,
                           a2 + (pp[2] - 2 * p0[2] + pm[2]) / hh)
@@ -241,8 +244,9 @@ class SensorSuite:
         L[6, d + o1 : d + o1 + n], L[7, d + o2 : d + o2 + n] = g.gain, g.gain
         return L
 
-    def ideal(self, t, q, qd, qdd=None) -> np.ndarray:
-        """The channels without quantization and noise (the accelerometer's NaN without ``qdd``)."""
+    def ideal(self, t, q, qd, qdd=None, tip=None) -> np.ndarray:
+        """The channels without quantization and noise (the accelerometer's NaN without ``qdd``); ``tip``: the
+        payload's position at q as three floats (:meth:`TipKinematics.point`), when the caller has it."""
         g = self.gauges
         if g is None:
             out = [q[0], q[1], q[2], qd[0], qd[1], qd[2]]
@@ -259,7 +263,7 @@ class SensorSuite:
             if qdd is None:
                 out += [math.nan, math.nan]
             elif self.kinematics.rows is not None:  # the sensor's own formula, without its arrays (same bits)
-                out += self.kinematics.specific_force(q, qd, qdd, self.accelerometer.g)
+                out += self.kinematics.specific_force(q, qd, qdd, self.accelerometer.g, tip)
             else:
                 out += list(self.accelerometer.measure(t, q, qd, qdd))
         return np.array(out, dtype=float)
@@ -279,9 +283,10 @@ class SensorSuite:
             self._noise_block = rng.standard_normal((NOISE_BLOCK, len(self.channels)))
         return self._noise_block[row]
 
-    def measure(self, t, q, qd, qdd, seed: int, k: int) -> np.ndarray:
-        """The channels as read at observation k: ideal + noise, then quantized to the resolution."""
-        y = self.ideal(t, q, qd, qdd)
+    def measure(self, t, q, qd, qdd, seed: int, k: int, tip=None) -> np.ndarray:
+        """The channels as read at observation k: ideal + noise, then quantized to the resolution (``tip``: see
+        :meth:`ideal`)."""
+        y = self.ideal(t, q, qd, qdd, tip)
         return self.corrupt(y, seed, k)
 
     def corrupt(self, y, seed: int, k: int) -> np.ndarray:
