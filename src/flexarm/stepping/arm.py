@@ -589,8 +589,8 @@ class SimulatedArm:
 
         Notes
         -----
-        About a tenth of its former cost (benchmarks/bench_stepping.py, "step + observe"): q̈ and the efforts come
-        from one compiled evaluation (:meth:`_reading`), the tip and its deflection are evaluated once, the
+        About a third of its former cost (benchmarks/bench_stepping.py, "step + observe()"): q̈ and the efforts
+        come from one compiled evaluation (:meth:`_reading`), the tip and its deflection are evaluated once, the
         accelerometer in scalar arithmetic (:meth:`TipKinematics.specific_force`).  The values are those of
         :meth:`acceleration`, :meth:`efforts` and the sensors' own ``measure``, bit for bit
         (tests/test_stepping.py).
