@@ -11,8 +11,9 @@ measurements interleaved so that the shared machine's load hits both alike; read
 
 1. ``SimulatedArm.step`` alone, 1 ms steps, n = 2 (scenarios ``base`` and ``fast``, compiled kernel): µs per
    step, with the servo inside (``inputs="none"``: the configured run, advanced in steps) and with held
-   efforts (``inputs="efforts"``: the servo's efforts computed by the caller, here held constant); and the
-   hardware-in-the-loop sample, ``step`` then ``observe()`` (the configured sensors: encoders, strain gauges, the
+   efforts (``inputs="efforts"``: the servo's efforts computed by the caller, here held constant: they drive r
+   out of the model within 0.1-0.5 s, after which a step does nothing); and the hardware-in-the-loop sample,
+   ``step`` then ``observe()`` (with the servo inside, so the arm moves through the horizon) (the configured sensors: encoders, strain gauges, the
    tip accelerometer; the state, tip, efforts and validity record), with observe()'s share;
 2. the per-step overhead against a whole run: the same configuration and horizon run once by
    :func:`flexarm.runner.run` (``flexarm run``'s simulation, without writing files), the stepped run's CPU
@@ -116,9 +117,9 @@ POLICIES = {
 #: The rows of the report, in order.
 SCENARIOS = ("base", "fast")
 ARM_ROWS = ("servo inside (inputs=none)", "held efforts (inputs=efforts)", "held efforts, fixed_step = 1 ms",
-            "whole run (runner.run), per ms", "held efforts, step + observe()")
+            "whole run (runner.run), per ms", "servo inside, step + observe()")
 #: The rows a record may lack (written before the row was measured): rendered only where measured.
-LATER_ROWS = ("held efforts, step + observe()",)
+LATER_ROWS = ("servo inside, step + observe()",)
 MODES = ("adaptive", "fixed_substeps=1")
 FIXED_CASES = ("Reach-v0, uniform random", "Reach-v0, exploration sigma 0.1",
                "Settle-v0 (the servo's move), residual sigma 0.3")
@@ -220,7 +221,9 @@ def measure(args) -> dict:
         stepped = SimulatedArm(config, inputs="none")
         held = SimulatedArm(config, inputs="efforts")
         fixed = SimulatedArm(config, inputs="efforts", fixed_step=dt)
-        observed = SimulatedArm(config, inputs="efforts")  # the configured sensors, accelerometer included
+        # (the servo inside: an arm that moves through the horizon; the servo's first efforts held, the rows above,
+        # drive r out of the model within 0.1-0.5 s, after which a step does nothing)
+        observed = SimulatedArm(config, inputs="none")
         stepped.reset()
         u0 = np.asarray(stepped.efforts(), dtype=float)  # the servo's first efforts, held by the caller
 
@@ -242,10 +245,10 @@ def measure(args) -> dict:
         def run_whole(c=config):
             run(c)
 
-        def run_observed(arm=observed, u=u0):  # the hardware-in-the-loop sample: step, then read the sensors
+        def run_observed(arm=observed):  # the hardware-in-the-loop sample: step, then read the sensors
             arm.reset()
             for k in range(1, steps + 1):
-                arm.step(u, dt)
+                arm.step(None, dt)
                 arm.observe()
 
         fns = dict(zip(ARM_ROWS, (run_stepped, run_held, run_fixed, run_whole, run_observed)))
@@ -356,10 +359,10 @@ def render(data: dict) -> str:
         stepped, whole = rows["servo inside (inputs=none)"], rows["whole run (runner.run), per ms"]
         lines.append(f"{'  per-step overhead (servo inside - whole)':48s} {stepped[0] - whole[0]:12.1f} "
                      f"{stepped[1] - whole[1]:13.1f}   stepped / whole = {stepped[0] / whole[0]:.2f} (CPU)")
-        if "held efforts, step + observe()" in rows:
-            observed, held = rows["held efforts, step + observe()"], rows["held efforts (inputs=efforts)"]
-            lines.append(f"{'  observe() (step + observe - step)':48s} {observed[0] - held[0]:12.1f} "
-                         f"{observed[1] - held[1]:13.1f}")
+        if "servo inside, step + observe()" in rows:
+            observed = rows["servo inside, step + observe()"]
+            lines.append(f"{'  observe() (step + observe - servo inside)':48s} {observed[0] - stepped[0]:12.1f} "
+                         f"{observed[1] - stepped[1]:13.1f}")
     lines += ["", f"{'environment (gym.make; Reach-v0 unless named; dt = 1 ms, n = 2)':64s} {'CPU steps/s':>12s} "
               f"{'wall steps/s':>13s} {'CPU us/step':>12s} {'DOP853/step':>12s}"]
     for key in (f"{mode}: {name}" for mode in MODES for name in POLICIES):
