@@ -13,8 +13,9 @@ measurements interleaved so that the shared machine's load hits both alike; read
    step, with the servo inside (``inputs="none"``: the configured run, advanced in steps) and with held
    efforts (``inputs="efforts"``: the servo's efforts computed by the caller, here held constant: they drive r
    out of the model within 0.1-0.5 s, after which a step does nothing); and the hardware-in-the-loop sample,
-   ``step`` then ``observe()`` (with the servo inside, so the arm moves through the horizon) (the configured sensors: encoders, strain gauges, the
-   tip accelerometer; the state, tip, efforts and validity record), with observe()'s share;
+   ``step`` then ``observe()``, with the servo inside (an arm that moves through the horizon), and observe()'s
+   share of it (the configured sensors: encoders, strain gauges, the tip accelerometer; the state, tip, efforts
+   and validity record);
 2. the per-step overhead against a whole run: the same configuration and horizon run once by
    :func:`flexarm.runner.run` (``flexarm run``'s simulation, without writing files), the stepped run's CPU
    minus it, per step;
