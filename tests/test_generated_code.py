@@ -15,10 +15,9 @@ def _derived(n: int):
     return derive(n)
 
 
-#: Mode counts whose fresh derivation is deselected from the default command (``-m "not slow"`` in pyproject.toml)
-#: and run as its own step of .ci/run (``pytest -m slow``): n = 3 and 4 take 13.5 and 21.8 s of CPU (derivation
-#: and code generation, cold, measured in the full suite on the shared 2-core machine), a tenth of the ~3 min
-#: budget; n = 0…2 (the default n = 2 included) stay in the default command.
+#: Mode counts whose fresh derivation is marked slow (part of the default command; ``-m "not slow"`` leaves them
+#: out): n = 3 and 4 take 13.5 and 21.8 s of CPU (derivation and code generation, cold, measured in the full suite
+#: on the shared 2-core machine).
 SLOW_COUNTS = (3, 4)
 
 
