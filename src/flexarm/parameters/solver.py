@@ -24,7 +24,9 @@ MAX_OUTPUT_SAMPLES = 1_000_000
 MAX_FORCED_STEPS = 1_000_000
 
 _SOLVER_SPECS: dict[str, _Spec] = {
-    "method": _Spec("choice", "", "scipy.integrate.solve_ivp method", choices=_SOLVER_METHODS, case_insensitive=True),
+    "method": _Spec("choice", "", "integration method, named as scipy.integrate.solve_ivp names them: DOP853 runs on "
+                    "the compiled kernel, Radau too with a continuous controller (flexarm.compiled._radau); otherwise "
+                    "SciPy's solver", choices=_SOLVER_METHODS, case_insensitive=True),
     "rtol": _real("", "relative tolerance of the integrator", lo=0.0, lo_open=True, hi=1.0, hi_open=True),
     "atol": _real("state units (m, rad, m/s, rad/s)", "absolute tolerance of the integrator", **_POS),
     "t_end": _real("s", "end time of the simulation", **_POS),
