@@ -71,7 +71,7 @@ sys.path.insert(0, str(HERE.parent / "src"))
 import gymnasium as gym
 
 import flexarm.envs  # noqa: F401 - registers flexarm/Reach-v0
-from flexarm.envs.arm_env import ReachEnv, SettleEnv
+from flexarm.envs.arm_env import ENV_TOLERANCE, ReachEnv, SettleEnv
 from flexarm.parameters import apply_overrides
 from flexarm.runner import run
 from flexarm.scenarios import load_scenario
@@ -121,9 +121,20 @@ ARM_ROWS = ("servo inside (inputs=none)", "held efforts (inputs=efforts)", "held
             "whole run (runner.run), per ms", "servo inside, step + observe()")
 #: The rows a record may lack (written before the row was measured): rendered only where measured.
 LATER_ROWS = ("servo inside, step + observe()",)
-MODES = ("adaptive", "fixed_substeps=1")
-FIXED_CASES = ("Reach-v0, uniform random", "Reach-v0, exploration sigma 0.1",
-               "Settle-v0 (the servo's move), residual sigma 0.3")
+#: The environments' integrations timed (label -> the environment's keyword arguments): the default (adaptive at
+#: ENV_TOLERANCE), the configuration's own tolerances (the report reproductions') and the explicit fixed steps.
+MODES = {"adaptive": {}, "adaptive, tolerance=None": {"tolerance": None}, "fixed_substeps=1": {"fixed_substeps": 1}}
+#: The accuracy study's episodes (case -> environment class name, policy): the tip against a tight reference.
+ACCURACY_CASES = {"Reach-v0, uniform random": ("ReachEnv", "uniform"),
+                  "Reach-v0, exploration sigma 0.1": ("ReachEnv", "gauss0.1"),
+                  "Settle-v0, residual sigma 0.3": ("SettleEnv", "gauss0.3")}
+#: The reference of the accuracy study: the adaptive steps at tolerances far tighter than any candidate's.
+TIGHT = (1e-12, 3e-15)
+#: The candidate integrations of the environments (label -> keyword arguments): tolerances from the scenarios'
+#: (1e-8, 3e-11) down to 1e-3 (atol / rtol kept at the scenarios' 3e-3), and the fixed steps.
+CANDIDATES = {f"rtol={r:.0e}, atol={3e-3 * r:.0e}": {"tolerance": (r, float(f"{3e-3 * r:.0e}"))}
+              for r in (1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3)}
+CANDIDATES["fixed_substeps=1"] = {"fixed_substeps": 1}
 
 
 def actions_of(kind: str, shape, rng) -> np.ndarray:
@@ -174,36 +185,39 @@ def kernel_steps(env, acts) -> float:
     return (total + raw.arm.run.statistics()["steps"]) / len(acts)
 
 
-#: Steps before an episode's end left out of the fixed-step error's second figure: the approach to the model's
-#: limit (a near-singular mass matrix, short r), where the adaptive steps shrink and fixed steps blow up.
+#: Steps before an episode's end left out of the accuracy's second figure: the approach to the model's limit (a
+#: near-singular mass matrix, short r), where the adaptive steps shrink and fixed steps blow up.
 EARLY = 10
+ENV_CLASSES = {"ReachEnv": ReachEnv, "SettleEnv": SettleEnv}
 
 
-def fixed_step_error(env_class, acts, substeps) -> dict:
-    """The fixed-step episode against the adaptive one under the same actions: ``error`` the tip's largest
-    distance between them (m) over the steps both ran, ``travel`` the adaptive tip's (m), ``steps`` compared, and
-    each one's end (step, status; the step is None if the episode ran through)."""
-    tips, ends = [], []
-    for m in (None, substeps):
-        env = env_class(fixed_substeps=m)
-        env.reset(seed=0)
-        out, end = [env.arm.observe().tip], (None, "running")
-        for k, a in enumerate(acts, 1):
-            _, _, terminated, truncated, _ = env.step(a)
-            if terminated or truncated:
-                end = (k, env.arm.status if terminated else "truncated")
-                break
-            out.append(env.arm.tip.position(env.arm.x[: env.arm.dof]))
-        tips.append(np.array(out))
-        ends.append(end)
-    n = min(len(tips[0]), len(tips[1]))
-    a, b = tips[0][:n], tips[1][:n]
-    apart = np.linalg.norm(a - b, axis=1)
-    ended = ends[0][0] is not None or ends[1][0] is not None
-    early = apart[: max(1, n - EARLY)] if ended else apart  # until EARLY steps before the first end
+def tip_path(env_class, acts, **kwargs):
+    """(the tip at each step of an episode under the actions ``acts``, m; how it ended: (step, status), the step
+    None if it ran through)."""
+    env = env_class(**kwargs)
+    env.reset(seed=0)
+    out, end = [env.arm.observe().tip], (None, "running")
+    for k, a in enumerate(acts, 1):
+        _, _, terminated, truncated, _ = env.step(a)
+        if terminated or truncated:
+            end = (k, env.arm.status if terminated else "truncated")
+            break
+        out.append(env.arm.tip.position(env.arm.x[: env.arm.dof]))
+    return np.array(out), end
+
+
+def tip_error(reference, candidate) -> dict:
+    """The candidate episode against the reference under the same actions (both :func:`tip_path`): ``error`` the
+    tip's largest distance between them (m) over the steps both ran, ``error_early`` until :data:`EARLY` steps
+    before the first end, ``travel`` the reference tip's (m), ``steps`` compared, and each one's end."""
+    (a, end_a), (b, end_b) = reference, candidate
+    n = min(len(a), len(b))
+    apart = np.linalg.norm(a[:n] - b[:n], axis=1)
+    ended = end_a[0] is not None or end_b[0] is not None
+    early = apart[: max(1, n - EARLY)] if ended else apart
     return {"error": float(apart.max()), "error_early": float(early.max()),
-            "travel": float(np.max(np.linalg.norm(a - a[0], axis=1))), "steps": n - 1, "adaptive_end": ends[0],
-            "fixed_end": ends[1]}
+            "travel": float(np.max(np.linalg.norm(a[:n] - a[0], axis=1))), "steps": n - 1, "reference_end": end_a,
+            "end": end_b}
 
 
 def measure(args) -> dict:
@@ -214,7 +228,8 @@ def measure(args) -> dict:
             "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs",
             "python": platform.python_version(), "gymnasium": GYMNASIUM_VERSION,
             "load": round(os.getloadavg()[0], 2), "repeat": repeat, "steps": steps, "arms": args.arms,
-            "commit": _commit(), "arm": {}, "env": {}, "vector": {}, "kernel_steps": {}, "fixed_error": {}}
+            "commit": _commit(), "arm": {}, "env": {}, "vector": {}, "kernel_steps": {}, "accuracy": {},
+            "accuracy_cpu": {}, "env_tolerance": list(ENV_TOLERANCE), "tight": list(TIGHT)}
 
     # ---- 1 and 2: SimulatedArm.step alone, and the whole run of the same horizon
     for scenario in SCENARIOS:
@@ -266,8 +281,8 @@ def measure(args) -> dict:
     # ---- 3 and 4: environments, interleaved with Reacher-v5 in its own process
     python = None if args.no_mujoco else mujoco_python(args.venv)
     rng = np.random.default_rng(0)
-    envs = {(mode, env_id): gym.make(env_id, **({} if mode == "adaptive" else {"fixed_substeps": 1}))
-            for mode in MODES for env_id in {e for e, _ in POLICIES.values()}}
+    envs = {(mode, env_id): gym.make(env_id, **kwargs) for mode, kwargs in MODES.items()
+            for env_id in {e for e, _ in POLICIES.values()}}
     acts = {name: actions_of(kind, (steps, 3), rng) for name, (_, kind) in POLICIES.items()}
 
     def episode(env, a):
@@ -284,7 +299,7 @@ def measure(args) -> dict:
     vec_steps = steps  # (the same episodes as the single environment's: one reset per arm per measurement)
     vec_actions = actions_of("uniform", (vec_steps, args.arms, 3), rng)
     venvs = {mode: gym.make_vec("flexarm/Reach-v0", num_envs=args.arms, vectorization_mode="vector_entry_point",
-                                **({} if mode == "adaptive" else {"fixed_substeps": 1})) for mode in MODES}
+                                **kwargs) for mode, kwargs in MODES.items()}
 
     def vector(v):
         def fn():
@@ -323,11 +338,24 @@ def measure(args) -> dict:
         for name, (env_id, _) in POLICIES.items():
             data["kernel_steps"][f"{mode}: {name}"] = kernel_steps(envs[mode, env_id], acts[name])
 
-    # ---- 5: the fixed-step option's error (untimed)
-    cases = dict(zip(FIXED_CASES, ((ReachEnv, acts["uniform random"]), (ReachEnv, acts["exploration sigma 0.1"]),
-                                   (SettleEnv, actions_of("gauss0.3", (steps, 3), rng)))))
-    for name, (cls, a) in cases.items():
-        data["fixed_error"][name] = fixed_step_error(cls, a, 1)
+    # ---- 5: the accuracy of the candidate integrations: the tip against a tight reference (untimed), and their
+    # CPU per step (interleaved among themselves, Reacher's not: their ratios to the rows above' adaptive default)
+    acc_acts = {case: actions_of(kind, (steps, 3), rng) for case, (_, kind) in ACCURACY_CASES.items()}
+    for case, (cls, _) in ACCURACY_CASES.items():
+        reference = tip_path(ENV_CLASSES[cls], acc_acts[case], tolerance=TIGHT)
+        data["accuracy"][case] = {label: tip_error(reference, tip_path(ENV_CLASSES[cls], acc_acts[case], **kwargs))
+                                  for label, kwargs in CANDIDATES.items()}
+    cand_envs = {(label, case): ENV_CLASSES[cls](**kwargs) for label, kwargs in CANDIDATES.items()
+                 for case, (cls, _) in ACCURACY_CASES.items()}
+    cand_fns = {key: episode(env, acc_acts[key[1]]) for key, env in cand_envs.items()}
+    for fn in cand_fns.values():
+        fn()
+    c_samples: dict = {k: [] for k in cand_fns}
+    for _ in range(repeat):
+        for k, fn in cand_fns.items():
+            c_samples[k].append(timed(fn))
+    for (label, case), v in c_samples.items():
+        data["accuracy_cpu"].setdefault(label, {})[case] = median_pair(v)[0] / steps * 1e6
     return data
 
 
@@ -387,18 +415,30 @@ def render(data: dict) -> str:
         lines.append(f"vector x {arms} ({mode}) / single, arm steps/s (CPU; goal >= 10): "
                      f"{single / data['vector'][mode][0]:.2f}, wall: "
                      f"{env[f'{mode}: uniform random'][1] / data['vector'][mode][1]:.2f}")
-    lines += ["", "fixed_substeps=1 against the adaptive steps (same actions; the tip's largest distance over the steps "
-              "both ran; how each episode ended):"]
+    default = f"rtol={data['env_tolerance'][0]:.0e}, atol={data['env_tolerance'][1]:.0e}"
+    lines += ["", f"Accuracy of the environments' integration: the tip's largest distance (m) from the adaptive steps at "
+              f"rtol={data['tight'][0]:.0e}, atol={data['tight'][1]:.0e} under the same actions, over the steps both ran (in "
+              f"brackets: until {EARLY} steps before an episode's end), and CPU us per env step (ReachEnv/SettleEnv "
+              "unwrapped, interleaved); * the environments' default"]
+    cases = list(data["accuracy"])
+    lines.append(f"{'integration':24s}" + "".join(f" {case:>34s}" for case in cases))
+    for label in data["accuracy_cpu"]:
+        cells = []
+        for case in cases:
+            f = data["accuracy"][case][label]
+            cells.append(f" {f['error']:8.1e} ({f['error_early']:7.1e}) {data['accuracy_cpu'][label][case]:6.1f} us")
+        lines.append(f"{(label + (' *' if label == default else '')):24s}" + "".join(f"{c:>35s}" for c in cells))
 
     def end(e):
         return "ran through" if e[0] is None else f"{e[1]} at step {e[0]}"
 
-    for name in FIXED_CASES:
-        f = data["fixed_error"][name]
-        lines.append(f"  {name:52s} {f['error']:.2e} m over {f['steps']} steps (tip travel {f['travel']:.3f} m); "
-                     f"adaptive {end(f['adaptive_end'])}, fixed {end(f['fixed_end'])}")
-        if f["adaptive_end"][0] is not None or f["fixed_end"][0] is not None:
-            lines.append(f"  {'':52s} {f['error_early']:.2e} m until {EARLY} steps before the first end")
+    ends = []
+    for case in cases:
+        ref = next(iter(data["accuracy"][case].values()))
+        diff = [f"{label} {end(f['end'])}" for label, f in data["accuracy"][case].items() if f["end"] != f["reference_end"]]
+        ends.append(f"  {case}: the reference {end(ref['reference_end'])} (tip travel {ref['travel']:.3f} m)"
+                    + ("; all alike" if not diff else "; but " + ", ".join(diff)))
+    lines += ["how the episodes ended:"] + ends
     return "\n".join(lines) + "\n"
 
 

@@ -38,7 +38,7 @@ from ..stepping.arm import _load
 from . import gymnasium
 from .tasks import REACH, SETTLE, TIP_SCALE, VIBRATION_SCALE, Task
 
-__all__ = ["ArmEnv", "ReachEnv", "SettleEnv", "CHANNELS", "CHANNEL_SCALES", "EFFORT_LIMITS"]
+__all__ = ["ArmEnv", "ReachEnv", "SettleEnv", "CHANNELS", "CHANNEL_SCALES", "EFFORT_LIMITS", "ENV_TOLERANCE"]
 
 #: The default observed channels (flexarm.stepping.observation).
 CHANNELS = ("r", "theta", "phi", "r_dot", "theta_dot", "phi_dot", "strain_V", "strain_W", "strain_V_dot",
@@ -50,6 +50,14 @@ CHANNEL_SCALES = {"r": 1.0, "theta": 1.0, "phi": 1.0, "r_dot": 1.0, "theta_dot":
 #: Effort scale of an action where ``[limits]`` gives none (N, N·m, N·m): about the peak efforts of the
 #: ``fast`` scenario's servo move (403 N, 13 N·m, 50 N·m).
 EFFORT_LIMITS = (400.0, 15.0, 50.0)
+#: The environments' integration tolerances (rtol, atol) by default: the adaptive DOP853 steps of ``flexarm run``
+#: with its error control, at an accuracy for learning instead of the report reproductions' (``solver.rtol`` =
+#: 1e-8, ``solver.atol`` = 3e-11).  Chosen from the measurements of ``benchmarks/bench_stepping.py`` (docs/stepping.md,
+#: "The environments' accuracy"): over a 1 s episode the tip stays within ~1e-7 m of a tight reference (rtol =
+#: 1e-12) under uniform random actions, far below a real arm's encoder resolution at the tip (~1e-5 m), at
+#: ~1.3 DOP853 steps per 1 ms control step instead of ~3.9.  ``tolerance=None`` integrates at the configuration's
+#: ``[solver]`` rtol and atol (a scenario's: the report's accuracy).
+ENV_TOLERANCE = (1e-5, 3e-8)
 #: Goal and initial-state keys of ``options``.
 _GOAL_KEYS = ("r", "theta", "phi")
 _RANDOM_KEYS = ("payload", "EI", "goal", "initial")
@@ -125,11 +133,17 @@ class ArmEnv(_gym().Env):
     sensors : SensorSettings or dict, optional
         The observed sensors' resolution and noise (``[sensors]`` keys over the configuration's; no
         ``controller.sample_time`` needed: :class:`flexarm.SimulatedArm`'s ``sensors``).
+    tolerance : (float, float) or None
+        The integration's relative and absolute tolerances (rtol, atol: ``solver.rtol``, ``solver.atol`` of the
+        arm's configuration; the adaptive steps keep their error control).  Default :data:`ENV_TOLERANCE`,
+        (1e-5, 3e-8): an accuracy for learning, its tip error measured in docs/stepping.md.  None: the
+        configuration's own ``[solver]`` tolerances (a scenario's: the report reproductions' 1e-8, 3e-11, at
+        which the stepped and whole runs agree).
     fixed_substeps : int, optional
-        A cheaper, less accurate integration for learning, asked for explicitly: this many DOP853 steps of
+        A cheaper, less accurate integration, asked for explicitly: this many DOP853 steps of
         dt / fixed_substeps per control step without error control (:class:`flexarm.SimulatedArm`'s
-        ``fixed_step``; its error against the adaptive steps: docs/stepping.md).  Default None: the adaptive
-        steps of ``flexarm run`` at ``solver.rtol``.
+        ``fixed_step``; its error against the adaptive steps: docs/stepping.md; ``tolerance`` then does not
+        apply).  Default None: the adaptive steps at ``tolerance``.
     render_mode : None
         Gymnasium's argument; only None: the environments do not render (record the run and use
         ``flexarm animate`` or ``flexarm view``).
@@ -140,8 +154,8 @@ class ArmEnv(_gym().Env):
     def __init__(self, config=None, *, task: Task = REACH, overrides=(), action: str | None = None,
                  dt: float = 1e-3, horizon: float | None = None, goal=None, observe_goal: bool = True,
                  channels=None, effort_limits=None, residual_fraction: float = 0.25, reward_weights=None,
-                 hard_stop_speed: float = 0.2, randomize=None, sensors=None, fixed_substeps: int | None = None,
-                 render_mode=None):
+                 hard_stop_speed: float = 0.2, randomize=None, sensors=None, tolerance=ENV_TOLERANCE,
+                 fixed_substeps: int | None = None, render_mode=None):
         gym = _gym()
         if render_mode is not None:
             raise ParameterError(f"render_mode = {format_value(render_mode)}: flexarm's environments do not render "
@@ -149,7 +163,16 @@ class ArmEnv(_gym().Env):
         self.render_mode = None
         self.task = task
         base = _load(config if config is not None else task.config)
-        self.base_config = apply_overrides(base, list(overrides)) if overrides else base
+        base = apply_overrides(base, list(overrides)) if overrides else base
+        if tolerance is not None:
+            try:
+                rtol, atol = (float(v) for v in tolerance)
+            except (TypeError, ValueError):
+                raise ParameterError(f"tolerance = {format_value(tolerance)} is invalid: must be (rtol, atol) or None "
+                                     "(the configuration's solver.rtol, solver.atol)") from None
+            base = apply_overrides(base, [f"solver.rtol={rtol!r}", f"solver.atol={atol!r}"])  # (their range checks)
+        self.tolerance = (base.solver.rtol, base.solver.atol)
+        self.base_config = base
         self.action_mode = task.action if action is None else action
         if self.action_mode not in ("efforts", "residual"):
             raise ParameterError(f"action = {format_value(action)} is out of range: must be 'efforts' or 'residual'")
