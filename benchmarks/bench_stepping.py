@@ -24,13 +24,15 @@ measurements interleaved so that the shared machine's load hits both alike; read
    four seeded policies (:data:`POLICIES`), and Gymnasium's MuJoCo ``Reacher-v5`` made the same way with uniform
    random actions (its own 20 ms control step), run in a virtual environment under the temporary folder
    (``--venv``, made with ``--system-site-packages`` and ``pip install gymnasium[mujoco]``: MuJoCo is installed
-   for this benchmark only, never into the project's environment or extras), timed inside its process; the
-   same with ``fixed_substeps=1`` (the explicit fixed-step option for learning); the kernel's DOP853 steps per
-   control step are counted;
+   for this benchmark only, never into the project's environment or extras), timed inside its process; each
+   policy with the environments' default integration (adaptive at ``ENV_TOLERANCE``), with the configuration's
+   own tolerances (``tolerance=None``: the report reproductions' rtol = 1e-8) and with ``fixed_substeps=1`` (the
+   explicit fixed-step option); the kernel's DOP853 steps per control step are counted;
 4. ``gymnasium.make_vec("flexarm/Reach-v0", num_envs=64, vectorization_mode="vector_entry_point")``: arm steps per
-   second (64 per call) against the single environment's, adaptive and fixed-step;
-5. the fixed-step option's error: the tip's largest distance from the adaptive path's over an episode of each
-   policy (untimed).
+   second (64 per call) against the single environment's, in the same three integrations;
+5. the accuracy behind the environments' default tolerance: for each candidate (rtol from 1e-8 to 1e-3, and the
+   fixed steps), the tip's largest distance from a tight reference (adaptive, rtol = 1e-12) over an episode of
+   each policy (untimed), and the CPU per step of each (interleaved among themselves).
 
 The headline policy is uniform random actions in [-1, 1]³ drawn every 1 ms: the way Gymnasium's environments are
 benchmarked (Reacher here too) and what an agent's first exploration looks like (PPO's and SAC's initial

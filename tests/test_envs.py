@@ -216,3 +216,27 @@ def test_noisy_episodes_are_a_function_of_the_seed():
     vobs = np.array(vobs)
     np.testing.assert_allclose(vobs[:, 0], o1, rtol=1e-6, atol=1e-7)
     np.testing.assert_allclose(vobs[:, 1], episode(two, 8)[0], rtol=1e-6, atol=1e-7)
+
+
+def test_the_environments_tolerance_keeps_the_tip_within_its_stated_error():
+    """The environments integrate at ENV_TOLERANCE by default, the scenario's tolerances one keyword away
+    (tolerance=None), with error control either way; under full-scale random efforts the default's tip stays
+    within 1e-7 m of the scenario-tolerance path (docs/stepping.md: the measured error of the default, ~1e-8 m
+    over a whole episode against rtol = 1e-12), while taking fewer kernel steps."""
+    from flexarm.envs.arm_env import ENV_TOLERANCE
+
+    loose, tight = ReachEnv(horizon=0.15), ReachEnv(horizon=0.15, tolerance=None)
+    assert (loose.arm.config.solver.rtol, loose.arm.config.solver.atol) == ENV_TOLERANCE == loose.tolerance
+    assert (tight.arm.config.solver.rtol, tight.arm.config.solver.atol) == (1e-8, 3e-11)  # the scenario's
+    actions = np.random.default_rng(5).uniform(-1, 1, (150, 3)).astype(np.float32)
+    loose.reset(seed=0), tight.reset(seed=0)
+    apart = []
+    for a in actions:
+        loose.step(a), tight.step(a)
+        apart.append(np.linalg.norm(loose.arm.observe().tip - tight.arm.observe().tip))
+    assert 0 < max(apart) < 1e-7, max(apart)
+    assert loose.arm.run.statistics()["steps"] < tight.arm.run.statistics()["steps"]
+    with pytest.raises(ParameterError, match="tolerance"):
+        ReachEnv(tolerance=(1e-5,))
+    with pytest.raises(ParameterError, match="rtol"):
+        ReachEnv(tolerance=(2.0, 1e-8))

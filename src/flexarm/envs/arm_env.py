@@ -398,10 +398,13 @@ class ArmEnv(_gym().Env):
             fast = self._fast
             fast[1][0, :] = self._held if self.action_mode == "residual" else 0.0
             L = arm.sensors.linear_outputs()
-            self._fast_obs = (L, arm.dof, arm.tip.L1, arm.config.solver.max_relative_deflection,
-                              fast[3].yout[0], arm.sensors.noisy or arm.sensors.quantized,
-                              self.goal.tolist() if self.observe_goal else [],
-                              [(int(j), float(c)) for j, c in zip(self._select, self._obs_scale)])
+            yout = fast[3].yout[0]
+            d = arm.dof
+            select = [(int(j), float(c)) for j, c in zip(self._select, self._obs_scale)]
+            self._fast_obs = (L, d, arm.tip.L1, arm.config.solver.max_relative_deflection, yout,
+                              arm.sensors.noisy or arm.sensors.quantized,
+                              self.goal.tolist() if self.observe_goal else [], select,
+                              yout[1 : 1 + 2 * d])  # (a view: the end state the kernel writes)
         obs = self._observation()
         return obs, {"t": 0.0, "tip_error": self._tip_error(), "goal": goal.copy(), "payload": payload, "EI": EI}
 
@@ -506,17 +509,16 @@ class ArmEnv(_gym().Env):
             return None
         self._stale = True
         self._k = k
-        L, d, L1, max_rel, yout, corrupted, goal, select = self._fast_obs
-        x = yout[1 : 1 + 2 * d]
+        L, d, L1, max_rel, yout, corrupted, goal, select, x = self._fast_obs
         V, W, Vd, Wd, g1, g2, h1, h2 = (L @ x).tolist()
-        xs = x.tolist()  # (Python floats: scalar arithmetic on NumPy's costs several times more)
-        r, th, ph = xs[0], xs[1], xs[2]
-        rd, thd, phd = xs[d], xs[d + 1], xs[d + 2]
+        ys = yout.tolist()  # t, then the state (Python floats: scalar arithmetic on NumPy's costs several times more)
+        t, r, th, ph = ys[0], ys[1], ys[2], ys[3]
+        rd = ys[1 + d]
         r2, r3 = r * r, r**3  # (the arithmetic of _measure, bit for bit)
-        y = [r, th, ph, rd, thd, phd, g1 / r2, g2 / r2, h1 / r2 - 2 * g1 * rd / r3, h2 / r2 - 2 * g2 * rd / r3]
+        y = [r, th, ph, rd, ys[2 + d], ys[3 + d], g1 / r2, g2 / r2, h1 / r2 - 2 * g1 * rd / r3,
+             h2 / r2 - 2 * g2 * rd / r3]
         ratio = math.hypot(V, W) / r
         arm = self._arm_now
-        t = float(yout[0])
         info = {"t": t}
         if ratio > arm._largest[0]:
             arm._largest = (ratio, t)
