@@ -53,9 +53,9 @@ EFFORT_LIMITS = (400.0, 15.0, 50.0)
 #: The environments' integration tolerances (rtol, atol) by default: the adaptive DOP853 steps of ``flexarm run``
 #: with its error control, at an accuracy for learning instead of the report reproductions' (``solver.rtol`` =
 #: 1e-8, ``solver.atol`` = 3e-11).  Chosen from the measurements of ``benchmarks/bench_stepping.py`` (docs/stepping.md,
-#: "The environments' accuracy"): over a 1 s episode the tip stays within ~1e-7 m of a tight reference (rtol =
-#: 1e-12) under uniform random actions, far below a real arm's encoder resolution at the tip (~1e-5 m), at
-#: ~1.3 DOP853 steps per 1 ms control step instead of ~3.9.  ``tolerance=None`` integrates at the configuration's
+#: "The environments' accuracy"): over 1 s episodes the tip stays within 1e-6 m of a tight reference (rtol =
+#: 1e-12), below a real arm's encoder resolution at the tip (~1e-6 m linear, ~1e-5 m angular), at ~2 DOP853 steps
+#: per 1 ms control step under uniform random actions instead of ~3.9.  ``tolerance=None`` integrates at the configuration's
 #: ``[solver]`` rtol and atol (a scenario's: the report's accuracy).
 ENV_TOLERANCE = (1e-5, 3e-8)
 #: Goal and initial-state keys of ``options``.
