@@ -221,7 +221,7 @@ def test_noisy_episodes_are_a_function_of_the_seed():
 def test_the_environments_tolerance_keeps_the_tip_within_its_stated_error():
     """The environments integrate at ENV_TOLERANCE by default, the scenario's tolerances one keyword away
     (tolerance=None), with error control either way; under full-scale random efforts the default's tip stays
-    within 1e-7 m of the scenario-tolerance path (docs/stepping.md: the measured error of the default, ~1e-8 m
+    within 1e-7 m of the scenario-tolerance path (docs/stepping.md: the measured error of the default, ~2e-8 m
     over a whole episode against rtol = 1e-12), while taking fewer kernel steps."""
     from flexarm.envs.arm_env import ENV_TOLERANCE
 

@@ -39,10 +39,10 @@ def test_the_speed_record_is_the_benchmarks_report():
     assert report == bench.render(data)
     assert data["date"] in bench.RECORD.read_text(encoding="utf-8").split("```text", 1)[0]  # dated in its heading
     # what docs/stepping.md says of the record ("The environments' accuracy", "Fixed steps"): at the environments'
-    # default tolerance the tip within 1e-6 m of the tight reference over whole episodes, the fixed steps not; batching
+    # default tolerance the tip within 1e-7 m of the tight reference over whole episodes, the fixed steps not; batching
     # far from the goal of 10x
     default = f"rtol={data['env_tolerance'][0]:.0e}, atol={data['env_tolerance'][1]:.0e}"
     accuracy = data["accuracy"]
-    assert all(case[default]["error"] < 1e-6 for case in accuracy.values()), accuracy
+    assert all(case[default]["error"] < 1e-7 for case in accuracy.values()), accuracy
     assert max(case["fixed_substeps=1"]["error"] for case in accuracy.values()) > 1e-6  # nothing checks it
     assert all(data["env"][f"{mode}: uniform random"][0] / data["vector"][mode][0] < 10 for mode in data["vector"])

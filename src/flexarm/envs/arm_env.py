@@ -53,11 +53,11 @@ EFFORT_LIMITS = (400.0, 15.0, 50.0)
 #: The environments' integration tolerances (rtol, atol) by default: the adaptive DOP853 steps of ``flexarm run``
 #: with its error control, at an accuracy for learning instead of the report reproductions' (``solver.rtol`` =
 #: 1e-8, ``solver.atol`` = 3e-11).  Chosen from the measurements of ``benchmarks/bench_stepping.py`` (docs/stepping.md,
-#: "The environments' accuracy"): over 1 s episodes the tip stays within 1e-6 m of a tight reference (rtol =
-#: 1e-12), below a real arm's encoder resolution at the tip (~1e-6 m linear, ~1e-5 m angular), at ~2 DOP853 steps
-#: per 1 ms control step under uniform random actions instead of ~3.9.  ``tolerance=None`` integrates at the configuration's
-#: ``[solver]`` rtol and atol (a scenario's: the report's accuracy).
-ENV_TOLERANCE = (1e-5, 3e-8)
+#: "The environments' accuracy"): over 1 s episodes the tip stays within ~2e-8 m of a tight reference (rtol =
+#: 1e-12), well under a tenth of a real arm's encoder resolution at the tip (~1e-6 m linear, ~1e-5 m angular), at
+#: ~2.4 DOP853 steps per 1 ms control step under uniform random actions instead of ~3.9.  ``tolerance=None``
+#: integrates at the configuration's ``[solver]`` rtol and atol (a scenario's: the report's accuracy).
+ENV_TOLERANCE = (1e-6, 3e-9)
 #: Goal and initial-state keys of ``options``.
 _GOAL_KEYS = ("r", "theta", "phi")
 _RANDOM_KEYS = ("payload", "EI", "goal", "initial")
@@ -136,7 +136,7 @@ class ArmEnv(_gym().Env):
     tolerance : (float, float) or None
         The integration's relative and absolute tolerances (rtol, atol: ``solver.rtol``, ``solver.atol`` of the
         arm's configuration; the adaptive steps keep their error control).  Default :data:`ENV_TOLERANCE`,
-        (1e-5, 3e-8): an accuracy for learning, its tip error measured in docs/stepping.md.  None: the
+        (1e-6, 3e-9): an accuracy for learning, its tip error measured in docs/stepping.md.  None: the
         configuration's own ``[solver]`` tolerances (a scenario's: the report reproductions' 1e-8, 3e-11, at
         which the stepped and whole runs agree).
     fixed_substeps : int, optional
