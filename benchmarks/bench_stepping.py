@@ -422,9 +422,10 @@ def render(data: dict) -> str:
               f"rtol={data['tight'][0]:.0e}, atol={data['tight'][1]:.0e} under the same actions, over the steps both ran (in "
               f"brackets: until {EARLY} steps before an episode's end), and CPU us per env step (ReachEnv/SettleEnv "
               "unwrapped, interleaved); * the environments' default"]
-    cases = list(data["accuracy"])
+    cases = [c for c in ACCURACY_CASES if c in data["accuracy"]]  # (fixed orders: the record's JSON has its keys sorted)
+    labels = [label for label in CANDIDATES if label in data["accuracy_cpu"]]
     lines.append(f"{'integration':24s}" + "".join(f" {case:>34s}" for case in cases))
-    for label in data["accuracy_cpu"]:
+    for label in labels:
         cells = []
         for case in cases:
             f = data["accuracy"][case][label]
@@ -436,8 +437,9 @@ def render(data: dict) -> str:
 
     ends = []
     for case in cases:
-        ref = next(iter(data["accuracy"][case].values()))
-        diff = [f"{label} {end(f['end'])}" for label, f in data["accuracy"][case].items() if f["end"] != f["reference_end"]]
+        ref = data["accuracy"][case][labels[0]]
+        diff = [f"{label} {end(f['end'])}" for label, f in ((k, data["accuracy"][case][k]) for k in labels)
+                if f["end"] != f["reference_end"]]
         ends.append(f"  {case}: the reference {end(ref['reference_end'])} (tip travel {ref['travel']:.3f} m)"
                     + ("; all alike" if not diff else "; but " + ", ".join(diff)))
     lines += ["how the episodes ended:"] + ends
