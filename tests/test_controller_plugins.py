@@ -2,6 +2,7 @@
 untouched, a user's pure-Python controller still runs, and strain-rate feedback damps the in-plane modes
 the report's servo leaves undamped."""
 
+import math
 import numpy as np
 import pytest
 
@@ -94,3 +95,30 @@ def test_strain_rate_feedback_stops_the_tip_shaking_on_the_nonlinear_arm(strain_
     late = servo.t >= 0.7
     assert np.ptp(servo["tip_V"][late]) > 0.8 * 2 * 0.005  # undamped: still ±5 mm
     assert np.ptp(strain["tip_V"][late]) < 0.1 * np.ptp(servo["tip_V"][late])
+
+
+def test_a_damping_peak_narrower_than_the_gain_grid_is_found():
+    from flexarm.design.strain_feedback import DAMPING_SHORTFALL, GRID_PER_DECADE, smallest_best_gain
+
+    # a kink-shaped peak at g = 10^3.13 whose width (0.05 decade) is a fifth of the grid's cell: no grid
+    # point reaches 99 % of it, only the refined best does
+    peak, cell = 3.13, 1.0 / GRID_PER_DECADE
+
+    def damping(g):
+        return 0.3 - 2.0 * abs(math.log10(g) - peak) / cell if g > 0 else (0.0 if g == 0 else -math.inf)
+
+    gain, zeta, best, zeta0 = smallest_best_gain(damping)
+    assert best == pytest.approx(0.3, abs=1e-6) and zeta0 == 0.0
+    level = (1.0 - DAMPING_SHORTFALL) * best
+    assert gain > 0 and zeta >= level
+    # the smallest such gain: the left flank's crossing of the level, to the bisection's resolution
+    expected = peak - (0.3 - level) * cell / 2.0
+    assert math.log10(gain) == pytest.approx(expected, abs=1e-6)
+
+
+def test_automatic_strain_gain_on_a_one_mode_arm_is_not_zero():
+    # n = 1 on `fast`: ζ_min over the move peaks at 0.29 at a kink between two grid points (g_θ ≈ 1.6e3 N·m·s);
+    # the search once saw no grid point at the level and returned gain 0, leaving the modes undamped
+    g_theta, _, report = auto_gains(load_scenario("fast", ["modes.n=1"]))
+    assert g_theta > 0
+    assert report["theta"]["min_zeta_along_move"] >= 0.98 * report["theta"]["best_min_zeta"] > 0.2

@@ -221,14 +221,15 @@ def smallest_best_gain(damping, gain_range=GAIN_RANGE) -> tuple[float, float, fl
     ``damping`` is ζ_min of the closed loop at gain g (−inf: unstable).  The best value is the maximum over
     a logarithmic grid (:data:`GRID_PER_DECADE` per decade), refined by Brent's method between the grid
     neighbours of the best point; the smallest gain is bisected between the last grid point below the
-    level and the first at or above it.  The level is a fixed fraction of the best, so a best value on a
+    level and the first at or above it (or the refined best point, when it alone reaches the level: a peak
+    narrower than a grid cell, such as a kink where two modes trade the least damping).  The level is a fixed fraction of the best, so a best value on a
     plateau (a least-damped mode the gain cannot move) defines it as well as an isolated peak does, and the
     answer moves continuously with the inputs: a last-bit change moves it by about its own relative size.
     """
     zeta0 = damping(0.0)
     decades = math.log10(gain_range[1]) - math.log10(gain_range[0])
     logs = np.linspace(math.log10(gain_range[0]), math.log10(gain_range[1]), int(round(decades * GRID_PER_DECADE)) + 1)
-    curves, best = {}, zeta0
+    curves, peaks, best = {}, {}, zeta0
     for sign in (1.0, -1.0):
         values = np.array([damping(sign * 10.0**x) for x in logs])
         curves[sign] = values
@@ -236,11 +237,14 @@ def smallest_best_gain(damping, gain_range=GAIN_RANGE) -> tuple[float, float, fl
         if not np.isfinite(values[i]):
             continue
         best = max(best, float(values[i]))
+        peaks[sign] = (float(values[i]), float(logs[i]))
         lo, hi = logs[max(i - 1, 0)], logs[min(i + 1, logs.size - 1)]
         res = optimize.minimize_scalar(lambda x, s=sign: -damping(s * 10.0**x), bounds=(lo, hi),
                                        method="bounded", options={"xatol": 1e-9})
         if np.isfinite(res.fun):
             best = max(best, float(-res.fun))
+            if -res.fun > peaks[sign][0]:
+                peaks[sign] = (float(-res.fun), float(res.x))
     if not math.isfinite(best) or best <= 0.0:
         return 0.0, zeta0, best, zeta0
     level = (1.0 - DAMPING_SHORTFALL) * best
@@ -249,13 +253,23 @@ def smallest_best_gain(damping, gain_range=GAIN_RANGE) -> tuple[float, float, fl
     candidates = []
     for sign, values in curves.items():
         reached = np.flatnonzero(values >= level)
-        if not reached.size:  # between grid points only (a peak narrower than a grid cell): the refined best
+        if reached.size:
+            j = int(reached[0])
+            if j == 0:
+                candidates.append((logs[0], sign))
+                continue
+            lo, hi = logs[j - 1], logs[j]  # damping(lo) < level <= damping(hi)
+        elif sign in peaks and peaks[sign][0] >= level:
+            # a peak narrower than a grid cell (two modes trading the least damping at a kink): only the
+            # refined best reaches the level, so the smallest gain lies between the grid point below it and it
+            x_peak = peaks[sign][1]
+            below = logs[logs < x_peak]
+            if not below.size:
+                candidates.append((x_peak, sign))
+                continue
+            lo, hi = float(below[-1]), x_peak
+        else:
             continue
-        j = int(reached[0])
-        if j == 0:
-            candidates.append((logs[0], sign))
-            continue
-        lo, hi = logs[j - 1], logs[j]  # damping(lo) < level <= damping(hi)
         for _ in range(_BISECTIONS):
             mid = 0.5 * (lo + hi)
             if damping(sign * 10.0**mid) >= level:
