@@ -88,6 +88,10 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         self._obs = np.zeros((self.num_envs,) + first.observation_space.shape, dtype=np.float32)
         self._stale = np.zeros(self.num_envs, dtype=bool)  # the arm's Python bookkeeping lags its kernel
         self._goals = np.zeros((self.num_envs, 3))  # each arm's joint goal and tip goal (m), set at its reset
+        # each arm's validity record (its largest |tip deflection| / r and when, SimulatedArm._largest) kept here
+        # across batched steps, written to the arm when its bookkeeping is brought up to date (_sync)
+        self._largest = np.zeros(self.num_envs)
+        self._largest_at = np.zeros(self.num_envs)
         self._tip_goals = np.zeros((self.num_envs, 3))
 
     # ------------------------------------------------------------------ per arm
@@ -95,10 +99,17 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         """Bring arm i's Python bookkeeping up to its kernel's state (after batched steps)."""
         if self._stale[i]:
             env = self.envs[i]
-            env.arm.run.sync_from_kernel()
-            env.arm.steps = int(self._k[i])
+            arm = env.arm
+            arm.run.sync_from_kernel()
+            arm.steps = int(self._k[i])
             env._k = int(self._k[i])
+            if self._largest[i] > arm._largest[0]:
+                arm._largest = (float(self._largest[i]), float(self._largest_at[i]))
             self._stale[i] = False
+
+    def _reload(self, i: int) -> None:
+        """Take arm i's validity record from the arm (after it stepped, reset or was called on its own)."""
+        self._largest[i], self._largest_at[i] = self.envs[i]._arm_now._largest
 
     def _attach(self, i: int) -> None:
         """Point the batch's record i at arm i's loop and its run's sample arrays (new at every reset)."""
@@ -114,6 +125,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         self._stale[i] = False
         self._k[i] = 0
         self._attach(i)
+        self._reload(i)
         return obs, info
 
     # ------------------------------------------------------------------ Gymnasium
@@ -260,6 +272,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             env = self.envs[i]
             obs, r, term, trunc, info = env.step(a[i])
             self._k[i] = env._k
+            self._reload(i)
             self._obs[i], rewards[i], terminated[i], truncated[i] = obs, r, term, trunc
             infos = self._add_info(infos, info, int(i))
         if done.any():
@@ -279,13 +292,16 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         ratio = np.hypot(VW[:, 0], VW[:, 1]) / r
         beyond = ~(ratio <= self._max_rel)
         # the validity record's largest |tip|/r and when (SimulatedArm._deflection's, for observe())
-        largest = np.array([self.envs[int(i)]._arm_now._largest[0] for i in idx])
-        for j in np.flatnonzero(ratio > largest):
-            self.envs[int(idx[j])]._arm_now._largest = (float(ratio[j]), float(self._batch.yout[idx[j], 0]))
+        grown = ratio > self._largest[idx]
+        if grown.any():
+            arms = idx[grown]
+            self._largest[arms] = ratio[grown]
+            self._largest_at[arms] = self._batch.yout[arms, 0]
         for j in np.flatnonzero(beyond):  # past the small-deflection limit: the arm's own check (warning, stop)
             i = int(idx[j])
             self._sync(i)
             self.envs[i].arm._after_advance()
+            self._reload(i)
         # observations
         g = self._gauges
         n, (o1, o2) = g.n, g.first
@@ -311,7 +327,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         obs = ideal[:, self._select] / self._obs_scale
         if self.envs[0].observe_goal:
             obs = np.column_stack([obs, self._goals[idx]])
-        if not np.all(np.isfinite(obs)):
+        if not math.isfinite(float(obs.sum())):  # (a sum is finite only if every term is, or it overflowed)
             obs = np.nan_to_num(obs, nan=0.0, posinf=1e6, neginf=-1e6)
         self._obs[idx] = obs
         # rewards: the tip (the formulas of TipKinematics.position), its deflection speed, the effort
@@ -358,6 +374,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             self._sync(i)
             attr = getattr(env, name)
             out.append(attr(*args, **kwargs) if callable(attr) else attr)
+            self._reload(i)  # (a method may have moved the arm: its validity record is the arm's again)
         return tuple(out)
 
     def get_attr(self, name):
