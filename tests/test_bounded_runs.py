@@ -1,12 +1,15 @@
 """Issue 21: every input of the fuzz that ran for a minute or more on a 0.2 s horizon ends within 30 s with an
 honest status and default settings (each command line in a fresh process, killed at the bound).
 
-The ordinary values (a leadscrew's lock threshold) were a chattering lock: tests/test_screw_lock.py. The others
-cannot be meant, and are refused before any work with the range that follows from the physics or the numerics
-(exit 2, the parameter, its value and the allowed range named): a damping ratio that designs no servo, more
-forced steps or sample instants than a bounded run, a case-1 beam 1 a thousand times stiffer than beam 2.
+The ordinary values (a leadscrew's lock threshold) were a chattering lock: tests/test_screw_lock.py. Some cannot
+be meant, and are refused before any work with the range that follows from the physics or the numerics (exit 2,
+the parameter, its value and the allowed range named): more forced steps or sample instants than a bounded run, a
+case-1 beam 1 a thousand times stiffer than beam 2. A huge servo damping ratio is a valid design of a stiff loop:
+the run stops at t = 0 as ``stiff`` (exit 3) when the explicit method's stability alone would need more than a
+million steps, naming the eigenvalue and the implicit method that integrates it.
 """
 
+import json
 import subprocess
 import sys
 
@@ -15,7 +18,6 @@ import pytest
 from flexarm.errors import ParameterError
 from flexarm.parameters.arm import MAX_EI1_RATIO
 from flexarm.parameters.controller import MIN_SAMPLE_TIME
-from flexarm.parameters.servo import MAX_DAMPING_RATIO
 from flexarm.parameters.solver import MAX_FORCED_STEPS
 from flexarm.scenarios import load_scenario
 
@@ -26,9 +28,6 @@ SHORT = ["--set", "solver.t_end=0.2"]
 REFUSED = {
     "sample-time-1e-300": ("base", "controller.sample_time=1e-300", ["controller.sample_time = 1e-300", ">= 1e-05"]),
     "sample-time-1e-7": ("base", "controller.sample_time=1e-7", ["controller.sample_time = 1e-07", ">= 1e-05"]),
-    "zeta-r": ("fast", "servo.zeta_r=1e6", ["servo.zeta_r = 1000000.0", "<= 100"]),
-    "zeta-theta": ("fast", "servo.zeta_theta=1e6", ["servo.zeta_theta = 1000000.0", "<= 100"]),
-    "zeta-phi": ("base", "servo.zeta_phi=1e6", ["servo.zeta_phi = 1000000.0", "<= 100"]),
     "max-step": ("base", "solver.max_step=1e-8", ["solver.max_step = 1e-08", "2e+07 steps", ">= 2e-07 s"]),
     "stiff-beam-1": ("base-case1", "arm.EI1=1e12", ["arm.EI1 = 1000000000000.0", "<= 1000 x arm.EI"]),
 }
@@ -53,8 +52,40 @@ def test_a_stall_that_cannot_be_meant_is_refused_at_once(name, tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+STIFF = {  # (scenario, override, path): the stall class of issue 21 a valid design makes (fast: ω = 20 rad/s)
+    "zeta-r": ("fast", "servo.zeta_r=1e6", []),
+    "zeta-theta-reference": ("fast", "servo.zeta_theta=1e6", ["--set", "solver.backend=reference"]),
+    "zeta-phi-1e300": ("base", "servo.zeta_phi=1e300", []),
+}
+
+
+@pytest.mark.parametrize("name", sorted(STIFF))
+def test_a_stiff_servo_stops_at_once_with_the_reason(name, tmp_path):
+    scenario, override, extra = STIFF[name]
+    proc = _cli(["run", scenario, *SHORT, "--set", override, *extra, "--no-figures", "--quiet", "--out", "out"],
+                tmp_path)
+    assert proc.returncode == 3, proc.stderr
+    assert "Traceback" not in proc.stderr
+    run = json.loads((tmp_path / "out" / "run.json").read_text())
+    assert run["status"] == "failed" and run["solver"]["stop_reason"] == "stiff"
+    assert run["solver"]["steps"] == 0
+    message = run["message"]
+    assert message.startswith("stiff at t = 0 s") and "solver.method = 'Radau'" in message
+    # the eigenvalue it names is the servo's fast pole 2ζω (ζ = 1e6: 2e6·20 = 4e7 rad/s on r and θ of fast)
+    if "1e6" in override:
+        rho = run["events"][-1]["fastest_rad_s"]
+        assert rho == pytest.approx(2e6 * 20.0, rel=0.05)
+
+
+def test_a_stiff_loop_below_the_bound_runs():
+    """ζ = 1e4 on fast (a pole near 4e5 rad/s, ~1.3e4 stability-bound steps in 0.2 s) is not stopped."""
+    from flexarm.runner import run
+
+    res = run(load_scenario("fast", ["servo.zeta_r=1e4", "solver.t_end=0.2", "solver.output_step=0.01"]))
+    assert res.ok and res.solver_stats["steps"] > 5000
+
+
 @pytest.mark.parametrize("overrides", [
-    [f"servo.zeta_r={MAX_DAMPING_RATIO}", f"servo.zeta_theta={MAX_DAMPING_RATIO}", f"servo.zeta_phi={MAX_DAMPING_RATIO}"],
     [f"controller.sample_time={MIN_SAMPLE_TIME}", "solver.t_end=10"],
     ["solver.t_end=10", f"solver.max_step={10 / MAX_FORCED_STEPS}"],
     ["model.case=1", f"arm.EI1={MAX_EI1_RATIO * 1121.9}"],
@@ -67,7 +98,6 @@ def test_the_limits_themselves_are_accepted(overrides):
     (["solver.t_end=20", f"controller.sample_time={MIN_SAMPLE_TIME}"], "controller.sample_time"),
     (["solver.t_end=20", f"solver.max_step={10 / MAX_FORCED_STEPS}"], "solver.max_step"),
     (["model.case=1", "arm.EI=10", "arm.EI1=10001"], "arm.EI1"),
-    (["two_mass.zeta=100.5"], "two_mass.zeta"),
 ])
 def test_the_limits_follow_the_horizon_and_the_arm(overrides, name):
     """The counts scale with solver.t_end and EI1's limit with beam 2's EI; an EI1 of case 2 is unused."""

@@ -27,6 +27,7 @@ from .events import (
     modes_of,
 )
 from .failures import ModelStop, NoBeamError, NonFiniteModelError, NonFiniteStateError, SingularMassMatrixError
+from .parameters.solver import MAX_FORCED_STEPS
 from .roots import brentq
 
 #: solve_ivp methods; their classes come from scipy.integrate when a SciPy run starts (importing scipy.integrate
@@ -50,6 +51,12 @@ WALL_TIME_FLOOR = 20.0
 WALL_TIME_MULTIPLE = 10.0
 STEPS_PER_RADIAN = 2.0
 EVALUATIONS_PER_STEP = 13
+#: The explicit methods' stability limit: the largest h·|λ| on the negative real axis at which the method is stable
+#: (Hairer's stiffness tests in DOPRI5 and DOP853 use 3.25 and 6.1). A run whose closed loop has a real eigenvalue
+#: of size ρ needs at least t_end·ρ/limit steps of them however loose its tolerances; beyond
+#: :data:`~flexarm.parameters.solver.MAX_FORCED_STEPS` (the bound of a run's forced steps) the run is stiff and
+#: stops at t = 0 with the reason (an implicit method, solver.method = "Radau", is not limited so).
+STABILITY_LIMITS = {"RK45": 3.25, "DOP853": 6.1}
 #: Consecutive retries of a step whose trial stage failed (from the last accepted state, with 1/4 of the step).
 STAGE_RETRIES = 20
 #: Relative tolerance within which a grid time counts as reached by a step end (s per s).
@@ -152,6 +159,8 @@ class HybridIntegration:
         """Integrate to t_end or to a stop."""
         try:
             self._start()
+            if self.status == "completed":
+                self.stop_if_stiff()
             while self.status == "completed" and self.t < self.t_end:
                 self._segment()
         except MODEL_FAILURES as exc:
@@ -165,6 +174,33 @@ class HybridIntegration:
 
     def _segment(self):  # pragma: no cover - abstract
         raise NotImplementedError
+
+    def stability_limit(self) -> tuple[str, float] | None:
+        """(method name, its h·|λ| limit from :data:`STABILITY_LIMITS`) of an explicit driver; None for an implicit
+        one (and for LSODA, which switches to BDF when the loop is stiff)."""
+        return None
+
+    def stop_if_stiff(self) -> None:
+        """Stop a whole run at t = 0 (status "failed", reason ``stiff``) when the explicit method's stability alone
+        would need more than MAX_FORCED_STEPS steps over the horizon: ρ (:meth:`fastest_rate`, the closed loop's
+        fastest eigenvalue at the initial state) times t_end over the method's limit.  Such a loop (a servo damping
+        ratio of 1e6 puts a pole at 2ζω) would run for minutes to hours at any tolerance."""
+        limit = self.stability_limit()
+        if limit is None or not np.isfinite(self.t_end):
+            return
+        method, bound = limit
+        counted = self.loop.rhs_evaluations
+        rho = self.fastest_rate()  # (a few evaluations at t = 0, not the run's: the counter is kept)
+        self.loop.rhs_evaluations = counted
+        steps = self.t_end * rho / bound
+        if not np.isfinite(steps) or steps <= MAX_FORCED_STEPS:
+            return
+        text = (f"stiff at t = 0 s: the closed loop's fastest eigenvalue ρ = {rho:.3g} rad/s ({rho / (2 * np.pi):.3g} "
+                f"Hz) keeps {method}'s step below {bound:g}/ρ = {bound / rho:.3g} s, at least {steps:.3g} steps over "
+                f"t_end = {self.t_end:g} s (more than {MAX_FORCED_STEPS:,}); integrate it with solver.method = "
+                "'Radau' (implicit), or make the loop's fastest pole slower (a servo damping ratio ζ puts one at "
+                "about 2ζω)")
+        self._stop("stiff", 0.0, self.x, text, data={"fastest_rad_s": rho, "stability_steps": steps})
 
     def _start(self):
         self._record_modes(0.0)
@@ -591,6 +627,10 @@ class ScipyIntegration(HybridIntegration):
 
     def forced_step(self) -> float:
         return float(self.options.get("max_step", np.inf))
+
+    def stability_limit(self):
+        bound = STABILITY_LIMITS.get(self.method)
+        return None if bound is None else (self.method, bound)
 
     def _segment(self):
         """Integrate from (self.t, self.x) to the next restart: a sample instant, t_end, an event or a stop."""

@@ -44,7 +44,9 @@ ZeroDivisionError, LinAlgError) is ``model_failure``; a failure the SciPy solver
 
 At t = 0, before the integration: the right-hand-side checks at x0, then the events' ``initialize`` (r0
 above r_min, the condition number within its limit, the plant's and controller's own), then a sampled
-controller's first update.
+controller's first update; then, for an explicit method, ``stiff`` if its stability alone would need more than
+a million steps (t_end · ρ / c, ρ the closed loop's fastest eigenvalue at x0, c the method's limit,
+:data:`~flexarm.integration.STABILITY_LIMITS`; :meth:`~flexarm.integration.HybridIntegration.stop_if_stiff`).
 
 After every accepted step [t_a, t_b]:
 

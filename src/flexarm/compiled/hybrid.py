@@ -28,6 +28,7 @@ import numpy as np
 from ..integration import (
     GRID_TOL,
     MIN_STEP_RATIO,
+    STABILITY_LIMITS,
     STEP_COLLAPSE_STEPS,
     HybridIntegration,
 )
@@ -260,6 +261,9 @@ class CompiledIntegration(HybridIntegration):
 
     def forced_step(self) -> float:
         return float(self.loop.CF[self.k.CF_MAX_STEP])
+
+    def stability_limit(self):
+        return "DOP853", STABILITY_LIMITS["DOP853"]
 
     def statistics(self) -> dict:
         k, IW = self.k, self.loop.IW

@@ -8,20 +8,19 @@ from typing import Any
 from ..errors import ParameterError
 from ._spec import _AXIS_KI_UNIT, _NONNEG, _POS, AXES, _normalise_fields, _real, _Spec
 
-#: Largest servo damping ratio ζ: the PD loop s² + 2ζω s + ω² then has its poles at −ω(ζ ± √(ζ² − 1)), the slow
-#: one below ω/(2ζ) = ω/200 and the fast one beyond 2ζω = 200 ω, so that ω no longer describes the loop (it is a
-#: rate loop of time constant 2ζ/ω) and the fast pole, not the arm, sets the integrator's steps (ζ = 1e6 made
-#: the closed loop's fastest eigenvalue 1e8 rad/s: a 0.2 s run needed ~2e7 steps, issue 21).
-MAX_DAMPING_RATIO = 100.0
-_ZETA_NOTE = (" (a larger ζ designs no servo: the loop's poles −ω(ζ ± √(ζ² − 1)) part beyond ω/200 and 200 ω, and the "
-              "fast one makes the run stiff)")
+#: A servo damping ratio ζ has no upper limit: the PD loop s² + 2ζω s + ω² has its poles at −ω(ζ ± √(ζ² − 1)),
+#: so a large ζ makes a slow rate loop with a fast pole near 2ζω, which the run integrates (an explicit method takes
+#: steps of about 6/(2ζω)); a loop too stiff for the explicit method within a million steps stops at t = 0 as
+#: ``stiff`` with that reason (:meth:`flexarm.integration.HybridIntegration.stop_if_stiff`; ζ = 1e6 put the
+#: fastest eigenvalue at 1e8 rad/s, issue 21).
+_ZETA_NOTE = (" (no upper limit: a large ζ puts a fast pole near 2ζω, and a loop too stiff for the explicit method "
+              "within a million steps stops at t = 0 as 'stiff'; solver.method = 'Radau' integrates it)")
 
 _SERVO_SPECS: dict[str, _Spec] = {}
 for _a in AXES:
     _SERVO_SPECS[f"omega_{_a}"] = _real("rad/s", f"servo natural frequency, {_a} axis", **_POS)
 for _a in AXES:
-    _SERVO_SPECS[f"zeta_{_a}"] = _real("", f"servo damping ratio, {_a} axis", lo=0.0, hi=MAX_DAMPING_RATIO,
-                                       note=_ZETA_NOTE)
+    _SERVO_SPECS[f"zeta_{_a}"] = _real("", f"servo damping ratio, {_a} axis", lo=0.0, note=_ZETA_NOTE)
 for _a in AXES:
     _SERVO_SPECS[f"ki_{_a}"] = _real(_AXIS_KI_UNIT[_a], f"integral gain, {_a} axis (ignored if ki_rule = 'breakaway')",
                                   **_NONNEG)
@@ -52,7 +51,7 @@ class ServoParameters:
     omega_r, omega_theta, omega_phi : float
         Servo natural frequencies, rad/s (> 0). Defaults 4, 4, 8.
     zeta_r, zeta_theta, zeta_phi : float
-        Damping ratios (0 <= ζ <= :data:`MAX_DAMPING_RATIO` = 100). Defaults 1.
+        Damping ratios (ζ >= 0; a large ζ makes a stiff loop, see ``_ZETA_NOTE``). Defaults 1.
     ki_r : float
         Integral gain of the r axis, N/(m·s) (>= 0). Default 8.8.
     ki_theta, ki_phi : float

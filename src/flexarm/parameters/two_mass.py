@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ._spec import _NONNEG, _POS, _normalise_fields, _real, _Spec
-from .servo import _ZETA_NOTE, MAX_DAMPING_RATIO
+from .servo import _ZETA_NOTE
 
 # The two-mass model of the report's Figure 19 (plant = "two-mass"): the report gives no numbers for it.
 _TWO_MASS_SPECS: dict[str, _Spec] = {
@@ -24,7 +24,7 @@ _TWO_MASS_SPECS: dict[str, _Spec] = {
     "reference_x1": _real("m", "two-mass model: step reference of the servo on x1"),
     "omega": _real("rad/s", "two-mass model: servo natural frequency on x1", **_POS,
                    label="two-mass: servo natural frequency ω"),
-    "zeta": _real("", "two-mass model: servo damping ratio on x1", lo=0.0, hi=MAX_DAMPING_RATIO, note=_ZETA_NOTE,
+    "zeta": _real("", "two-mass model: servo damping ratio on x1", lo=0.0, note=_ZETA_NOTE,
                   label="two-mass: servo damping ratio ζ"),
     "ki": _real("N/(m·s)", "two-mass model: integral gain on x1 (used if gain_rule = 'given')", **_NONNEG,
                 label="two-mass: integral gain ki"),
