@@ -138,6 +138,30 @@ def test_fast_path_takes_the_steps_of_the_full_driver(base):
     assert np.array_equal(runs[0][0], runs[1][0]) and runs[0][1:] == runs[1][1:]
 
 
+def test_a_reset_primes_the_first_step_with_the_full_drivers_steps(base):
+    """A reset from a start seen before resumes the kernel at the first step (SteppedCompiled.prime: the witness
+    signs of the earlier start, no Python evaluation): the same bits as the first start's full driver, and as the
+    full driver from the primed start."""
+    u = [np.array([4.0 * np.cos(0.2 * k), -0.3, 0.2]) for k in range(12)]
+    arm = SimulatedArm(base, inputs="efforts")
+    assert not arm.run.resumable  # the first start: the full driver reads the signs
+    runs = []
+    for case in ("first start", "primed", "primed, full driver"):
+        if case != "first start":
+            arm.reset()
+            assert arm.run.resumable and arm.run.end_state is not None
+            if case == "primed, full driver":
+                arm.run.resumable = False
+        for k, uk in enumerate(u):
+            arm.step(uk, DT)
+            if k == 0:
+                first = (arm.x, arm.run.statistics()["steps"], arm.run.h_next)
+        runs.append((first, arm.x, arm.run.steps_seen, arm.run.h_next, list(arm.run.signs)))
+    for other in runs[1:]:
+        assert np.array_equal(other[0][0], runs[0][0][0]) and other[0][1:] == runs[0][0][1:]
+        assert np.array_equal(other[1], runs[0][1]) and other[2:] == runs[0][2:]
+
+
 def test_fixed_steps_are_an_explicit_option_with_a_small_error(base):
     """fixed_step = h: exactly dt/h DOP853 steps per control step (no error control), the tip within 1e-8 m of
     the adaptive steps' on a gentle input over 0.3 s (the tip moves ~3 cm; seen: 1.3e-10 m at h = 1 ms, 4e-12 m

@@ -398,15 +398,22 @@ class HybridIntegration:
             return "continue"
         crossings = []
         new_signs = []
+        end_bytes = None  # x_new's bits: the witness evaluated at t_new is not evaluated again at the same state
         for i, ev in enumerate(self.event_list):
-            s_new = bool(ev.witness(t_new, x_new) > 0) if signs_new is None else bool(signs_new[i])
+            if signs_new is None:
+                g_new = ev.witness(t_new, x_new)
+                s_new = bool(g_new > 0)
+            else:
+                g_new, s_new = None, bool(signs_new[i])
             new_signs.append(s_new)
             if s_new == self.signs[i]:
                 continue
             direction = 1 if s_new else -1
             if ev.direction not in (0, direction):
                 continue
-            tc = self._locate(ev, i, dense, t_old, t_new)
+            if g_new is not None and end_bytes is None:
+                end_bytes = np.asarray(x_new, dtype=float).tobytes()
+            tc = self._locate(ev, i, dense, t_old, t_new, None if g_new is None else (end_bytes, g_new))
             crossings.append((tc, i, direction))
         self.rearmed = [False] * len(self.event_list)
         crossings.sort(key=lambda c: (c[0], c[1]))
@@ -449,9 +456,15 @@ class HybridIntegration:
         self.signs = new_signs
         return "continue"
 
-    def _locate(self, ev, i, dense, t_a, t_b) -> float:
+    def _locate(self, ev, i, dense, t_a, t_b, end=None) -> float:
+        """The crossing of event i's witness in the step [t_a, t_b] on its dense output; ``end``: (the bytes of the
+        state at t_b, the witness there) if evaluated already: a dense output at t_b with those bits is not
+        evaluated again (the same value; a condition-number witness costs a mass matrix and its factors)."""
         def g(t):
-            return ev.witness(t, dense(t))
+            x = dense(t)
+            if end is not None and t == t_b and x.tobytes() == end[0]:
+                return end[1]
+            return ev.witness(t, x)
 
         if self.rearmed[i] and (g(t_a) > 0) != self.signs[i]:
             # The witness starts on its surface (just reset): the crossing is the one out of the first probe on

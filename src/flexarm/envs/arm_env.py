@@ -31,6 +31,7 @@ import math
 import numpy as np
 
 from ..compiled._layout import ADV_FINISHED as _FINISHED
+from ..compiled._layout import W_H as _W_H
 from ..errors import ParameterError, format_value
 from ..parameters import apply_overrides
 from ..stepping import SimulatedArm
@@ -383,7 +384,12 @@ class ArmEnv(_gym().Env):
                     raise ParameterError(f"initial key {k!r} is unknown: must be among {', '.join(names)}")
                 state[names.index(k)] = self._draw(value, f"initial.{k}")
         noise_seed = int(self.np_random.integers(0, 2**31 - 1))
-        arm.reset(state=state, seed=noise_seed, record=record)
+        arm.restart(state=state, seed=noise_seed, record=record)  # (observed below, by this environment)
+        run = arm.run
+        if arm.kernel_loop and run.resumable and run.h_next is None and run.loop.W[_W_H] > self.dt:
+            # a primed first step (SteppedCompiled.prime) longer than dt: the fast step would cap it at dt, the full
+            # driver does not (the configuration's solver.first_step): the full driver takes it
+            run.resumable = False
         q_goal = np.zeros(arm.dof)
         q_goal[:3] = goal
         self.tip_goal = arm.tip.position(q_goal)

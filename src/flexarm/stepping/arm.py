@@ -208,6 +208,7 @@ class SimulatedArm:
         self.seed = int(seed)
         self.run = None
         self._record = None
+        self._start_signs: dict = {}  # the witnesses' signs at a start, by (q, q̇) (SteppedCompiled.prime)
         self.reset()
 
     # ------------------------------------------------------------------ construction
@@ -334,6 +335,22 @@ class SimulatedArm:
         flexarm.errors.ParameterError
             For a seed that is not an integer >= 0, or a state of the wrong kind, shape or not finite.
         """
+        observation = self.restart(state, seed, record)
+        return self.observe() if observation is None else observation
+
+    def restart(self, state=None, seed: int | None = None, record: bool = False) -> Observation | None:
+        """Do :meth:`reset` without its observation (the environments' reset, which observes the arm itself).
+
+        Parameters
+        ----------
+        state, seed, record
+            As :meth:`reset`'s.
+
+        Returns
+        -------
+        Observation or None
+            The observation after restoring an :class:`ArmState` (the one :meth:`reset` returns), else None.
+        """
         self._record = [] if record else None
         if seed is not None:
             if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -358,9 +375,11 @@ class SimulatedArm:
         self._warned = False
         self.run.start()
         self._after_advance()
+        if self.kernel_loop:  # the first step resumes the kernel as the later ones do (its signs from an earlier start)
+            self.run.prime(self._start_signs)
         if self._record is not None:
             self._record.append((self.run.t, self.run.x.copy()))
-        return self.observe()
+        return None
 
     def step(self, inputs, dt: float) -> None:
         """Hold the inputs for dt seconds (a zero-order hold) and integrate over it.

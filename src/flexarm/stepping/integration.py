@@ -30,6 +30,7 @@ from ..integration import GRID_TOL, MODEL_FAILURES, ScipyIntegration
 
 _W_T, _W_H, _W_H_STEP = _layout.W_T, _layout.W_H, _layout.W_H_STEP
 _IW_STEPS, _IW_SMALL, _IW_FILLED = _layout.IW_STEPS, _layout.IW_SMALL, _layout.IW_FILLED
+_IW_K_NEXT = _layout.IW_K_NEXT
 _ADV_FINISHED = _layout.ADV_FINISHED
 
 __all__ = ["Stepped", "SteppedScipy", "stepped_compiled"]
@@ -120,7 +121,8 @@ class Stepped:
     #: kernel writes into), not its state: a snapshot neither copies nor restores them, so a snapshot of one run
     #: restores into another run of the same loop (after a reset).
     STRUCTURE = frozenset({"loop", "plant", "controller", "context", "samples", "grid", "event_list", "y", "f",
-                           "kernel_signs", "k", "resume", "solver_class", "options", "held", "fast", "z_free"})
+                           "kernel_signs", "k", "resume", "solver_class", "options", "held", "fast", "z_free",
+                           "start_signs"})
 
     def _shared(self) -> dict:
         """The objects a snapshot shares instead of copying (memo for copy.deepcopy): the loop, plant,
@@ -183,6 +185,49 @@ def stepped_compiled():
                     type(ev).after_jump is not StateEvent.after_jump for ev in self.event_list)
                 self.resumable = False  # the kernel's arrays hold the end of the last segment, at self.t
                 self._n_events = len(self.event_list)
+                #: The witnesses' signs at the first segment's start, by (q, q̇) there (the arm's, kept across its
+                #: resets: :meth:`prime`); None: not kept.
+                self.start_signs: dict | None = None
+                self._sign_key: bytes | None = None  # the key of the first segment's signs, to keep
+
+            def _read_signs(self):
+                super()._read_signs()
+                if self._sign_key is not None:  # the first segment from the start: its signs, for the next resets
+                    if self.start_signs is not None:
+                        self.start_signs[self._sign_key] = list(self.signs)
+                    self._sign_key = None
+
+            def prime(self, start_signs: dict) -> None:
+                """After :meth:`start`: let the first step resume the kernel as every later step does (one call, no
+                Python witness evaluation), when the start's witness signs are known from an earlier start at the
+                same (q, q̇) (``start_signs``, the arm's; filled in here on the first start).
+
+                The fast path only (:attr:`fast`: every witness a function of (q, q̇) alone) and no discrete modes in
+                the loop (no modal event, no drive mode): the signs at the start are then those at any earlier start
+                from the same (q, q̇), and the kernel's arrays are set up as :meth:`_segment` sets them up for its
+                first segment (the same first step, counters and signs), so the first step takes the kernel steps
+                the full driver would take (tests/test_stepping.py compares them bit for bit)."""
+                loop = self.loop
+                if not (self.fast and self.status == "completed" and not loop._mode_axes and not loop._modal_events):
+                    return
+                self.start_signs = start_signs
+                key = self.x[: 2 * self.dof].tobytes()
+                signs = start_signs.get(key)
+                if signs is None:
+                    self._sign_key = key  # the full driver's first segment reads them: kept then
+                    return
+                self.signs = list(signs)
+                self.end_state = self.x[: 2 * self.dof].copy()  # (a full-driver retake keeps these signs)
+                first = self.first_step_of_segment(np.inf)  # (h_next is None: first_step, uncapped, as _segment's)
+                W, IW = loop.W, loop.IW
+                self.kernel_signs[:] = self.signs
+                self.y[:] = self.x
+                W[_W_T] = self.t
+                W[_W_H] = 0.0 if first is None else first
+                IW[_IW_SMALL] = self.small_steps
+                IW[_IW_FILLED] = self.filled
+                IW[_IW_K_NEXT] = self.k_next
+                self.resumable = True
 
             def _after_segment(self, restarts) -> None:
                 t_bound, at_instant = self.bound
@@ -214,7 +259,10 @@ def stepped_compiled():
                 IW = self.loop.IW
                 counters = IW.copy()
                 self.y[self.held] = self.x[self.held]
-                first = min(self.h_next, t - self.t)
+                if self.h_next is None:  # the first step after prime(): W_H holds _segment's first step
+                    first = float(self.loop.W[_W_H])
+                else:
+                    first = min(self.h_next, t - self.t)
                 code = self.resume(t, first if first > 0 else 0.0)
                 if code != _ADV_FINISHED:  # the full driver takes this step, from the same start
                     IW[:] = counters
