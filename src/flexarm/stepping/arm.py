@@ -209,7 +209,7 @@ class SimulatedArm:
         self.run = None
         self._record = None
         self._start_signs: dict = {}  # the witnesses' signs at a start, by (q, q̇) (SteppedCompiled.prime)
-        self.reset()
+        self.restart()
 
     # ------------------------------------------------------------------ construction
     def config_reference(self) -> tuple:
