@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from functools import partial
 
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as dop
@@ -28,6 +29,8 @@ from scipy.integrate._ivp.rk import RK45
 from flexarm import compiled
 from flexarm.runner import build_controller, build_plant, initial_state
 from flexarm.scenarios import load_scenario
+
+from _pairs import PAIRS
 
 
 def _stages(rhs, t, y, h, A, C, s):
@@ -59,6 +62,19 @@ def dop853_norm(rhs, t, y, h, rtol, atol):
     return abs(h) * n5 / math.sqrt((n5 + 0.01 * n3) * y.size)
 
 
+def pair_norm(pair, rhs, t, y, h, rtol, atol):
+    """One step of an explicit pair from (t, y): SciPy's RK error norm, the RMS of h (b - b_hat) K / scale."""
+    A, b, bh, c = pair["A"], pair["b"], pair["b_hat"], pair["c"]
+    s = len(c)
+    K = np.zeros((s, y.size))
+    K[0] = rhs(t, y)
+    for i in range(1, s):
+        K[i] = rhs(t + c[i] * h, y + h * (A[i, :i] @ K[:i]))
+    y_new = y + h * (b @ K)
+    scale = atol + np.maximum(np.abs(y), np.abs(y_new)) * rtol
+    return float(np.linalg.norm(h * ((b - bh) @ K) / scale) / math.sqrt(y.size))
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="base")
@@ -85,7 +101,10 @@ def main(argv=None) -> None:
     X = np.column_stack([res[c] for c in cols] + [res[c + "_dot"] for c in cols]
                         + [res[n] for n in controller.state_names])
     h = args.sample_time
-    for name, norm, evals, order in (("DOP853", dop853_norm, 12, 8), ("Dormand-Prince 5(4)", rk45_norm, 7, 5)):
+    candidates = [("DOP853", dop853_norm, 12, 8), ("Dormand-Prince 5(4)", rk45_norm, 7, 5)]
+    for name, pair in PAIRS.items():
+        candidates.append((name, partial(pair_norm, pair), pair["evaluations"], pair["error_order"]))
+    for name, norm, evals, order in candidates:
         e = np.array([norm(loop.rhs, res.t[k], X[k], h, s.rtol, s.atol) for k in range(len(res.t) - 1)])
         passing = e < 1.0
         # a failing interval: the attempt, then ceil(e^(1/order) / 0.9) substeps of the pair

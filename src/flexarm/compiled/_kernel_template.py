@@ -829,6 +829,14 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
     rtol, atol, max_step = CF[CF_RTOL], CF[CF_ATOL], CF[CF_MAX_STEP]
     safety, min_factor, max_factor, beta = CF[CF_SAFETY], CF[CF_MIN_FACTOR], CF[CF_MAX_FACTOR], CF[CF_BETA]
     exponent = -(1.0 / 8.0 - 0.2 * beta)
+    # <extended>
+    # a sampled controller's pair: Verner's efficient 7(6), 10 stages in DOP853's rows (flexarm.compiled._verner;
+    # its error row in E5_ROW, SciPy's RK norm), the rest of the step as DOP853's
+    verner = CI[CI_PAIR] == PAIR_VERNER76
+    if verner:
+        n_stages = 10
+        exponent = -(1.0 / 7.0 - 0.2 * beta)
+    # </extended>
     min_step_collapse = CF[CF_MIN_STEP]
     iev = CI[CI_I_EVENTS]
     osg = CI[CI_W_SIGNS]
@@ -1253,6 +1261,10 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                 h1 = max(1e-6, h0 * 1e-3)
             else:
                 h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+                # <extended>
+                if verner:  # SciPy's rule with the estimate's order 6
+                    h1 = (0.01 / max(d1, d2)) ** (1.0 / 7.0)
+                # </extended>
             W[W_H] = min(100 * h0, h1, abs(t_end - t), max_step)
             task = -1
             continue
@@ -1271,7 +1283,13 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
             # X is now y_new (row 12 of A is B) and K[12] = F(t + h, y_new): the error estimate
             # the two error estimates sum_j K[j] E5[j] and sum_j K[j] E3[j] per state (into the scratch)
             osc = CI[CI_W_SCR]
-            for e in range(2):
+            # <extended>
+            n_estimates = 2
+            if verner:
+                n_estimates = 1
+            for e in range(n_estimates):
+            #| for e in range(2):
+            # </extended>
                 _tableau_sum(W, CI, CF, itab, E5_ROW + e, oK, nx, osc + e * nx)
             n5 = 0.0
             n3 = 0.0
@@ -1281,7 +1299,12 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                 a3 = W[osc + nx + i] / sc
                 n5 += a5 * a5
                 n3 += a3 * a3
-            if n5 == 0.0 and n3 == 0.0:
+            # <extended>
+            if verner:  # SciPy's RK norm: |h| rms(sum_j E_j K_j / scale)
+                error_norm = abs(h) * _math.sqrt(n5 / nx)
+            elif n5 == 0.0 and n3 == 0.0:
+            #| if n5 == 0.0 and n3 == 0.0:
+            # </extended>
                 error_norm = 0.0
             else:
                 error_norm = abs(h) * n5 / _math.sqrt((n5 + 0.01 * n3) * nx)

@@ -167,7 +167,8 @@ CI_DELAY = 72  # the sampled controller's delay in samples (0 or 1)
 CI_I_COLS_UPDATE = 73  # 5 slots as CI_I_COLS: the discrete block's D, C, A, B, K_aw of the update at t_k
 CI_F_UPDATE = 78  # 5 slots as CI_F_D: their values
 CI_SAMPLED = 83  # 1: the controller is sampled: between instants u is the held inputs (no bus, no w)
-CI_SIZE = 84
+CI_PAIR = 84  # the explicit pair of MODE_ADVANCE: PAIR_DOP853, or PAIR_VERNER76 (a sampled controller's runs)
+CI_SIZE = 85
 
 AXIS_REC = 7  # coordinate, input, drive kind, motion kind, motion parameter count, CF offset of the motion
 #              parameters, inertia variable (coordinate index)
@@ -186,6 +187,10 @@ PPOLY_REC = 4
 TAB_ROWS = 23  # DOP853 rows 0..15 of A, the Euler row of the initial-step rule, E5, E3, the 4 rows of D
 EULER_ROW = 16
 E5_ROW, E3_ROW, DENSE_ROW = 17, 18, 19
+# The pairs (CI_PAIR): DOP853 (the default); Verner's efficient 7(6) (flexarm.compiled._verner), 10 stages, in the
+# same rows (0..9 its stages, 10 its weights b, 11..15 its interpolant's stages; E5_ROW its error b - b_hat, E3_ROW
+# empty; DENSE_ROW its dense output in DOP853's form), the rows in a feature group of the template ("extended").
+PAIR_DOP853, PAIR_VERNER76 = 0, 1
 
 # ---------------------------------------------------------------- CF scalars, W scalars, IW counters
 CF_T_END = 0  # end of the segment being integrated (t_end, or the next restart: a sample instant)

@@ -48,11 +48,17 @@ from .loop import (
     PROGRESS_REPORTS,
     PROGRESS_SECONDS,
     SCIPY_STEP_CONTROL,
+    VERNER76,
     CompiledLoop,
 )
 from ._radau import INTEGRATOR_TEXT as _RADAU_TEXT
 from ._radau import RADAU, RadauIntegration, radau_events_reason, radau_unsupported_reason
 from .packing import kernel_event
+
+#: solver_stats["integrator"] of each explicit pair.
+_PAIR_TEXT = {INTEGRATOR: "DOP853 with dense output, numba-compiled loop (flexarm.compiled)",
+              VERNER76: "Verner's efficient 7(6) pair with its order-7 interpolant (a sampled controller's), "
+                        "numba-compiled loop (flexarm.compiled)"}
 
 if _layout.STEP_COLLAPSE_STEPS != STEP_COLLAPSE_STEPS:  # the kernel's copy of the engine's constant
     raise ImportError("flexarm.compiled._layout.STEP_COLLAPSE_STEPS differs from flexarm.integration's")
@@ -316,6 +322,8 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     del max_relative_deflection, diverged_relative_deflection, strict_deflection
     every = [e for e in run_events(loop, x0.size, strict_geometry=strict_geometry, r_min=r_min,
                                    max_condition=max_condition, extra=events) if type(e) not in AFTER_THE_RUN]
+    # a sampled controller: Verner's 7(6) pair unless the run asks for SciPy's DOP853 steps (step_control "scipy")
+    loop.set_pair(INTEGRATOR if step_control == "scipy" else VERNER76)
     loop.set_events(every)
     if step_control is not None:
         loop.set_step_control(SCIPY_STEP_CONTROL if step_control == "scipy" else step_control)
@@ -332,11 +340,12 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
         run = CompiledIntegration(loop, x0, call_budget=call_budget, **common)
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         run.execute()
-    stats = {"method": RADAU if radau else INTEGRATOR, "rtol": rtol, "atol": atol, "max_step": max_step,
+    pair = loop.method
+    stats = {"method": RADAU if radau else pair, "rtol": rtol, "atol": atol, "max_step": max_step,
              "first_step": first_step, **run.statistics(), "backend": "compiled",
-             "integrator": _RADAU_TEXT if radau else "DOP853 with dense output, numba-compiled loop (flexarm.compiled)",
+             "integrator": _RADAU_TEXT if radau else _PAIR_TEXT[pair],
              "compile_or_load_s": loop.load_time_s}
-    if method not in (INTEGRATOR, RADAU) or (method == RADAU and not radau):
+    if method not in (INTEGRATOR, RADAU) or (method == RADAU and not radau) or (not radau and pair != method):
         stats["requested_method"] = method
     metadata = dict(metadata or {})
     if run.mode_history:

@@ -18,6 +18,7 @@ import time as _time
 import numpy as np
 
 from . import _dop853 as _dop
+from . import _verner
 from . import _layout
 from .build import ALL_FEATURES, Kernel, kernel_for
 from .packing import (
@@ -40,6 +41,10 @@ from .packing import (
 from .support import events_unsupported_reason, unsupported_reason
 
 INTEGRATOR = "DOP853"
+#: The pair a sampled controller's run integrates with unless it asks for SciPy's DOP853 steps (:meth:`CompiledLoop.
+#: set_pair`): Verner's efficient 7(6), 10 evaluations per sample interval against DOP853's 12
+#: (docs/performance.md "Sampled controllers").
+VERNER76 = "Verner76"
 #: Number of progress reports over a run at fixed simulated times (t_end / PROGRESS_REPORTS apart).
 PROGRESS_REPORTS = 100
 #: Wall time (s) the kernel runs before it returns to Python (its evaluation budget is adapted to this).
@@ -217,6 +222,8 @@ class CompiledLoop:
         #: Whether a sampled controller's updates may run in the kernel (False: every sample instant returns to
         #: Python, which updates the controller: flexarm's stepping mechanism; see :meth:`updates_in_kernel`).
         self.kernel_updates = bool(kernel_updates)
+        #: The explicit pair of a sampled controller's run (INTEGRATOR or VERNER76; a continuous one's is DOP853).
+        self.pair = INTEGRATOR
         self._spare = np.zeros(max(2 * self.nx, 1))  # S / grid / out of the modes that do not use them
         self._spare_ptr = self._spare.ctypes.data
         if purpose == "rhs" or events is not None:  # the tables now (a run's loop builds them with its events)
@@ -252,6 +259,20 @@ class CompiledLoop:
         self._kernel_s += _time.perf_counter() - t0
 
     # ------------------------------------------------------------------ configuration
+    def set_pair(self, pair: str) -> None:
+        """Integrate a sampled controller's run with ``pair``: :data:`INTEGRATOR` (DOP853) or :data:`VERNER76`
+        (Verner's efficient 7(6): its inputs jump at every sample instant, so every interval begins a step, and
+        where the interval caps the step the 7(6) pair's 10 evaluations pass the same rtol/atol as DOP853's 12);
+        a continuous controller's run keeps DOP853.  Takes effect at the next :meth:`set_events`."""
+        if pair not in (INTEGRATOR, VERNER76):
+            raise ValueError(f"pair = {pair!r}: must be {INTEGRATOR!r} or {VERNER76!r}")
+        self.pair = pair
+
+    @property
+    def method(self) -> str:
+        """The pair the kernel integrates this loop with (after :meth:`set_events`)."""
+        return VERNER76 if int(self.CI[self.kernel.CI_PAIR]) == self.kernel.PAIR_VERNER76 else INTEGRATOR
+
     def set_events(self, events) -> None:
         """Rebuild the tables with the witnesses of ``events`` (flexarm.events.StateEvent objects, each one
         :func:`kernel_event` can pack) in the event table; the integration state is reset."""
@@ -373,17 +394,24 @@ class CompiledLoop:
         ci[k.CI_NB] = nb
         ci[k.CI_DELAY] = int(getattr(lin, "delay", 0))
         tb.floats(k.CI_F_UMAX, lin.u_max)
-        # DOP853: the rows of A without their zero coefficients, the Euler row of the initial-step rule
-        A = np.array(_dop.A, dtype=float)
+        # the pair's rows of A without their zero coefficients, the Euler row of the initial-step rule, the error
+        # estimates, the dense output's rows: DOP853's, or Verner's 7(6) for a sampled controller (set_pair)
+        verner = self.pair == VERNER76 and sampled
+        ci[k.CI_PAIR] = k.PAIR_VERNER76 if verner else k.PAIR_DOP853
+        if verner:
+            A_rows, nodes, error, dense = _verner.verner76_rows()
+            A, estimates = np.array(A_rows), (error, ())
+        else:
+            A, nodes, estimates, dense = np.array(_dop.A, dtype=float), list(_dop.C), (_dop.E5, _dop.E3), _dop.D
         rows = [[(j, A[r, j]) for j in range(r) if A[r, j] != 0.0] for r in range(A.shape[0])] + [[(0, 1.0)]]
-        rows += [[(j, float(v)) for j, v in enumerate(E) if v != 0.0] for E in (_dop.E5, _dop.E3)]
-        rows += [[(j, float(v)) for j, v in enumerate(row) if v != 0.0] for row in _dop.D]
+        rows += [[(j, float(v)) for j, v in enumerate(E) if v != 0.0] for E in estimates]
+        rows += [[(j, float(v)) for j, v in enumerate(row) if v != 0.0] for row in dense]
         assert len(rows) == k.TAB_ROWS
         index = tb.ints(k.CI_I_TABLEAU, [0] * (2 * len(rows)))
         for r, entries in enumerate(rows):
             ci[index + 2 * r] = tb.ints(None, [len(entries)] + [j for j, _ in entries])
             ci[index + 2 * r + 1] = tb.floats(None, [a for _, a in entries])
-        tb.floats(k.CI_F_TAB_C, list(_dop.C) + [1.0])
+        tb.floats(k.CI_F_TAB_C, list(nodes) + [1.0])
         # event witnesses (kernel_event); the modal ones are packed again at every segment (refresh_events)
         records, self._modal_events = [], []
         for event, (code, indices, floats) in zip(events_objects, events):
