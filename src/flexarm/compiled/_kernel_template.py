@@ -887,6 +887,9 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
     skip = False
     deferred = False  # F(t_k) after an update of a pending step: the condition witnesses are still to be read
     deferred_pass = False  # the witness pass over the deferred (condition) witnesses
+    # <extended>
+    kappa_kept = -1.0  # the deferred pass's condition number, for the signs read next at the same state
+    # </extended>
     saved_h = 0.0
     saved_err = 0.0
     saved_filled = 0
@@ -941,6 +944,11 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                 attention = False
                 jump = False
                 kappa = -1.0  # not computed yet
+                # <extended>
+                if task == 6 and kappa_kept >= 0.0:  # right after the deferred pass: the same M and factor
+                    kappa = kappa_kept
+                kappa_kept = -1.0
+                # </extended>
                 for pass_ in range(2):  # the witnesses that need an evaluation of their own last
                     for ev in range(CI[iev]):
                         rec = iev + 1 + ev * EVENT_REC
@@ -1081,6 +1089,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                     deferred_pass = False
                     oprobe = CI[CI_W_PROBE]
                     if not attention:  # F(t_k, y) under the new inputs is the segment's first derivative
+                        kappa_kept = kappa
                         for i in range(nx):
                             W[of + i] = W[oprobe + i]
                         task = 6

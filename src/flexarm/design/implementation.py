@@ -31,17 +31,30 @@ def anti_windup_gain(C_int: np.ndarray, tracking_times) -> np.ndarray:
     return np.linalg.pinv(C_int) @ np.diag(1.0 / T)
 
 
+#: The discretisations made in this process, keyed on (A, B, T) exactly: a sampled run's build repeats its
+#: design, and python-control's ``sample_system`` (its state-space checks and the matrix exponential) cost
+#: ~6 ms CPU, 4 % of the sampled base run (issue 23).
+_ZOH_CACHE: dict = {}
+_ZOH_CACHE_SIZE = 64
+
+
 def zoh_block(A, B, C, D, T: float):
     """(A_d, B_d) of ẋ = A x + B w with w held over each sample of T s (exact zero-order hold)."""
     A = np.atleast_2d(np.asarray(A, float))
     B = np.atleast_2d(np.asarray(B, float))
     if A.shape[0] == 0:
         return A, B
-    import control  # python-control (~0.9 s to import, with matplotlib): only when a block is sampled
+    key = (A.shape, B.shape, A.tobytes(), B.tobytes(), float(T))
+    if key not in _ZOH_CACHE:
+        import control  # python-control (~0.9 s to import, with matplotlib): only when a block is sampled
 
-    sys = control.ss(A, B, np.zeros((1, A.shape[0])), np.zeros((1, B.shape[1])))
-    d = control.sample_system(sys, T, method="zoh")
-    return np.asarray(d.A), np.asarray(d.B)
+        sys = control.ss(A, B, np.zeros((1, A.shape[0])), np.zeros((1, B.shape[1])))
+        d = control.sample_system(sys, T, method="zoh")
+        if len(_ZOH_CACHE) >= _ZOH_CACHE_SIZE:
+            _ZOH_CACHE.pop(next(iter(_ZOH_CACHE)))
+        _ZOH_CACHE[key] = (np.asarray(d.A, dtype=float), np.asarray(d.B, dtype=float))
+    Ad, Bd = _ZOH_CACHE[key]
+    return Ad.copy(), Bd.copy()
 
 
 def sensor_options(config) -> dict:
