@@ -125,3 +125,68 @@ def test_a_sampled_run_stops_at_the_condition_limit_where_the_reference_does():
     assert res.solver_stats["controller_updates"] == ref.solver_stats["controller_updates"]
     assert res.t.size == ref.t.size
     _agree(ref, res, list(ref.metadata["coordinates"]) + ["T_c_theta", "F_c"], 1e-7)
+
+
+@functools.lru_cache(maxsize=None)
+def _verner_run(scenario, overrides, t_end, output_step=0.01):
+    """The kernel's run of a sampled controller with its default pair (Verner's 7(6): no ``step_control``)."""
+    config = load_scenario(scenario, list(overrides) + [f"solver.t_end={t_end}"])
+    plant = build_plant(config)
+    controller = build_controller(config, plant)
+    q0, qd0 = initial_state(config, plant)
+    return compiled.simulate(plant, controller, q0, qd0, t_end=t_end, output_step=output_step,
+                             max_condition=config.solver.max_condition, **TOL)
+
+
+def test_a_sampled_run_integrates_with_verners_7_6_pair_to_the_reference_answers():
+    """The servo sampled at 1 ms on the kernel's default pair for sampled controllers, Verner's efficient 7(6)
+    (10 evaluations per sample interval: its 9 stages after the first and the first one after the update),
+    against the reference path's DOP853 (another method, the same tolerances): the answers agree to what the
+    tolerance allows, on the sample instants and, with an output grid off the instants (1.3 ms), on the pair's
+    interpolant inside the steps (Verner's order-7 extension in DOP853's dense-output form)."""
+    config, (ref, _) = _runs("base", ("controller.sample_time=0.001",), 0.12)
+    res = _verner_run("base", ("controller.sample_time=0.001",), 0.12)
+    stats = res.solver_stats
+    assert stats["backend"] == "compiled" and stats["method"] == "Verner76" and res.ok
+    assert stats["requested_method"] == "DOP853" and "Verner" in stats["integrator"]
+    assert stats["controller_updates"] == ref.solver_stats["controller_updates"] == 120
+    # 10 per attempted step, the first derivative, the initial step's Euler evaluation, the last interpolant
+    assert stats["rhs_evaluations"] <= 10 * (stats["steps"] + stats["rejected_steps"]) + 8, stats
+    assert stats["rhs_evaluations"] < 0.9 * ref.solver_stats["rhs_evaluations"]
+    columns = list(ref.metadata["coordinates"]) + ["T_c_theta", "F_c", "tip_V"]
+    _agree(ref, res, columns, 1e-7)
+    # the dense output: a grid between the instants (every sample but t = 0 inside a step), against the
+    # reference's own dense output on the same grid
+    off = _verner_run("base", ("controller.sample_time=0.001",), 0.12, 0.0013)
+    config = load_scenario("base", ["controller.sample_time=0.001", "solver.t_end=0.12"])
+    plant = build_plant(config)
+    q0, qd0 = initial_state(config, plant)
+    ref_off = simulate(plant, build_controller(config, plant), q0, qd0, t_end=0.12, output_step=0.0013,
+                       method="DOP853", max_condition=config.solver.max_condition, **TOL)
+    assert np.array_equal(off.t, ref_off.t) and off.t.size == 93
+    _agree(ref_off, off, columns, 1e-7)
+    # the same pair's run without the condition limit: the same bits (its witness only reads M)
+    without = _verner_run("base", ("controller.sample_time=0.001", "solver.max_condition=inf"), 0.12)
+    for column in res.data:
+        assert np.array_equal(res[column], without[column]), column
+
+
+def test_a_sampled_run_on_verners_pair_stops_at_the_condition_limit_where_the_reference_does():
+    """The condition-limit stop inside a step into an update, on Verner's pair: at the reference path's time
+    to 1e-9 s (located on the pair's interpolant)."""
+    config, (ref, _) = _runs("base", ("controller.sample_time=0.001", "solver.max_condition=60"), 0.25)
+    res = _verner_run("base", ("controller.sample_time=0.001", "solver.max_condition=60"), 0.25)
+    assert res.solver_stats["method"] == "Verner76"
+    assert res.status == ref.status == "failed"
+    kinds = [e["kind"] for e in ref.events]
+    assert kinds[-1] == "singular_mass_matrix" and [e["kind"] for e in res.events] == kinds
+    for a, b in zip(ref.events, res.events):
+        assert b["time"] == pytest.approx(a["time"], abs=1e-9), a["kind"]
+    assert res.solver_stats["controller_updates"] == ref.solver_stats["controller_updates"]
+    assert res.t.size == ref.t.size
+    _agree(ref, res, list(ref.metadata["coordinates"]) + ["T_c_theta", "F_c"], 1e-7)
+
+
+def test_a_continuous_controller_keeps_dop853():
+    res = _verner_run("base", (), 0.05)
+    assert res.solver_stats["method"] == "DOP853" and "requested_method" not in res.solver_stats

@@ -49,6 +49,7 @@ from .loop import (
     PROGRESS_SECONDS,
     SCIPY_STEP_CONTROL,
     VERNER76,
+    VERNER_STEP_CONTROL,
     CompiledLoop,
 )
 from ._radau import INTEGRATOR_TEXT as _RADAU_TEXT
@@ -297,9 +298,10 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     the request as ``solver_stats["requested_method"]``.
     ``progress(t, t_end)`` is called at t_end/:data:`PROGRESS_REPORTS` intervals of simulated time and whenever
     :data:`PROGRESS_SECONDS` of wall time passed since its last call; an exception it raises ends the run
-    (e.g. a sweep's time limit).  ``step_control``: None (:data:`STEP_CONTROL`), ``"scipy"`` (SciPy's DOP853
-    rule: the same steps as the reference path's DOP853 up to rounding) or a tuple (safety, min factor, max
-    factor, beta).  ``call_budget``: evaluations per return to Python (default: adapted to
+    (e.g. a sweep's time limit).  ``step_control``: None (:data:`STEP_CONTROL`; a sampled controller's run:
+    Verner's 7(6) pair with :data:`VERNER_STEP_CONTROL`), ``"scipy"`` (SciPy's DOP853 rule, also for a sampled
+    controller: the same steps as the reference path's DOP853 up to rounding) or a tuple (safety, min factor, max
+    factor, beta; a sampled controller's run with Verner's pair).  ``call_budget``: evaluations per return to Python (default: adapted to
     :data:`CALL_SECONDS` of wall time); the results do not depend on it.  ``sample_updates``: where a sampled
     controller's updates run: ``"kernel"`` (default; in the integration loop, without a return to Python, when
     :meth:`CompiledLoop.updates_in_kernel` allows) or ``"python"`` (the kernel stops at every sample instant with
@@ -327,6 +329,8 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     loop.set_events(every)
     if step_control is not None:
         loop.set_step_control(SCIPY_STEP_CONTROL if step_control == "scipy" else step_control)
+    elif loop.method == VERNER76:
+        loop.set_step_control(VERNER_STEP_CONTROL)
     k = loop.kernel
     loop.CF[k.CF_RTOL], loop.CF[k.CF_ATOL], loop.CF[k.CF_MAX_STEP] = rtol, atol, max_step
     common = dict(t_end=t_end, grid=output_grid(t_end, output_step), events=every, progress=progress,

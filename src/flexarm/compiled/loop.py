@@ -58,6 +58,11 @@ FIRST_BUDGET = 2000
 #: (0.9, 0.2, 10.0, 0.0), which :func:`simulate` reproduces with ``step_control="scipy"``.
 STEP_CONTROL = (0.9, 0.333, 6.0, 0.04)
 SCIPY_STEP_CONTROL = (0.9, 0.2, 10.0, 0.0)
+#: The step-size control of Verner's pair in a sampled run (:data:`VERNER76`): SciPy's factors without the PI term;
+#: measured on base with sample_time = 0.001 (10 s): 10 517 steps and 105 678 evaluations (50 rejected) against
+#: STEP_CONTROL's 10 983 and 109 873 (3 rejected): after a step cut short at an instant the PI term holds the next
+#: one back, and most intervals are one step of the interval's length either way.
+VERNER_STEP_CONTROL = SCIPY_STEP_CONTROL
 _TOO_SMALL_STEP = "Required step size is less than spacing between numbers."
 
 
