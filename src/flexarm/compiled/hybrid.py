@@ -48,14 +48,20 @@ from .loop import (
     PROGRESS_REPORTS,
     PROGRESS_SECONDS,
     SCIPY_STEP_CONTROL,
+    AUTO_PAIR,
+    STEP_CONTROL,
     VERNER76,
-    VERNER_STEP_CONTROL,
+    SAMPLED_STEP_CONTROL,
     CompiledLoop,
 )
 from ._radau import INTEGRATOR_TEXT as _RADAU_TEXT
 from ._radau import RADAU, RadauIntegration, radau_events_reason, radau_unsupported_reason
 from .packing import kernel_event
 
+#: A sampled run's pair (AUTO_PAIR) is chosen at every PAIR_WINDOW-th sample instant from the evaluations per
+#: interval of the window before; Verner's is kept while it takes at most DOP853_PER_INTERVAL.
+PAIR_WINDOW = 500
+DOP853_PER_INTERVAL = 12
 #: solver_stats["integrator"] of each explicit pair.
 _PAIR_TEXT = {INTEGRATOR: "DOP853 with dense output, numba-compiled loop (flexarm.compiled)",
               VERNER76: "Verner's efficient 7(6) pair with its order-7 interpolant (a sampled controller's), "
@@ -108,6 +114,48 @@ class CompiledIntegration(HybridIntegration):
         self.z_free = [code in (k.EVENT_LINEAR, k.EVENT_CONDITION) and all(i < d2 for i in indices)
                        for code, indices, _ in map(kernel_event, self.event_list)]
         self.end_state = None  # (q, q̇) at the end of the last segment, if it ended at a sample instant
+        # a sampled run's pair (loop.pair AUTO_PAIR: Verner's first, then the cheaper one by its measured
+        # evaluations per interval over windows of PAIR_WINDOW instants; deterministic: the decisions are taken
+        # at those instants, whatever the evaluation budget of a call)
+        self.pair = loop.method
+        self.pair_evaluations = {self.pair: 0}
+        self.pair_switches = 0
+        self.auto_pair = loop.pair == AUTO_PAIR and self.kernel_updates and len(loop._pair_tables) == 2
+        self.t_decide = np.inf
+        if self.auto_pair:
+            self.k_decide = PAIR_WINDOW
+            self.t_decide = self.k_decide * self.sample_time
+            self.retry_windows, self.windows_since_switch = 1, 0
+            self.pair_mark = (0, 0, 0)  # evaluations, updates, steps at the window's start
+
+    # ------------------------------------------------------------------ the pair of a sampled run
+    def _choose_pair(self):
+        """At the end of a window of PAIR_WINDOW sample instants: Verner's pair is kept while it takes at most
+        DOP853_PER_INTERVAL evaluations per interval (the fewest DOP853 can take: 11 stages and the derivative
+        after the update), else DOP853 integrates on; DOP853 tries Verner's again after a window in which every
+        interval was one DOP853 step (its step capped by the interval), the tries spaced 1, 2, 4, ... windows
+        apart after each one that did not pay."""
+        k, IW, loop = self.k, self.loop.IW, self.loop
+        nfev, updates, steps = int(IW[k.IW_NFEV]), int(IW[k.IW_UPDATES]), int(IW[k.IW_STEPS])
+        dn, du, ds = (now - mark for now, mark in zip((nfev, updates, steps), self.pair_mark))
+        self.pair_evaluations[self.pair] = self.pair_evaluations.get(self.pair, 0) + dn
+        self.pair_mark = (nfev, updates, steps)
+        self.k_decide += PAIR_WINDOW
+        self.t_decide = self.k_decide * self.sample_time
+        self.windows_since_switch += 1
+        if du <= 0:
+            return
+        new = self.pair
+        if self.pair == VERNER76 and dn > DOP853_PER_INTERVAL * du:
+            new = INTEGRATOR
+            if self.pair_switches:  # a try that did not pay: wait twice as long before the next
+                self.retry_windows *= 2
+        elif self.pair == INTEGRATOR and ds <= du and self.windows_since_switch >= self.retry_windows:
+            new = VERNER76
+        if new != self.pair:
+            self.pair, self.windows_since_switch = new, 0
+            self.pair_switches += 1
+            loop.use_pair(new)
 
     # ------------------------------------------------------------------ one segment
     def _read_signs(self):
@@ -142,7 +190,7 @@ class CompiledIntegration(HybridIntegration):
         IW[k.IW_K_NEXT] = self.k_next
         while True:
             nfev, c0 = int(IW[k.IW_NFEV]), _time.perf_counter()
-            code = loop.advance(self.t_stop, self.budget)
+            code = loop.advance(min(self.t_stop, self.t_decide), self.budget)
             self.kernel_returns += 1
             now = _time.perf_counter()
             self.filled = int(IW[k.IW_FILLED])
@@ -170,6 +218,10 @@ class CompiledIntegration(HybridIntegration):
                                           1e9))
                 if not self._within_wall_time(t_now, self.y.copy()):
                     return
+                if t_now >= self.t_decide:
+                    self._choose_pair()
+                    if code == k.ADV_CHUNK and t_now < self.t_stop:
+                        continue  # (a decision instant only)
                 if code == k.ADV_CHUNK:
                     self.t_stop = min(self.t_stop + self.chunk, self.t_end)
                 if self.progress is not None and (code == k.ADV_CHUNK or now - self.last_progress >= PROGRESS_SECONDS):
@@ -285,7 +337,7 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
              min_step_ratio: float = MIN_STEP_RATIO, max_wall_time: float | None = None,
              max_relative_deflection: float = MAX_RELATIVE_DEFLECTION,
              diverged_relative_deflection: float = DIVERGED_RELATIVE_DEFLECTION, strict_deflection: bool = False,
-             events=(), sample_updates: str = "kernel", reason: str | None = ""):
+             events=(), sample_updates: str = "kernel", reason: str | None = "", pair: str = AUTO_PAIR):
     """Simulate the closed loop with the compiled DOP853 loop; same contract as :func:`flexarm.simulator.simulate`
     (the same stop criteria ``r_min``, ``max_condition``, ``min_step_ratio``, ``max_wall_time``, events and
     sampled controllers).  The deflection checks (``max_relative_deflection``, ``diverged_relative_deflection``,
@@ -299,14 +351,17 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     ``progress(t, t_end)`` is called at t_end/:data:`PROGRESS_REPORTS` intervals of simulated time and whenever
     :data:`PROGRESS_SECONDS` of wall time passed since its last call; an exception it raises ends the run
     (e.g. a sweep's time limit).  ``step_control``: None (:data:`STEP_CONTROL`; a sampled controller's run:
-    Verner's 7(6) pair with :data:`VERNER_STEP_CONTROL`), ``"scipy"`` (SciPy's DOP853 rule, also for a sampled
+    :data:`SAMPLED_STEP_CONTROL`), ``"scipy"`` (SciPy's DOP853 rule, also for a sampled
     controller: the same steps as the reference path's DOP853 up to rounding) or a tuple (safety, min factor, max
     factor, beta; a sampled controller's run with Verner's pair).  ``call_budget``: evaluations per return to Python (default: adapted to
     :data:`CALL_SECONDS` of wall time); the results do not depend on it.  ``sample_updates``: where a sampled
     controller's updates run: ``"kernel"`` (default; in the integration loop, without a return to Python, when
     :meth:`CompiledLoop.updates_in_kernel` allows) or ``"python"`` (the kernel stops at every sample instant with
     the inputs held and Python updates the controller: the mechanism of a stepping API).  ``reason``: the
-    kernel's :func:`unsupported_reason` if the caller has it already (None: supported).
+    kernel's :func:`unsupported_reason` if the caller has it already (None: supported).  ``pair``: a sampled
+    controller's explicit pair, ``"auto"`` (default: Verner's 7(6) where it takes fewer evaluations per sample
+    interval than DOP853 can, measured over windows of :data:`PAIR_WINDOW` instants; see docs/performance.md
+    "Sampled controllers"), ``"Verner76"`` or ``"DOP853"``; ``step_control="scipy"`` implies DOP853.
 
     Raises
     ------
@@ -324,13 +379,13 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     del max_relative_deflection, diverged_relative_deflection, strict_deflection
     every = [e for e in run_events(loop, x0.size, strict_geometry=strict_geometry, r_min=r_min,
                                    max_condition=max_condition, extra=events) if type(e) not in AFTER_THE_RUN]
-    # a sampled controller: Verner's 7(6) pair unless the run asks for SciPy's DOP853 steps (step_control "scipy")
-    loop.set_pair(INTEGRATOR if step_control == "scipy" else VERNER76)
+    # a sampled controller: Verner's 7(6) pair where it is cheaper, unless the run asks for SciPy's DOP853 steps
+    loop.set_pair(INTEGRATOR if step_control == "scipy" else pair)
     loop.set_events(every)
     if step_control is not None:
         loop.set_step_control(SCIPY_STEP_CONTROL if step_control == "scipy" else step_control)
-    elif loop.method == VERNER76:
-        loop.set_step_control(VERNER_STEP_CONTROL)
+    elif getattr(controller, "sample_time", None):
+        loop.set_step_control(SAMPLED_STEP_CONTROL)
     k = loop.kernel
     loop.CF[k.CF_RTOL], loop.CF[k.CF_ATOL], loop.CF[k.CF_MAX_STEP] = rtol, atol, max_step
     common = dict(t_end=t_end, grid=output_grid(t_end, output_step), events=every, progress=progress,
@@ -345,10 +400,16 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         run.execute()
     pair = loop.method
+    if not radau and run.auto_pair:  # the pair that took most evaluations (both counted in the statistics)
+        run.pair_evaluations[run.pair] = run.pair_evaluations.get(run.pair, 0) + run.evaluations() - sum(
+            run.pair_evaluations.values())
+        pair = max(run.pair_evaluations, key=run.pair_evaluations.get)
     stats = {"method": RADAU if radau else pair, "rtol": rtol, "atol": atol, "max_step": max_step,
              "first_step": first_step, **run.statistics(), "backend": "compiled",
              "integrator": _RADAU_TEXT if radau else _PAIR_TEXT[pair],
              "compile_or_load_s": loop.load_time_s}
+    if not radau and run.auto_pair:
+        stats.update(pair_evaluations=dict(run.pair_evaluations), pair_switches=run.pair_switches)
     if method not in (INTEGRATOR, RADAU) or (method == RADAU and not radau) or (not radau and pair != method):
         stats["requested_method"] = method
     metadata = dict(metadata or {})

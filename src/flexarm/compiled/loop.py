@@ -45,6 +45,9 @@ INTEGRATOR = "DOP853"
 #: set_pair`): Verner's efficient 7(6), 10 evaluations per sample interval against DOP853's 12
 #: (docs/performance.md "Sampled controllers").
 VERNER76 = "Verner76"
+#: A sampled controller's run that starts with Verner's pair and keeps the cheaper one by its measured
+#: evaluations per sample interval (the default of :func:`flexarm.compiled.hybrid.simulate`).
+AUTO_PAIR = "auto"
 #: Number of progress reports over a run at fixed simulated times (t_end / PROGRESS_REPORTS apart).
 PROGRESS_REPORTS = 100
 #: Wall time (s) the kernel runs before it returns to Python (its evaluation budget is adapted to this).
@@ -58,11 +61,12 @@ FIRST_BUDGET = 2000
 #: (0.9, 0.2, 10.0, 0.0), which :func:`simulate` reproduces with ``step_control="scipy"``.
 STEP_CONTROL = (0.9, 0.333, 6.0, 0.04)
 SCIPY_STEP_CONTROL = (0.9, 0.2, 10.0, 0.0)
-#: The step-size control of Verner's pair in a sampled run (:data:`VERNER76`): SciPy's factors without the PI term;
-#: measured on base with sample_time = 0.001 (10 s): 10 517 steps and 105 678 evaluations (50 rejected) against
-#: STEP_CONTROL's 10 983 and 109 873 (3 rejected): after a step cut short at an instant the PI term holds the next
-#: one back, and most intervals are one step of the interval's length either way.
-VERNER_STEP_CONTROL = SCIPY_STEP_CONTROL
+#: The step-size control of a sampled controller's run (either pair): SciPy's factors without the PI term.  The
+#: segment after each update starts with the error memory of a restart (1e-4), and the PI term then shrinks every
+#: interval's first step by (1e-4)^0.04 = 0.69; measured on base with sample_time = 0.001 (10 s), Verner's pair:
+#: 10 517 steps, 105 678 evaluations against STEP_CONTROL's 10 983, 109 873; DOP853 at sample_time = 0.002:
+#: 64 467 evaluations against 114 860.
+SAMPLED_STEP_CONTROL = SCIPY_STEP_CONTROL
 _TOO_SMALL_STEP = "Required step size is less than spacing between numbers."
 
 
@@ -265,13 +269,21 @@ class CompiledLoop:
 
     # ------------------------------------------------------------------ configuration
     def set_pair(self, pair: str) -> None:
-        """Integrate a sampled controller's run with ``pair``: :data:`INTEGRATOR` (DOP853) or :data:`VERNER76`
+        """Integrate a sampled controller's run with ``pair``: :data:`INTEGRATOR` (DOP853), :data:`VERNER76`
         (Verner's efficient 7(6): its inputs jump at every sample instant, so every interval begins a step, and
-        where the interval caps the step the 7(6) pair's 10 evaluations pass the same rtol/atol as DOP853's 12);
-        a continuous controller's run keeps DOP853.  Takes effect at the next :meth:`set_events`."""
-        if pair not in (INTEGRATOR, VERNER76):
-            raise ValueError(f"pair = {pair!r}: must be {INTEGRATOR!r} or {VERNER76!r}")
+        where the interval caps the step the 7(6) pair's 10 evaluations pass the same rtol/atol as DOP853's 12)
+        or :data:`AUTO_PAIR` (Verner's first; the run's driver switches by the measured cost per interval,
+        :class:`flexarm.compiled.hybrid.CompiledIntegration`); a continuous controller's run keeps DOP853.  Takes
+        effect at the next :meth:`set_events`."""
+        if pair not in (INTEGRATOR, VERNER76, AUTO_PAIR):
+            raise ValueError(f"pair = {pair!r}: must be {INTEGRATOR!r}, {VERNER76!r} or {AUTO_PAIR!r}")
         self.pair = pair
+
+    def use_pair(self, pair: str) -> None:
+        """Integrate on with ``pair`` from the next kernel call (at a step boundary: the state, its derivative,
+        the step size and the last step's dense output, in the same form for both pairs, carry over)."""
+        self.CI[self.kernel.CI_I_TABLEAU], self.CI[self.kernel.CI_F_TAB_C], self.CI[self.kernel.CI_PAIR] = (
+            self._pair_tables[pair])
 
     @property
     def method(self) -> str:
@@ -399,24 +411,28 @@ class CompiledLoop:
         ci[k.CI_NB] = nb
         ci[k.CI_DELAY] = int(getattr(lin, "delay", 0))
         tb.floats(k.CI_F_UMAX, lin.u_max)
-        # the pair's rows of A without their zero coefficients, the Euler row of the initial-step rule, the error
-        # estimates, the dense output's rows: DOP853's, or Verner's 7(6) for a sampled controller (set_pair)
-        verner = self.pair == VERNER76 and sampled
-        ci[k.CI_PAIR] = k.PAIR_VERNER76 if verner else k.PAIR_DOP853
-        if verner:
-            A_rows, nodes, error, dense = _verner.verner76_rows()
-            A, estimates = np.array(A_rows), (error, ())
-        else:
-            A, nodes, estimates, dense = np.array(_dop.A, dtype=float), list(_dop.C), (_dop.E5, _dop.E3), _dop.D
-        rows = [[(j, A[r, j]) for j in range(r) if A[r, j] != 0.0] for r in range(A.shape[0])] + [[(0, 1.0)]]
-        rows += [[(j, float(v)) for j, v in enumerate(E) if v != 0.0] for E in estimates]
-        rows += [[(j, float(v)) for j, v in enumerate(row) if v != 0.0] for row in dense]
-        assert len(rows) == k.TAB_ROWS
-        index = tb.ints(k.CI_I_TABLEAU, [0] * (2 * len(rows)))
-        for r, entries in enumerate(rows):
-            ci[index + 2 * r] = tb.ints(None, [len(entries)] + [j for j, _ in entries])
-            ci[index + 2 * r + 1] = tb.floats(None, [a for _, a in entries])
-        tb.floats(k.CI_F_TAB_C, list(nodes) + [1.0])
+        # each pair's rows of A without their zero coefficients, the Euler row of the initial-step rule, the error
+        # estimates, the dense output's rows: DOP853's, and for a sampled controller Verner's 7(6) (set_pair);
+        # use_pair points CI_I_TABLEAU, CI_F_TAB_C and CI_PAIR at one of them
+        self._pair_tables = {}
+        for pair in (INTEGRATOR, VERNER76) if sampled else (INTEGRATOR,):
+            if pair == VERNER76:
+                A_rows, nodes, error, dense = _verner.verner76_rows()
+                A, estimates = np.array(A_rows), (error, ())
+            else:
+                A, nodes, estimates, dense = np.array(_dop.A, dtype=float), list(_dop.C), (_dop.E5, _dop.E3), _dop.D
+            rows = [[(j, A[r, j]) for j in range(r) if A[r, j] != 0.0] for r in range(A.shape[0])] + [[(0, 1.0)]]
+            rows += [[(j, float(v)) for j, v in enumerate(E) if v != 0.0] for E in estimates]
+            rows += [[(j, float(v)) for j, v in enumerate(row) if v != 0.0] for row in dense]
+            assert len(rows) == k.TAB_ROWS
+            index = tb.ints(None, [0] * (2 * len(rows)))
+            for r, entries in enumerate(rows):
+                ci[index + 2 * r] = tb.ints(None, [len(entries)] + [j for j, _ in entries])
+                ci[index + 2 * r + 1] = tb.floats(None, [a for _, a in entries])
+            self._pair_tables[pair] = (index, tb.floats(None, list(nodes) + [1.0]),
+                                       k.PAIR_VERNER76 if pair == VERNER76 else k.PAIR_DOP853)
+        first = INTEGRATOR if self.pair == INTEGRATOR or not sampled else VERNER76
+        ci[k.CI_I_TABLEAU], ci[k.CI_F_TAB_C], ci[k.CI_PAIR] = self._pair_tables[first]
         # event witnesses (kernel_event); the modal ones are packed again at every segment (refresh_events)
         records, self._modal_events = [], []
         for event, (code, indices, floats) in zip(events_objects, events):
