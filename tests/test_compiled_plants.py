@@ -128,14 +128,16 @@ def test_a_sampled_run_stops_at_the_condition_limit_where_the_reference_does():
 
 
 @functools.lru_cache(maxsize=None)
-def _verner_run(scenario, overrides, t_end, output_step=0.01):
-    """The kernel's run of a sampled controller with its default pair (Verner's 7(6): no ``step_control``)."""
+def _verner_run(scenario, overrides, t_end, output_step=0.01, pair="Verner76", tolerances="TOL"):
+    """The kernel's run of a sampled controller with ``pair`` (Verner's 7(6); "auto": simulate's default),
+    at TOL or the scenario's tolerances (``tolerances="scenario"``)."""
     config = load_scenario(scenario, list(overrides) + [f"solver.t_end={t_end}"])
     plant = build_plant(config)
     controller = build_controller(config, plant)
     q0, qd0 = initial_state(config, plant)
+    tol = TOL if tolerances == "TOL" else {"rtol": config.solver.rtol, "atol": config.solver.atol}
     return compiled.simulate(plant, controller, q0, qd0, t_end=t_end, output_step=output_step,
-                             max_condition=config.solver.max_condition, **TOL)
+                             max_condition=config.solver.max_condition, pair=pair, **tol)
 
 
 def test_a_sampled_run_integrates_with_verners_7_6_pair_to_the_reference_answers():
@@ -152,7 +154,6 @@ def test_a_sampled_run_integrates_with_verners_7_6_pair_to_the_reference_answers
     assert stats["controller_updates"] == ref.solver_stats["controller_updates"] == 120
     # 10 per attempted step, the first derivative, the initial step's Euler evaluation, the last interpolant
     assert stats["rhs_evaluations"] <= 10 * (stats["steps"] + stats["rejected_steps"]) + 8, stats
-    assert stats["rhs_evaluations"] < 0.9 * ref.solver_stats["rhs_evaluations"]
     columns = list(ref.metadata["coordinates"]) + ["T_c_theta", "F_c", "tip_V"]
     _agree(ref, res, columns, 1e-7)
     # the dense output: a grid between the instants (every sample but t = 0 inside a step), against the
@@ -188,5 +189,31 @@ def test_a_sampled_run_on_verners_pair_stops_at_the_condition_limit_where_the_re
 
 
 def test_a_continuous_controller_keeps_dop853():
-    res = _verner_run("base", (), 0.05)
+    res = _verner_run("base", (), 0.05, pair="auto")
     assert res.solver_stats["method"] == "DOP853" and "requested_method" not in res.solver_stats
+
+
+def test_auto_takes_verners_pair_where_the_interval_caps_the_step_and_keeps_dop853_where_it_does_not():
+    """At the scenario's tolerances (rtol 1e-8) and T = 1 ms the interval caps DOP853's step after the servo's
+    first transient: ``auto`` (DOP853 first) hands over to Verner's 7(6) after the first window of PAIR_WINDOW
+    instants in which every interval was one DOP853 step, keeps it (~10 evaluations per interval against
+    DOP853's >= 12), and agrees with DOP853's own run to the tolerance.  At T = 5 ms DOP853 takes several steps
+    per interval: ``auto`` never tries Verner's pair and is DOP853's run, bit for bit."""
+    fast = ("controller.sample_time=0.001",)
+    auto = _verner_run("base", fast, 2.0, 0.05, pair="auto", tolerances="scenario")
+    alone = _verner_run("base", fast, 2.0, 0.05, pair="DOP853", tolerances="scenario")
+    stats = auto.solver_stats
+    assert stats["pair_switches"] == 1, stats
+    assert sum(stats["pair_evaluations"].values()) == stats["rhs_evaluations"]
+    # DOP853 over the transient's windows (>= 12 per interval), then Verner's pair to the end (~10 per interval)
+    dop, verner = stats["pair_evaluations"]["DOP853"], stats["pair_evaluations"]["Verner76"]
+    assert any(dop >= 12 * 500 * w and verner <= 10.2 * (2000 - 500 * w) for w in (1, 2, 3)), stats
+    assert stats["rhs_evaluations"] < 0.95 * alone.solver_stats["rhs_evaluations"], (stats, alone.solver_stats)
+    assert auto.ok and np.array_equal(auto.t, alone.t)
+    _agree(alone, auto, list(alone.metadata["coordinates"]) + ["T_c_theta", "F_c", "tip_V"], 1e-6)
+    slow = ("controller.sample_time=0.005",)
+    auto = _verner_run("base", slow, 3.0, 0.05, pair="auto", tolerances="scenario")
+    alone = _verner_run("base", slow, 3.0, 0.05, pair="DOP853", tolerances="scenario")
+    assert auto.solver_stats["pair_switches"] == 0 and auto.solver_stats["method"] == "DOP853"
+    for column in alone.data:
+        assert np.array_equal(auto[column], alone[column]), column

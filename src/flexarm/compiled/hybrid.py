@@ -114,7 +114,7 @@ class CompiledIntegration(HybridIntegration):
         self.z_free = [code in (k.EVENT_LINEAR, k.EVENT_CONDITION) and all(i < d2 for i in indices)
                        for code, indices, _ in map(kernel_event, self.event_list)]
         self.end_state = None  # (q, q̇) at the end of the last segment, if it ended at a sample instant
-        # a sampled run's pair (loop.pair AUTO_PAIR: Verner's first, then the cheaper one by its measured
+        # a sampled run's pair (loop.pair AUTO_PAIR: DOP853 first, then the cheaper one by the measured
         # evaluations per interval over windows of PAIR_WINDOW instants; deterministic: the decisions are taken
         # at those instants, whatever the evaluation budget of a call)
         self.pair = loop.method
@@ -130,11 +130,11 @@ class CompiledIntegration(HybridIntegration):
 
     # ------------------------------------------------------------------ the pair of a sampled run
     def _choose_pair(self):
-        """At the end of a window of PAIR_WINDOW sample instants: Verner's pair is kept while it takes at most
-        DOP853_PER_INTERVAL evaluations per interval (the fewest DOP853 can take: 11 stages and the derivative
-        after the update), else DOP853 integrates on; DOP853 tries Verner's again after a window in which every
-        interval was one DOP853 step (its step capped by the interval), the tries spaced 1, 2, 4, ... windows
-        apart after each one that did not pay."""
+        """At the end of a window of PAIR_WINDOW sample instants: DOP853 hands over to Verner's pair after a
+        window in which every interval was one DOP853 step (its step capped by the interval: there Verner's 7(6)
+        may pass at h = T with 10 evaluations); Verner's pair is kept while it takes at most DOP853_PER_INTERVAL
+        evaluations per interval (the fewest DOP853 takes: 11 stages and the derivative after the update), else
+        DOP853 integrates on, and the next try waits twice as many windows as the last (1, 2, 4, ...)."""
         k, IW, loop = self.k, self.loop.IW, self.loop
         nfev, updates, steps = int(IW[k.IW_NFEV]), int(IW[k.IW_UPDATES]), int(IW[k.IW_STEPS])
         dn, du, ds = (now - mark for now, mark in zip((nfev, updates, steps), self.pair_mark))
@@ -148,8 +148,7 @@ class CompiledIntegration(HybridIntegration):
         new = self.pair
         if self.pair == VERNER76 and dn > DOP853_PER_INTERVAL * du:
             new = INTEGRATOR
-            if self.pair_switches:  # a try that did not pay: wait twice as long before the next
-                self.retry_windows *= 2
+            self.retry_windows *= 2  # a try that did not pay: wait twice as long before the next
         elif self.pair == INTEGRATOR and ds <= du and self.windows_since_switch >= self.retry_windows:
             new = VERNER76
         if new != self.pair:
@@ -401,7 +400,7 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
         run.execute()
     pair = loop.method
     if not radau and run.auto_pair:  # the pair that took most evaluations (both counted in the statistics)
-        run.pair_evaluations[run.pair] = run.pair_evaluations.get(run.pair, 0) + run.evaluations() - sum(
+        run.pair_evaluations[run.pair] = run.pair_evaluations.get(run.pair, 0) + int(loop.IW[k.IW_NFEV]) - sum(
             run.pair_evaluations.values())
         pair = max(run.pair_evaluations, key=run.pair_evaluations.get)
     stats = {"method": RADAU if radau else pair, "rtol": rtol, "atol": atol, "max_step": max_step,

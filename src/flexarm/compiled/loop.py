@@ -45,8 +45,8 @@ INTEGRATOR = "DOP853"
 #: set_pair`): Verner's efficient 7(6), 10 evaluations per sample interval against DOP853's 12
 #: (docs/performance.md "Sampled controllers").
 VERNER76 = "Verner76"
-#: A sampled controller's run that starts with Verner's pair and keeps the cheaper one by its measured
-#: evaluations per sample interval (the default of :func:`flexarm.compiled.hybrid.simulate`).
+#: A sampled controller's run that starts with DOP853 and takes Verner's pair where it is cheaper, by the
+#: measured evaluations per sample interval (the default of :func:`flexarm.compiled.hybrid.simulate`).
 AUTO_PAIR = "auto"
 #: Number of progress reports over a run at fixed simulated times (t_end / PROGRESS_REPORTS apart).
 PROGRESS_REPORTS = 100
@@ -272,7 +272,7 @@ class CompiledLoop:
         """Integrate a sampled controller's run with ``pair``: :data:`INTEGRATOR` (DOP853), :data:`VERNER76`
         (Verner's efficient 7(6): its inputs jump at every sample instant, so every interval begins a step, and
         where the interval caps the step the 7(6) pair's 10 evaluations pass the same rtol/atol as DOP853's 12)
-        or :data:`AUTO_PAIR` (Verner's first; the run's driver switches by the measured cost per interval,
+        or :data:`AUTO_PAIR` (DOP853 first; the run's driver switches by the measured cost per interval,
         :class:`flexarm.compiled.hybrid.CompiledIntegration`); a continuous controller's run keeps DOP853.  Takes
         effect at the next :meth:`set_events`."""
         if pair not in (INTEGRATOR, VERNER76, AUTO_PAIR):
@@ -431,7 +431,7 @@ class CompiledLoop:
                 ci[index + 2 * r + 1] = tb.floats(None, [a for _, a in entries])
             self._pair_tables[pair] = (index, tb.floats(None, list(nodes) + [1.0]),
                                        k.PAIR_VERNER76 if pair == VERNER76 else k.PAIR_DOP853)
-        first = INTEGRATOR if self.pair == INTEGRATOR or not sampled else VERNER76
+        first = VERNER76 if self.pair == VERNER76 and sampled else INTEGRATOR
         ci[k.CI_I_TABLEAU], ci[k.CI_F_TAB_C], ci[k.CI_PAIR] = self._pair_tables[first]
         # event witnesses (kernel_event); the modal ones are packed again at every segment (refresh_events)
         records, self._modal_events = [], []
