@@ -2,23 +2,28 @@
 
     PYTHONPATH=src python3 benchmarks/sampled_pairs.py                      # base, sample_time = 0.001, 10 s
     PYTHONPATH=src python3 benchmarks/sampled_pairs.py --t-end 2 --set solver.rtol=1e-6
+    PYTHONPATH=src python3 benchmarks/sampled_pairs.py --write-doc docs/performance.md
 
 A sampled controller's run takes (at least) one step per sample interval T: its inputs jump at every t_k.  When
 T caps the step below what DOP853's error control would take, a cheaper pair (fewer stages) could take the same
 step, if its own error estimate at h = T passes the same rtol/atol.  This script integrates the run on the
 compiled loop with a sample on every t_k (the state after the update), then from each sample takes one step of
 h = T with Dormand-Prince 5(4) (SciPy's RK45 tableau, 6 stages + the FSAL one its estimate uses: 7 evaluations
-after a restart) and with DOP853 (SciPy's, 12 evaluations), over the compiled right-hand side under the held
-inputs, and prints each pair's error norm (SciPy's: RK45 the RMS of h E K / scale; DOP853 its combined 5th/3rd
-order estimate) over the intervals: the fraction that passes (< 1) and the evaluations per interval it implies
-(a failing interval costs the failed attempt plus the substeps at the pair's own step).  docs/performance.md
-("Issue 23") quotes its result.
+after a restart), with DOP853 (SciPy's, 12 evaluations) and with Verner's "most efficient" 6(5) (9 stages, FSAL:
+9 evaluations after a restart) and 7(6) (10 stages: 10 evaluations; flexarm.compiled._verner), over the compiled
+right-hand side under the held inputs, and prints each pair's error norm (SciPy's: RK45 and Verner's the RMS of
+h E K / scale; DOP853 its combined 5th/3rd order estimate) over the intervals: the fraction that passes (< 1) and
+the evaluations per interval it implies (a rough model: a failing interval costs the failed attempt plus the
+substeps at the pair's own step; the kernel's own counts are benchmarks/bench_paths.py's).  ``--write-doc PATH``
+puts the output between ``<!-- begin generated sampled-pairs -->`` and ``<!-- end generated sampled-pairs -->``
+in PATH (docs/performance.md, "Sampled controllers").
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 from functools import partial
 
@@ -81,7 +86,14 @@ def main(argv=None) -> None:
     ap.add_argument("--sample-time", type=float, default=0.001)
     ap.add_argument("--t-end", type=float, default=10.0)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--write-doc", metavar="PATH")
     args = ap.parse_args(argv)
+    lines = []
+
+    def say(text):
+        print(text)
+        lines.append(text)
+
     config = load_scenario(args.scenario, [f"controller.sample_time={args.sample_time}",
                                            f"solver.t_end={args.t_end}", *args.set])
     s = config.solver
@@ -93,9 +105,9 @@ def main(argv=None) -> None:
                             rtol=s.rtol, atol=s.atol)
     cpu = time.process_time() - c0
     stats = res.solver_stats
-    print(f"{args.scenario}, sample_time = {args.sample_time:g} s, rtol = {s.rtol:g}, atol = {s.atol:g}, "
-          f"t_end = {args.t_end:g} s: the compiled run (DOP853) takes {stats['steps']} steps, "
-          f"{stats['rhs_evaluations']} evaluations, {cpu:.3f} s CPU")
+    say(f"{args.scenario}, sample_time = {args.sample_time:g} s, rtol = {s.rtol:g}, atol = {s.atol:g}, "
+        f"t_end = {args.t_end:g} s: the compiled run ({stats['method']}) takes {stats['steps']} steps, "
+        f"{stats['rhs_evaluations']} evaluations, {cpu:.3f} s CPU")
     loop = compiled.CompiledLoop(plant, controller, purpose="rhs")
     cols = list(res.metadata["coordinates"])
     X = np.column_stack([res[c] for c in cols] + [res[c + "_dot"] for c in cols]
@@ -110,9 +122,25 @@ def main(argv=None) -> None:
         # a failing interval: the attempt, then ceil(e^(1/order) / 0.9) substeps of the pair
         substeps = np.ceil(np.maximum(e, 1.0) ** (1.0 / order) / 0.9)
         per_interval = float(np.mean(np.where(passing, evals, evals + substeps * (evals - 1) + 1)))
-        print(f"  {name}: error norm at h = T median {np.median(e):.3g}, 99 % {np.quantile(e, 0.99):.3g}, "
-              f"max {e.max():.3g}; passes on {100 * passing.mean():.1f} % of {e.size} intervals; "
-              f"~{per_interval:.1f} evaluations per interval")
+        say(f"- {name}: error norm at h = T median {np.median(e):.3g}, 99 % {np.quantile(e, 0.99):.3g}, "
+            f"max {e.max():.3g}; passes on {100 * passing.mean():.1f} % of {e.size} intervals; "
+            f"~{per_interval:.1f} evaluations per interval")
+    if args.write_doc:
+        _write_doc(args.write_doc, argv, lines)
+
+
+def _write_doc(path, argv, lines):
+    """Replace the generated block of ``path`` with ``lines`` (dated, with the command)."""
+    begin, end = "<!-- begin generated sampled-pairs -->", "<!-- end generated sampled-pairs -->"
+    text = open(path, encoding="utf-8").read()
+    if begin not in text or end not in text:
+        raise SystemExit(f"{path}: no {begin} ... {end} block")
+    stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    command = " ".join(["benchmarks/sampled_pairs.py", *(argv if argv is not None else sys.argv[1:])])
+    block = "\n".join([begin, f"Measured {stamp} by `{command}` (generated: do not edit).", "", *lines, end])
+    head, rest = text.split(begin, 1)
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(head + block + rest.split(end, 1)[1])
 
 
 if __name__ == "__main__":

@@ -156,6 +156,15 @@ class CompiledIntegration(HybridIntegration):
             self.pair_switches += 1
             loop.use_pair(new)
 
+    def pair_statistics(self) -> dict:
+        """An auto pair's run: the evaluations each pair took and the switches ({} otherwise)."""
+        if not self.auto_pair:
+            return {}
+        evaluations = dict(self.pair_evaluations)
+        nfev = int(self.loop.IW[self.k.IW_NFEV])
+        evaluations[self.pair] = evaluations.get(self.pair, 0) + nfev - sum(self.pair_evaluations.values())
+        return {"pair_evaluations": evaluations, "pair_switches": self.pair_switches}
+
     # ------------------------------------------------------------------ one segment
     def _read_signs(self):
         """The witnesses' signs at the segment's start, as on the reference path; after a sample instant those
@@ -392,23 +401,21 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     # the compiled implicit method when the run asks for Radau and the part can watch its events (_radau)
     radau = method == RADAU and (radau_unsupported_reason(controller) or radau_events_reason(every)) is None
     run: HybridIntegration
+    explicit: CompiledIntegration | None = None
     if radau:
         run = RadauIntegration(loop, x0, rtol=rtol, atol=atol, max_step=max_step, **common)
     else:
-        run = CompiledIntegration(loop, x0, call_budget=call_budget, **common)
+        run = explicit = CompiledIntegration(loop, x0, call_budget=call_budget, **common)
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         run.execute()
-    pair = loop.method
-    if not radau and run.auto_pair:  # the pair that took most evaluations (both counted in the statistics)
-        run.pair_evaluations[run.pair] = run.pair_evaluations.get(run.pair, 0) + int(loop.IW[k.IW_NFEV]) - sum(
-            run.pair_evaluations.values())
-        pair = max(run.pair_evaluations, key=run.pair_evaluations.get)
+    pairs = explicit.pair_statistics() if explicit is not None else {}
+    # the pair that took most evaluations (an auto pair's run: both counted in the statistics)
+    pair = max(pairs["pair_evaluations"], key=pairs["pair_evaluations"].get) if pairs else loop.method
     stats = {"method": RADAU if radau else pair, "rtol": rtol, "atol": atol, "max_step": max_step,
              "first_step": first_step, **run.statistics(), "backend": "compiled",
              "integrator": _RADAU_TEXT if radau else _PAIR_TEXT[pair],
              "compile_or_load_s": loop.load_time_s}
-    if not radau and run.auto_pair:
-        stats.update(pair_evaluations=dict(run.pair_evaluations), pair_switches=run.pair_switches)
+    stats.update(pairs)
     if method not in (INTEGRATOR, RADAU) or (method == RADAU and not radau) or (not radau and pair != method):
         stats["requested_method"] = method
     metadata = dict(metadata or {})
