@@ -156,14 +156,11 @@ def test_a_sampled_run_integrates_with_verners_7_6_pair_to_the_reference_answers
     assert stats["rhs_evaluations"] <= 10 * (stats["steps"] + stats["rejected_steps"]) + 8, stats
     columns = list(ref.metadata["coordinates"]) + ["T_c_theta", "F_c", "tip_V"]
     _agree(ref, res, columns, 1e-7)
-    # the dense output: a grid between the instants (every sample but t = 0 inside a step), against the
-    # reference's own dense output on the same grid
+    # the dense output: a grid between the instants (every sample but t = 0 inside a step), against DOP853's
+    # dense output on the same grid (the kernel's with SciPy's steps: the reference path's run, see above)
     off = _verner_run("base", ("controller.sample_time=0.001",), 0.12, 0.0013)
-    config = load_scenario("base", ["controller.sample_time=0.001", "solver.t_end=0.12"])
-    plant = build_plant(config)
-    q0, qd0 = initial_state(config, plant)
-    ref_off = simulate(plant, build_controller(config, plant), q0, qd0, t_end=0.12, output_step=0.0013,
-                       method="DOP853", max_condition=config.solver.max_condition, **TOL)
+    ref_off = _verner_run("base", ("controller.sample_time=0.001",), 0.12, 0.0013, pair="DOP853")
+    assert ref_off.solver_stats["method"] == "DOP853"
     assert np.array_equal(off.t, ref_off.t) and off.t.size == 93
     _agree(ref_off, off, columns, 1e-7)
     # the same pair's run without the condition limit: the same bits (its witness only reads M)
