@@ -39,3 +39,34 @@ def test_concurrent_first_uses_build_once_and_the_others_load_it(tmp_path, monke
     assert (after["built"] - before["built"], after["loaded"] - before["loaded"]) == (1, 2)
     assert (tmp_path / "closed_loop_eom_test_0123456789abcdef.json").is_file()
     assert not list(tmp_path.glob(".*.lock"))  # the holder removes its lock file
+
+
+def test_a_lock_held_too_long_does_not_stop_the_build(tmp_path, monkeypatch, capsys):
+    """A holder that never finishes (stopped, or a lock that is never released) costs a waiter the bounded wait,
+    then it builds the kernel itself (and leaves the holder's lock file alone)."""
+    import fcntl
+    import os
+
+    builds = []
+
+    def build_now(path, text, message, names=("rhs", "kernel"), stream=None):
+        builds.append(path)
+        return {name: (b"\x7fELF-stand-in", f"sym_{name}") for name in names}, []
+
+    monkeypatch.setattr(build, "_build", build_now)
+    monkeypatch.setattr(build, "_load_objects", lambda objects, undefined: {n: 1 for n in objects})
+    monkeypatch.setattr(build, "BUILD_LOCK_WAIT_S", 0.3)
+    artefacts = tmp_path / "closed_loop_eom_test_fedcba9876543210.py"
+    lock = tmp_path / ".closed_loop_eom_test_fedcba9876543210.lock"
+    fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    fcntl.flock(fd, fcntl.LOCK_EX)  # the hanging holder
+    try:
+        t0 = time.monotonic()
+        build._load_or_build(artefacts, artefacts, "text", "compiling {where}", ("rhs", "kernel"))
+        waited = time.monotonic() - t0
+    finally:
+        os.close(fd)
+    assert len(builds) == 1 and 0.3 <= waited < 10.0
+    assert (tmp_path / "closed_loop_eom_test_fedcba9876543210.json").is_file()
+    assert lock.exists()  # the holder's file: not the waiter's to remove
+    assert "this one builds it too" in capsys.readouterr().err

@@ -364,6 +364,56 @@ def _optimisation_level(name: str):
         config.OPT, config.LOOP_VECTORIZE, config.SLP_VECTORIZE = saved
 
 
+@contextmanager
+def _front_end_shortcuts():
+    """Two shortcuts through numba's Python front end while a kernel is built, each on work whose answer is known
+    to be the same, so the machine code is byte for byte the same with and without them (checked with
+    benchmarks/cold_first_run.py, which compares the object code of two trees):
+
+    - the signature of a call on scalars and raw pointers (``a + b`` on two float64, ``W[i]`` on a float64
+      pointer) is resolved once per build: numba resolves every such call again by trying each template
+      registered for the operator in turn (NumPy's ufunc-loop matching among them), ~0.3 ms each, and the
+      kernel and right-hand side make ~7000 of them with ~200 distinct signatures; resolving a call on these
+      types is a pure function of the function type and the argument types (a failure is not memoised);
+    - a source location (``numba.core.ir.Loc``) is not deep-copied when the IR of an inlined helper is copied (at
+      each call site, twice): a location is a value that nothing changes but the cache of its file's source
+      lines, and copying that cache (the whole assembled kernel, ~1700 lines) was most of each copy.
+
+    numba's own methods are restored after the build; if its layout is not the expected one, it builds without
+    them."""
+    try:
+        from numba.core import ir, types
+        from numba.core.types import functions
+    except ImportError:  # pragma: no cover - numba's layout changed: build without the shortcuts
+        yield
+        return
+    simple = (types.Integer, types.Float, types.Boolean, types.CPointer)
+    original = functions.BaseFunction.get_call_type
+    memo: dict = {}
+
+    def get_call_type(self, context, args, kws):
+        if kws or not all(isinstance(a, simple) for a in args):
+            return original(self, context, args, kws)
+        key = (self, context, args)
+        sig = memo.get(key)
+        if sig is None:
+            sig = original(self, context, args, kws)
+            if sig is not None:
+                memo[key] = sig
+        return sig
+
+    had_copy = "__deepcopy__" in vars(ir.Loc)
+    functions.BaseFunction.get_call_type = get_call_type
+    if not had_copy:
+        ir.Loc.__deepcopy__ = lambda self, memo: self
+    try:
+        yield
+    finally:
+        functions.BaseFunction.get_call_type = original
+        if not had_copy:
+            del ir.Loc.__deepcopy__
+
+
 def _build(path: Path, text: str, message: str, names=("rhs", "kernel"), stream=None):
     """Compile the C callbacks ``names`` of the assembled kernel ``text`` (written to ``path``); ({name: (object
     code, symbol)}, the external symbols the code declares).  ``message`` is printed first (what is compiled)."""
@@ -387,7 +437,8 @@ def _build(path: Path, text: str, message: str, names=("rhs", "kernel"), stream=
         sys.dont_write_bytecode = writes
     c2 = time.process_time()
     module.BUILD_CPU_S.clear()
-    result = module.compile_objects(_optimisation_level, names)
+    with _front_end_shortcuts():
+        result = module.compile_objects(_optimisation_level, names)
     _BUILD_SPLIT.clear()
     _BUILD_SPLIT.update({"import numba": c1 - c0, "template": c2 - c1, **module.BUILD_CPU_S})
     return result
@@ -598,20 +649,31 @@ def _load_or_build(artefacts: Path, source: Path, text: str, message: str, names
     return addresses, built, time.process_time() - c0, artefacts
 
 
+#: Longest wait (s, wall clock) for another process's build of the same kernel; then this one builds it too.  A
+#: dead holder frees its lock at once (the operating system releases it); the bound is for a live one that hangs
+#: (stopped, or on a file system whose locks are not released), so nobody waits forever.  A build takes 5-20 s of
+#: CPU, a few times that in wall time on a loaded machine.
+BUILD_LOCK_WAIT_S = 300.0
+
+
 @contextmanager
 def _build_lock(artefacts: Path):
     """Hold an exclusive lock on building the kernel (or part) whose record is ``artefacts``, so that processes
     starting together on a cold cache (a test suite's workers, a sweep's, two runs) compile each kernel once: the
     others wait and then load it.  An advisory ``flock`` on ``.<artefacts' stem>.lock`` beside the artefacts,
     removed again by its holder (a waiter that finds the file gone or replaced takes the new one); the operating
-    system releases it when the holder ends, however it ends.  Where no lock can be taken (no ``fcntl``, a
-    read-only folder, the name taken by a link), this process builds without one, as before."""
+    system releases it when the holder ends, however it ends.  The wait is bounded (BUILD_LOCK_WAIT_S): after it
+    this process builds without the lock (the artefacts are written atomically, the record last, so two builders
+    leave one complete kernel).  Where no lock can be taken (no ``fcntl``, a read-only folder, the name taken by a
+    link), this process builds without one, as before."""
     try:
         import fcntl
     except ImportError:  # pragma: no cover - Windows: each process builds its own, as before
         yield
         return
     path = artefacts.with_name(f".{artefacts.stem}.lock")
+    deadline = time.monotonic() + BUILD_LOCK_WAIT_S
+    pause = 0.02
     while True:
         try:
             artefacts.parent.mkdir(parents=True, exist_ok=True)
@@ -619,8 +681,30 @@ def _build_lock(artefacts: Path):
         except OSError:
             yield
             return
-        # the waiter says nothing: the holder has printed what it compiles, and a command's stderr stays its own
-        fcntl.flock(fd, fcntl.LOCK_EX)
+        # the waiter says nothing while it waits: the holder has printed what it compiles, and a command's stderr
+        # stays its own
+        while True:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                locked = True
+                break
+            except BlockingIOError:
+                if time.monotonic() >= deadline:
+                    locked = False
+                    break
+                time.sleep(pause)
+                pause = min(2 * pause, 0.25)
+            except OSError:  # no locks on this file system: build without one
+                locked = False
+                deadline = 0.0
+                break
+        if not locked:
+            os.close(fd)
+            if deadline:
+                print(f"flexarm: another process has been building {artefacts.stem} for over "
+                      f"{BUILD_LOCK_WAIT_S:.0f} s; this one builds it too", file=sys.stderr)
+            yield
+            return
         try:
             held = os.path.samestat(os.fstat(fd), os.stat(path, follow_symlinks=False))
         except OSError:
