@@ -379,8 +379,15 @@ def _front_end_shortcuts():
       each call site, twice): a location is a value that nothing changes but the cache of its file's source
       lines, and copying that cache (the whole assembled kernel, ~1700 lines) was most of each copy.
 
-    numba's own methods are restored after the build; if its layout is not the expected one, it builds without
-    them."""
+    And one import it does not need: numba's first compilation in a process loads its NumPy implementations,
+    whose module asks once whether a BLAS is there by importing ``scipy.linalg.cython_blas`` (SciPy's linear
+    algebra and, through SciPy's array-API layer, ``numpy.f2py``: ~0.3 s CPU, 540 modules, in a process that
+    needs none of them).  While a kernel is built that question is answered from whether SciPy is installed
+    (a requirement of flexarm), without importing it: the answer numba would get.  numba's linear algebra
+    itself checks for SciPy again when code uses it.
+
+    numba's own functions are restored after the build; if its layout is not the expected one, it builds without
+    the shortcuts."""
     try:
         from numba.core import ir, types
         from numba.core.types import functions
@@ -406,12 +413,29 @@ def _front_end_shortcuts():
     functions.BaseFunction.get_call_type = get_call_type
     if not had_copy:
         ir.Loc.__deepcopy__ = lambda self, memo: self
+    blas_probe = None
+    if "numba.np.arraymath" not in sys.modules:  # (its import asks, once per process)
+        try:
+            from numba.np import linalg
+        except ImportError:  # pragma: no cover - numba's layout changed
+            linalg = None
+        blas_probe = getattr(linalg, "ensure_blas", None)
+        if blas_probe is not None:
+            scipy_installed = importlib.util.find_spec("scipy") is not None
+
+            def ensure_blas():
+                if not scipy_installed:
+                    raise ImportError("scipy 0.16+ is required for linear algebra")
+
+            linalg.ensure_blas = ensure_blas
     try:
         yield
     finally:
         functions.BaseFunction.get_call_type = original
         if not had_copy:
             del ir.Loc.__deepcopy__
+        if blas_probe is not None:
+            linalg.ensure_blas = blas_probe
 
 
 def _build(path: Path, text: str, message: str, names=("rhs", "kernel"), stream=None):
