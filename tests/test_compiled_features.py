@@ -86,8 +86,9 @@ def test_the_base_run_gets_the_lean_kernel_and_the_same_bits_as_the_full_one(mon
     monkeypatch.setattr(CompiledLoop, "_features", lambda self, codes=(): build.ALL_FEATURES)
     full = compiled.simulate(plant, controller, q0, qd0, **args)
     assert lean.status == full.status == "completed"
-    assert lean.solver_stats == {**full.solver_stats, "compile_or_load_s": lean.solver_stats["compile_or_load_s"],
-                                 "wall_time_s": lean.solver_stats["wall_time_s"]}
+    # (the returns to Python depend on the wall clock: each call's evaluation budget is sized to ~CALL_SECONDS)
+    wall_clock = ("compile_or_load_s", "wall_time_s", "kernel_returns")
+    assert lean.solver_stats == {**full.solver_stats, **{name: lean.solver_stats[name] for name in wall_clock}}
     assert list(lean.data) == list(full.data) and len(lean.t) == 11
     for column in lean.data:
         assert np.array_equal(lean.data[column], full.data[column], equal_nan=True), column

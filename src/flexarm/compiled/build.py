@@ -33,7 +33,7 @@ import time
 from contextlib import contextmanager
 from functools import cache
 from pathlib import Path
-from types import ModuleType
+from types import BuiltinFunctionType, ModuleType
 
 from . import _layout
 
@@ -377,7 +377,12 @@ def _front_end_shortcuts():
       types is a pure function of the function type and the argument types (a failure is not memoised);
     - a source location (``numba.core.ir.Loc``) is not deep-copied when the IR of an inlined helper is copied (at
       each call site, twice): a location is a value that nothing changes but the cache of its file's source
-      lines, and copying that cache (the whole assembled kernel, ~1700 lines) was most of each copy.
+      lines, and copying that cache (the whole assembled kernel, ~1700 lines) was most of each copy;
+    - the type of a builtin function used as a value (``operator.add``, ``math.isfinite``, ``abs``: every operator
+      of the code is looked up so, ~7000 times) is resolved once per build: numba first tries ``typeof`` on it,
+      which fails with a formatted message, then finds its registered type, ~40 us each;
+    - the messages numba formats for the candidates it tries and discards (~10 000 per build) are not coloured
+      through colorama's terminal wrappers (~17 us each; numba colours them when colorama is installed).
 
     And one import it does not need: numba's first compilation in a process loads its NumPy implementations,
     whose module asks once whether a BLAS is there by importing ``scipy.linalg.cython_blas`` (SciPy's linear
@@ -389,8 +394,9 @@ def _front_end_shortcuts():
     numba's own functions are restored after the build; if its layout is not the expected one, it builds without
     the shortcuts."""
     try:
-        from numba.core import ir, types
+        from numba.core import errors, ir, types
         from numba.core.types import functions
+        from numba.core.typing import context as typing_context
     except ImportError:  # pragma: no cover - numba's layout changed: build without the shortcuts
         yield
         return
@@ -409,8 +415,25 @@ def _front_end_shortcuts():
                 memo[key] = sig
         return sig
 
+    resolve_value_type = typing_context.BaseContext.resolve_value_type
+    value_types: dict = {}
+
+    def resolve_builtin_value_type(self, val):
+        if type(val) is not BuiltinFunctionType:
+            return resolve_value_type(self, val)
+        key = (self, val)
+        ty = value_types.get(key)
+        if ty is None:
+            ty = value_types[key] = resolve_value_type(self, val)  # (an error propagates, not memoised)
+        return ty
+
+    highlight = getattr(errors, "HighlightColorScheme", None)  # (absent without colorama)
+    markup = vars(highlight).get("_markup") if highlight is not None else None
     had_copy = "__deepcopy__" in vars(ir.Loc)
     functions.BaseFunction.get_call_type = get_call_type
+    typing_context.BaseContext.resolve_value_type = resolve_builtin_value_type
+    if markup is not None:
+        highlight._markup = lambda self, msg, color=None, style=None: msg
     if not had_copy:
         ir.Loc.__deepcopy__ = lambda self, memo: self
     blas_probe = None
@@ -432,6 +455,9 @@ def _front_end_shortcuts():
         yield
     finally:
         functions.BaseFunction.get_call_type = original
+        typing_context.BaseContext.resolve_value_type = resolve_value_type
+        if markup is not None:
+            highlight._markup = markup
         if not had_copy:
             del ir.Loc.__deepcopy__
         if blas_probe is not None:
