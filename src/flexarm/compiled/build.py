@@ -364,6 +364,12 @@ def _optimisation_level(name: str):
         config.OPT, config.LOOP_VECTORIZE, config.SLP_VECTORIZE = saved
 
 
+#: numba releases (major, minor) whose front end :func:`_front_end_shortcuts` was checked against: the same LLVM IR
+#: with and without them (tests/test_compiled_build_shortcuts.py). They patch numba's internals during a build, so
+#: a release not listed here builds without them until it is checked and added.
+SHORTCUT_NUMBA_RELEASES = {(0, 68)}
+
+
 @contextmanager
 def _front_end_shortcuts():
     """Two shortcuts through numba's Python front end while a kernel is built, each on work whose answer is known
@@ -391,8 +397,14 @@ def _front_end_shortcuts():
     (a requirement of flexarm), without importing it: the answer numba would get.  numba's linear algebra
     itself checks for SciPy again when code uses it.
 
-    numba's own functions are restored after the build; if its layout is not the expected one, it builds without
-    the shortcuts."""
+    numba's own functions are restored after the build; on a numba release outside
+    :data:`SHORTCUT_NUMBA_RELEASES` (whose internals they were checked against, tests/test_compiled_build_shortcuts.py)
+    or if its layout is not the expected one, it builds without the shortcuts (slower, the same code)."""
+    import numba
+
+    if tuple(int(p) for p in numba.__version__.split(".")[:2]) not in SHORTCUT_NUMBA_RELEASES:
+        yield
+        return
     try:
         from numba.core import errors, ir, types
         from numba.core.types import functions
