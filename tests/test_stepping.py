@@ -160,6 +160,15 @@ def test_a_reset_primes_the_first_step_with_the_full_drivers_steps(base):
     for other in runs[1:]:
         assert np.array_equal(other[0][0], runs[0][0][0]) and other[0][1:] == runs[0][0][1:]
         assert np.array_equal(other[1], runs[0][1]) and other[2:] == runs[0][2:]
+    # randomised starts: each read by the full driver once, the kept ones bounded
+    from flexarm.stepping.integration import START_SIGNS_KEPT
+
+    start = arm._x_config[: 2 * arm.dof]
+    for j in range(START_SIGNS_KEPT + 4):
+        arm.reset(state=start + 1e-4 * (j + 1) * (np.arange(start.size) == 0))
+        assert not arm.run.resumable
+        arm.step(u[0], DT)
+    assert len(arm._start_signs) == START_SIGNS_KEPT
 
 
 def test_fixed_steps_are_an_explicit_option_with_a_small_error(base):

@@ -35,6 +35,9 @@ _ADV_FINISHED = _layout.ADV_FINISHED
 
 __all__ = ["Stepped", "SteppedScipy", "stepped_compiled"]
 
+#: Starts whose witness signs an arm keeps (:meth:`SteppedCompiled.prime`): the configuration's and a few more.
+START_SIGNS_KEPT = 16
+
 
 class Stepped:
     """Mixin over a :class:`~flexarm.integration.HybridIntegration` driver (it must come first in the bases).
@@ -194,6 +197,8 @@ def stepped_compiled():
                 super()._read_signs()
                 if self._sign_key is not None:  # the first segment from the start: its signs, for the next resets
                     if self.start_signs is not None:
+                        if len(self.start_signs) >= START_SIGNS_KEPT:  # (randomised starts: the oldest goes)
+                            self.start_signs.pop(next(iter(self.start_signs)))
                         self.start_signs[self._sign_key] = list(self.signs)
                     self._sign_key = None
 
