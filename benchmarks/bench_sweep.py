@@ -118,7 +118,8 @@ def breakdown(sweep: Sweep) -> None:
             "append_ms": append * 1e3, "tables_ms": tables * 1e3, "total_ms": total * 1e3}
 
 
-def measure(sweep: Sweep, make_engine, repeat: int, label: str, workers: int, t_sim: tuple, runs: int) -> dict:
+def measure(sweep: Sweep, make_engine, repeat: int, label: str, workers: int, t_sim: tuple, runs: int,
+            quiet: bool = False) -> dict:
     """Median wall and CPU time of ``repeat`` sweeps, and the per-run overhead two ways: against ``t_sim``
     measured beforehand (``overhead_cpu_ms``), and accounted within each sweep (``accounted_cpu_ms``: the
     sweep's CPU time, coordinator and workers, less the CPU time each worker measured around each of its runs
@@ -139,11 +140,64 @@ def measure(sweep: Sweep, make_engine, repeat: int, label: str, workers: int, t_
     overhead = (wall * workers / runs - t_sim[0]) * 1e3
     overhead_cpu = (cpu / runs - t_sim[1]) * 1e3
     acct = statistics.median(accounted)
-    print(f"  {label:30s} {wall:7.2f} s wall {cpu:7.2f} s CPU {runs / wall:7.1f} runs/s; overhead/run "
-          f"{overhead:6.2f} ms wall, {overhead_cpu:6.2f} ms CPU against t_sim, {acct:5.2f} ms CPU accounted  "
-          f"(walls {', '.join(f'{w:.2f}' for w in walls)})", flush=True)
+    if not quiet:
+        print(f"  {label:30s} {wall:7.2f} s wall {cpu:7.2f} s CPU {runs / wall:7.1f} runs/s; overhead/run "
+              f"{overhead:6.2f} ms wall, {overhead_cpu:6.2f} ms CPU against t_sim, {acct:5.2f} ms CPU accounted  "
+              f"(walls {', '.join(f'{w:.2f}' for w in walls)})", flush=True)
     return {"wall": wall, "cpu": cpu, "overhead_ms": overhead, "overhead_cpu_ms": overhead_cpu,
             "accounted_cpu_ms": acct}
+
+
+def _sweep_by_name(name: str) -> Sweep:
+    kind, _, n = name.partition(":")
+    return base_variants(int(n)) if kind == "base" else base_variants(int(n), t_end=0.5)
+
+
+def _fresh_child(sweep_name: str, workers: int, fork_workers, dashboard: bool) -> dict:
+    """In the fresh process of :func:`measure_fresh`: warm up (imports, the kernel loaded, as the in-process
+    figures have it), then one sweep measured by :func:`measure`."""
+    import threading
+
+    from flexarm.sweep.dask_engine import DaskEngine
+    from flexarm.sweep.worker import warm_up
+
+    sweep = _sweep_by_name(sweep_name)
+    warm_up([p.config for p in sweep.resolve()])
+    threads = threading.active_count()
+    engines = []
+
+    def make():
+        engines.append(DaskEngine(n_workers=workers, dashboard=dashboard, fork_workers=fork_workers))
+        return engines[-1]
+
+    runs = len(sweep.expand())
+    m = measure(sweep, make, 1, "", workers, (0.0, 0.0), runs, quiet=True)
+    return {**m, "runs": runs, "threads_at_start": threads, "forked": engines[0].describe()}
+
+
+def measure_fresh(sweep_name: str, workers: int = 2, fork_workers=None, dashboard: bool = False,
+                  label: str = "") -> dict:
+    """One Dask ``LocalCluster`` sweep in a fresh Python process, as ``flexarm sweep --scheduler local:N`` runs it
+    (no other thread in the process yet, so the workers are forked unless ``fork_workers`` is False), measured
+    inside that process by :func:`measure` (its CPU and its reaped children's, less the runs' own).  A sweep
+    after another in one process finds Dask's threads there and has its workers spawned by Dask's nannies, so
+    the in-process figures would measure that path, not the command's.  ``sweep_name``: "base:100" (the 100
+    base-run variants) or "short:N"."""
+    import json
+    import subprocess
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    code = (f"import json, sys; sys.path.insert(0, {here!r}); import bench_sweep; print('RESULT ' + json.dumps("
+            f"bench_sweep._fresh_child({sweep_name!r}, {workers}, {fork_workers!r}, {dashboard!r})))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=900)
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")]
+    if proc.returncode != 0 or not lines:
+        raise RuntimeError(f"the fresh-process Dask sweep failed: {proc.stderr[-2000:]}")
+    m = json.loads(lines[-1][7:])
+    if label:
+        print(f"  {label:30s} {m['wall']:7.2f} s wall {m['cpu']:7.2f} s CPU; {m['accounted_cpu_ms']:5.2f} ms CPU "
+              f"accounted per run  ({m['forked']})", flush=True)
+    return m
 
 
 def main():

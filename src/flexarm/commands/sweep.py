@@ -50,6 +50,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
                         help="with --scheduler ADDRESS: how long to wait for the scheduler to answer, and for its "
                              "first worker (default 10)")
+    parser.add_argument("--no-dashboard", dest="dashboard", action="store_false",
+                        help="with --scheduler local[:N]: start the local Dask cluster without its dashboard "
+                             "(~0.8 s less CPU)")
     parser.add_argument("--jobs", "-j", type=int, default=None,
                         help="local worker processes (default: the CPUs this process may use; 1: this process)")
     parser.add_argument("--batch", type=int, default=None, metavar="RUNS",
@@ -143,7 +146,7 @@ def execute(args) -> int:
         outcome = run_sweep(sweep, out, jobs=args.jobs, save_timeseries=args.save_timeseries,
                             retry_failed=args.retry_failed, progress=not args.quiet, timeout=args.timeout,
                             scheduler=args.scheduler, batch=args.batch, figures=not args.no_figures, plan=plan,
-                            connect_timeout=args.connect_timeout)
+                            connect_timeout=args.connect_timeout, dashboard=args.dashboard)
     except SweepInterrupted as exc:
         o = exc.outcome
         print(f"flexarm: interrupted: {len(o.records)} of {o.runs} runs recorded in {out}; run the same command "

@@ -55,6 +55,8 @@ from .spec import SweepError
 distributed = require("distributed", "dask", "flexarm sweep --scheduler (a Dask cluster)", package="dask[distributed]")
 from distributed import WorkerPlugin  # after the check above, which names the extra
 
+from .forked_workers import ForkedWorker, ForkServer, can_fork  # noqa: E402  (needs distributed)
+
 __all__ = ["DaskEngine", "FlexarmWorkerPlugin", "WorkerMismatch", "kernel_files", "task_key"]
 
 _PREPARED: dict = {}  # plugin name -> what its setup measured on this worker
@@ -244,6 +246,12 @@ class DaskEngine(Engine):
     connect_timeout : float
         Seconds to wait for the scheduler's TCP connection, for its handshake, for the client to connect, and for
         its first worker (each; > 0).
+    dashboard : bool
+        Serve Dask's dashboard from the ``LocalCluster`` (with bokeh installed; ~0.8 s CPU to start it).
+    fork_workers : bool, optional
+        Start the ``LocalCluster``'s workers by forking this process (:mod:`flexarm.sweep.forked_workers`; only
+        when it runs no other thread); False: Dask's nannies spawn them.  None (default): forked unless the
+        user's Dask configuration sets ``distributed.worker.multiprocessing-method``.
     """
 
     name = "dask"
@@ -252,8 +260,9 @@ class DaskEngine(Engine):
     task_seconds = 1.0
 
     def __init__(self, address: str | None = None, n_workers: int | None = None, connect_timeout: float = 10.0,
-                 dashboard: bool = True):
+                 dashboard: bool = True, fork_workers: bool | None = None):
         self.dashboard = dashboard
+        self.fork_workers = fork_workers
         self._names: dict = {}  # batch id -> what it runs (name_batch)
         self.address = address
         self.n_workers = n_workers
@@ -261,6 +270,8 @@ class DaskEngine(Engine):
                                           what="seconds to wait for the Dask scheduler and its first worker")
         self.client = None
         self.cluster = None
+        self.fork_server = None
+        self._started = ""  # how the local cluster's workers were started, for describe()
         self.workers = n_workers or 1
         self._futures: dict = {}  # key -> (batch_id, items, future)
         self._done: queue.Queue = queue.Queue()
@@ -272,15 +283,15 @@ class DaskEngine(Engine):
         self.info: dict = {}
 
     def describe(self) -> str:
-        where = f"the Dask scheduler at {self.address}" if self.address else "a local Dask cluster"
+        where = f"the Dask scheduler at {self.address}" if self.address else "a local Dask cluster" + self._started
         link = f" (dashboard {self.dashboard_link})" if self.dashboard_link else ""
         return f"{self.workers} worker thread(s) of {where}{link}"
 
     @property
     def dashboard_link(self) -> str | None:
         """The dashboard's status page (``http://127.0.0.1:8787/status``), None without one (no bokeh)."""
-        if self.client is None:
-            return None
+        if self.client is None or (self.address is None and not self.dashboard):
+            return None  # (a LocalCluster without the dashboard still serves Dask's HTTP routes, no bokeh page)
         try:
             info = self.client.scheduler_info()
         except Exception:
@@ -349,13 +360,25 @@ class DaskEngine(Engine):
         if self.address is None:
             import dask.config
 
-            # the servers read the intervals when they start, the nannies pass the configuration to their workers
+            # the servers read the intervals when they start; the fork server's workers inherit the configuration,
+            # the nannies pass it to theirs
             with dask.config.set(local_cluster_config()):
-                self.cluster = LocalCluster(n_workers=self.n_workers, threads_per_worker=1, processes=True,
-                                            dashboard_address=_dashboard_address(self.dashboard),
-                                            silence_logs=logging.ERROR)
-                self.client = Client(self.cluster, set_as_default=False, timeout=self.connect_timeout)
+                fork = self._fork_workers() if self.fork_workers is None else (self.fork_workers and can_fork())
+                self.fork_server = ForkServer.start() if fork else None
+                self._started = (" (worker processes forked from this one)" if self.fork_server else
+                                 " (worker processes spawned by Dask's nannies)")
+                how = {"worker_class": ForkedWorker, "fork_server": self.fork_server} if self.fork_server else {}
+                try:
+                    self.cluster = LocalCluster(n_workers=self.n_workers, threads_per_worker=1, processes=True,
+                                                dashboard_address=_dashboard_address(self.dashboard),
+                                                silence_logs=logging.ERROR, **how)
+                    self.client = Client(self.cluster, set_as_default=False, timeout=self.connect_timeout)
+                except BaseException:
+                    self.close(cancel=True)
+                    raise
             files, parent = [], os.getpid()  # same disk: the workers load this process's cache directly
+            # forked workers hold the kernels this process loaded (the executor's warm-up): nothing to load again
+            reps = [] if self.fork_server else reps
         else:
             if not self._checked:
                 self._check_reachable()
@@ -365,8 +388,8 @@ class DaskEngine(Engine):
                 raise SweepError([f"cannot connect to the Dask scheduler at {self.address} within "
                                   f"{self.connect_timeout:g} s: {exc}"]) from None
             files, parent = kernel_files(reps), None
-        try:
-            self.client.wait_for_workers(1, timeout=self.connect_timeout)
+        try:  # a local cluster's forked workers connect after it started: wait for all of them
+            self.client.wait_for_workers(self.n_workers if self.fork_server else 1, timeout=self.connect_timeout)
         except (TimeoutError, OSError):
             self.close(cancel=True)
             raise SweepError([f"no Dask worker connected to the scheduler at {self.address} within "
@@ -380,6 +403,20 @@ class DaskEngine(Engine):
             self.close(cancel=True)
             raise SweepError([f"Dask worker {w}: {why}; install the same flexarm on every worker" for w, why in bad.items()])
         self.workers = max(1, sum(w.get("nthreads", 1) for w in self.client.scheduler_info()["workers"].values()))
+
+    @staticmethod
+    def _fork_workers() -> bool:
+        """Whether the local cluster's workers are forked (:mod:`flexarm.sweep.forked_workers`): when this process
+        runs no other thread (:func:`~flexarm.sweep.forked_workers.can_fork`) and the user's Dask configuration
+        does not choose how nannies start workers (``distributed.worker.multiprocessing-method``, else spawned
+        by Dask's nannies)."""
+        import dask.config
+
+        key, unset = "distributed.worker.multiprocessing-method", object()
+        defaults = dask.config.merge(*dask.config.defaults)
+        chosen = dask.config.get(key, unset, config=dask.config.collect()) is not unset or \
+            dask.config.get(key, None) != dask.config.get(key, None, config=defaults)
+        return not chosen and can_fork()
 
     def worker_info(self) -> dict:
         """Worker address -> what the plugin measured there (warm-up s, kernels loaded and built, pid)."""
@@ -474,4 +511,7 @@ class DaskEngine(Engine):
             except Exception:
                 pass
             self.cluster = None
+        if self.fork_server is not None:
+            self.fork_server.close()  # reaped: the workers' CPU time is counted in this process's children's
+            self.fork_server = None
         time.sleep(0)  # let the loop thread finish closing

@@ -62,7 +62,8 @@ def parse_scheduler(text: str | None) -> tuple[str, object]:
     return "address", text
 
 
-def make_engine(scheduler: str | None = None, jobs: int | None = None, connect_timeout: float = 10.0) -> Engine:
+def make_engine(scheduler: str | None = None, jobs: int | None = None, connect_timeout: float = 10.0,
+                dashboard: bool = True) -> Engine:
     """The engine for the ``--scheduler`` and ``--jobs`` options.
 
     ============================  ===========================================================
@@ -74,6 +75,8 @@ def make_engine(scheduler: str | None = None, jobs: int | None = None, connect_t
                                   :func:`default_jobs`) single-threaded worker processes
     ``"tcp://host:port"``         the workers of a running Dask scheduler
     ============================  ===========================================================
+
+    ``dashboard``: whether a ``LocalCluster`` serves Dask's dashboard (with bokeh installed).
     """
     kind, arg = parse_scheduler(scheduler)
     if jobs is not None and (isinstance(jobs, bool) or int(jobs) != jobs or int(jobs) < 1):
@@ -91,7 +94,7 @@ def make_engine(scheduler: str | None = None, jobs: int | None = None, connect_t
         from .dask_engine import DaskEngine
 
         return DaskEngine(address=None, n_workers=arg or (int(jobs) if jobs else default_jobs()),
-                          connect_timeout=connect_timeout)
+                          connect_timeout=connect_timeout, dashboard=dashboard)
     if jobs is not None:
         raise ParameterError(f"--jobs {jobs} does not apply to --scheduler {arg}: the cluster's workers are those "
                              "connected to its scheduler")

@@ -144,7 +144,7 @@ def batch_size(mean_run_s: float | None, remaining: int, workers: int, task_seco
 def run_sweep(sweep, directory, jobs: int | None = None, save_timeseries: bool = False, retry_failed: bool = False,
               progress: bool = True, stream=None, timeout: float | None = None, scheduler: str | None = None,
               engine: Engine | None = None, batch: int | None = None, figures: bool = True,
-              plan: Plan | None = None, connect_timeout: float = 10.0) -> SweepOutcome:
+              plan: Plan | None = None, connect_timeout: float = 10.0, dashboard: bool = True) -> SweepOutcome:
     """Run every point of ``sweep`` not already finished in ``directory``; write the tables and the dataset.
 
     Parameters
@@ -178,6 +178,9 @@ def run_sweep(sweep, directory, jobs: int | None = None, save_timeseries: bool =
         ``Plan.from_sweep(sweep)`` if the caller has made it already (resolving costs ~1 ms per point).
     connect_timeout : float
         Seconds to wait for a Dask scheduler (its connection, its handshake, its first worker), > 0; default 10.
+    dashboard : bool
+        With ``scheduler="local[:N]"``: serve Dask's dashboard (default, with bokeh installed); False starts the
+        ``LocalCluster`` without it (~0.8 s less CPU).
 
     Returns
     -------
@@ -196,7 +199,7 @@ def run_sweep(sweep, directory, jobs: int | None = None, save_timeseries: bool =
     return execute(plan or Plan.from_sweep(sweep), directory, settings=sweep.metrics, jobs=jobs,
                    save_timeseries=save_timeseries, retry_failed=retry_failed, progress=progress, stream=stream,
                    timeout=timeout, scheduler=scheduler, engine=engine, batch=batch, figures=figures,
-                   connect_timeout=connect_timeout)
+                   connect_timeout=connect_timeout, dashboard=dashboard)
 
 
 def run_configs(pairs, directory, metrics: MetricSettings | None = None, spec: dict | None = None, **options):
@@ -214,7 +217,7 @@ def run_configs(pairs, directory, metrics: MetricSettings | None = None, spec: d
 def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = None, save_timeseries: bool = False,
             retry_failed: bool = False, progress: bool = True, stream=None, timeout: float | None = None,
             scheduler: str | None = None, engine: Engine | None = None, batch: int | None = None,
-            figures: bool = True, connect_timeout: float = 10.0) -> SweepOutcome:
+            figures: bool = True, connect_timeout: float = 10.0, dashboard: bool = True) -> SweepOutcome:
     """Run ``plan`` into ``directory`` (see the module docstring; parameters as :func:`run_sweep`)."""
     from ..progress import Progress
 
@@ -223,7 +226,8 @@ def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = 
         timeout = check_real("timeout", timeout, lo=0.0, lo_open=True, what="wall-time limit of one run, s")
     if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 1):
         raise ParameterError(f"batch = {batch!r} is out of range: must be an integer >= 1 (runs per task)")
-    engine = engine if engine is not None else make_engine(scheduler, jobs, connect_timeout=connect_timeout)
+    engine = engine if engine is not None else make_engine(scheduler, jobs, connect_timeout=connect_timeout,
+                                                           dashboard=dashboard)
     engine.check()  # e.g. no Dask scheduler at the address: said before the folder is made or anything compiled
     created = not directory.exists()
     store = RunStore(directory, model_fingerprint(), settings.to_dict())
