@@ -119,7 +119,7 @@ def breakdown(sweep: Sweep) -> None:
 
 
 def measure(sweep: Sweep, make_engine, repeat: int, label: str, workers: int, t_sim: tuple, runs: int,
-            quiet: bool = False) -> dict:
+            quiet: bool = False, batch: int | None = None) -> dict:
     """Median wall and CPU time of ``repeat`` sweeps, and the per-run overhead two ways: against ``t_sim``
     measured beforehand (``overhead_cpu_ms``), and accounted within each sweep (``accounted_cpu_ms``: the
     sweep's CPU time, coordinator and workers, less the CPU time each worker measured around each of its runs
@@ -130,7 +130,7 @@ def measure(sweep: Sweep, make_engine, repeat: int, label: str, workers: int, t_
         with tempfile.TemporaryDirectory() as tmp:
             engine = make_engine()
             c0, w0 = _cpu(), time.perf_counter()
-            out = run_sweep(sweep, tmp, engine=engine, progress=False)
+            out = run_sweep(sweep, tmp, engine=engine, progress=False, batch=batch)
             walls.append(time.perf_counter() - w0)
             cpus.append(_cpu() - c0)
             assert out.computed == runs and out.failed == 0, out.summary()
@@ -153,7 +153,7 @@ def _sweep_by_name(name: str) -> Sweep:
     return base_variants(int(n)) if kind == "base" else base_variants(int(n), t_end=0.5)
 
 
-def _fresh_child(sweep_name: str, workers: int, fork_workers, dashboard: bool) -> dict:
+def _fresh_child(sweep_name: str, workers: int, fork_workers, dashboard: bool, batch=None) -> dict:
     """In the fresh process of :func:`measure_fresh`: warm up (imports, the kernel loaded, as the in-process
     figures have it), then one sweep measured by :func:`measure`."""
     import threading
@@ -167,16 +167,18 @@ def _fresh_child(sweep_name: str, workers: int, fork_workers, dashboard: bool) -
     engines = []
 
     def make():
-        engines.append(DaskEngine(n_workers=workers, dashboard=dashboard, fork_workers=fork_workers))
+        how = {} if fork_workers is None else {"fork_workers": fork_workers}  # (None: also an older flexarm's)
+        engines.append(DaskEngine(n_workers=workers, dashboard=dashboard, **how))
         return engines[-1]
 
     runs = len(sweep.expand())
-    m = measure(sweep, make, 1, "", workers, (0.0, 0.0), runs, quiet=True)
-    return {**m, "runs": runs, "threads_at_start": threads, "forked": engines[0].describe()}
+    m = measure(sweep, make, 1, "", workers, (0.0, 0.0), runs, quiet=True, batch=batch)
+    return {**m, "runs": runs, "threads_at_start": threads, "forked": engines[0].describe(),
+            "tasks": engines[0]._batches}
 
 
 def measure_fresh(sweep_name: str, workers: int = 2, fork_workers=None, dashboard: bool = False,
-                  label: str = "") -> dict:
+                  label: str = "", batch: int | None = None) -> dict:
     """One Dask ``LocalCluster`` sweep in a fresh Python process, as ``flexarm sweep --scheduler local:N`` runs it
     (no other thread in the process yet, so the workers are forked unless ``fork_workers`` is False), measured
     inside that process by :func:`measure` (its CPU and its reaped children's, less the runs' own).  A sweep
@@ -188,7 +190,7 @@ def measure_fresh(sweep_name: str, workers: int = 2, fork_workers=None, dashboar
 
     here = os.path.dirname(os.path.abspath(__file__))
     code = (f"import json, sys; sys.path.insert(0, {here!r}); import bench_sweep; print('RESULT ' + json.dumps("
-            f"bench_sweep._fresh_child({sweep_name!r}, {workers}, {fork_workers!r}, {dashboard!r})))")
+            f"bench_sweep._fresh_child({sweep_name!r}, {workers}, {fork_workers!r}, {dashboard!r}, {batch!r})))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=900)
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")]
     if proc.returncode != 0 or not lines:
@@ -196,7 +198,7 @@ def measure_fresh(sweep_name: str, workers: int = 2, fork_workers=None, dashboar
     m = json.loads(lines[-1][7:])
     if label:
         print(f"  {label:30s} {m['wall']:7.2f} s wall {m['cpu']:7.2f} s CPU; {m['accounted_cpu_ms']:5.2f} ms CPU "
-              f"accounted per run  ({m['forked']})", flush=True)
+              f"accounted per run, {m['tasks']} tasks  ({m['forked']})", flush=True)
     return m
 
 

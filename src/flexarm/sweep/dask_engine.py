@@ -156,7 +156,34 @@ LOCAL_CLUSTER_CONFIG = {
     "distributed.worker.profile.enabled": False,
     "distributed.worker.memory.monitor-interval": "1s",
     "distributed.admin.system-monitor.interval": "2s",
+    "distributed.client.scheduler-info-interval": "10s",
 }
+
+
+#: Seconds between a worker's heartbeats to the scheduler of a ``LocalCluster`` flexarm starts (Dask asks for 0.5 s
+#: below 11 workers).  A heartbeat carries the worker's metrics for the dashboard and its liveness for the worker
+#: TTL (5 min); a dead local worker is noticed at once by its closed connection, and its process by its parent.
+#: Idle for 20 s, a 2-worker cluster's heartbeats cost 0.16 of its 0.30 CPU-s (0.5 s interval; 0.14 with 5 s).
+LOCAL_HEARTBEAT_S = 5.0
+
+
+class _LocalScheduler(distributed.Scheduler):
+    """Dask's scheduler, asking the workers of a local cluster for a heartbeat every :data:`LOCAL_HEARTBEAT_S`."""
+
+    def heartbeat_worker(self, **kwargs):
+        reply = super().heartbeat_worker(**kwargs)
+        if isinstance(reply, dict) and "heartbeat-interval" in reply:
+            reply["heartbeat-interval"] = max(reply["heartbeat-interval"], LOCAL_HEARTBEAT_S)
+        return reply
+
+
+class _LocalCluster(distributed.LocalCluster):
+    """Dask's ``LocalCluster`` with :class:`_LocalScheduler` as its scheduler."""
+
+    async def _start(self):
+        if self.scheduler_spec and self.scheduler_spec.get("cls") is distributed.Scheduler:
+            self.scheduler_spec = {**self.scheduler_spec, "cls": _LocalScheduler}
+        await super()._start()
 
 
 def local_cluster_config() -> dict:
@@ -258,6 +285,9 @@ class DaskEngine(Engine):
     #: A Dask task costs ~10-20 ms of CPU between client, scheduler and worker on a 2-core machine (measured,
     #: docs/performance.md): a second of work per task keeps that within ~2 % of the runs.
     task_seconds = 1.0
+    #: ~11 ms of CPU per task (client, scheduler and worker; 100 one-run tasks against 4 of 25 runs on the 100-run
+    #: base sweep, local:2, 2026-12-24): the last batches of a sweep hold at least ~0.2 s of work.
+    task_cost_s = 0.011
 
     def __init__(self, address: str | None = None, n_workers: int | None = None, connect_timeout: float = 10.0,
                  dashboard: bool = True, fork_workers: bool | None = None):
@@ -348,7 +378,7 @@ class DaskEngine(Engine):
                           "the address and port, or give a longer --connect-timeout for a slow network"])
 
     def start(self, configs, context) -> None:
-        from distributed import Client, LocalCluster
+        from distributed import Client
 
         from .worker import representative_configs
 
@@ -369,7 +399,7 @@ class DaskEngine(Engine):
                                  " (worker processes spawned by Dask's nannies)")
                 how = {"worker_class": ForkedWorker, "fork_server": self.fork_server} if self.fork_server else {}
                 try:
-                    self.cluster = LocalCluster(n_workers=self.n_workers, threads_per_worker=1, processes=True,
+                    self.cluster = _LocalCluster(n_workers=self.n_workers, threads_per_worker=1, processes=True,
                                                 dashboard_address=_dashboard_address(self.dashboard),
                                                 silence_logs=logging.ERROR, **how)
                     self.client = Client(self.cluster, set_as_default=False, timeout=self.connect_timeout)

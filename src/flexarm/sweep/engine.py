@@ -8,8 +8,9 @@ interface:
     Start or connect to the workers and prepare them (:func:`flexarm.sweep.worker.prepare_worker`: the
     compiled kernel loaded once per worker); ``configs`` are the plan's configurations (the engine picks the
     representative ones), ``context`` the :class:`~flexarm.sweep.worker.RunContext`.
-``workers``, ``task_seconds``
-    How many runs it can compute at once, and how much work a batch should hold (for sizing the batches).
+``workers``, ``task_seconds``, ``task_cost_s``
+    How many runs it can compute at once, how much work a batch should hold and what a task costs it (for
+    sizing the batches).
 ``submit(batch_id, items)``
     Queue a batch: a list of ``(run_id, RunConfig)``.  ``name_batch(batch_id, name)``, called just before,
     says what it runs in words (the scenario and the points), for engines that show their tasks.
@@ -83,6 +84,9 @@ class Engine:
     workers = 1
     #: CPU seconds of work per batch this engine wants (its per-task cost is spread over them).
     task_seconds = 0.25
+    #: CPU seconds a task costs the engine beyond its runs (coordinator and worker together): the smallest batch
+    #: keeps it within ``TASK_COST_SHARE`` of its work (:func:`flexarm.sweep.execution.batch_size`).
+    task_cost_s = 0.0
 
     def check(self) -> None:
         """Fail fast, before any work (no folder created, nothing compiled), if the engine cannot start at all

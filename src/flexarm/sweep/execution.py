@@ -130,15 +130,24 @@ class SweepInterrupted(KeyboardInterrupt):
         self.outcome = outcome
 
 
-def batch_size(mean_run_s: float | None, remaining: int, workers: int, task_seconds: float = TASK_SECONDS) -> int:
+#: Largest share of a batch's CPU that an engine's per-task cost (``Engine.task_cost_s``) may take in the last,
+#: smaller batches of a sweep.
+TASK_COST_SHARE = 0.05
+
+
+def batch_size(mean_run_s: float | None, remaining: int, workers: int, task_seconds: float = TASK_SECONDS,
+               task_cost_s: float = 0.0) -> int:
     """Runs per batch: about ``task_seconds`` of work (1 until a run's cost is known), at most
     :data:`MAX_BATCH`, and at most a quarter of the remaining runs per worker so that the last batches are
-    small and the workers finish together.  ``mean_run_s`` is the CPU time of a run (its work, which the
-    load of a shared machine does not inflate the way it inflates wall time)."""
+    small and the workers finish together, but not so small that the engine's CPU cost per task
+    (``task_cost_s``) exceeds :data:`TASK_COST_SHARE` of a batch's work.  ``mean_run_s`` is the CPU time of a
+    run (its work, which the load of a shared machine does not inflate the way it inflates wall time)."""
     if mean_run_s is None:
         return 1
-    size = int(round(task_seconds / max(mean_run_s, 1e-6)))
-    return max(1, min(size, MAX_BATCH, math.ceil(remaining / (4 * max(1, workers)))))
+    mean = max(mean_run_s, 1e-6)
+    size = int(round(task_seconds / mean))
+    tail = max(math.ceil(remaining / (4 * max(1, workers))), math.ceil(task_cost_s / (TASK_COST_SHARE * mean)))
+    return max(1, min(size, MAX_BATCH, tail))
 
 
 def run_sweep(sweep, directory, jobs: int | None = None, save_timeseries: bool = False, retry_failed: bool = False,
@@ -341,7 +350,8 @@ def _dispatch(engine: Engine, plan: Plan, unique: dict, todo: list, store: RunSt
             if pending[0][1]:
                 rids = [pending.popleft()[0]]
             else:
-                size = fixed_batch or batch_size(mean, len(pending), engine.workers, engine.task_seconds)
+                size = fixed_batch or batch_size(mean, len(pending), engine.workers, engine.task_seconds,
+                                                 engine.task_cost_s)
                 rids = []
                 while pending and len(rids) < size and not pending[0][1]:
                     rids.append(pending.popleft()[0])
