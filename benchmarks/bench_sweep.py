@@ -177,6 +177,41 @@ def _fresh_child(sweep_name: str, workers: int, fork_workers, dashboard: bool, b
             "tasks": engines[0]._batches}
 
 
+def _fresh_start_child(workers: int, fork_workers, dashboard: bool) -> dict:
+    """In a fresh process: CPU (this process and its reaped children) of starting a ``LocalCluster`` of ``workers``
+    (flexarm's settings, its worker plugin) and closing it, with no run, after the kernel is loaded."""
+    from flexarm.scenarios import load_scenario
+    from flexarm.sweep.dask_engine import DaskEngine
+    from flexarm.sweep.worker import RunContext, warm_up
+
+    warm_up([load_scenario("base")])
+    how = {} if fork_workers is None else {"fork_workers": fork_workers}
+    c0, w0 = _cpu(), time.perf_counter()
+    engine = DaskEngine(n_workers=workers, dashboard=dashboard, **how)
+    engine.start([load_scenario("base")], RunContext(settings={}, engine="dask"))
+    described = engine.describe()
+    engine.close()
+    return {"cpu": _cpu() - c0, "wall": time.perf_counter() - w0, "forked": described}
+
+
+def fresh_start(workers: int = 2, fork_workers=None, dashboard: bool = False) -> dict:
+    """:func:`_fresh_start_child` in a fresh Python process (see :func:`measure_fresh` for why)."""
+    return _in_fresh_process(f"bench_sweep._fresh_start_child({workers}, {fork_workers!r}, {dashboard!r})")
+
+
+def _in_fresh_process(call: str) -> dict:
+    import json
+    import subprocess
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    code = f"import json, sys; sys.path.insert(0, {here!r}); import bench_sweep; print('RESULT ' + json.dumps({call}))"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=900)
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")]
+    if proc.returncode != 0 or not lines:
+        raise RuntimeError(f"the fresh-process Dask measurement failed: {proc.stderr[-2000:]}")
+    return json.loads(lines[-1][7:])
+
+
 def measure_fresh(sweep_name: str, workers: int = 2, fork_workers=None, dashboard: bool = False,
                   label: str = "", batch: int | None = None) -> dict:
     """One Dask ``LocalCluster`` sweep in a fresh Python process, as ``flexarm sweep --scheduler local:N`` runs it
@@ -185,17 +220,8 @@ def measure_fresh(sweep_name: str, workers: int = 2, fork_workers=None, dashboar
     after another in one process finds Dask's threads there and has its workers spawned by Dask's nannies, so
     the in-process figures would measure that path, not the command's.  ``sweep_name``: "base:100" (the 100
     base-run variants) or "short:N"."""
-    import json
-    import subprocess
-
-    here = os.path.dirname(os.path.abspath(__file__))
-    code = (f"import json, sys; sys.path.insert(0, {here!r}); import bench_sweep; print('RESULT ' + json.dumps("
-            f"bench_sweep._fresh_child({sweep_name!r}, {workers}, {fork_workers!r}, {dashboard!r}, {batch!r})))")
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=900)
-    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")]
-    if proc.returncode != 0 or not lines:
-        raise RuntimeError(f"the fresh-process Dask sweep failed: {proc.stderr[-2000:]}")
-    m = json.loads(lines[-1][7:])
+    m = _in_fresh_process(f"bench_sweep._fresh_child({sweep_name!r}, {workers}, {fork_workers!r}, {dashboard!r}, "
+                          f"{batch!r})")
     if label:
         print(f"  {label:30s} {m['wall']:7.2f} s wall {m['cpu']:7.2f} s CPU; {m['accounted_cpu_ms']:5.2f} ms CPU "
               f"accounted per run, {m['tasks']} tasks  ({m['forked']})", flush=True)
@@ -267,8 +293,14 @@ def main():
         work["3"] = (f"(3) {n} empty runs", empty, t_empty, n, 1, two)
     if dask is not None and work:
         print(f"\n(4) the same on a Dask LocalCluster of 2 worker processes;  {_load()}")
-        for label, sweep, t_sim, n, repeat, pool in work.values():
-            d = measure(sweep, lambda: dask(n_workers=2), repeat, label, 2, t_sim, n)
+        for section, (label, sweep, t_sim, n, repeat, pool) in work.items():
+            if section == "1":  # as `flexarm sweep --scheduler local:2` runs it: a fresh process (measure_fresh)
+                runs = [measure_fresh("base:100", 2, None, dashboard=True) for _ in range(repeat)]
+                d = {k: statistics.median(r[k] for r in runs) for k in ("wall", "cpu", "accounted_cpu_ms")}
+                print(f"  {label:30s} {d['wall']:7.2f} s wall {d['cpu']:7.2f} s CPU; {d['accounted_cpu_ms']:5.2f} ms "
+                      f"CPU accounted per run (fresh processes, dashboard on; {runs[0]['forked']})", flush=True)
+            else:
+                d = measure(sweep, lambda: dask(n_workers=2), repeat, label, 2, t_sim, n)
             print(f"      LocalCluster(2) / process pool(2): {d['wall'] / pool['wall']:.2f}x the wall time, "
                   f"{d['cpu'] / pool['cpu']:.2f}x the CPU time; throughput {n / d['wall']:.0f} runs/s = "
                   f"{n / d['wall'] * t_sim[0]:.2f}x the single process")

@@ -298,43 +298,41 @@ def sweep_rows(table: Table, repeat: int) -> None:
               "the usable CPUs", None, default_jobs() == usable)
 
 
-def dask_start_cpu(workers: int = 2) -> float:
-    """CPU seconds (this process and its reaped children) of starting a sweep's Dask ``LocalCluster`` of ``workers``
-    spawned processes (flexarm's cluster settings, its worker plugin's warm-up: the kernel loaded) and closing it,
-    with no run: the fixed part of a ``--scheduler local:N`` sweep."""
-    from flexarm.scenarios import load_scenario
-    from flexarm.sweep.dask_engine import DaskEngine
-    from flexarm.sweep.worker import RunContext
-
-    c0 = _children_cpu() + time.process_time()
-    engine = DaskEngine(n_workers=workers, dashboard=False)
-    engine.start([load_scenario("base")], RunContext(settings={}, engine="dask"))
-    engine.close()
-    return _children_cpu() + time.process_time() - c0
+def dask_start_cpu(workers: int = 2, fork_workers=None) -> float:
+    """CPU seconds (a fresh process and its reaped children) of starting a sweep's Dask ``LocalCluster`` of
+    ``workers`` (flexarm's cluster settings, its worker plugin; forked workers unless ``fork_workers`` is False,
+    else spawned by Dask's nannies, which import distributed and flexarm and load the kernel) and closing it,
+    with no run: the fixed part of a ``--scheduler local:N`` sweep (:func:`bench_sweep.fresh_start`)."""
+    return bench_sweep.fresh_start(workers, fork_workers)["cpu"]
 
 
 def dask_rows(table: Table, repeat: int, pool_overhead_ms: float | None) -> None:
     """``--scheduler local:2`` on the 100-run sweep: the accounted overhead per run (as the pool's row: the
     sweep's CPU, coordinator and workers, less the runs' own), and the fixed part of it (:func:`dask_start_cpu`),
-    in the same invocation; target <= 5 ms per run (issue 23)."""
+    each in a fresh process as ``flexarm sweep`` runs it (:func:`bench_sweep.measure_fresh`: a later sweep in a
+    process that has run one finds Dask's threads there and spawns its workers), alternating in this invocation,
+    with the nanny-spawned start beside it; target <= 5 ms per run (issue 23)."""
     try:
-        from flexarm.sweep.dask_engine import DaskEngine
+        from flexarm.sweep.dask_engine import DaskEngine  # noqa: F401
     except Exception as exc:  # the dask extra is missing
         table.add("100-run sweep on local:2 Dask: overhead per run", f"not measured ({exc})", None, None, "<= 5 ms",
                   None, False)
         return
-    sweep = bench_sweep.base_variants(100)
-    t_sim = bench_sweep.simulation_time(sweep, 100)
-    parts = bench_sweep.breakdown(sweep)
-    runs = [bench_sweep.measure(sweep, lambda: DaskEngine(n_workers=2, dashboard=False), 1, "Dask LocalCluster(2)", 2,
-                                t_sim, 100) for _ in range(max(1, repeat // 2))]
-    starts = [dask_start_cpu(2) for _ in range(max(1, repeat // 2))]
+    parts = bench_sweep.breakdown(bench_sweep.base_variants(100))
+    runs, starts, spawned = [], [], []
+    for _ in range(max(1, repeat // 2)):
+        runs.append(bench_sweep.measure_fresh("base:100", 2, None, label="Dask LocalCluster(2), fresh process"))
+        starts.append(dask_start_cpu(2))
+        spawned.append(dask_start_cpu(2, fork_workers=False))
     overhead = statistics.median(r["accounted_cpu_ms"] for r in runs) + parts["metrics_ms"]
     start_ms = statistics.median(starts) / 100 * 1e3
     pool = f"; the pool's {pool_overhead_ms:.2f} ms" if pool_overhead_ms is not None else ""
+    print(f"  start + close, no run: forked workers {', '.join(f'{c:.2f}' for c in starts)} s CPU; spawned by "
+          f"Dask's nannies {', '.join(f'{c:.2f}' for c in spawned)} s CPU; {runs[0]['forked']}", flush=True)
     table.add("100-run sweep on local:2 Dask: overhead per run",
-              f"{overhead:.2f} ms CPU accounted, of which {start_ms:.1f} ms starting the 2 spawned workers and "
-              f"closing the cluster ({statistics.median(starts):.2f} s per sweep){pool}",
+              f"{overhead:.2f} ms CPU accounted, of which {start_ms:.1f} ms starting the 2 forked workers and "
+              f"closing the cluster ({statistics.median(starts):.2f} s per sweep; spawned "
+              f"{statistics.median(spawned):.2f} s){pool}",
               statistics.median(r["cpu"] for r in runs), statistics.median(r["wall"] for r in runs), "<= 5 ms",
               overhead / 5.0, overhead <= 5.0)
 
