@@ -70,6 +70,7 @@ class ForkServer:
         self._workers: dict = {}  # pid -> ForkedWorker
         self._tokens = 0
         self._reading: asyncio.AbstractEventLoop | None = None
+        self.closed = False
 
     @classmethod
     def start(cls) -> "ForkServer | None":
@@ -154,6 +155,9 @@ class ForkServer:
 
     def close(self, timeout: float = 5.0) -> None:
         """End the server (its workers are killed by it, or by their parent-death signal) and reap it."""
+        if self.closed:
+            return
+        self.closed = True
         self._stop_reading()
         try:
             self.conn.close()  # end of file: the server kills its workers, reaps them and exits
@@ -293,7 +297,7 @@ class ForkedWorker(ProcessInterface):
     async def close(self) -> None:
         self._closing = True
         pid = self.pid
-        if pid is not None and self._gone is not None:
+        if pid is not None and self._gone is not None and not self.fork_server.closed:
             self.fork_server.kill(pid, signal.SIGTERM)
             try:
                 await asyncio.wait_for(self._gone.wait(), 5.0)
