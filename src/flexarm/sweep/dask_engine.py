@@ -4,7 +4,11 @@
 plus ``dask worker`` processes, ``dask-ssh``, dask-jobqueue, dask-kubernetes: see docs/sweeps.md);
 ``DaskEngine(n_workers=N)`` starts a ``LocalCluster`` of N single-threaded worker processes on this
 machine and closes it at the end; with bokeh installed (the ``dask`` extra) it serves Dask's dashboard on
-127.0.0.1 (port 8787, or a free one if that is taken: :attr:`DaskEngine.dashboard_link`).
+127.0.0.1 (port 8787, or a free one if that is taken: :attr:`DaskEngine.dashboard_link`) unless
+``dashboard=False``.  Its worker processes are forked from a single-threaded copy of this process
+(:mod:`flexarm.sweep.forked_workers`: ~0.03 s each instead of ~1.2 s for an interpreter that imports
+distributed and flexarm), unless this process already runs other threads or the user's Dask configuration
+chooses ``distributed.worker.multiprocessing-method``; then Dask's nannies spawn them.
 
 **Tasks are named after what they run**: a batch's key is ``run <scenario>-<token>-<batch>: <scenario>
 point 3 (arm.EI=900, ...)`` (or ``points 4-11 (8 runs)``), so the dashboard groups the sweep's tasks under
@@ -12,7 +16,7 @@ point 3 (arm.EI=900, ...)`` (or ``points 4-11 (8 runs)``), so the dashboard grou
 points (:func:`task_key`).
 
 **Workers are prepared once** by a worker plugin (:class:`FlexarmWorkerPlugin`, registered with
-``Client.register_plugin``, so that a worker joining later, or restarted by its nanny, gets it too):
+``Client.register_plugin``, so that a worker joining later, or started again after it died, gets it too):
 
 * it checks that the worker runs the same flexarm code (version and model fingerprint) as this process;
   a mismatch stops the sweep with the worker named, instead of mixing results of two models;
@@ -21,13 +25,15 @@ points (:func:`task_key`).
   worker does not have it, so that a worker on another machine loads it instead of compiling it again
   (reused when the worker's CPU and toolchain match; the cache key says so, otherwise it compiles);
 * it loads the kernel (:func:`flexarm.sweep.worker.warm_up`) and keeps the kernels it loaded and built, which
-  :meth:`DaskEngine.worker_info` reports (a miss is a compilation);
-* a worker of a ``LocalCluster`` also dies with this process (:func:`flexarm.sweep.worker.watch_parent`).
+  :meth:`DaskEngine.worker_info` reports (a miss is a compilation); a forked local worker holds the kernels
+  this process loaded already and loads nothing (its counts are then this process's, inherited);
+* a worker of a ``LocalCluster`` also dies with this process (spawned: :func:`flexarm.sweep.worker.watch_parent`;
+  forked: its parent-death signal, the fork server's own dying with this process).
 
 **A local cluster idles cheaply**: the ``LocalCluster`` this engine starts runs Dask's periodic background work
-(event-loop ticks, the workers' profiler, memory and system monitors) at the slower intervals of
-:data:`LOCAL_CLUSTER_CONFIG`, unless the user's Dask configuration sets them; a scheduler at an address runs as
-it was configured.
+(event-loop ticks, the workers' profiler, memory and system monitors, the client's scheduler-info poll) at the
+slower intervals of :data:`LOCAL_CLUSTER_CONFIG`, unless the user's Dask configuration sets them, and asks its
+workers for a heartbeat every :data:`LOCAL_HEARTBEAT_S`; a scheduler at an address runs as it was configured.
 
 **Failures.**  A worker that dies mid-task: the scheduler gives its task to another worker (the runs of
 that batch are recomputed there; none is recorded twice, records are written here).  A batch that killed
