@@ -106,3 +106,21 @@ def test_a_batch_of_one_point_names_its_values():
 
     assert key == "run base_g0-0a1b2c3d-7: base-g0 point 1 (arm.EI=900.0)" and key_split(key) == "run base_g0"
     assert plan.batch_name([plan.points[1], plan.points[0]]) == "base-g0 points 1, 0 (2 runs)"
+
+
+def test_no_dashboard_starts_the_local_cluster_without_it(tmp_path, capsys):
+    """``flexarm sweep --scheduler local:1 --no-dashboard``: a real one-worker LocalCluster, no dashboard said or
+    served (the option saves bokeh's import and server, ~0.7 s of CPU)."""
+    import json
+
+    from flexarm.cli import main
+    from flexarm.sweep.engine_choice import make_engine
+
+    assert make_engine("local:1", dashboard=False).dashboard is False
+    out = tmp_path / "nodash"
+    assert main(["sweep", "rigid", "--grid", "arm.mp=0.1,0.2", "--set", "solver.t_end=0.5", "--scheduler", "local:1",
+                 "--no-dashboard", "--connect-timeout", "60", "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "Dask dashboard" not in err, err
+    engine = json.loads((out / "sweep.json").read_text())["outcome"]["engine"]
+    assert "local Dask cluster" in engine and "dashboard" not in engine, engine
