@@ -35,10 +35,13 @@ REPRODUCERS = {
     "vertical-free-azimuth": ("base-g0", ["servo.ki_theta=3365", "solver.t_end=0.5"], "singular_mass_matrix",
                               0.189365),
     "soft-vertical": ("soft", ["initial.theta=4.8119", "solver.t_end=0.5"], "singular_mass_matrix", 0.0541251),
-    "huge-integral-gain": ("fast", ["servo.ki_r=1e300", "solver.t_end=0.2"], "step_collapse", None),
+    "rigid-vertical-free-azimuth": ("base-g0", ["servo.ki_theta=3365", "solver.t_end=0.5", "modes.n=0"],
+                                    "step_collapse", None),
+    # a loop whose fastest eigenvalue (~1e100 rad/s) no explicit step can follow: stopped before the first step
+    "huge-integral-gain": ("fast", ["servo.ki_r=1e300", "solver.t_end=0.2"], "stiff", 0.0),
     "overflowing-rate": ("base", ["initial.theta_dot=1e300"], "non_finite_state", 0.0),
     "infinite-mass": ("base", ["arm.mp=1e307"], "non_finite_state", 0.0),
-    "huge-azimuth-gain": ("base", ["servo.omega_phi=1e100"], "non_finite_state", None),
+    "huge-azimuth-gain": ("base", ["servo.omega_phi=1e100"], "stiff", 0.0),
 }
 
 _SCRIPT = """

@@ -35,12 +35,14 @@ REPRODUCERS = {
                       ["solver.max_condition=1e4"]),
     "rigid-vertical-free-azimuth": ("base-g0", ["servo.ki_theta=3365", "solver.t_end=0.5", "modes.n=0"],
                                     "step_collapse", ["solver.min_step_ratio=1e-7"]),
-    "huge-integral-gain": ("fast", ["servo.ki_r=1e300", "solver.t_end=0.2"], "step_collapse", []),
+    # loops whose fastest eigenvalue (~1e100 rad/s) no explicit step can follow: stopped before the first step
+    # (they used to run into a step collapse and an overflow)
+    "huge-integral-gain": ("fast", ["servo.ki_r=1e300", "solver.t_end=0.2"], "stiff", []),
     "overflowing-rate": ("base", ["initial.theta_dot=1e300"], "non_finite_state", []),
     # (issue 10's arm.A2 = arm.rho = 1e300, an infinite m2, is now refused as bad input before any run; a payload
     # of 1e307 kg passes the checks and overflows the servo's gains and the mass matrix)
     "infinite-mass": ("base", ["arm.mp=1e307"], "non_finite_state", []),
-    "huge-azimuth-gain": ("base", ["servo.omega_phi=1e100"], "non_finite_state", []),
+    "huge-azimuth-gain": ("base", ["servo.omega_phi=1e100"], "stiff", []),
 }
 
 
@@ -134,8 +136,9 @@ def test_a_run_that_never_ended_ends_from_the_command_line(tmp_path):
     proc = _cli(["run", "fast", "--set", "servo.ki_r=1e300", "--set", "solver.t_end=0.2", "--set",
                  "solver.backend=reference", "--out", str(tmp_path / "out"), "--no-figures"], tmp_path)
     assert proc.returncode == 3, proc.stderr
-    assert "step-size collapse" in proc.stdout and "Traceback" not in proc.stderr
-    assert json.loads((tmp_path / "out" / "run.json").read_text())["solver"]["stop_reason"] == "step_collapse"
+    # it never ended (issue 10), then ended by a step collapse; now it is stopped before its first step, saying why
+    assert "stiff at t = 0 s" in proc.stdout and "Radau" in proc.stdout and "Traceback" not in proc.stderr
+    assert json.loads((tmp_path / "out" / "run.json").read_text())["solver"]["stop_reason"] == "stiff"
 
 
 #: Strain-rate feedback of the wrong sign pumps the in-plane mode: the tip runs away within 10 ms.

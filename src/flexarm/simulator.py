@@ -38,7 +38,7 @@ A failure in a trial stage of a step is retried from the last accepted state wit
 last accepted step, with its own kind, unless the step the integrator proposed when its stages began to fail
 was already below the step-collapse threshold: the failure is then a symptom and the reason is
 ``step_collapse`` (the reference and compiled integrators, whose step-size rules differ, fail differently at
-such steps, e.g. ``servo.ki_r = 1e300``).  Any other exception of the model or the controller (ValueError,
+such steps).  Any other exception of the model or the controller (ValueError,
 ZeroDivisionError, LinAlgError) is ``model_failure``; a failure the SciPy solver reports itself is
 ``solver_failure``.
 
