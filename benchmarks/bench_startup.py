@@ -59,7 +59,7 @@ t0 = cpu(); run(variant.config); integration = cpu() - t0; mark("second run: int
 from flexarm.reporting.summary import write_run_outputs
 import tempfile; d = tempfile.mkdtemp()
 write_run_outputs(result, variant.config, d + "/a", figures=False); mark("CSV + run.json (staged folder)")
-from flexarm.reporting import figures; mark("matplotlib import")
+from flexarm.presentation import figures; mark("matplotlib import")
 write_run_outputs(result, variant.config, d + "/b", figures=True); mark("CSV + run.json + 8 figures")
 """
 
