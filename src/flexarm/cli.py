@@ -206,6 +206,20 @@ def console_main() -> int:
     except KeyboardInterrupt:  # pragma: no cover - in the instant between the command's end and ignoring Ctrl-C
         print("\nflexarm: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    finally:
+        _skip_exit_collections()
+
+
+def _skip_exit_collections() -> None:
+    """Exclude every object alive now from the garbage collections of the interpreter's exit.
+
+    The process ends here: its outputs are written, closed and said.  Python's finalization still runs
+    (atexit handlers, flushed streams, threads joined, modules cleared), but its cyclic collections would walk
+    every object the command made (Matplotlib's figures, the compiled kernel's tables: ~0.25 s CPU of a
+    ``flexarm run`` with figures) only to free memory the process gives back as it ends."""
+    import gc
+
+    gc.freeze()
 
 
 if __name__ == "__main__":  # pragma: no cover
