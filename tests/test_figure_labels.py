@@ -21,7 +21,7 @@ def captured(monkeypatch):
     """The figures the plotting functions would save (drawn, not written)."""
     figs = []
 
-    def keep(fig, path):
+    def keep(fig, path, drawn=False):
         fig.canvas.draw()
         try:  # a snapshot: the run's coordinate figures are one figure redrawn for every coordinate
             fig = pickle.loads(pickle.dumps(fig))

@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import sys
 from pathlib import Path
 
 from .version import __version__
@@ -78,16 +79,38 @@ def model_fingerprint() -> str:
 
 def package_versions() -> dict[str, str | None]:
     """Versions of Python, flexarm and the libraries that shape the numbers (numba and llvmlite compile the
-    closed loop the numbers come from)."""
-    import platform
-    import sys
-    from importlib import metadata
+    closed loop the numbers come from).
 
-    out: dict[str, str | None] = {"python": sys.version.split()[0], "platform": platform.platform(),
-                                  "flexarm": __version__}
-    for pkg in ("numpy", "scipy", "sympy", "control", "matplotlib", "numba", "llvmlite"):
-        try:
-            out[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            out[pkg] = None
-    return out
+    A library this process has imported reports its module's ``__version__`` (the code that ran); one it has
+    not imported, its installed distribution's version (``importlib.metadata``: a search of ``sys.path``,
+    ~3 ms a package), None if it is not installed.  Found once per process (a sweep writes many records)."""
+    return dict(_versions(*(_imported_version(p) for p in _VERSIONED)))
+
+
+#: The libraries :func:`package_versions` reports, in its order.
+_VERSIONED = ("numpy", "scipy", "sympy", "control", "matplotlib", "numba", "llvmlite")
+
+
+def _imported_version(package: str) -> str | None:
+    version = getattr(sys.modules.get(package), "__version__", None)
+    return version if isinstance(version, str) else None
+
+
+@functools.lru_cache(maxsize=None)
+def _versions(*imported: str | None) -> tuple:
+    """(name, version) pairs of :func:`package_versions`, given the versions already imported (the key: a
+    library imported later is then reported as imported)."""
+    import platform
+
+    out: list[tuple[str, str | None]] = [("python", sys.version.split()[0]), ("platform", platform.platform()),
+                                         ("flexarm", __version__)]
+    for pkg, version in zip(_VERSIONED, imported):
+        if version is None:
+            from importlib import metadata
+
+            try:
+                version = metadata.version(pkg)
+            except metadata.PackageNotFoundError:
+                version = None
+        out.append((pkg, version))
+    return tuple(out)

@@ -94,10 +94,13 @@ def plot_column(ax, t, name: str, values, unit: str, **style) -> None:
     ax.set_ylabel(axis_label(name, unit, prefix))
 
 
-def save_figure(fig, path) -> Path:
-    """Write ``fig`` as a PNG to ``path`` atomically (a crash never leaves a half-written image), close it."""
+def save_figure(fig, path, drawn: bool = False) -> Path:
+    """Write ``fig`` as a PNG to ``path`` atomically (a crash never leaves a half-written image), close it.
+
+    ``drawn``: the figure's canvas already holds its pixels (:func:`coordinate_figures` draws only what changes
+    from one coordinate to the next); they are encoded as they are instead of drawing the figure again."""
     path = Path(path)
-    atomic_write_bytes(path, png_bytes(fig))
+    atomic_write_bytes(path, canvas_png_bytes(fig) if drawn else png_bytes(fig))
     pyplot = sys.modules.get("matplotlib.pyplot")
     if pyplot is not None:
         pyplot.close(fig)  # a pyplot figure is released; any other needs nothing
@@ -109,6 +112,52 @@ def png_bytes(fig) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=PNG_DPI, pil_kwargs=PNG_OPTIONS)
     return buf.getvalue()
+
+
+def canvas_png_bytes(fig) -> bytes:
+    """The pixels ``fig``'s Agg canvas holds now, as :func:`png_bytes` would write them (the same encoder, options
+    and metadata as Matplotlib's ``savefig``; the figure is drawn at :data:`PNG_DPI`)."""
+    from matplotlib.image import imsave
+
+    buf = io.BytesIO()
+    imsave(buf, fig.canvas.buffer_rgba(), format="png", origin="upper", dpi=fig.dpi, pil_kwargs=PNG_OPTIONS)
+    return buf.getvalue()
+
+
+class _Redrawn:
+    """One axes of a figure whose lower layers stay the same from one image to the next: the figure is drawn
+    once without the artists that change (:attr:`changing`), its pixels kept, and every image starts from them
+    and draws the changing artists on top, in the order Matplotlib's own draw would (the axes' children
+    sorted by zorder: every artist from ``first_changing`` on is redrawn, so nothing kept is ever drawn over
+    one that changes).  The images are pixel for pixel those of a full draw."""
+
+    def __init__(self, fig, ax, first_changing):
+        children = [a for a in ax.get_children() if a is not ax.patch]
+        order = sorted(children, key=lambda a: a.get_zorder())  # stable, as Axes.draw sorts
+        self.fig, self.ax = fig, ax
+        self.changing = order[order.index(first_changing):]
+        self.background = None
+        self.xlim = None
+
+    def draw(self):
+        """Draw the figure into its canvas: the kept layers from their pixels (drawn the first time, and again
+        if the x limits moved), then the changing artists."""
+        canvas = self.fig.canvas
+        xlim = tuple(self.ax.get_xlim())
+        if self.background is None or xlim != self.xlim:
+            shown = [a.get_visible() for a in self.changing]
+            for a in self.changing:
+                a.set_visible(False)
+            canvas.draw()
+            for a, visible in zip(self.changing, shown):
+                a.set_visible(visible)
+            self.background, self.xlim = canvas.copy_from_bbox(self.fig.bbox), xlim
+        else:
+            canvas.restore_region(self.background)
+        self.ax.viewLim  # noqa: B018 - a pending autoscale is applied before the axis is drawn (as Axes.draw does)
+        renderer = canvas.get_renderer()
+        for a in self.changing:
+            a.draw(renderer)
 
 
 @_collector_paused()
@@ -140,11 +189,14 @@ def coordinate_figures(result, out_dir, numbering: dict | None = None, caption: 
     ax.grid(True, alpha=0.3)
     ax.ticklabel_format(axis="y", useOffset=False, style="plain")
     _mark_failure(ax, result)
-    line = None
+    line = frame = None
     for name in result.metadata.get("coordinates", []):
         values, prefix = _scaled(result[name], result.units[name])
         if line is None:
             (line,) = ax.plot(t, values, lw=1.0)
+            # the time axis, its label and the background are the same in every figure: drawn once, the y
+            # axis, the line, the frame and the title drawn again for each coordinate
+            frame = _Redrawn(fig, ax, ax.yaxis)
         else:
             line.set_ydata(values)
             ax.relim()
@@ -155,7 +207,8 @@ def coordinate_figures(result, out_dir, numbering: dict | None = None, caption: 
         # y given: Matplotlib then skips its search for a title position clear of the axes' decorations
         ax.set_title(title + (f", {caption}" if caption else ""), fontsize=10, y=1.0)
         stem = f"fig{number:02d}_{name}" if number else name
-        paths.append(save_figure(fig, out_dir / f"{stem}.png"))
+        frame.draw()
+        paths.append(save_figure(fig, out_dir / f"{stem}.png", drawn=True))
     return paths
 
 
