@@ -150,6 +150,7 @@ def main(argv=None, program: bool = False) -> int:
         argv = sys.argv[1:] if argv is None else list(argv)
         parser = _parser(argv)
         args = parser.parse_args(argv)
+        args._program = program  # the process ends with the command (commands.collector_off_until_exit)
         if args.version:
             from .version import __version__
 

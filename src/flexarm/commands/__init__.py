@@ -37,6 +37,18 @@ def add_overrides(parser, help: str = "override a parameter, e.g. --set g=0 --se
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=help)
 
 
+def collector_off_until_exit(args) -> None:
+    """Turn Python's cyclic garbage collector off for the rest of the process when the command is the
+    process's own (the ``flexarm`` program; not :func:`flexarm.cli.main` called from Python or a test) and what
+    is left of it is bounded: writing one run's files and figures.  The process gives the memory back as it
+    ends (the base run: ~6 MB more at its peak); collecting Matplotlib's objects on the way would cost ~0.1 s
+    CPU of a ``flexarm run`` with figures."""
+    if getattr(args, "_program", False):
+        import gc
+
+        gc.disable()
+
+
 def output_folder(path, what: str = "--out", replaced: bool = False):
     """``path`` checked as an output folder before any work (:func:`flexarm.fileio.check_output_dir`;
     ``replaced``: a run folder, replaced as a whole)."""

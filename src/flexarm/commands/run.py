@@ -70,7 +70,7 @@ def execute(args) -> int:
     from ..runner import run_with_progress
     from ..reporting.summary import inspect_run_folder, run_writes, summary_text, write_run_outputs
     from ..results import FORMAT_CHOICES
-    from . import load_variant, output_folder
+    from . import collector_off_until_exit, load_variant, output_folder
 
     from ..plants import plant_class
 
@@ -93,6 +93,7 @@ def execute(args) -> int:
         note = f" ({variant.name_note})" if variant.name_note else ""
         print(f"flexarm: running '{config.name}' ({config.description}) -> {out}{note}", file=sys.stderr)
         result = run_with_progress(config, enabled=not args.quiet)
+        collector_off_until_exit(args)  # what is left is writing this run's folder
         try:
             paths = write_run_outputs(result, config, out, figures=not args.no_figures, extra=variant.record(),
                                       formats=formats, viewer=args.view,
