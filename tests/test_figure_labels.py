@@ -64,26 +64,46 @@ def test_si_prefix_keeps_axes_in_a_readable_range():
     assert labels.si_prefixed(0.0, "m") == (1.0, "")
 
 
-def test_overview_and_run_figures_label_every_axis_without_offset_text(short_runs, captured, tmp_path):
+@pytest.fixture
+def drawn_panels(monkeypatch):
+    """What each panel of the overview shows as it is drawn (the overview draws its panels with one axes)."""
+    seen = []
+    draw = figures._draw_panel
+
+    def keep(ax, renderer):
+        draw(ax, renderer)
+        seen.append(_shown(ax))
+
+    monkeypatch.setattr(figures, "_draw_panel", keep)
+    return seen
+
+
+def _shown(ax) -> dict:
+    return {"ylabel": ax.get_ylabel(), "offset": ax.yaxis.get_offset_text().get_text(), "yticks": ax.get_yticks(),
+            "xlabel": ax.get_xlabel(), "title": ax.get_title()}
+
+
+def test_overview_and_run_figures_label_every_axis_without_offset_text(short_runs, captured, drawn_panels, tmp_path):
     result = load_run(short_runs["base"])
     result.data["r"] = 2.0 + 1e-7 * np.sin(result.t)  # a tiny change on a large value: matplotlib would offset it
     figures.overview_figure(result, tmp_path / "overview.png", "base")
     figures.coordinate_figures(result, tmp_path, {"q22": 18}, "base run")
     overview, *singles = captured
-    singles = [fig.axes[0] for fig in singles]
-    panels = [ax for ax in overview.axes if ax.get_visible()]
+    singles = [_shown(fig.axes[0]) for fig in singles]
     names = result.metadata["coordinates"] + ["F_c", "T_c_theta", "T_c_phi", "energy_total"]
-    assert len(panels) == len(names) and len(singles) == 7
-    for ax, name in zip(panels + singles, names + result.metadata["coordinates"]):
+    assert len(drawn_panels) == len(names) and len(singles) == 7
+    for panel, name in zip(drawn_panels + singles, names + result.metadata["coordinates"]):
         values = np.abs(result[name])
         factor, prefix = labels.si_prefixed(values.max(), result.units[name])
-        assert ax.get_ylabel() == labels.axis_label(name, result.units[name], prefix), name
-        assert ax.yaxis.get_offset_text().get_text() == "", (name, ax.yaxis.get_offset_text().get_text())
-        assert "*" not in ax.get_ylabel() and "_c_" not in ax.get_ylabel()
-        ticks = np.abs(ax.get_yticks())
+        assert panel["ylabel"] == labels.axis_label(name, result.units[name], prefix), name
+        assert panel["offset"] == "", (name, panel["offset"])
+        assert "*" not in panel["ylabel"] and "_c_" not in panel["ylabel"]
+        ticks = np.abs(panel["yticks"])
         assert ticks.max() < 1e4 and (ticks.max() > 0.05 or values.max() == 0), (name, ticks)
-    assert panels[-1].get_xlabel() == "$t$ [s]"
-    assert singles[-1].get_title().startswith("Figure 18. $q_{22}$")
+    # the time axis is labelled under the last panel of each column, and only there
+    assert [k for k, panel in enumerate(drawn_panels) if panel["xlabel"]] == [len(names) - 2, len(names) - 1]
+    assert all(panel["xlabel"] in ("", "$t$ [s]") for panel in drawn_panels)
+    assert singles[-1]["title"].startswith("Figure 18. $q_{22}$")
 
 
 def test_frequency_figure_tells_v_from_w_and_shows_hz(captured, tmp_path):

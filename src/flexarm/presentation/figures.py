@@ -214,7 +214,11 @@ def coordinate_figures(result, out_dir, numbering: dict | None = None, caption: 
 
 @_collector_paused()
 def overview_figure(result, path, caption: str = "") -> Path:
-    """All coordinates, the control efforts and the energy on one page."""
+    """All coordinates, the control efforts and the energy on one page.
+
+    The panels share one axes, moved from panel to panel and drawn into the page in turn (their order,
+    row by row, is a page of one axes per panel's, and so are its pixels): Matplotlib builds an axes' ticks,
+    texts and transforms once instead of once per panel."""
     coords = result.metadata.get("coordinates", [])
     panels = coords + [c for c in ("F_c", "T_c_theta", "T_c_phi", "energy_total") if c in result.data]
     ncols = 2
@@ -224,23 +228,43 @@ def overview_figure(result, path, caption: str = "") -> Path:
     # fixed margins in inches (title above, time label below) instead of solving the layout
     fig.subplots_adjust(left=0.075, right=0.985, top=1 - 0.5 / height, bottom=0.5 / height, hspace=0.18,
                         wspace=0.24)
-    axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False)
-    for ax, name in zip(axes.flat, panels):
-        plot_column(ax, result.t, name, result[name], result.units[name], lw=0.9)
-        ax.yaxis.label.set_fontsize(8)
-        ax.grid(True, alpha=0.3)
-        ax.tick_params(labelsize=7)
-        _mark_failure(ax, result)
-    for ax in list(axes.flat)[len(panels):]:
-        ax.set_visible(False)
-    for ax in axes[-1]:
-        ax.set_xlabel("$t$ [s]")
-    if len(panels) % 2:  # the right column ends a row higher: its last panel shows the time axis
-        axes[-2][1].xaxis.set_tick_params(labelbottom=True)
-        axes[-2][1].set_xlabel("$t$ [s]", fontsize=8)
+    grid = fig.add_gridspec(nrows, ncols)
+    ax = fig.add_subplot(grid[0, 0])
+    ax.grid(True, alpha=0.3)
+    ax.tick_params(labelsize=7)
+    ax.ticklabel_format(axis="y", useOffset=False, style="plain")
     status = "" if result.ok else f"  [{result.status}: {result.message}]"
     fig.suptitle((caption or result.metadata.get("name", "run")) + status, fontsize=10)
-    return save_figure(fig, Path(path))
+    ax.set_visible(False)  # the page: its background and title
+    fig.canvas.draw()
+    ax.set_visible(True)
+    renderer = fig.canvas.get_renderer()
+    last_in_column = {k % ncols: k for k in range(len(panels))}
+    line = None
+    for k, name in enumerate(panels):
+        row, col = divmod(k, ncols)
+        ax.set_subplotspec(grid[row, col])
+        values, prefix = _scaled(result[name], result.units[name])
+        if line is None:
+            (line,) = ax.plot(result.t, values, lw=0.9)
+            _mark_failure(ax, result)  # over the line
+        else:
+            line.set_ydata(values)
+            ax.relim()
+            ax.autoscale_view()
+        ax.set_ylabel(axis_label(name, result.units[name], prefix), fontsize=8)
+        # the time axis is labelled under the last panel of each column (the right one ends a row higher
+        # when the panels are odd in number: its label is smaller)
+        shows_time = last_in_column[col] == k
+        ax.xaxis.set_tick_params(labelbottom=shows_time)
+        ax.set_xlabel("$t$ [s]" if shows_time else "", fontsize=10 if row == nrows - 1 else 8)
+        _draw_panel(ax, renderer)
+    return save_figure(fig, Path(path), drawn=True)
+
+
+def _draw_panel(ax, renderer) -> None:
+    """Draw ``ax`` as it is now into its figure's canvas (one panel of :func:`overview_figure`)."""
+    ax.draw(renderer)
 
 
 def _mark_failure(ax, result):
