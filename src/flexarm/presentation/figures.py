@@ -132,19 +132,20 @@ class _Redrawn:
     one that changes).  The images are pixel for pixel those of a full draw."""
 
     def __init__(self, fig, ax, first_changing):
-        children = [a for a in ax.get_children() if a is not ax.patch]
-        order = sorted(children, key=lambda a: a.get_zorder())  # stable, as Axes.draw sorts
-        self.fig, self.ax = fig, ax
-        self.changing = order[order.index(first_changing):]
+        self.fig, self.ax, self.first_changing = fig, ax, first_changing
+        self.changing: list = []
         self.background = None
-        self.xlim = None
+        self.xlim: tuple | None = None
 
     def draw(self):
         """Draw the figure into its canvas: the kept layers from their pixels (drawn the first time, and again
         if the x limits moved), then the changing artists."""
         canvas = self.fig.canvas
-        xlim = tuple(self.ax.get_xlim())
+        xlim = tuple(self.ax.get_xlim())  # (a pending autoscale is applied here, as Axes.draw would)
         if self.background is None or xlim != self.xlim:
+            children = [a for a in self.ax.get_children() if a is not self.ax.patch]
+            order = sorted(children, key=lambda a: a.get_zorder())  # stable, as Axes.draw sorts
+            self.changing = order[order.index(self.first_changing):]
             shown = [a.get_visible() for a in self.changing]
             for a in self.changing:
                 a.set_visible(False)
@@ -154,7 +155,6 @@ class _Redrawn:
             self.background, self.xlim = canvas.copy_from_bbox(self.fig.bbox), xlim
         else:
             canvas.restore_region(self.background)
-        self.ax.viewLim  # noqa: B018 - a pending autoscale is applied before the axis is drawn (as Axes.draw does)
         renderer = canvas.get_renderer()
         for a in self.changing:
             a.draw(renderer)
@@ -189,14 +189,14 @@ def coordinate_figures(result, out_dir, numbering: dict | None = None, caption: 
     ax.grid(True, alpha=0.3)
     ax.ticklabel_format(axis="y", useOffset=False, style="plain")
     _mark_failure(ax, result)
-    line = frame = None
+    # the time axis, its label and the background are the same in every figure: drawn once, the y axis, the
+    # line, the frame and the title drawn again for each coordinate
+    frame = _Redrawn(fig, ax, ax.yaxis)
+    line = None
     for name in result.metadata.get("coordinates", []):
         values, prefix = _scaled(result[name], result.units[name])
         if line is None:
             (line,) = ax.plot(t, values, lw=1.0)
-            # the time axis, its label and the background are the same in every figure: drawn once, the y
-            # axis, the line, the frame and the title drawn again for each coordinate
-            frame = _Redrawn(fig, ax, ax.yaxis)
         else:
             line.set_ydata(values)
             ax.relim()
