@@ -60,6 +60,7 @@ from flexarm.reporting.summary import write_run_outputs
 import tempfile; d = tempfile.mkdtemp()
 write_run_outputs(result, variant.config, d + "/a", figures=False); mark("CSV + run.json (staged folder)")
 from flexarm.presentation import figures; mark("matplotlib import")
+import matplotlib.figure, matplotlib.backends.backend_agg; mark("matplotlib Figure and Agg import")
 write_run_outputs(result, variant.config, d + "/b", figures=True); mark("CSV + run.json + 8 figures")
 """
 

@@ -164,9 +164,11 @@ if sys.argv[1] == "swap":
     fileio._exchange = exchange_then_ctrl_c
 else:
     class CtrlCAtExit:
-        def __del__(self):  # runs while the interpreter exits, after SIGINT's handler was reset
-            os.kill(os.getpid(), signal.SIGINT)
-            time.sleep(0.05)
+        # runs while the interpreter exits, after SIGINT's handler was reset (what it calls is bound here: the
+        # module's globals may be cleared by then)
+        def __del__(self, kill=os.kill, pid=os.getpid(), sigint=signal.SIGINT, sleep=time.sleep):
+            kill(pid, sigint)
+            sleep(0.05)
 
     late = CtrlCAtExit()
 sys.argv = ["flexarm", *sys.argv[2:]]

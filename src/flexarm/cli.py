@@ -212,15 +212,18 @@ def console_main() -> int:
 
 
 def _skip_exit_collections() -> None:
-    """Exclude every object alive now from the garbage collections of the interpreter's exit.
+    """After a command that turned the cyclic garbage collector off for the rest of the process
+    (:func:`flexarm.commands.collector_off_until_exit`: ``flexarm run``, once its simulation is done), exclude
+    every object alive now from the collections of the interpreter's exit.
 
-    The process ends here: its outputs are written, closed and said.  Python's finalization still runs
-    (atexit handlers, flushed streams, threads joined, modules cleared), but its cyclic collections would walk
-    every object the command made (Matplotlib's figures, the compiled kernel's tables: ~0.25 s CPU of a
-    ``flexarm run`` with figures) only to free memory the process gives back as it ends."""
+    The outputs are written, closed and said.  Python's finalization still runs (atexit handlers, flushed
+    streams, threads joined, modules cleared), but its collections would walk every object the command made
+    (Matplotlib's figures, the compiled kernel's tables: ~0.25 s CPU of a ``flexarm run`` with figures) only to
+    free memory the process gives back as it ends.  Other commands exit as Python does."""
     import gc
 
-    gc.freeze()
+    if not gc.isenabled():
+        gc.freeze()
 
 
 if __name__ == "__main__":  # pragma: no cover

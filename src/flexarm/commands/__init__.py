@@ -42,7 +42,8 @@ def collector_off_until_exit(args) -> None:
     process's own (the ``flexarm`` program; not :func:`flexarm.cli.main` called from Python or a test) and what
     is left of it is bounded: writing one run's files and figures.  The process gives the memory back as it
     ends (the base run: ~6 MB more at its peak); collecting Matplotlib's objects on the way would cost ~0.1 s
-    CPU of a ``flexarm run`` with figures."""
+    CPU of a ``flexarm run`` with figures, and the interpreter's exit then skips its final collections too
+    (:func:`flexarm.cli.console_main`)."""
     if getattr(args, "_program", False):
         import gc
 
