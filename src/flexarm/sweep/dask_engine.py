@@ -4,7 +4,11 @@
 plus ``dask worker`` processes, ``dask-ssh``, dask-jobqueue, dask-kubernetes: see docs/sweeps.md);
 ``DaskEngine(n_workers=N)`` starts a ``LocalCluster`` of N single-threaded worker processes on this
 machine and closes it at the end; with bokeh installed (the ``dask`` extra) it serves Dask's dashboard on
-127.0.0.1 (port 8787, or a free one if that is taken: :attr:`DaskEngine.dashboard_link`).
+127.0.0.1 (port 8787, or a free one if that is taken: :attr:`DaskEngine.dashboard_link`) unless
+``dashboard=False``.  Its worker processes are forked from a single-threaded copy of this process
+(:mod:`flexarm.sweep.forked_workers`: ~0.03 s each instead of ~1.2 s for an interpreter that imports
+distributed and flexarm), unless this process already runs other threads or the user's Dask configuration
+chooses ``distributed.worker.multiprocessing-method``; then Dask's nannies spawn them.
 
 **Tasks are named after what they run**: a batch's key is ``run <scenario>-<token>-<batch>: <scenario>
 point 3 (arm.EI=900, ...)`` (or ``points 4-11 (8 runs)``), so the dashboard groups the sweep's tasks under
@@ -12,7 +16,7 @@ point 3 (arm.EI=900, ...)`` (or ``points 4-11 (8 runs)``), so the dashboard grou
 points (:func:`task_key`).
 
 **Workers are prepared once** by a worker plugin (:class:`FlexarmWorkerPlugin`, registered with
-``Client.register_plugin``, so that a worker joining later, or restarted by its nanny, gets it too):
+``Client.register_plugin``, so that a worker joining later, or started again after it died, gets it too):
 
 * it checks that the worker runs the same flexarm code (version and model fingerprint) as this process;
   a mismatch stops the sweep with the worker named, instead of mixing results of two models;
@@ -21,13 +25,15 @@ points (:func:`task_key`).
   worker does not have it, so that a worker on another machine loads it instead of compiling it again
   (reused when the worker's CPU and toolchain match; the cache key says so, otherwise it compiles);
 * it loads the kernel (:func:`flexarm.sweep.worker.warm_up`) and keeps the kernels it loaded and built, which
-  :meth:`DaskEngine.worker_info` reports (a miss is a compilation);
-* a worker of a ``LocalCluster`` also dies with this process (:func:`flexarm.sweep.worker.watch_parent`).
+  :meth:`DaskEngine.worker_info` reports (a miss is a compilation); a forked local worker holds the kernels
+  this process loaded already and loads nothing (its counts are then this process's, inherited);
+* a worker of a ``LocalCluster`` also dies with this process (spawned: :func:`flexarm.sweep.worker.watch_parent`;
+  forked: its parent-death signal, the fork server's own dying with this process).
 
 **A local cluster idles cheaply**: the ``LocalCluster`` this engine starts runs Dask's periodic background work
-(event-loop ticks, the workers' profiler, memory and system monitors) at the slower intervals of
-:data:`LOCAL_CLUSTER_CONFIG`, unless the user's Dask configuration sets them; a scheduler at an address runs as
-it was configured.
+(event-loop ticks, the workers' profiler, memory and system monitors, the client's scheduler-info poll) at the
+slower intervals of :data:`LOCAL_CLUSTER_CONFIG`, unless the user's Dask configuration sets them, and asks its
+workers for a heartbeat every :data:`LOCAL_HEARTBEAT_S`; a scheduler at an address runs as it was configured.
 
 **Failures.**  A worker that dies mid-task: the scheduler gives its task to another worker (the runs of
 that batch are recomputed there; none is recorded twice, records are written here).  A batch that killed
@@ -54,6 +60,8 @@ from .spec import SweepError
 
 distributed = require("distributed", "dask", "flexarm sweep --scheduler (a Dask cluster)", package="dask[distributed]")
 from distributed import WorkerPlugin  # after the check above, which names the extra
+
+from .forked_workers import ForkedWorker, ForkServer, can_fork  # noqa: E402  (needs distributed)
 
 __all__ = ["DaskEngine", "FlexarmWorkerPlugin", "WorkerMismatch", "kernel_files", "task_key"]
 
@@ -154,7 +162,34 @@ LOCAL_CLUSTER_CONFIG = {
     "distributed.worker.profile.enabled": False,
     "distributed.worker.memory.monitor-interval": "1s",
     "distributed.admin.system-monitor.interval": "2s",
+    "distributed.client.scheduler-info-interval": "10s",
 }
+
+
+#: Seconds between a worker's heartbeats to the scheduler of a ``LocalCluster`` flexarm starts (Dask asks for 0.5 s
+#: below 11 workers).  A heartbeat carries the worker's metrics for the dashboard and its liveness for the worker
+#: TTL (5 min); a dead local worker is noticed at once by its closed connection, and its process by its parent.
+#: Idle for 20 s, a 2-worker cluster's heartbeats cost 0.16 of its 0.30 CPU-s (0.5 s interval; 0.14 with 5 s).
+LOCAL_HEARTBEAT_S = 5.0
+
+
+class _LocalScheduler(distributed.Scheduler):
+    """Dask's scheduler, asking the workers of a local cluster for a heartbeat every :data:`LOCAL_HEARTBEAT_S`."""
+
+    def heartbeat_worker(self, **kwargs):
+        reply = super().heartbeat_worker(**kwargs)
+        if isinstance(reply, dict) and "heartbeat-interval" in reply:
+            reply["heartbeat-interval"] = max(reply["heartbeat-interval"], LOCAL_HEARTBEAT_S)
+        return reply
+
+
+class _LocalCluster(distributed.LocalCluster):
+    """Dask's ``LocalCluster`` with :class:`_LocalScheduler` as its scheduler."""
+
+    async def _start(self):
+        if self.scheduler_spec and self.scheduler_spec.get("cls") is distributed.Scheduler:
+            self.scheduler_spec = {**self.scheduler_spec, "cls": _LocalScheduler}
+        await super()._start()
 
 
 def local_cluster_config() -> dict:
@@ -244,16 +279,26 @@ class DaskEngine(Engine):
     connect_timeout : float
         Seconds to wait for the scheduler's TCP connection, for its handshake, for the client to connect, and for
         its first worker (each; > 0).
+    dashboard : bool
+        Serve Dask's dashboard from the ``LocalCluster`` (with bokeh installed; ~0.8 s CPU to start it).
+    fork_workers : bool, optional
+        Start the ``LocalCluster``'s workers by forking this process (:mod:`flexarm.sweep.forked_workers`; only
+        when it runs no other thread); False: Dask's nannies spawn them.  None (default): forked unless the
+        user's Dask configuration sets ``distributed.worker.multiprocessing-method``.
     """
 
     name = "dask"
     #: A Dask task costs ~10-20 ms of CPU between client, scheduler and worker on a 2-core machine (measured,
     #: docs/performance.md): a second of work per task keeps that within ~2 % of the runs.
     task_seconds = 1.0
+    #: ~11 ms of CPU per task (client, scheduler and worker; 100 one-run tasks against 4 of 25 runs on the 100-run
+    #: base sweep, local:2, 2026-12-24): the last batches of a sweep hold at least ~0.2 s of work.
+    task_cost_s = 0.011
 
     def __init__(self, address: str | None = None, n_workers: int | None = None, connect_timeout: float = 10.0,
-                 dashboard: bool = True):
+                 dashboard: bool = True, fork_workers: bool | None = None):
         self.dashboard = dashboard
+        self.fork_workers = fork_workers
         self._names: dict = {}  # batch id -> what it runs (name_batch)
         self.address = address
         self.n_workers = n_workers
@@ -261,6 +306,8 @@ class DaskEngine(Engine):
                                           what="seconds to wait for the Dask scheduler and its first worker")
         self.client = None
         self.cluster = None
+        self.fork_server = None
+        self._started = ""  # how the local cluster's workers were started, for describe()
         self.workers = n_workers or 1
         self._futures: dict = {}  # key -> (batch_id, items, future)
         self._done: queue.Queue = queue.Queue()
@@ -272,15 +319,15 @@ class DaskEngine(Engine):
         self.info: dict = {}
 
     def describe(self) -> str:
-        where = f"the Dask scheduler at {self.address}" if self.address else "a local Dask cluster"
+        where = f"the Dask scheduler at {self.address}" if self.address else "a local Dask cluster" + self._started
         link = f" (dashboard {self.dashboard_link})" if self.dashboard_link else ""
         return f"{self.workers} worker thread(s) of {where}{link}"
 
     @property
     def dashboard_link(self) -> str | None:
         """The dashboard's status page (``http://127.0.0.1:8787/status``), None without one (no bokeh)."""
-        if self.client is None:
-            return None
+        if self.client is None or (self.address is None and not self.dashboard):
+            return None  # (a LocalCluster without the dashboard still serves Dask's HTTP routes, no bokeh page)
         try:
             info = self.client.scheduler_info()
         except Exception:
@@ -337,7 +384,7 @@ class DaskEngine(Engine):
                           "the address and port, or give a longer --connect-timeout for a slow network"])
 
     def start(self, configs, context) -> None:
-        from distributed import Client, LocalCluster
+        from distributed import Client
 
         from .worker import representative_configs
 
@@ -349,13 +396,25 @@ class DaskEngine(Engine):
         if self.address is None:
             import dask.config
 
-            # the servers read the intervals when they start, the nannies pass the configuration to their workers
+            # the servers read the intervals when they start; the fork server's workers inherit the configuration,
+            # the nannies pass it to theirs
             with dask.config.set(local_cluster_config()):
-                self.cluster = LocalCluster(n_workers=self.n_workers, threads_per_worker=1, processes=True,
-                                            dashboard_address=_dashboard_address(self.dashboard),
-                                            silence_logs=logging.ERROR)
-                self.client = Client(self.cluster, set_as_default=False, timeout=self.connect_timeout)
+                fork = self._fork_workers() if self.fork_workers is None else (self.fork_workers and can_fork())
+                self.fork_server = ForkServer.start() if fork else None
+                self._started = (" (worker processes forked from this one)" if self.fork_server else
+                                 " (worker processes spawned by Dask's nannies)")
+                how = {"worker_class": ForkedWorker, "fork_server": self.fork_server} if self.fork_server else {}
+                try:
+                    self.cluster = _LocalCluster(n_workers=self.n_workers, threads_per_worker=1, processes=True,
+                                                dashboard_address=_dashboard_address(self.dashboard),
+                                                silence_logs=logging.ERROR, **how)
+                    self.client = Client(self.cluster, set_as_default=False, timeout=self.connect_timeout)
+                except BaseException:
+                    self.close(cancel=True)
+                    raise
             files, parent = [], os.getpid()  # same disk: the workers load this process's cache directly
+            # forked workers hold the kernels this process loaded (the executor's warm-up): nothing to load again
+            reps = [] if self.fork_server else reps
         else:
             if not self._checked:
                 self._check_reachable()
@@ -365,8 +424,8 @@ class DaskEngine(Engine):
                 raise SweepError([f"cannot connect to the Dask scheduler at {self.address} within "
                                   f"{self.connect_timeout:g} s: {exc}"]) from None
             files, parent = kernel_files(reps), None
-        try:
-            self.client.wait_for_workers(1, timeout=self.connect_timeout)
+        try:  # a local cluster's forked workers connect after it started: wait for all of them
+            self.client.wait_for_workers(self.n_workers if self.fork_server else 1, timeout=self.connect_timeout)
         except (TimeoutError, OSError):
             self.close(cancel=True)
             raise SweepError([f"no Dask worker connected to the scheduler at {self.address} within "
@@ -380,6 +439,20 @@ class DaskEngine(Engine):
             self.close(cancel=True)
             raise SweepError([f"Dask worker {w}: {why}; install the same flexarm on every worker" for w, why in bad.items()])
         self.workers = max(1, sum(w.get("nthreads", 1) for w in self.client.scheduler_info()["workers"].values()))
+
+    @staticmethod
+    def _fork_workers() -> bool:
+        """Whether the local cluster's workers are forked (:mod:`flexarm.sweep.forked_workers`): when this process
+        runs no other thread (:func:`~flexarm.sweep.forked_workers.can_fork`) and the user's Dask configuration
+        does not choose how nannies start workers (``distributed.worker.multiprocessing-method``, else spawned
+        by Dask's nannies)."""
+        import dask.config
+
+        key, unset = "distributed.worker.multiprocessing-method", object()
+        defaults = dask.config.merge(*dask.config.defaults)
+        chosen = dask.config.get(key, unset, config=dask.config.collect()) is not unset or \
+            dask.config.get(key, None) != dask.config.get(key, None, config=defaults)
+        return not chosen and can_fork()
 
     def worker_info(self) -> dict:
         """Worker address -> what the plugin measured there (warm-up s, kernels loaded and built, pid)."""
@@ -474,4 +547,7 @@ class DaskEngine(Engine):
             except Exception:
                 pass
             self.cluster = None
+        if self.fork_server is not None:
+            self.fork_server.close()  # reaped: the workers' CPU time is counted in this process's children's
+            self.fork_server = None
         time.sleep(0)  # let the loop thread finish closing
