@@ -94,10 +94,13 @@ def plot_column(ax, t, name: str, values, unit: str, **style) -> None:
     ax.set_ylabel(axis_label(name, unit, prefix))
 
 
-def save_figure(fig, path) -> Path:
-    """Write ``fig`` as a PNG to ``path`` atomically (a crash never leaves a half-written image), close it."""
+def save_figure(fig, path, drawn: bool = False) -> Path:
+    """Write ``fig`` as a PNG to ``path`` atomically (a crash never leaves a half-written image), close it.
+
+    ``drawn``: the figure's canvas already holds its pixels (:func:`coordinate_figures` draws only what changes
+    from one coordinate to the next); they are encoded as they are instead of drawing the figure again."""
     path = Path(path)
-    atomic_write_bytes(path, png_bytes(fig))
+    atomic_write_bytes(path, canvas_png_bytes(fig) if drawn else png_bytes(fig))
     pyplot = sys.modules.get("matplotlib.pyplot")
     if pyplot is not None:
         pyplot.close(fig)  # a pyplot figure is released; any other needs nothing
@@ -109,6 +112,52 @@ def png_bytes(fig) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=PNG_DPI, pil_kwargs=PNG_OPTIONS)
     return buf.getvalue()
+
+
+def canvas_png_bytes(fig) -> bytes:
+    """The pixels ``fig``'s Agg canvas holds now, as :func:`png_bytes` would write them (the same encoder, options
+    and metadata as Matplotlib's ``savefig``; the figure is drawn at :data:`PNG_DPI`)."""
+    from matplotlib.image import imsave
+
+    buf = io.BytesIO()
+    imsave(buf, fig.canvas.buffer_rgba(), format="png", origin="upper", dpi=fig.dpi, pil_kwargs=PNG_OPTIONS)
+    return buf.getvalue()
+
+
+class _Redrawn:
+    """One axes of a figure whose lower layers stay the same from one image to the next: the figure is drawn
+    once without the artists that change (:attr:`changing`), its pixels kept, and every image starts from them
+    and draws the changing artists on top, in the order Matplotlib's own draw would (the axes' children
+    sorted by zorder: every artist from ``first_changing`` on is redrawn, so nothing kept is ever drawn over
+    one that changes).  The images are pixel for pixel those of a full draw."""
+
+    def __init__(self, fig, ax, first_changing):
+        self.fig, self.ax, self.first_changing = fig, ax, first_changing
+        self.changing: list = []
+        self.background = None
+        self.xlim: tuple | None = None
+
+    def draw(self):
+        """Draw the figure into its canvas: the kept layers from their pixels (drawn the first time, and again
+        if the x limits moved), then the changing artists."""
+        canvas = self.fig.canvas
+        xlim = tuple(self.ax.get_xlim())  # (a pending autoscale is applied here, as Axes.draw would)
+        if self.background is None or xlim != self.xlim:
+            children = [a for a in self.ax.get_children() if a is not self.ax.patch]
+            order = sorted(children, key=lambda a: a.get_zorder())  # stable, as Axes.draw sorts
+            self.changing = order[order.index(self.first_changing):]
+            shown = [a.get_visible() for a in self.changing]
+            for a in self.changing:
+                a.set_visible(False)
+            canvas.draw()
+            for a, visible in zip(self.changing, shown):
+                a.set_visible(visible)
+            self.background, self.xlim = canvas.copy_from_bbox(self.fig.bbox), xlim
+        else:
+            canvas.restore_region(self.background)
+        renderer = canvas.get_renderer()
+        for a in self.changing:
+            a.draw(renderer)
 
 
 @_collector_paused()
@@ -140,6 +189,9 @@ def coordinate_figures(result, out_dir, numbering: dict | None = None, caption: 
     ax.grid(True, alpha=0.3)
     ax.ticklabel_format(axis="y", useOffset=False, style="plain")
     _mark_failure(ax, result)
+    # the time axis, its label and the background are the same in every figure: drawn once, the y axis, the
+    # line, the frame and the title drawn again for each coordinate
+    frame = _Redrawn(fig, ax, ax.yaxis)
     line = None
     for name in result.metadata.get("coordinates", []):
         values, prefix = _scaled(result[name], result.units[name])
@@ -155,13 +207,18 @@ def coordinate_figures(result, out_dir, numbering: dict | None = None, caption: 
         # y given: Matplotlib then skips its search for a title position clear of the axes' decorations
         ax.set_title(title + (f", {caption}" if caption else ""), fontsize=10, y=1.0)
         stem = f"fig{number:02d}_{name}" if number else name
-        paths.append(save_figure(fig, out_dir / f"{stem}.png"))
+        frame.draw()
+        paths.append(save_figure(fig, out_dir / f"{stem}.png", drawn=True))
     return paths
 
 
 @_collector_paused()
 def overview_figure(result, path, caption: str = "") -> Path:
-    """All coordinates, the control efforts and the energy on one page."""
+    """All coordinates, the control efforts and the energy on one page.
+
+    The panels share one axes, moved from panel to panel and drawn into the page in turn (their order,
+    row by row, is a page of one axes per panel's, and so are its pixels): Matplotlib builds an axes' ticks,
+    texts and transforms once instead of once per panel."""
     coords = result.metadata.get("coordinates", [])
     panels = coords + [c for c in ("F_c", "T_c_theta", "T_c_phi", "energy_total") if c in result.data]
     ncols = 2
@@ -171,23 +228,43 @@ def overview_figure(result, path, caption: str = "") -> Path:
     # fixed margins in inches (title above, time label below) instead of solving the layout
     fig.subplots_adjust(left=0.075, right=0.985, top=1 - 0.5 / height, bottom=0.5 / height, hspace=0.18,
                         wspace=0.24)
-    axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False)
-    for ax, name in zip(axes.flat, panels):
-        plot_column(ax, result.t, name, result[name], result.units[name], lw=0.9)
-        ax.yaxis.label.set_fontsize(8)
-        ax.grid(True, alpha=0.3)
-        ax.tick_params(labelsize=7)
-        _mark_failure(ax, result)
-    for ax in list(axes.flat)[len(panels):]:
-        ax.set_visible(False)
-    for ax in axes[-1]:
-        ax.set_xlabel("$t$ [s]")
-    if len(panels) % 2:  # the right column ends a row higher: its last panel shows the time axis
-        axes[-2][1].xaxis.set_tick_params(labelbottom=True)
-        axes[-2][1].set_xlabel("$t$ [s]", fontsize=8)
+    grid = fig.add_gridspec(nrows, ncols)
+    ax = fig.add_subplot(grid[0, 0])
+    ax.grid(True, alpha=0.3)
+    ax.tick_params(labelsize=7)
+    ax.ticklabel_format(axis="y", useOffset=False, style="plain")
     status = "" if result.ok else f"  [{result.status}: {result.message}]"
     fig.suptitle((caption or result.metadata.get("name", "run")) + status, fontsize=10)
-    return save_figure(fig, Path(path))
+    ax.set_visible(False)  # the page: its background and title
+    fig.canvas.draw()
+    ax.set_visible(True)
+    renderer = fig.canvas.get_renderer()
+    last_in_column = {k % ncols: k for k in range(len(panels))}
+    line = None
+    for k, name in enumerate(panels):
+        row, col = divmod(k, ncols)
+        ax.set_subplotspec(grid[row, col])
+        values, prefix = _scaled(result[name], result.units[name])
+        if line is None:
+            (line,) = ax.plot(result.t, values, lw=0.9)
+            _mark_failure(ax, result)  # over the line
+        else:
+            line.set_ydata(values)
+            ax.relim()
+            ax.autoscale_view()
+        ax.set_ylabel(axis_label(name, result.units[name], prefix), fontsize=8)
+        # the time axis is labelled under the last panel of each column (the right one ends a row higher
+        # when the panels are odd in number: its label is smaller)
+        shows_time = last_in_column[col] == k
+        ax.xaxis.set_tick_params(labelbottom=shows_time)
+        ax.set_xlabel("$t$ [s]" if shows_time else "", fontsize=10 if row == nrows - 1 else 8)
+        _draw_panel(ax, renderer)
+    return save_figure(fig, Path(path), drawn=True)
+
+
+def _draw_panel(ax, renderer) -> None:
+    """Draw ``ax`` as it is now into its figure's canvas (one panel of :func:`overview_figure`)."""
+    ax.draw(renderer)
 
 
 def _mark_failure(ax, result):
