@@ -43,6 +43,29 @@ def pytest_cmdline_main(config):
     config.option.maxprocesses = config.option.maxprocesses or 4
     if config.option.dist == "no":
         config.option.dist = "loadfile"
+        # files in the order pytest_collection_modifyitems gives them (the costliest first), not xdist's default
+        # of the files with the most tests first, which handed out the few-test, costly files (identification,
+        # FMU, derivations) last: one worker ran them for minutes while the other had nothing left to do
+        config.option.loadscopereorder = False
+
+
+#: The suite's costliest files (their tests' time in one cold run of the whole suite, setup included, on the shared
+#: 2-core machine; 5 % to 9 % of the suite each for the first four), run first, so that the cheap ones fill both
+#: workers at the end instead of one long file running alone.  Any order is correct (the files are independent);
+#: this one only balances the workers.  The other files follow in collection order.
+COSTLIEST_FIRST = (
+    "test_reproduce.py", "test_compiled_force_elements.py", "test_generated_code.py", "test_fuzz_cli.py",
+    "test_compiled_paths.py", "test_identification_base_arm.py", "test_fmu_export.py", "test_simulator_events.py",
+    "test_case1_derivation.py", "test_energy_conservation.py", "test_validation_convergence.py", "test_plan.py",
+    "test_identification_coverage.py", "test_run_folders.py", "test_compiled_stops.py", "test_compiled_radau.py",
+)
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """The costliest files first (:data:`COSTLIEST_FIRST`), each file's tests in their own order."""
+    rank = {name: i for i, name in enumerate(COSTLIEST_FIRST)}
+    order = {id(item): i for i, item in enumerate(items)}
+    items.sort(key=lambda item: (rank.get(item.path.name, len(rank)), order[id(item)]))
 
 
 def pytest_configure(config):

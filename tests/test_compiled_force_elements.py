@@ -71,11 +71,14 @@ def test_end_stops_give_the_reference_rhs_in_and_out_of_contact(drive, rng):
     assert pushed >= 12
 
 
-@pytest.mark.parametrize("n", [2, 3])
+#: n = 2 (the report's, one Jacobi rotation per direction) and n = 4 (several sweeps of the kernel's Jacobi
+#: eigensolver; the kernel and its modal-damping part are the ones the identification tests' n = 4 data builds
+#: anyway, so this file compiles no kernel of its own for it: n = 3 built two, ~30 s CPU cold).
+@pytest.mark.parametrize("n", [2, 4])
 def test_modal_damping_gives_the_reference_rhs(n, rng):
     """Per-mode ζ (different for each mode: the kernel's eigenvalue order must be eigh's, ascending) at r across
     the stroke; the damping part of the derivative itself agrees, not only the sum."""
-    zeta = ",".join(str(z) for z in (0.3, 0.05, 0.12)[:n])
+    zeta = ",".join(str(z) for z in (0.3, 0.05, 0.12, 0.08)[:n])
     plant, reference, fast = _loops([f"modes.n={n}", f"arm.damping_ratio=[{zeta}]"])
     assert [e.name for e in plant.force_elements] == ["structural_damping", "end_stop"]
     for r in (0.25, 0.7, 1.3, 1.85, 1.95):
