@@ -119,10 +119,14 @@ def test_solver_statistics_recorded():
 
 @pytest.mark.parametrize("method", ["LSODA", "BDF", "Radau", "RK45", "DOP853"])
 def test_solvers_are_interchangeable(method):
-    """Every solver reproduces the same rigid-body run (within tolerances)."""
+    """Every solver reproduces the same rigid-body run (within tolerances).  Radau on SciPy's integrator (the
+    reference path): on the default path the rigid arm's Radau is the compiled Radau IIA, whose part for n = 0
+    would be built for this test alone (~15 s CPU cold, against 0.9 s for the run); the compiled Radau is
+    test_compiled_radau.py's subject, on the n = 2 kernel, step for step against SciPy's."""
     ref = run(load_scenario("rigid", ["solver.t_end=3.0", "solver.rtol=1e-10", "solver.atol=1e-12"]))
+    path = ["solver.backend=reference"] if method == "Radau" else []
     res = run(load_scenario("rigid", ["solver.t_end=3.0", f"solver.method={method}", "solver.rtol=1e-8",
-                                      "solver.atol=1e-10"]))
+                                      "solver.atol=1e-10", *path]))
     assert res.ok
     for name in ("r", "theta", "phi"):
         assert np.max(np.abs(res[name] - ref[name])) < 1e-5
