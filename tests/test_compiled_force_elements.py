@@ -72,8 +72,9 @@ def test_end_stops_give_the_reference_rhs_in_and_out_of_contact(drive, rng):
 
 
 #: n = 2 (the report's, one Jacobi rotation per direction) and n = 4 (several sweeps of the kernel's Jacobi
-#: eigensolver; the kernel and its modal-damping part are the ones the identification tests' n = 4 data builds
-#: anyway, so this file compiles no kernel of its own for it: n = 3 built two, ~30 s CPU cold).
+#: eigensolver; its kernel and modal-damping part are built anyway for test_identification_base_arm.py's damped
+#: n = 4 data, so this file compiles nothing of its own for it: n = 3 built both for this test alone, 25.2 + 4.6 s
+#: CPU cold, measured in the whole suite on the shared machine).
 @pytest.mark.parametrize("n", [2, 4])
 def test_modal_damping_gives_the_reference_rhs(n, rng):
     """Per-mode ζ (different for each mode: the kernel's eigenvalue order must be eigh's, ascending) at r across
