@@ -150,6 +150,7 @@ def main(argv=None, program: bool = False) -> int:
         argv = sys.argv[1:] if argv is None else list(argv)
         parser = _parser(argv)
         args = parser.parse_args(argv)
+        args._program = program  # the process ends with the command (commands.collector_off_until_exit)
         if args.version:
             from .version import __version__
 
@@ -206,6 +207,23 @@ def console_main() -> int:
     except KeyboardInterrupt:  # pragma: no cover - in the instant between the command's end and ignoring Ctrl-C
         print("\nflexarm: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    finally:
+        _skip_exit_collections()
+
+
+def _skip_exit_collections() -> None:
+    """After a command that turned the cyclic garbage collector off for the rest of the process
+    (:func:`flexarm.commands.collector_off_until_exit`: ``flexarm run``, once its simulation is done), exclude
+    every object alive now from the collections of the interpreter's exit.
+
+    The outputs are written, closed and said.  Python's finalization still runs (atexit handlers, flushed
+    streams, threads joined, modules cleared), but its collections would walk every object the command made
+    (Matplotlib's figures, the compiled kernel's tables: ~0.25 s CPU of a ``flexarm run`` with figures) only to
+    free memory the process gives back as it ends.  Other commands exit as Python does."""
+    import gc
+
+    if not gc.isenabled():
+        gc.freeze()
 
 
 if __name__ == "__main__":  # pragma: no cover
