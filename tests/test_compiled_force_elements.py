@@ -71,15 +71,11 @@ def test_end_stops_give_the_reference_rhs_in_and_out_of_contact(drive, rng):
     assert pushed >= 12
 
 
-#: n = 2 (the report's, one Jacobi rotation per direction) and n = 4 (several sweeps of the kernel's Jacobi
-#: eigensolver; its kernel and modal-damping part are built anyway for test_identification_base_arm.py's damped
-#: n = 4 data, so this file compiles nothing of its own for it: n = 3 built both for this test alone, 25.2 + 4.6 s
-#: CPU cold, measured in the whole suite on the shared machine).
-@pytest.mark.parametrize("n", [2, 4])
+@pytest.mark.parametrize("n", [2, 3])
 def test_modal_damping_gives_the_reference_rhs(n, rng):
     """Per-mode ζ (different for each mode: the kernel's eigenvalue order must be eigh's, ascending) at r across
     the stroke; the damping part of the derivative itself agrees, not only the sum."""
-    zeta = ",".join(str(z) for z in (0.3, 0.05, 0.12, 0.08)[:n])
+    zeta = ",".join(str(z) for z in (0.3, 0.05, 0.12)[:n])
     plant, reference, fast = _loops([f"modes.n={n}", f"arm.damping_ratio=[{zeta}]"])
     assert [e.name for e in plant.force_elements] == ["structural_damping", "end_stop"]
     for r in (0.25, 0.7, 1.3, 1.85, 1.95):
