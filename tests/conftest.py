@@ -49,9 +49,11 @@ def pytest_cmdline_main(config):
         config.option.loadscopereorder = False
 
 
-#: The suite's costliest files (their tests' time in one cold run of the whole suite, setup included, on the shared
-#: 2-core machine; 5 % to 9 % of the suite each for the first four), run first, so that the cheap ones fill both
-#: workers at the end instead of one long file running alone.  Any order is correct (the files are independent);
+#: The suite's costliest files, run first, so that the cheap ones fill both workers at the end instead of one long
+#: file running alone (their tests' time in one cold run of the whole suite, setup and the kernels they build
+#: included, on the shared 2-core machine: test_reproduce.py 14 % of the suite's CPU, the next three 5-9 % each).
+#: In the cold suite (load 4-10) the two workers then finished 18 s apart and were idle ~2 % of the wall time,
+#: against ~3.5 % with xdist's default order (load 11-13).  Any order is correct (the files are independent);
 #: this one only balances the workers.  The other files follow in collection order.
 COSTLIEST_FIRST = (
     "test_reproduce.py", "test_compiled_force_elements.py", "test_generated_code.py", "test_fuzz_cli.py",
