@@ -18,8 +18,11 @@
 (3) --coverage: the full-size coverage: 20 noise seeds of the data of (1), each fitted; how often the stated
     95 % intervals contain the truth, and the errors against the stated standard errors.  The data's model has
     4 modes, the fit's 2: the noise's intervals do not cover the truncation's bias; the stated ones add the model
-    error (the shift with one mode more, flexarm.identification.model_error), and this measures whether they hold.  The suite's coverage test (tests/test_identification_coverage.py) checks the
-    intervals where the model is the data's.
+    error (the largest shift of an order-convergence study, modes.n = 3 and 4: flexarm.identification.
+    model_error), and this measures whether they hold, beside the intervals with the shift with one mode more
+    alone (the method before) and the median interval widths.  The suite's coverage test
+    (tests/test_identification_coverage.py) checks a short ring-down's intervals, with and without a
+    truncated model.
 
 The machine is shared: CPU time is reported beside wall time, with the load average; medians where repeated.
 """
@@ -118,6 +121,38 @@ def section_jacobian(spec, repeat: int, labels, alone: bool = True) -> None:
                   f"{total_wall:6.2f} s wall, {total_cpu:6.2f} s CPU (reaped children included); {_load()}", flush=True)
 
 
+def coverage_table(fits, truth=TRUTH) -> list[str]:
+    """The coverage of ``fits`` (one per noise seed) as Markdown rows: for each parameter, how often the noise's
+    intervals, those with the model error of one mode more alone (the shift with modes.n + 1: the method before
+    the order study) and the stated ones (the largest shift over the orders studied) hold the truth, and their
+    median half-widths relative to the value."""
+    rows = [("| parameter | truth | mean estimate | mean error | spread of the estimates | noise's standard error "
+             "| shift with n + 1 | largest shift over the orders (model error) | stated standard error "
+             "| 95 % intervals holding the truth: noise only / n + 1's shift / stated "
+             "| median half-width / value: noise only / n + 1's shift / stated |"),
+            "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for k, v in truth.items():
+        i = list(truth).index(k)
+        values = np.array([f.values[k] for f in fits])
+        p = [f.record["parameters"][k] for f in fits]
+        checks = [f.record["model_error"] for f in fits]
+        t = np.array([f.record["cost"]["t_factor_95"] for f in fits])
+        se_noise = np.array([q["standard_error_noise"] for q in p])
+        one = np.array([abs(c["orders"][0]["shift"][i]) if c.get("done") and c["included"][i] else 0.0
+                        for c in checks])
+        se_one = np.hypot(se_noise, one)
+        se = np.array([f.standard_errors[k] for f in fits])
+        half = {"noise": t * se_noise, "one": t * se_one, "stated": t * se}
+        inside = {key: int(np.sum(np.abs(values - v) <= h)) for key, h in half.items()}
+        width = " / ".join(f"{np.median(h / np.abs(values)):.2g}" for h in half.values())
+        n = len(fits)
+        rows.append(f"| `{k}` | {v:g} | {values.mean():.6g} | {100 * (values.mean() / v - 1):+.3f} % | "
+                    f"{values.std(ddof=1):.3g} | {np.median(se_noise):.3g} | {np.median(one):.3g} | "
+                    f"{np.median([q['model_error'] for q in p]):.3g} | {np.median(se):.3g} | "
+                    f"{inside['noise']} / {inside['one']} / {inside['stated']} of {n} | {width} |")
+    return rows
+
+
 def section_coverage(specs) -> None:
     from flexarm.identification import identify
 
@@ -126,26 +161,16 @@ def section_coverage(specs) -> None:
     c0, w0 = _cpu(), time.perf_counter()
     for seed, spec in specs.items():
         fits.append(identify(spec, jacobian="parallel", jobs=2))
-        print(f"  seed {seed:2d}: {errors(fits[-1])}", flush=True)
+        check = fits[-1].record["model_error"]
+        orders = ", ".join(f"n = {o['modes'][0]}: EI {o['values'][0]:.6g}" for o in check.get("orders", []))
+        print(f"  seed {seed:2d}: {errors(fits[-1])}; {orders}; {fits[-1].record['runs']['total']} runs", flush=True)
     cpu, wall = _cpu() - c0, time.perf_counter() - w0
     print(f"  {len(fits)} fits, {cpu:.1f} s CPU, {wall:.1f} s wall")
-    print("\n| parameter | truth | mean estimate | mean error | spread of the estimates | noise's standard error "
-          "| model error (one mode more) | noise's 95 % intervals holding the truth | stated standard error "
-          "| stated 95 % intervals holding the truth |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
-    for k, v in TRUTH.items():
-        values = np.array([f.values[k] for f in fits])
-        p = [f.record["parameters"][k] for f in fits]
-        se = np.median([f.standard_errors[k] for f in fits])
-        se_noise = np.median([q["standard_error_noise"] for q in p])
-        model = np.median([q["model_error"] for q in p])
-        noise_only = sum(q["interval_95_noise"][0] <= v <= q["interval_95_noise"][1] for q in p)
-        inside = sum(f.intervals[k][0] <= v <= f.intervals[k][1] for f in fits)
-        print(f"| `{k}` | {v:g} | {values.mean():.6g} | {100 * (values.mean() / v - 1):+.3f} % | "
-              f"{values.std(ddof=1):.3g} | {se_noise:.3g} | {model:.3g} | {noise_only} of {len(fits)} | {se:.3g} | "
-              f"{inside} of {len(fits)} |")
-    print("(the model error: the median over the seeds of the shift of the estimate with modes.n = 3, counted where "
-          "the data show a model error; docs/identification.md)")
+    print()
+    print("\n".join(coverage_table(fits)))
+    print("(medians over the seeds; the model error: the largest shift of the estimate over the orders of the "
+          "convergence study, modes.n = 3 and 4, counted where the data show a model error; 'n + 1's shift': the "
+          "intervals with the shift with modes.n = 3 alone, the method before; docs/identification.md)")
 
 
 #: The block of docs/identification.md that ``--record`` rewrites (tests/test_identification_docs.py checks it).

@@ -9,7 +9,8 @@ the options of the fit::
     [fit]                               # all optional
     loss = "linear"                     # or soft_l1, huber, cauchy, arctan (robust; f_scale in noise units)
     starts = "auto"                     # "auto": more starts only where the first fit leaves the noise; or N
-    model_error = "order"               # refit with one mode more: its shift is the truncation's bias; or "none"
+    model_error = "order"               # refit with more assumed modes: their shifts bound the truncation's bias
+    model_error_orders = 2              # how many orders beyond modes.n the convergence study goes at most
 
     [parameters]
     "arm.EI" = { bounds = [500, 2000], start = "auto" }     # "auto": from the data where it can, else the scenario
@@ -209,10 +210,13 @@ class FitOptions:
     landscape_threshold : float
         Residual rms / noise above which the first local fit is not trusted to be the global one (2).
     model_error : {"order", "none"}
-        ``"order"``: after the fit, the experiments are fitted again with one assumed mode more
-        (:mod:`~flexarm.identification.model_error`); where that explains the data better, the shift of each
-        estimate is its model error and enters its standard error and interval.  ``"none"``: not checked (the
-        intervals state the noise only).
+        ``"order"``: after the fit, the experiments are fitted again with one, two, … assumed modes more (an
+        order-convergence study, :mod:`~flexarm.identification.model_error`); where the data show a model
+        error, the largest shift of each estimate over the orders is its model error and enters its standard
+        error and interval.  ``"none"``: not checked (the intervals state the noise only).
+    model_error_orders : int
+        Orders beyond ``modes.n`` the convergence study fits at most (2: n + 1 and n + 2); it stops earlier
+        once an order moves no estimate by more than its noise standard error.
     """
 
     loss: str = "linear"
@@ -228,6 +232,7 @@ class FitOptions:
     correlation_threshold: float = 0.95
     landscape_threshold: float = 2.0
     model_error: str = "order"
+    model_error_orders: int = 2
 
 
 #: What ``fit.model_error`` may be.
@@ -566,7 +571,8 @@ def _options(raw) -> FitOptions:
         if c >= 1:
             raise ParameterError(f"fit.correlation_threshold = {c!r} is out of range: must be > 0 and < 1")
         out["correlation_threshold"] = c
-    for key, lo in (("max_evaluations", 2), ("seed", 0), ("global_samples", 2), ("jobs", 1)):
+    for key, lo in (("max_evaluations", 2), ("seed", 0), ("global_samples", 2), ("jobs", 1),
+                    ("model_error_orders", 1)):
         if key in out and out[key] is not None:
             v = out[key]
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:

@@ -198,17 +198,18 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
             except RunFailed as exc:  # a run no other point could replace (a worker lost, the final point failed)
                 raise FitFailed(str(exc)) from None
             v = problem.vector(outcome.point)
+            # one series per channel and experiment (the lags of the long-run covariance stay within each)
+            unc = covariance(J, v, outcome.x, [e.data.t.size for e in experiments for _ in e.channel_names])
             if spec.options.model_error == "order":
-                say("model error: the fit repeated with one assumed mode more")
-                order = model_order_check(problem, outcome.x, J, v)
+                say(f"model error: the fit repeated with up to {spec.options.model_error_orders} assumed mode(s) more")
+                order = model_order_check(problem, outcome.x, J, v, unc.standard_errors,
+                                          spec.options.model_error_orders)
             else:
                 order = {"done": False, "reason": "fit.model_error = 'none'"}
             runs.close()
             stats = runs.describe()
             cpu_total = runs.cpu_seconds
             run_cpu = runs.run_cpu_seconds
-        # one series per channel and experiment (the lags of the long-run covariance stay within each)
-        unc = covariance(J, v, outcome.x, [e.data.t.size for e in experiments for _ in e.channel_names])
         names = problem.names
         issues = diagnose(names, outcome.x, unc, spec.options.correlation_threshold)
         not_identifiable = {n for issue in issues for n in issue["parameters"]}
