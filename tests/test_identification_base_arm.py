@@ -10,7 +10,7 @@ accelerometer with 0.01 m/s² of noise (recorded, not fitted), and the efforts t
 replays open loop.  The fit starts where the data say (the ring-down frequency against the frequency map).
 
 Asserted: EI within 1 %, payload within 2 %, damping ratio within 10 %, and each stated 95 % interval (the
-noise's and the model error's: the fit repeated with n = 3) holding the truth; the residual at the noise; the outputs
+noise's and the model error's: the fit repeated with n = 3 and 4) holding the truth; the residual at the noise; the outputs
 (fit.json, identified.toml, figures, one self-contained identify.html); and the round trip: ``flexarm run
 identified.toml`` reproduces the measured signals to the residual fit.json reports.  The experiment is
 :func:`flexarm.identification.synthetic.base_arm_experiment`, the one of the README's example and of
@@ -58,7 +58,7 @@ def test_ei_payload_and_damping_ratio_are_identified_within_1_2_and_10_percent(i
     for name, value in TRUTH.items():
         lo, hi = fit.intervals[name]
         assert lo <= value <= hi, (name, fit.record["parameters"][name])
-    # the truncation's bias of EI is beyond the noise's interval: the model error (n = 3) is what covers it
+    # the truncation's bias of EI is beyond the noise's interval: the model error (n = 3, 4) is what covers it
     p = fit.record["parameters"]["arm.EI"]
     assert not p["interval_95_noise"][0] <= TRUTH["arm.EI"] <= p["interval_95_noise"][1]
     assert p["model_error"] > p["standard_error_noise"] and "model error" in fit.record["model_error"]["statement"]

@@ -13,13 +13,13 @@ fit an iteration or two.
 *Where the model is the data's* (n = 2 in both; 1.5 s; the root strain gauge with 1 µε of white noise and the
 tip accelerometer with 0.05 m/s²): 10 seeds.  At a true coverage of 95 %, 9 or more of 10 intervals hold the
 truth with probability 0.91 (binomial), as 18 of 20 would with 0.92: ten seeds test the noise's intervals as
-strictly as twenty, at half the cost.  The model-order check (the fit repeated with n = 3) finds no model that
-explains the data better, so the intervals stay the noise's.
+strictly as twenty, at half the cost.  The model-order study (the fit repeated with n = 3 and 4) finds no model
+that explains the data better, so the intervals stay the noise's.
 
 *Where it is not* (n = 4 in the data, n = 2 in the fit; 1.2 s; the gauge alone, 1 µε, high-passed at 1 Hz, as
 on a real arm): the truncation biases EI, the payload and ζ by 2-3 of the noise's standard errors in every seed
 alike, so the noise's intervals miss the truth in most seeds; the residual shows it (not white, above the
-noise), the fit with n = 3 explains the data better and moves the estimates, and that shift, added to the
+noise), the fits with n = 3 and 4 explain the data better and move the estimates, and the largest shift, added to the
 standard errors, makes the stated intervals hold the truth in 18 or more of 20 seeds (the issue's demand).  The
 seeds' spread is the noise's: the white-noise standard error, checked against it.
 
@@ -127,20 +127,24 @@ def test_the_report_says_the_residual_shows_model_error_and_how_far_it_biases_th
         (gauge,) = fit.channels
         assert not gauge["white"]  # the misfit is visible in the residual
         check = fit.record["model_error"]
-        assert check["done"] and check["richer_fits_better"] and check["modes"] == {"fitted": [2], "richer": [3]}
+        assert check["done"] and check["richer_fits_better"] and check["modes"] == {"fitted": [2], "richer": [3, 4]}
         assert check["delta_chi2"] > check["threshold"]
         text = check["statement"]
         assert "noise only" in text and "the residual shows a misfit: strain_V" in text and "not white" in text
-        assert "Consider modes.n = 3" in text and "model error (the truncation's bias, not noise)" in text
+        assert f"Consider modes.n = {check['best_modes'][0]}" in text
+        assert "model error (the truncation's bias, not noise)" in text and "Fitted with modes.n = 3 and 4" in text
         assert "model error:" in "\n".join(fit.summary_lines())
-        for name in TRUTH:
+        for k, name in enumerate(TRUTH):
             p = fit.record["parameters"][name]
-            # the shift with one mode more is the model error, and enters the interval
-            assert p["model_error"] == pytest.approx(abs(p["value_richer_model"] - p["value"]))
+            # the largest shift over the orders (n = 3, 4) is the model error, and enters the interval
+            shifts = [o["values"][k] - p["value"] for o in check["orders"]]
+            assert p["model_error"] == pytest.approx(max(map(abs, shifts)))
+            assert p["value_richer_model"] == pytest.approx(check["orders"][-1]["values"][k])
             assert p["standard_error"] == pytest.approx(np.hypot(p["standard_error_noise"], p["model_error"]))
             assert name in text
     # the model error is of the size of the truncation's bias (the mean error over the seeds): enough to cover it,
-    # not an interval made wide enough to hold anything (n = 3 overshoots n = 4: 1.6-1.8 × on EI and the payload)
+    # not an interval made wide enough to hold anything (n = 3 overshoots n = 4: 1.6-1.8 × on EI and the payload,
+    # and the largest shift is n = 3's)
     for name in TRUTH:
         bias = abs(np.mean([f.values[name] for f in mismatch["fits"]]) - TRUTH[name])
         model = np.median([f.record["parameters"][name]["model_error"] for f in mismatch["fits"]])

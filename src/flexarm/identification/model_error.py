@@ -7,8 +7,8 @@ made richer, as in a convergence study of a discretisation: the experiments fitt
 ``modes.n + 2``, … assumed modes per direction (the per-mode lists extended: a new mode's damping ratio that of
 the highest one, its initial coordinates zero), each order from the previous order's estimate, by Gauss–Newton
 steps with the fit's own Jacobian (the sensitivities of an n-mode and a richer model to EI, the payload, ζ
-differ by second-order terms): a run of the richer model per experiment and step, at most :data:`MAX_STEPS`
-steps per order, not a new fit.  The study goes ``fit.model_error_orders`` orders beyond n at most (default 2)
+differ by second-order terms; a step that does not lower χ² is halved, at most twice): a run of the richer model
+per experiment and step, at most :data:`MAX_STEPS` steps per order, not a new fit.  The study goes ``fit.model_error_orders`` orders beyond n at most (default 2)
 and stops earlier once an order moves no estimate by more than its noise standard error from the order before
 (from the second order on: assumed modes converge unevenly, and one order that does not move proves nothing).
 
@@ -92,13 +92,18 @@ def _refit(problem, J, start, extra: int):
     best_x, steps = start, 0
     for _ in range(MAX_STEPS):
         step, *_ = np.linalg.lstsq(J, -best_w, rcond=1e-12)
-        trial = np.clip(best_x + step, problem.lower, problem.upper)
-        try:
-            res_t, w_t = evaluate(trial)
-        except (ParameterError, RunFailed):
-            break
-        gain = float(best_w @ best_w) - float(w_t @ w_t)
-        if gain <= 0:
+        # the fit's Jacobian is the fitted model's: for a richer model its step can overshoot (the damping ratio's
+        # sensitivity grows with the modes it damps), so a step that does not lower χ² is halved, at most twice
+        for fraction in (1.0, 0.5, 0.25):
+            trial = np.clip(best_x + fraction * step, problem.lower, problem.upper)
+            try:
+                res_t, w_t = evaluate(trial)
+            except (ParameterError, RunFailed):
+                continue
+            gain = float(best_w @ best_w) - float(w_t @ w_t)
+            if gain > 0:
+                break
+        else:
             break
         steps += 1
         best_x, best_res, best_w = trial, res_t, w_t

@@ -233,7 +233,8 @@ def _sections(result, figures: dict) -> list:
         f"{_fmt(rec['cost']['covariance_scale'], 4)}). "
         "The noise's standard error ('noise only') is that of a coloured residual (the long-run covariance: "
         "'widened' is it over the white-noise one); the standard error and the 95 % interval add the model error "
-        "(the shift of the estimate with one assumed mode more, where the data show a model error).",
+        "(the largest shift of the estimate over the fits with more assumed modes, where the data show a model "
+        "error).",
         f"Model error: {rec['model_error']['statement']}"],
         tables=[Table("Estimates (SI units)", ["parameter", "unit", "value", "standard error", "noise only",
                                                "widened", "model error", "95 % interval",
@@ -289,7 +290,7 @@ def _sections(result, figures: dict) -> list:
 def estimates_markdown(result, truth: dict) -> str:
     """A Markdown table of the estimates of ``result`` against a known ``truth`` (parameter -> value): what
     docs/identification.md quotes of a synthetic test (checked there against the test's own fit)."""
-    lines = ["| parameter | truth | estimate | error | standard error of the noise | model error (one mode more) | "
+    lines = ["| parameter | truth | estimate | error | standard error of the noise | model error (more modes) | "
              "error / noise's standard error | 95 % interval, noise only | holds the truth | 95 % interval | "
              "holds the truth |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
