@@ -1,6 +1,7 @@
 """Features of the spec, each fitted for real on a short record: a channel's weight, references read from the
-data and fed to the scenario's controller, the screw friction ``axes.r.friction`` as a fitted parameter, and a
-plant without the arm's sensors refused before any run.
+data and fed to the scenario's controller, the screw friction ``axes.r.friction`` as a fitted parameter (and why its efforts are not replayed open loop:
+the replay of a friction screw's own run converges only with the log rate, and identify warns), and a plant
+without the arm's sensors refused before any run.
 
 Every record is short (0.5-1 s at 500 Hz) and every fit has one or two parameters: each test costs well under
 a second of CPU beside the runs that make its data.
@@ -171,6 +172,76 @@ r = {{ column = "r", unit = "m", noise = 1e-6 }}
     assert fit.record["parameters"]["axes.r.friction"]["identifiable"]
     (encoder,) = fit.channels
     assert encoder["rms_over_noise"] < 1.1
+
+
+def _replayed(mu, drive, step, t_end, folder, tolerance=()):
+    """A servo's move of r (θ, φ held) on ``drive`` and its open-loop replay from its own efforts logged every
+    ``step``: the largest |r replayed − r| and the friction events of both (benchmarks/friction_replay.py)."""
+    from flexarm.parameters import apply_overrides
+    from flexarm.references.efforts import write_effort_table
+
+    truth = load_scenario("base", [f"solver.t_end={t_end!r}", f"solver.output_step={step!r}", f"axes.r.drive={drive}",
+                                   f"axes.r.friction={mu!r}", "reference.r=1.2", "reference.theta=0",
+                                   "reference.phi=0"])
+    result = run(truth)
+    t = np.asarray(result.t)
+    write_effort_table(folder / "efforts.csv", t, {u: np.asarray(result[u]) for u in ("F_c", "T_c_theta", "T_c_phi")},
+                       ("F_c", "T_c_theta", "T_c_phi"))
+    replay = run(apply_overrides(truth, ["controller.type=open-loop", f"feedforward.table={str(folder / 'efforts.csv')!r}",
+                                         "feedforward.interpolation=cubic", f"solver.t_end={t_end + 0.5 * step!r}",
+                                         *tolerance]))
+    return float(np.max(np.abs(np.asarray(replay["r"])[: t.size] - np.asarray(result["r"])))), \
+        len(result.events or []), len(replay.events or [])
+
+
+def test_an_open_loop_replay_of_a_friction_screw_converges_to_its_own_run_with_the_log_rate(tmp_path):
+    # a self-locking screw (μ = 0.3 > tan λ = 0.05) under the servo switches its power flow 44 times in 2 s; its
+    # own efforts replayed open loop from a 2 ms log miss one short branch near a grazing switch and end 9 mm
+    # away (no feedback brings the axis back); the same replay at a tighter tolerance, or from a 0.2 ms log,
+    # makes every switch and is the run to a small fraction of a µm: the replay is right, stick-slip open loop is
+    # that sensitive to the effort between samples (docs/identification.md, "Friction and open-loop replay")
+    coarse, events, events_coarse = _replayed(0.3, "leadscrew_friction", 0.002, 2.0, tmp_path)
+    assert coarse > 1e-3 and events == 44, (coarse, events, events_coarse)
+    tight, _, events_tight = _replayed(0.3, "leadscrew_friction", 0.002, 2.0, tmp_path,
+                                       ("solver.rtol=1e-10", "solver.atol=1e-12"))
+    assert tight < 2e-5 and events_tight == events, (tight, events_tight)
+    fine, events_fine, events_replay = _replayed(0.3, "leadscrew_friction", 0.0002, 2.0, tmp_path)
+    assert fine < 1e-7 and events_fine == events_replay == events, (fine, events_fine, events_replay)
+
+
+def test_identify_warns_of_an_open_loop_replay_on_a_friction_axis(tmp_path):
+    # no run: the warning is the spec's, said before the fit (and in fit.json, the summary and the HTML)
+    from flexarm.identification.experiment import Experiment
+    from flexarm.identification.spec import load_spec
+
+    t = np.arange(0.0, 0.1, 0.002)
+    (tmp_path / "move.csv").write_text("t,r,F_c,T_c_theta,T_c_phi\n" + "\n".join(
+        f"{float(v)!r},1.0,0.0,0.0,0.0" for v in t) + "\n", encoding="utf-8")
+
+    def experiment(drive, input_):
+        efforts = ('efforts = { F_c = { column = "F_c", unit = "N" }, T_c_theta = { column = "T_c_theta", unit = '
+                   '"N*m" }, T_c_phi = { column = "T_c_phi", unit = "N*m" } }' if input_ == "efforts" else "")
+        (tmp_path / "spec.toml").write_text(f"""
+[parameters]
+"axes.r.friction" = {{ bounds = [0.0, 0.5] }}
+[[experiment]]
+name = "move"
+data = "move.csv"
+scenario = "base"
+set = ["axes.r.drive={drive}"]
+input = "{input_}"
+{efforts}
+[experiment.channels]
+r = {{ column = "r", unit = "m", noise = 1e-6 }}
+""", encoding="utf-8")
+        spec = load_spec(tmp_path / "spec.toml")
+        return Experiment(spec.experiments[0], spec.parameters, tmp_path / "work")
+
+    (warning,) = experiment("leadscrew_friction", "efforts").warnings
+    assert "the r axis' drive sticks and slips" in warning and "samples 2 ms apart" in warning
+    assert "input = 'controller'" in warning and "Friction and open-loop replay" in warning
+    assert experiment("leadscrew_friction", "controller").warnings == []  # the servo corrects what it does
+    assert experiment("leadscrew", "efforts").warnings == []  # the report's screw has no stick-slip
 
 
 # --------------------------------------------------------------------------------------------- another plant

@@ -178,6 +178,8 @@ class Experiment:
         self.base = apply_run_settings(self)
         for p in self.parameters:
             current_value(self.base, p)  # the parameter exists in this configuration
+        #: What the report should say of this experiment before any number (sentences).
+        self.warnings = replay_warnings(self)
 
     # ------------------------------------------------------------------ the run
     def _filtered(self, name: str, values) -> np.ndarray:
@@ -300,6 +302,31 @@ def apply_run_settings(experiment):
         return apply_overrides(config, overrides)
     except ParameterError as exc:
         raise ParameterError(f"{where}: {exc}") from None
+
+
+def replay_warnings(experiment) -> list[str]:
+    """Warnings about replaying ``experiment``'s efforts open loop: on an axis whose drive switches mode at its
+    own events (stick and slip of a friction screw, a screw lock with a breakaway force), the replay is
+    sensitive to the effort between the logged samples (docs/identification.md, "Friction and open-loop
+    replay")."""
+    if experiment.spec.input != "efforts":
+        return []
+    from ..drives import make_drive
+    from ..plant import RIGID_AXES
+
+    config = experiment.base
+    axes = [name for k, name in enumerate(RIGID_AXES)
+            if make_drive(name, k, getattr(config.axes, name), config.arm).has_mode]
+    if not axes:
+        return []
+    step = experiment.data.dt if experiment.data.dt is not None else float(np.min(np.diff(experiment.data.t)))
+    return [f"experiment {experiment.spec.name!r}: the {' and '.join(axes)} axis' drive sticks and slips (its mode "
+            f"switches at its own events), and its efforts are replayed open loop from samples {1e3 * step:g} ms "
+            "apart: a switch that the replay makes and the arm did not (or the reverse), near where the friction "
+            "force just touches its limit, moves the axis by a finite amount that no feedback corrects, and the "
+            "effort between samples decides it. A residual above the noise on that axis may be this, not the "
+            "parameters: log the efforts faster, fit a window before the first stick or reversal, or give "
+            "input = 'controller' (docs/identification.md, \"Friction and open-loop replay\")"]
 
 
 def _write_reference_table(path, t, references: dict) -> None:

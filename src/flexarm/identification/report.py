@@ -235,7 +235,7 @@ def _sections(result, figures: dict) -> list:
         "'widened' is it over the white-noise one); the standard error and the 95 % interval add the model error "
         "(the largest shift of the estimate over the fits with more assumed modes, where the data show a model "
         "error).",
-        f"Model error: {rec['model_error']['statement']}"],
+        f"Model error: {rec['model_error']['statement']}", *(f"Warning: {w}" for w in rec.get("warnings", []))],
         tables=[Table("Estimates (SI units)", ["parameter", "unit", "value", "standard error", "noise only",
                                                "widened", "model error", "95 % interval",
                                                "95 % interval, noise only",

@@ -101,6 +101,7 @@ class Identification:
                      f"{self.record['timing']['wall_s']:.3g} s wall")
         lines.append(f"strategy: {self.record['strategy']['kind']}: {self.record['strategy']['reason']}")
         lines.append(f"model error: {self.record['model_error']['statement']}")
+        lines.extend(f"warning: {w}" for w in self.record.get("warnings", []))
         return lines
 
 
@@ -183,6 +184,9 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
     workdir = Path(tempfile.mkdtemp(prefix="flexarm-identify-"))
     try:
         experiments = [Experiment(e, spec.parameters, workdir, initial=initial) for e in spec.experiments]
+        for e in experiments:
+            for w in e.warnings:
+                say(f"warning: {w}")
         mode = _mode(spec.options, len(spec.parameters) * len(experiments))
         with RunBatches(mode, spec.options.jobs, spec.options.scheduler) as runs:
             try:
@@ -270,6 +274,7 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
                                      "Gauss-Newton one",
                            "bandwidth_samples": [float(b) for b in unc.bandwidths]},
             "model_error": model,
+            "warnings": [w for e in experiments for w in e.warnings],
             "cost": {"final": float(outcome.cost), "initial": problem.history[0]["cost"] if problem.history else None,
                      "chi2": unc.chi2, "residuals": int(v.size), "parameters": len(names), "dof": unc.dof,
                      "chi2_reduced": unc.chi2_reduced, "covariance_scale": unc.scale,
