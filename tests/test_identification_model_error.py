@@ -41,7 +41,7 @@ def _study(monkeypatch, estimates, orders, chi2s=None):
         calls.append((extra, np.array(start)))
         problem.runs.runs += 4
         w = np.full(1, np.sqrt(chi2s[extra - 1]))
-        return np.asarray(estimates[extra - 1], dtype=float), [{"strain_V": np.full(10, 1.2e-6)}], w, 2
+        return np.asarray(estimates[extra - 1], dtype=float), [{"strain_V": np.full(10, 1.2e-6)}], w, 2, False
 
     monkeypatch.setattr(model_error, "_refit", refit)
     check = model_order_check(_problem(), X, np.eye(3), np.full(1, 10.0), SE, orders)

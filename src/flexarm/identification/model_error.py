@@ -7,8 +7,9 @@ made richer, as in a convergence study of a discretisation: the experiments fitt
 ``modes.n + 2``, … assumed modes per direction (the per-mode lists extended: a new mode's damping ratio that of
 the highest one, its initial coordinates zero), each order from the previous order's estimate, by Gauss–Newton
 steps with the fit's own Jacobian (the sensitivities of an n-mode and a richer model to EI, the payload, ζ
-differ by second-order terms; a step that does not lower χ² is halved, at most twice): a run of the richer model
-per experiment and step, at most :data:`MAX_STEPS` steps per order, not a new fit.  The study goes ``fit.model_error_orders`` orders beyond n at most (default 2)
+differ by second-order terms; a step that does not lower χ² is halved, at most twice, and where even that does
+not go downhill the richer model's own Jacobian is taken, once): a run of the richer model per experiment and
+step, at most :data:`MAX_STEPS` steps per order, not a new fit.  The study goes ``fit.model_error_orders`` orders beyond n at most (default 2)
 and stops earlier once an order moves no estimate by more than its noise standard error from the order before
 (from the second order on: assumed modes converge unevenly, and one order that does not move proves nothing).
 
@@ -78,7 +79,7 @@ def _richer(config, extra: int):
 
 def _refit(problem, J, start, extra: int):
     """Gauss–Newton steps of the model with ``extra`` modes more from ``start``: (estimate, residuals per
-    experiment, weighted residual vector, steps)."""
+    experiment, weighted residual vector, steps, whether the richer model's own Jacobian was needed)."""
 
     def evaluate(values):
         configs = [_richer(e.config(values), extra) for e in problem.experiments]
@@ -88,12 +89,32 @@ def _refit(problem, J, start, extra: int):
         residuals = [e.residuals(r, c) for e, r, c in zip(problem.experiments, results, configs)]
         return residuals, np.concatenate([e.weighted(res) for e, res in zip(problem.experiments, residuals)])
 
+    def own_jacobian(x, w):
+        """The richer model's Jacobian at ``x`` (forward differences, the fit's steps), or None."""
+        h = problem.steps(x)
+        configs, labels = [], []
+        for j in range(x.size):
+            xj = x.copy()
+            xj[j] += h[j]
+            configs += [_richer(e.config(xj), extra) for e in problem.experiments]
+            labels += [f"experiment {e.name!r} with {extra} mode(s) more, {problem.names[j]} perturbed"
+                       for e in problem.experiments]
+        results = problem.runs.run(configs, parallel=problem.parallel_jacobian, labels=labels, strict=False)
+        if any(r is None for r in results):
+            return None
+        ne = len(problem.experiments)
+        out = np.empty((w.size, x.size))
+        for j in range(x.size):
+            chunk, cfgs = results[j * ne:(j + 1) * ne], configs[j * ne:(j + 1) * ne]
+            wj = np.concatenate([e.weighted(e.residuals(r, c)) for e, r, c in zip(problem.experiments, chunk, cfgs)])
+            out[:, j] = (wj - w) / h[j]
+        return out
+
     best_res, best_w = evaluate(start)
-    best_x, steps = start, 0
-    for _ in range(MAX_STEPS):
-        step, *_ = np.linalg.lstsq(J, -best_w, rcond=1e-12)
-        # the fit's Jacobian is the fitted model's: for a richer model its step can overshoot (the damping ratio's
-        # sensitivity grows with the modes it damps), so a step that does not lower χ² is halved, at most twice
+    best_x, steps, jac, refreshed = np.asarray(start, dtype=float), 0, J, False
+    while steps < MAX_STEPS:
+        step, *_ = np.linalg.lstsq(jac, -best_w, rcond=1e-12)
+        # a step that does not lower χ² is halved, at most twice
         for fraction in (1.0, 0.5, 0.25):
             trial = np.clip(best_x + fraction * step, problem.lower, problem.upper)
             try:
@@ -104,12 +125,23 @@ def _refit(problem, J, start, extra: int):
             if gain > 0:
                 break
         else:
-            break
+            # the fitted model's Jacobian does not point downhill for the richer model (on the 10 s base move the
+            # n = 4 model's from n = 3's estimate, in 4 of 20 seeds): once, the richer model's own Jacobian
+            if refreshed:
+                break
+            refreshed = True
+            try:
+                jac = own_jacobian(best_x, best_w)
+            except (ParameterError, RunFailed):
+                jac = None
+            if jac is None:
+                break
+            continue
         steps += 1
         best_x, best_res, best_w = trial, res_t, w_t
         if gain < 0.01:  # converged: a hundredth of a unit of χ², far below the test's threshold
             break
-    return best_x, best_res, best_w, steps
+    return best_x, best_res, best_w, steps, refreshed
 
 
 def model_order_check(problem, x, J, v, se_noise=None, orders: int = 2) -> dict:
@@ -147,7 +179,7 @@ def model_order_check(problem, x, J, v, se_noise=None, orders: int = 2) -> dict:
     for extra in range(1, int(orders) + 1):
         runs_order = problem.runs.runs
         try:
-            best_x, best_res, best_w, steps = _refit(problem, J, previous, extra)
+            best_x, best_res, best_w, steps, refreshed = _refit(problem, J, previous, extra)
         except (ParameterError, RunFailed) as exc:
             if extra == 1:
                 out["reason"] = f"the richer model could not be run: {exc}"
@@ -162,7 +194,7 @@ def model_order_check(problem, x, J, v, se_noise=None, orders: int = 2) -> dict:
                               "shift": [float(a) for a in best_x - x], "step": [float(a) for a in step],
                               "step_over_se": float(np.max(ratio)), "chi2": chi2_k, "delta_chi2": chi2 - chi2_k,
                               "richer_fits_better": bool(chi2 - chi2_k > threshold), "steps": steps,
-                              "runs": problem.runs.runs - runs_order})
+                              "own_jacobian": refreshed, "runs": problem.runs.runs - runs_order})
         out["modes"]["richer"].append(modes[0] + extra)
         previous, last_res = best_x, best_res
         if extra >= 2 and bool(np.all(np.abs(step) <= se)):
