@@ -3,9 +3,9 @@ study's rules on given refits, and the record made of them.
 
 The coverage of the intervals it gives is measured with runs elsewhere (tests/test_identification_coverage.py,
 a short ring-down; benchmarks/bench_identification.py --coverage, the 10 s base move).  Here: that the model
-error is the *largest* shift over the orders, not the last one (on the 10 s base move with n = 4 in the data,
-n = 3 moves EI away from the truth and n = 4 back: the last shift alone would be too small, the first alone
-too), that the study stops once an order moves no estimate by more than its noise standard error (and not
+error is the *largest* shift over the orders, neither the last nor the first one (with n = 4 in the data, n = 3
+overshoots n = 4 on the suite's short ring-down and goes only part of the way on the 10 s base move: either
+shift alone would be too small in one of them), that the study stops once an order moves no estimate by more than its noise standard error (and not
 after the first order, which proves nothing), what the statement says when it did not converge, and that the
 richer model's overrides extend the per-mode lists.  Milliseconds of CPU.
 """
@@ -49,7 +49,7 @@ def _study(monkeypatch, estimates, orders, chi2s=None):
 
 
 def test_the_model_error_is_the_largest_shift_over_the_orders_not_the_last(monkeypatch):
-    # n = 3 moves EI by -0.4 (away from where n = 4 goes), n = 4 by +0.1 from the fit: the largest is n = 3's
+    # n = 3 moves EI by -0.4 (an overshoot), n = 4 by +0.1 from the fit: the largest is n = 3's, not the last
     estimates = [X + [-0.4, 1e-11, 2e-4], X + [0.1, -1e-11, 5e-5]]
     check, calls = _study(monkeypatch, estimates, orders=2, chi2s=[90.0, 80.0])
     assert [c[0] for c in calls] == [1, 2]

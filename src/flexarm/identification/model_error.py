@@ -18,8 +18,9 @@ The decision is the data's.  The data show a model error when a richer model exp
 a channel's residual is not the noise (not white, or off its level: :func:`~flexarm.identification.noise.
 residual_check`).  Then each estimate of the fitted model is taken to be biased by up to the largest shift
 d = max_k |x_{n+k} − x_n| over the orders studied (the a-posteriori estimate of a truncation's error; the
-largest, not the last, because the estimates need not converge monotonically: on the 10 s base move with n = 4
-in the data, n = 3 moves EI *away* from the truth and n = 4 back to it), and d enters each standard error as a
+largest, not the last, because the estimates need not converge monotonically — on the suite's short ring-down
+with n = 4 in the data n = 3 overshoots n = 4 — and not the first, because one order may go only part of the
+way — on the 10 s base move n = 3 moves EI about half as far as n = 4), and d enters each standard error as a
 model uncertainty added in quadrature (GUM, a type B component): SE = √(SE_noise² + d²), interval x ± t · SE.
 Otherwise (a white residual at the noise, and no better fit with more modes) the shifts are reported and left
 out.  Each test alone misses cases: a richer model need not fit better at once (on the base move with n = 4 in
