@@ -27,6 +27,12 @@ def _block() -> str:
     return text[m.end():text.index(END, m.end())]
 
 
+def _coverage_rows(report: str) -> list:
+    """(parameter, stated intervals holding the truth) of the coverage table: its counts column is "noise only /
+    n + 1's shift / stated of 20", the median half-widths after it."""
+    return re.findall(r"^\| `(arm\.\w+)` \|.*\| \d+ / \d+ / (\d+) of 20 \| [^|]+ \|$", report, flags=re.M)
+
+
 def test_the_recorded_block_is_the_benchmarks_whole_report():
     block = _block()
     assert block.startswith("```\n") and block.endswith("```\n"), "the block is the report in a code fence"
@@ -39,7 +45,7 @@ def test_the_recorded_block_is_the_benchmarks_whole_report():
     assert {f[0] for f in fits} >= {"this process", "2 local worker processes"}, fits
     assert "(2) one Jacobian (3 perturbed runs of the 10 s experiment)" in report
     assert "(3) full-size coverage: 20 seeds of (1)" in report
-    rows = re.findall(r"^\| `(arm\.\w+)` \|.*\| (\d+) of 20 \|$", report, flags=re.M)
+    rows = _coverage_rows(report)
     assert [r[0] for r in rows] == ["arm.EI", "arm.mp", "arm.damping_ratio"], rows
 
 
@@ -50,7 +56,7 @@ def test_the_page_has_no_placeholder_left():
 
 
 def test_the_page_names_the_parameters_whose_recorded_coverage_is_below_90_percent():
-    rows = re.findall(r"^\| `(arm\.\w+)` \|.*\| (\d+) of 20 \|$", _block(), flags=re.M)
+    rows = _coverage_rows(_block())
     below = [name for name, count in rows if int(count) < 18]
     text = DOC.read_text(encoding="utf-8")
     m = re.search(r"Below 90 % in the recorded run:\s+(.*?)\.\s", text, flags=re.S)
