@@ -65,3 +65,16 @@ def test_the_page_names_the_parameters_whose_recorded_coverage_is_below_90_perce
         return
     assert m, "the recorded coverage has parameters below 90 %: the page must name them"
     assert re.findall(r"`(arm\.\w+)`", m.group(1)) == below
+
+
+def test_the_friction_replay_table_is_the_scripts_whole_report():
+    # benchmarks/friction_replay.py --record writes it (docs/identification.md, "Friction and open-loop replay")
+    text = DOC.read_text(encoding="utf-8")
+    begin = ("<!-- begin recorded friction-replay (PYTHONPATH=src python3 benchmarks/friction_replay.py --record) "
+             "-->\n")
+    assert begin in text, "docs/identification.md has no recorded friction-replay block"
+    block = text[text.index(begin) + len(begin):text.index("<!-- end recorded friction-replay -->")]
+    assert re.match(r"friction replay, \d{4}-\d\d-\d\d \d\d:\d\d UTC \(benchmarks/friction_replay.py\)\n", block)
+    rows = re.findall(r"^\| (.+?) \| ([\d.]+) \| ([\d.]+) \| .* \| (\d+) / (\d+) \| .* \| (\d+) \|$", block, flags=re.M)
+    assert len(rows) == 20 and {r[2] for r in rows} == {"2", "1", "0.5", "0.2"}, rows
+    assert re.search(r"^\(\d+ s CPU\)$", block, flags=re.M)
