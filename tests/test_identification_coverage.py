@@ -13,8 +13,8 @@ fit an iteration or two.
 *Where the model is the data's* (n = 2 in both; 1.5 s; the root strain gauge with 1 µε of white noise and the
 tip accelerometer with 0.05 m/s²): 10 seeds.  At a true coverage of 95 %, 9 or more of 10 intervals hold the
 truth with probability 0.91 (binomial), as 18 of 20 would with 0.92: ten seeds test the noise's intervals as
-strictly as twenty, at half the cost.  The model-order study (the fit repeated with n = 3 and 4) finds no model
-that explains the data better, so the intervals stay the noise's.
+strictly as twenty, at half the cost.  The model-order study (here one order: the fit repeated with n = 3)
+finds no model that explains the data better, so the intervals stay the noise's.
 
 *Where it is not* (n = 4 in the data, n = 2 in the fit; 1.2 s; the gauge alone, 1 µε, high-passed at 1 Hz, as
 on a real arm): the truncation biases EI, the payload and ζ by 2-3 of the noise's standard errors in every seed
@@ -40,7 +40,10 @@ TRUTH = {"arm.EI": 1050.0, "arm.mp": 0.085, "arm.damping_ratio": 0.02}
 PARAMETERS = ('"arm.EI" = {{ bounds = [700.0, 1500.0], start = {} }}\n'
               '"arm.mp" = {{ bounds = [0.0, 0.3], start = {} }}\n'
               '"arm.damping_ratio" = {{ bounds = [0.0, 0.1], start = {} }}')
+# where the model is the data's, one order of the model-order study shows that it finds no model error (the
+# default's two orders are the mismatch's, below): the n = 4 refits of ten fits saved
 MATCHED = {"noise": {"strain_V": 1e-6, "accel_V": 0.05}, "seeds": range(10), "t_end": 1.5, "truth_modes": 2,
+           "fit": "\nmodel_error_orders = 1",
            "channels": 'strain_V = { column = "strain_V", unit = "1", noise = 1e-06 }\n'
                        'accel_V = { column = "accel_V", unit = "m/s^2", noise = 0.05 }'}
 MISMATCH = {"noise": {"strain_V": 1e-6}, "seeds": range(20), "t_end": 1.2, "truth_modes": 4,
@@ -52,7 +55,7 @@ def _campaign(folder, case) -> dict:
     truth, result = record_ringdown(folder, HELD + [f"modes.n={case['truth_modes']}"]
                                     + [f"{k}={v!r}" for k, v in TRUTH.items()], {}, seed=0, t_end=case["t_end"])
     # starts = 1: the fits start near their optimum (the global stage is tested in test_identification_landscape)
-    fit_options = 'starts = 1\njacobian = "serial"'
+    fit_options = 'starts = 1\njacobian = "serial"' + case.get("fit", "")
 
     def fit(name, columns, start):
         write_csv(folder / f"{name}.csv", columns)
