@@ -38,13 +38,15 @@ A failure in a trial stage of a step is retried from the last accepted state wit
 last accepted step, with its own kind, unless the step the integrator proposed when its stages began to fail
 was already below the step-collapse threshold: the failure is then a symptom and the reason is
 ``step_collapse`` (the reference and compiled integrators, whose step-size rules differ, fail differently at
-such steps, e.g. ``servo.ki_r = 1e300``).  Any other exception of the model or the controller (ValueError,
+such steps).  Any other exception of the model or the controller (ValueError,
 ZeroDivisionError, LinAlgError) is ``model_failure``; a failure the SciPy solver reports itself is
 ``solver_failure``.
 
 At t = 0, before the integration: the right-hand-side checks at x0, then the events' ``initialize`` (r0
 above r_min, the condition number within its limit, the plant's and controller's own), then a sampled
-controller's first update.
+controller's first update; then, for an explicit method, ``stiff`` if its stability alone would need more than
+a million steps (t_end · ρ / c, ρ the closed loop's fastest eigenvalue at x0, c the method's limit,
+:data:`~flexarm.integration.STABILITY_LIMITS`; :meth:`~flexarm.integration.HybridIntegration.stop_if_stiff`).
 
 After every accepted step [t_a, t_b]:
 

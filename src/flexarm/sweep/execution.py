@@ -130,21 +130,30 @@ class SweepInterrupted(KeyboardInterrupt):
         self.outcome = outcome
 
 
-def batch_size(mean_run_s: float | None, remaining: int, workers: int, task_seconds: float = TASK_SECONDS) -> int:
+#: Largest share of a batch's CPU that an engine's per-task cost (``Engine.task_cost_s``) may take in the last,
+#: smaller batches of a sweep.
+TASK_COST_SHARE = 0.05
+
+
+def batch_size(mean_run_s: float | None, remaining: int, workers: int, task_seconds: float = TASK_SECONDS,
+               task_cost_s: float = 0.0) -> int:
     """Runs per batch: about ``task_seconds`` of work (1 until a run's cost is known), at most
     :data:`MAX_BATCH`, and at most a quarter of the remaining runs per worker so that the last batches are
-    small and the workers finish together.  ``mean_run_s`` is the CPU time of a run (its work, which the
-    load of a shared machine does not inflate the way it inflates wall time)."""
+    small and the workers finish together, but not so small that the engine's CPU cost per task
+    (``task_cost_s``) exceeds :data:`TASK_COST_SHARE` of a batch's work.  ``mean_run_s`` is the CPU time of a
+    run (its work, which the load of a shared machine does not inflate the way it inflates wall time)."""
     if mean_run_s is None:
         return 1
-    size = int(round(task_seconds / max(mean_run_s, 1e-6)))
-    return max(1, min(size, MAX_BATCH, math.ceil(remaining / (4 * max(1, workers)))))
+    mean = max(mean_run_s, 1e-6)
+    size = int(round(task_seconds / mean))
+    tail = max(math.ceil(remaining / (4 * max(1, workers))), math.ceil(task_cost_s / (TASK_COST_SHARE * mean)))
+    return max(1, min(size, MAX_BATCH, tail))
 
 
 def run_sweep(sweep, directory, jobs: int | None = None, save_timeseries: bool = False, retry_failed: bool = False,
               progress: bool = True, stream=None, timeout: float | None = None, scheduler: str | None = None,
               engine: Engine | None = None, batch: int | None = None, figures: bool = True,
-              plan: Plan | None = None, connect_timeout: float = 10.0) -> SweepOutcome:
+              plan: Plan | None = None, connect_timeout: float = 10.0, dashboard: bool = True) -> SweepOutcome:
     """Run every point of ``sweep`` not already finished in ``directory``; write the tables and the dataset.
 
     Parameters
@@ -178,6 +187,9 @@ def run_sweep(sweep, directory, jobs: int | None = None, save_timeseries: bool =
         ``Plan.from_sweep(sweep)`` if the caller has made it already (resolving costs ~1 ms per point).
     connect_timeout : float
         Seconds to wait for a Dask scheduler (its connection, its handshake, its first worker), > 0; default 10.
+    dashboard : bool
+        With ``scheduler="local[:N]"``: serve Dask's dashboard (default, with bokeh installed); False starts the
+        ``LocalCluster`` without it (~0.8 s less CPU).
 
     Returns
     -------
@@ -196,7 +208,7 @@ def run_sweep(sweep, directory, jobs: int | None = None, save_timeseries: bool =
     return execute(plan or Plan.from_sweep(sweep), directory, settings=sweep.metrics, jobs=jobs,
                    save_timeseries=save_timeseries, retry_failed=retry_failed, progress=progress, stream=stream,
                    timeout=timeout, scheduler=scheduler, engine=engine, batch=batch, figures=figures,
-                   connect_timeout=connect_timeout)
+                   connect_timeout=connect_timeout, dashboard=dashboard)
 
 
 def run_configs(pairs, directory, metrics: MetricSettings | None = None, spec: dict | None = None, **options):
@@ -214,7 +226,7 @@ def run_configs(pairs, directory, metrics: MetricSettings | None = None, spec: d
 def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = None, save_timeseries: bool = False,
             retry_failed: bool = False, progress: bool = True, stream=None, timeout: float | None = None,
             scheduler: str | None = None, engine: Engine | None = None, batch: int | None = None,
-            figures: bool = True, connect_timeout: float = 10.0) -> SweepOutcome:
+            figures: bool = True, connect_timeout: float = 10.0, dashboard: bool = True) -> SweepOutcome:
     """Run ``plan`` into ``directory`` (see the module docstring; parameters as :func:`run_sweep`)."""
     from ..progress import Progress
 
@@ -223,7 +235,8 @@ def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = 
         timeout = check_real("timeout", timeout, lo=0.0, lo_open=True, what="wall-time limit of one run, s")
     if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 1):
         raise ParameterError(f"batch = {batch!r} is out of range: must be an integer >= 1 (runs per task)")
-    engine = engine if engine is not None else make_engine(scheduler, jobs, connect_timeout=connect_timeout)
+    engine = engine if engine is not None else make_engine(scheduler, jobs, connect_timeout=connect_timeout,
+                                                           dashboard=dashboard)
     engine.check()  # e.g. no Dask scheduler at the address: said before the folder is made or anything compiled
     created = not directory.exists()
     store = RunStore(directory, model_fingerprint(), settings.to_dict())
@@ -337,7 +350,8 @@ def _dispatch(engine: Engine, plan: Plan, unique: dict, todo: list, store: RunSt
             if pending[0][1]:
                 rids = [pending.popleft()[0]]
             else:
-                size = fixed_batch or batch_size(mean, len(pending), engine.workers, engine.task_seconds)
+                size = fixed_batch or batch_size(mean, len(pending), engine.workers, engine.task_seconds,
+                                                 engine.task_cost_s)
                 rids = []
                 while pending and len(rids) < size and not pending[0][1]:
                     rids.append(pending.popleft()[0])
