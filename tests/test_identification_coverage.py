@@ -13,13 +13,13 @@ fit an iteration or two.
 *Where the model is the data's* (n = 2 in both; 1.5 s; the root strain gauge with 1 µε of white noise and the
 tip accelerometer with 0.05 m/s²): 10 seeds.  At a true coverage of 95 %, 9 or more of 10 intervals hold the
 truth with probability 0.91 (binomial), as 18 of 20 would with 0.92: ten seeds test the noise's intervals as
-strictly as twenty, at half the cost.  The model-order check (the fit repeated with n = 3) finds no model that
-explains the data better, so the intervals stay the noise's.
+strictly as twenty, at half the cost.  The model-order study (here one order: the fit repeated with n = 3)
+finds no model that explains the data better, so the intervals stay the noise's.
 
 *Where it is not* (n = 4 in the data, n = 2 in the fit; 1.2 s; the gauge alone, 1 µε, high-passed at 1 Hz, as
 on a real arm): the truncation biases EI, the payload and ζ by 2-3 of the noise's standard errors in every seed
 alike, so the noise's intervals miss the truth in most seeds; the residual shows it (not white, above the
-noise), the fit with n = 3 explains the data better and moves the estimates, and that shift, added to the
+noise), the fits with n = 3 and 4 explain the data better and move the estimates, and the largest shift, added to the
 standard errors, makes the stated intervals hold the truth in 18 or more of 20 seeds (the issue's demand).  The
 seeds' spread is the noise's: the white-noise standard error, checked against it.
 
@@ -40,7 +40,10 @@ TRUTH = {"arm.EI": 1050.0, "arm.mp": 0.085, "arm.damping_ratio": 0.02}
 PARAMETERS = ('"arm.EI" = {{ bounds = [700.0, 1500.0], start = {} }}\n'
               '"arm.mp" = {{ bounds = [0.0, 0.3], start = {} }}\n'
               '"arm.damping_ratio" = {{ bounds = [0.0, 0.1], start = {} }}')
+# where the model is the data's, one order of the model-order study shows that it finds no model error (the
+# default's two orders are the mismatch's, below): the n = 4 refits of ten fits saved
 MATCHED = {"noise": {"strain_V": 1e-6, "accel_V": 0.05}, "seeds": range(10), "t_end": 1.5, "truth_modes": 2,
+           "fit": "\nmodel_error_orders = 1",
            "channels": 'strain_V = { column = "strain_V", unit = "1", noise = 1e-06 }\n'
                        'accel_V = { column = "accel_V", unit = "m/s^2", noise = 0.05 }'}
 MISMATCH = {"noise": {"strain_V": 1e-6}, "seeds": range(20), "t_end": 1.2, "truth_modes": 4,
@@ -52,7 +55,7 @@ def _campaign(folder, case) -> dict:
     truth, result = record_ringdown(folder, HELD + [f"modes.n={case['truth_modes']}"]
                                     + [f"{k}={v!r}" for k, v in TRUTH.items()], {}, seed=0, t_end=case["t_end"])
     # starts = 1: the fits start near their optimum (the global stage is tested in test_identification_landscape)
-    fit_options = 'starts = 1\njacobian = "serial"'
+    fit_options = 'starts = 1\njacobian = "serial"' + case.get("fit", "")
 
     def fit(name, columns, start):
         write_csv(folder / f"{name}.csv", columns)
@@ -127,20 +130,24 @@ def test_the_report_says_the_residual_shows_model_error_and_how_far_it_biases_th
         (gauge,) = fit.channels
         assert not gauge["white"]  # the misfit is visible in the residual
         check = fit.record["model_error"]
-        assert check["done"] and check["richer_fits_better"] and check["modes"] == {"fitted": [2], "richer": [3]}
+        assert check["done"] and check["richer_fits_better"] and check["modes"] == {"fitted": [2], "richer": [3, 4]}
         assert check["delta_chi2"] > check["threshold"]
         text = check["statement"]
         assert "noise only" in text and "the residual shows a misfit: strain_V" in text and "not white" in text
-        assert "Consider modes.n = 3" in text and "model error (the truncation's bias, not noise)" in text
+        assert f"Consider modes.n = {check['best_modes'][0]}" in text
+        assert "model error (the truncation's bias, not noise)" in text and "Fitted with modes.n = 3 and 4" in text
         assert "model error:" in "\n".join(fit.summary_lines())
-        for name in TRUTH:
+        for k, name in enumerate(TRUTH):
             p = fit.record["parameters"][name]
-            # the shift with one mode more is the model error, and enters the interval
-            assert p["model_error"] == pytest.approx(abs(p["value_richer_model"] - p["value"]))
+            # the largest shift over the orders (n = 3, 4) is the model error, and enters the interval
+            shifts = [o["values"][k] - p["value"] for o in check["orders"]]
+            assert p["model_error"] == pytest.approx(max(map(abs, shifts)))
+            assert p["value_richer_model"] == pytest.approx(check["orders"][-1]["values"][k])
             assert p["standard_error"] == pytest.approx(np.hypot(p["standard_error_noise"], p["model_error"]))
             assert name in text
     # the model error is of the size of the truncation's bias (the mean error over the seeds): enough to cover it,
-    # not an interval made wide enough to hold anything (n = 3 overshoots n = 4: 1.6-1.8 × on EI and the payload)
+    # not an interval made wide enough to hold anything (n = 3 overshoots n = 4: 1.6-1.8 × on EI and the payload,
+    # and the largest shift is n = 3's)
     for name in TRUTH:
         bias = abs(np.mean([f.values[name] for f in mismatch["fits"]]) - TRUTH[name])
         model = np.median([f.record["parameters"][name]["model_error"] for f in mismatch["fits"]])
