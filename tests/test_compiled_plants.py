@@ -116,12 +116,18 @@ def test_a_sampled_run_stops_at_the_condition_limit_where_the_reference_does():
     update): the update is undone and the run stops at the crossing, at the reference path's time."""
     config, (ref, res) = _runs("base", ("controller.sample_time=0.001", "solver.max_condition=60"), 0.25)
     assert res.solver_stats["backend"] == "compiled"
+    _stops_at_the_condition_limit_as(ref, res)
+    assert 0.05 < res.events[-1]["time"] < 0.24
+
+
+def _stops_at_the_condition_limit_as(ref, res):
+    """``res`` stopped at the singular-mass-matrix limit after the same events as ``ref``, each at its time to 1e-9 s,
+    with as many controller updates."""
     assert res.status == ref.status == "failed"
     kinds = [e["kind"] for e in ref.events]
     assert kinds[-1] == "singular_mass_matrix" and [e["kind"] for e in res.events] == kinds
     for a, b in zip(ref.events, res.events):
         assert b["time"] == pytest.approx(a["time"], abs=1e-9), a["kind"]
-    assert 0.05 < res.events[-1]["time"] < 0.24
     assert res.solver_stats["controller_updates"] == ref.solver_stats["controller_updates"]
     assert res.t.size == ref.t.size
     _agree(ref, res, list(ref.metadata["coordinates"]) + ["T_c_theta", "F_c"], 1e-7)
@@ -175,12 +181,7 @@ def test_a_sampled_run_on_verners_pair_stops_at_the_condition_limit_where_the_re
     config, (ref, _) = _runs("base", ("controller.sample_time=0.001", "solver.max_condition=60"), 0.25)
     res = _verner_run("base", ("controller.sample_time=0.001", "solver.max_condition=60"), 0.25)
     assert res.solver_stats["method"] == "Verner76"
-    assert res.status == ref.status == "failed"
-    kinds = [e["kind"] for e in ref.events]
-    assert kinds[-1] == "singular_mass_matrix" and [e["kind"] for e in res.events] == kinds
-    for a, b in zip(ref.events, res.events):
-        assert b["time"] == pytest.approx(a["time"], abs=1e-9), a["kind"]
-    assert res.solver_stats["controller_updates"] == ref.solver_stats["controller_updates"]
+    _stops_at_the_condition_limit_as(ref, res)
     assert res.t.size == ref.t.size
     _agree(ref, res, list(ref.metadata["coordinates"]) + ["T_c_theta", "F_c"], 1e-7)
 
