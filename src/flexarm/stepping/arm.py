@@ -343,8 +343,12 @@ class SimulatedArm:
 
         Parameters
         ----------
-        state, seed, record
-            As :meth:`reset`'s.
+        state : ArmState or array_like, optional
+            As :meth:`reset`'s: None (the configuration's initial state), an :class:`ArmState`, or (q, q̇).
+        seed : int, optional
+            The observation noise's seed, >= 0 (default: unchanged).
+        record : bool
+            Keep the state at every step's end, for :meth:`result`.
 
         Returns
         -------
