@@ -150,14 +150,16 @@ import flexarm.runner, flexarm.scenarios
 c1, w1 = time.process_time(), time.perf_counter()
 res = flexarm.runner.run(flexarm.scenarios.load_scenario("base", sys.argv[1:]))
 c2, w2 = time.process_time(), time.perf_counter()
-from flexarm import compiled
-from flexarm.generated import load_equations
-n = res.metadata["config"]["modes"]["n"]
-k = compiled.kernel_for(load_equations(n))
+from flexarm.compiled import build
+# the kernel the run used (the first this process loaded or built), not another variant: asking for one with
+# other features (kernel_for's default is every feature) would build it, and the row would count two builds
+record = json.loads(build._LOADED[0].with_suffix(".json").read_text()) if build._LOADED else {}
+stats = build.kernel_stats()
 print(json.dumps({"import_cpu": c1 - c0, "import_wall": w1 - w0, "run_cpu": c2 - c1, "run_wall": w2 - w1,
                   "load_s": res.solver_stats["compile_or_load_s"], "backend": res.solver_stats["backend"],
-                  "numba_imported": "numba" in sys.modules, "kernel_load_cpu": k.load_s, "built_cpu": k.built_s,
-                  "record": k.record}))
+                  "numba_imported": "numba" in sys.modules, "kernels_built": stats["built"],
+                  "built_cpu": record.get("build_cpu_s", 0.0) if stats["built"] else 0.0,
+                  "record": record}))
 """
 
 
@@ -295,11 +297,10 @@ def main():
             fresh_process(n, None)  # make sure the usual cache holds it
             w = [fresh_process(n, None) for _ in range(3)]
             med = {k: statistics.median(x[k] for x in w) for k in ("process_cpu", "process_wall", "import_cpu",
-                                                                    "run_cpu", "load_s", "kernel_load_cpu")}
+                                                                    "run_cpu", "load_s")}
             print(f"  n = {n}, WARM cache (median of 3): whole process {med['process_cpu']:.2f} s CPU, "
                   f"{med['process_wall']:.2f} s wall; import {med['import_cpu']:.2f} s CPU, first runner.run "
-                  f"{med['run_cpu']:.2f} s CPU; loading the kernel {med['load_s'] * 1e3:.0f} ms wall "
-                  f"({med['kernel_load_cpu'] * 1e3:.0f} ms CPU in MCJIT); numba imported: "
+                  f"{med['run_cpu']:.2f} s CPU; loading the kernel {med['load_s'] * 1e3:.0f} ms wall; numba imported: "
                   f"{any(x['numba_imported'] for x in w)}")
 
     print("\n(5) mode count, the base run (compiled DOP853); median of "

@@ -107,7 +107,7 @@ def cold_rows(table: Table) -> None:
     warm = bench_speed.fresh_process(2, None)
     table.add("first run, warm cache, n = 2 (kernel loaded)", f"load {warm['load_s'] * 1e3:.0f} ms, "
               f"numba imported: {warm['numba_imported']}", warm["process_cpu"], warm["process_wall"],
-              "loaded, not rebuilt", None, warm["built_cpu"] in (None, 0, 0.0))
+              "loaded, not rebuilt", None, warm["kernels_built"] == 0)
 
 
 def rhs_expected_us(index_ms: float) -> float:
