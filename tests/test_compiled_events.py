@@ -16,12 +16,11 @@ import functools
 import numpy as np
 import pytest
 
-from flexarm.runner import build_controller, build_plant, initial_state, run
+from flexarm.runner import run
 from flexarm.scenarios import load_scenario
-from flexarm.simulator import simulate
 
 pytest.importorskip("numba")
-from flexarm import compiled  # noqa: E402
+from compiled_runs import reference_and_compiled  # noqa: E402
 
 TOL = {"rtol": 1e-10, "atol": 1e-12}
 #: The peak of r is found from the samples on the compiled path (flexarm.compiled.hybrid.AFTER_THE_RUN).
@@ -52,14 +51,7 @@ CASES = {
 def _runs(name):
     scenario, overrides, t_end, _ = CASES[name]
     config = load_scenario(scenario, overrides + [f"solver.t_end={t_end}"])
-    out = []
-    for integrate in (lambda *a, **kw: simulate(*a, method="DOP853", **kw),
-                      lambda *a, **kw: compiled.simulate(*a, step_control="scipy", **kw)):
-        plant = build_plant(config)
-        controller = build_controller(config, plant)
-        q0, qd0 = initial_state(config, plant)
-        out.append(integrate(plant, controller, q0, qd0, t_end=t_end, output_step=0.005, **TOL))
-    return config, out
+    return config, reference_and_compiled(config, t_end=t_end, output_step=0.005, **TOL)
 
 
 @pytest.mark.parametrize("name", sorted(CASES))

@@ -14,12 +14,12 @@ import pytest
 from scipy.linalg import expm
 
 from flexarm.compiled.support import run_path
-from flexarm.runner import build_controller, build_plant, initial_state, run
+from flexarm.runner import build_controller, build_plant, run
 from flexarm.scenarios import list_scenarios, load_scenario
-from flexarm.simulator import simulate
 
 pytest.importorskip("numba")
 from flexarm import compiled  # noqa: E402
+from compiled_runs import reference_and_compiled, run_parts  # noqa: E402
 
 #: Scenarios that run SciPy's solver over the compiled right-hand side, and why (none may take the reference
 #: path): the kernel integrates with its own DOP853 only.
@@ -42,15 +42,8 @@ def test_no_scenario_of_flexarm_list_takes_the_reference_path(name):
 @functools.lru_cache(maxsize=None)
 def _runs(scenario, overrides, t_end):
     config = load_scenario(scenario, list(overrides) + [f"solver.t_end={t_end}"])
-    out = []
-    for integrate in (lambda *a, **kw: simulate(*a, method="DOP853", **kw),
-                      lambda *a, **kw: compiled.simulate(*a, step_control="scipy", **kw)):
-        plant = build_plant(config)
-        controller = build_controller(config, plant)
-        q0, qd0 = initial_state(config, plant)
-        out.append(integrate(plant, controller, q0, qd0, t_end=t_end, output_step=0.01,
-                             max_condition=config.solver.max_condition, **TOL))
-    return config, out
+    return config, reference_and_compiled(config, t_end=t_end, output_step=0.01,
+                                          max_condition=config.solver.max_condition, **TOL)
 
 
 def _agree(ref, res, columns, rel):
@@ -138,11 +131,8 @@ def _verner_run(scenario, overrides, t_end, output_step=0.01, pair="Verner76", t
     """The kernel's run of a sampled controller with ``pair`` (Verner's 7(6); "auto": simulate's default),
     at TOL or the scenario's tolerances (``tolerances="scenario"``)."""
     config = load_scenario(scenario, list(overrides) + [f"solver.t_end={t_end}"])
-    plant = build_plant(config)
-    controller = build_controller(config, plant)
-    q0, qd0 = initial_state(config, plant)
     tol = TOL if tolerances == "TOL" else {"rtol": config.solver.rtol, "atol": config.solver.atol}
-    return compiled.simulate(plant, controller, q0, qd0, t_end=t_end, output_step=output_step,
+    return compiled.simulate(*run_parts(config), t_end=t_end, output_step=output_step,
                              max_condition=config.solver.max_condition, pair=pair, **tol)
 
 
