@@ -83,6 +83,40 @@ def pytest_configure(config):
     os.environ["FLEXARM_CACHE"] = str(folder)
 
 
+# One kernel variant per model in this process: every closed loop the tests run here gets the kernel with all
+# feature groups (flexarm.compiled.build.FEATURES), instead of the lean one the report's loops get in a user's
+# run.  The lean kernel leaves out only code those loops never execute, so both give the same bits
+# (tests/test_compiled_features.py proves it on the base run and tests which runs need the group, with the
+# library's own choice restored by its ``lean_kernels`` fixture); what the lean variant saves is build time, paid
+# here twice per model for nothing.  In one cold run of the whole suite this process-wide choice left out the
+# lean builds of n = 0, 1, 3, 4 and case 1 (53.9 s of CPU of 178.5 s of builds, measured by their records); processes the tests start (the command line) still choose
+# as a user's run does.
+_REQUIRED_FEATURES = None
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _one_kernel_variant():
+    global _REQUIRED_FEATURES
+    try:
+        from flexarm.compiled import build, loop
+    except ImportError:  # pragma: no cover - numba's part of the test extra
+        yield
+        return
+    _REQUIRED_FEATURES = loop.required_features
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(loop, "required_features", lambda *args, **kwargs: build.ALL_FEATURES)
+        yield
+
+
+@pytest.fixture
+def lean_kernels(monkeypatch):
+    """The library's own choice of kernel variant (lean for the report's loops), for the tests of that choice."""
+    from flexarm.compiled import loop
+
+    if _REQUIRED_FEATURES is not None:
+        monkeypatch.setattr(loop, "required_features", _REQUIRED_FEATURES)
+
+
 def locked(value):
     """An axis clamped at ``value`` (prescribed constant)."""
     return {"drive": "prescribed", "motion": {"profile": "constant", "value": value}}

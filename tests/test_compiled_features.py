@@ -63,7 +63,7 @@ def _loop(name, overrides=()):
     return config, plant, build_controller(config, plant)
 
 
-def test_which_runs_need_the_extended_group():
+def test_which_runs_need_the_extended_group(lean_kernels):
     _, plant, controller = _loop("base")
     base = CompiledLoop(plant, controller)
     assert base._features([_layout.EVENT_LINEAR, _layout.EVENT_CONDITION]) == frozenset()
@@ -77,11 +77,12 @@ def test_which_runs_need_the_extended_group():
         "extended"}
 
 
-def test_the_base_run_gets_the_lean_kernel_and_the_same_bits_as_the_full_one(monkeypatch):
+def test_the_base_run_gets_the_lean_kernel_and_the_same_bits_as_the_full_one(lean_kernels, monkeypatch):
     config, plant, controller = _loop("base", ["solver.t_end=0.5"])
     q0, qd0 = initial_state(config, plant)
     s = config.solver
     args = dict(t_end=s.t_end, output_step=s.output_step, rtol=s.rtol, atol=s.atol)
+    assert CompiledLoop(plant, controller).kernel.features == frozenset()  # the library's choice for this loop
     lean = compiled.simulate(plant, controller, q0, qd0, **args)
     monkeypatch.setattr(CompiledLoop, "_features", lambda self, codes=(): build.ALL_FEATURES)
     full = compiled.simulate(plant, controller, q0, qd0, **args)
