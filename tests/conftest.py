@@ -88,9 +88,9 @@ def pytest_configure(config):
 # run.  The lean kernel leaves out only code those loops never execute, so both give the same bits
 # (tests/test_compiled_features.py proves it on the base run and tests which runs need the group, with the
 # library's own choice restored by its ``lean_kernels`` fixture); what the lean variant saves is build time, paid
-# here twice per model for nothing.  In one cold run of the whole suite this process-wide choice left out the
-# lean builds of n = 0, 1, 3, 4 and case 1 (53.9 s of CPU of 178.5 s of builds, measured by their records); processes the tests start (the command line) still choose
-# as a user's run does.
+# here twice per model for nothing.  It leaves out the lean builds of n = 0, 1, 3, 4 and case 1, 53.9 s of CPU
+# of the 178.5 s of kernel builds in one cold run of the whole suite (their records).  Processes the tests start
+# (the command line) still choose as a user's run does.
 _REQUIRED_FEATURES = None
 
 
