@@ -83,7 +83,9 @@ def test_report_terms_do_work_on_the_free_system(make_config):
     for config in (plain, report):
         plant = FlexibleArm.from_config(config)
         q0, qd0 = initial_state(config, plant)
-        res = simulate(plant, ZeroInput(), q0, qd0, t_end=0.5, output_step=0.01, method="DOP853",
+        # 0.25 s: the load does work as soon as the arm moves (the report run's drift, 2.6e-5 here, is ten orders
+        # above the plain run's rounding-level one); energy over a longer free swing is the test above's
+        res = simulate(plant, ZeroInput(), q0, qd0, t_end=0.25, output_step=0.01, method="DOP853",
                        rtol=1e-11, atol=1e-13)
         drifts.append(_drift(res["energy_total"]))
     assert drifts[0] < 1e-7
