@@ -14,6 +14,8 @@ import ast
 import functools
 from pathlib import Path
 
+from source_trees import tree
+
 SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = "flexarm"
 
@@ -28,10 +30,10 @@ def _modules() -> dict[str, Path]:
     return out
 
 
-@functools.lru_cache(maxsize=None)
 def _tree(path: Path) -> ast.Module:
-    """Each module's AST, parsed once (the generated equations are megabytes of source)."""
-    return ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    """Each module's AST, parsed once per process (the generated equations are megabytes of source), shared with
+    tests/test_layers.py."""
+    return tree(path)
 
 
 def _imports(module: str, path: Path):

@@ -20,6 +20,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from source_trees import tree
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = "flexarm"
@@ -47,10 +48,9 @@ def _resolve(name: str, known: dict[str, Path]) -> str | None:
 
 def imports_of(module: str, path: Path, known: dict[str, Path]) -> set[str]:
     """The package's modules that ``module`` imports anywhere in its body."""
-    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
     is_package = path.name == "__init__.py"
     out = set()
-    for node in ast.walk(tree):
+    for node in ast.walk(tree(path)):
         if isinstance(node, ast.Import):
             for alias in node.names:
                 if alias.name.split(".")[0] == PACKAGE:
@@ -257,7 +257,7 @@ def test_plants_and_drives_are_asked_not_switched_on():
     Plant protocol (and its configuration through ``config.plant_settings``), a drive through its class."""
     found = []
     for module, path in modules().items():
-        for what, line, text in _switches(ast.parse(path.read_text(encoding="utf-8"))):
+        for what, line, text in _switches(tree(path)):
             if what == "plant" and module in PLANT_REGISTRIES:
                 continue
             if what == "drive" and module.startswith(("flexarm.drives", "flexarm.parameters")):
