@@ -83,38 +83,39 @@ def pytest_configure(config):
     os.environ["FLEXARM_CACHE"] = str(folder)
 
 
-# One kernel variant per model in this process: every closed loop the tests run here gets the kernel with all
-# feature groups (flexarm.compiled.build.FEATURES), instead of the lean one the report's loops get in a user's
-# run.  The lean kernel leaves out only code those loops never execute, so both give the same bits
-# (tests/test_compiled_features.py proves it on the base run and tests which runs need the group, with the
-# library's own choice restored by its ``lean_kernels`` fixture); what the lean variant saves is build time, paid
-# here twice per model for nothing.  It leaves out the lean builds of n = 0, 1, 3, 4 and case 1, 53.9 s of CPU
-# of the 178.5 s of kernel builds in one cold run of the whole suite (their records).  Processes the tests start
-# (the command line) still choose as a user's run does.
-_REQUIRED_FEATURES = None
+# One kernel variant of the models only the tests' own process runs: its closed loops of the n = 1, 3, 4 and
+# case-1 equations get the kernel with every feature group (flexarm.compiled.build.FEATURES) even where the
+# library would choose the lean one (the report's loops, a user's run).  The lean kernel leaves out only code
+# those loops never execute, so both give the same bits (tests/test_compiled_features.py proves it on the base
+# run); the suite builds the full kernels of these models for its force-element, sensor and stop tests anyway,
+# and their lean builds took 44.7 s of CPU of the 178.5 s of kernel builds in one cold run of the whole suite
+# (the reproduce study's n = 1, 3 and case-1 runs, the convergence study's n = 4; their records).  n = 0, n = 2
+# and the two-mass model keep the library's choice: the commands the tests start in processes of their own
+# (`flexarm run rigid`, `flexarm run base`, the fuzzed command lines) run lean loops of those models, so their
+# lean kernels are built in any case, and a kernel those processes need is then built here first (outside their
+# time limits) as before.
+def _one_variant(equations) -> bool:
+    """Whether the suite's process runs the every-feature kernel of ``equations`` for every loop."""
+    return getattr(equations, "CASE", 2) == 1 or getattr(equations, "N_MODES", None) in (1, 3, 4)
 
 
 @pytest.fixture(scope="session", autouse=True)
 def _one_kernel_variant():
-    global _REQUIRED_FEATURES
     try:
         from flexarm.compiled import build, loop
-    except ImportError:  # pragma: no cover - numba's part of the test extra
+    except ImportError:  # pragma: no cover - numba is part of the test extra
         yield
         return
-    _REQUIRED_FEATURES = loop.required_features
+    library_choice = loop.CompiledLoop._features
+
+    def features(self, event_codes=()):
+        if _one_variant(self.plant.kernel_equations):
+            return build.ALL_FEATURES
+        return library_choice(self, event_codes)
+
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(loop, "required_features", lambda *args, **kwargs: build.ALL_FEATURES)
+        patch.setattr(loop.CompiledLoop, "_features", features)
         yield
-
-
-@pytest.fixture
-def lean_kernels(monkeypatch):
-    """The library's own choice of kernel variant (lean for the report's loops), for the tests of that choice."""
-    from flexarm.compiled import loop
-
-    if _REQUIRED_FEATURES is not None:
-        monkeypatch.setattr(loop, "required_features", _REQUIRED_FEATURES)
 
 
 def locked(value):

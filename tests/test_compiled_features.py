@@ -63,7 +63,7 @@ def _loop(name, overrides=()):
     return config, plant, build_controller(config, plant)
 
 
-def test_which_runs_need_the_extended_group(lean_kernels):
+def test_which_runs_need_the_extended_group():
     _, plant, controller = _loop("base")
     base = CompiledLoop(plant, controller)
     assert base._features([_layout.EVENT_LINEAR, _layout.EVENT_CONDITION]) == frozenset()
@@ -77,7 +77,7 @@ def test_which_runs_need_the_extended_group(lean_kernels):
         "extended"}
 
 
-def test_the_base_run_gets_the_lean_kernel_and_the_same_bits_as_the_full_one(lean_kernels, monkeypatch):
+def test_the_base_run_gets_the_lean_kernel_and_the_same_bits_as_the_full_one(monkeypatch):
     config, plant, controller = _loop("base", ["solver.t_end=0.5"])
     q0, qd0 = initial_state(config, plant)
     s = config.solver
