@@ -209,6 +209,7 @@ class SimulatedArm:
         self.run = None
         self._record = None
         self._start_signs: dict = {}  # the witnesses' signs at a start, by (q, q̇) (SteppedCompiled.prime)
+        self._fresh = self._fresh_holders()  # the discrete state of a new arm, that restart() gives back
         self.restart()
 
     # ------------------------------------------------------------------ construction
@@ -372,6 +373,7 @@ class SimulatedArm:
                 raise ParameterError(f"state = {format_value(state)} is invalid: must be an ArmState or (q, q̇) as "
                                      f"{2 * self.dof} finite numbers (m, rad; m/s, rad/s)")
             x0[: 2 * self.dof] = qqd
+        self._restore_fresh()
         self.run = self._new_run(x0)
         self.steps = 0
         self._largest = (0.0, 0.0)
@@ -707,6 +709,36 @@ class SimulatedArm:
                 unique.append(obj)
         return unique
 
+    def _fresh_holders(self) -> tuple:
+        """The holders' attributes now (a new arm's), to restore at each :meth:`restart`: (holders, the values kept
+        by reference: numbers, strings, tuples of them, frozen dataclasses, the arm's structure (plant, loop, the
+        holders themselves); the others (mode records, contacts, arrays), deep-copied together), so that a restore
+        costs a few µs, not a deep copy of the parameters."""
+        holders = self._holders()
+        memo = self._memo(holders)
+        kept, copied = [], []
+        for h in holders:
+            k, c = {}, {}
+            for key, value in vars(h).items():
+                (k if _immutable(value, memo) else c)[key] = value
+            kept.append(k)
+            copied.append(c)
+        return tuple(holders), tuple(kept), copy.deepcopy(copied, dict(memo))
+
+    def _restore_fresh(self) -> None:
+        """Give the holders (drives, force elements, event sources, events) a new arm's discrete state: a friction
+        screw's branch, a stick-slip screw's lock and direction, an end stop's contact or rest and the values its
+        records start from.  The events' ``initialize`` at a start resets what each of them knows of; this restores
+        everything (tests/test_stepping_reset.py compares a reset arm with a new one, attribute by attribute)."""
+        holders, kept, copied = self._fresh
+        if any(copied):
+            copied = copy.deepcopy(copied, dict(self._memo(holders)))  # (one memo: objects shared stay shared)
+        for h, k, c in zip(holders, kept, copied):
+            state = vars(h)
+            state.clear()
+            state.update(k)
+            state.update(c)
+
     def _memo(self, holders) -> dict:
         memo = {id(o): o for o in (self.plant, self.controller, self.loop, self.run, *holders)}
         for name in ("model", "modes", "arm", "eom", "options", "axes"):
@@ -774,6 +806,20 @@ def observation_sensors(configured: SensorSettings, sensors) -> SensorSettings:
     if unknown:
         raise ParameterError(f"sensors keys {unknown} are unknown: must be among {', '.join(sorted(known))}")
     return replace(configured, **sensors)
+
+
+_SCALARS = (bool, int, float, complex, str, bytes, type(None), np.integer, np.floating, np.bool_)
+
+
+def _immutable(value, shared: dict) -> bool:
+    """Whether ``value`` can be restored by reference: a number, string or None, a tuple or frozenset of such, a
+    frozen dataclass, or one of the ``shared`` objects (the arm's structure)."""
+    if isinstance(value, _SCALARS) or id(value) in shared:
+        return True
+    if isinstance(value, (tuple, frozenset)):
+        return all(_immutable(v, shared) for v in value)
+    params = getattr(type(value), "__dataclass_params__", None)
+    return params is not None and params.frozen
 
 
 def _numeric(value) -> bool:
