@@ -399,18 +399,7 @@ class ArmEnv(_gym().Env):
             arm.run.hold(self._held) if arm.running else None
         self._k = 0
         self._records = len(arm.records)
-        self._fast = self._fast_step()
-        if self._fast is not None:
-            fast = self._fast
-            fast[1][0, :] = self._held if self.action_mode == "residual" else 0.0
-            L = arm.sensors.linear_outputs()
-            yout = fast[3].yout[0]
-            d = arm.dof
-            select = [(int(j), float(c)) for j, c in zip(self._select, self._obs_scale)]
-            self._fast_obs = (L, d, arm.tip.L1, arm.config.solver.max_relative_deflection, yout,
-                              arm.sensors.noisy or arm.sensors.quantized,
-                              self.goal.tolist() if self.observe_goal else [], select,
-                              yout[1 : 1 + 2 * d])  # (a view: the end state the kernel writes)
+        self._fast = self._fast_plan(self._fast_step())
         obs = self._observation()
         return obs, {"t": 0.0, "tip_error": self._tip_error(), "goal": goal.copy(), "payload": payload, "EI": EI}
 
@@ -450,12 +439,13 @@ class ArmEnv(_gym().Env):
         flexarm.errors.ParameterError
             For an action of another shape, not real or not finite.
         """
-        fast = self._fast
-        if fast is not None and self._arm_now._status == "running" and self._arm_now.run.resumable:
-            if type(action) is np.ndarray and action.shape == (3,) and action.dtype.kind == "f":
+        plan = self._fast
+        if plan is not None and type(action) is np.ndarray and action.shape == (3,) and action.dtype.kind == "f":
+            arm = plan[6]
+            if arm._status == "running" and arm.run.resumable:
                 a0, a1, a2 = action.tolist()  # the common case in scalars (a few numpy calls cost as much)
                 if math.isfinite(a0 + a1 + a2):
-                    out = self._step_fast(_clip(a0), _clip(a1), _clip(a2), fast)
+                    out = self._step_fast(a0, a1, a2, plan)
                     if out is not None:
                         return out
         a = self._check_action(action)
@@ -494,19 +484,44 @@ class ArmEnv(_gym().Env):
         truncated = self._k >= self.max_steps and not terminated
         return obs, reward, terminated, truncated, info
 
-    def _step_fast(self, a0: float, a1: float, a2: float, fast):
-        """:meth:`step` of the action (a0, a1, a2) (clipped) by the fast step (:meth:`_fast_step`); None when the
-        kernel did not reach the step's end (the loop put back: :meth:`step` takes the step through the arm)."""
+    def _fast_plan(self, fast):
+        """Everything :meth:`_step_fast` reads, in one tuple made at each reset (a step unpacks it into locals: an
+        attribute or item lookup per value costs as much as the arithmetic), or None without a fast step
+        (:meth:`_fast_step`)."""
+        if fast is None:
+            return None
         call, values, t_end, batch, arm = fast
+        values[0, :] = self._held if self.action_mode == "residual" else 0.0
+        d = arm.dof
+        yout = batch.yout[0]
+        L = arm.sensors.linear_outputs()
         s0, s1, s2 = self._scale3
-        off = 3 if self.action_mode == "residual" else 0
-        values[0, off] = a0 * s0
-        values[0, off + 1] = a1 * s1
-        values[0, off + 2] = a2 * s2
+        w0, w1, w2 = self._w3
+        g0, g1, g2 = self._tip_goal
+        select = tuple((int(j), float(c)) for j, c in zip(self._select, self._obs_scale))
+        return (call, memoryview(values).cast("B").cast("d"), 3 if self.action_mode == "residual" else 0,
+                memoryview(t_end).cast("B").cast("d"), memoryview(batch.codes).cast("B").cast("q"), batch, arm,
+                L.dot, yout[1 : 1 + 2 * d], yout, d, arm.tip.L1, arm.config.solver.max_relative_deflection,
+                arm.sensors.noisy or arm.sensors.quantized, self.goal.tolist() if self.observe_goal else [], select,
+                self.dt, s0, s1, s2, w0, w1, w2, g0, g1, g2, self.max_steps)
+
+    def _step_fast(self, a0: float, a1: float, a2: float, plan):
+        """:meth:`step` of the action (a0, a1, a2) by the fast step (:meth:`_fast_step`, its :meth:`_fast_plan`);
+        None when the kernel did not reach the step's end (the loop put back: :meth:`step` takes the step through
+        the arm).  The arithmetic of :meth:`_measure` and of the step through the arm, bit for bit
+        (tests/test_envs.py)."""
+        (call, values, off, t_end, codes, batch, arm, Ldot, x, yout, d, L1, max_rel, corrupted, goal, select, dt,
+         s0, s1, s2, w0, w1, w2, g0, g1, g2, max_steps) = plan
+        a0 = -1.0 if a0 < -1.0 else (1.0 if a0 > 1.0 else a0)  # (clipped to [-1, 1] as np.minimum(np.maximum))
+        a1 = -1.0 if a1 < -1.0 else (1.0 if a1 > 1.0 else a1)
+        a2 = -1.0 if a2 < -1.0 else (1.0 if a2 > 1.0 else a2)
+        values[off] = a0 * s0
+        values[off + 1] = a1 * s1
+        values[off + 2] = a2 * s2
         k = self._k + 1
-        t_end[0] = k * self.dt  # times k·dt: no drift, the same in the vector env
+        t_end[0] = k * dt  # times k·dt: no drift, the same in the vector env
         call()
-        if batch.codes[0] != _FINISHED:  # an event, a stop or a failure: put back, step through the arm
+        if codes[0] != _FINISHED:  # an event, a stop or a failure: put back, step through the arm
             batch.put_back(0)
             self._sync()
             # the arm's driver takes the step from this start: not resumed again (the same step the kernel just
@@ -515,16 +530,14 @@ class ArmEnv(_gym().Env):
             return None
         self._stale = True
         self._k = k
-        L, d, L1, max_rel, yout, corrupted, goal, select, x = self._fast_obs
-        V, W, Vd, Wd, g1, g2, h1, h2 = (L @ x).tolist()
+        V, W, Vd, Wd, e1, e2, f1, f2 = Ldot(x).tolist()
         ys = yout.tolist()  # t, then the state (Python floats: scalar arithmetic on NumPy's costs several times more)
         t, r, th, ph = ys[0], ys[1], ys[2], ys[3]
         rd = ys[1 + d]
         r2, r3 = r * r, r**3  # (the arithmetic of _measure, bit for bit)
-        y = [r, th, ph, rd, ys[2 + d], ys[3 + d], g1 / r2, g2 / r2, h1 / r2 - 2 * g1 * rd / r3,
-             h2 / r2 - 2 * g2 * rd / r3]
+        y = [r, th, ph, rd, ys[2 + d], ys[3 + d], e1 / r2, e2 / r2, f1 / r2 - 2 * e1 * rd / r3,
+             f2 / r2 - 2 * e2 * rd / r3]
         ratio = math.hypot(V, W) / r
-        arm = self._arm_now
         info = {"t": t}
         if ratio > arm._largest[0]:
             arm._largest = (ratio, t)
@@ -544,19 +557,17 @@ class ArmEnv(_gym().Env):
             obs = np.nan_to_num(np.array(obs), nan=0.0, posinf=1e6, neginf=-1e6).tolist()
         ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph)
         xr = L1 + r
-        g = self._tip_goal
-        e = math.sqrt((xr * (ct * cp) + V * (-st * cp) + W * sp - g[0]) ** 2 + (xr * st + V * ct - g[1]) ** 2
-                      + (xr * (-ct * sp) + V * (st * sp) + W * cp - g[2]) ** 2)
+        e = math.sqrt((xr * (ct * cp) + V * (-st * cp) + W * sp - g0) ** 2 + (xr * st + V * ct - g1) ** 2
+                      + (xr * (-ct * sp) + V * (st * sp) + W * cp - g2) ** 2)
         if not math.isfinite(e):
             e = 1e3
         vib = math.hypot(Vd, Wd)
-        w = self._w3
-        cost = w[0] * e / TIP_SCALE + w[1] * vib / VIBRATION_SCALE + w[2] * ((a0 * a0 + a1 * a1 + a2 * a2) / 3.0)
-        reward = -self.dt * cost
+        reward = -dt * (w0 * e / TIP_SCALE + w1 * vib / VIBRATION_SCALE + w2 * ((a0 * a0 + a1 * a1 + a2 * a2) / 3.0))
         if not math.isfinite(reward):
-            reward = -self.dt * 1e3
-        info["tip_error"], info["vibration"] = e, vib
-        return (np.array(obs, dtype=np.float32), reward, terminated, k >= self.max_steps and not terminated, info)
+            reward = -dt * 1e3
+        info["tip_error"] = e
+        info["vibration"] = vib
+        return np.array(obs, dtype=np.float32), reward, terminated, k >= max_steps and not terminated, info
 
     def _measure(self):
         """(observation, tip error m, deflection speed m/s) now: with the arm's outputs linear in the state
@@ -571,7 +582,7 @@ class ArmEnv(_gym().Env):
         if L is None or self._needs_qdd or not arm.running:  # (the state a run stopped at may not evaluate)
             Vd, Wd = arm.tip.deflection(x[d : 2 * d])  # the deflections are linear in q: their rates, from q̇
             return self._observation(), self._tip_error(), math.hypot(Vd, Wd)
-        V, W, Vd, Wd, s1, s2, d1, d2 = (L @ x[: 2 * d]).tolist()
+        V, W, Vd, Wd, s1, s2, d1, d2 = L.dot(x[: 2 * d]).tolist()  # (as _step_fast)
         r, th, ph = x[:3].tolist()
         rd, thd, phd = x[d : d + 3].tolist()
         r2, r3 = r * r, r**3
