@@ -48,7 +48,7 @@ from ..simulator import ClosedLoop, _build_result, run_events
 from ..tip import add_tip_columns
 from ..validity import DIVERGED
 from .held import held_input_controller
-from .integration import SteppedScipy, stepped_compiled
+from .integration import KernelConditionWitness, SteppedScipy, stepped_compiled
 from .observation import Observation, SensorSuite
 
 __all__ = ["SimulatedArm", "ArmState", "INPUT_MODES"]
@@ -237,6 +237,7 @@ class SimulatedArm:
         if self.kernel_loop:
             from ..compiled import CompiledLoop
             from ..compiled.hybrid import AFTER_THE_RUN
+            from ..compiled.packing import kernel_event
 
             # a sampled controller's updates at the instants here, in Python (kernel_updates=False), not in the
             # kernel: the kernel would run on through the instants past the caller's time (issue 23)
@@ -244,6 +245,11 @@ class SimulatedArm:
             events = [e for e in run_events(loop, nx, **limits, extra=()) if type(e) not in AFTER_THE_RUN]
             loop.set_events(events)
             k = loop.kernel
+            # the condition limits' witnesses evaluated by the kernel in the stepped run (KernelConditionWitness):
+            # loops without discrete modes, whose evaluation changes nothing in the drives
+            self._witnesses = [] if (loop._mode_axes or loop._friction or loop._modal_events) else [
+                (i, KernelConditionWitness(events[i], loop, form[2][0])) for i, form in enumerate(map(kernel_event, events))
+                if form is not None and form[0] == k.EVENT_CONDITION]
             loop.CF[k.CF_RTOL], loop.CF[k.CF_ATOL], loop.CF[k.CF_MAX_STEP] = s.rtol, s.atol, s.max_step
             if self.fixed_step is not None:  # every step accepted (its error estimate ~0 against atol), h capped
                 # (a cap a little above the step: a control step of m fixed steps takes m, not m and a sliver
@@ -271,7 +277,7 @@ class SimulatedArm:
         common = dict(t_end=self.horizon, grid=np.zeros(1), events=self.events, progress=None,
                       min_step=s.min_step_ratio * self.horizon, max_wall_time=np.inf, first_step=first)
         if self.kernel_loop:
-            return stepped_compiled()(self.loop, x0, held=self.held_indices, **common)
+            return stepped_compiled()(self.loop, x0, held=self.held_indices, witnesses=self._witnesses, **common)
         return SteppedScipy(self.loop, x0, held=self.held_indices, method=s.method,
                             options={"rtol": s.rtol, "atol": s.atol, "max_step": s.max_step}, **common)
 

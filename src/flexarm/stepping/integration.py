@@ -21,22 +21,103 @@ step past it.
 from __future__ import annotations
 
 import copy
+import math
 
 import numpy as np
 
 from ..compiled import _layout
 from ..events import StateEvent
 from ..integration import GRID_TOL, MODEL_FAILURES, ScipyIntegration
+from ..plant import condition_number
 
 _W_T, _W_H, _W_H_STEP = _layout.W_T, _layout.W_H, _layout.W_H_STEP
 _IW_STEPS, _IW_SMALL, _IW_FILLED = _layout.IW_STEPS, _layout.IW_SMALL, _layout.IW_FILLED
 _IW_K_NEXT = _layout.IW_K_NEXT
 _ADV_FINISHED = _layout.ADV_FINISHED
 
-__all__ = ["Stepped", "SteppedScipy", "stepped_compiled"]
+__all__ = ["Stepped", "SteppedScipy", "stepped_compiled", "KernelConditionWitness"]
 
 #: Starts whose witness signs an arm keeps (:meth:`SteppedCompiled.prime`): the configuration's and a few more.
 START_SIGNS_KEPT = 16
+
+
+class KernelConditionWitness:
+    """The condition limit's witness (:class:`flexarm.validity.checks.ConditionLimit`, the kernel's EVENT_CONDITION)
+    evaluated from one evaluation of the compiled right-hand side: the event itself in everything else.
+
+    The Python witness builds the free block of the mass matrix from the plant's mass matrix, the drives' equations
+    and the controller's inputs (about 130-200 µs); the kernel's evaluation at (t, x) leaves that block's pieces in
+    its work array (M, the free coordinates, the drives' added inertias: the same numbers, bit for bit), and the
+    block's condition number is then the one the Python witness computes (:func:`flexarm.plant.condition_number`),
+    so the witness is the same float (tests/test_stepping.py compares them along episodes that end at a
+    near-singular mass matrix) at about a third of the cost; Brent's method asks for it about five times where
+    such an episode ends.  The kernel evaluates on copies of its work arrays: the integration's are left as they
+    were.  Where the kernel's evaluation fails (a matrix it cannot factor, a non-finite state) the event's own
+    witness answers.  For loops without discrete modes only (no drive modes, no friction screw, no modal event):
+    there the evaluation has no side effect on the drives.
+
+    Parameters
+    ----------
+    event : StateEvent
+        The condition limit (its kernel form EVENT_CONDITION, ``log_limit`` its float).
+    loop : flexarm.compiled.CompiledLoop
+    log_limit : float
+        log(solver.max_condition), the kernel form's float.
+    """
+
+    def __init__(self, event, loop, log_limit: float):
+        self.event = event
+        self.log_limit = float(log_limit)
+        self._loop = loop
+        self._tables = None  # (the loop's W it was made for, scratch W, scratch IW, the call's arguments, slots)
+        self._buf = np.zeros(2 * loop.nx)
+        self._free: tuple = (None, None, None)  # (its bytes, the block's index, the coordinates) of the free set
+
+    def __getattr__(self, name):
+        if name == "event":  # (not set yet: an instance being copied)
+            raise AttributeError(name)
+        return getattr(self.event, name)
+
+    def _scratch(self):
+        """The kernel call on copies of the loop's work arrays (made again if the loop's tables were rebuilt)."""
+        loop = self._loop
+        if self._tables is None or self._tables[0] is not loop.W:
+            k = loop.kernel
+            W, IW = loop.W.copy(), loop.IW.copy()
+            sp = loop._spare_ptr
+            args = (k.MODE_RHS, W.ctypes.data, IW.ctypes.data, loop._args[2], loop._args[3], sp, sp, 0,
+                    self._buf.ctypes.data)
+            CI = loop.CI
+            slots = (int(CI[k.CI_I_FREE]), int(CI[k.CI_W_M]), int(CI[k.CI_W_ADDED]))
+            self._tables = (loop.W, W, IW, (k.kernel, args, k.rhs_address), slots)
+        return self._tables
+
+    def witness(self, t, x) -> float:
+        """The event's witness at (t, x): log(max_condition) - log κ₁ of the free block (as the event's)."""
+        loop = self._loop
+        source, W, IW, (fn, args, rhs), (o_free, om, oad) = self._scratch()
+        W[:] = source
+        IW[:] = loop.IW
+        nx = loop.nx
+        self._buf[:nx] = x
+        if fn(*args, float(t), 1, rhs) != _layout.RHS_OK:
+            return self.event.witness(t, x)
+        CI, d = loop.CI, loop.dof
+        nf = int(CI[_layout.CI_NFREE])
+        free = CI[o_free : o_free + nf]
+        key = free.tobytes()
+        if key != self._free[0]:  # the free coordinates (the drives' partition: fixed without discrete modes)
+            self._free = (key, np.ix_(free, free), free.tolist())
+        _, block, coordinates = self._free
+        M_ff = W[om : om + d * d].reshape(d, d)[block]
+        for j, fj in enumerate(coordinates):  # the drives' positive added inertias (FlexibleArm.free_mass_block)
+            added = W[oad + fj]
+            if added > 0:
+                M_ff[j, j] += added
+        if not math.isfinite(M_ff.sum()):
+            return self.event.witness(t, x)
+        kappa = condition_number(M_ff)
+        return self.log_limit - math.log(kappa if math.isfinite(kappa) else 1e300)
 
 
 class Stepped:
@@ -177,7 +258,7 @@ def stepped_compiled():
             (tests/test_stepping.py compares them bit for bit).
             """
 
-            def __init__(self, loop, x0, *, held, **kwargs):
+            def __init__(self, loop, x0, *, held, witnesses=(), **kwargs):
                 from ..compiled.resume import Resume
 
                 super().__init__(loop, x0, **kwargs)
@@ -192,6 +273,10 @@ def stepped_compiled():
                 #: resets: :meth:`prime`); None: not kept.
                 self.start_signs: dict | None = None
                 self._sign_key: bytes | None = None  # the key of the first segment's signs, to keep
+                # the events whose witness the kernel evaluates ((index, KernelConditionWitness) pairs, the arm's:
+                # the condition limits of loops without discrete modes), the same floats as the events' own
+                for i, witness in witnesses:
+                    self.event_list[i] = witness
 
             def _read_signs(self):
                 super()._read_signs()
