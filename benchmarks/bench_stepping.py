@@ -4,6 +4,7 @@
     PYTHONPATH=src python3 benchmarks/bench_stepping.py --no-mujoco  # flexarm only
     PYTHONPATH=src python3 benchmarks/bench_stepping.py --repeat 9 --steps 2000
     PYTHONPATH=src python3 benchmarks/bench_stepping.py --record     # and write benchmarks/records/bench_stepping.md
+    PYTHONPATH=src python3 benchmarks/bench_stepping.py --baseline main   # the single-env rows: main against this tree
 
 What it measures, in one invocation (CPU time of the process doing the work, user + system, with wall time
 beside it; medians of ``--repeat`` measurements after one untimed warm-up; the flexarm and Reacher
@@ -41,6 +42,13 @@ efforts switched every ms excite the beam and drive r out of the model within ~0
 reset); the gentler ones bracket it: exploration noise σ = 0.1, the arm at rest, and ``flexarm/Settle-v0``'s
 servo move with a residual of σ = 0.3 (the training example's task: a policy that does the task, the arm inside
 its model, the workload of learning on this arm).  None is chosen to flatter: they are all printed.
+
+``--baseline REV`` measures the single environment's rows and ``SimulatedArm.step``'s before and after a change,
+in one invocation: the working tree's ``src`` and REV's (``git archive`` into a temporary folder) each in child
+processes of their own, alternating with each other and with Reacher-v5 (``--repeat`` rounds, medians): µs per
+``SimulatedArm.step`` (scenarios ``base`` and ``fast``: servo inside, held efforts) and per environment step
+under :data:`BASELINE_STREAMS` (uniform random actions of 8 seeds, exploration, at rest, Settle's residual), the
+environment steps per second against Reacher's, CPU and wall, the load before and after.
 
 ``--record`` writes the printed report with its measurements (JSON) to ``benchmarks/records/bench_stepping.md``:
 the dated record docs/stepping.md points to (tests/test_stepping_records.py checks that its text is what
@@ -361,6 +369,128 @@ def measure(args) -> dict:
     return data
 
 
+#: The action streams of ``--baseline`` (name -> environment id, how the actions are drawn, seed): uniform random
+#: actions of 8 seeds (episodes end at different steps and in different ways: a near-singular mass matrix, r at
+#: r_min, the horizon), and the gentler policies.
+BASELINE_STREAMS = {**{f"uniform random, seed {k}": ("flexarm/Reach-v0", "uniform", k) for k in range(8)},
+                    "exploration sigma 0.1": ("flexarm/Reach-v0", "gauss0.1", 8),
+                    "at rest (zero actions)": ("flexarm/Reach-v0", "zeros", 9),
+                    "Settle-v0: servo + residual sigma 0.3": ("flexarm/Settle-v0", "gauss0.3", 10)}
+#: SimulatedArm.step rows of ``--baseline`` (scenario, inputs).
+BASELINE_ARMS = (("base", "none"), ("base", "efforts"), ("fast", "none"), ("fast", "efforts"))
+
+#: One round of ``--baseline`` in a child process: argv = src, steps, streams (JSON), arms (JSON); prints JSON of
+#: {row: [CPU us/step, wall us/step]} (each row once after an untimed warm-up of all of them).
+BASELINE_SCRIPT = r'''
+import json, sys, time, warnings
+sys.path.insert(0, sys.argv[1])
+warnings.simplefilter("ignore")
+import numpy as np
+import gymnasium as gym
+import flexarm.envs
+from flexarm.parameters import apply_overrides
+from flexarm.scenarios import load_scenario
+from flexarm.stepping import SimulatedArm
+steps, streams, arms = int(sys.argv[2]), json.loads(sys.argv[3]), json.loads(sys.argv[4])
+def actions(kind, seed):
+    rng = np.random.default_rng(seed)
+    if kind == "uniform":
+        a = rng.uniform(-1, 1, (steps, 3))
+    elif kind.startswith("gauss"):
+        a = np.clip(rng.normal(0.0, float(kind[5:]), (steps, 3)), -1, 1)
+    else:
+        a = np.zeros((steps, 3))
+    return a.astype(np.float32)
+envs = {e: gym.make(e) for e in sorted({v[0] for v in streams.values()})}
+rows = {}
+for name, (env_id, kind, seed) in streams.items():
+    env, acts = envs[env_id], actions(kind, seed)
+    def run(env=env, acts=acts):
+        env.reset(seed=0)
+        for a in acts:
+            _, _, terminated, truncated, _ = env.step(a)
+            if terminated or truncated:
+                env.reset()
+    rows["env: " + name] = run
+for scenario, inputs in arms:
+    config = apply_overrides(load_scenario(scenario), [f"solver.t_end={steps * 1e-3!r}"])
+    arm = SimulatedArm(config, inputs=inputs)
+    u = None if inputs == "none" else np.asarray(SimulatedArm(config, inputs="none").efforts(), dtype=float)
+    def run(arm=arm, u=u):
+        arm.reset()
+        for _ in range(steps):
+            arm.step(u, 1e-3)
+    rows[f"SimulatedArm.step: {scenario}, inputs={inputs}"] = run
+for run in rows.values():
+    run()
+out = {}
+for name, run in rows.items():
+    c0, w0 = time.process_time(), time.perf_counter()
+    run()
+    out[name] = [(time.process_time() - c0) / steps * 1e6, (time.perf_counter() - w0) / steps * 1e6]
+print(json.dumps(out))
+'''
+
+
+def baseline(args) -> str:
+    """The ``--baseline`` report (see the module docstring): REV's src against this tree's, rounds interleaved."""
+    root = HERE.parent
+    folder = Path(tempfile.mkdtemp(prefix="flexarm-bench-baseline-"))
+    archive = subprocess.run(["git", "-C", str(root), "archive", args.baseline, "src"], capture_output=True, check=True)
+    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
+    rev = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", args.baseline], capture_output=True,
+                         text=True, check=True).stdout.strip()
+    sources = {f"{args.baseline} ({rev})": folder / "src", f"this tree ({_commit()})": root / "src"}
+    python = None if args.no_mujoco else mujoco_python(args.venv)
+    streams = json.dumps(BASELINE_STREAMS)
+    arms = json.dumps(BASELINE_ARMS)
+    env = {**os.environ, "PYTHONPATH": ""}
+    load0 = os.getloadavg()
+    samples: dict = {label: [] for label in sources}
+    reacher = []
+    for r in range(args.repeat):
+        order = list(sources.items()) if r % 2 == 0 else list(reversed(sources.items()))
+        for label, src in order:
+            out = subprocess.run([sys.executable, "-c", BASELINE_SCRIPT, str(src), str(args.steps), streams, arms],
+                                 capture_output=True, text=True, env=env)
+            if out.returncode != 0:
+                raise SystemExit(f"{label}: {out.stderr[-2000:]}")
+            samples[label].append(json.loads(out.stdout.strip().splitlines()[-1]))
+        if python is not None:
+            out = subprocess.run([str(python), "-c", REACHER_SCRIPT, str(args.steps), "1"], capture_output=True,
+                                 text=True, check=True)
+            c, w, _ = (float(v) for v in out.stdout.split())
+            reacher.append((c * 1e6, w * 1e6))
+    load1 = os.getloadavg()
+    (old_label, old), (new_label, new) = samples.items()
+    med = {label: {row: [statistics.median(s[row][i] for s in v) for i in (0, 1)] for row in v[0]}
+           for label, v in samples.items()}
+    lines = [f"flexarm stepping before/after, {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
+             f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, load average {load0[0]:.2f} before, "
+             f"{load1[0]:.2f} after (shared machine: read the ratios)",
+             f"each round: {old_label}, {new_label}{', Reacher-v5' if reacher else ''} in processes of their own "
+             f"(alternating order); medians of {args.repeat} rounds; {args.steps} steps of 1 ms per row; "
+             "CPU = process time", "",
+             f"{'row (us per step)':52s} {'before CPU':>10s} {'after CPU':>10s} {'ratio':>6s} {'before wall':>12s} "
+             f"{'after wall':>11s}"]
+    for row in med[old_label]:
+        (bc, bw), (ac, aw) = med[old_label][row], med[new_label][row]
+        lines.append(f"{row:52s} {bc:10.1f} {ac:10.1f} {bc / ac:6.2f} {bw:12.1f} {aw:11.1f}")
+    if reacher:
+        rc, rw = statistics.median(c for c, _ in reacher), statistics.median(w for _, w in reacher)
+        lines += ["", f"Reacher-v5 (MuJoCo, dt = 20 ms), uniform random: {rc:.1f} us/step CPU, {rw:.1f} wall", "",
+                  f"{'env steps/s / Reacher-v5 steps/s (CPU; goal >= 1)':52s} {'before':>10s} {'after':>10s}"]
+        for row in med[old_label]:
+            if row.startswith("env: "):
+                lines.append(f"{row[5:]:52s} {rc / med[old_label][row][0]:10.2f} {rc / med[new_label][row][0]:10.2f}")
+        uniform = [row for row in med[old_label] if row.startswith("env: uniform")]
+        for label in (old_label, new_label):
+            ratios = sorted(rc / med[label][row][0] for row in uniform)
+            lines.append(f"  {label}: uniform random over {len(uniform)} seeds: median {statistics.median(ratios):.2f}, "
+                         f"lowest {ratios[0]:.2f}")
+    return "\n".join(lines) + "\n"
+
+
 def _commit() -> str:
     try:
         out = subprocess.run(["git", "-C", str(HERE), "describe", "--always", "--dirty"], capture_output=True,
@@ -474,7 +604,12 @@ def main(argv=None) -> int:
     ap.add_argument("--record", action="store_true", help=f"write the report to {RECORD.relative_to(HERE.parent)}")
     ap.add_argument("--venv", type=Path, default=Path(tempfile.gettempdir())
                     / f"flexarm-bench-mujoco-gymnasium-{GYMNASIUM_VERSION}")
+    ap.add_argument("--baseline", metavar="REV", help="the single-env and SimulatedArm.step rows of git revision REV "
+                    "against this tree's, in one invocation (see the module docstring)")
     args = ap.parse_args(argv)
+    if args.baseline:
+        print(baseline(args), end="")
+        return 0
     data = measure(args)
     print(render(data), end="")
     if args.record:
