@@ -27,6 +27,8 @@ scenario or TOML file, with
 from __future__ import annotations
 
 import math
+from operator import itemgetter as _itemgetter
+from operator import truediv as _truediv
 
 import numpy as np
 
@@ -498,20 +500,21 @@ class ArmEnv(_gym().Env):
         s0, s1, s2 = self._scale3
         w0, w1, w2 = self._w3
         g0, g1, g2 = self._tip_goal
-        select = tuple((int(j), float(c)) for j, c in zip(self._select, self._obs_scale))
+        channels = [int(j) for j in self._select]
+        select = _itemgetter(*channels) if len(channels) > 1 else (lambda y, js=tuple(channels): [y[j] for j in js])
         return (call, memoryview(values).cast("B").cast("d"), 3 if self.action_mode == "residual" else 0,
                 memoryview(t_end).cast("B").cast("d"), memoryview(batch.codes).cast("B").cast("q"), batch, arm,
                 L.dot, yout[1 : 1 + 2 * d], yout, d, arm.tip.L1, arm.config.solver.max_relative_deflection,
                 arm.sensors.noisy or arm.sensors.quantized, self.goal.tolist() if self.observe_goal else [], select,
-                self.dt, s0, s1, s2, w0, w1, w2, g0, g1, g2, self.max_steps)
+                tuple(float(c) for c in self._obs_scale), self.dt, s0, s1, s2, w0, w1, w2, g0, g1, g2, self.max_steps)
 
     def _step_fast(self, a0: float, a1: float, a2: float, plan):
         """:meth:`step` of the action (a0, a1, a2) by the fast step (:meth:`_fast_step`, its :meth:`_fast_plan`);
         None when the kernel did not reach the step's end (the loop put back: :meth:`step` takes the step through
         the arm).  The arithmetic of :meth:`_measure` and of the step through the arm, bit for bit
         (tests/test_envs.py)."""
-        (call, values, off, t_end, codes, batch, arm, Ldot, x, yout, d, L1, max_rel, corrupted, goal, select, dt,
-         s0, s1, s2, w0, w1, w2, g0, g1, g2, max_steps) = plan
+        (call, values, off, t_end, codes, batch, arm, Ldot, x, yout, d, L1, max_rel, corrupted, goal, select, scales,
+         dt, s0, s1, s2, w0, w1, w2, g0, g1, g2, max_steps) = plan
         a0 = -1.0 if a0 < -1.0 else (1.0 if a0 > 1.0 else a0)  # (clipped to [-1, 1] as np.minimum(np.maximum))
         a1 = -1.0 if a1 < -1.0 else (1.0 if a1 > 1.0 else a1)
         a2 = -1.0 if a2 < -1.0 else (1.0 if a2 > 1.0 else a2)
@@ -538,11 +541,12 @@ class ArmEnv(_gym().Env):
         y = [r, th, ph, rd, ys[2 + d], ys[3 + d], e1 / r2, e2 / r2, f1 / r2 - 2 * e1 * rd / r3,
              f2 / r2 - 2 * e2 * rd / r3]
         ratio = math.hypot(V, W) / r
-        info = {"t": t}
+        info = None
         if ratio > arm._largest[0]:
             arm._largest = (ratio, t)
         terminated = False
         if not ratio <= max_rel:  # beyond the small-deflection limit: the arm's own check (a warning, a stop)
+            info = {"t": t}
             self._sync()
             arm._after_advance()
             if not arm.running:
@@ -552,7 +556,7 @@ class ArmEnv(_gym().Env):
         if corrupted:
             y = arm.sensors.corrupt(np.array(y + [math.nan, math.nan] if arm.sensors.accelerometer is not None
                                              else y), arm.seed, k).tolist()
-        obs = [y[j] / c for j, c in select] + goal
+        obs = [*map(_truediv, select(y), scales), *goal]
         if not math.isfinite(sum(obs)):
             obs = np.nan_to_num(np.array(obs), nan=0.0, posinf=1e6, neginf=-1e6).tolist()
         ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph)
@@ -565,8 +569,11 @@ class ArmEnv(_gym().Env):
         reward = -dt * (w0 * e / TIP_SCALE + w1 * vib / VIBRATION_SCALE + w2 * ((a0 * a0 + a1 * a1 + a2 * a2) / 3.0))
         if not math.isfinite(reward):
             reward = -dt * 1e3
-        info["tip_error"] = e
-        info["vibration"] = vib
+        if info is None:
+            info = {"t": t, "tip_error": e, "vibration": vib}
+        else:
+            info["tip_error"] = e
+            info["vibration"] = vib
         return np.array(obs, dtype=np.float32), reward, terminated, k >= max_steps and not terminated, info
 
     def _measure(self):

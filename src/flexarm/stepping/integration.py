@@ -365,9 +365,11 @@ def stepped_compiled():
                 arrays (its state, step size and counters): after a resumed step, or many (the batched advance)."""
                 IW, W = self.loop.IW, self.loop.W
                 steps = int(IW[_IW_STEPS])
+                t_now = float(W[_W_T])
+                x = self.y.copy()  # (one copy for the state, the last accepted one and the end state: none of the
+                # three is written in place, each is replaced by a new array)
                 if steps > self.steps_seen:
-                    t_now = float(W[_W_T])
-                    self.t_acc, self.x_acc = t_now, self.y.copy()
+                    self.t_acc, self.x_acc = t_now, x
                     self.t_reached, self.h_last = t_now, float(W[_W_H_STEP])
                     self._step_accepted(self.h_last, steps - self.steps_seen)
                     if self._n_events and any(self.rearmed):
@@ -375,10 +377,10 @@ def stepped_compiled():
                 self.steps_seen = steps
                 self.small_steps = int(IW[_IW_SMALL])
                 self.filled = int(IW[_IW_FILLED])
-                self.t, self.x = float(W[_W_T]), self.y.copy()
-                self.t_target = self.t
+                self.t, self.x = t_now, x
+                self.t_target = t_now
                 self.h_next = float(W[_W_H])
-                self.end_state = self.x[: 2 * self.dof].copy()
+                self.end_state = x[: 2 * self.dof]
                 self.resumable = True
 
             def snapshot(self) -> dict:
