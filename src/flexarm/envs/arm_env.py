@@ -38,6 +38,7 @@ from ..errors import ParameterError, format_value
 from ..parameters import apply_overrides
 from ..stepping import SimulatedArm
 from ..stepping.arm import _load
+from ..stepping.integration import KernelReplay
 from . import gymnasium
 from .tasks import REACH, SETTLE, TIP_SCALE, VIBRATION_SCALE, Task
 
@@ -525,6 +526,10 @@ class ArmEnv(_gym().Env):
         t_end[0] = k * dt  # times k·dt: no drift, the same in the vector env
         call()
         if codes[0] != _FINISHED:  # an event, a stop or a failure: put back, step through the arm
+            loop = arm.loop
+            if loop.replays:  # the arm's full driver makes this call first: its result kept (KernelReplay)
+                loop.replay = KernelReplay.after_batch(loop, batch, 0, int(arm.held_indices[0]),
+                                                       values.tolist(), k * dt)
             batch.put_back(0)
             self._sync()
             # the arm's driver takes the step from this start: not resumed again (the same step the kernel just

@@ -48,7 +48,7 @@ from ..simulator import ClosedLoop, _build_result, run_events
 from ..tip import add_tip_columns
 from ..validity import DIVERGED
 from .held import held_input_controller
-from .integration import KernelConditionWitness, SteppedScipy, stepped_compiled
+from .integration import KernelConditionWitness, SteppedScipy, stepped_compiled, stepped_loop
 from .observation import Observation, SensorSuite
 
 __all__ = ["SimulatedArm", "ArmState", "INPUT_MODES"]
@@ -235,19 +235,19 @@ class SimulatedArm:
                           strict_deflection=s.validity == "strict")
         self.kernel_loop = self.backend == "compiled"
         if self.kernel_loop:
-            from ..compiled import CompiledLoop
             from ..compiled.hybrid import AFTER_THE_RUN
             from ..compiled.packing import kernel_event
 
             # a sampled controller's updates at the instants here, in Python (kernel_updates=False), not in the
             # kernel: the kernel would run on through the instants past the caller's time (issue 23)
-            loop = CompiledLoop(plant, controller, kernel_updates=False)
+            loop = stepped_loop()(plant, controller, kernel_updates=False)
             events = [e for e in run_events(loop, nx, **limits, extra=()) if type(e) not in AFTER_THE_RUN]
             loop.set_events(events)
             k = loop.kernel
             # the condition limits' witnesses evaluated by the kernel in the stepped run (KernelConditionWitness):
             # loops without discrete modes, whose evaluation changes nothing in the drives
-            self._witnesses = [] if (loop._mode_axes or loop._friction or loop._modal_events) else [
+            loop.replays = not (loop._mode_axes or loop._friction or loop._modal_events)  # (KernelReplay)
+            self._witnesses = [] if not loop.replays else [
                 (i, KernelConditionWitness(events[i], loop, form[2][0])) for i, form in enumerate(map(kernel_event, events))
                 if form is not None and form[0] == k.EVENT_CONDITION]
             loop.CF[k.CF_RTOL], loop.CF[k.CF_ATOL], loop.CF[k.CF_MAX_STEP] = s.rtol, s.atol, s.max_step

@@ -32,10 +32,10 @@ from ..plant import condition_number
 
 _W_T, _W_H, _W_H_STEP = _layout.W_T, _layout.W_H, _layout.W_H_STEP
 _IW_STEPS, _IW_SMALL, _IW_FILLED = _layout.IW_STEPS, _layout.IW_SMALL, _layout.IW_FILLED
-_IW_K_NEXT = _layout.IW_K_NEXT
+_IW_K_NEXT, _IW_PHASE = _layout.IW_K_NEXT, _layout.IW_PHASE
 _ADV_FINISHED = _layout.ADV_FINISHED
 
-__all__ = ["Stepped", "SteppedScipy", "stepped_compiled", "KernelConditionWitness"]
+__all__ = ["Stepped", "SteppedScipy", "stepped_compiled", "stepped_loop", "KernelConditionWitness", "KernelReplay"]
 
 #: Starts whose witness signs an arm keeps (:meth:`SteppedCompiled.prime`): the configuration's and a few more.
 START_SIGNS_KEPT = 16
@@ -118,6 +118,78 @@ class KernelConditionWitness:
             return self.event.witness(t, x)
         kappa = condition_number(M_ff)
         return self.log_limit - math.log(kappa if math.isfinite(kappa) else 1e300)
+
+
+class KernelReplay:
+    """A kernel call the fast path made and could not use (an event, a stop or a failure inside the step), kept for
+    the full driver, which takes the step again from the same start and so makes the same call first.
+
+    The kernel's MODE_ADVANCE from a segment's start (``IW_PHASE`` = PH_START) is a function of its inputs there:
+    the time, the first step, the error history, the state y, the witnesses' signs, the counters IW, the segment's
+    end (and the loop's constant tables; its other work entries are written before they are read: the full
+    driver's retake already starts with what the fast call left in them).  When the full driver's call has those
+    inputs, bit for bit, with no smaller budget than the evaluations the call took, :meth:`replay` sets the loop's
+    arrays to the kept call's end instead of running it again: the same arrays, the same code.  Anything else: the
+    kernel runs (:meth:`replay` returns None).  Where an episode ends at a near-singular mass matrix the step takes
+    hundreds of evaluations; the fast path's call was half of that step's kernel time.  Loops without discrete
+    modes only (their drives' mode records, which the kernel also writes, stay out of it).
+
+    Parameters
+    ----------
+    loop : CompiledLoop
+        After the call (its arrays at the call's end).
+    t, h : float
+        The call's start time and first step (s; the kernel's ``W_T`` and ``W_H`` when it began).
+    y : ndarray
+        The state it began from (held inputs written).
+    iw : ndarray
+        Its counters IW when it began (``IW_PHASE`` = PH_START).
+    t_end : float
+        The segment's end (``CF_T_END``).
+    code : int
+        What it returned.
+    """
+
+    def __init__(self, loop, t: float, h: float, y, iw, t_end: float, code: int):
+        CI = loop.CI
+        oy, osg = int(CI[_layout.CI_W_Y]), int(CI[_layout.CI_W_SIGNS])
+        nev = int(CI[int(CI[_layout.CI_I_EVENTS])])
+        self._slices = (oy, oy + loop.nx, osg, osg + nev)
+        self._start = (float(t), float(h), np.array(y, dtype=float), np.array(iw, dtype=np.int64), float(t_end),
+                       loop.W[osg : osg + nev].copy())
+        self._end = (loop.W.copy(), loop.IW.copy(), loop._S.copy(), loop._spare.copy())
+        self.code = int(code)
+        self._used = int(loop.IW[_layout.IW_NFEV]) - int(iw[_layout.IW_NFEV])
+
+    @classmethod
+    def after_batch(cls, loop, batch, i: int, held_offset: int, values, t_end: float) -> KernelReplay:
+        """The call of loop ``i`` of a :class:`~flexarm.compiled.batch.BatchAdvance` (its start from the batch's
+        ``fsave``/``isave`` and the held ``values`` it wrote, as its ``batch_advance`` part began the call)."""
+        f = batch.fsave[i]
+        t, h = float(f[0]), float(f[1])
+        first = min(h, t_end - t)
+        y = f[2:].copy()
+        y[held_offset : held_offset + len(values)] = values
+        iw = batch.isave[i].copy()
+        iw[_layout.IW_PHASE] = _layout.PH_START
+        return cls(loop, t, first if first > 0.0 else 0.0, y, iw, t_end, int(batch.codes[i]))
+
+    def replay(self, loop, t_stop: float, budget: int) -> int | None:
+        """The kept call's code, the loop's arrays (W, IW, samples, spare) set to its end, if this call of
+        MODE_ADVANCE has the kept call's inputs; else None (nothing changed)."""
+        t, h, y, iw, t_end, signs = self._start
+        oy, oy1, osg, osg1 = self._slices
+        W, IW = loop.W, loop.IW
+        if not (t_stop == math.inf and budget > self._used and W[_W_T] == t and W[_W_H] == h
+                and W[_layout.W_ERR_PREV] == 1e-4 and loop.CF[_layout.CF_T_END] == t_end and np.array_equal(IW, iw)
+                and np.array_equal(W[oy:oy1], y) and np.array_equal(W[osg:osg1], signs)):
+            return None
+        W_end, IW_end, S_end, spare_end = self._end
+        W[:] = W_end
+        IW[:] = IW_end
+        loop._S[:] = S_end
+        loop._spare[:] = spare_end
+        return self.code
 
 
 class Stepped:
@@ -353,8 +425,12 @@ def stepped_compiled():
                     first = float(self.loop.W[_W_H])
                 else:
                     first = min(self.h_next, t - self.t)
-                code = self.resume(t, first if first > 0 else 0.0)
+                h = first if first > 0 else 0.0
+                code = self.resume(t, h)
                 if code != _ADV_FINISHED:  # the full driver takes this step, from the same start
+                    if getattr(self.loop, "replays", False):  # its first kernel call is this one (KernelReplay)
+                        counters[_IW_PHASE] = _layout.PH_START
+                        self.loop.replay = KernelReplay(self.loop, self.t, h, self.x, counters, t, code)
                     IW[:] = counters
                     self.resumable = False
                     return super().advance_to(t)
@@ -398,3 +474,33 @@ def stepped_compiled():
 
 
 _SteppedCompiled = None
+
+
+def stepped_loop():
+    """The class of a stepped arm's compiled loop: a :class:`~flexarm.compiled.CompiledLoop` whose ``advance`` first
+    offers the kept result of the same call (:class:`KernelReplay`, set as ``loop.replay`` by the fast path before
+    the full driver takes a step it could not finish; used once).  ``replays``: whether the fast path keeps them
+    (True for loops without discrete modes, set by the arm)."""
+    global _SteppedLoop
+    if _SteppedLoop is None:
+        from ..compiled import CompiledLoop
+
+        class SteppedLoop(CompiledLoop):
+            """:class:`~flexarm.compiled.CompiledLoop` with a kept call to replay (see :func:`stepped_loop`)."""
+
+            replay: KernelReplay | None = None
+            replays = False
+
+            def advance(self, t_stop: float, budget: int) -> int:
+                kept, self.replay = self.replay, None
+                if kept is not None:
+                    code = kept.replay(self, t_stop, budget)
+                    if code is not None:
+                        return code
+                return super().advance(t_stop, budget)
+
+        _SteppedLoop = SteppedLoop
+    return _SteppedLoop
+
+
+_SteppedLoop = None
