@@ -122,3 +122,38 @@ def test_automatic_strain_gain_on_a_one_mode_arm_is_not_zero():
     g_theta, _, report = auto_gains(load_scenario("fast", ["modes.n=1"]))
     assert g_theta > 0
     assert report["theta"]["min_zeta_along_move"] >= 0.98 * report["theta"]["best_min_zeta"] > 0.2
+
+
+def test_the_kernel_runs_a_controller_only_in_the_linear_form_the_controller_itself_declares():
+    """``Controller.linear_form``: the servo and its block form are linear; a subclass that computes u
+    otherwise is not (it runs as Python code on the reference path, with its own u), one that only adds
+    attributes still is."""
+
+    class Labelled(IntegralStateFeedback):
+        label = "mine"
+
+    class Doubled(IntegralStateFeedback):
+        def output(self, t, q, qd, z):
+            return 2.0 * super().output(t, q, qd, z)
+
+    config = load_scenario("base", ["solver.t_end=0.2", "modes.n=0"])
+    servo = IntegralStateFeedback.from_config(config)
+    assert isinstance(servo.linear_form(), LinearController) and servo.to_linear().linear_form() is not None
+    assert Doubled.from_config(config).linear_form() is None and _Hold().linear_form() is None
+    plain, labelled, doubled = (run(config, controller=c.from_config(config))
+                                for c in (IntegralStateFeedback, Labelled, Doubled))
+    assert plain.solver_stats["backend"] == labelled.solver_stats["backend"] == "compiled"
+    assert np.array_equal(plain["r"], labelled["r"])
+    assert doubled.solver_stats["backend"] == "reference"
+    # the doubled servo's own force at t = 0: twice the report servo's (the same state, the same error)
+    assert doubled["F_c"][0] == pytest.approx(2.0 * plain["F_c"][0], rel=1e-12)
+
+
+def test_references_say_when_they_are_a_set_point_and_when_they_stop_moving():
+    step = StepReference([2.0, 0.6, 0.0])
+    sp = step.set_point()
+    assert sp is not None and np.array_equal(sp[0], [2.0, 0.6, 0.0]) and sp[1] == 0.0
+    late = StepReference([2.0, 0.6, 0.0], initial=[1.0, 0.0, 0.0], start=0.5)
+    assert late.set_point() is None and late.constant_from() == 0.5
+    shaped = build_controller(load_scenario("fast", ["shaper.type=zv"])).reference
+    assert shaped.set_point() is None and shaped.constant_from() == math.inf

@@ -170,15 +170,10 @@ def element_kinds() -> dict:
 
 
 def linear_form(controller):
-    """The controller as the LinearController the kernel runs, or None (the report's servo: ``to_linear()``)."""
-    from ..controllers.integral_state_feedback import IntegralStateFeedback
-    from ..controllers.linear import LinearController
-
-    if type(controller) is LinearController:
-        return controller
-    if type(controller) is IntegralStateFeedback:
-        return controller.to_linear()
-    return None
+    """The controller as the LinearController the kernel runs, or None (``Controller.linear_form``: the report's
+    servo gives its ``to_linear()``; a controller that is not exactly linear, None)."""
+    form = getattr(controller, "linear_form", None)
+    return form() if callable(form) else None
 
 
 def reference_pieces(linear):

@@ -137,13 +137,12 @@ def events_only_in_python(plant, controller=None) -> bool:
     "compiled-rhs"``): the force elements have kernel kinds (:func:`_rhs_unsupported_reason`), and the
     events the kernel cannot evaluate only record (the elastic stops' contacts, peaks and releases).  The
     rigid stops' rests hold r by a mode of their own, so they stay on the reference path."""
-    from ..elements.contact import ElasticContactEvents
-
     if _rhs_unsupported_reason(plant) is not None:
         return False
-    if not all(type(e) is ElasticContactEvents for e in getattr(plant, "event_sources", ())):
+    # an event source that resets the state or holds a coordinate (the rigid stops) is not a recording
+    if not all(getattr(e, "records_only", False) for e in getattr(plant, "event_sources", ())):
         return False
-    from ..elements.contact import ElasticContactEvents, recording_event
+    from ..elements.contact import recording_event
 
     # any other event the kernel cannot evaluate (a user's) may switch what the compiled RHS does not see
     events = declared_events(plant) + (declared_events(controller) if controller is not None else [])

@@ -125,6 +125,24 @@ class Controller(ABC):
         """
         return {"type": type(self).__name__}
 
+    def linear_form(self):
+        """This controller as the :class:`~flexarm.controllers.linear.LinearController` it exactly is, or None.
+
+        The compiled path runs a controller in that form (u = sat(C z + D w), ż = A z + B w + K_aw (sat(u) − u)).
+        None (the default) means it is not known to be one, and the controller runs as Python code.
+
+        Returns
+        -------
+        LinearController or None
+        """
+        return None
+
+    def _keeps_dynamics_of(self, cls) -> bool:
+        """Whether this object's class computes u, ż and the sample update with ``cls``'s methods (a subclass
+        that overrides any of them is not known to be what ``cls`` is)."""
+        mine = type(self)
+        return all(getattr(mine, m) is getattr(cls, m) for m in ("output", "state_derivative", "update"))
+
 
 class ZeroInput(Controller):
     """No control: u = 0 (for free-response and conservation studies).

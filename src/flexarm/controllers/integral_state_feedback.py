@@ -157,6 +157,10 @@ class IntegralStateFeedback(Controller):
     def state_derivative(self, t, q, qd, z):
         return self.reference(t) - q[self._measured]
 
+    def linear_form(self):
+        """:meth:`to_linear`, unless a subclass computes u or ż otherwise (then None)."""
+        return self.to_linear() if self._keeps_dynamics_of(IntegralStateFeedback) else None
+
     def to_linear(self, input_names=None, coordinate_labels=None, coordinate_units=None):
         """The same servo as a :class:`~flexarm.controllers.linear.LinearController` (the form the compiled
         path runs): sensors = the measured coordinates and their rates, block inputs

@@ -282,6 +282,10 @@ class LinearController(Controller):
         return _sum_columns(_sum_columns(np.zeros(len(self.input_names)), self._columns("D"), w),
                             self._columns("C"), x_c)
 
+    def linear_form(self):
+        """Itself, unless a subclass computes u, ż or the sample update otherwise (then None)."""
+        return self if self._keeps_dynamics_of(LinearController) else None
+
     def output(self, t, q, qd, z):
         z = np.asarray(z, dtype=float)
         nz, nu = self.n_block_states, len(self.input_names)

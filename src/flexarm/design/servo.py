@@ -12,9 +12,7 @@ and, if asked, sampled (its integrators discretised by zero-order hold).  The ga
 
 from __future__ import annotations
 
-import numpy as np
 
-from ..references.base import StepReference
 from ..sensors import JointEncoders
 from .implementation import implement, rebuild, sensor_options
 from ..controllers.integral_state_feedback import IntegralStateFeedback
@@ -28,9 +26,9 @@ def is_report_servo(config, reference) -> bool:
     sensors."""
     s = config.sensors
     ideal = not any(s.encoder_resolution()) and not any(s.encoder_noise())
-    return (type(reference) is StepReference and np.array_equal(reference.initial, reference.values)
-            and reference.start == 0.0 and config.controller.sample_time is None and not config.limits.limited
-            and ideal)
+    set_point = reference.set_point()
+    return (set_point is not None and set_point[1] == 0.0 and config.controller.sample_time is None
+            and not config.limits.limited and ideal)
 
 
 def report_servo(config) -> IntegralStateFeedback:

@@ -145,8 +145,9 @@ def shaped_reference(config, reference, factory=None, shapers=None) -> ShapedRef
     ``shapers`` (one :class:`Shaper` per axis, e.g. those a run recorded) replace the design from
     ``config.shaper``.
     """
-    if type(reference) is StepReference and np.array_equal(reference.initial, reference.values):
-        reference = StepReference(reference.values, initial=initial_of(config), start=reference.start)
+    set_point = reference.set_point()
+    if set_point is not None:
+        reference = StepReference(set_point[0], initial=initial_of(config), start=set_point[1])
     if reference.n_axes != 3:
         raise ParameterError("input shaping needs the arm's three reference axes")
     if shapers is None:

@@ -56,6 +56,9 @@ class _Contact:
 class ElasticContactEvents:
     """Contact, force-peak and release events of elastic end stops (see the module docstring)."""
 
+    #: The events only record: the force element does the physics, and no event changes the state or a mode.
+    records_only = True
+
     def __init__(self, stops):
         self.stops = stops
         #: The element whose contacts these are (``"end_stop"``), named by a fallback reason.
@@ -204,6 +207,8 @@ class ImpactEndStops:
     """
 
     name = "impact_end_stop"
+    #: The impacts reset the state and the rests hold r (a mode of their own): not a recording.
+    records_only = False
 
     def __init__(self, plant, r_min: float, r_max: float, restitution: float):
         self.plant = plant

@@ -73,6 +73,16 @@ class ReferenceSignal(ABC):
         """JSON-ready description recorded in run.json."""
         return {"type": type(self).__name__}
 
+    def set_point(self) -> tuple[np.ndarray, float] | None:
+        """``(values, start)`` when this reference is a set-point: constant ``values`` per axis (m, rad) from
+        ``start`` (s) on, nothing prescribed before it (the report's step: the servo takes the arm there from
+        wherever it starts); None (the default) for any other reference."""
+        return None
+
+    def constant_from(self) -> float:
+        """A time (s) from which the reference is known to stay constant; inf (the default) if none is known."""
+        return float("inf")
+
 
 class StepReference(ReferenceSignal):
     """Step references applied at ``t >= start`` (before: ``initial``) — the report's reference.
@@ -110,6 +120,12 @@ class StepReference(ReferenceSignal):
     def describe(self) -> dict:
         return {"type": "step", "values": self.values.tolist(), "initial": self.initial.tolist(),
                 "start": self.start}
+
+    def set_point(self) -> tuple[np.ndarray, float] | None:
+        return (self.values, self.start) if np.array_equal(self.initial, self.values) else None
+
+    def constant_from(self) -> float:
+        return self.start
 
 
 class StackedReference(ReferenceSignal):

@@ -308,10 +308,7 @@ class ArmGeometry:
 
     def reference_moves(self) -> bool:
         """Whether the reference is not a step at t = 0 (a profile or a shaped reference: worth drawing)."""
-        from ..references import StepReference
-
-        return self.reference is not None and not (type(self.reference) is StepReference
-                                                   and float(self.reference.start) <= float(self.t[0]))
+        return self.reference is not None and not self.reference.constant_from() <= float(self.t[0])
 
     def reference_plan_times(self, count: int = 400) -> np.ndarray:
         """Times (s) at which to draw the moving reference's whole tip path: from the run's start to the later of
