@@ -219,6 +219,7 @@ class ArmEnv(_gym().Env):
         self._stale = False  # the arm's Python bookkeeping lags its kernel (after fast steps): see the arm property
         self._fast = None  # the fast step's (batch, bound call, values, t_end) for the arm of this episode
         self._fasts: dict = {}  # id(arm) -> its BatchAdvance of one loop
+        self._plans: dict = {}  # id(batch) -> (batch, the plan of its arm's fast step, :meth:`_fast_plan`)
         self._arm_now = self._arm(None, None)
         missing = [c for c in self.channels if c not in self.arm.channels]
         if missing:
@@ -495,19 +496,27 @@ class ArmEnv(_gym().Env):
             return None
         call, values, t_end, batch, arm = fast
         values[0, :] = self._held if self.action_mode == "residual" else 0.0
+        goal = self.goal.tolist() if self.observe_goal else []
+        g0, g1, g2 = self._tip_goal
+        kept = self._plans.get(id(batch))
+        if kept is not None and kept[0] is batch:  # the arm's own part, made at its first episode
+            static = kept[1]
+            return (*static[:14], goal, *static[15:24], g0, g1, g2, static[27])
         d = arm.dof
         yout = batch.yout[0]
         L = arm.sensors.linear_outputs()
         s0, s1, s2 = self._scale3
         w0, w1, w2 = self._w3
-        g0, g1, g2 = self._tip_goal
         channels = [int(j) for j in self._select]
         select = _itemgetter(*channels) if len(channels) > 1 else (lambda y, js=tuple(channels): [y[j] for j in js])
-        return (call, memoryview(values).cast("B").cast("d"), 3 if self.action_mode == "residual" else 0,
+        plan = (call, memoryview(values).cast("B").cast("d"), 3 if self.action_mode == "residual" else 0,
                 memoryview(t_end).cast("B").cast("d"), memoryview(batch.codes).cast("B").cast("q"), batch, arm,
                 L.dot, yout[1 : 1 + 2 * d], yout, d, arm.tip.L1, arm.config.solver.max_relative_deflection,
-                arm.sensors.noisy or arm.sensors.quantized, self.goal.tolist() if self.observe_goal else [], select,
-                tuple(float(c) for c in self._obs_scale), self.dt, s0, s1, s2, w0, w1, w2, g0, g1, g2, self.max_steps)
+                arm.sensors.noisy or arm.sensors.quantized, goal, select, tuple(float(c) for c in self._obs_scale),
+                self.dt, s0, s1, s2, w0, w1, w2, g0, g1, g2, self.max_steps)
+        self._plans = {k: v for k, v in self._plans.items() if any(f[3] is v[0] for f in self._fasts.values())}
+        self._plans[id(batch)] = (batch, plan)
+        return plan
 
     def _step_fast(self, a0: float, a1: float, a2: float, plan):
         """:meth:`step` of the action (a0, a1, a2) by the fast step (:meth:`_fast_step`, its :meth:`_fast_plan`);

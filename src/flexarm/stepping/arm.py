@@ -718,25 +718,30 @@ class SimulatedArm:
     def _fresh_holders(self) -> tuple:
         """The holders' attributes now (a new arm's), to restore at each :meth:`restart`: (holders, the values kept
         by reference: numbers, strings, tuples of them, frozen dataclasses, the arm's structure (plant, loop, the
-        holders themselves); the others (mode records, contacts, arrays), deep-copied together), so that a restore
-        costs a few µs, not a deep copy of the parameters."""
+        holders themselves); the arrays, copied (restored into the same arrays); the others (mode records,
+        contacts), deep-copied together), so that a restore costs a few µs, not a deep copy of the parameters."""
         holders = self._holders()
         memo = self._memo(holders)
-        kept, copied = [], []
+        kept, arrays, copied = [], [], []
         for h in holders:
             k, c = {}, {}
             for key, value in vars(h).items():
-                (k if _immutable(value, memo) else c)[key] = value
+                if _immutable(value, memo):
+                    k[key] = value
+                elif type(value) is np.ndarray:
+                    arrays.append((h, key, value, value.copy()))
+                else:
+                    c[key] = value
             kept.append(k)
             copied.append(c)
-        return tuple(holders), tuple(kept), copy.deepcopy(copied, dict(memo))
+        return tuple(holders), tuple(kept), tuple(arrays), copy.deepcopy(copied, dict(memo))
 
     def _restore_fresh(self) -> None:
         """Give the holders (drives, force elements, event sources, events) a new arm's discrete state: a friction
         screw's branch, a stick-slip screw's lock and direction, an end stop's contact or rest and the values its
         records start from.  The events' ``initialize`` at a start resets what each of them knows of; this restores
         everything (tests/test_stepping_reset.py compares a reset arm with a new one, attribute by attribute)."""
-        holders, kept, copied = self._fresh
+        holders, kept, arrays, copied = self._fresh
         if any(copied):
             copied = copy.deepcopy(copied, dict(self._memo(holders)))  # (one memo: objects shared stay shared)
         for h, k, c in zip(holders, kept, copied):
@@ -744,6 +749,9 @@ class SimulatedArm:
             state.clear()
             state.update(k)
             state.update(c)
+        for h, key, array, saved in arrays:
+            array[...] = saved
+            vars(h)[key] = array
 
     def _memo(self, holders) -> dict:
         memo = {id(o): o for o in (self.plant, self.controller, self.loop, self.run, *holders)}

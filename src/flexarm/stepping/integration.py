@@ -78,6 +78,12 @@ class KernelConditionWitness:
             raise AttributeError(name)
         return getattr(self.event, name)
 
+    def initialize(self, t, x, context):
+        """The event's own check at a run's start (its class's ``initialize``, run on this object: it writes no
+        attribute, it asks the witness and, beyond the limit, the event's stop), with this witness: the same
+        answer at about half the cost, at every reset."""
+        return type(self.event).initialize(self, t, x, context)
+
     def _scratch(self):
         """The kernel call on copies of the loop's work arrays (made again if the loop's tables were rebuilt)."""
         loop = self._loop
