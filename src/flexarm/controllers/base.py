@@ -126,7 +126,7 @@ class Controller(ABC):
         return {"type": type(self).__name__}
 
     def linear_form(self):
-        """This controller as the :class:`~flexarm.controllers.linear.LinearController` it exactly is, or None.
+        """The :class:`~flexarm.controllers.linear.LinearController` this controller exactly is, or None.
 
         The compiled path runs a controller in that form (u = sat(C z + D w), ż = A z + B w + K_aw (sat(u) − u)).
         None (the default) means it is not known to be one, and the controller runs as Python code.
@@ -134,6 +134,7 @@ class Controller(ABC):
         Returns
         -------
         LinearController or None
+            The controller's block form (its gains, sensors and reference), or None.
         """
         return None
 
