@@ -198,8 +198,8 @@ class HybridIntegration:
         text = (f"stiff at t = 0 s: the closed loop's fastest eigenvalue ρ = {rho:.3g} rad/s ({rho / (2 * np.pi):.3g} "
                 f"Hz) keeps {method}'s step below {bound:g}/ρ = {bound / rho:.3g} s, at least {steps:.3g} steps over "
                 f"t_end = {self.t_end:g} s (more than {MAX_FORCED_STEPS:,}); integrate it with solver.method = "
-                "'Radau' (implicit), or make the loop's fastest pole slower (a servo damping ratio ζ puts one at "
-                "about 2ζω)")
+                "'Radau' (implicit; 'auto' takes it where the compiled kernel can), or make the loop's fastest pole "
+                "slower (a servo damping ratio ζ puts one at about 2ζω)")
         self._stop("stiff", 0.0, self.x, text, data={"fastest_rad_s": rho, "stability_steps": steps})
 
     def _start(self):
@@ -329,22 +329,7 @@ class HybridIntegration:
                 x = self.x0.copy()
                 x[0] = r
                 points.append(x)
-        rho = 0.0
-        for x0 in points:
-            try:
-                with np.errstate(all="ignore"):
-                    f0 = np.asarray(self.loop.derivative(0.0, x0), dtype=float)
-                    J = np.empty((x0.size, x0.size))
-                    for j in range(x0.size):
-                        h = 1.5e-8 * max(1.0, abs(x0[j]))
-                        x = x0.copy()
-                        x[j] += h
-                        J[:, j] = (np.asarray(self.loop.derivative(0.0, x), dtype=float) - f0) / h
-                    value = float(np.max(np.abs(np.linalg.eigvals(J)))) if np.isfinite(J).all() else 0.0
-            except Exception:  # noqa: BLE001 - a point the model cannot evaluate gives no estimate
-                continue
-            rho = max(rho, value)
-        return rho
+        return fastest_rate_of(self.loop.derivative, points)
 
     def auto_wall_limit(self, elapsed: float) -> dict:
         """The wall-clock limit that follows from the horizon (``solver.max_wall_time = "auto"``), worked out after
@@ -713,6 +698,28 @@ class ScipyIntegration(HybridIntegration):
             if not self._after_step(t_new, x_new, self.h_last, cut_short=t_new >= t_bound):
                 return False
         return False
+
+
+def fastest_rate_of(derivative, points) -> float:
+    """ρ, rad/s: the largest |eigenvalue| of the Jacobian of ``derivative(t, x)`` at t = 0 (forward differences,
+    increments 1.5e-8·max(1, |x_j|)) over the states ``points``; a point where it cannot be evaluated gives no
+    estimate (0 if none can)."""
+    rho = 0.0
+    for x0 in points:
+        try:
+            with np.errstate(all="ignore"):
+                f0 = np.asarray(derivative(0.0, x0), dtype=float)
+                J = np.empty((x0.size, x0.size))
+                for j in range(x0.size):
+                    h = 1.5e-8 * max(1.0, abs(x0[j]))
+                    x = x0.copy()
+                    x[j] += h
+                    J[:, j] = (np.asarray(derivative(0.0, x), dtype=float) - f0) / h
+                value = float(np.max(np.abs(np.linalg.eigvals(J)))) if np.isfinite(J).all() else 0.0
+        except Exception:  # noqa: BLE001 - a point the model cannot evaluate gives no estimate
+            continue
+        rho = max(rho, value)
+    return rho
 
 
 def split(x, dof):

@@ -109,14 +109,20 @@ def run(config: RunConfig, controller: Controller | None = None, progress=None) 
     q0, qd0 = initial_state(config, plant)
     s = config.solver
     labels = list(getattr(plant, "coordinate_labels", None) or result_labels(plant.n))
-    from .compiled.support import run_path  # (here: the package is loaded by runs only)
+    from .compiled.method_choice import AUTO_METHOD, MethodChoice  # (here: the package is loaded by runs only)
+    from .compiled.support import run_path
 
     backend, reason = run_path(s.backend, s.method, plant, controller)
+    method, choice = s.method, None
+    if method == AUTO_METHOD and backend != "compiled":  # the rule chooses on the kernel only (method_choice)
+        method = "DOP853"
+        choice = MethodChoice(method, "not_compiled", f"the run is on the {backend} path, where the rule does not "
+                              "choose (the compiled Radau is the kernel's)").record()
     # the validity monitor (flexarm.validity's checks, flexarm.validity.record's record) reads these on every path
     kwargs = dict(
         t_end=s.t_end,
         output_step=s.output_step,
-        method=s.method,
+        method=method,
         rtol=s.rtol,
         atol=s.atol,
         max_step=s.max_step,
@@ -145,6 +151,8 @@ def run(config: RunConfig, controller: Controller | None = None, progress=None) 
         result.solver_stats["compile_or_load_s"] = closed_loop.load_time_s
     if reason is not None:
         result.solver_stats["fallback_reason"] = reason
+    if choice is not None:
+        result.solver_stats["method_choice"] = choice
     return _finish(result, plant, controller, config, evaluated_events=True)
 
 

@@ -57,6 +57,8 @@ from .loop import (
 )
 from ._radau import INTEGRATOR_TEXT as _RADAU_TEXT
 from ._radau import RADAU, RadauIntegration, radau_events_reason, radau_unsupported_reason
+from ..integration import fastest_rate_of
+from .method_choice import AUTO_METHOD, MethodChoice, choose_method
 from .packing import kernel_event
 
 #: A sampled run's pair (AUTO_PAIR) is chosen at every PAIR_WINDOW-th sample instant from the evaluations per
@@ -341,6 +343,14 @@ class CompiledIntegration(HybridIntegration):
         return stats
 
 
+def _choose(controller, every, t_end, rate, trial) -> MethodChoice:
+    """``solver.method = "auto"`` on the kernel: :func:`flexarm.compiled.method_choice.choose_method` with the
+    compiled Radau's objection to this loop (a sampled controller, an event it has no witness for) and ρ, which
+    ``rate()`` computes only when the Radau can run."""
+    reason = radau_unsupported_reason(controller) or radau_events_reason(every)
+    return choose_method(t_end=t_end, rho=rate() if reason is None else 0.0, radau_reason=reason, trial=trial)
+
+
 def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: float = 0.05,
              method: str = INTEGRATOR, rtol: float = 1e-7, atol: float = 1e-9, max_step: float = np.inf,
              first_step: float | None = None, strict_geometry: bool = False, z0=None, coordinate_labels=None,
@@ -356,7 +366,9 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     ``strict_deflection``: :data:`AFTER_THE_RUN`) are not evaluated here: flexarm.validity.record.finalize makes them on
     the output samples (``evaluated_events=False``).
 
-    ``method`` is the SciPy method the caller asked for: ``"Radau"`` integrates with the compiled Radau IIA
+    ``method`` is the SciPy method the caller asked for, or ``"auto"`` (the rule of
+    :mod:`flexarm.compiled.method_choice` picks Radau or DOP853 from trial runs of the start; the choice and its
+    numbers are ``solver_stats["method_choice"]``): ``"Radau"`` integrates with the compiled Radau IIA
     (:mod:`flexarm.compiled._radau`) when it can watch the run's events and the controller is continuous; every
     other request, and a Radau run it cannot take, integrates with DOP853 (see docs/performance.md) and records
     the request as ``solver_stats["requested_method"]``.
@@ -391,6 +403,19 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     del max_relative_deflection, diverged_relative_deflection, strict_deflection
     every = [e for e in run_events(loop, x0.size, strict_geometry=strict_geometry, r_min=r_min,
                                    max_condition=max_condition, extra=events) if type(e) not in AFTER_THE_RUN]
+    choice: MethodChoice | None = None
+    if method == AUTO_METHOD:  # the rule of flexarm.compiled.method_choice, before anything of this run is set
+        def trial(trial_method, tau):
+            return simulate(plant, controller, q0, qd0, t_end=tau, output_step=tau, method=trial_method, rtol=rtol,
+                            atol=atol, max_step=max_step, first_step=first_step, strict_geometry=strict_geometry,
+                            z0=z0, r_min=r_min, max_condition=max_condition, min_step_ratio=min_step_ratio,
+                            max_wall_time=max_wall_time, events=events, sample_updates=sample_updates,
+                            reason=reason, pair=pair).solver_stats
+
+        probe = CompiledLoop(plant, controller, reason=reason)  # (its own: the run's loop is untouched)
+        probe.set_events([])
+        choice = _choose(controller, every, t_end, lambda: fastest_rate_of(probe.derivative, [x0]), trial)
+        method = choice.method
     # a sampled controller: Verner's 7(6) pair where it is cheaper, unless the run asks for SciPy's DOP853 steps
     loop.set_pair(INTEGRATOR if step_control == "scipy" else pair)
     loop.set_events(every)
@@ -420,6 +445,8 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
              "integrator": _RADAU_TEXT if radau else _PAIR_TEXT[pair],
              "compile_or_load_s": loop.load_time_s}
     stats.update(pairs)
+    if choice is not None:
+        stats["method_choice"] = choice.record()
     if method not in (INTEGRATOR, RADAU) or (method == RADAU and not radau) or (not radau and pair != method):
         stats["requested_method"] = method
     metadata = dict(metadata or {})

@@ -10,6 +10,7 @@ keeps a run on the reference path (docs/performance.md).
 from __future__ import annotations
 
 from ..errors import ParameterError
+from ..parameters.solver import AUTO_METHOD
 from . import _layout
 from ._radau import RADAU, radau_events_reason, radau_unsupported_reason
 from .build import numba_available
@@ -179,6 +180,8 @@ def run_path(requested: str, method: str, plant, controller) -> tuple[str, str |
     """The path a run takes, ("compiled", "compiled-rhs" or "reference", reason or None): :func:`select_backend`
     for ``solver.backend``, and for ``solver.method`` other than DOP853 the compiled right-hand side under that
     SciPy method (the kernel integrates with its own DOP853 only; no reason is recorded, nothing fell back).
+    ``method = "auto"`` keeps the backend: on the kernel the rule of :mod:`flexarm.compiled.method_choice` picks
+    its Radau or its DOP853, off it the run takes DOP853 (:func:`flexarm.runner.run`).
 
     Raises
     ------
@@ -186,6 +189,8 @@ def run_path(requested: str, method: str, plant, controller) -> tuple[str, str |
         for ``requested = "compiled"`` when numba cannot be imported.
     """
     backend, reason = select_backend(requested, plant, controller)
+    if method == AUTO_METHOD:  # the kernel chooses between its Radau and its DOP853 (flexarm.compiled.method_choice)
+        return backend, reason
     if backend == "compiled" and method != "DOP853" and not (method == RADAU and radau_runs(plant, controller)):
         return "compiled-rhs", reason
     return backend, reason

@@ -8,7 +8,9 @@ from dataclasses import dataclass
 from ..errors import ParameterError, format_value
 from ._spec import _POS, _normalise_fields, _real, _Spec
 
-_SOLVER_METHODS = ("LSODA", "BDF", "Radau", "RK45", "DOP853")
+#: ``solver.method = "auto"``: the compiled Radau IIA or DOP853 by the rule of flexarm.compiled.method_choice.
+AUTO_METHOD = "auto"
+_SOLVER_METHODS = ("LSODA", "BDF", "Radau", "RK45", "DOP853", AUTO_METHOD)
 #: Evaluation paths of solver.backend (flexarm.runner.run; flexarm.compiled).
 _BACKENDS = ("auto", "compiled", "reference")
 
@@ -26,7 +28,8 @@ MAX_FORCED_STEPS = 1_000_000
 _SOLVER_SPECS: dict[str, _Spec] = {
     "method": _Spec("choice", "", "integration method, named as scipy.integrate.solve_ivp names them: DOP853 runs on "
                     "the compiled kernel, Radau too with a continuous controller (flexarm.compiled._radau); otherwise "
-                    "SciPy's solver", choices=_SOLVER_METHODS, case_insensitive=True),
+                    "SciPy's solver; 'auto': the compiled Radau where its estimated cost is lower than DOP853's, "
+                    "DOP853 otherwise (docs/performance.md)", choices=_SOLVER_METHODS, case_insensitive=True),
     "rtol": _real("", "relative tolerance of the integrator", lo=0.0, lo_open=True, hi=1.0, hi_open=True),
     "atol": _real("state units (m, rad, m/s, rad/s)", "absolute tolerance of the integrator", **_POS),
     "t_end": _real("s", "end time of the simulation", **_POS),
@@ -67,12 +70,17 @@ class SolverSettings:
 
     Parameters
     ----------
-    method : {"LSODA", "BDF", "Radau", "RK45", "DOP853"}
+    method : {"LSODA", "BDF", "Radau", "RK45", "DOP853", "auto"}
         :func:`scipy.integrate.solve_ivp` method; given case-insensitively,
         stored in this spelling. Default "DOP853" (explicit Runge-Kutta of
         order 8; the undamped beam modes must be resolved anyway, so an
         implicit method takes more steps, see docs/errata.md C9). "LSODA"
-        is the report's DGEAR analogue.
+        is the report's DGEAR analogue. "auto": the compiled Radau IIA where
+        the rule of :mod:`flexarm.compiled.method_choice` estimates it cheaper
+        than DOP853 (a stiff loop the stiffness stop would end at t = 0, a
+        smooth motion whose DOP853 step is held by its stability), DOP853
+        otherwise and off the compiled kernel; the choice and its numbers are
+        ``solver_stats["method_choice"]`` (docs/performance.md).
     rtol : float
         Relative tolerance (0 < rtol < 1). Default 1e-8.
     atol : float
