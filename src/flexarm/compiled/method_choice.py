@@ -22,9 +22,12 @@ same method, and the result of an "auto" run is bit for bit the result of the me
 4. A DOP853 trial over the window [0, τ], τ = min(t_end, :data:`TRIAL_STABILITY_STEPS`·6.1/ρ) (the time in
    which stability alone needs TRIAL_STABILITY_STEPS steps).  If it takes more than :data:`STABILITY_HELD`
    times those steps, its step is its accuracy's, which Radau cannot undercut: DOP853.
-5. Otherwise a Radau trial over the same window; the estimated costs, in right-hand-side evaluations, are
-   DOP853's evaluations and Radau's evaluations (its Jacobians' columns included) + :data:`RADAU_STEP_COST` per
-   step + :data:`RADAU_LU_COST` per pair of LU factorizations; Radau when its cost is lower.
+5. Otherwise Radau trials over the same window and over its first half.  The estimated costs over the horizon,
+   in right-hand-side evaluations: DOP853's, its trial's evaluations times t_end/τ (a step held by stability is
+   as long all along); Radau's, its trial's cost (evaluations, its Jacobians' columns included, +
+   :data:`RADAU_STEP_COST` per step + :data:`RADAU_LU_COST` per pair of LU factorizations) plus the second half
+   of the window's cost per second over the rest of the horizon (its steps lengthen after the start).  Radau
+   when its estimate is lower.
 
 The trials are runs of their own (their evaluations are counted in ``solver_stats["method_choice"]``, not in the
 run's); the window is the start of the motion, where a servo's step or a stiff transient is, so a motion that
@@ -129,11 +132,18 @@ def choose_method(*, t_end: float, rho: float, radau_reason: str | None, trial) 
         return MethodChoice("DOP853", "accuracy_bound", f"a DOP853 trial over [0, {tau:.3g}] s took {dop['steps']} "
                             f"steps where its stability needs {bound:.3g}{ended}: its step is its accuracy's",
                             numbers)
-    rad = trial("Radau", tau)
-    cost = radau_cost(rad)
+    # Radau over the window and over its first half: its steps lengthen after the start (a servo's transient, a
+    # Jacobian and LU factors at the first step), so its cost beyond the window is the second half's rate
+    rad, half = trial("Radau", tau), trial("Radau", 0.5 * tau)
+    cost_window, cost_half = radau_cost(rad), radau_cost(half)
+    dop_cost = float(dop["rhs_evaluations"]) * t_end / tau
+    rad_cost = cost_window + max(cost_window - cost_half, 0.0) * (t_end - tau) / (0.5 * tau)
     numbers.update(radau_trial_steps=int(rad["steps"]), radau_trial_evaluations=int(rad["rhs_evaluations"]),
-                   radau_trial_lu=int(rad.get("lu_decompositions", 0)), radau_trial_cost=cost)
-    method = "Radau" if rad.get("stop_reason") == "t_end" and cost < dop["rhs_evaluations"] else "DOP853"
+                   radau_trial_lu=int(rad.get("lu_decompositions", 0)), radau_trial_cost=cost_window,
+                   radau_half_window_cost=cost_half, dop853_cost=dop_cost, radau_cost=rad_cost)
+    finished = rad.get("stop_reason") == "t_end" and half.get("stop_reason") == "t_end"
+    method = "Radau" if finished and rad_cost < dop_cost else "DOP853"
     return MethodChoice(method, "cost", f"over [0, {tau:.3g}] s DOP853 took {dop['steps']} steps, "
                         f"{dop['rhs_evaluations']} evaluations (its stability needs {bound:.3g} steps), Radau "
-                        f"{rad['steps']} steps costing {cost:.0f} evaluations", numbers)
+                        f"{rad['steps']} steps costing {cost_window:.0f} evaluations; over t_end = {t_end:g} s "
+                        f"DOP853 ~{dop_cost:.3g}, Radau ~{rad_cost:.3g} evaluations", numbers)
