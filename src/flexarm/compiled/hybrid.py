@@ -343,14 +343,6 @@ class CompiledIntegration(HybridIntegration):
         return stats
 
 
-def _choose(controller, every, t_end, rate, trial) -> MethodChoice:
-    """``solver.method = "auto"`` on the kernel: :func:`flexarm.compiled.method_choice.choose_method` with the
-    compiled Radau's objection to this loop (a sampled controller, an event it has no witness for) and ρ, which
-    ``rate()`` computes only when the Radau can run."""
-    reason = radau_unsupported_reason(controller) or radau_events_reason(every)
-    return choose_method(t_end=t_end, rho=rate() if reason is None else 0.0, radau_reason=reason, trial=trial)
-
-
 def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: float = 0.05,
              method: str = INTEGRATOR, rtol: float = 1e-7, atol: float = 1e-9, max_step: float = np.inf,
              first_step: float | None = None, strict_geometry: bool = False, z0=None, coordinate_labels=None,
@@ -403,19 +395,6 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     del max_relative_deflection, diverged_relative_deflection, strict_deflection
     every = [e for e in run_events(loop, x0.size, strict_geometry=strict_geometry, r_min=r_min,
                                    max_condition=max_condition, extra=events) if type(e) not in AFTER_THE_RUN]
-    choice: MethodChoice | None = None
-    if method == AUTO_METHOD:  # the rule of flexarm.compiled.method_choice, before anything of this run is set
-        def trial(trial_method, tau):
-            return simulate(plant, controller, q0, qd0, t_end=tau, output_step=tau, method=trial_method, rtol=rtol,
-                            atol=atol, max_step=max_step, first_step=first_step, strict_geometry=strict_geometry,
-                            z0=z0, r_min=r_min, max_condition=max_condition, min_step_ratio=min_step_ratio,
-                            max_wall_time=max_wall_time, events=events, sample_updates=sample_updates,
-                            reason=reason, pair=pair).solver_stats
-
-        probe = CompiledLoop(plant, controller, reason=reason)  # (its own: the run's loop is untouched)
-        probe.set_events([])
-        choice = _choose(controller, every, t_end, lambda: fastest_rate_of(probe.derivative, [x0]), trial)
-        method = choice.method
     # a sampled controller: Verner's 7(6) pair where it is cheaper, unless the run asks for SciPy's DOP853 steps
     loop.set_pair(INTEGRATOR if step_control == "scipy" else pair)
     loop.set_events(every)
@@ -427,14 +406,37 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     loop.CF[k.CF_RTOL], loop.CF[k.CF_ATOL], loop.CF[k.CF_MAX_STEP] = rtol, atol, max_step
     common = dict(t_end=t_end, grid=output_grid(t_end, output_step), events=every, progress=progress,
                   min_step=min_step_ratio * t_end, max_wall_time=max_wall_time, first_step=first_step)
+    radau_reason = radau_unsupported_reason(controller) or radau_events_reason(every)
+
+    def driver(radau: bool, **kwargs) -> HybridIntegration:
+        if radau:
+            return RadauIntegration(loop, x0, rtol=rtol, atol=atol, max_step=max_step, **kwargs)
+        return CompiledIntegration(loop, x0, call_budget=call_budget, **kwargs)
+
+    choice: MethodChoice | None = None
+    if method == AUTO_METHOD:  # the rule of flexarm.compiled.method_choice: trials on this loop, then the run
+        def trial(trial_method: str, tau: float) -> dict:
+            counted = loop.rhs_evaluations
+            part = driver(trial_method == RADAU, **dict(common, t_end=tau, grid=output_grid(tau, tau),
+                                                          progress=None, min_step=min_step_ratio * tau))
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                part.execute()
+            loop.rhs_evaluations = counted  # (the run's counters are its own)
+            return part.statistics()
+
+        def rate() -> float:
+            counted = loop.rhs_evaluations
+            rho = fastest_rate_of(loop.derivative, [x0])
+            loop.rhs_evaluations = counted
+            return rho
+
+        choice = choose_method(t_end=t_end, rho=rate() if radau_reason is None else 0.0, radau_reason=radau_reason,
+                               trial=trial)
+        method = choice.method
     # the compiled implicit method when the run asks for Radau and the part can watch its events (_radau)
-    radau = method == RADAU and (radau_unsupported_reason(controller) or radau_events_reason(every)) is None
-    run: HybridIntegration
-    explicit: CompiledIntegration | None = None
-    if radau:
-        run = RadauIntegration(loop, x0, rtol=rtol, atol=atol, max_step=max_step, **common)
-    else:
-        run = explicit = CompiledIntegration(loop, x0, call_budget=call_budget, **common)
+    radau = method == RADAU and radau_reason is None
+    run = driver(radau, **common)
+    explicit = run if isinstance(run, CompiledIntegration) else None
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         run.execute()
     pairs = explicit.pair_statistics() if explicit is not None else {}
