@@ -21,6 +21,7 @@ Radau over the compiled right-hand side), as before.
 from __future__ import annotations
 
 import ctypes
+import time
 
 import numpy as np
 
@@ -71,6 +72,9 @@ class RadauIntegration(HybridIntegration):
             raise ValueError(f"the compiled Radau cannot run this closed loop: {reason}")
         k = loop.kernel
         self._fn = _PROTOTYPE(k.part("radau_advance"))
+        # the run's wall clock starts after the part is loaded (its first build, 13-16 s CPU, is no part of the run,
+        # as the kernel's is not: solver.max_wall_time's automatic limit, solver_stats["wall_time_s"])
+        self.wall0 = time.perf_counter()
         nx = self.nx = loop.nx
         nr, ni = _L.radau_sizes(nx)
         self.R, self.RI = np.zeros(nr), np.zeros(ni, dtype=np.int64)

@@ -288,6 +288,8 @@ def summary_text(result, paths: dict | None = None, changes: dict | None = None)
         f"{s.get('jacobian_evaluations')} Jacobian evaluations, {s.get('wall_time_s', 0):.3f} s wall time"
         + (f", {s['backend']} path" if s.get("backend") else "")
         + (f" ({s['fallback_reason']})" if s.get("fallback_reason") else "")
+        + (f"; solver.method = 'auto' chose {s['method_choice']['method']} ({s['method_choice']['rule']}: "
+           f"{s['method_choice']['why']})" if s.get("method_choice") else "")
     )
     if paths:
         data = ", ".join(str(p) for p in paths.get("data", [paths["timeseries"]]))
