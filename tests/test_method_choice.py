@@ -55,11 +55,11 @@ class Trials:
     def __init__(self, dop853_steps_per_s, radau=lambda tau: (10, 100, 5), finished=True):
         self.calls, self.dop, self.radau, self.finished = [], dop853_steps_per_s, radau, finished
 
-    def __call__(self, method, tau):
+    def __call__(self, method, tau, max_steps=None):
         self.calls.append((method, tau))
         if method == "DOP853":
             steps = round(self.dop * tau)
-            return {"steps": steps, "rhs_evaluations": 12 * steps, "stop_reason": "t_end"}
+            return {"steps": steps, "rhs_evaluations": 12 * steps, "stop_reason": "t_end", "final_time": tau}
         steps, evaluations, lu = self.radau(tau)
         return {"steps": steps, "rhs_evaluations": evaluations, "lu_decompositions": lu,
                 "stop_reason": "t_end" if self.finished else "wall_time"}

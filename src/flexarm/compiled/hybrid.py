@@ -343,6 +343,27 @@ class CompiledIntegration(HybridIntegration):
         return stats
 
 
+#: Evaluations per return to Python of a DOP853 trial of the method choice (fixed: where the trial stops must not
+#: depend on timing).
+TRIAL_BUDGET = 600
+
+
+class TrialIntegration(CompiledIntegration):
+    """A DOP853 trial of ``solver.method = "auto"`` (:mod:`flexarm.compiled.method_choice`): the run, stopped with
+    reason ``trial_steps`` at its first return to Python (every :data:`TRIAL_BUDGET` evaluations) after more than
+    ``max_steps`` accepted steps, when the choice is made already."""
+
+    def __init__(self, loop, x0, *, max_steps: float, **kwargs):
+        super().__init__(loop, x0, call_budget=TRIAL_BUDGET, **kwargs)
+        self.max_steps = max_steps
+
+    def _within_wall_time(self, t, x) -> bool:
+        if int(self.loop.IW[self.k.IW_STEPS]) > self.max_steps:
+            self._stop("trial_steps", t, x, f"trial ended after more than {self.max_steps:.0f} steps")
+            return False
+        return super()._within_wall_time(t, x)
+
+
 def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: float = 0.05,
              method: str = INTEGRATOR, rtol: float = 1e-7, atol: float = 1e-9, max_step: float = np.inf,
              first_step: float | None = None, strict_geometry: bool = False, z0=None, coordinate_labels=None,
@@ -415,10 +436,11 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
 
     choice: MethodChoice | None = None
     if method == AUTO_METHOD:  # the rule of flexarm.compiled.method_choice: trials on this loop, then the run
-        def trial(trial_method: str, tau: float) -> dict:
+        def trial(trial_method: str, tau: float, max_steps: float | None = None) -> dict:
             counted = loop.rhs_evaluations
-            part = driver(trial_method == RADAU, **dict(common, t_end=tau, grid=output_grid(tau, tau),
-                                                          progress=None, min_step=min_step_ratio * tau))
+            window = dict(common, t_end=tau, grid=output_grid(tau, tau), progress=None, min_step=min_step_ratio * tau)
+            part = (TrialIntegration(loop, x0, max_steps=max_steps, **window) if max_steps is not None
+                    else driver(trial_method == RADAU, **window))
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
                 part.execute()
             loop.rhs_evaluations = counted  # (the run's counters are its own)

@@ -21,7 +21,7 @@ same method, and the result of an "auto" run is bit for bit the result of the me
 3. Below :data:`MIN_STABILITY_STEPS` DOP853's stability costs too few steps for Radau to win: DOP853.
 4. A DOP853 trial over the window [0, τ], τ = min(t_end, :data:`TRIAL_STABILITY_STEPS`·6.1/ρ) (the time in
    which stability alone needs TRIAL_STABILITY_STEPS steps).  If it takes more than :data:`STABILITY_HELD`
-   times those steps, its step is its accuracy's, which Radau cannot undercut: DOP853.
+   times those steps, its step is its accuracy's, which Radau cannot undercut: DOP853 (the trial stops there).
 5. Otherwise Radau trials over the same window and over its first half.  The estimated costs over the horizon,
    in right-hand-side evaluations: DOP853's, its trial's evaluations times t_end/τ (a step held by stability is
    as long all along); Radau's, its trial's cost (evaluations, its Jacobians' columns included, +
@@ -104,8 +104,9 @@ def choose_method(*, t_end: float, rho: float, radau_reason: str | None, trial) 
     radau_reason : str or None
         Why the compiled Radau cannot run this loop (None: it can).
     trial : callable
-        ``trial(method, tau)`` -> the ``solver_stats`` of a run of this problem with ``method`` ("DOP853" or
-        "Radau") over [0, tau].
+        ``trial(method, tau, max_steps=None)`` -> the ``solver_stats`` of a run of this problem with ``method``
+        ("DOP853" or "Radau") over [0, tau]; with ``max_steps`` it may stop (``stop_reason`` "trial_steps") once
+        past that many steps.
 
     Returns
     -------
@@ -124,14 +125,18 @@ def choose_method(*, t_end: float, rho: float, radau_reason: str | None, trial) 
                             f"(t_end·ρ/{limit:g}, ρ = {rho:.3g} rad/s; < {MIN_STABILITY_STEPS})", numbers)
     tau = min(t_end, TRIAL_STABILITY_STEPS * limit / rho)
     bound = steps * tau / t_end  # the stability-bound steps in the window
-    dop = trial("DOP853", tau)
+    held = STABILITY_HELD * bound
+    dop = trial("DOP853", tau, held)  # (it may stop once past ``held`` steps: the answer is known then)
     numbers.update(trial_window_s=tau, trial_stability_steps=bound, dop853_trial_steps=int(dop["steps"]),
                    dop853_trial_cost=int(dop["rhs_evaluations"]))
-    if dop.get("stop_reason") != "t_end" or dop["steps"] > STABILITY_HELD * bound:
-        ended = "" if dop.get("stop_reason") == "t_end" else f", ended by {dop.get('stop_reason')}"
-        return MethodChoice("DOP853", "accuracy_bound", f"a DOP853 trial over [0, {tau:.3g}] s took {dop['steps']} "
-                            f"steps where its stability needs {bound:.3g}{ended}: its step is its accuracy's",
-                            numbers)
+    if dop.get("stop_reason") != "t_end" or dop["steps"] > held:
+        if dop.get("stop_reason") == "trial_steps":
+            text = f"took more than {held:.3g} steps by t = {dop['final_time']:.3g} s"
+        else:
+            ended = "" if dop.get("stop_reason") == "t_end" else f", ended by {dop.get('stop_reason')}"
+            text = f"took {dop['steps']} steps{ended}"
+        return MethodChoice("DOP853", "accuracy_bound", f"a DOP853 trial over [0, {tau:.3g}] s {text} where its "
+                            f"stability needs {bound:.3g}: its step is its accuracy's", numbers)
     # Radau over the window and over its first half: its steps lengthen after the start (a servo's transient, a
     # Jacobian and LU factors at the first step), so its cost beyond the window is the second half's rate
     rad, half = trial("Radau", tau), trial("Radau", 0.5 * tau)
