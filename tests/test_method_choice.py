@@ -205,3 +205,12 @@ def test_off_the_kernel_auto_is_dop853():
     auto = run(load_variant("rigid", ["solver.backend=reference", "solver.t_end=0.05", "solver.method=auto"]).config)
     assert auto.ok and auto.solver_stats["method"] == "DOP853" and auto.solver_stats["backend"] == "reference"
     assert auto.solver_stats["method_choice"]["rule"] == "not_compiled"
+
+
+def test_the_stepping_api_off_the_kernel_takes_dop853_for_auto():
+    """SciPy's driver (the reference and compiled-rhs paths, the stepping API's too) integrates "auto" with DOP853."""
+    from flexarm.stepping.arm import SimulatedArm
+
+    arm = SimulatedArm(load_variant("rigid", ["solver.method=auto", "solver.backend=reference"]).config, horizon=0.05)
+    arm.step(np.zeros(arm.n_inputs), 0.01)
+    assert arm.t == pytest.approx(0.01)

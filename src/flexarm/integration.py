@@ -27,7 +27,7 @@ from .events import (
     modes_of,
 )
 from .failures import ModelStop, NoBeamError, NonFiniteModelError, NonFiniteStateError, SingularMassMatrixError
-from .parameters.solver import MAX_FORCED_STEPS
+from .parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS
 from .roots import brentq
 
 #: solve_ivp methods; their classes come from scipy.integrate when a SciPy run starts (importing scipy.integrate
@@ -613,15 +613,16 @@ class ScipyIntegration(HybridIntegration):
     """The hybrid integration with a SciPy solver (:data:`SOLVER_NAMES`), restarted at every event and sample
     instant.
 
-    ``method`` is the solver's name, ``options`` its keyword arguments (rtol, atol, max_step).
+    ``method`` is the solver's name, ``options`` its keyword arguments (rtol, atol, max_step); ``"auto"``
+    (``solver.method``, whose rule chooses on the compiled kernel only: flexarm.compiled.method_choice) is DOP853.
     """
 
     def __init__(self, loop, x0, *, method, options, **kwargs):
         from scipy import integrate
 
         super().__init__(loop, x0, **kwargs)
-        self.method, self.options = method, options
-        self.solver_class = getattr(integrate, method)
+        self.method, self.options = ("DOP853" if method == AUTO_METHOD else method), options
+        self.solver_class = getattr(integrate, self.method)
 
     def forced_step(self) -> float:
         return float(self.options.get("max_step", np.inf))
