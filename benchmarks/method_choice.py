@@ -32,7 +32,7 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from _timing import load_average  # noqa: E402
+from _timing import load_average
 
 SPINUP = os.path.join(os.path.dirname(HERE), "examples", "spinup_krb.toml")
 #: (name, scenario, overrides)
@@ -98,9 +98,7 @@ def main(argv=None) -> int:
         choice = ra.solver_stats["method_choice"]
         chosen = choice["method"]
         # the cheaper method by CPU; a run DOP853 cannot finish (stiff) is Radau's
-        if rd.status != "completed":
-            best = {"Radau"}
-        elif cd > CLOSE * cr:
+        if rd.status != "completed" or cd > CLOSE * cr:
             best = {"Radau"}
         elif cr > CLOSE * cd:
             best = {"DOP853"}
@@ -119,7 +117,8 @@ def main(argv=None) -> int:
             trials.append(f"[0, {choice['trial_window_s']:.3g}] s: DOP853 {choice['dop853_trial_steps']} steps "
                           f"({choice['trial_stability_steps']:.0f} stability-bound), {choice['dop853_trial_cost']} ev.")
         if "radau_trial_steps" in choice:
-            trials.append(f"Radau {choice['radau_trial_steps']} steps, cost {choice['radau_trial_cost']:.0f} ev.")
+            trials.append(f"Radau {choice['radau_trial_steps']} steps, cost {choice['radau_trial_cost']:.0f} ev.; "
+                          f"estimates over t_end: DOP853 {choice['dop853_cost']:.0f}, Radau {choice['radau_cost']:.0f} ev.")
         if "stability_steps" in choice and not trials:
             trials.append(f"t_end·ρ/6.1 = {choice['stability_steps']:.3g}")
         ratio = "" if rd.status != "completed" else f" ({cd / cr:.2g}x)"
@@ -144,7 +143,8 @@ def main(argv=None) -> int:
 def _write_doc(path, argv, lines):
     """Replace the generated block of ``path`` with ``lines`` (dated, with the command)."""
     begin, end = "<!-- begin generated method-choice -->", "<!-- end generated method-choice -->"
-    text = open(path, encoding="utf-8").read()
+    with open(path, encoding="utf-8") as fh:
+        text = fh.read()
     if begin not in text or end not in text:
         raise SystemExit(f"{path}: no {begin} ... {end} block")
     stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())

@@ -112,7 +112,9 @@ def test_a_step_held_by_stability_goes_to_the_cheaper_estimate():
 
     trials = Trials(held, radau)
     choice = choose_method(t_end=t_end, rho=rho, radau_reason=None, trial=trials)
-    cost = lambda steps: 8 * steps + RADAU_STEP_COST * steps + RADAU_LU_COST * (steps // 2)  # noqa: E731
+    def cost(steps):
+        return 8 * steps + RADAU_STEP_COST * steps + RADAU_LU_COST * (steps // 2)
+
     expected = cost(30) + (cost(30) - cost(20)) * (t_end - tau) / (tau / 2)
     assert choice.numbers["radau_cost"] == pytest.approx(expected)
     assert choice.numbers["dop853_cost"] == pytest.approx(12 * 110 * t_end / tau)
@@ -130,7 +132,7 @@ def test_a_step_held_by_stability_goes_to_the_cheaper_estimate():
 
 def test_the_rule_is_a_function_of_the_problem():
     """The same inputs, the same choice and numbers (no timing, no state)."""
-    args = dict(t_end=10.0, rho=1000.0, radau_reason=None)
+    args = {"t_end": 10.0, "rho": 1000.0, "radau_reason": None}
     a = choose_method(**args, trial=Trials(1.1 * TRIAL_STABILITY_STEPS * 1000.0 / (TRIAL_STABILITY_STEPS * C)))
     b = choose_method(**args, trial=Trials(1.1 * TRIAL_STABILITY_STEPS * 1000.0 / (TRIAL_STABILITY_STEPS * C)))
     assert a.record() == b.record()

@@ -31,6 +31,7 @@ from ..integration import (
     STABILITY_LIMITS,
     STEP_COLLAPSE_STEPS,
     HybridIntegration,
+    fastest_rate_of,
 )
 from ..validity import (
     DIVERGED_RELATIVE_DEFLECTION,
@@ -57,7 +58,6 @@ from .loop import (
 )
 from ._radau import INTEGRATOR_TEXT as _RADAU_TEXT
 from ._radau import RADAU, RadauIntegration, radau_events_reason, radau_unsupported_reason
-from ..integration import fastest_rate_of
 from .method_choice import AUTO_METHOD, MethodChoice, choose_method
 from .packing import kernel_event
 

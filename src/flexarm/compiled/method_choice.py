@@ -45,8 +45,8 @@ import numpy as np
 from ..integration import STABILITY_LIMITS
 from ..parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS
 
-__all__ = ["AUTO_METHOD", "MIN_STABILITY_STEPS", "TRIAL_STABILITY_STEPS", "STABILITY_HELD", "RADAU_STEP_COST",
-           "RADAU_LU_COST", "MethodChoice", "choose_method", "radau_cost"]
+__all__ = ["AUTO_METHOD", "MIN_STABILITY_STEPS", "RADAU_LU_COST", "RADAU_STEP_COST", "STABILITY_HELD",
+           "TRIAL_STABILITY_STEPS", "MethodChoice", "choose_method", "radau_cost"]
 
 #: Below this many stability-bound DOP853 steps over the horizon the rule keeps DOP853 without a trial: the
 #: spin-up's smooth motion alone costs Radau ~160 steps (n = 2..6, rtol 1e-4), so Radau cannot be cheaper there.
