@@ -61,9 +61,10 @@ def _path(config, plant, controller) -> str:
     backend, reason = run_path(config.solver.backend, config.solver.method, plant, controller)
     if backend == "reference":
         return f"reference ({reason or 'solver.backend = ' + repr(config.solver.backend)})"
+    auto = config.solver.method == "auto"  # (the rule of flexarm.compiled.method_choice chooses on the kernel only)
     if backend == "compiled-rhs":
-        return f"compiled right-hand side, SciPy {config.solver.method}"
-    return "compiled"
+        return f"compiled right-hand side, SciPy {'DOP853' if auto else config.solver.method}"
+    return "compiled (solver.method = 'auto': Radau or DOP853, chosen when the run starts)" if auto else "compiled"
 
 
 def _notes(config, res) -> dict:
