@@ -127,6 +127,18 @@ def main(argv=None) -> int:
                f"{'yes' if right else f'no, {dearer:.2g}x dearer'}{'' if same else ', result differs'} |")
         print(row, flush=True)
         lines.append(row)
+    if not args.only:
+        # the report's scenarios (their method pinned or the default DOP853): what "auto" would choose for each
+        from flexarm.runner import run
+        from flexarm.scenarios import list_scenarios, load_variant
+
+        picks = []
+        for scenario in list_scenarios():
+            choice = run(load_variant(scenario, ["solver.method=auto"]).config).solver_stats["method_choice"]
+            picks.append(f"{scenario}: {choice['method']} ({choice['rule']})")
+        line = "Every scenario of `flexarm list` with solver.method = 'auto': " + "; ".join(picks) + "."
+        print(line)
+        lines += ["", line]
     note = (f"Medians of {args.repeat} interleaved calls of flexarm.runner.run, CPU, {load_average()} (machine shared); "
             f"'right' = auto chose the method with the lower CPU, or either when they are within {CLOSE:g}x; "
             f"a choice more than {MISCALIBRATED:g}x dearer fails the calibration.")
