@@ -33,3 +33,21 @@ def medians(fn, repeat: int):
         cpu.append(time.process_time() - c0)
         wall.append(time.perf_counter() - w0)
     return statistics.median(cpu), statistics.median(wall), out
+
+
+def write_generated_block(path, name: str, script: str, argv, lines) -> None:
+    """Replace the block ``<!-- begin generated NAME -->`` ... ``<!-- end generated NAME -->`` of the document
+    ``path`` with ``lines``, dated and with the command that made them (``script`` and its arguments ``argv``)."""
+    import sys
+
+    begin, end = f"<!-- begin generated {name} -->", f"<!-- end generated {name} -->"
+    with open(path, encoding="utf-8") as fh:
+        text = fh.read()
+    if begin not in text or end not in text:
+        raise SystemExit(f"{path}: no {begin} ... {end} block")
+    stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    command = " ".join([script, *(argv if argv is not None else sys.argv[1:])])
+    block = "\n".join([begin, f"Measured {stamp} by `{command}` (generated: do not edit).", "", *lines, end])
+    head, rest = text.split(begin, 1)
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(head + block + rest.split(end, 1)[1])

@@ -32,7 +32,7 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from _timing import load_average
+from _timing import load_average, write_generated_block
 
 SPINUP = os.path.join(os.path.dirname(HERE), "examples", "spinup_krb.toml")
 #: (name, scenario, overrides)
@@ -145,26 +145,11 @@ def main(argv=None) -> int:
     print(note)
     lines += ["", note]
     if args.write_doc:
-        _write_doc(args.write_doc, argv, lines)
+        write_generated_block(args.write_doc, "method-choice", "benchmarks/method_choice.py", argv, lines)
     if wrong:
         print(f"auto chose a method more than {MISCALIBRATED:g}x dearer, or its result differs, on: {', '.join(wrong)}")
         return 1
     return 0
-
-
-def _write_doc(path, argv, lines):
-    """Replace the generated block of ``path`` with ``lines`` (dated, with the command)."""
-    begin, end = "<!-- begin generated method-choice -->", "<!-- end generated method-choice -->"
-    with open(path, encoding="utf-8") as fh:
-        text = fh.read()
-    if begin not in text or end not in text:
-        raise SystemExit(f"{path}: no {begin} ... {end} block")
-    stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-    command = " ".join(["benchmarks/method_choice.py", *(argv if argv is not None else sys.argv[1:])])
-    block = "\n".join([begin, f"Measured {stamp} by `{command}` (generated: do not edit).", "", *lines, end])
-    head, rest = text.split(begin, 1)
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write(head + block + rest.split(end, 1)[1])
 
 
 if __name__ == "__main__":

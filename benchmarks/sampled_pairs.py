@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 import time
 from functools import partial
 
@@ -36,6 +35,7 @@ from flexarm.runner import build_controller, build_plant, initial_state
 from flexarm.scenarios import load_scenario
 
 from _pairs import PAIRS
+from _timing import write_generated_block
 
 
 def _stages(rhs, t, y, h, A, C, s):
@@ -126,21 +126,7 @@ def main(argv=None) -> None:
             f"max {e.max():.3g}; passes on {100 * passing.mean():.1f} % of {e.size} intervals; "
             f"~{per_interval:.1f} evaluations per interval")
     if args.write_doc:
-        _write_doc(args.write_doc, argv, lines)
-
-
-def _write_doc(path, argv, lines):
-    """Replace the generated block of ``path`` with ``lines`` (dated, with the command)."""
-    begin, end = "<!-- begin generated sampled-pairs -->", "<!-- end generated sampled-pairs -->"
-    text = open(path, encoding="utf-8").read()
-    if begin not in text or end not in text:
-        raise SystemExit(f"{path}: no {begin} ... {end} block")
-    stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-    command = " ".join(["benchmarks/sampled_pairs.py", *(argv if argv is not None else sys.argv[1:])])
-    block = "\n".join([begin, f"Measured {stamp} by `{command}` (generated: do not edit).", "", *lines, end])
-    head, rest = text.split(begin, 1)
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write(head + block + rest.split(end, 1)[1])
+        write_generated_block(args.write_doc, "sampled-pairs", "benchmarks/sampled_pairs.py", argv, lines)
 
 
 if __name__ == "__main__":
