@@ -10,7 +10,8 @@ of the loop's event table after every accepted step and returns when one changed
 handles the crossing on the step's dense output, as on the other paths) and stop criteria.
 
 When it is used (the rule, docs/performance.md "The compiled Radau"): when the run asks for ``solver.method =
-"Radau"`` and :func:`radau_unsupported_reason` has no objection (a continuous controller; event witnesses the
+"Radau"``, or for ``"auto"`` and the measured rule of :mod:`flexarm.compiled.method_choice` estimates it cheaper
+than DOP853, and :func:`radau_unsupported_reason` has no objection (a continuous controller; event witnesses the
 part evaluates: linear ones and the mass matrix's condition number).  It pays where DOP853's step is set by the
 stability of a stiff mode the motion does not excite (the smooth spin-up: ~5x fewer evaluations at n = 4);
 where the servo excites the modes (the report's runs) an explicit method takes fewer steps, and the report's
