@@ -216,3 +216,12 @@ def test_the_stepping_api_off_the_kernel_takes_dop853_for_auto():
     arm = SimulatedArm(load_variant("rigid", ["solver.method=auto", "solver.backend=reference"]).config, horizon=0.05)
     arm.step(np.zeros(arm.n_inputs), 0.01)
     assert arm.t == pytest.approx(0.01)
+
+
+@needs_numba
+def test_events_the_compiled_radau_cannot_watch_keep_dop853():
+    """The physical arm's elastic end stops (contacts the Radau part has no witness for) stay on DOP853."""
+    auto = run(load_variant("base-physical", ["solver.t_end=0.2", "solver.method=auto"]).config)
+    assert auto.solver_stats["method"] == "DOP853"
+    choice = auto.solver_stats["method_choice"]
+    assert choice["rule"] in ("radau_unsupported", "not_compiled") and "Radau" in choice["why"]
