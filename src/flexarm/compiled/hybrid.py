@@ -438,7 +438,9 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     if method == AUTO_METHOD:  # the rule of flexarm.compiled.method_choice: trials on this loop, then the run
         def trial(trial_method: str, tau: float, max_steps: float | None = None) -> dict:
             counted = loop.rhs_evaluations
-            window = dict(common, t_end=tau, grid=output_grid(tau, tau), progress=None, min_step=min_step_ratio * tau)
+            # no wall-clock limit: the choice must not depend on timing (a trial is a few hundred steps)
+            window = dict(common, t_end=tau, grid=output_grid(tau, tau), progress=None, min_step=min_step_ratio * tau,
+                          max_wall_time=np.inf)
             part = (TrialIntegration(loop, x0, max_steps=max_steps, **window) if max_steps is not None
                     else driver(trial_method == RADAU, **window))
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
