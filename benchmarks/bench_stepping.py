@@ -50,6 +50,8 @@ processes of their own, alternating with each other and with Reacher-v5 (``--rep
 under :data:`BASELINE_STREAMS` (uniform random actions of 8 seeds, exploration, at rest, Settle's residual), the
 environment steps per second against Reacher's, CPU and wall, the load before and after.
 
+``--baseline REV --record`` writes its report to ``benchmarks/records/bench_stepping_baseline.md``.
+
 ``--record`` writes the printed report with its measurements (JSON) to ``benchmarks/records/bench_stepping.md``:
 the dated record docs/stepping.md points to (tests/test_stepping_records.py checks that its text is what
 :func:`render` makes of its measurements).
@@ -115,6 +117,8 @@ print(statistics.median(cpu) / steps, statistics.median(wall) / steps, env.unwra
 
 
 RECORD = HERE / "records" / "bench_stepping.md"
+#: ``--baseline REV --record`` writes its report here.
+BASELINE_RECORD = HERE / "records" / "bench_stepping_baseline.md"
 
 #: name -> (environment id, how the actions are drawn): the benchmark's policies (see the module docstring).
 POLICIES = {
@@ -601,14 +605,25 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=1000, help="1 ms steps per measurement (single arm)")
     ap.add_argument("--arms", type=int, default=64, help="arms of the vector environment")
     ap.add_argument("--no-mujoco", action="store_true", help="do not measure Reacher-v5")
-    ap.add_argument("--record", action="store_true", help=f"write the report to {RECORD.relative_to(HERE.parent)}")
+    ap.add_argument("--record", action="store_true", help=f"write the report to {RECORD.relative_to(HERE.parent)} "
+                    f"(with --baseline: to {BASELINE_RECORD.relative_to(HERE.parent)})")
     ap.add_argument("--venv", type=Path, default=Path(tempfile.gettempdir())
                     / f"flexarm-bench-mujoco-gymnasium-{GYMNASIUM_VERSION}")
     ap.add_argument("--baseline", metavar="REV", help="the single-env and SimulatedArm.step rows of git revision REV "
                     "against this tree's, in one invocation (see the module docstring)")
     args = ap.parse_args(argv)
     if args.baseline:
-        print(baseline(args), end="")
+        report = baseline(args)
+        print(report, end="")
+        if args.record:
+            from flexarm.fileio import atomic_write_text
+
+            BASELINE_RECORD.parent.mkdir(exist_ok=True)
+            atomic_write_text(BASELINE_RECORD, "# benchmarks/bench_stepping.py --baseline: a dated record\n\n"
+                              f"Written by `PYTHONPATH=src python3 benchmarks/bench_stepping.py --baseline {args.baseline} "
+                              f"--repeat {args.repeat} --steps {args.steps} --record` (one measurement on a shared "
+                              "machine: read the ratios).\n\n```text\n" + report + "```\n")
+            print(f"\nrecorded in {BASELINE_RECORD}")
         return 0
     data = measure(args)
     print(render(data), end="")
