@@ -83,20 +83,20 @@ def pytest_configure(config):
     os.environ["FLEXARM_CACHE"] = str(folder)
 
 
-# One kernel variant of the models only the tests' own process runs: its closed loops of the n = 1, 3, 4 and
+# One kernel variant of the models only the tests' own process runs: its closed loops of the n = 3, 4 and
 # case-1 equations get the kernel with every feature group (flexarm.compiled.build.FEATURES) even where the
 # library would choose the lean one (the report's loops, a user's run).  The lean kernel leaves out only code
 # those loops never execute, so both give the same bits (tests/test_compiled_features.py proves it on the base
-# run); the suite builds the full kernels of these models for its force-element, sensor and stop tests anyway,
-# and their lean builds took 44.7 s of CPU of the 178.5 s of kernel builds in one cold run of the whole suite
-# (the reproduce study's n = 1, 3 and case-1 runs, the convergence study's n = 4; their records).  n = 0, n = 2
-# and the two-mass model keep the library's choice: the commands the tests start in processes of their own
-# (`flexarm run rigid`, `flexarm run base`, the fuzzed command lines) run lean loops of those models, so their
-# lean kernels are built in any case, and a kernel those processes need is then built here first (outside their
-# time limits) as before.
+# run); the suite builds the full kernels of these models for its force-element and identification tests
+# anyway, and their lean builds (the reproduce study's n = 3 and case-1 runs, the convergence study's n = 4)
+# took 36.5 s of CPU of the 178.5 s of kernel builds in one cold run of the whole suite (their records).  n = 0,
+# 1, 2 and the two-mass model keep the library's choice: processes the tests start (`flexarm run rigid`, `flexarm
+# run base`, test_fuzz_cli's worker, test_sweep's n = 1 sweep workers) run lean loops of those models, so their
+# lean kernels are built in any case, and are built here first, outside those processes' time limits, as before
+# (with n = 1 forced too, a sweep worker built the lean n = 1 kernel itself).
 def _one_variant(equations) -> bool:
     """Whether the suite's process runs the every-feature kernel of ``equations`` for every loop."""
-    return getattr(equations, "CASE", 2) == 1 or getattr(equations, "N_MODES", None) in (1, 3, 4)
+    return getattr(equations, "CASE", 2) == 1 or getattr(equations, "N_MODES", None) in (3, 4)
 
 
 @pytest.fixture(scope="session", autouse=True)
