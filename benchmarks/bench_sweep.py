@@ -194,18 +194,20 @@ def _fresh_start_child(workers: int, fork_workers, dashboard: bool) -> dict:
     return {"cpu": _cpu() - c0, "wall": time.perf_counter() - w0, "forked": described}
 
 
-def fresh_start(workers: int = 2, fork_workers=None, dashboard: bool = False) -> dict:
-    """:func:`_fresh_start_child` in a fresh Python process (see :func:`measure_fresh` for why)."""
-    return _in_fresh_process(f"bench_sweep._fresh_start_child({workers}, {fork_workers!r}, {dashboard!r})")
+def fresh_start(workers: int = 2, fork_workers=None, dashboard: bool = False, src: str | None = None) -> dict:
+    """:func:`_fresh_start_child` in a fresh Python process (see :func:`measure_fresh` for why; ``src``: the
+    flexarm source tree it imports, default this process's)."""
+    return _in_fresh_process(f"bench_sweep._fresh_start_child({workers}, {fork_workers!r}, {dashboard!r})", src)
 
 
-def _in_fresh_process(call: str) -> dict:
+def _in_fresh_process(call: str, src: str | None = None) -> dict:
     import json
     import subprocess
 
     here = os.path.dirname(os.path.abspath(__file__))
     code = f"import json, sys; sys.path.insert(0, {here!r}); import bench_sweep; print('RESULT ' + json.dumps({call}))"
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=900)
+    env = None if src is None else {**os.environ, "PYTHONPATH": os.path.abspath(src)}
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=900, env=env)
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")]
     if proc.returncode != 0 or not lines:
         raise RuntimeError(f"the fresh-process Dask measurement failed: {proc.stderr[-2000:]}")
@@ -213,15 +215,16 @@ def _in_fresh_process(call: str) -> dict:
 
 
 def measure_fresh(sweep_name: str, workers: int = 2, fork_workers=None, dashboard: bool = False,
-                  label: str = "", batch: int | None = None) -> dict:
+                  label: str = "", batch: int | None = None, src: str | None = None) -> dict:
     """One Dask ``LocalCluster`` sweep in a fresh Python process, as ``flexarm sweep --scheduler local:N`` runs it
     (no other thread in the process yet, so the workers are forked unless ``fork_workers`` is False), measured
     inside that process by :func:`measure` (its CPU and its reaped children's, less the runs' own).  A sweep
     after another in one process finds Dask's threads there and has its workers spawned by Dask's nannies, so
     the in-process figures would measure that path, not the command's.  ``sweep_name``: "base:100" (the 100
-    base-run variants) or "short:N"."""
+    base-run variants) or "short:N".  ``src``: the flexarm source tree the process imports (default this
+    process's), to set two trees side by side in one invocation."""
     m = _in_fresh_process(f"bench_sweep._fresh_child({sweep_name!r}, {workers}, {fork_workers!r}, {dashboard!r}, "
-                          f"{batch!r})")
+                          f"{batch!r})", src)
     if label:
         print(f"  {label:30s} {m['wall']:7.2f} s wall {m['cpu']:7.2f} s CPU; {m['accounted_cpu_ms']:5.2f} ms CPU "
               f"accounted per run, {m['tasks']} tasks  ({m['forked']})", flush=True)

@@ -129,6 +129,28 @@ class FlexarmWorkerPlugin(WorkerPlugin):
                                 "host": socket.gethostname()}
 
 
+def _fill_caches_for_forked_workers() -> None:
+    """Compute here, before the fork server is forked, what every Dask process computes once and caches, so
+    that forked workers inherit it instead of each computing it again: the package versions a worker sends
+    the scheduler when it registers (``distributed.versions.get_versions``: ~9 ``importlib.metadata`` look-ups,
+    also asked by this process's client and scheduler), :func:`code_identity`, which the worker plugin
+    compares with this process's (a forked worker runs this process's code, so its identity is this one's;
+    a spawned or remote worker computes its own), and the modules of a worker's HTTP routes
+    (``distributed.worker.http.routes``), which a worker imports as it starts."""
+    import importlib
+
+    import dask.config
+    from distributed.versions import get_versions
+
+    get_versions()
+    code_identity()
+    for module in ("tornado.platform.asyncio", *dask.config.get("distributed.worker.http.routes", [])):
+        try:
+            importlib.import_module(module)
+        except ImportError:  # the worker will say so itself
+            pass
+
+
 def _prepared(name: str) -> dict:
     return _PREPARED.get(name, {"error": "the flexarm worker plugin did not run on this worker"})
 
@@ -400,6 +422,8 @@ class DaskEngine(Engine):
             # the nannies pass it to theirs
             with dask.config.set(local_cluster_config()):
                 fork = self._fork_workers() if self.fork_workers is None else (self.fork_workers and can_fork())
+                if fork:
+                    _fill_caches_for_forked_workers()
                 self.fork_server = ForkServer.start() if fork else None
                 self._started = (" (worker processes forked from this one)" if self.fork_server else
                                  " (worker processes spawned by Dask's nannies)")

@@ -9,7 +9,8 @@
    (:func:`flexarm.sweep.worker.warm_up`), so that workers only load cached machine code;
 3. feeds the remaining runs to the engine in batches (:func:`batch_size`: about :data:`TASK_SECONDS` of
    work each, so that the per-task cost of an engine is spread over many short runs, and smaller towards
-   the end so that the workers finish together), at most two batches per worker in flight;
+   the end so that the workers finish together), at most two batches per worker in flight (one while a
+   run's cost is unknown);
 4. appends each run's record to the journal as it arrives (whichever worker computed it);
 5. gives the runs of a worker that died to another worker; a run during which workers died
    :data:`MAX_WORKER_DEATHS` times (or, on Dask, a single-run task that came back ``KilledWorker``) is
@@ -138,16 +139,23 @@ TASK_COST_SHARE = 0.05
 def batch_size(mean_run_s: float | None, remaining: int, workers: int, task_seconds: float = TASK_SECONDS,
                task_cost_s: float = 0.0) -> int:
     """Runs per batch: about ``task_seconds`` of work (1 until a run's cost is known), at most
-    :data:`MAX_BATCH`, and at most a quarter of the remaining runs per worker so that the last batches are
-    small and the workers finish together, but not so small that the engine's CPU cost per task
-    (``task_cost_s``) exceeds :data:`TASK_COST_SHARE` of a batch's work.  ``mean_run_s`` is the CPU time of a
-    run (its work, which the load of a shared machine does not inflate the way it inflates wall time)."""
+    :data:`MAX_BATCH`, and at most half the remaining runs shared among the workers (``remaining / (2 *
+    workers)``: *factoring*, Hummel, Schonberg & Flynn, "Factoring: a method for scheduling parallel loops",
+    CACM 35(8), 1992: each round hands out half of what is left, so that the batches shrink geometrically and
+    the workers finish together), but not so small that the engine's CPU cost per task (``task_cost_s``)
+    exceeds :data:`TASK_COST_SHARE` of a batch's work; and a batch takes the last runs with it when fewer than
+    that smallest batch would be left behind (up to twice its size and :data:`MAX_BATCH`).  ``mean_run_s`` is the CPU time of a run (its work, which the
+    load of a shared machine does not inflate the way it inflates wall time)."""
     if mean_run_s is None:
         return 1
     mean = max(mean_run_s, 1e-6)
     size = int(round(task_seconds / mean))
-    tail = max(math.ceil(remaining / (4 * max(1, workers))), math.ceil(task_cost_s / (TASK_COST_SHARE * mean)))
-    return max(1, min(size, MAX_BATCH, tail))
+    smallest = math.ceil(task_cost_s / (TASK_COST_SHARE * mean))  # the smallest batch worth its task's cost
+    tail = max(math.ceil(remaining / (2 * max(1, workers))), smallest)
+    size = max(1, min(size, MAX_BATCH, tail))
+    if remaining - size < smallest and remaining <= min(MAX_BATCH, 2 * size):
+        return remaining  # (never more than MAX_BATCH, nor twice the batch it would have been)
+    return size
 
 
 def run_sweep(sweep, directory, jobs: int | None = None, save_timeseries: bool = False, retry_failed: bool = False,
@@ -346,7 +354,10 @@ def _dispatch(engine: Engine, plan: Plan, unique: dict, todo: list, store: RunSt
         bar.update(advance=1, note=f"{rid} {rec.get('status', '')}")
 
     while pending or inflight:
-        while pending and len(inflight) < 2 * engine.workers:
+        # two batches per worker in flight (the next is there when one ends); one each while a run's cost is
+        # unknown: those batches hold a single run, and a task's cost (``Engine.task_cost_s``) is paid per batch
+        ahead = 2 if mean is not None or fixed_batch else 1
+        while pending and len(inflight) < ahead * engine.workers:
             if pending[0][1]:
                 rids = [pending.popleft()[0]]
             else:
