@@ -32,8 +32,11 @@ points (:func:`task_key`).
 
 **A local cluster idles cheaply**: the ``LocalCluster`` this engine starts runs Dask's periodic background work
 (event-loop ticks, the workers' profiler, memory and system monitors, the client's scheduler-info poll) at the
-slower intervals of :data:`LOCAL_CLUSTER_CONFIG`, unless the user's Dask configuration sets them, and asks its
-workers for a heartbeat every :data:`LOCAL_HEARTBEAT_S`; a scheduler at an address runs as it was configured.
+slower intervals of :data:`LOCAL_CLUSTER_CONFIG` (without the dashboard, also :data:`LOCAL_NO_DASHBOARD_CONFIG`),
+unless the user's Dask configuration sets them, asks its workers for a heartbeat every :data:`LOCAL_HEARTBEAT_S`,
+and checks whether it is idle or without workers every :data:`LOCAL_CHECKS_S` when no timeout acts on it; a
+scheduler at an address runs as it was configured.  Its forked workers inherit what every Dask process computes
+once (:func:`_fill_caches_for_forked_workers`).
 
 **Failures.**  A worker that dies mid-task: the scheduler gives its task to another worker (the runs of
 that batch are recomputed there; none is recorded twice, records are written here).  A batch that killed
@@ -195,8 +198,23 @@ LOCAL_CLUSTER_CONFIG = {
 LOCAL_HEARTBEAT_S = 5.0
 
 
+#: Seconds between the idle and no-workers checks of a ``LocalCluster``'s scheduler that has neither timeout
+#: (Dask: 0.25 s).  Idle, with :data:`LOCAL_NO_DASHBOARD_CONFIG`: the coordinating process's event loop 20 -> 15 ms
+#: of CPU per 5 s (3 pairs, 2026-12-24 08:10 UTC, load ~5).
+LOCAL_CHECKS_S = 5.0
+
+
 class _LocalScheduler(distributed.Scheduler):
     """Dask's scheduler, asking the workers of a local cluster for a heartbeat every :data:`LOCAL_HEARTBEAT_S`."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # Dask checks every 250 ms whether the scheduler is idle or without workers, to act on its idle and
+        # no-workers timeouts; without them (a local cluster's defaults) the checks only keep `idle_since`
+        for name, timeout in (("idle-timeout", self.idle_timeout), ("no-workers-timeout", self.no_workers_timeout)):
+            callback = self.periodic_callbacks.get(name)
+            if callback is not None and timeout is None:
+                callback.callback_time = LOCAL_CHECKS_S * 1000
 
     def heartbeat_worker(self, **kwargs):
         reply = super().heartbeat_worker(**kwargs)
@@ -214,16 +232,25 @@ class _LocalCluster(distributed.LocalCluster):
         await super()._start()
 
 
-def local_cluster_config() -> dict:
-    """The :data:`LOCAL_CLUSTER_CONFIG` entries the user has not set: neither in Dask's configuration files nor
-    its ``DASK_*`` environment variables (``dask.config.collect``), nor, in this process, to a value other than
-    distributed's default (a ``dask.config.set`` to the default value itself cannot be told from no setting)."""
+#: What a ``LocalCluster`` without the dashboard changes besides :data:`LOCAL_CLUSTER_CONFIG`: the system monitor
+#: (each process's CPU, memory, network and disk counters through psutil, which only the dashboard's pages and the
+#: workers' table show) every 10 s instead of 2 s.  Idle for 5 s, a 2-worker cluster's workers 14-19 -> 9 ms CPU
+#: (2026-12-24 08:10 UTC, load ~5).
+LOCAL_NO_DASHBOARD_CONFIG = {"distributed.admin.system-monitor.interval": "10s"}
+
+
+def local_cluster_config(dashboard: bool = True) -> dict:
+    """The :data:`LOCAL_CLUSTER_CONFIG` entries (and, without the dashboard, :data:`LOCAL_NO_DASHBOARD_CONFIG`'s)
+    the user has not set: neither in Dask's configuration files nor its ``DASK_*`` environment variables
+    (``dask.config.collect``), nor, in this process, to a value other than distributed's default (a
+    ``dask.config.set`` to the default value itself cannot be told from no setting)."""
     import dask.config
 
     defaults = dask.config.merge(*dask.config.defaults)
     users = dask.config.collect()
     out = {}
-    for key, value in LOCAL_CLUSTER_CONFIG.items():
+    wanted = LOCAL_CLUSTER_CONFIG if dashboard else {**LOCAL_CLUSTER_CONFIG, **LOCAL_NO_DASHBOARD_CONFIG}
+    for key, value in wanted.items():
         unset = object()
         if dask.config.get(key, unset, config=users) is not unset:
             continue
@@ -420,7 +447,7 @@ class DaskEngine(Engine):
 
             # the servers read the intervals when they start; the fork server's workers inherit the configuration,
             # the nannies pass it to theirs
-            with dask.config.set(local_cluster_config()):
+            with dask.config.set(local_cluster_config(dashboard=_dashboard_address(self.dashboard) is not None)):
                 fork = self._fork_workers() if self.fork_workers is None else (self.fork_workers and can_fork())
                 if fork:
                     _fill_caches_for_forked_workers()
