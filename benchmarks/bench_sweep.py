@@ -153,9 +153,13 @@ def _sweep_by_name(name: str) -> Sweep:
     return base_variants(int(n)) if kind == "base" else base_variants(int(n), t_end=0.5)
 
 
-def _fresh_child(sweep_name: str, workers: int, fork_workers, dashboard: bool, batch=None) -> dict:
-    """In the fresh process of :func:`measure_fresh`: warm up (imports, the kernel loaded, as the in-process
-    figures have it), then one sweep measured by :func:`measure`."""
+def _fresh_child(sweep_name: str, workers: int, fork_workers, dashboard: bool, batch=None,
+                 first_sweep: bool = False) -> dict:
+    """In the fresh process of :func:`measure_fresh`: warm up (imports, the kernel loaded, and a 2-run sweep in
+    this process, which imports what writing a sweep's files needs and reads the package versions sweep.json
+    records: as the in-process figures have it, which follow a serial sweep), then one sweep measured by
+    :func:`measure`.  ``first_sweep``: no 2-run sweep (the measured sweep is the process's first, as a
+    ``flexarm sweep`` command's is; ~40-50 ms more, for any engine)."""
     import threading
 
     from flexarm.sweep.dask_engine import DaskEngine
@@ -163,6 +167,9 @@ def _fresh_child(sweep_name: str, workers: int, fork_workers, dashboard: bool, b
 
     sweep = _sweep_by_name(sweep_name)
     warm_up([p.config for p in sweep.resolve()])
+    if not first_sweep:
+        with tempfile.TemporaryDirectory() as tmp:  # the serial engine: no thread is left behind
+            run_sweep(base_variants(2, t_end=0.05), tmp, engine=SerialEngine(), progress=False)
     threads = threading.active_count()
     engines = []
 
@@ -215,16 +222,17 @@ def _in_fresh_process(call: str, src: str | None = None) -> dict:
 
 
 def measure_fresh(sweep_name: str, workers: int = 2, fork_workers=None, dashboard: bool = False,
-                  label: str = "", batch: int | None = None, src: str | None = None) -> dict:
+                  label: str = "", batch: int | None = None, src: str | None = None,
+                  first_sweep: bool = False) -> dict:
     """One Dask ``LocalCluster`` sweep in a fresh Python process, as ``flexarm sweep --scheduler local:N`` runs it
     (no other thread in the process yet, so the workers are forked unless ``fork_workers`` is False), measured
     inside that process by :func:`measure` (its CPU and its reaped children's, less the runs' own).  A sweep
     after another in one process finds Dask's threads there and has its workers spawned by Dask's nannies, so
     the in-process figures would measure that path, not the command's.  ``sweep_name``: "base:100" (the 100
     base-run variants) or "short:N".  ``src``: the flexarm source tree the process imports (default this
-    process's), to set two trees side by side in one invocation."""
+    process's), to set two trees side by side in one invocation; ``first_sweep``: see :func:`_fresh_child`."""
     m = _in_fresh_process(f"bench_sweep._fresh_child({sweep_name!r}, {workers}, {fork_workers!r}, {dashboard!r}, "
-                          f"{batch!r})", src)
+                          f"{batch!r}, first_sweep={first_sweep!r})", src)
     if label:
         print(f"  {label:30s} {m['wall']:7.2f} s wall {m['cpu']:7.2f} s CPU; {m['accounted_cpu_ms']:5.2f} ms CPU "
               f"accounted per run, {m['tasks']} tasks  ({m['forked']})", flush=True)

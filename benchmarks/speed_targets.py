@@ -310,8 +310,9 @@ def dask_rows(table: Table, repeat: int, pool_overhead_ms: float | None) -> None
     """``--scheduler local:2`` on the 100-run sweep: the accounted overhead per run (as the pool's row: the
     sweep's CPU, coordinator and workers, less the runs' own), and the fixed part of it (:func:`dask_start_cpu`),
     each in a fresh process as ``flexarm sweep`` runs it (:func:`bench_sweep.measure_fresh`: a later sweep in a
-    process that has run one finds Dask's threads there and spawns its workers), alternating in this invocation,
-    with the nanny-spawned start beside it; target <= 5 ms per run (issue 23)."""
+    process that has run one finds Dask's threads there and spawns its workers) after a 2-run serial sweep there
+    (as the pool's row follows serial sweeps; the same sweep as the process's first is printed beside it),
+    alternating in this invocation, with the nanny-spawned start beside it; target <= 5 ms per run (issue 23)."""
     try:
         from flexarm.sweep.dask_engine import DaskEngine  # noqa: F401
     except Exception as exc:  # the dask extra is missing
@@ -319,20 +320,26 @@ def dask_rows(table: Table, repeat: int, pool_overhead_ms: float | None) -> None
                   None, False)
         return
     parts = bench_sweep.breakdown(bench_sweep.base_variants(100))
-    runs, starts, spawned = [], [], []
+    runs, firsts, starts, spawned = [], [], [], []
     for _ in range(max(1, repeat // 2)):
         runs.append(bench_sweep.measure_fresh("base:100", 2, None, label="Dask LocalCluster(2), fresh process"))
+        # the same sweep as the process's first (what writing a sweep's files imports, the versions sweep.json
+        # records: paid once per process by any engine, and not in the pool's row, measured after a sweep)
+        firsts.append(bench_sweep.measure_fresh("base:100", 2, None, first_sweep=True,
+                                                label="the same, the process's first sweep"))
         starts.append(dask_start_cpu(2))
         spawned.append(dask_start_cpu(2, fork_workers=False))
     overhead = statistics.median(r["accounted_cpu_ms"] for r in runs) + parts["metrics_ms"]
+    first = statistics.median(r["accounted_cpu_ms"] for r in firsts) + parts["metrics_ms"]
     start_ms = statistics.median(starts) / 100 * 1e3
     pool = f"; the pool's {pool_overhead_ms:.2f} ms" if pool_overhead_ms is not None else ""
     print(f"  start + close, no run: forked workers {', '.join(f'{c:.2f}' for c in starts)} s CPU; spawned by "
-          f"Dask's nannies {', '.join(f'{c:.2f}' for c in spawned)} s CPU; {runs[0]['forked']}", flush=True)
+          f"Dask's nannies {', '.join(f'{c:.2f}' for c in spawned)} s CPU; {runs[0]['forked']}; tasks per sweep "
+          f"{', '.join(str(r['tasks']) for r in runs)}; the process's first sweep {first:.2f} ms per run", flush=True)
     table.add("100-run sweep on local:2 Dask: overhead per run",
               f"{overhead:.2f} ms CPU accounted, of which {start_ms:.1f} ms starting the 2 forked workers and "
               f"closing the cluster ({statistics.median(starts):.2f} s per sweep; spawned "
-              f"{statistics.median(spawned):.2f} s){pool}",
+              f"{statistics.median(spawned):.2f} s){pool}; {first:.2f} ms as the process's first sweep",
               statistics.median(r["cpu"] for r in runs), statistics.median(r["wall"] for r in runs), "<= 5 ms",
               overhead / 5.0, overhead <= 5.0)
 

@@ -5,7 +5,8 @@ The sweep runs in a child process (a pytest process may already hold Dask's thre
 the workers are spawned by Dask's nannies instead, which test_sweep_dask_dashboard.py and test_tune.py cover).
 There one worker is killed with SIGKILL as soon as the cluster is up: it is started again (a nanny's job) and
 the sweep's records equal those of the same sweep run in that process; the fork server and both workers are
-gone and reaped after the close.  Bounded in time (the child is killed after 240 s).
+gone and reaped after the close.  The workers looked up no package version of their own (inherited from the
+coordinator) and the cluster runs flexarm's slower background work for a local cluster without the dashboard.  Bounded in time (the child is killed after 240 s).
 """
 
 import csv
@@ -39,8 +40,30 @@ CHILD = textwrap.dedent("""
     seen = {}
     start, close = engine.start, engine.close
 
+    import distributed.versions
+    distributed.versions.lookups = {}  # process id -> package versions looked up in that process
+    _version = distributed.versions.version
+
+    def counted_version(package):
+        found = sys.modules["distributed.versions"].lookups
+        found[os.getpid()] = found.get(os.getpid(), 0) + 1
+        return _version(package)
+
+    distributed.versions.version = counted_version
+
+    def version_lookups():
+        return sys.modules["distributed.versions"].lookups.get(os.getpid(), 0)
+
     def start_then_kill_a_worker(configs, context):
         start(configs, context)
+        # what the forked workers inherit instead of computing: distributed's package versions (looked up by the
+        # coordinator before the fork), and the local cluster's slower background work (no dashboard here)
+        seen["lookups"] = {"coordinator": version_lookups(),
+                           "workers": sorted(engine.client.run(version_lookups).values())}
+        seen["monitor"] = sorted(set(engine.client.run(
+            lambda: __import__("dask").config.get("distributed.admin.system-monitor.interval")).values()))
+        checks = engine.cluster.scheduler.periodic_callbacks
+        seen["checks_ms"] = [checks[n].callback_time for n in ("idle-timeout", "no-workers-timeout")]
         seen["described"] = engine.describe()
         seen["server"] = engine.fork_server.pid
         workers = list(engine.cluster.workers.values())
@@ -87,6 +110,9 @@ def test_forked_local_workers_restart_after_a_kill_and_give_the_local_results(tm
     # forked: both workers are children of the one fork server, not of the coordinator nor spawned interpreters
     assert "forked from this one" in seen["described"] and seen["parents"] == [seen["server"]]
     assert seen["restarted"] != seen["killed"]
+    lookups = seen["lookups"]
+    assert lookups["coordinator"] > 0 and lookups["workers"] == [0, 0], lookups
+    assert seen["monitor"] == ["10s"] and seen["checks_ms"] == [5000.0, 5000.0], seen
     assert seen["computed"] == 6 and seen["failed"] == 0
     assert _rows(tmp_path / "dask") == _rows(tmp_path / "local")  # the same numbers, run by run
     with open(tmp_path / "dask" / "records.jsonl") as fh:  # each run recorded once, whatever the kill cost
