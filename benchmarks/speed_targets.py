@@ -306,13 +306,15 @@ def dask_start_cpu(workers: int = 2, fork_workers=None) -> float:
     return bench_sweep.fresh_start(workers, fork_workers)["cpu"]
 
 
-def dask_rows(table: Table, repeat: int, pool_overhead_ms: float | None) -> None:
+def dask_rows(table: Table, repeat: int, pool_overhead_ms: float | None, other_tree: Path | None = None) -> None:
     """``--scheduler local:2`` on the 100-run sweep: the accounted overhead per run (as the pool's row: the
     sweep's CPU, coordinator and workers, less the runs' own), and the fixed part of it (:func:`dask_start_cpu`),
     each in a fresh process as ``flexarm sweep`` runs it (:func:`bench_sweep.measure_fresh`: a later sweep in a
     process that has run one finds Dask's threads there and spawns its workers) after a 2-run serial sweep there
     (as the pool's row follows serial sweeps; the same sweep as the process's first is printed beside it),
-    alternating in this invocation, with the nanny-spawned start beside it; target <= 5 ms per run (issue 23)."""
+    alternating in this invocation, with the nanny-spawned start beside it; target <= 5 ms per run (issue 23).
+    ``other_tree`` (``--dask-tree SRC``): the same sweep with that flexarm source tree alternating with this one's,
+    its row beside (a before/after in one invocation)."""
     try:
         from flexarm.sweep.dask_engine import DaskEngine  # noqa: F401
     except Exception as exc:  # the dask extra is missing
@@ -320,9 +322,15 @@ def dask_rows(table: Table, repeat: int, pool_overhead_ms: float | None) -> None
                   None, False)
         return
     parts = bench_sweep.breakdown(bench_sweep.base_variants(100))
-    runs, firsts, starts, spawned = [], [], [], []
-    for _ in range(max(1, repeat // 2)):
+    runs, firsts, starts, spawned, others = [], [], [], [], []
+    for k in range(max(1, repeat // 2)):
+        if other_tree is not None and k % 2 == 0:
+            others.append(bench_sweep.measure_fresh("base:100", 2, None, src=str(other_tree),
+                                                    label=f"the same, {other_tree}"))
         runs.append(bench_sweep.measure_fresh("base:100", 2, None, label="Dask LocalCluster(2), fresh process"))
+        if other_tree is not None and k % 2 == 1:
+            others.append(bench_sweep.measure_fresh("base:100", 2, None, src=str(other_tree),
+                                                    label=f"the same, {other_tree}"))
         # the same sweep as the process's first (what writing a sweep's files imports, the versions sweep.json
         # records: paid once per process by any engine, and not in the pool's row, measured after a sweep)
         firsts.append(bench_sweep.measure_fresh("base:100", 2, None, first_sweep=True,
@@ -342,6 +350,12 @@ def dask_rows(table: Table, repeat: int, pool_overhead_ms: float | None) -> None
               f"{statistics.median(spawned):.2f} s){pool}; {first:.2f} ms as the process's first sweep",
               statistics.median(r["cpu"] for r in runs), statistics.median(r["wall"] for r in runs), "<= 5 ms",
               overhead / 5.0, overhead <= 5.0)
+    if others:
+        other = statistics.median(r["accounted_cpu_ms"] for r in others) + parts["metrics_ms"]
+        tasks = ", ".join(str(r["tasks"]) for r in others)
+        table.add(f"  the same on {other_tree}", f"{other:.2f} ms CPU accounted ({tasks} tasks)",
+                  statistics.median(r["cpu"] for r in others), statistics.median(r["wall"] for r in others),
+                  "<= 5 ms", other / 5.0, other <= 5.0)
 
 
 def reproduce_row(table: Table, repeat: int, study: Path | None, tmp: str) -> None:
@@ -396,6 +410,9 @@ def main(argv=None) -> int:
     ap.add_argument("--no-reproduce", action="store_true", help="skip the reproduce row (its first call takes minutes)")
     ap.add_argument("--suite", action="store_true", help="also time the test suite (python3 -m pytest)")
     ap.add_argument("--no-dask", action="store_true", help="skip the --scheduler local:2 row")
+    ap.add_argument("--dask-tree", type=Path, help="src/ of another tree: its --scheduler local:2 row alternating "
+                    "with this one's (before/after in one invocation)")
+    ap.add_argument("--only", choices=["sweeps"], help="only the sweep and Dask rows")
     ap.add_argument("--rhs-tree", type=Path, help="src/ of the tree the RHS was recorded with (e.g. `git archive "
                     "645dc53 src`): its RHS and this tree's, alternating, to split code from machine")
     args = ap.parse_args(argv)
@@ -409,18 +426,20 @@ def main(argv=None) -> int:
     table = Table()
     tmp = tempfile.mkdtemp(prefix="flexarm-bench-")
     try:
-        print("\n[start-up]", flush=True)
-        startup_rows(table, args.repeat, tmp)
-        print("\n[first run after a fresh install]", flush=True)
-        cold_rows(table)
-        print("\n[kernel]", flush=True)
-        kernel_rows(table, args.repeat, start_index * 1e3, args.rhs_tree)
+        if args.only is None:
+            print("\n[start-up]", flush=True)
+            startup_rows(table, args.repeat, tmp)
+            print("\n[first run after a fresh install]", flush=True)
+            cold_rows(table)
+            print("\n[kernel]", flush=True)
+            kernel_rows(table, args.repeat, start_index * 1e3, args.rhs_tree)
         print("\n[sweeps]", flush=True)
         sweep_rows(table, args.repeat)  # pairs of 1- and 2-worker sweeps: the ratio is the noisiest figure
         if not args.no_dask:
             print("\n[Dask]", flush=True)
-            dask_rows(table, args.repeat, table.pool_overhead_ms)  # after the pool: a Dask client leaves threads
-        if not args.no_reproduce:
+            # after the pool: a Dask client leaves threads
+            dask_rows(table, args.repeat, table.pool_overhead_ms, args.dask_tree)
+        if not args.no_reproduce and args.only is None:
             print("\n[reproduce]", flush=True)
             reproduce_row(table, args.repeat, args.study, tmp)
         if args.suite:
