@@ -10,6 +10,7 @@ keeps a run on the reference path (docs/performance.md).
 from __future__ import annotations
 
 from ..errors import ParameterError
+from ..parameters.solver import AUTO_METHOD
 from . import _layout
 from ._radau import RADAU, radau_events_reason, radau_unsupported_reason
 from .build import numba_available
@@ -137,13 +138,12 @@ def events_only_in_python(plant, controller=None) -> bool:
     "compiled-rhs"``): the force elements have kernel kinds (:func:`_rhs_unsupported_reason`), and the
     events the kernel cannot evaluate only record (the elastic stops' contacts, peaks and releases).  The
     rigid stops' rests hold r by a mode of their own, so they stay on the reference path."""
-    from ..elements.contact import ElasticContactEvents
-
     if _rhs_unsupported_reason(plant) is not None:
         return False
-    if not all(type(e) is ElasticContactEvents for e in getattr(plant, "event_sources", ())):
+    # an event source that resets the state or holds a coordinate (the rigid stops) is not a recording
+    if not all(getattr(e, "records_only", False) for e in getattr(plant, "event_sources", ())):
         return False
-    from ..elements.contact import ElasticContactEvents, recording_event
+    from ..elements.contact import recording_event
 
     # any other event the kernel cannot evaluate (a user's) may switch what the compiled RHS does not see
     events = declared_events(plant) + (declared_events(controller) if controller is not None else [])
@@ -179,6 +179,8 @@ def run_path(requested: str, method: str, plant, controller) -> tuple[str, str |
     """The path a run takes, ("compiled", "compiled-rhs" or "reference", reason or None): :func:`select_backend`
     for ``solver.backend``, and for ``solver.method`` other than DOP853 the compiled right-hand side under that
     SciPy method (the kernel integrates with its own DOP853 only; no reason is recorded, nothing fell back).
+    ``method = "auto"`` keeps the backend: on the kernel the rule of :mod:`flexarm.compiled.method_choice` picks
+    its Radau or its DOP853, off it the run takes DOP853 (:func:`flexarm.runner.run`).
 
     Raises
     ------
@@ -186,6 +188,8 @@ def run_path(requested: str, method: str, plant, controller) -> tuple[str, str |
         for ``requested = "compiled"`` when numba cannot be imported.
     """
     backend, reason = select_backend(requested, plant, controller)
+    if method == AUTO_METHOD:  # the kernel chooses between its Radau and its DOP853 (flexarm.compiled.method_choice)
+        return backend, reason
     if backend == "compiled" and method != "DOP853" and not (method == RADAU and radau_runs(plant, controller)):
         return "compiled-rhs", reason
     return backend, reason
