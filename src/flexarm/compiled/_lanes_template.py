@@ -1,0 +1,608 @@
+# Template of the lane-parallel (SIMD) advance of many closed loops; NOT imported on its own.
+#
+# flexarm.compiled.lanes writes a header (LANES, DOF, the equations function ``_equations`` generated from the
+# model's equations module text: the same SymPy-derived expressions the kernel emits, as straight-line code over
+# a block of LANES arms) followed by this text into the artefact cache and imports it (numba, cache=True).
+#
+# What it does: the vectorised environment's batched step (flexarm.compiled.batch.BatchAdvance's batch_advance,
+# one closed loop after the other) for LANES arms at once, in structure-of-arrays form: every quantity of the
+# right-hand side and of the DOP853 step is a row of LANES values (row r of a block at [r * LANES, (r + 1) * LANES)),
+# and every loop's innermost loop runs over the lanes, so that LLVM turns it into AVX2 vector instructions (the
+# stride of a row is the compile-time constant LANES: no run-time alias checks).  Each lane keeps its own step
+# size and error control: the same steps, error norms and step-size rule as the kernel's MODE_ADVANCE
+# (_kernel_template.py) for its own arm, the operations in the kernel's order; a lane that reached its step's
+# end idles (step size 0) until every lane of the block is done.  So each arm's step is the one the kernel takes
+# for it (tests/test_envs.py compares them).
+#
+# The closed loops it takes (flexarm.compiled.lanes.lane_structure decides): a linear controller whose output
+# is held inputs (no bus, no block state derivative: u = C z, sat(u)), leadscrew and free axes, no force elements,
+# no sampled controller, linear and condition-number event witnesses, DOP853.  Anything else in a step (an event
+# sign change, a failed evaluation, a collapsing or too small step, a step that needs the initial-step rule or
+# a grid sample) leaves the arm untouched with code LANE_DECLINED: the caller takes that step with the kernel.
+import math as _math
+
+import numba as _numba
+import numpy as _np
+
+from flexarm.compiled._intrinsics import address_intrinsic as _address_intrinsic
+from flexarm.compiled._layout import *  # the layout constants
+
+_i64, _f64 = _numba.types.int64, _numba.types.float64
+_as_pf = _address_intrinsic(_numba.types.CPointer(_f64))
+_as_pi = _address_intrinsic(_numba.types.CPointer(_i64))
+_jit = _numba.njit(error_model="numpy", cache=True, nogil=True)
+
+LANE_DECLINED = -2  # the arm's step is left to the kernel (its arrays untouched)
+# the structure vector (flexarm.compiled.lanes.lane_structure): the same for every arm of a table
+ST_NX, ST_NZ, ST_NU, ST_NF, ST_ND, ST_NAXES, ST_GEOM, ST_NEV, ST_NTERMS, ST_NP = range(10)
+ST_FREE = 10  # then nf free coordinates, nd driven, per axis (coordinate, input, kind, variable), per input its
+#               target, per event its kind
+
+
+
+@_jit
+def _rhs(X, D, M, F, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD, st):
+    """The closed-loop derivative of the lanes' states X (rows: q, q̇, z) into D, in the order of the kernel's
+    ``_rhs_body`` for this structure; BAD (one per lane) becomes NaN where the kernel's evaluation would fail.  U: sat(u) per input, constant through a step (held inputs); HELD per axis (nonzero: a
+    self-locking screw holds its axis); AX per axis the leadscrew's inertia coefficients (a, b, c: a + b v + c v²);
+    PIVR the pivot-ratio limit; EQ_IN holds the equations' parameters and force weights from row 2 DOF + their
+    trigonometric rows (the caller's); M, F, Lc (the free block's Cholesky factor), QDD, B, TMP are scratch."""
+    L = LANES
+    dof = DOF
+    nx, nz, nu, nf, nd, naxes, geom = st[ST_NX], st[ST_NZ], st[ST_NU], st[ST_NF], st[ST_ND], st[ST_NAXES], st[ST_GEOM]
+    ofree, odriven = ST_FREE, ST_FREE + nf
+    oaxes = odriven + nd
+    oin = oaxes + 4 * naxes
+    # ---------------------------------------------------------------- checks of the state
+    # Each lane's checks (the kernel's RHS_* failures) accumulate into BAD: v * 0 is 0 for a finite v and NaN
+    # otherwise, a failed condition writes NaN; so BAD stays finite iff the kernel's evaluation succeeds (which
+    # failure it would report does not matter: the kernel takes that step again).  No branches: the loops vectorise.
+    for i in range(nx):
+        for l in range(L):
+            BAD[l] = BAD[l] + X[i * L + l] * 0.0
+    if geom >= 0:
+        for l in range(L):
+            BAD[l] = BAD[l] if X[geom * L + l] > 0.0 else _np.nan
+    # ---------------------------------------------------------------- drives
+    for i in range(dof):
+        for l in range(L):
+            QDD[i * L + l] = 0.0
+            D[i * L + l] = X[(dof + i) * L + l]
+    for a in range(naxes):
+        ca, ia, kind, var = st[oaxes + 4 * a], st[oaxes + 4 * a + 1], st[oaxes + 4 * a + 2], st[oaxes + 4 * a + 3]
+        if kind == DRIVE_LEADSCREW:
+            for l in range(L):
+                v = X[var * L + l]
+                acc = U[ia * L + l] / (AX[(3 * a) * L + l] + AX[(3 * a + 1) * L + l] * v
+                                       + AX[(3 * a + 2) * L + l] * v * v)
+                held = HELD[a * L + l] != 0.0
+                D[ca * L + l] = 0.0 if held else D[ca * L + l]
+                QDD[ca * L + l] = 0.0 if held else acc
+    # ---------------------------------------------------------------- the equations: M, f = h + Σ w G
+    for i in range(2 * dof):
+        for l in range(L):
+            EQ_IN[i * L + l] = X[i * L + l]
+    _equations(EQ_IN, EQ_OUT)
+    for i in range(dof * dof):
+        for l in range(L):
+            M[i * L + l] = EQ_OUT[i * L + l]
+    for i in range(dof):
+        for l in range(L):
+            F[i * L + l] = EQ_OUT[(dof * dof + i) * L + l]
+    for kk in range(nu):
+        target = st[oin + kk]
+        for l in range(L):
+            F[target * L + l] += U[kk * L + l]
+    for i in range(dof * dof):
+        for l in range(L):
+            BAD[l] = BAD[l] + M[i * L + l] * 0.0
+    for i in range(dof):
+        for l in range(L):
+            BAD[l] = BAD[l] + F[i * L + l] * 0.0
+    # ---------------------------------------------------------------- M_FF q̈_F = f_F − M_FC q̈_C (Cholesky)
+    for a in range(nf):
+        i = st[ofree + a]
+        for l in range(L):
+            B[a * L + l] = F[i * L + l]
+        for c in range(nd):
+            j = st[odriven + c]
+            for l in range(L):
+                B[a * L + l] = B[a * L + l] - M[(i * dof + j) * L + l] * QDD[j * L + l]
+    for i in range(nf):
+        fi = st[ofree + i] * dof
+        for j in range(i + 1):
+            fj = st[ofree + j]
+            for l in range(L):
+                Lc[(i * nf + j) * L + l] = M[(fi + fj) * L + l]
+    dmin, dmax, sm = TMP[0:L], TMP[L : 2 * L], TMP[2 * L : 3 * L]
+    for l in range(L):
+        dmin[l] = _np.inf
+        dmax[l] = 0.0
+    for j in range(nf):
+        oj = j * nf
+        for l in range(L):
+            sm[l] = Lc[(oj + j) * L + l]
+        for kk in range(j):
+            for l in range(L):
+                sm[l] = sm[l] - Lc[(oj + kk) * L + l] * Lc[(oj + kk) * L + l]
+        for l in range(L):
+            BAD[l] = BAD[l] if sm[l] > 0.0 else _np.nan
+        for l in range(L):
+            dj = _math.sqrt(sm[l])
+            Lc[(oj + j) * L + l] = dj
+            dmin[l] = min(dmin[l], dj)
+            dmax[l] = max(dmax[l], dj)
+        for i in range(j + 1, nf):
+            oi = i * nf
+            for l in range(L):
+                sm[l] = Lc[(oi + j) * L + l]
+            for kk in range(j):
+                for l in range(L):
+                    sm[l] = sm[l] - Lc[(oi + kk) * L + l] * Lc[(oj + kk) * L + l]
+            for l in range(L):
+                Lc[(oi + j) * L + l] = sm[l] / Lc[(oj + j) * L + l]
+    if nf > 0:
+        for l in range(L):
+            BAD[l] = _np.nan if dmin[l] <= PIVR[l] * dmax[l] else BAD[l]
+    for i in range(nf):  # forward substitution L y = b
+        for l in range(L):
+            sm[l] = B[i * L + l]
+        for kk in range(i):
+            for l in range(L):
+                sm[l] = sm[l] - Lc[(i * nf + kk) * L + l] * B[kk * L + l]
+        for l in range(L):
+            B[i * L + l] = sm[l] / Lc[(i * nf + i) * L + l]
+    for i in range(nf - 1, -1, -1):  # back substitution L^T x = y
+        for l in range(L):
+            sm[l] = B[i * L + l]
+        for kk in range(i + 1, nf):
+            for l in range(L):
+                sm[l] = sm[l] - Lc[(kk * nf + i) * L + l] * B[kk * L + l]
+        for l in range(L):
+            B[i * L + l] = sm[l] / Lc[(i * nf + i) * L + l]
+    for a in range(nf):
+        i = st[ofree + a]
+        for l in range(L):
+            QDD[i * L + l] = B[a * L + l]
+    for i in range(dof):
+        for l in range(L):
+            D[(dof + i) * L + l] = QDD[i * L + l]
+    for m in range(nz):  # held inputs: ż = 0
+        for l in range(L):
+            D[(2 * dof + m) * L + l] = 0.0
+    for i in range(nx):
+        for l in range(L):
+            BAD[l] = BAD[l] + D[i * L + l] * 0.0
+
+
+@_jit
+def _stage(K, Y, X, H, row, nx, tab_cols, tab_vals, tab_start):
+    """X = Y + (Σ_j a_j K[j]) h per lane, the sum over the nonzero coefficients of tableau row ``row`` in the
+    order of their columns (the kernel's _tableau_sum, then its X = base + X h)."""
+    L = LANES
+    s, e = tab_start[row], tab_start[row + 1]
+    for i in range(nx):
+        for l in range(L):
+            X[i * L + l] = 0.0
+        for c in range(s, e):
+            ok, a_c = tab_cols[c] * nx, tab_vals[c]
+            for l in range(L):
+                X[i * L + l] = X[i * L + l] + K[(ok + i) * L + l] * a_c
+        for l in range(L):
+            X[i * L + l] = Y[i * L + l] + X[i * L + l] * H[l]
+
+
+@_jit
+def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, tab_cols, tab_vals, tab_start, stats):
+    """Advance the closed loops i with try_lane[i] != 0 to t_ends[i] with held inputs values[i nheld:(i+1) nheld]
+    (their loops' arrays at the addresses of their BATCH_REC records; every one of structure ``st``), LANES at a
+    time: codes[i] = ADV_FINISHED and the loop's arrays advanced as the kernel's batch_advance would (yout: its
+    time and state), or LANE_DECLINED and its arrays untouched.  stats: [blocks, attempts of the blocks, lane
+    attempts used, arms finished]."""
+    L = LANES
+    dof = DOF
+    nx, nz, nu, nf, nd, naxes, geom, nev = (st[ST_NX], st[ST_NZ], st[ST_NU], st[ST_NF], st[ST_ND], st[ST_NAXES],
+                                            st[ST_GEOM], st[ST_NEV])
+    nterms, npar = st[ST_NTERMS], st[ST_NP]
+    oaxes = ST_FREE + nf + nd
+    oev = oaxes + 4 * naxes + nu
+    ntrig = EQ_TRIG_ROWS
+    # ---------------------------------------------------------------- the blocks' arrays (one block at a time)
+    K = _np.zeros(13 * nx * L)
+    Y, YO, X, F0, D = _np.zeros(nx * L), _np.zeros(nx * L), _np.zeros(nx * L), _np.zeros(nx * L), _np.zeros(nx * L)
+    E5, E3 = _np.zeros(nx * L), _np.zeros(nx * L)
+    M, F, QDD = _np.zeros(dof * dof * L), _np.zeros(dof * L), _np.zeros(dof * L)
+    Lc, B, TMP = _np.zeros(max(nf * nf, 1) * L), _np.zeros(max(nf, 1) * L), _np.zeros(4 * L)
+    LI = _np.zeros(max(nf * nf, 1) * L)
+    EQ_IN = _np.zeros((2 * dof + ntrig + npar + nterms) * L)
+    EQ_OUT = _np.zeros((dof * dof + dof) * L)
+    U, HELD, AX = _np.zeros(max(nu, 1) * L), _np.zeros(max(naxes, 1) * L), _np.zeros(3 * max(naxes, 1) * L)
+    PIVR = _np.zeros(L)
+    T, TEND, TOLD, HSTEP, HABS, HCUR, TNEW = (_np.zeros(L), _np.zeros(L), _np.zeros(L), _np.zeros(L), _np.zeros(L),
+                                               _np.zeros(L), _np.zeros(L))
+    ERRP, MINSTEP = _np.zeros(L), _np.zeros(L)
+    RTOL, ATOL, MAXSTEP, SAFETY, MINF, MAXF, BETA, COLLAPSE = (_np.zeros(L), _np.zeros(L), _np.zeros(L),
+                                                               _np.zeros(L), _np.zeros(L), _np.zeros(L), _np.zeros(L),
+                                                               _np.zeros(L))
+    SIGN = _np.zeros(max(nev, 1) * L)
+    arm = _np.zeros(L, dtype=_np.int64)
+    running = _np.zeros(L, dtype=_np.int64)
+    BAD = _np.zeros(L)
+    declined = _np.zeros(L, dtype=_np.int64)
+    boundary = _np.zeros(L, dtype=_np.int64)
+    rejected = _np.zeros(L, dtype=_np.int64)
+    steps, nfev, rejects, small = (_np.zeros(L, dtype=_np.int64), _np.zeros(L, dtype=_np.int64),
+                                   _np.zeros(L, dtype=_np.int64), _np.zeros(L, dtype=_np.int64))
+    for i in range(n):
+        codes[i] = -1
+    nxt = 0
+    while True:
+        # ------------------------------------------------------------ the next block: up to LANES arms
+        used = 0
+        while nxt < n and used < L:
+            if try_lane[nxt] != 0:
+                arm[used] = nxt
+                used += 1
+            nxt += 1
+        if used == 0:
+            break
+        for l in range(L):
+            running[l] = 0
+            declined[l] = 0
+            steps[l] = 0
+            nfev[l] = 0
+            rejects[l] = 0
+        for l in range(used):
+            i = arm[l]
+            rec = i * BATCH_REC
+            W = _as_pf(records[rec + BR_W])
+            IW = _as_pi(records[rec + BR_IW])
+            CF = _as_pf(records[rec + BR_CF])
+            CI = _as_pi(records[rec + BR_CI])
+            grid = _as_pf(records[rec + BR_GRID])
+            ngrid = records[rec + BR_NGRID]
+            oy = CI[CI_W_Y]
+            ho = records[rec + BR_HELD]
+            for j in range(nx):
+                Y[j * L + l] = W[oy + j]
+            for j in range(nheld):
+                Y[(ho + j) * L + l] = values[i * nheld + j]
+            t, t_end = W[W_T], t_ends[i]
+            T[l], TEND[l] = t, t_end
+            first = min(W[W_H], t_end - t)
+            HABS[l] = first
+            ERRP[l] = 1e-4
+            ok = first > 0.0
+            filled = IW[IW_FILLED]
+            if filled < ngrid and grid[filled] <= t_end + 1e-12 * max(1.0, t_end):
+                ok = False  # a sample falls in this step: the kernel's (dense output)
+            RTOL[l], ATOL[l], MAXSTEP[l] = CF[CF_RTOL], CF[CF_ATOL], CF[CF_MAX_STEP]
+            SAFETY[l], MINF[l], MAXF[l], BETA[l] = CF[CF_SAFETY], CF[CF_MIN_FACTOR], CF[CF_MAX_FACTOR], CF[CF_BETA]
+            COLLAPSE[l] = CF[CF_MIN_STEP]
+            PIVR[l] = CF[CF_PIVOT_RATIO]
+            small[l] = IW[IW_SMALL]
+            op, ofw = CI[CI_F_P], CI[CI_F_FW]
+            for k in range(npar):
+                EQ_IN[(2 * dof + ntrig + k) * L + l] = CF[op + k]
+            for k in range(nterms):
+                EQ_IN[(2 * dof + ntrig + npar + k) * L + l] = CF[ofw + k]
+            # u = C z (the controller's only nonzero matrix), sat(u) = clip(u, -u_max, u_max), NaN kept
+            le, fe = CI[CI_I_COLS + 1], CI[CI_F_D + 1]
+            fmax = CI[CI_F_UMAX]
+            for kk in range(nu):
+                U[kk * L + l] = 0.0
+            for e in range(CI[le]):
+                j, kk = CI[le + 1 + 2 * e], CI[le + 2 + 2 * e]
+                U[kk * L + l] = U[kk * L + l] + CF[fe + e] * Y[(2 * dof + j) * L + l]
+            for kk in range(nu):
+                v = U[kk * L + l]
+                if v < -CF[fmax + kk]:  # noqa: PLR1730
+                    v = -CF[fmax + kk]
+                if v > CF[fmax + kk]:  # noqa: PLR1730
+                    v = CF[fmax + kk]
+                U[kk * L + l] = v
+                if not _math.isfinite(v):
+                    ok = False
+            ia, fa = CI[CI_I_AXES], CI[CI_F_AXES]
+            for a in range(naxes):
+                ra, fra = ia + a * AXIS_REC, fa + a * AXIS_FREC
+                AX[(3 * a) * L + l] = CF[fra + 1]
+                AX[(3 * a + 1) * L + l] = CF[fra + 2]
+                AX[(3 * a + 2) * L + l] = CF[fra + 3]
+                state = CF[fra + 4]
+                ua = U[CI[ra + 1] * L + l]
+                held = False
+                if state < 0.0:  # LOCK_LISTING (the kernel's _screw_held)
+                    held = abs(ua) <= CF[fra]
+                elif state == LOCK_AT_REST_TEST:
+                    ok = False  # held or not depends on the rate at each evaluation: the kernel's
+                else:
+                    held = state == LOCK_LOCKED
+                if CF[fra + 6] != 0.0:
+                    ok = False
+                HELD[a * L + l] = 1.0 if held else 0.0
+            osg = CI[CI_W_SIGNS]
+            for ev in range(nev):
+                SIGN[ev * L + l] = W[osg + ev]
+            running[l] = 1 if ok else 0
+            declined[l] = 0 if ok else 1
+        # trigonometric rows and the first derivative F(t, y) of each lane
+        for l in range(L):
+            BAD[l] = 0.0
+        _rhs(Y, F0, M, F, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD, st)
+        for l in range(L):
+            if running[l] != 0:
+                nfev[l] += 1
+                if not _math.isfinite(BAD[l]):
+                    running[l] = 0
+                    declined[l] = 1
+            boundary[l] = 1
+            rejected[l] = 0
+        attempts = 0
+        while True:
+            any_running = False
+            for l in range(L):
+                if running[l] == 0:
+                    HCUR[l] = 0.0
+                    continue
+                if boundary[l] != 0:
+                    if small[l] >= STEP_COLLAPSE_STEPS:
+                        running[l] = 0
+                        declined[l] = 1
+                        HCUR[l] = 0.0
+                        continue
+                    if T[l] >= TEND[l]:
+                        running[l] = 0  # finished
+                        HCUR[l] = 0.0
+                        continue
+                    MINSTEP[l] = 10.0 * abs(_np.nextafter(T[l], _np.inf) - T[l])
+                    if HABS[l] > MAXSTEP[l]:
+                        HABS[l] = MAXSTEP[l]
+                    elif HABS[l] < MINSTEP[l]:
+                        HABS[l] = MINSTEP[l]
+                    rejected[l] = 0
+                if HABS[l] < MINSTEP[l]:
+                    running[l] = 0
+                    declined[l] = 1
+                    HCUR[l] = 0.0
+                    continue
+                h = HABS[l]
+                t_new = T[l] + h
+                if t_new - TEND[l] > 0:
+                    t_new = TEND[l]
+                h = t_new - T[l]
+                HABS[l] = abs(h)
+                HCUR[l] = h
+                TNEW[l] = t_new
+                any_running = True
+            if not any_running:
+                break
+            attempts += 1
+            if attempts > 100000:  # (a runaway block: the kernel's steps for what remains)
+                for l in range(L):
+                    if running[l] != 0:
+                        running[l] = 0
+                        declined[l] = 1
+                break
+            for i in range(nx * L):
+                K[i] = F0[i]
+            for l in range(L):
+                BAD[l] = 0.0
+            for row in range(1, 13):
+                _stage(K, Y, X, HCUR, row, nx, tab_cols, tab_vals, tab_start)
+                _rhs(X, K[row * nx * L : (row + 1) * nx * L], M, F, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX,
+                     PIVR, BAD, st)
+            # the error estimates: Σ_j K[j] E5[j] and Σ_j K[j] E3[j], the norm of the kernel
+            for e_row in range(2):
+                EST = E5 if e_row == 0 else E3
+                s, e_ = tab_start[E5_ROW + e_row], tab_start[E5_ROW + e_row + 1]
+                for i in range(nx):
+                    for l in range(L):
+                        EST[i * L + l] = 0.0
+                    for c in range(s, e_):
+                        ok_, a_c = tab_cols[c] * nx, tab_vals[c]
+                        for l in range(L):
+                            EST[i * L + l] = EST[i * L + l] + K[(ok_ + i) * L + l] * a_c
+            for l in range(L):
+                TMP[l] = 0.0
+                TMP[L + l] = 0.0
+            for i in range(nx):
+                for l in range(L):
+                    sc = ATOL[l] + max(abs(Y[i * L + l]), abs(X[i * L + l])) * RTOL[l]
+                    a5 = E5[i * L + l] / sc
+                    a3 = E3[i * L + l] / sc
+                    TMP[l] += a5 * a5
+                    TMP[L + l] += a3 * a3
+            for l in range(L):
+                if running[l] == 0:
+                    continue
+                nfev[l] += 12
+                if not _math.isfinite(BAD[l]):
+                    running[l] = 0
+                    declined[l] = 1
+                    continue
+                n5, n3 = TMP[l], TMP[L + l]
+                h = HCUR[l]
+                if n5 == 0.0 and n3 == 0.0:
+                    error_norm = 0.0
+                else:
+                    error_norm = abs(h) * n5 / _math.sqrt((n5 + 0.01 * n3) * nx)
+                exponent = -(1.0 / 8.0 - 0.2 * BETA[l])
+                if error_norm >= 1.0:
+                    HABS[l] *= max(MINF[l], SAFETY[l] * error_norm**exponent)
+                    rejected[l] = 1
+                    rejects[l] += 1
+                    boundary[l] = 0
+                    continue
+                if error_norm == 0.0:
+                    factor = MAXF[l]
+                else:
+                    factor = min(MAXF[l], SAFETY[l] * error_norm**exponent * ERRP[l] ** BETA[l])
+                if rejected[l] != 0:
+                    factor = min(1.0, factor)
+                HABS[l] *= factor
+                ERRP[l] = max(error_norm, 1e-4)
+                TOLD[l] = T[l]
+                HSTEP[l] = h
+                T[l] = TNEW[l]
+                steps[l] += 1
+                boundary[l] = 1
+                finite = True
+                for i in range(nx):
+                    YO[i * L + l] = Y[i * L + l]
+                    Y[i * L + l] = X[i * L + l]
+                    F0[i * L + l] = K[(12 * nx + i) * L + l]
+                    if not _math.isfinite(Y[i * L + l]):
+                        finite = False
+                if not finite:
+                    running[l] = 0
+                    declined[l] = 1
+                    continue
+                if T[l] < TEND[l]:  # (no witness changed sign, else the lane is declined below)
+                    small[l] = small[l] + 1 if h < COLLAPSE[l] else 0
+            # the event witnesses at the accepted states (the last evaluation's M and L are theirs)
+            _witnesses(Y, M, Lc, LI, TMP, SIGN, records, arm, used, running, declined, boundary, rejected, st, oev,
+                       nev, nf, dof, nx)
+        stats[0] += 1
+        stats[1] += attempts
+        # ------------------------------------------------------------ write back the lanes that finished
+        for l in range(used):
+            i = arm[l]
+            if declined[l] != 0:
+                codes[i] = LANE_DECLINED
+                continue
+            rec = i * BATCH_REC
+            W = _as_pf(records[rec + BR_W])
+            IW = _as_pi(records[rec + BR_IW])
+            CF = _as_pf(records[rec + BR_CF])
+            CI = _as_pi(records[rec + BR_CI])
+            oy, oyo, of = CI[CI_W_Y], CI[CI_W_YOLD], CI[CI_W_F]
+            CF[CF_T_END] = TEND[l]
+            W[W_T] = T[l]
+            W[W_H] = HABS[l]
+            W[W_ERR_PREV] = ERRP[l]
+            if steps[l] > 0:
+                W[W_T_OLD] = TOLD[l]
+                W[W_H_STEP] = HSTEP[l]
+                IW[IW_DENSE_READY] = 0
+                for j in range(nx):
+                    W[oyo + j] = YO[j * L + l]
+            for j in range(nx):
+                W[oy + j] = Y[j * L + l]
+                W[of + j] = F0[j * L + l]
+            IW[IW_STEPS] += steps[l]
+            IW[IW_NFEV] += nfev[l]
+            IW[IW_REJECTED] += rejects[l]
+            IW[IW_SMALL] = small[l]
+            IW[IW_PHASE] = PH_STEP
+            codes[i] = ADV_FINISHED
+            yo = records[rec + BR_YOUT]
+            yout[yo] = T[l]
+            for j in range(nx):
+                yout[yo + 1 + j] = Y[j * L + l]
+            stats[2] += steps[l] + rejects[l]
+            stats[3] += 1
+    return 0
+
+
+@_jit
+def _witnesses(Y, M, Lc, LI, TMP, SIGN, records, arm, used, running, declined, boundary, rejected, st, oev, nev, nf,
+               dof, nx):
+    """After an attempt: the event witnesses of the lanes that accepted a step (running, at a boundary, not
+    rejected), at their new state Y with M and its free block's Cholesky factor Lc of the last evaluation; a sign
+    change (the kernel's ADV_ATTENTION) declines the lane."""
+    L = LANES
+    kappa = TMP[2 * L : 3 * L]
+    need = False
+    for l in range(L):
+        kappa[l] = -1.0
+        if running[l] != 0 and boundary[l] != 0:
+            need = True
+    if not need:
+        return
+    ofree = ST_FREE
+    for ev in range(nev):
+        kind = st[oev + ev]
+        if kind == EVENT_CONDITION:
+            _condition(M, Lc, LI, TMP, kappa, st, nf, dof, running)
+    for l in range(used):
+        if running[l] == 0 or boundary[l] == 0:
+            continue
+        i = arm[l]
+        rec = i * BATCH_REC
+        CF = _as_pf(records[rec + BR_CF])
+        CI = _as_pi(records[rec + BR_CI])
+        iev = CI[CI_I_EVENTS]
+        attention = False
+        for ev in range(nev):
+            r_ = iev + 1 + ev * EVENT_REC
+            e_kind = CI[r_]
+            nnz, oi, ofw = CI[r_ + 1], CI[r_ + 2], CI[r_ + 3]
+            g = 1.0
+            if e_kind == EVENT_LINEAR:
+                g = 0.0
+                for c in range(nnz):
+                    g += CF[ofw + c] * Y[CI[oi + c] * L + l]
+                g = g - CF[ofw + nnz]
+            else:  # EVENT_CONDITION
+                kp = kappa[l]
+                g = CF[ofw] - _math.log(kp if _math.isfinite(kp) else 1e300)
+            if (g > 0.0) != (SIGN[ev * L + l] != 0.0):
+                attention = True
+        if attention:
+            running[l] = 0
+            declined[l] = 1
+
+
+@_jit
+def _condition(M, Lc, LI, TMP, kappa, st, nf, dof, running):
+    """kappa_1 of each lane's free block (the kernel's EVENT_CONDITION: ||M_FF||_1 ||L^-T L^-1||_1)."""
+    L = LANES
+    ofree = ST_FREE
+    n1, col = TMP[0:L], TMP[L : 2 * L]
+    sm = TMP[3 * L : 4 * L]
+    if nf == 0:
+        for l in range(L):
+            kappa[l] = 1.0
+        return
+    for l in range(L):
+        n1[l] = 0.0
+    for j in range(nf):
+        fj = st[ofree + j]
+        for l in range(L):
+            col[l] = 0.0
+        for i in range(nf):
+            for l in range(L):
+                col[l] += abs(M[(st[ofree + i] * dof + fj) * L + l])
+        for l in range(L):
+            n1[l] = max(n1[l], col[l])
+    for c in range(nf):  # X = L^-1, column by column
+        for i in range(nf):
+            if i < c:
+                for l in range(L):
+                    LI[(i * nf + c) * L + l] = 0.0
+                continue
+            for l in range(L):
+                sm[l] = 1.0 if i == c else 0.0
+            for kk in range(c, i):
+                for l in range(L):
+                    sm[l] = sm[l] - Lc[(i * nf + kk) * L + l] * LI[(kk * nf + c) * L + l]
+            for l in range(L):
+                LI[(i * nf + c) * L + l] = sm[l] / Lc[(i * nf + i) * L + l]
+    for l in range(L):
+        kappa[l] = 0.0  # n_inv, then n1 n_inv
+    for j in range(nf):
+        for l in range(L):
+            col[l] = 0.0
+        for i in range(nf):
+            for l in range(L):
+                sm[l] = 0.0
+            for kk in range(max(i, j), nf):
+                for l in range(L):
+                    sm[l] += LI[(kk * nf + i) * L + l] * LI[(kk * nf + j) * L + l]
+            for l in range(L):
+                col[l] += abs(sm[l])
+        for l in range(L):
+            kappa[l] = max(kappa[l], col[l])
+    for l in range(L):
+        kappa[l] = n1[l] * kappa[l]

@@ -1,0 +1,270 @@
+"""Many closed loops advanced LANES at a time with SIMD: the vectorised environment's fast path.
+
+:class:`LaneAdvance` advances the arms of a :class:`~flexarm.compiled.batch.BatchAdvance` table in blocks of
+:data:`LANES` arms, in structure-of-arrays form (``_lanes_template.py``): the generated equations of the model
+(the same SymPy-derived expressions the kernel emits, written here as one straight-line loop over the lanes of a
+block), the drives, the Cholesky solve and DOP853 with each lane's own step size and error control, every loop's
+innermost loop over the lanes, which LLVM compiles to AVX2 (or whatever the host has) vector instructions.  Each
+arm takes the steps the kernel would take for it, the operations in the kernel's order.
+
+A step it does not take (an event's witness changing sign, a failed evaluation, the initial-step rule after a
+reset, a grid sample inside the step, a structure it does not cover: :func:`lane_structure`) leaves the arm's
+arrays as they were and is reported as ``LANE_DECLINED``: the caller takes it through the kernel
+(:class:`~flexarm.compiled.batch.BatchAdvance`), which handles everything.
+
+Compiled once per model, lane count and host (numba, ``cache=True``: the assembled module is written to the
+artefact cache, ``flexarm.compiled.build.cache_dir()``, and its machine code cached beside it by numba).
+"""
+
+from __future__ import annotations
+
+import ast
+import hashlib
+import importlib.util
+import os
+import sys
+import tempfile
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+from . import _dop853 as _dop
+from . import _layout as _L
+from ._intrinsics import parse_block
+
+__all__ = ["LANES", "LANE_DECLINED", "LaneAdvance", "equations_source", "lane_structure"]
+
+#: Arms per block: four AVX2 vectors of float64 per row; a block's stages (13 x nx rows) stay in the L2 cache.
+LANES = 16
+#: Code of an arm whose step the lanes left to the kernel (its arrays untouched).
+LANE_DECLINED = -2
+_TEMPLATE = Path(__file__).with_name("_lanes_template.py")
+_SUPPORTED_EVENTS = (_L.EVENT_LINEAR, _L.EVENT_CONDITION)
+
+
+# ---------------------------------------------------------------------------------------------- generation
+class _Rewrite(ast.NodeTransformer):
+    """One block's expressions over the lanes: its subexpressions renamed per block, ``math.sin(θ)`` … read from
+    the trigonometric rows (computed in a loop of their own: a call in the loop would keep LLVM from vectorising
+    it), ``x ** k`` (k a positive integer) as the products numba's integer power computes (its loop would too)."""
+
+    def __init__(self, local, prefix, trig):
+        self.local, self.prefix, self.trig = local, prefix, trig
+
+    def visit_Name(self, node):
+        if node.id in self.local:
+            return ast.copy_location(ast.Name(self.prefix + node.id, node.ctx), node)
+        return node
+
+    def visit_BinOp(self, node):
+        self.generic_visit(node)
+        if (isinstance(node.op, ast.Pow) and isinstance(node.right, ast.Constant) and type(node.right.value) is int
+                and node.right.value >= 1):
+            # numba's int_power: r = 1; while e: (r *= a if e odd); e >>= 1; a *= a  (1 * a is a, exactly)
+            e, a, r = node.right.value, node.left, None
+            while e:
+                if e & 1:
+                    r = a if r is None else ast.BinOp(r, ast.Mult(), a)
+                e >>= 1
+                if e:
+                    a = ast.BinOp(a, ast.Mult(), a)
+            return r
+        return node
+
+    def visit_Call(self, node):
+        self.generic_visit(node)
+        f = node.func
+        if isinstance(f, ast.Attribute) and isinstance(f.value, ast.Name) and f.value.id == "math":
+            key = (f.attr, ast.unparse(node.args[0]) if len(node.args) == 1 else None)
+            if key[1] is None:
+                raise ValueError(f"math.{f.attr} with {len(node.args)} arguments")
+            if key not in self.trig:
+                self.trig[key] = len(self.trig)
+            return ast.Name(f"IN[(TRIG + {self.trig[key]}) * LANES + i]", ast.Load())
+        return node
+
+
+def equations_source(eom_text: str) -> tuple[str, int]:
+    """(source of ``_equations(IN, OUT)``, number of its trigonometric rows) for the generated equations module
+    text ``eom_text``: M (row-major, rows 0..dof²-1 of OUT) and f = h + Σ_j w_j G[j] over the rows with w_j != 0
+    (rows dof².. of OUT; the kernel's weighted rows, in ascending j), for LANES lanes, from IN's rows q, q̇ (0..2
+    dof-1), the trigonometric rows (from TRIG = 2 dof), p (from PO) and the force weights (from WO)."""
+    names = ("mass_matrix", "inertial_forces", "generalized_forces")
+    blocks = [parse_block(eom_text, name) for name in names]
+    args = {}
+    for block in blocks:
+        args.update(dict(block.arguments))
+    dof = len(args["q"])
+    trig: dict = {}
+    body, out_m, out_h, out_g = [], {}, {}, {}
+    for prefix, block, out in zip(("m_", "h_", "g_"), blocks, (out_m, out_h, out_g)):
+        rw = _Rewrite({n for n, _ in block.body}, prefix, trig)
+        for name, expr in block.body:
+            body.append(f"        {prefix}{name} = {ast.unparse(rw.visit(expr))}")
+        for flat, expr in block.outputs:
+            out[flat] = ast.unparse(rw.visit(expr))
+    rows = blocks[2].shape[0]
+    lines = [f"        OUT[{k} * LANES + i] = {out_m[k]}" for k in range(dof * dof)]
+    for k in range(dof):
+        lines.append(f"        f_{k} = {out_h[k]}")
+        for j in range(rows):
+            lines.append(f"        f_{k} = (f_{k} + IN[(WO + {j}) * LANES + i] * ({out_g[j * dof + k]})) "
+                         f"if IN[(WO + {j}) * LANES + i] != 0.0 else f_{k}")
+        lines.append(f"        OUT[{dof * dof + k} * LANES + i] = f_{k}")
+    unpack = [f"        {n} = IN[{k} * LANES + i]" for k, n in enumerate(args["q"])]
+    unpack += [f"        {n} = IN[{dof + k} * LANES + i]" for k, n in enumerate(args.get("qd", ()))]
+    unpack += [f"        {n} = IN[(PO + {k}) * LANES + i]" for k, n in enumerate(args["p"])]
+    trig_lines = [f"        IN[(TRIG + {k}) * LANES + i] = math.{fn}({arg})" for (fn, arg), k in trig.items()]
+    text = [f"TRIG = {2 * dof}", f"PO = {2 * dof + len(trig)}", f"WO = {2 * dof + len(trig) + len(args['p'])}",
+            f"EQ_TRIG_ROWS = {len(trig)}", "", "",
+            "@_numba.njit(error_model='numpy', cache=True, nogil=True, pipeline_class=_NoAlias)",
+            "def _equations(IN, OUT):",
+            '    """M and f of LANES lanes (generated by flexarm.compiled.lanes.equations_source)."""',
+            "    for i in range(LANES):"]
+    text += [f"        {n} = IN[{k} * LANES + i]" for k, n in enumerate(args["q"])] + trig_lines
+    text += ["    for i in range(LANES):"] + unpack + body + lines
+    return "\n".join(text) + "\n", len(trig)
+
+
+_HEADER = '''# GENERATED by flexarm.compiled.lanes from the model's equations and _lanes_template.py; do not edit.
+import math
+
+import numba as _numba
+from numba.core import compiler as _compiler
+
+
+class _NoAlias(_compiler.CompilerBase):
+    """numba's nopython pipeline with its array arguments marked noalias (IN and OUT are distinct arrays): LLVM
+    vectorises the lanes' loop without run-time overlap checks."""
+
+    def define_pipelines(self):
+        self.state.flags.noalias = True
+        return [_compiler.DefaultPassBuilder.define_nopython_pipeline(self.state)]
+
+
+'''
+
+
+def assemble(eom_text: str, lanes: int = LANES) -> tuple[str, str]:
+    """(module text, digest) of the lanes' advance for the generated equations ``eom_text``."""
+    eq, _ = equations_source(eom_text)
+    dof = len(dict(parse_block(eom_text, "mass_matrix").arguments)["q"])
+    text = (_HEADER + f"LANES = {int(lanes)}\nDOF = {dof}\n\n" + eq + "\n\n"
+            + _TEMPLATE.read_text(encoding="utf-8"))
+    import numba
+
+    digest = hashlib.sha256((text + numba.__version__).encode()).hexdigest()[:16]
+    return text, digest
+
+
+@cache
+def _module(eom_text: str, lanes: int):
+    from .build import cache_dir
+
+    text, digest = assemble(eom_text, lanes)
+    folder = cache_dir() / "lanes"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"lanes_{digest}.py"
+    if not path.exists() or path.read_text(encoding="utf-8") != text:
+        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    name = f"_flexarm_lanes_{digest}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+# ---------------------------------------------------------------------------------------------- structure
+def lane_structure(loop) -> tuple[np.ndarray | None, str]:
+    """(the structure vector of the closed loop ``loop`` (a CompiledLoop), "") if the lanes take its steps, else
+    (None, why not).  Every arm of a table must have the same structure (compare the vectors)."""
+    CI, CF = loop.CI, loop.CF
+    k = _L
+    if CI[k.CI_DYNAMIC] or CI[k.CI_SAMPLED] or CI[k.CI_UPDATES] or CI[k.CI_PAIR] != k.PAIR_DOP853:
+        return None, "dynamic drive partition, sampled controller or another pair"
+    if CI[k.CI_NW] or CI[k.CI_NSENSORS] or CI[CI[k.CI_I_ELEMENTS]] > 0:
+        return None, "a controller with block inputs or sensors, or force elements"
+    for m in (0, 2, 3, 4):  # D, A, B, K_aw: none (held inputs: u = C z, ż = 0)
+        if CI[CI[k.CI_I_COLS + m]] != 0:
+            return None, "a controller with dynamics"
+    dof, nx, nz, nu = int(CI[k.CI_DOF]), int(CI[k.CI_NX]), int(CI[k.CI_NZ]), int(CI[k.CI_NU])
+    if nx != 2 * dof + nz:
+        return None, "states other than q, q̇ and the held inputs"
+    nf, nd, naxes = int(CI[k.CI_NFREE]), int(CI[k.CI_NDRIVEN]), int(CI[k.CI_NAXES])
+    free = CI[CI[k.CI_I_FREE] : CI[k.CI_I_FREE] + nf]
+    driven = CI[CI[k.CI_I_DRIVEN] : CI[k.CI_I_DRIVEN] + nd]
+    axes = []
+    for a in range(naxes):
+        ra = CI[k.CI_I_AXES] + a * k.AXIS_REC
+        kind = int(CI[ra + 2])
+        if kind not in (k.DRIVE_LEADSCREW, k.DRIVE_FREE):
+            return None, "a drive other than a leadscrew or a free axis"
+        axes += [int(CI[ra]), int(CI[ra + 1]), kind, int(CI[ra + 6])]
+    inputs = CI[CI[k.CI_I_INPUTS] : CI[k.CI_I_INPUTS] + nu]
+    if np.any(inputs < 0):
+        return None, "an input on a friction screw"
+    iev = CI[k.CI_I_EVENTS]
+    kinds = [int(CI[iev + 1 + e * k.EVENT_REC]) for e in range(CI[iev])]
+    if any(kind not in _SUPPORTED_EVENTS for kind in kinds):
+        return None, "events other than linear witnesses and the condition limit"
+    events = []
+    for e, kind in enumerate(kinds):  # the state indices of the linear witnesses (per arm: their weights)
+        rec = iev + 1 + e * k.EVENT_REC
+        nnz, oi = int(CI[rec + 1]), int(CI[rec + 2])
+        events.append((kind, tuple(int(v) for v in CI[oi : oi + nnz])))
+    st = [nx, nz, nu, nf, nd, naxes, int(CI[k.CI_GEOM]), len(kinds), int(CI[k.CI_NTERMS]), -1]
+    st += [int(v) for v in free] + [int(v) for v in driven] + axes + [int(v) for v in inputs] + kinds
+    signature = np.array(st + [hash(tuple(events))], dtype=np.int64)
+    return signature, ""
+
+
+class LaneAdvance:
+    """Advance the arms of a :class:`~flexarm.compiled.batch.BatchAdvance` table LANES at a time.
+
+    Parameters
+    ----------
+    batch : flexarm.compiled.batch.BatchAdvance
+        The table (its records, held inputs and ``yout``).
+    eom_text : str
+        The text of the generated equations module of the arms' model.
+    structure : ndarray of int64
+        The arms' common :func:`lane_structure` vector.
+    lanes : int
+        Arms per block.
+    """
+
+    def __init__(self, batch, eom_text: str, structure: np.ndarray, lanes: int = LANES):
+        self.batch = batch
+        self.module = _module(eom_text, int(lanes))
+        self.lanes = int(lanes)
+        st = np.array(structure[:-1], dtype=np.int64)  # (the last entry is the events' digest)
+        st[9] = len(dict(parse_block(eom_text, "mass_matrix").arguments)["p"])
+        self.structure = st
+        rows = [[(j, a) for j, a in enumerate(row[:r]) if a != 0.0] for r, row in enumerate(_dop.A)]
+        rows += [[(j, float(v)) for j, v in enumerate(_dop.E5) if v != 0.0]]
+        rows += [[(j, float(v)) for j, v in enumerate(_dop.E3) if v != 0.0]]
+        # rows 0..15 of A, then E5 at E5_ROW and E3 at E3_ROW (rows 16 and the dense output: unused, empty)
+        table = rows[:16] + [[]] + rows[16:]
+        assert len(table) == _L.E3_ROW + 1
+        self.tab_start = np.cumsum([0] + [len(r) for r in table]).astype(np.int64)
+        self.tab_cols = np.array([j for r in table for j, _ in r], dtype=np.int64)
+        self.tab_vals = np.array([a for r in table for _, a in r], dtype=np.float64)
+        self.codes = np.zeros(batch.n, dtype=np.int64)
+        self.stats = np.zeros(4, dtype=np.int64)
+        self._flat_records = batch.records.reshape(-1)
+        self._flat_yout = batch.yout.reshape(-1)
+
+    def __call__(self, try_lane: np.ndarray, values: np.ndarray, t_ends: np.ndarray) -> np.ndarray:
+        """Advance the arms with ``try_lane`` (bool per arm) to ``t_ends`` with held inputs ``values`` ((n, nheld)
+        float64); returns the codes (ADV_FINISHED: advanced; LANE_DECLINED: untouched; -1: not asked)."""
+        b = self.batch
+        self.module.advance(b.n, self._flat_records, np.ascontiguousarray(try_lane, dtype=np.int64),
+                            np.ascontiguousarray(values, dtype=np.float64).reshape(-1), b.nheld,
+                            np.ascontiguousarray(t_ends, dtype=np.float64), self.codes, self._flat_yout,
+                            self.structure, self.tab_cols, self.tab_vals, self.tab_start, self.stats)
+        return self.codes
