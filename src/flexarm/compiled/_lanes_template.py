@@ -30,7 +30,9 @@ from flexarm.compiled._layout import *  # the layout constants
 _i64, _f64 = _numba.types.int64, _numba.types.float64
 _as_pf = _address_intrinsic(_numba.types.CPointer(_f64))
 _as_pi = _address_intrinsic(_numba.types.CPointer(_i64))
-_jit = _numba.njit(error_model="numpy", cache=True, nogil=True)
+# _NoAlias (the header's): no two array arguments of these functions overlap (a view of one is never passed
+# beside it), so LLVM vectorises their lane loops without run-time overlap checks
+_jit = _numba.njit(error_model="numpy", cache=True, nogil=True, pipeline_class=_NoAlias)
 
 LANE_DECLINED = -2  # the arm's step is left to the kernel (its arrays untouched)
 # the structure vector (flexarm.compiled.lanes.lane_structure): the same for every arm of a table
@@ -41,18 +43,21 @@ ST_FREE = 10  # then nf free coordinates, nd driven, per axis (coordinate, input
 
 
 @_jit
-def _rhs(X, D, M, F, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD, st):
+def _rhs(X, D, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD, st):
     """The closed-loop derivative of the lanes' states X (rows: q, q̇, z) into D, in the order of the kernel's
     ``_rhs_body`` for this structure; BAD (one per lane) becomes NaN where the kernel's evaluation would fail.  U: sat(u) per input, constant through a step (held inputs); HELD per axis (nonzero: a
     self-locking screw holds its axis); AX per axis the leadscrew's inertia coefficients (a, b, c: a + b v + c v²);
     PIVR the pivot-ratio limit; EQ_IN holds the equations' parameters and force weights from row 2 DOF + their
     trigonometric rows (the caller's); M, F, Lc (the free block's Cholesky factor), QDD, B, TMP are scratch."""
-    L = LANES
+    # the lane count as a run-time value (TMP has 4 rows): with the constant, LLVM unrolls the short lane loops
+    # completely and then cannot vectorise across their rows (the fp reductions it sees may not be reordered)
+    L = TMP.size // 4
     dof = DOF
     nx, nz, nu, nf, nd, naxes, geom = st[ST_NX], st[ST_NZ], st[ST_NU], st[ST_NF], st[ST_ND], st[ST_NAXES], st[ST_GEOM]
     ofree, odriven = ST_FREE, ST_FREE + nf
     oaxes = odriven + nd
     oin = oaxes + 4 * naxes
+    M, F = EQ_OUT[: dof * dof * L], EQ_OUT[dof * dof * L :]  # (the equations' outputs, in place)
     # ---------------------------------------------------------------- checks of the state
     # Each lane's checks (the kernel's RHS_* failures) accumulate into BAD: v * 0 is 0 for a finite v and NaN
     # otherwise, a failed condition writes NaN; so BAD stays finite iff the kernel's evaluation succeeds (which
@@ -83,12 +88,6 @@ def _rhs(X, D, M, F, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD, st)
         for l in range(L):
             EQ_IN[i * L + l] = X[i * L + l]
     _equations(EQ_IN, EQ_OUT)
-    for i in range(dof * dof):
-        for l in range(L):
-            M[i * L + l] = EQ_OUT[i * L + l]
-    for i in range(dof):
-        for l in range(L):
-            F[i * L + l] = EQ_OUT[(dof * dof + i) * L + l]
     for kk in range(nu):
         target = st[oin + kk]
         for l in range(L):
@@ -175,339 +174,393 @@ def _rhs(X, D, M, F, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD, st)
             BAD[l] = BAD[l] + D[i * L + l] * 0.0
 
 
-@_jit
-def _stage(K, Y, X, H, row, nx, tab_cols, tab_vals, tab_start):
-    """X = Y + (Σ_j a_j K[j]) h per lane, the sum over the nonzero coefficients of tableau row ``row`` in the
-    order of their columns (the kernel's _tableau_sum, then its X = base + X h)."""
-    L = LANES
-    s, e = tab_start[row], tab_start[row + 1]
-    for i in range(nx):
-        for l in range(L):
-            X[i * L + l] = 0.0
-        for c in range(s, e):
-            ok, a_c = tab_cols[c] * nx, tab_vals[c]
-            for l in range(L):
-                X[i * L + l] = X[i * L + l] + K[(ok + i) * L + l] * a_c
-        for l in range(L):
-            X[i * L + l] = Y[i * L + l] + X[i * L + l] * H[l]
+# per-lane scalars: rows of the block's array PL (one row of LANES values each)
+(P_T, P_TEND, P_TOLD, P_HSTEP, P_HABS, P_HCUR, P_TNEW, P_ERRP, P_MINSTEP, P_RTOL, P_ATOL, P_MAXSTEP, P_SAFETY,
+ P_MINF, P_MAXF, P_BETA, P_COLLAPSE, P_ROWS) = range(18)
+# per-lane counters and flags: rows of the block's int array PI
+(I_ARM, I_RUNNING, I_DECLINED, I_BOUNDARY, I_REJECTED, I_STEPS, I_NFEV, I_REJECTS, I_SMALL, I_ROWS) = range(10)
 
 
 @_jit
-def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, tab_cols, tab_vals, tab_start, stats):
-    """Advance the closed loops i with try_lane[i] != 0 to t_ends[i] with held inputs values[i nheld:(i+1) nheld]
-    (their loops' arrays at the addresses of their BATCH_REC records; every one of structure ``st``), LANES at a
-    time: codes[i] = ADV_FINISHED and the loop's arrays advanced as the kernel's batch_advance would (yout: its
-    time and state), or LANE_DECLINED and its arrays untouched.  stats: [blocks, attempts of the blocks, lane
-    attempts used, arms finished]."""
+def _gather(l, i, records, values, nheld, t_ends, Y, EQ_IN, U, HELD, AX, PIVR, SIGN, PL, PI, st):
+    """Load arm i's step into lane l: its state with the new held inputs, step size, tolerances, parameters,
+    inputs sat(u) and screw locks, event signs; returns whether the lanes can take its step (else the kernel's)."""
     L = LANES
     dof = DOF
-    nx, nz, nu, nf, nd, naxes, geom, nev = (st[ST_NX], st[ST_NZ], st[ST_NU], st[ST_NF], st[ST_ND], st[ST_NAXES],
-                                            st[ST_GEOM], st[ST_NEV])
-    nterms, npar = st[ST_NTERMS], st[ST_NP]
-    oaxes = ST_FREE + nf + nd
-    oev = oaxes + 4 * naxes + nu
+    nx, nu, naxes, nev, nterms, npar = st[ST_NX], st[ST_NU], st[ST_NAXES], st[ST_NEV], st[ST_NTERMS], st[ST_NP]
     ntrig = EQ_TRIG_ROWS
-    # ---------------------------------------------------------------- the blocks' arrays (one block at a time)
+    rec = i * BATCH_REC
+    W = _as_pf(records[rec + BR_W])
+    IW = _as_pi(records[rec + BR_IW])
+    CF = _as_pf(records[rec + BR_CF])
+    CI = _as_pi(records[rec + BR_CI])
+    grid = _as_pf(records[rec + BR_GRID])
+    ngrid = records[rec + BR_NGRID]
+    oy = CI[CI_W_Y]
+    ho = records[rec + BR_HELD]
+    for j in range(nx):
+        Y[j * L + l] = W[oy + j]
+    for j in range(nheld):
+        Y[(ho + j) * L + l] = values[i * nheld + j]
+    t, t_end = W[W_T], t_ends[i]
+    PL[P_T * L + l], PL[P_TEND * L + l] = t, t_end
+    first = min(W[W_H], t_end - t)  # (batch_advance's first step; 0: the initial-step rule, the kernel's)
+    PL[P_HABS * L + l] = first
+    PL[P_ERRP * L + l] = 1e-4
+    ok = first > 0.0
+    filled = IW[IW_FILLED]
+    if filled < ngrid and grid[filled] <= t_end + 1e-12 * max(1.0, t_end):
+        ok = False  # a sample falls in this step: the kernel's (dense output)
+    PL[P_RTOL * L + l], PL[P_ATOL * L + l], PL[P_MAXSTEP * L + l] = CF[CF_RTOL], CF[CF_ATOL], CF[CF_MAX_STEP]
+    PL[P_SAFETY * L + l], PL[P_MINF * L + l] = CF[CF_SAFETY], CF[CF_MIN_FACTOR]
+    PL[P_MAXF * L + l], PL[P_BETA * L + l] = CF[CF_MAX_FACTOR], CF[CF_BETA]
+    PL[P_COLLAPSE * L + l] = CF[CF_MIN_STEP]
+    PIVR[l] = CF[CF_PIVOT_RATIO]
+    PI[I_ARM * L + l] = i
+    PI[I_SMALL * L + l] = IW[IW_SMALL]
+    PI[I_STEPS * L + l] = 0
+    PI[I_NFEV * L + l] = 0
+    PI[I_REJECTS * L + l] = 0
+    PI[I_BOUNDARY * L + l] = 1
+    PI[I_REJECTED * L + l] = 0
+    op, ofw = CI[CI_F_P], CI[CI_F_FW]
+    for k in range(npar):
+        EQ_IN[(2 * dof + ntrig + k) * L + l] = CF[op + k]
+    for k in range(nterms):
+        EQ_IN[(2 * dof + ntrig + npar + k) * L + l] = CF[ofw + k]
+    # u = C z (the controller's only nonzero matrix), sat(u) = clip(u, -u_max, u_max), NaN kept
+    le, fe = CI[CI_I_COLS + 1], CI[CI_F_D + 1]
+    fmax = CI[CI_F_UMAX]
+    for kk in range(nu):
+        U[kk * L + l] = 0.0
+    for e in range(CI[le]):
+        j, kk = CI[le + 1 + 2 * e], CI[le + 2 + 2 * e]
+        U[kk * L + l] = U[kk * L + l] + CF[fe + e] * Y[(2 * dof + j) * L + l]
+    for kk in range(nu):
+        v = U[kk * L + l]
+        if v < -CF[fmax + kk]:  # noqa: PLR1730
+            v = -CF[fmax + kk]
+        if v > CF[fmax + kk]:  # noqa: PLR1730
+            v = CF[fmax + kk]
+        U[kk * L + l] = v
+        if not _math.isfinite(v):
+            ok = False
+    ia, fa = CI[CI_I_AXES], CI[CI_F_AXES]
+    for a in range(naxes):
+        ra, fra = ia + a * AXIS_REC, fa + a * AXIS_FREC
+        AX[(3 * a) * L + l] = CF[fra + 1]
+        AX[(3 * a + 1) * L + l] = CF[fra + 2]
+        AX[(3 * a + 2) * L + l] = CF[fra + 3]
+        state = CF[fra + 4]
+        ua = U[CI[ra + 1] * L + l]
+        held = False
+        if state < 0.0:  # LOCK_LISTING (the kernel's _screw_held)
+            held = abs(ua) <= CF[fra]
+        elif state == LOCK_AT_REST_TEST:
+            ok = False  # held or not depends on the rate at each evaluation: the kernel's
+        else:
+            held = state == LOCK_LOCKED
+        if CF[fra + 6] != 0.0:
+            ok = False
+        HELD[a * L + l] = 1.0 if held else 0.0
+    osg = CI[CI_W_SIGNS]
+    for ev in range(nev):
+        SIGN[ev * L + l] = W[osg + ev]
+    return ok
+
+
+@_jit
+def _scatter(l, records, codes, yout, Y, YO, F0, PL, PI, st):
+    """Write lane l's finished step back into its arm's arrays (as the kernel leaves them after batch_advance)."""
+    L = LANES
+    nx = st[ST_NX]
+    i = PI[I_ARM * L + l]
+    rec = i * BATCH_REC
+    W = _as_pf(records[rec + BR_W])
+    IW = _as_pi(records[rec + BR_IW])
+    CF = _as_pf(records[rec + BR_CF])
+    CI = _as_pi(records[rec + BR_CI])
+    oy, oyo, of = CI[CI_W_Y], CI[CI_W_YOLD], CI[CI_W_F]
+    CF[CF_T_END] = PL[P_TEND * L + l]
+    W[W_T] = PL[P_T * L + l]
+    W[W_H] = PL[P_HABS * L + l]
+    W[W_ERR_PREV] = PL[P_ERRP * L + l]
+    if PI[I_STEPS * L + l] > 0:
+        W[W_T_OLD] = PL[P_TOLD * L + l]
+        W[W_H_STEP] = PL[P_HSTEP * L + l]
+        IW[IW_DENSE_READY] = 0
+        for j in range(nx):
+            W[oyo + j] = YO[j * L + l]
+    for j in range(nx):
+        W[oy + j] = Y[j * L + l]
+        W[of + j] = F0[j * L + l]
+    IW[IW_STEPS] += PI[I_STEPS * L + l]
+    IW[IW_NFEV] += PI[I_NFEV * L + l]
+    IW[IW_REJECTED] += PI[I_REJECTS * L + l]
+    IW[IW_SMALL] = PI[I_SMALL * L + l]
+    IW[IW_PHASE] = PH_STEP
+    codes[i] = ADV_FINISHED
+    yo = records[rec + BR_YOUT]
+    yout[yo] = PL[P_T * L + l]
+    for j in range(nx):
+        yout[yo + 1 + j] = Y[j * L + l]
+
+
+@_jit
+def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats):
+    """Advance the closed loops i with try_lane[i] != 0 to t_ends[i] with held inputs values[i nheld:(i+1) nheld]
+    (their loops' arrays at the addresses of their BATCH_REC records; every one of structure ``st``): codes[i] =
+    ADV_FINISHED and the loop's arrays advanced as the kernel's batch_advance would (yout: its time and state), or
+    LANE_DECLINED and its arrays untouched; -1 for the others.  stats += [attempts, lane attempts used, arms
+    finished, arms declined].
+
+    First the arms' first derivatives F(t, y) under their new inputs, LANES arms at a time; then a pool of LANES
+    lanes takes the arms one after the other: a lane whose arm reached its step's end (or was declined) takes the
+    next arm at once, so the lanes stay busy however many steps each arm needs (only the last arms leave lanes
+    idle)."""
+    L = LANES
+    dof = DOF
+    nx, nf, nev = st[ST_NX], st[ST_NF], st[ST_NEV]
+    oaxes = ST_FREE + nf + st[ST_ND]
+    oev = oaxes + 4 * st[ST_NAXES] + st[ST_NU]
+    ntrig = EQ_TRIG_ROWS
+    nu, naxes = max(st[ST_NU], 1), max(st[ST_NAXES], 1)
     K = _np.zeros(13 * nx * L)
-    Y, YO, X, F0, D = _np.zeros(nx * L), _np.zeros(nx * L), _np.zeros(nx * L), _np.zeros(nx * L), _np.zeros(nx * L)
+    Y, YO, X, F0 = _np.zeros(nx * L), _np.zeros(nx * L), _np.zeros(nx * L), _np.zeros(nx * L)
     E5, E3 = _np.zeros(nx * L), _np.zeros(nx * L)
-    M, F, QDD = _np.zeros(dof * dof * L), _np.zeros(dof * L), _np.zeros(dof * L)
+    QDD = _np.zeros(dof * L)
     Lc, B, TMP = _np.zeros(max(nf * nf, 1) * L), _np.zeros(max(nf, 1) * L), _np.zeros(4 * L)
     LI = _np.zeros(max(nf * nf, 1) * L)
-    EQ_IN = _np.zeros((2 * dof + ntrig + npar + nterms) * L)
+    EQ_IN = _np.zeros((2 * dof + ntrig + st[ST_NP] + st[ST_NTERMS]) * L)
     EQ_OUT = _np.zeros((dof * dof + dof) * L)
-    U, HELD, AX = _np.zeros(max(nu, 1) * L), _np.zeros(max(naxes, 1) * L), _np.zeros(3 * max(naxes, 1) * L)
-    PIVR = _np.zeros(L)
-    T, TEND, TOLD, HSTEP, HABS, HCUR, TNEW = (_np.zeros(L), _np.zeros(L), _np.zeros(L), _np.zeros(L), _np.zeros(L),
-                                               _np.zeros(L), _np.zeros(L))
-    ERRP, MINSTEP = _np.zeros(L), _np.zeros(L)
-    RTOL, ATOL, MAXSTEP, SAFETY, MINF, MAXF, BETA, COLLAPSE = (_np.zeros(L), _np.zeros(L), _np.zeros(L),
-                                                               _np.zeros(L), _np.zeros(L), _np.zeros(L), _np.zeros(L),
-                                                               _np.zeros(L))
+    U, HELD, AX = _np.zeros(nu * L), _np.zeros(naxes * L), _np.zeros(3 * naxes * L)
+    PIVR, BAD = _np.zeros(L), _np.zeros(L)
     SIGN = _np.zeros(max(nev, 1) * L)
-    arm = _np.zeros(L, dtype=_np.int64)
-    running = _np.zeros(L, dtype=_np.int64)
-    BAD = _np.zeros(L)
-    declined = _np.zeros(L, dtype=_np.int64)
-    boundary = _np.zeros(L, dtype=_np.int64)
-    rejected = _np.zeros(L, dtype=_np.int64)
-    steps, nfev, rejects, small = (_np.zeros(L, dtype=_np.int64), _np.zeros(L, dtype=_np.int64),
-                                   _np.zeros(L, dtype=_np.int64), _np.zeros(L, dtype=_np.int64))
+    PL = _np.zeros(P_ROWS * L)
+    PI = _np.zeros(I_ROWS * L, dtype=_np.int64)
+    queue = _np.zeros(n, dtype=_np.int64)
+    F0_all = _np.zeros(n * nx)
+    nq = 0
     for i in range(n):
         codes[i] = -1
-    nxt = 0
-    while True:
-        # ------------------------------------------------------------ the next block: up to LANES arms
+    # ---------------------------------------------------------------- the first derivatives, LANES arms at a time
+    i = 0
+    while i < n:
         used = 0
-        while nxt < n and used < L:
-            if try_lane[nxt] != 0:
-                arm[used] = nxt
-                used += 1
-            nxt += 1
-        if used == 0:
-            break
+        arms = _np.zeros(L, dtype=_np.int64)
         for l in range(L):
-            running[l] = 0
-            declined[l] = 0
-            steps[l] = 0
-            nfev[l] = 0
-            rejects[l] = 0
-        for l in range(used):
-            i = arm[l]
-            rec = i * BATCH_REC
-            W = _as_pf(records[rec + BR_W])
-            IW = _as_pi(records[rec + BR_IW])
-            CF = _as_pf(records[rec + BR_CF])
-            CI = _as_pi(records[rec + BR_CI])
-            grid = _as_pf(records[rec + BR_GRID])
-            ngrid = records[rec + BR_NGRID]
-            oy = CI[CI_W_Y]
-            ho = records[rec + BR_HELD]
-            for j in range(nx):
-                Y[j * L + l] = W[oy + j]
-            for j in range(nheld):
-                Y[(ho + j) * L + l] = values[i * nheld + j]
-            t, t_end = W[W_T], t_ends[i]
-            T[l], TEND[l] = t, t_end
-            first = min(W[W_H], t_end - t)
-            HABS[l] = first
-            ERRP[l] = 1e-4
-            ok = first > 0.0
-            filled = IW[IW_FILLED]
-            if filled < ngrid and grid[filled] <= t_end + 1e-12 * max(1.0, t_end):
-                ok = False  # a sample falls in this step: the kernel's (dense output)
-            RTOL[l], ATOL[l], MAXSTEP[l] = CF[CF_RTOL], CF[CF_ATOL], CF[CF_MAX_STEP]
-            SAFETY[l], MINF[l], MAXF[l], BETA[l] = CF[CF_SAFETY], CF[CF_MIN_FACTOR], CF[CF_MAX_FACTOR], CF[CF_BETA]
-            COLLAPSE[l] = CF[CF_MIN_STEP]
-            PIVR[l] = CF[CF_PIVOT_RATIO]
-            small[l] = IW[IW_SMALL]
-            op, ofw = CI[CI_F_P], CI[CI_F_FW]
-            for k in range(npar):
-                EQ_IN[(2 * dof + ntrig + k) * L + l] = CF[op + k]
-            for k in range(nterms):
-                EQ_IN[(2 * dof + ntrig + npar + k) * L + l] = CF[ofw + k]
-            # u = C z (the controller's only nonzero matrix), sat(u) = clip(u, -u_max, u_max), NaN kept
-            le, fe = CI[CI_I_COLS + 1], CI[CI_F_D + 1]
-            fmax = CI[CI_F_UMAX]
-            for kk in range(nu):
-                U[kk * L + l] = 0.0
-            for e in range(CI[le]):
-                j, kk = CI[le + 1 + 2 * e], CI[le + 2 + 2 * e]
-                U[kk * L + l] = U[kk * L + l] + CF[fe + e] * Y[(2 * dof + j) * L + l]
-            for kk in range(nu):
-                v = U[kk * L + l]
-                if v < -CF[fmax + kk]:  # noqa: PLR1730
-                    v = -CF[fmax + kk]
-                if v > CF[fmax + kk]:  # noqa: PLR1730
-                    v = CF[fmax + kk]
-                U[kk * L + l] = v
-                if not _math.isfinite(v):
-                    ok = False
-            ia, fa = CI[CI_I_AXES], CI[CI_F_AXES]
-            for a in range(naxes):
-                ra, fra = ia + a * AXIS_REC, fa + a * AXIS_FREC
-                AX[(3 * a) * L + l] = CF[fra + 1]
-                AX[(3 * a + 1) * L + l] = CF[fra + 2]
-                AX[(3 * a + 2) * L + l] = CF[fra + 3]
-                state = CF[fra + 4]
-                ua = U[CI[ra + 1] * L + l]
-                held = False
-                if state < 0.0:  # LOCK_LISTING (the kernel's _screw_held)
-                    held = abs(ua) <= CF[fra]
-                elif state == LOCK_AT_REST_TEST:
-                    ok = False  # held or not depends on the rate at each evaluation: the kernel's
+            PI[I_RUNNING * L + l] = 0
+        while i < n and used < L:
+            if try_lane[i] != 0:
+                if _gather(used, i, records, values, nheld, t_ends, Y, EQ_IN, U, HELD, AX, PIVR, SIGN, PL, PI, st):
+                    arms[used] = i
+                    PI[I_RUNNING * L + used] = 1
+                    used += 1
                 else:
-                    held = state == LOCK_LOCKED
-                if CF[fra + 6] != 0.0:
-                    ok = False
-                HELD[a * L + l] = 1.0 if held else 0.0
-            osg = CI[CI_W_SIGNS]
-            for ev in range(nev):
-                SIGN[ev * L + l] = W[osg + ev]
-            running[l] = 1 if ok else 0
-            declined[l] = 0 if ok else 1
-        # trigonometric rows and the first derivative F(t, y) of each lane
+                    codes[i] = LANE_DECLINED
+                    stats[3] += 1
+            i += 1
+        if used == 0:
+            continue
+        for l in range(used, L):  # (idle lanes: a copy of lane 0, their results unused)
+            for j in range(nx):
+                Y[j * L + l] = Y[j * L]
         for l in range(L):
             BAD[l] = 0.0
-        _rhs(Y, F0, M, F, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD, st)
-        for l in range(L):
-            if running[l] != 0:
-                nfev[l] += 1
-                if not _math.isfinite(BAD[l]):
-                    running[l] = 0
-                    declined[l] = 1
-            boundary[l] = 1
-            rejected[l] = 0
-        attempts = 0
-        while True:
-            any_running = False
-            for l in range(L):
-                if running[l] == 0:
-                    HCUR[l] = 0.0
-                    continue
-                if boundary[l] != 0:
-                    if small[l] >= STEP_COLLAPSE_STEPS:
-                        running[l] = 0
-                        declined[l] = 1
-                        HCUR[l] = 0.0
-                        continue
-                    if T[l] >= TEND[l]:
-                        running[l] = 0  # finished
-                        HCUR[l] = 0.0
-                        continue
-                    MINSTEP[l] = 10.0 * abs(_np.nextafter(T[l], _np.inf) - T[l])
-                    if HABS[l] > MAXSTEP[l]:
-                        HABS[l] = MAXSTEP[l]
-                    elif HABS[l] < MINSTEP[l]:
-                        HABS[l] = MINSTEP[l]
-                    rejected[l] = 0
-                if HABS[l] < MINSTEP[l]:
-                    running[l] = 0
-                    declined[l] = 1
-                    HCUR[l] = 0.0
-                    continue
-                h = HABS[l]
-                t_new = T[l] + h
-                if t_new - TEND[l] > 0:
-                    t_new = TEND[l]
-                h = t_new - T[l]
-                HABS[l] = abs(h)
-                HCUR[l] = h
-                TNEW[l] = t_new
-                any_running = True
-            if not any_running:
-                break
-            attempts += 1
-            if attempts > 100000:  # (a runaway block: the kernel's steps for what remains)
-                for l in range(L):
-                    if running[l] != 0:
-                        running[l] = 0
-                        declined[l] = 1
-                break
-            for i in range(nx * L):
-                K[i] = F0[i]
-            for l in range(L):
-                BAD[l] = 0.0
-            for row in range(1, 13):
-                _stage(K, Y, X, HCUR, row, nx, tab_cols, tab_vals, tab_start)
-                _rhs(X, K[row * nx * L : (row + 1) * nx * L], M, F, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX,
-                     PIVR, BAD, st)
-            # the error estimates: Σ_j K[j] E5[j] and Σ_j K[j] E3[j], the norm of the kernel
-            for e_row in range(2):
-                EST = E5 if e_row == 0 else E3
-                s, e_ = tab_start[E5_ROW + e_row], tab_start[E5_ROW + e_row + 1]
-                for i in range(nx):
-                    for l in range(L):
-                        EST[i * L + l] = 0.0
-                    for c in range(s, e_):
-                        ok_, a_c = tab_cols[c] * nx, tab_vals[c]
-                        for l in range(L):
-                            EST[i * L + l] = EST[i * L + l] + K[(ok_ + i) * L + l] * a_c
-            for l in range(L):
-                TMP[l] = 0.0
-                TMP[L + l] = 0.0
-            for i in range(nx):
-                for l in range(L):
-                    sc = ATOL[l] + max(abs(Y[i * L + l]), abs(X[i * L + l])) * RTOL[l]
-                    a5 = E5[i * L + l] / sc
-                    a3 = E3[i * L + l] / sc
-                    TMP[l] += a5 * a5
-                    TMP[L + l] += a3 * a3
-            for l in range(L):
-                if running[l] == 0:
-                    continue
-                nfev[l] += 12
-                if not _math.isfinite(BAD[l]):
-                    running[l] = 0
-                    declined[l] = 1
-                    continue
-                n5, n3 = TMP[l], TMP[L + l]
-                h = HCUR[l]
-                if n5 == 0.0 and n3 == 0.0:
-                    error_norm = 0.0
-                else:
-                    error_norm = abs(h) * n5 / _math.sqrt((n5 + 0.01 * n3) * nx)
-                exponent = -(1.0 / 8.0 - 0.2 * BETA[l])
-                if error_norm >= 1.0:
-                    HABS[l] *= max(MINF[l], SAFETY[l] * error_norm**exponent)
-                    rejected[l] = 1
-                    rejects[l] += 1
-                    boundary[l] = 0
-                    continue
-                if error_norm == 0.0:
-                    factor = MAXF[l]
-                else:
-                    factor = min(MAXF[l], SAFETY[l] * error_norm**exponent * ERRP[l] ** BETA[l])
-                if rejected[l] != 0:
-                    factor = min(1.0, factor)
-                HABS[l] *= factor
-                ERRP[l] = max(error_norm, 1e-4)
-                TOLD[l] = T[l]
-                HSTEP[l] = h
-                T[l] = TNEW[l]
-                steps[l] += 1
-                boundary[l] = 1
-                finite = True
-                for i in range(nx):
-                    YO[i * L + l] = Y[i * L + l]
-                    Y[i * L + l] = X[i * L + l]
-                    F0[i * L + l] = K[(12 * nx + i) * L + l]
-                    if not _math.isfinite(Y[i * L + l]):
-                        finite = False
-                if not finite:
-                    running[l] = 0
-                    declined[l] = 1
-                    continue
-                if T[l] < TEND[l]:  # (no witness changed sign, else the lane is declined below)
-                    small[l] = small[l] + 1 if h < COLLAPSE[l] else 0
-            # the event witnesses at the accepted states (the last evaluation's M and L are theirs)
-            _witnesses(Y, M, Lc, LI, TMP, SIGN, records, arm, used, running, declined, boundary, rejected, st, oev,
-                       nev, nf, dof, nx)
-        stats[0] += 1
-        stats[1] += attempts
-        # ------------------------------------------------------------ write back the lanes that finished
+        _rhs(Y, F0, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD, st)
         for l in range(used):
-            i = arm[l]
-            if declined[l] != 0:
-                codes[i] = LANE_DECLINED
-                continue
-            rec = i * BATCH_REC
-            W = _as_pf(records[rec + BR_W])
-            IW = _as_pi(records[rec + BR_IW])
-            CF = _as_pf(records[rec + BR_CF])
-            CI = _as_pi(records[rec + BR_CI])
-            oy, oyo, of = CI[CI_W_Y], CI[CI_W_YOLD], CI[CI_W_F]
-            CF[CF_T_END] = TEND[l]
-            W[W_T] = T[l]
-            W[W_H] = HABS[l]
-            W[W_ERR_PREV] = ERRP[l]
-            if steps[l] > 0:
-                W[W_T_OLD] = TOLD[l]
-                W[W_H_STEP] = HSTEP[l]
-                IW[IW_DENSE_READY] = 0
+            a = arms[l]
+            if _math.isfinite(BAD[l]):
                 for j in range(nx):
-                    W[oyo + j] = YO[j * L + l]
+                    F0_all[a * nx + j] = F0[j * L + l]
+                queue[nq] = a
+                nq += 1
+            else:
+                codes[a] = LANE_DECLINED
+                stats[3] += 1
+    # ---------------------------------------------------------------- the pool of lanes
+    head = 0
+    for l in range(L):
+        PI[I_RUNNING * L + l] = 0
+        PI[I_DECLINED * L + l] = 0
+    while True:
+        # refill: every idle lane takes the next arm (its first derivative was evaluated above)
+        for l in range(L):
+            if PI[I_RUNNING * L + l] != 0:
+                continue
+            while head < nq:
+                a = queue[head]
+                head += 1
+                if _gather(l, a, records, values, nheld, t_ends, Y, EQ_IN, U, HELD, AX, PIVR, SIGN, PL, PI, st):
+                    for j in range(nx):
+                        F0[j * L + l] = F0_all[a * nx + j]
+                    PI[I_NFEV * L + l] = 1
+                    PI[I_RUNNING * L + l] = 1
+                    PI[I_DECLINED * L + l] = 0
+                    break
+                codes[a] = LANE_DECLINED  # (cannot happen: gathered the same way above)
+                stats[3] += 1
+        # each running lane at a step boundary: stop (finished, collapsed) or begin a step; then the attempt's size
+        any_running = False
+        for l in range(L):
+            if PI[I_RUNNING * L + l] == 0:
+                PL[P_HCUR * L + l] = 0.0
+                continue
+            t, t_end = PL[P_T * L + l], PL[P_TEND * L + l]
+            stop = False
+            if PI[I_BOUNDARY * L + l] != 0:
+                if PI[I_SMALL * L + l] >= STEP_COLLAPSE_STEPS:
+                    PI[I_DECLINED * L + l] = 1
+                    stop = True
+                elif t >= t_end:
+                    stop = True  # finished
+                else:
+                    PL[P_MINSTEP * L + l] = 10.0 * abs(_np.nextafter(t, _np.inf) - t)
+                    if PL[P_HABS * L + l] > PL[P_MAXSTEP * L + l]:
+                        PL[P_HABS * L + l] = PL[P_MAXSTEP * L + l]
+                    elif PL[P_HABS * L + l] < PL[P_MINSTEP * L + l]:
+                        PL[P_HABS * L + l] = PL[P_MINSTEP * L + l]
+                    PI[I_REJECTED * L + l] = 0
+            if not stop and PL[P_HABS * L + l] < PL[P_MINSTEP * L + l]:
+                PI[I_DECLINED * L + l] = 1  # the kernel's ADV_TOO_SMALL_STEP
+                stop = True
+            if stop:
+                PI[I_RUNNING * L + l] = 0
+                PL[P_HCUR * L + l] = 0.0
+                if PI[I_DECLINED * L + l] != 0:
+                    codes[PI[I_ARM * L + l]] = LANE_DECLINED
+                    stats[3] += 1
+                else:
+                    _scatter(l, records, codes, yout, Y, YO, F0, PL, PI, st)
+                    stats[2] += 1
+                PI[I_DECLINED * L + l] = 0
+                PI[I_ARM * L + l] = -1
+                # the lane takes the next arm
+                while head < nq:
+                    a = queue[head]
+                    head += 1
+                    if _gather(l, a, records, values, nheld, t_ends, Y, EQ_IN, U, HELD, AX, PIVR, SIGN, PL, PI, st):
+                        for j in range(nx):
+                            F0[j * L + l] = F0_all[a * nx + j]
+                        PI[I_NFEV * L + l] = 1
+                        PI[I_RUNNING * L + l] = 1
+                        PI[I_DECLINED * L + l] = 0
+                        break
+                    codes[a] = LANE_DECLINED
+                    stats[3] += 1
+                if PI[I_RUNNING * L + l] == 0:
+                    continue
+                t = PL[P_T * L + l]  # (a new arm: at its step's start, h_abs clipped as at a boundary)
+                PL[P_MINSTEP * L + l] = 10.0 * abs(_np.nextafter(t, _np.inf) - t)
+                if PL[P_HABS * L + l] > PL[P_MAXSTEP * L + l]:
+                    PL[P_HABS * L + l] = PL[P_MAXSTEP * L + l]
+                elif PL[P_HABS * L + l] < PL[P_MINSTEP * L + l]:
+                    PL[P_HABS * L + l] = PL[P_MINSTEP * L + l]
+                if PL[P_HABS * L + l] < PL[P_MINSTEP * L + l]:  # (cannot happen: clipped just now)
+                    PI[I_RUNNING * L + l] = 0
+                    PL[P_HCUR * L + l] = 0.0
+                    codes[PI[I_ARM * L + l]] = LANE_DECLINED
+                    stats[3] += 1
+                    continue
+            t = PL[P_T * L + l]
+            h = PL[P_HABS * L + l]
+            t_new = t + h
+            if t_new - PL[P_TEND * L + l] > 0:
+                t_new = PL[P_TEND * L + l]
+            h = t_new - t
+            PL[P_HABS * L + l] = abs(h)
+            PL[P_HCUR * L + l] = h
+            PL[P_TNEW * L + l] = t_new
+            any_running = True
+        if not any_running:
+            break
+        stats[0] += 1
+        # ------------------------------------------------------------ one attempt of every running lane
+        HCUR = PL[P_HCUR * L : (P_HCUR + 1) * L]
+        for j in range(nx * L):
+            K[j] = F0[j]
+        for l in range(L):
+            BAD[l] = 0.0
+        for row in range(1, 13):
+            _stage(K, Y, X, HCUR, row)
+            _rhs(X, K[row * nx * L : (row + 1) * nx * L], Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD,
+                 st)
+        _estimates(K, E5, E3, L)
+        for l in range(L):
+            TMP[l] = 0.0
+            TMP[L + l] = 0.0
+        for j in range(nx):
+            for l in range(L):
+                sc = PL[P_ATOL * L + l] + max(abs(Y[j * L + l]), abs(X[j * L + l])) * PL[P_RTOL * L + l]
+                a5 = E5[j * L + l] / sc
+                a3 = E3[j * L + l] / sc
+                TMP[l] += a5 * a5
+                TMP[L + l] += a3 * a3
+        for l in range(L):
+            if PI[I_RUNNING * L + l] == 0:
+                continue
+            stats[1] += 1
+            PI[I_NFEV * L + l] += 12
+            if not _math.isfinite(BAD[l]):
+                PI[I_RUNNING * L + l] = 0  # a failed evaluation: the kernel's
+                PI[I_DECLINED * L + l] = 1
+                PI[I_BOUNDARY * L + l] = 1
+                continue
+            n5, n3 = TMP[l], TMP[L + l]
+            h = PL[P_HCUR * L + l]
+            if n5 == 0.0 and n3 == 0.0:
+                error_norm = 0.0
+            else:
+                error_norm = abs(h) * n5 / _math.sqrt((n5 + 0.01 * n3) * nx)
+            beta = PL[P_BETA * L + l]
+            exponent = -(1.0 / 8.0 - 0.2 * beta)
+            if error_norm >= 1.0:  # rejected: a new attempt with a smaller step
+                PL[P_HABS * L + l] *= max(PL[P_MINF * L + l], PL[P_SAFETY * L + l] * error_norm**exponent)
+                PI[I_REJECTED * L + l] = 1
+                PI[I_REJECTS * L + l] += 1
+                PI[I_BOUNDARY * L + l] = 0
+                continue
+            if error_norm == 0.0:
+                factor = PL[P_MAXF * L + l]
+            else:
+                factor = min(PL[P_MAXF * L + l],
+                             PL[P_SAFETY * L + l] * error_norm**exponent * PL[P_ERRP * L + l] ** beta)
+            if PI[I_REJECTED * L + l] != 0:
+                factor = min(1.0, factor)
+            PL[P_HABS * L + l] *= factor
+            PL[P_ERRP * L + l] = max(error_norm, 1e-4)
+            PL[P_TOLD * L + l] = PL[P_T * L + l]
+            PL[P_HSTEP * L + l] = h
+            PL[P_T * L + l] = PL[P_TNEW * L + l]
+            PI[I_STEPS * L + l] += 1
+            PI[I_BOUNDARY * L + l] = 1
+            finite = True
             for j in range(nx):
-                W[oy + j] = Y[j * L + l]
-                W[of + j] = F0[j * L + l]
-            IW[IW_STEPS] += steps[l]
-            IW[IW_NFEV] += nfev[l]
-            IW[IW_REJECTED] += rejects[l]
-            IW[IW_SMALL] = small[l]
-            IW[IW_PHASE] = PH_STEP
-            codes[i] = ADV_FINISHED
-            yo = records[rec + BR_YOUT]
-            yout[yo] = T[l]
-            for j in range(nx):
-                yout[yo + 1 + j] = Y[j * L + l]
-            stats[2] += steps[l] + rejects[l]
-            stats[3] += 1
+                YO[j * L + l] = Y[j * L + l]
+                Y[j * L + l] = X[j * L + l]
+                F0[j * L + l] = K[(12 * nx + j) * L + l]
+                if not _math.isfinite(Y[j * L + l]):
+                    finite = False
+            if not finite:
+                PI[I_RUNNING * L + l] = 0  # the kernel's ADV_NONFINITE_STEP
+                PI[I_DECLINED * L + l] = 1
+                continue
+            if PL[P_T * L + l] < PL[P_TEND * L + l]:  # (no witness changed sign, else the lane is declined below)
+                PI[I_SMALL * L + l] = PI[I_SMALL * L + l] + 1 if h < PL[P_COLLAPSE * L + l] else 0
+        # the event witnesses at the accepted states (the last evaluation's M and L are theirs)
+        _witnesses(Y, EQ_OUT, Lc, LI, TMP, SIGN, records, PI, st, oev, nev, nf, dof)
+        # declined lanes: their arms are the kernel's
+        for l in range(L):
+            if PI[I_DECLINED * L + l] != 0 and PI[I_RUNNING * L + l] == 0 and PI[I_ARM * L + l] >= 0:
+                codes[PI[I_ARM * L + l]] = LANE_DECLINED
+                stats[3] += 1
+                PI[I_DECLINED * L + l] = 0
+                PI[I_ARM * L + l] = -1
     return 0
 
 
 @_jit
-def _witnesses(Y, M, Lc, LI, TMP, SIGN, records, arm, used, running, declined, boundary, rejected, st, oev, nev, nf,
-               dof, nx):
+def _witnesses(Y, M, Lc, LI, TMP, SIGN, records, PI, st, oev, nev, nf, dof):
     """After an attempt: the event witnesses of the lanes that accepted a step (running, at a boundary, not
     rejected), at their new state Y with M and its free block's Cholesky factor Lc of the last evaluation; a sign
     change (the kernel's ADV_ATTENTION) declines the lane."""
@@ -516,7 +569,7 @@ def _witnesses(Y, M, Lc, LI, TMP, SIGN, records, arm, used, running, declined, b
     need = False
     for l in range(L):
         kappa[l] = -1.0
-        if running[l] != 0 and boundary[l] != 0:
+        if PI[I_RUNNING * L + l] != 0 and PI[I_BOUNDARY * L + l] != 0:
             need = True
     if not need:
         return
@@ -524,11 +577,11 @@ def _witnesses(Y, M, Lc, LI, TMP, SIGN, records, arm, used, running, declined, b
     for ev in range(nev):
         kind = st[oev + ev]
         if kind == EVENT_CONDITION:
-            _condition(M, Lc, LI, TMP, kappa, st, nf, dof, running)
-    for l in range(used):
-        if running[l] == 0 or boundary[l] == 0:
+            _condition(M, Lc, LI, TMP, st, nf, dof)
+    for l in range(L):
+        if PI[I_RUNNING * L + l] == 0 or PI[I_BOUNDARY * L + l] == 0:
             continue
-        i = arm[l]
+        i = PI[I_ARM * L + l]
         rec = i * BATCH_REC
         CF = _as_pf(records[rec + BR_CF])
         CI = _as_pi(records[rec + BR_CI])
@@ -550,14 +603,16 @@ def _witnesses(Y, M, Lc, LI, TMP, SIGN, records, arm, used, running, declined, b
             if (g > 0.0) != (SIGN[ev * L + l] != 0.0):
                 attention = True
         if attention:
-            running[l] = 0
-            declined[l] = 1
+            PI[I_RUNNING * L + l] = 0
+            PI[I_DECLINED * L + l] = 1
 
 
 @_jit
-def _condition(M, Lc, LI, TMP, kappa, st, nf, dof, running):
-    """kappa_1 of each lane's free block (the kernel's EVENT_CONDITION: ||M_FF||_1 ||L^-T L^-1||_1)."""
+def _condition(M, Lc, LI, TMP, st, nf, dof):
+    """kappa_1 of each lane's free block into TMP[2 LANES:3 LANES] (the kernel's EVENT_CONDITION:
+    ||M_FF||_1 ||L^-T L^-1||_1)."""
     L = LANES
+    kappa = TMP[2 * L : 3 * L]
     ofree = ST_FREE
     n1, col = TMP[0:L], TMP[L : 2 * L]
     sm = TMP[3 * L : 4 * L]

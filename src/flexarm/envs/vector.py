@@ -16,10 +16,13 @@ first observation with reward 0).  ``reset(options={"reset_mask": mask, ...})`` 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
 from ..compiled._layout import ADV_FINISHED
+from ..compiled.lanes import LaneAdvance
+from ..compiled.lanes import lane_structure as lane_structure_of
 from ..errors import ParameterError, format_value
 from .arm_env import ArmEnv, _gym, checked_actions
 from .tasks import REACH, SETTLE, TIP_SCALE, VIBRATION_SCALE
@@ -50,7 +53,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
 
     metadata = {"render_modes": [], "autoreset_mode": _gymnasium.vector.AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs: int = 1, config=None, **kwargs):
+    def __init__(self, num_envs: int = 1, config=None, *, lanes: bool = True, **kwargs):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ParameterError(f"num_envs = {format_value(num_envs)} is invalid: must be an integer >= 1")
         self.num_envs = int(num_envs)
@@ -66,10 +69,18 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         self.dof = arm.dof
         self.nx = arm.loop.nx if arm.kernel_loop else None
         self._batch = None
+        self._lanes = None  # the SIMD advance of blocks of arms (flexarm.compiled.lanes), where it applies
+        self._lane_structure = None
+        self._lane_ok = np.zeros(self.num_envs, dtype=bool)  # arm i's loop has the lanes' structure
         if arm.kernel_loop and all(e.arm.run.fast for e in self.envs):
             from ..compiled.batch import BatchAdvance
 
             self._batch = BatchAdvance(arm.loop.kernel, self.num_envs, self.nx, arm.n_inputs)
+            structure, _ = lane_structure_of(arm.loop)
+            eom_file = getattr(getattr(arm.plant, "eom", None), "__file__", None)
+            if structure is not None and eom_file is not None and lanes:
+                self._lane_structure = structure
+                self._lanes = LaneAdvance(self._batch, Path(eom_file).read_text(encoding="utf-8"), structure)
         # what the observations and rewards read, the same for every arm of the configuration
         sensors = arm.sensors
         self._gauges = sensors.gauges
@@ -116,6 +127,9 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         env = self.envs[i]
         if self._batch is not None:
             self._batch.attach(i, env.arm.loop, int(env.arm.held_indices[0]))
+        if self._lanes is not None:
+            structure, _ = lane_structure_of(env.arm.loop)
+            self._lane_ok[i] = structure is not None and np.array_equal(structure, self._lane_structure)
         if self.residual:
             self._values[i, :3] = env.goal
         self._goals[i], self._tip_goals[i] = env.goal, env.tip_goal
@@ -256,9 +270,19 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         slow = list(np.flatnonzero(stepping & ~fast))
         if fast.any():
             batch = self._batch
-            batch.set_active(fast)
-            codes = batch(values, t_ends)
-            done = fast & (codes == _FINISHED)
+            rest = fast
+            if self._lanes is not None:  # blocks of arms in SIMD lanes first; the kernel takes what they decline
+                lane_codes = self._lanes(fast & self._lane_ok, values, t_ends)
+                by_lanes = lane_codes == _FINISHED
+                rest = fast & ~by_lanes
+            if rest.any():
+                batch.set_active(rest)
+                codes = batch(values, t_ends)
+                done = rest & (codes == _FINISHED)
+            else:
+                done = np.zeros(n, dtype=bool)
+            if self._lanes is not None:
+                done |= by_lanes
             for i in np.flatnonzero(fast & ~done):  # an event, a stop or a failure: put back, step on its own
                 batch.put_back(int(i))
                 self._sync(int(i))  # (its bookkeeping was at the start already: nothing lags)
