@@ -327,7 +327,7 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats)
     nu, naxes = max(st[ST_NU], 1), max(st[ST_NAXES], 1)
     K = _np.zeros(13 * nx * L)
     Y, YO, X, F0 = _np.zeros(nx * L), _np.zeros(nx * L), _np.zeros(nx * L), _np.zeros(nx * L)
-    E5, E3 = _np.zeros(nx * L), _np.zeros(nx * L)
+    E5, E3, HB = _np.zeros(nx * L), _np.zeros(nx * L), _np.zeros(nx * L)
     QDD = _np.zeros(dof * L)
     Lc, B, TMP = _np.zeros(max(nf * nf, 1) * L), _np.zeros(max(nf, 1) * L), _np.zeros(4 * L)
     LI = _np.zeros(max(nf * nf, 1) * L)
@@ -476,16 +476,18 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats)
             break
         stats[0] += 1
         # ------------------------------------------------------------ one attempt of every running lane
-        HCUR = PL[P_HCUR * L : (P_HCUR + 1) * L]
+        for j in range(nx):
+            for l in range(L):
+                HB[j * L + l] = PL[P_HCUR * L + l]
         for j in range(nx * L):
             K[j] = F0[j]
         for l in range(L):
             BAD[l] = 0.0
         for row in range(1, 13):
-            _stage(K, Y, X, HCUR, row)
+            _stage(K, Y, X, HB, row)
             _rhs(X, K[row * nx * L : (row + 1) * nx * L], Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD,
                  st)
-        _estimates(K, E5, E3, L)
+        _estimates(K, E5, E3)
         for l in range(L):
             TMP[l] = 0.0
             TMP[L + l] = 0.0

@@ -46,6 +46,12 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         Number of arms, >= 1.
     config : str, os.PathLike or RunConfig, optional
         A scenario name, a TOML file or a configuration (default: the task's, ``"fast"``).
+    lanes : bool, optional
+        Step the arms LANES at a time in SIMD lanes (:mod:`flexarm.compiled.lanes`; default True) where the
+        configuration allows it (held efforts: ``Reach-v0``), else each through the kernel; the same bits either way.
+    threads : int, optional
+        Threads stepping the lanes (default 1): 2 on two free cores halves the wall time of the lanes' part
+        of a step, not its CPU time.
     **kwargs
         The keyword arguments of :class:`flexarm.envs.arm_env.ArmEnv` (``task``, ``dt``, ``horizon``, …), the
         same for every arm.
@@ -53,9 +59,11 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
 
     metadata = {"render_modes": [], "autoreset_mode": _gymnasium.vector.AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs: int = 1, config=None, *, lanes: bool = True, **kwargs):
+    def __init__(self, num_envs: int = 1, config=None, *, lanes: bool = True, threads: int = 1, **kwargs):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ParameterError(f"num_envs = {format_value(num_envs)} is invalid: must be an integer >= 1")
+        if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+            raise ParameterError(f"threads = {format_value(threads)} is invalid: must be an integer >= 1")
         self.num_envs = int(num_envs)
         self.envs = [ArmEnv(config, **kwargs) for _ in range(self.num_envs)]
         first = self.envs[0]
@@ -72,6 +80,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         self._lanes = None  # the SIMD advance of blocks of arms (flexarm.compiled.lanes), where it applies
         self._lane_structure = None
         self._lane_ok = np.zeros(self.num_envs, dtype=bool)  # arm i's loop has the lanes' structure
+        self._lane_loops: list = [None] * self.num_envs  # the loop each flag is of
         if arm.kernel_loop and all(e.arm.run.fast for e in self.envs):
             from ..compiled.batch import BatchAdvance
 
@@ -80,7 +89,8 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             eom_file = getattr(getattr(arm.plant, "eom", None), "__file__", None)
             if structure is not None and eom_file is not None and lanes:
                 self._lane_structure = structure
-                self._lanes = LaneAdvance(self._batch, Path(eom_file).read_text(encoding="utf-8"), structure)
+                self._lanes = LaneAdvance(self._batch, Path(eom_file).read_text(encoding="utf-8"), structure,
+                                          threads=threads)
         # what the observations and rewards read, the same for every arm of the configuration
         sensors = arm.sensors
         self._gauges = sensors.gauges
@@ -94,6 +104,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         self._vectorised = (self._batch is not None and self._rows is not None and self._gauges is not None
                             and not first._needs_qdd)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._runnable = np.zeros(self.num_envs, dtype=bool)  # (_refresh)
         self._k = np.zeros(self.num_envs, dtype=np.int64)
         self._values = np.zeros((self.num_envs, arm.n_inputs))
         self._obs = np.zeros((self.num_envs,) + first.observation_space.shape, dtype=np.float32)
@@ -118,6 +129,13 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
                 arm._largest = (float(self._largest[i]), float(self._largest_at[i]))
             self._stale[i] = False
 
+    def _refresh(self, i: int) -> None:
+        """Whether arm i can take its next step in the batch: running, its last step reached its end (resumable).
+        Kept per arm (read at every step) and refreshed wherever Python moves the arm: a reset, a step on its
+        own, a check of the arm, a call."""
+        arm = self.envs[i]._arm_now  # (no sync: read only)
+        self._runnable[i] = arm._status == "running" and arm.run.resumable
+
     def _reload(self, i: int) -> None:
         """Take arm i's validity record from the arm (after it stepped, reset or was called on its own)."""
         self._largest[i], self._largest_at[i] = self.envs[i]._arm_now._largest
@@ -127,9 +145,10 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         env = self.envs[i]
         if self._batch is not None:
             self._batch.attach(i, env.arm.loop, int(env.arm.held_indices[0]))
-        if self._lanes is not None:
+        if self._lanes is not None and env.arm.loop is not self._lane_loops[i]:  # (a loop's structure is fixed)
             structure, _ = lane_structure_of(env.arm.loop)
             self._lane_ok[i] = structure is not None and np.array_equal(structure, self._lane_structure)
+            self._lane_loops[i] = env.arm.loop
         if self.residual:
             self._values[i, :3] = env.goal
         self._goals[i], self._tip_goals[i] = env.goal, env.tip_goal
@@ -140,6 +159,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         self._k[i] = 0
         self._attach(i)
         self._reload(i)
+        self._refresh(i)
         return obs, info
 
     # ------------------------------------------------------------------ Gymnasium
@@ -257,8 +277,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             self._autoreset = terminated | truncated
             return self._obs.copy(), rewards, terminated, truncated, infos
         # the batched arms: running, resumable (their last step reached its end); the others step on their own
-        fast = np.array([s and e._arm_now._status == "running" and e._arm_now.run.resumable  # (no sync: read only)
-                         for s, e in zip(stepping.tolist(), self.envs)])
+        fast = stepping & self._runnable
         values = self._values
         if self.residual:  # the goals (held references) were written at each arm's reset
             values[:, 3:] = a * self._scale
@@ -297,6 +316,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             obs, r, term, trunc, info = env.step(a[i])
             self._k[i] = env._k
             self._reload(i)
+            self._refresh(i)
             self._obs[i], rewards[i], terminated[i], truncated[i] = obs, r, term, trunc
             infos = self._add_info(infos, info, int(i))
         if done.any():
@@ -326,6 +346,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             self._sync(i)
             self.envs[i].arm._after_advance()
             self._reload(i)
+            self._refresh(i)
         # observations
         g = self._gauges
         n, (o1, o2) = g.n, g.first
@@ -399,6 +420,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             attr = getattr(env, name)
             out.append(attr(*args, **kwargs) if callable(attr) else attr)
             self._reload(i)  # (a method may have moved the arm: its validity record is the arm's again)
+            self._refresh(i)
         return tuple(out)
 
     def get_attr(self, name):
@@ -424,6 +446,8 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         **kwargs
             Gymnasium's, unused.
         """
+        if self._lanes is not None:
+            self._lanes.close()
         self.envs = []
 
 
