@@ -75,6 +75,44 @@ def test_vector_env_steps_each_arm_as_the_single_env(vector, single, scale):
         assert venv.envs[i].arm._largest[1] == at
 
 
+def test_the_simd_lanes_take_the_kernels_steps():
+    """The lanes (flexarm.compiled.lanes: arms in SIMD lanes, each with its own steps) against every arm through
+    the kernel (lanes=False), under full-scale random efforts (the arms' steps differ; terminations, autoresets,
+    randomised payloads and truncations at a short horizon), in two threads: the same bits, arm by arm.  More
+    arms than two pools' lanes, so lanes are refilled as arms finish their step."""
+    from flexarm.compiled.lanes import LANES
+
+    n, horizon = 2 * LANES + 1, 0.04
+    venvs = [ReachVectorEnv(n, horizon=horizon, lanes=lanes, threads=threads, randomize={"payload": (0.0, 0.3)})
+             for lanes, threads in ((False, 1), (True, 1), (True, 2))]
+    assert venvs[0]._lanes is None and venvs[1]._lanes is not None and venvs[2]._lanes.threads == 2
+    outs = [v.reset(seed=3)[0] for v in venvs]
+    rng = np.random.default_rng(5)
+    ends = 0
+    for _ in range(100):
+        actions = rng.uniform(-1, 1, (n, 3)).astype(np.float32)
+        outs = [v.step(actions) for v in venvs]
+        for out in outs[1:]:
+            for a, b in zip(out[:4], outs[0][:4]):
+                np.testing.assert_array_equal(a, b)
+        ends += int(np.sum(outs[0][2] | outs[0][3]))
+    for i in range(n):
+        for v in venvs:
+            v._sync(i)
+        for v in venvs[1:]:
+            np.testing.assert_array_equal(v.envs[i].arm.x, venvs[0].envs[i].arm.x)
+            assert v.envs[i].arm.run.statistics() == venvs[0].envs[i].arm.run.statistics()
+    stats = venvs[1]._lanes.stats  # [attempts, lane attempts, arms finished, arms declined]
+    assert ends > n and stats[2] > 0.9 * 100 * n * 0.8, (ends, stats)
+    for v in venvs:
+        v.close()
+
+
+def test_lane_options_get_a_clear_error():
+    with pytest.raises(ParameterError, match="threads"):
+        ReachVectorEnv(2, horizon=0.01, threads=0)
+
+
 @pytest.mark.parametrize("env_class, noisy", [(ReachEnv, False), (SettleEnv, True)])
 def test_the_fast_step_is_the_step_through_the_arm(env_class, noisy):
     """The single environment's fast step (one compiled call: held inputs, the kernel resumed, the end state;
