@@ -25,11 +25,13 @@ import numba as _numba
 import numpy as _np
 
 from flexarm.compiled._intrinsics import address_intrinsic as _address_intrinsic
+from flexarm.compiled._intrinsics import call_intrinsic as _call_intrinsic
 from flexarm.compiled._layout import *  # the layout constants
 
 _i64, _f64 = _numba.types.int64, _numba.types.float64
 _as_pf = _address_intrinsic(_numba.types.CPointer(_f64))
 _as_pi = _address_intrinsic(_numba.types.CPointer(_i64))
+_call_equations = _call_intrinsic(EQUATIONS_SIGNATURE)  # (the header's _equations, through its address)
 # _NoAlias (the header's): no two array arguments of these functions overlap (a view of one is never passed
 # beside it), so LLVM vectorises their lane loops without run-time overlap checks
 _jit = _numba.njit(error_model="numpy", cache=True, nogil=True, pipeline_class=_NoAlias)
@@ -43,7 +45,7 @@ ST_FREE = 10  # then nf free coordinates, nd driven, per axis (coordinate, input
 
 
 @_jit
-def _rhs(X, D, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD, st):
+def _rhs(X, D, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD, st, eq):
     """The closed-loop derivative of the lanes' states X (rows: q, q̇, z) into D, in the order of the kernel's
     ``_rhs_body`` for this structure; BAD (one per lane) becomes NaN where the kernel's evaluation would fail.  U: sat(u) per input, constant through a step (held inputs); HELD per axis (nonzero: a
     self-locking screw holds its axis); AX per axis the leadscrew's inertia coefficients (a, b, c: a + b v + c v²);
@@ -87,7 +89,7 @@ def _rhs(X, D, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD, st):
     for i in range(2 * dof):
         for l in range(L):
             EQ_IN[i * L + l] = X[i * L + l]
-    _equations(EQ_IN, EQ_OUT)
+    _call_equations(eq, _as_pf(EQ_IN.ctypes.data), _as_pf(EQ_OUT.ctypes.data))
     for kk in range(nu):
         target = st[oin + kk]
         for l in range(L):
@@ -307,7 +309,7 @@ def _scatter(l, records, codes, yout, Y, YO, F0, PL, PI, st):
 
 
 @_jit
-def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats):
+def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats, eq):
     """Advance the closed loops i with try_lane[i] != 0 to t_ends[i] with held inputs values[i nheld:(i+1) nheld]
     (their loops' arrays at the addresses of their BATCH_REC records; every one of structure ``st``): codes[i] =
     ADV_FINISHED and the loop's arrays advanced as the kernel's batch_advance would (yout: its time and state), or
@@ -367,7 +369,7 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats)
                 Y[j * L + l] = Y[j * L]
         for l in range(L):
             BAD[l] = 0.0
-        _rhs(Y, F0, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD, st)
+        _rhs(Y, F0, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD, st, eq)
         for l in range(used):
             a = arms[l]
             if _math.isfinite(BAD[l]):
@@ -486,7 +488,7 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats)
         for row in range(1, 13):
             _stage(K, Y, X, HB, row)
             _rhs(X, K[row * nx * L : (row + 1) * nx * L], Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD,
-                 st)
+                 st, eq)
         _estimates(K, E5, E3)
         for l in range(L):
             TMP[l] = 0.0
