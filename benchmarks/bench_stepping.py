@@ -29,7 +29,9 @@ measurements interleaved so that the shared machine's load hits both alike; read
    own tolerances (``tolerance=None``: the report reproductions' rtol = 1e-8) and with ``fixed_substeps=1`` (the
    explicit fixed-step option); the kernel's DOP853 steps per control step are counted;
 4. ``gymnasium.make_vec("flexarm/Reach-v0", num_envs=64, vectorization_mode="vector_entry_point")``: arm steps per
-   second (64 per call) against the single environment's, in the same three integrations;
+   second (64 per call) against the single environment's, in the same three integrations (the arms in SIMD lanes,
+   flexarm.compiled.lanes), and with the default integration each arm through the kernel (``lanes=False``) and the
+   lanes in two threads (``threads=2``: wall time);
 5. the accuracy behind the environments' default tolerance: for each candidate (rtol from 1e-8 to 1e-3, and the
    fixed steps), the tip's largest distance from a tight reference (adaptive, rtol = 1e-12) over an episode of
    each policy (untimed), and the CPU per step of each (interleaved among themselves).
@@ -126,6 +128,9 @@ LATER_ROWS = ("servo inside, step + observe()",)
 #: The environments' integrations timed (label -> the environment's keyword arguments): the default (adaptive at
 #: ENV_TOLERANCE), the configuration's own tolerances (the report reproductions') and the explicit fixed steps.
 MODES = {"adaptive": {}, "adaptive, tolerance=None": {"tolerance": None}, "fixed_substeps=1": {"fixed_substeps": 1}}
+#: Variants of the vector environment's default row (label -> make_vec keyword arguments): each arm through the
+#: kernel (flexarm.compiled.batch, one call for all; the SIMD lanes off), the lanes in two threads.
+VECTOR_VARIANTS = {"lanes=False": {"lanes": False}, "threads=2": {"threads": 2}}
 #: The accuracy study's episodes (case -> environment class name, policy): the tip against a tight reference.
 ACCURACY_CASES = {"Reach-v0, uniform random": ("ReachEnv", "uniform"),
                   "Reach-v0, exploration sigma 0.1": ("ReachEnv", "gauss0.1"),
@@ -302,6 +307,9 @@ def measure(args) -> dict:
     vec_actions = actions_of("uniform", (vec_steps, args.arms, 3), rng)
     venvs = {mode: gym.make_vec("flexarm/Reach-v0", num_envs=args.arms, vectorization_mode="vector_entry_point",
                                 **kwargs) for mode, kwargs in MODES.items()}
+    # the default integration's variants: every arm through the kernel (no SIMD lanes), the lanes in two threads
+    variants = {label: gym.make_vec("flexarm/Reach-v0", num_envs=args.arms, vectorization_mode="vector_entry_point",
+                                    **kwargs) for label, kwargs in VECTOR_VARIANTS.items()}
 
     def vector(v):
         def fn():
@@ -311,16 +319,20 @@ def measure(args) -> dict:
         return fn
 
     vectors = {mode: vector(v) for mode, v in venvs.items()}
-    for fn in (*single.values(), *vectors.values()):
+    vector_variants = {label: vector(v) for label, v in variants.items()}
+    for fn in (*single.values(), *vectors.values(), *vector_variants.values()):
         fn()
     s_samples: dict = {k: [] for k in single}
     v_samples: dict = {k: [] for k in vectors}
+    vv_samples: dict = {k: [] for k in vector_variants}
     reacher = []
     for _ in range(repeat):
         for k, fn in single.items():
             s_samples[k].append(timed(fn))
         for k, fn in vectors.items():
             v_samples[k].append(timed(fn))
+        for k, fn in vector_variants.items():
+            vv_samples[k].append(timed(fn))
         if python is not None:
             out = subprocess.run([str(python), "-c", REACHER_SCRIPT, str(steps), "1"], capture_output=True,
                                  text=True, check=True)
@@ -333,6 +345,13 @@ def measure(args) -> dict:
     for mode, v in v_samples.items():
         c, w = median_pair(v)
         data["vector"][mode] = [c / (vec_steps * args.arms) * 1e6, w / (vec_steps * args.arms) * 1e6]
+    data["vector_variants"] = {}
+    for label, v in vv_samples.items():
+        c, w = median_pair(v)
+        data["vector_variants"][label] = [c / (vec_steps * args.arms) * 1e6, w / (vec_steps * args.arms) * 1e6]
+    lanes = getattr(venvs["adaptive"], "_lanes", None)
+    if lanes is not None:  # the lanes' pool: attempts, lane attempts used, arms finished, declined (to the kernel)
+        data["lanes"] = {"lanes": lanes.lanes, "stats": [int(v) for v in lanes.stats]}
     if reacher:
         rc, rw = median_pair(reacher)
         data["reacher"] = [rc * 1e6, rw * 1e6]
@@ -403,6 +422,14 @@ def render(data: dict) -> str:
         c, w = data["vector"][mode]
         label = f"x {arms} (make_vec), {mode}: uniform random, per arm step"
         lines.append(f"{label:64s} {1e6 / c:12.0f} {1e6 / w:13.0f} {c:12.2f}")
+    for variant, (c, w) in data.get("vector_variants", {}).items():  # (records before them lack these rows)
+        label = f"x {arms} (make_vec), adaptive, {variant}: uniform random, per arm step"
+        lines.append(f"{label:64s} {1e6 / c:12.0f} {1e6 / w:13.0f} {c:12.2f}")
+    if "lanes" in data:
+        attempts, used, finished, declined = data["lanes"]["stats"]
+        lines.append(f"  the adaptive row's SIMD lanes ({data['lanes']['lanes']} per pool): {finished} arm steps by the "
+                     f"lanes, {declined} declined to the kernel; lanes busy {used / max(1, attempts * data['lanes']['lanes']):.0%}"
+                     " of the pool's attempts")
     if "reacher" in data:
         c, w = data["reacher"]
         label = f"Reacher-v5 (MuJoCo, dt = {data['reacher_dt'] * 1e3:g} ms), uniform random"
@@ -417,6 +444,9 @@ def render(data: dict) -> str:
         lines.append(f"vector x {arms} ({mode}) / single, arm steps/s (CPU; goal >= 10): "
                      f"{single / data['vector'][mode][0]:.2f}, wall: "
                      f"{env[f'{mode}: uniform random'][1] / data['vector'][mode][1]:.2f}")
+    for variant, (c, w) in data.get("vector_variants", {}).items():
+        lines.append(f"vector x {arms} (adaptive, {variant}) / single, arm steps/s (CPU): "
+                     f"{env['adaptive: uniform random'][0] / c:.2f}, wall: {env['adaptive: uniform random'][1] / w:.2f}")
     default = f"rtol={data['env_tolerance'][0]:.0e}, atol={data['env_tolerance'][1]:.0e}"
     lines += ["", f"Accuracy of the environments' integration: the tip's largest distance (m) from the adaptive steps at "
               f"rtol={data['tight'][0]:.0e}, atol={data['tight'][1]:.0e} under the same actions, over the steps both ran (in "

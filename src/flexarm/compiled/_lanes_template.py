@@ -577,7 +577,6 @@ def _witnesses(Y, M, Lc, LI, TMP, SIGN, records, PI, st, oev, nev, nf, dof):
             need = True
     if not need:
         return
-    ofree = ST_FREE
     for ev in range(nev):
         kind = st[oev + ev]
         if kind == EVENT_CONDITION:

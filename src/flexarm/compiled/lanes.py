@@ -100,7 +100,10 @@ def equations_source(eom_text: str) -> tuple[str, int]:
         args.update(dict(block.arguments))
     dof = len(args["q"])
     trig: dict = {}
-    body, out_m, out_h, out_g = [], {}, {}, {}
+    body: list = []
+    out_m: dict = {}
+    out_h: dict = {}
+    out_g: dict = {}
     for prefix, block, out in zip(("m_", "h_", "g_"), blocks, (out_m, out_h, out_g)):
         rw = _Rewrite({n for n, _ in block.body}, prefix, trig)
         for name, expr in block.body:
@@ -216,6 +219,8 @@ def _module(eom_text: str, lanes: int):
         os.replace(tmp, path)
     name = f"_flexarm_lanes_{digest}"
     spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"cannot load {path}")
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     spec.loader.exec_module(module)
@@ -226,7 +231,7 @@ def _module(eom_text: str, lanes: int):
 def lane_structure(loop) -> tuple[np.ndarray | None, str]:
     """(the structure vector of the closed loop ``loop`` (a CompiledLoop), "") if the lanes take its steps, else
     (None, why not).  Every arm of a table must have the same structure (compare the vectors)."""
-    CI, CF = loop.CI, loop.CF
+    CI = loop.CI
     k = _L
     if CI[k.CI_DYNAMIC] or CI[k.CI_SAMPLED] or CI[k.CI_UPDATES] or CI[k.CI_PAIR] != k.PAIR_DOP853:
         return None, "dynamic drive partition, sampled controller or another pair"
