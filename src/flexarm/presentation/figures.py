@@ -16,7 +16,9 @@ import contextlib
 import gc
 import io
 import os
+import struct
 import sys
+import zlib
 from pathlib import Path
 
 import matplotlib
@@ -37,6 +39,8 @@ from ..fileio import atomic_write_bytes  # noqa: E402
 #: level 3 on a run's figures; the pixels are the same at every level).
 PNG_DPI = 110
 PNG_OPTIONS = {"compress_level": 1}
+#: The metadata Matplotlib writes into its PNGs (``savefig``, ``imsave``), written by :func:`encode_png` too.
+PNG_SOFTWARE = f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/"
 
 
 def __getattr__(name):
@@ -115,13 +119,42 @@ def png_bytes(fig) -> bytes:
 
 
 def canvas_png_bytes(fig) -> bytes:
-    """The pixels ``fig``'s Agg canvas holds now, as :func:`png_bytes` would write them (the same encoder, options
-    and metadata as Matplotlib's ``savefig``; the figure is drawn at :data:`PNG_DPI`)."""
-    from matplotlib.image import imsave
+    """The pixels ``fig``'s Agg canvas holds now, as a PNG (:func:`encode_png`; the figure is drawn at
+    :data:`PNG_DPI`): the image :func:`png_bytes` would write, pixel for pixel."""
+    return encode_png(np.asarray(fig.canvas.buffer_rgba()), fig.dpi)
 
-    buf = io.BytesIO()
-    imsave(buf, fig.canvas.buffer_rgba(), format="png", origin="upper", dpi=fig.dpi, pil_kwargs=PNG_OPTIONS)
-    return buf.getvalue()
+
+def _png_chunk(kind: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+
+def encode_png(rgba, dpi: float) -> bytes:
+    """An 8-bit RGBA image (array of shape (height, width, 4), rows top first) as PNG bytes: every row with the
+    PNG "Up" filter (the difference to the row above), deflated by zlib at :data:`PNG_OPTIONS`' level, with
+    the resolution (``pHYs``, as Pillow writes ``dpi``) and the ``Software`` text Matplotlib writes.
+
+    Why not Pillow (what ``savefig`` uses): its encoder tries the five PNG filters on every row and keeps the
+    smallest, which is ~80 % of its time on a run's figures (~100 ms CPU for the 8 figures of the base run;
+    its level 0, no compression, takes 85 ms).  One fixed filter computed by NumPy and zlib take ~35 ms for
+    files ~5 % larger.  Any PNG decoder gives back exactly ``rgba``: the PNG is lossless whatever the filter."""
+    rgba = np.ascontiguousarray(rgba, dtype=np.uint8)
+    height, width, channels = rgba.shape
+    if channels != 4:
+        raise ValueError(f"encode_png: an RGBA image is needed (shape {rgba.shape})")
+    rows = rgba.reshape(height, width * 4)
+    filtered = np.empty((height, width * 4 + 1), dtype=np.uint8)
+    filtered[:, 0] = 2  # "Up"; the row above the first is zeros, so the first row is itself
+    filtered[0, 1:] = rows[0]
+    np.subtract(rows[1:], rows[:-1], out=filtered[1:, 1:])  # modulo 256, as the filter is defined
+    per_metre = int(dpi / 0.0254 + 0.5)
+    return b"".join((
+        b"\x89PNG\r\n\x1a\n",
+        _png_chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 6, 0, 0, 0)),  # 8 bits, RGBA
+        _png_chunk(b"tEXt", b"Software\0" + PNG_SOFTWARE.encode("latin-1")),
+        _png_chunk(b"pHYs", struct.pack(">IIB", per_metre, per_metre, 1)),
+        _png_chunk(b"IDAT", zlib.compress(filtered.data, PNG_OPTIONS["compress_level"])),
+        _png_chunk(b"IEND", b""),
+    ))
 
 
 class _Redrawn:
