@@ -65,16 +65,17 @@ def _check_default_folder(out: Path, folder, variant) -> None:
 
 
 def execute(args) -> int:
-    from ..errors import ParameterError
-    from ..fileio import folder_lock
-    from ..runner import run_with_progress
-    from ..reporting.summary import inspect_run_folder, run_writes, summary_text, write_run_outputs
-    from ..results import FORMAT_CHOICES
-    from . import collector_off_until_exit, load_variant, output_folder
+    from . import collector_off_until_exit, collector_paused, load_variant, output_folder
 
-    from ..plants import plant_class
+    with collector_paused(args):  # the imports and the scenario: nothing to collect
+        from ..errors import ParameterError
+        from ..fileio import folder_lock
+        from ..plants import plant_class
+        from ..reporting.summary import inspect_run_folder, run_writes, summary_text, write_run_outputs
+        from ..results import FORMAT_CHOICES
+        from ..runner import run_with_progress
 
-    variant = load_variant(args)
+        variant = load_variant(args)
     config = variant.config
     out = output_folder(args.out or Path("results") / config.name, replaced=True)
     formats = FORMAT_CHOICES[args.format]
