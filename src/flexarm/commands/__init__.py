@@ -73,6 +73,29 @@ def collector_paused(args):
     return paused() if getattr(args, "_program", False) else contextlib.nullcontext()
 
 
+#: The environment variables that set the threads of NumPy's BLAS (OpenBLAS, MKL, OpenMP builds).
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")
+
+
+def one_blas_thread(args) -> None:
+    """One BLAS thread for the rest of the process, when the command is the process's own
+    (:func:`collector_off_until_exit`), NumPy is not imported yet (its BLAS reads the setting once, as it loads)
+    and the user set none of :data:`BLAS_THREAD_VARIABLES`.
+
+    A run's matrices are small (a few dozen rows: the plant's mass matrix, the servo's gains, a condition
+    number), where a second BLAS thread has no work to share and only spins, waiting for more, after each call
+    that woke it: ~0.14 s CPU of ``flexarm run base --no-figures`` (0.57 -> 0.43 s, medians of 10 interleaved
+    processes on the shared 2-core machine), and a core taken from the other processes.  The numbers do not
+    change (the test suite runs with one thread throughout).  Child processes inherit it."""
+    import os
+    import sys
+
+    if (getattr(args, "_program", False) and "numpy" not in sys.modules
+            and not any(v in os.environ for v in BLAS_THREAD_VARIABLES)):
+        os.environ["OPENBLAS_NUM_THREADS"] = "1"
+        os.environ["MKL_NUM_THREADS"] = "1"
+
+
 def output_folder(path, what: str = "--out", replaced: bool = False):
     """``path`` checked as an output folder before any work (:func:`flexarm.fileio.check_output_dir`;
     ``replaced``: a run folder, replaced as a whole)."""

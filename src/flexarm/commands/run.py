@@ -65,8 +65,9 @@ def _check_default_folder(out: Path, folder, variant) -> None:
 
 
 def execute(args) -> int:
-    from . import collector_off_until_exit, collector_paused, load_variant, output_folder
+    from . import collector_off_until_exit, collector_paused, load_variant, one_blas_thread, output_folder
 
+    one_blas_thread(args)  # before NumPy loads its BLAS
     with collector_paused(args):  # the imports and the scenario: nothing to collect
         from ..errors import ParameterError
         from ..fileio import folder_lock
