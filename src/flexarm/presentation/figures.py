@@ -274,6 +274,7 @@ def overview_figure(result, path, caption: str = "") -> Path:
     renderer = fig.canvas.get_renderer()
     last_in_column = {k % ncols: k for k in range(len(panels))}
     line = None
+    showing_time = True  # the time axis's tick labels, as an axes starts
     for k, name in enumerate(panels):
         row, col = divmod(k, ncols)
         ax.set_subplotspec(grid[row, col])
@@ -289,7 +290,9 @@ def overview_figure(result, path, caption: str = "") -> Path:
         # the time axis is labelled under the last panel of each column (the right one ends a row higher
         # when the panels are odd in number: its label is smaller)
         shows_time = last_in_column[col] == k
-        ax.xaxis.set_tick_params(labelbottom=shows_time)
+        if shows_time != showing_time:  # (setting a tick parameter re-styles every tick: only when it changes)
+            ax.xaxis.set_tick_params(labelbottom=shows_time)
+            showing_time = shows_time
         ax.set_xlabel("$t$ [s]" if shows_time else "", fontsize=10 if row == nrows - 1 else 8)
         _draw_panel(ax, renderer)
     return save_figure(fig, Path(path), drawn=True)
