@@ -84,9 +84,10 @@ def one_blas_thread(args) -> None:
 
     A run's matrices are small (a few dozen rows: the plant's mass matrix, the servo's gains, a condition
     number), where a second BLAS thread has no work to share and only spins, waiting for more, after each call
-    that woke it: ~0.14 s CPU of ``flexarm run base --no-figures`` (0.57 -> 0.43 s, medians of 10 interleaved
-    processes on the shared 2-core machine), and a core taken from the other processes.  The numbers do not
-    change (the test suite runs with one thread throughout).  Child processes inherit it."""
+    that woke it: 0.04-0.14 s CPU of ``flexarm run base --no-figures`` on the shared 2-core machine (medians of
+    10-11 interleaved processes; the more, the freer the other core), and that core taken from the other
+    processes.  The numbers do not change (benchmarks/result_identity.py; the test suite runs with one thread
+    throughout).  Child processes inherit it."""
     import os
     import sys
 
