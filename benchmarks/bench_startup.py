@@ -136,7 +136,7 @@ def between(old_src: Path, repeat: int) -> int:
         print(f"{label:40s} {a:7.3f} {b:7.3f} {b / a:6.3f} {statistics.median(wa):7.3f} {statistics.median(wb):7.3f} "
               f"{target:7.2f}  {'yes' if b <= target else 'NO'}")
         print(f"{'':40s} CPU ranges: A {min(ca):.3f}-{max(ca):.3f}, B {min(cb):.3f}-{max(cb):.3f} s")
-    print(f"\nload average " + " ".join(f"{x:.1f}" for x in os.getloadavg()) + " at the end (2 cores, shared machine)")
+    print("\nload average " + " ".join(f"{x:.1f}" for x in os.getloadavg()) + " at the end (2 cores, shared machine)")
     return 0
 
 

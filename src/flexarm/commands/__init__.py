@@ -53,24 +53,14 @@ def collector_off_until_exit(args) -> None:
 def collector_paused(args):
     """A context in which Python's cyclic garbage collector does not run, for the imports and set-up of a
     command that is the process's own (:func:`collector_off_until_exit`); what they create is then frozen
-    (``gc.freeze``: modules, classes and functions live as long as the process, so no later collection needs
-    to walk them) and the collector resumes.  The imports of ``flexarm run`` (NumPy, flexarm) otherwise trigger
-    ~30 collections that find next to nothing (~0.03 s CPU).  Called from Python (a test), it does nothing."""
+    (:func:`flexarm.collector.paused` with ``freeze``) and the collector resumes.  The imports of ``flexarm run``
+    (NumPy, flexarm) otherwise trigger ~30 collections that find next to nothing (43 -> 8 ms CPU of
+    collections in the base run).  Called from Python (a test), it does nothing."""
     import contextlib
-    import gc
 
-    @contextlib.contextmanager
-    def paused():
-        was_enabled = gc.isenabled()
-        gc.disable()
-        try:
-            yield
-        finally:
-            if was_enabled:
-                gc.freeze()
-                gc.enable()
+    from ..collector import paused
 
-    return paused() if getattr(args, "_program", False) else contextlib.nullcontext()
+    return paused(freeze=True) if getattr(args, "_program", False) else contextlib.nullcontext()
 
 
 #: The environment variables that set the threads of NumPy's BLAS (OpenBLAS, MKL, OpenMP builds).

@@ -12,8 +12,6 @@ margins (no layout solving, no title-position search); pyplot is imported only b
 
 from __future__ import annotations
 
-import contextlib
-import gc
 import io
 import os
 import struct
@@ -32,7 +30,7 @@ if "inline" not in os.environ.get("MPLBACKEND", ""):
 
 import numpy as np  # noqa: E402
 
-from .. import labels  # noqa: E402
+from .. import collector, labels  # noqa: E402
 from ..fileio import atomic_write_bytes  # noqa: E402
 
 #: PNG resolution and zlib level (level 1 encodes ~4x faster than the default 6 for ~3 % larger files than
@@ -62,18 +60,11 @@ def new_figure(**kwargs):
     return fig
 
 
-@contextlib.contextmanager
 def _collector_paused():
     """Python's cyclic garbage collector paused while a run's figures are drawn: Matplotlib allocates tens of
     thousands of small objects per figure (ticks, texts, transforms), and the generation-0 collections they
     trigger are ~5 % of the drawing; the figures' cycles are collected when it resumes."""
-    was_enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if was_enabled:
-            gc.enable()
+    return collector.paused()
 
 
 def axis_label(name: str, unit: str, prefix: str = "") -> str:
