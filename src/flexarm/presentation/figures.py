@@ -6,8 +6,8 @@ numbering where a scenario says which report figure a coordinate corresponds to
 
 Drawing is most of what ``flexarm run`` costs after the simulation, so the run's figures are drawn on one
 Agg figure outside pyplot whose line, labels and limits change from coordinate to coordinate, with fixed
-margins (no layout solving, no title-position search); pyplot is imported only by the modules that use it
-(``from flexarm.presentation.figures import plt``).
+margins (no layout solving, no title-position search), and their pixels are written by :func:`encode_png`;
+pyplot is imported only by the modules that use it (``from flexarm.presentation.figures import plt``).
 """
 
 from __future__ import annotations
