@@ -27,7 +27,7 @@ from .events import (
     modes_of,
 )
 from .failures import ModelStop, NoBeamError, NonFiniteModelError, NonFiniteStateError, SingularMassMatrixError
-from .parameters.solver import MAX_FORCED_STEPS
+from .parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS
 from .roots import brentq
 
 #: solve_ivp methods; their classes come from scipy.integrate when a SciPy run starts (importing scipy.integrate
@@ -198,8 +198,8 @@ class HybridIntegration:
         text = (f"stiff at t = 0 s: the closed loop's fastest eigenvalue ρ = {rho:.3g} rad/s ({rho / (2 * np.pi):.3g} "
                 f"Hz) keeps {method}'s step below {bound:g}/ρ = {bound / rho:.3g} s, at least {steps:.3g} steps over "
                 f"t_end = {self.t_end:g} s (more than {MAX_FORCED_STEPS:,}); integrate it with solver.method = "
-                "'Radau' (implicit), or make the loop's fastest pole slower (a servo damping ratio ζ puts one at "
-                "about 2ζω)")
+                "'Radau' (implicit; 'auto' takes it where the compiled kernel can), or make the loop's fastest pole "
+                "slower (a servo damping ratio ζ puts one at about 2ζω)")
         self._stop("stiff", 0.0, self.x, text, data={"fastest_rad_s": rho, "stability_steps": steps})
 
     def _start(self):
@@ -329,22 +329,7 @@ class HybridIntegration:
                 x = self.x0.copy()
                 x[0] = r
                 points.append(x)
-        rho = 0.0
-        for x0 in points:
-            try:
-                with np.errstate(all="ignore"):
-                    f0 = np.asarray(self.loop.derivative(0.0, x0), dtype=float)
-                    J = np.empty((x0.size, x0.size))
-                    for j in range(x0.size):
-                        h = 1.5e-8 * max(1.0, abs(x0[j]))
-                        x = x0.copy()
-                        x[j] += h
-                        J[:, j] = (np.asarray(self.loop.derivative(0.0, x), dtype=float) - f0) / h
-                    value = float(np.max(np.abs(np.linalg.eigvals(J)))) if np.isfinite(J).all() else 0.0
-            except Exception:  # noqa: BLE001 - a point the model cannot evaluate gives no estimate
-                continue
-            rho = max(rho, value)
-        return rho
+        return fastest_rate_of(self.loop.derivative, points)
 
     def auto_wall_limit(self, elapsed: float) -> dict:
         """The wall-clock limit that follows from the horizon (``solver.max_wall_time = "auto"``), worked out after
@@ -628,15 +613,16 @@ class ScipyIntegration(HybridIntegration):
     """The hybrid integration with a SciPy solver (:data:`SOLVER_NAMES`), restarted at every event and sample
     instant.
 
-    ``method`` is the solver's name, ``options`` its keyword arguments (rtol, atol, max_step).
+    ``method`` is the solver's name, ``options`` its keyword arguments (rtol, atol, max_step); ``"auto"``
+    (``solver.method``, whose rule chooses on the compiled kernel only: flexarm.compiled.method_choice) is DOP853.
     """
 
     def __init__(self, loop, x0, *, method, options, **kwargs):
         from scipy import integrate
 
         super().__init__(loop, x0, **kwargs)
-        self.method, self.options = method, options
-        self.solver_class = getattr(integrate, method)
+        self.method, self.options = ("DOP853" if method == AUTO_METHOD else method), options
+        self.solver_class = getattr(integrate, self.method)
 
     def forced_step(self) -> float:
         return float(self.options.get("max_step", np.inf))
@@ -713,6 +699,28 @@ class ScipyIntegration(HybridIntegration):
             if not self._after_step(t_new, x_new, self.h_last, cut_short=t_new >= t_bound):
                 return False
         return False
+
+
+def fastest_rate_of(derivative, points) -> float:
+    """ρ, rad/s: the largest |eigenvalue| of the Jacobian of ``derivative(t, x)`` at t = 0 (forward differences,
+    increments 1.5e-8·max(1, |x_j|)) over the states ``points``; a point where it cannot be evaluated gives no
+    estimate (0 if none can)."""
+    rho = 0.0
+    for x0 in points:
+        try:
+            with np.errstate(all="ignore"):
+                f0 = np.asarray(derivative(0.0, x0), dtype=float)
+                J = np.empty((x0.size, x0.size))
+                for j in range(x0.size):
+                    h = 1.5e-8 * max(1.0, abs(x0[j]))
+                    x = x0.copy()
+                    x[j] += h
+                    J[:, j] = (np.asarray(derivative(0.0, x), dtype=float) - f0) / h
+                value = float(np.max(np.abs(np.linalg.eigvals(J)))) if np.isfinite(J).all() else 0.0
+        except Exception:  # noqa: BLE001 - a point the model cannot evaluate gives no estimate
+            continue
+        rho = max(rho, value)
+    return rho
 
 
 def split(x, dof):

@@ -10,7 +10,8 @@ of the loop's event table after every accepted step and returns when one changed
 handles the crossing on the step's dense output, as on the other paths) and stop criteria.
 
 When it is used (the rule, docs/performance.md "The compiled Radau"): when the run asks for ``solver.method =
-"Radau"`` and :func:`radau_unsupported_reason` has no objection (a continuous controller; event witnesses the
+"Radau"``, or for ``"auto"`` and the measured rule of :mod:`flexarm.compiled.method_choice` estimates it cheaper
+than DOP853, and :func:`radau_unsupported_reason` has no objection (a continuous controller; event witnesses the
 part evaluates: linear ones and the mass matrix's condition number).  It pays where DOP853's step is set by the
 stability of a stiff mode the motion does not excite (the smooth spin-up: ~5x fewer evaluations at n = 4);
 where the servo excites the modes (the report's runs) an explicit method takes fewer steps, and the report's
@@ -21,6 +22,7 @@ Radau over the compiled right-hand side), as before.
 from __future__ import annotations
 
 import ctypes
+import time
 
 import numpy as np
 
@@ -71,6 +73,9 @@ class RadauIntegration(HybridIntegration):
             raise ValueError(f"the compiled Radau cannot run this closed loop: {reason}")
         k = loop.kernel
         self._fn = _PROTOTYPE(k.part("radau_advance"))
+        # the run's wall clock starts after the part is loaded (its first build, 13-16 s CPU, is no part of the run,
+        # as the kernel's is not: solver.max_wall_time's automatic limit, solver_stats["wall_time_s"])
+        self.wall0 = time.perf_counter()
         nx = self.nx = loop.nx
         nr, ni = _L.radau_sizes(nx)
         self.R, self.RI = np.zeros(nr), np.zeros(ni, dtype=np.int64)

@@ -31,6 +31,7 @@ from ..integration import (
     STABILITY_LIMITS,
     STEP_COLLAPSE_STEPS,
     HybridIntegration,
+    fastest_rate_of,
 )
 from ..validity import (
     DIVERGED_RELATIVE_DEFLECTION,
@@ -57,6 +58,7 @@ from .loop import (
 )
 from ._radau import INTEGRATOR_TEXT as _RADAU_TEXT
 from ._radau import RADAU, RadauIntegration, radau_events_reason, radau_unsupported_reason
+from .method_choice import AUTO_METHOD, MethodChoice, choose_method
 from .packing import kernel_event
 
 #: A sampled run's pair (AUTO_PAIR) is chosen at every PAIR_WINDOW-th sample instant from the evaluations per
@@ -341,6 +343,27 @@ class CompiledIntegration(HybridIntegration):
         return stats
 
 
+#: Evaluations per return to Python of a DOP853 trial of the method choice (fixed: where the trial stops must not
+#: depend on timing).
+TRIAL_BUDGET = 600
+
+
+class TrialIntegration(CompiledIntegration):
+    """A DOP853 trial of ``solver.method = "auto"`` (:mod:`flexarm.compiled.method_choice`): the run, stopped with
+    reason ``trial_steps`` at its first return to Python (every :data:`TRIAL_BUDGET` evaluations) after more than
+    ``max_steps`` accepted steps, when the choice is made already."""
+
+    def __init__(self, loop, x0, *, max_steps: float, **kwargs):
+        super().__init__(loop, x0, call_budget=TRIAL_BUDGET, **kwargs)
+        self.max_steps = max_steps
+
+    def _within_wall_time(self, t, x) -> bool:
+        if int(self.loop.IW[self.k.IW_STEPS]) > self.max_steps:
+            self._stop("trial_steps", t, x, f"trial ended after more than {self.max_steps:.0f} steps")
+            return False
+        return super()._within_wall_time(t, x)
+
+
 def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: float = 0.05,
              method: str = INTEGRATOR, rtol: float = 1e-7, atol: float = 1e-9, max_step: float = np.inf,
              first_step: float | None = None, strict_geometry: bool = False, z0=None, coordinate_labels=None,
@@ -356,7 +379,9 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     ``strict_deflection``: :data:`AFTER_THE_RUN`) are not evaluated here: flexarm.validity.record.finalize makes them on
     the output samples (``evaluated_events=False``).
 
-    ``method`` is the SciPy method the caller asked for: ``"Radau"`` integrates with the compiled Radau IIA
+    ``method`` is the SciPy method the caller asked for, or ``"auto"`` (the rule of
+    :mod:`flexarm.compiled.method_choice` picks Radau or DOP853 from trial runs of the start; the choice and its
+    numbers are ``solver_stats["method_choice"]``): ``"Radau"`` integrates with the compiled Radau IIA
     (:mod:`flexarm.compiled._radau`) when it can watch the run's events and the controller is continuous; every
     other request, and a Radau run it cannot take, integrates with DOP853 (see docs/performance.md) and records
     the request as ``solver_stats["requested_method"]``.
@@ -402,14 +427,40 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     loop.CF[k.CF_RTOL], loop.CF[k.CF_ATOL], loop.CF[k.CF_MAX_STEP] = rtol, atol, max_step
     common = dict(t_end=t_end, grid=output_grid(t_end, output_step), events=every, progress=progress,
                   min_step=min_step_ratio * t_end, max_wall_time=max_wall_time, first_step=first_step)
+    radau_reason = radau_unsupported_reason(controller) or radau_events_reason(every)
+
+    def driver(radau: bool, **kwargs) -> HybridIntegration:
+        if radau:
+            return RadauIntegration(loop, x0, rtol=rtol, atol=atol, max_step=max_step, **kwargs)
+        return CompiledIntegration(loop, x0, call_budget=call_budget, **kwargs)
+
+    choice: MethodChoice | None = None
+    if method == AUTO_METHOD:  # the rule of flexarm.compiled.method_choice: trials on this loop, then the run
+        def trial(trial_method: str, tau: float, max_steps: float | None = None) -> dict:
+            counted = loop.rhs_evaluations
+            # no wall-clock limit: the choice must not depend on timing (a trial is a few hundred steps)
+            window = dict(common, t_end=tau, grid=output_grid(tau, tau), progress=None, min_step=min_step_ratio * tau,
+                          max_wall_time=np.inf)
+            part = (TrialIntegration(loop, x0, max_steps=max_steps, **window) if max_steps is not None
+                    else driver(trial_method == RADAU, **window))
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                part.execute()
+            loop.rhs_evaluations = counted  # (the run's counters are its own)
+            return part.statistics()
+
+        def rate() -> float:
+            counted = loop.rhs_evaluations
+            rho = fastest_rate_of(loop.derivative, [x0])
+            loop.rhs_evaluations = counted
+            return rho
+
+        choice = choose_method(t_end=t_end, rho=rate() if radau_reason is None else 0.0, radau_reason=radau_reason,
+                               trial=trial)
+        method = choice.method
     # the compiled implicit method when the run asks for Radau and the part can watch its events (_radau)
-    radau = method == RADAU and (radau_unsupported_reason(controller) or radau_events_reason(every)) is None
-    run: HybridIntegration
-    explicit: CompiledIntegration | None = None
-    if radau:
-        run = RadauIntegration(loop, x0, rtol=rtol, atol=atol, max_step=max_step, **common)
-    else:
-        run = explicit = CompiledIntegration(loop, x0, call_budget=call_budget, **common)
+    radau = method == RADAU and radau_reason is None
+    run = driver(radau, **common)
+    explicit = run if isinstance(run, CompiledIntegration) else None
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         run.execute()
     pairs = explicit.pair_statistics() if explicit is not None else {}
@@ -420,6 +471,8 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
              "integrator": _RADAU_TEXT if radau else _PAIR_TEXT[pair],
              "compile_or_load_s": loop.load_time_s}
     stats.update(pairs)
+    if choice is not None:
+        stats["method_choice"] = choice.record()
     if method not in (INTEGRATOR, RADAU) or (method == RADAU and not radau) or (not radau and pair != method):
         stats["requested_method"] = method
     metadata = dict(metadata or {})
