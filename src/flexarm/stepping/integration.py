@@ -21,22 +21,181 @@ step past it.
 from __future__ import annotations
 
 import copy
+import math
 
 import numpy as np
 
 from ..compiled import _layout
 from ..events import StateEvent
 from ..integration import GRID_TOL, MODEL_FAILURES, ScipyIntegration
+from ..plant import condition_number
 
 _W_T, _W_H, _W_H_STEP = _layout.W_T, _layout.W_H, _layout.W_H_STEP
 _IW_STEPS, _IW_SMALL, _IW_FILLED = _layout.IW_STEPS, _layout.IW_SMALL, _layout.IW_FILLED
-_IW_K_NEXT = _layout.IW_K_NEXT
+_IW_K_NEXT, _IW_PHASE = _layout.IW_K_NEXT, _layout.IW_PHASE
 _ADV_FINISHED = _layout.ADV_FINISHED
 
-__all__ = ["Stepped", "SteppedScipy", "stepped_compiled"]
+__all__ = ["Stepped", "SteppedScipy", "stepped_compiled", "stepped_loop", "KernelConditionWitness", "KernelReplay"]
 
 #: Starts whose witness signs an arm keeps (:meth:`SteppedCompiled.prime`): the configuration's and a few more.
 START_SIGNS_KEPT = 16
+
+
+class KernelConditionWitness:
+    """The condition limit's witness (:class:`flexarm.validity.checks.ConditionLimit`, the kernel's EVENT_CONDITION)
+    evaluated from one evaluation of the compiled right-hand side: the event itself in everything else.
+
+    The Python witness builds the free block of the mass matrix from the plant's mass matrix, the drives' equations
+    and the controller's inputs (about 130-200 µs); the kernel's evaluation at (t, x) leaves that block's pieces in
+    its work array (M, the free coordinates, the drives' added inertias: the same numbers, bit for bit), and the
+    block's condition number is then the one the Python witness computes (:func:`flexarm.plant.condition_number`),
+    so the witness is the same float (tests/test_stepping.py compares them along episodes that end at a
+    near-singular mass matrix) at about a third of the cost; Brent's method asks for it about five times where
+    such an episode ends.  The kernel evaluates on copies of its work arrays: the integration's are left as they
+    were.  Where the kernel's evaluation fails (a matrix it cannot factor, a non-finite state) the event's own
+    witness answers.  For loops without discrete modes only (no drive modes, no friction screw, no modal event):
+    there the evaluation has no side effect on the drives.
+
+    Parameters
+    ----------
+    event : StateEvent
+        The condition limit (its kernel form EVENT_CONDITION, ``log_limit`` its float).
+    loop : flexarm.compiled.CompiledLoop
+    log_limit : float
+        log(solver.max_condition), the kernel form's float.
+    """
+
+    def __init__(self, event, loop, log_limit: float):
+        self.event = event
+        self.log_limit = float(log_limit)
+        self._loop = loop
+        self._tables = None  # (the loop's W it was made for, scratch W, scratch IW, the call's arguments, slots)
+        self._buf = np.zeros(2 * loop.nx)
+        self._free: tuple = (None, None, None)  # (its bytes, the block's index, the coordinates) of the free set
+
+    def __getattr__(self, name):
+        if name == "event":  # (not set yet: an instance being copied)
+            raise AttributeError(name)
+        return getattr(self.event, name)
+
+    def initialize(self, t, x, context):
+        """The event's own check at a run's start (its class's ``initialize``, run on this object: it writes no
+        attribute, it asks the witness and, beyond the limit, the event's stop), with this witness: the same
+        answer at about half the cost, at every reset."""
+        return type(self.event).initialize(self, t, x, context)
+
+    def _scratch(self):
+        """The kernel call on copies of the loop's work arrays (made again if the loop's tables were rebuilt)."""
+        loop = self._loop
+        if self._tables is None or self._tables[0] is not loop.W:
+            k = loop.kernel
+            W, IW = loop.W.copy(), loop.IW.copy()
+            sp = loop._spare_ptr
+            args = (k.MODE_RHS, W.ctypes.data, IW.ctypes.data, loop._args[2], loop._args[3], sp, sp, 0,
+                    self._buf.ctypes.data)
+            CI = loop.CI
+            slots = (int(CI[k.CI_I_FREE]), int(CI[k.CI_W_M]), int(CI[k.CI_W_ADDED]))
+            self._tables = (loop.W, W, IW, (k.kernel, args, k.rhs_address), slots)
+        return self._tables
+
+    def witness(self, t, x) -> float:
+        """The event's witness at (t, x): log(max_condition) - log κ₁ of the free block (as the event's)."""
+        loop = self._loop
+        source, W, IW, (fn, args, rhs), (o_free, om, oad) = self._scratch()
+        W[:] = source
+        IW[:] = loop.IW
+        nx = loop.nx
+        self._buf[:nx] = x
+        if fn(*args, float(t), 1, rhs) != _layout.RHS_OK:
+            return self.event.witness(t, x)
+        CI, d = loop.CI, loop.dof
+        nf = int(CI[_layout.CI_NFREE])
+        free = CI[o_free : o_free + nf]
+        key = free.tobytes()
+        if key != self._free[0]:  # the free coordinates (the drives' partition: fixed without discrete modes)
+            self._free = (key, np.ix_(free, free), free.tolist())
+        _, block, coordinates = self._free
+        M_ff = W[om : om + d * d].reshape(d, d)[block]
+        for j, fj in enumerate(coordinates):  # the drives' positive added inertias (FlexibleArm.free_mass_block)
+            added = W[oad + fj]
+            if added > 0:
+                M_ff[j, j] += added
+        if not math.isfinite(M_ff.sum()):
+            return self.event.witness(t, x)
+        kappa = condition_number(M_ff)
+        return self.log_limit - math.log(kappa if math.isfinite(kappa) else 1e300)
+
+
+class KernelReplay:
+    """A kernel call the fast path made and could not use (an event, a stop or a failure inside the step), kept for
+    the full driver, which takes the step again from the same start and so makes the same call first.
+
+    The kernel's MODE_ADVANCE from a segment's start (``IW_PHASE`` = PH_START) is a function of its inputs there:
+    the time, the first step, the error history, the state y, the witnesses' signs, the counters IW, the segment's
+    end (and the loop's constant tables; its other work entries are written before they are read: the full
+    driver's retake already starts with what the fast call left in them).  When the full driver's call has those
+    inputs, bit for bit, with no smaller budget than the evaluations the call took, :meth:`replay` sets the loop's
+    arrays to the kept call's end instead of running it again: the same arrays, the same code.  Anything else: the
+    kernel runs (:meth:`replay` returns None).  Where an episode ends at a near-singular mass matrix the step takes
+    hundreds of evaluations; the fast path's call was half of that step's kernel time.  Loops without discrete
+    modes only (their drives' mode records, which the kernel also writes, stay out of it).
+
+    Parameters
+    ----------
+    loop : CompiledLoop
+        After the call (its arrays at the call's end).
+    t, h : float
+        The call's start time and first step (s; the kernel's ``W_T`` and ``W_H`` when it began).
+    y : ndarray
+        The state it began from (held inputs written).
+    iw : ndarray
+        Its counters IW when it began (``IW_PHASE`` = PH_START).
+    t_end : float
+        The segment's end (``CF_T_END``).
+    code : int
+        What it returned.
+    """
+
+    def __init__(self, loop, t: float, h: float, y, iw, t_end: float, code: int):
+        CI = loop.CI
+        oy, osg = int(CI[_layout.CI_W_Y]), int(CI[_layout.CI_W_SIGNS])
+        nev = int(CI[int(CI[_layout.CI_I_EVENTS])])
+        self._slices = (oy, oy + loop.nx, osg, osg + nev)
+        self._start = (float(t), float(h), np.array(y, dtype=float), np.array(iw, dtype=np.int64), float(t_end),
+                       loop.W[osg : osg + nev].copy())
+        self._end = (loop.W.copy(), loop.IW.copy(), loop._S.copy(), loop._spare.copy())
+        self.code = int(code)
+        self._used = int(loop.IW[_layout.IW_NFEV]) - int(iw[_layout.IW_NFEV])
+
+    @classmethod
+    def after_batch(cls, loop, batch, i: int, held_offset: int, values, t_end: float) -> KernelReplay:
+        """The call of loop ``i`` of a :class:`~flexarm.compiled.batch.BatchAdvance` (its start from the batch's
+        ``fsave``/``isave`` and the held ``values`` it wrote, as its ``batch_advance`` part began the call)."""
+        f = batch.fsave[i]
+        t, h = float(f[0]), float(f[1])
+        first = min(h, t_end - t)
+        y = f[2:].copy()
+        y[held_offset : held_offset + len(values)] = values
+        iw = batch.isave[i].copy()
+        iw[_layout.IW_PHASE] = _layout.PH_START
+        return cls(loop, t, first if first > 0.0 else 0.0, y, iw, t_end, int(batch.codes[i]))
+
+    def replay(self, loop, t_stop: float, budget: int) -> int | None:
+        """The kept call's code, the loop's arrays (W, IW, samples, spare) set to its end, if this call of
+        MODE_ADVANCE has the kept call's inputs; else None (nothing changed)."""
+        t, h, y, iw, t_end, signs = self._start
+        oy, oy1, osg, osg1 = self._slices
+        W, IW = loop.W, loop.IW
+        if not (t_stop == math.inf and budget > self._used and W[_W_T] == t and W[_W_H] == h
+                and W[_layout.W_ERR_PREV] == 1e-4 and loop.CF[_layout.CF_T_END] == t_end and np.array_equal(IW, iw)
+                and np.array_equal(W[oy:oy1], y) and np.array_equal(W[osg:osg1], signs)):
+            return None
+        W_end, IW_end, S_end, spare_end = self._end
+        W[:] = W_end
+        IW[:] = IW_end
+        loop._S[:] = S_end
+        loop._spare[:] = spare_end
+        return self.code
 
 
 class Stepped:
@@ -177,7 +336,7 @@ def stepped_compiled():
             (tests/test_stepping.py compares them bit for bit).
             """
 
-            def __init__(self, loop, x0, *, held, **kwargs):
+            def __init__(self, loop, x0, *, held, witnesses=(), **kwargs):
                 from ..compiled.resume import Resume
 
                 super().__init__(loop, x0, **kwargs)
@@ -192,6 +351,10 @@ def stepped_compiled():
                 #: resets: :meth:`prime`); None: not kept.
                 self.start_signs: dict | None = None
                 self._sign_key: bytes | None = None  # the key of the first segment's signs, to keep
+                # the events whose witness the kernel evaluates ((index, KernelConditionWitness) pairs, the arm's:
+                # the condition limits of loops without discrete modes), the same floats as the events' own
+                for i, witness in witnesses:
+                    self.event_list[i] = witness
 
             def _read_signs(self):
                 super()._read_signs()
@@ -268,8 +431,12 @@ def stepped_compiled():
                     first = float(self.loop.W[_W_H])
                 else:
                     first = min(self.h_next, t - self.t)
-                code = self.resume(t, first if first > 0 else 0.0)
+                h = first if first > 0 else 0.0
+                code = self.resume(t, h)
                 if code != _ADV_FINISHED:  # the full driver takes this step, from the same start
+                    if getattr(self.loop, "replays", False):  # its first kernel call is this one (KernelReplay)
+                        counters[_IW_PHASE] = _layout.PH_START
+                        self.loop.replay = KernelReplay(self.loop, self.t, h, self.x, counters, t, code)
                     IW[:] = counters
                     self.resumable = False
                     return super().advance_to(t)
@@ -280,9 +447,11 @@ def stepped_compiled():
                 arrays (its state, step size and counters): after a resumed step, or many (the batched advance)."""
                 IW, W = self.loop.IW, self.loop.W
                 steps = int(IW[_IW_STEPS])
+                t_now = float(W[_W_T])
+                x = self.y.copy()  # (one copy for the state, the last accepted one and the end state: none of the
+                # three is written in place, each is replaced by a new array)
                 if steps > self.steps_seen:
-                    t_now = float(W[_W_T])
-                    self.t_acc, self.x_acc = t_now, self.y.copy()
+                    self.t_acc, self.x_acc = t_now, x
                     self.t_reached, self.h_last = t_now, float(W[_W_H_STEP])
                     self._step_accepted(self.h_last, steps - self.steps_seen)
                     if self._n_events and any(self.rearmed):
@@ -290,10 +459,10 @@ def stepped_compiled():
                 self.steps_seen = steps
                 self.small_steps = int(IW[_IW_SMALL])
                 self.filled = int(IW[_IW_FILLED])
-                self.t, self.x = float(W[_W_T]), self.y.copy()
-                self.t_target = self.t
+                self.t, self.x = t_now, x
+                self.t_target = t_now
                 self.h_next = float(W[_W_H])
-                self.end_state = self.x[: 2 * self.dof].copy()
+                self.end_state = x[: 2 * self.dof]
                 self.resumable = True
 
             def snapshot(self) -> dict:
@@ -311,3 +480,33 @@ def stepped_compiled():
 
 
 _SteppedCompiled = None
+
+
+def stepped_loop():
+    """The class of a stepped arm's compiled loop: a :class:`~flexarm.compiled.CompiledLoop` whose ``advance`` first
+    offers the kept result of the same call (:class:`KernelReplay`, set as ``loop.replay`` by the fast path before
+    the full driver takes a step it could not finish; used once).  ``replays``: whether the fast path keeps them
+    (True for loops without discrete modes, set by the arm)."""
+    global _SteppedLoop
+    if _SteppedLoop is None:
+        from ..compiled import CompiledLoop
+
+        class SteppedLoop(CompiledLoop):
+            """:class:`~flexarm.compiled.CompiledLoop` with a kept call to replay (see :func:`stepped_loop`)."""
+
+            replay: KernelReplay | None = None
+            replays = False
+
+            def advance(self, t_stop: float, budget: int) -> int:
+                kept, self.replay = self.replay, None
+                if kept is not None:
+                    code = kept.replay(self, t_stop, budget)
+                    if code is not None:
+                        return code
+                return super().advance(t_stop, budget)
+
+        _SteppedLoop = SteppedLoop
+    return _SteppedLoop
+
+
+_SteppedLoop = None
