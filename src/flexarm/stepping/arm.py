@@ -48,7 +48,7 @@ from ..simulator import ClosedLoop, _build_result, run_events
 from ..tip import add_tip_columns
 from ..validity import DIVERGED
 from .held import held_input_controller
-from .integration import SteppedScipy, stepped_compiled
+from .integration import KernelConditionWitness, SteppedScipy, stepped_compiled, stepped_loop
 from .observation import Observation, SensorSuite
 
 __all__ = ["SimulatedArm", "ArmState", "INPUT_MODES"]
@@ -209,6 +209,7 @@ class SimulatedArm:
         self.run = None
         self._record = None
         self._start_signs: dict = {}  # the witnesses' signs at a start, by (q, q̇) (SteppedCompiled.prime)
+        self._fresh = self._fresh_holders()  # the discrete state of a new arm, that restart() gives back
         self.restart()
 
     # ------------------------------------------------------------------ construction
@@ -234,15 +235,21 @@ class SimulatedArm:
                           strict_deflection=s.validity == "strict")
         self.kernel_loop = self.backend == "compiled"
         if self.kernel_loop:
-            from ..compiled import CompiledLoop
             from ..compiled.hybrid import AFTER_THE_RUN
+            from ..compiled.packing import kernel_event
 
             # a sampled controller's updates at the instants here, in Python (kernel_updates=False), not in the
             # kernel: the kernel would run on through the instants past the caller's time (issue 23)
-            loop = CompiledLoop(plant, controller, kernel_updates=False)
+            loop = stepped_loop()(plant, controller, kernel_updates=False)
             events = [e for e in run_events(loop, nx, **limits, extra=()) if type(e) not in AFTER_THE_RUN]
             loop.set_events(events)
             k = loop.kernel
+            # the condition limits' witnesses evaluated by the kernel in the stepped run (KernelConditionWitness):
+            # loops without discrete modes, whose evaluation changes nothing in the drives
+            loop.replays = not (loop._mode_axes or loop._friction or loop._modal_events)  # (KernelReplay)
+            self._witnesses = [] if not loop.replays else [
+                (i, KernelConditionWitness(events[i], loop, form[2][0])) for i, form in enumerate(map(kernel_event, events))
+                if form is not None and form[0] == k.EVENT_CONDITION]
             loop.CF[k.CF_RTOL], loop.CF[k.CF_ATOL], loop.CF[k.CF_MAX_STEP] = s.rtol, s.atol, s.max_step
             if self.fixed_step is not None:  # every step accepted (its error estimate ~0 against atol), h capped
                 # (a cap a little above the step: a control step of m fixed steps takes m, not m and a sliver
@@ -270,7 +277,7 @@ class SimulatedArm:
         common = dict(t_end=self.horizon, grid=np.zeros(1), events=self.events, progress=None,
                       min_step=s.min_step_ratio * self.horizon, max_wall_time=np.inf, first_step=first)
         if self.kernel_loop:
-            return stepped_compiled()(self.loop, x0, held=self.held_indices, **common)
+            return stepped_compiled()(self.loop, x0, held=self.held_indices, witnesses=self._witnesses, **common)
         return SteppedScipy(self.loop, x0, held=self.held_indices, method=s.method,
                             options={"rtol": s.rtol, "atol": s.atol, "max_step": s.max_step}, **common)
 
@@ -372,6 +379,7 @@ class SimulatedArm:
                 raise ParameterError(f"state = {format_value(state)} is invalid: must be an ArmState or (q, q̇) as "
                                      f"{2 * self.dof} finite numbers (m, rad; m/s, rad/s)")
             x0[: 2 * self.dof] = qqd
+        self._restore_fresh()
         self.run = self._new_run(x0)
         self.steps = 0
         self._largest = (0.0, 0.0)
@@ -707,6 +715,44 @@ class SimulatedArm:
                 unique.append(obj)
         return unique
 
+    def _fresh_holders(self) -> tuple:
+        """The holders' attributes now (a new arm's), to restore at each :meth:`restart`: (holders, the values kept
+        by reference: numbers, strings, tuples of them, frozen dataclasses, the arm's structure (plant, loop, the
+        holders themselves); the arrays, copied (restored into the same arrays); the others (mode records,
+        contacts), deep-copied together), so that a restore costs a few µs, not a deep copy of the parameters."""
+        holders = self._holders()
+        memo = self._memo(holders)
+        kept, arrays, copied = [], [], []
+        for h in holders:
+            k, c = {}, {}
+            for key, value in vars(h).items():
+                if _immutable(value, memo):
+                    k[key] = value
+                elif type(value) is np.ndarray:
+                    arrays.append((h, key, value, value.copy()))
+                else:
+                    c[key] = value
+            kept.append(k)
+            copied.append(c)
+        return tuple(holders), tuple(kept), tuple(arrays), copy.deepcopy(copied, dict(memo))
+
+    def _restore_fresh(self) -> None:
+        """Give the holders (drives, force elements, event sources, events) a new arm's discrete state: a friction
+        screw's branch, a stick-slip screw's lock and direction, an end stop's contact or rest and the values its
+        records start from.  The events' ``initialize`` at a start resets what each of them knows of; this restores
+        everything (tests/test_stepping_reset.py compares a reset arm with a new one, attribute by attribute)."""
+        holders, kept, arrays, copied = self._fresh
+        if any(copied):
+            copied = copy.deepcopy(copied, dict(self._memo(holders)))  # (one memo: objects shared stay shared)
+        for h, k, c in zip(holders, kept, copied):
+            state = vars(h)
+            state.clear()
+            state.update(k)
+            state.update(c)
+        for h, key, array, saved in arrays:
+            array[...] = saved
+            vars(h)[key] = array
+
     def _memo(self, holders) -> dict:
         memo = {id(o): o for o in (self.plant, self.controller, self.loop, self.run, *holders)}
         for name in ("model", "modes", "arm", "eom", "options", "axes"):
@@ -774,6 +820,20 @@ def observation_sensors(configured: SensorSettings, sensors) -> SensorSettings:
     if unknown:
         raise ParameterError(f"sensors keys {unknown} are unknown: must be among {', '.join(sorted(known))}")
     return replace(configured, **sensors)
+
+
+_SCALARS = (bool, int, float, complex, str, bytes, type(None), np.integer, np.floating, np.bool_)
+
+
+def _immutable(value, shared: dict) -> bool:
+    """Whether ``value`` can be restored by reference: a number, string or None, a tuple or frozenset of such, a
+    frozen dataclass, or one of the ``shared`` objects (the arm's structure)."""
+    if isinstance(value, _SCALARS) or id(value) in shared:
+        return True
+    if isinstance(value, (tuple, frozenset)):
+        return all(_immutable(v, shared) for v in value)
+    params = getattr(type(value), "__dataclass_params__", None)
+    return params is not None and params.frozen
 
 
 def _numeric(value) -> bool:
