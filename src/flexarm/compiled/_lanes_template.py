@@ -396,49 +396,50 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
         PI[I_RUNNING * L + l] = 0
         PI[I_DECLINED * L + l] = 0
     while True:
-        # refill: every idle lane takes the next arm (its first derivative was evaluated above)
-        for l in range(L):
-            if PI[I_RUNNING * L + l] != 0:
-                continue
-            while head < nq:
-                a = queue[head]
-                head += 1
-                if _gather(l, a, records, values, nheld, t_ends, Y, EQ_IN, U, HELD, AX, PIVR, SIGN, PL, PI, st):
-                    for j in range(nx):
-                        F0[j * L + l] = F0_all[a * nx + j]
-                    PI[I_NFEV * L + l] = 1
-                    PI[I_RUNNING * L + l] = 1
-                    PI[I_DECLINED * L + l] = 0
-                    break
-                codes[a] = LANE_DECLINED  # (cannot happen: gathered the same way above)
-                stats[3] += 1
-        # each running lane at a step boundary: stop (finished, collapsed) or begin a step; then the attempt's size
+        # each lane: an idle one takes the next arm (its first derivative was evaluated above; its step starts at a
+        # boundary); a running one at a step boundary stops (finished, collapsed: written back or declined, and
+        # the lane takes the next arm) or begins a step; then the attempt's size
         any_running = False
         for l in range(L):
-            if PI[I_RUNNING * L + l] == 0:
-                PL[P_HCUR * L + l] = 0.0
-                continue
-            t, t_end = PL[P_T * L + l], PL[P_TEND * L + l]
-            stop = False
-            if PI[I_BOUNDARY * L + l] != 0:
-                if PI[I_SMALL * L + l] >= STEP_COLLAPSE_STEPS:
-                    PI[I_DECLINED * L + l] = 1
+            while True:
+                if PI[I_RUNNING * L + l] == 0:
+                    while head < nq and PI[I_RUNNING * L + l] == 0:
+                        a = queue[head]
+                        head += 1
+                        if _gather(l, a, records, values, nheld, t_ends, Y, EQ_IN, U, HELD, AX, PIVR, SIGN, PL, PI,
+                                   st):
+                            for j in range(nx):
+                                F0[j * L + l] = F0_all[a * nx + j]
+                            PI[I_NFEV * L + l] = 1
+                            PI[I_RUNNING * L + l] = 1
+                            PI[I_DECLINED * L + l] = 0
+                        else:
+                            codes[a] = LANE_DECLINED  # (not expected: gathered the same way above)
+                            stats[3] += 1
+                    if PI[I_RUNNING * L + l] == 0:
+                        PL[P_HCUR * L + l] = 0.0
+                        break
+                t, t_end = PL[P_T * L + l], PL[P_TEND * L + l]
+                stop = False
+                if PI[I_BOUNDARY * L + l] != 0:
+                    if PI[I_SMALL * L + l] >= STEP_COLLAPSE_STEPS:
+                        PI[I_DECLINED * L + l] = 1  # the kernel's ADV_COLLAPSE
+                        stop = True
+                    elif t >= t_end:
+                        stop = True  # finished
+                    else:
+                        PL[P_MINSTEP * L + l] = 10.0 * abs(_np.nextafter(t, _np.inf) - t)
+                        if PL[P_HABS * L + l] > PL[P_MAXSTEP * L + l]:
+                            PL[P_HABS * L + l] = PL[P_MAXSTEP * L + l]
+                        elif PL[P_HABS * L + l] < PL[P_MINSTEP * L + l]:
+                            PL[P_HABS * L + l] = PL[P_MINSTEP * L + l]
+                        PI[I_REJECTED * L + l] = 0
+                if not stop and PL[P_HABS * L + l] < PL[P_MINSTEP * L + l]:
+                    PI[I_DECLINED * L + l] = 1  # the kernel's ADV_TOO_SMALL_STEP
                     stop = True
-                elif t >= t_end:
-                    stop = True  # finished
-                else:
-                    PL[P_MINSTEP * L + l] = 10.0 * abs(_np.nextafter(t, _np.inf) - t)
-                    if PL[P_HABS * L + l] > PL[P_MAXSTEP * L + l]:
-                        PL[P_HABS * L + l] = PL[P_MAXSTEP * L + l]
-                    elif PL[P_HABS * L + l] < PL[P_MINSTEP * L + l]:
-                        PL[P_HABS * L + l] = PL[P_MINSTEP * L + l]
-                    PI[I_REJECTED * L + l] = 0
-            if not stop and PL[P_HABS * L + l] < PL[P_MINSTEP * L + l]:
-                PI[I_DECLINED * L + l] = 1  # the kernel's ADV_TOO_SMALL_STEP
-                stop = True
-            if stop:
+                if not stop:
+                    break
                 PI[I_RUNNING * L + l] = 0
-                PL[P_HCUR * L + l] = 0.0
                 if PI[I_DECLINED * L + l] != 0:
                     codes[PI[I_ARM * L + l]] = LANE_DECLINED
                     stats[3] += 1
@@ -447,33 +448,8 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
                     stats[2] += 1
                 PI[I_DECLINED * L + l] = 0
                 PI[I_ARM * L + l] = -1
-                # the lane takes the next arm
-                while head < nq:
-                    a = queue[head]
-                    head += 1
-                    if _gather(l, a, records, values, nheld, t_ends, Y, EQ_IN, U, HELD, AX, PIVR, SIGN, PL, PI, st):
-                        for j in range(nx):
-                            F0[j * L + l] = F0_all[a * nx + j]
-                        PI[I_NFEV * L + l] = 1
-                        PI[I_RUNNING * L + l] = 1
-                        PI[I_DECLINED * L + l] = 0
-                        break
-                    codes[a] = LANE_DECLINED
-                    stats[3] += 1
-                if PI[I_RUNNING * L + l] == 0:
-                    continue
-                t = PL[P_T * L + l]  # (a new arm: at its step's start, h_abs clipped as at a boundary)
-                PL[P_MINSTEP * L + l] = 10.0 * abs(_np.nextafter(t, _np.inf) - t)
-                if PL[P_HABS * L + l] > PL[P_MAXSTEP * L + l]:
-                    PL[P_HABS * L + l] = PL[P_MAXSTEP * L + l]
-                elif PL[P_HABS * L + l] < PL[P_MINSTEP * L + l]:
-                    PL[P_HABS * L + l] = PL[P_MINSTEP * L + l]
-                if PL[P_HABS * L + l] < PL[P_MINSTEP * L + l]:  # (cannot happen: clipped just now)
-                    PI[I_RUNNING * L + l] = 0
-                    PL[P_HCUR * L + l] = 0.0
-                    codes[PI[I_ARM * L + l]] = LANE_DECLINED
-                    stats[3] += 1
-                    continue
+            if PI[I_RUNNING * L + l] == 0:
+                continue
             t = PL[P_T * L + l]
             h = PL[P_HABS * L + l]
             t_new = t + h
