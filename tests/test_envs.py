@@ -75,15 +75,17 @@ def test_vector_env_steps_each_arm_as_the_single_env(vector, single, scale):
         assert venv.envs[i].arm._largest[1] == at
 
 
-def test_the_simd_lanes_take_the_kernels_steps():
+@pytest.mark.parametrize("fixed", [None, 1])
+def test_the_simd_lanes_take_the_kernels_steps(fixed):
     """The lanes (flexarm.compiled.lanes: arms in SIMD lanes, each with its own steps) against every arm through
     the kernel (lanes=False), under full-scale random efforts (the arms' steps differ; terminations, autoresets,
-    randomised payloads and truncations at a short horizon), in two threads: the same bits, arm by arm.  More
-    arms than two pools' lanes, so lanes are refilled as arms finish their step."""
+    randomised payloads and truncations at a short horizon), in two threads, adaptive and with fixed steps: the
+    same bits, arm by arm.  More arms than two pools' lanes, so lanes are refilled as arms finish their step."""
     from flexarm.compiled.lanes import LANES
 
     n, horizon = 2 * LANES + 1, 0.04
-    venvs = [ReachVectorEnv(n, horizon=horizon, lanes=lanes, threads=threads, randomize={"payload": (0.0, 0.3)})
+    venvs = [ReachVectorEnv(n, horizon=horizon, lanes=lanes, threads=threads, randomize={"payload": (0.0, 0.3)},
+                            fixed_substeps=fixed)
              for lanes, threads in ((False, 1), (True, 1), (True, 2))]
     assert venvs[0]._lanes is None and venvs[1]._lanes is not None and venvs[2]._lanes.threads == 2
     outs = [v.reset(seed=3)[0] for v in venvs]
