@@ -179,3 +179,22 @@ def test_equations_derived_for_an_unwritable_cache_are_used_and_said_not_cached(
     assert module.ANSWER == 42
     err = capsys.readouterr().err
     assert "deriving a test module (first use; not cached:" in err and "cached in" not in err
+
+
+def test_the_vector_envs_lane_modules_are_listed_and_cleared_and_a_foreign_file_beside_them_stays(cache, capsys):
+    root, *_ = cache
+    lanes = root / f"v{__version__}" / "compiled" / "lanes"
+    (lanes / "__pycache__").mkdir(parents=True)
+    module = lanes / "lanes_0b56406051862527.py"
+    code = lanes / "__pycache__" / "lanes_0b56406051862527._equations-26.py311.1.nbc"
+    temporary = lanes / ".lanes_0b56406051862527.py.ab12cd_9.tmp"  # a write cut short (fileio.atomic_open)
+    foreign = lanes / "lanes_notes.txt"
+    for f, size in ((module, 700), (code, 2000), (temporary, 300), (foreign, 5)):
+        f.write_bytes(b"x" * size)
+    assert main(["cache"]) == 0
+    kernels = next(line for line in capsys.readouterr().out.splitlines() if "compiled kernels" in line)
+    assert "14 files" in kernels and "179.9 kB" in kernels  # the fixture's 11 files, 176.9 kB, and these three
+    assert main(["cache", "--clear"]) == 0
+    assert "removed 18 files (181.1 kB)" in capsys.readouterr().out
+    assert not module.exists() and not code.exists() and not temporary.exists()
+    assert foreign.read_bytes() == b"x" * 5

@@ -62,6 +62,9 @@ class CachePart:
 _TMP = r"\.[^/]+\.(?:[a-z0-9_]{8}|\d+)\.tmp"  # an atomic write's temporary file (fileio, compiled.build)
 _COMPILED = re.compile(r"closed_loop_[A-Za-z0-9_]+(?:\+[a-z_]+)?\.(?:py|json|[a-z_]+\.o)|" + _TMP)
 _COMPILED_BYTECODE = re.compile(r"closed_loop_[^/]+\.(?:nbi|nbc|pyc)")
+# the vectorised environment's lane modules (flexarm.compiled.lanes) in compiled/lanes/, numba's code beside them
+_LANES = re.compile(r"lanes_[0-9a-f]{16}\.py|" + _TMP)
+_LANES_BYTECODE = re.compile(r"lanes_[0-9a-f]{16}\.[^/]+\.(?:nbi|nbc|pyc)")
 _EQUATIONS = re.compile(r"(?:eom|lin)_[A-Za-z0-9_]+\.py|" + _TMP)
 _EQUATIONS_BYTECODE = re.compile(r"(?:eom|lin)_[A-Za-z0-9_]+\.[A-Za-z0-9_.-]+\.pyc")
 _DESIGN = re.compile(r"[A-Za-z0-9_.+-]+\.json")
@@ -96,13 +99,14 @@ def _version_files(folder: Path) -> list[Path]:
     """The files flexarm wrote in version folder ``folder``: compiled artefacts, generated equations and their
     bytecode (by their names: other files there stay)."""
     return (_matching(folder, _EQUATIONS) + _matching(folder / "__pycache__", _EQUATIONS_BYTECODE)
-            + _matching(folder / "compiled", _COMPILED) + _matching(folder / "compiled" / "__pycache__",
-                                                                     _COMPILED_BYTECODE))
+            + compiled_files(folder / "compiled"))
 
 
 def compiled_files(folder: Path) -> list[Path]:
-    """The compiled artefacts flexarm wrote in ``folder`` (a version's ``compiled/``), by their names."""
-    return _matching(folder, _COMPILED) + _matching(folder / "__pycache__", _COMPILED_BYTECODE)
+    """The compiled artefacts flexarm wrote in ``folder`` (a version's ``compiled/``), by their names: the
+    kernels and their code, and the vectorised environment's lane modules and their code (``lanes/``)."""
+    return (_matching(folder, _COMPILED) + _matching(folder / "__pycache__", _COMPILED_BYTECODE)
+            + _matching(folder / "lanes", _LANES) + _matching(folder / "lanes" / "__pycache__", _LANES_BYTECODE))
 
 
 def _size(files) -> int:
@@ -239,7 +243,8 @@ def clear() -> Removal:
 
 def _remove_empty_folders(folder: Path) -> None:
     """Remove ``folder`` and the sub-folders flexarm makes in it (``compiled``, ``__pycache__``) if empty."""
-    for sub in ("compiled/__pycache__", "compiled", "__pycache__", "."):
+    for sub in ("compiled/lanes/__pycache__", "compiled/lanes", "compiled/__pycache__", "compiled", "__pycache__",
+                "."):
         path = folder / sub
         if path.is_dir() and not path.is_symlink():
             try:

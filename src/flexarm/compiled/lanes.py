@@ -21,14 +21,13 @@ from __future__ import annotations
 import ast
 import hashlib
 import importlib.util
-import os
 import sys
-import tempfile
 from functools import cache
 from pathlib import Path
 
 import numpy as np
 
+from ..fileio import atomic_write_text
 from . import _dop853 as _dop
 from . import _layout as _L
 from ._intrinsics import parse_block
@@ -213,10 +212,7 @@ def _module(eom_text: str, lanes: int):
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"lanes_{digest}.py"
     if not path.exists() or path.read_text(encoding="utf-8") != text:
-        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
+        atomic_write_text(path, text)  # (its temporary name is one flexarm cache clear knows as flexarm's)
     name = f"_flexarm_lanes_{digest}"
     spec = importlib.util.spec_from_file_location(name, path)
     if spec is None or spec.loader is None:
