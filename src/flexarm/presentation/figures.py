@@ -6,17 +6,17 @@ numbering where a scenario says which report figure a coordinate corresponds to
 
 Drawing is most of what ``flexarm run`` costs after the simulation, so the run's figures are drawn on one
 Agg figure outside pyplot whose line, labels and limits change from coordinate to coordinate, with fixed
-margins (no layout solving, no title-position search); pyplot is imported only by the modules that use it
-(``from flexarm.presentation.figures import plt``).
+margins (no layout solving, no title-position search), and their pixels are written by :func:`encode_png`;
+pyplot is imported only by the modules that use it (``from flexarm.presentation.figures import plt``).
 """
 
 from __future__ import annotations
 
-import contextlib
-import gc
 import io
 import os
+import struct
 import sys
+import zlib
 from pathlib import Path
 
 import matplotlib
@@ -30,13 +30,15 @@ if "inline" not in os.environ.get("MPLBACKEND", ""):
 
 import numpy as np  # noqa: E402
 
-from .. import labels  # noqa: E402
+from .. import collector, labels  # noqa: E402
 from ..fileio import atomic_write_bytes  # noqa: E402
 
 #: PNG resolution and zlib level (level 1 encodes ~4x faster than the default 6 for ~3 % larger files than
 #: level 3 on a run's figures; the pixels are the same at every level).
 PNG_DPI = 110
 PNG_OPTIONS = {"compress_level": 1}
+#: The metadata Matplotlib writes into its PNGs (``savefig``, ``imsave``), written by :func:`encode_png` too.
+PNG_SOFTWARE = f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/"
 
 
 def __getattr__(name):
@@ -58,18 +60,11 @@ def new_figure(**kwargs):
     return fig
 
 
-@contextlib.contextmanager
 def _collector_paused():
     """Python's cyclic garbage collector paused while a run's figures are drawn: Matplotlib allocates tens of
     thousands of small objects per figure (ticks, texts, transforms), and the generation-0 collections they
     trigger are ~5 % of the drawing; the figures' cycles are collected when it resumes."""
-    was_enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if was_enabled:
-            gc.enable()
+    return collector.paused()
 
 
 def axis_label(name: str, unit: str, prefix: str = "") -> str:
@@ -115,13 +110,42 @@ def png_bytes(fig) -> bytes:
 
 
 def canvas_png_bytes(fig) -> bytes:
-    """The pixels ``fig``'s Agg canvas holds now, as :func:`png_bytes` would write them (the same encoder, options
-    and metadata as Matplotlib's ``savefig``; the figure is drawn at :data:`PNG_DPI`)."""
-    from matplotlib.image import imsave
+    """The pixels ``fig``'s Agg canvas holds now, as a PNG (:func:`encode_png`; the figure is drawn at
+    :data:`PNG_DPI`): the image :func:`png_bytes` would write, pixel for pixel."""
+    return encode_png(np.asarray(fig.canvas.buffer_rgba()), fig.dpi)
 
-    buf = io.BytesIO()
-    imsave(buf, fig.canvas.buffer_rgba(), format="png", origin="upper", dpi=fig.dpi, pil_kwargs=PNG_OPTIONS)
-    return buf.getvalue()
+
+def _png_chunk(kind: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+
+def encode_png(rgba, dpi: float) -> bytes:
+    """An 8-bit RGBA image (array of shape (height, width, 4), rows top first) as PNG bytes: every row with the
+    PNG "Up" filter (the difference to the row above), deflated by zlib at :data:`PNG_OPTIONS`' level, with
+    the resolution (``pHYs``, as Pillow writes ``dpi``) and the ``Software`` text Matplotlib writes.
+
+    Why not Pillow (what ``savefig`` uses): its encoder tries the five PNG filters on every row and keeps the
+    smallest, which is ~80 % of its time on a run's figures (~100 ms CPU for the 8 figures of the base run;
+    its level 0, no compression, takes 85 ms).  One fixed filter computed by NumPy and zlib take ~35 ms for
+    files ~5 % larger.  Any PNG decoder gives back exactly ``rgba``: the PNG is lossless whatever the filter."""
+    rgba = np.ascontiguousarray(rgba, dtype=np.uint8)
+    height, width, channels = rgba.shape
+    if channels != 4:
+        raise ValueError(f"encode_png: an RGBA image is needed (shape {rgba.shape})")
+    rows = rgba.reshape(height, width * 4)
+    filtered = np.empty((height, width * 4 + 1), dtype=np.uint8)
+    filtered[:, 0] = 2  # "Up"; the row above the first is zeros, so the first row is itself
+    filtered[0, 1:] = rows[0]
+    np.subtract(rows[1:], rows[:-1], out=filtered[1:, 1:])  # modulo 256, as the filter is defined
+    per_metre = int(dpi / 0.0254 + 0.5)
+    return b"".join((
+        b"\x89PNG\r\n\x1a\n",
+        _png_chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 6, 0, 0, 0)),  # 8 bits, RGBA
+        _png_chunk(b"tEXt", b"Software\0" + PNG_SOFTWARE.encode("latin-1")),
+        _png_chunk(b"pHYs", struct.pack(">IIB", per_metre, per_metre, 1)),
+        _png_chunk(b"IDAT", zlib.compress(filtered.data, PNG_OPTIONS["compress_level"])),
+        _png_chunk(b"IEND", b""),
+    ))
 
 
 class _Redrawn:
@@ -241,6 +265,7 @@ def overview_figure(result, path, caption: str = "") -> Path:
     renderer = fig.canvas.get_renderer()
     last_in_column = {k % ncols: k for k in range(len(panels))}
     line = None
+    showing_time = True  # the time axis's tick labels, as an axes starts
     for k, name in enumerate(panels):
         row, col = divmod(k, ncols)
         ax.set_subplotspec(grid[row, col])
@@ -256,7 +281,9 @@ def overview_figure(result, path, caption: str = "") -> Path:
         # the time axis is labelled under the last panel of each column (the right one ends a row higher
         # when the panels are odd in number: its label is smaller)
         shows_time = last_in_column[col] == k
-        ax.xaxis.set_tick_params(labelbottom=shows_time)
+        if shows_time != showing_time:  # (setting a tick parameter re-styles every tick: only when it changes)
+            ax.xaxis.set_tick_params(labelbottom=shows_time)
+            showing_time = shows_time
         ax.set_xlabel("$t$ [s]" if shows_time else "", fontsize=10 if row == nrows - 1 else 8)
         _draw_panel(ax, renderer)
     return save_figure(fig, Path(path), drawn=True)
