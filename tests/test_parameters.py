@@ -445,3 +445,36 @@ def test_an_override_rebuilds_what_it_touches_and_equals_a_full_rebuild(override
         for section in untouched:
             if getattr(changed, section) == getattr(base, section):
                 assert getattr(changed, section) is getattr(base, section)  # reused, not rebuilt
+
+
+def test_a_plain_number_override_is_read_exactly_as_toml_reads_it():
+    """The fast path for plain decimal numbers (parameters.loading._PLAIN_NUMBER) gives TOML's value and type
+    for every text it takes, and leaves every other text (underscores, hex, leading zeros, 1., .5, inf) to TOML."""
+    import math
+    import random
+    import sys
+
+    from flexarm.parameters import loading
+
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:
+        import tomli as tomllib
+
+    rng = random.Random(7)
+    texts = ["0", "-0", "+0", "7", "-12", "0.0", "-0.0", "1e-08", "1E+300", "3.25e4", "2.5", "1e400", "-1e-400",
+             "0e0", "00", "01", "1.", ".5", "1_000", "0x1f", "inf", "-inf", "nan", "1e", "1.5e", "+", "-", "1e+-3",
+             "9" * 30, "1.0e-5.0"]
+    texts += [repr(rng.uniform(-1e3, 1e3) * 10.0 ** rng.randint(-300, 300)) for _ in range(300)]
+    texts += [str(rng.randint(-10**18, 10**18)) for _ in range(100)]
+    for text in texts:
+        got = loading._parse_override_value(text)
+        try:
+            want = tomllib.loads(f"v = {text}")["v"]
+        except ValueError:
+            want = text
+        assert type(got) is type(want), text
+        assert got == want or (isinstance(want, float) and math.isnan(want) and math.isnan(got)), text
+        if isinstance(want, float):
+            assert math.copysign(1.0, got) == math.copysign(1.0, want), text  # -0.0 stays -0.0
+    assert loading._PLAIN_NUMBER.fullmatch("1_000") is None and loading._PLAIN_NUMBER.fullmatch("01") is None

@@ -343,8 +343,17 @@ def load_config(path: Any, base: RunConfig | None = None, overrides: Iterable[st
     return config
 
 
+#: A TOML decimal integer or float without underscores (``2``, ``-0.5``, ``1e-08``, ``3.2e4``: what a sweep's
+#: points and most ``--set`` values are), which Python's int()/float() read exactly as TOML does (tomllib: float()
+#: of the same text), ~20 times faster than a TOML document per value.  Anything else goes to tomllib.
+_PLAIN_NUMBER = re.compile(r"[+-]?(?:0|[1-9][0-9]*)(?P<fraction>(?:\.[0-9]+)?(?:[eE][+-]?[0-9]+)?)")
+
+
 def _parse_override_value(text: str) -> Any:
     """Parse ``text`` as a TOML value (0, 1e-3, true, "x", [1, 2], {a = 1}); else a bare string."""
+    number = _PLAIN_NUMBER.fullmatch(text) if len(text) <= 64 else None
+    if number is not None:
+        return float(text) if number.group("fraction") else int(text)
     check_toml_text(text, f"override value {text[:40]!r}")
     try:
         return tomllib.loads(f"v = {text}")["v"]
