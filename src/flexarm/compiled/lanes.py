@@ -1,0 +1,345 @@
+"""Many closed loops advanced LANES at a time with SIMD: the vectorised environment's fast path.
+
+:class:`LaneAdvance` advances the arms of a :class:`~flexarm.compiled.batch.BatchAdvance` table in blocks of
+:data:`LANES` arms, in structure-of-arrays form (``_lanes_template.py``): the generated equations of the model
+(the same SymPy-derived expressions the kernel emits, written here as one straight-line loop over the lanes of a
+block), the drives, the Cholesky solve and DOP853 with each lane's own step size and error control, every loop's
+innermost loop over the lanes, which LLVM compiles to AVX2 (or whatever the host has) vector instructions.  Each
+arm takes the steps the kernel would take for it, the operations in the kernel's order.
+
+A step it does not take (an event's witness changing sign, a failed evaluation, the initial-step rule after a
+reset, a grid sample inside the step, a structure it does not cover: :func:`lane_structure`) leaves the arm's
+arrays as they were and is reported as ``LANE_DECLINED``: the caller takes it through the kernel
+(:class:`~flexarm.compiled.batch.BatchAdvance`), which handles everything.
+
+Compiled once per model, lane count and host (numba, ``cache=True``: the assembled module is written to the
+artefact cache, ``flexarm.compiled.build.cache_dir()``, and its machine code cached beside it by numba).
+"""
+
+from __future__ import annotations
+
+import ast
+import hashlib
+import importlib.util
+import sys
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+from ..fileio import atomic_write_text
+from . import _dop853 as _dop
+from . import _layout as _L
+from ._intrinsics import parse_block
+
+__all__ = ["LANES", "LANE_DECLINED", "LaneAdvance", "equations_source", "lane_structure"]
+
+#: Lanes of the pool: two AVX2 vectors of float64 per row.  Measured (Reach-v0, 64 arms, uniform random actions):
+#: 8 lanes 13.6-14.7 us per arm step, 4 lanes 15.7 (more loop overhead), 16 lanes 15.3-15.7 and 32 lanes 19.9 (lanes
+#: idle at the end of a step: the last arms to finish hold them).  (Not the number of SIMD lanes: that is the
+#: vector width; LANES rows are loops of LANES / 4 AVX2 instructions.)
+LANES = 8
+#: Code of an arm whose step the lanes left to the kernel (its arrays untouched).
+LANE_DECLINED = -2
+_TEMPLATE = Path(__file__).with_name("_lanes_template.py")
+_SUPPORTED_EVENTS = (_L.EVENT_LINEAR, _L.EVENT_CONDITION)
+
+
+# ---------------------------------------------------------------------------------------------- generation
+class _Rewrite(ast.NodeTransformer):
+    """One block's expressions over the lanes: its subexpressions renamed per block, ``math.sin(θ)`` … read from
+    the trigonometric rows (computed in a loop of their own: a call in the loop would keep LLVM from vectorising
+    it), ``x ** k`` (k a positive integer) as the products numba's integer power computes (its loop would too)."""
+
+    def __init__(self, local, prefix, trig):
+        self.local, self.prefix, self.trig = local, prefix, trig
+
+    def visit_Name(self, node):
+        if node.id in self.local:
+            return ast.copy_location(ast.Name(self.prefix + node.id, node.ctx), node)
+        return node
+
+    def visit_BinOp(self, node):
+        self.generic_visit(node)
+        if (isinstance(node.op, ast.Pow) and isinstance(node.right, ast.Constant) and type(node.right.value) is int
+                and node.right.value >= 1):
+            # numba's int_power: r = 1; while e: (r *= a if e odd); e >>= 1; a *= a  (1 * a is a, exactly)
+            e, a, r = node.right.value, node.left, None
+            while e:
+                if e & 1:
+                    r = a if r is None else ast.BinOp(r, ast.Mult(), a)
+                e >>= 1
+                if e:
+                    a = ast.BinOp(a, ast.Mult(), a)
+            return r
+        return node
+
+    def visit_Call(self, node):
+        self.generic_visit(node)
+        f = node.func
+        if isinstance(f, ast.Attribute) and isinstance(f.value, ast.Name) and f.value.id == "math":
+            key = (f.attr, ast.unparse(node.args[0]) if len(node.args) == 1 else None)
+            if key[1] is None:
+                raise ValueError(f"math.{f.attr} with {len(node.args)} arguments")
+            if key not in self.trig:
+                self.trig[key] = len(self.trig)
+            return ast.Name(f"IN[(TRIG + {self.trig[key]}) * LANES + i]", ast.Load())
+        return node
+
+
+def equations_source(eom_text: str) -> tuple[str, int]:
+    """(source of ``_equations(IN, OUT)``, number of its trigonometric rows) for the generated equations module
+    text ``eom_text``: M (row-major, rows 0..dof²-1 of OUT) and f = h + Σ_j w_j G[j] over the rows with w_j != 0
+    (rows dof².. of OUT; the kernel's weighted rows, in ascending j), for LANES lanes, from IN's rows q, q̇ (0..2
+    dof-1), the trigonometric rows (from TRIG = 2 dof), p (from PO) and the force weights (from WO)."""
+    names = ("mass_matrix", "inertial_forces", "generalized_forces")
+    blocks = [parse_block(eom_text, name) for name in names]
+    args = {}
+    for block in blocks:
+        args.update(dict(block.arguments))
+    dof = len(args["q"])
+    trig: dict = {}
+    body: list = []
+    out_m: dict = {}
+    out_h: dict = {}
+    out_g: dict = {}
+    for prefix, block, out in zip(("m_", "h_", "g_"), blocks, (out_m, out_h, out_g)):
+        rw = _Rewrite({n for n, _ in block.body}, prefix, trig)
+        for name, expr in block.body:
+            body.append(f"        {prefix}{name} = {ast.unparse(rw.visit(expr))}")
+        for flat, expr in block.outputs:
+            out[flat] = ast.unparse(rw.visit(expr))
+    rows = blocks[2].shape[0]
+    lines = [f"        OUT[{k} * LANES + i] = {out_m[k]}" for k in range(dof * dof)]
+    for k in range(dof):
+        lines.append(f"        f_{k} = {out_h[k]}")
+        for j in range(rows):
+            lines.append(f"        f_{k} = (f_{k} + IN[(WO + {j}) * LANES + i] * ({out_g[j * dof + k]})) "
+                         f"if IN[(WO + {j}) * LANES + i] != 0.0 else f_{k}")
+        lines.append(f"        OUT[{dof * dof + k} * LANES + i] = f_{k}")
+    unpack = [f"        {n} = IN[{k} * LANES + i]" for k, n in enumerate(args["q"])]
+    unpack += [f"        {n} = IN[{dof + k} * LANES + i]" for k, n in enumerate(args.get("qd", ()))]
+    unpack += [f"        {n} = IN[(PO + {k}) * LANES + i]" for k, n in enumerate(args["p"])]
+    trig_lines = [f"        IN[(TRIG + {k}) * LANES + i] = math.{fn}({arg})" for (fn, arg), k in trig.items()]
+    text = [f"TRIG = {2 * dof}", f"PO = {2 * dof + len(trig)}", f"WO = {2 * dof + len(trig) + len(args['p'])}",
+            f"EQ_TRIG_ROWS = {len(trig)}", "", "",
+            "@_numba.cfunc(EQUATIONS_SIGNATURE, error_model='numpy', cache=True, nogil=True, pipeline_class=_NoAlias)",
+            "def _equations(IN, OUT):",
+            '    """M and f of LANES lanes (generated by flexarm.compiled.lanes.equations_source); a C callback, called',
+            '    through its address: compiled once (a jitted callee is optimised again inside each caller)."""',
+            "    for i in range(LANES):"]
+    text += [f"        {n} = IN[{k} * LANES + i]" for k, n in enumerate(args["q"])] + trig_lines
+    text += ["    for i in range(LANES):"] + unpack + body + lines + ["    return 0"]
+    return "\n".join(text) + "\n", len(trig)
+
+
+def tableau_source() -> str:
+    """Source of ``_stage(K, Y, X, HB, row)`` (X = Y + (Σ_j a_j K[j]) h per lane for DOP853's row ``row`` 1..12)
+    and ``_estimates(K, E5, E3)`` (Σ_j E5_j K[j], Σ_j E3_j K[j]): the kernel's sums over the nonzero coefficients
+    in the order of their columns from 0.0, written out with the coefficients as constants (one pass over the
+    stages' rows, vectorised; a loop over a coefficient table would reload X for every coefficient)."""
+
+    def terms(coefficients):
+        acc = "0.0"
+        for j, a in enumerate(coefficients):
+            if a != 0.0:
+                acc = f"({acc} + K[{j} * n + i] * {float(a)!r})"
+        return acc
+
+    # one flat loop over the nx LANES values of a stage (HB: each lane's h repeated for every row), no inner loop
+    text = ["@_numba.njit(error_model='numpy', cache=True, nogil=True, pipeline_class=_NoAlias)",
+            "def _stage(K, Y, X, HB, row):",
+            '    """X = Y + (Σ_j a_j K[j]) h per lane, DOP853\'s row ``row`` (generated by flexarm.compiled.lanes); HB holds',
+            '    each lane\'s h in every row."""',
+            "    n = Y.size  # (one stage: nx rows of LANES lanes)"]
+    for r in range(1, 13):
+        text.append(f"    {'if' if r == 1 else 'elif'} row == {r}:")
+        text.append("        for i in range(n):")
+        text.append(f"            X[i] = Y[i] + {terms(_dop.A[r][:r])} * HB[i]")
+    text += ["", "",
+             "@_numba.njit(error_model='numpy', cache=True, nogil=True, pipeline_class=_NoAlias)",
+             "def _estimates(K, E5, E3):",
+             '    """The error estimates Σ_j E5_j K[j] and Σ_j E3_j K[j] (generated by flexarm.compiled.lanes)."""',
+             "    n = E5.size",
+             "    for i in range(n):",
+             f"        E5[i] = {terms(_dop.E5)}",
+             f"        E3[i] = {terms(_dop.E3)}"]
+    return "\n".join(text) + "\n"
+
+
+_HEADER = '''# GENERATED by flexarm.compiled.lanes from the model's equations and _lanes_template.py; do not edit.
+import math
+
+import numba as _numba
+from numba.core import compiler as _compiler
+
+
+#: _equations(IN, OUT) -> 0 on raw pointers to float64
+EQUATIONS_SIGNATURE = _numba.types.int64(_numba.types.CPointer(_numba.types.float64),
+                                         _numba.types.CPointer(_numba.types.float64))
+
+
+class _NoAlias(_compiler.CompilerBase):
+    """numba's nopython pipeline with its array arguments marked noalias (IN and OUT are distinct arrays): LLVM
+    vectorises the lanes' loop without run-time overlap checks."""
+
+    def define_pipelines(self):
+        self.state.flags.noalias = True
+        return [_compiler.DefaultPassBuilder.define_nopython_pipeline(self.state)]
+
+
+'''
+
+
+def assemble(eom_text: str, lanes: int = LANES) -> tuple[str, str]:
+    """(module text, digest) of the lanes' advance for the generated equations ``eom_text``."""
+    eq, _ = equations_source(eom_text)
+    dof = len(dict(parse_block(eom_text, "mass_matrix").arguments)["q"])
+    text = (_HEADER + f"LANES = {int(lanes)}\nDOF = {dof}\n\n" + eq + "\n\n" + tableau_source() + "\n\n"
+            + _TEMPLATE.read_text(encoding="utf-8"))
+    import numba
+
+    digest = hashlib.sha256((text + numba.__version__).encode()).hexdigest()[:16]
+    return text, digest
+
+
+@cache
+def _module(eom_text: str, lanes: int):
+    from .build import cache_dir
+
+    text, digest = assemble(eom_text, lanes)
+    folder = cache_dir() / "lanes"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"lanes_{digest}.py"
+    if not path.exists() or path.read_text(encoding="utf-8") != text:
+        atomic_write_text(path, text)  # (its temporary name is one flexarm cache clear knows as flexarm's)
+    name = f"_flexarm_lanes_{digest}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"cannot load {path}")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+# ---------------------------------------------------------------------------------------------- structure
+def lane_structure(loop) -> tuple[np.ndarray | None, str]:
+    """(the structure vector of the closed loop ``loop`` (a CompiledLoop), "") if the lanes take its steps, else
+    (None, why not).  Every arm of a table must have the same structure (compare the vectors)."""
+    CI = loop.CI
+    k = _L
+    if CI[k.CI_DYNAMIC] or CI[k.CI_SAMPLED] or CI[k.CI_UPDATES] or CI[k.CI_PAIR] != k.PAIR_DOP853:
+        return None, "dynamic drive partition, sampled controller or another pair"
+    if CI[k.CI_NW] or CI[k.CI_NSENSORS] or CI[CI[k.CI_I_ELEMENTS]] > 0:
+        return None, "a controller with block inputs or sensors, or force elements"
+    for m in (0, 2, 3, 4):  # D, A, B, K_aw: none (held inputs: u = C z, ż = 0)
+        if CI[CI[k.CI_I_COLS + m]] != 0:
+            return None, "a controller with dynamics"
+    dof, nx, nz, nu = int(CI[k.CI_DOF]), int(CI[k.CI_NX]), int(CI[k.CI_NZ]), int(CI[k.CI_NU])
+    if nx != 2 * dof + nz:
+        return None, "states other than q, q̇ and the held inputs"
+    nf, nd, naxes = int(CI[k.CI_NFREE]), int(CI[k.CI_NDRIVEN]), int(CI[k.CI_NAXES])
+    free = CI[CI[k.CI_I_FREE] : CI[k.CI_I_FREE] + nf]
+    driven = CI[CI[k.CI_I_DRIVEN] : CI[k.CI_I_DRIVEN] + nd]
+    axes = []
+    for a in range(naxes):
+        ra = CI[k.CI_I_AXES] + a * k.AXIS_REC
+        kind = int(CI[ra + 2])
+        if kind not in (k.DRIVE_LEADSCREW, k.DRIVE_FREE):
+            return None, "a drive other than a leadscrew or a free axis"
+        axes += [int(CI[ra]), int(CI[ra + 1]), kind, int(CI[ra + 6])]
+    inputs = CI[CI[k.CI_I_INPUTS] : CI[k.CI_I_INPUTS] + nu]
+    if np.any(inputs < 0):
+        return None, "an input on a friction screw"
+    iev = CI[k.CI_I_EVENTS]
+    kinds = [int(CI[iev + 1 + e * k.EVENT_REC]) for e in range(CI[iev])]
+    if any(kind not in _SUPPORTED_EVENTS for kind in kinds):
+        return None, "events other than linear witnesses and the condition limit"
+    events = []
+    for e, kind in enumerate(kinds):  # the state indices of the linear witnesses (per arm: their weights)
+        rec = iev + 1 + e * k.EVENT_REC
+        nnz, oi = int(CI[rec + 1]), int(CI[rec + 2])
+        events.append((kind, tuple(int(v) for v in CI[oi : oi + nnz])))
+    st = [nx, nz, nu, nf, nd, naxes, int(CI[k.CI_GEOM]), len(kinds), int(CI[k.CI_NTERMS]), -1]
+    st += [int(v) for v in free] + [int(v) for v in driven] + axes + [int(v) for v in inputs] + kinds
+    signature = np.array(st + [hash(tuple(events))], dtype=np.int64)
+    return signature, ""
+
+
+class LaneAdvance:
+    """Advance the arms of a :class:`~flexarm.compiled.batch.BatchAdvance` table LANES at a time.
+
+    Parameters
+    ----------
+    batch : flexarm.compiled.batch.BatchAdvance
+        The table (its records, held inputs and ``yout``).
+    eom_text : str
+        The text of the generated equations module of the arms' model.
+    structure : ndarray of int64
+        The arms' common :func:`lane_structure` vector.
+    lanes : int
+        Lanes of a pool.
+    threads : int
+        Pools run in parallel threads (the arms split into as many contiguous groups; at most one per LANES
+        arms): the wall time of a step, not its CPU time (a little more: the threads' handover).
+    """
+
+    def __init__(self, batch, eom_text: str, structure: np.ndarray, lanes: int = LANES, threads: int = 1):
+        self.batch = batch
+        self.module = _module(eom_text, int(lanes))
+        self.lanes = int(lanes)
+        st = np.array(structure[:-1], dtype=np.int64)  # (the last entry is the events' digest)
+        st[9] = len(dict(parse_block(eom_text, "mass_matrix").arguments)["p"])
+        self.structure = st
+        self.codes = np.zeros(batch.n, dtype=np.int64)
+        #: [attempts of the pools, lane attempts used, arms finished, arms declined] (accumulated)
+        self.stats = np.zeros(4, dtype=np.int64)
+        self._flat_records = batch.records.reshape(-1)
+        self._flat_yout = batch.yout.reshape(-1)
+        # threads: the arms split into contiguous groups, one pool of lanes each (the compiled advance releases
+        # the GIL); each group its own codes and statistics
+        self.threads = max(1, min(int(threads), batch.n // self.lanes or 1))
+        bounds = np.linspace(0, batch.n, self.threads + 1).astype(int)
+        self._groups = [np.arange(batch.n) >= lo for lo in bounds[:-1]]
+        self._groups = [g & (np.arange(batch.n) < hi) for g, hi in zip(self._groups, bounds[1:])]
+        self._codes = [np.zeros(batch.n, dtype=np.int64) for _ in self._groups]
+        self._stats = [np.zeros(4, dtype=np.int64) for _ in self._groups]
+        self._pool = None
+        if self.threads > 1:
+            from concurrent.futures import ThreadPoolExecutor
+
+            self._pool = ThreadPoolExecutor(self.threads - 1, thread_name_prefix="flexarm-lanes")
+
+    def __call__(self, try_lane: np.ndarray, values: np.ndarray, t_ends: np.ndarray) -> np.ndarray:
+        """Advance the arms with ``try_lane`` (bool per arm) to ``t_ends`` with held inputs ``values`` ((n, nheld)
+        float64); returns the codes (ADV_FINISHED: advanced; LANE_DECLINED: untouched; -1: not asked)."""
+        b = self.batch
+        values = np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
+        t_ends = np.ascontiguousarray(t_ends, dtype=np.float64)
+        try_lane = np.asarray(try_lane, dtype=bool)
+        advance, eq = self.module.advance, self.module._equations.address
+        if self._pool is None:
+            advance(b.n, self._flat_records, try_lane.astype(np.int64), values, b.nheld, t_ends, self.codes,
+                    self._flat_yout, self.structure, self.stats, eq)
+            return self.codes
+
+        def run(g):
+            advance(b.n, self._flat_records, (try_lane & self._groups[g]).astype(np.int64), values, b.nheld, t_ends,
+                    self._codes[g], self._flat_yout, self.structure, self._stats[g], eq)
+
+        futures = [self._pool.submit(run, g) for g in range(1, self.threads)]
+        run(0)
+        for f in futures:
+            f.result()
+        self.codes[:] = -1
+        for g, group in enumerate(self._groups):
+            self.codes[group] = self._codes[g][group]
+        self.stats[:] = np.sum(self._stats, axis=0)
+        return self.codes
+
+    def close(self) -> None:
+        """Stop the worker threads (if any)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
