@@ -113,6 +113,8 @@ def test_the_simd_lanes_take_the_kernels_steps(fixed):
 def test_lane_options_get_a_clear_error():
     with pytest.raises(ParameterError, match="threads"):
         ReachVectorEnv(2, horizon=0.01, threads=0)
+    with pytest.raises(ParameterError, match=r"lanes = 'no' is invalid: must be true or false"):
+        ReachVectorEnv(2, horizon=0.01, lanes="no")
 
 
 @pytest.mark.parametrize("env_class, noisy", [(ReachEnv, False), (SettleEnv, True)])

@@ -64,6 +64,8 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             raise ParameterError(f"num_envs = {format_value(num_envs)} is invalid: must be an integer >= 1")
         if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
             raise ParameterError(f"threads = {format_value(threads)} is invalid: must be an integer >= 1")
+        if not isinstance(lanes, (bool, np.bool_)):  # ("no" or 0 would be taken as true or false silently)
+            raise ParameterError(f"lanes = {format_value(lanes)} is invalid: must be true or false")
         self.num_envs = int(num_envs)
         self.envs = [ArmEnv(config, **kwargs) for _ in range(self.num_envs)]
         first = self.envs[0]
