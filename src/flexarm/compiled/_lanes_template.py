@@ -121,27 +121,24 @@ def _rhs(X, D, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD, st, eq):
         dmax[l] = 0.0
     for j in range(nf):
         oj = j * nf
-        for l in range(L):
-            sm[l] = Lc[(oj + j) * L + l]
-        for kk in range(j):
-            for l in range(L):
-                sm[l] = sm[l] - Lc[(oj + kk) * L + l] * Lc[(oj + kk) * L + l]
-        for l in range(L):
-            BAD[l] = BAD[l] if sm[l] > 0.0 else _np.nan
-        for l in range(L):
-            dj = _math.sqrt(sm[l])
-            Lc[(oj + j) * L + l] = dj
-            dmin[l] = min(dmin[l], dj)
-            dmax[l] = max(dmax[l], dj)
-        for i in range(j + 1, nf):
+        for i in range(j, nf):  # column j of the factor: its diagonal (i = j), then the rows below
             oi = i * nf
             for l in range(L):
                 sm[l] = Lc[(oi + j) * L + l]
             for kk in range(j):
                 for l in range(L):
                     sm[l] = sm[l] - Lc[(oi + kk) * L + l] * Lc[(oj + kk) * L + l]
-            for l in range(L):
-                Lc[(oi + j) * L + l] = sm[l] / Lc[(oj + j) * L + l]
+            if i == j:
+                for l in range(L):
+                    BAD[l] = BAD[l] if sm[l] > 0.0 else _np.nan
+                for l in range(L):
+                    dj = _math.sqrt(sm[l])
+                    Lc[(oj + j) * L + l] = dj
+                    dmin[l] = min(dmin[l], dj)
+                    dmax[l] = max(dmax[l], dj)
+            else:
+                for l in range(L):
+                    Lc[(oi + j) * L + l] = sm[l] / Lc[(oj + j) * L + l]
     if nf > 0:
         for l in range(L):
             BAD[l] = _np.nan if dmin[l] <= PIVR[l] * dmax[l] else BAD[l]
