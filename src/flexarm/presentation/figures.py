@@ -60,13 +60,6 @@ def new_figure(**kwargs):
     return fig
 
 
-def _collector_paused():
-    """Python's cyclic garbage collector paused while a run's figures are drawn: Matplotlib allocates tens of
-    thousands of small objects per figure (ticks, texts, transforms), and the generation-0 collections they
-    trigger are ~5 % of the drawing; the figures' cycles are collected when it resumes."""
-    return collector.paused()
-
-
 def axis_label(name: str, unit: str, prefix: str = "") -> str:
     """Mathtext label of a result column, e.g. ``q11`` -> ``$q_{11}$ [mm]`` (:func:`flexarm.labels.axis_label`)."""
     return labels.axis_label(name, unit, prefix)
@@ -184,7 +177,10 @@ class _Redrawn:
             a.draw(renderer)
 
 
-@_collector_paused()
+# the cyclic collector paused while a run's figures are drawn: Matplotlib allocates tens of thousands of small
+# objects per figure (ticks, texts, transforms), and the generation-0 collections they trigger are ~5 % of the
+# drawing; the figures' cycles are collected when it resumes
+@collector.paused()
 def coordinate_figures(result, out_dir, numbering: dict | None = None, caption: str = "") -> list[Path]:
     """One PNG per coordinate against time; returns the paths written.
 
@@ -236,7 +232,7 @@ def coordinate_figures(result, out_dir, numbering: dict | None = None, caption: 
     return paths
 
 
-@_collector_paused()
+@collector.paused()  # (as coordinate_figures)
 def overview_figure(result, path, caption: str = "") -> Path:
     """All coordinates, the control efforts and the energy on one page.
 
