@@ -31,7 +31,7 @@ from flexarm.compiled._layout import *  # the layout constants
 _i64, _f64 = _numba.types.int64, _numba.types.float64
 _as_pf = _address_intrinsic(_numba.types.CPointer(_f64))
 _as_pi = _address_intrinsic(_numba.types.CPointer(_i64))
-_call_equations = _call_intrinsic(EQUATIONS_SIGNATURE)  # (the header's _equations, through its address)
+_call_rhs = _call_intrinsic(RHS_SIGNATURE)  # (the header's _rhs, through its address)
 # _NoAlias (the header's): no two array arguments of these functions overlap (a view of one is never passed
 # beside it), so LLVM vectorises their lane loops without run-time overlap checks
 _jit = _numba.njit(error_model="numpy", cache=True, nogil=True, pipeline_class=_NoAlias)
@@ -44,135 +44,6 @@ ST_FREE = 10  # then nf free coordinates, nd driven, per axis (coordinate, input
 
 
 
-@_jit
-def _rhs(X, D, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD, st, eq):
-    """The closed-loop derivative of the lanes' states X (rows: q, q̇, z) into D, in the order of the kernel's
-    ``_rhs_body`` for this structure; BAD (one per lane) becomes NaN where the kernel's evaluation would fail.  U: sat(u) per input, constant through a step (held inputs); HELD per axis (nonzero: a
-    self-locking screw holds its axis); AX per axis the leadscrew's inertia coefficients (a, b, c: a + b v + c v²);
-    PIVR the pivot-ratio limit; EQ_IN holds the equations' parameters and force weights from row 2 DOF + their
-    trigonometric rows (the caller's); M, F, Lc (the free block's Cholesky factor), QDD, B, TMP are scratch."""
-    # (with LANES = 8 each lane loop is unrolled into two AVX2 operations: 0.23 us per lane against 0.31 with the
-    # lane count a run-time value, measured; with 16 the unrolled rows were left scalar)
-    L = LANES
-    dof = DOF
-    nx, nz, nu, nf, nd, naxes, geom = st[ST_NX], st[ST_NZ], st[ST_NU], st[ST_NF], st[ST_ND], st[ST_NAXES], st[ST_GEOM]
-    ofree, odriven = ST_FREE, ST_FREE + nf
-    oaxes = odriven + nd
-    oin = oaxes + 4 * naxes
-    M, F = EQ_OUT[: dof * dof * L], EQ_OUT[dof * dof * L :]  # (the equations' outputs, in place)
-    # ---------------------------------------------------------------- checks of the state
-    # Each lane's checks (the kernel's RHS_* failures) accumulate into BAD: v * 0 is 0 for a finite v and NaN
-    # otherwise, a failed condition writes NaN; so BAD stays finite iff the kernel's evaluation succeeds (which
-    # failure it would report does not matter: the kernel takes that step again).  No branches: the loops vectorise.
-    for i in range(nx):
-        for l in range(L):
-            BAD[l] = BAD[l] + X[i * L + l] * 0.0
-    if geom >= 0:
-        for l in range(L):
-            BAD[l] = BAD[l] if X[geom * L + l] > 0.0 else _np.nan
-    # ---------------------------------------------------------------- drives
-    for i in range(dof):
-        for l in range(L):
-            QDD[i * L + l] = 0.0
-            D[i * L + l] = X[(dof + i) * L + l]
-    for a in range(naxes):
-        ca, ia, kind, var = st[oaxes + 4 * a], st[oaxes + 4 * a + 1], st[oaxes + 4 * a + 2], st[oaxes + 4 * a + 3]
-        if kind == DRIVE_LEADSCREW:
-            for l in range(L):
-                v = X[var * L + l]
-                acc = U[ia * L + l] / (AX[(3 * a) * L + l] + AX[(3 * a + 1) * L + l] * v
-                                       + AX[(3 * a + 2) * L + l] * v * v)
-                held = HELD[a * L + l] != 0.0
-                D[ca * L + l] = 0.0 if held else D[ca * L + l]
-                QDD[ca * L + l] = 0.0 if held else acc
-    # ---------------------------------------------------------------- the equations: M, f = h + Σ w G
-    for i in range(2 * dof):
-        for l in range(L):
-            EQ_IN[i * L + l] = X[i * L + l]
-    _call_equations(eq, _as_pf(EQ_IN.ctypes.data), _as_pf(EQ_OUT.ctypes.data))
-    for kk in range(nu):
-        target = st[oin + kk]
-        for l in range(L):
-            F[target * L + l] += U[kk * L + l]
-    for i in range(dof * dof):
-        for l in range(L):
-            BAD[l] = BAD[l] + M[i * L + l] * 0.0
-    for i in range(dof):
-        for l in range(L):
-            BAD[l] = BAD[l] + F[i * L + l] * 0.0
-    # ---------------------------------------------------------------- M_FF q̈_F = f_F − M_FC q̈_C (Cholesky)
-    for a in range(nf):
-        i = st[ofree + a]
-        for l in range(L):
-            B[a * L + l] = F[i * L + l]
-        for c in range(nd):
-            j = st[odriven + c]
-            for l in range(L):
-                B[a * L + l] = B[a * L + l] - M[(i * dof + j) * L + l] * QDD[j * L + l]
-    for i in range(nf):
-        fi = st[ofree + i] * dof
-        for j in range(i + 1):
-            fj = st[ofree + j]
-            for l in range(L):
-                Lc[(i * nf + j) * L + l] = M[(fi + fj) * L + l]
-    dmin, dmax, sm = TMP[0:L], TMP[L : 2 * L], TMP[2 * L : 3 * L]
-    for l in range(L):
-        dmin[l] = _np.inf
-        dmax[l] = 0.0
-    for j in range(nf):
-        oj = j * nf
-        for i in range(j, nf):  # column j of the factor: its diagonal (i = j), then the rows below
-            oi = i * nf
-            for l in range(L):
-                sm[l] = Lc[(oi + j) * L + l]
-            for kk in range(j):
-                for l in range(L):
-                    sm[l] = sm[l] - Lc[(oi + kk) * L + l] * Lc[(oj + kk) * L + l]
-            if i == j:
-                for l in range(L):
-                    BAD[l] = BAD[l] if sm[l] > 0.0 else _np.nan
-                for l in range(L):
-                    dj = _math.sqrt(sm[l])
-                    Lc[(oj + j) * L + l] = dj
-                    dmin[l] = min(dmin[l], dj)
-                    dmax[l] = max(dmax[l], dj)
-            else:
-                for l in range(L):
-                    Lc[(oi + j) * L + l] = sm[l] / Lc[(oj + j) * L + l]
-    if nf > 0:
-        for l in range(L):
-            BAD[l] = _np.nan if dmin[l] <= PIVR[l] * dmax[l] else BAD[l]
-    for i in range(nf):  # forward substitution L y = b
-        for l in range(L):
-            sm[l] = B[i * L + l]
-        for kk in range(i):
-            for l in range(L):
-                sm[l] = sm[l] - Lc[(i * nf + kk) * L + l] * B[kk * L + l]
-        for l in range(L):
-            B[i * L + l] = sm[l] / Lc[(i * nf + i) * L + l]
-    for i in range(nf - 1, -1, -1):  # back substitution L^T x = y
-        for l in range(L):
-            sm[l] = B[i * L + l]
-        for kk in range(i + 1, nf):
-            for l in range(L):
-                sm[l] = sm[l] - Lc[(kk * nf + i) * L + l] * B[kk * L + l]
-        for l in range(L):
-            B[i * L + l] = sm[l] / Lc[(i * nf + i) * L + l]
-    for a in range(nf):
-        i = st[ofree + a]
-        for l in range(L):
-            QDD[i * L + l] = B[a * L + l]
-    for i in range(dof):
-        for l in range(L):
-            D[(dof + i) * L + l] = QDD[i * L + l]
-    for m in range(nz):  # held inputs: ż = 0
-        for l in range(L):
-            D[(2 * dof + m) * L + l] = 0.0
-    for i in range(nx):
-        for l in range(L):
-            BAD[l] = BAD[l] + D[i * L + l] * 0.0
-
-
 # per-lane scalars: rows of the block's array PL (one row of LANES values each)
 (P_T, P_TEND, P_TOLD, P_HSTEP, P_HABS, P_HCUR, P_TNEW, P_ERRP, P_MINSTEP, P_RTOL, P_ATOL, P_MAXSTEP, P_SAFETY,
  P_MINF, P_MAXF, P_BETA, P_COLLAPSE, P_ROWS) = range(18)
@@ -181,13 +52,13 @@ def _rhs(X, D, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD, st, eq):
 
 
 @_jit
-def _gather(l, i, records, values, nheld, t_ends, Y, EQ_IN, U, HELD, AX, PIVR, SIGN, PL, PI, st):
-    """Load arm i's step into lane l: its state with the new held inputs, step size, tolerances, parameters,
-    inputs sat(u) and screw locks, event signs; returns whether the lanes can take its step (else the kernel's)."""
+def _gather(l, i, records, values, nheld, t_ends, Y, R, SIGN, PL, PI, st):
+    """Load arm i's step into lane l: its state with the new held inputs, step size, tolerances, event signs, and
+    into R's rows (the header's R_*) its parameters, force weights, inputs sat(u), screw locks and leadscrew
+    inertias; returns whether the lanes can take its step (else the kernel's)."""
     L = LANES
     dof = DOF
     nx, nu, naxes, nev, nterms, npar = st[ST_NX], st[ST_NU], st[ST_NAXES], st[ST_NEV], st[ST_NTERMS], st[ST_NP]
-    ntrig = EQ_TRIG_ROWS
     rec = i * BATCH_REC
     W = _as_pf(records[rec + BR_W])
     IW = _as_pi(records[rec + BR_IW])
@@ -214,7 +85,7 @@ def _gather(l, i, records, values, nheld, t_ends, Y, EQ_IN, U, HELD, AX, PIVR, S
     PL[P_SAFETY * L + l], PL[P_MINF * L + l] = CF[CF_SAFETY], CF[CF_MIN_FACTOR]
     PL[P_MAXF * L + l], PL[P_BETA * L + l] = CF[CF_MAX_FACTOR], CF[CF_BETA]
     PL[P_COLLAPSE * L + l] = CF[CF_MIN_STEP]
-    PIVR[l] = CF[CF_PIVOT_RATIO]
+    R[R_PIVR * L + l] = CF[CF_PIVOT_RATIO]
     PI[I_ARM * L + l] = i
     PI[I_SMALL * L + l] = IW[IW_SMALL]
     PI[I_STEPS * L + l] = 0
@@ -224,12 +95,13 @@ def _gather(l, i, records, values, nheld, t_ends, Y, EQ_IN, U, HELD, AX, PIVR, S
     PI[I_REJECTED * L + l] = 0
     op, ofw = CI[CI_F_P], CI[CI_F_FW]
     for k in range(npar):
-        EQ_IN[(2 * dof + ntrig + k) * L + l] = CF[op + k]
+        R[(R_P + k) * L + l] = CF[op + k]
     for k in range(nterms):
-        EQ_IN[(2 * dof + ntrig + npar + k) * L + l] = CF[ofw + k]
+        R[(R_W + k) * L + l] = CF[ofw + k]
     # u = C z (the controller's only nonzero matrix), sat(u) = clip(u, -u_max, u_max), NaN kept
     le, fe = CI[CI_I_COLS + 1], CI[CI_F_D + 1]
     fmax = CI[CI_F_UMAX]
+    U = R[R_U * L : R_HELD * L]
     for kk in range(nu):
         U[kk * L + l] = 0.0
     for e in range(CI[le]):
@@ -247,9 +119,9 @@ def _gather(l, i, records, values, nheld, t_ends, Y, EQ_IN, U, HELD, AX, PIVR, S
     ia, fa = CI[CI_I_AXES], CI[CI_F_AXES]
     for a in range(naxes):
         ra, fra = ia + a * AXIS_REC, fa + a * AXIS_FREC
-        AX[(3 * a) * L + l] = CF[fra + 1]
-        AX[(3 * a + 1) * L + l] = CF[fra + 2]
-        AX[(3 * a + 2) * L + l] = CF[fra + 3]
+        R[(R_AX + 3 * a) * L + l] = CF[fra + 1]
+        R[(R_AX + 3 * a + 1) * L + l] = CF[fra + 2]
+        R[(R_AX + 3 * a + 2) * L + l] = CF[fra + 3]
         state = CF[fra + 4]
         ua = U[CI[ra + 1] * L + l]
         held = False
@@ -261,7 +133,7 @@ def _gather(l, i, records, values, nheld, t_ends, Y, EQ_IN, U, HELD, AX, PIVR, S
             held = state == LOCK_LOCKED
         if CF[fra + 6] != 0.0:
             ok = False
-        HELD[a * L + l] = 1.0 if held else 0.0
+        R[(R_HELD + a) * L + l] = 1.0 if held else 0.0
     osg = CI[CI_W_SIGNS]
     for ev in range(nev):
         SIGN[ev * L + l] = W[osg + ev]
@@ -322,18 +194,16 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
     nx, nf, nev = st[ST_NX], st[ST_NF], st[ST_NEV]
     oaxes = ST_FREE + nf + st[ST_ND]
     oev = oaxes + 4 * st[ST_NAXES] + st[ST_NU]
-    ntrig = EQ_TRIG_ROWS
-    nu, naxes = max(st[ST_NU], 1), max(st[ST_NAXES], 1)
     K = _np.zeros(13 * nx * L)
     Y, YO, X, F0 = _np.zeros(nx * L), _np.zeros(nx * L), _np.zeros(nx * L), _np.zeros(nx * L)
     E5, E3, HB = _np.zeros(nx * L), _np.zeros(nx * L), _np.zeros(nx * L)
-    QDD = _np.zeros(dof * L)
-    Lc, B, TMP = _np.zeros(max(nf * nf, 1) * L), _np.zeros(max(nf, 1) * L), _np.zeros(4 * L)
+    TMP = _np.zeros(4 * L)
     LI = _np.zeros(max(nf * nf, 1) * L)
-    EQ_IN = _np.zeros((2 * dof + ntrig + st[ST_NP] + st[ST_NTERMS]) * L)
-    EQ_OUT = _np.zeros((dof * dof + dof) * L)
-    U, HELD, AX = _np.zeros(nu * L), _np.zeros(naxes * L), _np.zeros(3 * naxes * L)
-    PIVR, BAD = _np.zeros(L), _np.zeros(L)
+    R = _np.zeros(R_ROWS * L)  # the lanes' parameters and scratch (the header's R_* rows)
+    BAD = R[R_BAD * L : (R_BAD + 1) * L]
+    M, Lc = R[R_M * L : R_LC * L], R[R_LC * L : R_ROWS * L]  # (the last evaluation's: the witnesses')
+    p_y, p_x, p_f0, p_r = _as_pf(Y.ctypes.data), _as_pf(X.ctypes.data), _as_pf(F0.ctypes.data), _as_pf(R.ctypes.data)
+    k_data = K.ctypes.data
     SIGN = _np.zeros(max(nev, 1) * L)
     PL = _np.zeros(P_ROWS * L)
     PI = _np.zeros(I_ROWS * L, dtype=_np.int64)
@@ -351,7 +221,7 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
             PI[I_RUNNING * L + l] = 0
         while i < n and used < L:
             if try_lane[i] != 0:
-                if _gather(used, i, records, values, nheld, t_ends, Y, EQ_IN, U, HELD, AX, PIVR, SIGN, PL, PI, st):
+                if _gather(used, i, records, values, nheld, t_ends, Y, R, SIGN, PL, PI, st):
                     arms[used] = i
                     PI[I_RUNNING * L + used] = 1
                     used += 1
@@ -366,7 +236,7 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
                 Y[j * L + l] = Y[j * L]
         for l in range(L):
             BAD[l] = 0.0
-        _rhs(Y, F0, Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD, st, eq)
+        _call_rhs(eq, p_y, p_f0, p_r)
         for l in range(used):
             a = arms[l]
             if _math.isfinite(BAD[l]):
@@ -403,8 +273,7 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
                     while head < nq and PI[I_RUNNING * L + l] == 0:
                         a = queue[head]
                         head += 1
-                        if _gather(l, a, records, values, nheld, t_ends, Y, EQ_IN, U, HELD, AX, PIVR, SIGN, PL, PI,
-                                   st):
+                        if _gather(l, a, records, values, nheld, t_ends, Y, R, SIGN, PL, PI, st):
                             for j in range(nx):
                                 F0[j * L + l] = F0_all[a * nx + j]
                             PI[I_NFEV * L + l] = 1
@@ -470,8 +339,7 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
             BAD[l] = 0.0
         for row in range(1, 13):
             _stage(K, Y, X, HB, row)
-            _rhs(X, K[row * nx * L : (row + 1) * nx * L], Lc, QDD, B, TMP, EQ_IN, EQ_OUT, U, HELD, AX, PIVR, BAD,
-                 st, eq)
+            _call_rhs(eq, p_x, _as_pf(k_data + 8 * row * nx * L), p_r)
         _estimates(K, E5, E3)
         for l in range(L):
             TMP[l] = 0.0
@@ -535,7 +403,7 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
             if PL[P_T * L + l] < PL[P_TEND * L + l]:  # (no witness changed sign, else the lane is declined below)
                 PI[I_SMALL * L + l] = PI[I_SMALL * L + l] + 1 if h < PL[P_COLLAPSE * L + l] else 0
         # the event witnesses at the accepted states (the last evaluation's M and L are theirs)
-        _witnesses(Y, EQ_OUT, Lc, LI, TMP, SIGN, records, PI, st, oev, nev, nf, dof)
+        _witnesses(Y, M, Lc, LI, TMP, SIGN, records, PI, st, oev, nev, nf, dof)
         # declined lanes: their arms are the kernel's
         for l in range(L):
             if PI[I_DECLINED * L + l] != 0 and PI[I_RUNNING * L + l] == 0 and PI[I_ARM * L + l] >= 0:

@@ -32,7 +32,7 @@ from . import _dop853 as _dop
 from . import _layout as _L
 from ._intrinsics import parse_block
 
-__all__ = ["LANES", "LANE_DECLINED", "LaneAdvance", "equations_source", "lane_structure"]
+__all__ = ["LANES", "LANE_DECLINED", "LaneAdvance", "lane_structure", "rhs_source"]
 
 #: Lanes of the pool: two AVX2 vectors of float64 per row.  Measured (Reach-v0, 64 arms, uniform random actions):
 #: 8 lanes 13.6-14.7 us per arm step, 4 lanes 15.7 (more loop overhead), 16 lanes 15.3-15.7 and 32 lanes 19.9 (lanes
@@ -51,8 +51,8 @@ class _Rewrite(ast.NodeTransformer):
     the trigonometric rows (computed in a loop of their own: a call in the loop would keep LLVM from vectorising
     it), ``x ** k`` (k a positive integer) as the products numba's integer power computes (its loop would too)."""
 
-    def __init__(self, local, prefix, trig):
-        self.local, self.prefix, self.trig = local, prefix, trig
+    def __init__(self, local, prefix, trig, row="IN[(TRIG + {k}) * LANES + i]"):
+        self.local, self.prefix, self.trig, self.row = local, prefix, trig, row
 
     def visit_Name(self, node):
         if node.id in self.local:
@@ -83,54 +83,165 @@ class _Rewrite(ast.NodeTransformer):
                 raise ValueError(f"math.{f.attr} with {len(node.args)} arguments")
             if key not in self.trig:
                 self.trig[key] = len(self.trig)
-            return ast.Name(f"IN[(TRIG + {self.trig[key]}) * LANES + i]", ast.Load())
+            return ast.Name(self.row.format(k=self.trig[key]), ast.Load())
         return node
 
 
-def equations_source(eom_text: str) -> tuple[str, int]:
-    """(source of ``_equations(IN, OUT)``, number of its trigonometric rows) for the generated equations module
-    text ``eom_text``: M (row-major, rows 0..dof²-1 of OUT) and f = h + Σ_j w_j G[j] over the rows with w_j != 0
-    (rows dof².. of OUT; the kernel's weighted rows, in ascending j), for LANES lanes, from IN's rows q, q̇ (0..2
-    dof-1), the trigonometric rows (from TRIG = 2 dof), p (from PO) and the force weights (from WO)."""
+# the rows of the lanes' parameter and scratch block R (one row of LANES values each), after the trigonometric rows
+_R_NAMES = ("P", "W", "U", "HELD", "AX", "PIVR", "BAD", "M", "LC")
+
+
+def _r_rows(st, dof: int, ntrig: int) -> dict:
+    """{row name: first row} of R for the structure ``st``, and "ROWS": R's rows.  TRIG: the trigonometric rows;
+    P: the equations' parameters; W: the force weights; U: sat(u) per input; HELD per axis; AX per axis the
+    leadscrew's inertia coefficients (a, b, c); PIVR: the pivot-ratio limit; BAD: the attempt's failure flag (NaN:
+    an evaluation failed); M: the mass matrix and LC: its free block's Cholesky factor (row-major, LC lower) at the
+    last evaluation, for the event witnesses."""
+    nu, nf, naxes, nterms, npar = (int(st[k]) for k in (ST_NU, ST_NF, ST_NAXES, ST_NTERMS, ST_NP))
+    sizes = {"P": npar, "W": nterms, "U": max(nu, 1), "HELD": max(naxes, 1), "AX": 3 * max(naxes, 1), "PIVR": 1,
+             "BAD": 1, "M": dof * dof, "LC": max(nf * nf, 1)}
+    rows, at = {"TRIG": 0}, ntrig
+    for name in _R_NAMES:
+        rows[name] = at
+        at += sizes[name]
+    rows["ROWS"] = at
+    return rows
+
+
+# the structure vector's entries (lane_structure; the template's ST_* names)
+ST_NX, ST_NZ, ST_NU, ST_NF, ST_ND, ST_NAXES, ST_GEOM, ST_NEV, ST_NTERMS, ST_NP = range(10)
+ST_FREE = 10
+
+
+def rhs_source(eom_text: str, st) -> tuple[str, dict]:
+    """(source of ``_rhs(X, D, R)``, R's rows (:func:`_r_rows`)) for the generated equations module text
+    ``eom_text`` and the structure vector ``st`` (:func:`lane_structure`'s, its ST_NP entry the number of the
+    equations' parameters): the closed loop's derivative D of the LANES lanes' states X (rows q, q̇, z), as one
+    straight-line loop body over the lanes, every index a constant (the structure is the module's): the checks of
+    the state, the drives, M and f = h + Σ_j w_j G[j] + the inputs (the generated expressions), the free block's
+    Cholesky solve, q̈; each lane's operations in the order of the kernel's ``_rhs_body`` for this structure (so
+    its bits).  BAD (R's row) accumulates NaN where the kernel's evaluation would fail (v * 0 is 0 for a finite v
+    and NaN otherwise: which failure does not matter, the kernel takes that step again)."""
     names = ("mass_matrix", "inertial_forces", "generalized_forces")
     blocks = [parse_block(eom_text, name) for name in names]
     args = {}
     for block in blocks:
         args.update(dict(block.arguments))
     dof = len(args["q"])
+    nx, nz, nu, nf, nd, naxes, geom = (int(st[k]) for k in (ST_NX, ST_NZ, ST_NU, ST_NF, ST_ND, ST_NAXES, ST_GEOM))
+    free = [int(v) for v in st[ST_FREE : ST_FREE + nf]]
+    driven = [int(v) for v in st[ST_FREE + nf : ST_FREE + nf + nd]]
+    oaxes = ST_FREE + nf + nd
+    axes = [tuple(int(v) for v in st[oaxes + 4 * a : oaxes + 4 * a + 4]) for a in range(naxes)]
+    targets = [int(v) for v in st[oaxes + 4 * naxes : oaxes + 4 * naxes + nu]]
+    if len(args["p"]) != int(st[ST_NP]):
+        raise ValueError(f"{len(args['p'])} parameters in the equations, {int(st[ST_NP])} in the structure")
     trig: dict = {}
     body: list = []
     out_m: dict = {}
     out_h: dict = {}
     out_g: dict = {}
+    # the trigonometric rows of R first (their own loop: a call in the loop would keep LLVM from vectorising it)
     for prefix, block, out in zip(("m_", "h_", "g_"), blocks, (out_m, out_h, out_g)):
-        rw = _Rewrite({n for n, _ in block.body}, prefix, trig)
+        rw = _Rewrite({n for n, _ in block.body}, prefix, trig, "R[({k}) * LANES + i]")
         for name, expr in block.body:
-            body.append(f"        {prefix}{name} = {ast.unparse(rw.visit(expr))}")
+            body.append(f"{prefix}{name} = {ast.unparse(rw.visit(expr))}")
         for flat, expr in block.outputs:
             out[flat] = ast.unparse(rw.visit(expr))
-    rows = blocks[2].shape[0]
-    lines = [f"        OUT[{k} * LANES + i] = {out_m[k]}" for k in range(dof * dof)]
+    rows = _r_rows(st, dof, len(trig))
+    grows = blocks[2].shape[0]
+    taken = set(args["p"]) | set(args["q"]) | set(args.get("qd", ())) | {n for b in blocks for n, _ in b.body}
+    if any(n.startswith("rhs_") for n in taken):
+        raise ValueError("a name of the generated equations begins with rhs_")
+
+    def r(name, k=0):
+        return f"R[{rows[name] + k} * LANES + i]"
+
+    x = [f"rhs_x{j}" for j in range(nx)]
+    lines = [f"{x[j]} = X[{j} * LANES + i]" for j in range(nx)]
+    # ---- checks of the state (the kernel's RHS_* failures)
+    lines.append(f"rhs_bad = {r('BAD')}")
+    lines += [f"rhs_bad = rhs_bad + {x[j]} * 0.0" for j in range(nx)]
+    if geom >= 0:
+        lines.append(f"rhs_bad = rhs_bad if {x[geom]} > 0.0 else math.nan")
+    # ---- drives: q̈ of the driven coordinates
+    d = [x[dof + c] for c in range(dof)] + ["0.0"] * (nx - dof)  # (D's rows: q̇, then q̈ and ż below)
+    qdd = ["0.0"] * dof
+    for a, (ca, ia, kind, var) in enumerate(axes):
+        if kind == _L.DRIVE_LEADSCREW:
+            lines.append(f"rhs_acc{a} = {r('U', ia)} / ({r('AX', 3 * a)} + {r('AX', 3 * a + 1)} * {x[var]} "
+                         f"+ {r('AX', 3 * a + 2)} * {x[var]} * {x[var]})")
+            lines.append(f"rhs_held{a} = {r('HELD', a)} != 0.0")
+            lines.append(f"rhs_d{ca} = 0.0 if rhs_held{a} else {d[ca]}")
+            lines.append(f"rhs_qdd{ca} = 0.0 if rhs_held{a} else rhs_acc{a}")
+            d[ca], qdd[ca] = f"rhs_d{ca}", f"rhs_qdd{ca}"
+        elif kind != _L.DRIVE_FREE:
+            raise ValueError(f"axis {a}: drive kind {kind}")
+    # ---- the equations: M, f = h + Σ w G, then the inputs' forces
+    lines += [f"{n} = {x[k]}" for k, n in enumerate(args["q"])]
+    lines += [f"{n} = {x[dof + k]}" for k, n in enumerate(args.get("qd", ()))]
+    lines += [f"{n} = {r('P', k)}" for k, n in enumerate(args["p"])]
+    lines += body
+    lines += [f"rhs_m{k} = {out_m[k]}" for k in range(dof * dof)]
     for k in range(dof):
-        lines.append(f"        f_{k} = {out_h[k]}")
-        for j in range(rows):
-            lines.append(f"        f_{k} = (f_{k} + IN[(WO + {j}) * LANES + i] * ({out_g[j * dof + k]})) "
-                         f"if IN[(WO + {j}) * LANES + i] != 0.0 else f_{k}")
-        lines.append(f"        OUT[{dof * dof + k} * LANES + i] = f_{k}")
-    unpack = [f"        {n} = IN[{k} * LANES + i]" for k, n in enumerate(args["q"])]
-    unpack += [f"        {n} = IN[{dof + k} * LANES + i]" for k, n in enumerate(args.get("qd", ()))]
-    unpack += [f"        {n} = IN[(PO + {k}) * LANES + i]" for k, n in enumerate(args["p"])]
-    trig_lines = [f"        IN[(TRIG + {k}) * LANES + i] = math.{fn}({arg})" for (fn, arg), k in trig.items()]
-    text = [f"TRIG = {2 * dof}", f"PO = {2 * dof + len(trig)}", f"WO = {2 * dof + len(trig) + len(args['p'])}",
-            f"EQ_TRIG_ROWS = {len(trig)}", "", "",
-            "@_numba.cfunc(EQUATIONS_SIGNATURE, error_model='numpy', cache=True, nogil=True, pipeline_class=_NoAlias)",
-            "def _equations(IN, OUT):",
-            '    """M and f of LANES lanes (generated by flexarm.compiled.lanes.equations_source); a C callback, called',
-            '    through its address: compiled once (a jitted callee is optimised again inside each caller)."""',
+        lines.append(f"rhs_f{k} = {out_h[k]}")
+        for j in range(grows):
+            w = r("W", j)
+            lines.append(f"rhs_f{k} = (rhs_f{k} + {w} * ({out_g[j * dof + k]})) if {w} != 0.0 else rhs_f{k}")
+    for kk, target in enumerate(targets):
+        lines.append(f"rhs_f{target} = rhs_f{target} + {r('U', kk)}")
+    lines += [f"rhs_bad = rhs_bad + rhs_m{k} * 0.0" for k in range(dof * dof)]
+    lines += [f"rhs_bad = rhs_bad + rhs_f{k} * 0.0" for k in range(dof)]
+    # ---- M_FF q̈_F = f_F − M_FC q̈_C (Cholesky)
+    for a, i in enumerate(free):
+        lines.append(f"rhs_b{a} = rhs_f{i}")
+        for j in driven:
+            lines.append(f"rhs_b{a} = rhs_b{a} - rhs_m{i * dof + j} * {qdd[j]}")
+    for i in range(nf):
+        for j in range(i + 1):
+            lines.append(f"rhs_l{i}_{j} = rhs_m{free[i] * dof + free[j]}")
+    if nf > 0:
+        lines += ["rhs_dmin = math.inf", "rhs_dmax = 0.0"]
+    for j in range(nf):
+        for i in range(j, nf):  # column j of the factor: its diagonal (i = j), then the rows below
+            lines.append(f"rhs_sm = rhs_l{i}_{j}")
+            lines += [f"rhs_sm = rhs_sm - rhs_l{i}_{kk} * rhs_l{j}_{kk}" for kk in range(j)]
+            if i == j:
+                lines += ["rhs_bad = rhs_bad if rhs_sm > 0.0 else math.nan", "rhs_dj = math.sqrt(rhs_sm)",
+                          f"rhs_l{j}_{j} = rhs_dj", "rhs_dmin = min(rhs_dmin, rhs_dj)", "rhs_dmax = max(rhs_dmax, rhs_dj)"]
+            else:
+                lines.append(f"rhs_l{i}_{j} = rhs_sm / rhs_l{j}_{j}")
+    if nf > 0:
+        lines.append(f"rhs_bad = math.nan if rhs_dmin <= {r('PIVR')} * rhs_dmax else rhs_bad")
+    for i in range(nf):  # forward substitution L y = b
+        lines.append(f"rhs_sm = rhs_b{i}")
+        lines += [f"rhs_sm = rhs_sm - rhs_l{i}_{kk} * rhs_b{kk}" for kk in range(i)]
+        lines.append(f"rhs_b{i} = rhs_sm / rhs_l{i}_{i}")
+    for i in range(nf - 1, -1, -1):  # back substitution L^T x = y
+        lines.append(f"rhs_sm = rhs_b{i}")
+        lines += [f"rhs_sm = rhs_sm - rhs_l{kk}_{i} * rhs_b{kk}" for kk in range(i + 1, nf)]
+        lines.append(f"rhs_b{i} = rhs_sm / rhs_l{i}_{i}")
+    for a, i in enumerate(free):
+        qdd[i] = f"rhs_b{a}"
+    d[dof : 2 * dof] = qdd  # (then ż = 0: held inputs)
+    lines += [f"D[{j} * LANES + i] = {d[j]}" for j in range(nx)]
+    lines += [f"rhs_bad = rhs_bad + {d[j]} * 0.0" for j in range(nx)]
+    lines.append(f"{r('BAD')} = rhs_bad")
+    # ---- M's free block and its factor, for the event witnesses (the condition number)
+    lines += [f"{r('M', fi * dof + fj)} = rhs_m{fi * dof + fj}" for fi in free for fj in free]
+    lines += [f"{r('LC', i * nf + j)} = rhs_l{i}_{j}" for i in range(nf) for j in range(i + 1)]
+    trig_lines = [f"        R[{k} * LANES + i] = math.{fn}({arg})" for (fn, arg), k in trig.items()]
+    text = [f"R_{name} = {rows[name]}" for name in ("TRIG", *_R_NAMES, "ROWS")] + [
+            f"NX = {nx}", "", "",
+            "@_numba.cfunc(RHS_SIGNATURE, error_model='numpy', cache=True, nogil=True, pipeline_class=_NoAlias)",
+            "def _rhs(X, D, R):",
+            '    """The closed loop\'s derivative D of LANES lanes\' states X, R their parameters and scratch (generated by',
+            '    flexarm.compiled.lanes.rhs_source for this model and structure); a C callback, called through its',
+            '    address: compiled once (a jitted callee is optimised again inside each caller)."""',
             "    for i in range(LANES):"]
-    text += [f"        {n} = IN[{k} * LANES + i]" for k, n in enumerate(args["q"])] + trig_lines
-    text += ["    for i in range(LANES):"] + unpack + body + lines + ["    return 0"]
-    return "\n".join(text) + "\n", len(trig)
+    text += [f"        {n} = X[{k} * LANES + i]" for k, n in enumerate(args["q"])] + trig_lines
+    text += ["    for i in range(LANES):"] + ["        " + line for line in lines] + ["    return 0"]
+    return "\n".join(text) + "\n", rows
 
 
 def tableau_source() -> str:
@@ -174,14 +285,15 @@ import numba as _numba
 from numba.core import compiler as _compiler
 
 
-#: _equations(IN, OUT) -> 0 on raw pointers to float64
-EQUATIONS_SIGNATURE = _numba.types.int64(_numba.types.CPointer(_numba.types.float64),
-                                         _numba.types.CPointer(_numba.types.float64))
+#: _rhs(X, D, R) -> 0 on raw pointers to float64
+RHS_SIGNATURE = _numba.types.int64(_numba.types.CPointer(_numba.types.float64),
+                                   _numba.types.CPointer(_numba.types.float64),
+                                   _numba.types.CPointer(_numba.types.float64))
 
 
 class _NoAlias(_compiler.CompilerBase):
-    """numba's nopython pipeline with its array arguments marked noalias (IN and OUT are distinct arrays): LLVM
-    vectorises the lanes' loop without run-time overlap checks."""
+    """numba's nopython pipeline with its array and pointer arguments marked noalias (X, D and R are distinct
+    arrays): LLVM vectorises the lanes' loop without run-time overlap checks."""
 
     def define_pipelines(self):
         self.state.flags.noalias = True
@@ -191,11 +303,12 @@ class _NoAlias(_compiler.CompilerBase):
 '''
 
 
-def assemble(eom_text: str, lanes: int = LANES) -> tuple[str, str]:
-    """(module text, digest) of the lanes' advance for the generated equations ``eom_text``."""
-    eq, _ = equations_source(eom_text)
+def assemble(eom_text: str, structure, lanes: int = LANES) -> tuple[str, str]:
+    """(module text, digest) of the lanes' advance for the generated equations ``eom_text`` and the structure
+    vector ``structure`` (:class:`LaneAdvance`'s: its ST_NP entry the number of the equations' parameters)."""
+    rhs, _ = rhs_source(eom_text, structure)
     dof = len(dict(parse_block(eom_text, "mass_matrix").arguments)["q"])
-    text = (_HEADER + f"LANES = {int(lanes)}\nDOF = {dof}\n\n" + eq + "\n\n" + tableau_source() + "\n\n"
+    text = (_HEADER + f"LANES = {int(lanes)}\nDOF = {dof}\n\n" + rhs + "\n\n" + tableau_source() + "\n\n"
             + _TEMPLATE.read_text(encoding="utf-8"))
     import numba
 
@@ -204,10 +317,10 @@ def assemble(eom_text: str, lanes: int = LANES) -> tuple[str, str]:
 
 
 @cache
-def _module(eom_text: str, lanes: int):
+def _module(eom_text: str, structure: tuple, lanes: int):
     from .build import cache_dir
 
-    text, digest = assemble(eom_text, lanes)
+    text, digest = assemble(eom_text, structure, lanes)
     folder = cache_dir() / "lanes"
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"lanes_{digest}.py"
@@ -287,11 +400,11 @@ class LaneAdvance:
 
     def __init__(self, batch, eom_text: str, structure: np.ndarray, lanes: int = LANES, threads: int = 1):
         self.batch = batch
-        self.module = _module(eom_text, int(lanes))
-        self.lanes = int(lanes)
         st = np.array(structure[:-1], dtype=np.int64)  # (the last entry is the events' digest)
-        st[9] = len(dict(parse_block(eom_text, "mass_matrix").arguments)["p"])
+        st[ST_NP] = len(dict(parse_block(eom_text, "mass_matrix").arguments)["p"])
         self.structure = st
+        self.module = _module(eom_text, tuple(int(v) for v in st), int(lanes))  # (the structure's own code)
+        self.lanes = int(lanes)
         self.codes = np.zeros(batch.n, dtype=np.int64)
         #: [attempts of the pools, lane attempts used, arms finished, arms declined] (accumulated)
         self.stats = np.zeros(4, dtype=np.int64)
@@ -318,7 +431,7 @@ class LaneAdvance:
         values = np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
         t_ends = np.ascontiguousarray(t_ends, dtype=np.float64)
         try_lane = np.asarray(try_lane, dtype=bool)
-        advance, eq = self.module.advance, self.module._equations.address
+        advance, eq = self.module.advance, self.module._rhs.address
         if self._pool is None:
             advance(b.n, self._flat_records, try_lane.astype(np.int64), values, b.nheld, t_ends, self.codes,
                     self._flat_yout, self.structure, self.stats, eq)
