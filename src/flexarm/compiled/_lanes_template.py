@@ -178,7 +178,7 @@ def _scatter(l, records, codes, yout, Y, YO, F0, PL, PI, st):
 
 
 @_jit
-def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats, eq):
+def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats, occupancy, eq):
     """Advance the closed loops i with try_lane[i] != 0 to t_ends[i] with held inputs values[i nheld:(i+1) nheld]
     (their loops' arrays at the addresses of their BATCH_REC records; every one of structure ``st``): codes[i] =
     ADV_FINISHED and the loop's arrays advanced as the kernel's batch_advance would (yout: its time and state), or
@@ -236,7 +236,7 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
                 Y[j * L + l] = Y[j * L]
         for l in range(L):
             BAD[l] = 0.0
-        _call_rhs(eq, p_y, p_f0, p_r)
+        _call_rhs(eq, p_y, p_f0, p_r, (used + BLOCK - 1) // BLOCK)
         for l in range(used):
             a = arms[l]
             if _math.isfinite(BAD[l]):
@@ -329,6 +329,15 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
         if not any_running:
             break
         stats[0] += 1
+        if head >= nq:  # no arm waits: the running lanes moved down into the idle ones, the blocks above left out
+            _compact(Y, YO, F0, R, SIGN, PL, PI)
+        running, top = 0, 0
+        for l in range(L):
+            if PI[I_RUNNING * L + l] != 0:
+                running += 1
+                top = l + 1
+        occupancy[running] += 1
+        nb = (top + BLOCK - 1) // BLOCK
         # ------------------------------------------------------------ one attempt of every running lane
         for j in range(nx):
             for l in range(L):
@@ -339,7 +348,7 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
             BAD[l] = 0.0
         for row in range(1, 13):
             _stage(K, Y, X, HB, row)
-            _call_rhs(eq, p_x, _as_pf(k_data + 8 * row * nx * L), p_r)
+            _call_rhs(eq, p_x, _as_pf(k_data + 8 * row * nx * L), p_r, nb)
         _estimates(K, E5, E3)
         for l in range(L):
             TMP[l] = 0.0
@@ -412,6 +421,30 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
                 PI[I_DECLINED * L + l] = 0
                 PI[I_ARM * L + l] = -1
     return 0
+
+
+@_jit
+def _compact(Y, YO, F0, R, SIGN, PL, PI):
+    """Move the running lanes down into the idle lanes below them (every per-lane row: the state, its last step,
+    its derivative, parameters, event signs, step control), the highest first; the lanes they leave idle."""
+    L = LANES
+    dst, src = 0, L - 1
+    while True:
+        while dst < L and PI[I_RUNNING * L + dst] != 0:
+            dst += 1
+        while src >= 0 and PI[I_RUNNING * L + src] == 0:
+            src -= 1
+        if dst >= src:
+            return
+        for A in (Y, YO, F0, R, SIGN, PL):
+            for r in range(A.size // L):
+                A[r * L + dst] = A[r * L + src]
+        for r in range(I_ROWS):
+            PI[r * L + dst] = PI[r * L + src]
+        PI[I_RUNNING * L + src] = 0
+        PI[I_DECLINED * L + src] = 0
+        PI[I_ARM * L + src] = -1
+        PL[P_HCUR * L + src] = 0.0
 
 
 @_jit
