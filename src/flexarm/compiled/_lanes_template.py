@@ -208,7 +208,10 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
     PL = _np.zeros(P_ROWS * L)
     PI = _np.zeros(I_ROWS * L, dtype=_np.int64)
     queue = _np.zeros(n, dtype=_np.int64)
-    F0_all = _np.zeros(n * nx)
+    # each arm's lane column after its first derivative (F0, its state, R, event signs, step control): the pool
+    # takes it from here (gathering it again from the arm's arrays would cost as much again)
+    fw = 2 * nx + R_ROWS + SIGN.size // L + P_ROWS
+    FS, IS = _np.empty(n * fw), _np.empty(n * I_ROWS, dtype=_np.int64)
     nq = 0
     for i in range(n):
         codes[i] = -1
@@ -240,8 +243,12 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
         for l in range(used):
             a = arms[l]
             if _math.isfinite(BAD[l]):
-                for j in range(nx):
-                    F0_all[a * nx + j] = F0[j * L + l]
+                off = _to_store(l, a, F0, FS, fw, 0)
+                off = _to_store(l, a, Y, FS, fw, off)
+                off = _to_store(l, a, R, FS, fw, off)
+                off = _to_store(l, a, SIGN, FS, fw, off)
+                _to_store(l, a, PL, FS, fw, off)
+                _to_store(l, a, PI, IS, I_ROWS, 0)
                 queue[nq] = a
                 nq += 1
             else:
@@ -270,18 +277,18 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
         for l in range(L):
             while True:
                 if PI[I_RUNNING * L + l] == 0:
-                    while head < nq and PI[I_RUNNING * L + l] == 0:
+                    if head < nq:
                         a = queue[head]
                         head += 1
-                        if _gather(l, a, records, values, nheld, t_ends, Y, R, SIGN, PL, PI, st):
-                            for j in range(nx):
-                                F0[j * L + l] = F0_all[a * nx + j]
-                            PI[I_NFEV * L + l] = 1
-                            PI[I_RUNNING * L + l] = 1
-                            PI[I_DECLINED * L + l] = 0
-                        else:
-                            codes[a] = LANE_DECLINED  # (not expected: gathered the same way above)
-                            stats[3] += 1
+                        off = _from_store(l, a, F0, FS, fw, 0)
+                        off = _from_store(l, a, Y, FS, fw, off)
+                        off = _from_store(l, a, R, FS, fw, off)
+                        off = _from_store(l, a, SIGN, FS, fw, off)
+                        _from_store(l, a, PL, FS, fw, off)
+                        _from_store(l, a, PI, IS, I_ROWS, 0)
+                        PI[I_NFEV * L + l] = 1
+                        PI[I_RUNNING * L + l] = 1
+                        PI[I_DECLINED * L + l] = 0
                     if PI[I_RUNNING * L + l] == 0:
                         PL[P_HCUR * L + l] = 0.0
                         break
@@ -421,6 +428,26 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
                 PI[I_DECLINED * L + l] = 0
                 PI[I_ARM * L + l] = -1
     return 0
+
+
+@_jit
+def _to_store(l, a, A, S, width, off):
+    """Lane l's column of A (rows of LANES) into S[a width + off ...]; returns off + A's rows."""
+    L = LANES
+    rows = A.size // L
+    for r in range(rows):
+        S[a * width + off + r] = A[r * L + l]
+    return off + rows
+
+
+@_jit
+def _from_store(l, a, A, S, width, off):
+    """The reverse of _to_store: S[a width + off ...] into lane l's column of A; returns off + A's rows."""
+    L = LANES
+    rows = A.size // L
+    for r in range(rows):
+        A[r * L + l] = S[a * width + off + r]
+    return off + rows
 
 
 @_jit
