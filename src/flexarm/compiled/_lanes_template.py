@@ -32,6 +32,7 @@ _i64, _f64 = _numba.types.int64, _numba.types.float64
 _as_pf = _address_intrinsic(_numba.types.CPointer(_f64))
 _as_pi = _address_intrinsic(_numba.types.CPointer(_i64))
 _call_rhs = _call_intrinsic(RHS_SIGNATURE)  # (the header's _rhs, through its address)
+_call_kappa = _call_intrinsic(KAPPA_SIGNATURE)  # (the header's _kappa)
 # _NoAlias (the header's): no two array arguments of these functions overlap (a view of one is never passed
 # beside it), so LLVM vectorises their lane loops without run-time overlap checks
 _jit = _numba.njit(error_model="numpy", cache=True, nogil=True, pipeline_class=_NoAlias)
@@ -178,7 +179,7 @@ def _scatter(l, records, codes, yout, Y, YO, F0, PL, PI, st):
 
 
 @_jit
-def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats, occupancy, eq):
+def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats, occupancy, eq, kq):
     """Advance the closed loops i with try_lane[i] != 0 to t_ends[i] with held inputs values[i nheld:(i+1) nheld]
     (their loops' arrays at the addresses of their BATCH_REC records; every one of structure ``st``): codes[i] =
     ADV_FINISHED and the loop's arrays advanced as the kernel's batch_advance would (yout: its time and state), or
@@ -198,10 +199,8 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
     Y, YO, X, F0 = _np.zeros(nx * L), _np.zeros(nx * L), _np.zeros(nx * L), _np.zeros(nx * L)
     E5, E3, HB = _np.zeros(nx * L), _np.zeros(nx * L), _np.zeros(nx * L)
     TMP = _np.zeros(4 * L)
-    LI = _np.zeros(max(nf * nf, 1) * L)
     R = _np.zeros(R_ROWS * L)  # the lanes' parameters and scratch (the header's R_* rows)
     BAD = R[R_BAD * L : (R_BAD + 1) * L]
-    M, Lc = R[R_M * L : R_LC * L], R[R_LC * L : R_ROWS * L]  # (the last evaluation's: the witnesses')
     p_y, p_x, p_f0, p_r = _as_pf(Y.ctypes.data), _as_pf(X.ctypes.data), _as_pf(F0.ctypes.data), _as_pf(R.ctypes.data)
     k_data = K.ctypes.data
     SIGN = _np.zeros(max(nev, 1) * L)
@@ -243,12 +242,7 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
         for l in range(used):
             a = arms[l]
             if _math.isfinite(BAD[l]):
-                off = _to_store(l, a, F0, FS, fw, 0)
-                off = _to_store(l, a, Y, FS, fw, off)
-                off = _to_store(l, a, R, FS, fw, off)
-                off = _to_store(l, a, SIGN, FS, fw, off)
-                _to_store(l, a, PL, FS, fw, off)
-                _to_store(l, a, PI, IS, I_ROWS, 0)
+                _store(l, a, F0, Y, R, SIGN, PL, PI, FS, IS, fw, True)
                 queue[nq] = a
                 nq += 1
             else:
@@ -280,12 +274,7 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
                     if head < nq:
                         a = queue[head]
                         head += 1
-                        off = _from_store(l, a, F0, FS, fw, 0)
-                        off = _from_store(l, a, Y, FS, fw, off)
-                        off = _from_store(l, a, R, FS, fw, off)
-                        off = _from_store(l, a, SIGN, FS, fw, off)
-                        _from_store(l, a, PL, FS, fw, off)
-                        _from_store(l, a, PI, IS, I_ROWS, 0)
+                        _store(l, a, F0, Y, R, SIGN, PL, PI, FS, IS, fw, False)
                         PI[I_NFEV * L + l] = 1
                         PI[I_RUNNING * L + l] = 1
                         PI[I_DECLINED * L + l] = 0
@@ -419,7 +408,7 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
             if PL[P_T * L + l] < PL[P_TEND * L + l]:  # (no witness changed sign, else the lane is declined below)
                 PI[I_SMALL * L + l] = PI[I_SMALL * L + l] + 1 if h < PL[P_COLLAPSE * L + l] else 0
         # the event witnesses at the accepted states (the last evaluation's M and L are theirs)
-        _witnesses(Y, M, Lc, LI, TMP, SIGN, records, PI, st, oev, nev, nf, dof)
+        _witnesses(Y, R, p_r, nb, kq, SIGN, records, PI, st, oev, nev)
         # declined lanes: their arms are the kernel's
         for l in range(L):
             if PI[I_DECLINED * L + l] != 0 and PI[I_RUNNING * L + l] == 0 and PI[I_ARM * L + l] >= 0:
@@ -431,23 +420,23 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
 
 
 @_jit
-def _to_store(l, a, A, S, width, off):
-    """Lane l's column of A (rows of LANES) into S[a width + off ...]; returns off + A's rows."""
+def _store(l, a, F0, Y, R, SIGN, PL, PI, FS, IS, width, put):
+    """Lane l's column of F0, Y, R, SIGN and PL into FS[a width ...] and of PI into IS[a I_ROWS ...] (put), or back
+    from there into lane l (not put)."""
     L = LANES
-    rows = A.size // L
-    for r in range(rows):
-        S[a * width + off + r] = A[r * L + l]
-    return off + rows
-
-
-@_jit
-def _from_store(l, a, A, S, width, off):
-    """The reverse of _to_store: S[a width + off ...] into lane l's column of A; returns off + A's rows."""
-    L = LANES
-    rows = A.size // L
-    for r in range(rows):
-        A[r * L + l] = S[a * width + off + r]
-    return off + rows
+    o = a * width
+    for A in (F0, Y, R, SIGN, PL):
+        for r in range(A.size // L):
+            if put:
+                FS[o] = A[r * L + l]
+            else:
+                A[r * L + l] = FS[o]
+            o += 1
+    for r in range(I_ROWS):
+        if put:
+            IS[a * I_ROWS + r] = PI[r * L + l]
+        else:
+            PI[r * L + l] = IS[a * I_ROWS + r]
 
 
 @_jit
@@ -475,12 +464,13 @@ def _compact(Y, YO, F0, R, SIGN, PL, PI):
 
 
 @_jit
-def _witnesses(Y, M, Lc, LI, TMP, SIGN, records, PI, st, oev, nev, nf, dof):
+def _witnesses(Y, R, p_r, nb, kq, SIGN, records, PI, st, oev, nev):
     """After an attempt: the event witnesses of the lanes that accepted a step (running, at a boundary, not
-    rejected), at their new state Y with M and its free block's Cholesky factor Lc of the last evaluation; a sign
-    change (the kernel's ADV_ATTENTION) declines the lane."""
+    rejected), at their new state Y, the condition number from R's M and its free block's Cholesky factor of the
+    last evaluation (the header's _kappa, at address kq, for the first nb blocks of lanes); a sign change (the
+    kernel's ADV_ATTENTION) declines the lane."""
     L = LANES
-    kappa = TMP[2 * L : 3 * L]
+    kappa = R[R_KAPPA * L : (R_KAPPA + 1) * L]
     need = False
     for l in range(L):
         kappa[l] = -1.0
@@ -491,7 +481,7 @@ def _witnesses(Y, M, Lc, LI, TMP, SIGN, records, PI, st, oev, nev, nf, dof):
     for ev in range(nev):
         kind = st[oev + ev]
         if kind == EVENT_CONDITION:
-            _condition(M, Lc, LI, TMP, st, nf, dof)
+            _call_kappa(kq, p_r, nb)
     for l in range(L):
         if PI[I_RUNNING * L + l] == 0 or PI[I_BOUNDARY * L + l] == 0:
             continue
@@ -519,59 +509,3 @@ def _witnesses(Y, M, Lc, LI, TMP, SIGN, records, PI, st, oev, nev, nf, dof):
         if attention:
             PI[I_RUNNING * L + l] = 0
             PI[I_DECLINED * L + l] = 1
-
-
-@_jit
-def _condition(M, Lc, LI, TMP, st, nf, dof):
-    """kappa_1 of each lane's free block into TMP[2 LANES:3 LANES] (the kernel's EVENT_CONDITION:
-    ||M_FF||_1 ||L^-T L^-1||_1)."""
-    L = LANES
-    kappa = TMP[2 * L : 3 * L]
-    ofree = ST_FREE
-    n1, col = TMP[0:L], TMP[L : 2 * L]
-    sm = TMP[3 * L : 4 * L]
-    if nf == 0:
-        for l in range(L):
-            kappa[l] = 1.0
-        return
-    for l in range(L):
-        n1[l] = 0.0
-    for j in range(nf):
-        fj = st[ofree + j]
-        for l in range(L):
-            col[l] = 0.0
-        for i in range(nf):
-            for l in range(L):
-                col[l] += abs(M[(st[ofree + i] * dof + fj) * L + l])
-        for l in range(L):
-            n1[l] = max(n1[l], col[l])
-    for c in range(nf):  # X = L^-1, column by column
-        for i in range(nf):
-            if i < c:
-                for l in range(L):
-                    LI[(i * nf + c) * L + l] = 0.0
-                continue
-            for l in range(L):
-                sm[l] = 1.0 if i == c else 0.0
-            for kk in range(c, i):
-                for l in range(L):
-                    sm[l] = sm[l] - Lc[(i * nf + kk) * L + l] * LI[(kk * nf + c) * L + l]
-            for l in range(L):
-                LI[(i * nf + c) * L + l] = sm[l] / Lc[(i * nf + i) * L + l]
-    for l in range(L):
-        kappa[l] = 0.0  # n_inv, then n1 n_inv
-    for j in range(nf):
-        for l in range(L):
-            col[l] = 0.0
-        for i in range(nf):
-            for l in range(L):
-                sm[l] = 0.0
-            for kk in range(max(i, j), nf):
-                for l in range(L):
-                    sm[l] += LI[(kk * nf + i) * L + l] * LI[(kk * nf + j) * L + l]
-            for l in range(L):
-                col[l] += abs(sm[l])
-        for l in range(L):
-            kappa[l] = max(kappa[l], col[l])
-    for l in range(L):
-        kappa[l] = n1[l] * kappa[l]
