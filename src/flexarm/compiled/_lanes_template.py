@@ -33,6 +33,7 @@ _as_pf = _address_intrinsic(_numba.types.CPointer(_f64))
 _as_pi = _address_intrinsic(_numba.types.CPointer(_i64))
 _call_rhs = _call_intrinsic(RHS_SIGNATURE)  # (the header's _rhs, through its address)
 _call_kappa = _call_intrinsic(KAPPA_SIGNATURE)  # (the header's _kappa)
+_call_norms = _call_intrinsic(NORMS_SIGNATURE)  # (the header's _norms)
 # _NoAlias (the header's): no two array arguments of these functions overlap (a view of one is never passed
 # beside it), so LLVM vectorises their lane loops without run-time overlap checks
 _jit = _numba.njit(error_model="numpy", cache=True, nogil=True, pipeline_class=_NoAlias)
@@ -179,7 +180,7 @@ def _scatter(l, records, codes, yout, Y, YO, F0, PL, PI, st):
 
 
 @_jit
-def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats, occupancy, eq, kq):
+def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats, occupancy, eq, kq, nq_):
     """Advance the closed loops i with try_lane[i] != 0 to t_ends[i] with held inputs values[i nheld:(i+1) nheld]
     (their loops' arrays at the addresses of their BATCH_REC records; every one of structure ``st``): codes[i] =
     ADV_FINISHED and the loop's arrays advanced as the kernel's batch_advance would (yout: its time and state), or
@@ -346,16 +347,9 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
             _stage(K, Y, X, HB, row)
             _call_rhs(eq, p_x, _as_pf(k_data + 8 * row * nx * L), p_r, nb)
         _estimates(K, E5, E3)
-        for l in range(L):
-            TMP[l] = 0.0
-            TMP[L + l] = 0.0
-        for j in range(nx):
-            for l in range(L):
-                sc = PL[P_ATOL * L + l] + max(abs(Y[j * L + l]), abs(X[j * L + l])) * PL[P_RTOL * L + l]
-                a5 = E5[j * L + l] / sc
-                a3 = E3[j * L + l] / sc
-                TMP[l] += a5 * a5
-                TMP[L + l] += a3 * a3
+        _call_norms(nq_, p_y, p_x, _as_pf(E5.ctypes.data), _as_pf(E3.ctypes.data),
+                    _as_pf(PL.ctypes.data + 8 * P_ATOL * L), _as_pf(PL.ctypes.data + 8 * P_RTOL * L),
+                    _as_pf(TMP.ctypes.data), nb)
         for l in range(L):
             if PI[I_RUNNING * L + l] == 0:
                 continue
