@@ -1,8 +1,11 @@
 # Template of the lane-parallel (SIMD) advance of many closed loops; NOT imported on its own.
 #
-# flexarm.compiled.lanes writes a header (LANES, DOF, the equations function ``_equations`` generated from the
-# model's equations module text: the same SymPy-derived expressions the kernel emits, as straight-line code over
-# a block of LANES arms) followed by this text into the artefact cache and imports it (numba, cache=True).
+# flexarm.compiled.lanes writes a header (LANES, BLOCK, DOF, the rows R_* of the lanes' parameter block R, and
+# C callbacks generated for the model's equations and the loops' structure: ``_rhs``, the closed loop's
+# derivative: the same SymPy-derived expressions the kernel emits, with the drives, checks and Cholesky solve of
+# the kernel's right-hand side for this structure, as straight-line code over a block of BLOCK lanes; ``_kappa``,
+# the condition-number witness; ``_norms``, the error norms; DOP853's stages) followed by this text into the
+# artefact cache and imports it (numba, cache=True).
 #
 # What it does: the vectorised environment's batched step (flexarm.compiled.batch.BatchAdvance's batch_advance,
 # one closed loop after the other) for LANES arms at once, in structure-of-arrays form: every quantity of the
@@ -10,9 +13,10 @@
 # and every loop's innermost loop runs over the lanes, so that LLVM turns it into AVX2 vector instructions (the
 # stride of a row is the compile-time constant LANES: no run-time alias checks).  Each lane keeps its own step
 # size and error control: the same steps, error norms and step-size rule as the kernel's MODE_ADVANCE
-# (_kernel_template.py) for its own arm, the operations in the kernel's order; a lane that reached its step's
-# end idles (step size 0) until every lane of the block is done.  So each arm's step is the one the kernel takes
-# for it (tests/test_envs.py compares them).
+# (_kernel_template.py) for its own arm, the operations in the kernel's order; a lane whose arm reached its
+# step's end takes the next arm, and once none waits the running lanes move down so that the evaluations cover
+# only the blocks of BLOCK lanes still running.  So each arm's step is the one the kernel takes for it
+# (tests/test_envs.py compares them).
 #
 # The closed loops it takes (flexarm.compiled.lanes.lane_structure decides): a linear controller whose output
 # is held inputs (no bus, no block state derivative: u = C z, sat(u)), leadscrew and free axes, no force elements,
@@ -34,8 +38,8 @@ _as_pi = _address_intrinsic(_numba.types.CPointer(_i64))
 _call_rhs = _call_intrinsic(RHS_SIGNATURE)  # (the header's _rhs, through its address)
 _call_kappa = _call_intrinsic(KAPPA_SIGNATURE)  # (the header's _kappa)
 _call_norms = _call_intrinsic(NORMS_SIGNATURE)  # (the header's _norms)
-# _NoAlias (the header's): no two array arguments of these functions overlap (a view of one is never passed
-# beside it), so LLVM vectorises their lane loops without run-time overlap checks
+# _NoAlias (the header's): no two array or pointer arguments of these functions overlap (a view of one, or a
+# pointer into it, is never passed beside it), so LLVM vectorises their lane loops without run-time overlap checks
 _jit = _numba.njit(error_model="numpy", cache=True, nogil=True, pipeline_class=_NoAlias)
 
 LANE_DECLINED = -2  # the arm's step is left to the kernel (its arrays untouched)
@@ -192,7 +196,6 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
     next arm at once, so the lanes stay busy however many steps each arm needs (only the last arms leave lanes
     idle)."""
     L = LANES
-    dof = DOF
     nx, nf, nev = st[ST_NX], st[ST_NF], st[ST_NEV]
     oaxes = ST_FREE + nf + st[ST_ND]
     oev = oaxes + 4 * st[ST_NAXES] + st[ST_NU]
@@ -402,7 +405,7 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
             if PL[P_T * L + l] < PL[P_TEND * L + l]:  # (no witness changed sign, else the lane is declined below)
                 PI[I_SMALL * L + l] = PI[I_SMALL * L + l] + 1 if h < PL[P_COLLAPSE * L + l] else 0
         # the event witnesses at the accepted states (the last evaluation's M and L are theirs)
-        _witnesses(Y, R, p_r, nb, kq, SIGN, records, PI, st, oev, nev)
+        _witnesses(Y, R, nb, kq, SIGN, records, PI, st, oev, nev)
         # declined lanes: their arms are the kernel's
         for l in range(L):
             if PI[I_DECLINED * L + l] != 0 and PI[I_RUNNING * L + l] == 0 and PI[I_ARM * L + l] >= 0:
@@ -458,7 +461,7 @@ def _compact(Y, YO, F0, R, SIGN, PL, PI):
 
 
 @_jit
-def _witnesses(Y, R, p_r, nb, kq, SIGN, records, PI, st, oev, nev):
+def _witnesses(Y, R, nb, kq, SIGN, records, PI, st, oev, nev):
     """After an attempt: the event witnesses of the lanes that accepted a step (running, at a boundary, not
     rejected), at their new state Y, the condition number from R's M and its free block's Cholesky factor of the
     last evaluation (the header's _kappa, at address kq, for the first nb blocks of lanes); a sign change (the
@@ -475,7 +478,7 @@ def _witnesses(Y, R, p_r, nb, kq, SIGN, records, PI, st, oev, nev):
     for ev in range(nev):
         kind = st[oev + ev]
         if kind == EVENT_CONDITION:
-            _call_kappa(kq, p_r, nb)
+            _call_kappa(kq, _as_pf(R.ctypes.data), nb)  # (R's pointer derived here: R is noalias)
     for l in range(L):
         if PI[I_RUNNING * L + l] == 0 or PI[I_BOUNDARY * L + l] == 0:
             continue

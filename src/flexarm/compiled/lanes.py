@@ -1,18 +1,20 @@
 """Many closed loops advanced LANES at a time with SIMD: the vectorised environment's fast path.
 
-:class:`LaneAdvance` advances the arms of a :class:`~flexarm.compiled.batch.BatchAdvance` table in blocks of
-:data:`LANES` arms, in structure-of-arrays form (``_lanes_template.py``): the generated equations of the model
-(the same SymPy-derived expressions the kernel emits, written here as one straight-line loop over the lanes of a
-block), the drives, the Cholesky solve and DOP853 with each lane's own step size and error control, every loop's
-innermost loop over the lanes, which LLVM compiles to AVX2 (or whatever the host has) vector instructions.  Each
-arm takes the steps the kernel would take for it, the operations in the kernel's order.
+:class:`LaneAdvance` advances the arms of a :class:`~flexarm.compiled.batch.BatchAdvance` table in a pool of
+:data:`LANES` lanes, in structure-of-arrays form (``_lanes_template.py``), with DOP853 with each lane's own step
+size and error control.  The closed loop's right-hand side is generated for the model and the arms' structure
+(:func:`rhs_source`): the same SymPy-derived expressions the kernel emits, with the drives, the state checks and
+the Cholesky solve of the free coordinates, as one straight-line loop body over a block of :data:`BLOCK` lanes,
+every index a constant, which LLVM compiles to AVX2 (or whatever the host has) vector instructions; the error
+norms and the condition-number witness likewise.  Each arm takes the steps the kernel would take for it, the
+operations in the kernel's order, so its bits.
 
 A step it does not take (an event's witness changing sign, a failed evaluation, the initial-step rule after a
 reset, a grid sample inside the step, a structure it does not cover: :func:`lane_structure`) leaves the arm's
 arrays as they were and is reported as ``LANE_DECLINED``: the caller takes it through the kernel
 (:class:`~flexarm.compiled.batch.BatchAdvance`), which handles everything.
 
-Compiled once per model, lane count and host (numba, ``cache=True``: the assembled module is written to the
+Compiled once per model, structure, lane count and host (numba, ``cache=True``: the assembled module is written to the
 artefact cache, ``flexarm.compiled.build.cache_dir()``, and its machine code cached beside it by numba).
 """
 
@@ -133,7 +135,9 @@ def rhs_source(eom_text: str, st) -> tuple[str, dict]:
     for block in blocks:
         args.update(dict(block.arguments))
     dof = len(args["q"])
-    nx, nz, nu, nf, nd, naxes, geom = (int(st[k]) for k in (ST_NX, ST_NZ, ST_NU, ST_NF, ST_ND, ST_NAXES, ST_GEOM))
+    nx, nu, nf, nd, naxes, geom = (int(st[k]) for k in (ST_NX, ST_NU, ST_NF, ST_ND, ST_NAXES, ST_GEOM))
+    if nx != 2 * dof + int(st[ST_NZ]):
+        raise ValueError(f"{nx} states: expected q, q̇ ({2 * dof}) and {int(st[ST_NZ])} held inputs")
     free = [int(v) for v in st[ST_FREE : ST_FREE + nf]]
     driven = [int(v) for v in st[ST_FREE + nf : ST_FREE + nf + nd]]
     oaxes = ST_FREE + nf + nd
