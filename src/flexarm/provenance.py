@@ -96,13 +96,26 @@ def _imported_version(package: str) -> str | None:
     return version if isinstance(version, str) else None
 
 
+def _platform_name() -> str:
+    """The operating system, its release, the machine and (on Linux) the C library, as ``platform.platform()``
+    names them (``Linux-6.1.0-x86_64-with-glibc2.36``), without the processor field: finding that one starts a
+    ``uname -p`` subprocess (~9 ms CPU, ~27 ms wall, once per process that writes a run record), and ``uname -p`` says "unknown" on most Linux systems, which platform.platform() leaves out too."""
+    import platform
+
+    uname = platform.uname()  # (its processor is computed only when read)
+    parts = [uname.system, uname.release, uname.machine]
+    if uname.system == "Linux":
+        name, version = platform.libc_ver()  # (os.confstr on glibc: no file read)
+        parts += ["with", name + version]
+    text = "-".join(p.strip().replace(" ", "_") for p in parts if p and p.strip())
+    return text.replace("/", "-")
+
+
 @functools.lru_cache(maxsize=None)
 def _versions(*imported: str | None) -> tuple:
     """(name, version) pairs of :func:`package_versions`, given the versions already imported (the key: a
     library imported later is then reported as imported)."""
-    import platform
-
-    out: list[tuple[str, str | None]] = [("python", sys.version.split()[0]), ("platform", platform.platform()),
+    out: list[tuple[str, str | None]] = [("python", sys.version.split()[0]), ("platform", _platform_name()),
                                          ("flexarm", __version__)]
     for pkg, version in zip(_VERSIONED, imported):
         if version is None:
