@@ -41,12 +41,17 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from ..errors import ParameterError, format_value
+from ..integration import STABILITY_LIMITS, fastest_rate_of
+from ..parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS
 from ..parameters.sensors import SensorSettings
 from ..runner import build_controller, build_plant, check_inputs, initial_state
 from ..scenarios import load_scenario
 from ..simulator import ClosedLoop, _build_result, run_events
 from ..tip import add_tip_columns
 from ..validity import DIVERGED
+
+#: SciPy's (and the kernel's) name of the implicit Radau IIA method.
+RADAU = "Radau"
 from .held import held_input_controller
 from .integration import KernelConditionWitness, SteppedScipy, stepped_compiled, stepped_loop
 from .observation import Observation, SensorSuite
@@ -191,6 +196,11 @@ class SimulatedArm:
         from ..compiled.support import run_path  # (as in the runner: the compiled package is loaded by runs only)
 
         self.backend, self.fallback_reason = run_path(s.backend, s.method, plant, controller)
+        self.method, self.method_choice = ("DOP853" if s.method == AUTO_METHOD else s.method), None
+        if self.backend == "compiled" and s.method == RADAU:
+            # the kernel's own Radau integrates whole runs (its Newton state is not carried from step to step): a
+            # stepped arm takes SciPy's Radau on the compiled right-hand side, the method asked for
+            self.backend = "compiled-rhs"
         if fixed_step is not None:
             if isinstance(fixed_step, bool) or not isinstance(fixed_step, (int, float)) or not (
                     fixed_step > 0 and math.isfinite(fixed_step)):
@@ -201,6 +211,9 @@ class SimulatedArm:
                                      f"arm runs on the {self.backend!r} path: {self.fallback_reason}")
         self.fixed_step = None if fixed_step is None else float(fixed_step)
         self._build_loop()
+        self._stiffness = self._stability_bound(s.method)
+        if s.method == AUTO_METHOD:
+            self._choose_method()
         self.sensor_settings = observation_sensors(config.sensors, sensors)
         self.sensors = SensorSuite(plant, self.sensor_settings)
         self.tip = self.sensors.kinematics
@@ -213,6 +226,48 @@ class SimulatedArm:
         self.restart()
 
     # ------------------------------------------------------------------ construction
+    def _stability_bound(self, requested: str) -> dict | None:
+        """What an explicit method's stability asks over the horizon, as a whole run's stiffness stop works it out
+        (:meth:`flexarm.integration.HybridIntegration.stop_if_stiff`): ρ rad/s, the closed loop's fastest
+        eigenvalue at the configured initial state, and the steps horizon·ρ/limit; None for an implicit method or
+        a fixed step (asked for explicitly: its blow-up stops the run)."""
+        limit = STABILITY_LIMITS.get("DOP853" if requested == AUTO_METHOD else self.method)
+        if limit is None or self.fixed_step is not None:
+            return None
+        counted = self.loop.rhs_evaluations
+        rho = fastest_rate_of(self.loop.derivative, [self._x_config])
+        self.loop.rhs_evaluations = counted  # (the probe's evaluations are not the run's)
+        return {"fastest_rad_s": rho, "stability_steps": self.horizon * rho / limit, "limit": limit}
+
+    def _choose_method(self) -> None:
+        """``solver.method = "auto"`` for a stepped arm: the rule of :mod:`flexarm.compiled.method_choice` up to its
+        stiffness step (its trials integrate the whole horizon ahead, which a stepped arm does not know): DOP853
+        unless its stability alone would need more than MAX_FORCED_STEPS steps over the horizon, then Radau
+        (SciPy's, on the compiled right-hand side where the kernel runs the loop).  ``method_choice`` says which
+        and why."""
+        from ..compiled.method_choice import MethodChoice  # (as run_path: the compiled package is loaded by runs)
+
+        if self.backend == "reference" or self.backend == "compiled-rhs" and self.fallback_reason is not None:
+            choice = MethodChoice("DOP853", "not_compiled", f"the arm is on the {self.backend} path, where the rule "
+                                  "does not choose (as flexarm run)")
+        else:
+            bound = self._stiffness or {}
+            steps, rho = bound.get("stability_steps", 0.0), bound.get("fastest_rad_s", 0.0)
+            numbers = {"fastest_rad_s": rho, "stability_steps": steps}
+            if steps > MAX_FORCED_STEPS:
+                choice = MethodChoice(RADAU, "stiff", f"DOP853's stability alone needs {steps:.3g} steps over the "
+                                      f"horizon {self.horizon:g} s (ρ = {rho:.3g} rad/s), more than "
+                                      f"{MAX_FORCED_STEPS:,}", numbers)
+            else:
+                choice = MethodChoice("DOP853", "stepping", f"DOP853's stability needs {steps:.3g} steps over the "
+                                      f"horizon {self.horizon:g} s (at most {MAX_FORCED_STEPS:,}); a stepped arm makes "
+                                      "no trials (they would integrate the horizon ahead)", numbers)
+        self.method_choice = choice.record()
+        if choice.method == RADAU:
+            self.method, self._stiffness = RADAU, None
+            self.backend = "compiled-rhs"
+            self._build_loop()
+
     def config_reference(self) -> tuple:
         """The configured reference's target.
 
@@ -278,7 +333,7 @@ class SimulatedArm:
                       min_step=s.min_step_ratio * self.horizon, max_wall_time=np.inf, first_step=first)
         if self.kernel_loop:
             return stepped_compiled()(self.loop, x0, held=self.held_indices, witnesses=self._witnesses, **common)
-        return SteppedScipy(self.loop, x0, held=self.held_indices, method=s.method,
+        return SteppedScipy(self.loop, x0, held=self.held_indices, method=self.method,
                             options={"rtol": s.rtol, "atol": s.atol, "max_step": s.max_step}, **common)
 
     # ------------------------------------------------------------------ the caller's loop
@@ -386,6 +441,8 @@ class SimulatedArm:
         self._status, self._message = "running", ""
         self._warned = False
         self.run.start()
+        if self._stiffness is not None and self.run.status == "completed":
+            self._stop_if_stiff()
         self._after_advance()
         if self.kernel_loop:  # the first step resumes the kernel as the later ones do (its signs from an earlier start)
             self.run.prime(self._start_signs)
@@ -511,6 +568,20 @@ class SimulatedArm:
             bad = [name for name, v in zip(self.input_names, values) if not math.isfinite(v)]
             raise ParameterError(f"inputs {', '.join(bad)} = {values[~np.isfinite(values)].tolist()} are not finite")
         return values
+
+    def _stop_if_stiff(self) -> None:
+        """A whole run's stiffness stop at t = 0 (status "failed", reason ``stiff``, the same message), from the
+        bound this arm worked out once (:meth:`_stability_bound`)."""
+        steps, rho, limit = (self._stiffness[k] for k in ("stability_steps", "fastest_rad_s", "limit"))
+        if not (math.isfinite(steps) and steps > MAX_FORCED_STEPS):
+            return
+        method = self.method
+        text = (f"stiff at t = 0 s: the closed loop's fastest eigenvalue ρ = {rho:.3g} rad/s ({rho / (2 * np.pi):.3g} "
+                f"Hz) keeps {method}'s step below {limit:g}/ρ = {limit / rho:.3g} s, at least {steps:.3g} steps over "
+                f"the horizon {self.horizon:g} s (more than {MAX_FORCED_STEPS:,}); step it with solver.method = "
+                "'Radau' or 'auto' (implicit), or make the loop's fastest pole slower (a servo damping ratio ζ puts "
+                "one at about 2ζω)")
+        self.run._stop("stiff", 0.0, self.run.x, text, data={"fastest_rad_s": rho, "stability_steps": steps})
 
     def _after_advance(self) -> None:
         """The deflection checks of the kernel path at the step's end, then the run's status."""
