@@ -195,11 +195,8 @@ class HybridIntegration:
         steps = self.t_end * rho / bound
         if not np.isfinite(steps) or steps <= MAX_FORCED_STEPS:
             return
-        text = (f"stiff at t = 0 s: the closed loop's fastest eigenvalue ρ = {rho:.3g} rad/s ({rho / (2 * np.pi):.3g} "
-                f"Hz) keeps {method}'s step below {bound:g}/ρ = {bound / rho:.3g} s, at least {steps:.3g} steps over "
-                f"t_end = {self.t_end:g} s (more than {MAX_FORCED_STEPS:,}); integrate it with solver.method = "
-                "'Radau' (implicit; 'auto' takes it where the compiled kernel can), or make the loop's fastest pole "
-                "slower (a servo damping ratio ζ puts one at about 2ζω)")
+        text = stiff_message(method, rho, bound, steps, f"t_end = {self.t_end:g} s", "integrate it with solver.method "
+                             "= 'Radau' (implicit; 'auto' takes it where the compiled kernel can)")
         self._stop("stiff", 0.0, self.x, text, data={"fastest_rad_s": rho, "stability_steps": steps})
 
     def _start(self):
@@ -699,6 +696,16 @@ class ScipyIntegration(HybridIntegration):
             if not self._after_step(t_new, x_new, self.h_last, cut_short=t_new >= t_bound):
                 return False
         return False
+
+
+def stiff_message(method: str, rho: float, limit: float, steps: float, horizon: str, remedy: str) -> str:
+    """The stiffness stop's message: the closed loop's fastest eigenvalue ``rho`` (rad/s) keeps the explicit
+    ``method``'s step below ``limit``/ρ, ``steps`` steps over ``horizon`` (its text, e.g. "t_end = 10 s"); then
+    ``remedy`` (what to do instead) and the usual cause."""
+    return (f"stiff at t = 0 s: the closed loop's fastest eigenvalue ρ = {rho:.3g} rad/s ({rho / (2 * np.pi):.3g} "
+            f"Hz) keeps {method}'s step below {limit:g}/ρ = {limit / rho:.3g} s, at least {steps:.3g} steps over "
+            f"{horizon} (more than {MAX_FORCED_STEPS:,}); {remedy}, or make the loop's fastest pole slower (a servo "
+            "damping ratio ζ puts one at about 2ζω)")
 
 
 def fastest_rate_of(derivative, points) -> float:

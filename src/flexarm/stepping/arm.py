@@ -41,7 +41,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from ..errors import ParameterError, format_value
-from ..integration import STABILITY_LIMITS, fastest_rate_of
+from ..integration import STABILITY_LIMITS, fastest_rate_of, stiff_message
 from ..parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS
 from ..parameters.sensors import SensorSettings
 from ..runner import build_controller, build_plant, check_inputs, initial_state
@@ -575,12 +575,8 @@ class SimulatedArm:
         steps, rho, limit = (self._stiffness[k] for k in ("stability_steps", "fastest_rad_s", "limit"))
         if not (math.isfinite(steps) and steps > MAX_FORCED_STEPS):
             return
-        method = self.method
-        text = (f"stiff at t = 0 s: the closed loop's fastest eigenvalue ρ = {rho:.3g} rad/s ({rho / (2 * np.pi):.3g} "
-                f"Hz) keeps {method}'s step below {limit:g}/ρ = {limit / rho:.3g} s, at least {steps:.3g} steps over "
-                f"the horizon {self.horizon:g} s (more than {MAX_FORCED_STEPS:,}); step it with solver.method = "
-                "'Radau' or 'auto' (implicit), or make the loop's fastest pole slower (a servo damping ratio ζ puts "
-                "one at about 2ζω)")
+        text = stiff_message(self.method, rho, limit, steps, f"the horizon {self.horizon:g} s",
+                             "step it with solver.method = 'Radau' or 'auto' (implicit)")
         self.run._stop("stiff", 0.0, self.run.x, text, data={"fastest_rad_s": rho, "stability_steps": steps})
 
     def _after_advance(self) -> None:
