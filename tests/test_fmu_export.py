@@ -561,3 +561,18 @@ def test_command_writes_the_fmu(fmus):
     md = read_model_description(str(fmus["fast3"]))
     assert md.fmiVersion == "3.0" and md.coSimulation is not None and md.modelExchange is None
     assert [v.name for v in md.modelVariables if v.causality == "input"] == ["r_ref", "theta_ref", "phi_ref"]
+
+
+@pytest.mark.parametrize("kind, noted", [("cs", True), ("me", False)])
+def test_a_method_the_co_simulation_does_not_carry_is_said(tmp_path, capsys, monkeypatch, kind, noted):
+    """solver.method = "Radau" is not the co-simulation FMU's method (its embedded DOP853): the export says so on
+    stderr; a model-exchange FMU leaves the method to the importer and says nothing. (The C compile is not what
+    this checks: it is replaced by writing the binary's file.)"""
+    import flexarm.export.fmu as fmu
+
+    monkeypatch.setattr(fmu, "_compile", lambda compiler, folder, sources, target: target.write_bytes(b"") or ["cc"])
+    out = tmp_path / "arm.fmu"
+    assert main(["export", "fmu", "base", "--out", str(out), "--kind", kind, "--set", 'solver.method="Radau"']) == 0
+    err = capsys.readouterr().err
+    assert ("solver.method = 'Radau' is not exported" in err) == noted
+    assert zipfile.is_zipfile(out)

@@ -9,6 +9,7 @@ What cannot be exported is refused with the reason (exit 2).  See docs/fmu.md.
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from . import add_overrides, output_file
@@ -46,4 +47,6 @@ def execute(args) -> int:
     print(f"flexarm: wrote {info.path} (FMI {info.fmi_version}.0, {what}, {info.variables} variables"
           f"{', its ' + info.model.controller['name'] + ' controller bundled' if args.with_controller else ''}); binary {info.binary} built with "
           f"{Path(info.compiler[0]).name}")
+    for note in info.notes:
+        print(f"flexarm: note: {note}", file=sys.stderr)
     return 0

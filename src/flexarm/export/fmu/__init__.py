@@ -55,6 +55,7 @@ class FmuExport:
     binary: str
     variables: int
     model: FmuModel
+    notes: tuple = ()  # what of the configuration the FMU does not carry, one sentence each
 
 
 def find_compiler() -> list:
@@ -179,5 +180,9 @@ def export_fmu(config, out, fmi_version: int = 2, kinds=("cs", "me"), with_contr
         finally:
             if partial.exists():
                 partial.unlink()
+    notes = ()
+    if "cs" in kinds and config.solver.method != "DOP853":
+        notes = (f"solver.method = {config.solver.method!r} is not exported: the co-simulation FMU integrates with its "
+                 "embedded DOP853 (model exchange leaves the method to the importer's solver)",)
     return FmuExport(out, fmi_version, kinds, identifier, command,
-                     f"binaries/{folder_name}/{identifier}{suffix}", len(fm.variables), fm)
+                     f"binaries/{folder_name}/{identifier}{suffix}", len(fm.variables), fm, notes)
