@@ -61,3 +61,25 @@ def test_auto_takes_radau_on_a_stiff_loop_and_dop853_bit_for_bit_otherwise():
 def test_auto_off_the_kernel_is_dop853_as_in_flexarm_run():
     arm = _stepped("base", ['solver.method="auto"', 'solver.backend="reference"'], 2)
     assert (arm.method, arm.backend, arm.method_choice["rule"]) == ("DOP853", "reference", "not_compiled")
+
+
+@pytest.mark.parametrize("overrides", [['solver.backend="reference"'], ['solver.method="Radau"']])
+def test_a_vector_env_of_arms_off_the_kernel_steps_them_one_by_one_as_the_single_env(overrides):
+    """Arms that the compiled kernel does not step (the reference path, SciPy's Radau) are not batched: each steps
+    on its own, with the single environment's observations and rewards (it raised AttributeError before)."""
+    gym = pytest.importorskip("gymnasium")
+    import flexarm.envs  # noqa: F401  (registers the environments)
+
+    config = flexarm.load_scenario("base", overrides)
+    vector = gym.make_vec("flexarm/Reach-v0", num_envs=2, config=config)
+    single = gym.make("flexarm/Reach-v0", config=config)
+    vector.reset(seed=0)
+    single.reset(seed=0)
+    actions = np.array([[0.3, -0.2, 0.1], [0.0, 0.0, 0.0]])
+    for _ in range(3):
+        obs, rewards, terminated, truncated, _ = vector.step(actions)
+        one, reward, *_ = single.step(actions[0])
+    assert np.array_equal(obs[0], one) and rewards[0] == reward and not terminated.any()
+    assert vector.unwrapped.envs[0].arm.run.resumable is False
+    vector.close()
+    single.close()

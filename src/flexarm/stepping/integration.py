@@ -204,6 +204,10 @@ class Stepped:
     ``held``: indices in x of the controller states the caller holds (:mod:`flexarm.stepping.held`).
     """
 
+    #: Whether the next step resumes a compiled kernel where the last one ended (the vectorised environment batches
+    #: only such runs); a SciPy driver never does.  SteppedCompiled keeps it up to date.
+    resumable = False
+
     def _init_stepping(self, held) -> None:
         held = np.asarray(held, dtype=np.intp)
         contiguous = held.size and np.array_equal(held, np.arange(held[0], held[0] + held.size))
