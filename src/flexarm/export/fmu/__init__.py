@@ -180,7 +180,7 @@ def export_fmu(config, out, fmi_version: int = 2, kinds=("cs", "me"), with_contr
         finally:
             if partial.exists():
                 partial.unlink()
-    notes = ()
+    notes: tuple[str, ...] = ()
     if "cs" in kinds and config.solver.method != "DOP853":
         notes = (f"solver.method = {config.solver.method!r} is not exported: the co-simulation FMU integrates with its "
                  "embedded DOP853 (model exchange leaves the method to the importer's solver)",)
