@@ -26,9 +26,8 @@ scenario or TOML file, with
 
 from __future__ import annotations
 
+import functools
 import math
-from operator import itemgetter as _itemgetter
-from operator import truediv as _truediv
 
 import numpy as np
 
@@ -39,7 +38,10 @@ from ..parameters import apply_overrides
 from ..stepping import SimulatedArm
 from ..stepping.arm import _load
 from ..stepping.integration import KernelReplay
+from ..stepping.observation import NOISE_BLOCK
 from . import gymnasium
+from ._batch_observe import BatchObserver
+from ._batch_observe import observe as _observe
 from .tasks import REACH, SETTLE, TIP_SCALE, VIBRATION_SCALE, Task
 
 __all__ = ["ArmEnv", "ReachEnv", "SettleEnv", "CHANNELS", "CHANNEL_SCALES", "EFFORT_LIMITS", "ENV_TOLERANCE"]
@@ -219,7 +221,6 @@ class ArmEnv(_gym().Env):
         self._stale = False  # the arm's Python bookkeeping lags its kernel (after fast steps): see the arm property
         self._fast = None  # the fast step's (batch, bound call, values, t_end) for the arm of this episode
         self._fasts: dict = {}  # id(arm) -> its BatchAdvance of one loop
-        self._plans: dict = {}  # id(batch) -> (batch, the plan of its arm's fast step, :meth:`_fast_plan`)
         self._arm_now = self._arm(None, None)
         missing = [c for c in self.channels if c not in self.arm.channels]
         if missing:
@@ -234,9 +235,15 @@ class ArmEnv(_gym().Env):
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
         self.goal = self.nominal_goal.copy()
-        self._linear = None  # (arm, its SensorSuite.linear_outputs()), for _measure
         self._k = 0
         self._records = 0
+        # a step's observation, reward and checks from the state: one compiled call (flexarm.envs._batch_observe),
+        # the vector environment's, for this one arm; _linear: the arm of this episode has linear outputs
+        self._observer = BatchObserver(1, self, NOISE_BLOCK)
+        self._linear = False
+        self._state = np.zeros((1, 1 + 2 * self._arm_now.dof))  # (t, q, q̇) for _measure
+        self._first = np.zeros(1, dtype=np.int64)
+        self._observer.largest[0, 0] = math.inf  # (the arm keeps its own validity record: SimulatedArm._largest)
 
     # ------------------------------------------------------------------ the arm
     @property
@@ -397,7 +404,9 @@ class ArmEnv(_gym().Env):
         q_goal = np.zeros(arm.dof)
         q_goal[:3] = goal
         self.tip_goal = arm.tip.position(q_goal)
-        self._tip_goal = tuple(self.tip_goal.tolist())
+        self._linear = arm.sensors.linear_outputs() is not None
+        if self._linear:
+            self._observer.set_arm(0, arm, goal, self.tip_goal)
         if self.action_mode == "residual":
             self._held = np.concatenate([goal, np.zeros(3)])
             arm.run.hold(self._held) if arm.running else None
@@ -462,12 +471,11 @@ class ArmEnv(_gym().Env):
         arm.advance_held((self._k + 1) * self.dt, held)  # times k·dt: no drift, the same in the vector env
         self._k += 1
         run = arm.run
-        obs, e, vib = self._measure()
+        obs, e, vib = self._measure(a)
         w = self.weights
         a0, a1, a2 = a.tolist()
         effort = (a0 * a0 + a1 * a1 + a2 * a2) / 3.0
-        cost = w["tip"] * e / TIP_SCALE + w["vibration"] * vib / VIBRATION_SCALE + w["effort"] * effort
-        reward = -self.dt * cost
+        reward = -self.dt * (w["tip"] * e / TIP_SCALE + w["vibration"] * vib / VIBRATION_SCALE + w["effort"] * effort)
         terminated, info = False, {"t": run.t, "tip_error": e, "vibration": vib}
         if not arm.running:
             terminated = True
@@ -496,35 +504,21 @@ class ArmEnv(_gym().Env):
             return None
         call, values, t_end, batch, arm = fast
         values[0, :] = self._held if self.action_mode == "residual" else 0.0
-        goal = self.goal.tolist() if self.observe_goal else []
-        g0, g1, g2 = self._tip_goal
-        kept = self._plans.get(id(batch))
-        if kept is not None and kept[0] is batch:  # the arm's own part, made at its first episode
-            static = kept[1]
-            return (*static[:14], goal, *static[15:24], g0, g1, g2, static[27])
-        d = arm.dof
-        yout = batch.yout[0]
-        L = arm.sensors.linear_outputs()
         s0, s1, s2 = self._scale3
-        w0, w1, w2 = self._w3
-        channels = [int(j) for j in self._select]
-        select = _itemgetter(*channels) if len(channels) > 1 else (lambda y, js=tuple(channels): [y[j] for j in js])
-        plan = (call, memoryview(values).cast("B").cast("d"), 3 if self.action_mode == "residual" else 0,
+        ob = self._observer
+        observe = functools.partial(_observe, self._first, batch.yout, ob.lin, ob.arm, ob.k, ob.actions, ob.noise,
+                                    ob.largest, ob.obs, ob.out, ob.select, ob.chan, ob.P)
+        return (call, memoryview(values).cast("B").cast("d"), 3 if self.action_mode == "residual" else 0,
                 memoryview(t_end).cast("B").cast("d"), memoryview(batch.codes).cast("B").cast("q"), batch, arm,
-                L.dot, yout[1 : 1 + 2 * d], yout, d, arm.tip.L1, arm.config.solver.max_relative_deflection,
-                arm.sensors.noisy or arm.sensors.quantized, goal, select, tuple(float(c) for c in self._obs_scale),
-                self.dt, s0, s1, s2, w0, w1, w2, g0, g1, g2, self.max_steps)
-        self._plans = {k: v for k, v in self._plans.items() if any(f[3] is v[0] for f in self._fasts.values())}
-        self._plans[id(batch)] = (batch, plan)
-        return plan
+                observe, memoryview(ob.k).cast("B").cast("q"), memoryview(ob.actions).cast("B").cast("d"), ob.out[0],
+                ob.obs[0], ob.noisy, self.dt, s0, s1, s2)
 
     def _step_fast(self, a0: float, a1: float, a2: float, plan):
         """:meth:`step` of the action (a0, a1, a2) by the fast step (:meth:`_fast_step`, its :meth:`_fast_plan`);
         None when the kernel did not reach the step's end (the loop put back: :meth:`step` takes the step through
-        the arm).  The arithmetic of :meth:`_measure` and of the step through the arm, bit for bit
-        (tests/test_envs.py)."""
-        (call, values, off, t_end, codes, batch, arm, Ldot, x, yout, d, L1, max_rel, corrupted, goal, select, scales,
-         dt, s0, s1, s2, w0, w1, w2, g0, g1, g2, max_steps) = plan
+        the arm).  The observation, reward and checks of the step through the arm (:meth:`_measure`), bit for bit:
+        the same compiled call (tests/test_envs.py)."""
+        (call, values, off, t_end, codes, batch, arm, observe, kv, av, out, obs, noisy, dt, s0, s1, s2) = plan
         a0 = -1.0 if a0 < -1.0 else (1.0 if a0 > 1.0 else a0)  # (clipped to [-1, 1] as np.minimum(np.maximum))
         a1 = -1.0 if a1 < -1.0 else (1.0 if a1 > 1.0 else a1)
         a2 = -1.0 if a2 < -1.0 else (1.0 if a2 > 1.0 else a2)
@@ -547,19 +541,16 @@ class ArmEnv(_gym().Env):
             return None
         self._stale = True
         self._k = k
-        V, W, Vd, Wd, e1, e2, f1, f2 = Ldot(x).tolist()
-        ys = yout.tolist()  # t, then the state (Python floats: scalar arithmetic on NumPy's costs several times more)
-        t, r, th, ph = ys[0], ys[1], ys[2], ys[3]
-        rd = ys[1 + d]
-        r2, r3 = r * r, r**3  # (the arithmetic of _measure, bit for bit)
-        y = [r, th, ph, rd, ys[2 + d], ys[3 + d], e1 / r2, e2 / r2, f1 / r2 - 2 * e1 * rd / r3,
-             f2 / r2 - 2 * e2 * rd / r3]
-        ratio = math.hypot(V, W) / r
-        info = None
+        kv[0] = k
+        av[0], av[1], av[2] = a0, a1, a2
+        if noisy:
+            self._observer.refresh_noise(0, arm.sensors, arm.seed)
+        observe()
+        reward, e, vib, t, ratio, beyond, horizon = out.tolist()
         if ratio > arm._largest[0]:
             arm._largest = (ratio, t)
         terminated = False
-        if not ratio <= max_rel:  # beyond the small-deflection limit: the arm's own check (a warning, a stop)
+        if beyond:  # beyond the small-deflection limit: the arm's own check (a warning, a stop)
             info = {"t": t}
             self._sync()
             arm._after_advance()
@@ -567,56 +558,36 @@ class ArmEnv(_gym().Env):
                 terminated = True
                 info["reason"], info["status"] = arm.message, arm.status
             self._records = len(arm.records)
-        if corrupted:
-            y = arm.sensors.corrupt(np.array(y + [math.nan, math.nan] if arm.sensors.accelerometer is not None
-                                             else y), arm.seed, k).tolist()
-        obs = [*map(_truediv, select(y), scales), *goal]
-        if not math.isfinite(sum(obs)):
-            obs = np.nan_to_num(np.array(obs), nan=0.0, posinf=1e6, neginf=-1e6).tolist()
-        ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph)
-        xr = L1 + r
-        e = math.sqrt((xr * (ct * cp) + V * (-st * cp) + W * sp - g0) ** 2 + (xr * st + V * ct - g1) ** 2
-                      + (xr * (-ct * sp) + V * (st * sp) + W * cp - g2) ** 2)
-        if not math.isfinite(e):
-            e = 1e3
-        vib = math.hypot(Vd, Wd)
-        reward = -dt * (w0 * e / TIP_SCALE + w1 * vib / VIBRATION_SCALE + w2 * ((a0 * a0 + a1 * a1 + a2 * a2) / 3.0))
-        if not math.isfinite(reward):
-            reward = -dt * 1e3
-        if info is None:
-            info = {"t": t, "tip_error": e, "vibration": vib}
-        else:
             info["tip_error"] = e
             info["vibration"] = vib
-        return np.array(obs, dtype=np.float32), reward, terminated, k >= max_steps and not terminated, info
+        else:
+            info = {"t": t, "tip_error": e, "vibration": vib}
+        return obs.copy(), reward, terminated, bool(horizon) and not terminated, info
 
-    def _measure(self):
-        """(observation, tip error m, deflection speed m/s) now: with the arm's outputs linear in the state
-        (:meth:`SensorSuite.linear_outputs`) from one product and scalar arithmetic (the formulas of
-        ``SensorSuite.ideal`` and ``TipKinematics.position``, equal to rounding), else from the sensors'."""
+    def _measure(self, a):
+        """(observation, tip error m, deflection speed m/s) now, after the action ``a`` (clipped): with the arm's
+        outputs linear in the state (:meth:`SensorSuite.linear_outputs`) by the compiled call of the fast step
+        (:mod:`flexarm.envs._batch_observe`: the formulas of ``SensorSuite.ideal`` and ``TipKinematics.position``,
+        equal to rounding), else from the sensors'."""
         arm = self.arm
-        if self._linear is None or self._linear[0] is not arm:
-            self._linear = (arm, arm.sensors.linear_outputs())
-        L = self._linear[1]
         d = arm.dof
-        x = arm.run.x
-        if L is None or self._needs_qdd or not arm.running:  # (the state a run stopped at may not evaluate)
+        run = arm.run
+        x = run.x
+        if not self._linear or self._needs_qdd or not arm.running:  # (the state a run stopped at may not evaluate)
             Vd, Wd = arm.tip.deflection(x[d : 2 * d])  # the deflections are linear in q: their rates, from q̇
             return self._observation(), self._tip_error(), math.hypot(Vd, Wd)
-        V, W, Vd, Wd, s1, s2, d1, d2 = L.dot(x[: 2 * d]).tolist()  # (as _step_fast)
-        r, th, ph = x[:3].tolist()
-        rd, thd, phd = x[d : d + 3].tolist()
-        r2, r3 = r * r, r**3
-        y = [r, th, ph, rd, thd, phd, s1 / r2, s2 / r2, d1 / r2 - 2 * s1 * rd / r3, d2 / r2 - 2 * s2 * rd / r3]
-        if arm.sensors.accelerometer is not None:
-            y += [math.nan, math.nan]
-        y = self._observed(np.array(y))
-        ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph)
-        xr = arm.tip.L1 + r
-        g = self._tip_goal
-        e = math.sqrt((xr * (ct * cp) + V * (-st * cp) + W * sp - g[0]) ** 2 + (xr * st + V * ct - g[1]) ** 2
-                      + (xr * (-ct * sp) + V * (st * sp) + W * cp - g[2]) ** 2)
-        return y, (e if math.isfinite(e) else 1e3), math.hypot(Vd, Wd)
+        ob = self._observer
+        state = self._state
+        state[0, 0] = run.t
+        state[0, 1:] = x[: 2 * d]
+        ob.k[0] = arm.steps
+        ob.actions[0] = a
+        if ob.noisy:
+            ob.refresh_noise(0, arm.sensors, arm.seed)
+        _observe(self._first, state, ob.lin, ob.arm, ob.k, ob.actions, ob.noise, ob.largest, ob.obs, ob.out,
+                 ob.select, ob.chan, ob.P)
+        out = ob.out[0]
+        return ob.obs[0].copy(), float(out[1]), float(out[2])
 
     def _tip_error(self) -> float:
         x = self.arm.run.x

@@ -24,8 +24,11 @@ from ..compiled._layout import ADV_FINISHED
 from ..compiled.lanes import LaneAdvance
 from ..compiled.lanes import lane_structure as lane_structure_of
 from ..errors import ParameterError, format_value
+from ..stepping.observation import NOISE_BLOCK
+from ._batch_observe import OUT_BEYOND, OUT_HORIZON, OUT_REWARD, OUT_T, OUT_TIP_ERROR, OUT_VIBRATION, BatchObserver
+from ._batch_observe import observe as _observe
 from .arm_env import ArmEnv, _gym, checked_actions
-from .tasks import REACH, SETTLE, TIP_SCALE, VIBRATION_SCALE
+from .tasks import REACH, SETTLE
 
 __all__ = ["ArmVectorEnv", "ReachVectorEnv", "SettleVectorEnv"]
 
@@ -93,30 +96,22 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
                 self._lane_structure = structure
                 self._lanes = LaneAdvance(self._batch, Path(eom_file).read_text(encoding="utf-8"), structure,
                                           threads=threads)
-        # what the observations and rewards read, the same for every arm of the configuration
-        sensors = arm.sensors
-        self._gauges = sensors.gauges
-        self._select = first._select
-        self._obs_scale = first._obs_scale
-        self._rows = arm.tip.rows
-        self._L1 = arm.tip.L1
         self._scale = first.scale
-        self._weights = first.weights
-        self._max_rel = arm.config.solver.max_relative_deflection
-        self._vectorised = (self._batch is not None and self._rows is not None and self._gauges is not None
+        # the batched arms' observations, rewards and checks in one compiled call (flexarm.envs._batch_observe, the
+        # single environment's arithmetic): where the arms' outputs are linear in the state
+        self._vectorised = (self._batch is not None and arm.sensors.linear_outputs() is not None
                             and not first._needs_qdd)
+        self._observer = BatchObserver(self.num_envs, first, NOISE_BLOCK)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._runnable = np.zeros(self.num_envs, dtype=bool)  # (_refresh)
-        self._k = np.zeros(self.num_envs, dtype=np.int64)
+        self._k = self._observer.k  # each arm's steps taken (the observer reads them)
         self._values = np.zeros((self.num_envs, arm.n_inputs))
-        self._obs = np.zeros((self.num_envs,) + first.observation_space.shape, dtype=np.float32)
+        self._obs = self._observer.obs  # every arm's last observation (the observer writes the batched arms')
         self._stale = np.zeros(self.num_envs, dtype=bool)  # the arm's Python bookkeeping lags its kernel
-        self._goals = np.zeros((self.num_envs, 3))  # each arm's joint goal and tip goal (m), set at its reset
         # each arm's validity record (its largest |tip deflection| / r and when, SimulatedArm._largest) kept here
         # across batched steps, written to the arm when its bookkeeping is brought up to date (_sync)
-        self._largest = np.zeros(self.num_envs)
-        self._largest_at = np.zeros(self.num_envs)
-        self._tip_goals = np.zeros((self.num_envs, 3))
+        self._largest = self._observer.largest[:, 0]
+        self._largest_at = self._observer.largest[:, 1]
 
     # ------------------------------------------------------------------ per arm
     def _sync(self, i: int) -> None:
@@ -153,7 +148,8 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             self._lane_loops[i] = env.arm.loop
         if self.residual:
             self._values[i, :3] = env.goal
-        self._goals[i], self._tip_goals[i] = env.goal, env.tip_goal
+        if self._vectorised:
+            self._observer.set_arm(i, env.arm, env.goal, env.tip_goal)
 
     def _reset_one(self, i: int, seed=None, options=None):
         obs, info = self.envs[i].reset(seed=seed, options=options)
@@ -266,16 +262,16 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         terminated = np.zeros(n, dtype=bool)
         truncated = np.zeros(n, dtype=bool)
         infos: dict = {}
-        resetting = self._autoreset.copy()
-        for i in np.flatnonzero(resetting):
-            obs, info = self._reset_one(int(i))
-            self._obs[i] = obs
+        resetting = self._autoreset
         stepping = ~resetting
+        if resetting.any():
+            for i in np.flatnonzero(resetting).tolist():
+                self._obs[i] = self._reset_one(i)[0]
         if not self._vectorised:
-            for i in np.flatnonzero(stepping):
+            for i in np.flatnonzero(stepping).tolist():
                 obs, r, term, trunc, info = self.envs[i].step(a[i])
                 self._obs[i], rewards[i], terminated[i], truncated[i] = obs, r, term, trunc
-                infos = self._add_info(infos, info, int(i))
+                infos = self._add_info(infos, info, i)
             self._autoreset = terminated | truncated
             return self._obs.copy(), rewards, terminated, truncated, infos
         # the batched arms: running, resumable (their last step reached its end); the others step on their own
@@ -284,35 +280,37 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         if self.residual:  # the goals (held references) were written at each arm's reset
             values[:, 3:] = a * self._scale
         else:
-            values[:] = a * self._scale
+            np.multiply(a, self._scale, out=values)
         t_ends = (self._k + 1) * self.dt
-        for i in np.flatnonzero(stepping & ~fast):
-            self._sync(int(i))
-        slow = list(np.flatnonzero(stepping & ~fast))
+        slow_mask = stepping & ~fast
+        slow = np.flatnonzero(slow_mask).tolist() if slow_mask.any() else []
+        for i in slow:
+            self._sync(i)
+        done = None
         if fast.any():
             batch = self._batch
             rest = fast
             if self._lanes is not None:  # blocks of arms in SIMD lanes first; the kernel takes what they decline
-                lane_codes = self._lanes(fast & self._lane_ok, values, t_ends)
-                by_lanes = lane_codes == _FINISHED
+                by_lanes = self._lanes(fast & self._lane_ok, values, t_ends) == _FINISHED
                 rest = fast & ~by_lanes
+                done = by_lanes
             if rest.any():
                 batch.set_active(rest)
-                codes = batch(values, t_ends)
-                done = rest & (codes == _FINISHED)
-            else:
+                finished = rest & (batch(values, t_ends) == _FINISHED)
+                done = finished if done is None else done | finished
+            if done is None:
                 done = np.zeros(n, dtype=bool)
-            if self._lanes is not None:
-                done |= by_lanes
-            for i in np.flatnonzero(fast & ~done):  # an event, a stop or a failure: put back, step on its own
-                batch.put_back(int(i))
-                self._sync(int(i))  # (its bookkeeping was at the start already: nothing lags)
-                self.envs[int(i)]._arm_now.run.resumable = False  # the full driver at once, not resumed again
-                slow.append(int(i))
+            failed = fast & ~done
+            if failed.any():
+                for i in np.flatnonzero(failed).tolist():  # an event, a stop or a failure: put back, step on its own
+                    batch.put_back(i)
+                    self._sync(i)  # (its bookkeeping was at the start already: nothing lags)
+                    self.envs[i]._arm_now.run.resumable = False  # the full driver at once, not resumed again
+                    slow.append(i)
             self._stale |= done
-            self._k[done] += 1
-        else:
-            done = np.zeros(n, dtype=bool)
+            self._k += done
+        if done is not None and done.any():
+            infos = self._finish_batched(done, a, rewards, terminated, truncated)
         for i in slow:
             env = self.envs[i]
             obs, r, term, trunc, info = env.step(a[i])
@@ -320,84 +318,42 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             self._reload(i)
             self._refresh(i)
             self._obs[i], rewards[i], terminated[i], truncated[i] = obs, r, term, trunc
-            infos = self._add_info(infos, info, int(i))
-        if done.any():
-            self._finish_batched(done, a, rewards, terminated, truncated)
+            infos = self._add_info(infos, info, i)
         self._autoreset = terminated | truncated
         return self._obs.copy(), rewards, terminated, truncated, infos
 
-    def _finish_batched(self, done, a, rewards, terminated, truncated) -> None:
-        """Observations, deflection checks, rewards and truncation of the arms the batch stepped (vectorised)."""
+    def _finish_batched(self, done, a, rewards, terminated, truncated) -> dict:
+        """Observations, deflection checks, rewards and truncation of the arms the batch stepped, in one compiled
+        call (:func:`flexarm.envs._batch_observe.observe`: the single environment's arithmetic); their infos."""
         idx = np.flatnonzero(done)
-        Y = self._batch.yout[idx, 1:]
-        d = self.dof
-        Q, QD = Y[:, :d], Y[:, d : 2 * d]
-        VW = Q @ self._rows.T
-        VWd = QD @ self._rows.T
-        r = Q[:, 0]
-        ratio = np.hypot(VW[:, 0], VW[:, 1]) / r
-        beyond = ~(ratio <= self._max_rel)
-        # the validity record's largest |tip|/r and when (SimulatedArm._deflection's, for observe())
-        grown = ratio > self._largest[idx]
-        if grown.any():
-            arms = idx[grown]
-            self._largest[arms] = ratio[grown]
-            self._largest_at[arms] = self._batch.yout[arms, 0]
-        for j in np.flatnonzero(beyond):  # past the small-deflection limit: the arm's own check (warning, stop)
-            i = int(idx[j])
-            self._sync(i)
-            self.envs[i].arm._after_advance()
-            self._reload(i)
-            self._refresh(i)
-        # observations
-        g = self._gauges
-        n, (o1, o2) = g.n, g.first
-        gain = g.gain
-        s1, s2 = Q[:, o1 : o1 + n] @ gain, Q[:, o2 : o2 + n] @ gain
-        d1, d2 = QD[:, o1 : o1 + n] @ gain, QD[:, o2 : o2 + n] @ gain
-        rd = QD[:, 0]
-        r2, r3 = r * r, r**3
-        ideal = np.column_stack([Q[:, :3], QD[:, :3], s1 / r2, s2 / r2, d1 / r2 - 2 * s1 * rd / r3,
-                                 d2 / r2 - 2 * s2 * rd / r3])
-        sensors = self.envs[0].arm.sensors
-        if sensors.noisy or sensors.quantized:  # SensorSuite.corrupt, row by row (each arm's noise its own)
-            y = np.full((len(idx), len(sensors.channels)), np.nan)
-            y[:, :10] = ideal
-            if sensors.noisy:
-                arms = [self.envs[int(i)].arm for i in idx]
-                y = y + sensors.noise_std * np.array([arm.sensors.noise(arm.seed, int(k))
-                                                      for arm, k in zip(arms, self._k[idx])])
-            if sensors.quantized:
-                res = sensors.resolution
-                y = np.where(res > 0, np.round(y / np.where(res > 0, res, 1.0)) * res, y)
-            ideal = y[:, :10]
-        obs = ideal[:, self._select] / self._obs_scale
-        if self.envs[0].observe_goal:
-            obs = np.column_stack([obs, self._goals[idx]])
-        if not math.isfinite(float(obs.sum())):  # (a sum is finite only if every term is, or it overflowed)
-            obs = np.nan_to_num(obs, nan=0.0, posinf=1e6, neginf=-1e6)
-        self._obs[idx] = obs
-        # rewards: the tip (the formulas of TipKinematics.position), its deflection speed, the effort
-        th, ph = Q[:, 1], Q[:, 2]
-        ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ph), np.sin(ph)
-        x = self._L1 + r
-        V, W = VW[:, 0], VW[:, 1]
-        P = np.column_stack([x * (ct * cp) + V * (-st * cp) + W * sp, x * st + V * ct,
-                             x * (-ct * sp) + V * (st * sp) + W * cp])
-        e = np.sqrt(np.sum((P - self._tip_goals[idx]) ** 2, axis=1))
-        e = np.where(np.isfinite(e), e, 1e3)
-        vib = np.hypot(VWd[:, 0], VWd[:, 1])
-        aa = a[idx]
-        effort = np.sum(aa * aa, axis=1) / 3.0
-        w = self._weights
-        cost = w["tip"] * e / TIP_SCALE + w["vibration"] * vib / VIBRATION_SCALE + w["effort"] * effort
-        rew = -self.dt * cost
-        rewards[idx] = np.where(np.isfinite(rew), rew, -self.dt * 1e3)
-        for j in np.flatnonzero(beyond):
-            i = int(idx[j])
-            if not self.envs[i].arm.running:
-                terminated[i] = True
-        truncated[idx] = (self._k[idx] >= self.envs[0].max_steps) & ~terminated[idx]
+        ob = self._observer
+        if ob.noisy:  # the arms whose step count entered a new block of noise rows: its block, from the arm
+            for i in idx[ob.noise_at[idx] != ob.k[idx] // NOISE_BLOCK].tolist():
+                arm = self.envs[i]._arm_now
+                ob.refresh_noise(i, arm.sensors, arm.seed)
+        out = ob.out
+        _observe(idx, self._batch.yout, ob.lin, ob.arm, ob.k, a, ob.noise, ob.largest, ob.obs, out, ob.select,
+                 ob.chan, ob.P)
+        rewards[done] = out[done, OUT_REWARD]
+        infos = {"t": np.where(done, out[:, OUT_T], 0.0), "_t": done.copy(),
+                 "tip_error": np.where(done, out[:, OUT_TIP_ERROR], 0.0), "_tip_error": done.copy(),
+                 "vibration": np.where(done, out[:, OUT_VIBRATION], 0.0), "_vibration": done.copy()}
+        horizon = done & (out[:, OUT_HORIZON] != 0.0)
+        beyond = done & (out[:, OUT_BEYOND] != 0.0)
+        if beyond.any():  # past the small-deflection limit: the arm's own check (warning, stop), as ArmEnv's
+            for i in np.flatnonzero(beyond).tolist():
+                self._sync(i)
+                arm = self.envs[i].arm
+                arm._after_advance()
+                self._reload(i)
+                self._refresh(i)
+                if not arm.running:
+                    terminated[i] = True
+                    infos = self._add_info(infos, {"reason": arm.message, "status": arm.status}, i)
+                self.envs[i]._records = len(arm.records)
+            horizon &= ~terminated
+        truncated |= horizon
+        return infos
 
     def call(self, name, *args, **kwargs):
         """Call a method (or read an attribute) of every arm's environment.

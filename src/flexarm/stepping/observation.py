@@ -276,12 +276,16 @@ class SensorSuite:
         as much as a step of the arm, a row of a kept block nothing.
         """
         block, row = divmod(int(k), NOISE_BLOCK)
-        key = (int(seed), block)
+        return self.noise_block(seed, block)[row]
+
+    def noise_block(self, seed: int, block: int) -> np.ndarray:
+        """Rows block · NOISE_BLOCK … of :meth:`noise` ((NOISE_BLOCK, channels), the last block kept: read only)."""
+        key = (int(seed), int(block))
         if self._noise_key != key:
             self._noise_key = key
-            rng = np.random.default_rng([key[0], NOISE_STREAM, block])
+            rng = np.random.default_rng([key[0], NOISE_STREAM, key[1]])
             self._noise_block = rng.standard_normal((NOISE_BLOCK, len(self.channels)))
-        return self._noise_block[row]
+        return self._noise_block
 
     def measure(self, t, q, qd, qdd, seed: int, k: int, tip=None) -> np.ndarray:
         """The channels as read at observation k: ideal + noise, then quantized to the resolution (``tip``: see

@@ -1,0 +1,169 @@
+"""The end of an environment's step in one compiled call: observations, tip error, deflection checks, rewards
+and truncation of a set of arms from their states (issue 25).
+
+:class:`BatchObserver` holds the per-arm inputs (goals, the outputs' matrix, the step counts, the actions, the
+sensors' noise) and the outputs, and :func:`observe` fills the outputs of the arms it is given in one loop.  The
+vector environment (:class:`flexarm.envs.vector.ArmVectorEnv`) calls it for every arm its batch stepped, the
+single environment (:class:`flexarm.envs.arm_env.ArmEnv`) for its one arm, at every step whose state is
+linear-output (its fast step and its step through the arm): one compiled arithmetic for both, so that arm i of
+the vector environment observes and is rewarded bit for bit as a single environment given its actions
+(tests/test_envs.py).
+
+The formulas are those of :meth:`flexarm.stepping.observation.SensorSuite.ideal` (the channels from the outputs
+L @ [q, q̇] of :meth:`~flexarm.stepping.observation.SensorSuite.linear_outputs`), of ``SensorSuite.corrupt`` (the
+observation k's noise row, then the resolution) and of :mod:`flexarm.envs.tasks` (the reward), in float64, the
+observation rounded to float32 last.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from .tasks import TIP_SCALE, VIBRATION_SCALE
+
+__all__ = ["BatchObserver", "observe"]
+
+#: Columns of :attr:`BatchObserver.out`: reward, tip error (m), deflection speed (m/s), time (s), |tip|/r,
+#: beyond the small-deflection limit (1.0/0.0), horizon reached (1.0/0.0).
+OUT_REWARD, OUT_TIP_ERROR, OUT_VIBRATION, OUT_T, OUT_RATIO, OUT_BEYOND, OUT_HORIZON = range(7)
+#: Columns of :attr:`BatchObserver.arm`: the joint goal (r m, θ rad, φ rad), the tip goal (m), L1 (m).
+_GOAL, _TIP_GOAL, _L1 = 0, 3, 6
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def observe(arms, yout, lin, arm, k, actions, noise, largest, obs, out, select, chan, P):  # pragma: no cover
+    """Fill ``obs[i]`` and ``out[i]`` of each arm i of ``arms`` from its time and state ``yout[i]`` ((t, q, q̇, ...)).
+
+    ``lin[i]`` is arm i's 8 × 2·dof outputs matrix; ``arm[i]`` its goals and L1 (:data:`_GOAL`...); ``k[i]`` its
+    steps taken (the observation's index); ``actions[i]`` its clipped action; ``noise[i, k % rows]`` its noise row
+    (standard normal, every channel); ``largest[i]`` its (largest |tip|/r, when), raised here; ``select`` the
+    observed channels; ``chan`` rows: their scales, noise standard deviations and resolutions; ``P``: dof, dt,
+    the three reward weights, TIP_SCALE, VIBRATION_SCALE, max_relative_deflection, max_steps, observe_goal,
+    noisy, quantized."""
+    d = int(P[0])
+    dt, w0, w1, w2, tip_scale, vib_scale, max_rel, max_steps = P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8]
+    observe_goal, noisy, quantized = P[9] != 0.0, P[10] != 0.0, P[11] != 0.0
+    m = select.shape[0]
+    rows = noise.shape[1]
+    v = np.empty(8)
+    y = np.empty(10)
+    for j in range(arms.shape[0]):
+        i = arms[j]
+        for a in range(8):  # L @ [q, q̇] (the products in order, from 0.0)
+            s = 0.0
+            for c in range(2 * d):
+                s += lin[i, a, c] * yout[i, 1 + c]
+            v[a] = s
+        V, W, Vd, Wd, e1, e2, f1, f2 = v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]
+        t = yout[i, 0]
+        r, th, ph, rd = yout[i, 1], yout[i, 2], yout[i, 3], yout[i, 1 + d]
+        r2, r3 = r * r, math.pow(r, 3.0)
+        y[0], y[1], y[2], y[3], y[4], y[5] = r, th, ph, rd, yout[i, 2 + d], yout[i, 3 + d]
+        y[6], y[7] = e1 / r2, e2 / r2
+        y[8], y[9] = f1 / r2 - 2.0 * e1 * rd / r3, f2 / r2 - 2.0 * e2 * rd / r3
+        ratio = math.hypot(V, W) / r
+        if ratio > largest[i, 0]:
+            largest[i, 0], largest[i, 1] = ratio, t
+        row = k[i] % rows
+        for c in range(m):
+            ch = select[c]
+            x = y[ch]
+            if noisy:
+                x = x + chan[1, c] * noise[i, row, ch]
+            if quantized and chan[2, c] > 0.0:
+                x = np.rint(x / chan[2, c]) * chan[2, c]
+            x = x / chan[0, c]
+            if not math.isfinite(x):  # (numpy.nan_to_num's: a stopped run's state may not evaluate)
+                x = 0.0 if math.isnan(x) else (1e6 if x > 0 else -1e6)
+            obs[i, c] = x
+        if observe_goal:
+            for g in range(3):
+                obs[i, m + g] = arm[i, _GOAL + g]
+        ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph)
+        xr = arm[i, _L1] + r
+        dx = xr * (ct * cp) + V * (-st * cp) + W * sp - arm[i, _TIP_GOAL]
+        dy = xr * st + V * ct - arm[i, _TIP_GOAL + 1]
+        dz = xr * (-ct * sp) + V * (st * sp) + W * cp - arm[i, _TIP_GOAL + 2]
+        e = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if not math.isfinite(e):
+            e = 1e3
+        vib = math.hypot(Vd, Wd)
+        a0, a1, a2 = actions[i, 0], actions[i, 1], actions[i, 2]
+        reward = -dt * (w0 * e / tip_scale + w1 * vib / vib_scale + w2 * ((a0 * a0 + a1 * a1 + a2 * a2) / 3.0))
+        if not math.isfinite(reward):
+            reward = -dt * 1e3
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4] = reward, e, vib, t, ratio
+        out[i, 5] = 0.0 if ratio <= max_rel else 1.0
+        out[i, 6] = 1.0 if k[i] >= max_steps else 0.0
+
+
+class BatchObserver:
+    """The inputs and outputs of :func:`observe` for ``n`` arms of one environment configuration.
+
+    Parameters
+    ----------
+    n : int
+        Arms.
+    env : flexarm.envs.arm_env.ArmEnv
+        The environment whose channels, scales, reward weights and horizon every arm shares.
+    noise_block : int
+        Rows of a block of the sensors' noise (:data:`flexarm.stepping.observation.NOISE_BLOCK`).
+
+    Attributes
+    ----------
+    obs : ndarray (n, m) of float32
+        Each arm's last observation.
+    out : ndarray (n, 7)
+        Each arm's reward, tip error (m), deflection speed (m/s), t (s), |tip|/r, beyond-limit and horizon flags.
+    k : ndarray (n,) of int64
+        Each arm's steps taken (set by the caller before a call).
+    actions : ndarray (n, 3)
+        Each arm's clipped action (set by the caller before a call).
+    largest : ndarray (n, 2)
+        Each arm's largest |tip|/r and its time (s), raised by a call.
+    """
+
+    def __init__(self, n: int, env, noise_block: int):
+        arm = env._arm_now
+        sensors = arm.sensors
+        d = arm.dof
+        self.n, self.dof = int(n), int(d)
+        m = len(env._select)
+        self.select = np.ascontiguousarray(env._select, dtype=np.int64)
+        self.chan = np.vstack([np.asarray(env._obs_scale, dtype=float), sensors.noise_std[self.select],
+                               sensors.resolution[self.select]])
+        self.noisy, self.quantized = bool(sensors.noisy), bool(sensors.quantized)
+        w = env.weights
+        self.P = np.array([d, env.dt, w["tip"], w["vibration"], w["effort"], TIP_SCALE, VIBRATION_SCALE,
+                           arm.config.solver.max_relative_deflection, env.max_steps, env.observe_goal, self.noisy,
+                           self.quantized], dtype=float)
+        self.lin = np.zeros((self.n, 8, 2 * d))
+        self.arm = np.zeros((self.n, 7))
+        self.k = np.zeros(self.n, dtype=np.int64)
+        self.actions = np.zeros((self.n, 3))
+        self.largest = np.zeros((self.n, 2))
+        self.obs = np.zeros((self.n, m + (3 if env.observe_goal else 0)), dtype=np.float32)
+        self.out = np.zeros((self.n, 7))
+        nch = len(sensors.channels)
+        # each arm's current block of noise rows and its index (-1: none yet); only a noisy arm's are read
+        self.noise = np.zeros((self.n, int(noise_block) if self.noisy else 1, nch))
+        self.noise_at = np.full(self.n, -1, dtype=np.int64)
+        self._noise_block = int(noise_block)
+
+    def set_arm(self, i: int, arm, goal, tip_goal) -> None:
+        """Arm i is ``arm`` (a SimulatedArm with linear outputs), its goals ``goal`` (joint) and ``tip_goal`` (m)."""
+        self.lin[i] = arm.sensors.linear_outputs()
+        self.arm[i, _GOAL : _GOAL + 3] = goal
+        self.arm[i, _TIP_GOAL : _TIP_GOAL + 3] = tip_goal
+        self.arm[i, _L1] = arm.tip.L1
+        self.noise_at[i] = -1
+
+    def refresh_noise(self, i: int, sensors, seed: int) -> None:
+        """Arm i's noise block for its step count ``k[i]`` (from its sensors' seeded generator)."""
+        block = int(self.k[i]) // self._noise_block
+        if self.noise_at[i] != block:
+            self.noise[i] = sensors.noise_block(seed, block)
+            self.noise_at[i] = block
