@@ -24,7 +24,7 @@ import numpy as np
 
 from .tasks import TIP_SCALE, VIBRATION_SCALE
 
-__all__ = ["BatchObserver", "observe"]
+__all__ = ["BatchObserver", "observe", "prepare"]
 
 #: Columns of :attr:`BatchObserver.out`: reward, tip error (m), deflection speed (m/s), time (s), |tip|/r,
 #: beyond the small-deflection limit (1.0/0.0), horizon reached (1.0/0.0).
@@ -34,8 +34,11 @@ _GOAL, _TIP_GOAL, _L1 = 0, 3, 6
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def observe(arms, yout, lin, arm, k, actions, noise, largest, obs, out, select, chan, P):  # pragma: no cover
-    """Fill ``obs[i]`` and ``out[i]`` of each arm i of ``arms`` from its time and state ``yout[i]`` ((t, q, q̇, ...)).
+def observe(arms, yout, lin, arm, k, actions, noise, largest, obs, out, select, chan, P, rewards, info,
+            truncated):  # pragma: no cover
+    """Fill ``obs[i]`` and ``out[i]`` of each arm i of ``arms`` from its time and state ``yout[i]`` ((t, q, q̇, ...)),
+    and ``rewards[i]``, ``info[:, i]`` (t, tip error, deflection speed) and ``truncated[i]`` (the horizon reached);
+    returns how many of them are beyond the small-deflection limit.
 
     ``lin[i]`` is arm i's 8 × 2·dof outputs matrix; ``arm[i]`` its goals and L1 (:data:`_GOAL`...); ``k[i]`` its
     steps taken (the observation's index); ``actions[i]`` its clipped action; ``noise[i, k % rows]`` its noise row
@@ -48,16 +51,23 @@ def observe(arms, yout, lin, arm, k, actions, noise, largest, obs, out, select, 
     observe_goal, noisy, quantized = P[9] != 0.0, P[10] != 0.0, P[11] != 0.0
     m = select.shape[0]
     rows = noise.shape[1]
-    v = np.empty(8)
     y = np.empty(10)
+    beyond = 0
     for j in range(arms.shape[0]):
         i = arms[j]
-        for a in range(8):  # L @ [q, q̇] (the products in order, from 0.0)
-            s = 0.0
-            for c in range(2 * d):
-                s += lin[i, a, c] * yout[i, 1 + c]
-            v[a] = s
-        V, W, Vd, Wd, e1, e2, f1, f2 = v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]
+        # L @ [q, q̇], each row's products added in order from 0.0 (the rows' sums side by side: eight
+        # independent chains of additions instead of one after another)
+        V = W = Vd = Wd = e1 = e2 = f1 = f2 = 0.0
+        for c in range(2 * d):
+            x = yout[i, 1 + c]
+            V += lin[i, 0, c] * x
+            W += lin[i, 1, c] * x
+            Vd += lin[i, 2, c] * x
+            Wd += lin[i, 3, c] * x
+            e1 += lin[i, 4, c] * x
+            e2 += lin[i, 5, c] * x
+            f1 += lin[i, 6, c] * x
+            f2 += lin[i, 7, c] * x
         t = yout[i, 0]
         r, th, ph, rd = yout[i, 1], yout[i, 2], yout[i, 3], yout[i, 1 + d]
         r2, r3 = r * r, math.pow(r, 3.0)
@@ -96,8 +106,36 @@ def observe(arms, yout, lin, arm, k, actions, noise, largest, obs, out, select, 
         if not math.isfinite(reward):
             reward = -dt * 1e3
         out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4] = reward, e, vib, t, ratio
-        out[i, 5] = 0.0 if ratio <= max_rel else 1.0
+        if ratio <= max_rel:
+            out[i, 5] = 0.0
+        else:
+            out[i, 5] = 1.0
+            beyond += 1
         out[i, 6] = 1.0 if k[i] >= max_steps else 0.0
+        rewards[i] = reward
+        info[0, i], info[1, i], info[2, i] = t, e, vib
+        truncated[i] = k[i] >= max_steps
+    return beyond
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def prepare(actions, a, scale, values, off, k, dt, t_ends):  # pragma: no cover
+    """The start of a vector step: ``a`` = ``actions`` (n, 3) clipped to [-1, 1] in float64, the held inputs
+    ``values[:, off:off + 3]`` = a · scale, ``t_ends`` = (k + 1) · dt (s); False (nothing written) when an action
+    is not finite (the caller's check names it)."""
+    n = actions.shape[0]
+    for i in range(n):
+        for c in range(3):
+            if not math.isfinite(actions[i, c]):
+                return False
+    for i in range(n):
+        for c in range(3):
+            x = np.float64(actions[i, c])
+            x = -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)  # (np.minimum(np.maximum(x, -1), 1) of a finite x)
+            a[i, c] = x
+            values[i, off + c] = x * scale[c]
+        t_ends[i] = (k[i] + 1) * dt
+    return True
 
 
 class BatchObserver:
@@ -147,6 +185,7 @@ class BatchObserver:
         self.largest = np.zeros((self.n, 2))
         self.obs = np.zeros((self.n, m + (3 if env.observe_goal else 0)), dtype=np.float32)
         self.out = np.zeros((self.n, 7))
+        self.rewards, self.info, self.truncated = np.zeros(self.n), np.zeros((3, self.n)), np.zeros(self.n, dtype=bool)
         nch = len(sensors.channels)
         # each arm's current block of noise rows and its index (-1: none yet); only a noisy arm's are read
         self.noise = np.zeros((self.n, int(noise_block) if self.noisy else 1, nch))

@@ -507,7 +507,8 @@ class ArmEnv(_gym().Env):
         s0, s1, s2 = self._scale3
         ob = self._observer
         observe = functools.partial(_observe, self._first, batch.yout, ob.lin, ob.arm, ob.k, ob.actions, ob.noise,
-                                    ob.largest, ob.obs, ob.out, ob.select, ob.chan, ob.P)
+                                    ob.largest, ob.obs, ob.out, ob.select, ob.chan, ob.P, ob.rewards, ob.info,
+                                    ob.truncated)
         return (call, memoryview(values).cast("B").cast("d"), 3 if self.action_mode == "residual" else 0,
                 memoryview(t_end).cast("B").cast("d"), memoryview(batch.codes).cast("B").cast("q"), batch, arm,
                 observe, memoryview(ob.k).cast("B").cast("q"), memoryview(ob.actions).cast("B").cast("d"), ob.out[0],
@@ -585,7 +586,7 @@ class ArmEnv(_gym().Env):
         if ob.noisy:
             ob.refresh_noise(0, arm.sensors, arm.seed)
         _observe(self._first, state, ob.lin, ob.arm, ob.k, ob.actions, ob.noise, ob.largest, ob.obs, ob.out,
-                 ob.select, ob.chan, ob.P)
+                 ob.select, ob.chan, ob.P, ob.rewards, ob.info, ob.truncated)
         out = ob.out[0]
         return ob.obs[0].copy(), float(out[1]), float(out[2])
 

@@ -15,7 +15,6 @@ first observation with reward 0).  ``reset(options={"reset_mask": mask, ...})`` 
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -25,8 +24,9 @@ from ..compiled.lanes import LaneAdvance
 from ..compiled.lanes import lane_structure as lane_structure_of
 from ..errors import ParameterError, format_value
 from ..stepping.observation import NOISE_BLOCK
-from ._batch_observe import OUT_BEYOND, OUT_HORIZON, OUT_REWARD, OUT_T, OUT_TIP_ERROR, OUT_VIBRATION, BatchObserver
+from ._batch_observe import OUT_BEYOND, BatchObserver
 from ._batch_observe import observe as _observe
+from ._batch_observe import prepare as _prepare
 from .arm_env import ArmEnv, _gym, checked_actions
 from .tasks import REACH, SETTLE
 
@@ -96,7 +96,6 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
                 self._lane_structure = structure
                 self._lanes = LaneAdvance(self._batch, Path(eom_file).read_text(encoding="utf-8"), structure,
                                           threads=threads)
-        self._scale = first.scale
         # the batched arms' observations, rewards and checks in one compiled call (flexarm.envs._batch_observe, the
         # single environment's arithmetic): where the arms' outputs are linear in the state
         self._vectorised = (self._batch is not None and arm.sensors.linear_outputs() is not None
@@ -106,6 +105,8 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         self._runnable = np.zeros(self.num_envs, dtype=bool)  # (_refresh)
         self._k = self._observer.k  # each arm's steps taken (the observer reads them)
         self._values = np.zeros((self.num_envs, arm.n_inputs))
+        self._t_ends = np.zeros(self.num_envs)  # each arm's end of its next step, s
+        self._scale = np.ascontiguousarray(first.scale, dtype=float)
         self._obs = self._observer.obs  # every arm's last observation (the observer writes the batched arms')
         self._stale = np.zeros(self.num_envs, dtype=bool)  # the arm's Python bookkeeping lags its kernel
         # each arm's validity record (its largest |tip deflection| / r and when, SimulatedArm._largest) kept here
@@ -225,12 +226,17 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         return infos
 
     def _check_actions(self, actions) -> np.ndarray:
+        """The actions clipped to [-1, 1] in float64 (a new array), the held inputs and each arm's t_end written
+        (:attr:`_values`, :attr:`_t_ends`); a ParameterError naming what is wrong with them."""
         n = self.num_envs
-        if type(actions) is np.ndarray and actions.shape == (n, 3) and actions.dtype.kind == "f":
-            a = actions.astype(np.float64)
-            if math.isfinite(float(a.sum())):
-                return np.minimum(np.maximum(a, -1.0), 1.0)
-        return checked_actions(actions, (n, 3), f"an array ({n}, 3) of real numbers in [-1, 1]", "")
+        a = np.empty((n, 3))
+        off = 3 if self.residual else 0
+        if type(actions) is np.ndarray and actions.shape == (n, 3) and actions.dtype in (np.float32, np.float64):
+            if _prepare(actions, a, self._scale, self._values, off, self._k, self.dt, self._t_ends):
+                return a
+        a = checked_actions(actions, (n, 3), f"an array ({n}, 3) of real numbers in [-1, 1]", "")
+        _prepare(a, a, self._scale, self._values, off, self._k, self.dt, self._t_ends)
+        return a
 
     def step(self, actions):
         """Hold each arm's action for one control step dt (autoresetting arms that ended last step).
@@ -276,12 +282,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             return self._obs.copy(), rewards, terminated, truncated, infos
         # the batched arms: running, resumable (their last step reached its end); the others step on their own
         fast = stepping & self._runnable
-        values = self._values
-        if self.residual:  # the goals (held references) were written at each arm's reset
-            values[:, 3:] = a * self._scale
-        else:
-            np.multiply(a, self._scale, out=values)
-        t_ends = (self._k + 1) * self.dt
+        values, t_ends = self._values, self._t_ends  # (written by _check_actions; the residual's goals at resets)
         slow_mask = stepping & ~fast
         slow = np.flatnonzero(slow_mask).tolist() if slow_mask.any() else []
         for i in slow:
@@ -331,28 +332,22 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             for i in idx[ob.noise_at[idx] != ob.k[idx] // NOISE_BLOCK].tolist():
                 arm = self.envs[i]._arm_now
                 ob.refresh_noise(i, arm.sensors, arm.seed)
-        out = ob.out
-        _observe(idx, self._batch.yout, ob.lin, ob.arm, ob.k, a, ob.noise, ob.largest, ob.obs, out, ob.select,
-                 ob.chan, ob.P)
-        rewards[done] = out[done, OUT_REWARD]
-        infos = {"t": np.where(done, out[:, OUT_T], 0.0), "_t": done.copy(),
-                 "tip_error": np.where(done, out[:, OUT_TIP_ERROR], 0.0), "_tip_error": done.copy(),
-                 "vibration": np.where(done, out[:, OUT_VIBRATION], 0.0), "_vibration": done.copy()}
-        horizon = done & (out[:, OUT_HORIZON] != 0.0)
-        beyond = done & (out[:, OUT_BEYOND] != 0.0)
-        if beyond.any():  # past the small-deflection limit: the arm's own check (warning, stop), as ArmEnv's
-            for i in np.flatnonzero(beyond).tolist():
+        info = np.zeros((3, self.num_envs))  # t (s), tip error (m), deflection speed (m/s): the infos' arrays
+        beyond = _observe(idx, self._batch.yout, ob.lin, ob.arm, ob.k, a, ob.noise, ob.largest, ob.obs, ob.out,
+                          ob.select, ob.chan, ob.P, rewards, info, truncated)
+        infos = {"t": info[0], "_t": done, "tip_error": info[1], "_tip_error": done.copy(), "vibration": info[2],
+                 "_vibration": done.copy()}
+        if beyond:  # past the small-deflection limit: the arm's own check (warning, stop), as ArmEnv's
+            for i in idx[ob.out[idx, OUT_BEYOND] != 0.0].tolist():
                 self._sync(i)
                 arm = self.envs[i].arm
                 arm._after_advance()
                 self._reload(i)
                 self._refresh(i)
                 if not arm.running:
-                    terminated[i] = True
+                    terminated[i], truncated[i] = True, False
                     infos = self._add_info(infos, {"reason": arm.message, "status": arm.status}, i)
                 self.envs[i]._records = len(arm.records)
-            horizon &= ~terminated
-        truncated |= horizon
         return infos
 
     def call(self, name, *args, **kwargs):
