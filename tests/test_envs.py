@@ -43,35 +43,47 @@ def test_registered_through_the_entry_point_and_the_module_prefix():
     assert isinstance(envs, SettleVectorEnv) and envs.num_envs == 2
 
 
-@pytest.mark.parametrize("vector, single, scale", [(ReachVectorEnv, ReachEnv, 0.05), (SettleVectorEnv, SettleEnv, 1.0)])
-def test_vector_env_steps_each_arm_as_the_single_env(vector, single, scale):
-    """Arms in one compiled call, with autoresets: every arm's trajectory is the single environment's, bit for bit;
-    observations and rewards (computed together) equal to rounding."""
-    n, horizon = 3, 0.06
-    venv = vector(n, horizon=horizon)
-    envs = [single(horizon=horizon) for _ in range(n)]
+_NOISY = {"encoder_noise_r": 1e-4, "strain_noise": 1e-6, "strain_resolution": 1e-7}
+
+
+@pytest.mark.parametrize("vector, single, scale, sensors, horizon, steps",
+                         [(ReachVectorEnv, ReachEnv, 0.05, None, 0.06, 150), (SettleVectorEnv, SettleEnv, 1.0, None, 0.06, 150),
+                          (ReachVectorEnv, ReachEnv, 1.0, _NOISY, 1.5, 420)])
+def test_vector_env_steps_each_arm_as_the_single_env(vector, single, scale, sensors, horizon, steps):
+    """Arms in one compiled call, with autoresets: every arm's trajectory, observations, rewards, ends and infos
+    are the single environment's, bit for bit (the same compiled observation, flexarm.envs._batch_observe); with
+    noisy and quantised sensors too (past a block of noise rows), under full-scale efforts that end episodes early
+    (the arm's own driver)."""
+    n = 3
+    venv = vector(n, horizon=horizon, sensors=sensors)
+    envs = [single(horizon=horizon, sensors=sensors) for _ in range(n)]
     vobs, _ = venv.reset(seed=10)
     np.testing.assert_array_equal(vobs, np.array([e.reset(seed=10 + i)[0] for i, e in enumerate(envs)]))
     rng = np.random.default_rng(1)
     autoreset = [False] * n
-    for _ in range(150):  # two and a half episodes
+    ends = 0
+    for _ in range(steps):  # two and a half episodes, or more than one ended by a failure
         actions = (rng.uniform(-1, 1, (n, 3)) * scale).astype(np.float32)
-        vobs, vrew, vterm, vtrunc, _ = venv.step(actions)
+        vobs, vrew, vterm, vtrunc, vinfo = venv.step(actions)
         for i, env in enumerate(envs):
             if autoreset[i]:
-                obs, rew, term, trunc = env.reset()[0], 0.0, False, False
+                obs, rew, term, trunc, info = env.reset()[0], 0.0, False, False, {}
             else:
-                obs, rew, term, trunc, _ = env.step(actions[i])
+                obs, rew, term, trunc, info = env.step(actions[i])
             autoreset[i] = term or trunc
-            np.testing.assert_allclose(vobs[i], obs, rtol=1e-6, atol=1e-7)
-            assert vrew[i] == pytest.approx(rew, rel=1e-12, abs=1e-15)
-            assert (vterm[i], vtrunc[i]) == (term, trunc)
-    assert venv._batch is not None
+            ends += term
+            np.testing.assert_array_equal(vobs[i], obs)
+            assert (vrew[i], vterm[i], vtrunc[i]) == (rew, term, trunc)
+            for key in ("t", "tip_error", "vibration", "reason", "status"):  # Gymnasium's vector info: key, _key
+                assert bool(vinfo.get("_" + key, np.zeros(n, bool))[i]) == (key in info), (key, info)
+                if key in info:
+                    assert vinfo[key][i] == info[key]
+    assert venv._batch is not None and (ends > 0 or sensors is None)
     for i, env in enumerate(envs):
         venv._sync(i)
         np.testing.assert_array_equal(venv.envs[i].arm.x, env.arm.x)
         largest, at = venv.envs[i].arm.observe().validity["max_relative_deflection"], env.arm._largest[1]
-        assert largest == pytest.approx(env.arm._largest[0], rel=1e-12) and largest > 0  # the validity record
+        assert largest == env.arm._largest[0] and largest > 0  # the validity record
         assert venv.envs[i].arm._largest[1] == at
 
 
