@@ -192,12 +192,15 @@ class BatchObserver:
         self.noise_at = np.full(self.n, -1, dtype=np.int64)
         self._noise_block = int(noise_block)
 
-    def set_arm(self, i: int, arm, goal, tip_goal) -> None:
-        """Arm i is ``arm`` (a SimulatedArm with linear outputs), its goals ``goal`` (joint) and ``tip_goal`` (m)."""
-        self.lin[i] = arm.sensors.linear_outputs()
-        self.arm[i, _GOAL : _GOAL + 3] = goal
-        self.arm[i, _TIP_GOAL : _TIP_GOAL + 3] = tip_goal
-        self.arm[i, _L1] = arm.tip.L1
+    def set_arm(self, i: int, L, L1: float, goal, tip_goal) -> None:
+        """Arm i has the outputs matrix ``L`` (:meth:`SensorSuite.linear_outputs`), the first link's length ``L1``
+        (m), the goals ``goal`` (r m, θ rad, φ rad) and ``tip_goal`` (m); a new episode (its noise, from the
+        seed)."""
+        self.lin[i] = L
+        row = self.arm[i]
+        row[_GOAL : _GOAL + 3] = goal
+        row[_TIP_GOAL : _TIP_GOAL + 3] = tip_goal
+        row[_L1] = L1
         self.noise_at[i] = -1
 
     def refresh_noise(self, i: int, sensors, seed: int) -> None:

@@ -68,6 +68,7 @@ ENV_TOLERANCE = (1e-6, 3e-9)
 _GOAL_KEYS = ("r", "theta", "phi")
 _RANDOM_KEYS = ("payload", "EI", "goal", "initial")
 _minimum, _maximum = np.minimum, np.maximum
+_NO_ACTION = np.zeros(3)  # (a reset's observation: no action, no reward)
 
 
 def checked_actions(action, shape: tuple, allowed: str, names: str) -> np.ndarray:
@@ -221,6 +222,10 @@ class ArmEnv(_gym().Env):
         self._stale = False  # the arm's Python bookkeeping lags its kernel (after fast steps): see the arm property
         self._fast = None  # the fast step's (batch, bound call, values, t_end) for the arm of this episode
         self._fasts: dict = {}  # id(arm) -> its BatchAdvance of one loop
+        self._plans: dict = {}  # id(batch) -> (batch, the plan of its arm's fast step, :meth:`_fast_plan`)
+        self._outputs: dict = {}  # id(arm) -> (arm, its SensorSuite.linear_outputs())
+        #: take the fast step where it applies (the vector environment steps its arms itself: False there)
+        self._own_fast_step = True
         self._arm_now = self._arm(None, None)
         missing = [c for c in self.channels if c not in self.arm.channels]
         if missing:
@@ -281,7 +286,7 @@ class ArmEnv(_gym().Env):
         arm = self._arm_now
         run = arm.run
         if not (arm.kernel_loop and run.fast and arm._record is None and not self._needs_qdd
-                and arm.sensors.linear_outputs() is not None and arm.n_inputs):
+                and self._linear_outputs(arm) is not None and arm.n_inputs):
             return None
         fast = self._fasts.get(id(arm))
         if fast is None or fast[4] is not arm:
@@ -296,6 +301,15 @@ class ArmEnv(_gym().Env):
         batch.attach(0, arm.loop, int(arm.held_indices[0]))  # the run's sample arrays are new at each reset
         batch.set_active([True])
         return fast
+
+    def _linear_outputs(self, arm):
+        """``arm.sensors.linear_outputs()``, kept per arm (read at every reset)."""
+        kept = self._outputs.get(id(arm))
+        if kept is None or kept[0] is not arm:
+            kept = (arm, arm.sensors.linear_outputs())
+            self._outputs = {k: v for k, v in self._outputs.items() if any(v[0] is a for a in self._arms.values())}
+            self._outputs[id(arm)] = kept
+        return kept[1]
 
     def _arm(self, payload, EI) -> SimulatedArm:
         """The stepped arm with this payload (kg) and EI (N·m²) (None: the configuration's), cached."""
@@ -404,17 +418,18 @@ class ArmEnv(_gym().Env):
         q_goal = np.zeros(arm.dof)
         q_goal[:3] = goal
         self.tip_goal = arm.tip.position(q_goal)
-        self._linear = arm.sensors.linear_outputs() is not None
+        L = self._linear_outputs(arm)
+        self._linear = L is not None
         if self._linear:
-            self._observer.set_arm(0, arm, goal, self.tip_goal)
+            self._observer.set_arm(0, L, arm.tip.L1, goal, self.tip_goal)
         if self.action_mode == "residual":
             self._held = np.concatenate([goal, np.zeros(3)])
             arm.run.hold(self._held) if arm.running else None
         self._k = 0
         self._records = len(arm.records)
-        self._fast = self._fast_plan(self._fast_step())
-        obs = self._observation()
-        return obs, {"t": 0.0, "tip_error": self._tip_error(), "goal": goal.copy(), "payload": payload, "EI": EI}
+        self._fast = self._fast_plan(self._fast_step()) if self._own_fast_step else None
+        obs, e, _ = self._measure(_NO_ACTION)  # (the compiled observation where it applies, as a step's)
+        return obs, {"t": 0.0, "tip_error": e, "goal": goal.copy(), "payload": payload, "EI": EI}
 
     def _check_action(self, action) -> np.ndarray:
         if type(action) is np.ndarray and action.shape == (3,) and action.dtype.kind == "f":
@@ -504,15 +519,21 @@ class ArmEnv(_gym().Env):
             return None
         call, values, t_end, batch, arm = fast
         values[0, :] = self._held if self.action_mode == "residual" else 0.0
+        kept = self._plans.get(id(batch))
+        if kept is not None and kept[0] is batch:  # (its memoryviews and bound calls: made at its first episode)
+            return kept[1]
         s0, s1, s2 = self._scale3
         ob = self._observer
         observe = functools.partial(_observe, self._first, batch.yout, ob.lin, ob.arm, ob.k, ob.actions, ob.noise,
                                     ob.largest, ob.obs, ob.out, ob.select, ob.chan, ob.P, ob.rewards, ob.info,
                                     ob.truncated)
-        return (call, memoryview(values).cast("B").cast("d"), 3 if self.action_mode == "residual" else 0,
+        plan = (call, memoryview(values).cast("B").cast("d"), 3 if self.action_mode == "residual" else 0,
                 memoryview(t_end).cast("B").cast("d"), memoryview(batch.codes).cast("B").cast("q"), batch, arm,
                 observe, memoryview(ob.k).cast("B").cast("q"), memoryview(ob.actions).cast("B").cast("d"), ob.out[0],
                 ob.obs[0], ob.noisy, self.dt, s0, s1, s2)
+        self._plans = {k: v for k, v in self._plans.items() if any(f[3] is v[0] for f in self._fasts.values())}
+        self._plans[id(batch)] = (batch, plan)
+        return plan
 
     def _step_fast(self, a0: float, a1: float, a2: float, plan):
         """:meth:`step` of the action (a0, a1, a2) by the fast step (:meth:`_fast_step`, its :meth:`_fast_plan`);
@@ -569,12 +590,12 @@ class ArmEnv(_gym().Env):
         """(observation, tip error m, deflection speed m/s) now, after the action ``a`` (clipped): with the arm's
         outputs linear in the state (:meth:`SensorSuite.linear_outputs`) by the compiled call of the fast step
         (:mod:`flexarm.envs._batch_observe`: the formulas of ``SensorSuite.ideal`` and ``TipKinematics.position``,
-        equal to rounding), else from the sensors'."""
+        equal to rounding; a stopped run's non-finite state too: no model is evaluated), else from the sensors'."""
         arm = self.arm
         d = arm.dof
         run = arm.run
         x = run.x
-        if not self._linear or self._needs_qdd or not arm.running:  # (the state a run stopped at may not evaluate)
+        if not self._linear or self._needs_qdd:  # (the sensors' own: a stopped run's state may not evaluate)
             Vd, Wd = arm.tip.deflection(x[d : 2 * d])  # the deflections are linear in q: their rates, from q̇
             return self._observation(), self._tip_error(), math.hypot(Vd, Wd)
         ob = self._observer

@@ -71,6 +71,8 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             raise ParameterError(f"lanes = {format_value(lanes)} is invalid: must be true or false")
         self.num_envs = int(num_envs)
         self.envs = [ArmEnv(config, **kwargs) for _ in range(self.num_envs)]
+        for env in self.envs:  # (this environment steps them: their own fast step would not be taken)
+            env._own_fast_step = False
         first = self.envs[0]
         self.render_mode = None
         self.single_observation_space = first.observation_space
@@ -150,7 +152,8 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         if self.residual:
             self._values[i, :3] = env.goal
         if self._vectorised:
-            self._observer.set_arm(i, env.arm, env.goal, env.tip_goal)
+            arm = env._arm_now
+            self._observer.set_arm(i, env._linear_outputs(arm), arm.tip.L1, env.goal, env.tip_goal)
 
     def _reset_one(self, i: int, seed=None, options=None):
         obs, info = self.envs[i].reset(seed=seed, options=options)
