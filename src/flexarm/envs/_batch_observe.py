@@ -24,7 +24,7 @@ import numpy as np
 
 from .tasks import TIP_SCALE, VIBRATION_SCALE
 
-__all__ = ["BatchObserver", "observe", "prepare"]
+__all__ = ["BatchObserver", "observe", "prepare", "plan_step", "after_lanes", "settle"]
 
 #: Columns of :attr:`BatchObserver.out`: reward, tip error (m), deflection speed (m/s), time (s), |tip|/r,
 #: beyond the small-deflection limit (1.0/0.0), horizon reached (1.0/0.0).
@@ -136,6 +136,62 @@ def prepare(actions, a, scale, values, off, k, dt, t_ends):  # pragma: no cover
             values[i, off + c] = x * scale[c]
         t_ends[i] = (k[i] + 1) * dt
     return True
+
+
+@numba.njit(cache=True, nogil=True)
+def plan_step(autoreset, runnable, lane_ok, fast, try_lane, lists):  # pragma: no cover
+    """Which arms a vector step resets (``lists[0]``), steps on their own (``lists[1]``: not resumable or not
+    running) and steps in the batch (``fast``; ``try_lane``: those the lanes may take); returns the counts
+    (resetting, on their own, in the batch)."""
+    n_reset = n_slow = n_fast = 0
+    for i in range(autoreset.shape[0]):
+        f = False
+        if autoreset[i]:
+            lists[0, n_reset] = i
+            n_reset += 1
+        elif runnable[i]:
+            f = True
+            n_fast += 1
+        else:
+            lists[1, n_slow] = i
+            n_slow += 1
+        fast[i] = f
+        try_lane[i] = f and lane_ok[i]
+    return n_reset, n_slow, n_fast
+
+
+@numba.njit(cache=True, nogil=True)
+def after_lanes(fast, codes, finished, rest, done):  # pragma: no cover
+    """The batch's arms the lanes finished (``codes[i] == finished``: ``done``) and the rest (``rest``: for the
+    kernel); returns how many are left to the kernel."""
+    n_rest = 0
+    for i in range(fast.shape[0]):
+        d = fast[i] and codes[i] == finished
+        r = fast[i] and not d
+        done[i], rest[i] = d, r
+        n_rest += r
+    return n_rest
+
+
+@numba.njit(cache=True, nogil=True)
+def settle(rest, codes, use_codes, finished, done, stale, k, lists):  # pragma: no cover
+    """After the kernel's call (``use_codes``) on the ``rest``: the arms it finished join ``done``, the others are
+    listed in ``lists[1]`` (put back: their own step); every done arm is stale, its step counted, and listed in
+    ``lists[0]``; returns (done, put back)."""
+    n_done = n_back = 0
+    for i in range(rest.shape[0]):
+        if rest[i]:
+            if use_codes and codes[i] == finished:
+                done[i] = True
+            else:
+                lists[1, n_back] = i
+                n_back += 1
+        if done[i]:
+            stale[i] = True
+            k[i] += 1
+            lists[0, n_done] = i
+            n_done += 1
+    return n_done, n_back
 
 
 class BatchObserver:

@@ -26,7 +26,10 @@ from ..errors import ParameterError, format_value
 from ..stepping.observation import NOISE_BLOCK
 from ._batch_observe import OUT_BEYOND, BatchObserver
 from ._batch_observe import observe as _observe
+from ._batch_observe import after_lanes as _after_lanes
+from ._batch_observe import plan_step as _plan_step
 from ._batch_observe import prepare as _prepare
+from ._batch_observe import settle as _settle
 from .arm_env import ArmEnv, _gym, checked_actions
 from .tasks import REACH, SETTLE
 
@@ -111,6 +114,10 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         self._scale = np.ascontiguousarray(first.scale, dtype=float)
         self._obs = self._observer.obs  # every arm's last observation (the observer writes the batched arms')
         self._stale = np.zeros(self.num_envs, dtype=bool)  # the arm's Python bookkeeping lags its kernel
+        # a step's masks and lists of arms (flexarm.envs._batch_observe.plan_step, after_lanes, settle)
+        self._fast, self._try_lane, self._rest, self._done = (np.zeros(self.num_envs, dtype=bool) for _ in range(4))
+        self._lists = np.zeros((2, self.num_envs), dtype=np.int64)
+        self._declined = np.full(self.num_envs, -1, dtype=np.int64)  # (the codes of arms no call advanced)
         # each arm's validity record (its largest |tip deflection| / r and when, SimulatedArm._largest) kept here
         # across batched steps, written to the arm when its bookkeeping is brought up to date (_sync)
         self._largest = self._observer.largest[:, 0]
@@ -234,7 +241,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         n = self.num_envs
         a = np.empty((n, 3))
         off = 3 if self.residual else 0
-        if type(actions) is np.ndarray and actions.shape == (n, 3) and actions.dtype in (np.float32, np.float64):
+        if type(actions) is np.ndarray and actions.shape == (n, 3) and actions.dtype.char in "fd":
             if _prepare(actions, a, self._scale, self._values, off, self._k, self.dt, self._t_ends):
                 return a
         a = checked_actions(actions, (n, 3), f"an array ({n}, 3) of real numbers in [-1, 1]", "")
@@ -271,50 +278,43 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         terminated = np.zeros(n, dtype=bool)
         truncated = np.zeros(n, dtype=bool)
         infos: dict = {}
-        resetting = self._autoreset
-        stepping = ~resetting
-        if resetting.any():
+        if not self._vectorised:
+            resetting = self._autoreset
             for i in np.flatnonzero(resetting).tolist():
                 self._obs[i] = self._reset_one(i)[0]
-        if not self._vectorised:
-            for i in np.flatnonzero(stepping).tolist():
+            for i in np.flatnonzero(~resetting).tolist():
                 obs, r, term, trunc, info = self.envs[i].step(a[i])
                 self._obs[i], rewards[i], terminated[i], truncated[i] = obs, r, term, trunc
                 infos = self._add_info(infos, info, i)
             self._autoreset = terminated | truncated
             return self._obs.copy(), rewards, terminated, truncated, infos
         # the batched arms: running, resumable (their last step reached its end); the others step on their own
-        fast = stepping & self._runnable
-        values, t_ends = self._values, self._t_ends  # (written by _check_actions; the residual's goals at resets)
-        slow_mask = stepping & ~fast
-        slow = np.flatnonzero(slow_mask).tolist() if slow_mask.any() else []
+        fast, try_lane, rest, done, lists = self._fast, self._try_lane, self._rest, self._done, self._lists
+        n_reset, n_slow, n_fast = _plan_step(self._autoreset, self._runnable, self._lane_ok, fast, try_lane, lists)
+        slow = lists[1, :n_slow].tolist() if n_slow else []
+        for i in lists[0, :n_reset].tolist() if n_reset else ():
+            self._obs[i] = self._reset_one(i)[0]
         for i in slow:
             self._sync(i)
-        done = None
-        if fast.any():
+        if n_fast:
+            values, t_ends = self._values, self._t_ends  # (written by _check_actions; the residual's goals at resets)
             batch = self._batch
-            rest = fast
-            if self._lanes is not None:  # blocks of arms in SIMD lanes first; the kernel takes what they decline
-                by_lanes = self._lanes(fast & self._lane_ok, values, t_ends) == _FINISHED
-                rest = fast & ~by_lanes
-                done = by_lanes
-            if rest.any():
+            # blocks of arms in SIMD lanes first; the kernel takes what they decline
+            lane_codes = self._lanes(try_lane, values, t_ends) if self._lanes is not None else self._declined
+            n_rest = _after_lanes(fast, lane_codes, _FINISHED, rest, done)
+            codes = self._declined
+            if n_rest:
                 batch.set_active(rest)
-                finished = rest & (batch(values, t_ends) == _FINISHED)
-                done = finished if done is None else done | finished
-            if done is None:
-                done = np.zeros(n, dtype=bool)
-            failed = fast & ~done
-            if failed.any():
-                for i in np.flatnonzero(failed).tolist():  # an event, a stop or a failure: put back, step on its own
+                codes = batch(values, t_ends)
+            n_done, n_back = _settle(rest, codes, n_rest > 0, _FINISHED, done, self._stale, self._k, lists)
+            if n_back:
+                for i in lists[1, :n_back].tolist():  # an event, a stop or a failure: put back, step on its own
                     batch.put_back(i)
                     self._sync(i)  # (its bookkeeping was at the start already: nothing lags)
                     self.envs[i]._arm_now.run.resumable = False  # the full driver at once, not resumed again
                     slow.append(i)
-            self._stale |= done
-            self._k += done
-        if done is not None and done.any():
-            infos = self._finish_batched(done, a, rewards, terminated, truncated)
+            if n_done:
+                infos = self._finish_batched(lists[0, :n_done], done, a, rewards, terminated, truncated)
         for i in slow:
             env = self.envs[i]
             obs, r, term, trunc, info = env.step(a[i])
@@ -326,10 +326,10 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         self._autoreset = terminated | truncated
         return self._obs.copy(), rewards, terminated, truncated, infos
 
-    def _finish_batched(self, done, a, rewards, terminated, truncated) -> dict:
-        """Observations, deflection checks, rewards and truncation of the arms the batch stepped, in one compiled
-        call (:func:`flexarm.envs._batch_observe.observe`: the single environment's arithmetic); their infos."""
-        idx = np.flatnonzero(done)
+    def _finish_batched(self, idx, done, a, rewards, terminated, truncated) -> dict:
+        """Observations, deflection checks, rewards and truncation of the arms the batch stepped (``idx``, ``done``
+        their mask), in one compiled call (:func:`flexarm.envs._batch_observe.observe`: the single environment's
+        arithmetic); their infos."""
         ob = self._observer
         if ob.noisy:  # the arms whose step count entered a new block of noise rows: its block, from the arm
             for i in idx[ob.noise_at[idx] != ob.k[idx] // NOISE_BLOCK].tolist():
@@ -338,7 +338,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         info = np.zeros((3, self.num_envs))  # t (s), tip error (m), deflection speed (m/s): the infos' arrays
         beyond = _observe(idx, self._batch.yout, ob.lin, ob.arm, ob.k, a, ob.noise, ob.largest, ob.obs, ob.out,
                           ob.select, ob.chan, ob.P, rewards, info, truncated)
-        infos = {"t": info[0], "_t": done, "tip_error": info[1], "_tip_error": done.copy(), "vibration": info[2],
+        infos = {"t": info[0], "_t": done.copy(), "tip_error": info[1], "_tip_error": done.copy(), "vibration": info[2],
                  "_vibration": done.copy()}
         if beyond:  # past the small-deflection limit: the arm's own check (warning, stop), as ArmEnv's
             for i in idx[ob.out[idx, OUT_BEYOND] != 0.0].tolist():
