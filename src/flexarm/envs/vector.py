@@ -23,6 +23,7 @@ from ..compiled._layout import ADV_FINISHED
 from ..compiled.lanes import LaneAdvance
 from ..compiled.lanes import lane_structure as lane_structure_of
 from ..errors import ParameterError, format_value
+from ..stepping.integration import KernelReplay
 from ..stepping.observation import NOISE_BLOCK
 from ._batch_observe import OUT_BEYOND, BatchObserver
 from ._batch_observe import observe as _observe
@@ -309,6 +310,11 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             n_done, n_back = _settle(rest, codes, n_rest > 0, _FINISHED, done, self._stale, self._k, lists)
             if n_back:
                 for i in lists[1, :n_back].tolist():  # an event, a stop or a failure: put back, step on its own
+                    loop = self.envs[i]._arm_now.loop
+                    if loop.replays:  # the arm's full driver makes the kernel's call first: its result kept (as
+                        # ArmEnv's fast step keeps it: KernelReplay, the same arrays)
+                        loop.replay = KernelReplay.after_batch(loop, batch, i, int(self.envs[i]._arm_now.held_indices[0]),
+                                                               values[i].tolist(), float(t_ends[i]))
                     batch.put_back(i)
                     self._sync(i)  # (its bookkeeping was at the start already: nothing lags)
                     self.envs[i]._arm_now.run.resumable = False  # the full driver at once, not resumed again
