@@ -87,6 +87,21 @@ def test_vector_env_steps_each_arm_as_the_single_env(vector, single, scale, sens
         assert venv.envs[i].arm._largest[1] == at
 
 
+def test_the_vector_envs_returned_arrays_are_new_at_each_step():
+    """Gymnasium's vector API: a step's observations, rewards, ends and info arrays (with their bool masks) are the
+    caller's, never a buffer the next step writes (the compiled step keeps its own)."""
+    venv = ReachVectorEnv(2, horizon=0.01)
+    first = venv.reset(seed=0)[0]
+    outs = [venv.step(np.zeros((2, 3), dtype=np.float32)) for _ in range(2)]
+    (o1, r1, te1, tr1, i1), (o2, r2, te2, tr2, i2) = outs
+    assert not np.shares_memory(first, o1)
+    for a, b in ((o1, o2), (r1, r2), (te1, te2), (tr1, tr2), *((i1[k], i2[k]) for k in i1)):
+        assert not np.shares_memory(a, b)
+    assert sorted(i1) == ["_t", "_tip_error", "_vibration", "t", "tip_error", "vibration"]
+    assert i1["_t"].dtype == bool and i1["_t"].all() and i1["t"].tolist() == [0.001, 0.001]
+    assert venv.observation_space.contains(o2) and o2.dtype == np.float32
+
+
 @pytest.mark.parametrize("fixed", [None, 1])
 def test_the_simd_lanes_take_the_kernels_steps(fixed):
     """The lanes (flexarm.compiled.lanes: arms in SIMD lanes, each with its own steps) against every arm through
