@@ -102,6 +102,24 @@ def test_the_vector_envs_returned_arrays_are_new_at_each_step():
     assert venv.observation_space.contains(o2) and o2.dtype == np.float32
 
 
+def test_an_arm_reset_through_call_steps_as_a_fresh_single_env():
+    """``call("reset", ...)`` resets every arm's environment itself: the batch then steps the new runs (it kept
+    stepping the old episode's arrays, at the old step count, before)."""
+    venv = ReachVectorEnv(2, horizon=0.05)
+    venv.reset(seed=0)
+    for _ in range(5):
+        venv.step(np.full((2, 3), 0.1, dtype=np.float32))
+    venv.call("reset", seed=7)
+    env = ReachEnv(horizon=0.05)
+    env.reset(seed=7)
+    for _ in range(5):
+        a = np.full((2, 3), 0.2, dtype=np.float32)
+        (vobs, vrew, _, _, vinfo), (obs, rew, _, _, info) = venv.step(a), env.step(a[0])
+        np.testing.assert_array_equal(vobs, [obs, obs])
+        assert vrew.tolist() == [rew, rew] and vinfo["t"].tolist() == [info["t"]] * 2
+    assert venv.get_attr("_k") == (5, 5)
+
+
 @pytest.mark.parametrize("fixed", [None, 1])
 def test_the_simd_lanes_take_the_kernels_steps(fixed):
     """The lanes (flexarm.compiled.lanes: arms in SIMD lanes, each with its own steps) against every arm through

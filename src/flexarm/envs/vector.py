@@ -118,6 +118,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         # a step's masks and lists of arms (flexarm.envs._batch_observe.plan_step, after_lanes, settle)
         self._fast, self._try_lane, self._rest, self._done = (np.zeros(self.num_envs, dtype=bool) for _ in range(4))
         self._lists = np.zeros((2, self.num_envs), dtype=np.int64)
+        self._runs: list = [None] * self.num_envs  # the run each arm's record in the batch was attached to
         self._declined = np.full(self.num_envs, -1, dtype=np.int64)  # (the codes of arms no call advanced)
         # each arm's validity record (its largest |tip deflection| / r and when, SimulatedArm._largest) kept here
         # across batched steps, written to the arm when its bookkeeping is brought up to date (_sync)
@@ -159,6 +160,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             self._lane_loops[i] = env.arm.loop
         if self.residual:
             self._values[i, :3] = env.goal
+        self._runs[i] = env._arm_now.run
         if self._vectorised:
             arm = env._arm_now
             self._observer.set_arm(i, env._linear_outputs(arm), arm.tip.L1, env.goal, env.tip_goal)
@@ -381,7 +383,13 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             self._sync(i)
             attr = getattr(env, name)
             out.append(attr(*args, **kwargs) if callable(attr) else attr)
-            self._reload(i)  # (a method may have moved the arm: its validity record is the arm's again)
+            # a method may have moved the arm (its steps, its validity record are the arm's again) or reset it
+            # (a new run: the batch points at it; no autoreset pending)
+            self._k[i] = env._k
+            if env._arm_now.run is not self._runs[i]:
+                self._attach(i)
+                self._autoreset[i] = False
+            self._reload(i)
             self._refresh(i)
         return tuple(out)
 
