@@ -66,18 +66,19 @@ def test_vector_env_steps_each_arm_as_the_single_env(vector, single, scale, sens
         actions = (rng.uniform(-1, 1, (n, 3)) * scale).astype(np.float32)
         vobs, vrew, vterm, vtrunc, vinfo = venv.step(actions)
         for i, env in enumerate(envs):
-            if autoreset[i]:
-                obs, rew, term, trunc, info = env.reset()[0], 0.0, False, False, {}
+            if autoreset[i]:  # (Gymnasium's next-step autoreset: the reset's info in the step's infos)
+                obs, info = env.reset()
+                rew, term, trunc = 0.0, False, False
             else:
                 obs, rew, term, trunc, info = env.step(actions[i])
             autoreset[i] = term or trunc
             ends += term
             np.testing.assert_array_equal(vobs[i], obs)
             assert (vrew[i], vterm[i], vtrunc[i]) == (rew, term, trunc)
-            for key in ("t", "tip_error", "vibration", "reason", "status"):  # Gymnasium's vector info: key, _key
-                assert bool(vinfo.get("_" + key, np.zeros(n, bool))[i]) == (key in info), (key, info)
+            for key in ("t", "tip_error", "vibration", "reason", "status", "goal", "payload", "EI"):
+                assert bool(vinfo.get("_" + key, np.zeros(n, bool))[i]) == (key in info), (key, info)  # key, _key
                 if key in info:
-                    assert vinfo[key][i] == info[key]
+                    np.testing.assert_array_equal(vinfo[key][i], info[key])
     assert venv._batch is not None and (ends > 0 or sensors is None)
     for i, env in enumerate(envs):
         venv._sync(i)

@@ -268,7 +268,9 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         terminated, truncated : ndarray of bool, shape (num_envs,)
             As the single environment's, per arm.
         infos : dict
-            Gymnasium's vector info (``t`` s, ``tip_error`` m, ``vibration`` m/s, ``reason`` when terminated).
+            Gymnasium's vector info, each key an array over the arms with its ``_key`` mask: the single
+            environment's (``t`` s, ``tip_error`` m, ``vibration`` m/s; ``reason``, ``status`` when terminated),
+            and an autoreset arm's reset info (``t``, ``tip_error``, ``goal``, ``payload``, ``EI``).
 
         Raises
         ------
@@ -284,7 +286,8 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         if not self._vectorised:
             resetting = self._autoreset
             for i in np.flatnonzero(resetting).tolist():
-                self._obs[i] = self._reset_one(i)[0]
+                self._obs[i], info = self._reset_one(i)
+                infos = self._add_info(infos, info, i)
             for i in np.flatnonzero(~resetting).tolist():
                 obs, r, term, trunc, info = self.envs[i].step(a[i])
                 self._obs[i], rewards[i], terminated[i], truncated[i] = obs, r, term, trunc
@@ -295,8 +298,10 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         fast, try_lane, rest, done, lists = self._fast, self._try_lane, self._rest, self._done, self._lists
         n_reset, n_slow, n_fast = _plan_step(self._autoreset, self._runnable, self._lane_ok, fast, try_lane, lists)
         slow = lists[1, :n_slow].tolist() if n_slow else []
+        resets = []  # (arm, its reset's info): Gymnasium's next-step autoreset reports it in the step's infos
         for i in lists[0, :n_reset].tolist() if n_reset else ():
-            self._obs[i] = self._reset_one(i)[0]
+            self._obs[i], info = self._reset_one(i)
+            resets.append((i, info))
         for i in slow:
             self._sync(i)
         if n_fast:
@@ -330,6 +335,8 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             self._reload(i)
             self._refresh(i)
             self._obs[i], rewards[i], terminated[i], truncated[i] = obs, r, term, trunc
+            infos = self._add_info(infos, info, i)
+        for i, info in resets:
             infos = self._add_info(infos, info, i)
         self._autoreset = terminated | truncated
         return self._obs.copy(), rewards, terminated, truncated, infos
