@@ -6,8 +6,10 @@ arm whose last step finished at its end through the kernel's ``batch_advance`` p
 (:class:`flexarm.compiled.batch.BatchAdvance`): one call for all of them, no Python per arm.  An arm whose step
 meets an event, a stop or a failure is put back and takes that step through its own driver, as the single
 environment would; so arm i's trajectory is bit for bit the one of an :class:`ArmEnv` given arm i's actions
-(tests/test_envs.py).  The observations and rewards of all arms are computed together (the same formulas as
-:class:`ArmEnv`, equal to rounding).
+(tests/test_envs.py).  The rest of a step is compiled too (:mod:`flexarm.envs._batch_observe`): the actions'
+check, the step's masks and lists of arms, and the observations, deflection checks, rewards, truncations and
+infos of every arm the batch stepped, in one call of the function :class:`ArmEnv` calls for its one arm, so that
+they are the single environment's bit for bit.
 
 Autoreset: Gymnasium's ``NEXT_STEP`` mode (an arm that ended is reset by the next ``step``, which returns its
 first observation with reward 0).  ``reset(options={"reset_mask": mask, ...})`` resets only the masked arms.
