@@ -198,3 +198,29 @@ def test_the_vector_envs_lane_modules_are_listed_and_cleared_and_a_foreign_file_
     assert "removed 18 files (181.1 kB)" in capsys.readouterr().out
     assert not module.exists() and not code.exists() and not temporary.exists()
     assert foreign.read_bytes() == b"x" * 5
+
+
+def test_a_module_compiled_from_the_cache_keeps_its_code_there_listed_and_cleared(tmp_path, monkeypatch, capsys):
+    """flexarm.compiled.modules: a template's module (the environments' compiled step, the lanes) is imported from
+    the cache folder, so numba's cached machine code (cache=True) lands there, where `flexarm cache` lists and
+    clears it, and never beside the installed package."""
+    from flexarm.compiled.modules import cached_module
+    from flexarm.envs._batch_observe import step_functions
+
+    root = tmp_path / "cache"
+    monkeypatch.setenv("FLEXARM_CACHE", str(root))
+    text = (f"# {tmp_path}\nimport numba\n\n\n@numba.njit(cache=True)\ndef twice(x):\n    return 2.0 * x\n")
+    module = cached_module(text, "envstep")
+    folder = root / f"v{__version__}" / "compiled" / "lanes"
+    assert Path(module.__file__).parent == folder and Path(module.__file__).name.startswith("envstep_")
+    assert module.twice(1.5) == 3.0  # compiled: numba writes its index and code beside the module
+    code = list((folder / "__pycache__").glob("envstep_*.nb[ic]"))
+    assert len(code) >= 2
+    assert main(["cache"]) == 0
+    listed = next(line for line in capsys.readouterr().out.splitlines() if "compiled kernels" in line)
+    assert f"{1 + len(code)} files" in listed
+    assert main(["cache", "--clear"]) == 0
+    assert not Path(module.__file__).exists() and not any(p.exists() for p in code)
+    # the environments' own step functions are such a module (loaded from the suite's cache, not the package)
+    assert "compiled" in Path(step_functions().__file__).parts and Path(step_functions().__file__).name.startswith(
+        "envstep_")

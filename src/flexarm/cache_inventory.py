@@ -62,9 +62,10 @@ class CachePart:
 _TMP = r"\.[^/]+\.(?:[a-z0-9_]{8}|\d+)\.tmp"  # an atomic write's temporary file (fileio, compiled.build)
 _COMPILED = re.compile(r"closed_loop_[A-Za-z0-9_]+(?:\+[a-z_]+)?\.(?:py|json|[a-z_]+\.o)|" + _TMP)
 _COMPILED_BYTECODE = re.compile(r"closed_loop_[^/]+\.(?:nbi|nbc|pyc)")
-# the vectorised environment's lane modules (flexarm.compiled.lanes) in compiled/lanes/, numba's code beside them
-_LANES = re.compile(r"lanes_[0-9a-f]{16}\.py|" + _TMP)
-_LANES_BYTECODE = re.compile(r"lanes_[0-9a-f]{16}\.[^/]+\.(?:nbi|nbc|pyc)")
+# the modules flexarm writes and imports from the cache (flexarm.compiled.modules: the vectorised environment's SIMD
+# lanes, the environments' compiled step) in compiled/lanes/, numba's code beside them
+_LANES = re.compile(r"(?:lanes|envstep)_[0-9a-f]{16}\.py|" + _TMP)
+_LANES_BYTECODE = re.compile(r"(?:lanes|envstep)_[0-9a-f]{16}\.[^/]+\.(?:nbi|nbc|pyc)")
 _EQUATIONS = re.compile(r"(?:eom|lin)_[A-Za-z0-9_]+\.py|" + _TMP)
 _EQUATIONS_BYTECODE = re.compile(r"(?:eom|lin)_[A-Za-z0-9_]+\.[A-Za-z0-9_.-]+\.pyc")
 _DESIGN = re.compile(r"[A-Za-z0-9_.+-]+\.json")
@@ -104,7 +105,8 @@ def _version_files(folder: Path) -> list[Path]:
 
 def compiled_files(folder: Path) -> list[Path]:
     """The compiled artefacts flexarm wrote in ``folder`` (a version's ``compiled/``), by their names: the
-    kernels and their code, and the vectorised environment's lane modules and their code (``lanes/``)."""
+    kernels and their code, and the modules of :mod:`flexarm.compiled.modules` (the vectorised environment's lanes,
+    the environments' compiled step) and their code (``lanes/``)."""
     return (_matching(folder, _COMPILED) + _matching(folder / "__pycache__", _COMPILED_BYTECODE)
             + _matching(folder / "lanes", _LANES) + _matching(folder / "lanes" / "__pycache__", _LANES_BYTECODE))
 

@@ -40,8 +40,7 @@ from ..stepping.arm import _load
 from ..stepping.integration import KernelReplay
 from ..stepping.observation import NOISE_BLOCK
 from . import gymnasium
-from ._batch_observe import BatchObserver
-from ._batch_observe import observe as _observe
+from ._batch_observe import BatchObserver, step_functions
 from .tasks import REACH, SETTLE, TIP_SCALE, VIBRATION_SCALE, Task
 
 __all__ = ["ArmEnv", "ReachEnv", "SettleEnv", "CHANNELS", "CHANNEL_SCALES", "EFFORT_LIMITS", "ENV_TOLERANCE"]
@@ -245,6 +244,7 @@ class ArmEnv(_gym().Env):
         # a step's observation, reward and checks from the state: one compiled call (flexarm.envs._batch_observe),
         # the vector environment's, for this one arm; _linear: the arm of this episode has linear outputs
         self._observer = BatchObserver(1, self, NOISE_BLOCK)
+        self._fn = step_functions()  # (the compiled observe; flexarm.envs._batch_observe)
         self._linear = False
         self._state = np.zeros((1, 1 + 2 * self._arm_now.dof))  # (t, q, q̇) for _measure
         self._first = np.zeros(1, dtype=np.int64)
@@ -524,7 +524,7 @@ class ArmEnv(_gym().Env):
             return kept[1]
         s0, s1, s2 = self._scale3
         ob = self._observer
-        observe = functools.partial(_observe, self._first, batch.yout, ob.lin, ob.arm, ob.k, ob.actions, ob.noise,
+        observe = functools.partial(self._fn.observe, self._first, batch.yout, ob.lin, ob.arm, ob.k, ob.actions, ob.noise,
                                     ob.largest, ob.obs, ob.out, ob.select, ob.chan, ob.P, ob.rewards, ob.info,
                                     ob.truncated)
         plan = (call, memoryview(values).cast("B").cast("d"), 3 if self.action_mode == "residual" else 0,
@@ -606,7 +606,7 @@ class ArmEnv(_gym().Env):
         ob.actions[0] = a
         if ob.noisy:
             ob.refresh_noise(0, arm.sensors, arm.seed)
-        _observe(self._first, state, ob.lin, ob.arm, ob.k, ob.actions, ob.noise, ob.largest, ob.obs, ob.out,
+        self._fn.observe(self._first, state, ob.lin, ob.arm, ob.k, ob.actions, ob.noise, ob.largest, ob.obs, ob.out,
                  ob.select, ob.chan, ob.P, ob.rewards, ob.info, ob.truncated)
         out = ob.out[0]
         return ob.obs[0].copy(), float(out[1]), float(out[2])

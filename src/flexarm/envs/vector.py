@@ -27,12 +27,7 @@ from ..compiled.lanes import lane_structure as lane_structure_of
 from ..errors import ParameterError, format_value
 from ..stepping.integration import KernelReplay
 from ..stepping.observation import NOISE_BLOCK
-from ._batch_observe import OUT_BEYOND, BatchObserver
-from ._batch_observe import observe as _observe
-from ._batch_observe import after_lanes as _after_lanes
-from ._batch_observe import plan_step as _plan_step
-from ._batch_observe import prepare as _prepare
-from ._batch_observe import settle as _settle
+from ._batch_observe import OUT_BEYOND, BatchObserver, step_functions
 from .arm_env import ArmEnv, _gym, checked_actions
 from .tasks import REACH, SETTLE
 
@@ -109,6 +104,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         self._vectorised = (self._batch is not None and arm.sensors.linear_outputs() is not None
                             and not first._needs_qdd)
         self._observer = BatchObserver(self.num_envs, first, NOISE_BLOCK)
+        self._fn = step_functions()
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._runnable = np.zeros(self.num_envs, dtype=bool)  # (_refresh)
         self._k = self._observer.k  # each arm's steps taken (the observer reads them)
@@ -247,10 +243,10 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         a = np.empty((n, 3))
         off = 3 if self.residual else 0
         if type(actions) is np.ndarray and actions.shape == (n, 3) and actions.dtype.char in "fd":
-            if _prepare(actions, a, self._scale, self._values, off, self._k, self.dt, self._t_ends):
+            if self._fn.prepare(actions, a, self._scale, self._values, off, self._k, self.dt, self._t_ends):
                 return a
         a = checked_actions(actions, (n, 3), f"an array ({n}, 3) of real numbers in [-1, 1]", "")
-        _prepare(a, a, self._scale, self._values, off, self._k, self.dt, self._t_ends)
+        self._fn.prepare(a, a, self._scale, self._values, off, self._k, self.dt, self._t_ends)
         return a
 
     def step(self, actions):
@@ -298,7 +294,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             return self._obs.copy(), rewards, terminated, truncated, infos
         # the batched arms: running, resumable (their last step reached its end); the others step on their own
         fast, try_lane, rest, done, lists = self._fast, self._try_lane, self._rest, self._done, self._lists
-        n_reset, n_slow, n_fast = _plan_step(self._autoreset, self._runnable, self._lane_ok, fast, try_lane, lists)
+        n_reset, n_slow, n_fast = self._fn.plan_step(self._autoreset, self._runnable, self._lane_ok, fast, try_lane, lists)
         slow = lists[1, :n_slow].tolist() if n_slow else []
         resets = []  # (arm, its reset's info): Gymnasium's next-step autoreset reports it in the step's infos
         for i in lists[0, :n_reset].tolist() if n_reset else ():
@@ -311,12 +307,12 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             batch = self._batch
             # blocks of arms in SIMD lanes first; the kernel takes what they decline
             lane_codes = self._lanes(try_lane, values, t_ends) if self._lanes is not None else self._declined
-            n_rest = _after_lanes(fast, lane_codes, _FINISHED, rest, done)
+            n_rest = self._fn.after_lanes(fast, lane_codes, _FINISHED, rest, done)
             codes = self._declined
             if n_rest:
                 batch.set_active(rest)
                 codes = batch(values, t_ends)
-            n_done, n_back = _settle(rest, codes, n_rest > 0, _FINISHED, done, self._stale, self._k, lists)
+            n_done, n_back = self._fn.settle(rest, codes, n_rest > 0, _FINISHED, done, self._stale, self._k, lists)
             if n_back:
                 for i in lists[1, :n_back].tolist():  # an event, a stop or a failure: put back, step on its own
                     loop = self.envs[i]._arm_now.loop
@@ -345,7 +341,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
 
     def _finish_batched(self, idx, done, a, rewards, terminated, truncated) -> dict:
         """Observations, deflection checks, rewards and truncation of the arms the batch stepped (``idx``, ``done``
-        their mask), in one compiled call (:func:`flexarm.envs._batch_observe.observe`: the single environment's
+        their mask), in one compiled call (:func:`flexarm.envs._batch_observe.step_functions`' ``observe``: the single environment's
         arithmetic); their infos."""
         ob = self._observer
         if ob.noisy:  # the arms whose step count entered a new block of noise rows: its block, from the arm
@@ -353,7 +349,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
                 arm = self.envs[i]._arm_now
                 ob.refresh_noise(i, arm.sensors, arm.seed)
         info = np.zeros((3, self.num_envs))  # t (s), tip error (m), deflection speed (m/s): the infos' arrays
-        beyond = _observe(idx, self._batch.yout, ob.lin, ob.arm, ob.k, a, ob.noise, ob.largest, ob.obs, ob.out,
+        beyond = self._fn.observe(idx, self._batch.yout, ob.lin, ob.arm, ob.k, a, ob.noise, ob.largest, ob.obs, ob.out,
                           ob.select, ob.chan, ob.P, rewards, info, truncated)
         infos = {"t": info[0], "_t": done.copy(), "tip_error": info[1], "_tip_error": done.copy(), "vibration": info[2],
                  "_vibration": done.copy()}

@@ -1,0 +1,63 @@
+"""Python modules that flexarm assembles, writes into its artefact cache and imports from there.
+
+A module whose functions numba compiles with ``cache=True`` keeps their machine code beside its source file.  For a
+module of the installed package that would be the package's own folders (``site-packages/flexarm/...``, or numba's
+user-wide folder when those are read-only), outside flexarm's cache folder, where ``flexarm cache`` could neither
+list nor clear it.  So such code is kept as a template text in the package and loaded through
+:func:`cached_module`: the text is written to ``<cache>/<version>/compiled/lanes/<prefix>_<digest>.py`` (the
+digest of the text and numba's version) and imported from there, and numba's cache lands in that folder's
+``__pycache__`` (``flexarm.cache_inventory`` knows both by their names).  The vectorised environment's SIMD lanes
+(:mod:`flexarm.compiled.lanes`) and the environments' compiled step (:mod:`flexarm.envs._batch_observe`) load so.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import sys
+from functools import cache
+from types import ModuleType
+
+from ..fileio import atomic_write_text
+
+__all__ = ["cached_module", "module_digest", "MODULES_FOLDER"]
+
+#: The sub-folder of the compiled artefacts' folder that holds these modules.
+MODULES_FOLDER = "lanes"
+
+
+def module_digest(text: str) -> str:
+    """16 hex digits of the SHA-256 of ``text`` and numba's version (numba's cached code is keyed on its release)."""
+    import numba
+
+    return hashlib.sha256((text + numba.__version__).encode()).hexdigest()[:16]
+
+
+@cache
+def cached_module(text: str, prefix: str) -> ModuleType:
+    """The module of source ``text``, written to the artefact cache as ``<prefix>_<digest>.py`` (atomically, only if
+    absent or different) and imported once per process under the name ``_flexarm_<prefix>_<digest>``.
+
+    Parameters
+    ----------
+    text : str
+        The module's source (absolute imports only: it is not part of the package).
+    prefix : str
+        The file name's prefix, one that ``flexarm.cache_inventory`` lists as flexarm's.
+    """
+    from .build import cache_dir
+
+    digest = module_digest(text)
+    folder = cache_dir() / MODULES_FOLDER
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{prefix}_{digest}.py"
+    if not path.exists() or path.read_text(encoding="utf-8") != text:
+        atomic_write_text(path, text)  # (its temporary name is one flexarm cache clear knows as flexarm's)
+    name = f"_flexarm_{prefix}_{digest}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"cannot load {path}")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
