@@ -43,36 +43,82 @@ def test_registered_through_the_entry_point_and_the_module_prefix():
     assert isinstance(envs, SettleVectorEnv) and envs.num_envs == 2
 
 
-@pytest.mark.parametrize("vector, single, scale", [(ReachVectorEnv, ReachEnv, 0.05), (SettleVectorEnv, SettleEnv, 1.0)])
-def test_vector_env_steps_each_arm_as_the_single_env(vector, single, scale):
-    """Arms in one compiled call, with autoresets: every arm's trajectory is the single environment's, bit for bit;
-    observations and rewards (computed together) equal to rounding."""
-    n, horizon = 3, 0.06
-    venv = vector(n, horizon=horizon)
-    envs = [single(horizon=horizon) for _ in range(n)]
+_NOISY = {"encoder_noise_r": 1e-4, "strain_noise": 1e-6, "strain_resolution": 1e-7}
+
+
+@pytest.mark.parametrize("vector, single, scale, sensors, horizon, steps",
+                         [(ReachVectorEnv, ReachEnv, 0.05, None, 0.06, 150), (SettleVectorEnv, SettleEnv, 1.0, None, 0.06, 150),
+                          (ReachVectorEnv, ReachEnv, 1.0, _NOISY, 1.5, 420)])
+def test_vector_env_steps_each_arm_as_the_single_env(vector, single, scale, sensors, horizon, steps):
+    """Arms in one compiled call, with autoresets: every arm's trajectory, observations, rewards, ends and infos
+    are the single environment's, bit for bit (the same compiled observation, flexarm.envs._batch_observe); with
+    noisy and quantised sensors too (past a block of noise rows), under full-scale efforts that end episodes early
+    (the arm's own driver)."""
+    n = 3
+    venv = vector(n, horizon=horizon, sensors=sensors)
+    envs = [single(horizon=horizon, sensors=sensors) for _ in range(n)]
     vobs, _ = venv.reset(seed=10)
     np.testing.assert_array_equal(vobs, np.array([e.reset(seed=10 + i)[0] for i, e in enumerate(envs)]))
     rng = np.random.default_rng(1)
     autoreset = [False] * n
-    for _ in range(150):  # two and a half episodes
+    ends = 0
+    for _ in range(steps):  # two and a half episodes, or more than one ended by a failure
         actions = (rng.uniform(-1, 1, (n, 3)) * scale).astype(np.float32)
-        vobs, vrew, vterm, vtrunc, _ = venv.step(actions)
+        vobs, vrew, vterm, vtrunc, vinfo = venv.step(actions)
         for i, env in enumerate(envs):
-            if autoreset[i]:
-                obs, rew, term, trunc = env.reset()[0], 0.0, False, False
+            if autoreset[i]:  # (Gymnasium's next-step autoreset: the reset's info in the step's infos)
+                obs, info = env.reset()
+                rew, term, trunc = 0.0, False, False
             else:
-                obs, rew, term, trunc, _ = env.step(actions[i])
+                obs, rew, term, trunc, info = env.step(actions[i])
             autoreset[i] = term or trunc
-            np.testing.assert_allclose(vobs[i], obs, rtol=1e-6, atol=1e-7)
-            assert vrew[i] == pytest.approx(rew, rel=1e-12, abs=1e-15)
-            assert (vterm[i], vtrunc[i]) == (term, trunc)
-    assert venv._batch is not None
+            ends += term
+            np.testing.assert_array_equal(vobs[i], obs)
+            assert (vrew[i], vterm[i], vtrunc[i]) == (rew, term, trunc)
+            for key in ("t", "tip_error", "vibration", "reason", "status", "goal", "payload", "EI"):
+                assert bool(vinfo.get("_" + key, np.zeros(n, bool))[i]) == (key in info), (key, info)  # key, _key
+                if key in info:
+                    np.testing.assert_array_equal(vinfo[key][i], info[key])
+    assert venv._batch is not None and (ends > 0 or sensors is None)
     for i, env in enumerate(envs):
         venv._sync(i)
         np.testing.assert_array_equal(venv.envs[i].arm.x, env.arm.x)
         largest, at = venv.envs[i].arm.observe().validity["max_relative_deflection"], env.arm._largest[1]
-        assert largest == pytest.approx(env.arm._largest[0], rel=1e-12) and largest > 0  # the validity record
+        assert largest == env.arm._largest[0] and largest > 0  # the validity record
         assert venv.envs[i].arm._largest[1] == at
+
+
+def test_the_vector_envs_returned_arrays_are_new_at_each_step():
+    """Gymnasium's vector API: a step's observations, rewards, ends and info arrays (with their bool masks) are the
+    caller's, never a buffer the next step writes (the compiled step keeps its own)."""
+    venv = ReachVectorEnv(2, horizon=0.01)
+    first = venv.reset(seed=0)[0]
+    outs = [venv.step(np.zeros((2, 3), dtype=np.float32)) for _ in range(2)]
+    (o1, r1, te1, tr1, i1), (o2, r2, te2, tr2, i2) = outs
+    assert not np.shares_memory(first, o1)
+    for a, b in ((o1, o2), (r1, r2), (te1, te2), (tr1, tr2), *((i1[k], i2[k]) for k in i1)):
+        assert not np.shares_memory(a, b)
+    assert sorted(i1) == ["_t", "_tip_error", "_vibration", "t", "tip_error", "vibration"]
+    assert i1["_t"].dtype == bool and i1["_t"].all() and i1["t"].tolist() == [0.001, 0.001]
+    assert venv.observation_space.contains(o2) and o2.dtype == np.float32
+
+
+def test_an_arm_reset_through_call_steps_as_a_fresh_single_env():
+    """``call("reset", ...)`` resets every arm's environment itself: the batch then steps the new runs (it kept
+    stepping the old episode's arrays, at the old step count, before)."""
+    venv = ReachVectorEnv(2, horizon=0.05)
+    venv.reset(seed=0)
+    for _ in range(5):
+        venv.step(np.full((2, 3), 0.1, dtype=np.float32))
+    venv.call("reset", seed=7)
+    env = ReachEnv(horizon=0.05)
+    env.reset(seed=7)
+    for _ in range(5):
+        a = np.full((2, 3), 0.2, dtype=np.float32)
+        (vobs, vrew, _, _, vinfo), (obs, rew, _, _, info) = venv.step(a), env.step(a[0])
+        np.testing.assert_array_equal(vobs, [obs, obs])
+        assert vrew.tolist() == [rew, rew] and vinfo["t"].tolist() == [info["t"]] * 2
+    assert venv.get_attr("_k") == (5, 5)
 
 
 @pytest.mark.parametrize("fixed", [None, 1])

@@ -26,9 +26,8 @@ scenario or TOML file, with
 
 from __future__ import annotations
 
+import functools
 import math
-from operator import itemgetter as _itemgetter
-from operator import truediv as _truediv
 
 import numpy as np
 
@@ -39,7 +38,9 @@ from ..parameters import apply_overrides
 from ..stepping import SimulatedArm
 from ..stepping.arm import _load
 from ..stepping.integration import KernelReplay
+from ..stepping.observation import NOISE_BLOCK
 from . import gymnasium
+from ._batch_observe import BatchObserver, step_functions
 from .tasks import REACH, SETTLE, TIP_SCALE, VIBRATION_SCALE, Task
 
 __all__ = ["ArmEnv", "ReachEnv", "SettleEnv", "CHANNELS", "CHANNEL_SCALES", "EFFORT_LIMITS", "ENV_TOLERANCE"]
@@ -66,6 +67,7 @@ ENV_TOLERANCE = (1e-6, 3e-9)
 _GOAL_KEYS = ("r", "theta", "phi")
 _RANDOM_KEYS = ("payload", "EI", "goal", "initial")
 _minimum, _maximum = np.minimum, np.maximum
+_NO_ACTION = np.zeros(3)  # (a reset's observation: no action, no reward)
 
 
 def checked_actions(action, shape: tuple, allowed: str, names: str) -> np.ndarray:
@@ -220,6 +222,9 @@ class ArmEnv(_gym().Env):
         self._fast = None  # the fast step's (batch, bound call, values, t_end) for the arm of this episode
         self._fasts: dict = {}  # id(arm) -> its BatchAdvance of one loop
         self._plans: dict = {}  # id(batch) -> (batch, the plan of its arm's fast step, :meth:`_fast_plan`)
+        self._outputs: dict = {}  # id(arm) -> (arm, its SensorSuite.linear_outputs())
+        #: take the fast step where it applies (the vector environment steps its arms itself: False there)
+        self._own_fast_step = True
         self._arm_now = self._arm(None, None)
         missing = [c for c in self.channels if c not in self.arm.channels]
         if missing:
@@ -234,9 +239,16 @@ class ArmEnv(_gym().Env):
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
         self.goal = self.nominal_goal.copy()
-        self._linear = None  # (arm, its SensorSuite.linear_outputs()), for _measure
         self._k = 0
         self._records = 0
+        # a step's observation, reward and checks from the state: one compiled call (flexarm.envs._batch_observe),
+        # the vector environment's, for this one arm; _linear: the arm of this episode has linear outputs
+        self._observer = BatchObserver(1, self, NOISE_BLOCK)
+        self._fn = step_functions()  # (the compiled observe; flexarm.envs._batch_observe)
+        self._linear = False
+        self._state = np.zeros((1, 1 + 2 * self._arm_now.dof))  # (t, q, q̇) for _measure
+        self._first = np.zeros(1, dtype=np.int64)
+        self._observer.largest[0, 0] = math.inf  # (the arm keeps its own validity record: SimulatedArm._largest)
 
     # ------------------------------------------------------------------ the arm
     @property
@@ -274,7 +286,7 @@ class ArmEnv(_gym().Env):
         arm = self._arm_now
         run = arm.run
         if not (arm.kernel_loop and run.fast and arm._record is None and not self._needs_qdd
-                and arm.sensors.linear_outputs() is not None and arm.n_inputs):
+                and self._linear_outputs(arm) is not None and arm.n_inputs):
             return None
         fast = self._fasts.get(id(arm))
         if fast is None or fast[4] is not arm:
@@ -289,6 +301,15 @@ class ArmEnv(_gym().Env):
         batch.attach(0, arm.loop, int(arm.held_indices[0]))  # the run's sample arrays are new at each reset
         batch.set_active([True])
         return fast
+
+    def _linear_outputs(self, arm):
+        """``arm.sensors.linear_outputs()``, kept per arm (read at every reset)."""
+        kept = self._outputs.get(id(arm))
+        if kept is None or kept[0] is not arm:
+            kept = (arm, arm.sensors.linear_outputs())
+            self._outputs = {k: v for k, v in self._outputs.items() if any(v[0] is a for a in self._arms.values())}
+            self._outputs[id(arm)] = kept
+        return kept[1]
 
     def _arm(self, payload, EI) -> SimulatedArm:
         """The stepped arm with this payload (kg) and EI (N·m²) (None: the configuration's), cached."""
@@ -397,15 +418,18 @@ class ArmEnv(_gym().Env):
         q_goal = np.zeros(arm.dof)
         q_goal[:3] = goal
         self.tip_goal = arm.tip.position(q_goal)
-        self._tip_goal = tuple(self.tip_goal.tolist())
+        L = self._linear_outputs(arm)
+        self._linear = L is not None
+        if self._linear:
+            self._observer.set_arm(0, L, arm.tip.L1, goal, self.tip_goal)
         if self.action_mode == "residual":
             self._held = np.concatenate([goal, np.zeros(3)])
             arm.run.hold(self._held) if arm.running else None
         self._k = 0
         self._records = len(arm.records)
-        self._fast = self._fast_plan(self._fast_step())
-        obs = self._observation()
-        return obs, {"t": 0.0, "tip_error": self._tip_error(), "goal": goal.copy(), "payload": payload, "EI": EI}
+        self._fast = self._fast_plan(self._fast_step()) if self._own_fast_step else None
+        obs, e, _ = self._measure(_NO_ACTION)  # (the compiled observation where it applies, as a step's)
+        return obs, {"t": 0.0, "tip_error": e, "goal": goal.copy(), "payload": payload, "EI": EI}
 
     def _check_action(self, action) -> np.ndarray:
         if type(action) is np.ndarray and action.shape == (3,) and action.dtype.kind == "f":
@@ -462,12 +486,11 @@ class ArmEnv(_gym().Env):
         arm.advance_held((self._k + 1) * self.dt, held)  # times k·dt: no drift, the same in the vector env
         self._k += 1
         run = arm.run
-        obs, e, vib = self._measure()
+        obs, e, vib = self._measure(a)
         w = self.weights
         a0, a1, a2 = a.tolist()
         effort = (a0 * a0 + a1 * a1 + a2 * a2) / 3.0
-        cost = w["tip"] * e / TIP_SCALE + w["vibration"] * vib / VIBRATION_SCALE + w["effort"] * effort
-        reward = -self.dt * cost
+        reward = -self.dt * (w["tip"] * e / TIP_SCALE + w["vibration"] * vib / VIBRATION_SCALE + w["effort"] * effort)
         terminated, info = False, {"t": run.t, "tip_error": e, "vibration": vib}
         if not arm.running:
             terminated = True
@@ -496,24 +519,18 @@ class ArmEnv(_gym().Env):
             return None
         call, values, t_end, batch, arm = fast
         values[0, :] = self._held if self.action_mode == "residual" else 0.0
-        goal = self.goal.tolist() if self.observe_goal else []
-        g0, g1, g2 = self._tip_goal
         kept = self._plans.get(id(batch))
-        if kept is not None and kept[0] is batch:  # the arm's own part, made at its first episode
-            static = kept[1]
-            return (*static[:14], goal, *static[15:24], g0, g1, g2, static[27])
-        d = arm.dof
-        yout = batch.yout[0]
-        L = arm.sensors.linear_outputs()
+        if kept is not None and kept[0] is batch:  # (its memoryviews and bound calls: made at its first episode)
+            return kept[1]
         s0, s1, s2 = self._scale3
-        w0, w1, w2 = self._w3
-        channels = [int(j) for j in self._select]
-        select = _itemgetter(*channels) if len(channels) > 1 else (lambda y, js=tuple(channels): [y[j] for j in js])
+        ob = self._observer
+        observe = functools.partial(self._fn.observe, self._first, batch.yout, ob.lin, ob.arm, ob.k, ob.actions, ob.noise,
+                                    ob.largest, ob.obs, ob.out, ob.select, ob.chan, ob.P, ob.rewards, ob.info,
+                                    ob.truncated)
         plan = (call, memoryview(values).cast("B").cast("d"), 3 if self.action_mode == "residual" else 0,
                 memoryview(t_end).cast("B").cast("d"), memoryview(batch.codes).cast("B").cast("q"), batch, arm,
-                L.dot, yout[1 : 1 + 2 * d], yout, d, arm.tip.L1, arm.config.solver.max_relative_deflection,
-                arm.sensors.noisy or arm.sensors.quantized, goal, select, tuple(float(c) for c in self._obs_scale),
-                self.dt, s0, s1, s2, w0, w1, w2, g0, g1, g2, self.max_steps)
+                observe, memoryview(ob.k).cast("B").cast("q"), memoryview(ob.actions).cast("B").cast("d"), ob.out[0],
+                ob.obs[0], ob.noisy, self.dt, s0, s1, s2)
         self._plans = {k: v for k, v in self._plans.items() if any(f[3] is v[0] for f in self._fasts.values())}
         self._plans[id(batch)] = (batch, plan)
         return plan
@@ -521,10 +538,9 @@ class ArmEnv(_gym().Env):
     def _step_fast(self, a0: float, a1: float, a2: float, plan):
         """:meth:`step` of the action (a0, a1, a2) by the fast step (:meth:`_fast_step`, its :meth:`_fast_plan`);
         None when the kernel did not reach the step's end (the loop put back: :meth:`step` takes the step through
-        the arm).  The arithmetic of :meth:`_measure` and of the step through the arm, bit for bit
-        (tests/test_envs.py)."""
-        (call, values, off, t_end, codes, batch, arm, Ldot, x, yout, d, L1, max_rel, corrupted, goal, select, scales,
-         dt, s0, s1, s2, w0, w1, w2, g0, g1, g2, max_steps) = plan
+        the arm).  The observation, reward and checks of the step through the arm (:meth:`_measure`), bit for bit:
+        the same compiled call (tests/test_envs.py)."""
+        (call, values, off, t_end, codes, batch, arm, observe, kv, av, out, obs, noisy, dt, s0, s1, s2) = plan
         a0 = -1.0 if a0 < -1.0 else (1.0 if a0 > 1.0 else a0)  # (clipped to [-1, 1] as np.minimum(np.maximum))
         a1 = -1.0 if a1 < -1.0 else (1.0 if a1 > 1.0 else a1)
         a2 = -1.0 if a2 < -1.0 else (1.0 if a2 > 1.0 else a2)
@@ -547,19 +563,16 @@ class ArmEnv(_gym().Env):
             return None
         self._stale = True
         self._k = k
-        V, W, Vd, Wd, e1, e2, f1, f2 = Ldot(x).tolist()
-        ys = yout.tolist()  # t, then the state (Python floats: scalar arithmetic on NumPy's costs several times more)
-        t, r, th, ph = ys[0], ys[1], ys[2], ys[3]
-        rd = ys[1 + d]
-        r2, r3 = r * r, r**3  # (the arithmetic of _measure, bit for bit)
-        y = [r, th, ph, rd, ys[2 + d], ys[3 + d], e1 / r2, e2 / r2, f1 / r2 - 2 * e1 * rd / r3,
-             f2 / r2 - 2 * e2 * rd / r3]
-        ratio = math.hypot(V, W) / r
-        info = None
+        kv[0] = k
+        av[0], av[1], av[2] = a0, a1, a2
+        if noisy:
+            self._observer.refresh_noise(0, arm.sensors, arm.seed)
+        observe()
+        reward, e, vib, t, ratio, beyond, horizon = out.tolist()
         if ratio > arm._largest[0]:
             arm._largest = (ratio, t)
         terminated = False
-        if not ratio <= max_rel:  # beyond the small-deflection limit: the arm's own check (a warning, a stop)
+        if beyond:  # beyond the small-deflection limit: the arm's own check (a warning, a stop)
             info = {"t": t}
             self._sync()
             arm._after_advance()
@@ -567,56 +580,36 @@ class ArmEnv(_gym().Env):
                 terminated = True
                 info["reason"], info["status"] = arm.message, arm.status
             self._records = len(arm.records)
-        if corrupted:
-            y = arm.sensors.corrupt(np.array(y + [math.nan, math.nan] if arm.sensors.accelerometer is not None
-                                             else y), arm.seed, k).tolist()
-        obs = [*map(_truediv, select(y), scales), *goal]
-        if not math.isfinite(sum(obs)):
-            obs = np.nan_to_num(np.array(obs), nan=0.0, posinf=1e6, neginf=-1e6).tolist()
-        ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph)
-        xr = L1 + r
-        e = math.sqrt((xr * (ct * cp) + V * (-st * cp) + W * sp - g0) ** 2 + (xr * st + V * ct - g1) ** 2
-                      + (xr * (-ct * sp) + V * (st * sp) + W * cp - g2) ** 2)
-        if not math.isfinite(e):
-            e = 1e3
-        vib = math.hypot(Vd, Wd)
-        reward = -dt * (w0 * e / TIP_SCALE + w1 * vib / VIBRATION_SCALE + w2 * ((a0 * a0 + a1 * a1 + a2 * a2) / 3.0))
-        if not math.isfinite(reward):
-            reward = -dt * 1e3
-        if info is None:
-            info = {"t": t, "tip_error": e, "vibration": vib}
-        else:
             info["tip_error"] = e
             info["vibration"] = vib
-        return np.array(obs, dtype=np.float32), reward, terminated, k >= max_steps and not terminated, info
+        else:
+            info = {"t": t, "tip_error": e, "vibration": vib}
+        return obs.copy(), reward, terminated, bool(horizon) and not terminated, info
 
-    def _measure(self):
-        """(observation, tip error m, deflection speed m/s) now: with the arm's outputs linear in the state
-        (:meth:`SensorSuite.linear_outputs`) from one product and scalar arithmetic (the formulas of
-        ``SensorSuite.ideal`` and ``TipKinematics.position``, equal to rounding), else from the sensors'."""
+    def _measure(self, a):
+        """(observation, tip error m, deflection speed m/s) now, after the action ``a`` (clipped): with the arm's
+        outputs linear in the state (:meth:`SensorSuite.linear_outputs`) by the compiled call of the fast step
+        (:mod:`flexarm.envs._batch_observe`: the formulas of ``SensorSuite.ideal`` and ``TipKinematics.position``,
+        equal to rounding; a stopped run's non-finite state too: no model is evaluated), else from the sensors'."""
         arm = self.arm
-        if self._linear is None or self._linear[0] is not arm:
-            self._linear = (arm, arm.sensors.linear_outputs())
-        L = self._linear[1]
         d = arm.dof
-        x = arm.run.x
-        if L is None or self._needs_qdd or not arm.running:  # (the state a run stopped at may not evaluate)
+        run = arm.run
+        x = run.x
+        if not self._linear or self._needs_qdd:  # (the sensors' own: a stopped run's state may not evaluate)
             Vd, Wd = arm.tip.deflection(x[d : 2 * d])  # the deflections are linear in q: their rates, from q̇
             return self._observation(), self._tip_error(), math.hypot(Vd, Wd)
-        V, W, Vd, Wd, s1, s2, d1, d2 = L.dot(x[: 2 * d]).tolist()  # (as _step_fast)
-        r, th, ph = x[:3].tolist()
-        rd, thd, phd = x[d : d + 3].tolist()
-        r2, r3 = r * r, r**3
-        y = [r, th, ph, rd, thd, phd, s1 / r2, s2 / r2, d1 / r2 - 2 * s1 * rd / r3, d2 / r2 - 2 * s2 * rd / r3]
-        if arm.sensors.accelerometer is not None:
-            y += [math.nan, math.nan]
-        y = self._observed(np.array(y))
-        ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph)
-        xr = arm.tip.L1 + r
-        g = self._tip_goal
-        e = math.sqrt((xr * (ct * cp) + V * (-st * cp) + W * sp - g[0]) ** 2 + (xr * st + V * ct - g[1]) ** 2
-                      + (xr * (-ct * sp) + V * (st * sp) + W * cp - g[2]) ** 2)
-        return y, (e if math.isfinite(e) else 1e3), math.hypot(Vd, Wd)
+        ob = self._observer
+        state = self._state
+        state[0, 0] = run.t
+        state[0, 1:] = x[: 2 * d]
+        ob.k[0] = arm.steps
+        ob.actions[0] = a
+        if ob.noisy:
+            ob.refresh_noise(0, arm.sensors, arm.seed)
+        self._fn.observe(self._first, state, ob.lin, ob.arm, ob.k, ob.actions, ob.noise, ob.largest, ob.obs, ob.out,
+                 ob.select, ob.chan, ob.P, ob.rewards, ob.info, ob.truncated)
+        out = ob.out[0]
+        return ob.obs[0].copy(), float(out[1]), float(out[2])
 
     def _tip_error(self) -> float:
         x = self.arm.run.x
