@@ -87,7 +87,8 @@ def sig(x: float, digits: int = 3) -> str:
 def fill(template: str, **values) -> list:
     """The segments of ``template`` (``str.format`` syntax) with ``values``: a finite float field becomes a
     :class:`Number` (checked with a tolerance), anything else literal text.  A format spec ``s3`` (``{x:s3}``)
-    prints three significant digits with trailing zeros (:func:`sig`)."""
+    prints three significant digits with trailing zeros (:func:`sig`); ``E2`` two decimals times a power of ten,
+    the exponent unpadded (``4.76e-4``)."""
     out = []
     for literal, name, spec, conversion in string.Formatter().parse(template):
         if literal:
@@ -96,7 +97,13 @@ def fill(template: str, **values) -> list:
             continue
         value = values[name]
         if isinstance(value, (float, np.floating)) and math.isfinite(value):
-            text = sig(float(value), int(spec[1:])) if spec.startswith("s") else format(float(value), spec)
+            if spec.startswith("s"):
+                text = sig(float(value), int(spec[1:]))
+            elif spec.startswith("E"):  # {x:E2}: 4.76e-4, the exponent without padding
+                mantissa, _, exponent = f"{float(value):.{int(spec[1:])}e}".partition("e")
+                text = f"{mantissa}e{int(exponent)}"
+            else:
+                text = format(float(value), spec)
             out.append(Number(float(value), text))
         else:
             out.append(format(value, spec) if spec else str(value))
@@ -858,6 +865,48 @@ def model_base_geometry(c: Context) -> list:
                 o=g["time_outside"])
 
 
+def _power_of_ten(x: float, decimals: int) -> str:
+    """A literal parameter as the docs print it: ``1.73e-4``."""
+    mantissa, _, exponent = f"{x:.{decimals}e}".partition("e")
+    return f"{mantissa}e{int(exponent)}"
+
+
+def model_ei1(c: Context) -> list:
+    """docs/model.md's "EI1": beam 1 as the aluminium sleeve of beam 2 (closed forms of the report's parameters)."""
+    from ..models.case1.constants import ALUMINIUM_E, tube_flexural_rigidity
+    from ..parameters import default_config
+
+    a = default_config().arm
+    tube = tube_flexural_rigidity(a.m1, a.L1, a.rho, a.A2, a.EI)
+    claim(abs(a.EI1 - tube["EI1"]) < 1.0, "arm.EI1's default is the sleeve's EI1 (to 1 N·m²)")
+    spread = [tube_flexural_rigidity(a.m1, a.L1, a.rho, a.A2, a.EI, E)["EI1"] / tube["EI1"] - 1 for E in (69e9, 71e9)]
+    return fill("**EI1.** The report gives none. `arm.EI1` defaults to {ei1} N·m²: beam 2 is aluminium (ρ = {rho} "
+                "kg/m³, E = {E} GPa), and its printed A2 = {A2} m² and EI = {EI} N·m² make it a tube of outer radius "
+                "{ro2:.2f} mm, wall {w2:.2f} mm (I/A = (R_o² + R_i²)/4, A = π(R_o² − R_i²)); beam 1 is the sleeve it "
+                "slides in, of the same aluminium, bore = beam 2's outer radius, area m1/(ρL1) = {A1:E2} m² from the "
+                "report's m1 = {m1} kg and L1 = {L1} m: outer radius {ro1:.2f} mm, wall {w1:.2f} mm, I1 = {I1:E2} "
+                "m⁴, EI1 = {EI1:.0f} N·m² = {ratio:.2f} EI2 (`flexarm.models.case1.constants.tube_flexural_rigidity`; "
+                "E = 69–71 GPa moves it ±{spread:.1f} %). Case 1 needs L1 > 0.",
+                ei1=f"{a.EI1:g}", rho=f"{a.rho:g}", E=f"{ALUMINIUM_E / 1e9:g}", A2=_power_of_ten(a.A2, 2), EI=f"{a.EI:g}",
+                ro2=1e3 * tube["outer_radius_2"], w2=1e3 * (tube["outer_radius_2"] - tube["inner_radius_2"]),
+                A1=tube["A1"], m1=f"{a.m1:g}", L1=f"{a.L1:g}", ro1=1e3 * tube["outer_radius_1"], w1=1e3 * tube["wall_1"],
+                I1=tube["I1"], EI1=tube["EI1"], ratio=tube["EI1"] / a.EI, spread=100 * max(abs(x) for x in spread))
+
+
+def strain_half_depth(c: Context) -> list:
+    """docs/controllers.md's root strain gauges: the default h/2, the outer radius of a thin-walled tube."""
+    from ..models.case1.constants import ALUMINIUM_E
+    from ..parameters import default_config
+
+    config = default_config()
+    h2, a = config.sensors.strain_half_depth, config.arm
+    R = math.sqrt(2 * a.EI / (ALUMINIUM_E * a.A2))
+    claim(abs(h2 - R) < 5e-5, "the default strain_half_depth is R = √(2 EI/(E A2)) to its printed digits")
+    return fill("`strain_half_depth`, default {h2} m: the outer radius of a thin-walled aluminium tube (E = {E} GPa) "
+                "with the report's A2 and EI, R = √(2 EI/(E A2)) = {R:.4f} m.", h2=f"{h2:g}", E=f"{ALUMINIUM_E / 1e9:g}",
+                R=R)
+
+
 #: docs/stepping.md's agreement runs: the base case, 1 s in 1 ms steps, compared on the 10 ms output samples.
 STEPPING = ["solver.t_end=1.0", "solver.output_step=0.01"]
 STEPPING_DT = 1e-3
@@ -932,6 +981,8 @@ BLOCKS = {
     "analysis-frequencies": analysis_frequencies,
     "model-spin-diverged": model_spin,
     "model-base-geometry": model_base_geometry,
+    "model-ei1": model_ei1,
+    "strain-half-depth": strain_half_depth,
     "stepping-agreement": stepping_agreement,
 }
 
