@@ -907,6 +907,76 @@ def strain_half_depth(c: Context) -> list:
                 R=R)
 
 
+#: docs/model.md's case-1 frequencies: the protruding lengths they are quoted at (m; the base run's 1 → 2 m and
+#: the shortest of the case-1 study, flexarm.analysis.case1.R_VALUES).
+CASE1_R = (0.5, 1.0, 2.0)
+
+
+def _case1_study(c: Context) -> dict:
+    """Case 1 against case 2 (flexarm.analysis.case1): first two V frequencies at :data:`CASE1_R` and the static
+    sag at r = 2 m, for the report's beam 1 and EI1 × 4 and ÷ 4 (computed once per context)."""
+    if "_case1" not in c.__dict__:
+        from ..analysis.case1 import frequency_curves, sag_curves
+        from ..scenarios import load_scenario
+
+        case1, case2 = load_scenario("base-case1"), load_scenario("base")
+        c.__dict__["_case1"] = {"frequencies": frequency_curves(case1, case2, r_values=CASE1_R),
+                                "sag": sag_curves(case1, case2, r_values=(2.0,))}
+    return c.__dict__["_case1"]
+
+
+def model_behind_pivot(c: Context) -> list:
+    """docs/model.md's "Behind the pivot": the tail of beam 2 behind the clamp and its cantilever frequency."""
+    from ..parameters import default_config
+
+    a = default_config().arm
+    base = c.run([], scenario="base")
+    tail = a.L2 - a.L1 - float(np.min(base["r"]))
+    beta_l = 1.8751040687119611  # the first root of cos βL cosh βL = −1 (clamped–free)
+    cantilever = beta_l**2 * math.sqrt(a.EI / (a.rho * a.A2 * tail**4))
+    f = _case1_study(c)["frequencies"]
+    first = {r: w[0] for r, w in zip(f["r"], f["case1"]["1"]["V"])}
+    lo, hi = first[2.0], first[1.0]
+    claim(cantilever > 3 * hi, "the tail's cantilever frequency is far above the arm's first ones")
+    peak = base.metadata["validity"]["geometry"]["peak_r"]
+    claim(peak > a.L2, "the report's base run overshoots L2")
+    return fill("**Behind the pivot.** For r < L2 − L1 ({d} m for the report's arm, so for most of the base run) "
+                "beam 2's inner end is behind the pivot (case 2 already places the inside part's centre at "
+                "L1 − (L2 − r)/2 < L1). Only the part inside beam 1 (x ≥ 0) bends with it; the tail x < 0 is rigid: "
+                "it passes the clamp at O, where beam 1's deflection and slope vanish, and as a cantilever of beam "
+                "2 alone behind the clamp (at most {tail:.2f} m in the base run) its first frequency, {w:.0f} rad/s, "
+                "is far above the arm's first ones ({lo:.0f}–{hi:.0f} rad/s at r = 2 m and 1 m). At r = L2 − L1 the "
+                "Lagrangian, M and its first derivatives are continuous (deflection and slope vanish at the pivot); "
+                "only the r-component of the overlap's strain force has a kink. For r > L2 (the report's base run "
+                "overshoots to {peak:.3f} m; no physical arm) the overlap is empty and the negative length L2 − r is "
+                "a rigid rod, exactly case 2's continuation (continuing the overlap integrals instead would give "
+                "beam 1's modes a negative mass and a singular M).",
+                d=f"{a.L2 - a.L1:g}", tail=tail, w=cantilever, lo=lo, hi=hi, peak=peak)
+
+
+def model_case1_changes(c: Context) -> list:
+    """docs/model.md's "What it changes": case 1's frequencies and static sag against case 2's."""
+    study = _case1_study(c)
+    f, sag = study["frequencies"], study["sag"]
+    r = f["r"]
+
+    def below(factor, mode, at):
+        k = r.index(at)
+        return 100 * (1 - f["case1"][factor]["V"][k][mode] / f["case2"]["V"][k][mode])
+
+    claim(below("1", 0, 2.0) < below("1", 0, 0.5) and below("1", 1, 2.0) < below("1", 1, 0.5),
+          "the frequencies fall most at the shortest r")
+    claim(below("4", 0, 2.0) < below("1", 0, 2.0) < below("0.25", 0, 2.0), "a stiffer beam 1 is closer to case 2")
+    grows = 100 * (sag["case1"]["1"][0] / sag["case2"][0] - 1)
+    claim(grows > 0, "the sag grows")
+    return fill("**What it changes.** For the report's arm (`flexarm reproduce`, section \"Both beams flexible\"): "
+                "with the report's beam 1 the first flexible frequency is {a:.1f} % (r = 2 m) to {b:.1f} % (r = 0.5 "
+                "m) below case 2's, the second {c2:.1f}–{d2:.1f} %; the static tip sag grows by {sag:.0f} % at r = 2 m. "
+                "With beam 1 four times stiffer the first frequency is {stiff:.1f} % low at r = 2 m, four times "
+                "softer {soft:.1f} % low.", a=below("1", 0, 2.0), b=below("1", 0, 0.5), c2=below("1", 1, 2.0),
+                d2=below("1", 1, 0.5), sag=grows, stiff=below("4", 0, 2.0), soft=below("0.25", 0, 2.0))
+
+
 #: docs/stepping.md's agreement runs: the base case, 1 s in 1 ms steps, compared on the 10 ms output samples.
 STEPPING = ["solver.t_end=1.0", "solver.output_step=0.01"]
 STEPPING_DT = 1e-3
@@ -982,6 +1052,8 @@ BLOCKS = {
     "model-spin-diverged": model_spin,
     "model-base-geometry": model_base_geometry,
     "model-ei1": model_ei1,
+    "model-behind-pivot": model_behind_pivot,
+    "model-case1-changes": model_case1_changes,
     "strain-half-depth": strain_half_depth,
     "stepping-agreement": stepping_agreement,
 }
