@@ -25,8 +25,8 @@ and parameters the text states are literal text and must match exactly.
 
 The studies run once per process (cached on the :class:`Context`); the comparison's 25 runs go through the
 sweep engine in this process (``jobs=1``) into ``Context.workdir``, so a second call resumes from its
-records.  Nothing here is timed: speed figures are measured by ``benchmarks/`` and recorded, dated, in
-docs/performance.md.
+records.  Nothing here is timed: speed figures are measured by ``benchmarks/``, and a block that shows them is rendered
+from the dated record a benchmark script wrote (benchmarks/records/; :func:`read_record`).
 """
 
 from __future__ import annotations
@@ -977,6 +977,58 @@ def model_case1_changes(c: Context) -> list:
                 d2=below("1", 1, 0.5), sag=grows, stiff=below("4", 0, 2.0), soft=below("0.25", 0, 2.0))
 
 
+# --------------------------------------------------------------------------- blocks rendered from benchmark records
+
+#: The benchmark records the docs' speed figures are rendered from (benchmarks/records/, written by the scripts'
+#: ``--record``): machine-dependent, dated measurements, never rerun here; a block equals its record's rendering.
+RECORDS = ROOT / "benchmarks" / "records"
+
+
+def read_record(name: str) -> dict:
+    """The measurements (JSON) of the record ``benchmarks/records/NAME.md``."""
+    import json
+
+    text = (RECORDS / f"{name}.md").read_text(encoding="utf-8")
+    return json.loads(text.split("```json\n", 1)[1].split("\n```", 1)[0])
+
+
+def controllers_speed_table(data: dict) -> str:
+    """docs/controllers.md's speed table of the measurements of benchmarks/bench_controllers.py (``measure()``)."""
+    rows = data["rows"]
+    base = rows[0]
+    if base["label"] != "servo":
+        raise ValueError("the record's first row must be the report's servo")
+    out = [f"Recorded {data['date']} by `PYTHONPATH=src python3 benchmarks/bench_controllers.py --record` "
+           f"(benchmarks/records/bench_controllers.md: commit {data['commit']}, {data['machine']}, load average "
+           f"{data['load']:.2f} on a shared machine; {data['t_end']:g} s fast-case runs, medians of {data['repeat']}; "
+           "CPU times, s, are the reliable column here, wall in brackets):", "",
+           "| controller | path | steps | sim CPU (wall) | design CPU, cached | design CPU, cold | total CPU (wall) "
+           "| sim / servo | total / servo | sim + cold design / servo |", "|---|---|---|---|---|---|---|---|---|---|"]
+
+    def ratio(r, k):
+        x = r[k][1] / base[k][1]
+        return "1" if r is base else f"{x:.2f}"
+
+    for r in rows:
+        out.append(f"| {r['label']} | {r['path']} | {r['steps']} | {r['sim'][1]:.3f} ({r['sim'][0]:.3f}) | "
+                   f"{r['design'][1]:.3f} | {r['cold'][1]:.3f} | {r['total'][1]:.3f} ({r['total'][0]:.3f}) | "
+                   f"{ratio(r, 'sim')} | {ratio(r, 'total')} | {ratio(r, 'first')} |")
+    met = [r["label"] for r in rows[1:] if r["path"] == "compiled" and r["sim"][1] / base["sim"][1] <= data["target"]]
+    missed = [r["label"] for r in rows[1:] if r["label"] not in met]
+    verdict = ("**met** by every controller" if not missed else
+               f"met by {', '.join(met) or 'none'} and **not met** by {', '.join(missed)} in this record")
+    out += ["", f"The target (sim within {data['target']:g}× of the report servo, on the compiled path) is {verdict}."]
+    return "\n".join(out)
+
+
+def controllers_speed(c: Context) -> list:
+    data = read_record("bench_controllers")
+    steps = {r["label"]: r["steps"] for r in data["rows"]}
+    claim(steps["lqg"] > steps["servo"], "LQG (its estimator poles the fastest) takes more steps than the servo")
+    claim(steps["servo+strain"] < 0.65 * steps["servo"], "strain-rate feedback about halves the steps")
+    return [controllers_speed_table(data)]
+
+
 #: docs/stepping.md's agreement runs: the base case, 1 s in 1 ms steps, compared on the 10 ms output samples.
 STEPPING = ["solver.t_end=1.0", "solver.output_step=0.01"]
 STEPPING_DT = 1e-3
@@ -1055,6 +1107,7 @@ BLOCKS = {
     "model-behind-pivot": model_behind_pivot,
     "model-case1-changes": model_case1_changes,
     "strain-half-depth": strain_half_depth,
+    "controllers-speed": controllers_speed,
     "stepping-agreement": stepping_agreement,
 }
 
