@@ -1,0 +1,47 @@
+"""The speed figures docs/controllers.md shows are a benchmark's dated record, rendered, never typed: the record
+(benchmarks/records/bench_controllers.md) keeps its measurements beside its report, the report must be what
+benchmarks/bench_controllers.py renders of them, and the doc's table what flexarm.reporting.doc_numbers renders
+of the record.  Nothing is timed or rerun here: the record is one machine's measurement, dated."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+from flexarm.reporting import doc_numbers as dn
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _script(path: Path):
+    sys.path.insert(0, str(path.parent))  # the scripts import their sibling _timing
+    try:
+        spec = importlib.util.spec_from_file_location(f"_record_{path.stem}", path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = module
+        spec.loader.exec_module(module)
+        return module
+    finally:
+        sys.path.remove(str(path.parent))
+
+
+def test_the_controllers_speed_record_is_the_benchmarks_report():
+    bench = _script(ROOT / "benchmarks" / "bench_controllers.py")
+    text = bench.RECORD.read_text(encoding="utf-8")
+    report, data = bench.read_record(text)
+    assert report == bench.render(data)
+    assert data["date"] in text.split("```text", 1)[0]  # dated in its heading
+    assert data["t_end"] == 10.0 and [r["label"] for r in data["rows"]] == bench.LABELS.split(",")  # the docs' case
+    assert dn.read_record("bench_controllers") == data
+
+
+def test_the_docs_speed_table_is_the_records_rendering():
+    doc = (ROOT / "docs" / "controllers.md").read_text(encoding="utf-8")
+    assert dn.check_text(doc, dn.Context(), only=["controllers-speed"]) == []
+    # a figure edited by hand is a stale block: the table is compared as text, exactly
+    data = dn.read_record("bench_controllers")
+    cell = f"{data['rows'][0]['sim'][1]:.3f} ("
+    assert cell in doc
+    edited = doc.replace(cell, f"{data['rows'][0]['sim'][1] + 0.001:.3f} (", 1)
+    assert dn.check_text(edited, dn.Context(), only=["controllers-speed"])
