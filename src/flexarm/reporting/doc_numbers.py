@@ -836,6 +836,72 @@ def analysis_frequencies(c: Context) -> list:
                 wphi=f"{w_phi:g}", rc=lo)
 
 
+#: docs/analysis.md's soft-run boundary: the variants whose s_crit the text says is unchanged (within
+#: :data:`SOFT_UNCHANGED`), the gravity variants whose s_crit it quotes.
+SOFT_SAME = (["modes.n=1"], ["modes.n=3"], ["modes.n=4"], ["model.axial_stiffening=false"],
+             ["model.distributed_load=false"],
+             [f"servo.proportional_on_{a}=error" for a in ("r", "theta", "phi")],
+             [f"servo.proportional_on_{a}=state" for a in ("r", "theta", "phi")],
+             ["axes.r.drive=free"], ["servo.ki_rule=breakaway"])
+SOFT_UNCHANGED = 0.005
+SOFT_GRAVITY = {"lumped": ["arm.g=9.81"], "distributed": ["arm.g=9.81", "model.gravity_on_beam=distributed"],
+                "physical": ["arm.g=9.81", "model.axial_gravity_sign=physical"]}
+
+
+def _soft_verdict(overrides, scale: float) -> str:
+    from ..analysis.stability import configured, trajectory_stability
+    from ..scenarios import load_scenario
+
+    return trajectory_stability(configured(load_scenario("soft", list(overrides)), "servo_scale", scale),
+                                details=False)["verdict"]
+
+
+def _soft_boundary(overrides, lo: float, hi: float, steps: int = 14) -> float:
+    """The servo scale s where the soft run's frozen-time map turns unstable (bisection in [lo, hi])."""
+    claim(_soft_verdict(overrides, lo) != "unstable" and _soft_verdict(overrides, hi) == "unstable",
+          f"the soft run {' '.join(overrides) or ''} turns unstable between s = {lo:g} and {hi:g}")
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if _soft_verdict(overrides, mid) == "unstable" else (mid, hi)
+    return 0.5 * (lo + hi)
+
+
+def analysis_soft_boundary(c: Context) -> list:
+    from ..analysis.stability import configured, trajectory_stability
+    from ..scenarios import load_scenario
+
+    soft = load_scenario("soft")
+    claim(_soft_verdict([], 1.0) == "neutral", "soft is neutral")
+    s = _soft_boundary([], 1.5, 2.5)
+    for variant in SOFT_SAME:
+        claim(_soft_verdict(variant, s - SOFT_UNCHANGED) != "unstable" == _soft_verdict(variant, s + SOFT_UNCHANGED),
+              f"s_crit unchanged with {' '.join(variant)}")
+    free_theta = ["axes.theta.drive=free"]
+    claim(_soft_verdict(free_theta, 1.0) == "stable" and _soft_verdict(free_theta, s - SOFT_UNCHANGED) != "unstable"
+          == _soft_verdict(free_theta, s + SOFT_UNCHANGED), "a free θ axis: stable, the same s_crit")
+    gravity = {k: _soft_boundary(v, 1.5, 2.5) for k, v in SOFT_GRAVITY.items()}
+    claim(abs(gravity["lumped"] - gravity["distributed"]) < 0.01, "lumped and distributed gravity: the same s_crit")
+    claim(all(_soft_verdict(["axes.phi.drive=leadscrew"], x) != "unstable" for x in (1.0, 1.5, 2.0, 2.5, 3.0)),
+          "a leadscrew φ: no instability up to s = 3")
+    claim(trajectory_stability(load_scenario("fast"), details=False)["verdict"] == "neutral", "fast is neutral")
+    fast_scale = load_scenario("fast").servo.omega_phi / soft.servo.omega_phi
+    s_fast = _soft_boundary([f"arm.EI={load_scenario('fast').arm.EI!r}"], 10.0, 20.0)
+    above = trajectory_stability(configured(soft, "servo_scale", s + 0.01))["worst_point"]["eigenvalues"]
+    claim(max(above, key=lambda e: e["real"])["dominant_state"] == "q21", "the unstable mode is the first W mode")
+    return fill("- `soft` (s = 1, EI = {ei_soft}): **neutral** (not unstable); it turns unstable at s = {s:.2f} (ω_φ = "
+                "{w:.1f} rad/s), equivalently at EI = {ei_soft}/{s2:.2f}² = {ei:.2g} N·m² with the report's servo. "
+                "Unchanged (s_crit within ±{tol}) with n = 1, 3, 4, axial stiffening off, the eq. 37 load off, any "
+                "`proportional_on`, the r axis free, the breakaway gains; a free θ axis damps the V modes too "
+                "(stable) with the same s_crit; gravity moves s_crit to {g:.2f} (lumped or distributed) or {gp:.2f} "
+                "(physical sign of the axial gravity force); a leadscrew φ decouples the W modes (no instability up "
+                "to s = 3).\n"
+                "- `fast` (s = {sf}, EI = {ei_fast}): neutral; the boundary at EI = {ei_fast} is s ≈ {sb:.0f}.\n"
+                "- The unstable mode is the first W mode (q21 with φ), not q12.",
+                ei_soft=f"{soft.arm.EI:g}", s=s, s2=s, w=s * soft.servo.omega_phi, ei=soft.arm.EI / s**2,
+                tol=f"{SOFT_UNCHANGED:g}", g=gravity["lumped"], gp=gravity["physical"], sf=f"{fast_scale:g}",
+                ei_fast=f"{load_scenario('fast').arm.EI:g}", sb=s_fast)
+
+
 #: docs/model.md's spinning beam (the case of tests/test_physical_events.py): a 10 m beam spun at 3 rad/s without
 #: the axial stiffening, on the reference path (which locates the deflection limits within a step).
 SPINNING = ["model.axial_stiffening=false", "model.distributed_load=false", "arm.L2=10", "arm.g=0", "initial.r=10",
@@ -1101,6 +1167,7 @@ BLOCKS = {
     "compare-fast-verdicts": compare_verdicts,
     "compare-fast-overshoot": compare_overshoot,
     "analysis-frequencies": analysis_frequencies,
+    "analysis-soft-boundary": analysis_soft_boundary,
     "model-spin-diverged": model_spin,
     "model-base-geometry": model_base_geometry,
     "model-ei1": model_ei1,
