@@ -2,7 +2,8 @@
 
 The brief's standard: numbers the docs quote are generated and checked by a script, never copied by hand.  A
 number inside a generated block (``<!-- begin generated NAME -->`` ... ``<!-- end generated NAME -->``, written
-by flexarm.reporting.doc_numbers, flexarm.reporting.planning_numbers or a benchmark script) is checked; so is
+by flexarm.reporting.doc_numbers, flexarm.reporting.planning_numbers or a benchmark script; ``begin recorded``:
+a dated table a benchmark or example script wrote with ``--record``) is checked or dated; so is
 a code fence (a notebook computes what it shows), and a table a test compares with what the code computes
 (docs/validation.md's tables, tests/test_validation_docs.py; docs/performance.md's "Case 1's step",
 tests/test_step_size_docs.py).  Everything else is literal text the docs type, and this script lists it with
@@ -19,6 +20,9 @@ its line and a class:
 ``measurement``
     a number in a sentence about time or memory a machine spent (CPU, wall, µs, steps/s, speed-up, MB, ...):
     a measured figure, which must come from a benchmark record or be dated history pointing to one;
+``dated``
+    a measurement in a paragraph that carries its date (dated history: it says when, and the section names the
+    benchmark that measured it);
 ``result``
     a number with more than two significant digits, or a physical quantity the text reports (a settling
     time, a deflection, a frequency ...), that no block generates: what a run or a study computes, copied.
@@ -50,13 +54,13 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 ALLOWLIST = ROOT / "tools" / "doc_number_allowlist.txt"
-CLASSES = ("code", "reference", "parameter", "checked", "measurement", "result")
+CLASSES = ("code", "reference", "parameter", "checked", "dated", "measurement", "result")
 #: The classes a new number may not have unless it is in the allowlist.
-RESULT_LIKE = ("measurement", "result")
+RESULT_LIKE = ("dated", "measurement", "result")
 
 _NUMBER = re.compile(r"(?<![\w.\-])(?:\d+(?:[.,]\d+)*(?:\.\d+)?|\.\d+)(?:e[-+−]?\d+)?(?![\w])", re.I)
 _FENCE = re.compile(r"^\s*(```|~~~)")
-_BEGIN = re.compile(r"<!-- begin generated ([\w.-]+)")
+_BEGIN = re.compile(r"<!-- begin (generated|recorded) ([\w.-]+)")
 _CODE_SPAN = re.compile(r"(`+)(.+?)\1")
 _LINK_TARGET = re.compile(r"\]\([^)]*\)|<https?://[^>]*>|https?://\S+")
 _HTML_COMMENT = re.compile(r"<!--.*?-->")
@@ -135,12 +139,21 @@ def _classify(token: str, before: str, after: str, sentence: str, line: str) -> 
     digits = len(re.sub(r"\D", "", token.lower().partition("e")[0]).lstrip("0"))
     if _MACHINE_UNIT.match(after) and _MEASURE_WORDS.search(sentence):
         return "measurement"
-    parameter_like = re.search(r"(?:[=≤≥<>±]|from|to|of|at|with|every|and|,)\s*$", before[-6:])
+    parameter_like = re.search(r"(?:[=≤≥<>±]|every)\s*$", before[-6:])  # a value set, not one found
     if digits > 2 and not parameter_like:
         return "result"
     if digits > 1 and _UNIT_AFTER.match(after) and not parameter_like:
         return "result"
     return "parameter"
+
+
+_DATE = re.compile(r"\b20\d\d-\d\d-\d\d\b")
+
+
+def _paragraph(text: str, at: int) -> str:
+    left = text.rfind("\n\n", 0, at)
+    right = text.find("\n\n", at)
+    return text[left + 1:right if right >= 0 else len(text)]
 
 
 def _sentence(text: str, start: int, end: int) -> str:
@@ -169,10 +182,10 @@ def audit_text(doc: str, text: str) -> list[Quoted]:
             continue
         begin = _BEGIN.search(l)
         if fence is None and block is None and begin:
-            block = begin.group(1)
+            block = f"{begin.group(1)} {begin.group(2)}"
         if fence or block:
             skip[i] = True
-        if block and f"<!-- end generated {block} -->" in l:
+        if block and f"<!-- end {block} -->" in l:
             block = None
     checked = _checked_lines(doc, lines)
     # the prose without code spans, links and comments (kept in place, same offsets, for the sentences)
@@ -207,6 +220,8 @@ def audit_text(doc: str, text: str) -> list[Quoted]:
             else:
                 cls = _classify(m.group(), before.split("\n")[-1], after, _sentence(masked_text, m.start(), m.end()),
                                 line)
+                if cls == "measurement" and _DATE.search(_paragraph(prose, m.start())):
+                    cls = "dated"
             out.append(Quoted(doc, i + 1, m.group(), cls, line.strip(),
                               _fingerprint(doc, prose[max(0, m.start() - 60):m.start()], m.group(),
                                            prose[m.end():m.end() + 40])))
@@ -282,8 +297,9 @@ def main(argv=None) -> int:
     ap.add_argument("--doc", nargs="+", default=None, help="only these documents (paths relative to the root)")
     ap.add_argument("--new", action="store_true", help="result-like numbers not in the allowlist (exit 1 if any)")
     ap.add_argument("--accept", action="store_true", help="rewrite the allowlist with every result-like number now")
+    ap.add_argument("--root", type=Path, default=ROOT, help="the documents of another tree (e.g. an export of main)")
     args = ap.parse_args(argv)
-    quoted = audit()
+    quoted = audit(args.root.resolve())
     if args.accept:
         write_allowlist(quoted)
         print(f"wrote {ALLOWLIST.relative_to(ROOT)}")

@@ -49,7 +49,8 @@ __all__ = ["Number", "Context", "BLOCKS", "DOCUMENTS", "StaleClaim", "fill", "cl
 
 ROOT = Path(__file__).resolve().parents[3]
 #: The documents with generated blocks (paths relative to the repository root).
-DOCUMENTS = ("README.md", "docs/controllers.md", "docs/analysis.md", "docs/model.md", "docs/stepping.md")
+DOCUMENTS = ("README.md", "docs/controllers.md", "docs/analysis.md", "docs/model.md", "docs/stepping.md",
+             "docs/errata.md")
 _BEGIN = re.compile(r"^(?P<indent> *)<!-- begin generated (?P<name>[\w.-]+)(?: \([^)]*\))? -->\n", re.M)
 _NUMBER = r"-?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?"
 
@@ -902,6 +903,63 @@ def analysis_soft_boundary(c: Context) -> list:
                 ei_fast=f"{load_scenario('fast').arm.EI:g}", sb=s_fast)
 
 
+def _signed(x: float, spec: str) -> list:
+    """A signed number as the docs print it: the minus sign "−" (U+2212) as text, the magnitude a Number."""
+    return join("−" if x < 0 else "", fill("{v:" + spec + "}", v=abs(float(x))))
+
+
+def _values(*xs, spec: str = ".5f") -> list:
+    """Signed numbers separated by commas."""
+    return join(*[join(", " if i else "", _signed(x, spec)) for i, x in enumerate(xs)])
+
+
+def errata_modal_integrals(c: Context) -> list:
+    """docs/errata.md's table A: the computed value of every modal constant the report prints (its printed digits
+    are typed from the report and checked against these by tests/test_report_coefficients.py)."""
+    from ..modes import ClampedFreeModes
+
+    M = ClampedFreeModes(2, 40)
+    I = M.integral
+    P1, P2, D1, D2 = (0, 1), (0, 2), (1, 1), (1, 2)
+
+    def omxi(f):  # ∫(1 − ξ) f
+        return I(0, f) - I(1, f)
+
+    def omxi2(f):  # ∫(1 − ξ)² f
+        return I(0, f) - 2 * I(1, f) + I(2, f)
+
+    mid, tip, eps4 = M.midpoint_values(), M.tip_values(), M.eigenvalues**4
+    claim(abs(tip[0] - 2) < 1e-12 and abs(tip[1] + 2) < 1e-12, "the tip values are 2 and −2")
+    claim(abs(omxi((D1, P1)) - 0.5) < 1e-9 and abs(omxi((D1, P2)) + omxi((D2, P1))) < 1e-9,
+          "∫(1−ξ)Φ_1'Φ_1 = 0.5 and ∫(1−ξ)Φ_i'Φ_j antisymmetric")
+    pairs = ((D1, D1), (D1, D2), (D2, D2))
+    rows = [
+        ("0.68, 1.43", "eqs. 38b, 38d, 38e; listing AL1, AL2",
+         "Φ_1(1/2), Φ_2(1/2): gravity of the protruding part lumped at its midpoint", _values(*mid, spec=".6f")),
+        ("2, −2 (and 4 = 2²)", "payload terms, mp·4 in the listing", "tip values Φ_1(1), Φ_2(1)", ["2, −2"]),
+        ("12.362, 485.519", "q11/q12 equations; listing AL10, AL11", "∫Φ_i''² = ε_i⁴ (bending stiffness EI ε⁴/r³)",
+         _values(*eps4)),
+        ("4.65, −7.38, 32.42", "axial-force terms", "∫Φ_i'Φ_j'", _values(*[I(0, f) for f in pairs])),
+        ("3.08, −6.96, 23.77", "axial-force terms", "∫ξΦ_i'Φ_j'", _values(*[I(1, f) for f in pairs])),
+        ("1.13, −3, 9.73", "axial-force terms", "½∫ξ²Φ_i'Φ_j'", _values(*[I(2, f) / 2 for f in pairs])),
+        ("1.14, 0.182", "eq. 38d/e (eq. 37 load)", "2∫ξΦ_i", _values(2 * I(1, (P1,)), 2 * I(1, (P2,)))),
+        ("0.57, 0.09 (0.091)", "eq. 38d/e, φ equation", "∫ξΦ_i", _values(I(1, (P1,)), I(1, (P2,)))),
+        ("0.225, −0.02", "eq. 38d/e", "½∫ξ²Φ_i",
+         join("**", _signed(I(2, (P1,)) / 2, ".5f"), "** (see B5), ", _signed(I(2, (P2,)) / 2, ".5f"))),
+        ("0.78, 0.43", "φ equation (Appendix II)", "∫Φ_i", _values(I(0, (P1,)), I(0, (P2,)))),
+        ("0.5, ±0.65 (1.3 = 2×0.65)", "q equations, listing", "∫(1−ξ)Φ_i'Φ_j (sliding of material points)",
+         join("0.5, ±", fill("{v:.5f}", v=omxi((D1, P2))))),
+        ("0.76, 0.53, 4.34 (1.52, 1.06 = 2×)", "listing A13, A14, A15", "∫(1−ξ)²Φ_i'Φ_j'",
+         _values(*[omxi2(f) for f in pairs])),
+        ("0.35, −0.25", "φ equation", "∫ξ(1−ξ)Φ_i'", _values(I(1, (D1,)) - I(2, (D1,)), I(1, (D2,)) - I(2, (D2,)))),
+        ("0.7035, 2.0314", "eq. 38a (Q_r)", "**none found** (see C4)", ["—"]),
+    ]
+    out = ["| printed | where in the report | what it is | flexarm value |\n|---|---|---|---|\n"]
+    for printed, where, what, value in rows:
+        out += join(f"| {printed} | {where} | {what} | ", value, " |\n")
+    return _strip_last_newline(out)
+
+
 #: docs/model.md's spinning beam (the case of tests/test_physical_events.py): a 10 m beam spun at 3 rad/s without
 #: the axial stiffening, on the reference path (which locates the deflection limits within a step).
 SPINNING = ["model.axial_stiffening=false", "model.distributed_load=false", "arm.L2=10", "arm.g=0", "initial.r=10",
@@ -1168,6 +1226,7 @@ BLOCKS = {
     "compare-fast-overshoot": compare_overshoot,
     "analysis-frequencies": analysis_frequencies,
     "analysis-soft-boundary": analysis_soft_boundary,
+    "errata-modal-integrals": errata_modal_integrals,
     "model-spin-diverged": model_spin,
     "model-base-geometry": model_base_geometry,
     "model-ei1": model_ei1,
