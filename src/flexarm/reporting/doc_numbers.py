@@ -960,6 +960,75 @@ def errata_modal_integrals(c: Context) -> list:
     return _strip_last_newline(out)
 
 
+def _servo_designs(c: Context) -> dict:
+    """The report's servo design (flexarm.analysis.servo_design) of the base and fast scenarios, per axis."""
+    if "_servo_designs" not in c.__dict__:
+        from ..analysis.servo_design import servo_design
+        from ..scenarios import load_scenario
+
+        c.__dict__["_servo_designs"] = {name: servo_design(load_scenario(name)).axes for name in ("base", "fast")}
+    return c.__dict__["_servo_designs"]
+
+
+def errata_breakaway_gains(c: Context) -> list:
+    d = _servo_designs(c)
+    gains = {name: [a.breakaway_gain for a in axes.values()] for name, axes in d.items()}
+    printed = {name: ", ".join(f"{a.ki_report:g}" for a in axes.values()) for name, axes in d.items()}
+    return join(_values(*gains["base"], spec="s3"), f" for the base servo (the report: {printed['base']}) and ",
+                _values(*gains["fast"], spec="s4"), f" for the fast servo (the report: {printed['fast']}). The default "
+                "uses the printed gains (`\"given\"`).")
+
+
+def errata_settling_times(c: Context) -> list:
+    axes = _servo_designs(c)["base"]
+    r, theta, phi = axes.values()
+    claim(r.proportional_on == "error" and theta.proportional_on == phi.proportional_on == "state",
+          "the base servo's r is proportional on the error, θ and φ on the state")
+    claim(all(a.zeta == 1.0 for a in axes.values()), "the base servo's loops are critically damped")
+    return fill("For a critically damped pair the step response 1 − (1 + ω_n t) e^(−ω_n t) enters the 2 % band "
+                "only at ω_n t = {x:.2f}: **{a:.3g} s, {b:.3g} s, {c:.2g} s**; with the integral loops closed (printed "
+                "K^I) {lr:.2g} s (r, proportional on the error), {lt:.2g} s (θ) and {lp:.2g} s (φ).",
+                x=r.settling_time_inner * r.omega_n, a=r.settling_time_inner, b=theta.settling_time_inner,
+                c=phi.settling_time_inner, lr=r.settling_time_loop, lt=theta.settling_time_loop,
+                lp=phi.settling_time_loop)
+
+
+def errata_inertia_gain(c: Context) -> list:
+    from ..controllers.integral_state_feedback import breakaway_integral_gain
+
+    r = _servo_designs(c)["fast"]["r"]
+    without = breakaway_integral_gain(r.omega_n, r.zeta, 1.0)
+    claim(abs(r.breakaway_gain - r.ki_report) < abs(without - r.ki_report), "the inertia's gain is the nearer")
+    return fill("The report's own fast-servo gains settle it: the breakaway gain with the inertia is 4mω³/27 = "
+                "{k:.1f} N/(m·s) for ω = {w} rad/s (printed {p}); without it, {k0:.1f}. flexarm uses Table 3's "
+                "transfer functions.", k=r.breakaway_gain, w=f"{r.omega_n:g}", p=f"{r.ki_report:g}", k0=without)
+
+
+def errata_fast_gains(c: Context) -> list:
+    d = _servo_designs(c)
+    fast, base = list(d["fast"].values()), d["base"]
+    claim(all(a.ki_report < a.breakaway_gain for a in fast), "each printed fast gain is just below the breakaway gain")
+    claim(all(np.all(np.abs(a.closed_loop_poles.imag) < 1e-9) for a in fast), "the fast poles stay real")
+    rel = [100 * (a.ki_report / a.breakaway_gain - 1) for a in fast]
+    r, theta, phi = base["r"], base["theta"], base["phi"]
+    pair = [p for p in theta.closed_loop_poles if p.imag > 1e-9]
+    claim(len(pair) == 1 and np.all(np.abs(r.closed_loop_poles.imag) < 1e-9),
+          "θ's base gain gives a complex pair, r's real poles")
+    claim(all(abs(x) < 0.1 for x in rel), "the printed fast gains are the breakaway gains to 0.1 %")
+    return join(fill("Computed {a:.2f}, {b:.2f}, {c:.2f}; printed ", a=fast[0].breakaway_gain, b=fast[1].breakaway_gain, c=fast[2].breakaway_gain),
+                ", ".join(f"{a.ki_report:g}" for a in fast), " (",
+                join(*[join(", " if i else "", _signed(x, ".2f"), " %") for i, x in enumerate(rel)]), fill(
+                    "): not equal to all printed digits, but each below the breakaway gain, so all three closed-loop "
+                    "poles of each axis stay real (a choice \"from the neighbourhood of the breakaway point\" on the "
+                    "non-oscillatory side). Of the base gains {pp} (φ) is the breakaway gain {bp:.2f} to {dp:.1f} %; "
+                    "{pr} (r, ", pp=f"{phi.ki_report:g}", bp=phi.breakaway_gain,
+                    dp=abs(100 * (phi.ki_report / phi.breakaway_gain - 1)), pr=f"{r.ki_report:g}"),
+                _signed(100 * (r.ki_report / r.breakaway_gain - 1), ".1f"), f" %) and {theta.ki_report:g} (θ, +",
+                fill("{t:.1f} %: a slightly complex pair, ", t=100 * (theta.ki_report / theta.breakaway_gain - 1)),
+                _signed(pair[0].real, ".2f"), fill(" ± {i:.2f}j 1/s) are \"in the vicinity\". (`tests/test_design.py`)",
+                                                   i=pair[0].imag))
+
+
 #: docs/model.md's spinning beam (the case of tests/test_physical_events.py): a 10 m beam spun at 3 rad/s without
 #: the axial stiffening, on the reference path (which locates the deflection limits within a step).
 SPINNING = ["model.axial_stiffening=false", "model.distributed_load=false", "arm.L2=10", "arm.g=0", "initial.r=10",
@@ -1227,6 +1296,10 @@ BLOCKS = {
     "analysis-frequencies": analysis_frequencies,
     "analysis-soft-boundary": analysis_soft_boundary,
     "errata-modal-integrals": errata_modal_integrals,
+    "errata-breakaway-gains": errata_breakaway_gains,
+    "errata-settling-times": errata_settling_times,
+    "errata-inertia-gain": errata_inertia_gain,
+    "errata-fast-gains": errata_fast_gains,
     "model-spin-diverged": model_spin,
     "model-base-geometry": model_base_geometry,
     "model-ei1": model_ei1,
