@@ -1029,6 +1029,66 @@ def errata_fast_gains(c: Context) -> list:
                                                    i=pair[0].imag))
 
 
+def _physical_base(c: Context) -> dict:
+    """The base run beside base-physical as flexarm reproduce samples them (every 2 ms): the rows of
+    flexarm.analysis.physical.compare_base_runs by quantity, the static sag breakdown, the base run's geometry."""
+    if "_physical_base" not in c.__dict__:
+        from ..analysis.physical import compare_base_runs, static_sag_breakdown
+        from ..scenarios import load_scenario
+
+        overrides = ["solver.output_step=0.002"]
+        configs = {name: load_scenario(name, overrides) for name in ("base", "base-physical")}
+        base, physical = (c.run(overrides, scenario=name) for name in configs)
+        rows = {r["quantity"].partition(" (")[0].partition(" =")[0]: r
+                for r in compare_base_runs(base, physical, *configs.values())}
+        sag = static_sag_breakdown(*configs.values(), float(base["r"][-1]), float(physical["r"][-1]),
+                                   float(configs["base-physical"].reference.theta))
+        c.__dict__["_physical_base"] = {"rows": rows, "sag": sag, "geometry": base.metadata["validity"]["geometry"],
+                                        "stroke": configs["base-physical"].stroke(),
+                                        "stop_stiffness": configs["base-physical"].axes.r.stop_stiffness}
+    return c.__dict__["_physical_base"]
+
+
+def errata_physical_base(c: Context) -> list:
+    d = _physical_base(c)
+    rows, sag, g = d["rows"], d["sag"], d["geometry"]
+    r_max = d["stroke"][1]
+    claim(abs(rows["final r"]["physical"] - r_max) < 1e-3, "the physical run ends on the upper stop")
+    claim(g["outside_at_end"], "the report's run stays beyond L2 to the end")
+    shorter = sag[0]["tip_V"] - sag[1]["tip_V"]  # (V negative down: the shorter beam sags less)
+    gravity = sag[1]["tip_V"] - sag[2]["tip_V"]
+    claim(shorter < 0 < -gravity or (shorter < 0 and gravity > 0), "the shorter beam takes sag off, gravity adds")
+    return fill("The base run on it (`base-physical`, in `flexarm reproduce` with the differences measured, 2 ms "
+                "samples) stops on the upper stop at {rmax} m (peak {pk:.3f} m in the elastic contact, {f:.0f} N at "
+                "the impact, located by events) instead of overshooting to {over:.3f} m, and its r integrator winds "
+                "up against the stop (F_c {fc:.1f} N, z_r {zr:.2f} m·s at t = 10 s), while the report's run stays "
+                "beyond L2 from t = {exit:.2f} s to the end ({out:.2f} s outside). Its static sag at the end (mean "
+                "tip V over the last second) is {vp:.2f} mm against the report's {vb:.2f} mm: at rest the shorter "
+                "beam ({r1:.3f} m instead of {r0:.3f} m) takes {short:.2f} mm off, the distributed gravity adds "
+                "{grav:.2f} mm back (+{pct:.0f} %, C2).",
+                rmax=f"{r_max:g}", pk=rows["peak r"]["physical"], f=rows["peak end-stop force"]["physical"],
+                over=rows["peak r"]["report"], fc=rows["final F_c"]["physical"],
+                zr=rows["final r integrator state z_r"]["physical"], exit=g["first_exit"],
+                out=rows["time with r beyond L2"]["report"],
+                vp=-1e3 * rows["mean tip deflection V over the last second"]["physical"],
+                vb=-1e3 * rows["mean tip deflection V over the last second"]["report"],
+                r1=sag[1]["r"], r0=sag[0]["r"], short=-1e3 * shorter, grav=1e3 * gravity,
+                pct=100 * gravity / -sag[1]["tip_V"])
+
+
+def model_physical_windup(c: Context) -> list:
+    d = _physical_base(c)
+    fc = d["rows"]["final F_c"]["physical"]
+    claim(fc > 0, "the servo pushes r into the upper stop")
+    return fill("`flexarm run base --set model.preset=physical` (scenario `base-physical`, also in `flexarm reproduce` "
+                "beside the base run, with the differences measured) keeps r inside its stroke: the report's "
+                "reference r = 2 m = L2 leaves no overlap with beam 1, so r stops on the upper stop at L2 − "
+                "`arm.min_overlap` = {rmax} m, and the r servo's integrator winds up against the stop for the rest of "
+                "the run (F_c grows to {fc:.1f} N by t = 10 s; the stop gives {x:.2f} mm): real behaviour of an integrating "
+                "servo whose reference lies outside the stroke, and shown (the run's summary states the contact and "
+                "the windup).", fc=fc, x=1e3 * fc / d["stop_stiffness"], rmax=f"{d['stroke'][1]:g}")
+
+
 #: docs/model.md's spinning beam (the case of tests/test_physical_events.py): a 10 m beam spun at 3 rad/s without
 #: the axial stiffening, on the reference path (which locates the deflection limits within a step).
 SPINNING = ["model.axial_stiffening=false", "model.distributed_load=false", "arm.L2=10", "arm.g=0", "initial.r=10",
@@ -1300,6 +1360,8 @@ BLOCKS = {
     "errata-settling-times": errata_settling_times,
     "errata-inertia-gain": errata_inertia_gain,
     "errata-fast-gains": errata_fast_gains,
+    "errata-physical-base": errata_physical_base,
+    "model-physical-windup": model_physical_windup,
     "model-spin-diverged": model_spin,
     "model-base-geometry": model_base_geometry,
     "model-ei1": model_ei1,
