@@ -849,16 +849,22 @@ SOFT_GRAVITY = {"lumped": ["arm.g=9.81"], "distributed": ["arm.g=9.81", "model.g
                 "physical": ["arm.g=9.81", "model.axial_gravity_sign=physical"]}
 
 
+_SOFT_CONFIGS: dict = {}
+
+
 def _soft_verdict(overrides, scale: float) -> str:
     from ..analysis.stability import configured, trajectory_stability
     from ..scenarios import load_scenario
 
-    return trajectory_stability(configured(load_scenario("soft", list(overrides)), "servo_scale", scale),
-                                details=False)["verdict"]
+    key = tuple(overrides)
+    if key not in _SOFT_CONFIGS:
+        _SOFT_CONFIGS[key] = load_scenario("soft", list(overrides))
+    return trajectory_stability(configured(_SOFT_CONFIGS[key], "servo_scale", scale), details=False)["verdict"]
 
 
-def _soft_boundary(overrides, lo: float, hi: float, steps: int = 14) -> float:
-    """The servo scale s where the soft run's frozen-time map turns unstable (bisection in [lo, hi])."""
+def _soft_boundary(overrides, lo: float, hi: float, steps: int = 11) -> float:
+    """The servo scale s where the soft run's frozen-time map turns unstable (bisection in [lo, hi]; 11 steps
+    resolve it to 1/2048 of the bracket, below the printed digits)."""
     claim(_soft_verdict(overrides, lo) != "unstable" and _soft_verdict(overrides, hi) == "unstable",
           f"the soft run {' '.join(overrides) or ''} turns unstable between s = {lo:g} and {hi:g}")
     for _ in range(steps):
@@ -888,7 +894,8 @@ def analysis_soft_boundary(c: Context) -> list:
     fast_scale = load_scenario("fast").servo.omega_phi / soft.servo.omega_phi
     s_fast = _soft_boundary([f"arm.EI={load_scenario('fast').arm.EI!r}"], 10.0, 20.0)
     above = trajectory_stability(configured(soft, "servo_scale", s + 0.01))["worst_point"]["eigenvalues"]
-    claim(max(above, key=lambda e: e["real"])["dominant_state"] == "q21", "the unstable mode is the first W mode")
+    claim(max(above, key=lambda e: e["real"])["dominant_state"].partition("_")[0] == "q21",
+          "the unstable mode is the first W mode")
     return fill("- `soft` (s = 1, EI = {ei_soft}): **neutral** (not unstable); it turns unstable at s = {s:.2f} (ω_φ = "
                 "{w:.1f} rad/s), equivalently at EI = {ei_soft}/{s2:.2f}² = {ei:.2g} N·m² with the report's servo. "
                 "Unchanged (s_crit within ±{tol}) with n = 1, 3, 4, axial stiffening off, the eq. 37 load off, any "
