@@ -44,7 +44,7 @@ def test_the_audit_sees_typed_numbers_and_only_those():
     assert by_text["2.43"] == "result" and by_text["12.5"] == "result"
     assert by_text["0.47"] == "measurement"
     assert by_text["1e-8"] == "code" and by_text["1"] == "parameter"
-    assert "3.14" not in by_text and "10.5" not in by_text  # a generated block, a code fence
+    assert by_text["3.14"] == "generated" and "10.5" not in by_text  # a generated block, a code fence
     # reviewed once, a number passes; the same sentence with another number does not
     allowed = {"docs/x.md": audit.Counter(q.fingerprint for q in quoted)}
     assert audit.new_numbers(quoted, allowed) == []

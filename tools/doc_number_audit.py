@@ -6,9 +6,12 @@ by flexarm.reporting.doc_numbers, flexarm.reporting.planning_numbers or a benchm
 a dated table a benchmark or example script wrote with ``--record``) is checked or dated; so is
 a code fence (a notebook computes what it shows), and a table a test compares with what the code computes
 (docs/validation.md's tables, tests/test_validation_docs.py; docs/performance.md's "Case 1's step",
-tests/test_step_size_docs.py).  Everything else is literal text the docs type, and this script lists it with
+tests/test_step_size_docs.py; docs/parameters.md's table, tests/test_docs.py; an executed example's numbers
+that its code cells set or assert).  Everything else is literal text the docs type, and this script lists it with
 its line and a class:
 
+``generated``
+    inside a generated or recorded block (counted only);
 ``code``
     inside an inline code span: a command, an option, a configuration value, a file name (literal input);
 ``reference``
@@ -54,7 +57,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 ALLOWLIST = ROOT / "tools" / "doc_number_allowlist.txt"
-CLASSES = ("code", "reference", "parameter", "checked", "dated", "measurement", "result")
+CLASSES = ("generated", "code", "reference", "parameter", "checked", "dated", "measurement", "result")
 #: The classes a new number may not have unless it is in the allowlist.
 RESULT_LIKE = ("dated", "measurement", "result")
 
@@ -105,6 +108,13 @@ def _checked_lines(doc: str, lines: list[str]) -> set[int]:
     checked = set()
     if doc == "docs/validation.md":  # every table (tests/test_validation_docs.py; the base-run study by
         checked |= {i for i, l in enumerate(lines) if l.lstrip().startswith("|")}  # test_validation_convergence)
+    if doc == "docs/parameters.md":  # "The table" (tests/test_docs.py: parameter_table_markdown())
+        inside = False
+        for i, l in enumerate(lines):
+            if l.startswith("#"):
+                inside = l.strip() == "## The table"
+            elif inside and l.startswith("|"):
+                checked.add(i)
     if doc == "docs/performance.md":  # "Case 1's step": its tables and DOP853 lines (tests/test_step_size_docs.py)
         inside = False
         for i, l in enumerate(lines):
@@ -168,6 +178,7 @@ def audit_text(doc: str, text: str) -> list[Quoted]:
     lines = text.split("\n")
     skip = [False] * len(lines)
     fence = block = None
+    generated: list[int] = []  # the lines of generated and recorded blocks (markers included)
     if lines and lines[0].strip() == "---":  # a notebook's front matter
         for i in range(1, len(lines)):
             skip[i] = True
@@ -185,9 +196,17 @@ def audit_text(doc: str, text: str) -> list[Quoted]:
             block = f"{begin.group(1)} {begin.group(2)}"
         if fence or block:
             skip[i] = True
+        if block and not fence:
+            generated.append(i)
         if block and f"<!-- end {block} -->" in l:
             block = None
     checked = _checked_lines(doc, lines)
+    # an executed example (docs/examples/*.md, a MyST notebook the docs build runs): a number its code cells
+    # set or assert is the notebook's own (its prose describes what the cells compute and check)
+    in_cells = set()
+    if doc.startswith("docs/examples/"):
+        code = "\n".join(l for i, l in enumerate(lines) if skip[i])
+        in_cells = set(_NUMBER.findall(code))
     # the prose without code spans, links and comments (kept in place, same offsets, for the sentences)
     prose = "\n".join(" " * len(l) if skip[i] else l for i, l in enumerate(lines))
     spans = []
@@ -215,7 +234,7 @@ def audit_text(doc: str, text: str) -> list[Quoted]:
             before, after = source[max(0, m.start() - 60):m.start()], source[m.end():m.end() + 30]
             if in_code:
                 cls = "code"
-            elif i in checked:
+            elif i in checked or m.group() in in_cells:
                 cls = "checked"
             else:
                 cls = _classify(m.group(), before.split("\n")[-1], after, _sentence(masked_text, m.start(), m.end()),
@@ -225,6 +244,9 @@ def audit_text(doc: str, text: str) -> list[Quoted]:
             out.append(Quoted(doc, i + 1, m.group(), cls, line.strip(),
                               _fingerprint(doc, prose[max(0, m.start() - 60):m.start()], m.group(),
                                            prose[m.end():m.end() + 40])))
+    for i in generated:  # counted, as generated (not compared with the allowlist)
+        out += [Quoted(doc, i + 1, t, "generated", lines[i].strip(), "") for t in _NUMBER.findall(lines[i])
+                if "<!--" not in lines[i]]
     return sorted(out, key=lambda q: (q.line, q.text))
 
 

@@ -1096,6 +1096,34 @@ def model_physical_windup(c: Context) -> list:
                 "the windup).", fc=fc, x=1e3 * fc / d["stop_stiffness"], rmax=f"{d['stroke'][1]:g}")
 
 
+def analysis_transient_growth(c: Context) -> list:
+    """docs/analysis.md's "What it cannot say": the frozen-time σ(t) along the nominal trajectory."""
+    from ..analysis.stability import nominal_trajectory_growth
+    from ..scenarios import load_scenario
+
+    g = {name: nominal_trajectory_growth(load_scenario(name)) for name in ("soft", "fast", "base-g0")}
+    soft = g["soft"]
+    nominal = c.run(["modes.n=0", "solver.output_step=0.05"], scenario="soft")
+    r_peak_time = float(nominal.t[int(np.argmax(nominal["r"]))])
+    claim(abs(r_peak_time - soft["peak_time"]) <= 0.1 and float(np.max(nominal["r"])) > load_scenario("soft").reference.r,
+          "soft's σ peaks as r turns back from its overshoot")
+    claim(all(v["peak"] > 0 for v in g.values()), "σ(t) rises above zero on every run")
+    return fill("**What it cannot say.** It contains no transient: the step response's rates and accelerations "
+                "(Coriolis and centrifugal loads, the eq. 37 load, the report's factor-r coupling, all zero at rest), "
+                "the parametric excitation by the changing length r, nor the time variation itself. A frozen-time "
+                "eigenvalue test is neither necessary nor sufficient for a time-varying system. "
+                "`nominal_trajectory_growth(config)` gives the frozen-time σ(t) along the nominal rigid-body "
+                "trajectory with its rates and accelerations: for soft it peaks at +{p:.2f} 1/s at t = {t:.1f} s, "
+                "as r turns back from its overshoot (its peak at {tr:.2f} s; a retracting beam gains vibration "
+                "energy), and ∫max(σ, 0)dt "
+                "= {i:.2f} over the run — a growth factor of at most e^{i2:.3f} ≈ {f:.2f}: transient growth, not "
+                "instability (fast: peak {fp:.2f} 1/s, integral {fi:.2f}; base-g0: {bp:.2g}, {bi:.1g}). A \"stable\" "
+                "map says a slow motion is stable, not that a fast one is; the nonlinear runs remain the judge of "
+                "the transient.", p=soft["peak"], t=soft["peak_time"], i=soft["integrated"], i2=soft["integrated"],
+                f=math.exp(soft["integrated"]), fp=g["fast"]["peak"], fi=g["fast"]["integrated"],
+                bp=g["base-g0"]["peak"], bi=g["base-g0"]["integrated"], tr=r_peak_time)
+
+
 #: docs/model.md's spinning beam (the case of tests/test_physical_events.py): a 10 m beam spun at 3 rad/s without
 #: the axial stiffening, on the reference path (which locates the deflection limits within a step).
 SPINNING = ["model.axial_stiffening=false", "model.distributed_load=false", "arm.L2=10", "arm.g=0", "initial.r=10",
@@ -1362,6 +1390,7 @@ BLOCKS = {
     "compare-fast-overshoot": compare_overshoot,
     "analysis-frequencies": analysis_frequencies,
     "analysis-soft-boundary": analysis_soft_boundary,
+    "analysis-transient-growth": analysis_transient_growth,
     "errata-modal-integrals": errata_modal_integrals,
     "errata-breakaway-gains": errata_breakaway_gains,
     "errata-settling-times": errata_settling_times,
