@@ -17,7 +17,7 @@ def test_every_generated_block_in_the_docs_is_current(tmp_path):
     seen, problems = set(), []
     for doc in dn.DOCUMENTS:
         text = (ROOT / doc).read_text(encoding="utf-8")
-        names = [name for name, _, _ in dn.blocks_in(text)]
+        names = [name for name, _, _ in dn.blocks_in(text, dn.COMMAND)]  # (a benchmark's blocks are its own)
         assert names, f"{doc} has no generated block"
         seen |= set(names)
         problems += [f"{doc}: {p}" for p in dn.check_text(text, context)]

@@ -44,14 +44,16 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Number", "Context", "BLOCKS", "DOCUMENTS", "StaleClaim", "fill", "claim", "generate", "render", "check_text",
+__all__ = ["Number", "Context", "BLOCKS", "DOCUMENTS", "COMMAND", "StaleClaim", "fill", "claim", "generate", "render", "check_text",
            "write_text", "blocks_in", "main"]
 
 ROOT = Path(__file__).resolve().parents[3]
 #: The documents with generated blocks (paths relative to the repository root).
 DOCUMENTS = ("README.md", "docs/controllers.md", "docs/analysis.md", "docs/model.md", "docs/stepping.md",
-             "docs/errata.md")
-_BEGIN = re.compile(r"^(?P<indent> *)<!-- begin generated (?P<name>[\w.-]+)(?: \([^)]*\))? -->\n", re.M)
+             "docs/errata.md", "docs/identification.md")
+_BEGIN = re.compile(r"^(?P<indent> *)<!-- begin generated (?P<name>[\w.-]+)(?: \((?P<command>[^)]*)\))? -->\n", re.M)
+#: The command a block of this module names in its begin marker (a block another tool writes names its own).
+COMMAND = "python3 -m flexarm.reporting.doc_numbers --write"
 _NUMBER = r"-?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?"
 
 
@@ -176,14 +178,17 @@ def compare(segments, text: str) -> list[str]:
 
 # --------------------------------------------------------------------------- documents
 
-def blocks_in(text: str) -> list[tuple[str, int, int]]:
+def blocks_in(text: str, command: str | None = None) -> list[tuple[str, int, int]]:
     """(name, start, end) of each generated block's content in a document's text (a block indented like its
-    begin marker, e.g. inside a list item, ends at its end marker's indentation)."""
-    return [(name, start, end) for name, start, end, _ in _blocks(text)]
+    begin marker, e.g. inside a list item, ends at its end marker's indentation); with ``command``, only the
+    blocks whose begin marker names it (:data:`COMMAND`: this module's; a benchmark script's block is its own)."""
+    return [(name, start, end) for name, start, end, _ in _blocks(text, command)]
 
 
-def _blocks(text: str):
+def _blocks(text: str, command: str | None = None):
     for m in _BEGIN.finditer(text):
+        if command is not None and m.group("command") != command:
+            continue
         name, indent = m.group("name"), m.group("indent")
         end_marker = f"{indent}<!-- end generated {name} -->"
         end = text.find(end_marker, m.end())
@@ -195,7 +200,7 @@ def _blocks(text: str):
 def write_text(text: str, context: "Context", only=None) -> str:
     """``text`` with every generated block (or those named in ``only``) regenerated."""
     pieces, last = [], 0
-    for name, start, end, indent in _blocks(text):
+    for name, start, end, indent in _blocks(text, COMMAND):
         if only is not None and name not in only:
             continue
         body = render(generate(name, context), WIDTH - len(indent))
@@ -208,7 +213,7 @@ def write_text(text: str, context: "Context", only=None) -> str:
 def check_text(text: str, context: "Context", only=None) -> list[str]:
     """What is stale in ``text``'s generated blocks (empty: every block is current)."""
     problems = []
-    for name, start, end in blocks_in(text):
+    for name, start, end in blocks_in(text, COMMAND):
         if only is not None and name not in only:
             continue
         content = text[start:end].strip()
@@ -1124,6 +1129,21 @@ def analysis_transient_growth(c: Context) -> list:
                 bp=g["base-g0"]["peak"], bi=g["base-g0"]["integrated"], tr=r_peak_time)
 
 
+def identification_sampling(c: Context) -> list:
+    """docs/identification.md's sampling advice: the base arm's second bending frequency at r = 2 m."""
+    from ..analysis.modal import modal_analysis
+    from ..runner import build_plant
+    from ..scenarios import load_scenario
+
+    plant = build_plant(load_scenario("base"))
+    second = {r: sorted(w for w, d in zip(m.frequencies, m.directions) if d == "V")[1] / (2 * math.pi)
+              for r, m in ((r, modal_analysis(plant, (r, 0.0, 0.0))) for r in (1.0, 2.0))}
+    claim(second[1.0] > second[2.0], "the mode is higher at shorter r")
+    claim(10 * second[2.0] < 1000.0, "1 kHz is ten times the second mode at r = 2 m")
+    return fill("Sample at least ten times the highest mode you fit (the base arm's second bending mode is {f:.0f} "
+                "Hz at r = 2 m and higher at shorter r): 1 kHz is right for the base arm.", f=second[2.0])
+
+
 #: docs/model.md's spinning beam (the case of tests/test_physical_events.py): a 10 m beam spun at 3 rad/s without
 #: the axial stiffening, on the reference path (which locates the deflection limits within a step).
 SPINNING = ["model.axial_stiffening=false", "model.distributed_load=false", "arm.L2=10", "arm.g=0", "initial.r=10",
@@ -1391,6 +1411,7 @@ BLOCKS = {
     "analysis-frequencies": analysis_frequencies,
     "analysis-soft-boundary": analysis_soft_boundary,
     "analysis-transient-growth": analysis_transient_growth,
+    "identification-sampling": identification_sampling,
     "errata-modal-integrals": errata_modal_integrals,
     "errata-breakaway-gains": errata_breakaway_gains,
     "errata-settling-times": errata_settling_times,
