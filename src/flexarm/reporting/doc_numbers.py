@@ -1129,15 +1129,36 @@ def analysis_transient_growth(c: Context) -> list:
                 bp=g["base-g0"]["peak"], bi=g["base-g0"]["integrated"], tr=r_peak_time)
 
 
+def _base_second_mode_hz(c: Context) -> dict:
+    """r (m) -> the base arm's second bending frequency at rest (Hz), at r = 1 and 2 m (computed once)."""
+    if "_second_mode" not in c.__dict__:
+        from ..analysis.modal import modal_analysis
+        from ..runner import build_plant
+        from ..scenarios import load_scenario
+
+        plant = build_plant(load_scenario("base"))
+        c.__dict__["_second_mode"] = {
+            r: sorted(w for w, d in zip(m.frequencies, m.directions) if d == "V")[1] / (2 * math.pi)
+            for r, m in ((r, modal_analysis(plant, (r, 0.0, 0.0))) for r in (1.0, 2.0))}
+    return c.__dict__["_second_mode"]
+
+
+def errata_findings_intro(c: Context) -> list:
+    """docs/errata.md E: why the findings are measured on 2 ms samples (the report's grid's Nyquist frequency)."""
+    second = _base_second_mode_hz(c)
+    nyquist = 0.5 / 0.05
+    claim(second[2.0] > nyquist, "the report's grid cannot show the second bending mode")
+    return fill("`flexarm reproduce` measures every statement of Section 5 on the runs (`flexarm.analysis.findings`; "
+                "the table is in `report.html` and `findings.json`). The runs are sampled every 0.002 s instead of "
+                "the report's 0.05 s: the solver's dense output is sampled, so the solution is the same, but the "
+                "report's grid (Nyquist frequency {ny} Hz) cannot show the second bending mode (≈ {f2:.0f} Hz at r = "
+                "2 m, ≈ {f1:.0f} Hz at r = 1 m). All statements but four agree; the four that do not are C11 "
+                "(magnitudes of q11 and q12) and:", ny=f"{nyquist:g}", f2=second[2.0], f1=second[1.0])
+
+
 def identification_sampling(c: Context) -> list:
     """docs/identification.md's sampling advice: the base arm's second bending frequency at r = 2 m."""
-    from ..analysis.modal import modal_analysis
-    from ..runner import build_plant
-    from ..scenarios import load_scenario
-
-    plant = build_plant(load_scenario("base"))
-    second = {r: sorted(w for w, d in zip(m.frequencies, m.directions) if d == "V")[1] / (2 * math.pi)
-              for r, m in ((r, modal_analysis(plant, (r, 0.0, 0.0))) for r in (1.0, 2.0))}
+    second = _base_second_mode_hz(c)
     claim(second[1.0] > second[2.0], "the mode is higher at shorter r")
     claim(10 * second[2.0] < 1000.0, "1 kHz is ten times the second mode at r = 2 m")
     return fill("Sample at least ten times the highest mode you fit (the base arm's second bending mode is {f:.0f} "
@@ -1412,6 +1433,7 @@ BLOCKS = {
     "analysis-soft-boundary": analysis_soft_boundary,
     "analysis-transient-growth": analysis_transient_growth,
     "identification-sampling": identification_sampling,
+    "errata-findings-intro": errata_findings_intro,
     "errata-modal-integrals": errata_modal_integrals,
     "errata-breakaway-gains": errata_breakaway_gains,
     "errata-settling-times": errata_settling_times,
