@@ -209,25 +209,23 @@ def audit_text(doc: str, text: str) -> list[Quoted]:
         in_cells = set(_NUMBER.findall(code))
     # the prose without code spans, links and comments (kept in place, same offsets, for the sentences)
     prose = "\n".join(" " * len(l) if skip[i] else l for i, l in enumerate(lines))
-    spans = []
+    masked_text, code_spans = prose, []
     for pattern in (_HTML_COMMENT, _LINK_TARGET, _CODE_SPAN):
-        for m in pattern.finditer(prose):
-            spans.append((m.start(), m.end(), pattern is _CODE_SPAN))
-    masked = list(prose)
-    code_at = set()
-    for s, e, is_code in spans:
-        for k in range(s, e):
-            if is_code:
-                code_at.add(k)
-            masked[k] = " " if masked[k] != "\n" else "\n"
-    masked_text = "".join(masked)
+        if pattern is _CODE_SPAN:
+            code_spans = [(m.start(), m.end()) for m in pattern.finditer(masked_text)]
+        masked_text = pattern.sub(lambda m: re.sub(r"[^\n]", " ", m.group()), masked_text)
+    code_starts = [a for a, _ in code_spans]
+
+    def in_code_span(at: int) -> bool:
+        k = bisect.bisect_right(code_starts, at) - 1
+        return k >= 0 and at < code_spans[k][1]
     starts = [0]
     for l in lines:
         starts.append(starts[-1] + len(l) + 1)
     out = []
     for source, in_code in ((masked_text, False), (prose, True)):
         for m in _NUMBER.finditer(source):
-            if in_code and m.start() not in code_at:
+            if in_code and not in_code_span(m.start()):
                 continue
             i = bisect.bisect_right(starts, m.start()) - 1
             line = lines[i]
