@@ -51,3 +51,40 @@ def write_generated_block(path, name: str, script: str, argv, lines) -> None:
     head, rest = text.split(begin, 1)
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(head + block + rest.split(end, 1)[1])
+
+
+def record_text(script: str, data: dict, report: str, checked_by: str, units: str, also: str = "") -> str:
+    """A dated benchmark record (benchmarks/records/): the report ``script`` printed and, under it, the
+    measurements ``data`` it rendered it from (JSON; ``data`` has the date, commit and load average).
+    ``checked_by`` names the test that renders the report again from them, ``units`` what the numbers are."""
+    import json
+
+    return (f"# benchmarks/{script}: a dated record\n\n"
+            f"Written by `PYTHONPATH=src python3 benchmarks/{script} --record` on {data['date']} (commit "
+            f"{data['commit']}, load average {data['load']:.2f} on a shared machine: one measurement, read the "
+            f"ratios, not the absolute figures). {checked_by} checks that the report below is what the script "
+            f"renders of the measurements under it{also}.\n\n"
+            "```text\n" + report + "```\n\n"
+            f"Measurements ({units}; the script's `measure()`):\n\n"
+            "```json\n" + json.dumps(data, indent=1, sort_keys=True) + "\n```\n")
+
+
+def read_record(text: str) -> tuple[str, dict]:
+    """(the report, the measurements) of a record (:func:`record_text`)."""
+    import json
+
+    report = text.split("```text\n", 1)[1].split("```", 1)[0]
+    data = json.loads(text.split("```json\n", 1)[1].split("\n```", 1)[0])
+    return report, data
+
+
+def commit(folder) -> str:
+    """``git describe --always --dirty`` of the tree holding ``folder`` ("unknown" outside git)."""
+    import subprocess
+
+    try:
+        out = subprocess.run(["git", "-C", str(folder), "describe", "--always", "--dirty"], capture_output=True,
+                             text=True, timeout=10)
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"

@@ -31,13 +31,12 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import json
 import os
 import platform
-import subprocess
 import sys
 from pathlib import Path
 
+import _timing
 from _timing import medians
 from flexarm.compare import parse_controllers
 from flexarm.design import design_cache
@@ -68,12 +67,7 @@ RECORD = HERE / "records" / "bench_controllers.md"
 
 
 def _commit() -> str:
-    try:
-        out = subprocess.run(["git", "-C", str(HERE), "describe", "--always", "--dirty"], capture_output=True,
-                             text=True, timeout=10)
-        return out.stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
+    return _timing.commit(HERE)
 
 
 def measure(labels: str, t_end: float, repeat: int) -> dict:
@@ -128,22 +122,12 @@ def render(data: dict) -> str:
 
 def record_text(data: dict) -> str:
     """benchmarks/records/bench_controllers.md: the dated report and its measurements."""
-    return ("# benchmarks/bench_controllers.py: a dated record\n\n"
-            f"Written by `PYTHONPATH=src python3 benchmarks/bench_controllers.py --record` on {data['date']} "
-            f"(commit {data['commit']}, load average {data['load']:.2f} on a shared machine: one measurement, read "
-            "the ratios, not the absolute figures). tests/test_benchmark_records.py checks that the report below is "
-            "what the script renders of the measurements under it; docs/controllers.md's speed table is rendered "
-            "from them (flexarm.reporting.doc_numbers, block controllers-speed).\n\n"
-            "```text\n" + render(data) + "```\n\n"
-            "Measurements (median [wall, CPU] s; the script's `measure()`):\n\n"
-            "```json\n" + json.dumps(data, indent=1, sort_keys=True) + "\n```\n")
+    return _timing.record_text("bench_controllers.py", data, render(data), "tests/test_benchmark_records.py",
+                               "median [wall, CPU] s", also="; docs/controllers.md's speed table is rendered from "
+                               "them (flexarm.reporting.doc_numbers, block controllers-speed)")
 
 
-def read_record(text: str) -> tuple[str, dict]:
-    """(the report, the measurements) of a record (:func:`record_text`)."""
-    report = text.split("```text\n", 1)[1].split("```", 1)[0]
-    data = json.loads(text.split("```json\n", 1)[1].split("\n```", 1)[0])
-    return report, data
+read_record = _timing.read_record
 
 
 def main(argv=None) -> int:

@@ -81,6 +81,9 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "src"))
+sys.path.insert(0, str(HERE))  # the sibling _timing (also when a test loads this file)
+
+import _timing  # noqa: E402
 
 import gymnasium as gym
 
@@ -515,12 +518,7 @@ def baseline(args) -> str:
 
 
 def _commit() -> str:
-    try:
-        out = subprocess.run(["git", "-C", str(HERE), "describe", "--always", "--dirty"], capture_output=True,
-                             text=True, timeout=10)
-        return out.stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
+    return _timing.commit(HERE)
 
 
 def render(data: dict) -> str:
@@ -612,21 +610,11 @@ def render(data: dict) -> str:
 
 def record_text(data: dict) -> str:
     """benchmarks/records/bench_stepping.md: the dated report and its measurements."""
-    return ("# benchmarks/bench_stepping.py: a dated record\n\n"
-            f"Written by `PYTHONPATH=src python3 benchmarks/bench_stepping.py --record` on {data['date']} (commit "
-            f"{data['commit']}, load average {data['load']:.2f} on a shared machine: one measurement, read the "
-            "ratios, not the absolute figures). tests/test_stepping_records.py checks that the report below is "
-            "what the script renders of the measurements under it.\n\n"
-            "```text\n" + render(data) + "```\n\n"
-            "Measurements (CPU and wall µs per step; the script's `measure()`):\n\n"
-            "```json\n" + json.dumps(data, indent=1, sort_keys=True) + "\n```\n")
+    return _timing.record_text("bench_stepping.py", data, render(data), "tests/test_stepping_records.py",
+                               "CPU and wall µs per step")
 
 
-def read_record(text: str) -> tuple[str, dict]:
-    """(the report, the measurements) of a record (:func:`record_text`)."""
-    report = text.split("```text\n", 1)[1].split("```", 1)[0]
-    data = json.loads(text.split("```json\n", 1)[1].split("\n```", 1)[0])
-    return report, data
+read_record = _timing.read_record
 
 
 def main(argv=None) -> int:
