@@ -63,3 +63,20 @@ def test_the_generated_blocks_markers_are_not_shown_in_a_report():
     texts = list(_texts(section))
     assert not any("(python3 -m flexarm.reporting.doc_numbers --write) -->" in t for t in texts)
     assert any("LQR has the best worst case" in t for t in texts)
+
+
+def test_a_block_another_script_writes_is_left_to_it():
+    # docs/identification.md holds blocks a benchmark script writes (no command, or its own): not this module's
+    text = ("<!-- begin generated coverage -->\nrecorded 1.23\n<!-- end generated coverage -->\n"
+            f"<!-- begin generated shaper-sensitivity ({dn.COMMAND}) -->\nold\n<!-- end generated shaper-sensitivity -->\n")
+    assert [name for name, _, _ in dn.blocks_in(text, dn.COMMAND)] == ["shaper-sensitivity"]
+    assert {name for name, _, _ in dn.blocks_in(text)} == {"coverage", "shaper-sensitivity"}
+    new = dn.write_text(text, dn.Context())
+    assert "recorded 1.23" in new and "old" not in new  # the other script's block untouched
+
+
+def test_a_power_of_ten_prints_unpadded_and_is_checked_within_a_unit():
+    segments = dn.fill("area {a:E2} m²", a=4.7583e-4)
+    assert dn.render(segments) == "area 4.76e-4 m²"
+    assert dn.compare(segments, "area 4.75e-4 m²") == []  # within one unit of the last digit
+    assert dn.compare(segments, "area 4.86e-4 m²")
