@@ -1165,6 +1165,87 @@ def identification_sampling(c: Context) -> list:
                 "Hz at r = 2 m and higher at shorter r): 1 kHz is right for the base arm.", f=second[2.0])
 
 
+def _findings(c: Context) -> dict:
+    """Key -> :class:`flexarm.analysis.findings.Outcome` of the Section 5 findings docs/errata.md E quotes, measured
+    as flexarm reproduce measures them (runs sampled every 2 ms)."""
+    if "_findings" not in c.__dict__:
+        from ..analysis.findings import FINDINGS, evaluate_findings
+
+        keys = ("phi-difference", "q12-frequency-after-4s", "soft-q12-unstable", "fast-increase-order",
+                "fast-flexible-larger")
+        chosen = [f for f in FINDINGS if f.key in keys]
+        runs = {name: c.run(["solver.output_step=0.002"], scenario=name)
+                for name in sorted({s for f in chosen for s in f.scenarios})}
+        c.__dict__["_findings"] = {o.key: o for o in evaluate_findings(runs, chosen)}
+    return c.__dict__["_findings"]
+
+
+def errata_findings_phi(c: Context) -> list:
+    o = _findings(c)["phi-difference"]
+    v = o.values
+    claim(o.verdict == "disagree" and v["max_abs_dphi"] > 1e-4 > 1e-6 > v["max_abs_dphi_after_8s"],
+          "during the motion |Δφ| is of order 10⁻³ or 10⁻⁴ rad, below 10⁻⁶ only once settled")
+    claim(round(math.log10(v["max_abs_dphi"])) == -3, "the largest |Δφ| is of order 10⁻³ (round(log10))")
+    return join("An angle given in metres; read as radians, flexarm's |φ_base − φ_rigid| is ",
+                _power(v["max_abs_dphi"]), fill(" rad at t = {t:.1f} s (order 10⁻³) and falls below ",
+                                                t=v["t_of_max"]),
+                _power(v["max_abs_dphi_after_8s"]), " rad only after 8 s.")
+
+
+def _power(x: float) -> list:
+    """x as the errata print it: two significant digits times a power of ten (5.3e-4)."""
+    return fill("{x:E1}", x=x)
+
+
+def errata_findings_q12(c: Context) -> list:
+    o = _findings(c)["q12-frequency-after-4s"]
+    v = o.values
+    second = 2 * math.pi * _base_second_mode_hz(c)[2.0]
+    claim(o.verdict == "disagree" and v["omega_4_10"] > v["omega_1_4"], "q12's frequency rises after 4 s")
+    claim(abs(v["omega_4_10"] - second) < 0.01 * second, "after 4 s q12 vibrates at the 2 m beam's second frequency")
+    claim(v["report_grid_hz_4_10"] < v["report_grid_hz_1_4"], "the aliased frequency falls")
+    return fill("flexarm's q12 vibrates at {a:.0f} rad/s over 1–4 s and {b:.1f} rad/s over 4–10 s: the frequency "
+                "*rises*, to the second bending frequency of the 2 m beam at rest ({w:.1f} rad/s, linear analysis). "
+                "It is lower during the motion because r overshoots to {r:.2f} m (C7: a longer beam), not because of "
+                "centrifugal stiffening, which is negligible (φ̇ ≲ 0.3 rad/s). Sampled on the report's 0.05 s grid "
+                "the same signal aliases to |f − 20 Hz · round(f/20 Hz)|: its apparent frequency falls from "
+                "{h1:.1f} Hz to {h2:.1f} Hz after 4 s.", a=v["omega_1_4"], b=v["omega_4_10"], w=second,
+                r=v["r_max"], h1=v["report_grid_hz_1_4"], h2=v["report_grid_hz_4_10"])
+
+
+def errata_findings_soft(c: Context) -> list:
+    o = _findings(c)["soft-q12-unstable"]
+    v = o.values
+    claim(o.verdict == "disagree" and v["q12"]["class"] == v["q11"]["class"] == "bounded"
+          and all(v[k]["class"] == "decaying" for k in ("phi", "q21", "q22")),
+          "q12 and q11 bounded, φ, q21, q22 decaying")
+    ratio = v["q12_half_range_after_2"] / v["q12_half_range_0_1"]
+    claim(1.5 < ratio < 3, "q12's amplitude about doubles during the motion")
+
+    def rate(k, spec):
+        return join(_signed(v[k]["rate"], spec), fill(" ± {e:" + spec + "}", e=v[k]["stderr"]))
+
+    return join("flexarm's soft run is bounded: envelope growth rates over 2–10 s are q12 ", rate("q12", ".3f"),
+                " 1/s (bounded), q11 ", rate("q11", ".2f"), " (bounded), φ ", rate("phi", ".2f"), ", q21 ",
+                rate("q21", ".2f"), ", q22 ", rate("q22", ".2f"), " 1/s (decaying). ",
+                fill("q12's amplitude grows ×{x:.1f} during the motion (", x=ratio), _power(v["q12_half_range_0_1"]),
+                " m over 0–1 s to ", _power(v["q12_half_range_after_2"]), " m) and then stays constant.")
+
+
+def errata_findings_fast(c: Context) -> list:
+    inc, big = _findings(c)["fast-increase-order"], _findings(c)["fast-flexible-larger"]
+    claim(inc.verdict == "agree" and all(inc.values[k]["order"] == -2 for k in ("q11", "q21")),
+          "both increases are of order 10⁻²")
+    claim(all(big.values[k]["growth_after_4s"]["class"] != "growing" for k in ("q11", "q21")),
+          "after the motion the fast run's amplitudes do not grow")
+    return join("flexarm reads it as the increase of the peak deflection in metres: ", _power(inc.values["q11"]["increase"]),
+                " m (q11) and ", _power(inc.values["q21"]["increase"]), " m (q21), both of order 10⁻² by "
+                "round(log10), so it agrees; the amplitudes are ",
+                fill("{a:.0f}× and {b:.0f}× those of the g = 0 base run.", a=big.values["q11"]["ratio"],
+                     b=big.values["q21"]["ratio"]),
+                " In flexarm they do not grow in time after the motion: the increase is in the excitation.")
+
+
 #: docs/model.md's spinning beam (the case of tests/test_physical_events.py): a 10 m beam spun at 3 rad/s without
 #: the axial stiffening, on the reference path (which locates the deflection limits within a step).
 SPINNING = ["model.axial_stiffening=false", "model.distributed_load=false", "arm.L2=10", "arm.g=0", "initial.r=10",
@@ -1434,6 +1515,10 @@ BLOCKS = {
     "analysis-transient-growth": analysis_transient_growth,
     "identification-sampling": identification_sampling,
     "errata-findings-intro": errata_findings_intro,
+    "errata-findings-phi": errata_findings_phi,
+    "errata-findings-q12": errata_findings_q12,
+    "errata-findings-soft": errata_findings_soft,
+    "errata-findings-fast": errata_findings_fast,
     "errata-modal-integrals": errata_modal_integrals,
     "errata-breakaway-gains": errata_breakaway_gains,
     "errata-settling-times": errata_settling_times,
