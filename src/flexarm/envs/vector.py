@@ -6,8 +6,10 @@ arm whose last step finished at its end through the kernel's ``batch_advance`` p
 (:class:`flexarm.compiled.batch.BatchAdvance`): one call for all of them, no Python per arm.  An arm whose step
 meets an event, a stop or a failure is put back and takes that step through its own driver, as the single
 environment would; so arm i's trajectory is bit for bit the one of an :class:`ArmEnv` given arm i's actions
-(tests/test_envs.py).  The observations and rewards of all arms are computed together (the same formulas as
-:class:`ArmEnv`, equal to rounding).
+(tests/test_envs.py).  The rest of a step is compiled too (:mod:`flexarm.envs._batch_observe`): the actions'
+check, the step's masks and lists of arms, and the observations, deflection checks, rewards, truncations and
+infos of every arm the batch stepped, in one call of the function :class:`ArmEnv` calls for its one arm, so that
+they are the single environment's bit for bit.
 
 Autoreset: Gymnasium's ``NEXT_STEP`` mode (an arm that ended is reset by the next ``step``, which returns its
 first observation with reward 0).  ``reset(options={"reset_mask": mask, ...})`` resets only the masked arms.
@@ -15,7 +17,6 @@ first observation with reward 0).  ``reset(options={"reset_mask": mask, ...})`` 
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -24,8 +25,16 @@ from ..compiled._layout import ADV_FINISHED
 from ..compiled.lanes import LaneAdvance
 from ..compiled.lanes import lane_structure as lane_structure_of
 from ..errors import ParameterError, format_value
+from ..stepping.integration import KernelReplay
+from ..stepping.observation import NOISE_BLOCK
+from ._batch_observe import OUT_BEYOND, BatchObserver
+from ._batch_observe import observe as _observe
+from ._batch_observe import after_lanes as _after_lanes
+from ._batch_observe import plan_step as _plan_step
+from ._batch_observe import prepare as _prepare
+from ._batch_observe import settle as _settle
 from .arm_env import ArmEnv, _gym, checked_actions
-from .tasks import REACH, SETTLE, TIP_SCALE, VIBRATION_SCALE
+from .tasks import REACH, SETTLE
 
 __all__ = ["ArmVectorEnv", "ReachVectorEnv", "SettleVectorEnv"]
 
@@ -68,6 +77,8 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             raise ParameterError(f"lanes = {format_value(lanes)} is invalid: must be true or false")
         self.num_envs = int(num_envs)
         self.envs = [ArmEnv(config, **kwargs) for _ in range(self.num_envs)]
+        for env in self.envs:  # (this environment steps them: their own fast step would not be taken)
+            env._own_fast_step = False
         first = self.envs[0]
         self.render_mode = None
         self.single_observation_space = first.observation_space
@@ -93,30 +104,28 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
                 self._lane_structure = structure
                 self._lanes = LaneAdvance(self._batch, Path(eom_file).read_text(encoding="utf-8"), structure,
                                           threads=threads)
-        # what the observations and rewards read, the same for every arm of the configuration
-        sensors = arm.sensors
-        self._gauges = sensors.gauges
-        self._select = first._select
-        self._obs_scale = first._obs_scale
-        self._rows = arm.tip.rows
-        self._L1 = arm.tip.L1
-        self._scale = first.scale
-        self._weights = first.weights
-        self._max_rel = arm.config.solver.max_relative_deflection
-        self._vectorised = (self._batch is not None and self._rows is not None and self._gauges is not None
+        # the batched arms' observations, rewards and checks in one compiled call (flexarm.envs._batch_observe, the
+        # single environment's arithmetic): where the arms' outputs are linear in the state
+        self._vectorised = (self._batch is not None and arm.sensors.linear_outputs() is not None
                             and not first._needs_qdd)
+        self._observer = BatchObserver(self.num_envs, first, NOISE_BLOCK)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._runnable = np.zeros(self.num_envs, dtype=bool)  # (_refresh)
-        self._k = np.zeros(self.num_envs, dtype=np.int64)
+        self._k = self._observer.k  # each arm's steps taken (the observer reads them)
         self._values = np.zeros((self.num_envs, arm.n_inputs))
-        self._obs = np.zeros((self.num_envs,) + first.observation_space.shape, dtype=np.float32)
+        self._t_ends = np.zeros(self.num_envs)  # each arm's end of its next step, s
+        self._scale = np.ascontiguousarray(first.scale, dtype=float)
+        self._obs = self._observer.obs  # every arm's last observation (the observer writes the batched arms')
         self._stale = np.zeros(self.num_envs, dtype=bool)  # the arm's Python bookkeeping lags its kernel
-        self._goals = np.zeros((self.num_envs, 3))  # each arm's joint goal and tip goal (m), set at its reset
+        # a step's masks and lists of arms (flexarm.envs._batch_observe.plan_step, after_lanes, settle)
+        self._fast, self._try_lane, self._rest, self._done = (np.zeros(self.num_envs, dtype=bool) for _ in range(4))
+        self._lists = np.zeros((2, self.num_envs), dtype=np.int64)
+        self._runs: list = [None] * self.num_envs  # the run each arm's record in the batch was attached to
+        self._declined = np.full(self.num_envs, -1, dtype=np.int64)  # (the codes of arms no call advanced)
         # each arm's validity record (its largest |tip deflection| / r and when, SimulatedArm._largest) kept here
         # across batched steps, written to the arm when its bookkeeping is brought up to date (_sync)
-        self._largest = np.zeros(self.num_envs)
-        self._largest_at = np.zeros(self.num_envs)
-        self._tip_goals = np.zeros((self.num_envs, 3))
+        self._largest = self._observer.largest[:, 0]
+        self._largest_at = self._observer.largest[:, 1]
 
     # ------------------------------------------------------------------ per arm
     def _sync(self, i: int) -> None:
@@ -153,7 +162,10 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             self._lane_loops[i] = env.arm.loop
         if self.residual:
             self._values[i, :3] = env.goal
-        self._goals[i], self._tip_goals[i] = env.goal, env.tip_goal
+        self._runs[i] = env._arm_now.run
+        if self._vectorised:
+            arm = env._arm_now
+            self._observer.set_arm(i, env._linear_outputs(arm), arm.tip.L1, env.goal, env.tip_goal)
 
     def _reset_one(self, i: int, seed=None, options=None):
         obs, info = self.envs[i].reset(seed=seed, options=options)
@@ -229,12 +241,17 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         return infos
 
     def _check_actions(self, actions) -> np.ndarray:
+        """The actions clipped to [-1, 1] in float64 (a new array), the held inputs and each arm's t_end written
+        (:attr:`_values`, :attr:`_t_ends`); a ParameterError naming what is wrong with them."""
         n = self.num_envs
-        if type(actions) is np.ndarray and actions.shape == (n, 3) and actions.dtype.kind == "f":
-            a = actions.astype(np.float64)
-            if math.isfinite(float(a.sum())):
-                return np.minimum(np.maximum(a, -1.0), 1.0)
-        return checked_actions(actions, (n, 3), f"an array ({n}, 3) of real numbers in [-1, 1]", "")
+        a = np.empty((n, 3))
+        off = 3 if self.residual else 0
+        if type(actions) is np.ndarray and actions.shape == (n, 3) and actions.dtype.char in "fd":
+            if _prepare(actions, a, self._scale, self._values, off, self._k, self.dt, self._t_ends):
+                return a
+        a = checked_actions(actions, (n, 3), f"an array ({n}, 3) of real numbers in [-1, 1]", "")
+        _prepare(a, a, self._scale, self._values, off, self._k, self.dt, self._t_ends)
+        return a
 
     def step(self, actions):
         """Hold each arm's action for one control step dt (autoresetting arms that ended last step).
@@ -253,7 +270,9 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         terminated, truncated : ndarray of bool, shape (num_envs,)
             As the single environment's, per arm.
         infos : dict
-            Gymnasium's vector info (``t`` s, ``tip_error`` m, ``vibration`` m/s, ``reason`` when terminated).
+            Gymnasium's vector info, each key an array over the arms with its ``_key`` mask: the single
+            environment's (``t`` s, ``tip_error`` m, ``vibration`` m/s; ``reason``, ``status`` when terminated),
+            and an autoreset arm's reset info (``t``, ``tip_error``, ``goal``, ``payload``, ``EI``).
 
         Raises
         ------
@@ -266,53 +285,51 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         terminated = np.zeros(n, dtype=bool)
         truncated = np.zeros(n, dtype=bool)
         infos: dict = {}
-        resetting = self._autoreset.copy()
-        for i in np.flatnonzero(resetting):
-            obs, info = self._reset_one(int(i))
-            self._obs[i] = obs
-        stepping = ~resetting
         if not self._vectorised:
-            for i in np.flatnonzero(stepping):
+            resetting = self._autoreset
+            for i in np.flatnonzero(resetting).tolist():
+                self._obs[i], info = self._reset_one(i)
+                infos = self._add_info(infos, info, i)
+            for i in np.flatnonzero(~resetting).tolist():
                 obs, r, term, trunc, info = self.envs[i].step(a[i])
                 self._obs[i], rewards[i], terminated[i], truncated[i] = obs, r, term, trunc
-                infos = self._add_info(infos, info, int(i))
+                infos = self._add_info(infos, info, i)
             self._autoreset = terminated | truncated
             return self._obs.copy(), rewards, terminated, truncated, infos
         # the batched arms: running, resumable (their last step reached its end); the others step on their own
-        fast = stepping & self._runnable
-        values = self._values
-        if self.residual:  # the goals (held references) were written at each arm's reset
-            values[:, 3:] = a * self._scale
-        else:
-            values[:] = a * self._scale
-        t_ends = (self._k + 1) * self.dt
-        for i in np.flatnonzero(stepping & ~fast):
-            self._sync(int(i))
-        slow = list(np.flatnonzero(stepping & ~fast))
-        if fast.any():
+        fast, try_lane, rest, done, lists = self._fast, self._try_lane, self._rest, self._done, self._lists
+        n_reset, n_slow, n_fast = _plan_step(self._autoreset, self._runnable, self._lane_ok, fast, try_lane, lists)
+        slow = lists[1, :n_slow].tolist() if n_slow else []
+        resets = []  # (arm, its reset's info): Gymnasium's next-step autoreset reports it in the step's infos
+        for i in lists[0, :n_reset].tolist() if n_reset else ():
+            self._obs[i], info = self._reset_one(i)
+            resets.append((i, info))
+        for i in slow:
+            self._sync(i)
+        if n_fast:
+            values, t_ends = self._values, self._t_ends  # (written by _check_actions; the residual's goals at resets)
             batch = self._batch
-            rest = fast
-            if self._lanes is not None:  # blocks of arms in SIMD lanes first; the kernel takes what they decline
-                lane_codes = self._lanes(fast & self._lane_ok, values, t_ends)
-                by_lanes = lane_codes == _FINISHED
-                rest = fast & ~by_lanes
-            if rest.any():
+            # blocks of arms in SIMD lanes first; the kernel takes what they decline
+            lane_codes = self._lanes(try_lane, values, t_ends) if self._lanes is not None else self._declined
+            n_rest = _after_lanes(fast, lane_codes, _FINISHED, rest, done)
+            codes = self._declined
+            if n_rest:
                 batch.set_active(rest)
                 codes = batch(values, t_ends)
-                done = rest & (codes == _FINISHED)
-            else:
-                done = np.zeros(n, dtype=bool)
-            if self._lanes is not None:
-                done |= by_lanes
-            for i in np.flatnonzero(fast & ~done):  # an event, a stop or a failure: put back, step on its own
-                batch.put_back(int(i))
-                self._sync(int(i))  # (its bookkeeping was at the start already: nothing lags)
-                self.envs[int(i)]._arm_now.run.resumable = False  # the full driver at once, not resumed again
-                slow.append(int(i))
-            self._stale |= done
-            self._k[done] += 1
-        else:
-            done = np.zeros(n, dtype=bool)
+            n_done, n_back = _settle(rest, codes, n_rest > 0, _FINISHED, done, self._stale, self._k, lists)
+            if n_back:
+                for i in lists[1, :n_back].tolist():  # an event, a stop or a failure: put back, step on its own
+                    loop = self.envs[i]._arm_now.loop
+                    if loop.replays:  # the arm's full driver makes the kernel's call first: its result kept (as
+                        # ArmEnv's fast step keeps it: KernelReplay, the same arrays)
+                        loop.replay = KernelReplay.after_batch(loop, batch, i, int(self.envs[i]._arm_now.held_indices[0]),
+                                                               values[i].tolist(), float(t_ends[i]))
+                    batch.put_back(i)
+                    self._sync(i)  # (its bookkeeping was at the start already: nothing lags)
+                    self.envs[i]._arm_now.run.resumable = False  # the full driver at once, not resumed again
+                    slow.append(i)
+            if n_done:
+                infos = self._finish_batched(lists[0, :n_done], done, a, rewards, terminated, truncated)
         for i in slow:
             env = self.envs[i]
             obs, r, term, trunc, info = env.step(a[i])
@@ -320,84 +337,38 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             self._reload(i)
             self._refresh(i)
             self._obs[i], rewards[i], terminated[i], truncated[i] = obs, r, term, trunc
-            infos = self._add_info(infos, info, int(i))
-        if done.any():
-            self._finish_batched(done, a, rewards, terminated, truncated)
+            infos = self._add_info(infos, info, i)
+        for i, info in resets:
+            infos = self._add_info(infos, info, i)
         self._autoreset = terminated | truncated
         return self._obs.copy(), rewards, terminated, truncated, infos
 
-    def _finish_batched(self, done, a, rewards, terminated, truncated) -> None:
-        """Observations, deflection checks, rewards and truncation of the arms the batch stepped (vectorised)."""
-        idx = np.flatnonzero(done)
-        Y = self._batch.yout[idx, 1:]
-        d = self.dof
-        Q, QD = Y[:, :d], Y[:, d : 2 * d]
-        VW = Q @ self._rows.T
-        VWd = QD @ self._rows.T
-        r = Q[:, 0]
-        ratio = np.hypot(VW[:, 0], VW[:, 1]) / r
-        beyond = ~(ratio <= self._max_rel)
-        # the validity record's largest |tip|/r and when (SimulatedArm._deflection's, for observe())
-        grown = ratio > self._largest[idx]
-        if grown.any():
-            arms = idx[grown]
-            self._largest[arms] = ratio[grown]
-            self._largest_at[arms] = self._batch.yout[arms, 0]
-        for j in np.flatnonzero(beyond):  # past the small-deflection limit: the arm's own check (warning, stop)
-            i = int(idx[j])
-            self._sync(i)
-            self.envs[i].arm._after_advance()
-            self._reload(i)
-            self._refresh(i)
-        # observations
-        g = self._gauges
-        n, (o1, o2) = g.n, g.first
-        gain = g.gain
-        s1, s2 = Q[:, o1 : o1 + n] @ gain, Q[:, o2 : o2 + n] @ gain
-        d1, d2 = QD[:, o1 : o1 + n] @ gain, QD[:, o2 : o2 + n] @ gain
-        rd = QD[:, 0]
-        r2, r3 = r * r, r**3
-        ideal = np.column_stack([Q[:, :3], QD[:, :3], s1 / r2, s2 / r2, d1 / r2 - 2 * s1 * rd / r3,
-                                 d2 / r2 - 2 * s2 * rd / r3])
-        sensors = self.envs[0].arm.sensors
-        if sensors.noisy or sensors.quantized:  # SensorSuite.corrupt, row by row (each arm's noise its own)
-            y = np.full((len(idx), len(sensors.channels)), np.nan)
-            y[:, :10] = ideal
-            if sensors.noisy:
-                arms = [self.envs[int(i)].arm for i in idx]
-                y = y + sensors.noise_std * np.array([arm.sensors.noise(arm.seed, int(k))
-                                                      for arm, k in zip(arms, self._k[idx])])
-            if sensors.quantized:
-                res = sensors.resolution
-                y = np.where(res > 0, np.round(y / np.where(res > 0, res, 1.0)) * res, y)
-            ideal = y[:, :10]
-        obs = ideal[:, self._select] / self._obs_scale
-        if self.envs[0].observe_goal:
-            obs = np.column_stack([obs, self._goals[idx]])
-        if not math.isfinite(float(obs.sum())):  # (a sum is finite only if every term is, or it overflowed)
-            obs = np.nan_to_num(obs, nan=0.0, posinf=1e6, neginf=-1e6)
-        self._obs[idx] = obs
-        # rewards: the tip (the formulas of TipKinematics.position), its deflection speed, the effort
-        th, ph = Q[:, 1], Q[:, 2]
-        ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ph), np.sin(ph)
-        x = self._L1 + r
-        V, W = VW[:, 0], VW[:, 1]
-        P = np.column_stack([x * (ct * cp) + V * (-st * cp) + W * sp, x * st + V * ct,
-                             x * (-ct * sp) + V * (st * sp) + W * cp])
-        e = np.sqrt(np.sum((P - self._tip_goals[idx]) ** 2, axis=1))
-        e = np.where(np.isfinite(e), e, 1e3)
-        vib = np.hypot(VWd[:, 0], VWd[:, 1])
-        aa = a[idx]
-        effort = np.sum(aa * aa, axis=1) / 3.0
-        w = self._weights
-        cost = w["tip"] * e / TIP_SCALE + w["vibration"] * vib / VIBRATION_SCALE + w["effort"] * effort
-        rew = -self.dt * cost
-        rewards[idx] = np.where(np.isfinite(rew), rew, -self.dt * 1e3)
-        for j in np.flatnonzero(beyond):
-            i = int(idx[j])
-            if not self.envs[i].arm.running:
-                terminated[i] = True
-        truncated[idx] = (self._k[idx] >= self.envs[0].max_steps) & ~terminated[idx]
+    def _finish_batched(self, idx, done, a, rewards, terminated, truncated) -> dict:
+        """Observations, deflection checks, rewards and truncation of the arms the batch stepped (``idx``, ``done``
+        their mask), in one compiled call (:func:`flexarm.envs._batch_observe.observe`: the single environment's
+        arithmetic); their infos."""
+        ob = self._observer
+        if ob.noisy:  # the arms whose step count entered a new block of noise rows: its block, from the arm
+            for i in idx[ob.noise_at[idx] != ob.k[idx] // NOISE_BLOCK].tolist():
+                arm = self.envs[i]._arm_now
+                ob.refresh_noise(i, arm.sensors, arm.seed)
+        info = np.zeros((3, self.num_envs))  # t (s), tip error (m), deflection speed (m/s): the infos' arrays
+        beyond = _observe(idx, self._batch.yout, ob.lin, ob.arm, ob.k, a, ob.noise, ob.largest, ob.obs, ob.out,
+                          ob.select, ob.chan, ob.P, rewards, info, truncated)
+        infos = {"t": info[0], "_t": done.copy(), "tip_error": info[1], "_tip_error": done.copy(), "vibration": info[2],
+                 "_vibration": done.copy()}
+        if beyond:  # past the small-deflection limit: the arm's own check (warning, stop), as ArmEnv's
+            for i in idx[ob.out[idx, OUT_BEYOND] != 0.0].tolist():
+                self._sync(i)
+                arm = self.envs[i].arm
+                arm._after_advance()
+                self._reload(i)
+                self._refresh(i)
+                if not arm.running:
+                    terminated[i], truncated[i] = True, False
+                    infos = self._add_info(infos, {"reason": arm.message, "status": arm.status}, i)
+                self.envs[i]._records = len(arm.records)
+        return infos
 
     def call(self, name, *args, **kwargs):
         """Call a method (or read an attribute) of every arm's environment.
@@ -421,7 +392,13 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             self._sync(i)
             attr = getattr(env, name)
             out.append(attr(*args, **kwargs) if callable(attr) else attr)
-            self._reload(i)  # (a method may have moved the arm: its validity record is the arm's again)
+            # a method may have moved the arm (its steps, its validity record are the arm's again) or reset it
+            # (a new run: the batch points at it; no autoreset pending)
+            self._k[i] = env._k
+            if env._arm_now.run is not self._runs[i]:
+                self._attach(i)
+                self._autoreset[i] = False
+            self._reload(i)
             self._refresh(i)
         return tuple(out)
 
