@@ -21,19 +21,16 @@ artefact cache, ``flexarm.compiled.build.cache_dir()``, and its machine code cac
 from __future__ import annotations
 
 import ast
-import hashlib
-import importlib.util
 import re
-import sys
 from functools import cache
 from pathlib import Path
 
 import numpy as np
 
-from ..fileio import atomic_write_text
 from . import _dop853 as _dop
 from . import _layout as _L
 from ._intrinsics import parse_block
+from .modules import cached_module, module_digest
 
 __all__ = ["LANES", "LANE_DECLINED", "LaneAdvance", "lane_structure", "rhs_source"]
 
@@ -412,30 +409,13 @@ def assemble(eom_text: str, structure, lanes: int = LANES) -> tuple[str, str]:
         raise ValueError(f"lanes = {lanes} is invalid: must be a multiple of {BLOCK}")
     text = (_HEADER + f"LANES = {int(lanes)}\nBLOCK = {BLOCK}\nDOF = {dof}\n\n" + rhs + "\n\n" + tableau_source() + "\n\n"
             + _TEMPLATE.read_text(encoding="utf-8"))
-    import numba
-
-    digest = hashlib.sha256((text + numba.__version__).encode()).hexdigest()[:16]
-    return text, digest
+    return text, module_digest(text)
 
 
 @cache
 def _module(eom_text: str, structure: tuple, lanes: int):
-    from .build import cache_dir
-
-    text, digest = assemble(eom_text, structure, lanes)
-    folder = cache_dir() / "lanes"
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"lanes_{digest}.py"
-    if not path.exists() or path.read_text(encoding="utf-8") != text:
-        atomic_write_text(path, text)  # (its temporary name is one flexarm cache clear knows as flexarm's)
-    name = f"_flexarm_lanes_{digest}"
-    spec = importlib.util.spec_from_file_location(name, path)
-    if spec is None or spec.loader is None:
-        raise ImportError(f"cannot load {path}")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
+    text, _ = assemble(eom_text, structure, lanes)
+    return cached_module(text, "lanes")  # (compiled/lanes/lanes_<digest>.py, numba's code beside it)
 
 
 # ---------------------------------------------------------------------------------------------- structure

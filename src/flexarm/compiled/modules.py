@@ -20,7 +20,7 @@ from types import ModuleType
 
 from ..fileio import atomic_write_text
 
-__all__ = ["cached_module", "module_digest", "MODULES_FOLDER"]
+__all__ = ["MODULES_FOLDER", "cached_module", "module_digest"]
 
 #: The sub-folder of the compiled artefacts' folder that holds these modules.
 MODULES_FOLDER = "lanes"
