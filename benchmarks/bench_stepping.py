@@ -4,6 +4,7 @@
     PYTHONPATH=src python3 benchmarks/bench_stepping.py --no-mujoco  # flexarm only
     PYTHONPATH=src python3 benchmarks/bench_stepping.py --repeat 9 --steps 2000
     PYTHONPATH=src python3 benchmarks/bench_stepping.py --record     # and write benchmarks/records/bench_stepping.md
+    python3 -m flexarm.reporting.doc_numbers --write --only stepping-accuracy   # then docs/stepping.md's block of it
     PYTHONPATH=src python3 benchmarks/bench_stepping.py --baseline main   # the single-env rows: main against this tree
 
 What it measures, in one invocation (CPU time of the process doing the work, user + system, with wall time

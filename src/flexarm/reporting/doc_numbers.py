@@ -1495,6 +1495,47 @@ def stepping_agreement(c: Context) -> list:
                 "(`tests/test_stepping.py` checks every coordinate).", peak=1e3 * deflection.max(), apart=1e3 * apart)
 
 
+#: docs/stepping.md's accuracy paragraph: the record's tolerance rows (rtol; atol = 3e-3·rtol) and its policies.
+_STEPPING_TOLERANCES = {1e-5: "rtol=1e-05, atol=3e-08", 1e-6: "rtol=1e-06, atol=3e-09"}
+_STEPPING_POLICIES = {"uniform random": ("Reach-v0, uniform random", "uniform random"),
+                      "exploration": ("Reach-v0, exploration sigma 0.1", "exploration sigma 0.1"),
+                      "task": ("Settle-v0, residual sigma 0.3", "Settle-v0: servo + residual sigma 0.3")}
+#: The sensors the accuracy is judged against (docs/stepping.md): a linear encoder on r, m; a 20-bit angle encoder's
+#: step at the tip of a 2 m arm, m (2π/2²⁰ rad × 2 m).
+LINEAR_ENCODER_M = 1e-6
+ANGLE_ENCODER_TIP_M = 2 * math.pi / 2**20 * 2.0
+
+
+def stepping_accuracy(c: Context) -> list:
+    """docs/stepping.md's accuracy and step counts, from the record of benchmarks/bench_stepping.py."""
+    data = read_record("bench_stepping")
+    acc, steps = data["accuracy"], data["kernel_steps"]
+    claim(tuple(data["env_tolerance"]) == (1e-6, 3e-9), "the environments' default tolerance is rtol 1e-6, atol 3e-9")
+    worst = {rtol: max(acc[policy][key]["error"] for policy, _ in _STEPPING_POLICIES.values())
+             for rtol, key in _STEPPING_TOLERANCES.items()}
+    claim(worst[1e-6] < 1e-7, "at the default the tip stays within 1e-7 m of the tight reference (the test's bound)")
+    claim(worst[1e-6] < 0.1 * LINEAR_ENCODER_M, "the default's error is below a tenth of a linear encoder's step")
+    claim(3 < worst[1e-5] / worst[1e-6] < 30, "a tenfold looser rtol gives about a tenfold error")
+    default = {k: steps[f"adaptive: {name}"] for k, (_, name) in _STEPPING_POLICIES.items()}
+    scenario = {k: steps[f"adaptive, tolerance=None: {name}"] for k, (_, name) in _STEPPING_POLICIES.items()}
+    claim(all(default[k] < scenario[k] for k in default), "the default takes fewer steps than the scenario's tolerance")
+    claim(default["uniform random"] > default["exploration"] > default["task"],
+          "uniform random needs the most steps per control step, the task's policy the fewest")
+    return fill("Each tenfold loosening of rtol adds about a tenfold error: at rtol = 1e-5 the tip strays up to "
+                "{e5:.1e} m, {p5:.0f} % of a linear encoder's 1e-6 m; at 1e-6, the default, up to {e6:.1e} m, {p6:.1f} % "
+                "of it and {a6:.2f} % of an angle encoder's step at the tip (20 bits on a 2 m arm: 1.2e-5 m; the root "
+                "strain such a deflection corresponds to is far below a gauge's); `tests/test_stepping_records.py` "
+                "checks that the record's default stays within 1e-7 m. The savings shrink as the tolerance loosens: "
+                "the 1 ms control step caps a DOP853 step, so a control step takes {d0:.1f} of them under uniform "
+                "random efforts at the default, {d1:.1f} under exploration noise and {d2:.1f} under a policy that does "
+                "the task, against {s0:.1f}, {s1:.1f} and {s2:.1f} at the scenario's tolerance (the record's "
+                "`DOP853/step` column, {date}).",
+                e5=worst[1e-5], p5=100 * worst[1e-5] / LINEAR_ENCODER_M, e6=worst[1e-6],
+                p6=100 * worst[1e-6] / LINEAR_ENCODER_M, a6=100 * worst[1e-6] / ANGLE_ENCODER_TIP_M,
+                d0=default["uniform random"], d1=default["exploration"], d2=default["task"],
+                s0=scenario["uniform random"], s1=scenario["exploration"], s2=scenario["task"], date=data["date"])
+
+
 #: Block name -> function(Context) -> segments.
 BLOCKS = {
     "readme-compare": readme_compare,
@@ -1533,6 +1574,7 @@ BLOCKS = {
     "model-case1-changes": model_case1_changes,
     "strain-half-depth": strain_half_depth,
     "controllers-speed": controllers_speed,
+    "stepping-accuracy": stepping_accuracy,
     "stepping-agreement": stepping_agreement,
 }
 
