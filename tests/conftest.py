@@ -54,20 +54,64 @@ def pytest_cmdline_main(config):
 #: included, on the shared 2-core machine: test_reproduce.py 14 % of the suite's CPU, the next three 5-9 % each).
 #: In the cold suite (load 4-10) the two workers then finished 18 s apart and were idle ~2 % of the wall time,
 #: against ~3.5 % with xdist's default order (load 11-13).  Any order is correct (the files are independent);
-#: this one only balances the workers.  The other files follow in collection order.
+#: this one only balances the workers.  The other files follow in collection order.  The first two start together,
+#: one per worker, so they are two that need no kernel in common: the reproduce study builds the kernels of every
+#: report scenario (n = 0…3, case 1, the two-mass model), the fresh derivations none; with the force-element
+#: tests second, their first tests built the n = 2, 3 and case-1 kernels that the study then waited for (a
+#: kernel is built once, under a lock: tests/test_compiled_paths.py), and by the time they start now the study has
+#: built them.
 COSTLIEST_FIRST = (
-    "test_reproduce.py", "test_compiled_force_elements.py", "test_generated_code.py", "test_fuzz_cli.py",
+    "test_reproduce.py", "test_generated_code.py", "test_compiled_force_elements.py", "test_fuzz_cli.py",
     "test_compiled_paths.py", "test_identification_base_arm.py", "test_fmu_export.py", "test_simulator_events.py",
     "test_case1_derivation.py", "test_energy_conservation.py", "test_validation_convergence.py", "test_plan.py",
     "test_identification_coverage.py", "test_run_folders.py", "test_compiled_stops.py", "test_compiled_radau.py",
 )
 
 
+#: Files that share work their process does once (a session fixture, a per-process cache) and so run on one worker,
+#: as one unit of xdist's schedule, instead of each worker doing that work again: the import-graph tests parse every
+#: module of the package (tests/source_trees.py: 7 s of CPU in each file's first test when they ran on two
+#: workers), and the figure, data and viewer tests read the same short runs (the short_runs and viewer_runs session
+#: fixtures below: four arm runs and a case-1 reference-path run).  Group name -> files.
+SHARED_WORK = {
+    "source trees": ("test_layers.py", "test_imports_resolve.py"),
+    "short runs": ("test_kinematics.py", "test_labelled_data.py", "test_figure_labels.py", "test_run_figure_pixels.py",
+                   "test_animation.py", "test_viewer_browser.py"),
+}
+_GROUP_OF = {name: group for group, names in SHARED_WORK.items() for name in names}
+
+
 def pytest_collection_modifyitems(session, config, items):
-    """The costliest files first (:data:`COSTLIEST_FIRST`), each file's tests in their own order."""
+    """The costliest files first (:data:`COSTLIEST_FIRST`), each file's tests in their own order, and the files of a
+    :data:`SHARED_WORK` group one after the other, where its first file was."""
     rank = {name: i for i, name in enumerate(COSTLIEST_FIRST)}
     order = {id(item): i for i, item in enumerate(items)}
-    items.sort(key=lambda item: (rank.get(item.path.name, len(rank)), order[id(item)]))
+    first_of_group = {}
+    for i, item in enumerate(items):
+        first_of_group.setdefault(_GROUP_OF.get(item.path.name), i)
+
+    def key(item):
+        group = _GROUP_OF.get(item.path.name)
+        where = first_of_group[group] if group else order[id(item)]
+        return rank.get(item.path.name, len(rank)), where, order[id(item)]
+
+    items.sort(key=key)
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_make_scheduler(config, log):
+    """xdist's file-per-worker schedule (``--dist loadfile``, the default of :func:`pytest_cmdline_main`) with the
+    files of each :data:`SHARED_WORK` group as one unit; any other ``--dist`` keeps xdist's own scheduler."""
+    if config.option.dist != "loadfile":
+        return None
+    from xdist.scheduler import LoadFileScheduling
+
+    class SharedWorkScheduling(LoadFileScheduling):
+        def _split_scope(self, nodeid):
+            scope = super()._split_scope(nodeid)
+            return _GROUP_OF.get(scope.rsplit("/", 1)[-1], scope)
+
+    return SharedWorkScheduling(config, log)
 
 
 def pytest_configure(config):

@@ -31,3 +31,40 @@ def test_the_documented_one_process_run_is_accepted():
                           env=dict(os.environ, PYTHONPATH=str(ROOT / "src")))
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     assert "test_signals.py" in done.stdout
+
+
+def test_files_that_share_a_processs_work_are_one_unit_of_the_schedule():
+    """With xdist, the files of a tests/conftest.py SHARED_WORK group go to one worker as one unit (their session
+    fixtures and parsed trees made once), one after the other in the collection; other files stay units of their
+    own, and a ``--dist`` other than loadfile keeps xdist's scheduler."""
+    import types
+
+    import pytest
+
+    pytest.importorskip("xdist")
+    import conftest
+
+    def config(dist):
+        return types.SimpleNamespace(option=types.SimpleNamespace(dist=dist, loadscopereorder=False),
+                                     getvalue=lambda name: ["2*popen"])
+
+    assert conftest.pytest_xdist_make_scheduler(config("load"), None) is None
+    scheduler = conftest.pytest_xdist_make_scheduler(config("loadfile"), None)
+    scope = scheduler._split_scope
+    for group, files in conftest.SHARED_WORK.items():
+        assert {scope(f"tests/{name}::test_x") for name in files} == {group}
+        assert scope(f"tests/{files[0]}::Class::test_y[1]") == group
+    assert scope("tests/test_signals.py::test_x") == "tests/test_signals.py"
+    assert len({name for files in conftest.SHARED_WORK.values() for name in files}) == sum(
+        len(files) for files in conftest.SHARED_WORK.values())  # no file in two groups
+    for files in conftest.SHARED_WORK.values():
+        assert all((ROOT / "tests" / name).is_file() for name in files)  # a renamed file is not silently ungrouped
+
+    # the collection order: a group's files one after the other, where the first of them was
+    items = [types.SimpleNamespace(path=Path(f"tests/{name}")) for name in
+             ("test_a.py", "test_layers.py", "test_b.py", "test_kinematics.py", "test_imports_resolve.py",
+              "test_c.py", "test_reproduce.py")]
+    conftest.pytest_collection_modifyitems(None, None, items)
+    assert [item.path.name for item in items] == [
+        "test_reproduce.py", "test_a.py", "test_layers.py", "test_imports_resolve.py", "test_b.py",
+        "test_kinematics.py", "test_c.py"]
