@@ -55,13 +55,14 @@ def pytest_cmdline_main(config):
 #: In the cold suite (load 4-10) the two workers then finished 18 s apart and were idle ~2 % of the wall time,
 #: against ~3.5 % with xdist's default order (load 11-13).  Any order is correct (the files are independent);
 #: this one only balances the workers.  The other files follow in collection order.  The first two start together,
-#: one per worker, so they are two that need no kernel in common: the reproduce study builds the kernels of every
-#: report scenario (n = 0…3, case 1, the two-mass model), the fresh derivations none; with the force-element
-#: tests second, their first tests built the n = 2, 3 and case-1 kernels that the study then waited for (a
-#: kernel is built once, under a lock: tests/test_compiled_paths.py), and by the time they start now the study has
-#: built them.
+#: one per worker, and build different kernels side by side: the reproduce study those of the report's lean loops
+#: (n = 0, 2, the two-mass model), the force-element tests the every-feature case-1 (their first tests: the study
+#: reaches its case-1 run after its own three builds) and n = 2, 3 kernels the study needs later.  (With the fresh
+#: derivations second instead, which build none, the force-element tests waited for the study to build those
+#: kernels one after the other: 130 s and 163 s of wall time with 0.1 and 20 s of CPU in their first tests, in one
+#: cold run of the whole suite at load 5-7.)
 COSTLIEST_FIRST = (
-    "test_reproduce.py", "test_generated_code.py", "test_compiled_force_elements.py", "test_fuzz_cli.py",
+    "test_reproduce.py", "test_compiled_force_elements.py", "test_generated_code.py", "test_fuzz_cli.py",
     "test_compiled_paths.py", "test_identification_base_arm.py", "test_fmu_export.py", "test_simulator_events.py",
     "test_case1_derivation.py", "test_energy_conservation.py", "test_validation_convergence.py", "test_plan.py",
     "test_identification_coverage.py", "test_run_folders.py", "test_compiled_stops.py", "test_compiled_radau.py",

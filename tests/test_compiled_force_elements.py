@@ -45,6 +45,39 @@ def _element_effect(loop, t, x):
         elements.extend(saved)
 
 
+# The case-1 tests first: in the whole suite this file starts beside the reproduce study (tests/conftest.py,
+# COSTLIEST_FIRST), whose case-1 run would otherwise wait for this file to reach them and build the case-1
+# kernel (~26 s of CPU) after its n = 2 and 3 kernels; built first, it is ready when the study gets there.
+def test_case1_modal_damping_gives_the_reference_rhs(rng):
+    """Case 1 has no closed form of its bending stiffness: the kernel probes the generated elastic force for it,
+    as ModalDamping.stiffness does (both beams' modes in each direction, the overlap's coupling included)."""
+    plant, reference, fast = _loops(["arm.damping_ratio=[0.3, 0.05, 0.12, 0.08]"], scenario="base-case1")
+    assert [e.name for e in plant.force_elements] == ["structural_damping"]
+    assert len(plant.force_elements[0].groups[0]) == 4  # n1 + n2 modes bend together in each direction
+    for r in (0.4, 1.0, 1.6, 1.95):
+        x = _state(rng, plant, r, rng.normal(0, 0.3))
+        t = rng.uniform(0.0, 2.0)
+        want, effect = _element_effect(reference, t, x)
+        got = fast.derivative(t, x)
+        # the kernel solves each direction's eigenproblem by Jacobi, the reference by LAPACK's eigh: with four
+        # coupled modes per direction (both beams) they agree to ~1e-9 of the damping force (measured 4e-11 to
+        # 1.2e-9 over the stroke), ~1e-11 of the derivative; the undamped case-1 kernel to ~6e-13
+        np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-10 * np.max(np.abs(want)))
+        flexible = slice(plant.dof + 3, 2 * plant.dof)
+        assert np.max(np.abs(got - want)[flexible]) <= 1e-8 * np.max(np.abs(effect[flexible]))
+        assert np.max(np.abs(effect[flexible])) > 1e-5 * np.max(np.abs(want[flexible]))
+
+
+def test_a_damped_case1_arm_runs_compiled_and_agrees_with_the_reference_path():
+    # 10 ms: the reference path takes ~100 s of CPU per simulated second here (what the kernel part saves)
+    overrides = ["solver.t_end=0.01", "solver.output_step=0.0005", "arm.damping_ratio=0.05"]
+    res = run(load_scenario("base-case1", overrides))
+    assert res.solver_stats["backend"] == "compiled" and "fallback_reason" not in res.solver_stats
+    ref = run(load_scenario("base-case1", [*overrides, "solver.backend=reference"]))
+    for c in ("r", "theta", "F_c", *[c for c in res.data if c.startswith("q") and not c.endswith("_dot")][:4]):
+        assert np.max(np.abs(res[c] - ref[c])) <= 1e-6 * np.max(np.abs(ref[c])), c
+
+
 @pytest.mark.parametrize("drive", ["leadscrew", "free"])
 def test_end_stops_give_the_reference_rhs_in_and_out_of_contact(drive, rng):
     """r inside the stroke [0.2, 1.9] m, pressed into the upper stop, into the lower one, moving in and out
@@ -87,36 +120,6 @@ def test_modal_damping_gives_the_reference_rhs(n, rng):
         flexible = slice(plant.dof + 3, 2 * plant.dof)  # q̈ of the modes: where the damping acts
         assert np.max(np.abs(got - want)[flexible]) <= 1e-10 * np.max(np.abs(effect[flexible]))
         assert np.max(np.abs(effect[flexible])) > 1e-5 * np.max(np.abs(want[flexible]))  # far above 1e-12
-
-
-def test_case1_modal_damping_gives_the_reference_rhs(rng):
-    """Case 1 has no closed form of its bending stiffness: the kernel probes the generated elastic force for it,
-    as ModalDamping.stiffness does (both beams' modes in each direction, the overlap's coupling included)."""
-    plant, reference, fast = _loops(["arm.damping_ratio=[0.3, 0.05, 0.12, 0.08]"], scenario="base-case1")
-    assert [e.name for e in plant.force_elements] == ["structural_damping"]
-    assert len(plant.force_elements[0].groups[0]) == 4  # n1 + n2 modes bend together in each direction
-    for r in (0.4, 1.0, 1.6, 1.95):
-        x = _state(rng, plant, r, rng.normal(0, 0.3))
-        t = rng.uniform(0.0, 2.0)
-        want, effect = _element_effect(reference, t, x)
-        got = fast.derivative(t, x)
-        # the kernel solves each direction's eigenproblem by Jacobi, the reference by LAPACK's eigh: with four
-        # coupled modes per direction (both beams) they agree to ~1e-9 of the damping force (measured 4e-11 to
-        # 1.2e-9 over the stroke), ~1e-11 of the derivative; the undamped case-1 kernel to ~6e-13
-        np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-10 * np.max(np.abs(want)))
-        flexible = slice(plant.dof + 3, 2 * plant.dof)
-        assert np.max(np.abs(got - want)[flexible]) <= 1e-8 * np.max(np.abs(effect[flexible]))
-        assert np.max(np.abs(effect[flexible])) > 1e-5 * np.max(np.abs(want[flexible]))
-
-
-def test_a_damped_case1_arm_runs_compiled_and_agrees_with_the_reference_path():
-    # 10 ms: the reference path takes ~100 s of CPU per simulated second here (what the kernel part saves)
-    overrides = ["solver.t_end=0.01", "solver.output_step=0.0005", "arm.damping_ratio=0.05"]
-    res = run(load_scenario("base-case1", overrides))
-    assert res.solver_stats["backend"] == "compiled" and "fallback_reason" not in res.solver_stats
-    ref = run(load_scenario("base-case1", [*overrides, "solver.backend=reference"]))
-    for c in ("r", "theta", "F_c", *[c for c in res.data if c.startswith("q") and not c.endswith("_dot")][:4]):
-        assert np.max(np.abs(res[c] - ref[c])) <= 1e-6 * np.max(np.abs(ref[c])), c
 
 
 def test_physical_run_takes_the_reference_steps_on_the_compiled_path():
