@@ -25,8 +25,8 @@ and parameters the text states are literal text and must match exactly.
 
 The studies run once per process (cached on the :class:`Context`); the comparison's 25 runs go through the
 sweep engine in this process (``jobs=1``) into ``Context.workdir``, so a second call resumes from its
-records.  Nothing here is timed: speed figures are measured by ``benchmarks/`` and recorded, dated, in
-docs/performance.md.
+records.  Nothing here is timed: speed figures are measured by ``benchmarks/``, and a block that shows them is rendered
+from the dated record a benchmark script wrote (benchmarks/records/; :func:`read_record`).
 """
 
 from __future__ import annotations
@@ -44,13 +44,16 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Number", "Context", "BLOCKS", "DOCUMENTS", "StaleClaim", "fill", "claim", "generate", "render", "check_text",
+__all__ = ["Number", "Context", "BLOCKS", "DOCUMENTS", "COMMAND", "StaleClaim", "fill", "claim", "generate", "render", "check_text",
            "write_text", "blocks_in", "main"]
 
 ROOT = Path(__file__).resolve().parents[3]
 #: The documents with generated blocks (paths relative to the repository root).
-DOCUMENTS = ("README.md", "docs/controllers.md", "docs/analysis.md", "docs/model.md", "docs/stepping.md")
-_BEGIN = re.compile(r"^(?P<indent> *)<!-- begin generated (?P<name>[\w.-]+)(?: \([^)]*\))? -->\n", re.M)
+DOCUMENTS = ("README.md", "docs/controllers.md", "docs/analysis.md", "docs/model.md", "docs/stepping.md",
+             "docs/errata.md", "docs/identification.md")
+_BEGIN = re.compile(r"^(?P<indent> *)<!-- begin generated (?P<name>[\w.-]+)(?: \((?P<command>[^)]*)\))? -->\n", re.M)
+#: The command a block of this module names in its begin marker (a block another tool writes names its own).
+COMMAND = "python3 -m flexarm.reporting.doc_numbers --write"
 _NUMBER = r"-?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?"
 
 
@@ -87,7 +90,8 @@ def sig(x: float, digits: int = 3) -> str:
 def fill(template: str, **values) -> list:
     """The segments of ``template`` (``str.format`` syntax) with ``values``: a finite float field becomes a
     :class:`Number` (checked with a tolerance), anything else literal text.  A format spec ``s3`` (``{x:s3}``)
-    prints three significant digits with trailing zeros (:func:`sig`)."""
+    prints three significant digits with trailing zeros (:func:`sig`); ``E2`` two decimals times a power of ten,
+    the exponent unpadded (``4.76e-4``)."""
     out = []
     for literal, name, spec, conversion in string.Formatter().parse(template):
         if literal:
@@ -96,7 +100,13 @@ def fill(template: str, **values) -> list:
             continue
         value = values[name]
         if isinstance(value, (float, np.floating)) and math.isfinite(value):
-            text = sig(float(value), int(spec[1:])) if spec.startswith("s") else format(float(value), spec)
+            if spec.startswith("s"):
+                text = sig(float(value), int(spec[1:]))
+            elif spec.startswith("E"):  # {x:E2}: 4.76e-4, the exponent without padding
+                mantissa, _, exponent = f"{float(value):.{int(spec[1:])}e}".partition("e")
+                text = f"{mantissa}e{int(exponent)}"
+            else:
+                text = format(float(value), spec)
             out.append(Number(float(value), text))
         else:
             out.append(format(value, spec) if spec else str(value))
@@ -168,14 +178,17 @@ def compare(segments, text: str) -> list[str]:
 
 # --------------------------------------------------------------------------- documents
 
-def blocks_in(text: str) -> list[tuple[str, int, int]]:
+def blocks_in(text: str, command: str | None = None) -> list[tuple[str, int, int]]:
     """(name, start, end) of each generated block's content in a document's text (a block indented like its
-    begin marker, e.g. inside a list item, ends at its end marker's indentation)."""
-    return [(name, start, end) for name, start, end, _ in _blocks(text)]
+    begin marker, e.g. inside a list item, ends at its end marker's indentation); with ``command``, only the
+    blocks whose begin marker names it (:data:`COMMAND`: this module's; a benchmark script's block is its own)."""
+    return [(name, start, end) for name, start, end, _ in _blocks(text, command)]
 
 
-def _blocks(text: str):
+def _blocks(text: str, command: str | None = None):
     for m in _BEGIN.finditer(text):
+        if command is not None and m.group("command") != command:
+            continue
         name, indent = m.group("name"), m.group("indent")
         end_marker = f"{indent}<!-- end generated {name} -->"
         end = text.find(end_marker, m.end())
@@ -187,7 +200,7 @@ def _blocks(text: str):
 def write_text(text: str, context: "Context", only=None) -> str:
     """``text`` with every generated block (or those named in ``only``) regenerated."""
     pieces, last = [], 0
-    for name, start, end, indent in _blocks(text):
+    for name, start, end, indent in _blocks(text, COMMAND):
         if only is not None and name not in only:
             continue
         body = render(generate(name, context), WIDTH - len(indent))
@@ -200,7 +213,7 @@ def write_text(text: str, context: "Context", only=None) -> str:
 def check_text(text: str, context: "Context", only=None) -> list[str]:
     """What is stale in ``text``'s generated blocks (empty: every block is current)."""
     problems = []
-    for name, start, end in blocks_in(text):
+    for name, start, end in blocks_in(text, COMMAND):
         if only is not None and name not in only:
             continue
         content = text[start:end].strip()
@@ -829,6 +842,410 @@ def analysis_frequencies(c: Context) -> list:
                 wphi=f"{w_phi:g}", rc=lo)
 
 
+#: docs/analysis.md's soft-run boundary: the variants whose s_crit the text says is unchanged (within
+#: :data:`SOFT_UNCHANGED`), the gravity variants whose s_crit it quotes.
+SOFT_SAME = (["modes.n=1"], ["modes.n=3"], ["modes.n=4"], ["model.axial_stiffening=false"],
+             ["model.distributed_load=false"],
+             [f"servo.proportional_on_{a}=error" for a in ("r", "theta", "phi")],
+             [f"servo.proportional_on_{a}=state" for a in ("r", "theta", "phi")],
+             ["axes.r.drive=free"], ["servo.ki_rule=breakaway"])
+SOFT_UNCHANGED = 0.005
+SOFT_GRAVITY = {"lumped": ["arm.g=9.81"], "distributed": ["arm.g=9.81", "model.gravity_on_beam=distributed"],
+                "physical": ["arm.g=9.81", "model.axial_gravity_sign=physical"]}
+
+
+_SOFT_CONFIGS: dict = {}
+
+
+def _soft_verdict(overrides, scale: float) -> str:
+    from ..analysis.stability import configured, trajectory_stability
+    from ..scenarios import load_scenario
+
+    key = tuple(overrides)
+    if key not in _SOFT_CONFIGS:
+        _SOFT_CONFIGS[key] = load_scenario("soft", list(overrides))
+    return trajectory_stability(configured(_SOFT_CONFIGS[key], "servo_scale", scale), details=False)["verdict"]
+
+
+def _soft_boundary(overrides, lo: float, hi: float, steps: int = 11) -> float:
+    """The servo scale s where the soft run's frozen-time map turns unstable (bisection in [lo, hi]; 11 steps
+    resolve it to 1/2048 of the bracket, below the printed digits)."""
+    claim(_soft_verdict(overrides, lo) != "unstable" and _soft_verdict(overrides, hi) == "unstable",
+          f"the soft run {' '.join(overrides) or ''} turns unstable between s = {lo:g} and {hi:g}")
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if _soft_verdict(overrides, mid) == "unstable" else (mid, hi)
+    return 0.5 * (lo + hi)
+
+
+def analysis_soft_boundary(c: Context) -> list:
+    from ..analysis.stability import configured, trajectory_stability
+    from ..scenarios import load_scenario
+
+    soft = load_scenario("soft")
+    claim(_soft_verdict([], 1.0) == "neutral", "soft is neutral")
+    s = _soft_boundary([], 1.5, 2.5)
+    for variant in SOFT_SAME:
+        claim(_soft_verdict(variant, s - SOFT_UNCHANGED) != "unstable" == _soft_verdict(variant, s + SOFT_UNCHANGED),
+              f"s_crit unchanged with {' '.join(variant)}")
+    free_theta = ["axes.theta.drive=free"]
+    claim(_soft_verdict(free_theta, 1.0) == "stable" and _soft_verdict(free_theta, s - SOFT_UNCHANGED) != "unstable"
+          == _soft_verdict(free_theta, s + SOFT_UNCHANGED), "a free θ axis: stable, the same s_crit")
+    gravity = {k: _soft_boundary(v, 1.5, 2.5) for k, v in SOFT_GRAVITY.items()}
+    claim(abs(gravity["lumped"] - gravity["distributed"]) < 0.01, "lumped and distributed gravity: the same s_crit")
+    claim(all(_soft_verdict(["axes.phi.drive=leadscrew"], x) != "unstable" for x in (1.0, 1.5, 2.0, 2.5, 3.0)),
+          "a leadscrew φ: no instability up to s = 3")
+    claim(trajectory_stability(load_scenario("fast"), details=False)["verdict"] == "neutral", "fast is neutral")
+    fast_scale = load_scenario("fast").servo.omega_phi / soft.servo.omega_phi
+    s_fast = _soft_boundary([f"arm.EI={load_scenario('fast').arm.EI!r}"], 10.0, 20.0)
+    above = trajectory_stability(configured(soft, "servo_scale", s + 0.01))["worst_point"]["eigenvalues"]
+    claim(max(above, key=lambda e: e["real"])["dominant_state"].partition("_")[0] == "q21",
+          "the unstable mode is the first W mode")
+    return fill("- `soft` (s = 1, EI = {ei_soft}): **neutral** (not unstable); it turns unstable at s = {s:.2f} (ω_φ = "
+                "{w:.1f} rad/s), equivalently at EI = {ei_soft}/{s2:.2f}² = {ei:.2g} N·m² with the report's servo. "
+                "Unchanged (s_crit within ±{tol}) with n = 1, 3, 4, axial stiffening off, the eq. 37 load off, any "
+                "`proportional_on`, the r axis free, the breakaway gains; a free θ axis damps the V modes too "
+                "(stable) with the same s_crit; gravity moves s_crit to {g:.2f} (lumped or distributed) or {gp:.2f} "
+                "(physical sign of the axial gravity force); a leadscrew φ decouples the W modes (no instability up "
+                "to s = 3).\n"
+                "- `fast` (s = {sf}, EI = {ei_fast}): neutral; the boundary at EI = {ei_fast} is s ≈ {sb:.0f}.\n"
+                "- The unstable mode is the first W mode (q21 with φ), not q12.",
+                ei_soft=f"{soft.arm.EI:g}", s=s, s2=s, w=s * soft.servo.omega_phi, ei=soft.arm.EI / s**2,
+                tol=f"{SOFT_UNCHANGED:g}", g=gravity["lumped"], gp=gravity["physical"], sf=f"{fast_scale:g}",
+                ei_fast=f"{load_scenario('fast').arm.EI:g}", sb=s_fast)
+
+
+def _signed(x: float, spec: str) -> list:
+    """A signed number as the docs print it: the minus sign "−" (U+2212) as text, the magnitude a Number."""
+    return join("−" if x < 0 else "", fill("{v:" + spec + "}", v=abs(float(x))))
+
+
+def _values(*xs, spec: str = ".5f") -> list:
+    """Signed numbers separated by commas."""
+    return join(*[join(", " if i else "", _signed(x, spec)) for i, x in enumerate(xs)])
+
+
+def errata_modal_integrals(c: Context) -> list:
+    """docs/errata.md's table A: the computed value of every modal constant the report prints (its printed digits
+    are typed from the report and checked against these by tests/test_report_coefficients.py)."""
+    from ..modes import ClampedFreeModes
+
+    M = ClampedFreeModes(2, 40)
+    I = M.integral
+    P1, P2, D1, D2 = (0, 1), (0, 2), (1, 1), (1, 2)
+
+    def omxi(f):  # ∫(1 − ξ) f
+        return I(0, f) - I(1, f)
+
+    def omxi2(f):  # ∫(1 − ξ)² f
+        return I(0, f) - 2 * I(1, f) + I(2, f)
+
+    mid, tip, eps4 = M.midpoint_values(), M.tip_values(), M.eigenvalues**4
+    claim(abs(tip[0] - 2) < 1e-12 and abs(tip[1] + 2) < 1e-12, "the tip values are 2 and −2")
+    claim(abs(omxi((D1, P1)) - 0.5) < 1e-9 and abs(omxi((D1, P2)) + omxi((D2, P1))) < 1e-9,
+          "∫(1−ξ)Φ_1'Φ_1 = 0.5 and ∫(1−ξ)Φ_i'Φ_j antisymmetric")
+    pairs = ((D1, D1), (D1, D2), (D2, D2))
+    rows = [
+        ("0.68, 1.43", "eqs. 38b, 38d, 38e; listing AL1, AL2",
+         "Φ_1(1/2), Φ_2(1/2): gravity of the protruding part lumped at its midpoint", _values(*mid, spec=".6f")),
+        ("2, −2 (and 4 = 2²)", "payload terms, mp·4 in the listing", "tip values Φ_1(1), Φ_2(1)", ["2, −2"]),
+        ("12.362, 485.519", "q11/q12 equations; listing AL10, AL11", "∫Φ_i''² = ε_i⁴ (bending stiffness EI ε⁴/r³)",
+         _values(*eps4)),
+        ("4.65, −7.38, 32.42", "axial-force terms", "∫Φ_i'Φ_j'", _values(*[I(0, f) for f in pairs])),
+        ("3.08, −6.96, 23.77", "axial-force terms", "∫ξΦ_i'Φ_j'", _values(*[I(1, f) for f in pairs])),
+        ("1.13, −3, 9.73", "axial-force terms", "½∫ξ²Φ_i'Φ_j'", _values(*[I(2, f) / 2 for f in pairs])),
+        ("1.14, 0.182", "eq. 38d/e (eq. 37 load)", "2∫ξΦ_i", _values(2 * I(1, (P1,)), 2 * I(1, (P2,)))),
+        ("0.57, 0.09 (0.091)", "eq. 38d/e, φ equation", "∫ξΦ_i", _values(I(1, (P1,)), I(1, (P2,)))),
+        ("0.225, −0.02", "eq. 38d/e", "½∫ξ²Φ_i",
+         join("**", _signed(I(2, (P1,)) / 2, ".5f"), "** (see B5), ", _signed(I(2, (P2,)) / 2, ".5f"))),
+        ("0.78, 0.43", "φ equation (Appendix II)", "∫Φ_i", _values(I(0, (P1,)), I(0, (P2,)))),
+        ("0.5, ±0.65 (1.3 = 2×0.65)", "q equations, listing", "∫(1−ξ)Φ_i'Φ_j (sliding of material points)",
+         join("0.5, ±", fill("{v:.5f}", v=omxi((D1, P2))))),
+        ("0.76, 0.53, 4.34 (1.52, 1.06 = 2×)", "listing A13, A14, A15", "∫(1−ξ)²Φ_i'Φ_j'",
+         _values(*[omxi2(f) for f in pairs])),
+        ("0.35, −0.25", "φ equation", "∫ξ(1−ξ)Φ_i'", _values(I(1, (D1,)) - I(2, (D1,)), I(1, (D2,)) - I(2, (D2,)))),
+        ("0.7035, 2.0314", "eq. 38a (Q_r)", "**none found** (see C4)", ["—"]),
+    ]
+    out = ["| printed | where in the report | what it is | flexarm value |\n|---|---|---|---|\n"]
+    for printed, where, what, value in rows:
+        out += join(f"| {printed} | {where} | {what} | ", value, " |\n")
+    return _strip_last_newline(out)
+
+
+def _servo_designs(c: Context) -> dict:
+    """The report's servo design (flexarm.analysis.servo_design) of the base and fast scenarios, per axis."""
+    if "_servo_designs" not in c.__dict__:
+        from ..analysis.servo_design import servo_design
+        from ..scenarios import load_scenario
+
+        c.__dict__["_servo_designs"] = {name: servo_design(load_scenario(name)).axes for name in ("base", "fast")}
+    return c.__dict__["_servo_designs"]
+
+
+def errata_breakaway_gains(c: Context) -> list:
+    d = _servo_designs(c)
+    gains = {name: [a.breakaway_gain for a in axes.values()] for name, axes in d.items()}
+    printed = {name: ", ".join(f"{a.ki_report:g}" for a in axes.values()) for name, axes in d.items()}
+    return join(_values(*gains["base"], spec="s3"), f" for the base servo (the report: {printed['base']}) and ",
+                _values(*gains["fast"], spec="s4"), f" for the fast servo (the report: {printed['fast']}). The default "
+                "uses the printed gains (`\"given\"`).")
+
+
+def errata_settling_times(c: Context) -> list:
+    axes = _servo_designs(c)["base"]
+    r, theta, phi = axes.values()
+    claim(r.proportional_on == "error" and theta.proportional_on == phi.proportional_on == "state",
+          "the base servo's r is proportional on the error, θ and φ on the state")
+    claim(all(a.zeta == 1.0 for a in axes.values()), "the base servo's loops are critically damped")
+    return fill("For a critically damped pair the step response 1 − (1 + ω_n t) e^(−ω_n t) enters the 2 % band "
+                "only at ω_n t = {x:.2f}: **{a:.3g} s, {b:.3g} s, {c:.2g} s**; with the integral loops closed (printed "
+                "K^I) {lr:.2g} s (r, proportional on the error), {lt:.2g} s (θ) and {lp:.2g} s (φ).",
+                x=r.settling_time_inner * r.omega_n, a=r.settling_time_inner, b=theta.settling_time_inner,
+                c=phi.settling_time_inner, lr=r.settling_time_loop, lt=theta.settling_time_loop,
+                lp=phi.settling_time_loop)
+
+
+def errata_inertia_gain(c: Context) -> list:
+    from ..controllers.integral_state_feedback import breakaway_integral_gain
+
+    r = _servo_designs(c)["fast"]["r"]
+    without = breakaway_integral_gain(r.omega_n, r.zeta, 1.0)
+    claim(abs(r.breakaway_gain - r.ki_report) < abs(without - r.ki_report), "the inertia's gain is the nearer")
+    return fill("The report's own fast-servo gains settle it: the breakaway gain with the inertia is 4mω³/27 = "
+                "{k:.1f} N/(m·s) for ω = {w} rad/s (printed {p}); without it, {k0:.1f}. flexarm uses Table 3's "
+                "transfer functions.", k=r.breakaway_gain, w=f"{r.omega_n:g}", p=f"{r.ki_report:g}", k0=without)
+
+
+def errata_fast_gains(c: Context) -> list:
+    d = _servo_designs(c)
+    fast, base = list(d["fast"].values()), d["base"]
+    claim(all(a.ki_report < a.breakaway_gain for a in fast), "each printed fast gain is just below the breakaway gain")
+    claim(all(np.all(np.abs(a.closed_loop_poles.imag) < 1e-9) for a in fast), "the fast poles stay real")
+    rel = [100 * (a.ki_report / a.breakaway_gain - 1) for a in fast]
+    r, theta, phi = base["r"], base["theta"], base["phi"]
+    pair = [p for p in theta.closed_loop_poles if p.imag > 1e-9]
+    claim(len(pair) == 1 and np.all(np.abs(r.closed_loop_poles.imag) < 1e-9),
+          "θ's base gain gives a complex pair, r's real poles")
+    claim(all(abs(x) < 0.1 for x in rel), "the printed fast gains are the breakaway gains to 0.1 %")
+    return join(fill("Computed {a:.2f}, {b:.2f}, {c:.2f}; printed ", a=fast[0].breakaway_gain, b=fast[1].breakaway_gain, c=fast[2].breakaway_gain),
+                ", ".join(f"{a.ki_report:g}" for a in fast), " (",
+                join(*[join(", " if i else "", _signed(x, ".2f"), " %") for i, x in enumerate(rel)]), fill(
+                    "): not equal to all printed digits, but each below the breakaway gain, so all three closed-loop "
+                    "poles of each axis stay real (a choice \"from the neighbourhood of the breakaway point\" on the "
+                    "non-oscillatory side). Of the base gains {pp} (φ) is the breakaway gain {bp:.2f} to {dp:.1f} %; "
+                    "{pr} (r, ", pp=f"{phi.ki_report:g}", bp=phi.breakaway_gain,
+                    dp=abs(100 * (phi.ki_report / phi.breakaway_gain - 1)), pr=f"{r.ki_report:g}"),
+                _signed(100 * (r.ki_report / r.breakaway_gain - 1), ".1f"), f" %) and {theta.ki_report:g} (θ, +",
+                fill("{t:.1f} %: a slightly complex pair, ", t=100 * (theta.ki_report / theta.breakaway_gain - 1)),
+                _signed(pair[0].real, ".2f"), fill(" ± {i:.2f}j 1/s) are \"in the vicinity\". (`tests/test_design.py`)",
+                                                   i=pair[0].imag))
+
+
+def _physical_base(c: Context) -> dict:
+    """The base run beside base-physical as flexarm reproduce samples them (every 2 ms): the rows of
+    flexarm.analysis.physical.compare_base_runs by quantity, the static sag breakdown, the base run's geometry."""
+    if "_physical_base" not in c.__dict__:
+        from ..analysis.physical import compare_base_runs, static_sag_breakdown
+        from ..scenarios import load_scenario
+
+        overrides = ["solver.output_step=0.002"]
+        configs = {name: load_scenario(name, overrides) for name in ("base", "base-physical")}
+        base, physical = (c.run(overrides, scenario=name) for name in configs)
+        rows = {r["quantity"].partition(" (")[0].partition(" =")[0]: r
+                for r in compare_base_runs(base, physical, *configs.values())}
+        sag = static_sag_breakdown(*configs.values(), float(base["r"][-1]), float(physical["r"][-1]),
+                                   float(configs["base-physical"].reference.theta))
+        c.__dict__["_physical_base"] = {"rows": rows, "sag": sag, "geometry": base.metadata["validity"]["geometry"],
+                                        "stroke": configs["base-physical"].stroke(),
+                                        "stop_stiffness": configs["base-physical"].axes.r.stop_stiffness}
+    return c.__dict__["_physical_base"]
+
+
+def errata_physical_base(c: Context) -> list:
+    d = _physical_base(c)
+    rows, sag, g = d["rows"], d["sag"], d["geometry"]
+    r_max = d["stroke"][1]
+    claim(abs(rows["final r"]["physical"] - r_max) < 1e-3, "the physical run ends on the upper stop")
+    claim(g["outside_at_end"], "the report's run stays beyond L2 to the end")
+    shorter = sag[0]["tip_V"] - sag[1]["tip_V"]  # (V negative down: the shorter beam sags less)
+    gravity = sag[1]["tip_V"] - sag[2]["tip_V"]
+    claim(shorter < 0 < -gravity or (shorter < 0 and gravity > 0), "the shorter beam takes sag off, gravity adds")
+    return fill("The base run on it (`base-physical`, in `flexarm reproduce` with the differences measured, 2 ms "
+                "samples) stops on the upper stop at {rmax} m (peak {pk:.3f} m in the elastic contact, {f:.0f} N at "
+                "the impact, located by events) instead of overshooting to {over:.3f} m, and its r integrator winds "
+                "up against the stop (F_c {fc:.1f} N, z_r {zr:.2f} m·s at t = 10 s), while the report's run stays "
+                "beyond L2 from t = {exit:.2f} s to the end ({out:.2f} s outside). Its static sag at the end (mean "
+                "tip V over the last second) is {vp:.2f} mm against the report's {vb:.2f} mm: at rest the shorter "
+                "beam ({r1:.3f} m instead of {r0:.3f} m) takes {short:.2f} mm off, the distributed gravity adds "
+                "{grav:.2f} mm back (+{pct:.0f} %, C2).",
+                rmax=f"{r_max:g}", pk=rows["peak r"]["physical"], f=rows["peak end-stop force"]["physical"],
+                over=rows["peak r"]["report"], fc=rows["final F_c"]["physical"],
+                zr=rows["final r integrator state z_r"]["physical"], exit=g["first_exit"],
+                out=rows["time with r beyond L2"]["report"],
+                vp=-1e3 * rows["mean tip deflection V over the last second"]["physical"],
+                vb=-1e3 * rows["mean tip deflection V over the last second"]["report"],
+                r1=sag[1]["r"], r0=sag[0]["r"], short=-1e3 * shorter, grav=1e3 * gravity,
+                pct=100 * gravity / -sag[1]["tip_V"])
+
+
+def model_physical_windup(c: Context) -> list:
+    d = _physical_base(c)
+    fc = d["rows"]["final F_c"]["physical"]
+    claim(fc > 0, "the servo pushes r into the upper stop")
+    return fill("`flexarm run base --set model.preset=physical` (scenario `base-physical`, also in `flexarm reproduce` "
+                "beside the base run, with the differences measured) keeps r inside its stroke: the report's "
+                "reference r = 2 m = L2 leaves no overlap with beam 1, so r stops on the upper stop at L2 − "
+                "`arm.min_overlap` = {rmax} m, and the r servo's integrator winds up against the stop for the rest of "
+                "the run (F_c grows to {fc:.1f} N by t = 10 s; the stop gives {x:.2f} mm): real behaviour of an integrating "
+                "servo whose reference lies outside the stroke, and shown (the run's summary states the contact and "
+                "the windup).", fc=fc, x=1e3 * fc / d["stop_stiffness"], rmax=f"{d['stroke'][1]:g}")
+
+
+def analysis_transient_growth(c: Context) -> list:
+    """docs/analysis.md's "What it cannot say": the frozen-time σ(t) along the nominal trajectory."""
+    from ..analysis.stability import nominal_trajectory_growth
+    from ..scenarios import load_scenario
+
+    g = {name: nominal_trajectory_growth(load_scenario(name)) for name in ("soft", "fast", "base-g0")}
+    soft = g["soft"]
+    nominal = c.run(["modes.n=0", "solver.output_step=0.05"], scenario="soft")
+    r_peak_time = float(nominal.t[int(np.argmax(nominal["r"]))])
+    claim(abs(r_peak_time - soft["peak_time"]) <= 0.1 and float(np.max(nominal["r"])) > load_scenario("soft").reference.r,
+          "soft's σ peaks as r turns back from its overshoot")
+    claim(all(v["peak"] > 0 for v in g.values()), "σ(t) rises above zero on every run")
+    return fill("**What it cannot say.** It contains no transient: the step response's rates and accelerations "
+                "(Coriolis and centrifugal loads, the eq. 37 load, the report's factor-r coupling, all zero at rest), "
+                "the parametric excitation by the changing length r, nor the time variation itself. A frozen-time "
+                "eigenvalue test is neither necessary nor sufficient for a time-varying system. "
+                "`nominal_trajectory_growth(config)` gives the frozen-time σ(t) along the nominal rigid-body "
+                "trajectory with its rates and accelerations: for soft it peaks at +{p:.2f} 1/s at t = {t:.1f} s, "
+                "as r turns back from its overshoot (its peak at {tr:.2f} s; a retracting beam gains vibration "
+                "energy), and ∫max(σ, 0)dt "
+                "= {i:.2f} over the run — a growth factor of at most e^{i2:.3f} ≈ {f:.2f}: transient growth, not "
+                "instability (fast: peak {fp:.2f} 1/s, integral {fi:.2f}; base-g0: {bp:.2g}, {bi:.1g}). A \"stable\" "
+                "map says a slow motion is stable, not that a fast one is; the nonlinear runs remain the judge of "
+                "the transient.", p=soft["peak"], t=soft["peak_time"], i=soft["integrated"], i2=soft["integrated"],
+                f=math.exp(soft["integrated"]), fp=g["fast"]["peak"], fi=g["fast"]["integrated"],
+                bp=g["base-g0"]["peak"], bi=g["base-g0"]["integrated"], tr=r_peak_time)
+
+
+def _base_second_mode_hz(c: Context) -> dict:
+    """r (m) -> the base arm's second bending frequency at rest (Hz), at r = 1 and 2 m (computed once)."""
+    if "_second_mode" not in c.__dict__:
+        from ..analysis.modal import modal_analysis
+        from ..runner import build_plant
+        from ..scenarios import load_scenario
+
+        plant = build_plant(load_scenario("base"))
+        c.__dict__["_second_mode"] = {
+            r: sorted(w for w, d in zip(m.frequencies, m.directions) if d == "V")[1] / (2 * math.pi)
+            for r, m in ((r, modal_analysis(plant, (r, 0.0, 0.0))) for r in (1.0, 2.0))}
+    return c.__dict__["_second_mode"]
+
+
+def errata_findings_intro(c: Context) -> list:
+    """docs/errata.md E: why the findings are measured on 2 ms samples (the report's grid's Nyquist frequency)."""
+    second = _base_second_mode_hz(c)
+    nyquist = 0.5 / 0.05
+    claim(second[2.0] > nyquist, "the report's grid cannot show the second bending mode")
+    return fill("`flexarm reproduce` measures every statement of Section 5 on the runs (`flexarm.analysis.findings`; "
+                "the table is in `report.html` and `findings.json`). The runs are sampled every 0.002 s instead of "
+                "the report's 0.05 s: the solver's dense output is sampled, so the solution is the same, but the "
+                "report's grid (Nyquist frequency {ny} Hz) cannot show the second bending mode (≈ {f2:.0f} Hz at r = "
+                "2 m, ≈ {f1:.0f} Hz at r = 1 m). All statements but four agree; the four that do not are C11 "
+                "(magnitudes of q11 and q12) and:", ny=f"{nyquist:g}", f2=second[2.0], f1=second[1.0])
+
+
+def identification_sampling(c: Context) -> list:
+    """docs/identification.md's sampling advice: the base arm's second bending frequency at r = 2 m."""
+    second = _base_second_mode_hz(c)
+    claim(second[1.0] > second[2.0], "the mode is higher at shorter r")
+    claim(10 * second[2.0] < 1000.0, "1 kHz is ten times the second mode at r = 2 m")
+    return fill("Sample at least ten times the highest mode you fit (the base arm's second bending mode is {f:.0f} "
+                "Hz at r = 2 m and higher at shorter r): 1 kHz is right for the base arm.", f=second[2.0])
+
+
+def _findings(c: Context) -> dict:
+    """Key -> :class:`flexarm.analysis.findings.Outcome` of the Section 5 findings docs/errata.md E quotes, measured
+    as flexarm reproduce measures them (runs sampled every 2 ms)."""
+    if "_findings" not in c.__dict__:
+        from ..analysis.findings import FINDINGS, evaluate_findings
+
+        keys = ("phi-difference", "q12-frequency-after-4s", "soft-q12-unstable", "fast-increase-order",
+                "fast-flexible-larger")
+        chosen = [f for f in FINDINGS if f.key in keys]
+        runs = {name: c.run(["solver.output_step=0.002"], scenario=name)
+                for name in sorted({s for f in chosen for s in f.scenarios})}
+        c.__dict__["_findings"] = {o.key: o for o in evaluate_findings(runs, chosen)}
+    return c.__dict__["_findings"]
+
+
+def errata_findings_phi(c: Context) -> list:
+    o = _findings(c)["phi-difference"]
+    v = o.values
+    claim(o.verdict == "disagree" and v["max_abs_dphi"] > 1e-4 > 1e-6 > v["max_abs_dphi_after_8s"],
+          "during the motion |Δφ| is of order 10⁻³ or 10⁻⁴ rad, below 10⁻⁶ only once settled")
+    claim(round(math.log10(v["max_abs_dphi"])) == -3, "the largest |Δφ| is of order 10⁻³ (round(log10))")
+    return join("An angle given in metres; read as radians, flexarm's |φ_base − φ_rigid| is ",
+                _power(v["max_abs_dphi"]), fill(" rad at t = {t:.1f} s (order 10⁻³) and falls below ",
+                                                t=v["t_of_max"]),
+                _power(v["max_abs_dphi_after_8s"]), " rad only after 8 s.")
+
+
+def _power(x: float) -> list:
+    """x as the errata print it: two significant digits times a power of ten (5.3e-4)."""
+    return fill("{x:E1}", x=x)
+
+
+def errata_findings_q12(c: Context) -> list:
+    o = _findings(c)["q12-frequency-after-4s"]
+    v = o.values
+    second = 2 * math.pi * _base_second_mode_hz(c)[2.0]
+    claim(o.verdict == "disagree" and v["omega_4_10"] > v["omega_1_4"], "q12's frequency rises after 4 s")
+    claim(abs(v["omega_4_10"] - second) < 0.01 * second, "after 4 s q12 vibrates at the 2 m beam's second frequency")
+    claim(v["report_grid_hz_4_10"] < v["report_grid_hz_1_4"], "the aliased frequency falls")
+    return fill("flexarm's q12 vibrates at {a:.0f} rad/s over 1–4 s and {b:.1f} rad/s over 4–10 s: the frequency "
+                "*rises*, to the second bending frequency of the 2 m beam at rest ({w:.1f} rad/s, linear analysis). "
+                "It is lower during the motion because r overshoots to {r:.2f} m (C7: a longer beam), not because of "
+                "centrifugal stiffening, which is negligible (φ̇ ≲ 0.3 rad/s). Sampled on the report's 0.05 s grid "
+                "the same signal aliases to |f − 20 Hz · round(f/20 Hz)|: its apparent frequency falls from "
+                "{h1:.1f} Hz to {h2:.1f} Hz after 4 s.", a=v["omega_1_4"], b=v["omega_4_10"], w=second,
+                r=v["r_max"], h1=v["report_grid_hz_1_4"], h2=v["report_grid_hz_4_10"])
+
+
+def errata_findings_soft(c: Context) -> list:
+    o = _findings(c)["soft-q12-unstable"]
+    v = o.values
+    claim(o.verdict == "disagree" and v["q12"]["class"] == v["q11"]["class"] == "bounded"
+          and all(v[k]["class"] == "decaying" for k in ("phi", "q21", "q22")),
+          "q12 and q11 bounded, φ, q21, q22 decaying")
+    ratio = v["q12_half_range_after_2"] / v["q12_half_range_0_1"]
+    claim(1.5 < ratio < 3, "q12's amplitude about doubles during the motion")
+
+    def rate(k, spec):
+        return join(_signed(v[k]["rate"], spec), fill(" ± {e:" + spec + "}", e=v[k]["stderr"]))
+
+    return join("flexarm's soft run is bounded: envelope growth rates over 2–10 s are q12 ", rate("q12", ".3f"),
+                " 1/s (bounded), q11 ", rate("q11", ".2f"), " (bounded), φ ", rate("phi", ".2f"), ", q21 ",
+                rate("q21", ".2f"), ", q22 ", rate("q22", ".2f"), " 1/s (decaying). ",
+                fill("q12's amplitude grows ×{x:.1f} during the motion (", x=ratio), _power(v["q12_half_range_0_1"]),
+                " m over 0–1 s to ", _power(v["q12_half_range_after_2"]), " m) and then stays constant.")
+
+
+def errata_findings_fast(c: Context) -> list:
+    inc, big = _findings(c)["fast-increase-order"], _findings(c)["fast-flexible-larger"]
+    claim(inc.verdict == "agree" and all(inc.values[k]["order"] == -2 for k in ("q11", "q21")),
+          "both increases are of order 10⁻²")
+    claim(all(big.values[k]["growth_after_4s"]["class"] != "growing" for k in ("q11", "q21")),
+          "after the motion the fast run's amplitudes do not grow")
+    return join("flexarm reads it as the increase of the peak deflection in metres: ", _power(inc.values["q11"]["increase"]),
+                " m (q11) and ", _power(inc.values["q21"]["increase"]), " m (q21), both of order 10⁻² by "
+                "round(log10), so it agrees; the amplitudes are ",
+                fill("{a:.0f}× and {b:.0f}× those of the g = 0 base run.", a=big.values["q11"]["ratio"],
+                     b=big.values["q21"]["ratio"]),
+                " In flexarm they do not grow in time after the motion: the increase is in the excitation.")
+
+
 #: docs/model.md's spinning beam (the case of tests/test_physical_events.py): a 10 m beam spun at 3 rad/s without
 #: the axial stiffening, on the reference path (which locates the deflection limits within a step).
 SPINNING = ["model.axial_stiffening=false", "model.distributed_load=false", "arm.L2=10", "arm.g=0", "initial.r=10",
@@ -856,6 +1273,170 @@ def model_base_geometry(c: Context) -> list:
                 "samples: the compiled path, the default, does not locate the peak between them) and is still "
                 "outside at 10 s ({o:.2f} s outside).", e=g["first_exit"], p=g["peak_r"], t=g["peak_time"],
                 o=g["time_outside"])
+
+
+def _power_of_ten(x: float, decimals: int) -> str:
+    """A literal parameter as the docs print it: ``1.73e-4``."""
+    mantissa, _, exponent = f"{x:.{decimals}e}".partition("e")
+    return f"{mantissa}e{int(exponent)}"
+
+
+def model_ei1(c: Context) -> list:
+    """docs/model.md's "EI1": beam 1 as the aluminium sleeve of beam 2 (closed forms of the report's parameters)."""
+    from ..models.case1.constants import ALUMINIUM_E, tube_flexural_rigidity
+    from ..parameters import default_config
+
+    a = default_config().arm
+    tube = tube_flexural_rigidity(a.m1, a.L1, a.rho, a.A2, a.EI)
+    claim(abs(a.EI1 - tube["EI1"]) < 1.0, "arm.EI1's default is the sleeve's EI1 (to 1 N·m²)")
+    spread = [tube_flexural_rigidity(a.m1, a.L1, a.rho, a.A2, a.EI, E)["EI1"] / tube["EI1"] - 1 for E in (69e9, 71e9)]
+    return fill("**EI1.** The report gives none. `arm.EI1` defaults to {ei1} N·m²: beam 2 is aluminium (ρ = {rho} "
+                "kg/m³, E = {E} GPa), and its printed A2 = {A2} m² and EI = {EI} N·m² make it a tube of outer radius "
+                "{ro2:.2f} mm, wall {w2:.2f} mm (I/A = (R_o² + R_i²)/4, A = π(R_o² − R_i²)); beam 1 is the sleeve it "
+                "slides in, of the same aluminium, bore = beam 2's outer radius, area m1/(ρL1) = {A1:E2} m² from the "
+                "report's m1 = {m1} kg and L1 = {L1} m: outer radius {ro1:.2f} mm, wall {w1:.2f} mm, I1 = {I1:E2} "
+                "m⁴, EI1 = {EI1:.0f} N·m² = {ratio:.2f} EI2 (`flexarm.models.case1.constants.tube_flexural_rigidity`; "
+                "E = 69–71 GPa moves it ±{spread:.1f} %). Case 1 needs L1 > 0.",
+                ei1=f"{a.EI1:g}", rho=f"{a.rho:g}", E=f"{ALUMINIUM_E / 1e9:g}", A2=_power_of_ten(a.A2, 2), EI=f"{a.EI:g}",
+                ro2=1e3 * tube["outer_radius_2"], w2=1e3 * (tube["outer_radius_2"] - tube["inner_radius_2"]),
+                A1=tube["A1"], m1=f"{a.m1:g}", L1=f"{a.L1:g}", ro1=1e3 * tube["outer_radius_1"], w1=1e3 * tube["wall_1"],
+                I1=tube["I1"], EI1=tube["EI1"], ratio=tube["EI1"] / a.EI, spread=100 * max(abs(x) for x in spread))
+
+
+def strain_half_depth(c: Context) -> list:
+    """docs/controllers.md's root strain gauges: the default h/2, the outer radius of a thin-walled tube."""
+    from ..models.case1.constants import ALUMINIUM_E
+    from ..parameters import default_config
+
+    config = default_config()
+    h2, a = config.sensors.strain_half_depth, config.arm
+    R = math.sqrt(2 * a.EI / (ALUMINIUM_E * a.A2))
+    claim(abs(h2 - R) < 5e-5, "the default strain_half_depth is R = √(2 EI/(E A2)) to its printed digits")
+    return fill("`strain_half_depth`, default {h2} m: the outer radius of a thin-walled aluminium tube (E = {E} GPa) "
+                "with the report's A2 and EI, R = √(2 EI/(E A2)) = {R:.4f} m.", h2=f"{h2:g}", E=f"{ALUMINIUM_E / 1e9:g}",
+                R=R)
+
+
+#: docs/model.md's case-1 frequencies: the protruding lengths they are quoted at (m; the base run's 1 → 2 m and
+#: the shortest of the case-1 study, flexarm.analysis.case1.R_VALUES).
+CASE1_R = (0.5, 1.0, 2.0)
+
+
+def _case1_study(c: Context) -> dict:
+    """Case 1 against case 2 (flexarm.analysis.case1): first two V frequencies at :data:`CASE1_R` and the static
+    sag at r = 2 m, for the report's beam 1 and EI1 × 4 and ÷ 4 (computed once per context)."""
+    if "_case1" not in c.__dict__:
+        from ..analysis.case1 import frequency_curves, sag_curves
+        from ..scenarios import load_scenario
+
+        case1, case2 = load_scenario("base-case1"), load_scenario("base")
+        c.__dict__["_case1"] = {"frequencies": frequency_curves(case1, case2, r_values=CASE1_R),
+                                "sag": sag_curves(case1, case2, r_values=(2.0,))}
+    return c.__dict__["_case1"]
+
+
+def model_behind_pivot(c: Context) -> list:
+    """docs/model.md's "Behind the pivot": the tail of beam 2 behind the clamp and its cantilever frequency."""
+    from ..parameters import default_config
+
+    a = default_config().arm
+    base = c.run([], scenario="base")
+    tail = a.L2 - a.L1 - float(np.min(base["r"]))
+    beta_l = 1.8751040687119611  # the first root of cos βL cosh βL = −1 (clamped–free)
+    cantilever = beta_l**2 * math.sqrt(a.EI / (a.rho * a.A2 * tail**4))
+    f = _case1_study(c)["frequencies"]
+    first = {r: w[0] for r, w in zip(f["r"], f["case1"]["1"]["V"])}
+    lo, hi = first[2.0], first[1.0]
+    claim(cantilever > 3 * hi, "the tail's cantilever frequency is far above the arm's first ones")
+    peak = base.metadata["validity"]["geometry"]["peak_r"]
+    claim(peak > a.L2, "the report's base run overshoots L2")
+    return fill("**Behind the pivot.** For r < L2 − L1 ({d} m for the report's arm, so for most of the base run) "
+                "beam 2's inner end is behind the pivot (case 2 already places the inside part's centre at "
+                "L1 − (L2 − r)/2 < L1). Only the part inside beam 1 (x ≥ 0) bends with it; the tail x < 0 is rigid: "
+                "it passes the clamp at O, where beam 1's deflection and slope vanish, and as a cantilever of beam "
+                "2 alone behind the clamp (at most {tail:.2f} m in the base run) its first frequency, {w:.0f} rad/s, "
+                "is far above the arm's first ones ({lo:.0f}–{hi:.0f} rad/s at r = 2 m and 1 m). At r = L2 − L1 the "
+                "Lagrangian, M and its first derivatives are continuous (deflection and slope vanish at the pivot); "
+                "only the r-component of the overlap's strain force has a kink. For r > L2 (the report's base run "
+                "overshoots to {peak:.3f} m; no physical arm) the overlap is empty and the negative length L2 − r is "
+                "a rigid rod, exactly case 2's continuation (continuing the overlap integrals instead would give "
+                "beam 1's modes a negative mass and a singular M).",
+                d=f"{a.L2 - a.L1:g}", tail=tail, w=cantilever, lo=lo, hi=hi, peak=peak)
+
+
+def model_case1_changes(c: Context) -> list:
+    """docs/model.md's "What it changes": case 1's frequencies and static sag against case 2's."""
+    study = _case1_study(c)
+    f, sag = study["frequencies"], study["sag"]
+    r = f["r"]
+
+    def below(factor, mode, at):
+        k = r.index(at)
+        return 100 * (1 - f["case1"][factor]["V"][k][mode] / f["case2"]["V"][k][mode])
+
+    claim(below("1", 0, 2.0) < below("1", 0, 0.5) and below("1", 1, 2.0) < below("1", 1, 0.5),
+          "the frequencies fall most at the shortest r")
+    claim(below("4", 0, 2.0) < below("1", 0, 2.0) < below("0.25", 0, 2.0), "a stiffer beam 1 is closer to case 2")
+    grows = 100 * (sag["case1"]["1"][0] / sag["case2"][0] - 1)
+    claim(grows > 0, "the sag grows")
+    return fill("**What it changes.** For the report's arm (`flexarm reproduce`, section \"Both beams flexible\"): "
+                "with the report's beam 1 the first flexible frequency is {a:.1f} % (r = 2 m) to {b:.1f} % (r = 0.5 "
+                "m) below case 2's, the second {c2:.1f}–{d2:.1f} %; the static tip sag grows by {sag:.0f} % at r = 2 m. "
+                "With beam 1 four times stiffer the first frequency is {stiff:.1f} % low at r = 2 m, four times "
+                "softer {soft:.1f} % low.", a=below("1", 0, 2.0), b=below("1", 0, 0.5), c2=below("1", 1, 2.0),
+                d2=below("1", 1, 0.5), sag=grows, stiff=below("4", 0, 2.0), soft=below("0.25", 0, 2.0))
+
+
+# --------------------------------------------------------------------------- blocks rendered from benchmark records
+
+#: The benchmark records the docs' speed figures are rendered from (benchmarks/records/, written by the scripts'
+#: ``--record``): machine-dependent, dated measurements, never rerun here; a block equals its record's rendering.
+RECORDS = ROOT / "benchmarks" / "records"
+
+
+def read_record(name: str) -> dict:
+    """The measurements (JSON) of the record ``benchmarks/records/NAME.md``."""
+    import json
+
+    text = (RECORDS / f"{name}.md").read_text(encoding="utf-8")
+    return json.loads(text.split("```json\n", 1)[1].split("\n```", 1)[0])
+
+
+def controllers_speed_table(data: dict) -> str:
+    """docs/controllers.md's speed table of the measurements of benchmarks/bench_controllers.py (``measure()``)."""
+    rows = data["rows"]
+    base = rows[0]
+    if base["label"] != "servo":
+        raise ValueError("the record's first row must be the report's servo")
+    out = [f"Recorded {data['date']} by `PYTHONPATH=src python3 benchmarks/bench_controllers.py --record` "
+           f"(benchmarks/records/bench_controllers.md: commit {data['commit']}, {data['machine']}, load average "
+           f"{data['load']:.2f} on a shared machine; {data['t_end']:g} s fast-case runs, medians of {data['repeat']}; "
+           "CPU times, s, are the reliable column here, wall in brackets):", "",
+           "| controller | path | steps | sim CPU (wall) | design CPU, cached | design CPU, cold | total CPU (wall) "
+           "| sim / servo | total / servo | sim + cold design / servo |", "|---|---|---|---|---|---|---|---|---|---|"]
+
+    def ratio(r, k):
+        x = r[k][1] / base[k][1]
+        return "1" if r is base else f"{x:.2f}"
+
+    for r in rows:
+        out.append(f"| {r['label']} | {r['path']} | {r['steps']} | {r['sim'][1]:.3f} ({r['sim'][0]:.3f}) | "
+                   f"{r['design'][1]:.3f} | {r['cold'][1]:.3f} | {r['total'][1]:.3f} ({r['total'][0]:.3f}) | "
+                   f"{ratio(r, 'sim')} | {ratio(r, 'total')} | {ratio(r, 'first')} |")
+    met = [r["label"] for r in rows[1:] if r["path"] == "compiled" and r["sim"][1] / base["sim"][1] <= data["target"]]
+    missed = [r["label"] for r in rows[1:] if r["label"] not in met]
+    verdict = ("**met** by every controller" if not missed else
+               f"met by {', '.join(met) or 'none'} and **not met** by {', '.join(missed)} in this record")
+    out += ["", f"The target (sim within {data['target']:g}× of the report servo, on the compiled path) is {verdict}."]
+    return "\n".join(out)
+
+
+def controllers_speed(c: Context) -> list:
+    data = read_record("bench_controllers")
+    steps = {r["label"]: r["steps"] for r in data["rows"]}
+    claim(steps["lqg"] > steps["servo"], "LQG (its estimator poles the fastest) takes more steps than the servo")
+    claim(steps["servo+strain"] < 0.65 * steps["servo"], "strain-rate feedback about halves the steps")
+    return [controllers_speed_table(data)]
 
 
 #: docs/stepping.md's agreement runs: the base case, 1 s in 1 ms steps, compared on the 10 ms output samples.
@@ -930,8 +1511,28 @@ BLOCKS = {
     "compare-fast-verdicts": compare_verdicts,
     "compare-fast-overshoot": compare_overshoot,
     "analysis-frequencies": analysis_frequencies,
+    "analysis-soft-boundary": analysis_soft_boundary,
+    "analysis-transient-growth": analysis_transient_growth,
+    "identification-sampling": identification_sampling,
+    "errata-findings-intro": errata_findings_intro,
+    "errata-findings-phi": errata_findings_phi,
+    "errata-findings-q12": errata_findings_q12,
+    "errata-findings-soft": errata_findings_soft,
+    "errata-findings-fast": errata_findings_fast,
+    "errata-modal-integrals": errata_modal_integrals,
+    "errata-breakaway-gains": errata_breakaway_gains,
+    "errata-settling-times": errata_settling_times,
+    "errata-inertia-gain": errata_inertia_gain,
+    "errata-fast-gains": errata_fast_gains,
+    "errata-physical-base": errata_physical_base,
+    "model-physical-windup": model_physical_windup,
     "model-spin-diverged": model_spin,
     "model-base-geometry": model_base_geometry,
+    "model-ei1": model_ei1,
+    "model-behind-pivot": model_behind_pivot,
+    "model-case1-changes": model_case1_changes,
+    "strain-half-depth": strain_half_depth,
+    "controllers-speed": controllers_speed,
     "stepping-agreement": stepping_agreement,
 }
 
