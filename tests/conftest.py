@@ -54,7 +54,13 @@ def pytest_cmdline_main(config):
 #: included, on the shared 2-core machine: test_reproduce.py 14 % of the suite's CPU, the next three 5-9 % each).
 #: In the cold suite (load 4-10) the two workers then finished 18 s apart and were idle ~2 % of the wall time,
 #: against ~3.5 % with xdist's default order (load 11-13).  Any order is correct (the files are independent);
-#: this one only balances the workers.  The other files follow in collection order.
+#: this one only balances the workers.  The other files follow in collection order.  The first two start together,
+#: one per worker, and build different kernels side by side: the reproduce study those of the report's lean loops
+#: (n = 0, 2, the two-mass model), the force-element tests the every-feature case-1 (their first tests: the study
+#: reaches its case-1 run after its own three builds) and n = 2, 3 kernels the study needs later.  (With the fresh
+#: derivations second instead, which build none, the force-element tests waited for the study to build those
+#: kernels one after the other: 130 s and 163 s of wall time with 0.1 and 20 s of CPU in their first tests, in one
+#: cold run of the whole suite at load 5-7.)
 COSTLIEST_FIRST = (
     "test_reproduce.py", "test_compiled_force_elements.py", "test_generated_code.py", "test_fuzz_cli.py",
     "test_compiled_paths.py", "test_identification_base_arm.py", "test_fmu_export.py", "test_simulator_events.py",
@@ -63,11 +69,50 @@ COSTLIEST_FIRST = (
 )
 
 
+#: Files that share work their process does once (a session fixture, a per-process cache) and so run on one worker,
+#: as one unit of xdist's schedule, instead of each worker doing that work again: the import-graph tests parse every
+#: module of the package (tests/source_trees.py: 7 s of CPU in each file's first test when they ran on two
+#: workers), and the figure, data and viewer tests read the same short runs (the short_runs and viewer_runs session
+#: fixtures below: four arm runs and a case-1 reference-path run).  Group name -> files.
+SHARED_WORK = {
+    "source trees": ("test_layers.py", "test_imports_resolve.py"),
+    "short runs": ("test_kinematics.py", "test_labelled_data.py", "test_figure_labels.py", "test_run_figure_pixels.py",
+                   "test_animation.py", "test_viewer_browser.py"),
+}
+_GROUP_OF = {name: group for group, names in SHARED_WORK.items() for name in names}
+
+
 def pytest_collection_modifyitems(session, config, items):
-    """The costliest files first (:data:`COSTLIEST_FIRST`), each file's tests in their own order."""
+    """The costliest files first (:data:`COSTLIEST_FIRST`), each file's tests in their own order, and the files of a
+    :data:`SHARED_WORK` group one after the other, where its first file was."""
     rank = {name: i for i, name in enumerate(COSTLIEST_FIRST)}
     order = {id(item): i for i, item in enumerate(items)}
-    items.sort(key=lambda item: (rank.get(item.path.name, len(rank)), order[id(item)]))
+    first_of_group = {}
+    for i, item in enumerate(items):
+        first_of_group.setdefault(_GROUP_OF.get(item.path.name), i)
+
+    def key(item):
+        group = _GROUP_OF.get(item.path.name)
+        where = first_of_group[group] if group else order[id(item)]
+        return rank.get(item.path.name, len(rank)), where, order[id(item)]
+
+    items.sort(key=key)
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_make_scheduler(config, log):
+    """xdist's file-per-worker schedule (``--dist loadfile``, the default of :func:`pytest_cmdline_main`) with the
+    files of each :data:`SHARED_WORK` group as one unit; any other ``--dist`` keeps xdist's own scheduler."""
+    if config.option.dist != "loadfile":
+        return None
+    from xdist.scheduler import LoadFileScheduling
+
+    class SharedWorkScheduling(LoadFileScheduling):
+        def _split_scope(self, nodeid):
+            scope = super()._split_scope(nodeid)
+            return _GROUP_OF.get(scope.rsplit("/", 1)[-1], scope)
+
+    return SharedWorkScheduling(config, log)
 
 
 def pytest_configure(config):
