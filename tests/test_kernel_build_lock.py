@@ -70,3 +70,16 @@ def test_a_lock_held_too_long_does_not_stop_the_build(tmp_path, monkeypatch, cap
     assert (tmp_path / "closed_loop_eom_test_fedcba9876543210.json").is_file()
     assert lock.exists()  # the holder's file: not the waiter's to remove
     assert "this one builds it too" in capsys.readouterr().err
+
+
+def test_a_users_numba_opt_is_part_of_the_build_key_and_its_record(monkeypatch):
+    """NUMBA_OPT set by the user replaces the build's optimisation levels for every function: the artefacts' key
+    and record (the toolchain) say so, so that code built at O0 is neither taken for nor recorded as the default's."""
+    from flexarm.compiled import build
+
+    monkeypatch.delenv("NUMBA_OPT", raising=False)
+    default = build._toolchain()
+    assert f"O{sorted(build.OPTIMISATION_LEVEL.items())}" in default
+    monkeypatch.setenv("NUMBA_OPT", "0")
+    user = build._toolchain()
+    assert "O'0' (NUMBA_OPT)" in user and user != default

@@ -245,8 +245,12 @@ def _toolchain() -> str:
         except Exception:  # noqa: BLE001 (not installed as a distribution: still part of the key)
             return "?"
 
+    # the optimisation levels the build uses: the table's, or the user's NUMBA_OPT for every function
+    # (_optimisation_level); the answers are the same at every level (no fast-math), the machine code is not
+    user = os.environ.get("NUMBA_OPT")
+    levels = f"O{sorted(OPTIMISATION_LEVEL.items())}" if user is None else f"O{user!r} (NUMBA_OPT)"
     return (f"numba {version('numba')}|llvmlite {version('llvmlite')}|numpy {numpy.__version__}|{sys.version}|"
-            f"{platform.machine()}|{target_cpu()}|O{sorted(OPTIMISATION_LEVEL.items())}|{sorted(VECTORIZE.items())}")
+            f"{platform.machine()}|{target_cpu()}|{levels}|{sorted(VECTORIZE.items())}")
 
 
 #: The template's feature groups: code that only some runs need, kept in a kernel only when its run needs it
