@@ -204,8 +204,9 @@ def short_runs(tmp_path_factory):
 
 
 # A short case-1 run (both beams flexible) on the reference path: the compiled case-1 kernel costs ~25 s of CPU
-# to build the first time (and another worker may be building it), and the viewers need only samples of a real run (tip columns from the model).  30 ms
-# at 2 ms samples, loose tolerances (~4 s CPU): the step's first bending swing of both beams.
+# to build the first time (and another worker may be building it), and the viewers need only samples of a real
+# run (tip columns from the model).  30 ms at 2 ms samples, loose tolerances (~4 s CPU): the step's first bending
+# swing of both beams.
 CASE1_RUN = ["solver.t_end=0.03", "solver.output_step=0.002", "solver.backend=reference", "solver.rtol=1e-5",
              "solver.atol=1e-8"]
 # A case-2 run whose reference moves (trapezoid profile): the viewers draw the moving reference tip.
