@@ -576,3 +576,22 @@ def test_a_method_the_co_simulation_does_not_carry_is_said(tmp_path, capsys, mon
     err = capsys.readouterr().err
     assert ("solver.method = 'Radau' is not exported" in err) == noted
     assert zipfile.is_zipfile(out)
+
+
+def test_a_bundled_loop_too_stiff_for_the_co_simulation_is_said(tmp_path, capsys, monkeypatch):
+    """A bundled servo with ζ = 1e6 (a pole at ~2ζω): the co-simulation's explicit DOP853 would crawl, where
+    flexarm run stops at t = 0 as stiff; the export says so with the same eigenvalue, and nothing for the servo as
+    designed."""
+    import flexarm.export.fmu as fmu
+
+    monkeypatch.setattr(fmu, "_compile", lambda compiler, folder, sources, target: target.write_bytes(b"") or ["cc"])
+    out = tmp_path / "arm.fmu"
+    stiff = ["--set", "servo.zeta_theta=1e6"]
+    assert main(["export", "fmu", "fast", "--out", str(out), "--kind", "cs", "--with-controller", *stiff]) == 0
+    err = capsys.readouterr().err
+    assert "the bundled closed loop is stiff" in err and "model-exchange FMU into an implicit solver" in err
+    whole = run(load_scenario("fast", ["servo.zeta_theta=1e6"]))
+    (event,) = [e for e in whole.events if e["kind"] == "stiff"]
+    assert f"ρ = {event['fastest_rad_s']:.3g} rad/s" in err
+    assert main(["export", "fmu", "fast", "--out", str(out), "--kind", "cs", "--with-controller"]) == 0
+    assert "stiff" not in capsys.readouterr().err

@@ -29,7 +29,10 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from .model import ExportRefused, FmuModel, describe
+from . import upstream as up
 from .upstream import ParameterError, flexarm_version
 
 __all__ = ["CompilerMissing", "ExportRefused", "FmuExport", "describe", "export_fmu", "find_compiler",
@@ -56,6 +59,23 @@ class FmuExport:
     variables: int
     model: FmuModel
     notes: tuple = ()  # what of the configuration the FMU does not carry, one sentence each
+
+
+def _stiffness_note(config, fm: FmuModel) -> tuple[str, ...]:
+    """The note of a bundled closed loop too stiff for the co-simulation's explicit DOP853: whole runs' rule
+    (:meth:`flexarm.integration.HybridIntegration.stop_if_stiff`: solver.t_end·ρ/6.1 > MAX_FORCED_STEPS, ρ the
+    closed loop's fastest eigenvalue at the initial state), where ``flexarm run`` would stop at t = 0."""
+    plant = up.build_plant(config)
+    loop = up.ClosedLoop(plant, up.build_controller(config, plant))
+    rho = up.fastest_rate_of(loop.derivative, [np.asarray(fm.x0, dtype=float)])
+    limit = up.STABILITY_LIMITS["DOP853"]
+    steps = config.solver.t_end * rho / limit
+    if not steps > up.MAX_FORCED_STEPS:
+        return ()
+    return (f"the bundled closed loop is stiff: its fastest eigenvalue ρ = {rho:.3g} rad/s ({rho / (2 * np.pi):.3g} Hz) "
+            f"keeps the co-simulation's explicit DOP853 below {limit:g}/ρ = {limit / rho:.3g} s a step, at least "
+            f"{steps:.3g} steps over solver.t_end = {config.solver.t_end:g} s (flexarm run stops such a run at t = 0); "
+            "import the model-exchange FMU into an implicit solver, or make the loop's fastest pole slower",)
 
 
 def find_compiler() -> list:
@@ -184,5 +204,7 @@ def export_fmu(config, out, fmi_version: int = 2, kinds=("cs", "me"), with_contr
     if "cs" in kinds and config.solver.method != "DOP853":
         notes = (f"solver.method = {config.solver.method!r} is not exported: the co-simulation FMU integrates with its "
                  "embedded DOP853 (model exchange leaves the method to the importer's solver)",)
+    if "cs" in kinds and with_controller:
+        notes += _stiffness_note(config, fm)
     return FmuExport(out, fmi_version, kinds, identifier, command,
                      f"binaries/{folder_name}/{identifier}{suffix}", len(fm.variables), fm, notes)
