@@ -57,7 +57,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         Threads stepping the lanes (default 1), each with a pool of its own: on two free cores they can shorten
         the wall time of the lanes' part of a step, never its CPU time, and each pool ends its step with its own
         tail of arms that need the most attempts (the "threads=2" rows of benchmarks/records/bench_stepping.md:
-        no faster than one thread on the shared 2-core machine).
+        about one thread's wall time, at more CPU, on the shared 2-core machine).
     **kwargs
         The keyword arguments of :class:`flexarm.envs.arm_env.ArmEnv` (``task``, ``dt``, ``horizon``, …), the
         same for every arm.
