@@ -43,6 +43,8 @@ TEMPLATE = HERE / "_kernel_template.py"
 APPENDED = (HERE / "_radau_template.py",)
 #: Sources whose text determines the machine code besides the equations (part of the digest).
 KERNEL_SOURCES = (TEMPLATE, HERE / "_intrinsics.py", HERE / "_layout.py")
+#: The layout's constants (its upper-case names), which every :class:`Kernel` carries as attributes.
+_LAYOUT_CONSTANTS = {name: value for name, value in vars(_layout).items() if name.isupper()}
 #: LLVM optimisation level of each compiled function; the answers do not depend on it (no fastmath).  O2 builds
 #: with ~40 % less LLVM time than numba's default O3 and runs as fast (O1: ~4 % slower RHS); measured in
 #: docs/performance.md "Cache".
@@ -534,6 +536,9 @@ class Kernel:
 
     def __init__(self, addresses: dict, path: Path, built_s: float, load_s: float, text: str = "", what: str = "",
                  features=ALL_FEATURES, part_source: tuple | None = None):
+        # the layout's constants as instance attributes: read ~40 times per step of the hybrid driver, where
+        # __getattr__'s fallback (after the failed ordinary lookup) costs ~0.6 us a read, an attribute ~0.06
+        self.__dict__.update(_LAYOUT_CONSTANTS)
         self.kernel = _PROTOTYPES["kernel"](addresses["kernel"])
         self.rhs_address = int(addresses["rhs"])
         self.path = path
@@ -572,7 +577,7 @@ class Kernel:
         except (OSError, ValueError):
             return {}
 
-    def __getattr__(self, name):
+    def __getattr__(self, name):  # (a name of the layout that is not a constant)
         return getattr(_layout, name)
 
 
