@@ -180,24 +180,31 @@ class HybridIntegration:
         one (and for LSODA, which switches to BDF when the loop is stiff)."""
         return None
 
-    def stop_if_stiff(self) -> None:
+    def stop_if_stiff(self, rho: float | None = None) -> None:
         """Stop a whole run at t = 0 (status "failed", reason ``stiff``) when the explicit method's stability alone
         would need more than MAX_FORCED_STEPS steps over the horizon: ρ (:meth:`fastest_rate`, the closed loop's
-        fastest eigenvalue at the initial state) times t_end over the method's limit.  Such a loop (a servo damping
-        ratio of 1e6 puts a pole at 2ζω) would run for minutes to hours at any tolerance."""
+        fastest eigenvalue at the initial state, unless the caller knows it: ``rho``, rad/s) times t_end over the
+        method's limit.  Such a loop (a servo damping ratio of 1e6 puts a pole at 2ζω) would run for minutes to
+        hours at any tolerance."""
         limit = self.stability_limit()
         if limit is None or not np.isfinite(self.t_end):
             return
         method, bound = limit
-        counted = self.loop.rhs_evaluations
-        rho = self.fastest_rate()  # (a few evaluations at t = 0, not the run's: the counter is kept)
-        self.loop.rhs_evaluations = counted
+        if rho is None:
+            counted = self.loop.rhs_evaluations
+            rho = self.fastest_rate()  # (a few evaluations at t = 0, not the run's: the counter is kept)
+            self.loop.rhs_evaluations = counted
         steps = self.t_end * rho / bound
         if not np.isfinite(steps) or steps <= MAX_FORCED_STEPS:
             return
-        text = stiff_message(method, rho, bound, steps, f"t_end = {self.t_end:g} s", "integrate it with solver.method "
-                             "= 'Radau' (implicit; 'auto' takes it where the compiled kernel can)")
+        horizon, remedy = self.stiff_words()
+        text = stiff_message(method, rho, bound, steps, horizon, remedy)
         self._stop("stiff", 0.0, self.x, text, data={"fastest_rad_s": rho, "stability_steps": steps})
+
+    def stiff_words(self) -> tuple[str, str]:
+        """(the horizon, what to do instead) in the stiffness stop's message of this kind of run."""
+        return (f"t_end = {self.t_end:g} s",
+                "integrate it with solver.method = 'Radau' (implicit; 'auto' takes it where the compiled kernel can)")
 
     def _start(self):
         self._record_modes(0.0)

@@ -27,12 +27,12 @@ import time
 import numpy as np
 
 from ..integration import HybridIntegration
+from ..parameters.solver import RADAU
 from . import _layout as _L
 from .packing import kernel_event
 
 __all__ = ["RADAU", "RadauIntegration", "radau_unsupported_reason", "radau_events_reason"]
 
-RADAU = "Radau"
 INTEGRATOR_TEXT = "Radau IIA (order 5) with dense output, numba-compiled (flexarm.compiled._radau)"
 #: Accepted steps per call of the part (a return to Python: wall-time limit, Ctrl-C, progress).
 STEPS_PER_CALL = 200

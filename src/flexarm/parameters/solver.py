@@ -10,7 +10,9 @@ from ._spec import _POS, _normalise_fields, _real, _Spec
 
 #: ``solver.method = "auto"``: the compiled Radau IIA or DOP853 by the rule of flexarm.compiled.method_choice.
 AUTO_METHOD = "auto"
-_SOLVER_METHODS = ("LSODA", "BDF", "Radau", "RK45", "DOP853", AUTO_METHOD)
+#: The implicit Radau IIA of order 5 (SciPy's, or the compiled kernel's: flexarm.compiled._radau).
+RADAU = "Radau"
+_SOLVER_METHODS = ("LSODA", "BDF", RADAU, "RK45", "DOP853", AUTO_METHOD)
 #: Evaluation paths of solver.backend (flexarm.runner.run; flexarm.compiled).
 _BACKENDS = ("auto", "compiled", "reference")
 

@@ -41,17 +41,14 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from ..errors import ParameterError, format_value
-from ..integration import STABILITY_LIMITS, fastest_rate_of, stiff_message
-from ..parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS
+from ..integration import STABILITY_LIMITS, fastest_rate_of
+from ..parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS, RADAU
 from ..parameters.sensors import SensorSettings
 from ..runner import build_controller, build_plant, check_inputs, initial_state
 from ..scenarios import load_scenario
 from ..simulator import ClosedLoop, _build_result, run_events
 from ..tip import add_tip_columns
 from ..validity import DIVERGED
-
-#: SciPy's (and the kernel's) name of the implicit Radau IIA method.
-RADAU = "Radau"
 from .held import held_input_controller
 from .integration import KernelConditionWitness, SteppedScipy, stepped_compiled, stepped_loop
 from .observation import Observation, SensorSuite
@@ -211,7 +208,7 @@ class SimulatedArm:
                                      f"arm runs on the {self.backend!r} path: {self.fallback_reason}")
         self.fixed_step = None if fixed_step is None else float(fixed_step)
         self._build_loop()
-        self._stiffness = self._stability_bound(s.method)
+        self._rho = self._fastest_rate()
         if s.method == AUTO_METHOD:
             self._choose_method()
         self.sensor_settings = observation_sensors(config.sensors, sensors)
@@ -226,18 +223,17 @@ class SimulatedArm:
         self.restart()
 
     # ------------------------------------------------------------------ construction
-    def _stability_bound(self, requested: str) -> dict | None:
-        """What an explicit method's stability asks over the horizon, as a whole run's stiffness stop works it out
-        (:meth:`flexarm.integration.HybridIntegration.stop_if_stiff`): ρ rad/s, the closed loop's fastest
-        eigenvalue at the configured initial state, and the steps horizon·ρ/limit; None for an implicit method or
-        a fixed step (asked for explicitly: its blow-up stops the run)."""
-        limit = STABILITY_LIMITS.get("DOP853" if requested == AUTO_METHOD else self.method)
-        if limit is None or self.fixed_step is not None:
+    def _fastest_rate(self) -> float | None:
+        """ρ, rad/s: the closed loop's fastest eigenvalue at the configured initial state, which the stiffness stop
+        of each restart reads (:meth:`flexarm.integration.HybridIntegration.stop_if_stiff`; worked out once per
+        arm); None where no stop applies: an implicit method, or a fixed step (asked for explicitly: its blow-up
+        stops the run)."""
+        if self.method not in STABILITY_LIMITS or self.fixed_step is not None:
             return None
         counted = self.loop.rhs_evaluations
         rho = fastest_rate_of(self.loop.derivative, [self._x_config])
         self.loop.rhs_evaluations = counted  # (the probe's evaluations are not the run's)
-        return {"fastest_rad_s": rho, "stability_steps": self.horizon * rho / limit, "limit": limit}
+        return rho
 
     def _choose_method(self) -> None:
         """``solver.method = "auto"`` for a stepped arm: the rule of :mod:`flexarm.compiled.method_choice` up to its
@@ -247,12 +243,12 @@ class SimulatedArm:
         and why."""
         from ..compiled.method_choice import MethodChoice  # (as run_path: the compiled package is loaded by runs)
 
-        if self.backend == "reference" or self.backend == "compiled-rhs" and self.fallback_reason is not None:
+        if self.backend != "compiled":  # (run_path keeps the backend for "auto": the kernel or the reference path)
             choice = MethodChoice("DOP853", "not_compiled", f"the arm is on the {self.backend} path, where the rule "
                                   "does not choose (as flexarm run)")
         else:
-            bound = self._stiffness or {}
-            steps, rho = bound.get("stability_steps", 0.0), bound.get("fastest_rad_s", 0.0)
+            rho = self._rho or 0.0
+            steps = self.horizon * rho / STABILITY_LIMITS["DOP853"]
             numbers = {"fastest_rad_s": rho, "stability_steps": steps}
             if steps > MAX_FORCED_STEPS:
                 choice = MethodChoice(RADAU, "stiff", f"DOP853's stability alone needs {steps:.3g} steps over the "
@@ -264,7 +260,7 @@ class SimulatedArm:
                                       "no trials (they would integrate the horizon ahead)", numbers)
         self.method_choice = choice.record()
         if choice.method == RADAU:
-            self.method, self._stiffness = RADAU, None
+            self.method, self._rho = RADAU, None
             self.backend = "compiled-rhs"
             self._build_loop()
 
@@ -441,8 +437,8 @@ class SimulatedArm:
         self._status, self._message = "running", ""
         self._warned = False
         self.run.start()
-        if self._stiffness is not None and self.run.status == "completed":
-            self._stop_if_stiff()
+        if self._rho is not None and self.run.status == "completed":
+            self.run.stop_if_stiff(self._rho)  # (ρ of the configured start, worked out once)
         self._after_advance()
         if self.kernel_loop:  # the first step resumes the kernel as the later ones do (its signs from an earlier start)
             self.run.prime(self._start_signs)
@@ -568,16 +564,6 @@ class SimulatedArm:
             bad = [name for name, v in zip(self.input_names, values) if not math.isfinite(v)]
             raise ParameterError(f"inputs {', '.join(bad)} = {values[~np.isfinite(values)].tolist()} are not finite")
         return values
-
-    def _stop_if_stiff(self) -> None:
-        """A whole run's stiffness stop at t = 0 (status "failed", reason ``stiff``, the same message), from the
-        bound this arm worked out once (:meth:`_stability_bound`)."""
-        steps, rho, limit = (self._stiffness[k] for k in ("stability_steps", "fastest_rad_s", "limit"))
-        if not (math.isfinite(steps) and steps > MAX_FORCED_STEPS):
-            return
-        text = stiff_message(self.method, rho, limit, steps, f"the horizon {self.horizon:g} s",
-                             "step it with solver.method = 'Radau' or 'auto' (implicit)")
-        self.run._stop("stiff", 0.0, self.run.x, text, data={"fastest_rad_s": rho, "stability_steps": steps})
 
     def _after_advance(self) -> None:
         """The deflection checks of the kernel path at the step's end, then the run's status."""

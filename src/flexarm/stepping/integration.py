@@ -208,6 +208,10 @@ class Stepped:
     #: only such runs); a SciPy driver never does.  SteppedCompiled keeps it up to date.
     resumable = False
 
+    def stiff_words(self) -> tuple[str, str]:
+        """The stiffness stop's words for a stepped run: its horizon, and the methods that step such a loop."""
+        return f"the horizon {self.t_end:g} s", "step it with solver.method = 'Radau' or 'auto' (implicit)"
+
     def _init_stepping(self, held) -> None:
         held = np.asarray(held, dtype=np.intp)
         contiguous = held.size and np.array_equal(held, np.arange(held[0], held[0] + held.size))
