@@ -99,7 +99,8 @@ def _imported_version(package: str) -> str | None:
 def _platform_name() -> str:
     """The operating system, its release, the machine and (on Linux) the C library, as ``platform.platform()``
     names them (``Linux-6.1.0-x86_64-with-glibc2.36``), without the processor field: finding that one starts a
-    ``uname -p`` subprocess (~9 ms CPU, ~27 ms wall, once per process that writes a run record), and ``uname -p`` says "unknown" on most Linux systems, which platform.platform() leaves out too."""
+    ``uname -p`` subprocess (~9 ms CPU, ~27 ms wall, once per process that writes a run record), and ``uname -p``
+    says "unknown" on most Linux systems, which platform.platform() leaves out too."""
     import platform
 
     uname = platform.uname()  # (its processor is computed only when read)

@@ -2,12 +2,12 @@
 and truncation of a set of arms from their states (issue 25).
 
 :class:`BatchObserver` holds the per-arm inputs (goals, the outputs' matrix, the step counts, the actions, the
-sensors' noise) and the outputs, and the compiled ``observe`` (:func:`step_functions`) fills the outputs of the arms it is given in one loop.  The
-vector environment (:class:`flexarm.envs.vector.ArmVectorEnv`) calls it for every arm its batch stepped, the
-single environment (:class:`flexarm.envs.arm_env.ArmEnv`) for its one arm, at every step whose state is
-linear-output (its fast step and its step through the arm): one compiled arithmetic for both, so that arm i of
-the vector environment observes and is rewarded bit for bit as a single environment given its actions
-(tests/test_envs.py).
+sensors' noise) and the outputs, and the compiled ``observe`` (:func:`step_functions`) fills the outputs of the arms
+it is given in one loop.  The vector environment (:class:`flexarm.envs.vector.ArmVectorEnv`) calls it for every
+arm its batch stepped, the single environment (:class:`flexarm.envs.arm_env.ArmEnv`) for its one arm, at every
+step whose state is linear-output (its fast step and its step through the arm): one compiled arithmetic for both,
+so that arm i of the vector environment observes and is rewarded bit for bit as a single environment given its
+actions (tests/test_envs.py).
 
 The formulas are those of :meth:`flexarm.stepping.observation.SensorSuite.ideal` (the channels from the outputs
 L @ [q, q̇] of :meth:`~flexarm.stepping.observation.SensorSuite.linear_outputs`), of ``SensorSuite.corrupt`` (the

@@ -524,9 +524,9 @@ class ArmEnv(_gym().Env):
             return kept[1]
         s0, s1, s2 = self._scale3
         ob = self._observer
-        observe = functools.partial(self._fn.observe, self._first, batch.yout, ob.lin, ob.arm, ob.k, ob.actions, ob.noise,
-                                    ob.largest, ob.obs, ob.out, ob.select, ob.chan, ob.P, ob.rewards, ob.info,
-                                    ob.truncated)
+        observe = functools.partial(self._fn.observe, self._first, batch.yout, ob.lin, ob.arm, ob.k, ob.actions,
+                                    ob.noise, ob.largest, ob.obs, ob.out, ob.select, ob.chan, ob.P, ob.rewards,
+                                    ob.info, ob.truncated)
         plan = (call, memoryview(values).cast("B").cast("d"), 3 if self.action_mode == "residual" else 0,
                 memoryview(t_end).cast("B").cast("d"), memoryview(batch.codes).cast("B").cast("q"), batch, arm,
                 observe, memoryview(ob.k).cast("B").cast("q"), memoryview(ob.actions).cast("B").cast("d"), ob.out[0],

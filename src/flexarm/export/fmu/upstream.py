@@ -38,7 +38,8 @@ from ...sensors import RootStrainGauges  # noqa: F401  (the strain outputs)
 from ...integration import MAX_FORCED_STEPS, STABILITY_LIMITS, fastest_rate_of  # noqa: F401  (the stiffness rule)
 from ...simulator import ClosedLoop  # noqa: F401  (the closed loop whose eigenvalues the rule reads)
 
-__all__ = ["ClosedLoop", "MAX_FORCED_STEPS", "STABILITY_LIMITS", "fastest_rate_of", "build_controller", "build_plant", "column_description", "CROSSING_XTOL", "dop853", "flexarm_version",
+__all__ = ["ClosedLoop", "MAX_FORCED_STEPS", "STABILITY_LIMITS", "fastest_rate_of", "build_controller", "build_plant",
+           "column_description", "CROSSING_XTOL", "dop853", "flexarm_version",
            "initial_state", "kernel_drive_kinds", "kernel_element", "kernel_linear_form", "KERNEL_MOTIONS",
            "kernel_plant_tables", "kernel_sensor_packers", "KERNEL_TEMPLATE", "KernelUnsupported", "layout",
            "nonzero_entries", "PARAMETER_DOCS", "ParameterError", "parse_block", "recording_event",
