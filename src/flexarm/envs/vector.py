@@ -321,8 +321,9 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
                     loop = self.envs[i]._arm_now.loop
                     if loop.replays:  # the arm's full driver makes the kernel's call first: its result kept (as
                         # ArmEnv's fast step keeps it: KernelReplay, the same arrays)
-                        loop.replay = KernelReplay.after_batch(loop, batch, i, int(self.envs[i]._arm_now.held_indices[0]),
-                                                               values[i].tolist(), float(t_ends[i]))
+                        held = int(self.envs[i]._arm_now.held_indices[0])
+                        loop.replay = KernelReplay.after_batch(loop, batch, i, held, values[i].tolist(),
+                                                               float(t_ends[i]))
                     batch.put_back(i)
                     self._sync(i)  # (its bookkeeping was at the start already: nothing lags)
                     self.envs[i]._arm_now.run.resumable = False  # the full driver at once, not resumed again
