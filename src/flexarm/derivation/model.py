@@ -85,6 +85,17 @@ def lagrange(T, q, qd, dependents=None):
     M q̈ = h − ∂V/∂q + Q (all constraints scleronomic).  ``dependents`` as :func:`total_derivative`.
     """
     dof = len(q)
+    fast = _PolynomialDerivatives.of(T, [*q, *qd]) if not dependents else None
+    if fast is not None:
+        # the same derivatives as sp.diff's, term by term, in a sparse polynomial ring (~100 times faster for the
+        # expanded T of n >= 2 modes); the expressions are then combined exactly as below
+        momentum = [fast.diff(fast.element, v) for v in qd]
+        Mmat = sp.Matrix(dof, dof, lambda i, j: fast.expr(fast.diff(momentum[i], qd[j])))
+        h = sp.Matrix(
+            [fast.expr(fast.diff(fast.element, q[k]))
+             - sum(fast.expr(fast.diff(momentum[k], q[l])) * qd[l] for l in range(dof)) for k in range(dof)]
+        )
+        return Mmat, h
     momentum = [sp.diff(T, v) for v in qd]
     Mmat = sp.Matrix(dof, dof, lambda i, j: sp.diff(momentum[i], qd[j]))
     h = sp.Matrix(
@@ -92,6 +103,93 @@ def lagrange(T, q, qd, dependents=None):
          - sum(total_derivative(momentum[k], q[l], dependents) * qd[l] for l in range(dof)) for k in range(dof)]
     )
     return Mmat, h
+
+
+class _PolynomialDerivatives:
+    """An expanded expression that is a polynomial in symbols, their reciprocals and sin/cos of symbols, held as an
+    element of a sparse polynomial ring over QQ (sin x, cos x and 1/x are generators of their own), so that its
+    partial derivatives are ring operations instead of SymPy's term-by-term ``diff``.  :meth:`expr` turns a ring
+    element back into the SymPy expression that ``sp.diff`` of the expression gives: the Add of the canonical
+    monomials (SymPy's Add and Mul are canonical, so the same terms give the same expression)."""
+
+    def __init__(self, ring, element, placeholders, chain):
+        self.ring, self.element = ring, element
+        self._back = placeholders  # ring generator -> the SymPy factor it stands for (with its exponent's sign)
+        self._chain = chain  # variable -> [(ring generator g, ring element dg/dvariable)]
+
+    @classmethod
+    def of(cls, expr, variables):
+        """The ring form of ``expr``, or None where it is not a sum of monomials of that kind (then SymPy's diff
+        is used)."""
+        from sympy.polys.domains import QQ
+        from sympy.polys.rings import ring
+
+        terms = []
+        symbols, trig, inverse = set(), set(), set()
+        for term in sp.Add.make_args(expr):
+            coeff, factors = term.as_coeff_mul()
+            if not coeff.is_Rational:
+                return None
+            parsed = []
+            for factor in factors:
+                base, exp = factor.as_base_exp()
+                if not (exp.is_Integer and exp != 0):
+                    return None
+                if base.is_Symbol:
+                    (symbols if exp > 0 else inverse).add(base)
+                elif isinstance(base, (sp.sin, sp.cos)) and base.args[0].is_Symbol and exp > 0:
+                    trig.add(base.args[0])
+                else:
+                    return None
+                parsed.append((base, int(exp)))
+            terms.append((coeff, parsed))
+        symbols |= {v for v in variables if v.is_Symbol}
+        gens = sorted(symbols, key=sp.default_sort_key)
+        factor_of = {s: s for s in gens}
+        for x in sorted(trig, key=sp.default_sort_key):
+            factor_of[sp.Dummy(f"sin_{x}")] = sp.sin(x)
+            factor_of[sp.Dummy(f"cos_{x}")] = sp.cos(x)
+        for x in sorted(inverse, key=sp.default_sort_key):
+            factor_of[sp.Dummy(f"inv_{x}")] = 1 / x
+        names = list(factor_of)
+        R, *ring_gens = ring(names, QQ)
+        index = {factor_of[g]: i for i, g in enumerate(names)}
+        data = {}
+        for coeff, parsed in terms:
+            monomial = [0] * len(names)
+            for base, exp in parsed:
+                key = base if exp > 0 else 1 / base
+                monomial[index[key]] += abs(exp)
+            monomial = tuple(monomial)
+            data[monomial] = data.get(monomial, QQ.zero) + QQ(int(coeff.p), int(coeff.q))
+        element = R.from_dict({m: c for m, c in data.items() if c})
+        gen_of = {factor_of[g]: ring_gens[i] for i, g in enumerate(names)}
+        chain = {}
+        for x in trig:
+            s, c = gen_of[sp.sin(x)], gen_of[sp.cos(x)]
+            chain.setdefault(x, []).extend([(s, c), (c, -s)])
+        for x in inverse:
+            u = gen_of[1 / x]
+            chain.setdefault(x, []).append((u, -u**2))
+        back = {ring_gens[i]: factor_of[g] for i, g in enumerate(names)}
+        return cls(R, element, back, {v: ([(gen_of[v], None)] if v in gen_of else []) + chain.get(v, [])
+                                     for v in variables})
+
+    def diff(self, element, variable):
+        """∂element/∂variable (a ring element)."""
+        out = self.ring.zero
+        for g, dg in self._chain[variable]:
+            d = element.diff(g)
+            if d:
+                out += d if dg is None else d * dg
+        return out
+
+    def expr(self, element):
+        """The SymPy expression of a ring element (the Add of its monomials)."""
+        factors = list(self._back.values())
+        domain = self.ring.domain
+        return sp.Add(*[sp.Mul(domain.to_sympy(coeff), *[f**e for f, e in zip(factors, monomial) if e])
+                        for monomial, coeff in element.terms()])
 
 
 def lagrange_from_mass_matrix(T, q, qd, dependents=None):
@@ -143,12 +241,12 @@ def lagrange_from_mass_matrix(T, q, qd, dependents=None):
 
 def negative_gradient(U, q, only_flexible=False, n_rigid=3, dependents=None):
     """−∂U/∂q as a column; with ``only_flexible`` the rows of the ``n_rigid`` rigid coordinates are 0."""
-    return sp.Matrix(
-        [
-            0 if (only_flexible and k < n_rigid) else -total_derivative(U, q[k], dependents)
-            for k in range(len(q))
-        ]
-    )
+    fast = _PolynomialDerivatives.of(U, q) if not dependents else None  # sp.diff's derivatives, faster
+
+    def derivative(k):
+        return fast.expr(fast.diff(fast.element, q[k])) if fast is not None else total_derivative(U, q[k], dependents)
+
+    return sp.Matrix([0 if (only_flexible and k < n_rigid) else -derivative(k) for k in range(len(q))])
 
 
 class _IntegralRegistry:
