@@ -70,12 +70,64 @@ def body_velocity_squared(axial_rate, thd, phd, s, c, x, V, W, V_dot, W_dot):
 def total_derivative(expr, var, dependents=None):
     """∂expr/∂var including symbols that depend on ``var``: ``dependents`` maps a symbol d to
     {variable: ∂d/∂variable} (e.g. the start of the overlap of the two beams, a function of r)."""
-    out = sp.diff(expr, var)
+    out = derivative(expr, var)
     for d, grads in (dependents or {}).items():
         g = grads.get(var, 0)
         if g != 0:
-            out += g * sp.diff(expr, d)
+            out += g * derivative(expr, d)
     return out
+
+
+def derivative(expr, var):
+    """``sp.diff(expr, var)`` for a symbol ``var``: the same expression, built by SymPy's own rules for the nodes
+    the derivation has (Add, Mul by the Leibniz rule, integer powers, sin, cos, symbols, numbers) with the same
+    constructors in the same order, without ``Derivative``'s dispatch (its checks and the walk of every result
+    for unevaluated derivatives, most of ``diff``'s time on these expressions); any other node is left to
+    ``sp.diff``."""
+    if not isinstance(var, sp.Symbol):
+        return sp.diff(expr, var)
+    return _Differentiator(var)(sp.sympify(expr))
+
+
+class _Differentiator:
+    """∂/∂var by SymPy's rules (see :func:`derivative`), each distinct subexpression differentiated once."""
+
+    def __init__(self, var):
+        self.var = var
+        self._done = {}
+
+    def __call__(self, e):
+        if self.var not in e.free_symbols:  # Derivative's quick exit
+            return sp.S.Zero
+        try:
+            return self._done[e]
+        except KeyError:
+            pass
+        out = self._done[e] = self._rule(e)
+        return out
+
+    def _rule(self, e):
+        d = self
+        if e.is_Symbol:  # (var itself: the other symbols left above)
+            return sp.S.One
+        if e.is_Add:  # Add._eval_derivative
+            return sp.Add(*[d(a) for a in e.args])
+        if e.is_Mul:  # Mul._eval_derivative_n_times, n = 1 (general Leibniz rule; SymPy's Add and Mul are canonical)
+            args = e.args
+            terms = []
+            for i in range(len(args)):
+                di = d(args[i])
+                terms.append(sp.Mul(*[di if j == i else a for j, a in enumerate(args)]))
+            return sp.Add(*terms)
+        if e.is_Pow and e.exp.is_Integer:  # Pow._eval_derivative with a constant exponent (dexp·log(base) = 0)
+            return e * (sp.S.Zero + d(e.base) * e.exp / e.base)
+        if isinstance(e, (sp.sin, sp.cos)):  # Function._eval_derivative
+            da = d(e.args[0])
+            if da.is_zero:
+                return sp.Add()
+            df = sp.cos(e.args[0]) if isinstance(e, sp.sin) else -sp.sin(e.args[0])
+            return sp.Add(df * da)
+        return sp.diff(e, self.var)
 
 
 def lagrange(T, q, qd, dependents=None):
