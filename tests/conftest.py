@@ -30,17 +30,21 @@ from flexarm.parameters import config_from_dict  # noqa: E402
 
 @pytest.hookimpl(tryfirst=True)
 def pytest_cmdline_main(config):
-    """With pytest-xdist loaded and no ``-n`` given: one worker per usable core, at most 4, a test file per worker
-    (``-n auto --maxprocesses=4 --dist=loadfile``), so that a file's module-scoped fixtures (the reproduce
-    study, built kernels) are made once.  Set here rather than in ``addopts``, which would make ``-p no:xdist``
-    an error (unknown option); ``-p no:xdist`` or ``-n 0`` runs the suite in one process.  (Runs before
-    xdist's own hook, which turns ``auto`` into a number of workers; not in a worker, which xdist starts with
+    """With pytest-xdist loaded and no ``-n`` given: one worker per usable core, at most 4 (``-n auto
+    --maxprocesses=4``); with or without ``-n``, unless a ``--dist`` is given, a test file per worker
+    (``--dist=loadfile``), so that a file's module-scoped fixtures (the reproduce study, built kernels) are made once
+    and ``-n 2`` schedules as the README's command does on two cores (xdist's own default for ``-n N`` is
+    ``--dist=load``: tests handed out in contiguous blocks, which put the first 13 of the costliest files below on
+    one worker one after the other, ~45 s of wall time before the other worker ran out, in two runs of the whole
+    suite).  Set here rather than in ``addopts``, which would make ``-p no:xdist`` an error (unknown option);
+    ``-p no:xdist`` or ``-n 0`` runs the suite in one process.  (Runs before xdist's own hook, which turns ``auto``
+    into a number of workers and ``--dist`` back to ``no`` for ``-n 0``; not in a worker, which xdist starts with
     ``numprocesses = None`` and must not distribute again.)"""
-    if (not config.pluginmanager.hasplugin("xdist") or hasattr(config, "workerinput")
-            or config.option.numprocesses is not None):
+    if not config.pluginmanager.hasplugin("xdist") or hasattr(config, "workerinput"):
         return
-    config.option.numprocesses = "auto"
-    config.option.maxprocesses = config.option.maxprocesses or 4
+    if config.option.numprocesses is None:
+        config.option.numprocesses = "auto"
+        config.option.maxprocesses = config.option.maxprocesses or 4
     if config.option.dist == "no":
         config.option.dist = "loadfile"
         # files in the order pytest_collection_modifyitems gives them (the costliest first), not xdist's default

@@ -68,3 +68,33 @@ def test_files_that_share_a_processs_work_are_one_unit_of_the_schedule():
     assert [item.path.name for item in items] == [
         "test_reproduce.py", "test_a.py", "test_layers.py", "test_imports_resolve.py", "test_b.py",
         "test_kinematics.py", "test_c.py"]
+
+
+def test_a_given_number_of_workers_schedules_a_file_per_worker_as_the_default_run_does():
+    """``-n 2`` (no ``--dist``) schedules as ``pytest`` alone does on two cores: a file per worker in the costliest-first
+    order (xdist's own default for ``-n N`` hands out tests in blocks); a ``--dist`` given is kept, a worker process
+    and ``-p no:xdist`` are left alone, and no ``-n`` means one worker per core, at most 4."""
+    import types
+
+    import conftest
+
+    def config(numprocesses, dist="no", worker=False, xdist=True):
+        c = types.SimpleNamespace(option=types.SimpleNamespace(numprocesses=numprocesses, maxprocesses=None, dist=dist,
+                                                               loadscopereorder=True),
+                                  pluginmanager=types.SimpleNamespace(hasplugin=lambda name: xdist))
+        if worker:
+            c.workerinput = {}
+        return c
+
+    given = config(2)
+    conftest.pytest_cmdline_main(given)
+    assert (given.option.numprocesses, given.option.dist, given.option.loadscopereorder) == (2, "loadfile", False)
+    default = config(None)
+    conftest.pytest_cmdline_main(default)
+    assert (default.option.numprocesses, default.option.maxprocesses, default.option.dist) == ("auto", 4, "loadfile")
+    explicit = config(2, dist="load")
+    conftest.pytest_cmdline_main(explicit)
+    assert explicit.option.dist == "load" and explicit.option.loadscopereorder
+    for untouched in (config(None, worker=True), config(None, xdist=False)):
+        conftest.pytest_cmdline_main(untouched)
+        assert untouched.option.numprocesses is None and untouched.option.dist == "no"
