@@ -98,3 +98,37 @@ def test_a_given_number_of_workers_schedules_a_file_per_worker_as_the_default_ru
     for untouched in (config(None, worker=True), config(None, xdist=False)):
         conftest.pytest_cmdline_main(untouched)
         assert untouched.option.numprocesses is None and untouched.option.dist == "no"
+
+
+def test_ci_keeps_only_complete_kernel_artefacts_and_never_replaces_one(tmp_path):
+    """.ci/keep_kernels.py (the kernels .ci/run keeps between CI runs): it copies the artefacts the target lacks, the
+    records that mark an artefact complete after its data, and skips build locks, temporary files and links; a file
+    the target has is left as it is."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("keep_kernels", ROOT / ".ci" / "keep_kernels.py")
+    keep = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(keep)
+    suite, kept = tmp_path / "suite", tmp_path / "kept"
+    (suite / "lanes" / "__pycache__").mkdir(parents=True)
+    for name in ("closed_loop_eom_n2_0123456789abcdef.json", "closed_loop_eom_n2_0123456789abcdef.kernel.o",
+                 "closed_loop_eom_n2_0123456789abcdef.py", ".closed_loop_eom_n2_0123456789abcdef.lock",
+                 ".closed_loop_eom_n0_fedcba9876543210.kernel.o.123.tmp", "lanes/lanes_0123456789abcdef.py",
+                 "lanes/__pycache__/lanes_0123456789abcdef.f-1.py311.nbi",
+                 "lanes/__pycache__/lanes_0123456789abcdef.f-1.py311.1.nbc"):
+        (suite / name).write_text(name)
+    (suite / "link.o").symlink_to(suite / "closed_loop_eom_n2_0123456789abcdef.py")
+    order = [str(p) for p in keep._files(suite)]
+    assert order.index("closed_loop_eom_n2_0123456789abcdef.json") > order.index(
+        "closed_loop_eom_n2_0123456789abcdef.kernel.o")
+    assert order.index("lanes/__pycache__/lanes_0123456789abcdef.f-1.py311.nbi") > order.index(
+        "lanes/__pycache__/lanes_0123456789abcdef.f-1.py311.1.nbc")
+    assert keep.main(["save", str(kept), str(suite)]) == 0
+    assert sorted(str(p.relative_to(kept)) for p in kept.rglob("*") if p.is_file()) == sorted(order)
+    assert not any(p.name.startswith(".") or p.name == "link.o" for p in kept.rglob("*"))
+    (kept / "closed_loop_eom_n2_0123456789abcdef.py").write_text("kept")
+    fresh = tmp_path / "fresh"
+    assert keep.copy_missing(kept, fresh) == len(order)
+    assert keep.copy_missing(kept, fresh) == 0  # nothing missing: nothing copied, nothing replaced
+    assert keep.copy_missing(suite, kept) == 0 and (kept / "closed_loop_eom_n2_0123456789abcdef.py").read_text() == "kept"
+    assert keep.main(["restore"]) == 2
