@@ -235,6 +235,7 @@ class CompiledLoop:
         self.pair = INTEGRATOR
         self._spare = np.zeros(max(2 * self.nx, 1))  # S / grid / out of the modes that do not use them
         self._spare_ptr = self._spare.ctypes.data
+        self._kept: tuple | None = None  # evaluate_kept's (buffer, its address, its derivative half)
         if purpose == "rhs" or events is not None:  # the tables now (a run's loop builds them with its events)
             self.set_events(events or ())
         if purpose == "rhs":
@@ -537,6 +538,23 @@ class CompiledLoop:
         sp = self._spare_ptr
         code = self._call(self.kernel.MODE_RHS, sp, sp, 0, buf.ctypes.data, t, repeat)
         return code, buf[self.nx :]
+
+    def evaluate_kept(self, t: float, x):
+        """:meth:`evaluate` into a buffer this loop keeps (no allocation, its address taken once): the derivative
+        returned is a view that the next call overwrites, for a caller that reads it at once (SimulatedArm.observe).
+        """
+        nx = self.nx
+        kept = self._kept
+        if kept is None or kept[0].shape[0] != 2 * nx:
+            buf = np.empty(2 * nx)
+            kept = self._kept = (buf, buf.ctypes.data, buf[nx:])
+        if self._friction:
+            self.select_modes(t, x)
+        self.sync_modes()
+        buf = kept[0]
+        buf[:nx] = x
+        k, sp = self.kernel, self._spare_ptr
+        return int(k.kernel(k.MODE_RHS, *self._args, sp, sp, 0, kept[1], float(t), 1, k.rhs_address)), kept[2]
 
     def rhs(self, t: float, x) -> np.ndarray:
         """Closed-loop state derivative (for checks and benchmarks; Python-callable, one call per state)."""

@@ -650,17 +650,19 @@ class SimulatedArm:
     def _reading(self):
         """(q̈, u) now from one evaluation of the compiled right-hand side: what :meth:`acceleration` and
         :meth:`efforts` return (the kernel's q̈ is what ``loop.derivative`` returns; its sat(u) is the Python
-        controller's, summed in the same order: tests/test_stepping.py compares them bit for bit), or None where
-        the arm has no compiled right-hand side or the evaluation failed (then those two methods answer)."""
+        controller's, summed in the same order: tests/test_stepping_observe.py compares them bit for bit), or None
+        where the arm has no compiled right-hand side or the evaluation failed (then those two methods answer).
+        q̈ is a view of the loop's kept buffer (:meth:`flexarm.compiled.CompiledLoop.evaluate_kept`), valid until
+        its next evaluation; u is a copy."""
         if not self._kernel_rhs:
             return None
         run, loop, d = self.run, self.loop, self.dof
         loop.rhs_evaluations += 1  # (as loop.derivative counts it)
-        code, out = loop.evaluate(run.t, run.x)
+        code, out = loop.evaluate_kept(run.t, run.x)
         if code != 0:
             return None
         o = int(loop.CI[self._usat_slot])
-        return out[d : 2 * d].copy(), loop.W[o : o + self._n_efforts].copy()
+        return out[d : 2 * d], loop.W[o : o + self._n_efforts].copy()
 
     def observe(self) -> Observation:
         """Read the arm now: the sensors, the state, the tip and the validity record.
@@ -673,44 +675,49 @@ class SimulatedArm:
 
         Notes
         -----
-        About a third of its former cost (benchmarks/bench_stepping.py, "step + observe()"): q̈ and the efforts
-        come from one compiled evaluation (:meth:`_reading`), the tip and its deflection are evaluated once, the
-        accelerometer in scalar arithmetic (:meth:`TipKinematics.specific_force`).  The values are those of
-        :meth:`acceleration`, :meth:`efforts` and the sensors' own ``measure``, bit for bit
-        (tests/test_stepping.py).
+        A few µs (benchmarks/bench_stepping.py, "observe()"): q̈ and the efforts come from one compiled evaluation
+        (:meth:`_reading`), the channels with their noise and resolution, the tip and its deflection from one
+        compiled readout (:meth:`flexarm.stepping.observation.SensorSuite.readout`).  The values are those of
+        :meth:`acceleration`, :meth:`efforts`, the sensors' own ``measure`` and the tip's kinematics, bit for bit
+        (tests/test_stepping_observe.py, tests/test_stepping_readout.py).  The arrays of an observation are views of
+        one array of its own (q, q̇, z of a copy of the state).
         """
         run = self.run
         d = self.dof
-        x = run.x
-        q, qd, z = x[:d].copy(), x[d : 2 * d].copy(), x[2 * d :].copy()
+        x = run.x.copy()
+        q, qd, z = x[:d], x[d : 2 * d], x[2 * d :]
         reading = self._reading()
+        suite = self.sensors
         if reading is None:
-            qdd = self.acceleration() if self.sensors.needs_acceleration else None
+            qdd = self.acceleration() if suite.needs_acceleration else None
             inputs = self.efforts()
         else:
-            qdd = reading[0] if self.sensors.needs_acceleration else None
+            qdd = reading[0] if suite.needs_acceleration else None
             inputs = reading[1]
-        tip = self.tip
-        with np.errstate(all="ignore"):
-            if tip.rows is None:
+        out = suite.readout(q, qd, qdd, self.seed, self.steps)
+        if out is not None:
+            m = len(self.channels)
+            sensors, position, deflection = out[:m], out[m : m + 3], out[m + 3 :]
+            V, W = deflection.tolist()
+        else:
+            tip = self.tip
+            with np.errstate(all="ignore"):
                 V, W = tip.deflection(q)
                 position = np.asarray(tip.position(q), dtype=float)
-                sensors = self.sensors.measure(run.t, q, qd, qdd, self.seed, self.steps)
-            else:
-                V, W = (tip.rows @ q).tolist()
-                point = tip.point(q, V, W)
-                position = np.array(point)
-                sensors = self.sensors.measure(run.t, q, qd, qdd, self.seed, self.steps, point)
+                sensors = suite.measure(run.t, q, qd, qdd, self.seed, self.steps)
+            deflection = np.array([V, W])
         r = float(q[0])
         ratio = math.hypot(V, W) / r if r != 0 else math.inf  # (_ratio's)
+        events = run.events
         validity = {"relative_deflection": ratio, "max_relative_deflection": self._largest[0],
-                    "at": self._largest[1], "events": [e["kind"] for e in run.events], "warnings": list(run.warns)}
+                    "at": self._largest[1], "events": [e["kind"] for e in events] if events else [],
+                    "warnings": list(run.warns)}
         if self._status != "running":
-            last = run.events[-1] if run.events else {}
+            last = events[-1] if events else {}
             validity["stop"] = {"kind": run.stop_reason, "time": float(last.get("time", run.t)),
                                 "message": self._message}
         return Observation(t=float(run.t), sensors=sensors, channels=self.channels, units=self.channel_units,
-                           q=q, qd=qd, z=z, tip=position, tip_deflection=np.array([V, W]), inputs=inputs,
+                           q=q, qd=qd, z=z, tip=position, tip_deflection=deflection, inputs=inputs,
                            status=self._status, validity=validity)
 
     def result(self, goal=None):

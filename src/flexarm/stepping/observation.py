@@ -13,9 +13,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cache
+from pathlib import Path
 
 import numpy as np
 
+from ..compiled.build import numba_available
+from ..compiled.modules import cached_module
 from ..sensors import JointEncoders, RootStrainGauges, TipAccelerometer
 
 __all__ = ["Observation", "SensorSuite"]
@@ -27,6 +31,16 @@ NOISE_BLOCK = 256
 #: The relative steps of TipAccelerometer's central differences (the same constants, the same bits).
 _EPS = np.finfo(float).eps
 _CBRT_EPS, _QRT_EPS = _EPS ** (1 / 3), _EPS ** (1 / 4)
+_TEMPLATE = Path(__file__).with_name("_readout_template.py")
+
+
+@cache
+def readout_function():
+    """The compiled readout (``readout`` of ``_readout_template.py``: the channels with their noise and resolution,
+    the tip and its deflections in one call), loaded from flexarm's artefact cache
+    (:func:`flexarm.compiled.modules.cached_module`; numba compiles it on its first call, ~2 s of CPU on a fresh
+    cache, and keeps the code there; importing numba costs ~0.4 s of CPU once per process)."""
+    return cached_module(_TEMPLATE.read_text(encoding="utf-8"), "readout").readout
 
 
 @dataclass
@@ -132,54 +146,6 @@ class TipKinematics:
         x = self.L1 + r
         return (x * (ct * cp) + V * (-st * cp) + W * sp, x * st + V * ct, x * (-ct * sp) + V * (st * sp) + W * cp)
 
-    def _point(self, q) -> tuple[float, float, float]:
-        V, W = (self.rows @ q).tolist()
-        return self.point(q, V, W)
-
-    def specific_force(self, q, qd, qdd, g: float, p0=None) -> tuple[float, float]:
-        """:meth:`flexarm.sensors.TipAccelerometer.measure` at one state (case 2 only: ``rows`` not None), in the
-        same arithmetic without its arrays: the same central differences of :meth:`position` with the same steps,
-        the same operations in the same order on the same floats (NumPy's own ``cos``, ``sin`` and dot products
-        where the sensor calls them), so the same bits (tests/test_stepping.py compares them).
-
-        Parameters
-        ----------
-        q, qd, qdd : ndarray, shape (dof,)
-            Coordinates, rates and accelerations (m, rad; /s; /s²).
-        g : float
-            Gravity, m/s².
-        p0 : tuple of float, optional
-            :meth:`point` at q, when the caller has it (else evaluated here).
-
-        Returns
-        -------
-        (f_V, f_W) : the specific force along j and k, m/s².
-        """
-        a0 = a1 = a2 = 0.0
-        nq = math.sqrt(q.dot(q))  # np.linalg.norm of a vector: sqrt of its dot product (sqrt correctly rounded)
-        scale = max(1.0, nq)  # (as the sensor's max(1.0, norm): 1.0 for a NaN norm)
-        na = math.sqrt(qdd.dot(qdd))
-        if na > 0:
-            h = _CBRT_EPS * scale / na
-            hq = h * qdd
-            pp, pm = self._point(q + hq), self._point(q - hq)
-            h2 = 2 * h
-            a0, a1, a2 = (a0 + (pp[0] - pm[0]) / h2, a1 + (pp[1] - pm[1]) / h2, a2 + (pp[2] - pm[2]) / h2)
-        nv = math.sqrt(qd.dot(qd))
-        if nv > 0:
-            h = _QRT_EPS * scale / nv
-            hq = h * qd
-            pp, pm = self._point(q + hq), self._point(q - hq)
-            if p0 is None:
-                p0 = self._point(q)
-            hh = h * h
-            a0, a1, a2 = (a0 + (pp[0] - 2 * p0[0] + pm[0]) / hh, a1 + (pp[1] - 2 * p0[1] + pm[1]) / hh,
-                          a2 + (pp[2] - 2 * p0[2] + pm[2]) / hh)
-        f = np.array([a0 - 0.0, a1 - -g, a2 - 0.0])  # (the sensor's a - (0, -g, 0): J is vertical, up)
-        th, ph = np.float64(q[1]), np.float64(q[2])
-        ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ph), np.sin(ph)
-        return float(f @ np.array([-st * cp, ct, st * sp])), float(f @ np.array([sp, 0.0, cp]))
-
     # the plant interface TipAccelerometer reads
     def tip_position(self, q) -> np.ndarray:
         return self.position(q)
@@ -195,8 +161,11 @@ class SensorSuite:
         ``config.sensors``.
 
     The channels are the sensors' own ``measure`` (:mod:`flexarm.sensors`); the encoders' and gauges' are
-    evaluated here in the same arithmetic without the per-sensor overhead, the accelerometer on
-    :class:`TipKinematics` (tests/test_stepping.py compares both with the sensors' ``measure``).
+    evaluated here in the same arithmetic without the per-sensor overhead, the accelerometer as
+    :class:`~flexarm.sensors.TipAccelerometer` on :class:`TipKinematics`.  Where the tip is linear in q and numba is
+    installed, one compiled call (:meth:`readout`, ``_readout_template.py``) evaluates the channels, their noise and
+    resolution and the tip in the same operations on the same floats, so the same bits
+    (tests/test_stepping_readout.py compares it with the sensors' ``measure`` and the Python arithmetic here).
     """
 
     def __init__(self, plant, settings):
@@ -227,6 +196,20 @@ class SensorSuite:
         self._quantized_channels = self.resolution > 0
         self._steps = np.where(self._quantized_channels, self.resolution, 1.0)
         self._noise_key, self._noise_block = None, None
+        # the compiled readout's constants (readout_function(), loaded at the first readout: it imports numba)
+        rows = self.kinematics.rows
+        self.compiled = rows is not None and numba_available()
+        self._readout = None
+        if self.compiled:
+            g = self.gauges
+            n, (o1, o2) = (0, (0, 0)) if g is None else (g.n, g.first)
+            self._rows = np.ascontiguousarray(rows, dtype=float)
+            self._gain = np.zeros(1) if g is None else np.ascontiguousarray(g.gain, dtype=float)
+            grav = 0.0 if self.accelerometer is None else self.accelerometer.g
+            self._P = np.array([self.kinematics.L1, grav, _CBRT_EPS, _QRT_EPS])
+            self._I = np.array([len(self.channels), n, o1, o2, g is not None, self.accelerometer is not None,
+                                self.noisy, self.quantized], dtype=np.int64)
+            self._no_noise = np.zeros(len(self.channels))
 
     def linear_outputs(self) -> np.ndarray | None:
         """The matrix L (8 × 2·dof) with L @ [q, q̇] = (V, W, V̇, Ẇ, g_V, g_W, ġ_V, ġ_W): the tip's deflections
@@ -244,9 +227,13 @@ class SensorSuite:
         L[6, d + o1 : d + o1 + n], L[7, d + o2 : d + o2 + n] = g.gain, g.gain
         return L
 
-    def ideal(self, t, q, qd, qdd=None, tip=None) -> np.ndarray:
-        """The channels without quantization and noise (the accelerometer's NaN without ``qdd``); ``tip``: the
-        payload's position at q as three floats (:meth:`TipKinematics.point`), when the caller has it."""
+    def ideal(self, t, q, qd, qdd=None) -> np.ndarray:
+        """The channels without quantization and noise (the accelerometer's NaN without ``qdd``)."""
+        if self.compiled:
+            q, qd = np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(qd, dtype=float)
+            if qdd is not None:
+                qdd = np.ascontiguousarray(qdd, dtype=float)
+            return self._call(q, qd, qdd, False, self._no_noise)[: len(self.channels)]
         g = self.gauges
         if g is None:
             out = [q[0], q[1], q[2], qd[0], qd[1], qd[2]]
@@ -262,11 +249,40 @@ class SensorSuite:
         if self.accelerometer is not None:
             if qdd is None:
                 out += [math.nan, math.nan]
-            elif self.kinematics.rows is not None:  # the sensor's own formula, without its arrays (same bits)
-                out += self.kinematics.specific_force(q, qd, qdd, self.accelerometer.g, tip)
             else:
                 out += list(self.accelerometer.measure(t, q, qd, qdd))
         return np.array(out, dtype=float)
+
+    def readout(self, q, qd, qdd, seed: int, k: int) -> np.ndarray | None:
+        """:meth:`measure` and the tip in one compiled call: [channels, tip (x, y, z) m, (V, W) m], or None where
+        it is not compiled (:attr:`compiled` False: a tip not linear in q, or no numba).
+
+        Parameters
+        ----------
+        q, qd : ndarray, shape (dof,)
+            Coordinates (m, rad) and rates (m/s, rad/s), C-contiguous float64 (views of a state are).
+        qdd : ndarray, shape (dof,), or None
+            Accelerations (m/s², rad/s²), C-contiguous float64; None: the accelerometer reads NaN.
+        seed, k : int
+            The noise's seed and the observation's index (:meth:`noise`).
+        """
+        if not self.compiled:
+            return None
+        return self._call(q, qd, qdd, True, self.noise(seed, k) if self.noisy else self._no_noise)
+
+    def _call(self, q, qd, qdd, corrupt: bool, noise) -> np.ndarray:
+        """The compiled readout (corrupt: with the noise row ``noise`` and the resolution)."""
+        fn = self._readout
+        if fn is None:
+            fn = self._readout = readout_function()
+        angles = q[1:3]
+        if math.isfinite(float(angles[0] + angles[1])):
+            cos2, sin2 = np.cos(angles), np.sin(angles)  # (NumPy's, as the sensor's body_frame)
+        else:
+            with np.errstate(all="ignore"):
+                cos2, sin2 = np.cos(angles), np.sin(angles)
+        return fn(q, qd, q if qdd is None else qdd, qdd is not None, corrupt, self._rows, self._gain, self._P,
+                  self._I, self.noise_std, noise, self.resolution, cos2, sin2)
 
     def noise(self, seed: int, k: int) -> np.ndarray:
         """Standard-normal noise of every channel at observation k (a fixed function of seed and k).
@@ -287,10 +303,9 @@ class SensorSuite:
             self._noise_block = rng.standard_normal((NOISE_BLOCK, len(self.channels)))
         return self._noise_block
 
-    def measure(self, t, q, qd, qdd, seed: int, k: int, tip=None) -> np.ndarray:
-        """The channels as read at observation k: ideal + noise, then quantized to the resolution (``tip``: see
-        :meth:`ideal`)."""
-        y = self.ideal(t, q, qd, qdd, tip)
+    def measure(self, t, q, qd, qdd, seed: int, k: int) -> np.ndarray:
+        """The channels as read at observation k: ideal + noise, then quantized to the resolution."""
+        y = self.ideal(t, q, qd, qdd)
         return self.corrupt(y, seed, k)
 
     def corrupt(self, y, seed: int, k: int) -> np.ndarray:
