@@ -63,9 +63,9 @@ _TMP = r"\.[^/]+\.(?:[a-z0-9_]{8}|\d+)\.tmp"  # an atomic write's temporary file
 _COMPILED = re.compile(r"closed_loop_[A-Za-z0-9_]+(?:\+[a-z_]+)?\.(?:py|json|[a-z_]+\.o)|" + _TMP)
 _COMPILED_BYTECODE = re.compile(r"closed_loop_[^/]+\.(?:nbi|nbc|pyc)")
 # the modules flexarm writes and imports from the cache (flexarm.compiled.modules: the vectorised environment's SIMD
-# lanes, the environments' compiled step) in compiled/lanes/, numba's code beside them
-_LANES = re.compile(r"(?:lanes|envstep)_[0-9a-f]{16}\.py|" + _TMP)
-_LANES_BYTECODE = re.compile(r"(?:lanes|envstep)_[0-9a-f]{16}\.[^/]+\.(?:nbi|nbc|pyc)")
+# lanes, the environments' compiled step, a stepped arm's sensor readout) in compiled/lanes/, numba's code beside them
+_LANES = re.compile(r"(?:lanes|envstep|readout)_[0-9a-f]{16}\.py|" + _TMP)
+_LANES_BYTECODE = re.compile(r"(?:lanes|envstep|readout)_[0-9a-f]{16}\.[^/]+\.(?:nbi|nbc|pyc)")
 _EQUATIONS = re.compile(r"(?:eom|lin)_[A-Za-z0-9_]+\.py|" + _TMP)
 _EQUATIONS_BYTECODE = re.compile(r"(?:eom|lin)_[A-Za-z0-9_]+\.[A-Za-z0-9_.-]+\.pyc")
 _DESIGN = re.compile(r"[A-Za-z0-9_.+-]+\.json")

@@ -7,7 +7,8 @@ list nor clear it.  So such code is kept as a template text in the package and l
 :func:`cached_module`: the text is written to ``<cache>/<version>/compiled/lanes/<prefix>_<digest>.py`` (the
 digest of the text and numba's version) and imported from there, and numba's cache lands in that folder's
 ``__pycache__`` (``flexarm.cache_inventory`` knows both by their names).  The vectorised environment's SIMD lanes
-(:mod:`flexarm.compiled.lanes`) and the environments' compiled step (:mod:`flexarm.envs._batch_observe`) load so.
+(:mod:`flexarm.compiled.lanes`), the environments' compiled step (:mod:`flexarm.envs._batch_observe`) and a stepped
+arm's sensor readout (:func:`flexarm.stepping.observation.readout_function`) load so.
 """
 
 from __future__ import annotations
