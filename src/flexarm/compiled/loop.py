@@ -13,6 +13,7 @@ why anything else must take the reference path.
 
 from __future__ import annotations
 
+import ctypes
 import time as _time
 
 import numpy as np
@@ -235,7 +236,7 @@ class CompiledLoop:
         self.pair = INTEGRATOR
         self._spare = np.zeros(max(2 * self.nx, 1))  # S / grid / out of the modes that do not use them
         self._spare_ptr = self._spare.ctypes.data
-        self._kept: tuple | None = None  # evaluate_kept's (buffer, its address, its derivative half)
+        self._table: tuple | None = None  # call_table's (the kernel's arguments it is for, the table)
         if purpose == "rhs" or events is not None:  # the tables now (a run's loop builds them with its events)
             self.set_events(events or ())
         if purpose == "rhs":
@@ -539,22 +540,24 @@ class CompiledLoop:
         code = self._call(self.kernel.MODE_RHS, sp, sp, 0, buf.ctypes.data, t, repeat)
         return code, buf[self.nx :]
 
-    def evaluate_kept(self, t: float, x):
-        """:meth:`evaluate` into a buffer this loop keeps (no allocation, its address taken once): the derivative
-        returned is a view that the next call overwrites, for a caller that reads it at once (SimulatedArm.observe).
-        """
-        nx = self.nx
-        kept = self._kept
-        if kept is None or kept[0].shape[0] != 2 * nx:
-            buf = np.empty(2 * nx)
-            kept = self._kept = (buf, buf.ctypes.data, buf[nx:])
+    def prepare_evaluation(self, t: float, x) -> None:
+        """What :meth:`evaluate` does before its kernel call (a friction screw's mode chosen, the drives' modes
+        written), for a compiled caller that evaluates through :meth:`call_table`."""
         if self._friction:
             self.select_modes(t, x)
         self.sync_modes()
-        buf = kept[0]
-        buf[:nx] = x
-        k, sp = self.kernel, self._spare_ptr
-        return int(k.kernel(k.MODE_RHS, *self._args, sp, sp, 0, kept[1], float(t), 1, k.rhs_address)), kept[2]
+
+    def call_table(self) -> np.ndarray:
+        """int64 [kernel address, W, IW, CF, CI, spare addresses, right-hand side address, offset of sat(u) in W,
+        nu]: what a compiled caller needs to evaluate the right-hand side through the kernel's address as
+        :meth:`evaluate` does (MODE_RHS; flexarm.stepping's readout), valid until the next :meth:`set_events`."""
+        table = self._table
+        if table is None or table[0] is not self._args:
+            k = self.kernel
+            values = [ctypes.cast(k.kernel, ctypes.c_void_p).value, *self._args, self._spare_ptr, k.rhs_address,
+                      int(self.CI[k.CI_W_USAT]), int(self.CI[k.CI_NU])]
+            table = self._table = (self._args, np.array(values, dtype=np.int64))
+        return table[1]
 
     def rhs(self, t: float, x) -> np.ndarray:
         """Closed-loop state derivative (for checks and benchmarks; Python-callable, one call per state)."""

@@ -12,12 +12,28 @@
 # C library's (as Python's math), the body axes' cos and sin NumPy's (passed in: trig), r**3 the C library's pow,
 # no fast-math (no contraction into fused multiply-adds, no reassociation).  error_model="numpy": a division by
 # zero gives inf or NaN (a stopped run's state), never an exception.
+#
+# observe() also evaluates the closed loop's right-hand side first, through the compiled kernel's address (a
+# flexarm.compiled.CompiledLoop's call_table): q̈ and sat(u) as the kernel computes them for CompiledLoop.evaluate,
+# without a ctypes call.
 import math
 
 import numba
 import numpy as np
 
+from flexarm.compiled._intrinsics import address_intrinsic, call_intrinsic
+from flexarm.compiled._layout import MODE_RHS
+
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+_i64, _f64 = numba.types.int64, numba.types.float64
+_pf, _pi = numba.types.CPointer(_f64), numba.types.CPointer(_i64)
+#: kernel(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_address) -> code: the kernel's C signature
+#: (flexarm.compiled._kernel_template.KERNEL_SIGNATURE; tests/test_stepping_readout.py checks that they agree)
+KERNEL_SIGNATURE = _i64(_i64, _pf, _pi, _pf, _pi, _pf, _pf, _i64, _pf, _f64, _i64, _i64)
+_call_kernel = call_intrinsic(KERNEL_SIGNATURE)
+_as_pf, _as_pi = address_intrinsic(_pf), address_intrinsic(_pi)
+#: Entries of a CompiledLoop's call table (CompiledLoop.call_table).
+T_KERNEL, T_W, T_IW, T_CF, T_CI, T_SPARE, T_RHS, T_USAT, T_NU = range(9)
 
 
 @_jit
@@ -32,20 +48,15 @@ def _point(rows, v, L1):  # pragma: no cover
 
 
 @_jit
-def readout(q, qd, qdd, has_qdd, corrupt, rows, gain, P, I, std, noise, res, cos2, sin2):  # pragma: no cover
-    """[channels (nch), tip x y z (m), V W (m)] at (q, q̇, q̈) (``has_qdd`` False: the accelerometer reads NaN;
-    ``corrupt``: with the noise and the resolution).
-
-    ``P``: L1 (m), g (m/s²), the accelerometer's relative steps eps^(1/3) and eps^(1/4).  ``I``: the channels'
-    count, modes n, the first indices o1, o2 of q1_i and q2_i, gauges (0/1), accelerometer (0/1), noisy (0/1),
-    quantised (0/1).  ``gain``: the gauges' (h/2) Φ_i''(0).  ``std``, ``noise``, ``res``: the
-    channels' noise standard deviations, this observation's standard-normal row and resolutions (0: none).
-    ``cos2``, ``sin2``: NumPy's cos and sin of (θ, φ) (the accelerometer's body axes j, k)."""
-    nch, n, o1, o2 = I[0], I[1], I[2], I[3]
-    gauges, accel = I[4] != 0, I[5] != 0
-    noisy, quantized = corrupt and I[6] != 0, corrupt and I[7] != 0
-    L1, g, cbrt_eps, qrt_eps = P[0], P[1], P[2], P[3]
-    out = np.empty(nch + 5)
+def _fill(out, q, qd, qdd, has_qdd, C, I):  # pragma: no cover
+    """out[:nch + 5] = [channels (nch), tip x y z (m), V W (m)] at (q, q̇, q̈) (``has_qdd`` False: the
+    accelerometer reads NaN); ``C``, ``I``: see :func:`readout`."""
+    nch, d, n, o1, o2 = I[0], I[1], I[2], I[3], I[4]
+    gauges, accel, noisy, quantized = I[5] != 0, I[6] != 0, I[7] != 0, I[8] != 0
+    L1, g, cbrt_eps, qrt_eps = C[0], C[1], C[2], C[3]
+    rows = C[I[9] : I[9] + 2 * d].copy().reshape((2, d))
+    gain = C[I[10] : I[10] + n]
+    std, res, trig, noise = C[I[11] : I[11] + nch], C[I[12] : I[12] + nch], C[I[13] : I[13] + 4], C[I[14] : I[14] + nch]
     # the tip (TipKinematics.point) and its deflections
     VW = np.dot(rows, q)
     V, W = VW[0], VW[1]
@@ -89,7 +100,7 @@ def readout(q, qd, qdd, has_qdd, corrupt, rows, gain, P, I, std, noise, res, cos
                               a2 + (pp[2] - 2 * p0[2] + pm[2]) / hh)
             f = np.empty(3)
             f[0], f[1], f[2] = a0 - 0.0, a1 - -g, a2 - 0.0  # (the sensor's a - (0, -g, 0): J is vertical, up)
-            ctn, cpn, stn, spn = cos2[0], cos2[1], sin2[0], sin2[1]
+            ctn, cpn, stn, spn = trig[0], trig[1], trig[2], trig[3]
             j, k = np.empty(3), np.empty(3)
             j[0], j[1], j[2] = -stn * cpn, ctn, stn * spn
             k[0], k[1], k[2] = spn, 0.0, cpn
@@ -102,4 +113,44 @@ def readout(q, qd, qdd, has_qdd, corrupt, rows, gain, P, I, std, noise, res, cos
         for i in range(nch):
             if res[i] > 0:
                 out[i] = np.rint(out[i] / res[i]) * res[i]
+
+
+@_jit
+def readout(state, qdd, C, I):  # pragma: no cover
+    """[channels (nch), tip x y z (m), V W (m)] at the state [q, q̇, ...] and the accelerations ``qdd`` (empty: the
+    accelerometer reads NaN).
+
+    ``C``: L1 (m), g (m/s²), the accelerometer's relative steps eps^(1/3) and eps^(1/4), then from the offsets in
+    ``I``: the tip's rows (2 × dof, m per coordinate), the gauges' (h/2) Φ_i''(0) (n), the channels' noise
+    standard deviations and resolutions (nch each; resolution 0: none), NumPy's cos and sin of (θ, φ) (the
+    accelerometer's body axes j, k: 4) and this observation's standard-normal noise row (nch), the last two written
+    by the caller.  ``I``: the channels' count, dof, modes n, the first indices o1, o2 of q1_i and q2_i, gauges
+    (0/1), accelerometer (0/1), noisy (0/1), quantised (0/1), the offsets in C of the rows, the gains, the
+    deviations, the resolutions, the cos and sin and the noise row."""
+    d = I[1]
+    out = np.empty(I[0] + 5)
+    _fill(out, state[:d].copy(), state[d : 2 * d].copy(), qdd, qdd.shape[0] > 0, C, I)
+    return out
+
+
+@_jit
+def observe(state, t, table, C, I):  # pragma: no cover
+    """The closed loop's right-hand side at (t, state) through the kernel of ``table`` (a CompiledLoop's call
+    table), then :func:`readout` with its q̈: [channels (nch), tip x y z, V W, the state (nx), sat(u) (nu), the
+    kernel's code (0: evaluated)]; the channels are those of a successful evaluation only."""
+    nch, d, nx, nu = I[0], I[1], state.shape[0], table[T_NU]
+    buf = np.empty(2 * nx)
+    buf[:nx] = state
+    spare = _as_pf(table[T_SPARE])
+    code = _call_kernel(table[T_KERNEL], MODE_RHS, _as_pf(table[T_W]), _as_pi(table[T_IW]), _as_pf(table[T_CF]),
+                        _as_pi(table[T_CI]), spare, spare, 0, _as_pf(buf.ctypes.data), t, 1, table[T_RHS])
+    out = np.empty(nch + 5 + nx + nu + 1)
+    m = nch + 5
+    out[m : m + nx] = state
+    w, o = _as_pf(table[T_W]), table[T_USAT]
+    for i in range(nu):
+        out[m + nx + i] = w[o + i]
+    out[m + nx + nu] = code
+    if code == 0:
+        _fill(out, buf[:d].copy(), buf[d : 2 * d].copy(), buf[nx + d : nx + 2 * d].copy(), True, C, I)
     return out

@@ -652,17 +652,16 @@ class SimulatedArm:
         :meth:`efforts` return (the kernel's q̈ is what ``loop.derivative`` returns; its sat(u) is the Python
         controller's, summed in the same order: tests/test_stepping_observe.py compares them bit for bit), or None
         where the arm has no compiled right-hand side or the evaluation failed (then those two methods answer).
-        q̈ is a view of the loop's kept buffer (:meth:`flexarm.compiled.CompiledLoop.evaluate_kept`), valid until
-        its next evaluation; u is a copy."""
+        """
         if not self._kernel_rhs:
             return None
         run, loop, d = self.run, self.loop, self.dof
         loop.rhs_evaluations += 1  # (as loop.derivative counts it)
-        code, out = loop.evaluate_kept(run.t, run.x)
+        code, out = loop.evaluate(run.t, run.x)
         if code != 0:
             return None
         o = int(loop.CI[self._usat_slot])
-        return out[d : 2 * d], loop.W[o : o + self._n_efforts].copy()
+        return out[d : 2 * d].copy(), loop.W[o : o + self._n_efforts].copy()
 
     def observe(self) -> Observation:
         """Read the arm now: the sensors, the state, the tip and the validity record.
@@ -684,28 +683,43 @@ class SimulatedArm:
         """
         run = self.run
         d = self.dof
-        x = run.x.copy()
-        q, qd, z = x[:d], x[d : 2 * d], x[2 * d :]
-        reading = self._reading()
         suite = self.sensors
-        if reading is None:
-            qdd = self.acceleration() if suite.needs_acceleration else None
-            inputs = self.efforts()
-        else:
-            qdd = reading[0] if suite.needs_acceleration else None
-            inputs = reading[1]
-        out = suite.readout(q, qd, qdd, self.seed, self.steps)
+        out = None
+        if self._kernel_rhs and suite.compiled:  # the evaluation and the readout in one compiled call
+            loop = self.loop
+            loop.rhs_evaluations += 1  # (as loop.derivative counts it)
+            loop.prepare_evaluation(run.t, run.x)
+            out = suite.observe(run.x, float(run.t), loop.call_table(), self.seed, self.steps)
+            if out[-1] != 0:  # (the evaluation failed: the fallbacks below answer)
+                out = None
         if out is not None:
-            m = len(self.channels)
-            sensors, position, deflection = out[:m], out[m : m + 3], out[m + 3 :]
+            m, nx = len(self.channels), len(run.x)
+            sensors, position, deflection = out[:m], out[m : m + 3], out[m + 3 : m + 5]
+            q, qd, z, inputs = out[m + 5 : m + 5 + d], out[m + 5 + d : m + 5 + 2 * d], out[m + 5 + 2 * d : m + 5 + nx], \
+                out[m + 5 + nx : -1]
             V, W = deflection.tolist()
         else:
-            tip = self.tip
-            with np.errstate(all="ignore"):
-                V, W = tip.deflection(q)
-                position = np.asarray(tip.position(q), dtype=float)
-                sensors = suite.measure(run.t, q, qd, qdd, self.seed, self.steps)
-            deflection = np.array([V, W])
+            x = run.x.copy()
+            q, qd, z = x[:d], x[d : 2 * d], x[2 * d :]
+            reading = self._reading()
+            if reading is None:
+                qdd = self.acceleration() if suite.needs_acceleration else None
+                inputs = self.efforts()
+            else:
+                qdd = reading[0] if suite.needs_acceleration else None
+                inputs = reading[1]
+            out = suite.readout(x, qdd, self.seed, self.steps)
+            if out is not None:
+                m = len(self.channels)
+                sensors, position, deflection = out[:m], out[m : m + 3], out[m + 3 :]
+                V, W = deflection.tolist()
+            else:
+                tip = self.tip
+                with np.errstate(all="ignore"):
+                    V, W = tip.deflection(q)
+                    position = np.asarray(tip.position(q), dtype=float)
+                    sensors = suite.measure(run.t, q, qd, qdd, self.seed, self.steps)
+                deflection = np.array([V, W])
         r = float(q[0])
         ratio = math.hypot(V, W) / r if r != 0 else math.inf  # (_ratio's)
         events = run.events

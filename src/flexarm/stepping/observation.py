@@ -35,12 +35,13 @@ _TEMPLATE = Path(__file__).with_name("_readout_template.py")
 
 
 @cache
-def readout_function():
-    """The compiled readout (``readout`` of ``_readout_template.py``: the channels with their noise and resolution,
-    the tip and its deflections in one call), loaded from flexarm's artefact cache
-    (:func:`flexarm.compiled.modules.cached_module`; numba compiles it on its first call, ~2 s of CPU on a fresh
-    cache, and keeps the code there; importing numba costs ~0.4 s of CPU once per process)."""
-    return cached_module(_TEMPLATE.read_text(encoding="utf-8"), "readout").readout
+def readout_functions():
+    """The compiled readout: the module of ``_readout_template.py`` (``readout``: the channels with their noise and
+    resolution, the tip and its deflections in one call; ``observe``: the same after an evaluation of the closed
+    loop through the kernel's address), loaded from flexarm's artefact cache
+    (:func:`flexarm.compiled.modules.cached_module`; numba compiles each function on its first call, ~3 s of CPU
+    for both on a fresh cache, and keeps the code there; importing numba costs ~0.4 s of CPU once per process)."""
+    return cached_module(_TEMPLATE.read_text(encoding="utf-8"), "readout")
 
 
 @dataclass
@@ -199,17 +200,26 @@ class SensorSuite:
         # the compiled readout's constants (readout_function(), loaded at the first readout: it imports numba)
         rows = self.kinematics.rows
         self.compiled = rows is not None and numba_available()
-        self._readout = None
+        self._module = None
         if self.compiled:
             g = self.gauges
             n, (o1, o2) = (0, (0, 0)) if g is None else (g.n, g.first)
-            self._rows = np.ascontiguousarray(rows, dtype=float)
-            self._gain = np.zeros(1) if g is None else np.ascontiguousarray(g.gain, dtype=float)
             grav = 0.0 if self.accelerometer is None else self.accelerometer.g
-            self._P = np.array([self.kinematics.L1, grav, _CBRT_EPS, _QRT_EPS])
-            self._I = np.array([len(self.channels), n, o1, o2, g is not None, self.accelerometer is not None,
-                                self.noisy, self.quantized], dtype=np.int64)
-            self._no_noise = np.zeros(len(self.channels))
+            gain = np.zeros(0) if g is None else np.asarray(g.gain, dtype=float)
+            nch = len(self.channels)
+            parts = [np.array([self.kinematics.L1, grav, _CBRT_EPS, _QRT_EPS]), np.asarray(rows, dtype=float).ravel(),
+                     gain, self.noise_std, self.resolution, np.zeros(4), np.zeros(nch)]
+            offsets = np.cumsum([0] + [len(p) for p in parts])[1:-1].tolist()
+            #: the readout's constants and inputs (_readout_template.readout's C and I; I without the noise and
+            #: resolution); C's last 4 + nch values are written at each call: the cos and sin, the noise row
+            self._C = np.concatenate(parts)
+            self._I = np.array([nch, self.dof, n, o1, o2, g is not None, self.accelerometer is not None, self.noisy,
+                                self.quantized, *offsets], dtype=np.int64)
+            self._I_ideal = self._I.copy()
+            self._I_ideal[7:9] = 0
+            self._cos, self._sin = self._C[offsets[-2] : offsets[-2] + 2], self._C[offsets[-2] + 2 : offsets[-1]]
+            self._noise_row = self._C[offsets[-1] :]
+            self._no_qdd = np.zeros(0)
 
     def linear_outputs(self) -> np.ndarray | None:
         """The matrix L (8 × 2·dof) with L @ [q, q̇] = (V, W, V̇, Ẇ, g_V, g_W, ġ_V, ġ_W): the tip's deflections
@@ -230,10 +240,10 @@ class SensorSuite:
     def ideal(self, t, q, qd, qdd=None) -> np.ndarray:
         """The channels without quantization and noise (the accelerometer's NaN without ``qdd``)."""
         if self.compiled:
-            q, qd = np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(qd, dtype=float)
+            state = np.concatenate((np.asarray(q, dtype=float), np.asarray(qd, dtype=float)))
             if qdd is not None:
                 qdd = np.ascontiguousarray(qdd, dtype=float)
-            return self._call(q, qd, qdd, False, self._no_noise)[: len(self.channels)]
+            return self._call(state, qdd, self._I_ideal)[: len(self.channels)]
         g = self.gauges
         if g is None:
             out = [q[0], q[1], q[2], qd[0], qd[1], qd[2]]
@@ -253,14 +263,14 @@ class SensorSuite:
                 out += list(self.accelerometer.measure(t, q, qd, qdd))
         return np.array(out, dtype=float)
 
-    def readout(self, q, qd, qdd, seed: int, k: int) -> np.ndarray | None:
+    def readout(self, state, qdd, seed: int, k: int) -> np.ndarray | None:
         """:meth:`measure` and the tip in one compiled call: [channels, tip (x, y, z) m, (V, W) m], or None where
         it is not compiled (:attr:`compiled` False: a tip not linear in q, or no numba).
 
         Parameters
         ----------
-        q, qd : ndarray, shape (dof,)
-            Coordinates (m, rad) and rates (m/s, rad/s), C-contiguous float64 (views of a state are).
+        state : ndarray
+            [q, q̇, ...]: the coordinates (m, rad) and rates (m/s, rad/s) first, C-contiguous float64.
         qdd : ndarray, shape (dof,), or None
             Accelerations (m/s², rad/s²), C-contiguous float64; None: the accelerometer reads NaN.
         seed, k : int
@@ -268,21 +278,58 @@ class SensorSuite:
         """
         if not self.compiled:
             return None
-        return self._call(q, qd, qdd, True, self.noise(seed, k) if self.noisy else self._no_noise)
+        if self.noisy:
+            self._noise_row[:] = self.noise(seed, k)
+        return self._call(state, qdd, self._I)
 
-    def _call(self, q, qd, qdd, corrupt: bool, noise) -> np.ndarray:
-        """The compiled readout (corrupt: with the noise row ``noise`` and the resolution)."""
-        fn = self._readout
-        if fn is None:
-            fn = self._readout = readout_function()
-        angles = q[1:3]
+    def observe(self, state, t: float, table, seed: int, k: int) -> np.ndarray:
+        """The closed loop's right-hand side at (t, state) through a compiled loop's kernel, then :meth:`readout`
+        with its q̈, in one compiled call (:attr:`compiled` only).
+
+        Parameters
+        ----------
+        state : ndarray, shape (nx,)
+            The closed loop's state [q, q̇, z], C-contiguous float64.
+        t : float
+            Its time, s.
+        table : ndarray
+            :meth:`flexarm.compiled.CompiledLoop.call_table` of the loop (its modes prepared:
+            :meth:`~flexarm.compiled.CompiledLoop.prepare_evaluation`).
+        seed, k : int
+            As :meth:`readout`'s.
+
+        Returns
+        -------
+        ndarray
+            [channels, tip (x, y, z) m, (V, W) m, the state (nx), sat(u) (nu), the kernel's code (0: evaluated)];
+            the channels and the tip are those of a successful evaluation only.
+        """
+        if self.noisy:
+            self._noise_row[:] = self.noise(seed, k)
+        self._angles(state)
+        return self._functions().observe(state, t, table, self._C, self._I)
+
+    def _functions(self):
+        module = self._module
+        if module is None:
+            module = self._module = readout_functions()
+        return module
+
+    def _angles(self, state) -> None:
+        """NumPy's cos and sin of (θ, φ) into the readout's constants (as the sensor's body_frame evaluates them)."""
+        angles = state[1:3]
         if math.isfinite(float(angles[0] + angles[1])):
-            cos2, sin2 = np.cos(angles), np.sin(angles)  # (NumPy's, as the sensor's body_frame)
+            np.cos(angles, out=self._cos)
+            np.sin(angles, out=self._sin)
         else:
             with np.errstate(all="ignore"):
-                cos2, sin2 = np.cos(angles), np.sin(angles)
-        return fn(q, qd, q if qdd is None else qdd, qdd is not None, corrupt, self._rows, self._gain, self._P,
-                  self._I, self.noise_std, noise, self.resolution, cos2, sin2)
+                np.cos(angles, out=self._cos)
+                np.sin(angles, out=self._sin)
+
+    def _call(self, state, qdd, flags) -> np.ndarray:
+        """The compiled readout (``flags``: :attr:`_I`, or :attr:`_I_ideal` without the noise and resolution)."""
+        self._angles(state)
+        return self._functions().readout(state, self._no_qdd if qdd is None else qdd, self._C, flags)
 
     def noise(self, seed: int, k: int) -> np.ndarray:
         """Standard-normal noise of every channel at observation k (a fixed function of seed and k).
