@@ -215,6 +215,10 @@ class SimulatedArm:
         self.sensors = SensorSuite(plant, self.sensor_settings)
         self.tip = self.sensors.kinematics
         self.channels, self.channel_units = self.sensors.channels, self.sensors.units
+        # observe()'s fields in the compiled readout's array: the channels, the tip, its deflections, q, q̇, z, u
+        m, d, nx = len(self.channels), self.dof, len(self._x_config)
+        self._cuts = (slice(0, m), slice(m, m + 3), slice(m + 3, m + 5), slice(m + 5, m + 5 + d),
+                      slice(m + 5 + d, m + 5 + 2 * d), slice(m + 5 + 2 * d, m + 5 + nx), slice(m + 5 + nx, -1))
         self.seed = int(seed)
         self.run = None
         self._record = None
@@ -693,10 +697,9 @@ class SimulatedArm:
             if out[-1] != 0:  # (the evaluation failed: the fallbacks below answer)
                 out = None
         if out is not None:
-            m, nx = len(self.channels), len(run.x)
-            sensors, position, deflection = out[:m], out[m : m + 3], out[m + 3 : m + 5]
-            q, qd, z, inputs = out[m + 5 : m + 5 + d], out[m + 5 + d : m + 5 + 2 * d], out[m + 5 + 2 * d : m + 5 + nx], \
-                out[m + 5 + nx : -1]
+            c = self._cuts
+            sensors, position, deflection, q, qd, z, inputs = (out[c[0]], out[c[1]], out[c[2]], out[c[3]], out[c[4]],
+                                                               out[c[5]], out[c[6]])
             V, W = deflection.tolist()
         else:
             x = run.x.copy()
@@ -722,17 +725,15 @@ class SimulatedArm:
                 deflection = np.array([V, W])
         r = float(q[0])
         ratio = math.hypot(V, W) / r if r != 0 else math.inf  # (_ratio's)
-        events = run.events
-        validity = {"relative_deflection": ratio, "max_relative_deflection": self._largest[0],
-                    "at": self._largest[1], "events": [e["kind"] for e in events] if events else [],
-                    "warnings": list(run.warns)}
-        if self._status != "running":
+        events, largest, status = run.events, self._largest, self._status
+        validity = {"relative_deflection": ratio, "max_relative_deflection": largest[0], "at": largest[1],
+                    "events": [e["kind"] for e in events] if events else [], "warnings": list(run.warns)}
+        if status != "running":
             last = events[-1] if events else {}
             validity["stop"] = {"kind": run.stop_reason, "time": float(last.get("time", run.t)),
                                 "message": self._message}
-        return Observation(t=float(run.t), sensors=sensors, channels=self.channels, units=self.channel_units,
-                           q=q, qd=qd, z=z, tip=position, tip_deflection=deflection, inputs=inputs,
-                           status=self._status, validity=validity)
+        return Observation(float(run.t), sensors, self.channels, self.channel_units, q, qd, z, position, deflection,
+                           inputs, status, validity)
 
     def result(self, goal=None):
         """The recorded steps' ends as a result with the columns of ``flexarm run``.
