@@ -13,9 +13,10 @@
 # no fast-math (no contraction into fused multiply-adds, no reassociation).  error_model="numpy": a division by
 # zero gives inf or NaN (a stopped run's state), never an exception.
 #
-# observe() also evaluates the closed loop's right-hand side first, through the compiled kernel's address (a
-# flexarm.compiled.CompiledLoop's call_table): q̈ and sat(u) as the kernel computes them for CompiledLoop.evaluate,
-# without a ctypes call.
+# Given a compiled loop's call table (flexarm.compiled.CompiledLoop.call_table) it evaluates the closed loop's
+# right-hand side first, through the kernel's address: q̈ and sat(u) as the kernel computes them for
+# CompiledLoop.evaluate, without a ctypes call.  One function for both uses: numba compiles it once (~6 s of CPU
+# on a fresh cache, most of it numba's BLAS support).
 import math
 
 import numba
@@ -116,9 +117,12 @@ def _fill(out, q, qd, qdd, has_qdd, C, I):  # pragma: no cover
 
 
 @_jit
-def readout(state, qdd, C, I):  # pragma: no cover
-    """[channels (nch), tip x y z (m), V W (m)] at the state [q, q̇, ...] and the accelerations ``qdd`` (empty: the
-    accelerometer reads NaN).
+def readout(state, qdd, t, table, C, I):  # pragma: no cover
+    """[channels (nch), tip x y z (m), V W (m), the state (nx), sat(u) (nu), code] at the state [q, q̇, z] and its
+    accelerations: with a call table (``table[T_KERNEL]`` not 0: a CompiledLoop's call_table, its modes prepared)
+    q̈ and sat(u) from the closed loop's right-hand side at (t, state) through the kernel's address (code: the
+    kernel's, 0: evaluated; the channels are those of a successful evaluation only), else ``qdd`` (empty: the
+    accelerometer reads NaN; nu = 0, code 0).
 
     ``C``: L1 (m), g (m/s²), the accelerometer's relative steps eps^(1/3) and eps^(1/4), then from the offsets in
     ``I``: the tip's rows (2 × dof, m per coordinate), the gauges' (h/2) Φ_i''(0) (n), the channels' noise
@@ -127,26 +131,21 @@ def readout(state, qdd, C, I):  # pragma: no cover
     by the caller.  ``I``: the channels' count, dof, modes n, the first indices o1, o2 of q1_i and q2_i, gauges
     (0/1), accelerometer (0/1), noisy (0/1), quantised (0/1), the offsets in C of the rows, the gains, the
     deviations, the resolutions, the cos and sin and the noise row."""
-    d = I[1]
-    out = np.empty(I[0] + 5)
-    _fill(out, state[:d].copy(), state[d : 2 * d].copy(), qdd, qdd.shape[0] > 0, C, I)
-    return out
-
-
-@_jit
-def observe(state, t, table, C, I):  # pragma: no cover
-    """The closed loop's right-hand side at (t, state) through the kernel of ``table`` (a CompiledLoop's call
-    table), then :func:`readout` with its q̈: [channels (nch), tip x y z, V W, the state (nx), sat(u) (nu), the
-    kernel's code (0: evaluated)]; the channels are those of a successful evaluation only."""
-    nch, d, nx, nu = I[0], I[1], state.shape[0], table[T_NU]
+    nch, d, nx = I[0], I[1], state.shape[0]
+    kernel = table[T_KERNEL] != 0
+    nu = table[T_NU] if kernel else 0
+    m = nch + 5
+    out = np.empty(m + nx + nu + 1)
+    out[m : m + nx] = state
+    if not kernel:
+        out[m + nx] = 0
+        _fill(out, state[:d].copy(), state[d : 2 * d].copy(), qdd, qdd.shape[0] > 0, C, I)
+        return out
     buf = np.empty(2 * nx)
     buf[:nx] = state
     spare = _as_pf(table[T_SPARE])
     code = _call_kernel(table[T_KERNEL], MODE_RHS, _as_pf(table[T_W]), _as_pi(table[T_IW]), _as_pf(table[T_CF]),
                         _as_pi(table[T_CI]), spare, spare, 0, _as_pf(buf.ctypes.data), t, 1, table[T_RHS])
-    out = np.empty(nch + 5 + nx + nu + 1)
-    m = nch + 5
-    out[m : m + nx] = state
     w, o = _as_pf(table[T_W]), table[T_USAT]
     for i in range(nu):
         out[m + nx + i] = w[o + i]

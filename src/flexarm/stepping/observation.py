@@ -32,16 +32,18 @@ NOISE_BLOCK = 256
 _EPS = np.finfo(float).eps
 _CBRT_EPS, _QRT_EPS = _EPS ** (1 / 3), _EPS ** (1 / 4)
 _TEMPLATE = Path(__file__).with_name("_readout_template.py")
+#: The readout's call table without a kernel (its q̈ given).
+_NO_TABLE = np.zeros(9, dtype=np.int64)
 
 
 @cache
-def readout_functions():
-    """The compiled readout: the module of ``_readout_template.py`` (``readout``: the channels with their noise and
-    resolution, the tip and its deflections in one call; ``observe``: the same after an evaluation of the closed
-    loop through the kernel's address), loaded from flexarm's artefact cache
-    (:func:`flexarm.compiled.modules.cached_module`; numba compiles each function on its first call, ~3 s of CPU
-    for both on a fresh cache, and keeps the code there; importing numba costs ~0.4 s of CPU once per process)."""
-    return cached_module(_TEMPLATE.read_text(encoding="utf-8"), "readout")
+def readout_function():
+    """The compiled readout (``readout`` of ``_readout_template.py``: the channels with their noise and resolution,
+    the tip and its deflections in one call, after an evaluation of the closed loop through the kernel's address
+    when given a call table), loaded from flexarm's artefact cache (:func:`flexarm.compiled.modules.cached_module`;
+    numba compiles it on its first call, ~6 s of CPU on a fresh cache, and keeps the code there; importing numba
+    and loading it cost ~0.7 s of CPU once per process)."""
+    return cached_module(_TEMPLATE.read_text(encoding="utf-8"), "readout").readout
 
 
 @dataclass
@@ -200,7 +202,7 @@ class SensorSuite:
         # the compiled readout's constants (readout_function(), loaded at the first readout: it imports numba)
         rows = self.kinematics.rows
         self.compiled = rows is not None and numba_available()
-        self._module = None
+        self._readout = None
         if self.compiled:
             g = self.gauges
             n, (o1, o2) = (0, (0, 0)) if g is None else (g.n, g.first)
@@ -307,13 +309,13 @@ class SensorSuite:
         if self.noisy:
             self._noise_row[:] = self.noise(seed, k)
         self._angles(state)
-        return self._functions().observe(state, t, table, self._C, self._I)
+        return self._function()(state, self._no_qdd, t, table, self._C, self._I)
 
-    def _functions(self):
-        module = self._module
-        if module is None:
-            module = self._module = readout_functions()
-        return module
+    def _function(self):
+        fn = self._readout
+        if fn is None:
+            fn = self._readout = readout_function()
+        return fn
 
     def _angles(self, state) -> None:
         """NumPy's cos and sin of (θ, φ) into the readout's constants (as the sensor's body_frame evaluates them)."""
@@ -329,7 +331,8 @@ class SensorSuite:
     def _call(self, state, qdd, flags) -> np.ndarray:
         """The compiled readout (``flags``: :attr:`_I`, or :attr:`_I_ideal` without the noise and resolution)."""
         self._angles(state)
-        return self._functions().readout(state, self._no_qdd if qdd is None else qdd, self._C, flags)
+        out = self._function()(state, self._no_qdd if qdd is None else qdd, 0.0, _NO_TABLE, self._C, flags)
+        return out[: len(self.channels) + 5]
 
     def noise(self, seed: int, k: int) -> np.ndarray:
         """Standard-normal noise of every channel at observation k (a fixed function of seed and k).
