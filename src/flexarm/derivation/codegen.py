@@ -65,7 +65,7 @@ def grouped_by_monomials(expr: sp.Expr, variables) -> sp.Expr:
     """
     if not variables or expr == 0:
         return expr
-    poly = sp.Poly(sp.expand(expr), *variables)
+    poly = sp.Poly(sp.expand(expr), *variables, expand=False)  # (Poly would expand the expanded expression again)
     return sp.Add(*[sp.factor_terms(coeff) * sp.Mul(*[v**k for v, k in zip(variables, monomial)])
                     for monomial, coeff in poly.terms()])
 

@@ -324,7 +324,7 @@ class _IntegralRegistry:
 
     def integrate(self, integrand: sp.Expr) -> sp.Expr:
         """∫_0^1 integrand dξ, with every shape-function monomial replaced by a named symbol."""
-        poly = sp.Poly(sp.expand(integrand), *self.gens)
+        poly = sp.Poly(sp.expand(integrand), *self.gens, expand=False)
         total = sp.Integer(0)
         for exponents, coeff in poly.terms():
             power = exponents[0]
