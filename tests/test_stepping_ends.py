@@ -4,7 +4,7 @@ stepped compiled run takes the step through its full driver: the same bits as be
 - The condition limit's witness (the singular-mass-matrix check) from the kernel's evaluation
   (flexarm.stepping.integration.KernelConditionWitness): the same float as the event's own Python witness at every
   state the run asks for it, through an episode that ends at a near-singular mass matrix, where Brent's method
-  locates the crossing.
+  locates the crossing, and the stop's condition number (its message and record) likewise.
 - The full driver's first kernel call replayed from the fast path's identical call (KernelReplay): episodes of
   full-scale random efforts, with replays and without (the full driver's own call), bit for bit: states, step
   statistics, records, observations, rewards; and SimulatedArm's resumed steps against the full driver's alone.
@@ -35,7 +35,16 @@ def test_the_kernel_evaluated_condition_witness_is_the_events_own(monkeypatch):
         asked.append((self, float(t), np.array(x, dtype=float), value))
         return value
 
+    conditions = []
+    own_condition = KernelConditionWitness.condition
+
+    def recorded_condition(self, t, x):
+        value = own_condition(self, t, x)
+        conditions.append((self, float(t), np.array(x, dtype=float), value))
+        return value
+
     monkeypatch.setattr(KernelConditionWitness, "witness", recorded)
+    monkeypatch.setattr(KernelConditionWitness, "condition", recorded_condition)
     env = ReachEnv()
     env.reset(seed=0)
     assert any(isinstance(ev, KernelConditionWitness) for ev in env.arm.run.event_list)
@@ -50,6 +59,12 @@ def test_the_kernel_evaluated_condition_witness_is_the_events_own(monkeypatch):
     for adapter, t, x, value in asked:
         expected = adapter.event.witness(t, x)
         assert value == expected or (math.isnan(value) and math.isnan(expected)), (t, value, expected)
+    # the stop's condition number (its message and record) from the kernel too: the event's own, at the crossing
+    (adapter, t, x, kappa), = conditions
+    record = env.arm.run.events[-1]
+    assert record["kind"] == "singular_mass_matrix" and record["time"] == t and record["state"] == x.tolist()
+    assert kappa == adapter.event.condition(t, x) == record["condition"] > adapter.event.limit
+    assert f"reached {kappa:.3g} > solver.max_condition" in env.arm.run.message
 
 
 def _count_replays(monkeypatch) -> list:

@@ -85,10 +85,12 @@ class CompiledIntegration(HybridIntegration):
     table holds ``events``' witnesses, in that order).
 
     ``call_budget``: evaluations per return to Python (None: adapted to ``CALL_SECONDS`` of wall time); the
-    results do not depend on it.  Other parameters: :class:`flexarm.integration.HybridIntegration`.
+    results do not depend on it.  ``event_forms``: the kernel forms of ``events``
+    (:func:`flexarm.compiled.packing.kernel_event` of each, as the loop's event table holds them), if the caller
+    worked them out already (None: worked out here).  Other parameters: :class:`flexarm.integration.HybridIntegration`.
     """
 
-    def __init__(self, loop: CompiledLoop, x0, *, call_budget=None, **kwargs):
+    def __init__(self, loop: CompiledLoop, x0, *, call_budget=None, event_forms=None, **kwargs):
         super().__init__(loop, x0, **kwargs)
         k = self.k = loop.kernel
         loop.attach(self.samples, self.grid)
@@ -114,8 +116,10 @@ class CompiledIntegration(HybridIntegration):
         # the witnesses that depend on neither z nor t (linear ones without z weights, the condition number):
         # at a sample instant only z jumps, so they keep the sign the kernel saw at the segment's end
         d2 = 2 * self.dof
+        # (event_forms: the events' kernel forms, kernel_event's, if the caller has them: a stepped arm's reset)
+        forms = map(kernel_event, self.event_list) if event_forms is None else event_forms
         self.z_free = [code in (k.EVENT_LINEAR, k.EVENT_CONDITION) and all(i < d2 for i in indices)
-                       for code, indices, _ in map(kernel_event, self.event_list)]
+                       for code, indices, _ in forms]
         self.end_state = None  # (q, q̇) at the end of the last segment, if it ended at a sample instant
         # a sampled run's pair (loop.pair AUTO_PAIR: DOP853 first, then the cheaper one by the measured
         # evaluations per interval over windows of PAIR_WINDOW instants; deterministic: the decisions are taken

@@ -298,8 +298,10 @@ class SimulatedArm:
             # the condition limits' witnesses evaluated by the kernel in the stepped run (KernelConditionWitness):
             # loops without discrete modes, whose evaluation changes nothing in the drives
             loop.replays = not (loop._mode_axes or loop._friction or loop._modal_events)  # (KernelReplay)
+            # (the events' kernel forms: worked out once, not at every reset's new run)
+            self._event_forms = [kernel_event(e) for e in events]
             self._witnesses = [] if not loop.replays else [
-                (i, KernelConditionWitness(events[i], loop, form[2][0])) for i, form in enumerate(map(kernel_event, events))
+                (i, KernelConditionWitness(events[i], loop, form[2][0])) for i, form in enumerate(self._event_forms)
                 if form is not None and form[0] == k.EVENT_CONDITION]
             loop.CF[k.CF_RTOL], loop.CF[k.CF_ATOL], loop.CF[k.CF_MAX_STEP] = s.rtol, s.atol, s.max_step
             if self.fixed_step is not None:  # every step accepted (its error estimate ~0 against atol), h capped
@@ -328,7 +330,8 @@ class SimulatedArm:
         common = dict(t_end=self.horizon, grid=np.zeros(1), events=self.events, progress=None,
                       min_step=s.min_step_ratio * self.horizon, max_wall_time=np.inf, first_step=first)
         if self.kernel_loop:
-            return stepped_compiled()(self.loop, x0, held=self.held_indices, witnesses=self._witnesses, **common)
+            return stepped_compiled()(self.loop, x0, held=self.held_indices, witnesses=self._witnesses,
+                                      event_forms=self._event_forms, **common)
         return SteppedScipy(self.loop, x0, held=self.held_indices, method=self.method,
                             options={"rtol": s.rtol, "atol": s.atol, "max_step": s.max_step}, **common)
 

@@ -49,9 +49,10 @@ class KernelConditionWitness:
     and the controller's inputs (about 130-200 µs); the kernel's evaluation at (t, x) leaves that block's pieces in
     its work array (M, the free coordinates, the drives' added inertias: the same numbers, bit for bit), and the
     block's condition number is then the one the Python witness computes (:func:`flexarm.plant.condition_number`),
-    so the witness is the same float (tests/test_stepping.py compares them along episodes that end at a
+    so the witness is the same float (tests/test_stepping_ends.py compares them along episodes that end at a
     near-singular mass matrix) at about a third of the cost; Brent's method asks for it about five times where
-    such an episode ends.  The kernel evaluates on copies of its work arrays: the integration's are left as they
+    such an episode ends, and the stop's message and record once more (:meth:`condition`, through the event's
+    own ``handle`` run on this object).  The kernel evaluates on copies of its work arrays: the integration's are left as they
     were.  Where the kernel's evaluation fails (a matrix it cannot factor, a non-finite state) the event's own
     witness answers.  For loops without discrete modes only (no drive modes, no friction screw, no modal event):
     there the evaluation has no side effect on the drives.
@@ -72,6 +73,7 @@ class KernelConditionWitness:
         self._tables = None  # (the loop's W it was made for, scratch W, scratch IW, the call's arguments, slots)
         self._buf = np.zeros(2 * loop.nx)
         self._free: tuple = (None, None, None)  # (its bytes, the block's index, the coordinates) of the free set
+        self._starts: dict = {}  # the witness at the starts seen, by (t, x, CF, IW) bytes (initialize)
 
     def __getattr__(self, name):
         if name == "event":  # (not set yet: an instance being copied)
@@ -81,7 +83,21 @@ class KernelConditionWitness:
     def initialize(self, t, x, context):
         """The event's own check at a run's start (its class's ``initialize``, run on this object: it writes no
         attribute, it asks the witness and, beyond the limit, the event's stop), with this witness: the same
-        answer at about half the cost, at every reset."""
+        answer at about half the cost, at every reset; at a start (t, x) of the loop's parameters (its CF) and
+        counters (IW) seen before, the witness found there then (a function of those: loops without discrete
+        modes), without an evaluation."""
+        loop = self._loop
+        if self._tables is None or self._tables[0] is not loop.W:  # (the loop's tables rebuilt: nothing kept)
+            self._starts.clear()
+        key = (float(t), np.asarray(x, dtype=float).tobytes(), loop.CF.tobytes(), loop.IW.tobytes())
+        value = self._starts.get(key)
+        if value is None:
+            value = self.witness(t, x)
+            if len(self._starts) >= START_SIGNS_KEPT:  # (randomised starts: the oldest goes)
+                self._starts.pop(next(iter(self._starts)))
+            self._starts[key] = value
+        if value > 0:  # (ConditionLimit.initialize's test, with the witness's value)
+            return None
         return type(self.event).initialize(self, t, x, context)
 
     def _scratch(self):
@@ -98,8 +114,27 @@ class KernelConditionWitness:
             self._tables = (loop.W, W, IW, (k.kernel, args, k.rhs_address), slots)
         return self._tables
 
-    def witness(self, t, x) -> float:
-        """The event's witness at (t, x): log(max_condition) - log κ₁ of the free block (as the event's)."""
+    def handle(self, t, x, context):
+        """The event's own action at its crossing (its class's ``handle``, run on this object, as ``initialize``):
+        the stop whose message and record carry κ₁ at the crossing, from :meth:`condition` (the same float as the
+        event's Python condition, at a fraction of its cost: where an episode ends at a near-singular mass
+        matrix)."""
+        return type(self.event).handle(self, t, x, context)
+
+    def _action(self, t, x):
+        """The event's stop at (t, x) (its class's, run on this object: with :meth:`condition`), for ``handle`` and
+        ``initialize``."""
+        return type(self.event)._action(self, t, x)
+
+    def condition(self, t, x) -> float:
+        """κ₁ of the free block at (t, x), the event's ``condition`` (the same float, from one kernel evaluation);
+        the event's own where the kernel's evaluation fails or the block is not finite."""
+        kappa = self._kappa(t, x)
+        return self.event.condition(t, x) if kappa is None else kappa
+
+    def _kappa(self, t, x) -> float | None:
+        """κ₁ of the free block at (t, x) from the kernel's evaluation (flexarm.plant.condition_number, inf where it
+        is not positive definite), or None where the evaluation fails or the block is not finite."""
         loop = self._loop
         source, W, IW, (fn, args, rhs), (o_free, om, oad) = self._scratch()
         W[:] = source
@@ -107,7 +142,7 @@ class KernelConditionWitness:
         nx = loop.nx
         self._buf[:nx] = x
         if fn(*args, float(t), 1, rhs) != _layout.RHS_OK:
-            return self.event.witness(t, x)
+            return None
         CI, d = loop.CI, loop.dof
         nf = int(CI[_layout.CI_NFREE])
         free = CI[o_free : o_free + nf]
@@ -121,8 +156,14 @@ class KernelConditionWitness:
             if added > 0:
                 M_ff[j, j] += added
         if not math.isfinite(M_ff.sum()):
+            return None
+        return condition_number(M_ff)
+
+    def witness(self, t, x) -> float:
+        """The event's witness at (t, x): log(max_condition) - log κ₁ of the free block (as the event's)."""
+        kappa = self._kappa(t, x)
+        if kappa is None:
             return self.event.witness(t, x)
-        kappa = condition_number(M_ff)
         return self.log_limit - math.log(kappa if math.isfinite(kappa) else 1e300)
 
 
@@ -214,8 +255,9 @@ class Stepped:
 
     def _init_stepping(self, held) -> None:
         held = np.asarray(held, dtype=np.intp)
-        contiguous = held.size and np.array_equal(held, np.arange(held[0], held[0] + held.size))
-        self.held = slice(int(held[0]), int(held[0]) + held.size) if contiguous else held
+        indices = held.tolist()  # (in Python: numpy's comparison of a few indices costs more than the rest)
+        contiguous = bool(indices) and indices == list(range(indices[0], indices[0] + len(indices)))
+        self.held = slice(indices[0], indices[0] + len(indices)) if contiguous else held
         self.t_target = 0.0
         self.started = False
         self.bound = (0.0, False)
