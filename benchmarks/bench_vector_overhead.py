@@ -154,7 +154,8 @@ def split_main(args) -> int:
             if term or trunc:
                 env.reset()
         singles.append((time.process_time() - c0) / len(sa) * 1e6)
-    labels = sorted({k for parts, _ in rows for k in parts}, key=lambda k: (k.startswith("vector"), k.startswith("the rest"), k))
+    labels = sorted({k for parts, _ in rows for k in parts},
+                    key=lambda k: (k.startswith("vector"), k.startswith("the rest"), k))
     print(f"flexarm/Reach-v0 x {args.arms}, uniform random actions, {args.steps} steps x {args.rounds} rounds, load "
           f"average {os.getloadavg()[0]:.2f} (shared machine: read the ratios); CPU us per arm step, medians")
     print(f"{'part of the vector step':58s} {'us/arm step':>11s} {'n':>7s} {'us each':>8s}")

@@ -73,6 +73,11 @@ def test_vector_env_steps_each_arm_as_the_single_env(vector, single, scale, sens
                 obs, rew, term, trunc, info = env.step(actions[i])
             autoreset[i] = term or trunc
             ends += term
+            if term:  # the episode's end: where and why it stopped, the single environment's (time, state, message)
+                varm = venv.envs[i].arm
+                assert varm.records == env.arm.records and varm.records and varm.message == env.arm.message
+                assert (varm.status, varm.t) == (env.arm.status, env.arm.t) and varm.status != "running"
+                np.testing.assert_array_equal(varm.x, env.arm.x)
             np.testing.assert_array_equal(vobs[i], obs)
             assert (vrew[i], vterm[i], vtrunc[i]) == (rew, term, trunc)
             for key in ("t", "tip_error", "vibration", "reason", "status", "goal", "payload", "EI"):
