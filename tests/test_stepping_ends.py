@@ -26,25 +26,22 @@ from flexarm.stepping.integration import KernelConditionWitness, KernelReplay
 pytestmark = pytest.mark.filterwarnings("ignore::RuntimeWarning")
 
 
-def test_the_kernel_evaluated_condition_witness_is_the_events_own(monkeypatch):
-    asked = []
-    own = KernelConditionWitness.witness
+def _recorded(monkeypatch, name: str) -> list:
+    """KernelConditionWitness's method ``name`` (t, x) -> float, recording (self, t, x, value) of each call."""
+    calls: list = []
+    own = getattr(KernelConditionWitness, name)
 
     def recorded(self, t, x):
         value = own(self, t, x)
-        asked.append((self, float(t), np.array(x, dtype=float), value))
+        calls.append((self, float(t), np.array(x, dtype=float), value))
         return value
 
-    conditions = []
-    own_condition = KernelConditionWitness.condition
+    monkeypatch.setattr(KernelConditionWitness, name, recorded)
+    return calls
 
-    def recorded_condition(self, t, x):
-        value = own_condition(self, t, x)
-        conditions.append((self, float(t), np.array(x, dtype=float), value))
-        return value
 
-    monkeypatch.setattr(KernelConditionWitness, "witness", recorded)
-    monkeypatch.setattr(KernelConditionWitness, "condition", recorded_condition)
+def test_the_kernel_evaluated_condition_witness_is_the_events_own(monkeypatch):
+    asked, conditions = _recorded(monkeypatch, "witness"), _recorded(monkeypatch, "condition")
     env = ReachEnv()
     env.reset(seed=0)
     assert any(isinstance(ev, KernelConditionWitness) for ev in env.arm.run.event_list)
@@ -115,3 +112,24 @@ def test_the_replayed_kernel_call_is_the_full_drivers_own(monkeypatch):
     assert runs[0][3] != "running"  # the efforts drove the arm out of its model: the last step met the stop
     np.testing.assert_array_equal(runs[0][0], runs[1][0])
     assert runs[0][1:] == runs[1][1:]
+
+
+def test_a_start_seen_before_keeps_its_condition_witness(monkeypatch):
+    """The condition limit's check at a reset (KernelConditionWitness.initialize): evaluated at the first start from
+    a (q, q̇), kept for the next starts from it (the loop's parameters unchanged; the held inputs the last episode
+    left differ: the free block of M does not depend on them), evaluated again elsewhere."""
+    asked = _recorded(monkeypatch, "witness")
+    env = ReachEnv()
+    env.reset(seed=0)
+    assert len(asked) == 1
+    adapter, t, x, value = asked[0]
+    for action in np.full((20, 3), 0.5, dtype=np.float32):
+        env.step(action)  # (the first step's signs: the full driver's, one evaluation more)
+    before = len(asked)
+    env.reset(seed=1)
+    assert len(asked) == before and list(adapter._starts.values()) == [value] == [adapter.event.witness(t, x)]
+    held = x.copy()
+    held[2 * env.arm.dof :] = 123.0  # (other held inputs at the same (q, q̇): the same witness, the key's premise)
+    assert adapter.event.witness(0.0, held) == value
+    env.reset(seed=2, options={"initial": {"theta": 0.1}})
+    assert len(asked) == before + 1 and asked[-1][2][1] == 0.1 and len(adapter._starts) == 2

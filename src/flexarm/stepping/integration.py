@@ -33,6 +33,7 @@ from ..plant import condition_number
 _W_T, _W_H, _W_H_STEP = _layout.W_T, _layout.W_H, _layout.W_H_STEP
 _IW_STEPS, _IW_SMALL, _IW_FILLED = _layout.IW_STEPS, _layout.IW_SMALL, _layout.IW_FILLED
 _IW_K_NEXT, _IW_PHASE = _layout.IW_K_NEXT, _layout.IW_PHASE
+_CF_T_END = _layout.CF_T_END
 _ADV_FINISHED = _layout.ADV_FINISHED
 
 __all__ = ["Stepped", "SteppedScipy", "stepped_compiled", "stepped_loop", "KernelConditionWitness", "KernelReplay"]
@@ -73,7 +74,7 @@ class KernelConditionWitness:
         self._tables = None  # (the loop's W it was made for, scratch W, scratch IW, the call's arguments, slots)
         self._buf = np.zeros(2 * loop.nx)
         self._free: tuple = (None, None, None)  # (its bytes, the block's index, the coordinates) of the free set
-        self._starts: dict = {}  # the witness at the starts seen, by (t, x, CF, IW) bytes (initialize)
+        self._starts: dict = {}  # the witness at the starts seen, by (t, q, q̇, CF but CF_T_END, IW) bytes (initialize)
 
     def __getattr__(self, name):
         if name == "event":  # (not set yet: an instance being copied)
@@ -83,13 +84,16 @@ class KernelConditionWitness:
     def initialize(self, t, x, context):
         """The event's own check at a run's start (its class's ``initialize``, run on this object: it writes no
         attribute, it asks the witness and, beyond the limit, the event's stop), with this witness: the same
-        answer at about half the cost, at every reset; at a start (t, x) of the loop's parameters (its CF) and
-        counters (IW) seen before, the witness found there then (a function of those: loops without discrete
-        modes), without an evaluation."""
+        answer at about half the cost, at every reset; at a start (t, q, q̇) of the loop's parameters (its CF but
+        the last segment's end, CF_T_END, which the evaluation does not read) and counters (IW) seen before, the
+        witness found there then, without an evaluation (a function of those: the free block of M is a function of
+        q in loops without discrete modes, whatever the held inputs z the last episode left)."""
         loop = self._loop
         if self._tables is None or self._tables[0] is not loop.W:  # (the loop's tables rebuilt: nothing kept)
             self._starts.clear()
-        key = (float(t), np.asarray(x, dtype=float).tobytes(), loop.CF.tobytes(), loop.IW.tobytes())
+        cf = loop.CF
+        q_qd = np.asarray(x, dtype=float)[: 2 * loop.dof]
+        key = (float(t), q_qd.tobytes(), cf[:_CF_T_END].tobytes(), cf[_CF_T_END + 1 :].tobytes(), loop.IW.tobytes())
         value = self._starts.get(key)
         if value is None:
             value = self.witness(t, x)
