@@ -215,6 +215,10 @@ class SimulatedArm:
         self.sensors = SensorSuite(plant, self.sensor_settings)
         self.tip = self.sensors.kinematics
         self.channels, self.channel_units = self.sensors.channels, self.sensors.units
+        # observe()'s fields in the compiled readout's array: the channels, the tip, its deflections, q, q̇, z, u
+        m, d, nx = len(self.channels), self.dof, len(self._x_config)
+        self._cuts = (slice(0, m), slice(m, m + 3), slice(m + 3, m + 5), slice(m + 5, m + 5 + d),
+                      slice(m + 5 + d, m + 5 + 2 * d), slice(m + 5 + 2 * d, m + 5 + nx), slice(m + 5 + nx, -1))
         self.seed = int(seed)
         self.run = None
         self._record = None
@@ -653,8 +657,9 @@ class SimulatedArm:
     def _reading(self):
         """(q̈, u) now from one evaluation of the compiled right-hand side: what :meth:`acceleration` and
         :meth:`efforts` return (the kernel's q̈ is what ``loop.derivative`` returns; its sat(u) is the Python
-        controller's, summed in the same order: tests/test_stepping.py compares them bit for bit), or None where
-        the arm has no compiled right-hand side or the evaluation failed (then those two methods answer)."""
+        controller's, summed in the same order: tests/test_stepping_observe.py compares them bit for bit), or None
+        where the arm has no compiled right-hand side or the evaluation failed (then those two methods answer).
+        """
         if not self._kernel_rhs:
             return None
         run, loop, d = self.run, self.loop, self.dof
@@ -676,45 +681,62 @@ class SimulatedArm:
 
         Notes
         -----
-        About a third of its former cost (benchmarks/bench_stepping.py, "step + observe()"): q̈ and the efforts
-        come from one compiled evaluation (:meth:`_reading`), the tip and its deflection are evaluated once, the
-        accelerometer in scalar arithmetic (:meth:`TipKinematics.specific_force`).  The values are those of
-        :meth:`acceleration`, :meth:`efforts` and the sensors' own ``measure``, bit for bit
-        (tests/test_stepping.py).
+        A few µs (benchmarks/bench_stepping.py, "observe()"): q̈ and the efforts come from one compiled evaluation
+        (:meth:`_reading`), the channels with their noise and resolution, the tip and its deflection from one
+        compiled readout (:meth:`flexarm.stepping.observation.SensorSuite.readout`).  The values are those of
+        :meth:`acceleration`, :meth:`efforts`, the sensors' own ``measure`` and the tip's kinematics, bit for bit
+        (tests/test_stepping_observe.py, tests/test_stepping_readout.py).  The arrays of an observation are views of
+        one array of its own (q, q̇, z of a copy of the state).
         """
         run = self.run
         d = self.dof
-        x = run.x
-        q, qd, z = x[:d].copy(), x[d : 2 * d].copy(), x[2 * d :].copy()
-        reading = self._reading()
-        if reading is None:
-            qdd = self.acceleration() if self.sensors.needs_acceleration else None
-            inputs = self.efforts()
+        suite = self.sensors
+        out = None
+        if self._kernel_rhs and suite.compiled:  # the evaluation and the readout in one compiled call
+            loop = self.loop
+            loop.rhs_evaluations += 1  # (as loop.derivative counts it)
+            loop.prepare_evaluation(run.t, run.x)
+            out = suite.observe(run.x, float(run.t), loop.call_table(), self.seed, self.steps)
+            if out[-1] != 0:  # (the evaluation failed: the fallbacks below answer)
+                out = None
+        if out is not None:
+            c = self._cuts
+            sensors, position, deflection, q, qd, z, inputs = (out[c[0]], out[c[1]], out[c[2]], out[c[3]], out[c[4]],
+                                                               out[c[5]], out[c[6]])
+            V, W = deflection.tolist()
         else:
-            qdd = reading[0] if self.sensors.needs_acceleration else None
-            inputs = reading[1]
-        tip = self.tip
-        with np.errstate(all="ignore"):
-            if tip.rows is None:
-                V, W = tip.deflection(q)
-                position = np.asarray(tip.position(q), dtype=float)
-                sensors = self.sensors.measure(run.t, q, qd, qdd, self.seed, self.steps)
+            x = run.x.copy()
+            q, qd, z = x[:d], x[d : 2 * d], x[2 * d :]
+            reading = self._reading()
+            if reading is None:
+                qdd = self.acceleration() if suite.needs_acceleration else None
+                inputs = self.efforts()
             else:
-                V, W = (tip.rows @ q).tolist()
-                point = tip.point(q, V, W)
-                position = np.array(point)
-                sensors = self.sensors.measure(run.t, q, qd, qdd, self.seed, self.steps, point)
+                qdd = reading[0] if suite.needs_acceleration else None
+                inputs = reading[1]
+            out = suite.readout(x, qdd, self.seed, self.steps)
+            if out is not None:
+                m = len(self.channels)
+                sensors, position, deflection = out[:m], out[m : m + 3], out[m + 3 :]
+                V, W = deflection.tolist()
+            else:
+                tip = self.tip
+                with np.errstate(all="ignore"):
+                    V, W = tip.deflection(q)
+                    position = np.asarray(tip.position(q), dtype=float)
+                    sensors = suite.measure(run.t, q, qd, qdd, self.seed, self.steps)
+                deflection = np.array([V, W])
         r = float(q[0])
         ratio = math.hypot(V, W) / r if r != 0 else math.inf  # (_ratio's)
-        validity = {"relative_deflection": ratio, "max_relative_deflection": self._largest[0],
-                    "at": self._largest[1], "events": [e["kind"] for e in run.events], "warnings": list(run.warns)}
-        if self._status != "running":
-            last = run.events[-1] if run.events else {}
+        events, largest, status = run.events, self._largest, self._status
+        validity = {"relative_deflection": ratio, "max_relative_deflection": largest[0], "at": largest[1],
+                    "events": [e["kind"] for e in events] if events else [], "warnings": list(run.warns)}
+        if status != "running":
+            last = events[-1] if events else {}
             validity["stop"] = {"kind": run.stop_reason, "time": float(last.get("time", run.t)),
                                 "message": self._message}
-        return Observation(t=float(run.t), sensors=sensors, channels=self.channels, units=self.channel_units,
-                           q=q, qd=qd, z=z, tip=position, tip_deflection=np.array([V, W]), inputs=inputs,
-                           status=self._status, validity=validity)
+        return Observation(float(run.t), sensors, self.channels, self.channel_units, q, qd, z, position, deflection,
+                           inputs, status, validity)
 
     def result(self, goal=None):
         """The recorded steps' ends as a result with the columns of ``flexarm run``.
