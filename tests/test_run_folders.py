@@ -89,18 +89,26 @@ def test_kill_9_while_writing_into_a_reused_folder_never_mixes_two_runs(tmp_path
     assert full.returncode == 0
     new = assert_one_complete_run(out)
     outcomes = set()
-    for frac in (0.45, 0.85, 0.97):
+    # (None: the moment the new run holds the folder's lock, which is before its swap whatever the machine's speed;
+    # the fractions of the full run's duration land in its run or its writing, or after the swap on a fast moment)
+    for frac in (None, 0.45, 0.85, 0.97):
         # back to the old run, then kill the new one at a moment of its run or its writing
         assert main(["run", "base", "--out", str(out), "--no-figures", "--set", "solver.t_end=2",
                      "--set", "solver.output_step=0.01"]) == 0
         proc = subprocess.Popen(cmd, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(frac * duration)
+        if frac is None:
+            deadline = time.time() + 120
+            while fileio.lock_holder(out) != proc.pid:
+                assert time.time() < deadline and proc.poll() is None
+                time.sleep(0.01)
+        else:
+            time.sleep(frac * duration)
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=60)
         record = assert_one_complete_run(out)  # whatever the moment: one complete run
         assert record["samples"] in (old["samples"], new["samples"])
         outcomes.add(record["samples"])
-    assert old["samples"] in outcomes  # some kills came before the swap
+    assert old["samples"] in outcomes  # the kill under the lock came before the swap
     # the next writer removes what a killed one left beside the folder
     assert main(["run", "rigid", "--out", str(out), "--no-figures", "--set", "solver.t_end=0.1"]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["D"]
