@@ -22,6 +22,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import sympy as sp
+from sympy.polys.domains import QQ
+from sympy.polys.rings import ring
 
 #: Constant parameters that enter the equations, in the order of the generated code's ``p`` vector
 #: (the modal symbols follow them).  Units: kg, m, kg/m, N·m², m/s².
@@ -164,8 +166,8 @@ class _PolynomialDerivatives:
     element back into the SymPy expression that ``sp.diff`` of the expression gives: the Add of the canonical
     monomials (SymPy's Add and Mul are canonical, so the same terms give the same expression)."""
 
-    def __init__(self, ring, element, placeholders, chain):
-        self.ring, self.element = ring, element
+    def __init__(self, poly_ring, element, placeholders, chain):
+        self.ring, self.element = poly_ring, element
         self._back = placeholders  # ring generator -> the SymPy factor it stands for (with its exponent's sign)
         self._chain = chain  # variable -> [(ring generator g, ring element dg/dvariable)]
 
@@ -173,9 +175,6 @@ class _PolynomialDerivatives:
     def of(cls, expr, variables):
         """The ring form of ``expr``, or None where it is not a sum of monomials of that kind (then SymPy's diff
         is used)."""
-        from sympy.polys.domains import QQ
-        from sympy.polys.rings import ring
-
         terms = []
         symbols, trig, inverse = set(), set(), set()
         for term in sp.Add.make_args(expr):
