@@ -1,0 +1,177 @@
+"""The docs' code runs as a reader would run it: every ```python block of README.md and docs/*.md, docs/*/*.md
+(the example notebooks in docs/examples are executed by the docs build instead) runs, unless it is listed in
+SKIPPED below with the reason, and every flexarm command and option the docs show exists in the command line's
+parser, so that a renamed function, module or option breaks this test, not the reader."""
+
+from __future__ import annotations
+
+import re
+import shlex
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")),
+        *sorted(p for p in (ROOT / "docs").glob("*/*.md") if p.parent.name != "examples")]
+
+#: Python blocks not run, each with the reason: (document, the block's first line) -> why.  A block that is a
+#: fragment (it uses names the reader supplies) or needs what the suite does not install or cannot afford.
+SKIPPED = {
+    ("docs/fmu.md", "from fmpy import simulate_fmu"):
+        "needs FMPy and servo_arm.fmu, an FMU compiled by `flexarm export fmu` (tests/test_fmu_export.py does both)",
+    ("docs/identification.md", "from flexarm.identification import identify, ringdown_study"):
+        "a whole fit, ~15 s CPU, of data examples/identify/make_data.py writes (tests/test_identification_*.py)",
+    ("docs/model.md", "from flexarm.events import EventAction, LinearEvent"):
+        "a fragment: plant, controller, q0, qd0, n_states and simulate are the reader's",
+    ("docs/sweeps.md", "from dask_jobqueue import SLURMCluster"): "needs dask_jobqueue and a SLURM cluster",
+    ("docs/sweeps.md", "from flexarm.sweep import run_configs"):
+        "a fragment: names and make_config are the reader's",
+    ("docs/sweeps.md", "import flexarm"):
+        "reads results/sweep_ei_servo, the 9-run sweep of the block above (tests/test_sweep_dataset.py)",
+}
+
+#: Names a block uses that its prose says are the reader's own, supplied here so that the rest of it runs.
+READERS_OWN = {
+    ("docs/stepping.md", "import numpy as np"): "def my_controller(sensors):\n    return (0.0, 0.0, 0.0)\n",
+}
+
+_FENCE = re.compile(r"^(\s*)(`{3,}|~{3,})\s*(\S*)")
+
+
+def _fenced_blocks(text):
+    """(first line number, language, code) of each fenced block of ``text``, its indentation removed."""
+    out, current = [], None
+    for number, line in enumerate(text.splitlines(), 1):
+        match = _FENCE.match(line)
+        if current is None:
+            if match:
+                current = (number + 1, match.group(3), len(match.group(1)), [])
+        elif match and not match.group(3) and match.group(2)[0] == "`":
+            start, language, indent, lines = current
+            out.append((start, language, "\n".join(s[indent:] for s in lines) + "\n"))
+            current = None
+        else:
+            current[3].append(line)
+    return out
+
+
+def _python_blocks():
+    blocks = []
+    for path in DOCS:
+        name = path.relative_to(ROOT).as_posix()
+        for start, language, code in _fenced_blocks(path.read_text(encoding="utf-8")):
+            if language == "python":
+                first = next(line for line in code.splitlines() if line.strip()).strip()
+                blocks.append(pytest.param(name, first, code, id=f"{name}:{start}"))
+    return blocks
+
+
+PYTHON_BLOCKS = _python_blocks()
+
+
+def test_every_skipped_block_exists():
+    """SKIPPED and READERS_OWN name blocks that are in the docs (an entry left behind by an edit fails here)."""
+    present = {(p.values[0], p.values[1]) for p in PYTHON_BLOCKS}
+    assert set(SKIPPED) | set(READERS_OWN) <= present, (set(SKIPPED) | set(READERS_OWN)) - present
+    assert len(PYTHON_BLOCKS) - len(SKIPPED) >= 6  # most blocks run
+
+
+@pytest.fixture(scope="module")
+def reader_folder(tmp_path_factory):
+    """A folder as the README's first screen leaves it: results/base, the base run (here over 1 s: the blocks
+    read it back, they do not check its numbers)."""
+    from flexarm.runner import run
+    from flexarm.scenarios import load_scenario
+
+    folder = tmp_path_factory.mktemp("reader")
+    run(load_scenario("base", ["solver.t_end=1"])).save(str(folder / "results" / "base"))
+    return folder
+
+
+@pytest.mark.parametrize("doc, first, code", PYTHON_BLOCKS)
+def test_python_block_runs(doc, first, code, reader_folder, monkeypatch):
+    if (doc, first) in SKIPPED:
+        pytest.skip(SKIPPED[doc, first])
+    monkeypatch.chdir(reader_folder)
+    source = READERS_OWN.get((doc, first), "") + code
+    exec(compile(source, f"{doc} ({first})", "exec"), {"__name__": "__doc_snippet__"})
+
+
+def _command_lines(text):
+    """The flexarm command lines of ``text``: in fenced bash/console/sh/text blocks and in indented (4-space)
+    blocks, continuation lines joined, a ``$ `` prompt and comments removed, each as its words after
+    ``flexarm`` (``a && flexarm b`` gives b's)."""
+    chunks = [code for _, language, code in _fenced_blocks(text) if language in ("bash", "console", "sh", "shell", "text")]
+    outside = re.sub(r"^(\s*)```.*?^\1```", "", text, flags=re.S | re.M)
+    chunks.append("\n".join(line[4:] for line in outside.splitlines() if re.match(r" {4}(\$ )?flexarm ", line)
+                            or (line.startswith("        --"))))
+    out = []
+    for chunk in chunks:
+        for line in chunk.replace("\\\n", " ").splitlines():
+            line = line.strip()
+            if line.startswith("$ "):
+                line = line[2:]
+            for part in re.split(r"&&|\|", line):
+                words = shlex.split(part, comments=True)
+                words = words[:words.index(">")] if ">" in words else words  # a redirection is the shell's
+                if words[:1] == ["flexarm"]:
+                    out.append(words[1:])
+    return out
+
+
+def _subparsers(parser):
+    import argparse
+
+    return next((a.choices for a in parser._actions if isinstance(a, argparse._SubParsersAction)), {})
+
+
+def _command(parser, words):
+    """The parser of the command ``words`` names and the words after its name."""
+    while words and words[0] in _subparsers(parser):
+        parser, words = _subparsers(parser)[words[0]], words[1:]
+    return parser, words
+
+
+def _options(parser):
+    return {s for a in parser._actions for s in a.option_strings}
+
+
+def test_every_command_the_docs_show_parses():
+    """Each command line of the docs' command blocks is one the parser accepts (its command, options and
+    their values' forms); running them is the docs walk's, not the suite's."""
+    from flexarm.cli import _parser
+
+    parser = _parser()
+    failures = []
+    for path in DOCS:
+        for words in _command_lines(path.read_text(encoding="utf-8")):
+            try:
+                parser.parse_args(words)
+            except SystemExit:
+                failures.append(f"{path.relative_to(ROOT)}: flexarm {shlex.join(words)}")
+    assert not failures, "commands the parser rejects:\n" + "\n".join(failures)
+
+
+def test_every_command_and_option_the_prose_names_exists():
+    """Every `flexarm COMMAND ...` code span of the prose names a command, and each --option in it is one of that
+    command's options (``--prune/--clear`` names two)."""
+    from flexarm.cli import _parser
+
+    parser = _parser()
+    failures, seen = [], 0
+    for path in DOCS:
+        for span in re.findall(r"`flexarm ([^`]+)`", path.read_text(encoding="utf-8")):
+            words = span.replace("[", " ").replace("]", " ").split()
+            command, rest = _command(parser, words)
+            if command is parser and not (words[0] in ("--help", "--version") or words[0].isupper()):  # COMMAND
+                failures.append(f"{path.relative_to(ROOT)}: `flexarm {span}`: no command {words[0]!r}")
+                continue
+            known = _options(command)
+            for word in rest:
+                for option in re.findall(r"--[a-z][a-z0-9-]*", word) if word.startswith("--") else []:
+                    seen += 1
+                    if option not in known:
+                        failures.append(f"{path.relative_to(ROOT)}: `flexarm {span}`: no option {option}")
+    assert not failures, "\n".join(failures)
+    assert seen > 10
