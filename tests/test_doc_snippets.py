@@ -27,13 +27,15 @@ SKIPPED = {
     ("docs/sweeps.md", "from dask_jobqueue import SLURMCluster"): "needs dask_jobqueue and a SLURM cluster",
     ("docs/sweeps.md", "from flexarm.sweep import run_configs"):
         "a fragment: names and make_config are the reader's",
-    ("docs/sweeps.md", "import flexarm"):
-        "reads results/sweep_ei_servo, the 9-run sweep of the block above (tests/test_sweep_dataset.py)",
 }
 
-#: Names a block uses that its prose says are the reader's own, supplied here so that the rest of it runs.
+#: What a block needs before it, run first: names its prose says are the reader's own, or the output of a command
+#: block above it (run here through the API the command calls).
 READERS_OWN = {
     ("docs/stepping.md", "import numpy as np"): "def my_controller(sensors):\n    return (0.0, 0.0, 0.0)\n",
+    ("docs/sweeps.md", "import flexarm"):  # `flexarm sweep examples/sweep_ei_servo.toml --out results/sweep_ei_servo`
+        f"from flexarm.sweep import load_spec, run_sweep\n"
+        f"run_sweep(load_spec({str(ROOT / 'examples' / 'sweep_ei_servo.toml')!r}), 'results/sweep_ei_servo', jobs=1)\n",
 }
 
 _FENCE = re.compile(r"^(\s*)(`{3,}|~{3,})\s*(\S*)")
