@@ -253,3 +253,17 @@ def test_the_numbers_docs_planning_quotes_are_current(study):
     problems = [f"{name}: {p}" for name, start, end in blocks_in(text)
                 for p in compare(pn.generate(name, study), text[start:end].strip())]
     assert not problems, problems
+
+
+def test_the_efforts_option_reaches_the_request():
+    """`flexarm plan --efforts steps|ramps|auto` (docs/planning.md: it overrides the automatic choice) is the
+    request's ``efforts``; left out, "auto"; any other value is the parser's error (exit 2)."""
+    from flexarm.cli import _parser
+    from flexarm.commands.plan import request_from_args
+
+    for words, form in ((["plan", "fast"], "auto"), (["plan", "fast", "--efforts", "steps"], "steps"),
+                        (["plan", "fast", "--efforts", "ramps"], "ramps")):
+        assert request_from_args(_parser(words).parse_args(words)).efforts == form
+    with pytest.raises(SystemExit) as exit_:
+        _parser(["plan", "fast"]).parse_args(["plan", "fast", "--efforts", "linear"])
+    assert exit_.value.code == 2

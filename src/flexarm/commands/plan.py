@@ -30,6 +30,7 @@ HELP = "plan a rest-to-rest move on the nonlinear arm (time-optimal, within limi
 
 def add_arguments(parser) -> None:
     from ..trajectory import OBJECTIVES
+    from ..trajectory.request import EFFORT_FORMS
 
     parser.add_argument("scenario", help="bundled scenario name or a TOML file")
     parser.add_argument("--to", default=None, metavar="AXIS=VALUE,...",
@@ -50,6 +51,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--intervals", type=int, default=None, help="collocation intervals (default 40)")
     parser.add_argument("--degree", type=int, default=None,
                         help="collocation points per interval (Radau IIA; default 5 for a flexible arm, else 3)")
+    parser.add_argument("--efforts", choices=EFFORT_FORMS, default="auto",
+                        help="the efforts over an interval: steps (constant), ramps (continuous, linear between the "
+                             "grid points) or auto (default: ramps when the grid does not resolve the fastest "
+                             "flexible mode)")
     parser.add_argument("--max-iterations", type=int, default=3000, help="IPOPT iterations (default 3000)")
     parser.add_argument("--refinements", type=int, default=1,
                         help="re-plans on a twice finer grid when the simulation exceeds --residual (default 1)")
@@ -72,7 +77,7 @@ def request_from_args(args):
         rate_limits=parse_assignments(args.rate_limit, "--rate-limit") if args.rate_limit else {},
         velocity_limits=parse_assignments(args.velocity_limit, "--velocity-limit") if args.velocity_limit else {},
         bounds=parse_bounds(args.bound) if args.bound else {}, intervals=args.intervals, degree=args.degree,
-        max_iterations=args.max_iterations)
+        efforts=args.efforts, max_iterations=args.max_iterations)
 
 
 def execute(args) -> int:
