@@ -34,7 +34,7 @@ SKIPPED = {
 READERS_OWN = {
     ("docs/stepping.md", "import numpy as np"): "def my_controller(sensors):\n    return (0.0, 0.0, 0.0)\n",
     ("docs/sweeps.md", "import flexarm"):  # `flexarm sweep examples/sweep_ei_servo.toml --out results/sweep_ei_servo`
-        f"from flexarm.sweep import load_spec, run_sweep\n"
+        "from flexarm.sweep import load_spec, run_sweep\n"
         f"run_sweep(load_spec({str(ROOT / 'examples' / 'sweep_ei_servo.toml')!r}), 'results/sweep_ei_servo', jobs=1)\n",
 }
 
@@ -74,7 +74,9 @@ PYTHON_BLOCKS = _python_blocks()
 
 def test_every_skipped_block_exists():
     """SKIPPED and READERS_OWN name blocks that are in the docs (an entry left behind by an edit fails here)."""
-    present = {(p.values[0], p.values[1]) for p in PYTHON_BLOCKS}
+    keys = [(p.values[0], p.values[1]) for p in PYTHON_BLOCKS]
+    present = set(keys)
+    assert len(present) == len(keys), "two blocks of one document open with the same line: a key names both"
     assert set(SKIPPED) | set(READERS_OWN) <= present, (set(SKIPPED) | set(READERS_OWN)) - present
     assert len(PYTHON_BLOCKS) - len(SKIPPED) >= 6  # most blocks run
 
@@ -104,10 +106,11 @@ def _command_lines(text):
     """The flexarm command lines of ``text``: in fenced bash/console/sh/text blocks and in indented (4-space)
     blocks, continuation lines joined, a ``$ `` prompt and comments removed, each as its words after
     ``flexarm`` (``a && flexarm b`` gives b's)."""
-    chunks = [code for _, language, code in _fenced_blocks(text) if language in ("bash", "console", "sh", "shell", "text")]
-    outside = re.sub(r"^(\s*)```.*?^\1```", "", text, flags=re.S | re.M)
-    chunks.append("\n".join(line[4:] for line in outside.splitlines() if re.match(r" {4}(\$ )?flexarm ", line)
-                            or (line.startswith("        --"))))
+    blocks = _fenced_blocks(text)
+    chunks = [code for _, language, code in blocks if language in ("bash", "console", "sh", "shell", "text")]
+    fenced = {start + k for start, _, code in blocks for k in range(-1, code.count("\n") + 1)}
+    chunks.append("\n".join(line[4:] for number, line in enumerate(text.splitlines(), 1) if number not in fenced
+                            and (re.match(r" {4}(\$ )?flexarm ", line) or line.startswith("        --"))))
     out = []
     for chunk in chunks:
         for line in chunk.replace("\\\n", " ").splitlines():
