@@ -180,3 +180,35 @@ def test_every_command_and_option_the_prose_names_exists():
                         failures.append(f"{path.relative_to(ROOT)}: `flexarm {span}`: no option {option}")
     assert not failures, "\n".join(failures)
     assert seen > 10
+
+
+#: Options the docs name in code spans that are other programs' (the benchmarks', pytest's, Dask's, Docker's), not
+#: flexarm's: a span naming a script (``bench_x.py --repeat``) is recognised as such without being listed here.
+OTHER_PROGRAMS_OPTIONS = {
+    "--baseline", "--build-arg", "--cache-clear", "--full", "--no-dask", "--nthreads", "--record",
+    "--repeat", "--rhs-tree", "--sections", "--split", "--study", "--suite", "--write-doc",
+}
+
+
+def test_every_option_a_code_span_names_is_flexarms():
+    """An option named alone in the prose (`--no-dashboard`) is one of some flexarm command's options, unless it is
+    another program's (OTHER_PROGRAMS_OPTIONS, or the span names a script or ``python3 -m``)."""
+    from flexarm.cli import _parser
+
+    options = set()
+
+    def collect(parser):
+        options.update(_options(parser))
+        for child in _subparsers(parser).values():
+            collect(child)
+
+    collect(_parser())
+    unknown = []
+    for path in DOCS:
+        for span in re.findall(r"`([^`\n]+)`", path.read_text(encoding="utf-8")):
+            if ".py" in span or "python3 -m" in span or "pytest" in span:
+                continue
+            for option in re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", span):
+                if option not in options | OTHER_PROGRAMS_OPTIONS:
+                    unknown.append(f"{path.relative_to(ROOT)}: `{span}`: {option}")
+    assert not unknown, "options no flexarm command has:\n" + "\n".join(unknown)
