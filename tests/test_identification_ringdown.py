@@ -88,3 +88,28 @@ def test_flexarm_identify_modal_reads_timeseries_nc_and_gives_json(ringing, caps
     row = next(c for c in data["comparison"] if c["measured"] == first)
     assert abs(row["relative_difference"]) < 1e-3
     assert row["EI_matching"] == pytest.approx(1121.9, rel=2e-3)
+
+
+def test_a_pose_column_in_mm_is_converted_by_its_stated_unit_and_refused_when_unstated(ringing, capsys, tmp_path):
+    """r logged in mm: a NetCDF variable that says so is converted (the arm predicted at 1.5 m); a CSV, whose header
+    cannot say so, gives r = 1500 read as metres, beyond L2: refused with exit status 2, naming r, its value, the
+    range and where it came from, instead of a prediction for an arm 1.5 km long."""
+    import xarray as xr
+
+    _, _, result = ringing
+    t, tip_v, r_mm = np.asarray(result.t), np.asarray(result["tip_V"]), 1000.0 * np.asarray(result["r"])
+    nc = tmp_path / "mm.nc"
+    xr.Dataset({"tip_V": ("t", tip_v, {"units": "m"}), "r": ("t", r_mm, {"units": "mm"})},
+               coords={"t": ("t", t, {"units": "s"})}).to_netcdf(nc)
+    assert main(["identify", "--modal", str(nc), "--set", "arm.g=0", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["pose"]["r"] == pytest.approx(1.5) and "r from the data (in its unit mm)" in data["pose"]["from"]
+
+    csv = tmp_path / "mm.csv"
+    np.savetxt(csv, np.column_stack([t, tip_v, r_mm]), delimiter=",", header="t,tip_V,r", comments="")
+    assert main(["identify", "--modal", str(csv), "--set", "arm.g=0"]) == 2
+    err = capsys.readouterr().err
+    assert "r = 1500 m for the prediction is out of range: must lie in (0, arm.L2 = " in err
+    assert "mm.csv's r column" in err and "give --r in m" in err and "Traceback" not in err
+    assert main(["identify", "--modal", str(csv), "--set", "arm.g=0", "--r", "1.5", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["pose"]["from"][0] == "r given"

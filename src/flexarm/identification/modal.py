@@ -254,7 +254,7 @@ def ringdown_study(data, columns=None, time: str = "t", time_unit: str | None = 
     from ..errors import ParameterError
     from ..scenarios import load_scenario
     from .data import read_table, uniform_step
-    from .units import to_si
+    from .units import SI_UNITS, to_si
 
     path = Path(data)
     table, units = read_table(path)
@@ -295,17 +295,36 @@ def ringdown_study(data, columns=None, time: str = "t", time_unit: str | None = 
     found = ringdown(t, {c: table[c] for c in names}, window=(lo, hi), modes=modes)
     config = load_scenario(scenario, list(overrides))
     pose, source = [], []
-    for axis, given, default in (("r", r, config.initial.r), ("theta", None, config.initial.theta),
-                                 ("phi", None, config.initial.phi)):
+    for axis, given, default, quantity in (("r", r, config.initial.r, "length"),
+                                           ("theta", None, config.initial.theta, "angle"),
+                                           ("phi", None, config.initial.phi, "angle")):
         if given is not None:
             pose.append(float(given))
             source.append(f"{axis} given")
         elif axis in table and np.all(np.isfinite(table[axis][inside])):
-            pose.append(float(np.mean(table[axis][inside])))
-            source.append(f"{axis} from the data")
+            # in the unit the file states for the column (a run folder's, a NetCDF variable's), else SI (a CSV's
+            # header states none)
+            unit = units.get(axis)
+            values = to_si(table[axis][inside], unit or SI_UNITS[quantity], quantity, f"column {axis!r}")
+            pose.append(float(np.mean(values)))
+            where = f"in its unit {unit}" if unit else "read as " + SI_UNITS[quantity]
+            source.append(f"{axis} from the data ({where})")
         else:
             pose.append(float(default))
             source.append(f"{axis} from the scenario")
+    length = float(config.arm.L2)
+    if not 0.0 < pose[0] <= length:  # the model's extension: at most the second link's length L2
+        if source[0] == "r given":
+            hint = "--r is in m"
+        elif source[0] == "r from the scenario":
+            hint = "the scenario's initial.r"
+        elif units.get("r"):
+            hint = f"the mean of {path.name}'s r column in the window, converted from its unit {units['r']}"
+        else:
+            hint = (f"the mean of {path.name}'s r column in the window, read as m (the file states no unit for it); "
+                    "if it logs another unit, give --r in m")
+        raise ParameterError(f"r = {pose[0]:g} m for the prediction is out of range: must lie in (0, arm.L2 = "
+                             f"{length:g}] m ({hint})")
     predicted = predicted_modes(config, *pose)
     return {"data": str(path), "channels": names, "window_s": [lo, hi], "samples": int(inside.sum()),
             "ringdown": found.to_dict(), "measured": [m.to_dict() for m in found.modes], "scenario": scenario,
