@@ -1,6 +1,6 @@
 """The arm as an FMU (flexarm export fmu, issue 26), checked in a real FMI importer (FMPy).
 
-Each FMU is exported (and compiled) once for this file.  The plant's right-hand side in the FMU is the compiled
+Each FMU is exported once for this file (its C compile kept between runs: the fixture compile_once).  The plant's right-hand side in the FMU is the compiled
 kernel's own code translated to C, and the bundled controller and the embedded DOP853 follow the kernel's
 operations, so the FMU's right-hand side equals the kernel's to the last bits (checked to a few ulps) and a
 co-simulation with the controller bundled takes flexarm's steps: its columns agree with `flexarm run` far inside
@@ -11,6 +11,7 @@ are compared (open loop: FMPy's communication grid and CVode), the gap is the in
 from __future__ import annotations
 
 import ctypes
+import json
 import os
 import shutil
 import subprocess
@@ -54,8 +55,68 @@ BUNDLED = {
 }
 
 
+def _compiler_identity(compiler) -> bytes:
+    """What names the C compiler's output besides the sources: the command's resolved path and its ``--version``."""
+    found = shutil.which(compiler[0]) or compiler[0]
+    version = subprocess.run([found, *compiler[1:], "--version"], capture_output=True, text=True, timeout=60).stdout
+    return repr((list(compiler), os.path.realpath(found), version)).encode()
+
+
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
+def compile_once(request):
+    """The FMU export's C compile (``flexarm.export.fmu._compile``) kept in the suite's cache folder
+    (``.pytest_cache/d/flexarm-fmu``), each binary named by the digest of everything the compiler is given: every
+    file in the sources folder (the generated model header, kernel, equations and variables, the runtime, the FMI
+    wrapper and headers), the list compiled, the binary's file name, the compiler (path and ``--version``) and the
+    source of the module that holds the flags.  An export whose sources match a kept binary gets a copy of it
+    instead of the same ~1.3 s compile again; anything else compiles, as a fresh checkout does for all nine.  The
+    rest of the export (model description, sources, zip) runs as in a user's export, and every test checks its own
+    FMU's behaviour in FMPy as before.  Saved: the nine compiles, ~10 s of CPU, on every run after the first
+    (.ci/run keeps this folder between CI runs beside the kernels)."""
+    import hashlib
+    import inspect
+
+    import flexarm.export.fmu as fmu
+
+    cache = getattr(request.config, "cache", None)
+    if cache is None:  # -p no:cacheprovider: compile every FMU
+        yield
+        return
+    store = cache.mkdir("flexarm-fmu")
+    real = fmu._compile
+    flags = inspect.getsource(fmu).encode()
+    identities: dict = {}
+
+    def compile_or_copy(compiler, folder, sources, target):
+        key = tuple(compiler)
+        if key not in identities:
+            identities[key] = _compiler_identity(compiler)
+        digest = hashlib.sha256(identities[key] + flags + repr((list(sources), target.name)).encode())
+        for path in sorted(folder.iterdir()):
+            digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+        kept = store / f"{digest.hexdigest()}{target.suffix}"
+        record = kept.with_suffix(".command.json")
+        if kept.is_file() and record.is_file():
+            shutil.copyfile(kept, target)
+            return [str(target) if part == "{target}" else part.replace("{folder}", str(folder))
+                    for part in json.loads(record.read_text())]
+        command = real(compiler, folder, sources, target)
+        part = store / f".{kept.name}.{os.getpid()}.tmp"
+        shutil.copyfile(target, part)
+        # the command with this export's temporary folder as a placeholder, written before the binary that marks
+        # the entry complete
+        record.write_text(json.dumps(["{target}" if p == str(target) else p.replace(str(folder), "{folder}")
+                                      for p in command]))
+        os.replace(part, kept)
+        return command
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(fmu, "_compile", compile_or_copy)
+        yield
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory, compile_once):
     folder = tmp_path_factory.mktemp("fmu")
     out = {}
     for key, (scenario, overrides, version, kinds) in BUNDLED.items():
