@@ -1,11 +1,12 @@
 """The arm as an FMU (flexarm export fmu, issue 26), checked in a real FMI importer (FMPy).
 
-Each FMU is exported once for this file (its C compile kept between runs: the fixture compile_once).  The plant's right-hand side in the FMU is the compiled
-kernel's own code translated to C, and the bundled controller and the embedded DOP853 follow the kernel's
-operations, so the FMU's right-hand side equals the kernel's to the last bits (checked to a few ulps) and a
-co-simulation with the controller bundled takes flexarm's steps: its columns agree with `flexarm run` far inside
-the issue's "1e-6 of each column's peak", which is what is asserted.  Where two integrations with different steps
-are compared (open loop: FMPy's communication grid and CVode), the gap is the integrators' own error.
+Each FMU is exported once for this file (its C compile kept between runs: the fixture compile_once).  The plant's
+right-hand side in the FMU is the compiled kernel's own code translated to C, and the bundled controller and the
+embedded DOP853 follow the kernel's operations, so the FMU's right-hand side equals the kernel's to the last bits
+(checked to a few ulps) and a co-simulation with the controller bundled takes flexarm's steps: its columns agree
+with `flexarm run` far inside the issue's "1e-6 of each column's peak", which is what is asserted.  Where two
+integrations with different steps are compared (open loop: FMPy's communication grid and CVode), the gap is the
+integrators' own error.
 """
 
 from __future__ import annotations
@@ -58,7 +59,8 @@ BUNDLED = {
 def _compiler_identity(compiler) -> bytes:
     """What names the C compiler's output besides the sources: the command's resolved path and its ``--version``."""
     found = shutil.which(compiler[0]) or compiler[0]
-    version = subprocess.run([found, *compiler[1:], "--version"], capture_output=True, text=True, timeout=60).stdout
+    version = subprocess.run([found, *compiler[1:], "--version"], capture_output=True, text=True, timeout=60,
+                             check=False).stdout
     return repr((list(compiler), os.path.realpath(found), version)).encode()
 
 
