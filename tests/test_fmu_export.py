@@ -107,8 +107,10 @@ def compile_once(request):
         shutil.copyfile(target, part)
         # the command with this export's temporary folder as a placeholder, written before the binary that marks
         # the entry complete
-        record.write_text(json.dumps(["{target}" if p == str(target) else p.replace(str(folder), "{folder}")
-                                      for p in command]))
+        written = store / f".{record.name}.{os.getpid()}.tmp"
+        written.write_text(json.dumps(["{target}" if p == str(target) else p.replace(str(folder), "{folder}")
+                                       for p in command]))
+        os.replace(written, record)
         os.replace(part, kept)
         return command
 
