@@ -38,14 +38,19 @@ T_KERNEL, T_W, T_IW, T_CF, T_CI, T_SPARE, T_RHS, T_USAT, T_NU = range(9)
 
 
 @_jit
-def _point(rows, v, L1):  # pragma: no cover
-    """The payload's position at v (TipKinematics.point of rows @ v): three floats."""
-    VW = np.dot(rows, v)
-    V, W = VW[0], VW[1]
+def _point_at(v, V, W, L1):  # pragma: no cover
+    """The payload's position at v with its deflections (V, W) (TipKinematics.point): three floats."""
     r, th, ph = v[0], v[1], v[2]
     ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph)
     x = L1 + r
     return (x * (ct * cp) + V * (-st * cp) + W * sp, x * st + V * ct, x * (-ct * sp) + V * (st * sp) + W * cp)
+
+
+@_jit
+def _point(rows, v, L1):  # pragma: no cover
+    """The payload's position at v (TipKinematics.point of rows @ v): three floats."""
+    VW = np.dot(rows, v)
+    return _point_at(v, VW[0], VW[1], L1)
 
 
 @_jit
@@ -61,14 +66,11 @@ def _fill(out, q, qd, qdd, has_qdd, C, I):  # pragma: no cover
     # the tip (TipKinematics.point) and its deflections
     VW = np.dot(rows, q)
     V, W = VW[0], VW[1]
-    r, th, ph = q[0], q[1], q[2]
-    ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph)
-    x = L1 + r
-    p0 = (x * (ct * cp) + V * (-st * cp) + W * sp, x * st + V * ct, x * (-ct * sp) + V * (st * sp) + W * cp)
+    p0 = _point_at(q, V, W, L1)
     out[nch], out[nch + 1], out[nch + 2], out[nch + 3], out[nch + 4] = p0[0], p0[1], p0[2], V, W
     # SensorSuite.ideal: encoders, rates, gauges (ε = Σ gain q / r²) and their rates
-    rd = qd[0]
-    out[0], out[1], out[2], out[3], out[4], out[5] = r, th, ph, rd, qd[1], qd[2]
+    r, rd = q[0], qd[0]
+    out[0], out[1], out[2], out[3], out[4], out[5] = r, q[1], q[2], rd, qd[1], qd[2]
     c = 6
     if gauges:
         s1, s2 = np.dot(gain, q[o1 : o1 + n]), np.dot(gain, q[o2 : o2 + n])
