@@ -12,6 +12,8 @@ integrators' own error.
 from __future__ import annotations
 
 import ctypes
+import hashlib
+import inspect
 import json
 import os
 import shutil
@@ -27,6 +29,7 @@ from fmpy import extract, read_model_description, simulate_fmu  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
 from flexarm.cli import main  # noqa: E402
+import flexarm.export.fmu as fmu_module  # noqa: E402
 from flexarm.export.fmu import export_fmu  # noqa: E402
 from flexarm.runner import build_controller, build_plant, run  # noqa: E402
 from flexarm.scenarios import load_scenario  # noqa: E402
@@ -75,18 +78,13 @@ def compile_once(request):
     rest of the export (model description, sources, zip) runs as in a user's export, and every test checks its own
     FMU's behaviour in FMPy as before.  Saved: the nine compiles, ~10 s of CPU, on every run after the first
     (.ci/run keeps this folder between CI runs beside the kernels)."""
-    import hashlib
-    import inspect
-
-    import flexarm.export.fmu as fmu
-
     cache = getattr(request.config, "cache", None)
     if cache is None:  # -p no:cacheprovider: compile every FMU
         yield
         return
     store = cache.mkdir("flexarm-fmu")
-    real = fmu._compile
-    flags = inspect.getsource(fmu).encode()
+    real = fmu_module._compile
+    flags = inspect.getsource(fmu_module).encode()
     identities: dict = {}
 
     def compile_or_copy(compiler, folder, sources, target):
@@ -115,7 +113,7 @@ def compile_once(request):
         return command
 
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(fmu, "_compile", compile_or_copy)
+        patch.setattr(fmu_module, "_compile", compile_or_copy)
         yield
 
 
