@@ -5,11 +5,14 @@ parser, so that a renamed function, module or option breaks this test, not the r
 
 from __future__ import annotations
 
+import argparse
 import re
 import shlex
 from pathlib import Path
 
 import pytest
+
+from flexarm.cli import _parser
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")),
@@ -126,8 +129,6 @@ def _command_lines(text):
 
 
 def _subparsers(parser):
-    import argparse
-
     return next((a.choices for a in parser._actions if isinstance(a, argparse._SubParsersAction)), {})
 
 
@@ -145,8 +146,6 @@ def _options(parser):
 def test_every_command_the_docs_show_parses():
     """Each command line of the docs' command blocks is one the parser accepts (its command, options and
     their values' forms); running them is the docs walk's, not the suite's."""
-    from flexarm.cli import _parser
-
     parser = _parser()
     failures = []
     for path in DOCS:
@@ -161,8 +160,6 @@ def test_every_command_the_docs_show_parses():
 def test_every_command_and_option_the_prose_names_exists():
     """Every `flexarm COMMAND ...` code span of the prose names a command, and each --option in it is one of that
     command's options (``--prune/--clear`` names two)."""
-    from flexarm.cli import _parser
-
     parser = _parser()
     failures, seen = [], 0
     for path in DOCS:
@@ -193,8 +190,6 @@ OTHER_PROGRAMS_OPTIONS = {
 def test_every_option_a_code_span_names_is_flexarms():
     """An option named alone in the prose (`--no-dashboard`) is one of some flexarm command's options, unless it is
     another program's (OTHER_PROGRAMS_OPTIONS, or the span names a script or ``python3 -m``)."""
-    from flexarm.cli import _parser
-
     options = set()
 
     def collect(parser):
