@@ -105,8 +105,11 @@ class _Split:
         try:
             return fn(*args, **kwargs)
         finally:
-            self.cpu[label] = self.cpu.get(label, 0.0) + time.process_time() - c0
-            self.count[label] = self.count.get(label, 0) + 1
+            self._add(label, time.process_time() - c0)
+
+    def _add(self, label, spent) -> None:
+        self.cpu[label] = self.cpu.get(label, 0.0) + spent
+        self.count[label] = self.count.get(label, 0) + 1
 
     def _own_step(self, env, step):
         def timed(action):
@@ -115,9 +118,7 @@ class _Split:
             out = step(action)
             spent = time.process_time() - c0
             kinds = sorted({e["kind"] for e in env._arm_now.run.events[n:]}) or ["no event"]
-            label = "own driver: " + ", ".join(kinds) + (" (episode end)" if out[2] else "")
-            self.cpu[label] = self.cpu.get(label, 0.0) + spent
-            self.count[label] = self.count.get(label, 0) + 1
+            self._add("own driver: " + ", ".join(kinds) + (" (episode end)" if out[2] else ""), spent)
             return out
         return timed
 
