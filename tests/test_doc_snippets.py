@@ -11,6 +11,7 @@ import shlex
 from pathlib import Path
 
 import pytest
+from doc_blocks import command_lines, fenced_blocks, flexarm_commands
 
 from flexarm.cli import _parser
 
@@ -41,31 +42,11 @@ READERS_OWN = {
         f"run_sweep(load_spec({str(ROOT / 'examples' / 'sweep_ei_servo.toml')!r}), 'results/sweep_ei_servo', jobs=1)\n",
 }
 
-_FENCE = re.compile(r"^(\s*)(`{3,}|~{3,})\s*(\S*)")
-
-
-def _fenced_blocks(text):
-    """(first line number, language, code) of each fenced block of ``text``, its indentation removed."""
-    out, current = [], None
-    for number, line in enumerate(text.splitlines(), 1):
-        match = _FENCE.match(line)
-        if current is None:
-            if match:
-                current = (number + 1, match.group(3), len(match.group(1)), [])
-        elif match and not match.group(3) and match.group(2)[0] == "`":
-            start, language, indent, lines = current
-            out.append((start, language, "\n".join(s[indent:] for s in lines) + "\n"))
-            current = None
-        else:
-            current[3].append(line)
-    return out
-
-
 def _python_blocks():
     blocks = []
     for path in DOCS:
         name = path.relative_to(ROOT).as_posix()
-        for start, language, code in _fenced_blocks(path.read_text(encoding="utf-8")):
+        for start, language, code in fenced_blocks(path.read_text(encoding="utf-8")):
             if language == "python":
                 first = next(line for line in code.splitlines() if line.strip()).strip()
                 blocks.append(pytest.param(name, first, code, id=f"{name}:{start}"))
@@ -105,29 +86,6 @@ def test_python_block_runs(doc, first, code, reader_folder, monkeypatch):
     exec(compile(source, f"{doc} ({first})", "exec"), {"__name__": "__doc_snippet__"})
 
 
-def _command_lines(text):
-    """The flexarm command lines of ``text``: in fenced bash/console/sh/text blocks and in indented (4-space)
-    blocks, continuation lines joined, a ``$ `` prompt and comments removed, each as its words after
-    ``flexarm`` (``a && flexarm b`` gives b's)."""
-    blocks = _fenced_blocks(text)
-    chunks = [code for _, language, code in blocks if language in ("bash", "console", "sh", "shell", "text")]
-    fenced = {start + k for start, _, code in blocks for k in range(-1, code.count("\n") + 1)}
-    chunks.append("\n".join(line[4:] for number, line in enumerate(text.splitlines(), 1) if number not in fenced
-                            and (re.match(r" {4}(\$ )?flexarm ", line) or line.startswith("        --"))))
-    out = []
-    for chunk in chunks:
-        for line in chunk.replace("\\\n", " ").splitlines():
-            line = line.strip()
-            if line.startswith("$ "):
-                line = line[2:]
-            for part in re.split(r"&&|\|", line):
-                words = shlex.split(part, comments=True)
-                words = words[:words.index(">")] if ">" in words else words  # a redirection is the shell's
-                if words[:1] == ["flexarm"]:
-                    out.append(words[1:])
-    return out
-
-
 def _subparsers(parser):
     return next((a.choices for a in parser._actions if isinstance(a, argparse._SubParsersAction)), {})
 
@@ -149,7 +107,7 @@ def test_every_command_the_docs_show_parses():
     parser = _parser()
     failures = []
     for path in DOCS:
-        for words in _command_lines(path.read_text(encoding="utf-8")):
+        for words in command_lines(path.read_text(encoding="utf-8")):
             try:
                 parser.parse_args(words)
             except SystemExit:
@@ -207,3 +165,16 @@ def test_every_option_a_code_span_names_is_flexarms():
                 if option not in options | OTHER_PROGRAMS_OPTIONS:
                     unknown.append(f"{path.relative_to(ROOT)}: `{span}`: {option}")
     assert not unknown, "options no flexarm command has:\n" + "\n".join(unknown)
+
+
+def test_the_doc_reader_reads_a_command_line_as_a_shell_does():
+    """tests/doc_blocks.py, which this file and tests/test_readme.py read the docs with: continuation lines joined,
+    the prompt and comments gone, a line's commands split at its operators, a redirection left to the shell."""
+    code = ("$ flexarm run base \\\n    --set g=0  # no gravity | not a pipe\n"
+            "python3 make_data.py x && flexarm identify 'a b.toml' | head > out.txt\n"
+            "flexarm config base --toml > my_arm.toml; flexarm list\n")
+    assert flexarm_commands(code) == [["run", "base", "--set", "g=0"], ["identify", "a b.toml"],
+                                      ["config", "base", "--toml"], ["list"]]
+    text = f"Text.\n\n```bash\n{code}```\n\n    flexarm modes --n 4 \\\n        --json\n\n```python\nflexarm = 1\n```\n"
+    assert [block.language for block in fenced_blocks(text)] == ["bash", "python"]
+    assert command_lines(text) == [*flexarm_commands(code), ["modes", "--n", "4", "--json"]]

@@ -1,38 +1,18 @@
 """The README's command blocks run top to bottom: every run folder or file a command reads was made by a
 command above it (the first screen's set-up command included)."""
 
-import shlex
 from pathlib import Path
+
+from doc_blocks import fenced_blocks, flexarm_commands
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 #: Commands that read run folders (positional arguments) or a file of their own making.
 READERS = {"view", "animate"}
 
 
-def _blocks(text):
-    """The ```bash blocks of ``text``, each a list of command lines (comments stripped)."""
-    out = []
-    for chunk in text.split("```bash\n")[1:]:
-        lines = []
-        for line in chunk.split("```", 1)[0].replace("\\\n", " ").splitlines():
-            words = shlex.split(line, comments=True)
-            if words:
-                lines.append(words)
-        out.append(lines)
-    return out
-
-
-def _commands(words):
-    """The flexarm commands of one line (``a && b`` gives both), each as its words after ``flexarm``."""
-    out, current = [], []
-    for w in words + ["&&"]:
-        if w == "&&":
-            if current and current[0] == "flexarm":
-                out.append(current[1:])
-            current = []
-        else:
-            current.append(w)
-    return out
+def _bash_blocks(text):
+    """The code of the ```bash blocks of ``text``, in order."""
+    return [block.code for block in fenced_blocks(text) if block.language == "bash"]
 
 
 def _option(args, name):
@@ -65,16 +45,14 @@ def _made_and_read(args):
 def test_the_using_it_block_runs_top_to_bottom():
     text = README.read_text(encoding="utf-8")
     head, tail = text.split("## Using it", 1)
-    setup, using = _blocks(head)[0], _blocks(tail)[0]
+    setup, using = (flexarm_commands(_bash_blocks(part)[0]) for part in (head, tail))
     made = set()
-    for words in setup:
-        for args in _commands(words):
-            made |= _made_and_read(args)[0]
+    for args in setup:
+        made |= _made_and_read(args)[0]
     assert "results/base" in made  # the first screen's base run
     missing = []
-    for words in using:
-        for args in _commands(words):
-            new, needed = _made_and_read(args)
-            missing += [f"`flexarm {' '.join(args)}` reads {p}, which nothing above makes" for p in needed - made]
-            made |= new
+    for args in using:
+        new, needed = _made_and_read(args)
+        missing += [f"`flexarm {' '.join(args)}` reads {p}, which nothing above makes" for p in needed - made]
+        made |= new
     assert not missing, "\n".join(missing)
