@@ -167,6 +167,18 @@ def _one_kernel_variant():
         yield
 
 
+#: The variables this file sets for the suite's processes (its cache folder, one BLAS thread): a test that starts a
+#: command in a minimal environment of its own (a user's PATH and HOME only) passes these on
+#: (:func:`minimal_environment`), so that the command neither builds kernels into the user's cache nor spins a
+#: second BLAS thread.
+SUITE_VARIABLES = ("FLEXARM_CACHE", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")
+
+
+def minimal_environment(**variables) -> dict:
+    """``variables`` and the suite's own (:data:`SUITE_VARIABLES`), nothing else of this process's environment."""
+    return {**{name: os.environ[name] for name in SUITE_VARIABLES if name in os.environ}, **variables}
+
+
 def locked(value):
     """An axis clamped at ``value`` (prescribed constant)."""
     return {"drive": "prescribed", "motion": {"profile": "constant", "value": value}}

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import minimal_environment
 
 import flexarm
 from flexarm.compare import arm_variants, parse_controllers
@@ -41,7 +42,8 @@ def small_compare(tmp_path_factory):
     cmd = [sys.executable, "-m", "flexarm", "compare", "fast", "--controllers", "servo,lqr",
            "--perturb", "arm.mp=0.2", "--set", "solver.t_end=0.3", "--output-step", "0.005", "--jobs", "1",
            "--quiet", "--json", "--out", str(out)]
-    env = {"PYTHONPATH": src, "PATH": "/usr/bin:/bin", "HOME": str(Path.home())}
+    # a user's PATH and HOME, and the suite's cache folder (the kernels it keeps) and one BLAS thread
+    env = minimal_environment(PYTHONPATH=src, PATH="/usr/bin:/bin", HOME=str(Path.home()))
     first = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
     second = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
     return out, first, second

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import minimal_environment
 from scipy.integrate import solve_ivp
 
 import flexarm
@@ -130,7 +131,7 @@ def test_shaper_command_writes_the_sensitivity_figure(tmp_path):
     out = subprocess.run([sys.executable, "-m", "flexarm", "shaper", "base", "--set", "shaper.type=ei",
                           "--set", "shaper.frequencies=[6.0]", "--set", "shaper.frequency_unit=Hz", "--out",
                           str(tmp_path)], capture_output=True, text=True, check=False, timeout=300,
-                         env={"PYTHONPATH": src, "PATH": "/usr/bin:/bin"})
+                         env=minimal_environment(PYTHONPATH=src, PATH="/usr/bin:/bin"))
     assert out.returncode == 0, out.stderr
     assert "targets 37.7 rad/s (6 Hz)" in out.stdout
     assert (tmp_path / "sensitivity.png").stat().st_size > 10_000
