@@ -116,16 +116,25 @@ def test_kill_9_while_writing_into_a_reused_folder_never_mixes_two_runs(tmp_path
 
 def test_a_second_run_into_a_folder_being_written_is_refused(tmp_path):
     out = tmp_path / "D"
+    # The first run is held (SIGSTOP) from the moment it holds the folder's lock until the second has been refused,
+    # then let go (SIGCONT): the second meets the lock however long it takes to start on a loaded machine, and the
+    # first run needs to last only until the poll below sees its lock (the reference path over 0.5 s: ~1 s of CPU
+    # after it takes the lock, which it does before simulating; it ran over 2 s, ~4 s of CPU, to outlast the
+    # second's start).
     first = subprocess.Popen([sys.executable, "-m", "flexarm", "run", "base", "--out", str(out), "--quiet",
-                              "--no-figures", "--set", "solver.backend=reference", "--set", "solver.t_end=2"],
+                              "--no-figures", "--set", "solver.backend=reference", "--set", "solver.t_end=0.5"],
                              env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    lock = tmp_path / ".D.lock"
     deadline = time.time() + 60
     while fileio.lock_holder(out) != first.pid:
         assert time.time() < deadline and first.poll() is None
-        time.sleep(0.05)
-    second = subprocess.run([sys.executable, "-m", "flexarm", "run", "rigid", "--out", str(out), "--no-figures"],
-                            env=ENV, capture_output=True, text=True, timeout=120)
+        time.sleep(0.01)
+    first.send_signal(signal.SIGSTOP)
+    try:
+        assert first.poll() is None  # held while it holds the lock
+        second = subprocess.run([sys.executable, "-m", "flexarm", "run", "rigid", "--out", str(out), "--no-figures"],
+                                env=ENV, capture_output=True, text=True, timeout=120)
+    finally:
+        first.send_signal(signal.SIGCONT)
     assert second.returncode == 2
     assert f"being written by another flexarm process (pid {first.pid})" in second.stderr
     assert "Traceback" not in second.stderr
