@@ -8,6 +8,7 @@ the wall-clock limit and the test would fail on the reason instead of hanging.
 import json
 import subprocess
 import sys
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -46,7 +47,10 @@ REPRODUCERS = {
 }
 
 
+@cache
 def _run(name, backend):
+    """The reproducer ``name``'s run on ``backend`` and the reason it must stop with; made once in this process
+    (the reference path's singular-azimuth run, ~1 s of CPU, is read by three tests)."""
     scenario, overrides, reason, cheap = REPRODUCERS[name]
     extra = cheap if backend == "reference" else []
     return run(load_scenario(scenario, overrides + extra + GUARD + [f"solver.backend={backend}"])), reason
