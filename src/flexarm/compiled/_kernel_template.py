@@ -99,6 +99,8 @@ _small = _numba.njit(error_model="numpy", nogil=True, inline="always")
 _equations = _equation_intrinsic(EOM_SOURCE, ("mass_matrix", "inertial_forces", "generalized_forces"),
                                  weighted_rows="generalized_forces")
 _energies = _equation_intrinsic(EOM_SOURCE, ("energies",))
+# (The shared kernel's module has no equations, EOM_SOURCE = None: the intrinsics parse their source only when a
+# function that uses them is compiled, and only the model's functions (rhs, energies, its element parts) do.)
 
 # ================================================================ small helpers (inlined)
 @_small
@@ -782,6 +784,17 @@ def _element_modal_damping(e_ip, e_fp, oX, om, oap, oes, W, CF, CI):
 
 
 _call_rhs = _call_intrinsic(RHS_SIGNATURE)
+#: energies(W, x_offset, CF, p_offset, out, out_offset) -> 0: the model's energy terms (the generated ``energies``)
+#: of the state W[x_offset:] into out[out_offset:]; the kernel calls it through its address in CI[CI_ENERGIES]
+ENERGIES_SIGNATURE = _i64(_pf, _i64, _pf, _i64, _pf, _i64)
+_call_energies = _call_intrinsic(ENERGIES_SIGNATURE)
+
+
+def _energies_body(W, oX, CF, op, out, oo):
+    """The energy terms of the model (MODE_DERIVED's columns), a C callback of the model's module beside the
+    right-hand side: the same emitted code the kernel inlined before it was shared by every model."""
+    _energies(W, oX, CF, op, out, (oo,))
+    return 0
 
 
 # ================================================================ the kernel
@@ -799,6 +812,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
     t_base + c h_eval, into stage ``dest``.  MODE_RHS returns the RHS_* code of its evaluation; the other modes 0.
     """
     nx, nu = CI[CI_NX], CI[CI_NU]
+    dof = CI[CI_DOF]  # read at run time: one kernel serves every model (its loops over dof only index)
     oy, of, oyo, oK, oX = CI[CI_W_Y], CI[CI_W_F], CI[CI_W_YOLD], CI[CI_W_K], CI[CI_W_X]
     oF, ousat = CI[CI_W_DENSE], CI[CI_W_USAT]
     n_stages = 12
@@ -1009,7 +1023,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                                     uk = -CF[po + 3]
                                 if CF[po + 3] < uk:
                                     uk = CF[po + 3]
-                                nut = (uk - CF[po + 2] * W[of + DOF + CI[ra]]) / CF[ofw + 3]
+                                nut = (uk - CF[po + 2] * W[of + dof + CI[ra]]) / CF[ofw + 3]
                                 g = nut * CF[ofw + 1] * CF[ofw + 2]
                         elif e_kind == EVENT_FRICTION_BREAKAWAY:  # Breakaway.witness: u inside the friction cone
                             # of the holding force F_h = (M q̈ - f)_k of the stuck axis
@@ -1018,8 +1032,8 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                                 po, ca = CI[ra + 5], CI[ra]
                                 om, oh, oqdd = CI[CI_W_M], CI[CI_W_H], CI[CI_W_QDD]
                                 hold = 0.0
-                                for j in range(DOF):
-                                    hold += W[om + ca * DOF + j] * W[oqdd + j]
+                                for j in range(dof):  # in ascending j, as with a compile-time DOF
+                                    hold += W[om + ca * dof + j] * W[oqdd + j]
                                 hold = hold - W[oh + ca]
                                 lo = CF[po + 1] * hold
                                 hi = CF[po] * hold
@@ -1048,7 +1062,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                                         col = 0.0
                                         fj = CI[ofree + j]
                                         for i in range(nf):
-                                            mij = W[om + CI[ofree + i] * DOF + fj]
+                                            mij = W[om + CI[ofree + i] * dof + fj]
                                             if i == j and W[oad + fj] > 0.0:
                                                 mij += W[oad + fj]
                                             col += abs(mij)
@@ -1140,12 +1154,12 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                     # flexarm.integration.HybridIntegration._update_controller: z <- update(t_k, q, q̇, z, q̈)
                     # with q̈ = F(t_k, x)[dof:2 dof] under the held inputs (the step's last derivative, in W[of]),
                     # then the next segment from t_k with the step size reached (the restart of the reference)
-                    oz, nb, oprobe = oy + 2 * DOF, CI[CI_NB], CI[CI_W_PROBE]
+                    oz, nb, oprobe = oy + 2 * dof, CI[CI_NB], CI[CI_W_PROBE]
                     deferred = pending_last  # (lazy_last: only the condition witnesses can be deferred)
                     saved_h, saved_err, saved_filled = W[W_H], W[W_ERR_PREV], IW[IW_FILLED]
                     _call_rhs(rhs_address, 2, t, oy, oprobe, W, CF, CI)
                     for m in range(nb):
-                        W[oz + m] = W[oprobe + 2 * DOF + m]
+                        W[oz + m] = W[oprobe + 2 * dof + m]
                     for kk in range(nu):
                         if CI[CI_DELAY] != 0:  # u_held <- u_pending, u_pending <- sat(u)
                             W[oz + nb + kk] = W[oz + nb + nu + kk]
@@ -1213,7 +1227,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
             ne, nt = CI[CI_NENERGY], CI[CI_NTIP]
             for kk in range(nu):
                 out[sample * nu + kk] = W[ousat + kk]
-            _energies(W, oX, CF, CI[CI_F_P], out, (n_arg * nu + sample * ne,))
+            _call_energies(CI[CI_ENERGIES], W, oX, CF, CI[CI_F_P], out, n_arg * nu + sample * ne)
             it, ft = CI[CI_I_TIP], CI[CI_F_TIP]
             for c in range(nt):
                 v = 0.0
@@ -1434,10 +1448,11 @@ def _batch_body(n, records, values, nheld, t_ends, codes, fsave, isave, yout, bu
 BUILD_CPU_S = {}
 #: The C callbacks: name -> (function, signature).  "rhs" and "kernel" are every run's; the others are PARTS,
 #: built when a run first needs one (flexarm.compiled.build.Kernel.part).
-FUNCTIONS = {"rhs": (_rhs_body, RHS_SIGNATURE), "kernel": (_kernel_body, KERNEL_SIGNATURE),
+FUNCTIONS = {"rhs": (_rhs_body, RHS_SIGNATURE), "energies": (_energies_body, ENERGIES_SIGNATURE),
+             "kernel": (_kernel_body, KERNEL_SIGNATURE),
              "modal_damping": (_element_modal_damping, ELEMENT_SIGNATURE),
              "batch_advance": (_batch_body, BATCH_SIGNATURE)}
-PARTS = tuple(name for name in FUNCTIONS if name not in ("rhs", "kernel"))
+PARTS = tuple(name for name in FUNCTIONS if name not in ("rhs", "energies", "kernel"))
 
 
 def _pipeline():

@@ -78,6 +78,9 @@ ELEMENT_REC = 4  # kind, CI offset of int parameters, CF offset of float paramet
 ELEMENT_PARTS = {ELEMENT_MODAL_DAMPING: "modal_damping"}
 #: Parts that are not force elements: the batched advance of many closed loops (flexarm.compiled.batch).
 OTHER_PARTS = ("batch_advance", "radau_advance")
+#: The C callbacks of a model's own artefact (its equations); the kernel and OTHER_PARTS are one artefact shared by
+#: every model, and ELEMENT_PARTS are the model's (they call its equations).
+MODEL_FUNCTIONS = ("rhs", "energies")
 # A record of the batched advance (one per closed loop, int64): its arrays' addresses, the kernel's and its
 # right-hand side's addresses, the index of the first held input in y, the offsets of its saved start
 # (t, h, y: FSAVE; IW: ISAVE) and of its result (t, y: YOUT), and whether it advances (ACTIVE).
@@ -168,7 +171,8 @@ CI_I_COLS_UPDATE = 73  # 5 slots as CI_I_COLS: the discrete block's D, C, A, B, 
 CI_F_UPDATE = 78  # 5 slots as CI_F_D: their values
 CI_SAMPLED = 83  # 1: the controller is sampled: between instants u is the held inputs (no bus, no w)
 CI_PAIR = 84  # the explicit pair of MODE_ADVANCE: PAIR_DOP853, or PAIR_VERNER76 (a sampled controller's runs)
-CI_SIZE = 85
+CI_ENERGIES = 85  # address of the model's energies callback (MODE_DERIVED; the shared kernel has no equations)
+CI_SIZE = 86
 
 AXIS_REC = 7  # coordinate, input, drive kind, motion kind, motion parameter count, CF offset of the motion
 #              parameters, inertia variable (coordinate index)

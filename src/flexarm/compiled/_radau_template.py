@@ -476,12 +476,13 @@ def _rd_kappa(W, CI):
     nf = CI[CI_NFREE]
     if nf > 0:
         om, oL, oLi, ofree, oad = CI[CI_W_M], CI[CI_W_L], CI[CI_W_LINV], CI[CI_I_FREE], CI[CI_W_ADDED]
+        dof = CI[CI_DOF]  # read at run time: the Radau part is shared by every model
         n1 = 0.0
         for j in range(nf):
             col = 0.0
             fj = CI[ofree + j]
             for i in range(nf):
-                mij = W[om + CI[ofree + i] * DOF + fj]
+                mij = W[om + CI[ofree + i] * dof + fj]
                 if i == j and W[oad + fj] > 0.0:
                     mij += W[oad + fj]
                 col += abs(mij)
@@ -509,4 +510,4 @@ def _rd_kappa(W, CI):
 
 
 FUNCTIONS["radau_advance"] = (_radau_body, RADAU_SIGNATURE)
-PARTS = tuple(name for name in FUNCTIONS if name not in ("rhs", "kernel"))
+PARTS = tuple(name for name in FUNCTIONS if name not in ("rhs", "energies", "kernel"))

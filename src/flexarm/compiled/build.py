@@ -1,17 +1,31 @@
 """Build, cache and load the compiled closed loop for one generated equations module.
 
-Building (once per model, toolchain and CPU): the text of the generated equations ``eom_n{n}.py`` (as the
-string ``EOM_SOURCE``, verbatim) followed by the kernel template (``_kernel_template.py``) is written to the
-artefact cache and imported; numba compiles its two C callbacks (the right-hand side and the kernel) and the
-machine code (ELF object code) is stored beside it with a small JSON record of the symbols.
+The closed loop is two artefacts, each compiled once and cached:
+
+- the model's (once per model, feature set, toolchain and CPU; ``closed_loop_<eom stem>_<digest>``): the text of
+  the generated equations ``eom_n{n}.py`` (as the string ``EOM_SOURCE``, verbatim, with its DOF and ELASTIC_ROW)
+  followed by the kernel template (``_kernel_template.py``), from which numba compiles the C callbacks that hold
+  the equations: the right-hand side ``rhs`` (equations, drives, Cholesky solve, controller; DOF a compile-time
+  constant there) and ``energies`` (MODE_DERIVED's energy columns), and on first use its element parts
+  (``modal_damping``);
+- the kernel (once per template text with its feature groups, toolchain and CPU, shared by every model;
+  ``closed_loop_kernel_<digest>``): the template with the Radau template appended and no equations
+  (``EOM_SOURCE = None``), from which numba compiles ``kernel`` (DOP853's state machine, events, dense output,
+  MODE_DERIVED, ...) and on first use the model-independent parts ``batch_advance`` and ``radau_advance``.  The
+  kernel reads the model's size from CI[CI_DOF] and calls the model's callbacks through their addresses
+  (``rhs_address``, CI[CI_ENERGIES]), so the second and later models of a process, a test suite or a user's
+  cache compile only their equations.
+
+The machine code (ELF object code) of each is stored beside its assembled source with a small JSON record of the
+symbols (and the build's CPU seconds by part, ``build_split_cpu_s``).
 
 Loading (every later process): the object code is loaded with llvmlite's MCJIT and called through ctypes —
 numba itself is not imported, which saves most of a second of start-up per process (importing numba and
 initialising its compiler cost ~0.7 s CPU; loading the two objects ~0.04 s).
 
-The file names carry a digest of the equations, the template, the emitter and layout modules, the numba,
-llvmlite, NumPy and Python versions and the CPU the code was compiled for: a changed equation, kernel, toolchain
-or machine gives a new build, never a stale artefact.
+The file names carry a digest of the equations (the model's artefact only), the template, the emitter and layout
+modules, the numba, llvmlite, NumPy and Python versions and the CPU the code was compiled for: a changed equation,
+kernel, toolchain or machine gives a new build, never a stale artefact.
 
 Cache location: ``$FLEXARM_CACHE/v<version>/compiled`` (default ``~/.cache/flexarm/v<version>/compiled``);
 ``flexarm cache clear`` (:func:`flexarm.cache_inventory.clear`) (or ``rm -r`` of that folder) removes it.  If the folder cannot be written, a temporary
@@ -48,15 +62,19 @@ _LAYOUT_CONSTANTS = {name: value for name, value in vars(_layout).items() if nam
 #: LLVM optimisation level of each compiled function; the answers do not depend on it (no fastmath).  O2 builds
 #: with ~40 % less LLVM time than numba's default O3 and runs as fast (O1: ~4 % slower RHS); measured in
 #: docs/performance.md "Cache".
-OPTIMISATION_LEVEL = {"rhs": 2, "kernel": 2, "modal_damping": 2, "batch_advance": 2, "radau_advance": 2}
+OPTIMISATION_LEVEL = {"rhs": 2, "energies": 2, "kernel": 2, "modal_damping": 2, "batch_advance": 2,
+                      "radau_advance": 2}
 #: LLVM's (loop, SLP) vectorisers per function: the kernel's passes over the state vectorise (3.4 % fewer
 #: instructions in the base run); the right-hand side's straight-line code gains < 1 % from them, and they cost
 #: ~0.5 s CPU of LLVM per build (docs/performance.md "Cache").
-VECTORIZE = {"rhs": (False, False), "kernel": (True, False), "modal_damping": (False, False),
+VECTORIZE = {"rhs": (False, False), "energies": (False, False), "kernel": (True, False), "modal_damping": (False, False),
              "batch_advance": (False, False), "radau_advance": (False, False)}
-#: Rough CPU seconds of a build on the project's machine: a + b × (kB of generated equations); n = 2 (32 kB):
-#: ~6 s, case 1 n1 = n2 = 2 (178 kB): ~15 s (docs/performance.md "Cache"); for the message only.
+#: Rough CPU seconds of building a model's own artefact (its equations: rhs, energies) on the project's machine:
+#: a + b × (kB of generated equations) (docs/performance.md "Cache"); for the message only.
 BUILD_ESTIMATE_S = (4.0, 0.065)
+#: Rough CPU seconds of building the kernel every model shares (once per template, toolchain and CPU), for the
+#: message only: (with every feature group, with none) (docs/performance.md "Cache").
+KERNEL_ESTIMATE_S = (6.0, 4.0)
 #: Rough CPU seconds of building one part (the template's PARTS, e.g. modal damping), for the message only.
 PART_ESTIMATE_S = {"radau_advance": 12.0}  # (a part not named: 2 s); Radau's measured 13-16 s under load 15-20
 #: Entry points of the kernel: name -> ctypes prototype (see KERNEL_SIGNATURE / RHS_SIGNATURE in the template).
@@ -89,6 +107,7 @@ def cache_dir() -> Path:
 def forget_loaded() -> None:
     """Forget the kernels this process loaded (the next use loads or builds them again)."""
     _kernel_from_file.cache_clear()
+    _ADDRESSES.clear()
 
 
 # ---------------------------------------------------------------------------------------------- llvmlite
@@ -305,24 +324,51 @@ def select_features(template: str, features) -> str:
 
 
 def assemble(eom_text: str, what: str, features=ALL_FEATURES) -> tuple[str, str]:
-    """(module text, digest) of the compiled closed loop for the generated equations ``eom_text`` (``what``:
-    :func:`describe_equations`) with the template's feature groups ``features`` (FEATURES); the features are
-    part of the text (FEATURES in its header), so of the digest."""
+    """(module text, digest) of the model's own artefact for the generated equations ``eom_text`` (``what``:
+    :func:`describe_equations`) with the template's feature groups ``features`` (FEATURES): the equations
+    (EOM_SOURCE, DOF, ELASTIC_ROW) and the template, from which its callbacks (:data:`_layout.MODEL_FUNCTIONS`, the
+    element parts) are compiled; the features are part of the text (FEATURES in its header), so of the digest."""
     features = frozenset(features)
-    kernel_text = select_features(TEMPLATE.read_text(encoding="utf-8"), features) + "".join(
-        f"\n\n# {'-' * 70} appended: flexarm/compiled/{p.name}\n" + p.read_text(encoding="utf-8") for p in APPENDED)
     header = (
         f"# Compiled closed loop for {what}, ASSEMBLED by flexarm.compiled.build; do not edit.\n"
         "# EOM_SOURCE: the generated equations, verbatim (emitted as LLVM IR by flexarm.compiled._intrinsics).\n"
+        "# The model's callbacks (rhs, energies, its element parts) are compiled from this text; the kernel that\n"
+        "# calls them is every model's (closed_loop_kernel_<digest>, assemble_kernel).\n"
         f"EOM_SOURCE = {eom_text!r}\n"
-        f"FEATURES = {tuple(sorted(features))!r}  # the template's feature groups this kernel has\n"
+        f"FEATURES = {tuple(sorted(features))!r}  # the template's feature groups this module has\n"
         f"DOF = {_dof_of(eom_text)}\n"
         f"ELASTIC_ROW = {_elastic_row_of(eom_text)}  # row of generalized_forces that is the elastic force (-1: none)\n\n"
     )
-    text = header + "# " + "-" * 70 + " kernel (flexarm/compiled/_kernel_template.py)\n" + kernel_text
+    return _with_digest(header + _template_text(features, ()))
+
+
+def assemble_kernel(features=ALL_FEATURES) -> tuple[str, str]:
+    """(module text, digest) of the kernel every model shares, with the template's feature groups ``features``:
+    the template and the appended ones (APPENDED: Radau) without equations (``EOM_SOURCE = None``; no DOF, which
+    the kernel reads from CI[CI_DOF]), from which ``kernel`` and the parts in :data:`_layout.OTHER_PARTS` are
+    compiled.  Its digest is of the template texts, the emitter and layout modules and the toolchain only."""
+    features = frozenset(features)
+    header = (
+        "# The closed loop's kernel shared by every model, ASSEMBLED by flexarm.compiled.build; do not edit.\n"
+        "# No equations: each model's right-hand side and energies are compiled in its own module and called\n"
+        "# through their addresses (rhs_address, CI[CI_ENERGIES]); the model's size is CI[CI_DOF].\n"
+        "EOM_SOURCE = None\n"
+        f"FEATURES = {tuple(sorted(features))!r}  # the template's feature groups this kernel has\n"
+        "ELASTIC_ROW = -1  # (no equations)\n\n"
+    )
+    return _with_digest(header + _template_text(features, APPENDED))
+
+
+def _template_text(features, appended) -> str:
+    return ("# " + "-" * 70 + " kernel (flexarm/compiled/_kernel_template.py)\n"
+            + select_features(TEMPLATE.read_text(encoding="utf-8"), features) + "".join(
+                f"\n\n# {'-' * 70} appended: flexarm/compiled/{p.name}\n" + p.read_text(encoding="utf-8")
+                for p in appended))
+
+
+def _with_digest(text: str) -> tuple[str, str]:
     extra = "".join(p.read_text(encoding="utf-8") for p in KERNEL_SOURCES[1:])
-    digest = hashlib.sha256((text + extra + _toolchain()).encode("utf-8")).hexdigest()[:16]
-    return text, digest
+    return text, hashlib.sha256((text + extra + _toolchain()).encode("utf-8")).hexdigest()[:16]
 
 
 def _module_constants(eom_text: str):
@@ -482,12 +528,13 @@ def _front_end_shortcuts():
             linalg.ensure_blas = blas_probe
 
 
-def _build(path: Path, text: str, message: str, names=("rhs", "kernel"), stream=None):
-    """Compile the C callbacks ``names`` of the assembled kernel ``text`` (written to ``path``); ({name: (object
+def _build(path: Path, text: str, message: str | None, names=("rhs", "energies"), stream=None):
+    """Compile the C callbacks ``names`` of the assembled module ``text`` (written to ``path``); ({name: (object
     code, symbol)}, the external symbols the code declares).  ``message`` is printed first (what is compiled)."""
     from ..fileio import atomic_write_text
 
-    print(message, file=stream or sys.stderr)
+    if message is not None:  # (None: announced with the build before it)
+        print(message, file=stream or sys.stderr)
     if not path.exists():
         atomic_write_text(path, text)
     c0 = time.process_time()
@@ -516,53 +563,67 @@ _BUILD_SPLIT: dict = {}  # CPU seconds of the last build's parts (recorded with 
 
 
 class Kernel:
-    """A loaded compiled closed loop for one generated equations module.
+    """A loaded compiled closed loop for one generated equations module: the model's own artefact (its right-hand
+    side and energies) and the kernel every model shares, which calls them through their addresses.
 
     Attributes
     ----------
     kernel : ctypes function
         ``kernel(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_address) -> code`` on raw data
-        pointers (see ``_kernel_template.py``).
+        pointers (see ``_kernel_template.py``); shared by every model (the same machine code for all).
     rhs_address : int
-        Address of the compiled right-hand side, passed to ``kernel``.
+        Address of the model's compiled right-hand side, passed to ``kernel``.
+    energies_address : int
+        Address of the model's compiled energies (MODE_DERIVED), given to ``kernel`` in CI[CI_ENERGIES].
     path : pathlib.Path
-        The assembled source in the artefact cache (the object code and record are beside it).
+        The model's assembled source in the artefact cache (its object code and record are beside it).
+    kernel_path : pathlib.Path
+        The shared kernel's assembled source (``closed_loop_kernel_<digest>.py``; object code, record beside it).
     built_s, load_s : float
-        CPU seconds this process spent building (0 if loaded from the cache) and loading the machine code
+        CPU seconds this process spent building (0 if loaded from the cache) and loading the machine code of both
         (parts included, see :meth:`part`).
 
     The layout constants of :mod:`flexarm.compiled._layout` are attributes too (``k.CI_NX``, ``k.MODE_RHS``).
     """
 
     def __init__(self, addresses: dict, path: Path, built_s: float, load_s: float, text: str = "", what: str = "",
-                 features=ALL_FEATURES, part_source: tuple | None = None):
+                 features=ALL_FEATURES, part_source: tuple | None = None, kernel_path: Path | None = None,
+                 kernel_part_source: tuple | None = None):
         # the layout's constants as instance attributes: read ~40 times per step of the hybrid driver, where
         # __getattr__'s fallback (after the failed ordinary lookup) costs ~0.6 us a read, an attribute ~0.06
         self.__dict__.update(_LAYOUT_CONSTANTS)
         self.kernel = _PROTOTYPES["kernel"](addresses["kernel"])
         self.rhs_address = int(addresses["rhs"])
+        self.energies_address = int(addresses["energies"])
         self.path = path
+        self.kernel_path = kernel_path or path
         self.built_s = built_s
         self.load_s = load_s
         #: The template's feature groups this kernel has (:data:`FEATURES`).
         self.features = frozenset(features)
         self._text, self._what = text, what
-        # (path, text) of the kernel with every feature: the parts are built from it, once for every variant
+        # (path, text) of the model's module and of the shared kernel's with every feature: the parts are built
+        # from them, once for every variant (the element parts from the model's, the others from the kernel's)
         self._part_source = part_source or (path, text)
-        self._parts = {}
+        self._kernel_part_source = kernel_part_source or self._part_source
+        self._parts: dict = {}
 
     def part(self, name: str) -> int:
         """Address of the part ``name`` of this kernel (one of the template's PARTS, e.g. ``"modal_damping"``):
         a C callback that only some runs need, loaded from the artefact cache or, on its first use with this
-        model, toolchain and CPU, compiled (a few seconds) and cached beside the kernel."""
+        toolchain and CPU (and this model, for an element's part), compiled (a few seconds) and cached beside the
+        model's artefact (an element part, :data:`_layout.ELEMENT_PARTS`: it calls the equations) or the shared
+        kernel's (:data:`_layout.OTHER_PARTS`: one build for every model)."""
         if name not in self._parts:
-            if name not in (*_layout.ELEMENT_PARTS.values(), *_layout.OTHER_PARTS):
+            shared = name in _layout.OTHER_PARTS
+            if name not in _layout.ELEMENT_PARTS.values() and not shared:
                 raise ValueError(f"no kernel part {name!r}")
-            source, text = self._part_source
+            source, text = self._kernel_part_source if shared else self._part_source
             path = source.with_name(f"{source.stem}+{name}{source.suffix}")
-            message = (f"flexarm: compiling the {name.replace('_', ' ')} part of the closed loop for {self._what} "
-                       f"with numba (first run that uses it; about {PART_ESTIMATE_S.get(name, 2.0):.0f} s of CPU, "
-                       "once; {where})")
+            use = "first run that uses it with any model" if shared else "first run that uses it"
+            message = (f"flexarm: compiling the {name.replace('_', ' ')} part of the closed loop "
+                       f"{'every model shares' if shared else 'for ' + self._what} with numba ({use}; about "
+                       f"{PART_ESTIMATE_S.get(name, 2.0):.0f} s of CPU, once; {{where}})")
             addresses, built, loaded, _ = _load_or_build(path, source, text, message, (name,))
             self.built_s += built
             self.load_s += loaded
@@ -571,14 +632,23 @@ class Kernel:
 
     @property
     def record(self) -> dict:
-        """The artefact record (symbols, toolchain, build CPU seconds and their split by part)."""
-        try:
-            return json.loads(_record_path(self.path).read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            return {}
+        """The model's artefact record (symbols, toolchain, build CPU seconds and their split by part)."""
+        return _read_record(self.path)
+
+    @property
+    def kernel_record(self) -> dict:
+        """The shared kernel's artefact record (as :attr:`record`)."""
+        return _read_record(self.kernel_path)
 
     def __getattr__(self, name):  # (a name of the layout that is not a constant)
         return getattr(_layout, name)
+
+
+def _read_record(path: Path) -> dict:
+    try:
+        return json.loads(_record_path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
 
 
 def _record_path(path: Path) -> Path:
@@ -586,10 +656,20 @@ def _record_path(path: Path) -> Path:
 
 
 def is_cached(eom: ModuleType, features=ALL_FEATURES) -> bool:
-    """Whether the artefact cache holds the machine code of the kernel for ``eom`` with the template's feature
-    groups ``features`` (no build needed)."""
-    _, digest = assemble(Path(eom.__file__).read_text(encoding="utf-8"), describe_equations(eom), features)
-    return _record_path(cache_dir() / f"closed_loop_{Path(eom.__file__).stem}_{digest}.py").is_file()
+    """Whether the artefact cache holds the machine code of the closed loop for ``eom`` with the template's
+    feature groups ``features``, the model's and the shared kernel's (no build needed)."""
+    model, kernel = _artefact_paths(Path(eom.__file__).stem, Path(eom.__file__).read_text(encoding="utf-8"),
+                                    describe_equations(eom), features)
+    return _record_path(model[0]).is_file() and _record_path(kernel[0]).is_file()
+
+
+def _artefact_paths(stem: str, eom_text: str, what: str, features=ALL_FEATURES):
+    """((path, text) of the model's artefact, (path, text) of the shared kernel's) in the cache, for the generated
+    equations ``eom_text`` of module ``stem`` with the feature groups ``features``."""
+    text, digest = assemble(eom_text, what, features)
+    kernel_text, kernel_digest = assemble_kernel(features)
+    return ((cache_dir() / f"closed_loop_{stem}_{digest}.py", text),
+            (cache_dir() / f"closed_loop_kernel_{kernel_digest}.py", kernel_text))
 
 
 def _read_artefacts(path: Path):
@@ -650,8 +730,9 @@ _LOADED: list = []  # the kernels (assembled sources) and parts (<stem>+<part>.p
 
 
 def kernel_stats() -> dict:
-    """``{"loaded": kernels loaded from the artefact cache, "built": kernels compiled}`` by this process, a
-    kernel's parts (:meth:`Kernel.part`) counted like kernels (a forked process inherits its parent's kernels and
+    """``{"loaded": artefacts loaded from the artefact cache, "built": artefacts compiled}`` by this process, each
+    once: a closed loop's two (the model's equations and the kernel every model shares, so a second model counts
+    one, its equations) and its parts (:meth:`Kernel.part`) (a forked process inherits its parent's kernels and
     counts neither)."""
     return dict(_STATS)
 
@@ -687,23 +768,47 @@ def install_artefacts(files) -> int:
 def _kernel_from_file(eom_path: str, what: str, features=ALL_FEATURES) -> Kernel:
     eom_file = Path(eom_path)
     eom_text = eom_file.read_text(encoding="utf-8")
-    size_kb = len(eom_text) / 1000
-    text, digest = assemble(eom_text, what, features)
-    path = cache_dir() / f"closed_loop_{eom_file.stem}_{digest}.py"
-    full_text, full_digest = (text, digest) if features == ALL_FEATURES else assemble(eom_text, what)
-    seconds = BUILD_ESTIMATE_S[0] + BUILD_ESTIMATE_S[1] * size_kb
-    message = (f"flexarm: compiling the closed loop for {what} with numba (first use of this model, numba version "
-               f"and CPU; about {seconds:.0f} s of CPU, once; {{where}})")
-    addresses, built, loaded, path = _load_or_build(path, path, text, message, ("rhs", "kernel"))
-    full_path = path.with_name(f"closed_loop_{eom_file.stem}_{full_digest}.py")
-    return Kernel(addresses, path, built, loaded, text, what, features, (full_path, full_text))
+    (path, text), (kernel_path, kernel_text) = _artefact_paths(eom_file.stem, eom_text, what, features)
+    full, kernel_full = ((path, text), (kernel_path, kernel_text)) if features == ALL_FEATURES else _artefact_paths(
+        eom_file.stem, eom_text, what)
+    equations_s = BUILD_ESTIMATE_S[0] + BUILD_ESTIMATE_S[1] * len(eom_text) / 1000
+    kernel_s = KERNEL_ESTIMATE_S[0 if features == ALL_FEATURES else 1]
+    kernel_missing = not _record_path(kernel_path).is_file()
+    if kernel_missing:
+        message = (f"flexarm: compiling the closed loop for {what} with numba (first use of this model, numba "
+                   f"version and CPU; about {equations_s + kernel_s:.0f} s of CPU, once: {equations_s:.0f} s its "
+                   f"equations, {kernel_s:.0f} s the kernel every model shares; {{where}})")
+    else:
+        message = (f"flexarm: compiling the closed loop for {what} with numba (first use of this model; only its "
+                   f"equations: the kernel every model shares is compiled already; about {equations_s:.0f} s of "
+                   "CPU, once; {where})")
+    built_before = _STATS["built"]
+    addresses, built, loaded, path = _load_or_build(path, path, text, message, _layout.MODEL_FUNCTIONS)
+    # the kernel's build was announced with the model's (unless another process built the model meanwhile)
+    said = kernel_missing and _STATS["built"] > built_before
+    kernel_message = None if said else (
+        f"flexarm: compiling the closed loop's kernel, which every model shares, with numba (first use of this "
+        f"flexarm, numba version and CPU; about {kernel_s:.0f} s of CPU, once; {{where}})")
+    shared, kernel_built, kernel_loaded, kernel_path = _load_or_build(kernel_path, kernel_path, kernel_text,
+                                                                      kernel_message, ("kernel",))
+    # (a private folder's path if the cache cannot be written: the parts are built there too)
+    part_source = (path.with_name(full[0].name), full[1])
+    kernel_part_source = (kernel_path.with_name(kernel_full[0].name), kernel_full[1])
+    return Kernel({**addresses, **shared}, path, built + kernel_built, loaded + kernel_loaded, text, what, features,
+                  part_source, kernel_path, kernel_part_source)
 
 
-def _load_or_build(artefacts: Path, source: Path, text: str, message: str, names):
+def _load_or_build(artefacts: Path, source: Path, text: str, message: str | None, names):
     """Load the C callbacks ``names`` whose record is ``artefacts`` (its ``.json``; object code beside it), or
     build them from the assembled kernel ``text`` at ``source`` and cache them: ({name: address}, CPU seconds
     built, CPU seconds loading, the artefacts' path: a private temporary folder's if the cache is read-only).
-    ``{where}`` in ``message`` becomes where the build is kept: "cached in FOLDER", or why it is not."""
+    ``{where}`` in ``message`` becomes where the build is kept: "cached in FOLDER", or why it is not.  Artefacts
+    this process has loaded already (the shared kernel and its parts, for a second model) are not loaded again:
+    (their addresses, 0, 0, their path)."""
+    known = _ADDRESSES.get(str(artefacts))
+    if known is not None and set(names) <= set(known[0]):
+        return known[0], 0.0, 0.0, known[1]
+    requested = artefacts
     cached = _read_artefacts(artefacts)
     built = 0.0
     if cached is None:
@@ -717,7 +822,11 @@ def _load_or_build(artefacts: Path, source: Path, text: str, message: str, names
     c0 = time.process_time()
     addresses = _load_objects(objects, undefined)
     _LOADED.append(artefacts)
+    _ADDRESSES[str(requested)] = (addresses, artefacts)
     return addresses, built, time.process_time() - c0, artefacts
+
+
+_ADDRESSES: dict = {}  # requested artefacts' path -> ({name: address}, their path) of what this process loaded
 
 
 #: Longest wait (s, wall clock) for another process's build of the same kernel; then this one builds it too.  A
@@ -793,7 +902,7 @@ def _build_lock(artefacts: Path):
         os.close(fd)  # releases the lock
 
 
-def _build_and_cache(artefacts: Path, source: Path, text: str, message: str, names):
+def _build_and_cache(artefacts: Path, source: Path, text: str, message: str | None, names):
     """Build the C callbacks ``names`` and cache them (see :func:`_load_or_build`): (objects, undefined symbols,
     CPU seconds, the artefacts' path)."""
     c0 = time.process_time()
@@ -805,7 +914,7 @@ def _build_and_cache(artefacts: Path, source: Path, text: str, message: str, nam
         private = Path(tempfile.mkdtemp(prefix="flexarm-compiled-"))
         where = f"not cached: {artefacts.parent} cannot be written, so this process builds it in {private}"
         artefacts, source = private / artefacts.name, private / source.name
-    objects, undefined = _build(source, text, message.replace("{where}", where), names)
+    objects, undefined = _build(source, text, None if message is None else message.replace("{where}", where), names)
     built = time.process_time() - c0
     try:
         _write_artefacts(artefacts, objects, undefined, built)
@@ -816,19 +925,22 @@ def _build_and_cache(artefacts: Path, source: Path, text: str, message: str, nam
 
 
 def current_kernel_stems() -> dict:
-    """``{eom stem: artefact stem}`` of the kernels this installation would load, for every generated
+    """``{eom stem: artefact stem}`` of the artefacts this installation would load, for every generated
     equations module it has (shipped, or generated into the cache): ``closed_loop_<eom>_<digest>`` with the
     digest of today's template, toolchain and CPU (computed from the modules' text; nothing is imported), the
-    kernel with every feature; the variants with fewer (:data:`FEATURES`) under ``<eom stem>/<features>``
-    (``eom_n2/-`` for none)."""
+    model's artefact with every feature; the variants with fewer (:data:`FEATURES`) under
+    ``<eom stem>/<features>`` (``eom_n2/-`` for none); and the kernel every model shares,
+    ``closed_loop_kernel_<digest>``, under ``kernel`` (every feature) and ``kernel/<features>``."""
     from itertools import combinations
 
     from ..provenance import version_folder
 
     variants = [frozenset(c) for k in range(len(FEATURES)) for c in combinations(FEATURES, k)]
+    out = {"kernel": f"closed_loop_kernel_{assemble_kernel()[1]}"}
+    for v in variants:
+        out[f"kernel/{'+'.join(sorted(v)) or '-'}"] = f"closed_loop_kernel_{assemble_kernel(v)[1]}"
 
     folders = [Path(__file__).resolve().parents[1] / "generated", version_folder()]
-    out = {}
     for folder in folders:
         for f in sorted(folder.glob("eom_*.py")):
             if f.stem in out:
@@ -847,8 +959,8 @@ def current_kernel_stems() -> dict:
 
 
 def stale_artefacts() -> list[Path]:
-    """Files of this version's compiled-artefact cache that this installation never loads: kernels (and their
-    parts) built by another template, toolchain or CPU, or for equations it does not have.  Another
+    """Files of this version's compiled-artefact cache that this installation never loads: kernels and models'
+    artefacts (and their parts) built by another template, toolchain or CPU, or for equations it does not have.  Another
     environment sharing the cache folder (another numba, another machine's CPU) may still use some of them;
     removing them costs that environment one build."""
     folder = cache_dir()

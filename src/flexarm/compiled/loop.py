@@ -331,6 +331,7 @@ class CompiledLoop:
                             (k.CI_NREF, nref), (k.CI_NSENSORS, len(sensors)), (k.CI_NENERGY, pt["energy_terms"]),
                             (k.CI_NTIP, len(pt["tip"]))):
             ci[slot] = int(value)
+        ci[k.CI_ENERGIES] = k.energies_address  # the model's own callback: the kernel is every model's
         # plant
         tb.ints(k.CI_I_FREE, pt["free"] + [0] * (dof - nf if dynamic else 0))  # capacity dof when dynamic
         tb.ints(k.CI_I_DRIVEN, pt["driven"] + [0] * (dof - nd if dynamic else 0))
