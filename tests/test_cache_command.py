@@ -141,32 +141,43 @@ def test_a_read_only_cache_reports_what_was_really_removed(cache, capsys, monkey
 
 
 def test_an_unwritable_cache_does_not_claim_the_kernel_is_cached_there(tmp_path, monkeypatch):
-    """The first-use message of a kernel build says where it is kept; the build itself is replaced by a stub
-    (it takes half a minute) that records the message and the folder it was given."""
+    """The first-use message of a kernel build says where it is kept; the builds themselves (the model's equations
+    and the kernel every model shares, announced together) are replaced by a stub (they take ~10 s) that records
+    the message and the folder it was given."""
     from flexarm.generated import load_equations
 
     blocked = tmp_path / "a-file"
     blocked.write_text("")
     said = []
-    monkeypatch.setattr(build, "_build", lambda path, text, message, names: said.append((path, message)) or ({}, []))
-    monkeypatch.setattr(build, "_load_objects", lambda objects, undefined: {"rhs": 1, "kernel": 1})
+
+    def stub(path, text, message, names):
+        said.append((path, message))
+        return {name: (b"", f"sym_{name}") for name in names}, []
+
+    monkeypatch.setattr(build, "_build", stub)
+    monkeypatch.setattr(build, "_load_objects", lambda objects, undefined: {name: 1 for name in objects})
     monkeypatch.setattr(build, "_LOADED", [])
     monkeypatch.setattr(build, "_STATS", {"loaded": 0, "built": 0})
     eom = str(Path(load_equations(0).__file__).resolve())
     try:
         for cache in (blocked / "cache", tmp_path / "cache"):  # under a file (nothing can be made), writable
             monkeypatch.setenv("FLEXARM_CACHE", str(cache))
-            build._kernel_from_file.cache_clear()
+            build.forget_loaded()
             kernel = build._kernel_from_file(eom, "n = 0 modes")
-            path, message = said.pop()
+            (path, message), (kernel_path, kernel_message) = said[-2:]
+            del said[:]
+            assert "the kernel every model shares" in message and kernel_message is None  # one message for both
+            assert path.name.startswith("closed_loop_eom_n0_") and kernel_path.name.startswith("closed_loop_kernel_")
             if cache.parent == blocked:
                 assert "cached in" not in message
                 assert f"not cached: {build.cache_dir()} cannot be written, so this process builds it in" in message
                 assert kernel.path.parent == path.parent and str(path.parent) in message and not cache.exists()
+                assert kernel.kernel_path.parent == kernel_path.parent != build.cache_dir()
             else:
                 assert message.endswith(f"; cached in {build.cache_dir()})") and path.parent == build.cache_dir()
+                assert kernel.kernel_path.parent == kernel_path.parent == build.cache_dir()
     finally:
-        build._kernel_from_file.cache_clear()  # no stub kernel for the tests after this one
+        build.forget_loaded()  # no stub kernel for the tests after this one
 
 
 def test_equations_derived_for_an_unwritable_cache_are_used_and_said_not_cached(tmp_path, monkeypatch, capsys):

@@ -69,6 +69,54 @@ def test_a_generic_cpu_build_has_its_own_artefacts(monkeypatch):
     assert len({host_digest, generic_digest, build.assemble(text, "test")[1]}) == 3
 
 
+def test_two_models_share_one_kernel_artefact():
+    """The kernel (DOP853, events, dense output, MODE_DERIVED) is one artefact for every model: a second model
+    loads or compiles only its own equations (rhs, energies), and both call the same machine code of the kernel.
+    n = 0 and n = 1: models the rest of the suite builds too."""
+    import ctypes
+
+    from flexarm.compiled import build
+
+    build.forget_loaded()  # (the kernels already loaded stay valid; these are loaded once more)
+    before = build.kernel_stats()
+    k0 = build.kernel_module(0)
+    middle = build.kernel_stats()
+    k1 = build.kernel_module(1)
+    after = build.kernel_stats()
+    # artefacts loaded or built: n = 0 its own and the shared kernel's; n = 1 its own only
+    assert sum(middle.values()) - sum(before.values()) == 2
+    assert sum(after.values()) - sum(middle.values()) == 1
+    assert k0.kernel_path == k1.kernel_path and k0.path != k1.path
+    assert k0.kernel_path.name.startswith("closed_loop_kernel_") and k1.path.name.startswith("closed_loop_eom_n1_")
+    address = ctypes.cast(k0.kernel, ctypes.c_void_p).value
+    assert address == ctypes.cast(k1.kernel, ctypes.c_void_p).value and k0.rhs_address != k1.rhs_address
+    assert set(k0.kernel_record["symbols"]) == {"kernel"}
+    assert set(k0.record["symbols"]) == set(k1.record["symbols"]) == {"rhs", "energies"}
+    assert "kernel" not in k1.record["build_split_cpu_s"]  # its build compiled only its equations
+    names = {f[0] for f in build.artefact_files()}  # what a sweep ships to its workers: both artefacts
+    assert {f"{k0.kernel_path.stem}.kernel.o", f"{k1.path.stem}.rhs.o", f"{k1.path.stem}.energies.o"} <= names
+
+
+def test_the_shared_kernels_digest_is_of_its_templates_and_toolchain_not_of_a_model(tmp_path, monkeypatch):
+    """A changed kernel or Radau template gives a new kernel artefact; the kernel's text has no equations, and a
+    model's artefact does not change with the Radau template (which it does not contain)."""
+    from flexarm.compiled import build
+
+    eom = "DOF = 2\nFORCE_TERMS = ('elastic',)\n"
+    kernel, digest = build.assemble_kernel()
+    model_digest = build.assemble(eom, "x")[1]
+    assert "EOM_SOURCE = None" in kernel and "\nDOF =" not in kernel and build.assemble_kernel(())[1] != digest
+    changed = tmp_path / "_kernel_template.py"
+    changed.write_text(build.TEMPLATE.read_text(encoding="utf-8") + "\n# a changed template\n", encoding="utf-8")
+    monkeypatch.setattr(build, "TEMPLATE", changed)
+    assert build.assemble_kernel()[1] != digest and build.assemble(eom, "x")[1] != model_digest
+    monkeypatch.undo()
+    radau = tmp_path / "_radau_template.py"
+    radau.write_text(build.APPENDED[0].read_text(encoding="utf-8") + "\n# a changed Radau\n", encoding="utf-8")
+    monkeypatch.setattr(build, "APPENDED", (radau,))
+    assert build.assemble_kernel()[1] != digest and build.assemble(eom, "x")[1] == model_digest
+
+
 def test_emitted_equations_equal_numba_compiled_generated_code(rng):
     """The in-place LLVM IR of the generated equations computes the very bits numba computes for the generated
     functions themselves (n = 0: cheap to compile)."""
