@@ -82,6 +82,23 @@ def test_clear_removes_everything_flexarm_keeps_and_nothing_else(cache, capsys):
     assert (root / "vscode-server" / "state.json").exists()
 
 
+def test_prune_keeps_the_shared_kernel_and_the_two_mass_models_artefacts(tmp_path, monkeypatch):
+    """The kernel every model shares (``closed_loop_kernel_<digest>``, both feature variants, its parts) and a
+    plant's own equations module's artefacts (the two-mass model's) are this installation's; a kernel of another
+    template or toolchain is stale."""
+    monkeypatch.setenv("FLEXARM_CACHE", str(tmp_path))
+    compiled = tmp_path / f"v{__version__}" / "compiled"
+    compiled.mkdir(parents=True)
+    stems = build.current_kernel_stems()
+    current = [stems["kernel"], stems["kernel/-"], stems["two_mass_equations"], stems["two_mass_equations/-"]]
+    names = [f"{stem}{suffix}" for stem in current for suffix in (".py", ".json", ".kernel.o", ".rhs.o")]
+    names += [f"{stems['kernel']}+radau_advance.json", f"{stems['kernel']}+radau_advance.radau_advance.o"]
+    stale = ["closed_loop_kernel_0123456789abcdef.kernel.o", "closed_loop_kernel_0123456789abcdef.json"]
+    for name in names + stale:
+        (compiled / name).write_bytes(b"x")
+    assert sorted(f.name for f in build.stale_artefacts()) == sorted(stale)
+
+
 def test_prune_and_clear_together_is_a_usage_error(cache, capsys):
     with pytest.raises(SystemExit) as info:
         main(["cache", "--prune", "--clear"])

@@ -210,7 +210,10 @@ def test_cold_and_warm_cache_give_identical_results(tmp_path):
     assert cold["backend"] == warm["backend"] == "compiled"
     assert cold["r"] == warm["r"] and cold["theta"] == warm["theta"] and cold["F_c"] == warm["F_c"]
     records = list(tmp_path.rglob("closed_loop_*.json"))
-    assert records and all(r.with_suffix(".kernel.o").is_file() for r in records), "no kernel artefacts written"
+    assert records and all(r.with_suffix(f".{name}.o").is_file() for r in records
+                           for name in json.loads(r.read_text())["symbols"]), "no kernel artefacts written"
+    # the model's own (its equations) and the kernel every model shares
+    assert {r.name.split("_")[2] for r in records} == {"eom", "kernel"}, records
     assert warm["load"] < cold["load"]
     assert not warm["numba_imported"], "a cached kernel is loaded without importing numba"
 
@@ -249,4 +252,5 @@ def test_structural_damping_is_a_kernel_part_loaded_only_by_the_runs_that_use_it
                             timeout=300, check=True,
                             env=dict(os.environ, PYTHONPATH=str(SRC), FLEXARM_CACHE=str(tmp_path / "cache")))
     stats = json.loads(worker.stdout.strip().splitlines()[-1])
-    assert stats == {"backend": "compiled", "loaded": 2, "built": 0}, worker.stderr
+    # the model's artefact, the kernel every model shares and the modal-damping part: loaded, none compiled
+    assert stats == {"backend": "compiled", "loaded": 3, "built": 0}, worker.stderr

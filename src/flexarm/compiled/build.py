@@ -940,21 +940,23 @@ def current_kernel_stems() -> dict:
     for v in variants:
         out[f"kernel/{'+'.join(sorted(v)) or '-'}"] = f"closed_loop_kernel_{assemble_kernel(v)[1]}"
 
-    folders = [Path(__file__).resolve().parents[1] / "generated", version_folder()]
-    for folder in folders:
-        for f in sorted(folder.glob("eom_*.py")):
-            if f.stem in out:
-                continue
-            text = f.read_text(encoding="utf-8")
-            try:
-                what = describe_equations(_module_constants(text))
-                _, digest = assemble(text, what)
-                fewer = {"+".join(sorted(v)) or "-": assemble(text, what, v)[1] for v in variants}
-            except (ValueError, AttributeError):  # a damaged generated file: its kernels are not this installation's
-                continue
-            out[f.stem] = f"closed_loop_{f.stem}_{digest}"
-            for name, d in fewer.items():
-                out[f"{f.stem}/{name}"] = f"closed_loop_{f.stem}_{d}"
+    # the arm's generated equations (shipped, or generated into the cache) and a plant's own equations module in
+    # the generated form (flexarm/models/*_equations.py: the two-mass model's), whose kernels are this installation's
+    package = Path(__file__).resolve().parents[1]
+    modules = [f for folder in (package / "generated", version_folder()) for f in sorted(folder.glob("eom_*.py"))]
+    for f in modules + sorted((package / "models").glob("*_equations.py")):
+        if f.stem in out:
+            continue
+        text = f.read_text(encoding="utf-8")
+        try:
+            what = describe_equations(_module_constants(text))
+            _, digest = assemble(text, what)
+            fewer = {"+".join(sorted(v)) or "-": assemble(text, what, v)[1] for v in variants}
+        except (ValueError, AttributeError):  # a damaged generated file: its kernels are not this installation's
+            continue
+        out[f.stem] = f"closed_loop_{f.stem}_{digest}"
+        for name, d in fewer.items():
+            out[f"{f.stem}/{name}"] = f"closed_loop_{f.stem}_{d}"
     return out
 
 
