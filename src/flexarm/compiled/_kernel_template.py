@@ -1,18 +1,29 @@
 # Template of the compiled closed loop (numba); NOT imported on its own.
 #
-# flexarm.compiled.build writes a header (EOM_SOURCE: the text of the generated equations module, verbatim; DOF)
-# followed by this text into the artefact cache, imports it once to compile it (compile_objects) and stores the
-# machine code beside it; later processes load that code with llvmlite and never import this module or numba.
+# flexarm.compiled.build writes a header followed by this text into the artefact cache, imports it once to compile
+# it (compile_objects) and stores the machine code beside it; later processes load that code with llvmlite and
+# never import this module or numba.  Two modules are assembled from it:
+#   a model's    header EOM_SOURCE (the text of the generated equations module, verbatim), DOF, ELASTIC_ROW:
+#                compiles the callbacks that hold the equations (rhs, energies, the element parts such as
+#                modal_damping), DOF a compile-time constant there (the Cholesky solve and every loop whose order
+#                matters stay in them, unrolled);
+#   the kernel   header EOM_SOURCE = None (no DOF), this text + _radau_template.py: compiles kernel, batch_advance
+#                and radau_advance, ONE artefact per template text (with its feature groups), toolchain and CPU,
+#                shared by every model: they read the model's size from CI[CI_DOF] (only to index; the one sum
+#                over dof, a friction witness's, adds in ascending order either way) and call the model's
+#                callbacks through their addresses (rhs_address; CI[CI_ENERGIES] for the energies).
 # The equations enter as in-place LLVM IR emitted from EOM_SOURCE by flexarm.compiled._intrinsics (one source
 # of truth: the derivation's generated code).
 #
 # ONE generic closed loop: plant (generated equations + axis drives) + LinearController (reference PPolys and
-# sensors on a signal bus, one linear block, saturation) + DOP853, as two C callbacks on the flat arrays that
+# sensors on a signal bus, one linear block, saturation) + DOP853, as C callbacks on the flat arrays that
 # flexarm.compiled.loop builds (layout: flexarm.compiled._layout): CF (float configuration), CI (int
 # configuration and the offsets of every table), W (float work: integrator state, stages, scratch), IW (int
 # counters), S (samples), grid (sample times) and ``out`` (results of the Python-called modes).
-#   _rhs_body    the closed-loop right-hand side (controller, drives, equations, Cholesky solve, ż);
-#   parts        force elements compiled on first use, called by _rhs_body through their address (PARTS);
+#   _rhs_body    the closed-loop right-hand side (controller, drives, equations, Cholesky solve, ż) (the model's);
+#   _energies_body  the energy terms of MODE_DERIVED's columns (the model's);
+#   parts        force elements compiled on first use, called by _rhs_body through their address (PARTS; the
+#                model's), and the batched advance and Radau (the kernel's);
 #   _kernel_body a state machine with ONE call of _rhs_body: the integration loop (MODE_ADVANCE: first
 #                derivative, Euler step of the initial-step rule, the 12 stages of a step, the 3 of the
 #                interpolant), a Python-called evaluation (MODE_RHS), the result columns (MODE_DERIVED: the
@@ -23,7 +34,7 @@
 # inlined costs atomic reference counting of each array argument; inlining at numba's IR level
 # (inline='always') copies the IR and costs far more for anything but tiny helpers; one function for everything
 # made numba's analyses quadratic.  Two functions, the second calling the first through its address, compile
-# each piece once.
+# each piece once; the address also lets one kernel serve every model.
 #
 # Semantics mirror flexarm.simulator.ClosedLoop.derivative, flexarm.plant.FlexibleArm.state_derivative,
 # flexarm.controllers.linear.LinearController and scipy.integrate.DOP853; every floating-point operation of the
@@ -68,7 +79,9 @@
 #   without it (the base run's) does not compile that code (flexarm.compiled.build.select_features; FEATURES in
 #   the assembled header, so in the digest).  The raw template stays valid Python with every group (the FMU's C
 #   translator reads it); tests/test_compiled_features.py checks both texts and that each group is needed.
-# (EOM_SOURCE and DOF are defined by the header flexarm.compiled.build writes before this text.)
+# (EOM_SOURCE, DOF and ELASTIC_ROW are defined by the header flexarm.compiled.build writes before this text; the
+# kernel's header has EOM_SOURCE = None and no DOF: code compiled into the kernel must not read DOF, and numba
+# refuses to compile it if it does.)
 import math as _math
 
 import numba as _numba

@@ -1,9 +1,10 @@
 # Template of the compiled Radau IIA part (numba); NOT imported on its own.
 #
-# flexarm.compiled.build appends this text to _kernel_template.py's when it assembles a kernel, so the part sees
-# the kernel's names (_call_rhs, the layout constants, FUNCTIONS); it is a PART, compiled on a run's first use
-# with this model and cached beside the kernel like batch_advance.  Its Python side (work-array layout, driver)
-# is flexarm.compiled._radau.
+# flexarm.compiled.build appends this text to _kernel_template.py's when it assembles the kernel every model shares,
+# so the part sees the kernel's names (_call_rhs, the layout constants, FUNCTIONS); it is a PART, compiled on the
+# first run that uses it (with any model: no equations here, the model's size is CI[CI_DOF] and its right-hand
+# side is called through rhs_address) and cached beside the shared kernel like batch_advance.  Its Python side
+# (work-array layout, driver) is flexarm.compiled._radau.
 #
 # radau_advance(W, CF, CI, R, RI, S, grid, ngrid, t_stop, max_steps, rhs_address) -> code
 #   The implicit Runge-Kutta method Radau IIA of order 5 (Hairer & Wanner, Solving ODEs II, IV.8), step for step
