@@ -5,9 +5,11 @@
 
 KEEP is a folder outside the clone; SUITE the suite's kernel folder (``.pytest_cache/d/flexarm/v<version>/compiled``,
 the folder tests/conftest.py gives flexarm.provenance.compiled_folder during the suite).  Only the compiled
-artefacts are kept, never the controller designs or anything else of the cache: every artefact's name carries the
-digest of what determines its machine code (the equations, the templates and emitters, numba, llvmlite, NumPy and
-Python versions and the CPU; flexarm.compiled.build, flexarm.compiled.modules), so a changed source or machine
+artefacts are kept (every file of SUITE: the models' ``closed_loop_<eom>_<digest>.*``, the kernel every model shares
+``closed_loop_kernel_<digest>.*``, the parts ``...+<part>.*``, the lanes' modules), never the controller designs or
+anything else of the cache: every artefact's name carries the digest of what determines its machine code (the
+equations, the templates and emitters, numba, llvmlite, NumPy and Python versions and the CPU;
+flexarm.compiled.build, flexarm.compiled.modules), so a changed source or machine
 asks for a file of another name and builds it; a kept file is never used in place of a fresh build of something
 else.  A file is copied only where the target has none of that name, through a temporary name and a rename, the
 data before the record that marks an artefact complete (a kernel's ``.json``, numba's ``.nbi`` index), so a

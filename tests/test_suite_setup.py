@@ -115,12 +115,17 @@ def test_ci_keeps_only_complete_kernel_artefacts_and_never_replaces_one(tmp_path
                  "closed_loop_eom_n2_0123456789abcdef.py", ".closed_loop_eom_n2_0123456789abcdef.lock",
                  ".closed_loop_eom_n0_fedcba9876543210.kernel.o.123.tmp", "lanes/lanes_0123456789abcdef.py",
                  "lanes/__pycache__/lanes_0123456789abcdef.f-1.py311.nbi",
-                 "lanes/__pycache__/lanes_0123456789abcdef.f-1.py311.1.nbc"):
+                 "lanes/__pycache__/lanes_0123456789abcdef.f-1.py311.1.nbc",
+                 # the kernel every model shares and its part (flexarm.compiled.build.assemble_kernel)
+                 "closed_loop_kernel_0123456789abcdef.json", "closed_loop_kernel_0123456789abcdef.kernel.o",
+                 "closed_loop_kernel_0123456789abcdef+radau_advance.radau_advance.o"):
         (suite / name).write_text(name)
     (suite / "link.o").symlink_to(suite / "closed_loop_eom_n2_0123456789abcdef.py")
     order = [str(p) for p in keep._files(suite)]
     assert order.index("closed_loop_eom_n2_0123456789abcdef.json") > order.index(
         "closed_loop_eom_n2_0123456789abcdef.kernel.o")
+    assert order.index("closed_loop_kernel_0123456789abcdef.json") > order.index(
+        "closed_loop_kernel_0123456789abcdef+radau_advance.radau_advance.o")
     assert order.index("lanes/__pycache__/lanes_0123456789abcdef.f-1.py311.nbi") > order.index(
         "lanes/__pycache__/lanes_0123456789abcdef.f-1.py311.1.nbc")
     assert keep.main(["save", str(kept), str(suite)]) == 0
