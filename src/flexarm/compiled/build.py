@@ -70,11 +70,12 @@ OPTIMISATION_LEVEL = {"rhs": 2, "energies": 2, "kernel": 2, "modal_damping": 2, 
 VECTORIZE = {"rhs": (False, False), "energies": (False, False), "kernel": (True, False), "modal_damping": (False, False),
              "batch_advance": (False, False), "radau_advance": (False, False)}
 #: Rough CPU seconds of building a model's own artefact (its equations: rhs, energies) on the project's machine:
-#: a + b × (kB of generated equations); measured 2026-12-24 (load 3-5): n = 2 (32 kB) 2.5-2.9 s, n = 3 (55 kB)
-#: 3.1-3.8 s, case 1 n1 = n2 = 2 (178 kB) 7.4-9.2 s (docs/performance.md "Cache"); for the message only.
-BUILD_ESTIMATE_S = (1.5, 0.04)
+#: a + b × (kB of generated equations), ((a, b) with every feature group, (a, b) with none); measured 2026-12-24
+#: (load 3-5), without the extended group: n = 2 (32 kB) 2.5-2.9 s, n = 3 (55 kB) 3.1-3.8 s, case 1 n1 = n2 = 2
+#: (178 kB) 7.4-9.2 s; with it: n = 2 5.4 s, n = 3 5.4-6.2 s (docs/performance.md "Cache"); for the message only.
+BUILD_ESTIMATE_S = ((3.0, 0.04), (1.5, 0.04))
 #: Rough CPU seconds of building the kernel every model shares (once per template, toolchain and CPU), for the
-#: message only: (with every feature group, with none); measured 2026-12-24: ~7 s, 4.8-5.7 s.
+#: message only: (with every feature group, with none); measured 2026-12-24 (load 3-5): 7.7-8.4 s, 4.8-5.7 s.
 KERNEL_ESTIMATE_S = (7.0, 5.0)
 #: Rough CPU seconds of building one part (the template's PARTS, e.g. modal damping), for the message only.
 PART_ESTIMATE_S = {"radau_advance": 12.0}  # (a part not named: 2 s); Radau's measured 13-16 s under load 15-20
@@ -772,8 +773,9 @@ def _kernel_from_file(eom_path: str, what: str, features=ALL_FEATURES) -> Kernel
     (path, text), (kernel_path, kernel_text) = _artefact_paths(eom_file.stem, eom_text, what, features)
     full, kernel_full = ((path, text), (kernel_path, kernel_text)) if features == ALL_FEATURES else _artefact_paths(
         eom_file.stem, eom_text, what)
-    equations_s = BUILD_ESTIMATE_S[0] + BUILD_ESTIMATE_S[1] * len(eom_text) / 1000
-    kernel_s = KERNEL_ESTIMATE_S[0 if features == ALL_FEATURES else 1]
+    variant = 0 if features == ALL_FEATURES else 1
+    equations_s = BUILD_ESTIMATE_S[variant][0] + BUILD_ESTIMATE_S[variant][1] * len(eom_text) / 1000
+    kernel_s = KERNEL_ESTIMATE_S[variant]
     kernel_missing = not _record_path(kernel_path).is_file()
     if kernel_missing:
         message = (f"flexarm: compiling the closed loop for {what} with numba (first use of this model, numba "
