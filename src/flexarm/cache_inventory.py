@@ -6,8 +6,9 @@ Everything in it is rebuilt on demand, so removing any of it loses no result, on
 ==========================  ===============================================  ==============================
 part                        what                                             rebuilt by
 ==========================  ===============================================  ==============================
-``v<version>/compiled/``    compiled closed loops (machine code; a few MB     the first compiled run of a
-                            each) and their parts                             model (seconds)
+``v<version>/compiled/``    compiled closed loops (machine code): each        the first compiled run of a
+                            model's equations, the kernel every model         model (seconds), of this
+                            shares, and their parts                           flexarm, numba and CPU
 ``v<version>/*.py``         equations generated for mode counts that are      the first run with that n
                             not shipped                                       (SymPy, minutes for n = 6)
 ``designs/``                controller designs (LQR, Kalman filters, ...)     the first run of that design
@@ -58,7 +59,8 @@ class CachePart:
 
 
 # What flexarm writes in the cache folder, by part: a file is flexarm's only if its name has one of these forms
-# (and, for a design record, its content is a record); anything else there is someone else's and stays.
+# (and, for a design record, its content is a record); anything else there is someone else's and stays.  Compiled:
+# a model's closed_loop_<eom>_<digest>.*, the shared kernel's closed_loop_kernel_<digest>.*, parts <stem>+<part>.*
 _TMP = r"\.[^/]+\.(?:[a-z0-9_]{8}|\d+)\.tmp"  # an atomic write's temporary file (fileio, compiled.build)
 _COMPILED = re.compile(r"closed_loop_[A-Za-z0-9_]+(?:\+[a-z_]+)?\.(?:py|json|[a-z_]+\.o)|" + _TMP)
 _COMPILED_BYTECODE = re.compile(r"closed_loop_[^/]+\.(?:nbi|nbc|pyc)")
