@@ -1459,8 +1459,9 @@ def _batch_body(n, records, values, nheld, t_ends, codes, fsave, isave, yout, bu
 
 #: CPU seconds of each function's compilation in this process (numba's front end, LLVM and machine code).
 BUILD_CPU_S = {}
-#: The C callbacks: name -> (function, signature).  "rhs" and "kernel" are every run's; the others are PARTS,
-#: built when a run first needs one (flexarm.compiled.build.Kernel.part).
+#: The C callbacks: name -> (function, signature).  "rhs", "energies" (a model's module) and "kernel" (the module
+#: every model shares) are every run's; the others are PARTS, built when a run first needs one
+#: (flexarm.compiled.build.Kernel.part).
 FUNCTIONS = {"rhs": (_rhs_body, RHS_SIGNATURE), "energies": (_energies_body, ENERGIES_SIGNATURE),
              "kernel": (_kernel_body, KERNEL_SIGNATURE),
              "modal_damping": (_element_modal_damping, ELEMENT_SIGNATURE),
@@ -1484,7 +1485,7 @@ def _pipeline():
     return Pipeline
 
 
-def compile_objects(optimisation, names=("rhs", "kernel")):
+def compile_objects(optimisation, names=("rhs", "energies")):
     """Compile the C callbacks ``names`` (of FUNCTIONS): ({name: (object code, C symbol)}, the external symbols
     they declare); flexarm.compiled.build stores them in the artefact cache and loads them with llvmlite.
     ``optimisation(name)`` is the context (LLVM optimisation level) in which function ``name`` is compiled."""
