@@ -118,11 +118,12 @@ def test_a_start_seen_before_keeps_its_condition_witness(monkeypatch):
     """The condition limit's check at a reset (KernelConditionWitness.initialize): evaluated at the first start from
     a (q, q̇), kept for the next starts from it (the loop's parameters unchanged; the held inputs the last episode
     left differ: the free block of M does not depend on them), evaluated again elsewhere."""
-    asked = _recorded(monkeypatch, "witness")
+    asked = _recorded(monkeypatch, "_kappa")  # (the kernel's evaluations of the witness)
     env = ReachEnv()
     env.reset(seed=0)
     assert len(asked) == 1
-    adapter, t, x, value = asked[0]
+    adapter, t, x, _ = asked[0]
+    value = adapter.event.witness(t, x)
     for action in np.full((20, 3), 0.5, dtype=np.float32):
         env.step(action)  # (the first step's signs: the full driver's, one evaluation more)
     before = len(asked)

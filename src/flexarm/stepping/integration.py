@@ -75,6 +75,7 @@ class KernelConditionWitness:
         self._buf = np.zeros(2 * loop.nx)
         self._free: tuple = (None, None, None)  # (its bytes, the block's index, the coordinates) of the free set
         self._starts: dict = {}  # the witness at the starts seen, by (t, q, q̇, CF but CF_T_END, IW) bytes (initialize)
+        self._start_value = None  # (t, q q̇ bytes, witness) while the event's initialize runs on this object
 
     def __getattr__(self, name):
         if name == "event":  # (not set yet: an instance being copied)
@@ -100,9 +101,12 @@ class KernelConditionWitness:
             if len(self._starts) >= START_SIGNS_KEPT:  # (randomised starts: the oldest goes)
                 self._starts.pop(next(iter(self._starts)))
             self._starts[key] = value
-        if value > 0:  # (ConditionLimit.initialize's test, with the witness's value)
-            return None
-        return type(self.event).initialize(self, t, x, context)
+        # the event's own initialize decides, asking this object's witness, which answers with the value just found
+        self._start_value = (float(t), q_qd.tobytes(), value)
+        try:
+            return type(self.event).initialize(self, t, x, context)
+        finally:
+            self._start_value = None
 
     def _scratch(self):
         """The kernel call on copies of the loop's work arrays (made again if the loop's tables were rebuilt)."""
@@ -165,6 +169,9 @@ class KernelConditionWitness:
 
     def witness(self, t, x) -> float:
         """The event's witness at (t, x): log(max_condition) - log κ₁ of the free block (as the event's)."""
+        kept = self._start_value
+        if kept is not None and kept[:2] == (float(t), np.asarray(x, dtype=float)[: 2 * self._loop.dof].tobytes()):
+            return kept[2]  # (asked by the event's initialize, at the start :meth:`initialize` just evaluated)
         kappa = self._kappa(t, x)
         if kappa is None:
             return self.event.witness(t, x)
