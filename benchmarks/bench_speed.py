@@ -151,15 +151,21 @@ c1, w1 = time.process_time(), time.perf_counter()
 res = flexarm.runner.run(flexarm.scenarios.load_scenario("base", sys.argv[1:]))
 c2, w2 = time.process_time(), time.perf_counter()
 from flexarm.compiled import build
-# the kernel the run used (the first this process loaded or built), not another variant: asking for one with
-# other features (kernel_for's default is every feature) would build it, and the row would count two builds
-record = json.loads(build._LOADED[0].with_suffix(".json").read_text()) if build._LOADED else {}
+# the artefacts the run used (the model's equations first, then the kernel every model shares), not another
+# variant: asking for one with other features (kernel_for's default is every feature) would build it
+records = [json.loads(p.with_suffix(".json").read_text()) for p in build._LOADED]
+record = records[0] if records else {}
 stats = build.kernel_stats()
+# the build CPU of the artefacts this process compiled (a record written since it started), not of those it loaded
+started = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(time.time() - time.perf_counter() + w0))
+built = [r for r in records if r.get("built_at", "") >= started]
+built_cpu = sum(r.get("build_cpu_s", 0.0) for r in built)
+split = {k: v for r in built for k, v in r.get("build_split_cpu_s", {}).items() if k != "import numba"}
 print(json.dumps({"import_cpu": c1 - c0, "import_wall": w1 - w0, "run_cpu": c2 - c1, "run_wall": w2 - w1,
                   "load_s": res.solver_stats["compile_or_load_s"], "backend": res.solver_stats["backend"],
                   "numba_imported": "numba" in sys.modules, "kernels_built": stats["built"],
-                  "built_cpu": record.get("build_cpu_s", 0.0) if stats["built"] else 0.0,
-                  "record": record}))
+                  "built_cpu": built_cpu if stats["built"] else 0.0,
+                  "record": record, "built_split": split}))
 """
 
 
@@ -286,7 +292,7 @@ def main():
         cold_ns = (2,) if args.quick else (2, 4)
         for n in cold_ns:
             f = fresh_process(n, tmp)
-            split = f["record"].get("build_split_cpu_s", {})
+            split = f["built_split"]
             print(f"  n = {n}, EMPTY cache (first run after a fresh install): {f['process_cpu']:.2f} s CPU, "
                   f"{f['process_wall']:.2f} s wall for the whole process"
                   + (f" = {f['process_cpu'] / TARGET_COLD_CPU_S:.2f} of the {TARGET_COLD_CPU_S:g} s target"
