@@ -1,9 +1,10 @@
 # Template of the compiled Radau IIA part (numba); NOT imported on its own.
 #
-# flexarm.compiled.build appends this text to _kernel_template.py's when it assembles a kernel, so the part sees
-# the kernel's names (_call_rhs, the layout constants, FUNCTIONS); it is a PART, compiled on a run's first use
-# with this model and cached beside the kernel like batch_advance.  Its Python side (work-array layout, driver)
-# is flexarm.compiled._radau.
+# flexarm.compiled.build appends this text to _kernel_template.py's when it assembles the kernel every model shares,
+# so the part sees the kernel's names (_call_rhs, the layout constants, FUNCTIONS); it is a PART, compiled on the
+# first run that uses it (with any model: no equations here, the model's size is CI[CI_DOF] and its right-hand
+# side is called through rhs_address) and cached beside the shared kernel like batch_advance.  Its Python side
+# (work-array layout, driver) is flexarm.compiled._radau.
 #
 # radau_advance(W, CF, CI, R, RI, S, grid, ngrid, t_stop, max_steps, rhs_address) -> code
 #   The implicit Runge-Kutta method Radau IIA of order 5 (Hairer & Wanner, Solving ODEs II, IV.8), step for step
@@ -476,12 +477,13 @@ def _rd_kappa(W, CI):
     nf = CI[CI_NFREE]
     if nf > 0:
         om, oL, oLi, ofree, oad = CI[CI_W_M], CI[CI_W_L], CI[CI_W_LINV], CI[CI_I_FREE], CI[CI_W_ADDED]
+        dof = CI[CI_DOF]  # read at run time: the Radau part is shared by every model
         n1 = 0.0
         for j in range(nf):
             col = 0.0
             fj = CI[ofree + j]
             for i in range(nf):
-                mij = W[om + CI[ofree + i] * DOF + fj]
+                mij = W[om + CI[ofree + i] * dof + fj]
                 if i == j and W[oad + fj] > 0.0:
                     mij += W[oad + fj]
                 col += abs(mij)
@@ -509,4 +511,4 @@ def _rd_kappa(W, CI):
 
 
 FUNCTIONS["radau_advance"] = (_radau_body, RADAU_SIGNATURE)
-PARTS = tuple(name for name in FUNCTIONS if name not in ("rhs", "kernel"))
+PARTS = tuple(name for name in FUNCTIONS if name not in ("rhs", "energies", "kernel"))
