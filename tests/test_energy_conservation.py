@@ -33,9 +33,11 @@ def test_energy_conserved_with_axes_locked(make_config, gravity_on_beam):
     )
     plant = FlexibleArm.from_config(config)
     q0, qd0 = initial_state(config, plant)
-    # 1.5 s: about 9 periods of the first mode (37.7 rad/s = 6.0 Hz at r = 2 m), enough for a drift to show
+    # 1.5 s: about 9 periods of the first mode (37.7 rad/s = 6.0 Hz at r = 2 m), enough for a drift to show.
+    # rtol 1e-9 keeps the integration's own drift 300 times below the bound asserted (3.1e-9 and 3.2e-9 of the
+    # swing, lumped and distributed; 4.0e-10 and 3.8e-10 at 1e-10, which took 40 % more CPU)
     res = simulate(plant, ZeroInput(), q0, qd0, t_end=1.5, output_step=0.01, method="DOP853",
-                   rtol=1e-10, atol=1e-13)
+                   rtol=1e-9, atol=1e-13)
     assert res.ok, res.message
     E = res["energy_total"]
     # Measure the drift against the energy of the vibration (what moves between kinetic and strain), not
@@ -84,9 +86,11 @@ def test_report_terms_do_work_on_the_free_system(make_config):
         plant = FlexibleArm.from_config(config)
         q0, qd0 = initial_state(config, plant)
         # 0.25 s: the load does work as soon as the arm moves (the report run's drift, 2.6e-5 here, is ten orders
-        # above the plain run's rounding-level one); energy over a longer free swing is the test above's
+        # above the plain run's rounding-level one); energy over a longer free swing is the test above's.
+        # rtol 1e-9 decides it as 1e-11 did, at 60 % of the CPU: the drifts were 2.8e-15 and 2.5723451e-5 at
+        # 1e-11 (atol 1e-13), 4.6e-15 and 2.5723451e-5 at 1e-9 (atol 1e-12)
         res = simulate(plant, ZeroInput(), q0, qd0, t_end=0.25, output_step=0.01, method="DOP853",
-                       rtol=1e-11, atol=1e-13)
+                       rtol=1e-9, atol=1e-12)
         drifts.append(_drift(res["energy_total"]))
     assert drifts[0] < 1e-7
     assert drifts[1] > 1e3 * drifts[0]
