@@ -112,3 +112,33 @@ def test_bad_feedforward_tables_exit_2_naming_the_parameter(tmp_path, capsys, ta
 def test_feedforward_interpolation_is_validated(capsys):
     assert main(["config", "fast", "--set", "feedforward.interpolation=quadratic"]) == 2
     assert "feedforward.interpolation = 'quadratic' is out of range" in capsys.readouterr().err
+
+
+def test_an_efforts_table_is_interpolated_once_and_read_again_when_rewritten(tmp_path):
+    # the runs of a fit or a sweep replay one table: its signal is built once (cached by the file and the
+    # settings), and a table rewritten with other values, even of the same size and modification time (a
+    # coarse-clock file system, a copy that keeps times), is read again, never served stale
+    import os
+
+    from flexarm.references.efforts import effort_signal_from_config
+
+    path = write_effort_table(tmp_path / "ff.csv", [0.0, 1.0], {"F_c": [1.0, 2.0]}, INPUTS)
+    config = load_scenario("base", ["controller.type=open-loop", f"feedforward.table={str(path)!r}",
+                                    "feedforward.interpolation=linear"])
+    first = effort_signal_from_config(config, INPUTS)
+    assert effort_signal_from_config(config, INPUTS) is first  # the same file: the same signal, not rebuilt
+    assert first.position(0.5)[0] == 1.5
+
+    before = os.stat(path)
+    write_effort_table(path, [0.0, 1.0], {"F_c": [3.0, 4.0]}, INPUTS)  # other values, the same size
+    assert os.stat(path).st_size == before.st_size
+    assert effort_signal_from_config(config, INPUTS).position(0.5)[0] == 3.5
+
+    with open(path, "r+", encoding="utf-8") as f:  # rewritten in place, its modification time put back
+        before = os.fstat(f.fileno())
+        text = f.read()
+        f.seek(0)
+        f.write(text.replace("3.0", "5.0"))
+    os.utime(path, ns=(before.st_atime_ns, before.st_mtime_ns))
+    assert (os.stat(path).st_size, os.stat(path).st_mtime_ns) == (before.st_size, before.st_mtime_ns)
+    assert effort_signal_from_config(config, INPUTS).position(0.5)[0] == 4.5

@@ -106,20 +106,25 @@ def state_signal_from_config(config, coordinates, table_dir=None) -> tuple[tuple
                                           "table": str(ff.states), "rows": int(t.size)})
 
 
-#: Signals of the last tables read, by file (path, size, modification time) and settings: the runs of a fit or
-#: a sweep replay one table many times, and reading and interpolating 10 000 rows costs more than a run.
+#: Signals of the last tables read, by file (path, inode, size, modification and change times) and settings:
+#: the runs of a fit or a sweep replay one table many times, and reading and interpolating its rows costs a
+#: third of a short run (750 rows: 5.7 ms against an 18 ms ring-down run; 10 000 rows: 24 ms, measured
+#: 2026-12-24), a cache hit 0.07 ms.
 _SIGNALS: dict = {}
 _CACHED = 4
 
 
 def _table_key(path: Path, interpolation: str, start: float, names: tuple):
     """What makes a table's signal the same: the file as it is now and the settings; None if it cannot be
-    examined (the reading then says why)."""
+    examined (the reading then says why).  The change time is in the key because no one can set it: a file
+    rewritten in place with its size and modification time kept (``cp -p``, ``touch -r``, a coarse clock)
+    changes it."""
     try:
         st = path.stat()
     except OSError:
         return None
-    return (str(path.resolve()), st.st_size, st.st_mtime_ns, interpolation, float(start), names)
+    return (str(path.resolve()), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns, interpolation,
+            float(start), names)
 
 
 def write_effort_table(path, t, efforts: dict, input_names) -> Path:

@@ -297,7 +297,8 @@ def read_table(path, name: str = "reference.table", columns: tuple | None = TABL
     Blank lines and lines starting with ``#`` are skipped.  At most :data:`MAX_TABLE_ROWS` rows and
     :data:`MAX_TABLE_BYTES` bytes; the file must be a regular file (:mod:`flexarm.input_files`).  Messages name
     the line and column of what is wrong and what was expected; they never quote the file (it could be any
-    file the user can read).  A file read before (same path, size, modification time) is not parsed again.
+    file the user can read).  A file read before (same path, inode, size, modification and change times) is not
+    parsed again.
 
     Returns
     -------
@@ -315,7 +316,7 @@ def read_table(path, name: str = "reference.table", columns: tuple | None = TABL
     text = read_text(path, f"{name} =", MAX_TABLE_BYTES, kind="a reference table")
     try:
         st = os.stat(path)
-        key = (os.path.realpath(path), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, name, columns)
+        key = (os.path.realpath(path), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns, name, columns)
     except OSError:  # pragma: no cover - removed since the read
         key = None
     if key is not None and key in _TABLE_CACHE:
