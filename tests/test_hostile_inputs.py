@@ -351,3 +351,99 @@ def test_a_full_standard_output_is_one_line_and_exit_3(tmp_path, argv):
     assert "Traceback" not in proc.stderr and "Exception ignored" not in proc.stderr
     if argv[0] == "run":
         assert (tmp_path / "o" / "run.json").is_file()  # the run itself is complete
+
+
+# --------------------------------------------------------------------------- 5. the stepped arm and its environments
+@pytest.fixture(scope="module")
+def fast_arm():
+    return flexarm.SimulatedArm("fast", inputs="efforts")
+
+
+@pytest.mark.parametrize("r", [0.0, -0.5, 2.5])
+def test_a_start_outside_the_beam_model_is_refused_naming_r(fast_arm, r):
+    """reset(state=) with r <= 0 (no beam: its root strain, ∝ 1/r², was observed as NaN) or r beyond L2 (the
+    inside part of beam 2 negative: a 'singular mass matrix' at the first step) is the caller's mistake, refused
+    as the configuration refuses initial.r, before the arm is touched."""
+    x = np.zeros(2 * fast_arm.dof)
+    x[0] = r
+    with pytest.raises(ParameterError, match=r"state\[0\] \(r\) = .* is out of range: must be > 0 and <= arm.L2 = 2 m"):
+        fast_arm.reset(state=x)
+    x[0] = 1.5
+    obs = fast_arm.reset(state=x)  # an r inside the model starts, and its strains are finite
+    assert obs.q[0] == 1.5 and np.all(np.isfinite(obs.sensors))
+
+
+@pytest.mark.parametrize("seed", [np.random.default_rng(0), -1, 1.5, "3", True, None])
+def test_a_seed_that_is_not_an_integer_is_refused_by_the_constructor_as_by_reset(fast_arm, seed):
+    with pytest.raises(ParameterError, match="seed = .* is invalid: must be an integer >= 0"):
+        flexarm.SimulatedArm(fast_arm.config, seed=seed)
+    if seed is not None:
+        with pytest.raises(ParameterError, match="seed = .* is invalid: must be an integer >= 0"):
+            fast_arm.reset(seed=seed)
+
+
+def test_a_generator_as_the_seed_says_how_to_draw_one(fast_arm):
+    with pytest.raises(ParameterError, match=r"int\(rng.integers"):
+        fast_arm.reset(seed=np.random.default_rng(1))
+
+
+@pytest.mark.parametrize("kwargs, match", [({"horizon": "1"}, "horizon = '1' is invalid"),
+                                           ({"inputs": ["efforts"]}, r"inputs = \['efforts'\] is out of range")])
+def test_constructor_arguments_of_the_wrong_type_are_refused(fast_arm, kwargs, match):
+    with pytest.raises(ParameterError, match=match):
+        flexarm.SimulatedArm(fast_arm.config, **kwargs)
+
+
+gymnasium = pytest.importorskip("gymnasium")
+
+
+@pytest.fixture(scope="module")
+def reach():
+    import flexarm.envs  # noqa: F401  (registers the environments)
+
+    return gymnasium.make("flexarm/Reach-v0")
+
+
+@pytest.mark.parametrize("options, match", [
+    ({"initial": {"r": 0}}, r"initial.r = 0.0 is out of range: must be > 0 and <= arm.L2 = 2 m"),
+    ({"initial": {"r": 50}}, r"initial.r = 50.0 is out of range"),
+    ({"initial": {"r": (0, 1)}}, r"initial.r low = 0.0 is out of range"),
+    ({"goal": {"r": 100}}, r"goal.r = 100.0 is out of range"),
+    ({"goal": {"r": (1, 3)}}, r"goal.r high = 3.0 is out of range"),
+    ("notadict", "options = 'notadict' is invalid: must be a dict"),
+    ({"initial": [1, 2]}, r"initial = \[1, 2\] is invalid: must be a dict"),
+    ({"goal": 2.0}, "goal = 2.0 is invalid: must be a dict"),
+    ({"record": "no"}, "options record = 'no' is invalid: must be true or false"),
+])
+def test_reset_options_out_of_the_model_or_of_the_wrong_type_are_refused(reach, options, match):
+    with pytest.raises(ParameterError, match=match):
+        reach.reset(seed=0, options=options)
+    obs, _ = reach.reset(seed=0, options={"initial": {"r": (0.5, 1.0)}, "goal": {"r": 1.5}})
+    assert 0.5 <= obs[0] <= 1.0
+
+
+def test_a_goal_beyond_the_arm_is_refused_when_the_environment_is_made(reach):
+    with pytest.raises(ParameterError, match=r"goal\[0\] \(r\) = 100.0 is out of range"):
+        gymnasium.make("flexarm/Reach-v0", goal=(100.0, 0.0, 0.0))
+    with pytest.raises(ParameterError, match="goal = 'abc' is invalid: must be 3 finite values"):
+        gymnasium.make("flexarm/Reach-v0", goal="abc")
+
+
+def test_a_step_before_reset_is_gymnasiums_reset_needed():
+    """Gymnasium's own wrapper refuses it for gym.make; the environment made directly and the vector one (no
+    wrapper) raised AttributeError: 'ArmEnv' object has no attribute 'tip_goal'."""
+    from flexarm.envs.arm_env import ArmEnv
+    from flexarm.envs.vector import ArmVectorEnv
+
+    with pytest.raises(gymnasium.error.ResetNeeded):
+        ArmEnv().step(np.zeros(3, dtype=np.float32))
+    envs = ArmVectorEnv(2)
+    with pytest.raises(gymnasium.error.ResetNeeded, match=r"arms \[0, 1\]"):
+        envs.step(np.zeros((2, 3), dtype=np.float32))
+    envs.reset(seed=0, options={"reset_mask": [False, True]})
+    with pytest.raises(gymnasium.error.ResetNeeded, match=r"arms \[0\]"):
+        envs.step(np.zeros((2, 3), dtype=np.float32))
+    with pytest.raises(ParameterError, match="options = 'x' is invalid: must be a dict"):
+        envs.reset(seed=0, options="x")
+    envs.reset(seed=0)
+    assert envs.step(np.zeros((2, 3), dtype=np.float32))[1].shape == (2,)

@@ -98,6 +98,14 @@ def _clip(v: float) -> float:
 _ARM_CACHE = 4
 
 
+def _check_r_range(arm, value, name) -> None:
+    """A (low, high) range of r drawn from (goal or initial r, m): both ends within the model's range (a draw
+    from a range that leaves it would fail only now and then)."""
+    if isinstance(value, (tuple, list)) and len(value) == 2:
+        arm.check_r(value[0], f"{name} low")
+        arm.check_r(value[1], f"{name} high")
+
+
 def _gym():
     """Gymnasium (the ``gym`` extra; importing flexarm.envs, this module's package, required it)."""
     return gymnasium
@@ -220,6 +228,7 @@ class ArmEnv(_gym().Env):
         self._arms: dict = {}
         self._stale = False  # the arm's Python bookkeeping lags its kernel (after fast steps): see the arm property
         self._fast = None  # the fast step's (batch, bound call, values, t_end) for the arm of this episode
+        self.tip_goal = None  # (set by reset: a step before it is refused)
         self._fasts: dict = {}  # id(arm) -> its BatchAdvance of one loop
         self._plans: dict = {}  # id(batch) -> (batch, the plan of its arm's fast step, :meth:`_fast_plan`)
         self._outputs: dict = {}  # id(arm) -> (arm, its SensorSuite.linear_outputs())
@@ -232,9 +241,13 @@ class ArmEnv(_gym().Env):
         self._select = np.array([self.arm.channels.index(c) for c in self.channels], dtype=np.intp)
         self._obs_scale = np.array([CHANNEL_SCALES.get(c, 1.0) for c in self.channels])
         self._needs_qdd = any(c.startswith("accel_") for c in self.channels)
-        self.nominal_goal = np.asarray(self.arm.config_reference() if goal is None else goal, dtype=float)
+        try:
+            self.nominal_goal = np.asarray(self.arm.config_reference() if goal is None else goal, dtype=float)
+        except (TypeError, ValueError):
+            self.nominal_goal = np.full(1, np.nan)  # (refused below)
         if self.nominal_goal.shape != (3,) or not np.all(np.isfinite(self.nominal_goal)):
             raise ParameterError(f"goal = {format_value(goal)} is invalid: must be 3 finite values (r m, θ rad, φ rad)")
+        self.arm.check_r(self.nominal_goal[0], "goal[0] (r)")  # (a goal beyond the arm's reach is a typo)
         n_obs = len(self.channels) + (3 if self.observe_goal else 0)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
@@ -333,13 +346,25 @@ class ArmEnv(_gym().Env):
         self._arms[key] = arm
         return arm
 
-    def _check_random(self, spec, where):
+    def _check_random(self, spec, where, extra=()):
+        keys = _RANDOM_KEYS + tuple(extra)
         if not isinstance(spec, dict):
             raise ParameterError(f"{where} = {format_value(spec)} is invalid: must be a dict with keys among "
-                                 f"{', '.join(_RANDOM_KEYS)}")
-        unknown = set(spec) - set(_RANDOM_KEYS)
+                                 f"{', '.join(keys)}")
+        unknown = set(spec) - set(keys)
         if unknown:
-            raise ParameterError(f"{where} keys {sorted(unknown)} are unknown: must be among {', '.join(_RANDOM_KEYS)}")
+            raise ParameterError(f"{where} keys {sorted(unknown, key=str)} are unknown: must be among "
+                                 f"{', '.join(keys)}")
+        return dict(spec)
+
+    @staticmethod
+    def _check_keys(spec, where) -> dict:
+        """``goal`` or ``initial`` of the options: None (nothing drawn) or a dict, copied."""
+        if spec is None:
+            return {}
+        if not isinstance(spec, dict):
+            raise ParameterError(f"{where} = {format_value(spec)} is invalid: must be a dict of axis or coordinate "
+                                 "-> a value or (low, high)")
         return dict(spec)
 
     def _draw(self, value, name):
@@ -384,21 +409,26 @@ class ArmEnv(_gym().Env):
             For an unknown option, goal or initial key, or a range that is not (low, high).
         """
         super().reset(seed=seed)
-        options = dict(options or {})
-        record = bool(options.pop("record", False))  # keep the steps for arm.result() (flexarm compare's metrics)
+        options = self._check_random({} if options is None else options, "options", extra=("record",))
+        record = options.pop("record", False)
+        if not isinstance(record, (bool, np.bool_)):  # ("no" would be taken as true silently)
+            raise ParameterError(f"options record = {format_value(record)} is invalid: must be true or false")  # keep the steps for arm.result() (flexarm compare's metrics)
         spec = dict(self.randomize)
         spec.update(self._check_random(options, "options"))
         payload = None if spec.get("payload") is None else self._draw(spec["payload"], "payload")
         EI = None if spec.get("EI") is None else self._draw(spec["EI"], "EI")
         self.arm = arm = self._arm(payload, EI)  # (the last episode's bookkeeping brought up to date first)
         goal = self.nominal_goal.copy()
-        for k, value in dict(spec.get("goal") or {}).items():
+        for k, value in self._check_keys(spec.get("goal"), "goal").items():
             if k not in _GOAL_KEYS:
                 raise ParameterError(f"goal key {k!r} is unknown: must be among {', '.join(_GOAL_KEYS)}")
             goal[_GOAL_KEYS.index(k)] = self._draw(value, f"goal.{k}")
+            if k == "r":
+                _check_r_range(arm, value, "goal.r")
+        arm.check_r(goal[0], "goal.r")
         self.goal = goal
         state = None
-        initial = dict(spec.get("initial") or {})
+        initial = self._check_keys(spec.get("initial"), "initial")
         if initial:
             state = arm.x[: 2 * arm.dof] * 0.0
             state[:] = arm._x_config[: 2 * arm.dof]
@@ -408,6 +438,9 @@ class ArmEnv(_gym().Env):
                 if k not in names:
                     raise ParameterError(f"initial key {k!r} is unknown: must be among {', '.join(names)}")
                 state[names.index(k)] = self._draw(value, f"initial.{k}")
+                if names.index(k) == 0:
+                    _check_r_range(arm, value, f"initial.{k}")
+            arm.check_r(state[0], f"initial.{names[0]}")
         noise_seed = int(self.np_random.integers(0, 2**31 - 1))
         arm.restart(state=state, seed=noise_seed, record=record)  # (observed below, by this environment)
         run = arm.run
@@ -476,6 +509,8 @@ class ArmEnv(_gym().Env):
                     out = self._step_fast(a0, a1, a2, plan)
                     if out is not None:
                         return out
+        if self.tip_goal is None:
+            raise gymnasium.error.ResetNeeded("step() before reset(): call env.reset() first")
         a = self._check_action(action)
         arm = self.arm
         if self.action_mode == "efforts":

@@ -108,6 +108,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         self._observer = BatchObserver(self.num_envs, first, NOISE_BLOCK)
         self._fn = step_functions()
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._all_reset = False  # every arm has been reset (a step before is refused)
         self._runnable = np.zeros(self.num_envs, dtype=bool)  # (_refresh)
         self._k = self._observer.k  # each arm's steps taken (the observer reads them)
         self._values = np.zeros((self.num_envs, arm.n_inputs))
@@ -198,6 +199,9 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         flexarm.errors.ParameterError
             For a mask or seeds of the wrong length, or ``record`` (the batched steps are not recorded).
         """
+        if options is not None and not isinstance(options, dict):
+            raise ParameterError(f"options = {format_value(options)} is invalid: must be a dict (reset_mask and "
+                                 "the single environment's options)")
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
         if options.get("record"):
@@ -220,6 +224,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             self._obs[i] = obs
             infos = self._add_info(infos, info, int(i))
             self._autoreset[i] = False
+        self._all_reset = all(env.tip_goal is not None for env in self.envs)
         return self._obs.copy(), infos
 
     def _add_info(self, infos, info, i):
@@ -277,6 +282,9 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         flexarm.errors.ParameterError
             For actions of another shape, not real or not finite.
         """
+        if not self._all_reset:
+            never = [i for i, env in enumerate(self.envs) if env.tip_goal is None]
+            raise _gymnasium.error.ResetNeeded(f"step() before reset() of arms {never}: call envs.reset() first")
         a = self._check_actions(actions)
         n = self.num_envs
         rewards = np.zeros(n)

@@ -146,13 +146,16 @@ class SimulatedArm:
     def __init__(self, config, inputs: str = "efforts", *, seed: int = 0, horizon: float | None = None,
                  sensors=None, fixed_step: float | None = None):
         config = _load(config)
-        if inputs not in INPUT_MODES:
+        if not isinstance(inputs, str) or inputs not in INPUT_MODES:
             raise ParameterError(f"inputs = {format_value(inputs)} is out of range: must be one of "
                                  f"{', '.join(repr(m) for m in INPUT_MODES)}")
         self.config = config
         self.input_mode = inputs
         efforts, reference, internal = INPUT_MODES[inputs]
         s = config.solver
+        if horizon is not None and (isinstance(horizon, bool) or not isinstance(horizon, (int, float, np.integer,
+                                                                                     np.floating))):
+            raise ParameterError(f"horizon = {format_value(horizon)} is invalid: must be a number > 0 s and finite")
         self.horizon = float(s.t_end if horizon is None else horizon)
         if not (math.isfinite(self.horizon) and self.horizon > 0):
             raise ParameterError(f"horizon = {format_value(horizon)} is out of range: must be > 0 s and finite")
@@ -219,7 +222,7 @@ class SimulatedArm:
         m, d, nx = len(self.channels), self.dof, len(self._x_config)
         self._cuts = (slice(0, m), slice(m, m + 3), slice(m + 3, m + 5), slice(m + 5, m + 5 + d),
                       slice(m + 5 + d, m + 5 + 2 * d), slice(m + 5 + 2 * d, m + 5 + nx), slice(m + 5 + nx, -1))
-        self.seed = int(seed)
+        self.seed = checked_seed(seed)
         self.run = None
         self._record = None
         self._start_signs: dict = {}  # the witnesses' signs at a start, by (q, q̇) (SteppedCompiled.prime)
@@ -398,7 +401,8 @@ class SimulatedArm:
         Raises
         ------
         flexarm.errors.ParameterError
-            For a seed that is not an integer >= 0, or a state of the wrong kind, shape or not finite.
+            For a seed that is not an integer >= 0, a state of the wrong kind, shape or not finite, or with r
+            outside the model's range (:meth:`check_r`).
         """
         observation = self.restart(state, seed, record)
         return self.observe() if observation is None else observation
@@ -422,9 +426,7 @@ class SimulatedArm:
         """
         self._record = [] if record else None
         if seed is not None:
-            if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-                raise ParameterError(f"seed = {format_value(seed)} is invalid: must be an integer >= 0")
-            self.seed = int(seed)
+            self.seed = checked_seed(seed)
         if isinstance(state, ArmState):
             if self.run is None:
                 self.run = self._new_run(self._x_config.copy())
@@ -436,6 +438,7 @@ class SimulatedArm:
             if qqd is None or qqd.shape != (2 * self.dof,) or not np.all(np.isfinite(qqd)):
                 raise ParameterError(f"state = {format_value(state)} is invalid: must be an ArmState or (q, q̇) as "
                                      f"{2 * self.dof} finite numbers (m, rad; m/s, rad/s)")
+            self.check_r(qqd[0], f"state[0] ({self.plant.coordinate_labels[0]})")
             x0[: 2 * self.dof] = qqd
         self._restore_fresh()
         self.run = self._new_run(x0)
@@ -452,6 +455,38 @@ class SimulatedArm:
         if self._record is not None:
             self._record.append((self.run.t, self.run.x.copy()))
         return None
+
+    def check_r(self, r: float, name: str) -> None:
+        """Refuse a protruding length r (m) the model cannot start from or aim at, as the configuration refuses
+        ``initial.r``: r > 0 and <= arm.L2 (within ``axes.r.stroke`` when the end stops act).  At r <= 0 the beam
+        has no length (its root strain, ∝ 1/r², is infinite); beyond L2 the inside part of beam 2 would have a
+        negative length (the mass matrix is singular there).  A plant without the telescoping geometry is not
+        checked.
+
+        Parameters
+        ----------
+        r : float
+            The protruding length, m (finite).
+        name : str
+            What r is, for the message (e.g. ``"state[0] (r)"``, ``"initial.r"``, ``"goal.r"``).
+
+        Raises
+        ------
+        flexarm.errors.ParameterError
+            Naming ``name``, r and the allowed range (m).
+        """
+        if not getattr(self.plant, "checks_telescoping_geometry", True) or not hasattr(self.config, "arm"):
+            return
+        config, r = self.config, float(r)
+        L2 = config.arm.L2
+        if not 0 < r <= L2:
+            raise ParameterError(f"{name} = {format_value(r)} is out of range: must be > 0 and <= arm.L2 = {L2:g} m "
+                                 "(the protruding length of beam 2: the beam model holds for r in (0, L2])")
+        if config.end_stops_active:
+            lo, hi = config.stroke()
+            if not lo <= r <= hi:
+                raise ParameterError(f"{name} = {format_value(r)} is out of range: must lie within axes.r.stroke "
+                                     f"= [{lo:g}, {hi:g}] m when axes.r.end_stop = {config.axes.r.end_stop!r}")
 
     def step(self, inputs, dt: float) -> None:
         """Hold the inputs for dt seconds (a zero-order hold) and integrate over it.
@@ -881,6 +916,16 @@ class SimulatedArm:
         self.steps, self._largest, self._status, self._message = a["steps"], a["largest"], a["status"], a["message"]
         self._warned, self.seed = a["warned"], a["seed"]
         self._record = None if a["record"] is None else list(a["record"])
+
+
+def checked_seed(seed) -> int:
+    """The observation noise's seed as an int, or a ParameterError: an integer >= 0 (not a bool, a float or a
+    NumPy Generator: the noise at step k is a fixed function of (seed, k), so the seed is a number)."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        hint = (": draw one from it, e.g. int(rng.integers(2**31))" if isinstance(seed, np.random.Generator)
+                else "")
+        raise ParameterError(f"seed = {format_value(seed)} is invalid: must be an integer >= 0{hint}")
+    return int(seed)
 
 
 def observation_sensors(configured: SensorSettings, sensors) -> SensorSettings:
