@@ -47,7 +47,18 @@ scenario = "base"
 """
 
 
+def _with_r_in_mm(lines):
+    """An encoder column of r logged in mm (1 m = 1000.0), the user's spec saying m."""
+    lines[0] += ",enc_r"
+    for k in range(1, len(lines)):
+        lines[k] += ",1000.0"
+
+
 CASES = {
+    "an encoder in mm declared m: the start from the data is out of range": (
+        _spec(channels='r = { column = "enc_r", unit = "m", noise = 1e-6 }'), _csv(edit=_with_r_in_mm),
+        "initial.r = 1000.0 is out of range: must be > 0 and <= arm.L2 = 2 (initial radial extension r, m); the start "
+        "is the first encoder samples (r from column 'enc_r' in 'm', initial = 'data'): check the columns' units"),
     "missing column": (_spec(channels='theta = { column = "enc_x", unit = "rad", noise = 1e-5 }'), _csv(),
                        "column 'enc_x' is not in data.csv (columns: 't', 'enc_theta'"),
     "unmapped channel": (_spec(channels='gyro = { column = "enc_theta", unit = "rad" }'), _csv(),

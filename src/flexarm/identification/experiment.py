@@ -211,7 +211,16 @@ class Experiment:
             changes = [f"initial.{axis}={float(self.data_initial[axis] - offsets[k])!r}"
                        for k, axis in enumerate(("r", "theta", "phi")) if axis in self.data_initial]
             if changes:
-                config = apply_overrides(config, changes)
+                try:
+                    config = apply_overrides(config, changes)
+                except ParameterError as exc:  # not the user's initial.*: say where the start came from
+                    columns = {ch.name: ch.column for ch in self.spec.channels}
+                    read = ", ".join(f"{a} from column {columns[a].column!r}"
+                                     + (f" in {columns[a].unit!r}" if columns[a].unit else "")
+                                     for a in ("r", "theta", "phi") if a in self.data_initial and a in columns)
+                    raise ParameterError(f"experiment {self.spec.name!r}: {exc}; the start is the first encoder "
+                                         f"samples ({read}, initial = 'data'): check the columns' units, or start "
+                                         "at the scenario's initial state (--initial scenario)") from None
         return config
 
     @property
