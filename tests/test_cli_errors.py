@@ -4,6 +4,7 @@ Each case is one of issue 9's findings (a traceback before), driven through the 
 """
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -199,3 +200,24 @@ def test_help_has_no_restructuredtext_markup(capsys):
     text = "\n".join(texts)
     assert "``" not in text and ":mod:" not in text and ":func:" not in text
     assert "Exit status: 0 completed, 2 bad input" in texts[0]
+
+
+# --------------------------------------------------------------------------- a study of the arm on the two masses
+
+@pytest.mark.parametrize("command, needle", [
+    (["analyze", "frequencies", "two-mass"], "flexarm analyze frequencies"),
+    (["analyze", "stability", "two-mass"], "flexarm analyze stability"),
+    (["compare", "two-mass", "--controllers", "servo"], "flexarm compare"),  # (ran every run, then KeyError 'tip_x')
+    (["identify", "--modal", "ring.csv", "--column", "gauge", "--r", "1.5", "--scenario", "two-mass"],
+     "the modal analysis is of the beam's modes"),
+])
+def test_a_study_of_the_arm_refuses_the_two_mass_plant_before_any_run(tmp_path, capsys, monkeypatch, command, needle):
+    """These built the arm's model from the two-mass configuration (a broadcast ValueError or, for compare, a
+    KeyError after all its runs): now one line naming the plant, before anything runs or is written."""
+    monkeypatch.chdir(tmp_path)
+    t = [k * 1e-3 for k in range(400)]
+    (tmp_path / "ring.csv").write_text("t,gauge\n" + "".join(f"{x!r},{math.exp(-x) * math.sin(40 * x)!r}\n"
+                                                            for x in t), encoding="utf-8")
+    out = tmp_path / "out"
+    one_line_error(capsys, main(command + ["--out", str(out)]), "plant = 'two-mass' is not the arm", needle)
+    assert not out.exists()

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from .errors import ParameterError
 from .models.two_mass import TwoMassSystem
 from .plant import FlexibleArm
 
@@ -16,7 +17,7 @@ if TYPE_CHECKING:
     from .parameters import RunConfig
     from .plant_protocol import Plant
 
-__all__ = ["PLANTS", "plant_class", "build_plant"]
+__all__ = ["PLANTS", "plant_class", "build_plant", "require_arm"]
 
 #: ``config.plant`` -> plant class.
 PLANTS: dict[str, type[Plant]] = {"arm": FlexibleArm, "two-mass": TwoMassSystem}
@@ -42,3 +43,23 @@ def build_plant(config: RunConfig) -> Plant:
         its equations of motion and the drives of its axes.
     """
     return plant_class(config).from_config(config)
+
+
+def require_arm(config: RunConfig, what: str) -> None:
+    """Refuse a configuration whose plant is not the telescoping arm, for a study of the arm's beam or tip.
+
+    Parameters
+    ----------
+    config : flexarm.parameters.RunConfig
+        A validated configuration.
+    what : str
+        What needs the arm, for the message (e.g. ``"flexarm compare (the tip's figures of merit)"``).
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        Naming ``config.plant`` and what needs the arm, before anything runs.
+    """
+    if not plant_class(config).checks_telescoping_geometry:
+        raise ParameterError(f"plant = {config.plant!r} is not the arm: {what} needs the telescoping arm's "
+                             "coordinates (r, θ, φ and the beam's modes); use plant = 'arm' (e.g. scenario base)")

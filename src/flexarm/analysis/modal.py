@@ -122,6 +122,9 @@ def modal_analysis(plant, rigid, rigid_rates=(0.0, 0.0, 0.0), gyroscopic: bool =
     shape_points : int
         Samples of ξ ∈ [0, 1] for the mode shapes.
     """
+    if not getattr(plant, "checks_telescoping_geometry", True):  # q is not (r, θ, φ, modes): e.g. the two masses
+        raise ParameterError(f"plant = {plant.kind!r} is not the arm: the modal analysis is of the beam's modes at a "
+                             "pose (r, θ, φ); use plant = 'arm' (a scenario of the arm, e.g. base)")
     if plant.dof == 3:
         raise ParameterError("modes.n = 0: the rigid-body model has no flexible modes (use modes.n >= 1)")
     rigid = np.asarray(rigid, dtype=float)

@@ -37,10 +37,12 @@ def execute(args) -> int:
     import numpy as np
 
     from ..errors import ParameterError
+    from ..plants import require_arm
     from ..reporting.analysis_figures import frequency_study
     from . import load_variant, numeric_parameter, number_list, output_folder
 
     config = load_variant(args).config
+    require_arm(config, "flexarm analyze frequencies (the beam's modes against r)")
     r_max = args.r_max if args.r_max is not None else config.arm.L2
     if not (0 < args.r_min < r_max <= config.arm.L2) or not 2 <= args.count <= MAX_COUNT:
         raise ParameterError(f"--r-min = {args.r_min!r}, --r-max = {r_max!r}, --count = {args.count!r}: "

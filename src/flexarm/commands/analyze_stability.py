@@ -56,10 +56,12 @@ def add_arguments(parser) -> None:
 
 def execute(args) -> int:
     from ..errors import ParameterError
+    from ..plants import require_arm
     from ..reporting.analysis_figures import stability_study
     from . import load_variant, numeric_parameter, output_folder
 
     config = load_variant(args).config
+    require_arm(config, "flexarm analyze stability (the arm's closed loop at rest)")
     args.x = numeric_parameter(args.x, "--x", extra=("servo_scale",))
     ys = [numeric_parameter(y, "--y", extra=("servo_scale",)) for y in (args.y or ["arm.EI", "arm.mp"])]
     if not 1 <= args.points <= MAX_POINTS:

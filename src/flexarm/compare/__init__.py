@@ -102,6 +102,7 @@ def run_compare(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), out="resu
         scenario's reference within its [limits], ending at rest); planned once on the nominal arm, written to
         ``out/plan`` and simulated by flexarm before the comparison.
     """
+    from ..plants import require_arm
     from ..scenarios import load_scenario
     from ..sweep import run_sweep
     from .report import verdicts, write_report
@@ -110,6 +111,7 @@ def run_compare(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), out="resu
     choices = parse_controllers(controllers) if isinstance(controllers, str) else list(controllers)
     fixed = [f"solver.output_step={output_step!r}", *overrides]
     config = load_scenario(scenario, fixed)
+    require_arm(config, "flexarm compare (the controllers' figures of merit at the tip)")
     arms = arm_variants(config, perturb)
     result = CompareResult(scenario=str(scenario), controllers=choices, arms=arms)
     planned = None
