@@ -267,3 +267,19 @@ def test_the_efforts_option_reaches_the_request():
     with pytest.raises(SystemExit) as exit_:
         _parser(["plan", "fast"]).parse_args(["plan", "fast", "--efforts", "linear"])
     assert exit_.value.code == 2
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--to", "r=2,r=1"], "--to 'r=2,r=1' is invalid: r is given twice"),  # (the last won silently)
+    (["--limit", "F_c=20,F_c=30"], "--limit 'F_c=20,F_c=30' is invalid: F_c is given twice"),
+    (["--bound", "theta=0:1,theta=0:2"], "--bound 'theta=0:1,theta=0:2' is invalid: theta is given twice"),
+    (["--efforts", "steps", "--rate-limit", "F_c=10"],  # (planned ramps, the steps asked for dropped silently)
+     "--efforts = 'steps' is invalid with --rate-limit: --rate-limit makes the efforts continuous"),
+    (["--efforts", "steps", "--objective", "jerk", "--duration", "2"], "--efforts = 'steps' is invalid with --objective jerk"),
+])
+def test_contradictory_or_repeated_plan_options_are_refused_before_planning(tmp_path, capsys, args, message):
+    out = tmp_path / "plan"
+    code = main(["plan", "fast", "--limit", "F_c=20,T_c_theta=15,T_c_phi=15", *args, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert not out.exists()

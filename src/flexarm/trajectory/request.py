@@ -103,6 +103,11 @@ class PlanRequest:
         if self.duration is not None:
             object.__setattr__(self, "duration", check_real("--duration", self.duration, lo=0.0, lo_open=True,
                                                             what="duration of the move, s"))
+        if self.efforts == "steps" and (self.objective == "jerk" or any(
+                math.isfinite(float(v)) for v in dict(self.rate_limits).values() if isinstance(v, (int, float)))):
+            why = "--objective jerk" if self.objective == "jerk" else "--rate-limit"
+            raise ParameterError(f"--efforts = 'steps' is invalid with {why}: {why} makes the efforts continuous "
+                                 "(linear between the grid points); give --efforts ramps or auto")
         if self.objective != "time" and self.duration is None:
             raise ParameterError(f"--objective {self.objective} minimises over a move of given length: give "
                                  "--duration (s)")
@@ -177,6 +182,8 @@ def parse_assignments(text: str, option: str) -> dict:
         name, sep, value = part.partition("=")
         if not sep or not name.strip():
             raise ParameterError(f"{option} {text!r} is invalid: give NAME=VALUE[,NAME=VALUE...], e.g. r=2,theta=0.5")
+        if name.strip() in out:  # (the last would win silently)
+            raise ParameterError(f"{option} {text!r} is invalid: {name.strip()} is given twice")
         try:
             out[name.strip()] = float(value)
         except ValueError:
@@ -197,8 +204,11 @@ def parse_bounds(text: str, option: str = "--bound") -> dict:
         try:
             if not (sep and colon and name.strip()):
                 raise ValueError
-            out[name.strip()] = (float(lo), float(hi))
+            pair = (float(lo), float(hi))
         except ValueError:
             raise ParameterError(f"{option} {part.strip()!r} is invalid: give AXIS=LOW:HIGH (m or rad), e.g. "
                                  "theta=-0.1:0.6") from None
+        if name.strip() in out:  # (the last would win silently)
+            raise ParameterError(f"{option} {text!r} is invalid: {name.strip()} is given twice")
+        out[name.strip()] = pair
     return out
