@@ -221,3 +221,36 @@ def test_a_study_of_the_arm_refuses_the_two_mass_plant_before_any_run(tmp_path, 
     out = tmp_path / "out"
     one_line_error(capsys, main(command + ["--out", str(out)]), "plant = 'two-mass' is not the arm", needle)
     assert not out.exists()
+
+
+# --------------------------------------------------------------------------- sweep options that lost values silently
+
+@pytest.mark.parametrize("args, needles", [
+    (["--grid", "arm.EI=1000,1100", "--grid", "arm.EI=1200,1300"],  # (the second grid replaced the first)
+     ["--grid arm.EI=… is invalid: arm.EI is already swept by --grid"]),
+    (["--grid", "arm.EI=1000,1100", "--range", "arm.EI=1:2:3"], ["--range arm.EI=… is invalid", "already swept"]),
+    (["--grid", "arm.EI=1000,1100", "--set", "arm.EI=5"],  # (every point replaced the --set value)
+     ["arm.EI (set arm.EI=…) are swept and also fixed by set/--set"]),
+    (["--grid", "EI=1000,1100", "--set", "arm.EI=5"], ["EI (set arm.EI=…) are swept and also fixed"]),
+    (["--sample", "arm.EI=uniform:900:1200", "--samples", "0"], ["sweep.sample.n = 0 is out of range"]),  # (10 drawn)
+    (["--range", "arm.EI=1:2:100000000"],  # (listed 1e8 values for minutes)
+     ["num = 100,000,000 is out of range", "<= 1,000,000"]),
+    (["--range", "arm.EI=1:2:2000", "--range", "arm.mp=0:1:1000"], ["the sweep has 2,000,000 points: at most 1,000,000"]),
+])
+def test_sweep_options_that_would_drop_values_are_refused(tmp_path, capsys, args, needles):
+    code = main(["sweep", "fast", "--dry-run", *args, "--out", str(tmp_path / "sw")])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err, err
+    for needle in needles:
+        assert needle in err, err
+    assert not (tmp_path / "sw").exists()
+
+
+def test_a_fixed_value_of_a_variable_some_points_leave_out_is_kept(tmp_path, capsys):
+    """An explicit point that does not give arm.EI keeps the set value: only a variable every point gives
+    makes the fixed value dead."""
+    spec = tmp_path / "s.toml"
+    spec.write_text('[sweep]\nscenario = "fast"\nset = ["arm.EI=1000"]\npoints = [{"arm.EI" = 1200.0}, {"arm.mp" = 0.1}]\n',
+                    encoding="utf-8")
+    assert main(["sweep", str(spec), "--dry-run"]) == 0
+    assert "2 points, 2 distinct runs" in capsys.readouterr().err

@@ -93,26 +93,35 @@ def build_sweep(args):
             sweep = load_spec(text)
     if sweep is None:
         sweep = Sweep(scenario=text)
+    given: dict = {}  # variable -> the option that gave it (a second would replace the first silently)
+
+    def once(key, option):
+        if key in given:
+            raise ParameterError(f"{option} {key}=… is invalid: {key} is already swept by {given[key]}; give each "
+                                 "variable once (several values in one --grid KEY=v1,v2,...)")
+        given[key] = option
+        return key
+
     for opt in args.grid:
         key, values = parse_grid_option(opt)
-        sweep.grid[key] = values
+        sweep.grid[once(key, "--grid")] = values
     for opt in args.ranges:
         key, values = parse_range_option(opt)
-        sweep.grid[key] = values
+        sweep.grid[once(key, "--range")] = values
     for opt in args.zips:
         key, values = parse_grid_option(opt)
-        sweep.zipped[key] = values
+        sweep.zipped[once(key, "--zip")] = values
     if args.samples:
         params = dict(sweep.sample.parameters) if sweep.sample else {}
         params.update(parse_sample_option(opt) for opt in args.samples)
         base = sweep.sample or SampleSpec(parameters=params)
-        sweep.sample = SampleSpec(parameters=params, n=args.n_samples or base.n, method=args.sampling or base.method,
+        sweep.sample = SampleSpec(parameters=params, n=base.n if args.n_samples is None else args.n_samples, method=args.sampling or base.method,
                                   seed=base.seed if args.seed is None else args.seed)
-    elif sweep.sample is not None and (args.n_samples or args.sampling or args.seed is not None):
+    elif sweep.sample is not None and (args.n_samples is not None or args.sampling or args.seed is not None):
         s = sweep.sample
-        sweep.sample = SampleSpec(parameters=s.parameters, n=args.n_samples or s.n, method=args.sampling or s.method,
+        sweep.sample = SampleSpec(parameters=s.parameters, n=s.n if args.n_samples is None else args.n_samples, method=args.sampling or s.method,
                                   seed=s.seed if args.seed is None else args.seed)
-    elif args.n_samples or args.sampling or args.seed is not None:
+    elif args.n_samples is not None or args.sampling or args.seed is not None:
         raise ParameterError("--samples/--sampling/--seed need sampled parameters (--sample KEY=DIST:ARGS or a "
                              "[sweep.sample] table)")
     sweep.overrides = list(sweep.overrides) + list(args.overrides)

@@ -36,6 +36,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -50,7 +51,7 @@ from ..parameters import PARAMETER_DOCS, PARAMETER_LABELS, RunConfig, apply_over
 from ..parameters.config import _SECTIONS, _TOP_SPECS
 from ..parameters.loading import MAX_TOML_BYTES, TOO_MANY_DIGITS
 from ..json_values import jsonable
-from .sampling import SampleSpec
+from .sampling import MAX_SAMPLES, SampleSpec
 from .values import toml_literal
 
 if sys.version_info >= (3, 11):
@@ -68,6 +69,11 @@ __all__ = [
     "tomllib",
     "variable_doc",
 ]
+
+
+#: Most points a sweep may have (a grid's product, with its list part): what a sweep can list, check and record in
+#: a bounded time and memory (as many as :data:`flexarm.sweep.sampling.MAX_SAMPLES` draws).
+MAX_POINTS = MAX_SAMPLES
 
 
 class SweepError(ParameterError):
@@ -275,6 +281,35 @@ class Sweep:
         empty = [k for k, v in {**self.grid, **self.zipped}.items() if len(v) == 0]
         if empty:
             problems.append(f"empty grid: {', '.join(repr(k) for k in empty)} has no values; give at least one")
+        fixed = {}
+        for text in self.overrides:
+            key = str(text).partition("=")[0].strip()
+            try:
+                fixed[_dotted_name(key)] = key
+            except ParameterError:  # (an unknown key: resolve() names it)
+                pass
+        both = []
+        # a variable every point gives (a grid's, or one in every case of the list part) replaces a fixed value
+        # of it at every point: the fixed one is dead
+        sources = [set(p) for p in self.points] + ([set(self.zipped)] if self.zipped else []) + (
+            [set(self.sample.parameters)] if self.sample is not None else [])
+        always = set(self.grid) | (set.intersection(*sources) if sources else set())
+        for name in [v for v in self.variables() if v in always]:
+            try:
+                dotted = _dotted_name(name)
+            except ParameterError:
+                continue
+            if dotted in fixed:
+                both.append(f"{name} (set {fixed[dotted]}=…)")
+        if both:
+            problems.append(f"variable(s) {', '.join(both)} are swept and also fixed by set/--set: the swept values "
+                            "would replace the fixed one silently; remove one of them")
+        size = math.prod(len(v) for v in self.grid.values())
+        list_size = len(self.points) + (len(next(iter(self.zipped.values()))) if self.zipped else 0) + (
+            self.sample.n if self.sample is not None else 0)
+        if size * max(1, list_size) > MAX_POINTS:
+            problems.append(f"the sweep has {size * max(1, list_size):,} points: at most {MAX_POINTS:,} are allowed "
+                            "(split it into several sweeps)")
         if problems:
             raise SweepError(problems)
         base = self.cases()

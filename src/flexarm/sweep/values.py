@@ -11,11 +11,15 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError, format_value
+from .sampling import MAX_SAMPLES
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
+
+#: Most values of one --range: the most points a sweep may have (flexarm.sweep.spec.MAX_POINTS).
+MAX_RANGE = MAX_SAMPLES
 
 __all__ = ["parse_grid_option", "parse_range_option", "toml_literal", "parse_value", "split_top_level"]
 
@@ -94,6 +98,9 @@ def parse_range_option(text: str) -> tuple[str, list[float]]:
         raise bad from None
     if num < 1 or not (math.isfinite(start) and math.isfinite(stop)):
         raise bad
+    if num > MAX_RANGE:  # (a typo's 100000000 values would take minutes and gigabytes before any check)
+        raise ParameterError(f"--range {text!r} is invalid: num = {num:,} is out of range: must be an integer >= 1 "
+                             f"and <= {MAX_RANGE:,} (the most points a sweep may have)")
     if len(parts) == 4:
         if start <= 0 or stop <= 0:
             raise bad
