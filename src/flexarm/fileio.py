@@ -78,6 +78,50 @@ def writable_folder(folder) -> bool:
 # --------------------------------------------------------------------------- output folders
 
 
+def check_replaceable(path, what: str, ours, kind: str) -> Path:
+    """Make sure the output file ``path`` may be written: not a symbolic link (flexarm neither writes through
+    nor replaces a link it did not make), and, if it exists, a file ``ours(path)`` recognises as one flexarm
+    wrote (an earlier export, viewer or video: each carries flexarm's mark), never a file of the user's.
+
+    Parameters
+    ----------
+    path : path-like
+        The file to write.
+    what : str
+        The option that named it, for the message (e.g. ``"--out"``).
+    ours : callable
+        ``ours(path) -> bool``: whether the existing file is one flexarm wrote.
+    kind : str
+        What flexarm writes there, for the message (e.g. ``"an FMU"``).
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        One line naming the file and why it is not written.
+    """
+    from .errors import ParameterError
+
+    path = Path(path)
+    if path.is_symlink():
+        raise ParameterError(f"{what} {str(path)!r} is a symbolic link: flexarm neither writes through nor replaces a "
+                             "link it did not make; give the path of the file itself")
+    if path.exists() and not path.is_dir():
+        try:
+            mine = path.is_file() and bool(ours(path))
+        except OSError:  # unreadable: not provably ours
+            mine = False
+        if not mine:
+            raise ParameterError(f"{what} {str(path)!r} exists and is not {kind} flexarm wrote: flexarm overwrites "
+                                 "only its own outputs; give another file name, or move that file away")
+    return path
+
+
+def file_starts_with_mark(path, mark: bytes, head: int = 65536) -> bool:
+    """Whether ``mark`` occurs in the first ``head`` bytes of the file ``path`` (flexarm's outputs carry one)."""
+    with open(path, "rb") as fh:
+        return mark in fh.read(head)
+
+
 def check_output_dir(path, what: str = "--out", replaced: bool = False) -> Path:
     """Make sure ``path`` can be an output folder before any work is done; return it.
 

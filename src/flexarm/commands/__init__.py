@@ -95,17 +95,20 @@ def output_folder(path, what: str = "--out", replaced: bool = False):
     return check_output_dir(path, what, replaced)
 
 
-def output_file(path, what: str = "--out"):
-    """``path`` checked as an output file before any work: not an existing folder, and its folder usable
+def output_file(path, what: str = "--out", ours=None, kind: str = "a file"):
+    """``path`` checked as an output file before any work: not an existing folder, not a symbolic link, not an
+    existing file flexarm did not write (``ours(path)`` recognises flexarm's; None: none is, so an existing
+    file is refused; :func:`flexarm.fileio.check_replaceable`), and its folder usable
     (:func:`flexarm.fileio.check_output_dir`)."""
     from pathlib import Path
 
     from ..errors import ParameterError
-    from ..fileio import check_output_dir
+    from ..fileio import check_output_dir, check_replaceable
 
     path = Path(path)
-    if path.is_dir():
+    if path.is_dir() and not path.is_symlink():
         raise ParameterError(f"{what} {str(path)!r} is an existing folder, not a file: give a file path")
+    check_replaceable(path, what, ours if ours is not None else (lambda _: False), kind)
     folder = path.parent
     if folder.exists() and not folder.is_dir():
         raise ParameterError(f"{what} {str(path)!r} cannot be written: {str(folder)!r} is a file, not a folder")

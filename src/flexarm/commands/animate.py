@@ -22,11 +22,11 @@ def add_arguments(parser) -> None:
 
 
 def execute(args) -> int:
-    from ..viz.animate import animate
+    from ..viz.animate import animate, is_flexarm_video
     from . import output_file
 
     if args.out is not None:
-        output_file(args.out)
+        output_file(args.out, ours=is_flexarm_video, kind="a video")
     info = animate(args.run, args.out, scale=args.scale, fps=args.fps, speed=args.speed, progress=not args.quiet)
     how = "chosen automatically" if info.auto_scale else "as given"
     print(f"flexarm: wrote {info.path}: {info.frames} frames at {info.fps:g} fps ({info.duration_s:.2f} s of video, "

@@ -36,11 +36,12 @@ def interrupted(args) -> str:
 
 
 def execute(args) -> int:
-    from ..export.fmu import export_fmu
+    from ..export.fmu import export_fmu, is_flexarm_fmu
     from ..scenarios import load_scenario
 
     config = load_scenario(args.scenario, args.overrides)
-    out = output_file(args.out if args.out is not None else Path(f"{config.name}.fmu"))
+    out = output_file(args.out if args.out is not None else Path(f"{config.name}.fmu"), ours=is_flexarm_fmu,
+                      kind="an FMU")
     kinds = ("cs", "me") if args.kind == "both" else (args.kind,)
     info = export_fmu(config, out, fmi_version=args.fmi, kinds=kinds, with_controller=args.with_controller)
     what = " and ".join({"cs": "co-simulation", "me": "model exchange"}[k] for k in info.kinds)

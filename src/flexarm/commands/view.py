@@ -19,11 +19,12 @@ def add_arguments(parser) -> None:
 
 
 def execute(args) -> int:
-    from ..viz.html_viewer import write_viewer
+    from ..viz.html_viewer import is_flexarm_viewer, write_viewer
 
     from . import output_file
 
-    out = output_file(args.out or (args.runs[0] / "viewer.html" if len(args.runs) == 1 else Path("viewer.html")))
+    out = output_file(args.out or (args.runs[0] / "viewer.html" if len(args.runs) == 1 else Path("viewer.html")),
+                      ours=is_flexarm_viewer, kind="a viewer page")
     path = write_viewer(args.runs, out, title=args.title, signals=args.signals)
     size = path.stat().st_size
     print(f"flexarm: wrote {path} ({size / 1024:.0f} kB, self-contained: open it in any browser, offline)",

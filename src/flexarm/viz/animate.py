@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError
-from ..fileio import atomic_path, folder_lock
+from ..fileio import atomic_path, check_replaceable, folder_lock
 from ..optional import require
 from .geometry import ArmGeometry, parse_scale, scale_text
 
@@ -217,6 +217,37 @@ def _check(fps, speed) -> tuple[float, float]:
     return float(fps), float(speed)
 
 
+#: The mark a video :func:`animate` wrote carries (a GIF comment, an MP4 ``comment`` tag): what it may replace.
+VIDEO_MARK = b"flexarm animate"
+#: Most bytes of an MP4's moov box read to find the mark (a video of a long run at many frames has a large one).
+_MOOV_LIMIT = 64 * 2**20
+
+
+def is_flexarm_video(path) -> bool:
+    """Whether the file ``path`` is a video flexarm wrote: a GIF with :data:`VIDEO_MARK` in a comment near its
+    start, or an MP4 whose moov box (first, ``+faststart``) holds it in its metadata."""
+    with open(path, "rb") as fh:
+        head = fh.read(65536)
+        if head.startswith((b"GIF87a", b"GIF89a")):
+            return VIDEO_MARK in head
+        fh.seek(0)
+        offset = 0
+        for _ in range(16):  # the top-level boxes: ftyp, (free), moov, mdat
+            header = fh.read(8)
+            if len(header) < 8:
+                return False
+            size, kind = int.from_bytes(header[:4], "big"), header[4:]
+            if size == 1:
+                size = int.from_bytes(fh.read(8), "big")
+            if kind == b"moov":
+                return 16 <= size <= _MOOV_LIMIT and VIDEO_MARK in fh.read(size - 8)
+            if size < 8:
+                return False
+            offset += size
+            fh.seek(offset)
+    return False
+
+
 def animate(run_dir, out=None, scale="auto", fps: int = 25, speed: float = 1.0, size=None, stream=None,
             progress: bool = True) -> AnimationInfo:
     """Render the arm of the run in ``run_dir`` to ``out`` (``.mp4`` or ``.gif``), atomically.
@@ -252,6 +283,7 @@ def animate(run_dir, out=None, scale="auto", fps: int = 25, speed: float = 1.0, 
     fps, speed = _check(fps, speed)
     fixed = parse_scale(scale)
     out = Path(out) if out is not None else default_output(run_dir)
+    check_replaceable(out, "--out", is_flexarm_video, "a video")  # (never a user's file or link)
     suffix = out.suffix.lower()
     if suffix not in VIDEO_FORMATS:
         raise ParameterError(f"--out = {str(out)!r} is invalid: the file must end in .mp4 (video, needs "
@@ -285,7 +317,8 @@ def animate(run_dir, out=None, scale="auto", fps: int = 25, speed: float = 1.0, 
 def _write_mp4(ffmpeg, path, animator, times, fps, bar) -> None:
     writer = ffmpeg.write_frames(path, animator.size, fps=fps, codec="libx264", pix_fmt_in="rgb24",
                                  pix_fmt_out="yuv420p", quality=8, macro_block_size=8, ffmpeg_log_level="error",
-                                 output_params=["-movflags", "+faststart"])
+                                 output_params=["-movflags", "+faststart", "-metadata",
+                                                f"comment={VIDEO_MARK.decode()}"])
     writer.send(None)
     try:
         for k, t in enumerate(times):
@@ -306,4 +339,4 @@ def _write_gif(path, animator, times, fps, bar) -> None:
         frames.append(image.quantize(palette=palette, dither=Image.Dither.NONE))
         bar.update(k + 1)
     frames[0].save(path, format="GIF", save_all=True, append_images=frames[1:], duration=round(1000 / fps),
-                   loop=0, optimize=False, disposal=1)
+                   loop=0, optimize=False, disposal=1, comment=VIDEO_MARK)

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..version import __version__
 from ..errors import ParameterError
-from ..fileio import atomic_write_text
+from ..fileio import atomic_write_text, check_replaceable, file_starts_with_mark
 from ..labels import describe, text_label
 from .geometry import ArmGeometry
 
@@ -131,6 +131,15 @@ def script_json(payload) -> str:
     return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
 
 
+#: The mark of a page :func:`write_viewer` wrote (in its head: what it may replace).
+VIEWER_MARK = b'<meta name="generator" content="flexarm viewer">'
+
+
+def is_flexarm_viewer(path) -> bool:
+    """Whether the file ``path`` is a viewer page flexarm wrote (its head carries :data:`VIEWER_MARK`)."""
+    return file_starts_with_mark(path, VIEWER_MARK, 4096)
+
+
 def write_viewer(run_dirs, out, title: str | None = None, signals=None) -> Path:
     """Write the viewer of the runs in ``run_dirs`` (folders written by ``flexarm run``) to ``out``, atomically.
 
@@ -139,7 +148,7 @@ def write_viewer(run_dirs, out, title: str | None = None, signals=None) -> Path:
     ParameterError
         For a folder that is not a run, a run of the two-mass model, or an unknown signal.
     """
+    out = check_replaceable(out, "--out", is_flexarm_viewer, "a viewer page")  # (never a user's file or link)
     geometries = [ArmGeometry.from_run(d) for d in run_dirs]
-    out = Path(out)
     atomic_write_text(out, viewer_html(geometries, title, signals))
     return out

@@ -33,7 +33,7 @@ import numpy as np
 
 from .model import ExportRefused, FmuModel, describe
 from . import upstream as up
-from .upstream import ParameterError, flexarm_version
+from .upstream import ParameterError, check_replaceable, flexarm_version
 
 __all__ = ["CompilerMissing", "ExportRefused", "FmuExport", "describe", "export_fmu", "find_compiler",
            "platform_folder"]
@@ -132,6 +132,29 @@ def _compile(compiler: list, folder: Path, sources: list, target: Path) -> list:
     return command
 
 
+#: What an FMU flexarm wrote says in its modelDescription.xml (``generationTool="flexarm <version>"``).
+GENERATION_MARK = b'generationTool="flexarm'
+
+
+def is_flexarm_fmu(path) -> bool:
+    """Whether the file ``path`` is an FMU flexarm wrote: a zip whose modelDescription.xml names flexarm as its
+    generation tool (what :func:`export_fmu` may replace)."""
+    import zipfile
+
+    if not zipfile.is_zipfile(path):
+        return False
+    try:
+        with zipfile.ZipFile(path) as archive:
+            info = archive.getinfo("modelDescription.xml")
+            if info.file_size > 64 * 2**20:  # (a bounded read of a file that is not ours)
+                return False
+            with archive.open(info) as fh:
+                head = fh.read(4096)
+    except (KeyError, zipfile.BadZipFile, OSError, RuntimeError):
+        return False
+    return GENERATION_MARK in head
+
+
 def export_fmu(config, out, fmi_version: int = 2, kinds=("cs", "me"), with_controller: bool = False,
                compiler: list | None = None) -> FmuExport:
     """Write the FMU of ``config`` to ``out`` (a ``.fmu`` file, written atomically).
@@ -160,6 +183,7 @@ def export_fmu(config, out, fmi_version: int = 2, kinds=("cs", "me"), with_contr
     from .description import build_description, model_description
     from .sources import model_header, write_sources
 
+    check_replaceable(out, "--out", is_flexarm_fmu, "an FMU")  # (a user's file or link is never replaced)
     if fmi_version not in (2, 3):
         raise ParameterError(f"--fmi {fmi_version!r} is out of range: must be 2 or 3")
     kinds = tuple(k for k in KINDS if k in tuple(kinds))
