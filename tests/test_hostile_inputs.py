@@ -447,3 +447,16 @@ def test_a_step_before_reset_is_gymnasiums_reset_needed():
         envs.reset(seed=0, options="x")
     envs.reset(seed=0)
     assert envs.step(np.zeros((2, 3), dtype=np.float32))[1].shape == (2,)
+
+
+# --------------------------------------------------------------------------- 6. the cache folder's variable
+def test_an_empty_flexarm_cache_is_the_default_folder_not_the_current_one(monkeypatch, tmp_path):
+    """FLEXARM_CACHE= (set, empty: a shell script's unset variable) was Path(""), the current folder: kernels
+    would be compiled into it and `flexarm cache --clear` would look there."""
+    from flexarm.provenance import cache_root
+
+    monkeypatch.setenv("HOME", str(tmp_path))
+    monkeypatch.setenv("FLEXARM_CACHE", "")
+    assert cache_root() == tmp_path / ".cache" / "flexarm"
+    monkeypatch.setenv("FLEXARM_CACHE", str(tmp_path / "c"))
+    assert cache_root() == tmp_path / "c"

@@ -30,8 +30,10 @@ MODEL_SOURCES = ("plant.py", "plants.py", "plant_protocol.py", "simulator.py", "
 
 
 def cache_root() -> Path:
-    """The cache folder: ``$FLEXARM_CACHE``, default ``~/.cache/flexarm``."""
-    return Path(os.environ.get("FLEXARM_CACHE", Path.home() / ".cache" / "flexarm"))
+    """The cache folder: ``$FLEXARM_CACHE``, default ``~/.cache/flexarm`` (also when it is set but empty: an empty
+    value would otherwise be the current folder, where compiled kernels would be written and ``flexarm cache
+    --clear`` would look)."""
+    return Path(os.environ.get("FLEXARM_CACHE") or Path.home() / ".cache" / "flexarm")
 
 
 def version_folder() -> Path:
