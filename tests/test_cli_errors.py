@@ -4,6 +4,7 @@ Each case is one of issue 9's findings (a traceback before), driven through the 
 """
 
 import json
+import os
 import math
 import subprocess
 import sys
@@ -254,3 +255,70 @@ def test_a_fixed_value_of_a_variable_some_points_leave_out_is_kept(tmp_path, cap
                     encoding="utf-8")
     assert main(["sweep", str(spec), "--dry-run"]) == 0
     assert "2 points, 2 distinct runs" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- a user's file or link at an output file
+
+@pytest.fixture(scope="module")
+def rigid_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rigid") / "run"
+    assert main(["run", "rigid", "--no-figures", "--set", "solver.t_end=0.1", "--out", str(out)]) == 0
+    return out
+
+
+@pytest.mark.parametrize("command, name", [(["animate", "{run}"], "a.gif"), (["animate", "{run}"], "a.mp4"),
+                                           (["view", "{run}"], "v.html"), (["export", "fmu", "rigid"], "arm.fmu")])
+def test_a_users_file_or_a_link_at_out_is_never_replaced(tmp_path, capsys, rigid_run, command, name):
+    """They were overwritten (a user's notes.txt given as --out became an FMU) and a link was replaced by a file."""
+    argv = [a.format(run=rigid_run) for a in command]
+    mine = tmp_path / name
+    mine.write_text("mine")
+    one_line_error(capsys, main(argv + ["--out", str(mine)]), "exists and is not", "flexarm wrote")
+    target = tmp_path / "target.txt"
+    target.write_text("target")
+    for link, points_at in ((tmp_path / ("link" + mine.suffix), target), (tmp_path / ("dangling" + mine.suffix),
+                                                                           tmp_path / "nowhere")):
+        link.symlink_to(points_at)
+        one_line_error(capsys, main(argv + ["--out", str(link)]), "is a symbolic link")
+        assert link.is_symlink() and os.readlink(link) == str(points_at)
+    assert mine.read_text() == "mine" and target.read_text() == "target"
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["dangling" + mine.suffix, "link" + mine.suffix,
+                                                                 name, "target.txt"])
+
+
+def test_flexarms_own_viewer_is_replaced(tmp_path, capsys, rigid_run):
+    out = tmp_path / "v.html"
+    assert main(["view", str(rigid_run), "--out", str(out)]) == 0
+    assert main(["view", str(rigid_run), "--out", str(out), "--title", "again"]) == 0
+    assert "again" in out.read_text(encoding="utf-8")
+
+
+def test_the_marks_of_flexarms_outputs_are_recognised(tmp_path):
+    """An FMU's generationTool, a GIF's comment, an MP4's moov metadata (with +faststart, moov comes first)."""
+    import zipfile
+
+    from PIL import Image
+
+    from flexarm.export.fmu import is_flexarm_fmu
+    from flexarm.viz.animate import VIDEO_MARK, is_flexarm_video
+
+    for tool, ours in (('generationTool="flexarm 0.1.0"', True), ('generationTool="OpenModelica"', False)):
+        path = tmp_path / f"{ours}.fmu"
+        with zipfile.ZipFile(path, "w") as archive:
+            archive.writestr("modelDescription.xml", f'<?xml version="1.0"?><fmiModelDescription {tool}/>')
+        assert is_flexarm_fmu(path) is ours
+    frames = [Image.new("P", (8, 8), k) for k in range(2)]
+    for comment, ours in ((VIDEO_MARK, True), (b"holiday", False)):
+        path = tmp_path / f"{ours}.gif"
+        frames[0].save(path, format="GIF", save_all=True, append_images=frames[1:], comment=comment)
+        assert is_flexarm_video(path) is ours
+
+    def box(kind, payload):
+        return (8 + len(payload)).to_bytes(4, "big") + kind + payload
+
+    for meta, ours in ((b"\xa9cmt" + VIDEO_MARK, True), (b"\xa9cmt" + b"holiday", False)):
+        path = tmp_path / f"{ours}.mp4"
+        path.write_bytes(box(b"ftyp", b"isom\0\0\2\0") + box(b"moov", box(b"udta", meta)) + box(b"mdat", b"\0" * 64))
+        assert is_flexarm_video(path) is ours
+    (tmp_path / "notes.mp4").write_text("mine")
+    assert not is_flexarm_fmu(tmp_path / "notes.mp4") and not is_flexarm_video(tmp_path / "notes.mp4")
