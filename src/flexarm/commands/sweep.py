@@ -125,6 +125,10 @@ def build_sweep(args):
         raise ParameterError("--samples/--sampling/--seed need sampled parameters (--sample KEY=DIST:ARGS or a "
                              "[sweep.sample] table)")
     sweep.overrides = list(sweep.overrides) + list(args.overrides)
+    dead = sweep.overridden_everywhere()
+    if dead:  # (every point's swept value would replace the fixed one silently)
+        raise ParameterError(f"variable(s) {', '.join(dead)} are swept and also fixed by set/--set: the swept values "
+                             "would replace the fixed one at every point; remove one of them")
     return sweep
 
 

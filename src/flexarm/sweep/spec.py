@@ -281,6 +281,24 @@ class Sweep:
         empty = [k for k, v in {**self.grid, **self.zipped}.items() if len(v) == 0]
         if empty:
             problems.append(f"empty grid: {', '.join(repr(k) for k in empty)} has no values; give at least one")
+        size = math.prod(len(v) for v in self.grid.values())
+        list_size = len(self.points) + (len(next(iter(self.zipped.values()))) if self.zipped else 0) + (
+            self.sample.n if self.sample is not None else 0)
+        if size * max(1, list_size) > MAX_POINTS:
+            problems.append(f"the sweep has {size * max(1, list_size):,} points: at most {MAX_POINTS:,} are allowed "
+                            "(split it into several sweeps)")
+        if problems:
+            raise SweepError(problems)
+        base = self.cases()
+        keys = list(self.grid)
+        combos = list(itertools.product(*(self.grid[k] for k in keys))) if keys else [()]
+        return [{**b, **dict(zip(keys, combo))} for b in base for combo in combos]
+
+    def overridden_everywhere(self) -> list[str]:
+        """The swept variables that every point gives and that ``overrides`` (``set``) also fixes, each as
+        ``"name (set key=…)"``: at every point the swept value replaces the fixed one, which is then dead (what
+        ``flexarm sweep`` refuses; a study that sweeps a variable around a fixed nominal value on purpose, as
+        ``flexarm compare --perturb`` does, uses the fixed value elsewhere)."""
         fixed = {}
         for text in self.overrides:
             key = str(text).partition("=")[0].strip()
@@ -301,21 +319,7 @@ class Sweep:
                 continue
             if dotted in fixed:
                 both.append(f"{name} (set {fixed[dotted]}=…)")
-        if both:
-            problems.append(f"variable(s) {', '.join(both)} are swept and also fixed by set/--set: the swept values "
-                            "would replace the fixed one silently; remove one of them")
-        size = math.prod(len(v) for v in self.grid.values())
-        list_size = len(self.points) + (len(next(iter(self.zipped.values()))) if self.zipped else 0) + (
-            self.sample.n if self.sample is not None else 0)
-        if size * max(1, list_size) > MAX_POINTS:
-            problems.append(f"the sweep has {size * max(1, list_size):,} points: at most {MAX_POINTS:,} are allowed "
-                            "(split it into several sweeps)")
-        if problems:
-            raise SweepError(problems)
-        base = self.cases()
-        keys = list(self.grid)
-        combos = list(itertools.product(*(self.grid[k] for k in keys))) if keys else [()]
-        return [{**b, **dict(zip(keys, combo))} for b in base for combo in combos]
+        return both
 
     def cases(self) -> list[dict]:
         """The list part of the sweep (explicit points, zipped entries, samples; none: one empty point),
