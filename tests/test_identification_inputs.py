@@ -141,3 +141,27 @@ def test_bad_modal_input_exits_2_with_one_line(tmp_path, capsys, monkeypatch, ar
     assert main(["identify", *args]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and message in err, err
+
+
+@pytest.mark.parametrize("channels, time, message", [
+    ('theta = { column = "enc_theta", unit = "deg", noise = 1e-5 }', "", "channels.theta.unit: 'deg' contradicts the "
+     "unit data.nc states for column 'enc_theta', 'rad': its values are in 'rad'"),
+    ('theta = { column = "enc_theta", noise = 1e-5 }', 'time = { column = "t", unit = "ms" }',
+     "time.unit: 'ms' contradicts the unit data.nc states for column 't', 's'"),
+])
+def test_a_unit_that_contradicts_the_files_own_is_refused(tmp_path, capsys, channels, time, message):
+    """A NetCDF file (or a run folder) states its columns' units; a spec's other unit scaled the values silently
+    (an r logged in m read as mm: the run started at r = 1 mm and failed on solver.r_min)."""
+    xr = pytest.importorskip("xarray")
+    pytest.importorskip("netCDF4")
+    t = np.arange(100) * 0.01
+    xr.Dataset({"enc_theta": ("t", 0.001 * np.arange(100), {"units": "rad"}), "F_c": ("t", 0 * t, {"units": "N"}),
+                "T_c_theta": ("t", 0 * t, {"units": "N*m"}), "T_c_phi": ("t", 0 * t, {"units": "N*m"})},
+               coords={"t": ("t", t, {"units": "s"})}).to_netcdf(tmp_path / "data.nc")
+    spec = _spec(channels=channels, extra=time).replace('data = "data.csv"', 'data = "data.nc"')
+    (tmp_path / "spec.toml").write_text(spec, encoding="utf-8")
+    out = tmp_path / "out"
+    assert main(["identify", str(tmp_path / "spec.toml"), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and message in err, err
+    assert not out.exists()

@@ -161,10 +161,27 @@ def read_table(path) -> tuple[dict, dict]:
     return _read_csv(path)
 
 
+def _same_unit(given, stated, quantity: str, where: str, column: str, path: Path) -> None:
+    """Refuse a spec's unit that contradicts the unit the file states for the column (a run folder's, a NetCDF
+    variable's ``units``): the values are in the file's unit, so another one would scale them silently (an r in
+    m read as mm is 1000 times too short).  A unit flexarm does not know in the file is the spec's to name."""
+    if given is None or stated is None:
+        return
+    try:
+        file_factor = unit_factor(stated, quantity, where)
+    except ParameterError:
+        return
+    if unit_factor(given, quantity, where) != file_factor:
+        raise ParameterError(f"{where}: {str(given)!r} contradicts the unit {path.name} states for column "
+                             f"{column!r}, {str(stated)!r}: its values are in {str(stated)!r}; give that unit or "
+                             "leave unit out (the file's is then used)")
+
+
 def _column(table: dict, units: dict, spec, quantity: str, where: str, path: Path) -> np.ndarray:
     if spec.column not in table:
         have = ", ".join(map(repr, list(table)[:40])) + (" …" if len(table) > 40 else "")
         raise ParameterError(f"{where}: column {spec.column!r} is not in {path.name} (columns: {have})")
+    _same_unit(spec.unit, units.get(spec.column), quantity, f"{where}.unit", spec.column, path)
     unit = spec.unit if spec.unit is not None else units.get(spec.column)
     if unit is None:
         example = next(u for u in QUANTITIES[quantity] if u)
@@ -202,6 +219,10 @@ def measured(experiment) -> Measured:
     if experiment.time.column not in table:
         have = ", ".join(map(repr, list(table)[:40]))
         raise ParameterError(f"{where}: time column {experiment.time.column!r} is not in {path.name} (columns: {have})")
+    stated = units.get(experiment.time.column)
+    if stated is not None and str(stated).startswith("seconds since"):
+        stated = "s"
+    _same_unit(experiment.time.unit, stated, "time", f"{where}: time.unit", experiment.time.column, path)
     if time_unit is None:
         time_unit = "s"  # a time column without a unit: seconds (flexarm's own t)
     if str(time_unit).startswith("seconds since"):  # CF time in a NetCDF file: seconds from a reference date
