@@ -1,18 +1,29 @@
 # Template of the compiled closed loop (numba); NOT imported on its own.
 #
-# flexarm.compiled.build writes a header (EOM_SOURCE: the text of the generated equations module, verbatim; DOF)
-# followed by this text into the artefact cache, imports it once to compile it (compile_objects) and stores the
-# machine code beside it; later processes load that code with llvmlite and never import this module or numba.
+# flexarm.compiled.build writes a header followed by this text into the artefact cache, imports it once to compile
+# it (compile_objects) and stores the machine code beside it; later processes load that code with llvmlite and
+# never import this module or numba.  Two modules are assembled from it:
+#   a model's    header EOM_SOURCE (the text of the generated equations module, verbatim), DOF, ELASTIC_ROW:
+#                compiles the callbacks that hold the equations (rhs, energies, the element parts such as
+#                modal_damping), DOF a compile-time constant there (the Cholesky solve and every loop whose order
+#                matters stay in them, unrolled);
+#   the kernel   header EOM_SOURCE = None (no DOF), this text + _radau_template.py: compiles kernel, batch_advance
+#                and radau_advance, ONE artefact per template text (with its feature groups), toolchain and CPU,
+#                shared by every model: they read the model's size from CI[CI_DOF] (only to index; the one sum
+#                over dof, a friction witness's, adds in ascending order either way) and call the model's
+#                callbacks through their addresses (rhs_address; CI[CI_ENERGIES] for the energies).
 # The equations enter as in-place LLVM IR emitted from EOM_SOURCE by flexarm.compiled._intrinsics (one source
 # of truth: the derivation's generated code).
 #
 # ONE generic closed loop: plant (generated equations + axis drives) + LinearController (reference PPolys and
-# sensors on a signal bus, one linear block, saturation) + DOP853, as two C callbacks on the flat arrays that
+# sensors on a signal bus, one linear block, saturation) + DOP853, as C callbacks on the flat arrays that
 # flexarm.compiled.loop builds (layout: flexarm.compiled._layout): CF (float configuration), CI (int
 # configuration and the offsets of every table), W (float work: integrator state, stages, scratch), IW (int
 # counters), S (samples), grid (sample times) and ``out`` (results of the Python-called modes).
-#   _rhs_body    the closed-loop right-hand side (controller, drives, equations, Cholesky solve, ż);
-#   parts        force elements compiled on first use, called by _rhs_body through their address (PARTS);
+#   _rhs_body    the closed-loop right-hand side (controller, drives, equations, Cholesky solve, ż) (the model's);
+#   _energies_body  the energy terms of MODE_DERIVED's columns (the model's);
+#   parts        force elements compiled on first use, called by _rhs_body through their address (PARTS; the
+#                model's), and the batched advance and Radau (the kernel's);
 #   _kernel_body a state machine with ONE call of _rhs_body: the integration loop (MODE_ADVANCE: first
 #                derivative, Euler step of the initial-step rule, the 12 stages of a step, the 3 of the
 #                interpolant), a Python-called evaluation (MODE_RHS), the result columns (MODE_DERIVED: the
@@ -23,7 +34,7 @@
 # inlined costs atomic reference counting of each array argument; inlining at numba's IR level
 # (inline='always') copies the IR and costs far more for anything but tiny helpers; one function for everything
 # made numba's analyses quadratic.  Two functions, the second calling the first through its address, compile
-# each piece once.
+# each piece once; the address also lets one kernel serve every model.
 #
 # Semantics mirror flexarm.simulator.ClosedLoop.derivative, flexarm.plant.FlexibleArm.state_derivative,
 # flexarm.controllers.linear.LinearController and scipy.integrate.DOP853; every floating-point operation of the
@@ -68,7 +79,9 @@
 #   without it (the base run's) does not compile that code (flexarm.compiled.build.select_features; FEATURES in
 #   the assembled header, so in the digest).  The raw template stays valid Python with every group (the FMU's C
 #   translator reads it); tests/test_compiled_features.py checks both texts and that each group is needed.
-# (EOM_SOURCE and DOF are defined by the header flexarm.compiled.build writes before this text.)
+# (EOM_SOURCE, DOF and ELASTIC_ROW are defined by the header flexarm.compiled.build writes before this text; the
+# kernel's header has EOM_SOURCE = None and no DOF: code compiled into the kernel must not read DOF, and numba
+# refuses to compile it if it does.)
 import math as _math
 
 import numba as _numba
@@ -99,6 +112,8 @@ _small = _numba.njit(error_model="numpy", nogil=True, inline="always")
 _equations = _equation_intrinsic(EOM_SOURCE, ("mass_matrix", "inertial_forces", "generalized_forces"),
                                  weighted_rows="generalized_forces")
 _energies = _equation_intrinsic(EOM_SOURCE, ("energies",))
+# (The shared kernel's module has no equations, EOM_SOURCE = None: the intrinsics parse their source only when a
+# function that uses them is compiled, and only the model's functions (rhs, energies, its element parts) do.)
 
 # ================================================================ small helpers (inlined)
 @_small
@@ -782,6 +797,17 @@ def _element_modal_damping(e_ip, e_fp, oX, om, oap, oes, W, CF, CI):
 
 
 _call_rhs = _call_intrinsic(RHS_SIGNATURE)
+#: energies(W, x_offset, CF, p_offset, out, out_offset) -> 0: the model's energy terms (the generated ``energies``)
+#: of the state W[x_offset:] into out[out_offset:]; the kernel calls it through its address in CI[CI_ENERGIES]
+ENERGIES_SIGNATURE = _i64(_pf, _i64, _pf, _i64, _pf, _i64)
+_call_energies = _call_intrinsic(ENERGIES_SIGNATURE)
+
+
+def _energies_body(W, oX, CF, op, out, oo):
+    """The energy terms of the model (MODE_DERIVED's columns), a C callback of the model's module beside the
+    right-hand side: the same emitted code the kernel inlined before it was shared by every model."""
+    _energies(W, oX, CF, op, out, (oo,))
+    return 0
 
 
 # ================================================================ the kernel
@@ -799,6 +825,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
     t_base + c h_eval, into stage ``dest``.  MODE_RHS returns the RHS_* code of its evaluation; the other modes 0.
     """
     nx, nu = CI[CI_NX], CI[CI_NU]
+    dof = CI[CI_DOF]  # read at run time: one kernel serves every model (its loops over dof only index)
     oy, of, oyo, oK, oX = CI[CI_W_Y], CI[CI_W_F], CI[CI_W_YOLD], CI[CI_W_K], CI[CI_W_X]
     oF, ousat = CI[CI_W_DENSE], CI[CI_W_USAT]
     n_stages = 12
@@ -1009,7 +1036,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                                     uk = -CF[po + 3]
                                 if CF[po + 3] < uk:
                                     uk = CF[po + 3]
-                                nut = (uk - CF[po + 2] * W[of + DOF + CI[ra]]) / CF[ofw + 3]
+                                nut = (uk - CF[po + 2] * W[of + dof + CI[ra]]) / CF[ofw + 3]
                                 g = nut * CF[ofw + 1] * CF[ofw + 2]
                         elif e_kind == EVENT_FRICTION_BREAKAWAY:  # Breakaway.witness: u inside the friction cone
                             # of the holding force F_h = (M q̈ - f)_k of the stuck axis
@@ -1018,8 +1045,8 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                                 po, ca = CI[ra + 5], CI[ra]
                                 om, oh, oqdd = CI[CI_W_M], CI[CI_W_H], CI[CI_W_QDD]
                                 hold = 0.0
-                                for j in range(DOF):
-                                    hold += W[om + ca * DOF + j] * W[oqdd + j]
+                                for j in range(dof):  # in ascending j, as with a compile-time DOF
+                                    hold += W[om + ca * dof + j] * W[oqdd + j]
                                 hold = hold - W[oh + ca]
                                 lo = CF[po + 1] * hold
                                 hi = CF[po] * hold
@@ -1048,7 +1075,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                                         col = 0.0
                                         fj = CI[ofree + j]
                                         for i in range(nf):
-                                            mij = W[om + CI[ofree + i] * DOF + fj]
+                                            mij = W[om + CI[ofree + i] * dof + fj]
                                             if i == j and W[oad + fj] > 0.0:
                                                 mij += W[oad + fj]
                                             col += abs(mij)
@@ -1140,12 +1167,12 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                     # flexarm.integration.HybridIntegration._update_controller: z <- update(t_k, q, q̇, z, q̈)
                     # with q̈ = F(t_k, x)[dof:2 dof] under the held inputs (the step's last derivative, in W[of]),
                     # then the next segment from t_k with the step size reached (the restart of the reference)
-                    oz, nb, oprobe = oy + 2 * DOF, CI[CI_NB], CI[CI_W_PROBE]
+                    oz, nb, oprobe = oy + 2 * dof, CI[CI_NB], CI[CI_W_PROBE]
                     deferred = pending_last  # (lazy_last: only the condition witnesses can be deferred)
                     saved_h, saved_err, saved_filled = W[W_H], W[W_ERR_PREV], IW[IW_FILLED]
                     _call_rhs(rhs_address, 2, t, oy, oprobe, W, CF, CI)
                     for m in range(nb):
-                        W[oz + m] = W[oprobe + 2 * DOF + m]
+                        W[oz + m] = W[oprobe + 2 * dof + m]
                     for kk in range(nu):
                         if CI[CI_DELAY] != 0:  # u_held <- u_pending, u_pending <- sat(u)
                             W[oz + nb + kk] = W[oz + nb + nu + kk]
@@ -1213,7 +1240,7 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
             ne, nt = CI[CI_NENERGY], CI[CI_NTIP]
             for kk in range(nu):
                 out[sample * nu + kk] = W[ousat + kk]
-            _energies(W, oX, CF, CI[CI_F_P], out, (n_arg * nu + sample * ne,))
+            _call_energies(CI[CI_ENERGIES], W, oX, CF, CI[CI_F_P], out, n_arg * nu + sample * ne)
             it, ft = CI[CI_I_TIP], CI[CI_F_TIP]
             for c in range(nt):
                 v = 0.0
@@ -1432,12 +1459,14 @@ def _batch_body(n, records, values, nheld, t_ends, codes, fsave, isave, yout, bu
 
 #: CPU seconds of each function's compilation in this process (numba's front end, LLVM and machine code).
 BUILD_CPU_S = {}
-#: The C callbacks: name -> (function, signature).  "rhs" and "kernel" are every run's; the others are PARTS,
-#: built when a run first needs one (flexarm.compiled.build.Kernel.part).
-FUNCTIONS = {"rhs": (_rhs_body, RHS_SIGNATURE), "kernel": (_kernel_body, KERNEL_SIGNATURE),
+#: The C callbacks: name -> (function, signature).  "rhs", "energies" (a model's module) and "kernel" (the module
+#: every model shares) are every run's; the others are PARTS, built when a run first needs one
+#: (flexarm.compiled.build.Kernel.part).
+FUNCTIONS = {"rhs": (_rhs_body, RHS_SIGNATURE), "energies": (_energies_body, ENERGIES_SIGNATURE),
+             "kernel": (_kernel_body, KERNEL_SIGNATURE),
              "modal_damping": (_element_modal_damping, ELEMENT_SIGNATURE),
              "batch_advance": (_batch_body, BATCH_SIGNATURE)}
-PARTS = tuple(name for name in FUNCTIONS if name not in ("rhs", "kernel"))
+PARTS = tuple(name for name in FUNCTIONS if name not in ("rhs", "energies", "kernel"))
 
 
 def _pipeline():
@@ -1456,7 +1485,7 @@ def _pipeline():
     return Pipeline
 
 
-def compile_objects(optimisation, names=("rhs", "kernel")):
+def compile_objects(optimisation, names=("rhs", "energies")):
     """Compile the C callbacks ``names`` (of FUNCTIONS): ({name: (object code, C symbol)}, the external symbols
     they declare); flexarm.compiled.build stores them in the artefact cache and loads them with llvmlite.
     ``optimisation(name)`` is the context (LLVM optimisation level) in which function ``name`` is compiled."""
