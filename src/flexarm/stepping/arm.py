@@ -457,8 +457,10 @@ class SimulatedArm:
         return None
 
     def check_r(self, r: float, name: str) -> None:
-        """Refuse a protruding length r (m) the model cannot start from or aim at, as the configuration refuses
-        ``initial.r``: r > 0 and <= arm.L2 (within ``axes.r.stroke`` when the end stops act).  At r <= 0 the beam
+        """Refuse a protruding length r (m) the model cannot start from or aim at.
+
+        As the configuration refuses ``initial.r``: r > 0 and <= arm.L2 (within ``axes.r.stroke`` when the end
+        stops act).  At r <= 0 the beam
         has no length (its root strain, ∝ 1/r², is infinite); beyond L2 the inside part of beam 2 would have a
         negative length (the mass matrix is singular there).  A plant without the telescoping geometry is not
         checked.

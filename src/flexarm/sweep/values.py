@@ -11,15 +11,15 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError, format_value
-from .sampling import MAX_SAMPLES
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
 
-#: Most values of one --range: the most points a sweep may have (flexarm.sweep.spec.MAX_POINTS).
-MAX_RANGE = MAX_SAMPLES
+#: Most values of one --range: the most points a sweep may have (flexarm.sweep.spec.MAX_POINTS, which is
+#: flexarm.sweep.sampling.MAX_SAMPLES; sampling imports this module, so the number is written here).
+MAX_RANGE = 1_000_000
 
 __all__ = ["parse_grid_option", "parse_range_option", "toml_literal", "parse_value", "split_top_level"]
 
