@@ -272,7 +272,8 @@ def equation_functions(m, force_terms, energy_exprs, preamble: tuple = (), inert
             "inertial_forces",
             [(q, "q"), (qd, "qd"), (p_syms, "p")],
             "Velocity-dependent inertial terms h = dT/dq - (dM/dt) qd, shape (DOF,).",
-            list(m.inertial_forces) if inertial_grouped else [grouped_by_monomials(e, qd, factored) for e in m.inertial_forces],
+            (list(m.inertial_forces) if inertial_grouped
+             else [grouped_by_monomials(e, qd, factored) for e in m.inertial_forces]),
             (dof,),
             preamble,
         )

@@ -49,9 +49,12 @@ def _flat_function(name: str, args: list[tuple[list, str]], doc: str, exprs: lis
     return "\n".join(lines) + "\n"
 
 
-def _jacobian(vector: sp.Matrix, variables: list, dependents=None) -> list[sp.Expr]:
-    """Row-major entries of ∂vector/∂variables (``dependents``: see :func:`~.model.total_derivative`)."""
-    return [total_derivative(vector[i], v, dependents) for i in range(vector.shape[0]) for v in variables]
+def _jacobian(vector: sp.Matrix, variables: list, dependents=None, differentiators: dict | None = None
+              ) -> list[sp.Expr]:
+    """Row-major entries of ∂vector/∂variables (``dependents``, ``differentiators``: see
+    :func:`~.model.total_derivative`)."""
+    return [total_derivative(vector[i], v, dependents, differentiators)
+            for i in range(vector.shape[0]) for v in variables]
 
 
 def generate_linear_source(n: int, model: DerivedModel | None = None) -> str:
@@ -92,12 +95,13 @@ def jacobian_functions(m, force_terms, preamble: tuple = (), dependents=None) ->
     qdd = [sp.Symbol(str(s) + "_ddot") for s in q]
     p_syms = list(m.params) + list(m.modal)
     Ma = m.mass_matrix * sp.Matrix(qdd)
+    shared: dict = {}  # derivatives of the subexpressions, shared by every Jacobian below (exprs share terms)
     funcs = [
         _flat_function(
             "mass_acceleration_jacobian",
             [(q, "q"), (qdd, "qdd"), (p_syms, "p")],
             "d(M(q) a)/dq at a = qdd, shape (DOF, DOF).",
-            _jacobian(Ma, q, dependents),
+            _jacobian(Ma, q, dependents, shared),
             (dof, dof),
             preamble,
         ),
@@ -105,14 +109,15 @@ def jacobian_functions(m, force_terms, preamble: tuple = (), dependents=None) ->
             "inertial_jacobians",
             [(q, "q"), (qd, "qd"), (p_syms, "p")],
             "(dh/dq, dh/dqd) of h = dT/dq - (dM/dt) qd, shape (2, DOF, DOF).",
-            _jacobian(m.inertial_forces, q, dependents) + _jacobian(m.inertial_forces, qd, dependents),
+            _jacobian(m.inertial_forces, q, dependents, shared) + _jacobian(m.inertial_forces, qd, dependents, shared),
             (2, dof, dof),
             preamble,
         ),
     ]
     force_exprs = []
     for term in force_terms:
-        force_exprs += _jacobian(m.forces[term], q, dependents) + _jacobian(m.forces[term], qd, dependents)
+        force_exprs += (_jacobian(m.forces[term], q, dependents, shared)
+                        + _jacobian(m.forces[term], qd, dependents, shared))
     funcs.append(
         _flat_function(
             "force_jacobians",

@@ -69,26 +69,33 @@ def body_velocity_squared(axial_rate, thd, phd, s, c, x, V, W, V_dot, W_dot):
     return v_i**2 + v_j**2 + v_k**2
 
 
-def total_derivative(expr, var, dependents=None):
+def total_derivative(expr, var, dependents=None, differentiators: dict | None = None):
     """∂expr/∂var including symbols that depend on ``var``: ``dependents`` maps a symbol d to
-    {variable: ∂d/∂variable} (e.g. the start of the overlap of the two beams, a function of r)."""
-    out = derivative(expr, var)
+    {variable: ∂d/∂variable} (e.g. the start of the overlap of the two beams, a function of r).
+    ``differentiators``: as :func:`derivative`."""
+    out = derivative(expr, var, differentiators)
     for d, grads in (dependents or {}).items():
         g = grads.get(var, 0)
         if g != 0:
-            out += g * derivative(expr, d)
+            out += g * derivative(expr, d, differentiators)
     return out
 
 
-def derivative(expr, var):
+def derivative(expr, var, differentiators: dict | None = None):
     """``sp.diff(expr, var)`` for a symbol ``var``: the same expression, built by SymPy's own rules for the nodes
     the derivation has (Add, Mul by the Leibniz rule, integer powers, sin, cos, symbols, numbers) with the same
     constructors in the same order, without ``Derivative``'s dispatch (its checks and the walk of every result
     for unevaluated derivatives, most of ``diff``'s time on these expressions); any other node is left to
-    ``sp.diff``."""
+    ``sp.diff``.  ``differentiators`` (optional, {var: differentiator}) keeps the derivatives of the
+    subexpressions for the next call: the Jacobians differentiate many expressions that share terms (M is
+    symmetric)."""
     if not isinstance(var, sp.Symbol):
         return sp.diff(expr, var)
-    return _Differentiator(var)(sp.sympify(expr))
+    if differentiators is None:
+        return _Differentiator(var)(sp.sympify(expr))
+    if var not in differentiators:
+        differentiators[var] = _Differentiator(var)
+    return differentiators[var](sp.sympify(expr))
 
 
 class _Differentiator:
@@ -116,9 +123,15 @@ class _Differentiator:
             return sp.Add(*[d(a) for a in e.args])
         if e.is_Mul:  # Mul._eval_derivative_n_times, n = 1 (general Leibniz rule; SymPy's Add and Mul are canonical)
             args = e.args
+            # A factor free of var contributes the product with a 0 in it, which is 0 unless another factor is
+            # infinite (then nan, as SymPy's Mul makes it): left out of the sum, it changes nothing, and most
+            # factors of a term are free of any one variable, so most of the products are never built.
+            zero_product_is_zero = not any(a.is_finite is False for a in args)
             terms = []
             for i in range(len(args)):
                 di = d(args[i])
+                if di is sp.S.Zero and zero_product_is_zero:
+                    continue
                 terms.append(sp.Mul(*[di if j == i else a for j, a in enumerate(args)]))
             return sp.Add(*terms)
         if e.is_Pow and e.exp.is_Integer:  # Pow._eval_derivative with a constant exponent (dexp·log(base) = 0)
