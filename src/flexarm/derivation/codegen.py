@@ -256,6 +256,8 @@ def equation_functions(m, force_terms, energy_exprs, preamble: tuple = (), inert
     q, qd = m.q, m.qd
     p_syms = list(m.params) + list(m.modal)
     factored: dict = {}  # factor_terms of each distinct coefficient, shared by the functions below
+    # h expanded by the derivation where it has that form (the same as sp.expand of each row, without its cost)
+    h = m.inertial_forces if getattr(m, "inertial_forces_expanded", None) is None else m.inertial_forces_expanded
     funcs = []
     funcs.append(
         _function(
@@ -272,8 +274,7 @@ def equation_functions(m, force_terms, energy_exprs, preamble: tuple = (), inert
             "inertial_forces",
             [(q, "q"), (qd, "qd"), (p_syms, "p")],
             "Velocity-dependent inertial terms h = dT/dq - (dM/dt) qd, shape (DOF,).",
-            (list(m.inertial_forces) if inertial_grouped
-             else [grouped_by_monomials(e, qd, factored) for e in m.inertial_forces]),
+            list(m.inertial_forces) if inertial_grouped else [grouped_by_monomials(e, qd, factored) for e in h],
             (dof,),
             preamble,
         )

@@ -50,6 +50,9 @@ class DerivedModel:
     axial_energy_gravity: sp.Expr = None
     mass_matrix: sp.Matrix = None
     inertial_forces: sp.Matrix = None  # ∂T/∂q − Ṁ q̇  (so that M q̈ = inertial + generalized forces)
+    # The rows of inertial_forces expanded (each equal to its sp.expand), where the derivation has them at no
+    # cost; the code generator starts from them (None: it expands inertial_forces itself).
+    inertial_forces_expanded: list | None = None
     forces: dict = field(default_factory=dict)  # name -> sp.Matrix generalized force vector
 
     @property
@@ -145,11 +148,13 @@ class _Differentiator:
         return sp.diff(e, self.var)
 
 
-def lagrange(T, q, qd, dependents=None):
+def lagrange(T, q, qd, dependents=None, expanded: bool = False):
     """Mass matrix and inertial forces of Lagrange's equations for a kinetic energy T quadratic in q̇.
 
     Returns ``(M, h)`` with M = ∂²T/∂q̇∂q̇ and h = ∂T/∂q − (∂p/∂q) q̇, p = ∂T/∂q̇, so that
     M q̈ = h − ∂V/∂q + Q (all constraints scleronomic).  ``dependents`` as :func:`total_derivative`.
+    With ``expanded``, ``(M, h, h_expanded)``: also the list of h's rows expanded (each equal to ``sp.expand`` of
+    the row, computed in the polynomial ring without expanding), or None where the ring does not apply.
     """
     dof = len(q)
     fast = _PolynomialDerivatives.of(T, [*q, *qd]) if not dependents else None
@@ -162,14 +167,23 @@ def lagrange(T, q, qd, dependents=None):
             [fast.expr(fast.diff(fast.element, q[k]))
              - sum(fast.expr(fast.diff(momentum[k], q[l])) * qd[l] for l in range(dof)) for k in range(dof)]
         )
-        return Mmat, h
+        if not expanded:
+            return Mmat, h
+        # the ring's sum of monomials is the canonical sum sp.expand makes of the row (the same monomials with the
+        # same rational coefficients; 1/x is a generator of its own, but no monomial of T has both x and 1/x, so
+        # neither has a derivative)
+        h_expanded = [fast.expr(fast.diff(fast.element, q[k])
+                                - sum((fast.diff(momentum[k], q[l]) * fast.generator(qd[l]) for l in range(dof)),
+                                      fast.ring.zero))
+                      for k in range(dof)]
+        return Mmat, h, h_expanded
     momentum = [sp.diff(T, v) for v in qd]
     Mmat = sp.Matrix(dof, dof, lambda i, j: sp.diff(momentum[i], qd[j]))
     h = sp.Matrix(
         [total_derivative(T, q[k], dependents)
          - sum(total_derivative(momentum[k], q[l], dependents) * qd[l] for l in range(dof)) for k in range(dof)]
     )
-    return Mmat, h
+    return (Mmat, h, None) if expanded else (Mmat, h)
 
 
 class _PolynomialDerivatives:
@@ -238,6 +252,10 @@ class _PolynomialDerivatives:
         back = {ring_gens[i]: factor_of[g] for i, g in enumerate(names)}
         return cls(R, element, back, {v: ([(gen_of[v], None)] if v in gen_of else []) + chain.get(v, [])
                                      for v in variables})
+
+    def generator(self, variable):
+        """The ring generator of a symbol among the variables."""
+        return next(g for g, dg in self._chain[variable] if dg is None)
 
     def diff(self, element, variable):
         """∂element/∂variable (a ring element)."""
@@ -436,7 +454,7 @@ def derive(n: int) -> DerivedModel:
     U_ax_g = sp.expand(reg.integrate(tension_gravity * slope2) / (2 * r))
 
     # --- Lagrange's equations ----------------------------------------------------------------------
-    Mmat, h = lagrange(T, q, qd)
+    Mmat, h, h_expanded = lagrange(T, q, qd, expanded=True)
 
     def neg_grad(U, only_flexible=False):
         return negative_gradient(U, q, only_flexible=only_flexible)
@@ -450,7 +468,7 @@ def derive(n: int) -> DerivedModel:
         DerivedModel, n=n, q=q, qd=qd, params=params, registry=reg, tip_values=Pt, midpoint_values=Pm, kinetic=T,
         gravity_distributed=V_grav_dist, gravity_lumped=V_grav_lumped, strain=V_strain,
         axial_centripetal=U_ax_c, axial_gravity=U_ax_g, mass_matrix=Mmat, inertial_forces=h, load=load,
-        neg_grad=neg_grad)
+        neg_grad=neg_grad, inertial_forces_expanded=h_expanded)
 
 
 def assemble_model(cls, *, n, q, qd, params, registry, tip_values, midpoint_values, kinetic, gravity_distributed,
