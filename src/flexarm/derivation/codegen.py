@@ -17,6 +17,7 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from ..fileio import atomic_write_text
 from .model import DerivedModel, derive
+from .terms import factor_terms
 
 #: Order of the rows returned by the generated ``generalized_forces``.
 FORCE_TERMS = (
@@ -83,7 +84,7 @@ def grouped_by_monomials(expr: sp.Expr, variables, factored: dict | None = None)
     terms = []
     for monomial, coeff in coefficients.items():
         if coeff not in factored:
-            factored[coeff] = sp.factor_terms(coeff)
+            factored[coeff] = factor_terms(coeff)
         terms.append(factored[coeff] * sp.Mul(*[v**k for v, k in zip(variables, monomial)]))
     return sp.Add(*terms)
 

@@ -25,6 +25,8 @@ import sympy as sp
 from sympy.polys.domains import QQ
 from sympy.polys.rings import ring
 
+from .terms import factor_terms
+
 #: Constant parameters that enter the equations, in the order of the generated code's ``p`` vector
 #: (the modal symbols follow them).  Units: kg, m, kg/m, N·m², m/s².
 PHYSICAL_PARAMETERS = ("m1", "mp", "L1", "L2", "mu", "EI", "g")
@@ -316,7 +318,7 @@ def lagrange_from_mass_matrix(T, q, qd, dependents=None):
                     coeff = sp.expand(gamma)
                     if coeff != 0:
                         # already in the form codegen.grouped_by_monomials gives (common factors pulled out)
-                        terms.append(sp.factor_terms(coeff) * qd[i] * qd[j])
+                        terms.append(factor_terms(coeff) * qd[i] * qd[j])
         h.append(sp.Add(*terms))
     return M, sp.Matrix(h)
 
