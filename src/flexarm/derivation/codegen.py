@@ -11,13 +11,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import sympy as sp
-from sympy.polys.constructor import construct_domain
-from sympy.polys.polyoptions import build_options
 from sympy.printing.pycode import PythonCodePrinter
 
 from ..fileio import atomic_write_text
 from .model import DerivedModel, derive
-from .terms import factor_terms
+from .terms import coefficients_by_monomial, factor_terms, is_expanded
 
 #: Order of the rows returned by the generated ``generalized_forces``.
 FORCE_TERMS = (
@@ -68,15 +66,15 @@ def grouped_by_monomials(expr: sp.Expr, variables, factored: dict | None = None)
 
     The result is exactly that of :func:`_grouped_by_poly` (``sp.Poly`` of the expansion, ``factor_terms`` of
     each coefficient), which the shipped modules were generated with, but about twice as fast: see
-    :func:`_coefficients_by_monomial`. ``factored`` (optional) memoizes ``factor_terms`` across calls: the mass
+    :func:`~.terms.coefficients_by_monomial`. ``factored`` (optional) memoizes ``factor_terms`` across calls: the mass
     matrix is symmetric and the two gravity potentials share terms, so many coefficients come twice.
     """
     expr = sp.sympify(expr)
     if not variables or expr == 0:
         return expr
     variables = tuple(variables)
-    expanded = expr if _is_expanded(expr) else sp.expand(expr)
-    coefficients = _coefficients_by_monomial(expanded, variables)
+    expanded = expr if is_expanded(expr) else sp.expand(expr)
+    coefficients = coefficients_by_monomial(expanded, variables)
     if coefficients is None:  # not of the derivation's usual form: let Poly do it
         return _grouped_by_poly(expanded, variables)
     if factored is None:
@@ -94,85 +92,6 @@ def _grouped_by_poly(expr: sp.Expr, variables) -> sp.Expr:
     poly = sp.Poly(sp.expand(expr), *variables, expand=False)  # (Poly would expand the expanded expression again)
     return sp.Add(*[sp.factor_terms(coeff) * sp.Mul(*[v**k for v, k in zip(variables, monomial)])
                     for monomial, coeff in poly.terms()])
-
-
-def _plain_base(factor: sp.Expr) -> sp.Expr | None:
-    """The base of a factor that is a symbol or sin/cos of a symbol to an integer power (the factors of the
-    derivation's expanded expressions), else None."""
-    base, exp = factor.as_base_exp()
-    if factor is not base and not exp.is_Integer:
-        return None
-    return base if base.is_Symbol or (isinstance(base, (sp.sin, sp.cos)) and base.args[0].is_Symbol) else None
-
-
-def _is_factor_of_expanded(factor: sp.Expr) -> bool:
-    """A factor that ``sp.expand`` leaves as it is: a number, a symbol or sin/cos of a symbol, or one of the
-    latter two to an integer power."""
-    if factor.is_Number or factor.is_Symbol:
-        return True
-    base, exp = factor.as_base_exp()
-    if factor is not base and not exp.is_Integer:
-        return False
-    return base.is_Symbol or (isinstance(base, (sp.sin, sp.cos)) and base.args[0].is_Symbol)
-
-
-def _is_expanded(expr: sp.Expr) -> bool:
-    """Whether ``expr`` is a sum of products of :func:`_is_factor_of_expanded` factors, which ``sp.expand``
-    returns unchanged (no product of sums, no power of a sum, nothing inside a function to expand): the
-    derivation's mass matrix and forces come so (its polynomial ring prints them expanded), and expanding them
-    again would walk the whole tree for nothing."""
-    return all(_is_factor_of_expanded(f) for term in sp.Add.make_args(expr) for f in sp.Mul.make_args(term))
-
-
-def _coefficients_by_monomial(expanded: sp.Expr, variables: tuple) -> dict | None:
-    """{exponents of ``variables``: coefficient} of an expanded expression: the coefficients that
-    ``sp.Poly(expanded, *variables, expand=False).terms()`` gives, or None where this shortcut does not apply.
-
-    Poly splits each term into the powers of the variables and the rest, sums the rest per monomial (so far
-    what is done here), then finds a domain for the coefficients (``construct_domain``), converts them to it in
-    a dense representation and back, and drops those that SymPy's assumptions call zero: most of its time. For
-    coefficients made of symbols and sin/cos of symbols to integer powers (:func:`_plain_base`) the domain is
-    known beforehand, and mostly the round trip is the identity: EX when two of those bases share a symbol
-    (sin θ and cos θ: Poly then keeps the expressions), ZZ[..] or QQ[..] when there is no denominator (whose
-    elements print back as the same canonical sum); and such a sum is zero only when it is 0 (a product of
-    nonzero numbers, symbols and sin/cos of symbols is never known to be zero, so neither is a sum of them).
-    Otherwise (a fraction field ZZ(..), which puts each coefficient over a common denominator, or any other
-    factor) the coefficients go through ``construct_domain`` and back as in Poly."""
-    index = {v: i for i, v in enumerate(variables)}
-    grouped: dict = {}
-    bases: set = set()
-    denominator = general = False
-    for term in sp.Add.make_args(expanded):
-        coeff, monomial = [], [0] * len(variables)
-        for factor in sp.Mul.make_args(term):
-            if factor.is_Number:
-                if not factor.is_Rational:
-                    return None
-                coeff.append(factor)
-                continue
-            base, exp = factor.as_base_exp()
-            if base in index:
-                if not (exp.is_Integer and exp > 0):
-                    return None
-                monomial[index[base]] = int(exp)
-            elif factor.has_free(*variables):
-                return None
-            else:
-                coeff.append(factor)
-                plain = _plain_base(factor)
-                if plain is None:
-                    general = True
-                else:
-                    bases.add(plain)
-                    denominator = denominator or bool(exp.is_negative)
-        grouped.setdefault(tuple(monomial), []).append(sp.Mul(*coeff))
-    coefficients = {m: sp.Add(*c) for m, c in grouped.items()}
-    symbols = [b if b.is_Symbol else b.args[0] for b in bases]
-    expression_domain = len(set(symbols)) < len(symbols)  # (construct_domain: "algebraic relations between gens")
-    if not general and (expression_domain or not denominator):
-        return {m: c for m, c in coefficients.items() if c != 0}
-    domain, converted = construct_domain(coefficients, opt=build_options(variables, {"expand": False}))
-    return {m: domain.to_sympy(c) for m, c in converted.items() if c}
 
 
 def _unpack(names: list[str], source: str, indent: str = "    ") -> str:

@@ -25,7 +25,7 @@ import sympy as sp
 from sympy.polys.domains import QQ
 from sympy.polys.rings import ring
 
-from .terms import factor_terms
+from .terms import coefficients_by_monomial, factor_terms, is_expanded
 
 #: Constant parameters that enter the equations, in the order of the generated code's ``p`` vector
 #: (the modal symbols follow them).  Units: kg, m, kg/m, N·m², m/s².
@@ -287,7 +287,9 @@ def lagrange_from_mass_matrix(T, q, qd, dependents=None):
     """
     dof = len(q)
     M = sp.zeros(dof, dof)
-    for monomial, coeff in sp.Poly(T, *qd).terms():
+    # T's coefficients in q̇ as sp.Poly(T, *qd).terms() gives them (T comes expanded: Poly would not change it)
+    coefficients = coefficients_by_monomial(T, tuple(qd)) if is_expanded(T) else None
+    for monomial, coeff in (sp.Poly(T, *qd).terms() if coefficients is None else coefficients.items()):
         idx = [i for i, e in enumerate(monomial) for _ in range(e)]
         if len(idx) != 2:
             raise ValueError("the kinetic energy is not a quadratic form in the rates")
@@ -315,7 +317,7 @@ def lagrange_from_mass_matrix(T, q, qd, dependents=None):
                 if j != i:
                     gamma += dM[k][j][i] / 2 - dM[j][k][i]
                 if gamma != 0:
-                    coeff = sp.expand(gamma)
+                    coeff = gamma if is_expanded(gamma) else sp.expand(gamma)  # (expand would not change it)
                     if coeff != 0:
                         # already in the form codegen.grouped_by_monomials gives (common factors pulled out)
                         terms.append(factor_terms(coeff) * qd[i] * qd[j])
