@@ -358,9 +358,12 @@ class _IntegralRegistry:
 
     def integrate(self, integrand: sp.Expr) -> sp.Expr:
         """∫_0^1 integrand dξ, with every shape-function monomial replaced by a named symbol."""
-        poly = sp.Poly(sp.expand(integrand), *self.gens, expand=False)
+        expanded = sp.expand(integrand)
+        # sp.Poly(expanded, *self.gens, expand=False).terms()'s coefficients, without Poly's cost where it can
+        coefficients = coefficients_by_monomial(expanded, tuple(self.gens))
         total = sp.Integer(0)
-        for exponents, coeff in poly.terms():
+        for exponents, coeff in (sp.Poly(expanded, *self.gens, expand=False).terms() if coefficients is None
+                                 else coefficients.items()):
             power = exponents[0]
             factors = []
             for gen, e in zip(self.gens[1:], exponents[1:]):
