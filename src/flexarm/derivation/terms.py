@@ -87,8 +87,9 @@ def _gcd_terms_of_monomials(terms: list) -> sp.Expr:
         g_numer = {b: min(e, numer[b]) for b, e in g_numer.items() if b in numer}
         g_denom = {b: min(e, denom[b]) for b, e in g_denom.items() if b in denom}
 
-    def as_expr(coeff, numer, denom):  # Term.as_expr
-        return coeff * (sp.Mul(*[b**e for b, e in numer.items()]) / sp.Mul(*[b**e for b, e in denom.items()]))
+    def as_expr(coeff, numer, denom):
+        # Term.as_expr, coeff * (numerator / denominator), is this canonical product of the same powers
+        return sp.Mul(coeff, *[b**e for b, e in numer.items()], *[b**-e for b, e in denom.items()])
 
     numers = []
     for coeff, numer, denom in parsed:
