@@ -171,9 +171,9 @@ def lagrange(T, q, qd, dependents=None, expanded: bool = False):
         )
         if not expanded:
             return Mmat, h
-        # the ring's sum of monomials is the canonical sum sp.expand makes of the row (the same monomials with the
-        # same rational coefficients; 1/x is a generator of its own, but no monomial of T has both x and 1/x, so
-        # neither has a derivative)
+        # the ring's sum of monomials is the canonical sum sp.expand makes of the row: the same monomials with the
+        # same rational coefficients (1/x is a ring generator of its own, but no monomial of T has both x and 1/x,
+        # so no derivative has, and ring monomials and SymPy's correspond one to one)
         h_expanded = [fast.expr(fast.diff(fast.element, q[k])
                                 - sum((fast.diff(momentum[k], q[l]) * fast.generator(qd[l]) for l in range(dof)),
                                       fast.ring.zero))
