@@ -64,10 +64,11 @@ def grouped_by_monomials(expr: sp.Expr, variables, factored: dict | None = None)
     600 -> 413 for the forces, 452 -> 244 for M (docs/performance.md: one right-hand-side evaluation is mostly
     this arithmetic). The value is the same expression, regrouped (a test compares it with the derivation).
 
-    The result is exactly that of :func:`_grouped_by_poly` (``sp.Poly`` of the expansion, ``factor_terms`` of
-    each coefficient), which the shipped modules were generated with, but about twice as fast: see
-    :func:`~.terms.coefficients_by_monomial`. ``factored`` (optional) memoizes ``factor_terms`` across calls: the mass
-    matrix is symmetric and the two gravity potentials share terms, so many coefficients come twice.
+    The result is exactly that of :func:`_grouped_by_poly` (``sp.Poly`` of the expansion, ``sp.factor_terms`` of
+    each coefficient), which the shipped modules were generated with, in a fraction of its time: the expansion
+    is skipped where the expression is expanded already, and :mod:`.terms` does Poly's grouping and
+    ``factor_terms`` on plain dictionaries. ``factored`` (optional) memoizes ``factor_terms`` across calls: the
+    mass matrix is symmetric and the two gravity potentials share terms, so many coefficients come twice.
     """
     expr = sp.sympify(expr)
     if not variables or expr == 0:
