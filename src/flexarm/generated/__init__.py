@@ -71,6 +71,8 @@ def load_generated_module(stem: str, generate, what: str) -> ModuleType:
             path = Path(tempfile.mkdtemp(prefix="flexarm-generated-")) / f"{stem}.py"
             path.write_text(text, encoding="utf-8")
     spec = importlib.util.spec_from_file_location(f"flexarm_generated_{stem}", path)
+    if spec is None or spec.loader is None:  # (a .py path always has a source loader)
+        raise ImportError(f"cannot import the generated equations at {path}")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
