@@ -141,8 +141,10 @@ def execute(args) -> int:
     if not args.dry_run:
         output_folder(out)  # before any run: exit 2 with one line
     try:
-        from ..sweep import Plan
+        from ..sweep import Plan, check_batch, check_engine_options
 
+        check_engine_options(args.scheduler, args.jobs)  # (--dry-run refuses what the run would)
+        check_batch(args.batch)
         sweep = build_sweep(args)
         plan = Plan.from_sweep(sweep)  # every point validated, once
         points = plan.points

@@ -63,8 +63,8 @@ Nothing heavy is imported here: Dask and xarray only when an engine or the datas
 
 from __future__ import annotations
 
-from .engine_choice import default_jobs, make_engine
-from .execution import SweepInterrupted, SweepOutcome, execute, run_configs, run_sweep
+from .engine_choice import check_engine_options, default_jobs, make_engine
+from .execution import SweepInterrupted, SweepOutcome, check_batch, execute, run_configs, run_sweep
 from .plan import Plan
 from .record import read_config, read_records, sweep_state
 from .sampling import SampleSpec, parse_sample_option
@@ -100,6 +100,8 @@ __all__ = [
     "SweepInterrupted",
     "SweepOutcome",
     "SweepPoint",
+    "check_batch",
+    "check_engine_options",
     "default_jobs",
     "execute",
     "load_dataset",

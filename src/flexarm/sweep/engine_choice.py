@@ -13,7 +13,7 @@ import os
 from ..errors import ParameterError
 from .engine import Engine, SerialEngine
 
-__all__ = ["default_jobs", "make_engine", "parse_scheduler"]
+__all__ = ["check_engine_options", "default_jobs", "make_engine", "parse_scheduler"]
 
 
 def default_jobs() -> int:
@@ -62,6 +62,26 @@ def parse_scheduler(text: str | None) -> tuple[str, object]:
     return "address", text
 
 
+def check_engine_options(scheduler: str | None = None, jobs: int | None = None) -> tuple[str, object]:
+    """The ``--scheduler`` and ``--jobs`` options checked together, without starting anything (so that
+    ``flexarm sweep --dry-run`` refuses what the run would): ``(kind, argument)`` of :func:`parse_scheduler`.
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        ``jobs`` not an integer >= 1, contradicting ``local:N``, or given with a scheduler's address.
+    """
+    kind, arg = parse_scheduler(scheduler)
+    if jobs is not None and (isinstance(jobs, bool) or int(jobs) != jobs or int(jobs) < 1):
+        raise ParameterError(f"jobs = {jobs!r} is out of range: must be an integer >= 1 (worker processes)")
+    if kind == "local" and arg is not None and jobs is not None and int(jobs) != arg:
+        raise ParameterError(f"--jobs {jobs} contradicts --scheduler local:{arg}; give one of them")
+    if kind == "address" and jobs is not None:
+        raise ParameterError(f"--jobs {jobs} does not apply to --scheduler {arg}: the cluster's workers are those "
+                             "connected to its scheduler")
+    return kind, arg
+
+
 def make_engine(scheduler: str | None = None, jobs: int | None = None, connect_timeout: float = 10.0,
                 dashboard: bool = True) -> Engine:
     """The engine for the ``--scheduler`` and ``--jobs`` options.
@@ -78,9 +98,7 @@ def make_engine(scheduler: str | None = None, jobs: int | None = None, connect_t
 
     ``dashboard``: whether a ``LocalCluster`` serves Dask's dashboard (with bokeh installed).
     """
-    kind, arg = parse_scheduler(scheduler)
-    if jobs is not None and (isinstance(jobs, bool) or int(jobs) != jobs or int(jobs) < 1):
-        raise ParameterError(f"jobs = {jobs!r} is out of range: must be an integer >= 1 (worker processes)")
+    kind, arg = check_engine_options(scheduler, jobs)
     if kind == "pool":
         n = default_jobs() if jobs is None else int(jobs)
         if n == 1:
@@ -89,15 +107,10 @@ def make_engine(scheduler: str | None = None, jobs: int | None = None, connect_t
 
         return ProcessPoolEngine(n)
     if kind == "local":
-        if arg is not None and jobs is not None and int(jobs) != arg:
-            raise ParameterError(f"--jobs {jobs} contradicts --scheduler local:{arg}; give one of them")
         from .dask_engine import DaskEngine
 
         return DaskEngine(address=None, n_workers=arg or (int(jobs) if jobs else default_jobs()),
                           connect_timeout=connect_timeout, dashboard=dashboard)
-    if jobs is not None:
-        raise ParameterError(f"--jobs {jobs} does not apply to --scheduler {arg}: the cluster's workers are those "
-                             "connected to its scheduler")
     from .dask_engine import DaskEngine
 
     return DaskEngine(address=arg, connect_timeout=connect_timeout)

@@ -57,6 +57,7 @@ __all__ = [
     "SweepInterrupted",
     "SweepOutcome",
     "batch_size",
+    "check_batch",
     "execute",
     "run_configs",
     "run_sweep",
@@ -231,6 +232,12 @@ def run_configs(pairs, directory, metrics: MetricSettings | None = None, spec: d
     return execute(Plan.from_configs(pairs, spec), directory, settings=metrics or MetricSettings(), **options)
 
 
+
+def check_batch(batch) -> None:
+    """Refuse a ``batch`` (runs per task; None: automatic) that is not an integer >= 1."""
+    if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 1):
+        raise ParameterError(f"batch = {batch!r} is out of range: must be an integer >= 1 (runs per task)")
+
 def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = None, save_timeseries: bool = False,
             retry_failed: bool = False, progress: bool = True, stream=None, timeout: float | None = None,
             scheduler: str | None = None, engine: Engine | None = None, batch: int | None = None,
@@ -241,8 +248,7 @@ def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = 
     directory = Path(directory)
     if timeout is not None:
         timeout = check_real("timeout", timeout, lo=0.0, lo_open=True, what="wall-time limit of one run, s")
-    if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 1):
-        raise ParameterError(f"batch = {batch!r} is out of range: must be an integer >= 1 (runs per task)")
+    check_batch(batch)
     engine = engine if engine is not None else make_engine(scheduler, jobs, connect_timeout=connect_timeout,
                                                            dashboard=dashboard)
     engine.check()  # e.g. no Dask scheduler at the address: said before the folder is made or anything compiled
