@@ -4,6 +4,8 @@ Each case is one of issue 9's findings (a traceback before), driven through the 
 """
 
 import json
+import os
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -199,3 +201,129 @@ def test_help_has_no_restructuredtext_markup(capsys):
     text = "\n".join(texts)
     assert "``" not in text and ":mod:" not in text and ":func:" not in text
     assert "Exit status: 0 completed, 2 bad input" in texts[0]
+
+
+# --------------------------------------------------------------------------- a study of the arm on the two masses
+
+@pytest.mark.parametrize("command, needle", [
+    (["analyze", "frequencies", "two-mass"], "flexarm analyze frequencies"),
+    (["analyze", "stability", "two-mass"], "flexarm analyze stability"),
+    (["compare", "two-mass", "--controllers", "servo"], "flexarm compare"),  # (ran every run, then KeyError 'tip_x')
+    (["identify", "--modal", "ring.csv", "--column", "gauge", "--r", "1.5", "--scenario", "two-mass"],
+     "the modal analysis is of the beam's modes"),
+])
+def test_a_study_of_the_arm_refuses_the_two_mass_plant_before_any_run(tmp_path, capsys, monkeypatch, command, needle):
+    """These built the arm's model from the two-mass configuration (a broadcast ValueError or, for compare, a
+    KeyError after all its runs): now one line naming the plant, before anything runs or is written."""
+    monkeypatch.chdir(tmp_path)
+    t = [k * 1e-3 for k in range(400)]
+    (tmp_path / "ring.csv").write_text("t,gauge\n" + "".join(f"{x!r},{math.exp(-x) * math.sin(40 * x)!r}\n"
+                                                            for x in t), encoding="utf-8")
+    out = tmp_path / "out"
+    one_line_error(capsys, main(command + ["--out", str(out)]), "plant = 'two-mass' is not the arm", needle)
+    assert not out.exists()
+
+
+# --------------------------------------------------------------------------- sweep options that lost values silently
+
+@pytest.mark.parametrize("args, needles", [
+    (["--grid", "arm.EI=1000,1100", "--grid", "arm.EI=1200,1300"],  # (the second grid replaced the first)
+     ["--grid arm.EI=… is invalid: arm.EI is already swept by --grid"]),
+    (["--grid", "arm.EI=1000,1100", "--range", "arm.EI=1:2:3"], ["--range arm.EI=… is invalid", "already swept"]),
+    (["--grid", "arm.EI=1000,1100", "--set", "arm.EI=5"],  # (every point replaced the --set value)
+     ["arm.EI (set arm.EI=…) are swept and also fixed by set/--set"]),
+    (["--grid", "EI=1000,1100", "--set", "arm.EI=5"], ["EI (set arm.EI=…) are swept and also fixed"]),
+    (["--sample", "arm.EI=uniform:900:1200", "--samples", "0"], ["sweep.sample.n = 0 is out of range"]),  # (10 drawn)
+    (["--range", "arm.EI=1:2:100000000"],  # (listed 1e8 values for minutes)
+     ["num = 100,000,000 is out of range", "<= 1,000,000"]),
+    (["--range", "arm.EI=1:2:2000", "--range", "arm.mp=0:1:1000"], ["the sweep has 2,000,000 points: at most 1,000,000"]),
+    # --dry-run refuses the engine's and the batch's options as the run does (it listed the points, exit 0)
+    (["--grid", "arm.EI=1000,1100", "--jobs", "0"], ["jobs = 0 is out of range: must be an integer >= 1"]),
+    (["--grid", "arm.EI=1000,1100", "--batch", "0"], ["batch = 0 is out of range: must be an integer >= 1"]),
+    (["--grid", "arm.EI=1000,1100", "--jobs", "2", "--scheduler", "tcp://127.0.0.1:9"],
+     ["--jobs 2 does not apply to --scheduler tcp://127.0.0.1:9"]),
+])
+def test_sweep_options_that_would_drop_values_are_refused(tmp_path, capsys, args, needles):
+    code = main(["sweep", "fast", "--dry-run", *args, "--out", str(tmp_path / "sw")])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err, err
+    for needle in needles:
+        assert needle in err, err
+    assert not (tmp_path / "sw").exists()
+
+
+def test_a_fixed_value_of_a_variable_some_points_leave_out_is_kept(tmp_path, capsys):
+    """An explicit point that does not give arm.EI keeps the set value: only a variable every point gives
+    makes the fixed value dead."""
+    spec = tmp_path / "s.toml"
+    spec.write_text('[sweep]\nscenario = "fast"\nset = ["arm.EI=1000"]\npoints = [{"arm.EI" = 1200.0}, {"arm.mp" = 0.1}]\n',
+                    encoding="utf-8")
+    assert main(["sweep", str(spec), "--dry-run"]) == 0
+    assert "2 points, 2 distinct runs" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- a user's file or link at an output file
+
+@pytest.fixture(scope="module")
+def rigid_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rigid") / "run"
+    assert main(["run", "rigid", "--no-figures", "--set", "solver.t_end=0.1", "--out", str(out)]) == 0
+    return out
+
+
+@pytest.mark.parametrize("command, name", [(["animate", "{run}"], "a.gif"), (["animate", "{run}"], "a.mp4"),
+                                           (["view", "{run}"], "v.html"), (["export", "fmu", "rigid"], "arm.fmu")])
+def test_a_users_file_or_a_link_at_out_is_never_replaced(tmp_path, capsys, rigid_run, command, name):
+    """They were overwritten (a user's notes.txt given as --out became an FMU) and a link was replaced by a file."""
+    argv = [a.format(run=rigid_run) for a in command]
+    mine = tmp_path / name
+    mine.write_text("mine")
+    one_line_error(capsys, main(argv + ["--out", str(mine)]), "exists and is not", "flexarm wrote")
+    target = tmp_path / "target.txt"
+    target.write_text("target")
+    for link, points_at in ((tmp_path / ("link" + mine.suffix), target), (tmp_path / ("dangling" + mine.suffix),
+                                                                           tmp_path / "nowhere")):
+        link.symlink_to(points_at)
+        one_line_error(capsys, main(argv + ["--out", str(link)]), "is a symbolic link")
+        assert link.is_symlink() and os.readlink(link) == str(points_at)
+    assert mine.read_text() == "mine" and target.read_text() == "target"
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["dangling" + mine.suffix, "link" + mine.suffix,
+                                                                 name, "target.txt"])
+
+
+def test_flexarms_own_viewer_is_replaced(tmp_path, capsys, rigid_run):
+    out = tmp_path / "v.html"
+    assert main(["view", str(rigid_run), "--out", str(out)]) == 0
+    assert main(["view", str(rigid_run), "--out", str(out), "--title", "again"]) == 0
+    assert "again" in out.read_text(encoding="utf-8")
+
+
+def test_the_marks_of_flexarms_outputs_are_recognised(tmp_path):
+    """An FMU's generationTool, a GIF's comment, an MP4's moov metadata (with +faststart, moov comes first)."""
+    import zipfile
+
+    from PIL import Image
+
+    from flexarm.export.fmu import is_flexarm_fmu
+    from flexarm.viz.animate import VIDEO_MARK, is_flexarm_video
+
+    for tool, ours in (('generationTool="flexarm 0.1.0"', True), ('generationTool="OpenModelica"', False)):
+        path = tmp_path / f"{ours}.fmu"
+        with zipfile.ZipFile(path, "w") as archive:
+            archive.writestr("modelDescription.xml", f'<?xml version="1.0"?><fmiModelDescription {tool}/>')
+        assert is_flexarm_fmu(path) is ours
+    frames = [Image.new("P", (8, 8), k) for k in range(2)]
+    for comment, ours in ((VIDEO_MARK, True), (b"holiday", False)):
+        path = tmp_path / f"{ours}.gif"
+        frames[0].save(path, format="GIF", save_all=True, append_images=frames[1:], comment=comment)
+        assert is_flexarm_video(path) is ours
+
+    def box(kind, payload):
+        return (8 + len(payload)).to_bytes(4, "big") + kind + payload
+
+    for meta, ours in ((b"\xa9cmt" + VIDEO_MARK, True), (b"\xa9cmt" + b"holiday", False)):
+        path = tmp_path / f"{ours}.mp4"
+        path.write_bytes(box(b"ftyp", b"isom\0\0\2\0") + box(b"moov", box(b"udta", meta)) + box(b"mdat", b"\0" * 64))
+        assert is_flexarm_video(path) is ours
+    (tmp_path / "notes.mp4").write_text("mine")
+    assert not is_flexarm_fmu(tmp_path / "notes.mp4") and not is_flexarm_video(tmp_path / "notes.mp4")

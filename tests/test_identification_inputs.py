@@ -47,7 +47,18 @@ scenario = "base"
 """
 
 
+def _with_r_in_mm(lines):
+    """An encoder column of r logged in mm (1 m = 1000.0), the user's spec saying m."""
+    lines[0] += ",enc_r"
+    for k in range(1, len(lines)):
+        lines[k] += ",1000.0"
+
+
 CASES = {
+    "an encoder in mm declared m: the start from the data is out of range": (
+        _spec(channels='r = { column = "enc_r", unit = "m", noise = 1e-6 }'), _csv(edit=_with_r_in_mm),
+        "initial.r = 1000.0 is out of range: must be > 0 and <= arm.L2 = 2 (initial radial extension r, m); the start "
+        "is the first encoder samples (r from column 'enc_r' in 'm', initial = 'data'): check the columns' units"),
     "missing column": (_spec(channels='theta = { column = "enc_x", unit = "rad", noise = 1e-5 }'), _csv(),
                        "column 'enc_x' is not in data.csv (columns: 't', 'enc_theta'"),
     "unmapped channel": (_spec(channels='gyro = { column = "enc_theta", unit = "rad" }'), _csv(),
@@ -130,3 +141,27 @@ def test_bad_modal_input_exits_2_with_one_line(tmp_path, capsys, monkeypatch, ar
     assert main(["identify", *args]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and message in err, err
+
+
+@pytest.mark.parametrize("channels, time, message", [
+    ('theta = { column = "enc_theta", unit = "deg", noise = 1e-5 }', "", "channels.theta.unit: 'deg' contradicts the "
+     "unit data.nc states for column 'enc_theta', 'rad': its values are in 'rad'"),
+    ('theta = { column = "enc_theta", noise = 1e-5 }', 'time = { column = "t", unit = "ms" }',
+     "time.unit: 'ms' contradicts the unit data.nc states for column 't', 's'"),
+])
+def test_a_unit_that_contradicts_the_files_own_is_refused(tmp_path, capsys, channels, time, message):
+    """A NetCDF file (or a run folder) states its columns' units; a spec's other unit scaled the values silently
+    (an r logged in m read as mm: the run started at r = 1 mm and failed on solver.r_min)."""
+    xr = pytest.importorskip("xarray")
+    pytest.importorskip("netCDF4")
+    t = np.arange(100) * 0.01
+    xr.Dataset({"enc_theta": ("t", 0.001 * np.arange(100), {"units": "rad"}), "F_c": ("t", 0 * t, {"units": "N"}),
+                "T_c_theta": ("t", 0 * t, {"units": "N*m"}), "T_c_phi": ("t", 0 * t, {"units": "N*m"})},
+               coords={"t": ("t", t, {"units": "s"})}).to_netcdf(tmp_path / "data.nc")
+    spec = _spec(channels=channels, extra=time).replace('data = "data.csv"', 'data = "data.nc"')
+    (tmp_path / "spec.toml").write_text(spec, encoding="utf-8")
+    out = tmp_path / "out"
+    assert main(["identify", str(tmp_path / "spec.toml"), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and message in err, err
+    assert not out.exists()

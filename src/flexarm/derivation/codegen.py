@@ -15,6 +15,7 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from ..fileio import atomic_write_text
 from .model import DerivedModel, derive
+from .terms import coefficients_by_monomial, factor_terms, is_expanded
 
 #: Order of the rows returned by the generated ``generalized_forces``.
 FORCE_TERMS = (
@@ -53,7 +54,7 @@ def _cse_block(exprs: list[sp.Expr], printer: _Printer, indent: str = "    ") ->
     return lines, [printer.doprint(e) for e in reduced]
 
 
-def grouped_by_monomials(expr: sp.Expr, variables) -> sp.Expr:
+def grouped_by_monomials(expr: sp.Expr, variables, factored: dict | None = None) -> sp.Expr:
     """``expr`` regrouped as a polynomial in ``variables``, each coefficient's common factors pulled out.
 
     The equations are polynomials in the rates (h is quadratic in q̇, the forces at most quadratic) and the
@@ -62,9 +63,33 @@ def grouped_by_monomials(expr: sp.Expr, variables) -> sp.Expr:
     the common-subexpression pass see each coefficient once: for n = 2, 3174 -> 1179 operations for h,
     600 -> 413 for the forces, 452 -> 244 for M (docs/performance.md: one right-hand-side evaluation is mostly
     this arithmetic). The value is the same expression, regrouped (a test compares it with the derivation).
+
+    The result is exactly that of :func:`_grouped_by_poly` (``sp.Poly`` of the expansion, ``sp.factor_terms`` of
+    each coefficient), which the shipped modules were generated with, in a fraction of its time: the expansion
+    is skipped where the expression is expanded already, and :mod:`.terms` does Poly's grouping and
+    ``factor_terms`` on plain dictionaries. ``factored`` (optional) memoizes ``factor_terms`` across calls: the
+    mass matrix is symmetric and the two gravity potentials share terms, so many coefficients come twice.
     """
+    expr = sp.sympify(expr)
     if not variables or expr == 0:
         return expr
+    variables = tuple(variables)
+    expanded = expr if is_expanded(expr) else sp.expand(expr)
+    coefficients = coefficients_by_monomial(expanded, variables)
+    if coefficients is None:  # not of the derivation's usual form: let Poly do it
+        return _grouped_by_poly(expanded, variables)
+    if factored is None:
+        factored = {}
+    terms = []
+    for monomial, coeff in coefficients.items():
+        if coeff not in factored:
+            factored[coeff] = factor_terms(coeff)
+        terms.append(factored[coeff] * sp.Mul(*[v**k for v, k in zip(variables, monomial)]))
+    return sp.Add(*terms)
+
+
+def _grouped_by_poly(expr: sp.Expr, variables) -> sp.Expr:
+    """The reference form of :func:`grouped_by_monomials`, by way of ``sp.Poly``."""
     poly = sp.Poly(sp.expand(expr), *variables, expand=False)  # (Poly would expand the expanded expression again)
     return sp.Add(*[sp.factor_terms(coeff) * sp.Mul(*[v**k for v, k in zip(variables, monomial)])
                     for monomial, coeff in poly.terms()])
@@ -151,13 +176,16 @@ def equation_functions(m, force_terms, energy_exprs, preamble: tuple = (), inert
     dof = m.dof
     q, qd = m.q, m.qd
     p_syms = list(m.params) + list(m.modal)
+    factored: dict = {}  # factor_terms of each distinct coefficient, shared by the functions below
+    # h expanded by the derivation where it has that form (the same as sp.expand of each row, without its cost)
+    h = m.inertial_forces if getattr(m, "inertial_forces_expanded", None) is None else m.inertial_forces_expanded
     funcs = []
     funcs.append(
         _function(
             "mass_matrix",
             [(q, "q"), (p_syms, "p")],
             "Generalized mass matrix M(q), shape (DOF, DOF); SI units of the coordinates.",
-            [grouped_by_monomials(e, q[3:]) for e in m.mass_matrix],
+            [grouped_by_monomials(e, q[3:], factored) for e in m.mass_matrix],
             (dof, dof),
             preamble,
         )
@@ -167,14 +195,14 @@ def equation_functions(m, force_terms, energy_exprs, preamble: tuple = (), inert
             "inertial_forces",
             [(q, "q"), (qd, "qd"), (p_syms, "p")],
             "Velocity-dependent inertial terms h = dT/dq - (dM/dt) qd, shape (DOF,).",
-            list(m.inertial_forces) if inertial_grouped else [grouped_by_monomials(e, qd) for e in m.inertial_forces],
+            list(m.inertial_forces) if inertial_grouped else [grouped_by_monomials(e, qd, factored) for e in h],
             (dof,),
             preamble,
         )
     )
     force_exprs = []
     for term in force_terms:
-        force_exprs += [grouped_by_monomials(e, qd) for e in m.forces[term]]
+        force_exprs += [grouped_by_monomials(e, qd, factored) for e in m.forces[term]]
     funcs.append(
         _function(
             "generalized_forces",

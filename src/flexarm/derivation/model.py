@@ -25,6 +25,8 @@ import sympy as sp
 from sympy.polys.domains import QQ
 from sympy.polys.rings import ring
 
+from .terms import coefficients_by_monomial, factor_terms, is_expanded
+
 #: Constant parameters that enter the equations, in the order of the generated code's ``p`` vector
 #: (the modal symbols follow them).  Units: kg, m, kg/m, N·m², m/s².
 PHYSICAL_PARAMETERS = ("m1", "mp", "L1", "L2", "mu", "EI", "g")
@@ -50,6 +52,9 @@ class DerivedModel:
     axial_energy_gravity: sp.Expr = None
     mass_matrix: sp.Matrix = None
     inertial_forces: sp.Matrix = None  # ∂T/∂q − Ṁ q̇  (so that M q̈ = inertial + generalized forces)
+    # The rows of inertial_forces expanded (each equal to its sp.expand), where the derivation has them at no
+    # cost; the code generator starts from them (None: it expands inertial_forces itself).
+    inertial_forces_expanded: list | None = None
     forces: dict = field(default_factory=dict)  # name -> sp.Matrix generalized force vector
 
     @property
@@ -69,26 +74,33 @@ def body_velocity_squared(axial_rate, thd, phd, s, c, x, V, W, V_dot, W_dot):
     return v_i**2 + v_j**2 + v_k**2
 
 
-def total_derivative(expr, var, dependents=None):
+def total_derivative(expr, var, dependents=None, differentiators: dict | None = None):
     """∂expr/∂var including symbols that depend on ``var``: ``dependents`` maps a symbol d to
-    {variable: ∂d/∂variable} (e.g. the start of the overlap of the two beams, a function of r)."""
-    out = derivative(expr, var)
+    {variable: ∂d/∂variable} (e.g. the start of the overlap of the two beams, a function of r).
+    ``differentiators``: as :func:`derivative`."""
+    out = derivative(expr, var, differentiators)
     for d, grads in (dependents or {}).items():
         g = grads.get(var, 0)
         if g != 0:
-            out += g * derivative(expr, d)
+            out += g * derivative(expr, d, differentiators)
     return out
 
 
-def derivative(expr, var):
+def derivative(expr, var, differentiators: dict | None = None):
     """``sp.diff(expr, var)`` for a symbol ``var``: the same expression, built by SymPy's own rules for the nodes
     the derivation has (Add, Mul by the Leibniz rule, integer powers, sin, cos, symbols, numbers) with the same
     constructors in the same order, without ``Derivative``'s dispatch (its checks and the walk of every result
     for unevaluated derivatives, most of ``diff``'s time on these expressions); any other node is left to
-    ``sp.diff``."""
+    ``sp.diff``.  ``differentiators`` (optional, {var: differentiator}) keeps the derivatives of the
+    subexpressions for the next call: the Jacobians differentiate many expressions that share terms (M is
+    symmetric)."""
     if not isinstance(var, sp.Symbol):
         return sp.diff(expr, var)
-    return _Differentiator(var)(sp.sympify(expr))
+    if differentiators is None:
+        return _Differentiator(var)(sp.sympify(expr))
+    if var not in differentiators:
+        differentiators[var] = _Differentiator(var)
+    return differentiators[var](sp.sympify(expr))
 
 
 class _Differentiator:
@@ -116,9 +128,15 @@ class _Differentiator:
             return sp.Add(*[d(a) for a in e.args])
         if e.is_Mul:  # Mul._eval_derivative_n_times, n = 1 (general Leibniz rule; SymPy's Add and Mul are canonical)
             args = e.args
+            # A factor free of var contributes the product with a 0 in it, which is 0 unless another factor is
+            # infinite (then nan, as SymPy's Mul makes it): left out of the sum, it changes nothing, and most
+            # factors of a term are free of any one variable, so most of the products are never built.
+            zero_product_is_zero = not any(a.is_finite is False for a in args)
             terms = []
             for i in range(len(args)):
                 di = d(args[i])
+                if di is sp.S.Zero and zero_product_is_zero:
+                    continue
                 terms.append(sp.Mul(*[di if j == i else a for j, a in enumerate(args)]))
             return sp.Add(*terms)
         if e.is_Pow and e.exp.is_Integer:  # Pow._eval_derivative with a constant exponent (dexp·log(base) = 0)
@@ -132,11 +150,13 @@ class _Differentiator:
         return sp.diff(e, self.var)
 
 
-def lagrange(T, q, qd, dependents=None):
+def lagrange(T, q, qd, dependents=None, expanded: bool = False):
     """Mass matrix and inertial forces of Lagrange's equations for a kinetic energy T quadratic in q̇.
 
     Returns ``(M, h)`` with M = ∂²T/∂q̇∂q̇ and h = ∂T/∂q − (∂p/∂q) q̇, p = ∂T/∂q̇, so that
     M q̈ = h − ∂V/∂q + Q (all constraints scleronomic).  ``dependents`` as :func:`total_derivative`.
+    With ``expanded``, ``(M, h, h_expanded)``: also the list of h's rows expanded (each equal to ``sp.expand`` of
+    the row, computed in the polynomial ring without expanding), or None where the ring does not apply.
     """
     dof = len(q)
     fast = _PolynomialDerivatives.of(T, [*q, *qd]) if not dependents else None
@@ -149,14 +169,23 @@ def lagrange(T, q, qd, dependents=None):
             [fast.expr(fast.diff(fast.element, q[k]))
              - sum(fast.expr(fast.diff(momentum[k], q[l])) * qd[l] for l in range(dof)) for k in range(dof)]
         )
-        return Mmat, h
+        if not expanded:
+            return Mmat, h
+        # the ring's sum of monomials is the canonical sum sp.expand makes of the row: the same monomials with the
+        # same rational coefficients (1/x is a ring generator of its own, but no monomial of T has both x and 1/x,
+        # so no derivative has, and ring monomials and SymPy's correspond one to one)
+        h_expanded = [fast.expr(fast.diff(fast.element, q[k])
+                                - sum((fast.diff(momentum[k], q[l]) * fast.generator(qd[l]) for l in range(dof)),
+                                      fast.ring.zero))
+                      for k in range(dof)]
+        return Mmat, h, h_expanded
     momentum = [sp.diff(T, v) for v in qd]
     Mmat = sp.Matrix(dof, dof, lambda i, j: sp.diff(momentum[i], qd[j]))
     h = sp.Matrix(
         [total_derivative(T, q[k], dependents)
          - sum(total_derivative(momentum[k], q[l], dependents) * qd[l] for l in range(dof)) for k in range(dof)]
     )
-    return Mmat, h
+    return (Mmat, h, None) if expanded else (Mmat, h)
 
 
 class _PolynomialDerivatives:
@@ -226,6 +255,10 @@ class _PolynomialDerivatives:
         return cls(R, element, back, {v: ([(gen_of[v], None)] if v in gen_of else []) + chain.get(v, [])
                                      for v in variables})
 
+    def generator(self, variable):
+        """The ring generator of a symbol among the variables."""
+        return next(g for g, dg in self._chain[variable] if dg is None)
+
     def diff(self, element, variable):
         """∂element/∂variable (a ring element)."""
         out = self.ring.zero
@@ -254,7 +287,9 @@ def lagrange_from_mass_matrix(T, q, qd, dependents=None):
     """
     dof = len(q)
     M = sp.zeros(dof, dof)
-    for monomial, coeff in sp.Poly(T, *qd).terms():
+    # T's coefficients in q̇ as sp.Poly(T, *qd).terms() gives them (T comes expanded: Poly would not change it)
+    coefficients = coefficients_by_monomial(T, tuple(qd)) if is_expanded(T) else None
+    for monomial, coeff in (sp.Poly(T, *qd).terms() if coefficients is None else coefficients.items()):
         idx = [i for i, e in enumerate(monomial) for _ in range(e)]
         if len(idx) != 2:
             raise ValueError("the kinetic energy is not a quadratic form in the rates")
@@ -282,10 +317,10 @@ def lagrange_from_mass_matrix(T, q, qd, dependents=None):
                 if j != i:
                     gamma += dM[k][j][i] / 2 - dM[j][k][i]
                 if gamma != 0:
-                    coeff = sp.expand(gamma)
+                    coeff = gamma if is_expanded(gamma) else sp.expand(gamma)  # (expand would not change it)
                     if coeff != 0:
                         # already in the form codegen.grouped_by_monomials gives (common factors pulled out)
-                        terms.append(sp.factor_terms(coeff) * qd[i] * qd[j])
+                        terms.append(factor_terms(coeff) * qd[i] * qd[j])
         h.append(sp.Add(*terms))
     return M, sp.Matrix(h)
 
@@ -323,9 +358,12 @@ class _IntegralRegistry:
 
     def integrate(self, integrand: sp.Expr) -> sp.Expr:
         """∫_0^1 integrand dξ, with every shape-function monomial replaced by a named symbol."""
-        poly = sp.Poly(sp.expand(integrand), *self.gens, expand=False)
+        expanded = sp.expand(integrand)
+        # sp.Poly(expanded, *self.gens, expand=False).terms()'s coefficients, without Poly's cost where it can
+        coefficients = coefficients_by_monomial(expanded, tuple(self.gens))
         total = sp.Integer(0)
-        for exponents, coeff in poly.terms():
+        for exponents, coeff in (sp.Poly(expanded, *self.gens, expand=False).terms() if coefficients is None
+                                 else coefficients.items()):
             power = exponents[0]
             factors = []
             for gen, e in zip(self.gens[1:], exponents[1:]):
@@ -423,7 +461,7 @@ def derive(n: int) -> DerivedModel:
     U_ax_g = sp.expand(reg.integrate(tension_gravity * slope2) / (2 * r))
 
     # --- Lagrange's equations ----------------------------------------------------------------------
-    Mmat, h = lagrange(T, q, qd)
+    Mmat, h, h_expanded = lagrange(T, q, qd, expanded=True)
 
     def neg_grad(U, only_flexible=False):
         return negative_gradient(U, q, only_flexible=only_flexible)
@@ -437,7 +475,7 @@ def derive(n: int) -> DerivedModel:
         DerivedModel, n=n, q=q, qd=qd, params=params, registry=reg, tip_values=Pt, midpoint_values=Pm, kinetic=T,
         gravity_distributed=V_grav_dist, gravity_lumped=V_grav_lumped, strain=V_strain,
         axial_centripetal=U_ax_c, axial_gravity=U_ax_g, mass_matrix=Mmat, inertial_forces=h, load=load,
-        neg_grad=neg_grad)
+        neg_grad=neg_grad, inertial_forces_expanded=h_expanded)
 
 
 def assemble_model(cls, *, n, q, qd, params, registry, tip_values, midpoint_values, kinetic, gravity_distributed,
