@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError, check_real, format_value
+from .values import MAX_POINTS, parse_value, split_top_level
 
 __all__ = [
     "MAX_SAMPLES",
@@ -59,8 +60,8 @@ __all__ = [
 ]
 
 METHODS = ("lhs", "random")
-#: Largest number of samples of one spec (each is a run; a larger study is several sweeps).
-MAX_SAMPLES = 1_000_000
+#: Largest number of samples of one spec (each is a run: the most points a sweep may have).
+MAX_SAMPLES = MAX_POINTS
 
 
 class Distribution:
@@ -302,10 +303,8 @@ def parse_sample_option(text: str) -> tuple[str, Distribution]:
     if not sep or not key.strip() or kind not in _KINDS or not rest:
         raise bad
     if kind == "choice":
-        from .values import parse_value as _parse_value, split_top_level as _split_top_level
-
         return key.strip(), distribution_from_dict(key.strip(), {"distribution": "choice", "values": [
-            _parse_value(v) for v in _split_top_level(rest)]})
+            parse_value(v) for v in split_top_level(rest)]})
     parts = rest.split(":")
     try:
         numbers = [float(p) for p in parts]

@@ -51,8 +51,8 @@ from ..parameters import PARAMETER_DOCS, PARAMETER_LABELS, RunConfig, apply_over
 from ..parameters.config import _SECTIONS, _TOP_SPECS
 from ..parameters.loading import MAX_TOML_BYTES, TOO_MANY_DIGITS
 from ..json_values import jsonable
-from .sampling import MAX_SAMPLES, SampleSpec
-from .values import toml_literal
+from .sampling import SampleSpec
+from .values import MAX_POINTS, toml_literal
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -70,10 +70,6 @@ __all__ = [
     "variable_doc",
 ]
 
-
-#: Most points a sweep may have (a grid's product, with its list part): what a sweep can list, check and record in
-#: a bounded time and memory (as many as :data:`flexarm.sweep.sampling.MAX_SAMPLES` draws).
-MAX_POINTS = MAX_SAMPLES
 
 
 class SweepError(ParameterError):

@@ -17,11 +17,12 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-#: Most values of one --range: the most points a sweep may have (flexarm.sweep.spec.MAX_POINTS, which is
-#: flexarm.sweep.sampling.MAX_SAMPLES; sampling imports this module, so the number is written here).
-MAX_RANGE = 1_000_000
+#: Most points a sweep may have, and so the most values of one --range and the most samples of one spec
+#: (flexarm.sweep.spec and flexarm.sweep.sampling.MAX_SAMPLES use it): what a sweep can list, check and record
+#: in a bounded time and memory (a larger study is several sweeps).
+MAX_POINTS = 1_000_000
 
-__all__ = ["parse_grid_option", "parse_range_option", "toml_literal", "parse_value", "split_top_level"]
+__all__ = ["MAX_POINTS", "parse_grid_option", "parse_range_option", "toml_literal", "parse_value", "split_top_level"]
 
 
 def toml_literal(value: Any) -> str:
@@ -98,9 +99,9 @@ def parse_range_option(text: str) -> tuple[str, list[float]]:
         raise bad from None
     if num < 1 or not (math.isfinite(start) and math.isfinite(stop)):
         raise bad
-    if num > MAX_RANGE:  # (a typo's 100000000 values would take minutes and gigabytes before any check)
+    if num > MAX_POINTS:  # (a typo's 100000000 values would take minutes and gigabytes before any check)
         raise ParameterError(f"--range {text!r} is invalid: num = {num:,} is out of range: must be an integer >= 1 "
-                             f"and <= {MAX_RANGE:,} (the most points a sweep may have)")
+                             f"and <= {MAX_POINTS:,} (the most points a sweep may have)")
     if len(parts) == 4:
         if start <= 0 or stop <= 0:
             raise bad
