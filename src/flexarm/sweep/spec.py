@@ -73,12 +73,17 @@ __all__ = [
 
 
 class SweepError(ParameterError):
-    """A sweep specification or some of its points are invalid; ``problems`` lists every one."""
+    """A sweep cannot run as given: its specification or points are invalid, its folder or cluster cannot take it;
+    ``problems`` lists every one (each a sentence that says what and why)."""
 
     def __init__(self, problems: list[str]):
         self.problems = list(problems)
-        head = f"{len(self.problems)} invalid sweep point(s):" if len(self.problems) > 1 else "invalid sweep:"
-        super().__init__(head + "\n  " + "\n  ".join(self.problems))
+        # (not "invalid sweep": a cluster that does not answer or a folder another sweep writes is no fault of the
+        # specification)
+        if len(self.problems) == 1:
+            super().__init__(f"sweep: {self.problems[0]}")
+        else:
+            super().__init__(f"the sweep has {len(self.problems)} problems:\n  " + "\n  ".join(self.problems))
 
 
 # --------------------------------------------------------------------------- derived variables
