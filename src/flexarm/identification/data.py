@@ -22,7 +22,7 @@ from ..errors import ParameterError
 from .channels import CHANNELS, EFFORTS
 from .units import QUANTITIES, to_si, unit_factor
 
-__all__ = ["Measured", "read_table", "measured", "uniform_step"]
+__all__ = ["Measured", "read_table", "measured", "seconds_unit", "uniform_step"]
 
 #: Fewest samples of a channel in the window (a fit needs many more than its parameters).
 MIN_SAMPLES = 10
@@ -161,6 +161,12 @@ def read_table(path) -> tuple[dict, dict]:
     return _read_csv(path)
 
 
+def seconds_unit(unit):
+    """A time column's unit with CF's ``"seconds since <date>"`` (a NetCDF file's time: seconds from a reference
+    date) read as ``"s"``; any other unit (or None) as it is."""
+    return "s" if unit is not None and str(unit).startswith("seconds since") else unit
+
+
 def _same_unit(given, stated, quantity: str, where: str, column: str, path: Path) -> None:
     """Refuse a spec's unit that contradicts the unit the file states for the column (a run folder's, a NetCDF
     variable's ``units``): the values are in the file's unit, so another one would scale them silently (an r in
@@ -215,18 +221,14 @@ def measured(experiment) -> Measured:
     rows = np.arange(2, 2 + len(next(iter(table.values())))) if path.suffix.lower() == ".csv" or (
         not path.is_dir() and path.suffix.lower() not in (".nc", ".nc4", ".netcdf", ".cdf")) else \
         np.arange(1, 1 + len(next(iter(table.values()))))
-    time_unit = experiment.time.unit if experiment.time.unit is not None else units.get(experiment.time.column)
     if experiment.time.column not in table:
         have = ", ".join(map(repr, list(table)[:40]))
         raise ParameterError(f"{where}: time column {experiment.time.column!r} is not in {path.name} (columns: {have})")
-    stated = units.get(experiment.time.column)
-    if stated is not None and str(stated).startswith("seconds since"):
-        stated = "s"
+    stated = seconds_unit(units.get(experiment.time.column))
     _same_unit(experiment.time.unit, stated, "time", f"{where}: time.unit", experiment.time.column, path)
+    time_unit = seconds_unit(experiment.time.unit if experiment.time.unit is not None else stated)
     if time_unit is None:
         time_unit = "s"  # a time column without a unit: seconds (flexarm's own t)
-    if str(time_unit).startswith("seconds since"):  # CF time in a NetCDF file: seconds from a reference date
-        time_unit = "s"
     t_data = to_si(table[experiment.time.column], time_unit, "time", f"{where}: time.unit")
     _finite(t_data, where, experiment.time.column, rows)
     d = np.diff(t_data)

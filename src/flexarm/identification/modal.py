@@ -253,7 +253,7 @@ def ringdown_study(data, columns=None, time: str = "t", time_unit: str | None = 
 
     from ..errors import ParameterError
     from ..scenarios import load_scenario
-    from .data import read_table, uniform_step
+    from .data import read_table, seconds_unit, uniform_step
     from .units import SI_UNITS, to_si
 
     path = Path(data)
@@ -261,9 +261,7 @@ def ringdown_study(data, columns=None, time: str = "t", time_unit: str | None = 
     if time not in table:
         raise ParameterError(f"--time {time!r}: no such column in {path.name} (columns: "
                              f"{', '.join(map(repr, list(table)[:40]))})")
-    unit = time_unit or units.get(time) or "s"
-    if str(unit).startswith("seconds since"):
-        unit = "s"
+    unit = seconds_unit(time_unit or units.get(time) or "s")
     t = to_si(table[time], unit, "time", "--time-unit")
     if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
         raise ParameterError(f"{path.name}: time column {time!r} must be finite and strictly increasing")
