@@ -1,11 +1,13 @@
 """The syntax trees of source files, each parsed once per test process: the static tests of the import graph
 (tests/test_layers.py, tests/test_imports_resolve.py) and of string switches (tests/test_layers.py) read every
-module of the package, whose generated equations make one parse of it 2-4 s of CPU."""
+module of the package, whose generated equations make one parse of it 2-4 s of CPU, and one ast.walk of every
+node ~1 s more; the import scans walk the statements only (:func:`statements`)."""
 
 from __future__ import annotations
 
 import ast
 import functools
+from collections import deque
 from pathlib import Path
 
 
@@ -13,3 +15,18 @@ from pathlib import Path
 def tree(path: Path) -> ast.Module:
     """``path``'s module as an AST (the file is read once; the tests do not change the package's files)."""
     return ast.parse(Path(path).read_text(encoding="utf-8"), filename=str(path))
+
+
+def statements(node: ast.AST):
+    """Every statement in ``node`` (itself included if it is one), in :func:`ast.walk`'s order, without entering
+    expressions: a statement (an ``import`` among them) is only ever in the body of a module, a definition or a
+    compound statement, never inside an expression, so the import scans see exactly the imports ``ast.walk``
+    would, in the same order, while skipping the expression trees: ~63,000 of the package's ~1.2 million nodes
+    (most are the generated equations'), 0.16 s of CPU against 1.85 s (tests/test_imports_resolve.py checks that
+    the two walks find the same imports)."""
+    todo = deque([node])
+    while todo:
+        node = todo.popleft()
+        todo.extend(child for child in ast.iter_child_nodes(node) if not isinstance(child, ast.expr))
+        if isinstance(node, ast.stmt):
+            yield node

@@ -14,7 +14,7 @@ import ast
 import functools
 from pathlib import Path
 
-from source_trees import tree
+from source_trees import statements, tree
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = "flexarm"
@@ -40,7 +40,7 @@ def _imports(module: str, path: Path):
     """(line, imported module, names imported from it or None) for every flexarm import in ``module``."""
     tree = _tree(path)
     is_package = path.name == "__init__.py"
-    for node in ast.walk(tree):
+    for node in statements(tree):
         if isinstance(node, ast.Import):
             for alias in node.names:
                 if alias.name.split(".")[0] == PACKAGE:
@@ -91,6 +91,28 @@ def test_the_scan_sees_the_imports():
     known = _modules()
     count = sum(1 for m, p in known.items() for _ in _imports(m, p))
     assert count > 300, count
+
+
+def test_the_statement_walk_finds_every_import_the_full_walk_finds():
+    """The scans walk statements only (source_trees.statements): imports in every place a statement can be (a
+    function in a class, decorated, async, try/except/else/finally, with, match, loops and their else, a conditional
+    under TYPE_CHECKING) are found, the same nodes in the same order as ast.walk.  (Not compared on the whole
+    package: one ast.walk of it is the ~2 s of CPU the statement walk saves.)"""
+    source = (
+        "import a\nif TYPE_CHECKING:\n    from b import c\nclass K:\n    import d\n    def f(self, x=lambda: 1):\n"
+        "        @deco\n        def g():\n            from .e import h\n        async def k():\n"
+        "            async with m:\n                import n\n            async for _ in o:\n                import p\n"
+        "try:\n    import q\nexcept E:\n    import r\nelse:\n    import s\nfinally:\n    import t\n"
+        "with u:\n    for _ in v:\n        while w:\n            import x\n        else:\n            import y\n"
+        "match z:\n    case [1, *_]:\n        import aa\n    case _:\n        from . import bb\n"
+    )
+
+    def found(walk, tree):
+        return [ast.dump(n) for n in walk(tree) if isinstance(n, (ast.Import, ast.ImportFrom))]
+
+    synthetic = ast.parse(source)
+    assert len(found(ast.walk, synthetic)) == 14
+    assert found(statements, synthetic) == found(ast.walk, synthetic)
 
 
 def test_every_imported_flexarm_module_exists():

@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from source_trees import tree
+from source_trees import statements, tree
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = "flexarm"
@@ -50,7 +50,7 @@ def imports_of(module: str, path: Path, known: dict[str, Path]) -> set[str]:
     """The package's modules that ``module`` imports anywhere in its body."""
     is_package = path.name == "__init__.py"
     out = set()
-    for node in ast.walk(tree(path)):
+    for node in statements(tree(path)):
         if isinstance(node, ast.Import):
             for alias in node.names:
                 if alias.name.split(".")[0] == PACKAGE:
