@@ -1,6 +1,7 @@
 """Shared helpers for the physics tests, the suite's own cache folder, and one BLAS thread per worker."""
 
 import os
+import sys
 import tempfile
 
 # One BLAS/LAPACK thread per process (unless set): the suite already runs a worker per core, and the tests'
@@ -117,6 +118,108 @@ def pytest_xdist_make_scheduler(config, log):
             return _GROUP_OF.get(scope.rsplit("/", 1)[-1], scope)
 
     return SharedWorkScheduling(config, log)
+
+
+#: The test modules (conftest.py first) whose rewritten code the main process writes for xdist's workers
+#: (:func:`pytest_sessionstart`); each is removed at the end if this process wrote it where Python was told to write
+#: no bytecode.
+_REWRITTEN_FOR_WORKERS = []
+
+
+def _test_modules(config):
+    """This folder's files that pytest rewrites and the run's arguments name (the folder or a file of it)."""
+    import fnmatch
+    from pathlib import Path
+
+    here = Path(__file__).parent  # as pytest imports this folder's modules (the code's file names are theirs)
+    patterns = config.getini("python_files")
+    files = sorted(p for p in here.glob("*.py") if any(fnmatch.fnmatch(p.name, pat) for pat in patterns))
+    named = set()
+    for arg in config.args:
+        path = Path(str(arg).split("::")[0]).resolve()
+        if path.is_dir() and (path == here.resolve() or path in here.resolve().parents):
+            named.update(files)
+        else:
+            named.update(p for p in files if p.resolve() == path)
+    return ([here / "conftest.py"] if named else []) + [p for p in files if p in named]
+
+
+def _write_rewritten(config, files, state):
+    """pytest's rewritten code of each of ``files`` (its asserts rewritten, compiled) written where a worker's import
+    finds it (``__pycache__/<name>.<pytest tag>.pyc``, atomically: pytest's own reader and writer), unless a valid
+    one is there."""
+    from _pytest.assertion import rewrite
+
+    for fn in files:
+        cache = rewrite.get_cache_dir(fn)
+        pyc = cache / (fn.name[:-3] + rewrite.PYC_TAIL)
+        if rewrite._read_pyc(fn, pyc) is not None or not rewrite.try_makedirs(cache):
+            continue
+        stat, code = rewrite._rewrite_test(fn, config)
+        if rewrite._write_pyc(state, code, stat, pyc):
+            _REWRITTEN_FOR_WORKERS.append(pyc)
+
+
+def pytest_sessionstart(session):
+    """With xdist's workers, each imports every test module to collect it, and pytest rewrites each module's asserts
+    as it imports it (~8 s of CPU for the suite's ~140 modules, half of a worker's collection) unless it finds the
+    rewritten code cached; where Python writes no bytecode (PYTHONDONTWRITEBYTECODE, a fresh clone's first run)
+    every worker rewrites every module.  This process (xdist's controller, idle until the workers report) writes
+    the rewritten code once instead, in a thread, from the last module to the first, while the workers start and
+    collect from the first: a worker rewrites only the modules it reaches first.  The code is pytest's own
+    (its private rewrite functions; any failure leaves the workers to rewrite as before) and is read by pytest's
+    own check (source size and mtime), so a worker runs what it would have compiled itself."""
+    config = session.config
+    if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
+        return
+    if getattr(config.option, "dist", "no") == "no" or getattr(config.option, "collectonly", False):
+        return
+    try:
+        import threading
+
+        from _pytest.assertion.rewrite import assertstate_key
+
+        state = config.stash[assertstate_key]
+        if state.mode != "rewrite":
+            return
+        files = _test_modules(config)
+    except Exception:  # pragma: no cover - another pytest: the workers rewrite as before
+        return
+    files = files[:1] + files[:0:-1]  # conftest.py (imported before collection), then the last module first
+
+    def write():
+        try:
+            _write_rewritten(config, files, state)
+        except Exception:  # pragma: no cover - another pytest: the workers rewrite what is not written
+            pass
+
+    thread = threading.Thread(target=write, name="rewrite test modules for the workers", daemon=True)
+    thread.start()
+    config.stash[_REWRITER] = thread
+
+
+_REWRITER = pytest.StashKey()
+
+
+def pytest_sessionfinish(session):
+    """The rewritten code :func:`pytest_sessionstart` wrote is removed where Python was told to write no bytecode
+    (pytest itself would have written none), with its ``__pycache__`` folder if it is left empty."""
+    thread = session.config.stash.get(_REWRITER, None)
+    if thread is None:
+        return
+    thread.join()
+    if not sys.dont_write_bytecode:
+        return
+    for pyc in _REWRITTEN_FOR_WORKERS:
+        try:
+            pyc.unlink()
+        except OSError:
+            pass
+    for folder in {pyc.parent for pyc in _REWRITTEN_FOR_WORKERS}:
+        try:
+            folder.rmdir()
+        except OSError:  # not empty: another process's bytecode
+            pass
 
 
 def pytest_configure(config):

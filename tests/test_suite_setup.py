@@ -137,3 +137,37 @@ def test_ci_keeps_only_complete_kernel_artefacts_and_never_replaces_one(tmp_path
     assert keep.copy_missing(kept, fresh) == 0  # nothing missing: nothing copied, nothing replaced
     assert keep.copy_missing(suite, kept) == 0 and (kept / "closed_loop_eom_n2_0123456789abcdef.py").read_text() == "kept"
     assert keep.main(["restore"]) == 2
+
+
+def test_the_rewritten_test_code_the_main_process_writes_for_the_workers_is_pytests_own(tmp_path, pytestconfig):
+    """conftest.pytest_sessionstart writes each test module's rewritten code once for xdist's workers: what a worker
+    reads back is the code pytest compiles from the module itself (asserts rewritten: the failure shows its
+    operands), and a stale file (the module changed since) is not read."""
+    import marshal
+
+    import pytest
+    from _pytest.assertion import rewrite
+
+    import conftest
+
+    state = pytestconfig.stash.get(rewrite.assertstate_key, None)
+    if state is None or state.mode != "rewrite":
+        pytest.skip("assertion rewriting is off (--assert=plain)")
+    module = tmp_path / "test_sample.py"
+    module.write_text("def test_sum():\n    a, b = 1, 2\n    assert a + b == 4, 'the sum'\n")
+    before = list(conftest._REWRITTEN_FOR_WORKERS)
+    try:
+        conftest._write_rewritten(pytestconfig, [module], state)
+        pyc = rewrite.get_cache_dir(module) / ("test_sample" + rewrite.PYC_TAIL)
+        assert conftest._REWRITTEN_FOR_WORKERS[len(before):] == [pyc]
+    finally:
+        conftest._REWRITTEN_FOR_WORKERS[:] = before
+    code = rewrite._read_pyc(module, pyc)
+    fresh = marshal.loads(marshal.dumps(rewrite._rewrite_test(module, pytestconfig)[1]))  # as read from a file
+    assert code is not None and marshal.dumps(code) == marshal.dumps(fresh)
+    namespace = {}
+    exec(code, namespace)
+    with pytest.raises(AssertionError, match=r"the sum\nassert \(1 \+ 2\) == 4"):
+        namespace["test_sum"]()
+    module.write_text(module.read_text() + "\n# changed\n")
+    assert rewrite._read_pyc(module, pyc) is None
