@@ -336,5 +336,118 @@ def test_a_sweep_never_writes_through_a_link_in_its_folder(tmp_path, capsys, nam
     (out / name).symlink_to(target)
     assert main(["sweep", "rigid", "--grid", "arm.EI=500,600", "--set", "solver.t_end=0.1", "--out", str(out),
                  "--quiet"]) == 2
-    assert f"{out / name} is a symbolic link (flexarm does not follow it)" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    if name == ".lock":  # flexarm's own name: the record store finds the link
+        assert f"{out / name} is a symbolic link (flexarm does not follow it)" in err
+    else:  # a link is no sign of an earlier sweep: the folder is refused as not the sweep's
+        assert f"holds files that flexarm sweep did not write ({name!r})" in err
     assert target.read_text() == "the user's data\n" and (out / name).is_symlink()
+
+
+# -------------------------------------------------- shared output folders (sweep, design, compare, analyze …)
+
+#: Commands that write their files one by one into --out, each refused before any work in a folder of other
+#: files (the user's, or a run's): they once overwrote a user's metrics.csv, design.json … of the same name.
+SHARED_WRITERS = [
+    ("flexarm sweep", ["sweep", "rigid", "--grid", "arm.EI=500,600", *QUICK[:2]], "metrics.csv"),
+    ("flexarm design", ["design", "fast"], "design.json"),
+    ("flexarm shaper", ["shaper", "fast", "--type", "zvd"], "shaper.json"),
+    ("flexarm analyze", ["analyze", "frequencies", "base"], "frequencies_vs_r.png"),
+    ("flexarm analyze tradeoff", ["analyze", "tradeoff"], "tradeoff.json"),
+    ("flexarm compare", ["compare", "fast"], "compare.csv"),
+    ("flexarm plan", ["plan", "fast"], "reference.csv"),
+    ("flexarm validate", ["validate", "--quick"], "validation.json"),
+    ("flexarm reproduce", ["reproduce", "--only", "rigid"], "report.html"),
+]
+
+
+@pytest.mark.parametrize("writer, argv, name", SHARED_WRITERS, ids=[w[1][0] + "-" + w[1][1] for w in SHARED_WRITERS])
+def test_a_shared_writer_refuses_a_folder_of_the_users_files(tmp_path, capsys, writer, argv, name):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("the user's notes\n")
+    (out / "x.png").write_bytes(b"the user's picture")
+    before = snapshot(out)
+    assert main([*argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"holds files that {writer} did not write ('notes.txt', 'x.png')" in err and "Traceback" not in err
+    assert err.count("\n") == 1
+    assert snapshot(out) == before
+
+
+def test_a_sweep_into_a_runs_folder_is_refused_and_a_run_into_a_sweeps_too(tmp_path, capsys):
+    run = tmp_path / "run"
+    assert run_into(run) == 0
+    before = snapshot(run)
+    assert main(["sweep", "rigid", "--grid", "arm.EI=500,600", *QUICK[:2], "--quiet", "--out", str(run)]) == 2
+    assert "holds files that flexarm sweep did not write ('run.json', 'timeseries.csv')" in capsys.readouterr().err
+    assert snapshot(run) == before
+    sweep = tmp_path / "sweep"
+    assert main(["sweep", "rigid", "--grid", "arm.EI=500,600", *QUICK[:2], "--quiet", "--out", str(sweep)]) == 0
+    assert main(["sweep", "rigid", "--grid", "arm.EI=500,600", *QUICK[:2], "--quiet", "--out", str(sweep)]) == 0
+    capsys.readouterr()
+    assert run_into(sweep) == 2 and "holds files that are not a flexarm run" in capsys.readouterr().err
+
+
+def test_a_shared_folder_is_its_writers_by_one_of_its_marks(tmp_path):
+    from flexarm.errors import ParameterError
+
+    out = tmp_path / "f"
+    marks = ("design.json", "fig3[789]_root_locus_*.png", "nominal/sweep.json")
+    assert fileio.check_output_dir(out, marks=marks) == out  # new
+    out.mkdir()
+    (out / ".lock").write_text("")  # flexarm's own hidden files are no one else's output
+    (out / ".f.lock").write_text("")
+    (out / ".x.json.abcd.tmp").write_text("")
+    fileio.check_output_dir(out, marks=marks)
+    (out / "notes.txt").write_text("")
+    with pytest.raises(ParameterError, match=r"flexarm design did not write \('notes.txt'\)"):
+        fileio.check_output_dir(out, marks=marks, writer="flexarm design")
+    (out / "design.json").symlink_to(tmp_path / "elsewhere.json")  # a link is no mark
+    with pytest.raises(ParameterError):
+        fileio.check_output_dir(out, marks=marks)
+    (out / "design.json").unlink()
+    (out / "nominal").mkdir()
+    (out / "nominal" / "sweep.json").write_text("{}")  # a mark below the folder (an interrupted comparison)
+    fileio.check_output_dir(out, marks=marks)
+    (out / "nominal" / "sweep.json").unlink()
+    (out / "fig38_root_locus_theta.png").write_bytes(b"")  # a figure written before design.json
+    fileio.check_output_dir(out, marks=marks)
+
+
+# -------------------------------------------------- flexarm init
+
+def test_init_never_replaces_a_link_even_a_dangling_one(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "victim").write_text("the user's file\n")
+    os.symlink("victim", "link.toml")
+    os.symlink("nowhere/at/all", "dangling.toml")  # exists() is False: it was replaced by a file
+    for argv in (["init", "dangling"], ["init", "dangling", "--force"], ["init", "link", "--force"]):
+        assert main(argv) == 2
+        assert "is a symbolic link: flexarm init neither writes through nor replaces a link" in capsys.readouterr().err
+    assert os.readlink("dangling.toml") == "nowhere/at/all" and os.readlink("link.toml") == "victim"
+    assert (tmp_path / "victim").read_text() == "the user's file\n"
+
+
+LONG = "a" * 300
+
+
+@pytest.mark.parametrize("argv", [["init", LONG + "/x"], ["run", LONG + ".toml"], ["config", LONG + ".toml"],
+                                  ["view", LONG], ["export", "fmu", "base", "--out", LONG + ".fmu"]])
+def test_a_path_too_long_for_the_file_system_is_bad_input(tmp_path, monkeypatch, capsys, argv):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("flexarm: error: ") and "File name too long" in err and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_byte_order_mark_before_a_toml_file_or_a_csv_table_is_no_character(tmp_path, capsys):
+    toml = tmp_path / "mine.toml"
+    toml.write_bytes(b"\xef\xbb\xbfname = \"mine\"\n[arm]\nEI = 900.0\n")  # as Notepad saves it
+    assert main(["config", str(toml)]) == 0
+    assert json.loads(capsys.readouterr().out)["config"]["arm"]["EI"] == 900.0
+    table = tmp_path / "r.csv"
+    table.write_bytes(b"\xef\xbb\xbft,r\n0,1\n0.5,1.5\n")  # Excel's "CSV UTF-8"
+    assert run_into(tmp_path / "run", "--set", "reference.profile_r=table", "--set", f"reference.table={table}",
+                    "--set", "reference.r=1.5") == 0, capsys.readouterr().err

@@ -132,6 +132,14 @@ def _quiet_broken_pipe() -> int:
 #: Errors of writing a file that say the disk (or a quota, or a file-size limit) is full: not bad input, and
 #: not a bug: the command stops with one line and exit 3, keeping what it wrote before (files are atomic).
 _FULL = {getattr(errno, name) for name in ("ENOSPC", "EDQUOT", "EFBIG") if hasattr(errno, name)}
+#: Errors that say a path given on the command line cannot name a file at all (a name longer than the file
+#: system allows, a loop of symbolic links): bad input, exit 2, wherever the command met it.
+_BAD_PATH = {errno.ENAMETOOLONG, errno.ELOOP}
+
+
+def _shown_path(name) -> str:
+    text = str(name)
+    return repr(text) if len(text) <= 80 else repr(text[:60]) + f" … ({len(text)} characters)"
 
 
 def main(argv=None, program: bool = False) -> int:
@@ -185,6 +193,10 @@ def main(argv=None, program: bool = False) -> int:
         print(f"flexarm: error: cannot write to standard output: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_FAILED
     except OSError as exc:
+        if exc.errno in _BAD_PATH:
+            where = f"{_shown_path(exc.filename)}: " if exc.filename else ""
+            print(f"flexarm: error: {where}{exc.strerror or exc}: give another path", file=sys.stderr)
+            return EXIT_BAD_INPUT
         if exc.errno not in _FULL:
             raise
         where = f" ({exc.filename})" if exc.filename else ""

@@ -122,18 +122,23 @@ def file_starts_with_mark(path, mark: bytes, head: int = 65536) -> bool:
         return mark in fh.read(head)
 
 
-def check_output_dir(path, what: str = "--out", replaced: bool = False) -> Path:
+def check_output_dir(path, what: str = "--out", replaced: bool = False, marks=None, writer: str = "") -> Path:
     """Make sure ``path`` can be an output folder before any work is done; return it.
 
     The folder may exist (as a folder) or not; its nearest existing ancestor must be a writable folder.
     ``replaced``: the folder is replaced as a whole (a run folder, :func:`staged_folder`), so it can be neither
-    the current folder nor one that holds it.  Nothing is created.
+    the current folder nor one that holds it.  ``marks``: the folder is shared, written file by file (a
+    sweep's, a design's): an existing folder that holds anything must hold one of these (glob patterns relative
+    to it, e.g. ``"sweep.json"``, ``"nominal/sweep.json"``), the sign that ``writer`` (e.g. ``"flexarm sweep"``)
+    wrote it before; a folder of the user's files or of another command's output is refused, since the writer
+    would overwrite the files it names as its own (:func:`foreign_entries`).  Nothing is created.
 
     Raises
     ------
     flexarm.errors.ParameterError
         One line naming the folder and why it cannot be used: an existing file, a path under a file, a
-        loop of symbolic links, a location that is not writable, the current folder for ``replaced``.
+        loop of symbolic links, a location that is not writable, the current folder for ``replaced``, a folder
+        of other files for ``marks``.
     """
     import errno
 
@@ -164,7 +169,40 @@ def check_output_dir(path, what: str = "--out", replaced: bool = False) -> Path:
         if here == real or here.startswith(real.rstrip(os.sep) + os.sep) or real == os.path.dirname(real):
             raise ParameterError(f"{what} {text!r} is the current folder or holds it: a run replaces its folder as "
                                  "a whole, so run flexarm from outside that folder")
+    if marks is not None and path.is_dir():
+        foreign, who = foreign_entries(path, marks), writer or "flexarm"
+        if foreign:
+            shown = ", ".join(repr(e) for e in foreign[:3]) + (", …" if len(foreign) > 3 else "")
+            raise ParameterError(f"{what} {text!r} holds files that {who} did not write ({shown}): {who} writes only "
+                                 "into a new or empty folder, or one it wrote before (holding "
+                                 f"{marks[0]}), never among other files; give another {what}")
     return path
+
+
+def _flexarm_temporary(name: str) -> bool:
+    """Whether a folder entry is one of flexarm's own hidden files: an atomic write's temporary, a lock file,
+    a staged run folder."""
+    return name.startswith(".") and (name.endswith(".tmp") or name == ".lock" or bool(_LOCK_FILE.match(name))
+                                     or bool(_STAGE_NAME.match(name)))
+
+
+def foreign_entries(folder, marks) -> list[str]:
+    """The entries of the existing folder ``folder`` that make it not a writer's own: all of them (sorted; the
+    writer's hidden temporaries and locks aside) unless one of ``marks`` (glob patterns relative to ``folder``)
+    names a real file or folder in it (not a symbolic link), the writer's sign that it wrote the folder; [] for
+    an empty folder or one with a mark."""
+    folder = Path(folder)
+    try:
+        entries = sorted(e.name for e in folder.iterdir() if not _flexarm_temporary(e.name))
+    except OSError:
+        return []
+    if not entries:
+        return []
+    for mark in marks:
+        for found in folder.glob(mark):
+            if not found.is_symlink() and (found.is_file() or found.is_dir()):
+                return []
+    return entries
 
 
 def _lock_path(folder: Path) -> Path:

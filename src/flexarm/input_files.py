@@ -127,10 +127,11 @@ def read_bytes(path, what: str, limit: int) -> bytes:
 def read_text(path, what: str, limit: int, kind: str = "text") -> str:
     """:func:`read_bytes` decoded as UTF-8; a file that is not UTF-8 is refused naming the line and the byte
     offset of the first invalid byte (not the content).  ``kind`` names the format for the message
-    ("a TOML file", "a CSV table")."""
+    ("a TOML file", "a CSV table").  A leading byte-order mark (U+FEFF, which Notepad and Excel's "CSV UTF-8"
+    write) is dropped: it is no character of the text, and TOML and CSV readers would take it for one."""
     data = read_bytes(path, what, limit)
     try:
-        return data.decode("utf-8")
+        return data.decode("utf-8").removeprefix("\ufeff")
     except UnicodeDecodeError as exc:
         line = data.count(b"\n", 0, exc.start) + 1
         column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1

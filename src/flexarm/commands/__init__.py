@@ -87,12 +87,21 @@ def one_blas_thread(args) -> None:
         os.environ["MKL_NUM_THREADS"] = "1"
 
 
-def output_folder(path, what: str = "--out", replaced: bool = False):
+#: The files whose presence shows that ``flexarm analyze frequencies`` or ``stability`` wrote a folder (they share
+#: the default folder results/analysis/<scenario>).
+ANALYSIS_MARKS = ("frequencies_vs_r.png", "mode_shapes_r*.png", "stability_*.png", "stability_*.nc")
+#: ... that ``flexarm compare`` wrote it (an interrupted comparison holds its runs' sweep folders alone).
+COMPARE_MARKS = ("compare.json", "compare.csv", "compare.html", "nominal/sweep.json", "perturbed/sweep.json",
+                 "plan/plan.json")
+
+
+def output_folder(path, what: str = "--out", replaced: bool = False, marks=None, writer: str = ""):
     """``path`` checked as an output folder before any work (:func:`flexarm.fileio.check_output_dir`;
-    ``replaced``: a run folder, replaced as a whole)."""
+    ``replaced``: a run folder, replaced as a whole; ``marks``: a folder ``writer`` writes file by file, which
+    must be new, empty or hold one of these files of its earlier output)."""
     from ..fileio import check_output_dir
 
-    return check_output_dir(path, what, replaced)
+    return check_output_dir(path, what, replaced, marks, writer)
 
 
 def output_file(path, what: str = "--out", ours=None, kind: str = "a file"):

@@ -39,7 +39,7 @@ def execute(args) -> int:
     from ..errors import ParameterError
     from ..plants import require_arm
     from ..reporting.analysis_figures import frequency_study
-    from . import load_variant, numeric_parameter, number_list, output_folder
+    from . import ANALYSIS_MARKS, load_variant, numeric_parameter, number_list, output_folder
 
     config = load_variant(args).config
     require_arm(config, "flexarm analyze frequencies (the beam's modes against r)")
@@ -59,7 +59,8 @@ def execute(args) -> int:
         values = number_list(args.values, "--values", most=MAX_CURVES)
     elif args.values:
         raise ParameterError("--values needs --vary (the parameter the values are of)")
-    out = output_folder(args.out or Path("results") / "analysis" / config.name)
+    out = output_folder(args.out or Path("results") / "analysis" / config.name, marks=ANALYSIS_MARKS,
+                        writer="flexarm analyze")
     data = frequency_study(config, out, np.linspace(args.r_min, r_max, args.count), (args.theta, args.phi),
                            (0.0, args.theta_dot, args.phi_dot), args.vary, values)
     if args.json:

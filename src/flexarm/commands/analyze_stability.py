@@ -58,7 +58,7 @@ def execute(args) -> int:
     from ..errors import ParameterError
     from ..plants import require_arm
     from ..reporting.analysis_figures import stability_study
-    from . import load_variant, numeric_parameter, output_folder
+    from . import ANALYSIS_MARKS, load_variant, numeric_parameter, output_folder
 
     config = load_variant(args).config
     require_arm(config, "flexarm analyze stability (the arm's closed loop at rest)")
@@ -71,7 +71,8 @@ def execute(args) -> int:
         grids[args.x] = args.x_grid
     if args.y_grid:
         grids.update({y: args.y_grid for y in ys})
-    out = output_folder(args.out or Path("results") / "analysis" / config.name)
+    out = output_folder(args.out or Path("results") / "analysis" / config.name, marks=ANALYSIS_MARKS,
+                        writer="flexarm analyze")
     log = None if args.quiet else (lambda s: print(f"flexarm: {s}", file=sys.stderr, flush=True))
     data = stability_study(config, out, maps=[(args.x, y) for y in ys], points=args.points, grids=grids,
                            check=args.check, log=log)

@@ -44,7 +44,7 @@ def execute(args) -> int:
     from ..sweep import SweepInterrupted
     from . import output_folder
 
-    output_folder(args.out)
+    output_folder(args.out, marks=("tradeoff.json", "sweep/sweep.json"), writer="flexarm analyze tradeoff")
     try:
         scales = [float(s) for s in args.scales.split(",") if s.strip()]
     except ValueError:

@@ -45,7 +45,7 @@ def add_arguments(parser) -> None:
 
 
 def execute(args) -> int:
-    from . import output_folder
+    from . import COMPARE_MARKS, output_folder
     from ..compare import parse_perturbation, run_compare
     from ..errors import check_real
     from ..json_values import jsonable
@@ -53,7 +53,8 @@ def execute(args) -> int:
 
     step = check_real("--output-step", args.output_step, lo=0.0, lo_open=True, what="sampling of the runs, s")
     perturb = [parse_perturbation(p) for p in args.perturb]
-    out = output_folder(args.out or Path("results") / f"compare_{Path(str(args.scenario)).stem}")
+    out = output_folder(args.out or Path("results") / f"compare_{Path(str(args.scenario)).stem}",
+                        marks=COMPARE_MARKS, writer="flexarm compare")
     print(f"flexarm: comparing {args.controllers} on '{args.scenario}' -> {out}", file=sys.stderr)
     try:
         result = run_compare(args.scenario, args.controllers, perturb, out, jobs=args.jobs, overrides=args.overrides,

@@ -39,7 +39,7 @@ def execute(args) -> int:
 
     config = load_variant(args).config
     if args.out:
-        output_folder(args.out)
+        output_folder(args.out, marks=("design.json", "fig3[789]_root_locus_*.png"), writer="flexarm design")
     design = servo_design(config)
     record = design.to_dict()
     if args.out:

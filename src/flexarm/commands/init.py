@@ -55,10 +55,17 @@ def execute(args) -> int:
     if not (re.fullmatch(NAME_PATTERN, name) and len(name) <= NAME_LENGTH):
         raise ParameterError(f"name {name!r} is invalid: must be a plain folder name (letters, digits, spaces and "
                              f". _ - + =, starting with a letter or digit, at most {NAME_LENGTH} characters)")
-    if path.exists() and not args.force:
-        raise ParameterError(f"{path} exists already: edit it, choose another name, or give --force to overwrite")
-    if path.parent != Path("") and path.parent.exists() and not path.parent.is_dir():
-        raise ParameterError(f"{path}: {path.parent} is a file, not a folder")
+    try:
+        if path.is_symlink():  # (a dangling one too, which exists() does not see)
+            raise ParameterError(f"{path} is a symbolic link: flexarm init neither writes through nor replaces a "
+                                 "link; give the path of the file itself, or another name")
+        if path.exists() and not args.force:
+            raise ParameterError(f"{path} exists already: edit it, choose another name, or give --force to "
+                                 "overwrite")
+        if path.parent != Path("") and path.parent.exists() and not path.parent.is_dir():
+            raise ParameterError(f"{path}: {path.parent} is a file, not a folder")
+    except OSError as exc:  # a name too long, a loop of links
+        raise ParameterError(f"{path}: cannot be written: {exc.strerror or exc}") from None
     starter = args.scenario is None
     if starter:  # the user's own --set come after the starter's, so they win
         args.scenario, args.overrides = STARTER[0], list(STARTER[1]) + list(args.overrides)

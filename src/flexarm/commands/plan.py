@@ -90,7 +90,8 @@ def execute(args) -> int:
     request = request_from_args(args)
     refinements = int(check_real("--refinements", args.refinements, lo=0, hi=4, integer=True,
                                  what="re-plans on a finer grid"))
-    out = output_folder(args.out or Path("results") / f"plan_{Path(str(args.scenario)).stem}")
+    out = output_folder(args.out or Path("results") / f"plan_{Path(str(args.scenario)).stem}",
+                        marks=("plan.json", "plan.toml"), writer="flexarm plan")
     config = load_scenario(args.scenario, args.overrides)
     controllers = [] if args.verify.strip() == "none" else [c.strip() for c in args.verify.split(",") if c.strip()]
     if controllers:

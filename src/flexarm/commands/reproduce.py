@@ -29,7 +29,8 @@ def execute(args) -> int:
     from ..reporting.reproduce import reproduce
     from . import output_folder
 
-    output_folder(args.out)
+    output_folder(args.out, marks=("report.html", ".cache/sections", "*/run.json"),
+                  writer="flexarm reproduce")
     with folder_lock(args.out):
         summary = reproduce(args.out, force=args.force, only=args.only, t_end=args.t_end,
                             show_progress=not args.quiet)

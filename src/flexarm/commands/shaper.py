@@ -99,7 +99,7 @@ def execute(args) -> int:
     from . import output_folder
 
     if args.out is not None:
-        output_folder(args.out)
+        output_folder(args.out, marks=("shaper.json", "sensitivity.png"), writer="flexarm shaper")
     config = load_scenario(args.scenario, args.overrides)
     if args.type is not None or config.shaper.type == "none":
         config = load_scenario(args.scenario, list(args.overrides) + [f"shaper.type={args.type or 'zvd'}"])

@@ -139,7 +139,7 @@ def execute(args) -> int:
     from . import output_folder
 
     if not args.dry_run:
-        output_folder(out)  # before any run: exit 2 with one line
+        output_folder(out, marks=("sweep.json", "records.jsonl"), writer="flexarm sweep")  # before any run: exit 2
     try:
         from ..sweep import Plan, check_batch, check_engine_options
 

@@ -53,7 +53,8 @@ def execute(args) -> int:
     from ..trajectory import parse_assignments, parse_bounds
     from . import output_folder
 
-    out = output_folder(args.out or Path("results") / f"tune_{Path(str(args.scenario)).stem}")
+    out = output_folder(args.out or Path("results") / f"tune_{Path(str(args.scenario)).stem}",
+                        marks=("tune.json", "tuned.toml", "evaluations/batch*/sweep.json"), writer="flexarm tune")
     config = load_scenario(args.scenario, args.overrides)
     arms = [a.values for a in arm_variants(config, [parse_perturbation(p) for p in args.perturb])]
     check = [a.values for a in arm_variants(config, [parse_perturbation(p) for p in args.check])][1:]

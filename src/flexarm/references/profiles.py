@@ -556,9 +556,9 @@ def reference_from_config(config, table_dir=None) -> ReferenceSignal:
                 raise ParameterError(f"reference.profile_{axis} = 'table' but the table {ref.table} has no "
                                      f"column {axis!r} (columns: {', '.join(table)})")
             if abs(table[axis][-1] - x1) > 1e-9 * max(1.0, abs(x1)):
-                raise ParameterError(f"reference.table ends at {axis} = {table[axis][-1]!r} but reference.{axis} = "
-                                     f"{x1!r}: set reference.{axis} to the table's final value (the goal the "
-                                     "metrics measure against)")
+                raise ParameterError(f"reference.table ends at {axis} = {float(table[axis][-1])!r} but "
+                                     f"reference.{axis} = {float(x1)!r}: set reference.{axis} to the table's final "
+                                     "value (the goal the metrics measure against)")
             pp = table_ppolys(table["t"] + ref.start, table[axis], ref.table_interpolation, axis=axis)
             described[axis] = {"profile": kind, "table": str(ref.table), "interpolation": ref.table_interpolation}
         else:  # pragma: no cover - the parameter spec admits only PROFILE_NAMES
