@@ -12,6 +12,26 @@ def add_arguments(parser) -> None:
 
 
 def execute(args) -> int:
-    from ..derivation.__main__ import main as derive_main
+    import sys
 
-    return derive_main((["--check"] if args.check else []) + sum((["--n", str(n)] for n in args.n or []), []))
+    from ..derivation.__main__ import main as derive_main
+    from ..derivation.codegen import SHIPPED_MODE_COUNTS
+    from ..errors import ParameterError, check_real
+    from ..parameters.model import MAX_MODES
+    from ..progress import derivation_estimate_s
+
+    counts: list[int] = []
+    for n in args.n or []:
+        # (the derivation itself takes any n >= 0: one beyond MAX_MODES ran for minutes into a file no run reads)
+        check_real("--n", n, lo=0, hi=MAX_MODES, integer=True, what="mode count per transverse direction")
+        if args.check and n not in SHIPPED_MODE_COUNTS:
+            raise ParameterError(f"--n = {n} with --check: no shipped file of n = {n} to compare with (shipped: n = "
+                                 f"{', '.join(map(str, SHIPPED_MODE_COUNTS))}; runs derive n = "
+                                 f"{max(SHIPPED_MODE_COUNTS) + 1}-{MAX_MODES} on first use, into the cache)")
+        if n not in counts:
+            counts.append(n)
+    slow = [n for n in counts if n > max(SHIPPED_MODE_COUNTS)]
+    if slow:
+        print(f"flexarm: deriving n = {', '.join(map(str, slow))} takes about "
+              f"{sum(derivation_estimate_s(n) for n in slow) / 60:.0f} min or more", file=sys.stderr)
+    return derive_main((["--check"] if args.check else []) + sum((["--n", str(n)] for n in counts), []))

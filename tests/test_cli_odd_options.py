@@ -1,0 +1,17 @@
+"""Odd options a user tries, each answered with one line naming the option, its value and the allowed range
+(exit 2) before any work: no traceback, no minutes spent on a request that cannot be served."""
+
+from flexarm.cli import main
+
+
+def one_line(capsys, code, *needles):
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and err.startswith("flexarm: error: "), err
+    for needle in needles:
+        assert needle in err, err
+
+
+def test_derive_refuses_a_mode_count_out_of_range_before_deriving(capsys):
+    one_line(capsys, main(["derive", "--n", "-1", "--check"]), "--n = -1", ">= 0 and <= 8")  # was a traceback
+    one_line(capsys, main(["derive", "--n", "9", "--check"]), "--n = 9", "<= 8")  # was minutes, then DIFFERS
+    one_line(capsys, main(["derive", "--n", "5", "--check"]), "--n = 5 with --check", "shipped: n = 0, 1, 2, 3, 4")
