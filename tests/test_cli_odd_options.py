@@ -15,3 +15,19 @@ def test_derive_refuses_a_mode_count_out_of_range_before_deriving(capsys):
     one_line(capsys, main(["derive", "--n", "-1", "--check"]), "--n = -1", ">= 0 and <= 8")  # was a traceback
     one_line(capsys, main(["derive", "--n", "9", "--check"]), "--n = 9", "<= 8")  # was minutes, then DIFFERS
     one_line(capsys, main(["derive", "--n", "5", "--check"]), "--n = 5 with --check", "shipped: n = 0, 1, 2, 3, 4")
+
+
+def test_view_of_a_file_says_the_run_folder_is_a_file(tmp_path, capsys):
+    (tmp_path / "afile").write_text("x")
+    # was "--out '.../afile/viewer.html' cannot be written": an option the user never gave
+    one_line(capsys, main(["view", str(tmp_path / "afile")]), "run folder", "a regular file, not a folder")
+
+
+def test_run_of_something_that_is_not_a_configuration_says_what_to_pass():
+    import pytest
+
+    import flexarm
+
+    for wrong in ("base", None, {"name": "x"}):
+        with pytest.raises(TypeError, match="config must be a RunConfig .*load_scenario"):
+            flexarm.run(wrong)  # was AttributeError: 'str' object has no attribute 'plant'

@@ -451,3 +451,25 @@ def test_a_byte_order_mark_before_a_toml_file_or_a_csv_table_is_no_character(tmp
     table.write_bytes(b"\xef\xbb\xbft,r\n0,1\n0.5,1.5\n")  # Excel's "CSV UTF-8"
     assert run_into(tmp_path / "run", "--set", "reference.profile_r=table", "--set", f"reference.table={table}",
                     "--set", "reference.r=1.5") == 0, capsys.readouterr().err
+
+
+def test_saving_a_result_never_replaces_a_file_flexarm_did_not_write(tmp_path):
+    from flexarm.errors import ParameterError
+    from flexarm.runner import run
+    from flexarm.scenarios import load_scenario
+
+    result = run(load_scenario("rigid", ["solver.t_end=0.05"]))
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "timeseries.csv").write_text("the user's table\n")
+    with pytest.raises(ParameterError, match=r"'timeseries.csv' there is not a file of an earlier flexarm run"):
+        result.save(mine)
+    assert sorted(p.name for p in mine.iterdir()) == ["timeseries.csv"]
+    assert (mine / "timeseries.csv").read_text() == "the user's table\n"
+    (tmp_path / "afile").write_text("x")
+    with pytest.raises(ParameterError, match="exists and is not a folder"):  # was FileExistsError from mkdir
+        result.save(tmp_path / "afile")
+    again = tmp_path / "again"
+    result.save(again)
+    result.save(again, formats="csv")  # its own earlier save is replaced (and a format given as one string)
+    assert (again / "run.json").is_file()

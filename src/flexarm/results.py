@@ -149,6 +149,8 @@ class SimulationResult:
             ``"run"``: the path of ``run.json``.
         """
         directory = Path(directory)
+        formats = (formats,) if isinstance(formats, str) else tuple(formats)
+        _check_save_folder(directory, ["run.json"] + [TIMESERIES_FILES[f] for f in formats if f in TIMESERIES_FILES])
         paths = write_timeseries(self, directory, formats)
         paths["run"] = directory / "run.json"
         self.write_record(paths["run"], {"files": {"timeseries": paths["timeseries"].name,
@@ -240,6 +242,36 @@ class SimulationResult:
 
 #: Sample file of each ``--format``: CSV (no extra needed) and NetCDF (the ``data`` extra).
 TIMESERIES_FILES = {"csv": "timeseries.csv", "netcdf": "timeseries.nc"}
+
+
+def _check_save_folder(directory: Path, names) -> None:
+    """Refuse to :meth:`SimulationResult.save` into ``directory`` if that would replace a file flexarm cannot
+    tell it wrote: one of ``names`` present while the folder's ``run.json`` is not a flexarm run record that
+    lists it (a file of the user's, another command's, a symbolic link), or ``directory`` not a folder."""
+    from .errors import ParameterError
+    from .input_files import read_text
+
+    if os.path.lexists(directory) and not directory.is_dir():
+        raise ParameterError(f"{str(directory)!r} exists and is not a folder: a result is saved as a run folder")
+    present = [n for n in names if os.path.lexists(directory / n)]
+    if not present:
+        return
+    ours: set = set()
+    record_path = directory / "run.json"
+    if record_path.is_file() and not record_path.is_symlink():
+        try:
+            record = json.loads(read_text(record_path, "run record", MAX_RECORD_BYTES))
+        except (ValueError, RecursionError):  # (a ParameterError too: unreadable, too large)
+            record = None
+        files = record.get("files") if isinstance(record, dict) and "flexarm_run" in record else None
+        if isinstance(files, dict):
+            listed = [files.get("timeseries")] + list(files.get("data") or [])
+            ours = {"run.json"} | {n for n in listed if isinstance(n, str)}
+    foreign = [n for n in present if n not in ours or (directory / n).is_symlink()]
+    if foreign:
+        raise ParameterError(f"{str(directory)!r}: {', '.join(repr(n) for n in foreign)} there is not a file of an "
+                             "earlier flexarm run (a file of yours, of another command, or a link): saving would "
+                             "replace it; save into a new or empty folder, or move it away")
 #: What ``flexarm run --format`` accepts, as file formats.
 FORMAT_CHOICES = {"csv": ("csv",), "netcdf": ("netcdf",), "both": ("csv", "netcdf")}
 _RECORD_KEYS = {"flexarm_run", "status", "message", "warnings", "events", "solver", "samples", "columns", "versions"}

@@ -19,9 +19,10 @@ from .results import SimulationResult
 from .labels import result_labels
 from .simulator import ClosedLoop, simulate
 
+from .parameters import RunConfig
+
 if TYPE_CHECKING:
     from .controllers.base import Controller
-    from .parameters import RunConfig
     from .plant_protocol import Plant
 
 __all__ = ["run", "run_with_progress", "prepare_run", "check_inputs", "build_plant", "build_controller",
@@ -102,6 +103,9 @@ def run(config: RunConfig, controller: Controller | None = None, progress=None) 
         The samples (SI units, ``result.units``), status and message, events, warnings, solver statistics
         and the configuration; returned also when the run stopped early (``status`` says why).
     """
+    if not isinstance(config, RunConfig):  # a scenario's name, a dict: one line, not an AttributeError deep inside
+        raise TypeError(f"run(config): config must be a RunConfig (flexarm.load_scenario(name, overrides) makes one), "
+                        f"not {type(config).__name__} {config!r:.60}")
     if controller is None:
         check_inputs(config)
     plant = build_plant(config)

@@ -21,8 +21,11 @@ def add_arguments(parser) -> None:
 def execute(args) -> int:
     from ..viz.html_viewer import is_flexarm_viewer, write_viewer
 
+    from ..input_files import check_folder
     from . import output_file
 
+    if len(args.runs) == 1 and args.out is None and args.runs[0].exists():
+        check_folder(args.runs[0], "run folder")  # (a file: said as such, not as an --out under a file)
     out = output_file(args.out or (args.runs[0] / "viewer.html" if len(args.runs) == 1 else Path("viewer.html")),
                       ours=is_flexarm_viewer, kind="a viewer page")
     path = write_viewer(args.runs, out, title=args.title, signals=args.signals)
