@@ -31,3 +31,11 @@ def test_run_of_something_that_is_not_a_configuration_says_what_to_pass():
     for wrong in ("base", None, {"name": "x"}):
         with pytest.raises(TypeError, match="config must be a RunConfig .*load_scenario"):
             flexarm.run(wrong)  # was AttributeError: 'str' object has no attribute 'plant'
+
+
+def test_a_relative_tolerance_below_what_a_double_resolves_is_refused(capsys):
+    # SciPy raises rtol < 100 eps to 100 eps (the reference path), the compiled kernel did not: two answers to one
+    # request, neither said
+    one_line(capsys, main(["config", "base", "--set", "solver.rtol=1e-20"]), "solver.rtol = 1e-20",
+             ">= 2.220446049250313e-14 and < 1")
+    assert main(["config", "base", "--set", "solver.rtol=2.3e-14"]) == 0
