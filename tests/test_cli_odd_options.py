@@ -39,3 +39,13 @@ def test_a_relative_tolerance_below_what_a_double_resolves_is_refused(capsys):
     one_line(capsys, main(["config", "base", "--set", "solver.rtol=1e-20"]), "solver.rtol = 1e-20",
              ">= 2.220446049250313e-14 and < 1")
     assert main(["config", "base", "--set", "solver.rtol=2.3e-14"]) == 0
+
+
+def test_compare_names_its_own_option_and_refuses_a_bad_perturbed_arm_before_any_run(tmp_path, capsys):
+    one_line(capsys, main(["compare", "fast", "--plan-residual", "-1", "--out", str(tmp_path / "c")]),
+             "--plan-residual = -1.0", "> 0")  # was named plan's --residual
+    code = main(["compare", "fast", "--controllers", "servo", "--perturb", "arm.mp=-1", "--quiet",
+                 "--out", str(tmp_path / "c")])
+    err = capsys.readouterr().err
+    assert code == 2 and "arm.mp = -1.0 is out of range" in err
+    assert not (tmp_path / "c").exists()  # the nominal runs were made first, then the perturbed arm refused

@@ -53,13 +53,14 @@ def execute(args) -> int:
 
     step = check_real("--output-step", args.output_step, lo=0.0, lo_open=True, what="sampling of the runs, s")
     perturb = [parse_perturbation(p) for p in args.perturb]
+    plan_request = _plan_request(args)
     out = output_folder(args.out or Path("results") / f"compare_{Path(str(args.scenario)).stem}",
                         marks=COMPARE_MARKS, writer="flexarm compare")
     print(f"flexarm: comparing {args.controllers} on '{args.scenario}' -> {out}", file=sys.stderr)
     try:
         result = run_compare(args.scenario, args.controllers, perturb, out, jobs=args.jobs, overrides=args.overrides,
                              output_step=step, progress=not args.quiet, timeout=args.timeout,
-                             plan_request=_plan_request(args))
+                             plan_request=plan_request)
     except SweepInterrupted:
         print(f"flexarm: interrupted; finished runs are recorded in {out}: run the same command again to resume",
               file=sys.stderr)
@@ -78,6 +79,10 @@ def _plan_request(args):
     """The planned move of the plan+<controller> choices (None: the default request)."""
     if args.plan_residual is None:
         return None
+    from ..errors import check_real
     from ..trajectory import PlanRequest
 
+    # checked here under the option's own name (PlanRequest names it plan's --residual)
+    check_real("--plan-residual", args.plan_residual, lo=0.0, lo_open=True,
+               what="the planned move's residual tip vibration bound, m")
     return PlanRequest(residual=args.plan_residual)

@@ -124,11 +124,14 @@ def run_compare(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), out="resu
         result.plan = {"duration_s": plan.T, "status": plan.status, "folder": str(out / "plan"),
                        "verification": [c.to_dict() for c in checks]}
     groups = {"nominal": [a for a in arms if a.name == "nominal"], "perturbed": [a for a in arms if a.name != "nominal"]}
+    # every point of both groups validated before any run (a perturbed arm out of range was refused only after
+    # the nominal runs)
+    prepared = []
     for group, members in groups.items():
-        if not members:
-            continue
-        sweep = _sweep_for(scenario, fixed, choices, members, planned)
-        points = sweep.resolve()
+        if members:
+            sweep = _sweep_for(scenario, fixed, choices, members, planned)
+            prepared.append((group, members, sweep, sweep.resolve()))
+    for group, members, sweep, points in prepared:
         outcome = run_sweep(sweep, out / group, jobs=jobs, save_timeseries=write and group == "nominal",
                             progress=progress, timeout=timeout, figures=write)
         result.sweeps[group] = outcome.summary()
