@@ -49,3 +49,22 @@ def test_compare_names_its_own_option_and_refuses_a_bad_perturbed_arm_before_any
     err = capsys.readouterr().err
     assert code == 2 and "arm.mp = -1.0 is out of range" in err
     assert not (tmp_path / "c").exists()  # the nominal runs were made first, then the perturbed arm refused
+
+
+def test_numbers_that_overflow_are_bad_input_not_a_traceback(tmp_path, capsys):
+    # s**3 of the servo frequency scale raised OverflowError in the sweep's point resolution (sweep, tradeoff)
+    one_line(capsys, main(["sweep", "base", "--grid", "servo.frequency_scale=1e300", "--out", str(tmp_path / "s")]),
+             "servo.frequency_scale = 1e+300 is out of range", "overflow")
+    one_line(capsys, main(["analyze", "tradeoff", "--scales", "1e300", "--out", str(tmp_path / "t")]),
+             "servo.frequency_scale = 1e+300")
+    # the steady state squares the rates (OverflowError in the generated Jacobians)
+    one_line(capsys, main(["analyze", "frequencies", "base", "--phi-dot", "1e300", "--count", "2",
+                           "--out", str(tmp_path / "f")]), "--phi-dot = 1e+300", "overflow")
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_a_stability_map_over_one_parameter_twice_is_refused(tmp_path, capsys):
+    out = ["--out", str(tmp_path / "m")]
+    one_line(capsys, main(["analyze", "stability", "base", "--x", "arm.EI", "--y", "EI", *out]), "arm.EI is given twice")
+    one_line(capsys, main(["analyze", "stability", "base", "--y", "arm.mp", "--y", "arm.mp", *out]),
+             "arm.mp is given twice")

@@ -61,8 +61,13 @@ def execute(args) -> int:
         raise ParameterError("--values needs --vary (the parameter the values are of)")
     out = output_folder(args.out or Path("results") / "analysis" / config.name, marks=ANALYSIS_MARKS,
                         writer="flexarm analyze")
-    data = frequency_study(config, out, np.linspace(args.r_min, r_max, args.count), (args.theta, args.phi),
-                           (0.0, args.theta_dot, args.phi_dot), args.vary, values)
+    try:
+        data = frequency_study(config, out, np.linspace(args.r_min, r_max, args.count), (args.theta, args.phi),
+                               (0.0, args.theta_dot, args.phi_dot), args.vary, values)
+    except OverflowError:  # (the centrifugal terms square the rates: --phi-dot 1e300 was a traceback)
+        raise ParameterError(f"--theta-dot = {args.theta_dot!r}, --phi-dot = {args.phi_dot!r}: the steady state's "
+                             "loads (the rates squared) overflow a double; give rates of a physical arm, rad/s") \
+            from None
     if args.json:
         print(json.dumps(data, indent=1))
     else:

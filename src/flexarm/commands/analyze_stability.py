@@ -64,6 +64,12 @@ def execute(args) -> int:
     require_arm(config, "flexarm analyze stability (the arm's closed loop at rest)")
     args.x = numeric_parameter(args.x, "--x", extra=("servo_scale",))
     ys = [numeric_parameter(y, "--y", extra=("servo_scale",)) for y in (args.y or ["arm.EI", "arm.mp"])]
+    if not args.y:
+        ys = [y for y in ys if y != args.x]  # (--x arm.EI made an arm.EI x arm.EI map of the defaults)
+    twice = sorted({y for y in ys if ys.count(y) > 1} | ({args.x} & set(ys)))
+    if twice:  # a map over one parameter twice, or the same map made twice
+        raise ParameterError(f"{', '.join(twice)} is given twice (--x and --y, or --y twice): each map is over two "
+                             "different parameters, each --y once")
     if not 1 <= args.points <= MAX_POINTS:
         raise ParameterError(f"--points = {args.points} is out of range: must be an integer >= 1 and <= {MAX_POINTS}")
     grids = {}

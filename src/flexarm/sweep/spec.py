@@ -103,7 +103,15 @@ def _frequency_scale_overrides(config: RunConfig, value: Any) -> list[str]:
     sv = config.servo
     out = [f"servo.omega_{a}={s * getattr(sv, 'omega_' + a)!r}" for a in ("r", "theta", "phi")]
     if sv.ki_rule == "given":
-        out += [f"servo.ki_{a}={s ** 3 * getattr(sv, 'ki_' + a)!r}" for a in ("r", "theta", "phi")]
+        try:
+            gains = {a: s ** 3 * getattr(sv, "ki_" + a) for a in ("r", "theta", "phi")}
+        except OverflowError:  # (s ** 3 of s > 5.6e102: it was a traceback)
+            gains = {"r": math.inf}
+        if not all(map(math.isfinite, gains.values())):
+            raise ParameterError(f"servo.frequency_scale = {format_value(value)} is out of range: the integral gains "
+                                 "s³·K^I it makes overflow (factor on servo.omega_r, omega_theta, omega_phi, K^I "
+                                 "scaled by its cube)")
+        out += [f"servo.ki_{a}={gains[a]!r}" for a in ("r", "theta", "phi")]
     return out
 
 
