@@ -473,3 +473,28 @@ def test_saving_a_result_never_replaces_a_file_flexarm_did_not_write(tmp_path):
     result.save(again)
     result.save(again, formats="csv")  # its own earlier save is replaced (and a format given as one string)
     assert (again / "run.json").is_file()
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="Linux /proc")
+@pytest.mark.parametrize("argv", [["design", "--out", "/proc/flexarm-nowhere"],
+                                  ["sweep", "rigid", "--grid", "arm.mp=0.1", "--out", "/proc/flexarm-nowhere"],
+                                  ["view", "tests/data/before_cf/run", "--out", "/proc/flexarm-nowhere.html"],
+                                  ["export", "fmu", "rigid", "--out", "/proc/flexarm-nowhere.fmu"]])
+def test_a_place_that_refuses_files_is_refused_before_any_work(capsys, argv):
+    # /proc passes os.access(W_OK) for root: these were tracebacks (mkdir's FileNotFoundError, PermissionError)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "cannot be written: '/proc' is not writable" in err and err.count("\n") == 1, err
+
+
+def test_a_permission_error_while_writing_is_one_line_and_exit_2(monkeypatch, capsys):
+    from flexarm.commands import design
+
+    def refused(args):
+        raise PermissionError(errno.EACCES, "Permission denied", "/somewhere/design.json")
+
+    monkeypatch.setattr(design, "execute", refused)
+    assert main(["design", "--out", "x"]) == 2
+    err = capsys.readouterr().err
+    assert err == ("flexarm: error: cannot write '/somewhere/design.json': Permission denied: give a place you can "
+                   "write (--out); what was written before is kept (files are written whole)\n")

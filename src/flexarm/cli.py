@@ -135,6 +135,9 @@ _FULL = {getattr(errno, name) for name in ("ENOSPC", "EDQUOT", "EFBIG") if hasat
 #: Errors that say a path given on the command line cannot name a file at all (a name longer than the file
 #: system allows, a loop of symbolic links): bad input, exit 2, wherever the command met it.
 _BAD_PATH = {errno.ENAMETOOLONG, errno.ELOOP}
+#: Errors that say a place given on the command line cannot be written (permissions, a read-only file system,
+#: a pseudo file system such as /sys that os.access does not see as such): bad input, exit 2.
+_NOT_WRITABLE = {errno.EACCES, errno.EPERM, errno.EROFS}
 
 
 def _shown_path(name) -> str:
@@ -196,6 +199,11 @@ def main(argv=None, program: bool = False) -> int:
         if exc.errno in _BAD_PATH:
             where = f"{_shown_path(exc.filename)}: " if exc.filename else ""
             print(f"flexarm: error: {where}{exc.strerror or exc}: give another path", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        if exc.errno in _NOT_WRITABLE:
+            where = f" {_shown_path(exc.filename)}" if exc.filename else ""
+            print(f"flexarm: error: cannot write{where}: {exc.strerror or exc}: give a place you can write (--out); "
+                  "what was written before is kept (files are written whole)", file=sys.stderr)
             return EXIT_BAD_INPUT
         if exc.errno not in _FULL:
             raise

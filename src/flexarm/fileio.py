@@ -162,7 +162,7 @@ def check_output_dir(path, what: str = "--out", replaced: bool = False, marks=No
         probe = probe.parent
         if probe.exists() and not probe.is_dir():
             raise ParameterError(f"{what} {text!r} is invalid: {str(probe)!r} is a file, not a folder")
-    if probe.exists() and not os.access(probe, os.W_OK | os.X_OK):
+    if probe.exists() and not (os.access(probe, os.W_OK | os.X_OK) and _can_create_in(probe)):
         raise ParameterError(f"{what} {text!r} cannot be written: {str(probe)!r} is not writable")
     if replaced and path.is_dir():
         real, here = os.path.realpath(path), os.path.realpath(os.getcwd())
@@ -177,6 +177,21 @@ def check_output_dir(path, what: str = "--out", replaced: bool = False, marks=No
                                  "into a new or empty folder, or one it wrote before (holding "
                                  f"{marks[0]}), never among other files; give another {what}")
     return path
+
+
+def _can_create_in(folder: Path) -> bool:
+    """Whether a file can be created in the existing folder ``folder``: tried with a probe file, removed at once
+    (root passes ``os.access`` for /sys, /proc and folders of a file system that refuses files)."""
+    try:
+        fd, name = tempfile.mkstemp(prefix=".probe.", suffix=".tmp", dir=folder)
+    except OSError:
+        return False
+    os.close(fd)
+    try:
+        os.unlink(name)
+    except OSError:  # pragma: no cover - created but not removable: still writable
+        pass
+    return True
 
 
 def _flexarm_temporary(name: str) -> bool:
