@@ -37,8 +37,8 @@ def test_a_relative_tolerance_below_what_a_double_resolves_is_refused(capsys):
     # SciPy raises rtol < 100 eps to 100 eps (the reference path), the compiled kernel did not: two answers to one
     # request, neither said
     one_line(capsys, main(["config", "base", "--set", "solver.rtol=1e-20"]), "solver.rtol = 1e-20",
-             ">= 2.220446049250313e-14 and < 1")
-    assert main(["config", "base", "--set", "solver.rtol=2.3e-14"]) == 0
+             ">= 1e-13 and < 1")
+    assert main(["config", "base", "--set", "solver.rtol=1e-13"]) == 0
 
 
 def test_compare_names_its_own_option_and_refuses_a_bad_perturbed_arm_before_any_run(tmp_path, capsys):

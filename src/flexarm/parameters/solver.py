@@ -26,9 +26,9 @@ MAX_OUTPUT_SAMPLES = 1_000_000
 #: controller's update in Python); 1e6 of them are minutes, beyond that a run is no longer bounded by its
 #: horizon (solver.max_step = 1e-8 on 0.2 s: 2e7 steps; controller.sample_time = 1e-300 was accepted, issue 21).
 MAX_FORCED_STEPS = 1_000_000
-#: The smallest relative tolerance: 100 machine epsilons (2.2e-14), the floor scipy.integrate.solve_ivp puts
-#: under rtol; a smaller one asks for digits a double does not hold.
-RTOL_FLOOR = 100 * 2.220446049250313e-16
+#: The smallest relative tolerance: a round number above 100 machine epsilons (2.2e-14), the floor
+#: scipy.integrate.solve_ivp puts under rtol; a smaller one asks for digits a double does not hold.
+RTOL_FLOOR = 1e-13
 
 _SOLVER_SPECS: dict[str, _Spec] = {
     "method": _Spec("choice", "", "integration method, named as scipy.integrate.solve_ivp names them: DOP853 runs on "
@@ -36,7 +36,8 @@ _SOLVER_SPECS: dict[str, _Spec] = {
                     "SciPy's solver; 'auto': the compiled Radau where its estimated cost is lower than DOP853's, "
                     "DOP853 otherwise (docs/performance.md)", choices=_SOLVER_METHODS, case_insensitive=True),
     # (the floor: SciPy raises a smaller rtol to it, so the reference path ran another rtol than the compiled one)
-    "rtol": _real("", "relative tolerance of the integrator (at least 100 machine epsilons, SciPy's floor)",
+    "rtol": _real("", "relative tolerance of the integrator (at least 1e-13, above SciPy's floor of 100 machine "
+                  "epsilons)",
                   lo=RTOL_FLOOR, hi=1.0, hi_open=True),
     "atol": _real("state units (m, rad, m/s, rad/s)", "absolute tolerance of the integrator", **_POS),
     "t_end": _real("s", "end time of the simulation", **_POS),
