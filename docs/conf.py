@@ -6,7 +6,7 @@ Build (from the repository root, after ``pip install '.[docs]'``)::
 
 The stack is the scientific Python one (NumPy, SciPy, xarray, python-control use it): pydata-sphinx-theme,
 MyST (the guide's Markdown pages are these sources, not copies), myst-nb (the examples are MyST-Markdown
-text notebooks, executed at every build on short horizons), numpydoc and autodoc (the API reference, from
+text notebooks on short horizons, executed at a build unless this tree's code and the notebook ran before), numpydoc and autodoc (the API reference, from
 ``flexarm.__all__``).  Generated at build time from the code (``_ext/flexarm_docs.py``): the command-line
 reference (every command's ``--help``, walked from flexarm's own argparse parser) and the parameter table
 of ``parameters.md`` (from the parameter specs).
@@ -15,12 +15,17 @@ of ``parameters.md`` (from the parameter specs).
 
 from __future__ import annotations
 
+import hashlib
+import os
 import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+SOURCE = HERE.parent / "src"
 sys.path.insert(0, str(HERE / "_ext"))
-sys.path.insert(0, str(HERE.parent / "src"))  # a source checkout builds the docs of its own code
+sys.path.insert(0, str(SOURCE))  # a source checkout builds the docs of its own code
+# ... and its notebooks run it too: their kernels are other processes, which read PYTHONPATH, not this sys.path
+os.environ["PYTHONPATH"] = os.pathsep.join([str(SOURCE), *filter(None, [os.environ.get("PYTHONPATH")])])
 
 import flexarm  # noqa: E402
 
@@ -56,6 +61,14 @@ suppress_warnings = ["myst.header"]  # the guide's pages may start at ## after a
 
 # --- notebooks (myst-nb): executed at every build, on short horizons; an error fails the build
 nb_execution_mode = "cache"
+# myst-nb's cache keys a notebook on its own text only, and its default folder is the output folder's parent
+# (shared by every build into /tmp/NAME): a notebook whose text did not change would show outputs, and pass
+# assertions, of other code.  The cache's folder is therefore named by a digest of the code the notebooks run
+# (flexarm's source and the examples), so a changed tree executes them again and a rebuild of the same one reuses them.
+_RUN_CODE = sorted([*(SOURCE / "flexarm").rglob("*.py"), *(HERE.parent / "examples").rglob("*.py")])
+_CODE_DIGEST = hashlib.sha256(b"".join(p.relative_to(HERE.parent).as_posix().encode() + b"\0" + p.read_bytes()
+                                       for p in _RUN_CODE)).hexdigest()[:16]
+nb_execution_cache_path = str(HERE / "_build" / ".jupyter_cache" / _CODE_DIGEST)
 nb_execution_timeout = 600
 nb_execution_raise_on_error = True
 nb_execution_show_tb = True
