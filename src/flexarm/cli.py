@@ -9,8 +9,9 @@
     flexarm modes --n 4 --json                   # eigenvalues, mode constants and modal integrals
     flexarm derive [--check]                     # re-run the symbolic derivation
 
-Exit status: 0 completed, 2 bad input (the message names what and why), 3 a run failed midway or a
-check failed (outputs kept), or standard output could not be written (a full disk), 130 interrupted (Ctrl-C).
+Exit status: 0 completed, 2 bad input (the message names what and why), 3 a run failed midway, a check
+failed or a comparison or sweep had runs that did not complete (outputs kept), or output could not be written
+(a full disk), 130 interrupted (Ctrl-C), 141 the output pipe was closed (flexarm modes --json | head).
 """
 
 from __future__ import annotations
