@@ -234,6 +234,18 @@ def test_bad_actions_get_a_clear_error(bad, words):
         venv.step(np.stack([bad, bad]) if np.ndim(bad) == 1 and not isinstance(bad, list) else bad)
 
 
+@pytest.mark.parametrize("options, words", [
+    (dict(dt=1e300, horizon=1e300), r"dt = 1e\+300 is out of range: must be > 0 s and finite and <= 1000000 s"),
+    (dict(dt=1e-3, horizon=1e300), r"horizon = 1e\+300 is out of range: must be >= dt = 0.001 s and <= 1e\+06 s"),
+    (dict(dt=1e-12, horizon=1e3), r"dt = 1e-12 is out of range: must be >= 2.2e-09 s with horizon = 1000 s"),
+    (dict(dt=0.0), r"dt = 0.0 is out of range"),
+])
+def test_the_control_step_and_horizon_are_bounded_as_the_arms(options, words):
+    """The environments' dt and horizon: the stepped arm's bounds (flexarm.stepping.arm.check_time_step)."""
+    with pytest.raises(ParameterError, match=words):
+        ReachEnv(**options)
+
+
 def test_randomised_parameters_are_seeded_and_keep_the_nominal_servo():
     env = SettleEnv(horizon=0.01, randomize={"payload": (0.5, 2.0), "EI": (800.0, 1400.0),
                                              "goal": {"theta": (0.2, 0.6)}, "initial": {"r": (0.9, 1.1)}})

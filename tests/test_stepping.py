@@ -298,6 +298,27 @@ def test_bad_inputs_get_a_clear_error(base, bad, words):
         SimulatedArm(base, inputs="torque")
 
 
+def test_a_step_is_bounded_by_the_time_a_float_resolves(base):
+    """dt = 1e300 at rest jumped to t = 1e300 ("running"), where no later step moves t: a step ends by MAX_TIME and
+    is resolved by the time it reaches (1e-4 of dt); the message names dt, its value and the range."""
+    from flexarm.stepping.arm import MAX_TIME, STEP_RESOLUTION
+
+    arm = SimulatedArm(base, inputs="efforts")
+    for dt in (1e300, MAX_TIME * 1.5, -1.0, np.inf, np.nan):
+        with pytest.raises(ParameterError, match=r"dt = .* is out of range: must be > 0 s and finite and "
+                                                 r"<= 1000000 s"):
+            arm.step(np.zeros(3), dt)
+    assert arm.t == 0.0 and arm.steps == 0
+    with pytest.raises(ParameterError, match=r"t = 2000000.0 is out of range: .* <= 1e\+06 s"):
+        arm.advance_to(2 * MAX_TIME, np.zeros(3))
+    arm.advance_to(0.01, np.zeros(3))
+    with pytest.raises(ParameterError, match=r"dt = 1e-17 is out of range from t = 0.01 s: .* >= 2.2e-14 s"):
+        arm.step(np.zeros(3), 1e-17)  # 0.01 + 1e-17 == 0.01: the step would not move t
+    assert STEP_RESOLUTION * 3600 < 1e-8  # after an hour a 100 MHz loop's step still passes
+    arm.step(np.zeros(3), 1e-8)
+    assert arm.t == pytest.approx(0.01 + 1e-8, abs=1e-16)
+
+
 def test_end_stops_act_as_in_flexarm_run():
     """Elastic end stops (their contact events are Python's: the compiled-rhs path): the fast servo drives r
     into the upper stop, bounces and comes to rest on it; the stepped run meets it when the whole run does."""

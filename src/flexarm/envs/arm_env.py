@@ -36,7 +36,7 @@ from ..compiled._layout import W_H as _W_H
 from ..errors import ParameterError, format_value
 from ..parameters import apply_overrides
 from ..stepping import SimulatedArm
-from ..stepping.arm import _load
+from ..stepping.arm import MAX_TIME, STEP_RESOLUTION, _load, check_time_step
 from ..stepping.integration import KernelReplay
 from ..stepping.observation import NOISE_BLOCK
 from . import gymnasium
@@ -125,9 +125,10 @@ class ArmEnv(_gym().Env):
     action : {"efforts", "residual"}, optional
         Default: the task's.
     dt : float
-        Control step, s (the action is held for dt; default 1 ms).
+        Control step, s (the action is held for dt; default 1 ms): > 0 and >= 2.2e-12·horizon
+        (:func:`flexarm.stepping.arm.check_time_step`).
     horizon : float, optional
-        Episode length, s (default: the task's).
+        Episode length, s (default: the task's): >= dt and <= :data:`flexarm.stepping.arm.MAX_TIME` (1e6 s).
     goal : sequence of 3 floats, optional
         Joint goal (r m, θ rad, φ rad); default the configuration's reference.
     observe_goal : bool
@@ -190,13 +191,15 @@ class ArmEnv(_gym().Env):
         self.action_mode = task.action if action is None else action
         if self.action_mode not in ("efforts", "residual"):
             raise ParameterError(f"action = {format_value(action)} is out of range: must be 'efforts' or 'residual'")
-        if not (dt > 0 and math.isfinite(dt)):
-            raise ParameterError(f"dt = {format_value(dt)} is out of range: must be > 0 s and finite")
-        self.dt = float(dt)
+        self.dt = check_time_step(dt)  # (> 0, finite, <= MAX_TIME)
         self.horizon = float(task.horizon if horizon is None else horizon)
-        if not (self.horizon >= self.dt and math.isfinite(self.horizon)):
+        if not (self.dt <= self.horizon <= MAX_TIME):
             raise ParameterError(f"horizon = {format_value(horizon)} is out of range: must be >= dt = {dt} s and "
-                                 "finite")
+                                 f"<= {MAX_TIME:g} s (a stepped arm runs to flexarm.stepping.arm.MAX_TIME at most)")
+        if not self.dt >= STEP_RESOLUTION * self.horizon:  # the steps' times k·dt resolve dt to 1e-4 (SimulatedArm.step)
+            raise ParameterError(f"dt = {format_value(dt)} is out of range: must be >= {STEP_RESOLUTION * self.horizon:.3g}"
+                                 f" s with horizon = {self.horizon:g} s (the times k·dt up to the horizon resolve a "
+                                 "step to 1e-4 of it)")
         self.max_steps = int(round(self.horizon / self.dt))
         limits = np.asarray(self.base_config.limits.u_max(), dtype=float)
         fallback = np.asarray(EFFORT_LIMITS if effort_limits is None else effort_limits, dtype=float)

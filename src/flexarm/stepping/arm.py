@@ -53,11 +53,20 @@ from .held import held_input_controller
 from .integration import KernelConditionWitness, SteppedScipy, stepped_compiled, stepped_loop
 from .observation import Observation, SensorSuite
 
-__all__ = ["SimulatedArm", "ArmState", "INPUT_MODES"]
+__all__ = ["SimulatedArm", "ArmState", "INPUT_MODES", "MAX_TIME", "STEP_RESOLUTION", "check_time_step"]
 
 #: inputs= -> (efforts held, reference held, the configured controller runs inside).
 INPUT_MODES = {"efforts": (True, False, False), "reference": (False, True, True), "residual": (True, False, True),
                "reference+residual": (True, True, True), "none": (False, False, True)}
+#: The latest time a stepped arm reaches, s (about 11.6 days; step(), advance_to(), the environments' horizon).
+#: A float64 time holds t to 2.2e-16·t: 2.2e-10 s at 1e6 s, still 1e-5 of the shortest step the stiffest arm
+#: takes (~1e-5 s) and of a 10 MHz loop's period, so runs of hours or days keep their steps; beyond it the times
+#: of the steps, events and samples lose digits until a step no longer moves t (dt = 1e300 at rest jumped there).
+MAX_TIME = 1e6
+#: The coarsest relative resolution of a step dt that step() accepts: dt >= STEP_RESOLUTION·(t + dt), so that
+#: the time reached, t + dt rounded to float64, is dt to 2.2e-16/STEP_RESOLUTION = 1e-4 (dt = 1e-9 s after
+#: 1e6 s would be held for ~1.05e-9 s; after an hour dt >= 8e-9 s).
+STEP_RESOLUTION = 2.2e-12
 #: Stops at which the model broke down (flexarm.monitor.BREAKDOWNS): after a tip deflection beyond the
 #: small-deflection model they are a divergence.
 #: The kernel's absolute tolerance with ``fixed_step``: every error estimate is ~0 against it, so every step is
@@ -103,6 +112,45 @@ def _load(config):
     return config
 
 
+def check_time_step(dt, t: float = 0.0, name: str = "dt") -> float:
+    """Check a step dt taken from time t: > 0, finite, ending by :data:`MAX_TIME` and resolved by the time
+    reached (dt >= :data:`STEP_RESOLUTION`·(t + dt)).
+
+    Parameters
+    ----------
+    dt : float
+        The step, s.
+    t : float
+        The time it starts from, s (>= 0).
+    name : str
+        The parameter's name in the message.
+
+    Returns
+    -------
+    float
+        dt as a float.
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        Naming the parameter, its value and the range allowed at t.
+    """
+    lo = STEP_RESOLUTION * t / (1 - STEP_RESOLUTION)  # dt >= STEP_RESOLUTION·(t + dt)
+    hi = MAX_TIME - t
+    ok = (not isinstance(dt, bool) and isinstance(dt, (int, float, np.integer, np.floating))
+          and math.isfinite(dt) and dt > 0 and lo <= dt <= hi)
+    if not ok:
+        where, least = "", ""
+        if t:
+            where = f" from t = {t:.9g} s"
+            least = f", >= {lo:.3g} s (the time reached resolves a step to 1e-4 of it)"
+        raise ParameterError(
+            f"{name} = {format_value(dt)} is out of range{where}: must be > 0 s and finite{least} and <= {hi:.9g} s "
+            f"(a stepped arm runs to t = {MAX_TIME:g} s at most, flexarm.stepping.arm.MAX_TIME: float64 times lose "
+            "digits beyond it)")
+    return float(dt)
+
+
 class SimulatedArm:
     """The arm of ``config``, stepped by the caller (see the module docstring).
 
@@ -117,7 +165,7 @@ class SimulatedArm:
     horizon : float, optional
         The run's nominal length, s (default ``solver.t_end``): it scales the step-collapse threshold
         (``solver.min_step_ratio`` × horizon) and the Zeno rule as in ``flexarm run``; stepping beyond it is
-        allowed.
+        allowed up to :data:`MAX_TIME`.
     sensors : flexarm.parameters.SensorSettings or dict, optional
         The sensors :meth:`observe` reads (resolution, noise, calibration; a dict: ``[sensors]`` keys over the
         configuration's).  Default ``config.sensors``.  They need no ``controller.sample_time``: the caller's
@@ -501,16 +549,16 @@ class SimulatedArm:
             The held inputs, ``input_names`` in ``input_units`` (efforts N, N·m; a reference m, rad), as many as
             :attr:`n_inputs`; None when the arm holds none (``inputs="none"``).
         dt : float
-            How long they are held, s (> 0).
+            How long they are held, s: > 0, ending by :data:`MAX_TIME` (1e6 s) and at least
+            :data:`STEP_RESOLUTION`·(t + dt) (the time reached resolves dt to 1e-4; 2.2e-12·t).
 
         Raises
         ------
         flexarm.errors.ParameterError
-            For inputs of the wrong shape, type or not finite, or dt not > 0 and finite.
+            For inputs of the wrong shape, type or not finite, or dt out of that range (:func:`check_time_step`).
         """
-        if not (dt > 0 and math.isfinite(dt)):
-            raise ParameterError(f"dt = {format_value(dt)} is out of range: must be > 0 s and finite")
-        self.advance_to(self.run.t + dt, inputs)
+        dt = check_time_step(dt, self.run.t)
+        self.advance_to(min(self.run.t + dt, MAX_TIME), inputs)  # (t + dt may round past MAX_TIME - t)
 
     def advance_to(self, t: float, inputs=None) -> None:
         """Hold the inputs from now until time t and integrate to it.
@@ -518,14 +566,15 @@ class SimulatedArm:
         Parameters
         ----------
         t : float
-            The time to reach, s (>= :attr:`t`).
+            The time to reach, s (>= :attr:`t` and <= :data:`MAX_TIME`, 1e6 s).
         inputs : array_like, optional
             The held inputs (``input_names`` in ``input_units``); None: keep the ones held.
 
         Raises
         ------
         flexarm.errors.ParameterError
-            For inputs of the wrong shape, type or not finite, or t before the time reached or not finite.
+            For inputs of the wrong shape, type or not finite, or t before the time reached, after MAX_TIME or
+            not finite.
         """
         run = self.run
         if inputs is not None or self.n_inputs:
@@ -535,9 +584,10 @@ class SimulatedArm:
             run.hold(values)
         elif self._status != "running":
             return
-        if not (t >= run.t and math.isfinite(t)):
-            raise ParameterError(f"t = {format_value(t)} is out of range: must be finite and >= the time reached "
-                                 f"{run.t:.9g} s")
+        if not (run.t <= t <= MAX_TIME):
+            raise ParameterError(f"t = {format_value(t)} is out of range: must be finite, >= the time reached "
+                                 f"{run.t:.9g} s and <= {MAX_TIME:g} s (a stepped arm runs to MAX_TIME at most: "
+                                 "float64 times lose digits beyond it)")
         run.advance_to(t)
         self.steps += 1
         self._after_advance()
