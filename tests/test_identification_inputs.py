@@ -132,6 +132,10 @@ def test_a_users_file_in_the_output_folder_is_not_overwritten(tmp_path, capsys):
     (["--modal", "data.csv"], "has none of the vibration channels"),
     (["--modal", "data.csv", "--column", "nope"], "--column 'nope': not in data.csv"),
     (["--modal", "data.csv", "--column", "gauge", "--window", "0.5,0.2"], "--window '0.5,0.2' is invalid"),
+    (["--modal", "data.csv", "--column", "gauge", "--window", "-5,0.5"], "--window -5,0.5 is outside the record of "
+     "data.csv (run time 0 to 0.99 s: t = 0 is the first sample of 't')"),
+    (["--modal", "data.csv", "--column", "gauge", "--window", "-.5,0.5"], "--window -0.5,0.5 is outside the record"),
+    (["--modal", "data.csv", "--column", "gauge", "--window=0.5,2"], "--window 0.5,2 is outside the record"),
     (["--modal", "data.csv", "--column", "gauge", "--time-unit", "fortnight"], "unit 'fortnight' is not a unit of time"),
 ])
 def test_bad_modal_input_exits_2_with_one_line(tmp_path, capsys, monkeypatch, args, message):

@@ -15,6 +15,7 @@ frequencies at that r.  Exit 2: bad spec or data (one line); 3: the fit could no
 from __future__ import annotations
 
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -25,6 +26,10 @@ HELP = "fit the model to measured data (fit.json, identified.toml, identify.html
 
 
 def add_arguments(parser) -> None:
+    # "--window -5,2" is a value, not an option: a word starting "-" then a digit (or ".digit") is a negative
+    # number, the rule of CPython's argparse from 3.12.7/3.13.1 (it was "-5" or "-.5" only: "-5,2" ended as
+    # "expected one argument"). identify has no option that looks like a negative number.
+    parser._negative_number_matcher = re.compile(r"-\.?\d")
     parser.add_argument("spec", nargs="?", default=None, help="identification spec (TOML)")
     parser.add_argument("--out", type=Path, default=None, help="output folder (default results/identify_<spec>)")
     parser.add_argument("--jobs", "-j", type=int, default=None,
@@ -45,7 +50,9 @@ def add_arguments(parser) -> None:
                        help="column to analyse (repeatable; default: strain_*, accel_*, tip_V/W in the file)")
     modal.add_argument("--time", default="t", metavar="NAME", help="time column (default t)")
     modal.add_argument("--time-unit", default=None, metavar="UNIT", help="its unit (default: the file's, else s)")
-    modal.add_argument("--window", default=None, metavar="T0,T1", help="run-time window of the free vibration, s")
+    modal.add_argument("--window", default=None, metavar="T0,T1",
+                       help="run-time window of the free vibration, s (t = 0 is the first sample); it must lie "
+                            "within the record: one outside it is refused, naming the record's span")
     modal.add_argument("--scenario", default="base", help="the arm flexarm predicts for (default base)")
     add_overrides(modal)
     modal.add_argument("--r", type=float, default=None, help="extension r of the prediction, m (default: the data's)")

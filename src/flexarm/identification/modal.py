@@ -229,7 +229,7 @@ def ringdown_study(data, columns=None, time: str = "t", time_unit: str | None = 
     time, time_unit : str
         The time column and its unit (default: the file's, else s); t = 0 is the first sample.
     window : (float, float), optional
-        Run-time window (s) of the free vibration.
+        Run-time window (s) of the free vibration, within the record (0 to its last sample; refused otherwise).
     scenario, overrides :
         The arm flexarm predicts for (bundled name or TOML, ``--set`` overrides).
     r : float, optional
@@ -247,7 +247,8 @@ def ringdown_study(data, columns=None, time: str = "t", time_unit: str | None = 
     Raises
     ------
     ParameterError
-        For a file or column that does not exist, non-uniform or non-finite samples, a window with too few.
+        For a file or column that does not exist, non-uniform or non-finite samples, a window outside the record
+        or with too few.
     """
     from pathlib import Path
 
@@ -280,7 +281,11 @@ def ringdown_study(data, columns=None, time: str = "t", time_unit: str | None = 
             raise ParameterError(f"{path.name} has none of the vibration channels {', '.join(VIBRATION_COLUMNS)}: name "
                                  "the columns to analyse with --column")
     lo, hi = (0.0, float(t[-1])) if window is None else (float(window[0]), float(window[1]))
-    inside = (t >= lo) & (t <= hi)
+    tol = 1e-9 * max(1.0, abs(hi))  # (as an experiment's window: flexarm.identification.data.measured)
+    if lo < -tol or hi > t[-1] + tol:  # refused, not clipped: a window off the record is a wrong origin or unit
+        raise ParameterError(f"--window {lo:g},{hi:g} is outside the record of {path.name} (run time 0 to "
+                             f"{t[-1]:g} s: t = 0 is the first sample of {time!r}): give T0,T1 within it")
+    inside = (t >= lo - tol) & (t <= hi + tol)
     if int(inside.sum()) < 20:
         raise ParameterError(f"--window {lo:g},{hi:g}: {int(inside.sum())} samples of {path.name} in it; the matrix "
                              "pencil needs at least 20")
