@@ -325,5 +325,22 @@ def test_the_marks_of_flexarms_outputs_are_recognised(tmp_path):
         path = tmp_path / f"{ours}.mp4"
         path.write_bytes(box(b"ftyp", b"isom\0\0\2\0") + box(b"moov", box(b"udta", meta)) + box(b"mdat", b"\0" * 64))
         assert is_flexarm_video(path) is ours
+    # a moov box with a 64-bit size (size 1, then the largesize after the type): its content starts 16 bytes in.
+    # The box after it spells the mark's tail in its header (size b" ani", type b"mate"): read 8 bytes too far,
+    # the content "...flexarm" ran on into it and the user's file passed for flexarm's.
+    def large_box(kind, payload):
+        return (1).to_bytes(4, "big") + kind + (16 + len(payload)).to_bytes(8, "big") + payload
+
+    head, tail = VIDEO_MARK[:-8], VIDEO_MARK[-8:]
+    for moov, ours in ((large_box(b"moov", box(b"udta", b"\xa9cmt" + VIDEO_MARK)), True),
+                       (large_box(b"moov", box(b"udta", b"\xa9cmt" + head)), False)):
+        path = tmp_path / f"large_{ours}.mp4"
+        path.write_bytes(box(b"ftyp", b"isom\0\0\2\0") + moov + tail + b"\0" * 64)
+        assert is_flexarm_video(path) is ours
+    # a largesize box before moov is stepped over by its 64-bit size
+    path = tmp_path / "large_free.mp4"
+    path.write_bytes(box(b"ftyp", b"isom\0\0\2\0") + large_box(b"free", b"\0" * 24)
+                     + box(b"moov", box(b"udta", b"\xa9cmt" + VIDEO_MARK)))
+    assert is_flexarm_video(path)
     (tmp_path / "notes.mp4").write_text("mine")
     assert not is_flexarm_fmu(tmp_path / "notes.mp4") and not is_flexarm_video(tmp_path / "notes.mp4")

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError
-from ..fileio import atomic_path, check_replaceable, folder_lock
+from ..fileio import atomic_path, check_replaceable, file_starts_with_mark, folder_lock
 from ..optional import require
 from .geometry import ArmGeometry, parse_scale, scale_text
 
@@ -227,21 +227,23 @@ def is_flexarm_video(path) -> bool:
     """Whether the file ``path`` is a video flexarm wrote: a GIF with :data:`VIDEO_MARK` in a comment near its
     start, or an MP4 whose moov box (first, ``+faststart``) holds it in its metadata."""
     with open(path, "rb") as fh:
-        head = fh.read(65536)
-        if head.startswith((b"GIF87a", b"GIF89a")):
-            return VIDEO_MARK in head
+        if fh.read(6) in (b"GIF87a", b"GIF89a"):
+            return file_starts_with_mark(path, VIDEO_MARK)
         fh.seek(0)
         offset = 0
-        for _ in range(16):  # the top-level boxes: ftyp, (free), moov, mdat
+        for _ in range(16):  # the top-level boxes (ISO/IEC 14496-12 §4.2): ftyp, (free), moov, mdat
             header = fh.read(8)
             if len(header) < 8:
                 return False
-            size, kind = int.from_bytes(header[:4], "big"), header[4:]
-            if size == 1:
-                size = int.from_bytes(fh.read(8), "big")
+            size, kind, start = int.from_bytes(header[:4], "big"), header[4:], 8
+            if size == 1:  # a 64-bit largesize follows the type: the box's content starts 16 bytes in
+                large = fh.read(8)
+                if len(large) < 8:
+                    return False
+                size, start = int.from_bytes(large, "big"), 16
             if kind == b"moov":
-                return 16 <= size <= _MOOV_LIMIT and VIDEO_MARK in fh.read(size - 8)
-            if size < 8:
+                return start <= size <= _MOOV_LIMIT and VIDEO_MARK in fh.read(size - start)
+            if size < start:  # (0: the box runs to the end of the file; only mdat may, and moov was not first)
                 return False
             offset += size
             fh.seek(offset)
