@@ -54,6 +54,13 @@ def _with_r_in_mm(lines):
         lines[k] += ",1000.0"
 
 
+def _t_in_ms(lines):
+    """The time column logged in ms."""
+    for k in range(1, len(lines)):
+        t, rest = lines[k].split(",", 1)
+        lines[k] = f"{1e3 * float(t)!r},{rest}"
+
+
 CASES = {
     "an encoder in mm declared m: the start from the data is out of range": (
         _spec(channels='r = { column = "enc_r", unit = "m", noise = 1e-6 }'), _csv(edit=_with_r_in_mm),
@@ -92,6 +99,14 @@ CASES = {
     "a noise that is not positive": (_spec(channels='theta = { column = "enc_theta", unit = "rad", noise = 0 }'),
                                      _csv(), "channels.theta.noise = 0 is invalid: must be a finite number > 0"),
     "a window outside the record": (_spec(extra="window = [0.0, 5.0]"), _csv(), "window = [0, 5] s is outside the record"),
+    "a time unit the scenario's horizon contradicts": (
+        _spec(extra='time = { column = "t", unit = "ms" }\nset = ["solver.t_end=1"]'), _csv(),
+        "experiment 'move': time.unit = 'ms', which the scenario's horizon solver.t_end = 1 s contradicts: column 't' "
+        "of data.csv read in 'ms' spans 0.00099 s, 0.00099 times it; read in 's' it spans 0.99 s"),
+    "a CSV logged in ms read as s (no unit)": (
+        _spec(extra='set = ["solver.t_end=1"]'), _csv(edit=_t_in_ms),
+        "time column 't' has no unit in the spec (read as s), which the scenario's horizon solver.t_end = 1 s "
+        "contradicts: column 't' of data.csv read in 's' spans 990 s, 990 times it; read in 'ms' it spans 0.99 s"),
     "no experiment": ('[parameters]\n"arm.EI" = { bounds = [500.0, 2000.0] }\n', _csv(), "has no experiment"),
     "not TOML": ("this is = = not toml", _csv(), "is not valid TOML"),
     "a data file that is not there": (_spec(), None, "data file"),
@@ -169,3 +184,39 @@ def test_a_unit_that_contradicts_the_files_own_is_refused(tmp_path, capsys, chan
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and message in err, err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("extra, refused", [
+    ('time = { column = "t", unit = "s" }\nset = ["solver.t_end=1"]', None),  # honest: the record spans 0.99 s
+    ('time = { column = "t", unit = "ms" }\nset = ["solver.t_end=0.00099", "solver.output_step=1e-5"]', None),  # a 1 ms record, stated so
+    ('time = { column = "t", unit = "s" }', None),  # 0.99 s against the base horizon of 10 s: within 100 times
+    ('time = { column = "t", unit = "us" }\nset = ["solver.t_end=1"]', "read in 's' it spans 0.99 s"),
+    ('input = "controller"\nset = ["solver.t_end=0.00099", "solver.output_step=1e-5", "controller.sample_time=0.01"]\n'
+     'time = { column = "t", unit = "ms" }', "the controller's sample time controller.sample_time = 0.01 s "
+     "contradicts: column 't' of data.csv read in 'ms' samples every 1e-05 s"),
+    ('input = "controller"\nset = ["solver.t_end=0.99", "controller.sample_time=0.01"]', None),
+    ('input = "controller"\nset = ["solver.t_end=0.00099", "solver.output_step=1e-5", '
+     '"reference.profile=minimum_jerk", "reference.duration=2"]\ntime = { column = "t", unit = "ms" }', "the reference's move reference.duration"),
+])
+def test_the_time_unit_is_checked_against_the_experiments_time_scales(tmp_path, extra, refused):
+    """A CSV states no units: a time unit that the experiment's own time scales (the scenario's horizon, a
+    sampled controller's sample time, a minimum-jerk move) contradict by 100 times or more, and that another
+    unit 1000 times away would explain, is refused, naming the column, the unit and the evidence."""
+    from flexarm.errors import ParameterError
+    from flexarm.identification.data import measured
+    from flexarm.identification.experiment import check_time_unit
+    from flexarm.identification.spec import load_spec
+    from flexarm.scenarios import load_scenario
+
+    efforts = GOOD_EFFORTS if "controller" not in extra else ""
+    (tmp_path / "spec.toml").write_text(_spec(efforts=efforts, extra=extra), encoding="utf-8")
+    (tmp_path / "data.csv").write_text(_csv(), encoding="utf-8")
+    experiment = load_spec(tmp_path / "spec.toml").experiments[0]
+    data = measured(experiment)
+    scenario = load_scenario(experiment.scenario, list(experiment.overrides))
+    if refused is None:
+        check_time_unit(experiment, data, scenario)
+    else:
+        with pytest.raises(ParameterError, match="experiment 'move': ") as info:
+            check_time_unit(experiment, data, scenario)
+        assert refused in str(info.value)

@@ -49,6 +49,11 @@ class Measured:
         The sampling step if the samples are uniform (to 1e-6 of a step), else None.
     source : str
         The file read.
+    time_unit : str
+        The unit the time column was read in.
+    time_unit_from : {"file", "spec", "default"}
+        Who said it: the file (a run folder's, a NetCDF variable's ``units``), the spec's ``time.unit``, or
+        nobody (a CSV's column without a unit in the spec: read as s).
     """
 
     experiment: str
@@ -60,6 +65,8 @@ class Measured:
     references: dict = field(default_factory=dict)
     dt: float | None = None
     source: str = ""
+    time_unit: str = "s"
+    time_unit_from: str = "default"
 
     @property
     def window(self) -> tuple[float, float]:
@@ -227,6 +234,7 @@ def measured(experiment) -> Measured:
     stated = seconds_unit(units.get(experiment.time.column))
     _same_unit(experiment.time.unit, stated, "time", f"{where}: time.unit", experiment.time.column, path)
     time_unit = seconds_unit(experiment.time.unit if experiment.time.unit is not None else stated)
+    time_from = "file" if stated is not None else "spec" if experiment.time.unit is not None else "default"
     if time_unit is None:
         time_unit = "s"  # a time column without a unit: seconds (flexarm's own t)
     t_data = to_si(table[experiment.time.column], time_unit, "time", f"{where}: time.unit")
@@ -277,5 +285,6 @@ def measured(experiment) -> Measured:
         references[axis] = values
     t_window = t_run[inside]
     return Measured(experiment=experiment.name, t=t_window, channels=channels, noise=noise, t_all=t_run,
-                    efforts=efforts, references=references, dt=uniform_step(t_window), source=str(path))
+                    efforts=efforts, references=references, dt=uniform_step(t_window), source=str(path),
+                    time_unit=str(time_unit), time_unit_from=time_from)
 

@@ -31,8 +31,16 @@ from ..errors import ParameterError
 from .channels import EFFORTS, simulated_channels
 from .data import measured
 from .noise import noise_from_data
+from .units import QUANTITIES, unit_factor
 
-__all__ = ["Experiment", "parameter_overrides", "current_value"]
+__all__ = ["Experiment", "parameter_overrides", "current_value", "check_time_unit"]
+
+#: A time scale the experiment states (its scenario's horizon, a reference move's duration) contradicts the
+#: record's time unit when the record's span differs from it by more than this factor and, read in a unit 1000 or
+#: 10⁶ times larger or smaller (s, ms, µs: a log's usual misreadings), it is within TIME_UNIT_EXPLAINED of it
+#: (check_time_unit).  A sampled controller's sample time against the record's step: SAMPLE_TIME_CONTRADICTION
+#: (a logger may sample a 1 ms servo at 100 kHz).
+TIME_UNIT_CONTRADICTION, SAMPLE_TIME_CONTRADICTION, TIME_UNIT_EXPLAINED = 100.0, 300.0, 10.0
 
 #: Design-model parameters pinned at the scenario's arm in a closed-loop experiment.
 DESIGN_PINNED = ("m1", "mp", "rho", "EI", "g")
@@ -147,6 +155,7 @@ class Experiment:
         if not plant_class(scenario).checks_telescoping_geometry:  # the arm's sensors read what is fitted
             raise ParameterError(f"{where}: scenario {spec.scenario!r} is plant = {scenario.plant!r}: identification "
                                  "fits the telescoping arm (plant = 'arm')")
+        check_time_unit(spec, self.data, scenario)
         self.scenario = scenario
         self.workdir = Path(workdir)
         self.tables: dict = {}
@@ -269,6 +278,64 @@ class Experiment:
                     changed[ch.name] = (self.sigma[ch.name], rms)
                     self.sigma[ch.name] = rms
         return changed
+
+
+def check_time_unit(spec, data, scenario) -> None:
+    """Refuse a time unit that the experiment's own time scales contradict.
+
+    A CSV states no units: its time column is read in the spec's ``time.unit`` (default s), and a wrong one
+    (a log in s read as ms) scales the record by 1000, which the fit would only show as a residual ~1e6 times
+    its noise.  The evidence is what the experiment states in seconds: its scenario's horizon
+    ``solver.t_end`` (against the record's span from run time 0), with ``input = "controller"`` a sampled
+    controller's ``controller.sample_time`` (against the record's step) and a minimum-jerk reference's
+    ``reference.duration`` (against the span: a record far shorter than the move).  A unit is refused when one
+    of them differs from the record by more than :data:`TIME_UNIT_CONTRADICTION` and the record read in s, ms or
+    µs (a factor 1000 or 10⁶ away) would agree with it within :data:`TIME_UNIT_EXPLAINED`; a unit the file
+    states itself (NetCDF, a run folder) is trusted.  Honest data that the scenario's horizon contradicts (a
+    1-hour record of a scenario of 10 s) passes once the experiment states its horizon (``set =
+    ["solver.t_end=3600", "solver.output_step=0.001"]``: the runs take the record's span and step anyway).
+
+    Raises
+    ------
+    ParameterError
+        Naming the experiment, the time column, the unit, the evidence and the unit that would agree.
+    """
+    if data.time_unit_from == "file" or data.t_all.size < 2:
+        return
+    span = float(data.t_all[-1])
+    step = data.dt if data.dt is not None else float(np.median(np.diff(data.t)))
+    horizon = (f' or, if the record is right, state the experiment\'s horizon in its set (set = ["solver.t_end='
+               f'{span:.6g}", "solver.output_step={step:.6g}"]: the runs take the record\'s span and step anyway)')
+    evidence = [("the scenario's horizon solver.t_end", float(scenario.solver.t_end), span, "spans",
+                 TIME_UNIT_CONTRADICTION, True, horizon)]
+    if spec.input == "controller":
+        T = scenario.controller.sample_time
+        if T:
+            evidence.append(("the controller's sample time controller.sample_time", float(T), step,
+                             "samples every", SAMPLE_TIME_CONTRADICTION, True, ""))
+        if not data.references and scenario.reference.profile == "minimum_jerk":
+            evidence.append(("the reference's move reference.duration", float(scenario.reference.duration), span,
+                             "spans", TIME_UNIT_CONTRADICTION, False, ""))
+    used = unit_factor(data.time_unit, "time", f"experiment {spec.name!r}: time.unit")
+    others = {factor: name for name, factor in reversed(QUANTITIES["time"].items())
+              if factor != used and abs(round(math.log10(factor / used) / 3) * 3 - math.log10(factor / used)) < 1e-9}
+    column = spec.time.column
+    for what, stated, value, verb, limit, both, escape in evidence:
+        ratio = value / stated
+        if not (ratio < 1 / limit or (both and ratio > limit)):
+            continue
+        agree = [(abs(math.log(ratio * f / used)), f) for f in others
+                 if 1 / TIME_UNIT_EXPLAINED <= ratio * f / used <= TIME_UNIT_EXPLAINED]
+        if not agree:
+            continue
+        factor = min(agree)[1]
+        how = (f"time.unit = {data.time_unit!r}" if data.time_unit_from == "spec"
+               else f"time column {column!r} has no unit in the spec (read as s)")
+        raise ParameterError(
+            f"experiment {spec.name!r}: {how}, which {what} = {stated:g} s contradicts: column {column!r} of "
+            f"{Path(data.source).name} read in {data.time_unit!r} {verb} {value:.4g} s, {ratio:.3g} times it; read "
+            f"in {others[factor]!r} it {verb} {value * factor / used:.4g} s. A CSV states no units: give the unit "
+            f"its time column logs (time = {{ column = {column!r}, unit = {others[factor]!r} }}){escape}")
 
 
 def apply_run_settings(experiment):
