@@ -24,7 +24,7 @@ def test_concurrent_first_uses_build_once_and_the_others_load_it(tmp_path, monke
 
     def first_use():
         try:
-            results.append(build._load_or_build(artefacts, artefacts, "text", "compiling {where}", ("rhs", "kernel")))
+            results.append(build._load_or_build(artefacts, "text", "compiling {where}", ("rhs", "kernel")))
         except Exception as exc:  # pragma: no cover - reported below
             errors.append(exc)
 
@@ -62,7 +62,7 @@ def test_a_lock_held_too_long_does_not_stop_the_build(tmp_path, monkeypatch, cap
     fcntl.flock(fd, fcntl.LOCK_EX)  # the hanging holder
     try:
         t0 = time.monotonic()
-        build._load_or_build(artefacts, artefacts, "text", "compiling {where}", ("rhs", "kernel"))
+        build._load_or_build(artefacts, "text", "compiling {where}", ("rhs", "kernel"))
         waited = time.monotonic() - t0
     finally:
         os.close(fd)

@@ -626,7 +626,7 @@ class Kernel:
             message = (f"flexarm: compiling the {name.replace('_', ' ')} part of the closed loop "
                        f"{'every model shares' if shared else 'for ' + self._what} with numba ({use}; about "
                        f"{PART_ESTIMATE_S.get(name, 2.0):.0f} s of CPU, once; {{where}})")
-            addresses, built, loaded, _ = _load_or_build(path, source, text, message, (name,))
+            addresses, built, loaded, _ = _load_or_build(path, text, message, (name,), source=source)
             self.built_s += built
             self.load_s += loaded
             self._parts[name] = int(addresses[name])
@@ -786,14 +786,14 @@ def _kernel_from_file(eom_path: str, what: str, features=ALL_FEATURES) -> Kernel
                    f"equations: the kernel every model shares is compiled already; about {equations_s:.0f} s of "
                    "CPU, once; {where})")
     built_before = _STATS["built"]
-    addresses, built, loaded, path = _load_or_build(path, path, text, message, _layout.MODEL_FUNCTIONS)
+    addresses, built, loaded, path = _load_or_build(path, text, message, _layout.MODEL_FUNCTIONS)
     # the kernel's build was announced with the model's (unless another process built the model meanwhile)
     said = kernel_missing and _STATS["built"] > built_before
     kernel_message = None if said else (
         f"flexarm: compiling the closed loop's kernel, which every model shares, with numba (first use of this "
         f"flexarm, numba version and CPU; about {kernel_s:.0f} s of CPU, once; {{where}})")
-    shared, kernel_built, kernel_loaded, kernel_path = _load_or_build(kernel_path, kernel_path, kernel_text,
-                                                                      kernel_message, ("kernel",))
+    shared, kernel_built, kernel_loaded, kernel_path = _load_or_build(kernel_path, kernel_text, kernel_message,
+                                                                      ("kernel",))
     # (a private folder's path if the cache cannot be written: the parts are built there too)
     part_source = (path.with_name(full[0].name), full[1])
     kernel_part_source = (kernel_path.with_name(kernel_full[0].name), kernel_full[1])
@@ -801,10 +801,12 @@ def _kernel_from_file(eom_path: str, what: str, features=ALL_FEATURES) -> Kernel
                   part_source, kernel_path, kernel_part_source)
 
 
-def _load_or_build(artefacts: Path, source: Path, text: str, message: str | None, names):
+def _load_or_build(artefacts: Path, text: str, message: str | None, names, source: Path | None = None):
     """Load the C callbacks ``names`` whose record is ``artefacts`` (its ``.json``; object code beside it), or
     build them from the assembled kernel ``text`` at ``source`` and cache them: ({name: address}, CPU seconds
     built, CPU seconds loading, the artefacts' path: a private temporary folder's if the cache is read-only).
+    ``source`` defaults to ``artefacts`` (a model's or the shared kernel's module is its own artefact); a
+    kernel part (:meth:`Kernel.part`) is built from the module of the kernel it belongs to.
     ``{where}`` in ``message`` becomes where the build is kept: "cached in FOLDER", or why it is not.  Artefacts
     this process has loaded already (the shared kernel and its parts, for a second model) are not loaded again:
     (their addresses, 0, 0, their path)."""
@@ -818,7 +820,8 @@ def _load_or_build(artefacts: Path, source: Path, text: str, message: str | None
         with _build_lock(artefacts):
             cached = _read_artefacts(artefacts)  # built by another process while this one waited for the lock
             if cached is None:
-                objects, undefined, built, artefacts = _build_and_cache(artefacts, source, text, message, names)
+                objects, undefined, built, artefacts = _build_and_cache(artefacts, source or artefacts, text,
+                                                                        message, names)
     if cached is not None:
         objects, undefined = cached
     _STATS["built" if cached is None else "loaded"] += 1
