@@ -137,3 +137,43 @@ def test_ci_keeps_only_complete_kernel_artefacts_and_never_replaces_one(tmp_path
     assert keep.copy_missing(kept, fresh) == 0  # nothing missing: nothing copied, nothing replaced
     assert keep.copy_missing(suite, kept) == 0 and (kept / "closed_loop_eom_n2_0123456789abcdef.py").read_text() == "kept"
     assert keep.main(["restore"]) == 2
+
+
+def test_ci_merges_numbas_index_so_a_kept_overload_is_loaded_not_compiled(tmp_path):
+    """A function numba caches (cache=True, as the lanes' modules): the suite on another CPU, or calling it with
+    other types, adds an overload to an index the kept folder already has; keep_kernels merges it (numba loads only
+    what the index lists), so the next run from the kept folder loads that overload instead of compiling it."""
+    import importlib.util
+    import sys
+
+    spec = importlib.util.spec_from_file_location("keep_kernels", ROOT / ".ci" / "keep_kernels.py")
+    keep = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(keep)
+    kept = tmp_path / "kept"
+
+    def run(folder, value):
+        """A run of the suite: the lanes folder restored from kept, f(value) called, the folder saved; whether f's
+        overload came from numba's cache."""
+        lanes = folder / "lanes"
+        lanes.mkdir(parents=True)
+        keep.main(["restore", str(kept), str(folder)])
+        module = lanes / "lanes_0123456789abcdef.py"
+        if not module.exists():
+            module.write_text("import numba\n\n\n@numba.njit(cache=True)\ndef f(x):\n    return x + 1\n")
+        name = "lanes_0123456789abcdef"  # numba's index is named by the module's name: the same in each run
+        loader = importlib.util.spec_from_file_location(name, module)
+        mod = importlib.util.module_from_spec(loader)
+        sys.modules[name] = mod
+        try:
+            loader.loader.exec_module(mod)
+            mod.f(value)
+            hits = sum(mod.f.stats.cache_hits.values())
+        finally:
+            del sys.modules[name]
+        keep.main(["save", str(kept), str(folder)])
+        return hits
+
+    assert run(tmp_path / "first", 1) == 0  # compiled for int64: kept with its index
+    assert run(tmp_path / "second", 1.0) == 0  # compiled for float64: its entry merged into the kept index
+    assert run(tmp_path / "third", 1.0) == 1  # loaded from the kept folder, not compiled again
+    assert run(tmp_path / "fourth", 1) == 1
