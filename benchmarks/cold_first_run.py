@@ -5,9 +5,13 @@
 Each pair runs tree A then tree B (B first in the next pair), each in a fresh process with an empty
 ``FLEXARM_CACHE`` folder of its own (so the kernel is compiled), under ``/usr/bin/time``; the table gives each
 run's user + system CPU and wall time, the kernel build's CPU split (the artefact record's
-``build_split_cpu_s``), the medians and the ratio B/A, and whether the two trees' kernels are the same machine code
-(the object files' SHA-256, compared where both trees give a file the same name: a change of the build alone, not of
-the template, must leave them byte for byte the same).  The machine is shared: only ratios measured in one
+``build_split_cpu_s``), the medians and the ratio B/A, and whether the two trees compile the same machine code.
+The object files are compared by the function each holds, their digests aside (``closed_loop_eom_n2_<digest>.rhs.o``
+is the n = 2 model's rhs, ``closed_loop_kernel_<digest>.kernel.o`` the kernel every model shares, ``...+<part>.<part>.o``
+a part; object_key): the artefact cache's promise is that a name (its digest) fixes the machine code, so the same
+function under the same name must be byte for byte the same in both trees (a change of the build alone must leave it
+so; different bytes under one name are a digest that misses what changed them), and the same bytes under another
+name are a digest that changed needlessly (every user's cache rebuilds).  The machine is shared: only ratios measured in one
 invocation, interleaved, mean anything; the load average is printed before and after (issue 23's target: the cold
 base run at <= 8 s CPU).
 """
@@ -18,6 +22,7 @@ import argparse
 import hashlib
 import json
 import os
+import re
 import statistics
 import subprocess
 import sys
@@ -40,6 +45,39 @@ def cold_run(src: Path, scenario: str) -> dict:
         objects = {f.name: hashlib.sha256(f.read_bytes()).hexdigest()
                    for f in (Path(tmp) / "cache").glob("v*/compiled/closed_loop_*.o")}
         return {"cpu": user + system, "wall": wall, "split": split, "objects": objects}
+
+
+#: An artefact's object file: closed_loop_<model or "kernel">_<16-hex digest>[+<part>].<function>.o
+_OBJECT = re.compile(r"^closed_loop_(?P<what>.+)_(?P<digest>[0-9a-f]{16})(?P<part>\+\w+)?\.(?P<function>\w+)\.o$")
+
+
+def object_key(name: str) -> str:
+    """The compiled function an object file holds, its digest aside: ``eom_n2 rhs``, ``kernel kernel``,
+    ``kernel+radau_advance radau_advance`` (the file's name if it is not an artefact's)."""
+    m = _OBJECT.match(name)
+    return name if m is None else f"{m['what']}{m['part'] or ''} {m['function']}"
+
+
+def compare_objects(a: dict, b: dict) -> str:
+    """The comparison of two trees' object files ({file name: SHA-256}) by function (see the module's docstring)."""
+    by_a, by_b = ({object_key(n): (n, h) for n, h in d.items()} for d in (a, b))
+    common = sorted(set(by_a) & set(by_b))
+    groups: dict = {"identical under the same name": [], "identical under another name (a digest changed "
+                    "needlessly)": [], "different under another name (their source changed)": [],
+                    "DIFFERENT UNDER THE SAME NAME (a cache would load the other tree's code)": []}
+    labels = list(groups)
+    for key in common:
+        (name_a, hash_a), (name_b, hash_b) = by_a[key], by_b[key]
+        if hash_a == hash_b:
+            label = labels[0] if name_a == name_b else labels[1]
+        else:
+            label = labels[2] if name_a != name_b else labels[3]
+        groups[label].append(key)
+    parts = [f"{len(keys)} {label}" + (f" ({', '.join(keys)})" if keys and k else "")
+             for k, (label, keys) in enumerate(groups.items()) if keys]
+    only = sorted(set(by_a) ^ set(by_b))
+    return (f"object code, by compiled function: {len(common)} in both trees: {'; '.join(parts) or 'none'}"
+            + (f"; only in one tree: {', '.join(only)}" if only else ""))
 
 
 def _cpu_and_load() -> str:
@@ -68,12 +106,7 @@ def main(argv=None) -> int:
     print(f"median CPU: A {med['A']:.2f} s, B {med['B']:.2f} s, B/A {med['B'] / med['A']:.3f} "
           f"({args.pairs} interleaved pairs, cold cache each; shared machine)")
     print(f"end: {_cpu_and_load()}")
-    a, b = runs["A"][0]["objects"], runs["B"][0]["objects"]
-    common = sorted(set(a) & set(b))
-    same = [name for name in common if a[name] == b[name]]
-    print(f"object code: {len(same)} of {len(common)} files of the same name identical in A and B"
-          + (f" (different: {', '.join(n for n in common if n not in same)})" if len(same) < len(common) else "")
-          + (f"; names only in one tree: {len(set(a) ^ set(b))}" if set(a) ^ set(b) else ""))
+    print(compare_objects(runs["A"][0]["objects"], runs["B"][0]["objects"]))
     return 0
 
 

@@ -45,3 +45,28 @@ def test_the_docs_speed_table_is_the_records_rendering():
     assert cell in doc
     edited = doc.replace(cell, f"{data['rows'][0]['sim'][1] + 0.001:.3f} (", 1)
     assert dn.check_text(edited, dn.Context(), only=["controllers-speed"])
+
+
+def test_the_cold_run_benchmark_compares_object_code_by_function():
+    """benchmarks/cold_first_run.py: object files are matched by the compiled function they hold (the model's rhs,
+    the kernel every model shares, a part), their digests aside, so that the shared kernel is compared with the
+    shared kernel whatever its digest, and a function whose bytes differ under the same name (a digest that misses
+    what changed them) is told from one whose source changed."""
+    from flexarm.compiled.build import current_kernel_stems
+
+    bench = _script(ROOT / "benchmarks" / "cold_first_run.py")
+    stems = current_kernel_stems()
+    model, kernel = stems["eom_n2"], stems["kernel"]
+    other = kernel[:-16] + "f" * 16  # the shared kernel under another digest (another template)
+    a = {f"{model}.rhs.o": "1", f"{model}.energies.o": "2", f"{kernel}.kernel.o": "3",
+         f"{kernel}+radau_advance.radau_advance.o": "4"}
+    assert bench.compare_objects(a, a) == "object code, by compiled function: 4 in both trees: 4 identical under " \
+                                          "the same name"
+    b = {f"{model}.rhs.o": "1", f"{model}.energies.o": "changed", f"{other}.kernel.o": "5",
+         f"{other}+radau_advance.radau_advance.o": "4", "closed_loop_eom_n0_0123456789abcdef.rhs.o": "6"}
+    text = bench.compare_objects(a, b)
+    assert text.startswith("object code, by compiled function: 4 in both trees: 1 identical under the same name; "), text
+    assert "1 identical under another name (a digest changed needlessly) (kernel+radau_advance radau_advance)" in text
+    assert "1 different under another name (their source changed) (kernel kernel)" in text
+    assert "1 DIFFERENT UNDER THE SAME NAME (a cache would load the other tree's code) (eom_n2 energies)" in text
+    assert text.endswith("only in one tree: eom_n0 rhs")
