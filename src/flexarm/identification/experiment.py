@@ -146,15 +146,13 @@ class Experiment:
         self.parameters = tuple(parameters)
         self.data = measured(spec)
         where = f"experiment {spec.name!r}"
-        from ..plants import plant_class
+        from ..plants import require_arm
 
         try:
             scenario = load_scenario(spec.scenario, list(spec.overrides))
+            require_arm(scenario, "flexarm identify (the arm's sensors read what it fits)")
         except ParameterError as exc:
             raise ParameterError(f"{where}: scenario {spec.scenario!r}: {exc}") from None
-        if not plant_class(scenario).checks_telescoping_geometry:  # the arm's sensors read what is fitted
-            raise ParameterError(f"{where}: scenario {spec.scenario!r} is plant = {scenario.plant!r}: identification "
-                                 "fits the telescoping arm (plant = 'arm')")
         check_time_unit(spec, self.data, scenario)
         self.scenario = scenario
         self.workdir = Path(workdir)
