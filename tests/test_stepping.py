@@ -309,6 +309,8 @@ def test_a_step_is_bounded_by_the_time_a_float_resolves(base):
                                                  r"<= 1000000 s"):
             arm.step(np.zeros(3), dt)
     assert arm.t == 0.0 and arm.steps == 0
+    with pytest.raises(ParameterError, match=r"horizon = 1e\+300 is out of range: must be > 0 s and <= 1e\+06 s"):
+        SimulatedArm(base, inputs="efforts", horizon=1e300)
     with pytest.raises(ParameterError, match=r"t = 2000000.0 is out of range: .* <= 1e\+06 s"):
         arm.advance_to(2 * MAX_TIME, np.zeros(3))
     arm.advance_to(0.01, np.zeros(3))

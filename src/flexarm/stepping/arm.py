@@ -163,7 +163,7 @@ class SimulatedArm:
     seed : int
         Seed of the observation noise (:mod:`flexarm.stepping.observation`); :meth:`reset` may give another.
     horizon : float, optional
-        The run's nominal length, s (default ``solver.t_end``): it scales the step-collapse threshold
+        The run's nominal length, s (> 0 and <= :data:`MAX_TIME`; default ``solver.t_end``): it scales the step-collapse threshold
         (``solver.min_step_ratio`` × horizon) and the Zeno rule as in ``flexarm run``; stepping beyond it is
         allowed up to :data:`MAX_TIME`.
     sensors : flexarm.parameters.SensorSettings or dict, optional
@@ -205,8 +205,10 @@ class SimulatedArm:
                                                                                      np.floating))):
             raise ParameterError(f"horizon = {format_value(horizon)} is invalid: must be a number > 0 s and finite")
         self.horizon = float(s.t_end if horizon is None else horizon)
-        if not (math.isfinite(self.horizon) and self.horizon > 0):
-            raise ParameterError(f"horizon = {format_value(horizon)} is out of range: must be > 0 s and finite")
+        if not 0 < self.horizon <= MAX_TIME:
+            name = "horizon" if horizon is not None else "solver.t_end (the default horizon)"
+            raise ParameterError(f"{name} = {format_value(self.horizon)} is out of range: must be > 0 s and <= "
+                                 f"{MAX_TIME:g} s (a stepped arm runs to MAX_TIME at most)")
         plant = build_plant(config)
         if not callable(getattr(plant, "tip_position", None)):  # what observe() and the environments read
             raise ParameterError(f"plant = {config.plant!r} has no tip (tip_position): the stepped simulator "
