@@ -6,12 +6,13 @@ Each pair runs tree A then tree B (B first in the next pair), each in a fresh pr
 ``FLEXARM_CACHE`` folder of its own (so the kernel is compiled), under ``/usr/bin/time``; the table gives each
 run's user + system CPU and wall time, the kernel build's CPU split (the artefact record's
 ``build_split_cpu_s``), the medians and the ratio B/A, and whether the two trees compile the same machine code.
-The object files are compared by the function each holds, their digests aside (``closed_loop_eom_n2_<digest>.rhs.o``
-is the n = 2 model's rhs, ``closed_loop_kernel_<digest>.kernel.o`` the kernel every model shares, ``...+<part>.<part>.o``
-a part; object_key): the artefact cache's promise is that a name (its digest) fixes the machine code, so the same
-function under the same name must be byte for byte the same in both trees (a change of the build alone must leave it
-so; different bytes under one name are a digest that misses what changed them), and the same bytes under another
-name are a digest that changed needlessly (every user's cache rebuilds).  The machine is shared: only ratios measured in one
+The object files are compared by the function each holds, their digests aside
+(``closed_loop_eom_n2_<digest>.rhs.o`` is the n = 2 model's rhs, ``closed_loop_kernel_<digest>.kernel.o`` the kernel
+every model shares, ``...+<part>.<part>.o`` a part; object_key): the artefact cache's promise is that a name (its
+digest) fixes the machine code, so the same function under the same name must be byte for byte the same in both trees
+(a change of the build alone must leave it so; different bytes under one name are a digest that misses what changed
+them), and the same bytes under another name are a digest that changed needlessly (every user's cache rebuilds).
+The machine is shared: only ratios measured in one
 invocation, interleaved, mean anything; the load average is printed before and after (issue 23's target: the cold
 base run at <= 8 s CPU).
 """

@@ -65,7 +65,7 @@ def test_the_cold_run_benchmark_compares_object_code_by_function():
     b = {f"{model}.rhs.o": "1", f"{model}.energies.o": "changed", f"{other}.kernel.o": "5",
          f"{other}+radau_advance.radau_advance.o": "4", "closed_loop_eom_n0_0123456789abcdef.rhs.o": "6"}
     text = bench.compare_objects(a, b)
-    assert text.startswith("object code, by compiled function: 4 in both trees: 1 identical under the same name; "), text
+    assert text.startswith("object code, by compiled function: 4 in both trees: 1 identical under the same name; ")
     assert "1 identical under another name (a digest changed needlessly) (kernel+radau_advance radau_advance)" in text
     assert "1 different under another name (their source changed) (kernel kernel)" in text
     assert "1 DIFFERENT UNDER THE SAME NAME (a cache would load the other tree's code) (eom_n2 energies)" in text

@@ -270,7 +270,7 @@ theta = { column = "theta", unit = "rad", noise = 1e-5 }
     lines = capsys.readouterr().err.strip().splitlines()
     # plants.require_arm's message (every study of the arm says it so), naming the experiment and its scenario
     assert len(lines) == 1 and lines[0] == (
-        "flexarm: error: experiment 'motor': scenario 'two-mass': plant = 'two-mass' is not the arm: flexarm identify "
-        "(the arm's sensors read what it fits) needs the telescoping arm's coordinates (r, θ, φ and the beam's modes); "
-        "use plant = 'arm' (e.g. scenario base)"), lines
+        "flexarm: error: experiment 'motor': scenario 'two-mass': plant = 'two-mass' is not the arm: flexarm "
+        "identify (the arm's sensors read what it fits) needs the telescoping arm's coordinates (r, θ, φ and the "
+        "beam's modes); use plant = 'arm' (e.g. scenario base)"), lines
     assert not out.exists()

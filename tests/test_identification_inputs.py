@@ -188,7 +188,8 @@ def test_a_unit_that_contradicts_the_files_own_is_refused(tmp_path, capsys, chan
 
 @pytest.mark.parametrize("extra, refused", [
     ('time = { column = "t", unit = "s" }\nset = ["solver.t_end=1"]', None),  # honest: the record spans 0.99 s
-    ('time = { column = "t", unit = "ms" }\nset = ["solver.t_end=0.00099", "solver.output_step=1e-5"]', None),  # a 1 ms record, stated so
+    # a 1 ms record, stated so
+    ('time = { column = "t", unit = "ms" }\nset = ["solver.t_end=0.00099", "solver.output_step=1e-5"]', None),
     ('time = { column = "t", unit = "s" }', None),  # 0.99 s against the base horizon of 10 s: within 100 times
     ('time = { column = "t", unit = "us" }\nset = ["solver.t_end=1"]', "read in 's' it spans 0.99 s"),
     ('input = "controller"\nset = ["solver.t_end=0.00099", "solver.output_step=1e-5", "controller.sample_time=0.01"]\n'
@@ -196,7 +197,8 @@ def test_a_unit_that_contradicts_the_files_own_is_refused(tmp_path, capsys, chan
      "contradicts: column 't' of data.csv read in 'ms' samples every 1e-05 s"),
     ('input = "controller"\nset = ["solver.t_end=0.99", "controller.sample_time=0.01"]', None),
     ('input = "controller"\nset = ["solver.t_end=0.00099", "solver.output_step=1e-5", '
-     '"reference.profile=minimum_jerk", "reference.duration=2"]\ntime = { column = "t", unit = "ms" }', "the reference's move reference.duration"),
+     '"reference.profile=minimum_jerk", "reference.duration=2"]\ntime = { column = "t", unit = "ms" }',
+     "the reference's move reference.duration"),
 ])
 def test_the_time_unit_is_checked_against_the_experiments_time_scales(tmp_path, extra, refused):
     """A CSV states no units: a time unit that the experiment's own time scales (the scenario's horizon, a

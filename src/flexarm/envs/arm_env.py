@@ -196,10 +196,10 @@ class ArmEnv(_gym().Env):
         if not (self.dt <= self.horizon <= MAX_TIME):
             raise ParameterError(f"horizon = {format_value(horizon)} is out of range: must be >= dt = {dt} s and "
                                  f"<= {MAX_TIME:g} s (a stepped arm runs to flexarm.stepping.arm.MAX_TIME at most)")
-        if not self.dt >= STEP_RESOLUTION * self.horizon:  # the steps' times k·dt resolve dt to 1e-4 (SimulatedArm.step)
-            raise ParameterError(f"dt = {format_value(dt)} is out of range: must be >= {STEP_RESOLUTION * self.horizon:.3g}"
-                                 f" s with horizon = {self.horizon:g} s (the times k·dt up to the horizon resolve a "
-                                 "step to 1e-4 of it)")
+        least = STEP_RESOLUTION * self.horizon
+        if not self.dt >= least:  # the steps' times k·dt resolve dt to 1e-4 (SimulatedArm.step)
+            raise ParameterError(f"dt = {format_value(dt)} is out of range: must be >= {least:.3g} s with horizon = "
+                                 f"{self.horizon:g} s (the times k·dt up to the horizon resolve a step to 1e-4 of it)")
         self.max_steps = int(round(self.horizon / self.dt))
         limits = np.asarray(self.base_config.limits.u_max(), dtype=float)
         fallback = np.asarray(EFFORT_LIMITS if effort_limits is None else effort_limits, dtype=float)

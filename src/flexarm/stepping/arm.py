@@ -59,9 +59,9 @@ __all__ = ["SimulatedArm", "ArmState", "INPUT_MODES", "MAX_TIME", "STEP_RESOLUTI
 INPUT_MODES = {"efforts": (True, False, False), "reference": (False, True, True), "residual": (True, False, True),
                "reference+residual": (True, True, True), "none": (False, False, True)}
 #: The latest time a stepped arm reaches, s (about 11.6 days; step(), advance_to(), the environments' horizon).
-#: A float64 time holds t to 2.2e-16·t: 2.2e-10 s at 1e6 s, still 1e-5 of the shortest step the stiffest arm
-#: takes (~1e-5 s) and of a 10 MHz loop's period, so runs of hours or days keep their steps; beyond it the times
-#: of the steps, events and samples lose digits until a step no longer moves t (dt = 1e300 at rest jumped there).
+#: A float64 time holds t to 2.2e-16·t: 2.2e-10 s at 1e6 s, 2e-5 of the shortest step the stiffest arm takes
+#: (~1e-5 s), so runs of hours or days keep their steps; beyond it the times of the steps, events and samples
+#: lose digits until a step no longer moves t (dt = 1e300 at rest jumped there).
 MAX_TIME = 1e6
 #: The coarsest relative resolution of a step dt that step() accepts: dt >= STEP_RESOLUTION·(t + dt), so that
 #: the time reached, t + dt rounded to float64, is dt to 2.2e-16/STEP_RESOLUTION = 1e-4 (dt = 1e-9 s after
@@ -163,9 +163,9 @@ class SimulatedArm:
     seed : int
         Seed of the observation noise (:mod:`flexarm.stepping.observation`); :meth:`reset` may give another.
     horizon : float, optional
-        The run's nominal length, s (> 0 and <= :data:`MAX_TIME`; default ``solver.t_end``): it scales the step-collapse threshold
-        (``solver.min_step_ratio`` × horizon) and the Zeno rule as in ``flexarm run``; stepping beyond it is
-        allowed up to :data:`MAX_TIME`.
+        The run's nominal length, s (> 0 and <= :data:`MAX_TIME`; default ``solver.t_end``): it scales the
+        step-collapse threshold (``solver.min_step_ratio`` × horizon) and the Zeno rule as in ``flexarm run``;
+        stepping beyond it is allowed up to :data:`MAX_TIME`.
     sensors : flexarm.parameters.SensorSettings or dict, optional
         The sensors :meth:`observe` reads (resolution, noise, calibration; a dict: ``[sensors]`` keys over the
         configuration's).  Default ``config.sensors``.  They need no ``controller.sample_time``: the caller's
