@@ -84,7 +84,8 @@ class FlexibleArm:
         The drive objects that give each axis' equation (:meth:`flexarm.drives.Drive.equation`).
     force_elements : list
         Extra generalized forces (objects with ``generalized_force(t, q, qd)`` → (dof,) and ``energy(q, qd)``
-        → J of their potential, 0 for a dissipative one, and ``name``), added to f after the drives.
+        → J of their potential, 0 for a dissipative one, and ``name``; optionally ``energy_series(Q, Qd)``, the
+        energies of many samples, rows of Q and Qd, at once), added to f after the drives.
     free_coordinates, driven_coordinates : ndarray of int
         Indices of q whose Lagrange equation is solved, and of the axes whose accelerations their drives give,
         for drives whose partition is fixed (``Drive.always_driven`` or free); the analyses and the compiled

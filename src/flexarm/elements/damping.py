@@ -119,5 +119,9 @@ class ModalDamping:
         """Dissipative: no potential energy."""
         return 0.0
 
+    def energy_series(self, Q, Qd) -> np.ndarray:
+        """:meth:`energy` of every row of ``Q``, ``Qd`` (samples × dof): zeros, J."""
+        return np.zeros(len(Q))
+
     def describe(self) -> dict:
         return {"element": self.name, "model": "modal (per-mode viscous)", "damping_ratios": self.ratios.tolist()}
