@@ -12,11 +12,13 @@ time is measured inclusive (a stage inside another is indented), median over the
 limits and controller, none of the fitted arm.EI, arm.mp, arm.damping_ratio; parameter_overrides flattens the
 base configuration, then writes the values); the others read the fitted parameters or the run's samples.
 
-Before/after, interleaved in this one invocation at the same trial points: the structural damping's energy
-column (zeros: it stores none) per sample through ``ModalDamping.energy`` ("before", the loop a force element
-without ``energy_series`` still takes) against ``ModalDamping.energy_series`` at once ("after"); the residuals
-of both are checked to be bit-identical.  The machine is shared: CPU time beside wall time, medians, the load
-average.
+Before/after, interleaved in this one invocation at the same trial points: "before" computes the structural
+damping's energy column (zeros: it stores none) per sample through ``ModalDamping.energy`` (the loop a force
+element without ``energy_series`` still takes) and the run's metrics, which the fit does not read (a
+:class:`~flexarm.sweep.worker.RunContext` with metric settings); "after" takes ``ModalDamping.energy_series`` at
+once and no metrics (``settings=None``, as :class:`flexarm.identification.runs.RunBatches` now runs them).  The
+residuals of both are checked to be bit-identical.  The machine is shared: CPU time beside wall time, medians,
+the load average.
 """
 
 from __future__ import annotations
@@ -112,10 +114,10 @@ def measure(repeat: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         spec = load_spec(base_arm_experiment(Path(tmp) / "data"))
         e = Experiment(spec.experiments[0], spec.parameters, Path(tmp) / "work")
-        context = worker.RunContext(settings=MetricSettings().to_dict(), timeout=None, save_timeseries=True,
-                                    engine="identify")
+        contexts = {v: worker.RunContext(settings=None if after else MetricSettings().to_dict(), timeout=None,
+                                         save_timeseries=True, engine="identify") for v, after in variants.items()}
         x = np.array([1121.9, 0.07, 0.01])
-        worker.run_task("warm", e.config(x), context)  # the kernel loaded, the table read
+        worker.run_task("warm", e.config(x), contexts["before"])  # the kernel loaded, the table read
         samples: dict = {v: {"cpu": [], "wall": [], "stages": []} for v in variants}
         for k in range(repeat):
             xk = x * (1 + 1e-6 * (k + 1))  # a fresh trial point per round, the same for both variants
@@ -130,7 +132,7 @@ def measure(repeat: int) -> dict:
                 try:
                     c0, w0 = time.process_time(), time.perf_counter()
                     config = e.config(xk)
-                    record, result = worker.run_task(f"{variant}-{k}", config, context)
+                    record, result = worker.run_task(f"{variant}-{k}", config, contexts[variant])
                     residuals[variant] = e.residuals(result, config)
                     cpu, wall = time.process_time() - c0, time.perf_counter() - w0
                 finally:

@@ -101,3 +101,20 @@ def test_the_fit_on_local_workers_is_the_fit_in_this_process(tap):
     assert serial.record["runs"]["total"] == parallel.record["runs"]["total"]
     assert parallel.record["runs"]["on_workers"] > 0 and serial.record["runs"]["on_workers"] == 0
     assert not _children()
+
+
+def test_the_fits_runs_skip_the_metrics_and_nothing_else():
+    """RunBatches' runs compute no metrics (the fit reads the results only): the same run without them is the run
+    with them, column for column, to the bit."""
+    from flexarm.analysis.metrics import MetricSettings
+    from flexarm.scenarios import load_scenario
+    from flexarm.sweep.worker import RunContext, run_task
+
+    config = load_scenario("base", ["solver.t_end=0.2", "arm.damping_ratio=0.02"])
+    with_metrics = run_task("a", config, RunContext(settings=MetricSettings().to_dict(), save_timeseries=True))
+    without = run_task("b", config, RunContext(settings=None, save_timeseries=True))
+    assert with_metrics[0]["status"] == without[0]["status"] == "completed"
+    assert with_metrics[0]["metrics"] and without[0]["metrics"] == {}
+    a, b = with_metrics[1], without[1]
+    assert list(a.data) == list(b.data) and all(np.array_equal(a.data[k], b.data[k]) for k in a.data)
+    assert RunBatches()._context.settings is None

@@ -46,15 +46,14 @@ class RunBatches:
 
     def __init__(self, mode: str = "serial", jobs: int | None = None, scheduler: str | None = None,
                  timeout: float | None = None):
-        from ..analysis.metrics import MetricSettings
         from ..sweep.worker import RunContext
 
         self.mode = mode
         self.jobs = jobs
         self.scheduler = scheduler
         self._engine = None
-        self._context = RunContext(settings=MetricSettings().to_dict(), timeout=timeout, save_timeseries=True,
-                                   engine="identify")
+        # no metrics: the fit reads the runs' results only
+        self._context = RunContext(settings=None, timeout=timeout, save_timeseries=True, engine="identify")
         self.runs = 0
         self.failed = 0
         self.batches = 0

@@ -52,8 +52,9 @@ class RunContext:
 
     Attributes
     ----------
-    settings : dict
-        :class:`flexarm.analysis.metrics.MetricSettings` as a dict.
+    settings : dict or None
+        :class:`flexarm.analysis.metrics.MetricSettings` as a dict; None: no metrics (a caller that reads the
+        returned result only, as identification's fit: the metrics were 2 % of its run).
     timeout : float or None
         Wall-time limit of one run, s.
     save_timeseries : bool
@@ -62,7 +63,7 @@ class RunContext:
         Name of the engine, for the record.
     """
 
-    settings: dict
+    settings: dict | None
     timeout: float | None = None
     save_timeseries: bool = False
     engine: str = "serial"
@@ -86,7 +87,7 @@ def run_task(run_id: str, config, context: RunContext):
     record = {"run_id": run_id, "worker": worker_identity(context.engine)}
     result = None
     try:
-        settings = MetricSettings(**context.settings)
+        settings = MetricSettings(**context.settings) if context.settings is not None else None
         if context.timeout:
             deadline = t0 + context.timeout
 
@@ -98,7 +99,7 @@ def run_task(run_id: str, config, context: RunContext):
             result = runner.run(config, progress=watchdog)
         else:
             result = runner.run(config)
-        metrics = run_metrics(result, config, settings)
+        metrics = run_metrics(result, config, settings) if settings is not None else {}
         record.update(status=result.status, error="" if result.ok else result.message,
                       error_kind="" if result.ok else "solver", metrics=metrics)
     except RunTimeout as exc:
