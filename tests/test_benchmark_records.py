@@ -45,3 +45,13 @@ def test_the_docs_speed_table_is_the_records_rendering():
     assert cell in doc
     edited = doc.replace(cell, f"{data['rows'][0]['sim'][1] + 0.001:.3f} (", 1)
     assert dn.check_text(edited, dn.Context(), only=["controllers-speed"])
+
+
+def test_the_identification_runs_record_is_the_benchmarks_report():
+    bench = _script(ROOT / "benchmarks" / "bench_identification_runs.py")
+    text = bench.RECORD.read_text(encoding="utf-8")
+    report, data = bench.read_record(text)
+    assert report == bench.render(data)
+    assert data["date"] in text.split("```text", 1)[0]  # dated in its heading
+    assert set(data["rows"]) == {"before", "after"}
+    assert all(set(row["stages_ms"]) == {label for label, _, _ in bench.STAGES} for row in data["rows"].values())
