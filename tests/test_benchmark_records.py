@@ -26,12 +26,19 @@ def _script(path: Path):
         sys.path.remove(str(path.parent))
 
 
-def test_the_controllers_speed_record_is_the_benchmarks_report():
-    bench = _script(ROOT / "benchmarks" / "bench_controllers.py")
+def _rendered_record(script: str):
+    """(the benchmark module, its record's measurements), checked: the record's report is what the script renders
+    of the measurements under it, and the record is dated in its heading."""
+    bench = _script(ROOT / "benchmarks" / script)
     text = bench.RECORD.read_text(encoding="utf-8")
     report, data = bench.read_record(text)
     assert report == bench.render(data)
-    assert data["date"] in text.split("```text", 1)[0]  # dated in its heading
+    assert data["date"] in text.split("```text", 1)[0]
+    return bench, data
+
+
+def test_the_controllers_speed_record_is_the_benchmarks_report():
+    bench, data = _rendered_record("bench_controllers.py")
     assert data["t_end"] == 10.0 and [r["label"] for r in data["rows"]] == bench.LABELS.split(",")  # the docs' case
     assert dn.read_record("bench_controllers") == data
 
@@ -48,10 +55,6 @@ def test_the_docs_speed_table_is_the_records_rendering():
 
 
 def test_the_identification_runs_record_is_the_benchmarks_report():
-    bench = _script(ROOT / "benchmarks" / "bench_identification_runs.py")
-    text = bench.RECORD.read_text(encoding="utf-8")
-    report, data = bench.read_record(text)
-    assert report == bench.render(data)
-    assert data["date"] in text.split("```text", 1)[0]  # dated in its heading
+    bench, data = _rendered_record("bench_identification_runs.py")
     assert set(data["rows"]) == {"before", "after"}
     assert all(set(row["stages_ms"]) == {label for label, _, _ in bench.STAGES} for row in data["rows"].values())
