@@ -101,6 +101,11 @@ def test_the_fit_on_local_workers_is_the_fit_in_this_process(tap):
     assert serial.record["runs"]["total"] == parallel.record["runs"]["total"]
     assert parallel.record["runs"]["on_workers"] > 0 and serial.record["runs"]["on_workers"] == 0
     assert not _children()
+    # the report says where they went (it read '68 runs (0 on this process)' of the serial fit)
+    from flexarm.identification.report import _where_runs
+
+    assert _where_runs(serial.record["runs"]) == "all in this process"
+    assert _where_runs(parallel.record["runs"]).startswith(f"{parallel.record['runs']['on_workers']} on 2 local worker")
 
 
 def test_the_fits_runs_skip_the_metrics_and_nothing_else():

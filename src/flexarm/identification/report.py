@@ -272,7 +272,7 @@ def _sections(result, figures: dict) -> list:
     strategy = Section("How the fit went", paragraphs=[
         f"Strategy: {st['kind']}: {st['reason']}." + (f" {st['note']}." if st.get("note") else ""),
         f"{rec['iterations']} iterations, {rec['evaluations']} evaluations of the residual, {rec['runs']['total']} "
-        f"runs ({rec['runs']['on_workers']} on {rec['runs']['engine']}); Jacobian by {rec['jacobian']['method']} "
+        f"runs ({_where_runs(rec['runs'])}); Jacobian by {rec['jacobian']['method']} "
         f"(relative step {rec['jacobian']['relative_step']:g}, {rec['jacobian']['runs_per_jacobian']} runs each). "
         f"CPU {rec['timing']['cpu_s']:.3g} s (this process and its ended workers), wall "
         f"{rec['timing']['wall_s']:.3g} s."],
@@ -308,6 +308,14 @@ def estimates_markdown(result, truth: dict) -> str:
 
 
 # --------------------------------------------------------------------------------------------- the folder
+
+
+def _where_runs(runs: dict) -> str:
+    """Where the fit's runs went, for the report: "33 on 2 local worker processes", or "all in this process" when
+    no engine took any (the serial Jacobian: the record's engine is then "this process")."""
+    if not runs["on_workers"]:
+        return "all in this process"
+    return f"{runs['on_workers']} on {runs['engine']}, the others in this process"
 
 
 def write_outputs(result, out, experiments, figures: bool = True) -> dict:
