@@ -14,10 +14,12 @@ base configuration, then writes the values); the others read the fitted paramete
 
 Before/after, interleaved in this one invocation at the same trial points: "before" computes the structural
 damping's energy column (zeros: it stores none) per sample through ``ModalDamping.energy`` (the loop a force
-element without ``energy_series`` still takes) and the run's metrics, which the fit does not read (a
-:class:`~flexarm.sweep.worker.RunContext` with metric settings); "after" takes ``ModalDamping.energy_series`` at
-once and no metrics (``settings=None``, as :class:`flexarm.identification.runs.RunBatches` now runs them).  The
-residuals of both are checked to be bit-identical.  The machine is shared: CPU time beside wall time, medians,
+element without ``energy_series`` still takes), the run's metrics, which the fit does not read (a
+:class:`~flexarm.sweep.worker.RunContext` with metric settings), and flattens the base configuration in
+``parameter_overrides`` whether or not a parameter is indexed (as it did); "after" takes
+``ModalDamping.energy_series`` at once, no metrics (``settings=None``, as
+:class:`flexarm.identification.runs.RunBatches` now runs them) and flattens only for an indexed parameter (none
+here).  The residuals of both are checked to be bit-identical.  The machine is shared: CPU time beside wall time, medians,
 the load average.
 """
 
@@ -41,11 +43,11 @@ RECORD = Path(__file__).resolve().parent / "records" / "bench_identification_run
 
 #: What a stage's result depends on (:data:`STAGES`).
 RUN, ONLY, MOSTLY = "the fitted parameters / the run's samples", "experiment only", \
-    "experiment only (the base's flatten) but the values"
+    "experiment only (the flatten) but the values"
 #: (label, depth, what it depends on) of the stages, in the order shown; the label names what is timed.
 STAGES = (
     ("Experiment.config (the trial point's configuration)", 0, RUN),
-    ("parameter_overrides (flattens the base configuration)", 1, MOSTLY),
+    ("parameter_overrides (before: flattens the base configuration)", 1, MOSTLY),
     ("run_task (the fit's run)", 0, RUN),
     ("runner.run", 1, RUN),
     ("build_plant", 2, RUN),
@@ -107,9 +109,17 @@ def measure(repeat: int) -> dict:
     from flexarm.identification.experiment import Experiment
     from flexarm.identification.spec import load_spec
     from flexarm.identification.synthetic import base_arm_experiment
+    from flexarm.identification import experiment
+    from flexarm.json_values import flatten
     from flexarm.sweep import worker
 
     series = ModalDamping.energy_series
+    lazy = experiment.parameter_overrides
+
+    def eager(config, parameters, values):  # parameter_overrides as it was: the configuration flattened first
+        flatten(config.to_dict())
+        return lazy(config, parameters, values)
+
     variants = {"before": False, "after": True}
     with tempfile.TemporaryDirectory() as tmp:
         spec = load_spec(base_arm_experiment(Path(tmp) / "data"))
@@ -127,6 +137,7 @@ def measure(repeat: int) -> dict:
                     ModalDamping.energy_series = series
                 else:
                     del ModalDamping.energy_series
+                    experiment.parameter_overrides = eager
                 acc: dict = {}
                 undo = _instrument(acc)
                 try:
@@ -138,6 +149,7 @@ def measure(repeat: int) -> dict:
                 finally:
                     undo()
                     ModalDamping.energy_series = series
+                    experiment.parameter_overrides = lazy
                 assert record["status"] == "completed", record
                 samples[variant]["cpu"].append(cpu)
                 samples[variant]["wall"].append(wall)

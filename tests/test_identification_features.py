@@ -271,3 +271,24 @@ theta = { column = "theta", unit = "rad", noise = 1e-5 }
     assert len(lines) == 1 and "scenario 'two-mass' is plant = 'two-mass'" in lines[0], lines
     assert "identification fits the telescoping arm (plant = 'arm')" in lines[0]
     assert not out.exists()
+
+
+def test_an_indexed_parameter_rewrites_its_whole_list_and_keeps_the_other_entries():
+    """parameter_overrides: ``arm.damping_ratio[1]`` sets one entry of the per-mode list (the others as the
+    configuration has them, one value for all modes spread over the list), ``initial.q1[0]`` one of an empty list
+    (zeros); a plain parameter is its value; an index past the list is refused, naming it."""
+    from flexarm.errors import ParameterError
+    from flexarm.identification.experiment import parameter_overrides
+    from flexarm.identification.spec import ParameterSpec
+    from flexarm.parameters import apply_overrides
+
+    config = load_scenario("base", ["arm.damping_ratio=0.02", "modes.n=2"])
+    params = [ParameterSpec("arm.EI", 500.0, 2000.0), ParameterSpec("arm.damping_ratio[1]", 0.0, 0.2),
+              ParameterSpec("initial.q1[0]", -0.01, 0.01)]
+    out = parameter_overrides(config, params, [1100.0, 0.05, 0.001])
+    assert out == ["arm.EI=1100.0", "arm.damping_ratio=[0.02, 0.05]", "initial.q1=[0.001, 0.0]"]
+    changed = apply_overrides(config, out)
+    assert changed.arm.EI == 1100.0 and list(changed.arm.damping_ratio) == [0.02, 0.05]
+    assert parameter_overrides(changed, params[1:2], [0.07]) == ["arm.damping_ratio=[0.02, 0.07]"]
+    with pytest.raises(ParameterError, match=r"arm.damping_ratio\[2\]: arm.damping_ratio has 2 entries"):
+        parameter_overrides(config, [ParameterSpec("arm.damping_ratio[2]", 0.0, 0.2)], [0.05])

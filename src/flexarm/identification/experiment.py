@@ -78,7 +78,7 @@ def parameter_overrides(config, parameters, values) -> list[str]:
     parameter (``arm.damping_ratio[1]``) rewrites its whole list, the other entries kept."""
     from ..json_values import flatten
 
-    flat = flatten(config.to_dict())
+    flat: dict | None = None  # flattened for an indexed parameter's list only (half of a trial point's set-up)
     lists: dict = {}
     out = []
     for p, v in zip(parameters, values):
@@ -87,6 +87,8 @@ def parameter_overrides(config, parameters, values) -> list[str]:
             out.append(f"{p.key}={v!r}")
             continue
         if p.key not in lists:
+            if flat is None:
+                flat = flatten(config.to_dict())
             current = flat.get(p.key)
             n = _list_length(config, p.key)
             if isinstance(current, list) and current:
