@@ -52,7 +52,7 @@ from .implementation import implement
 from ..controllers.linear import LinearController
 from .lqr import bumpless_integrators, lqr_design, tracking_time
 from .planned import PLANNED_PREFIX, planned_measurements
-from .model import design_config, design_plant, goal_linearization, goal_of, initial_of
+from .model import design_config, design_linearization, design_plant, goal_linearization, goal_of, initial_of
 from .riccati import solve_estimator
 
 __all__ = ["KalmanDesign", "kalman_design", "observability", "build", "UNOBSERVABLE", "WEAK"]
@@ -147,8 +147,9 @@ class KalmanDesign:
                 "observability": self.modes, "sample_time_s": self.sample_time}
 
 
-def kalman_design(config, sample_time: float | None = None, plant=None) -> KalmanDesign:
-    """The Kalman filter of ``config`` (``[lqg]``, ``[sensors]``, ``[design]``).
+def kalman_design(config, sample_time: float | None = None, plant=None, linearization=None) -> KalmanDesign:
+    """The Kalman filter of ``config`` (``[lqg]``, ``[sensors]``, ``[design]``); ``plant``, ``linearization``
+    as in :func:`~flexarm.design.lqr.lqr_design`.
 
     Raises
     ------
@@ -156,8 +157,9 @@ def kalman_design(config, sample_time: float | None = None, plant=None) -> Kalma
         If a mode that does not decay by itself is unobservable from the chosen sensors.
     """
     config = design_config(config)
-    plant = plant if plant is not None else design_plant(config)
-    gl = goal_linearization(plant, goal_of(config))
+    gl = linearization if linearization is not None else goal_linearization(
+        plant if plant is not None else design_plant(config), goal_of(config))
+    plant = gl.plant
     sensors, C, y_goal, names, RN = measurement(config, plant, gl.q)
     modes = observability(gl.A, C, RN, gl.state_names)
     blind = [m for m in modes if m["verdict"] == "unobservable" and m["real"] >= -1e-9 * max(1.0, m["omega"])]
@@ -200,15 +202,15 @@ def kalman_design(config, sample_time: float | None = None, plant=None) -> Kalma
 
 
 def lqg_block(config, plant, reference: ReferenceSignal, sample_time=None,
-              planned=((), None)) -> tuple[LinearController, object]:
+              planned=((), None), linearization=None) -> tuple[LinearController, object]:
     """(the LQG as a LinearController, its LQR design) for ``reference`` (discrete for a sample time).
 
     ``planned``: (names, signal) of the planned motion of flexible coordinates
     (:func:`flexarm.references.efforts.state_signal_from_config`): the filter then estimates the error about the
     plan (module docstring), not the state about the goal."""
-    dplant = design_plant(config)
-    reg = lqr_design(config, sample_time=sample_time, plant=dplant)
-    kal = kalman_design(config, sample_time=sample_time, plant=dplant)
+    arm = linearization if linearization is not None else design_linearization(config)
+    reg = lqr_design(config, sample_time=sample_time, linearization=arm)
+    kal = kalman_design(config, sample_time=sample_time, linearization=arm)
     dof = plant.dof
     nx, ny = 2 * dof, kal.C.shape[0]
     goal = goal_of(config)
@@ -286,8 +288,9 @@ def build(config, plant, reference):
                          sensors=lqg_sensors(config, plant))
     # sampled: the anti-windup tracking time from the continuous LQR alone (a continuous LQG block would read the
     # sensors continuously, which noise and quantization forbid)
-    tt = tracking_time(lqr_design(config, plant=design_plant(config)))
-    db, _ = lqg_block(config, plant, reference, sample_time=T, planned=planned)
+    arm = design_linearization(config)  # one linearization for the continuous LQR and the sampled LQG
+    tt = tracking_time(lqr_design(config, linearization=arm))
+    db, _ = lqg_block(config, plant, reference, sample_time=T, planned=planned, linearization=arm)
     nb = db.n_block_states
     return implement(db, config, integrators=list(range(nb - 3, nb)), tracking_times=tt,
                      K_aw_extra=db.K_aw, discrete=(db.A, db.B, db.C, db.D, db.K_aw), sensors=lqg_sensors(config, plant))

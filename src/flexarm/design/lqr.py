@@ -52,7 +52,8 @@ from ..references.efforts import state_signal_from_config
 from ..sensors import CoordinateSensor
 from .implementation import implement
 from ..controllers.linear import LinearController
-from .model import axis_inertias, design_config, design_plant, goal_linearization, goal_of, initial_of
+from .model import (axis_inertias, design_config, design_linearization, design_plant, goal_linearization, goal_of,
+                    initial_of)
 from .riccati import solve_regulator
 
 __all__ = ["LQRDesign", "lqr_design", "lqr_weights", "build", "full_state_sensors"]
@@ -123,11 +124,16 @@ def lqr_weights(plant, weights, q=None) -> tuple[np.ndarray, np.ndarray]:
     return Q, R
 
 
-def lqr_design(config, sample_time: float | None = None, plant=None) -> LQRDesign:
-    """The LQR of ``config`` (``[lqr]`` weights, ``[design]`` arm, goal = ``config.reference``)."""
+def lqr_design(config, sample_time: float | None = None, plant=None, linearization=None) -> LQRDesign:
+    """The LQR of ``config`` (``[lqr]`` weights, ``[design]`` arm, goal = ``config.reference``).
+
+    ``linearization``: the design arm's :func:`~flexarm.design.model.goal_linearization` at the goal of
+    ``design_config(config)``, when the caller has it (a controller built from several designs of one arm
+    linearizes it once); ``plant``: the design arm, when only that is at hand."""
     config = design_config(config)
-    plant = plant if plant is not None else design_plant(config)
-    gl = goal_linearization(plant, goal_of(config))
+    gl = linearization if linearization is not None else goal_linearization(
+        plant if plant is not None else design_plant(config), goal_of(config))
+    plant = gl.plant
     dof = plant.dof
     nx = 2 * dof
     S = np.zeros((3, nx))
@@ -231,7 +237,8 @@ def tracking_time(design: LQRDesign) -> float:
 def build(config, plant, reference):
     """The ``lqr`` plug-in (see the module docstring)."""
     T = config.controller.sample_time
-    continuous = lqr_design(config)
+    arm = design_linearization(config)  # one linearization for the continuous and the sampled design
+    continuous = lqr_design(config, linearization=arm)
     state_axes = config.lqr.state_axes(config.servo)
     offset = initial_of(config) - goal_of(config)
     z0 = bumpless_integrators(continuous.K, plant.dof, offset, state_axes)
@@ -241,7 +248,7 @@ def build(config, plant, reference):
     block = lqr_block(continuous, plant, reference, config.lqr.feedforward, z0=z0, planned=planned)
     discrete = None
     if T is not None:
-        d = lqr_design(config, sample_time=T)
+        d = lqr_design(config, sample_time=T, linearization=arm)
         db = lqr_block(d, plant, reference, config.lqr.feedforward,
                        z0=bumpless_integrators(d.K, plant.dof, offset, state_axes), planned=planned)
         discrete = (db.A, db.B, db.C, db.D, np.zeros((3, 3)))

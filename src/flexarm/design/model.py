@@ -92,6 +92,13 @@ def goal_linearization(plant: FlexibleArm, goal) -> GoalLinearization:
                              state_names=lin.state_names)
 
 
+def design_linearization(config) -> GoalLinearization:
+    """The design arm of ``config`` (:func:`design_plant` of :func:`design_config`) linearized at its goal: what
+    the LQR and the Kalman filter are designed on."""
+    config = design_config(config)
+    return goal_linearization(design_plant(config), goal_of(config))
+
+
 def axis_inertias(plant: FlexibleArm, q) -> np.ndarray:
     """Inertia each input sees at q: (m2 + mp) kg for r, D(r) kg·m² for a leadscrew θ, M_kk otherwise."""
     M = plant.mass_matrix(q)
