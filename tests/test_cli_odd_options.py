@@ -68,3 +68,9 @@ def test_a_stability_map_over_one_parameter_twice_is_refused(tmp_path, capsys):
     one_line(capsys, main(["analyze", "stability", "base", "--x", "arm.EI", "--y", "EI", *out]), "arm.EI is given twice")
     one_line(capsys, main(["analyze", "stability", "base", "--y", "arm.mp", "--y", "arm.mp", *out]),
              "arm.mp is given twice")
+
+
+def test_modes_keeps_to_the_mode_counts_and_quadrature_flexarm_uses(capsys):
+    # --n 100000 computed O(n²) modal integrals for hours; --n 100 printed integrals of 40 Gauss points
+    one_line(capsys, main(["modes", "--n", "100"]), "--n = 100", ">= 0 and <= 8")
+    one_line(capsys, main(["modes", "--quadrature-points", "100000"]), "--quadrature-points = 100000", "<= 500")

@@ -16,9 +16,15 @@ def add_arguments(parser) -> None:
 
 
 def execute(args) -> int:
+    from ..errors import check_real
     from ..generated import equation_integrals, equations_available
     from ..modes import ClampedFreeModes, format_summary
+    from ..parameters.model import MAX_MODES, MAX_QUADRATURE_POINTS
 
+    # the bounds of modes.n and modes.quadrature_points (--n 100000 computed O(n²) integrals for hours)
+    check_real("--n", args.n, lo=0, hi=MAX_MODES, integer=True, what="number of modes, as modes.n")
+    check_real("--quadrature-points", args.quadrature_points, lo=2, hi=MAX_QUADRATURE_POINTS, integer=True,
+               what="Gauss points, as modes.quadrature_points")
     try:
         summary = ClampedFreeModes(args.n, args.quadrature_points).summary()
     except ValueError as exc:
