@@ -74,3 +74,16 @@ def test_modes_keeps_to_the_mode_counts_and_quadrature_flexarm_uses(capsys):
     # --n 100000 computed O(n²) modal integrals for hours; --n 100 printed integrals of 40 Gauss points
     one_line(capsys, main(["modes", "--n", "100"]), "--n = 100", ">= 0 and <= 8")
     one_line(capsys, main(["modes", "--quadrature-points", "100000"]), "--quadrature-points = 100000", "<= 500")
+
+
+def test_reproduce_calls_a_horizon_that_is_no_number_invalid(tmp_path, capsys):
+    for value, needle in (("nan", "--t-end = nan is invalid: must be a finite number > 0"),
+                          ("inf", "--t-end = inf is invalid")):  # inf was refused as 5e+302 output samples
+        one_line(capsys, main(["reproduce", "--out", str(tmp_path / "r"), "--t-end", value, "--quiet"]), needle)
+
+
+def test_cache_says_when_its_folder_is_a_file(tmp_path, monkeypatch, capsys):
+    (tmp_path / "afile").write_text("x")
+    monkeypatch.setenv("FLEXARM_CACHE", str(tmp_path / "afile"))
+    assert main(["cache"]) == 0
+    assert "is a file, not a folder: nothing is cached there" in capsys.readouterr().err

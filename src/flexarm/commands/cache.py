@@ -31,6 +31,9 @@ def execute(args) -> int:
         return 0
     parts = inventory()
     print(f"cache folder: {root()} (set FLEXARM_CACHE to move it)")
+    if root().exists() and not root().is_dir():  # (it was listed as an empty cache)
+        print(f"flexarm: warning: {root()} is a file, not a folder: nothing is cached there (each run compiles "
+              "again, into a temporary folder); set FLEXARM_CACHE to a folder", file=sys.stderr)
     for part in parts:
         stale = (f"; {part.stale_files} files, {human_size(part.stale_bytes)} never used by this installation"
                  if part.stale_files else "")

@@ -168,7 +168,7 @@ def reproduce(out_dir, force: bool = False, only=None, t_end: float | None = Non
     ParameterError
         For an unknown scenario in ``only`` or a bad ``t_end``.
     """
-    from ..errors import ParameterError
+    from ..errors import ParameterError, check_real
 
     stream = stream if stream is not None else sys.stderr
     out_dir = Path(out_dir)
@@ -179,8 +179,8 @@ def reproduce(out_dir, force: bool = False, only=None, t_end: float | None = Non
             raise ParameterError(f"--only {' '.join(unknown)}: not a scenario of the study (its scenarios: "
                                  f"{', '.join(names)})")
         names = [n for n in names if n in set(only)]
-    if t_end is not None and not t_end > 0:
-        raise ParameterError(f"--t-end = {t_end!r} is out of range: must be > 0 (s)")
+    if t_end is not None:  # (nan was called out of range, inf was refused as too many samples)
+        t_end = float(check_real("--t-end", t_end, lo=0.0, lo_open=True, what="the shortened horizon, s"))
     overrides = [f"solver.output_step={REPRODUCE_OUTPUT_STEP!r}"]
     if t_end is not None:
         overrides.append(f"solver.t_end={float(t_end)!r}")
