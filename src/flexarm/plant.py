@@ -83,9 +83,12 @@ class FlexibleArm:
     axis_drives : tuple of flexarm.drives.Drive
         The drive objects that give each axis' equation (:meth:`flexarm.drives.Drive.equation`).
     force_elements : list
-        Extra generalized forces (objects with ``generalized_force(t, q, qd)`` → (dof,) and ``energy(q, qd)``
-        → J of their potential, 0 for a dissipative one, and ``name``; optionally ``energy_series(Q, Qd)``, the
-        energies of many samples, rows of Q and Qd, at once), added to f after the drives.
+        Extra generalized forces (objects with ``generalized_force(t, q, qd)`` → (dof,), ``jacobians(t, q, qd)``
+        → (∂Q/∂q, ∂Q/∂q̇), each dof × dof, the element's own linear model, which the linearization
+        (:func:`flexarm.linear.linearize.plant_jacobians`) adds to the plant's (required: no default, a missing
+        one would leave the element out of every linear design), ``energy(q, qd)`` → J of their potential, 0
+        for a dissipative one, and ``name``; optionally ``energy_series(Q, Qd)``, the energies of many samples,
+        rows of Q and Qd, at once), added to f after the drives.
     free_coordinates, driven_coordinates : ndarray of int
         Indices of q whose Lagrange equation is solved, and of the axes whose accelerations their drives give,
         for drives whose partition is fixed (``Drive.always_driven`` or free); the analyses and the compiled

@@ -114,6 +114,12 @@ class Drive(ABC):
         acceleration (a free axis, or one whose equation the plant's partition gives), rate gain 1."""
         return None
 
+    def linear_mobility(self, t: float, q, u: float, locked: bool) -> tuple[float, float]:
+        """The linearization's :attr:`AxisEquation.mobility` of a driven axis at (t, q, u), as ``(mobility,
+        d mobility/dr)`` (1/kg or 1/(kg·m²), and per m): how the force elements' generalized force on the axis
+        moves it.  (0, 0), the default: the drive takes such forces up (a prescribed motion, a locked screw)."""
+        return 0.0, 0.0
+
     @property
     def prescribed_motion(self):
         """The motion profile (:mod:`flexarm.motion`) the drive imposes on its axis, or None: only a prescribed

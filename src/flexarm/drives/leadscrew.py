@@ -116,13 +116,25 @@ class LeadscrewDrive(Drive):
         dq̈_k/dr = −u D'(r) / D² and dq̈_k/du = 1/D."""
         if locked:
             return 0.0, 0.0, 0.0, 0.0
+        m = self.inertia(q[0])
         if self.index == 0:
-            m = self.inertia(q[0])
             return u / m, 0.0, 1.0 / m, 1.0
+        return u / m, -u * self.inertia_slope(q[0]) / m**2, 1.0 / m, 1.0
+
+    def linear_mobility(self, t, q, u, locked):
+        """Locked: (0, 0), the screw holds the axis. Turning: 1/(m2 + mp) (r) or 1/D(r) and −D'(r)/D² (θ, φ), as
+        :meth:`smooth_equation`'s mobility."""
+        if locked:
+            return 0.0, 0.0
+        m = self.inertia(q[0])
+        return 1.0 / m, (0.0 if self.index == 0 else -self.inertia_slope(q[0]) / m**2)
+
+    def inertia_slope(self, r: float) -> float:
+        """d inertia/dr: 0 (kg/m) for r, D'(r) (kg·m) for θ and φ."""
+        if self.index == 0:
+            return 0.0
         arm = self.arm
-        D = arm.pivot_inertia(q[0])
-        dD = 2 * arm.m2 * (arm.L1 + q[0] - arm.L2 / 2) + 2 * arm.mp * (arm.L1 + q[0])
-        return u / D, -u * dD / D**2, 1.0 / D, 1.0
+        return 2 * arm.m2 * (arm.L1 + r - arm.L2 / 2) + 2 * arm.mp * (arm.L1 + r)
 
     def describe(self) -> dict:
         out = super().describe()

@@ -115,6 +115,38 @@ class ModalDamping:
             f[g] = -block @ qd[g]
         return f
 
+    def jacobians(self, t, q, qd) -> tuple[np.ndarray, np.ndarray]:
+        """The linear model of Q_f = −C(q) q̇_f at (t, q, q̇): (∂Q/∂q, ∂Q/∂q̇), dof × dof, N/m and N·s/m.
+
+        ∂Q/∂q̇ = −C(q), exact.  ∂Q/∂q = −(∂C/∂q) q̇_f is exactly zero at q̇_f = 0 (every equilibrium, every
+        point with the beam at rest relative to its base).  At a moving point it is a central difference of C
+        over the coordinates C depends on (r alone for a model whose flexible block depends on r only, case
+        2; every coordinate otherwise), step h = ε^(1/3)·max(1, |q_j|) ≈ 6e-6 in q_j's unit: truncation
+        O(h²)·∂³C/∂q_j³ and rounding O(ε/h)·C, a relative accuracy of about 1e-10 of C's own size, far below
+        what a linearization needs, and as robust as differentiating the generalized eigenvectors analytically
+        (Nelson's method) with less code: C is smooth in q wherever the clamped modes of each direction are
+        distinct.
+        """
+        q = np.asarray(q, dtype=float)
+        qd = np.asarray(qd, dtype=float)
+        dof = self.plant.dof
+        dQ_dqd = -self.damping_matrix(q)
+        dQ_dq = np.zeros((dof, dof))
+        flex = np.concatenate(self.groups)
+        qd_f = np.zeros(dof)
+        qd_f[flex] = qd[flex]
+        if not qd_f.any():
+            return dQ_dq, dQ_dqd
+        depends_on = [0] if self._by_r else range(dof)
+        step = np.finfo(float).eps ** (1.0 / 3.0)
+        for j in depends_on:
+            h = step * max(1.0, abs(q[j]))
+            up, down = q.copy(), q.copy()
+            up[j] += h
+            down[j] -= h
+            dQ_dq[:, j] = -(self.damping_matrix(up) - self.damping_matrix(down)) @ qd_f / (up[j] - down[j])
+        return dQ_dq, dQ_dqd
+
     def energy(self, q, qd) -> float:
         """Dissipative: no potential energy."""
         return 0.0

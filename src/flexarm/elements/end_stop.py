@@ -70,6 +70,22 @@ class ElasticEndStops:
         f[0] = self.stop_force(q, qd)
         return f
 
+    def jacobians(self, t, q, qd) -> tuple[np.ndarray, np.ndarray]:
+        """The linear model of the stop force at (t, q, q̇): (∂Q/∂q, ∂Q/∂q̇), dof × dof (N/m, N·s/m).
+
+        Piecewise linear: ∂F/∂r = −k and ∂F/∂ṙ = −c (both stops: F = −k(r − r_max) − c ṙ above r_max,
+        k(r_min − r) − c ṙ below r_min) where a stop is engaged and pushes (δ > 0 and k δ + c δ̇ > 0); zero
+        where r is clear of the stops or the damper would pull.  At a boundary (δ = 0, or k δ + c δ̇ = 0)
+        the one-sided derivative of the branch :meth:`stop_force` evaluates there: the clear (zero) one, so a
+        linearization resting exactly on a stop's surface does not see the stop.
+        """
+        dQ_dq = np.zeros((self.dof, self.dof))
+        dQ_dqd = np.zeros((self.dof, self.dof))
+        if self.stop_force(q, qd) != 0.0:
+            dQ_dq[0, 0] = -self.stiffness
+            dQ_dqd[0, 0] = -self.damping
+        return dQ_dq, dQ_dqd
+
     def energy(self, q, qd) -> float:
         """½ k δ² of the compressed stop, J."""
         depth = max(self.penetration(q))

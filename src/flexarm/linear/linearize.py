@@ -10,7 +10,13 @@ differences.  The free coordinates F obey M_FF q̈_F = f_F − M_FC q̈_C, so
     M_FF δq̈_F = [∂f/∂q − ∂(M a)/∂q]_F δq + [∂f/∂q̇]_F δq̇ + B_F δu − M_FC δq̈_C,
 
 where a is the full acceleration vector at the point (the ∂(M a)/∂q term matters away from equilibrium) and
-δq̈_C the change of the driven accelerations:
+δq̈_C the change of the driven accelerations.  f includes the generalized force Q of the plant's force
+elements (``plant.force_elements``: structural damping, elastic end stops), and ∂f/∂q, ∂f/∂q̇ their
+Jacobians, which each element gives for itself: ``element.jacobians(t, q, qd)`` → (∂Q/∂q, ∂Q/∂q̇), dof × dof
+(a required part of the force-element protocol, :attr:`flexarm.plant.FlexibleArm.force_elements`; the modal
+damping's ∂C/∂q is a central difference, exactly zero at rest, the end stops are piecewise linear — see
+their docstrings).  A turning screw's axis moves with the elements' force on it by the drive's
+``linear_mobility`` (the plant's ``AxisEquation.mobility``).  The axis drives:
 
 ``leadscrew`` axis, driven (turning: |u| at or above its lock threshold, or any u ≠ 0 at the report's 0)
     q̈_r = F_c/(m2 + mp), q̈_θ = T_c/D(r): δq̈_θ = δT_c/D − T_c D'(r)/D² δr; nothing else enters.
@@ -121,8 +127,22 @@ def _locked_axes(plant, u, leadscrew: str) -> np.ndarray:
     return is_screw & (leadscrew == "locked")
 
 
+def force_element_linear_model(plant, t, q, qd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The plant's force elements at (t, q, q̇): their summed generalized force Q (dof,) and its Jacobians ∂Q/∂q,
+    ∂Q/∂q̇ (dof × dof), each element's own ``jacobians(t, q, qd)`` (zeros without elements); N, N·m and their
+    derivatives per m, rad, m/s, rad/s."""
+    dof = plant.dof
+    applied, dQ_dq, dQ_dqd = np.zeros(dof), np.zeros((dof, dof)), np.zeros((dof, dof))
+    for element in plant.force_elements:
+        applied += element.generalized_force(t, q, qd)
+        Jq, Jqd = element.jacobians(t, q, qd)
+        dQ_dq += Jq
+        dQ_dqd += Jqd
+    return applied, dQ_dq, dQ_dqd
+
+
 def plant_jacobians(plant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: str = "auto") -> PlantLinearization:
-    """Exact Jacobians of the plant's state derivative (with its axis drives) at (t, q, q̇, u).
+    """Exact Jacobians of the plant's state derivative (with its axis drives and force elements) at (t, q, q̇, u).
 
     Parameters
     ----------
@@ -152,20 +172,33 @@ def plant_jacobians(plant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: 
     dF = jac.force_jacobians(ql, qdl, p)
     df_dq = dh[0] + np.tensordot(w, dF[:, 0], axes=1)
     df_dqd = dh[1] + np.tensordot(w, dF[:, 1], axes=1)
+    f = plant.forces(q, qd, u)
+    elements = bool(plant.force_elements)
+    if elements:  # structural damping, end stops: each gives its force and its own linear model
+        applied, dQ_dq, dQ_dqd = force_element_linear_model(plant, t, q, qd)
+        f += applied
+        df_dq += dQ_dq
+        df_dqd += dQ_dqd
     locked = _locked_axes(plant, u, leadscrew)
 
     # accelerations of the driven axes and their derivatives
     a = np.zeros(dof)
     da_dq = np.zeros((dof, dof))
+    da_dqd = np.zeros((dof, dof))
     da_du = np.zeros((dof, 3))
     rate_gain = np.ones(dof)
     for k, drive in enumerate(plant.axis_drives):  # each drive gives its own part of the axis equation
         model = drive.linear_model(t, q, u[k], bool(locked[k]))
         if model is not None:
             a[k], da_dq[k, 0], da_du[k, k], rate_gain[k] = model
+            if elements:  # a turning screw moves with the elements' force on its axis (as the plant's does)
+                mobility, dmobility_dr = drive.linear_mobility(t, q, u[k], bool(locked[k]))
+                a[k] += mobility * applied[k]
+                da_dq[k] += mobility * dQ_dq[k]
+                da_dq[k, 0] += dmobility_dr * applied[k]
+                da_dqd[k] = mobility * dQ_dqd[k]
     F, C = plant.free_coordinates, plant.driven_coordinates
     M = plant.mass_matrix(q)
-    f = plant.forces(q, qd, u)
     M_ff = M[np.ix_(F, F)]
     M_fc = M[np.ix_(F, C)]
     a[F] = np.linalg.solve(M_ff, f[F] - M_fc @ a[C])
@@ -173,11 +206,10 @@ def plant_jacobians(plant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: 
     Bq = np.zeros((dof, 3))
     Bq[:3, :3] = np.eye(3)
     rhs_q = (df_dq - dMa_dq)[F] - M_fc @ da_dq[C]
-    rhs_qd = df_dqd[F]
+    rhs_qd = df_dqd[F] - M_fc @ da_dqd[C] if elements else df_dqd[F]
     rhs_u = Bq[F] - M_fc @ da_du[C]
     sol = np.linalg.solve(M_ff, np.hstack([rhs_q, rhs_qd, rhs_u]))
     da_dq[F] = sol[:, :dof]
-    da_dqd = np.zeros((dof, dof))
     da_dqd[F] = sol[:, dof : 2 * dof]
     da_du[F] = sol[:, 2 * dof :]
     A = np.zeros((2 * dof, 2 * dof))
