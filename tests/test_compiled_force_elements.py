@@ -174,6 +174,9 @@ def test_what_the_kernel_cannot_evaluate_keeps_the_reference_path_with_a_reason(
         def generalized_force(self, t, q, qd):
             return -10.0 * np.asarray(q)
 
+        def jacobians(self, t, q, qd):
+            return -10.0 * np.eye(len(q)), np.zeros((len(q), len(q)))
+
         def energy(self, q, qd):
             return 0.0
 

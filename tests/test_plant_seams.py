@@ -27,6 +27,12 @@ class RadialSpring:
         f[0] = -self.k * (q[0] - self.r0)
         return f
 
+    def jacobians(self, t, q, qd):
+        """Its linear model (∂Q/∂q, ∂Q/∂q̇), the force-element protocol's for the linearization."""
+        dQ_dq = np.zeros((self.dof, self.dof))
+        dQ_dq[0, 0] = -self.k
+        return dQ_dq, np.zeros((self.dof, self.dof))
+
     def energy(self, q, qd):
         return 0.5 * self.k * (q[0] - self.r0) ** 2
 
