@@ -178,7 +178,11 @@ def ringdown(t, channels: dict, window=None, modes: int | None = None, max_frequ
 
 def predicted_modes(config, r: float, theta: float = 0.0, phi: float = 0.0) -> list[dict]:
     """flexarm's modes of ``config``'s arm held at (r, θ, φ): frequency (rad/s, Hz), direction (V, W) and the
-    configuration's damping ratio, lowest first."""
+    configuration's damping ratio, lowest first.
+
+    The configured ζ_i is the linearized clamped arm's (``linearize_plant`` with the structural damping): the
+    modal damping is classical, so each clamped mode's eigenvalues are −ζ_i ω_i ± i ω_i √(1 − ζ_i²) exactly
+    (tests/test_linearize_force_elements.py); the frequency is the undamped ω_i."""
     from ..analysis.modal import modal_analysis
     from ..plants import build_plant
 
