@@ -2,21 +2,25 @@
 linear models (``element.jacobians``): A against central differences of the nonlinear state derivative, the
 clamped damped arm's eigenvalues against the closed form of modal damping, and the LQR designed on a damped arm."""
 
-import math
 
 import numpy as np
 import pytest
+from conftest import locked
 
 from flexarm.analysis.frequencies import natural_frequencies
 from flexarm.design.lqr import lqr_design
 from flexarm.design.model import design_linearization
 from flexarm.elements import ElasticEndStops
-from flexarm.linear.linearize import linearize_plant, plant_jacobians
+from flexarm.linear.linearize import (
+    closed_loop_jacobians,
+    linearize_plant,
+    plant_jacobians,
+)
 from flexarm.linear.operating_point import steady_equilibrium
 from flexarm.plant import FlexibleArm
+from flexarm.runner import build_controller
 from flexarm.scenarios import load_scenario
-
-from conftest import locked
+from flexarm.simulator import ClosedLoop
 
 ZETA = [0.03, 0.08]
 
@@ -61,6 +65,24 @@ def test_damped_arm_at_rest_and_moving_matches_central_differences(damped_arm, r
     q = np.concatenate([[1.4, -0.2, 0.4], rng.normal(0, 0.02, d - 3)])
     qd = rng.normal(0, 0.6, d)
     _check(plant, q, qd, rng.normal(0, 4.0, 3))
+
+
+def test_damped_closed_loop_matches_central_differences(rng):
+    """The servo's closed loop on the damped arm, at a moving point: the damping is in the loop's A."""
+    from flexarm.parameters import config_from_dict
+
+    config = config_from_dict({"arm": {"damping_ratio": ZETA}})
+    plant = FlexibleArm.from_config(config)
+    controller = build_controller(config)
+    loop = ClosedLoop(plant, controller)
+    d = plant.dof
+    x = np.concatenate([[1.4, -0.2, 0.4], rng.normal(0, 0.02, d - 3), rng.normal(0, 0.6, d), rng.normal(0, 0.2, 3)])
+    lin = closed_loop_jacobians(plant, controller, x[:d], x[d : 2 * d], x[2 * d :], t=0.4, leadscrew="auto")
+    h = 1e-6
+    A = np.column_stack([(loop.derivative(0.4, x + e) - loop.derivative(0.4, x - e)) / (2 * h)
+                         for e in np.eye(x.size) * h])
+    assert np.abs(lin.A - A).max() <= 1e-7 * np.abs(lin.A).max()
+    assert np.allclose(lin.drift, loop.derivative(0.4, x), rtol=1e-12, atol=1e-12)
 
 
 @pytest.mark.parametrize("r_drive, u_r", [("leadscrew", 3.0), ("free", 0.0)])
