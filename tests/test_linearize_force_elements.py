@@ -2,7 +2,6 @@
 linear models (``element.jacobians``): A against central differences of the nonlinear state derivative, the
 clamped damped arm's eigenvalues against the closed form of modal damping, and the LQR designed on a damped arm."""
 
-
 import numpy as np
 import pytest
 from conftest import locked
@@ -17,6 +16,7 @@ from flexarm.linear.linearize import (
     plant_jacobians,
 )
 from flexarm.linear.operating_point import steady_equilibrium
+from flexarm.parameters import config_from_dict
 from flexarm.plant import FlexibleArm
 from flexarm.runner import build_controller
 from flexarm.scenarios import load_scenario
@@ -49,8 +49,6 @@ def _check(plant, q, qd, u, t=0.3):
 @pytest.fixture(scope="module")
 def damped_arm():
     """The report's drives (leadscrew r, θ; free φ), n = 2, per-mode ζ = (0.03, 0.08)."""
-    from flexarm.parameters import config_from_dict
-
     return FlexibleArm.from_config(config_from_dict({"arm": {"damping_ratio": ZETA}}))
 
 
@@ -69,8 +67,6 @@ def test_damped_arm_at_rest_and_moving_matches_central_differences(damped_arm, r
 
 def test_damped_closed_loop_matches_central_differences(rng):
     """The servo's closed loop on the damped arm, at a moving point: the damping is in the loop's A."""
-    from flexarm.parameters import config_from_dict
-
     config = config_from_dict({"arm": {"damping_ratio": ZETA}})
     plant = FlexibleArm.from_config(config)
     controller = build_controller(config)
