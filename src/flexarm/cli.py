@@ -47,7 +47,7 @@ def _parser(argv=None) -> argparse.ArgumentParser:
     """The ``flexarm`` argument parser. With ``argv``, only the options of the command it names are built:
     a command's defaults may come from the module that does its work (``analyze tradeoff`` from
     :mod:`flexarm.analysis.tradeoff`), and building every command's options would import them all."""
-    from .commands import GROUP_HELP, command_modules
+    from .commands import GROUP_HELP, GROUP_METAVAR, command_modules
 
     words = None if argv is None else [a for a in argv if not a.startswith("-")]
 
@@ -63,7 +63,8 @@ def _parser(argv=None) -> argparse.ArgumentParser:
         if group:
             if group not in groups:
                 gp = sub.add_parser(group, help=GROUP_HELP.get(group, ""))
-                groups[group] = gp.add_subparsers(dest="subcommand", metavar="ANALYSIS")
+                groups[group] = gp.add_subparsers(dest="subcommand",
+                                                   metavar=GROUP_METAVAR.get(group, "SUBCOMMAND"))
             parent = groups[group]
         doc = plain_text((mod.__doc__ or "").strip())
         first, _, rest = doc.partition("\n")

@@ -11,7 +11,9 @@ symbols::
 Unicode form (``T_c,θ``), :func:`describe` a sentence with the unit for data attributes, and
 :func:`display_unit` the unit as people write it (``N·m``, not ``N*m``).  :func:`si_prefixed` picks an SI
 prefix (mm, µm, mN·m …) so that an axis needs no separate multiplier ("1e−6") that would collide with the
-panel above.  Nothing here imports Matplotlib.
+panel above.  :func:`frequency_text` writes a frequency as people read it, ``135.9 rad/s (21.63 Hz)``: the
+model works in rad/s, and Hz stands beside it wherever a user reads a frequency.  Nothing here imports
+Matplotlib.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ import math
 import re
 
 __all__ = ["result_labels", "tex_symbol", "text_symbol", "describe", "display_unit", "axis_label", "text_label", "si_prefixed",
-           "udunits", "netcdf_name", "CF_CONVENTIONS"]
+           "hz", "frequency_text", "udunits", "netcdf_name", "CF_CONVENTIONS"]
 
 def result_labels(n: int) -> list[str]:
     """Result column names of the coordinates: the report's r, theta, phi, q11, q12, …, q21, q22, …
@@ -181,3 +183,14 @@ def si_prefixed(peak: float, unit: str) -> tuple[float, str]:
         if peak / factor >= 0.1:
             return factor, prefix
     return _PREFIXES[-1]
+
+
+def hz(omega: float) -> float:
+    """The frequency f = ω/2π (Hz) of an angular frequency ``omega`` (rad/s)."""
+    return omega / (2 * math.pi)
+
+
+def frequency_text(omega: float, digits: int = 4, unit: bool = True) -> str:
+    """``135.9 rad/s (21.63 Hz)``: an angular frequency ``omega`` (rad/s) with f = ω/2π (Hz) beside it, both to
+    ``digits`` significant digits; ``unit=False`` gives ``135.9 (21.63 Hz)`` for a list whose unit is stated once."""
+    return f"{omega:.{digits}g}{' rad/s' if unit else ''} ({hz(omega):.{digits}g} Hz)"

@@ -213,11 +213,14 @@ def _duration(seconds: float) -> str:
     return f"{seconds / 60:.0f} min" if seconds < 5400 else f"{seconds / 3600:.1f} h"
 
 
-#: Wall time of the SymPy derivation for n = 5 modes on a 2-core machine (s); each further mode ~1.3 times
-#: that (measured: n = 5 about 60 s, n = 6 about 80 s, with the machine shared).
-DERIVATION_N5_S = 60.0
+#: Time of the SymPy derivation of the equations for n = 5 modes (s), as the CPU time of one fresh derivation
+#: (the wall time of an idle machine; a busy one takes longer); each further mode about 1.45 times that.
+#: Measured 2026-12-24 (load ~3 on 2 shared cores): n = 5 11.9 s CPU (25 s wall), n = 6 17.3 s CPU (37 s wall).
+DERIVATION_N5_S = 12.0
+#: Growth of the derivation time per further mode (n = 6 over n = 5, the measurement above).
+DERIVATION_GROWTH = 1.45
 
 
 def derivation_estimate_s(n: int) -> float:
     """Rough wall time (s) of deriving the equations for ``n`` modes (for the message before it starts)."""
-    return DERIVATION_N5_S * 1.3 ** (n - 5)
+    return DERIVATION_N5_S * DERIVATION_GROWTH ** (n - 5)

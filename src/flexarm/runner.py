@@ -175,7 +175,7 @@ def stop_criteria(solver) -> dict:
 def prepare_run(config, stream=None, enabled: bool = True) -> None:
     """Before a run: say what will be slow, with an estimate, and do the derivation under a :class:`Phase`.
 
-    - ``modes.n`` whose equations are not shipped (n >= 5): derived once with SymPy (about a minute), cached;
+    - ``modes.n`` whose equations are not shipped (n >= 5): derived once with SymPy (seconds to a minute), cached;
     - ``modes.n`` above the compiled path's limit: the run uses the reference (NumPy/SciPy) path.
     """
     import sys

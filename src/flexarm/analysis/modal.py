@@ -206,7 +206,8 @@ def frequency_sweep(config, r_values, rates=(0.0, 0.0, 0.0), theta: float = 0.0,
     of one parameter (e.g. ``"arm.mp"``, ``"arm.EI"``; see :func:`configured`).
 
     Returns a JSON-ready dict: ``r`` (m), ``theta``, ``phi`` (rad), ``rates``, and ``curves``: one entry per
-    parameter value with ``frequencies_rad_s`` (len(r) × 2n) and ``directions``.
+    parameter value with ``frequencies_rad_s`` (len(r) × 2n), the same as ``frequencies_hz`` (f = ω/2π) and
+    ``directions``.
     """
     r_values = np.asarray(r_values, dtype=float)
     cases = [(None, config)] if parameter is None else [(v, configured(config, parameter, v)) for v in values]
@@ -218,7 +219,8 @@ def frequency_sweep(config, r_values, rates=(0.0, 0.0, 0.0), theta: float = 0.0,
             m = modal_analysis(plant, (r, theta, phi), rates, shape_points=2)
             freqs.append(m.frequencies.tolist())
             dirs.append(m.directions)
-        curves.append({"parameter": parameter, "value": value, "frequencies_rad_s": freqs, "directions": dirs})
+        curves.append({"parameter": parameter, "value": value, "frequencies_rad_s": freqs,
+                       "frequencies_hz": (np.asarray(freqs) / (2 * np.pi)).tolist(), "directions": dirs})
     return {"r": r_values.tolist(), "theta": theta, "phi": phi, "rates": list(map(float, rates)), "curves": curves}
 
 

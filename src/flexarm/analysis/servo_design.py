@@ -218,6 +218,7 @@ class AxisDesign:
             "inertia_unit": INERTIA_UNITS[self.axis],
             "zeta": self.zeta,
             "omega_n": self.omega_n,
+            "omega_n_hz": self.omega_n / (2 * math.pi),  # f_n = ω_n/2π (Hz) beside ω_n (rad/s)
             "time_constant": self.time_constant,
             "time_constants_to_settle": TIME_CONSTANTS_TO_SETTLE,
             "settling_threshold": SETTLING_THRESHOLD,

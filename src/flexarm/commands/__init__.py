@@ -30,6 +30,9 @@ GROUP_HELP = {
     "export": "export the arm for other tools: an FMU (FMI 2 or 3)",
 }
 
+#: The metavar of each group's subcommand in ``--help`` (what the word after the group names).
+GROUP_METAVAR = {"analyze": "ANALYSIS", "export": "FORMAT"}
+
 
 def add_overrides(parser, help: str = "override a parameter, e.g. --set g=0 --set servo.omega_phi=40 (repeatable)"):
     """The ``--set KEY=VALUE`` option (repeatable; collected in ``args.overrides``) every scenario command has,

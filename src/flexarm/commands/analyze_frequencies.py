@@ -10,7 +10,7 @@ from . import add_overrides
 
 GROUP = "analyze"
 NAME = "frequencies"
-HELP = "flexible natural frequencies against r (rad/s) with the servo frequencies; mode shapes"
+HELP = "flexible natural frequencies against r (rad/s and Hz) with the servo frequencies; mode shapes"
 MAX_COUNT = 2000
 MAX_CURVES = 20
 
@@ -37,6 +37,7 @@ def execute(args) -> int:
     import numpy as np
 
     from ..errors import ParameterError
+    from ..labels import frequency_text
     from ..plants import require_arm
     from ..reporting.analysis_figures import frequency_study
     from . import load_variant, numeric_parameter, number_list, output_folder
@@ -65,11 +66,12 @@ def execute(args) -> int:
     if args.json:
         print(json.dumps(data, indent=1))
     else:
-        print(f"flexarm: {config.name}: servo ω (rad/s) " + ", ".join(f"{k} {v:g}" for k, v in data["servo_omega_rad_s"].items()))
+        print(f"flexarm: {config.name}: servo ω " + ", ".join(f"{k} {frequency_text(v)}"
+                                                            for k, v in data["servo_omega_rad_s"].items()))
         for m in data["modes"]:
             c = m["configuration"]
             print(f"  r = {c['r']:g} m, θ = {c['theta']:g} rad, φ̇ = {c['phi_dot']:g} rad/s: ω = "
-                  + ", ".join(f"{w:.4g} ({d})" for w, d in zip(m["frequencies_rad_s"], m["directions"])) + " rad/s")
+                  + ", ".join(f"{d} {frequency_text(w)}" for w, d in zip(m["frequencies_rad_s"], m["directions"])))
         for p in data["figures"]:
             print(f"  wrote {p}", file=sys.stderr)
     return 0

@@ -19,8 +19,9 @@ def execute(args) -> int:
         for name in names:
             print(scenario_path(name))
         return 0
+    width = max(len(name) for name in names)  # the longest name sets the column (base-physical)
     for name in names:
-        print(f"{name:10s} {load_scenario(name).description}")
-        print(f"{'':10s} {scenario_path(name)}")
+        print(f"{name:{width}s} {load_scenario(name).description}")
+        print(f"{'':{width}s} {scenario_path(name)}")
     print("\ncopy one to start your own arm, or: flexarm init my_arm [--from NAME] (a complete, commented file)")
     return 0

@@ -46,6 +46,11 @@ def add_arguments(parser) -> None:
     parser.add_argument("--out", type=Path, default=None, help="output folder (default results/tune_<scenario>)")
 
 
+def _arms(count: int) -> str:
+    """``1 arm``, ``5 arms``."""
+    return f"{count} arm" + ("" if count == 1 else "s")
+
+
 def execute(args) -> int:
     from ..compare import arm_variants, parse_perturbation
     from ..optimize import TuneProblem, tune
@@ -65,12 +70,12 @@ def execute(args) -> int:
     problem = TuneProblem(str(args.scenario), parameters=parse_bounds(args.tune, "--tune"), objective=args.objective,
                           constraints=parse_assignments(args.limit, "--limit") if args.limit else {}, arms=arms,
                           robust=args.robust, overrides=list(args.overrides), check_arms=check)
-    print(f"flexarm: tuning {', '.join(problem.parameters)} on '{args.scenario}' ({len(arms)} arms) -> {out}",
+    print(f"flexarm: tuning {', '.join(problem.parameters)} on '{args.scenario}' ({_arms(len(arms))}) -> {out}",
           file=sys.stderr)
     result = tune(problem, out, method=args.method, budget=args.budget, jobs=args.jobs, scheduler=args.scheduler,
                   seed=args.seed)
     best = ", ".join(f"{k} = {v:.6g}" for k, v in result.best.items())
-    print(f"best: {best}: {args.objective} {args.robust} {result.best_value:.6g} over {len(arms)} arms "
+    print(f"best: {best}: {args.objective} {args.robust} {result.best_value:.6g} over {_arms(len(arms))} "
           f"({result.evaluations} candidates, {result.runs} runs)" + ("" if result.feasible else "; " + result.message))
     for row in result.check:
         print(f"  outside the set {json.dumps(row['arm'])}: {args.objective} {row[args.objective]:.6g}, "

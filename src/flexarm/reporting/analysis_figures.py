@@ -14,8 +14,8 @@ _SERVO_STYLES = {"r": ("k", ":"), "theta": ("0.45", "--"), "phi": ("tab:purple",
 
 
 def _hz(omega: float) -> str:
-    """``12.3 rad/s (1.96 Hz)``: a frequency as people read it."""
-    return f"{omega:.4g} rad/s ({omega / (2 * np.pi):.3g} Hz)"
+    """``12.3 rad/s (1.96 Hz)``: a frequency as people read it (3 digits of Hz: a figure's legend)."""
+    return f"{omega:.4g} rad/s ({labels.hz(omega):.3g} Hz)"
 
 
 def frequency_figure(sweep: dict, servo_omega: dict, path, title: str = "") -> Path:
@@ -150,7 +150,8 @@ def frequency_study(config, out_dir, r_values=None, rigid_angles=(0.0, 0.0), rat
         paths.append(mode_shape_figure(m, out_dir / f"mode_shapes_r{r:g}.png"))
     closed = closed_loop_sweep(config, r_values[:: max(1, len(r_values) // 10)], theta, phi, parameter, values)
     held = trajectory_stability(config, points=1)
-    return {"scenario": config.name, "servo_omega_rad_s": omega, "sweep": sweep, "modes": modes,
+    return {"scenario": config.name, "servo_omega_rad_s": omega,
+            "servo_hz": {axis: labels.hz(w) for axis, w in omega.items()}, "sweep": sweep, "modes": modes,
             "closed_loop_vs_r": closed, "closed_loop_at_reference": held["points"][0],
             "figures": [str(p) for p in paths]}
 
@@ -271,7 +272,8 @@ def frequencies_section(config, out_dir):
     paragraphs = [
         "Natural frequencies of the flexible motion with the rigid axes held (exact linearization of the derived "
         "equations, flexible coordinates at their static equilibrium). V: in the plane of θ; W: normal to it. "
-        f"Servo natural frequencies: ω_r = {omega['r']:g}, ω_θ = {omega['theta']:g}, ω_φ = {omega['phi']:g} rad/s.",
+        f"Servo natural frequencies: ω_r = {labels.frequency_text(omega['r'])}, ω_θ = "
+        f"{labels.frequency_text(omega['theta'])}, ω_φ = {labels.frequency_text(omega['phi'])}.",
         "The report expects instability where a servo frequency approaches a flexible one; the stability map "
         "shows where that actually happens.",
     ]

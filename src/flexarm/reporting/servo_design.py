@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ..analysis.servo_design import AXIS_SYMBOLS, KI_UNITS, ROOT_LOCUS_FIGURES, TIME_CONSTANTS_TO_SETTLE, servo_design
 from ..controllers.integral_state_feedback import AXES
+from ..labels import frequency_text, hz
 from ..presentation.section import Section
 
 __all__ = ["root_locus_figures", "servo_design_section", "design_section"]
@@ -64,13 +65,13 @@ def servo_design_section(config, out_dir, figures: bool = True) -> "Section":
     for a in AXES:
         x = ax[a]
         rows.append([AXIS_SYMBOLS[a], _g(x.settling_time_rule, 3), _g(x.zeta, 3), str(TIME_CONSTANTS_TO_SETTLE),
-                     _g(x.omega_n, 4), _g(x.time_constant, 3), _g(x.settling_time_inner, 3),
+                     _g(x.omega_n, 4), _g(hz(x.omega_n), 4), _g(x.time_constant, 3), _g(x.settling_time_inner, 3),
                      _g(x.settling_time_loop, 3)])
     sec.tables.append(Table(
         caption="Desired system parameters (Table 2), with the exact 2 % settling times of the inner loop "
                 "(state feedback only) and of the whole loop with the integral gain in use",
         header=["axis", "settling time, rule Nτ [s]", "damping ratio ζ [–]", "number of time constants N [–]",
-                "ω_n [rad/s]", "time constant τ = 1/(ζω_n) [s]", "exact 2 % settling, inner loop [s]",
+                "ω_n [rad/s]", "f_n = ω_n/2π [Hz]", "time constant τ = 1/(ζω_n) [s]", "exact 2 % settling, inner loop [s]",
                 "exact 2 % settling, with K^I [s]"],
         rows=rows, number="2" if label == "base" else ""))
     ks_rows = []
@@ -105,7 +106,7 @@ def servo_design_section(config, out_dir, figures: bool = True) -> "Section":
         number = str(ROOT_LOCUS_FIGURES[a]) + ("" if label == "base" else f" ({label})")
         sec.figures.append(Figure(path=path, number=number,
                                   caption=f"Root locus of the integral gain for {AXIS_SYMBOLS[a]} ({label} servo, "
-                                          f"ω_n = {ax[a].omega_n:g} rad/s): breakaway and the report's K^I marked"))
+                                          f"ω_n = {frequency_text(ax[a].omega_n)}): breakaway and the report's K^I marked"))
     return sec
 
 
