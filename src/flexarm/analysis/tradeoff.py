@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..fileio import atomic_write_text
-from ..labels import tex_symbol
+from ..labels import hz, tex_symbol
 from ..json_values import jsonable
 
 DEFAULT_SCENARIO = "base-g0"
@@ -282,7 +282,7 @@ def tradeoff_section(out_dir, scenario: str = DEFAULT_SCENARIO, scales=DEFAULT_S
     rows = []
     for r in data["points"] + ([data["report_fast"]] if data["report_fast"] else []):
         label = f"{r['scale']:g}" if r["scale"] is not None else "report fast run"
-        rows.append([label, ", ".join(f"{r['omega'][a]:g}" for a in AXES),
+        rows.append([label, ", ".join(f"{r['omega'][a]:g}" for a in AXES), ", ".join(f"{hz(r['omega'][a]):.4g}" for a in AXES),
                      *(fmt(r["settling_time"][a]) for a in AXES), fmt(r["residual_peak_tip"], 1e3),
                      fmt(r["residual_rms_tip"], 1e3), r["status"]])
     f = data["finding"]
@@ -300,7 +300,8 @@ def tradeoff_section(out_dir, scenario: str = DEFAULT_SCENARIO, scales=DEFAULT_S
             verdict,
         ],
         tables=[Table(caption="Settling times and residual tip vibration against the servo frequency scale",
-                      header=["scale s [–]", "ω_r, ω_θ, ω_φ [rad/s]", "settling r [s]", "settling θ [s]",
+                      header=["scale s [–]", "ω_r, ω_θ, ω_φ [rad/s]",
+                              "f_r, f_θ, f_φ = ω/2π [Hz]", "settling r [s]", "settling θ [s]",
                               "settling φ [s]", "peak vibration [mm]", "RMS vibration [mm]", "status"],
                       rows=rows)],
         figures=[Figure(path=Path(data["figure"]), number="",

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..fileio import atomic_write_text
+from ..labels import frequency_text, hz
 from ..json_values import jsonable
 
 __all__ = ["MEASURES", "write_report", "verdicts", "number", "failure_sentences"]
@@ -341,12 +342,14 @@ def _controller_notes(runs: dict) -> list[list[str]]:
         notes = []
         if d.get("type") == "IntegralStateFeedback" or d.get("name") == "servo":
             servo = d.get("servo", d)
-            notes.append("report's servo, ω = " + ", ".join(f"{w:g}" for w in servo.get("omega", [])) + " rad/s")
+            omega = servo.get("omega", [])
+            notes.append("report's servo, ω = " + ", ".join(f"{w:g}" for w in omega) + " rad/s ("
+                         + ", ".join(f"{hz(w):.4g}" for w in omega) + " Hz)")
         ref = d.get("reference", {})
         if isinstance(ref, dict) and ref.get("type") == "shaped":
             for axis, s in zip(("r", "θ", "φ"), ref.get("shapers", [])):
                 if len(s.get("times_s", [])) > 1:
-                    modes = ", ".join(f"{m['omega']:.4g} rad/s" for m in s.get("modes", []))
+                    modes = ", ".join(frequency_text(m["omega"]) for m in s.get("modes", []))
                     notes.append(f"{axis} shaped ({len(s['times_s'])} impulses over {1e3 * s['duration_s']:.0f} ms; "
                                  f"{modes})")
         srf = d.get("strain_rate_feedback")
@@ -356,7 +359,8 @@ def _controller_notes(runs: dict) -> list[list[str]]:
             poles = d["lqr"].get("poles", [])
             slow = min((math.hypot(*p) for p in poles), default=math.nan)
             fast = max((math.hypot(*p) for p in poles), default=math.nan)
-            notes.append(f"LQR on the goal linearization, closed-loop |λ| {slow:.3g}–{fast:.3g} rad/s")
+            notes.append(f"LQR on the goal linearization, closed-loop |λ| {slow:.3g}–{fast:.3g} rad/s "
+                         f"({hz(slow):.3g}–{hz(fast):.3g} Hz)")
         if "kalman" in d:
             k = d["kalman"]
             notes.append("Kalman filter on " + ", ".join(k.get("measurements", [])))

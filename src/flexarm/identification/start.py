@@ -22,6 +22,8 @@ import math
 
 import numpy as np
 
+from ..labels import frequency_text
+
 __all__ = ["initial_values", "ringdown_estimate"]
 
 #: Length (s) and spacing of the windows searched for free vibration.
@@ -142,7 +144,7 @@ def initial_values(parameters, experiments, runs) -> tuple[list[float], dict]:
         config = experiment.config(values)
         lo, hi = estimate["window"]
         where = (f"ring-down of {estimate['channel']} in {experiment.name!r} (t {lo:.3g}-{hi:.3g} s): "
-                 f"{estimate['omega'] / (2 * math.pi):.4g} Hz, ζ {estimate['zeta']:.3g}")
+                 f"{frequency_text(estimate['omega'])}, ζ {estimate['zeta']:.3g}")
         if "arm.damping_ratio" in wants:
             k = wants["arm.damping_ratio"]
             p = parameters[k]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..design.two_mass_servo import two_mass_servo
+from ..labels import frequency_text
 from ..models.two_mass import TwoMassSystem
 from ..presentation.section import Section
 
@@ -52,9 +53,9 @@ def two_mass_section(config=None, out_dir=".", result=None, figure_paths=None) -
         "The report's model ẍ1 + ω_n1²(x1 − x2) = F1/m1, ẍ2 + ω_n2²(x2 − x1) = 0: x1 is the rigid-body "
         "coordinate driven by the servo, x2 the flexible one (F2 = 0). The report gives no numbers; flexarm "
         f"chooses m1 = {p.m_rigid:g} kg, m2 = {p.m_flexible:g} kg, k = {p.stiffness:g} N/m "
-        f"(ω_n1 = {plant.omega_n1:.4g} rad/s, ω_n2 = {plant.omega_n2:.4g} rad/s, free vibration "
-        f"Ω = {plant.natural_frequency:.4g} rad/s), damping {p.damping:g} N·s/m, and the φ servo's design "
-        f"ω = {p.omega:g} rad/s, ζ = {p.zeta:g} on the rigid-body mass m1 + m2 with the breakaway integral gain "
+        f"(ω_n1 = {frequency_text(plant.omega_n1)}, ω_n2 = {frequency_text(plant.omega_n2)}, free vibration "
+        f"Ω = {frequency_text(plant.natural_frequency)}), damping {p.damping:g} N·s/m, and the φ servo's design "
+        f"ω = {frequency_text(p.omega)}, ζ = {p.zeta:g} on the rigid-body mass m1 + m2 with the breakaway integral gain "
         f"K^I = {servo.ki[0]:.4g} N/(m·s)."
     )
     sec.paragraphs.append(
