@@ -87,6 +87,11 @@ def sig(x: float, digits: int = 3) -> str:
     return text.rstrip(".")
 
 
+def hz(omega: float) -> float:
+    """f = ω/2π (Hz) of an angular frequency ω (rad/s): the Hz the docs print beside rad/s, computed."""
+    return float(omega) / (2 * math.pi)
+
+
 def fill(template: str, **values) -> list:
     """The segments of ``template`` (``str.format`` syntax) with ``values``: a finite float field becomes a
     :class:`Number` (checked with a tolerance), anything else literal text.  A format spec ``s3`` (``{x:s3}``)
@@ -559,17 +564,17 @@ def compare_verdicts(c: Context) -> list:
         sp=1e3 * v["servo"]["tip_peak_total"])
     out += fill(
         "- **The report's servo never gets the tip within 1 mm** on the nominal arm: behind the leadscrew θ axis "
-        "the in-plane mode ({w:.4g} rad/s) is undamped and the tip error stays at {late:s3} mm to the end of the "
-        "run.\n", w=shaped["omega_rad_s"], late=1e3 * v["servo"]["tip_late_peak"])
+        "the in-plane mode ({w:.4g} rad/s, {wh:s4} Hz) is undamped and the tip error stays at {late:s3} mm to the "
+        "end of the run.\n", w=shaped["omega_rad_s"], wh=hz(shaped["omega_rad_s"]), late=1e3 * v["servo"]["tip_late_peak"])
     out += fill(
         "- **Input shaping at the goal frequency buys almost nothing here** ({sl:s3} → {zl:s3} mm late error; "
         "still never within 1 mm): the θ move happens while r overshoots to {rp:s3} m, where the in-plane mode is "
-        "at {wp:.3g} rad/s instead of the {wg:.4g} rad/s shaped at the goal, and the coupled r–θ–φ motion excites "
+        "at {wp:.3g} rad/s ({wph:s3} Hz) instead of the {wg:.4g} rad/s ({wgh:s4} Hz) shaped at the goal, and the coupled r–θ–φ motion excites "
         "the beam nonlinearly; even ZVD's ±{band:.2g} % band does not cover that. Shaping works when the "
         "excitation is at the shaped frequency (tests/test_shaping.py); on a telescoping arm the frequency moves "
         "during the move.\n",
         sl=1e3 * v["servo"]["tip_late_peak"], zl=1e3 * v["servo+zvd"]["tip_late_peak"], rp=r_peak, wp=at_peak,
-        wg=shaped["omega_rad_s"], band=c.shaper_band("zvd"))
+        wph=hz(at_peak), wg=shaped["omega_rad_s"], wgh=hz(shaped["omega_rad_s"]), band=c.shaper_band("zvd"))
     out += _lqg_verdict(c, v)
     return out
 
@@ -756,10 +761,12 @@ def strain_gains(c: Context) -> list:
     r_pin, theta_pin, _ = pin[1]
     return fill("g_θ = {g:.4g} N·m·s (the smallest ζ along the move {z0:.2g} → {z:.4g}; the best any gain reaches, "
                 "{b:.4g}, is held from there to g_θ = {ge:s3} N·m·s by a mode the θ gain cannot move: {dom} at "
-                "{w:.4g} rad/s with the joints at r = {r} m, θ = {th} rad), g_φ = 0 (no φ gain raises the smallest ζ: the "
-                "least-damped mode is then in-plane, {dg} at {wg:.4g} rad/s with r = {rg} m). The tip settles "
+                "{w:.4g} rad/s ({wh:s4} Hz) with the joints at r = {r} m, θ = {th} rad), g_φ = 0 (no φ gain raises the "
+                "smallest ζ: the least-damped mode is then in-plane, {dg} at {wg:.4g} rad/s ({wgh:s3} Hz) with r = "
+                "{rg} m). The tip settles "
                 "to 1 mm in {ta:s3} s at the automatic gain, in {tf:s3} s at the plateau's far end.",
-                dg=at_gain[0]["dominant_state"].partition("_")[0], wg=at_gain[0]["omega_n"], rg=f"{at_gain[1][0]:g}",
+                dg=at_gain[0]["dominant_state"].partition("_")[0], wg=at_gain[0]["omega_n"],
+                wgh=hz(at_gain[0]["omega_n"]), wh=hz(pin[0]["omega_n"]), rg=f"{at_gain[1][0]:g}",
                 g=g_theta, z0=max(report["theta"]["min_zeta_without"], 0.0), z=report["theta"]["min_zeta_along_move"],
                 b=best, ge=g_end, dom=pin[0]["dominant_state"].partition("_")[0], w=pin[0]["omega_n"], r=f"{r_pin:g}",
                 th=f"{theta_pin:g}", ta=t_auto, tf=t_far)
@@ -779,10 +786,11 @@ def lqr_fast(c: Context) -> list:
                      key=lambda e: e["omega_n"])
     claim(len(inplane) == 2 and inplane[1]["zeta"] < 0.05 < inplane[0]["zeta"],
           "LQR damps the first in-plane mode, the second stays lightly damped")
-    return fill("Fast-case design: closed-loop |λ| from {lo:.2g} rad/s (integrators) to {hi:.3g} rad/s; the first "
-                "in-plane mode moves to {w1:.3g} rad/s with ζ {z1:.2g}, the second stays lightly damped ({w2:.3g} "
-                "rad/s, ζ {z2:.2g}).", lo=mags[0], hi=mags[-1], w1=inplane[0]["omega_n"], z1=inplane[0]["zeta"],
-                w2=inplane[1]["omega_n"], z2=inplane[1]["zeta"])
+    return fill("Fast-case design: closed-loop |λ| from {lo:.2g} rad/s (integrators, {loh:s2} Hz) to {hi:.3g} rad/s "
+                "({hih:s3} Hz); the first in-plane mode moves to {w1:.3g} rad/s ({w1h:s3} Hz) with ζ {z1:.2g}, the "
+                "second stays lightly damped ({w2:.3g} rad/s, {w2h:s3} Hz, ζ {z2:.2g}).", lo=mags[0], loh=hz(mags[0]),
+                hi=mags[-1], hih=hz(mags[-1]), w1=inplane[0]["omega_n"], w1h=hz(inplane[0]["omega_n"]),
+                z1=inplane[0]["zeta"], w2=inplane[1]["omega_n"], w2h=hz(inplane[1]["omega_n"]), z2=inplane[1]["zeta"])
 
 
 def lqg_encoders(c: Context) -> list:
@@ -800,10 +808,11 @@ def lqg_encoders(c: Context) -> list:
           "the in-plane modes are the unobservable ones")
     claim(all(m["verdict"] != "unobservable" for m in modes if m["dominant_state"].startswith("q2")),
           "the out-of-plane modes are observable through φ")
-    return fill("With `lqg.sensors = \"encoders\"` the in-plane modes (q11 at {w1:.4g} rad/s, q12 at {w2:.4g} rad/s "
-                "on the fast arm) are exactly unobservable — the leadscrew θ axis does not feel them — and the run "
+    return fill("With `lqg.sensors = \"encoders\"` the in-plane modes (q11 at {w1:.4g} rad/s = {w1h:s4} Hz, q12 at "
+                "{w2:.4g} rad/s = {w2h:s4} Hz on the fast arm) are exactly unobservable — the leadscrew θ axis does not feel them — and the run "
                 "stops with an error that says so and what to measure; the out-of-plane modes are observable "
-                "through φ.", w1=blind[0]["omega"], w2=blind[1]["omega"])
+                "through φ.", w1=blind[0]["omega"], w1h=hz(blind[0]["omega"]), w2=blind[1]["omega"],
+                w2h=hz(blind[1]["omega"]))
 
 
 def anti_windup(c: Context) -> list:
@@ -834,12 +843,14 @@ def analysis_frequencies(c: Context) -> list:
     for _ in range(40):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if _in_plane_frequency(mid, scenario="soft") > w_phi else (lo, mid)
-    return fill("For the report's arm at rest: base EI = 1121.9 N·m², first pair {b1:.4g} rad/s at r = 1 m, {b2:.3g} "
-                "rad/s at 2 m; soft EI = 17.04 N·m², {s1:.3g} rad/s at 1 m and {s2:.3g} rad/s at 2 m — it crosses "
-                "the φ servo's {wphi} rad/s near r = {rc:.2g} m during the run.",
-                b1=_in_plane_frequency(1.0, scenario="base-g0"), b2=_in_plane_frequency(2.0, scenario="base-g0"),
-                s1=_in_plane_frequency(1.0, scenario="soft"), s2=_in_plane_frequency(2.0, scenario="soft"),
-                wphi=f"{w_phi:g}", rc=lo)
+    b1, b2 = _in_plane_frequency(1.0, scenario="base-g0"), _in_plane_frequency(2.0, scenario="base-g0")
+    s1, s2 = _in_plane_frequency(1.0, scenario="soft"), _in_plane_frequency(2.0, scenario="soft")
+    return fill("For the report's arm at rest: base EI = 1121.9 N·m², first pair {b1:.4g} rad/s ({b1h:s4} Hz) at r = "
+                "1 m, {b2:.3g} rad/s ({b2h:s3} Hz) at 2 m; soft EI = 17.04 N·m², {s1:.3g} rad/s ({s1h:s3} Hz) at "
+                "1 m and {s2:.3g} rad/s ({s2h:s3} Hz) at 2 m — it crosses the φ servo's {wphi} rad/s ({wphih:s3} "
+                "Hz) near r = {rc:.2g} m during the run.",
+                b1=b1, b1h=hz(b1), b2=b2, b2h=hz(b2), s1=s1, s1h=hz(s1), s2=s2, s2h=hz(s2),
+                wphi=f"{w_phi:g}", wphih=hz(w_phi), rc=lo)
 
 
 #: docs/analysis.md's soft-run boundary: the variants whose s_crit the text says is unchanged (within
@@ -902,7 +913,7 @@ def analysis_soft_boundary(c: Context) -> list:
     claim(max(above, key=lambda e: e["real"])["dominant_state"].partition("_")[0] == "q21",
           "the unstable mode is the first W mode")
     return fill("- `soft` (s = 1, EI = {ei_soft}): **neutral** (not unstable); it turns unstable at s = {s:.2f} (ω_φ = "
-                "{w:.1f} rad/s), equivalently at EI = {ei_soft}/{s2:.2f}² = {ei:.2g} N·m² with the report's servo. "
+                "{w:.1f} rad/s, {wh:.2f} Hz), equivalently at EI = {ei_soft}/{s2:.2f}² = {ei:.2g} N·m² with the report's servo. "
                 "Unchanged (s_crit within ±{tol}) with n = 1, 3, 4, axial stiffening off, the eq. 37 load off, any "
                 "`proportional_on`, the r axis free, the breakaway gains; a free θ axis damps the V modes too "
                 "(stable) with the same s_crit; gravity moves s_crit to {g:.2f} (lumped or distributed) or {gp:.2f} "
@@ -910,7 +921,7 @@ def analysis_soft_boundary(c: Context) -> list:
                 "to s = 3).\n"
                 "- `fast` (s = {sf}, EI = {ei_fast}): neutral; the boundary at EI = {ei_fast} is s ≈ {sb:.0f}.\n"
                 "- The unstable mode is the first W mode (q21 with φ), not q12.",
-                ei_soft=f"{soft.arm.EI:g}", s=s, s2=s, w=s * soft.servo.omega_phi, ei=soft.arm.EI / s**2,
+                ei_soft=f"{soft.arm.EI:g}", s=s, s2=s, w=s * soft.servo.omega_phi, wh=hz(s * soft.servo.omega_phi), ei=soft.arm.EI / s**2,
                 tol=f"{SOFT_UNCHANGED:g}", g=gravity["lumped"], gp=gravity["physical"], sf=f"{fast_scale:g}",
                 ei_fast=f"{load_scenario('fast').arm.EI:g}", sb=s_fast)
 
@@ -1012,8 +1023,55 @@ def errata_inertia_gain(c: Context) -> list:
     without = breakaway_integral_gain(r.omega_n, r.zeta, 1.0)
     claim(abs(r.breakaway_gain - r.ki_report) < abs(without - r.ki_report), "the inertia's gain is the nearer")
     return fill("The report's own fast-servo gains settle it: the breakaway gain with the inertia is 4mω³/27 = "
-                "{k:.1f} N/(m·s) for ω = {w} rad/s (printed {p}); without it, {k0:.1f}. flexarm uses Table 3's "
-                "transfer functions.", k=r.breakaway_gain, w=f"{r.omega_n:g}", p=f"{r.ki_report:g}", k0=without)
+                "{k:.1f} N/(m·s) for ω = {w} rad/s ({wh:.2f} Hz; printed {p}); without it, {k0:.1f}. flexarm uses Table 3's "
+                "transfer functions.", k=r.breakaway_gain, w=f"{r.omega_n:g}", wh=hz(r.omega_n), p=f"{r.ki_report:g}",
+                k0=without)
+
+
+def errata_two_mass(c: Context) -> list:
+    """docs/errata.md D5: flexarm's choice for the report's two-mass model, its free vibration against the servo's ω."""
+    from ..models.two_mass import TwoMassSystem
+    from ..scenarios import load_scenario
+
+    config = load_scenario("two-mass")
+    p = config.two_mass
+    free = TwoMassSystem.from_config(config).natural_frequency
+    claim(abs(free - math.sqrt(p.stiffness * (1 / p.m_rigid + 1 / p.m_flexible))) < 1e-12 * free,
+          "the free vibration is √(k(1/m1 + 1/m2))")
+    claim(p.damping == 0.0 and p.x1 == 0.0 and p.x2 == 0.01 and p.zeta == 1.0 and p.gain_rule == "breakaway",
+          "no damping, x2(0) = 1 cm, x1(0) = 0, ζ = 1 and the breakaway K^I")
+    return fill("flexarm chooses m1 = {m1} kg, m2 = {m2} kg, k = {k} N/m (free vibration √(k(1/m1 + 1/m2)) = {w:.4g} "
+                "rad/s ({wh:s3} Hz), {ratio:.2g} times the φ servo's {ws} rad/s ({wsh:s3} Hz)), x2(0) = 1 cm, no "
+                "damping (the report's model has none), and the φ servo's ω = {ws} rad/s, ζ = 1 designed, like the "
+                "report's servo, on the rigid-body model (mass m1 + m2), with the breakaway K^I. The report's "
+                "sentence \"the rigid body controller is then reactivated to bring x1 back\" suggests two phases but "
+                "gives no switching time; flexarm keeps the servo on throughout: x2's vibration, undamped in itself, "
+                "is drained through the servo's rate feedback on x1 and x1 returns to 0 (Figures 20–21). With the "
+                "servo off x2 vibrates forever at {w2:.4g} rad/s ({w2h:s3} Hz; energy conserved). "
+                "(`tests/test_two_mass.py`)",
+                m1=f"{p.m_rigid:g}", m2=f"{p.m_flexible:g}", k=f"{p.stiffness:g}", w=free, wh=hz(free),
+                ratio=free / p.omega, ws=f"{p.omega:g}", wsh=hz(p.omega), w2=free, w2h=hz(free))
+
+
+def errata_soft_modes(c: Context) -> list:
+    """docs/errata.md E3: why the soft run is stable, with the soft beam's bending frequencies at r = 2 m."""
+    from ..analysis.modal import modal_analysis
+    from ..runner import build_plant
+    from ..scenarios import load_scenario
+
+    soft = load_scenario("soft")
+    claim(soft.arm.g == 0.0, "the soft run has g = 0")
+    m = modal_analysis(build_plant(soft), (2.0, 0.0, 0.0))
+    w1, w2 = sorted(w for w, d in zip(m.frequencies, m.directions) if "V" in d)[:2]
+    claim(np.all(m.frequencies > 0) and np.all(np.abs(m.growth_rates) < 1e-9 * m.frequencies.max()),
+          "a conservative, positive-definite system at rest")
+    return fill("Why the model is stable: the servo measures only r, θ, φ; r and θ are self-locking leadscrew axes, "
+                "whose motion does not depend on the flexible coordinates (eq. 39–42), so the vertical modes q11, "
+                "q12 have no feedback path to any servo; once the rigid motion has settled they obey an undamped, "
+                "conservative, positive-definite system (the soft beam's bending frequencies at r = 2 m are {w1:.3g} "
+                "and {w2:.2g} rad/s, {h1:s3} and {h2:s2} Hz, no compressive load with g = 0): their free vibration "
+                "can neither grow nor decay, only the rigid motion still under way drives them (eq. 37 load, axial "
+                "stiffening).", w1=w1, w2=w2, h1=hz(w1), h2=hz(w2))
 
 
 def errata_fast_gains(c: Context) -> list:
@@ -1204,12 +1262,14 @@ def errata_findings_q12(c: Context) -> list:
     claim(o.verdict == "disagree" and v["omega_4_10"] > v["omega_1_4"], "q12's frequency rises after 4 s")
     claim(abs(v["omega_4_10"] - second) < 0.01 * second, "after 4 s q12 vibrates at the 2 m beam's second frequency")
     claim(v["report_grid_hz_4_10"] < v["report_grid_hz_1_4"], "the aliased frequency falls")
-    return fill("flexarm's q12 vibrates at {a:.0f} rad/s over 1–4 s and {b:.1f} rad/s over 4–10 s: the frequency "
-                "*rises*, to the second bending frequency of the 2 m beam at rest ({w:.1f} rad/s, linear analysis). "
+    return fill("flexarm's q12 vibrates at {a:.0f} rad/s ({ah:.1f} Hz) over 1–4 s and {b:.1f} rad/s ({bh:.2f} Hz) over "
+                "4–10 s: the frequency *rises*, to the second bending frequency of the 2 m beam at rest ({w:.1f} "
+                "rad/s, {wh:.2f} Hz, linear analysis). "
                 "It is lower during the motion because r overshoots to {r:.2f} m (C7: a longer beam), not because of "
                 "centrifugal stiffening, which is negligible (φ̇ ≲ 0.3 rad/s). Sampled on the report's 0.05 s grid "
                 "the same signal aliases to |f − 20 Hz · round(f/20 Hz)|: its apparent frequency falls from "
-                "{h1:.1f} Hz to {h2:.1f} Hz after 4 s.", a=v["omega_1_4"], b=v["omega_4_10"], w=second,
+                "{h1:.1f} Hz to {h2:.1f} Hz after 4 s.", a=v["omega_1_4"], ah=hz(v["omega_1_4"]), b=v["omega_4_10"],
+                bh=hz(v["omega_4_10"]), w=second, wh=hz(second),
                 r=v["r_max"], h1=v["report_grid_hz_1_4"], h2=v["report_grid_hz_4_10"])
 
 
@@ -1354,14 +1414,16 @@ def model_behind_pivot(c: Context) -> list:
                 "beam 2's inner end is behind the pivot (case 2 already places the inside part's centre at "
                 "L1 − (L2 − r)/2 < L1). Only the part inside beam 1 (x ≥ 0) bends with it; the tail x < 0 is rigid: "
                 "it passes the clamp at O, where beam 1's deflection and slope vanish, and as a cantilever of beam "
-                "2 alone behind the clamp (at most {tail:.2f} m in the base run) its first frequency, {w:.0f} rad/s, "
-                "is far above the arm's first ones ({lo:.0f}–{hi:.0f} rad/s at r = 2 m and 1 m). At r = L2 − L1 the "
+                "2 alone behind the clamp (at most {tail:.2f} m in the base run) its first frequency, {w:.0f} rad/s "
+                "({wh:.0f} Hz), is far above the arm's first ones ({lo:.0f}–{hi:.0f} rad/s, {loh:.1f}–{hih:.1f} Hz, at "
+                "r = 2 m and 1 m). At r = L2 − L1 the "
                 "Lagrangian, M and its first derivatives are continuous (deflection and slope vanish at the pivot); "
                 "only the r-component of the overlap's strain force has a kink. For r > L2 (the report's base run "
                 "overshoots to {peak:.3f} m; no physical arm) the overlap is empty and the negative length L2 − r is "
                 "a rigid rod, exactly case 2's continuation (continuing the overlap integrals instead would give "
                 "beam 1's modes a negative mass and a singular M).",
-                d=f"{a.L2 - a.L1:g}", tail=tail, w=cantilever, lo=lo, hi=hi, peak=peak)
+                d=f"{a.L2 - a.L1:g}", tail=tail, w=cantilever, wh=hz(cantilever), lo=lo, hi=hi, loh=hz(lo),
+                hih=hz(hi), peak=peak)
 
 
 def model_case1_changes(c: Context) -> list:
@@ -1565,6 +1627,8 @@ BLOCKS = {
     "errata-settling-times": errata_settling_times,
     "errata-inertia-gain": errata_inertia_gain,
     "errata-fast-gains": errata_fast_gains,
+    "errata-two-mass": errata_two_mass,
+    "errata-soft-modes": errata_soft_modes,
     "errata-physical-base": errata_physical_base,
     "model-physical-windup": model_physical_windup,
     "model-spin-diverged": model_spin,
