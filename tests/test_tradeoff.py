@@ -87,6 +87,11 @@ def test_tradeoff_section_for_the_report(tradeoff):
     section = tradeoff_section(out, scales=SCALES, t_end=2.5, overrides=["solver.rtol=1e-6"], jobs=1)
     assert "faster servo settles sooner" in section.paragraphs[1]
     assert len(section.tables[0].rows) == len(SCALES) + 1
+    table = section.tables[0]
+    w_col, f_col = table.header.index("ω_r, ω_θ, ω_φ [rad/s]"), table.header.index("f_r, f_θ, f_φ = ω/2π [Hz]")
+    for row in table.rows:  # Hz beside rad/s, f = ω/2π to the printed 4 digits
+        omega, hz = (list(map(float, row[k].split(", "))) for k in (w_col, f_col))
+        assert len(hz) == 3 and hz == [float(f"{w / (2 * math.pi):.4g}") for w in omega]
     assert section.figures[0].path.is_file()
 
 

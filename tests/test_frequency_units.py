@@ -1,0 +1,133 @@
+"""Frequencies as users read them: rad/s with Hz beside it, f = ω/2π to the printed digits, in what the commands
+print and the reports show; and the small command-line defects of the same pass (a group's metavar, the aligned
+scenario list, "1 arm").  Cheap: small n, two r values, short runs (~12 s CPU in all)."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from types import SimpleNamespace
+
+import pytest
+
+from flexarm.cli import main
+
+_NUM = r"(-?\d+(?:\.\d*)?(?:e[-+]?\d+)?)"
+#: "135.9 rad/s (21.63 Hz)", the form of flexarm.labels.frequency_text.
+PAIR = re.compile(_NUM + r" rad/s \(" + _NUM + r" Hz\)")
+
+
+def _unit(text: str) -> float:
+    """One unit of the last printed digit (``21.63`` -> 0.01, ``6`` -> 1)."""
+    mantissa, _, exponent = text.lower().partition("e")
+    return 10.0 ** (int(exponent or 0) - len(mantissa.partition(".")[2]))
+
+
+def assert_hz_matches(rad_s: str, hz: str) -> None:
+    """The printed Hz is the printed rad/s over 2π, within the rounding of both (half a unit of each)."""
+    w, f = float(rad_s), float(hz)
+    assert abs(f - w / (2 * math.pi)) <= 0.5 * _unit(hz) + 0.5 * _unit(rad_s) / (2 * math.pi) + 1e-12, (rad_s, hz)
+
+
+def pairs_in(text: str) -> list[tuple[str, str]]:
+    found = PAIR.findall(text)
+    for w, f in found:
+        assert_hz_matches(w, f)
+    return found
+
+
+def test_the_check_itself_catches_a_wrong_hz():
+    assert_hz_matches("135.9", "21.63")
+    with pytest.raises(AssertionError):
+        assert_hz_matches("135.9", "21.73")
+    with pytest.raises(AssertionError):  # rad/s printed as if it were Hz
+        assert_hz_matches("8", "8")
+
+
+def test_analyze_frequencies_prints_hz_beside_every_rad_s(tmp_path, capsys):
+    assert main(["analyze", "frequencies", "--count", "2", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    lines = out.splitlines()
+    servo = pairs_in(lines[0])
+    assert [float(w) for w, _ in servo] == [4.0, 4.0, 8.0]  # the base servo's ω_r, ω_θ, ω_φ
+    for line in lines[1:]:  # r = 1 m and r = 2 m: four flexible modes (n = 2, V and W) each
+        assert len(pairs_in(line)) == 4, line
+    assert "37.72 rad/s (6.004 Hz)" in lines[2]  # the first pair at r = 2 m, to 4 digits in both units
+
+
+def test_design_table_2_has_f_n_and_the_json_omega_n_hz(capsys):
+    assert main(["design"]) == 0
+    out = capsys.readouterr().out
+    table = out.split("Table 2.")[1].split("\n\n")[0].splitlines()
+    header, rule, rows = table[1], table[2], table[3:]
+    spans = [(m.start(), m.end()) for m in re.finditer("-+", rule)]
+    names = [header[a:b].strip() for a, b in spans]
+    w_col, f_col = names.index("ω_n [rad/s]"), names.index("f_n = ω_n/2π [Hz]")
+    assert f_col == w_col + 1
+    for row in rows:
+        cells = [row[a:b].strip() for a, b in spans]
+        assert_hz_matches(cells[w_col], cells[f_col])
+    assert pairs_in(out) == []  # Table 2 gives Hz its own column; no other frequency is printed
+    assert main(["design", "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    axes = record["axes"] if "axes" in record else record
+    for axis in ("r", "theta", "phi"):
+        entry = axes[axis]
+        assert entry["omega_n_hz"] == pytest.approx(entry["omega_n"] / (2 * math.pi), rel=1e-15)
+
+
+def test_the_reports_sections_give_hz_beside_rad_s(tmp_path):
+    from flexarm.reporting.servo_design import servo_design_section
+    from flexarm.reporting.two_mass import two_mass_section
+    from flexarm.scenarios import load_scenario
+
+    two_mass = two_mass_section(None, tmp_path)
+    assert len(pairs_in(two_mass.paragraphs[0])) == 4  # ω_n1, ω_n2, Ω and the servo's ω
+    design = servo_design_section(load_scenario("base"), tmp_path, figures=False)
+    assert all(len(pairs_in(f.caption)) == 1 for f in design.figures)
+
+
+def test_compare_notes_give_hz_beside_rad_s():
+    from flexarm.compare.report import _controller_notes
+
+    runs = {"servo+zvd": SimpleNamespace(metadata={"controller": {
+        "type": "IntegralStateFeedback", "servo": {"omega": [20.0, 20.0, 40.0]},
+        "reference": {"type": "shaped", "shapers": [
+            {"times_s": [0.0], "duration_s": 0.0, "modes": []},
+            {"times_s": [0.0, 0.0833, 0.1666], "duration_s": 0.1666, "modes": [{"omega": 37.72, "zeta": 0.0}]},
+            {"times_s": [0.0], "duration_s": 0.0, "modes": []}]}}}),
+        "lqr": SimpleNamespace(metadata={"controller": {"lqr": {"poles": [[-3.0, 4.0], [-300.0, 519.6]]}}})}
+    text = " ".join(" ".join(row) for row in _controller_notes(runs))
+    assert "ω = 20, 20, 40 rad/s (3.183, 3.183, 6.366 Hz)" in text
+    assert len(pairs_in(text)) == 1 and "37.72 rad/s (6.003 Hz)" in text  # the shaped mode
+    lam = re.search(r"\|λ\| " + _NUM + "–" + _NUM + r" rad/s \(" + _NUM + "–" + _NUM + r" Hz\)", text)
+    assert lam, text
+    assert_hz_matches(lam.group(1), lam.group(3))
+    assert_hz_matches(lam.group(2), lam.group(4))
+
+
+def test_each_command_group_names_its_own_subcommand(capsys):
+    for group, metavar in (("export", "FORMAT"), ("analyze", "ANALYSIS")):
+        with pytest.raises(SystemExit):
+            main([group, "--help"])
+        usage = capsys.readouterr().out.splitlines()[0]
+        assert usage == f"usage: flexarm {group} [-h] {metavar} ...", usage
+
+
+def test_list_aligns_every_description(capsys):
+    assert main(["list"]) == 0
+    lines = capsys.readouterr().out.split("\n\n")[0].splitlines()
+    names, paths = lines[0::2], lines[1::2]
+    starts = {len(line) - len(line.split(" ", 1)[1].lstrip()) for line in names}
+    assert len(starts) == 1, names  # base-physical, the longest name, no longer pushes its row out
+    assert {len(p) - len(p.lstrip()) for p in paths} == starts
+
+
+def test_tune_says_1_arm(tmp_path, capsys):
+    code = main(["tune", "fast", "--tune", "servo.omega_phi=10:50", "--budget", "4", "--jobs", "1",
+                 "--set", "modes.n=1", "--set", "solver.t_end=1", "--out", str(tmp_path / "t")])
+    assert code in (0, 3)
+    captured = capsys.readouterr()
+    assert "(1 arm) ->" in captured.err and "arms" not in captured.err.splitlines()[0]
+    assert " over 1 arm (" in captured.out
