@@ -20,6 +20,7 @@ benchmarks/bench_identification.py; docs/identification.md quotes this test's es
 from __future__ import annotations
 
 import json
+import math
 import re
 
 import numpy as np
@@ -75,6 +76,9 @@ def test_the_start_comes_from_the_ring_down_against_the_frequency_map(identified
     _, fit = identified
     start = fit.record["parameters"]["arm.EI"]
     assert "ring-down of strain_V" in start["start_from"] and "frequency map" in start["start_from"]
+    # the measured frequency in rad/s with Hz beside it, f = ω/2π within the rounding of both 4-digit values
+    w, f = map(float, re.search(r": ([\d.]+) rad/s \(([\d.]+) Hz\), ζ", start["start_from"]).groups())
+    assert abs(f - w / (2 * math.pi)) <= 5e-4 * (f + w / (2 * math.pi))
     # the frequency alone puts EI within 10 % (a start, not the answer): the scenario's 1121.9 is 7 % off
     assert start["start"] == pytest.approx(TRUTH["arm.EI"], rel=0.10)
     assert fit.record["strategy"]["kind"] == "single start"
