@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
+from ..labels import frequency_text, hz
 from . import signals as S
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -395,9 +396,10 @@ def _soft_phi(runs):
     peak = S.dominant_frequency(soft.t, soft["phi"], 2.0, 10.0, f_min=0.25)
     ratio = a_soft / a_base
     text = (f"φ half-range over 4–10 s: soft {_e(a_soft)} rad, base {_e(a_base)} rad (× {ratio:.0f}); "
-            f"soft φ oscillates at {peak.omega:.2f} rad/s")
+            f"soft φ oscillates at {peak.omega:.2f} rad/s ({hz(peak.omega):.3f} Hz)")
     return text, "agree" if ratio > 2 else "disagree", \
-        "The first bending frequency of the soft beam (4.6 rad/s at r = 2 m) is near the φ servo's 8 rad/s.", \
+        (f"The first bending frequency of the soft beam ({frequency_text(4.6, 2)} at r = 2 m) is near the φ servo's "
+         f"{frequency_text(8.0, 2)}."), \
         {"amplitude_soft": a_soft, "amplitude_base": a_base, "ratio": ratio, "omega_phi": peak.omega}
 
 
@@ -421,8 +423,9 @@ def _soft_q11(runs):
     a_soft = S.amplitude(soft.t, soft["q11"])
     a_g0 = S.amplitude(g0.t, g0["q11"])
     ok = f_soft.omega < 0.5 * f_g0.omega and a_soft > 2 * a_g0
-    text = (f"q11 vibration frequency: soft {f_soft.omega:.2f} rad/s (linear first bending frequency at r = 2 m: "
-            f"{w_lin_soft:.2f}), g = 0 base {f_g0.omega:.2f} rad/s (linear {w_lin_g0:.2f}); ratio "
+    text = (f"q11 vibration frequency: soft {f_soft.omega:.2f} rad/s ({hz(f_soft.omega):.3f} Hz; linear first "
+            f"bending frequency at r = 2 m: {w_lin_soft:.2f}), g = 0 base {f_g0.omega:.2f} rad/s "
+            f"({hz(f_g0.omega):.2f} Hz; linear {w_lin_g0:.2f}); ratio "
             f"{f_soft.omega / f_g0.omega:.3f} (√(17.04/1121.9) = {math.sqrt(17.04 / 1121.9):.3f}); "
             f"half-range soft {_e(a_soft)} m, base {_e(a_g0)} m (× {a_soft / a_g0:.0f})")
     return text, "agree" if ok else "disagree", "The frequency scales with √EI; a softer beam deflects more.", \
