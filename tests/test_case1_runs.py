@@ -144,6 +144,12 @@ def test_reproduce_section_compares_case1_with_case2(tmp_path, case2_base):
     study = reproduce_study.Study(runs=runs, out_dir=tmp_path, t_end=0.5, output_step=0.002)
     section = case1_section(study, tmp_path / "case1", r_values=(0.75, 1.5, 2.0))
     assert len(section.tables) == 3 and all(f.path.exists() for f in section.figures)
+    runs_table = section.tables[2]  # the ringing frequency in rad/s with Hz beside it, f = ω/2π to 4 digits
+    w_col = runs_table.header.index("ringing frequency [rad/s]")
+    assert runs_table.header[w_col + 1] == "ringing f = ω/2π [Hz]"
+    for row in runs_table.rows:
+        w, f = float(row[w_col]), float(row[w_col + 1])
+        assert abs(f - w / (2 * np.pi)) <= 5e-4 * (f + w / (2 * np.pi)), row
     assert any("HORIZON SHORTENED" in p for p in section.paragraphs)
     data = json.loads((tmp_path / "case1" / "case1.json").read_text())
     ratio = {f: np.array([v[0] for v in data["frequencies"]["case1"][f]["V"]])

@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..labels import hz
+
 #: Beam 1's flexural rigidity relative to the report's (4806 N·m²): softer, the report's, stiffer.
 EI1_FACTORS = (0.25, 1.0, 4.0)
 #: Protruding lengths of the frequency and sag curves, m (the base run goes from 1 m to 2 m).
@@ -188,6 +190,7 @@ def case1_section(study, out_dir, r_values=R_VALUES):
         d = m.get("difference_from_case2", {})
         run_rows.append([label, f"{m['peak_V'] * 1e3:.3f}", f"{m['peak_W'] * 1e3:.3f}", f"{m['mean_V_late'] * 1e3:.3f}",
                          f"{m['std_V_late'] * 1e3:.3f}", f"{m['frequency_V_late']:.4g}",
+                         f"{hz(m['frequency_V_late']):.4g}",
                          f"{d['tip_V'] * 1e3:.3f}" if d else "—", f"{d['tip_W'] * 1e3:.4f}" if d else "—",
                          f"{d['phi']:.2e}" if d else "—"])
     w_default = [freq["case1"]["1"]["V"][i][0] / freq["case2"]["V"][i][0] for i in range(len(r))]
@@ -219,7 +222,7 @@ def case1_section(study, out_dir, r_values=R_VALUES):
               ["r [m]", "case 2 [mm]"] + [f"EI1 × {f:g} [mm]" for f in EI1_FACTORS], sag_rows),
         Table("Base run: tip motion with and without beam 1's flexibility",
               ["run", "peak |tip V| [mm]", "peak |tip W| [mm]", "mean tip V late [mm]", "std tip V late [mm]",
-               "ringing frequency [rad/s]", "max |ΔV| vs case 2 [mm]", "max |ΔW| vs case 2 [mm]",
+               "ringing frequency [rad/s]", "ringing f = ω/2π [Hz]", "max |ΔV| vs case 2 [mm]", "max |ΔW| vs case 2 [mm]",
                "max |Δφ| vs case 2 [rad]"], run_rows),
     ]
     figures = [Figure(figs[0], "", "Case 1 against case 2: ratio of the first two flexible frequencies against r"),
