@@ -1,6 +1,6 @@
 """Frequencies as users read them: rad/s with Hz beside it, f = ω/2π to the printed digits, in what the commands
 print and the reports show; and the small command-line defects of the same pass (a group's metavar, the aligned
-scenario list, "1 arm").  Cheap: small n, two r values, short runs (~12 s CPU in all)."""
+scenario list, "1 arm").  Cheap: small n, two r values, short runs (7-11 s CPU in all on a shared 2-core machine)."""
 
 from __future__ import annotations
 
@@ -131,3 +131,13 @@ def test_tune_says_1_arm(tmp_path, capsys):
     captured = capsys.readouterr()
     assert "(1 arm) ->" in captured.err and "arms" not in captured.err.splitlines()[0]
     assert " over 1 arm (" in captured.out
+
+
+def test_the_frequency_json_keeps_rad_s_and_adds_hz():
+    from flexarm.analysis.modal import frequency_sweep
+    from flexarm.scenarios import load_scenario
+
+    curve = frequency_sweep(load_scenario("base"), [2.0])["curves"][0]
+    assert len(curve["frequencies_rad_s"][0]) == 4  # the existing field, unchanged
+    assert curve["frequencies_hz"][0] == pytest.approx([w / (2 * math.pi) for w in curve["frequencies_rad_s"][0]],
+                                                       rel=1e-15)
