@@ -49,7 +49,7 @@ def resolved(config) -> dict:
         out["arm"] = {"m2": config.arm.m2, "rho": config.arm.rho, "mass_per_length": config.arm.mass_per_length,
                       "pivot_inertia_at_linearization_r": config.arm.pivot_inertia(config.servo.linearization_r)}
         out["equations"] = ("shipped" if n in SHIPPED_MODES else
-                            "derived (cached)" if equations_available(n) else "derived on first use (about a minute)")
+                            "derived (cached)" if equations_available(n) else "derived on first use (tens of seconds)")
         out["path"] = _path(config, plant, controller)
     return out
 
