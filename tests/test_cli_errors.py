@@ -344,3 +344,14 @@ def test_the_marks_of_flexarms_outputs_are_recognised(tmp_path):
     assert is_flexarm_video(path)
     (tmp_path / "notes.mp4").write_text("mine")
     assert not is_flexarm_fmu(tmp_path / "notes.mp4") and not is_flexarm_video(tmp_path / "notes.mp4")
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["analyze", "frequencies", "fast", "--vary", "g", "--values", "-1,0"], "arm.g = -1.0 is out of range"),
+    (["sweep", "base", "--grid", "arm.EI=500", "--set", "-5"], "-5"),
+])
+def test_a_value_that_starts_with_a_minus_sign_is_a_value_not_an_option(tmp_path, capsys, args, needle):
+    # argparse before CPython 3.12.7 read "-1,0" as an unknown option ("expected one argument"): every command's
+    # parser reads a word of "-" and a digit as a value (cli.NEGATIVE_NUMBER), which then meets its own check
+    line = one_line_error(capsys, main(args + ["--out", str(tmp_path / "out")]), needle)
+    assert "expected one argument" not in line

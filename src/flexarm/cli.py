@@ -71,10 +71,18 @@ def _parser(argv=None) -> argparse.ArgumentParser:
         p = parent.add_parser(mod.NAME, help=mod.HELP, description=first.strip(),
                               epilog=rest.strip() or None, formatter_class=argparse.RawDescriptionHelpFormatter,
                               aliases=getattr(mod, "ALIASES", []))
+        # "--values -1,2" or "--window -5,2" is a value, not an option: a word starting "-" then a digit (or
+        # ".digit") is a negative number, the rule of CPython's argparse from 3.12.7/3.13.1 (before, only "-5"
+        # or "-.5" was: "-1,2" ended as "expected one argument"). No flexarm option looks like a negative number.
+        p._negative_number_matcher = NEGATIVE_NUMBER
         if words is None or _named(words, group, mod):
             mod.add_arguments(p)
         p.set_defaults(_execute=mod.execute, _module=mod)
     return ap
+
+
+#: A command-line word that is a negative number (a value), not an option (CPython >= 3.12.7's rule).
+NEGATIVE_NUMBER = re.compile(r"-\.?\d")
 
 
 def _interrupted_message(args) -> str:

@@ -15,7 +15,6 @@ frequencies at that r.  Exit 2: bad spec or data (one line); 3: the fit could no
 from __future__ import annotations
 
 import json
-import re
 import sys
 from pathlib import Path
 
@@ -26,10 +25,6 @@ HELP = "fit the model to measured data (fit.json, identified.toml, identify.html
 
 
 def add_arguments(parser) -> None:
-    # "--window -5,2" is a value, not an option: a word starting "-" then a digit (or ".digit") is a negative
-    # number, the rule of CPython's argparse from 3.12.7/3.13.1 (it was "-5" or "-.5" only: "-5,2" ended as
-    # "expected one argument"). identify has no option that looks like a negative number.
-    parser._negative_number_matcher = re.compile(r"-\.?\d")
     parser.add_argument("spec", nargs="?", default=None, help="identification spec (TOML)")
     parser.add_argument("--out", type=Path, default=None, help="output folder (default results/identify_<spec>)")
     parser.add_argument("--jobs", "-j", type=int, default=None,
