@@ -9,8 +9,9 @@
     flexarm modes --n 4 --json                   # eigenvalues, mode constants and modal integrals
     flexarm derive [--check]                     # re-run the symbolic derivation
 
-Exit status: 0 completed, 2 bad input (the message names what and why), 3 a run failed midway or a
-check failed (outputs kept), or standard output could not be written (a full disk), 130 interrupted (Ctrl-C).
+Exit status: 0 completed, 2 bad input (the message names what and why), 3 a run failed midway, a check
+failed or a comparison or sweep had runs that did not complete (outputs kept), or output could not be written
+(a full disk), 130 interrupted (Ctrl-C), 141 the output pipe was closed (flexarm modes --json | head).
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ def _parser(argv=None) -> argparse.ArgumentParser:
     """The ``flexarm`` argument parser. With ``argv``, only the options of the command it names are built:
     a command's defaults may come from the module that does its work (``analyze tradeoff`` from
     :mod:`flexarm.analysis.tradeoff`), and building every command's options would import them all."""
-    from .commands import GROUP_HELP, command_modules
+    from .commands import GROUP_HELP, GROUP_METAVAR, command_modules
 
     words = None if argv is None else [a for a in argv if not a.startswith("-")]
 
@@ -62,17 +63,26 @@ def _parser(argv=None) -> argparse.ArgumentParser:
         if group:
             if group not in groups:
                 gp = sub.add_parser(group, help=GROUP_HELP.get(group, ""))
-                groups[group] = gp.add_subparsers(dest="subcommand", metavar="ANALYSIS")
+                groups[group] = gp.add_subparsers(dest="subcommand",
+                                                   metavar=GROUP_METAVAR.get(group, "SUBCOMMAND"))
             parent = groups[group]
         doc = plain_text((mod.__doc__ or "").strip())
         first, _, rest = doc.partition("\n")
         p = parent.add_parser(mod.NAME, help=mod.HELP, description=first.strip(),
                               epilog=rest.strip() or None, formatter_class=argparse.RawDescriptionHelpFormatter,
                               aliases=getattr(mod, "ALIASES", []))
+        # "--values -1,2" or "--window -5,2" is a value, not an option: a word starting "-" then a digit (or
+        # ".digit") is a negative number, the rule of CPython's argparse from 3.12.7/3.13.1 (before, only "-5"
+        # or "-.5" was: "-1,2" ended as "expected one argument"). No flexarm option looks like a negative number.
+        p._negative_number_matcher = NEGATIVE_NUMBER
         if words is None or _named(words, group, mod):
             mod.add_arguments(p)
         p.set_defaults(_execute=mod.execute, _module=mod)
     return ap
+
+
+#: A command-line word that is a negative number (a value), not an option (CPython >= 3.12.7's rule).
+NEGATIVE_NUMBER = re.compile(r"-\.?\d")
 
 
 def _interrupted_message(args) -> str:
@@ -132,6 +142,17 @@ def _quiet_broken_pipe() -> int:
 #: Errors of writing a file that say the disk (or a quota, or a file-size limit) is full: not bad input, and
 #: not a bug: the command stops with one line and exit 3, keeping what it wrote before (files are atomic).
 _FULL = {getattr(errno, name) for name in ("ENOSPC", "EDQUOT", "EFBIG") if hasattr(errno, name)}
+#: Errors that say a path given on the command line cannot name a file at all (a name longer than the file
+#: system allows, a loop of symbolic links): bad input, exit 2, wherever the command met it.
+_BAD_PATH = {errno.ENAMETOOLONG, errno.ELOOP}
+#: Errors that say a place given on the command line cannot be written (permissions, a read-only file system,
+#: a pseudo file system such as /sys that os.access does not see as such): bad input, exit 2.
+_NOT_WRITABLE = {errno.EACCES, errno.EPERM, errno.EROFS}
+
+
+def _shown_path(name) -> str:
+    text = str(name)
+    return repr(text) if len(text) <= 80 else repr(text[:60]) + f" … ({len(text)} characters)"
 
 
 def main(argv=None, program: bool = False) -> int:
@@ -185,6 +206,15 @@ def main(argv=None, program: bool = False) -> int:
         print(f"flexarm: error: cannot write to standard output: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_FAILED
     except OSError as exc:
+        if exc.errno in _BAD_PATH:
+            where = f"{_shown_path(exc.filename)}: " if exc.filename else ""
+            print(f"flexarm: error: {where}{exc.strerror or exc}: give another path", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        if exc.errno in _NOT_WRITABLE:
+            where = f" {_shown_path(exc.filename)}" if exc.filename else ""
+            print(f"flexarm: error: cannot write{where}: {exc.strerror or exc}: give a place you can write (--out); "
+                  "what was written before is kept (files are written whole)", file=sys.stderr)
+            return EXIT_BAD_INPUT
         if exc.errno not in _FULL:
             raise
         where = f" ({exc.filename})" if exc.filename else ""

@@ -58,12 +58,18 @@ def execute(args) -> int:
     from ..errors import ParameterError
     from ..plants import require_arm
     from ..reporting.analysis_figures import stability_study
-    from . import load_variant, numeric_parameter, output_folder
+    from . import ANALYSIS_MARKS, load_variant, numeric_parameter, output_folder
 
     config = load_variant(args).config
     require_arm(config, "flexarm analyze stability (the arm's closed loop at rest)")
     args.x = numeric_parameter(args.x, "--x", extra=("servo_scale",))
     ys = [numeric_parameter(y, "--y", extra=("servo_scale",)) for y in (args.y or ["arm.EI", "arm.mp"])]
+    if not args.y:
+        ys = [y for y in ys if y != args.x]  # (--x arm.EI made an arm.EI x arm.EI map of the defaults)
+    twice = sorted({y for y in ys if ys.count(y) > 1} | ({args.x} & set(ys)))
+    if twice:  # a map over one parameter twice, or the same map made twice
+        raise ParameterError(f"{', '.join(twice)} is given twice (--x and --y, or --y twice): each map is over two "
+                             "different parameters, each --y once")
     if not 1 <= args.points <= MAX_POINTS:
         raise ParameterError(f"--points = {args.points} is out of range: must be an integer >= 1 and <= {MAX_POINTS}")
     grids = {}
@@ -71,7 +77,8 @@ def execute(args) -> int:
         grids[args.x] = args.x_grid
     if args.y_grid:
         grids.update({y: args.y_grid for y in ys})
-    out = output_folder(args.out or Path("results") / "analysis" / config.name)
+    out = output_folder(args.out or Path("results") / "analysis" / config.name, marks=ANALYSIS_MARKS,
+                        writer="flexarm analyze")
     log = None if args.quiet else (lambda s: print(f"flexarm: {s}", file=sys.stderr, flush=True))
     data = stability_study(config, out, maps=[(args.x, y) for y in ys], points=args.points, grids=grids,
                            check=args.check, log=log)

@@ -45,7 +45,9 @@ def add_arguments(parser) -> None:
                        help="column to analyse (repeatable; default: strain_*, accel_*, tip_V/W in the file)")
     modal.add_argument("--time", default="t", metavar="NAME", help="time column (default t)")
     modal.add_argument("--time-unit", default=None, metavar="UNIT", help="its unit (default: the file's, else s)")
-    modal.add_argument("--window", default=None, metavar="T0,T1", help="run-time window of the free vibration, s")
+    modal.add_argument("--window", default=None, metavar="T0,T1",
+                       help="run-time window of the free vibration, s (t = 0 is the first sample); it must lie "
+                            "within the record: one outside it is refused, naming the record's span")
     modal.add_argument("--scenario", default="base", help="the arm flexarm predicts for (default base)")
     add_overrides(modal)
     modal.add_argument("--r", type=float, default=None, help="extension r of the prediction, m (default: the data's)")

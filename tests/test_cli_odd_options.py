@@ -1,0 +1,89 @@
+"""Odd options a user tries, each answered with one line naming the option, its value and the allowed range
+(exit 2) before any work: no traceback, no minutes spent on a request that cannot be served."""
+
+from flexarm.cli import main
+
+
+def one_line(capsys, code, *needles):
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and err.startswith("flexarm: error: "), err
+    for needle in needles:
+        assert needle in err, err
+
+
+def test_derive_refuses_a_mode_count_out_of_range_before_deriving(capsys):
+    one_line(capsys, main(["derive", "--n", "-1", "--check"]), "--n = -1", ">= 0 and <= 8")  # was a traceback
+    one_line(capsys, main(["derive", "--n", "9", "--check"]), "--n = 9", "<= 8")  # was minutes, then DIFFERS
+    one_line(capsys, main(["derive", "--n", "5", "--check"]), "--n = 5 with --check", "shipped: n = 0, 1, 2, 3, 4")
+
+
+def test_view_of_a_file_says_the_run_folder_is_a_file(tmp_path, capsys):
+    (tmp_path / "afile").write_text("x")
+    # was "--out '.../afile/viewer.html' cannot be written": an option the user never gave
+    one_line(capsys, main(["view", str(tmp_path / "afile")]), "run folder", "a regular file, not a folder")
+
+
+def test_run_of_something_that_is_not_a_configuration_says_what_to_pass():
+    import pytest
+
+    import flexarm
+
+    for wrong in ("base", None, {"name": "x"}):
+        with pytest.raises(TypeError, match="config must be a RunConfig .*load_scenario"):
+            flexarm.run(wrong)  # was AttributeError: 'str' object has no attribute 'plant'
+
+
+def test_a_relative_tolerance_below_what_a_double_resolves_is_refused(capsys):
+    # SciPy raises rtol < 100 eps to 100 eps (the reference path), the compiled kernel did not: two answers to one
+    # request, neither said
+    one_line(capsys, main(["config", "base", "--set", "solver.rtol=1e-20"]), "solver.rtol = 1e-20",
+             ">= 1e-13 and < 1")
+    assert main(["config", "base", "--set", "solver.rtol=1e-13"]) == 0
+
+
+def test_compare_names_its_own_option_and_refuses_a_bad_perturbed_arm_before_any_run(tmp_path, capsys):
+    one_line(capsys, main(["compare", "fast", "--plan-residual", "-1", "--out", str(tmp_path / "c")]),
+             "--plan-residual = -1.0", "> 0")  # was named plan's --residual
+    code = main(["compare", "fast", "--controllers", "servo", "--perturb", "arm.mp=-1", "--quiet",
+                 "--out", str(tmp_path / "c")])
+    err = capsys.readouterr().err
+    assert code == 2 and "arm.mp = -1.0 is out of range" in err
+    assert not (tmp_path / "c").exists()  # the nominal runs were made first, then the perturbed arm refused
+
+
+def test_numbers_that_overflow_are_bad_input_not_a_traceback(tmp_path, capsys):
+    # s**3 of the servo frequency scale raised OverflowError in the sweep's point resolution (sweep, tradeoff)
+    one_line(capsys, main(["sweep", "base", "--grid", "servo.frequency_scale=1e300", "--out", str(tmp_path / "s")]),
+             "servo.frequency_scale = 1e+300 is out of range", "overflow")
+    one_line(capsys, main(["analyze", "tradeoff", "--scales", "1e300", "--out", str(tmp_path / "t")]),
+             "servo.frequency_scale = 1e+300")
+    # the steady state squares the rates (OverflowError in the generated Jacobians)
+    one_line(capsys, main(["analyze", "frequencies", "base", "--phi-dot", "1e300", "--count", "2",
+                           "--out", str(tmp_path / "f")]), "--phi-dot = 1e+300", "overflow")
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_a_stability_map_over_one_parameter_twice_is_refused(tmp_path, capsys):
+    out = ["--out", str(tmp_path / "m")]
+    one_line(capsys, main(["analyze", "stability", "base", "--x", "arm.EI", "--y", "EI", *out]), "arm.EI is given twice")
+    one_line(capsys, main(["analyze", "stability", "base", "--y", "arm.mp", "--y", "arm.mp", *out]),
+             "arm.mp is given twice")
+
+
+def test_modes_keeps_to_the_mode_counts_and_quadrature_flexarm_uses(capsys):
+    # --n 100000 computed O(n²) modal integrals for hours; --n 100 printed integrals of 40 Gauss points
+    one_line(capsys, main(["modes", "--n", "100"]), "--n = 100", ">= 0 and <= 8")
+    one_line(capsys, main(["modes", "--quadrature-points", "100000"]), "--quadrature-points = 100000", "<= 500")
+
+
+def test_reproduce_calls_a_horizon_that_is_no_number_invalid(tmp_path, capsys):
+    for value, needle in (("nan", "--t-end = nan is invalid: must be a finite number > 0"),
+                          ("inf", "--t-end = inf is invalid")):  # inf was refused as 5e+302 output samples
+        one_line(capsys, main(["reproduce", "--out", str(tmp_path / "r"), "--t-end", value, "--quiet"]), needle)
+
+
+def test_cache_says_when_its_folder_is_a_file(tmp_path, monkeypatch, capsys):
+    (tmp_path / "afile").write_text("x")
+    monkeypatch.setenv("FLEXARM_CACHE", str(tmp_path / "afile"))
+    assert main(["cache"]) == 0
+    assert "is a file, not a folder: nothing is cached there" in capsys.readouterr().err
