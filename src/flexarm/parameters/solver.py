@@ -36,8 +36,7 @@ _SOLVER_SPECS: dict[str, _Spec] = {
                     "SciPy's solver; 'auto': the compiled Radau where its estimated cost is lower than DOP853's, "
                     "DOP853 otherwise (docs/performance.md)", choices=_SOLVER_METHODS, case_insensitive=True),
     # (the floor: SciPy raises a smaller rtol to it, so the reference path ran another rtol than the compiled one)
-    "rtol": _real("", "relative tolerance of the integrator (at least 1e-13, above SciPy's floor of 100 machine "
-                  "epsilons)",
+    "rtol": _real("", "relative tolerance of the integrator (its floor lies above SciPy's, 100 machine epsilons)",
                   lo=RTOL_FLOOR, hi=1.0, hi_open=True),
     "atol": _real("state units (m, rad, m/s, rad/s)", "absolute tolerance of the integrator", **_POS),
     "t_end": _real("s", "end time of the simulation", **_POS),
