@@ -17,6 +17,19 @@ def test_derive_refuses_a_mode_count_out_of_range_before_deriving(capsys):
     one_line(capsys, main(["derive", "--n", "5", "--check"]), "--n = 5 with --check", "shipped: n = 0, 1, 2, 3, 4")
 
 
+def test_derive_states_its_estimate_in_readable_units(capsys, monkeypatch):
+    import flexarm.derivation.__main__ as derivation
+    from flexarm.progress import derivation_estimate_s
+
+    asked = []
+    monkeypatch.setattr(derivation, "main", lambda argv: asked.append(argv) or 0)  # (no derivation: seconds)
+    assert main(["derive", "--n", "5"]) == 0
+    err = capsys.readouterr().err
+    seconds = derivation_estimate_s(5)
+    assert seconds < 90, seconds  # the estimate is tens of seconds: it read "about 0 min" in minutes
+    assert f"deriving n = 5 takes about {seconds:.0f} s or more" in err, err
+    assert asked == [["--n", "5"]]
+
 def test_view_of_a_file_says_the_run_folder_is_a_file(tmp_path, capsys):
     (tmp_path / "afile").write_text("x")
     # was "--out '.../afile/viewer.html' cannot be written": an option the user never gave

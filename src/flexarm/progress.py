@@ -179,13 +179,13 @@ class Phase:
         if not self.enabled:
             return self
         tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.stream.write(f"flexarm: {self.what} (about {_duration(self.estimate)})\n")
+        self.stream.write(f"flexarm: {self.what} (about {duration_text(self.estimate)})\n")
         self.stream.flush()
         if tty:
             from tqdm import tqdm
 
             self._bar = tqdm(total=self.estimate, desc="  elapsed", file=self.stream, leave=False,
-                             bar_format="{desc} {elapsed} of ~" + _duration(self.estimate) + " |{bar}|")
+                             bar_format="{desc} {elapsed} of ~" + duration_text(self.estimate) + " |{bar}|")
             self._stop = threading.Event()
 
             def tick():
@@ -203,11 +203,12 @@ class Phase:
             self._thread.join()
             self._bar.close()
         if self.enabled and exc[0] is None:
-            self.stream.write(f"flexarm: done in {_duration(time.perf_counter() - self.start)}\n")
+            self.stream.write(f"flexarm: done in {duration_text(time.perf_counter() - self.start)}\n")
             self.stream.flush()
 
 
-def _duration(seconds: float) -> str:
+def duration_text(seconds: float) -> str:
+    """A duration as people read it: ``40 s``, ``12 min``, ``2.5 h``."""
     if seconds < 90:
         return f"{seconds:.0f} s"
     return f"{seconds / 60:.0f} min" if seconds < 5400 else f"{seconds / 3600:.1f} h"

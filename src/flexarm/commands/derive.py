@@ -18,7 +18,7 @@ def execute(args) -> int:
     from ..derivation.codegen import SHIPPED_MODE_COUNTS
     from ..errors import ParameterError, check_real
     from ..parameters.model import MAX_MODES
-    from ..progress import derivation_estimate_s
+    from ..progress import derivation_estimate_s, duration_text
 
     counts: list[int] = []
     for n in args.n or []:
@@ -33,5 +33,5 @@ def execute(args) -> int:
     slow = [n for n in counts if n > max(SHIPPED_MODE_COUNTS)]
     if slow:
         print(f"flexarm: deriving n = {', '.join(map(str, slow))} takes about "
-              f"{sum(derivation_estimate_s(n) for n in slow) / 60:.0f} min or more", file=sys.stderr)
+              f"{duration_text(sum(derivation_estimate_s(n) for n in slow))} or more", file=sys.stderr)
     return derive_main((["--check"] if args.check else []) + sum((["--n", str(n)] for n in counts), []))
