@@ -44,6 +44,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..labels import hz  # f = ω/2π, the Hz the docs print beside rad/s, computed
+
 __all__ = ["Number", "Context", "BLOCKS", "DOCUMENTS", "COMMAND", "StaleClaim", "fill", "claim", "generate", "render", "check_text",
            "write_text", "blocks_in", "main"]
 
@@ -86,10 +88,6 @@ def sig(x: float, digits: int = 3) -> str:
         return f"{x:.{digits - 1}e}"
     return text.rstrip(".")
 
-
-def hz(omega: float) -> float:
-    """f = ω/2π (Hz) of an angular frequency ω (rad/s): the Hz the docs print beside rad/s, computed."""
-    return float(omega) / (2 * math.pi)
 
 
 def fill(template: str, **values) -> list:
