@@ -138,6 +138,29 @@ class Controller(ABC):
         """
         return None
 
+    def holding_state(self, q: np.ndarray, qd: np.ndarray, u_hold: np.ndarray) -> np.ndarray:
+        """The controller state z at which this controller outputs ``u_hold`` at (q, q̇), its reference at rest
+        at its goal: the controller's part of an operating point of the closed loop
+        (:func:`flexarm.linear.operating_point.holding_state`).
+
+        The default is zeros (a controller without states, or one that does not know which of its states
+        gives an input); a controller with integrators overrides it.
+
+        Parameters
+        ----------
+        q, qd : numpy.ndarray, shape (dof,)
+            The plant's coordinates (m, rad) and rates (m/s, rad/s) at the operating point.
+        u_hold : numpy.ndarray, shape (n_inputs,)
+            The inputs that hold the plant there (N, N·m), as :func:`~flexarm.linear.operating_point.holding_input`
+            gives them.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_states,)
+            The state z, in ``state_units``.
+        """
+        return np.zeros(self.n_states)
+
     def _keeps_dynamics_of(self, cls) -> bool:
         """Whether this object's class computes u, ż and the sample update with ``cls``'s methods (a subclass
         that overrides any of them is not known to be what ``cls`` is)."""
