@@ -15,7 +15,8 @@ from .static import static_deflection
 
 def flexible_stiffness(plant, q, qd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(M_ff, K_ff, G) of the flexible coordinates at (q, q̇) (kg, N/m, kg/s blocks), from the exact
-    generated Jacobians (:func:`flexarm.linear.operating_point.flexible_matrices`, steady motion: q̈ = 0)."""
+    generated Jacobians of the arm and its force elements (:func:`flexarm.linear.operating_point.flexible_matrices`,
+    steady motion: q̈ = 0; G includes the structural damping, which the undamped frequencies below do not use)."""
     from ..linear.operating_point import flexible_matrices
 
     M, G, K = flexible_matrices(plant, q, qd)

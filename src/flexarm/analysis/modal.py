@@ -7,8 +7,11 @@ equilibrium.  To first order their perturbations obey
     M_ff δq̈_f + G δq̇_f + K δq_f = 0,   K = −[∂f/∂q − ∂(M a)/∂q]_ff,   G = −[∂f/∂q̇]_ff,
 
 with the exact Jacobians of :mod:`flexarm.linear.linearize`: K holds the bending stiffness, the
-axial-force (centrifugal) stiffening of the selected model options and the spin softening of the kinetic
-energy; G the gyroscopic and sliding (ṙ) terms.  The eigenvalues λ = σ ± iω of the first-order form give
+axial-force (centrifugal) stiffening of the selected model options, the spin softening of the kinetic
+energy and the force elements' stiffness; G the gyroscopic and sliding (ṙ) terms.  These are the undamped
+modes: the structural damping (``arm.damping_ratio``) is left out of G
+(:func:`flexarm.linear.operating_point.flexible_matrices` with ``element_damping=False``); with it, mode i
+decays as exp(−ζ_i ω_i t) at the same natural frequency ω_i.  The eigenvalues λ = σ ± iω of the first-order form give
 the natural frequencies ω (rad/s) and, for a non-conservative or buckled case, a growth rate σ (1/s).
 The mode shapes are the transverse deflections V(ξ) (in the plane of θ, vertical for a horizontal arm)
 and W(ξ) (horizontal) along the protruding length, ξ = y/r.
@@ -134,7 +137,9 @@ def modal_analysis(plant, rigid, rigid_rates=(0.0, 0.0, 0.0), gyroscopic: bool =
     q = steady_equilibrium(plant, rigid, rates)
     qd = np.zeros(plant.dof)
     qd[:3] = rates
-    M, G, K = flexible_matrices(plant, q, qd)
+    # the undamped modes: the force elements' stiffness is in K, their damping (arm.damping_ratio) not in G; each
+    # damped mode decays at its configured ζ about the same ω (the damping is per mode)
+    M, G, K = flexible_matrices(plant, q, qd, element_damping=False)
     nf = M.shape[0]
     groups = getattr(plant.model, "flexible_groups", None) or {
         "V": list(range(3, 3 + plant.n)), "W": list(range(3 + plant.n, 3 + 2 * plant.n))}

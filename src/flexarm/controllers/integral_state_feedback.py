@@ -157,6 +157,18 @@ class IntegralStateFeedback(Controller):
     def state_derivative(self, t, q, qd, z):
         return self.reference(t) - q[self._measured]
 
+    def holding_state(self, q, qd, u_hold):
+        """The integrators z that give the holding input ``u_hold`` (N, N·m) at (q, q̇) with the reference at
+        its goal: ki z = u_hold + kp (x − s) + kd ẋ per loop (m·s, rad·s; zero for a loop without integral
+        gain), so that :meth:`output` returns exactly ``u_hold`` there."""
+        q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+        hold = np.asarray(u_hold, dtype=float)
+        if self.n_inputs != len(self.axes):
+            hold = hold[self.coordinates]
+        setpoint = np.where(self.uses_reference, self.reference(np.inf), self.linearization_point)
+        return (hold + self.kp * (q[self._measured] - setpoint) + self.kd * qd[self._measured]) / np.where(
+            self.ki != 0, self.ki, np.inf)
+
     def linear_form(self):
         """:meth:`to_linear`, unless a subclass computes u or ż otherwise (then None)."""
         return self.to_linear() if self._keeps_dynamics_of(IntegralStateFeedback) else None

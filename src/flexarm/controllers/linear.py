@@ -286,6 +286,18 @@ class LinearController(Controller):
         """Itself, unless a subclass computes u, ż or the sample update otherwise (then None)."""
         return self if self._keeps_dynamics_of(LinearController) else None
 
+    def holding_state(self, q, qd, u_hold):
+        """The block states x_c that make C x_c + D w = ``u_hold`` (N, N·m) at (q, q̇) with the reference at
+        rest at its goal (least squares where C has fewer independent columns than inputs); a sampled
+        controller's held inputs stay zero (nothing held yet)."""
+        z = np.zeros(self.n_states)
+        nb = self.n_block_states
+        if nb:
+            t_end = 1e9  # the reference at rest at its goal
+            w = self.block_inputs(self.signals(t_end, np.asarray(q, dtype=float), np.asarray(qd, dtype=float)))
+            z[:nb] = np.linalg.lstsq(self.C[:, :nb], np.asarray(u_hold, dtype=float) - self.D @ w, rcond=None)[0]
+        return z
+
     def output(self, t, q, qd, z):
         z = np.asarray(z, dtype=float)
         nz, nu = self.n_block_states, len(self.input_names)

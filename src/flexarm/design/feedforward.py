@@ -39,13 +39,12 @@ def with_feedforward(controller, signal, input_names=None) -> LinearController:
     ParameterError
         If the controller has no linear-block form (a custom controller: add the efforts in its own output).
     """
-    block = controller
-    if not isinstance(block, LinearController):
-        to_linear = getattr(controller, "to_linear", None)
-        if to_linear is None:
-            raise ParameterError(f"feedforward.table needs a controller in the linear-block form (every shipped "
-                                 f"controller); {type(controller).__name__} has none: add the efforts in its output")
-        block = to_linear(input_names=input_names) if input_names is not None else to_linear()
+    block = controller.linear_form()  # the controller's own answer (the servo: its to_linear())
+    if block is None:
+        raise ParameterError(f"feedforward.table needs a controller in the linear-block form (every shipped "
+                             f"controller); {type(controller).__name__} has none: add the efforts in its output")
+    if input_names is not None and tuple(input_names) != tuple(block.input_names):
+        block = rebuild(block, input_names=tuple(input_names))
     if block.feedforward is not None:
         raise ParameterError("the controller has feed-forward efforts already")
     nu = len(block.input_names)

@@ -1,26 +1,86 @@
 """Operating points of the closed loop: the flexible coordinates at equilibrium, the input that holds the arm,
 and the controller state that gives it.
 
+Every physical effect is counted once, the plant's force elements (``plant.force_elements``: structural
+damping, elastic end stops) included: :func:`generalized_force` is the one generalized force of the arm and
+its elements that the equilibrium, the holding input and the flexible matrices' Jacobians are taken of (the
+force the simulator integrates, :meth:`flexarm.plant.FlexibleArm.solve`, without the drives).  E.g. an arm
+held against an elastic end stop gets the holding input that balances the stop's k·δ.
+
 One place computes the holding input (:func:`holding_input`: each drive answers for itself what holds its axis,
 :meth:`flexarm.drives.Drive.holding_input`), so the stability maps, the controllers' design and the shapers'
-start from the same operating point.
+start from the same operating point; each controller answers for itself which of its states gives that input
+(:meth:`flexarm.controllers.Controller.holding_state`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..controllers.integral_state_feedback import IntegralStateFeedback
-from ..controllers.linear import LinearController
-from .linearize import plant_jacobian_module
+from .linearize import force_element_linear_model, plant_jacobian_module
 
-__all__ = ["flexible_matrices", "steady_equilibrium", "holding_input", "holding_state", "holding_controller_state"]
+__all__ = ["generalized_force", "flexible_matrices", "steady_equilibrium", "holding_input", "holding_state",
+           "holding_controller_state"]
 
 
-def flexible_matrices(plant, q, qd, qdd=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(M_ff, G, K) of the flexible coordinates at (q, q̇, q̈), exact (generated Jacobians).
+def generalized_force(plant, q, qd, t: float = 0.0) -> np.ndarray:
+    """The generalized force f(q, q̇) of the arm and its force elements at (t, q, q̇), without the inputs.
 
-    Units: kg, kg/s, N/m blocks of the modal coordinates (m).  ``qdd`` defaults to zero (steady motion).
+    The right-hand side of M q̈ = f + u of the unconstrained equations: the generated model's forces
+    (:meth:`flexarm.plant.FlexibleArm.forces`) plus each force element's ``generalized_force(t, q, qd)``
+    (an engaged end stop's −k δ − c δ̇ on r, the modal damping's −C q̇_f), as the simulator adds them.
+
+    Parameters
+    ----------
+    plant : flexarm.plant.FlexibleArm
+    q, qd : array_like, shape (dof,)
+        Coordinates (m, rad) and rates (m/s, rad/s).
+    t : float
+        Time, s (for time-dependent elements).
+
+    Returns
+    -------
+    numpy.ndarray, shape (dof,)
+        N for r and the modal coordinates, N·m for θ and φ.
+    """
+    q = np.asarray(q, dtype=float)
+    qd = np.asarray(qd, dtype=float)
+    f = plant.forces(q, qd)
+    if plant.force_elements:
+        applied = np.zeros(plant.dof)
+        for element in plant.force_elements:
+            applied += element.generalized_force(t, q, qd)
+        f = f + applied
+    return f
+
+
+def flexible_matrices(plant, q, qd, qdd=None, t: float = 0.0,
+                      element_damping: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(M_ff, G, K) of the flexible coordinates at (t, q, q̇, q̈), exact: M_ff δq̈_f + G δq̇_f + K δq_f = 0.
+
+    K = −[∂f/∂q − ∂(M a)/∂q]_ff and G = −[∂f/∂q̇]_ff of the generalized force of :func:`generalized_force`:
+    the generated Jacobians of the arm's own forces (bending, axial-force stiffening, spin softening;
+    gyroscopic and sliding terms) plus each force element's own ``jacobians(t, q, qd)`` (the modal damping's
+    C(r) in G; an element's stiffness on the flexible coordinates in K).
+
+    Parameters
+    ----------
+    plant : flexarm.plant.FlexibleArm
+    q, qd : array_like, shape (dof,)
+        Coordinates (m, rad) and rates (m/s, rad/s).
+    qdd : array_like, shape (dof,), optional
+        Accelerations (m/s², rad/s²); default zero (steady motion).
+    t : float
+        Time, s.
+    element_damping : bool
+        Whether G includes the force elements' ∂Q/∂q̇ (their damping).  False gives the undamped problem
+        whose natural frequencies and mode shapes :func:`flexarm.analysis.modal.modal_analysis` reports; the
+        arm's own gyroscopic and sliding terms stay in G either way.
+
+    Returns
+    -------
+    M_ff, G, K : numpy.ndarray, shape (dof − 3, dof − 3)
+        kg, kg/s (N·s/m) and N/m blocks of the modal coordinates (m).
     """
     q = np.asarray(q, dtype=float)
     qd = np.asarray(qd, dtype=float)
@@ -33,17 +93,23 @@ def flexible_matrices(plant, q, qd, qdd=None) -> tuple[np.ndarray, np.ndarray, n
     dF = jac.force_jacobians(ql, qdl, p)
     df_dq = dh[0] + np.tensordot(w, dF[:, 0], axes=1)
     df_dqd = dh[1] + np.tensordot(w, dF[:, 1], axes=1)
+    if plant.force_elements:  # each element's own linear model (linear/linearize.py, the same as the plant's A)
+        _, dQ_dq, dQ_dqd = force_element_linear_model(plant, t, q, qd)
+        df_dq = df_dq + dQ_dq
+        if element_damping:
+            df_dqd = df_dqd + dQ_dqd
     dMa = jac.mass_acceleration_jacobian(ql, a.tolist(), p)
     ix = np.ix_(flex, flex)
     M = plant.mass_matrix(q)[ix]
     return M, -df_dqd[ix], -(df_dq - dMa)[ix]
 
 
-def steady_equilibrium(plant, rigid, rigid_rates=(0.0, 0.0, 0.0)) -> np.ndarray:
+def steady_equilibrium(plant, rigid, rigid_rates=(0.0, 0.0, 0.0), t: float = 0.0) -> np.ndarray:
     """Coordinates with the rigid part ``rigid`` and the flexible part in equilibrium on the steady motion.
 
     The flexible coordinates are at rest (q̇_f = 0, q̈_f = 0) while the rigid ones move at the constant
-    ``rigid_rates`` (m/s, rad/s): centrifugal and gravity loads balance the (stiffened) elastic forces.
+    ``rigid_rates`` (m/s, rad/s): centrifugal and gravity loads balance the (stiffened) elastic forces and
+    whatever the force elements put on the flexible coordinates (:func:`generalized_force`).
     The flexible forces are affine in q_f there, so Newton's method converges in one step; two are taken.
     """
     q = np.zeros(plant.dof)
@@ -54,17 +120,18 @@ def steady_equilibrium(plant, rigid, rigid_rates=(0.0, 0.0, 0.0)) -> np.ndarray:
     for _ in range(2):
         if flex.size == 0:
             break
-        _, _, K = flexible_matrices(plant, q, qd)
-        residual = plant.forces(q, qd)[flex]
+        _, _, K = flexible_matrices(plant, q, qd, t=t)
+        residual = generalized_force(plant, q, qd, t)[flex]
         q[flex] += np.linalg.solve(K, residual)
     return q
 
 
-def holding_input(plant, q, qd) -> np.ndarray:
+def holding_input(plant, q, qd, t: float = 0.0) -> np.ndarray:
     """The inputs u (N, N·m, N·m) that hold the rigid axes at (q, q̇) on a steady motion: what each axis' drive
-    needs against the generalized force the arm puts on its coordinate (zero for a leadscrew, which holds by
-    itself; the static force, negated, of a back-drivable axis)."""
-    f = plant.forces(q, qd)
+    needs against the generalized force the arm and its force elements put on its coordinate
+    (:func:`generalized_force`; zero for a leadscrew, which holds by itself; the static force, negated, of a
+    back-drivable axis: on a free r resting against an elastic end stop, the stop's k·δ is part of it)."""
+    f = generalized_force(plant, q, qd, t)
     return np.array([drive.holding_input(f[k]) for k, drive in enumerate(plant.axis_drives)])
 
 
@@ -72,8 +139,9 @@ def holding_state(plant, controller, rigid, rates=(0.0, 0.0, 0.0)):
     """The operating point (q, q̇, z) at which the closed loop holds the arm at ``rigid``.
 
     The joints at ``rigid`` on the steady ``rates``, the flexible coordinates at their (steady) static
-    equilibrium and, for the report's servo, the integrator states that give exactly the holding input (zero
-    for a leadscrew axis, the static generalized force for a free one): the equilibrium that
+    equilibrium and the controller's states that give exactly the holding input there
+    (:meth:`flexarm.controllers.Controller.holding_state`: for the report's servo its integrators, zero for a
+    leadscrew axis, the static generalized force for a free one): the equilibrium that
     ``linearize_closed_loop`` is to be given.
 
     Parameters
@@ -81,7 +149,7 @@ def holding_state(plant, controller, rigid, rates=(0.0, 0.0, 0.0)):
     plant : flexarm.plant.FlexibleArm
         The arm.
     controller : flexarm.controllers.Controller
-        The controller that holds it (its integrators are set for the report's servo; zeros otherwise).
+        The controller that holds it.
     rigid : sequence of 3 floats
         The joints r (m), θ, φ (rad).
     rates : sequence of 3 floats
@@ -99,26 +167,11 @@ def holding_state(plant, controller, rigid, rates=(0.0, 0.0, 0.0)):
     q = steady_equilibrium(plant, rigid, rates)
     qd = np.zeros(plant.dof)
     qd[:3] = rates
-    z = np.zeros(controller.n_states)
-    if isinstance(controller, IntegralStateFeedback):
-        hold = holding_input(plant, q, qd)
-        ref = controller.reference(np.inf)
-        setpoint = np.where(controller.uses_reference, ref, controller.linearization_point)
-        z = (hold + controller.kp * (q[:3] - setpoint) + controller.kd * qd[:3]) / np.where(
-            controller.ki != 0, controller.ki, np.inf)
+    z = controller.holding_state(q, qd, holding_input(plant, q, qd))
     return q, qd, z
 
 
 def holding_controller_state(controller, plant, q, u_hold) -> np.ndarray:
-    """Controller state that makes ``controller`` output ``u_hold`` at (q, 0) with the goal as reference."""
-    if isinstance(controller, IntegralStateFeedback):
-        return holding_state(plant, controller, q[:3])[2]
-    z = np.zeros(controller.n_states)
-    if isinstance(controller, LinearController) and controller.n_block_states:
-        qd = np.zeros(plant.dof)
-        t_end = 1e9  # the reference at rest at its goal
-        w = controller.block_inputs(controller.signals(t_end, q, qd))
-        nb = controller.n_block_states
-        Cz = controller.C[:, :nb]
-        z[:nb] = np.linalg.lstsq(Cz, u_hold - controller.D @ w, rcond=None)[0]
-    return z
+    """Controller state that makes ``controller`` output ``u_hold`` at (q, 0) with the goal as reference
+    (:meth:`flexarm.controllers.Controller.holding_state`)."""
+    return controller.holding_state(np.asarray(q, dtype=float), np.zeros(plant.dof), np.asarray(u_hold, dtype=float))
