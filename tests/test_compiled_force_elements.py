@@ -12,6 +12,7 @@ pytest.importorskip("numba")
 
 from flexarm import compiled  # noqa: E402
 from flexarm.compiled.support import elements_unsupported_reason  # noqa: E402
+from flexarm.elements.base import ForceElement  # noqa: E402
 from flexarm.plant import FlexibleArm  # noqa: E402
 from flexarm.runner import build_controller, initial_state, run  # noqa: E402
 from flexarm.scenarios import load_scenario  # noqa: E402
@@ -168,7 +169,7 @@ def test_what_the_kernel_cannot_evaluate_keeps_the_reference_path_with_a_reason(
     assert compiled.unsupported_reason(plant, build_controller(config, plant)) is None
     assert elements_unsupported_reason(plant) is None
     # a force element without a kernel kind
-    class Spring:
+    class Spring(ForceElement):
         name = "user_spring"
 
         def generalized_force(self, t, q, qd):

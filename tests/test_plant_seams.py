@@ -6,6 +6,7 @@ import pytest
 
 from flexarm.controllers import ZeroInput
 from flexarm.drives import DRIVES, AxisEquation, Drive
+from flexarm.elements.base import ForceElement
 from flexarm.models import Case2Model
 from flexarm.plant import FlexibleArm
 from flexarm.runner import initial_state
@@ -14,8 +15,9 @@ from flexarm.simulator import simulate
 PLAIN = {"gravity_on_beam": "distributed", "axial_stiffening": False, "distributed_load": False}
 
 
-class RadialSpring:
-    """A linear spring k (N/m) pulling r towards r0 (m): conservative, potential ½ k (r − r0)²."""
+class RadialSpring(ForceElement):
+    """A linear spring k (N/m) pulling r towards r0 (m): conservative, potential ½ k (r − r0)² (a force element: the
+    base class gives it no events and its energies of many samples from ``energy``)."""
 
     name = "spring"
 

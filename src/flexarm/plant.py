@@ -82,19 +82,24 @@ class FlexibleArm:
         prescribed motion (or None).
     axis_drives : tuple of flexarm.drives.Drive
         The drive objects that give each axis' equation (:meth:`flexarm.drives.Drive.equation`).
-    force_elements : list
-        Extra generalized forces (objects with ``generalized_force(t, q, qd)`` → (dof,), ``jacobians(t, q, qd)``
-        → (∂Q/∂q, ∂Q/∂q̇), each dof × dof, the element's own linear model, which the linearization
-        (:func:`flexarm.linear.linearize.plant_jacobians`) adds to the plant's (required: no default, a missing
-        one would leave the element out of every linear design), ``energy(q, qd)`` → J of their potential, 0
-        for a dissipative one, and ``name``; optionally ``energy_series(Q, Qd)``, the energies of many samples,
-        rows of Q and Qd, at once), added to f after the drives.
+    force_elements : list of flexarm.elements.base.ForceElement
+        Extra generalized forces, added to f after the drives: each element's ``generalized_force(t, q, qd)`` →
+        (dof,), ``jacobians(t, q, qd)`` → (∂Q/∂q, ∂Q/∂q̇), each dof × dof, the element's own linear model, which
+        the linearization (:func:`flexarm.linear.linearize.plant_jacobians`) adds to the plant's (abstract: a
+        missing one would leave the element out of every linear design), ``energy(q, qd)`` → J of its potential
+        (0 for a dissipative one), ``energy_series(Q, Qd)``, the energies of many samples, rows of Q and Qd (by
+        default ``energy`` per sample), ``events()`` (none by default) and ``name``.
+    event_sources : list of flexarm.elements.base.EventSource
+        Objects whose state events join the plant's (the end stops' contacts): ``events()``, ``finish(t, x,
+        context)`` (records closing what is still on at the end of a run), ``discrete_modes``.
     free_coordinates, driven_coordinates : ndarray of int
         Indices of q whose Lagrange equation is solved, and of the axes whose accelerations their drives give,
         for drives whose partition is fixed (``Drive.always_driven`` or free); the analyses and the compiled
         path read these.
     coordinate_labels : list of str
         Result names of the coordinates (r, theta, phi, q11, …).
+    coordinate_units, rate_units : tuple of str
+        Units of q (m for r and the modal coordinates, rad for θ and φ) and of q̇ (m/s, rad/s).
 
     It implements the :class:`flexarm.plant_protocol.Plant` protocol (``config.plant = "arm"``).
     """
@@ -127,11 +132,13 @@ class FlexibleArm:
         self.axes = axes
         self.model = model if model is not None else Case2Model(int(modes.n), modes.quadrature_points)
         self.n = self.model.n
-        self.modes = getattr(self.model, "modes", None)
+        self.modes = self.model.modes
         self.eom = self.model.eom
         self.dof = self.eom.DOF
         self.coordinates = tuple(self.eom.COORDINATES)
         self.coordinate_labels = list(self.model.coordinate_labels)
+        self.coordinate_units = ("m", "rad", "rad") + ("m",) * (self.dof - 3)
+        self.rate_units = ("m/s", "rad/s", "rad/s") + ("m/s",) * (self.dof - 3)
         self.p = self.model.constant_vector(arm)
         # Python floats: the generated straight-line code runs ~3x faster on them than on numpy scalars.
         self.param_values = tuple(self.p.tolist())
@@ -144,13 +151,12 @@ class FlexibleArm:
         self.axis_drives = tuple(make_drive(name, k, d, arm, m)
                                  for k, (name, d, m) in enumerate(zip(RIGID_AXES, self.drives, self.motions)))
         self.force_elements: list = []
-        #: Objects with ``events()`` (state events, :mod:`flexarm.events`) beyond the drives and force elements,
-        #: e.g. the contacts of the end stops (:mod:`flexarm.elements.contact`).
+        #: Event sources (:class:`flexarm.elements.base.EventSource`: state events, :mod:`flexarm.events`, beyond
+        #: the drives' and force elements'), e.g. the contacts of the end stops (:mod:`flexarm.elements.contact`).
         self.event_sources: list = []
         self._partitions: dict = {}
-        for drive in self.axis_drives:  # a drive that needs the plant (a holding force, a response)
-            if hasattr(drive, "attach"):
-                drive.attach(self)
+        for drive in self.axis_drives:  # for a drive that needs the plant (a holding force, a response)
+            drive.attach(self)
         fixed = tuple(d.always_driven for d in self.axis_drives)
         F, C, self._ix_ff, self._ix_fc = self._partition(fixed)
         self.free_coordinates, self.driven_coordinates = F, C
@@ -166,8 +172,7 @@ class FlexibleArm:
         """
         out = []
         for source in (*self.axis_drives, *self.force_elements, *self.event_sources):
-            if hasattr(source, "events"):
-                out.extend(source.events())
+            out.extend(source.events())
         return out
 
     @property
@@ -182,11 +187,10 @@ class FlexibleArm:
         """
         modes = {}
         for drive in self.axis_drives:
-            if getattr(drive, "mode", None) is not None:
+            if drive.mode is not None:
                 modes[f"{drive.axis}_drive"] = drive.mode
         for source in self.event_sources:
-            if hasattr(source, "resting"):
-                modes["r_stop"] = source.resting or "free"
+            modes.update(source.discrete_modes)
         return modes
 
     @classmethod

@@ -1,12 +1,15 @@
 """What a plant is to the rest of flexarm: the :class:`Plant` protocol.
 
-A plant is the mechanical system a controller acts on, as a set of second-order equations
-M(q) q̈ = f(q, q̇, u, t) with its coordinates' names and units.  The simulator, the compiled kernel's checks, the
-controllers' design and the validity and tip records ask a plant only what this protocol names (the way SciPy's
-``solve_ivp`` knows only ``OdeSolver.step``, or Drake's simulator only a ``System``), and the runner composes a
-run through it (:meth:`Plant.initial_state`, :meth:`Plant.controller_type`, :meth:`Plant.finish`).  The
-shipped plants are :class:`flexarm.plant.FlexibleArm` (the arm; its structural model, case 2 or case 1, is
-:mod:`flexarm.models`) and :class:`flexarm.models.two_mass.TwoMassSystem` (the report's Figure 19);
+A plant is the mechanical system a controller acts on, as a set of second-order equations M(q) q̈ = f(q, q̇, u, t)
+with its coordinates' names and units. The simulator, the compiled kernel's checks, the controllers' design and the
+validity and tip records ask a plant only what this protocol names (the way SciPy's ``solve_ivp`` knows only
+``OdeSolver.step``, or Drake's simulator only a ``System``), and the runner composes a run through it
+(:meth:`Plant.initial_state`, :meth:`Plant.controller_type`, :meth:`Plant.finish`). A plant whose
+``checks_telescoping_geometry`` is True is a telescoping arm and also has the members of :class:`ArmPlant` (its arm
+parameters, structural model, tip and the condition of its free mass block), which the geometry events, the validity
+record and the tip columns use; nobody probes a plant for a member (``hasattr``), they read the capability the
+protocol declares. The shipped plants are :class:`flexarm.plant.FlexibleArm` (the arm; its structural model, case 2
+or case 1, is :mod:`flexarm.models`) and :class:`flexarm.models.two_mass.TwoMassSystem` (the report's Figure 19);
 :mod:`flexarm.plants` maps ``config.plant`` to the class.
 
 Units are SI throughout: coordinates in m or rad, rates in m/s or rad/s, inputs in N or N·m, energies in J.
@@ -14,17 +17,19 @@ Units are SI throughout: coordinates in m or rad, rates in m/s or rad/s, inputs 
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, ClassVar, Protocol, Sequence
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
 if TYPE_CHECKING:  # the types of the arguments only; nothing is imported at run time
-    from .parameters import RunConfig
+    from .modes import ClampedFreeModes
+    from .parameters import ArmParameters, RunConfig
     from .results import SimulationResult
 
-__all__ = ["Plant"]
+__all__ = ["ArmPlant", "Plant"]
 
 
+@runtime_checkable
 class Plant(Protocol):
     """A mechanical system M(q) q̈ = f(q, q̇, u, t) that flexarm can simulate, linearize and control.
 
@@ -43,8 +48,15 @@ class Plant(Protocol):
     input_names, input_units : sequence of str
         Names and units of the inputs u.
     checks_telescoping_geometry : bool
-        Whether q[0] is the telescoping length r that must stay in (0, L2] (the arm): the simulator's geometry
-        events and the validity record apply only then.
+        Whether q[0] is the telescoping length r that must stay in (0, L2] (the arm): the plant is then an
+        :class:`ArmPlant`, and the simulator's geometry events, the validity record, the deflection checks and
+        the tip columns apply (only then).
+    force_elements : list of flexarm.elements.base.ForceElement
+        Extra generalized forces (empty for a plant without any).
+    event_sources : list of flexarm.elements.base.EventSource
+        Objects whose state events join the plant's (empty for a plant without any).
+    discrete_modes : dict
+        Mode name -> current mode of the plant's switching parts (empty for a plant without any).
     follows_reference : bool
         Whether its controller follows the configuration's ``[reference]`` (and ``[shaper]``): the arm's do;
         the two-mass servo follows its own step.
@@ -57,7 +69,13 @@ class Plant(Protocol):
     dof: int
     n: int
     coordinate_labels: Sequence[str]
+    coordinate_units: Sequence[str]
+    rate_units: Sequence[str]
+    input_names: Sequence[str]
+    input_units: Sequence[str]
     checks_telescoping_geometry: bool
+    force_elements: list
+    event_sources: list
     follows_reference: ClassVar[bool]
     generated_equations: ClassVar[bool]
 
@@ -74,6 +92,21 @@ class Plant(Protocol):
         -------
         Plant
             The plant ``config.plant`` names, with the configuration's parameters.
+        """
+        ...
+
+    @property
+    def discrete_modes(self) -> dict:
+        """Mode name -> current mode (e.g. ``{"r_drive": "stuck"}``); empty when nothing in the plant switches."""
+        ...
+
+    def events(self) -> list:
+        """The plant's state events (:mod:`flexarm.events`): its drives', force elements' and event sources'.
+
+        Returns
+        -------
+        list of flexarm.events.StateEvent
+            Empty for a plant without state events (the two masses).
         """
         ...
 
@@ -202,4 +235,41 @@ class Plant(Protocol):
         evaluated_events : bool
             Whether the run's path evaluated the validity events itself.
         """
+        ...
+
+
+@runtime_checkable
+class ArmPlant(Plant, Protocol):
+    """A telescoping arm: a :class:`Plant` whose ``checks_telescoping_geometry`` is True.
+
+    q = (r m, θ rad, φ rad, modal coordinates m), r the protruding length of beam 2 in (0, L2].
+
+    Attributes
+    ----------
+    arm : flexarm.parameters.ArmParameters
+        Masses (kg), lengths (m: L1, L2, …), EI (N·m²) and g (m/s²).
+    model : flexarm.models.protocol.StructuralModel
+        Its structural model (case 2 or case 1; typed ``Any`` here: the models stand above this protocol's layer).
+    modes : flexarm.modes.ClampedFreeModes
+        Beam 2's shape functions (``model.modes``).
+    coordinates : tuple of str
+        The coordinates' names in the generated equations.
+    """
+
+    arm: ArmParameters
+    model: Any
+    modes: ClampedFreeModes
+    coordinates: tuple
+
+    def tip_deflection(self, q: np.ndarray) -> tuple[float, float]:
+        """The payload's deflections (V along the body axis j, W along k), m, at coordinates q (m, rad)."""
+        ...
+
+    def tip_position(self, q: np.ndarray) -> np.ndarray:
+        """The payload's position (x, y, z) in the inertial frame at the pivot, m, shape (3,), at q (m, rad)."""
+        ...
+
+    def free_block_condition(self, t: float, q: np.ndarray, qd: np.ndarray, u: np.ndarray) -> float:
+        """The 1-norm condition number of the block of M the state derivative solves at (t s, q, q̇, u N or N·m);
+        inf when it is not positive definite, NaN when M is not finite."""
         ...

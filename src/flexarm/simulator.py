@@ -117,10 +117,8 @@ from .integration import (  # noqa: F401 - the compiled path and tests use these
 from .failures import NoBeamError, NonFiniteStateError, failure_messages
 from .integration import crossing as _crossing  # noqa: F401
 from .integration import event_record as _event  # noqa: F401
-from .plant import INPUT_NAMES, INPUT_UNITS
 from .validity.record import mark_diverged
 from .results import SimulationResult
-from .labels import result_labels
 from .validity import DIVERGED_RELATIVE_DEFLECTION, MAX_CONDITION, MAX_RELATIVE_DEFLECTION, validity_events
 
 
@@ -151,7 +149,7 @@ class ClosedLoop:
         self.n_states = 2 * plant.dof + controller.n_states
         self.rhs_evaluations = 0
         # q[0] is the telescoping length r, kept in (0, L2], unless the plant says it has no such geometry
-        self.checks_geometry = getattr(plant, "checks_telescoping_geometry", True)
+        self.checks_geometry = plant.checks_telescoping_geometry
 
     def split(self, x):
         d = self.dof
@@ -195,7 +193,7 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
 
     Parameters
     ----------
-    plant : flexarm.plant.FlexibleArm
+    plant : flexarm.plant_protocol.Plant
         The plant (any object with the plant interface: the arm, the two-mass model).
     controller : flexarm.controllers.Controller
         The controller closing the loop (its outputs are the plant's inputs, N and N·m).
@@ -282,16 +280,13 @@ def run_events(loop, n_states: int, *, strict_geometry=False, r_min=None, max_co
                diverged_relative_deflection=DIVERGED_RELATIVE_DEFLECTION, strict_deflection=False,
                extra=()) -> list:
     """The state events of a run, in the order simultaneous ones are handled: the model-validity events
-    (:func:`flexarm.validity.validity_events`), the plant's ``events()``, the controller's, then ``extra``."""
-    def declared(obj):
-        method = getattr(obj, "events", None)
-        return list(method()) if callable(method) else []
-
+    (:func:`flexarm.validity.validity_events`), the plant's ``events()``, the controller's
+    (:meth:`flexarm.controllers.Controller.events`), then ``extra``."""
     return (validity_events(loop, n_states, strict_geometry=strict_geometry, r_min=r_min,
                             max_condition=max_condition, max_relative_deflection=max_relative_deflection,
                             diverged_relative_deflection=diverged_relative_deflection,
                             strict_deflection=strict_deflection)
-            + declared(loop.plant) + declared(loop.controller) + list(extra))
+            + list(loop.plant.events()) + list(loop.controller.events()) + list(extra))
 
 
 def _finite_or_nan(fn, size, *args):
@@ -327,13 +322,11 @@ def _build_result(loop, t, X, status, message, events, warns, stats, labels, met
     """
     plant, controller = loop.plant, loop.controller
     d = plant.dof
-    labels = list(labels or getattr(plant, "coordinate_labels", None) or result_labels(plant.n))
+    labels = list(labels or plant.coordinate_labels)
     units = {"t": "s"}
     data = {"t": t}
-    coord_units = list(getattr(plant, "coordinate_units", ["m", "rad", "rad"] + ["m"] * (d - 3)))
-    rate_units = list(getattr(plant, "rate_units", ["m/s", "rad/s", "rad/s"] + ["m/s"] * (d - 3)))
-    input_names = getattr(plant, "input_names", INPUT_NAMES)
-    input_units = getattr(plant, "input_units", INPUT_UNITS)
+    coord_units, rate_units = list(plant.coordinate_units), list(plant.rate_units)
+    input_names, input_units = plant.input_names, plant.input_units
     for k, name in enumerate(labels):
         data[name] = X[:, k]
         units[name] = coord_units[k]
@@ -348,8 +341,9 @@ def _build_result(loop, t, X, status, message, events, warns, stats, labels, met
         U = np.array([_finite_or_nan(loop.inputs, nu, ti, xi) for ti, xi in zip(t, X)]).reshape(len(t), nu)
         E = [_energies_or_nan(plant, xi[:d], xi[d : 2 * d]) for xi in X]
         energy = {key: np.array([e[key] for e in E]) for key in _ENERGY_KEYS}
+        # an arm (checks_telescoping_geometry, flexarm.plant_protocol.ArmPlant) has a tip; the two masses have not
         tip = (np.array([_finite_or_nan(plant.tip_deflection, 2, xi[:d]) for xi in X]).reshape(len(t), 2)
-               if hasattr(plant, "tip_deflection") else None)
+               if plant.checks_telescoping_geometry else None)
     else:
         U, energy, tip = derived["inputs"], derived["energies"], derived["tip"]
     for k, name in enumerate(input_names):

@@ -26,12 +26,13 @@ RIGID_TIP_COLUMNS = ("tip_rigid_x", "tip_rigid_y", "tip_rigid_z")
 
 
 def tip_positions(plant, Q) -> tuple[np.ndarray, np.ndarray]:
-    """(deflected, rigid) tip positions, each shape (m, 3) in m, of the coordinates ``Q`` (shape (m, dof))."""
+    """(deflected, rigid) tip positions, each shape (m, 3) in m, of the coordinates ``Q`` (shape (m, dof)) of an
+    arm (:class:`flexarm.plant_protocol.ArmPlant`)."""
     from .kinematics import tip_position
 
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
-    model = getattr(plant, "model", None)
-    if model is not None and hasattr(model, "tip_deflections"):  # a model whose tip is not Σ Φ_i(1) q_i (case 1: beam 1 bends too)
+    model = plant.model
+    if not model.tip_is_linear:  # a model whose tip is not Σ Φ_i(1) q_i (case 1: beam 1 bends too)
         from .kinematics import body_point
 
         x = plant.arm.L1 + Q[:, 0]
@@ -53,9 +54,10 @@ def goal_tip(plant, goal) -> np.ndarray:
 def add_tip_columns(result, plant, goal=None) -> None:
     """Add the tip columns (and ``metadata["tip_goal"]`` for the joint ``goal``) to ``result`` in place.
 
-    A plant without ``tip_position`` (the two-mass model) is left alone.
+    A plant that is not an arm (``checks_telescoping_geometry`` False: the two-mass model, which has no tip) is
+    left alone.
     """
-    if not hasattr(plant, "tip_position") or not hasattr(plant, "coordinates"):
+    if not plant.checks_telescoping_geometry:
         return
     labels = list(result.metadata.get("coordinates") or [])
     if len(labels) != plant.dof or any(name not in result.data for name in labels):

@@ -425,7 +425,7 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     loop.set_events(every)
     if step_control is not None:
         loop.set_step_control(SCIPY_STEP_CONTROL if step_control == "scipy" else step_control)
-    elif getattr(controller, "sample_time", None):
+    elif controller.sample_time:
         loop.set_step_control(SAMPLED_STEP_CONTROL)
     k = loop.kernel
     loop.CF[k.CF_RTOL], loop.CF[k.CF_ATOL], loop.CF[k.CF_MAX_STEP] = rtol, atol, max_step

@@ -143,10 +143,10 @@ def _plant_tables(plant):
         axes.append({"coordinate": a, "input": a, "kind": codes[type(inner)], "motion": motion_kind,
                      "motion_parameters": values, "lock": float(drive.lock_threshold), "inertia": inertia,
                      "inertia_variable": 0, "lock_state": lock_state(inner),
-                     "direction": float(getattr(inner, "direction", 1.0)),
+                     "direction": float(inner.direction),
                      "held": 1.0 if stops is not None and stops.resting is not None else 0.0,
                      "switches": inner.switches_by_events or stops is not None})
-    geometry = bool(getattr(plant, "checks_telescoping_geometry", True))
+    geometry = bool(plant.checks_telescoping_geometry)
     return {
         "dof": plant.dof, "p": np.asarray(plant.p, dtype=float), "force_weights": np.asarray(plant.force_weights),
         "free": [int(i) for i in plant.free_coordinates], "driven": [int(i) for i in plant.driven_coordinates],
@@ -181,11 +181,11 @@ def required_features(plant_tables: dict, sampled: bool, n_elements: int, event_
 def _tip_rows(plant):
     """The tip deflections (V, W) as sums coefficient x coordinate, the rows of the model's
     ``tip_deflection_matrix()``, when the tip is linear in q (case 2: Φ_i(1) q1_i and Φ_i(1) q2_i); None when it
-    is not (case 1: beam 1's end slope times r), and the model computes them (``tip_deflections``)."""
-    model = getattr(plant, "model", None)
-    if model is None or not getattr(model, "tip_is_linear", False):
+    is not (case 1: beam 1's end slope times r), and the model computes them (``tip_deflections``), or the plant
+    has no tip (its ``checks_telescoping_geometry`` is False: the two-mass model)."""
+    if not plant.checks_telescoping_geometry or not plant.model.tip_is_linear:
         return None
-    rows = np.asarray(model.tip_deflection_matrix(), dtype=float)
+    rows = np.asarray(plant.model.tip_deflection_matrix(), dtype=float)
     return [([int(i) for i in np.flatnonzero(row)], [float(v) for v in row[np.flatnonzero(row)]]) for row in rows]
 
 
@@ -412,7 +412,7 @@ class CompiledLoop:
         ci[k.CI_SAMPLED] = int(sampled)
         ci[k.CI_UPDATES] = int(updates)
         ci[k.CI_NB] = nb
-        ci[k.CI_DELAY] = int(getattr(lin, "delay", 0))
+        ci[k.CI_DELAY] = int(lin.delay)
         tb.floats(k.CI_F_UMAX, lin.u_max)
         # each pair's rows of A without their zero coefficients, the Euler row of the initial-step rule, the error
         # estimates, the dense output's rows: DOP853's, and for a sampled controller Verner's 7(6) (set_pair);
@@ -511,7 +511,7 @@ class CompiledLoop:
         for a, drive, stops in self._mode_axes:
             o = fa + a * k.AXIS_FREC
             self.CF[o + 4] = lock_state(drive)
-            self.CF[o + 5] = float(getattr(drive, "direction", 1.0))
+            self.CF[o + 5] = float(drive.direction)
             self.CF[o + 6] = 1.0 if stops is not None and stops.resting is not None else 0.0
 
     def refresh_events(self) -> None:
@@ -625,7 +625,7 @@ class CompiledLoop:
         U, E = out[: m * nu].reshape(m, nu), out[m * nu : m * (nu + ne)].reshape(m, ne)
         if nt:
             T = out[m * (nu + ne) : m * (nu + ne + nt)].reshape(m, nt)
-        elif hasattr(self.plant, "tip_deflection"):  # a tip that is not linear in q (case 1): the model's
+        elif self.plant.checks_telescoping_geometry:  # an arm's tip that is not linear in q (case 1): the model's
             T = np.asarray(self.plant.model.tip_deflections(X[:, : self.dof]), dtype=float).reshape(m, 2)
         else:  # a plant without a tip (the two-mass model): no tip columns, as on the reference path
             T = None
@@ -639,13 +639,10 @@ class CompiledLoop:
         out = plant.combine_energies(E.T)
         d = self.dof
         for element in plant.force_elements:
-            # an element's energies of all samples at once where it gives them (the modal damping's zeros: one call
-            # per sample was 7 ms of a 10 s run at 1 kHz output, about 7 % of an identification run)
-            series = getattr(element, "energy_series", None)
-            if series is not None:
-                e = np.asarray(series(X[:, :d], X[:, d : 2 * d]), dtype=float)
-            else:
-                e = np.array([float(element.energy(x[:d], x[d : 2 * d])) for x in X])
+            # an element's energies of all samples at once (ForceElement.energy_series: energy() per sample unless
+            # the element vectorises it; the modal damping's zeros: one call per sample was 7 ms of a 10 s run at
+            # 1 kHz output, about 7 % of an identification run)
+            e = np.asarray(element.energy_series(X[:, :d], X[:, d : 2 * d]), dtype=float)
             out[element.name] = e
             out["total"] = out["total"] + e
         return out

@@ -125,6 +125,17 @@ class Controller(ABC):
         """
         return {"type": type(self).__name__}
 
+    def events(self) -> list:
+        """The controller's own state events (:mod:`flexarm.events`), handled after the plant's; none by default.
+
+        A controller whose law switches at a state event (a mode of its own) names the event here.
+
+        Returns
+        -------
+        list of flexarm.events.StateEvent
+        """
+        return []
+
     def linear_form(self):
         """The :class:`~flexarm.controllers.linear.LinearController` this controller exactly is, or None.
 

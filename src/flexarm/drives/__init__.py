@@ -17,7 +17,9 @@ assembles the free coordinates' equations from these, so a new drive is a new mo
                                                                    (driven, held) or sliding (free), by events
 ================  ===============================================  ===========================================
 
-A drive that needs the plant (e.g. a holding force) defines ``attach(plant)``; the plant calls it once built.
+A drive that needs the plant (e.g. a holding force) overrides :meth:`~flexarm.drives.base.Drive.attach` (the base
+class's keeps nothing); the plant calls it on every drive once built, and asks every drive for its
+:meth:`~flexarm.drives.base.Drive.events` (none by default).
 """
 
 from __future__ import annotations

@@ -70,6 +70,13 @@ class Drive(ABC):
     #: which a closed loop must evaluate with it: the coordinates' partition into free and driven ones then
     #: follows the drive's mode (the compiled kernel reads the mode from its axis record, CompiledLoop.sync_modes).
     switches_by_events: ClassVar[bool] = False
+    #: The drive's discrete mode during a run (a screw's ``"locked"``/``"turning"``, a friction screw's stick or
+    #: slide branch), which :attr:`flexarm.plant.FlexibleArm.discrete_modes` reports; None: no mode (the default,
+    #: and a switching drive before its run's first event initialisation).
+    mode: str | None = None
+    #: The sign of the axis rate in the drive's moving mode (+1 or −1; the compiled kernel's axis record keeps it):
+    #: +1 for a drive without one.
+    direction: float = 1.0
 
     @property
     def has_mode(self) -> bool:
@@ -88,6 +95,26 @@ class Drive(ABC):
     @abstractmethod
     def equation(self, t: float, q, qd, u: float) -> AxisEquation:
         """The axis' equation at time t (s), state (q, q̇) and input u (N or N·m)."""
+
+    def attach(self, plant) -> None:
+        """Give the drive the plant it drives, once the plant is built (a holding force, a response, the state
+        layout of its events need it); the default keeps nothing.
+
+        Parameters
+        ----------
+        plant : flexarm.plant.FlexibleArm
+            The arm whose axis this drive actuates.
+        """
+
+    def events(self) -> list:
+        """The drive's own state events (:mod:`flexarm.events`), e.g. a friction screw's stick and slip, which join
+        the plant's (:meth:`flexarm.plant.FlexibleArm.events`); none by default.
+
+        Returns
+        -------
+        list of flexarm.events.StateEvent
+        """
+        return []
 
     #: Whether the drive can hold its axis by locking (a self-locking screw): the linearization may treat the
     #: axis as locked or turning (``leadscrew = "locked"``/``"driven"``); other drives cannot lock.

@@ -43,4 +43,4 @@ def install(plant, config) -> None:
 def modes_per_direction(config) -> int:
     """Flexible modes per bending direction of the configured model: n (case 2), n1 + n (case 1)."""
     n = config.modes.n
-    return n + getattr(config.modes, "n1", 0) if getattr(config.model, "case", 2) == 1 else n
+    return n + config.modes.n1 if config.model.case == 1 else n

@@ -27,6 +27,7 @@ import numpy as np
 from ..drives import AxisEquation
 from ..drives.friction_events import stop_axis
 from ..events import EventAction, StateEvent
+from .base import EventSource
 from .end_stop import LOWER, UPPER
 
 #: Rebound speed below which a rigid stop holds r at rest instead of bouncing, m/s (a bounce of 1e-6 m/s
@@ -38,7 +39,7 @@ _SURFACE = 1e-15
 
 
 def _servo_state(context, x, name="z_r"):
-    names = list(getattr(context.controller, "state_names", ()))
+    names = list(context.controller.state_names)
     if name in names:
         return float(x[2 * context.dof + names.index(name)])
     return None
@@ -53,8 +54,9 @@ class _Contact:
         self.z0 = self.u0 = None
 
 
-class ElasticContactEvents:
-    """Contact, force-peak and release events of elastic end stops (see the module docstring)."""
+class ElasticContactEvents(EventSource):
+    """Contact, force-peak and release events of elastic end stops (an :class:`~.base.EventSource`; see the
+    module docstring)."""
 
     #: The events only record: the force element does the physics, and no event changes the state or a mode.
     records_only = True
@@ -79,6 +81,7 @@ class ElasticContactEvents:
         return abs(self.stops.stop_force(x[:dof], x[dof : 2 * dof]))
 
     def events(self) -> list:
+        """Per stop (upper, lower): its contact, force-peak and release events."""
         return [e for side in (UPPER, LOWER) for e in (_ElasticTouch(self, side), _ElasticPeak(self, side),
                                                        _ElasticRelease(self, side))]
 
@@ -197,8 +200,8 @@ class _HoldOnStop:
         return self.inner.equation(t, q, qd, u)
 
 
-class ImpactEndStops:
-    """Rigid end stops of r with restitution e (events; see the module docstring).
+class ImpactEndStops(EventSource):
+    """Rigid end stops of r with restitution e (an :class:`~.base.EventSource`; see the module docstring).
 
     Attributes
     ----------
@@ -230,7 +233,13 @@ class ImpactEndStops:
         return float(x[0]) - self.r_max if side == UPPER else self.r_min - float(x[0])
 
     def events(self) -> list:
+        """Per stop (upper, lower): its impact and its rest-release event."""
         return [e for side in (UPPER, LOWER) for e in (_Impact(self, side), _Rest(self, side))]
+
+    @property
+    def discrete_modes(self) -> dict:
+        """``{"r_stop": "upper" | "lower" | "free"}``: the stop r rests on, if any."""
+        return {"r_stop": self.resting or "free"}
 
     def free_acceleration(self, t, x) -> float:
         """r̈ the arm would have at x without the stop holding it (m/s²)."""

@@ -25,9 +25,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from .base import ForceElement
 
-class ModalDamping:
-    """Per-mode viscous damping of the flexible coordinates (a force element of :class:`flexarm.plant.FlexibleArm`).
+
+class ModalDamping(ForceElement):
+    """Per-mode viscous damping of the flexible coordinates (a :class:`~.base.ForceElement` of
+    :class:`flexarm.plant.FlexibleArm`).
 
     Parameters
     ----------
@@ -45,7 +48,7 @@ class ModalDamping:
         self.ratios = np.asarray(ratios, dtype=float)
         groups = self.model.flexible_groups
         self.groups = [np.asarray(g) for g in (groups.values() if isinstance(groups, dict) else groups)]
-        self._by_r = bool(getattr(self.model, "flexible_matrices_depend_on_r_only", False))
+        self._by_r = bool(self.model.flexible_matrices_depend_on_r_only)
         self._cache_key = None
         self._cache = None
 
@@ -65,14 +68,15 @@ class ModalDamping:
 
     def stiffness(self, q) -> np.ndarray:
         """The bending stiffness (dof × dof, N/m on the flexible coordinates) at q's configuration: the model's
-        ``bending_stiffness(arm, r)`` if it has one (case 2: EI ε_i⁴/r³), else −∂f/∂q_f of the generated elastic
-        force term, which is linear in the flexible coordinates (any model, e.g. case 1)."""
+        ``bending_stiffness(arm, r)`` where it has a closed form (case 2: EI ε_i⁴/r³), else (None: case 1) −∂f/∂q_f of
+        the generated elastic force term, which is linear in the flexible coordinates (any model)."""
         dof = self.plant.dof
         flex = np.concatenate(self.groups)
         K = np.zeros((dof, dof))
-        if hasattr(self.model, "bending_stiffness"):
+        closed_form = self.model.bending_stiffness(self.plant.arm, float(q[0]))
+        if closed_form is not None:
             flex2 = np.arange(3, dof)
-            K[np.ix_(flex2, flex2)] = self.model.bending_stiffness(self.plant.arm, float(q[0]))
+            K[np.ix_(flex2, flex2)] = closed_form
             return K
         row = list(self.model.eom.FORCE_TERMS).index("elastic")
         base = np.array(q, dtype=float)
@@ -109,6 +113,7 @@ class ModalDamping:
         return C
 
     def generalized_force(self, t, q, qd) -> np.ndarray:
+        """Q_f = −C(q) q̇_f on the flexible coordinates, shape (dof,), N (0 on r, θ, φ)."""
         f = np.zeros(self.plant.dof)
         qd = np.asarray(qd, dtype=float)
         for g, block in self.damping_blocks(q):

@@ -21,11 +21,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from .base import ForceElement
+
 UPPER, LOWER = "upper", "lower"
 
 
-class ElasticEndStops:
-    """Spring–damper stops at r_min and r_max (a force element; potential ½ k δ²).
+class ElasticEndStops(ForceElement):
+    """Spring–damper stops at r_min and r_max (a :class:`~.base.ForceElement`; potential ½ k δ²).
 
     Parameters
     ----------
@@ -66,6 +68,7 @@ class ElasticEndStops:
         return 0.0
 
     def generalized_force(self, t, q, qd) -> np.ndarray:
+        """The stops' force on r as a generalized force, shape (dof,): :meth:`stop_force` (N) on r, 0 elsewhere."""
         f = np.zeros(self.dof)
         f[0] = self.stop_force(q, qd)
         return f

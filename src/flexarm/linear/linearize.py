@@ -53,7 +53,6 @@ from ..controllers.base import Reference
 from ..controllers.integral_state_feedback import IntegralStateFeedback
 from ..errors import ParameterError
 from ..plant import INPUT_NAMES, RIGID_AXES
-from ..labels import result_labels
 
 LEADSCREW_MODES = ("auto", "driven", "locked")
 
@@ -67,15 +66,14 @@ def load_jacobians(n: int) -> ModuleType:
 
 
 def plant_jacobian_module(plant) -> ModuleType:
-    """The generated exact Jacobians of the plant's structural model (``plant.model.jacobians()``; case 2's
-    ``lin_n{n}`` for a plant without a model)."""
-    model = getattr(plant, "model", None)
-    return model.jacobians() if model is not None and hasattr(model, "jacobians") else load_jacobians(plant.n)
+    """The generated exact Jacobians of the arm's structural model (``plant.model.jacobians()``,
+    :class:`flexarm.models.protocol.StructuralModel`: case 2's ``lin_n{n}``, case 1's ``lin_c1_…``)."""
+    return plant.model.jacobians()
 
 
 def state_names(plant) -> list[str]:
     """Plant state names: coordinates (``r, theta, phi, q11, …``) then their rates (``r_dot, …``)."""
-    labels = list(getattr(plant, "coordinate_labels", None) or result_labels(plant.n))
+    labels = list(plant.coordinate_labels)
     return labels + [f"{name}_dot" for name in labels]
 
 
@@ -83,14 +81,7 @@ def tip_output_matrix(plant, q=None) -> np.ndarray:
     """Rows mapping the plant state to the tip deflections (tip_V, tip_W) in m, shape (2, 2·dof), linearized
     at the coordinates ``q`` (case 2's tip is linear in q; case 1's depends on r)."""
     C = np.zeros((2, 2 * plant.dof))
-    model = getattr(plant, "model", None)
-    if model is not None and hasattr(model, "tip_deflection_matrix"):
-        C[:, : plant.dof] = model.tip_deflection_matrix(q)
-        return C
-    tip = plant.modes.tip_values()
-    n = plant.n
-    C[0, 3 : 3 + n] = tip
-    C[1, 3 + n : 3 + 2 * n] = tip
+    C[:, : plant.dof] = plant.model.tip_deflection_matrix(q)
     return C
 
 
@@ -310,28 +301,24 @@ def controller_jacobians(controller, t, q, qd, z) -> ControllerJacobians:
 
 
 def sensor_jacobian(sensor, t, q, qd) -> tuple[np.ndarray, np.ndarray]:
-    """(∂y/∂q, ∂y/∂q̇) of a sensor's channels at (t, q, q̇): its own ``jacobian`` if it has one, a selection for
-    a :class:`~flexarm.sensors.CoordinateSensor`, central differences otherwise.
+    """(∂y/∂q, ∂y/∂q̇) of a sensor's channels at (t, q, q̇): its own :meth:`~flexarm.sensors.Sensor.jacobian`
+    (a selection for a :class:`~flexarm.sensors.CoordinateSensor`, the exact one of the strain gauges), central
+    differences of its ``measure`` where it has none (None).
 
     Raises
     ------
     ParameterError
         For a sensor that needs q̈ (its feedback is an algebraic loop in continuous time).
     """
-    from ..sensors import CoordinateSensor
-
     q = np.asarray(q, dtype=float)
     qd = np.asarray(qd, dtype=float)
-    if hasattr(sensor, "jacobian"):
-        return sensor.jacobian(t, q, qd)
+    exact = sensor.jacobian(t, q, qd)
+    if exact is not None:
+        return exact
     if sensor.needs_acceleration:
         raise ParameterError(f"sensor {type(sensor).__name__} measures accelerations: a continuous linearization "
                              "cannot include it")
     n = len(sensor.channels)
-    if isinstance(sensor, CoordinateSensor):
-        sel = np.zeros((n, q.size))
-        sel[np.arange(n), sensor.indices] = 1.0
-        return (np.zeros_like(sel), sel) if sensor.rates else (sel, np.zeros_like(sel))
     Jq, Jqd = np.zeros((n, q.size)), np.zeros((n, q.size))
     for j in range(q.size):
         e = np.zeros(q.size)

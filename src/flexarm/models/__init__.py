@@ -26,7 +26,7 @@ __all__ = ["Case2Model", "model_for"]
 
 def model_for(config):
     """The structural model a :class:`~flexarm.parameters.RunConfig` selects (``model.case``; default 2)."""
-    case = getattr(config.model, "case", 2)
+    case = config.model.case
     if case == 2:
         return Case2Model(config.modes.n, config.modes.quadrature_points)
     if case == 1:

@@ -11,7 +11,7 @@ from ..labels import result_labels
 
 
 class Case2Model:
-    """The report's model (case 2) with ``n`` modes per direction.
+    """The report's model (case 2) with ``n`` modes per direction (a :class:`~.protocol.StructuralModel`).
 
     Parameters
     ----------
@@ -98,3 +98,11 @@ class Case2Model:
         tip = self.modes.tip_values()
         q = np.asarray(q, dtype=float)
         return float(tip @ q[3 : 3 + self.n]), float(tip @ q[3 + self.n :])
+
+    def tip_deflections(self, X) -> np.ndarray:
+        """The payload's deflections (V, W) in m of every row of ``X`` (samples × dof coordinates), shape
+        (samples, 2): Σ Φ_i(1) q1_i and Σ Φ_i(1) q2_i per sample."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        tip = self.modes.tip_values()
+        n = self.n
+        return np.column_stack([X[:, 3 : 3 + n] @ tip, X[:, 3 + n : 3 + 2 * n] @ tip])

@@ -51,7 +51,8 @@ class TwoMassSystem:
     rate_units = ("m/s", "m/s")
     input_names = ("F1", "F2")
     input_units = ("N", "N")
-    #: No telescoping beam: the simulator's 0 < r <= L2 check does not apply.
+    #: No telescoping beam: the simulator's 0 < r <= L2 check, the validity record and the tip columns do not
+    #: apply (it is a :class:`flexarm.plant_protocol.Plant`, not an ``ArmPlant``: no tip).
     checks_telescoping_geometry = False
     dof = 2
     n = 0  # no assumed modes of a beam
@@ -94,6 +95,15 @@ class TwoMassSystem:
         """The equations the compiled kernel compiles for this plant (``eom``), or None for a subclass that does
         not say its equations are these (:attr:`kernel_compiles_equations`)."""
         return self.eom if self.kernel_compiles_equations else None
+
+    @property
+    def discrete_modes(self) -> dict:
+        """Nothing switches: no modes, ``{}``."""
+        return {}
+
+    def events(self) -> list:
+        """No state events (no drives, force elements or event sources): ``[]``."""
+        return []
 
     @classmethod
     def from_config(cls, config) -> "TwoMassSystem":

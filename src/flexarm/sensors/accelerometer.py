@@ -83,14 +83,11 @@ class TipAccelerometer(Sensor):
 
     def _tips(self, Q) -> np.ndarray:
         """tip_position of every row of Q (N, dof): (N, 3)."""
-        model = getattr(self.plant, "model", None)
-        if hasattr(model, "tip_deflection_matrix"):  # case 2: the deflection is linear in q
-            from ..kinematics import body_point
+        from ..kinematics import body_point
 
-            C = np.asarray(model.tip_deflection_matrix(), dtype=float)
-            VW = Q @ C.T
-            return body_point(Q, self.plant.arm.L1 + Q[:, 0], VW[:, 0], VW[:, 1])
-        return np.array([self._tip(q) for q in Q])
+        C = np.asarray(self.plant.model.tip_deflection_matrix(), dtype=float)  # case 2: the deflection is linear in q
+        VW = Q @ C.T
+        return body_point(Q, self.plant.arm.L1 + Q[:, 0], VW[:, 0], VW[:, 1])
 
     def _measure_record(self, Q, QD, QDD) -> np.ndarray:
         """:meth:`measure` for rows of states (N, dof): the central differences of :meth:`tip_acceleration`

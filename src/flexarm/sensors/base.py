@@ -52,6 +52,26 @@ class Sensor(ABC):
     def measure(self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray | None = None) -> np.ndarray:
         """The ideal (unquantized, noiseless) channel values at (t, q, q̇, q̈), shape (len(channels),)."""
 
+    def jacobian(self, t: float, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """The channels' exact derivatives at (t, q, q̇), for the linearization
+        (:func:`flexarm.linear.linearize.sensor_jacobian`).
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        q, qd : ndarray, shape (dof,)
+            Coordinates (m, rad) and rates (m/s, rad/s).
+
+        Returns
+        -------
+        (dy_dq, dy_dqd) or None
+            Each shape (len(channels), dof), in the channels' units per coordinate unit; None (the default): no
+            closed form, the linearization takes central differences of :meth:`measure` (and refuses a sensor
+            that :attr:`needs_acceleration`).
+        """
+        return None
+
     def describe(self) -> dict:
         """JSON-ready description recorded in run.json."""
         return {"type": type(self).__name__, "channels": list(self.channels), "units": list(self.units),
@@ -88,6 +108,13 @@ class CoordinateSensor(Sensor):
 
     def measure(self, t, q, qd, qdd=None):
         return np.asarray(qd if self.rates else q, dtype=float)[self.indices]
+
+    def jacobian(self, t, q, qd) -> tuple[np.ndarray, np.ndarray]:
+        """(∂y/∂q, ∂y/∂q̇), each shape (channels, dof): a selection of coordinates (1 per unit, 0 elsewhere)."""
+        n = len(self.channels)
+        sel = np.zeros((n, np.size(q)))
+        sel[np.arange(n), self.indices] = 1.0
+        return (np.zeros_like(sel), sel) if self.rates else (sel, np.zeros_like(sel))
 
     def describe(self) -> dict:
         return {**super().describe(), "indices": self.indices.tolist(), "rates": self.rates}

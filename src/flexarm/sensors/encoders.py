@@ -39,13 +39,3 @@ class JointEncoders(CoordinateSensor):
         indices = [AXES.index(a) for a in axes]
         super().__init__(indices, list(axes), [AXIS_UNITS[i] for i in indices], rates=rates,
                          resolution=resolution, noise_std=noise_std)
-
-    def jacobian(self, t, q, qd):
-        """(∂y/∂q, ∂y/∂q̇), each shape (channels, dof): a selection of coordinates."""
-        import numpy as np
-
-        dof = len(q)
-        sel = np.zeros((len(self.indices), dof))
-        sel[np.arange(len(self.indices)), self.indices] = 1.0
-        zero = np.zeros_like(sel)
-        return (zero, sel) if self.rates else (sel, zero)

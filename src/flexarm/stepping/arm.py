@@ -42,6 +42,7 @@ import numpy as np
 
 from ..errors import ParameterError, format_value
 from ..integration import STABILITY_LIMITS, fastest_rate_of
+from ..parameters import RunConfig
 from ..parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS, RADAU
 from ..parameters.sensors import SensorSettings
 from ..runner import build_controller, build_plant, check_inputs, initial_state
@@ -106,9 +107,10 @@ def _load(config):
     """A RunConfig from a RunConfig, a scenario name or a TOML path."""
     if isinstance(config, (str, os.PathLike)):
         return load_scenario(config)
-    if not hasattr(config, "solver") or not hasattr(config, "arm"):
-        raise ParameterError(f"config = {format_value(config)} is invalid: must be a RunConfig, a scenario name "
-                             "or the path of a TOML file")
+    # input validation of what the caller passed (not a plug-in's interface): a configuration is a RunConfig
+    if not isinstance(config, RunConfig):
+        raise ParameterError(f"config = {format_value(config)} ({type(config).__name__}) is invalid: must be a "
+                             "RunConfig, a scenario name or the path of a TOML file")
     return config
 
 
@@ -210,7 +212,7 @@ class SimulatedArm:
             raise ParameterError(f"{name} = {format_value(self.horizon)} is out of range: must be > 0 s and <= "
                                  f"{MAX_TIME:g} s (a stepped arm runs to MAX_TIME at most)")
         plant = build_plant(config)
-        if not callable(getattr(plant, "tip_position", None)):  # what observe() and the environments read
+        if not plant.checks_telescoping_geometry:  # not an arm (plant_protocol.ArmPlant): no tip to observe
             raise ParameterError(f"plant = {config.plant!r} has no tip (tip_position): the stepped simulator "
                                  "observes an arm's tip; use plant = 'arm'")
         self.plant = plant
@@ -527,7 +529,7 @@ class SimulatedArm:
         flexarm.errors.ParameterError
             Naming ``name``, r and the allowed range (m).
         """
-        if not getattr(self.plant, "checks_telescoping_geometry", True) or not hasattr(self.config, "arm"):
+        if not self.plant.checks_telescoping_geometry:  # no telescoping r (a plant that is not the arm)
             return
         config, r = self.config, float(r)
         L2 = config.arm.L2

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 from ..errors import format_value
 from ..json_values import jsonable
+from ..parameters import RunConfig
 from .spec import SweepError, SweepPoint, run_id
 
 
@@ -60,8 +61,9 @@ class Plan:
             except (TypeError, ValueError):
                 problems.append(f"item {index} = {format_value(pair)} is not a (label, RunConfig) pair")
                 continue
-            if not hasattr(config, "to_dict") or not hasattr(config, "solver"):
-                problems.append(f"item {index} ({label!r}): {type(config).__name__} is not a RunConfig")
+            if not isinstance(config, RunConfig):  # input validation of the caller's pairs, not a plug-in probe
+                problems.append(f"item {index} ({label!r}): config = {format_value(config)} "
+                                f"({type(config).__name__}) is not a RunConfig")
                 continue
             values = dict(label) if isinstance(label, dict) else {"label": str(label)}
             points.append(SweepPoint(index, values, (), config, run_id(config)))

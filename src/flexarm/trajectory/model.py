@@ -201,7 +201,7 @@ def _arm(config) -> PlanningModel:
     from ..derivation.casadi_model import arm_equations
     from ..plant import INPUT_NAMES, RIGID_AXES, FlexibleArm
 
-    if getattr(config.model, "case", 2) != 2:
+    if config.model.case != 2:
         raise ParameterError("model.case = 1 cannot be planned yet: the planner takes the derivation of case 2 "
                              "(model.case = 2, the report's model)")
     if config.arm.damped:
@@ -213,8 +213,8 @@ def _arm(config) -> PlanningModel:
     # a force element or event source is left out only where it says it does nothing (clear_stroke: end stops
     # inside their stroke, where the planner keeps r); anything else is not in the planner's model
     for part in (*plant.force_elements, *plant.event_sources):
-        stroke = part.clear_stroke() if hasattr(part, "clear_stroke") else None
-        name = getattr(part, "name", type(part).__name__)
+        stroke = part.clear_stroke()  # ForceElement / EventSource: None unless it names a clear stroke
+        name = part.name
         if stroke is None:
             raise ParameterError(f"{name} is not in the planner's model (it acts inside the stroke): plan without "
                                  "it")

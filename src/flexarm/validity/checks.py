@@ -255,14 +255,15 @@ def validity_events(loop, n_states: int, *, strict_geometry: bool = False, r_min
     """
     plant = loop.plant
     out: list[StateEvent] = []
-    telescoping = getattr(plant, "checks_telescoping_geometry", True) and hasattr(plant, "arm")
+    # an arm (flexarm.plant_protocol.ArmPlant: arm, free_block_condition, tip_deflection); the two masses have none
+    telescoping = plant.checks_telescoping_geometry
     if telescoping:
         out.append(MinimumLength(n_states, default_r_min(plant.arm) if r_min is None else r_min))
-    if hasattr(plant, "free_block_condition") and math.isfinite(max_condition):
+    if telescoping and math.isfinite(max_condition):
         out.append(ConditionLimit(loop, max_condition))
     if telescoping:
         out.append(BeyondL2(n_states, plant.arm.L2, strict_geometry))
-    if telescoping and hasattr(plant, "tip_deflection"):
+    if telescoping:
         tip = _TipRatio(plant)
         if math.isfinite(max_relative_deflection):
             out.append(SmallDeflection(tip, max_relative_deflection, strict_deflection))

@@ -71,7 +71,8 @@ def mark_diverged(result, max_relative_deflection: float = MAX_RELATIVE_DEFLECTI
 def _stop_deflection(event, plant) -> float | None:
     """|tip deflection|/r at a stop event's state (None without a plant or a state)."""
     state = event.get("state")
-    if plant is None or not hasattr(plant, "tip_deflection") or not state or len(state) < plant.dof:
+    # only an arm (flexarm.plant_protocol.ArmPlant) has a tip
+    if plant is None or not plant.checks_telescoping_geometry or not state or len(state) < plant.dof:
         return None
     q = np.asarray(state[: plant.dof], dtype=float)
     try:
@@ -154,7 +155,7 @@ def finalize(result, config, plant, controller=None, evaluated_events: bool = Tr
     the deflection limits are then applied to the output samples).  ``loop``: the closed loop of ``plant`` and
     ``controller`` (:class:`flexarm.simulator.ClosedLoop`) that the event sources still in contact at the end
     see when they close their records; without it (or a controller) they are left open."""
-    if not getattr(plant, "checks_telescoping_geometry", True) or not hasattr(plant, "tip_deflection"):
+    if not plant.checks_telescoping_geometry:  # not an arm (the two masses): no geometry, tip or contacts to record
         return
     if not evaluated_events:
         _check_samples(result, config, plant)
@@ -174,7 +175,7 @@ def finalize(result, config, plant, controller=None, evaluated_events: bool = Tr
 def _finish_contacts(result, plant, controller, loop) -> None:
     from ..events import EventContext
 
-    sources = [s for s in getattr(plant, "event_sources", ()) if hasattr(s, "finish")]
+    sources = plant.event_sources  # each closes what it still has on (EventSource.finish; nothing by default)
     if not sources:
         return
     d = plant.dof

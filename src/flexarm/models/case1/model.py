@@ -28,7 +28,8 @@ def result_labels(n1: int, n2: int) -> list[str]:
 
 
 class BothBeamsFlexible:
-    """Case 1 of the report: both beams flexible (``model.case = 1``), the structural model of the plant.
+    """Case 1 of the report: both beams flexible (``model.case = 1``), the structural model of the plant (a
+    :class:`~flexarm.models.protocol.StructuralModel`).
 
     Parameters
     ----------
@@ -55,6 +56,9 @@ class BothBeamsFlexible:
     case = 1
     #: The tip is not linear in q (r times beam 1's end slope): :meth:`tip_deflections` computes it.
     tip_is_linear = False
+    #: Not claimed for case 1 (beam 1's modes join the flexible block): the structural damping recomputes its
+    #: matrices at every q rather than caching them per r.
+    flexible_matrices_depend_on_r_only = False
 
     def __init__(self, arm, modes):
         if not arm.L1 > 0.0:
@@ -107,6 +111,11 @@ class BothBeamsFlexible:
         out[self.n :, ~on1] = val[:, None] + slope[:, None] * y[None, :] / self.L1
         out[: self.n, ~on1] = self.modes.shape(y / r).reshape(self.n, -1)
         return out
+
+    def bending_stiffness(self, arm, r: float) -> None:
+        """No closed form of the bending stiffness in this model: None (N/m otherwise), and the structural damping
+        takes K from the generated elastic force term, which is linear in the flexible coordinates."""
+        return None
 
     # ------------------------------------------------------------------ kinematics
     def tip_deflection(self, q) -> tuple[float, float]:

@@ -1,0 +1,382 @@
+"""The plug-in interfaces are explicit: every shipped plant, structural model, drive, force element, event source,
+sensor and controller has the members its protocol or base class declares, and a minimal third-party plug-in that
+implements only the protocol's required part works where flexarm used to probe (``hasattr``) and default: a plant
+without a tip, a drive without ``attach`` or events, a force element without ``energy_series``, an event source
+without ``finish``, a sensor without a ``jacobian``.
+
+Cheap: plants built from the shipped scenarios, a 1-dof oscillator run, and one compiled loop of a kernel the
+suite builds anyway (base-physical, n = 2, tests/test_compiled_force_elements.py).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from flexarm.controllers import Controller, ZeroInput
+from flexarm.drives import DRIVES, AxisEquation, Drive
+from flexarm.elements import ElasticContactEvents, ElasticEndStops, ImpactEndStops, ModalDamping
+from flexarm.elements.base import EventSource, ForceElement
+from flexarm.events import EventAction, StateEvent
+from flexarm.linear.linearize import sensor_jacobian
+from flexarm.models.case1 import BothBeamsFlexible
+from flexarm.models.case2 import Case2Model
+from flexarm.models.protocol import StructuralModel
+from flexarm.models.two_mass import TwoMassSystem
+from flexarm.plant import FlexibleArm
+from flexarm.plant_protocol import ArmPlant, Plant
+from flexarm.runner import build_controller, initial_state
+from flexarm.scenarios import load_scenario
+from flexarm.sensors import CoordinateSensor, Sensor
+from flexarm.sensors.accelerometer import TipAccelerometer
+from flexarm.sensors.encoders import JointEncoders
+from flexarm.sensors.strain import RootStrainGauges
+from flexarm.simulator import ClosedLoop, simulate
+
+ALL_DRIVES = ["axes.r.drive=leadscrew_friction", "axes.theta.drive=free", "axes.phi.drive=prescribed"]
+
+
+def _arm(scenario, overrides=()):
+    return FlexibleArm.from_config(load_scenario(scenario, list(overrides)))
+
+
+@pytest.fixture(scope="module")
+def plants():
+    """One of each shipped plant and structural model, and the arm with every drive and element kind."""
+    return {
+        "case2": _arm("base"),
+        "case1": _arm("base-case1"),
+        "two-mass": TwoMassSystem.from_config(load_scenario("two-mass")),
+        "elastic": _arm("base-physical", ["modes.n=2", "arm.damping_ratio=[0.3, 0.05]"]),
+        "impact": _arm("base-physical", ["modes.n=2", "axes.r.end_stop=impact", *ALL_DRIVES]),
+    }
+
+
+def test_every_shipped_plant_is_a_plant_and_the_arms_are_arm_plants(plants):
+    for name, plant in plants.items():
+        assert isinstance(plant, Plant), name
+        assert len(plant.coordinate_units) == len(plant.rate_units) == len(plant.coordinate_labels) == plant.dof
+        assert len(plant.input_names) == len(plant.input_units)
+        assert isinstance(plant.events(), list) and isinstance(plant.discrete_modes, dict)
+        # the capability flag says which plants are arms, and those have the arm's members
+        assert isinstance(plant, ArmPlant) == plant.checks_telescoping_geometry == (name != "two-mass"), name
+    arm = plants["case2"]
+    assert list(arm.coordinate_units[:3]) == ["m", "rad", "rad"] and set(arm.coordinate_units[3:]) == {"m"}
+    assert list(arm.rate_units[:3]) == ["m/s", "rad/s", "rad/s"]
+    assert plants["two-mass"].events() == [] and plants["two-mass"].discrete_modes == {}
+
+
+def test_every_structural_model_gives_its_tip_for_one_sample_and_many(plants, rng):
+    for name in ("case2", "case1"):
+        model = plants[name].model
+        assert isinstance(model, StructuralModel), name
+        X = np.column_stack([rng.uniform(0.5, 1.9, 6), rng.uniform(-0.4, 0.4, (6, 2)),
+                             rng.normal(0, 2e-3, (6, model.dof - 3))])
+        one_by_one = np.array([model.tip_deflection(q) for q in X])
+        np.testing.assert_allclose(model.tip_deflections(X), one_by_one, rtol=1e-13, atol=1e-16)
+        if model.tip_is_linear:  # the rows of tip_deflection_matrix are the tip itself
+            np.testing.assert_allclose(X @ model.tip_deflection_matrix().T, one_by_one, rtol=1e-13, atol=1e-16)
+    # case 2: Σ Φ_i(1) q_i with the clamped-free tip values 2 (−1)^(i+1) (∫Φ² = 1)
+    q = np.array([1.5, 0.2, 0.1, 1e-3, -2e-4, 5e-4, 1e-4])
+    np.testing.assert_allclose(Case2Model(2).tip_deflections(q[None, :]), [[2.4e-3, 0.8e-3]], rtol=1e-12)
+    # the bending stiffness: EI ε_i⁴ / r³ in closed form for case 2 (ε_1 = 1.8751…), none for case 1
+    arm = load_scenario("base").arm
+    K = Case2Model(2).bending_stiffness(arm, 1.5)
+    assert K[0, 0] == pytest.approx(arm.EI * 1.875104068711961**4 / 1.5**3, rel=1e-9)
+    case1 = plants["case1"].model
+    assert isinstance(case1, BothBeamsFlexible) and case1.bending_stiffness(arm, 1.5) is None
+    assert case1.flexible_matrices_depend_on_r_only is False
+
+
+def test_every_shipped_drive_element_and_event_source_has_its_interface(plants):
+    assert all(issubclass(cls, Drive) for cls in DRIVES.values())
+    impact = plants["impact"]
+    drives = [*plants["case2"].axis_drives, impact.axis_drives[0].inner, *impact.axis_drives[1:]]  # r: held on a stop
+    assert {type(d) for d in drives} == set(DRIVES.values())  # every drive kind, built by a plant
+    for drive in drives:
+        assert isinstance(drive, Drive) and isinstance(drive.events(), list)
+        assert drive.mode is None  # no mode before a run's first event initialisation
+        assert drive.direction == 1.0
+    held_r = impact.axis_drives[0]  # the stop's wrapper is the friction screw's interface, events included
+    assert [e.kind for e in held_r.events()] == [e.kind for e in held_r.inner.events()] != []
+    elastic = plants["elastic"]
+    assert [type(e) for e in elastic.force_elements] == [ModalDamping, ElasticEndStops]
+    assert [type(e) for e in elastic.event_sources] == [ElasticContactEvents]
+    assert [type(e) for e in impact.event_sources] == [ImpactEndStops]
+    for element in elastic.force_elements:
+        assert isinstance(element, ForceElement) and element.events() == []
+    for source in (*elastic.event_sources, *impact.event_sources):
+        assert isinstance(source, EventSource) and source.events()
+    # the stops name the stroke the planner may leave them out in; the damping acts everywhere
+    stroke = load_scenario("base-physical").stroke()
+    assert elastic.force_elements[1].clear_stroke() == pytest.approx(stroke)
+    assert elastic.force_elements[0].clear_stroke() is None
+    # the rigid stops' mode is the plant's r_stop mode (free until r rests on a stop)
+    assert impact.discrete_modes["r_stop"] == "free"
+    assert elastic.event_sources[0].discrete_modes == {} and "r_stop" not in elastic.discrete_modes
+
+
+def test_every_shipped_sensor_and_controller_has_its_interface(plants, rng):
+    arm = plants["case2"]
+    q = np.concatenate([[1.4, 0.2, 0.1], rng.normal(0, 2e-3, arm.dof - 3)])
+    qd = rng.normal(0, 0.3, arm.dof)
+    sensors = [JointEncoders(), JointEncoders(rates=True), RootStrainGauges(arm.modes, 0.005),
+               RootStrainGauges(arm.modes, 0.005, rates=True), TipAccelerometer(arm),
+               CoordinateSensor([3, 4], ["q11", "q12"], ["m", "m"])]
+    for sensor in sensors:
+        assert isinstance(sensor, Sensor)
+        exact = sensor.jacobian(0.0, q, qd)
+        if sensor.needs_acceleration:
+            assert exact is None  # no closed form: the accelerometer is refused by a continuous linearization
+            continue
+        Jq, Jqd = exact
+        assert Jqd.shape == Jq.shape == (len(sensor.channels), arm.dof)
+        h = 1e-6
+        dq = np.column_stack([(sensor.measure(0.0, q + e, qd) - sensor.measure(0.0, q - e, qd)) / (2 * h)
+                              for e in np.eye(arm.dof) * h])
+        dqd = np.column_stack([(sensor.measure(0.0, q, qd + e) - sensor.measure(0.0, q, qd - e)) / (2 * h)
+                               for e in np.eye(arm.dof) * h])
+        scale = max(1.0, np.abs(Jq).max(), np.abs(Jqd).max())
+        np.testing.assert_allclose(Jq, dq, rtol=1e-6, atol=1e-8 * scale, err_msg=str(sensor.channels))
+        np.testing.assert_allclose(Jqd, dqd, rtol=1e-6, atol=1e-8 * scale, err_msg=str(sensor.channels))
+    controller = build_controller(load_scenario("base"), arm)
+    assert isinstance(controller, Controller) and controller.events() == [] and ZeroInput().events() == []
+
+
+# --------------------------------------------------------------------------- minimal third-party plug-ins
+
+
+class Oscillator:
+    """A third-party plant implementing only the Plant protocol: a mass m on a spring k, coordinate x (m), input F
+    (N); no telescoping geometry, so no tip, no validity record, no geometry events."""
+
+    kind = "oscillator"
+    dof, n = 1, 0
+    coordinate_labels, coordinate_units, rate_units = ("x",), ("m",), ("m/s",)
+    input_names, input_units = ("F",), ("N",)
+    checks_telescoping_geometry = False
+    follows_reference = False
+    generated_equations = False
+
+    def __init__(self, m=2.0, k=50.0):
+        self.m, self.k = m, k
+        self.force_elements: list = []
+        self.event_sources: list = []
+
+    discrete_modes: dict = {}
+
+    @classmethod
+    def from_config(cls, config):
+        return cls()
+
+    def events(self):
+        return []
+
+    def mass_matrix(self, q):
+        return np.array([[self.m]])
+
+    def forces(self, q, qd, u=None):
+        return np.array([-self.k * q[0] + (0.0 if u is None else u[0])])
+
+    def state_derivative(self, t, q, qd, u):
+        return np.asarray(qd, dtype=float).copy(), self.forces(q, qd, u) / self.m
+
+    def energies(self, q, qd):
+        kinetic, strain = 0.5 * self.m * qd[0] ** 2, 0.5 * self.k * q[0] ** 2
+        return {"kinetic": kinetic, "gravity": 0.0, "strain": strain, "total": kinetic + strain}
+
+    def initial_state(self, config):
+        return np.array([0.01]), np.array([0.0])
+
+    def controller_type(self, config):
+        return "open-loop"
+
+    def finish(self, result, config, controller, loop, evaluated_events):
+        pass
+
+
+def test_a_third_party_plant_of_the_protocol_alone_runs_with_its_own_units_and_no_tip():
+    plant = Oscillator()
+    assert isinstance(plant, Plant) and not isinstance(plant, ArmPlant)
+    res = simulate(plant, ZeroInput(1), [0.01], [0.0], t_end=1.0, output_step=0.05, method="DOP853", rtol=1e-10,
+                   atol=1e-13)
+    assert res.ok and res.units["x"] == "m" and res.units["x_dot"] == "m/s" and res.units["F"] == "N"
+    assert not any(c.startswith("tip") for c in res.columns)  # no tip: no tip columns, no deflection checks
+    omega = math.sqrt(plant.k / plant.m)
+    np.testing.assert_allclose(res["x"], 0.01 * np.cos(omega * res.t), atol=1e-9)
+    np.testing.assert_allclose(res["energy_total"], 0.5 * plant.k * 0.01**2, rtol=1e-8)
+
+
+class HeldDrive(Drive):
+    """A third-party drive implementing only ``equation``: the axis held still (driven, zero acceleration)."""
+
+    kind = "test-held"
+    always_driven = True
+
+    def equation(self, t, q, qd, u):
+        return AxisEquation(driven=True, acceleration=0.0, held=True)
+
+
+class CrossingRecord(EventSource):
+    """A third-party event source implementing only ``events``: records the instant r rises through r_mark."""
+
+    name = "r_mark"
+
+    def __init__(self, r_mark):
+        self.r_mark = r_mark
+
+    def events(self):
+        source = self
+
+        class Crossing(StateEvent):
+            kind, direction = "r_mark", +1
+
+            def witness(self, t, x):
+                return x[0] - source.r_mark
+
+            def handle(self, t, x, context):
+                return EventAction(data={"r": float(x[0])})
+
+        return [Crossing()]
+
+
+def test_a_third_party_drive_and_event_source_get_the_documented_defaults(make_config, monkeypatch):
+    """A drive without ``attach``, ``events`` or a mode, and an event source without ``finish`` or modes: the plant
+    builds, runs and finishes with them (free r accelerating from rest under a constant force F: r = r0 + ½(F/m)t²
+    while θ and φ are held)."""
+    monkeypatch.setitem(DRIVES, "prescribed", HeldDrive)
+    config = make_config(axes={"r": "free", "theta": "prescribed", "phi": "prescribed"}, arm={"g": 0.0},
+                         modes={"n": 0}, initial={"r": 1.0}, solver={"t_end": 0.4, "output_step": 0.1})
+    plant = FlexibleArm.from_config(config)
+    assert [type(d) for d in plant.axis_drives[1:]] == [HeldDrive, HeldDrive]
+    plant.event_sources.append(CrossingRecord(1.05))
+    assert plant.discrete_modes == {} and [e.kind for e in plant.events()] == ["r_mark"]
+
+    class Push(Controller):
+        def output(self, t, q, qd, z):
+            return np.array([3.0, 0.0, 0.0])
+
+    controller = Push()
+    q0, qd0 = initial_state(config, plant)
+    res = simulate(plant, controller, q0, qd0, t_end=0.4, output_step=0.1, method="DOP853", rtol=1e-11, atol=1e-13)
+    mass = config.arm.m2 + config.arm.mp  # r's inertia with θ, φ held and no modes
+    t_mark = math.sqrt(2 * 0.05 * mass / 3.0)
+    marks = [e for e in res.events if e["kind"] == "r_mark"]
+    assert len(marks) == 1 and marks[0]["time"] == pytest.approx(t_mark, abs=1e-9)
+    np.testing.assert_allclose(res["r"], 1.0 + 0.5 * 3.0 / mass * res.t**2, rtol=1e-10)
+    before = len(res.events)
+    # the validity record closes what every event source still has on: this one's default finish records nothing
+    plant.finish(res, config, controller, ClosedLoop(plant, controller), evaluated_events=True)
+    assert len(res.events) == before and "validity" in res.metadata
+
+
+class RadialSpring(ForceElement):
+    """A third-party force element implementing only the abstract members: a spring k (N/m) pulling r to r0 (m)."""
+
+    name = "user_spring"
+
+    def __init__(self, dof, k=40.0, r0=1.2):
+        self.dof, self.k, self.r0 = dof, k, r0
+
+    def generalized_force(self, t, q, qd):
+        f = np.zeros(self.dof)
+        f[0] = -self.k * (q[0] - self.r0)
+        return f
+
+    def jacobians(self, t, q, qd):
+        dQ = np.zeros((self.dof, self.dof))
+        dQ[0, 0] = -self.k
+        return dQ, np.zeros((self.dof, self.dof))
+
+    def energy(self, q, qd):
+        return 0.5 * self.k * (q[0] - self.r0) ** 2
+
+
+def test_a_force_element_without_energy_series_gets_its_energies_per_sample_on_the_compiled_path(plants, rng):
+    """CompiledLoop.energy_columns: the elastic stop and the user's spring (the default energy_series, energy()
+    per sample) and the damping (its own zeros) against FlexibleArm.energies sample by sample, and the spring's
+    closed form ½ k (r − r0)²."""
+    pytest.importorskip("numba")
+    from flexarm import compiled
+
+    config = load_scenario("base-physical", ["modes.n=2", "arm.damping_ratio=[0.3, 0.05]"])
+    plant = FlexibleArm.from_config(config)
+    plant.event_sources.clear()  # the contact records: events, not forces
+    loop = compiled.CompiledLoop(plant, build_controller(config, plant), purpose="rhs")
+    spring = RadialSpring(plant.dof)
+    assert "energy_series" not in vars(RadialSpring)
+    plant.force_elements.append(spring)
+    r_min, r_max = config.stroke()
+    d = plant.dof
+    r = np.array([0.5 * (r_min + r_max), r_max + 0.01, r_min - 0.004, r_max + 0.002, 1.0])
+    X = np.column_stack([r, rng.uniform(-0.4, 0.4, (5, 2)), rng.normal(0, 2e-3, (5, d - 3)),
+                         rng.normal(0, 0.3, (5, d)), rng.normal(0, 1e-3, (5, loop.n_states - 2 * d))])
+    _, E, _ = loop.derived(np.zeros(len(X)), X)
+    columns = loop.energy_columns(E, X)
+    per_sample = [plant.energies(x[:d], x[d : 2 * d]) for x in X]
+    for key in ("end_stop", "user_spring", "structural_damping", "total"):
+        want = np.array([e[key] for e in per_sample])
+        np.testing.assert_allclose(columns[key], want, rtol=1e-10, atol=1e-12, err_msg=key)
+    np.testing.assert_allclose(columns["user_spring"], 0.5 * spring.k * (r - spring.r0) ** 2, rtol=1e-14)
+    assert np.count_nonzero(columns["end_stop"]) == 3  # the three samples in a stop
+    assert np.all(columns["structural_damping"] == 0.0)
+
+
+def test_a_sensor_without_a_jacobian_is_linearized_by_central_differences():
+    """``Sensor.jacobian`` is None by default: the linearization differentiates ``measure`` (here y = r², ∂y/∂r = 2r,
+    and y = r ṙ for the rate part)."""
+
+    class RSquared(Sensor):
+        channels, units = ("r2", "r_rdot"), ("m^2", "m^2/s")
+
+        def measure(self, t, q, qd, qdd=None):
+            return np.array([q[0] ** 2, q[0] * qd[0]])
+
+    sensor = RSquared()
+    q, qd = np.array([1.3, 0.2, 0.1]), np.array([0.4, 0.0, 0.0])
+    Jq, Jqd = sensor_jacobian(sensor, 0.0, q, qd)
+    np.testing.assert_allclose(Jq, [[2.6, 0, 0], [0.4, 0, 0]], atol=1e-8)
+    np.testing.assert_allclose(Jqd, [[0, 0, 0], [1.3, 0, 0]], atol=1e-8)
+
+
+# --------------------------------------------------------------------------- no probes where the interfaces are used
+
+#: The modules that use the plants, models, drives, elements, sensors and controllers through these interfaces (the
+#: rest of flexarm is to follow; the report of the change lists the probes left elsewhere).
+WITHOUT_PROBES = ("plant.py", "simulator.py", "tip.py", "validity", "models", "drives", "elements", "sensors",
+                  "controllers/base.py", "compiled/loop.py", "compiled/hybrid.py", "stepping/arm.py",
+                  "linear/linearize.py", "trajectory/model.py", "sweep/plan.py")
+
+
+def _interface_members() -> set:
+    import typing
+
+    members = set()
+    for protocol in (Plant, ArmPlant, StructuralModel):
+        members |= set(typing._get_protocol_attrs(protocol))  # type: ignore[attr-defined]
+    for base in (Drive, ForceElement, EventSource, Sensor, Controller):
+        members |= {n for n in dir(base) if not n.startswith("_")} | set(vars(base).get("__annotations__", {}))
+    return members
+
+
+def test_the_interfaces_users_call_their_members_instead_of_probing_for_them():
+    """``hasattr(x, "member")`` or ``getattr(x, "member", default)`` of a member some interface declares is a probe
+    (the interface says whether x has it); the modules above have none."""
+    import ast
+    from pathlib import Path
+
+    import flexarm
+
+    root = Path(flexarm.__file__).parent
+    members = _interface_members()
+    assert {"tip_deflection", "energy_series", "attach", "events", "checks_telescoping_geometry"} <= members
+    probes = []
+    for entry in WITHOUT_PROBES:
+        for path in sorted((root / entry).rglob("*.py")) if (root / entry).is_dir() else [root / entry]:
+            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+                if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+                        and (node.func.id == "hasattr" or (node.func.id == "getattr" and len(node.args) == 3))
+                        and len(node.args) >= 2 and isinstance(node.args[1], ast.Constant)
+                        and node.args[1].value in members):
+                    probes.append(f"{path.relative_to(root)}:{node.lineno}: {ast.unparse(node)}")
+    assert not probes, "\n".join(probes)
