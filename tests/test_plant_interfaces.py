@@ -339,6 +339,17 @@ def test_a_sensor_without_a_jacobian_is_linearized_by_central_differences():
     np.testing.assert_allclose(Jqd, [[0, 0, 0], [1.3, 0, 0]], atol=1e-8)
 
 
+def test_the_record_accelerometer_on_case_1_follows_the_tip_sample_by_sample(plants, rng):
+    """Case 1's tip is not linear in q (r times beam 1's end slope): the accelerometer's record measurement takes
+    the tip positions row by row there (it used case 1's tip_deflection_matrix() at r = 0, centimetres off)."""
+    for name in ("case2", "case1"):
+        plant = plants[name]
+        acc = TipAccelerometer(plant)
+        Q = np.column_stack([rng.uniform(0.8, 1.5, 4), rng.uniform(-0.3, 0.3, (4, 2)),
+                             rng.normal(0, 1e-2, (4, plant.dof - 3))])
+        np.testing.assert_allclose(acc._tips(Q), [plant.tip_position(q) for q in Q], rtol=1e-13, atol=1e-15)
+
+
 # --------------------------------------------------------------------------- no probes where the interfaces are used
 
 #: The modules that use the plants, models, drives, elements, sensors and controllers through these interfaces (the

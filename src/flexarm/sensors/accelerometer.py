@@ -83,11 +83,16 @@ class TipAccelerometer(Sensor):
 
     def _tips(self, Q) -> np.ndarray:
         """tip_position of every row of Q (N, dof): (N, 3)."""
-        from ..kinematics import body_point
+        model = self.plant.model
+        # case 2: the deflection is linear in q, the same rows at every q (case 1's tip_deflection_matrix() is its
+        # linearization at r = 0, not the tip: its tip goes through tip_position row by row)
+        if model.tip_is_linear:
+            from ..kinematics import body_point
 
-        C = np.asarray(self.plant.model.tip_deflection_matrix(), dtype=float)  # case 2: the deflection is linear in q
-        VW = Q @ C.T
-        return body_point(Q, self.plant.arm.L1 + Q[:, 0], VW[:, 0], VW[:, 1])
+            C = np.asarray(model.tip_deflection_matrix(), dtype=float)
+            VW = Q @ C.T
+            return body_point(Q, self.plant.arm.L1 + Q[:, 0], VW[:, 0], VW[:, 1])
+        return np.array([self._tip(q) for q in Q])
 
     def _measure_record(self, Q, QD, QDD) -> np.ndarray:
         """:meth:`measure` for rows of states (N, dof): the central differences of :meth:`tip_acceleration`
