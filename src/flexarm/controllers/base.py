@@ -133,6 +133,7 @@ class Controller(ABC):
         Returns
         -------
         list of flexarm.events.StateEvent
+            The controller's events; empty (the default) for a controller without any.
         """
         return []
 

@@ -113,6 +113,7 @@ class Drive(ABC):
         Returns
         -------
         list of flexarm.events.StateEvent
+            The drive's events; empty (the default) for a drive whose equation does not switch.
         """
         return []
 

@@ -90,6 +90,7 @@ class ForceElement(ABC):
         Returns
         -------
         list of flexarm.events.StateEvent
+            The element's events; empty (the default) for an element that only adds a force.
         """
         return []
 
@@ -130,6 +131,7 @@ class EventSource(ABC):
         Returns
         -------
         list of flexarm.events.StateEvent
+            The source's events, each with its witness and handler.
         """
 
     def finish(self, t: float, x: np.ndarray, context: Any) -> list[dict]:
