@@ -83,8 +83,10 @@ class TipAccelerometer(Sensor):
 
     def _tips(self, Q) -> np.ndarray:
         """tip_position of every row of Q (N, dof): (N, 3)."""
-        model = getattr(self.plant, "model", None)
-        if hasattr(model, "tip_deflection_matrix"):  # case 2: the deflection is linear in q
+        model = self.plant.model
+        # case 2: the deflection is linear in q, the same rows at every q (case 1's tip_deflection_matrix() is its
+        # linearization at r = 0, not the tip: its tip goes through tip_position row by row)
+        if model.tip_is_linear:
             from ..kinematics import body_point
 
             C = np.asarray(model.tip_deflection_matrix(), dtype=float)
