@@ -151,11 +151,10 @@ class Controller(ABC):
         return None
 
     def holding_state(self, q: np.ndarray, qd: np.ndarray, u_hold: np.ndarray) -> np.ndarray:
-        """The controller state z at which this controller outputs ``u_hold`` at (q, q̇), its reference at rest
-        at its goal: the controller's part of an operating point of the closed loop
-        (:func:`flexarm.linear.operating_point.holding_state`).
+        """The controller state z at which this controller outputs ``u_hold`` at (q, q̇).
 
-        The default is zeros (a controller without states, or one that does not know which of its states
+        The reference is at rest at its goal: this is the controller's part of an operating point of the closed
+        loop (:func:`flexarm.linear.operating_point.holding_state`). The default is zeros (a controller without states, or one that does not know which of its states
         gives an input); a controller with integrators overrides it.
 
         Parameters
