@@ -56,3 +56,27 @@ def test_every_example_notebook_is_listed_and_checks_what_its_prose_says():
         assert text.startswith("---\njupytext:") and "format_name: myst" in text, name
         hidden = re.findall(r"```\{code-cell\} ipython3\n:tags: \[remove-cell\]\n(.*?)```", text, re.S)
         assert any("assert " in cell for cell in hidden), f"{name}: no hidden cell asserts its prose"
+
+
+def test_doc_numbers_refuses_the_docs_of_another_checkout(tmp_path, monkeypatch, capsys):
+    """`python3 -m flexarm.reporting.doc_numbers --write` rewrites the docs of the checkout flexarm is imported
+    from: run from another checkout (flexarm installed from a second clone), it says so in one line and exits 2
+    instead of silently rewriting that other tree; from this checkout, or from outside any, it runs."""
+    from flexarm.reporting import doc_numbers
+
+    root = Path(__file__).resolve().parent.parent
+    assert doc_numbers.checkout_mismatch(root) == "" and doc_numbers.checkout_mismatch(root / "docs") == ""
+    assert doc_numbers.checkout_mismatch(tmp_path) == ""  # not in any checkout: the imported one is meant
+    other = tmp_path / "clone"
+    (other / "src" / "flexarm").mkdir(parents=True)
+    (other / "src" / "flexarm" / "__init__.py").write_text("")
+    (other / "pyproject.toml").write_text("")
+    (other / "docs").mkdir()
+    message = doc_numbers.checkout_mismatch(other / "docs")
+    assert str(other) in message and str(root) in message and "PYTHONPATH=src" in message
+    monkeypatch.chdir(other)
+    before = {p: p.read_text(encoding="utf-8") for p in (root / d for d in doc_numbers.DOCUMENTS)}
+    assert doc_numbers.main(["--write", "--only", "no-such-block"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "not from this checkout" in err
+    assert {p: p.read_text(encoding="utf-8") for p in before} == before

@@ -141,3 +141,72 @@ def test_the_frequency_json_keeps_rad_s_and_adds_hz():
     assert len(curve["frequencies_rad_s"][0]) == 4  # the existing field, unchanged
     assert curve["frequencies_hz"][0] == pytest.approx([w / (2 * math.pi) for w in curve["frequencies_rad_s"][0]],
                                                        rel=1e-15)
+
+
+def test_the_validation_tables_give_hz_beside_every_frequency():
+    """The tables of `flexarm validate`'s report section and docs/validation.md: each cell of a frequency column
+    reads ``37.7181 (6.003 Hz)``, the Hz f = ω/2π of the printed rad/s; dimensionless columns have no Hz."""
+    from flexarm.validation.gravity import gravity_axial_check
+    from flexarm.validation.report import frequency_study, markdown_table_objects
+    from flexarm.validation.rotating import flexarm_arm_spinning
+
+    zero = {"tip_V": [0.0], "tip_W": [0.0], "phi": [0.0]}
+    empty_fem = {"elements": [], "relative_error": [], "roundoff": [], "observed_order": [], "order_meshes": [],
+                 "order_roundoff": [], "exact": []}
+    results = {  # small studies: what matters is how their frequencies print
+        "frequencies": frequency_study(lengths=(2.0,), mode_counts=(4,), plant_modes=(1,)),
+        "gravity": gravity_axial_check(thetas=(0.5,), n=1, n_elements=8),
+        "rotating": {"comparison": {"speed": [], "published": [], "fem": [], "fem_error": [], "fem_roundoff": [],
+                                    "flexarm": {}, "flexarm_error": {}},
+                     "arm_spinning": flexarm_arm_spinning((10.0,), n=1, n_elements=8)},
+        "fem_convergence": {"bare": empty_fem, "payload_r1": empty_fem},
+        "payload": {"mass_ratios": [], "mode_counts": [], "relative_error": {}},
+        "base_run": {"n": [1], "successive": zero, "from_highest": zero, "wall_time": {1: 0.0}, "t_end": 0.1},
+    }
+    tables = {t.caption.split(" ")[0]: t for t in markdown_table_objects(results)}
+    cell = re.compile(_NUM + r" \(" + _NUM + r" Hz\)")
+    for name, first_column, columns in (("Exact", 2, 4), ("Raised", 1, 4), ("flexarm's", 1, 4)):
+        table = tables[name]
+        assert table.rows
+        for row in table.rows:
+            assert not any("Hz" in c for c in row[:first_column])  # r, the mass ratio, θ, the spin rate φ̇
+            for text in row[first_column:first_column + columns]:
+                match = cell.fullmatch(text)
+                assert match, (name, text)
+                assert_hz_matches(*match.groups())
+                assert len(match[2].replace(".", "").lstrip("0")) == 4  # four digits: 6.080, 218.0
+    assert tables["Exact"].rows[0][2].startswith("37.7181 (6.003 Hz)")  # r = 2 m, ω1 = 37.72 rad/s
+
+
+def test_the_validation_page_check_accepts_the_hz_of_a_fem_cell_within_its_round_off_only():
+    from flexarm.validation.report import _fmt_fem_value, _shows
+
+    cell = _fmt_fem_value(50.08586, 1e-5, ".4f", frequency=True)  # 7.97148 Hz
+    assert cell == "50.0859 (7.971 Hz)"
+    assert _shows("50.0858 (7.971 Hz)", cell)  # another machine: the last digit within the FEM's round-off
+    assert not _shows("50.0859 (7.981 Hz)", cell)  # a Hz that is not f = ω/2π
+    assert not _shows("50.0869 (7.971 Hz)", cell)  # a rad/s beyond the round-off
+    assert not _shows("50.0859", cell) and not _shows("50.0859 (7.971 rad/s)", cell)
+
+
+def test_the_frequency_figure_legends_give_hz_beside_rad_s(tmp_path, monkeypatch):
+    """The servo lines and mode shapes of `flexarm analyze frequencies`' figures: rad/s with Hz, both to four digits
+    (flexarm.labels.frequency_text, as the command prints them)."""
+    from flexarm.analysis.modal import frequency_sweep, modal_analysis
+    from flexarm.reporting import analysis_figures
+    from flexarm.runner import build_plant
+    from flexarm.scenarios import load_scenario
+
+    legends = []
+
+    def keep_legend(fig, path, drawn=False):
+        legends.extend(t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts())
+        return path
+
+    monkeypatch.setattr(analysis_figures, "save_figure", keep_legend)
+    config = load_scenario("base")
+    analysis_figures.frequency_figure(frequency_sweep(config, [1.0, 2.0]), {"phi": 8.0}, tmp_path / "f.png")
+    assert legends[-1] == "servo ω_φ = 8 rad/s (1.273 Hz)"
+    analysis_figures.mode_shape_figure(modal_analysis(build_plant(config), (2.0, 0.0, 0.0)), tmp_path / "m.png",
+                                       count=1)
+    assert len(pairs_in(legends[-1])) == 1 and "37.72 rad/s (6.004 Hz)" in legends[-1], legends[-1]

@@ -13,11 +13,6 @@ from ..presentation.figures import plt, save_figure
 _SERVO_STYLES = {"r": ("k", ":"), "theta": ("0.45", "--"), "phi": ("tab:purple", "-.")}
 
 
-def _hz(omega: float) -> str:
-    """``12.3 rad/s (1.96 Hz)``: a frequency as people read it (3 digits of Hz: a figure's legend)."""
-    return f"{omega:.4g} rad/s ({labels.hz(omega):.3g} Hz)"
-
-
 def frequency_figure(sweep: dict, servo_omega: dict, path, title: str = "") -> Path:
     """Flexible natural frequencies against r (m), one line per mode (V, in the plane of θ: wide translucent
     solid line; W, normal to it: dashed with markers, so that coinciding V and W curves both show), servo
@@ -45,11 +40,12 @@ def frequency_figure(sweep: dict, servo_omega: dict, path, title: str = "") -> P
             seen.add(d)
     for axis, w in servo_omega.items():
         color, ls = _SERVO_STYLES.get(axis, ("k", ":"))
-        ax.axhline(w, color=color, ls=ls, lw=1.0, label=f"servo ω_{labels.text_symbol(axis)} = {_hz(w)}")
+        ax.axhline(w, color=color, ls=ls, lw=1.0,
+                   label=f"servo ω_{labels.text_symbol(axis)} = {labels.frequency_text(w)}")
     ax.set_yscale("log")
     ax.set_xlabel("protruding length $r$ [m]")
     ax.set_ylabel(r"natural frequency $\omega$ [rad/s]")
-    hz = ax.secondary_yaxis("right", functions=(lambda w: w / (2 * np.pi), lambda f: 2 * np.pi * f))
+    hz = ax.secondary_yaxis("right", functions=(labels.hz, lambda f: 2 * np.pi * f))
     hz.set_ylabel("$f = \\omega / 2\\pi$ [Hz]")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
@@ -65,7 +61,7 @@ def mode_shape_figure(modal, path, title: str = "", count: int = 4) -> Path:
     fig, ax = plt.subplots(figsize=(6.4, 3.8))
     for k in range(min(count, len(modal.frequencies))):
         d = modal.directions[k]
-        lbl = f"mode {k + 1}, {_hz(modal.frequencies[k])}"
+        lbl = f"mode {k + 1}, {labels.frequency_text(modal.frequencies[k])}"
         if "V" in d:
             ax.plot(modal.xi, modal.V_shapes[k], color=f"C{k}", lw=1.4, label=f"V({x}), {lbl}")
         if "W" in d:
@@ -267,7 +263,7 @@ def frequencies_section(config, out_dir):
     for m in data["modes"]:
         c = m["configuration"]
         for w, d in zip(m["frequencies_rad_s"], m["directions"]):
-            rows.append([f"{c['r']:g}", f"{c['theta']:g}", d, f"{w:.4g}", f"{w / (2 * np.pi):.4g}"])
+            rows.append([f"{c['r']:g}", f"{c['theta']:g}", d, f"{w:.4g}", f"{labels.hz(w):.4g}"])
     omega = data["servo_omega_rad_s"]
     paragraphs = [
         "Natural frequencies of the flexible motion with the rigid axes held (exact linearization of the derived "

@@ -280,7 +280,7 @@ class Context:
 
         shapers, modes = axis_shapers(load_scenario("fast", ["shaper.type=zvd"]))
         return {"axes": {axis: {"impulses": list(shapers[k].times), "duration_s": shapers[k].duration,
-                                "targeted": [{"omega_rad_s": m["omega"], "hz": m["omega"] / (2 * math.pi),
+                                "targeted": [{"omega_rad_s": m["omega"], "hz": hz(m["omega"]),
                                               "zeta": max(m["zeta"], 0.0)} for m in shapers[k].modes],
                                 "excited_modes": modes[k]}
                          for k, axis in enumerate(AXES)}}
@@ -1194,7 +1194,7 @@ def _base_second_mode_hz(c: Context) -> dict:
 
         plant = build_plant(load_scenario("base"))
         c.__dict__["_second_mode"] = {
-            r: sorted(w for w, d in zip(m.frequencies, m.directions) if d == "V")[1] / (2 * math.pi)
+            r: hz(sorted(w for w, d in zip(m.frequencies, m.directions) if d == "V")[1])
             for r, m in ((r, modal_analysis(plant, (r, 0.0, 0.0))) for r in (1.0, 2.0))}
     return c.__dict__["_second_mode"]
 
@@ -1643,6 +1643,32 @@ BLOCKS = {
 
 # --------------------------------------------------------------------------- command line
 
+def _checkout_of(folder: Path) -> Path | None:
+    """The flexarm source checkout ``folder`` is in (a folder with pyproject.toml and src/flexarm/), or None."""
+    for candidate in (folder, *folder.parents):
+        if (candidate / "pyproject.toml").is_file() and (candidate / "src" / "flexarm" / "__init__.py").is_file():
+            return candidate.resolve()
+    return None
+
+
+def checkout_mismatch(cwd: Path) -> str:
+    """Why this module must not rewrite (or check) the docs when run from ``cwd``, or ``""``.
+
+    It works on the documents of the checkout it is imported from (:data:`ROOT`).  Run from another checkout
+    (flexarm installed from elsewhere, e.g. an editable install of a second clone), it would silently rewrite
+    that other tree's docs; installed from a wheel, there are no docs beside it.  The fix is the same:
+    ``PYTHONPATH=src`` from the checkout's root.
+    """
+    here = _checkout_of(cwd.resolve())
+    fix = "run `PYTHONPATH=src python3 -m flexarm.reporting.doc_numbers` from the checkout's root"
+    if not (ROOT / "docs").is_dir() or _checkout_of(ROOT) != ROOT.resolve():
+        return f"flexarm is imported from {Path(__file__).resolve().parents[1]}, not from a source checkout with docs/; {fix}"
+    if here is not None and here != ROOT.resolve():
+        return (f"flexarm is imported from {ROOT / 'src'}, not from this checkout ({here}): this would rewrite the "
+                f"docs of {ROOT}; {fix}")
+    return ""
+
+
 def main(argv=None) -> int:
     """``python3 -m flexarm.reporting.doc_numbers [--write | --check] [--only NAME ...] [--workdir DIR]``."""
     parser = argparse.ArgumentParser(prog="python3 -m flexarm.reporting.doc_numbers",
@@ -1654,6 +1680,10 @@ def main(argv=None) -> int:
     parser.add_argument("--workdir", type=Path, default=None,
                         help="folder for the comparison's sweep records (reused by a second call)")
     args = parser.parse_args(argv)
+    wrong_tree = checkout_mismatch(Path.cwd())
+    if wrong_tree:
+        print(f"{parser.prog}: {wrong_tree}", file=sys.stderr)
+        return 2
     context = Context(args.workdir)
     problems = []
     for doc in DOCUMENTS:

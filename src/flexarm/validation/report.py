@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..fileio import atomic_write_text
-from ..labels import axis_label
+from ..labels import axis_label, hz
 from ..json_values import jsonable
 
 #: Protruding lengths r (m) of the assumed-modes study (the base run moves r from 1 m to 2 m).
@@ -341,9 +341,25 @@ def _fmt_fem_error(v, bound) -> Rounded:
     return Rounded(_fmt(v), v, bound)
 
 
-def _fmt_fem_value(v, bound, spec) -> Rounded:
-    """A FEM value known to ± ``bound`` (same unit), printed with ``spec``."""
-    return Rounded(format(v, spec), v, bound)
+def _hz_suffix(omega: float) -> str:
+    """`` (6.003 Hz)``: f = ω/2π of a frequency ``omega`` (rad/s) to four significant digits, trailing zeros kept
+    (``6.080``, ``218.0``: a column reads alike), to stand beside it in a cell."""
+    f = hz(omega)
+    rounded = float(f"{f:.4g}")  # its magnitude after rounding: 9.99996 Hz prints 10.00, not 10.000
+    decimals = max(0, 3 - int(np.floor(np.log10(abs(rounded))))) if rounded and np.isfinite(rounded) else 0
+    return f" ({f:.{decimals}f} Hz)"
+
+
+def _fmt_frequency(omega: float, spec: str = ".4f") -> str:
+    """A frequency cell: ``omega`` (rad/s, the column's unit) printed with ``spec``, and its Hz beside it:
+    ``37.7181 (6.003 Hz)``."""
+    return format(omega, spec) + _hz_suffix(omega)
+
+
+def _fmt_fem_value(v, bound, spec, frequency: bool = False) -> Rounded:
+    """A FEM value known to ± ``bound`` (same unit), printed with ``spec``; a ``frequency`` (rad/s) with its Hz
+    beside it (:func:`_fmt_frequency`)."""
+    return Rounded(format(v, spec), v, bound, _hz_suffix(v) if frequency else "")
 
 
 def section_from(results: dict, paths: dict):
@@ -362,7 +378,7 @@ def section_from(results: dict, paths: dict):
     rows = []
     for r, d in freq["lengths"].items():
         worst = int(np.argmax(np.abs(d["fem_error"][:6])))
-        rows.append([f"{float(r):g}", f"{d['mass_ratio']:.4f}"] + [f"{w:.4f}" for w in d["exact"][:4]]
+        rows.append([f"{float(r):g}", f"{d['mass_ratio']:.4f}"] + [_fmt_frequency(w) for w in d["exact"][:4]]
                     + [_fmt_fem_error(abs(d["fem_error"][worst]), d["fem_roundoff"][worst]),
                        _fmt_agreement(max(d["plant_vs_assumed_modes"].values()))])
     tables.append(Table("Exact frequencies ω_k [rad/s] of the clamped protruding beam with payload; largest "
@@ -380,10 +396,11 @@ def section_from(results: dict, paths: dict):
                         ["Ω̄ [–]", "published λ₁ [–]", "FEM λ₁ [–]", "FEM err [–]"]
                         + [f"flexarm n={n}, err [–]" for n in cmp_["flexarm"]], rows))
     grav = results["gravity"]
-    rows = [[f"{g['theta']:.4g}", f"{g['flexarm_report']:.4f}",
-             _fmt_fem_value(g["fem_tension"], g["fem_tension"] * g["fem_tension_roundoff"], ".4f"),
-             f"{g['flexarm_physical']:.4f}",
-             _fmt_fem_value(g["fem_compression"], g["fem_compression"] * g["fem_compression_roundoff"], ".4f")]
+    rows = [[f"{g['theta']:.4g}", _fmt_frequency(g["flexarm_report"]),
+             _fmt_fem_value(g["fem_tension"], g["fem_tension"] * g["fem_tension_roundoff"], ".4f", frequency=True),
+             _fmt_frequency(g["flexarm_physical"]),
+             _fmt_fem_value(g["fem_compression"], g["fem_compression"] * g["fem_compression_roundoff"], ".4f",
+                            frequency=True)]
             for g in grav["rows"]]
     tables.append(Table(f"Raised arm clamped at θ (r = {grav['r']:g} m, n = {grav['n']}): first frequency [rad/s] "
                         "with the gravity part of the axial force as tension (model.axial_gravity_sign = report) "
@@ -470,9 +487,10 @@ def markdown_table_objects(results: dict) -> list:
     rows = []
     for row in spin["rows"]:
         flap, inplane = row["fem_flapwise"][0], row["fem_in_plane"][0]
-        rows.append([f"{row['spin']:g}", f"{row['flexarm_V'][0]:.4f}",
-                     _fmt_fem_value(flap, flap * row["fem_flapwise_roundoff"][0], ".4f"), f"{row['flexarm_W'][0]:.4f}",
-                     _fmt_fem_value(inplane, inplane * row["fem_in_plane_roundoff"][0], ".4f")])
+        rows.append([f"{row['spin']:g}", _fmt_frequency(row["flexarm_V"][0]),
+                     _fmt_fem_value(flap, flap * row["fem_flapwise_roundoff"][0], ".4f", frequency=True),
+                     _fmt_frequency(row["flexarm_W"][0]),
+                     _fmt_fem_value(inplane, inplane * row["fem_in_plane_roundoff"][0], ".4f", frequency=True)])
     tables.append(Table(f"flexarm's own arm spinning (r = {spin['r']:g} m, hub L1 = {spin['hub_radius']:g} m, payload "
                         f"{spin['tip_mass']:g} kg, n = {spin['n']}) against the FEM ({spin['elements']} elements): first "
                         "frequency per direction [rad/s]",
@@ -492,6 +510,14 @@ def markdown_tables(results: dict) -> str:
 
 _NUMBER = re.compile(r"(-?\d+(?:\.(\d*))?(?:e([+-]?\d+))?)(.*)")
 _BOUND = re.compile(r"< (\S+) \(round-off\)")
+_HZ = re.compile(r" \((-?\d+(?:\.(\d*))?(?:e([+-]?\d+))?) Hz\)")
+
+
+def _within(number: re.Match[str], value: float, bound: float) -> bool:
+    """Whether the printed ``number`` (a :data:`_NUMBER`-like match: text, decimals, exponent) is ``value`` known
+    to ± ``bound``: within half a unit of its last digit (its rounding) and twice the bound (both machines')."""
+    unit = 10.0 ** (int(number[3] or 0) - len(number[2] or ""))
+    return abs(float(number[1]) - value) <= 0.5 * unit + 2.0 * bound
 
 
 def _shows(doc_cell: str, cell) -> bool:
@@ -507,10 +533,13 @@ def _shows(doc_cell: str, cell) -> bool:
     if bound:
         return abs(v) <= float(bound[1]) + u
     number = _NUMBER.fullmatch(doc_cell)
-    if not number or number[4] != cell.suffix:
+    if not number or not _within(number, v, u):
         return False
-    unit = 10.0 ** (int(number[3] or 0) - len(number[2] or ""))
-    return abs(float(number[1]) - v) <= 0.5 * unit + 2.0 * u
+    if number[4] == cell.suffix:
+        return True
+    # a frequency's Hz beside it: its four digits, too, may round either way on another machine
+    shown, computed = _HZ.fullmatch(number[4]), _HZ.fullmatch(cell.suffix)
+    return bool(shown and computed and _within(shown, hz(v), hz(u)))
 
 
 def stale_doc_lines(doc_text: str, results: dict, skip=("Base run",)) -> list[str]:
