@@ -26,7 +26,7 @@ import csv
 import io
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -215,6 +215,7 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     from scipy.optimize import differential_evolution, minimize
 
     from ..fileio import atomic_write_text
+    from ..parameters.config import NAME_LENGTH
     from ..parameters.toml_file import config_toml
     from ..scenarios import load_scenario
 
@@ -252,10 +253,13 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     effort_metric = next((k for k in problem.constraints if k.startswith("peak_")), None)
     front = _front(evaluator.history, effort_metric)
     tuned = load_scenario(problem.scenario, [*problem.overrides, *(f"{k}={v!r}" for k, v in params.items())])
+    if len(f"{tuned.name}-tuned") <= NAME_LENGTH:  # its own default folder, not the scenario's results/<name>
+        tuned = replace(tuned, name=f"{tuned.name}-tuned")
     out.mkdir(parents=True, exist_ok=True)
     paths = {"toml": out / "tuned.toml", "front": out / "front.csv", "json": out / "tune.json"}
     atomic_write_text(paths["toml"], config_toml(tuned, header=f"flexarm tune of '{problem.scenario}': "
-                                                 f"{problem.objective} ({problem.robust} over {len(problem.arms)} arms) "
+                                                 f"{problem.objective} ({problem.robust} over {len(problem.arms)} "
+                                                 f"arm{'' if len(problem.arms) == 1 else 's'}) "
                                                  f"= {value:.6g}" + ("" if feasible else " (limits NOT met)")))
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")

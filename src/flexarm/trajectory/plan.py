@@ -287,6 +287,7 @@ class Plan:
         """Write reference.csv, efforts.csv, plan.json and plan.toml (a run configuration that replays the plan
         open loop) into ``folder``, atomically; returns the paths."""
         from ..fileio import atomic_write_text
+        from ..parameters.config import NAME_LENGTH
         from ..parameters.loading import apply_overrides
         from ..parameters.toml_file import config_toml
         from ..references.efforts import write_effort_table
@@ -306,7 +307,11 @@ class Plan:
         write_effort_table(paths["efforts"], eff["t"], eff, list(self.model.inputs))
         atomic_write_text(paths["json"], json.dumps(jsonable(self.to_dict()), indent=2) + "\n")
         if self.success:
-            replay = apply_overrides(self.config, self.replay_overrides(folder))
+            # a name of its own: the scenario's name would send `flexarm run plan.toml` to results/<scenario>,
+            # the folder of the scenario's own run, which it then refuses to replace (exit 2)
+            name = f"{self.config.name}-plan"
+            renamed = [f"name={_toml_value(name)}"] if len(name) <= NAME_LENGTH else []
+            replay = apply_overrides(self.config, self.replay_overrides(folder) + renamed)
             header = (f"flexarm plan of '{self.config.name}': the planned move replayed open loop "
                       f"(T = {self.T:.4f} s). Put your controller on top with --set controller.type=servo "
                       "(or lqr, ...): its feedback then acts on the tracking error.")
