@@ -173,6 +173,7 @@ def test_strain_rate_feedback_on_a_plan_acts_on_the_error_about_the_planned_stra
 def test_written_plan_toml_is_a_run_that_replays_the_plan(fast_plan):
     plan, folder = fast_plan
     replay = load_scenario(str(folder / "plan.toml"))
+    assert replay.name == f"{plan.config.name}-plan"  # its own default folder, not the scenario's results/<name>
     assert replay.controller.type == "open-loop"
     assert replay.reference.profile == "table"
     report = json.loads((folder / "plan.json").read_text())

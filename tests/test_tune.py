@@ -37,6 +37,7 @@ def test_tuned_servo_meets_the_requirement_on_every_arm_of_the_set(tuned):
         assert row["tip_settling_time_band"] < 3.0 and row["peak_T_c_phi"] <= 60.0
     # the tuned run is a configuration flexarm runs, with the tuned values
     config = load_scenario(str(out / "tuned.toml"))
+    assert config.name == "fast-tuned"  # its own default folder: results/fast is the scenario's run
     for key, value in report["best"].items():
         section, leaf = key.split(".")
         assert getattr(getattr(config, section), leaf) == pytest.approx(value)
