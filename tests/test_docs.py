@@ -80,3 +80,18 @@ def test_doc_numbers_refuses_the_docs_of_another_checkout(tmp_path, monkeypatch,
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "not from this checkout" in err
     assert {p: p.read_text(encoding="utf-8") for p in before} == before
+
+
+def test_case1_frequency_table_in_validation_docs_is_current():
+    """docs/validation.md's table of the clamped case-1 arm (FEM frequencies with Hz beside them, the generated
+    equations' errors) is what flexarm.validation.report.case1_frequency_table makes of the code's numbers now
+    (FEM to ~1e-12 relative on any CPU: the printed digits are stable)."""
+    from flexarm.validation.case1 import clamped_frequencies
+    from flexarm.validation.report import _markdown_lines, case1_frequency_table
+
+    caption, _, *block = _markdown_lines(case1_frequency_table(clamped_frequencies()))
+    lines = (DOCS / "validation.md").read_text(encoding="utf-8").splitlines()
+    assert caption in lines, "docs/validation.md: the case-1 frequency table's caption changed or is missing"
+    at = lines.index(caption) + 2
+    assert lines[at:at + len(block)] == block, (
+        "docs/validation.md's case-1 frequency table is stale; paste:\n" + "\n".join([caption, ""] + block))

@@ -96,7 +96,31 @@ def _clamped_config(r: float, n1: int, n2: int, gravity: float = 0.0, **arm):
     })
 
 
-def summary(r_values=(0.5, 1.0, 1.5, 1.8, 2.0), elements_per_metre: float = 60.0) -> dict:
+#: Protruding lengths r (m) of the case-1 study: beam 2's inner end behind the pivot for r < 1.639 m, inside beam 1
+#: above.
+R_VALUES = (0.5, 1.0, 1.5, 1.8, 2.0)
+#: Mode counts (n1, n2) of the generated equations checked against the FEM.
+PLANT_COUNTS = ((1, 2), (2, 2))
+
+
+def clamped_frequencies(r_values=R_VALUES, elements_per_metre: float = 60.0) -> dict:
+    """The clamped arm's frequencies (rad/s) by the FEM (``"fem"``, the lowest four) and by the generated equations
+    for each of :data:`PLANT_COUNTS` (``"plant"``, V direction), keyed by ``f"{r:g}"``: the first table of
+    docs/validation.md's case-1 section (:func:`flexarm.validation.report.case1_frequency_table`)."""
+    from ..plant import FlexibleArm
+
+    arm = _clamped_config(1.0, 2, 2).arm
+    out: dict = {"r": list(r_values), "elements_per_metre": elements_per_metre, "fem": {}, "plant": {}}
+    for r in r_values:
+        key = f"{r:g}"
+        out["fem"][key] = fem_frequencies(arm, r, 4, elements_per_metre).tolist()
+        out["plant"][key] = {
+            f"{n1},{n2}": model_frequencies(FlexibleArm.from_config(_clamped_config(r, n1, n2)), r)["V"].tolist()
+            for n1, n2 in PLANT_COUNTS}
+    return out
+
+
+def summary(r_values=R_VALUES, elements_per_metre: float = 60.0) -> dict:
     """Every number of docs/validation.md's case-1 section (the clamped arm against the FEM and the closed
     form, the convergence in the mode counts and the two beam-1 shape families), JSON-ready."""
     import dataclasses
@@ -106,14 +130,12 @@ def summary(r_values=(0.5, 1.0, 1.5, 1.8, 2.0), elements_per_metre: float = 60.0
     from .case1_ritz import clamped_arm_frequencies
 
     arm = _clamped_config(1.0, 2, 2).arm
-    out = {"r": list(r_values), "fem": {}, "plant": {}, "ritz": {}, "families": {}, "static": {}}
+    clamped = clamped_frequencies(r_values, elements_per_metre)
+    out = {"r": list(r_values), "fem": clamped["fem"], "plant": clamped["plant"], "ritz": {}, "families": {},
+           "static": {}}
     for r in r_values:
-        fem = fem_frequencies(arm, r, 4, elements_per_metre)
         key = f"{r:g}"
-        out["fem"][key] = fem.tolist()
-        out["plant"][key] = {
-            f"{n1},{n2}": model_frequencies(FlexibleArm.from_config(_clamped_config(r, n1, n2)), r)["V"].tolist()
-            for n1, n2 in ((1, 2), (2, 2))}
+        fem = np.asarray(out["fem"][key])
         out["ritz"][key] = {f"{n1},{n2}": clamped_arm_frequencies(arm, r, n1, n2).tolist()
                             for n1, n2 in ((1, 2), (2, 2), (2, 4), (3, 4), (4, 6))}
         out["families"][key] = {fam: [float(clamped_arm_frequencies(arm, r, n1, 4, fam)[0] / fem[0] - 1)

@@ -498,6 +498,27 @@ def markdown_table_objects(results: dict) -> list:
     return tables
 
 
+def case1_frequency_table(clamped: dict):
+    """The first table of docs/validation.md's case-1 section, from
+    :func:`flexarm.validation.case1.clamped_frequencies`: the clamped arm's first two FEM frequencies (rad/s, with
+    Hz beside them) and the relative error of the generated equations for each (n1, n2)."""
+    from ..presentation.section import Table
+
+    counts = list(next(iter(clamped["plant"].values())))
+    rows = []
+    for key, fem in clamped["fem"].items():
+        row = [key, _fmt_frequency(fem[0]), _fmt_frequency(fem[1])]
+        for c in counts:
+            plant = clamped["plant"][key][c]
+            row += [_fmt(plant[k] / fem[k] - 1.0) for k in (0, 1)]
+        rows.append(row)
+    names = [f"({c.replace(',', ', ')})" for c in counts]
+    return Table(f"Natural frequencies of the clamped arm: FEM ({clamped['elements_per_metre']:g} elements per metre, "
+                 "converged to ~1e-8) [rad/s] and the relative error of flexarm (n1, n2) = (modes of beam 1, of "
+                 "beam 2)", ["r [m]", "FEM ω1 [rad/s]", "FEM ω2 [rad/s]"]
+                 + [f"{n}: ω{k} [–]" for n in names for k in (1, 2)], rows)
+
+
 def _markdown_lines(table) -> list[str]:
     return ([f"**{table.caption}**", "", "| " + " | ".join(table.header) + " |", "|" + "---|" * len(table.header)]
             + ["| " + " | ".join(row) + " |" for row in table.rows])
