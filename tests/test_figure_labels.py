@@ -124,4 +124,4 @@ def test_frequency_figure_tells_v_from_w_and_shows_hz(captured, tmp_path):
     secondary = ax.child_axes
     assert secondary and "Hz" in secondary[0].get_ylabel()
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert any("4 rad/s (0.637 Hz)" in t for t in legend) and any(t.startswith("servo ω_θ") for t in legend)
+    assert any("4 rad/s (0.6366 Hz)" in t for t in legend) and any(t.startswith("servo ω_θ") for t in legend)
