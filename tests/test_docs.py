@@ -79,6 +79,11 @@ def test_doc_numbers_refuses_the_docs_of_another_checkout(tmp_path, monkeypatch,
     assert doc_numbers.main(["--write", "--only", "no-such-block"]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "not from this checkout" in err
+    from flexarm.reporting import planning_numbers  # docs/planning.md's generator: the same refusal, before any plan
+
+    assert planning_numbers.main(["--write"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "python3 -m flexarm.reporting.planning_numbers" in err
     assert {p: p.read_text(encoding="utf-8") for p in before} == before
 
 

@@ -210,3 +210,17 @@ def test_the_frequency_figure_legends_give_hz_beside_rad_s(tmp_path, monkeypatch
     analysis_figures.mode_shape_figure(modal_analysis(build_plant(config), (2.0, 0.0, 0.0)), tmp_path / "m.png",
                                        count=1)
     assert len(pairs_in(legends[-1])) == 1 and "37.72 rad/s (6.004 Hz)" in legends[-1], legends[-1]
+
+
+def test_the_shaper_sensitivity_title_gives_hz_beside_rad_s(tmp_path, monkeypatch):
+    from flexarm.reporting import shaping_figures
+
+    titles = []
+
+    def keep_title(fig, path, drawn=False):
+        titles.extend(ax.get_title() for ax in fig.axes)
+        return path
+
+    monkeypatch.setattr(shaping_figures, "save_figure", keep_title)
+    shaping_figures.sensitivity_figure(tmp_path / "s.png", 37.72, chosen="zvd")
+    assert "design mode 37.72 rad/s (6.003 Hz)" in titles[0], titles  # four digits of each, as the command prints

@@ -1651,16 +1651,16 @@ def _checkout_of(folder: Path) -> Path | None:
     return None
 
 
-def checkout_mismatch(cwd: Path) -> str:
+def checkout_mismatch(cwd: Path, module: str = "flexarm.reporting.doc_numbers") -> str:
     """Why this module must not rewrite (or check) the docs when run from ``cwd``, or ``""``.
 
     It works on the documents of the checkout it is imported from (:data:`ROOT`).  Run from another checkout
     (flexarm installed from elsewhere, e.g. an editable install of a second clone), it would silently rewrite
     that other tree's docs; installed from a wheel, there are no docs beside it.  The fix is the same:
-    ``PYTHONPATH=src`` from the checkout's root.
+    ``PYTHONPATH=src`` from the checkout's root (the message names ``module``, the one to run so).
     """
     here = _checkout_of(cwd.resolve())
-    fix = "run `PYTHONPATH=src python3 -m flexarm.reporting.doc_numbers` from the checkout's root"
+    fix = f"run `PYTHONPATH=src python3 -m {module}` from the checkout's root"
     if not (ROOT / "docs").is_dir() or _checkout_of(ROOT) != ROOT.resolve():
         return f"flexarm is imported from {Path(__file__).resolve().parents[1]}, not from a source checkout with docs/; {fix}"
     if here is not None and here != ROOT.resolve():

@@ -17,7 +17,7 @@ import tempfile
 from functools import cached_property
 from pathlib import Path
 
-from .doc_numbers import ROOT, WIDTH, _blocks, blocks_in, claim, compare, fill, join, render
+from .doc_numbers import ROOT, WIDTH, _blocks, blocks_in, checkout_mismatch, claim, compare, fill, join, render
 
 __all__ = ["PlanningStudy", "BLOCKS", "main"]
 
@@ -227,6 +227,10 @@ def main(argv=None) -> int:
     mode.add_argument("--check", action="store_true")
     parser.add_argument("--workdir", type=Path, default=None)
     args = parser.parse_args(argv)
+    wrong_tree = checkout_mismatch(Path.cwd(), "flexarm.reporting.planning_numbers")
+    if wrong_tree:  # it would rewrite (or check) the docs of the checkout flexarm is imported from, not this one
+        print(f"{parser.prog}: {wrong_tree}", file=sys.stderr)
+        return 2
     study = PlanningStudy(args.workdir)
     path = ROOT / DOCUMENT
     text = path.read_text(encoding="utf-8")

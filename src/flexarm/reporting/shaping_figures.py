@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..labels import frequency_text
 from ..references.shaping import SHAPER_TYPES, design_shaper, insensitivity_width, residual_vibration
 from ..presentation.figures import plt, save_figure
 
@@ -38,7 +39,7 @@ def sensitivity_figure(path, omega: float, zeta: float = 0.0, chosen: str | None
     ax.set_ylim(0, 105)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    ax.set_title(title or f"Shaper sensitivity, design mode {omega:.4g} rad/s ({omega / (2 * np.pi):.3g} Hz), "
+    ax.set_title(title or f"Shaper sensitivity, design mode {frequency_text(omega)}, "
                           f"ζ = {zeta:.3g}", fontsize=10)
     fig.tight_layout()
     return save_figure(fig, path)
