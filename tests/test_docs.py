@@ -67,6 +67,8 @@ def test_doc_numbers_refuses_the_docs_of_another_checkout(tmp_path, monkeypatch,
     root = Path(__file__).resolve().parent.parent
     assert doc_numbers.checkout_mismatch(root) == "" and doc_numbers.checkout_mismatch(root / "docs") == ""
     assert doc_numbers.checkout_mismatch(tmp_path) == ""  # not in any checkout: the imported one is meant
+    assert doc_numbers.main(["--check", "--only", "no-such-block"]) == 2  # a misspelt name checks nothing: refused
+    assert "no-such-block: no such generated block" in capsys.readouterr().err
     other = tmp_path / "clone"
     (other / "src" / "flexarm").mkdir(parents=True)
     (other / "src" / "flexarm" / "__init__.py").write_text("")

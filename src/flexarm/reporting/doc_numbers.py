@@ -1684,6 +1684,11 @@ def main(argv=None) -> int:
     if wrong_tree:
         print(f"{parser.prog}: {wrong_tree}", file=sys.stderr)
         return 2
+    unknown = sorted(set(args.only or ()) - set(BLOCKS))
+    if unknown:  # a misspelt name would otherwise check nothing and report success
+        print(f"{parser.prog}: --only {', '.join(unknown)}: no such generated block (known: {', '.join(sorted(BLOCKS))})",
+              file=sys.stderr)
+        return 2
     context = Context(args.workdir)
     problems = []
     for doc in DOCUMENTS:
