@@ -66,7 +66,7 @@ def test_the_model_error_is_the_largest_shift_over_the_orders_not_the_last(monke
     np.testing.assert_allclose(record["standard_errors"], np.hypot(SE, [0.4, 1e-11, 2e-4]))
     np.testing.assert_allclose(record["intervals"][:, 1] - X, 1.96 * np.hypot(SE, [0.4, 1e-11, 2e-4]))
     text = record["statement"]
-    assert "Fitted with modes.n = 3 and 4 the data are explained better" in text
+    assert "Fitted with modes.n = 3 and 4 the data are explained better by modes.n = 4 (χ²" in text
     assert "arm.EI by -0.4 (2.1 noise standard errors), +0.1 (0.53 noise standard errors)" in text
     assert "did not converge within 2 orders" in text and "raise fit.model_error_orders" in text
     assert "Consider modes.n = 4" in text

@@ -257,7 +257,10 @@ def model_error_record(check: dict, names, x, se_noise, t_factor: float, channel
         chis = ", ".join(f"{o['chi2']:.6g}" for o in check["orders"])
         chi = f"χ² {check['chi2']:.6g} → {chis}"
         best_n = check["best_modes"][0]
-        fits = (f"the data are explained better ({chi}: a drop above {check['threshold']:.3g}, the "
+        # "better" is the best order's (the lowest χ²): with several orders one of them may fit worse (on the base
+        # move n = 3 fits the n = 4 arm's data a little worse than n = 2), so the sentence names the order
+        by = f" by modes.n = {best_n}" if len(richer) > 1 else ""
+        fits = (f"the data are explained better{by} ({chi}: a drop above {check['threshold']:.3g}, the "
                 f"{100 * check['level']:.0f} % point of χ²({x.size}))" if better else
                 f"the data are explained no better ({chi}; a drop above {check['threshold']:.3g} would say so)")
         if check["converged"]:
