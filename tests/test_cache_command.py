@@ -183,7 +183,7 @@ def test_an_unwritable_cache_does_not_claim_the_kernel_is_cached_there(tmp_path,
             kernel = build._kernel_from_file(eom, "n = 0 modes")
             (path, message), (kernel_path, kernel_message) = said[-2:]
             del said[:]
-            assert "the kernel every model shares" in message and kernel_message is None  # one message for both
+            assert "the kernel shared by every run" in message and kernel_message is None  # one message for both
             assert path.name.startswith("closed_loop_eom_n0_") and kernel_path.name.startswith("closed_loop_kernel_")
             if cache.parent == blocked:
                 assert "cached in" not in message

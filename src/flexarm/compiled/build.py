@@ -777,20 +777,25 @@ def _kernel_from_file(eom_path: str, what: str, features=ALL_FEATURES) -> Kernel
     equations_s = BUILD_ESTIMATE_S[variant][0] + BUILD_ESTIMATE_S[variant][1] * len(eom_text) / 1000
     kernel_s = KERNEL_ESTIMATE_S[variant]
     kernel_missing = not _record_path(kernel_path).is_file()
+    # one shared kernel per feature variant (FEATURES), so the message says which: a physical-preset run after
+    # the base run compiles the other one
+    shared = ("the kernel shared by every run with extended features (force elements, sampled control, friction "
+              "screws, ...)" if features == ALL_FEATURES else "the kernel shared by every run without extended "
+              "features (the report's loops)")
     if kernel_missing:
         message = (f"flexarm: compiling the closed loop for {what} with numba (first use of this model, numba "
                    f"version and CPU; about {equations_s + kernel_s:.0f} s of CPU, once: {equations_s:.0f} s its "
-                   f"equations, {kernel_s:.0f} s the kernel every model shares; {{where}})")
+                   f"equations, {kernel_s:.0f} s {shared}; {{where}})")
     else:
         message = (f"flexarm: compiling the closed loop for {what} with numba (first use of this model; only its "
-                   f"equations: the kernel every model shares is compiled already; about {equations_s:.0f} s of "
+                   f"equations: {shared} is compiled already; about {equations_s:.0f} s of "
                    "CPU, once; {where})")
     built_before = _STATS["built"]
     addresses, built, loaded, path = _load_or_build(path, text, message, _layout.MODEL_FUNCTIONS)
     # the kernel's build was announced with the model's (unless another process built the model meanwhile)
     said = kernel_missing and _STATS["built"] > built_before
     kernel_message = None if said else (
-        f"flexarm: compiling the closed loop's kernel, which every model shares, with numba (first use of this "
+        f"flexarm: compiling {shared}, with numba (first use of this "
         f"flexarm, numba version and CPU; about {kernel_s:.0f} s of CPU, once; {{where}})")
     shared, kernel_built, kernel_loaded, kernel_path = _load_or_build(kernel_path, kernel_text, kernel_message,
                                                                       ("kernel",))
