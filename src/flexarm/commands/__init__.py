@@ -21,6 +21,7 @@ how to go on).  :mod:`flexarm.cli` turns a ParameterError into exit 2 and Ctrl-C
 
 from __future__ import annotations
 
+import argparse
 import importlib
 import pkgutil
 from types import ModuleType
@@ -36,8 +37,69 @@ GROUP_METAVAR = {"analyze": "ANALYSIS", "export": "FORMAT"}
 
 def add_overrides(parser, help: str = "override a parameter, e.g. --set g=0 --set servo.omega_phi=40 (repeatable)"):
     """The ``--set KEY=VALUE`` option (repeatable; collected in ``args.overrides``) every scenario command has,
-    read by :func:`flexarm.scenarios.load_scenario`."""
-    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=help)
+    read by :func:`flexarm.scenarios.load_scenario`.  A parameter set twice to different values is refused as the
+    command line is read (:func:`check_repeated_overrides`)."""
+    parser.add_argument("--set", dest="overrides", action=_Overrides, default=[], metavar="KEY=VALUE", help=help)
+
+
+class _Overrides(argparse.Action):
+    """``--set``: appends to ``args.overrides``; a parameter given a second, different value is an error."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        items = [*(getattr(namespace, self.dest, None) or []), values]
+        check_repeated_overrides(items, option_string or "--set")
+        setattr(namespace, self.dest, items)
+
+
+def _override_entry(item):
+    """(dotted parameter, parsed value) of a ``--set`` item, or None when it is malformed (the command's loading
+    of the overrides then says what is wrong with it)."""
+    from ..errors import ParameterError
+    from ..parameters.loading import _parse_override_value, _resolve_override_key
+
+    if not isinstance(item, str) or "=" not in item:
+        return None
+    key, _, raw = item.partition("=")
+    try:
+        path = _resolve_override_key(key.strip())
+        value = _parse_override_value(raw.strip())
+    except ParameterError:
+        return None
+    if path[0] == "axes" and len(path) == 2 and isinstance(value, str):  # axes.phi=free is axes.phi.drive=free
+        path = [*path, "drive"]
+    return ".".join(path), value
+
+
+def _same_value(a, b) -> bool:
+    """Whether two ``--set`` values are the same value (``0`` and ``0.0`` are; ``1`` and ``true`` are not)."""
+    numbers = (int, float)
+    if isinstance(a, numbers) and isinstance(b, numbers) and not isinstance(a, bool) and not isinstance(b, bool):
+        return a == b
+    return type(a) is type(b) and a == b
+
+
+def check_repeated_overrides(overrides, option: str = "--set") -> None:
+    """Refuse a parameter that ``overrides`` (``KEY=VALUE`` items, as given on the command line) set twice to
+    different values, whatever its spelling (``g=0`` and ``arm.g=1`` are the same parameter): the last would win
+    silently.  The same value twice is harmless and passes.
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        Naming the parameter and both items.
+    """
+    from ..errors import ParameterError
+
+    seen: dict = {}
+    for item in overrides:
+        entry = _override_entry(item)
+        if entry is None:
+            continue
+        dotted, value = entry
+        if dotted in seen and not _same_value(seen[dotted][1], value):
+            raise ParameterError(f"{option} {dotted} is given twice with different values: {option} {seen[dotted][0]} "
+                                 f"and {option} {item} (the last would silently win): give it once")
+        seen.setdefault(dotted, (item, value))
 
 
 def collector_off_until_exit(args) -> None:

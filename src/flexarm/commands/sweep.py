@@ -97,8 +97,9 @@ def build_sweep(args):
 
     def once(key, option):
         if key in given:
+            how = "one distribution each" if option == "--sample" else "several values in one --grid KEY=v1,v2,..."
             raise ParameterError(f"{option} {key}=… is invalid: {key} is already swept by {given[key]}; give each "
-                                 "variable once (several values in one --grid KEY=v1,v2,...)")
+                                 f"variable once ({how})")
         given[key] = option
         return key
 
@@ -113,7 +114,9 @@ def build_sweep(args):
         sweep.zipped[once(key, "--zip")] = values
     if args.samples:
         params = dict(sweep.sample.parameters) if sweep.sample else {}
-        params.update(parse_sample_option(opt) for opt in args.samples)
+        for opt in args.samples:
+            key, distribution = parse_sample_option(opt)
+            params[once(key, "--sample")] = distribution
         base = sweep.sample or SampleSpec(parameters=params)
         sweep.sample = SampleSpec(parameters=params, n=base.n if args.n_samples is None else args.n_samples, method=args.sampling or base.method,
                                   seed=base.seed if args.seed is None else args.seed)
