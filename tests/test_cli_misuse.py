@@ -51,3 +51,18 @@ def test_a_sampled_parameter_given_twice_is_refused(capsys):
     """Two ``--sample`` of one parameter: the second replaced the first silently."""
     code = main(["sweep", "base", "--sample", "arm.EI=uniform:500:600", "--sample", "arm.EI=uniform:1:2", "--dry-run"])
     one_line_error(capsys, code, "--sample arm.EI=… is invalid: arm.EI is already swept by --sample")
+
+
+# --------------------------------------------------------------------------- plan: an option given empty
+
+@pytest.mark.parametrize("option, needle", [
+    (["--to", ""], "--to '' is empty"), (["--to", ","], "--to ',' is empty"),
+    (["--limit", ""], "--limit '' is empty"), (["--rate-limit", " "], "--rate-limit ' ' is empty"),
+    (["--velocity-limit", ""], "--velocity-limit '' is empty"), (["--bound", ","], "--bound ',' is empty"),
+])
+def test_an_empty_plan_option_is_refused_not_taken_as_not_given(tmp_path, capsys, option, needle):
+    """``--to ""`` planned to the scenario's reference without a word (an empty text was "not given"); it is
+    refused before the planner is imported (CasADi may be missing), and nothing is written."""
+    out = tmp_path / "plan"
+    one_line_error(capsys, main(["plan", "fast", *option, "--out", str(out)]), needle)
+    assert not out.exists()

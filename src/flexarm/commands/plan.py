@@ -67,16 +67,28 @@ def add_arguments(parser) -> None:
 
 
 def request_from_args(args):
-    """The :class:`~flexarm.trajectory.PlanRequest` of the command-line options."""
+    """The :class:`~flexarm.trajectory.PlanRequest` of the command-line options.  An option given empty
+    (``--to ""``, ``--limit ","``) is refused: taken as not given, it planned to the scenario's reference or
+    within its limits without a word."""
+    from ..errors import ParameterError
     from ..trajectory import PlanRequest, parse_assignments, parse_bounds
 
+    def assignments(text, option):
+        return {} if text is None else parse_assignments(text, option)  # (it refuses a text without an item)
+
+    bounds = {}
+    if args.bound is not None:
+        bounds = parse_bounds(args.bound)
+        if not bounds:
+            raise ParameterError(f"--bound {args.bound!r} is empty: give AXIS=LOW:HIGH[,AXIS=LOW:HIGH...] (m or rad), "
+                                 "e.g. theta=-0.1:0.6")
     return PlanRequest(
-        goal=parse_assignments(args.to, "--to") if args.to else {}, objective=args.objective,
+        goal=assignments(args.to, "--to"), objective=args.objective,
         duration=args.duration, residual=args.residual,
-        limits=parse_assignments(args.limit, "--limit") if args.limit else {},
-        rate_limits=parse_assignments(args.rate_limit, "--rate-limit") if args.rate_limit else {},
-        velocity_limits=parse_assignments(args.velocity_limit, "--velocity-limit") if args.velocity_limit else {},
-        bounds=parse_bounds(args.bound) if args.bound else {}, intervals=args.intervals, degree=args.degree,
+        limits=assignments(args.limit, "--limit"),
+        rate_limits=assignments(args.rate_limit, "--rate-limit"),
+        velocity_limits=assignments(args.velocity_limit, "--velocity-limit"),
+        bounds=bounds, intervals=args.intervals, degree=args.degree,
         efforts=args.efforts, max_iterations=args.max_iterations)
 
 
