@@ -66,3 +66,26 @@ def test_an_empty_plan_option_is_refused_not_taken_as_not_given(tmp_path, capsys
     out = tmp_path / "plan"
     one_line_error(capsys, main(["plan", "fast", *option, "--out", str(out)]), needle)
     assert not out.exists()
+
+
+# --------------------------------------------------------------------------- solver.first_step below the collapse floor
+
+def test_a_first_step_below_the_collapse_threshold_is_a_range_error_naming_it(capsys):
+    """``solver.first_step=1e-300`` ran and ended as a "step-size collapse" blamed on solver.min_step_ratio (the
+    step grows ~10 times per step: 100 steps from 1e-300 s stay below min_step_ratio·t_end).  The range now
+    follows from that criterion, and the message names first_step, its value and the floor."""
+    one_line_error(capsys, main(["config", "base", "--set", "solver.first_step=1e-300"]),
+                   "solver.first_step = 1e-300 is out of range", "must be >= solver.min_step_ratio·solver.t_end = 1e-08 s",
+                   "<= solver.t_end = 10 s")
+    assert main(["config", "base", "--set", "solver.first_step=1e-8"]) == 0  # the floor itself (1e-9 · 10 s)
+    # without the collapse criterion (min_step_ratio = 0) any positive first step is allowed
+    assert main(["config", "base", "--set", "solver.first_step=1e-300", "--set", "solver.min_step_ratio=0"]) == 0
+
+
+def test_a_run_from_the_smallest_first_step_completes(tmp_path, capsys):
+    """At the floor the run is not stopped as collapsed: its step grows out of the collapse range in a few
+    steps (the criterion needs 100 consecutive ones)."""
+    out = tmp_path / "run"
+    code = main(["run", "base", "--no-figures", "--quiet", "--set", "solver.t_end=0.2",
+                 "--set", "solver.first_step=2e-10", "--out", str(out)])
+    assert code == 0, capsys.readouterr().err

@@ -45,7 +45,8 @@ _SOLVER_SPECS: dict[str, _Spec] = {
     "max_step": _real("s", "largest integrator step", note=f" and >= solver.t_end/{MAX_FORCED_STEPS:.0e} (at most "
                       f"{MAX_FORCED_STEPS:,} forced steps)", allow_inf=True, **_POS),
     "first_step": _real("s", "first integrator step ('auto': chosen by the integrator)", auto=True,
-                        note=" and <= solver.t_end", **_POS),
+                        note=" and >= solver.min_step_ratio·solver.t_end (a shorter step counts towards a "
+                             "step-size collapse) and <= solver.t_end", **_POS),
     "strict_geometry": _Spec("bool", "", "stop when r leaves (0, arm.L2] instead of warning"),
     "validity": _Spec("choice", "", "validity monitor: 'warn' records when the run leaves the model's range "
                       "(small deflection, 0 < r <= L2) and carries on; 'strict' stops the run there",
@@ -104,7 +105,7 @@ class SolverSettings:
         Largest integrator step, s (> 0 and >= t_end/:data:`MAX_FORCED_STEPS`: at most a million forced steps;
         ``inf``, also written ``"inf"``, means unlimited). Default inf.
     first_step : float or None
-        First integrator step, s (0 < first_step <= t_end), or ``None`` (written ``"auto"`` in
+        First integrator step, s (min_step_ratio·t_end <= first_step <= t_end, and > 0), or ``None`` (written ``"auto"`` in
         TOML, which has no null) to let the integrator choose. Default None.
     strict_geometry : bool
         Stop the run when r leaves (0, arm.L2] instead of warning.
@@ -200,10 +201,15 @@ class SolverSettings:
                 f"be >= {self.t_end / MAX_FORCED_STEPS:.3g} s (largest integrator step, s; the step the error "
                 "control chooses needs no such limit: rtol and atol set the accuracy)"
             )
-        if self.first_step is not None and self.first_step > self.t_end:
+        # A first step below the collapse threshold starts the run with steps the stop criterion counts as
+        # collapsed: the integrator grows its step at most ~10 times per step, so from 1e-300 s the run ended as a
+        # "step-size collapse" blamed on solver.min_step_ratio, not on the first step the user gave.
+        floor = self.min_step_ratio * self.t_end
+        if self.first_step is not None and not floor * (1 - 1e-12) <= self.first_step <= self.t_end:  # (the floor as printed)
             raise ParameterError(
-                f"solver.first_step = {format_value(self.first_step)} is out of range: must be > 0 and "
-                f"<= solver.t_end = {self.t_end:g}, or 'auto' (first integrator step, s)"
+                f"solver.first_step = {format_value(self.first_step)} is out of range: must be >= "
+                f"solver.min_step_ratio·solver.t_end = {floor:g} s (a shorter step counts towards a step-size "
+                f"collapse) and <= solver.t_end = {self.t_end:g} s, or 'auto' (first integrator step, s)"
             )
         if self.diverged_relative_deflection < self.max_relative_deflection:
             spec = _SOLVER_SPECS["diverged_relative_deflection"]
