@@ -89,3 +89,47 @@ def test_a_run_from_the_smallest_first_step_completes(tmp_path, capsys):
     code = main(["run", "base", "--no-figures", "--quiet", "--set", "solver.t_end=0.2",
                  "--set", "solver.first_step=2e-10", "--out", str(out)])
     assert code == 0, capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- derive: where the generated code goes
+
+def test_derive_of_a_count_not_shipped_writes_into_the_cache_runs_read(tmp_path, capsys, monkeypatch):
+    """``flexarm derive --n 5`` wrote eom_n5.py into the package (site-packages for an installed flexarm); it
+    goes where a run looks for a derived count, the cache's version folder.  (SymPy is replaced by stand-ins:
+    where the files go is the point, not the minutes of the derivation.)"""
+    import flexarm.derivation.__main__ as derivation
+    from flexarm.generated import equations_available
+
+    monkeypatch.setenv("FLEXARM_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(derivation, "derive", lambda n: None)
+    monkeypatch.setattr(derivation, "generate_source", lambda n, m: f"# eom {n}\n")
+    monkeypatch.setattr(derivation, "generate_linear_source", lambda n, m: f"# lin {n}\n")
+    assert not equations_available(5)
+    assert main(["derive", "--n", "5"]) == 0
+    folder = derivation.version_folder()
+    assert (folder / "eom_n5.py").read_text() == "# eom 5\n" and (folder / "lin_n5.py").is_file()
+    assert not (derivation.GENERATED_DIR / "eom_n5.py").exists()
+    assert equations_available(5)  # a run of modes.n = 5 now loads it instead of deriving
+    assert str(folder / "eom_n5.py") in capsys.readouterr().out  # it says where
+
+
+def test_derive_refuses_to_regenerate_an_installed_package_or_write_an_unwritable_folder(tmp_path, capsys,
+                                                                                         monkeypatch):
+    """In an installed package (no source checkout around flexarm/generated) regenerating the shipped code would
+    change the installation: one line, exit 2, before any derivation; --check still compares.  A folder that
+    cannot be written (a read-only checkout or cache) is said before the minutes of SymPy, not as a traceback
+    after them."""
+    import flexarm.derivation.__main__ as derivation
+
+    derived = []
+    monkeypatch.setattr(derivation, "derive", lambda n: derived.append(n))
+    installed = tmp_path / "site-packages" / "flexarm" / "generated"
+    installed.mkdir(parents=True)
+    monkeypatch.setattr(derivation, "GENERATED_DIR", installed)
+    for argv in (["derive"], ["derive", "--n", "2"]):
+        one_line_error(capsys, main(argv), "are part of the installed package", str(installed), "--check")
+    monkeypatch.setattr(derivation, "writable_folder", lambda folder: False)
+    monkeypatch.setenv("FLEXARM_CACHE", str(tmp_path / "cache"))
+    one_line_error(capsys, main(["derive", "--n", "6"]), str(tmp_path / "cache"), "cannot be written",
+                   "set FLEXARM_CACHE")
+    assert derived == [] and list(installed.iterdir()) == []

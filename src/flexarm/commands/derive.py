@@ -1,4 +1,9 @@
-"""``flexarm derive``: re-run the SymPy derivation and regenerate (or check) the shipped code."""
+"""``flexarm derive``: re-run the SymPy derivation and regenerate (or check) the shipped code.
+
+The shipped mode counts (and case 1) are regenerated in a source checkout only; in an installed package they are
+refused (--check compares them).  A mode count that is not shipped (--n 5 to 8) is derived into the cache
+($FLEXARM_CACHE/v<version>/), where runs look for it: a run of that n then starts without deriving.
+"""
 
 from __future__ import annotations
 
@@ -14,7 +19,7 @@ def add_arguments(parser) -> None:
 def execute(args) -> int:
     import sys
 
-    from ..derivation.__main__ import main as derive_main
+    from ..derivation.__main__ import check_destinations, main as derive_main
     from ..derivation.codegen import SHIPPED_MODE_COUNTS
     from ..errors import ParameterError, check_real
     from ..parameters.model import MAX_MODES
@@ -30,6 +35,8 @@ def execute(args) -> int:
                                  f"{max(SHIPPED_MODE_COUNTS) + 1}-{MAX_MODES} on first use, into the cache)")
         if n not in counts:
             counts.append(n)
+    if not args.check:  # before the estimate and the minutes of SymPy: where the code would go
+        check_destinations({2} if counts else {1, 2}, counts or list(SHIPPED_MODE_COUNTS))
     slow = [n for n in counts if n > max(SHIPPED_MODE_COUNTS)]
     if slow:
         print(f"flexarm: deriving n = {', '.join(map(str, slow))} takes about "
