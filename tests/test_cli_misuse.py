@@ -133,3 +133,52 @@ def test_derive_refuses_to_regenerate_an_installed_package_or_write_an_unwritabl
     one_line_error(capsys, main(["derive", "--n", "6"]), str(tmp_path / "cache"), "cannot be written",
                    "set FLEXARM_CACHE")
     assert derived == [] and list(installed.iterdir()) == []
+
+
+# --------------------------------------------------------------------------- cache --prune in a shared cache folder
+
+def _shared_cache(root):
+    """A cache folder shared with another checkout (a kernel of this toolchain from other code), another numba
+    (a kernel of another toolchain) and another flexarm version; and this installation's own kernel."""
+    import json
+
+    from flexarm import __version__
+    from flexarm.compiled import build
+
+    compiled = root / f"v{__version__}" / "compiled"
+    compiled.mkdir(parents=True)
+    stems = {"own": build.current_kernel_stems()["eom_n2"], "checkout": "closed_loop_eom_n2_00000000000000aa",
+             "numba": "closed_loop_eom_n2_00000000000000bb"}
+    toolchains = {"own": build._toolchain(), "checkout": build._toolchain(), "numba": "numba 0.1|llvmlite 0.1|..."}
+    for who, stem in stems.items():
+        (compiled / f"{stem}.json").write_text(json.dumps({"toolchain": toolchains[who]}))
+        (compiled / f"{stem}.rhs.o").write_bytes(b"x" * 1000)
+    other = root / "v0.0.9" / "compiled" / "closed_loop_eom_n2_fedcba9876543210.rhs.o"
+    other.parent.mkdir(parents=True)
+    other.write_bytes(b"x" * 100)
+    return compiled, stems, other
+
+
+def test_prune_says_what_it_removes_and_whose_it_is_likely_to_be(tmp_path, capsys, monkeypatch):
+    """--prune removed the kernels of another checkout or numba sharing the folder without a word; it now says,
+    part by part, how many files of whom, and --dry-run lists them and removes nothing."""
+    monkeypatch.setenv("FLEXARM_CACHE", str(tmp_path))
+    compiled, stems, other = _shared_cache(tmp_path)
+    before = sorted(tmp_path.rglob("*"))
+    assert main(["cache", "--prune", "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert sorted(tmp_path.rglob("*")) == before  # nothing removed
+    kernels = next(line for line in out.splitlines() if line.startswith("  compiled kernels:"))
+    assert "4 files" in kernels, out  # two stale kernels, each a record and an object file
+    assert "2 built by another numba, NumPy, Python or CPU" in kernels, kernels
+    assert "2 built by this toolchain from other flexarm code (another checkout" in kernels, kernels
+    assert "other flexarm versions: 1 files (100 bytes): of v0.0.9" in out, out
+    assert str(compiled / f"{stems['checkout']}.rhs.o") in out and str(other) in out  # each file listed
+    assert str(compiled / f"{stems['own']}.rhs.o") not in out
+    assert "nothing removed (5 files" in out
+
+    assert main(["cache", "--prune"]) == 0
+    out = capsys.readouterr().out
+    assert "removing from" in out and "another checkout" in out and "removed 5 files" in out, out
+    assert sorted(f.name for f in compiled.iterdir()) == [f"{stems['own']}.json", f"{stems['own']}.rhs.o"]
+    one_line_error(capsys, main(["cache", "--dry-run"]), "--dry-run lists what --prune or --clear would remove")

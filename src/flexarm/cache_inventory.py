@@ -18,7 +18,9 @@ part                        what                                             reb
 Compiled artefacts accumulate: a new flexarm, numba or CPU builds new kernels beside the old ones, and designs
 are keyed on the code that computed them.  :func:`prune` removes the files this installation never loads
 (:func:`flexarm.compiled.build.stale_artefacts`, :meth:`flexarm.records.JsonRecords.stale_records`); another
-environment sharing the folder may still use some of them (it then builds once more).
+environment sharing the folder (another checkout, numba or machine) may still use some of them (it then builds
+once more): :func:`prune_report` says, part by part, whose they are likely to be, and ``flexarm cache --prune``
+prints it before removing (``--dry-run``: only that, and the files).
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from pathlib import Path
 from .provenance import cache_root, compiled_folder, designs_folder, version_folder
 from .records import JsonRecords
 
-__all__ = ["CachePart", "Removal", "clear", "inventory", "prune"]
+__all__ = ["CachePart", "Removal", "clear", "clear_files", "inventory", "prune", "prune_report", "total_size"]
 
 
 @dataclass(frozen=True)
@@ -113,7 +115,8 @@ def compiled_files(folder: Path) -> list[Path]:
             + _matching(folder / "lanes", _LANES) + _matching(folder / "lanes" / "__pycache__", _LANES_BYTECODE))
 
 
-def _size(files) -> int:
+def total_size(files) -> int:
+    """Bytes of ``files`` (a file removed meanwhile counts 0)."""
     total = 0
     for f in files:
         try:
@@ -167,7 +170,7 @@ def inventory() -> list[CachePart]:
     out = []
     for name, path, files in parts:
         old = stale.get(name, [])
-        out.append(CachePart(name, path, len(files), _size(files), len(old), _size(old)))
+        out.append(CachePart(name, path, len(files), total_size(files), len(old), total_size(old)))
     return out
 
 
@@ -218,15 +221,69 @@ def remove(files) -> Removal:
     return Removal(count, freed, failed, failed_bytes, reason)
 
 
+def _kernel_origin(path: Path, toolchain: str) -> str:
+    """Why the stale compiled artefact ``path`` is not this installation's, from its kernel's record (the
+    ``.json`` beside it names the toolchain it was built with): ``"toolchain"`` (another numba, llvmlite, NumPy,
+    Python or CPU), ``"code"`` (the same toolchain, other templates or equations: another checkout or version of
+    flexarm's code sharing the folder, or this one before a change) or ``"unknown"`` (no readable record)."""
+    stem = path.name.split(".", 1)[0]
+    try:
+        with open(path.parent / f"{stem}.json", "rb") as fh:
+            record = json.loads(fh.read(1 << 20))
+    except (OSError, ValueError):
+        return "unknown"
+    built = record.get("toolchain") if isinstance(record, dict) else None
+    if not isinstance(built, str):
+        return "unknown"
+    return "code" if built == toolchain else "toolchain"
+
+
+def prune_report() -> list[tuple[str, list[Path], str]]:
+    """What :func:`prune` would remove, part by part: (part name, files, why they are not this installation's).
+
+    Nothing here can prove a file unused by every environment sharing the cache folder (another checkout,
+    numba or machine with the same ``FLEXARM_CACHE``): the reasons say whose the files are likely to be, so that
+    a user sees what a prune costs the others (one rebuild each)."""
+    from .compiled.build import _toolchain
+
+    stale = _stale()
+    out = []
+    kernels = stale["compiled kernels"]
+    if kernels:
+        toolchain = _toolchain()
+        origins: dict[str, int] = {}
+        for f in kernels:
+            origin = "unknown" if f.parent.name == "__pycache__" else _kernel_origin(f, toolchain)
+            origins[origin] = origins.get(origin, 0) + 1
+        text = {"toolchain": "built by another numba, NumPy, Python or CPU (another environment or machine)",
+                "code": "built by this toolchain from other flexarm code (another checkout or version sharing "
+                        "the folder, or this one before a change)",
+                "unknown": "without a build record (bytecode, parts of removed kernels)"}
+        out.append(("compiled kernels", kernels,
+                    "; ".join(f"{n} {text[k]}" for k, n in sorted(origins.items(), key=lambda kv: kv[0]))))
+    if stale["controller designs"]:
+        out.append(("controller designs", stale["controller designs"], "computed by other flexarm code"))
+    if stale["other flexarm versions"]:
+        names = sorted({f.relative_to(root()).parts[0] for f in stale["other flexarm versions"]})
+        out.append(("other flexarm versions", stale["other flexarm versions"], "of " + ", ".join(names)))
+    return out
+
+
 def prune() -> Removal:
     """Remove the files this installation never uses (stale compiled kernels, controller designs computed by
     other code, other flexarm versions' caches): flexarm's files only (:func:`inventory`'s); returns what was
-    removed and what could not be."""
+    removed and what could not be.  Another environment sharing the cache folder may still use some of them
+    (:func:`prune_report` says whose they are likely to be); it then builds them once more."""
     folders = _version_folders()  # before their files go: an emptied one no longer looks like flexarm's
     removal = remove([f for files in _stale().values() for f in files])
     for d in folders:
         _remove_empty_folders(d)  # the emptied folders of other versions
     return removal
+
+
+def clear_files() -> list[Path]:
+    """The files :func:`clear` removes: those flexarm wrote in its version folders and its controller designs."""
+    return [f for d in _version_folders() for f in _version_files(d)] + _design_files()
 
 
 def clear() -> Removal:
@@ -235,7 +292,7 @@ def clear() -> Removal:
     a folder shared with other programs, and a file someone put beside flexarm's stays); returns what was
     removed and what could not be."""
     folders = _version_folders()
-    files = [f for d in folders for f in _version_files(d)] + _design_files()
+    files = clear_files()
     removal = remove(files)
     for folder in folders + [designs_folder()]:
         _remove_empty_folders(folder)
