@@ -182,3 +182,41 @@ def test_prune_says_what_it_removes_and_whose_it_is_likely_to_be(tmp_path, capsy
     assert "removing from" in out and "another checkout" in out and "removed 5 files" in out, out
     assert sorted(f.name for f in compiled.iterdir()) == [f"{stems['own']}.json", f"{stems['own']}.rhs.o"]
     one_line_error(capsys, main(["cache", "--dry-run"]), "--dry-run lists what --prune or --clear would remove")
+
+
+# --------------------------------------------------------------------------- an unshipped mode count: minutes of SymPy
+
+def test_a_derivation_on_first_use_says_its_estimate_up_front_and_stops_on_ctrl_c(tmp_path):
+    """``flexarm config base --set modes.n=8`` starts a SymPy derivation of tens of seconds: the line before it
+    gives its estimate (flexarm.progress.derivation_estimate_s, as flexarm derive says it) and that Ctrl-C stops
+    it; Ctrl-C then ends the command with exit 130, one line, and no half-written module in the cache."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    import flexarm
+    from flexarm.progress import derivation_estimate_s, duration_text
+
+    src = str(Path(flexarm.__file__).resolve().parents[1])
+    cache = tmp_path / "cache"
+    env = {**os.environ, "PYTHONPATH": src, "FLEXARM_CACHE": str(cache)}
+    proc = subprocess.Popen([sys.executable, "-m", "flexarm", "config", "base", "--set", "modes.n=8"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True)
+    try:
+        first = proc.stderr.readline()
+        time.sleep(0.3)  # inside SymPy
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=10)
+    assert first.startswith("flexarm: deriving the equations of motion for n = 8 modes (first use; "), first
+    assert f"about {duration_text(derivation_estimate_s(8))} of SymPy" in first and "Ctrl-C stops it" in first, first
+    assert proc.returncode in (130, -signal.SIGINT), err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert lines == ["flexarm: interrupted; nothing half-written was left"], err
+    assert out == "" and not list(cache.rglob("eom_n8*"))

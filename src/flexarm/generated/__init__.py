@@ -26,7 +26,7 @@ def equations_available(n: int) -> bool:
     ).exists()
 
 
-def load_generated(prefix: str, n: int, generate, what: str) -> ModuleType:
+def load_generated(prefix: str, n: int, generate, what: str, estimate_s: float | None = None) -> ModuleType:
     """The generated module ``{prefix}_n{n}``: shipped in this package, else generated once into the cache.
 
     Parameters
@@ -39,13 +39,16 @@ def load_generated(prefix: str, n: int, generate, what: str) -> ModuleType:
         ``generate(n) -> str``, the module's source (a SymPy derivation; only called on first use).
     what : str
         What is derived, for the message printed on first use.
+    estimate_s : float, optional
+        Rough duration of ``generate`` (s), said in that message before it starts.
     """
-    return load_generated_module(f"{prefix}_n{n}", lambda: generate(n), f"{what} for n = {n} modes")
+    return load_generated_module(f"{prefix}_n{n}", lambda: generate(n), f"{what} for n = {n} modes", estimate_s)
 
 
-def load_generated_module(stem: str, generate, what: str) -> ModuleType:
+def load_generated_module(stem: str, generate, what: str, estimate_s: float | None = None) -> ModuleType:
     """The generated module ``stem`` (e.g. ``eom_n2``, ``eom_c1_n2_2``): shipped, else generated once into the
-    cache by ``generate() -> str`` (printing ``what`` is derived, on first use)."""
+    cache by ``generate() -> str`` (printing ``what`` is derived, with ``estimate_s``, a rough duration in s, and
+    that Ctrl-C stops it, on first use: the work starts silently otherwise, for tens of seconds)."""
     try:
         return importlib.import_module(f"{__name__}.{stem}")
     except ModuleNotFoundError:
@@ -57,7 +60,11 @@ def load_generated_module(stem: str, generate, what: str) -> ModuleType:
     if not path.exists():
         cached = writable_folder(path.parent)
         where = f"cached in {path}" if cached else f"not cached: {path.parent} cannot be written"
-        print(f"flexarm: deriving {what} (first use; {where})", file=sys.stderr)
+        if estimate_s is not None:
+            from ..progress import duration_text
+
+            where = f"about {duration_text(estimate_s)} of SymPy, once; {where}; Ctrl-C stops it"
+        print(f"flexarm: deriving {what} (first use; {where})", file=sys.stderr, flush=True)
         text = generate()
         if cached:
             try:
@@ -88,7 +95,9 @@ def load_equations(n: int) -> ModuleType:
 
         return generate(n)
 
-    return load_generated("eom", n, generate_source, "the equations of motion")
+    from ..progress import derivation_estimate_s
+
+    return load_generated("eom", n, generate_source, "the equations of motion", derivation_estimate_s(n))
 
 
 @lru_cache(maxsize=None)
