@@ -220,3 +220,59 @@ def test_a_derivation_on_first_use_says_its_estimate_up_front_and_stops_on_ctrl_
     lines = [line for line in err.splitlines() if line.strip()]
     assert lines == ["flexarm: interrupted; nothing half-written was left"], err
     assert out == "" and not list(cache.rglob("eom_n8*"))
+
+
+# --------------------------------------------------------------------------- identify: an honest long record
+
+def _record(folder, seconds: float, rate: float, time_scale: float = 1.0, extra: str = ""):
+    """A measured CSV of ``seconds`` at ``rate`` (Hz) and its spec; the time column multiplied by
+    ``time_scale`` (1000: logged in ms)."""
+    import numpy as np
+
+    t = np.arange(int(round(seconds * rate)) + 1) / rate
+    data = np.zeros((t.size, 5))
+    data[:, 0] = t * time_scale
+    data[:, 1] = 1e-3 * np.sin(2.0 * t)
+    np.savetxt(folder / "data.csv", data, delimiter=",", header="t,enc_theta,F_c,T_c_theta,T_c_phi", comments="",
+               fmt="%.10g")
+    (folder / "spec.toml").write_text(f"""
+name = "long"
+[parameters]
+"arm.EI" = {{ bounds = [500.0, 2000.0] }}
+[[experiment]]
+name = "move"
+data = "data.csv"
+scenario = "base"
+{extra}
+efforts = {{ F_c = {{ column = "F_c", unit = "N" }}, T_c_theta = {{ column = "T_c_theta", unit = "N*m" }}, T_c_phi = {{ column = "T_c_phi", unit = "N*m" }} }}
+[experiment.channels]
+theta = {{ column = "enc_theta", unit = "rad", noise = 1e-5 }}
+""", encoding="utf-8")
+
+
+def _check_time_unit(folder):
+    from flexarm.identification.data import measured
+    from flexarm.identification.experiment import check_time_unit
+    from flexarm.identification.spec import load_spec
+    from flexarm.scenarios import load_scenario
+
+    experiment = load_spec(folder / "spec.toml").experiments[0]
+    check_time_unit(experiment, measured(experiment), load_scenario(experiment.scenario, list(experiment.overrides)))
+
+
+def test_an_honest_long_record_passes_the_time_unit_check_and_one_in_ms_is_still_refused(tmp_path):
+    """200 s at 1 kHz against a scenario of 1 s (200 times its horizon) was refused as "time in ms" unless the
+    spec stated a horizon.  Its step (1 ms) is finer than the scenario's output step: a log in ms read as s
+    would have steps 1000 times too long as well.  A record whose time is in ms is still refused."""
+    from flexarm.errors import ParameterError
+
+    honest = tmp_path / "honest"
+    honest.mkdir()
+    _record(honest, 200.0, 1000.0, extra='set = ["solver.t_end=1"]')
+    _check_time_unit(honest)
+    in_ms = tmp_path / "in_ms"
+    in_ms.mkdir()
+    _record(in_ms, 5.0, 1000.0, time_scale=1000.0, extra='set = ["solver.t_end=1"]')  # 5 s logged in ms
+    with pytest.raises(ParameterError, match="time column 't' has no unit in the spec") as info:
+        _check_time_unit(in_ms)
+    assert "read in 's' spans 5000 s" in str(info.value) and "read in 'ms' it spans 5 s" in str(info.value)

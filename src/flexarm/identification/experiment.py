@@ -291,8 +291,11 @@ def check_time_unit(spec, data, scenario) -> None:
     ``reference.duration`` (against the span: a record far shorter than the move).  A unit is refused when one
     of them differs from the record by more than :data:`TIME_UNIT_CONTRADICTION` and the record read in s, ms or
     µs (a factor 1000 or 10⁶ away) would agree with it within :data:`TIME_UNIT_EXPLAINED`; a unit the file
-    states itself (NetCDF, a run folder) is trusted.  Honest data that the scenario's horizon contradicts (a
-    1-hour record of a scenario of 10 s) passes once the experiment states its horizon (``set =
+    states itself (NetCDF, a run folder) is trusted.  A record far longer than the horizon is evidence of a unit
+    too small only when its samples are coarse too: a record in ms read as s has its step 1000 times too long as
+    well (a 1 kHz log reads 1 s), while an honest long log (half an hour at 1 kHz against a scenario of 10 s)
+    samples at least as finely as the scenario's own output step ``solver.output_step`` and passes.  Other
+    honest data that the horizon contradicts passes once the experiment states its horizon (``set =
     ["solver.t_end=3600", "solver.output_step=0.001"]``: the runs take the record's span and step anyway).
 
     Raises
@@ -306,8 +309,10 @@ def check_time_unit(spec, data, scenario) -> None:
     step = data.dt if data.dt is not None else float(np.median(np.diff(data.t)))
     horizon = (f' or, if the record is right, state the experiment\'s horizon in its set (set = ["solver.t_end='
                f'{span:.6g}", "solver.output_step={step:.6g}"]: the runs take the record\'s span and step anyway)')
+    # (a long record sampled at least as finely as the scenario's output: its length is no evidence of a wrong unit)
+    long_allowed = step <= float(scenario.solver.output_step)
     evidence = [("the scenario's horizon solver.t_end", float(scenario.solver.t_end), span, "spans",
-                 TIME_UNIT_CONTRADICTION, True, horizon)]
+                 TIME_UNIT_CONTRADICTION, not long_allowed, horizon)]
     if spec.input == "controller":
         T = scenario.controller.sample_time
         if T:
