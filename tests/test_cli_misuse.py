@@ -276,3 +276,32 @@ def test_an_honest_long_record_passes_the_time_unit_check_and_one_in_ms_is_still
     with pytest.raises(ParameterError, match="time column 't' has no unit in the spec") as info:
         _check_time_unit(in_ms)
     assert "read in 's' spans 5000 s" in str(info.value) and "read in 'ms' it spans 5 s" in str(info.value)
+
+
+# --------------------------------------------------------------------------- identify --out a run's folder
+
+def test_identify_into_a_run_folder_writes_beside_the_run_and_drops_none_of_its_files(tmp_path, capsys):
+    """``flexarm identify SPEC --out DIR`` with DIR a folder ``flexarm run`` wrote: the identification goes
+    beside the run (identify replaces only the files its own fit.json lists, and carries every other file over),
+    the run's files are byte for byte as they were, and a later ``flexarm run`` into DIR keeps identify's."""
+    from identification_ringdown import HELD, record_ringdown, ringdown_spec
+
+    hold = HELD + ["initial.q1=[0.001, 0.0]"]
+    record_ringdown(tmp_path, hold, {"strain_V": {"noise": 1e-6}}, seed=3, t_end=0.6)
+    (tmp_path / "spec.toml").write_text(ringdown_spec('"arm.EI" = { bounds = [500.0, 2000.0], start = 1100.0 }',
+                                                      'strain_V = { column = "strain_V", unit = "1", noise = 1e-6 }',
+                                                      hold, extra="window = [0.0, 0.5]"), encoding="utf-8")
+    folder = tmp_path / "run"
+    run = ["run", "base", "--no-figures", "--quiet", "--set", "solver.t_end=0.1", "--out", str(folder)]
+    assert main(run) == 0
+    written = {p.name: p.read_bytes() for p in folder.iterdir()}
+    assert {"run.json", "timeseries.csv"} <= set(written)
+    assert main(["identify", str(tmp_path / "spec.toml"), "--out", str(folder), "--quiet", "--no-figures",
+                 "--jobs", "1"]) == 0, capsys.readouterr().err
+    after = {p.name: p.read_bytes() for p in folder.iterdir()}
+    assert {name: after.get(name) for name in written} == written  # the run's files, untouched
+    assert {"fit.json", "identified.toml"} <= set(after)
+    capsys.readouterr()
+    assert main(run) == 0
+    assert "fit.json (not written by flexarm run)" in capsys.readouterr().out  # said, and kept
+    assert (folder / "fit.json").read_bytes() == after["fit.json"]
