@@ -305,3 +305,19 @@ def test_identify_into_a_run_folder_writes_beside_the_run_and_drops_none_of_its_
     assert main(run) == 0
     assert "fit.json (not written by flexarm run)" in capsys.readouterr().out  # said, and kept
     assert (folder / "fit.json").read_bytes() == after["fit.json"]
+
+
+# --------------------------------------------------------------------------- found trying mistakes
+
+@pytest.mark.parametrize("option, needle", [
+    (["--timeout", "-1"], "--timeout = -1.0 is out of range: must be > 0"),
+    (["--timeout", "nan"], "--timeout = nan is invalid"),
+    (["--connect-timeout", "-1", "--scheduler", "local:1"], "--connect-timeout = -1.0 is out of range: must be > 0"),
+])
+def test_sweep_refuses_a_bad_timeout_before_it_starts_and_in_a_dry_run(tmp_path, capsys, option, needle):
+    """--timeout -1 was refused only after the sweep's first line ("sweep of 2 points ..."), and --dry-run
+    accepted it: now one line before anything, in both."""
+    out = tmp_path / "sweep"
+    for extra in (["--out", str(out)], ["--dry-run"]):
+        one_line_error(capsys, main(["sweep", "base", "--grid", "arm.EI=1000,1100", *option, *extra]), needle)
+    assert not out.exists()

@@ -148,6 +148,13 @@ def execute(args) -> int:
 
         check_engine_options(args.scheduler, args.jobs)  # (--dry-run refuses what the run would)
         check_batch(args.batch)
+        from ..errors import check_real
+
+        # (both were checked once the sweep had started, after its first line; --dry-run did not check them)
+        if args.timeout is not None:
+            check_real("--timeout", args.timeout, lo=0.0, lo_open=True, what="wall-time limit of one run, s")
+        check_real("--connect-timeout", args.connect_timeout, lo=0.0, lo_open=True,
+                   what="how long to wait for the Dask scheduler, s")
         sweep = build_sweep(args)
         plan = Plan.from_sweep(sweep)  # every point validated, once
         points = plan.points
