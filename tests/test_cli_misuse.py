@@ -321,3 +321,12 @@ def test_sweep_refuses_a_bad_timeout_before_it_starts_and_in_a_dry_run(tmp_path,
     for extra in (["--out", str(out)], ["--dry-run"]):
         one_line_error(capsys, main(["sweep", "base", "--grid", "arm.EI=1000,1100", *option, *extra]), needle)
     assert not out.exists()
+
+
+def test_a_name_with_a_non_ascii_letter_is_refused_saying_ascii(tmp_path, capsys, monkeypatch):
+    """``flexarm init "ü arm"`` said "must be letters, digits, ..." of a name made of letters: the allowed ones
+    are ASCII (a run's name is its folder, and more)."""
+    monkeypatch.chdir(tmp_path)
+    one_line_error(capsys, main(["init", "ü arm"]), "name 'ü arm' is invalid", "ASCII letters")
+    one_line_error(capsys, main(["config", "base", "--set", "name=ü"]), "name = 'ü'", "ASCII letters")
+    assert list(tmp_path.iterdir()) == []

@@ -53,7 +53,7 @@ def execute(args) -> int:
     path = Path(args.name if args.name.endswith(".toml") else args.name + ".toml")
     name = path.stem
     if not (re.fullmatch(NAME_PATTERN, name) and len(name) <= NAME_LENGTH):
-        raise ParameterError(f"name {name!r} is invalid: must be a plain folder name (letters, digits, spaces and "
+        raise ParameterError(f"name {name!r} is invalid: must be a plain folder name (ASCII letters, digits, spaces and "
                              f". _ - + =, starting with a letter or digit, at most {NAME_LENGTH} characters)")
     try:
         if path.is_symlink():  # (a dangling one too, which exists() does not see)

@@ -41,7 +41,7 @@ DESCRIPTION_LENGTH = 1000
 _TOP_SPECS: dict[str, _Spec] = {
     "name": _Spec("str", "", "name of the run (its default output folder results/<name>)",
                   max_length=NAME_LENGTH, pattern=NAME_PATTERN,
-                  pattern_text="a plain folder name: letters, digits, spaces and . _ - + = (starting with a "
+                  pattern_text="a plain folder name: ASCII letters, digits, spaces and . _ - + = (starting with a "
                                "letter or digit; no / or \\)"),
     "description": _Spec("str", "", "free-text description of the run", max_length=DESCRIPTION_LENGTH),
     "plant": _Spec("choice", "", "the system simulated ('arm': the report's flexible arm; 'two-mass': the "
