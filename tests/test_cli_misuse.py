@@ -330,3 +330,17 @@ def test_a_name_with_a_non_ascii_letter_is_refused_saying_ascii(tmp_path, capsys
     one_line_error(capsys, main(["init", "ü arm"]), "name 'ü arm' is invalid", "ASCII letters")
     one_line_error(capsys, main(["config", "base", "--set", "name=ü"]), "name = 'ü'", "ASCII letters")
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("option, needle", [
+    (["--controllers", "servo,servo"], "'servo' is given twice"), (["--controllers", ""], "is empty"),
+    (["--controllers", "nosuch"], "'nosuch' names no controller"), (["--jobs", "0"], "jobs = 0 is out of range"),
+    (["--timeout", "-5"], "--timeout = -5.0 is out of range"),
+])
+def test_compare_refuses_its_options_before_it_says_it_is_comparing(tmp_path, capsys, option, needle):
+    """These were refused after the "flexarm: comparing ..." line (two lines, the first saying it had begun)."""
+    out = tmp_path / "cmp"
+    code = main(["compare", "fast", *option, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and err.startswith("flexarm: error: ") and needle in err, err
+    assert not out.exists()

@@ -52,6 +52,14 @@ def execute(args) -> int:
     from ..sweep import SweepInterrupted
 
     step = check_real("--output-step", args.output_step, lo=0.0, lo_open=True, what="sampling of the runs, s")
+    # said before the "comparing ..." line, not after it: the controllers, the workers, the time limit
+    from ..compare import parse_controllers
+    from ..sweep import check_engine_options
+
+    parse_controllers(args.controllers)
+    check_engine_options(None, args.jobs)
+    if args.timeout is not None:
+        check_real("--timeout", args.timeout, lo=0.0, lo_open=True, what="wall-time limit of one run, s")
     perturb = [parse_perturbation(p) for p in args.perturb]
     plan_request = _plan_request(args)
     out = output_folder(args.out or Path("results") / f"compare_{Path(str(args.scenario)).stem}",
