@@ -261,14 +261,15 @@ def _check_time_unit(folder):
 
 
 def test_an_honest_long_record_passes_the_time_unit_check_and_one_in_ms_is_still_refused(tmp_path):
-    """200 s at 1 kHz against a scenario of 1 s (200 times its horizon) was refused as "time in ms" unless the
-    spec stated a horizon.  Its step (1 ms) is finer than the scenario's output step: a log in ms read as s
-    would have steps 1000 times too long as well.  A record whose time is in ms is still refused."""
+    """A record 200 times the scenario's horizon (2000 s at 1 kHz against the base run's 10 s; here 20 s against
+    0.1 s, the same ratio in a tenth of the rows) was refused as "time in ms" unless the spec stated a horizon.
+    Its step (1 ms) is finer than the scenario's output step: a log in ms read as s would have steps 1000 times
+    too long as well.  A record whose time is in ms is still refused."""
     from flexarm.errors import ParameterError
 
     honest = tmp_path / "honest"
     honest.mkdir()
-    _record(honest, 200.0, 1000.0, extra='set = ["solver.t_end=1"]')
+    _record(honest, 20.0, 1000.0, extra='set = ["solver.t_end=0.1"]')
     _check_time_unit(honest)
     in_ms = tmp_path / "in_ms"
     in_ms.mkdir()
