@@ -345,3 +345,19 @@ def test_compare_refuses_its_options_before_it_says_it_is_comparing(tmp_path, ca
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and err.startswith("flexarm: error: ") and needle in err, err
     assert not out.exists()
+
+
+def test_sweep_says_when_the_command_line_replaces_a_value_of_its_spec_file(tmp_path, capsys):
+    """A sweep spec's grid key or ``set`` value given again on the command line: the command line wins (as it
+    does over a scenario file), and says so in one note each, instead of replacing it silently."""
+    spec = tmp_path / "spec.toml"
+    spec.write_text('[sweep]\nscenario = "base"\nset = ["solver.t_end=8"]\n[sweep.grid]\n"arm.EI" = [500.0, 1000.0]\n'
+                    '"arm.mp" = [0.1, 0.2]\n', encoding="utf-8")
+    assert main(["sweep", str(spec), "--grid", "arm.EI=700", "--set", "solver.t_end=3", "--dry-run"]) == 0
+    captured = capsys.readouterr()
+    notes = [line for line in captured.err.splitlines() if line.startswith("flexarm: note: ")]
+    assert notes == ["flexarm: note: --grid arm.EI=… replaces the spec's arm.EI",
+                     "flexarm: note: --set solver.t_end=3 replaces the spec's set solver.t_end=8"], captured.err
+    assert len(captured.out.splitlines()) == 2 and "arm.EI=700" in captured.out  # 1 x 2 points
+    assert main(["sweep", str(spec), "--set", "solver.t_end=8.0", "--dry-run"]) == 0  # the same value: no note
+    assert "note" not in capsys.readouterr().err

@@ -94,8 +94,12 @@ def build_sweep(args):
     if sweep is None:
         sweep = Sweep(scenario=text)
     given: dict = {}  # variable -> the option that gave it (a second would replace the first silently)
+    from_file = {**sweep.grid, **sweep.zipped, **(sweep.sample.parameters if sweep.sample else {})}
+    replaced: list = []  # the spec file's variables the command line gives again: it wins, and says so
 
     def once(key, option):
+        if key in from_file and key not in given:
+            replaced.append(f"{option} {key}=… replaces the spec's {key}")
         if key in given:
             how = "one distribution each" if option == "--sample" else "several values in one --grid KEY=v1,v2,..."
             raise ParameterError(f"{option} {key}=… is invalid: {key} is already swept by {given[key]}; give each "
@@ -127,7 +131,16 @@ def build_sweep(args):
     elif args.n_samples is not None or args.sampling or args.seed is not None:
         raise ParameterError("--samples/--sampling/--seed need sampled parameters (--sample KEY=DIST:ARGS or a "
                              "[sweep.sample] table)")
+    from . import _override_entry, _same_value
+
+    in_file = {e[0]: (item, e[1]) for item in sweep.overrides if (e := _override_entry(item)) is not None}
+    for item in args.overrides:
+        entry = _override_entry(item)
+        if entry is not None and entry[0] in in_file and not _same_value(in_file[entry[0]][1], entry[1]):
+            replaced.append(f"--set {item} replaces the spec's set {in_file[entry[0]][0]}")
     sweep.overrides = list(sweep.overrides) + list(args.overrides)
+    for note in replaced:  # (the command line wins over the file, as for a scenario; not silently)
+        print(f"flexarm: note: {note}", file=sys.stderr)
     dead = sweep.overridden_everywhere()
     if dead:  # (every point's swept value would replace the fixed one silently)
         raise ParameterError(f"variable(s) {', '.join(dead)} are swept and also fixed by set/--set: the swept values "
