@@ -361,3 +361,21 @@ def test_sweep_says_when_the_command_line_replaces_a_value_of_its_spec_file(tmp_
     assert len(captured.out.splitlines()) == 2 and "arm.EI=700" in captured.out  # 1 x 2 points
     assert main(["sweep", str(spec), "--set", "solver.t_end=8.0", "--dry-run"]) == 0  # the same value: no note
     assert "note" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("option, needle", [
+    (["--tune", "servo.omega_ph=10:50"], "did you mean 'servo.omega_phi'"),  # was scipy's RuntimeError, exit 1
+    (["--tune", "arm.EI=-5:10"], "--tune arm.EI = -5:10: its LOW end is not allowed: arm.EI = -5.0 is out of range"),
+    (["--tune", "controller.type=1:2"], "controller.type is not a number"),
+    (["--tune", "servo.omega_phi=10:50", "--budget", "0"], "--budget = 0 is out of range: must be an integer >= 4"),
+])
+def test_tune_refuses_an_unknown_parameter_or_a_range_outside_its_values_before_tuning(tmp_path, capsys, option,
+                                                                                      needle):
+    """An unknown --tune parameter, or a range reaching outside the parameter's allowed values, failed inside the
+    optimiser as a traceback (scipy's RuntimeError, exit 1) after the "flexarm: tuning ..." line; a bad --budget
+    came after that line too.  Now one line, exit 2, nothing written."""
+    out = tmp_path / "tune"
+    code = main(["tune", "fast", *option, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and err.startswith("flexarm: error: ") and needle in err, err
+    assert not out.exists()

@@ -63,14 +63,27 @@ def execute(args) -> int:
     config = load_scenario(args.scenario, args.overrides)
     arms = [a.values for a in arm_variants(config, [parse_perturbation(p) for p in args.perturb])]
     check = [a.values for a in arm_variants(config, [parse_perturbation(p) for p in args.check])][1:]
-    if not args.tune:
-        from ..errors import ParameterError
+    from ..errors import ParameterError
 
+    if not args.tune:
         raise ParameterError("--tune is missing: give the parameters and their ranges, e.g. "
                              "--tune servo.omega_phi=10:50,servo.zeta_phi=0.5:1.5")
     problem = TuneProblem(str(args.scenario), parameters=parse_bounds(args.tune, "--tune"), objective=args.objective,
                           constraints=parse_assignments(args.limit, "--limit") if args.limit else {}, arms=arms,
                           robust=args.robust, overrides=list(args.overrides), check_arms=check)
+    from ..errors import check_real
+    from . import numeric_parameter
+
+    # an unknown parameter, or a range reaching outside its allowed values, surfaced as scipy's RuntimeError from
+    # inside the optimiser (a traceback), after the "tuning" line
+    for key, (lo, hi) in problem.parameters.items():
+        numeric_parameter(key, "--tune")
+        for end, value in (("LOW", lo), ("HIGH", hi)):
+            try:
+                load_scenario(args.scenario, list(args.overrides) + [f"{key}={value!r}"])
+            except ParameterError as exc:
+                raise ParameterError(f"--tune {key} = {lo:g}:{hi:g}: its {end} end is not allowed: {exc}") from None
+    check_real("--budget", args.budget, lo=4, integer=True, what="candidates evaluated at most")
     print(f"flexarm: tuning {', '.join(problem.parameters)} on '{args.scenario}' ({_arms(len(arms))}) -> {out}",
           file=sys.stderr)
     result = tune(problem, out, method=args.method, budget=args.budget, jobs=args.jobs, scheduler=args.scheduler,
