@@ -379,3 +379,24 @@ def test_tune_refuses_an_unknown_parameter_or_a_range_outside_its_values_before_
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and err.startswith("flexarm: error: ") and needle in err, err
     assert not out.exists()
+
+
+def test_identify_refuses_a_device_or_a_pipe_as_its_data_instead_of_reading_it_for_ever(tmp_path, capsys):
+    """``flexarm identify --modal /dev/zero`` read the device until memory ran out (a FIFO: until a writer came);
+    the data file is now read as every file flexarm is given (flexarm.input_files: a regular file, bounded,
+    UTF-8), with one line saying what it is instead."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import flexarm
+
+    env = {**os.environ, "PYTHONPATH": str(Path(flexarm.__file__).resolve().parents[1])}
+    proc = subprocess.run([sys.executable, "-m", "flexarm", "identify", "--modal", "/dev/zero"], capture_output=True,
+                          text=True, timeout=60, env=env)
+    assert proc.returncode == 2 and proc.stderr == ("flexarm: error: data file '/dev/zero': a character device, not "
+                                                    "a regular file: give a file\n"), proc.stderr
+    latin = tmp_path / "ring.csv"
+    latin.write_bytes(b"t,gauge\n0,1\n\xe9,2\n")
+    one_line_error(capsys, main(["identify", "--modal", str(latin)]), "not UTF-8 text (an invalid byte at line 3")

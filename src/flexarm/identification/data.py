@@ -84,11 +84,11 @@ def uniform_step(t) -> float | None:
 
 
 def _read_csv(path: Path) -> tuple[dict, dict]:
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as exc:
-        why = getattr(exc, "strerror", None) or exc
-        raise ParameterError(f"data file {str(path)!r} cannot be read: {why}") from None
+    from ..input_files import read_text
+    from ..results import MAX_SAMPLES_BYTES
+
+    # a regular file, bounded, UTF-8 (flexarm.input_files): /dev/zero or a FIFO was read for ever
+    text = read_text(path, "data file", MAX_SAMPLES_BYTES, kind="a CSV table")
     lines = text.splitlines()
     if not lines or not lines[0].strip():
         raise ParameterError(f"data file {str(path)!r} is empty: expected a header row of column names, then rows")
@@ -164,7 +164,10 @@ def read_table(path) -> tuple[dict, dict]:
     if not path.exists():
         raise ParameterError(f"data file {str(path)!r} does not exist")
     if path.suffix.lower() in (".nc", ".nc4", ".netcdf", ".cdf"):
-        return _read_netcdf(path)
+        from ..input_files import check_file
+        from ..results import MAX_SAMPLES_BYTES
+
+        return _read_netcdf(check_file(path, "data file", MAX_SAMPLES_BYTES))
     return _read_csv(path)
 
 
