@@ -400,3 +400,22 @@ def test_identify_refuses_a_device_or_a_pipe_as_its_data_instead_of_reading_it_f
     latin = tmp_path / "ring.csv"
     latin.write_bytes(b"t,gauge\n0,1\n\xe9,2\n")
     one_line_error(capsys, main(["identify", "--modal", str(latin)]), "not UTF-8 text (an invalid byte at line 3")
+
+
+_EXPERIMENT = ('[[experiment]]\nname = "t"\ndata = "d.csv"\nscenario = "base"\n'
+               'efforts = { F_c = { column = "F_c", unit = "N" } }\n'
+               'channels = { strain_V = { column = "g", unit = "1", noise = 1e-6 } }\n')
+_PARAMETERS = '[parameters]\n"arm.EI" = { bounds = [500.0, 2000.0] }\n'
+
+
+@pytest.mark.parametrize("spec, needle", [
+    (_PARAMETERS + _EXPERIMENT.replace("scenario =", "scenaro ="), "unknown key(s) 'scenaro' (did you mean 'scenario'?)"),
+    (_PARAMETERS.replace("[parameters]", "[paramters]") + _EXPERIMENT, "'paramters' (did you mean 'parameters'?)"),
+    (_PARAMETERS.replace("] }", "], strat = 1000.0 }") + _EXPERIMENT, "'strat' (did you mean 'start'?)"),
+    (_PARAMETERS + _EXPERIMENT + '[fit]\nmodel_eror = "none"\n',
+     "unknown option(s) 'model_eror' (did you mean 'model_error'?)"),
+])
+def test_a_misspelt_key_of_an_identification_spec_gets_a_did_you_mean(tmp_path, capsys, spec, needle):
+    """The spec's unknown keys were listed with every allowed one; the closest is now named, as for --set."""
+    (tmp_path / "spec.toml").write_text(spec, encoding="utf-8")
+    one_line_error(capsys, main(["identify", str(tmp_path / "spec.toml"), "--out", str(tmp_path / "o")]), needle)

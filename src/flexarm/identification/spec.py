@@ -47,6 +47,19 @@ from .channels import CHANNELS, EFFORTS
 __all__ = ["ChannelSpec", "ColumnSpec", "ExperimentSpec", "FitOptions", "IdentificationSpec", "ParameterSpec",
            "load_spec", "spec_from_dict", "LOSSES", "INPUT_KINDS"]
 
+
+def _unknown(unknown, allowed) -> str:
+    """``'scenaro' (did you mean 'scenario'?)`` for each unknown key, its closest allowed one when there is one."""
+    import difflib
+
+    parts = []
+    for key in sorted(map(str, unknown)):
+        close = difflib.get_close_matches(key, [str(a) for a in allowed], n=1) or [
+            a for a in map(str, allowed) if a.lower() == key.lower()]
+        parts.append(f"{key!r} (did you mean {close[0]!r}?)" if close else repr(key))
+    return ", ".join(parts)
+
+
 #: Robust losses of :func:`scipy.optimize.least_squares`.
 LOSSES = ("linear", "soft_l1", "huber", "cauchy", "arctan")
 #: How an experiment drives the model: the measured efforts replayed open loop, or the scenario's controller.
@@ -302,7 +315,7 @@ def _column(value, where: str) -> ColumnSpec:
     if isinstance(value, dict):
         unknown = set(value) - {"column", "unit", "noise", "weight", "highpass"}
         if unknown:
-            raise ParameterError(f"{where}: unknown key(s) {', '.join(sorted(map(repr, unknown)))} (allowed: column, "
+            raise ParameterError(f"{where}: unknown key(s) {_unknown(unknown, ('column', 'unit', 'noise', 'weight', 'highpass'))} (allowed: column, "
                                  "unit, noise, weight, highpass)")
         column = value.get("column")
         if not isinstance(column, str) or not column.strip():
@@ -351,7 +364,7 @@ def _experiment(raw, k: int, folder: Path, names: set) -> ExperimentSpec:
                "interpolation", "channels"}
     unknown = set(raw) - allowed
     if unknown:
-        raise ParameterError(f"{_where(name)}: unknown key(s) {', '.join(sorted(map(repr, unknown)))} (allowed: "
+        raise ParameterError(f"{_where(name)}: unknown key(s) {_unknown(unknown, allowed)} (allowed: "
                              f"{', '.join(sorted(allowed))})")
     data = raw.get("data")
     if not isinstance(data, str) or not data.strip():
@@ -530,7 +543,7 @@ def _parameters(raw) -> tuple:
                                  "{ bounds = [low, high], start = ... }")
         unknown = set(value) - {"bounds", "start", "scale"}
         if unknown:
-            raise ParameterError(f"parameters: {name}: unknown key(s) {', '.join(sorted(map(repr, unknown)))} "
+            raise ParameterError(f"parameters: {name}: unknown key(s) {_unknown(unknown, ('bounds', 'start', 'scale'))} "
                                  "(allowed: bounds, start, scale)")
         bounds = value.get("bounds")
         if not (isinstance(bounds, list) and len(bounds) == 2):
@@ -551,7 +564,7 @@ def _options(raw) -> FitOptions:
     fields = FitOptions.__dataclass_fields__
     unknown = set(raw) - set(fields)
     if unknown:
-        raise ParameterError(f"fit: unknown option(s) {', '.join(sorted(map(repr, unknown)))} (options: "
+        raise ParameterError(f"fit: unknown option(s) {_unknown(unknown, fields)} (options: "
                              f"{', '.join(fields)})")
     out = dict(raw)
     if "loss" in out and out["loss"] not in LOSSES:
@@ -593,7 +606,7 @@ def spec_from_dict(data: dict, folder=".", default_name: str = "identification")
         raise ParameterError("identification spec must be a table")
     unknown = set(data) - {"name", "description", "fit", "parameters", "experiment", "experiments"}
     if unknown:
-        raise ParameterError(f"identification spec: unknown key(s) {', '.join(sorted(map(repr, unknown)))} "
+        raise ParameterError(f"identification spec: unknown key(s) {_unknown(unknown, ('name', 'description', 'fit', 'parameters', 'experiment'))} "
                              "(allowed: name, description, [fit], [parameters], [[experiment]])")
     raw_experiments = data.get("experiment", data.get("experiments"))
     if isinstance(raw_experiments, dict):
