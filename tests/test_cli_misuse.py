@@ -1,0 +1,421 @@
+"""The command line as a careless or hostile user drives it: a parameter given twice, an empty option, a value
+that cannot work, an output folder of another command, a read-only package, a cache shared with other checkouts.
+
+Each error is one line naming the parameter, its value and what is allowed, exit status 2, no traceback; each
+case is cheap (refused before any simulation, or a library call without a run).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from flexarm.cli import main
+
+
+def one_line_error(capsys, code, *needles) -> str:
+    """The single ``flexarm: error:`` line of a command that exited with status 2, holding every needle."""
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert "Traceback" not in err
+    lines = [line for line in err.splitlines() if line.startswith("flexarm: error:")]
+    assert len(lines) == 1, err
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+    return lines[0]
+
+
+# --------------------------------------------------------------------------- a parameter given twice
+
+@pytest.mark.parametrize("command", [
+    ["config", "base"], ["run", "base", "--no-figures"], ["analyze", "frequencies", "base"],
+    ["sweep", "base", "--grid", "arm.EI=500,1000", "--dry-run"], ["design", "fast"], ["init", "my_arm"],
+])
+def test_a_parameter_set_twice_to_different_values_is_refused_naming_both(tmp_path, capsys, monkeypatch, command):
+    """``--set g=0 --set arm.g=1``: the last used to win silently; now one line names the parameter and both
+    values, before any work, in every command that takes --set."""
+    monkeypatch.chdir(tmp_path)
+    code = main(command + ["--set", "g=0", "--set", "arm.g=1"])
+    one_line_error(capsys, code, "--set arm.g is given twice with different values", "g=0", "arm.g=1")
+    assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+def test_the_same_value_twice_and_a_drive_given_both_ways(capsys):
+    """The same value twice (0 and 0.0 are one value) passes; ``axes.phi=free`` is ``axes.phi.drive=free``."""
+    assert main(["config", "base", "--set", "g=0", "--set", "arm.g=0.0"]) == 0
+    capsys.readouterr()
+    one_line_error(capsys, main(["config", "base", "--set", "axes.phi=free", "--set", "axes.phi.drive=prescribed"]),
+                   "axes.phi.drive is given twice")
+
+
+def test_a_sampled_parameter_given_twice_is_refused(capsys):
+    """Two ``--sample`` of one parameter: the second replaced the first silently."""
+    code = main(["sweep", "base", "--sample", "arm.EI=uniform:500:600", "--sample", "arm.EI=uniform:1:2", "--dry-run"])
+    one_line_error(capsys, code, "--sample arm.EI=… is invalid: arm.EI is already swept by --sample")
+
+
+# --------------------------------------------------------------------------- plan: an option given empty
+
+@pytest.mark.parametrize("option, needle", [
+    (["--to", ""], "--to '' is empty"), (["--to", ","], "--to ',' is empty"),
+    (["--limit", ""], "--limit '' is empty"), (["--rate-limit", " "], "--rate-limit ' ' is empty"),
+    (["--velocity-limit", ""], "--velocity-limit '' is empty"), (["--bound", ","], "--bound ',' is empty"),
+])
+def test_an_empty_plan_option_is_refused_not_taken_as_not_given(tmp_path, capsys, option, needle):
+    """``--to ""`` planned to the scenario's reference without a word (an empty text was "not given"); it is
+    refused before the planner is imported (CasADi may be missing), and nothing is written."""
+    out = tmp_path / "plan"
+    one_line_error(capsys, main(["plan", "fast", *option, "--out", str(out)]), needle)
+    assert not out.exists()
+
+
+# --------------------------------------------------------------------------- solver.first_step below the collapse floor
+
+def test_a_first_step_below_the_collapse_threshold_is_a_range_error_naming_it(capsys):
+    """``solver.first_step=1e-300`` ran and ended as a "step-size collapse" blamed on solver.min_step_ratio (the
+    step grows ~10 times per step: 100 steps from 1e-300 s stay below min_step_ratio·t_end).  The range now
+    follows from that criterion, and the message names first_step, its value and the floor."""
+    one_line_error(capsys, main(["config", "base", "--set", "solver.first_step=1e-300"]),
+                   "solver.first_step = 1e-300 is out of range", "must be >= solver.min_step_ratio·solver.t_end = 1e-08 s",
+                   "<= solver.t_end = 10 s")
+    assert main(["config", "base", "--set", "solver.first_step=1e-8"]) == 0  # the floor itself (1e-9 · 10 s)
+    # without the collapse criterion (min_step_ratio = 0) any positive first step is allowed
+    assert main(["config", "base", "--set", "solver.first_step=1e-300", "--set", "solver.min_step_ratio=0"]) == 0
+
+
+def test_a_run_from_the_smallest_first_step_completes(tmp_path, capsys):
+    """At the floor the run is not stopped as collapsed: its step grows out of the collapse range in a few
+    steps (the criterion needs 100 consecutive ones)."""
+    out = tmp_path / "run"
+    code = main(["run", "base", "--no-figures", "--quiet", "--set", "solver.t_end=0.2",
+                 "--set", "solver.first_step=2e-10", "--out", str(out)])
+    assert code == 0, capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- derive: where the generated code goes
+
+def test_derive_of_a_count_not_shipped_writes_into_the_cache_runs_read(tmp_path, capsys, monkeypatch):
+    """``flexarm derive --n 5`` wrote eom_n5.py into the package (site-packages for an installed flexarm); it
+    goes where a run looks for a derived count, the cache's version folder.  (SymPy is replaced by stand-ins:
+    where the files go is the point, not the minutes of the derivation.)"""
+    import flexarm.derivation.__main__ as derivation
+    from flexarm.generated import equations_available
+
+    monkeypatch.setenv("FLEXARM_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(derivation, "derive", lambda n: None)
+    monkeypatch.setattr(derivation, "generate_source", lambda n, m: f"# eom {n}\n")
+    monkeypatch.setattr(derivation, "generate_linear_source", lambda n, m: f"# lin {n}\n")
+    assert not equations_available(5)
+    assert main(["derive", "--n", "5"]) == 0
+    folder = derivation.version_folder()
+    assert (folder / "eom_n5.py").read_text() == "# eom 5\n" and (folder / "lin_n5.py").is_file()
+    assert not (derivation.GENERATED_DIR / "eom_n5.py").exists()
+    assert equations_available(5)  # a run of modes.n = 5 now loads it instead of deriving
+    assert str(folder / "eom_n5.py") in capsys.readouterr().out  # it says where
+
+
+def test_derive_refuses_to_regenerate_an_installed_package_or_write_an_unwritable_folder(tmp_path, capsys,
+                                                                                         monkeypatch):
+    """In an installed package (no source checkout around flexarm/generated) regenerating the shipped code would
+    change the installation: one line, exit 2, before any derivation; --check still compares.  A folder that
+    cannot be written (a read-only checkout or cache) is said before the minutes of SymPy, not as a traceback
+    after them."""
+    import flexarm.derivation.__main__ as derivation
+
+    derived = []
+    monkeypatch.setattr(derivation, "derive", lambda n: derived.append(n))
+    installed = tmp_path / "site-packages" / "flexarm" / "generated"
+    installed.mkdir(parents=True)
+    monkeypatch.setattr(derivation, "GENERATED_DIR", installed)
+    for argv in (["derive"], ["derive", "--n", "2"]):
+        one_line_error(capsys, main(argv), "are part of the installed package", str(installed), "--check")
+    monkeypatch.setattr(derivation, "writable_folder", lambda folder: False)
+    monkeypatch.setenv("FLEXARM_CACHE", str(tmp_path / "cache"))
+    one_line_error(capsys, main(["derive", "--n", "6"]), str(tmp_path / "cache"), "cannot be written",
+                   "set FLEXARM_CACHE")
+    assert derived == [] and list(installed.iterdir()) == []
+
+
+# --------------------------------------------------------------------------- cache --prune in a shared cache folder
+
+def _shared_cache(root):
+    """A cache folder shared with another checkout (a kernel of this toolchain from other code), another numba
+    (a kernel of another toolchain) and another flexarm version; and this installation's own kernel."""
+    import json
+
+    from flexarm import __version__
+    from flexarm.compiled import build
+
+    compiled = root / f"v{__version__}" / "compiled"
+    compiled.mkdir(parents=True)
+    stems = {"own": build.current_kernel_stems()["eom_n2"], "checkout": "closed_loop_eom_n2_00000000000000aa",
+             "numba": "closed_loop_eom_n2_00000000000000bb"}
+    toolchains = {"own": build._toolchain(), "checkout": build._toolchain(), "numba": "numba 0.1|llvmlite 0.1|..."}
+    for who, stem in stems.items():
+        (compiled / f"{stem}.json").write_text(json.dumps({"toolchain": toolchains[who]}))
+        (compiled / f"{stem}.rhs.o").write_bytes(b"x" * 1000)
+    other = root / "v0.0.9" / "compiled" / "closed_loop_eom_n2_fedcba9876543210.rhs.o"
+    other.parent.mkdir(parents=True)
+    other.write_bytes(b"x" * 100)
+    return compiled, stems, other
+
+
+def test_prune_says_what_it_removes_and_whose_it_is_likely_to_be(tmp_path, capsys, monkeypatch):
+    """--prune removed the kernels of another checkout or numba sharing the folder without a word; it now says,
+    part by part, how many files of whom, and --dry-run lists them and removes nothing."""
+    monkeypatch.setenv("FLEXARM_CACHE", str(tmp_path))
+    compiled, stems, other = _shared_cache(tmp_path)
+    before = sorted(tmp_path.rglob("*"))
+    assert main(["cache", "--prune", "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert sorted(tmp_path.rglob("*")) == before  # nothing removed
+    kernels = next(line for line in out.splitlines() if line.startswith("  compiled kernels:"))
+    assert "4 files" in kernels, out  # two stale kernels, each a record and an object file
+    assert "2 built by another numba, NumPy, Python or CPU" in kernels, kernels
+    assert "2 built by this toolchain from other flexarm code (another checkout" in kernels, kernels
+    assert "other flexarm versions: 1 files (100 bytes): of v0.0.9" in out, out
+    assert str(compiled / f"{stems['checkout']}.rhs.o") in out and str(other) in out  # each file listed
+    assert str(compiled / f"{stems['own']}.rhs.o") not in out
+    assert "nothing removed (5 files" in out
+
+    assert main(["cache", "--prune"]) == 0
+    out = capsys.readouterr().out
+    assert "removing from" in out and "another checkout" in out and "removed 5 files" in out, out
+    assert sorted(f.name for f in compiled.iterdir()) == [f"{stems['own']}.json", f"{stems['own']}.rhs.o"]
+    one_line_error(capsys, main(["cache", "--dry-run"]), "--dry-run lists what --prune or --clear would remove")
+
+
+# --------------------------------------------------------------------------- an unshipped mode count: minutes of SymPy
+
+def test_a_derivation_on_first_use_says_its_estimate_up_front_and_stops_on_ctrl_c(tmp_path):
+    """``flexarm config base --set modes.n=8`` starts a SymPy derivation of tens of seconds: the line before it
+    gives its estimate (flexarm.progress.derivation_estimate_s, as flexarm derive says it) and that Ctrl-C stops
+    it; Ctrl-C then ends the command with exit 130, one line, and no half-written module in the cache."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    import flexarm
+    from flexarm.progress import derivation_estimate_s, duration_text
+
+    src = str(Path(flexarm.__file__).resolve().parents[1])
+    cache = tmp_path / "cache"
+    env = {**os.environ, "PYTHONPATH": src, "FLEXARM_CACHE": str(cache)}
+    proc = subprocess.Popen([sys.executable, "-m", "flexarm", "config", "base", "--set", "modes.n=8"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True)
+    try:
+        first = proc.stderr.readline()
+        time.sleep(0.3)  # inside SymPy
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=10)
+    assert first.startswith("flexarm: deriving the equations of motion for n = 8 modes (first use; "), first
+    assert f"about {duration_text(derivation_estimate_s(8))} of SymPy" in first and "Ctrl-C stops it" in first, first
+    assert proc.returncode in (130, -signal.SIGINT), err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert lines == ["flexarm: interrupted; nothing half-written was left"], err
+    assert out == "" and not list(cache.rglob("eom_n8*"))
+
+
+# --------------------------------------------------------------------------- identify: an honest long record
+
+def _record(folder, seconds: float, rate: float, time_scale: float = 1.0, extra: str = ""):
+    """A measured CSV of ``seconds`` at ``rate`` (Hz) and its spec; the time column multiplied by
+    ``time_scale`` (1000: logged in ms)."""
+    import numpy as np
+
+    t = np.arange(int(round(seconds * rate)) + 1) / rate
+    data = np.zeros((t.size, 5))
+    data[:, 0] = t * time_scale
+    data[:, 1] = 1e-3 * np.sin(2.0 * t)
+    np.savetxt(folder / "data.csv", data, delimiter=",", header="t,enc_theta,F_c,T_c_theta,T_c_phi", comments="",
+               fmt="%.10g")
+    (folder / "spec.toml").write_text(f"""
+name = "long"
+[parameters]
+"arm.EI" = {{ bounds = [500.0, 2000.0] }}
+[[experiment]]
+name = "move"
+data = "data.csv"
+scenario = "base"
+{extra}
+efforts = {{ F_c = {{ column = "F_c", unit = "N" }}, T_c_theta = {{ column = "T_c_theta", unit = "N*m" }}, T_c_phi = {{ column = "T_c_phi", unit = "N*m" }} }}
+[experiment.channels]
+theta = {{ column = "enc_theta", unit = "rad", noise = 1e-5 }}
+""", encoding="utf-8")
+
+
+def _check_time_unit(folder):
+    from flexarm.identification.data import measured
+    from flexarm.identification.experiment import check_time_unit
+    from flexarm.identification.spec import load_spec
+    from flexarm.scenarios import load_scenario
+
+    experiment = load_spec(folder / "spec.toml").experiments[0]
+    check_time_unit(experiment, measured(experiment), load_scenario(experiment.scenario, list(experiment.overrides)))
+
+
+def test_an_honest_long_record_passes_the_time_unit_check_and_one_in_ms_is_still_refused(tmp_path):
+    """A record 200 times the scenario's horizon (2000 s at 1 kHz against the base run's 10 s; here 20 s against
+    0.1 s, the same ratio in a tenth of the rows) was refused as "time in ms" unless the spec stated a horizon.
+    Its step (1 ms) is finer than the scenario's output step: a log in ms read as s would have steps 1000 times
+    too long as well.  A record whose time is in ms is still refused."""
+    from flexarm.errors import ParameterError
+
+    honest = tmp_path / "honest"
+    honest.mkdir()
+    _record(honest, 20.0, 1000.0, extra='set = ["solver.t_end=0.1"]')
+    _check_time_unit(honest)
+    in_ms = tmp_path / "in_ms"
+    in_ms.mkdir()
+    _record(in_ms, 5.0, 1000.0, time_scale=1000.0, extra='set = ["solver.t_end=1"]')  # 5 s logged in ms
+    with pytest.raises(ParameterError, match="time column 't' has no unit in the spec") as info:
+        _check_time_unit(in_ms)
+    assert "read in 's' spans 5000 s" in str(info.value) and "read in 'ms' it spans 5 s" in str(info.value)
+
+
+# --------------------------------------------------------------------------- identify --out a run's folder
+
+def test_identify_into_a_run_folder_writes_beside_the_run_and_drops_none_of_its_files(tmp_path, capsys):
+    """``flexarm identify SPEC --out DIR`` with DIR a folder ``flexarm run`` wrote: the identification goes
+    beside the run (identify replaces only the files its own fit.json lists, and carries every other file over),
+    the run's files are byte for byte as they were, and a later ``flexarm run`` into DIR keeps identify's."""
+    from identification_ringdown import HELD, record_ringdown, ringdown_spec
+
+    hold = HELD + ["initial.q1=[0.001, 0.0]"]
+    record_ringdown(tmp_path, hold, {"strain_V": {"noise": 1e-6}}, seed=3, t_end=0.6)
+    (tmp_path / "spec.toml").write_text(ringdown_spec('"arm.EI" = { bounds = [500.0, 2000.0], start = 1100.0 }',
+                                                      'strain_V = { column = "strain_V", unit = "1", noise = 1e-6 }',
+                                                      hold, extra="window = [0.0, 0.5]"), encoding="utf-8")
+    folder = tmp_path / "run"
+    run = ["run", "base", "--no-figures", "--quiet", "--set", "solver.t_end=0.1", "--out", str(folder)]
+    assert main(run) == 0
+    written = {p.name: p.read_bytes() for p in folder.iterdir()}
+    assert {"run.json", "timeseries.csv"} <= set(written)
+    assert main(["identify", str(tmp_path / "spec.toml"), "--out", str(folder), "--quiet", "--no-figures",
+                 "--jobs", "1"]) == 0, capsys.readouterr().err
+    after = {p.name: p.read_bytes() for p in folder.iterdir()}
+    assert {name: after.get(name) for name in written} == written  # the run's files, untouched
+    assert {"fit.json", "identified.toml"} <= set(after)
+    capsys.readouterr()
+    assert main(run) == 0
+    assert "fit.json (not written by flexarm run)" in capsys.readouterr().out  # said, and kept
+    assert (folder / "fit.json").read_bytes() == after["fit.json"]
+
+
+# --------------------------------------------------------------------------- found trying mistakes
+
+@pytest.mark.parametrize("option, needle", [
+    (["--timeout", "-1"], "--timeout = -1.0 is out of range: must be > 0"),
+    (["--timeout", "nan"], "--timeout = nan is invalid"),
+    (["--connect-timeout", "-1", "--scheduler", "local:1"], "--connect-timeout = -1.0 is out of range: must be > 0"),
+])
+def test_sweep_refuses_a_bad_timeout_before_it_starts_and_in_a_dry_run(tmp_path, capsys, option, needle):
+    """--timeout -1 was refused only after the sweep's first line ("sweep of 2 points ..."), and --dry-run
+    accepted it: now one line before anything, in both."""
+    out = tmp_path / "sweep"
+    for extra in (["--out", str(out)], ["--dry-run"]):
+        one_line_error(capsys, main(["sweep", "base", "--grid", "arm.EI=1000,1100", *option, *extra]), needle)
+    assert not out.exists()
+
+
+def test_a_name_with_a_non_ascii_letter_is_refused_saying_ascii(tmp_path, capsys, monkeypatch):
+    """``flexarm init "ü arm"`` said "must be letters, digits, ..." of a name made of letters: the allowed ones
+    are ASCII (a run's name is its folder, and more)."""
+    monkeypatch.chdir(tmp_path)
+    one_line_error(capsys, main(["init", "ü arm"]), "name 'ü arm' is invalid", "ASCII letters")
+    one_line_error(capsys, main(["config", "base", "--set", "name=ü"]), "name = 'ü'", "ASCII letters")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("option, needle", [
+    (["--controllers", "servo,servo"], "'servo' is given twice"), (["--controllers", ""], "is empty"),
+    (["--controllers", "nosuch"], "'nosuch' names no controller"), (["--jobs", "0"], "jobs = 0 is out of range"),
+    (["--timeout", "-5"], "--timeout = -5.0 is out of range"),
+])
+def test_compare_refuses_its_options_before_it_says_it_is_comparing(tmp_path, capsys, option, needle):
+    """These were refused after the "flexarm: comparing ..." line (two lines, the first saying it had begun)."""
+    out = tmp_path / "cmp"
+    code = main(["compare", "fast", *option, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and err.startswith("flexarm: error: ") and needle in err, err
+    assert not out.exists()
+
+
+def test_sweep_says_when_the_command_line_replaces_a_value_of_its_spec_file(tmp_path, capsys):
+    """A sweep spec's grid key or ``set`` value given again on the command line: the command line wins (as it
+    does over a scenario file), and says so in one note each, instead of replacing it silently."""
+    spec = tmp_path / "spec.toml"
+    spec.write_text('[sweep]\nscenario = "base"\nset = ["solver.t_end=8"]\n[sweep.grid]\n"arm.EI" = [500.0, 1000.0]\n'
+                    '"arm.mp" = [0.1, 0.2]\n', encoding="utf-8")
+    assert main(["sweep", str(spec), "--grid", "arm.EI=700", "--set", "solver.t_end=3", "--dry-run"]) == 0
+    captured = capsys.readouterr()
+    notes = [line for line in captured.err.splitlines() if line.startswith("flexarm: note: ")]
+    assert notes == ["flexarm: note: --grid arm.EI=… replaces the spec's arm.EI",
+                     "flexarm: note: --set solver.t_end=3 replaces the spec's set solver.t_end=8"], captured.err
+    assert len(captured.out.splitlines()) == 2 and "arm.EI=700" in captured.out  # 1 x 2 points
+    assert main(["sweep", str(spec), "--set", "solver.t_end=8.0", "--dry-run"]) == 0  # the same value: no note
+    assert "note" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("option, needle", [
+    (["--tune", "servo.omega_ph=10:50"], "did you mean 'servo.omega_phi'"),  # was scipy's RuntimeError, exit 1
+    (["--tune", "arm.EI=-5:10"], "--tune arm.EI = -5:10: its LOW end is not allowed: arm.EI = -5.0 is out of range"),
+    (["--tune", "controller.type=1:2"], "controller.type is not a number"),
+    (["--tune", "servo.omega_phi=10:50", "--budget", "0"], "--budget = 0 is out of range: must be an integer >= 4"),
+])
+def test_tune_refuses_an_unknown_parameter_or_a_range_outside_its_values_before_tuning(tmp_path, capsys, option,
+                                                                                      needle):
+    """An unknown --tune parameter, or a range reaching outside the parameter's allowed values, failed inside the
+    optimiser as a traceback (scipy's RuntimeError, exit 1) after the "flexarm: tuning ..." line; a bad --budget
+    came after that line too.  Now one line, exit 2, nothing written."""
+    out = tmp_path / "tune"
+    code = main(["tune", "fast", *option, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and err.startswith("flexarm: error: ") and needle in err, err
+    assert not out.exists()
+
+
+def test_identify_refuses_a_device_or_a_pipe_as_its_data_instead_of_reading_it_for_ever(tmp_path, capsys):
+    """``flexarm identify --modal /dev/zero`` read the device until memory ran out (a FIFO: until a writer came);
+    the data file is now read as every file flexarm is given (flexarm.input_files: a regular file, bounded,
+    UTF-8), with one line saying what it is instead."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import flexarm
+
+    env = {**os.environ, "PYTHONPATH": str(Path(flexarm.__file__).resolve().parents[1])}
+    proc = subprocess.run([sys.executable, "-m", "flexarm", "identify", "--modal", "/dev/zero"], capture_output=True,
+                          text=True, timeout=60, env=env)
+    assert proc.returncode == 2 and proc.stderr == ("flexarm: error: data file '/dev/zero': a character device, not "
+                                                    "a regular file: give a file\n"), proc.stderr
+    latin = tmp_path / "ring.csv"
+    latin.write_bytes(b"t,gauge\n0,1\n\xe9,2\n")
+    one_line_error(capsys, main(["identify", "--modal", str(latin)]), "not UTF-8 text (an invalid byte at line 3")
+
+
+_EXPERIMENT = ('[[experiment]]\nname = "t"\ndata = "d.csv"\nscenario = "base"\n'
+               'efforts = { F_c = { column = "F_c", unit = "N" } }\n'
+               'channels = { strain_V = { column = "g", unit = "1", noise = 1e-6 } }\n')
+_PARAMETERS = '[parameters]\n"arm.EI" = { bounds = [500.0, 2000.0] }\n'
+
+
+@pytest.mark.parametrize("spec, needle", [
+    (_PARAMETERS + _EXPERIMENT.replace("scenario =", "scenaro ="), "unknown key(s) 'scenaro' (did you mean 'scenario'?)"),
+    (_PARAMETERS.replace("[parameters]", "[paramters]") + _EXPERIMENT, "'paramters' (did you mean 'parameters'?)"),
+    (_PARAMETERS.replace("] }", "], strat = 1000.0 }") + _EXPERIMENT, "'strat' (did you mean 'start'?)"),
+    (_PARAMETERS + _EXPERIMENT + '[fit]\nmodel_eror = "none"\n',
+     "unknown option(s) 'model_eror' (did you mean 'model_error'?)"),
+])
+def test_a_misspelt_key_of_an_identification_spec_gets_a_did_you_mean(tmp_path, capsys, spec, needle):
+    """The spec's unknown keys were listed with every allowed one; the closest is now named, as for --set."""
+    (tmp_path / "spec.toml").write_text(spec, encoding="utf-8")
+    one_line_error(capsys, main(["identify", str(tmp_path / "spec.toml"), "--out", str(tmp_path / "o")]), needle)
