@@ -25,9 +25,11 @@ def test_derive_states_its_estimate_in_readable_units(capsys, monkeypatch):
     monkeypatch.setattr(derivation, "main", lambda argv: asked.append(argv) or 0)  # (no derivation: seconds)
     assert main(["derive", "--n", "5"]) == 0
     err = capsys.readouterr().err
-    seconds = derivation_estimate_s(5)
-    assert seconds < 90, seconds  # the estimate is tens of seconds: it read "about 0 min" in minutes
-    assert f"deriving n = 5 takes about {seconds:.0f} s or more" in err, err
+    seconds = derivation_estimate_s(5, jacobians=True)
+    # the estimate is tens of seconds: it read "about 0 min" in minutes; and it counts the Jacobian module too,
+    # which takes longer than the equations (it said 12 s of a derivation measured at 35 s wall)
+    assert derivation_estimate_s(5) < seconds < 90, seconds
+    assert f"deriving n = 5 takes about {seconds:.0f} s or more (the equations, then their Jacobians)" in err, err
     assert asked == [["--n", "5"]]
 
 def test_view_of_a_file_says_the_run_folder_is_a_file(tmp_path, capsys):

@@ -222,6 +222,14 @@ DERIVATION_N5_S = 12.0
 DERIVATION_GROWTH = 1.45
 
 
-def derivation_estimate_s(n: int) -> float:
-    """Rough wall time (s) of deriving the equations for ``n`` modes (for the message before it starts)."""
-    return DERIVATION_N5_S * DERIVATION_GROWTH ** (n - 5)
+#: The Jacobian module's derivation (the exact linearization, ``lin_n<N>.py``, which ``flexarm derive`` writes after
+#: the equations) over the equations' own: ``flexarm derive --n 5`` on a fresh cache, 2026-12-24 (load ~5 on 2
+#: shared cores): the equations written after 10.2 s, the Jacobians 23.6 s later (35.5 s wall, 18.8 s CPU in all).
+JACOBIANS_OVER_EQUATIONS = 2.3
+
+
+def derivation_estimate_s(n: int, jacobians: bool = False) -> float:
+    """Rough wall time (s) of deriving the equations for ``n`` modes (for the message before it starts); with
+    ``jacobians``, also their Jacobian module, as ``flexarm derive`` does (a run derives only the equations)."""
+    equations = DERIVATION_N5_S * DERIVATION_GROWTH ** (n - 5)
+    return equations * (1.0 + JACOBIANS_OVER_EQUATIONS) if jacobians else equations

@@ -40,5 +40,6 @@ def execute(args) -> int:
     slow = [n for n in counts if n > max(SHIPPED_MODE_COUNTS)]
     if slow:
         print(f"flexarm: deriving n = {', '.join(map(str, slow))} takes about "
-              f"{duration_text(sum(derivation_estimate_s(n) for n in slow))} or more", file=sys.stderr)
+              f"{duration_text(sum(derivation_estimate_s(n, jacobians=True) for n in slow))} or more (the equations, "
+              "then their Jacobians)", file=sys.stderr)
     return derive_main((["--check"] if args.check else []) + sum((["--n", str(n)] for n in counts), []))
