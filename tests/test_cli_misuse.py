@@ -419,3 +419,15 @@ def test_a_misspelt_key_of_an_identification_spec_gets_a_did_you_mean(tmp_path, 
     """The spec's unknown keys were listed with every allowed one; the closest is now named, as for --set."""
     (tmp_path / "spec.toml").write_text(spec, encoding="utf-8")
     one_line_error(capsys, main(["identify", str(tmp_path / "spec.toml"), "--out", str(tmp_path / "o")]), needle)
+
+
+def test_tune_refuses_a_limit_on_a_metric_the_runs_do_not_have(tmp_path, capsys):
+    """``--limit nosuch=1``: no candidate could ever meet a limit on a metric that does not exist, so every one
+    was 'infeasible' and the command ended with exit 3 after its whole budget; the first completed run now shows
+    it, one line naming the limit and the metrics there are (the misspelt objective is refused by argparse)."""
+    out = tmp_path / "tune"
+    code = main(["tune", "fast", "--tune", "servo.omega_phi=30:50", "--limit", "tip_peak_totl=0.05",
+                 "--method", "nelder-mead", "--budget", "4", "--set", "t_end=0.5", "--out", str(out)])
+    line = one_line_error(capsys, code, "--limit tip_peak_totl = 0.05: 'tip_peak_totl' is not a metric of these runs",
+                          "tip_peak_total", "peak_F_c")
+    assert "status" not in line.partition("must be one of")[2].split(", ")  # the metrics, not the record's words

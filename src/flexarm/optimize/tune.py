@@ -99,6 +99,15 @@ class TuneResult:
                 "evaluations": self.evaluations, "runs": self.runs, "message": self.message}
 
 
+class _UnknownLimit(Exception):
+    """A ``--limit`` that names no metric of the runs, found at the first completed run: not a ValueError, which
+    SciPy's differential_evolution would wrap in its own RuntimeError; :func:`tune` raises it as a ParameterError."""
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
 def _metric(record: dict, name: str) -> float:
     value = (record.get("metrics") or {}).get(name, math.nan)
     try:
@@ -164,6 +173,10 @@ class _Evaluator:
                 v = _metric(rec, "move_end_time") if math.isfinite(_metric(rec, "move_end_time")) else 0.0
             values.append(v)
             for name, limit in p.constraints.items():
+                metrics = rec.get("metrics") or {}
+                if name not in metrics:  # a misspelt limit would make every candidate infeasible (exit 3)
+                    raise _UnknownLimit(f"--limit {name} = {limit:g}: {name!r} is not a metric of these runs: "
+                                        f"must be one of {', '.join(sorted(k for k, v in metrics.items() if _is_number(v)))}")
                 excess = _metric(rec, name) / limit - 1.0
                 if not excess <= 0:
                     penalty += PENALTY * (excess if math.isfinite(excess) else 1.0)
@@ -205,6 +218,26 @@ def _front(history, effort_metric=None) -> list:
     return front
 
 
+def _optimise(evaluator, bounds, base, method: str, budget: int, seed: int) -> None:
+    """Run the optimiser ``method`` over ``bounds`` with ``evaluator`` (its history keeps every candidate)."""
+    from scipy.optimize import differential_evolution, minimize
+
+    if method == "differential-evolution":
+        dim = len(bounds)
+        popsize = max(4, min(15, budget // (3 * dim) or 1))
+        generations = max(1, budget // (popsize * dim) - 1)
+        differential_evolution(evaluator, bounds, popsize=popsize, maxiter=generations, seed=seed, polish=False,
+                               vectorized=True, updating="deferred", init="latinhypercube",
+                               tol=0.0)
+    else:
+        x0 = []
+        for key, (lo, hi) in zip(evaluator.keys, bounds):
+            value = _current(base, key)
+            x0.append(min(max(value, lo), hi) if value is not None else 0.5 * (lo + hi))
+        minimize(lambda x: float(evaluator(np.clip(x, [b[0] for b in bounds], [b[1] for b in bounds])[:, None])[0]),
+                 x0, method="Nelder-Mead", options={"maxfev": budget, "xatol": 1e-3, "fatol": 1e-4})
+
+
 def tune(problem: TuneProblem, out, method: str = "differential-evolution", budget: int = 60, jobs=None,
          scheduler=None, seed: int = 0, output_step: float = 0.002) -> TuneResult:
     """Tune ``problem`` (module docstring); writes ``out/tuned.toml``, ``out/front.csv``, ``out/tune.json``.
@@ -212,8 +245,6 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     ``budget``: candidates evaluated at most (each on every arm); ``method``: "differential-evolution" or
     "nelder-mead"; ``jobs``/``scheduler``: the sweep engine's workers (local processes, or Dask).
     """
-    from scipy.optimize import differential_evolution, minimize
-
     from ..fileio import atomic_write_text
     from ..parameters.config import NAME_LENGTH
     from ..parameters.toml_file import config_toml
@@ -229,20 +260,10 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     base = load_scenario(problem.scenario, problem.overrides)  # bad keys fail here, before any run
     evaluator = _Evaluator(problem, out / "evaluations", jobs, scheduler, output_step)
     bounds = [tuple(map(float, problem.parameters[k])) for k in evaluator.keys]
-    if method == "differential-evolution":
-        dim = len(bounds)
-        popsize = max(4, min(15, budget // (3 * dim) or 1))
-        generations = max(1, budget // (popsize * dim) - 1)
-        differential_evolution(evaluator, bounds, popsize=popsize, maxiter=generations, seed=seed, polish=False,
-                               vectorized=True, updating="deferred", init="latinhypercube",
-                               tol=0.0)
-    else:
-        x0 = []
-        for key, (lo, hi) in zip(evaluator.keys, bounds):
-            value = _current(base, key)
-            x0.append(min(max(value, lo), hi) if value is not None else 0.5 * (lo + hi))
-        minimize(lambda x: float(evaluator(np.clip(x, [b[0] for b in bounds], [b[1] for b in bounds])[:, None])[0]),
-                 x0, method="Nelder-Mead", options={"maxfev": budget, "xatol": 1e-3, "fatol": 1e-4})
+    try:
+        _optimise(evaluator, bounds, base, method, budget, seed)
+    except _UnknownLimit as exc:
+        raise ParameterError(str(exc)) from None
     best = min(evaluator.history, key=lambda h: h[1])
     params, value, feasible, per_arm = best
     check = []
