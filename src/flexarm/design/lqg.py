@@ -44,7 +44,7 @@ import control
 import numpy as np
 from scipy import linalg
 
-from ..errors import ParameterError
+from ..errors import DesignError, ParameterError
 from ..references.base import ReferenceSignal, StackedReference
 from ..references.efforts import state_signal_from_config
 from ..sensors import JointEncoders, RootStrainGauges
@@ -55,11 +55,17 @@ from .planned import PLANNED_PREFIX, planned_measurements
 from .model import design_config, design_linearization, design_plant, goal_linearization, goal_of, initial_of
 from .riccati import solve_estimator
 
-__all__ = ["KalmanDesign", "kalman_design", "observability", "build", "UNOBSERVABLE", "WEAK"]
+__all__ = ["KalmanDesign", "kalman_design", "observability", "build", "UNOBSERVABLE", "WEAK", "MAX_INTENSITY_SPREAD"]
 
 AXES = ("r", "theta", "phi")
 #: μ below which a mode counts as unobservable, and weakly observable.
 UNOBSERVABLE, WEAK = 1e-9, 1e-4
+#: The widest span (largest / smallest) of the ``[lqg]`` intensities that the filter's design solves.  The
+#: Riccati equation carries their squares (W = G QN Gᵀ, RN): SciPy's solve refused a span of 1e18 on AVX2
+#: machines by its own precision test (reciprocal condition against the machine epsilon) and solved it on an
+#: AVX-512 one (refusing 1e19), a verdict of the round-off; a span beyond this bound, three decades below, is
+#: refused before the solve, the same on any machine.  The defaults span 1e6.
+MAX_INTENSITY_SPREAD = 1e15
 
 
 def lqg_sensors(config, plant, ideal: bool = False) -> list:
@@ -182,6 +188,12 @@ def kalman_design(config, sample_time: float | None = None, plant=None, lineariz
     intensities = {f"lqg.{name}": getattr(k, name) for name in (
         "disturbance_F_c", "disturbance_T_c_theta", "disturbance_T_c_phi", "modal_disturbance", "encoder_intensity_r",
         "encoder_intensity_theta", "encoder_intensity_phi", "strain_intensity")}
+    hi, lo = max(intensities, key=intensities.get), min(intensities, key=intensities.get)
+    if intensities[hi] > MAX_INTENSITY_SPREAD * intensities[lo]:
+        raise DesignError(f"{what} could not be solved to working precision: the intensities span "
+                          f"{intensities[hi] / intensities[lo]:.1e}, more than {MAX_INTENSITY_SPREAD:.0e} (the "
+                          f"largest {hi} = {intensities[hi]:.4g}, the smallest {lo} = {intensities[lo]:.4g}): narrow "
+                          "that spread")
     if sample_time is None:
         W = G @ QN @ G.T
         Ws = 0.5 * (W + W.T)  # symmetric to the last bit
