@@ -197,16 +197,23 @@ def _replayed(mu, drive, step, t_end, folder, tolerance=()):
 def test_an_open_loop_replay_of_a_friction_screw_converges_to_its_own_run_with_the_log_rate(tmp_path):
     # a self-locking screw (μ = 0.3 > tan λ = 0.05) under the servo switches its power flow 44 times in 2 s; its
     # own efforts replayed open loop from a 2 ms log miss one short branch near a grazing switch and end 9 mm
-    # away (no feedback brings the axis back); the same replay at a tighter tolerance, or from a 0.2 ms log,
-    # makes every switch and is the run to a small fraction of a µm: the replay is right, stick-slip open loop is
-    # that sensitive to the effort between samples (docs/identification.md, "Friction and open-loop replay")
+    # away (no feedback brings the axis back); the same replay at a tighter tolerance makes every switch, and its
+    # error falls with the log's interval to a small fraction of a µm: the replay is right, stick-slip open loop is
+    # that sensitive to the effort between samples and to the integration's error (docs/identification.md,
+    # "Friction and open-loop replay").  Not asserted: the replay from a 0.2 ms log at the run's tolerance.  Its
+    # grazing switch (a 0.5 ms branch at 1.54 s) lies within that tolerance's error, so the last bits decide it:
+    # it made the switch with NumPy's AVX2 functions and misses it (9 mm) with its AVX-512 ones, at rtol 1e-10
+    # both make it and agree within 0.4 % (9.86e-9 and 9.82e-9 m).
     coarse, events, events_coarse = _replayed(0.3, "leadscrew_friction", 0.002, 2.0, tmp_path)
     assert coarse > 1e-3 and events == 44, (coarse, events, events_coarse)
-    tight, _, events_tight = _replayed(0.3, "leadscrew_friction", 0.002, 2.0, tmp_path,
-                                       ("solver.rtol=1e-10", "solver.atol=1e-12"))
-    assert tight < 2e-5 and events_tight == events, (tight, events_tight)
-    fine, events_fine, events_replay = _replayed(0.3, "leadscrew_friction", 0.0002, 2.0, tmp_path)
-    assert fine < 1e-7 and events_fine == events_replay == events, (fine, events_fine, events_replay)
+    tight = ("solver.rtol=1e-10", "solver.atol=1e-12")
+    coarse_tight, _, events_tight = _replayed(0.3, "leadscrew_friction", 0.002, 2.0, tmp_path, tight)
+    assert coarse_tight < 2e-5 and events_tight == events, (coarse_tight, events_tight)
+    # ten times the log rate: the cubic's error at the servo's kinks, O(h · the jump) between samples, falls
+    # (3.1 µm -> 0.0099 µm measured)
+    fine_tight, events_fine, events_replay = _replayed(0.3, "leadscrew_friction", 0.0002, 2.0, tmp_path, tight)
+    assert fine_tight < 1e-7 and fine_tight < coarse_tight / 30 and events_fine == events_replay == events, \
+        (fine_tight, coarse_tight, events_fine, events_replay)
 
 
 def test_identify_warns_of_an_open_loop_replay_on_a_friction_axis(tmp_path):
