@@ -108,20 +108,60 @@ def scipy_steps(config, t_end: float, t0: float = 0.0, x0=None) -> np.ndarray:
     return np.array(times)
 
 
+def flexible_modes(plant, result, r: float) -> list[dict]:
+    """The flexible modes of the flexible coordinates' mass and stiffness (M, K) at the rigid configuration of
+    the first sample with r (m), slowest first: ``{"w2"`` (ω², rad²/s²), ``"shape"`` (mass-normalised, over the
+    flexible coordinates), ``"components"`` (the three coordinates of largest share)``}``.
+
+    Coordinates that (M, K) do not couple (the two bending planes V and W at the rigid configuration) are solved
+    apart: where two such sets share a frequency (a beam of equal bending stiffness in V and W) each keeps its
+    own mode, ordered by the order of the coordinates, instead of the mix of the two that the eigensolver
+    happens to return for a double eigenvalue (which differs with the machine's arithmetic)."""
+    from scipy.sparse.csgraph import connected_components
+
+    from ..linear.linearize import state_names
+    from ..linear.operating_point import flexible_matrices
+
+    Q = np.column_stack([result[c] for c in result.metadata["coordinates"]])
+    k = int(np.argmin(np.abs(Q[:, 0] - r)))
+    M, _, K = flexible_matrices(plant, Q[k], np.zeros(plant.dof))
+    names = state_names(plant)[3 : plant.dof]
+    scale = np.sqrt(np.outer(np.diag(M), np.diag(M))) + np.sqrt(np.abs(np.outer(np.diag(K), np.diag(K))))
+    coupled = (np.abs(M) + np.abs(K)) > 1e-12 * scale
+    _, block = connected_components(coupled, directed=False)
+    modes = []
+    for b in range(int(block.max()) + 1):
+        idx = np.flatnonzero(block == b)
+        w2, Y = _generalized_eigh(K[np.ix_(idx, idx)], M[np.ix_(idx, idx)])
+        for i in range(len(idx)):
+            shape = np.zeros(len(names))
+            shape[idx] = Y[:, i]
+            top = [names[j] for j in np.argsort(-np.abs(shape))[:3]]
+            modes.append({"w2": float(w2[i]), "shape": shape, "components": top, "first": int(idx[0])})
+    modes.sort(key=lambda m: m["w2"])
+    i = 0
+    while i < len(modes):  # a frequency shared (to 1e-9) by decoupled sets: in the order of their coordinates
+        j = i + 1
+        while j < len(modes) and modes[j]["w2"] - modes[i]["w2"] <= 1e-9 * abs(modes[j]["w2"]):
+            j += 1
+        modes[i:j] = sorted(modes[i:j], key=lambda m: m["first"])
+        i = j
+    return modes
+
+
 def mode_energy(plant, result, r: float, mode: int = -1) -> np.ndarray:
-    """Energy (J) of flexible mode ``mode`` (of the mass and stiffness of the flexible coordinates at the rigid
-    configuration of the first sample with r, mass-normalised) on every output sample: ½(η̇² + ω²η²)."""
+    """Energy (J) of flexible mode ``mode`` (of :func:`flexible_modes` at r, slowest first: −1 the fastest) on
+    every output sample: ½(η̇² + ω²η²)."""
     from ..linear.operating_point import flexible_matrices
 
     Q = np.column_stack([result[c] for c in result.metadata["coordinates"]])
     Qd = np.column_stack([result[c + "_dot"] for c in result.metadata["coordinates"]])
     k = int(np.argmin(np.abs(Q[:, 0] - r)))
-    M, _, K = flexible_matrices(plant, Q[k], np.zeros(plant.dof))
-    w2, Phi = _generalized_eigh(K, M)
-    phi = Phi[:, mode]
-    eta = (Q[:, 3:] @ (M @ phi))
-    eta_d = (Qd[:, 3:] @ (M @ phi))
-    return 0.5 * (eta_d**2 + w2[mode] * eta**2)
+    M, _, _ = flexible_matrices(plant, Q[k], np.zeros(plant.dof))
+    m = flexible_modes(plant, result, r)[mode]
+    eta = (Q[:, 3:] @ (M @ m["shape"]))
+    eta_d = (Qd[:, 3:] @ (M @ m["shape"]))
+    return 0.5 * (eta_d**2 + m["w2"] * eta**2)
 
 
 def _generalized_eigh(K, M):
@@ -170,6 +210,7 @@ def step_study(scenario: str = "base-case1", overrides=(), t_steps: float = 1.0,
                      "h_lam_goal": float(np.median(hw) * points[-1]["modes"][0]["abs"])})
     energy = mode_energy(plant, result, float(q0[0]), -1)
     energy2 = mode_energy(plant, result, float(q0[0]), -2)
+    energy_modes = [m["components"] for m in flexible_modes(plant, result, float(q0[0]))[-2:]][::-1]
     total = np.abs(result["energy_kinetic"]) + np.abs(result["energy_strain"])
     marks = [0.0, 0.5, 1.0, 2.0, 5.0, 10.0]
     at = [int(np.argmin(np.abs(result.t - m))) for m in marks if m <= result.t[-1]]
@@ -177,7 +218,7 @@ def step_study(scenario: str = "base-case1", overrides=(), t_steps: float = 1.0,
     return {"scenario": scenario, "rtol": config.solver.rtol, "atol": config.solver.atol,
             "steps": result.solver_stats["steps"], "rhs_evaluations": result.solver_stats["rhs_evaluations"],
             "t_end": float(result.t[-1]), "radius": radius, "points": points, "windows": rows,
-            "energy": energies, "energy_peak_after_0.5s": float(np.max(energy[result.t >= 0.5])),
+            "energy": energies, "energy_modes": energy_modes, "energy_peak_after_0.5s": float(np.max(energy[result.t >= 0.5])),
             "system_energy_scale": float(np.max(total))}
 
 
@@ -196,8 +237,9 @@ def markdown(study: dict) -> str:
     for w in study["windows"]:
         lines.append(f"| {w['from']:g}–{w['to']:g} | {w['steps']} | {w['h_median'] * 1e6:.0f} | {w['h_max'] * 1e6:.0f} | "
                      f"{w['h_omega']:.2f} | {w['h_lam_goal']:.2f} |")
-    lines += ["", "| t [s] | energy of the fastest flexible mode of (M, K) at r(0) [J] | of the second fastest [J] |",
-              "|---|---|---|"]
+    first, second = (", ".join(c) for c in study["energy_modes"])
+    lines += ["", f"| t [s] | energy of the fastest flexible mode of (M, K) at r(0), in {first} [J] | of the second "
+              f"fastest, in {second} [J] |", "|---|---|---|"]
     for e in study["energy"]:
         lines.append(f"| {e['t']:.2f} | {e['energy']:.2e} | {e['energy2']:.2e} |")
     return "\n".join(lines)
