@@ -25,7 +25,7 @@ import re
 
 import numpy as np
 import pytest
-from identification_docs_blocks import check_or_write
+from identification_docs_blocks import check_or_write, rounded_alike
 from scipy.signal import butter, sosfiltfilt
 
 from flexarm.cli import main
@@ -69,7 +69,13 @@ def test_docs_quote_these_estimates(identified):
     from flexarm.identification.report import estimates_markdown
 
     _, fit = identified
-    check_or_write("base-arm-estimates", estimates_markdown(fit, TRUTH))
+    # the table prints each estimate, its model error and intervals to its noise's standard error's first digit:
+    # the fit stops at a cost change of 1e-8 of itself (χ² ≈ N), which leaves an estimate within
+    # √(1e-8 χ²) ≈ 1 % of that standard error, so another CPU's last bits tip at most a rounding of the last
+    # digit, and an estimate that moves by one standard error shows
+    chi2 = fit.record["cost"]["chi2"]
+    assert (1e-8 * chi2) ** 0.5 < 0.05, chi2
+    check_or_write("base-arm-estimates", estimates_markdown(fit, TRUTH), agree=rounded_alike)
 
 
 def test_the_start_comes_from_the_ring_down_against_the_frequency_map(identified):

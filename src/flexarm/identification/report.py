@@ -22,6 +22,7 @@ these names is refused rather than overwritten.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -299,11 +300,18 @@ def estimates_markdown(result, truth: dict) -> str:
         lo, hi = p["interval_95"]
         lo_n, hi_n = p["interval_95_noise"]
         se_n = p["standard_error_noise"]
-        d = significant_digits(p["value"], se_n) - 1  # to the noise's standard error's first digit
-        lines.append(f"| `{name}` | {value:g} | {p['value']:.{d}g} | {100 * (p['value'] / value - 1):+.2g} % | "
-                     f"{se_n:.2g} | {p['model_error']:.2g} | {(p['value'] - value) / se_n:+.1f} | "
-                     f"[{lo_n:.{d}g}, {hi_n:.{d}g}] | {'yes' if lo_n <= value <= hi_n else 'no'} | "
-                     f"[{lo:.{d}g}, {hi:.{d}g}] | {'yes' if lo <= value <= hi else 'no'} |")
+        # what the fit determines: the estimate, its model error and its intervals to the decimal of the noise's
+        # standard error's first digit (the fit stops at a cost change of 1e-8 of itself, which leaves the
+        # estimate within ~1 % of that standard error: the digits below differ with the machine's arithmetic)
+        dec = max(0, -math.floor(math.log10(se_n))) if se_n > 0 and math.isfinite(se_n) else 6
+
+        def f(x: float) -> str:
+            return f"{x:.{dec}f}"
+
+        lines.append(f"| `{name}` | {value:g} | {f(p['value'])} | {100 * (p['value'] / value - 1):+.2g} % | "
+                     f"{se_n:.2g} | {f(p['model_error'])} | {(p['value'] - value) / se_n:+.1f} | "
+                     f"[{f(lo_n)}, {f(hi_n)}] | {'yes' if lo_n <= value <= hi_n else 'no'} | "
+                     f"[{f(lo)}, {f(hi)}] | {'yes' if lo <= value <= hi else 'no'} |")
     return "\n".join(lines)
 
 
