@@ -118,8 +118,11 @@ def platform() -> dict:
             "cpu_features": ",".join(f for f in features if f.startswith("+")),
             "numba_target": build.target_cpu(), "libc": " ".join(_platform.libc_ver()),
             "python": sys.version.split()[0], **libs,
-            # a GLIBC_TUNABLES setting can change which variant of sin, cos, ... the C library runs
-            **({"glibc_tunables": os.environ["GLIBC_TUNABLES"]} if "GLIBC_TUNABLES" in os.environ else {})}
+            # a GLIBC_TUNABLES setting can change which variant of sin, cos, ... the C library runs, and
+            # NPY_DISABLE_CPU_FEATURES which of NumPy's (its AVX-512 exp, log, sin, ... differ in the last bits)
+            **({"glibc_tunables": os.environ["GLIBC_TUNABLES"]} if "GLIBC_TUNABLES" in os.environ else {}),
+            **({"numpy_disabled": os.environ["NPY_DISABLE_CPU_FEATURES"]}
+               if "NPY_DISABLE_CPU_FEATURES" in os.environ else {})}
 
 
 def platform_key(info: dict | None = None) -> str:
