@@ -29,7 +29,7 @@ def test_dop853_stability_region_matches_the_method():
 #: err = 1 now and then, and the step sequences part from there, so a window's count and its median step agree
 #: to a fraction of a percent between machines (measured: AVX-512, AVX2, a generic kernel without FMA: counts
 #: within 0.3 %, median h within 1 µs of ~150), its largest step (one step of the sequence) to a few percent
-#: (5.5 % measured).  Three times that; a change of the method (a tolerance ten times tighter: h × 10^-1/8,
+#: (up to 6 % measured).  About three times that; a change of the method (a tolerance ten times tighter: h × 10^-1/8,
 #: 25 %) is beyond them.
 STEP_TABLE_TOLERANCE = {"DOP853 steps": 0.01, "median h [µs]": 0.02, "largest h [µs]": 0.15,
                         "median h·\\|λ₁(start)\\|": 0.02, "median h·\\|λ₁(goal)\\|": 0.02}
