@@ -27,8 +27,8 @@ from scipy import linalg
 from ..errors import DesignError
 from .design_cache import cached_solution
 
-__all__ = ["solve_regulator", "solve_estimator", "uncontrollable_modes", "unobservable_modes", "RANK_TOL",
-           "BOUNDARY_TOL"]
+__all__ = ["solve_regulator", "solve_estimator", "uncontrollable_modes", "unobservable_modes", "riccati_residual",
+           "RANK_TOL", "BOUNDARY_TOL", "RESIDUAL_TOL"]
 
 #: Smallest singular value of [A − λI, B] (or [A − λI; Q^½]), A balanced and B's columns of unit norm, relative to
 #: the largest, below which the rank counts as deficient.  On the bundled arms (n = 0…4 modes, each axis
@@ -37,6 +37,12 @@ __all__ = ["solve_regulator", "solve_estimator", "uncontrollable_modes", "unobse
 RANK_TOL = 1e-11
 #: A mode with Re λ > −BOUNDARY_TOL·max(1, |λ|) (sampled: |z| > 1 − BOUNDARY_TOL) does not decay by itself.
 BOUNDARY_TOL = 1e-9
+#: Largest relative residual of the Riccati equation a solution may leave (the residual's Frobenius norm over the
+#: sum of its terms' norms, :func:`riccati_residual`). A backward-stable solver leaves about cond·eps: the shipped
+#: designs (base, fast, soft, soft-gear, base-physical, base-case1; lqr and lqg, continuous and sampled at 2 ms)
+#: leave 9e-15 to 2.5e-10, measured 2026-12-24; a Kalman filter whose intensities span 1e20, which SciPy returned
+#: as "solved", left 1 (a solution of nothing). The bound sits four decades above the first and far below the last.
+RESIDUAL_TOL = 1e-6
 
 
 def _not_decaying(lam: complex, discrete: bool) -> bool:
@@ -203,16 +209,44 @@ def _estimator_obstacle(A, C, F, names, discrete, sample_time, solved: bool) -> 
                      "correct them)")
 
 
-def _solve(what, kind, matrices, compute, discrete, diagnose, weights) -> tuple:
+def riccati_residual(kind: str, matrices: dict, X) -> float:
+    """Relative residual of the algebraic Riccati equation that ``X`` solves: ‖residual‖ / Σ ‖term‖ (Frobenius).
+
+    ``kind`` is the design: ``"lqr"`` (AᵀX + XA − XBR⁻¹BᵀX + Q = 0), ``"lqe"`` (AX + XAᵀ − XCᵀRN⁻¹CX + W = 0),
+    ``"dlqr"`` (AᵀXA − X − AᵀXB(R + BᵀXB)⁻¹BᵀXA + Q = 0) or ``"dlqe"`` (its dual in A, C, W, RN); ``matrices``
+    holds A, B, Q, R (regulator) or A, C, W, RN (estimator). 0 for an exact solution; 1 for one of nothing.
+    """
+    A, X = np.asarray(matrices["A"], dtype=float), np.asarray(X, dtype=float)
+    regulator = kind in ("lqr", "dlqr")
+    At, Bt = (A.T, np.asarray(matrices["B"], dtype=float)) if regulator else (A, np.asarray(matrices["C"], float).T)
+    Q = np.asarray(matrices["Q" if regulator else "W"], dtype=float)
+    R = np.asarray(matrices["R" if regulator else "RN"], dtype=float)
+    if kind in ("lqr", "lqe"):
+        terms = [At @ X, X @ At.T, X @ Bt @ np.linalg.solve(R, Bt.T @ X), Q]
+        residual = terms[0] + terms[1] - terms[2] + terms[3]
+    else:
+        G = At @ X @ Bt
+        terms = [At @ X @ At.T, X, G @ np.linalg.solve(R + Bt.T @ X @ Bt, G.T), Q]
+        residual = terms[0] - terms[1] - terms[2] + terms[3]
+    scale = sum(float(np.linalg.norm(t)) for t in terms)
+    return float(np.linalg.norm(residual)) / scale if scale > 0 else 0.0
+
+
+def _solve(what, kind, matrices, compute, discrete, diagnose, weights, equation: str) -> tuple:
     """``compute()`` through the design cache; a failed or unusable solution diagnosed (``diagnose(solved)``:
-    the reason as text, or None) and refused with a :class:`DesignError`."""
-    message = "the solution is not finite or does not stabilise"
+    the reason as text, or None) and refused with a :class:`DesignError`. ``equation`` is the Riccati equation's
+    kind for :func:`riccati_residual` (the cache's ``kind`` may name a variant)."""
+    message = "SciPy: the solution is not finite or does not stabilise"
     try:
         gain, X, poles = cached_solution(kind, matrices, compute)
     except (np.linalg.LinAlgError, ValueError) as exc:  # the Riccati solver's own failure, diagnosed below
-        solved, message = False, _solver_message(exc)
+        solved, message = False, f"SciPy: {_solver_message(exc)}"
     else:
         verdict = _bad_poles(gain, poles, discrete)
+        residual = riccati_residual(equation, matrices, X) if not verdict or verdict == "boundary" else 0.0
+        if not residual <= RESIDUAL_TOL:  # a "solution" that does not solve the equation (ill-conditioned weights)
+            verdict, message = "unsolved", (f"its solution leaves a relative residual of {residual:.1e} "
+                                            f"(at most {RESIDUAL_TOL:g} for a solution)")
         if not verdict:
             return gain, X, poles
         solved = verdict == "boundary"
@@ -221,7 +255,7 @@ def _solve(what, kind, matrices, compute, discrete, diagnose, weights) -> tuple:
     obstacle = diagnose(solved)
     if obstacle:
         raise DesignError(f"{what} has no stabilising solution: {obstacle}")
-    raise DesignError(f"{what}: the Riccati equation could not be solved to working precision (SciPy: {message})"
+    raise DesignError(f"{what}: the Riccati equation could not be solved to working precision ({message})"
                       f"{_spread(weights or {})}")
 
 
@@ -254,7 +288,8 @@ def solve_regulator(what: str, A, B, Q, R, names, *, sample_time: float | None =
     solver = control.dlqr if discrete else control.lqr
     return _solve(what, cache_kind or ("dlqr" if discrete else "lqr"), {"A": A, "B": B, "Q": Q, "R": R},
                   lambda: solver(A, B, Q, R), discrete,
-                  lambda solved: _regulator_obstacle(A, B, Q, names, discrete, sample_time, hint, solved), weights)
+                  lambda solved: _regulator_obstacle(A, B, Q, names, discrete, sample_time, hint, solved), weights,
+                  "dlqr" if discrete else "lqr")
 
 
 def solve_estimator(what: str, A, C, W, RN, names, *, sample_time: float | None = None, weights: dict | None = None,
@@ -277,4 +312,5 @@ def solve_estimator(what: str, A, C, W, RN, names, *, sample_time: float | None 
     F = _psd_root(W).T if disturbance_input is None else np.asarray(disturbance_input, float)
     return _solve(what, cache_kind or ("dlqe" if discrete else "lqe"), {"A": A, "C": C, "W": W, "RN": RN},
                   lambda: solver(A, np.eye(n), C, W, RN), discrete,
-                  lambda solved: _estimator_obstacle(A, C, F, names, discrete, sample_time, solved), weights)
+                  lambda solved: _estimator_obstacle(A, C, F, names, discrete, sample_time, solved), weights,
+                  "dlqe" if discrete else "lqe")
