@@ -431,3 +431,21 @@ def test_tune_refuses_a_limit_on_a_metric_the_runs_do_not_have(tmp_path, capsys)
     line = one_line_error(capsys, code, "--limit tip_peak_totl = 0.05: 'tip_peak_totl' is not a metric of these runs",
                           "tip_peak_total", "peak_F_c")
     assert "status" not in line.partition("must be one of")[2].split(", ")  # the metrics, not the record's words
+
+
+def test_tune_evaluates_at_most_its_budget(tmp_path, capsys):
+    """``--budget`` is the most candidates evaluated: SciPy's differential evolution has at least 5 members per
+    generation, so --budget 4 gave 10 candidates (1 parameter) and 16 (2 parameters); now a budget below one
+    population is refused and a small one is kept."""
+    import json
+
+    code = main(["tune", "fast", "--tune", "servo.omega_phi=30:50", "--budget", "4", "--out", str(tmp_path / "a")])
+    one_line_error(capsys, code, "--budget = 4 is out of range: must be >= 5 candidates for differential evolution",
+                   "--method nelder-mead")
+    out = tmp_path / "b"
+    code = main(["tune", "fast", "--tune", "servo.omega_phi=30:50,servo.zeta_phi=0.5:1.5", "--budget", "6",
+                 "--set", "t_end=0.3", "--out", str(out)])
+    capsys.readouterr()
+    assert code in (0, 3)  # 0.3 s is too short to settle: no candidate meets the objective, which is not the point
+    report = json.loads((out / "tune.json").read_text())
+    assert 5 <= report["evaluations"] <= 6 and report["runs"] <= 6, report["evaluations"]

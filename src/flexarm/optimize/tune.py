@@ -224,8 +224,11 @@ def _optimise(evaluator, bounds, base, method: str, budget: int, seed: int) -> N
 
     if method == "differential-evolution":
         dim = len(bounds)
-        popsize = max(4, min(15, budget // (3 * dim) or 1))
-        generations = max(1, budget // (popsize * dim) - 1)
+        # SciPy's population is max(5, popsize·dim) members, evaluated once and then once per generation: the
+        # budget is an upper bound on the candidates (it allowed 10 for --budget 4)
+        popsize = min(max(4, min(15, budget // (3 * dim) or 1)), budget // dim)
+        members = max(5, popsize * dim)
+        generations = budget // members - 1
         differential_evolution(evaluator, bounds, popsize=popsize, maxiter=generations, seed=seed, polish=False,
                                vectorized=True, updating="deferred", init="latinhypercube",
                                tol=0.0)
@@ -256,6 +259,9 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     budget = int(budget)
     if budget < 4:
         raise ParameterError(f"--budget = {budget} is out of range: must be >= 4 candidates")
+    if method == "differential-evolution" and budget < 5:
+        raise ParameterError(f"--budget = {budget} is out of range: must be >= 5 candidates for differential "
+                             "evolution (SciPy's smallest population), or use --method nelder-mead")
     out = Path(out)
     base = load_scenario(problem.scenario, problem.overrides)  # bad keys fail here, before any run
     evaluator = _Evaluator(problem, out / "evaluations", jobs, scheduler, output_step)
