@@ -80,9 +80,10 @@ def test_tuning_on_a_dask_local_cluster_gives_the_process_pools_results(tmp_path
 
     problem = TuneProblem("fast", parameters={"servo.omega_phi": (10, 50)}, objective="tip_peak_total",
                           constraints={"peak_T_c_phi": 60.0}, overrides=["modes.n=1", "solver.t_end=1"])
-    pool = tune(problem, tmp_path / "pool", budget=4, jobs=2)
-    dask = tune(problem, tmp_path / "dask", budget=4, scheduler="local:2")
-    assert dask.evaluations == pool.evaluations > 4 and dask.runs == pool.runs
+    # two generations of 5 (SciPy's smallest population): the second is drawn from the first's costs
+    pool = tune(problem, tmp_path / "pool", budget=10, jobs=2)
+    dask = tune(problem, tmp_path / "dask", budget=10, scheduler="local:2")
+    assert dask.evaluations == pool.evaluations == 10 and dask.runs == pool.runs
     assert dask.best == pool.best and dask.best_value == pool.best_value
     assert dask.front == pool.front
     assert json.loads((tmp_path / "dask" / "tune.json").read_text())["per_arm"] == \
