@@ -381,3 +381,16 @@ def test_the_worker_count_defaults_to_the_cpus_this_process_may_use(monkeypatch)
         make_engine(jobs=0)
     with pytest.raises(ParameterError, match="does not apply"):
         make_engine("tcp://127.0.0.1:8786", jobs=2)
+
+
+def test_the_warm_up_takes_one_configuration_per_kernel():
+    """Beam 1's mode count (modes.n1) changes case 1's equations, so case-1 configurations that differ in it each warm
+    up their own kernel; in case 2 it changes nothing (one warm-up).  The key read ``model.n1``, which is not a field
+    (it is ``modes.n1``), so it was always None and case 1's second kernel was compiled inside a run."""
+    from flexarm.scenarios import load_scenario
+    from flexarm.sweep.worker import representative_configs
+
+    case1 = [load_scenario("base-case1", [f"modes.n1={k}"]) for k in (1, 2, 2)]
+    case2 = [load_scenario("base", [f"modes.n1={k}"]) for k in (1, 2)]
+    assert [c.modes.n1 for c in representative_configs(case1)] == [1, 2]
+    assert len(representative_configs(case2)) == 1

@@ -130,9 +130,9 @@ def representative_configs(configs) -> list:
     family): each loads another kernel, or other functions of one."""
     seen, out = set(), []
     for c in configs:
-        model = getattr(c, "model", None)
-        key = (c.plant, getattr(model, "case", None), getattr(model, "n1", None), c.modes.n, c.solver.backend,
-               c.solver.method == "DOP853", getattr(getattr(c, "arm", None), "damped", False))  # damping: a kernel part
+        # c: a RunConfig; beam 1's mode count (modes.n1) makes another kernel only in case 1
+        key = (c.plant, c.model.case, c.modes.n1 if c.model.case == 1 else None, c.modes.n, c.solver.backend,
+               c.solver.method == "DOP853", c.arm.damped)  # damping: a kernel part
         if key not in seen:
             seen.add(key)
             out.append(c)
