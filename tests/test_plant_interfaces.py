@@ -8,6 +8,7 @@ Cheap: plants built from the shipped scenarios, a 1-dof oscillator run, and one 
 suite builds anyway (base-physical, n = 2, tests/test_compiled_force_elements.py).
 """
 
+import copy
 import math
 
 import numpy as np
@@ -352,11 +353,125 @@ def test_the_record_accelerometer_on_case_1_follows_the_tip_sample_by_sample(pla
 
 # --------------------------------------------------------------------------- no probes where the interfaces are used
 
-#: The modules that use the plants, models, drives, elements, sensors and controllers through these interfaces (the
-#: rest of flexarm is to follow; the report of the change lists the probes left elsewhere).
-WITHOUT_PROBES = ("plant.py", "simulator.py", "tip.py", "validity", "models", "drives", "elements", "sensors",
-                  "controllers/base.py", "compiled/loop.py", "compiled/hybrid.py", "stepping/arm.py",
-                  "linear/linearize.py", "trajectory/model.py", "sweep/plan.py")
+class SignWatcher(Controller):
+    """A third-party controller with a mode of its own: ``side`` switches from "positive" to "negative" when the
+    oscillator's x falls through 0 (its event); u = 0."""
+
+    def __init__(self):
+        self.discrete_modes = {"side": "positive"}
+
+    def output(self, t, q, qd, z):
+        return np.zeros(1)
+
+    def events(self):
+        class Falls(StateEvent):
+            kind, direction = "x_falls", -1
+
+            def witness(self, t, x):
+                return x[0]
+
+            def handle(self, t, x, context):
+                context.controller.discrete_modes["side"] = "negative"
+                return EventAction(restart=True)
+
+        return [Falls()]
+
+
+def test_a_controller_keeps_modes_of_its_own_and_the_run_records_them():
+    """``Controller.discrete_modes`` (empty by default) is recorded beside the plant's at t = 0 and after each event:
+    x = 0.01 cos(ωt) first falls through 0 at t = π/(2ω)."""
+    assert ZeroInput(1).discrete_modes == {}
+    plant = Oscillator()
+    res = simulate(plant, SignWatcher(), [0.01], [0.0], t_end=0.5, output_step=0.05, method="DOP853", rtol=1e-10,
+                   atol=1e-13)
+    omega = math.sqrt(plant.k / plant.m)
+    assert res.ok and [e["kind"] for e in res.events] == ["x_falls"]
+    modes = res.metadata["modes"]
+    assert [m["controller"]["side"] for m in modes] == ["positive", "negative"] and "plant" not in modes[0]
+    assert modes[0]["time"] == 0.0 and modes[1]["time"] == pytest.approx(math.pi / (2 * omega), abs=1e-8)
+    free = simulate(plant, ZeroInput(1), [0.01], [0.0], t_end=0.1, output_step=0.05)
+    assert "modes" not in free.metadata  # nothing switches: no record
+
+
+def test_a_controller_without_its_own_jacobians_is_linearized_by_central_differences():
+    """``Controller.linear_jacobians`` defaults to central differences of u and ż (here u = −a x³ − b ẋ + z,
+    ż = x²: ∂u/∂x = −3a x², ∂u/∂ẋ = −b, ∂u/∂z = 1, ∂ż/∂x = 2x), for any number of inputs, and no reference input."""
+
+    class Cubic(Controller):
+        state_names, state_units = ("z",), ("N",)
+        a, b = 40.0, 3.0
+
+        def output(self, t, q, qd, z):
+            return np.array([-self.a * q[0] ** 3 - self.b * qd[0] + z[0]])
+
+        def state_derivative(self, t, q, qd, z):
+            return np.array([q[0] ** 2])
+
+    jac = Cubic().linear_jacobians(0.0, np.array([0.3]), np.array([0.1]), np.array([0.2]))
+    assert not jac.exact and jac.Kr.shape == (1, 0) and jac.Zr.shape == (1, 0)
+    np.testing.assert_allclose(jac.Kx, [[-3 * 40.0 * 0.09, -3.0]], rtol=1e-8)
+    np.testing.assert_allclose(jac.Kz, [[1.0]], rtol=1e-8)
+    np.testing.assert_allclose(jac.Zx, [[0.6, 0.0]], rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(jac.Zz, [[0.0]], atol=1e-10)
+
+
+def test_the_servos_exact_jacobians_are_its_derivatives(plants, rng):
+    """The report's servo and its LinearController form override ``linear_jacobians`` with the exact ones (what
+    ``flexarm.linear.linearize.controller_jacobians`` returns): they agree with central differences of their own
+    u and ż at a random point (the servo is linear: to the differences' rounding, ~1e-9 of the gains)."""
+    from flexarm.linear.linearize import ControllerJacobians, controller_jacobians
+
+    plant = plants["case2"]
+    servo = build_controller(load_scenario("base"), plant)
+    q, qd, z = rng.normal(0, 0.1, plant.dof) + np.r_[1.0, np.zeros(plant.dof - 1)], rng.normal(0, 0.1, plant.dof), \
+        rng.normal(0, 0.01, 3)
+    for controller in (servo, servo.to_linear()):
+        exact = controller_jacobians(controller, 0.5, q, qd, z)
+        assert isinstance(exact, ControllerJacobians) and exact.exact
+        numeric = Controller.linear_jacobians(controller, 0.5, q, qd, z)
+        for part in ("Kx", "Kz", "Zx", "Zz"):
+            a, b = getattr(exact, part), getattr(numeric, part)
+            np.testing.assert_allclose(a, b, atol=1e-7 * max(1.0, np.abs(a).max()), err_msg=part)
+        np.testing.assert_allclose(exact.Kr, np.diag(np.where(servo.uses_reference, servo.kp, 0.0)))
+
+
+def test_a_servo_subclass_that_computes_u_otherwise_is_linearized_as_what_it_computes(plants, rng):
+    """A subclass of the servo (or of a LinearController) whose ``output`` differs is not known to be linear in
+    the servo's gains (``linear_form`` is None): its Jacobians are the central differences of its own u (here
+    twice the servo's: ∂u/∂x doubles), not the base class's exact ones."""
+    from flexarm.controllers import IntegralStateFeedback, LinearController
+
+    class Doubled(IntegralStateFeedback):
+        def output(self, t, q, qd, z):
+            return 2.0 * super().output(t, q, qd, z)
+
+    class DoubledBlock(LinearController):
+        def output(self, t, q, qd, z):
+            return 2.0 * super().output(t, q, qd, z)
+
+    plant = plants["case2"]
+    config = load_scenario("base")
+    servo = build_controller(config, plant)
+    block = servo.to_linear()
+    doubled = Doubled.from_config(config)
+    doubled_block = copy.copy(block)
+    doubled_block.__class__ = DoubledBlock
+    q, qd, z = np.r_[1.0, np.zeros(plant.dof - 1)], np.zeros(plant.dof), rng.normal(0, 0.01, 3)
+    exact = servo.linear_jacobians(0.0, q, qd, z)
+    for controller in (doubled, doubled_block):
+        jac = controller.linear_jacobians(0.0, q, qd, z)
+        assert not jac.exact and jac.Kr.shape == (3, 0)
+        np.testing.assert_allclose(jac.Kx, 2.0 * exact.Kx, atol=1e-7 * np.abs(exact.Kx).max())
+        np.testing.assert_allclose(jac.Zx, exact.Zx, atol=1e-9)
+
+
+#: The probes of an interface member's name the scan below allows: each is of an object that is no plug-in (path
+#: relative to src/flexarm -> the call's source, and why).  Probes of third-party objects (SciPy's solver's optional
+#: ``njev``/``nlu``/``h_abs``, ``os.O_NOFOLLOW``, a module's ``__file__``) pass anyway: no interface declares them.
+PROBES_OF_OTHER_OBJECTS = {
+    # a ModalAnalysis (a result dataclass whose shape_axis always exists; the default is dead code to remove there)
+    "reporting/analysis_figures.py": "getattr(modal, 'shape_axis', ('ξ', 'ξ = y / r [–]'))",
+}
 
 
 def _interface_members() -> set:
@@ -370,24 +485,80 @@ def _interface_members() -> set:
     return members
 
 
-def test_the_interfaces_users_call_their_members_instead_of_probing_for_them():
-    """``hasattr(x, "member")`` or ``getattr(x, "member", default)`` of a member some interface declares is a probe
-    (the interface says whether x has it); the modules above have none."""
+def _package_modules():
+    """(path relative to src/flexarm, parsed AST) of every module of the package (the generated equations too)."""
     import ast
     from pathlib import Path
 
     import flexarm
 
     root = Path(flexarm.__file__).parent
+    for path in sorted(root.rglob("*.py")):
+        yield path.relative_to(root).as_posix(), ast.parse(path.read_text(encoding="utf-8"))
+
+
+def test_the_interfaces_users_call_their_members_instead_of_probing_for_them():
+    """``hasattr(x, "member")`` or ``getattr(x, "member", default)`` of a member some interface declares is a probe
+    (the interface says whether x has it): no module of flexarm has one, but the few of other objects listed."""
+    import ast
+
     members = _interface_members()
-    assert {"tip_deflection", "energy_series", "attach", "events", "checks_telescoping_geometry"} <= members
+    assert {"tip_deflection", "energy_series", "attach", "events", "checks_telescoping_geometry", "discrete_modes",
+            "linear_jacobians", "drive_kinds"} <= members
     probes = []
-    for entry in WITHOUT_PROBES:
-        for path in sorted((root / entry).rglob("*.py")) if (root / entry).is_dir() else [root / entry]:
-            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-                if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
-                        and (node.func.id == "hasattr" or (node.func.id == "getattr" and len(node.args) == 3))
-                        and len(node.args) >= 2 and isinstance(node.args[1], ast.Constant)
-                        and node.args[1].value in members):
-                    probes.append(f"{path.relative_to(root)}:{node.lineno}: {ast.unparse(node)}")
+    for path, tree in _package_modules():
+        for node in ast.walk(tree):
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+                    and (node.func.id == "hasattr" or (node.func.id == "getattr" and len(node.args) == 3))
+                    and len(node.args) >= 2 and isinstance(node.args[1], ast.Constant)
+                    and node.args[1].value in members and PROBES_OF_OTHER_OBJECTS.get(path) != ast.unparse(node)):
+                probes.append(f"{path}:{node.lineno}: {ast.unparse(node)}")
     assert not probes, "\n".join(probes)
+
+
+def _plug_in_classes() -> dict:
+    """Class name -> the module (path relative to src/flexarm) defining it, of every plug-in interface (the plant and
+    structural-model protocols, the drive, force-element, event-source, sensor, controller and reference bases, the
+    input shapers) and every shipped class of one."""
+    import importlib
+
+    import flexarm.plants  # noqa: F401  (imports every shipped plant, model, drive, element, sensor, controller)
+    from flexarm.references.base import ReferenceSignal
+    from flexarm.references.shaping import Shaper
+
+    for name in ("controllers", "sensors", "drives", "elements", "references", "models", "design"):
+        importlib.import_module(f"flexarm.{name}")
+
+    def below(cls):
+        for sub in cls.__subclasses__():
+            yield sub
+            yield from below(sub)
+
+    classes = {Plant, ArmPlant, StructuralModel, FlexibleArm, TwoMassSystem, Case2Model, BothBeamsFlexible}
+    for base in (Drive, ForceElement, EventSource, Sensor, Controller, ReferenceSignal, Shaper):
+        classes |= {base, *below(base)}
+    return {c.__name__: c.__module__.removeprefix("flexarm.").replace(".", "/") for c in classes
+            if c.__module__.startswith("flexarm.")}
+
+
+def test_no_module_dispatches_on_a_plug_ins_type():
+    """``isinstance(x, C)`` / ``issubclass`` of a plug-in class C outside the module that defines C is dispatch on a
+    plug-in's type (what the interface's methods are for: ``Controller.linear_jacobians``, ``Sensor.jacobian``,
+    ``Controller.linear_form``); no module of flexarm has one."""
+    import ast
+
+    classes = _plug_in_classes()
+    assert {"LinearController", "IntegralStateFeedback", "CoordinateSensor", "FlexibleArm", "ElasticEndStops",
+            "StepReference"} <= set(classes)
+    found = []
+    for path, tree in _package_modules():
+        module = path.removesuffix(".py").removesuffix("/__init__")
+        for node in ast.walk(tree):
+            if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+                    and node.func.id in ("isinstance", "issubclass") and len(node.args) == 2):
+                continue
+            named = [n.id if isinstance(n, ast.Name) else n.attr for n in ast.walk(node.args[1])
+                     if isinstance(n, (ast.Name, ast.Attribute))]
+            if any(n in classes and classes[n] != module for n in named):
+                found.append(f"{path}:{node.lineno}: {ast.unparse(node)}")
+    assert not found, "\n".join(found)

@@ -264,6 +264,5 @@ def linear_form(event) -> tuple[np.ndarray, float] | None:
 
 
 def modes_of(obj) -> dict:
-    """The discrete modes an object keeps (its ``discrete_modes`` dict attribute), copied; {} if none."""
-    modes = getattr(obj, "discrete_modes", None)
-    return dict(modes) if isinstance(modes, dict) else {}
+    """The discrete modes a plant or a controller keeps (the ``discrete_modes`` both interfaces declare), copied."""
+    return dict(obj.discrete_modes)

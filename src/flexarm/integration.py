@@ -29,6 +29,7 @@ from .events import (
 from .failures import ModelStop, NoBeamError, NonFiniteModelError, NonFiniteStateError, SingularMassMatrixError
 from .parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS
 from .roots import brentq
+from .validity import MinimumLength
 
 #: solve_ivp methods; their classes come from scipy.integrate when a SciPy run starts (importing scipy.integrate
 #: costs ~0.4 s, which the compiled path, also using this module, does not need)
@@ -144,7 +145,7 @@ class HybridIntegration:
         self.h_last = self.h_next = None
         self.wall0 = _time.perf_counter()
         self.wall = 0.0
-        T = getattr(self.controller, "sample_time", None)
+        T = self.controller.sample_time
         self.sample_time = float(T) if T else None
         self.k_next = 0  # index of the next sample instant t_k = k T
         n = len(self.event_list)
@@ -324,7 +325,8 @@ class HybridIntegration:
         reached so far (the beam's frequencies grow as 1/r²; the state itself may sit on a switching surface of
         the controller or a drive, where a difference quotient means nothing); 0 where F cannot be evaluated."""
         points = [self.x0]
-        if getattr(self.loop, "checks_geometry", True) and self.x0.size:
+        # the plant's own flag (the compiled loop, which has no checks_geometry of its own, was taken for an arm)
+        if self.plant.checks_telescoping_geometry and self.x0.size:
             reached = [float(self.x[0]), float(self.x_acc[0])]
             if self.filled:
                 reached.append(float(np.nanmin(self.samples[: self.filled, 0])))
@@ -591,7 +593,7 @@ class HybridIntegration:
                        f"({kind.replace('_', ' ')}: {text}); the run would not end",
                        data={"step": own, "stage_failure": kind})
             return
-        self._fail(kind, text, getattr(exc, "condition", None))
+        self._fail(kind, text, getattr(exc, "condition", None))  # (an exception's optional detail, no plug-in)
 
     def _fail(self, kind, text, condition=None):
         """End the run at the last accepted step with a right-hand-side failure of ``kind``."""
@@ -600,7 +602,7 @@ class HybridIntegration:
         if kind == "r_min":
             # A trial stage went past r = 0 before the step could finish: estimate the crossing of r_min from
             # the last accepted state (r, ṙ) and keep everything up to that step.
-            r_min = next((getattr(ev, "r_min", 0.0) for ev in self.event_list if ev.kind == "r_min"), 0.0)
+            r_min = next((ev.r_min for ev in self.event_list if isinstance(ev, MinimumLength)), 0.0)
             rate = x_fail[self.dof]
             tc = t_fail + (max(x_fail[0] - r_min, 0.0) / -rate if rate < 0 and x_fail[0] > 0 else 0.0)
             text = (f"protruding length r reached solver.r_min = {r_min:.6g} m at t ~ {tc:.6g} s (extrapolated "
@@ -649,6 +651,8 @@ class ScipyIntegration(HybridIntegration):
             restarted = self._steps(solver, t_bound, at_instant)
         finally:
             self.nfev += int(solver.nfev)
+            # SciPy's OdeSolver (a third-party object, not a flexarm interface): only the implicit methods count
+            # Jacobians and LU decompositions
             self.njev += int(getattr(solver, "njev", 0))
             self.nlu += int(getattr(solver, "nlu", 0))
         if restarted or self.status != "completed":
@@ -666,6 +670,7 @@ class ScipyIntegration(HybridIntegration):
         while solver.status == "running":
             t_old = float(solver.t)
             x_old = solver.y.copy()
+            # h_abs: the step SciPy's solver (third-party) will try next; LSODA's wrapper has none
             h_try = float(getattr(solver, "h_abs", 0.0) or solver.step_size or (t_bound - t_old))
             try:
                 msg = solver.step()

@@ -254,12 +254,15 @@ class ArmPlant(Plant, Protocol):
         Beam 2's shape functions (``model.modes``).
     coordinates : tuple of str
         The coordinates' names in the generated equations.
+    drive_kinds : tuple of str
+        Per rigid axis r, θ, φ: its ``axes.<axis>.drive`` name (``"leadscrew"``, ``"prescribed"``, ``"free"``, …).
     """
 
     arm: ArmParameters
     model: Any
     modes: ClampedFreeModes
     coordinates: tuple
+    drive_kinds: tuple
 
     def tip_deflection(self, q: np.ndarray) -> tuple[float, float]:
         """The payload's deflections (V along the body axis j, W along k), m, at coordinates q (m, rad)."""

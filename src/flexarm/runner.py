@@ -16,7 +16,6 @@ import numpy as np
 
 from .plants import build_plant, plant_class
 from .results import SimulationResult
-from .labels import result_labels
 from .simulator import ClosedLoop, simulate
 
 from .parameters import RunConfig
@@ -112,7 +111,7 @@ def run(config: RunConfig, controller: Controller | None = None, progress=None) 
     controller = controller if controller is not None else build_controller(config, plant)
     q0, qd0 = initial_state(config, plant)
     s = config.solver
-    labels = list(getattr(plant, "coordinate_labels", None) or result_labels(plant.n))
+    labels = list(plant.coordinate_labels)
     from .compiled.method_choice import AUTO_METHOD, MethodChoice  # (here: the package is loaded by runs only)
     from .compiled.support import run_path
 

@@ -32,7 +32,6 @@ from scipy import linalg
 from ..errors import ParameterError
 from ..parameters import apply_overrides
 from ..plant import FlexibleArm
-from ..labels import result_labels
 from ..linear.linearize import closed_loop_jacobians
 from ..linear.operating_point import flexible_matrices, steady_equilibrium
 
@@ -125,7 +124,7 @@ def modal_analysis(plant, rigid, rigid_rates=(0.0, 0.0, 0.0), gyroscopic: bool =
     shape_points : int
         Samples of ξ ∈ [0, 1] for the mode shapes.
     """
-    if not getattr(plant, "checks_telescoping_geometry", True):  # q is not (r, θ, φ, modes): e.g. the two masses
+    if not plant.checks_telescoping_geometry:  # q is not (r, θ, φ, modes): e.g. the two masses
         raise ParameterError(f"plant = {plant.kind!r} is not the arm: the modal analysis is of the beam's modes at a "
                              "pose (r, θ, φ); use plant = 'arm' (a scenario of the arm, e.g. base)")
     if plant.dof == 3:
@@ -141,8 +140,7 @@ def modal_analysis(plant, rigid, rigid_rates=(0.0, 0.0, 0.0), gyroscopic: bool =
     # damped mode decays at its configured ζ about the same ω (the damping is per mode)
     M, G, K = flexible_matrices(plant, q, qd, element_damping=False)
     nf = M.shape[0]
-    groups = getattr(plant.model, "flexible_groups", None) or {
-        "V": list(range(3, 3 + plant.n)), "W": list(range(3 + plant.n, 3 + 2 * plant.n))}
+    groups = plant.model.flexible_groups
     V, W = np.array(groups["V"]) - 3, np.array(groups["W"]) - 3  # indices among the flexible coordinates
     coupled = any(np.abs(X[np.ix_(V, W)]).max() > 1e-12 * max(np.abs(X).max(), 1e-300) for X in (M, G, K))
     # Uncoupled directions (e.g. at rest, where the V and W frequencies coincide) are solved separately, so
@@ -167,20 +165,17 @@ def modal_analysis(plant, rigid, rigid_rates=(0.0, 0.0, 0.0), gyroscopic: bool =
     share = np.clip(keV / np.where(ke > 0, ke, 1.0), 0.0, 1.0)
     directions = ["V" if s > 0.99 else "W" if s < 0.01 else "VW" for s in share]
     xi = np.linspace(0.0, 1.0, int(shape_points))
-    if hasattr(plant.model, "deflection_basis"):
-        Phi = plant.model.deflection_basis(float(rigid[0]), xi)
-    else:
-        Phi = plant.modes.shape(xi)
+    Phi = plant.model.deflection_basis(float(rigid[0]), xi)
     Vs, Ws = Vv.T @ Phi, Wv.T @ Phi
     peak = np.maximum(np.abs(Vs).max(axis=1), np.abs(Ws).max(axis=1))
     peak = np.where(peak > 0, peak, 1.0)
-    labels = list(getattr(plant, "coordinate_labels", None) or result_labels(plant.n))[3:]
+    labels = list(plant.coordinate_labels)[3:]
     return ModalAnalysis(
         configuration={"r": float(rigid[0]), "theta": float(rigid[1]), "phi": float(rigid[2]),
                        "r_dot": float(rates[0]), "theta_dot": float(rates[1]), "phi_dot": float(rates[2])},
         frequencies=omega, growth_rates=sigma, directions=directions, V_share=share, xi=xi,
         V_shapes=Vs / peak[:, None], W_shapes=Ws / peak[:, None], vectors=vec / peak, labels=labels,
-        shape_axis=tuple(getattr(plant.model, "shape_axis", ("ξ", "ξ = y / r [–]"))),
+        shape_axis=tuple(plant.model.shape_axis),
     )
 
 

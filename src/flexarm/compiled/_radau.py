@@ -46,7 +46,7 @@ _EPS = np.finfo(float).eps
 def radau_unsupported_reason(controller) -> str | None:
     """Why the compiled Radau cannot run this closed loop's controller (None: it can).  Its sample instants are
     DOP853's (the kernel's in-loop updates); a sampled controller's Radau run takes the compiled-rhs path."""
-    if getattr(controller, "sample_time", None):
+    if controller.sample_time:
         return "a sampled controller (its updates run in the DOP853 loop)"
     return None
 
@@ -57,7 +57,8 @@ def radau_events_reason(events) -> str | None:
     for ev in events:
         packed = kernel_event(ev)
         if packed is None or packed[0] not in _PART_EVENTS:
-            return f"event {getattr(ev, 'name', type(ev).__name__)} has no witness in the Radau part"
+            # (a StateEvent has no name: its class names it, as the run's method choice has always recorded)
+            return f"event {type(ev).__name__} has no witness in the Radau part"
     return None
 
 

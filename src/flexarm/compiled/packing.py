@@ -108,7 +108,7 @@ def _pack_modal_damping(element, k, plant):
         raise Unsupported(f"structural damping of {name}: fewer damping ratios than modes in a direction")
     largest = max((len(g) for g in groups), default=0)
     scratch = 4 * largest * largest + 2 * largest
-    if hasattr(element.model, "bending_stiffness") and element._by_r:
+    if element._by_r:  # the model's flexible_matrices_depend_on_r_only (case 2: bending_stiffness has a closed form)
         q = np.zeros(plant.dof)
         q[0] = 1.0
         K1 = element.stiffness(q)
@@ -172,8 +172,7 @@ def element_kinds() -> dict:
 def linear_form(controller):
     """The controller as the LinearController the kernel runs, or None (``Controller.linear_form``: the report's
     servo gives its ``to_linear()``; a controller that is not exactly linear, None)."""
-    form = getattr(controller, "linear_form", None)
-    return form() if callable(form) else None
+    return controller.linear_form()
 
 
 def reference_pieces(linear):
@@ -181,7 +180,7 @@ def reference_pieces(linear):
     (``ReferenceSignal.pieces()``), then, for a controller with feed-forward efforts, one per input (the efforts
     take the reference's route), each checked to be what the kernel evaluates."""
     pieces = _signal_pieces(linear.reference, len(linear.axes), "reference", "axes")
-    if getattr(linear, "feedforward", None) is not None:
+    if linear.feedforward is not None:
         pieces += _signal_pieces(linear.feedforward, len(linear.input_names), "feed-forward", "inputs")
     return pieces
 
@@ -210,7 +209,7 @@ def kernel_channels(linear, nsignals: int):
     inputs), then the sensors' channels; the controller's bus holds the reference's three groups, the
     feed-forward efforts (positions only), then the sensors'.  Returns (map function, kernel bus size)."""
     nref = len(linear.axes)
-    first_sensor = getattr(linear, "n_signal_channels", 3 * nref)
+    first_sensor = linear.n_signal_channels
 
     def kernel_channel(c: int) -> int:
         c = int(c)

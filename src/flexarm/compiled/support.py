@@ -35,7 +35,9 @@ def unsupported_reason(plant, controller, events: bool = True) -> str | None:
     right-hand side alone (its state events then stay in Python: the ``compiled-rhs`` path)."""
     if not numba_available():
         return "numba is not installed (pip install numba)"
-    if getattr(plant, "kernel_equations", None) is None:  # the plant says whether the kernel may compile it
+    # kernel_equations is no member of the Plant protocol: the shipped plants' classes have it (the equations the
+    # kernel compiles, or None for a subclass that does not say so); a third-party plant has none and runs in Python
+    if getattr(plant, "kernel_equations", None) is None:
         return (f"plant {type(plant).__name__} offers no equations the kernel compiles (kernel_equations: "
                 "the arm's and the two-mass model's classes do, a subclass only if it says so)")
     if plant.dof > 3 + 2 * MAX_MODES:
@@ -44,16 +46,16 @@ def unsupported_reason(plant, controller, events: bool = True) -> str | None:
         return (f"{plant.dof - 3} flexible coordinates > {2 * MAX_MODES} (modes.n = {plant.n}, modes.n1 = "
                 f"{plant.model.n1}): compiling the equations would take too long")
     drives = drive_kinds()
-    for axis, wrapped in zip(("r", "theta", "phi"), getattr(plant, "axis_drives", ())):
+    for axis, wrapped in zip(("r", "theta", "phi"), plant.axis_drives):  # a plant with kernel equations has them
         drive, _ = axis_drive(wrapped)  # the drive inside a physical element's wrapper (the rigid stops' hold)
         if type(drive) not in drives:
             return f"drive {type(drive).__name__} of axis {axis} has no kernel code (flexarm.compiled.packing)"
     try:
-        without = [e for e in getattr(plant, "force_elements", ()) if kernel_element(e, plant) is None]
+        without = [e for e in plant.force_elements if kernel_element(e, plant) is None]
     except Unsupported as exc:
         return str(exc)
     if without:
-        names = ", ".join(getattr(e, "name", type(e).__name__) for e in without)
+        names = ", ".join(e.name for e in without)
         return f"force elements ({names}) are evaluated in Python only (no kernel kind: flexarm.compiled.packing.ELEMENT_PACKERS)"
     for axis, drive in zip(("r", "theta", "phi"), plant.axis_drives):
         m = drive.prescribed_motion
@@ -63,7 +65,7 @@ def unsupported_reason(plant, controller, events: bool = True) -> str | None:
     if linear is None:
         return (f"controller {type(controller).__name__} is neither a LinearController nor the report's "
                 "IntegralStateFeedback servo")
-    plant_inputs = tuple(getattr(plant, "input_names", ()))
+    plant_inputs = tuple(plant.input_names)
     if len(linear.input_names) != len(plant_inputs):
         return (f"controller drives {len(linear.input_names)} inputs; the plant has {len(plant_inputs)} "
                 f"({', '.join(plant_inputs)})")
@@ -87,13 +89,12 @@ def unsupported_reason(plant, controller, events: bool = True) -> str | None:
 
 def declared_events(obj) -> list:
     """The state events ``obj`` (a plant or a controller) declares with ``events()`` (flexarm.events)."""
-    method = getattr(obj, "events", None)
-    return list(method()) if callable(method) else []
+    return list(obj.events())
 
 
 def events_unsupported_reason(events) -> str | None:
     """Why the kernel cannot evaluate these state events' witnesses (naming them), or None."""
-    names = [f"{getattr(e, 'kind', '?')} ({type(e).__name__})" for e in events if kernel_event(e) is None]
+    names = [f"{e.kind} ({type(e).__name__})" for e in events if kernel_event(e) is None]
     if names:
         return (f"events {', '.join(names)} have witnesses the kernel cannot evaluate (linear ones, "
                 "flexarm.events.linear_form, the condition limit and those of the physical elements and drives, "
@@ -106,7 +107,7 @@ def _rhs_unsupported_reason(plant) -> str | None:
     :func:`unsupported_reason`'s: a drive that switches at its own events, the friction screw, has kernel code,
     and its mode is written into the kernel's axis record before every evaluation, CompiledLoop.sync_modes)."""
     kinds = element_kinds()
-    names = [e.name for e in getattr(plant, "force_elements", ()) if type(e) not in kinds]
+    names = [e.name for e in plant.force_elements if type(e) not in kinds]
     if names:
         return f"physical elements ({', '.join(names)}) run on the reference path (their forces are not compiled yet)"
     return None
@@ -125,8 +126,7 @@ def elements_unsupported_reason(plant) -> str | None:
     reason = _rhs_unsupported_reason(plant)
     if reason is not None:
         return reason
-    names = [e.name for e in getattr(plant, "event_sources", ()) if getattr(e, "name", None)
-             and any(kernel_event(event) is None for event in e.events())]
+    names = [e.name for e in plant.event_sources if any(kernel_event(event) is None for event in e.events())]
     if names:
         return f"physical elements ({', '.join(names)}) have events the compiled loop does not evaluate yet"
     return None
@@ -141,7 +141,7 @@ def events_only_in_python(plant, controller=None) -> bool:
     if _rhs_unsupported_reason(plant) is not None:
         return False
     # an event source that resets the state or holds a coordinate (the rigid stops) is not a recording
-    if not all(getattr(e, "records_only", False) for e in getattr(plant, "event_sources", ())):
+    if not all(e.records_only for e in plant.event_sources):
         return False
     from ..elements.contact import recording_event
 

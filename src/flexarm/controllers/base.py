@@ -8,6 +8,7 @@ wires to the plant; it never sees the plant's internals.  Inputs ``u`` are order
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -16,6 +17,32 @@ from ..references import StepReference
 
 #: The report's step reference (kept under its old name; see :mod:`flexarm.references` for the interface).
 Reference = StepReference
+
+
+@dataclass
+class ControllerJacobians:
+    """Linear part of a controller at a point: u = Kx δx + Kz δz + Kr δref, ż = Zx δx + Zz δz + Zr δref.
+
+    δx = (δq, δq̇) is the plant's state (m, rad; m/s, rad/s), δz the controller's (``state_units``), δref the
+    references of the axes the controller follows (m, rad); u in N, N·m.
+
+    Attributes
+    ----------
+    Kx, Kz, Kr : ndarray
+        ∂u/∂x (shape (n_inputs, 2 dof)), ∂u/∂z (n_inputs, n_states), ∂u/∂ref (n_inputs, n_references).
+    Zx, Zz, Zr : ndarray
+        ∂ż/∂x, ∂ż/∂z, ∂ż/∂ref, shapes (n_states, ·) alike.
+    exact : bool
+        Whether they are the controller's exact derivatives (False: central differences, and no reference input).
+    """
+
+    Kx: np.ndarray
+    Kz: np.ndarray
+    Kr: np.ndarray
+    Zx: np.ndarray
+    Zz: np.ndarray
+    Zr: np.ndarray
+    exact: bool
 
 
 class Controller(ABC):
@@ -137,6 +164,20 @@ class Controller(ABC):
         """
         return []
 
+    @property
+    def discrete_modes(self) -> dict:
+        """The controller's discrete modes, mode name -> current mode; empty (the default) for one without any.
+
+        A controller whose law switches at its own :meth:`events` keeps its modes here (its event handlers set
+        them; ``self.discrete_modes = {...}`` in ``__init__`` also works): every run records them at t = 0 and
+        after each event beside the plant's (``result.metadata["modes"]``).
+        """
+        return self.__dict__.setdefault("_discrete_modes", {})
+
+    @discrete_modes.setter
+    def discrete_modes(self, modes: dict) -> None:
+        self.__dict__["_discrete_modes"] = modes
+
     def linear_form(self):
         """The :class:`~flexarm.controllers.linear.LinearController` this controller exactly is, or None.
 
@@ -171,6 +212,46 @@ class Controller(ABC):
             The state z, in ``state_units``.
         """
         return np.zeros(self.n_states)
+
+    def linear_jacobians(self, t: float, q: np.ndarray, qd: np.ndarray, z: np.ndarray) -> ControllerJacobians:
+        """The Jacobians of :meth:`output` and :meth:`state_derivative` at (t, q, q̇, z), for the linearization.
+
+        The default takes central differences (step 1e-6·max(1, |x_j|)) of both in (q, q̇, z) and has no reference
+        input; a controller that knows its exact derivatives (the report's servo, a :class:`LinearController`)
+        overrides it (:func:`flexarm.linear.linearize.controller_jacobians`).
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        q, qd : numpy.ndarray, shape (dof,)
+            The plant's coordinates (m, rad) and rates (m/s, rad/s).
+        z : numpy.ndarray, shape (n_states,)
+            The controller's state.
+
+        Returns
+        -------
+        ControllerJacobians
+            The parts of u = Kx δx + Kz δz + Kr δref and ż = Zx δx + Zz δz + Zr δref; ``exact`` False for the
+            default.
+        """
+        dof = len(q)
+        nz = self.n_states
+        x = np.concatenate([q, qd, z]).astype(float)
+
+        def both(xx):
+            qq, qqd, zz = xx[:dof], xx[dof : 2 * dof], xx[2 * dof :]
+            return np.concatenate([self.output(t, qq, qqd, zz), self.state_derivative(t, qq, qqd, zz)])
+
+        nu = both(x).size - nz  # the plant's input count (3 for the arm)
+        J = np.empty((nu + nz, x.size))
+        for j in range(x.size):
+            h = 1e-6 * max(1.0, abs(x[j]))
+            e = np.zeros(x.size)
+            e[j] = h
+            J[:, j] = (both(x + e) - both(x - e)) / (2 * h)
+        return ControllerJacobians(J[:nu, : 2 * dof], J[:nu, 2 * dof :], np.zeros((nu, 0)),
+                                   J[nu:, : 2 * dof], J[nu:, 2 * dof :], np.zeros((nz, 0)), False)
 
     def _keeps_dynamics_of(self, cls) -> bool:
         """Whether this object's class computes u, ż and the sample update with ``cls``'s methods (a subclass

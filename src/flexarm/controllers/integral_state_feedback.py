@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..references.base import ReferenceSignal
-from .base import Controller, Reference
+from .base import Controller, ControllerJacobians, Reference
 
 AXES = ("r", "theta", "phi")
 
@@ -168,6 +168,23 @@ class IntegralStateFeedback(Controller):
         setpoint = np.where(self.uses_reference, self.reference(np.inf), self.linearization_point)
         return (hold + self.kp * (q[self._measured] - setpoint) + self.kd * qd[self._measured]) / np.where(
             self.ki != 0, self.ki, np.inf)
+
+    def linear_jacobians(self, t, q, qd, z) -> ControllerJacobians:
+        """The servo's exact Jacobians (eq. 46): ∂u/∂(r, θ, φ) = −diag(kp), ∂u/∂(ṙ, θ̇, φ̇) = −diag(kd),
+        ∂u/∂z = diag(ki), ∂u/∂ref = diag(kp) on the loops whose proportional term acts on the error; ż = ref − x.
+        Shapes as :meth:`Controller.linear_jacobians`; ``exact`` True.  A subclass that computes u or ż otherwise
+        gets the central differences of its own (as :meth:`linear_form` gives it no block form)."""
+        if not self._keeps_dynamics_of(IntegralStateFeedback):
+            return super().linear_jacobians(t, q, qd, z)
+        dof = len(q)
+        Kx = np.zeros((3, 2 * dof))
+        Kx[:, :3] = -np.diag(self.kp)
+        Kx[:, dof : dof + 3] = -np.diag(self.kd)
+        Kz = np.diag(self.ki)
+        Kr = np.diag(np.where(self.uses_reference, self.kp, 0.0))
+        Zx = np.zeros((3, 2 * dof))
+        Zx[:, :3] = -np.eye(3)
+        return ControllerJacobians(Kx, Kz, Kr, Zx, np.zeros((3, 3)), np.eye(3), True)
 
     def linear_form(self):
         """:meth:`to_linear`, unless a subclass computes u or ż otherwise (then None)."""

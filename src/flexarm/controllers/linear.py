@@ -28,10 +28,10 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..references import ReferenceSignal
-from ..sensors import Sensor
-from .base import Controller
+from ..sensors import Sensor, sensor_jacobian
+from .base import Controller, ControllerJacobians
 
-__all__ = ["LinearController", "REFERENCE_CHANNEL_SUFFIXES", "lti_block"]
+__all__ = ["LinearController", "REFERENCE_CHANNEL_SUFFIXES", "linear_controller_bus", "lti_block"]
 
 #: Reference channels on the bus, per axis: position, velocity, acceleration (``ref_r``, ``ref_r_dot``, …).
 REFERENCE_CHANNEL_SUFFIXES = ("", "_dot", "_ddot")
@@ -286,6 +286,30 @@ class LinearController(Controller):
         """Itself, unless a subclass computes u, ż or the sample update otherwise (then None)."""
         return self if self._keeps_dynamics_of(LinearController) else None
 
+    def linear_jacobians(self, t, q, qd, z) -> ControllerJacobians:
+        """The exact Jacobians of a continuous LinearController at (t, q, q̇): linear in its bus (the sensors' own
+        Jacobians, :func:`flexarm.sensors.sensor_jacobian`; the reference inputs are the position channels
+        ``ref_<axis>``), unsaturated: Kx = D W S, Kz = C, Kr = D W Sr, Zx = B W S, Zz = A, Zr = B W Sr
+        (:func:`linear_controller_bus`).  Shapes as :meth:`Controller.linear_jacobians`; ``exact`` True.  A
+        subclass that computes u or ż otherwise gets the central differences of its own (as :meth:`linear_form`
+        gives it no block form).
+
+        Raises
+        ------
+        ParameterError
+            For a sampled controller (``sample_time`` set): its closed loop is hybrid.
+        """
+        if self.sample_time is not None:
+            raise ParameterError("a sampled controller (controller.sample_time > 0) makes a hybrid closed loop: "
+                                 "linearize its continuous design instead")
+        if not self._keeps_dynamics_of(LinearController):
+            return super().linear_jacobians(t, q, qd, z)
+        W, S, Sr = linear_controller_bus(self, t, q, qd)
+        nb = self.n_block_states
+        Kx, Kr = self.D @ W @ S, self.D @ W @ Sr
+        Zx, Zr = self.B @ W @ S, self.B @ W @ Sr
+        return ControllerJacobians(Kx, self.C[:, :nb], Kr, Zx, self.A, Zr, True)
+
     def holding_state(self, q, qd, u_hold):
         """The block states x_c that make C x_c + D w = ``u_hold`` (N, N·m) at (q, q̇) with the reference at
         rest at its goal (least squares where C has fewer independent columns than inputs); a sampled
@@ -360,6 +384,51 @@ class LinearController(Controller):
             "sample_time": self.sample_time, "delay": self.delay, "seed": self.seed,
             "feedforward": None if self.feedforward is None else self.feedforward.describe(),
         }
+
+
+def linear_controller_bus(controller: LinearController, t: float, q, qd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(W, S, Sr) of a LinearController at (t, q, q̇), the parts of its Jacobians.
+
+    Its inputs w = W·bus, the bus's Jacobian S = ∂bus/∂(q, q̇) (the sensors' exact Jacobians,
+    :func:`flexarm.sensors.sensor_jacobian`) and Sr = ∂bus/∂ref; the controller's Jacobians are D W S, B W S,
+    D W Sr, … (so a design that changes only D or B, e.g. a gain search, reuses them).  Also importable from
+    :mod:`flexarm.linear.linearize`, where it was first defined.
+
+    Parameters
+    ----------
+    controller : LinearController
+        The controller.
+    t : float
+        Time, s.
+    q, qd : array_like, shape (dof,)
+        The plant's coordinates (m, rad) and rates (m/s, rad/s).
+
+    Returns
+    -------
+    W : ndarray, shape (n_block_inputs, n_channels)
+        w = W·bus (+1 at a block input's channel, −1 at its setpoint's).
+    S : ndarray, shape (n_channels, 2 dof)
+        ∂bus/∂(q, q̇), zero in the reference's rows.
+    Sr : ndarray, shape (n_channels, n_axes)
+        ∂bus/∂ref: 1 at the ``ref_<axis>`` position channels.
+    """
+    dof = len(q)
+    nch = len(controller.channels)
+    S = np.zeros((nch, 2 * dof))
+    row = 3 * len(controller.axes)
+    for sensor in controller.sensors:
+        Jq, Jqd = sensor_jacobian(sensor, t, q, qd)
+        k = len(sensor.channels)
+        S[row : row + k, :dof], S[row : row + k, dof:] = Jq, Jqd
+        row += k
+    Sr = np.zeros((nch, len(controller.axes)))
+    Sr[np.arange(len(controller.axes)), np.arange(len(controller.axes))] = 1.0  # ref_<axis> positions come first
+    W = np.zeros((len(controller.inputs), nch))
+    for j, (a, b) in enumerate(zip(controller.input_channel, controller.setpoint_channel)):
+        W[j, a] += 1.0
+        if b >= 0:
+            W[j, b] -= 1.0
+    return W, S, Sr
 
 
 def _ordered_sum(acc: np.ndarray, M: np.ndarray, v: np.ndarray) -> np.ndarray:

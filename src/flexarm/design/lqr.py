@@ -165,7 +165,7 @@ def _idle_inputs(plant, B) -> str:
     idle = [k for k in range(B.shape[1]) if not np.any(B[:, k])]
     if not idle:
         return ""
-    kinds = getattr(plant, "drive_kinds", ("",) * 3)
+    kinds = plant.drive_kinds  # the LQR's plant is the arm (plant_protocol.ArmPlant)
     said = ", ".join(f"{INPUT_NAMES[k]} (axes.{AXES[k]}.drive = {kinds[k]!r})" for k in idle)
     return (f"; {said} moves nothing in the design model, so the LQR cannot act on that axis: use a controller "
             "that leaves it alone (controller.type = 'servo') or drive it")

@@ -96,7 +96,8 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
 
             self._batch = BatchAdvance(arm.loop.kernel, self.num_envs, self.nx, arm.n_inputs)
             structure, _ = lane_structure_of(arm.loop)
-            eom_file = getattr(getattr(arm.plant, "eom", None), "__file__", None)
+            # the arm's generated equations (StructuralModel.eom); a module made in memory has no __file__
+            eom_file = getattr(arm.plant.model.eom, "__file__", None)
             if structure is not None and eom_file is not None and lanes:
                 self._lane_structure = structure
                 self._lanes = LaneAdvance(self._batch, Path(eom_file).read_text(encoding="utf-8"), structure,

@@ -66,7 +66,7 @@ EFFORTS = {"F_c": "force", "T_c_theta": "torque", "T_c_phi": "torque"}
 
 
 def _states(result, plant):
-    labels = list(getattr(plant, "coordinate_labels", None) or result.metadata.get("coordinates", []))
+    labels = list(plant.coordinate_labels)
     q = np.vstack([np.asarray(result[c], dtype=float) for c in labels])
     qd = np.vstack([np.asarray(result[f"{c}_dot"], dtype=float) for c in labels])
     return q, qd

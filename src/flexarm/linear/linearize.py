@@ -49,10 +49,15 @@ from types import ModuleType
 import control
 import numpy as np
 
-from ..controllers.base import Reference
-from ..controllers.integral_state_feedback import IntegralStateFeedback
+from ..controllers.base import ControllerJacobians, Reference  # noqa: F401  (ControllerJacobians: re-exported)
+from ..controllers.linear import linear_controller_bus  # noqa: F401  (re-exported)
 from ..errors import ParameterError
 from ..plant import INPUT_NAMES, RIGID_AXES
+from ..sensors import sensor_jacobian  # noqa: F401  (re-exported)
+
+# ControllerJacobians, linear_controller_bus and sensor_jacobian live beside the controllers and sensors they
+# describe (here, in the layer above, the controllers' exact Jacobians would have to import upward); they are
+# importable from here as before.
 
 LEADSCREW_MODES = ("auto", "driven", "locked")
 
@@ -247,21 +252,9 @@ def linearize_plant(plant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: 
                       outputs=lin.state_names + ["tip_V", "tip_W"], name="plant")
 
 
-@dataclass
-class ControllerJacobians:
-    """Linear part of a controller at a point: u = Kx δx + Kz δz + Kr δref, ż = Zx δx + Zz δz + Zr δref."""
-
-    Kx: np.ndarray
-    Kz: np.ndarray
-    Kr: np.ndarray
-    Zx: np.ndarray
-    Zz: np.ndarray
-    Zr: np.ndarray
-    exact: bool
-
-
 def controller_jacobians(controller, t, q, qd, z) -> ControllerJacobians:
-    """Jacobians of a controller's output and state derivative.
+    """Jacobians of a controller's output and state derivative: its own
+    :meth:`~flexarm.controllers.Controller.linear_jacobians`.
 
     Exact for :class:`~flexarm.controllers.IntegralStateFeedback` and for a continuous
     :class:`~flexarm.controllers.LinearController` (linear in its bus; the sensors' own Jacobians, the
@@ -269,99 +262,7 @@ def controller_jacobians(controller, t, q, qd, z) -> ControllerJacobians:
     :class:`~flexarm.controllers.Controller`, central differences (the plant part stays exact), and no
     reference input.
     """
-    from ..controllers.linear import LinearController
-
-    dof = len(q)
-    nz = controller.n_states
-    if isinstance(controller, LinearController):
-        return _linear_controller_jacobians(controller, t, q, qd)
-    if isinstance(controller, IntegralStateFeedback):
-        Kx = np.zeros((3, 2 * dof))
-        Kx[:, :3] = -np.diag(controller.kp)
-        Kx[:, dof : dof + 3] = -np.diag(controller.kd)
-        Kz = np.diag(controller.ki)
-        Kr = np.diag(np.where(controller.uses_reference, controller.kp, 0.0))
-        Zx = np.zeros((3, 2 * dof))
-        Zx[:, :3] = -np.eye(3)
-        return ControllerJacobians(Kx, Kz, Kr, Zx, np.zeros((3, 3)), np.eye(3), True)
-    x = np.concatenate([q, qd, z]).astype(float)
-
-    def both(xx):
-        qq, qqd, zz = xx[:dof], xx[dof : 2 * dof], xx[2 * dof :]
-        return np.concatenate([controller.output(t, qq, qqd, zz), controller.state_derivative(t, qq, qqd, zz)])
-
-    J = np.empty((3 + nz, x.size))
-    for j in range(x.size):
-        h = 1e-6 * max(1.0, abs(x[j]))
-        e = np.zeros(x.size)
-        e[j] = h
-        J[:, j] = (both(x + e) - both(x - e)) / (2 * h)
-    return ControllerJacobians(J[:3, : 2 * dof], J[:3, 2 * dof :], np.zeros((3, 0)),
-                               J[3:, : 2 * dof], J[3:, 2 * dof :], np.zeros((nz, 0)), False)
-
-
-def sensor_jacobian(sensor, t, q, qd) -> tuple[np.ndarray, np.ndarray]:
-    """(∂y/∂q, ∂y/∂q̇) of a sensor's channels at (t, q, q̇): its own :meth:`~flexarm.sensors.Sensor.jacobian`
-    (a selection for a :class:`~flexarm.sensors.CoordinateSensor`, the exact one of the strain gauges), central
-    differences of its ``measure`` where it has none (None).
-
-    Raises
-    ------
-    ParameterError
-        For a sensor that needs q̈ (its feedback is an algebraic loop in continuous time).
-    """
-    q = np.asarray(q, dtype=float)
-    qd = np.asarray(qd, dtype=float)
-    exact = sensor.jacobian(t, q, qd)
-    if exact is not None:
-        return exact
-    if sensor.needs_acceleration:
-        raise ParameterError(f"sensor {type(sensor).__name__} measures accelerations: a continuous linearization "
-                             "cannot include it")
-    n = len(sensor.channels)
-    Jq, Jqd = np.zeros((n, q.size)), np.zeros((n, q.size))
-    for j in range(q.size):
-        e = np.zeros(q.size)
-        e[j] = h = 1e-6 * max(1.0, abs(q[j]))
-        Jq[:, j] = (sensor.measure(t, q + e, qd) - sensor.measure(t, q - e, qd)) / (2 * h)
-        e[j] = h = 1e-6 * max(1.0, abs(qd[j]))
-        Jqd[:, j] = (sensor.measure(t, q, qd + e) - sensor.measure(t, q, qd - e)) / (2 * h)
-    return Jq, Jqd
-
-
-def _linear_controller_jacobians(controller, t, q, qd) -> ControllerJacobians:
-    """Exact Jacobians of a continuous LinearController (see :func:`controller_jacobians`)."""
-    if controller.sample_time is not None:
-        raise ParameterError("a sampled controller (controller.sample_time > 0) makes a hybrid closed loop: "
-                             "linearize its continuous design instead")
-    W, S, Sr = linear_controller_bus(controller, t, q, qd)
-    nb = controller.n_block_states
-    Kx, Kr = controller.D @ W @ S, controller.D @ W @ Sr
-    Zx, Zr = controller.B @ W @ S, controller.B @ W @ Sr
-    return ControllerJacobians(Kx, controller.C[:, :nb], Kr, Zx, controller.A, Zr, True)
-
-
-def linear_controller_bus(controller, t, q, qd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(W, S, Sr) of a LinearController at (t, q, q̇): its inputs w = W·bus, the bus's Jacobian S = ∂bus/∂(q, q̇)
-    (the sensors' exact Jacobians) and Sr = ∂bus/∂ref; the controller's Jacobians are D W S, B W S, D W Sr, …
-    (so a design that changes only D or B, e.g. a gain search, reuses them)."""
-    dof = len(q)
-    nch = len(controller.channels)
-    S = np.zeros((nch, 2 * dof))
-    row = 3 * len(controller.axes)
-    for sensor in controller.sensors:
-        Jq, Jqd = sensor_jacobian(sensor, t, q, qd)
-        k = len(sensor.channels)
-        S[row : row + k, :dof], S[row : row + k, dof:] = Jq, Jqd
-        row += k
-    Sr = np.zeros((nch, len(controller.axes)))
-    Sr[np.arange(len(controller.axes)), np.arange(len(controller.axes))] = 1.0  # ref_<axis> positions come first
-    W = np.zeros((len(controller.inputs), nch))
-    for j, (a, b) in enumerate(zip(controller.input_channel, controller.setpoint_channel)):
-        W[j, a] += 1.0
-        if b >= 0:
-            W[j, b] -= 1.0
-    return W, S, Sr
+    return controller.linear_jacobians(t, q, qd, z)
 
 
 @dataclass

@@ -8,10 +8,10 @@
 """
 
 from .accelerometer import TipAccelerometer
-from .base import CoordinateSensor, Sensor
+from .base import CoordinateSensor, Sensor, sensor_jacobian
 from .calibration import calibrated, calibration
 from .encoders import JointEncoders
 from .strain import RootStrainGauges
 
 __all__ = ["Sensor", "CoordinateSensor", "JointEncoders", "RootStrainGauges", "TipAccelerometer", "calibrated",
-           "calibration"]
+           "calibration", "sensor_jacobian"]

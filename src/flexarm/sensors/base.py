@@ -16,7 +16,9 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-__all__ = ["Sensor", "CoordinateSensor"]
+from ..errors import ParameterError
+
+__all__ = ["Sensor", "CoordinateSensor", "sensor_jacobian"]
 
 
 class Sensor(ABC):
@@ -53,8 +55,7 @@ class Sensor(ABC):
         """The ideal (unquantized, noiseless) channel values at (t, q, q̇, q̈), shape (len(channels),)."""
 
     def jacobian(self, t: float, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        """The channels' exact derivatives at (t, q, q̇), for the linearization
-        (:func:`flexarm.linear.linearize.sensor_jacobian`).
+        """The channels' exact derivatives at (t, q, q̇), for the linearization (:func:`sensor_jacobian`).
 
         Parameters
         ----------
@@ -118,3 +119,48 @@ class CoordinateSensor(Sensor):
 
     def describe(self) -> dict:
         return {**super().describe(), "indices": self.indices.tolist(), "rates": self.rates}
+
+
+def sensor_jacobian(sensor: Sensor, t: float, q, qd) -> tuple[np.ndarray, np.ndarray]:
+    """(∂y/∂q, ∂y/∂q̇) of a sensor's channels at (t, q, q̇), for the linearization.
+
+    The sensor's own :meth:`Sensor.jacobian` (a selection for a :class:`CoordinateSensor`, the exact one of the
+    strain gauges); central differences of its :meth:`Sensor.measure` (step 1e-6·max(1, |q_j|)) where it has
+    none (None).  Also importable from :mod:`flexarm.linear.linearize`, where it was first defined.
+
+    Parameters
+    ----------
+    sensor : Sensor
+        The sensor.
+    t : float
+        Time, s.
+    q, qd : array_like, shape (dof,)
+        Coordinates (m, rad) and rates (m/s, rad/s).
+
+    Returns
+    -------
+    dy_dq, dy_dqd : ndarray, shape (len(channels), dof)
+        In the channels' units per coordinate (rate) unit.
+
+    Raises
+    ------
+    ParameterError
+        For a sensor without a Jacobian that needs q̈ (its feedback is an algebraic loop in continuous time).
+    """
+    q = np.asarray(q, dtype=float)
+    qd = np.asarray(qd, dtype=float)
+    exact = sensor.jacobian(t, q, qd)
+    if exact is not None:
+        return exact
+    if sensor.needs_acceleration:
+        raise ParameterError(f"sensor {type(sensor).__name__} measures accelerations: a continuous linearization "
+                             "cannot include it")
+    n = len(sensor.channels)
+    Jq, Jqd = np.zeros((n, q.size)), np.zeros((n, q.size))
+    for j in range(q.size):
+        e = np.zeros(q.size)
+        e[j] = h = 1e-6 * max(1.0, abs(q[j]))
+        Jq[:, j] = (sensor.measure(t, q + e, qd) - sensor.measure(t, q - e, qd)) / (2 * h)
+        e[j] = h = 1e-6 * max(1.0, abs(qd[j]))
+        Jqd[:, j] = (sensor.measure(t, q, qd + e) - sensor.measure(t, q, qd - e)) / (2 * h)
+    return Jq, Jqd

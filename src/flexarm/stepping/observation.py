@@ -119,9 +119,8 @@ class TipKinematics:
         self.arm = plant.arm
         self.n = int(plant.n)
         self.L1 = float(plant.arm.L1)
-        model = getattr(plant, "model", None)
-        self.rows = (np.asarray(model.tip_deflection_matrix(), dtype=float)
-                     if getattr(model, "tip_is_linear", False) else None)
+        model = plant.model  # an arm (plant_protocol.ArmPlant: flexarm.stepping.Arm observes nothing else)
+        self.rows = np.asarray(model.tip_deflection_matrix(), dtype=float) if model.tip_is_linear else None
 
     def deflection(self, q) -> tuple[float, float]:
         """(V, W), m."""
@@ -175,9 +174,9 @@ class SensorSuite:
         s = settings
         sensors = [JointEncoders(resolution=s.encoder_resolution(), noise_std=s.encoder_noise()),
                    JointEncoders(rates=True)]
-        modes = getattr(plant, "modes", None)
+        modes = plant.modes
         self.gauges = None
-        if plant.n >= 1 and modes is not None:
+        if plant.n >= 1:
             self.gauges = RootStrainGauges(modes, s.strain_half_depth, resolution=s.strain_resolution,
                                            noise_std=s.strain_noise)
             sensors += [self.gauges, RootStrainGauges(modes, s.strain_half_depth, rates=True)]

@@ -212,9 +212,9 @@ def kernel_tables(plant, nz: int, nw: int, nch: int, zdot: dict) -> KernelTables
         try:
             packed = up.kernel_element(element, plant)
         except up.KernelUnsupported as exc:
-            _refuse(f"force element {getattr(element, 'name', type(element).__name__)}: {exc}")
+            _refuse(f"force element {element.name}: {exc}")
         if packed is None:
-            _refuse(f"force element {getattr(element, 'name', type(element).__name__)} has no kernel kind (the "
+            _refuse(f"force element {element.name} has no kernel kind (the "
                     "FMU runs the kernel's force elements: elastic end stops and modal damping)")
         code, e_ints, e_floats, size = packed
         part = 0
@@ -297,13 +297,13 @@ def _controller_tables(lin, plant) -> dict:
            "w_sp": [int(c) for c in lin.setpoint_channel], "w_spv": [float(v) for v in lin.setpoint_value],
            "u_max": [float(v) for v in lin.u_max], "nz": int(lin.n_states), "nb": int(lin.n_block_states),
            "goal": goal, "state_names": list(lin.state_names), "state_units": list(lin.state_units),
-           "name": getattr(lin, "name", "linear"), "sample_time": lin.sample_time, "delay": int(lin.delay),
+           "name": lin.name, "sample_time": lin.sample_time, "delay": int(lin.delay),
            "resolution": resolution}
     block = {m: up.nonzero_entries(getattr(lin, a)) for m, a in (("D", "D"), ("C", "C"), ("A", "A"), ("B", "B"),
                                                                   ("K", "K_aw"))}
     if sampled:
         for s in lin.sensors:
-            if getattr(s, "needs_acceleration", False):
+            if s.needs_acceleration:
                 _refuse(f"sensor {type(s).__name__} reads q̈ at the sample instants, which the FMU's update does "
                         "not compute")
         ppolys = lin.reference.to_ppoly()
@@ -331,7 +331,7 @@ def describe(config, with_controller: bool = False) -> FmuModel:
         _refuse(f"plant = {config.plant!r}: only the flexible arm is exported")
     plant = up.build_plant(config)
     model = plant.model
-    if getattr(model, "case", 2) != 2:
+    if model.case != 2:
         _refuse("model.case = 1 (both beams flexible): its tip position is not linear in the coordinates and has no "
                 "C form yet; export case 2")
     switching = [e for e in plant.events() if not up.recording_event(e)]
@@ -340,7 +340,7 @@ def describe(config, with_controller: bool = False) -> FmuModel:
                 "which needs state events the FMU does not have; use 'elastic' stops")
     _check_drives(config, plant)
     if switching:
-        _refuse(f"the plant's state events {sorted({getattr(e, 'kind', type(e).__name__) for e in switching})} "
+        _refuse(f"the plant's state events {sorted({e.kind for e in switching})} "
                 "change its state or equations, which needs state events the FMU does not have")
     eom = plant.eom
     names = list(eom.PARAMETERS)
