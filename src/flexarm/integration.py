@@ -690,7 +690,7 @@ class ScipyIntegration(HybridIntegration):
             self.t_acc, self.x_acc, self.t_reached = t_new, x_new, t_new
             self.h_last = t_new - t_old
             # the step the solver would take next (a step cut short by t_bound says nothing about the dynamics)
-            self.h_next = float(getattr(solver, "h_abs", self.h_last))
+            self.h_next = float(getattr(solver, "h_abs", self.h_last))  # (SciPy's; LSODA's wrapper has none)
             if not np.isfinite(x_new).all():
                 self._stop("non_finite_state", t_new, x_old, f"non-finite state at t = {t_new:.6g} s",
                            event_message="state became NaN/inf after this time")

@@ -41,7 +41,7 @@ def unsupported_reason(plant, controller, events: bool = True) -> str | None:
         return (f"plant {type(plant).__name__} offers no equations the kernel compiles (kernel_equations: "
                 "the arm's and the two-mass model's classes do, a subclass only if it says so)")
     if plant.dof > 3 + 2 * MAX_MODES:
-        if not getattr(plant.model, "n1", 0):  # beam 2's modes alone (case 2)
+        if plant.model.case != 1 or not plant.model.n1:  # beam 2's modes alone (beam 1's, n1, are case 1's)
             return f"modes.n = {plant.n} > {MAX_MODES}: compiling the equations would take too long"
         return (f"{plant.dof - 3} flexible coordinates > {2 * MAX_MODES} (modes.n = {plant.n}, modes.n1 = "
                 f"{plant.model.n1}): compiling the equations would take too long")
