@@ -449,3 +449,17 @@ def test_tune_evaluates_at_most_its_budget(tmp_path, capsys):
     assert code in (0, 3)  # 0.3 s is too short to settle: no candidate meets the objective, which is not the point
     report = json.loads((out / "tune.json").read_text())
     assert 5 <= report["evaluations"] <= 6 and report["runs"] <= 6, report["evaluations"]
+
+
+@pytest.mark.parametrize("overrides, needle", [
+    (["servo.omega_phi=1e308"], "servo.omega_phi = 1e+308, servo.zeta_phi = 1: the phi servo's gains overflow "
+                                "(k_p = α ω² = inf, k_d = 2 ζ ω α = inf"),
+    (["servo.omega_r=1e200", "servo.ki_rule=breakaway"], "the r servo's gains overflow (k_p = α ω² = inf, k_I = nan"),
+])
+def test_a_servo_frequency_whose_gains_overflow_is_refused_naming_it(tmp_path, capsys, overrides, needle):
+    """A finite ω whose gains k_p = α ω² overflow printed NumPy's overflow warnings with source lines, then
+    the run failed at t = 0 (u not finite, exit 3); now one line names the axis' parameters and the gains."""
+    out = tmp_path / "run"
+    code = main(["run", "base", *sum((["--set", o] for o in overrides), []), "--no-figures", "--out", str(out)])
+    one_line_error(capsys, code, needle, "must give finite gains")
+    assert not out.exists()

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..references.base import ReferenceSignal
 from .base import Controller, ControllerJacobians, Reference
 
@@ -130,16 +131,26 @@ class IntegralStateFeedback(Controller):
         r_lin = s.linearization_r
         alpha = a.pivot_inertia(r_lin)  # nominal inertia at the linearization point (r_lin, 0, 0)
         ref = config.reference
-        return cls(
-            omega=(s.omega_r, s.omega_theta, s.omega_phi),
-            zeta=(s.zeta_r, s.zeta_theta, s.zeta_phi),
-            ki=None if s.ki_rule == "breakaway" else (s.ki_r, s.ki_theta, s.ki_phi),
-            nominal_inertia=(a.m2 + a.mp, alpha, alpha),
-            reference=Reference((ref.r, ref.theta, ref.phi)),
-            linearization_point=(r_lin, 0.0, 0.0),
-            proportional_on=(s.proportional_on_r, s.proportional_on_theta, s.proportional_on_phi),
-            rate_on=(s.rate_on_r, s.rate_on_theta, s.rate_on_phi),
-        )
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflowing gain is refused below, by name
+            servo = cls(
+                omega=(s.omega_r, s.omega_theta, s.omega_phi),
+                zeta=(s.zeta_r, s.zeta_theta, s.zeta_phi),
+                ki=None if s.ki_rule == "breakaway" else (s.ki_r, s.ki_theta, s.ki_phi),
+                nominal_inertia=(a.m2 + a.mp, alpha, alpha),
+                reference=Reference((ref.r, ref.theta, ref.phi)),
+                linearization_point=(r_lin, 0.0, 0.0),
+                proportional_on=(s.proportional_on_r, s.proportional_on_theta, s.proportional_on_phi),
+                rate_on=(s.rate_on_r, s.rate_on_theta, s.rate_on_phi),
+            )
+        for k, axis in enumerate(AXES):
+            gains = {"k_p = α ω²": servo.kp[k], "k_d = 2 ζ ω α": servo.kd[k], "k_I": servo.ki[k]}
+            bad = {name: g for name, g in gains.items() if not np.isfinite(g)}
+            if bad:  # a finite parameter whose gain overflows: the run would fail at t = 0 with u not finite
+                said = ", ".join(f"{name} = {g:g}" for name, g in bad.items())
+                raise ParameterError(f"servo.omega_{axis} = {s.for_axis(axis)['omega']:g}, servo.zeta_{axis} = "
+                                     f"{s.for_axis(axis)['zeta']:g}: the {axis} servo's gains overflow ({said}; "
+                                     f"α = {servo.nominal_inertia[k]:g}): must give finite gains")
+        return servo
 
     def output(self, t, q, qd, z):
         ref = self.reference(t)
