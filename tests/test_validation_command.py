@@ -79,3 +79,29 @@ def test_validate_prints_each_check_with_tolerance_and_fails_with_exit_3(tmp_pat
     assert "validation check(s) failed" in captured.err and "Traceback" not in captured.err
     record = json.loads((out / "validation.json").read_text())
     assert [c["passed"] for c in record["checks"]].count(False) == 2
+
+
+def test_validation_json_gives_hz_beside_every_frequency_in_rad_s(tmp_path, capsys, studies):
+    """Hz beside rad/s where people read frequencies: each rad/s entry has a ``<name>_hz`` sibling equal to
+    ω/2π, and ``units`` says which entries are rad/s and which the published table's non-dimensional λ."""
+    import math
+
+    assert main([*ARGS, "--out", str(tmp_path / "val"), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+
+    def same(w, f):
+        if isinstance(w, list):
+            assert len(w) == len(f) and all(same(a, b) for a, b in zip(w, f))
+            return True
+        assert (w is None and f is None) or f == pytest.approx(w / (2 * math.pi), rel=1e-15), (w, f)
+        return True
+
+    lengths = data["frequencies"]["lengths"]
+    assert lengths and all(same(d["exact"], d["exact_hz"]) and same(d["fem"], d["fem_hz"]) for d in lengths.values())
+    assert all(same(d["assumed_modes"][n], d["assumed_modes_hz"][n]) for d in lengths.values() for n in d["assumed_modes"])
+    rows = data["rotating"]["arm_spinning"]["rows"] + data["gravity"]["rows"]
+    names = [k for row in rows for k in row if f"{k}_hz" in row]
+    assert {"flexarm_V", "fem_flapwise", "fem_in_plane", "flexarm_report", "fem_compression"} <= set(names)
+    assert all(same(row[k], row[f"{k}_hz"]) for row in rows for k in list(row) if f"{k}_hz" in row)
+    assert not [k for k in data["rotating"]["comparison"] if k.endswith("_hz")]  # λ, not rad/s: no Hz
+    assert any("non-dimensional" in v for v in data["units"].values()) and "tip_V" in data["base_run"]["units"]

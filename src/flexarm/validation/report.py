@@ -146,14 +146,57 @@ def compute(quick: bool = False, max_n: int | None = None, log=None, base_run_st
 
 
 # ------------------------------------------------------------------------------------------------ output
+#: The entries of :func:`numbers` that are frequencies in rad/s, each given a sibling ``<name>_hz`` (f = ω/2π, Hz):
+#: per length of ``frequencies.lengths`` and per row of ``rotating.arm_spinning.rows`` and ``gravity.rows``.
+#: The rotating-cantilever comparison and curves and the FEM convergence are the non-dimensional λ = ω√(μL⁴/EI)
+#: of the published table, not frequencies in rad/s.
+_LENGTH_FREQUENCIES = ("exact", "fem")
+_ROW_FREQUENCIES = {"arm_spinning": ("flexarm_V", "flexarm_W", "fem_flapwise", "fem_in_plane"),
+                    "gravity": ("flexarm_report", "flexarm_physical", "fem_tension", "fem_compression")}
+FREQUENCY_UNITS = {
+    "frequencies.lengths.*: exact, fem, assumed_modes": "rad/s (beside each, *_hz in Hz)",
+    "rotating.arm_spinning.rows: flexarm_V, flexarm_W, fem_flapwise, fem_in_plane": "rad/s (*_hz in Hz)",
+    "rotating.arm_spinning.rows: spin": "rad/s",
+    "gravity.rows: flexarm_report, flexarm_physical, fem_tension, fem_compression": "rad/s (*_hz in Hz)",
+    "rotating.comparison, rotating.fem_curve, rotating.flexarm_curve, fem_convergence: lambda, exact, published, "
+    "fem, flexarm, flapwise, in_plane, speed": "non-dimensional (λ = ω√(μL⁴/EI), speed Ω√(μL⁴/EI))",
+}
+
+
+def _hz_of(value):
+    """f = ω/2π (Hz) of a frequency or a list of them (rad/s); None stays None."""
+    if isinstance(value, (list, tuple)):
+        return [_hz_of(v) for v in value]
+    return None if value is None else hz(float(value))
+
+
+def _with_hz(out: dict) -> dict:
+    """``out`` with the ``<name>_hz`` siblings of its rad/s frequencies (see FREQUENCY_UNITS)."""
+    for length in out.get("frequencies", {}).get("lengths", {}).values():
+        for name in _LENGTH_FREQUENCIES:
+            if name in length:
+                length[f"{name}_hz"] = _hz_of(length[name])
+        if "assumed_modes" in length:
+            length["assumed_modes_hz"] = {n: _hz_of(w) for n, w in length["assumed_modes"].items()}
+    for table, names in _ROW_FREQUENCIES.items():
+        holder = out.get("rotating", {}) if table == "arm_spinning" else out
+        for row in holder.get(table, {}).get("rows", []):
+            for name in names:
+                if name in row:
+                    row[f"{name}_hz"] = _hz_of(row[name])
+    out["units"] = {**out.get("units", {}), **FREQUENCY_UNITS}
+    return out
+
+
 def numbers(results: dict) -> dict:
-    """The JSON-ready numbers of :func:`compute` (the base-run time series left out)."""
+    """The JSON-ready numbers of :func:`compute` (the base-run time series left out); each frequency in rad/s
+    has its Hz beside it (``<name>_hz``) and ``units`` says which entries are which (:data:`FREQUENCY_UNITS`)."""
     from .convergence import summary
 
     out = {k: v for k, v in results.items() if k != "base_run"}
     out["base_run"] = summary(results["base_run"])
     out["checks"] = checks(results)
-    return jsonable(out, nonfinite="null")
+    return _with_hz(jsonable(out, nonfinite="null"))
 
 
 def write_json(results: dict, path) -> Path:
