@@ -27,6 +27,7 @@ from .events import (
     modes_of,
 )
 from .failures import ModelStop, NoBeamError, NonFiniteModelError, NonFiniteStateError, SingularMassMatrixError
+from .labels import frequency_text
 from .parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS
 from .roots import brentq
 from .validity import MinimumLength
@@ -714,8 +715,8 @@ def stiff_message(method: str, rho: float, limit: float, steps: float, horizon: 
     """The stiffness stop's message: the closed loop's fastest eigenvalue ``rho`` (rad/s) keeps the explicit
     ``method``'s step below ``limit``/ρ, ``steps`` steps over ``horizon`` (its text, e.g. "t_end = 10 s"); then
     ``remedy`` (what to do instead) and the usual cause."""
-    return (f"stiff at t = 0 s: the closed loop's fastest eigenvalue ρ = {rho:.3g} rad/s ({rho / (2 * np.pi):.3g} "
-            f"Hz) keeps {method}'s step below {limit:g}/ρ = {limit / rho:.3g} s, at least {steps:.3g} steps over "
+    return (f"stiff at t = 0 s: the closed loop's fastest eigenvalue ρ = {frequency_text(rho, 3)} "
+            f"keeps {method}'s step below {limit:g}/ρ = {limit / rho:.3g} s, at least {steps:.3g} steps over "
             f"{horizon} (more than {MAX_FORCED_STEPS:,}); {remedy}, or make the loop's fastest pole slower (a servo "
             "damping ratio ζ puts one at about 2ζω)")
 
