@@ -125,7 +125,7 @@ def test_list_aligns_every_description(capsys):
 
 
 def test_tune_says_1_arm(tmp_path, capsys):
-    code = main(["tune", "fast", "--tune", "servo.omega_phi=10:50", "--budget", "4", "--jobs", "1",
+    code = main(["tune", "fast", "--tune", "servo.omega_phi=10:50", "--budget", "5", "--jobs", "1",
                  "--set", "modes.n=1", "--set", "solver.t_end=1", "--out", str(tmp_path / "t")])
     assert code in (0, 3)
     captured = capsys.readouterr()
