@@ -452,13 +452,17 @@ def test_tune_evaluates_at_most_its_budget(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("overrides, needle", [
-    (["servo.omega_phi=1e308"], "servo.omega_phi = 1e+308, servo.zeta_phi = 1: the phi servo's gains overflow "
-                                "(k_p = α ω² = inf, k_d = 2 ζ ω α = inf"),
+    (["servo.omega_phi=1e308"], "the phi servo's gains overflow (k_p = α ω² = inf, k_d = 2 ζ ω α = inf) with "
+                                "servo.omega_phi = 1e+308 rad/s, servo.zeta_phi = 1"),
     (["servo.omega_r=1e200", "servo.ki_rule=breakaway"], "the r servo's gains overflow (k_p = α ω² = inf, k_I = nan"),
+    # issue 10's "infinite mass": a payload that passes its own check and overflows the servo's gains (it ran
+    # into a non-finite state at t = 0)
+    (["arm.mp=1e307"], "the theta servo's gains overflow (k_p = α ω² = inf) with servo.omega_theta = 4 rad/s"),
 ])
-def test_a_servo_frequency_whose_gains_overflow_is_refused_naming_it(tmp_path, capsys, overrides, needle):
-    """A finite ω whose gains k_p = α ω² overflow printed NumPy's overflow warnings with source lines, then
-    the run failed at t = 0 (u not finite, exit 3); now one line names the axis' parameters and the gains."""
+def test_a_servo_whose_gains_overflow_is_refused_naming_why(tmp_path, capsys, overrides, needle):
+    """A finite ω (or payload) whose gains k_p = α ω² overflow printed NumPy's overflow warnings with source
+    lines, then the run failed at t = 0 (u not finite, exit 3); now one line names the axis' parameters, the arm's
+    nominal inertia and the gains."""
     out = tmp_path / "run"
     code = main(["run", "base", *sum((["--set", o] for o in overrides), []), "--no-figures", "--out", str(out)])
     one_line_error(capsys, code, needle, "must give finite gains")

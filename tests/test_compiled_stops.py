@@ -40,7 +40,8 @@ REPRODUCERS = {
     # a loop whose fastest eigenvalue (~1e100 rad/s) no explicit step can follow: stopped before the first step
     "huge-integral-gain": ("fast", ["servo.ki_r=1e300", "solver.t_end=0.2"], "stiff", 0.0),
     "overflowing-rate": ("base", ["initial.theta_dot=1e300"], "non_finite_state", 0.0),
-    "infinite-mass": ("base", ["arm.mp=1e307"], "non_finite_state", 0.0),
+    # ("infinite-mass", a payload of 1e307 kg, overflowed the servo's gains: now refused as bad input before any
+    # run, tests/test_cli_misuse.py)
     "huge-azimuth-gain": ("base", ["servo.omega_phi=1e100"], "stiff", 0.0),
 }
 

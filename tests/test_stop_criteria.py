@@ -40,9 +40,8 @@ REPRODUCERS = {
     # (they used to run into a step collapse and an overflow)
     "huge-integral-gain": ("fast", ["servo.ki_r=1e300", "solver.t_end=0.2"], "stiff", []),
     "overflowing-rate": ("base", ["initial.theta_dot=1e300"], "non_finite_state", []),
-    # (issue 10's arm.A2 = arm.rho = 1e300, an infinite m2, is now refused as bad input before any run; a payload
-    # of 1e307 kg passes the checks and overflows the servo's gains and the mass matrix)
-    "infinite-mass": ("base", ["arm.mp=1e307"], "non_finite_state", []),
+    # (issue 10's arm.A2 = arm.rho = 1e300, an infinite m2, and its payload of 1e307 kg, which overflows the
+    # servo's gains, are refused as bad input before any run: tests/test_cli_misuse.py)
     "huge-azimuth-gain": ("base", ["servo.omega_phi=1e100"], "stiff", []),
 }
 

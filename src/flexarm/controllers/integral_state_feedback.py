@@ -147,9 +147,12 @@ class IntegralStateFeedback(Controller):
             bad = {name: g for name, g in gains.items() if not np.isfinite(g)}
             if bad:  # a finite parameter whose gain overflows: the run would fail at t = 0 with u not finite
                 said = ", ".join(f"{name} = {g:g}" for name, g in bad.items())
-                raise ParameterError(f"servo.omega_{axis} = {s.for_axis(axis)['omega']:g}, servo.zeta_{axis} = "
-                                     f"{s.for_axis(axis)['zeta']:g}: the {axis} servo's gains overflow ({said}; "
-                                     f"α = {servo.nominal_inertia[k]:g}): must give finite gains")
+                unit = "kg" if axis == "r" else "kg·m²"
+                raise ParameterError(f"the {axis} servo's gains overflow ({said}) with servo.omega_{axis} = "
+                                     f"{s.for_axis(axis)['omega']:g} rad/s, servo.zeta_{axis} = "
+                                     f"{s.for_axis(axis)['zeta']:g} and the arm's nominal inertia α = "
+                                     f"{servo.nominal_inertia[k]:g} {unit} (its masses at servo.linearization_r): "
+                                     "must give finite gains")
         return servo
 
     def output(self, t, q, qd, z):
