@@ -20,7 +20,7 @@ import math
 import numbers
 from typing import Any
 
-__all__ = ["ParameterError", "DesignError", "check_real", "format_value", "range_text"]
+__all__ = ["ParameterError", "DesignError", "check_array", "check_real", "format_value", "range_text"]
 
 
 class ParameterError(ValueError):
@@ -229,3 +229,48 @@ def check_real(
     if not ok:
         raise refused("out of range", False)
     return out
+
+
+def check_array(name: str, value: Any, size: int, *, what: str = "") -> Any:
+    """Validate a vector of ``size`` finite numbers (a state, an operating point) and return it as a float array.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name for the message, e.g. ``"q0"``.
+    value : array_like
+        The user-given value: a list, a tuple or a 1-D array of real numbers.
+    size : int
+        The number of entries required.
+    what : str
+        What the entries are, with their units, for the message, e.g. ``"r, θ, φ and the modal coordinates, m, rad"``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The value as a new float64 array of shape ``(size,)``.
+
+    Raises
+    ------
+    ParameterError
+        If the value is not numbers (strings, None, a nested sequence of unequal rows, a bool array), is not
+        of shape ``(size,)`` (a 2-D array with one row included) or holds NaN or an infinity.
+    """
+    import numpy as np  # (here: this module stays cheap to import for the command line)
+
+    suffix = f" ({what})" if what else ""
+    shape = None
+    try:
+        raw = np.asarray(value)
+        array = np.array(raw, dtype=float) if raw.dtype.kind in "iuf" else None
+        shape = raw.shape
+    except (TypeError, ValueError, OverflowError):
+        array = None
+    if array is None:
+        raise ParameterError(f"{name} = {format_value(value)} is invalid: must be {size} finite numbers{suffix}")
+    if array.shape != (size,):
+        raise ParameterError(f"{name} of shape {shape} is invalid: must be shape ({size},), {size} finite "
+                             f"numbers{suffix}")
+    if not np.isfinite(array).all():
+        raise ParameterError(f"{name} = {format_value(array)} is invalid: must be {size} finite numbers{suffix}")
+    return array

@@ -114,12 +114,14 @@ from .integration import (  # noqa: F401 - the compiled path and tests use these
     STEP_COLLAPSE_STEPS,
     ScipyIntegration,
 )
+from .errors import ParameterError, check_array, check_real, format_value
 from .failures import NoBeamError, NonFiniteStateError, failure_messages
 from .integration import crossing as _crossing  # noqa: F401
 from .integration import event_record as _event  # noqa: F401
 from .validity.record import mark_diverged
 from .results import SimulationResult
 from .validity import DIVERGED_RELATIVE_DEFLECTION, MAX_CONDITION, MAX_RELATIVE_DEFLECTION, validity_events
+from .parameters.solver import MAX_OUTPUT_SAMPLES
 
 
 def __getattr__(name):
@@ -249,9 +251,10 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     """
     if method not in SOLVER_NAMES:
         raise ValueError(f"solver.method = {method!r}: must be one of {', '.join(SOLVER_NAMES)}")
-    loop = ClosedLoop(plant, controller) if closed_loop is None else closed_loop
-    z0 = controller.initial_state() if z0 is None else np.asarray(z0, dtype=float)
-    x0 = np.concatenate([np.asarray(q0, float), np.asarray(qd0, float), z0])
+    t_end, output_step = _checked_horizon(t_end, output_step)
+    loop = _closed_loop(plant, controller) if closed_loop is None else closed_loop
+    q0, qd0, z0 = _checked_start(loop.dof, controller, q0, qd0, z0)
+    x0 = np.concatenate([q0, qd0, z0])
     every = run_events(loop, x0.size, strict_geometry=strict_geometry, r_min=r_min, max_condition=max_condition,
                        max_relative_deflection=max_relative_deflection,
                        diverged_relative_deflection=diverged_relative_deflection,
@@ -273,6 +276,45 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
                            metadata)
     mark_diverged(result, max_relative_deflection, loop.plant)
     return result
+
+
+def _checked_horizon(t_end, output_step) -> tuple[float, float]:
+    """``t_end`` and ``output_step`` (s) as floats, or a ParameterError naming the one out of range (the rules of
+    ``solver.t_end`` and ``solver.output_step``: a negative horizon gave an IndexError from the integrator, a
+    zero step a ZeroDivisionError, an infinite horizon an OverflowError)."""
+    t_end = check_real("t_end", t_end, what="end time of the simulation, s", lo=0.0, lo_open=True)
+    output_step = check_real("output_step", output_step, what="output sampling interval, s", lo=0.0,
+                             lo_open=True, hi=t_end, note=f" = t_end, at most {MAX_OUTPUT_SAMPLES:,} samples "
+                             "(t_end/output_step + 1)")
+    if not t_end / output_step < MAX_OUTPUT_SAMPLES:
+        raise ParameterError(f"output_step = {format_value(output_step)} is out of range: t_end = {t_end:g} s would "
+                             f"need {t_end / output_step + 1:.3g} output samples, at most {MAX_OUTPUT_SAMPLES:,} "
+                             f"are allowed: must be >= {t_end / (MAX_OUTPUT_SAMPLES - 1):.3g} s (output sampling "
+                             "interval, s)")
+    return t_end, output_step
+
+
+def _closed_loop(plant, controller) -> ClosedLoop:
+    """``ClosedLoop(plant, controller)``, or a TypeError saying what to pass when they are not a plant and a
+    controller (a RunConfig given as the plant raised AttributeError: 'RunConfig' object has no attribute 'dof')."""
+    try:
+        return ClosedLoop(plant, controller)
+    except AttributeError:
+        raise TypeError(f"simulate(plant, controller, q0, qd0): plant must be a Plant (flexarm.build_plant(config)) "
+                        f"and controller a Controller (flexarm.build_controller(config, plant)), not "
+                        f"{type(plant).__name__} and {type(controller).__name__}") from None
+
+
+def _checked_start(dof: int, controller, q0, qd0, z0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The initial coordinates, rates and controller states as float arrays of the plant's and the controller's
+    sizes, or a ParameterError naming the one of the wrong shape or not finite (a short q0 gave an IndexError
+    when the result was built, a NaN one a result of NaN samples with status "completed")."""
+    q0 = check_array("q0", q0, dof, what=f"the plant's {dof} coordinates, m and rad")
+    qd0 = check_array("qd0", qd0, dof, what=f"the plant's {dof} rates, m/s and rad/s")
+    n_z = controller.n_states
+    z0 = controller.initial_state() if z0 is None else check_array(
+        "z0", z0, n_z, what=f"the controller's {n_z} states")
+    return q0, qd0, np.asarray(z0, dtype=float)
 
 
 def run_events(loop, n_states: int, *, strict_geometry=False, r_min=None, max_condition=MAX_CONDITION,

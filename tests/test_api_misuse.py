@@ -1,0 +1,89 @@
+"""The Python API as a careless user drives it: every mistake is refused at the call, with an error of flexarm's
+own (ParameterError, or a TypeError saying what to pass) naming the argument, what was given and what is allowed,
+instead of an IndexError, a ZeroDivisionError or an AttributeError from deep inside, or a result of NaNs.
+
+Errors are raised before anything is integrated, so these tests cost milliseconds (the n = 2 arm of the ``fast``
+scenario, 0.1 s horizons).
+"""
+
+import numpy as np
+import pytest
+
+import flexarm
+from flexarm.errors import ParameterError, check_array
+from flexarm.runner import initial_state
+
+
+@pytest.fixture(scope="module")
+def parts():
+    config = flexarm.load_scenario("fast", ["solver.t_end=0.1"])
+    plant = flexarm.build_plant(config)
+    controller = flexarm.build_controller(config, plant)
+    q0, qd0 = initial_state(config, plant)
+    return config, plant, controller, q0, qd0
+
+
+# --------------------------------------------------------------------------- check_array, the helper
+
+def test_check_array_names_the_argument_the_shape_and_the_values():
+    assert check_array("q0", [1, 2.5], 2).tolist() == [1.0, 2.5]
+    with pytest.raises(ParameterError, match=r"q0 of shape \(3,\) is invalid: must be shape \(2,\)"):
+        check_array("q0", [1.0, 2.0, 3.0], 2)
+    with pytest.raises(ParameterError, match=r"q0 of shape \(1, 2\)"):
+        check_array("q0", [[1.0, 2.0]], 2)
+    for bad in ("ab", None, [1.0, "x"], [True, False], [[1.0], [1.0, 2.0]]):
+        with pytest.raises(ParameterError, match="q0 = .* is invalid: must be 2 finite numbers"):
+            check_array("q0", bad, 2)
+    with pytest.raises(ParameterError, match=r"q0 = \[nan, 1.0\] is invalid: must be 2 finite numbers \(m\)"):
+        check_array("q0", [np.nan, 1.0], 2, what="m")
+
+
+# --------------------------------------------------------------------------- simulate
+
+@pytest.mark.parametrize("t_end, output_step, match", [
+    (-1.0, 0.01, "t_end = -1.0 is out of range: must be > 0"),     # was an IndexError inside the integrator
+    (0.0, 0.01, "t_end = 0.0 is out of range"),
+    (np.inf, 0.01, "t_end = inf is invalid"),                      # was an OverflowError
+    (np.nan, 0.01, "t_end = nan is invalid"),
+    ("0.1", 0.01, "t_end = '0.1' is invalid: must be a finite number"),
+    (0.1, 0.0, r"output_step = 0.0 is out of range: must be > 0 and <= 0.1 = t_end"),  # was ZeroDivisionError
+    (0.1, -0.01, "output_step = -0.01 is out of range"),
+    (0.1, 1.0, r"output_step = 1.0 is out of range"),             # was one sample, at t = 0, of a 0.1 s run
+    (10.0, 1e-9, r"output_step = 1e-09 is out of range: t_end = 10 s would need 1e\+10 output samples"),
+])
+def test_simulate_refuses_a_bad_horizon(parts, t_end, output_step, match):
+    _, plant, controller, q0, qd0 = parts
+    with pytest.raises(ParameterError, match=match):
+        flexarm.simulate(plant, controller, q0, qd0, t_end=t_end, output_step=output_step)
+
+
+@pytest.mark.parametrize("which, value, match", [
+    ("q0", lambda q: q[:3], r"q0 of shape \(3,\) is invalid: must be shape \(7,\)"),  # was an IndexError
+    ("q0", lambda q: q[None, :], r"q0 of shape \(1, 7\)"),
+    ("q0", lambda q: q * np.nan, "q0 = .* is invalid: must be 7 finite numbers"),  # was NaN samples, "completed"
+    ("q0", lambda q: "1, 0, 0", "q0 = '1, 0, 0' is invalid"),
+    ("qd0", lambda q: np.zeros(6), r"qd0 of shape \(6,\)"),
+    ("z0", lambda q: np.zeros(5), r"z0 of shape \(5,\) is invalid: must be shape \(3,\)"),
+])
+def test_simulate_refuses_a_start_of_the_wrong_shape_or_not_finite(parts, which, value, match):
+    _, plant, controller, q0, qd0 = parts
+    args = {"q0": q0, "qd0": qd0, "z0": None}
+    args[which] = value(q0)
+    with pytest.raises(ParameterError, match=match):
+        flexarm.simulate(plant, controller, args["q0"], args["qd0"], z0=args["z0"], t_end=0.01, output_step=0.01)
+
+
+def test_simulate_given_a_configuration_as_the_plant_says_what_to_pass(parts):
+    config, plant, controller, q0, qd0 = parts
+    with pytest.raises(TypeError, match=r"plant must be a Plant \(flexarm.build_plant\(config\)\).*not RunConfig"):
+        flexarm.simulate(config, controller, q0, qd0, t_end=0.01, output_step=0.01)
+    with pytest.raises(TypeError, match="controller a Controller .*not FlexibleArm and NoneType"):
+        flexarm.simulate(plant, None, q0, qd0, t_end=0.01, output_step=0.01)
+
+
+def test_simulate_accepts_lists_and_integers(parts):
+    _, plant, controller, q0, qd0 = parts
+    a = flexarm.simulate(plant, controller, q0.tolist(), [0] * plant.dof, t_end=0.02, output_step=0.01)
+    b = flexarm.simulate(plant, controller, q0, qd0, t_end=0.02, output_step=0.01)
+    assert a.status == b.status == "completed"
+    assert np.array_equal(a.data["r"], b.data["r"]) and np.array_equal(a.data["q11"], b.data["q11"])
