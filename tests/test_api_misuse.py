@@ -87,3 +87,22 @@ def test_simulate_accepts_lists_and_integers(parts):
     b = flexarm.simulate(plant, controller, q0, qd0, t_end=0.02, output_step=0.01)
     assert a.status == b.status == "completed"
     assert np.array_equal(a.data["r"], b.data["r"]) and np.array_equal(a.data["q11"], b.data["q11"])
+
+
+# --------------------------------------------------------------------------- build_plant, build_controller, run
+
+@pytest.mark.parametrize("call", [flexarm.build_plant, flexarm.build_controller, flexarm.run])
+@pytest.mark.parametrize("config", ["fast", {"arm": {"EI": 1000.0}}, None])
+def test_a_scenario_name_or_a_dict_for_the_configuration_says_what_to_pass(call, config):
+    # (build_plant and build_controller raised AttributeError: 'str' object has no attribute 'plant')
+    with pytest.raises(TypeError, match=r"config must be a RunConfig \(flexarm.load_scenario\(name, overrides\) "
+                                        rf"makes one\), not {type(config).__name__}"):
+        call(config)
+
+
+@pytest.mark.parametrize("controller", ["lqr", {"type": "lqr"}])
+def test_run_given_a_controller_name_says_how_to_choose_one(parts, controller):
+    # (was AttributeError: 'str' object has no attribute 'linear_form', from the compiled kernel's packing)
+    config = parts[0]
+    with pytest.raises(TypeError, match=r"controller must be a Controller .*'controller.type=lqr'"):
+        flexarm.run(config, controller=controller)

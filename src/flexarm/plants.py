@@ -17,10 +17,33 @@ if TYPE_CHECKING:
     from .parameters import RunConfig
     from .plant_protocol import Plant
 
-__all__ = ["PLANTS", "plant_class", "build_plant", "require_arm"]
+__all__ = ["PLANTS", "plant_class", "build_plant", "require_arm", "require_config"]
 
 #: ``config.plant`` -> plant class.
 PLANTS: dict[str, type[Plant]] = {"arm": FlexibleArm, "two-mass": TwoMassSystem}
+
+
+def require_config(config, call: str) -> None:
+    """Refuse, with a TypeError saying what to pass, a ``config`` that is not a RunConfig (a scenario's name, a
+    dict of sections), given to the public function ``call``: one line instead of an AttributeError deep inside.
+
+    Parameters
+    ----------
+    config : object
+        What the caller passed as the configuration.
+    call : str
+        The call, for the message (e.g. ``"build_plant(config)"``).
+
+    Raises
+    ------
+    TypeError
+        If ``config`` is not a :class:`flexarm.parameters.RunConfig`.
+    """
+    from .parameters import RunConfig  # (here: `import flexarm.plants` does not load the configuration package)
+
+    if not isinstance(config, RunConfig):
+        raise TypeError(f"{call}: config must be a RunConfig (flexarm.load_scenario(name, overrides) makes one), "
+                        f"not {type(config).__name__} {config!r:.60}")
 
 
 def plant_class(config: RunConfig) -> type[Plant]:
@@ -41,7 +64,13 @@ def build_plant(config: RunConfig) -> Plant:
     Plant
         The plant (:class:`flexarm.plant.FlexibleArm` or the two-mass model): its parameters in SI units,
         its equations of motion and the drives of its axes.
+
+    Raises
+    ------
+    TypeError
+        If ``config`` is not a RunConfig (e.g. a scenario's name: ``load_scenario(name)`` makes one).
     """
+    require_config(config, "build_plant(config)")
     return plant_class(config).from_config(config)
 
 

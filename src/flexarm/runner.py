@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .plants import build_plant, plant_class
+from .plants import build_plant, plant_class, require_config
 from .results import SimulationResult
 from .simulator import ClosedLoop, simulate
 
@@ -71,6 +71,7 @@ def build_controller(config: RunConfig, plant: Plant | None = None) -> Controlle
     """
     from .design.configured import build_controller as build
 
+    require_config(config, "build_controller(config, plant)")
     return build(config, plant)
 
 
@@ -102,9 +103,12 @@ def run(config: RunConfig, controller: Controller | None = None, progress=None) 
         The samples (SI units, ``result.units``), status and message, events, warnings, solver statistics
         and the configuration; returned also when the run stopped early (``status`` says why).
     """
-    if not isinstance(config, RunConfig):  # a scenario's name, a dict: one line, not an AttributeError deep inside
-        raise TypeError(f"run(config): config must be a RunConfig (flexarm.load_scenario(name, overrides) makes one), "
-                        f"not {type(config).__name__} {config!r:.60}")
+    require_config(config, "run(config)")  # a scenario's name, a dict: one line, not an AttributeError deep inside
+    if isinstance(controller, (str, dict)):  # a controller's name: the configuration chooses it, not this argument
+        raise TypeError(f"run(config, controller): controller must be a Controller (flexarm.build_controller(config, "
+                        f"plant) makes one), not {type(controller).__name__} {controller!r:.60}; to run another "
+                        "of the registered controllers, set it in the configuration: "
+                        "load_scenario(name, ['controller.type=lqr'])")
     if controller is None:
         check_inputs(config)
     plant = build_plant(config)
