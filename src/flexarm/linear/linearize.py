@@ -51,7 +51,7 @@ import numpy as np
 
 from ..controllers.base import ControllerJacobians, Reference  # noqa: F401  (ControllerJacobians: re-exported)
 from ..controllers.linear import linear_controller_bus  # noqa: F401  (re-exported)
-from ..errors import ParameterError
+from ..errors import ParameterError, check_array, check_real
 from ..plant import INPUT_NAMES, RIGID_AXES
 from ..sensors import sensor_jacobian  # noqa: F401  (re-exported)
 
@@ -137,6 +137,25 @@ def force_element_linear_model(plant, t, q, qd) -> tuple[np.ndarray, np.ndarray,
     return applied, dQ_dq, dQ_dqd
 
 
+def _dof(plant) -> int:
+    """``plant.dof``, or a TypeError saying what to pass (a RunConfig given as the plant raised AttributeError)."""
+    try:
+        return plant.dof
+    except AttributeError:
+        raise TypeError(f"plant must be a Plant (flexarm.build_plant(config) makes one), not "
+                        f"{type(plant).__name__}") from None
+
+
+def _operating_point(dof: int, q, qd) -> tuple[np.ndarray, np.ndarray]:
+    """(q, q̇) as float arrays of ``dof`` finite numbers with r > 0, or a ParameterError naming the one refused (a
+    NaN modal coordinate gave a matrix of NaNs, a 2-D q a broadcasting error from inside the controller)."""
+    q = check_array("q", q, dof, what=f"the operating point's {dof} coordinates, m and rad")
+    qd = check_array("qd", qd, dof, what=f"the operating point's {dof} rates, m/s and rad/s")
+    if not q[0] > 0.0:
+        raise ParameterError(f"operating point r = {q[0]!r} m: must be > 0 (the beam model is singular at r = 0)")
+    return q, qd
+
+
 def plant_jacobians(plant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: str = "auto") -> PlantLinearization:
     """Exact Jacobians of the plant's state derivative (with its axis drives and force elements) at (t, q, q̇, u).
 
@@ -152,14 +171,9 @@ def plant_jacobians(plant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: 
     leadscrew : {"auto", "driven", "locked"}
         Lock state of the leadscrew axes: as the plant decides from u (``auto``), or forced.
     """
-    dof = plant.dof
-    q = np.asarray(q, dtype=float)
-    qd = np.asarray(qd, dtype=float)
-    u = np.asarray(u, dtype=float)
-    if q.shape != (dof,) or qd.shape != (dof,) or u.shape != (3,):
-        raise ParameterError(f"operating point: q and qd need {dof} entries and u 3 (got {q.size}, {qd.size}, {u.size})")
-    if not q[0] > 0.0:
-        raise ParameterError(f"operating point r = {q[0]!r} m: must be > 0 (the beam model is singular at r = 0)")
+    dof = _dof(plant)
+    q, qd = _operating_point(dof, q, qd)
+    u = check_array("u", u, 3, what="the inputs F_c (N), T_c_theta, T_c_phi (N·m)")
     jac = plant_jacobian_module(plant)
     p = plant.param_values
     ql, qdl = q.tolist(), qd.tolist()
@@ -301,11 +315,19 @@ def closed_loop_jacobians(plant, controller, q, qd, z=None, t: float = 0.0, refe
     leadscrew : {"driven", "auto", "locked"}
         Lock state of the leadscrew axes (see the module docstring; default driven).
     """
+    dof = _dof(plant)
+    q, qd = _operating_point(dof, q, qd)
+    try:
+        n_z = controller.n_states
+    except AttributeError:
+        raise TypeError(f"controller must be a Controller (flexarm.build_controller(config, plant) makes one), not "
+                        f"{type(controller).__name__}") from None
+    # (a z or a reference of the wrong size was broadcast: a short z gave a StateSpace of the wrong integrators)
+    z = np.zeros(n_z) if z is None else check_array("z", z, n_z, what=f"the controller's {n_z} states")
+    if reference is not None:
+        reference = check_array("reference", reference, 3, what="the references r (m), θ, φ (rad)")
+    check_real("t", t, what="time of the operating point, s", allow_inf=True)
     controller = _with_reference(controller, reference)
-    dof = plant.dof
-    q = np.asarray(q, dtype=float)
-    qd = np.asarray(qd, dtype=float)
-    z = np.zeros(controller.n_states) if z is None else np.asarray(z, dtype=float)
     u = np.asarray(controller.output(t, q, qd, z), dtype=float)
     zd = np.asarray(controller.state_derivative(t, q, qd, z), dtype=float)
     lin = plant_jacobians(plant, q, qd, u, t, leadscrew)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ParameterError, check_array, format_value
 from .linearize import force_element_linear_model, plant_jacobian_module
 
 __all__ = ["generalized_force", "flexible_matrices", "steady_equilibrium", "holding_input", "holding_state",
@@ -163,7 +164,17 @@ def holding_state(plant, controller, rigid, rates=(0.0, 0.0, 0.0)):
         Rates: ``rates``, then zeros.
     z : numpy.ndarray, shape (controller.n_states,)
         Controller states (the servo's integrators, m·s and rad·s).
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        If ``rigid`` or ``rates`` is not 3 finite numbers, or r <= 0.
     """
+    rigid = check_array("rigid", rigid, 3, what="the joints r (m), θ, φ (rad)")
+    if not rigid[0] > 0.0:  # (r = 0 was a ZeroDivisionError in the generated Jacobians, r < 0 a result)
+        raise ParameterError(f"rigid r = {format_value(rigid[0])} m is out of range: must be > 0 (the beam model is "
+                             "singular at r = 0)")
+    rates = check_array("rates", rates, 3, what="the steady joint rates ṙ (m/s), θ̇, φ̇ (rad/s)")
     q = steady_equilibrium(plant, rigid, rates)
     qd = np.zeros(plant.dof)
     qd[:3] = rates
