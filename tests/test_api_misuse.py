@@ -106,3 +106,76 @@ def test_run_given_a_controller_name_says_how_to_choose_one(parts, controller):
     config = parts[0]
     with pytest.raises(TypeError, match=r"controller must be a Controller .*'controller.type=lqr'"):
         flexarm.run(config, controller=controller)
+
+
+# --------------------------------------------------------------------------- holding_state, linearize
+
+@pytest.mark.parametrize("rigid, rates, match", [
+    ((1.0, 0.3), (0.0, 0.0, 0.0), r"rigid of shape \(2,\) is invalid: must be shape \(3,\)"),  # was a NumPy
+    (1.0, (0.0, 0.0, 0.0), r"rigid of shape \(\) is invalid"),               # was r = θ = φ = 1, silently
+    ((np.nan, 0.3, 0.2), (0.0, 0.0, 0.0), r"rigid = \[nan, 0.3, 0.2\] is invalid: must be 3 finite numbers"),
+    ((0.0, 0.3, 0.2), (0.0, 0.0, 0.0), "rigid r = 0.0 m is out of range: must be > 0"),  # was ZeroDivisionError
+    ((-1.0, 0.3, 0.2), (0.0, 0.0, 0.0), "rigid r = -1.0 m is out of range"),            # was an answer
+    ((1.0, 0.3, 0.2), (0.0, 0.0), r"rates of shape \(2,\) is invalid"),
+])
+def test_holding_state_refuses_a_bad_operating_point(parts, rigid, rates, match):
+    _, plant, controller, _, _ = parts
+    with pytest.raises(ParameterError, match=match):
+        flexarm.holding_state(plant, controller, rigid, rates)
+
+
+@pytest.mark.parametrize("change, match", [
+    (dict(q=lambda op: op[0][:3]), r"q of shape \(3,\) is invalid: must be shape \(7,\)"),
+    (dict(q=lambda op: op[0][None, :]), r"q of shape \(1, 7\)"),  # was a broadcasting error in the controller
+    (dict(q=lambda op: op[0] + [0, 0, 0, np.nan, 0, 0, 0]), "q = .* is invalid: must be 7 finite numbers"),
+    (dict(q=lambda op: op), "q = .* is invalid"),                   # the whole (q, qd, z) of holding_state
+    (dict(z=lambda op: op[2][:1]), r"z of shape \(1,\) is invalid: must be shape \(3,\)"),  # was a StateSpace
+    (dict(z=lambda op: np.zeros(9)), r"z of shape \(9,\)"),
+    (dict(reference=lambda op: (1.0, 0.0)), r"reference of shape \(2,\) is invalid"),
+    (dict(t=lambda op: "0"), "t = '0' is invalid: must be a number"),
+])
+def test_linearize_refuses_an_operating_point_of_the_wrong_shape(parts, change, match):
+    _, plant, controller, _, _ = parts
+    op = flexarm.holding_state(plant, controller, (1.0, 0.3, 0.2))
+    args = dict(q=op[0], qd=op[1], z=op[2])
+    args.update({key: make(op) for key, make in change.items()})
+    with pytest.raises(ParameterError, match=match):
+        flexarm.linearize(plant, controller, **args)
+
+
+def test_linearize_plant_refuses_non_finite_inputs_and_names_what_to_pass(parts):
+    config, plant, controller, _, _ = parts
+    q, qd, _ = flexarm.holding_state(plant, controller, (1.0, 0.3, 0.2))
+    with pytest.raises(ParameterError, match=r"u = \[nan, 0.0, 0.0\] is invalid: must be 3 finite numbers"):
+        flexarm.linearize_plant(plant, q, qd, u=(np.nan, 0.0, 0.0))  # was accepted
+    with pytest.raises(ParameterError, match=r"u of shape \(2,\)"):
+        flexarm.linearize_plant(plant, q, qd, u=(0.0, 0.0))
+    with pytest.raises(TypeError, match=r"plant must be a Plant \(flexarm.build_plant\(config\) makes one\), not "
+                                        "RunConfig"):
+        flexarm.linearize_plant(config, q, qd)
+    with pytest.raises(TypeError, match="controller must be a Controller .*not NoneType"):
+        flexarm.linearize(plant, None, q, qd)
+
+
+# --------------------------------------------------------------------------- SimulatedArm
+
+def test_another_arms_state_is_refused_and_leaves_the_arm_as_it_was(parts):
+    # (was a ValueError "ctypes objects containing pointers cannot be pickled" from copy.deepcopy, or "cannot
+    # pickle 'module' object" for another model, after part of the arm's bookkeeping had been overwritten)
+    config = parts[0]
+    a = flexarm.SimulatedArm(config, inputs="efforts")
+    b = flexarm.SimulatedArm(config, inputs="efforts")
+    b.reset(record=True)
+    a.step([10.0, 1.0, 1.0], 0.01)
+    b.step([-10.0, 0.0, 0.0], 0.005)
+    before = b.get_state()
+    saved = a.get_state()
+    for restore in (b.set_state, lambda s: b.reset(state=s)):
+        with pytest.raises(ParameterError, match=r"state \(t = 0.01 s\) is another SimulatedArm's ArmState: .*"
+                                                 r"reset\(state=state.x\[:14\]\)"):
+            restore(saved)
+    assert b.t == 0.005 and np.array_equal(b.get_state().x, before.x) and len(b.result().data["t"]) == 2
+    b.reset(state=saved.x[:14])  # what the message proposes: this arm from the other's coordinates and rates
+    assert b.t == 0.0 and np.array_equal(b.observe().q, a.observe().q)
+    b.set_state(before)  # its own state restores as before
+    assert b.t == 0.005
