@@ -101,6 +101,9 @@ class ArmState:
     _run: object
     _holders: tuple
     _arm: dict
+    #: The token of the arm that made it (SimulatedArm._identity): its bookkeeping refers to that arm's drives,
+    #: events and integration, so it restores on that arm only.
+    _owner: object = None
 
 
 def _load(config):
@@ -196,6 +199,7 @@ class SimulatedArm:
     def __init__(self, config, inputs: str = "efforts", *, seed: int = 0, horizon: float | None = None,
                  sensors=None, fixed_step: float | None = None):
         config = _load(config)
+        self._identity = object()  # (ArmState._owner: a state restores on the arm that made it)
         if not isinstance(inputs, str) or inputs not in INPUT_MODES:
             raise ParameterError(f"inputs = {format_value(inputs)} is out of range: must be one of "
                                  f"{', '.join(repr(m) for m in INPUT_MODES)}")
@@ -476,6 +480,8 @@ class SimulatedArm:
         Observation or None
             The observation after restoring an :class:`ArmState` (the one :meth:`reset` returns), else None.
         """
+        if isinstance(state, ArmState):  # (refused before the arm's record and seed change)
+            self._check_own(state)
         self._record = [] if record else None
         if seed is not None:
             self.seed = checked_seed(seed)
@@ -945,7 +951,19 @@ class SimulatedArm:
         arm = {"steps": self.steps, "largest": self._largest, "status": self._status, "message": self._message,
                "warned": self._warned, "seed": self.seed,
                "record": None if self._record is None else list(self._record)}
-        return ArmState(t=float(self.run.t), x=self.run.x.copy(), _run=self.run.snapshot(), _holders=saved, _arm=arm)
+        return ArmState(t=float(self.run.t), x=self.run.x.copy(), _run=self.run.snapshot(), _holders=saved, _arm=arm,
+                        _owner=self._identity)
+
+    def _check_own(self, state) -> None:
+        """Refuse (ParameterError) what is not an ArmState of this arm, before anything of the arm changes."""
+        if not isinstance(state, ArmState):
+            raise ParameterError(f"state = {format_value(state)} is invalid: must be an ArmState of this arm "
+                                 "(SimulatedArm.get_state)")
+        if state._owner is not self._identity:  # (was a TypeError or ValueError from copy.deepcopy, arm half-restored)
+            raise ParameterError(f"state (t = {state.t:g} s) is another SimulatedArm's ArmState: a state restores on "
+                                 "the arm that made it (its bookkeeping refers to that arm's drives, events and "
+                                 "integration); to start this arm at its coordinates and rates: "
+                                 f"reset(state=state.x[:{2 * self.dof}])")
 
     def set_state(self, state: ArmState) -> None:
         """Restore a state :meth:`get_state` returned.
@@ -958,11 +976,9 @@ class SimulatedArm:
         Raises
         ------
         flexarm.errors.ParameterError
-            If ``state`` is not an ArmState of this arm.
+            If ``state`` is not an ArmState of this arm (another arm's included, also of the same configuration).
         """
-        if not isinstance(state, ArmState) or len(state._holders) != len(self._holders()):
-            raise ParameterError(f"state = {format_value(state)} is invalid: must be an ArmState of this arm "
-                                 "(SimulatedArm.get_state)")
+        self._check_own(state)
         holders = self._holders()
         memo = self._memo(holders)
         for h, saved in zip(holders, state._holders):
