@@ -179,3 +179,37 @@ def test_another_arms_state_is_refused_and_leaves_the_arm_as_it_was(parts):
     assert b.t == 0.0 and np.array_equal(b.observe().q, a.observe().q)
     b.set_state(before)  # its own state restores as before
     assert b.t == 0.005
+
+
+# --------------------------------------------------------------------------- Sweep, run_sweep
+
+@pytest.mark.parametrize("fields, match", [
+    (dict(grid=["arm.EI"]), r"sweep.grid = \['arm.EI'\] is invalid: must be a dict of variable -> list of values"),
+    (dict(grid={"arm.EI": 1000.0}), r"sweep.grid: 'arm.EI' = 1000.0 is invalid: each variable takes a list"),
+    (dict(zipped={"arm.EI": "1000"}), r"sweep.zipped: 'arm.EI' = '1000' is invalid"),
+    (dict(points={"arm.EI": 1000.0}), r"sweep.points = \{'arm.EI': 1000.0\} is invalid: must be a list of dicts"),
+    (dict(scenario=None, grid={"arm.EI": [1000.0]}), "sweep.scenario = None .* is invalid: must be a scenario name"),
+])
+def test_a_sweep_made_in_python_with_fields_of_the_wrong_form_says_which(fields, match):
+    # (a list as the grid was a TypeError "'list' object is not a mapping", a number as a variable's values
+    # "object of type 'float' has no len()", a dict as the points one problem per letter of its keys)
+    from flexarm.sweep import Sweep, SweepError
+
+    sweep = Sweep(**{"scenario": "fast", **fields})
+    with pytest.raises(SweepError, match=match):
+        sweep.resolve()
+
+
+def test_a_sweep_grid_of_a_numpy_array_is_accepted():
+    from flexarm.sweep import Sweep
+
+    points = Sweep("fast", grid={"arm.EI": np.linspace(900.0, 1100.0, 3)}).expand()
+    assert [p["arm.EI"] for p in points] == [900.0, 1000.0, 1100.0]
+
+
+@pytest.mark.parametrize("spec", ["sweep.toml", {"scenario": "fast"}])
+def test_run_sweep_given_a_path_or_a_dict_says_what_to_pass(tmp_path, spec):
+    # (was AttributeError: 'str' object has no attribute 'resolve')
+    with pytest.raises(TypeError, match=r"sweep must be a Sweep \(flexarm.load_sweep\(path\) reads a spec file"):
+        flexarm.run_sweep(spec, tmp_path / "out")
+    assert not (tmp_path / "out").exists()

@@ -47,6 +47,7 @@ from .engine import (
 from .engine_choice import make_engine
 from .plan import Plan
 from .record import RunStore, model_fingerprint, write_sweep_json
+from .spec import Sweep
 from .tables import write_tables
 from .worker import RunContext, warm_up, worker_identity
 
@@ -214,6 +215,10 @@ def run_sweep(sweep, directory, jobs: int | None = None, save_timeseries: bool =
     SweepInterrupted
         On KeyboardInterrupt, after the finished runs' tables are written.
     """
+    if not isinstance(sweep, Sweep):  # a spec's path or dict: one line, not AttributeError: no attribute 'resolve'
+        raise TypeError(f"run_sweep(sweep, directory): sweep must be a Sweep (flexarm.load_sweep(path) reads a spec "
+                        f"file, flexarm.sweep.Sweep(scenario, grid={{...}}) makes one), not {type(sweep).__name__} "
+                        f"{sweep!r:.60}")
     return execute(plan or Plan.from_sweep(sweep), directory, settings=sweep.metrics, jobs=jobs,
                    save_timeseries=save_timeseries, retry_failed=retry_failed, progress=progress, stream=stream,
                    timeout=timeout, scheduler=scheduler, engine=engine, batch=batch, figures=figures,

@@ -38,7 +38,8 @@ import itertools
 import json
 import math
 import sys
-from collections.abc import Callable
+import os
+from collections.abc import Callable, Mapping, Sized
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -276,9 +277,34 @@ class Sweep:
                     names.append(k)
         return names
 
+    def _shape_problems(self) -> list[str]:
+        """What is not of the form the fields need, for a Sweep made in Python (from_dict checks a file's): a list
+        of names as the grid was a TypeError "'list' object is not a mapping", a number as a grid's values
+        "object of type 'float' has no len()", a dict as the points a problem per letter of its keys."""
+        problems = []
+        if not isinstance(self.scenario, (str, os.PathLike)):
+            problems.append(f"sweep.scenario = {format_value(self.scenario)} ({type(self.scenario).__name__}) is "
+                            "invalid: must be a scenario name or the path of a TOML file (its overrides go in "
+                            "overrides=['key=value', ...])")
+        for name, table in (("grid", self.grid), ("zipped", self.zipped)):
+            if not isinstance(table, Mapping):
+                problems.append(f"sweep.{name} = {format_value(table)} is invalid: must be a dict of variable -> "
+                                "list of values, e.g. {'arm.EI': [500.0, 1121.9]}")
+                continue
+            bad = [k for k, v in table.items() if not isinstance(v, Sized) or isinstance(v, (str, bytes, Mapping))]
+            if bad:
+                problems.append(f"sweep.{name}: {', '.join(f'{k!r} = {format_value(table[k])}' for k in bad)} is "
+                                f"invalid: each variable takes a list of values, e.g. {{{bad[0]!r}: [...]}}")
+        if not isinstance(self.points, (list, tuple)) or not all(isinstance(p, Mapping) for p in self.points):
+            problems.append(f"sweep.points = {format_value(self.points)} is invalid: must be a list of dicts of "
+                            "variable -> value, e.g. [{'arm.EI': 500.0}, {'arm.EI': 1121.9}]")
+        return problems
+
     def expand(self) -> list[dict]:
         """The points as variable -> value dicts, in sweep order."""
-        problems = []
+        problems = self._shape_problems()
+        if problems:
+            raise SweepError(problems)
         lengths = {k: len(v) for k, v in self.zipped.items()}
         if len(set(lengths.values())) > 1:
             problems.append("sweep.zip lists must have one length; got " +
@@ -360,7 +386,9 @@ class Sweep:
         from ..runner import check_inputs
         from ..scenarios import load_scenario
 
-        problems: list[str] = []
+        problems: list[str] = self._shape_problems()
+        if problems:
+            raise SweepError(problems)
         canonical = {}  # a bare unique name ("g") becomes its dotted parameter ("arm.g") in the table
         for name in self.variables():
             if name in DERIVED_VARIABLES or name in PARAMETER_DOCS:
