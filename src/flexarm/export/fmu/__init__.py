@@ -33,7 +33,7 @@ import numpy as np
 
 from .model import ExportRefused, FmuModel, describe
 from . import upstream as up
-from .upstream import ParameterError, check_replaceable, flexarm_version
+from .upstream import ParameterError, check_replaceable, flexarm_version, require_config
 
 __all__ = ["CompilerMissing", "ExportRefused", "FmuExport", "describe", "export_fmu", "find_compiler",
            "platform_folder"]
@@ -175,6 +175,10 @@ def export_fmu(config, out, fmi_version: int = 2, kinds=("cs", "me"), with_contr
 
     Raises
     ------
+    TypeError
+        ``config`` is not a RunConfig or ``out`` not a path.
+    flexarm.errors.ParameterError
+        ``out`` is a folder, a link or a file flexarm did not write; ``fmi_version`` or ``kinds`` out of range.
     ExportRefused
         the configuration has something the FMU cannot represent.
     CompilerMissing
@@ -183,12 +187,23 @@ def export_fmu(config, out, fmi_version: int = 2, kinds=("cs", "me"), with_contr
     from .description import build_description, model_description
     from .sources import model_header, write_sources
 
+    # (refused before the build: a folder as out was an IsADirectoryError after the compiler had run, a scenario's
+    # name as config an AttributeError)
+    require_config(config, "export_fmu(config, out)")
+    if not isinstance(out, (str, os.PathLike)):
+        raise TypeError(f"export_fmu(config, out): out must be the path of the FMU file to write, not "
+                        f"{type(out).__name__} {out!r:.60}")
+    if Path(out).is_dir() and not Path(out).is_symlink():
+        raise ParameterError(f"out {str(out)!r} is an existing folder, not a file: give the FMU file's path, e.g. "
+                             f"{str(Path(out) / (config.name + '.fmu'))!r}")
     check_replaceable(out, "--out", is_flexarm_fmu, "an FMU")  # (a user's file or link is never replaced)
     if fmi_version not in (2, 3):
         raise ParameterError(f"--fmi {fmi_version!r} is out of range: must be 2 or 3")
-    kinds = tuple(k for k in KINDS if k in tuple(kinds))
-    if not kinds:
-        raise ParameterError("--kind must name cs, me or both")
+    given = kinds
+    names = (kinds,) if isinstance(kinds, str) else tuple(kinds)  # ("cs": one kind, not "c" and "s")
+    kinds = tuple(k for k in KINDS if k in names)
+    if not kinds or any(k not in KINDS for k in names):  # (an unknown name beside a known one was dropped)
+        raise ParameterError(f"kinds = {given!r} is invalid: --kind must name cs, me or both, e.g. kinds=(\"cs\", \"me\")")
     out = Path(out)
     fm = describe(config, with_controller=with_controller)
     compiler = list(compiler) if compiler else find_compiler()

@@ -33,6 +33,7 @@ from ...events import CROSSING_XTOL, SIMULTANEOUS_TOL  # noqa: F401  (where flex
 from ...labels import describe as column_description  # noqa: F401
 from ...parameters import PARAMETER_DOCS  # noqa: F401
 from ...plant import SINGULAR_PIVOT_RATIO  # noqa: F401
+from ...plants import require_config  # noqa: F401  (export_fmu's config is a RunConfig)
 from ...references.profiles import _derivative as reference_derivative  # noqa: F401  (PPolyReference's)
 from ...runner import build_controller, build_plant, initial_state  # noqa: F401
 from ...sensors import RootStrainGauges  # noqa: F401  (the strain outputs)
