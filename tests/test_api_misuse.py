@@ -213,3 +213,56 @@ def test_run_sweep_given_a_path_or_a_dict_says_what_to_pass(tmp_path, spec):
     with pytest.raises(TypeError, match=r"sweep must be a Sweep \(flexarm.load_sweep\(path\) reads a spec file"):
         flexarm.run_sweep(spec, tmp_path / "out")
     assert not (tmp_path / "out").exists()
+
+
+# --------------------------------------------------------------------------- export_fmu (refused before any build)
+
+def test_export_fmu_refuses_a_scenario_name_a_folder_and_unknown_kinds(parts, tmp_path):
+    from flexarm.export.fmu import export_fmu
+
+    config = parts[0]
+    with pytest.raises(TypeError, match=r"export_fmu\(config, out\): config must be a RunConfig .*not str 'fast'"):
+        export_fmu("fast", tmp_path / "arm.fmu")  # (was AttributeError: 'str' object has no attribute ...)
+    with pytest.raises(TypeError, match="out must be the path of the FMU file to write, not NoneType"):
+        export_fmu(config, None)
+    # (a folder was an IsADirectoryError at the end, after the C compiler had run)
+    with pytest.raises(ParameterError, match=rf"out '{tmp_path}' is an existing folder, not a file: .*fast.fmu"):
+        export_fmu(config, tmp_path)
+    for kinds in (("cs", "xx"), (), "cd"):  # ("cs", "xx") dropped "xx" silently
+        with pytest.raises(ParameterError, match=r"kinds = .* is invalid: --kind must name cs, me or both"):
+            export_fmu(config, tmp_path / "arm.fmu", kinds=kinds)
+    assert list(tmp_path.iterdir()) == []
+
+
+# --------------------------------------------------------------------------- load_run
+
+@pytest.fixture(scope="module")
+def saved_run(parts, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("api_misuse") / "run"
+    flexarm.run(parts[0]).save(folder)
+    return folder
+
+
+def test_load_run_of_a_run_whose_file_lost_a_column_says_which(saved_run, tmp_path):
+    # (was a result without the column: an AttributeError or KeyError when a figure or a metric asked for it)
+    import shutil
+
+    folder = tmp_path / "run"
+    shutil.copytree(saved_run, folder)
+    lines = (folder / "timeseries.csv").read_text().splitlines()
+    drop = lines[0].split(",").index("theta")
+    (folder / "timeseries.csv").write_text("\n".join(",".join(x for k, x in enumerate(line.split(",")) if k != drop)
+                                                     for line in lines) + "\n")
+    with pytest.raises(ParameterError, match="timeseries.csv: the samples lack the column.s. theta that run.json "
+                                             "lists"):
+        flexarm.load_run(folder)
+    (folder / "run.json").write_text("{}")  # (was reported as unreadable samples, KeyError)
+    with pytest.raises(ParameterError, match=r"run.json: no 'columns' table \(each column's unit\)"):
+        flexarm.load_run(folder)
+    assert flexarm.load_run(saved_run).data["theta"].size > 1  # the file as written loads
+
+
+@pytest.mark.parametrize("directory", [None, 3])
+def test_load_run_of_something_that_is_not_a_path_says_what_to_pass(directory):
+    with pytest.raises(TypeError, match="directory must be the path of a run folder, not"):
+        flexarm.load_run(directory)

@@ -340,6 +340,9 @@ def load_run(directory) -> SimulationResult:
     from .errors import ParameterError
     from .input_files import check_file, check_folder, read_bytes, read_text
 
+    if not isinstance(directory, (str, os.PathLike)):
+        raise TypeError(f"load_run(directory): directory must be the path of a run folder, not "
+                        f"{type(directory).__name__} {directory!r:.60}")
     directory = Path(directory)
     expected = ("expected a folder written by `flexarm run` (run.json is written last, so a folder without it "
                 "holds no finished run)")
@@ -368,6 +371,9 @@ def load_run(directory) -> SimulationResult:
             check_file(source, "samples", MAX_SAMPLES_BYTES)  # a regular file within the limit
             data, units, _ = read_netcdf(source)
         else:
+            if not isinstance(record.get("columns"), dict):  # (was reported as unreadable samples: KeyError)
+                raise ParameterError(f"{record_path}: no 'columns' table (each column's unit): not a run record "
+                                     "`flexarm run` writes")
             data, units = _read_csv(read_bytes(source, "samples", MAX_SAMPLES_BYTES)), record["columns"]
         units = dict(units)
     except ParameterError:
@@ -375,6 +381,11 @@ def load_run(directory) -> SimulationResult:
     except (OSError, ValueError, KeyError, IndexError, TypeError) as exc:  # what the file holds is not quoted
         raise ParameterError(f"{source}: unreadable samples (not the columns of numbers `flexarm run` writes: "
                              f"{type(exc).__name__})") from None
+    missing = [name for name in ("t", *units) if name not in data]
+    if missing:  # (a column cut from the file was a result without it: an AttributeError or KeyError later)
+        shown = ", ".join(missing[:8]) + (f" … ({len(missing)} columns)" if len(missing) > 8 else "")
+        raise ParameterError(f"{source}: the samples lack the column(s) {shown} that run.json lists: not the file "
+                             "`flexarm run` wrote (edited or cut?)")
     meta = {k: v for k, v in record.items() if k not in _RECORD_KEYS}
     return SimulationResult(data=data, units=dict(units), status=record.get("status", ""),
                             message=record.get("message", ""), events=record.get("events", []),
