@@ -266,3 +266,32 @@ def test_load_run_of_a_run_whose_file_lost_a_column_says_which(saved_run, tmp_pa
 def test_load_run_of_something_that_is_not_a_path_says_what_to_pass(directory):
     with pytest.raises(TypeError, match="directory must be the path of a run folder, not"):
         flexarm.load_run(directory)
+
+
+# --------------------------------------------------------------------------- identify
+
+def _identification_spec(data) -> dict:
+    return {"name": "misuse", "parameters": {"arm.EI": {"bounds": [500.0, 2000.0]}},
+            "experiment": [{"name": "move", "data": str(data), "scenario": "fast", "set": ["solver.t_end=0.1"],
+                            "input": "efforts",
+                            "efforts": {axis: {"column": axis} for axis in ("F_c", "T_c_theta", "T_c_phi")},
+                            "channels": {"r": {"column": "r", "unit": "m", "noise": 1e-4}}}]}
+
+
+@pytest.mark.parametrize("options, match", [
+    (dict(jobs="2"), "fit.jobs = '2' is out of range: must be an integer >= 1"),  # was a TypeError str > int
+    (dict(jobs=0), "fit.jobs = 0 is out of range"),                              # was taken as the default
+    (dict(jacobian="paralel"), "fit.jacobian = 'paralel' is out of range: must be 'auto', 'serial' or"),  # same
+])
+def test_identify_checks_its_options_as_the_spec_checks_them(tmp_path, options, match):
+    data = tmp_path / "move.csv"
+    data.write_text("t,F_c,T_c_theta,T_c_phi,r\n" + "".join(f"{0.01 * k:.2f},0,0,0,1\n" for k in range(11)))
+    with pytest.raises(ParameterError, match=match):
+        flexarm.identify(_identification_spec(data), figures=False, **options)
+
+
+@pytest.mark.parametrize("spec", [None, [{"name": "move"}]])
+def test_identify_given_neither_a_path_nor_a_spec_says_what_to_pass(spec):
+    with pytest.raises(TypeError, match=r"identify\(spec\): spec must be the path of a spec file \(TOML\), its "
+                                        "parsed content"):
+        flexarm.identify(spec)

@@ -14,6 +14,7 @@ checks each channel's residual against its noise (:mod:`.noise`), and, given a f
 
 from __future__ import annotations
 
+import os
 import shutil
 import tempfile
 import time
@@ -112,7 +113,22 @@ def _as_spec(spec):
         return spec
     if isinstance(spec, dict):
         return spec_from_dict(spec, ".")
+    if not isinstance(spec, (str, os.PathLike)):  # (None, a list of experiments: a TypeError of pathlib's)
+        raise TypeError(f"identify(spec): spec must be the path of a spec file (TOML), its parsed content (a dict) "
+                        f"or an IdentificationSpec, not {type(spec).__name__} {spec!r:.60}")
     return load_spec(spec)
+
+
+def _with_options(spec, changes: dict):
+    """``spec`` with the ``[fit]`` options ``changes`` (identify's jobs, scheduler, jacobian), checked as the
+    spec's own are: jobs = "2" was a TypeError comparing str and int, jobs = 0 or jacobian = "paralel" taken
+    for the default."""
+    import dataclasses
+
+    from .spec import _options
+
+    _options(changes)  # ParameterError naming fit.<option>, its value and what is allowed
+    return dataclasses.replace(spec, options=dataclasses.replace(spec.options, **changes))
 
 
 def _mode(options, n_jacobian_runs: int) -> str:
@@ -154,12 +170,12 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
     Raises
     ------
     ParameterError
-        For a bad spec, bad data or parameters (before any run).
+        For a bad spec, bad data or parameters, or a bad ``jobs``, ``scheduler`` or ``jacobian`` (before any run).
+    TypeError
+        If ``spec`` is not a path, a dict or an IdentificationSpec.
     flexarm.identification.solver.FitFailed
         If the fit cannot go on (a run failed where nothing can replace it).
     """
-    import dataclasses
-
     from .experiment import Experiment
     from .identifiability import diagnose
     from .model_error import model_error_record, model_order_check
@@ -173,7 +189,7 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
     spec = _as_spec(spec)
     changes = {k: v for k, v in (("jobs", jobs), ("scheduler", scheduler), ("jacobian", jacobian)) if v is not None}
     if changes:
-        spec = dataclasses.replace(spec, options=dataclasses.replace(spec.options, **changes))
+        spec = _with_options(spec, changes)
     if initial not in ("data", "scenario"):
         raise ParameterError(f"initial = {initial!r} is out of range: must be 'data' or 'scenario'")
     if out is not None:
