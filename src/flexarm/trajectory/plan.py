@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError
+from ..plants import require_config
 from ..results import jsonable
 from .request import PlanRequest
 
@@ -350,6 +351,8 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
 
     Raises
     ------
+    TypeError
+        If ``config`` is not a RunConfig or ``request`` not a PlanRequest (or None).
     ParameterError
         For a request the configuration cannot meet before any solving: an unknown coordinate or input, a goal
         outside the stroke or the bounds, an infinite effort limit on a time-optimal move, a duration shorter
@@ -361,6 +364,13 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
     from .model import planning_model
     from .warm_start import warm_start
 
+    # (a scenario's name as config was AttributeError: 'str' object has no attribute 'plant', a dict as the
+    # request "'dict' object has no attribute 'goal'", an empty dict the default request, silently)
+    require_config(config, "plan_motion(config, request)")
+    if request is not None and not isinstance(request, PlanRequest):
+        hint = ": PlanRequest(**request) makes one of a dict" if isinstance(request, dict) else ""
+        raise TypeError(f"plan_motion(config, request): request must be a PlanRequest (e.g. PlanRequest(residual=1e-4))"
+                        f" or None, not {type(request).__name__} {request!r:.60}{hint}")
     request = request or PlanRequest()
     model = planning_model(config)
     dof = model.dof
