@@ -104,6 +104,9 @@ def run(config: RunConfig, controller: Controller | None = None, progress=None) 
         and the configuration; returned also when the run stopped early (``status`` says why).
     """
     require_config(config, "run(config)")  # a scenario's name, a dict: one line, not an AttributeError deep inside
+    if progress is not None and not callable(progress):  # (True, as run_sweep's progress takes: "not callable" later)
+        raise TypeError(f"run(config, controller, progress): progress must be None or a callable progress(t, t_end) "
+                        f"(s), not {type(progress).__name__} {progress!r:.60}")
     if isinstance(controller, (str, dict)):  # a controller's name: the configuration chooses it, not this argument
         raise TypeError(f"run(config, controller): controller must be a Controller (flexarm.build_controller(config, "
                         f"plant) makes one), not {type(controller).__name__} {controller!r:.60}; to run another "

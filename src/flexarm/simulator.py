@@ -252,6 +252,9 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     if method not in SOLVER_NAMES:
         raise ValueError(f"solver.method = {method!r}: must be one of {', '.join(SOLVER_NAMES)}")
     t_end, output_step = _checked_horizon(t_end, output_step)
+    if progress is not None and not callable(progress):
+        raise TypeError(f"simulate(..., progress): progress must be None or a callable progress(t, t_end) (s), not "
+                        f"{type(progress).__name__} {progress!r:.60}")
     loop = _closed_loop(plant, controller) if closed_loop is None else closed_loop
     q0, qd0, z0 = _checked_start(loop.dof, controller, q0, qd0, z0)
     x0 = np.concatenate([q0, qd0, z0])
