@@ -295,3 +295,34 @@ def test_identify_given_neither_a_path_nor_a_spec_says_what_to_pass(spec):
     with pytest.raises(TypeError, match=r"identify\(spec\): spec must be the path of a spec file \(TOML\), its "
                                         "parsed content"):
         flexarm.identify(spec)
+
+
+# --------------------------------------------------------------------------- plan_motion (refused before CasADi)
+
+def test_plan_motion_given_a_name_or_a_dict_says_what_to_pass(parts):
+    from flexarm.trajectory import PlanRequest, plan_motion
+
+    with pytest.raises(TypeError, match=r"plan_motion\(config, request\): config must be a RunConfig"):
+        plan_motion("fast", PlanRequest(residual=1e-4))  # (was AttributeError: 'str' object has no attribute ...)
+    for request in ({"residual": 1e-4}, {}, 1e-4):  # ({} was the default request, silently)
+        with pytest.raises(TypeError, match=r"request must be a PlanRequest \(e.g. PlanRequest\(residual=1e-4\)\) "
+                                            f"or None, not {type(request).__name__}"):
+            plan_motion(parts[0], request)
+
+
+def test_a_progress_that_is_not_callable_is_refused_at_the_call(parts):
+    # (progress=True, as run_sweep's progress is a bool, was "TypeError: 'bool' object is not callable" from inside
+    # the integration, after the kernel had been prepared)
+    config, plant, controller, q0, qd0 = parts
+    with pytest.raises(TypeError, match=r"run\(config, controller, progress\): progress must be None or a callable "
+                                        r"progress\(t, t_end\) \(s\), not bool True"):
+        flexarm.run(config, progress=True)
+    with pytest.raises(TypeError, match="progress must be None or a callable"):
+        flexarm.simulate(plant, controller, q0, qd0, t_end=0.01, output_step=0.01, progress=1)
+
+
+@pytest.mark.parametrize("path", [None, {"scenario": "fast"}])
+def test_load_sweep_of_something_that_is_not_a_path_says_what_to_pass(path):
+    with pytest.raises(TypeError, match=r"load_sweep\(path\): path must be a sweep spec file \(TOML\) or a sweep's "
+                                        "results folder"):
+        flexarm.load_sweep(path)

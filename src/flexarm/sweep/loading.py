@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from .spec import load_spec
@@ -28,6 +29,9 @@ def load_sweep(path):
         The spec; or the results, one dimension per swept variable (coordinates named without dots,
         ``arm_EI``), every metric a variable with its ``units`` (SI) and ``long_name``, ``status`` per point.
     """
+    if not isinstance(path, (str, os.PathLike)):  # (None, a dict of the spec: a TypeError of pathlib's)
+        raise TypeError(f"load_sweep(path): path must be a sweep spec file (TOML) or a sweep's results folder, not "
+                        f"{type(path).__name__} {path!r:.60} (a spec as a dict: flexarm.sweep.Sweep.from_dict)")
     if Path(path).is_dir():
         from .dataset import load_dataset
 

@@ -203,7 +203,8 @@ def export_fmu(config, out, fmi_version: int = 2, kinds=("cs", "me"), with_contr
     names = (kinds,) if isinstance(kinds, str) else tuple(kinds)  # ("cs": one kind, not "c" and "s")
     kinds = tuple(k for k in KINDS if k in names)
     if not kinds or any(k not in KINDS for k in names):  # (an unknown name beside a known one was dropped)
-        raise ParameterError(f"kinds = {given!r} is invalid: --kind must name cs, me or both, e.g. kinds=(\"cs\", \"me\")")
+        raise ParameterError(f"kinds = {given!r} is invalid: --kind must name cs, me or both, e.g. "
+                             "kinds=(\"cs\", \"me\")")
     out = Path(out)
     fm = describe(config, with_controller=with_controller)
     compiler = list(compiler) if compiler else find_compiler()
