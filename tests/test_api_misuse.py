@@ -326,3 +326,25 @@ def test_load_sweep_of_something_that_is_not_a_path_says_what_to_pass(path):
     with pytest.raises(TypeError, match=r"load_sweep\(path\): path must be a sweep spec file \(TOML\) or a sweep's "
                                         "results folder"):
         flexarm.load_sweep(path)
+
+
+# --------------------------------------------------------------------------- run_compare (refused before any run)
+
+def test_run_compare_takes_a_list_of_labels_and_perturbations_as_the_command_line_writes_them(tmp_path):
+    from flexarm.compare import run_compare
+
+    out = tmp_path / "compare"
+    # (a list of labels was AttributeError: 'str' object has no attribute 'planned')
+    with pytest.raises(ParameterError, match="--controllers: 'pidd' names no controller; registered: servo"):
+        run_compare("fast", controllers=["lqr", "pidd"], out=out)
+    with pytest.raises(ParameterError, match=r"controllers = \['lqr', 3\] is invalid: must be labels"):
+        run_compare("fast", controllers=["lqr", 3], out=out)
+    # the labels accepted, the perturbation given as --perturb's text is parsed (was a ValueError "not enough
+    # values to unpack"), and refused by what it says
+    with pytest.raises(ParameterError, match="--perturb arm.EII: unknown parameter"):
+        run_compare("fast", controllers=["lqr", "servo"], perturb="arm.EII=900,1300", out=out)
+    with pytest.raises(ParameterError, match="--perturb arm.EI: 'x' is not a number"):
+        run_compare("fast", controllers=["servo"], perturb=["arm.mp=0,0.2", "arm.EI=900,x"], out=out)
+    with pytest.raises(ParameterError, match="--perturb arm.EII: unknown parameter"):
+        run_compare("fast", controllers="servo", perturb={"arm.EII": [900.0]}, out=out)
+    assert not out.exists()

@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..errors import ParameterError, format_value
 from .spec import DEFAULT_CONTROLLERS, ArmVariant, ControllerChoice, arm_variants, parse_controllers, parse_perturbation
 
 __all__ = ["run_compare", "CompareResult", "DEFAULT_CONTROLLERS", "COMPARE_OUTPUT_STEP", "parse_controllers",
@@ -73,6 +74,30 @@ def _sweep_for(scenario, overrides, controllers, arms, planned=None):
     return Sweep(scenario=str(scenario), points=points, overrides=list(overrides))
 
 
+def _choices(controllers) -> list[ControllerChoice]:
+    """The controllers to compare: from a comma-separated text, a list of its labels (``["lqr", "servo"]`` was
+    AttributeError: 'str' object has no attribute 'planned') or of ControllerChoice."""
+    if isinstance(controllers, str):
+        return parse_controllers(controllers)
+    items = list(controllers) if isinstance(controllers, (list, tuple)) else None
+    if items is not None and all(isinstance(c, str) for c in items):  # ([] is refused as empty)
+        return parse_controllers(",".join(items))
+    if items is None or not all(isinstance(c, ControllerChoice) for c in items):
+        raise ParameterError(f"controllers = {format_value(controllers)} is invalid: must be labels, as text "
+                             f"({DEFAULT_CONTROLLERS!r}) or a list of them")
+    return items
+
+
+def _perturbations(perturb) -> list:
+    """The perturbations as (key, values) pairs: also from ``KEY=v1,v2`` texts, one or a list of them
+    (``"arm.EI=900,1300"`` was a ValueError "not enough values to unpack"), or a dict key -> values."""
+    if isinstance(perturb, str):
+        return [parse_perturbation(perturb)]
+    if isinstance(perturb, dict):
+        perturb = list(perturb.items())
+    return [parse_perturbation(p) if isinstance(p, str) else p for p in perturb]
+
+
 def run_compare(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), out="results/compare", jobs=None,
                 overrides=(), output_step: float = COMPARE_OUTPUT_STEP, progress: bool = True,
                 timeout: float | None = None, write: bool = True, plan_request=None) -> CompareResult:
@@ -82,10 +107,11 @@ def run_compare(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), out="resu
     ----------
     scenario : str
         Bundled scenario or scenario file.
-    controllers : str or sequence of ControllerChoice
-        Comma-separated labels (:func:`parse_controllers`).
-    perturb : sequence of (key, values)
-        Perturbed parameters, one at a time.
+    controllers : str, sequence of str or sequence of ControllerChoice
+        Comma-separated labels (:func:`parse_controllers`), or a list of them.
+    perturb : sequence of (key, values), dict or str
+        Perturbed parameters, one at a time: (key, values) pairs, a dict key -> values, or ``KEY=v1,v2`` texts
+        as ``flexarm compare --perturb`` takes them (one, or a list).
     out : path
         Results folder (resumed if it exists).
     jobs : int, optional
@@ -108,11 +134,11 @@ def run_compare(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), out="resu
     from .report import verdicts, write_report
 
     out = Path(out)
-    choices = parse_controllers(controllers) if isinstance(controllers, str) else list(controllers)
+    choices = _choices(controllers)
     fixed = [f"solver.output_step={output_step!r}", *overrides]
     config = load_scenario(scenario, fixed)
     require_arm(config, "flexarm compare (the controllers' figures of merit at the tip)")
-    arms = arm_variants(config, perturb)
+    arms = arm_variants(config, _perturbations(perturb))
     result = CompareResult(scenario=str(scenario), controllers=choices, arms=arms)
     planned = None
     if any(c.planned for c in choices):
