@@ -252,6 +252,7 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     if method not in SOLVER_NAMES:
         raise ValueError(f"solver.method = {method!r}: must be one of {', '.join(SOLVER_NAMES)}")
     t_end, output_step = _checked_horizon(t_end, output_step)
+    _check_steps(t_end, rtol, atol, max_step, first_step)
     if progress is not None and not callable(progress):
         raise TypeError(f"simulate(..., progress): progress must be None or a callable progress(t, t_end) (s), not "
                         f"{type(progress).__name__} {progress!r:.60}")
@@ -306,6 +307,20 @@ def _closed_loop(plant, controller) -> ClosedLoop:
         raise TypeError(f"simulate(plant, controller, q0, qd0): plant must be a Plant (flexarm.build_plant(config)) "
                         f"and controller a Controller (flexarm.build_controller(config, plant)), not "
                         f"{type(plant).__name__} and {type(controller).__name__}") from None
+
+
+def _check_steps(t_end: float, rtol, atol, max_step, first_step) -> None:
+    """A ParameterError naming a tolerance or step limit out of range (rtol = -1 was raised by SciPy to its floor
+    of 100 machine epsilons silently, its warning being filtered; rtol = "1e-6" a UFuncTypeError from SciPy;
+    max_step = 0 a result of one sample).  Arrays of tolerances (per state) are left to SciPy."""
+    if np.ndim(rtol) == 0:
+        check_real("rtol", rtol, what="relative tolerance of the integrator", lo=0.0, lo_open=True, hi=1.0,
+                   hi_open=True)
+    if np.ndim(atol) == 0:
+        check_real("atol", atol, what="absolute tolerance of the integrator, state units", lo=0.0)
+    check_real("max_step", max_step, what="largest integrator step, s", lo=0.0, lo_open=True, allow_inf=True)
+    if first_step is not None:
+        check_real("first_step", first_step, what="first integrator step, s", lo=0.0, lo_open=True, hi=t_end)
 
 
 def _checked_start(dof: int, controller, q0, qd0, z0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
