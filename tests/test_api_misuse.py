@@ -73,6 +73,19 @@ def test_simulate_refuses_a_start_of_the_wrong_shape_or_not_finite(parts, which,
         flexarm.simulate(plant, controller, args["q0"], args["qd0"], z0=args["z0"], t_end=0.01, output_step=0.01)
 
 
+@pytest.mark.parametrize("options, match", [
+    (dict(rtol=-1.0), r"rtol = -1.0 is out of range: must be > 0 and < 1"),  # was raised to SciPy's floor, silently
+    (dict(rtol="1e-6"), "rtol = '1e-6' is invalid: must be a finite number"),  # was a UFuncTypeError from SciPy
+    (dict(atol=-1e-9), "atol = -1e-09 is out of range: must be >= 0"),
+    (dict(max_step=0.0), r"max_step = 0.0 is out of range: must be > 0 \(inf allowed\)"),  # was one sample
+    (dict(first_step=1.0), "first_step = 1.0 is out of range: must be > 0 and <= 0.01"),
+])
+def test_simulate_refuses_tolerances_and_step_limits_out_of_range(parts, options, match):
+    _, plant, controller, q0, qd0 = parts
+    with pytest.raises(ParameterError, match=match):
+        flexarm.simulate(plant, controller, q0, qd0, t_end=0.01, output_step=0.01, **options)
+
+
 def test_simulate_given_a_configuration_as_the_plant_says_what_to_pass(parts):
     config, plant, controller, q0, qd0 = parts
     with pytest.raises(TypeError, match=r"plant must be a Plant \(flexarm.build_plant\(config\)\).*not RunConfig"):
@@ -83,8 +96,8 @@ def test_simulate_given_a_configuration_as_the_plant_says_what_to_pass(parts):
 
 def test_simulate_accepts_lists_and_integers(parts):
     _, plant, controller, q0, qd0 = parts
-    a = flexarm.simulate(plant, controller, q0.tolist(), [0] * plant.dof, t_end=0.02, output_step=0.01)
-    b = flexarm.simulate(plant, controller, q0, qd0, t_end=0.02, output_step=0.01)
+    a = flexarm.simulate(plant, controller, q0.tolist(), [0] * plant.dof, t_end=0.004, output_step=0.002)
+    b = flexarm.simulate(plant, controller, q0, qd0, t_end=0.004, output_step=0.002)
     assert a.status == b.status == "completed"
     assert np.array_equal(a.data["r"], b.data["r"]) and np.array_equal(a.data["q11"], b.data["q11"])
 
@@ -348,3 +361,12 @@ def test_run_compare_takes_a_list_of_labels_and_perturbations_as_the_command_lin
     with pytest.raises(ParameterError, match="--perturb arm.EII: unknown parameter"):
         run_compare("fast", controllers="servo", perturb={"arm.EII": [900.0]}, out=out)
     assert not out.exists()
+
+
+def test_advance_to_a_time_that_is_not_a_number_is_refused(parts):
+    # (a str was TypeError: '<=' not supported between instances of 'float' and 'str')
+    arm = flexarm.SimulatedArm(parts[0], inputs="none")
+    for t in ("0.01", [0.01, 0.02]):
+        with pytest.raises(ParameterError, match="t = .* is out of range: must be finite, >= the time reached 0 s"):
+            arm.advance_to(t)
+    assert arm.t == 0.0

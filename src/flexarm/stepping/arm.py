@@ -594,7 +594,11 @@ class SimulatedArm:
             run.hold(values)
         elif self._status != "running":
             return
-        if not (run.t <= t <= MAX_TIME):
+        try:
+            reachable = bool(run.t <= t <= MAX_TIME)
+        except (TypeError, ValueError):  # a str ('<=' not supported between 'float' and 'str'), an array
+            reachable = False
+        if not reachable:
             raise ParameterError(f"t = {format_value(t)} is out of range: must be finite, >= the time reached "
                                  f"{run.t:.9g} s and <= {MAX_TIME:g} s (a stepped arm runs to MAX_TIME at most: "
                                  "float64 times lose digits beyond it)")
