@@ -370,3 +370,19 @@ def test_advance_to_a_time_that_is_not_a_number_is_refused(parts):
         with pytest.raises(ParameterError, match="t = .* is out of range: must be finite, >= the time reached 0 s"):
             arm.advance_to(t)
     assert arm.t == 0.0
+
+
+# --------------------------------------------------------------------------- load_scenario
+
+def test_overrides_given_as_a_dict_say_how_to_write_them():
+    # (a dict was iterated over its keys: "override 'arm.g' is not of the form key=value (e.g. arm.g=0)")
+    with pytest.raises(ParameterError, match=r"overrides = \{'arm.g': 0\} is invalid: must be a list of 'key=value' "
+                                             r"strings, e.g. \['arm.g=0'\] \(of a dict: \[f'\{k\}=\{v\}' for k, v in "):
+        flexarm.load_scenario("fast", {"arm.g": 0})
+    overrides = {"arm.g": 0, "controller.type": "lqr"}
+    config = flexarm.load_scenario("fast", [f"{k}={v}" for k, v in overrides.items()])  # what the message says
+    assert config.arm.g == 0.0 and config.controller.type == "lqr"
+    from flexarm.sweep import Sweep, SweepError
+
+    with pytest.raises(SweepError, match=r"overrides = \{'arm.g': 0\} is invalid"):
+        Sweep("fast", grid={"arm.EI": [1000.0]}, overrides={"arm.g": 0}).resolve()

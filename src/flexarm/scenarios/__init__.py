@@ -140,9 +140,11 @@ def load_scenario(name_or_path: str | os.PathLike[str], overrides: Iterable[str]
     if not isinstance(name_or_path, (str, os.PathLike)):
         raise ParameterError(f"scenario = {format_value(name_or_path)} is invalid: must be a scenario name "
                              f"({', '.join(list_scenarios())}) or the path of a TOML file")
-    if isinstance(overrides, (str, bytes)) or not isinstance(overrides, Iterable):
+    if isinstance(overrides, (str, bytes, Mapping)) or not isinstance(overrides, Iterable):
+        # (a dict was iterated over its keys: "override 'arm.g' is not of the form key=value")
+        hint = " (of a dict: [f'{k}={v}' for k, v in overrides.items()])" if isinstance(overrides, Mapping) else ""
         raise ParameterError(f"overrides = {format_value(overrides)} is invalid: must be a list of "
-                             "'key=value' strings, e.g. ['arm.g=0']")
+                             f"'key=value' strings, e.g. ['arm.g=0']{hint}")
     if _looks_like_path(name_or_path):
         path = Path(name_or_path)
         if not path.is_file() and not os.path.lexists(path):  # (a pipe, device, folder or link loop: the reader
