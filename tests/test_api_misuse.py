@@ -386,3 +386,15 @@ def test_overrides_given_as_a_dict_say_how_to_write_them():
 
     with pytest.raises(SweepError, match=r"overrides = \{'arm.g': 0\} is invalid"):
         Sweep("fast", grid={"arm.EI": [1000.0]}, overrides={"arm.g": 0}).resolve()
+
+
+def test_a_start_given_as_separate_q_and_qd_says_how_to_join_them(parts):
+    config, plant, controller, q0, qd0 = parts
+    arm = flexarm.SimulatedArm(config)
+    for state in ((q0, qd0), flexarm.holding_state(plant, controller, (1.0, 0.0, 0.0)), np.vstack([q0, qd0])):
+        with pytest.raises(ParameterError, match=r"must be an ArmState or \(q, q̇\) as 14 finite numbers .*; of "
+                                                 r"separate q and q̇: np.concatenate\(\[q, qd\]\)"):
+            arm.reset(state=state)
+    assert arm.reset(state=np.concatenate([q0, qd0])).t == 0.0
+    with pytest.raises(ParameterError, match=r"as 14 finite numbers \(m, rad; m/s, rad/s\)$"):
+        arm.reset(state=[1.0] * 5)

@@ -494,8 +494,12 @@ class SimulatedArm:
         if state is not None:
             qqd = np.asarray(state, dtype=float) if _numeric(state) else None
             if qqd is None or qqd.shape != (2 * self.dof,) or not np.all(np.isfinite(qqd)):
+                # (q and q̇ as two arrays, or holding_state's (q, q̇, z): say how to make the one array)
+                pair = ((isinstance(state, (tuple, list)) and len(state) in (2, 3) and not np.isscalar(state[0]))
+                        or (qqd is not None and qqd.ndim == 2 and qqd.shape[0] == 2))
+                hint = "; of separate q and q̇: np.concatenate([q, qd])" if pair else ""
                 raise ParameterError(f"state = {format_value(state)} is invalid: must be an ArmState or (q, q̇) as "
-                                     f"{2 * self.dof} finite numbers (m, rad; m/s, rad/s)")
+                                     f"{2 * self.dof} finite numbers (m, rad; m/s, rad/s){hint}")
             self.check_r(qqd[0], f"state[0] ({self.plant.coordinate_labels[0]})")
             x0[: 2 * self.dof] = qqd
         self._restore_fresh()
