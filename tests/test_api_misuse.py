@@ -398,3 +398,15 @@ def test_a_start_given_as_separate_q_and_qd_says_how_to_join_them(parts):
     assert arm.reset(state=np.concatenate([q0, qd0])).t == 0.0
     with pytest.raises(ParameterError, match=r"as 14 finite numbers \(m, rad; m/s, rad/s\)$"):
         arm.reset(state=[1.0] * 5)
+
+
+def test_result_table_names_an_unknown_column_and_a_bad_every(saved_run):
+    result = flexarm.load_run(saved_run)
+    with pytest.raises(ParameterError, match="columns 'thetaa' are not in the result: must be among t, r, theta"):
+        result.table(columns=["thetaa"])  # (was KeyError: 'thetaa')
+    lines = result.table(columns="theta").splitlines()  # one column by its name (its letters were the columns)
+    assert lines[0].split() == ["theta", "[rad]"] and len(lines) == result.t.size + 1
+    for every, match in ((0, "every = 0 is out of range"), (-1, "every = -1 is out of range"),  # -1: no rows
+                         ("2", "every = '2' is invalid: must be an integer >= 1")):
+        with pytest.raises(ParameterError, match=match):
+            result.table(every=every)

@@ -221,17 +221,31 @@ class SimulationResult:
 
         Parameters
         ----------
-        columns : sequence of str, optional
-            The columns to show (default: ``t`` and the coordinates).
+        columns : str or sequence of str, optional
+            The column or columns to show (default: ``t`` and the coordinates).
         every : int
-            Show every ``every``-th sample.
+            Show every ``every``-th sample (an integer >= 1).
 
         Returns
         -------
         str
             The table, one line per sample shown, a header with each column's unit.
+
+        Raises
+        ------
+        flexarm.errors.ParameterError
+            For a column the result does not have or ``every`` not an integer >= 1.
         """
+        from .errors import ParameterError, check_real
+
+        if isinstance(columns, str):  # ("theta": its letters were the columns, a KeyError 'h')
+            columns = [columns]
         columns = columns or [c for c in self.columns if c == "t" or c in self.metadata.get("coordinates", [])]
+        unknown = [c for c in columns if c not in self.data]
+        if unknown:  # (was a KeyError naming the first)
+            raise ParameterError(f"columns {', '.join(map(repr, unknown))} are not in the result: must be among "
+                                 f"{', '.join(self.columns)}")
+        every = check_real("every", every, what="show every every-th sample", lo=1, integer=True)
         header = "".join(f"{c + ' [' + self.units.get(c, '') + ']':>18}" for c in columns)
         lines = [header]
         for k in range(0, len(self.t), every):
