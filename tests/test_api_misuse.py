@@ -410,3 +410,14 @@ def test_result_table_names_an_unknown_column_and_a_bad_every(saved_run):
                          ("2", "every = '2' is invalid: must be an integer >= 1")):
         with pytest.raises(ParameterError, match=match):
             result.table(every=every)
+
+
+def test_save_and_run_sweep_without_a_folder_name_the_argument(saved_run):
+    from flexarm.sweep import Sweep
+
+    with pytest.raises(TypeError, match=r"save\(directory\): directory must be the path of the run folder to "
+                                        "write, not NoneType"):
+        flexarm.load_run(saved_run).save(None)
+    with pytest.raises(TypeError, match=r"run_sweep\(sweep, directory\): directory must be the path of the "
+                                        "results folder, not NoneType"):
+        flexarm.run_sweep(Sweep("fast", grid={"arm.EI": [1000.0]}), None)

@@ -148,6 +148,9 @@ class SimulationResult:
             ``"timeseries"``: the sample file ``run.json`` names, ``"data"``: every sample file written,
             ``"run"``: the path of ``run.json``.
         """
+        if not isinstance(directory, (str, os.PathLike)):  # (None: a TypeError of pathlib's, naming no argument)
+            raise TypeError(f"save(directory): directory must be the path of the run folder to write, not "
+                            f"{type(directory).__name__} {directory!r:.60}")
         directory = Path(directory)
         formats = (formats,) if isinstance(formats, str) else tuple(formats)
         _check_save_folder(directory, ["run.json"] + [TIMESERIES_FILES[f] for f in formats if f in TIMESERIES_FILES])
@@ -245,7 +248,7 @@ class SimulationResult:
         if unknown:  # (was a KeyError naming the first)
             raise ParameterError(f"columns {', '.join(map(repr, unknown))} are not in the result: must be among "
                                  f"{', '.join(self.columns)}")
-        every = check_real("every", every, what="show every every-th sample", lo=1, integer=True)
+        every = int(check_real("every", every, what="show every every-th sample", lo=1, integer=True))
         header = "".join(f"{c + ' [' + self.units.get(c, '') + ']':>18}" for c in columns)
         lines = [header]
         for k in range(0, len(self.t), every):

@@ -24,6 +24,7 @@
 from __future__ import annotations
 
 import math
+import os
 import shutil
 import signal
 import sys
@@ -219,6 +220,9 @@ def run_sweep(sweep, directory, jobs: int | None = None, save_timeseries: bool =
         raise TypeError(f"run_sweep(sweep, directory): sweep must be a Sweep (flexarm.load_sweep(path) reads a spec "
                         f"file, flexarm.sweep.Sweep(scenario, grid={{...}}) makes one), not {type(sweep).__name__} "
                         f"{sweep!r:.60}")
+    if not isinstance(directory, (str, os.PathLike)):
+        raise TypeError(f"run_sweep(sweep, directory): directory must be the path of the results folder, not "
+                        f"{type(directory).__name__} {directory!r:.60}")
     return execute(plan or Plan.from_sweep(sweep), directory, settings=sweep.metrics, jobs=jobs,
                    save_timeseries=save_timeseries, retry_failed=retry_failed, progress=progress, stream=stream,
                    timeout=timeout, scheduler=scheduler, engine=engine, batch=batch, figures=figures,
