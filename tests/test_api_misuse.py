@@ -421,3 +421,17 @@ def test_save_and_run_sweep_without_a_folder_name_the_argument(saved_run):
     with pytest.raises(TypeError, match=r"run_sweep\(sweep, directory\): directory must be the path of the "
                                         "results folder, not NoneType"):
         flexarm.run_sweep(Sweep("fast", grid={"arm.EI": [1000.0]}), None)
+
+
+# --------------------------------------------------------------------------- the Gymnasium environments
+
+def test_a_randomised_range_out_of_order_or_not_numbers_says_low_le_high():
+    gym = pytest.importorskip("gymnasium")
+    import flexarm.envs  # noqa: F401  (registers the environments)
+
+    env = gym.make("flexarm/Reach-v0", config="fast", dt=1e-3)
+    for payload in ((0.2, 0.0), ("a", 0.2)):  # ("a", 0.2) was a ValueError of float()'s
+        with pytest.raises(ParameterError, match=r"payload = .* is invalid: must be a value or \(low, high\) of "
+                                                 "finite numbers, low <= high"):
+            env.reset(seed=0, options={"payload": payload})
+    env.close()

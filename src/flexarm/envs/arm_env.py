@@ -373,9 +373,13 @@ class ArmEnv(_gym().Env):
     def _draw(self, value, name):
         """A value, or a uniform draw from a (low, high) range, from the environment's generator."""
         if isinstance(value, (tuple, list)) and len(value) == 2:
-            lo, hi = float(value[0]), float(value[1])
-            if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
-                raise ParameterError(f"{name} = {format_value(value)} is invalid: must be a value or (low, high)")
+            try:
+                lo, hi = float(value[0]), float(value[1])
+            except (TypeError, ValueError):  # ("a", 1): a ValueError of float()'s
+                lo = hi = math.nan
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):  # (high < low: said as such)
+                raise ParameterError(f"{name} = {format_value(value)} is invalid: must be a value or (low, high) of "
+                                     "finite numbers, low <= high")
             return float(self.np_random.uniform(lo, hi))
         try:
             v = float(value)
