@@ -27,6 +27,10 @@ def parts():
 
 def test_check_array_names_the_argument_the_shape_and_the_values():
     assert check_array("q0", [1, 2.5], 2).tolist() == [1.0, 2.5]
+    from decimal import Decimal
+    from fractions import Fraction
+
+    assert check_array("q0", [Fraction(1, 2), Decimal("0.25")], 2).tolist() == [0.5, 0.25]  # (as NumPy takes them)
     with pytest.raises(ParameterError, match=r"q0 of shape \(3,\) is invalid: must be shape \(2,\)"):
         check_array("q0", [1.0, 2.0, 3.0], 2)
     with pytest.raises(ParameterError, match=r"q0 of shape \(1, 2\)"):

@@ -262,7 +262,11 @@ def check_array(name: str, value: Any, size: int, *, what: str = "") -> Any:
     shape = None
     try:
         raw = np.asarray(value)
-        array = np.array(raw, dtype=float) if raw.dtype.kind in "iuf" else None
+        # real numbers, also of other types held as objects (Fraction, SymPy's Float; Decimal, a Number but not
+        # registered as Real); not strings, bools or complex numbers
+        real = raw.dtype.kind in "iuf" or (raw.dtype.kind == "O" and all(
+            _is_real(x) or (isinstance(x, numbers.Number) and not isinstance(x, numbers.Complex)) for x in raw.ravel()))
+        array = np.array(raw, dtype=float) if real else None
         shape = raw.shape
     except (TypeError, ValueError, OverflowError):
         array = None
