@@ -148,6 +148,9 @@ class SimulationResult:
             ``"timeseries"``: the sample file ``run.json`` names, ``"data"``: every sample file written,
             ``"run"``: the path of ``run.json``.
         """
+        if not isinstance(directory, (str, os.PathLike)):  # (None: a TypeError of pathlib's, naming no argument)
+            raise TypeError(f"save(directory): directory must be the path of the run folder to write, not "
+                            f"{type(directory).__name__} {directory!r:.60}")
         directory = Path(directory)
         formats = (formats,) if isinstance(formats, str) else tuple(formats)
         _check_save_folder(directory, ["run.json"] + [TIMESERIES_FILES[f] for f in formats if f in TIMESERIES_FILES])
@@ -221,17 +224,31 @@ class SimulationResult:
 
         Parameters
         ----------
-        columns : sequence of str, optional
-            The columns to show (default: ``t`` and the coordinates).
+        columns : str or sequence of str, optional
+            The column or columns to show (default: ``t`` and the coordinates).
         every : int
-            Show every ``every``-th sample.
+            Show every ``every``-th sample (an integer >= 1).
 
         Returns
         -------
         str
             The table, one line per sample shown, a header with each column's unit.
+
+        Raises
+        ------
+        flexarm.errors.ParameterError
+            For a column the result does not have or ``every`` not an integer >= 1.
         """
+        from .errors import ParameterError, check_real
+
+        if isinstance(columns, str):  # ("theta": its letters were the columns, a KeyError 'h')
+            columns = [columns]
         columns = columns or [c for c in self.columns if c == "t" or c in self.metadata.get("coordinates", [])]
+        unknown = [c for c in columns if c not in self.data]
+        if unknown:  # (was a KeyError naming the first)
+            raise ParameterError(f"columns {', '.join(map(repr, unknown))} are not in the result: must be among "
+                                 f"{', '.join(self.columns)}")
+        every = int(check_real("every", every, what="show every every-th sample", lo=1, integer=True))
         header = "".join(f"{c + ' [' + self.units.get(c, '') + ']':>18}" for c in columns)
         lines = [header]
         for k in range(0, len(self.t), every):
@@ -340,6 +357,9 @@ def load_run(directory) -> SimulationResult:
     from .errors import ParameterError
     from .input_files import check_file, check_folder, read_bytes, read_text
 
+    if not isinstance(directory, (str, os.PathLike)):
+        raise TypeError(f"load_run(directory): directory must be the path of a run folder, not "
+                        f"{type(directory).__name__} {directory!r:.60}")
     directory = Path(directory)
     expected = ("expected a folder written by `flexarm run` (run.json is written last, so a folder without it "
                 "holds no finished run)")
@@ -368,6 +388,9 @@ def load_run(directory) -> SimulationResult:
             check_file(source, "samples", MAX_SAMPLES_BYTES)  # a regular file within the limit
             data, units, _ = read_netcdf(source)
         else:
+            if not isinstance(record.get("columns"), dict):  # (was reported as unreadable samples: KeyError)
+                raise ParameterError(f"{record_path}: no 'columns' table (each column's unit): not a run record "
+                                     "`flexarm run` writes")
             data, units = _read_csv(read_bytes(source, "samples", MAX_SAMPLES_BYTES)), record["columns"]
         units = dict(units)
     except ParameterError:
@@ -375,6 +398,11 @@ def load_run(directory) -> SimulationResult:
     except (OSError, ValueError, KeyError, IndexError, TypeError) as exc:  # what the file holds is not quoted
         raise ParameterError(f"{source}: unreadable samples (not the columns of numbers `flexarm run` writes: "
                              f"{type(exc).__name__})") from None
+    missing = [name for name in ("t", *units) if name not in data]
+    if missing:  # (a column cut from the file was a result without it: an AttributeError or KeyError later)
+        shown = ", ".join(missing[:8]) + (f" … ({len(missing)} columns)" if len(missing) > 8 else "")
+        raise ParameterError(f"{source}: the samples lack the column(s) {shown} that run.json lists: not the file "
+                             "`flexarm run` wrote (edited or cut?)")
     meta = {k: v for k, v in record.items() if k not in _RECORD_KEYS}
     return SimulationResult(data=data, units=dict(units), status=record.get("status", ""),
                             message=record.get("message", ""), events=record.get("events", []),

@@ -1,0 +1,441 @@
+"""The Python API as a careless user drives it: every mistake is refused at the call, with an error of flexarm's
+own (ParameterError, or a TypeError saying what to pass) naming the argument, what was given and what is allowed,
+instead of an IndexError, a ZeroDivisionError or an AttributeError from deep inside, or a result of NaNs.
+
+Errors are raised before anything is integrated, so these tests cost milliseconds (the n = 2 arm of the ``fast``
+scenario, 0.1 s horizons).
+"""
+
+import numpy as np
+import pytest
+
+import flexarm
+from flexarm.errors import ParameterError, check_array
+from flexarm.runner import initial_state
+
+
+@pytest.fixture(scope="module")
+def parts():
+    config = flexarm.load_scenario("fast", ["solver.t_end=0.1"])
+    plant = flexarm.build_plant(config)
+    controller = flexarm.build_controller(config, plant)
+    q0, qd0 = initial_state(config, plant)
+    return config, plant, controller, q0, qd0
+
+
+# --------------------------------------------------------------------------- check_array, the helper
+
+def test_check_array_names_the_argument_the_shape_and_the_values():
+    assert check_array("q0", [1, 2.5], 2).tolist() == [1.0, 2.5]
+    from decimal import Decimal
+    from fractions import Fraction
+
+    assert check_array("q0", [Fraction(1, 2), Decimal("0.25")], 2).tolist() == [0.5, 0.25]  # (as NumPy takes them)
+    with pytest.raises(ParameterError, match=r"q0 of shape \(3,\) is invalid: must be shape \(2,\)"):
+        check_array("q0", [1.0, 2.0, 3.0], 2)
+    with pytest.raises(ParameterError, match=r"q0 of shape \(1, 2\)"):
+        check_array("q0", [[1.0, 2.0]], 2)
+    for bad in ("ab", None, [1.0, "x"], [True, False], [[1.0], [1.0, 2.0]]):
+        with pytest.raises(ParameterError, match="q0 = .* is invalid: must be 2 finite numbers"):
+            check_array("q0", bad, 2)
+    with pytest.raises(ParameterError, match=r"q0 = \[nan, 1.0\] is invalid: must be 2 finite numbers \(m\)"):
+        check_array("q0", [np.nan, 1.0], 2, what="m")
+
+
+# --------------------------------------------------------------------------- simulate
+
+@pytest.mark.parametrize("t_end, output_step, match", [
+    (-1.0, 0.01, "t_end = -1.0 is out of range: must be > 0"),     # was an IndexError inside the integrator
+    (0.0, 0.01, "t_end = 0.0 is out of range"),
+    (np.inf, 0.01, "t_end = inf is invalid"),                      # was an OverflowError
+    (np.nan, 0.01, "t_end = nan is invalid"),
+    ("0.1", 0.01, "t_end = '0.1' is invalid: must be a finite number"),
+    (0.1, 0.0, r"output_step = 0.0 is out of range: must be > 0 and <= 0.1 = t_end"),  # was ZeroDivisionError
+    (0.1, -0.01, "output_step = -0.01 is out of range"),
+    (0.1, 1.0, r"output_step = 1.0 is out of range"),             # was one sample, at t = 0, of a 0.1 s run
+    (10.0, 1e-9, r"output_step = 1e-09 is out of range: t_end = 10 s would need 1e\+10 output samples"),
+])
+def test_simulate_refuses_a_bad_horizon(parts, t_end, output_step, match):
+    _, plant, controller, q0, qd0 = parts
+    with pytest.raises(ParameterError, match=match):
+        flexarm.simulate(plant, controller, q0, qd0, t_end=t_end, output_step=output_step)
+
+
+@pytest.mark.parametrize("which, value, match", [
+    ("q0", lambda q: q[:3], r"q0 of shape \(3,\) is invalid: must be shape \(7,\)"),  # was an IndexError
+    ("q0", lambda q: q[None, :], r"q0 of shape \(1, 7\)"),
+    ("q0", lambda q: q * np.nan, "q0 = .* is invalid: must be 7 finite numbers"),  # was NaN samples, "completed"
+    ("q0", lambda q: "1, 0, 0", "q0 = '1, 0, 0' is invalid"),
+    ("qd0", lambda q: np.zeros(6), r"qd0 of shape \(6,\)"),
+    ("z0", lambda q: np.zeros(5), r"z0 of shape \(5,\) is invalid: must be shape \(3,\)"),
+])
+def test_simulate_refuses_a_start_of_the_wrong_shape_or_not_finite(parts, which, value, match):
+    _, plant, controller, q0, qd0 = parts
+    args = {"q0": q0, "qd0": qd0, "z0": None}
+    args[which] = value(q0)
+    with pytest.raises(ParameterError, match=match):
+        flexarm.simulate(plant, controller, args["q0"], args["qd0"], z0=args["z0"], t_end=0.01, output_step=0.01)
+
+
+@pytest.mark.parametrize("options, match", [
+    (dict(rtol=-1.0), r"rtol = -1.0 is out of range: must be > 0 and < 1"),  # was raised to SciPy's floor, silently
+    (dict(rtol="1e-6"), "rtol = '1e-6' is invalid: must be a finite number"),  # was a UFuncTypeError from SciPy
+    (dict(atol=-1e-9), "atol = -1e-09 is out of range: must be >= 0"),
+    (dict(max_step=0.0), r"max_step = 0.0 is out of range: must be > 0 \(inf allowed\)"),  # was one sample
+    (dict(first_step=1.0), "first_step = 1.0 is out of range: must be > 0 and <= 0.01"),
+])
+def test_simulate_refuses_tolerances_and_step_limits_out_of_range(parts, options, match):
+    _, plant, controller, q0, qd0 = parts
+    with pytest.raises(ParameterError, match=match):
+        flexarm.simulate(plant, controller, q0, qd0, t_end=0.01, output_step=0.01, **options)
+
+
+def test_simulate_given_a_configuration_as_the_plant_says_what_to_pass(parts):
+    config, plant, controller, q0, qd0 = parts
+    with pytest.raises(TypeError, match=r"plant must be a Plant \(flexarm.build_plant\(config\)\).*not RunConfig"):
+        flexarm.simulate(config, controller, q0, qd0, t_end=0.01, output_step=0.01)
+    with pytest.raises(TypeError, match="controller a Controller .*not FlexibleArm and NoneType"):
+        flexarm.simulate(plant, None, q0, qd0, t_end=0.01, output_step=0.01)
+
+
+def test_simulate_accepts_lists_and_integers(parts):
+    _, plant, controller, q0, qd0 = parts
+    a = flexarm.simulate(plant, controller, q0.tolist(), [0] * plant.dof, t_end=0.004, output_step=0.002)
+    b = flexarm.simulate(plant, controller, q0, qd0, t_end=0.004, output_step=0.002)
+    assert a.status == b.status == "completed"
+    assert np.array_equal(a.data["r"], b.data["r"]) and np.array_equal(a.data["q11"], b.data["q11"])
+
+
+# --------------------------------------------------------------------------- build_plant, build_controller, run
+
+@pytest.mark.parametrize("call", [flexarm.build_plant, flexarm.build_controller, flexarm.run])
+@pytest.mark.parametrize("config", ["fast", {"arm": {"EI": 1000.0}}, None])
+def test_a_scenario_name_or_a_dict_for_the_configuration_says_what_to_pass(call, config):
+    # (build_plant and build_controller raised AttributeError: 'str' object has no attribute 'plant')
+    with pytest.raises(TypeError, match=r"config must be a RunConfig \(flexarm.load_scenario\(name, overrides\) "
+                                        rf"makes one\), not {type(config).__name__}"):
+        call(config)
+
+
+@pytest.mark.parametrize("controller", ["lqr", {"type": "lqr"}])
+def test_run_given_a_controller_name_says_how_to_choose_one(parts, controller):
+    # (was AttributeError: 'str' object has no attribute 'linear_form', from the compiled kernel's packing)
+    config = parts[0]
+    with pytest.raises(TypeError, match=r"controller must be a Controller .*'controller.type=lqr'"):
+        flexarm.run(config, controller=controller)
+
+
+# --------------------------------------------------------------------------- holding_state, linearize
+
+@pytest.mark.parametrize("rigid, rates, match", [
+    ((1.0, 0.3), (0.0, 0.0, 0.0), r"rigid of shape \(2,\) is invalid: must be shape \(3,\)"),  # was a NumPy
+    (1.0, (0.0, 0.0, 0.0), r"rigid of shape \(\) is invalid"),               # was r = θ = φ = 1, silently
+    ((np.nan, 0.3, 0.2), (0.0, 0.0, 0.0), r"rigid = \[nan, 0.3, 0.2\] is invalid: must be 3 finite numbers"),
+    ((0.0, 0.3, 0.2), (0.0, 0.0, 0.0), "rigid r = 0.0 m is out of range: must be > 0"),  # was ZeroDivisionError
+    ((-1.0, 0.3, 0.2), (0.0, 0.0, 0.0), "rigid r = -1.0 m is out of range"),            # was an answer
+    ((1.0, 0.3, 0.2), (0.0, 0.0), r"rates of shape \(2,\) is invalid"),
+])
+def test_holding_state_refuses_a_bad_operating_point(parts, rigid, rates, match):
+    _, plant, controller, _, _ = parts
+    with pytest.raises(ParameterError, match=match):
+        flexarm.holding_state(plant, controller, rigid, rates)
+
+
+@pytest.mark.parametrize("change, match", [
+    (dict(q=lambda op: op[0][:3]), r"q of shape \(3,\) is invalid: must be shape \(7,\)"),
+    (dict(q=lambda op: op[0][None, :]), r"q of shape \(1, 7\)"),  # was a broadcasting error in the controller
+    (dict(q=lambda op: op[0] + [0, 0, 0, np.nan, 0, 0, 0]), "q = .* is invalid: must be 7 finite numbers"),
+    (dict(q=lambda op: op), "q = .* is invalid"),                   # the whole (q, qd, z) of holding_state
+    (dict(z=lambda op: op[2][:1]), r"z of shape \(1,\) is invalid: must be shape \(3,\)"),  # was a StateSpace
+    (dict(z=lambda op: np.zeros(9)), r"z of shape \(9,\)"),
+    (dict(reference=lambda op: (1.0, 0.0)), r"reference of shape \(2,\) is invalid"),
+    (dict(t=lambda op: "0"), "t = '0' is invalid: must be a number"),
+])
+def test_linearize_refuses_an_operating_point_of_the_wrong_shape(parts, change, match):
+    _, plant, controller, _, _ = parts
+    op = flexarm.holding_state(plant, controller, (1.0, 0.3, 0.2))
+    args = dict(q=op[0], qd=op[1], z=op[2])
+    args.update({key: make(op) for key, make in change.items()})
+    with pytest.raises(ParameterError, match=match):
+        flexarm.linearize(plant, controller, **args)
+
+
+def test_linearize_plant_refuses_non_finite_inputs_and_names_what_to_pass(parts):
+    config, plant, controller, _, _ = parts
+    q, qd, _ = flexarm.holding_state(plant, controller, (1.0, 0.3, 0.2))
+    with pytest.raises(ParameterError, match=r"u = \[nan, 0.0, 0.0\] is invalid: must be 3 finite numbers"):
+        flexarm.linearize_plant(plant, q, qd, u=(np.nan, 0.0, 0.0))  # was accepted
+    with pytest.raises(ParameterError, match=r"u of shape \(2,\)"):
+        flexarm.linearize_plant(plant, q, qd, u=(0.0, 0.0))
+    with pytest.raises(TypeError, match=r"plant must be a Plant \(flexarm.build_plant\(config\) makes one\), not "
+                                        "RunConfig"):
+        flexarm.linearize_plant(config, q, qd)
+    with pytest.raises(TypeError, match="controller must be a Controller .*not NoneType"):
+        flexarm.linearize(plant, None, q, qd)
+
+
+# --------------------------------------------------------------------------- SimulatedArm
+
+def test_another_arms_state_is_refused_and_leaves_the_arm_as_it_was(parts):
+    # (was a ValueError "ctypes objects containing pointers cannot be pickled" from copy.deepcopy, or "cannot
+    # pickle 'module' object" for another model, after part of the arm's bookkeeping had been overwritten)
+    config = parts[0]
+    a = flexarm.SimulatedArm(config, inputs="efforts")
+    b = flexarm.SimulatedArm(config, inputs="efforts")
+    b.reset(record=True)
+    a.step([10.0, 1.0, 1.0], 0.01)
+    b.step([-10.0, 0.0, 0.0], 0.005)
+    before = b.get_state()
+    saved = a.get_state()
+    for restore in (b.set_state, lambda s: b.reset(state=s)):
+        with pytest.raises(ParameterError, match=r"state \(t = 0.01 s\) is another SimulatedArm's ArmState: .*"
+                                                 r"reset\(state=state.x\[:14\]\)"):
+            restore(saved)
+    assert b.t == 0.005 and np.array_equal(b.get_state().x, before.x) and len(b.result().data["t"]) == 2
+    b.reset(state=saved.x[:14])  # what the message proposes: this arm from the other's coordinates and rates
+    assert b.t == 0.0 and np.array_equal(b.observe().q, a.observe().q)
+    b.set_state(before)  # its own state restores as before
+    assert b.t == 0.005
+
+
+# --------------------------------------------------------------------------- Sweep, run_sweep
+
+@pytest.mark.parametrize("fields, match", [
+    (dict(grid=["arm.EI"]), r"sweep.grid = \['arm.EI'\] is invalid: must be a dict of variable -> list of values"),
+    (dict(grid={"arm.EI": 1000.0}), r"sweep.grid: 'arm.EI' = 1000.0 is invalid: each variable takes a list"),
+    (dict(zipped={"arm.EI": "1000"}), r"sweep.zipped: 'arm.EI' = '1000' is invalid"),
+    (dict(points={"arm.EI": 1000.0}), r"sweep.points = \{'arm.EI': 1000.0\} is invalid: must be a list of dicts"),
+    (dict(scenario=None, grid={"arm.EI": [1000.0]}), "sweep.scenario = None .* is invalid: must be a scenario name"),
+])
+def test_a_sweep_made_in_python_with_fields_of_the_wrong_form_says_which(fields, match):
+    # (a list as the grid was a TypeError "'list' object is not a mapping", a number as a variable's values
+    # "object of type 'float' has no len()", a dict as the points one problem per letter of its keys)
+    from flexarm.sweep import Sweep, SweepError
+
+    sweep = Sweep(**{"scenario": "fast", **fields})
+    with pytest.raises(SweepError, match=match):
+        sweep.resolve()
+
+
+def test_a_sweep_grid_of_a_numpy_array_is_accepted():
+    from flexarm.sweep import Sweep
+
+    points = Sweep("fast", grid={"arm.EI": np.linspace(900.0, 1100.0, 3)}).expand()
+    assert [p["arm.EI"] for p in points] == [900.0, 1000.0, 1100.0]
+
+
+@pytest.mark.parametrize("spec", ["sweep.toml", {"scenario": "fast"}])
+def test_run_sweep_given_a_path_or_a_dict_says_what_to_pass(tmp_path, spec):
+    # (was AttributeError: 'str' object has no attribute 'resolve')
+    with pytest.raises(TypeError, match=r"sweep must be a Sweep \(flexarm.load_sweep\(path\) reads a spec file"):
+        flexarm.run_sweep(spec, tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
+# --------------------------------------------------------------------------- export_fmu (refused before any build)
+
+def test_export_fmu_refuses_a_scenario_name_a_folder_and_unknown_kinds(parts, tmp_path):
+    from flexarm.export.fmu import export_fmu
+
+    config = parts[0]
+    with pytest.raises(TypeError, match=r"export_fmu\(config, out\): config must be a RunConfig .*not str 'fast'"):
+        export_fmu("fast", tmp_path / "arm.fmu")  # (was AttributeError: 'str' object has no attribute ...)
+    with pytest.raises(TypeError, match="out must be the path of the FMU file to write, not NoneType"):
+        export_fmu(config, None)
+    # (a folder was an IsADirectoryError at the end, after the C compiler had run)
+    with pytest.raises(ParameterError, match=rf"out '{tmp_path}' is an existing folder, not a file: .*fast.fmu"):
+        export_fmu(config, tmp_path)
+    for kinds in (("cs", "xx"), (), "cd"):  # ("cs", "xx") dropped "xx" silently
+        with pytest.raises(ParameterError, match=r"kinds = .* is invalid: --kind must name cs, me or both"):
+            export_fmu(config, tmp_path / "arm.fmu", kinds=kinds)
+    assert list(tmp_path.iterdir()) == []
+
+
+# --------------------------------------------------------------------------- load_run
+
+@pytest.fixture(scope="module")
+def saved_run(parts, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("api_misuse") / "run"
+    flexarm.run(parts[0]).save(folder)
+    return folder
+
+
+def test_load_run_of_a_run_whose_file_lost_a_column_says_which(saved_run, tmp_path):
+    # (was a result without the column: an AttributeError or KeyError when a figure or a metric asked for it)
+    import shutil
+
+    folder = tmp_path / "run"
+    shutil.copytree(saved_run, folder)
+    lines = (folder / "timeseries.csv").read_text().splitlines()
+    drop = lines[0].split(",").index("theta")
+    (folder / "timeseries.csv").write_text("\n".join(",".join(x for k, x in enumerate(line.split(",")) if k != drop)
+                                                     for line in lines) + "\n")
+    with pytest.raises(ParameterError, match="timeseries.csv: the samples lack the column.s. theta that run.json "
+                                             "lists"):
+        flexarm.load_run(folder)
+    (folder / "run.json").write_text("{}")  # (was reported as unreadable samples, KeyError)
+    with pytest.raises(ParameterError, match=r"run.json: no 'columns' table \(each column's unit\)"):
+        flexarm.load_run(folder)
+    assert flexarm.load_run(saved_run).data["theta"].size > 1  # the file as written loads
+
+
+@pytest.mark.parametrize("directory", [None, 3])
+def test_load_run_of_something_that_is_not_a_path_says_what_to_pass(directory):
+    with pytest.raises(TypeError, match="directory must be the path of a run folder, not"):
+        flexarm.load_run(directory)
+
+
+# --------------------------------------------------------------------------- identify
+
+def _identification_spec(data) -> dict:
+    return {"name": "misuse", "parameters": {"arm.EI": {"bounds": [500.0, 2000.0]}},
+            "experiment": [{"name": "move", "data": str(data), "scenario": "fast", "set": ["solver.t_end=0.1"],
+                            "input": "efforts",
+                            "efforts": {axis: {"column": axis} for axis in ("F_c", "T_c_theta", "T_c_phi")},
+                            "channels": {"r": {"column": "r", "unit": "m", "noise": 1e-4}}}]}
+
+
+@pytest.mark.parametrize("options, match", [
+    (dict(jobs="2"), "fit.jobs = '2' is out of range: must be an integer >= 1"),  # was a TypeError str > int
+    (dict(jobs=0), "fit.jobs = 0 is out of range"),                              # was taken as the default
+    (dict(jacobian="paralel"), "fit.jacobian = 'paralel' is out of range: must be 'auto', 'serial' or"),  # same
+])
+def test_identify_checks_its_options_as_the_spec_checks_them(tmp_path, options, match):
+    data = tmp_path / "move.csv"
+    data.write_text("t,F_c,T_c_theta,T_c_phi,r\n" + "".join(f"{0.01 * k:.2f},0,0,0,1\n" for k in range(11)))
+    with pytest.raises(ParameterError, match=match):
+        flexarm.identify(_identification_spec(data), figures=False, **options)
+
+
+@pytest.mark.parametrize("spec", [None, [{"name": "move"}]])
+def test_identify_given_neither_a_path_nor_a_spec_says_what_to_pass(spec):
+    with pytest.raises(TypeError, match=r"identify\(spec\): spec must be the path of a spec file \(TOML\), its "
+                                        "parsed content"):
+        flexarm.identify(spec)
+
+
+# --------------------------------------------------------------------------- plan_motion (refused before CasADi)
+
+def test_plan_motion_given_a_name_or_a_dict_says_what_to_pass(parts):
+    from flexarm.trajectory import PlanRequest, plan_motion
+
+    with pytest.raises(TypeError, match=r"plan_motion\(config, request\): config must be a RunConfig"):
+        plan_motion("fast", PlanRequest(residual=1e-4))  # (was AttributeError: 'str' object has no attribute ...)
+    for request in ({"residual": 1e-4}, {}, 1e-4):  # ({} was the default request, silently)
+        with pytest.raises(TypeError, match=r"request must be a PlanRequest \(e.g. PlanRequest\(residual=1e-4\)\) "
+                                            f"or None, not {type(request).__name__}"):
+            plan_motion(parts[0], request)
+
+
+def test_a_progress_that_is_not_callable_is_refused_at_the_call(parts):
+    # (progress=True, as run_sweep's progress is a bool, was "TypeError: 'bool' object is not callable" from inside
+    # the integration, after the kernel had been prepared)
+    config, plant, controller, q0, qd0 = parts
+    with pytest.raises(TypeError, match=r"run\(config, controller, progress\): progress must be None or a callable "
+                                        r"progress\(t, t_end\) \(s\), not bool True"):
+        flexarm.run(config, progress=True)
+    with pytest.raises(TypeError, match="progress must be None or a callable"):
+        flexarm.simulate(plant, controller, q0, qd0, t_end=0.01, output_step=0.01, progress=1)
+
+
+@pytest.mark.parametrize("path", [None, {"scenario": "fast"}])
+def test_load_sweep_of_something_that_is_not_a_path_says_what_to_pass(path):
+    with pytest.raises(TypeError, match=r"load_sweep\(path\): path must be a sweep spec file \(TOML\) or a sweep's "
+                                        "results folder"):
+        flexarm.load_sweep(path)
+
+
+# --------------------------------------------------------------------------- run_compare (refused before any run)
+
+def test_run_compare_takes_a_list_of_labels_and_perturbations_as_the_command_line_writes_them(tmp_path):
+    from flexarm.compare import run_compare
+
+    out = tmp_path / "compare"
+    # (a list of labels was AttributeError: 'str' object has no attribute 'planned')
+    with pytest.raises(ParameterError, match="--controllers: 'pidd' names no controller; registered: servo"):
+        run_compare("fast", controllers=["lqr", "pidd"], out=out)
+    with pytest.raises(ParameterError, match=r"controllers = \['lqr', 3\] is invalid: must be labels"):
+        run_compare("fast", controllers=["lqr", 3], out=out)
+    # the labels accepted, the perturbation given as --perturb's text is parsed (was a ValueError "not enough
+    # values to unpack"), and refused by what it says
+    with pytest.raises(ParameterError, match="--perturb arm.EII: unknown parameter"):
+        run_compare("fast", controllers=["lqr", "servo"], perturb="arm.EII=900,1300", out=out)
+    with pytest.raises(ParameterError, match="--perturb arm.EI: 'x' is not a number"):
+        run_compare("fast", controllers=["servo"], perturb=["arm.mp=0,0.2", "arm.EI=900,x"], out=out)
+    with pytest.raises(ParameterError, match="--perturb arm.EII: unknown parameter"):
+        run_compare("fast", controllers="servo", perturb={"arm.EII": [900.0]}, out=out)
+    assert not out.exists()
+
+
+def test_advance_to_a_time_that_is_not_a_number_is_refused(parts):
+    # (a str was TypeError: '<=' not supported between instances of 'float' and 'str')
+    arm = flexarm.SimulatedArm(parts[0], inputs="none")
+    for t in ("0.01", [0.01, 0.02]):
+        with pytest.raises(ParameterError, match="t = .* is out of range: must be finite, >= the time reached 0 s"):
+            arm.advance_to(t)
+    assert arm.t == 0.0
+
+
+# --------------------------------------------------------------------------- load_scenario
+
+def test_overrides_given_as_a_dict_say_how_to_write_them():
+    # (a dict was iterated over its keys: "override 'arm.g' is not of the form key=value (e.g. arm.g=0)")
+    with pytest.raises(ParameterError, match=r"overrides = \{'arm.g': 0\} is invalid: must be a list of 'key=value' "
+                                             r"strings, e.g. \['arm.g=0'\] \(of a dict: \[f'\{k\}=\{v\}' for k, v in "):
+        flexarm.load_scenario("fast", {"arm.g": 0})
+    overrides = {"arm.g": 0, "controller.type": "lqr"}
+    config = flexarm.load_scenario("fast", [f"{k}={v}" for k, v in overrides.items()])  # what the message says
+    assert config.arm.g == 0.0 and config.controller.type == "lqr"
+    from flexarm.sweep import Sweep, SweepError
+
+    with pytest.raises(SweepError, match=r"overrides = \{'arm.g': 0\} is invalid"):
+        Sweep("fast", grid={"arm.EI": [1000.0]}, overrides={"arm.g": 0}).resolve()
+
+
+def test_a_start_given_as_separate_q_and_qd_says_how_to_join_them(parts):
+    config, plant, controller, q0, qd0 = parts
+    arm = flexarm.SimulatedArm(config)
+    for state in ((q0, qd0), flexarm.holding_state(plant, controller, (1.0, 0.0, 0.0)), np.vstack([q0, qd0])):
+        with pytest.raises(ParameterError, match=r"must be an ArmState or \(q, q̇\) as 14 finite numbers .*; of "
+                                                 r"separate q and q̇: np.concatenate\(\[q, qd\]\)"):
+            arm.reset(state=state)
+    assert arm.reset(state=np.concatenate([q0, qd0])).t == 0.0
+    with pytest.raises(ParameterError, match=r"as 14 finite numbers \(m, rad; m/s, rad/s\)$"):
+        arm.reset(state=[1.0] * 5)
+
+
+def test_result_table_names_an_unknown_column_and_a_bad_every(saved_run):
+    result = flexarm.load_run(saved_run)
+    with pytest.raises(ParameterError, match="columns 'thetaa' are not in the result: must be among t, r, theta"):
+        result.table(columns=["thetaa"])  # (was KeyError: 'thetaa')
+    lines = result.table(columns="theta").splitlines()  # one column by its name (its letters were the columns)
+    assert lines[0].split() == ["theta", "[rad]"] and len(lines) == result.t.size + 1
+    for every, match in ((0, "every = 0 is out of range"), (-1, "every = -1 is out of range"),  # -1: no rows
+                         ("2", "every = '2' is invalid: must be an integer >= 1")):
+        with pytest.raises(ParameterError, match=match):
+            result.table(every=every)
+
+
+def test_save_and_run_sweep_without_a_folder_name_the_argument(saved_run):
+    from flexarm.sweep import Sweep
+
+    with pytest.raises(TypeError, match=r"save\(directory\): directory must be the path of the run folder to "
+                                        "write, not NoneType"):
+        flexarm.load_run(saved_run).save(None)
+    with pytest.raises(TypeError, match=r"run_sweep\(sweep, directory\): directory must be the path of the "
+                                        "results folder, not NoneType"):
+        flexarm.run_sweep(Sweep("fast", grid={"arm.EI": [1000.0]}), None)
+
+
+# --------------------------------------------------------------------------- the Gymnasium environments
+
+def test_a_randomised_range_out_of_order_or_not_numbers_says_low_le_high():
+    gym = pytest.importorskip("gymnasium")
+    import flexarm.envs  # noqa: F401  (registers the environments)
+
+    env = gym.make("flexarm/Reach-v0", config="fast", dt=1e-3)
+    for payload in ((0.2, 0.0), ("a", 0.2)):  # ("a", 0.2) was a ValueError of float()'s
+        with pytest.raises(ParameterError, match=r"payload = .* is invalid: must be a value or \(low, high\) of "
+                                                 "finite numbers, low <= high"):
+            env.reset(seed=0, options={"payload": payload})
+    env.close()
