@@ -367,6 +367,21 @@ def test_run_compare_takes_a_list_of_labels_and_perturbations_as_the_command_lin
     assert not out.exists()
 
 
+def test_a_refused_advance_leaves_the_held_inputs_as_they_were(parts):
+    """advance_to held the new inputs before checking the time, so a refused call (a time already passed) left
+    them held: the next step's state differed from an arm that never made the mistake."""
+    a = flexarm.SimulatedArm(parts[0], inputs="efforts")
+    b = flexarm.SimulatedArm(parts[0], inputs="efforts")
+    for arm in (a, b):
+        arm.step([10.0, 1.0, 1.0], 0.01)
+    with pytest.raises(ParameterError, match="t = 0.005 is out of range: must be finite, >= the time reached 0.01 s"):
+        a.advance_to(0.005, [-50.0, 0.0, 0.0])
+    assert np.array_equal(a.get_state().x, b.get_state().x)
+    for arm in (a, b):
+        arm.step([10.0, 1.0, 1.0], 0.01)
+    assert np.array_equal(a.get_state().x, b.get_state().x) and a.t == b.t == pytest.approx(0.02)
+
+
 def test_advance_to_a_time_that_is_not_a_number_is_refused(parts):
     # (a str was TypeError: '<=' not supported between instances of 'float' and 'str')
     arm = flexarm.SimulatedArm(parts[0], inputs="none")

@@ -591,12 +591,9 @@ class SimulatedArm:
             not finite.
         """
         run = self.run
-        if inputs is not None or self.n_inputs:
-            values = self.check_inputs(inputs)
-            if self._status != "running":
-                return
-            run.hold(values)
-        elif self._status != "running":
+        holds = inputs is not None or self.n_inputs
+        values = self.check_inputs(inputs) if holds else None
+        if self._status != "running":
             return
         try:
             reachable = bool(run.t <= t <= MAX_TIME)
@@ -606,6 +603,8 @@ class SimulatedArm:
             raise ParameterError(f"t = {format_value(t)} is out of range: must be finite, >= the time reached "
                                  f"{run.t:.9g} s and <= {MAX_TIME:g} s (a stepped arm runs to MAX_TIME at most: "
                                  "float64 times lose digits beyond it)")
+        if holds:  # only once the call is accepted: a refused call leaves the inputs held before it
+            run.hold(values)
         run.advance_to(t)
         self.steps += 1
         self._after_advance()
