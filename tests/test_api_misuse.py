@@ -454,3 +454,15 @@ def test_a_randomised_range_out_of_order_or_not_numbers_says_low_le_high():
                                                  "finite numbers, low <= high"):
             env.reset(seed=0, options={"payload": payload})
     env.close()
+
+
+def test_a_runconfig_section_given_as_a_table_says_how_to_make_one():
+    # (was "arm = {...} is invalid: must be a ArmParameters", no hint)
+    from flexarm.parameters import ArmParameters, RunConfig, config_from_dict
+
+    with pytest.raises(ParameterError, match=r"arm = \{'EI': 500.0\} is invalid: must be an ArmParameters "
+                                             r"\(flexarm.parameters.ArmParameters\(\*\*table\); or "
+                                             r"config_from_dict\(\{'arm': table\}\)"):
+        RunConfig(arm={"EI": 500.0})
+    # both ways the message proposes make the configuration
+    assert RunConfig(arm=ArmParameters(EI=500.0)).arm.EI == config_from_dict({"arm": {"EI": 500.0}}).arm.EI == 500.0

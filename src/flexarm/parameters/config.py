@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -191,10 +192,15 @@ class RunConfig:
     def __post_init__(self) -> None:
         _normalise_fields(self, _TOP_SPECS, "")
         for section, cls in _SECTION_CLASSES.items():
-            if not isinstance(getattr(self, section), cls):
-                raise ParameterError(
-                    f"{section} = {format_value(getattr(self, section))} is invalid: must be a {cls.__name__}"
-                )
+            value = getattr(self, section)
+            if not isinstance(value, cls):
+                # a table (dict) is what a user most likely passes: say what turns one into a configuration
+                hint = (f" (flexarm.parameters.{cls.__name__}(**table); or config_from_dict({{{section!r}: table}}), "
+                        "load_scenario(name, overrides) or dataclasses.replace(config, ...) for a whole RunConfig)"
+                        if isinstance(value, Mapping) else "")
+                article = "an" if cls.__name__[0] in "AEIOU" else "a"
+                raise ParameterError(f"{section} = {format_value(value)} is invalid: must be {article} "
+                                     f"{cls.__name__}{hint}")
         r, L2 = self.initial.r, self.arm.L2
         if r > L2:
             raise ParameterError(
