@@ -88,7 +88,7 @@ def _text(design: dict) -> str:
             for m in entry["targeted"]:
                 lines.append(f"      targets {m['omega_rad_s']:.4g} rad/s ({m['hz']:.4g} Hz), zeta {m['zeta']:.3g}")
         for m in entry.get("excited_modes", [])[:4]:
-            lines.append(f"      excites {m['omega_rad_s']:9.4g} rad/s ({m['hz']:7.4g} Hz) zeta {m['zeta']:6.3f} "
+            lines.append(f"      excites {m['omega_rad_s']:#9.4g} rad/s ({m['hz']:#7.4g} Hz) zeta {m['zeta']:6.3f} "
                          f"{m['dominant_state']:8s} {1e3 * m['residual_tip_amplitude_m_per_unit_step']:9.4g} mm/unit "
                          f"share {m['share']:.3f}{'  <- shaped' if m['shaped'] else ''}")
     return "\n".join(lines)
