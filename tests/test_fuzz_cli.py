@@ -37,10 +37,15 @@ SRC = str(Path(flexarm.__file__).parents[1])
 CASE_TIMEOUT = 60.0
 ALLOWED = {0, 2, 3}
 NAMES = sorted(PARAMETER_DOCS)
-#: A tiny horizon, coarse sampling, and the engine's wall-time limit where it exists (issue 10 §1).
+#: A tiny horizon, coarse sampling, and the engine's wall-time limit where it exists (issue 10 §1).  5 s of the
+#: integration's wall clock: a case that ends takes 0.02-0.06 s of it (0.02 s of horizon; measured for every design
+#: case, the first one's 1.9 s in the worker being its imports), and a case that would not end stops there with
+#: exit 3, which every test of these allows.  (At 20 s, the issue-21 kind-6 example below, an LQG whose intensities
+#: span 1e18, which the design refuses on most CPUs, ran on this AVX-512 machine until the limit: 20.1 s of the
+#: design test's 22 s of CPU, one worker waiting for it.)
 BOUNDED = ["--set", "solver.t_end=0.02", "--set", "solver.output_step=0.01", "--no-figures", "--quiet"]
 if "solver.max_wall_time" in PARAMETER_DOCS:  # pragma: no cover - lands with the engine's issue 10 §1
-    BOUNDED += ["--set", "solver.max_wall_time=20"]
+    BOUNDED += ["--set", "solver.max_wall_time=5"]
 SETTINGS = dict(deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow,
                                                                           HealthCheck.function_scoped_fixture])
 
