@@ -1,5 +1,6 @@
 """Shared helpers for the physics tests, the suite's own cache folder, and one BLAS thread per worker."""
 
+import gc
 import os
 import sys
 import tempfile
@@ -102,6 +103,40 @@ def pytest_collection_modifyitems(session, config, items):
         return rank.get(item.path.name, len(rank)), where, order[id(item)]
 
     items.sort(key=key)
+
+
+def pytest_runtest_teardown(item, nextitem):
+    """After the last test of the source-tree group in this process: its parsed trees dropped (tests/source_trees.py:
+    ~1.2 million objects that every later pass of the garbage collector would walk)."""
+    group = _GROUP_OF.get(item.path.name)
+    if group == "source trees" and (nextitem is None or _GROUP_OF.get(nextitem.path.name) != group):
+        trees = sys.modules.get("source_trees")
+        if trees is not None:
+            trees.release()
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_collection(session):
+    """Collection (every test module imported: NumPy, SciPy, SymPy, numba, Matplotlib, Dask, the package...) with
+    Python's cyclic garbage collector paused, then one pass of it and what is left frozen (``gc.freeze``): the
+    modules, classes, functions and test items live as long as the process, and every later full pass walked them
+    again (~0.12 s each, ~40 passes per worker in a run of the whole suite, pytest's five at the session's end
+    among them).  ``flexarm`` does the same for its own imports (flexarm.collector, cli.py).  Nothing a test makes
+    is frozen: the tests' garbage is collected as before, by passes ten times rarer than Python's default (a pass
+    of the youngest generation after 7000 new objects instead of 700: the tests' objects mostly die by reference
+    counting before that, and the rarer young passes make rarer full ones).  On test_compiled_paths,
+    test_energy_conservation, test_simulator_events, test_parameters and test_reproduce in one process (-n 0) the
+    collector's CPU was 4.2 s with Python's defaults, 3.0 s frozen, 2.1 s frozen with the threshold 7000."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.collect()  # collection's own cyclic garbage freed (and finalized) now, not frozen
+            gc.freeze()
+            gc.set_threshold(7000, *gc.get_threshold()[1:])
+            gc.enable()
 
 
 @pytest.hookimpl(optionalhook=True)

@@ -1,20 +1,49 @@
 """The syntax trees of source files, each parsed once per test process: the static tests of the import graph
 (tests/test_layers.py, tests/test_imports_resolve.py) and of string switches (tests/test_layers.py) read every
 module of the package, whose generated equations make one parse of it 2-4 s of CPU, and one ast.walk of every
-node ~1 s more; the import scans walk the statements only (:func:`statements`)."""
+node ~1 s more; the import scans walk the statements only (:func:`statements`).
+
+The trees are ~1.2 million objects.  While they are alive every full pass of Python's cyclic garbage collector
+walks them: the passes made while they were being built took 4-5 s of CPU in the scans, and every later test on
+that worker paid for them too, in its own passes and in the five that pytest makes when the session ends (7.3 s
+against 2.8 s on the other worker, in one run of the whole suite).  So the scans run with the collector paused
+(:func:`collector_paused`, a module fixture of both files: a syntax tree holds no reference cycle, there is nothing
+for it to find) and the trees are dropped when the last test of the group is done (:func:`release`, called by
+tests/conftest.py), which frees them at once (reference counting)."""
 
 from __future__ import annotations
 
 import ast
 import functools
+import gc
 from collections import deque
 from pathlib import Path
+
+import pytest
 
 
 @functools.cache
 def tree(path: Path) -> ast.Module:
     """``path``'s module as an AST (the file is read once; the tests do not change the package's files)."""
     return ast.parse(Path(path).read_text(encoding="utf-8"), filename=str(path))
+
+
+def release() -> None:
+    """Drop the parsed trees (the next :func:`tree` parses again)."""
+    tree.cache_clear()
+
+
+@pytest.fixture(scope="module", autouse=True)
+def collector_paused():
+    """The cyclic garbage collector paused for a module of scans (imported by each file that scans), resumed after
+    if it ran before; what the tests made meanwhile is collected at its next pass as usual."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
 
 
 def statements(node: ast.AST):

@@ -14,7 +14,7 @@ import ast
 import functools
 from pathlib import Path
 
-from source_trees import statements, tree
+from source_trees import collector_paused, statements, tree  # noqa: F401 (a module fixture)
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = "flexarm"

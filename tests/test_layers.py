@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from source_trees import statements, tree
+from source_trees import collector_paused, statements, tree  # noqa: F401 (a module fixture)
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = "flexarm"
