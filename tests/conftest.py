@@ -126,7 +126,10 @@ def pytest_collection(session):
     of the youngest generation after 7000 new objects instead of 700: the tests' objects mostly die by reference
     counting before that, and the rarer young passes make rarer full ones).  On test_compiled_paths,
     test_energy_conservation, test_simulator_events, test_parameters and test_reproduce in one process (-n 0) the
-    collector's CPU was 4.2 s with Python's defaults, 3.0 s frozen, 2.1 s frozen with the threshold 7000."""
+    collector's CPU was 4.2 s with Python's defaults, 3.0 s frozen, 2.1 s frozen with the threshold 7000.  The
+    whole suite (the README's command, two workers, warm kernel caches), with this, the source trees' pause
+    (tests/source_trees.py) and test_fuzz_cli's 5 s wall-time limit, in two interleaved pairs on the shared
+    machine (load 0.7-2.2): 364 -> 321 and 411 -> 360 s of CPU, 4:06 -> 2:56 and 3:42 -> 3:16 of wall time."""
     was_enabled = gc.isenabled()
     gc.disable()
     try:
