@@ -15,6 +15,8 @@ import pytest
 import flexarm
 from flexarm.cli import main
 
+from cli_checks import one_line_error
+
 SRC = str(Path(flexarm.__file__).parents[1])
 
 
@@ -24,17 +26,6 @@ def flexarm_cli(*args, cwd=None, timeout=120, input=None):
                           cwd=cwd, timeout=timeout, env={**__import__("os").environ, "PYTHONPATH": SRC},
                           input=input)
     return proc.returncode, proc.stdout, proc.stderr
-
-
-def one_line_error(capsys, code, *needles):
-    err = capsys.readouterr().err
-    assert code == 2, err
-    assert "Traceback" not in err
-    lines = [line for line in err.splitlines() if line.startswith("flexarm: error:")]
-    assert len(lines) == 1, err
-    for needle in needles:
-        assert needle in lines[0], lines[0]
-    return lines[0]
 
 
 # --------------------------------------------------------------------------- unusable --out, before any work

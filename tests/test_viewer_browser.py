@@ -147,7 +147,7 @@ def test_page_loads_offline_with_no_console_errors_and_no_requests(one, pages):
     text = pages["one"].read_text(encoding="utf-8")
     assert "default-src 'none'" in text and "<script src" not in text and "http://" not in text.split("<script")[0]
     size = pages["one"].stat().st_size
-    assert size < 120_000, size  # page overhead (HTML, CSS, JS) ~25 kB + the short run's data
+    assert size < 120_000, size  # page overhead (HTML, CSS, JS) ~40 kB + the short run's data (~80 bytes a sample)
 
 
 def test_canvas_draws_the_arm(one):
