@@ -17,7 +17,7 @@ import pytest
 import flexarm
 from flexarm.cli import main
 from flexarm.errors import ParameterError, check_real, format_value
-from test_cli_errors import one_line_error
+from cli_checks import one_line_error
 
 SRC = str(Path(flexarm.__file__).parents[1])
 HUGE = "1" + "0" * 400  # an integer literal beyond the largest float (10^400)
