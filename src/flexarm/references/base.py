@@ -158,3 +158,7 @@ class StackedReference(ReferenceSignal):
 
     def describe(self) -> dict:
         return {"type": "stacked", "parts": [p.describe() for p in self.parts]}
+
+    def constant_from(self) -> float:
+        """The latest of its parts' (inf if one of them is not known to come to rest)."""
+        return max([p.constant_from() for p in self.parts] + [0.0])

@@ -150,6 +150,10 @@ class PPolyReference(ReferenceSignal):
         """Time from which every axis rests at its final value, s (0 for a reference that never moves)."""
         return max([rest_time(p) for p in self.ppolys] + [0.0])
 
+    def constant_from(self) -> float:
+        """:attr:`end_time`: from then on every axis rests at its final value."""
+        return self.end_time
+
     def describe(self) -> dict:
         return dict(self._description)
 

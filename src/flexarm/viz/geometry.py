@@ -314,8 +314,8 @@ class ArmGeometry:
         """Times (s) at which to draw the moving reference's whole tip path: from the run's start to the later of
         its end and the reference's (a run shorter than its reference still shows where the plan goes)."""
         end = float(self.t[-1])
-        ref_end = getattr(self.reference, "end_time", None)
-        if ref_end is not None and np.isfinite(ref_end):
+        ref_end = self.reference.constant_from()  # (inf for a reference not known to come to rest)
+        if np.isfinite(ref_end):
             end = max(end, float(ref_end))
         return np.linspace(float(self.t[0]), end, count)
 
