@@ -195,8 +195,9 @@ class Controller(ABC):
         """The controller state z at which this controller outputs ``u_hold`` at (q, q̇).
 
         The reference is at rest at its goal: this is the controller's part of an operating point of the closed
-        loop (:func:`flexarm.linear.operating_point.holding_state`). The default is zeros (a controller without states, or one that does not know which of its states
-        gives an input); a controller with integrators overrides it.
+        loop (:func:`flexarm.linear.operating_point.holding_state`). The default is zeros (a controller without
+        states, or one that does not know which of its states gives an input); a controller with integrators
+        overrides it.
 
         Parameters
         ----------
@@ -216,9 +217,9 @@ class Controller(ABC):
     def linear_jacobians(self, t: float, q: np.ndarray, qd: np.ndarray, z: np.ndarray) -> ControllerJacobians:
         """The Jacobians of :meth:`output` and :meth:`state_derivative` at (t, q, q̇, z), for the linearization.
 
-        The default takes central differences (step 1e-6·max(1, |x_j|)) of both in (q, q̇, z) and has no reference
-        input; a controller that knows its exact derivatives (the report's servo, a :class:`LinearController`)
-        overrides it (:func:`flexarm.linear.linearize.controller_jacobians`).
+        The default takes central differences (step ``1e-6·max(1, |x_j|)``) of both in (q, q̇, z) and has no
+        reference input; a controller that knows its exact derivatives (the report's servo, a
+        :class:`LinearController`) overrides it (:func:`flexarm.linear.linearize.controller_jacobians`).
 
         Parameters
         ----------

@@ -111,7 +111,10 @@ class CoordinateSensor(Sensor):
         return np.asarray(qd if self.rates else q, dtype=float)[self.indices]
 
     def jacobian(self, t, q, qd) -> tuple[np.ndarray, np.ndarray]:
-        """(∂y/∂q, ∂y/∂q̇), each shape (channels, dof): a selection of coordinates (1 per unit, 0 elsewhere)."""
+        """(∂y/∂q, ∂y/∂q̇), each shape (channels, dof): a selection of coordinates (1 per unit, 0 elsewhere).
+
+        Parameters and returns as :meth:`Sensor.jacobian`.
+        """
         n = len(self.channels)
         sel = np.zeros((n, np.size(q)))
         sel[np.arange(n), self.indices] = 1.0
@@ -125,7 +128,7 @@ def sensor_jacobian(sensor: Sensor, t: float, q, qd) -> tuple[np.ndarray, np.nda
     """(∂y/∂q, ∂y/∂q̇) of a sensor's channels at (t, q, q̇), for the linearization.
 
     The sensor's own :meth:`Sensor.jacobian` (a selection for a :class:`CoordinateSensor`, the exact one of the
-    strain gauges); central differences of its :meth:`Sensor.measure` (step 1e-6·max(1, |q_j|)) where it has
+    strain gauges); central differences of its :meth:`Sensor.measure` (step ``1e-6·max(1, |q_j|)``) where it has
     none (None).  Also importable from :mod:`flexarm.linear.linearize`, where it was first defined.
 
     Parameters
