@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import ast
 import functools
-import gc
 from collections import deque
 from pathlib import Path
 
 import pytest
+
+from flexarm.collector import paused
 
 
 @functools.cache
@@ -36,14 +37,10 @@ def release() -> None:
 @pytest.fixture(scope="module", autouse=True)
 def collector_paused():
     """The cyclic garbage collector paused for a module of scans (imported by each file that scans), resumed after
-    if it ran before; what the tests made meanwhile is collected at its next pass as usual."""
-    was_enabled = gc.isenabled()
-    gc.disable()
-    try:
+    if it ran before (flexarm.collector.paused); what the tests made meanwhile is collected at its next pass as
+    usual."""
+    with paused():
         yield
-    finally:
-        if was_enabled:
-            gc.enable()
 
 
 def statements(node: ast.AST):
