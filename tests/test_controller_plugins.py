@@ -156,4 +156,7 @@ def test_references_say_when_they_are_a_set_point_and_when_they_stop_moving():
     late = StepReference([2.0, 0.6, 0.0], initial=[1.0, 0.0, 0.0], start=0.5)
     assert late.set_point() is None and late.constant_from() == 0.5
     shaped = build_controller(load_scenario("fast", ["shaper.type=zv"])).reference
-    assert shaped.set_point() is None and shaped.constant_from() == math.inf
+    # a ZV-shaped step: two impulses half a period of the targeted mode apart, constant from the second on
+    rest = shaped.constant_from()
+    assert shaped.set_point() is None and 0.0 < rest < math.inf
+    assert np.array_equal(shaped(rest), shaped(rest + 10.0)) and not np.array_equal(shaped(0.999 * rest), shaped(rest))
