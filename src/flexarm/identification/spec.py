@@ -45,7 +45,7 @@ from ..errors import ParameterError
 from .channels import CHANNELS, EFFORTS
 
 __all__ = ["ChannelSpec", "ColumnSpec", "ExperimentSpec", "FitOptions", "IdentificationSpec", "ParameterSpec",
-           "load_spec", "spec_from_dict", "LOSSES", "INPUT_KINDS"]
+           "load_spec", "spec_from_dict", "fit_options", "LOSSES", "INPUT_KINDS"]
 
 
 def _unknown(unknown, allowed) -> str:
@@ -556,7 +556,14 @@ def _parameters(raw) -> tuple:
     return tuple(out)
 
 
-def _options(raw) -> FitOptions:
+def fit_options(raw) -> FitOptions:
+    """The ``[fit]`` table ``raw`` (a dict, or None for the defaults) as checked :class:`FitOptions`.
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        Naming ``fit.<option>``, its value and what is allowed.
+    """
     if raw is None:
         return FitOptions()
     if not isinstance(raw, dict):
@@ -623,5 +630,5 @@ def spec_from_dict(data: dict, folder=".", default_name: str = "identification")
     if not isinstance(description, str):
         raise ParameterError(f"description = {description!r} is invalid: must be a string")
     return IdentificationSpec(name=name.strip(), experiments=experiments,
-                              parameters=_parameters(data.get("parameters")), options=_options(data.get("fit")),
+                              parameters=_parameters(data.get("parameters")), options=fit_options(data.get("fit")),
                               description=description, folder=folder)

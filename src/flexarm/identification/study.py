@@ -125,9 +125,9 @@ def _with_options(spec, changes: dict):
     for the default."""
     import dataclasses
 
-    from .spec import _options
+    from .spec import fit_options
 
-    _options(changes)  # ParameterError naming fit.<option>, its value and what is allowed
+    fit_options(changes)  # ParameterError naming fit.<option>, its value and what is allowed
     return dataclasses.replace(spec, options=dataclasses.replace(spec.options, **changes))
 
 
