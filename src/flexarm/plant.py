@@ -24,6 +24,7 @@ from typing import ClassVar
 import numpy as np
 
 from . import kinematics
+from .elements.base import summed_force
 from .failures import NonFiniteModelError, SingularMassMatrixError, failure_messages
 
 #: Rigid axes in coordinate order.
@@ -554,9 +555,7 @@ class FlexibleArm:
         if f is None:
             raise NonFiniteModelError(failure_messages.non_finite_forces(t))
         if self.force_elements:
-            applied = np.zeros(self.dof)
-            for element in self.force_elements:
-                applied += element.generalized_force(t, q, qd)
+            applied = summed_force(self.force_elements, t, q, qd, self.dof)
             f += applied
             for k, eq in enumerate(equations):
                 if eq.driven and eq.mobility and not eq.held:

@@ -18,7 +18,16 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-__all__ = ["EventSource", "ForceElement"]
+__all__ = ["EventSource", "ForceElement", "summed_force"]
+
+
+def summed_force(elements, t: float, q: np.ndarray, qd: np.ndarray, dof: int) -> np.ndarray:
+    """The force elements' generalized forces at (t, q, q̇) summed in their order (shape (dof,); zeros without
+    elements): what the plant adds to f, the one sum its equations, operating points and linearization use."""
+    applied = np.zeros(dof)
+    for element in elements:
+        applied += element.generalized_force(t, q, qd)
+    return applied
 
 
 class ForceElement(ABC):

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..elements.base import summed_force
 from ..errors import ParameterError, check_array, format_value
 from .linearize import force_element_linear_model, plant_jacobian_module
 
@@ -48,10 +49,7 @@ def generalized_force(plant, q, qd, t: float = 0.0) -> np.ndarray:
     qd = np.asarray(qd, dtype=float)
     f = plant.forces(q, qd)
     if plant.force_elements:
-        applied = np.zeros(plant.dof)
-        for element in plant.force_elements:
-            applied += element.generalized_force(t, q, qd)
-        f = f + applied
+        f = f + summed_force(plant.force_elements, t, q, qd, plant.dof)
     return f
 
 
