@@ -27,6 +27,7 @@ if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
+from flexarm.collector import paused  # noqa: E402
 from flexarm.parameters import config_from_dict  # noqa: E402
 
 
@@ -130,16 +131,12 @@ def pytest_collection(session):
     whole suite (the README's command, two workers, warm kernel caches), with this, the source trees' pause
     (tests/source_trees.py) and test_fuzz_cli's 5 s wall-time limit, in two interleaved pairs on the shared
     machine (load 0.7-2.2): 364 -> 321 and 411 -> 360 s of CPU, 4:06 -> 2:56 and 3:42 -> 3:16 of wall time."""
-    was_enabled = gc.isenabled()
-    gc.disable()
-    try:
+    with paused():
         yield
-    finally:
-        if was_enabled:
-            gc.collect()  # collection's own cyclic garbage freed (and finalized) now, not frozen
-            gc.freeze()
-            gc.set_threshold(7000, *gc.get_threshold()[1:])
-            gc.enable()
+    if gc.isenabled():  # (it ran before collection)
+        gc.collect()  # collection's own cyclic garbage freed (and finalized) now, not frozen
+        gc.freeze()
+        gc.set_threshold(7000, *gc.get_threshold()[1:])
 
 
 @pytest.hookimpl(optionalhook=True)
