@@ -34,6 +34,8 @@ from flexarm.sensors.encoders import JointEncoders
 from flexarm.sensors.strain import RootStrainGauges
 from flexarm.simulator import ClosedLoop, simulate
 
+from third_party import RadialSpring
+
 ALL_DRIVES = ["axes.r.drive=leadscrew_friction", "axes.theta.drive=free", "axes.phi.drive=prescribed"]
 
 
@@ -271,28 +273,6 @@ def test_a_third_party_drive_and_event_source_get_the_documented_defaults(make_c
     assert len(res.events) == before and "validity" in res.metadata
 
 
-class RadialSpring(ForceElement):
-    """A third-party force element implementing only the abstract members: a spring k (N/m) pulling r to r0 (m)."""
-
-    name = "user_spring"
-
-    def __init__(self, dof, k=40.0, r0=1.2):
-        self.dof, self.k, self.r0 = dof, k, r0
-
-    def generalized_force(self, t, q, qd):
-        f = np.zeros(self.dof)
-        f[0] = -self.k * (q[0] - self.r0)
-        return f
-
-    def jacobians(self, t, q, qd):
-        dQ = np.zeros((self.dof, self.dof))
-        dQ[0, 0] = -self.k
-        return dQ, np.zeros((self.dof, self.dof))
-
-    def energy(self, q, qd):
-        return 0.5 * self.k * (q[0] - self.r0) ** 2
-
-
 def test_a_force_element_without_energy_series_gets_its_energies_per_sample_on_the_compiled_path(plants, rng):
     """CompiledLoop.energy_columns: the elastic stop and the user's spring (the default energy_series, energy()
     per sample) and the damping (its own zeros) against FlexibleArm.energies sample by sample, and the spring's
@@ -315,10 +295,10 @@ def test_a_force_element_without_energy_series_gets_its_energies_per_sample_on_t
     _, E, _ = loop.derived(np.zeros(len(X)), X)
     columns = loop.energy_columns(E, X)
     per_sample = [plant.energies(x[:d], x[d : 2 * d]) for x in X]
-    for key in ("end_stop", "user_spring", "structural_damping", "total"):
+    for key in ("end_stop", "spring", "structural_damping", "total"):
         want = np.array([e[key] for e in per_sample])
         np.testing.assert_allclose(columns[key], want, rtol=1e-10, atol=1e-12, err_msg=key)
-    np.testing.assert_allclose(columns["user_spring"], 0.5 * spring.k * (r - spring.r0) ** 2, rtol=1e-14)
+    np.testing.assert_allclose(columns["spring"], 0.5 * spring.k * (r - spring.r0) ** 2, rtol=1e-14)
     assert np.count_nonzero(columns["end_stop"]) == 3  # the three samples in a stop
     assert np.all(columns["structural_damping"] == 0.0)
 
