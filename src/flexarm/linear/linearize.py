@@ -51,6 +51,7 @@ import numpy as np
 
 from ..controllers.base import ControllerJacobians, Reference  # noqa: F401  (ControllerJacobians: re-exported)
 from ..controllers.linear import linear_controller_bus  # noqa: F401  (re-exported)
+from ..elements.base import summed_force
 from ..errors import ParameterError, check_array, check_real
 from ..plant import INPUT_NAMES, RIGID_AXES
 from ..sensors import sensor_jacobian  # noqa: F401  (re-exported)
@@ -128,9 +129,9 @@ def force_element_linear_model(plant, t, q, qd) -> tuple[np.ndarray, np.ndarray,
     ∂Q/∂q̇ (dof × dof), each element's own ``jacobians(t, q, qd)`` (zeros without elements); N, N·m and their
     derivatives per m, rad, m/s, rad/s."""
     dof = plant.dof
-    applied, dQ_dq, dQ_dqd = np.zeros(dof), np.zeros((dof, dof)), np.zeros((dof, dof))
+    applied = summed_force(plant.force_elements, t, q, qd, dof)
+    dQ_dq, dQ_dqd = np.zeros((dof, dof)), np.zeros((dof, dof))
     for element in plant.force_elements:
-        applied += element.generalized_force(t, q, qd)
         Jq, Jqd = element.jacobians(t, q, qd)
         dQ_dq += Jq
         dQ_dqd += Jqd
