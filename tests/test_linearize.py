@@ -170,3 +170,33 @@ def test_shipped_jacobians_are_the_derivatives_of_the_shipped_equations(make_con
     assert np.abs(dF[:, 0] - fq).max() <= 1e-7 * scale
     assert np.abs(dF[:, 1] - fqd).max() <= 1e-7 * scale
     assert jac.FORCE_TERMS == eom.FORCE_TERMS and jac.PARAMETERS == eom.PARAMETERS
+
+
+@pytest.mark.parametrize("sections", [{}, {"modes": {"n": 3}, "arm": {"g": 0.0}}])
+def test_equilibrium_check_accepts_the_holding_state_and_refuses_a_point_off_it(make_config, sections):
+    """Drake's equilibrium_check_tolerance: the holding state's drift is round-off (O(1e-15) m/s²), a modal
+    coordinate 1 mm beyond its static deflection is pulled back (a negative modal acceleration, the largest rate)."""
+    from flexarm.errors import ParameterError
+    from flexarm.linear.operating_point import holding_input, holding_state
+
+    config = make_config(**sections)
+    plant = FlexibleArm.from_config(config)
+    controller = build_controller(config)
+    goal = controller.reference(np.inf)
+    q, qd, z = holding_state(plant, controller, goal)
+    sys_c = linearize_closed_loop(plant, controller, q, qd, z, t=10.0, equilibrium_check_tolerance=1e-9)
+    assert sys_c.A.shape[0] == 2 * plant.dof + 3
+    linearize_plant(plant, q, qd, holding_input(plant, q, qd), equilibrium_check_tolerance=1e-9)
+    q_off = q.copy()
+    q_off[3] += 1e-3
+    with pytest.raises(ParameterError, match=r"not an equilibrium: d\(q11_dot\)/dt = -\d.*"
+                                             r"equilibrium_check_tolerance = 1e-09"):
+        linearize_closed_loop(plant, controller, q_off, qd, z, t=10.0, equilibrium_check_tolerance=1e-9)
+    with pytest.raises(ParameterError, match="d\\(q11_dot\\)/dt"):
+        linearize_plant(plant, q_off, qd, holding_input(plant, q, qd), equilibrium_check_tolerance=1e-9)
+    # without the check a point of a trajectory is linearized as before (the drift left out, on purpose)
+    off = linearize_closed_loop(plant, controller, q_off, qd, z, t=10.0)
+    assert off.A.shape == sys_c.A.shape
+    for bad in (-1.0, float("nan"), "1e-9"):
+        with pytest.raises(ParameterError, match="equilibrium_check_tolerance"):
+            linearize_plant(plant, q, qd, equilibrium_check_tolerance=bad)

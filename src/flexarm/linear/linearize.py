@@ -232,7 +232,34 @@ def plant_jacobians(plant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: 
     return PlantLinearization(A=A, B=B, drift=drift, locked=locked, accelerations=a, state_names=state_names(plant))
 
 
-def linearize_plant(plant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: str = "auto") -> control.StateSpace:
+def check_equilibrium(drift, names, tolerance: float | None) -> None:
+    """Refuse an operating point whose drift ẋ₀ exceeds ``tolerance`` (the linear model leaves the drift out).
+
+    Like Drake's ``Linearize(..., equilibrium_check_tolerance=...)``: ``None`` skips the check (a point of a
+    trajectory is linearized on purpose); otherwise every component of ẋ₀ must satisfy |ẋ₀ᵢ| ≤ tolerance, in
+    the SI unit of its state per second (m/s or rad/s for a coordinate, m/s² or rad/s² for a rate).
+
+    Raises
+    ------
+    ParameterError
+        Naming the state with the largest drift, its value and the tolerance.
+    """
+    if tolerance is None:
+        return
+    tolerance = check_real("equilibrium_check_tolerance", tolerance, lo=0.0,
+                           what="largest drift |ẋ₀| accepted at the operating point, SI units per second")
+    drift = np.asarray(drift, dtype=float)
+    worst = int(np.argmax(np.abs(drift)))
+    if not np.abs(drift[worst]) <= tolerance:  # (NaN drift is refused too)
+        raise ParameterError(
+            f"the operating point is not an equilibrium: d({names[worst]})/dt = {drift[worst]:.6g} (SI units per "
+            f"second) there, beyond equilibrium_check_tolerance = {tolerance:g} (the largest of the {drift.size} "
+            f"state rates); pass the equilibrium (flexarm.holding_state gives it), or "
+            f"equilibrium_check_tolerance=None to linearize a point of a trajectory")
+
+
+def linearize_plant(plant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: str = "auto",
+                    equilibrium_check_tolerance: float | None = None) -> control.StateSpace:
     """The plant linearized about (q, q̇, u) as a named :class:`control.StateSpace`.
 
     States ``r, theta, phi, q11, …, r_dot, …``; inputs ``F_c, T_c_theta, T_c_phi``; outputs every state
@@ -252,6 +279,9 @@ def linearize_plant(plant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: 
     leadscrew : {"auto", "driven", "locked"}
         How a leadscrew axis is linearized: turning, held by its self-locking, or as the plant's own
         lock state at (q̇, u) decides ("auto").
+    equilibrium_check_tolerance : float, optional
+        If given, refuse (``ParameterError``) a point whose drift has a component larger than this (SI units of
+        the state per second); default ``None``: no check, as in Drake.
 
     Returns
     -------
@@ -260,6 +290,7 @@ def linearize_plant(plant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: 
         deflections (m), D = 0; named states, inputs and outputs (``P.state_labels``, ``P.input_labels``).
     """
     lin = plant_jacobians(plant, q, qd, u, t, leadscrew)
+    check_equilibrium(lin.drift, lin.state_names, equilibrium_check_tolerance)
     nx = lin.A.shape[0]
     C = np.vstack([np.eye(nx), tip_output_matrix(plant, q)])
     D = np.zeros((C.shape[0], 3))
@@ -358,7 +389,8 @@ def closed_loop_jacobians(plant, controller, q, qd, z=None, t: float = 0.0, refe
 
 
 def linearize_closed_loop(plant, controller, q, qd, z=None, t: float = 0.0, reference=None,
-                          leadscrew: str = "driven") -> control.StateSpace:
+                          leadscrew: str = "driven",
+                          equilibrium_check_tolerance: float | None = None) -> control.StateSpace:
     """The closed loop (plant + controller) linearized at (t, q, q̇, z) as a named :class:`control.StateSpace`.
 
     States ``r, …, q22_dot, z_r, z_theta, z_phi``; inputs ``ref_r, ref_theta, ref_phi`` (the servo's
@@ -385,6 +417,9 @@ def linearize_closed_loop(plant, controller, q, qd, z=None, t: float = 0.0, refe
     leadscrew : {"driven", "auto", "locked"}
         How a leadscrew axis is linearized (default "driven": the servo's output passes through zero only
         instantaneously).
+    equilibrium_check_tolerance : float, optional
+        If given, refuse (``ParameterError``) a point whose drift (plant and controller states) has a component
+        larger than this, SI units of the state per second; default ``None``: no check, as in Drake.
 
     Returns
     -------
@@ -392,5 +427,6 @@ def linearize_closed_loop(plant, controller, q, qd, z=None, t: float = 0.0, refe
         The closed loop's A, B, C, D with named states, inputs and outputs (SI units of each signal).
     """
     lin = closed_loop_jacobians(plant, controller, q, qd, z, t, reference, leadscrew)
+    check_equilibrium(lin.drift, lin.state_names, equilibrium_check_tolerance)
     return control.ss(lin.A, lin.B, lin.C, lin.D, states=lin.state_names, inputs=lin.input_names,
                       outputs=lin.output_names, name="closed_loop")
