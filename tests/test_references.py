@@ -132,3 +132,31 @@ def test_scalar_ppoly_evaluation_is_scipys_bit_for_bit(rng):
     pp = PPoly(c, np.sort(rng.uniform(0.0, 10.0, 8)))
     for t in np.concatenate([rng.uniform(-3, 13, 400), pp.x]):
         assert evaluate_ppoly(pp, t) == pp(t)
+
+
+def test_the_servo_records_a_step_as_its_values_and_any_other_reference_as_it_describes_itself():
+    """``ReferenceSignal.servo_record``: the step (delayed too) its goals alone, the form of the report's run.json;
+    a profile, a stack, a third-party reference its ``describe()`` (the default)."""
+    from flexarm.references.base import ReferenceSignal, StackedReference
+    from flexarm.runner import build_controller
+
+    delayed = StepReference([1.0, 0.2, 0.1], initial=[0.5, 0.0, 0.0], start=0.3)
+    assert delayed.servo_record() == [1.0, 0.2, 0.1]
+    stacked = StackedReference([delayed, StepReference([0.0])])
+    assert stacked.servo_record() == stacked.describe() == {"type": "stacked", "parts": [
+        {"type": "step", "values": [1.0, 0.2, 0.1], "initial": [0.5, 0.0, 0.0], "start": 0.3},
+        {"type": "step", "values": [0.0], "initial": [0.0], "start": 0.0}]}
+
+    class Still(ReferenceSignal):
+        def position(self, t):
+            return np.zeros(3)
+
+        def to_ppoly(self):
+            return [PPoly(np.zeros((1, 1)), [0.0, 1.0]) for _ in range(3)]
+
+    assert Still().servo_record() == {"type": "Still"}
+    goal = load_scenario("base").reference
+    assert build_controller(load_scenario("base")).describe()["reference"] == [goal.r, goal.theta, goal.phi]
+    profiled = build_controller(load_scenario("base", ["reference.profile=trapezoid"]))
+    assert profiled.describe()["reference"] == profiled.reference.describe()
+    assert profiled.describe()["reference"]["type"] != "step"

@@ -269,6 +269,5 @@ class IntegralStateFeedback(Controller):
             "rate_on": list(self.rate_on),
             "linearization_point": self.linearization_point.tolist(),
             # the report's step as its values; any other reference as it describes itself
-            "reference": (self.reference.values.tolist() if hasattr(self.reference, "values")
-                          else self.reference.describe()),
+            "reference": self.reference.servo_record(),
         }

@@ -73,6 +73,12 @@ class ReferenceSignal(ABC):
         """JSON-ready description recorded in run.json."""
         return {"type": type(self).__name__}
 
+    def servo_record(self) -> dict | list:
+        """JSON-ready record of this reference kept in a servo's description (run.json's ``"reference"`` entry
+        of the integral-plus-state-feedback servo): :meth:`describe` (the default); the step overrides it with
+        its values alone (m, rad), the report's form that run.json has always had."""
+        return self.describe()
+
     def set_point(self) -> tuple[np.ndarray, float] | None:
         """``(values, start)`` when this reference is a set-point: constant ``values`` per axis (m, rad) from
         ``start`` (s) on, nothing prescribed before it (the report's step: the servo takes the arm there from
@@ -120,6 +126,11 @@ class StepReference(ReferenceSignal):
     def describe(self) -> dict:
         return {"type": "step", "values": self.values.tolist(), "initial": self.initial.tolist(),
                 "start": self.start}
+
+    def servo_record(self) -> list:
+        """The step's values after the step (m, rad) as a list: what the report's servo records of it (its
+        ``initial`` and ``start`` are in :meth:`describe`)."""
+        return self.values.tolist()
 
     def set_point(self) -> tuple[np.ndarray, float] | None:
         return (self.values, self.start) if np.array_equal(self.initial, self.values) else None
