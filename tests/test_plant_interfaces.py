@@ -197,6 +197,9 @@ class Oscillator:
     def finish(self, result, config, controller, loop, evaluated_events):
         pass
 
+    def shared_parts(self):
+        return ()  # the protocol's default: nothing of it is shared by a copy of a discrete state (it has none)
+
 
 def test_a_third_party_plant_of_the_protocol_alone_runs_with_its_own_units_and_no_tip():
     plant = Oscillator()
@@ -445,16 +448,31 @@ def test_a_servo_subclass_that_computes_u_otherwise_is_linearized_as_what_it_com
         np.testing.assert_allclose(jac.Zx, exact.Zx, atol=1e-9)
 
 
-#: The probes of an interface member's name the scan below allows: each is of an object that is no plug-in (path
-#: relative to src/flexarm -> the call's source, and why).  Probes of third-party objects (SciPy's solver's optional
+#: The probes of an interface member's name the scan below allows: each is of an object that is no plug-in, or a
+#: name the scan cannot tell, but the last, still to remove (path relative to src/flexarm -> the calls' source,
+#: and why).  Probes of third-party objects (SciPy's solver's optional
 #: ``njev``/``nlu``/``h_abs``, ``os.O_NOFOLLOW``, a module's ``__file__``) pass anyway: no interface declares them.
 PROBES_OF_OTHER_OBJECTS = {
     # a ModalAnalysis (a result dataclass whose shape_axis always exists; the default is dead code to remove there)
-    "reporting/analysis_figures.py": "getattr(modal, 'shape_axis', ('ξ', 'ξ = y / r [–]'))",
+    "reporting/analysis_figures.py": {"getattr(modal, 'shape_axis', ('ξ', 'ξ = y / r [–]'))"},
+    # an argparse namespace's option (the action's own dest)
+    "commands/__init__.py": {"getattr(namespace, self.dest, None)"},
+    # the math module's function an equation names
+    "compiled/_intrinsics.py": {"getattr(math, node.func.attr, None)"},
+    # a configuration's dotted key (parameters' dataclasses, no plug-ins)
+    "optimize/tune.py": {"getattr(obj, part, None)"},
+    # kernel_equations is no member of the Plant protocol (a third-party plant has none and runs in Python): a
+    # probe of the shipped plants' classes still to be declared (the protocol's member, None for a third party)
+    "compiled/support.py": {"getattr(plant, 'kernel_equations', None)"},
 }
 
 
 def _interface_members() -> set:
+    """Every member an interface declares, and every attribute a shipped plug-in class has or sets on ``self``
+    (probing for one only some classes have, ``hasattr(reference, "values")`` of the step, is a type switch)."""
+    import ast
+    import inspect
+    import textwrap
     import typing
 
     members = set()
@@ -462,7 +480,37 @@ def _interface_members() -> set:
         members |= set(typing._get_protocol_attrs(protocol))  # type: ignore[attr-defined]
     for base in (Drive, ForceElement, EventSource, Sensor, Controller):
         members |= {n for n in dir(base) if not n.startswith("_")} | set(vars(base).get("__annotations__", {}))
+    for cls in _plug_in_class_objects():
+        members |= {n for n in dir(cls) if not n.startswith("_")}
+        try:
+            tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+        except (OSError, TypeError):  # (a class made at run time has no source)
+            continue
+        members |= {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute) and isinstance(n.ctx, ast.Store)
+                    and isinstance(n.value, ast.Name) and n.value.id == "self" and not n.attr.startswith("_")}
     return members
+
+
+def _probed_names(call, parents) -> list | None:
+    """The names ``hasattr(x, name)`` / ``getattr(x, name, default)`` may ask for: the constant's, or a loop
+    variable's, the constants of the tuple or list its ``for`` (or comprehension) runs over; None when unknown."""
+    import ast
+
+    arg = call.args[1]
+    if isinstance(arg, ast.Constant):
+        return [arg.value]
+    if not isinstance(arg, ast.Name):
+        return None
+    node = parents.get(call)
+    while node is not None:
+        loops = [node] if isinstance(node, ast.For) else getattr(node, "generators", [])
+        for loop in loops:
+            if isinstance(loop.target, ast.Name) and loop.target.id == arg.id:
+                if isinstance(loop.iter, (ast.Tuple, ast.List, ast.Set)):
+                    return [e.value for e in loop.iter.elts if isinstance(e, ast.Constant)]
+                return None
+        node = parents.get(node)
+    return None
 
 
 def _package_modules():
@@ -478,28 +526,53 @@ def _package_modules():
 
 
 def test_the_interfaces_users_call_their_members_instead_of_probing_for_them():
-    """``hasattr(x, "member")`` or ``getattr(x, "member", default)`` of a member some interface declares is a probe
-    (the interface says whether x has it): no module of flexarm has one, but the few of other objects listed."""
+    """``hasattr(x, "member")`` or ``getattr(x, "member", default)`` of a member some interface declares or some
+    shipped plug-in has is a probe (the interface says whether x has it), the member's name a constant or a loop's
+    (``for name in ("model", ...): getattr(plant, name, None)``); a probe of a name the scan cannot tell is one too.
+    No module of flexarm has one, but the few of other objects listed."""
     import ast
 
     members = _interface_members()
     assert {"tip_deflection", "energy_series", "attach", "events", "checks_telescoping_geometry", "discrete_modes",
-            "linear_jacobians", "drive_kinds"} <= members
+            "linear_jacobians", "drive_kinds", "shared_parts", "values", "eom", "options"} <= members
     probes = []
     for path, tree in _package_modules():
+        parents = {child: node for node in ast.walk(tree) for child in ast.iter_child_nodes(node)}
         for node in ast.walk(tree):
-            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
-                    and (node.func.id == "hasattr" or (node.func.id == "getattr" and len(node.args) == 3))
-                    and len(node.args) >= 2 and isinstance(node.args[1], ast.Constant)
-                    and node.args[1].value in members and PROBES_OF_OTHER_OBJECTS.get(path) != ast.unparse(node)):
+            if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and len(node.args) >= 2
+                    and (node.func.id == "hasattr" or (node.func.id == "getattr" and len(node.args) == 3))):
+                continue
+            names = _probed_names(node, parents)
+            if ((names is None or any(n in members for n in names))
+                    and ast.unparse(node) not in PROBES_OF_OTHER_OBJECTS.get(path, ())):
                 probes.append(f"{path}:{node.lineno}: {ast.unparse(node)}")
     assert not probes, "\n".join(probes)
 
 
-def _plug_in_classes() -> dict:
-    """Class name -> the module (path relative to src/flexarm) defining it, of every plug-in interface (the plant and
-    structural-model protocols, the drive, force-element, event-source, sensor, controller and reference bases, the
-    input shapers) and every shipped class of one."""
+def test_the_probe_scan_sees_the_forms_it_looks_for():
+    """The scan above on the two probes it once missed (a step's ``values``, a member name from a loop) and on
+    what is no probe (a module's constant; a name of no interface)."""
+    import ast
+
+    members = _interface_members()
+
+    def probes(source):
+        tree = ast.parse(source)
+        parents = {child: node for node in ast.walk(tree) for child in ast.iter_child_nodes(node)}
+        calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)
+                 and n.func.id in ("hasattr", "getattr")]
+        return [names is None or any(n in members for n in names)
+                for names in (_probed_names(c, parents) for c in calls)]
+
+    assert probes("x = ref.values.tolist() if hasattr(ref, 'values') else ref.describe()") == [True]
+    assert probes("for name in ('model', 'modes', 'eom'):\n    v = getattr(plant, name, None)") == [True]
+    assert probes("v = getattr(plant, some_name(), None)") == [True]
+    assert probes("s = {getattr(errno, n) for n in ('ENOSPC', 'EDQUOT') if hasattr(errno, n)}") == [False, False]
+
+
+def _plug_in_class_objects() -> set:
+    """Every plug-in interface (the plant and structural-model protocols, the drive, force-element, event-source,
+    sensor, controller and reference bases, the input shapers) and every shipped class of one."""
     import importlib
 
     import flexarm.plants  # noqa: F401  (imports every shipped plant, model, drive, element, sensor, controller)
@@ -517,8 +590,12 @@ def _plug_in_classes() -> dict:
     classes = {Plant, ArmPlant, StructuralModel, FlexibleArm, TwoMassSystem, Case2Model, BothBeamsFlexible}
     for base in (Drive, ForceElement, EventSource, Sensor, Controller, ReferenceSignal, Shaper):
         classes |= {base, *below(base)}
-    return {c.__name__: c.__module__.removeprefix("flexarm.").replace(".", "/") for c in classes
-            if c.__module__.startswith("flexarm.")}
+    return {c for c in classes if c.__module__.startswith("flexarm.")}
+
+
+def _plug_in_classes() -> dict:
+    """Class name -> the module (path relative to src/flexarm) defining it, of :func:`_plug_in_class_objects`."""
+    return {c.__name__: c.__module__.removeprefix("flexarm.").replace(".", "/") for c in _plug_in_class_objects()}
 
 
 def test_no_module_dispatches_on_a_plug_ins_type():

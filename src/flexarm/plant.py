@@ -176,6 +176,12 @@ class FlexibleArm:
             out.extend(source.events())
         return out
 
+    def shared_parts(self) -> tuple:
+        """The parts a copy of the discrete state shares (:meth:`flexarm.plant_protocol.Plant.shared_parts`): the
+        structural model, its shape functions, the arm's parameters, the equations' module, the options and the
+        axes' settings."""
+        return (self.model, self.modes, self.arm, self.eom, self.options, self.axes)
+
     @property
     def discrete_modes(self) -> dict:
         """The discrete modes of the drives and stops that have them.

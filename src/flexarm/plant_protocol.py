@@ -110,6 +110,22 @@ class Plant(Protocol):
         """
         ...
 
+    def shared_parts(self) -> tuple:
+        """The objects a copy of the plant's discrete state shares rather than copies.
+
+        A stepped arm (:class:`flexarm.stepping.SimulatedArm`) saves and restores the state of the plant's drives,
+        force elements and event sources by deep-copying their attributes; the parts of the plant those refer to
+        that are no state (its parameters, structural model, shape functions, equations' module, options) must stay
+        the plant's own objects, not copies.  The default, for a plant with no such parts, is ``()``: a plant whose
+        drives and elements refer to none of its parts returns it (the two masses give their equations' module).
+
+        Returns
+        -------
+        tuple
+            The shared objects (their identities are what counts; a copy keeps references to them).
+        """
+        ...
+
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """Generalized mass matrix M(q).
 

@@ -101,6 +101,11 @@ class TwoMassSystem:
         """Nothing switches: no modes, ``{}``."""
         return {}
 
+    def shared_parts(self) -> tuple:
+        """The parts a copy of the discrete state shares (:meth:`flexarm.plant_protocol.Plant.shared_parts`): its
+        equations' module (it has no drives or elements whose state is copied)."""
+        return (self.eom,)
+
     def events(self) -> list:
         """No state events (no drives, force elements or event sources): ``[]``."""
         return []

@@ -936,9 +936,10 @@ class SimulatedArm:
             vars(h)[key] = array
 
     def _memo(self, holders) -> dict:
+        """A deep copy's memo that keeps the arm's structure and the plant's shared parts
+        (:meth:`flexarm.plant_protocol.Plant.shared_parts`) as they are: a copy refers to them, not to copies."""
         memo = {id(o): o for o in (self.plant, self.controller, self.loop, self.run, *holders)}
-        for name in ("model", "modes", "arm", "eom", "options", "axes"):
-            value = getattr(self.plant, name, None)
+        for value in self.plant.shared_parts():
             if value is not None:
                 memo[id(value)] = value
         return memo
