@@ -245,10 +245,43 @@ def test_export_fmu_refuses_a_scenario_name_a_folder_and_unknown_kinds(parts, tm
     # (a folder was an IsADirectoryError at the end, after the C compiler had run)
     with pytest.raises(ParameterError, match=rf"out '{tmp_path}' is an existing folder, not a file: .*fast.fmu"):
         export_fmu(config, tmp_path)
-    for kinds in (("cs", "xx"), (), "cd"):  # ("cs", "xx") dropped "xx" silently
-        with pytest.raises(ParameterError, match=r"kinds = .* is invalid: --kind must name cs, me or both"):
+    for kinds in (("cs", "xx"), (), "cd", "both"):  # ("cs", "xx") dropped "xx" silently; "both" is the CLI's word
+        with pytest.raises(ParameterError, match=r"kinds = .* is invalid: must name \"cs\", \"me\" or both, e.g. "
+                                                 r"kinds=\(\"cs\", \"me\"\)"):
             export_fmu(config, tmp_path / "arm.fmu", kinds=kinds)
+    # the keywords a Python caller typed, not the command line's --fmi / --kind / --out
+    for version in (4, "2", True):
+        with pytest.raises(ParameterError, match=r"^fmi_version = .* is out of range: must be 2 or 3$") as err:
+            export_fmu(config, tmp_path / "arm.fmu", fmi_version=version)
+        assert "--" not in str(err.value)
+    (tmp_path / "mine.fmu").write_text("a user's file")
+    with pytest.raises(ParameterError, match=r"^out '.*mine.fmu' ") as err:
+        export_fmu(config, tmp_path / "mine.fmu")
+    assert "--out" not in str(err.value)
+    (tmp_path / "mine.fmu").unlink()
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(jobs=0), "jobs = 0 is out of range: must be an integer >= 1 (worker processes)"),
+    (dict(jobs=3, scheduler="local:2"), "jobs = 3 contradicts scheduler = 'local:2'; give one of them"),
+    (dict(jobs=2, scheduler="tcp://127.0.0.1:9"), "jobs = 2 does not apply to scheduler = 'tcp://127.0.0.1:9': the "
+                                                  "cluster's workers are those connected to its scheduler"),
+    (dict(scheduler="local:0"), "scheduler = 'local:0' is invalid: local:N needs an integer N >= 1"),
+    (dict(scheduler="nowhere"), "scheduler = 'nowhere' is invalid: must be local, local:N or a scheduler address"),
+])
+def test_the_sweep_engines_options_are_named_as_the_keywords_a_caller_passed(tmp_path, kwargs, message):
+    """run_sweep(jobs=0) said "jobs = 0" but run_sweep(jobs=3, scheduler="local:2") "--jobs 3 contradicts
+    --scheduler local:2", options the caller never typed (the command line's wording: tests/test_cli_misuse.py)."""
+    from flexarm.sweep import Sweep, check_engine_options
+
+    with pytest.raises(ParameterError) as err:
+        check_engine_options(**kwargs)
+    assert str(err.value).startswith(message) and "--" not in str(err.value)
+    with pytest.raises(ParameterError) as err:  # the same through the API a user calls, before any run
+        flexarm.run_sweep(Sweep("fast", grid={"arm.EI": [1000.0]}), tmp_path / "sw", **kwargs)
+    assert str(err.value).startswith(message)
+    assert not (tmp_path / "sw" / "records.jsonl").exists()
 
 
 # --------------------------------------------------------------------------- load_run

@@ -229,7 +229,7 @@ def test_a_study_of_the_arm_refuses_the_two_mass_plant_before_any_run(tmp_path, 
      ["num = 100,000,000 is out of range", "<= 1,000,000"]),
     (["--range", "arm.EI=1:2:2000", "--range", "arm.mp=0:1:1000"], ["the sweep has 2,000,000 points: at most 1,000,000"]),
     # --dry-run refuses the engine's and the batch's options as the run does (it listed the points, exit 0)
-    (["--grid", "arm.EI=1000,1100", "--jobs", "0"], ["jobs = 0 is out of range: must be an integer >= 1"]),
+    (["--grid", "arm.EI=1000,1100", "--jobs", "0"], ["--jobs 0 is out of range: must be an integer >= 1"]),
     (["--grid", "arm.EI=1000,1100", "--batch", "0"], ["batch = 0 is out of range: must be an integer >= 1"]),
     (["--grid", "arm.EI=1000,1100", "--jobs", "2", "--scheduler", "tcp://127.0.0.1:9"],
      ["--jobs 2 does not apply to --scheduler tcp://127.0.0.1:9"]),

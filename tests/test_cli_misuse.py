@@ -325,7 +325,7 @@ def test_a_name_with_a_non_ascii_letter_is_refused_saying_ascii(tmp_path, capsys
 
 @pytest.mark.parametrize("option, needle", [
     (["--controllers", "servo,servo"], "'servo' is given twice"), (["--controllers", ""], "is empty"),
-    (["--controllers", "nosuch"], "'nosuch' names no controller"), (["--jobs", "0"], "jobs = 0 is out of range"),
+    (["--controllers", "nosuch"], "'nosuch' names no controller"), (["--jobs", "0"], "--jobs 0 is out of range"),
     (["--timeout", "-5"], "--timeout = -5.0 is out of range"),
 ])
 def test_compare_refuses_its_options_before_it_says_it_is_comparing(tmp_path, capsys, option, needle):
@@ -457,3 +457,40 @@ def test_a_servo_whose_gains_overflow_is_refused_naming_why(tmp_path, capsys, ov
     code = main(["run", "base", *sum((["--set", o] for o in overrides), []), "--no-figures", "--out", str(out)])
     one_line_error(capsys, code, needle, "must give finite gains")
     assert not out.exists()
+
+
+# --------------------------------------------------------------------------- the options a user typed
+
+@pytest.mark.parametrize("command, needle", [
+    (["sweep", "fast", "--grid", "arm.EI=1000,1100", "--dry-run", "--jobs", "0"],
+     "--jobs 0 is out of range: must be an integer >= 1 (worker processes)"),
+    (["sweep", "fast", "--grid", "arm.EI=1000,1100", "--dry-run", "--jobs", "3", "--scheduler", "local:2"],
+     "--jobs 3 contradicts --scheduler local:2; give one of them"),
+    (["sweep", "fast", "--grid", "arm.EI=1000,1100", "--dry-run", "--scheduler", "nowhere"],
+     "--scheduler 'nowhere' is invalid: must be local, local:N or a scheduler address"),
+    (["tune", "fast", "--tune", "servo.omega_phi=10:50", "--jobs", "0"], "--jobs 0 is out of range"),
+    (["tune", "fast", "--tune", "servo.omega_phi=10:50", "--scheduler", "local:0"],
+     "--scheduler 'local:0' is invalid: local:N needs an integer N >= 1"),
+    (["identify", "spec.toml", "--scheduler", "local:x"], "--scheduler 'local:x' is invalid"),
+])
+def test_the_engine_and_fmu_options_are_named_as_the_user_typed_them(tmp_path, capsys, monkeypatch, command, needle):
+    """The command line's messages name its options (``--jobs 0``), not the Python keywords the library's messages
+    name (``jobs = 0``: tests/test_api_misuse.py); refused before anything is written.  (``flexarm export fmu``'s
+    --fmi and --kind are argparse's choices, below.)"""
+    monkeypatch.chdir(tmp_path)
+    line = one_line_error(capsys, main(command), needle)
+    assert "jobs = " not in line and "scheduler = " not in line and "fmi_version" not in line
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("option, needle", [(["--fmi", "4"], "argument --fmi: invalid choice: 4"),
+                                            (["--kind", "cd"], "argument --kind: invalid choice: 'cd'")])
+def test_export_fmu_names_its_options_not_export_fmus_keywords(tmp_path, capsys, monkeypatch, option, needle):
+    """argparse refuses them (its usage line and one error line, exit 2) before export_fmu, whose own messages
+    name its keywords fmi_version and kinds."""
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exit_:
+        main(["export", "fmu", "fast", *option])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and needle in err and "Traceback" not in err
+    assert "fmi_version" not in err and "kinds" not in err and list(tmp_path.iterdir()) == []

@@ -169,6 +169,11 @@ def output_folder(path, what: str = "--out", replaced: bool = False, marks=None,
     return check_output_dir(path, what, replaced, marks, writer)
 
 
+#: The sweep engine's options as the commands name them (:func:`flexarm.sweep.check_engine_options`'s ``names``:
+#: its messages then say ``--jobs 0``, not the keyword's ``jobs = 0``).
+ENGINE_OPTIONS = ("--scheduler", "--jobs")
+
+
 def output_file(path, what: str = "--out", ours=None, kind: str = "a file"):
     """``path`` checked as an output file before any work: not an existing folder, not a symbolic link, not an
     existing file flexarm did not write (``ours(path)`` recognises flexarm's; None: none is, so an existing

@@ -45,7 +45,7 @@ def add_arguments(parser) -> None:
 
 
 def execute(args) -> int:
-    from . import COMPARE_MARKS, output_folder
+    from . import COMPARE_MARKS, ENGINE_OPTIONS, output_folder
     from ..compare import parse_perturbation, run_compare
     from ..errors import check_real
     from ..json_values import jsonable
@@ -57,7 +57,7 @@ def execute(args) -> int:
     from ..sweep import check_engine_options
 
     parse_controllers(args.controllers)
-    check_engine_options(None, args.jobs)
+    check_engine_options(None, args.jobs, names=ENGINE_OPTIONS)
     if args.timeout is not None:
         check_real("--timeout", args.timeout, lo=0.0, lo_open=True, what="wall-time limit of one run, s")
     perturb = [parse_perturbation(p) for p in args.perturb]

@@ -107,6 +107,10 @@ def execute(args) -> int:
                              "for a ring-down's modes")
     if args.jobs is not None and args.jobs < 1:
         raise ParameterError(f"--jobs {args.jobs} is out of range: must be an integer >= 1")
+    from ..sweep import check_engine_options
+    from . import ENGINE_OPTIONS
+
+    check_engine_options(args.scheduler, None, names=ENGINE_OPTIONS)  # (the engine words it as identify()'s keyword)
     from . import output_folder
     from ..identification.solver import FitFailed
     from ..identification.study import identify

@@ -159,7 +159,9 @@ def execute(args) -> int:
     try:
         from ..sweep import Plan, check_batch, check_engine_options
 
-        check_engine_options(args.scheduler, args.jobs)  # (--dry-run refuses what the run would)
+        from . import ENGINE_OPTIONS
+
+        check_engine_options(args.scheduler, args.jobs, names=ENGINE_OPTIONS)  # (--dry-run refuses what the run would)
         check_batch(args.batch)
         from ..errors import check_real
 

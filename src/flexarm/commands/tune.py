@@ -84,6 +84,10 @@ def execute(args) -> int:
             except ParameterError as exc:
                 raise ParameterError(f"--tune {key} = {lo:g}:{hi:g}: its {end} end is not allowed: {exc}") from None
     check_real("--budget", args.budget, lo=4, integer=True, what="candidates evaluated at most")
+    from ..sweep import check_engine_options
+    from . import ENGINE_OPTIONS
+
+    check_engine_options(args.scheduler, args.jobs, names=ENGINE_OPTIONS)  # (tune() words them as its keywords)
     print(f"flexarm: tuning {', '.join(problem.parameters)} on '{args.scenario}' ({_arms(len(arms))}) -> {out}",
           file=sys.stderr)
     result = tune(problem, out, method=args.method, budget=args.budget, jobs=args.jobs, scheduler=args.scheduler,

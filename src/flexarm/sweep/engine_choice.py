@@ -1,4 +1,5 @@
-"""Which engine runs a sweep: the ``--scheduler`` and ``--jobs`` options read, and the engine made.
+"""Which engine runs a sweep: its ``scheduler`` and ``jobs`` (the ``--scheduler`` and ``--jobs`` options) read,
+and the engine made.
 
 The engines themselves are :class:`flexarm.sweep.engine.SerialEngine` (this process),
 :class:`flexarm.sweep.pool.ProcessPoolEngine` (local worker processes) and
@@ -32,12 +33,24 @@ def default_jobs() -> int:
     return max(1, cpus)
 
 
-def parse_scheduler(text: str | None) -> tuple[str, object]:
+def _given(name: str, value, quoted: bool = False) -> str:
+    """``value`` as the caller gave it under ``name``, for a message that names what the caller typed: ``--jobs 3``
+    (``quoted``: ``--scheduler 'x'``) for a command-line option, ``jobs = 3`` for a Python keyword."""
+    if name.startswith("--"):
+        return f"{name} {value!r}" if quoted else f"{name} {value}"
+    return f"{name} = {value!r}"
+
+
+def parse_scheduler(text: str | None, name: str = "scheduler") -> tuple[str, object]:
     """``None`` -> ("pool", None); ``"local"`` / ``"local:N"`` -> ("local", N or None); an address
-    (``tcp://host:8786``, ``host:8786``, ``tls://…``) -> ("address", text)."""
+    (``tcp://host:8786``, ``host:8786``, ``tls://…``) -> ("address", text).
+
+    ``name``: how the caller gave ``text``, for the messages (the keyword; ``flexarm sweep`` passes
+    ``"--scheduler"``)."""
     if text is None:
         return "pool", None
     text = str(text).strip()
+    given = _given(name, text, quoted=True)
     if text == "local" or text.startswith("local:"):
         n = text.partition(":")[2]
         if not n:
@@ -47,38 +60,43 @@ def parse_scheduler(text: str | None) -> tuple[str, object]:
         except ValueError:
             workers = 0
         if workers < 1:
-            raise ParameterError(f"--scheduler {text!r} is invalid: local:N needs an integer N >= 1 (worker "
-                                 "processes)")
+            raise ParameterError(f"{given} is invalid: local:N needs an integer N >= 1 (worker processes)")
         return "local", workers
     if "://" not in text:
         if ":" not in text:
-            raise ParameterError(f"--scheduler {text!r} is invalid: must be local, local:N or a scheduler address "
-                                 "such as tcp://host:8786")
+            raise ParameterError(f"{given} is invalid: must be local, local:N or a scheduler address such as "
+                                 "tcp://host:8786")
         text = "tcp://" + text
     proto = text.split("://", 1)[0]
     if proto not in ("tcp", "tls", "inproc", "ws", "wss", "ucx"):
-        raise ParameterError(f"--scheduler {text!r} is invalid: unknown protocol {proto!r} (tcp://host:8786, "
-                             "tls://host:8786)")
+        given = _given(name, text, quoted=True)
+        raise ParameterError(f"{given} is invalid: unknown protocol {proto!r} (tcp://host:8786, tls://host:8786)")
     return "address", text
 
 
-def check_engine_options(scheduler: str | None = None, jobs: int | None = None) -> tuple[str, object]:
-    """The ``--scheduler`` and ``--jobs`` options checked together, without starting anything (so that
-    ``flexarm sweep --dry-run`` refuses what the run would): ``(kind, argument)`` of :func:`parse_scheduler`.
+def check_engine_options(scheduler: str | None = None, jobs: int | None = None, *,
+                         names: tuple[str, str] = ("scheduler", "jobs")) -> tuple[str, object]:
+    """``scheduler`` and ``jobs`` checked together, without starting anything (so that ``flexarm sweep
+    --dry-run`` refuses what the run would): ``(kind, argument)`` of :func:`parse_scheduler`.
+
+    ``names``: how the caller gave the two, for the messages: the keywords (``jobs = 0 is out of range``) by
+    default; the commands pass their options ``("--scheduler", "--jobs")`` (``--jobs 0 is out of range``).
 
     Raises
     ------
     flexarm.errors.ParameterError
         ``jobs`` not an integer >= 1, contradicting ``local:N``, or given with a scheduler's address.
     """
-    kind, arg = parse_scheduler(scheduler)
+    scheduler_name, jobs_name = names
+    kind, arg = parse_scheduler(scheduler, scheduler_name)
     if jobs is not None and (isinstance(jobs, bool) or int(jobs) != jobs or int(jobs) < 1):
-        raise ParameterError(f"jobs = {jobs!r} is out of range: must be an integer >= 1 (worker processes)")
+        raise ParameterError(f"{_given(jobs_name, jobs)} is out of range: must be an integer >= 1 (worker processes)")
     if kind == "local" and arg is not None and jobs is not None and int(jobs) != arg:
-        raise ParameterError(f"--jobs {jobs} contradicts --scheduler local:{arg}; give one of them")
+        raise ParameterError(f"{_given(jobs_name, jobs)} contradicts {_given(scheduler_name, f'local:{arg}')}; give "
+                             "one of them")
     if kind == "address" and jobs is not None:
-        raise ParameterError(f"--jobs {jobs} does not apply to --scheduler {arg}: the cluster's workers are those "
-                             "connected to its scheduler")
+        raise ParameterError(f"{_given(jobs_name, jobs)} does not apply to {_given(scheduler_name, arg)}: the "
+                             "cluster's workers are those connected to its scheduler")
     return kind, arg
 
 

@@ -33,7 +33,7 @@ import numpy as np
 
 from .model import ExportRefused, FmuModel, describe
 from . import upstream as up
-from .upstream import ParameterError, check_replaceable, flexarm_version, require_config
+from .upstream import ParameterError, check_replaceable, flexarm_version, format_value, require_config
 
 __all__ = ["CompilerMissing", "ExportRefused", "FmuExport", "describe", "export_fmu", "find_compiler",
            "platform_folder"]
@@ -196,15 +196,17 @@ def export_fmu(config, out, fmi_version: int = 2, kinds=("cs", "me"), with_contr
     if Path(out).is_dir() and not Path(out).is_symlink():
         raise ParameterError(f"out {str(out)!r} is an existing folder, not a file: give the FMU file's path, e.g. "
                              f"{str(Path(out) / (config.name + '.fmu'))!r}")
-    check_replaceable(out, "--out", is_flexarm_fmu, "an FMU")  # (a user's file or link is never replaced)
-    if fmi_version not in (2, 3):
-        raise ParameterError(f"--fmi {fmi_version!r} is out of range: must be 2 or 3")
+    # the messages name the keywords (``flexarm export fmu`` checks its --out first; its --fmi and --kind choices
+    # never reach these checks)
+    check_replaceable(out, "out", is_flexarm_fmu, "an FMU")  # (a user's file or link is never replaced)
+    if fmi_version not in (2, 3) or isinstance(fmi_version, bool):
+        raise ParameterError(f"fmi_version = {format_value(fmi_version)} is out of range: must be 2 or 3")
     given = kinds
     names = (kinds,) if isinstance(kinds, str) else tuple(kinds)  # ("cs": one kind, not "c" and "s")
     kinds = tuple(k for k in KINDS if k in names)
     if not kinds or any(k not in KINDS for k in names):  # (an unknown name beside a known one was dropped)
-        raise ParameterError(f"kinds = {given!r} is invalid: --kind must name cs, me or both, e.g. "
-                             "kinds=(\"cs\", \"me\")")
+        raise ParameterError(f"kinds = {format_value(given)} is invalid: must name \"cs\", \"me\" or both, e.g. "
+                             "kinds=(\"cs\", \"me\") or kinds=\"cs\"")
     out = Path(out)
     fm = describe(config, with_controller=with_controller)
     compiler = list(compiler) if compiler else find_compiler()

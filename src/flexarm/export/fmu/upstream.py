@@ -27,8 +27,8 @@ from ...compiled.packing import linear_form as kernel_linear_form  # noqa: F401 
 from ...compiled.packing import sensor_packers as kernel_sensor_packers  # noqa: F401  (sensor class -> packer)
 from ...compiled.support import select_backend  # noqa: F401  (which path flexarm run takes)
 from ...elements.contact import recording_event  # noqa: F401  (an event that only records: the stops' contacts)
-from ...errors import ParameterError  # noqa: F401
-from ...fileio import check_replaceable  # noqa: F401  (a user's file or link at --out is never replaced)
+from ...errors import ParameterError, format_value  # noqa: F401
+from ...fileio import check_replaceable  # noqa: F401  (a user's file or link at out is never replaced)
 from ...events import CROSSING_XTOL, SIMULTANEOUS_TOL  # noqa: F401  (where flexarm locates an event)
 from ...labels import describe as column_description  # noqa: F401
 from ...parameters import PARAMETER_DOCS  # noqa: F401
