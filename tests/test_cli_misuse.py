@@ -494,3 +494,25 @@ def test_export_fmu_names_its_options_not_export_fmus_keywords(tmp_path, capsys,
     err = capsys.readouterr().err
     assert exit_.value.code == 2 and needle in err and "Traceback" not in err
     assert "fmi_version" not in err and "kinds" not in err and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("spec, needle", [
+    ('[sweep]\nscenaro = "fast"\ngrid = { "arm.EI" = [1000.0] }\n',
+     "unknown key(s) in [sweep]: 'scenaro' (did you mean 'scenario'?) (known: grid, metrics, points, sample, "
+     "scenario, set, zip)"),
+    ('[sweep]\nscenario = "fast"\ngird = { "arm.EI" = [1000.0] }\n', "'gird' (did you mean 'grid'?)"),
+    ('[sweep]\nscenario = "fast"\ngrid = { "arm.EI" = [1000.0] }\nmetrics = { settling_fracton = 0.02 }\n',
+     "keys are settling_fraction, settling_floor (unknown: 'settling_fracton' (did you mean 'settling_fraction'?))"),
+    ('[sweep]\nscenario = "fast"\n[sweep.sample]\nn = 2\nmethd = "sobol"\n'
+     '[sweep.sample.parameters]\n"arm.EI" = { distribution = "uniform", low = 900.0, high = 1100.0 }\n',
+     "unknown key(s) in [sweep.sample]: 'methd' (did you mean 'method'?)"),
+    ('[sweep]\nscenario = "fast"\n[sweep.sample]\nn = 2\n'
+     '[sweep.sample.parameters]\n"arm.EI" = { distribution = "uniform", low = 900.0, hihg = 1100.0 }\n',
+     "'hihg' (did you mean 'high'?) for distribution 'uniform'"),
+])
+def test_a_misspelt_key_of_a_sweep_spec_gets_a_did_you_mean(tmp_path, capsys, spec, needle):
+    """The spec's own keys, not only the parameters it sweeps: the closest known key is named (one line, exit 2),
+    before any run, nothing written."""
+    (tmp_path / "sw.toml").write_text(spec, encoding="utf-8")
+    one_line_error(capsys, main(["sweep", str(tmp_path / "sw.toml"), "--out", str(tmp_path / "o")]), needle)
+    assert not (tmp_path / "o").exists()

@@ -252,6 +252,27 @@ def test_unknown_key_suggests_the_closest(data, expected) -> None:
     assert expected in str(info.value)
 
 
+def test_every_did_you_mean_is_the_one_helpers_in_the_foundations() -> None:
+    """flexarm.errors words the hint and picks the closest name (difflib's ratio >= 0.6) for every message; no other
+    module of the package matches names itself (there were seven copies of the wording)."""
+    import ast
+    from pathlib import Path
+
+    import flexarm
+    from flexarm.errors import closest_name, did_you_mean, unknown_names
+
+    assert closest_name("omega_ph", ["omega_phi", "omega_r"]) == "omega_phi" and closest_name("zzz", ["abc"]) is None
+    assert did_you_mean("base") == "; did you mean 'base'?" and did_you_mean(None) == ""
+    assert did_you_mean("t", " (", ")") == " (did you mean 't'?)"
+    assert unknown_names({"zz", "scenaro", "EI"}, ["scenario", "ei"]) == (
+        "'EI' (did you mean 'ei'?), 'scenaro' (did you mean 'scenario'?), 'zz'")  # (a case-only mismatch too)
+    root = Path(flexarm.__file__).parent
+    users = sorted(p.relative_to(root).as_posix() for p in root.rglob("*.py")
+                   if any(isinstance(n, (ast.Import, ast.ImportFrom)) and "difflib" in ast.unparse(n)
+                          for n in ast.walk(ast.parse(p.read_text(encoding="utf-8")))))
+    assert users == ["errors.py"], users
+
+
 def test_unknown_key_without_close_match_lists_the_section() -> None:
     with pytest.raises(ParameterError) as info:
         config_from_dict({"arm": {"zzzzzz": 1.0}})

@@ -18,9 +18,10 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import Any
+from typing import Any, Iterable
 
-__all__ = ["ParameterError", "DesignError", "check_array", "check_real", "format_value", "range_text"]
+__all__ = ["ParameterError", "DesignError", "check_array", "check_real", "closest_name", "did_you_mean",
+           "format_value", "range_text", "unknown_names"]
 
 
 class ParameterError(ValueError):
@@ -83,6 +84,40 @@ def format_value(value: Any) -> str:
     unit = "characters" if isinstance(value, str) else "items"
     return text[: SHOWN_LENGTH - 10].rstrip(", ") + f" … ({size} {unit})" if size is not None else \
         text[: SHOWN_LENGTH - 1] + "…"
+
+
+def closest_name(word: str, names: Iterable[str]) -> str | None:
+    """The one of ``names`` closest to a misspelt ``word``, or None when none is close.
+
+    Closeness is :func:`difflib.get_close_matches`' (a similarity ratio of at least 0.6; the first of equally close
+    names), the one rule of every "did you mean" of flexarm's messages.
+    """
+    import difflib  # (only when a name is unknown: this module stays cheap to import)
+
+    close = difflib.get_close_matches(word, list(names), n=1)
+    return close[0] if close else None
+
+
+def did_you_mean(best: str | None, before: str = "; ", after: str = "") -> str:
+    """The hint of a message about an unknown name: ``before + "did you mean 'best'?" + after``, or ``""`` when
+    there is no ``best`` (:func:`closest_name` found none).
+
+    E.g. ``f"unknown scenario 'bse'{did_you_mean('base')}"`` -> ``unknown scenario 'bse'; did you mean 'base'?``,
+    and ``did_you_mean('t', " (", ")")`` -> `` (did you mean 't'?)``.
+    """
+    return f"{before}did you mean {best!r}?{after}" if best is not None else ""
+
+
+def unknown_names(unknown: Iterable, allowed: Iterable) -> str:
+    """The unknown keys of a table for a message, sorted, each with its closest allowed one when there is one:
+    ``'scenaro' (did you mean 'scenario'?), 'xyz'`` (a key that differs only in case from an allowed one, e.g.
+    ``'EI'`` for ``'ei'``, is matched too)."""
+    names = [str(a) for a in allowed]
+    parts = []
+    for key in sorted(map(str, unknown)):
+        best = closest_name(key, names) or next((a for a in names if a.lower() == key.lower()), None)
+        parts.append(repr(key) + did_you_mean(best, " (", ")"))
+    return ", ".join(parts)
 
 
 def _num(x: float) -> str:

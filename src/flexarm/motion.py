@@ -16,13 +16,12 @@ names the kind, e.g. ``{ profile = "spinup", final_rate = 6.0, duration = 15.0 }
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar
 
-from .errors import ParameterError, check_real, format_value
+from .errors import ParameterError, check_real, closest_name, did_you_mean, format_value
 
 __all__ = [
     "MotionProfile",
@@ -408,8 +407,7 @@ PROFILES: dict[str, type[MotionProfile]] = {
 
 
 def _suggest(word: str, options: list[str]) -> str:
-    close = difflib.get_close_matches(word, options, n=1)
-    return f"did you mean {close[0]!r}?" if close else "valid: " + ", ".join(repr(o) for o in options)
+    return did_you_mean(closest_name(word, options), "") or "valid: " + ", ".join(repr(o) for o in options)
 
 
 def profile_from_dict(data: Mapping[str, Any] | MotionProfile, name: str = "motion") -> MotionProfile:

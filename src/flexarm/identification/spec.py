@@ -41,7 +41,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import ParameterError
+from ..errors import ParameterError, unknown_names
 from .channels import CHANNELS, EFFORTS
 
 __all__ = ["ChannelSpec", "ColumnSpec", "ExperimentSpec", "FitOptions", "IdentificationSpec", "ParameterSpec",
@@ -49,15 +49,9 @@ __all__ = ["ChannelSpec", "ColumnSpec", "ExperimentSpec", "FitOptions", "Identif
 
 
 def _unknown(unknown, allowed) -> str:
-    """``'scenaro' (did you mean 'scenario'?)`` for each unknown key, its closest allowed one when there is one."""
-    import difflib
-
-    parts = []
-    for key in sorted(map(str, unknown)):
-        close = difflib.get_close_matches(key, [str(a) for a in allowed], n=1) or [
-            a for a in map(str, allowed) if a.lower() == key.lower()]
-        parts.append(f"{key!r} (did you mean {close[0]!r}?)" if close else repr(key))
-    return ", ".join(parts)
+    """``'scenaro' (did you mean 'scenario'?)`` for each unknown key, its closest allowed one when there is one
+    (:func:`flexarm.errors.unknown_names`)."""
+    return unknown_names(unknown, allowed)
 
 
 #: Robust losses of :func:`scipy.optimize.least_squares`.

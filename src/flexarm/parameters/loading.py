@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import copy
-import difflib
 import os
 import re
 import sys
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from ..errors import ParameterError, format_value
+from ..errors import ParameterError, closest_name, did_you_mean, format_value
 from ..input_files import read_text
 from ._spec import AXES, _coerce
 from .axes import AxesSettings, AxisDrive, _axis_specs
@@ -39,12 +38,9 @@ def _suggest_key(dotted: str) -> str:
         best: str | None = lowered[dotted.lower()]
     else:
         same_section = [n for n in _ALL_NAMES if n.rpartition(".")[0] == section]
-        close = difflib.get_close_matches(dotted, same_section, n=1) or difflib.get_close_matches(
-            dotted, _ALL_NAMES, n=1
-        )
-        best = close[0] if close else None
+        best = closest_name(dotted, same_section) or closest_name(dotted, _ALL_NAMES)
     if best is not None:
-        return f"unknown parameter '{dotted}'; did you mean '{best}'?"
+        return f"unknown parameter '{dotted}'{did_you_mean(best)}"
     keys = [n.rpartition(".")[2] for n in _ALL_NAMES if n.rpartition(".")[0] == section]
     if section and keys:
         return f"unknown parameter '{dotted}'; valid keys of [{section}]: {', '.join(keys)}"
@@ -374,11 +370,11 @@ def _resolve_override_key(key: str) -> list[str]:
         )
     lowered = [n for n in _ALL_NAMES if n.rpartition(".")[2].lower() == key.lower()]
     if lowered:
-        raise ParameterError(f"unknown parameter '{key}'; did you mean '{lowered[0]}'?")
+        raise ParameterError(f"unknown parameter '{key}'{did_you_mean(lowered[0])}")
     leaves = {n.rpartition(".")[2]: n for n in _ALL_NAMES}
-    close = difflib.get_close_matches(key, list(leaves), n=1)
-    if close:
-        raise ParameterError(f"unknown parameter '{key}'; did you mean '{leaves[close[0]]}'?")
+    leaf = closest_name(key, leaves)
+    if leaf is not None:
+        raise ParameterError(f"unknown parameter '{key}'{did_you_mean(leaves[leaf])}")
     raise ParameterError(_suggest_key(key))
 
 

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import bisect
 import csv
-import difflib
 import io
 import math
 import os
@@ -39,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError, format_value
+from ..errors import ParameterError, closest_name, did_you_mean, format_value
 from ..input_files import MiB, read_text, shown_path
 from .base import ReferenceSignal, StepReference
 
@@ -345,8 +344,7 @@ def _header(row, line: int, name: str, path, columns: tuple | None = TABLE_COLUM
     header = [cell.strip() for cell in row]
     for k, cell in enumerate(header, start=1):
         if columns is not None and cell not in columns:
-            close = difflib.get_close_matches(cell, columns, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            hint = did_you_mean(closest_name(cell, columns), " (", ")")
             raise _table_error(name, path, f"line {line} (the header), column {k} of {len(header)} is not one of "
                                f"{', '.join(columns)}{hint}: {_table_format(columns)}")
         if header.index(cell) != k - 1:

@@ -25,7 +25,6 @@ report's runs pin ``"report"``.
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import json
 import os
@@ -41,7 +40,7 @@ try:
 except ImportError:  # pragma: no cover - Python 3.10 keeps it in importlib.abc
     from importlib.abc import Traversable
 
-from ..errors import ParameterError, format_value
+from ..errors import ParameterError, closest_name, did_you_mean, format_value
 from ..input_files import read_text
 from ..parameters import REPORT_FIGURE_COORDINATES, RunConfig, load_config, tomllib
 from ..parameters.config import DESCRIPTION_LENGTH, NAME_LENGTH, NAME_PATTERN
@@ -71,8 +70,7 @@ def list_scenarios() -> list[str]:
 
 def _unknown(name: str) -> ParameterError:
     known = list_scenarios()
-    close = difflib.get_close_matches(name, known, n=1)
-    hint = f"; did you mean {close[0]!r}?" if close else ""
+    hint = did_you_mean(closest_name(name, known))
     return ParameterError(f"unknown scenario {name!r}{hint} (known scenarios: {', '.join(known)})")
 
 

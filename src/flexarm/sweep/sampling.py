@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ParameterError, check_real, format_value
+from ..errors import ParameterError, check_real, format_value, unknown_names
 from .values import MAX_POINTS, parse_value, split_top_level
 
 __all__ = [
@@ -192,7 +192,8 @@ def distribution_from_dict(name: str, table: Any) -> Distribution:
                "choice": {"values"}}[kind] | {"distribution"}
     unknown = sorted(set(table) - allowed)
     if unknown:
-        raise ParameterError(f"{where}: unknown key(s) {', '.join(unknown)} for distribution {kind!r} "
+        raise ParameterError(f"{where}: unknown key(s) {unknown_names(unknown, sorted(allowed))} for distribution "
+                             f"{kind!r} "
                              f"(allowed: {', '.join(sorted(allowed - {'distribution'}))})")
     if kind == "choice":
         values = table.get("values")
@@ -258,8 +259,9 @@ class SampleSpec:
             raise ParameterError(f"sweep.sample = {format_value(table)} is invalid: must be a table")
         unknown = sorted(set(table) - {"method", "n", "seed", "parameters"})
         if unknown:
-            raise ParameterError(f"unknown key(s) in [sweep.sample]: {', '.join(unknown)} (known: method, n, seed, "
-                                 "parameters)")
+            raise ParameterError(f"unknown key(s) in [sweep.sample]: "
+                                 f"{unknown_names(unknown, ('method', 'n', 'seed', 'parameters'))} (known: method, n, "
+                                 "seed, parameters)")
         params = table.get("parameters", {})
         if not isinstance(params, dict):
             raise ParameterError("sweep.sample.parameters is invalid: must be a table of distributions")

@@ -46,7 +46,7 @@ from typing import Any
 
 
 from ..analysis.metrics import MetricSettings
-from ..errors import ParameterError, check_real, format_value
+from ..errors import ParameterError, check_real, closest_name, did_you_mean, format_value, unknown_names
 from ..input_files import read_text
 from ..parameters import PARAMETER_DOCS, PARAMETER_LABELS, RunConfig, apply_overrides
 from ..parameters.config import _SECTIONS, _TOP_SPECS
@@ -223,7 +223,8 @@ class Sweep:
         known = {"scenario", "set", "grid", "zip", "points", "metrics", "sample"}
         unknown = sorted(set(table) - known)
         if unknown:
-            raise SweepError([f"unknown key(s) in [sweep]: {', '.join(unknown)} (known: {', '.join(sorted(known))})"])
+            raise SweepError([f"unknown key(s) in [sweep]: {unknown_names(unknown, sorted(known))} (known: "
+                              f"{', '.join(sorted(known))})"])
         scenario = table.get("scenario", "base")
         if not isinstance(scenario, str):
             raise SweepError([f"sweep.scenario = {format_value(scenario)} is invalid: must be a scenario name or file"])
@@ -247,8 +248,11 @@ class Sweep:
         try:
             settings = MetricSettings(**metrics)
         except TypeError:
+            keys = ("settling_fraction", "settling_floor")
+            unknown_metrics = sorted(set(metrics) - set(keys)) if isinstance(metrics, dict) else []
+            hint = f" (unknown: {unknown_names(unknown_metrics, keys)})" if unknown_metrics else ""
             raise SweepError([f"sweep.metrics = {format_value(metrics)} is invalid: keys are settling_fraction, "
-                              "settling_floor"]) from None
+                              f"settling_floor{hint}"]) from None
         sample = None
         if "sample" in table:
             try:
@@ -481,10 +485,7 @@ def variable_doc(name: str) -> tuple[str, str]:
 
 
 def _unknown_variable(name: str) -> str:
-    import difflib
-
-    close = difflib.get_close_matches(name, [*PARAMETER_DOCS, *DERIVED_VARIABLES], n=1)
-    return f"unknown sweep variable '{name}'" + (f"; did you mean '{close[0]}'?" if close else "")
+    return f"unknown sweep variable '{name}'" + did_you_mean(closest_name(name, [*PARAMETER_DOCS, *DERIVED_VARIABLES]))
 
 
 def load_spec(path) -> Sweep:
