@@ -516,3 +516,31 @@ def test_a_misspelt_key_of_a_sweep_spec_gets_a_did_you_mean(tmp_path, capsys, sp
     (tmp_path / "sw.toml").write_text(spec, encoding="utf-8")
     one_line_error(capsys, main(["sweep", str(tmp_path / "sw.toml"), "--out", str(tmp_path / "o")]), needle)
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("casadi", ["installed", "missing"])
+@pytest.mark.parametrize("scenario, goal, names", [("fast", "thta=0.4", "r, theta, phi"), ("two-mass", "x=0.05", "x1")])
+def test_plan_refuses_a_goal_of_no_such_axis_before_it_imports_casadi(tmp_path, capsys, monkeypatch, casadi, scenario,
+                                                                       goal, names):
+    """A misspelt axis of --to was refused only once the planning model was built (CasADi imported; without it the
+    missing extra was named instead): now the same line either way, before the "planning" line, nothing written."""
+    import sys
+
+    if casadi == "missing":
+        monkeypatch.setitem(sys.modules, "casadi", None)  # import casadi raises ImportError
+    elif "casadi" not in sys.modules:
+        pytest.importorskip("casadi")
+    out = tmp_path / "p"
+    axis = goal.partition("=")[0]
+    code = main(["plan", scenario, "--to", goal, "--limit", "F1=1", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err and err.count("\n") == 1, err  # one line: no "planning ..." before
+    assert err.startswith(f"flexarm: error: --to {axis}: no such coordinate to move (the goals are of {names})"), err
+    assert not out.exists()
+    if casadi == "missing":  # the library's check too, before planning_model's import
+        from flexarm.errors import ParameterError
+        from flexarm.scenarios import load_scenario
+        from flexarm.trajectory import PlanRequest, plan_motion
+
+        with pytest.raises(ParameterError, match=f"no such coordinate to move \\(the goals are of {names}\\)"):
+            plan_motion(load_scenario(scenario), PlanRequest(goal={axis: 0.05}))

@@ -105,6 +105,9 @@ def execute(args) -> int:
     out = output_folder(args.out or Path("results") / f"plan_{Path(str(args.scenario)).stem}",
                         marks=("plan.json", "plan.toml"), writer="flexarm plan")
     config = load_scenario(args.scenario, args.overrides)
+    from ..trajectory.plan import check_goal
+
+    check_goal(config, request)  # (a misspelt axis: refused before the planner imports CasADi, with it or without)
     controllers = [] if args.verify.strip() == "none" else [c.strip() for c in args.verify.split(",") if c.strip()]
     if controllers:
         from ..design.registry import get

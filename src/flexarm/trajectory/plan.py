@@ -343,6 +343,31 @@ def minimum_rigid_time(distance: float, inertia: float, u_max: float, v_max: flo
     return 2.0 * math.sqrt(d / a)
 
 
+def planned_goal(config) -> dict:
+    """The coordinates a plan of ``config`` moves -> their goals by default (the scenario's reference): r (m), θ and
+    φ (rad) of the arm, x1 (m) of the two masses.  Read from the configuration alone (no planning model, so no
+    CasADi): a goal naming another coordinate is refused before the planner is imported."""
+    if config.plant_settings.reads_arm:
+        return {"r": config.reference.r, "theta": config.reference.theta, "phi": config.reference.phi}
+    return {"x1": config.two_mass.reference_x1}
+
+
+def check_goal(config, request: PlanRequest) -> dict:
+    """:func:`planned_goal` of ``config``, once the coordinates ``request.goal`` names are found among them.
+
+    Raises
+    ------
+    ParameterError
+        Naming the goal's coordinates ``config``'s plant has not (``--to``'s), and those it has.
+    """
+    default_goal = planned_goal(config)
+    unknown = [k for k in request.goal if k not in default_goal]
+    if unknown:
+        raise ParameterError(f"--to {', '.join(unknown)}: no such coordinate to move (the goals are of "
+                             f"{', '.join(default_goal)})")
+    return default_goal
+
+
 def plan_motion(config, request: PlanRequest | None = None, verbose: bool = False, warm: "Plan | None" = None) -> Plan:
     """Plan the move ``request`` asks for on the arm (or two-mass model) of ``config``.
 
@@ -372,17 +397,11 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
         raise TypeError(f"plan_motion(config, request): request must be a PlanRequest (e.g. PlanRequest(residual=1e-4))"
                         f" or None, not {type(request).__name__} {request!r:.60}{hint}")
     request = request or PlanRequest()
+    default_goal = check_goal(config, request)  # (before the planning model, which imports CasADi)
     model = planning_model(config)
     dof = model.dof
     ctrl = list(model.controlled)
     names = model.coordinates
-    # ---------------------------------------------------------------- goal
-    default_goal = ({"r": config.reference.r, "theta": config.reference.theta, "phi": config.reference.phi}
-                    if model.kind == "arm" else {"x1": config.two_mass.reference_x1})
-    unknown = [k for k in request.goal if k not in default_goal]
-    if unknown:
-        raise ParameterError(f"--to {', '.join(unknown)}: no such coordinate to move (the goals are of "
-                             f"{', '.join(default_goal)})")
     goal = {k: float(request.goal.get(k, v)) for k, v in default_goal.items()}
     goal_vec = np.array([goal[names[c]] for c in ctrl])
     # ---------------------------------------------------------------- bounds
