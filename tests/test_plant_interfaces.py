@@ -160,6 +160,7 @@ class Oscillator:
     checks_telescoping_geometry = False
     follows_reference = False
     generated_equations = False
+    kernel_equations = None  # the kernel compiles no equations of it: it runs in Python
 
     def __init__(self, m=2.0, k=50.0):
         self.m, self.k = m, k
@@ -449,8 +450,7 @@ def test_a_servo_subclass_that_computes_u_otherwise_is_linearized_as_what_it_com
 
 
 #: The probes of an interface member's name the scan below allows: each is of an object that is no plug-in, or a
-#: name the scan cannot tell, but the last, still to remove (path relative to src/flexarm -> the calls' source,
-#: and why).  Probes of third-party objects (SciPy's solver's optional
+#: name the scan cannot tell (path relative to src/flexarm -> the calls' source, and why).  Probes of third-party objects (SciPy's solver's optional
 #: ``njev``/``nlu``/``h_abs``, ``os.O_NOFOLLOW``, a module's ``__file__``) pass anyway: no interface declares them.
 PROBES_OF_OTHER_OBJECTS = {
     # a ModalAnalysis (a result dataclass whose shape_axis always exists; the default is dead code to remove there)
@@ -461,9 +461,6 @@ PROBES_OF_OTHER_OBJECTS = {
     "compiled/_intrinsics.py": {"getattr(math, node.func.attr, None)"},
     # a configuration's dotted key (parameters' dataclasses, no plug-ins)
     "optimize/tune.py": {"getattr(obj, part, None)"},
-    # kernel_equations is no member of the Plant protocol (a third-party plant has none and runs in Python): a
-    # probe of the shipped plants' classes still to be declared (the protocol's member, None for a third party)
-    "compiled/support.py": {"getattr(plant, 'kernel_equations', None)"},
 }
 
 

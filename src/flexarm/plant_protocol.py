@@ -63,6 +63,9 @@ class Plant(Protocol):
     generated_equations : bool
         Whether its equations are the generated ones of :mod:`flexarm.generated` (derived on first use for a
         mode count that is not shipped).
+    kernel_equations : module or None
+        The equations, in the generated modules' form, that the compiled kernel compiles for it; None (the
+        default, a third-party plant's) when the kernel cannot compile them: the plant then runs in Python.
     """
 
     kind: ClassVar[str]
@@ -78,6 +81,7 @@ class Plant(Protocol):
     event_sources: list
     follows_reference: ClassVar[bool]
     generated_equations: ClassVar[bool]
+    kernel_equations: Any
 
     @classmethod
     def from_config(cls, config: RunConfig) -> Plant:

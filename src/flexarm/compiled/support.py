@@ -35,9 +35,9 @@ def unsupported_reason(plant, controller, events: bool = True) -> str | None:
     right-hand side alone (its state events then stay in Python: the ``compiled-rhs`` path)."""
     if not numba_available():
         return "numba is not installed (pip install numba)"
-    # kernel_equations is no member of the Plant protocol: the shipped plants' classes have it (the equations the
-    # kernel compiles, or None for a subclass that does not say so); a third-party plant has none and runs in Python
-    if getattr(plant, "kernel_equations", None) is None:
+    # the shipped plants' classes offer their equations (None for a subclass that does not say so); a third-party
+    # plant's None: it runs in Python
+    if plant.kernel_equations is None:
         return (f"plant {type(plant).__name__} offers no equations the kernel compiles (kernel_equations: "
                 "the arm's and the two-mass model's classes do, a subclass only if it says so)")
     if plant.dof > 3 + 2 * MAX_MODES:
