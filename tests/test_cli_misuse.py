@@ -325,7 +325,7 @@ def test_a_name_with_a_non_ascii_letter_is_refused_saying_ascii(tmp_path, capsys
 
 @pytest.mark.parametrize("option, needle", [
     (["--controllers", "servo,servo"], "'servo' is given twice"), (["--controllers", ""], "is empty"),
-    (["--controllers", "nosuch"], "'nosuch' names no controller"), (["--jobs", "0"], "jobs = 0 is out of range"),
+    (["--controllers", "nosuch"], "'nosuch' names no controller"), (["--jobs", "0"], "--jobs 0 is out of range"),
     (["--timeout", "-5"], "--timeout = -5.0 is out of range"),
 ])
 def test_compare_refuses_its_options_before_it_says_it_is_comparing(tmp_path, capsys, option, needle):
@@ -457,3 +457,90 @@ def test_a_servo_whose_gains_overflow_is_refused_naming_why(tmp_path, capsys, ov
     code = main(["run", "base", *sum((["--set", o] for o in overrides), []), "--no-figures", "--out", str(out)])
     one_line_error(capsys, code, needle, "must give finite gains")
     assert not out.exists()
+
+
+# --------------------------------------------------------------------------- the options a user typed
+
+@pytest.mark.parametrize("command, needle", [
+    (["sweep", "fast", "--grid", "arm.EI=1000,1100", "--dry-run", "--jobs", "0"],
+     "--jobs 0 is out of range: must be an integer >= 1 (worker processes)"),
+    (["sweep", "fast", "--grid", "arm.EI=1000,1100", "--dry-run", "--jobs", "3", "--scheduler", "local:2"],
+     "--jobs 3 contradicts --scheduler local:2; give one of them"),
+    (["sweep", "fast", "--grid", "arm.EI=1000,1100", "--dry-run", "--scheduler", "nowhere"],
+     "--scheduler 'nowhere' is invalid: must be local, local:N or a scheduler address"),
+    (["tune", "fast", "--tune", "servo.omega_phi=10:50", "--jobs", "0"], "--jobs 0 is out of range"),
+    (["tune", "fast", "--tune", "servo.omega_phi=10:50", "--scheduler", "local:0"],
+     "--scheduler 'local:0' is invalid: local:N needs an integer N >= 1"),
+    (["identify", "spec.toml", "--scheduler", "local:x"], "--scheduler 'local:x' is invalid"),
+])
+def test_the_engine_and_fmu_options_are_named_as_the_user_typed_them(tmp_path, capsys, monkeypatch, command, needle):
+    """The command line's messages name its options (``--jobs 0``), not the Python keywords the library's messages
+    name (``jobs = 0``: tests/test_api_misuse.py); refused before anything is written.  (``flexarm export fmu``'s
+    --fmi and --kind are argparse's choices, below.)"""
+    monkeypatch.chdir(tmp_path)
+    line = one_line_error(capsys, main(command), needle)
+    assert "jobs = " not in line and "scheduler = " not in line and "fmi_version" not in line
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("option, needle", [(["--fmi", "4"], "argument --fmi: invalid choice: 4"),
+                                            (["--kind", "cd"], "argument --kind: invalid choice: 'cd'")])
+def test_export_fmu_names_its_options_not_export_fmus_keywords(tmp_path, capsys, monkeypatch, option, needle):
+    """argparse refuses them (its usage line and one error line, exit 2) before export_fmu, whose own messages
+    name its keywords fmi_version and kinds."""
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exit_:
+        main(["export", "fmu", "fast", *option])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and needle in err and "Traceback" not in err
+    assert "fmi_version" not in err and "kinds" not in err and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("spec, needle", [
+    ('[sweep]\nscenaro = "fast"\ngrid = { "arm.EI" = [1000.0] }\n',
+     "unknown key(s) in [sweep]: 'scenaro' (did you mean 'scenario'?) (known: grid, metrics, points, sample, "
+     "scenario, set, zip)"),
+    ('[sweep]\nscenario = "fast"\ngird = { "arm.EI" = [1000.0] }\n', "'gird' (did you mean 'grid'?)"),
+    ('[sweep]\nscenario = "fast"\ngrid = { "arm.EI" = [1000.0] }\nmetrics = { settling_fracton = 0.02 }\n',
+     "keys are settling_fraction, settling_floor (unknown: 'settling_fracton' (did you mean 'settling_fraction'?))"),
+    ('[sweep]\nscenario = "fast"\n[sweep.sample]\nn = 2\nmethd = "sobol"\n'
+     '[sweep.sample.parameters]\n"arm.EI" = { distribution = "uniform", low = 900.0, high = 1100.0 }\n',
+     "unknown key(s) in [sweep.sample]: 'methd' (did you mean 'method'?)"),
+    ('[sweep]\nscenario = "fast"\n[sweep.sample]\nn = 2\n'
+     '[sweep.sample.parameters]\n"arm.EI" = { distribution = "uniform", low = 900.0, hihg = 1100.0 }\n',
+     "'hihg' (did you mean 'high'?) for distribution 'uniform'"),
+])
+def test_a_misspelt_key_of_a_sweep_spec_gets_a_did_you_mean(tmp_path, capsys, spec, needle):
+    """The spec's own keys, not only the parameters it sweeps: the closest known key is named (one line, exit 2),
+    before any run, nothing written."""
+    (tmp_path / "sw.toml").write_text(spec, encoding="utf-8")
+    one_line_error(capsys, main(["sweep", str(tmp_path / "sw.toml"), "--out", str(tmp_path / "o")]), needle)
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("casadi", ["installed", "missing"])
+@pytest.mark.parametrize("scenario, goal, names", [("fast", "thta=0.4", "r, theta, phi"), ("two-mass", "x=0.05", "x1")])
+def test_plan_refuses_a_goal_of_no_such_axis_before_it_imports_casadi(tmp_path, capsys, monkeypatch, casadi, scenario,
+                                                                       goal, names):
+    """A misspelt axis of --to was refused only once the planning model was built (CasADi imported; without it the
+    missing extra was named instead): now the same line either way, before the "planning" line, nothing written."""
+    import sys
+
+    if casadi == "missing":
+        monkeypatch.setitem(sys.modules, "casadi", None)  # import casadi raises ImportError
+    elif "casadi" not in sys.modules:
+        pytest.importorskip("casadi")
+    out = tmp_path / "p"
+    axis = goal.partition("=")[0]
+    code = main(["plan", scenario, "--to", goal, "--limit", "F1=1", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err and err.count("\n") == 1, err  # one line: no "planning ..." before
+    assert err.startswith(f"flexarm: error: --to {axis}: no such coordinate to move (the goals are of {names})"), err
+    assert not out.exists()
+    if casadi == "missing":  # the library's check too, before planning_model's import
+        from flexarm.errors import ParameterError
+        from flexarm.scenarios import load_scenario
+        from flexarm.trajectory import PlanRequest, plan_motion
+
+        with pytest.raises(ParameterError, match=f"no such coordinate to move \\(the goals are of {names}\\)"):
+            plan_motion(load_scenario(scenario), PlanRequest(goal={axis: 0.05}))

@@ -63,6 +63,9 @@ class Plant(Protocol):
     generated_equations : bool
         Whether its equations are the generated ones of :mod:`flexarm.generated` (derived on first use for a
         mode count that is not shipped).
+    kernel_equations : module or None
+        The equations, in the generated modules' form, that the compiled kernel compiles for it; None (the
+        default, a third-party plant's) when the kernel cannot compile them: the plant then runs in Python.
     """
 
     kind: ClassVar[str]
@@ -78,6 +81,7 @@ class Plant(Protocol):
     event_sources: list
     follows_reference: ClassVar[bool]
     generated_equations: ClassVar[bool]
+    kernel_equations: Any
 
     @classmethod
     def from_config(cls, config: RunConfig) -> Plant:
@@ -107,6 +111,22 @@ class Plant(Protocol):
         -------
         list of flexarm.events.StateEvent
             Empty for a plant without state events (the two masses).
+        """
+        ...
+
+    def shared_parts(self) -> tuple:
+        """The objects a copy of the plant's discrete state shares rather than copies.
+
+        A stepped arm (:class:`flexarm.stepping.SimulatedArm`) saves and restores the state of the plant's drives,
+        force elements and event sources by deep-copying their attributes; the parts of the plant those refer to
+        that are no state (its parameters, structural model, shape functions, equations' module, options) must stay
+        the plant's own objects, not copies.  The default, for a plant with no such parts, is ``()``: a plant whose
+        drives and elements refer to none of its parts returns it (the two masses give their equations' module).
+
+        Returns
+        -------
+        tuple
+            The shared objects (their identities are what counts; a copy keeps references to them).
         """
         ...
 
