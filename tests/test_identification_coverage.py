@@ -28,6 +28,8 @@ The seeds are fixed, so the counts are the same on every run.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from identification_docs_blocks import check_or_write
@@ -136,7 +138,11 @@ def test_the_report_says_the_residual_shows_model_error_and_how_far_it_biases_th
         assert "noise only" in text and "the residual shows a misfit: strain_V" in text and "not white" in text
         assert f"Consider modes.n = {check['best_modes'][0]}" in text
         assert "model error (the truncation's bias, not noise)" in text and "Fitted with modes.n = 3 and 4" in text
-        assert "model error:" in "\n".join(fit.summary_lines())
+        summary = fit.summary_lines()
+        assert "model error:" in "\n".join(summary)
+        # the gauge's strain is dimensionless: its line has no unit and no empty gap before the '='
+        (line,) = [s for s in summary if s.startswith(f"{gauge['experiment']}/strain_V: rms residual")]
+        assert re.match(r"\S+: rms residual [0-9.e+-]+ = [0-9.]+ × noise; ", line), line
         for k, name in enumerate(TRUTH):
             p = fit.record["parameters"][name]
             # the largest shift over the orders (n = 3, 4) is the model error, and enters the interval

@@ -93,7 +93,8 @@ class Identification:
             lines.append(f"not identifiable: {', '.join(issue['parameters'])}: {issue['reason']}; to separate them: "
                          f"{issue['separating_experiment']}")
         for ch in self.channels:
-            lines.append(f"{ch['experiment']}/{ch['channel']}: rms residual {ch['rms']:.3g} {ch['unit']} = "
+            unit = f" {ch['unit']}" if ch["unit"] else ""  # a strain is dimensionless: no gap before the '='
+            lines.append(f"{ch['experiment']}/{ch['channel']}: rms residual {ch['rms']:.3g}{unit} = "
                          f"{ch['rms_over_noise']:.3g} × noise; {ch['verdict']}")
         c = self.record["cost"]
         r = self.record["runs"]
