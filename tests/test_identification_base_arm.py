@@ -131,6 +131,9 @@ def test_flexarm_run_identified_toml_reproduces_the_measured_signals_to_the_repo
     result = load_run(out)
     config = load_scenario(folder / "out" / "identified.toml")
     assert config.arm.EI == fit.values["arm.EI"] and config.arm.mp == fit.values["arm.mp"]
+    # it describes itself as the identified arm, not with the scenario's "standard parameters"
+    assert config.description.startswith("experiment move of ") and "arm.EI, arm.mp, arm.damping_ratio" in \
+        config.description and "standard parameters" not in config.description
     sim = simulated_channels(result, config, ["r", "theta", "phi", "strain_V"])
     measured = np.genfromtxt(folder / "move.csv", delimiter=",", names=True)
     assert np.allclose(result.t, measured["t"], atol=1e-12)

@@ -103,7 +103,12 @@ def _identified_configs(result, experiments, out: Path) -> dict:
     files = {}
     for k, e in enumerate(experiments):
         config = result.configs[e.name]
-        changes = [f"name={_run_name(result.spec.name, e.name, k)!r}"]
+        # its own description: the scenario's ("standard parameters") would misdescribe the identified arm
+        fitted = ", ".join(result.record["parameters"])
+        description = (f"experiment {e.name} of {result.spec.name} at the values flexarm identify fitted "
+                       f"({fitted}), from scenario {config.name}")
+        changes = [f"name={_run_name(result.spec.name, e.name, k)!r}",
+                   f"description={json.dumps(description[:1000], ensure_ascii=False)}"]
         if "efforts" in e.tables:
             changes.append(f"feedforward.table={str((out / e.tables['efforts'].name).resolve())!r}")
         if "references" in e.tables:
