@@ -16,7 +16,7 @@ SHIPPED_MODES = (0, 1, 2, 3, 4)
 
 _MODES_SPECS: dict[str, _Spec] = {
     "n": _Spec("int", "", "number of assumed modes per transverse direction (0-4 shipped; 5-8 derived on first "
-               "use, minutes)", lo=0, hi=MAX_MODES),
+               "use, tens of seconds of CPU each)", lo=0, hi=MAX_MODES),
     "quadrature_points": _Spec("int", "", "quadrature points for the modal integrals along beam 2", lo=2,
                                hi=MAX_QUADRATURE_POINTS),
     "n1": _Spec("int", "", "number of assumed modes of beam 1 per transverse direction (model.case = 1; "
@@ -56,7 +56,7 @@ class ModeSettings:
         Number of assumed (clamped–free) modes per transverse direction
         (0 <= n <= :data:`MAX_MODES`; 0 gives the rigid-body model). The
         equations for n <= 4 are shipped; larger n are derived once on first
-        use (minutes) and cached. Default 2.
+        use (SymPy, tens of seconds of CPU each) and cached. Default 2.
     quadrature_points : int
         Number of quadrature points for the modal integrals along the beam
         (2 <= points <= :data:`MAX_QUADRATURE_POINTS`). Default 40.
