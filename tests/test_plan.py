@@ -97,6 +97,7 @@ def test_two_mass_time_optimal_move_matches_the_switching_equations(tmp_path):
     plan = plan_motion(config, PlanRequest(goal={"x1": 0.05}, limits={"F1": 1.0}, intervals=40))
     t1, T = _two_mass_switching(tm.m_rigid, tm.m_flexible, tm.stiffness, 1.0, 0.05)
     assert plan.success
+    assert "move to x1 = 0.05 m in T = " in "\n".join(plan.summary_lines())
     assert plan.T == pytest.approx(T, rel=1e-2)
     # the first switch: where the planned force first leaves +F (within one interval of the grid)
     table = plan.effort_table()
@@ -124,6 +125,8 @@ def test_fast_plan_is_shorter_than_the_shaped_s_curve(fast_plan):
     for name, peak in plan.peak_efforts.items():
         assert peak <= plan.limits[name] * (1 + 1e-6)
     assert plan.predicted_residual <= BOUND
+    # the summary states the goal in its units (it printed 'move to r = 2, theta = 0.5, phi = 0.5')
+    assert "move to r = 2 m, theta = 0.5 rad, phi = 0.5 rad in T = " in "\n".join(plan.summary_lines())
 
 
 # lqr: its flexible coordinates regulated about the plan's bending (feedforward.states); about the goal's
@@ -175,6 +178,9 @@ def test_written_plan_toml_is_a_run_that_replays_the_plan(fast_plan):
     replay = load_scenario(str(folder / "plan.toml"))
     assert replay.name == f"{plan.config.name}-plan"  # its own default folder, not the scenario's results/<name>
     assert replay.controller.type == "open-loop"
+    # its own description: the scenario's ('Fast servo (omega = 20, 20, 40 rad/s ...') does not describe a replay
+    assert replay.description.startswith("the move flexarm plan planned for 'fast'") and "Fast servo" not in \
+        replay.description
     assert replay.reference.profile == "table"
     report = json.loads((folder / "plan.json").read_text())
     assert report["status"] in ("optimal", "acceptable") and report["duration_s"] == pytest.approx(plan.T)

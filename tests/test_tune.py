@@ -38,6 +38,9 @@ def test_tuned_servo_meets_the_requirement_on_every_arm_of_the_set(tuned):
     # the tuned run is a configuration flexarm runs, with the tuned values
     config = load_scenario(str(out / "tuned.toml"))
     assert config.name == "fast-tuned"  # its own default folder: results/fast is the scenario's run
+    # and its own description, with the tuned values, not fast's 'omega = 20, 20, 40 rad/s'
+    assert "flexarm tune chose" in config.description and "servo.omega_phi = " in config.description
+    assert "omega = 20, 20, 40" not in config.description
     for key, value in report["best"].items():
         section, leaf = key.split(".")
         assert getattr(getattr(config, section), leaf) == pytest.approx(value)

@@ -282,6 +282,10 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     tuned = load_scenario(problem.scenario, [*problem.overrides, *(f"{k}={v!r}" for k, v in params.items())])
     if len(f"{tuned.name}-tuned") <= NAME_LENGTH:  # its own default folder, not the scenario's results/<name>
         tuned = replace(tuned, name=f"{tuned.name}-tuned")
+    # its own description: the scenario's would state the untuned gains (fast's 'omega = 20, 20, 40 rad/s')
+    chosen = ", ".join(f"{k} = {v:.6g}" for k, v in params.items())
+    tuned = replace(tuned, description=f"'{problem.scenario}' with the values flexarm tune chose for "
+                                       f"{problem.objective}: {chosen}"[:1000])
     out.mkdir(parents=True, exist_ok=True)
     paths = {"toml": out / "tuned.toml", "front": out / "front.csv", "json": out / "tune.json"}
     atomic_write_text(paths["toml"], config_toml(tuned, header=f"flexarm tune of '{problem.scenario}': "

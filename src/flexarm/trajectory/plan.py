@@ -267,7 +267,8 @@ class Plan:
         lines = [f"plan for '{self.config.name}' ({self.request.objective}): {self.status} "
                  f"(IPOPT {self.solution.status}, {self.solution.iterations} iterations, "
                  f"{self.solution.cpu_time_s:.1f} s CPU)"]
-        goal = ", ".join(f"{k} = {v:g}" for k, v in self.goal.items())
+        units = dict(zip(self.model.coordinates, self.model.units))  # the goal in SI units: r m, θ and φ rad
+        goal = ", ".join(f"{k} = {v:g} {units[k]}" for k, v in self.goal.items())
         lines.append(f"  move to {goal} in T = {self.T:.4f} s (rigid bang-bang bound {self.lower_bound_s:.4f} s; "
                      f"warm start: ZVD-shaped S-curve {self.warm_start_s:.4f} s)")
         peaks = ", ".join(f"{k} {v:.4g} of ±{self.limits[k]:g}" for k, v in self.peak_efforts.items())
@@ -312,6 +313,10 @@ class Plan:
             # the folder of the scenario's own run, which it then refuses to replace (exit 2)
             name = f"{self.config.name}-plan"
             renamed = [f"name={_toml_value(name)}"] if len(name) <= NAME_LENGTH else []
+            # and a description of its own: the scenario's (its servo, its step) does not describe the replay
+            renamed.append("description=" + _toml_value(
+                f"the move flexarm plan planned for '{self.config.name}' ({self.request.objective}, "
+                f"T = {self.T:.4f} s), replayed open loop; set controller.type for feedback on top"[:1000]))
             replay = apply_overrides(self.config, self.replay_overrides(folder) + renamed)
             header = (f"flexarm plan of '{self.config.name}': the planned move replayed open loop "
                       f"(T = {self.T:.4f} s). Put your controller on top with --set controller.type=servo "
