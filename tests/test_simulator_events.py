@@ -77,9 +77,15 @@ def test_geometry_exit_warns_and_records_by_default():
 def test_strict_geometry_stops_at_the_crossing():
     res = run(load_scenario("base", ["solver.t_end=2.0", "solver.strict_geometry=true"]))
     assert res.status == "failed" and "strict_geometry" in res.message
+    assert res.message.endswith("stopped (solver.strict_geometry or solver.validity = 'strict')")  # either stops
     crossing = res.events[-1]["time"]
     assert res.t[-1] <= crossing < res.t[-1] + 0.05
     assert np.all(res["r"] <= 2.0 + 1e-12)
+    # the validity record: r left L2 at the crossing and was outside for no time (the samples end before the
+    # crossing: it said 'peak 1.99784 m at t = 0.85 s, -0.00333 s outside in total')
+    g = res.metadata["validity"]["geometry"]
+    assert g["left"] and g["first_exit"] == crossing and g["time_outside"] == 0.0 and not g["came_back"]
+    assert g["peak_r"] == pytest.approx(2.0, abs=1e-6) and g["peak_time"] == crossing and g["peak_exact"]
 
 
 def test_r_reaching_r_min_always_stops_at_the_located_crossing(make_config):

@@ -144,7 +144,7 @@ class BeyondL2(LinearEvent):
         text = (f"protruding length r exceeded L2 = {self.L2:g} m at t = {t:.6g} s (the inside part of "
                 f"beam 2 would have negative length)")
         if self.strict:
-            return EventAction(message=text + "; stopped (solver.strict_geometry)", warning=text, stop=True)
+            return EventAction(message=text + "; stopped (solver.strict_geometry or solver.validity = 'strict')", warning=text, stop=True)
         return EventAction(message=text, warning=text)
 
 

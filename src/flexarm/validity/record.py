@@ -206,8 +206,14 @@ def _excursions(result, L2: float) -> dict:
     else:
         i = int(np.argmax(r))
         peak, peak_time, exact = float(r[i]), float(result.t[i]), False
-    # time outside: the exit/return intervals, the last one open until the end if r is still outside
-    end = float(result.t[-1]) if len(result.t) else 0.0
+    crossing = next((e for e in events if e.get("kind") == "geometry_exit" and "exceeded" in e.get("message", "")),
+                    None)
+    if crossing is not None and peak <= L2 and "state" in crossing:
+        # no sample beyond L2: the run stopped at the exit (strict geometry), whose located r is the largest
+        peak, peak_time, exact = float(crossing["state"][0]), float(crossing["time"]), True
+    # time outside: the exit/return intervals, the last one open until the end if r is still outside; the end is
+    # the last sample or a located crossing after it (a run stopped at the exit has its samples before it)
+    end = max([float(result.t[-1]) if len(result.t) else 0.0, *exits, *returns])
     spans, total = sorted([(t, 1) for t in exits] + [(t, -1) for t in returns]), 0.0
     start = None
     for t, kind in spans:
