@@ -33,7 +33,7 @@ FAST_INTERVALS = 24
 FAST_CONTROLLERS = ("open-loop", "servo", "lqr", "servo+strain", "lqg")
 #: Those of them whose replay the document claims meets the bound (the LQG's does not yet: docs/planning.md).
 FAST_WITHIN_BOUND = ("open-loop", "servo", "lqr", "servo+strain")
-#: The modal disturbance intensity (N, ``lqg.modal_disturbance``; the scenario's 0.1) of the faster Kalman filter
+#: The modal disturbance intensity (N·s^½, ``lqg.modal_disturbance``; the scenario's 0.1) of the faster Kalman filter
 #: the document replays the plan with: the goal's linear model acts on the error about the plan, and the move's
 #: differences from it (r and the beam's frequencies change) are the unmodelled loads that intensity stands for.
 LQG_MODAL_DISTURBANCE = 3.0
@@ -185,9 +185,9 @@ def lqg_goal_line(s: PlanningStudy) -> list:
     faster = s.lqg_faster_filter
     claim(faster.passed, "the LQG about the plan with the faster filter meets the bound")
     return fill("The LQG estimating the state about the goal leaves {g:.1f} mm on the fast case; estimating the error "
-                "about the plan {p:.2f} mm with the scenario's filter (lqg.modal_disturbance = {m0:g} N), above the "
+                "about the plan {p:.2f} mm with the scenario's filter (lqg.modal_disturbance = {m0:g} N·s^½), above the "
                 "bound ({b:g} mm), and {f:.3f} mm with a filter that trusts the goal's model less "
-                "(lqg.modal_disturbance = {m:g} N).",
+                "(lqg.modal_disturbance = {m:g} N·s^½).",
                 g=1e3 * about_goal.residual, p=1e3 * checks["lqg"].residual, b=1e3 * BOUND,
                 m0=plan.config.lqg.modal_disturbance, f=1e3 * faster.residual, m=LQG_MODAL_DISTURBANCE)
 
