@@ -67,6 +67,7 @@ def test_table_and_summary(tmp_path, capsys):
     assert "r [m]" in lines[0] and "theta [rad]" in lines[0]
     assert len([line for line in lines if line.strip()[:1].isdigit()]) == 5  # t = 0, 0.05, ..., 0.2
     assert "final values" in text and "solver DOP853" in text
+    assert f"{tmp_path / 'run.json'} and no figures" in text  # --no-figures (it said 'and 0 figures')
 
 
 def test_set_override_reaches_the_run(tmp_path):

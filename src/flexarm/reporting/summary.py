@@ -294,7 +294,9 @@ def summary_text(result, paths: dict | None = None, changes: dict | None = None)
     if paths:
         data = ", ".join(str(p) for p in paths.get("data", [paths["timeseries"]]))
         viewer = f", {paths['viewer']}" if paths.get("viewer") else ""
-        lines.append(f"wrote {data}, {paths['run']}{viewer} and {len(paths['figures'])} figures")
+        count = len(paths["figures"])
+        figures = {0: "no figures", 1: "1 figure"}.get(count, f"{count} figures")
+        lines.append(f"wrote {data}, {paths['run']}{viewer} and {figures}")
         if paths.get("kept"):
             lines.append("kept from before: " + "; ".join(paths["kept"]))
     return "\n".join(lines)
