@@ -213,7 +213,12 @@ def test_a_viewer_page_of_flexarm_view_is_replaced_by_the_runs_own_and_said(tmp_
     assert run_into(out, "--view") == 0
     assert "viewer.html of flexarm view replaced by this run's" in capsys.readouterr().out
     (out / "viewer.html").write_text("<p>my page</p>")  # not flexarm's page: never overwritten
-    assert run_into(out) == 0 and (out / "viewer.html").read_text() == "<p>my page</p>"
+    capsys.readouterr()
+    assert main(["run", "rigid", "--out", str(out), "--set", "solver.t_end=0.1", "--no-figures"]) == 0
+    assert (out / "viewer.html").read_text() == "<p>my page</p>"
+    # and not said to be flexarm view's (it said 'viewer.html (written by flexarm view; ...)' by its name)
+    said = capsys.readouterr().out
+    assert "viewer.html (not as the earlier run wrote it)" in said and "written by flexarm view" not in said
     assert run_into(out, "--view") == 2 and (out / "viewer.html").read_text() == "<p>my page</p>"
 
 

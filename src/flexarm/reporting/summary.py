@@ -70,7 +70,8 @@ class RunFolder:
         listed = _listed(self.record)
         out = []
         for name in self.kept:
-            if name in OTHER_COMMANDS:
+            # a viewer page is said to be flexarm view's only if it is one (a page of the user's of that name is not)
+            if name in OTHER_COMMANDS and (name != "viewer.html" or _replaceable(self.path / name)):
                 out.append(f"{name} (written by {OTHER_COMMANDS[name]}"
                            + ("; the configuration is unchanged)" if same else
                               f" from the earlier run, which it shows: {OTHER_COMMANDS[name]} {self.path} redraws it)"))
