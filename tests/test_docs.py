@@ -2,6 +2,8 @@
 
 from pathlib import Path
 
+import pytest
+
 from flexarm.parameters import parameter_table_markdown
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
@@ -102,3 +104,20 @@ def test_case1_frequency_table_in_validation_docs_is_current():
     at = lines.index(caption) + 2
     assert lines[at:at + len(block)] == block, (
         "docs/validation.md's case-1 frequency table is stale; paste:\n" + "\n".join([caption, ""] + block))
+
+
+def test_the_parameter_table_gives_hz_beside_every_servo_frequency():
+    """The frequencies people read (the servo's ω_n, rad/s) show f = ω/2π in Hz beside the default."""
+    import math
+    import re
+
+    from flexarm.parameters import default_config
+
+    config = default_config()
+    text = (DOCS / "parameters.md").read_text(encoding="utf-8")
+    for name in ("servo.omega_r", "servo.omega_theta", "servo.omega_phi", "two_mass.omega"):
+        section, key = name.split(".")
+        omega = getattr(getattr(config, section), key)
+        row = re.search(rf"^\| `{re.escape(name)}` \| ([0-9.]+) \(([0-9.]+) Hz\) \| rad/s \|", text, re.M)
+        assert row, name
+        assert float(row[1]) == omega and float(row[2]) == pytest.approx(omega / (2 * math.pi), rel=1e-3)

@@ -45,6 +45,7 @@ class _Spec:
     pattern: str = ""  # "str": a regular expression the whole value must match
     pattern_text: str = ""  # "str": the pattern in words, for the message
     label: str = ""  # a short name (<= 40 characters, naming the parameter) for axis labels, e.g. a long_name
+    frequency: bool = False  # an angular frequency (rad/s) people read in Hz: docs show f = ω/2π beside it
 
     def short_label(self, name: str) -> str:
         """A short label of the parameter ``name`` for axes and netCDF ``long_name`` (at most

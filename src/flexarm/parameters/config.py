@@ -98,6 +98,10 @@ PARAMETER_DOCS: dict[str, tuple[str, str, str]] = {
     name: (spec.unit, spec.description, spec.range_text) for name, spec in _SPECS.items()
 }
 
+#: The parameters that are angular frequencies people read in Hz (``_Spec.frequency``): the parameter table shows
+#: f = ω/2π beside their defaults.
+FREQUENCY_PARAMETERS: frozenset[str] = frozenset(name for name, spec in _SPECS.items() if spec.frequency)
+
 #: Dotted parameter name -> its short label (at most 40 characters, naming the parameter; ``_Spec.label`` or
 #: made from the description): an axis label and the netCDF ``long_name`` of a swept parameter.
 PARAMETER_LABELS: dict[str, str] = {name: spec.short_label(name) for name, spec in _SPECS.items()}

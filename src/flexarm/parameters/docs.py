@@ -5,7 +5,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from .config import PARAMETER_DOCS, default_config
+from ..labels import hz
+from .config import FREQUENCY_PARAMETERS, PARAMETER_DOCS, default_config
 
 
 def _format_default(value: Any) -> str:
@@ -51,6 +52,8 @@ def parameter_table_markdown() -> str:
     for name, (unit, description, allowed) in PARAMETER_DOCS.items():
         default = lookup(name)
         shown = "hold initial value" if name.endswith(".motion") and default is None else _format_default(default)
+        if name in FREQUENCY_PARAMETERS and isinstance(default, (int, float)):
+            shown += f" ({hz(default):.4g} Hz)"  # Hz beside the rad/s of a frequency people read
         lines.append(
             f"| `{name}` | {cell(shown)} | {cell(unit) or '—'} | {cell(allowed)} | {cell(description)} |"
         )

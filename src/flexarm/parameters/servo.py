@@ -18,7 +18,8 @@ _ZETA_NOTE = (" (no upper limit: a large ζ puts a fast pole near 2ζω, and a l
 
 _SERVO_SPECS: dict[str, _Spec] = {}
 for _a in AXES:
-    _SERVO_SPECS[f"omega_{_a}"] = _real("rad/s", f"servo natural frequency, {_a} axis", **_POS)
+    _SERVO_SPECS[f"omega_{_a}"] = _real("rad/s", f"servo natural frequency, {_a} axis", **_POS,
+                                         frequency=True)
 for _a in AXES:
     _SERVO_SPECS[f"zeta_{_a}"] = _real("", f"servo damping ratio, {_a} axis", lo=0.0, note=_ZETA_NOTE)
 for _a in AXES:

@@ -23,7 +23,7 @@ _TWO_MASS_SPECS: dict[str, _Spec] = {
     "x2_dot": _real("m/s", "two-mass model: initial rate of x2"),
     "reference_x1": _real("m", "two-mass model: step reference of the servo on x1"),
     "omega": _real("rad/s", "two-mass model: servo natural frequency on x1", **_POS,
-                   label="two-mass: servo natural frequency ω"),
+                   label="two-mass: servo natural frequency ω", frequency=True),
     "zeta": _real("", "two-mass model: servo damping ratio on x1", lo=0.0, note=_ZETA_NOTE,
                   label="two-mass: servo damping ratio ζ"),
     "ki": _real("N/(m·s)", "two-mass model: integral gain on x1 (used if gain_rule = 'given')", **_NONNEG,
