@@ -102,7 +102,7 @@ def test_kalman_estimate_error_decays_on_the_nonlinear_arm():
 
 def test_encoders_alone_cannot_see_the_in_plane_modes():
     cfg = load_scenario("fast", ["controller.type=lqg", "lqg.sensors=encoders"])
-    with pytest.raises(ParameterError, match=r"unobservable.*37\.72 rad/s \(6 Hz, q11.*243\.3 rad/s.*q12.*"
+    with pytest.raises(ParameterError, match=r"unobservable.*37\.72 rad/s \(6\.004 Hz, q11.*243\.3 rad/s \(38\.72 Hz, q12.*"
                                              r"encoders\+strain"):
         build_controller(cfg)
     # with the strain gauges every mode is observable

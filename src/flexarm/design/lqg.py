@@ -170,12 +170,12 @@ def kalman_design(config, sample_time: float | None = None, plant=None, lineariz
     modes = observability(gl.A, C, RN, gl.state_names)
     blind = [m for m in modes if m["verdict"] == "unobservable" and m["real"] >= -1e-9 * max(1.0, m["omega"])]
     if blind:
-        listed = "; ".join(f"{m['omega']:.4g} rad/s ({m['hz']:.3g} Hz, {m['dominant_state']})" for m in blind)
+        listed = "; ".join(f"{m['omega']:.4g} rad/s ({m['hz']:.4g} Hz, {m['dominant_state']})" for m in blind)
         hint = (" — the leadscrew θ axis does not feel the in-plane bending, so the joint encoders cannot see it; "
                 "use lqg.sensors = 'encoders+strain'") if config.lqg.sensors == "encoders" else ""
         weak = [m for m in modes if m["verdict"] == "weakly observable"]
-        weak_text = ("; weakly observable: " + ", ".join(f"{m['omega']:.4g} rad/s ({m['dominant_state']})"
-                                                         for m in weak)) if weak else ""
+        weak_text = ("; weakly observable: " + ", ".join(
+            f"{m['omega']:.4g} rad/s ({m['hz']:.4g} Hz, {m['dominant_state']})" for m in weak)) if weak else ""
         raise ParameterError(f"lqg.sensors = {config.lqg.sensors!r} leaves modes unobservable: {listed} cannot be "
                              f"seen in {', '.join(names)} and do not decay by themselves, so no Kalman filter can "
                              f"estimate them{weak_text}{hint}")
