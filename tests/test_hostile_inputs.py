@@ -66,6 +66,8 @@ def test_an_lqr_on_a_prescribed_axis_names_the_uncontrollable_modes(tmp_path, ca
                           "axes.phi.drive = 'prescribed'", "T_c_phi")
     # the soft beam's out-of-plane modes (φ bends the beam out of plane): 4.649 and 29.98 rad/s
     assert "4.649 rad/s" in line and "in q21" in line and "29.98 rad/s" in line and "0 rad/s" in line
+    # f = ω/2π to as many digits as ω (it printed '0.74 Hz' beside 4.649 rad/s; docs/controllers.md: 0.7399)
+    assert "4.649 rad/s (0.7399 Hz) in q21" in line and "29.98 rad/s (4.771 Hz) in q22" in line
 
 
 def test_a_kalman_filter_with_intensities_spanning_1e18_is_refused_naming_them(tmp_path, capsys):
@@ -87,7 +89,7 @@ def test_uncontrollable_modes_of_a_small_system():
     (mode,) = uncontrollable_modes(A, B, names)
     assert mode["omega"] == pytest.approx(w2) and mode["states"] == ["b"]
     assert uncontrollable_modes(A, np.array([[0.0], [1.0], [0.0], [1.0]]), names) == []
-    with pytest.raises(DesignError, match=r"3 rad/s \(0.477 Hz\) in b"):
+    with pytest.raises(DesignError, match=r"3 rad/s \(0.4775 Hz\) in b"):
         solve_regulator("test LQR", A, B, np.eye(4), np.eye(1), names)
     # damped, the second oscillator needs no input: the design exists
     A[3, 3] = -0.5

@@ -136,7 +136,7 @@ def _psd_root(M) -> np.ndarray:
 def _listed(modes) -> str:
     parts = []
     for m in modes:
-        where = (f"{m['omega']:.4g} rad/s ({m['hz']:.3g} Hz)" if m["omega"] > 0
+        where = (f"{m['omega']:.4g} rad/s ({m['hz']:.4g} Hz)" if m["omega"] > 0
                  else "0 rad/s (a rigid-body motion or an integrator)")
         parts.append(f"{where} in {', '.join(m['states']) or 'the states'}")
     return "; ".join(parts)
