@@ -807,9 +807,9 @@ def lqg_encoders(c: Context) -> list:
     claim(all(m["verdict"] != "unobservable" for m in modes if m["dominant_state"].startswith("q2")),
           "the out-of-plane modes are observable through φ")
     return fill("With `lqg.sensors = \"encoders\"` the in-plane modes (q11 at {w1:.4g} rad/s = {w1h:s4} Hz, q12 at "
-                "{w2:.4g} rad/s = {w2h:s4} Hz on the fast arm) are exactly unobservable — the leadscrew θ axis does not feel them — and the run "
-                "stops with an error that says so and what to measure; the out-of-plane modes are observable "
-                "through φ.", w1=blind[0]["omega"], w1h=hz(blind[0]["omega"]), w2=blind[1]["omega"],
+                "{w2:.4g} rad/s = {w2h:s4} Hz on the fast arm) are exactly unobservable — the leadscrew θ axis does not feel them — and the design "
+                "refuses before the run (exit 2) with an error that says so and what to measure; the out-of-plane "
+                "modes are observable through φ.", w1=blind[0]["omega"], w1h=hz(blind[0]["omega"]), w2=blind[1]["omega"],
                 w2h=hz(blind[1]["omega"]))
 
 
