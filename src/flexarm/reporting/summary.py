@@ -70,7 +70,8 @@ class RunFolder:
         listed = _listed(self.record)
         out = []
         for name in self.kept:
-            if name in OTHER_COMMANDS:
+            # a viewer page is said to be flexarm view's only if it is one (a page of the user's of that name is not)
+            if name in OTHER_COMMANDS and (name != "viewer.html" or _replaceable(self.path / name)):
                 out.append(f"{name} (written by {OTHER_COMMANDS[name]}"
                            + ("; the configuration is unchanged)" if same else
                               f" from the earlier run, which it shows: {OTHER_COMMANDS[name]} {self.path} redraws it)"))
@@ -294,7 +295,9 @@ def summary_text(result, paths: dict | None = None, changes: dict | None = None)
     if paths:
         data = ", ".join(str(p) for p in paths.get("data", [paths["timeseries"]]))
         viewer = f", {paths['viewer']}" if paths.get("viewer") else ""
-        lines.append(f"wrote {data}, {paths['run']}{viewer} and {len(paths['figures'])} figures")
+        count = len(paths["figures"])
+        figures = {0: "no figures", 1: "1 figure"}.get(count, f"{count} figures")
+        lines.append(f"wrote {data}, {paths['run']}{viewer} and {figures}")
         if paths.get("kept"):
             lines.append("kept from before: " + "; ".join(paths["kept"]))
     return "\n".join(lines)
