@@ -121,3 +121,27 @@ def test_the_parameter_table_gives_hz_beside_every_servo_frequency():
         row = re.search(rf"^\| `{re.escape(name)}` \| ([0-9.]+) \(([0-9.]+) Hz\) \| rad/s \|", text, re.M)
         assert row, name
         assert float(row[1]) == omega and float(row[2]) == pytest.approx(omega / (2 * math.pi), rel=1e-3)
+
+
+def test_the_readme_names_exactly_the_commands_that_take_quiet():
+    """README: '--quiet turns it off (on the commands that show progress: …)' lists what the parser has."""
+    import argparse
+    import re
+
+    from flexarm.cli import _parser
+
+    def commands_with_quiet(parser, words=()):
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for name, sub in action.choices.items():
+                    if sub.prog.split()[-1] == name:  # (an alias's parser is its command's)
+                        yield from commands_with_quiet(sub, (*words, name))
+        if any("--quiet" in a.option_strings for a in parser._actions):
+            yield " ".join(words)
+
+    readme = (DOCS.parent / "README.md").read_text(encoding="utf-8")
+    listed = re.search(r"`--quiet` turns it off \(on the commands that\s+show progress: ([^)]*)\)", readme)
+    assert listed, "README no longer says which commands take --quiet"
+    words = re.sub(r"\s+", " ", listed.group(1)).replace(" and analyze's stability and tradeoff",
+                                                          ", analyze stability, analyze tradeoff")
+    assert sorted(w.strip() for w in words.split(",")) == sorted(set(commands_with_quiet(_parser())))
