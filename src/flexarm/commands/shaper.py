@@ -70,7 +70,7 @@ def _axis_reason(axis: str, excited, shaper) -> str:
     top = excited[0]  # the largest residual vibration first
     if top["not_shaped_because"] == NOT_EXCITED:
         return NOT_EXCITED
-    return (f"its strongest mode, {top['omega_rad_s']:.4g} rad/s ({top['hz']:.4g} Hz): "
+    return (f"its strongest mode, {top['omega_rad_s']:#.4g} rad/s ({top['hz']:#.4g} Hz): "
             f"{top['not_shaped_because']}")
 
 
@@ -86,7 +86,7 @@ def _text(design: dict) -> str:
             imp = ", ".join(f"{i['amplitude']:.4f} @ {1e3 * i['t_s']:.2f} ms" for i in entry["impulses"])
             lines.append(f"  {axis}: {len(entry['impulses'])} impulses ({imp}); adds {1e3 * entry['duration_s']:.1f} ms")
             for m in entry["targeted"]:
-                lines.append(f"      targets {m['omega_rad_s']:.4g} rad/s ({m['hz']:.4g} Hz), zeta {m['zeta']:.3g}")
+                lines.append(f"      targets {m['omega_rad_s']:#.4g} rad/s ({m['hz']:#.4g} Hz), zeta {m['zeta']:.3g}")
         for m in entry.get("excited_modes", [])[:4]:
             lines.append(f"      excites {m['omega_rad_s']:#9.4g} rad/s ({m['hz']:#7.4g} Hz) zeta {m['zeta']:6.3f} "
                          f"{m['dominant_state']:8s} {1e3 * m['residual_tip_amplitude_m_per_unit_step']:9.4g} mm/unit "
