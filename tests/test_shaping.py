@@ -133,7 +133,7 @@ def test_shaper_command_writes_the_sensitivity_figure(tmp_path):
                           str(tmp_path)], capture_output=True, text=True, check=False, timeout=300,
                          env=minimal_environment(PYTHONPATH=src, PATH="/usr/bin:/bin"))
     assert out.returncode == 0, out.stderr
-    assert "targets 37.7 rad/s (6 Hz)" in out.stdout
+    assert "targets 37.70 rad/s (6.000 Hz)" in out.stdout
     assert (tmp_path / "sensitivity.png").stat().st_size > 10_000
     design = json.loads((tmp_path / "shaper.json").read_text())
     assert design["axes"]["phi"]["impulses"][1]["t_s"] == pytest.approx(1 / 12, rel=1e-6)
