@@ -360,6 +360,69 @@ def test_plan_motion_given_a_name_or_a_dict_says_what_to_pass(parts):
             plan_motion(parts[0], request)
 
 
+LIMITS = {"F_c": 20, "T_c_theta": 15, "T_c_phi": 15}
+
+
+@pytest.mark.parametrize("fields, message", [
+    (dict(duration=-1.0), "duration = -1.0 is out of range: must be > 0 (duration of the move, s)"),
+    (dict(residual=0.0), "residual = 0.0 is out of range: must be > 0"),
+    (dict(degree=9), "degree = 9 is out of range: must be an integer >= 1 and <= 6"),
+    (dict(intervals=2), "intervals = 2 is out of range: must be an integer >= 4"),
+    (dict(goal={"r": "x"}), "goal['r'] = 'x' is invalid: must be a finite number"),
+    (dict(limits={"F_c": -1.0}), "limits['F_c'] = -1.0 is out of range: must be > 0"),
+    (dict(bounds={"theta": (0.6, -0.1)}), "bounds['theta'] = (0.6, -0.1) is out of range: must be (low, high) "
+                                          "with low < high"),
+    (dict(efforts="steps", objective="jerk", duration=1.0), "efforts = 'steps' is invalid with objective='jerk': "
+                                                             "objective='jerk' makes the efforts continuous"),
+    (dict(objective="effort"), "objective='effort' minimises over a move of given length: give duration (s)"),
+])
+def test_a_plan_request_names_its_fields_as_the_keywords_a_caller_passed(fields, message):
+    """PlanRequest(duration=-1) said "--duration = -1.0", an option of flexarm plan the caller never typed (the
+    command's wording: tests/test_cli_misuse.py)."""
+    from flexarm.trajectory import PlanRequest
+
+    with pytest.raises(ParameterError) as err:
+        PlanRequest(**fields)
+    assert str(err.value).startswith(message) and "--" not in str(err.value), str(err.value)
+
+
+@pytest.mark.parametrize("fields, message", [
+    (dict(goal={"q": 1.0}), "goal['q']: no such coordinate to move (the goals are of r, theta, phi)"),
+    (dict(goal={"r": 9.0}, limits=LIMITS), "goal['r'] = 9 is unreachable: the goal lies outside the stroke of r"),
+    (dict(bounds={"q": (0.0, 1.0)}, limits=LIMITS), "bounds['q']: no such coordinate (bounds apply to r, theta, phi)"),
+    (dict(bounds={"r": (5.0, 6.0)}, limits=LIMITS), "bounds['r'] = (5.0, 6.0) leaves nothing of the stroke"),
+    (dict(velocity_limits={"q": 1.0}, limits=LIMITS), "velocity_limits['q']: no such coordinate (of r, theta, phi)"),
+    (dict(limits={"X": 1.0}), "limits['X']: no such input (the planned inputs are F_c, T_c_theta, T_c_phi)"),
+    (dict(), "limits.F_c = inf: the planner needs a finite limit on every effort it plans (the time-optimal move "
+             "with an unlimited F_c takes no time); give limits={'F_c': VALUE} or the configuration's limits.F_c"),
+    (dict(duration=0.1, limits=LIMITS), "duration = 0.1 s is infeasible: with F_c within ±20"),
+    (dict(residual=1e-4, limits=LIMITS), "residual needs a flexible model with a tip (modes.n >= 1)"),
+])
+def test_plan_motion_names_the_request_as_the_keywords_a_caller_passed(fields, message):
+    """plan_motion said "--to r = 9 is unreachable", "--duration 0.1 s is infeasible ... give a longer --duration"
+    to a Python caller; refused before any solving (the rigid arm's planning model, cached after the first)."""
+    pytest.importorskip("casadi")
+    from flexarm.trajectory import PlanRequest, plan_motion
+
+    with pytest.raises(ParameterError) as err:
+        plan_motion(flexarm.load_scenario("rigid"), PlanRequest(**fields))
+    assert str(err.value).startswith(message) and "--" not in str(err.value), str(err.value)
+
+
+def test_reproduce_and_the_dask_engine_name_their_keywords(tmp_path):
+    """reproduce(t_end=-1) said "--t-end = -1.0", DaskEngine(connect_timeout=0) "--connect-timeout = 0.0"."""
+    from flexarm.reporting.reproduce import reproduce
+    from flexarm.sweep.dask_engine import DaskEngine
+
+    with pytest.raises(ParameterError, match=r"^t_end = -1.0 is out of range: must be > 0 \(the shortened horizon"):
+        reproduce(tmp_path, t_end=-1.0)
+    with pytest.raises(ParameterError, match=r"^only = \['nope'\]: not a scenario of the study \(its scenarios: "):
+        reproduce(tmp_path, only=["nope"])
+    with pytest.raises(ParameterError, match=r"^connect_timeout = 0.0 is out of range: must be > 0"):
+        DaskEngine(connect_timeout=0.0)
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_a_progress_that_is_not_callable_is_refused_at_the_call(parts):
     # (progress=True, as run_sweep's progress is a bool, was "TypeError: 'bool' object is not callable" from inside
     # the integration, after the kernel had been prepared)

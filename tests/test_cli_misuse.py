@@ -544,3 +544,58 @@ def test_plan_refuses_a_goal_of_no_such_axis_before_it_imports_casadi(tmp_path, 
 
         with pytest.raises(ParameterError, match=f"no such coordinate to move \\(the goals are of {names}\\)"):
             plan_motion(load_scenario(scenario), PlanRequest(goal={axis: 0.05}))
+
+
+# --------------------------------------------------------------------------- the options, not the keywords
+
+@pytest.mark.parametrize("options, needle", [
+    (["--duration", "-1"], "--duration = -1.0 is out of range: must be > 0 (duration of the move, s)"),
+    (["--residual", "0"], "--residual = 0.0 is out of range: must be > 0"),
+    (["--degree", "9"], "--degree = 9 is out of range: must be an integer >= 1 and <= 6"),
+    (["--limit", "F_c=-1"], "--limit F_c = -1.0 is out of range: must be > 0"),
+    (["--bound", "theta=0.6:-0.1"], "--bound theta = 0.6:-0.1 is out of range: must be LOW:HIGH with LOW < HIGH"),
+    (["--objective", "effort"], "--objective effort minimises over a move of given length: give --duration (s)"),
+    (["--efforts", "steps", "--rate-limit", "F_c=5"], "--efforts = 'steps' is invalid with --rate-limit: "
+                                                      "--rate-limit makes the efforts continuous"),
+])
+def test_plan_names_its_options_in_the_request_checks(tmp_path, capsys, options, needle):
+    """PlanRequest words its fields as flexarm plan's options (its names; the keywords for a Python caller:
+    tests/test_api_misuse.py): one line, exit 2, before CasADi, nothing written."""
+    out = tmp_path / "p"
+    one_line_error(capsys, main(["plan", "rigid", *options, "--out", str(out)]), needle)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("options, needle", [
+    (["--bound", "q=0:1"], "--bound q: no such coordinate (bounds apply to r, theta, phi)"),
+    (["--bound", "r=5:6"], "--bound r = 5:6 leaves nothing of the stroke"),
+    (["--velocity-limit", "q=1"], "--velocity-limit q: no such coordinate (of r, theta, phi)"),
+    (["--limit", "X=1"], "--limit X: no such input (the planned inputs are F_c, T_c_theta, T_c_phi)"),
+    (["--residual", "1e-4"], "--residual needs a flexible model with a tip (modes.n >= 1)"),
+    (["--duration", "0.1"], "give a longer --duration or a larger --limit F_c"),
+])
+def test_plan_names_its_options_in_the_planners_checks(tmp_path, capsys, options, needle):
+    """plan_motion's refusals before any solving, worded as the options the user typed (the request's names)."""
+    pytest.importorskip("casadi")
+    limits = [] if "--limit" in options else ["--limit", "F_c=20,T_c_theta=15,T_c_phi=15"]
+    one_line_error(capsys, main(["plan", "rigid", *limits, *options, "--out", str(tmp_path / "p")]), needle)
+
+
+def test_compare_names_its_plan_residual_option_in_the_planners_check(tmp_path, capsys):
+    """flexarm compare --plan-residual gives the planned move's bound: the planner's refusal names that option,
+    not plan's --residual (the request's names)."""
+    pytest.importorskip("casadi")
+    code = main(["compare", "rigid", "--controllers", "plan+servo", "--plan-residual", "1e-4",
+                 "--set", "limits.F_c=20", "--set", "limits.T_c_theta=15", "--set", "limits.T_c_phi=15",
+                 "--out", str(tmp_path / "c")])
+    one_line_error(capsys, code, "--plan-residual needs a flexible model with a tip (modes.n >= 1)")
+
+
+@pytest.mark.parametrize("options, needle", [
+    (["--t-end", "-1"], "--t-end = -1.0 is out of range: must be > 0 (the shortened horizon, s)"),
+    (["--only", "nope"], "--only nope: not a scenario of the study"),
+])
+def test_reproduce_names_its_options_before_it_makes_its_folder(tmp_path, capsys, options, needle):
+    out = tmp_path / "r"
+    one_line_error(capsys, main(["reproduce", "--out", str(out), *options, "--quiet"]), needle)
+    assert not out.exists()

@@ -227,9 +227,9 @@ def test_a_changed_input_or_other_code_invalidates_the_cache(study, tmp_path):
 
 
 def test_bad_arguments_name_the_parameter(tmp_path):
-    with pytest.raises(ParameterError, match="--only nope"):
+    with pytest.raises(ParameterError, match=r"only = \['nope'\]"):  # (the keyword; flexarm reproduce: --only nope)
         R.reproduce(tmp_path, only=["nope"], stream=io.StringIO())
-    with pytest.raises(ParameterError, match="--t-end"):
+    with pytest.raises(ParameterError, match="t_end"):
         R.reproduce(tmp_path, t_end=-1.0, stream=io.StringIO())
 
 

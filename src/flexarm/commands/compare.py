@@ -90,7 +90,7 @@ def _plan_request(args):
     from ..errors import check_real
     from ..trajectory import PlanRequest
 
-    # checked here under the option's own name (PlanRequest names it plan's --residual)
+    # checked here, as the planned move's bound (and the planner's messages name the option too: names)
     check_real("--plan-residual", args.plan_residual, lo=0.0, lo_open=True,
                what="the planned move's residual tip vibration bound, m")
-    return PlanRequest(residual=args.plan_residual)
+    return PlanRequest(residual=args.plan_residual, names={"residual": "--plan-residual"})

@@ -66,6 +66,14 @@ def add_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help="print the plan report as JSON")
 
 
+#: The fields of a :class:`~flexarm.trajectory.PlanRequest` as this command's options give them (its ``names``:
+#: the messages then say ``--to r``, ``--duration``, not the keywords' ``goal['r']``, ``duration``).
+PLAN_OPTIONS = {"goal": "--to", "objective": "--objective", "duration": "--duration", "residual": "--residual",
+                "limits": "--limit", "rate_limits": "--rate-limit", "velocity_limits": "--velocity-limit",
+                "bounds": "--bound", "intervals": "--intervals", "degree": "--degree", "efforts": "--efforts",
+                "max_iterations": "--max-iterations"}
+
+
 def request_from_args(args):
     """The :class:`~flexarm.trajectory.PlanRequest` of the command-line options.  An option given empty
     (``--to ""``, ``--limit ","``) is refused: taken as not given, it planned to the scenario's reference or
@@ -89,7 +97,7 @@ def request_from_args(args):
         rate_limits=assignments(args.rate_limit, "--rate-limit"),
         velocity_limits=assignments(args.velocity_limit, "--velocity-limit"),
         bounds=bounds, intervals=args.intervals, degree=args.degree,
-        efforts=args.efforts, max_iterations=args.max_iterations)
+        efforts=args.efforts, max_iterations=args.max_iterations, names=PLAN_OPTIONS)
 
 
 def execute(args) -> int:

@@ -26,9 +26,10 @@ def interrupted(args) -> str:
 
 def execute(args) -> int:
     from ..fileio import folder_lock
-    from ..reporting.reproduce import reproduce
+    from ..reporting.reproduce import check_arguments, reproduce
     from . import output_folder
 
+    check_arguments(args.only, args.t_end, names=("--only", "--t-end"))  # (reproduce() words them as its keywords)
     output_folder(args.out, marks=("report.html", ".cache/sections", "*/run.json"),
                   writer="flexarm reproduce")
     with folder_lock(args.out):

@@ -46,7 +46,7 @@ from .providers import SECTION_WORDS, Provider
 from .section_cache import SectionCache
 from .study import REPRODUCE_OUTPUT_STEP, SUPPLEMENTARY_SCENARIOS, Study, report_scenarios, run_scenario
 
-__all__ = ["REPORT_TITLE", "ReproduceSummary", "write_report", "reproduce"]
+__all__ = ["REPORT_TITLE", "ReproduceSummary", "check_arguments", "write_report", "reproduce"]
 
 REPORT_TITLE = "flexarm: reproduction of “Dynamic simulation of a flexible robot arm and controller”"
 
@@ -136,6 +136,36 @@ class ReproduceSummary:
     status: int
 
 
+def check_arguments(only=None, t_end: float | None = None, *,
+                    names: tuple[str, str] = ("only", "t_end")) -> tuple[list[str], float | None]:
+    """The scenarios :func:`reproduce` runs (``only``'s, in the study's order; all by default) and ``t_end`` (s,
+    > 0, or None), checked without running anything.
+
+    ``names``: how the caller gave the two, for the messages: the keywords (``t_end = -1.0 is out of range``)
+    by default; ``flexarm reproduce`` passes its options ``("--only", "--t-end")`` (``--only nope: not a
+    scenario of the study``).
+
+    Raises
+    ------
+    ParameterError
+        For an unknown scenario in ``only`` or a ``t_end`` that is not a number > 0.
+    """
+    from ..errors import ParameterError, check_real, format_value
+
+    only_name, t_end_name = names
+    scenarios = report_scenarios() + [n for n in SUPPLEMENTARY_SCENARIOS if n not in report_scenarios()]
+    if only:
+        unknown = [n for n in only if n not in scenarios]
+        if unknown:
+            given = f"{only_name} {' '.join(unknown)}" if only_name.startswith("--") else \
+                f"{only_name} = {format_value(list(only))}"
+            raise ParameterError(f"{given}: not a scenario of the study (its scenarios: {', '.join(scenarios)})")
+        scenarios = [n for n in scenarios if n in set(only)]
+    if t_end is not None:  # (nan was called out of range, inf was refused as too many samples)
+        t_end = float(check_real(t_end_name, t_end, lo=0.0, lo_open=True, what="the shortened horizon, s"))
+    return scenarios, t_end
+
+
 def reproduce(out_dir, force: bool = False, only=None, t_end: float | None = None, stream=None,
               show_progress: bool = True, providers: list[Provider] | None = None) -> ReproduceSummary:
     """Run the study into ``out_dir`` and write ``out_dir/report.html``.
@@ -166,21 +196,11 @@ def reproduce(out_dir, force: bool = False, only=None, t_end: float | None = Non
     Raises
     ------
     ParameterError
-        For an unknown scenario in ``only`` or a bad ``t_end``.
+        For an unknown scenario in ``only`` or a bad ``t_end`` (:func:`check_arguments`).
     """
-    from ..errors import ParameterError, check_real
-
     stream = stream if stream is not None else sys.stderr
     out_dir = Path(out_dir)
-    names = report_scenarios() + [n for n in SUPPLEMENTARY_SCENARIOS if n not in report_scenarios()]
-    if only:
-        unknown = [n for n in only if n not in names]
-        if unknown:
-            raise ParameterError(f"--only {' '.join(unknown)}: not a scenario of the study (its scenarios: "
-                                 f"{', '.join(names)})")
-        names = [n for n in names if n in set(only)]
-    if t_end is not None:  # (nan was called out of range, inf was refused as too many samples)
-        t_end = float(check_real("--t-end", t_end, lo=0.0, lo_open=True, what="the shortened horizon, s"))
+    names, t_end = check_arguments(only, t_end)
     overrides = [f"solver.output_step={REPRODUCE_OUTPUT_STEP!r}"]
     if t_end is not None:
         overrides.append(f"solver.t_end={float(t_end)!r}")

@@ -351,7 +351,7 @@ class DaskEngine(Engine):
         self._names: dict = {}  # batch id -> what it runs (name_batch)
         self.address = address
         self.n_workers = n_workers
-        self.connect_timeout = check_real("--connect-timeout", connect_timeout, lo=0.0, lo_open=True,
+        self.connect_timeout = check_real("connect_timeout", connect_timeout, lo=0.0, lo_open=True,
                                           what="seconds to wait for the Dask scheduler and its first worker")
         self.client = None
         self.cluster = None

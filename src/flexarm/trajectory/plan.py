@@ -150,7 +150,7 @@ class Plan:
         if active:
             parts.append("the effort limits " + ", ".join(active) + " bind")
         if self.request.duration is not None and sol.T >= 0.999 * self.request.duration:
-            parts.append(f"the move takes all of --duration {self.request.duration:g} s")
+            parts.append(f"the move takes all of {self.request.given('duration', f'{self.request.duration:g} s')}")
         return "; ".join(parts)
 
     # ---------------------------------------------------------------- tables
@@ -358,12 +358,13 @@ def check_goal(config, request: PlanRequest) -> dict:
     Raises
     ------
     ParameterError
-        Naming the goal's coordinates ``config``'s plant has not (``--to``'s), and those it has.
+        Naming the goal's coordinates ``config``'s plant has not (as the caller gave them: ``goal['q']``,
+        ``flexarm plan``'s ``--to q``), and those it has.
     """
     default_goal = planned_goal(config)
     unknown = [k for k in request.goal if k not in default_goal]
     if unknown:
-        raise ParameterError(f"--to {', '.join(unknown)}: no such coordinate to move (the goals are of "
+        raise ParameterError(f"{request.entries('goal', unknown)}: no such coordinate to move (the goals are of "
                              f"{', '.join(default_goal)})")
     return default_goal
 
@@ -411,37 +412,39 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
         q_low[0], q_high[0] = model.stroke
     for name, (lo, hi) in request.bounds.items():
         if name not in names[: max(ctrl) + 1] or names.index(name) not in ctrl:
-            raise ParameterError(f"--bound {name}: no such coordinate (bounds apply to {', '.join(default_goal)})")
+            raise ParameterError(f"{request.named('bounds', name)}: no such coordinate (bounds apply to "
+                                 f"{', '.join(default_goal)})")
         i = names.index(name)
         q_low[i], q_high[i] = max(q_low[i], lo), min(q_high[i], hi)
         if not q_low[i] < q_high[i]:
-            raise ParameterError(f"--bound {name} = {lo:g}:{hi:g} leaves nothing of the stroke [{model.stroke[0]:g}, "
-                                 f"{model.stroke[1]:g}] m")
+            raise ParameterError(f"{request.named('bounds', name)} = {request.bound_text(name)} leaves nothing of the "
+                                 f"stroke [{model.stroke[0]:g}, {model.stroke[1]:g}] m")
     for k, c in enumerate(ctrl):
         where = "the stroke of r" if (c == 0 and model.kind == "arm" and names[c] not in request.bounds) else \
-            f"--bound {names[c]}"
+            request.named("bounds", names[c])
         for value, what in ((goal_vec[k], "goal"), (model.q0[c], "initial value")):
             if not q_low[c] <= value <= q_high[c]:
-                option = f"--to {names[c]}" if what == "goal" else f"initial.{names[c]}"
+                option = request.named("goal", names[c]) if what == "goal" else f"initial.{names[c]}"
                 raise ParameterError(f"{option} = {value:g} is unreachable: the {what} lies outside {where} "
                                      f"[{q_low[c]:g}, {q_high[c]:g}] {model.units[c]}")
     # ---------------------------------------------------------------- limits
     act = list(model.actuated)
     config_limits = dict(zip(("F_c", "T_c_theta", "T_c_phi"), config.limits.u_max())) if model.kind == "arm" else {}
-    for option, given in (("--limit", request.limits), ("--rate-limit", request.rate_limits)):
+    for key, given in (("limits", request.limits), ("rate_limits", request.rate_limits)):
         bad = [k for k in given if k not in model.inputs or model.inputs.index(k) not in act]
         if bad:
-            raise ParameterError(f"{option} {', '.join(bad)}: no such input (the planned inputs are "
+            raise ParameterError(f"{request.entries(key, bad)}: no such input (the planned inputs are "
                                  f"{', '.join(model.inputs[a] for a in act)})")
     limits, rates = {}, {}
     for a in act:
         name = model.inputs[a]
         value = float(request.limits.get(name, config_limits.get(name, math.inf)))
         if not math.isfinite(value):
-            source = f"limits.{name}" if name in config_limits else f"--limit {name}"
+            source = f"limits.{name}" if name in config_limits else request.named("limits", name)
+            fix = f"{request.named('limits')} {name}=VALUE or --set limits.{name}=VALUE" if request.option("limits") \
+                else f"limits={{{name!r}: VALUE}} or the configuration's limits.{name}"
             raise ParameterError(f"{source} = inf: the planner needs a finite limit on every effort it plans (the "
-                                 f"time-optimal move with an unlimited {name} takes no time); give --limit "
-                                 f"{name}=VALUE or --set limits.{name}=VALUE (N or N·m)")
+                                 f"time-optimal move with an unlimited {name} takes no time); give {fix} (N or N·m)")
         limits[name] = value
         rates[name] = float(request.rate_limits.get(name, math.inf))
     u_max = np.array([limits[model.inputs[a]] for a in act])
@@ -449,7 +452,8 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
     v_max = np.full(dof, np.inf)
     for name, value in request.velocity_limits.items():
         if name not in default_goal:
-            raise ParameterError(f"--velocity-limit {name}: no such coordinate (of {', '.join(default_goal)})")
+            raise ParameterError(f"{request.named('velocity_limits', name)}: no such coordinate (of "
+                                 f"{', '.join(default_goal)})")
         v_max[names.index(name)] = value
     # ---------------------------------------------------------------- rest states, frequencies
     q_goal, u_goal = model.equilibrium(goal_vec)
@@ -477,10 +481,11 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
             goal_vec[k] - model.q0[ctrl[k]], float(inertia_samples[:, k].min()), u_max[k], v_max[ctrl[k]])
             if model.bounds_time(k) else 0.0)
         name = model.inputs[act[k]]
-        raise ParameterError(f"--duration {request.duration:g} s is infeasible: with {name} within ±{u_max[k]:g} "
-                             f"the move of {names[ctrl[k]]} by {abs(goal_vec[k] - model.q0[ctrl[k]]):g} "
-                             f"{model.units[ctrl[k]]} needs at least {lower:.4g} s (bang-bang at the limit); "
-                             f"give a longer --duration or a larger --limit {name}")
+        raise ParameterError(f"{request.given('duration', f'{request.duration:g} s')} is infeasible: with {name} "
+                             f"within ±{u_max[k]:g} the move of {names[ctrl[k]]} by "
+                             f"{abs(goal_vec[k] - model.q0[ctrl[k]]):g} {model.units[ctrl[k]]} needs at least "
+                             f"{lower:.4g} s (bang-bang at the limit); give a longer {request.named('duration')} or a "
+                             f"larger {request.named('limits', name)}")
     # ---------------------------------------------------------------- residual bound
     energy_bound, tip_gain = None, None
     flex = list(model.flexible)
@@ -489,11 +494,12 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
     if request.residual is not None:
         free_controlled = [c for k, c in enumerate(ctrl) if not model.driven[k]]
         if model.tip is None or np.any(np.asarray(model.tip)[:, free_controlled] != 0):
-            raise ParameterError(f"--residual bounds the deflection's free vibration after the move; the "
-                                 f"{model.kind} model's deflection moves with a coordinate no drive holds: plan "
-                                 "exact rest (no --residual)")
+            exact = f"no {request.named('residual')}" if request.option("residual") else "residual=None"
+            raise ParameterError(f"{request.named('residual')} bounds the deflection's free vibration after the move; "
+                                 f"the {model.kind} model's deflection moves with a coordinate no drive holds: plan "
+                                 f"exact rest ({exact})")
         if tip_gain is None:
-            raise ParameterError("--residual needs a flexible model with a tip (modes.n >= 1)")
+            raise ParameterError(f"{request.named('residual')} needs a flexible model with a tip (modes.n >= 1)")
         # the plan's end state leaves RESIDUAL_MARGIN of the bound: the rest is for the discretisation's error,
         # which only the simulation sees (the fast case at the full bound: 0.99999 of it simulated)
         energy_bound = (RESIDUAL_MARGIN * request.residual) ** 2 / (2.0 * tip_gain)

@@ -1,7 +1,8 @@
 """What a plan is asked for: the goal, the objective, the limits, the rest condition (:class:`PlanRequest`).
 
-Every value is checked where it is given, with the option's name, the value and the allowed range in the
-message (a :class:`~flexarm.errors.ParameterError`: exit 2 on the command line)::
+Every value is checked where it is given, with its name as the caller gave it (the keyword, ``duration``,
+``goal['r']``; ``flexarm plan``'s option, ``--duration``, ``--to r``: :attr:`PlanRequest.names`), the value and
+the allowed range in the message (a :class:`~flexarm.errors.ParameterError`: exit 2 on the command line)::
 
     PlanRequest(goal={"r": 2.0, "theta": 0.5, "phi": 0.5}, objective="time", residual=1e-4,
                 limits={"F_c": 20.0, "T_c_theta": 15.0, "T_c_phi": 15.0})
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Mapping
 
 from ..errors import ParameterError, check_real, format_value
 
@@ -75,6 +77,12 @@ class PlanRequest:
         grid that resolves every mode stay free to switch (bang-bang).
     max_iterations : int
         IPOPT iterations (default 3000).
+    names : mapping, optional
+        How the caller gave the fields, for the messages (of this check and of
+        :func:`~flexarm.trajectory.plan_motion`'s): field -> its name.  None (default): the keywords
+        (``duration = -1.0 is out of range``, ``goal['r'] = 9 is unreachable``); ``flexarm plan`` passes its
+        options (``--duration``, ``--to``: ``--to r = 9 is unreachable``).  Not part of the request: not
+        compared, not in :meth:`to_dict`.
     """
 
     goal: dict = field(default_factory=dict)
@@ -92,36 +100,75 @@ class PlanRequest:
     smoothing: float | None = None
     max_iterations: int = 3000
     coarse: bool = False
+    names: Mapping[str, str] | None = field(default=None, compare=False, repr=False)
+
+    def named(self, key: str, item: str | None = None) -> str:
+        """Field ``key`` (its entry ``item``) as the caller gave it, for a message: the keyword (``duration``,
+        ``goal['r']``) or the name :attr:`names` gives it (``--duration``; an option's entry: ``--to r``)."""
+        name = dict(self.names or {}).get(key, key)
+        if item is None:
+            return name
+        return f"{name} {item}" if name.startswith("--") else f"{name}[{str(item)!r}]"
+
+    def entries(self, key: str, items) -> str:
+        """Entries ``items`` of field ``key`` as the caller gave them: ``--to q, z`` or ``goal['q'], goal['z']``."""
+        if self.option(key):
+            return f"{self.named(key)} {', '.join(map(str, items))}"
+        return ", ".join(self.named(key, item) for item in items)
+
+    def given(self, key: str, text: str, item: str | None = None) -> str:
+        """Field ``key`` (its entry ``item``) with its value ``text``, as the messages show it: ``--duration 0.1``
+        for an option, ``duration = 0.1`` for a keyword."""
+        name = self.named(key, item)
+        return f"{name} {text}" if self.option(key) else f"{name} = {text}"
+
+    def bound_text(self, name: str) -> str:
+        """The bound ``bounds[name]`` as the caller wrote it: ``-0.1:0.6`` (``--bound``) or ``(-0.1, 0.6)``."""
+        lo, hi = self.bounds[name]
+        return f"{lo:g}:{hi:g}" if self.option("bounds") else format_value((lo, hi))
+
+    def option(self, key: str) -> bool:
+        """Whether the caller gave field ``key`` as a command-line option (:attr:`names` names it ``--...``)."""
+        return self.named(key).startswith("--")
+
+    def choice(self, key: str, *values: str) -> str:
+        """Field ``key`` set to one of the words ``values``, as the caller would write it: ``--efforts ramps or
+        auto`` or ``efforts='ramps' or 'auto'``."""
+        if self.option(key):
+            return f"{self.named(key)} " + " or ".join(values)
+        return f"{self.named(key)}=" + " or ".join(repr(v) for v in values)
 
     def __post_init__(self) -> None:
+        named = self.named
         if self.efforts not in EFFORT_FORMS:
-            raise ParameterError(f"--efforts = {format_value(self.efforts)} is out of range: must be one of "
+            raise ParameterError(f"{named('efforts')} = {format_value(self.efforts)} is out of range: must be one of "
                                  f"{', '.join(repr(o) for o in EFFORT_FORMS)}")
         if self.objective not in OBJECTIVES:
-            raise ParameterError(f"--objective = {format_value(self.objective)} is out of range: must be one of "
-                                 f"{', '.join(repr(o) for o in OBJECTIVES)}")
+            raise ParameterError(f"{named('objective')} = {format_value(self.objective)} is out of range: must be "
+                                 f"one of {', '.join(repr(o) for o in OBJECTIVES)}")
         if self.duration is not None:
-            object.__setattr__(self, "duration", check_real("--duration", self.duration, lo=0.0, lo_open=True,
+            object.__setattr__(self, "duration", check_real(named("duration"), self.duration, lo=0.0, lo_open=True,
                                                             what="duration of the move, s"))
         if self.efforts == "steps" and (self.objective == "jerk" or any(
                 math.isfinite(float(v)) for v in dict(self.rate_limits).values() if isinstance(v, (int, float)))):
-            why = "--objective jerk" if self.objective == "jerk" else "--rate-limit"
-            raise ParameterError(f"--efforts = 'steps' is invalid with {why}: {why} makes the efforts continuous "
-                                 "(linear between the grid points); give --efforts ramps or auto")
+            why = self.choice("objective", "jerk") if self.objective == "jerk" else named("rate_limits")
+            raise ParameterError(f"{named('efforts')} = 'steps' is invalid with {why}: {why} makes the efforts "
+                                 f"continuous (linear between the grid points); give "
+                                 f"{self.choice('efforts', 'ramps', 'auto')}")
         if self.objective != "time" and self.duration is None:
-            raise ParameterError(f"--objective {self.objective} minimises over a move of given length: give "
-                                 "--duration (s)")
+            raise ParameterError(f"{self.choice('objective', self.objective)} minimises over a move of given length: "
+                                 f"give {named('duration')} (s)")
         if self.residual is not None:
-            object.__setattr__(self, "residual", check_real("--residual", self.residual, lo=0.0, lo_open=True,
+            object.__setattr__(self, "residual", check_real(named("residual"), self.residual, lo=0.0, lo_open=True,
                                                             what="residual tip vibration after the move, m"))
         checked = {}
         for name, value in dict(self.goal).items():
-            checked[str(name)] = check_real(f"--to {name}", value, what="goal, m or rad")
+            checked[str(name)] = check_real(named("goal", name), value, what="goal, m or rad")
         object.__setattr__(self, "goal", checked)
-        for attr, option, what in (("limits", "--limit", "largest |effort|, N or N·m"),
-                                   ("rate_limits", "--rate-limit", "largest |effort rate|, N/s or N·m/s"),
-                                   ("velocity_limits", "--velocity-limit", "largest |rate|, m/s or rad/s")):
-            values = {str(k): check_real(f"{option} {k}", v, lo=0.0, lo_open=True, allow_inf=True, what=what)
+        for attr, what in (("limits", "largest |effort|, N or N·m"),
+                           ("rate_limits", "largest |effort rate|, N/s or N·m/s"),
+                           ("velocity_limits", "largest |rate|, m/s or rad/s")):
+            values = {str(k): check_real(named(attr, k), v, lo=0.0, lo_open=True, allow_inf=True, what=what)
                       for k, v in dict(getattr(self, attr)).items()}
             object.__setattr__(self, attr, values)
         bounds = {}
@@ -129,27 +176,30 @@ class PlanRequest:
             try:
                 lo, hi = (float(v) for v in pair)
             except (TypeError, ValueError):
-                raise ParameterError(f"--bound {name} = {format_value(pair)} is invalid: must be LOW:HIGH "
+                form = "LOW:HIGH" if self.option("bounds") else "a pair (low, high) of numbers"
+                raise ParameterError(f"{named('bounds', name)} = {format_value(pair)} is invalid: must be {form} "
                                      "(m or rad)") from None
             if not (math.isfinite(lo) or math.isfinite(hi)) or not lo < hi:
-                raise ParameterError(f"--bound {name} = {lo:g}:{hi:g} is out of range: must be LOW:HIGH with "
-                                     "LOW < HIGH (m or rad)")
+                given, rule = (f"{lo:g}:{hi:g}", "LOW:HIGH with LOW < HIGH") if self.option("bounds") else \
+                    (format_value(pair), "(low, high) with low < high")
+                raise ParameterError(f"{named('bounds', name)} = {given} is out of range: must be {rule} (m or rad)")
             bounds[str(name)] = (lo, hi)
         object.__setattr__(self, "bounds", bounds)
         if self.intervals is not None:
             object.__setattr__(self, "intervals", int(check_real(
-                "--intervals", self.intervals, lo=4, hi=2000, integer=True, what="collocation intervals")))
+                named("intervals"), self.intervals, lo=4, hi=2000, integer=True, what="collocation intervals")))
         if self.degree is not None:
-            object.__setattr__(self, "degree", int(check_real("--degree", self.degree, lo=1, hi=6, integer=True,
+            object.__setattr__(self, "degree", int(check_real(named("degree"), self.degree, lo=1, hi=6, integer=True,
                                                               what="collocation points per interval")))
         object.__setattr__(self, "regularization", check_real(
-            "--regularization", self.regularization, lo=0.0, hi=1.0, what="weight of the effort beside the "
+            named("regularization"), self.regularization, lo=0.0, hi=1.0, what="weight of the effort beside the "
             "duration of a time-optimal plan"))
         if self.smoothing is not None:
             object.__setattr__(self, "smoothing", check_real(
-                "--smoothing", self.smoothing, lo=0.0, what="weight of the squared effort changes between intervals"))
+                named("smoothing"), self.smoothing, lo=0.0,
+                what="weight of the squared effort changes between intervals"))
         object.__setattr__(self, "max_iterations", int(check_real(
-            "--max-iterations", self.max_iterations, lo=1, integer=True, what="IPOPT iterations")))
+            named("max_iterations"), self.max_iterations, lo=1, integer=True, what="IPOPT iterations")))
 
     def to_dict(self) -> dict:
         """JSON-ready form (plan.json)."""
@@ -162,7 +212,7 @@ class PlanRequest:
 
     def with_changes(self, **changes) -> "PlanRequest":
         """A copy with some fields replaced (validated again)."""
-        values = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        values = {k: getattr(self, k) for k in self.__dataclass_fields__}  # (names too: worded as this one)
         values.update(changes)
         return PlanRequest(**values)
 
