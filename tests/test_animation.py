@@ -145,9 +145,9 @@ def test_command_line_and_its_errors(short_runs, tmp_path, capsys):
         ([str(short_runs["two-mass"])], "two-mass model has no arm to draw"),
         ([str(tmp_path)], "has no run.json"),
         ([str(short_runs["base"]), "--out", str(tmp_path / "a.avi")], "must end in .mp4"),
-        ([str(short_runs["base"]), "--fps", "0"], "--fps = 0 is out of range"),
-        ([str(short_runs["base"]), "--speed", "-1"], "--speed = -1.0 is out of range"),
-        ([str(short_runs["base"]), "--scale", "big"], "--scale = 'big' is invalid"),
+        ([str(short_runs["base"]), "--fps", "0"], "--fps 0 is out of range"),
+        ([str(short_runs["base"]), "--speed", "-1"], "--speed -1.0 is out of range"),
+        ([str(short_runs["base"]), "--scale", "big"], "--scale 'big' is invalid"),
     ):
         assert main(["animate", *args, "--quiet"]) == 2, args
         err = capsys.readouterr().err

@@ -224,13 +224,13 @@ def test_a_study_of_the_arm_refuses_the_two_mass_plant_before_any_run(tmp_path, 
     (["--grid", "arm.EI=1000,1100", "--set", "arm.EI=5"],  # (every point replaced the --set value)
      ["arm.EI (set arm.EI=…) are swept and also fixed by set/--set"]),
     (["--grid", "EI=1000,1100", "--set", "arm.EI=5"], ["EI (set arm.EI=…) are swept and also fixed"]),
-    (["--sample", "arm.EI=uniform:900:1200", "--samples", "0"], ["sweep.sample.n = 0 is out of range"]),  # (10 drawn)
+    (["--sample", "arm.EI=uniform:900:1200", "--samples", "0"], ["--samples 0 is out of range"]),  # (10 drawn; sweep.sample.n = 0 named the spec key)
     (["--range", "arm.EI=1:2:100000000"],  # (listed 1e8 values for minutes)
      ["num = 100,000,000 is out of range", "<= 1,000,000"]),
     (["--range", "arm.EI=1:2:2000", "--range", "arm.mp=0:1:1000"], ["the sweep has 2,000,000 points: at most 1,000,000"]),
     # --dry-run refuses the engine's and the batch's options as the run does (it listed the points, exit 0)
     (["--grid", "arm.EI=1000,1100", "--jobs", "0"], ["--jobs 0 is out of range: must be an integer >= 1"]),
-    (["--grid", "arm.EI=1000,1100", "--batch", "0"], ["batch = 0 is out of range: must be an integer >= 1"]),
+    (["--grid", "arm.EI=1000,1100", "--batch", "0"], ["--batch 0 is out of range: must be an integer >= 1"]),
     (["--grid", "arm.EI=1000,1100", "--jobs", "2", "--scheduler", "tcp://127.0.0.1:9"],
      ["--jobs 2 does not apply to --scheduler tcp://127.0.0.1:9"]),
 ])

@@ -301,9 +301,9 @@ def test_identify_into_a_run_folder_writes_beside_the_run_and_drops_none_of_its_
 # --------------------------------------------------------------------------- found trying mistakes
 
 @pytest.mark.parametrize("option, needle", [
-    (["--timeout", "-1"], "--timeout = -1.0 is out of range: must be > 0"),
-    (["--timeout", "nan"], "--timeout = nan is invalid"),
-    (["--connect-timeout", "-1", "--scheduler", "local:1"], "--connect-timeout = -1.0 is out of range: must be > 0"),
+    (["--timeout", "-1"], "--timeout -1.0 is out of range: must be > 0"),
+    (["--timeout", "nan"], "--timeout nan is invalid"),
+    (["--connect-timeout", "-1", "--scheduler", "local:1"], "--connect-timeout -1.0 is out of range: must be > 0"),
 ])
 def test_sweep_refuses_a_bad_timeout_before_it_starts_and_in_a_dry_run(tmp_path, capsys, option, needle):
     """--timeout -1 was refused only after the sweep's first line ("sweep of 2 points ..."), and --dry-run
@@ -326,7 +326,7 @@ def test_a_name_with_a_non_ascii_letter_is_refused_saying_ascii(tmp_path, capsys
 @pytest.mark.parametrize("option, needle", [
     (["--controllers", "servo,servo"], "'servo' is given twice"), (["--controllers", ""], "is empty"),
     (["--controllers", "nosuch"], "'nosuch' names no controller"), (["--jobs", "0"], "--jobs 0 is out of range"),
-    (["--timeout", "-5"], "--timeout = -5.0 is out of range"),
+    (["--timeout", "-5"], "--timeout -5.0 is out of range"),
 ])
 def test_compare_refuses_its_options_before_it_says_it_is_comparing(tmp_path, capsys, option, needle):
     """These were refused after the "flexarm: comparing ..." line (two lines, the first saying it had begun)."""
@@ -355,9 +355,9 @@ def test_sweep_says_when_the_command_line_replaces_a_value_of_its_spec_file(tmp_
 
 @pytest.mark.parametrize("option, needle", [
     (["--tune", "servo.omega_ph=10:50"], "did you mean 'servo.omega_phi'"),  # was scipy's RuntimeError, exit 1
-    (["--tune", "arm.EI=-5:10"], "--tune arm.EI = -5:10: its LOW end is not allowed: arm.EI = -5.0 is out of range"),
+    (["--tune", "arm.EI=-5:10"], "--tune arm.EI=-5:10: its LOW end is not allowed: arm.EI = -5.0 is out of range"),
     (["--tune", "controller.type=1:2"], "controller.type is not a number"),
-    (["--tune", "servo.omega_phi=10:50", "--budget", "0"], "--budget = 0 is out of range: must be an integer >= 4"),
+    (["--tune", "servo.omega_phi=10:50", "--budget", "0"], "--budget 0 is out of range: must be an integer >= 4"),
 ])
 def test_tune_refuses_an_unknown_parameter_or_a_range_outside_its_values_before_tuning(tmp_path, capsys, option,
                                                                                       needle):
@@ -418,7 +418,7 @@ def test_tune_refuses_a_limit_on_a_metric_the_runs_do_not_have(tmp_path, capsys)
     out = tmp_path / "tune"
     code = main(["tune", "fast", "--tune", "servo.omega_phi=30:50", "--limit", "tip_peak_totl=0.05",
                  "--method", "nelder-mead", "--budget", "4", "--set", "t_end=0.5", "--out", str(out)])
-    line = one_line_error(capsys, code, "--limit tip_peak_totl = 0.05: 'tip_peak_totl' is not a metric of these runs",
+    line = one_line_error(capsys, code, "--limit tip_peak_totl=0.05: 'tip_peak_totl' is not a metric of these runs",
                           "tip_peak_total", "peak_F_c")
     assert "status" not in line.partition("must be one of")[2].split(", ")  # the metrics, not the record's words
 
@@ -430,7 +430,7 @@ def test_tune_evaluates_at_most_its_budget(tmp_path, capsys):
     import json
 
     code = main(["tune", "fast", "--tune", "servo.omega_phi=30:50", "--budget", "4", "--out", str(tmp_path / "a")])
-    one_line_error(capsys, code, "--budget = 4 is out of range: must be >= 5 candidates for differential evolution",
+    one_line_error(capsys, code, "--budget 4 is out of range: must be >= 5 candidates for differential evolution",
                    "--method nelder-mead")
     out = tmp_path / "b"
     code = main(["tune", "fast", "--tune", "servo.omega_phi=30:50,servo.zeta_phi=0.5:1.5", "--budget", "6",
@@ -549,13 +549,13 @@ def test_plan_refuses_a_goal_of_no_such_axis_before_it_imports_casadi(tmp_path, 
 # --------------------------------------------------------------------------- the options, not the keywords
 
 @pytest.mark.parametrize("options, needle", [
-    (["--duration", "-1"], "--duration = -1.0 is out of range: must be > 0 (duration of the move, s)"),
-    (["--residual", "0"], "--residual = 0.0 is out of range: must be > 0"),
-    (["--degree", "9"], "--degree = 9 is out of range: must be an integer >= 1 and <= 6"),
-    (["--limit", "F_c=-1"], "--limit F_c = -1.0 is out of range: must be > 0"),
-    (["--bound", "theta=0.6:-0.1"], "--bound theta = 0.6:-0.1 is out of range: must be LOW:HIGH with LOW < HIGH"),
+    (["--duration", "-1"], "--duration -1.0 is out of range: must be > 0 (duration of the move, s)"),
+    (["--residual", "0"], "--residual 0.0 is out of range: must be > 0"),
+    (["--degree", "9"], "--degree 9 is out of range: must be an integer >= 1 and <= 6"),
+    (["--limit", "F_c=-1"], "--limit F_c=-1.0 is out of range: must be > 0"),
+    (["--bound", "theta=0.6:-0.1"], "--bound theta=0.6:-0.1 is out of range: must be LOW:HIGH with LOW < HIGH"),
     (["--objective", "effort"], "--objective effort minimises over a move of given length: give --duration (s)"),
-    (["--efforts", "steps", "--rate-limit", "F_c=5"], "--efforts = 'steps' is invalid with --rate-limit: "
+    (["--efforts", "steps", "--rate-limit", "F_c=5"], "--efforts steps is invalid with --rate-limit: "
                                                       "--rate-limit makes the efforts continuous"),
 ])
 def test_plan_names_its_options_in_the_request_checks(tmp_path, capsys, options, needle):
@@ -568,7 +568,7 @@ def test_plan_names_its_options_in_the_request_checks(tmp_path, capsys, options,
 
 @pytest.mark.parametrize("options, needle", [
     (["--bound", "q=0:1"], "--bound q: no such coordinate (bounds apply to r, theta, phi)"),
-    (["--bound", "r=5:6"], "--bound r = 5:6 leaves nothing of the stroke"),
+    (["--bound", "r=5:6"], "--bound r=5:6 leaves nothing of the stroke"),
     (["--velocity-limit", "q=1"], "--velocity-limit q: no such coordinate (of r, theta, phi)"),
     (["--limit", "X=1"], "--limit X: no such input (the planned inputs are F_c, T_c_theta, T_c_phi)"),
     (["--residual", "1e-4"], "--residual needs a flexible model with a tip (modes.n >= 1)"),
@@ -592,10 +592,56 @@ def test_compare_names_its_plan_residual_option_in_the_planners_check(tmp_path, 
 
 
 @pytest.mark.parametrize("options, needle", [
-    (["--t-end", "-1"], "--t-end = -1.0 is out of range: must be > 0 (the shortened horizon, s)"),
+    (["--t-end", "-1"], "--t-end -1.0 is out of range: must be > 0 (the shortened horizon, s)"),
     (["--only", "nope"], "--only nope: not a scenario of the study"),
 ])
 def test_reproduce_names_its_options_before_it_makes_its_folder(tmp_path, capsys, options, needle):
     out = tmp_path / "r"
     one_line_error(capsys, main(["reproduce", "--out", str(out), *options, "--quiet"]), needle)
     assert not out.exists()
+
+
+# --------------------------------------------------------------------------- one form for an option's value
+
+SWEEP_DRY = ["sweep", "base", "--grid", "arm.EI=1000,1100", "--dry-run"]
+SAMPLED_DRY = ["sweep", "base", "--sample", "arm.EI=uniform:900:1100", "--dry-run"]
+
+
+@pytest.mark.parametrize("command, option, value", [
+    (SWEEP_DRY, "--timeout", "-5"), (SWEEP_DRY, "--jobs", "0"), (SWEEP_DRY + ["--scheduler", "local:1"],
+                                                                 "--connect-timeout", "0"),
+    (SWEEP_DRY, "--batch", "0"), (SAMPLED_DRY, "--samples", "0"), (SAMPLED_DRY, "--seed", "-1"),
+    (["compare", "fast"], "--output-step", "0"), (["compare", "fast"], "--timeout", "-1"),
+    (["plan", "rigid"], "--duration", "-1"), (["plan", "rigid"], "--refinements", "9"),
+    (["tune", "fast", "--tune", "servo.omega_phi=10:50"], "--budget", "0"),
+    (["analyze", "tradeoff"], "--jobs", "0"), (["analyze", "tradeoff"], "--t-end", "-1"),
+    (["analyze", "stability", "base"], "--points", "0"), (["validate"], "--max-n", "0"),
+    (["modes"], "--n", "100"), (["derive", "--check"], "--n", "9"), (["reproduce"], "--t-end", "nan"),
+])
+def test_an_option_out_of_range_is_named_as_the_user_typed_it(tmp_path, capsys, monkeypatch, command, option, value):
+    """``--timeout = -5.0 is out of range`` (check_real given an option) beside ``--jobs 0 is out of range``: now
+    every option's refusal says ``--option VALUE`` (the keywords' ``name = value`` is the Python API's and the
+    parameters'), one line, exit 2, nothing written."""
+    import re
+
+    monkeypatch.chdir(tmp_path)
+    line = one_line_error(capsys, main([*command, option, value, "--out", str(tmp_path / "o")]
+                                       if command[0] not in ("modes", "derive") else [*command, option, value]))
+    said = re.match(r"flexarm: error: (--[a-z-]+) (\S+) is (out of range|invalid)", line)
+    assert said and said.group(1) == option, line
+    assert said.group(2) in (value, repr(float(value))), line  # (argparse made -5 the float -5.0)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_no_message_of_the_source_says_option_equals_value():
+    """The ``--option = value`` form is gone from every message of the source (an option's value follows it
+    as typed, :func:`flexarm.errors.as_given`)."""
+    import re
+    from pathlib import Path
+
+    import flexarm
+
+    form = re.compile(r"""f?["']--[a-z][a-z-]*( \{[^}]*\}| [A-Za-z_][A-Za-z_0-9.]*)? = """)
+    found = [f"{path.name}:{n}: {line.strip()}" for path in Path(flexarm.__file__).parent.rglob("*.py")
+             for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1) if form.search(line)]
+    assert not found, found

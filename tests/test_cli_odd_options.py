@@ -12,9 +12,9 @@ def one_line(capsys, code, *needles):
 
 
 def test_derive_refuses_a_mode_count_out_of_range_before_deriving(capsys):
-    one_line(capsys, main(["derive", "--n", "-1", "--check"]), "--n = -1", ">= 0 and <= 8")  # was a traceback
-    one_line(capsys, main(["derive", "--n", "9", "--check"]), "--n = 9", "<= 8")  # was minutes, then DIFFERS
-    one_line(capsys, main(["derive", "--n", "5", "--check"]), "--n = 5 with --check", "shipped: n = 0, 1, 2, 3, 4")
+    one_line(capsys, main(["derive", "--n", "-1", "--check"]), "--n -1", ">= 0 and <= 8")  # was a traceback
+    one_line(capsys, main(["derive", "--n", "9", "--check"]), "--n 9", "<= 8")  # was minutes, then DIFFERS
+    one_line(capsys, main(["derive", "--n", "5", "--check"]), "--n 5 with --check", "shipped: n = 0, 1, 2, 3, 4")
 
 
 def test_derive_states_its_estimate_in_readable_units(capsys, monkeypatch):
@@ -58,7 +58,7 @@ def test_a_relative_tolerance_below_what_a_double_resolves_is_refused(capsys):
 
 def test_compare_names_its_own_option_and_refuses_a_bad_perturbed_arm_before_any_run(tmp_path, capsys):
     one_line(capsys, main(["compare", "fast", "--plan-residual", "-1", "--out", str(tmp_path / "c")]),
-             "--plan-residual = -1.0", "> 0")  # was named plan's --residual
+             "--plan-residual -1.0", "> 0")  # was named plan's --residual
     code = main(["compare", "fast", "--controllers", "servo", "--perturb", "arm.mp=-1", "--quiet",
                  "--out", str(tmp_path / "c")])
     err = capsys.readouterr().err
@@ -74,7 +74,7 @@ def test_numbers_that_overflow_are_bad_input_not_a_traceback(tmp_path, capsys):
              "servo.frequency_scale = 1e+300")
     # the steady state squares the rates (OverflowError in the generated Jacobians)
     one_line(capsys, main(["analyze", "frequencies", "base", "--phi-dot", "1e300", "--count", "2",
-                           "--out", str(tmp_path / "f")]), "--phi-dot = 1e+300", "overflow")
+                           "--out", str(tmp_path / "f")]), "--phi-dot 1e+300", "overflow")
     assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
@@ -87,13 +87,13 @@ def test_a_stability_map_over_one_parameter_twice_is_refused(tmp_path, capsys):
 
 def test_modes_keeps_to_the_mode_counts_and_quadrature_flexarm_uses(capsys):
     # --n 100000 computed O(n²) modal integrals for hours; --n 100 printed integrals of 40 Gauss points
-    one_line(capsys, main(["modes", "--n", "100"]), "--n = 100", ">= 0 and <= 8")
-    one_line(capsys, main(["modes", "--quadrature-points", "100000"]), "--quadrature-points = 100000", "<= 500")
+    one_line(capsys, main(["modes", "--n", "100"]), "--n 100", ">= 0 and <= 8")
+    one_line(capsys, main(["modes", "--quadrature-points", "100000"]), "--quadrature-points 100000", "<= 500")
 
 
 def test_reproduce_calls_a_horizon_that_is_no_number_invalid(tmp_path, capsys):
-    for value, needle in (("nan", "--t-end = nan is invalid: must be a finite number > 0"),
-                          ("inf", "--t-end = inf is invalid")):  # inf was refused as 5e+302 output samples
+    for value, needle in (("nan", "--t-end nan is invalid: must be a finite number > 0"),
+                          ("inf", "--t-end inf is invalid")):  # inf was refused as 5e+302 output samples
         one_line(capsys, main(["reproduce", "--out", str(tmp_path / "r"), "--t-end", value, "--quiet"]), needle)
 
 

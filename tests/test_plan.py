@@ -185,7 +185,7 @@ def test_unreachable_goal_and_infeasible_duration_exit_2(tmp_path, capsys):
     code = main(["plan", "rigid", "--to", "r=9", "--limit", "F_c=20,T_c_theta=15,T_c_phi=15",
                  "--out", str(tmp_path / "a")])
     assert code == 2
-    assert "--to r = 9 is unreachable" in capsys.readouterr().err
+    assert "--to r=9 is unreachable" in capsys.readouterr().err
     code = main(["plan", "rigid", "--duration", "0.1", "--limit", "F_c=20,T_c_theta=15,T_c_phi=15",
                  "--out", str(tmp_path / "b")])
     assert code == 2
@@ -275,8 +275,8 @@ def test_the_efforts_option_reaches_the_request():
     (["--limit", "F_c=20,F_c=30"], "--limit 'F_c=20,F_c=30' is invalid: F_c is given twice"),
     (["--bound", "theta=0:1,theta=0:2"], "--bound 'theta=0:1,theta=0:2' is invalid: theta is given twice"),
     (["--efforts", "steps", "--rate-limit", "F_c=10"],  # (planned ramps, the steps asked for dropped silently)
-     "--efforts = 'steps' is invalid with --rate-limit: --rate-limit makes the efforts continuous"),
-    (["--efforts", "steps", "--objective", "jerk", "--duration", "2"], "--efforts = 'steps' is invalid with --objective jerk"),
+     "--efforts steps is invalid with --rate-limit: --rate-limit makes the efforts continuous"),
+    (["--efforts", "steps", "--objective", "jerk", "--duration", "2"], "--efforts steps is invalid with --objective jerk"),
 ])
 def test_contradictory_or_repeated_plan_options_are_refused_before_planning(tmp_path, capsys, args, message):
     out = tmp_path / "plan"

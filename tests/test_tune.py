@@ -68,7 +68,7 @@ def test_the_report_says_how_it_does_outside_the_set(tuned):
 def test_bad_range_exits_2(tmp_path, capsys):
     code = main(["tune", "fast", "--tune", "servo.omega_phi=50:10", "--out", str(tmp_path / "x")])
     assert code == 2
-    assert "servo.omega_phi = 50:10 is out of range" in capsys.readouterr().err
+    assert "--tune servo.omega_phi=50:10 is out of range" in capsys.readouterr().err
 
 
 def test_tuning_on_a_dask_local_cluster_gives_the_process_pools_results(tmp_path):

@@ -11,7 +11,11 @@ Every message has the form::
     <dotted.name> = <value repr> is out of range: must be <range> (<what>, <unit>)
 
 so that a user who mistyped one value in a TOML file or a ``--set`` override
-sees which value, what was given and what would have been accepted.
+sees which value, what was given and what would have been accepted.  A value
+given by a command-line option is named as the user typed it (:func:`as_given`)::
+
+    --timeout -5.0 is out of range: must be > 0 (wall-time limit of one run, s)
+    --to r=9.0 is invalid: ...
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ import math
 import numbers
 from typing import Any, Iterable
 
-__all__ = ["ParameterError", "DesignError", "check_array", "check_real", "closest_name", "did_you_mean",
+__all__ = ["ParameterError", "DesignError", "as_given", "check_array", "check_real", "closest_name", "did_you_mean",
            "format_value", "range_text", "unknown_names"]
 
 
@@ -84,6 +88,22 @@ def format_value(value: Any) -> str:
     unit = "characters" if isinstance(value, str) else "items"
     return text[: SHOWN_LENGTH - 10].rstrip(", ") + f" … ({size} {unit})" if size is not None else \
         text[: SHOWN_LENGTH - 1] + "…"
+
+
+def as_given(name: str, value: Any, *, quoted: bool = True, shown: str | None = None) -> str:
+    """``value`` as the caller gave it under ``name``, the head of a message naming what the caller typed.
+
+    * a parameter or a Python keyword: ``name = value`` (``arm.EI = -1.0``, ``jobs = 0``, ``goal['r'] = 9``);
+    * a command-line option (``name`` starts with ``--``): ``--name VALUE`` (``--timeout -5.0``, ``--jobs 0``);
+    * an entry of an option's ``NAME=VALUE`` list (``name`` is ``"--option NAME"``): ``--to r=9.0``.
+
+    The value is :func:`format_value`'s; ``quoted=False`` shows an option's value as ``str`` (``--scheduler
+    local:2``, not ``'local:2'``; a keyword's stays a repr), ``shown`` as that text (``--bound theta=0.6:-0.1``).
+    """
+    if name.startswith("--"):
+        text = shown if shown is not None else (format_value(value) if quoted else str(value))
+        return f"{name}={text}" if " " in name else f"{name} {text}"
+    return f"{name} = {shown if shown is not None else format_value(value)}"
 
 
 def closest_name(word: str, names: Iterable[str]) -> str | None:
@@ -199,7 +219,9 @@ def check_real(
     Parameters
     ----------
     name : str
-        Dotted parameter name for the message, e.g. ``"arm.EI"``.
+        The name for the message, as the caller gave the value: a dotted parameter name, e.g. ``"arm.EI"``, a
+        keyword (``"t_end"``), or a command-line option (``"--timeout"``: the message then says ``--timeout
+        -5.0``, :func:`as_given`).
     value : object
         The user-given value. Ints are accepted for floats; bools, strings,
         NaN and (unless ``allow_inf``) infinities are rejected.
@@ -238,7 +260,7 @@ def check_real(
         # wrong, so type/finiteness failures name the kind of value expected.
         kind = "a number" if allow_inf else "a finite number"
         full = rng if rng.startswith(("a ", "an ")) or not expected_kind else f"{kind} {rng}"
-        return ParameterError(f"{name} = {format_value(given)} is {reason}: must be {full}{suffix}")
+        return ParameterError(f"{as_given(name, given)} is {reason}: must be {full}{suffix}")
 
     given = value
     if allow_inf and isinstance(value, str) and value.strip().lower() in ("inf", "+inf", "infinity"):

@@ -46,12 +46,12 @@ def execute(args) -> int:
     require_arm(config, "flexarm analyze frequencies (the beam's modes against r)")
     r_max = args.r_max if args.r_max is not None else config.arm.L2
     if not (0 < args.r_min < r_max <= config.arm.L2) or not 2 <= args.count <= MAX_COUNT:
-        raise ParameterError(f"--r-min = {args.r_min!r}, --r-max = {r_max!r}, --count = {args.count!r}: "
+        raise ParameterError(f"--r-min {args.r_min!r}, --r-max {r_max!r}, --count {args.count!r}: "
                              f"need 0 < r-min < r-max <= arm.L2 = {config.arm.L2:g} m and 2 <= count <= {MAX_COUNT}")
     for option, value in (("--theta", args.theta), ("--phi", args.phi), ("--theta-dot", args.theta_dot),
                           ("--phi-dot", args.phi_dot)):
         if not abs(value) < float("inf"):
-            raise ParameterError(f"{option} = {value!r} is invalid: must be a finite number")
+            raise ParameterError(f"{option} {value!r} is invalid: must be a finite number")
     values = None
     if args.vary:
         args.vary = numeric_parameter(args.vary, "--vary", extra=("servo_scale",))
@@ -66,7 +66,7 @@ def execute(args) -> int:
         data = frequency_study(config, out, np.linspace(args.r_min, r_max, args.count), (args.theta, args.phi),
                                (0.0, args.theta_dot, args.phi_dot), args.vary, values)
     except OverflowError:  # (the centrifugal terms square the rates: --phi-dot 1e300 was a traceback)
-        raise ParameterError(f"--theta-dot = {args.theta_dot!r}, --phi-dot = {args.phi_dot!r}: the steady state's "
+        raise ParameterError(f"--theta-dot {args.theta_dot!r}, --phi-dot {args.phi_dot!r}: the steady state's "
                              "loads (the rates squared) overflow a double; give rates of a physical arm, rad/s") \
             from None
     if args.json:

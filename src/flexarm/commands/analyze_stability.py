@@ -71,7 +71,7 @@ def execute(args) -> int:
         raise ParameterError(f"{', '.join(twice)} is given twice (--x and --y, or --y twice): each map is over two "
                              "different parameters, each --y once")
     if not 1 <= args.points <= MAX_POINTS:
-        raise ParameterError(f"--points = {args.points} is out of range: must be an integer >= 1 and <= {MAX_POINTS}")
+        raise ParameterError(f"--points {args.points} is out of range: must be an integer >= 1 and <= {MAX_POINTS}")
     grids = {}
     if args.x_grid:
         grids[args.x] = args.x_grid

@@ -42,8 +42,13 @@ def execute(args) -> int:
     from ..errors import ParameterError
     from ..json_values import jsonable
     from ..sweep import SweepInterrupted
-    from . import output_folder
+    from ..errors import check_real
+    from ..sweep import check_engine_options
+    from . import ENGINE_OPTIONS, output_folder
 
+    check_engine_options(None, args.jobs, names=ENGINE_OPTIONS)  # (run_tradeoff words it as its keyword)
+    if args.t_end is not None:  # (was solver.t_end, in a line about the sweep's first point)
+        check_real("--t-end", args.t_end, lo=0.0, lo_open=True, what="horizon of every run, s")
     output_folder(args.out, marks=("tradeoff.json", "sweep/sweep.json"), writer="flexarm analyze tradeoff")
     try:
         scales = [float(s) for s in args.scales.split(",") if s.strip()]

@@ -30,7 +30,7 @@ def execute(args) -> int:
         # (the derivation itself takes any n >= 0: one beyond MAX_MODES ran for minutes into a file no run reads)
         check_real("--n", n, lo=0, hi=MAX_MODES, integer=True, what="mode count per transverse direction")
         if args.check and n not in SHIPPED_MODE_COUNTS:
-            raise ParameterError(f"--n = {n} with --check: no shipped file of n = {n} to compare with (shipped: n = "
+            raise ParameterError(f"--n {n} with --check: no shipped file of n = {n} to compare with (shipped: n = "
                                  f"{', '.join(map(str, SHIPPED_MODE_COUNTS))}; runs derive n = "
                                  f"{max(SHIPPED_MODE_COUNTS) + 1}-{MAX_MODES} on first use, into the cache)")
         if n not in counts:

@@ -69,7 +69,14 @@ def add_arguments(parser) -> None:
 
 def build_sweep(args):
     """The :class:`flexarm.sweep.Sweep` of the command-line arguments."""
-    from ..errors import ParameterError
+    from ..errors import ParameterError, check_real
+    from ..sweep.sampling import MAX_SAMPLES
+
+    # (SampleSpec names them as the spec's keys, sweep.sample.n and sweep.sample.seed: the user typed these)
+    if args.n_samples is not None:
+        check_real("--samples", args.n_samples, lo=1, hi=MAX_SAMPLES, integer=True, what="sampled points")
+    if args.seed is not None:
+        check_real("--seed", args.seed, lo=0, hi=2**63 - 1, integer=True, what="seed of the samples")
     from ..input_files import read_text
     from ..parameters.loading import MAX_TOML_BYTES
     from ..sweep import (
@@ -162,7 +169,7 @@ def execute(args) -> int:
         from . import ENGINE_OPTIONS
 
         check_engine_options(args.scheduler, args.jobs, names=ENGINE_OPTIONS)  # (--dry-run refuses what the run would)
-        check_batch(args.batch)
+        check_batch(args.batch, "--batch")
         from ..errors import check_real
 
         # (both were checked once the sweep had started, after its first line; --dry-run did not check them)

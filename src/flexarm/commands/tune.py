@@ -82,7 +82,7 @@ def execute(args) -> int:
             try:
                 load_scenario(args.scenario, list(args.overrides) + [f"{key}={value!r}"])
             except ParameterError as exc:
-                raise ParameterError(f"--tune {key} = {lo:g}:{hi:g}: its {end} end is not allowed: {exc}") from None
+                raise ParameterError(f"--tune {key}={lo:g}:{hi:g}: its {end} end is not allowed: {exc}") from None
     check_real("--budget", args.budget, lo=4, integer=True, what="candidates evaluated at most")
     from ..sweep import check_engine_options
     from . import ENGINE_OPTIONS

@@ -34,7 +34,7 @@ def execute(args) -> int:
     from . import output_folder
 
     if args.max_n is not None and not 1 <= args.max_n <= MAX_MODES:
-        raise ParameterError(f"--max-n = {args.max_n} is out of range: must be an integer >= 1 and <= {MAX_MODES}")
+        raise ParameterError(f"--max-n {args.max_n} is out of range: must be an integer >= 1 and <= {MAX_MODES}")
     output_folder(args.out, marks=("validation.json", "fem_convergence.png"), writer="flexarm validate")
     results = compute(quick=args.quick, max_n=args.max_n, log=lambda s: print(f"flexarm: {s}", file=sys.stderr))
     paths = write_figures(results, args.out)

@@ -99,7 +99,7 @@ def parse_controllers(text: str) -> list[ControllerChoice]:
                                  f"(+{', +'.join(SHAPER_TYPES)}), not {'+'.join(rest)!r}")
         out.append(ControllerChoice(label, name, rest[0] if rest else "none", planned=planned))
     if not out:
-        raise ParameterError(f"--controllers = {format_value(text)} is empty: give e.g. {DEFAULT_CONTROLLERS}")
+        raise ParameterError(f"--controllers {format_value(text)} is empty: give e.g. {DEFAULT_CONTROLLERS}")
     return out
 
 

@@ -61,19 +61,19 @@ class TuneProblem:
 
     def __post_init__(self) -> None:
         if self.objective not in OBJECTIVES:
-            raise ParameterError(f"--objective = {self.objective!r} is out of range: must be one of "
+            raise ParameterError(f"--objective {self.objective!r} is out of range: must be one of "
                                  f"{', '.join(OBJECTIVES)}")
         if self.robust not in ("worst", "mean"):
-            raise ParameterError(f"--robust = {self.robust!r} is out of range: must be 'worst' or 'mean'")
+            raise ParameterError(f"--robust {self.robust!r} is out of range: must be 'worst' or 'mean'")
         if not self.parameters:
             raise ParameterError("--tune is empty: give at least one KEY=LOW:HIGH")
         for key, (lo, hi) in self.parameters.items():
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-                raise ParameterError(f"--tune {key} = {lo:g}:{hi:g} is out of range: must be LOW:HIGH, finite, "
+                raise ParameterError(f"--tune {key}={lo:g}:{hi:g} is out of range: must be LOW:HIGH, finite, "
                                      "LOW < HIGH")
         for key, value in self.constraints.items():
             if not value > 0:
-                raise ParameterError(f"--limit {key} = {value!r} is out of range: must be > 0")
+                raise ParameterError(f"--limit {key}={value!r} is out of range: must be > 0")
         if not self.arms:
             self.arms = [{}]
 
@@ -175,7 +175,7 @@ class _Evaluator:
             for name, limit in p.constraints.items():
                 metrics = rec.get("metrics") or {}
                 if name not in metrics:  # a misspelt limit would make every candidate infeasible (exit 3)
-                    raise _UnknownLimit(f"--limit {name} = {limit:g}: {name!r} is not a metric of these runs: "
+                    raise _UnknownLimit(f"--limit {name}={limit:g}: {name!r} is not a metric of these runs: "
                                         f"must be one of {', '.join(sorted(k for k, v in metrics.items() if _is_number(v)))}")
                 excess = _metric(rec, name) / limit - 1.0
                 if not excess <= 0:
@@ -254,13 +254,13 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     from ..scenarios import load_scenario
 
     if method not in ("differential-evolution", "nelder-mead"):
-        raise ParameterError(f"--method = {method!r} is out of range: must be 'differential-evolution' or "
+        raise ParameterError(f"--method {method!r} is out of range: must be 'differential-evolution' or "
                              "'nelder-mead'")
     budget = int(budget)
     if budget < 4:
-        raise ParameterError(f"--budget = {budget} is out of range: must be >= 4 candidates")
+        raise ParameterError(f"--budget {budget} is out of range: must be >= 4 candidates")
     if method == "differential-evolution" and budget < 5:
-        raise ParameterError(f"--budget = {budget} is out of range: must be >= 5 candidates for differential "
+        raise ParameterError(f"--budget {budget} is out of range: must be >= 5 candidates for differential "
                              "evolution (SciPy's smallest population), or use --method nelder-mead")
     out = Path(out)
     base = load_scenario(problem.scenario, problem.overrides)  # bad keys fail here, before any run

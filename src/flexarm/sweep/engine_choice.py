@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import os
 
-from ..errors import ParameterError
+from ..errors import ParameterError, as_given
 from .engine import Engine, SerialEngine
 
 __all__ = ["check_engine_options", "default_jobs", "make_engine", "parse_scheduler"]
@@ -35,10 +35,9 @@ def default_jobs() -> int:
 
 def _given(name: str, value, quoted: bool = False) -> str:
     """``value`` as the caller gave it under ``name``, for a message that names what the caller typed: ``--jobs 3``
-    (``quoted``: ``--scheduler 'x'``) for a command-line option, ``jobs = 3`` for a Python keyword."""
-    if name.startswith("--"):
-        return f"{name} {value!r}" if quoted else f"{name} {value}"
-    return f"{name} = {value!r}"
+    (``quoted``: ``--scheduler 'x'``) for a command-line option, ``jobs = 3`` for a Python keyword
+    (:func:`flexarm.errors.as_given`)."""
+    return as_given(name, value, quoted=quoted)
 
 
 def parse_scheduler(text: str | None, name: str = "scheduler") -> tuple[str, object]:

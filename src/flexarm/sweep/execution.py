@@ -36,7 +36,7 @@ from pathlib import Path
 
 from .. import interrupts
 from ..analysis.metrics import MetricSettings
-from ..errors import ParameterError, check_real
+from ..errors import ParameterError, as_given, check_real
 from .engine import (
     UNKNOWN,
     BatchDone,
@@ -242,10 +242,12 @@ def run_configs(pairs, directory, metrics: MetricSettings | None = None, spec: d
 
 
 
-def check_batch(batch) -> None:
-    """Refuse a ``batch`` (runs per task; None: automatic) that is not an integer >= 1."""
+def check_batch(batch, name: str = "batch") -> None:
+    """Refuse a ``batch`` (runs per task; None: automatic) that is not an integer >= 1.
+
+    ``name``: how the caller gave it, for the message (the keyword; ``flexarm sweep`` passes ``"--batch"``)."""
     if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 1):
-        raise ParameterError(f"batch = {batch!r} is out of range: must be an integer >= 1 (runs per task)")
+        raise ParameterError(f"{as_given(name, batch)} is out of range: must be an integer >= 1 (runs per task)")
 
 def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = None, save_timeseries: bool = False,
             retry_failed: bool = False, progress: bool = True, stream=None, timeout: float | None = None,

@@ -417,15 +417,16 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
         i = names.index(name)
         q_low[i], q_high[i] = max(q_low[i], lo), min(q_high[i], hi)
         if not q_low[i] < q_high[i]:
-            raise ParameterError(f"{request.named('bounds', name)} = {request.bound_text(name)} leaves nothing of the "
+            raise ParameterError(f"{request.given('bounds', request.bound_text(name), name)} leaves nothing of the "
                                  f"stroke [{model.stroke[0]:g}, {model.stroke[1]:g}] m")
     for k, c in enumerate(ctrl):
         where = "the stroke of r" if (c == 0 and model.kind == "arm" and names[c] not in request.bounds) else \
             request.named("bounds", names[c])
         for value, what in ((goal_vec[k], "goal"), (model.q0[c], "initial value")):
             if not q_low[c] <= value <= q_high[c]:
-                option = request.named("goal", names[c]) if what == "goal" else f"initial.{names[c]}"
-                raise ParameterError(f"{option} = {value:g} is unreachable: the {what} lies outside {where} "
+                given = request.given("goal", f"{value:g}", names[c]) if what == "goal" else \
+                    f"initial.{names[c]} = {value:g}"
+                raise ParameterError(f"{given} is unreachable: the {what} lies outside {where} "
                                      f"[{q_low[c]:g}, {q_high[c]:g}] {model.units[c]}")
     # ---------------------------------------------------------------- limits
     act = list(model.actuated)

@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Mapping
 
-from ..errors import ParameterError, check_real, format_value
+from ..errors import ParameterError, as_given, check_real, format_value
 
 __all__ = ["PlanRequest", "OBJECTIVES", "EFFORT_FORMS", "parse_assignments", "parse_bounds"]
 
@@ -81,7 +81,7 @@ class PlanRequest:
         How the caller gave the fields, for the messages (of this check and of
         :func:`~flexarm.trajectory.plan_motion`'s): field -> its name.  None (default): the keywords
         (``duration = -1.0 is out of range``, ``goal['r'] = 9 is unreachable``); ``flexarm plan`` passes its
-        options (``--duration``, ``--to``: ``--to r = 9 is unreachable``).  Not part of the request: not
+        options (``--duration``, ``--to``: ``--to r=9 is unreachable``).  Not part of the request: not
         compared, not in :meth:`to_dict`.
     """
 
@@ -117,10 +117,10 @@ class PlanRequest:
         return ", ".join(self.named(key, item) for item in items)
 
     def given(self, key: str, text: str, item: str | None = None) -> str:
-        """Field ``key`` (its entry ``item``) with its value ``text``, as the messages show it: ``--duration 0.1``
-        for an option, ``duration = 0.1`` for a keyword."""
-        name = self.named(key, item)
-        return f"{name} {text}" if self.option(key) else f"{name} = {text}"
+        """Field ``key`` (its entry ``item``) with its value ``text``, as the messages show it
+        (:func:`~flexarm.errors.as_given`): ``--duration 0.1``, ``--to r=9`` for an option, ``duration = 0.1``,
+        ``goal['r'] = 9`` for a keyword."""
+        return as_given(self.named(key, item), None, shown=text)
 
     def bound_text(self, name: str) -> str:
         """The bound ``bounds[name]`` as the caller wrote it: ``-0.1:0.6`` (``--bound``) or ``(-0.1, 0.6)``."""
@@ -141,10 +141,10 @@ class PlanRequest:
     def __post_init__(self) -> None:
         named = self.named
         if self.efforts not in EFFORT_FORMS:
-            raise ParameterError(f"{named('efforts')} = {format_value(self.efforts)} is out of range: must be one of "
+            raise ParameterError(f"{as_given(named('efforts'), self.efforts)} is out of range: must be one of "
                                  f"{', '.join(repr(o) for o in EFFORT_FORMS)}")
         if self.objective not in OBJECTIVES:
-            raise ParameterError(f"{named('objective')} = {format_value(self.objective)} is out of range: must be "
+            raise ParameterError(f"{as_given(named('objective'), self.objective)} is out of range: must be "
                                  f"one of {', '.join(repr(o) for o in OBJECTIVES)}")
         if self.duration is not None:
             object.__setattr__(self, "duration", check_real(named("duration"), self.duration, lo=0.0, lo_open=True,
@@ -152,7 +152,7 @@ class PlanRequest:
         if self.efforts == "steps" and (self.objective == "jerk" or any(
                 math.isfinite(float(v)) for v in dict(self.rate_limits).values() if isinstance(v, (int, float)))):
             why = self.choice("objective", "jerk") if self.objective == "jerk" else named("rate_limits")
-            raise ParameterError(f"{named('efforts')} = 'steps' is invalid with {why}: {why} makes the efforts "
+            raise ParameterError(f"{as_given(named('efforts'), 'steps', quoted=False)} is invalid with {why}: {why} makes the efforts "
                                  f"continuous (linear between the grid points); give "
                                  f"{self.choice('efforts', 'ramps', 'auto')}")
         if self.objective != "time" and self.duration is None:
@@ -177,12 +177,12 @@ class PlanRequest:
                 lo, hi = (float(v) for v in pair)
             except (TypeError, ValueError):
                 form = "LOW:HIGH" if self.option("bounds") else "a pair (low, high) of numbers"
-                raise ParameterError(f"{named('bounds', name)} = {format_value(pair)} is invalid: must be {form} "
+                raise ParameterError(f"{as_given(named('bounds', name), pair)} is invalid: must be {form} "
                                      "(m or rad)") from None
             if not (math.isfinite(lo) or math.isfinite(hi)) or not lo < hi:
-                given, rule = (f"{lo:g}:{hi:g}", "LOW:HIGH with LOW < HIGH") if self.option("bounds") else \
+                shown, rule = (f"{lo:g}:{hi:g}", "LOW:HIGH with LOW < HIGH") if self.option("bounds") else \
                     (format_value(pair), "(low, high) with low < high")
-                raise ParameterError(f"{named('bounds', name)} = {given} is out of range: must be {rule} (m or rad)")
+                raise ParameterError(f"{self.given('bounds', shown, name)} is out of range: must be {rule} (m or rad)")
             bounds[str(name)] = (lo, hi)
         object.__setattr__(self, "bounds", bounds)
         if self.intervals is not None:

@@ -211,9 +211,9 @@ def default_output(run_dir) -> Path:
 
 def _check(fps, speed) -> tuple[float, float]:
     if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not (1 <= fps <= MAX_FPS) or fps != int(fps):
-        raise ParameterError(f"--fps = {fps!r} is out of range: must be an integer from 1 to {MAX_FPS} (frames/s)")
+        raise ParameterError(f"--fps {fps!r} is out of range: must be an integer from 1 to {MAX_FPS} (frames/s)")
     if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not (math.isfinite(speed) and speed > 0):
-        raise ParameterError(f"--speed = {speed!r} is out of range: must be a number > 0 (simulated s per video s)")
+        raise ParameterError(f"--speed {speed!r} is out of range: must be a number > 0 (simulated s per video s)")
     return float(fps), float(speed)
 
 
@@ -288,7 +288,7 @@ def animate(run_dir, out=None, scale="auto", fps: int = 25, speed: float = 1.0, 
     check_replaceable(out, "--out", is_flexarm_video, "a video")  # (never a user's file or link)
     suffix = out.suffix.lower()
     if suffix not in VIDEO_FORMATS:
-        raise ParameterError(f"--out = {str(out)!r} is invalid: the file must end in .mp4 (video, needs "
+        raise ParameterError(f"--out {str(out)!r} is invalid: the file must end in .mp4 (video, needs "
                              "imageio-ffmpeg) or .gif")
     if suffix == ".mp4":
         ffmpeg = require("imageio_ffmpeg", "viz", "MP4 output (flexarm animate --out FILE.mp4)", "imageio-ffmpeg")

@@ -60,7 +60,7 @@ def parse_scale(text) -> float | None:
     except (TypeError, ValueError):
         value = math.nan
     if not (math.isfinite(value) and value > 0):
-        raise ParameterError(f"--scale = {text!r} is invalid: must be 'auto' or a number > 0 (deflection scale factor, 1)")
+        raise ParameterError(f"--scale {text!r} is invalid: must be 'auto' or a number > 0 (deflection scale factor, 1)")
     return value
 
 
