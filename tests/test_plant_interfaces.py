@@ -161,6 +161,7 @@ class Oscillator:
     follows_reference = False
     generated_equations = False
     kernel_equations = None  # the kernel compiles no equations of it: it runs in Python
+    axis_drives = ()  # no driven axis: its state_derivative is its whole equation
 
     def __init__(self, m=2.0, k=50.0):
         self.m, self.k = m, k
@@ -616,3 +617,70 @@ def test_no_module_dispatches_on_a_plug_ins_type():
             if any(n in classes and classes[n] != module for n in named):
                 found.append(f"{path}:{node.lineno}: {ast.unparse(node)}")
     assert not found, "\n".join(found)
+
+
+#: Members a plant's user reads that neither :class:`Plant` nor :class:`ArmPlant` declares (module, relative to
+#: src/flexarm -> the names), each a member of the shipped plants read by code that holds one of them.  A read of
+#: another name, or in another module, fails the scan below: declare the member in the protocol (with its default
+#: for a plant without it) or read what the protocol declares.
+UNDECLARED_PLANT_READS = {
+    # the compiled kernel: the constants, equations, partitions and energy terms of the plants whose equations it
+    # compiles (kernel_equations is not None: the arm and the two masses; a third-party plant runs in Python)
+    "compiled/loop.py": {"axis_equations", "combine_energies", "driven_coordinates", "drives", "eom",
+                         "force_weights", "free_coordinates", "p"},
+    "compiled/packing.py": {"eom"},
+    # the arm's own members, read by the drives and end stops the arm attaches to itself (Drive.attach)
+    "drives/friction_events.py": {"_partition", "axis_equations"},
+    "drives/leadscrew_friction.py": {"axis_equations", "axis_response", "last_inputs", "reactions"},
+    "elements/contact.py": {"_partition", "axis_equations", "axis_response"},
+    "elements/damping.py": {"param_values"},
+    # the models built of the shipped plants' generated equations (FMU, planning; the two masses' by kind)
+    "export/fmu/model.py": {"eom", "motions"},
+    "trajectory/model.py": {"c", "eom", "force_weights", "k", "m1", "m2", "p"},
+    # the report's two-mass figures, of TwoMassSystem
+    "reporting/two_mass.py": {"natural_frequency", "omega_n1", "omega_n2", "state_matrix"},
+    # still to declare (a third-party plant lacks them): the linearization's partition, force weights, constants
+    # and locked axes; the design's free coordinates; open-loop's goal of a plant that follows no reference
+    "linear/linearize.py": {"axis_locked", "driven_coordinates", "force_weights", "free_coordinates",
+                            "param_values"},
+    "linear/operating_point.py": {"force_weights", "param_values"},
+    "design/model.py": {"free_coordinates"},
+    "design/feedforward.py": {"goal"},
+}
+
+
+def _undeclared_plant_reads(tree, declared: set) -> list:
+    """``(line, name)`` of every ``plant.name`` / ``<x>.plant.name`` read in ``tree`` whose ``name`` is not in
+    ``declared``: what code holding a plant asks of it.  (By the receiver's name: a plant held under another name
+    is not seen, nor is which of Plant's and ArmPlant's members generic code reads without checking
+    ``checks_telescoping_geometry``.)"""
+    import ast
+
+    return [(n.lineno, n.attr) for n in ast.walk(tree)
+            if isinstance(n, ast.Attribute) and isinstance(n.ctx, ast.Load) and n.attr not in declared
+            and ((isinstance(n.value, ast.Name) and n.value.id == "plant")
+                 or (isinstance(n.value, ast.Attribute) and n.value.attr == "plant"))]
+
+
+def test_code_holding_a_plant_reads_what_the_protocol_declares():
+    """A stepped arm read ``plant.axis_drives``, which the Plant protocol did not declare (the two masses had it as
+    a class attribute, a third-party plant not at all): every member read of a plant is one the protocol
+    declares, but the shipped plants' own members listed (UNDECLARED_PLANT_READS, with why)."""
+    import ast
+    import typing
+
+    declared = set(typing._get_protocol_attrs(Plant)) | set(typing._get_protocol_attrs(ArmPlant))  # type: ignore[attr-defined]
+    assert {"axis_drives", "force_elements", "event_sources", "shared_parts", "tip_deflection"} <= declared
+    found, read = [], {}
+    for path, tree in _package_modules():
+        allowed = UNDECLARED_PLANT_READS.get(path, set())
+        reads = _undeclared_plant_reads(tree, declared)
+        read[path] = {name for _, name in reads}
+        found += [f"{path}:{line}: plant.{name}" for line, name in reads if name not in allowed]
+    assert not found, "\n".join(found)
+    stale = {path: names - read.get(path, set()) for path, names in UNDECLARED_PLANT_READS.items()}
+    assert not any(stale.values()), f"listed but no longer read (remove them from the list): {stale}"
+    # the scan sees the read it once missed, and what is no read of a plant
+    tree = ast.parse("out = [*plant.axis_drives, *self.plant.gears, *plant.force_elements]\nx = planet.gears")
+    assert _undeclared_plant_reads(tree, declared) == [(1, "gears")]
+    assert _undeclared_plant_reads(tree, declared - {"axis_drives"}) == [(1, "axis_drives"), (1, "gears")]

@@ -51,6 +51,11 @@ class Plant(Protocol):
         Whether q[0] is the telescoping length r that must stay in (0, L2] (the arm): the plant is then an
         :class:`ArmPlant`, and the simulator's geometry events, the validity record, the deflection checks and
         the tip columns apply (only then).
+    axis_drives : sequence of flexarm.drives.Drive
+        The drive of each rigid axis, in the axes' order (r, θ, φ of the arm): the object that gives the axis'
+        equation (:meth:`flexarm.drives.Drive.equation`), its events and its discrete mode, whose state a stepped
+        arm saves and restores with the force elements' and event sources'; empty, ``()``, for a plant without
+        driven axes (the two masses; a third-party plant whose ``state_derivative`` holds its own constraints).
     force_elements : list of flexarm.elements.base.ForceElement
         Extra generalized forces (empty for a plant without any).
     event_sources : list of flexarm.elements.base.EventSource
@@ -77,6 +82,7 @@ class Plant(Protocol):
     input_names: Sequence[str]
     input_units: Sequence[str]
     checks_telescoping_geometry: bool
+    axis_drives: Sequence[Any]  # (of flexarm.drives.Drive: the drives stand above this protocol's layer)
     force_elements: list
     event_sources: list
     follows_reference: ClassVar[bool]

@@ -66,7 +66,9 @@ class TwoMassSystem:
     #: Whether the kernel may compile ``eom`` for this class (as FlexibleArm's: not inherited, a subclass may
     #: change ``forces`` in Python, which the kernel would not see).
     kernel_compiles_equations = True
-    #: No rigid axes with drives, force elements or event sources: the kernel's tables of them are empty.
+    #: No rigid axes with drives, force elements or event sources: the kernel's tables of them are empty
+    #: (``axis_drives``: the protocol's member, :class:`flexarm.plant_protocol.Plant`, empty for a plant without
+    #: driven axes).
     drives: tuple = ()
     axis_drives: tuple = ()
 
