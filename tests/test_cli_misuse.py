@@ -645,3 +645,12 @@ def test_no_message_of_the_source_says_option_equals_value():
     found = [f"{path.name}:{n}: {line.strip()}" for path in Path(flexarm.__file__).parent.rglob("*.py")
              for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1) if form.search(line)]
     assert not found, found
+
+
+@pytest.mark.parametrize("variable, needle", [
+    ("servo.omega_ph", "unknown sweep variable 'servo.omega_ph'; did you mean 'servo.omega_phi'?"),
+    ("solver.qqqqq", "unknown sweep variable 'solver.qqqqq'"),  # (was "did you mean 'solver.rtol'?")
+])
+def test_a_sweep_variable_is_matched_on_its_last_name_within_its_section(capsys, variable, needle):
+    line = one_line_error(capsys, main(["sweep", "base", "--grid", f"{variable}=1,2", "--dry-run"]), needle)
+    assert line.endswith(needle), line

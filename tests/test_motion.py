@@ -160,6 +160,21 @@ def test_profile_from_dict_rejects_bad_input(data, fragments) -> None:
         assert fragment in str(info.value)
 
 
+@pytest.mark.parametrize("key, hint", [
+    ("rat", "did you mean 'axes.phi.motion.rate'?"), ("strat", "did you mean 'axes.phi.motion.start'?"),
+    ("qqqqq", "valid: 'axes.phi.motion.start', 'axes.phi.motion.rate'"),
+    ("x", "valid: 'axes.phi.motion.start', 'axes.phi.motion.rate'"),
+])
+def test_a_misspelt_field_of_a_profile_is_matched_on_its_own_name(key, hint) -> None:
+    """The fields were matched as whole dotted names, whose shared 'axes.phi.motion.' made any word close to one:
+    'axes.phi.motion.qqqqq' got "did you mean 'axes.phi.motion.rate'?".  Now a real misspelling gets its field,
+    a word close to none the list of them."""
+    with pytest.raises(ParameterError) as info:
+        profile_from_dict({"profile": "ramp", "rate": 0.1, key: 1.0}, "axes.phi.motion")
+    message = str(info.value)
+    assert message == f"unknown parameter 'axes.phi.motion.{key}' for profile 'ramp'; {hint}", message
+
+
 def test_direct_construction_is_validated() -> None:
     with pytest.raises(ParameterError, match=r"motion\.duration = 0 is out of range: must be > 0"):
         SpinUp(final_rate=1.0, duration=0)

@@ -252,6 +252,38 @@ def test_unknown_key_suggests_the_closest(data, expected) -> None:
     assert expected in str(info.value)
 
 
+@pytest.mark.parametrize(("override", "message"), [
+    ("solver.t_ned", "unknown parameter 'solver.t_ned'; did you mean 'solver.t_end'?"),
+    ("servo.omega_ph", "unknown parameter 'servo.omega_ph'; did you mean 'servo.omega_phi'?"),
+    ("axes.phi.lead_angel", "unknown parameter 'axes.phi.lead_angel'; did you mean 'axes.phi.lead_angle'?"),
+    ("arm.t_end", "unknown parameter 'arm.t_end'; did you mean 'solver.t_end'?"),  # the name in another section
+    ("sovler.t_end", "unknown parameter 'sovler'; did you mean 'solver'?"),  # a misspelt section
+    # garbage: the section's keys, no 'did you mean' (were 'solver.rtol', 'axes.phi.lead', 'servo', 'lqr')
+    ("solver.qqqqq", "unknown parameter 'solver.qqqqq'; valid keys of [solver]: method, rtol"),
+    ("axes.phi.qqqqq", "unknown parameter 'axes.phi.qqqqq'; valid keys of [axes.phi]: "),
+    ("servo.qqqqq", "unknown parameter 'servo.qqqqq'; valid keys of [servo]: "),
+    ("lqr.qqq", "unknown parameter 'lqr.qqq'; valid keys of [lqr]: "),
+])
+def test_a_misspelt_parameter_is_matched_on_its_last_name_within_its_section(override, message) -> None:
+    """Matched as whole dotted names, a section's names share its prefix, which made any word close to one of
+    them (solver.qqqqq: "did you mean 'solver.rtol'?"): the last part is matched within the section."""
+    with pytest.raises(ParameterError) as info:
+        apply_overrides(default_config(), [f"{override}=1"])
+    assert str(info.value).startswith(message), str(info.value)
+
+
+def test_closest_dotted_matches_the_last_part_within_the_section() -> None:
+    from flexarm.errors import closest_dotted
+
+    names = ["motion.start", "motion.rate", "solver.t_end", "solver.rtol", "solver", "motion"]
+    assert closest_dotted("motion.rat", names) == "motion.rate"
+    assert closest_dotted("motion.qqqqq", names) is None  # (was 'motion.rate' on the whole name: ratio 0.61)
+    assert closest_dotted("motion.t_end", names) == "solver.t_end"  # the one section that has it
+    assert closest_dotted("sovler.t_end", names) == "solver.t_end"  # no section 'sovler': the whole name
+    assert closest_dotted("solvr", names) == "solver" and closest_dotted("qqqqq", names) is None
+    assert closest_dotted("solver.qqqqq", names) is None  # (not the section 'solver' itself)
+
+
 def test_every_did_you_mean_is_the_one_helpers_in_the_foundations() -> None:
     """flexarm.errors words the hint and picks the closest name (difflib's ratio >= 0.6) for every message; no other
     module of the package matches names itself (there were seven copies of the wording)."""

@@ -24,7 +24,8 @@ import math
 import numbers
 from typing import Any, Iterable
 
-__all__ = ["ParameterError", "DesignError", "as_given", "check_array", "check_real", "closest_name", "did_you_mean",
+__all__ = ["ParameterError", "DesignError", "as_given", "check_array", "check_real", "closest_dotted", "closest_name",
+           "did_you_mean",
            "format_value", "range_text", "unknown_names"]
 
 
@@ -116,6 +117,29 @@ def closest_name(word: str, names: Iterable[str]) -> str | None:
 
     close = difflib.get_close_matches(word, list(names), n=1)
     return close[0] if close else None
+
+
+def closest_dotted(dotted: str, names: Iterable[str]) -> str | None:
+    """The one of the dotted ``names`` closest to a misspelt dotted name, or None when none is close.
+
+    Matched on the last component among the names of ``dotted``'s own section (``axes.phi.motion.rat`` ->
+    ``axes.phi.motion.rate``; a name without a dot among the top-level names): on the whole name, the prefix they
+    share would make any word close to some name (``motion.qqqqq`` was "did you mean 'motion.rate'?",
+    ``solver.qqqqq`` 'solver.rtol').  A last component close to none of the section's is the name of another
+    section's when exactly one has it (``arm.t_end`` -> ``solver.t_end``); a section that no name has is
+    misspelt itself: the whole name is matched (``sovler.t_end`` -> ``solver.t_end``).  Closeness is
+    :func:`closest_name`'s.
+    """
+    section, _, leaf = dotted.rpartition(".")
+    names = [str(n) for n in names]
+    own = {n.rpartition(".")[2]: n for n in names if n.rpartition(".")[0] == section}
+    if own:
+        best = closest_name(leaf, own)
+        if best is not None:
+            return own[best]
+        elsewhere = [n for n in names if n.rpartition(".")[2] == leaf]
+        return elsewhere[0] if len(elsewhere) == 1 else None
+    return closest_name(dotted, [n for n in names if not dotted.startswith(n + ".")])
 
 
 def did_you_mean(best: str | None, before: str = "; ", after: str = "") -> str:

@@ -21,7 +21,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar
 
-from .errors import ParameterError, check_real, closest_name, did_you_mean, format_value
+from .errors import ParameterError, check_real, closest_dotted, closest_name, did_you_mean, format_value
 
 __all__ = [
     "MotionProfile",
@@ -407,7 +407,10 @@ PROFILES: dict[str, type[MotionProfile]] = {
 
 
 def _suggest(word: str, options: list[str]) -> str:
-    return did_you_mean(closest_name(word, options), "") or "valid: " + ", ".join(repr(o) for o in options)
+    """``did you mean 'x'?`` of the closest of ``options`` to ``word``, or the list of them when none is close (a
+    dotted ``word`` is matched on its last component: :func:`flexarm.errors.closest_dotted`)."""
+    best = closest_dotted(word, options) if "." in word else closest_name(word, options)
+    return did_you_mean(best, "") or "valid: " + ", ".join(repr(o) for o in options)
 
 
 def profile_from_dict(data: Mapping[str, Any] | MotionProfile, name: str = "motion") -> MotionProfile:

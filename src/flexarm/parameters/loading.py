@@ -9,7 +9,7 @@ import sys
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from ..errors import ParameterError, closest_name, did_you_mean, format_value
+from ..errors import ParameterError, closest_dotted, closest_name, did_you_mean, format_value
 from ..input_files import read_text
 from ._spec import AXES, _coerce
 from .axes import AxesSettings, AxisDrive, _axis_specs
@@ -37,8 +37,7 @@ def _suggest_key(dotted: str) -> str:
     if dotted.lower() in lowered:
         best: str | None = lowered[dotted.lower()]
     else:
-        same_section = [n for n in _ALL_NAMES if n.rpartition(".")[0] == section]
-        best = closest_name(dotted, same_section) or closest_name(dotted, _ALL_NAMES)
+        best = closest_dotted(dotted, _ALL_NAMES)  # (the section's own names first, by their last part)
     if best is not None:
         return f"unknown parameter '{dotted}'{did_you_mean(best)}"
     keys = [n.rpartition(".")[2] for n in _ALL_NAMES if n.rpartition(".")[0] == section]

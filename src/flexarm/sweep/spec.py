@@ -46,7 +46,7 @@ from typing import Any
 
 
 from ..analysis.metrics import MetricSettings
-from ..errors import ParameterError, check_real, closest_name, did_you_mean, format_value, unknown_names
+from ..errors import ParameterError, check_real, closest_dotted, did_you_mean, format_value, unknown_names
 from ..input_files import read_text
 from ..parameters import PARAMETER_DOCS, PARAMETER_LABELS, RunConfig, apply_overrides
 from ..parameters.config import _SECTIONS, _TOP_SPECS
@@ -485,7 +485,7 @@ def variable_doc(name: str) -> tuple[str, str]:
 
 
 def _unknown_variable(name: str) -> str:
-    return f"unknown sweep variable '{name}'" + did_you_mean(closest_name(name, [*PARAMETER_DOCS, *DERIVED_VARIABLES]))
+    return f"unknown sweep variable '{name}'" + did_you_mean(closest_dotted(name, [*PARAMETER_DOCS, *DERIVED_VARIABLES]))
 
 
 def load_spec(path) -> Sweep:
