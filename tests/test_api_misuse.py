@@ -409,6 +409,39 @@ def test_plan_motion_names_the_request_as_the_keywords_a_caller_passed(fields, m
     assert str(err.value).startswith(message) and "--" not in str(err.value), str(err.value)
 
 
+@pytest.mark.parametrize("fields, message", [
+    (dict(parameters={"servo.omega_phi": (50.0, 10.0)}), "parameters['servo.omega_phi'] = (50.0, 10.0) is out of "
+                                                         "range: must be (low, high), finite, low < high"),
+    (dict(parameters={}), "parameters is empty: give at least one {key: (low, high)}"),
+    (dict(constraints={"peak_F_c": -1.0}), "constraints['peak_F_c'] = -1.0 is out of range: must be > 0"),
+    (dict(robust="best"), "robust = 'best' is out of range: must be 'worst' or 'mean'"),
+    (dict(objective="tip"), "objective = 'tip' is out of range: must be one of tip_settling_time_band"),
+])
+def test_a_tune_problem_names_its_fields_as_the_keywords_a_caller_passed(fields, message):
+    """TuneProblem said "--tune servo.omega_phi=50:10", "--limit", "--robust": flexarm tune's options."""
+    from flexarm.optimize import TuneProblem
+
+    with pytest.raises(ParameterError) as err:
+        TuneProblem("fast", **{"parameters": {"servo.omega_phi": (10.0, 50.0)}, **fields})
+    assert str(err.value).startswith(message) and "--" not in str(err.value), str(err.value)
+
+
+@pytest.mark.parametrize("method, budget, message", [
+    ("nelder", 40, "method = 'nelder' is out of range: must be 'differential-evolution' or 'nelder-mead'"),
+    ("nelder-mead", 3, "budget = 3 is out of range: must be an integer >= 4 (candidates evaluated at most)"),
+    ("differential-evolution", 4, "budget = 4 is out of range: must be >= 5 candidates for differential evolution "
+                                  "(SciPy's smallest population), or use method='nelder-mead'"),
+])
+def test_tune_names_its_method_and_budget_as_keywords_before_any_run(tmp_path, method, budget, message):
+    from flexarm.optimize import TuneProblem, tune
+
+    problem = TuneProblem("fast", parameters={"servo.omega_phi": (10.0, 50.0)})
+    with pytest.raises(ParameterError) as err:
+        tune(problem, tmp_path / "t", method=method, budget=budget)
+    assert str(err.value) == message
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_reproduce_and_the_dask_engine_name_their_keywords(tmp_path):
     """reproduce(t_end=-1) said "--t-end = -1.0", DaskEngine(connect_timeout=0) "--connect-timeout = 0.0"."""
     from flexarm.reporting.reproduce import reproduce

@@ -25,8 +25,7 @@ import numbers
 from typing import Any, Iterable
 
 __all__ = ["ParameterError", "DesignError", "as_given", "check_array", "check_real", "closest_dotted", "closest_name",
-           "did_you_mean",
-           "format_value", "range_text", "unknown_names"]
+           "did_you_mean", "entry_name", "format_value", "range_text", "unknown_names"]
 
 
 class ParameterError(ValueError):
@@ -117,6 +116,13 @@ def closest_name(word: str, names: Iterable[str]) -> str | None:
 
     close = difflib.get_close_matches(word, list(names), n=1)
     return close[0] if close else None
+
+
+def entry_name(name: str, item: str) -> str:
+    """The entry ``item`` of a mapping the caller gave under ``name``, for a message: ``--to r`` for a
+    command-line option's ``NAME=VALUE`` list (:func:`as_given` then says ``--to r=9``), ``goal['r']`` for a Python
+    keyword's dict (``goal['r'] = 9``)."""
+    return f"{name} {item}" if name.startswith("--") else f"{name}[{str(item)!r}]"
 
 
 def closest_dotted(dotted: str, names: Iterable[str]) -> str | None:

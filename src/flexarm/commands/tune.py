@@ -46,6 +46,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--out", type=Path, default=None, help="output folder (default results/tune_<scenario>)")
 
 
+#: The fields of a :class:`~flexarm.optimize.TuneProblem` as this command's options give them (its ``names``).
+TUNE_OPTIONS = {"parameters": "--tune", "objective": "--objective", "constraints": "--limit", "robust": "--robust"}
+
+
 def _arms(count: int) -> str:
     """``1 arm``, ``5 arms``."""
     return f"{count} arm" + ("" if count == 1 else "s")
@@ -70,8 +74,7 @@ def execute(args) -> int:
                              "--tune servo.omega_phi=10:50,servo.zeta_phi=0.5:1.5")
     problem = TuneProblem(str(args.scenario), parameters=parse_bounds(args.tune, "--tune"), objective=args.objective,
                           constraints=parse_assignments(args.limit, "--limit") if args.limit else {}, arms=arms,
-                          robust=args.robust, overrides=list(args.overrides), check_arms=check)
-    from ..errors import check_real
+                          robust=args.robust, overrides=list(args.overrides), check_arms=check, names=TUNE_OPTIONS)
     from . import numeric_parameter
 
     # an unknown parameter, or a range reaching outside its allowed values, surfaced as scipy's RuntimeError from
@@ -83,7 +86,9 @@ def execute(args) -> int:
                 load_scenario(args.scenario, list(args.overrides) + [f"{key}={value!r}"])
             except ParameterError as exc:
                 raise ParameterError(f"--tune {key}={lo:g}:{hi:g}: its {end} end is not allowed: {exc}") from None
-    check_real("--budget", args.budget, lo=4, integer=True, what="candidates evaluated at most")
+    from ..optimize.tune import check_method
+
+    check_method(args.method, args.budget, names=("--method", "--budget"))  # (tune() words them as its keywords)
     from ..sweep import check_engine_options
     from . import ENGINE_OPTIONS
 

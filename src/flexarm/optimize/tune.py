@@ -31,14 +31,16 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, as_given, check_real, entry_name
 from ..results import jsonable
 
-__all__ = ["TuneProblem", "TuneResult", "tune", "PENALTY", "OBJECTIVES"]
+__all__ = ["TuneProblem", "TuneResult", "tune", "check_method", "PENALTY", "OBJECTIVES", "METHODS"]
 
 #: Metrics a tuning may minimise (SI units: s, m).
 OBJECTIVES = ("tip_settling_time_band", "tip_settling_time", "residual_peak_tip", "tip_late_peak", "tip_peak_total",
               "move_end_time")
+#: The optimisers :func:`tune` runs.
+METHODS = ("differential-evolution", "nelder-mead")
 #: Cost of a violated limit per unit of relative excess, and of a failed run or a metric that is not finite.
 PENALTY = 1e3
 
@@ -48,7 +50,11 @@ class TuneProblem:
     """What is tuned: ``parameters`` {key: (low, high)} (any ``--set`` key, SI units), the ``objective`` metric,
     ``constraints`` {metric: largest value}, the ``arms`` (override dicts; ``{}`` is the scenario's own) and how
     they are combined (``robust``: "worst" or "mean"); ``check_arms`` are evaluated for the best only.
-    ``overrides`` apply to every run."""
+    ``overrides`` apply to every run.
+
+    ``names``: how the caller gave the fields, for the messages (field -> its name): None, the keywords
+    (``parameters['servo.omega_phi'] = (50.0, 10.0) is out of range``); ``flexarm tune`` passes its options
+    (``--tune servo.omega_phi=50:10``).  Not part of the problem: not compared, not in tune.json."""
 
     scenario: str
     parameters: dict
@@ -58,22 +64,35 @@ class TuneProblem:
     robust: str = "worst"
     overrides: list = field(default_factory=list)
     check_arms: list = field(default_factory=list)
+    names: dict | None = field(default=None, compare=False, repr=False)
+
+    def named(self, key: str, item: str | None = None) -> str:
+        """Field ``key`` (its entry ``item``) as the caller gave it: the keyword (``parameters``,
+        ``constraints['peak_F_c']``) or the name :attr:`names` gives it (``--tune``, ``--limit peak_F_c``)."""
+        name = dict(self.names or {}).get(key, key)
+        return name if item is None else entry_name(name, item)
 
     def __post_init__(self) -> None:
+        named = self.named
         if self.objective not in OBJECTIVES:
-            raise ParameterError(f"--objective {self.objective!r} is out of range: must be one of "
+            raise ParameterError(f"{as_given(named('objective'), self.objective)} is out of range: must be one of "
                                  f"{', '.join(OBJECTIVES)}")
         if self.robust not in ("worst", "mean"):
-            raise ParameterError(f"--robust {self.robust!r} is out of range: must be 'worst' or 'mean'")
+            raise ParameterError(f"{as_given(named('robust'), self.robust)} is out of range: must be 'worst' or "
+                                 "'mean'")
+        option = named("parameters").startswith("--")
         if not self.parameters:
-            raise ParameterError("--tune is empty: give at least one KEY=LOW:HIGH")
+            form = "KEY=LOW:HIGH" if option else "{key: (low, high)}"
+            raise ParameterError(f"{named('parameters')} is empty: give at least one {form}")
         for key, (lo, hi) in self.parameters.items():
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-                raise ParameterError(f"--tune {key}={lo:g}:{hi:g} is out of range: must be LOW:HIGH, finite, "
-                                     "LOW < HIGH")
+                shown, rule = (f"{lo:g}:{hi:g}", "LOW:HIGH, finite, LOW < HIGH") if option else \
+                    (None, "(low, high), finite, low < high")
+                raise ParameterError(f"{as_given(named('parameters', key), (lo, hi), shown=shown)} is out of range: "
+                                     f"must be {rule}")
         for key, value in self.constraints.items():
             if not value > 0:
-                raise ParameterError(f"--limit {key}={value!r} is out of range: must be > 0")
+                raise ParameterError(f"{as_given(named('constraints', key), value)} is out of range: must be > 0")
         if not self.arms:
             self.arms = [{}]
 
@@ -175,7 +194,8 @@ class _Evaluator:
             for name, limit in p.constraints.items():
                 metrics = rec.get("metrics") or {}
                 if name not in metrics:  # a misspelt limit would make every candidate infeasible (exit 3)
-                    raise _UnknownLimit(f"--limit {name}={limit:g}: {name!r} is not a metric of these runs: "
+                    given = as_given(p.named("constraints", name), limit, shown=f"{limit:g}")
+                    raise _UnknownLimit(f"{given}: {name!r} is not a metric of these runs: "
                                         f"must be one of {', '.join(sorted(k for k, v in metrics.items() if _is_number(v)))}")
                 excess = _metric(rec, name) / limit - 1.0
                 if not excess <= 0:
@@ -241,6 +261,30 @@ def _optimise(evaluator, bounds, base, method: str, budget: int, seed: int) -> N
                  x0, method="Nelder-Mead", options={"maxfev": budget, "xatol": 1e-3, "fatol": 1e-4})
 
 
+def check_method(method: str, budget: int, *, names: tuple[str, str] = ("method", "budget")) -> int:
+    """``method`` (one of :data:`METHODS`) and ``budget`` (candidates evaluated at most) checked together, without
+    running anything: the budget, an int.
+
+    ``names``: how the caller gave the two, for the messages: the keywords (``budget = 4 is out of range``) by
+    default; ``flexarm tune`` passes its options ``("--method", "--budget")`` (``--budget 4``).
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        An unknown method, a budget below 4, or below 5 (SciPy's smallest population) for differential evolution.
+    """
+    method_name, budget_name = names
+    if method not in METHODS:
+        raise ParameterError(f"{as_given(method_name, method)} is out of range: must be 'differential-evolution' or "
+                             "'nelder-mead'")
+    budget = int(check_real(budget_name, budget, lo=4, integer=True, what="candidates evaluated at most"))
+    if method == "differential-evolution" and budget < 5:
+        other = f"{method_name} nelder-mead" if method_name.startswith("--") else f"{method_name}='nelder-mead'"
+        raise ParameterError(f"{as_given(budget_name, budget)} is out of range: must be >= 5 candidates for "
+                             f"differential evolution (SciPy's smallest population), or use {other}")
+    return budget
+
+
 def tune(problem: TuneProblem, out, method: str = "differential-evolution", budget: int = 60, jobs=None,
          scheduler=None, seed: int = 0, output_step: float = 0.002) -> TuneResult:
     """Tune ``problem`` (module docstring); writes ``out/tuned.toml``, ``out/front.csv``, ``out/tune.json``.
@@ -253,15 +297,7 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     from ..parameters.toml_file import config_toml
     from ..scenarios import load_scenario
 
-    if method not in ("differential-evolution", "nelder-mead"):
-        raise ParameterError(f"--method {method!r} is out of range: must be 'differential-evolution' or "
-                             "'nelder-mead'")
-    budget = int(budget)
-    if budget < 4:
-        raise ParameterError(f"--budget {budget} is out of range: must be >= 4 candidates")
-    if method == "differential-evolution" and budget < 5:
-        raise ParameterError(f"--budget {budget} is out of range: must be >= 5 candidates for differential "
-                             "evolution (SciPy's smallest population), or use --method nelder-mead")
+    budget = check_method(method, budget)
     out = Path(out)
     base = load_scenario(problem.scenario, problem.overrides)  # bad keys fail here, before any run
     evaluator = _Evaluator(problem, out / "evaluations", jobs, scheduler, output_step)

@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Mapping
 
-from ..errors import ParameterError, as_given, check_real, format_value
+from ..errors import ParameterError, as_given, check_real, entry_name, format_value
 
 __all__ = ["PlanRequest", "OBJECTIVES", "EFFORT_FORMS", "parse_assignments", "parse_bounds"]
 
@@ -106,9 +106,7 @@ class PlanRequest:
         """Field ``key`` (its entry ``item``) as the caller gave it, for a message: the keyword (``duration``,
         ``goal['r']``) or the name :attr:`names` gives it (``--duration``; an option's entry: ``--to r``)."""
         name = dict(self.names or {}).get(key, key)
-        if item is None:
-            return name
-        return f"{name} {item}" if name.startswith("--") else f"{name}[{str(item)!r}]"
+        return name if item is None else entry_name(name, item)
 
     def entries(self, key: str, items) -> str:
         """Entries ``items`` of field ``key`` as the caller gave them: ``--to q, z`` or ``goal['q'], goal['z']``."""
