@@ -442,6 +442,21 @@ def test_tune_names_its_method_and_budget_as_keywords_before_any_run(tmp_path, m
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("options, message", [
+    (dict(fps=0), "fps = 0 is out of range: must be an integer from 1 to 120 (frames/s)"),
+    (dict(speed=-1.0), "speed = -1.0 is out of range: must be a number > 0"),
+    (dict(scale="big"), "scale = 'big' is invalid: must be 'auto' or a number > 0"),
+    (dict(out="arm.avi"), "out = 'arm.avi' is invalid: the file must end in .mp4"),
+])
+def test_animate_names_its_keywords(tmp_path, options, message):
+    """animate(run, fps=0) said "--fps 0", an option of flexarm animate (checked before the run is read)."""
+    from flexarm.viz.animate import animate
+
+    with pytest.raises(ParameterError) as err:
+        animate(tmp_path / "no-run", **options)
+    assert str(err.value).startswith(message), str(err.value)
+
+
 def test_reproduce_and_the_dask_engine_name_their_keywords(tmp_path):
     """reproduce(t_end=-1) said "--t-end = -1.0", DaskEngine(connect_timeout=0) "--connect-timeout = 0.0"."""
     from flexarm.reporting.reproduce import reproduce

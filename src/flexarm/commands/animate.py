@@ -22,9 +22,12 @@ def add_arguments(parser) -> None:
 
 
 def execute(args) -> int:
-    from ..viz.animate import animate, is_flexarm_video
+    from ..viz.animate import animate, check_options, is_flexarm_video
     from . import output_file
 
+    # (animate() words them as its keywords)
+    check_options(args.scale, args.fps, args.speed, args.out,
+                  names={"scale": "--scale", "fps": "--fps", "speed": "--speed", "out": "--out"})
     if args.out is not None:
         output_file(args.out, ours=is_flexarm_video, kind="a video")
     info = animate(args.run, args.out, scale=args.scale, fps=args.fps, speed=args.speed, progress=not args.quiet)

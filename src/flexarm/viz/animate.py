@@ -28,12 +28,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, as_given
 from ..fileio import atomic_path, check_replaceable, file_starts_with_mark, folder_lock
 from ..optional import require
 from .geometry import ArmGeometry, parse_scale, scale_text
 
-__all__ = ["animate", "ArmAnimator", "AnimationInfo", "frame_times", "default_output", "VIDEO_FORMATS"]
+__all__ = ["animate", "check_options", "ArmAnimator", "AnimationInfo", "frame_times", "default_output", "VIDEO_FORMATS"]
 
 VIDEO_FORMATS = (".mp4", ".gif")
 #: Frame size in pixels (width, height) per format: GIFs are kept smaller (every frame is held in memory).
@@ -209,12 +209,35 @@ def default_output(run_dir) -> Path:
         return Path(run_dir) / "animation.gif"
 
 
-def _check(fps, speed) -> tuple[float, float]:
+#: The arguments of :func:`animate` :func:`check_options` checks, as its keywords name them.
+OPTION_NAMES = {"scale": "scale", "fps": "fps", "speed": "speed", "out": "out"}
+
+
+def check_options(scale="auto", fps=25, speed=1.0, out=None, *, names=None) -> tuple[float | None, float, float]:
+    """``scale``, ``fps``, ``speed`` and the video's file name ``out`` (None: not checked) checked without reading
+    the run: (the fixed scale or None for "auto", fps, speed).
+
+    ``names``: how the caller gave them, for the messages (argument -> its name; :data:`OPTION_NAMES` by
+    default: ``fps = 0 is out of range``); ``flexarm animate`` passes its options (``--fps 0 is out of range``).
+
+    Raises
+    ------
+    ParameterError
+        For a scale that is neither 'auto' nor a number > 0, fps not an integer in 1..:data:`MAX_FPS`, speed not a
+        number > 0, a file that is neither .mp4 nor .gif.
+    """
+    named = {**OPTION_NAMES, **dict(names or {})}
+    fixed = parse_scale(scale, named["scale"])
     if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not (1 <= fps <= MAX_FPS) or fps != int(fps):
-        raise ParameterError(f"--fps {fps!r} is out of range: must be an integer from 1 to {MAX_FPS} (frames/s)")
+        raise ParameterError(f"{as_given(named['fps'], fps)} is out of range: must be an integer from 1 to {MAX_FPS} "
+                             "(frames/s)")
     if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not (math.isfinite(speed) and speed > 0):
-        raise ParameterError(f"--speed {speed!r} is out of range: must be a number > 0 (simulated s per video s)")
-    return float(fps), float(speed)
+        raise ParameterError(f"{as_given(named['speed'], speed)} is out of range: must be a number > 0 (simulated s "
+                             "per video s)")
+    if out is not None and Path(out).suffix.lower() not in VIDEO_FORMATS:
+        raise ParameterError(f"{as_given(named['out'], str(out))} is invalid: the file must end in .mp4 (video, needs "
+                             "imageio-ffmpeg) or .gif")
+    return fixed, float(fps), float(speed)
 
 
 #: The mark a video :func:`animate` wrote carries (a GIF comment, an MP4 ``comment`` tag): what it may replace.
@@ -282,14 +305,10 @@ def animate(run_dir, out=None, scale="auto", fps: int = 25, speed: float = 1.0, 
     """
     from ..progress import Progress
 
-    fps, speed = _check(fps, speed)
-    fixed = parse_scale(scale)
+    fixed, fps, speed = check_options(scale, fps, speed, out)
     out = Path(out) if out is not None else default_output(run_dir)
-    check_replaceable(out, "--out", is_flexarm_video, "a video")  # (never a user's file or link)
+    check_replaceable(out, "out", is_flexarm_video, "a video")  # (never a user's file or link)
     suffix = out.suffix.lower()
-    if suffix not in VIDEO_FORMATS:
-        raise ParameterError(f"--out {str(out)!r} is invalid: the file must end in .mp4 (video, needs "
-                             "imageio-ffmpeg) or .gif")
     if suffix == ".mp4":
         ffmpeg = require("imageio_ffmpeg", "viz", "MP4 output (flexarm animate --out FILE.mp4)", "imageio-ffmpeg")
     else:

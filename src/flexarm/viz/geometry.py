@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import kinematics
-from ..errors import ParameterError
+from ..errors import ParameterError, as_given
 from ..modes import ClampedFreeModes
 
 __all__ = ["ArmGeometry", "DRAW_XI", "DRAW_Z", "nice_scale", "parse_scale", "scale_text"]
@@ -51,8 +51,9 @@ def nice_scale(value: float) -> float:
     return 10.0**exponent  # pragma: no cover - unreachable
 
 
-def parse_scale(text) -> float | None:
-    """``"auto"`` -> None; a number > 0 (as text or number) -> float; else :class:`ParameterError`."""
+def parse_scale(text, name: str = "scale") -> float | None:
+    """``"auto"`` -> None; a number > 0 (as text or number) -> float; else :class:`ParameterError` naming ``name``
+    (as the caller gave it: the keyword, or ``flexarm animate``'s ``"--scale"``)."""
     if text is None or (isinstance(text, str) and text.strip().lower() == "auto"):
         return None
     try:
@@ -60,7 +61,8 @@ def parse_scale(text) -> float | None:
     except (TypeError, ValueError):
         value = math.nan
     if not (math.isfinite(value) and value > 0):
-        raise ParameterError(f"--scale {text!r} is invalid: must be 'auto' or a number > 0 (deflection scale factor, 1)")
+        raise ParameterError(f"{as_given(name, text)} is invalid: must be 'auto' or a number > 0 (deflection scale "
+                             "factor, 1)")
     return value
 
 
