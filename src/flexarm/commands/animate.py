@@ -25,11 +25,11 @@ def execute(args) -> int:
     from ..viz.animate import animate, check_options, is_flexarm_video
     from . import output_file
 
+    if args.out is not None:
+        output_file(args.out, ours=is_flexarm_video, kind="a video")
     # (animate() words them as its keywords)
     check_options(args.scale, args.fps, args.speed, args.out,
                   names={"scale": "--scale", "fps": "--fps", "speed": "--speed", "out": "--out"})
-    if args.out is not None:
-        output_file(args.out, ours=is_flexarm_video, kind="a video")
     info = animate(args.run, args.out, scale=args.scale, fps=args.fps, speed=args.speed, progress=not args.quiet)
     how = "chosen automatically" if info.auto_scale else "as given"
     print(f"flexarm: wrote {info.path}: {info.frames} frames at {info.fps:g} fps ({info.duration_s:.2f} s of video, "
