@@ -79,10 +79,11 @@ COSTLIEST_FIRST = (
 #: Files that share work their process does once (a session fixture, a per-process cache) and so run on one worker,
 #: as one unit of xdist's schedule, instead of each worker doing that work again: the import-graph tests parse every
 #: module of the package (tests/source_trees.py: 7 s of CPU in each file's first test when they ran on two
-#: workers), and the figure, data and viewer tests read the same short runs (the short_runs and viewer_runs session
+#: workers), and so do the plug-in interface scans (test_plant_interfaces.py: its two scans parsed and walked every
+#: module again, each), and the figure, data and viewer tests read the same short runs (the short_runs and viewer_runs session
 #: fixtures below: four arm runs and a case-1 reference-path run).  Group name -> files.
 SHARED_WORK = {
-    "source trees": ("test_layers.py", "test_imports_resolve.py"),
+    "source trees": ("test_layers.py", "test_imports_resolve.py", "test_plant_interfaces.py"),
     "short runs": ("test_kinematics.py", "test_labelled_data.py", "test_figure_labels.py", "test_run_figure_pixels.py",
                    "test_animation.py", "test_viewer_browser.py"),
 }

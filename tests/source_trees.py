@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import ast
 import functools
-from collections import deque
+from collections import defaultdict, deque
 from pathlib import Path
 
 import pytest
@@ -29,8 +29,20 @@ def tree(path: Path) -> ast.Module:
     return ast.parse(Path(path).read_text(encoding="utf-8"), filename=str(path))
 
 
+@functools.cache
+def nodes_by_type(path: Path) -> dict[type, list[ast.AST]]:
+    """Every node of ``path``'s tree (:func:`tree`), by its AST class, each list in :func:`ast.walk`'s order: the
+    scans that look at one kind of node in every module (comparisons in tests/test_layers.py, calls in
+    tests/test_plant_interfaces.py) share one walk of each tree (~1.2 million nodes) instead of a walk each."""
+    found = defaultdict(list)
+    for node in ast.walk(tree(path)):
+        found[type(node)].append(node)
+    return dict(found)
+
+
 def release() -> None:
-    """Drop the parsed trees (the next :func:`tree` parses again)."""
+    """Drop the parsed trees and their node lists (the next :func:`tree` parses again)."""
+    nodes_by_type.cache_clear()
     tree.cache_clear()
 
 

@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from source_trees import collector_paused, statements, tree  # noqa: F401 (a module fixture)
+from source_trees import collector_paused, nodes_by_type, statements, tree  # noqa: F401 (a module fixture)
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = "flexarm"
@@ -233,11 +233,12 @@ PLANT_REGISTRIES = {"flexarm.plants", "flexarm.parameters.plant_settings"}
 DRIVE_NAMES = {"leadscrew", "leadscrew_friction", "free", "prescribed"}
 
 
-def _switches(tree: ast.AST):
+def _switches(nodes):
     """(line, text) of every comparison of a ``.plant`` attribute with a string, every ``type(plant) is``, and
-    every comparison with a drive name (``kind == "prescribed"``, ``drive != "free"``): the string switches and
-    type checks that the Plant protocol and the drive classes replace."""
-    for node in ast.walk(tree):
+    every comparison with a drive name (``kind == "prescribed"``, ``drive != "free"``) among ``nodes`` (a module's
+    nodes, e.g. ``ast.walk(tree)``): the string switches and type checks that the Plant protocol and the drive
+    classes replace."""
+    for node in nodes:
         if not isinstance(node, ast.Compare):
             continue
         sides = [node.left, *node.comparators]
@@ -257,7 +258,7 @@ def test_plants_and_drives_are_asked_not_switched_on():
     Plant protocol (and its configuration through ``config.plant_settings``), a drive through its class."""
     found = []
     for module, path in modules().items():
-        for what, line, text in _switches(tree(path)):
+        for what, line, text in _switches(nodes_by_type(path).get(ast.Compare, ())):
             if what == "plant" and module in PLANT_REGISTRIES:
                 continue
             if what == "drive" and module.startswith(("flexarm.drives", "flexarm.parameters")):
@@ -270,7 +271,7 @@ def test_the_switch_finder_sees_the_switches_it_forbids():
     """The scan above finds what it is meant to (it would pass vacuously otherwise)."""
     source = ("if config.plant == 'two-mass': pass\nif type(plant) is not FlexibleArm: pass\n"
               "if kind == 'prescribed' and m is not None: pass\nx = 'free' if driven else 'driven'\n")
-    assert [w for w, _, _ in _switches(ast.parse(source))] == ["plant", "plant", "drive"]
+    assert [w for w, _, _ in _switches(ast.walk(ast.parse(source)))] == ["plant", "plant", "drive"]
 
 
 def test_the_plant_registries_name_the_same_plants():

@@ -34,6 +34,7 @@ from flexarm.sensors.encoders import JointEncoders
 from flexarm.sensors.strain import RootStrainGauges
 from flexarm.simulator import ClosedLoop, simulate
 
+from source_trees import collector_paused, nodes_by_type  # noqa: F401 (a module fixture)
 from third_party import RadialSpring
 
 ALL_DRIVES = ["axes.r.drive=leadscrew_friction", "axes.theta.drive=free", "axes.phi.drive=prescribed"]
@@ -465,16 +466,18 @@ def _interface_members() -> set:
     return members
 
 
-def _package_modules():
-    """(path relative to src/flexarm, parsed AST) of every module of the package (the generated equations too)."""
+def _package_calls():
+    """(path relative to src/flexarm, its call nodes in ``ast.walk``'s order) of every module of the package (the
+    generated equations too): the trees parsed and walked once per test process for these scans and those of
+    tests/test_layers.py (tests/source_trees.py; the files share a worker, tests/conftest.py's SHARED_WORK)."""
     import ast
     from pathlib import Path
 
     import flexarm
 
-    root = Path(flexarm.__file__).parent
+    root = Path(flexarm.__file__).resolve().parent
     for path in sorted(root.rglob("*.py")):
-        yield path.relative_to(root).as_posix(), ast.parse(path.read_text(encoding="utf-8"))
+        yield path.relative_to(root).as_posix(), nodes_by_type(path).get(ast.Call, ())
 
 
 def test_the_interfaces_users_call_their_members_instead_of_probing_for_them():
@@ -486,8 +489,8 @@ def test_the_interfaces_users_call_their_members_instead_of_probing_for_them():
     assert {"tip_deflection", "energy_series", "attach", "events", "checks_telescoping_geometry", "discrete_modes",
             "linear_jacobians", "drive_kinds"} <= members
     probes = []
-    for path, tree in _package_modules():
-        for node in ast.walk(tree):
+    for path, calls in _package_calls():
+        for node in calls:
             if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
                     and (node.func.id == "hasattr" or (node.func.id == "getattr" and len(node.args) == 3))
                     and len(node.args) >= 2 and isinstance(node.args[1], ast.Constant)
@@ -531,9 +534,9 @@ def test_no_module_dispatches_on_a_plug_ins_type():
     assert {"LinearController", "IntegralStateFeedback", "CoordinateSensor", "FlexibleArm", "ElasticEndStops",
             "StepReference"} <= set(classes)
     found = []
-    for path, tree in _package_modules():
+    for path, calls in _package_calls():
         module = path.removesuffix(".py").removesuffix("/__init__")
-        for node in ast.walk(tree):
+        for node in calls:
             if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
                     and node.func.id in ("isinstance", "issubclass") and len(node.args) == 2):
                 continue
