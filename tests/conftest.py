@@ -196,6 +196,37 @@ def _write_rewritten(config, files, state):
             _REWRITTEN_FOR_WORKERS.append(pyc)
 
 
+#: The package's bytecode files the main process wrote (:func:`_write_package_bytecode`) and the ``__pycache__``
+#: folders it made for them, removed at the end (:func:`pytest_sessionfinish`).
+_PACKAGE_BYTECODE = []
+_PACKAGE_BYTECODE_FOLDERS = []
+
+
+def _write_package_bytecode(package) -> None:
+    """The bytecode of every module under ``package`` (a folder) written where Python's import looks for it
+    (``importlib.util.cache_from_source``: ``__pycache__/<name>.<tag>.pyc``), by ``py_compile`` (atomically, a
+    timestamp pyc: import checks it against the source's mtime and size, as any pyc, and compiles the source when
+    it does not match), where no file of that name is (none is ever replaced).  Each written file and each
+    ``__pycache__`` folder made for one is recorded, for :func:`pytest_sessionfinish` to remove."""
+    import importlib.util
+    import py_compile
+    from pathlib import Path
+
+    for source in sorted(Path(package).rglob("*.py")):
+        pyc = Path(importlib.util.cache_from_source(str(source)))
+        if pyc.exists():
+            continue
+        made = not pyc.parent.exists()
+        try:
+            py_compile.compile(str(source), cfile=str(pyc), doraise=True,
+                               invalidation_mode=py_compile.PycInvalidationMode.TIMESTAMP)
+        except (py_compile.PyCompileError, OSError):  # pragma: no cover - the importers compile it themselves
+            continue
+        if made:
+            _PACKAGE_BYTECODE_FOLDERS.append(pyc.parent)
+        _PACKAGE_BYTECODE.append(pyc)
+
+
 def pytest_sessionstart(session):
     """With xdist's workers, each imports every test module to collect it, and pytest rewrites each module's asserts
     as it imports it (~8 s of CPU for the suite's ~140 modules, half of a worker's collection) unless it finds the
@@ -204,32 +235,46 @@ def pytest_sessionstart(session):
     the rewritten code once instead, in a thread, from the last module to the first, while the workers start and
     collect from the first: a worker rewrites only the modules it reaches first.  The code is pytest's own
     (its private rewrite functions; any failure leaves the workers to rewrite as before) and is read by pytest's
-    own check (source size and mtime), so a worker runs what it would have compiled itself."""
+    own check (source size and mtime), so a worker runs what it would have compiled itself.
+
+    Where Python writes no bytecode, every process of the run compiled flexarm's own modules from their source
+    too (~1.1 s of CPU for the whole package; each xdist worker, each ``python -m flexarm`` a test starts, each
+    sweep, Dask or identification worker process, for the modules it imports): this process (with or without
+    xdist) then writes the package's bytecode once, first (while the workers start), in the same thread
+    (:func:`_write_package_bytecode`), and every later process reads it.  test_interrupts, test_sweep,
+    test_file_safety and test_sweep_dask in one process (-n 0), with the package's bytecode written beforehand
+    and without: 34.3 -> 30.1 and 32.4 -> 28.6 s of CPU."""
     config = session.config
-    if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
+    if hasattr(config, "workerinput") or getattr(config.option, "collectonly", False):
         return
-    if getattr(config.option, "dist", "no") == "no" or getattr(config.option, "collectonly", False):
-        return
-    try:
-        import threading
+    import threading
 
-        from _pytest.assertion.rewrite import assertstate_key
+    files, state = [], None
+    if getattr(config.option, "numprocesses", None) and getattr(config.option, "dist", "no") != "no":
+        try:
+            from _pytest.assertion.rewrite import assertstate_key
 
-        state = config.stash[assertstate_key]
-        if state.mode != "rewrite":
-            return
-        files = _test_modules(config)
-    except Exception:  # pragma: no cover - another pytest: the workers rewrite as before
-        return
+            state = config.stash[assertstate_key]
+            files = _test_modules(config) if state.mode == "rewrite" else []
+        except Exception:  # pragma: no cover - another pytest: the workers rewrite as before
+            files = []
     files = files[:1] + files[:0:-1]  # conftest.py (imported before collection), then the last module first
+    package = sys.dont_write_bytecode and sys.modules.get("flexarm")  # (conftest imports it)
+    if not files and not package:
+        return
 
     def write():
+        if package:
+            from pathlib import Path
+
+            _write_package_bytecode(Path(package.__file__).parent)
         try:
-            _write_rewritten(config, files, state)
+            if files:
+                _write_rewritten(config, files, state)
         except Exception:  # pragma: no cover - another pytest: the workers rewrite what is not written
             pass
 
-    thread = threading.Thread(target=write, name="rewrite test modules for the workers", daemon=True)
+    thread = threading.Thread(target=write, name="write the test modules' and the package's bytecode", daemon=True)
     thread.start()
     config.stash[_REWRITER] = thread
 
@@ -238,20 +283,21 @@ _REWRITER = pytest.StashKey()
 
 
 def pytest_sessionfinish(session):
-    """The rewritten code :func:`pytest_sessionstart` wrote is removed where Python was told to write no bytecode
-    (pytest itself would have written none), with its ``__pycache__`` folder if it is left empty."""
+    """The rewritten code and the package's bytecode :func:`pytest_sessionstart` wrote are removed where Python was
+    told to write no bytecode (pytest and Python would have written none), with the rewritten code's
+    ``__pycache__`` folder if it is left empty and the package's ``__pycache__`` folders this process made."""
     thread = session.config.stash.get(_REWRITER, None)
     if thread is None:
         return
     thread.join()
     if not sys.dont_write_bytecode:
         return
-    for pyc in _REWRITTEN_FOR_WORKERS:
+    for pyc in _REWRITTEN_FOR_WORKERS + _PACKAGE_BYTECODE:
         try:
             pyc.unlink()
         except OSError:
             pass
-    for folder in {pyc.parent for pyc in _REWRITTEN_FOR_WORKERS}:
+    for folder in {pyc.parent for pyc in _REWRITTEN_FOR_WORKERS} | set(_PACKAGE_BYTECODE_FOLDERS):
         try:
             folder.rmdir()
         except OSError:  # not empty: another process's bytecode

@@ -211,3 +211,56 @@ def test_the_rewritten_test_code_the_main_process_writes_for_the_workers_is_pyte
         namespace["test_sum"]()
     module.write_text(module.read_text() + "\n# changed\n")
     assert rewrite._read_pyc(module, pyc) is None
+
+
+def test_the_package_bytecode_the_main_process_writes_is_what_import_reads(tmp_path):
+    """conftest.pytest_sessionstart writes the package's bytecode once where Python writes none: each module's file
+    is where import looks (``__pycache__``), import reads it instead of compiling the source (its code is the
+    source's), a changed source is compiled again rather than read from the stale file, and a file already there is
+    never replaced; what it wrote, and the folders it made, are recorded for the session's end to remove."""
+    import importlib.machinery
+    import importlib.util
+    import marshal
+
+    import pytest
+
+    import conftest
+
+    package = tmp_path / "pkgx"
+    (package / "sub").mkdir(parents=True)
+    (package / "__init__.py").write_text("VALUE = 1\n")
+    (package / "sub" / "__init__.py").write_text("def f():\n    return 2\n")
+    (package / "other.py").write_text("X = 3\n")
+    theirs = importlib.util.cache_from_source(str(package / "other.py"))
+    Path(theirs).parent.mkdir()
+    Path(theirs).write_bytes(b"not mine")
+    files, folders = list(conftest._PACKAGE_BYTECODE), list(conftest._PACKAGE_BYTECODE_FOLDERS)
+    try:
+        conftest._write_package_bytecode(package)
+        wrote = conftest._PACKAGE_BYTECODE[len(files):]
+        made = conftest._PACKAGE_BYTECODE_FOLDERS[len(folders):]
+    finally:
+        conftest._PACKAGE_BYTECODE[:], conftest._PACKAGE_BYTECODE_FOLDERS[:] = files, folders
+    mine = [Path(importlib.util.cache_from_source(str(package / p))) for p in ("__init__.py", "sub/__init__.py")]
+    assert wrote == mine and made == [mine[1].parent]
+    assert Path(theirs).read_bytes() == b"not mine"
+
+    def loader(source):
+        """Python's loader of ``source``, unable to compile: it can only read the bytecode file."""
+        found = importlib.machinery.SourceFileLoader("pkgx_sub", str(source))
+
+        def refuse(*args, **kwargs):
+            raise AssertionError("compiled the source")
+
+        found.source_to_code = refuse
+        return found
+
+    source = package / "sub" / "__init__.py"
+    code = loader(source).get_code("pkgx_sub")
+    assert marshal.dumps(code) == marshal.dumps(compile(source.read_text(), str(source), "exec"))
+    namespace = {}
+    exec(code, namespace)
+    assert namespace["f"]() == 2
+    source.write_text("def f():\n    return 20\n")
+    with pytest.raises(AssertionError, match="compiled the source"):
+        loader(source).get_code("pkgx_sub")
