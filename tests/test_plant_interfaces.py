@@ -34,6 +34,7 @@ from flexarm.sensors.encoders import JointEncoders
 from flexarm.sensors.strain import RootStrainGauges
 from flexarm.simulator import ClosedLoop, simulate
 
+from source_trees import collector_paused, nodes_by_type, tree  # noqa: F401 (collector_paused: a module fixture)
 from third_party import RadialSpring
 
 ALL_DRIVES = ["axes.r.drive=leadscrew_friction", "axes.theta.drive=free", "axes.phi.drive=prescribed"]
@@ -512,15 +513,29 @@ def _probed_names(call, parents) -> list | None:
 
 
 def _package_modules():
-    """(path relative to src/flexarm, parsed AST) of every module of the package (the generated equations too)."""
+    """(path relative to src/flexarm, parsed AST) of every module of the package (the generated equations too):
+    the trees parsed once per test process for these scans and those of tests/test_layers.py
+    (tests/source_trees.py; the files share a worker, tests/conftest.py's SHARED_WORK)."""
+    from pathlib import Path
+
+    import flexarm
+
+    root = Path(flexarm.__file__).resolve().parent
+    for path in sorted(root.rglob("*.py")):
+        yield path.relative_to(root).as_posix(), tree(path)
+
+
+def _package_calls():
+    """(path relative to src/flexarm, its call nodes in ``ast.walk``'s order) of every module of the package: one
+    shared walk per module (tests/source_trees.py's ``nodes_by_type``)."""
     import ast
     from pathlib import Path
 
     import flexarm
 
-    root = Path(flexarm.__file__).parent
+    root = Path(flexarm.__file__).resolve().parent
     for path in sorted(root.rglob("*.py")):
-        yield path.relative_to(root).as_posix(), ast.parse(path.read_text(encoding="utf-8"))
+        yield path.relative_to(root).as_posix(), nodes_by_type(path).get(ast.Call, ())
 
 
 def test_the_interfaces_users_call_their_members_instead_of_probing_for_them():
@@ -606,9 +621,9 @@ def test_no_module_dispatches_on_a_plug_ins_type():
     assert {"LinearController", "IntegralStateFeedback", "CoordinateSensor", "FlexibleArm", "ElasticEndStops",
             "StepReference"} <= set(classes)
     found = []
-    for path, tree in _package_modules():
+    for path, calls in _package_calls():
         module = path.removesuffix(".py").removesuffix("/__init__")
-        for node in ast.walk(tree):
+        for node in calls:
             if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
                     and node.func.id in ("isinstance", "issubclass") and len(node.args) == 2):
                 continue
