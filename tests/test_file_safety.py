@@ -78,6 +78,24 @@ def test_writers_of_one_folder_meet_at_the_same_fallback_lock(tmp_path):
         assert other.returncode != 0 and "being written by another flexarm process" in other.stderr
 
 
+def test_a_nested_lock_interrupted_before_its_block_is_closed_late_without_error(tmp_path):
+    """A Ctrl-C between a re-entrant lock's yield and its with-block leaves that generator suspended; the collector
+    closes it after the outer lock is released: its exit must not raise (it printed a KeyError at the end of an
+    interrupted reproduce), and the folder can be locked again, here and by another process."""
+    inner = fileio.folder_lock(tmp_path / "D")
+    with fileio.folder_lock(tmp_path / "D"):
+        inner.__enter__()  # (the interrupt lands here: the with-statement never holds it)
+    assert not (tmp_path / ".D.lock").exists()
+    inner.gen.close()  # what the collector does
+    with fileio.folder_lock(tmp_path / "D"):
+        assert fileio.lock_holder(tmp_path / "D") == os.getpid()
+    other = subprocess.run([sys.executable, "-c", "import sys; from flexarm import fileio\n"
+                            "with fileio.folder_lock(sys.argv[1]): print('locked')", str(tmp_path / "D")],
+                           capture_output=True, text=True, timeout=60)
+    assert other.returncode == 0 and other.stdout == "locked\n"
+    assert not (tmp_path / ".D.lock").exists()
+
+
 def test_every_lock_name_foreign_is_refused_naming_them(tmp_path, capsys):
     names = [".D.lock"] + [f".D.lock{k}" for k in range(2, 5)]
     for name in names:

@@ -440,11 +440,15 @@ def folder_lock(folder):
         folder = folder.resolve()
     key = str(folder.absolute())
     if key in _HELD_LOCKS:
-        _HELD_LOCKS[key].count += 1
+        # (the holder object, not the dict: a Ctrl-C between this generator's yield and the with-statement's entry
+        # leaves it suspended until the garbage collector closes it, after the outer lock removed its key, and
+        # the lookup printed a KeyError on the way out of an interrupted `flexarm reproduce`)
+        outer = _HELD_LOCKS[key]
+        outer.count += 1
         try:
             yield folder
         finally:
-            _HELD_LOCKS[key].count -= 1
+            outer.count -= 1
         return
     try:
         import fcntl  # noqa: F401 (used by _take_lock_file)
