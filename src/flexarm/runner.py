@@ -25,7 +25,7 @@ if TYPE_CHECKING:
     from .plant_protocol import Plant
 
 __all__ = ["run", "run_with_progress", "prepare_run", "check_inputs", "build_plant", "build_controller",
-           "initial_state", "stop_criteria"]
+           "initial_state", "stop_criteria", "check_inputs_reads"]
 
 
 def check_inputs(config: RunConfig) -> None:
@@ -45,6 +45,13 @@ def check_inputs(config: RunConfig) -> None:
     from .references.profiles import reference_from_config
 
     reference_from_config(config)
+
+
+def check_inputs_reads(config: RunConfig) -> tuple:
+    """The parts of ``config`` :func:`check_inputs` reads (the plant's name, ``[reference]``, ``[initial]``): two
+    configurations that share these objects pass or fail it alike, so a sweep checks each such set once.  Keep it
+    beside :func:`check_inputs` and in step with it."""
+    return (config.plant, config.reference, config.initial)
 
 
 def build_controller(config: RunConfig, plant: Plant | None = None) -> Controller:

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from collections.abc import Iterable, Mapping
+from contextvars import ContextVar
 from dataclasses import dataclass
 from typing import Any
 
@@ -54,7 +56,7 @@ class _Spec:
             return self.label
         return self.description if self.description and len(self.description) <= LABEL_LENGTH else name
 
-    @property
+    @functools.cached_property  # (made once: every value checked against the spec passes it on)
     def what(self) -> str:
         return f"{self.description}, {self.unit}" if self.unit else self.description
 
@@ -179,10 +181,21 @@ def _is_scalar_number(value: Any) -> bool:
     return hasattr(value, "tolist") and not isinstance(value.tolist(), list)
 
 
+#: (object, field names) while :func:`_rebuilt` runs the object's ``__post_init__``: the fields whose values are
+#: already normalised (taken from a validated object of the same class) and that :func:`_normalise_fields`
+#: leaves as they are, since coercing a normalised value gives it back (``_coerce(spec, _plain(v))`` is ``v``).
+_NORMALISED: ContextVar[tuple[Any, frozenset[str]] | None] = ContextVar("flexarm_normalised_fields", default=None)
+
+
 def _normalise_fields(obj: Any, specs: Mapping[str, _Spec], prefix: str, skip_none: Iterable[str] = ()) -> None:
-    """Validate every field of a frozen dataclass in place."""
+    """Validate every field of a frozen dataclass in place (but the already normalised fields of an object
+    :func:`_rebuilt` makes)."""
     skip = set(skip_none)
-    for name, spec in specs.items():
+    normalised = _NORMALISED.get()
+    items: Iterable[tuple[str, _Spec]] = specs.items()
+    if normalised is not None and normalised[0] is obj:
+        items = _unkept(specs, normalised[1])
+    for name, spec in items:
         value = getattr(obj, name)
         if name in skip and value is None:
             continue
@@ -191,8 +204,46 @@ def _normalise_fields(obj: Any, specs: Mapping[str, _Spec], prefix: str, skip_no
         object.__setattr__(obj, name, _coerce(f"{prefix}.{name}" if prefix else name, spec, value))
 
 
+_UNKEPT: dict[tuple[int, frozenset[str]], tuple[Mapping[str, _Spec], tuple[tuple[str, _Spec], ...]]] = {}
+
+
+def _unkept(specs: Mapping[str, _Spec], kept: frozenset[str]) -> tuple[tuple[str, _Spec], ...]:
+    """The (name, spec) items of ``specs`` not in ``kept``, in order (kept for the sets a sweep uses again)."""
+    key = (id(specs), kept)
+    entry = _UNKEPT.get(key)
+    if entry is None or entry[0] is not specs:
+        if len(_UNKEPT) > 256:
+            _UNKEPT.clear()
+        entry = _UNKEPT[key] = (specs, tuple((n, s) for n, s in specs.items() if n not in kept))
+    return entry[1]
+
+
+def _rebuilt(cls: type, values: Mapping[str, Any], normalised: Iterable[str]) -> Any:
+    """``cls(**values)`` for a frozen dataclass ``cls`` whose ``__post_init__`` validates its fields with
+    :func:`_normalise_fields`, where the fields named in ``normalised`` hold values already normalised (those of
+    a validated object of the same class): the whole ``__post_init__`` runs (every rule between fields, every
+    derived value), only the coercion of those fields is skipped.  ``values`` must name every field.
+
+    What a sweep uses to make thousands of configurations that differ from one base in a few fields: validating
+    each unchanged field again was most of the cost, and gave the field back as it was.
+    """
+    obj = object.__new__(cls)
+    obj.__dict__.update(values)  # (what a frozen dataclass's __init__ stores, by object.__setattr__, field by field)
+    token = _NORMALISED.set((obj, normalised if isinstance(normalised, frozenset) else frozenset(normalised)))
+    try:
+        obj.__post_init__()
+    finally:
+        _NORMALISED.reset(token)
+    return obj
+
+
 def _plain(value: Any) -> Any:
     """TOML/JSON-ready form of a stored value."""
+    kind = type(value)  # the plain types first, by identity: most fields hold one
+    if kind is float:
+        return value if not math.isinf(value) else ("inf" if value > 0 else "-inf")
+    if kind is str or kind is int or kind is bool:
+        return value
     if isinstance(value, tuple):
         return [_plain(v) for v in value]
     if isinstance(value, float) and math.isinf(value):
@@ -202,14 +253,23 @@ def _plain(value: Any) -> Any:
     return value
 
 
+#: What :func:`_table_entry` gives for a value a table omits.
+OMITTED = object()
+
+
+def _table_entry(spec: _Spec, value: Any) -> Any:
+    """The entry of a stored ``value`` in its section's table (:func:`_section_dict`), or :data:`OMITTED`."""
+    if value is None:
+        # motion None: "hold the initial value" is the absence of a table
+        return spec.auto_word if spec.auto else OMITTED
+    return _plain(value)
+
+
 def _section_dict(obj: Any, specs: Mapping[str, _Spec]) -> dict[str, Any]:
     out = {}
     for name, spec in specs.items():
-        value = getattr(obj, name)
-        if value is None:
-            if spec.auto:
-                out[name] = spec.auto_word
-            continue  # motion None: "hold the initial value" is the absence of a table
-        out[name] = _plain(value)
+        entry = _table_entry(spec, getattr(obj, name))
+        if entry is not OMITTED:
+            out[name] = entry
     return out
 

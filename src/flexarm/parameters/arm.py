@@ -137,12 +137,12 @@ class ArmParameters:
 
     def _check_derived(self, given_m2) -> None:
         """The derived quantities must be usable too: m2 and rho > 0 and finite, D(r) finite."""
-        shape = f"arm.A2 = {self.A2:g}, arm.L2 = {self.L2:g}"
-        checks = (("rho", f"arm.m2/(arm.A2·arm.L2) with arm.m2 = {format_value(given_m2)}, {shape}"),
-                  ("m2", f"arm.rho·arm.A2·arm.L2 with arm.rho = {self.rho:g}, {shape}"))
-        for key, derived_from in checks:
+        for key in ("rho", "m2"):
             value = getattr(self, key)
-            if not (0.0 < value < math.inf):
+            if not (0.0 < value < math.inf):  # (the message is made only then: a sweep makes many arms)
+                shape = f"arm.A2 = {self.A2:g}, arm.L2 = {self.L2:g}"
+                derived_from = (f"arm.m2/(arm.A2·arm.L2) with arm.m2 = {format_value(given_m2)}, {shape}"
+                                if key == "rho" else f"arm.rho·arm.A2·arm.L2 with arm.rho = {self.rho:g}, {shape}")
                 raise ParameterError(
                     f"arm.{key} = {value:g} (derived: {derived_from}) is out of range: must be > 0 and finite "
                     f"({_ARM_SPECS[key].what})"

@@ -39,6 +39,11 @@ NAME_LENGTH = 64
 #: Longest description (it is shown in the banner and the overview figure's title).
 DESCRIPTION_LENGTH = 1000
 
+#: The [sensors] fields that quantize or add noise (not the calibration): they act at a sampled controller's
+#: sample instants only (RunConfig._check_sensors).
+_QUANTIZING_SENSOR_FIELDS: tuple[str, ...] = tuple(
+    name for name in _SENSOR_SPECS if "_resolution" in name or name.endswith("_noise") or "_noise_" in name)
+
 _TOP_SPECS: dict[str, _Spec] = {
     "name": _Spec("str", "", "name of the run (its default output folder results/<name>)",
                   max_length=NAME_LENGTH, pattern=NAME_PATTERN,
@@ -193,7 +198,7 @@ class RunConfig:
         _normalise_fields(self, _TOP_SPECS, "")
         for section, cls in _SECTION_CLASSES.items():
             value = getattr(self, section)
-            if not isinstance(value, cls):
+            if type(value) is not cls and not isinstance(value, cls):
                 # a table (dict) is what a user most likely passes: say what turns one into a configuration
                 hint = (f" (flexarm.parameters.{cls.__name__}(**table); or config_from_dict({{{section!r}: table}}), "
                         "load_scenario(name, overrides) or dataclasses.replace(config, ...) for a whole RunConfig)"
@@ -262,14 +267,13 @@ class RunConfig:
         the configuration, not when the controller is built after the run has started)."""
         if self.controller.sample_time is not None or not self.plant_settings.reads_arm:
             return
-        for name in _SENSOR_SPECS:
-            if "_resolution" in name or name.endswith("_noise") or "_noise_" in name:  # not the calibration
-                value = getattr(self.sensors, name)
-                if value > 0:
-                    raise ParameterError(
-                        f"sensors.{name} = {format_value(value)} is invalid with a continuous controller: "
-                        "quantization and noise act at a sampled controller's sample instants; give "
-                        "controller.sample_time > 0 s, or 0 for an ideal sensor")
+        for name in _QUANTIZING_SENSOR_FIELDS:
+            value = getattr(self.sensors, name)
+            if value > 0:
+                raise ParameterError(
+                    f"sensors.{name} = {format_value(value)} is invalid with a continuous controller: "
+                    "quantization and noise act at a sampled controller's sample instants; give "
+                    "controller.sample_time > 0 s, or 0 for an ideal sensor")
 
     def _check_reach(self) -> None:
         """What a run could not integrate in a bounded time (issue 21): more sample instants than

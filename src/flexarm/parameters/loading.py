@@ -120,6 +120,17 @@ def _merge_axis(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]
     return merged
 
 
+def _rederived_arm(arm_given: Mapping[str, Any], changed: Any) -> dict[str, None]:
+    """Which of beam 2's mass m2 and density rho a merged ``[arm]`` table derives again (each set to None): rho
+    when m2 is given alone; m2 when it is not given and the table changed (``changed()``: an arm that comes out
+    unchanged is kept as it is)."""
+    if "m2" in arm_given and "rho" not in arm_given:
+        return {"rho": None}
+    if "m2" not in arm_given and changed():
+        return {"m2": None}
+    return {}
+
+
 def config_from_dict(data: Mapping[str, Any], base: RunConfig | None = None) -> RunConfig:
     """Build a validated configuration from a (partial) nested dict.
 
@@ -169,11 +180,9 @@ def config_from_dict(data: Mapping[str, Any], base: RunConfig | None = None) -> 
 
     apply_preset(merged, given)
 
-    arm_given = given.get("arm", {})
-    if "m2" in arm_given and "rho" not in arm_given:
-        merged["arm"]["rho"] = None
-    elif "m2" not in arm_given and "arm" in touched and not _identical(merged["arm"], pristine["arm"]):
-        merged["arm"]["m2"] = None  # (an arm that comes out unchanged is kept as it is)
+    if "arm" in touched:
+        merged["arm"].update(_rederived_arm(given.get("arm", {}),
+                                            lambda: not _identical(merged["arm"], pristine["arm"])))
     for axis, table in given.get("axes", {}).items():
         # As m2 and rho: a new lead or pitch diameter re-derives the lead angle, a new lead angle replaces them.
         if ("lead" in table or "pitch_diameter" in table) and "lead_angle" not in table:

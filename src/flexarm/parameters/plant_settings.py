@@ -9,6 +9,7 @@ once, and asked through :attr:`flexarm.parameters.RunConfig.plant_settings`, nev
 
 from __future__ import annotations
 
+import functools
 import operator
 from dataclasses import dataclass
 from typing import Any
@@ -44,11 +45,16 @@ class PlantSettings:
 
     def value(self, config: Any, dotted: str) -> Any:
         """The value of the parameter ``dotted`` ("section.field") in ``config``."""
-        return operator.attrgetter(dotted)(config)
+        return _getter(dotted)(config)
 
     def integral_gain_rule(self, config: Any) -> str:
         """Where the servo's integral gain comes from in ``config``: "breakaway" or "given"."""
         return self.value(config, self.gain_rule)
+
+
+@functools.lru_cache(maxsize=64)
+def _getter(dotted: str) -> Any:
+    return operator.attrgetter(dotted)
 
 
 #: ``plant`` -> its settings (the choices of the ``plant`` parameter, in this order).

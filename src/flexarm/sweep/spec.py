@@ -37,6 +37,7 @@ import hashlib
 import itertools
 import json
 import math
+import operator
 import sys
 import os
 from collections.abc import Callable, Mapping, Sized
@@ -45,11 +46,14 @@ from pathlib import Path
 from typing import Any
 
 
+from .. import collector
 from ..analysis.metrics import MetricSettings
 from ..errors import ParameterError, check_real, closest_name, did_you_mean, format_value, unknown_names
 from ..input_files import read_text
-from ..parameters import PARAMETER_DOCS, PARAMETER_LABELS, RunConfig, apply_overrides
-from ..parameters.config import _SECTIONS, _TOP_SPECS
+from ..parameters import PARAMETER_DOCS, PARAMETER_LABELS, RunConfig
+from ..parameters.prepared import PreparedOverrides
+from ..parameters._spec import OMITTED, _table_entry
+from ..parameters.config import _SECTION_SPECS, _SECTIONS, _TOP_SPECS
 from ..parameters.loading import MAX_TOML_BYTES, TOO_MANY_DIGITS
 from ..json_values import jsonable
 from .sampling import SampleSpec
@@ -159,27 +163,78 @@ def run_id(config: RunConfig, memo: dict | None = None) -> str:
     (``json.dumps(config.to_dict(), sort_keys=True, separators=(",", ":"))``).
 
     ``memo`` (a dict kept while the configurations it has seen are alive, e.g. for one sweep's points): the
-    canonical text of each section object is computed once; the points of a sweep share most of their sections
-    with their base configuration, and the text is the same, piece by piece.
+    canonical text of each section object (and of the name, description and plant) is computed once; the points
+    of a sweep share most of their sections with their base configuration, and the text is the same, piece by
+    piece.
     """
-    parts = []
-    for key in sorted((*_TOP_SPECS, *_SECTIONS)):
-        if key in _SECTIONS:
-            obj = getattr(config, key)
-            fragment = None if memo is None else memo.get(id(obj))
-            if fragment is None or fragment[0] is not obj:
-                fragment = (obj, _canonical(config.section_dict(key)))
-                if memo is not None:
-                    memo[id(obj)] = fragment
-            text = fragment[1]
-        else:
-            text = _canonical(getattr(config, key))
-        parts.append(f"{_canonical(key)}:{text}")
-    return hashlib.sha256(("{" + ",".join(parts) + "}").encode("utf-8")).hexdigest()[:12]
+    memo = {} if memo is None else memo
+    objects = _RUN_ID_OBJECTS(config)
+    # memo: id(object) -> (object, its "key":text); the entry keeps the object alive, so its id stays its own
+    fragments = list(map(memo.get, map(id, objects)))
+    if None in fragments:
+        for k, fragment in enumerate(fragments):
+            if fragment is None:
+                key, obj = _RUN_ID_KEYS[k], objects[k]
+                if key in _SECTION_SPECS:
+                    text = _section_text(key, obj, memo)
+                else:
+                    text = _canonical(config.section_dict(key) if key in _SECTIONS else obj)
+                fragments[k] = memo[id(obj)] = (obj, _KEY_HEADS[key] + text)
+    text = "{" + ",".join([fragment[1] for fragment in fragments]) + "}"
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:12]
+
+
+def _section_text(key: str, obj, memo: dict) -> str:
+    """``_canonical(config.section_dict(key))`` of the section object ``obj``, made entry by entry: the text of an
+    entry whose value is the very object of the first section of that name the memo saw (a sweep's base: a
+    point's sections hold its unchanged values, made from it) is that entry's text."""
+    names, getter = _SORTED_FIELDS[key]
+    reference = memo.get(key)  # (values, entry texts) of that first section (a str key: objects are under ids)
+    if reference is None:
+        values = getter(obj)
+        reference = memo[key] = (values, [_entry_text(name, _SECTION_SPECS[key][name], value)
+                                          for name, value in zip(names, values)])
+    values = getter(obj)
+    pieces = reference[1]
+    same = list(map(operator.is_, values, reference[0]))
+    if not all(same):
+        pieces = list(pieces)
+        for k, kept in enumerate(same):
+            if not kept:
+                pieces[k] = _entry_text(names[k], _SECTION_SPECS[key][names[k]], values[k])
+    return "{" + ",".join(filter(None, pieces)) + "}"
+
+
+def _entry_text(name: str, spec, value) -> str | None:
+    """``"name":value`` of one entry of a section's canonical JSON (None: the table omits it)."""
+    entry = _table_entry(spec, value)
+    if entry is OMITTED:
+        return None
+    head = _NAME_TEXTS.get(name) or _NAME_TEXTS.setdefault(name, _canonical(name) + ":")
+    if type(entry) is float and math.isfinite(entry):
+        return head + float.__repr__(entry)  # (what json writes of a float)
+    return head + _canonical(entry)
+
+
+#: json.dumps(..., sort_keys=True, separators=(",", ":"), allow_nan=False), made once.
+_CANONICAL_JSON = json.JSONEncoder(sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
 def _canonical(value) -> str:
-    return json.dumps(jsonable(value), sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return _CANONICAL_JSON.encode(jsonable(value))
+
+
+#: The keys of a configuration's canonical JSON, in its order (sorted), and a getter of their values.
+_RUN_ID_KEYS: tuple[str, ...] = tuple(sorted((*_TOP_SPECS, *_SECTIONS)))
+_RUN_ID_OBJECTS = operator.attrgetter(*_RUN_ID_KEYS)
+_KEY_HEADS: dict[str, str] = {key: _canonical(key) + ":" for key in _RUN_ID_KEYS}
+_NAME_TEXTS: dict[str, str] = {}  # field name -> its JSON text and ":"
+#: The fields of each section (but axes) in the order of the canonical JSON (sorted), and a getter of their values
+#: (a tuple, also for one field).
+_SORTED_FIELDS: dict[str, tuple[tuple[str, ...], Callable]] = {
+    key: (names, operator.attrgetter(*names) if len(names) > 1
+          else (lambda obj, name=names[0]: (getattr(obj, name),)))
+    for key, names in ((key, tuple(sorted(specs))) for key, specs in _SECTION_SPECS.items())}
 
 
 @dataclass
@@ -382,12 +437,14 @@ class Sweep:
         dim = None
         if has_list:
             dim = "sample" if self.sample is not None and not (self.points or self.zipped) else "case"
-        return {"list_dim": dim, "list_size": len(self.cases()) if has_list else 1,
+        # (the size of cases() without drawing the samples again: Plan.from_sweep asks after resolve() drew them)
+        size = len(self.points) + (len(next(iter(self.zipped.values()))) if self.zipped else 0) + (
+            int(self.sample.n) if self.sample is not None else 0)
+        return {"list_dim": dim, "list_size": max(1, size) if has_list else 1,
                 "grid": {k: list(v) for k, v in self.grid.items()}}
 
     def resolve(self) -> list[SweepPoint]:
         """Validate every point and resolve it; raise :class:`SweepError` listing all invalid points."""
-        from ..runner import check_inputs
         from ..scenarios import load_scenario
 
         problems: list[str] = self._shape_problems()
@@ -414,31 +471,47 @@ class Sweep:
             base = load_scenario(self.scenario, self.overrides)
         except ParameterError as exc:
             raise SweepError([f"scenario {self.scenario!r} with set = {self.overrides}: {exc}"]) from exc
+        with collector.paused():  # many small objects, no cycles: the collections were a quarter of the time
+            expanded = self.expand()
+            if not expanded:
+                raise SweepError(["the sweep has no points"])
+            out = self._resolved(expanded, canonical, base, problems)
+        if problems:
+            raise SweepError(problems)
+        return out
+
+    def _resolved(self, expanded: list[dict], canonical: dict, base: RunConfig, problems: list[str]) -> list:
+        """The points of ``expanded`` resolved over ``base`` (each invalid one's problem added to ``problems``)."""
+        from ..runner import check_inputs, check_inputs_reads
+
         out = []
         memo: dict = {}  # run_id's canonical text of the section objects the points share
-        expanded = self.expand()
-        if not expanded:
-            raise SweepError(["the sweep has no points"])
+        # apply_overrides, with each key resolved and each value text read once, and a point's sections made from
+        # the base's with only its own values validated (every rule between fields and sections still runs)
+        prepared = PreparedOverrides()
+        checked: dict = {}  # ids of the parts check_inputs reads -> those parts (kept, so the ids stay theirs)
         for index, given in enumerate(expanded):
             values = {canonical[k]: v for k, v in given.items()}
             plain = [f"{k}={toml_literal(v)}" for k, v in values.items() if k not in DERIVED_VARIABLES]
             try:
-                config = apply_overrides(base, plain)
+                config = prepared.apply(base, plain)
                 derived = []
                 for k, v in values.items():
                     if k in DERIVED_VARIABLES:
                         extra = DERIVED_VARIABLES[k][2](config, v)
-                        config = apply_overrides(config, extra)
+                        config = prepared.apply(config, extra)
                         derived += extra
-                check_inputs(config)  # e.g. a reference table: refused with the point, before any run
+                reads = check_inputs_reads(config)
+                ids = tuple(map(id, reads))
+                if ids not in checked:  # points that share these parts pass or fail check_inputs alike
+                    check_inputs(config)  # e.g. a reference table: refused with the point, before any run
+                    checked[ids] = reads
             except ParameterError as exc:
                 shown = ", ".join(f"{k}={format_value(v)}" for k, v in values.items())
                 problems.append(f"point {index} ({shown}): {exc}")
                 continue
             out.append(SweepPoint(index, dict(values), tuple(self.overrides) + tuple(plain) + tuple(derived),
                                   config, run_id(config, memo)))
-        if problems:
-            raise SweepError(problems)
         return out
 
 
