@@ -65,7 +65,7 @@ def lhs(n):
         "servo.omega_r": {"distribution": "normal", "mean": 10.0, "std": 1.0, "low": 8.0, "high": 12.0}}})
 
 sweep = Sweep(**eval(sys.argv[2]))
-Sweep(scenario="fast", grid={"arm.EI": [500.0, 600.0]}).resolve()  # (first calls: lazy imports, caches)
+Sweep(scenario="fast", sample=lhs(2)).resolve()  # (first calls: lazy imports such as scipy.stats, caches)
 c0, w0 = time.process_time(), time.perf_counter()
 points = sweep.resolve()
 cpu, wall = time.process_time() - c0, time.perf_counter() - w0

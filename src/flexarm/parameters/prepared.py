@@ -77,7 +77,7 @@ class PreparedOverrides:
         ParameterError
             As :func:`~flexarm.parameters.apply_overrides`.
         """
-        items = list(overrides)
+        items = overrides if isinstance(overrides, list) else list(overrides)
         given: dict[str, dict[str, Any]] = {}
         for item in items:  # in order, as apply_overrides reads them (the first bad one is the error)
             if not isinstance(item, str) or "=" not in item:
@@ -145,20 +145,25 @@ class PreparedOverrides:
     def _section(self, config: RunConfig, section: str, given: dict[str, Any]) -> Any:
         """The section ``section`` of ``config`` with the fields ``given`` (None: it comes out unchanged)."""
         obj, pristine, held, lacking = self._table(config, section)
-        changes = dict(given)
-        same = all(k in pristine and _identical(v, pristine[k]) for k, v in given.items())
+        same = True
+        for k, v in given.items():
+            if k not in pristine or not _identical(v, pristine[k]):
+                same = False
+                break
+        changes = given  # (apply's own dict)
         if section == "arm":
             derived = _rederived_arm(given, lambda: not same)
-            changes.update(derived)
             same = same and not derived
+            changes = {**given, **derived}
         if same:
             return None  # config_from_dict keeps the base's object
         cls = type(obj)
         # what cls(**table) gets: the table's values (the base's, normalised: what _coerce makes of a table entry
         # is the value it came from), the changes, and the default of each field the table lacks
         values = self._field_values(obj)
-        defaults = self._defaults[cls]
-        values.update((name, defaults[name]()) for name in lacking)
+        if lacking:
+            defaults = self._defaults[cls]
+            values.update((name, defaults[name]()) for name in lacking)
         values.update(changes)
         names = tuple(changes)
         normalised = self._normalised.get((held, names))
