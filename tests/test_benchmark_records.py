@@ -60,6 +60,13 @@ def test_the_identification_runs_record_is_the_benchmarks_report():
     assert all(set(row["stages_ms"]) == {label for label, _, _ in bench.STAGES} for row in data["rows"].values())
 
 
+def test_the_sweep_resolution_record_is_the_benchmarks_report():
+    bench, data = _rendered_record("bench_sweep_resolve.py")
+    assert [row["workload"] for row in data["rows"]] == list(bench.WORKLOADS)
+    # measured against the tree before the change, in one invocation: the same run ids (first and last point)
+    assert data["baseline"] and all(row["baseline"]["ids"] == row["this"]["ids"] for row in data["rows"])
+
+
 def test_the_cold_run_benchmark_compares_object_code_by_function():
     """benchmarks/cold_first_run.py: object files are matched by the compiled function they hold (the model's rhs,
     the kernel every model shares, a part), their digests aside, so that the shared kernel is compared with the

@@ -178,6 +178,9 @@ def range_text(
 def _is_real(value: Any) -> bool:
     # bool is an Integral subclass, but True for a mass is almost certainly a
     # mistake in the input file, so it is rejected explicitly.
+    kind = type(value)
+    if kind is float or kind is int:  # (what nearly every value is: no ABC check)
+        return True
     return isinstance(value, numbers.Real) and not isinstance(value, bool) and type(value).__name__ != "bool_"
 
 

@@ -44,7 +44,9 @@ One module per section (``arm``, ``model`` for ``[modes]`` and ``[model]``, ``ax
 ``limits``, ``strain_feedback``, ``lqr``, ``lqg``, ``design``, ``feedforward``), each holding its dataclass
 and the specs of its fields (``_spec``: how a field is checked and documented); ``config`` holds
 :class:`RunConfig` and :data:`~flexarm.parameters.config.SECTIONS`, the registry a new section joins;
-``loading`` reads dicts, TOML and ``--set`` overrides; ``docs`` writes the parameter table.
+``loading`` reads dicts, TOML and ``--set`` overrides; ``prepared`` applies overrides of the same keys to many
+configurations (a sweep's points) as ``apply_overrides`` does, with what they share done once; ``docs`` writes the
+parameter table.
 
 Entry points: :func:`default_config`, :func:`config_from_dict`,
 :func:`load_config`, :func:`apply_overrides`, :meth:`RunConfig.to_dict`,

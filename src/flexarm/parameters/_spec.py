@@ -190,7 +190,7 @@ _NORMALISED: ContextVar[tuple[Any, frozenset[str]] | None] = ContextVar("flexarm
 def _normalise_fields(obj: Any, specs: Mapping[str, _Spec], prefix: str, skip_none: Iterable[str] = ()) -> None:
     """Validate every field of a frozen dataclass in place (but the already normalised fields of an object
     :func:`_rebuilt` makes)."""
-    skip = set(skip_none)
+    skip = skip_none if isinstance(skip_none, (tuple, frozenset, set)) else tuple(skip_none)
     normalised = _NORMALISED.get()
     items: Iterable[tuple[str, _Spec]] = specs.items()
     if normalised is not None and normalised[0] is obj:

@@ -170,7 +170,7 @@ def run_id(config: RunConfig, memo: dict | None = None) -> str:
     memo = {} if memo is None else memo
     objects = _RUN_ID_OBJECTS(config)
     # memo: id(object) -> (object, its "key":text); the entry keeps the object alive, so its id stays its own
-    fragments = list(map(memo.get, map(id, objects)))
+    fragments: list = list(map(memo.get, map(id, objects)))
     if None in fragments:
         for k, fragment in enumerate(fragments):
             if fragment is None:
@@ -490,6 +490,7 @@ class Sweep:
         # the base's with only its own values validated (every rule between fields and sections still runs)
         prepared = PreparedOverrides()
         checked: dict = {}  # ids of the parts check_inputs reads -> those parts (kept, so the ids stay theirs)
+        fixed = tuple(self.overrides)
         for index, given in enumerate(expanded):
             values = {canonical[k]: v for k, v in given.items()}
             plain = [f"{k}={toml_literal(v)}" for k, v in values.items() if k not in DERIVED_VARIABLES]
@@ -510,8 +511,7 @@ class Sweep:
                 shown = ", ".join(f"{k}={format_value(v)}" for k, v in values.items())
                 problems.append(f"point {index} ({shown}): {exc}")
                 continue
-            out.append(SweepPoint(index, dict(values), tuple(self.overrides) + tuple(plain) + tuple(derived),
-                                  config, run_id(config, memo)))
+            out.append(SweepPoint(index, values, fixed + tuple(plain) + tuple(derived), config, run_id(config, memo)))
         return out
 
 

@@ -27,6 +27,8 @@ __all__ = ["MAX_POINTS", "parse_grid_option", "parse_range_option", "toml_litera
 
 def toml_literal(value: Any) -> str:
     """``value`` as a TOML literal, for an override string."""
+    if type(value) is float and math.isfinite(value):  # (the common case first: a sweep writes one per point)
+        return repr(value)
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, (int, np.integer)):
