@@ -155,3 +155,25 @@ def test_a_stored_value_coerced_from_its_table_entry_is_itself(name):
             again = _coerce(f"{section}.{field}", specs[field], entry)
             stored = getattr(obj, field)
             assert type(again) is type(stored) and repr(again) == repr(stored), (section, field)
+
+
+@pytest.mark.parametrize("overrides", [[], ["reference.profile=trapezoid", "reference.start=0.2"],
+                                       ["reference.profile=minimum_jerk", "initial.r=1.2"]])
+@pytest.mark.parametrize("name", list_scenarios())
+def test_check_inputs_reads_only_what_check_inputs_reads_says(name, overrides):
+    """A sweep checks each distinct (plant, [reference], [initial]) once (runner.check_inputs_reads): that holds only
+    while check_inputs reads no other part of the configuration, which this records attribute by attribute."""
+    from flexarm.runner import check_inputs_reads
+
+    config = apply_overrides(load_scenario(name), overrides) if overrides else load_scenario(name)
+    read = set()
+
+    class Recorder:
+        def __getattr__(self, attribute):
+            read.add(attribute)
+            return getattr(config, attribute)
+
+    check_inputs(Recorder())
+    shared = check_inputs_reads(config)
+    named = {a for a in ("plant", "reference", "initial") if any(getattr(config, a) is part for part in shared)}
+    assert read <= named, f"check_inputs reads {sorted(read - named)}, which check_inputs_reads leaves out"
