@@ -312,6 +312,48 @@ def test_a_dask_address_that_is_not_a_scheduler_fails_within_the_connect_timeout
     assert not (tmp_path / "o").exists()  # refused before the results folder is made
 
 
+def test_run_sweep_names_its_keywords_for_an_address_that_is_not_a_scheduler(not_a_scheduler, tmp_path):
+    """run_sweep(scheduler=..., connect_timeout=1) said "(--connect-timeout)" and "a longer --connect-timeout",
+    options its caller never typed: its keywords now (flexarm sweep keeps its options, the test above)."""
+    pytest.importorskip("distributed")
+    from flexarm.sweep import Sweep, SweepError, run_sweep
+
+    address = f"tcp://127.0.0.1:{not_a_scheduler['silent']}"
+    sweep = Sweep("base", grid={"arm.EI": [500.0, 1000.0]}, overrides=["solver.t_end=0.05"])
+    with pytest.raises(SweepError) as err:
+        run_sweep(sweep, tmp_path / "o", scheduler=address, connect_timeout=1.0, progress=False)
+    message = str(err.value)
+    for needle in (address, "it sent nothing", "waited 1 s (connect_timeout) for its handshake",
+                   "or give a longer connect_timeout for a slow network"):
+        assert needle in message, message
+    assert "--" not in message, message
+    assert not (tmp_path / "o").exists()
+
+
+def test_an_address_without_a_port_is_named_as_the_caller_gave_it(tmp_path, capsys):
+    """A scheduler address without a port: the keyword for DaskEngine and run_sweep's callers, --scheduler for
+    flexarm sweep's users (now refused with the other options, also by --dry-run; the engine said --scheduler
+    to everyone, when it first connected)."""
+    pytest.importorskip("distributed")
+    from flexarm.sweep import Sweep, check_engine_options, run_sweep
+    from flexarm.sweep.dask_engine import DaskEngine
+
+    message = "scheduler = 'tcp://127.0.0.1' is invalid: no port (tcp://host:8786)"
+    with pytest.raises(ParameterError) as err:
+        DaskEngine(address="tcp://127.0.0.1").check()
+    assert str(err.value) == message
+    with pytest.raises(ParameterError) as err:
+        check_engine_options("tcp://127.0.0.1")
+    assert str(err.value) == message
+    with pytest.raises(ParameterError) as err:
+        run_sweep(Sweep("base", grid={"arm.EI": [500.0, 1000.0]}), tmp_path / "o", scheduler="tcp://127.0.0.1")
+    assert str(err.value) == message
+    for extra in (["--out", str(tmp_path / "o")], ["--dry-run"]):
+        line = one_line_error(capsys, main([*SWEEP, "--scheduler", "tcp://127.0.0.1", *extra]))
+        assert line.endswith("--scheduler 'tcp://127.0.0.1' is invalid: no port (tcp://host:8786)"), line
+    assert not (tmp_path / "o").exists()
+
+
 def test_ctrl_c_while_waiting_for_a_scheduler_is_one_line_and_130(not_a_scheduler, tmp_path):
     import signal
     import time

@@ -186,14 +186,16 @@ def execute(args) -> int:
                 print(f"{p.index:4d}  {p.run_id}  {shown}")
             print(f"{len(points)} points, {len({p.run_id for p in points})} distinct runs", file=sys.stderr)
             return 0
-        from ..sweep import run_sweep
+        from ..sweep import make_engine, run_sweep
 
         if not args.quiet:
             print(f"flexarm: sweep of {len(points)} points of '{sweep.scenario}' -> {out}", file=sys.stderr)
-        outcome = run_sweep(sweep, out, jobs=args.jobs, save_timeseries=args.save_timeseries,
+        # the engine made here, so that a Dask engine's messages name the options (run_sweep's, its keywords)
+        engine = make_engine(args.scheduler, args.jobs, connect_timeout=args.connect_timeout, dashboard=args.dashboard,
+                             names=(*ENGINE_OPTIONS, "--connect-timeout"))
+        outcome = run_sweep(sweep, out, save_timeseries=args.save_timeseries, engine=engine,
                             retry_failed=args.retry_failed, progress=not args.quiet, timeout=args.timeout,
-                            scheduler=args.scheduler, batch=args.batch, figures=not args.no_figures, plan=plan,
-                            connect_timeout=args.connect_timeout, dashboard=args.dashboard)
+                            batch=args.batch, figures=not args.no_figures, plan=plan)
     except SweepInterrupted as exc:
         o = exc.outcome
         print(f"flexarm: interrupted: {len(o.records)} of {o.runs} runs recorded in {out}; run the same command "

@@ -56,7 +56,7 @@ import time
 import uuid
 from pathlib import Path
 
-from ..errors import ParameterError, check_real
+from ..errors import ParameterError, as_given, check_real
 from ..optional import require
 from .engine import UNKNOWN, BatchDone, BatchLost, Engine, Finished
 from .spec import SweepError
@@ -334,6 +334,10 @@ class DaskEngine(Engine):
         Start the ``LocalCluster``'s workers by forking this process (:mod:`flexarm.sweep.forked_workers`; only
         when it runs no other thread); False: Dask's nannies spawn them.  None (default): forked unless the
         user's Dask configuration sets ``distributed.worker.multiprocessing-method``.
+    names : tuple of str
+        How the caller gave ``address`` and ``connect_timeout``, for the messages: the keywords ``("scheduler",
+        "connect_timeout")`` by default (``scheduler = 'tcp://host' is invalid: no port``); ``flexarm sweep``
+        passes its options ``("--scheduler", "--connect-timeout")`` (``--scheduler 'tcp://host'``).
     """
 
     name = "dask"
@@ -345,13 +349,15 @@ class DaskEngine(Engine):
     task_cost_s = 0.011
 
     def __init__(self, address: str | None = None, n_workers: int | None = None, connect_timeout: float = 10.0,
-                 dashboard: bool = True, fork_workers: bool | None = None):
+                 dashboard: bool = True, fork_workers: bool | None = None,
+                 names: tuple[str, str] = ("scheduler", "connect_timeout")):
+        self.names = names
         self.dashboard = dashboard
         self.fork_workers = fork_workers
         self._names: dict = {}  # batch id -> what it runs (name_batch)
         self.address = address
         self.n_workers = n_workers
-        self.connect_timeout = check_real("connect_timeout", connect_timeout, lo=0.0, lo_open=True,
+        self.connect_timeout = check_real(names[1], connect_timeout, lo=0.0, lo_open=True,
                                           what="seconds to wait for the Dask scheduler and its first worker")
         self.client = None
         self.cluster = None
@@ -400,6 +406,7 @@ class DaskEngine(Engine):
         protocol) as soon as it accepts a connection, so here the TCP connection and that first frame are each
         awaited at most ``connect_timeout`` s; a peer that sends nothing is then asked for HTTP, to say which.
         """
+        scheduler_name, timeout_name = self.names  # as the caller gave them: keywords, or flexarm sweep's options
         proto, _, rest = self.address.partition("://")
         if proto not in ("tcp", "tls"):
             return
@@ -408,9 +415,10 @@ class DaskEngine(Engine):
         try:
             port_number = int(port.split("/")[0])
         except ValueError:
-            raise ParameterError(f"--scheduler {self.address!r} is invalid: no port (tcp://host:8786)") from None
+            raise ParameterError(f"{as_given(scheduler_name, self.address)} is invalid: no port "
+                                 "(tcp://host:8786)") from None
         limit = self.connect_timeout
-        tried = f"connected to {host}:{port_number} and waited {limit:g} s (--connect-timeout) for its handshake"
+        tried = f"connected to {host}:{port_number} and waited {limit:g} s ({timeout_name}) for its handshake"
         try:
             sock = socket.create_connection((host, port_number), timeout=min(limit, 5.0))
         except OSError as exc:
@@ -430,7 +438,7 @@ class DaskEngine(Engine):
             else:
                 what = "it sent something other than the Dask handshake"
         raise SweepError([f"{self.address} accepts connections but is not a Dask scheduler: {what}; {tried}: check "
-                          "the address and port, or give a longer --connect-timeout for a slow network"])
+                          f"the address and port, or give a longer {timeout_name} for a slow network"])
 
     def start(self, configs, context) -> None:
         from distributed import Client

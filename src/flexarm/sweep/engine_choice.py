@@ -70,6 +70,9 @@ def parse_scheduler(text: str | None, name: str = "scheduler") -> tuple[str, obj
     if proto not in ("tcp", "tls", "inproc", "ws", "wss", "ucx"):
         given = _given(name, text, quoted=True)
         raise ParameterError(f"{given} is invalid: unknown protocol {proto!r} (tcp://host:8786, tls://host:8786)")
+    if proto in ("tcp", "tls") and not text.split("://", 1)[1].rpartition(":")[2].split("/")[0].isdigit():
+        # (said here, when the commands check their options, as well as by the Dask engine when it connects)
+        raise ParameterError(f"{_given(name, text, quoted=True)} is invalid: no port (tcp://host:8786)")
     return "address", text
 
 
@@ -100,7 +103,8 @@ def check_engine_options(scheduler: str | None = None, jobs: int | None = None, 
 
 
 def make_engine(scheduler: str | None = None, jobs: int | None = None, connect_timeout: float = 10.0,
-                dashboard: bool = True) -> Engine:
+                dashboard: bool = True, *,
+                names: tuple[str, str, str] = ("scheduler", "jobs", "connect_timeout")) -> Engine:
     """The engine for the ``--scheduler`` and ``--jobs`` options.
 
     ============================  ===========================================================
@@ -114,8 +118,13 @@ def make_engine(scheduler: str | None = None, jobs: int | None = None, connect_t
     ============================  ===========================================================
 
     ``dashboard``: whether a ``LocalCluster`` serves Dask's dashboard (with bokeh installed).
+
+    ``names``: how the caller gave ``scheduler``, ``jobs`` and ``connect_timeout``, for the messages (also those
+    of a Dask engine when it starts): the keywords by default; ``flexarm sweep`` passes its options
+    ``("--scheduler", "--jobs", "--connect-timeout")``.
     """
-    kind, arg = check_engine_options(scheduler, jobs)
+    scheduler_name, jobs_name, timeout_name = names
+    kind, arg = check_engine_options(scheduler, jobs, names=(scheduler_name, jobs_name))
     if kind == "pool":
         n = default_jobs() if jobs is None else int(jobs)
         if n == 1:
@@ -127,7 +136,7 @@ def make_engine(scheduler: str | None = None, jobs: int | None = None, connect_t
         from .dask_engine import DaskEngine
 
         return DaskEngine(address=None, n_workers=arg or (int(jobs) if jobs else default_jobs()),
-                          connect_timeout=connect_timeout, dashboard=dashboard)
+                          connect_timeout=connect_timeout, dashboard=dashboard, names=(scheduler_name, timeout_name))
     from .dask_engine import DaskEngine
 
-    return DaskEngine(address=arg, connect_timeout=connect_timeout)
+    return DaskEngine(address=arg, connect_timeout=connect_timeout, names=(scheduler_name, timeout_name))
