@@ -187,6 +187,35 @@ def test_written_plan_toml_is_a_run_that_replays_the_plan(fast_plan):
     assert report["units"]["duration_s"] == "s"
 
 
+def test_a_feedback_check_of_a_plan_without_a_replayed_reference_names_what_the_caller_typed(fast_plan, tmp_path,
+                                                                                                capsys, monkeypatch):
+    """A plan whose run replays no reference (its model's feedback_replay False: a feedback controller would track
+    the step to the goal) is verified open loop only: verify_plan and plan_and_verify refused a feedback controller
+    as "--verify servo", an option of flexarm plan; their keywords now, flexarm plan keeps its option."""
+    import dataclasses
+
+    import flexarm.trajectory
+    from flexarm.errors import ParameterError
+    from flexarm.optimize import plan_and_verify
+
+    plan, folder = fast_plan
+    stepped = dataclasses.replace(plan, model=dataclasses.replace(plan.model, feedback_replay=False))
+    why = (": a run of the arm model has no reference table, so a feedback controller would track the step to the goal, "
+           "not the plan: verify it open-loop")
+    with pytest.raises(ParameterError) as err:
+        verify_plan(stepped, folder, "servo")
+    assert str(err.value) == "controller = 'servo'" + why
+    monkeypatch.setattr(flexarm.trajectory, "plan_motion", lambda *args, **kwargs: stepped)  # (no planning)
+    with pytest.raises(ParameterError) as err:
+        plan_and_verify(plan.config, PlanRequest(), tmp_path / "api", controllers=["lqr"])
+    assert str(err.value) == "controllers[0] = 'lqr'" + why
+    code = main(["plan", "fast", "--set", "modes.n=1", *(a for k in LIMITS for a in ("--set", k)), "--verify",
+                 "servo", "--out", str(tmp_path / "cli")])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err, err
+    assert err.splitlines()[-1] == "flexarm: error: --verify servo" + why, err
+
+
 def test_unreachable_goal_and_infeasible_duration_exit_2(tmp_path, capsys):
     code = main(["plan", "rigid", "--to", "r=9", "--limit", "F_c=20,T_c_theta=15,T_c_phi=15",
                  "--out", str(tmp_path / "a")])

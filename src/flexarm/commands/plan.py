@@ -133,7 +133,7 @@ def execute(args) -> int:
     try:
         plan, checks, history, paths = plan_and_verify(config, request, out, refinements=refinements,
                                                        controllers=controllers or (), verbose=args.verbose,
-                                                       progress=None if args.json else progress)
+                                                       progress=None if args.json else progress, name="--verify")
     except PlanningFailed as exc:
         print(f"flexarm: no plan: {exc}", file=sys.stderr)
         print(f"the solver's report: {out / 'plan.json'}", file=sys.stderr)

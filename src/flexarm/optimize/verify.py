@@ -92,17 +92,22 @@ def settle_window(plan) -> float:
 
 
 def verify_plan(plan, folder, controller: str = "open-loop", overrides=(), output_step: float = VERIFY_OUTPUT_STEP,
-                window: float | None = None) -> Verification:
+                window: float | None = None, *, name: str = "controller") -> Verification:
     """Simulate the plan written in ``folder`` (:meth:`flexarm.trajectory.Plan.write`) with ``controller``
-    (``"open-loop"``: the efforts alone; ``"servo"``, ``"lqr"``, …: that feedback on top) and measure it."""
+    (``"open-loop"``: the efforts alone; ``"servo"``, ``"lqr"``, …: that feedback on top) and measure it.
+
+    ``name``: how the caller gave ``controller``, for the message refusing a feedback controller on a plan whose
+    run replays no reference: the keyword (``controller = 'servo': ...``) by default; :func:`plan_and_verify`
+    passes its ``controllers[i]``, ``flexarm plan`` its option (``--verify servo: ...``)."""
     from ..parameters.loading import apply_overrides
     from ..runner import run
 
     if controller != "open-loop" and not plan.model.feedback_replay:
-        from ..errors import ParameterError
+        from ..errors import ParameterError, as_given
 
-        raise ParameterError(f"--verify {controller}: a {plan.model.kind} run has no reference table, so a feedback "
-                             "controller would track the step to the goal, not the plan: verify it open-loop")
+        raise ParameterError(f"{as_given(name, controller, quoted=False)}: a run of the {plan.model.kind} model has "
+                             "no reference table, so a feedback controller would track the step to the goal, not the plan: verify "
+                             "it open-loop")
     window = settle_window(plan) if window is None else float(window)
     config = apply_overrides(plan.config, plan.replay_overrides(folder) + [
         f"controller.type={json.dumps(controller)}", f"solver.t_end={plan.T + window!r}",
@@ -130,11 +135,15 @@ def verify_plan(plan, folder, controller: str = "open-loop", overrides=(), outpu
 
 
 def plan_and_verify(config, request, folder, refinements: int = 1, controllers=("open-loop",), verbose=False,
-                    progress=None):
+                    progress=None, *, name: str = "controllers"):
     """Plan ``request`` on ``config``, write it to ``folder``, verify it by simulation with each of
     ``controllers``; with a residual bound the simulation does not confirm, plan again with twice the
     intervals (at most ``refinements`` times), from the plan it refines.  Returns (plan, verifications, history); the plan report
     (``plan.json``) gets the verifications and the history of the attempts.
+
+    ``name``: how the caller gave ``controllers``, for the messages: the keyword (a controller refused is
+    ``controllers[1] = 'servo'``) by default; ``flexarm plan`` passes its option ``"--verify"`` (``--verify
+    servo``).
 
     Raises
     ------
@@ -157,7 +166,8 @@ def plan_and_verify(config, request, folder, refinements: int = 1, controllers=(
             _annotate(folder, [], history)
             raise
         paths = plan.write(folder)
-        checks = [verify_plan(plan, folder, c) for c in controllers]
+        checks = [verify_plan(plan, folder, c, name=name if name.startswith("--") else f"{name}[{i}]")
+                  for i, c in enumerate(controllers)]
         intervals = attempt.intervals or DEFAULT_INTERVALS[plan.model.kind]
         history.append({"intervals": intervals, "duration_s": plan.T, "cpu_time_s": plan.solution.cpu_time_s,
                         "simulated_residual_m": checks[0].residual, "passed": checks[0].passed})
