@@ -649,8 +649,19 @@ def test_no_message_of_the_source_says_option_equals_value():
 
 @pytest.mark.parametrize("variable, needle", [
     ("servo.omega_ph", "unknown sweep variable 'servo.omega_ph'; did you mean 'servo.omega_phi'?"),
-    ("solver.qqqqq", "unknown sweep variable 'solver.qqqqq'"),  # (was "did you mean 'solver.rtol'?")
+    # (was "did you mean 'solver.rtol'?"; now the section's variables, as for an unknown --set key)
+    ("solver.qqqqq", "unknown sweep variable 'solver.qqqqq'; the variables of [solver]: method, rtol, atol, t_end, "),
+    # the derived variable servo.frequency_scale, which the parameter loading does not know (a bare name was
+    # matched against the parameters and the sections: servo_scal was "did you mean 'servo'?", no sweep variable)
+    ("frequency_scal", "unknown sweep variable 'frequency_scal'; did you mean 'servo.frequency_scale'?"),
+    ("servo_frequency_scal", "unknown sweep variable 'servo_frequency_scal'; did you mean 'servo.frequency_scale'?"),
+    ("servo_scal", "unknown sweep variable 'servo_scal'; the variables of [servo]: omega_r, omega_theta, "),
+    ("servo.scal", "unknown sweep variable 'servo.scal'; the variables of [servo]: omega_r, omega_theta, "),
+    ("EII", "unknown sweep variable 'EII'; did you mean 'arm.EI'?"),  # (a parameter's bare name, as --set's)
 ])
 def test_a_sweep_variable_is_matched_on_its_last_name_within_its_section(capsys, variable, needle):
     line = one_line_error(capsys, main(["sweep", "base", "--grid", f"{variable}=1,2", "--dry-run"]), needle)
-    assert line.endswith(needle), line
+    if needle.endswith("?"):
+        assert line.endswith(needle), line
+    else:  # no variable close: every one of the section listed, the derived one with the parameters
+        assert "did you mean" not in line and ("servo" not in variable or line.endswith(", frequency_scale")), line

@@ -46,7 +46,8 @@ from typing import Any
 
 
 from ..analysis.metrics import MetricSettings
-from ..errors import ParameterError, check_real, closest_dotted, did_you_mean, format_value, unknown_names
+from ..errors import (ParameterError, check_real, closest_dotted, closest_name, did_you_mean, format_value,
+                      unknown_names)
 from ..input_files import read_text
 from ..parameters import PARAMETER_DOCS, PARAMETER_LABELS, RunConfig, apply_overrides
 from ..parameters.config import _SECTIONS, _TOP_SPECS
@@ -401,7 +402,10 @@ class Sweep:
                 try:
                     canonical[name] = _dotted_name(name)
                 except ParameterError as exc:
-                    problems.append(str(exc))
+                    # an ambiguous bare name (loading's message lists its parameters); an unknown one is matched
+                    # against the sweep's variables, the derived ones included (loading knows only parameters)
+                    ambiguous = sum(n.rpartition(".")[2] == name for n in PARAMETER_DOCS) > 1
+                    problems.append(str(exc) if ambiguous else _unknown_variable(name))
             elif name.startswith("axes."):
                 canonical[name] = name  # nested axis keys (axes.phi.motion.duration) are checked per point
             else:
@@ -485,7 +489,37 @@ def variable_doc(name: str) -> tuple[str, str]:
 
 
 def _unknown_variable(name: str) -> str:
-    return f"unknown sweep variable '{name}'" + did_you_mean(closest_dotted(name, [*PARAMETER_DOCS, *DERIVED_VARIABLES]))
+    """The message for a name that is no sweep variable, with the closest one among the parameters and the derived
+    variables (:data:`DERIVED_VARIABLES`; the parameter loading knows only the parameters).
+
+    A dotted name is matched by its last part within its section (:func:`flexarm.errors.closest_dotted`).  A bare
+    name, as ``--set`` resolves one, by the variables' last parts (``frequency_scal`` -> ``servo.frequency_scale``);
+    one that starts with a section and ``_`` is read as that section's (``servo_frequency_scal`` ->
+    ``servo.frequency_scale``); any other by the variables' whole names (a section is no variable: ``servo_scal``
+    was "did you mean 'servo'?").  Without a close one, the variables of the name's section are listed, as for an
+    unknown ``--set`` key (``servo_scal``, ``servo.scal``: the servo's, ``frequency_scale`` among them).
+    """
+    names = [*PARAMETER_DOCS, *DERIVED_VARIABLES]
+    dotted = name
+    best = None
+    if "." not in name:
+        leaves = {n.rpartition(".")[2]: n for n in names}
+        leaf = next((k for k in leaves if k.lower() == name.lower()), None) or closest_name(name, leaves)
+        best = leaves[leaf] if leaf is not None else None
+        sections = {n.partition(".")[0] for n in names if "." in n}
+        prefix = next((sec for sec in sorted(sections, key=len, reverse=True) if name.startswith(sec + "_")), None)
+        if best is None and prefix is not None:
+            dotted = f"{prefix}.{name[len(prefix) + 1:]}"
+        elif best is None:
+            best = closest_name(name, names)
+    if best is None and "." in dotted:
+        best = closest_dotted(dotted, names)
+    text = f"unknown sweep variable '{name}'" + did_you_mean(best)
+    section = dotted.rpartition(".")[0]
+    own = [n.rpartition(".")[2] for n in names if n.rpartition(".")[0] == section]
+    if best is None and section and own:
+        text += f"; the variables of [{section}]: {', '.join(own)}"
+    return text
 
 
 def load_spec(path) -> Sweep:
