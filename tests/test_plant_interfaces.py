@@ -196,6 +196,9 @@ class Oscillator:
     def controller_type(self, config):
         return "open-loop"
 
+    def goal(self, config):
+        return ()  # the protocol's default: no goal of its own (it follows no reference)
+
     def finish(self, result, config, controller, loop, evaluated_events):
         pass
 
@@ -213,6 +216,34 @@ def test_a_third_party_plant_of_the_protocol_alone_runs_with_its_own_units_and_n
     omega = math.sqrt(plant.k / plant.m)
     np.testing.assert_allclose(res["x"], 0.01 * np.cos(omega * res.t), atol=1e-9)
     np.testing.assert_allclose(res["energy_total"], 0.5 * plant.k * 0.01**2, rtol=1e-8)
+
+
+def test_a_third_party_plant_that_follows_no_reference_runs_open_loop(tmp_path):
+    """An open-loop run of a plant that follows no reference names the plant's goal (Plant.goal): the oscillator
+    got AttributeError: 'Oscillator' object has no attribute 'goal', a member the protocol did not declare.  Its
+    goal is the protocol's default () (none: no error measured); under a constant F = 1 N from the feed-forward
+    table x = F/k + (x0 − F/k) cos ωt."""
+    from flexarm.runner import build_controller
+
+    table = tmp_path / "efforts.csv"
+    table.write_text("t,F\n0,1.0\n2,1.0\n")
+    config = load_scenario("base", ['controller.type="open-loop"', f"feedforward.table={str(table)!r}"])
+    plant = Oscillator()
+    assert isinstance(plant, Plant)
+    goalless = type("Goalless", (), {k: v for k, v in vars(Oscillator).items() if k != "goal"})
+    assert not isinstance(goalless(), Plant)  # goal is the protocol's now: a plant without it is none
+    controller = build_controller(config, plant)
+    assert controller.reference.n_axes == 0  # no goal: a step of no axes
+    res = simulate(plant, controller, [0.01], [0.0], t_end=1.0, output_step=0.05, method="DOP853", rtol=1e-10,
+                   atol=1e-13)
+    assert res.ok
+    omega, static = math.sqrt(plant.k / plant.m), 1.0 / plant.k
+    np.testing.assert_allclose(res["F"], 1.0, rtol=0, atol=0)
+    np.testing.assert_allclose(res["x"], static + (0.01 - static) * np.cos(omega * res.t), atol=1e-9)
+    # the shipped plants' goals: the two masses' own step of x1; () for the arm, which follows [reference]
+    assert TwoMassSystem.from_config(load_scenario("two-mass")).goal(load_scenario("two-mass")) == (
+        load_scenario("two-mass").two_mass.reference_x1,)
+    assert _arm("base").goal(config) == ()
 
 
 class HeldDrive(Drive):
@@ -624,28 +655,20 @@ def test_no_module_dispatches_on_a_plug_ins_type():
 #: another name, or in another module, fails the scan below: declare the member in the protocol (with its default
 #: for a plant without it) or read what the protocol declares.
 UNDECLARED_PLANT_READS = {
-    # the compiled kernel: the constants, equations, partitions and energy terms of the plants whose equations it
-    # compiles (kernel_equations is not None: the arm and the two masses; a third-party plant runs in Python)
-    "compiled/loop.py": {"axis_equations", "combine_energies", "driven_coordinates", "drives", "eom",
-                         "force_weights", "free_coordinates", "p"},
+    # the compiled kernel: the constants, equations, drive settings and energy terms of the plants whose equations
+    # it compiles (kernel_equations is not None: the arm and the two masses; a third-party plant runs in Python).
+    # (It reads the partition and force weights, ArmPlant's members, of the two masses too, which have them.)
+    "compiled/loop.py": {"axis_equations", "combine_energies", "drives", "eom", "p"},
     "compiled/packing.py": {"eom"},
     # the arm's own members, read by the drives and end stops the arm attaches to itself (Drive.attach)
     "drives/friction_events.py": {"_partition", "axis_equations"},
     "drives/leadscrew_friction.py": {"axis_equations", "axis_response", "last_inputs", "reactions"},
     "elements/contact.py": {"_partition", "axis_equations", "axis_response"},
-    "elements/damping.py": {"param_values"},
     # the models built of the shipped plants' generated equations (FMU, planning; the two masses' by kind)
     "export/fmu/model.py": {"eom", "motions"},
-    "trajectory/model.py": {"c", "eom", "force_weights", "k", "m1", "m2", "p"},
+    "trajectory/model.py": {"c", "eom", "k", "m1", "m2", "p"},
     # the report's two-mass figures, of TwoMassSystem
     "reporting/two_mass.py": {"natural_frequency", "omega_n1", "omega_n2", "state_matrix"},
-    # still to declare (a third-party plant lacks them): the linearization's partition, force weights, constants
-    # and locked axes; the design's free coordinates; open-loop's goal of a plant that follows no reference
-    "linear/linearize.py": {"axis_locked", "driven_coordinates", "force_weights", "free_coordinates",
-                            "param_values"},
-    "linear/operating_point.py": {"force_weights", "param_values"},
-    "design/model.py": {"free_coordinates"},
-    "design/feedforward.py": {"goal"},
 }
 
 

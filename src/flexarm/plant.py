@@ -19,7 +19,7 @@ are the driven coordinates with their accelerations already known.  The structur
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import Any, ClassVar, Sequence
 
 import numpy as np
 
@@ -105,20 +105,20 @@ class FlexibleArm:
     It implements the :class:`flexarm.plant_protocol.Plant` protocol (``config.plant = "arm"``).
     """
 
-    kind = "arm"
+    kind: ClassVar[str] = "arm"
     #: q[0] is the telescoping length r, kept in (0, L2]: the geometry events and the validity record apply.
     checks_telescoping_geometry = True
     #: Its controllers follow ``[reference]`` (profiles, tables) and ``[shaper]``.
-    follows_reference = True
+    follows_reference: ClassVar[bool] = True
     #: Its equations are flexarm.generated's (derived on first use for a mode count not shipped).
-    generated_equations = True
+    generated_equations: ClassVar[bool] = True
     #: Whether the compiled kernel may compile this class's generated equations (:attr:`kernel_equations`).
     #: Not inherited: a subclass may change the equations in Python (``mass_matrix``, ``forces``; a test's
     #: plant that fails on purpose), which the kernel would not see, so a subclass is offered the kernel only
     #: if its own class body sets it True (:meth:`__init_subclass__`).
     kernel_compiles_equations: ClassVar[bool] = True
-    input_names = INPUT_NAMES
-    input_units = INPUT_UNITS
+    input_names: Sequence[str] = INPUT_NAMES  # (typed as the protocol's: FlexibleArm is an ArmPlant to mypy)
+    input_units: Sequence[str] = INPUT_UNITS
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
@@ -137,9 +137,9 @@ class FlexibleArm:
         self.eom = self.model.eom
         self.dof = self.eom.DOF
         self.coordinates = tuple(self.eom.COORDINATES)
-        self.coordinate_labels = list(self.model.coordinate_labels)
-        self.coordinate_units = ("m", "rad", "rad") + ("m",) * (self.dof - 3)
-        self.rate_units = ("m/s", "rad/s", "rad/s") + ("m/s",) * (self.dof - 3)
+        self.coordinate_labels: Sequence[str] = list(self.model.coordinate_labels)
+        self.coordinate_units: Sequence[str] = ("m", "rad", "rad") + ("m",) * (self.dof - 3)
+        self.rate_units: Sequence[str] = ("m/s", "rad/s", "rad/s") + ("m/s",) * (self.dof - 3)
         self.p = self.model.constant_vector(arm)
         # Python floats: the generated straight-line code runs ~3x faster on them than on numpy scalars.
         self.param_values = tuple(self.p.tolist())
@@ -286,6 +286,11 @@ class FlexibleArm:
             ``config.controller.type``: the arm runs any registered controller plug-in.
         """
         return config.controller.type
+
+    def goal(self, config) -> tuple:
+        """``()``: the arm follows ``[reference]``, whose profile holds its goal (:meth:`Plant.goal
+        <flexarm.plant_protocol.Plant.goal>`, asked only of a plant that follows none)."""
+        return ()
 
     def finish(self, result, config, controller, loop, evaluated_events: bool) -> None:
         """Complete a finished run's result: the validity record and the tip columns.

@@ -87,7 +87,12 @@ class Plant(Protocol):
     event_sources: list
     follows_reference: ClassVar[bool]
     generated_equations: ClassVar[bool]
-    kernel_equations: Any
+
+    @property
+    def kernel_equations(self) -> Any:
+        """The equations the compiled kernel compiles for it, or None (see the attributes above; read-only: the
+        arm's is a property, a class attribute does too)."""
+        ...
 
     @classmethod
     def from_config(cls, config: RunConfig) -> Plant:
@@ -133,6 +138,25 @@ class Plant(Protocol):
         -------
         tuple
             The shared objects (their identities are what counts; a copy keeps references to them).
+        """
+        ...
+
+    def goal(self, config: RunConfig) -> tuple:
+        """The goal of a plant that follows no reference (``follows_reference`` False): the final values of the
+        coordinates its own controller moves to, in their units (m or rad), the step an open-loop run names as
+        its goal (the metrics' final errors); the two masses: (``two_mass.reference_x1``,).
+
+        Parameters
+        ----------
+        config : flexarm.parameters.RunConfig
+            A validated configuration.
+
+        Returns
+        -------
+        tuple of float
+            One value per coordinate from the first; ``()`` (the default) for a plant that follows the
+            configuration's ``[reference]`` (its goal is the reference's: never asked) or has no goal of its own
+            (an open-loop run of it then measures no error).
         """
         ...
 
@@ -282,6 +306,19 @@ class ArmPlant(Plant, Protocol):
         The coordinates' names in the generated equations.
     drive_kinds : tuple of str
         Per rigid axis r, θ, φ: its ``axes.<axis>.drive`` name (``"leadscrew"``, ``"prescribed"``, ``"free"``, …).
+    param_values : tuple of float
+        The constants of its generated equations and exact Jacobians (``model.eom``, ``model.jacobians()``), in
+        their ``PARAMETERS`` order (SI: kg, m, N·m², m/s², …): what the linearization evaluates them with.
+    force_weights : ndarray
+        The weight (0 or 1) of each row of the generated generalized forces (``eom.FORCE_TERMS``), from the
+        options (e.g. the report's gravity on the beam left out).
+    free_coordinates, driven_coordinates : ndarray of int
+        Indices of q whose Lagrange equations are solved, and of the rigid axes whose drives give their
+        accelerations, for drives whose partition is fixed (``Drive.always_driven``, or free): the blocks
+        M_FF q̈_F = f_F − M_FC q̈_C of the linearization and the design.
+
+    These, and :meth:`axis_locked`, are the arm's: the linearization (:mod:`flexarm.linear`) and the controller
+    designs on it (:mod:`flexarm.design`) take an ArmPlant, not any plant.
     """
 
     arm: ArmParameters
@@ -289,6 +326,15 @@ class ArmPlant(Plant, Protocol):
     modes: ClampedFreeModes
     coordinates: tuple
     drive_kinds: tuple
+    param_values: tuple
+    force_weights: np.ndarray
+    free_coordinates: np.ndarray
+    driven_coordinates: np.ndarray
+
+    def axis_locked(self, u: Any) -> np.ndarray:
+        """Whether each rigid axis' screw would hold it at rest with the inputs u (F_c N, T_c_theta and T_c_phi
+        N·m): bool, shape (3,) per r, θ, φ; an axis whose drive cannot lock is never locked."""
+        ...
 
     def tip_deflection(self, q: np.ndarray) -> tuple[float, float]:
         """The payload's deflections (V along the body axis j, W along k), m, at coordinates q (m, rad)."""

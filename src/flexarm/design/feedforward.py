@@ -60,7 +60,8 @@ def build_open_loop(config, plant, reference) -> LinearController:
     """The ``open-loop`` plug-in: no states, no sensors, no feedback; :func:`~flexarm.controllers.feedforward.
     with_feedforward` (which :func:`flexarm.design.configured.build_controller` applies to every controller) adds
     the efforts, and ``[limits]`` clip them.  ``reference`` only names the goal (the metrics'); a plant that
-    follows no reference (the two-mass model) gets its own goal as a step."""
+    follows no reference (the two-mass model) gets its own goal as a step (:meth:`flexarm.plant_protocol.Plant.goal`;
+    a plant without a goal of its own, ``()``, a step of no axes: no error is measured)."""
     if not config.feedforward.active:
         raise ParameterError("controller.type = 'open-loop' applies the efforts of feedforward.table with no "
                              "feedback, but feedforward.table = '' names none: give a CSV file of t and efforts")

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..plant import FlexibleArm, RIGID_AXES
+from ..plant_protocol import ArmPlant
 
 __all__ = ["design_config", "design_plant", "GoalLinearization", "goal_linearization", "goal_of", "initial_of",
            "axis_inertias"]
@@ -63,7 +64,7 @@ class GoalLinearization:
     state_names : list of str
     """
 
-    plant: FlexibleArm
+    plant: ArmPlant
     q: np.ndarray
     A: np.ndarray
     B: np.ndarray
@@ -72,7 +73,7 @@ class GoalLinearization:
     state_names: list
 
 
-def goal_linearization(plant: FlexibleArm, goal) -> GoalLinearization:
+def goal_linearization(plant: ArmPlant, goal) -> GoalLinearization:
     """The exact linearization of ``plant`` at ``goal`` (r, θ, φ) held at rest (see the module docstring)."""
     from ..linear.linearize import plant_jacobians
     from ..linear.operating_point import holding_input, steady_equilibrium

@@ -54,6 +54,7 @@ from ..controllers.linear import linear_controller_bus  # noqa: F401  (re-export
 from ..elements.base import summed_force
 from ..errors import ParameterError, check_array, check_real
 from ..plant import INPUT_NAMES, RIGID_AXES
+from ..plant_protocol import ArmPlant
 from ..sensors import sensor_jacobian  # noqa: F401  (re-exported)
 
 # ControllerJacobians, linear_controller_bus and sensor_jacobian live beside the controllers and sensors they
@@ -115,7 +116,7 @@ class PlantLinearization:
     state_names: list = field(default_factory=list)
 
 
-def _locked_axes(plant, u, leadscrew: str) -> np.ndarray:
+def _locked_axes(plant: ArmPlant, u, leadscrew: str) -> np.ndarray:
     if leadscrew not in LEADSCREW_MODES:
         raise ParameterError(f"leadscrew = {leadscrew!r}: must be one of {', '.join(LEADSCREW_MODES)}")
     is_screw = np.array([drive.can_lock for drive in plant.axis_drives])
@@ -157,7 +158,7 @@ def _operating_point(dof: int, q, qd) -> tuple[np.ndarray, np.ndarray]:
     return q, qd
 
 
-def plant_jacobians(plant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: str = "auto") -> PlantLinearization:
+def plant_jacobians(plant: ArmPlant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: str = "auto") -> PlantLinearization:
     """Exact Jacobians of the plant's state derivative (with its axis drives and force elements) at (t, q, q̇, u).
 
     Parameters
@@ -258,7 +259,7 @@ def check_equilibrium(drift, names, tolerance: float | None) -> None:
             f"equilibrium_check_tolerance=None to linearize a point of a trajectory")
 
 
-def linearize_plant(plant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: str = "auto",
+def linearize_plant(plant: ArmPlant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: str = "auto",
                     equilibrium_check_tolerance: float | None = None) -> control.StateSpace:
     """The plant linearized about (q, q̇, u) as a named :class:`control.StateSpace`.
 
@@ -336,7 +337,7 @@ def _with_reference(controller, reference):
     return c
 
 
-def closed_loop_jacobians(plant, controller, q, qd, z=None, t: float = 0.0, reference=None,
+def closed_loop_jacobians(plant: ArmPlant, controller, q, qd, z=None, t: float = 0.0, reference=None,
                           leadscrew: str = "driven") -> ClosedLoopLinearization:
     """Exact Jacobians of the closed loop (plant + controller) at (t, q, q̇, z).
 
@@ -388,7 +389,7 @@ def closed_loop_jacobians(plant, controller, q, qd, z=None, t: float = 0.0, refe
                                    output_names=outputs, exact=cj.exact)
 
 
-def linearize_closed_loop(plant, controller, q, qd, z=None, t: float = 0.0, reference=None,
+def linearize_closed_loop(plant: ArmPlant, controller, q, qd, z=None, t: float = 0.0, reference=None,
                           leadscrew: str = "driven",
                           equilibrium_check_tolerance: float | None = None) -> control.StateSpace:
     """The closed loop (plant + controller) linearized at (t, q, q̇, z) as a named :class:`control.StateSpace`.

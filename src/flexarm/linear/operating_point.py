@@ -19,6 +19,7 @@ import numpy as np
 
 from ..elements.base import summed_force
 from ..errors import ParameterError, check_array, format_value
+from ..plant_protocol import ArmPlant
 from .linearize import force_element_linear_model, plant_jacobian_module
 
 __all__ = ["generalized_force", "flexible_matrices", "steady_equilibrium", "holding_input", "holding_state",
@@ -53,7 +54,7 @@ def generalized_force(plant, q, qd, t: float = 0.0) -> np.ndarray:
     return f
 
 
-def flexible_matrices(plant, q, qd, qdd=None, t: float = 0.0,
+def flexible_matrices(plant: ArmPlant, q, qd, qdd=None, t: float = 0.0,
                       element_damping: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(M_ff, G, K) of the flexible coordinates at (t, q, q̇, q̈), exact: M_ff δq̈_f + G δq̇_f + K δq_f = 0.
 
@@ -103,7 +104,7 @@ def flexible_matrices(plant, q, qd, qdd=None, t: float = 0.0,
     return M, -df_dqd[ix], -(df_dq - dMa)[ix]
 
 
-def steady_equilibrium(plant, rigid, rigid_rates=(0.0, 0.0, 0.0), t: float = 0.0) -> np.ndarray:
+def steady_equilibrium(plant: ArmPlant, rigid, rigid_rates=(0.0, 0.0, 0.0), t: float = 0.0) -> np.ndarray:
     """Coordinates with the rigid part ``rigid`` and the flexible part in equilibrium on the steady motion.
 
     The flexible coordinates are at rest (q̇_f = 0, q̈_f = 0) while the rigid ones move at the constant
@@ -125,7 +126,7 @@ def steady_equilibrium(plant, rigid, rigid_rates=(0.0, 0.0, 0.0), t: float = 0.0
     return q
 
 
-def holding_input(plant, q, qd, t: float = 0.0) -> np.ndarray:
+def holding_input(plant: ArmPlant, q, qd, t: float = 0.0) -> np.ndarray:
     """The inputs u (N, N·m, N·m) that hold the rigid axes at (q, q̇) on a steady motion: what each axis' drive
     needs against the generalized force the arm and its force elements put on its coordinate
     (:func:`generalized_force`; zero for a leadscrew, which holds by itself; the static force, negated, of a
@@ -134,7 +135,7 @@ def holding_input(plant, q, qd, t: float = 0.0) -> np.ndarray:
     return np.array([drive.holding_input(f[k]) for k, drive in enumerate(plant.axis_drives)])
 
 
-def holding_state(plant, controller, rigid, rates=(0.0, 0.0, 0.0)):
+def holding_state(plant: ArmPlant, controller, rigid, rates=(0.0, 0.0, 0.0)):
     """The operating point (q, q̇, z) at which the closed loop holds the arm at ``rigid``.
 
     The joints at ``rigid`` on the steady ``rates``, the flexible coordinates at their (steady) static
