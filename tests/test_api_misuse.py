@@ -492,21 +492,30 @@ def test_load_sweep_of_something_that_is_not_a_path_says_what_to_pass(path):
 # --------------------------------------------------------------------------- run_compare (refused before any run)
 
 def test_run_compare_takes_a_list_of_labels_and_perturbations_as_the_command_line_writes_them(tmp_path):
+    """The labels and KEY=v1,v2 texts are the command line's, the messages name run_compare's keywords
+    (controllers, perturb: they said --controllers and --perturb, options its caller never typed, also for a
+    dict of perturbations); flexarm compare keeps its options (test_cli_misuse)."""
     from flexarm.compare import run_compare
 
     out = tmp_path / "compare"
     # (a list of labels was AttributeError: 'str' object has no attribute 'planned')
-    with pytest.raises(ParameterError, match="--controllers: 'pidd' names no controller; registered: servo"):
+    with pytest.raises(ParameterError, match="^controllers: 'pidd' names no controller; registered: servo"):
         run_compare("fast", controllers=["lqr", "pidd"], out=out)
-    with pytest.raises(ParameterError, match=r"controllers = \['lqr', 3\] is invalid: must be labels"):
+    with pytest.raises(ParameterError, match=r"^controllers = \['lqr', 3\] is invalid: must be labels"):
         run_compare("fast", controllers=["lqr", 3], out=out)
+    with pytest.raises(ParameterError, match="^controllers: 'lqr' is given twice"):
+        run_compare("fast", controllers="lqr,lqr", out=out)
+    with pytest.raises(ParameterError, match="^controllers = ' , ' is empty: give e.g. "):
+        run_compare("fast", controllers=" , ", out=out)
     # the labels accepted, the perturbation given as --perturb's text is parsed (was a ValueError "not enough
     # values to unpack"), and refused by what it says
-    with pytest.raises(ParameterError, match="--perturb arm.EII: unknown parameter"):
+    with pytest.raises(ParameterError, match=r"^perturb\['arm.EII'\]: unknown parameter"):
         run_compare("fast", controllers=["lqr", "servo"], perturb="arm.EII=900,1300", out=out)
-    with pytest.raises(ParameterError, match="--perturb arm.EI: 'x' is not a number"):
+    with pytest.raises(ParameterError, match=r"^perturb\['arm.EI'\]: 'x' is not a number"):
         run_compare("fast", controllers=["servo"], perturb=["arm.mp=0,0.2", "arm.EI=900,x"], out=out)
-    with pytest.raises(ParameterError, match="--perturb arm.EII: unknown parameter"):
+    with pytest.raises(ParameterError, match=r"^perturb = 'arm.EI' is invalid: give KEY=v1,v2,..."):
+        run_compare("fast", controllers=["servo"], perturb="arm.EI", out=out)
+    with pytest.raises(ParameterError, match=r"^perturb\['arm.EII'\]: unknown parameter"):
         run_compare("fast", controllers="servo", perturb={"arm.EII": [900.0]}, out=out)
     assert not out.exists()
 

@@ -337,6 +337,24 @@ def test_compare_refuses_its_options_before_it_says_it_is_comparing(tmp_path, ca
     assert not out.exists()
 
 
+@pytest.mark.parametrize("command, needle", [
+    (["compare", "fast", "--perturb", "arm.EII=900"], "--perturb arm.EII: unknown parameter"),
+    (["compare", "fast", "--perturb", "arm.EI=900,x"], "--perturb arm.EI: 'x' is not a number"),
+    (["compare", "fast", "--perturb", "arm.EI"], "--perturb 'arm.EI' is invalid: give KEY=v1,v2,..."),
+    (["compare", "fast", "--controllers", "servo,pidd"], "--controllers: 'pidd' names no controller"),
+    # (a --check was named as "--perturb arm.EII": the two options share the parser)
+    (["tune", "fast", "--tune", "servo.omega_phi=10:50", "--check", "arm.EII=1"], "--check arm.EII: unknown parameter"),
+    (["tune", "fast", "--tune", "servo.omega_phi=10:50", "--perturb", "arm.mp=x"], "--perturb arm.mp: 'x' is not a"),
+])
+def test_compare_and_tune_name_their_arm_options_as_typed(tmp_path, capsys, command, needle):
+    out = tmp_path / "o"
+    code = main([*command, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err, err
+    assert err.splitlines()[-1].startswith(f"flexarm: error: {needle}"), err
+    assert not out.exists()
+
+
 def test_sweep_says_when_the_command_line_replaces_a_value_of_its_spec_file(tmp_path, capsys):
     """A sweep spec's grid key or ``set`` value given again on the command line: the command line wins (as it
     does over a scenario file), and says so in one note each, instead of replacing it silently."""

@@ -56,11 +56,11 @@ def execute(args) -> int:
     from ..compare import parse_controllers
     from ..sweep import check_engine_options
 
-    parse_controllers(args.controllers)
+    parse_controllers(args.controllers, "--controllers")
     check_engine_options(None, args.jobs, names=ENGINE_OPTIONS)
     if args.timeout is not None:
         check_real("--timeout", args.timeout, lo=0.0, lo_open=True, what="wall-time limit of one run, s")
-    perturb = [parse_perturbation(p) for p in args.perturb]
+    perturb = [parse_perturbation(p, "--perturb") for p in args.perturb]
     plan_request = _plan_request(args)
     out = output_folder(args.out or Path("results") / f"compare_{Path(str(args.scenario)).stem}",
                         marks=COMPARE_MARKS, writer="flexarm compare")
@@ -68,7 +68,7 @@ def execute(args) -> int:
     try:
         result = run_compare(args.scenario, args.controllers, perturb, out, jobs=args.jobs, overrides=args.overrides,
                              output_step=step, progress=not args.quiet, timeout=args.timeout,
-                             plan_request=plan_request)
+                             plan_request=plan_request, names=("--controllers", "--perturb"))
     except SweepInterrupted:
         print(f"flexarm: interrupted; finished runs are recorded in {out}: run the same command again to resume",
               file=sys.stderr)

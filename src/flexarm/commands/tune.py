@@ -65,8 +65,11 @@ def execute(args) -> int:
     out = output_folder(args.out or Path("results") / f"tune_{Path(str(args.scenario)).stem}",
                         marks=("tune.json", "tuned.toml", "evaluations/batch*/sweep.json"), writer="flexarm tune")
     config = load_scenario(args.scenario, args.overrides)
-    arms = [a.values for a in arm_variants(config, [parse_perturbation(p) for p in args.perturb])]
-    check = [a.values for a in arm_variants(config, [parse_perturbation(p) for p in args.check])][1:]
+    # (each named by its option: a --check was refused as "--perturb KEY")
+    arms = [a.values for a in arm_variants(config, [parse_perturbation(p, "--perturb") for p in args.perturb],
+                                           "--perturb")]
+    check = [a.values for a in arm_variants(config, [parse_perturbation(p, "--check") for p in args.check],
+                                            "--check")][1:]
     from ..errors import ParameterError
 
     if not args.tune:

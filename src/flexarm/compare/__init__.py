@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import ParameterError, format_value
+from ..errors import ParameterError, as_given
 from .spec import DEFAULT_CONTROLLERS, ArmVariant, ControllerChoice, arm_variants, parse_controllers, parse_perturbation
 
 __all__ = ["run_compare", "CompareResult", "DEFAULT_CONTROLLERS", "COMPARE_OUTPUT_STEP", "parse_controllers",
@@ -74,33 +74,34 @@ def _sweep_for(scenario, overrides, controllers, arms, planned=None):
     return Sweep(scenario=str(scenario), points=points, overrides=list(overrides))
 
 
-def _choices(controllers) -> list[ControllerChoice]:
+def _choices(controllers, name: str = "controllers") -> list[ControllerChoice]:
     """The controllers to compare: from a comma-separated text, a list of its labels (``["lqr", "servo"]`` was
     AttributeError: 'str' object has no attribute 'planned') or of ControllerChoice."""
     if isinstance(controllers, str):
-        return parse_controllers(controllers)
+        return parse_controllers(controllers, name)
     items = list(controllers) if isinstance(controllers, (list, tuple)) else None
     if items is not None and all(isinstance(c, str) for c in items):  # ([] is refused as empty)
-        return parse_controllers(",".join(items))
+        return parse_controllers(",".join(items), name)
     if items is None or not all(isinstance(c, ControllerChoice) for c in items):
-        raise ParameterError(f"controllers = {format_value(controllers)} is invalid: must be labels, as text "
+        raise ParameterError(f"{as_given(name, controllers)} is invalid: must be labels, as text "
                              f"({DEFAULT_CONTROLLERS!r}) or a list of them")
     return items
 
 
-def _perturbations(perturb) -> list:
+def _perturbations(perturb, name: str = "perturb") -> list:
     """The perturbations as (key, values) pairs: also from ``KEY=v1,v2`` texts, one or a list of them
     (``"arm.EI=900,1300"`` was a ValueError "not enough values to unpack"), or a dict key -> values."""
     if isinstance(perturb, str):
-        return [parse_perturbation(perturb)]
+        return [parse_perturbation(perturb, name)]
     if isinstance(perturb, dict):
         perturb = list(perturb.items())
-    return [parse_perturbation(p) if isinstance(p, str) else p for p in perturb]
+    return [parse_perturbation(p, name) if isinstance(p, str) else p for p in perturb]
 
 
 def run_compare(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), out="results/compare", jobs=None,
                 overrides=(), output_step: float = COMPARE_OUTPUT_STEP, progress: bool = True,
-                timeout: float | None = None, write: bool = True, plan_request=None) -> CompareResult:
+                timeout: float | None = None, write: bool = True, plan_request=None, *,
+                names: tuple[str, str] = ("controllers", "perturb")) -> CompareResult:
     """Run and report the comparison (see the module docstring); returns a :class:`CompareResult`.
 
     Parameters
@@ -127,6 +128,10 @@ def run_compare(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), out="resu
         What the move of the ``plan+<controller>`` choices is planned for (default: the shortest move to the
         scenario's reference within its [limits], ending at rest); planned once on the nominal arm, written to
         ``out/plan`` and simulated by flexarm before the comparison.
+    names : tuple of str
+        How the caller gave ``controllers`` and ``perturb``, for the messages: the keywords by default
+        (``controllers: 'pidd' names no controller``, ``perturb['arm.EII']: unknown parameter``); ``flexarm
+        compare`` passes its options ``("--controllers", "--perturb")`` (``--perturb arm.EII: unknown parameter``).
     """
     from ..plants import require_arm
     from ..scenarios import load_scenario
@@ -134,11 +139,12 @@ def run_compare(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), out="resu
     from .report import verdicts, write_report
 
     out = Path(out)
-    choices = _choices(controllers)
+    controllers_name, perturb_name = names
+    choices = _choices(controllers, controllers_name)
     fixed = [f"solver.output_step={output_step!r}", *overrides]
     config = load_scenario(scenario, fixed)
     require_arm(config, "flexarm compare (the controllers' figures of merit at the tip)")
-    arms = arm_variants(config, _perturbations(perturb))
+    arms = arm_variants(config, _perturbations(perturb, perturb_name), perturb_name)
     result = CompareResult(scenario=str(scenario), controllers=choices, arms=arms)
     planned = None
     if any(c.planned for c in choices):

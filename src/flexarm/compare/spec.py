@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from ..errors import ParameterError, format_value
+from ..errors import ParameterError, as_given, entry_name, format_value
 
 __all__ = ["ControllerChoice", "ArmVariant", "parse_controllers", "parse_perturbation", "arm_variants",
            "DEFAULT_CONTROLLERS", "PINNED"]
@@ -56,8 +56,11 @@ class ArmVariant:
     design_pinned: bool = True
 
 
-def parse_controllers(text: str) -> list[ControllerChoice]:
+def parse_controllers(text: str, name: str = "controllers") -> list[ControllerChoice]:
     """The controllers of a comma-separated label list (see the module docstring).
+
+    ``name``: how the caller gave ``text``, for the messages: the keyword (``controllers: 'pidd' names no
+    controller``) by default; ``flexarm compare`` passes its option ``"--controllers"``.
 
     Raises
     ------
@@ -74,55 +77,59 @@ def parse_controllers(text: str) -> list[ControllerChoice]:
         if not label:
             continue
         if label in seen:
-            raise ParameterError(f"--controllers: {label!r} is given twice")
+            raise ParameterError(f"{name}: {label!r} is given twice")
         seen.add(label)
         tokens = label.split("+")
         planned = tokens[0] == "plan" and "plan" not in known
         if planned:
             tokens = tokens[1:]
             if not tokens:
-                raise ParameterError(f"--controllers: {label!r}: give the feedback on top of the plan, e.g. plan+servo "
+                raise ParameterError(f"{name}: {label!r}: give the feedback on top of the plan, e.g. plan+servo "
                                      "(or plan+open-loop for the planned efforts alone)")
         # the longest prefix that is a registered controller (servo+strain is one name)
         for cut in range(len(tokens), 0, -1):
-            name = "+".join(tokens[:cut])
-            if name in known:
+            controller = "+".join(tokens[:cut])
+            if controller in known:
                 break
         else:
-            raise ParameterError(f"--controllers: {label!r} names no controller; registered: {', '.join(known)} "
+            raise ParameterError(f"{name}: {label!r} names no controller; registered: {', '.join(known)} "
                                  f"(optionally +{'/+'.join(SHAPER_TYPES)})")
         rest = tokens[cut:]
         if planned and rest:
-            raise ParameterError(f"--controllers: {label!r}: a planned move is not shaped again (+{rest[0]})")
+            raise ParameterError(f"{name}: {label!r}: a planned move is not shaped again (+{rest[0]})")
         if len(rest) > 1 or (rest and rest[0] not in SHAPER_TYPES):
-            raise ParameterError(f"--controllers: {label!r}: after {name!r} only one shaper may follow "
+            raise ParameterError(f"{name}: {label!r}: after {controller!r} only one shaper may follow "
                                  f"(+{', +'.join(SHAPER_TYPES)}), not {'+'.join(rest)!r}")
-        out.append(ControllerChoice(label, name, rest[0] if rest else "none", planned=planned))
+        out.append(ControllerChoice(label, controller, rest[0] if rest else "none", planned=planned))
     if not out:
-        raise ParameterError(f"--controllers {format_value(text)} is empty: give e.g. {DEFAULT_CONTROLLERS}")
+        raise ParameterError(f"{as_given(name, text)} is empty: give e.g. {DEFAULT_CONTROLLERS}")
     return out
 
 
-def parse_perturbation(text: str) -> tuple[str, list[float]]:
-    """``KEY=v1,v2,…`` -> (KEY, values); values must be finite numbers."""
+def parse_perturbation(text: str, name: str = "perturb") -> tuple[str, list[float]]:
+    """``KEY=v1,v2,…`` -> (KEY, values); values must be finite numbers.
+
+    ``name``: how the caller gave ``text``, for the messages: the keyword (``perturb['arm.EI']: 'x' is not a
+    number``) by default; ``flexarm compare`` passes its option ``"--perturb"`` (``--perturb arm.EI: 'x'``)."""
     key, sep, values = str(text).partition("=")
     if not sep or not key.strip() or not values.strip():
-        raise ParameterError(f"--perturb {text!r} is invalid: give KEY=v1,v2,... (e.g. arm.mp=0,0.07,0.2)")
+        raise ParameterError(f"{as_given(name, text)} is invalid: give KEY=v1,v2,... (e.g. arm.mp=0,0.07,0.2)")
     out = []
     for v in values.split(","):
         try:
             x = float(v)
         except ValueError:
-            raise ParameterError(f"--perturb {key.strip()}: {v.strip()!r} is not a number") from None
+            raise ParameterError(f"{entry_name(name, key.strip())}: {v.strip()!r} is not a number") from None
         if not math.isfinite(x):
-            raise ParameterError(f"--perturb {key.strip()}: {v.strip()!r} is out of range: must be finite")
+            raise ParameterError(f"{entry_name(name, key.strip())}: {v.strip()!r} is out of range: must be finite")
         out.append(x)
     return key.strip(), out
 
 
-def arm_variants(config, perturbations) -> list[ArmVariant]:
+def arm_variants(config, perturbations, name: str = "perturb") -> list[ArmVariant]:
     """The nominal arm and one arm per perturbed value (module docstring); values equal to the nominal one
-    are the nominal arm."""
+    are the nominal arm.  ``name``: how the caller gave the perturbations, for the messages (the keyword;
+    ``flexarm compare`` passes ``"--perturb"``)."""
     from ..parameters import PARAMETER_DOCS
     from ..parameters.loading import _resolve_override_key
 
@@ -130,7 +137,7 @@ def arm_variants(config, perturbations) -> list[ArmVariant]:
     for key, values in perturbations:
         dotted = ".".join(_resolve_override_key(key))
         if dotted not in PARAMETER_DOCS:
-            raise ParameterError(f"--perturb {key}: unknown parameter")
+            raise ParameterError(f"{entry_name(name, key)}: unknown parameter")
         section, _, leaf = dotted.partition(".")
         nominal = getattr(getattr(config, section), leaf) if leaf else getattr(config, section)
         pinned = section == "arm" and leaf in PINNED
