@@ -337,6 +337,24 @@ def test_compare_refuses_its_options_before_it_says_it_is_comparing(tmp_path, ca
     assert not out.exists()
 
 
+@pytest.mark.parametrize("command, needle", [
+    (["compare", "fast", "--perturb", "arm.EII=900"], "--perturb arm.EII: unknown parameter"),
+    (["compare", "fast", "--perturb", "arm.EI=900,x"], "--perturb arm.EI: 'x' is not a number"),
+    (["compare", "fast", "--perturb", "arm.EI"], "--perturb 'arm.EI' is invalid: give KEY=v1,v2,..."),
+    (["compare", "fast", "--controllers", "servo,pidd"], "--controllers: 'pidd' names no controller"),
+    # (a --check was named as "--perturb arm.EII": the two options share the parser)
+    (["tune", "fast", "--tune", "servo.omega_phi=10:50", "--check", "arm.EII=1"], "--check arm.EII: unknown parameter"),
+    (["tune", "fast", "--tune", "servo.omega_phi=10:50", "--perturb", "arm.mp=x"], "--perturb arm.mp: 'x' is not a"),
+])
+def test_compare_and_tune_name_their_arm_options_as_typed(tmp_path, capsys, command, needle):
+    out = tmp_path / "o"
+    code = main([*command, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err, err
+    assert err.splitlines()[-1].startswith(f"flexarm: error: {needle}"), err
+    assert not out.exists()
+
+
 def test_sweep_says_when_the_command_line_replaces_a_value_of_its_spec_file(tmp_path, capsys):
     """A sweep spec's grid key or ``set`` value given again on the command line: the command line wins (as it
     does over a scenario file), and says so in one note each, instead of replacing it silently."""
@@ -649,8 +667,19 @@ def test_no_message_of_the_source_says_option_equals_value():
 
 @pytest.mark.parametrize("variable, needle", [
     ("servo.omega_ph", "unknown sweep variable 'servo.omega_ph'; did you mean 'servo.omega_phi'?"),
-    ("solver.qqqqq", "unknown sweep variable 'solver.qqqqq'"),  # (was "did you mean 'solver.rtol'?")
+    # (was "did you mean 'solver.rtol'?"; now the section's variables, as for an unknown --set key)
+    ("solver.qqqqq", "unknown sweep variable 'solver.qqqqq'; the variables of [solver]: method, rtol, atol, t_end, "),
+    # the derived variable servo.frequency_scale, which the parameter loading does not know (a bare name was
+    # matched against the parameters and the sections: servo_scal was "did you mean 'servo'?", no sweep variable)
+    ("frequency_scal", "unknown sweep variable 'frequency_scal'; did you mean 'servo.frequency_scale'?"),
+    ("servo_frequency_scal", "unknown sweep variable 'servo_frequency_scal'; did you mean 'servo.frequency_scale'?"),
+    ("servo_scal", "unknown sweep variable 'servo_scal'; the variables of [servo]: omega_r, omega_theta, "),
+    ("servo.scal", "unknown sweep variable 'servo.scal'; the variables of [servo]: omega_r, omega_theta, "),
+    ("EII", "unknown sweep variable 'EII'; did you mean 'arm.EI'?"),  # (a parameter's bare name, as --set's)
 ])
 def test_a_sweep_variable_is_matched_on_its_last_name_within_its_section(capsys, variable, needle):
     line = one_line_error(capsys, main(["sweep", "base", "--grid", f"{variable}=1,2", "--dry-run"]), needle)
-    assert line.endswith(needle), line
+    if needle.endswith("?"):
+        assert line.endswith(needle), line
+    else:  # no variable close: every one of the section listed, the derived one with the parameters
+        assert "did you mean" not in line and ("servo" not in variable or line.endswith(", frequency_scale")), line
