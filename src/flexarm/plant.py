@@ -177,9 +177,14 @@ class FlexibleArm:
         return out
 
     def shared_parts(self) -> tuple:
-        """The parts a copy of the discrete state shares (:meth:`flexarm.plant_protocol.Plant.shared_parts`): the
-        structural model, its shape functions, the arm's parameters, the equations' module, the options and the
-        axes' settings."""
+        """The parts a copy of the discrete state shares (:meth:`flexarm.plant_protocol.Plant.shared_parts`).
+
+        Returns
+        -------
+        tuple
+            The structural model, its shape functions, the arm's parameters, the equations' module, the options
+            and the axes' settings.
+        """
         return (self.model, self.modes, self.arm, self.eom, self.options, self.axes)
 
     @property
@@ -288,8 +293,20 @@ class FlexibleArm:
         return config.controller.type
 
     def goal(self, config) -> tuple:
-        """``()``: the arm follows ``[reference]``, whose profile holds its goal (:meth:`Plant.goal
-        <flexarm.plant_protocol.Plant.goal>`, asked only of a plant that follows none)."""
+        """The arm's own goal: none, it follows ``[reference]``, whose profile holds it.
+
+        :meth:`Plant.goal <flexarm.plant_protocol.Plant.goal>` is asked only of a plant that follows no reference.
+
+        Parameters
+        ----------
+        config : flexarm.parameters.RunConfig
+            A validated configuration (not read).
+
+        Returns
+        -------
+        tuple
+            ``()``.
+        """
         return ()
 
     def finish(self, result, config, controller, loop, evaluated_events: bool) -> None:

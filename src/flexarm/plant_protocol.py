@@ -90,8 +90,10 @@ class Plant(Protocol):
 
     @property
     def kernel_equations(self) -> Any:
-        """The equations the compiled kernel compiles for it, or None (see the attributes above; read-only: the
-        arm's is a property, a class attribute does too)."""
+        """The equations the compiled kernel compiles for it, or None.
+
+        See the attributes above; read-only: the arm's is a property, a class attribute does too.
+        """
         ...
 
     @classmethod
@@ -142,9 +144,10 @@ class Plant(Protocol):
         ...
 
     def goal(self, config: RunConfig) -> tuple:
-        """The goal of a plant that follows no reference (``follows_reference`` False): the final values of the
-        coordinates its own controller moves to, in their units (m or rad), the step an open-loop run names as
-        its goal (the metrics' final errors); the two masses: (``two_mass.reference_x1``,).
+        """The goal of a plant that follows no reference (``follows_reference`` False).
+
+        The final values of the coordinates its own controller moves to, in their units (m or rad), the step an
+        open-loop run names as its goal (the metrics' final errors); the two masses: (``two_mass.reference_x1``,).
 
         Parameters
         ----------
