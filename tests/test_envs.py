@@ -266,6 +266,21 @@ def test_randomised_parameters_are_seeded_and_keep_the_nominal_servo():
         env.reset(options={"mass": 1.0})
 
 
+def test_a_refused_first_reset_leaves_the_environment_usable_without_gymnasiums_checker():
+    """docs/stepping.md: a refused reset is flexarm's one-line error and the environment itself stays usable; made
+    with ``disable_env_checker=True`` it steps after a valid reset (Gymnasium's checker wrapper, when a first
+    reset raised, fails every later step with a TypeError of its own)."""
+    import gymnasium as gym
+
+    env = gym.make("flexarm/Reach-v0", config="fast", horizon=0.01, disable_env_checker=True)
+    with pytest.raises(ParameterError, match=r"arm\.mp = -1\.0 is out of range"):
+        env.reset(options={"payload": -1.0})
+    obs, _ = env.reset(seed=0)
+    obs2, reward, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
+    assert obs2.shape == obs.shape and np.isfinite(reward) and info["t"] == pytest.approx(1e-3)
+    env.close()
+
+
 def test_missing_gymnasium_names_the_extra():
     code = ("import sys; sys.modules['gymnasium'] = None\n"
             "try:\n    import flexarm.envs\nexcept Exception as exc:\n    print(type(exc).__name__, exc)")
