@@ -299,9 +299,12 @@ def test_every_did_you_mean_is_the_one_helpers_in_the_foundations() -> None:
     assert unknown_names({"zz", "scenaro", "EI"}, ["scenario", "ei"]) == (
         "'EI' (did you mean 'ei'?), 'scenaro' (did you mean 'scenario'?), 'zz'")  # (a case-only mismatch too)
     root = Path(flexarm.__file__).parent
-    users = sorted(p.relative_to(root).as_posix() for p in root.rglob("*.py")
-                   if any(isinstance(n, (ast.Import, ast.ImportFrom)) and "difflib" in ast.unparse(n)
-                          for n in ast.walk(ast.parse(p.read_text(encoding="utf-8")))))
+    texts = {p: p.read_text(encoding="utf-8") for p in root.rglob("*.py")}
+    # (only a module whose text names difflib can import it: the others, the generated equations among them, are
+    # not parsed: 3 s of the suite's CPU)
+    users = sorted(p.relative_to(root).as_posix() for p, text in texts.items() if "difflib" in text
+                   and any(isinstance(n, (ast.Import, ast.ImportFrom)) and "difflib" in ast.unparse(n)
+                           for n in ast.walk(ast.parse(text))))
     assert users == ["errors.py"], users
 
 
