@@ -88,13 +88,17 @@ def cluster(tmp_path_factory):
         everything = set()
         for p in procs:
             everything |= _descendants(p.pid) | {p.pid}
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait(timeout=5)
+        # the workers first, while their scheduler still answers (a worker whose scheduler is gone waits for it,
+        # and was killed at the 5 s limit: 5.3 s of the module's teardown), then the scheduler
+        for group in (procs[1:], procs[:1]):
+            for p in group:
+                p.terminate()
+            for p in group:
+                try:
+                    p.wait(timeout=5)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.wait(timeout=5)
         for pid in everything:  # nanny children included
             try:
                 os.kill(pid, signal.SIGKILL)
