@@ -43,6 +43,25 @@ def test_a_sampled_parameter_given_twice_is_refused(capsys):
     one_line_error(capsys, code, "--sample arm.EI=… is invalid: arm.EI is already swept by --sample")
 
 
+@pytest.mark.parametrize("key, needle", [
+    ("axes.r.led", "unknown parameter 'axes.r.led'; did you mean 'axes.r.lead'?"),
+    ("axes.x.lead", "unknown parameter 'axes.x'; valid keys of [axes]: r, theta, phi"),
+])
+def test_a_misspelt_axis_key_in_a_sweep_is_one_line_not_one_per_point(tmp_path, capsys, key, needle):
+    """An unknown axis or axis field was refused point by point: a 100-point sweep printed 100 lines of it."""
+    code = main(["sweep", "fast", "--grid", f"{key}=0.01,0.02", "--range", "arm.EI=100:200:50", "--quiet",
+                 "--out", str(tmp_path / "s")])
+    one_line_error(capsys, code, needle)
+    assert not (tmp_path / "s").exists()
+
+
+def test_an_axis_field_whose_keys_depend_on_its_value_is_still_checked_per_point(capsys):
+    """``axes.r.motion.duration`` is a key of some motion profiles: the point's own configuration decides."""
+    code = main(["sweep", "fast", "--grid", "axes.r.motion.duration=1,2", "--dry-run", "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and "the sweep has 2 problems" in err and err.count("axes.r.motion.profile is missing") == 2
+
+
 # --------------------------------------------------------------------------- plan: an option given empty
 
 @pytest.mark.parametrize("option, needle", [

@@ -75,6 +75,7 @@ from .strain_feedback import StrainFeedbackSettings
 from .loading import (  # noqa: F401
     _resolve_override_key,
     apply_overrides,
+    check_axis_key,
     config_from_dict,
     load_config,
     tomllib,
@@ -87,6 +88,7 @@ from .two_mass import TwoMassParameters
 
 __all__ = [
     "AXES",
+    "check_axis_key",
     "ActuatorLimits",
     "ControllerSettings",
     "DesignModel",

@@ -90,6 +90,31 @@ def _check_keys(data: Any) -> dict[str, Any]:
     return out
 
 
+def check_axis_key(dotted: str) -> None:
+    """Refuse an ``axes.<axis>.<field>…`` override key whose axis or field no axis table has.
+
+    The message is the one loading a configuration gives; a field's own nested keys (``axes.phi.motion.duration``)
+    depend on its value and are checked with it.
+
+    Parameters
+    ----------
+    dotted : str
+        The override key; keys outside ``axes`` pass.
+
+    Raises
+    ------
+    ParameterError
+        ``unknown parameter 'axes.r.led'; did you mean 'axes.r.lead'?`` (or the valid axes for an unknown axis).
+    """
+    parts = dotted.split(".")
+    if parts[0] != "axes" or len(parts) < 2:
+        return
+    if parts[1] not in AXES:
+        raise ParameterError(_suggest_key(f"axes.{parts[1]}"))
+    if len(parts) >= 3 and parts[2] not in _axis_specs(parts[1]):
+        raise ParameterError(_suggest_key(".".join(parts[:3])))
+
+
 def _identical(a: Any, b: Any) -> bool:
     """``a == b`` with equal types throughout (``2.0`` is not ``2``, ``True`` not ``1``: a value of another type
     must still be validated); for the plain trees of :meth:`RunConfig.to_dict`."""

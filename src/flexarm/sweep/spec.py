@@ -51,7 +51,7 @@ from ..analysis.metrics import MetricSettings
 from ..errors import (ParameterError, check_real, closest_dotted, closest_name, did_you_mean, format_value,
                       unknown_names)
 from ..input_files import read_text
-from ..parameters import PARAMETER_DOCS, PARAMETER_LABELS, RunConfig
+from ..parameters import PARAMETER_DOCS, PARAMETER_LABELS, RunConfig, check_axis_key
 from ..parameters.prepared import PreparedOverrides
 from ..parameters._spec import OMITTED, _table_entry
 from ..parameters.config import _SECTION_SPECS, _SECTIONS, _TOP_SPECS
@@ -464,7 +464,11 @@ class Sweep:
                     ambiguous = sum(n.rpartition(".")[2] == name for n in PARAMETER_DOCS) > 1
                     problems.append(str(exc) if ambiguous else _unknown_variable(name))
             elif name.startswith("axes."):
-                canonical[name] = name  # nested axis keys (axes.phi.motion.duration) are checked per point
+                try:
+                    check_axis_key(name)  # a misspelt axis or field: once, not once per point
+                    canonical[name] = name  # nested axis keys (axes.phi.motion.duration) are checked per point
+                except ParameterError as exc:
+                    problems.append(str(exc))
             else:
                 problems.append(_unknown_variable(name))
         if len(set(canonical.values())) < len(canonical):
