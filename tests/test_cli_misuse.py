@@ -490,6 +490,10 @@ def test_a_servo_whose_gains_overflow_is_refused_naming_why(tmp_path, capsys, ov
     (["tune", "fast", "--tune", "servo.omega_phi=10:50", "--scheduler", "local:0"],
      "--scheduler 'local:0' is invalid: local:N needs an integer N >= 1"),
     (["identify", "spec.toml", "--scheduler", "local:x"], "--scheduler 'local:x' is invalid"),
+    (["tune", "fast", "--tune", "servo.omega_phi=10:50", "--connect-timeout", "0"],
+     "--connect-timeout 0.0 is out of range: must be > 0"),
+    (["identify", "spec.toml", "--scheduler", "local:2", "--connect-timeout", "0"],
+     "--connect-timeout 0.0 is out of range: must be > 0"),
 ])
 def test_the_engine_and_fmu_options_are_named_as_the_user_typed_them(tmp_path, capsys, monkeypatch, command, needle):
     """The command line's messages name its options (``--jobs 0``), not the Python keywords the library's messages

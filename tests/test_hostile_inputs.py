@@ -504,3 +504,78 @@ def test_an_empty_flexarm_cache_is_the_default_folder_not_the_current_one(monkey
     assert cache_root() == tmp_path / ".cache" / "flexarm"
     monkeypatch.setenv("FLEXARM_CACHE", str(tmp_path / "c"))
     assert cache_root() == tmp_path / "c"
+
+
+# flexarm tune and flexarm identify take --scheduler too: a scheduler that does not answer is said in one line naming
+# their --connect-timeout (they had none, and the engine's message named the Python keyword connect_timeout)
+
+TUNE = ["tune", "fast", "--tune", "servo.omega_phi=10:50", "--budget", "5"]
+IDENTIFY_SPEC = """
+name = "silent"
+[parameters]
+"arm.EI" = { bounds = [500.0, 2000.0] }
+[[experiment]]
+name = "move"
+data = "data.csv"
+scenario = "base"
+efforts = { F_c = { column = "F_c", unit = "N" }, T_c_theta = { column = "T_c_theta", unit = "N*m" }, T_c_phi = { column = "T_c_phi", unit = "N*m" } }
+[experiment.channels]
+theta = { column = "enc_theta", unit = "rad", noise = 1e-5 }
+"""
+
+
+def _identify_spec(folder: Path) -> Path:
+    """A one-parameter spec and 100 samples of data (nothing runs before the engine is checked)."""
+    rows = ["t,enc_theta,F_c,T_c_theta,T_c_phi"] + [f"{0.01 * k!r},{0.001 * k!r},0.0,0.0,0.0" for k in range(100)]
+    (folder / "data.csv").write_text("\n".join(rows) + "\n", encoding="utf-8")
+    (folder / "spec.toml").write_text(IDENTIFY_SPEC, encoding="utf-8")
+    return folder / "spec.toml"
+
+
+@pytest.mark.parametrize("command", ["tune", "identify"])
+def test_tune_and_identify_name_their_connect_timeout_for_a_scheduler_that_does_not_answer(not_a_scheduler, tmp_path,
+                                                                                            capsys, command):
+    import time
+
+    pytest.importorskip("distributed")
+    address = f"tcp://127.0.0.1:{not_a_scheduler['silent']}"
+    out = tmp_path / "o"
+    args = (TUNE if command == "tune" else ["identify", str(_identify_spec(tmp_path)), "--jacobian", "parallel",
+                                            "--quiet"])
+    start = time.monotonic()
+    code = main([*args, "--scheduler", address, "--connect-timeout", "0.5", "--out", str(out)])
+    elapsed = time.monotonic() - start
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and lines[0].startswith("flexarm: error: "), err
+    for needle in (address, "it sent nothing", "waited 0.5 s (--connect-timeout)", "a longer --connect-timeout"):
+        assert needle in lines[0], err
+    assert "connect_timeout" not in err, err
+    assert elapsed < 10, (elapsed, err)  # 0.5 s for the handshake, at most 0.5 s more for the HTTP question
+    assert not out.exists()
+
+
+def test_tune_and_identify_name_their_keyword_for_a_scheduler_that_does_not_answer(not_a_scheduler, tmp_path):
+    pytest.importorskip("distributed")
+    from flexarm.identification import identify
+    from flexarm.optimize import TuneProblem, tune
+    from flexarm.sweep import SweepError
+
+    address = f"tcp://127.0.0.1:{not_a_scheduler['silent']}"
+    problem = TuneProblem("fast", parameters={"servo.omega_phi": (10.0, 50.0)})
+    calls = {"tune": lambda: tune(problem, tmp_path / "t", budget=5, scheduler=address, connect_timeout=0.5),
+             "identify": lambda: identify(_identify_spec(tmp_path), tmp_path / "i", scheduler=address,
+                                          jacobian="parallel", connect_timeout=0.5)}
+    for name, call in calls.items():
+        with pytest.raises(SweepError) as err:
+            call()
+        message = str(err.value)
+        for needle in (address, "it sent nothing", "waited 0.5 s (connect_timeout) for its handshake",
+                       "or give a longer connect_timeout for a slow network"):
+            assert needle in message, (name, message)
+        assert "--" not in message, (name, message)
+    assert not (tmp_path / "t" / "evaluations").exists() and not (tmp_path / "i").exists()  # refused before any run
+    for call in (lambda: tune(problem, tmp_path / "t", budget=5, connect_timeout=0),
+                 lambda: identify(_identify_spec(tmp_path), connect_timeout=-1.0)):
+        with pytest.raises(ParameterError, match=r"^connect_timeout = -?[01]\S* is out of range: must be > 0"):
+            call()

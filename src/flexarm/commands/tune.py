@@ -42,6 +42,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--jobs", "-j", type=int, default=None, help="worker processes (default: all cores)")
     parser.add_argument("--scheduler", default=None, help="Dask scheduler (local, local:N or tcp://host:port)")
+    parser.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
+                        help="with --scheduler ADDRESS: how long to wait for the scheduler to answer, and for its "
+                             "first worker (default 10)")
     add_overrides(parser, help="override for every run, e.g. --set solver.t_end=3 (repeatable)")
     parser.add_argument("--out", type=Path, default=None, help="output folder (default results/tune_<scenario>)")
 
@@ -95,11 +98,20 @@ def execute(args) -> int:
     from ..sweep import check_engine_options
     from . import ENGINE_OPTIONS
 
-    check_engine_options(args.scheduler, args.jobs, names=ENGINE_OPTIONS)  # (tune() words them as its keywords)
+    kind, _ = check_engine_options(args.scheduler, args.jobs, names=ENGINE_OPTIONS)  # (tune() words them as its keywords)
+    from ..errors import check_real
+
+    check_real("--connect-timeout", args.connect_timeout, lo=0.0, lo_open=True,
+               what="how long to wait for the Dask scheduler, s")
+    names = (*ENGINE_OPTIONS, "--connect-timeout")
+    if kind == "address":  # a scheduler that does not answer: one line, before the "tuning" line
+        from ..sweep import make_engine
+
+        make_engine(args.scheduler, args.jobs, connect_timeout=args.connect_timeout, names=names).check()
     print(f"flexarm: tuning {', '.join(problem.parameters)} on '{args.scenario}' ({_arms(len(arms))}) -> {out}",
           file=sys.stderr)
     result = tune(problem, out, method=args.method, budget=args.budget, jobs=args.jobs, scheduler=args.scheduler,
-                  seed=args.seed)
+                  seed=args.seed, connect_timeout=args.connect_timeout, engine_names=names)
     best = ", ".join(f"{k} = {v:.6g}" for k, v in result.best.items())
     print(f"best: {best}: {args.objective} {args.robust} {result.best_value:.6g} over {_arms(len(arms))} "
           f"({result.evaluations} candidates, {result.runs} runs)" + ("" if result.feasible else "; " + result.message))

@@ -42,16 +42,25 @@ class RunBatches:
         ``"local"``, ``"local:N"`` or a Dask scheduler address (``flexarm sweep --scheduler``).
     timeout : float, optional
         Wall-time limit of one run, s.
+    connect_timeout : float
+        Seconds to wait for a Dask scheduler (its connection, its handshake, its first worker), > 0; default 10.
+    names : tuple of str
+        How the caller gave ``scheduler``, ``jobs`` and ``connect_timeout``, for the engine's messages
+        (:func:`flexarm.sweep.make_engine`'s ``names``): the keywords by default.
     """
 
     def __init__(self, mode: str = "serial", jobs: int | None = None, scheduler: str | None = None,
-                 timeout: float | None = None):
+                 timeout: float | None = None, connect_timeout: float = 10.0,
+                 names: tuple[str, str, str] = ("scheduler", "jobs", "connect_timeout")):
         from ..sweep.worker import RunContext
 
         self.mode = mode
         self.jobs = jobs
         self.scheduler = scheduler
+        self.connect_timeout = connect_timeout
+        self.names = names
         self._engine = None
+        self._checked = None  # the engine made and checked by check(), not started yet
         # no metrics: the fit reads the runs' results only
         self._context = RunContext(settings=None, timeout=timeout, save_timeseries=True, engine="identify")
         self.runs = 0
@@ -75,10 +84,24 @@ class RunBatches:
 
         return max(1, self.jobs or default_jobs())
 
+    def check(self) -> None:
+        """In ``"parallel"`` mode, make the engine and fail fast, before any run, if it cannot start (no Dask
+        scheduler answering at the address: :class:`~flexarm.sweep.SweepError` says what was tried, within
+        ``connect_timeout``); the engine starts on the first batch that goes to it."""
+        if self.mode != "parallel" or self._engine is not None or self._checked is not None:
+            return
+        from ..sweep import make_engine
+
+        engine = make_engine(self.scheduler, self.jobs, connect_timeout=self.connect_timeout, names=self.names)
+        engine.check()
+        self._checked = engine
+
     def _start(self, configs) -> None:
         from ..sweep import make_engine
 
-        self._engine = make_engine(self.scheduler, self.jobs)
+        engine, self._checked = self._checked, None
+        self._engine = engine or make_engine(self.scheduler, self.jobs, connect_timeout=self.connect_timeout,
+                                             names=self.names)
         self._engine.start(configs, self._context)
         self.engine_description = self._engine.describe()
 
@@ -148,6 +171,7 @@ class RunBatches:
     # ------------------------------------------------------------------ accounting
     def close(self) -> None:
         """Stop the engine's workers (their CPU time is then counted)."""
+        self._checked = None  # (made, never started: nothing to stop)
         if self._engine is not None:
             try:
                 self._engine.close(cancel=False)
@@ -158,6 +182,7 @@ class RunBatches:
         return self
 
     def __exit__(self, *exc):
+        self._checked = None
         if self._engine is not None:
             self._engine.close(cancel=exc[0] is not None)
             self._engine = None

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, check_real
 
 __all__ = ["Identification", "identify", "IDENTIFY_FORMAT"]
 
@@ -142,7 +142,8 @@ def _mode(options, n_jacobian_runs: int) -> str:
 
 
 def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = None, jacobian: str | None = None,
-             progress=None, figures: bool = True, initial: str = "data") -> Identification:
+             progress=None, figures: bool = True, initial: str = "data", connect_timeout: float = 10.0, *,
+             engine_names: tuple[str, str, str] = ("scheduler", "jobs", "connect_timeout")) -> Identification:
     """Fit the parameters of ``spec`` to its experiments' data.
 
     Parameters
@@ -160,6 +161,13 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
         Draw the figures (and the HTML report) in ``out``.
     initial : {"data", "scenario"}
         Rigid coordinates' initial values from the first encoder samples, or the scenario's.
+    connect_timeout : float
+        Seconds to wait for a Dask scheduler (its connection, its handshake, its first worker), > 0; default 10.
+        A scheduler's address that does not answer within it is refused before any run.
+    engine_names : tuple of str
+        How the caller gave the scheduler, the jobs and ``connect_timeout``, for the engine's messages
+        (:func:`flexarm.sweep.make_engine`'s ``names``): the keywords by default; ``flexarm identify`` passes
+        its options (``--connect-timeout``).
 
     Returns
     -------
@@ -171,7 +179,9 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
     Raises
     ------
     ParameterError
-        For a bad spec, bad data or parameters, or a bad ``jobs``, ``scheduler`` or ``jacobian`` (before any run).
+        For a bad spec, bad data or parameters, or a bad ``jobs``, ``scheduler``, ``jacobian`` or
+        ``connect_timeout`` (before any run); a :class:`~flexarm.sweep.SweepError` (a ParameterError) if no Dask
+        scheduler answers at the address within ``connect_timeout``.
     TypeError
         If ``spec`` is not a path, a dict or an IdentificationSpec.
     flexarm.identification.solver.FitFailed
@@ -193,6 +203,8 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
         spec = _with_options(spec, changes)
     if initial not in ("data", "scenario"):
         raise ParameterError(f"initial = {initial!r} is out of range: must be 'data' or 'scenario'")
+    check_real(engine_names[2], connect_timeout, lo=0.0, lo_open=True,
+               what="seconds to wait for the Dask scheduler and its first worker")
     if out is not None:
         from .report import check_folder
 
@@ -205,7 +217,9 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
             for w in e.warnings:
                 say(f"warning: {w}")
         mode = _mode(spec.options, len(spec.parameters) * len(experiments))
-        with RunBatches(mode, spec.options.jobs, spec.options.scheduler) as runs:
+        with RunBatches(mode, spec.options.jobs, spec.options.scheduler, connect_timeout=connect_timeout,
+                        names=engine_names) as runs:
+            runs.check()  # a scheduler that does not answer: said before any run
             try:
                 x0, origin = initial_values(spec.parameters, experiments, runs)
             except RunFailed as exc:  # the scenario's own run, for the pose of a ring-down
