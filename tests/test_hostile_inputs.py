@@ -312,6 +312,18 @@ def test_a_dask_address_that_is_not_a_scheduler_fails_within_the_connect_timeout
     assert not (tmp_path / "o").exists()  # refused before the results folder is made
 
 
+def test_a_sweep_not_quiet_says_a_silent_scheduler_in_one_line(not_a_scheduler, tmp_path, capsys):
+    """Without --quiet the engine is checked before the sweep is announced: "flexarm: sweep of 2 points …" came
+    first, then the error."""
+    pytest.importorskip("distributed")
+    address = f"tcp://127.0.0.1:{not_a_scheduler['silent']}"
+    args = [a for a in SWEEP if a != "--quiet"]
+    code = main([*args, "--scheduler", address, "--connect-timeout", "0.5", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and err.startswith("flexarm: error:") and "--connect-timeout" in err, err
+    assert not (tmp_path / "o").exists()
+
+
 def test_run_sweep_names_its_keywords_for_an_address_that_is_not_a_scheduler(not_a_scheduler, tmp_path):
     """run_sweep(scheduler=..., connect_timeout=1) said "(--connect-timeout)" and "a longer --connect-timeout",
     options its caller never typed: its keywords now (flexarm sweep keeps its options, the test above)."""

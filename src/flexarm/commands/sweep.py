@@ -188,11 +188,13 @@ def execute(args) -> int:
             return 0
         from ..sweep import make_engine, run_sweep
 
-        if not args.quiet:
-            print(f"flexarm: sweep of {len(points)} points of '{sweep.scenario}' -> {out}", file=sys.stderr)
-        # the engine made here, so that a Dask engine's messages name the options (run_sweep's, its keywords)
+        # the engine made here, so that a Dask engine's messages name the options (run_sweep's, its keywords), and
+        # checked before the sweep is announced: a scheduler that does not answer is the one line said
         engine = make_engine(args.scheduler, args.jobs, connect_timeout=args.connect_timeout, dashboard=args.dashboard,
                              names=(*ENGINE_OPTIONS, "--connect-timeout"))
+        engine.check()
+        if not args.quiet:
+            print(f"flexarm: sweep of {len(points)} points of '{sweep.scenario}' -> {out}", file=sys.stderr)
         outcome = run_sweep(sweep, out, save_timeseries=args.save_timeseries, engine=engine,
                             retry_failed=args.retry_failed, progress=not args.quiet, timeout=args.timeout,
                             batch=args.batch, figures=not args.no_figures, plan=plan)

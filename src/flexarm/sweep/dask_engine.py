@@ -391,8 +391,8 @@ class DaskEngine(Engine):
 
     # ----------------------------------------------------------------- start
     def check(self) -> None:
-        """A scheduler address: :meth:`_check_reachable` (a ``LocalCluster`` is started by :meth:`start`)."""
-        if self.address is not None:
+        """A scheduler address: :meth:`_check_reachable`, once (a ``LocalCluster`` is started by :meth:`start`)."""
+        if self.address is not None and not self._checked:
             self._check_reachable()
             self._checked = True
 
