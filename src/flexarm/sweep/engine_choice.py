@@ -33,13 +33,6 @@ def default_jobs() -> int:
     return max(1, cpus)
 
 
-def _given(name: str, value, quoted: bool = False) -> str:
-    """``value`` as the caller gave it under ``name``, for a message that names what the caller typed: ``--jobs 3``
-    (``quoted``: ``--scheduler 'x'``) for a command-line option, ``jobs = 3`` for a Python keyword
-    (:func:`flexarm.errors.as_given`)."""
-    return as_given(name, value, quoted=quoted)
-
-
 def parse_scheduler(text: str | None, name: str = "scheduler") -> tuple[str, object]:
     """``None`` -> ("pool", None); ``"local"`` / ``"local:N"`` -> ("local", N or None); an address
     (``tcp://host:8786``, ``host:8786``, ``tls://…``) -> ("address", text).
@@ -49,7 +42,7 @@ def parse_scheduler(text: str | None, name: str = "scheduler") -> tuple[str, obj
     if text is None:
         return "pool", None
     text = str(text).strip()
-    given = _given(name, text, quoted=True)
+    given = as_given(name, text)
     if text == "local" or text.startswith("local:"):
         n = text.partition(":")[2]
         if not n:
@@ -68,11 +61,11 @@ def parse_scheduler(text: str | None, name: str = "scheduler") -> tuple[str, obj
         text = "tcp://" + text
     proto = text.split("://", 1)[0]
     if proto not in ("tcp", "tls", "inproc", "ws", "wss", "ucx"):
-        given = _given(name, text, quoted=True)
+        given = as_given(name, text)
         raise ParameterError(f"{given} is invalid: unknown protocol {proto!r} (tcp://host:8786, tls://host:8786)")
     if proto in ("tcp", "tls") and not text.split("://", 1)[1].rpartition(":")[2].split("/")[0].isdigit():
         # (said here, when the commands check their options, as well as by the Dask engine when it connects)
-        raise ParameterError(f"{_given(name, text, quoted=True)} is invalid: no port (tcp://host:8786)")
+        raise ParameterError(f"{as_given(name, text)} is invalid: no port (tcp://host:8786)")
     return "address", text
 
 
@@ -92,13 +85,15 @@ def check_engine_options(scheduler: str | None = None, jobs: int | None = None, 
     scheduler_name, jobs_name = names
     kind, arg = parse_scheduler(scheduler, scheduler_name)
     if jobs is not None and (isinstance(jobs, bool) or int(jobs) != jobs or int(jobs) < 1):
-        raise ParameterError(f"{_given(jobs_name, jobs)} is out of range: must be an integer >= 1 (worker processes)")
+        raise ParameterError(f"{as_given(jobs_name, jobs, quoted=False)} is out of range: must be an integer >= 1 "
+                             "(worker processes)")
     if kind == "local" and arg is not None and jobs is not None and int(jobs) != arg:
-        raise ParameterError(f"{_given(jobs_name, jobs)} contradicts {_given(scheduler_name, f'local:{arg}')}; give "
-                             "one of them")
+        raise ParameterError(f"{as_given(jobs_name, jobs, quoted=False)} contradicts "
+                             f"{as_given(scheduler_name, f'local:{arg}', quoted=False)}; give one of them")
     if kind == "address" and jobs is not None:
-        raise ParameterError(f"{_given(jobs_name, jobs)} does not apply to {_given(scheduler_name, arg)}: the "
-                             "cluster's workers are those connected to its scheduler")
+        raise ParameterError(f"{as_given(jobs_name, jobs, quoted=False)} does not apply to "
+                             f"{as_given(scheduler_name, arg, quoted=False)}: the cluster's workers are those "
+                             "connected to its scheduler")
     return kind, arg
 
 
