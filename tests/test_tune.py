@@ -50,11 +50,12 @@ def test_tuned_servo_meets_the_requirement_on_every_arm_of_the_set(tuned):
 def test_tuned_servo_beats_the_scenarios_gains_on_the_worst_arm(tuned, tmp_path):
     _, _, report = tuned
     from flexarm.optimize.tune import TuneProblem, _Evaluator
+    from flexarm.sweep.engine import SerialEngine
 
     problem = TuneProblem("fast", parameters={"servo.omega_phi": (10, 50), "servo.zeta_phi": (0.5, 1.5)},
                           constraints={"peak_T_c_phi": 60.0}, arms=[{}, {"arm.mp": 0.12, "design.arm_mp": 0.07}],
                           overrides=["modes.n=1", "solver.t_end=3"])
-    evaluator = _Evaluator(problem, tmp_path, 1, None, 0.002)
+    evaluator = _Evaluator(problem, tmp_path, SerialEngine(), 0.002)
     config = load_scenario("fast")
     default = evaluator([[config.servo.omega_phi], [config.servo.zeta_phi]])[0]
     assert report["best_value"] <= default

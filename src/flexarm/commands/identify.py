@@ -31,9 +31,9 @@ def add_arguments(parser) -> None:
                         help="worker processes of the runs (default: all cores)")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="Dask: local, local:N or a scheduler address (tcp://host:8786)")
-    parser.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
+    parser.add_argument("--connect-timeout", type=float, default=None, metavar="SECONDS",
                         help="with --scheduler ADDRESS: how long to wait for the scheduler to answer, and for its "
-                             "first worker (default 10)")
+                             "first worker (default: the spec's [fit] connect_timeout, else 10)")
     parser.add_argument("--jacobian", choices=("auto", "serial", "parallel"), default=None,
                         help="where the Jacobian's runs go (default: the spec's, else auto)")
     parser.add_argument("--initial", choices=("data", "scenario"), default="data",
@@ -116,11 +116,13 @@ def execute(args) -> int:
     check_engine_options(args.scheduler, None, names=ENGINE_OPTIONS)  # (the engine words it as identify()'s keyword)
     from ..errors import check_real
 
-    check_real("--connect-timeout", args.connect_timeout, lo=0.0, lo_open=True,
-               what="how long to wait for the Dask scheduler, s")
+    if args.connect_timeout is not None:
+        check_real("--connect-timeout", args.connect_timeout, lo=0.0, lo_open=True,
+                   what="how long to wait for the Dask scheduler, s")
     # the engine's messages name what the user gave: these options, or the spec's [fit] entries
     engine_names = ("--scheduler" if args.scheduler is not None else "fit.scheduler",
-                    "--jobs" if args.jobs is not None else "fit.jobs", "--connect-timeout")
+                    "--jobs" if args.jobs is not None else "fit.jobs",
+                    "--connect-timeout" if args.connect_timeout is not None else "fit.connect_timeout")
     from . import output_folder
     from ..identification.solver import FitFailed
     from ..identification.study import identify

@@ -95,23 +95,22 @@ def execute(args) -> int:
     from ..optimize.tune import check_method
 
     check_method(args.method, args.budget, names=("--method", "--budget"))  # (tune() words them as its keywords)
-    from ..sweep import check_engine_options
+    from ..sweep import check_engine_options, make_engine
     from . import ENGINE_OPTIONS
 
-    kind, _ = check_engine_options(args.scheduler, args.jobs, names=ENGINE_OPTIONS)  # (tune() words them as its keywords)
+    check_engine_options(args.scheduler, args.jobs, names=ENGINE_OPTIONS)
     from ..errors import check_real
 
     check_real("--connect-timeout", args.connect_timeout, lo=0.0, lo_open=True,
                what="how long to wait for the Dask scheduler, s")
-    names = (*ENGINE_OPTIONS, "--connect-timeout")
-    if kind == "address":  # a scheduler that does not answer: one line, before the "tuning" line
-        from ..sweep import make_engine
-
-        make_engine(args.scheduler, args.jobs, connect_timeout=args.connect_timeout, names=names).check()
+    # the engine made here, so that its messages name these options, and checked before the "tuning" line (a
+    # scheduler that does not answer: one line); tune() runs on it, without contacting the scheduler again
+    engine = make_engine(args.scheduler, args.jobs, connect_timeout=args.connect_timeout,
+                         names=(*ENGINE_OPTIONS, "--connect-timeout"))
+    engine.check()
     print(f"flexarm: tuning {', '.join(problem.parameters)} on '{args.scenario}' ({_arms(len(arms))}) -> {out}",
           file=sys.stderr)
-    result = tune(problem, out, method=args.method, budget=args.budget, jobs=args.jobs, scheduler=args.scheduler,
-                  seed=args.seed, connect_timeout=args.connect_timeout, engine_names=names)
+    result = tune(problem, out, method=args.method, budget=args.budget, seed=args.seed, engine=engine)
     best = ", ".join(f"{k} = {v:.6g}" for k, v in result.best.items())
     print(f"best: {best}: {args.objective} {args.robust} {result.best_value:.6g} over {_arms(len(arms))} "
           f"({result.evaluations} candidates, {result.runs} runs)" + ("" if result.feasible else "; " + result.message))

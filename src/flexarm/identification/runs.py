@@ -47,11 +47,14 @@ class RunBatches:
     names : tuple of str
         How the caller gave ``scheduler``, ``jobs`` and ``connect_timeout``, for the engine's messages
         (:func:`flexarm.sweep.make_engine`'s ``names``): the keywords by default.
+    engine : flexarm.sweep.engine.Engine, optional
+        Instead of ``jobs``/``scheduler``, an engine the caller made (and perhaps checked); started on the first
+        batch that goes to it, closed by :meth:`close`.
     """
 
     def __init__(self, mode: str = "serial", jobs: int | None = None, scheduler: str | None = None,
                  timeout: float | None = None, connect_timeout: float = 10.0,
-                 names: tuple[str, str, str] = ("scheduler", "jobs", "connect_timeout")):
+                 names: tuple[str, str, str] = ("scheduler", "jobs", "connect_timeout"), engine=None):
         from ..sweep.worker import RunContext
 
         self.mode = mode
@@ -59,8 +62,9 @@ class RunBatches:
         self.scheduler = scheduler
         self.connect_timeout = connect_timeout
         self.names = names
-        self._engine = None
-        self._checked = None  # the engine made and checked by check(), not started yet
+        self._given = engine  # the caller's engine, or None: made from jobs/scheduler (checked_engine)
+        self._engine = None  # the engine once started
+        self._checked = None  # the engine made (or given) and checked by check(), not started yet
         # no metrics: the fit reads the runs' results only
         self._context = RunContext(settings=None, timeout=timeout, save_timeseries=True, engine="identify")
         self.runs = 0
@@ -76,32 +80,30 @@ class RunBatches:
     # ------------------------------------------------------------------ engines
     @property
     def workers(self) -> int:
+        """Runs at once in ``"parallel"`` mode: the engine's workers (before it starts: ``jobs``, default the CPUs
+        this process may use, or a given engine's), 1 in ``"serial"`` mode."""
         if self.mode != "parallel":
             return 1
-        if self._engine is not None:
-            return max(1, int(self._engine.workers))
+        engine = self._engine or self._checked or self._given
+        if engine is not None:
+            return max(1, int(engine.workers))
         from ..sweep import default_jobs
 
         return max(1, self.jobs or default_jobs())
 
     def check(self) -> None:
-        """In ``"parallel"`` mode, make the engine and fail fast, before any run, if it cannot start (no Dask
-        scheduler answering at the address: :class:`~flexarm.sweep.SweepError` says what was tried, within
-        ``connect_timeout``); the engine starts on the first batch that goes to it."""
+        """In ``"parallel"`` mode, make the engine (or take the caller's) and fail fast, before any run, if it cannot
+        start (no Dask scheduler answering at the address: :class:`~flexarm.sweep.SweepError` says what was tried,
+        within ``connect_timeout``); the engine starts on the first batch that goes to it."""
         if self.mode != "parallel" or self._engine is not None or self._checked is not None:
             return
-        from ..sweep import make_engine
+        from ..sweep import checked_engine
 
-        engine = make_engine(self.scheduler, self.jobs, connect_timeout=self.connect_timeout, names=self.names)
-        engine.check()
-        self._checked = engine
+        self._checked = checked_engine(self._given, self.scheduler, self.jobs, self.connect_timeout, names=self.names)
 
     def _start(self, configs) -> None:
-        from ..sweep import make_engine
-
-        engine, self._checked = self._checked, None
-        self._engine = engine or make_engine(self.scheduler, self.jobs, connect_timeout=self.connect_timeout,
-                                             names=self.names)
+        self.check()
+        self._engine, self._checked = self._checked, None
         self._engine.start(configs, self._context)
         self.engine_description = self._engine.describe()
 

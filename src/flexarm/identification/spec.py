@@ -212,6 +212,8 @@ class FitOptions:
     jobs : int or None
     scheduler : str or None
         As ``flexarm sweep`` (``local:N`` or a Dask scheduler address).
+    connect_timeout : float
+        With a scheduler's address: how long to wait for it to answer, and for its first worker, s (> 0; 10).
     correlation_threshold : float
         |correlation| above which two parameters are reported as not separable (0.95).
     landscape_threshold : float
@@ -236,6 +238,7 @@ class FitOptions:
     jacobian: str = "auto"
     jobs: int | None = None
     scheduler: str | None = None
+    connect_timeout: float = 10.0
     correlation_threshold: float = 0.95
     landscape_threshold: float = 2.0
     model_error: str = "order"
@@ -577,7 +580,7 @@ def fit_options(raw) -> FitOptions:
     if "model_error" in out and out["model_error"] not in MODEL_ERRORS:
         raise ParameterError(f"fit.model_error = {out['model_error']!r} is out of range: must be one of "
                              f"{', '.join(map(repr, MODEL_ERRORS))}")
-    for key in ("f_scale", "step", "landscape_threshold"):
+    for key in ("f_scale", "step", "landscape_threshold", "connect_timeout"):
         if key in out:
             out[key] = _real(out[key], f"fit.{key}", lo=0.0, lo_open=True)
     if "correlation_threshold" in out:

@@ -132,17 +132,20 @@ def _with_options(spec, changes: dict):
     return dataclasses.replace(spec, options=dataclasses.replace(spec.options, **changes))
 
 
-def _mode(options, n_jacobian_runs: int) -> str:
+def _mode(options, n_jacobian_runs: int, engine=None) -> str:
     from ..sweep import default_jobs
 
     if options.jacobian in ("serial", "parallel"):
         return options.jacobian
+    if engine is not None:  # the caller made an engine for the runs
+        return "parallel" if n_jacobian_runs >= 2 else "serial"
     workers = options.jobs or (2 if options.scheduler else default_jobs())
     return "parallel" if (options.scheduler or workers > 1) and n_jacobian_runs >= 2 else "serial"
 
 
 def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = None, jacobian: str | None = None,
-             progress=None, figures: bool = True, initial: str = "data", connect_timeout: float = 10.0, *,
+             progress=None, figures: bool = True, initial: str = "data", connect_timeout: float | None = None, *,
+             engine=None,
              engine_names: tuple[str, str, str] = ("scheduler", "jobs", "connect_timeout")) -> Identification:
     """Fit the parameters of ``spec`` to its experiments' data.
 
@@ -161,13 +164,19 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
         Draw the figures (and the HTML report) in ``out``.
     initial : {"data", "scenario"}
         Rigid coordinates' initial values from the first encoder samples, or the scenario's.
-    connect_timeout : float
-        Seconds to wait for a Dask scheduler (its connection, its handshake, its first worker), > 0; default 10.
-        A scheduler's address that does not answer within it is refused before any run.
+    connect_timeout : float, optional
+        Seconds to wait for a Dask scheduler (its connection, its handshake, its first worker), > 0; overrides
+        the spec's ``[fit]`` ``connect_timeout`` (default 10).  A scheduler's address that does not answer within
+        it is refused before any run.
+    engine : flexarm.sweep.engine.Engine, optional
+        Instead of ``jobs``/``scheduler`` (and the spec's), an engine the caller made
+        (:func:`flexarm.sweep.make_engine`) and perhaps checked: the Jacobian's runs go to it (``jacobian``
+        ``"auto"``: when it has two runs or more); started on the first of them, closed at the end.
     engine_names : tuple of str
         How the caller gave the scheduler, the jobs and ``connect_timeout``, for the engine's messages
-        (:func:`flexarm.sweep.make_engine`'s ``names``): the keywords by default; ``flexarm identify`` passes
-        its options (``--connect-timeout``).
+        (:func:`flexarm.sweep.make_engine`'s ``names``): the keywords by default (the spec's entries,
+        ``fit.scheduler``, for a value the keyword did not give); ``flexarm identify`` passes its options
+        (``--connect-timeout``).
 
     Returns
     -------
@@ -203,8 +212,20 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
         spec = _with_options(spec, changes)
     if initial not in ("data", "scenario"):
         raise ParameterError(f"initial = {initial!r} is out of range: must be 'data' or 'scenario'")
-    check_real(engine_names[2], connect_timeout, lo=0.0, lo_open=True,
-               what="seconds to wait for the Dask scheduler and its first worker")
+    if connect_timeout is not None:
+        connect_timeout = check_real(engine_names[2], connect_timeout, lo=0.0, lo_open=True,
+                                     what="seconds to wait for the Dask scheduler and its first worker")
+    from ..sweep.engine_choice import check_engine_choice
+
+    check_engine_choice(engine, scheduler, jobs, names=engine_names[:2])
+    # what the keywords left to the spec is named as its entry (fit.scheduler), unless the caller named it
+    scheduler_name, jobs_name, timeout_name = (
+        f"fit.{keyword}" if given is None and name == keyword else name
+        for name, keyword, given in zip(engine_names, ("scheduler", "jobs", "connect_timeout"),
+                                        (scheduler, jobs, connect_timeout)))
+    engine_names = (scheduler_name, jobs_name, timeout_name)
+    if connect_timeout is None:
+        connect_timeout = spec.options.connect_timeout
     if out is not None:
         from .report import check_folder
 
@@ -216,9 +237,10 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
         for e in experiments:
             for w in e.warnings:
                 say(f"warning: {w}")
-        mode = _mode(spec.options, len(spec.parameters) * len(experiments))
-        with RunBatches(mode, spec.options.jobs, spec.options.scheduler, connect_timeout=connect_timeout,
-                        names=engine_names) as runs:
+        mode = _mode(spec.options, len(spec.parameters) * len(experiments), engine)
+        engine_keys = dict(engine=engine) if engine is not None else dict(jobs=spec.options.jobs,
+                                                                          scheduler=spec.options.scheduler)
+        with RunBatches(mode, connect_timeout=connect_timeout, names=engine_names, **engine_keys) as runs:
             runs.check()  # a scheduler that does not answer: said before any run
             try:
                 x0, origin = initial_values(spec.parameters, experiments, runs)

@@ -152,47 +152,29 @@ def _peak_effort(record: dict) -> float:
 class _Evaluator:
     """Runs candidates through the sweep engine, one sweep per batch, and keeps every evaluation."""
 
-    def __init__(self, problem: TuneProblem, folder: Path, jobs, scheduler, output_step, connect_timeout=10.0,
-                 engine_names=("scheduler", "jobs", "connect_timeout")):
+    def __init__(self, problem: TuneProblem, folder: Path, engine: Engine, output_step):
         self.problem = problem
         self.folder = folder
-        self.jobs = jobs
-        self.scheduler = scheduler
-        self.connect_timeout = connect_timeout
-        self.engine_names = engine_names
-        self.checked: Engine | None = None  # an engine made and checked (check_engine), for the first batch
+        # one engine for every batch, made and checked once (checked_engine): each sweep starts and closes it
+        self.engine = engine
         self.fixed = [f"solver.output_step={output_step!r}", *problem.overrides]
         self.keys = list(problem.parameters)
         self.history: list = []  # (params dict, cost, per-arm records)
         self.batches = 0
         self.runs = 0
 
-    def check_engine(self) -> None:
-        """Fail before any run if a Dask scheduler's address does not answer within the connect timeout: inside
-        SciPy's optimiser the engine's SweepError (a ValueError) became its RuntimeError about the map-like
-        callable."""
-        from ..sweep import make_engine
-
-        engine = make_engine(self.scheduler, self.jobs, connect_timeout=self.connect_timeout, names=self.engine_names)
-        engine.check()
-        self.checked = engine
-
     def values(self, x) -> dict:
         return {k: float(v) for k, v in zip(self.keys, x)}
 
     def records(self, candidates, arms) -> list:
         """For each candidate (parameter dict), the sweep records on each arm."""
-        from ..sweep import Sweep, make_engine, run_sweep
+        from ..sweep import Sweep, run_sweep
 
         points = [{**arm, **c} for c in candidates for arm in arms]
         sweep = Sweep(scenario=str(self.problem.scenario), points=points, overrides=list(self.fixed))
         resolved = sweep.resolve()
         self.batches += 1
-        # the engine run_sweep would make, made here so that its messages name what the caller gave
-        engine, self.checked = self.checked, None
-        engine = engine or make_engine(self.scheduler, self.jobs, connect_timeout=self.connect_timeout,
-                                       names=self.engine_names)
-        outcome = run_sweep(sweep, self.folder / f"batch{self.batches:04d}", engine=engine, progress=False,
+        outcome = run_sweep(sweep, self.folder / f"batch{self.batches:04d}", engine=self.engine, progress=False,
                             figures=False)
         self.runs += len(points)
         recs = [outcome.records.get(p.run_id, {"status": "missing"}) for p in resolved]
@@ -309,6 +291,7 @@ def check_method(method: str, budget: int, *, names: tuple[str, str] = ("method"
 
 def tune(problem: TuneProblem, out, method: str = "differential-evolution", budget: int = 60, jobs=None,
          scheduler=None, seed: int = 0, output_step: float = 0.002, connect_timeout: float = 10.0, *,
+         engine: Engine | None = None,
          engine_names: tuple[str, str, str] = ("scheduler", "jobs", "connect_timeout")) -> TuneResult:
     """Tune ``problem`` (module docstring); writes ``out/tuned.toml``, ``out/front.csv``, ``out/tune.json``.
 
@@ -316,22 +299,27 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     "nelder-mead"; ``jobs``/``scheduler``: the sweep engine's workers (local processes, or Dask);
     ``connect_timeout``: seconds to wait for a Dask scheduler (its connection, its handshake, its first worker),
     > 0, default 10: a scheduler's address that does not answer within it is refused before any run
-    (:class:`~flexarm.sweep.SweepError`).  ``engine_names``: how the caller gave the scheduler, the jobs and
-    ``connect_timeout``, for the engine's messages (:func:`flexarm.sweep.make_engine`'s ``names``; the keywords
-    by default, ``flexarm tune`` passes its options).
+    (:class:`~flexarm.sweep.SweepError`).  ``engine``: instead of ``jobs``/``scheduler``, an engine the caller
+    made (:func:`flexarm.sweep.make_engine`) and perhaps checked already (``flexarm tune`` does, before it
+    announces the tuning: its scheduler is contacted once); every generation's sweep starts and closes it.
+    ``engine_names``: how the caller gave the scheduler, the jobs and ``connect_timeout``, for the engine's
+    messages (:func:`flexarm.sweep.make_engine`'s ``names``; the keywords by default).
     """
     from ..fileio import atomic_write_text
     from ..parameters.config import NAME_LENGTH
     from ..parameters.toml_file import config_toml
     from ..scenarios import load_scenario
+    from ..sweep import checked_engine
 
     budget = check_method(method, budget)
     connect_timeout = check_real(engine_names[2], connect_timeout, lo=0.0, lo_open=True,
                                  what="seconds to wait for the Dask scheduler and its first worker")
     out = Path(out)
     base = load_scenario(problem.scenario, problem.overrides)  # bad keys fail here, before any run
-    evaluator = _Evaluator(problem, out / "evaluations", jobs, scheduler, output_step, connect_timeout, engine_names)
-    evaluator.check_engine()
+    # a scheduler's address that does not answer is refused here, before any run: inside SciPy's optimiser the
+    # engine's SweepError (a ValueError) became its RuntimeError about the map-like callable
+    engine = checked_engine(engine, scheduler, jobs, connect_timeout, names=engine_names)
+    evaluator = _Evaluator(problem, out / "evaluations", engine, output_step)
     bounds = [tuple(map(float, problem.parameters[k])) for k in evaluator.keys]
     try:
         _optimise(evaluator, bounds, base, method, budget, seed)

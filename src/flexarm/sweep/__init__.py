@@ -38,7 +38,8 @@ The subpackage, one concept per module:
 :mod:`.worker`           what a run is (:func:`~.worker.run_task`), how a worker gets ready (kernel loaded
                          once, dies with its parent)
 :mod:`.engine`           the engine interface; in-process engine
-:mod:`.engine_choice`    :func:`~.engine_choice.make_engine`: the engine of ``--scheduler`` and ``--jobs``
+:mod:`.engine_choice`    :func:`~.engine_choice.make_engine`: the engine of ``--scheduler`` and ``--jobs``;
+                         :func:`~.engine_choice.checked_engine`: a study's engine, the caller's or made, checked
 :mod:`.pool`             local worker processes (the default)
 :mod:`.dask_engine`      a Dask cluster: ``LocalCluster`` or a running scheduler (``dask`` extra)
 :mod:`.execution`        the executor: batches, retries, interrupts, the order of the final writes
@@ -63,7 +64,7 @@ Nothing heavy is imported here: Dask and xarray only when an engine or the datas
 
 from __future__ import annotations
 
-from .engine_choice import check_engine_options, default_jobs, make_engine
+from .engine_choice import check_engine_options, checked_engine, default_jobs, make_engine
 from .execution import SweepInterrupted, SweepOutcome, check_batch, execute, run_configs, run_sweep
 from .plan import Plan
 from .record import read_config, read_records, sweep_state
@@ -102,6 +103,7 @@ __all__ = [
     "SweepPoint",
     "check_batch",
     "check_engine_options",
+    "checked_engine",
     "default_jobs",
     "execute",
     "load_dataset",

@@ -56,9 +56,10 @@ import time
 import uuid
 from pathlib import Path
 
-from ..errors import ParameterError, as_given, check_real
+from ..errors import check_real
 from ..optional import require
 from .engine import UNKNOWN, BatchDone, BatchLost, Engine, Finished
+from .engine_choice import scheduler_address
 from .spec import SweepError
 
 distributed = require("distributed", "dask", "flexarm sweep --scheduler (a Dask cluster)", package="dask[distributed]")
@@ -322,7 +323,8 @@ class DaskEngine(Engine):
     Parameters
     ----------
     address : str, optional
-        Scheduler address (``tcp://host:8786``); None starts a ``LocalCluster``.
+        Scheduler address (``tcp://host:8786``; ``host:8786`` is taken as tcp, checked by
+        :func:`~flexarm.sweep.engine_choice.scheduler_address`); None starts a ``LocalCluster``.
     n_workers : int, optional
         Worker processes of the ``LocalCluster``.
     connect_timeout : float
@@ -354,23 +356,29 @@ class DaskEngine(Engine):
         self.names = names
         self.dashboard = dashboard
         self.fork_workers = fork_workers
-        self._names: dict = {}  # batch id -> what it runs (name_batch)
-        self.address = address
+        # (refused here, with the same words as the commands' options: a port is needed to connect at all)
+        self.address = None if address is None else scheduler_address(address, names[0])
         self.n_workers = n_workers
         self.connect_timeout = check_real(names[1], connect_timeout, lo=0.0, lo_open=True,
                                           what="seconds to wait for the Dask scheduler and its first worker")
         self.client = None
         self.cluster = None
         self.fork_server = None
+        self._context = None
+        self._checked = False
+        self._fresh()
+
+    def _fresh(self) -> None:
+        """The state of one start (:meth:`start` again after :meth:`close`: new task keys and plugin name, so that
+        nothing of the previous start's tasks is taken for this one's)."""
+        self._names: dict = {}  # batch id -> what it runs (name_batch)
         self._started = ""  # how the local cluster's workers were started, for describe()
-        self.workers = n_workers or 1
+        self.workers = self.n_workers or 1
         self._futures: dict = {}  # key -> (batch_id, items, future)
         self._done: queue.Queue = queue.Queue()
-        self._context = None
         self._token = uuid.uuid4().hex[:8]
         self._plugin = f"flexarm-sweep-{self._token}"
         self._batches = 0
-        self._checked = False
         self.info: dict = {}
 
     def describe(self) -> str:
@@ -406,17 +414,13 @@ class DaskEngine(Engine):
         protocol) as soon as it accepts a connection, so here the TCP connection and that first frame are each
         awaited at most ``connect_timeout`` s; a peer that sends nothing is then asked for HTTP, to say which.
         """
-        scheduler_name, timeout_name = self.names  # as the caller gave them: keywords, or flexarm sweep's options
+        timeout_name = self.names[1]  # as the caller gave it: the keyword, or flexarm sweep's option
         proto, _, rest = self.address.partition("://")
         if proto not in ("tcp", "tls"):
             return
         host, _, port = rest.rpartition(":")
         host = host.strip("[]") or "127.0.0.1"
-        try:
-            port_number = int(port.split("/")[0])
-        except ValueError:
-            raise ParameterError(f"{as_given(scheduler_name, self.address)} is invalid: no port "
-                                 "(tcp://host:8786)") from None
+        port_number = int(port.split("/")[0])  # (digits: scheduler_address checked it in __init__)
         limit = self.connect_timeout
         tried = f"connected to {host}:{port_number} and waited {limit:g} s ({timeout_name}) for its handshake"
         try:
@@ -445,6 +449,7 @@ class DaskEngine(Engine):
 
         from .worker import representative_configs
 
+        self._fresh()
         self._context = context
         for name in ("distributed", "distributed.worker", "distributed.nanny", "distributed.scheduler",
                      "distributed.core", "distributed.comm"):

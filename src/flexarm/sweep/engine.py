@@ -21,7 +21,11 @@ interface:
     run of a batch, with its record), :class:`BatchDone`, :class:`BatchLost` (the worker died: the runs of
     the batch not yet reported must be given to another worker).
 ``close(cancel)``
-    Stop the workers (``cancel``: now, abandoning queued and running batches).
+    Stop the workers (``cancel``: now, abandoning queued and running batches).  A closed engine may be started
+    again (``flexarm tune`` runs one sweep per generation on the engine its caller made and checked).
+``check()``
+    Fail fast, before any work, if the engine cannot start at all; a Dask engine contacts its scheduler once,
+    however often it is called (:func:`flexarm.sweep.engine_choice.checked_engine`).
 
 The engines: :class:`SerialEngine` (this process; ``jobs = 1``), :class:`flexarm.sweep.pool.ProcessPoolEngine`
 (local worker processes, the default) and :class:`flexarm.sweep.dask_engine.DaskEngine` (a Dask

@@ -14,7 +14,8 @@ import os
 from ..errors import ParameterError, as_given
 from .engine import Engine, SerialEngine
 
-__all__ = ["check_engine_options", "default_jobs", "make_engine", "parse_scheduler"]
+__all__ = ["check_engine_choice", "check_engine_options", "checked_engine", "default_jobs", "make_engine", "parse_scheduler",
+           "scheduler_address"]
 
 
 def default_jobs() -> int:
@@ -54,19 +55,36 @@ def parse_scheduler(text: str | None, name: str = "scheduler") -> tuple[str, obj
         if workers < 1:
             raise ParameterError(f"{given} is invalid: local:N needs an integer N >= 1 (worker processes)")
         return "local", workers
+    if "://" not in text and ":" not in text:
+        raise ParameterError(f"{given} is invalid: must be local, local:N or a scheduler address such as "
+                             "tcp://host:8786")
+    return "address", scheduler_address(text, name)
+
+
+def scheduler_address(text: str, name: str = "scheduler") -> str:
+    """A Dask scheduler's address, checked: ``host:8786`` -> ``tcp://host:8786``; a known protocol (``tcp``,
+    ``tls``, ``inproc``, ``ws``, ``wss``, ``ucx``) and, for ``tcp`` and ``tls``, a port (digits).
+
+    The one check of an address, for the commands' options (:func:`parse_scheduler`, without starting anything)
+    and for :class:`~flexarm.sweep.dask_engine.DaskEngine` (``address=``).  ``name``: how the caller gave
+    ``text``, for the messages (the keyword; the commands pass ``"--scheduler"``).
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        An unknown protocol, or no port.
+    """
+    text = str(text).strip()
     if "://" not in text:
-        if ":" not in text:
-            raise ParameterError(f"{given} is invalid: must be local, local:N or a scheduler address such as "
-                                 "tcp://host:8786")
         text = "tcp://" + text
-    proto = text.split("://", 1)[0]
+    proto, _, rest = text.partition("://")
     if proto not in ("tcp", "tls", "inproc", "ws", "wss", "ucx"):
-        given = as_given(name, text)
-        raise ParameterError(f"{given} is invalid: unknown protocol {proto!r} (tcp://host:8786, tls://host:8786)")
-    if proto in ("tcp", "tls") and not text.split("://", 1)[1].rpartition(":")[2].split("/")[0].isdigit():
-        # (said here, when the commands check their options, as well as by the Dask engine when it connects)
+        raise ParameterError(f"{as_given(name, text)} is invalid: unknown protocol {proto!r} (tcp://host:8786, "
+                             "tls://host:8786)")
+    port = rest.rpartition(":")[2].split("/")[0]
+    if proto in ("tcp", "tls") and not (port and all(c in "0123456789" for c in port)):
         raise ParameterError(f"{as_given(name, text)} is invalid: no port (tcp://host:8786)")
-    return "address", text
+    return text
 
 
 def check_engine_options(scheduler: str | None = None, jobs: int | None = None, *,
@@ -135,3 +153,63 @@ def make_engine(scheduler: str | None = None, jobs: int | None = None, connect_t
     from .dask_engine import DaskEngine
 
     return DaskEngine(address=arg, connect_timeout=connect_timeout, names=(scheduler_name, timeout_name))
+
+
+def checked_engine(engine: Engine | None = None, scheduler: str | None = None, jobs: int | None = None,
+                   connect_timeout: float = 10.0, *,
+                   names: tuple[str, str, str] = ("scheduler", "jobs", "connect_timeout")) -> Engine:
+    """The engine a study's runs go to, made once and checked once, before any run.
+
+    A study that runs batches of runs (``flexarm tune``'s generations, ``flexarm identify``'s Jacobians) takes
+    either an engine its caller made (and may have checked already, as the commands do before they announce
+    the work: :meth:`Engine.check` contacts a Dask scheduler once per engine, however often it is called), or
+    ``scheduler``, ``jobs`` and ``connect_timeout`` for :func:`make_engine`.  The study starts the engine for its
+    batches and closes it after them (an engine may be started again once closed).
+
+    Parameters
+    ----------
+    engine : Engine, optional
+        The caller's engine; then ``scheduler`` and ``jobs`` must be None (``connect_timeout`` is the engine's own).
+    scheduler, jobs, connect_timeout
+        As :func:`make_engine`, without ``engine``.
+    names : tuple of str
+        How the caller gave ``scheduler``, ``jobs`` and ``connect_timeout``, for the messages
+        (:func:`make_engine`'s ``names``).
+
+    Returns
+    -------
+    Engine
+        ``engine``, or the one made, checked (not started).
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        ``engine`` given with ``scheduler`` or ``jobs``; bad ``scheduler``, ``jobs`` or ``connect_timeout``.
+    flexarm.sweep.SweepError
+        No Dask scheduler answering at the address within the connect timeout (what was tried).
+    """
+    check_engine_choice(engine, scheduler, jobs, names=names[:2])
+    if engine is None:
+        engine = make_engine(scheduler, jobs, connect_timeout=connect_timeout, names=names)
+    engine.check()
+    return engine
+
+
+def check_engine_choice(engine: Engine | None, scheduler: str | None = None, jobs: int | None = None, *,
+                        names: tuple[str, ...] = ("scheduler", "jobs")) -> None:
+    """Refuse an ``engine`` given together with ``scheduler`` or ``jobs`` (which would be ignored), without
+    contacting anything.
+
+    ``names``: how the caller gave ``scheduler`` and ``jobs``, for the message (the keywords by default).
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        ``engine`` and ``scheduler`` or ``jobs`` both given.
+    """
+    if engine is None:
+        return
+    given = [as_given(n, v, quoted=False) for n, v in zip(names, (scheduler, jobs)) if v is not None]
+    if given:
+        raise ParameterError(f"{' and '.join(given)} given with an engine: the engine's workers run the runs; "
+                             "give one or the other")

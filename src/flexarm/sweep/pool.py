@@ -154,6 +154,10 @@ class ProcessPoolEngine(Engine):
 
         self._configs = representative_configs(configs)
         self._context = context
+        # (started again after close(): a new pool, its own workers' reports)
+        self._closing = False
+        self.worker_info = []
+        self.deaths = self.start_failures = 0
         for _ in range(self.workers):
             self._spawn()
 
