@@ -565,6 +565,36 @@ def test_tune_and_identify_name_their_connect_timeout_for_a_scheduler_that_does_
     assert "connect_timeout" not in err, err
     assert elapsed < 10, (elapsed, err)  # 0.5 s for the handshake, at most 0.5 s more for the HTTP question
     assert not out.exists()
+    assert len(not_a_scheduler["accepted"]) == 1  # one contact: the command's check, its engine then used
+
+
+def test_identify_takes_its_connect_timeout_from_the_spec_unless_the_option_or_the_keyword_gives_it(not_a_scheduler,
+                                                                                                      tmp_path, capsys):
+    """[fit] connect_timeout (it had scheduler and jobs, not the wait for the scheduler): checked with the spec's
+    other entries; --connect-timeout and identify(connect_timeout=...) override it, and each message names the
+    one that set the wait."""
+    pytest.importorskip("distributed")
+    from flexarm.identification import identify
+    from flexarm.sweep import SweepError
+
+    address = f"tcp://127.0.0.1:{not_a_scheduler['silent']}"
+    spec = _identify_spec(tmp_path)
+    text = spec.read_text(encoding="utf-8")
+    for bad, shown in (("0", "0"), ('"10"', "'10'")):
+        spec.write_text(text + f"[fit]\nconnect_timeout = {bad}\n", encoding="utf-8")
+        line = one_line_error(capsys, main(["identify", str(spec), "--quiet", "--out", str(tmp_path / "o")]))
+        assert line.endswith(f"fit.connect_timeout = {shown} is invalid: must be a finite number > 0"), line
+    spec.write_text(text + f'[fit]\nscheduler = "{address}"\njacobian = "parallel"\nconnect_timeout = 0.1\n',
+                    encoding="utf-8")
+    for extra, words in (([], "waited 0.1 s (fit.connect_timeout)"), (["--connect-timeout", "0.15"],
+                                                                        "waited 0.15 s (--connect-timeout)")):
+        line = one_line_error(capsys, main(["identify", str(spec), "--quiet", *extra, "--out", str(tmp_path / "o")]))
+        assert words in line and address in line, line
+    with pytest.raises(SweepError, match=r"waited 0\.15 s \(connect_timeout\)"):
+        identify(spec, connect_timeout=0.15)
+    with pytest.raises(SweepError, match=r"waited 0\.1 s \(fit\.connect_timeout\).*a longer fit\.connect_timeout"):
+        identify(spec)
+    assert not (tmp_path / "o").exists()
 
 
 def test_tune_and_identify_name_their_keyword_for_a_scheduler_that_does_not_answer(not_a_scheduler, tmp_path):
@@ -579,8 +609,10 @@ def test_tune_and_identify_name_their_keyword_for_a_scheduler_that_does_not_answ
              "identify": lambda: identify(_identify_spec(tmp_path), tmp_path / "i", scheduler=address,
                                           jacobian="parallel", connect_timeout=0.5)}
     for name, call in calls.items():
+        contacts = len(not_a_scheduler["accepted"])
         with pytest.raises(SweepError) as err:
             call()
+        assert len(not_a_scheduler["accepted"]) == contacts + 1, name
         message = str(err.value)
         for needle in (address, "it sent nothing", "waited 0.5 s (connect_timeout) for its handshake",
                        "or give a longer connect_timeout for a slow network"):

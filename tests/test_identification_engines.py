@@ -86,6 +86,24 @@ def test_local_workers_give_the_jacobian_of_this_process_to_the_bit(tap, serial_
     assert not _children()  # the workers ended with the fit
 
 
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="fork start")
+def test_the_callers_engine_gives_the_jacobian_of_this_process_and_is_closed_after(tap, serial_jacobian):
+    """RunBatches(engine=...): an engine the caller made (and checked) runs the Jacobian's batch, started on it
+    and closed after; identify(engine=...) refuses jobs or a scheduler beside it (which it would ignore)."""
+    from flexarm.errors import ParameterError
+    from flexarm.sweep import make_engine
+
+    engine = make_engine(jobs=2)
+    engine.check()
+    given, described = _jacobian(tap, "parallel", engine=engine)
+    assert described["runs_on_workers"] == 3 and "2 local worker processes" in described["engine"]
+    assert np.array_equal(serial_jacobian, given)
+    assert not _children()  # closed with the batches
+    with pytest.raises(ParameterError, match=r"^jobs = 2 given with an engine: the engine's workers run the runs; "
+                                             "give one or the other$"):
+        identify(tap / "near.toml", engine=engine, jobs=2)
+
+
 def test_a_dask_cluster_gives_the_same_jacobian(tap, serial_jacobian):
     pytest.importorskip("distributed")
     serial = serial_jacobian

@@ -205,3 +205,132 @@ def test_an_unreachable_scheduler_is_a_fast_clear_error(tmp_path, capsys):
     assert not (tmp_path / "x").exists()
     assert main(["sweep", *SPEC, "--scheduler", "local:0", "--out", str(tmp_path / "y")]) == 2
     assert "local:N needs an integer N >= 1" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- contacts with the scheduler
+
+@pytest.fixture
+def counting_proxy(cluster):
+    """A TCP forwarder on 127.0.0.1 in front of the cluster's scheduler (threads of this process, closed after the
+    test) that keeps, for every connection made to it, the bytes its client sent.  A reachability probe
+    (DaskEngine.check: it reads the scheduler's handshake and hangs up) sends nothing; a Dask client sends its
+    own handshake at once.  Yields {"address": tcp://127.0.0.1:PORT, "connections": [{"sent": n, "closed": b}]}."""
+    upstream = ("127.0.0.1", int(cluster["address"].rpartition(":")[2]))
+    listener = socket.socket()
+    listener.bind(("127.0.0.1", 0))
+    listener.listen(16)
+    listener.settimeout(0.2)
+    stop, lock = threading.Event(), threading.Lock()
+    connections, sockets, threads = [], [], []
+
+    def pump(src, dst, entry, count):
+        try:
+            while True:
+                data = src.recv(65536)
+                if not data:
+                    break
+                if count:
+                    with lock:
+                        entry["sent"] += len(data)
+                dst.sendall(data)
+        except OSError:
+            pass
+        finally:
+            for s in (src, dst):
+                try:
+                    s.shutdown(socket.SHUT_RDWR)
+                except OSError:
+                    pass
+            if count:
+                entry["closed"] = True
+
+    def serve():
+        while not stop.is_set():
+            try:
+                client, _ = listener.accept()
+            except OSError:
+                continue
+            server = socket.create_connection(upstream, timeout=10)
+            server.settimeout(None)
+            client.settimeout(None)
+            entry = {"sent": 0, "closed": False}
+            with lock:
+                connections.append(entry)
+                sockets.extend((client, server))
+            for args in ((client, server, entry, True), (server, client, entry, False)):
+                t = threading.Thread(target=pump, args=args, daemon=True)
+                t.start()
+                threads.append(t)
+
+    acceptor = threading.Thread(target=serve, daemon=True)
+    acceptor.start()
+    try:
+        yield {"address": f"tcp://127.0.0.1:{listener.getsockname()[1]}", "connections": connections}
+    finally:
+        stop.set()
+        acceptor.join(timeout=5)
+        listener.close()
+        for s in sockets:
+            try:
+                s.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+            s.close()
+        for t in threads:
+            t.join(timeout=5)
+
+
+def _probes(proxy) -> int:
+    """Connections to the proxy whose client hung up having sent nothing: reachability checks (a probe's end is
+    awaited up to 5 s: the forwarding thread notices it a moment after the prober hung up)."""
+    deadline = time.monotonic() + 5
+    while any(not c["closed"] and c["sent"] == 0 for c in list(proxy["connections"])) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return sum(1 for c in list(proxy["connections"]) if c["closed"] and c["sent"] == 0)
+
+
+TUNE = ["tune", "fast", "--tune", "servo.omega_phi=10:50", "--objective", "tip_peak_total", "--budget", "5",
+        "--set", "modes.n=1", "--set", "solver.t_end=1"]
+
+
+def test_flexarm_tune_checks_its_scheduler_once(counting_proxy, tmp_path, capsys):
+    """flexarm tune --scheduler ADDRESS checked the engine, then tune() made its own from the address and checked it
+    again: two probes of the scheduler.  Now tune runs on the engine the command checked: one probe, then the
+    client's connections (a generation of 5 candidates on the cluster's workers)."""
+    out = tmp_path / "t"
+    code = main([*TUNE, "--scheduler", counting_proxy["address"], "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    assert json.loads((out / "tune.json").read_text())["evaluations"] == 5
+    assert _probes(counting_proxy) == 1, counting_proxy["connections"]
+    assert any(c["sent"] > 0 for c in counting_proxy["connections"])  # the client's: the runs went through it
+
+
+def test_tune_on_the_callers_engine_probes_once_for_every_generation_and_gives_the_local_results(counting_proxy,
+                                                                                                 tmp_path):
+    """tune(engine=...) runs every generation's sweep on the caller's engine (started and closed for each): the
+    scheduler is probed once (it was probed again for every generation), and so is it by tune(scheduler=...);
+    the optimiser's path, the best and the front are those of the runs in this process, to the bit."""
+    from flexarm.errors import ParameterError
+    from flexarm.optimize.tune import TuneProblem, tune
+    from flexarm.sweep import make_engine
+
+    problem = TuneProblem("fast", parameters={"servo.omega_phi": (10, 50)}, objective="tip_peak_total",
+                          overrides=["modes.n=1", "solver.t_end=1"])
+    engine = make_engine(counting_proxy["address"])
+    engine.check()
+    engine.check()  # (once per engine, however often it is asked)
+    assert _probes(counting_proxy) == 1
+    with pytest.raises(ParameterError, match=r"^scheduler = 'tcp://127\.0\.0\.1:\d+' given with an engine"):
+        tune(problem, tmp_path / "x", budget=10, engine=engine, scheduler=counting_proxy["address"])
+    # two generations of 5 (SciPy's smallest population): the second drawn from the first's costs
+    dask = tune(problem, tmp_path / "dask", budget=10, engine=engine)
+    assert _probes(counting_proxy) == 1, counting_proxy["connections"]
+    assert sum(1 for c in counting_proxy["connections"] if c["sent"] > 0) >= 2  # a client for each generation
+    # the keyword path: the engine made from the address, checked once, for both generations
+    keyword = tune(problem, tmp_path / "keyword", budget=10, scheduler=counting_proxy["address"])
+    assert _probes(counting_proxy) == 2, counting_proxy["connections"]
+    here = tune(problem, tmp_path / "here", budget=10, jobs=1)
+    for result in (dask, keyword):
+        assert result.evaluations == here.evaluations == 10 and result.runs == here.runs
+        assert result.best == here.best and result.best_value == here.best_value and result.front == here.front
