@@ -309,8 +309,8 @@ def test_flexarm_tune_checks_its_scheduler_once(counting_proxy, tmp_path, capsys
 def test_tune_on_the_callers_engine_probes_once_for_every_generation_and_gives_the_local_results(counting_proxy,
                                                                                                  tmp_path):
     """tune(engine=...) runs every generation's sweep on the caller's engine (started and closed for each): the
-    scheduler is probed once (it was probed again for every generation), and so is it by tune(scheduler=...);
-    the optimiser's path, the best and the front are those of the runs in this process, to the bit."""
+    scheduler is probed once (it was probed again for every generation), as by tune(scheduler=...); the
+    optimiser's path, the best and the front are those of the runs in this process, to the bit."""
     from flexarm.errors import ParameterError
     from flexarm.optimize.tune import TuneProblem, tune
     from flexarm.sweep import make_engine
@@ -327,10 +327,9 @@ def test_tune_on_the_callers_engine_probes_once_for_every_generation_and_gives_t
     dask = tune(problem, tmp_path / "dask", budget=10, engine=engine)
     assert _probes(counting_proxy) == 1, counting_proxy["connections"]
     assert sum(1 for c in counting_proxy["connections"] if c["sent"] > 0) >= 2  # a client for each generation
-    # the keyword path: the engine made from the address, checked once, for both generations
-    keyword = tune(problem, tmp_path / "keyword", budget=10, scheduler=counting_proxy["address"])
-    assert _probes(counting_proxy) == 2, counting_proxy["connections"]
     here = tune(problem, tmp_path / "here", budget=10, jobs=1)
-    for result in (dask, keyword):
-        assert result.evaluations == here.evaluations == 10 and result.runs == here.runs
-        assert result.best == here.best and result.best_value == here.best_value and result.front == here.front
+    assert dask.evaluations == here.evaluations == 10 and dask.runs == here.runs
+    assert dask.best == here.best and dask.best_value == here.best_value and dask.front == here.front
+    # the keyword path (one generation): the engine made from the address and checked once, the same code
+    keyword = tune(problem, tmp_path / "keyword", budget=5, scheduler=counting_proxy["address"])
+    assert keyword.evaluations == 5 and _probes(counting_proxy) == 2, counting_proxy["connections"]

@@ -300,8 +300,9 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     ``connect_timeout``: seconds to wait for a Dask scheduler (its connection, its handshake, its first worker),
     > 0, default 10: a scheduler's address that does not answer within it is refused before any run
     (:class:`~flexarm.sweep.SweepError`).  ``engine``: instead of ``jobs``/``scheduler``, an engine the caller
-    made (:func:`flexarm.sweep.make_engine`) and perhaps checked already (``flexarm tune`` does, before it
-    announces the tuning: its scheduler is contacted once); every generation's sweep starts and closes it.
+    made (:func:`flexarm.sweep.make_engine`, with its own connect timeout) and perhaps checked already
+    (``flexarm tune`` does, before it announces the tuning: its scheduler is contacted once); every generation's
+    sweep starts and closes it.
     ``engine_names``: how the caller gave the scheduler, the jobs and ``connect_timeout``, for the engine's
     messages (:func:`flexarm.sweep.make_engine`'s ``names``; the keywords by default).
     """
