@@ -699,6 +699,10 @@ def test_no_message_of_the_source_says_option_equals_value():
     ("servo_scal", "unknown sweep variable 'servo_scal'; the variables of [servo]: omega_r, omega_theta, "),
     ("servo.scal", "unknown sweep variable 'servo.scal'; the variables of [servo]: omega_r, omega_theta, "),
     ("EII", "unknown sweep variable 'EII'; did you mean 'arm.EI'?"),  # (a parameter's bare name, as --set's)
+    # the axis tables and their fields are sweep variables too (axes_r was "did you mean 'shaper.axes'?")
+    ("axes_r", "unknown sweep variable 'axes_r'; did you mean 'axes.r'?"),
+    ("axes_r_drve", "unknown sweep variable 'axes_r_drve'; did you mean 'axes.r.drive'?"),
+    ("drve", "unknown sweep variable 'drve'; did you mean 'axes.r.drive', 'axes.theta.drive' or 'axes.phi.drive'?"),
 ])
 def test_a_sweep_variable_is_matched_on_its_last_name_within_its_section(capsys, variable, needle):
     line = one_line_error(capsys, main(["sweep", "base", "--grid", f"{variable}=1,2", "--dry-run"]), needle)
@@ -706,3 +710,43 @@ def test_a_sweep_variable_is_matched_on_its_last_name_within_its_section(capsys,
         assert line.endswith(needle), line
     else:  # no variable close: every one of the section listed, the derived one with the parameters
         assert "did you mean" not in line and ("servo" not in variable or line.endswith(", frequency_scale")), line
+
+
+#: A misspelt name, as a TOML file would hold it ([section] then key; "" for a top-level key), and the hint every
+#: way of naming it gets.
+SAME_MISTAKES = [
+    ("omega_ph", "", "omega_ph", "'servo.omega_phi'"),
+    ("servo.omega_ph", "servo", "omega_ph", "'servo.omega_phi'"),
+    ("axes.r.drve", "axes.r", "drve", "'axes.r.drive'"),
+    ("axes_r", "", "axes_r", "'axes.r'"),  # (the run said 'axes', the sweep 'shaper.axes')
+    ("axes_r_drve", "", "axes_r_drve", "'axes.r.drive'"),
+    ("drve", "", "drve", "'axes.r.drive', 'axes.theta.drive' or 'axes.phi.drive'"),  # (was 'axes.phi.drive')
+    ("servo_omega_ph", "", "servo_omega_ph", "'servo.omega_phi'"),
+]
+
+
+@pytest.mark.parametrize("name, section, key, hint", SAME_MISTAKES)
+def test_a_misspelt_name_gets_the_same_suggestion_wherever_it_is_written(tmp_path, capsys, name, section, key,
+                                                                         hint):
+    """--set (flexarm config/run), --grid (flexarm sweep), a scenario file's table, a sweep file's grid and the
+    Python API (load_scenario's overrides, Sweep(...).resolve()) name the same parameter for one mistake: they
+    had two implementations that picked differently."""
+    from flexarm.errors import ParameterError
+    from flexarm.scenarios import load_scenario
+    from flexarm.sweep import Sweep, SweepError
+
+    did = f"did you mean {hint}?"
+    for command in (["config", "base", "--set", f"{name}=1"], ["sweep", "base", "--grid", f"{name}=1,2", "--dry-run"]):
+        assert one_line_error(capsys, main(command), did).endswith(did)
+    scenario = tmp_path / "mine.toml"
+    scenario.write_text((f"[{section}]\n" if section else "") + f"{key} = 1\n", encoding="utf-8")
+    assert one_line_error(capsys, main(["config", str(scenario)]), did).endswith(did)
+    spec = tmp_path / "sweep.toml"
+    spec.write_text(f'[sweep]\nscenario = "base"\n[sweep.grid]\n"{name}" = [1, 2]\n', encoding="utf-8")
+    assert one_line_error(capsys, main(["sweep", str(spec), "--dry-run"]), did).endswith(did)
+    with pytest.raises(ParameterError) as info:
+        load_scenario("base", [f"{name}=1"])
+    assert str(info.value).endswith(did), str(info.value)
+    with pytest.raises(SweepError) as info:
+        Sweep(scenario="base", grid={name: [1, 2]}).resolve()
+    assert info.value.problems[0].endswith(did), info.value.problems

@@ -22,10 +22,10 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import Any, Iterable
+from typing import Any, Iterable, Sequence
 
-__all__ = ["ParameterError", "DesignError", "as_given", "check_array", "check_real", "closest_dotted", "closest_name",
-           "did_you_mean", "entry_name", "format_value", "range_text", "unknown_names"]
+__all__ = ["ParameterError", "DesignError", "as_given", "check_array", "check_real", "closeness", "closest_dotted",
+           "closest_name", "did_you_mean", "entry_name", "format_value", "range_text", "unknown_names"]
 
 
 class ParameterError(ValueError):
@@ -118,6 +118,14 @@ def closest_name(word: str, names: Iterable[str]) -> str | None:
     return close[0] if close else None
 
 
+def closeness(word: str, name: str) -> float:
+    """How close a misspelt ``word`` is to ``name``: :func:`difflib.get_close_matches`' similarity ratio (0 to 1;
+    :func:`closest_name` takes a name at 0.6 or more), for choosing between two readings of one word."""
+    import difflib  # (only when a name is unknown: this module stays cheap to import)
+
+    return difflib.SequenceMatcher(None, name, word).ratio()
+
+
 def entry_name(name: str, item: str) -> str:
     """The entry ``item`` of a mapping the caller gave under ``name``, for a message: ``--to r`` for a
     command-line option's ``NAME=VALUE`` list (:func:`as_given` then says ``--to r=9``), ``goal['r']`` for a Python
@@ -148,14 +156,19 @@ def closest_dotted(dotted: str, names: Iterable[str]) -> str | None:
     return closest_name(dotted, [n for n in names if not dotted.startswith(n + ".")])
 
 
-def did_you_mean(best: str | None, before: str = "; ", after: str = "") -> str:
+def did_you_mean(best: str | Sequence[str] | None, before: str = "; ", after: str = "") -> str:
     """The hint of a message about an unknown name: ``before + "did you mean 'best'?" + after``, or ``""`` when
     there is no ``best`` (:func:`closest_name` found none).
 
     E.g. ``f"unknown scenario 'bse'{did_you_mean('base')}"`` -> ``unknown scenario 'bse'; did you mean 'base'?``,
-    and ``did_you_mean('t', " (", ")")`` -> `` (did you mean 't'?)``.
+    and ``did_you_mean('t', " (", ")")`` -> `` (did you mean 't'?)``.  Several equally close names (a list) are
+    all offered: ``did you mean 'axes.r.drive', 'axes.theta.drive' or 'axes.phi.drive'?``.
     """
-    return f"{before}did you mean {best!r}?{after}" if best is not None else ""
+    names = [best] if isinstance(best, str) else list(best or ())
+    if not names:
+        return ""
+    shown = ", ".join(map(repr, names[:-1])) + f" or {names[-1]!r}" if len(names) > 1 else repr(names[0])
+    return f"{before}did you mean {shown}?{after}"
 
 
 def unknown_names(unknown: Iterable, allowed: Iterable) -> str:

@@ -219,9 +219,9 @@ def parameter_name(name: str, option: str, extra: tuple = ()) -> str:
     try:
         dotted = ".".join(_resolve_override_key(name))
         if dotted not in PARAMETER_DOCS:
-            from ..parameters.loading import _suggest_key
+            from ..parameters import unknown_key_message
 
-            raise ParameterError(_suggest_key(dotted))
+            raise ParameterError(unknown_key_message(dotted))
     except ParameterError as exc:
         also = f" (or {', '.join(extra)})" if extra else ""
         raise ParameterError(f"{option} {name}: {exc}{also}") from None

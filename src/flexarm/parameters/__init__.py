@@ -79,6 +79,7 @@ from .loading import (  # noqa: F401
     config_from_dict,
     load_config,
     tomllib,
+    unknown_key_message,
 )
 from .model import ModelOptions, ModeSettings
 from .report import REPORT_FIGURE_COORDINATES, ReportSettings
@@ -120,4 +121,5 @@ __all__ = [
     "default_config",
     "load_config",
     "parameter_table_markdown",
+    "unknown_key_message",
 ]

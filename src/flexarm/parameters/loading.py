@@ -9,7 +9,7 @@ import sys
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from ..errors import ParameterError, closest_dotted, closest_name, did_you_mean, format_value
+from ..errors import ParameterError, closeness, closest_dotted, closest_name, did_you_mean, format_value
 from ..input_files import read_text
 from ._spec import AXES, _coerce
 from .axes import AxesSettings, AxisDrive, _axis_specs
@@ -30,21 +30,97 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 
-def _suggest_key(dotted: str) -> str:
-    """Error message for an unknown dotted key, with the closest valid name."""
-    section = dotted.rpartition(".")[0]
-    lowered = {n.lower(): n for n in _ALL_NAMES}
-    if dotted.lower() in lowered:
-        best: str | None = lowered[dotted.lower()]
+def unknown_key_message(name: str, names: Iterable[str] | None = None, *, noun: str = "parameter",
+                        keys_of: str = "valid keys of", top_level: bool = True) -> str:
+    """The message for a name that is none of ``names``, with the closest of them: what every unknown parameter
+    name of a file, a table, ``--set`` or a sweep's variables is told.
+
+    A dotted name is matched by its last part within its section (:func:`flexarm.errors.closest_dotted`; a
+    difference of case only is matched first: ``arm.ei`` -> ``arm.EI``).  A bare name, as ``--set`` resolves one,
+    is read both ways it can mean and the closer reading wins (:func:`flexarm.errors.closeness`): as a last part
+    (``omega_ph`` -> ``servo.omega_phi``; a last part several names share offers them all, ``drve`` -> the three
+    axes' ``drive``) and, when it starts with a section or table and ``_``, as that table's
+    (``servo_frequency_scal`` -> ``servo.frequency_scale``, ``axes_r_drve`` -> ``axes.r.drive``).  A name
+    that is one of ``names`` with its dots written as ``_`` is that name (``axes_r`` -> ``axes.r``: was
+    ``'axes'``, or ``'shaper.axes'`` for a sweep).  A section is no bare name's last part (``servo_scal`` was
+    "did you mean 'servo'?"), only a whole word's, the closer of the two (``srvo`` -> ``servo``, not ``axes.r.stroke``).  Without a close name, the keys of
+    the name's section are listed, else (``top_level``) the top-level ones.  Closeness is
+    :func:`flexarm.errors.closest_name`'s.
+
+    Parameters
+    ----------
+    name : str
+        The name as the user gave it (``"omega_ph"``, ``"axes.r.drve"``).
+    names : iterable of str, optional
+        The dotted names that would have been accepted; default every key of a configuration (the parameters,
+        their sections and the axis tables).  A sweep passes its variables (the derived ones included).
+    noun : str
+        What a name is, for the message: ``unknown <noun> 'name'``.
+    keys_of : str
+        The words before a section's keys when they are listed (``valid keys of [servo]: ...``).
+    top_level : bool
+        Whether a name without a section and without a close one lists the top-level names.
+
+    Returns
+    -------
+    str
+        E.g. ``unknown parameter 'omega_ph'; did you mean 'servo.omega_phi'?``, or ``unknown parameter
+        'solver.qqqqq'; valid keys of [solver]: method, rtol, ...``.
+    """
+    names = [str(n) for n in (_ALL_NAMES if names is None else names)]
+    best: list[str] = []
+    reading = name  # the name as it is matched: a bare name read as <table>_<rest> is <table>.<rest>
+    if "." in name:
+        lowered = [n for n in names if n.lower() == name.lower()]
+        close = lowered[0] if lowered else closest_dotted(name, names)
+        best = [close] if close is not None else []
     else:
-        best = closest_dotted(dotted, _ALL_NAMES)  # (the section's own names first, by their last part)
-    if best is not None:
-        return f"unknown parameter '{dotted}'{did_you_mean(best)}"
-    keys = [n.rpartition(".")[2] for n in _ALL_NAMES if n.rpartition(".")[0] == section]
-    if section and keys:
-        return f"unknown parameter '{dotted}'; valid keys of [{section}]: {', '.join(keys)}"
-    top = [n for n in _ALL_NAMES if "." not in n]
-    return f"unknown parameter '{dotted}'; valid top-level keys: {', '.join(top)}"
+        best, reading = _closest_to_bare(name, names)
+    text = f"unknown {noun} '{name}'" + did_you_mean(best)
+    if best:
+        return text
+    section = reading.rpartition(".")[0]
+    own = [n.rpartition(".")[2] for n in names if n.rpartition(".")[0] == section]
+    if section and own:
+        return f"{text}; {keys_of} [{section}]: {', '.join(own)}"
+    top = [n for n in names if "." not in n]
+    return f"{text}; valid top-level keys: {', '.join(top)}" if top_level and not section and top else text
+
+
+def _closest_to_bare(name: str, names: list[str]) -> tuple[list[str], str]:
+    """The names closest to the bare ``name`` (:func:`unknown_key_message`), and the dotted reading of ``name``
+    that was matched (``name`` itself when it starts with no table's name)."""
+    sections = {n.partition(".")[0] for n in names if "." in n}
+    leaves: dict[str, list[str]] = {}  # last part -> the names that end with it (no section: no bare value)
+    for n in names:
+        if "." in n or n not in sections:
+            leaves.setdefault(n.rpartition(".")[2], []).append(n)
+    same = [n for leaf, ns in leaves.items() if leaf.lower() == name.lower() for n in ns]
+    if same:  # a difference of case only (ei -> arm.EI)
+        return same, name
+    spelled = [n for n in names if n.replace(".", "_").lower() == name.lower()]
+    if spelled:  # the dots written as _ (axes_r -> axes.r, servo_omega_phi -> servo.omega_phi)
+        return spelled, name
+    leaf = closest_name(name, leaves)
+    heads = {".".join(n.split(".")[:k]) for n in names for k in range(1, n.count(".") + 1)}
+    head = max((h for h in heads if name.lower().startswith(h.replace(".", "_").lower() + "_")), key=len,
+               default=None)
+    if head is None:  # a last part, or a whole name (a misspelt section: srvo -> servo, not axes.r.stroke)
+        whole = closest_name(name, [n for n in names if "." not in n])  # (a dotted one by its last part)
+        if leaf is not None and (whole is None or closeness(name, leaf) >= closeness(name, whole)):
+            return leaves[leaf], name
+        return ([whole] if whole is not None else []), name
+    reading = f"{head}.{name[len(head) + 1:]}"
+    read = closest_dotted(reading, names)
+    if leaf is not None and (read is None or closeness(name, leaf) > closeness(reading.rpartition(".")[2],
+                                                                               read.rpartition(".")[2])):
+        return leaves[leaf], reading
+    return ([read] if read is not None else []), reading
+
+
+def _suggest_key(dotted: str) -> str:
+    """:func:`unknown_key_message` of a configuration's key (what identification's ``[parameters]`` imports)."""
+    return unknown_key_message(dotted)
 
 
 def _check_keys(data: Any) -> dict[str, Any]:
@@ -401,14 +477,7 @@ def _resolve_override_key(key: str) -> list[str]:
         raise ParameterError(
             f"ambiguous parameter '{key}': could be {', '.join(candidates)}; give the full dotted name"
         )
-    lowered = [n for n in _ALL_NAMES if n.rpartition(".")[2].lower() == key.lower()]
-    if lowered:
-        raise ParameterError(f"unknown parameter '{key}'{did_you_mean(lowered[0])}")
-    leaves = {n.rpartition(".")[2]: n for n in _ALL_NAMES}
-    leaf = closest_name(key, leaves)
-    if leaf is not None:
-        raise ParameterError(f"unknown parameter '{key}'{did_you_mean(leaves[leaf])}")
-    raise ParameterError(_suggest_key(key))
+    raise ParameterError(unknown_key_message(key))
 
 
 def _deep_set(tree: dict[str, Any], path: list[str], value: Any) -> None:

@@ -48,10 +48,9 @@ from typing import Any
 
 from .. import collector
 from ..analysis.metrics import MetricSettings
-from ..errors import (ParameterError, check_real, closest_dotted, closest_name, did_you_mean, format_value,
-                      unknown_names)
+from ..errors import ParameterError, check_real, format_value, unknown_names
 from ..input_files import read_text
-from ..parameters import PARAMETER_DOCS, PARAMETER_LABELS, RunConfig, check_axis_key
+from ..parameters import AXES, PARAMETER_DOCS, PARAMETER_LABELS, RunConfig, check_axis_key, unknown_key_message
 from ..parameters.prepared import PreparedOverrides
 from ..parameters._spec import OMITTED, _table_entry
 from ..parameters.config import _SECTION_SPECS, _SECTIONS, _TOP_SPECS
@@ -566,37 +565,18 @@ def variable_doc(name: str) -> tuple[str, str]:
 
 
 def _unknown_variable(name: str) -> str:
-    """The message for a name that is no sweep variable, with the closest one among the parameters and the derived
-    variables (:data:`DERIVED_VARIABLES`; the parameter loading knows only the parameters).
+    """The message for a name that is no sweep variable, with the closest of every name a sweep takes: the
+    parameters, the axis tables (``axes.r``: a drive) and the derived variables (:data:`DERIVED_VARIABLES`,
+    which the parameter loading does not know); matched as an unknown ``--set`` key is
+    (:func:`flexarm.parameters.unknown_key_message`: ``servo_frequency_scal`` -> ``servo.frequency_scale``,
+    ``axes_r`` -> ``axes.r``), the variables of the name's section listed without a close one."""
+    return unknown_key_message(name, _SWEEP_NAMES, noun="sweep variable", keys_of="the variables of",
+                               top_level=False)
 
-    A dotted name is matched by its last part within its section (:func:`flexarm.errors.closest_dotted`).  A bare
-    name, as ``--set`` resolves one, by the variables' last parts (``frequency_scal`` -> ``servo.frequency_scale``);
-    one that starts with a section and ``_`` is read as that section's (``servo_frequency_scal`` ->
-    ``servo.frequency_scale``); any other by the variables' whole names (a section is no variable: ``servo_scal``
-    was "did you mean 'servo'?").  Without a close one, the variables of the name's section are listed, as for an
-    unknown ``--set`` key (``servo_scal``, ``servo.scal``: the servo's, ``frequency_scale`` among them).
-    """
-    names = [*PARAMETER_DOCS, *DERIVED_VARIABLES]
-    dotted = name
-    best = None
-    if "." not in name:
-        leaves = {n.rpartition(".")[2]: n for n in names}
-        leaf = next((k for k in leaves if k.lower() == name.lower()), None) or closest_name(name, leaves)
-        best = leaves[leaf] if leaf is not None else None
-        sections = {n.partition(".")[0] for n in names if "." in n}
-        prefix = next((sec for sec in sorted(sections, key=len, reverse=True) if name.startswith(sec + "_")), None)
-        if best is None and prefix is not None:
-            dotted = f"{prefix}.{name[len(prefix) + 1:]}"
-        elif best is None:
-            best = closest_name(name, names)
-    if best is None and "." in dotted:
-        best = closest_dotted(dotted, names)
-    text = f"unknown sweep variable '{name}'" + did_you_mean(best)
-    section = dotted.rpartition(".")[0]
-    own = [n.rpartition(".")[2] for n in names if n.rpartition(".")[0] == section]
-    if best is None and section and own:
-        text += f"; the variables of [{section}]: {', '.join(own)}"
-    return text
+
+#: Every name a sweep takes as a variable (a grid's, a point's, a sample's): the parameters, the axis tables
+#: (``axes.r = "free"``, a drive) and the derived variables.  (A parameter's unique bare name, ``EI``, too.)
+_SWEEP_NAMES: tuple[str, ...] = (*PARAMETER_DOCS, *(f"axes.{axis}" for axis in AXES), *DERIVED_VARIABLES)
 
 
 def load_spec(path) -> Sweep:
