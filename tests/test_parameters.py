@@ -317,6 +317,43 @@ def test_unknown_key_without_close_match_lists_the_section() -> None:
     )
 
 
+def test_a_quoted_dotted_key_names_the_parameter_of_its_dotted_name(tmp_path) -> None:
+    """``[axes]`` then ``"r.drive" = "free"`` (one TOML key named ``r.drive``) was "unknown parameter 'axes.r.drive';
+    did you mean 'axes.r.drive'?": no configuration key holds a dot, so it is the dotted name, as in a sweep file's
+    grid; ``"model.preset"`` at the top names the file's preset (a file without one gets the physical model)."""
+    def loaded(text: str) -> RunConfig:
+        path = tmp_path / "quoted.toml"
+        path.write_text(text, encoding="utf-8")
+        return load_config(path)
+
+    nested = loaded('[model]\npreset = "report"\n[axes.r]\ndrive = "free"\nlead = 0.01\npitch_diameter = 0.02\n'
+                    '[arm]\nEI = 900.0\n')
+    assert nested.axes.r.drive == "free" and nested.arm.EI == 900.0 and nested.model.preset == "report"
+    for text in ('"model.preset" = "report"\n"arm.EI" = 900.0\n[axes]\n"r.drive" = "free"\n'
+                 '"r.lead" = 0.01\n"r.pitch_diameter" = 0.02\n',
+                 '"model.preset" = "report"\n"arm.EI" = 900.0\n[axes]\nr = "free"\n"r.lead" = 0.01\n'
+                 '"r.pitch_diameter" = 0.02\n',  # (an axis given as its drive, then fields of it)
+                 '"axes.r" = { drive = "free", lead = 0.01 }\n[model]\npreset = "report"\n[arm]\nEI = 900.0\n'
+                 '[axes.r]\npitch_diameter = 0.02\n'):
+        assert loaded(text) == nested, text
+    assert config_from_dict({"axes": {"phi.drive": "free"}}) == config_from_dict({"axes": {"phi": {"drive": "free"}}})
+
+
+@pytest.mark.parametrize("data, message", [
+    ({"arm.EI": 900.0, "arm": {"EI": 800.0}},
+     'arm.EI is given twice: by the quoted key "arm.EI" and in its table; give it once'),
+    ({"axes": {"r": {"drive": "leadscrew"}, "r.drive": "free"}},
+     'axes.r.drive is given twice: by the quoted key "r.drive" and in its table; give it once'),
+    ({"axes": {"r": "free", "r.drive": "free"}},  # (the same value twice too: one of them would be dead text)
+     'axes.r.drive is given twice: by the quoted key "r.drive" and in its table; give it once'),
+    ({"axes": {"r.drve": "free"}}, "unknown parameter 'axes.r.drve'; did you mean 'axes.r.drive'?"),
+])
+def test_a_quoted_dotted_key_given_twice_or_misspelt_is_refused_saying_so(data, message) -> None:
+    with pytest.raises(ParameterError) as info:
+        config_from_dict(data)
+    assert str(info.value) == message
+
+
 def test_section_must_be_a_table() -> None:
     with pytest.raises(ParameterError, match=r"arm = 3 is invalid: must be a table"):
         config_from_dict({"arm": 3})

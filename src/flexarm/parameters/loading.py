@@ -76,6 +76,7 @@ def unknown_key_message(name: str, names: Iterable[str] | None = None, *, noun: 
         best = [close] if close is not None else []
     else:
         best, reading = _closest_to_bare(name, names)
+    best = [b for b in best if b != name]  # (a name is never its own suggestion: the caller refused it otherwise)
     text = f"unknown {noun} '{name}'" + did_you_mean(best)
     if best:
         return text
@@ -123,14 +124,102 @@ def _suggest_key(dotted: str) -> str:
     return unknown_key_message(dotted)
 
 
+def _has_dotted_key(table: Mapping) -> bool:
+    """Whether a key of ``table`` or of a table within it holds a dot (a quoted dotted key: ``"r.drive"``)."""
+    return any((isinstance(k, str) and "." in k) or (isinstance(v, Mapping) and _has_dotted_key(v))
+               for k, v in table.items())
+
+
+def nest_dotted_keys(table: Mapping, prefix: str = "") -> dict:
+    """``table`` with every quoted dotted key made the tables it names: ``{"axes": {"r.drive": "free"}}`` is
+    ``{"axes": {"r": {"drive": "free"}}}``, ``{"arm.EI": 900.0}`` is ``{"arm": {"EI": 900.0}}``.
+
+    TOML reads ``"r.drive" = "free"`` as one key named ``r.drive``; no key of a configuration holds a dot, so it can
+    only mean the dotted name, as it does in a sweep file's ``[sweep.grid]`` (``"arm.EI" = [...]``) and an
+    identification spec's ``[parameters]``, where the quoted dotted names are how parameters are written.  (It was
+    "unknown parameter 'axes.r.drive'; did you mean 'axes.r.drive'?".)
+
+    Parameters
+    ----------
+    table : mapping
+        A configuration's tables as read from TOML (or given as a dict), nested.
+    prefix : str
+        The dotted name of ``table`` with a trailing dot (``"axes."``), for the message; ``""`` for a whole
+        configuration.
+
+    Returns
+    -------
+    dict
+        A new nested dict (the values that are no tables are the same objects); ``table`` is not changed.
+
+    Raises
+    ------
+    ParameterError
+        When a parameter is given twice, by a quoted dotted key and by its table (``"r.drive" = "free"`` and
+        ``[axes.r] drive = "locked"``).
+    """
+    out: dict = {}
+    quoted: dict[str, str] = {}  # the dotted name of each value a quoted key gave -> that key
+    for key, value in table.items():
+        parts = key.split(".") if isinstance(key, str) and "." in key and all(key.split(".")) else [key]
+        if isinstance(value, Mapping):
+            value = nest_dotted_keys(value, f"{prefix}{key}.")
+        if len(parts) > 1:
+            quoted[prefix + key] = key
+        _place(out, parts, value, prefix, quoted)
+    return out
+
+
+def _place(node: dict, parts: list, value: Any, prefix: str, quoted: dict[str, str]) -> None:
+    """Put ``value`` at ``parts`` below ``node`` (the table named ``prefix``), merged with the tables there; an axis
+    given as its drive (``r = "free"``) is the table ``{"drive": "free"}``."""
+    *heads, last = parts
+    path = prefix
+    for part in heads:
+        child = node.get(part)
+        if isinstance(child, str) and _is_axis(path + str(part)):
+            child = node[part] = {"drive": child}
+        elif child is None:
+            child = node[part] = {}
+        elif not isinstance(child, dict):
+            raise _given_twice(path + str(part), quoted)
+        node, path = child, f"{path}{part}."
+    name = f"{path}{last}"
+    if last not in node:
+        node[last] = value
+        return
+    old = node[last]
+    if _is_axis(name):
+        old = node[last] = {"drive": old} if isinstance(old, str) else old
+        value = {"drive": value} if isinstance(value, str) else value
+    if not (isinstance(old, dict) and isinstance(value, Mapping)):
+        raise _given_twice(name, quoted)
+    for sub, subvalue in value.items():  # two tables of one name: merged key by key
+        _place(old, [sub], subvalue, name + ".", quoted)
+
+
+def _is_axis(name: str) -> bool:
+    return name.startswith("axes.") and name.count(".") == 1
+
+
+def _given_twice(name: str, quoted: dict[str, str]) -> ParameterError:
+    """The error for ``name`` given by a quoted dotted key and by its table too."""
+    key = next((q for d, q in quoted.items() if name == d or name.startswith(d + ".") or d.startswith(name + ".")),
+               None)
+    also = f": by the quoted key \"{key}\" and in its table; give it once" if key is not None else ""
+    return ParameterError(f"{name} is given twice{also}")
+
+
 def _check_keys(data: Any) -> dict[str, Any]:
     """Reject unknown keys and non-table sections; return a normalised deep copy.
 
     Axis tables given as a bare drive string (``r = "free"``) become
-    ``{"drive": "free"}``.
+    ``{"drive": "free"}``; a quoted dotted key (``"r.drive"``) is the tables it names (:func:`nest_dotted_keys`).
     """
     if not isinstance(data, Mapping):
         raise ParameterError(f"configuration = {format_value(data)} is invalid: must be a table (dict)")
+    if _has_dotted_key(data):
+        data = nest_dotted_keys(data)
     out: dict[str, Any] = {}
     for key, value in data.items():
         key = str(key)
@@ -434,6 +523,11 @@ def load_config(path: Any, base: RunConfig | None = None, overrides: Iterable[st
         key; the message starts with the file name.
     """
     data = _read_toml(path)
+    if _has_dotted_key(data):  # (before the preset is looked for: "model.preset" = "report" names one)
+        try:
+            data = nest_dotted_keys(data)
+        except ParameterError as exc:
+            raise ParameterError(f"{path}: {exc}") from None
     if base is None and given_preset(data) is None and isinstance(data.get("model", {}), Mapping):
         data.setdefault("model", {})["preset"] = FILE_DEFAULT_PRESET
     try:
