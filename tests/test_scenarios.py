@@ -144,3 +144,22 @@ def test_missing_user_file(tmp_path: Path) -> None:
     with pytest.raises(ParameterError) as info:
         load_scenario(path)
     assert str(path) in str(info.value) and "not found" in str(info.value)
+
+
+def test_a_changed_value_is_described_exactly_so_two_different_runs_never_read_the_same() -> None:
+    """The description and caption of a run with overrides rounded a value to 6 digits (``format(x, 'g')``):
+    ``omega_phi=8.000000001`` read "omega_phi = 8", the text of ``omega_phi=8``, while run.json kept the exact
+    value.  The shortest text that reads back as the value is shown; a whole number stays plain; the folder
+    name (the override as typed) is unchanged."""
+    from flexarm.scenarios import load_variant
+
+    texts = {}
+    for value in ("9", "9.0", "8.000000001", "0.3", "1234567.5", "1e-05"):  # (the base's is 8)
+        variant = load_variant("base", [f"servo.omega_phi={value}"])
+        used = variant.config.servo.omega_phi
+        shown = variant.config.description.rpartition("omega_phi = ")[2]
+        assert float(shown) == used and variant.config.report.caption.endswith(f"omega_phi = {shown}")
+        assert variant.config.name == f"base+omega_phi={value}"  # (the folder: as typed, as before)
+        texts[value] = shown
+    assert texts["9"] == texts["9.0"] == "9" and texts["0.3"] == "0.3" and texts["1e-05"] == "1e-05"
+    assert texts["8.000000001"] == "8.000000001" and texts["1234567.5"] == "1234567.5"  # (were 8 and 1.23457e+06)

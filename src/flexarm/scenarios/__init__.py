@@ -211,8 +211,11 @@ def short_name(dotted: str) -> str:
 
 
 def _value_text(value: Any) -> str:
+    """A changed value as the description shows it: a float as the shortest text that reads back as the same
+    number (``8.000000001``, ``0.3``; ``format(x, "g")`` rounded it to 6 digits, so two runs that differ showed one
+    text), a whole one without ``.0`` (``8``)."""
     if isinstance(value, float):
-        return format(value, "g")
+        return f"{value:.0f}" if value.is_integer() and abs(value) < 1e16 else repr(value)
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, (list, dict)):
