@@ -354,6 +354,14 @@ def test_a_quoted_dotted_key_given_twice_or_misspelt_is_refused_saying_so(data, 
     assert str(info.value) == message
 
 
+def test_a_dict_that_holds_itself_is_an_unknown_key_not_an_endless_search_for_dotted_keys() -> None:
+    """Dotted keys are looked for only as deep as a configuration's keys go (a motion's fields)."""
+    data: dict = {}
+    data["arm"] = data
+    with pytest.raises(ParameterError, match=r"^unknown parameter 'arm\.arm'"):
+        config_from_dict(data)
+
+
 def test_section_must_be_a_table() -> None:
     with pytest.raises(ParameterError, match=r"arm = 3 is invalid: must be a table"):
         config_from_dict({"arm": 3})

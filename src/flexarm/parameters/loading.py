@@ -124,10 +124,16 @@ def _suggest_key(dotted: str) -> str:
     return unknown_key_message(dotted)
 
 
-def _has_dotted_key(table: Mapping) -> bool:
+#: How deep a configuration's keys go: section, axis, field, a motion's field (below: values, never looked into,
+#: so a dict that holds itself is no endless recursion).
+_KEY_DEPTH = 4
+
+
+def _has_dotted_key(table: Mapping, depth: int = _KEY_DEPTH) -> bool:
     """Whether a key of ``table`` or of a table within it holds a dot (a quoted dotted key: ``"r.drive"``)."""
-    return any((isinstance(k, str) and "." in k) or (isinstance(v, Mapping) and _has_dotted_key(v))
-               for k, v in table.items())
+    return depth > 0 and any((isinstance(k, str) and "." in k) or (isinstance(v, Mapping) and
+                                                                    _has_dotted_key(v, depth - 1))
+                             for k, v in table.items())
 
 
 def nest_dotted_keys(table: Mapping, prefix: str = "") -> dict:
@@ -162,7 +168,7 @@ def nest_dotted_keys(table: Mapping, prefix: str = "") -> dict:
     quoted: dict[str, str] = {}  # the dotted name of each value a quoted key gave -> that key
     for key, value in table.items():
         parts = key.split(".") if isinstance(key, str) and "." in key and all(key.split(".")) else [key]
-        if isinstance(value, Mapping):
+        if isinstance(value, Mapping) and prefix.count(".") + len(parts) < _KEY_DEPTH:
             value = nest_dotted_keys(value, f"{prefix}{key}.")
         if len(parts) > 1:
             quoted[prefix + key] = key
