@@ -43,9 +43,9 @@ def unknown_key_message(name: str, names: Iterable[str] | None = None, *, noun: 
     (``servo_frequency_scal`` -> ``servo.frequency_scale``, ``axes_r_drve`` -> ``axes.r.drive``).  A name
     that is one of ``names`` with its dots written as ``_`` is that name (``axes_r`` -> ``axes.r``: was
     ``'axes'``, or ``'shaper.axes'`` for a sweep).  A section is no bare name's last part (``servo_scal`` was
-    "did you mean 'servo'?"), only a whole word's, the closer of the two (``srvo`` -> ``servo``, not ``axes.r.stroke``).  Without a close name, the keys of
-    the name's section are listed, else (``top_level``) the top-level ones.  Closeness is
-    :func:`flexarm.errors.closest_name`'s.
+    "did you mean 'servo'?"), only a whole word's, the closer of the two (``srvo`` -> ``servo``, not
+    ``axes.r.stroke``).  Without a close name, the keys of the name's section are listed, else (``top_level``)
+    the top-level ones.  Closeness is :func:`flexarm.errors.closest_name`'s.
 
     Parameters
     ----------
