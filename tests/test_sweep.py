@@ -394,3 +394,20 @@ def test_the_warm_up_takes_one_configuration_per_kernel():
     case2 = [load_scenario("base", [f"modes.n1={k}"]) for k in (1, 2)]
     assert [c.modes.n1 for c in representative_configs(case1)] == [1, 2]
     assert len(representative_configs(case2)) == 1
+
+
+@pytest.mark.parametrize("table", [
+    {"grid": {"arm.EI": [500.0, 600.0], "arm": {"EI": [700.0]}}},
+    {"grid": {"axes": {"r": {"drive": ["free"]}, "r.drive": ["leadscrew"]}}},
+    {"points": [{"arm.EI": 500.0, "arm": {"EI": 600.0}}]},
+    {"sample": {"n": 2, "parameters": {"arm.EI": {"distribution": "uniform", "low": 1.0, "high": 2.0},
+                                       "arm": {"EI": {"distribution": "uniform", "low": 3.0, "high": 4.0}}}}},
+])
+def test_a_sweep_variable_given_by_a_quoted_key_and_in_its_table_is_refused_not_one_dropped(table):
+    """``"arm.EI" = [500.0, 600.0]`` and ``[sweep.grid.arm] EI = [700.0]``: the sweep ran one point, EI = 700."""
+    from flexarm.sweep import SweepError
+
+    with pytest.raises(SweepError) as info:
+        Sweep.from_dict({"sweep": {"scenario": "base", **table}})
+    assert str(info.value).startswith("sweep: ") and str(info.value).count("sweep: ") == 1
+    assert "is given twice: by a quoted key" in str(info.value) and "give it once" in str(info.value)

@@ -312,6 +312,8 @@ class Sweep:
         if "sample" in table:
             try:
                 sample = SampleSpec.from_dict(table["sample"], flatten=_flatten)
+            except SweepError:  # (_flatten's: already a sweep's problem)
+                raise
             except ParameterError as exc:
                 raise SweepError([str(exc)]) from None
         return cls(scenario=scenario, grid=_flatten(grid), zipped=_flatten(zipped),
@@ -525,15 +527,21 @@ class Sweep:
 def _flatten(table: dict, prefix: str = "", leaf=None) -> dict:
     """Flatten nested tables to dotted names: TOML reads a bare ``arm.EI = [...]`` as ``{"arm": {"EI": [...]}}``
     (a quoted ``"arm.EI"`` stays one key); a table that is itself a parameter's value (a motion), or for which
-    ``leaf(table)`` is true (a distribution), is kept."""
+    ``leaf(table)`` is true (a distribution), is kept.  One name given both ways (``"arm.EI" = [...]`` and
+    ``[sweep.grid.arm] EI = [...]``) is refused: one of the two was dropped without a word."""
     out = {}
     for k, v in table.items():
         name = f"{prefix}{k}"
         if (isinstance(v, dict) and name not in PARAMETER_DOCS and name not in DERIVED_VARIABLES
                 and not (leaf is not None and leaf(v))):
-            out.update(_flatten(v, name + ".", leaf))
+            items = _flatten(v, name + ".", leaf).items()
         else:
-            out[name] = v
+            items = {name: v}.items()
+        for dotted, value in items:
+            if dotted in out:
+                raise SweepError([f"{dotted} is given twice: by a quoted key (\"{dotted[len(prefix):]}\") and in "
+                                  "its table; give it once"])
+            out[dotted] = value
     return out
 
 
