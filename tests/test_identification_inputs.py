@@ -88,6 +88,9 @@ CASES = {
                                  "column 'enc_theta' of data.csv has no unit"),
     "a parameter that is not numeric": (_spec(parameters='"controller.type" = { bounds = [0, 1] }'), _csv(),
                                         "controller.type is not a number"),
+    "a parameter given by a quoted key and in its table": (
+        _spec(parameters=GOOD_PARAMETERS + '\n[parameters.arm]\nEI = { bounds = [600.0, 900.0] }'), _csv(),
+        'parameters: arm.EI is given twice: by the quoted key "arm.EI" and in its table; give it once'),
     "an integer parameter": (_spec(parameters='"modes.n" = { bounds = [1, 4] }'), _csv(), "modes.n is an integer"),
     "an unknown parameter": (_spec(parameters='"arm.EII" = { bounds = [1, 4] }'), _csv(), "did you mean 'arm.EI'"),
     "bounds outside the parameter's range": (_spec(parameters='"arm.EI" = { bounds = [-5.0, 2000.0] }'), _csv(),

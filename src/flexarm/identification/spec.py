@@ -457,13 +457,19 @@ def _experiment(raw, k: int, folder: Path, names: set) -> ExperimentSpec:
 def _flat_parameters(raw, prefix: str = "") -> dict:
     """``[parameters]`` as dotted name -> table: ``"arm.EI" = {...}`` and ``arm.EI = {...}`` (TOML dotted keys,
     which nest) both name arm.EI."""
-    out = {}
+    out: dict = {}
     for key, value in raw.items():
         name = f"{prefix}{key}"
         if isinstance(value, dict) and not ({"bounds", "start", "scale"} & set(value)) and value:
-            out.update(_flat_parameters(value, name + "."))
+            inner = _flat_parameters(value, name + ".")
         else:
-            out[name] = value
+            inner = {name: value}
+        for dotted, table in inner.items():
+            if dotted in out:
+                # "arm.EI" = {...} beside [parameters.arm] EI = {...}: one of the two would be dropped unseen
+                raise ParameterError(f"parameters: {dotted} is given twice: by the quoted key \"{dotted}\" and in "
+                                     "its table; give it once")
+            out[dotted] = table
     return out
 
 
@@ -478,7 +484,7 @@ def parameter_spec(name: str, lower, upper, start="auto", scale=None) -> Paramet
         the bounds.
     """
     from ..parameters.config import _SPECS
-    from ..parameters.loading import _resolve_override_key
+    from ..parameters.loading import _resolve_override_key, unknown_key_message
 
     m = _INDEXED.match(str(name))
     base = m.group("name") if m else str(name)
@@ -488,9 +494,7 @@ def parameter_spec(name: str, lower, upper, start="auto", scale=None) -> Paramet
         raise ParameterError(f"parameters: {exc}") from None
     spec = _SPECS.get(dotted)
     if spec is None:
-        from ..parameters.loading import _suggest_key
-
-        raise ParameterError(f"parameters: {_suggest_key(dotted)}")
+        raise ParameterError(f"parameters: {unknown_key_message(dotted)}")
     full = f"{dotted}[{m.group('index')}]" if m else dotted
     if spec.kind == "int":
         raise ParameterError(f"parameters: {dotted} is an integer ({spec.range_text}): least squares fits continuous "

@@ -119,11 +119,6 @@ def _closest_to_bare(name: str, names: list[str]) -> tuple[list[str], str]:
     return ([read] if read is not None else []), reading
 
 
-def _suggest_key(dotted: str) -> str:
-    """:func:`unknown_key_message` of a configuration's key (what identification's ``[parameters]`` imports)."""
-    return unknown_key_message(dotted)
-
-
 #: How deep a configuration's keys go: section, axis, field, a motion's field (below: values, never looked into,
 #: so a dict that holds itself is no endless recursion).
 _KEY_DEPTH = 4
@@ -233,7 +228,7 @@ def _check_keys(data: Any) -> dict[str, Any]:
             out[key] = value
             continue
         if key not in _SECTIONS:
-            raise ParameterError(_suggest_key(key))
+            raise ParameterError(unknown_key_message(key))
         if not isinstance(value, Mapping):
             raise ParameterError(f"{key} = {format_value(value)} is invalid: must be a table of parameters")
         section: dict[str, Any] = {}
@@ -241,7 +236,7 @@ def _check_keys(data: Any) -> dict[str, Any]:
             sub = str(sub)
             if key == "axes":
                 if sub not in AXES:
-                    raise ParameterError(_suggest_key(f"axes.{sub}"))
+                    raise ParameterError(unknown_key_message(f"axes.{sub}"))
                 if isinstance(subvalue, str):
                     subvalue = {"drive": subvalue}
                 if not isinstance(subvalue, Mapping):
@@ -251,11 +246,11 @@ def _check_keys(data: Any) -> dict[str, Any]:
                     )
                 for k in subvalue:
                     if str(k) not in _axis_specs(sub):
-                        raise ParameterError(_suggest_key(f"axes.{sub}.{k}"))
+                        raise ParameterError(unknown_key_message(f"axes.{sub}.{k}"))
                 section[sub] = copy.deepcopy(dict(subvalue))
             else:
                 if sub not in _SECTION_SPECS[key]:
-                    raise ParameterError(_suggest_key(f"{key}.{sub}"))
+                    raise ParameterError(unknown_key_message(f"{key}.{sub}"))
                 section[sub] = copy.deepcopy(subvalue)
         out[key] = section
     return out
@@ -281,9 +276,9 @@ def check_axis_key(dotted: str) -> None:
     if parts[0] != "axes" or len(parts) < 2:
         return
     if parts[1] not in AXES:
-        raise ParameterError(_suggest_key(f"axes.{parts[1]}"))
+        raise ParameterError(unknown_key_message(f"axes.{parts[1]}"))
     if len(parts) >= 3 and parts[2] not in _axis_specs(parts[1]):
-        raise ParameterError(_suggest_key(".".join(parts[:3])))
+        raise ParameterError(unknown_key_message(".".join(parts[:3])))
 
 
 def _identical(a: Any, b: Any) -> bool:
