@@ -132,9 +132,9 @@ def test_the_simd_lanes_take_the_kernels_steps(fixed):
     the kernel (lanes=False), under full-scale random efforts (the arms' steps differ; terminations, autoresets,
     randomised payloads and truncations at a short horizon), in two threads, adaptive and with fixed steps: the
     same bits, arm by arm.  More arms than two pools' lanes, so lanes are refilled as arms finish their step, and
-    the running lanes are moved down into one block once no arm waits (the attempts with at most BLOCK lanes
-    running)."""
-    from flexarm.compiled.lanes import BLOCK, LANES
+    the attempts with at most one block of lanes running (where a pool holds more than one block, 4 lanes with
+    AVX2: the running lanes moved down into one block once no arm waits)."""
+    from flexarm.compiled.lanes import LANES
 
     n, horizon = 2 * LANES + 1, 0.04
     venvs = [ReachVectorEnv(n, horizon=horizon, lanes=lanes, threads=threads, randomize={"payload": (0.0, 0.3)},
@@ -160,7 +160,8 @@ def test_the_simd_lanes_take_the_kernels_steps(fixed):
     stats = venvs[1]._lanes.stats  # [attempts, lane attempts, arms finished, arms declined]
     assert ends > n and stats[2] > 0.9 * 100 * n * 0.8, (ends, stats)
     occupancy = venvs[1]._lanes.occupancy  # the pool's attempts by running lanes: full ones, and the tails'
-    assert occupancy.sum() == stats[0] and occupancy[LANES] > 0 and occupancy[1 : BLOCK + 1].sum() > 0, occupancy
+    block = venvs[1]._lanes.block
+    assert occupancy.sum() == stats[0] and occupancy[LANES] > 0 and occupancy[1 : min(block, LANES - 1) + 1].sum() > 0, occupancy
     for v in venvs:
         v.close()
 

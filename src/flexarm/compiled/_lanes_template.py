@@ -10,7 +10,7 @@
 # What it does: the vectorised environment's batched step (flexarm.compiled.batch.BatchAdvance's batch_advance,
 # one closed loop after the other) for LANES arms at once, in structure-of-arrays form: every quantity of the
 # right-hand side and of the DOP853 step is a row of LANES values (row r of a block at [r * LANES, (r + 1) * LANES)),
-# and every loop's innermost loop runs over the lanes, so that LLVM turns it into AVX2 vector instructions (the
+# and every loop's innermost loop runs over the lanes, so that LLVM turns it into vector instructions (the
 # stride of a row is the compile-time constant LANES: no run-time alias checks).  Each lane keeps its own step
 # size and error control: the same steps, error norms and step-size rule as the kernel's MODE_ADVANCE
 # (_kernel_template.py) for its own arm, the operations in the kernel's order; a lane whose arm reached its
@@ -213,7 +213,7 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
     queue = _np.zeros(n, dtype=_np.int64)
     # each arm's lane column after its first derivative (F0, its state, R, event signs, step control): the pool
     # takes it from here (gathering it again from the arm's arrays would cost as much again)
-    fw = 2 * nx + R_ROWS + SIGN.size // L + P_ROWS
+    fw = 2 * nx + (R_BAD - R_P) + SIGN.size // L + P_ROWS  # (_store's rows)
     FS, IS = _np.empty(n * fw), _np.empty(n * I_ROWS, dtype=_np.int64)
     nq = 0
     for i in range(n):
@@ -329,8 +329,8 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
         if not any_running:
             break
         stats[0] += 1
-        if head >= nq:  # no arm waits: the running lanes moved down into the idle ones, the blocks above left out
-            _compact(Y, YO, F0, R, SIGN, PL, PI)
+        if LANES > BLOCK and head >= nq:  # no arm waits: the running lanes moved down into the idle ones, the
+            _compact(Y, YO, F0, R, SIGN, PL, PI)  # blocks above left out (one block of lanes: nothing to leave out)
         running, top = 0, 0
         for l in range(L):
             if PI[I_RUNNING * L + l] != 0:
@@ -418,17 +418,24 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
 
 @_jit
 def _store(l, a, F0, Y, R, SIGN, PL, PI, FS, IS, width, put):
-    """Lane l's column of F0, Y, R, SIGN and PL into FS[a width ...] and of PI into IS[a I_ROWS ...] (put), or back
-    from there into lane l (not put)."""
+    """Lane l's column of F0, Y, SIGN, PL and R's kept rows (R_P up to R_BAD: the parameters, weights, inputs,
+    locks, inertias and pivot limit; the others are scratch, written by each evaluation or attempt before they are
+    read) into FS[a width ...] and of PI into IS[a I_ROWS ...] (put), or back from there into lane l (not put)."""
     L = LANES
     o = a * width
-    for A in (F0, Y, R, SIGN, PL):
+    for A in (F0, Y, SIGN, PL):
         for r in range(A.size // L):
             if put:
                 FS[o] = A[r * L + l]
             else:
                 A[r * L + l] = FS[o]
             o += 1
+    for r in range(R_P, R_BAD):
+        if put:
+            FS[o] = R[r * L + l]
+        else:
+            R[r * L + l] = FS[o]
+        o += 1
     for r in range(I_ROWS):
         if put:
             IS[a * I_ROWS + r] = PI[r * L + l]

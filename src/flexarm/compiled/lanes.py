@@ -4,8 +4,9 @@
 :data:`LANES` lanes, in structure-of-arrays form (``_lanes_template.py``), with DOP853 with each lane's own step
 size and error control.  The closed loop's right-hand side is generated for the model and the arms' structure
 (:func:`rhs_source`): the same SymPy-derived expressions the kernel emits, with the drives, the state checks and
-the Cholesky solve of the free coordinates, as one straight-line loop body over a block of :data:`BLOCK` lanes,
-every index a constant, which LLVM compiles to AVX2 (or whatever the host has) vector instructions; the error
+the Cholesky solve of the free coordinates, as one straight-line loop body over a block of lanes (:func:`vector_block`:
+4 with AVX2, 8 with AVX-512), every index a constant, which LLVM compiles to one vector instruction of the host's
+width per operation; the error
 norms and the condition-number witness likewise.  Each arm takes the steps the kernel would take for it, the
 operations in the kernel's order, so its bits.
 
@@ -14,7 +15,7 @@ reset, a grid sample inside the step, a structure it does not cover: :func:`lane
 arrays as they were and is reported as ``LANE_DECLINED``: the caller takes it through the kernel
 (:class:`~flexarm.compiled.batch.BatchAdvance`), which handles everything.
 
-Compiled once per model, structure, lane count and host (numba, ``cache=True``: the assembled module is written to the
+Compiled once per model, structure, lane count, block and host (numba, ``cache=True``: the assembled module is written to the
 artefact cache, ``flexarm.compiled.build.cache_dir()``, and its machine code cached beside it by numba).
 """
 
@@ -30,23 +31,45 @@ import numpy as np
 from . import _dop853 as _dop
 from . import _layout as _L
 from ._intrinsics import parse_block
+from .build import target_cpu
 from .modules import cached_module, module_digest
 
-__all__ = ["LANES", "LANE_DECLINED", "LaneAdvance", "lane_structure", "rhs_source"]
+__all__ = ["BLOCK_AVX2", "BLOCK_AVX512", "LANES", "LANE_DECLINED", "LaneAdvance", "lane_structure", "rhs_source",
+           "vector_block"]
 
-#: Lanes of the pool: two AVX2 vectors of float64 per row.  Measured (Reach-v0, 64 arms, uniform random actions):
-#: 8 lanes 13.6-14.7 us per arm step, 4 lanes 15.7 (more loop overhead), 16 lanes 15.3-15.7 and 32 lanes 19.9 (lanes
-#: idle at the end of a step: the last arms to finish hold them).  (Not the number of SIMD lanes: that is the
-#: vector width; LANES rows are loops of LANES / 4 AVX2 instructions.)
+#: Lanes of the pool.  Measured on an AVX2 machine (Reach-v0, 64 arms, uniform random actions, blocks of 4): 8 lanes
+#: 13.6-14.7 us per arm step, 4 lanes 15.7 (more loop overhead), 16 lanes 15.3-15.7 and 32 lanes 19.9 (lanes idle at
+#: the end of a step: the last arms to finish hold them).  Measured again on an AVX-512 host (AMD EPYC znver5, blocks
+#: of 8, the lanes' CPU per arm step alternating in one process): 8 lanes 4.27 us, 16 lanes 5.41 (the same reason).
 LANES = 8
-#: Lanes evaluated together: one AVX2 vector of float64.  The right-hand side is evaluated for the blocks of BLOCK
-#: lanes up to the last running lane (the running lanes are moved down as the others finish, once no arm is
-#: waiting): an arm that needs more attempts than the rest then runs at the cost of one block, not of LANES lanes.
-BLOCK = 4
+#: Lanes evaluated together (:func:`vector_block`): one vector register of float64, 4 with AVX2, 8 with AVX-512.
+#: The right-hand side, the error norms and the condition-number witness are evaluated for the blocks of BLOCK
+#: lanes up to the last running lane (with LANES > BLOCK the running lanes are moved down as the others finish,
+#: once no arm is waiting): an arm that needs more attempts than the rest then runs at the cost of one block, not
+#: of LANES lanes.  LLVM compiles a block's straight-line body to one vector instruction per operation (the machine
+#: code of the generated right-hand side: AVX2 ymm registers for blocks of 4; for blocks of 8 on an AVX-512 host
+#: zmm registers, the same ~2000 arithmetic instructions for twice the lanes): on the AVX-512 host (AMD EPYC
+#: znver5) 8 lanes in one block of 8 took 4.27 us of the lanes' CPU per arm step against 5.12 in two blocks of 4
+#: (alternating in one process, medians of 9; the same steps and bits).
+BLOCK_AVX2 = 4
+BLOCK_AVX512 = 8
 #: Code of an arm whose step the lanes left to the kernel (its arrays untouched).
 LANE_DECLINED = -2
 _TEMPLATE = Path(__file__).with_name("_lanes_template.py")
 _SUPPORTED_EVENTS = (_L.EVENT_LINEAR, _L.EVENT_CONDITION)
+
+
+def vector_block(target: str | None = None) -> int:
+    """The lanes evaluated together (the generated loops' block) for numba's compilation target ``target``
+    (:func:`flexarm.compiled.build.target_cpu`'s ``name|features``; default: this process's): :data:`BLOCK_AVX512`
+    where it has AVX-512 (``+avx512f``), else :data:`BLOCK_AVX2`.  Part of the module's text, so of its digest: a
+    host of the other kind (or ``NUMBA_CPU_NAME=generic``) builds and caches its own.  Each lane's operations are
+    the same either way (the width of the vector instructions does not change a lane's arithmetic), so its bits."""
+    target = target_cpu() if target is None else target
+    parts = target.split("|")
+    features = parts[1].split(",") if len(parts) > 1 else []
+    avx_off = any(p in ("avx=0", "avx=") for p in parts[2:])
+    return BLOCK_AVX512 if "+avx512f" in features and not avx_off else BLOCK_AVX2
 
 
 # ---------------------------------------------------------------------------------------------- generation
@@ -91,7 +114,8 @@ class _Rewrite(ast.NodeTransformer):
         return node
 
 
-# the rows of the lanes' parameter and scratch block R (one row of LANES values each), after the trigonometric rows
+# the rows of the lanes' parameter and scratch block R (one row of LANES values each), after the trigonometric rows:
+# an arm's own values first (P up to PIVR: the template's _store keeps R_P up to R_BAD), then the scratch
 _R_NAMES = ("P", "W", "U", "HELD", "AX", "PIVR", "BAD", "M", "LC", "KAPPA")
 
 
@@ -400,21 +424,23 @@ class _NoAlias(_compiler.CompilerBase):
 '''
 
 
-def assemble(eom_text: str, structure, lanes: int = LANES) -> tuple[str, str]:
+def assemble(eom_text: str, structure, lanes: int = LANES, block: int | None = None) -> tuple[str, str]:
     """(module text, digest) of the lanes' advance for the generated equations ``eom_text`` and the structure
-    vector ``structure`` (:class:`LaneAdvance`'s: its ST_NP entry the number of the equations' parameters)."""
+    vector ``structure`` (:class:`LaneAdvance`'s: its ST_NP entry the number of the equations' parameters), pools of
+    ``lanes`` lanes evaluated in blocks of ``block`` (default: :func:`vector_block`, the host's)."""
+    block = vector_block() if block is None else int(block)
     rhs, _ = rhs_source(eom_text, structure)
     dof = len(dict(parse_block(eom_text, "mass_matrix").arguments)["q"])
-    if lanes % BLOCK:
-        raise ValueError(f"lanes = {lanes} is invalid: must be a multiple of {BLOCK}")
-    text = (_HEADER + f"LANES = {int(lanes)}\nBLOCK = {BLOCK}\nDOF = {dof}\n\n" + rhs + "\n\n" + tableau_source() + "\n\n"
+    if block < 1 or lanes % block:
+        raise ValueError(f"lanes = {lanes} is invalid: must be a multiple of the block, {block}")
+    text = (_HEADER + f"LANES = {int(lanes)}\nBLOCK = {block}\nDOF = {dof}\n\n" + rhs + "\n\n" + tableau_source() + "\n\n"
             + _TEMPLATE.read_text(encoding="utf-8"))
     return text, module_digest(text)
 
 
 @cache
-def _module(eom_text: str, structure: tuple, lanes: int):
-    text, _ = assemble(eom_text, structure, lanes)
+def _module(eom_text: str, structure: tuple, lanes: int, block: int):
+    text, _ = assemble(eom_text, structure, lanes, block)
     return cached_module(text, "lanes")  # (compiled/lanes/lanes_<digest>.py, numba's code beside it)
 
 
@@ -485,7 +511,9 @@ class LaneAdvance:
         st = np.array(structure[:-1], dtype=np.int64)  # (the last entry is the events' digest)
         st[ST_NP] = len(dict(parse_block(eom_text, "mass_matrix").arguments)["p"])
         self.structure = st
-        self.module = _module(eom_text, tuple(int(v) for v in st), int(lanes))  # (the structure's own code)
+        #: lanes evaluated together (:func:`vector_block`: the host's vector width)
+        self.block = vector_block()
+        self.module = _module(eom_text, tuple(int(v) for v in st), int(lanes), self.block)  # (the structure's own code)
         self.lanes = int(lanes)
         self.codes = np.zeros(batch.n, dtype=np.int64)
         #: [attempts of the pools, lane attempts used, arms finished, arms declined] (accumulated)
