@@ -367,7 +367,7 @@ def measure(args) -> dict:
         data["vector_variants"][label] = [c / (vec_steps * args.arms) * 1e6, w / (vec_steps * args.arms) * 1e6]
     lanes = getattr(venvs["adaptive"], "_lanes", None)
     if lanes is not None:  # the lanes' pool: attempts, lane attempts used, arms finished, declined (to the kernel)
-        data["lanes"] = {"lanes": lanes.lanes, "stats": [int(v) for v in lanes.stats]}
+        data["lanes"] = {"lanes": lanes.lanes, "block": lanes.block, "stats": [int(v) for v in lanes.stats]}
     if reacher:
         rc, rw = median_pair(reacher)
         data["reacher"] = [rc * 1e6, rw * 1e6]
@@ -560,7 +560,8 @@ def render(data: dict) -> str:
         lines.append(f"{label:64s} {1e6 / c:12.0f} {1e6 / w:13.0f} {c:12.2f}")
     if "lanes" in data:
         attempts, used, finished, declined = data["lanes"]["stats"]
-        lines.append(f"  the adaptive row's SIMD lanes ({data['lanes']['lanes']} per pool): {finished} arm steps by the "
+        block = f", blocks of {data['lanes']['block']}" if "block" in data["lanes"] else ""  # (older records: none)
+        lines.append(f"  the adaptive row's SIMD lanes ({data['lanes']['lanes']} per pool{block}): {finished} arm steps by the "
                      f"lanes, {declined} declined to the kernel; lanes busy {used / max(1, attempts * data['lanes']['lanes']):.0%}"
                      " of the pool's attempts")
     if "reacher" in data:

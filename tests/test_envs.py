@@ -166,6 +166,28 @@ def test_the_simd_lanes_take_the_kernels_steps(fixed):
         v.close()
 
 
+def test_the_lanes_block_is_the_compilation_targets_vector_width_and_keys_the_module():
+    """Blocks of 8 lanes (one AVX-512 vector of float64) where numba compiles for AVX-512, of 4 (AVX2) elsewhere,
+    NUMBA_CPU_NAME=generic (no optional feature) and NUMBA_ENABLE_AVX=0 included; the block is part of the lanes'
+    module text, so of its digest: a host of the other kind builds its own module, never this one's."""
+    from pathlib import Path
+
+    from flexarm.compiled.lanes import LANES, assemble, vector_block
+
+    assert vector_block("znver5|+avx,+avx2,+avx512f,+fma") == 8
+    assert vector_block("haswell|+avx,+avx2,-avx512f,+fma") == 4
+    assert vector_block("generic|") == 4
+    assert vector_block("znver5|+avx2,+avx512f|avx=0") == 4
+    venv = ReachVectorEnv(1, horizon=0.01)
+    eom = Path(venv.envs[0].arm.plant.model.eom.__file__).read_text(encoding="utf-8")
+    (t4, d4), (t8, d8) = (assemble(eom, venv._lanes.structure, LANES, b) for b in (4, 8))
+    assert d4 != d8 and "\nBLOCK = 4\n" in t4 and "\nBLOCK = 8\n" in t8
+    assert venv._lanes.block == vector_block()
+    with pytest.raises(ValueError, match="multiple of the block"):
+        assemble(eom, venv._lanes.structure, 12, 8)
+    venv.close()
+
+
 def test_lane_options_get_a_clear_error():
     with pytest.raises(ParameterError, match="threads"):
         ReachVectorEnv(2, horizon=0.01, threads=0)
