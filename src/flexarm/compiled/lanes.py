@@ -60,11 +60,24 @@ _SUPPORTED_EVENTS = (_L.EVENT_LINEAR, _L.EVENT_CONDITION)
 
 
 def vector_block(target: str | None = None) -> int:
-    """The lanes evaluated together (the generated loops' block) for numba's compilation target ``target``
-    (:func:`flexarm.compiled.build.target_cpu`'s ``name|features``; default: this process's): :data:`BLOCK_AVX512`
-    where it has AVX-512 (``+avx512f``), else :data:`BLOCK_AVX2`.  Part of the module's text, so of its digest: a
-    host of the other kind (or ``NUMBA_CPU_NAME=generic``) builds and caches its own.  Each lane's operations are
-    the same either way (the width of the vector instructions does not change a lane's arithmetic), so its bits."""
+    """The lanes evaluated together (the generated loops' block): one vector register of float64 of the target.
+
+    Part of the lanes' module text, so of its digest: a host of the other kind (or ``NUMBA_CPU_NAME=generic``)
+    builds and caches its own module.  Each lane's operations are the same either way (the width of the vector
+    instructions does not change a lane's arithmetic), so its bits.
+
+    Parameters
+    ----------
+    target : str, optional
+        The compilation target of numba, as :func:`flexarm.compiled.build.target_cpu` gives it (``name|features``,
+        ``|avx=...`` where NUMBA_ENABLE_AVX is set); default: this process's.
+
+    Returns
+    -------
+    int
+        :data:`BLOCK_AVX512` (8) where the target has AVX-512 (``+avx512f``, AVX not disabled), else
+        :data:`BLOCK_AVX2` (4).
+    """
     target = target_cpu() if target is None else target
     parts = target.split("|")
     features = parts[1].split(",") if len(parts) > 1 else []
