@@ -205,6 +205,8 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
     TMP = _np.zeros(4 * L)
     R = _np.zeros(R_ROWS * L)  # the lanes' parameters and scratch (the header's R_* rows)
     BAD = R[R_BAD * L : (R_BAD + 1) * L]
+    RUN = R[R_RUN * L : (R_RUN + 1) * L]  # (1.0: the lane's results are used; an idle lane's trigonometric rows are
+    #                                      not computed: the header's _rhs)
     p_y, p_x, p_f0, p_r = _as_pf(Y.ctypes.data), _as_pf(X.ctypes.data), _as_pf(F0.ctypes.data), _as_pf(R.ctypes.data)
     k_data = K.ctypes.data
     SIGN = _np.zeros(max(nev, 1) * L)
@@ -242,6 +244,7 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
                 Y[j * L + l] = Y[j * L]
         for l in range(L):
             BAD[l] = 0.0
+            RUN[l] = 1.0 if l < used else 0.0
         _call_rhs(eq, p_y, p_f0, p_r, (used + BLOCK - 1) // BLOCK)
         for l in range(used):
             a = arms[l]
@@ -346,6 +349,7 @@ def advance(n, records, try_lane, values, nheld, t_ends, codes, yout, st, stats,
             K[j] = F0[j]
         for l in range(L):
             BAD[l] = 0.0
+            RUN[l] = 1.0 if PI[I_RUNNING * L + l] != 0 else 0.0
         for row in range(1, 13):
             _stage(K, Y, X, HB, row)
             _call_rhs(eq, p_x, _as_pf(k_data + 8 * row * nx * L), p_r, nb)

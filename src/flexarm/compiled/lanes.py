@@ -129,7 +129,7 @@ class _Rewrite(ast.NodeTransformer):
 
 # the rows of the lanes' parameter and scratch block R (one row of LANES values each), after the trigonometric rows:
 # an arm's own values first (P up to PIVR: the template's _store keeps R_P up to R_BAD), then the scratch
-_R_NAMES = ("P", "W", "U", "HELD", "AX", "PIVR", "BAD", "M", "LC", "KAPPA")
+_R_NAMES = ("P", "W", "U", "HELD", "AX", "PIVR", "BAD", "M", "LC", "KAPPA", "RUN")
 
 
 def _r_rows(st, dof: int, ntrig: int) -> dict:
@@ -137,10 +137,13 @@ def _r_rows(st, dof: int, ntrig: int) -> dict:
     P: the equations' parameters; W: the force weights; U: sat(u) per input; HELD per axis; AX per axis the
     leadscrew's inertia coefficients (a, b, c); PIVR: the pivot-ratio limit; BAD: the attempt's failure flag (NaN:
     an evaluation failed); M: the mass matrix and LC: its free block's Cholesky factor (row-major, LC lower) at the
-    last evaluation, for the event witnesses; KAPPA: the free block's condition number (``_kappa``)."""
+    last evaluation, for the event witnesses; KAPPA: the free block's condition number (``_kappa``); RUN: 1.0 for
+    a lane whose results are used (set before each evaluation's calls), 0.0 for an idle one (its trigonometric
+    rows are not computed: the libm calls are a quarter of an evaluation of a block of 8)."""
     nu, nf, naxes, nterms, npar = (int(st[k]) for k in (ST_NU, ST_NF, ST_NAXES, ST_NTERMS, ST_NP))
     sizes = {"P": npar, "W": nterms, "U": max(nu, 1), "HELD": max(naxes, 1), "AX": 3 * max(naxes, 1), "PIVR": 1,
-             "BAD": 1, "M": dof * dof, "LC": max(nf * nf, 1), "KAPPA": 1}
+             "BAD": 1, "M": dof * dof, "LC": max(nf * nf, 1), "KAPPA": 1,
+             "RUN": 1}
     rows, at = {"TRIG": 0}, ntrig
     for name in _R_NAMES:
         rows[name] = at
@@ -273,7 +276,10 @@ def rhs_source(eom_text: str, st) -> tuple[str, dict]:
     # ---- M's free block and its factor, for the event witnesses (the condition number)
     lines += [f"{r('M', fi * dof + fj)} = rhs_m{fi * dof + fj}" for fi in free for fj in free]
     lines += [f"{r('LC', i * nf + j)} = rhs_l{i}_{j}" for i in range(nf) for j in range(i + 1)]
-    trig_lines = [f"R[{k} * LANES + i] = math.{fn}({arg})" for (fn, arg), k in trig.items()]
+    # (libm's sin and cos, one call per lane, the kernel's bits: computed for the lanes whose results are used)
+    trig_lines = [f"if {r('RUN')} != 0.0:"] + [f"    R[{k} * LANES + i] = math.{fn}({arg})" for (fn, arg), k in trig.items()]
+    if not trig:
+        trig_lines = []
     text = [f"R_{name} = {rows[name]}" for name in ("TRIG", *_R_NAMES, "ROWS")] + [f"NX = {nx}"]
     text += _callback("_rhs", "RHS_SIGNATURE", "X, D, R, NB", [
         "The closed loop's derivative D of the first NB BLOCK lanes' states X, R their parameters and scratch",
