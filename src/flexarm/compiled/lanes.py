@@ -4,19 +4,18 @@
 :data:`LANES` lanes, in structure-of-arrays form (``_lanes_template.py``), with DOP853 with each lane's own step
 size and error control.  The closed loop's right-hand side is generated for the model and the arms' structure
 (:func:`rhs_source`): the same SymPy-derived expressions the kernel emits, with the drives, the state checks and
-the Cholesky solve of the free coordinates, as one straight-line loop body over a block of lanes (:func:`vector_block`:
-4 with AVX2, 8 with AVX-512), every index a constant, which LLVM compiles to one vector instruction of the host's
-width per operation; the error
-norms and the condition-number witness likewise.  Each arm takes the steps the kernel would take for it, the
-operations in the kernel's order, so its bits.
+the Cholesky solve of the free coordinates, as one straight-line loop body over a block of lanes
+(:func:`vector_block`: 4 with AVX2, 8 with AVX-512), every index a constant, which LLVM compiles to one vector
+instruction of the host's width per operation; the error norms and the condition-number witness likewise.  Each
+arm takes the steps the kernel would take for it, the operations in the kernel's order, so its bits.
 
 A step it does not take (an event's witness changing sign, a failed evaluation, the initial-step rule after a
 reset, a grid sample inside the step, a structure it does not cover: :func:`lane_structure`) leaves the arm's
 arrays as they were and is reported as ``LANE_DECLINED``: the caller takes it through the kernel
 (:class:`~flexarm.compiled.batch.BatchAdvance`), which handles everything.
 
-Compiled once per model, structure, lane count, block and host (numba, ``cache=True``: the assembled module is written to the
-artefact cache, ``flexarm.compiled.build.cache_dir()``, and its machine code cached beside it by numba).
+Compiled once per model, structure, lane count, block and host (numba, ``cache=True``: the assembled module is
+written to the artefact cache, ``flexarm.compiled.build.cache_dir()``, and its machine code cached beside it by numba).
 """
 
 from __future__ import annotations
@@ -139,11 +138,10 @@ def _r_rows(st, dof: int, ntrig: int) -> dict:
     an evaluation failed); M: the mass matrix and LC: its free block's Cholesky factor (row-major, LC lower) at the
     last evaluation, for the event witnesses; KAPPA: the free block's condition number (``_kappa``); RUN: 1.0 for
     a lane whose results are used (set before each evaluation's calls), 0.0 for an idle one (its trigonometric
-    rows are not computed: the libm calls are a quarter of an evaluation of a block of 8)."""
+    rows are not computed: the libm calls are about a quarter of an evaluation of a block of 8)."""
     nu, nf, naxes, nterms, npar = (int(st[k]) for k in (ST_NU, ST_NF, ST_NAXES, ST_NTERMS, ST_NP))
     sizes = {"P": npar, "W": nterms, "U": max(nu, 1), "HELD": max(naxes, 1), "AX": 3 * max(naxes, 1), "PIVR": 1,
-             "BAD": 1, "M": dof * dof, "LC": max(nf * nf, 1), "KAPPA": 1,
-             "RUN": 1}
+             "BAD": 1, "M": dof * dof, "LC": max(nf * nf, 1), "KAPPA": 1, "RUN": 1}
     rows, at = {"TRIG": 0}, ntrig
     for name in _R_NAMES:
         rows[name] = at
@@ -277,7 +275,8 @@ def rhs_source(eom_text: str, st) -> tuple[str, dict]:
     lines += [f"{r('M', fi * dof + fj)} = rhs_m{fi * dof + fj}" for fi in free for fj in free]
     lines += [f"{r('LC', i * nf + j)} = rhs_l{i}_{j}" for i in range(nf) for j in range(i + 1)]
     # (libm's sin and cos, one call per lane, the kernel's bits: computed for the lanes whose results are used)
-    trig_lines = [f"if {r('RUN')} != 0.0:"] + [f"    R[{k} * LANES + i] = math.{fn}({arg})" for (fn, arg), k in trig.items()]
+    trig_lines = [f"if {r('RUN')} != 0.0:"] + [f"    R[{k} * LANES + i] = math.{fn}({arg})"
+                                               for (fn, arg), k in trig.items()]
     if not trig:
         trig_lines = []
     text = [f"R_{name} = {rows[name]}" for name in ("TRIG", *_R_NAMES, "ROWS")] + [f"NX = {nx}"]
