@@ -161,31 +161,35 @@ def test_the_simd_lanes_take_the_kernels_steps(fixed):
     assert ends > n and stats[2] > 0.9 * 100 * n * 0.8, (ends, stats)
     occupancy = venvs[1]._lanes.occupancy  # the pool's attempts by running lanes: full ones, and the tails'
     block = venvs[1]._lanes.block
+    # the block (the host's vector width) is part of the module's text, so of its digest: a host of the other kind
+    # builds its own module, never this one's
+    from pathlib import Path
+
+    from flexarm.compiled.lanes import assemble, vector_block
+
+    own = Path(venvs[1]._lanes.module.__file__)  # (compiled/lanes/lanes_<digest>.py)
+    assert block == vector_block() and f"\nBLOCK = {block}\n" in own.read_text(encoding="utf-8")
+    if fixed is None:
+        eom = Path(venvs[1].envs[0].arm.plant.model.eom.__file__).read_text(encoding="utf-8")
+        other, digest = assemble(eom, venvs[1]._lanes.structure, LANES, 12 - block)  # (4 <-> 8)
+        assert f"\nBLOCK = {12 - block}\n" in other and digest not in own.name
+        with pytest.raises(ValueError, match="multiple of the block"):
+            assemble(eom, venvs[1]._lanes.structure, 12, 8)
     assert occupancy.sum() == stats[0] and occupancy[LANES] > 0 and occupancy[1 : min(block, LANES - 1) + 1].sum() > 0, occupancy
     for v in venvs:
         v.close()
 
 
-def test_the_lanes_block_is_the_compilation_targets_vector_width_and_keys_the_module():
+def test_the_lanes_block_is_the_compilation_targets_vector_width():
     """Blocks of 8 lanes (one AVX-512 vector of float64) where numba compiles for AVX-512, of 4 (AVX2) elsewhere,
-    NUMBA_CPU_NAME=generic (no optional feature) and NUMBA_ENABLE_AVX=0 included; the block is part of the lanes'
-    module text, so of its digest: a host of the other kind builds its own module, never this one's."""
-    from pathlib import Path
-
-    from flexarm.compiled.lanes import LANES, assemble, vector_block
+    NUMBA_CPU_NAME=generic (no optional feature) and NUMBA_ENABLE_AVX=0 included (the module's text, digest and
+    cache key follow it: test_the_simd_lanes_take_the_kernels_steps)."""
+    from flexarm.compiled.lanes import vector_block
 
     assert vector_block("znver5|+avx,+avx2,+avx512f,+fma") == 8
     assert vector_block("haswell|+avx,+avx2,-avx512f,+fma") == 4
     assert vector_block("generic|") == 4
     assert vector_block("znver5|+avx2,+avx512f|avx=0") == 4
-    venv = ReachVectorEnv(1, horizon=0.01)
-    eom = Path(venv.envs[0].arm.plant.model.eom.__file__).read_text(encoding="utf-8")
-    (t4, d4), (t8, d8) = (assemble(eom, venv._lanes.structure, LANES, b) for b in (4, 8))
-    assert d4 != d8 and "\nBLOCK = 4\n" in t4 and "\nBLOCK = 8\n" in t8
-    assert venv._lanes.block == vector_block()
-    with pytest.raises(ValueError, match="multiple of the block"):
-        assemble(eom, venv._lanes.structure, 12, 8)
-    venv.close()
 
 
 def test_lane_options_get_a_clear_error():

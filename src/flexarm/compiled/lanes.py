@@ -447,10 +447,10 @@ def assemble(eom_text: str, structure, lanes: int = LANES, block: int | None = N
     vector ``structure`` (:class:`LaneAdvance`'s: its ST_NP entry the number of the equations' parameters), pools of
     ``lanes`` lanes evaluated in blocks of ``block`` (default: :func:`vector_block`, the host's)."""
     block = vector_block() if block is None else int(block)
-    rhs, _ = rhs_source(eom_text, structure)
-    dof = len(dict(parse_block(eom_text, "mass_matrix").arguments)["q"])
     if block < 1 or lanes % block:
         raise ValueError(f"lanes = {lanes} is invalid: must be a multiple of the block, {block}")
+    rhs, _ = rhs_source(eom_text, structure)
+    dof = len(dict(parse_block(eom_text, "mass_matrix").arguments)["q"])
     text = (_HEADER + f"LANES = {int(lanes)}\nBLOCK = {block}\nDOF = {dof}\n\n" + rhs + "\n\n" + tableau_source() + "\n\n"
             + _TEMPLATE.read_text(encoding="utf-8"))
     return text, module_digest(text)
