@@ -132,9 +132,9 @@ def test_the_simd_lanes_take_the_kernels_steps(fixed):
     the kernel (lanes=False), under full-scale random efforts (the arms' steps differ; terminations, autoresets,
     randomised payloads and truncations at a short horizon), in two threads, adaptive and with fixed steps: the
     same bits, arm by arm.  More arms than two pools' lanes, so lanes are refilled as arms finish their step, and
-    the running lanes are moved down into one block once no arm waits (the attempts with at most BLOCK lanes
-    running)."""
-    from flexarm.compiled.lanes import BLOCK, LANES
+    the attempts with at most one block of lanes running (where a pool holds more than one block, 4 lanes with
+    AVX2: the running lanes moved down into one block once no arm waits)."""
+    from flexarm.compiled.lanes import LANES
 
     n, horizon = 2 * LANES + 1, 0.04
     venvs = [ReachVectorEnv(n, horizon=horizon, lanes=lanes, threads=threads, randomize={"payload": (0.0, 0.3)},
@@ -160,9 +160,36 @@ def test_the_simd_lanes_take_the_kernels_steps(fixed):
     stats = venvs[1]._lanes.stats  # [attempts, lane attempts, arms finished, arms declined]
     assert ends > n and stats[2] > 0.9 * 100 * n * 0.8, (ends, stats)
     occupancy = venvs[1]._lanes.occupancy  # the pool's attempts by running lanes: full ones, and the tails'
-    assert occupancy.sum() == stats[0] and occupancy[LANES] > 0 and occupancy[1 : BLOCK + 1].sum() > 0, occupancy
+    block = venvs[1]._lanes.block
+    # the block (the host's vector width) is part of the module's text, so of its digest: a host of the other kind
+    # builds its own module, never this one's
+    from pathlib import Path
+
+    from flexarm.compiled.lanes import assemble, vector_block
+
+    own = Path(venvs[1]._lanes.module.__file__)  # (compiled/lanes/lanes_<digest>.py)
+    assert block == vector_block() and f"\nBLOCK = {block}\n" in own.read_text(encoding="utf-8")
+    if fixed is None:
+        eom = Path(venvs[1].envs[0].arm.plant.model.eom.__file__).read_text(encoding="utf-8")
+        other, digest = assemble(eom, venvs[1]._lanes.structure, LANES, 12 - block)  # (4 <-> 8)
+        assert f"\nBLOCK = {12 - block}\n" in other and digest not in own.name
+        with pytest.raises(ValueError, match="multiple of the block"):
+            assemble(eom, venvs[1]._lanes.structure, 12, 8)
+    assert occupancy.sum() == stats[0] and occupancy[LANES] > 0 and occupancy[1 : min(block, LANES - 1) + 1].sum() > 0, occupancy
     for v in venvs:
         v.close()
+
+
+def test_the_lanes_block_is_the_compilation_targets_vector_width():
+    """Blocks of 8 lanes (one AVX-512 vector of float64) where numba compiles for AVX-512, of 4 (AVX2) elsewhere,
+    NUMBA_CPU_NAME=generic (no optional feature) and NUMBA_ENABLE_AVX=0 included (the module's text, digest and
+    cache key follow it: test_the_simd_lanes_take_the_kernels_steps)."""
+    from flexarm.compiled.lanes import vector_block
+
+    assert vector_block("znver5|+avx,+avx2,+avx512f,+fma") == 8
+    assert vector_block("haswell|+avx,+avx2,-avx512f,+fma") == 4
+    assert vector_block("generic|") == 4
+    assert vector_block("znver5|+avx2,+avx512f|avx=0") == 4
 
 
 def test_lane_options_get_a_clear_error():
