@@ -1,6 +1,7 @@
 """Generated blocks of docs/identification.md: checked by the tests that compute them, and written by them on
-request (``FLEXARM_WRITE_DOCS=1 python3 -m pytest -n 0 tests/test_identification_base_arm.py
-tests/test_identification_coverage.py``), so that no number on the page is copied by hand."""
+request (``FLEXARM_WRITE_DOCS=1 python3 -m pytest -n 0 tests/test_identification_base_arm.py``, and
+``FLEXARM_COVERAGE=full FLEXARM_WRITE_DOCS=1 python3 -m pytest -n 0 tests/test_identification_coverage.py``, which
+fits every seed and rewrites the coverage record too), so that no number on the page is copied by hand."""
 
 from __future__ import annotations
 
