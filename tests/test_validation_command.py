@@ -1,9 +1,11 @@
 """``flexarm validate``: writes its figures and JSON, prints the numbers with --json.
 
 The studies (``flexarm.validation.report.compute``, ~8 s of CPU) are computed once for the file, with the
-arguments the command passes; each test runs the command on them."""
+arguments the command passes; each test runs the command on them, the tests of its ``--json`` output on one run."""
 
+import contextlib
 import copy
+import io
 import json
 
 import pytest
@@ -19,10 +21,9 @@ def computed():
     return report.compute(quick=True, max_n=1)
 
 
-@pytest.fixture
-def studies(computed, monkeypatch):
+def _answered_from(computed, monkeypatch) -> list:
     """report.compute as the command calls it, answered from the file's computation (a copy, with the
-    rotating-cantilever comparison recomputed: a test may change its reference table)."""
+    rotating-cantilever comparison recomputed: a test may change its reference table); returns its calls."""
     calls = []
 
     def compute(**kwargs):
@@ -38,11 +39,29 @@ def studies(computed, monkeypatch):
     return calls
 
 
-def test_validate_writes_figures_and_prints_json(tmp_path, capsys, studies):
-    out = tmp_path / "val"
-    assert main([*ARGS, "--out", str(out), "--json"]) == 0
-    assert len(studies) == 1
-    data = json.loads(capsys.readouterr().out)
+@pytest.fixture
+def studies(computed, monkeypatch):
+    return _answered_from(computed, monkeypatch)
+
+
+@pytest.fixture(scope="module")
+def json_run(computed, tmp_path_factory):
+    """``flexarm validate --quick --max-n 1 --out DIR --json`` run once for the tests that read what it writes and
+    prints (its six figures drawn once, not once per test): (DIR, exit status, stdout, report.compute's calls)."""
+    out = tmp_path_factory.mktemp("validate") / "val"
+    printed = io.StringIO()
+    with pytest.MonkeyPatch.context() as patch:
+        calls = _answered_from(computed, patch)
+        with contextlib.redirect_stdout(printed):
+            code = main([*ARGS, "--out", str(out), "--json"])
+    return out, code, printed.getvalue(), calls
+
+
+def test_validate_writes_figures_and_prints_json(json_run):
+    out, code, printed, calls = json_run
+    assert code == 0
+    assert len(calls) == 1
+    data = json.loads(printed)
     for name in ("fem_convergence.png", "assumed_modes_error.png", "payload_error.png", "rotating_beam.png",
                  "base_run_vs_n.png", "base_run_change.png", "validation.json"):
         assert (out / name).stat().st_size > 0
@@ -81,13 +100,14 @@ def test_validate_prints_each_check_with_tolerance_and_fails_with_exit_3(tmp_pat
     assert [c["passed"] for c in record["checks"]].count(False) == 2
 
 
-def test_validation_json_gives_hz_beside_every_frequency_in_rad_s(tmp_path, capsys, studies):
+def test_validation_json_gives_hz_beside_every_frequency_in_rad_s(json_run):
     """Hz beside rad/s where people read frequencies: each rad/s entry has a ``<name>_hz`` sibling equal to
     ω/2π, and ``units`` says which entries are rad/s and which the published table's non-dimensional λ."""
     import math
 
-    assert main([*ARGS, "--out", str(tmp_path / "val"), "--json"]) == 0
-    data = json.loads(capsys.readouterr().out)
+    _, code, printed, _ = json_run
+    assert code == 0
+    data = json.loads(printed)
 
     def same(w, f):
         if isinstance(w, list):
