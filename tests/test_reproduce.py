@@ -85,7 +85,13 @@ def study(tmp_path_factory):
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(analysis_figures, "DEFAULT_GRIDS", coarse)
         summary = R.reproduce(out, t_end=T_END, stream=log, show_progress=True)
+    # the full report as the study wrote it, every analysis computed (the tests below rewrite report.html)
+    FIRST_REPORT["text"] = (out / "report.html").read_text(encoding="utf-8")
     return out, summary, log.getvalue()
+
+
+#: The report.html of the :func:`study` fixture, as it wrote it.
+FIRST_REPORT: dict = {}
 
 
 def test_the_study_is_every_scenario_with_report_figures():
@@ -276,9 +282,8 @@ def test_html_escapes_text(tmp_path):
 
 def test_a_second_call_reuses_the_analyses_and_writes_the_same_report(study, capsys):
     out, summary, _ = study
-    # the fixture's full report (other tests rewrite report.html with fewer sections): rebuilt from the cache
-    R.reproduce(out, t_end=T_END, stream=io.StringIO(), show_progress=False)
-    first = (out / "report.html").read_text(encoding="utf-8")
+    # the fixture's full report, its analyses computed (other tests rewrite report.html with fewer sections)
+    first = FIRST_REPORT["text"]
     log = io.StringIO()
     again = R.reproduce(out, t_end=T_END, stream=log, show_progress=True)
     assert again.status == 0
