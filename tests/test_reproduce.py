@@ -280,22 +280,28 @@ def test_html_escapes_text(tmp_path):
     assert doc.table_captions == ["Table S1. t <1>"]
 
 
-def test_a_second_call_reuses_the_analyses_and_writes_the_same_report(study, capsys):
+def test_a_second_call_reuses_the_analyses_and_writes_the_same_report(study, capsys, monkeypatch):
     out, summary, _ = study
     # the fixture's full report, its analyses computed (other tests rewrite report.html with fewer sections)
     first = FIRST_REPORT["text"]
-    log = io.StringIO()
-    again = R.reproduce(out, t_end=T_END, stream=log, show_progress=True)
-    assert again.status == 0
-    assert f"{len(C.CACHED_SECTIONS)} analyses reused, 0 computed" in log.getvalue()
-    second = (out / "report.html").read_text(encoding="utf-8")
-    # the reused findings section brings its outcomes back: the command still counts the verdicts
-    assert again.study.outcomes and [o.as_dict() for o in again.study.outcomes] == json.loads(
-        (out / "findings.json").read_text())
+    calls, real = [], R.reproduce
+
+    def reproduce(*args, **kwargs):  # the command's own call, kept
+        calls.append(real(*args, **kwargs))
+        return calls[-1]
+
+    monkeypatch.setattr(R, "reproduce", reproduce)
     capsys.readouterr()
     assert main(["reproduce", "--out", str(out), "--t-end", str(T_END), "--quiet"]) == 0
     printed = capsys.readouterr()
+    (again,) = calls
+    assert again.status == 0
     assert f"{len(C.CACHED_SECTIONS)} analyses reused, 0 computed" in printed.err
+    second = (out / "report.html").read_text(encoding="utf-8")
+    # the reused findings section brings its outcomes back (those the study computed): the command still counts
+    # the verdicts
+    assert again.study.outcomes and [o.as_dict() for o in again.study.outcomes] == json.loads(
+        (out / "findings.json").read_text()) == [o.as_dict() for o in summary.study.outcomes]
     counts = {}
     for o in again.study.outcomes:
         counts[o.verdict] = counts.get(o.verdict, 0) + 1
