@@ -72,7 +72,11 @@ COSTLIEST_FIRST = (
     "test_reproduce.py", "test_compiled_force_elements.py", "test_generated_code.py", "test_fuzz_cli.py",
     "test_compiled_paths.py", "test_identification_base_arm.py", "test_fmu_export.py", "test_simulator_events.py",
     "test_case1_derivation.py", "test_energy_conservation.py", "test_validation_convergence.py", "test_plan.py",
-    "test_identification_coverage.py", "test_run_folders.py", "test_compiled_stops.py", "test_compiled_radau.py",
+    "test_run_folders.py", "test_compiled_stops.py", "test_compiled_radau.py",
+    # files of 5-9 s of CPU that come late in collection order: the last file a worker ran in a whole warm run
+    # (load 5-20) was test_validation_command (8.5 s of CPU), which ended 3.6 s after the other worker's last
+    "test_validation_command.py", "test_file_safety.py", "test_sweep_dask.py", "test_step_size_docs.py",
+    "test_stop_criteria.py",
 )
 
 
