@@ -112,6 +112,10 @@ def _facts(seed: int, fit) -> dict:
     model-order study (its statement and each order's estimates) and the summary's lines (the cost line, which
     holds the fit's CPU and wall time, left out)."""
     check = fit.record["model_error"]
+    for k in TRUTH:  # the result's attributes are its record's (what the record keeps is what a user reads)
+        p = fit.record["parameters"][k]
+        assert (fit.values[k], fit.standard_errors[k], tuple(fit.intervals[k])) == (
+            p["value"], p["standard_error"], tuple(p["interval_95"])), k
     return {
         "seed": int(seed),
         "parameters": {k: {key: fit.record["parameters"][k][key] for key in _PARAMETER_KEYS} for k in TRUTH},
