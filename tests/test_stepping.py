@@ -282,6 +282,13 @@ def test_a_diverging_input_stops_with_a_reason():
     t = arm.t
     arm.step(np.zeros(3), DT)  # after the stop the arm stays where it stopped
     assert arm.t == t
+    # after the stop a bad time is still refused, as step's bad dt is (advance_to returned silently on
+    # t = nan, t before the time reached or t past MAX_TIME once the arm had stopped)
+    for bad in (np.nan, 0.0, 2e6, "1"):
+        with pytest.raises(ParameterError, match=r"t = .* is out of range: must be finite, >= the time reached"):
+            arm.advance_to(bad, np.zeros(3))
+    arm.advance_to(t + DT, np.zeros(3))
+    assert arm.t == t
 
 
 @pytest.mark.parametrize("bad, words", [

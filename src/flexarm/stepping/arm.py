@@ -593,8 +593,6 @@ class SimulatedArm:
         run = self.run
         holds = inputs is not None or self.n_inputs
         values = self.check_inputs(inputs) if holds else None
-        if self._status != "running":
-            return
         try:
             reachable = bool(run.t <= t <= MAX_TIME)
         except (TypeError, ValueError):  # a str ('<=' not supported between 'float' and 'str'), an array
@@ -603,6 +601,8 @@ class SimulatedArm:
             raise ParameterError(f"t = {format_value(t)} is out of range: must be finite, >= the time reached "
                                  f"{run.t:.9g} s and <= {MAX_TIME:g} s (a stepped arm runs to MAX_TIME at most: "
                                  "float64 times lose digits beyond it)")
+        if self._status != "running":  # (checked after t, as step checks dt after a stop: a bad t is refused)
+            return
         if holds:  # only once the call is accepted: a refused call leaves the inputs held before it
             run.hold(values)
         run.advance_to(t)
