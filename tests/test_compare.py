@@ -35,6 +35,37 @@ def test_perturbed_arms_keep_the_nominal_design():
     assert not arms[3].design_pinned and arms[3].values == {"servo.omega_phi": 30.0}
 
 
+def test_a_perturbed_value_out_of_range_is_named_as_given():
+    """A value the arm cannot take is refused by arm_variants with the perturbation as given: it was refused
+    later, by the sweep, once per controller ("the sweep has 5 problems: point 0 (controller.type='servo', ...,
+    design.arm_mp=0.07): arm.mp = -1.0 is out of range ...", five lines naming the sweep's points)."""
+    config = load_scenario("fast")
+    with pytest.raises(ParameterError, match=r"^perturb\['arm.mp'\] = -1: arm.mp = -1.0 is out of range: "
+                                             r"must be >= 0 \(payload .*, kg\)$"):
+        arm_variants(config, [("arm.mp", [0.2, -1.0])])
+    with pytest.raises(ParameterError, match=r"^--perturb arm.EI=0: arm.EI = 0.0 is out of range"):
+        arm_variants(config, [("arm.EI", [900.0, 0.0])], "--perturb")
+
+
+@pytest.mark.parametrize("command, needle", [
+    (["nosuch"], "unknown scenario 'nosuch'"),
+    (["fast", "--set", "arm.EI=-3"], "arm.EI = -3 is out of range"),
+    (["two-mass"], "plant = 'two-mass' is not the arm"),
+    (["fast", "--controllers", "servo,lqr", "--perturb", "arm.mp=-1"], "--perturb arm.mp=-1: arm.mp = -1.0 is out"),
+])
+def test_compare_refuses_its_scenario_and_arms_in_one_line_before_it_says_it_is_comparing(tmp_path, capsys,
+                                                                                           command, needle):
+    """These were said after the "flexarm: comparing ..." line (the perturbed value as five lines, one per
+    controller, naming the sweep's points)."""
+    from flexarm.cli import main
+
+    out = tmp_path / "cmp"
+    code = main(["compare", *command, "--quiet", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and err.startswith(f"flexarm: error: {needle}"), err
+    assert not out.exists()
+
+
 @pytest.fixture(scope="module")
 def small_compare(tmp_path_factory):
     out = tmp_path_factory.mktemp("compare")

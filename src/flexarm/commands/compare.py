@@ -46,7 +46,7 @@ def add_arguments(parser) -> None:
 
 def execute(args) -> int:
     from . import COMPARE_MARKS, ENGINE_OPTIONS, output_folder
-    from ..compare import parse_perturbation, run_compare
+    from ..compare import check_comparison, parse_perturbation, run_compare
     from ..errors import check_real
     from ..json_values import jsonable
     from ..sweep import SweepInterrupted
@@ -62,6 +62,9 @@ def execute(args) -> int:
         check_real("--timeout", args.timeout, lo=0.0, lo_open=True, what="wall-time limit of one run, s")
     perturb = [parse_perturbation(p, "--perturb") for p in args.perturb]
     plan_request = _plan_request(args)
+    # the scenario, the overrides and every perturbed arm too (they were refused after the "comparing" line)
+    check_comparison(args.scenario, args.controllers, perturb, args.overrides, step,
+                     names=("--controllers", "--perturb"))
     out = output_folder(args.out or Path("results") / f"compare_{Path(str(args.scenario)).stem}",
                         marks=COMPARE_MARKS, writer="flexarm compare")
     print(f"flexarm: comparing {args.controllers} on '{args.scenario}' -> {out}", file=sys.stderr)

@@ -24,7 +24,7 @@ from pathlib import Path
 from ..errors import ParameterError, as_given
 from .spec import DEFAULT_CONTROLLERS, ArmVariant, ControllerChoice, arm_variants, parse_controllers, parse_perturbation
 
-__all__ = ["run_compare", "CompareResult", "DEFAULT_CONTROLLERS", "COMPARE_OUTPUT_STEP", "parse_controllers",
+__all__ = ["run_compare", "check_comparison", "CompareResult", "DEFAULT_CONTROLLERS", "COMPARE_OUTPUT_STEP", "parse_controllers",
            "parse_perturbation", "arm_variants", "ControllerChoice", "ArmVariant"]
 
 #: Output grid of the comparison's runs, s (the beam's vibration needs a fine grid; 0.05 s would alias it).
@@ -98,6 +98,41 @@ def _perturbations(perturb, name: str = "perturb") -> list:
     return [parse_perturbation(p, name) if isinstance(p, str) else p for p in perturb]
 
 
+def check_comparison(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), overrides=(),
+                     output_step: float = COMPARE_OUTPUT_STEP, *,
+                     names: tuple[str, str] = ("controllers", "perturb")) -> tuple[list, object, list]:
+    """The comparison :func:`run_compare` would run, checked without running anything.
+
+    ``flexarm compare`` calls it before it says that it is comparing, so that a bad scenario, override or
+    perturbed arm is its one line (it was said after "flexarm: comparing ...").
+
+    Parameters
+    ----------
+    scenario, controllers, perturb, overrides, output_step, names
+        As :func:`run_compare` takes them.
+
+    Returns
+    -------
+    tuple
+        (the controllers as ControllerChoice, the nominal RunConfig, the arms as ArmVariant, nominal first).
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        An unknown scenario or controller, a bad override, a plant that is not the arm, or a perturbed value
+        the arm cannot take (named as given).
+    """
+    from ..plants import require_arm
+    from ..scenarios import load_scenario
+
+    controllers_name, perturb_name = names
+    choices = _choices(controllers, controllers_name)
+    config = load_scenario(scenario, [f"solver.output_step={output_step!r}", *overrides])
+    require_arm(config, "flexarm compare (the controllers' figures of merit at the tip)")
+    arms = arm_variants(config, _perturbations(perturb, perturb_name), perturb_name)
+    return choices, config, arms
+
+
 def run_compare(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), out="results/compare", jobs=None,
                 overrides=(), output_step: float = COMPARE_OUTPUT_STEP, progress: bool = True,
                 timeout: float | None = None, write: bool = True, plan_request=None, *,
@@ -133,18 +168,12 @@ def run_compare(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), out="resu
         (``controllers: 'pidd' names no controller``, ``perturb['arm.EII']: unknown parameter``); ``flexarm
         compare`` passes its options ``("--controllers", "--perturb")`` (``--perturb arm.EII: unknown parameter``).
     """
-    from ..plants import require_arm
-    from ..scenarios import load_scenario
     from ..sweep import run_sweep
     from .report import verdicts, write_report
 
     out = Path(out)
-    controllers_name, perturb_name = names
-    choices = _choices(controllers, controllers_name)
     fixed = [f"solver.output_step={output_step!r}", *overrides]
-    config = load_scenario(scenario, fixed)
-    require_arm(config, "flexarm compare (the controllers' figures of merit at the tip)")
-    arms = arm_variants(config, _perturbations(perturb, perturb_name), perturb_name)
+    choices, config, arms = check_comparison(scenario, controllers, perturb, overrides, output_step, names=names)
     result = CompareResult(scenario=str(scenario), controllers=choices, arms=arms)
     planned = None
     if any(c.planned for c in choices):

@@ -129,9 +129,11 @@ def parse_perturbation(text: str, name: str = "perturb") -> tuple[str, list[floa
 def arm_variants(config, perturbations, name: str = "perturb") -> list[ArmVariant]:
     """The nominal arm and one arm per perturbed value (module docstring); values equal to the nominal one
     are the nominal arm.  ``name``: how the caller gave the perturbations, for the messages (the keyword;
-    ``flexarm compare`` passes ``"--perturb"``)."""
+    ``flexarm compare`` passes ``"--perturb"``).  Each perturbed arm is checked here, named as given
+    (``--perturb arm.mp=-1: arm.mp = -1.0 is out of range ...``): the sweep refused it later, once per
+    controller, naming its points."""
     from ..parameters import PARAMETER_DOCS
-    from ..parameters.loading import _resolve_override_key
+    from ..parameters.loading import _resolve_override_key, apply_overrides
 
     variants = [ArmVariant("nominal")]
     for key, values in perturbations:
@@ -147,5 +149,9 @@ def arm_variants(config, perturbations, name: str = "perturb") -> list[ArmVarian
             point = {dotted: v}
             if pinned:
                 point[f"design.arm_{leaf}"] = float(nominal)
+            try:
+                apply_overrides(config, [f"{k}={value!r}" for k, value in point.items()])
+            except ParameterError as exc:
+                raise ParameterError(f"{as_given(entry_name(name, key), v, shown=f'{v:g}')}: {exc}") from None
             variants.append(ArmVariant(f"{dotted}={v:g}", dotted, v, point, pinned))
     return variants
