@@ -633,7 +633,7 @@ def test_compare_names_its_plan_residual_option_in_the_planners_check(tmp_path, 
 
 
 @pytest.mark.parametrize("options, needle", [
-    (["--t-end", "-1"], "--t-end -1.0 is out of range: must be > 0 (the shortened horizon, s)"),
+    (["--t-end", "-1"], "--t-end -1.0 is out of range: must be > 0 and <= 1999.998 (the shortened horizon, s;"),
     (["--only", "nope"], "--only nope: not a scenario of the study"),
 ])
 def test_reproduce_names_its_options_before_it_makes_its_folder(tmp_path, capsys, options, needle):

@@ -231,6 +231,16 @@ def test_bad_arguments_name_the_parameter(tmp_path):
         R.reproduce(tmp_path, only=["nope"], stream=io.StringIO())
     with pytest.raises(ParameterError, match="t_end"):
         R.reproduce(tmp_path, t_end=-1.0, stream=io.StringIO())
+    # a horizon beyond what the study's output step can sample: named as given, with its range (it was refused
+    # as "solver.output_step = 0.002 is out of range ... must be >= 1e+294 s", an option nobody gave)
+    from flexarm.parameters.solver import MAX_OUTPUT_SAMPLES
+
+    longest = S.REPRODUCE_OUTPUT_STEP * (MAX_OUTPUT_SAMPLES - 1)
+    with pytest.raises(ParameterError, match=rf"^--t-end 1e\+300 is out of range: must be > 0 and <= {longest:.10g} "
+                                             r"\(the shortened horizon, s; .*1,000,000 samples"):
+        R.check_arguments(["rigid"], 1e300, names=("--only", "--t-end"))
+    assert R.check_arguments(["rigid"], longest)[1] == longest
+    assert not list(tmp_path.iterdir())
 
 
 def test_cli_reproduce(study, tmp_path, capsys, monkeypatch):

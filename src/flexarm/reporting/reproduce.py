@@ -162,7 +162,13 @@ def check_arguments(only=None, t_end: float | None = None, *,
             raise ParameterError(f"{given}: not a scenario of the study (its scenarios: {', '.join(scenarios)})")
         scenarios = [n for n in scenarios if n in set(only)]
     if t_end is not None:  # (nan was called out of range, inf was refused as too many samples)
-        t_end = float(check_real(t_end_name, t_end, lo=0.0, lo_open=True, what="the shortened horizon, s"))
+        from ..parameters.solver import MAX_OUTPUT_SAMPLES
+
+        # bounded by the study's output step (1e300 was refused as solver.output_step, which nobody gave)
+        longest = REPRODUCE_OUTPUT_STEP * (MAX_OUTPUT_SAMPLES - 1)
+        t_end = float(check_real(t_end_name, t_end, lo=0.0, lo_open=True, hi=longest,
+                                 what=f"the shortened horizon, s; the study samples every {REPRODUCE_OUTPUT_STEP:g} s, "
+                                      f"at most {MAX_OUTPUT_SAMPLES:,} samples"))
     return scenarios, t_end
 
 
