@@ -306,6 +306,19 @@ def test_load_run_of_a_run_whose_file_lost_a_column_says_which(saved_run, tmp_pa
     with pytest.raises(ParameterError, match="timeseries.csv: the samples lack the column.s. theta that run.json "
                                              "lists"):
         flexarm.load_run(folder)
+    # an emptied file, a header without rows, a row cut short: said in one message without NumPy's warnings
+    # (an empty file printed "UserWarning: loadtxt: input contained no data" and the source line before the
+    # message; a header alone loaded as a run of no samples)
+    import warnings
+
+    (folder / "run.json").write_text((saved_run / "run.json").read_text())
+    for text, words in (("", "holds no samples"), (lines[0] + "\n", "holds no samples"),
+                        ("\n".join(lines[:3]) + "\n" + lines[3][: len(lines[3]) // 2] + "\n", "row 3")):
+        (folder / "timeseries.csv").write_text(text)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            with pytest.raises(ParameterError, match=rf"timeseries.csv: .*{words}"):
+                flexarm.load_run(folder)
     (folder / "run.json").write_text("{}")  # (was reported as unreadable samples, KeyError)
     with pytest.raises(ParameterError, match=r"run.json: no 'columns' table \(each column's unit\)"):
         flexarm.load_run(folder)

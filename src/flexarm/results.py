@@ -391,7 +391,7 @@ def load_run(directory) -> SimulationResult:
             if not isinstance(record.get("columns"), dict):  # (was reported as unreadable samples: KeyError)
                 raise ParameterError(f"{record_path}: no 'columns' table (each column's unit): not a run record "
                                      "`flexarm run` writes")
-            data, units = _read_csv(read_bytes(source, "samples", MAX_SAMPLES_BYTES)), record["columns"]
+            data, units = _read_csv(read_bytes(source, "samples", MAX_SAMPLES_BYTES), source), record["columns"]
         units = dict(units)
     except ParameterError:
         raise
@@ -410,11 +410,33 @@ def load_run(directory) -> SimulationResult:
                             metadata=meta)
 
 
-def _read_csv(data: bytes) -> dict:
-    """The columns of a ``timeseries.csv`` (its bytes): a header of names, then rows of numbers (parsed in C)."""
+def _read_csv(data: bytes, source="timeseries.csv") -> dict:
+    """The columns of a ``timeseries.csv`` (its bytes): a header of names, then rows of numbers (parsed in C).
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        For a file without samples (empty, or a header alone) or a row that is not one number per name (the
+        message names the row): ``source`` names the file.
+    """
+    import re
+
+    from .errors import ParameterError
+
     end = data.find(b"\n")
-    names = next(csv.reader([data[: end if end >= 0 else len(data)].decode("utf-8")]))
-    values = np.loadtxt(io.BytesIO(data[end + 1 :] if end >= 0 else b""), delimiter=",", dtype=float, ndmin=2,
-                        comments=None)
-    values = values.reshape(-1, len(names))
+    names = next(csv.reader([data[: end if end >= 0 else len(data)].decode("utf-8")]), [])
+    body = data[end + 1 :] if end >= 0 else b""
+    cut = "not the file `flexarm run` wrote (emptied, edited or cut short?)"
+    if not names or not body.strip():  # (NumPy warned "input contained no data" and the run had no samples)
+        raise ParameterError(f"{source}: holds no samples (an empty file or a header alone): {cut}")
+    try:
+        values = np.loadtxt(io.BytesIO(body), delimiter=",", dtype=float, ndmin=2, comments=None)
+    except ValueError as exc:
+        row = re.search(r"at row (\d+)", str(exc))
+        where = f"row {row.group(1)} of the samples (line {int(row.group(1)) + 1})" if row else "a row of the samples"
+        raise ParameterError(f"{source}: {where} is not {len(names)} numbers, one per column of the header: "
+                             f"{cut}") from None
+    if values.shape[1] != len(names):  # (every row cut alike was reshaped into the header's columns, mixed)
+        raise ParameterError(f"{source}: the rows hold {values.shape[1]} numbers, the header names {len(names)} "
+                             f"columns: {cut}")
     return {n: values[:, k] for k, n in enumerate(names)}
