@@ -312,6 +312,9 @@ def test_the_efforts_option_reaches_the_request():
     (["--efforts", "steps", "--rate-limit", "F_c=10"],  # (planned ramps, the steps asked for dropped silently)
      "--efforts steps is invalid with --rate-limit: --rate-limit makes the efforts continuous"),
     (["--efforts", "steps", "--objective", "jerk", "--duration", "2"], "--efforts steps is invalid with --objective jerk"),
+    # (named "controller.type = 'pid' is out of range", a parameter the user never gave)
+    (["--verify", "servo,pid"], "flexarm: error: --verify: 'pid' names no controller; registered: servo,"),
+    (["--verify", ","], "flexarm: error: --verify ',' is empty: give controllers (comma list) or 'none'"),
 ])
 def test_contradictory_or_repeated_plan_options_are_refused_before_planning(tmp_path, capsys, args, message):
     out = tmp_path / "plan"

@@ -116,12 +116,20 @@ def execute(args) -> int:
     from ..trajectory.plan import check_goal
 
     check_goal(config, request)  # (a misspelt axis: refused before the planner imports CasADi, with it or without)
-    controllers = [] if args.verify.strip() == "none" else [c.strip() for c in args.verify.split(",") if c.strip()]
-    if controllers:
-        from ..design.registry import get
+    from ..errors import ParameterError
 
-        for c in controllers:
-            get(c)  # an unknown name: the registry's message, exit 2
+    controllers = [] if args.verify.strip() == "none" else [c.strip() for c in args.verify.split(",") if c.strip()]
+    if not controllers and args.verify.strip() != "none":  # (--verify "" or "," skipped the simulation silently)
+        raise ParameterError(f"--verify {args.verify!r} is empty: give controllers (comma list) or 'none'")
+    if controllers:
+        from ..design.registry import get, names
+
+        for c in controllers:  # (an unknown one was the registry's "controller.type = 'pid' is out of range")
+            try:
+                get(c)
+            except ParameterError:
+                raise ParameterError(f"--verify: {c!r} names no controller; registered: "
+                                     f"{', '.join(names())}") from None
     print(f"flexarm: planning '{config.name}' ({request.objective}) -> {out}", file=sys.stderr)
 
     def progress(plan, checks):
