@@ -239,6 +239,20 @@ def test_bad_actions_get_a_clear_error(bad, words):
     (dict(dt=1e-3, horizon=1e300), r"horizon = 1e\+300 is out of range: must be >= dt = 0.001 s and <= 1e\+06 s"),
     (dict(dt=1e-12, horizon=1e3), r"dt = 1e-12 is out of range: must be >= 2.2e-09 s with horizon = 1000 s"),
     (dict(dt=0.0), r"dt = 0.0 is out of range"),
+    # a dt past the task's horizon, the horizon not given: named "horizon = None is out of range"
+    (dict(dt=10.0), r"^dt = 10.0 is out of range: must be <= horizon = 1.5 s \(the task's episode length; give "
+                    r"horizon=\.\.\. for a longer one\)$"),
+    # the reward's weights and the end stops' impact speed: a NaN, a negative or a tuple were taken (a tuple's
+    # values read as unknown keys "[-1, 0]"; hard_stop_speed=-1 ended every episode at its first end-stop contact,
+    # nan never)
+    (dict(reward_weights=(-1, 0, 0)), r"^reward_weights = \(-1, 0, 0\) is invalid: must be a dict of the weights "
+                                      r"tip, vibration, effort"),
+    (dict(reward_weights={"tip": float("nan")}), r"^reward_weights\['tip'\] = nan is invalid: must be a finite "
+                                                 r"number >= 0"),
+    (dict(reward_weights={"effort": -0.1}), r"^reward_weights\['effort'\] = -0.1 is out of range: must be >= 0"),
+    (dict(hard_stop_speed=-1.0), r"^hard_stop_speed = -1.0 is out of range: must be > 0 \(inf allowed\) \(end-stop "
+                                 r"impact speed that ends the episode, m/s\)$"),
+    (dict(hard_stop_speed=float("nan")), r"^hard_stop_speed = nan is invalid"),
 ])
 def test_the_control_step_and_horizon_are_bounded_as_the_arms(options, words):
     """The environments' dt and horizon: the stepped arm's bounds (flexarm.stepping.arm.check_time_step)."""

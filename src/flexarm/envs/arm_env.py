@@ -33,7 +33,7 @@ import numpy as np
 
 from ..compiled._layout import ADV_FINISHED as _FINISHED
 from ..compiled._layout import W_H as _W_H
-from ..errors import ParameterError, format_value
+from ..errors import ParameterError, check_real, format_value
 from ..parameters import apply_overrides
 from ..stepping import SimulatedArm
 from ..stepping.arm import MAX_TIME, STEP_RESOLUTION, _load, check_time_step
@@ -140,9 +140,9 @@ class ArmEnv(_gym().Env):
     residual_fraction : float
         Residual actions are this fraction of u_max.
     reward_weights : dict, optional
-        ``tip``, ``vibration``, ``effort`` (default: the task's).
+        ``tip``, ``vibration``, ``effort``: finite weights >= 0 (default: the task's).
     hard_stop_speed : float
-        End-stop impact speed that ends the episode, m/s.
+        End-stop impact speed that ends the episode, m/s (> 0; inf: an impact never does).
     randomize : dict, optional
         Randomisation applied at every reset (same keys as ``reset``'s ``options``).
     sensors : SensorSettings or dict, optional
@@ -193,6 +193,9 @@ class ArmEnv(_gym().Env):
             raise ParameterError(f"action = {format_value(action)} is out of range: must be 'efforts' or 'residual'")
         self.dt = check_time_step(dt)  # (> 0, finite, <= MAX_TIME)
         self.horizon = float(task.horizon if horizon is None else horizon)
+        if horizon is None and not self.dt <= self.horizon:  # (was "horizon = None is out of range")
+            raise ParameterError(f"dt = {format_value(dt)} is out of range: must be <= horizon = {self.horizon:g} s "
+                                 "(the task's episode length; give horizon=... for a longer one)")
         if not (self.dt <= self.horizon <= MAX_TIME):
             raise ParameterError(f"horizon = {format_value(horizon)} is out of range: must be >= dt = {dt} s and "
                                  f"<= {MAX_TIME:g} s (a stepped arm runs to flexarm.stepping.arm.MAX_TIME at most)")
@@ -211,14 +214,22 @@ class ArmEnv(_gym().Env):
             raise ParameterError(f"residual_fraction = {format_value(residual_fraction)} is out of range: must be > 0")
         self.scale = self.u_max * (float(residual_fraction) if self.action_mode == "residual" else 1.0)
         weights = dict(task.weights)
+        if reward_weights is not None and not isinstance(reward_weights, dict):  # (a tuple's values read as keys)
+            raise ParameterError(f"reward_weights = {format_value(reward_weights)} is invalid: must be a dict of the "
+                                 f"weights {', '.join(weights)} (e.g. {{'tip': 1.0}}), or None (the task's)")
         unknown = set(reward_weights or {}) - set(weights)
         if unknown:
             raise ParameterError(f"reward_weights keys {sorted(unknown)} are unknown: must be among {sorted(weights)}")
+        for key, value in (reward_weights or {}).items():  # (a NaN made every reward NaN, a negative one a bonus)
+            check_real(f"reward_weights[{key!r}]", value, lo=0.0, what="the weight of that term of the reward")
         weights.update(reward_weights or {})
         self.weights = weights
         self._w3 = (float(weights["tip"]), float(weights["vibration"]), float(weights["effort"]))
         self._scale3 = tuple(float(v) for v in self.scale)
-        self.hard_stop_speed = float(hard_stop_speed)
+        # (-1 ended an episode at any end-stop contact, nan never)
+        self.hard_stop_speed = float(check_real("hard_stop_speed", hard_stop_speed, lo=0.0, lo_open=True,
+                                                allow_inf=True,
+                                                what="end-stop impact speed that ends the episode, m/s"))
         self.randomize = self._check_random(randomize or {}, "randomize")
         self.channels = tuple(CHANNELS if channels is None else channels)
         self.observe_goal = bool(observe_goal)
