@@ -222,6 +222,32 @@ def test_damping_ratio_and_stiffness_are_tunable(fmus):
     assert peak_error(undamped["q12_dot"], ref["q12_dot"]) > 1e-2
 
 
+@pytest.mark.parametrize("key, changes, said", [
+    ("damped2", {"arm.EI": -1.0}, "arm.EI = -1 is out of range: must be > 0 (flexural rigidity of beam 2, N·m²)"),
+    ("damped2", {"arm.mp": -0.5}, "arm.mp = -0.5 is out of range: must be >= 0 (payload point mass"),
+    ("damped2", {"arm.g": float("nan")}, "arm.g = nan is out of range: must be >= 0 (gravitational acceleration"),
+    ("damped2", {"arm.damping_ratio": 1.0}, "arm.damping_ratio = 1 is out of range: must be >= 0 and < 1"),
+    ("damped2", {"solver.rtol": 0.0}, "solver.rtol = 0 is out of range: must be >= 1e-13 and < 1"),
+    ("sampled3", {"arm.EI": 0.0}, "arm.EI = 0 is out of range: must be > 0"),
+])
+def test_a_parameter_out_of_its_range_is_refused_naming_it(fmus, key, changes, said):
+    """fmiSetReal / fmi3SetFloat64 of a parameter outside flexarm's range: an error naming the parameter, its
+    value and the range, and the value not set.  arm.EI = -1 and 0, solver.rtol = 0 were taken without a word (a
+    beam of negative stiffness simulated); arm.mp = -0.5 was refused later as "the mass matrix of the free
+    coordinates is singular", arm.g = nan as "the generalized forces are not finite"."""
+    logged = []
+
+    def logger(*args):  # (FMI 2: component, instance, status, category, message; FMI 3 without the instance)
+        message = args[-1]
+        logged.append(message.decode() if isinstance(message, bytes) else str(message))
+
+    with pytest.raises(Exception, match="SetReal failed|SetFloat64 failed"):
+        simulate_fmu(str(fmus[key].path), stop_time=0.01, output_interval=0.005, start_values=changes,
+                     logger=logger)
+    assert any(message.startswith(f"flexarm: {said}") and message.endswith("; it was not set")
+               for message in logged), logged
+
+
 def test_damping_ratio_per_mode_is_one_parameter_per_mode():
     from flexarm.export.fmu import describe
 

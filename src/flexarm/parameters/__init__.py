@@ -59,7 +59,7 @@ from ..errors import ParameterError
 from ._spec import AXES
 from .arm import M2_RHO_TOLERANCE, ArmParameters
 from .axes import AxesSettings, AxisDrive
-from .config import PARAMETER_DOCS, PARAMETER_LABELS, RunConfig, default_config
+from .config import PARAMETER_BOUNDS, PARAMETER_DOCS, PARAMETER_LABELS, RunConfig, default_config
 from .docs import parameter_table_markdown
 from .controller import ControllerSettings
 from .design import DesignModel
@@ -99,6 +99,7 @@ __all__ = [
     "ShaperSettings",
     "StrainFeedbackSettings",
     "M2_RHO_TOLERANCE",
+    "PARAMETER_BOUNDS",
     "PARAMETER_DOCS",
     "PARAMETER_LABELS",
     "REPORT_FIGURE_COORDINATES",

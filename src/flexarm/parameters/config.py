@@ -103,6 +103,14 @@ PARAMETER_DOCS: dict[str, tuple[str, str, str]] = {
     name: (spec.unit, spec.description, spec.range_text) for name, spec in _SPECS.items()
 }
 
+#: Dotted parameter name -> its numeric range (lo, lo_open, hi, hi_open, allow_inf) for the real-valued ones (a
+#: list's entries too): what a program outside Python checks a value against (the FMU's parameters), as
+#: :data:`PARAMETER_DOCS` words it.  None for no bound.
+PARAMETER_BOUNDS: dict[str, tuple[float | None, bool, float | None, bool, bool]] = {
+    name: (spec.lo, spec.lo_open, spec.hi, spec.hi_open, spec.allow_inf)
+    for name, spec in _SPECS.items() if spec.kind in ("real", "reals", "real_or_reals")
+}
+
 #: The parameters that are angular frequencies people read in Hz (``_Spec.frequency``): the parameter table shows
 #: f = ω/2π beside their defaults.
 FREQUENCY_PARAMETERS: frozenset[str] = frozenset(name for name, spec in _SPECS.items() if spec.frequency)

@@ -260,7 +260,7 @@ def kernel_source(fm: FmuModel) -> str:
 
 def variables_source(fm: FmuModel) -> str:
     """C of fa_get_real / fa_set_real over the value references of ``fm.variables``."""
-    get, put = [], []
+    get, put, ranges = [], [], []
     for v in fm.variables:
         i = v.index
         if v.kind == "state":
@@ -278,6 +278,9 @@ def variables_source(fm: FmuModel) -> str:
         elif v.kind == "parameter":
             get.append(f"    case {v.vr}: *value = m->par[{i}]; return 0;")
             guard = "" if v.variability == "tunable" else "if (!initializing) return -1; "
+            inside, words = _range_check(v.name)
+            guard += f"if (!({inside})) return FA_SET_RANGE; "
+            ranges.append(f"    case {v.vr}: return {_c_string(words)};")
             put.append(f"    case {v.vr}: {guard}if (m->par[{i}] != value) {{ m->par[{i}] = value; "
                        f"fa_parameter_changed(m); }} return 0;")
         elif v.kind == "event":
@@ -288,7 +291,36 @@ def variables_source(fm: FmuModel) -> str:
             + "\n".join(get) + "\n    default: return -1;\n    }\n}\n\n"
             "int fa_set_real(fa_model *m, unsigned int vr, double value, int initializing) {\n"
             "    (void)initializing;\n    switch (vr) {\n"
-            + "\n".join(put) + "\n    default: return -1;\n    }\n}\n")
+            + "\n".join(put) + "\n    default: return -1;\n    }\n}\n\n"
+            "const char *fa_name_of(unsigned int vr) {\n    switch (vr) {\n"
+            + "\n".join(f"    case {v.vr}: return {_c_string(v.name)};" for v in fm.variables)
+            + '\n    default: return "?";\n    }\n}\n\n'
+            "const char *fa_range_of(unsigned int vr) {\n    switch (vr) {\n"
+            + "\n".join(ranges) + '\n    default: return "";\n    }\n}\n')
+
+
+def _range_check(name: str) -> tuple[str, str]:
+    """The C condition that ``value`` lies in the range of the parameter ``name`` (an entry ``arm.x[k]`` has the
+    list's range) and the range in flexarm's words (``must be > 0 (flexural rigidity of beam 2, N·m²)``)."""
+    dotted = name.split("[")[0]
+    lo, lo_open, hi, hi_open, allow_inf = up.PARAMETER_BOUNDS[dotted]
+    unit, what, _ = up.PARAMETER_DOCS[dotted]
+    parts = ["!isnan(value)" if allow_inf else "isfinite(value)"]
+    if lo is not None:
+        parts.append(f"value {'>' if lo_open else '>='} {ccode._c_number(lo)}")
+    if hi is not None:
+        parts.append(f"value {'<' if hi_open else '<='} {ccode._c_number(hi)}")
+    words = f"must be {up.range_text(lo, lo_open, hi, hi_open, allow_inf)} ({what}{', ' + unit if unit else ''})"
+    return " && ".join(parts), words
+
+
+def _c_string(text: str) -> str:
+    """``text`` as a C string literal of its UTF-8 bytes (what is not printable ASCII as octal escapes)."""
+    out = []
+    for byte in text.encode("utf-8"):
+        char = chr(byte)
+        out.append(f"\\{byte:03o}" if byte < 32 or byte > 126 or char in '"\\?' else char)
+    return '"' + "".join(out) + '"'
 
 
 def write_sources(fm: FmuModel, folder: Path, guid: str, fmi_version: int, kinds: tuple) -> list:

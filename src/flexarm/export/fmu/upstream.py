@@ -27,11 +27,11 @@ from ...compiled.packing import linear_form as kernel_linear_form  # noqa: F401 
 from ...compiled.packing import sensor_packers as kernel_sensor_packers  # noqa: F401  (sensor class -> packer)
 from ...compiled.support import select_backend  # noqa: F401  (which path flexarm run takes)
 from ...elements.contact import recording_event  # noqa: F401  (an event that only records: the stops' contacts)
-from ...errors import ParameterError, format_value  # noqa: F401
+from ...errors import ParameterError, format_value, range_text  # noqa: F401
 from ...fileio import check_replaceable  # noqa: F401  (a user's file or link at out is never replaced)
 from ...events import CROSSING_XTOL, SIMULTANEOUS_TOL  # noqa: F401  (where flexarm locates an event)
 from ...labels import describe as column_description  # noqa: F401
-from ...parameters import PARAMETER_DOCS  # noqa: F401
+from ...parameters import PARAMETER_BOUNDS, PARAMETER_DOCS  # noqa: F401
 from ...plant import SINGULAR_PIVOT_RATIO  # noqa: F401
 from ...plants import require_config  # noqa: F401  (export_fmu's config is a RunConfig)
 from ...references.profiles import _derivative as reference_derivative  # noqa: F401  (PPolyReference's)
@@ -44,6 +44,7 @@ __all__ = ["ClosedLoop", "MAX_FORCED_STEPS", "STABILITY_LIMITS", "fastest_rate_o
            "column_description", "CROSSING_XTOL", "dop853", "flexarm_version",
            "initial_state", "kernel_drive_kinds", "kernel_element", "kernel_linear_form", "KERNEL_MOTIONS",
            "kernel_plant_tables", "kernel_sensor_packers", "KERNEL_TEMPLATE", "KernelUnsupported", "layout",
-           "nonzero_entries", "PARAMETER_DOCS", "ParameterError", "parse_block", "recording_event",
+           "nonzero_entries", "PARAMETER_BOUNDS", "PARAMETER_DOCS", "ParameterError", "range_text", "parse_block",
+           "recording_event",
            "reference_derivative", "RootStrainGauges", "SCIPY_STEP_CONTROL", "select_backend", "SIMULTANEOUS_TOL",
            "SINGULAR_PIVOT_RATIO", "STEP_CONTROL"]

@@ -27,10 +27,18 @@ int fa_if_get_reals(fa_model *m, const unsigned int vr[], size_t n, double value
     return FA_IF_OK;
 }
 
-int fa_if_set_reals(fa_model *m, const unsigned int vr[], size_t n, const double value[], int initializing) {
+int fa_if_set_reals(fa_model *m, const unsigned int vr[], size_t n, const double value[], int initializing,
+                    char *why, size_t why_size) {
     size_t i;
-    for (i = 0; i < n; i++)
-        if (fa_set_real(m, vr[i], value[i], initializing || !m->ig.started) < 0) return FA_IF_VR;
+    for (i = 0; i < n; i++) {
+        int result = fa_set_real(m, vr[i], value[i], initializing || !m->ig.started);
+        if (result == FA_SET_RANGE) { /* (arm.EI = -1 was taken: a beam of negative stiffness, without a word) */
+            snprintf(why, why_size, "flexarm: %s = %.17g is out of range: %s; it was not set", fa_name_of(vr[i]),
+                     value[i], fa_range_of(vr[i]));
+            return FA_IF_RANGE;
+        }
+        if (result < 0) return FA_IF_VR;
+    }
     return FA_IF_OK;
 }
 

@@ -14,11 +14,15 @@
 #define FA_IF_SIZE (-1)        /* an array of the wrong size */
 #define FA_IF_VR (-2)          /* a value reference the FMU does not have, or a variable that cannot be set now */
 #define FA_IF_STEP (-3)        /* a communication step size <= 0 */
+#define FA_IF_RANGE (-4)       /* a parameter's value outside its range (not set; fa_if_set_reals says which) */
 
 void fa_if_setup(fa_model *m, int cs, int tolerance_defined, double tolerance, double start_time,
                  int stop_time_defined, double stop_time);
 int fa_if_get_reals(fa_model *m, const unsigned int vr[], size_t n, double value[]);
-int fa_if_set_reals(fa_model *m, const unsigned int vr[], size_t n, const double value[], int initializing);
+/* FA_IF_RANGE: the first value outside its parameter's range, said in why (why_size bytes); those before it are
+   set, it and those after it are not */
+int fa_if_set_reals(fa_model *m, const unsigned int vr[], size_t n, const double value[], int initializing,
+                    char *why, size_t why_size);
 int fa_if_set_time(fa_model *m, double t);
 int fa_if_set_states(fa_model *m, const double x[], size_t n);
 int fa_if_get_states(const fa_model *m, double x[], size_t n);

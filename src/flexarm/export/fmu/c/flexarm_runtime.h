@@ -92,8 +92,12 @@ int64_t fa_k_plant(int64_t controller_only, double t_eval, int64_t oX, int64_t d
 void fa_k_equations(const double *x, const double *p, double *M, double *f, const double *w);
 void fa_k_elastic_force(const double *x, const double *p, double *out);
 
-/* generated (flexarm_variables.c) */
+/* generated (flexarm_variables.c); fa_set_real returns FA_SET_RANGE for a parameter's value outside its range
+   (the value is not set) and fa_range_of(vr) is that range as flexarm words it ("arm.EI", "must be > 0 (...)") */
+#define FA_SET_RANGE (-3)
 int fa_get_real(fa_model *m, unsigned int vr, double *value);
 int fa_set_real(fa_model *m, unsigned int vr, double value, int initializing);
+const char *fa_name_of(unsigned int vr);
+const char *fa_range_of(unsigned int vr);
 
 #endif

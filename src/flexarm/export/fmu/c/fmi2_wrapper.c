@@ -111,8 +111,10 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
     fa_instance *s = (fa_instance *)c;
-    if (fa_if_set_reals(&s->m, vr, nvr, value, s->initializing) == FA_IF_OK) return fmi2OK;
-    fa_log(s, fmi2Error, "logStatusError", "flexarm: this variable cannot be set now");
+    char why[512];
+    int result = fa_if_set_reals(&s->m, vr, nvr, value, s->initializing, why, sizeof(why));
+    if (result == FA_IF_OK) return fmi2OK;
+    fa_log(s, fmi2Error, "logStatusError", result == FA_IF_RANGE ? why : "flexarm: this variable cannot be set now");
     return fmi2Error;
 }
 

@@ -141,8 +141,10 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
                           const fmi3Float64 values[], size_t nValues) {
     fa_instance *s = (fa_instance *)instance;
     if (nValues != nValueReferences) return fmi3Error;
-    if (fa_if_set_reals(&s->m, valueReferences, nValueReferences, values, s->initializing) == FA_IF_OK) return fmi3OK;
-    fa_log(s, fmi3Error, "flexarm: this variable cannot be set now");
+    char why[512];
+    int result = fa_if_set_reals(&s->m, valueReferences, nValueReferences, values, s->initializing, why, sizeof(why));
+    if (result == FA_IF_OK) return fmi3OK;
+    fa_log(s, fmi3Error, result == FA_IF_RANGE ? why : "flexarm: this variable cannot be set now");
     return fmi3Error;
 }
 
