@@ -133,6 +133,8 @@ def test_run_given_a_controller_name_says_how_to_choose_one(parts, controller):
     ((np.nan, 0.3, 0.2), (0.0, 0.0, 0.0), r"rigid = \[nan, 0.3, 0.2\] is invalid: must be 3 finite numbers"),
     ((0.0, 0.3, 0.2), (0.0, 0.0, 0.0), "rigid r = 0.0 m is out of range: must be > 0"),  # was ZeroDivisionError
     ((-1.0, 0.3, 0.2), (0.0, 0.0, 0.0), "rigid r = -1.0 m is out of range"),            # was an answer
+    # beyond the beam's length (the inside part of beam 2 of negative length): was an answer too
+    ((9.0, 0.3, 0.2), (0.0, 0.0, 0.0), r"rigid r = 9.0 m is out of range: must be > 0 and <= arm.L2 = 2 m"),
     ((1.0, 0.3, 0.2), (0.0, 0.0), r"rates of shape \(2,\) is invalid"),
 ])
 def test_holding_state_refuses_a_bad_operating_point(parts, rigid, rates, match):
@@ -150,6 +152,10 @@ def test_holding_state_refuses_a_bad_operating_point(parts, rigid, rates, match)
     (dict(z=lambda op: np.zeros(9)), r"z of shape \(9,\)"),
     (dict(reference=lambda op: (1.0, 0.0)), r"reference of shape \(2,\) is invalid"),
     (dict(t=lambda op: "0"), "t = '0' is invalid: must be a number"),
+    # (said "operating point r = np.float64(0.0) m"; r = 9 m, beyond the beam's 2 m, was linearized)
+    (dict(q=lambda op: np.r_[0.0, op[0][1:]]), r"^q\[0\] \(r\) = 0.0 m is out of range: must be > 0 and <= arm.L2 = "
+                                               r"2 m \(the protruding length of beam 2"),
+    (dict(q=lambda op: np.r_[9.0, op[0][1:]]), r"^q\[0\] \(r\) = 9.0 m is out of range: must be > 0 and <= arm.L2"),
 ])
 def test_linearize_refuses_an_operating_point_of_the_wrong_shape(parts, change, match):
     _, plant, controller, _, _ = parts

@@ -52,7 +52,7 @@ import numpy as np
 from ..controllers.base import ControllerJacobians, Reference  # noqa: F401  (ControllerJacobians: re-exported)
 from ..controllers.linear import linear_controller_bus  # noqa: F401  (re-exported)
 from ..elements.base import summed_force
-from ..errors import ParameterError, check_array, check_real
+from ..errors import ParameterError, check_array, check_real, format_value
 from ..plant import INPUT_NAMES, RIGID_AXES
 from ..plant_protocol import ArmPlant
 from ..sensors import sensor_jacobian  # noqa: F401  (re-exported)
@@ -148,13 +148,46 @@ def _dof(plant) -> int:
                         f"{type(plant).__name__}") from None
 
 
-def _operating_point(dof: int, q, qd) -> tuple[np.ndarray, np.ndarray]:
-    """(q, q̇) as float arrays of ``dof`` finite numbers with r > 0, or a ParameterError naming the one refused (a
-    NaN modal coordinate gave a matrix of NaNs, a 2-D q a broadcasting error from inside the controller)."""
+def check_protrusion(plant, r, name: str) -> None:
+    """Refuse an operating point's protruding length ``r`` (m) outside (0, arm.L2] of a telescoping ``plant``
+    (``checks_telescoping_geometry``); ``name`` says what r is, for the message.  Another plant's first coordinate
+    must be > 0, as before.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant the operating point is of.
+    r : float
+        The first coordinate of the operating point (r, m, of the arm).
+    name : str
+        How the caller gave r (``"q[0] (r)"``, ``"rigid r"``).
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        Naming ``name``, r and the range (at r = 0 the beam model is singular; beyond L2 the inside part of beam 2
+        would have a negative length).
+    """
+    r = float(r)
+    if not plant.checks_telescoping_geometry:
+        if not r > 0.0:
+            raise ParameterError(f"{name} = {format_value(r)} m is out of range: must be > 0 (the beam model is "
+                                 "singular at r = 0)")
+        return
+    L2 = float(plant.arm.L2)
+    if not 0.0 < r <= L2:
+        raise ParameterError(f"{name} = {format_value(r)} m is out of range: must be > 0 and <= arm.L2 = {L2:g} m "
+                             "(the protruding length of beam 2: the beam model is singular at r = 0, and beyond L2 "
+                             "the inside part of beam 2 would have a negative length)")
+
+
+def _operating_point(plant, dof: int, q, qd) -> tuple[np.ndarray, np.ndarray]:
+    """(q, q̇) as float arrays of ``dof`` finite numbers with r in (0, L2], or a ParameterError naming the one
+    refused (a NaN modal coordinate gave a matrix of NaNs, a 2-D q a broadcasting error from inside the
+    controller; r = 9 m on a 2 m beam was linearized)."""
     q = check_array("q", q, dof, what=f"the operating point's {dof} coordinates, m and rad")
     qd = check_array("qd", qd, dof, what=f"the operating point's {dof} rates, m/s and rad/s")
-    if not q[0] > 0.0:
-        raise ParameterError(f"operating point r = {q[0]!r} m: must be > 0 (the beam model is singular at r = 0)")
+    check_protrusion(plant, q[0], "q[0] (r)")
     return q, qd
 
 
@@ -174,7 +207,7 @@ def plant_jacobians(plant: ArmPlant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, l
         Lock state of the leadscrew axes: as the plant decides from u (``auto``), or forced.
     """
     dof = _dof(plant)
-    q, qd = _operating_point(dof, q, qd)
+    q, qd = _operating_point(plant, dof, q, qd)
     u = check_array("u", u, 3, what="the inputs F_c (N), T_c_theta, T_c_phi (N·m)")
     jac = plant_jacobian_module(plant)
     p = plant.param_values
@@ -349,7 +382,7 @@ def closed_loop_jacobians(plant: ArmPlant, controller, q, qd, z=None, t: float =
         Lock state of the leadscrew axes (see the module docstring; default driven).
     """
     dof = _dof(plant)
-    q, qd = _operating_point(dof, q, qd)
+    q, qd = _operating_point(plant, dof, q, qd)
     try:
         n_z = controller.n_states
     except AttributeError:

@@ -18,9 +18,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..elements.base import summed_force
-from ..errors import ParameterError, check_array, format_value
+from ..errors import check_array
 from ..plant_protocol import ArmPlant
-from .linearize import force_element_linear_model, plant_jacobian_module
+from .linearize import check_protrusion, force_element_linear_model, plant_jacobian_module
 
 __all__ = ["generalized_force", "flexible_matrices", "steady_equilibrium", "holding_input", "holding_state",
            "holding_controller_state"]
@@ -167,12 +167,11 @@ def holding_state(plant: ArmPlant, controller, rigid, rates=(0.0, 0.0, 0.0)):
     Raises
     ------
     flexarm.errors.ParameterError
-        If ``rigid`` or ``rates`` is not 3 finite numbers, or r <= 0.
+        If ``rigid`` or ``rates`` is not 3 finite numbers, or r is outside (0, arm.L2].
     """
     rigid = check_array("rigid", rigid, 3, what="the joints r (m), θ, φ (rad)")
-    if not rigid[0] > 0.0:  # (r = 0 was a ZeroDivisionError in the generated Jacobians, r < 0 a result)
-        raise ParameterError(f"rigid r = {format_value(rigid[0])} m is out of range: must be > 0 (the beam model is "
-                             "singular at r = 0)")
+    # (r = 0 was a ZeroDivisionError in the generated Jacobians, r < 0 a result, r beyond L2 a result too)
+    check_protrusion(plant, rigid[0], "rigid r")
     rates = check_array("rates", rates, 3, what="the steady joint rates ṙ (m/s), θ̇, φ̇ (rad/s)")
     q = steady_equilibrium(plant, rigid, rates)
     qd = np.zeros(plant.dof)
