@@ -97,8 +97,16 @@ def test_tradeoff_section_for_the_report(tradeoff):
 
 def test_bad_scales_are_rejected(tmp_path, capsys):
     assert main(["analyze", "tradeoff", "--scales", "1,x", "--out", str(tmp_path)]) == 2
-    assert main(["analyze", "tradeoff", "--scales", "0,1", "--out", str(tmp_path)]) == 2
-    assert "servo.frequency_scale" in capsys.readouterr().err
+    capsys.readouterr()
+    # named as typed, in one line (was "sweep: point 0 (servo.frequency_scale=0.0): servo.frequency_scale = 0.0 is
+    # out of range ...", the sweep's point and a parameter the user did not type)
+    for scales, shown in (("0,1", "0"), ("1,-2", "-2"), ("nan", "nan"), ("1,inf", "inf")):
+        assert main(["analyze", "tradeoff", "--scales", scales, "--out", str(tmp_path / "t")]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"flexarm: error: --scales {shown} is ") and err.count("\n") == 1, err
+        assert "must be a finite number > 0 (servo.frequency_scale: factor on servo.omega_r" in err or \
+            "must be > 0 (servo.frequency_scale: factor on servo.omega_r" in err, err
+    assert not (tmp_path / "t").exists()
 
 
 def test_a_tradeoff_without_any_completed_run_says_why(tmp_path, monkeypatch):

@@ -10,6 +10,7 @@ the sweep (OUT/sweep/metrics.csv); re-running reuses finished runs.
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -49,13 +50,20 @@ def execute(args) -> int:
     check_engine_options(None, args.jobs, names=ENGINE_OPTIONS)  # (run_tradeoff words it as its keyword)
     if args.t_end is not None:  # (was solver.t_end, in a line about the sweep's first point)
         check_real("--t-end", args.t_end, lo=0.0, lo_open=True, what="horizon of every run, s")
-    output_folder(args.out, marks=("tradeoff.json", "sweep/sweep.json"), writer="flexarm analyze tradeoff")
     try:
-        scales = [float(s) for s in args.scales.split(",") if s.strip()]
+        texts = [s.strip() for s in args.scales.split(",") if s.strip()]
+        scales = [float(s) for s in texts]
     except ValueError:
         raise ParameterError(f"--scales {args.scales!r} is invalid: must be comma-separated numbers > 0") from None
     if not scales:
         raise ParameterError("--scales is empty: give at least one scale > 0")
+    for text, scale in zip(texts, scales):  # (was refused by the sweep, as its point 0's servo.frequency_scale)
+        if not (math.isfinite(scale) and scale > 0):
+            finite = math.isfinite(scale)
+            raise ParameterError(f"--scales {text} is {'out of range' if finite else 'invalid'}: must be "
+                                 f"{'' if finite else 'a finite number '}> 0 (servo.frequency_scale: factor on "
+                                 "servo.omega_r, omega_theta, omega_phi)")
+    output_folder(args.out, marks=("tradeoff.json", "sweep/sweep.json"), writer="flexarm analyze tradeoff")
     try:
         data = run_tradeoff(args.out, scenario=args.scenario, scales=scales, overrides=args.overrides,
                             t_end=args.t_end, jobs=args.jobs, include_fast=False if args.no_fast else None,
