@@ -322,3 +322,21 @@ def test_contradictory_or_repeated_plan_options_are_refused_before_planning(tmp_
     err = capsys.readouterr().err
     assert code == 2 and message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("field, value, example", [
+    ("goal", [2.0, 0.5, 0.5], "{'r': 2.0, 'theta': 0.5}"),  # (was TypeError: cannot convert dictionary update ...)
+    ("goal", "r=2", "{'r': 2.0, 'theta': 0.5}"),  # (was ValueError: dictionary update sequence element #0 ...)
+    ("limits", [20.0, 15.0, 15.0], "{'F_c': 20.0, 'T_c_theta': 15.0}"),
+    ("rate_limits", 100.0, "{'F_c': 200.0}"),
+    ("velocity_limits", (1.0, 1.0), "{'r': 0.5, 'theta': 1.0}"),
+    ("bounds", [(-0.1, 0.6)], "{'theta': (-0.1, 0.6)}"),
+])
+def test_a_plan_request_names_a_field_that_is_not_a_dict(field, value, example):
+    """A control engineer's list or text where PlanRequest takes a dict of coordinate or input -> value: one
+    ParameterError naming the field, its value and the form, with an example."""
+    from flexarm.errors import ParameterError
+
+    with pytest.raises(ParameterError) as err:
+        PlanRequest(**{field: value})
+    assert str(err.value).startswith(f"{field} = {value!r} is invalid: must be a dict") and example in str(err.value)

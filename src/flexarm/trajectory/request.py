@@ -138,6 +138,13 @@ class PlanRequest:
 
     def __post_init__(self) -> None:
         named = self.named
+        for attr, example in (("goal", "{'r': 2.0, 'theta': 0.5}"), ("limits", "{'F_c': 20.0, 'T_c_theta': 15.0}"),
+                              ("rate_limits", "{'F_c': 200.0}"), ("velocity_limits", "{'r': 0.5, 'theta': 1.0}"),
+                              ("bounds", "{'theta': (-0.1, 0.6)}")):
+            value = getattr(self, attr)
+            if not isinstance(value, Mapping):  # (a list was "cannot convert dictionary update sequence ...")
+                raise ParameterError(f"{named(attr)} = {format_value(value)} is invalid: must be a dict of "
+                                     f"coordinate or input name -> value, e.g. {example} (SI units: m, rad, N, N·m)")
         if self.efforts not in EFFORT_FORMS:
             raise ParameterError(f"{as_given(named('efforts'), self.efforts)} is out of range: must be one of "
                                  f"{', '.join(repr(o) for o in EFFORT_FORMS)}")
