@@ -253,6 +253,10 @@ def test_bad_actions_get_a_clear_error(bad, words):
     (dict(hard_stop_speed=-1.0), r"^hard_stop_speed = -1.0 is out of range: must be > 0 \(inf allowed\) \(end-stop "
                                  r"impact speed that ends the episode, m/s\)$"),
     (dict(hard_stop_speed=float("nan")), r"^hard_stop_speed = nan is invalid"),
+    # channels as one text was read letter by letter ("rr": the encoder r twice), none an empty observation
+    (dict(channels="rr"), r"^channels = 'rr' is invalid: must be a list of channel names, e.g. \['r', 'theta'\]"),
+    (dict(channels=[]), r"^channels = \[\] is invalid: must name at least one sensor channel"),
+    (dict(channels=["r", "theta", "r"]), r"^channels: 'r' is given twice"),
 ])
 def test_the_control_step_and_horizon_are_bounded_as_the_arms(options, words):
     """The environments' dt and horizon: the stepped arm's bounds (flexarm.stepping.arm.check_time_step)."""

@@ -303,6 +303,9 @@ def test_bad_inputs_get_a_clear_error(base, bad, words):
         arm.step(np.zeros(3), 0.0)
     with pytest.raises(ParameterError, match="inputs = 'torque'"):
         SimulatedArm(base, inputs="torque")
+    arm.reset()
+    with pytest.raises(ParameterError, match=r"^record = 'no' is invalid: must be true or false"):
+        arm.reset(record="no")  # (was taken as true: the steps were recorded)
 
 
 def test_a_step_is_bounded_by_the_time_a_float_resolves(base):

@@ -231,7 +231,16 @@ class ArmEnv(_gym().Env):
                                                 allow_inf=True,
                                                 what="end-stop impact speed that ends the episode, m/s"))
         self.randomize = self._check_random(randomize or {}, "randomize")
+        if isinstance(channels, str):  # (read letter by letter: "rr" observed the encoder r twice)
+            raise ParameterError(f"channels = {format_value(channels)} is invalid: must be a list of channel names, "
+                                 "e.g. ['r', 'theta']")
         self.channels = tuple(CHANNELS if channels is None else channels)
+        if not self.channels:  # (an observation of nothing, or of the goal alone)
+            raise ParameterError(f"channels = {format_value(channels)} is invalid: must name at least one sensor "
+                                 "channel (default: the encoders, their rates, the root strain gauges and their rates)")
+        twice = next((c for k, c in enumerate(self.channels) if c in self.channels[:k]), None)
+        if twice is not None:
+            raise ParameterError(f"channels: {twice!r} is given twice")
         self.observe_goal = bool(observe_goal)
         self.sensor_spec = sensors
         if fixed_substeps is not None and (isinstance(fixed_substeps, bool) or not isinstance(

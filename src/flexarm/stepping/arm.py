@@ -458,8 +458,10 @@ class SimulatedArm:
         ------
         flexarm.errors.ParameterError
             For a seed that is not an integer >= 0, a state of the wrong kind, shape or not finite, or with r
-            outside the model's range (:meth:`check_r`).
+            outside the model's range (:meth:`check_r`), or a record that is not a bool.
         """
+        if not isinstance(record, (bool, np.bool_)):  # (record="no" was taken as true)
+            raise ParameterError(f"record = {format_value(record)} is invalid: must be true or false")
         observation = self.restart(state, seed, record)
         return self.observe() if observation is None else observation
 
