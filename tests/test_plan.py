@@ -245,6 +245,19 @@ def test_solver_without_a_plan_exits_3_and_names_the_constraint(tmp_path, capsys
     assert not (tmp_path / "p" / "plan.toml").exists()  # no replay of a plan that is not one
 
 
+def test_verify_none_plans_without_simulating(tmp_path, capsys):
+    """--verify none (the help's "'none': skip") was IndexError: list index out of range, a traceback after the
+    plan had been written: the plan is written and said, and nothing is simulated."""
+    out = tmp_path / "p"
+    code = main(["plan", "two-mass", "--set", "two_mass.x2=0", "--to", "x1=0.05", "--limit", "F1=1", "--verify", "none",
+                 "--out", str(out)])
+    captured = capsys.readouterr()
+    assert code == 0 and "Traceback" not in captured.err, captured.err
+    assert "simulated by flexarm" not in captured.err and f"plan: {out / 'plan.json'}" in captured.out
+    report = json.loads((out / "plan.json").read_text())
+    assert report["success"] is True and (out / "plan.toml").is_file() and (out / "reference.csv").is_file()
+
+
 def test_missing_casadi_names_the_extra(tmp_path, capsys, monkeypatch):
     monkeypatch.setitem(sys.modules, "casadi", None)  # import casadi raises ImportError
     code = main(["plan", "two-mass", "--to", "x1=0.05", "--limit", "F1=1", "--out", str(tmp_path / "p")])

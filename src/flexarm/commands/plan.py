@@ -59,7 +59,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--refinements", type=int, default=1,
                         help="re-plans on a twice finer grid when the simulation exceeds --residual (default 1)")
     parser.add_argument("--verify", default="open-loop", metavar="CONTROLLERS",
-                        help="controllers the plan is simulated with (comma list; default open-loop; 'none': skip)")
+                        help="controllers the plan is simulated with (comma list; default open-loop; 'none': no simulation, so no "
+                             "refinement either)")
     add_overrides(parser)
     parser.add_argument("--out", type=Path, default=None, help="output folder (default results/plan_<scenario>)")
     parser.add_argument("--verbose", action="store_true", help="show IPOPT's iterations")
@@ -139,9 +140,21 @@ def execute(args) -> int:
             print("  " + check.line(), file=sys.stderr)
 
     try:
-        plan, checks, history, paths = plan_and_verify(config, request, out, refinements=refinements,
-                                                       controllers=controllers or (), verbose=args.verbose,
-                                                       progress=None if args.json else progress, name="--verify")
+        if controllers:
+            plan, checks, history, paths = plan_and_verify(config, request, out, refinements=refinements,
+                                                           controllers=controllers, verbose=args.verbose,
+                                                           progress=None if args.json else progress, name="--verify")
+        else:  # --verify none: the plan alone (plan_and_verify reads its first verification: an IndexError)
+            from ..trajectory import plan_motion
+
+            try:
+                plan = plan_motion(config, request, verbose=args.verbose)
+            except PlanningFailed as exc:
+                exc.plan.write(out)
+                raise
+            paths, checks = plan.write(out), []
+            if not args.json:
+                progress(plan, checks)
     except PlanningFailed as exc:
         print(f"flexarm: no plan: {exc}", file=sys.stderr)
         print(f"the solver's report: {out / 'plan.json'}", file=sys.stderr)
