@@ -59,8 +59,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--refinements", type=int, default=1,
                         help="re-plans on a twice finer grid when the simulation exceeds --residual (default 1)")
     parser.add_argument("--verify", default="open-loop", metavar="CONTROLLERS",
-                        help="controllers the plan is simulated with (comma list; default open-loop; 'none': no simulation, so no "
-                             "refinement either)")
+                        help="controllers the plan is simulated with (comma list; default open-loop; 'none': no "
+                             "simulation, so no refinement either)")
     add_overrides(parser)
     parser.add_argument("--out", type=Path, default=None, help="output folder (default results/plan_<scenario>)")
     parser.add_argument("--verbose", action="store_true", help="show IPOPT's iterations")
