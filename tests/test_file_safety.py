@@ -252,6 +252,23 @@ def test_out_a_loop_of_links_is_one_line_and_exit_2(tmp_path, capsys):
         assert err.count("\n") == 1 and "its symbolic links form a loop" in err
 
 
+def test_out_a_dangling_link_creates_nothing_where_it_points(tmp_path, capsys):
+    """A --out that is a link to nowhere (a folder on a disk not mounted, moved away): the run made the folder the
+    link names, wherever that is; a link to an existing folder is still written where it points."""
+    (tmp_path / "D").symlink_to(tmp_path / "unmounted" / "results")
+    assert run_into(tmp_path / "D") == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"flexarm: error: --out '{tmp_path / 'D'}' is a symbolic link to "
+                                                   f"'{tmp_path / 'unmounted' / 'results'}', which does not exist"), err
+    assert not (tmp_path / "unmounted").exists() and (tmp_path / "D").is_symlink()
+    assert main(["compare", "fast", "--controllers", "servo", "--out", str(tmp_path / "D")]) == 2
+    assert "which does not exist" in capsys.readouterr().err and not (tmp_path / "unmounted").exists()
+    # a folder under the link: "cannot be used: File exists" after the run (a plan's FileExistsError traceback)
+    assert run_into(tmp_path / "D" / "sub") == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"cannot be written: '{tmp_path / 'D'}' is a symbolic link to" in err, err
+
+
 def test_out_the_current_folder_is_refused_and_left_as_it_was(tmp_path, monkeypatch, capsys):
     out = tmp_path / "D"
     assert run_into(out) == 0

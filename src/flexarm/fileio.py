@@ -137,7 +137,7 @@ def check_output_dir(path, what: str = "--out", replaced: bool = False, marks=No
     ------
     flexarm.errors.ParameterError
         One line naming the folder and why it cannot be used: an existing file, a path under a file, a
-        loop of symbolic links, a location that is not writable, the current folder for ``replaced``, a folder
+        loop of symbolic links, a link to nothing, a location that is not writable, the current folder for ``replaced``, a folder
         of other files for ``marks``.
     """
     import errno
@@ -157,6 +157,11 @@ def check_output_dir(path, what: str = "--out", replaced: bool = False, marks=No
         raise ParameterError(f"{what} {text!r} is an existing file, not a folder: give a folder path")
     probe = path
     while not probe.exists():
+        if probe.is_symlink():  # (a run made the folder it names, on a disk not mounted say; a plan's FileExistsError)
+            where = f"{text!r} is" if probe == path else f"{text!r} cannot be written: {str(probe)!r} is"
+            raise ParameterError(f"{what} {where} a symbolic link to {os.readlink(probe)!r}, which does not exist: "
+                                 f"flexarm makes no folder where a link points; create that folder, or give another "
+                                 f"{what}")
         if probe.parent == probe:
             break
         probe = probe.parent
