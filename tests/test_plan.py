@@ -353,3 +353,23 @@ def test_a_plan_request_names_a_field_that_is_not_a_dict(field, value, example):
     with pytest.raises(ParameterError) as err:
         PlanRequest(**{field: value})
     assert str(err.value).startswith(f"{field} = {value!r} is invalid: must be a dict") and example in str(err.value)
+
+
+def test_the_help_states_the_ranges_the_options_are_checked_against(capsys):
+    """--intervals, --degree and --refinements said their defaults only; a value outside the range the help now
+    states is refused, its ends are accepted."""
+    from flexarm.commands.plan import MAX_REFINEMENTS
+    from flexarm.trajectory.request import DEGREE_RANGE, INTERVALS_RANGE
+
+    with pytest.raises(SystemExit):
+        main(["plan", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for words in (f"collocation intervals, {INTERVALS_RANGE[0]} to {INTERVALS_RANGE[1]}",
+                  f"collocation points per interval, {DEGREE_RANGE[0]} to {DEGREE_RANGE[1]}",
+                  f"exceeds --residual, 0 to {MAX_REFINEMENTS}"):
+        assert words in text, text
+    for lo, hi, field in ((*INTERVALS_RANGE, "intervals"), (*DEGREE_RANGE, "degree")):
+        assert getattr(PlanRequest(**{field: lo}), field) == lo and getattr(PlanRequest(**{field: hi}), field) == hi
+        for bad in (lo - 1, hi + 1):
+            with pytest.raises(Exception, match=f"{field} = {bad} is out of range"):
+                PlanRequest(**{field: bad})

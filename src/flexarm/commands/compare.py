@@ -36,7 +36,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--output-step", type=float, default=COMPARE_OUTPUT_STEP,
                         help=f"sampling of the runs, s (default {COMPARE_OUTPUT_STEP})")
     parser.add_argument("--jobs", "-j", type=int, default=None, help="worker processes (default: all cores)")
-    parser.add_argument("--timeout", type=float, default=None, metavar="SECONDS", help="wall-time limit per run")
+    parser.add_argument("--timeout", type=float, default=None, metavar="SECONDS", help="wall-time limit per run, s (> 0)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument("--plan-residual", type=float, default=None, metavar="M",

@@ -25,12 +25,14 @@ from pathlib import Path
 from . import add_overrides
 
 NAME = "plan"
+#: The most re-plans on a finer grid --refinements may ask for.
+MAX_REFINEMENTS = 4
 HELP = "plan a rest-to-rest move on the nonlinear arm (time-optimal, within limits) -> tables flexarm run replays"
 
 
 def add_arguments(parser) -> None:
     from ..trajectory import OBJECTIVES
-    from ..trajectory.request import EFFORT_FORMS
+    from ..trajectory.request import DEGREE_RANGE, EFFORT_FORMS, INTERVALS_RANGE
 
     parser.add_argument("scenario", help="bundled scenario name or a TOML file")
     parser.add_argument("--to", default=None, metavar="AXIS=VALUE,...",
@@ -48,16 +50,19 @@ def add_arguments(parser) -> None:
     parser.add_argument("--velocity-limit", default=None, metavar="AXIS=VALUE,...", help="joint rate limits, m/s, rad/s")
     parser.add_argument("--bound", default=None, metavar="AXIS=LOW:HIGH,...",
                         help="keep-out bounds: the joint stays within [LOW, HIGH] (m, rad), e.g. theta=-0.1:0.6")
-    parser.add_argument("--intervals", type=int, default=None, help="collocation intervals (default 40)")
+    parser.add_argument("--intervals", type=int, default=None,
+                        help=f"collocation intervals, {INTERVALS_RANGE[0]} to {INTERVALS_RANGE[1]} (default 40)")
     parser.add_argument("--degree", type=int, default=None,
-                        help="collocation points per interval (Radau IIA; default 5 for a flexible arm, else 3)")
+                        help=f"collocation points per interval, {DEGREE_RANGE[0]} to {DEGREE_RANGE[1]} (Radau IIA; "
+                             "default 5 for a flexible arm, else 3)")
     parser.add_argument("--efforts", choices=EFFORT_FORMS, default="auto",
                         help="the efforts over an interval: steps (constant), ramps (continuous, linear between the "
                              "grid points) or auto (default: ramps when the grid does not resolve the fastest "
                              "flexible mode)")
     parser.add_argument("--max-iterations", type=int, default=3000, help="IPOPT iterations (default 3000)")
     parser.add_argument("--refinements", type=int, default=1,
-                        help="re-plans on a twice finer grid when the simulation exceeds --residual (default 1)")
+                        help=f"re-plans on a twice finer grid when the simulation exceeds --residual, 0 to "
+                             f"{MAX_REFINEMENTS} (default 1)")
     parser.add_argument("--verify", default="open-loop", metavar="CONTROLLERS",
                         help="controllers the plan is simulated with (comma list; default open-loop; 'none': no "
                              "simulation, so no refinement either)")
@@ -109,7 +114,7 @@ def execute(args) -> int:
     from . import output_folder
 
     request = request_from_args(args)
-    refinements = int(check_real("--refinements", args.refinements, lo=0, hi=4, integer=True,
+    refinements = int(check_real("--refinements", args.refinements, lo=0, hi=MAX_REFINEMENTS, integer=True,
                                  what="re-plans on a finer grid"))
     out = output_folder(args.out or Path("results") / f"plan_{Path(str(args.scenario)).stem}",
                         marks=("plan.json", "plan.toml"), writer="flexarm plan")

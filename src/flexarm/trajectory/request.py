@@ -25,6 +25,9 @@ __all__ = ["PlanRequest", "OBJECTIVES", "EFFORT_FORMS", "parse_assignments", "pa
 OBJECTIVES = ("time", "effort", "jerk")
 #: How the planned efforts vary over an interval (see :class:`PlanRequest`).
 EFFORT_FORMS = ("auto", "steps", "ramps")
+#: The collocation intervals a request may ask for (least, most) and the collocation points per interval.
+INTERVALS_RANGE = (4, 2000)
+DEGREE_RANGE = (1, 6)
 
 
 @dataclass(frozen=True)
@@ -192,9 +195,10 @@ class PlanRequest:
         object.__setattr__(self, "bounds", bounds)
         if self.intervals is not None:
             object.__setattr__(self, "intervals", int(check_real(
-                named("intervals"), self.intervals, lo=4, hi=2000, integer=True, what="collocation intervals")))
+                named("intervals"), self.intervals, lo=INTERVALS_RANGE[0], hi=INTERVALS_RANGE[1], integer=True,
+                what="collocation intervals")))
         if self.degree is not None:
-            object.__setattr__(self, "degree", int(check_real(named("degree"), self.degree, lo=1, hi=6, integer=True,
+            object.__setattr__(self, "degree", int(check_real(named("degree"), self.degree, lo=DEGREE_RANGE[0], hi=DEGREE_RANGE[1], integer=True,
                                                               what="collocation points per interval")))
         object.__setattr__(self, "regularization", check_real(
             named("regularization"), self.regularization, lo=0.0, hi=1.0, what="weight of the effort beside the "
