@@ -202,6 +202,14 @@ def test_another_arms_state_is_refused_and_leaves_the_arm_as_it_was(parts):
     assert b.t == 0.0 and np.array_equal(b.observe().q, a.observe().q)
     b.set_state(before)  # its own state restores as before
     assert b.t == 0.005
+    # an arm of other coordinates (the rigid arm's 3): the message proposed reset(state=state.x[:6]), the rigid
+    # arm started at r, θ, φ and the 7-coordinate arm's q11, q12, q21 as its rates
+    rigid = flexarm.SimulatedArm(flexarm.load_scenario("rigid"), inputs="efforts")
+    with pytest.raises(ParameterError, match=r"is another SimulatedArm's ArmState, of an arm of 7 coordinates \(this "
+                                             r"one has 3\): .*its coordinates are state.x\[:7\], its rates "
+                                             r"state.x\[7:14\]$") as err:
+        rigid.set_state(saved)
+    assert "state.x[:6]" not in str(err.value)
 
 
 # --------------------------------------------------------------------------- Sweep, run_sweep

@@ -959,7 +959,7 @@ class SimulatedArm:
         memo = self._memo(holders)
         saved = tuple(copy.deepcopy(vars(h), dict(memo)) for h in holders)
         arm = {"steps": self.steps, "largest": self._largest, "status": self._status, "message": self._message,
-               "warned": self._warned, "seed": self.seed,
+               "warned": self._warned, "seed": self.seed, "dof": self.dof,
                "record": None if self._record is None else list(self._record)}
         return ArmState(t=float(self.run.t), x=self.run.x.copy(), _run=self.run.snapshot(), _holders=saved, _arm=arm,
                         _owner=self._identity)
@@ -970,9 +970,14 @@ class SimulatedArm:
             raise ParameterError(f"state = {format_value(state)} is invalid: must be an ArmState of this arm "
                                  "(SimulatedArm.get_state)")
         if state._owner is not self._identity:  # (was a TypeError or ValueError from copy.deepcopy, arm half-restored)
-            raise ParameterError(f"state (t = {state.t:g} s) is another SimulatedArm's ArmState: a state restores on "
-                                 "the arm that made it (its bookkeeping refers to that arm's drives, events and "
-                                 "integration); to start this arm at its coordinates and rates: "
+            head = f"state (t = {state.t:g} s) is another SimulatedArm's ArmState"
+            why = ("a state restores on the arm that made it (its bookkeeping refers to that arm's drives, events and "
+                   "integration)")
+            other = state._arm.get("dof", self.dof)
+            if other != self.dof:  # (state.x[:2·dof] proposed its modal coordinates as this arm's rates)
+                raise ParameterError(f"{head}, of an arm of {other} coordinates (this one has {self.dof}): {why}; its "
+                                     f"coordinates are state.x[:{other}], its rates state.x[{other}:{2 * other}]")
+            raise ParameterError(f"{head}: {why}; to start this arm at its coordinates and rates: "
                                  f"reset(state=state.x[:{2 * self.dof}])")
 
     def set_state(self, state: ArmState) -> None:
