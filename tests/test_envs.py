@@ -257,6 +257,9 @@ def test_bad_actions_get_a_clear_error(bad, words):
     (dict(channels="rr"), r"^channels = 'rr' is invalid: must be a list of channel names, e.g. \['r', 'theta'\]"),
     (dict(channels=[]), r"^channels = \[\] is invalid: must name at least one sensor channel"),
     (dict(channels=["r", "theta", "r"]), r"^channels: 'r' is given twice"),
+    # overrides as one text was applied letter by letter ("override 'a' is not of the form key=value")
+    (dict(overrides="arm.EI=900"), r"^overrides = 'arm.EI=900' is invalid: must be a list of 'key=value' strings"),
+    (dict(overrides={"arm.EI": 900}), r"^overrides = \{'arm.EI': 900\} is invalid: must be a list of 'key=value'"),
 ])
 def test_the_control_step_and_horizon_are_bounded_as_the_arms(options, words):
     """The environments' dt and horizon: the stepped arm's bounds (flexarm.stepping.arm.check_time_step)."""

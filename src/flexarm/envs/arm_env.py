@@ -178,6 +178,10 @@ class ArmEnv(_gym().Env):
         self.render_mode = None
         self.task = task
         base = _load(config if config is not None else task.config)
+        if isinstance(overrides, (str, bytes, dict)):  # (a text was applied letter by letter: "override 'a' ...")
+            hint = " (of a dict: [f'{k}={v}' for k, v in overrides.items()])" if isinstance(overrides, dict) else ""
+            raise ParameterError(f"overrides = {format_value(overrides)} is invalid: must be a list of 'key=value' "
+                                 f"strings, e.g. ['arm.g=0']{hint}")
         base = apply_overrides(base, list(overrides)) if overrides else base
         if tolerance is not None:
             try:
