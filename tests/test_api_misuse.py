@@ -333,6 +333,10 @@ def test_load_run_of_a_run_whose_file_lost_a_column_says_which(saved_run, tmp_pa
             warnings.simplefilter("error")
             with pytest.raises(ParameterError, match=rf"timeseries.csv: .*{words}"):
                 flexarm.load_run(folder)
+    for text, holds in (("[1, 2]", "a list"), ('{"files": 3}', "a files entry that is no table")):
+        (folder / "run.json").write_text(text)  # (was "unreadable run record (AttributeError)")
+        with pytest.raises(ParameterError, match=rf"run.json: not a run record `flexarm run` writes .*{holds}\)$"):
+            flexarm.load_run(folder)
     (folder / "run.json").write_text("{}")  # (was reported as unreadable samples, KeyError)
     with pytest.raises(ParameterError, match=r"run.json: no 'columns' table \(each column's unit\)"):
         flexarm.load_run(folder)

@@ -372,9 +372,14 @@ def load_run(directory) -> SimulationResult:
     text = read_text(record_path, "run record", MAX_RECORD_BYTES)  # a regular file, bounded
     try:
         record = json.loads(text)
-        listed = record.get("files", {}).get("timeseries")
-    except (ValueError, AttributeError, RecursionError) as exc:
-        raise ParameterError(f"{record_path}: unreadable run record ({type(exc).__name__})") from None
+    except (ValueError, RecursionError) as exc:
+        raise ParameterError(f"{record_path}: unreadable run record (not JSON: {type(exc).__name__})") from None
+    if not isinstance(record, dict) or not isinstance(record.get("files", {}), dict):  # (was "(AttributeError)")
+        holds = "a files entry that is no table" if isinstance(record, dict) else \
+            {list: "a list", str: "a string"}.get(type(record), "a single value")
+        raise ParameterError(f"{record_path}: not a run record `flexarm run` writes (a JSON object with 'files' and "
+                             f"'columns' tables; this holds {holds})")
+    listed = record.get("files", {}).get("timeseries")
     candidates = [listed] if isinstance(listed, str) and listed in TIMESERIES_FILES.values() else []
     candidates += [name for name in TIMESERIES_FILES.values() if name not in candidates]
     source = next((directory / name for name in candidates if os.path.lexists(directory / name)), None)
