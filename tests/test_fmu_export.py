@@ -248,6 +248,19 @@ def test_a_parameter_out_of_its_range_is_refused_naming_it(fmus, key, changes, s
                for message in logged), logged
 
 
+@pytest.mark.parametrize("key, r", [("damped2", 2.5), ("damped2", 0.0), ("sampled3", -1.0)])
+def test_a_start_value_of_r_outside_the_beam_is_refused_at_initialization(fmus, key, r):
+    """r beyond arm.L2 = 2 m was refused as "the mass matrix of the free coordinates is singular" (or simulated),
+    r = 0 as the beam model's singularity: the start value is named with its range, as flexarm's initial.r."""
+    logged = []
+    with pytest.raises(Exception, match="ExitInitializationMode failed"):
+        simulate_fmu(str(fmus[key].path), stop_time=0.01, output_interval=0.005, start_values={"r": r},
+                     logger=lambda *args: logged.append(args[-1].decode() if isinstance(args[-1], bytes) else
+                                                        str(args[-1])))
+    assert any(m.startswith("flexarm: the start value of r is out of range: must be > 0 and <= arm.L2 = 2 m")
+               and m.endswith(f"(r = {r:g} m)") for m in logged), logged
+
+
 def test_damping_ratio_per_mode_is_one_parameter_per_mode():
     from flexarm.export.fmu import describe
 

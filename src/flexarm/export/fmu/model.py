@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -125,6 +126,7 @@ class FmuModel:
     patches: list  # (parameter index, CF index, PATCH_* kind, slope)
     events: list  # (kind, axis)
     contact_events: bool = False  # the elastic stops' contacts, at which flexarm restarts its integration
+    L2: float = math.inf  # beam 2's length, m: a start value of r outside (0, L2] is refused at initialization
     controller: dict = field(default_factory=dict)
     solver: dict = field(default_factory=dict)
     variables: list = field(default_factory=list)
@@ -402,7 +404,7 @@ def describe(config, with_controller: bool = False) -> FmuModel:
         eom_text=open(eom.__file__, encoding="utf-8").read(), dof=plant.dof, n_modes=plant.n, kernel=kt,
         locks=locks, end_stops=end_stops,
         tip_rows=[list(map(float, row)) for row in np.asarray(model.tip_deflection_matrix(), dtype=float)],
-        L1=float(config.arm.L1), strain_gain=gauges_gain,
+        L1=float(config.arm.L1), L2=float(config.arm.L2), strain_gain=gauges_gain,
         x0=[float(v) for v in x0], x_nominal=x_nominal, state_names=state_names, state_units=state_units,
         inputs=inputs, parameters=parameters, patches=patches, events=events, controller=controller,
         contact_events=contact_events,

@@ -75,6 +75,8 @@ def model_header(fm: FmuModel, guid: str, kinds: tuple) -> str:
         f'#define FA_GUID "{guid}"',
         f"#define FA_HAS_ME {int('me' in kinds)}", f"#define FA_HAS_CS {int('cs' in kinds)}",
         f"#define FA_DOF {fm.dof}", f"#define FA_NX {fm.nx}", f"#define FA_NZ {ctl.get('nz', 0)}",
+        f"#define FA_L2 {c._c_number(fm.L2) if fm.L2 < float('inf') else 'INFINITY'}",
+        f'#define FA_START_R_TEXT "must be > 0 and <= arm.L2 = {fm.L2:g} m (the protruding length of beam 2)"',
         f"#define FA_NB {ctl.get('nb', 0)}", "#define FA_NU_PLANT 3",
         f"#define FA_NTERMS {kt.ci[L.CI_NTERMS]}", f"#define FA_ELASTIC_ROW {_elastic_row(fm)}",
         f"#define FA_NIN {len(fm.inputs)}", f"#define FA_NOUT {len(OUTPUTS)}", f"#define FA_NEVENT {len(fm.events)}",

@@ -25,6 +25,7 @@ const char *fa_code_message(int code) {
     case FA_RHS_SINGULAR: return "the mass matrix of the free coordinates is singular (the report's S flag)";
     case FA_RHS_NONFINITE_DERIVATIVE: return "the state derivative became NaN or infinite";
     case FA_STEP_TOO_SMALL: return "required step size is less than spacing between numbers";
+    case FA_START_R: return "the start value of r is out of range: " FA_START_R_TEXT;
     default: return "unknown failure";
     }
 }
@@ -377,6 +378,11 @@ void fa_continuous_time_mode(fa_model *m) {
 int fa_initialized(fa_model *m) {
     fa_apply_parameters(m);
     m->evaluated = 0;
+    /* (r = 100 m on a 2 m beam was refused as "the mass matrix ... is singular", r = 0 as the beam model's) */
+    if (!(m->x[0] > 0.0 && m->x[0] <= FA_L2)) {
+        m->code = FA_START_R;
+        return m->code;
+    }
 #if FA_SAMPLED
     {
         const double tol = 1e-12 * fmax(1.0, fabs(m->t));

@@ -17,6 +17,7 @@
 /* Right-hand-side codes: the kernel's (FA_RHS_*, flexarm.compiled._layout), and the integrator's own. */
 #define FA_OK FA_RHS_OK
 #define FA_STEP_TOO_SMALL 100
+#define FA_START_R 101 /* at initialization: the start value of r outside (0, arm.L2] */
 
 /* DOP853 with dense output, the step-size control of flexarm's compiled loop. */
 typedef struct {
