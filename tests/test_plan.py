@@ -328,6 +328,9 @@ def test_the_efforts_option_reaches_the_request():
     # (named "controller.type = 'pid' is out of range", a parameter the user never gave)
     (["--verify", "servo,pid"], "flexarm: error: --verify: 'pid' names no controller; registered: servo,"),
     (["--verify", ","], "flexarm: error: --verify ',' is empty: give controllers (comma list) or 'none'"),
+    # (refused after the "flexarm: planning ..." line)
+    (["--limit", "Fc=5"], "flexarm: error: --limit Fc: no such input (the planned inputs are F_c, T_c_theta, T_c_phi)"),
+    (["--rate-limit", "F=5"], "flexarm: error: --rate-limit F: no such input"),
 ])
 def test_contradictory_or_repeated_plan_options_are_refused_before_planning(tmp_path, capsys, args, message):
     out = tmp_path / "plan"

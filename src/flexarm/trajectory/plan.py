@@ -371,6 +371,17 @@ def check_goal(config, request: PlanRequest) -> dict:
     if unknown:
         raise ParameterError(f"{request.entries('goal', unknown)}: no such coordinate to move (the goals are of "
                              f"{', '.join(default_goal)})")
+    # the efforts planned (planning_model's actuated inputs): a misspelt one was refused only after the command
+    # said it was planning (and once CasADi was imported)
+    from ..plants import plant_class
+
+    names = tuple(plant_class(config).input_names)
+    inputs = names if config.plant_settings.reads_arm else names[:1]  # (the two masses: F1 alone is planned)
+    for key in ("limits", "rate_limits"):
+        bad = [k for k in getattr(request, key) if k not in inputs]
+        if bad:
+            raise ParameterError(f"{request.entries(key, bad)}: no such input (the planned inputs are "
+                                 f"{', '.join(inputs)})")
     return default_goal
 
 
