@@ -375,8 +375,8 @@ def load_run(directory) -> SimulationResult:
     except (ValueError, RecursionError) as exc:
         raise ParameterError(f"{record_path}: unreadable run record (not JSON: {type(exc).__name__})") from None
     if not isinstance(record, dict) or not isinstance(record.get("files", {}), dict):  # (was "(AttributeError)")
-        holds = "a files entry that is no table" if isinstance(record, dict) else \
-            {list: "a list", str: "a string"}.get(type(record), "a single value")
+        holds = "a files entry that is no table" if isinstance(record, dict) else "a list" if isinstance(record, list) \
+            else "a string" if isinstance(record, str) else "a single value"
         raise ParameterError(f"{record_path}: not a run record `flexarm run` writes (a JSON object with 'files' and "
                              f"'columns' tables; this holds {holds})")
     listed = record.get("files", {}).get("timeseries")
