@@ -659,6 +659,18 @@ def test_no_compiler_is_a_clear_error(tmp_path, capsys, monkeypatch):
     assert "needs a C compiler" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("name", ["arm", "arm.zip", "arm.FMU.txt"])
+def test_an_out_that_is_not_an_fmu_file_name_is_refused_before_the_build(tmp_path, capsys, name):
+    """--out arm (no .fmu) wrote a file "arm" that importers do not take for an FMU (FMPy, OpenModelica look for
+    the .fmu suffix); refused in one line before anything is compiled."""
+    out = tmp_path / name
+    assert main(["export", "fmu", "rigid", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"flexarm: error: --out {str(out)!r} is invalid: an FMU's file "
+                                                   "name ends in .fmu"), err
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
 def test_command_writes_the_fmu(fmus):
     md = read_model_description(str(fmus["fast3"]))
     assert md.fmiVersion == "3.0" and md.coSimulation is not None and md.modelExchange is None

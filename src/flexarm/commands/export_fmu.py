@@ -21,7 +21,7 @@ HELP = "write the arm as an FMU (FMI 2 or 3; co-simulation, model exchange or bo
 
 def add_arguments(parser) -> None:
     parser.add_argument("scenario", help="bundled scenario name (see `flexarm list`) or a TOML file")
-    parser.add_argument("--out", type=Path, help="the FMU file to write (default: <run name>.fmu here)")
+    parser.add_argument("--out", type=Path, help="the FMU file to write, NAME.fmu (default: <run name>.fmu here)")
     parser.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version (default 2)")
     parser.add_argument("--kind", choices=("cs", "me", "both"), default="both",
                         help="co-simulation (embedded DOP853), model exchange, or both (default)")
@@ -40,6 +40,11 @@ def execute(args) -> int:
     from ..scenarios import load_scenario
 
     config = load_scenario(args.scenario, args.overrides)
+    if args.out is not None and args.out.suffix.lower() != ".fmu":  # (--out arm wrote a file importers do not take)
+        from ..errors import ParameterError
+
+        raise ParameterError(f"--out {str(args.out)!r} is invalid: an FMU's file name ends in .fmu (importers look "
+                             f"for it), e.g. {str(args.out.with_suffix('.fmu'))!r}")
     out = output_file(args.out if args.out is not None else Path(f"{config.name}.fmu"), ours=is_flexarm_fmu,
                       kind="an FMU")
     kinds = ("cs", "me") if args.kind == "both" else (args.kind,)
