@@ -661,8 +661,8 @@ def test_no_compiler_is_a_clear_error(tmp_path, capsys, monkeypatch):
 
 @pytest.mark.parametrize("name", ["arm", "arm.zip", "arm.FMU.txt"])
 def test_an_out_that_is_not_an_fmu_file_name_is_refused_before_the_build(tmp_path, capsys, name):
-    """--out arm (no .fmu) wrote a file "arm" that importers do not take for an FMU (FMPy, OpenModelica look for
-    the .fmu suffix); refused in one line before anything is compiled."""
+    """--out arm (no .fmu) wrote a file "arm": the FMI standard names an FMU NAME.fmu (FMPy reads any zip, tools
+    that pick files by their suffix do not); refused in one line before anything is compiled."""
     out = tmp_path / name
     assert main(["export", "fmu", "rigid", "--out", str(out)]) == 2
     err = capsys.readouterr().err

@@ -40,11 +40,11 @@ def execute(args) -> int:
     from ..scenarios import load_scenario
 
     config = load_scenario(args.scenario, args.overrides)
-    if args.out is not None and args.out.suffix.lower() != ".fmu":  # (--out arm wrote a file importers do not take)
+    if args.out is not None and args.out.suffix.lower() != ".fmu":  # (--out arm wrote a file 'arm', no FMU by its name)
         from ..errors import ParameterError
 
-        raise ParameterError(f"--out {str(args.out)!r} is invalid: an FMU's file name ends in .fmu (importers look "
-                             f"for it), e.g. {str(args.out.with_suffix('.fmu'))!r}")
+        raise ParameterError(f"--out {str(args.out)!r} is invalid: an FMU's file name ends in .fmu (the FMI "
+                             f"standard's), e.g. {str(args.out.with_suffix('.fmu'))!r}")
     out = output_file(args.out if args.out is not None else Path(f"{config.name}.fmu"), ours=is_flexarm_fmu,
                       kind="an FMU")
     kinds = ("cs", "me") if args.kind == "both" else (args.kind,)
