@@ -313,6 +313,11 @@ def test_view_command_writes_one_file_and_refuses_what_is_not_an_arm_run(short_r
     assert "two-mass model has no arm to draw" in capsys.readouterr().err
     assert main(["view", str(short_runs["base"]), "--signal", "nope"]) == 2
     assert "--signal nope: no such column" in capsys.readouterr().err
+    # a misspelt column gets the closest one; an empty one is shown quoted (was "--signal : no such column")
+    assert main(["view", str(short_runs["base"]), "--signal", "q11dot"]) == 2
+    assert "--signal q11dot: no such column (did you mean 'q11_dot'?); the runs have: " in capsys.readouterr().err
+    assert main(["view", str(short_runs["base"]), "--signal", ""]) == 2
+    assert "--signal '': no such column; the runs have: " in capsys.readouterr().err
 
 
 def _rgb(hex_colour):

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..version import __version__
-from ..errors import ParameterError
+from ..errors import ParameterError, closest_name
 from ..fileio import atomic_write_text, check_replaceable, file_starts_with_mark
 from ..labels import describe, text_label
 from .geometry import ArmGeometry
@@ -80,8 +80,10 @@ def viewer_payload(geometries: list[ArmGeometry], signals=None) -> dict:
     extra = list(signals or [])
     unknown = [s for s in extra if s not in available]
     if unknown:
-        raise ParameterError(f"--signal {', '.join(unknown)}: no such column; the runs have: "
-                             f"{', '.join(sorted(available))}")
+        shown = ", ".join(s if s.strip() == s and s else repr(s) for s in unknown)  # ("--signal : no such column")
+        close = closest_name(unknown[0], sorted(available)) if len(unknown) == 1 else None
+        hint = f" (did you mean {close!r}?)" if close else ""
+        raise ParameterError(f"--signal {shown}: no such column{hint}; the runs have: {', '.join(sorted(available))}")
     wanted = []
     for g in geometries:
         wanted += list(g.result.metadata["coordinates"])
