@@ -88,6 +88,21 @@ def test_strict_geometry_stops_at_the_crossing():
     assert g["peak_r"] == pytest.approx(2.0, abs=1e-6) and g["peak_time"] == crossing and g["peak_exact"]
 
 
+def test_a_run_stopped_beyond_l2_after_its_last_sample_records_the_excursion_to_the_stop():
+    """The fast servo sampled at 1 s (ms typed as s) drives r past L2 = 2 m at 0.0707 s and stops at 0.087 s with a
+    singular mass matrix at r = 2.51 m, after the last sample (0.05 s): the record said 'peak 2 m at t = 0.07071 s,
+    0 s outside in total, run stopped' and outside_at_end false; the stop's located state is the end."""
+    res = run(load_scenario("fast", ["controller.sample_time=1"]))
+    stop = res.events[-1]
+    assert res.status == "failed" and stop["kind"] == "singular_mass_matrix" and stop["time"] > res.t[-1]
+    exit_ = next(e for e in res.events if e["kind"] == "geometry_exit")
+    assert stop["state"][0] > 2.0 and exit_["time"] < stop["time"]
+    g = res.metadata["validity"]["geometry"]
+    assert g["peak_r"] == stop["state"][0] and g["peak_time"] == stop["time"] and g["peak_exact"]
+    assert g["time_outside"] == pytest.approx(stop["time"] - exit_["time"], rel=1e-12) and g["outside_at_end"]
+    assert not g["came_back"]
+
+
 def test_r_reaching_r_min_always_stops_at_the_located_crossing(make_config):
     # rigid model (n = 0): the beam slides in under gravity towards r = 0, outside the beam model
     config = make_config(modes={"n": 0}, axes={"r": "free", "theta": locked(1.2), "phi": locked(0.0)},

@@ -196,7 +196,12 @@ def _excursions(result, L2: float) -> dict:
     exits = [e["time"] for e in events if e.get("kind") == "geometry_exit" and "exceeded" in e.get("message", "")]
     returns = [e["time"] for e in events if e.get("kind") == "geometry_return"]
     r = np.asarray(result["r"]) if len(result.t) else np.zeros(0)
-    outside_now = bool(r.size and r[-1] > L2)
+    last = float(result.t[-1]) if len(result.t) else 0.0
+    # a run that stopped after its last sample (a singular mass matrix, say) ends at the stop's located state: it
+    # said "0 s outside in total", "peak 2 m" at the exit, and outside_at_end false, of a run stopped at r = 2.51 m
+    stop = next((e for e in reversed(events) if "state" in e and float(e["time"]) > last), None)
+    r_end = float(stop["state"][0]) if stop is not None else (float(r[-1]) if r.size else 0.0)
+    outside_now = bool((r.size or stop is not None) and r_end > L2)
     if not exits and not (r.size and r.max() > L2):
         return {"left": False}
     peaks = [e for e in events if e.get("kind") == "geometry_peak"]
@@ -211,9 +216,11 @@ def _excursions(result, L2: float) -> dict:
     if crossing is not None and peak <= L2 and "state" in crossing:
         # no sample beyond L2: the run stopped at the exit (strict geometry), whose located r is the largest
         peak, peak_time, exact = float(crossing["state"][0]), float(crossing["time"]), True
+    if stop is not None and r_end > peak:  # (the stop's located r beyond every peak and sample)
+        peak, peak_time, exact = r_end, float(stop["time"]), True
     # time outside: the exit/return intervals, the last one open until the end if r is still outside; the end is
     # the last sample or a located crossing after it (a run stopped at the exit has its samples before it)
-    end = max([float(result.t[-1]) if len(result.t) else 0.0, *exits, *returns])
+    end = max([last, *exits, *returns, *([float(stop["time"])] if stop is not None else [])])
     spans, total = sorted([(t, 1) for t in exits] + [(t, -1) for t in returns]), 0.0
     start = None
     for t, kind in spans:
