@@ -52,6 +52,9 @@ def test_a_perturbed_value_out_of_range_is_named_as_given():
     (["fast", "--set", "arm.EI=-3"], "arm.EI = -3 is out of range"),
     (["two-mass"], "plant = 'two-mass' is not the arm"),
     (["fast", "--controllers", "servo,lqr", "--perturb", "arm.mp=-1"], "--perturb arm.mp=-1: arm.mp = -1.0 is out"),
+    # (the planner's "give limits={'F_c': VALUE}", the API's words, after the "comparing" line)
+    (["fast", "--controllers", "plan+servo,servo"], "--controllers: plan+servo plans the move within the efforts' "
+                                                    "limits, and limits.F_c = inf"),
 ])
 def test_compare_refuses_its_scenario_and_arms_in_one_line_before_it_says_it_is_comparing(tmp_path, capsys,
                                                                                            command, needle):

@@ -129,6 +129,13 @@ def check_comparison(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), over
     choices = _choices(controllers, controllers_name)
     config = load_scenario(scenario, [f"solver.output_step={output_step!r}", *overrides])
     require_arm(config, "flexarm compare (the controllers' figures of merit at the tip)")
+    planned = [c.label for c in choices if c.planned]
+    unlimited = [k for k, v in zip(("F_c", "T_c_theta", "T_c_phi"), config.limits.u_max()) if not math.isfinite(v)]
+    if planned and unlimited:  # (the planner's refusal came after "comparing ...", in the API's words)
+        raise ParameterError(f"{controllers_name}: {planned[0]} plans the move within the efforts' limits, and "
+                             f"limits.{unlimited[0]} = inf (the time-optimal move with an unlimited {unlimited[0]} "
+                             f"takes no time): give limits.{unlimited[0]} a value (--set limits.{unlimited[0]}=VALUE "
+                             "or the scenario's [limits], N or N·m)")
     arms = arm_variants(config, _perturbations(perturb, perturb_name), perturb_name)
     return choices, config, arms
 
