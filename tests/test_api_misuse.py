@@ -133,6 +133,8 @@ def test_run_given_a_controller_name_says_how_to_choose_one(parts, controller):
     ((np.nan, 0.3, 0.2), (0.0, 0.0, 0.0), r"rigid = \[nan, 0.3, 0.2\] is invalid: must be 3 finite numbers"),
     ((0.0, 0.3, 0.2), (0.0, 0.0, 0.0), "rigid r = 0.0 m is out of range: must be > 0"),  # was ZeroDivisionError
     ((-1.0, 0.3, 0.2), (0.0, 0.0, 0.0), "rigid r = -1.0 m is out of range"),            # was an answer
+    # beyond the beam's length (the inside part of beam 2 of negative length): was an answer too
+    ((9.0, 0.3, 0.2), (0.0, 0.0, 0.0), r"rigid r = 9.0 m is out of range: must be > 0 and <= arm.L2 = 2 m"),
     ((1.0, 0.3, 0.2), (0.0, 0.0), r"rates of shape \(2,\) is invalid"),
 ])
 def test_holding_state_refuses_a_bad_operating_point(parts, rigid, rates, match):
@@ -150,6 +152,10 @@ def test_holding_state_refuses_a_bad_operating_point(parts, rigid, rates, match)
     (dict(z=lambda op: np.zeros(9)), r"z of shape \(9,\)"),
     (dict(reference=lambda op: (1.0, 0.0)), r"reference of shape \(2,\) is invalid"),
     (dict(t=lambda op: "0"), "t = '0' is invalid: must be a number"),
+    # (said "operating point r = np.float64(0.0) m"; r = 9 m, beyond the beam's 2 m, was linearized)
+    (dict(q=lambda op: np.r_[0.0, op[0][1:]]), r"^q\[0\] \(r\) = 0.0 m is out of range: must be > 0 and <= arm.L2 = "
+                                               r"2 m \(the protruding length of beam 2"),
+    (dict(q=lambda op: np.r_[9.0, op[0][1:]]), r"^q\[0\] \(r\) = 9.0 m is out of range: must be > 0 and <= arm.L2"),
 ])
 def test_linearize_refuses_an_operating_point_of_the_wrong_shape(parts, change, match):
     _, plant, controller, _, _ = parts
@@ -196,6 +202,14 @@ def test_another_arms_state_is_refused_and_leaves_the_arm_as_it_was(parts):
     assert b.t == 0.0 and np.array_equal(b.observe().q, a.observe().q)
     b.set_state(before)  # its own state restores as before
     assert b.t == 0.005
+    # an arm of other coordinates (the rigid arm's 3): the message proposed reset(state=state.x[:6]), the rigid
+    # arm started at r, θ, φ and the 7-coordinate arm's q11, q12, q21 as its rates
+    rigid = flexarm.SimulatedArm(flexarm.load_scenario("rigid"), inputs="efforts")
+    with pytest.raises(ParameterError, match=r"is another SimulatedArm's ArmState, of an arm of 7 coordinates \(this "
+                                             r"one has 3\): .*its coordinates are state.x\[:7\], its rates "
+                                             r"state.x\[7:14\]$") as err:
+        rigid.set_state(saved)
+    assert "state.x[:6]" not in str(err.value)
 
 
 # --------------------------------------------------------------------------- Sweep, run_sweep
@@ -306,6 +320,23 @@ def test_load_run_of_a_run_whose_file_lost_a_column_says_which(saved_run, tmp_pa
     with pytest.raises(ParameterError, match="timeseries.csv: the samples lack the column.s. theta that run.json "
                                              "lists"):
         flexarm.load_run(folder)
+    # an emptied file, a header without rows, a row cut short: said in one message without NumPy's warnings
+    # (an empty file printed "UserWarning: loadtxt: input contained no data" and the source line before the
+    # message; a header alone loaded as a run of no samples)
+    import warnings
+
+    (folder / "run.json").write_text((saved_run / "run.json").read_text())
+    for text, words in (("", "holds no samples"), (lines[0] + "\n", "holds no samples"),
+                        ("\n".join(lines[:3]) + "\n" + lines[3][: len(lines[3]) // 2] + "\n", "row 3")):
+        (folder / "timeseries.csv").write_text(text)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            with pytest.raises(ParameterError, match=rf"timeseries.csv: .*{words}"):
+                flexarm.load_run(folder)
+    for text, holds in (("[1, 2]", "a list"), ('{"files": 3}', "a files entry that is no table")):
+        (folder / "run.json").write_text(text)  # (was "unreadable run record (AttributeError)")
+        with pytest.raises(ParameterError, match=rf"run.json: not a run record `flexarm run` writes .*{holds}\)$"):
+            flexarm.load_run(folder)
     (folder / "run.json").write_text("{}")  # (was reported as unreadable samples, KeyError)
     with pytest.raises(ParameterError, match=r"run.json: no 'columns' table \(each column's unit\)"):
         flexarm.load_run(folder)
@@ -462,7 +493,7 @@ def test_reproduce_and_the_dask_engine_name_their_keywords(tmp_path):
     from flexarm.reporting.reproduce import reproduce
     from flexarm.sweep.dask_engine import DaskEngine
 
-    with pytest.raises(ParameterError, match=r"^t_end = -1.0 is out of range: must be > 0 \(the shortened horizon"):
+    with pytest.raises(ParameterError, match=r"^t_end = -1.0 is out of range: must be > 0 and <= 1999.998 \(the shortened horizon"):
         reproduce(tmp_path, t_end=-1.0)
     with pytest.raises(ParameterError, match=r"^only = \['nope'\]: not a scenario of the study \(its scenarios: "):
         reproduce(tmp_path, only=["nope"])

@@ -222,6 +222,45 @@ def test_damping_ratio_and_stiffness_are_tunable(fmus):
     assert peak_error(undamped["q12_dot"], ref["q12_dot"]) > 1e-2
 
 
+@pytest.mark.parametrize("key, changes, said", [
+    ("damped2", {"arm.EI": -1.0}, "arm.EI = -1 is out of range: must be > 0 (flexural rigidity of beam 2, N·m²)"),
+    ("damped2", {"arm.mp": -0.5}, "arm.mp = -0.5 is out of range: must be >= 0 (payload point mass"),
+    ("damped2", {"arm.g": float("nan")}, "arm.g = nan is out of range: must be >= 0 (gravitational acceleration"),
+    ("damped2", {"arm.damping_ratio": 1.0}, "arm.damping_ratio = 1 is out of range: must be >= 0 and < 1"),
+    ("damped2", {"solver.rtol": 0.0}, "solver.rtol = 0 is out of range: must be >= 1e-13 and < 1"),
+    ("sampled3", {"arm.EI": 0.0}, "arm.EI = 0 is out of range: must be > 0"),
+])
+def test_a_parameter_out_of_its_range_is_refused_naming_it(fmus, key, changes, said):
+    """fmiSetReal / fmi3SetFloat64 of a parameter outside flexarm's range: an error naming the parameter, its
+    value and the range, and the value not set.  arm.EI = -1 and 0, solver.rtol = 0 were taken without a word (a
+    beam of negative stiffness simulated); arm.mp = -0.5 was refused later as "the mass matrix of the free
+    coordinates is singular", arm.g = nan as "the generalized forces are not finite"."""
+    logged = []
+
+    def logger(*args):  # (FMI 2: component, instance, status, category, message; FMI 3 without the instance)
+        message = args[-1]
+        logged.append(message.decode() if isinstance(message, bytes) else str(message))
+
+    with pytest.raises(Exception, match="SetReal failed|SetFloat64 failed"):
+        simulate_fmu(str(fmus[key].path), stop_time=0.01, output_interval=0.005, start_values=changes,
+                     logger=logger)
+    assert any(message.startswith(f"flexarm: {said}") and message.endswith("; it was not set")
+               for message in logged), logged
+
+
+@pytest.mark.parametrize("key, r", [("damped2", 2.5), ("damped2", 0.0), ("sampled3", -1.0)])
+def test_a_start_value_of_r_outside_the_beam_is_refused_at_initialization(fmus, key, r):
+    """r beyond arm.L2 = 2 m was refused as "the mass matrix of the free coordinates is singular" (or simulated),
+    r = 0 as the beam model's singularity: the start value is named with its range, as flexarm's initial.r."""
+    logged = []
+    with pytest.raises(Exception, match="ExitInitializationMode failed"):
+        simulate_fmu(str(fmus[key].path), stop_time=0.01, output_interval=0.005, start_values={"r": r},
+                     logger=lambda *args: logged.append(args[-1].decode() if isinstance(args[-1], bytes) else
+                                                        str(args[-1])))
+    assert any(m.startswith("flexarm: the start value of r is out of range: must be > 0 and <= arm.L2 = 2 m")
+               and m.endswith(f"(r = {r:g} m)") for m in logged), logged
+
+
 def test_damping_ratio_per_mode_is_one_parameter_per_mode():
     from flexarm.export.fmu import describe
 
@@ -618,6 +657,18 @@ def test_no_compiler_is_a_clear_error(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("PATH", str(tmp_path))
     assert main(["export", "fmu", "base", "--out", str(tmp_path / "arm.fmu")]) == 2
     assert "needs a C compiler" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["arm", "arm.zip", "arm.FMU.txt"])
+def test_an_out_that_is_not_an_fmu_file_name_is_refused_before_the_build(tmp_path, capsys, name):
+    """--out arm (no .fmu) wrote a file "arm": the FMI standard names an FMU NAME.fmu (FMPy reads any zip, tools
+    that pick files by their suffix do not); refused in one line before anything is compiled."""
+    out = tmp_path / name
+    assert main(["export", "fmu", "rigid", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"flexarm: error: --out {str(out)!r} is invalid: an FMU's file "
+                                                   "name ends in .fmu"), err
+    assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
 def test_command_writes_the_fmu(fmus):

@@ -245,6 +245,19 @@ def test_solver_without_a_plan_exits_3_and_names_the_constraint(tmp_path, capsys
     assert not (tmp_path / "p" / "plan.toml").exists()  # no replay of a plan that is not one
 
 
+def test_verify_none_plans_without_simulating(tmp_path, capsys):
+    """--verify none (the help's "'none': skip") was IndexError: list index out of range, a traceback after the
+    plan had been written: the plan is written and said, and nothing is simulated."""
+    out = tmp_path / "p"
+    code = main(["plan", "two-mass", "--set", "two_mass.x2=0", "--to", "x1=0.05", "--limit", "F1=1", "--verify", "none",
+                 "--out", str(out)])
+    captured = capsys.readouterr()
+    assert code == 0 and "Traceback" not in captured.err, captured.err
+    assert "simulated by flexarm" not in captured.err and f"plan: {out / 'plan.json'}" in captured.out
+    report = json.loads((out / "plan.json").read_text())
+    assert report["success"] is True and (out / "plan.toml").is_file() and (out / "reference.csv").is_file()
+
+
 def test_missing_casadi_names_the_extra(tmp_path, capsys, monkeypatch):
     monkeypatch.setitem(sys.modules, "casadi", None)  # import casadi raises ImportError
     code = main(["plan", "two-mass", "--to", "x1=0.05", "--limit", "F1=1", "--out", str(tmp_path / "p")])
@@ -312,6 +325,12 @@ def test_the_efforts_option_reaches_the_request():
     (["--efforts", "steps", "--rate-limit", "F_c=10"],  # (planned ramps, the steps asked for dropped silently)
      "--efforts steps is invalid with --rate-limit: --rate-limit makes the efforts continuous"),
     (["--efforts", "steps", "--objective", "jerk", "--duration", "2"], "--efforts steps is invalid with --objective jerk"),
+    # (named "controller.type = 'pid' is out of range", a parameter the user never gave)
+    (["--verify", "servo,pid"], "flexarm: error: --verify: 'pid' names no controller; registered: servo,"),
+    (["--verify", ","], "flexarm: error: --verify ',' is empty: give controllers (comma list) or 'none'"),
+    # (refused after the "flexarm: planning ..." line)
+    (["--limit", "Fc=5"], "flexarm: error: --limit Fc: no such input (the planned inputs are F_c, T_c_theta, T_c_phi)"),
+    (["--rate-limit", "F=5"], "flexarm: error: --rate-limit F: no such input"),
 ])
 def test_contradictory_or_repeated_plan_options_are_refused_before_planning(tmp_path, capsys, args, message):
     out = tmp_path / "plan"
@@ -319,3 +338,41 @@ def test_contradictory_or_repeated_plan_options_are_refused_before_planning(tmp_
     err = capsys.readouterr().err
     assert code == 2 and message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("field, value, example", [
+    ("goal", [2.0, 0.5, 0.5], "{'r': 2.0, 'theta': 0.5}"),  # (was TypeError: cannot convert dictionary update ...)
+    ("goal", "r=2", "{'r': 2.0, 'theta': 0.5}"),  # (was ValueError: dictionary update sequence element #0 ...)
+    ("limits", [20.0, 15.0, 15.0], "{'F_c': 20.0, 'T_c_theta': 15.0}"),
+    ("rate_limits", 100.0, "{'F_c': 200.0}"),
+    ("velocity_limits", (1.0, 1.0), "{'r': 0.5, 'theta': 1.0}"),
+    ("bounds", [(-0.1, 0.6)], "{'theta': (-0.1, 0.6)}"),
+])
+def test_a_plan_request_names_a_field_that_is_not_a_dict(field, value, example):
+    """A control engineer's list or text where PlanRequest takes a dict of coordinate or input -> value: one
+    ParameterError naming the field, its value and the form, with an example."""
+    from flexarm.errors import ParameterError
+
+    with pytest.raises(ParameterError) as err:
+        PlanRequest(**{field: value})
+    assert str(err.value).startswith(f"{field} = {value!r} is invalid: must be a dict") and example in str(err.value)
+
+
+def test_the_help_states_the_ranges_the_options_are_checked_against(capsys):
+    """--intervals, --degree and --refinements said their defaults only; a value outside the range the help now
+    states is refused, its ends are accepted."""
+    from flexarm.commands.plan import MAX_REFINEMENTS
+    from flexarm.trajectory.request import DEGREE_RANGE, INTERVALS_RANGE
+
+    with pytest.raises(SystemExit):
+        main(["plan", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for words in (f"collocation intervals, {INTERVALS_RANGE[0]} to {INTERVALS_RANGE[1]}",
+                  f"collocation points per interval, {DEGREE_RANGE[0]} to {DEGREE_RANGE[1]}",
+                  f"exceeds --residual, 0 to {MAX_REFINEMENTS}"):
+        assert words in text, text
+    for lo, hi, field in ((*INTERVALS_RANGE, "intervals"), (*DEGREE_RANGE, "degree")):
+        assert getattr(PlanRequest(**{field: lo}), field) == lo and getattr(PlanRequest(**{field: hi}), field) == hi
+        for bad in (lo - 1, hi + 1):
+            with pytest.raises(Exception, match=f"{field} = {bad} is out of range"):
+                PlanRequest(**{field: bad})

@@ -25,12 +25,14 @@ from pathlib import Path
 from . import add_overrides
 
 NAME = "plan"
+#: The most re-plans on a finer grid --refinements may ask for.
+MAX_REFINEMENTS = 4
 HELP = "plan a rest-to-rest move on the nonlinear arm (time-optimal, within limits) -> tables flexarm run replays"
 
 
 def add_arguments(parser) -> None:
     from ..trajectory import OBJECTIVES
-    from ..trajectory.request import EFFORT_FORMS
+    from ..trajectory.request import DEGREE_RANGE, EFFORT_FORMS, INTERVALS_RANGE
 
     parser.add_argument("scenario", help="bundled scenario name or a TOML file")
     parser.add_argument("--to", default=None, metavar="AXIS=VALUE,...",
@@ -48,18 +50,22 @@ def add_arguments(parser) -> None:
     parser.add_argument("--velocity-limit", default=None, metavar="AXIS=VALUE,...", help="joint rate limits, m/s, rad/s")
     parser.add_argument("--bound", default=None, metavar="AXIS=LOW:HIGH,...",
                         help="keep-out bounds: the joint stays within [LOW, HIGH] (m, rad), e.g. theta=-0.1:0.6")
-    parser.add_argument("--intervals", type=int, default=None, help="collocation intervals (default 40)")
+    parser.add_argument("--intervals", type=int, default=None,
+                        help=f"collocation intervals, {INTERVALS_RANGE[0]} to {INTERVALS_RANGE[1]} (default 40)")
     parser.add_argument("--degree", type=int, default=None,
-                        help="collocation points per interval (Radau IIA; default 5 for a flexible arm, else 3)")
+                        help=f"collocation points per interval, {DEGREE_RANGE[0]} to {DEGREE_RANGE[1]} (Radau IIA; "
+                             "default 5 for a flexible arm, else 3)")
     parser.add_argument("--efforts", choices=EFFORT_FORMS, default="auto",
                         help="the efforts over an interval: steps (constant), ramps (continuous, linear between the "
                              "grid points) or auto (default: ramps when the grid does not resolve the fastest "
                              "flexible mode)")
     parser.add_argument("--max-iterations", type=int, default=3000, help="IPOPT iterations (default 3000)")
     parser.add_argument("--refinements", type=int, default=1,
-                        help="re-plans on a twice finer grid when the simulation exceeds --residual (default 1)")
+                        help=f"re-plans on a twice finer grid when the simulation exceeds --residual, 0 to "
+                             f"{MAX_REFINEMENTS} (default 1)")
     parser.add_argument("--verify", default="open-loop", metavar="CONTROLLERS",
-                        help="controllers the plan is simulated with (comma list; default open-loop; 'none': skip)")
+                        help="controllers the plan is simulated with (comma list; default open-loop; 'none': no "
+                             "simulation, so no refinement either)")
     add_overrides(parser)
     parser.add_argument("--out", type=Path, default=None, help="output folder (default results/plan_<scenario>)")
     parser.add_argument("--verbose", action="store_true", help="show IPOPT's iterations")
@@ -108,7 +114,7 @@ def execute(args) -> int:
     from . import output_folder
 
     request = request_from_args(args)
-    refinements = int(check_real("--refinements", args.refinements, lo=0, hi=4, integer=True,
+    refinements = int(check_real("--refinements", args.refinements, lo=0, hi=MAX_REFINEMENTS, integer=True,
                                  what="re-plans on a finer grid"))
     out = output_folder(args.out or Path("results") / f"plan_{Path(str(args.scenario)).stem}",
                         marks=("plan.json", "plan.toml"), writer="flexarm plan")
@@ -116,12 +122,20 @@ def execute(args) -> int:
     from ..trajectory.plan import check_goal
 
     check_goal(config, request)  # (a misspelt axis: refused before the planner imports CasADi, with it or without)
-    controllers = [] if args.verify.strip() == "none" else [c.strip() for c in args.verify.split(",") if c.strip()]
-    if controllers:
-        from ..design.registry import get
+    from ..errors import ParameterError
 
-        for c in controllers:
-            get(c)  # an unknown name: the registry's message, exit 2
+    controllers = [] if args.verify.strip() == "none" else [c.strip() for c in args.verify.split(",") if c.strip()]
+    if not controllers and args.verify.strip() != "none":  # (--verify "" or "," skipped the simulation silently)
+        raise ParameterError(f"--verify {args.verify!r} is empty: give controllers (comma list) or 'none'")
+    if controllers:
+        from ..design.registry import get, names
+
+        for c in controllers:  # (an unknown one was the registry's "controller.type = 'pid' is out of range")
+            try:
+                get(c)
+            except ParameterError:
+                raise ParameterError(f"--verify: {c!r} names no controller; registered: "
+                                     f"{', '.join(names())}") from None
     print(f"flexarm: planning '{config.name}' ({request.objective}) -> {out}", file=sys.stderr)
 
     def progress(plan, checks):
@@ -131,9 +145,21 @@ def execute(args) -> int:
             print("  " + check.line(), file=sys.stderr)
 
     try:
-        plan, checks, history, paths = plan_and_verify(config, request, out, refinements=refinements,
-                                                       controllers=controllers or (), verbose=args.verbose,
-                                                       progress=None if args.json else progress, name="--verify")
+        if controllers:
+            plan, checks, history, paths = plan_and_verify(config, request, out, refinements=refinements,
+                                                           controllers=controllers, verbose=args.verbose,
+                                                           progress=None if args.json else progress, name="--verify")
+        else:  # --verify none: the plan alone (plan_and_verify reads its first verification: an IndexError)
+            from ..trajectory import plan_motion
+
+            try:
+                plan = plan_motion(config, request, verbose=args.verbose)
+            except PlanningFailed as exc:
+                exc.plan.write(out)
+                raise
+            paths, checks = plan.write(out), []
+            if not args.json:
+                progress(plan, checks)
     except PlanningFailed as exc:
         print(f"flexarm: no plan: {exc}", file=sys.stderr)
         print(f"the solver's report: {out / 'plan.json'}", file=sys.stderr)

@@ -458,8 +458,10 @@ class SimulatedArm:
         ------
         flexarm.errors.ParameterError
             For a seed that is not an integer >= 0, a state of the wrong kind, shape or not finite, or with r
-            outside the model's range (:meth:`check_r`).
+            outside the model's range (:meth:`check_r`), or a record that is not a bool.
         """
+        if not isinstance(record, (bool, np.bool_)):  # (record="no" was taken as true)
+            raise ParameterError(f"record = {format_value(record)} is invalid: must be true or false")
         observation = self.restart(state, seed, record)
         return self.observe() if observation is None else observation
 
@@ -593,8 +595,6 @@ class SimulatedArm:
         run = self.run
         holds = inputs is not None or self.n_inputs
         values = self.check_inputs(inputs) if holds else None
-        if self._status != "running":
-            return
         try:
             reachable = bool(run.t <= t <= MAX_TIME)
         except (TypeError, ValueError):  # a str ('<=' not supported between 'float' and 'str'), an array
@@ -603,6 +603,8 @@ class SimulatedArm:
             raise ParameterError(f"t = {format_value(t)} is out of range: must be finite, >= the time reached "
                                  f"{run.t:.9g} s and <= {MAX_TIME:g} s (a stepped arm runs to MAX_TIME at most: "
                                  "float64 times lose digits beyond it)")
+        if self._status != "running":  # (checked after t, as step checks dt after a stop: a bad t is refused)
+            return
         if holds:  # only once the call is accepted: a refused call leaves the inputs held before it
             run.hold(values)
         run.advance_to(t)
@@ -957,7 +959,7 @@ class SimulatedArm:
         memo = self._memo(holders)
         saved = tuple(copy.deepcopy(vars(h), dict(memo)) for h in holders)
         arm = {"steps": self.steps, "largest": self._largest, "status": self._status, "message": self._message,
-               "warned": self._warned, "seed": self.seed,
+               "warned": self._warned, "seed": self.seed, "dof": self.dof,
                "record": None if self._record is None else list(self._record)}
         return ArmState(t=float(self.run.t), x=self.run.x.copy(), _run=self.run.snapshot(), _holders=saved, _arm=arm,
                         _owner=self._identity)
@@ -968,9 +970,14 @@ class SimulatedArm:
             raise ParameterError(f"state = {format_value(state)} is invalid: must be an ArmState of this arm "
                                  "(SimulatedArm.get_state)")
         if state._owner is not self._identity:  # (was a TypeError or ValueError from copy.deepcopy, arm half-restored)
-            raise ParameterError(f"state (t = {state.t:g} s) is another SimulatedArm's ArmState: a state restores on "
-                                 "the arm that made it (its bookkeeping refers to that arm's drives, events and "
-                                 "integration); to start this arm at its coordinates and rates: "
+            head = f"state (t = {state.t:g} s) is another SimulatedArm's ArmState"
+            why = ("a state restores on the arm that made it (its bookkeeping refers to that arm's drives, events and "
+                   "integration)")
+            other = state._arm.get("dof", self.dof)
+            if other != self.dof:  # (state.x[:2·dof] proposed its modal coordinates as this arm's rates)
+                raise ParameterError(f"{head}, of an arm of {other} coordinates (this one has {self.dof}): {why}; its "
+                                     f"coordinates are state.x[:{other}], its rates state.x[{other}:{2 * other}]")
+            raise ParameterError(f"{head}: {why}; to start this arm at its coordinates and rates: "
                                  f"reset(state=state.x[:{2 * self.dof}])")
 
     def set_state(self, state: ArmState) -> None:
