@@ -506,6 +506,7 @@ def test_a_servo_whose_gains_overflow_is_refused_naming_why(tmp_path, capsys, ov
     (["sweep", "fast", "--grid", "arm.EI=1000,1100", "--dry-run", "--scheduler", "nowhere"],
      "--scheduler 'nowhere' is invalid: must be local, local:N or a scheduler address"),
     (["tune", "fast", "--tune", "servo.omega_phi=10:50", "--jobs", "0"], "--jobs 0 is out of range"),
+    (["compare", "fast", "--jobs", "100000"], "--jobs 100000 is out of range: must be an integer from 1 to "),
     (["tune", "fast", "--tune", "servo.omega_phi=10:50", "--scheduler", "local:0"],
      "--scheduler 'local:0' is invalid: local:N needs an integer N >= 1"),
     (["identify", "spec.toml", "--scheduler", "local:x"], "--scheduler 'local:x' is invalid"),

@@ -269,6 +269,18 @@ def test_parallel_and_serial_give_identical_metrics(tmp_path, start):
     assert len(serial) == 4 and serial == parallel
 
 
+def test_a_pool_starts_no_more_workers_than_runs(tmp_path):
+    """--jobs 300 for 10 runs forked 300 workers (13 s of forking before the first run); a worker without a run
+    only starts, warms up and waits."""
+    from flexarm.sweep.pool import ProcessPoolEngine, default_start_method
+
+    engine = ProcessPoolEngine(8, default_start_method())
+    par = run_sweep(rigid_sweep(grid={"arm.mp": [0.1, 0.3]}), tmp_path, engine=engine, progress=False)
+    assert par.computed == 2 and par.failed == 0
+    assert engine.workers == 2 and par.engine.startswith("2 local worker processes")
+    assert len({r["worker"]["pid"] for r in read_records(tmp_path).values()}) <= 2
+
+
 def test_metrics_csv_is_plain_and_its_units_are_described(tmp_path):
     run_sweep(rigid_sweep(grid={"arm.mp": [0.1, 0.2]}), tmp_path, jobs=1, progress=False)
     with open(tmp_path / "metrics.csv", newline="") as fh:

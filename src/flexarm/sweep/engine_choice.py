@@ -14,8 +14,8 @@ import os
 from ..errors import ParameterError, as_given
 from .engine import Engine, SerialEngine
 
-__all__ = ["check_engine_choice", "check_engine_options", "checked_engine", "default_jobs", "make_engine", "parse_scheduler",
-           "scheduler_address"]
+__all__ = ["check_engine_choice", "check_engine_options", "checked_engine", "default_jobs", "make_engine", "max_jobs",
+           "parse_scheduler", "scheduler_address"]
 
 
 def default_jobs() -> int:
@@ -32,6 +32,17 @@ def default_jobs() -> int:
     except (OSError, ValueError):
         pass
     return max(1, cpus)
+
+
+def max_jobs() -> int:
+    """The most local worker processes ``--jobs`` / ``local:N`` may ask for: four per CPU of :func:`default_jobs`,
+    and at least 64.
+
+    A run is one single-threaded process: beyond a few per CPU more workers only share the same CPUs, and a
+    mistyped ``--jobs 100000`` would fork until the machine's process table is full (a 2-CPU machine reached a
+    load average of ~1500 with thousands of processes).
+    """
+    return max(64, 4 * default_jobs())
 
 
 def parse_scheduler(text: str | None, name: str = "scheduler") -> tuple[str, object]:
@@ -105,6 +116,12 @@ def check_engine_options(scheduler: str | None = None, jobs: int | None = None, 
     if jobs is not None and (isinstance(jobs, bool) or int(jobs) != jobs or int(jobs) < 1):
         raise ParameterError(f"{as_given(jobs_name, jobs, quoted=False)} is out of range: must be an integer >= 1 "
                              "(worker processes)")
+    most = max_jobs()
+    for given, count in ((as_given(jobs_name, jobs, quoted=False), jobs),
+                         (as_given(scheduler_name, f"local:{arg}", quoted=False), arg if kind == "local" else None)):
+        if count is not None and int(count) > most:
+            raise ParameterError(f"{given} is out of range: must be an integer from 1 to {most} (worker processes: "
+                                 f"at most 4 per CPU, and 64, on this machine's {default_jobs()} CPU(s))")
     if kind == "local" and arg is not None and jobs is not None and int(jobs) != arg:
         raise ParameterError(f"{as_given(jobs_name, jobs, quoted=False)} contradicts "
                              f"{as_given(scheduler_name, f'local:{arg}', quoted=False)}; give one of them")

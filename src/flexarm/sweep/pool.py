@@ -133,7 +133,8 @@ class ProcessPoolEngine(Engine):
     name = "pool"
 
     def __init__(self, workers: int, start_method: str | None = None):
-        self.workers = int(workers)
+        self.requested_workers = int(workers)
+        self.workers = self.requested_workers  # those started: no more than the runs given to start()
         self.start_method = start_method or default_start_method()
         self._ctx = multiprocessing.get_context(self.start_method)
         if self.start_method == "forkserver":
@@ -158,6 +159,8 @@ class ProcessPoolEngine(Engine):
         self._closing = False
         self.worker_info = []
         self.deaths = self.start_failures = 0
+        # a worker without a run would only start, warm up and wait (and --jobs 300 for 10 runs forked for 13 s)
+        self.workers = min(self.requested_workers, max(1, len(configs)))
         for _ in range(self.workers):
             self._spawn()
 
