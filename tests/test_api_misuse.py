@@ -653,3 +653,25 @@ def test_a_runconfig_section_given_as_a_table_says_how_to_make_one():
         RunConfig(arm={"EI": 500.0})
     # both ways the message proposes make the configuration
     assert RunConfig(arm=ArmParameters(EI=500.0)).arm.EI == config_from_dict({"arm": {"EI": 500.0}}).arm.EI == 500.0
+
+
+def test_overrides_given_as_one_text_or_a_dict_are_refused_by_apply_overrides(tmp_path):
+    """apply_overrides(config, "arm.EI=900") read the text letter by letter ("override 'a' is not of the form
+    key=value"); load_scenario and the environments refused it, with the same message now from one place."""
+    from flexarm.parameters import apply_overrides
+
+    config = flexarm.load_scenario("fast")
+    for bad, hint in (("arm.EI=900", "'arm.EI=900'"), ({"arm.EI": 900}, "of a dict")):
+        with pytest.raises(ParameterError, match="^overrides = .* is invalid: must be a list of 'key=value'") as err:
+            apply_overrides(config, bad)
+        assert hint in str(err.value)
+    assert apply_overrides(config, ["arm.EI=900"]).arm.EI == 900.0
+
+
+def test_plan_and_verify_with_no_controller_is_refused_before_planning(tmp_path):
+    """plan_and_verify(controllers=()) planned, wrote the plan, then failed with an IndexError (checks[0])."""
+    from flexarm.optimize.verify import plan_and_verify
+
+    with pytest.raises(ParameterError, match=r"^controllers = \(\) is empty: give at least one controller"):
+        plan_and_verify(flexarm.load_scenario("fast"), None, tmp_path / "plan", controllers=())
+    assert not (tmp_path / "plan").exists()

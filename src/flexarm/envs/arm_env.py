@@ -34,7 +34,7 @@ import numpy as np
 from ..compiled._layout import ADV_FINISHED as _FINISHED
 from ..compiled._layout import W_H as _W_H
 from ..errors import ParameterError, check_real, format_value
-from ..parameters import apply_overrides
+from ..parameters import apply_overrides, check_override_list
 from ..stepping import SimulatedArm
 from ..stepping.arm import MAX_TIME, STEP_RESOLUTION, _load, check_time_step
 from ..stepping.integration import KernelReplay
@@ -178,10 +178,7 @@ class ArmEnv(_gym().Env):
         self.render_mode = None
         self.task = task
         base = _load(config if config is not None else task.config)
-        if isinstance(overrides, (str, bytes, dict)):  # (a text was applied letter by letter: "override 'a' ...")
-            hint = " (of a dict: [f'{k}={v}' for k, v in overrides.items()])" if isinstance(overrides, dict) else ""
-            raise ParameterError(f"overrides = {format_value(overrides)} is invalid: must be a list of 'key=value' "
-                                 f"strings, e.g. ['arm.g=0']{hint}")
+        check_override_list(overrides)
         base = apply_overrides(base, list(overrides)) if overrides else base
         if tolerance is not None:
             try:

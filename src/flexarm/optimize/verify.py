@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import ParameterError, as_given
 from ..results import jsonable
 
 __all__ = ["Verification", "verify_plan", "plan_and_verify", "residual_after", "VERIFY_OUTPUT_STEP"]
@@ -103,8 +104,6 @@ def verify_plan(plan, folder, controller: str = "open-loop", overrides=(), outpu
     from ..runner import run
 
     if controller != "open-loop" and not plan.model.feedback_replay:
-        from ..errors import ParameterError, as_given
-
         raise ParameterError(f"{as_given(name, controller, quoted=False)}: a run of the {plan.model.kind} model has "
                              "no reference table, so a feedback controller would track the step to the goal, not the plan: verify "
                              "it open-loop")
@@ -150,6 +149,10 @@ def plan_and_verify(config, request, folder, refinements: int = 1, controllers=(
     ParameterError, PlanningFailed
         As :func:`flexarm.trajectory.plan_motion` (a PlanningFailed's plan is written first, marked failed).
     """
+    controllers = tuple(controllers)
+    if not controllers:  # (was an IndexError after the plan had been written: checks[0])
+        raise ParameterError(f"{name} = () is empty: give at least one controller to verify the plan with (e.g. "
+                             "'open-loop'); flexarm.trajectory.plan_motion plans without simulating")
     from ..trajectory import PlanningFailed, plan_motion
     from ..trajectory.plan import DEFAULT_INTERVALS
 

@@ -75,6 +75,7 @@ from .strain_feedback import StrainFeedbackSettings
 from .loading import (  # noqa: F401
     _resolve_override_key,
     apply_overrides,
+    check_override_list,
     check_axis_key,
     config_from_dict,
     load_config,
@@ -118,6 +119,7 @@ __all__ = [
     "SolverSettings",
     "TwoMassParameters",
     "apply_overrides",
+    "check_override_list",
     "config_from_dict",
     "default_config",
     "load_config",

@@ -624,11 +624,34 @@ def apply_overrides(config: RunConfig, overrides: Iterable[str]) -> RunConfig:
         On a malformed override, an unknown or ambiguous key, or an invalid
         value; the message quotes the override.
     """
+    check_override_list(overrides)
     data: dict[str, Any] = {}
     _merge_override_items(data, overrides)
     if not data:
         return config
     return config_from_dict(data, base=config)
+
+
+def check_override_list(overrides: Any, name: str = "overrides") -> None:
+    """Refuse ``overrides`` that is not a list (an iterable) of ``"key=value"`` texts but one text or a dict,
+    which iterating would read letter by letter (``override 'a' is not of the form key=value``) or by its keys.
+
+    Parameters
+    ----------
+    overrides : object
+        What the caller gave as the overrides.
+    name : str
+        How the caller gave it, for the message (the keyword).
+
+    Raises
+    ------
+    ParameterError
+        ``overrides`` a str, bytes, a mapping or not iterable.
+    """
+    if isinstance(overrides, (str, bytes, Mapping)) or not isinstance(overrides, Iterable):
+        hint = " (of a dict: [f'{k}={v}' for k, v in overrides.items()])" if isinstance(overrides, Mapping) else ""
+        raise ParameterError(f"{name} = {format_value(overrides)} is invalid: must be a list of 'key=value' strings, "
+                             f"e.g. ['arm.g=0']{hint}")
 
 
 def _merge_override_items(data: dict[str, Any], overrides: Iterable[str]) -> None:

@@ -42,7 +42,7 @@ except ImportError:  # pragma: no cover - Python 3.10 keeps it in importlib.abc
 
 from ..errors import ParameterError, closest_name, did_you_mean, format_value
 from ..input_files import read_text
-from ..parameters import REPORT_FIGURE_COORDINATES, RunConfig, load_config, tomllib
+from ..parameters import REPORT_FIGURE_COORDINATES, RunConfig, check_override_list, load_config, tomllib
 from ..parameters.config import DESCRIPTION_LENGTH, NAME_LENGTH, NAME_PATTERN
 from ..parameters.report import CAPTION_LENGTH
 from ..parameters.loading import MAX_TOML_BYTES, _resolve_override_key
@@ -138,11 +138,7 @@ def load_scenario(name_or_path: str | os.PathLike[str], overrides: Iterable[str]
     if not isinstance(name_or_path, (str, os.PathLike)):
         raise ParameterError(f"scenario = {format_value(name_or_path)} is invalid: must be a scenario name "
                              f"({', '.join(list_scenarios())}) or the path of a TOML file")
-    if isinstance(overrides, (str, bytes, Mapping)) or not isinstance(overrides, Iterable):
-        # (a dict was iterated over its keys: "override 'arm.g' is not of the form key=value")
-        hint = " (of a dict: [f'{k}={v}' for k, v in overrides.items()])" if isinstance(overrides, Mapping) else ""
-        raise ParameterError(f"overrides = {format_value(overrides)} is invalid: must be a list of "
-                             f"'key=value' strings, e.g. ['arm.g=0']{hint}")
+    check_override_list(overrides)
     if _looks_like_path(name_or_path):
         path = Path(name_or_path)
         if not path.is_file() and not os.path.lexists(path):  # (a pipe, device, folder or link loop: the reader
