@@ -131,7 +131,7 @@ def test_a_second_sweep_into_the_same_folder_is_refused(tmp_path, capsys):
     holder.open()  # another sweep writing this folder
     try:
         assert main(["sweep", "rigid", "--grid", "arm.mp=0.1", *RIGID, "--out", str(tmp_path), "--jobs", "1"]) == 2
-        assert "being written by another flexarm sweep" in capsys.readouterr().err
+        assert "being written by another flexarm command (pid " in capsys.readouterr().err
     finally:
         holder.close()
     assert main(["sweep", "rigid", "--grid", "arm.mp=0.1", *RIGID, "--out", str(tmp_path), "--jobs", "1",

@@ -211,7 +211,9 @@ class RunStore:
         except OSError:
             other = os.read(fd, 100).decode(errors="replace").strip() or "?"
             os.close(fd)
-            raise SweepError([f"{self.directory} is being written by another flexarm sweep ({other}); wait for it "
+            # (flexarm compare, tune and the analyses write their runs as sweeps do: "another flexarm sweep"
+            # told a user who ran compare twice of a sweep nobody started)
+            raise SweepError([f"{self.directory} is being written by another flexarm command ({other}); wait for it "
                               "to finish or choose another --out"]) from None
         os.ftruncate(fd, 0)
         os.write(fd, f"pid {os.getpid()} on {socket.gethostname()}".encode())
