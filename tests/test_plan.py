@@ -258,6 +258,23 @@ def test_verify_none_plans_without_simulating(tmp_path, capsys):
     assert report["success"] is True and (out / "plan.toml").is_file() and (out / "reference.csv").is_file()
 
 
+def test_an_angle_goal_of_more_than_a_turn_is_warned_of_in_radians(tmp_path, capsys, monkeypatch):
+    """--to theta=30 (degrees typed for radians) is a valid goal; IPOPT then searched for minutes, silently.  The
+    command says before planning that 30 rad is 4.77 turns and what 30 degrees would be."""
+    import flexarm.optimize
+    from flexarm.errors import ParameterError
+
+    def stop(*args, **kwargs):
+        raise ParameterError("planner not run in this test")
+
+    monkeypatch.setattr(flexarm.optimize, "plan_and_verify", stop)
+    assert main(["plan", "fast", "--to", "theta=30", "--out", str(tmp_path / "p")]) == 2
+    err = capsys.readouterr().err
+    assert "flexarm: warning: --to theta=30 rad is 4.77 turns; angles are in radians (30° = 0.5236 rad)" in err
+    assert main(["plan", "fast", "--to", "theta=0.5", "--out", str(tmp_path / "q")]) == 2
+    assert "warning" not in capsys.readouterr().err
+
+
 def test_missing_casadi_names_the_extra(tmp_path, capsys, monkeypatch):
     monkeypatch.setitem(sys.modules, "casadi", None)  # import casadi raises ImportError
     code = main(["plan", "two-mass", "--to", "x1=0.05", "--limit", "F1=1", "--out", str(tmp_path / "p")])
