@@ -8,22 +8,31 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Callable
 
 from ..version import __version__
 from ..analysis.findings import Outcome
 from ..provenance import code_fingerprint
 from ..records import MISSING, JsonRecords, input_key
 from ..presentation.section import Figure, Page, Section, Table
+from ..viz.html_viewer import assets_fingerprint
 
 __all__ = ["CACHED_SECTIONS", "SectionCache"]
 
 #: Providers whose sections take seconds to compute and depend only on the study's configurations and the
 #: code: cached like the runs, in DIR/.cache/sections/.  The findings and the case-1 comparison read runs,
 #: but a run is itself a function of its configuration and the code (the key holds both), so they are
-#: cached too (they were 3.3 s and 10 s of the 13 s of a `reproduce` with nothing changed).
+#: cached too (they were 3.3 s and 10 s of the 13 s of a `reproduce` with nothing changed).  So are the
+#: viewers and the physical-model comparison: both draw only the study's own runs (the physical one its
+#: ``base`` and ``base-physical``), and the viewers' pages also paste in the viewer's HTML/CSS/JS assets,
+#: which are not Python and so not in the code fingerprint: their digest is in that section's key
+#: (:data:`_EXTRA_INPUTS`).
 CACHED_SECTIONS = ("two_mass_provider", "design_provider", "equilibrium_provider", "frequencies_provider",
                    "stability_provider", "tradeoff_provider", "validation_provider", "findings_provider",
-                   "case1_provider")
+                   "case1_provider", "viewers_provider", "physical_provider")
+
+#: Provider name -> what its section depends on besides the inputs every key holds (found when the key is).
+_EXTRA_INPUTS: dict[str, Callable[[], dict]] = {"viewers_provider": lambda: {"viewer_assets": assets_fingerprint()}}
 
 
 def _section_json(section) -> dict:
@@ -55,7 +64,9 @@ class SectionCache:
 
     A cached section is reused only when its key matches: the provider's name, every run's full
     configuration, the horizon and output grid of the study, the flexarm version, the model fingerprint
-    and :func:`~flexarm.provenance.code_fingerprint` (so a code change recomputes it); and every figure it shows still exists.
+    and :func:`~flexarm.provenance.code_fingerprint` (so a code change recomputes it), and what else that
+    provider's section depends on (:data:`_EXTRA_INPUTS`: the viewer's assets); and every figure and page it
+    shows still exists.
     """
 
     MISSING = MISSING
@@ -73,7 +84,8 @@ class SectionCache:
             self._inputs = {"configs": {n: c.to_dict() for n, c in self.study.configs.items()},
                             "t_end": self.study.t_end, "output_step": self.study.output_step,
                             "version": __version__, "model": self.study.fingerprint, "code": code_fingerprint()}
-        return input_key(name, self._inputs)
+        extra = _EXTRA_INPUTS.get(name)
+        return input_key(name, {**self._inputs, **extra()} if extra else self._inputs)
 
     def get(self, provider):
         name = getattr(provider, "__name__", "")

@@ -21,6 +21,7 @@ exposes the time, the controls and the projection of a 3D point to pixels (used 
 from __future__ import annotations
 
 import base64
+import hashlib
 import html
 import json
 import re
@@ -35,7 +36,12 @@ from ..fileio import atomic_write_text, check_replaceable, file_starts_with_mark
 from ..labels import describe, text_label
 from .geometry import ArmGeometry
 
-__all__ = ["viewer_html", "write_viewer", "viewer_payload", "script_json", "DEFAULT_SIGNALS", "SHOWN_SIGNALS"]
+__all__ = ["viewer_html", "write_viewer", "viewer_payload", "script_json", "assets_fingerprint", "ASSETS",
+           "DEFAULT_SIGNALS", "SHOWN_SIGNALS"]
+
+#: The page's template, style sheet and script (package data beside this module): :func:`viewer_html` pastes
+#: them into every page, so a page depends on them as much as on the code.
+ASSETS = ("viewer.html", "viewer.css", "viewer.js")
 
 #: Signals the page can plot (besides every coordinate of the arm), when the run has them.
 DEFAULT_SIGNALS = ("tip_V", "tip_W", "F_c", "T_c_theta", "T_c_phi", "energy_total")
@@ -99,6 +105,22 @@ def viewer_payload(geometries: list[ArmGeometry], signals=None) -> dict:
 
 def _asset(name: str) -> str:
     return resources.files(__package__).joinpath(name).read_text(encoding="utf-8")
+
+
+def assets_fingerprint() -> str:
+    """SHA-256 over the viewer's assets (:data:`ASSETS`), which :func:`~flexarm.provenance.code_fingerprint` omits.
+
+    Returns
+    -------
+    str
+        Hex digest of each asset's name and text, in the order of :data:`ASSETS`: it changes when any of them does,
+        so a cached page (the report's viewers section) is redrawn.
+    """
+    digest = hashlib.sha256()
+    for name in ASSETS:
+        digest.update(name.encode())
+        digest.update(_asset(name).encode("utf-8"))
+    return digest.hexdigest()
 
 
 def viewer_html(geometries: list[ArmGeometry], title: str | None = None, signals=None) -> str:
