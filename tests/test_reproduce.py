@@ -387,3 +387,50 @@ def _numeric(cell: str) -> bool:
     """A cell that is one number (maybe with <, %), or empty / a dash."""
     text = cell.strip()
     return text in ("", "—", "–", "-") or bool(_NUMBER.match(text))
+
+
+def test_the_viewers_and_the_physical_section_are_reused_until_what_they_show_changes(study, tmp_path, monkeypatch):
+    out, summary, _ = study
+    cache = C.SectionCache(out, summary.study)
+    viewers, physical = cache.get(P.viewers_provider), cache.get(P.physical_provider)
+    assert cache.reused == ["viewers_provider", "physical_provider"]
+    assert [p.path for p in viewers.pages] == [r.out_dir / "viewer.html" for r in summary.study.runs.values()
+                                               if load_scenario(r.name).plant == "arm"]
+    assert physical.figures[0].path == out / "physical" / "base_vs_physical.png"
+    # a changed configuration of a run they draw (base-physical's end stop) recomputes both
+    changed = S.Study(runs=dict(summary.study.runs), out_dir=out, t_end=summary.study.t_end,
+                      output_step=summary.study.output_step, fingerprint=summary.study.fingerprint)
+    run = changed.runs["base-physical"]
+    changed.runs[run.name] = S.ScenarioRun(run.name, load_scenario("base-physical", ["arm.min_overlap=0.3"]),
+                                           run.result, run.out_dir, run.figure_paths, run.reused, run.cache_note,
+                                           run.wall_time_s)
+    assert C.SectionCache(out, changed).get(P.viewers_provider) is C.SectionCache.MISSING
+    assert C.SectionCache(out, changed).get(P.physical_provider) is C.SectionCache.MISSING
+    # the viewer's pages paste in its HTML/CSS/JS, which the code fingerprint leaves out: their digest is the
+    # viewers' key (and only theirs)
+    from flexarm.viz import html_viewer
+
+    real = html_viewer._asset
+    first = html_viewer.assets_fingerprint()
+    monkeypatch.setattr(html_viewer, "_asset", lambda name: real(name) + ("//" if name == "viewer.js" else ""))
+    assert html_viewer.assets_fingerprint() != first
+    monkeypatch.setattr(C, "assets_fingerprint", html_viewer.assets_fingerprint)
+    assert C.SectionCache(out, summary.study).get(P.viewers_provider) is C.SectionCache.MISSING
+    assert C.SectionCache(out, summary.study).get(P.physical_provider) is not C.SectionCache.MISSING
+    monkeypatch.undo()
+    # a deleted page or figure is redrawn, the same as before, and the section is reused again
+    for provider, path in ((P.viewers_provider, out / "base" / "viewer.html"), (P.physical_provider,
+                                                                                 physical.figures[0].path)):
+        kept = tmp_path / path.name
+        shutil.move(path, kept)
+        try:
+            assert C.SectionCache(out, summary.study).get(provider) is C.SectionCache.MISSING
+            log = io.StringIO()
+            R.write_report(summary.study, [provider], path=tmp_path / "r.html", stream=log, show_progress=False)
+            assert "0 analyses reused, 1 computed" in log.getvalue()
+            assert path.read_bytes() == kept.read_bytes()
+            again = C.SectionCache(out, summary.study)
+            assert again.get(provider) is not C.SectionCache.MISSING and again.reused == [provider.__name__]
+        finally:
+            if not path.exists():
+                shutil.move(kept, path)
