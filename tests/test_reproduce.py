@@ -434,3 +434,15 @@ def test_the_viewers_and_the_physical_section_are_reused_until_what_they_show_ch
         finally:
             if not path.exists():
                 shutil.move(kept, path)
+
+
+def test_a_changed_bundled_scenario_file_recomputes_the_analyses_that_load_it(study, tmp_path, monkeypatch):
+    # the trade-off loads the bundled "fast" servo itself, whatever the study ran (--only): the scenario files,
+    # not Python and so not in the code fingerprint, are in the key
+    out, summary, _ = study
+    assert C.SectionCache(out, summary.study).get(P.tradeoff_provider) is not C.SectionCache.MISSING
+    edited = tmp_path / "fast.toml"
+    edited.write_text(C.scenario_path("fast").read_text().replace("omega_r", "omega_r = 9.0\n# was omega_r", 1))
+    real = C.scenario_path
+    monkeypatch.setattr(C, "scenario_path", lambda name: edited if name == "fast" else real(name))
+    assert C.SectionCache(out, summary.study).get(P.tradeoff_provider) is C.SectionCache.MISSING

@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 from typing import Callable
 
@@ -14,6 +15,7 @@ from ..version import __version__
 from ..analysis.findings import Outcome
 from ..provenance import code_fingerprint
 from ..records import MISSING, JsonRecords, input_key
+from ..scenarios import list_scenarios, scenario_path
 from ..presentation.section import Figure, Page, Section, Table
 from ..viz.html_viewer import assets_fingerprint
 
@@ -33,6 +35,16 @@ CACHED_SECTIONS = ("two_mass_provider", "design_provider", "equilibrium_provider
 
 #: Provider name -> what its section depends on besides the inputs every key holds (found when the key is).
 _EXTRA_INPUTS: dict[str, Callable[[], dict]] = {"viewers_provider": lambda: {"viewer_assets": assets_fingerprint()}}
+
+
+def _bundled_scenarios() -> dict[str, str]:
+    """Bundled scenario name -> SHA-256 of its TOML file.
+
+    Some analyses load a scenario of their own, not only the study's runs (the trade-off's ``fast``, case 1's
+    ``base`` and ``base-case1``, the stability map's ``base-g0`` and the two-mass section's ``two-mass`` when
+    the study has no such run: ``--only``), and TOML is not in the code fingerprint: the files are in every key.
+    """
+    return {n: hashlib.sha256(scenario_path(n).read_bytes()).hexdigest() for n in list_scenarios()}
 
 
 def _section_json(section) -> dict:
@@ -63,8 +75,9 @@ class SectionCache:
     """Sections of :data:`CACHED_SECTIONS` kept in ``DIR/.cache/sections/<provider>.json``.
 
     A cached section is reused only when its key matches: the provider's name, every run's full
-    configuration, the horizon and output grid of the study, the flexarm version, the model fingerprint
-    and :func:`~flexarm.provenance.code_fingerprint` (so a code change recomputes it), and what else that
+    configuration, the horizon and output grid of the study, the flexarm version, the model fingerprint,
+    :func:`~flexarm.provenance.code_fingerprint` (so a code change recomputes it) and the bundled scenario
+    files (:func:`_bundled_scenarios`), and what else that
     provider's section depends on (:data:`_EXTRA_INPUTS`: the viewer's assets); and every figure and page it
     shows still exists.
     """
@@ -83,7 +96,8 @@ class SectionCache:
         if self._inputs is None:
             self._inputs = {"configs": {n: c.to_dict() for n, c in self.study.configs.items()},
                             "t_end": self.study.t_end, "output_step": self.study.output_step,
-                            "version": __version__, "model": self.study.fingerprint, "code": code_fingerprint()}
+                            "version": __version__, "model": self.study.fingerprint, "code": code_fingerprint(),
+                            "scenarios": _bundled_scenarios()}
         extra = _EXTRA_INPUTS.get(name)
         return input_key(name, {**self._inputs, **extra()} if extra else self._inputs)
 
