@@ -152,10 +152,10 @@ def test_holding_state_refuses_a_bad_operating_point(parts, rigid, rates, match)
     (dict(z=lambda op: np.zeros(9)), r"z of shape \(9,\)"),
     (dict(reference=lambda op: (1.0, 0.0)), r"reference of shape \(2,\) is invalid"),
     (dict(t=lambda op: "0"), "t = '0' is invalid: must be a number"),
-    # (said "operating point r = np.float64(0.0) m"; r = 9 m, beyond the beam's 2 m, was linearized)
-    (dict(q=lambda op: np.r_[0.0, op[0][1:]]), r"^q\[0\] \(r\) = 0.0 m is out of range: must be > 0 and <= arm.L2 = "
-                                               r"2 m \(the protruding length of beam 2"),
-    (dict(q=lambda op: np.r_[9.0, op[0][1:]]), r"^q\[0\] \(r\) = 9.0 m is out of range: must be > 0 and <= arm.L2"),
+    # (said "operating point r = np.float64(0.0) m"; r beyond arm.L2 is linearized, as a run goes there: the
+    # report's case 1 reaches 2.03 m, tests/test_case1_runs.py's Jacobians at 2.1 m)
+    (dict(q=lambda op: np.r_[0.0, op[0][1:]]), r"^q\[0\] \(r\) = 0.0 m is out of range: must be > 0 \(the beam "
+                                               r"model is singular at r = 0\)"),
 ])
 def test_linearize_refuses_an_operating_point_of_the_wrong_shape(parts, change, match):
     _, plant, controller, _, _ = parts

@@ -182,12 +182,17 @@ def check_protrusion(plant, r, name: str) -> None:
 
 
 def _operating_point(plant, dof: int, q, qd) -> tuple[np.ndarray, np.ndarray]:
-    """(q, q̇) as float arrays of ``dof`` finite numbers with r in (0, L2], or a ParameterError naming the one
-    refused (a NaN modal coordinate gave a matrix of NaNs, a 2-D q a broadcasting error from inside the
-    controller; r = 9 m on a 2 m beam was linearized)."""
+    """(q, q̇) as float arrays of ``dof`` finite numbers with r > 0, or a ParameterError naming the one refused (a
+    NaN modal coordinate gave a matrix of NaNs, a 2-D q a broadcasting error from inside the controller).
+
+    r beyond arm.L2 is linearized, as a run goes there (``solver.strict_geometry`` off: a warning of the validity
+    record, not a stop) — the report's case 1 reaches 2.03 m on its 2 m beam, and the step-size analysis
+    linearizes the points of its trajectory; an equilibrium to hold (:func:`holding_state`) must lie in (0, L2]."""
     q = check_array("q", q, dof, what=f"the operating point's {dof} coordinates, m and rad")
     qd = check_array("qd", qd, dof, what=f"the operating point's {dof} rates, m/s and rad/s")
-    check_protrusion(plant, q[0], "q[0] (r)")
+    if not q[0] > 0.0:
+        raise ParameterError(f"q[0] (r) = {format_value(float(q[0]))} m is out of range: must be > 0 (the beam model "
+                             "is singular at r = 0)")
     return q, qd
 
 

@@ -59,7 +59,7 @@ from pathlib import Path
 from ..errors import check_real
 from ..optional import require
 from .engine import UNKNOWN, BatchDone, BatchLost, Engine, Finished
-from .engine_choice import scheduler_address
+from .addresses import scheduler_address
 from .spec import SweepError
 
 distributed = require("distributed", "dask", "flexarm sweep --scheduler (a Dask cluster)", package="dask[distributed]")
@@ -324,7 +324,7 @@ class DaskEngine(Engine):
     ----------
     address : str, optional
         Scheduler address (``tcp://host:8786``; ``host:8786`` is taken as tcp, checked by
-        :func:`~flexarm.sweep.engine_choice.scheduler_address`); None starts a ``LocalCluster``.
+        :func:`~flexarm.sweep.addresses.scheduler_address`); None starts a ``LocalCluster``.
     n_workers : int, optional
         Worker processes of the ``LocalCluster``.
     connect_timeout : float

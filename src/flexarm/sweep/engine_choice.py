@@ -12,6 +12,7 @@ import math
 import os
 
 from ..errors import ParameterError, as_given
+from .addresses import scheduler_address
 from .engine import Engine, SerialEngine
 
 __all__ = ["check_engine_choice", "check_engine_options", "checked_engine", "default_jobs", "make_engine", "max_jobs",
@@ -70,32 +71,6 @@ def parse_scheduler(text: str | None, name: str = "scheduler") -> tuple[str, obj
         raise ParameterError(f"{given} is invalid: must be local, local:N or a scheduler address such as "
                              "tcp://host:8786")
     return "address", scheduler_address(text, name)
-
-
-def scheduler_address(text: str, name: str = "scheduler") -> str:
-    """A Dask scheduler's address, checked: ``host:8786`` -> ``tcp://host:8786``; a known protocol (``tcp``,
-    ``tls``, ``inproc``, ``ws``, ``wss``, ``ucx``) and, for ``tcp`` and ``tls``, a port (digits).
-
-    The one check of an address, for the commands' options (:func:`parse_scheduler`, without starting anything)
-    and for :class:`~flexarm.sweep.dask_engine.DaskEngine` (``address=``).  ``name``: how the caller gave
-    ``text``, for the messages (the keyword; the commands pass ``"--scheduler"``).
-
-    Raises
-    ------
-    flexarm.errors.ParameterError
-        An unknown protocol, or no port.
-    """
-    text = str(text).strip()
-    if "://" not in text:
-        text = "tcp://" + text
-    proto, _, rest = text.partition("://")
-    if proto not in ("tcp", "tls", "inproc", "ws", "wss", "ucx"):
-        raise ParameterError(f"{as_given(name, text)} is invalid: unknown protocol {proto!r} (tcp://host:8786, "
-                             "tls://host:8786)")
-    port = rest.rpartition(":")[2].split("/")[0]
-    if proto in ("tcp", "tls") and not (port and all(c in "0123456789" for c in port)):
-        raise ParameterError(f"{as_given(name, text)} is invalid: no port (tcp://host:8786)")
-    return text
 
 
 def check_engine_options(scheduler: str | None = None, jobs: int | None = None, *,
