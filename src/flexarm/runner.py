@@ -17,6 +17,7 @@ import numpy as np
 from .plants import build_plant, plant_class, require_config
 from .results import SimulationResult
 from .simulator import ClosedLoop, simulate
+from .validity.sampling import sampling_warnings
 
 from .parameters import RunConfig
 
@@ -176,8 +177,11 @@ def run(config: RunConfig, controller: Controller | None = None, progress=None) 
 def _finish(result: SimulationResult, plant: Plant, controller: Controller, config: RunConfig,
             evaluated_events: bool) -> SimulationResult:
     """The result completed by its plant (:meth:`flexarm.plant_protocol.Plant.finish`: the arm's validity record
-    and tip columns)."""
+    and tip columns), with the warnings of an output step or sample time too long for the controller's fastest
+    closed-loop pole first (:func:`flexarm.validity.sampling.sampling_warnings`: text only)."""
     plant.finish(result, config, controller, ClosedLoop(plant, controller), evaluated_events)
+    result.warnings[:0] = sampling_warnings(config.solver.output_step, controller.sample_time,
+                                            controller.loop_frequency)
     return result
 
 

@@ -132,6 +132,31 @@ def _sentence(v: dict, arms: int) -> str:
     return text + "."
 
 
+def sampling_sentences(runs: dict) -> list[str]:
+    """The nominal runs' warnings of an output step or sample time too long for their controller's fastest
+    closed-loop pole (:func:`flexarm.validity.sampling.sampling_warnings`), each once with the controllers whose
+    runs gave it: ``warning (servo, servo+zvd): solver.output_step = 2 s is longer than ...``.
+
+    Parameters
+    ----------
+    runs : dict
+        Controller label -> its nominal run (:class:`flexarm.results.SimulationResult`, loaded from run.json).
+
+    Returns
+    -------
+    list of str
+        One line per distinct warning, in the order of the controllers.
+    """
+    from ..validity.sampling import is_sampling_warning
+
+    said: dict[str, list[str]] = {}
+    for label, run in runs.items():
+        for text in run.warnings:
+            if is_sampling_warning(text):
+                said.setdefault(text, []).append(label)
+    return [f"warning ({', '.join(labels)}): {text}" for text, labels in said.items()]
+
+
 def failure_sentences(rows) -> list[str]:
     """Per controller, the runs that did not complete, told by their status: "diverged" (the tip deflection
     grew until the model broke down, :func:`flexarm.validity.record.mark_diverged`) or "failed" with its reason."""
@@ -392,6 +417,7 @@ def write_report(result, out: Path, config) -> dict:
     paths = {"csv": atomic_write_path(out / "compare.csv", _csv(result))}
     sentences = [_sentence(v, len(result.arms)) for v in result.verdicts if v["metric"] in HEADLINE]
     sentences += failure_sentences(result.rows)
+    sentences += sampling_sentences(runs)
     summary = {"scenario": result.scenario, "controllers": [c.label for c in result.controllers],
                "arms": [{"name": a.name, "parameter": a.parameter, "value": a.value, "design_pinned": a.design_pinned}
                         for a in result.arms],

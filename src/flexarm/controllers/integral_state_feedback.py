@@ -123,6 +123,7 @@ class IntegralStateFeedback(Controller):
             if mode not in ("error", "state"):
                 raise ValueError(f"servo.rate_on_{self.axes[k]} = {mode!r}: must be 'error' or 'state'")
         self.uses_reference_rate = np.array([m == "error" for m in self.rate_on])
+        self.loop_frequency = self._fastest_pole()
 
     @classmethod
     def from_config(cls, config) -> "IntegralStateFeedback":
@@ -248,7 +249,18 @@ class IntegralStateFeedback(Controller):
         return LinearController(
             self.reference, sensors, inputs, np.zeros((n, n)), B, C, D, state_names=self.state_names,
             state_units=self.state_units, axes=self.axes, input_names=names, name="servo",
-            description={"servo": self.describe()})
+            description={"servo": self.describe()}, loop_frequency=self.loop_frequency)
+
+    def _fastest_pole(self) -> float | None:
+        """The fastest closed-loop pole of the axes on their nominal rigid models, ``|s|`` in rad/s
+        (:attr:`Controller.loop_frequency`); None if a gain is not finite (refused by name in
+        :meth:`from_config`).  The roots of the monic s³ + 2ζω s² + ω² s + k_I/m: m ω² may overflow."""
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            monic = [np.array([1.0, 2 * zt * w, w**2, k / m]) for m, zt, w, k in
+                     zip(self.nominal_inertia, self.zeta, self.omega, self.ki)]
+        if not monic or not all(np.all(np.isfinite(p)) for p in monic):
+            return None
+        return float(max(np.max(np.abs(np.roots(p))) for p in monic))
 
     def closed_loop_polynomials(self) -> list[np.ndarray]:
         """Characteristic polynomial (highest power first) of each axis loop on its nominal rigid model."""

@@ -121,6 +121,9 @@ class LinearController(Controller):
         reference channels (:func:`flexarm.design.feedforward.with_feedforward` wires them into u).
     name : str
         What the controller is, for run.json and reports (e.g. ``"servo"``, ``"lqr"``).
+    loop_frequency : float, optional
+        The fastest closed-loop pole of the design, rad/s (:attr:`Controller.loop_frequency`; the servo's
+        :meth:`~flexarm.controllers.IntegralStateFeedback.to_linear` gives its own); None: not stated.
     """
 
     def __init__(self, reference: ReferenceSignal, sensors: Sequence[Sensor], inputs, A, B=None, C=None, D=None, *,
@@ -128,8 +131,10 @@ class LinearController(Controller):
                  state_names: Sequence[str] = (), state_units: Sequence[str] = (),
                  axes: Sequence[str] = ("r", "theta", "phi"),
                  input_names: Sequence[str] = ("F_c", "T_c_theta", "T_c_phi"), seed: int = 0,
-                 name: str = "linear", description: dict | None = None, z0=None, feedforward=None):
+                 name: str = "linear", description: dict | None = None, z0=None, feedforward=None,
+                 loop_frequency: float | None = None):
         self.reference = reference
+        self.loop_frequency = None if loop_frequency is None else float(loop_frequency)
         self.feedforward = feedforward
         self.sensors = list(sensors)
         self.axes = tuple(axes)

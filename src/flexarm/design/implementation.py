@@ -72,7 +72,8 @@ def rebuild(block: LinearController, **changes) -> LinearController:
                   delay=block.delay, state_names=block.state_names[: block.n_block_states],
                   state_units=block.state_units[: block.n_block_states], axes=block.axes,
                   input_names=block.input_names, seed=block.seed, name=block.name,
-                  description=block._description, z0=block._z0, feedforward=block.feedforward)
+                  description=block._description, z0=block._z0, feedforward=block.feedforward,
+                  loop_frequency=block.loop_frequency)
     kwargs.update(changes)
     return LinearController(kwargs.pop("reference"), kwargs.pop("sensors"), kwargs.pop("inputs"), kwargs.pop("A"),
                             kwargs.pop("B"), kwargs.pop("C"), kwargs.pop("D"), **kwargs)

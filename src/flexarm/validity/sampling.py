@@ -1,0 +1,73 @@
+"""Sampling intervals that a run accepts but cannot be trusted with: a one-line warning each, kept with the run.
+
+Both bounds are set by the fastest closed-loop pole the design placed, ω = |s| in rad/s
+(:attr:`flexarm.controllers.Controller.loop_frequency`; the report's servo: the largest root of its axes'
+s³ + 2ζω s² + ω² s + k_I/m on the nominal rigid model).  Only a mistake
+crosses them (seconds typed where milliseconds were meant); the run goes on, its numbers unchanged, and the
+warning is in ``result.warnings`` (``run.json``, the run summary's ``warning:`` lines):
+
+``solver.output_step`` > 2π/ω
+    one sample or fewer per period of the fastest closed-loop pole: the samples cannot show that part of the
+    response, and a settling time read from them (:mod:`flexarm.analysis.metrics`) is known only to within one
+    output step.  (The report's 0.05 s is well inside it for the fast servo: tests/test_sampling_warnings.py.)
+``controller.sample_time`` > 1/ω
+    ω·T > 1: the zero-order hold delays the loop by about T/2, a phase lag ωT/2 > 0.5 rad (29°) at ω, and the
+    continuous design no longer describes the sampled loop (a digital servo samples ten or more times faster);
+    the sampled loop may be unstable.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..labels import frequency_text
+
+__all__ = ["sampling_warnings", "is_sampling_warning", "OUTPUT_STEP_PERIODS", "SAMPLE_TIME_PRODUCT"]
+
+#: The output step's bound as a fraction of the period 2π/ω of the fastest closed-loop pole (one sample per period).
+OUTPUT_STEP_PERIODS = 1.0
+#: The sample time's bound on ω·T (rad): the hold's phase lag at ω is about ωT/2.
+SAMPLE_TIME_PRODUCT = 1.0
+
+_NAMES = ("solver.output_step = ", "controller.sample_time = ")
+
+
+def sampling_warnings(output_step: float, sample_time: float | None, loop_frequency: float | None) -> list[str]:
+    """The warnings of an output step or a sample time too long for the loop's fastest closed-loop pole.
+
+    Parameters
+    ----------
+    output_step : float
+        ``solver.output_step``, s.
+    sample_time : float or None
+        ``controller.sample_time``, s (None: a continuous controller).
+    loop_frequency : float or None
+        The fastest closed-loop pole of the design, rad/s (None: not stated; no warning).
+
+    Returns
+    -------
+    list of str
+        One line each (empty when both are well inside their bounds), naming the parameter, its value, the
+        bound and why.
+    """
+    w = loop_frequency
+    if w is None or not (math.isfinite(w) and w > 0):
+        return []
+    pole = f"the fastest closed-loop pole of the controller's design, ω = {frequency_text(w)}"
+    out = []
+    period = OUTPUT_STEP_PERIODS * 2 * math.pi / w
+    if output_step > period:
+        out.append(f"solver.output_step = {output_step:g} s is longer than the period 2π/ω = {period:.4g} s of "
+                   f"{pole}: the samples cannot show that part of the response, and a settling time read from "
+                   f"them is known only to within {output_step:g} s (seconds for milliseconds?)")
+    if sample_time is not None and sample_time * w > SAMPLE_TIME_PRODUCT:
+        out.append(f"controller.sample_time = {sample_time:g} s is longer than 1/ω = {SAMPLE_TIME_PRODUCT / w:.4g} s "
+                   f"of {pole}: ω·T = {sample_time * w:.4g} > {SAMPLE_TIME_PRODUCT:g}, so the zero-order hold "
+                   "(a delay of about T/2, a phase lag of ω·T/2 at ω) leaves the continuous design no longer "
+                   "describing the sampled loop, which may be unstable (seconds for milliseconds?)")
+    return out
+
+
+def is_sampling_warning(text: str) -> bool:
+    """Whether ``text`` is one of :func:`sampling_warnings`' lines (``flexarm compare`` repeats those of its runs)."""
+    return str(text).startswith(_NAMES)

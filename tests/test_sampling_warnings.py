@@ -1,0 +1,100 @@
+"""An output step or a controller sample time in range but too long for the loop (seconds typed for
+milliseconds) is run, and said in one warning line naming the parameter, its value, the bound and why.
+
+The bounds are set by the design's fastest closed-loop pole ω (rad/s): solver.output_step > 2π/ω (one sample per
+period or fewer) and controller.sample_time > 1/ω (ω·T > 1).  Bundled scenarios and the study's grids stay well
+inside them, and a warning changes no number of the run.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from flexarm.cli import main
+from flexarm.compare import COMPARE_OUTPUT_STEP
+from flexarm.compare.report import sampling_sentences
+from flexarm.reporting.study import REPRODUCE_OUTPUT_STEP
+from flexarm.results import SimulationResult
+from flexarm.runner import build_controller, build_plant, run
+from flexarm.scenarios import list_scenarios, load_scenario
+from flexarm.validity.sampling import is_sampling_warning, sampling_warnings
+
+
+def _rigid_axis_poles(m, zeta, omega, ki):
+    """Poles of one servo axis on its rigid model m ẍ = u, u = −m ω² x − 2 ζ ω m ẋ + k_I z, ż = −x (state form)."""
+    A = np.array([[0.0, 1.0, 0.0], [-omega**2, -2 * zeta * omega, ki / m], [-1.0, 0.0, 0.0]])
+    return np.linalg.eigvals(A)
+
+
+def test_the_servo_states_its_fastest_closed_loop_pole_from_its_rigid_axis_models():
+    config = load_scenario("fast")
+    servo = build_controller(config, build_plant(config))
+    s = config.servo
+    want = max(np.max(np.abs(_rigid_axis_poles(m, z, w, k)))
+               for m, z, w, k in zip(servo.nominal_inertia, (s.zeta_r, s.zeta_theta, s.zeta_phi),
+                                     (s.omega_r, s.omega_theta, s.omega_phi), servo.ki))
+    assert servo.loop_frequency == pytest.approx(want, rel=1e-9)
+    assert servo.loop_frequency >= s.omega_phi  # the integrator adds a pole; none slower than the fastest ω
+    # the sampled servo (a LinearController by zero-order hold) keeps its design's pole
+    sampled = build_controller(load_scenario("fast", ["controller.sample_time=0.001"]))
+    assert sampled.sample_time == 0.001 and sampled.loop_frequency == pytest.approx(want, rel=1e-12)
+
+
+def test_the_bounds_are_one_sample_per_period_and_omega_t_of_one():
+    w = 40.0
+    period = 2 * math.pi / w
+    assert sampling_warnings(period * 0.999, 0.999 / w, w) == []
+    step, sample = sampling_warnings(period * 1.001, 1.001 / w, w)
+    assert step.startswith(f"solver.output_step = {period * 1.001:g} s is longer than the period 2π/ω = {period:.4g} s")
+    assert "40 rad/s (6.366 Hz)" in step and "settling time" in step
+    assert sample.startswith(f"controller.sample_time = {1.001 / w:g} s is longer than 1/ω = {1 / w:.4g} s")
+    assert "ω·T = 1.001 > 1" in sample and "40 rad/s (6.366 Hz)" in sample and "unstable" in sample
+    assert all(is_sampling_warning(t) for t in (step, sample)) and not is_sampling_warning("r exceeded L2")
+    # a continuous controller, or one whose design states no pole: nothing to compare with
+    assert sampling_warnings(10.0, None, w)[0].startswith("solver.output_step") and len(sampling_warnings(10.0, None, w)) == 1
+    assert sampling_warnings(10.0, 10.0, None) == []
+
+
+def test_no_bundled_scenario_nor_the_study_grids_warn():
+    """Every bundled scenario on its own grid, reproduce's and compare's, continuous and sampled at 1 ms."""
+    for name in list_scenarios():
+        for overrides in ([], ["controller.sample_time=0.001"]):
+            config = load_scenario(name, overrides)
+            controller = build_controller(config, build_plant(config))
+            assert controller.loop_frequency is not None, name
+            for step in (config.solver.output_step, REPRODUCE_OUTPUT_STEP, COMPARE_OUTPUT_STEP):
+                assert sampling_warnings(step, controller.sample_time, controller.loop_frequency) == [], (name, step)
+
+
+def test_a_mistyped_sample_time_runs_with_its_warning_first_and_the_same_numbers():
+    """controller.sample_time = 1 (s for ms) on the fast servo: ω·T = 53 ≫ 1; the run goes on (the warning is
+    text only), and run.json keeps the line."""
+    config = load_scenario("fast", ["controller.sample_time=1", "solver.t_end=0.2"])
+    result = run(config)
+    assert result.warnings[0].startswith("controller.sample_time = 1 s is longer than 1/ω = 0.01875 s")
+    assert not any(w.startswith("solver.output_step") for w in result.warnings)
+    sensible = run(load_scenario("fast", ["controller.sample_time=0.001", "solver.t_end=0.2"]))
+    assert not any(is_sampling_warning(w) for w in sensible.warnings)
+    assert result.run_record()["warnings"][0] == result.warnings[0]
+
+
+def test_flexarm_run_says_a_mistyped_output_step(tmp_path, capsys):
+    code = main(["run", "fast", "--set", "solver.output_step=2", "--set", "solver.t_end=4", "--out",
+                 str(tmp_path / "run"), "--no-figures", "--quiet"])
+    out = capsys.readouterr().out
+    assert code == 0
+    lines = [x for x in out.splitlines() if x.startswith("warning: solver.output_step = 2 s is longer than the period")]
+    assert len(lines) == 1 and "53.33 rad/s (8.488 Hz)" in lines[0] and "within 2 s" in lines[0]
+    code = main(["run", "fast", "--set", "solver.t_end=0.5", "--out", str(tmp_path / "ok"), "--no-figures",
+                 "--quiet"])
+    assert code == 0 and "warning: solver.output_step" not in capsys.readouterr().out
+
+
+def test_compare_repeats_its_runs_sampling_warnings_once_per_text():
+    step = sampling_warnings(2.0, None, 53.3)
+    runs = {label: SimulationResult(data={"t": np.zeros(1)}, units={"t": "s"}, warnings=w)
+            for label, w in (("servo", step), ("servo+zvd", step), ("lqr", []), ("lqg", ["r exceeded L2"]))}
+    assert sampling_sentences(runs) == [f"warning (servo, servo+zvd): {step[0]}"]
