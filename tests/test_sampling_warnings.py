@@ -98,3 +98,28 @@ def test_compare_repeats_its_runs_sampling_warnings_once_per_text():
     runs = {label: SimulationResult(data={"t": np.zeros(1)}, units={"t": "s"}, warnings=w)
             for label, w in (("servo", step), ("servo+zvd", step), ("lqr", []), ("lqg", ["r exceeded L2"]))}
     assert sampling_sentences(runs) == [f"warning (servo, servo+zvd): {step[0]}"]
+
+
+def _sampled_rigid_axis_radius(m, zeta, omega, ki, T):
+    """Spectral radius of one servo axis sampled at T on its rigid model m ẍ = u: the plant under a held u
+    (exact zero-order hold of ẋ = v, v̇ = u/m), the integrator z_{k+1} = z_k − T x_k, u_k = −m ω² x_k − 2ζωm v_k + k_I z_k."""
+    Ad = np.array([[1.0, T], [0.0, 1.0]])
+    Bd = np.array([[T * T / (2 * m)], [T / m]])
+    K = np.array([[-m * omega**2, -2 * zeta * omega * m, ki]])
+    A = np.zeros((3, 3))
+    A[:2] = np.hstack([Ad, np.zeros((2, 1))]) + Bd @ K
+    A[2] = [-T, 0.0, 1.0]
+    return float(np.max(np.abs(np.linalg.eigvals(A))))
+
+
+@pytest.mark.parametrize("name", ["base", "fast"])
+def test_the_sample_time_bound_lies_below_where_the_fastest_sampled_axis_goes_unstable(name):
+    """ω·T = 1 of the fastest pole: every axis of the servo sampled on its rigid model is still stable (the bound
+    warns of a mistake, not of a merely coarse grid); at ω·T = 2 the fastest axis is unstable (the run diverges:
+    fast at T = 30 ms), so a warning that says 'may be unstable' comes before it."""
+    config = load_scenario(name)
+    servo = build_controller(config, build_plant(config))
+    w = servo.loop_frequency
+    axes = list(zip(servo.nominal_inertia, servo.zeta, servo.omega, servo.ki))
+    assert all(_sampled_rigid_axis_radius(*a, T=1.0 / w) < 1.0 for a in axes)
+    assert max(_sampled_rigid_axis_radius(*a, T=2.0 / w) for a in axes) > 1.0
