@@ -64,7 +64,7 @@ class Controller(ABC):
     state_units: tuple = ()
     #: Sample time T of a sampled (digital) controller, s; None for a continuous one.
     sample_time: float | None = None
-    #: The fastest closed-loop pole the design placed, |s| in rad/s (the servo: the largest root of its axes'
+    #: The fastest closed-loop pole the design placed, ``|s|`` in rad/s (the servo: the largest root of its axes'
     #: characteristic polynomials on the nominal rigid model); None when the design does not state one.  The run
     #: warns of a ``solver.output_step`` or ``controller.sample_time`` too long for it
     #: (:func:`flexarm.validity.sampling.sampling_warnings`).

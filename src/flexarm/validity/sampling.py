@@ -1,6 +1,6 @@
 """Sampling intervals that a run accepts but cannot be trusted with: a one-line warning each, kept with the run.
 
-Both bounds are set by the fastest closed-loop pole the design placed, ω = |s| in rad/s
+Both bounds are set by the fastest closed-loop pole the design placed, ω = ``|s|`` in rad/s
 (:attr:`flexarm.controllers.Controller.loop_frequency`; the report's servo: the largest root of its axes'
 s³ + 2ζω s² + ω² s + k_I/m on the nominal rigid model).  Only a mistake
 crosses them (seconds typed where milliseconds were meant); the run goes on, its numbers unchanged, and the
