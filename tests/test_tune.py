@@ -75,6 +75,38 @@ def test_bad_range_exits_2(tmp_path, capsys):
     assert "--tune servo.omega_phi=50:10 is out of range" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("seed", ["-1", str(2**32)])
+def test_a_seed_numpy_refuses_is_one_line_naming_the_option(tmp_path, capsys, seed):
+    """SciPy's optimisers seed NumPy's legacy generator, which takes 0 ... 2**32 - 1: --seed -1 was its
+    ValueError, a traceback, before any run."""
+    out = tmp_path / "x"
+    code = main(["tune", "fast", "--tune", "servo.omega_phi=10:50", "--seed", seed, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err
+    assert f"--seed {seed} is out of range" in err and "4294967295" in err
+    assert not out.exists()
+
+
+def test_a_tune_range_without_its_colon_is_explained_in_tune_words(tmp_path, capsys):
+    """--tune servo.omega_phi=10 was told to give 'AXIS=LOW:HIGH (m or rad), e.g. theta=-0.1:0.6', the plan's
+    words for an axis' bounds."""
+    code = main(["tune", "fast", "--tune", "servo.omega_phi=10", "--out", str(tmp_path / "x")])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "--tune 'servo.omega_phi=10' is invalid" in err and "KEY=LOW:HIGH" in err
+    assert "theta=-0.1:0.6" not in err and "m or rad" not in err
+
+
+def test_tune_given_twice_is_refused_not_silently_the_last(tmp_path, capsys):
+    """Two --tune options: the first was dropped without a word (argparse keeps the last)."""
+    out = tmp_path / "x"
+    code = main(["tune", "fast", "--tune", "servo.omega_phi=10:50", "--tune", "servo.zeta_phi=0.5:1.5",
+                 "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "--tune" in err and "once" in err
+    assert not out.exists()
+
+
 def test_tuning_on_a_dask_local_cluster_gives_the_process_pools_results(tmp_path):
     """--scheduler local:2: a real LocalCluster (two worker processes on 127.0.0.1, torn down by the engine when
     the sweep ends; each sweep bounded by the engine's timeouts) evaluates the same candidates to the same

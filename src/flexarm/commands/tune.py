@@ -26,8 +26,9 @@ def add_arguments(parser) -> None:
     from ..optimize.tune import OBJECTIVES
 
     parser.add_argument("scenario", help="bundled scenario name or a TOML file")
-    parser.add_argument("--tune", default=None, metavar="KEY=LOW:HIGH,...",
-                        help="the parameters and their ranges, e.g. servo.omega_phi=10:50,servo.zeta_phi=0.5:1.5")
+    parser.add_argument("--tune", action="append", default=None, metavar="KEY=LOW:HIGH,...",
+                        help="the parameters and their ranges (in the parameter's SI unit, as in --set), e.g. "
+                             "servo.omega_phi=10:50,servo.zeta_phi=0.5:1.5")
     parser.add_argument("--objective", choices=OBJECTIVES, default="tip_settling_time_band",
                         help="metric minimised (default tip_settling_time_band: tip settling to 1 mm, s)")
     parser.add_argument("--limit", default=None, metavar="METRIC=VALUE,...",
@@ -39,7 +40,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--robust", choices=("worst", "mean"), default="worst", help="over the arms (default worst)")
     parser.add_argument("--method", choices=("differential-evolution", "nelder-mead"), default="differential-evolution")
     parser.add_argument("--budget", type=int, default=60, help="candidates evaluated at most (default 60)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of differential evolution's population, 0 to 2**32 - 1 (default 0)")
     parser.add_argument("--jobs", "-j", type=int, default=None, help="worker processes (default: all cores)")
     parser.add_argument("--scheduler", default=None, help="Dask scheduler (local, local:N or tcp://host:port)")
     parser.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
@@ -51,6 +53,10 @@ def add_arguments(parser) -> None:
 
 #: The fields of a :class:`~flexarm.optimize.TuneProblem` as this command's options give them (its ``names``).
 TUNE_OPTIONS = {"parameters": "--tune", "objective": "--objective", "constraints": "--limit", "robust": "--robust"}
+
+
+#: How a --tune range is written, for the message of one that is not (parse_bounds' default is the plan's axes).
+TUNE_EXAMPLE = "KEY=LOW:HIGH (in the parameter's SI unit), e.g. servo.omega_phi=10:50"
 
 
 def _arms(count: int) -> str:
@@ -78,7 +84,11 @@ def execute(args) -> int:
     if not args.tune:
         raise ParameterError("--tune is missing: give the parameters and their ranges, e.g. "
                              "--tune servo.omega_phi=10:50,servo.zeta_phi=0.5:1.5")
-    problem = TuneProblem(str(args.scenario), parameters=parse_bounds(args.tune, "--tune"), objective=args.objective,
+    if len(args.tune) > 1:  # (argparse kept the last one, silently)
+        raise ParameterError(f"--tune is given {len(args.tune)} times ({' '.join(map(repr, args.tune))}): give it "
+                             "once, with every parameter: --tune KEY=LOW:HIGH,KEY=LOW:HIGH")
+    problem = TuneProblem(str(args.scenario), parameters=parse_bounds(args.tune[0], "--tune", example=TUNE_EXAMPLE),
+                          objective=args.objective,
                           constraints=parse_assignments(args.limit, "--limit") if args.limit else {}, arms=arms,
                           robust=args.robust, overrides=list(args.overrides), check_arms=check, names=TUNE_OPTIONS)
     from . import numeric_parameter
@@ -92,9 +102,10 @@ def execute(args) -> int:
                 load_scenario(args.scenario, list(args.overrides) + [f"{key}={value!r}"])
             except ParameterError as exc:
                 raise ParameterError(f"--tune {key}={lo:g}:{hi:g}: its {end} end is not allowed: {exc}") from None
-    from ..optimize.tune import check_method
+    from ..optimize.tune import check_method, check_seed
 
     check_method(args.method, args.budget, names=("--method", "--budget"))  # (tune() words them as its keywords)
+    check_seed(args.seed, "--seed")
     from ..sweep import check_engine_options, make_engine
     from . import ENGINE_OPTIONS
 

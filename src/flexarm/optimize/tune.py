@@ -289,6 +289,33 @@ def check_method(method: str, budget: int, *, names: tuple[str, str] = ("method"
     return budget
 
 
+#: The largest seed SciPy's optimisers take (they seed NumPy's legacy Mersenne Twister: 0 ... 2**32 - 1).
+SEED_MAX = 2**32 - 1
+
+
+def check_seed(seed: int, name: str = "seed") -> int:
+    """The optimiser's seed checked before any run: an int in [0, :data:`SEED_MAX`].
+
+    Parameters
+    ----------
+    seed : int
+        The seed of differential evolution's population (Nelder–Mead draws nothing).
+    name : str
+        How the caller gave it, for the message: the keyword by default, ``"--seed"`` for ``flexarm tune``.
+
+    Returns
+    -------
+    int
+        The seed.
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        Not an integer in [0, 2**32 - 1] (NumPy's ValueError from inside SciPy was a traceback).
+    """
+    return int(check_real(name, seed, lo=0, hi=SEED_MAX, integer=True, what="seed of the optimiser"))
+
+
 def tune(problem: TuneProblem, out, method: str = "differential-evolution", budget: int = 60, jobs=None,
          scheduler=None, seed: int = 0, output_step: float = 0.002, connect_timeout: float = 10.0, *,
          engine: Engine | None = None,
@@ -313,6 +340,7 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     from ..sweep import checked_engine
 
     budget = check_method(method, budget)
+    seed = check_seed(seed)
     connect_timeout = check_real(engine_names[2], connect_timeout, lo=0.0, lo_open=True,
                                  what="seconds to wait for the Dask scheduler and its first worker")
     out = Path(out)

@@ -252,8 +252,25 @@ def parse_assignments(text: str, option: str) -> dict:
     return out
 
 
-def parse_bounds(text: str, option: str = "--bound") -> dict:
-    """``"theta=-0.1:0.6,phi=0:0.5"`` -> {"theta": (-0.1, 0.6), "phi": (0.0, 0.5)}."""
+def parse_bounds(text: str, option: str = "--bound",
+                 example: str = "AXIS=LOW:HIGH (m or rad), e.g. theta=-0.1:0.6") -> dict:
+    """Named ranges: ``"theta=-0.1:0.6,phi=0:0.5"`` -> {"theta": (-0.1, 0.6), "phi": (0.0, 0.5)}.
+
+    Parameters
+    ----------
+    text : str
+        ``NAME=LOW:HIGH`` pairs, comma-separated.
+    option : str
+        The option that gave them, for the messages.
+    example : str
+        What a pair looks like, for the message of one that is not (the plan's axes by default;
+        ``flexarm tune`` gives its parameters').
+
+    Returns
+    -------
+    dict
+        Each name's ``(LOW, HIGH)``, floats.
+    """
     out = {}
     for part in str(text).split(","):
         if not part.strip():
@@ -265,8 +282,7 @@ def parse_bounds(text: str, option: str = "--bound") -> dict:
                 raise ValueError
             pair = (float(lo), float(hi))
         except ValueError:
-            raise ParameterError(f"{option} {part.strip()!r} is invalid: give AXIS=LOW:HIGH (m or rad), e.g. "
-                                 "theta=-0.1:0.6") from None
+            raise ParameterError(f"{option} {part.strip()!r} is invalid: give {example}") from None
         if name.strip() in out:  # (the last would win silently)
             raise ParameterError(f"{option} {text!r} is invalid: {name.strip()} is given twice")
         out[name.strip()] = pair
