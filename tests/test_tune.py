@@ -97,6 +97,21 @@ def test_a_tune_range_without_its_colon_is_explained_in_tune_words(tmp_path, cap
     assert "theta=-0.1:0.6" not in err and "m or rad" not in err
 
 
+def test_an_objective_no_run_reaches_within_its_horizon_says_so(tmp_path, capsys):
+    """0.3 s runs of the fast arm: its tip does not settle to 1 mm on any candidate.  The outcome was 'worst 1000'
+    (the penalty, printed as a settling time) and 'no candidate met every limit ... relax the limits', with no
+    limit given: the horizon is what to change."""
+    out = tmp_path / "x"
+    code = main(["tune", "fast", "--tune", "servo.omega_phi=10:50", "--budget", "5", "--jobs", "1",
+                 "--set", "modes.n=1", "--set", "solver.t_end=0.3", "--out", str(out)])
+    printed = capsys.readouterr().out
+    assert code == 3
+    assert "1000" not in printed and "relax the limits" not in printed
+    assert "solver.t_end = 0.3 s" in printed and "never" in printed
+    report = json.loads((out / "tune.json").read_text())
+    assert not report["feasible"] and "solver.t_end = 0.3 s" in report["message"]
+
+
 def test_tune_given_twice_is_refused_not_silently_the_last(tmp_path, capsys):
     """Two --tune options: the first was dropped without a word (argparse keeps the last)."""
     out = tmp_path / "x"

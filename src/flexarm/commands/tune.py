@@ -13,6 +13,7 @@ the best meets every limit on every arm of the set, 3 when no candidate does.
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -123,7 +124,10 @@ def execute(args) -> int:
           file=sys.stderr)
     result = tune(problem, out, method=args.method, budget=args.budget, seed=args.seed, engine=engine)
     best = ", ".join(f"{k} = {v:.6g}" for k, v in result.best.items())
-    print(f"best: {best}: {args.objective} {args.robust} {result.best_value:.6g} over {_arms(len(arms))} "
+    # (the cost of a candidate whose runs never reach the objective is the penalty alone: not a value in s or m)
+    reached = any(math.isfinite(row[args.objective]) for row in result.per_arm)
+    value = f"{result.best_value:.6g}" if reached else "inf (never reached)"
+    print(f"best: {best}: {args.objective} {args.robust} {value} over {_arms(len(arms))} "
           f"({result.evaluations} candidates, {result.runs} runs)" + ("" if result.feasible else "; " + result.message))
     for row in result.check:
         print(f"  outside the set {json.dumps(row['arm'])}: {args.objective} {row[args.objective]:.6g}, "

@@ -384,6 +384,12 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     atomic_write_text(paths["front"], buf.getvalue())
     message = "" if feasible else ("no candidate met every limit on every arm: the best is the least violating "
                                    "(raise the budget, widen the ranges or relax the limits)")
+    completed = [rec for h in evaluator.history for rec in h[3] if rec.get("status") == "completed"]
+    if completed and not any(math.isfinite(_metric(rec, problem.objective)) for rec in completed):
+        # (the cost is then the penalty alone, 1000, which read as a settling time; and no limit was to blame)
+        message = (f"{problem.objective} is never reached within the runs' horizon solver.t_end = "
+                   f"{base.solver.t_end:g} s, on any candidate or arm: lengthen it (--set solver.t_end=...) or "
+                   "widen the ranges")
     result = TuneResult(best=params, best_value=float(value), feasible=bool(feasible), per_arm=rows, check=check,
                         front=front, evaluations=len(evaluator.history), runs=evaluator.runs,
                         paths={k: str(v) for k, v in paths.items()}, message=message)
