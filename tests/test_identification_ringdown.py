@@ -113,3 +113,34 @@ def test_a_pose_column_in_mm_is_converted_by_its_stated_unit_and_refused_when_un
     assert "mm.csv's r column" in err and "give --r in m" in err and "Traceback" not in err
     assert main(["identify", "--modal", str(csv), "--set", "arm.g=0", "--r", "1.5", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["pose"]["from"][0] == "r given"
+
+
+@pytest.mark.parametrize("extra, named", [(["--out", "OUT"], "--out"), (["--jobs", "1"], "--jobs"),
+                                          (["--no-figures"], "--no-figures")])
+def test_a_fit_option_given_with_modal_is_refused_not_ignored(tmp_path, capsys, extra, named):
+    """--modal prints its result and writes no file: --out OUT was ignored without a word (no OUT, nothing in
+    it), as were the fit's other options; the user looked for files that were never written."""
+    t = np.arange(0.0, 1.0, 1e-3)
+    csv = tmp_path / "ring.csv"
+    np.savetxt(csv, np.column_stack([t, np.exp(-t) * np.sin(2 * np.pi * 8 * t)]), delimiter=",",
+               header="t,strain_V", comments="")
+    out = tmp_path / "out"
+    args = [str(out) if a == "OUT" else a for a in extra]
+    assert main(["identify", "--modal", str(csv), *args]) == 2
+    err = capsys.readouterr().err
+    assert f"{named} " in err and "--modal" in err and "Traceback" not in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("extra, named", [(["--window", "0,1"], "--window"), (["--modes", "2"], "--modes"),
+                                          (["--set", "arm.g=0"], "--set"), (["--r", "1"], "--r")])
+def test_a_modal_option_given_with_a_spec_is_refused_not_ignored(tmp_path, capsys, extra, named):
+    """The ring-down's options with a spec's fit (no --modal) were ignored without a word: --set arm.g=0 did not
+    change the fit's arm (the spec's experiments say which)."""
+    spec = tmp_path / "spec.toml"
+    spec.write_text('name = "x"\n')
+    out = tmp_path / "out"
+    assert main(["identify", str(spec), "--out", str(out), *extra]) == 2
+    err = capsys.readouterr().err
+    assert f"{named} " in err and "--modal" in err and "Traceback" not in err
+    assert not out.exists()

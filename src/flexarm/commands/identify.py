@@ -98,13 +98,38 @@ def _modal(args) -> int:
     return 0
 
 
+#: The options of a spec's fit, with their defaults: given with --modal (which prints its result and writes no
+#: file), each was ignored without a word.
+FIT_OPTIONS = {"--out": ("out", None), "--jobs": ("jobs", None), "--scheduler": ("scheduler", None),
+               "--connect-timeout": ("connect_timeout", None), "--jacobian": ("jacobian", None),
+               "--initial": ("initial", "data"), "--no-figures": ("no_figures", False)}
+#: ... and the ring-down's, ignored by a spec's fit (its experiments name their data, scenario and overrides).
+MODAL_OPTIONS = {"--column": ("column", []), "--time": ("time", "t"), "--time-unit": ("time_unit", None),
+                 "--window": ("window", None), "--scenario": ("scenario", "base"), "--set": ("overrides", []),
+                 "--r": ("r", None), "--modes": ("modes", None)}
+
+
+def _refuse_other_mode(args, options: dict, why: str) -> None:
+    """A ParameterError naming the first of ``options`` given (not at its default): it does not apply."""
+    from ..errors import ParameterError
+
+    for option, (dest, default) in options.items():
+        if getattr(args, dest) != default:
+            raise ParameterError(f"{option} {why}")
+
+
 def execute(args) -> int:
     from ..errors import ParameterError
 
     if args.modal is not None:
         if args.spec is not None:
             raise ParameterError("give a spec (flexarm identify SPEC.toml) or --modal DATA, not both")
+        _refuse_other_mode(args, FIT_OPTIONS, "is an option of a spec's fit: --modal prints its result (--json: as "
+                                              "JSON) and writes no file; leave it out, or redirect the output")
         return _modal(args)
+    if args.spec is not None:
+        _refuse_other_mode(args, MODAL_OPTIONS, "is an option of --modal DATA (a ring-down's modes): a spec's fit "
+                                                "takes its data, scenario and overrides from the spec's experiments")
     if args.spec is None:
         raise ParameterError("give the identification spec (flexarm identify SPEC.toml --out DIR), or --modal DATA "
                              "for a ring-down's modes")
