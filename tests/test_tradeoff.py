@@ -109,6 +109,21 @@ def test_bad_scales_are_rejected(tmp_path, capsys):
     assert not (tmp_path / "t").exists()
 
 
+@pytest.mark.parametrize("extra, words", [
+    (["--t-end", "0.5", "--set", "solver.t_end=3"], ["--set solver.t_end=3", "--t-end 0.5", "give one"]),
+    (["--set", "servo.frequency_scale=2"], ["--set servo.frequency_scale=2", "--scales"])])
+def test_a_set_the_command_overrides_is_refused(tmp_path, capsys, extra, words):
+    """--t-end 0.5 --set solver.t_end=3: the runs took 0.5 s, --set silently lost; --set servo.frequency_scale=2
+    was 'unknown parameter servo.frequency_scale' in a line about the sweep's fixed overrides, though it is the
+    variable --scales sweeps."""
+    out = tmp_path / "t"
+    assert main(["analyze", "tradeoff", "--scales", "1", "--no-fast", *extra, "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("flexarm: error: ") and err.count("\n") == 1, err
+    assert all(w in err for w in words), err
+    assert not out.exists()
+
+
 def test_a_tradeoff_without_any_completed_run_says_why(tmp_path, monkeypatch):
     """No curve is drawn from nothing: when no run completes (here: every worker lost) the error says why."""
     import flexarm.sweep as sweep_module

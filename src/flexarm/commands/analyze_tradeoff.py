@@ -63,6 +63,18 @@ def execute(args) -> int:
             raise ParameterError(f"--scales {text} is {'out of range' if finite else 'invalid'}: must be "
                                  f"{'' if finite else 'a finite number '}> 0 (servo.frequency_scale: factor on "
                                  "servo.omega_r, omega_theta, omega_phi)")
+    from . import _override_entry
+
+    for item in args.overrides:
+        entry = _override_entry(item)
+        dotted = entry[0] if entry else item.partition("=")[0].strip()
+        # (the sweep refused this one as "unknown parameter 'servo.frequency_scale'": a sweep variable, no parameter)
+        if dotted in ("servo.frequency_scale", "frequency_scale"):
+            raise ParameterError(f"--set {item} is invalid here: the servo frequency scale is what --scales sweeps; "
+                                 "give its values in --scales")
+        if dotted == "solver.t_end" and args.t_end is not None:  # (--t-end won, silently)
+            raise ParameterError(f"--set {item} and --t-end {args.t_end:g} both give the horizon of every run (s): "
+                                 "give one")
     output_folder(args.out, marks=("tradeoff.json", "sweep/sweep.json"), writer="flexarm analyze tradeoff")
     try:
         data = run_tradeoff(args.out, scenario=args.scenario, scales=scales, overrides=args.overrides,
