@@ -224,3 +224,16 @@ def test_the_shaper_sensitivity_title_gives_hz_beside_rad_s(tmp_path, monkeypatc
     monkeypatch.setattr(shaping_figures, "save_figure", keep_title)
     shaping_figures.sensitivity_figure(tmp_path / "s.png", 37.72, chosen="zvd")
     assert "design mode 37.72 rad/s (6.003 Hz)" in titles[0], titles  # four digits of each, as the command prints
+
+
+def test_analyze_frequencies_warns_of_an_angle_beyond_one_turn(tmp_path, capsys):
+    """--theta 90 (degrees typed for radians) is a valid elevation, 14.3 turns: the frequencies of θ = 90 rad were
+    drawn without a word.  A warning names the option, the turns and what 90° is in radians; the study runs."""
+    assert main(["analyze", "frequencies", "base", "--theta", "90", "--count", "2", "--out", str(tmp_path)]) == 0
+    err = capsys.readouterr().err
+    warning = [line for line in err.splitlines() if "warning" in line]
+    assert len(warning) == 1, err
+    assert "--theta 90 rad is 14.3 turns" in warning[0] and "90° = 1.571 rad" in warning[0]
+    assert main(["analyze", "frequencies", "base", "--theta", "1.5", "--phi", "-3", "--count", "2",
+                 "--out", str(tmp_path)]) == 0
+    assert "warning" not in capsys.readouterr().err  # within a turn: no word

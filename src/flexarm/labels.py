@@ -22,7 +22,7 @@ import math
 import re
 
 __all__ = ["result_labels", "tex_symbol", "text_symbol", "describe", "display_unit", "axis_label", "text_label", "si_prefixed",
-           "hz", "frequency_text", "udunits", "netcdf_name", "CF_CONVENTIONS"]
+           "hz", "frequency_text", "udunits", "netcdf_name", "CF_CONVENTIONS", "turns_warning"]
 
 def result_labels(n: int) -> list[str]:
     """Result column names of the coordinates: the report's r, theta, phi, q11, q12, …, q21, q22, …
@@ -194,3 +194,25 @@ def frequency_text(omega: float, digits: int = 4, unit: bool = True) -> str:
     """``135.9 rad/s (21.63 Hz)``: an angular frequency ``omega`` (rad/s) with f = ω/2π (Hz) beside it, both to
     ``digits`` significant digits; ``unit=False`` gives ``135.9 (21.63 Hz)`` for a list whose unit is stated once."""
     return f"{omega:.{digits}g}{' rad/s' if unit else ''} ({hz(omega):.{digits}g} Hz)"
+
+
+def turns_warning(given: str, angle: float) -> str:
+    """A warning for an angle beyond one turn, as degrees typed for radians would be; '' within a turn.
+
+    Parameters
+    ----------
+    given : str
+        The angle as the user gave it, without its value, e.g. ``"--theta"``.
+    angle : float
+        The angle, rad.
+
+    Returns
+    -------
+    str
+        ``flexarm: warning: --theta 90 rad is 14.3 turns; angles are in radians (90° = 1.571 rad)`` when
+        abs(angle) > 2π, else ''.
+    """
+    if not abs(angle) > 2 * math.pi:
+        return ""
+    return (f"flexarm: warning: {given} {angle:g} rad is {abs(angle) / (2 * math.pi):.3g} turns; angles are in "
+            f"radians ({angle:g}° = {math.radians(angle):.4g} rad)")

@@ -37,7 +37,7 @@ def execute(args) -> int:
     import numpy as np
 
     from ..errors import ParameterError
-    from ..labels import frequency_text
+    from ..labels import frequency_text, turns_warning
     from ..plants import require_arm
     from ..reporting.analysis_figures import frequency_study
     from . import ANALYSIS_MARKS, load_variant, numeric_parameter, number_list, output_folder
@@ -52,6 +52,9 @@ def execute(args) -> int:
                           ("--phi-dot", args.phi_dot)):
         if not abs(value) < float("inf"):
             raise ParameterError(f"{option} {value!r} is invalid: must be a finite number")
+    for option, value in (("--theta", args.theta), ("--phi", args.phi)):
+        if warning := turns_warning(option, value):  # (--theta 90, degrees typed: a valid pose, silently drawn)
+            print(warning, file=sys.stderr)
     values = None
     if args.vary:
         args.vary = numeric_parameter(args.vary, "--vary", extra=("servo_scale",))
