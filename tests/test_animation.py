@@ -154,6 +154,20 @@ def test_command_line_and_its_errors(short_runs, tmp_path, capsys):
         assert said in err and "Traceback" not in err, (args, err)
 
 
+def test_a_speed_that_would_need_more_frames_than_allowed_is_one_line(short_runs, tmp_path, capsys):
+    """--speed 1e-9 (a slow motion typed without thinking) asked for ~1e9 frames of the short run: NumPy's
+    MemoryError for the frame times, a traceback.  Refused before rendering, naming --speed, the frames it would
+    need, the limit and the smallest speed allowed."""
+    from flexarm.viz.animate import MAX_FRAMES
+
+    out = tmp_path / "a.gif"
+    assert main(["animate", str(short_runs["base"]), "--out", str(out), "--speed", "1e-9", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("flexarm: error: --speed 1e-09 is out of range") and err.count("\n") == 1, err
+    assert f"at most {MAX_FRAMES:,}" in err and "--fps 25" in err and "must be >= " in err
+    assert not out.exists()
+
+
 def test_a_run_of_another_structural_model_is_refused(short_runs):
     from flexarm.errors import ParameterError
     from flexarm.results import load_run

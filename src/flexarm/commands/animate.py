@@ -28,9 +28,10 @@ def execute(args) -> int:
     if args.out is not None:
         output_file(args.out, ours=is_flexarm_video, kind="a video")
     # (animate() words them as its keywords)
-    check_options(args.scale, args.fps, args.speed, args.out,
-                  names={"scale": "--scale", "fps": "--fps", "speed": "--speed", "out": "--out"})
-    info = animate(args.run, args.out, scale=args.scale, fps=args.fps, speed=args.speed, progress=not args.quiet)
+    names = {"scale": "--scale", "fps": "--fps", "speed": "--speed", "out": "--out"}
+    check_options(args.scale, args.fps, args.speed, args.out, names=names)
+    info = animate(args.run, args.out, scale=args.scale, fps=args.fps, speed=args.speed, progress=not args.quiet,
+                   names=names)
     how = "chosen automatically" if info.auto_scale else "as given"
     print(f"flexarm: wrote {info.path}: {info.frames} frames at {info.fps:g} fps ({info.duration_s:.2f} s of video, "
           f"t = {info.times[0]:g} … {info.times[-1]:g} s at {info.speed:g}× speed), deflection × {info.scale:g} "

@@ -42,6 +42,8 @@ FRAME_SIZE = {".mp4": (960, 720), ".gif": (640, 480)}
 COLORS = {"beam1": "#555555", "beam2": "#1f77b4", "inside": "#6baed6", "undeflected": "#999999",
           "payload": "#d62728", "path": "#ff7f0e", "goal": "#2ca02c", "pivot": "#000000"}
 MAX_FPS = 120
+#: Most frames of one video (an hour at 25 fps, over 13 min at 120): a slower --speed needs more.
+MAX_FRAMES = 100_000
 
 
 @dataclass
@@ -274,7 +276,7 @@ def is_flexarm_video(path) -> bool:
 
 
 def animate(run_dir, out=None, scale="auto", fps: int = 25, speed: float = 1.0, size=None, stream=None,
-            progress: bool = True) -> AnimationInfo:
+            progress: bool = True, *, names=None) -> AnimationInfo:
     """Render the arm of the run in ``run_dir`` to ``out`` (``.mp4`` or ``.gif``), atomically.
 
     Parameters
@@ -295,11 +297,14 @@ def animate(run_dir, out=None, scale="auto", fps: int = 25, speed: float = 1.0, 
         Progress output (default standard error).
     progress : bool
         Show progress while rendering.
+    names : dict, optional
+        How the caller gave ``scale``, ``fps``, ``speed`` and ``out``, for the messages (:func:`check_options`).
 
     Raises
     ------
     ParameterError
-        For a folder that is not a run, the two-mass model, an unknown file type, bad fps/speed/scale.
+        For a folder that is not a run, the two-mass model, an unknown file type, bad fps/speed/scale, or a speed
+        so slow that the run would need more than :data:`MAX_FRAMES` frames.
     flexarm.optional.MissingExtraError
         For MP4 without imageio-ffmpeg (the ``viz`` extra).
     """
@@ -322,8 +327,15 @@ def animate(run_dir, out=None, scale="auto", fps: int = 25, speed: float = 1.0, 
         inside = False
     with folder_lock(Path(run_dir)) if inside else contextlib.nullcontext():
         geometry = ArmGeometry.from_run(run_dir)
+        t0, t1 = float(geometry.t[0]), float(geometry.t[-1])
+        if not (t1 - t0) * fps / speed <= MAX_FRAMES - 1:  # (--speed 1e-9: a MemoryError for the frame times)
+            named = {**OPTION_NAMES, **dict(names or {})}
+            raise ParameterError(f"{as_given(named['speed'], speed)} is out of range: with "
+                                 f"{as_given(named['fps'], int(fps))} the run's t = {t0:g} … {t1:g} s would need "
+                                 f"{(t1 - t0) * fps / speed + 1:.3g} frames, at most {MAX_FRAMES:,} are allowed: "
+                                 f"must be >= {(t1 - t0) * fps / (MAX_FRAMES - 1):.3g} (simulated s per video s)")
         animator = ArmAnimator(geometry, fixed, size or FRAME_SIZE[suffix])
-        times = frame_times(float(geometry.t[0]), float(geometry.t[-1]), fps, speed)
+        times = frame_times(t0, t1, fps, speed)
         stream = stream if stream is not None else sys.stderr
         with atomic_path(out, suffix) as tmp, Progress(len(times), label=f"animate {geometry.name}", unit="frames",
                                                        stream=stream, enabled=progress) as bar:
