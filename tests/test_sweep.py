@@ -423,3 +423,17 @@ def test_a_sweep_variable_given_by_a_quoted_key_and_in_its_table_is_refused_not_
         Sweep.from_dict({"sweep": {"scenario": "base", **table}})
     assert str(info.value).startswith("sweep: ") and str(info.value).count("sweep: ") == 1
     assert "is given twice: by a quoted key" in str(info.value) and "give it once" in str(info.value)
+
+
+def test_the_help_says_in_which_unit_the_swept_values_are(capsys):
+    """--grid arm.EI=...: N·m², m, rad? The options' help named no unit: a user sweeping an angle in degrees or
+    a time in ms had nothing to go by."""
+    with pytest.raises(SystemExit):
+        main(["sweep", "--help"])
+    text = " ".join(capsys.readouterr().out.split(" options: ", 1)[-1].split())  # (past the usage lines)
+    options = ("--grid KEY=v1,v2,...", "--range KEY=start:stop:num[:log]", "--zip KEY=v1,v2,...",
+               "--sample KEY=DIST:ARGS", "--samples N_SAMPLES")
+    for option, following in zip(options, options[1:]):  # (each one's text runs to the next option)
+        described = text.split(option + " ", 1)[1].split(following, 1)[0]
+        assert "SI unit" in described, (option, described)
+    assert "radians" in text

@@ -30,14 +30,17 @@ def add_arguments(parser) -> None:
                                      "sweep with --grid/--range/--zip/--sample")
     parser.add_argument("--out", type=Path, help="results folder (default: results/sweep_<name>)")
     parser.add_argument("--grid", action="append", default=[], metavar="KEY=v1,v2,...",
-                        help="sweep KEY over these values; several --grid give their cartesian product")
+                        help="sweep KEY over these values, in KEY's SI unit (angles in radians; `flexarm config` shows "
+                             "each unit); several --grid give their cartesian product")
     parser.add_argument("--range", dest="ranges", action="append", default=[], metavar="KEY=start:stop:num[:log]",
-                        help="like --grid with num values from start to stop (inclusive; ':log' geometric)")
+                        help="like --grid with num values from start to stop (inclusive; ':log' geometric), in KEY's SI "
+                             "unit")
     parser.add_argument("--zip", dest="zips", action="append", default=[], metavar="KEY=v1,v2,...",
-                        help="lists of one length taken together (point k = k-th values), crossed with the grid")
+                        help="lists of one length taken together (point k = k-th values), crossed with the grid; in "
+                             "KEY's SI unit")
     parser.add_argument("--sample", dest="samples", action="append", default=[], metavar="KEY=DIST:ARGS",
                         help="draw KEY from a distribution: uniform:LOW:HIGH, loguniform:LOW:HIGH, "
-                             "normal:MEAN:STD[:LOW:HIGH], choice:v1,v2 (repeatable)")
+                             "normal:MEAN:STD[:LOW:HIGH], choice:v1,v2, in KEY's SI unit (repeatable)")
     parser.add_argument("--samples", "-n", dest="n_samples", type=int, default=None,
                         help="number of samples (with --sample; default 10)")
     parser.add_argument("--sampling", choices=("lhs", "random"), default=None,
