@@ -225,3 +225,32 @@ def test_the_time_unit_is_checked_against_the_experiments_time_scales(tmp_path, 
         with pytest.raises(ParameterError, match="experiment 'move': ") as info:
             check_time_unit(experiment, data, scenario)
         assert refused in str(info.value)
+
+
+def test_a_spec_that_is_no_text_file_is_refused_as_the_other_inputs_are(tmp_path, capsys):
+    """The spec was read with Path.read_text: binary bytes were "cannot be read: 'utf-8' codec can't decode byte
+    0xff in position 0: invalid start byte", a named pipe blocked flexarm until someone wrote to it, and a
+    gigabyte file was read whole.  Now as a configuration or sweep file is (flexarm.input_files.read_text)."""
+    import os
+    import threading
+
+    out = tmp_path / "o"
+    binary = tmp_path / "bin.toml"
+    binary.write_bytes(b'name = "x"\n\xff\xfe\n')
+    assert main(["identify", str(binary), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "not UTF-8 text (an invalid byte at line 2, column 1)" in err and "codec" not in err, err
+    fifo = tmp_path / "pipe.toml"
+    os.mkfifo(fifo)
+    done = []
+    worker = threading.Thread(target=lambda: done.append(main(["identify", str(fifo), "--out", str(out), "--quiet"])),
+                              daemon=True)
+    worker.start()
+    worker.join(10.0)
+    if not done:  # (unblock the reader, so that the test process can end)
+        with open(fifo, "w") as fh:
+            fh.write("")
+        worker.join(10.0)
+    assert done == [2]
+    assert "a named pipe (FIFO), not a regular file" in capsys.readouterr().err
+    assert not out.exists()

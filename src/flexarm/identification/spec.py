@@ -276,14 +276,14 @@ def load_spec(path) -> IdentificationSpec:
     ParameterError
         If the file cannot be read, is not TOML, or any entry is wrong (the message names it).
     """
+    from ..input_files import read_text
+    from ..parameters.loading import MAX_TOML_BYTES
     from ..sweep import tomllib
 
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"identification spec {str(path)!r} cannot be read: "
-                             f"{getattr(exc, 'strerror', None) or exc}") from None
+    # (as a configuration or sweep file: Path.read_text blocked on a named pipe, read any size whole, and said
+    # "'utf-8' codec can't decode byte 0xff in position 0" of a binary file)
+    text = read_text(path, "identification spec", MAX_TOML_BYTES, kind="a TOML file")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
