@@ -211,7 +211,8 @@ def test_a_study_of_the_arm_refuses_the_two_mass_plant_before_any_run(tmp_path, 
     (tmp_path / "ring.csv").write_text("t,gauge\n" + "".join(f"{x!r},{math.exp(-x) * math.sin(40 * x)!r}\n"
                                                             for x in t), encoding="utf-8")
     out = tmp_path / "out"
-    one_line_error(capsys, main(command + ["--out", str(out)]), "plant = 'two-mass' is not the arm", needle)
+    given = [] if "--modal" in command else ["--out", str(out)]  # (--modal writes no file: --out is refused)
+    one_line_error(capsys, main(command + given), "plant = 'two-mass' is not the arm", needle)
     assert not out.exists()
 
 
