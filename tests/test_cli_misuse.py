@@ -751,3 +751,19 @@ def test_a_misspelt_name_gets_the_same_suggestion_wherever_it_is_written(tmp_pat
     with pytest.raises(SweepError) as info:
         Sweep(scenario="base", grid={name: [1, 2]}).resolve()
     assert info.value.problems[0].endswith(did), info.value.problems
+
+
+@pytest.mark.parametrize("argv, shown, suggested", [
+    (["sweep", "rigid", "--grdi", "arm.mp=1", "--dry-run"], "flexarm sweep: unrecognized option '--grdi'", "--grid"),
+    (["analyze", "frequencies", "base", "--thetaa", "1"], "flexarm analyze frequencies: unrecognized option "
+                                                          "'--thetaa'", "--theta"),
+    (["identify", "--modl", "ring.csv"], "flexarm identify: unrecognized option '--modl'", "--modal"),
+    (["list", "extra"], "flexarm list: unexpected argument 'extra'", None)])
+def test_a_misspelt_option_is_one_line_naming_the_command_and_the_option_meant(capsys, argv, shown, suggested):
+    """--grdi for --grid was argparse's top-level usage and "flexarm: error: unrecognized arguments: --grdi
+    arm.mp=1": two lines, the top-level usage, not the command's, and no word of the option meant."""
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"flexarm: error: {shown}"), err
+    assert (f"did you mean {suggested}?" in err) if suggested else ("did you mean" not in err), err
+    assert f"flexarm {' '.join(argv[:2] if argv[0] == 'analyze' else argv[:1])} --help" in err

@@ -155,6 +155,30 @@ def _shown_path(name) -> str:
     return repr(text) if len(text) <= 80 else repr(text[:60]) + f" … ({len(text)} characters)"
 
 
+def _unrecognized(parser, argv, extra) -> str:
+    """The message for what argparse could not place: the command it was given to, the first such word and the
+    command's option it most resembles (``--grdi`` -> ``--grid``)."""
+    import difflib
+
+    names, command, words = [], parser, list(argv)
+    while True:  # the (sub)command the words went to: analyze -> frequencies
+        sub = next((a for a in command._actions if isinstance(a, argparse._SubParsersAction)), None)
+        word = next((w for w in words if not w.startswith("-")), None) if sub is not None else None
+        if sub is None or word not in sub.choices:
+            break
+        names.append(word)
+        command = sub.choices[word]
+        words = words[words.index(word) + 1:]
+    name = " ".join(["flexarm", *names])
+    first = str(extra[0])
+    if not first.startswith("-"):
+        return f"{name}: unexpected argument {first!r} (see {name} --help)"
+    options = [o for a in command._actions for o in a.option_strings if o.startswith("--")]
+    close = difflib.get_close_matches(first.partition("=")[0], options, n=1, cutoff=0.6)
+    hint = f"; did you mean {close[0]}?" if close else ""
+    return f"{name}: unrecognized option {first!r}{hint} (see {name} --help)"
+
+
 def main(argv=None, program: bool = False) -> int:
     """Run the ``flexarm`` command with ``argv`` (default: ``sys.argv[1:]``); return the exit code.
 
@@ -170,7 +194,9 @@ def main(argv=None, program: bool = False) -> int:
     try:
         argv = sys.argv[1:] if argv is None else list(argv)
         parser = _parser(argv)
-        args = parser.parse_args(argv)
+        args, extra = parser.parse_known_args(argv)
+        if extra:  # (argparse's was the top-level usage and "unrecognized arguments: --grdi arm.mp=1")
+            raise ParameterError(_unrecognized(parser, argv, extra))
         args._program = program  # the process ends with the command (commands.collector_off_until_exit)
         if args.version:
             from .version import __version__
