@@ -112,6 +112,14 @@ def test_an_objective_no_run_reaches_within_its_horizon_says_so(tmp_path, capsys
     assert not report["feasible"] and "solver.t_end = 0.3 s" in report["message"]
 
 
+def test_a_limit_that_is_no_number_is_called_invalid_not_out_of_range(tmp_path, capsys):
+    """--limit peak_T_c_phi=nan was 'is out of range: must be > 0', as if NaN were a number below 0."""
+    assert main(["tune", "fast", "--tune", "servo.omega_phi=10:50", "--limit", "peak_T_c_phi=nan",
+                 "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert "--limit peak_T_c_phi=nan is invalid: must be a number > 0" in err, err
+
+
 def test_tune_given_twice_is_refused_not_silently_the_last(tmp_path, capsys):
     """Two --tune options: the first was dropped without a word (argparse keeps the last)."""
     out = tmp_path / "x"

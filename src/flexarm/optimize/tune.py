@@ -95,8 +95,9 @@ class TuneProblem:
                 raise ParameterError(f"{as_given(named('parameters', key), (lo, hi), shown=shown)} is out of range: "
                                      f"must be {rule}")
         for key, value in self.constraints.items():
-            if not value > 0:
-                raise ParameterError(f"{as_given(named('constraints', key), value)} is out of range: must be > 0")
+            if not value > 0:  # (NaN is no number out of range: it is invalid)
+                how = "invalid: must be a number" if math.isnan(value) else "out of range: must be"
+                raise ParameterError(f"{as_given(named('constraints', key), value)} is {how} > 0")
         if not self.arms:
             self.arms = [{}]
 
