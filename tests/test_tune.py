@@ -110,6 +110,8 @@ def test_an_objective_no_run_reaches_within_its_horizon_says_so(tmp_path, capsys
     assert "solver.t_end = 0.3 s" in printed and "never" in printed
     report = json.loads((out / "tune.json").read_text())
     assert not report["feasible"] and "solver.t_end = 0.3 s" in report["message"]
+    header = (out / "tuned.toml").read_text(encoding="utf-8").splitlines()[0]  # (was "... = 1000 (limits NOT met)")
+    assert "1000" not in header and "never reached" in header, header
 
 
 def test_a_limit_that_is_no_number_is_called_invalid_not_out_of_range(tmp_path, capsys):

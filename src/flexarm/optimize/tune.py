@@ -371,12 +371,15 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     chosen = ", ".join(f"{k} = {v:.6g}" for k, v in params.items())
     tuned = replace(tuned, description=f"'{problem.scenario}' with the values flexarm tune chose for "
                                        f"{problem.objective}: {chosen}"[:1000])
+    completed = [rec for h in evaluator.history for rec in h[3] if rec.get("status") == "completed"]
+    reached = not completed or any(math.isfinite(_metric(rec, problem.objective)) for rec in completed)
     out.mkdir(parents=True, exist_ok=True)
     paths = {"toml": out / "tuned.toml", "front": out / "front.csv", "json": out / "tune.json"}
     atomic_write_text(paths["toml"], config_toml(tuned, header=f"flexarm tune of '{problem.scenario}': "
                                                  f"{problem.objective} ({problem.robust} over {len(problem.arms)} "
                                                  f"arm{'' if len(problem.arms) == 1 else 's'}) "
-                                                 f"= {value:.6g}" + ("" if feasible else " (limits NOT met)")))
+                                                 + (f"= {value:.6g}" if reached else "never reached (inf)")
+                                                 + ("" if feasible else " (limits NOT met)")))
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow([f"{problem.objective}", effort_metric or "peak_effort", *evaluator.keys])
@@ -385,8 +388,7 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     atomic_write_text(paths["front"], buf.getvalue())
     message = "" if feasible else ("no candidate met every limit on every arm: the best is the least violating "
                                    "(raise the budget, widen the ranges or relax the limits)")
-    completed = [rec for h in evaluator.history for rec in h[3] if rec.get("status") == "completed"]
-    if completed and not any(math.isfinite(_metric(rec, problem.objective)) for rec in completed):
+    if not reached:
         # (the cost is then the penalty alone, 1000, which read as a settling time; and no limit was to blame)
         message = (f"{problem.objective} is never reached within the runs' horizon solver.t_end = "
                    f"{base.solver.t_end:g} s, on any candidate or arm: lengthen it (--set solver.t_end=...) or "
