@@ -202,3 +202,13 @@ def test_runs_with_overrides_say_what_they_are(tmp_path, monkeypatch, capsys):
     assert not (tmp_path / "results" / "base").exists()  # the unmodified run's folder is not touched
     versions = record["versions"]
     assert versions["numba"] and versions["llvmlite"]
+
+
+@pytest.mark.parametrize("typed", ["", "   "])
+def test_init_names_an_empty_name_as_typed(tmp_path, monkeypatch, capsys, typed):
+    """flexarm init "" said "name '.toml' is invalid": a name the user never typed."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["init", typed]) == 2
+    err = capsys.readouterr().err
+    assert f"name {typed!r} is invalid" in err and "'.toml'" not in err, err
+    assert list(tmp_path.iterdir()) == []

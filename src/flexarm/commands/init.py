@@ -51,7 +51,7 @@ def execute(args) -> int:
     import re
 
     path = Path(args.name if args.name.endswith(".toml") else args.name + ".toml")
-    name = path.stem
+    name = path.stem if args.name else ""  # ("" is the path ".toml", whose stem is ".toml": not what was typed)
     if not (re.fullmatch(NAME_PATTERN, name) and len(name) <= NAME_LENGTH):
         raise ParameterError(f"name {name!r} is invalid: must be a plain folder name (ASCII letters, digits, spaces and "
                              f". _ - + =, starting with a letter or digit, at most {NAME_LENGTH} characters)")
