@@ -122,6 +122,15 @@ def test_a_limit_that_is_no_number_is_called_invalid_not_out_of_range(tmp_path, 
     assert "--limit peak_T_c_phi=nan is invalid: must be a number > 0" in err, err
 
 
+@pytest.mark.parametrize("option", ["--perturb", "--check"])
+def test_a_misspelt_arm_parameter_is_told_the_one_meant(tmp_path, capsys, option):
+    """--perturb arm.mpp=0.1 was 'unknown parameter' and no more, where --tune and --set offer the closest name."""
+    assert main(["tune", "fast", "--tune", "servo.omega_phi=10:50", option, "arm.mpp=0.1",
+                 "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert f"{option} arm.mpp: unknown parameter 'arm.mpp'; did you mean 'arm.mp'?" in err, err
+
+
 def test_tune_given_twice_is_refused_not_silently_the_last(tmp_path, capsys):
     """Two --tune options: the first was dropped without a word (argparse keeps the last)."""
     out = tmp_path / "x"

@@ -133,13 +133,13 @@ def arm_variants(config, perturbations, name: str = "perturb") -> list[ArmVarian
     (``--perturb arm.mp=-1: arm.mp = -1.0 is out of range ...``): the sweep refused it later, once per
     controller, naming its points."""
     from ..parameters import PARAMETER_DOCS
-    from ..parameters.loading import _resolve_override_key, apply_overrides
+    from ..parameters.loading import _resolve_override_key, apply_overrides, unknown_key_message
 
     variants = [ArmVariant("nominal")]
     for key, values in perturbations:
         dotted = ".".join(_resolve_override_key(key))
         if dotted not in PARAMETER_DOCS:
-            raise ParameterError(f"{entry_name(name, key)}: unknown parameter")
+            raise ParameterError(f"{entry_name(name, key)}: {unknown_key_message(dotted)}")  # (with the closest)
         section, _, leaf = dotted.partition(".")
         nominal = getattr(getattr(config, section), leaf) if leaf else getattr(config, section)
         pinned = section == "arm" and leaf in PINNED
