@@ -76,3 +76,16 @@ def test_full_soft_runs_across_the_boundary(soft):
     assert q21_growth(1.5) < 0
     sigma = trajectory_stability(configured(soft, "servo_scale", 3.0), points=2, details=False)["growth_rate"]
     assert q21_growth(3.0) == pytest.approx(sigma, rel=0.3)
+
+
+def test_the_help_says_the_grids_are_values_in_the_parameters_unit(capsys):
+    """--x-grid log:0.25:20:19 with --x arm.EI: a factor on the nominal EI, or N·m²?  The help said neither (the
+    map's values are the parameter's own, in its SI unit; servo_scale is a factor)."""
+    from flexarm.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["analyze", "stability", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for option, following in (("--x-grid GRID", "--y-grid GRID"), ("--y-grid GRID", "--points POINTS")):
+        described = text.split(option + " ", 1)[1].split(following, 1)[0]
+        assert "SI unit" in described and "servo_scale" in described, (option, described)

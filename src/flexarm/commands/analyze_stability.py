@@ -44,8 +44,12 @@ def add_arguments(parser) -> None:
     add_overrides(parser)
     parser.add_argument("--x", default="servo_scale", help="x parameter (default servo_scale; or a dotted key)")
     parser.add_argument("--y", action="append", help="y parameter (repeatable; default arm.EI and arm.mp)")
-    parser.add_argument("--x-grid", type=grid, metavar="GRID", help="KIND:LOW:HIGH:COUNT, e.g. log:0.25:20:19")
-    parser.add_argument("--y-grid", type=grid, metavar="GRID", help="KIND:LOW:HIGH:COUNT for every y parameter")
+    parser.add_argument("--x-grid", type=grid, metavar="GRID",
+                        help="KIND:LOW:HIGH:COUNT, e.g. log:0.25:20:19: values of the x parameter in its SI unit "
+                             "(servo_scale: a factor; KIND log or lin, 2 <= COUNT <= 200)")
+    parser.add_argument("--y-grid", type=grid, metavar="GRID",
+                        help="KIND:LOW:HIGH:COUNT for every y parameter, values in its SI unit (servo_scale: a "
+                             "factor)")
     parser.add_argument("--points", type=int, default=5, help="operating points on the path (default 5)")
     parser.add_argument("--check", action="store_true",
                         help="also simulate the marked runs' worst operating point with the nonlinear model (slower)")
