@@ -115,6 +115,16 @@ def test_each_command_group_names_its_own_subcommand(capsys):
         assert usage == f"usage: flexarm {group} [-h] {metavar} ...", usage
 
 
+@pytest.mark.parametrize("group, named", [("export", "fmu"), ("analyze", "frequencies, stability, tradeoff")])
+def test_a_command_group_without_its_subcommand_is_one_line_naming_them(capsys, group, named):
+    """flexarm analyze (no analysis) printed the top-level help, flexarm's every command, and exit 1."""
+    assert main([group]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1, captured
+    assert captured.err.startswith(f"flexarm: error: flexarm {group}: give ") and named in captured.err
+    assert f"flexarm {group} --help" in captured.err
+
+
 def test_list_aligns_every_description(capsys):
     assert main(["list"]) == 0
     lines = capsys.readouterr().out.split("\n\n")[0].splitlines()

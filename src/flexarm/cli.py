@@ -179,6 +179,15 @@ def _unrecognized(parser, argv, extra) -> str:
     return f"{name}: unrecognized option {first!r}{hint} (see {name} --help)"
 
 
+def _subcommand_missing(parser, group: str) -> str:
+    """The message for a command group given without its subcommand: the group's choices (it printed the
+    top-level help, every command of flexarm, and exit 1)."""
+    top = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    inner = next(a for a in top.choices[group]._actions if isinstance(a, argparse._SubParsersAction))
+    what = (inner.metavar or "SUBCOMMAND").lower()
+    return f"flexarm {group}: give the {what}: {', '.join(inner.choices)} (see flexarm {group} --help)"
+
+
 def main(argv=None, program: bool = False) -> int:
     """Run the ``flexarm`` command with ``argv`` (default: ``sys.argv[1:]``); return the exit code.
 
@@ -205,6 +214,8 @@ def main(argv=None, program: bool = False) -> int:
             sys.stdout.flush()
             return EXIT_OK
         execute = getattr(args, "_execute", None)
+        if execute is None and getattr(args, "command", None):  # a group (analyze, export) without its subcommand
+            raise ParameterError(_subcommand_missing(parser, args.command))
         if execute is None:
             parser.print_help()
             return 1
