@@ -184,7 +184,7 @@ def _subcommand_missing(parser, group: str) -> str:
     top-level help, every command of flexarm, and exit 1)."""
     top = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     inner = next(a for a in top.choices[group]._actions if isinstance(a, argparse._SubParsersAction))
-    what = (inner.metavar or "SUBCOMMAND").lower()
+    what = str(inner.metavar or "SUBCOMMAND").lower()
     return f"flexarm {group}: give the {what}: {', '.join(inner.choices)} (see flexarm {group} --help)"
 
 
