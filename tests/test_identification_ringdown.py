@@ -144,3 +144,17 @@ def test_a_modal_option_given_with_a_spec_is_refused_not_ignored(tmp_path, capsy
     err = capsys.readouterr().err
     assert f"{named} " in err and "--modal" in err and "Traceback" not in err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("window", ["0,nan", "0,1,2"])
+def test_a_window_that_is_not_two_finite_numbers_is_told_it_needs_two(tmp_path, capsys, window):
+    """--window 0,nan said 'must be 1 to 2 comma-separated finite numbers', though one number is refused too
+    ('give T0,T1')."""
+    t = np.arange(0.0, 1.0, 1e-3)
+    csv = tmp_path / "ring.csv"
+    np.savetxt(csv, np.column_stack([t, np.exp(-t) * np.sin(2 * np.pi * 8 * t)]), delimiter=",",
+               header="t,strain_V", comments="")
+    assert main(["identify", "--modal", str(csv), "--window", window]) == 2
+    err = capsys.readouterr().err
+    assert f"--window {window!r} is invalid: must be 2 comma-separated finite numbers" in err, err
+    assert "1 to 2" not in err

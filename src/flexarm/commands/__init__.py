@@ -240,8 +240,8 @@ def numeric_parameter(name: str, option: str, extra: tuple = ()) -> str:
     return dotted
 
 
-def number_list(text: str, option: str, most: int = 1000) -> list:
-    """Comma-separated finite numbers of an option (``--values 0,0.5,1``)."""
+def number_list(text: str, option: str, most: int = 1000, least: int = 1) -> list:
+    """Comma-separated finite numbers of an option (``--values 0,0.5,1``), ``least`` to ``most`` of them."""
     import math
 
     from ..errors import ParameterError
@@ -250,8 +250,9 @@ def number_list(text: str, option: str, most: int = 1000) -> list:
         values = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
         raise ParameterError(f"{option} {text[:60]!r} is invalid: must be comma-separated numbers, e.g. 0,0.5,1") from None
-    if not values or len(values) > most or not all(math.isfinite(v) for v in values):
-        raise ParameterError(f"{option} {text[:60]!r} is invalid: must be 1 to {most} comma-separated finite numbers")
+    if not least <= len(values) <= most or not all(math.isfinite(v) for v in values):
+        count = str(most) if least == most else f"{least} to {most}"
+        raise ParameterError(f"{option} {text[:60]!r} is invalid: must be {count} comma-separated finite numbers")
     return values
 
 

@@ -66,7 +66,7 @@ def _modal(args) -> int:
     if args.window is not None:
         from . import number_list
 
-        window = number_list(args.window, "--window", most=2)
+        window = number_list(args.window, "--window", most=2, least=2)  # (T0,T1)
         if len(window) != 2 or not window[0] < window[1]:
             raise ParameterError(f"--window {args.window!r} is invalid: give T0,T1 with T0 < T1 (s)")
     if args.modes is not None and args.modes < 1:
