@@ -75,6 +75,72 @@ def test_bad_range_exits_2(tmp_path, capsys):
     assert "--tune servo.omega_phi=50:10 is out of range" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("seed", ["-1", str(2**32)])
+def test_a_seed_numpy_refuses_is_one_line_naming_the_option(tmp_path, capsys, seed):
+    """SciPy's optimisers seed NumPy's legacy generator, which takes 0 ... 2**32 - 1: --seed -1 was its
+    ValueError, a traceback, before any run."""
+    out = tmp_path / "x"
+    code = main(["tune", "fast", "--tune", "servo.omega_phi=10:50", "--seed", seed, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err
+    assert f"--seed {seed} is out of range" in err and "4294967295" in err
+    assert not out.exists()
+
+
+def test_a_tune_range_without_its_colon_is_explained_in_tune_words(tmp_path, capsys):
+    """--tune servo.omega_phi=10 was told to give 'AXIS=LOW:HIGH (m or rad), e.g. theta=-0.1:0.6', the plan's
+    words for an axis' bounds."""
+    code = main(["tune", "fast", "--tune", "servo.omega_phi=10", "--out", str(tmp_path / "x")])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "--tune 'servo.omega_phi=10' is invalid" in err and "KEY=LOW:HIGH" in err
+    assert "theta=-0.1:0.6" not in err and "m or rad" not in err
+
+
+def test_an_objective_no_run_reaches_within_its_horizon_says_so(tmp_path, capsys):
+    """0.3 s runs of the fast arm: its tip does not settle to 1 mm on any candidate.  The outcome was 'worst 1000'
+    (the penalty, printed as a settling time) and 'no candidate met every limit ... relax the limits', with no
+    limit given: the horizon is what to change."""
+    out = tmp_path / "x"
+    code = main(["tune", "fast", "--tune", "servo.omega_phi=10:50", "--budget", "5", "--jobs", "1",
+                 "--set", "modes.n=1", "--set", "solver.t_end=0.3", "--out", str(out)])
+    printed = capsys.readouterr().out
+    assert code == 3
+    assert "1000" not in printed and "relax the limits" not in printed
+    assert "solver.t_end = 0.3 s" in printed and "never" in printed
+    report = json.loads((out / "tune.json").read_text())
+    assert not report["feasible"] and "solver.t_end = 0.3 s" in report["message"]
+    header = (out / "tuned.toml").read_text(encoding="utf-8").splitlines()[0]  # (was "... = 1000 (limits NOT met)")
+    assert "1000" not in header and "never reached" in header, header
+
+
+def test_a_limit_that_is_no_number_is_called_invalid_not_out_of_range(tmp_path, capsys):
+    """--limit peak_T_c_phi=nan was 'is out of range: must be > 0', as if NaN were a number below 0."""
+    assert main(["tune", "fast", "--tune", "servo.omega_phi=10:50", "--limit", "peak_T_c_phi=nan",
+                 "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert "--limit peak_T_c_phi=nan is invalid: must be a number > 0" in err, err
+
+
+@pytest.mark.parametrize("option", ["--perturb", "--check"])
+def test_a_misspelt_arm_parameter_is_told_the_one_meant(tmp_path, capsys, option):
+    """--perturb arm.mpp=0.1 was 'unknown parameter' and no more, where --tune and --set offer the closest name."""
+    assert main(["tune", "fast", "--tune", "servo.omega_phi=10:50", option, "arm.mpp=0.1",
+                 "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert f"{option} arm.mpp: unknown parameter 'arm.mpp'; did you mean 'arm.mp'?" in err, err
+
+
+def test_tune_given_twice_is_refused_not_silently_the_last(tmp_path, capsys):
+    """Two --tune options: the first was dropped without a word (argparse keeps the last)."""
+    out = tmp_path / "x"
+    code = main(["tune", "fast", "--tune", "servo.omega_phi=10:50", "--tune", "servo.zeta_phi=0.5:1.5",
+                 "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "--tune" in err and "once" in err
+    assert not out.exists()
+
+
 def test_tuning_on_a_dask_local_cluster_gives_the_process_pools_results(tmp_path):
     """--scheduler local:2: a real LocalCluster (two worker processes on 127.0.0.1, torn down by the engine when
     the sweep ends; each sweep bounded by the engine's timeouts) evaluates the same candidates to the same

@@ -95,8 +95,9 @@ class TuneProblem:
                 raise ParameterError(f"{as_given(named('parameters', key), (lo, hi), shown=shown)} is out of range: "
                                      f"must be {rule}")
         for key, value in self.constraints.items():
-            if not value > 0:
-                raise ParameterError(f"{as_given(named('constraints', key), value)} is out of range: must be > 0")
+            if not value > 0:  # (NaN is no number out of range: it is invalid)
+                how = "invalid: must be a number" if math.isnan(value) else "out of range: must be"
+                raise ParameterError(f"{as_given(named('constraints', key), value)} is {how} > 0")
         if not self.arms:
             self.arms = [{}]
 
@@ -289,6 +290,33 @@ def check_method(method: str, budget: int, *, names: tuple[str, str] = ("method"
     return budget
 
 
+#: The largest seed SciPy's optimisers take (they seed NumPy's legacy Mersenne Twister: 0 ... 2**32 - 1).
+SEED_MAX = 2**32 - 1
+
+
+def check_seed(seed: int, name: str = "seed") -> int:
+    """The optimiser's seed checked before any run: an int in [0, :data:`SEED_MAX`].
+
+    Parameters
+    ----------
+    seed : int
+        The seed of differential evolution's population (Nelder–Mead draws nothing).
+    name : str
+        How the caller gave it, for the message: the keyword by default, ``"--seed"`` for ``flexarm tune``.
+
+    Returns
+    -------
+    int
+        The seed.
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        Not an integer in [0, 2**32 - 1] (NumPy's ValueError from inside SciPy was a traceback).
+    """
+    return int(check_real(name, seed, lo=0, hi=SEED_MAX, integer=True, what="seed of the optimiser"))
+
+
 def tune(problem: TuneProblem, out, method: str = "differential-evolution", budget: int = 60, jobs=None,
          scheduler=None, seed: int = 0, output_step: float = 0.002, connect_timeout: float = 10.0, *,
          engine: Engine | None = None,
@@ -313,6 +341,7 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     from ..sweep import checked_engine
 
     budget = check_method(method, budget)
+    seed = check_seed(seed)
     connect_timeout = check_real(engine_names[2], connect_timeout, lo=0.0, lo_open=True,
                                  what="seconds to wait for the Dask scheduler and its first worker")
     out = Path(out)
@@ -342,12 +371,15 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     chosen = ", ".join(f"{k} = {v:.6g}" for k, v in params.items())
     tuned = replace(tuned, description=f"'{problem.scenario}' with the values flexarm tune chose for "
                                        f"{problem.objective}: {chosen}"[:1000])
+    completed = [rec for h in evaluator.history for rec in h[3] if rec.get("status") == "completed"]
+    reached = not completed or any(math.isfinite(_metric(rec, problem.objective)) for rec in completed)
     out.mkdir(parents=True, exist_ok=True)
     paths = {"toml": out / "tuned.toml", "front": out / "front.csv", "json": out / "tune.json"}
     atomic_write_text(paths["toml"], config_toml(tuned, header=f"flexarm tune of '{problem.scenario}': "
                                                  f"{problem.objective} ({problem.robust} over {len(problem.arms)} "
                                                  f"arm{'' if len(problem.arms) == 1 else 's'}) "
-                                                 f"= {value:.6g}" + ("" if feasible else " (limits NOT met)")))
+                                                 + (f"= {value:.6g}" if reached else "never reached (inf)")
+                                                 + ("" if feasible else " (limits NOT met)")))
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow([f"{problem.objective}", effort_metric or "peak_effort", *evaluator.keys])
@@ -356,6 +388,11 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     atomic_write_text(paths["front"], buf.getvalue())
     message = "" if feasible else ("no candidate met every limit on every arm: the best is the least violating "
                                    "(raise the budget, widen the ranges or relax the limits)")
+    if not reached:
+        # (the cost is then the penalty alone, 1000, which read as a settling time; and no limit was to blame)
+        message = (f"{problem.objective} is never reached within the runs' horizon solver.t_end = "
+                   f"{base.solver.t_end:g} s, on any candidate or arm: lengthen it (--set solver.t_end=...) or "
+                   "widen the ranges")
     result = TuneResult(best=params, best_value=float(value), feasible=bool(feasible), per_arm=rows, check=check,
                         front=front, evaluations=len(evaluator.history), runs=evaluator.runs,
                         paths={k: str(v) for k, v in paths.items()}, message=message)
