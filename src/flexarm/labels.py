@@ -202,7 +202,8 @@ def turns_warning(given: str, angle: float) -> str:
     Parameters
     ----------
     given : str
-        The angle as the user gave it, without its value, e.g. ``"--theta"``.
+        The angle as the user gave it, without its value, e.g. ``"--theta"`` (or ``"--to theta="``: a name
+        ending in ``=`` is joined to the value without a space).
     angle : float
         The angle, rad.
 
@@ -214,5 +215,6 @@ def turns_warning(given: str, angle: float) -> str:
     """
     if not abs(angle) > 2 * math.pi:
         return ""
-    return (f"flexarm: warning: {given} {angle:g} rad is {abs(angle) / (2 * math.pi):.3g} turns; angles are in "
+    sep = "" if given.endswith("=") else " "
+    return (f"flexarm: warning: {given}{sep}{angle:g} rad is {abs(angle) / (2 * math.pi):.3g} turns; angles are in "
             f"radians ({angle:g}° = {math.radians(angle):.4g} rad)")

@@ -19,7 +19,6 @@ bounds, a duration the limits cannot make); 3: the solver found no plan, or the 
 from __future__ import annotations
 
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -120,14 +119,15 @@ def execute(args) -> int:
     out = output_folder(args.out or Path("results") / f"plan_{Path(str(args.scenario)).stem}",
                         marks=("plan.json", "plan.toml"), writer="flexarm plan")
     config = load_scenario(args.scenario, args.overrides)
+    from ..labels import turns_warning
     from ..trajectory.plan import check_goal
 
     check_goal(config, request)  # (a misspelt axis: refused before the planner imports CasADi, with it or without)
     for axis, goal in request.goal.items():
         # (--to theta=30, degrees typed for radians, is a valid goal: IPOPT then searched for minutes, silent)
-        if axis in ("theta", "phi") and abs(goal) > 2 * math.pi:
-            print(f"flexarm: warning: --to {axis}={goal:g} rad is {abs(goal) / (2 * math.pi):.3g} turns; angles are in "
-                  f"radians ({goal:g}° = {math.radians(goal):.4g} rad)", file=sys.stderr)
+        warning = turns_warning(f"--to {axis}=", goal) if axis in ("theta", "phi") else ""
+        if warning:
+            print(warning, file=sys.stderr)
     from ..errors import ParameterError
 
     controllers = [] if args.verify.strip() == "none" else [c.strip() for c in args.verify.split(",") if c.strip()]
