@@ -22,7 +22,7 @@ import os
 import re
 import sys
 
-from .errors import ParameterError
+from .errors import ParameterError, closest_name
 
 #: Exit statuses (documented in the README).
 EXIT_OK, EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED = 0, 2, 3, 130
@@ -157,9 +157,8 @@ def _shown_path(name) -> str:
 
 def _unrecognized(parser, argv, extra) -> str:
     """The message for what argparse could not place: the command it was given to, the first such word and the
-    command's option it most resembles (``--grdi`` -> ``--grid``)."""
-    import difflib
-
+    command's option it most resembles (``--grdi`` -> ``--grid``: :func:`flexarm.errors.closest_name`, the one
+    rule of flexarm's suggestions)."""
     names, command, words = [], parser, list(argv)
     while True:  # the (sub)command the words went to: analyze -> frequencies
         sub = next((a for a in command._actions if isinstance(a, argparse._SubParsersAction)), None)
@@ -174,8 +173,8 @@ def _unrecognized(parser, argv, extra) -> str:
     if not first.startswith("-"):
         return f"{name}: unexpected argument {first!r} (see {name} --help)"
     options = [o for a in command._actions for o in a.option_strings if o.startswith("--")]
-    close = difflib.get_close_matches(first.partition("=")[0], options, n=1, cutoff=0.6)
-    hint = f"; did you mean {close[0]}?" if close else ""
+    close = closest_name(first.partition("=")[0], options)
+    hint = f"; did you mean {close}?" if close else ""
     return f"{name}: unrecognized option {first!r}{hint} (see {name} --help)"
 
 
