@@ -43,6 +43,26 @@ def snapshot(folder: Path) -> dict:
 # ------------------------------------------------------------------------------------------------ lock files
 
 
+def test_a_ctrl_c_as_an_atomic_writes_temporary_file_is_made_leaves_no_file(tmp_path, monkeypatch):
+    """A SIGINT right after the temporary sibling was created, before the writer's cleanup could see it, left
+    '.findings.json.*.tmp' behind an interrupted flexarm reproduce (test_interrupts, once): the signal is held
+    back until the file is known, then raised, and the file removed."""
+    import tempfile
+
+    real = tempfile.mkstemp
+
+    def mkstemp_then_ctrl_c(*args, **kwargs):
+        made = real(*args, **kwargs)
+        signal.raise_signal(signal.SIGINT)  # the user's Ctrl-C, at the worst moment
+        return made
+
+    monkeypatch.setattr(tempfile, "mkstemp", mkstemp_then_ctrl_c)
+    with pytest.raises(KeyboardInterrupt):
+        fileio.atomic_write_text(tmp_path / "findings.json", "{}")
+    monkeypatch.undo()
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_a_lock_file_name_taken_by_a_link_is_left_alone_and_the_run_locks_under_the_next_name(tmp_path):
     target = tmp_path / "precious.txt"
     target.write_text("the user's data\n")

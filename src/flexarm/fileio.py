@@ -16,6 +16,8 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
+from .interrupts import deferred
+
 
 @contextmanager
 def atomic_open(path, mode: str = "w", encoding: str | None = "utf-8", newline: str | None = None):
@@ -35,16 +37,20 @@ def atomic_path(path, suffix: str = ""):
     for writers that choose the format from it)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp" + suffix, dir=path.parent)
-    os.close(fd)
+    tmp = None
     try:
+        # (a Ctrl-C between the temporary file's creation and this try's start left it behind: seen once in
+        # test_interrupts' reproduce, a '.findings.json.*.tmp'; held back here, it is raised inside the try)
+        with deferred():
+            fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp" + suffix, dir=path.parent)
+            os.close(fd)
         yield tmp
         with open(tmp, "rb+") as fh:  # what the writer closed is on disk before the rename
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
-        if os.path.exists(tmp):
+        if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
         raise
 
