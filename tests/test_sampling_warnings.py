@@ -123,3 +123,19 @@ def test_the_sample_time_bound_lies_below_where_the_fastest_sampled_axis_goes_un
     axes = list(zip(servo.nominal_inertia, servo.zeta, servo.omega, servo.ki))
     assert all(_sampled_rigid_axis_radius(*a, T=1.0 / w) < 1.0 for a in axes)
     assert max(_sampled_rigid_axis_radius(*a, T=2.0 / w) for a in axes) > 1.0
+
+
+def test_a_start_or_reference_angle_beyond_a_turn_runs_with_its_warning():
+    """initial.theta = 30 (degrees typed for radians) is a valid pose: the run says it is 4.77 turns and what
+    30 degrees would be, and goes on with the same numbers; no bundled scenario's angles warn."""
+    from flexarm.runner import angle_warnings
+
+    for name in list_scenarios():
+        assert angle_warnings(load_scenario(name)) == [], name
+    config = load_scenario("fast", ["initial.theta=30", "reference.phi=-90", "solver.t_end=0.05"])
+    assert angle_warnings(config) == [
+        "initial.theta = 30 rad is 4.77 turns; angles are in radians (30° = 0.5236 rad)",
+        "reference.phi = -90 rad is 14.3 turns; angles are in radians (-90° = -1.571 rad)"]
+    result = run(config)
+    assert result.warnings[:2] == angle_warnings(config)
+    assert result.run_record()["warnings"][:2] == angle_warnings(config)

@@ -22,7 +22,7 @@ import math
 import re
 
 __all__ = ["result_labels", "tex_symbol", "text_symbol", "describe", "display_unit", "axis_label", "text_label", "si_prefixed",
-           "hz", "frequency_text", "udunits", "netcdf_name", "CF_CONVENTIONS", "turns_warning"]
+           "hz", "frequency_text", "udunits", "netcdf_name", "CF_CONVENTIONS", "turns_text", "turns_warning"]
 
 def result_labels(n: int) -> list[str]:
     """Result column names of the coordinates: the report's r, theta, phi, q11, q12, …, q21, q22, …
@@ -196,14 +196,36 @@ def frequency_text(omega: float, digits: int = 4, unit: bool = True) -> str:
     return f"{omega:.{digits}g}{' rad/s' if unit else ''} ({hz(omega):.{digits}g} Hz)"
 
 
-def turns_warning(given: str, angle: float) -> str:
-    """A warning for an angle beyond one turn, as degrees typed for radians would be; '' within a turn.
+def turns_text(given: str, angle: float) -> str:
+    """What is said of an angle beyond one turn, as degrees typed for radians would be; '' within a turn.
 
     Parameters
     ----------
     given : str
-        The angle as the user gave it, without its value, e.g. ``"--theta"`` (or ``"--to theta="``: a name
-        ending in ``=`` is joined to the value without a space).
+        The angle as the user gave it, without its value, e.g. ``"--theta"`` (or ``"--to theta="``,
+        ``"initial.theta ="``: a name ending in ``=`` is joined to the value without a space).
+    angle : float
+        The angle, rad.
+
+    Returns
+    -------
+    str
+        ``--theta 90 rad is 14.3 turns; angles are in radians (90° = 1.571 rad)`` when abs(angle) > 2π, else ''.
+    """
+    if not abs(angle) > 2 * math.pi:
+        return ""
+    sep = "" if given.endswith("=") and not given.endswith(" =") else " "
+    return (f"{given}{sep}{angle:g} rad is {abs(angle) / (2 * math.pi):.3g} turns; angles are in "
+            f"radians ({angle:g}° = {math.radians(angle):.4g} rad)")
+
+
+def turns_warning(given: str, angle: float) -> str:
+    """:func:`turns_text` as a command's warning line (``flexarm: warning: ...``); '' within a turn.
+
+    Parameters
+    ----------
+    given : str
+        The angle as the user gave it, without its value (:func:`turns_text`).
     angle : float
         The angle, rad.
 
@@ -213,8 +235,5 @@ def turns_warning(given: str, angle: float) -> str:
         ``flexarm: warning: --theta 90 rad is 14.3 turns; angles are in radians (90° = 1.571 rad)`` when
         abs(angle) > 2π, else ''.
     """
-    if not abs(angle) > 2 * math.pi:
-        return ""
-    sep = "" if given.endswith("=") else " "
-    return (f"flexarm: warning: {given}{sep}{angle:g} rad is {abs(angle) / (2 * math.pi):.3g} turns; angles are in "
-            f"radians ({angle:g}° = {math.radians(angle):.4g} rad)")
+    text = turns_text(given, angle)
+    return f"flexarm: warning: {text}" if text else ""

@@ -17,6 +17,7 @@ import numpy as np
 from .plants import build_plant, plant_class, require_config
 from .results import SimulationResult
 from .simulator import ClosedLoop, simulate
+from .labels import turns_text
 from .validity.sampling import sampling_warnings
 
 from .parameters import RunConfig
@@ -181,8 +182,28 @@ def _finish(result: SimulationResult, plant: Plant, controller: Controller, conf
     closed-loop pole first (:func:`flexarm.validity.sampling.sampling_warnings`: text only)."""
     plant.finish(result, config, controller, ClosedLoop(plant, controller), evaluated_events)
     result.warnings[:0] = sampling_warnings(config.solver.output_step, controller.sample_time,
-                                            controller.loop_frequency)
+                                            controller.loop_frequency) + angle_warnings(config)
     return result
+
+
+def angle_warnings(config: RunConfig) -> list[str]:
+    """The warnings of a start or step reference of θ or φ beyond one turn (``initial.theta = 30``: degrees typed
+    for radians is a valid pose, run without a word): :func:`flexarm.labels.turns_text`, text only.
+
+    Parameters
+    ----------
+    config : RunConfig
+        The run's configuration.
+
+    Returns
+    -------
+    list of str
+        One line per such angle (``initial.theta = 30 rad is 4.77 turns; ...``); empty when every one is within
+        a turn.
+    """
+    texts = (turns_text(f"{section}.{axis} =", float(getattr(getattr(config, section), axis)))
+             for section in ("initial", "reference") for axis in ("theta", "phi"))
+    return [t for t in texts if t]
 
 
 def stop_criteria(solver) -> dict:
