@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import ParameterError, unknown_names
+from ..parameters import flatten_dotted
 from .channels import CHANNELS, EFFORTS
 
 __all__ = ["ChannelSpec", "ColumnSpec", "ExperimentSpec", "FitOptions", "IdentificationSpec", "ParameterSpec",
@@ -456,21 +457,12 @@ def _experiment(raw, k: int, folder: Path, names: set) -> ExperimentSpec:
 
 def _flat_parameters(raw, prefix: str = "") -> dict:
     """``[parameters]`` as dotted name -> table: ``"arm.EI" = {...}`` and ``arm.EI = {...}`` (TOML dotted keys,
-    which nest) both name arm.EI."""
-    out: dict = {}
-    for key, value in raw.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, dict) and not ({"bounds", "start", "scale"} & set(value)) and value:
-            inner = _flat_parameters(value, name + ".")
-        else:
-            inner = {name: value}
-        for dotted, table in inner.items():
-            if dotted in out:
-                # "arm.EI" = {...} beside [parameters.arm] EI = {...}: one of the two would be dropped unseen
-                raise ParameterError(f"parameters: {dotted} is given twice: by the quoted key \"{dotted}\" and in "
-                                     "its table; give it once")
-            out[dotted] = table
-    return out
+    which nest) both name arm.EI (:func:`flexarm.parameters.flatten_dotted`); a name given both ways is refused."""
+    return flatten_dotted(
+        raw, prefix, lambda name, value: not value or bool({"bounds", "start", "scale"} & set(value)),
+        # "arm.EI" = {...} beside [parameters.arm] EI = {...}: one of the two would be dropped unseen
+        twice=lambda dotted, at: ParameterError(f"parameters: {dotted} is given twice: by the quoted key "
+                                                f"\"{dotted}\" and in its table; give it once"))
 
 
 def parameter_spec(name: str, lower, upper, start="auto", scale=None) -> ParameterSpec:

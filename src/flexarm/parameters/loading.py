@@ -6,7 +6,7 @@ import copy
 import os
 import re
 import sys
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 from ..errors import ParameterError, closeness, closest_dotted, closest_name, did_you_mean, format_value
@@ -117,6 +117,47 @@ def _closest_to_bare(name: str, names: list[str]) -> tuple[list[str], str]:
                                                                                read.rpartition(".")[2])):
         return leaves[leaf], reading
     return ([read] if read is not None else []), reading
+
+
+def flatten_dotted(table: Mapping, prefix: str = "", keep: Callable[[str, Any], bool] | None = None, *,
+                   twice: Callable[[str, str], Exception]) -> dict:
+    """Nested tables as dotted name -> value: TOML reads a bare ``arm.EI = ...`` as ``{"arm": {"EI": ...}}`` and a
+    quoted ``"arm.EI" = ...`` as one key; both name ``arm.EI``.  A table for which ``keep(name, table)`` is true
+    (a parameter whose value is a table, a distribution, a fit's ``{bounds = ...}``) is a value, not flattened.
+
+    One name given both ways (``"arm.EI" = ...`` beside ``[arm] EI = ...``) is refused with ``twice(name,
+    prefix)``, the caller's error (``prefix``: the dotted name of the table where the two met, with its dot):
+    one of the two would otherwise be dropped without a word.  The one flattening of a sweep file's tables
+    (:mod:`flexarm.sweep.spec`) and of an identification spec's ``[parameters]``.
+
+    Parameters
+    ----------
+    table : mapping
+        The tables, as read from TOML.
+    prefix : str
+        The dotted name of ``table`` with a trailing dot; ``""`` at the top.
+    keep : callable, optional
+        ``keep(dotted_name, table)``: whether a table value is kept whole; default: every table is flattened.
+    twice : callable
+        ``twice(dotted_name, prefix)``: the exception raised for a name given twice.
+
+    Returns
+    -------
+    dict
+        Dotted name -> value, in the order of ``table``.
+    """
+    out: dict = {}
+    for key, value in table.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping) and not (keep is not None and keep(name, value)):
+            items = flatten_dotted(value, name + ".", keep, twice=twice)
+        else:
+            items = {name: value}
+        for dotted, item in items.items():
+            if dotted in out:
+                raise twice(dotted, prefix)
+            out[dotted] = item
+    return out
 
 
 #: How deep a configuration's keys go: section, axis, field, a motion's field (below: values, never looked into,

@@ -50,7 +50,8 @@ from .. import collector
 from ..analysis.metrics import MetricSettings
 from ..errors import ParameterError, check_real, format_value, unknown_names
 from ..input_files import read_text
-from ..parameters import AXES, PARAMETER_DOCS, PARAMETER_LABELS, RunConfig, check_axis_key, unknown_key_message
+from ..parameters import (AXES, PARAMETER_DOCS, PARAMETER_LABELS, RunConfig, check_axis_key, flatten_dotted,
+                          unknown_key_message)
 from ..parameters.prepared import PreparedOverrides
 from ..parameters._spec import OMITTED, _table_entry
 from ..parameters.config import _SECTION_SPECS, _SECTIONS, _TOP_SPECS
@@ -525,24 +526,16 @@ class Sweep:
 
 
 def _flatten(table: dict, prefix: str = "", leaf=None) -> dict:
-    """Flatten nested tables to dotted names: TOML reads a bare ``arm.EI = [...]`` as ``{"arm": {"EI": [...]}}``
-    (a quoted ``"arm.EI"`` stays one key); a table that is itself a parameter's value (a motion), or for which
-    ``leaf(table)`` is true (a distribution), is kept.  One name given both ways (``"arm.EI" = [...]`` and
-    ``[sweep.grid.arm] EI = [...]``) is refused: one of the two was dropped without a word."""
-    out = {}
-    for k, v in table.items():
-        name = f"{prefix}{k}"
-        if (isinstance(v, dict) and name not in PARAMETER_DOCS and name not in DERIVED_VARIABLES
-                and not (leaf is not None and leaf(v))):
-            items = _flatten(v, name + ".", leaf).items()
-        else:
-            items = {name: v}.items()
-        for dotted, value in items:
-            if dotted in out:
-                raise SweepError([f"{dotted} is given twice: by a quoted key (\"{dotted[len(prefix):]}\") and in "
-                                  "its table; give it once"])
-            out[dotted] = value
-    return out
+    """Flatten nested tables to dotted names (:func:`flexarm.parameters.flatten_dotted`): TOML reads a bare
+    ``arm.EI = [...]`` as ``{"arm": {"EI": [...]}}`` (a quoted ``"arm.EI"`` stays one key); a table that is itself a
+    parameter's value (a motion), or for which ``leaf(table)`` is true (a distribution), is kept.  One name given
+    both ways (``"arm.EI" = [...]`` and ``[sweep.grid.arm] EI = [...]``) is refused: one of the two was dropped
+    without a word."""
+    return flatten_dotted(
+        table, prefix,
+        lambda name, v: name in PARAMETER_DOCS or name in DERIVED_VARIABLES or (leaf is not None and leaf(v)),
+        twice=lambda dotted, at: SweepError([f"{dotted} is given twice: by a quoted key (\"{dotted[len(at):]}\") "
+                                             "and in its table; give it once"]))
 
 
 def _dotted_name(name: str) -> str:
