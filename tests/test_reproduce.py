@@ -428,11 +428,15 @@ def test_the_viewers_and_the_physical_section_are_reused_until_what_they_show_ch
     assert C.SectionCache(out, summary.study).get(P.viewers_provider) is C.SectionCache.MISSING
     assert C.SectionCache(out, summary.study).get(P.physical_provider) is not C.SectionCache.MISSING
     monkeypatch.undo()
-    # a deleted page or figure is redrawn, the same as before, and the section is reused again
-    for provider, path in ((P.viewers_provider, out / "base" / "viewer.html"), (P.physical_provider,
-                                                                                 physical.figures[0].path)):
+    # a deleted page or figure, or one another file took the place of (same name, other bytes: an edit, another
+    # command's output), is redrawn, the same as before, and the section is reused again
+    for provider, path, damage in ((P.viewers_provider, out / "base" / "viewer.html", "delete"),
+                                   (P.physical_provider, physical.figures[0].path, "delete"),
+                                   (P.physical_provider, physical.figures[0].path, "replace")):
         kept = tmp_path / path.name
         shutil.move(path, kept)
+        if damage == "replace":
+            path.write_bytes(kept.read_bytes()[:-1] + b"\0")
         try:
             assert C.SectionCache(out, summary.study).get(provider) is C.SectionCache.MISSING
             log = io.StringIO()

@@ -66,9 +66,27 @@ def _section_from_json(data) -> Section:
 
 
 def _figure_paths(data) -> list[str]:
-    """Every file a cached section shows (figures and pages): all must exist for the cache to be used."""
+    """Every file a cached section shows (figures and pages): each must still hold what was drawn for the cache
+    to be used (:func:`_file_digests`)."""
     return ([f["path"] for f in data["figures"]] + [p["path"] for p in data.get("pages", [])]
             + [p for s in data["subsections"] for p in _figure_paths(s)])
+
+
+def _file_digests(items) -> dict[str, str | None]:
+    """Path -> SHA-256 of the file's bytes (None when it does not exist) of every file the sections ``items``
+    (their JSON) show.
+
+    A section is reused only when each of its files still has the digest it had when the section was made: a
+    figure that was deleted, replaced by another command's file of the same name or edited by hand is drawn
+    again, not shown beside a text that describes something else.
+    """
+    out: dict[str, str | None] = {}
+    for path in (p for d in items for p in _figure_paths(d)):
+        try:
+            out[path] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+        except OSError:
+            out[path] = None
+    return out
 
 
 class SectionCache:
@@ -79,7 +97,7 @@ class SectionCache:
     :func:`~flexarm.provenance.code_fingerprint` (so a code change recomputes it) and the bundled scenario
     files (:func:`_bundled_scenarios`), and what else that
     provider's section depends on (:data:`_EXTRA_INPUTS`: the viewer's assets); and every figure and page it
-    shows still exists.
+    shows still exists with the bytes it had when the section was made (:func:`_file_digests`).
     """
 
     MISSING = MISSING
@@ -107,7 +125,10 @@ class SectionCache:
             return self.MISSING
         stored = self.records.get(name, self._key(name))
         items = stored.get("sections") if isinstance(stored, dict) else None
-        if not isinstance(items, list) or not all(Path(p).exists() for d in items for p in _figure_paths(d)):
+        if not isinstance(items, list):
+            return self.MISSING
+        files = _file_digests(items)
+        if stored.get("files") != files or None in files.values():
             return self.MISSING
         if name == "findings_provider":  # what the provider leaves in the study: the command counts the verdicts
             outcomes = stored.get("outcomes")
@@ -125,6 +146,7 @@ class SectionCache:
         self.computed.append(name)
         items = [] if made is None else (made if isinstance(made, list) else [made])
         record = {"list": isinstance(made, list), "sections": [_section_json(s) for s in items]}
+        record["files"] = _file_digests(record["sections"])
         if name == "findings_provider":
             from ..json_values import jsonable
 
