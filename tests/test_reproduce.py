@@ -222,6 +222,13 @@ def test_a_changed_input_or_other_code_invalidates_the_cache(study, tmp_path):
     shutil.copy(out / "rigid" / "run.json", record_path)
     next((tmp_path / "rigid").glob("fig09_*.png")).unlink()
     assert "output files missing" in S.cache_status(load_scenario("rigid", overrides), tmp_path / "rigid", fp)[1]
+    # a time series edited by hand (or another file in its place) is not the run either: its SHA-256 in run.json
+    edited = tmp_path / "edited"
+    shutil.copytree(out / "rigid", edited)
+    with open(edited / "timeseries.csv", "a", encoding="utf-8") as fh:
+        fh.write("\n")
+    assert S.cache_status(load_scenario("rigid", overrides), edited, fp) == (
+        False, "output files changed since the run (timeseries.csv)")
     # and reproduce reruns it, saying why; --force reruns a matching one
     log = io.StringIO()
     rerun = R.reproduce(tmp_path, only=["rigid"], t_end=T_END, stream=log, show_progress=False, providers=LIGHT)

@@ -13,6 +13,7 @@ from typing import Callable
 
 from ..version import __version__
 from ..analysis.findings import Outcome
+from ..fileio import file_digest
 from ..provenance import code_fingerprint
 from ..records import MISSING, JsonRecords, input_key
 from ..scenarios import list_scenarios, scenario_path
@@ -83,7 +84,7 @@ def _file_digests(items) -> dict[str, str | None]:
     out: dict[str, str | None] = {}
     for path in (p for d in items for p in _figure_paths(d)):
         try:
-            out[path] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+            out[path] = file_digest(path)
         except OSError:
             out[path] = None
     return out

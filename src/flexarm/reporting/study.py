@@ -22,6 +22,7 @@ from pathlib import Path
 from ..version import __version__
 from ..analysis.findings import FINDINGS_OUTPUT_STEP
 from ..provenance import model_fingerprint
+from ..fileio import file_digest
 from ..input_files import read_text
 from ..results import MAX_RECORD_BYTES, SimulationResult
 
@@ -109,7 +110,9 @@ def cache_status(config, out_dir, fingerprint: str | None = None) -> tuple[bool,
     """Whether the run recorded in ``out_dir`` can stand for a run of ``config``: ``(reusable, reason)``.
 
     Reusable only if ``run.json`` exists, says "completed", and records the same full configuration, the same
-    flexarm version and the same :func:`~flexarm.provenance.model_fingerprint`, and every file it lists still exists.
+    flexarm version and the same :func:`~flexarm.provenance.model_fingerprint`, and every file it lists still exists
+    with the SHA-256 it recorded (``files.sha256``; a folder written before the digests: existence only): a
+    ``timeseries.csv`` edited by hand, or a figure another command wrote in its place, is not "the run".
     """
     out_dir = Path(out_dir)
     fingerprint = fingerprint or model_fingerprint()
@@ -133,6 +136,11 @@ def cache_status(config, out_dir, fingerprint: str | None = None) -> tuple[bool,
     missing = [f for f in needed if not (out_dir / f).exists()]
     if missing:
         return False, f"output files missing ({', '.join(missing[:3])})"
+    digests = files.get("sha256")
+    if isinstance(digests, dict):
+        changed = [f for f in needed if f in digests and file_digest(out_dir / f) != digests[f]]
+        if changed:
+            return False, f"output files changed since the run ({', '.join(changed[:3])})"
     return True, f"inputs match (configuration, flexarm {__version__}, model {fingerprint[:12]})"
 
 
