@@ -53,6 +53,11 @@ def test_a_channels_weight_counts_as_its_noise_divided_by_the_square_root_of_the
     assert weighted.record["cost"]["final"] == pytest.approx(quieter.record["cost"]["final"], rel=1e-6)
     gauge = next(c for c in weighted.channels if c["channel"] == "strain_V")
     assert gauge["weight"] == 4.0 and gauge["noise_used"] == 1e-6
+    # the experiment's set gives arm.EI = 1050 (the record's truth), which the fit estimates from its start: said,
+    # not silently replaced (the fit ran from 1040 and found the truth, not the set's value kept)
+    said = [w for w in weighted.record["warnings"] if "arm.EI=1050.0" in w]
+    assert len(said) == 1 and "start = 1040: this value is not used" in said[0] and "'tap'" in said[0]
+    assert weighted.record["parameters"]["arm.EI"]["start"] == 1040.0
     # the cost is ½ Σ w (residual / noise)² over the channels' samples: the gauge's part counted 4 times
     parts = {c["channel"]: c["samples"] * (c["rms"] / c["noise_used"]) ** 2 for c in weighted.channels}
     assert weighted.record["cost"]["final"] == pytest.approx(0.5 * (4.0 * parts["strain_V"] + parts["accel_V"]),

@@ -33,7 +33,7 @@ from .data import measured
 from .noise import noise_from_data
 from .units import QUANTITIES, unit_factor
 
-__all__ = ["Experiment", "parameter_overrides", "current_value", "check_time_unit"]
+__all__ = ["Experiment", "parameter_overrides", "current_value", "check_time_unit", "fitted_set_warnings"]
 
 #: A time scale the experiment states (its scenario's horizon, a reference move's duration) contradicts the
 #: record's time unit when the record's span differs from it by more than this factor and, read in a unit 1000 or
@@ -188,7 +188,7 @@ class Experiment:
         for p in self.parameters:
             current_value(self.base, p)  # the parameter exists in this configuration
         #: What the report should say of this experiment before any number (sentences).
-        self.warnings = replay_warnings(self)
+        self.warnings = replay_warnings(self) + fitted_set_warnings(spec, self.parameters)
 
     # ------------------------------------------------------------------ the run
     def _filtered(self, name: str, values) -> np.ndarray:
@@ -383,6 +383,46 @@ def apply_run_settings(experiment):
         return apply_overrides(config, overrides)
     except ParameterError as exc:
         raise ParameterError(f"{where}: {exc}") from None
+
+
+def fitted_set_warnings(spec, parameters) -> list[str]:
+    """Warnings of an experiment's ``set`` that gives a value to a parameter the fit estimates.
+
+    The fit varies such a parameter, with one value for every experiment, so the value the set gives is not
+    what the experiment runs at: at most where the fit starts (``start = "scenario"``, or ``"auto"`` where the
+    data cannot say, takes the first experiment's value), unused with a numeric start. Said, because a set
+    reads as a statement of how the arm was in that experiment.
+
+    Parameters
+    ----------
+    spec : flexarm.identification.spec.ExperimentSpec
+        The experiment (its name and ``set`` overrides).
+    parameters : sequence of flexarm.identification.spec.ParameterSpec
+        What the fit estimates.
+
+    Returns
+    -------
+    list of str
+        One sentence per such override, naming the experiment, the override and the parameter.
+    """
+    from ..parameters import _resolve_override_key
+
+    fitted: dict[str, list] = {}
+    for p in parameters:
+        fitted.setdefault(p.key, []).append(p)
+    out = []
+    for override in spec.overrides:
+        key = override.partition("=")[0].strip().strip("\"'")
+        try:
+            dotted = ".".join(_resolve_override_key(key))
+        except ParameterError:  # refused when the experiment's configuration is built, with its own message
+            continue
+        for p in fitted.get(dotted, ()):
+            start = (f"start = {p.start!r}: the fit starts from the first experiment's value"
+                     if isinstance(p.start, str) else f"start = {p.start:g}: this value is not used")
+            out.append(f"experiment {spec.name!r}: set {override!r} gives {p.name}, which the fit estimates with "
+                       f"one value for every experiment ({start})")
+    return out
 
 
 def replay_warnings(experiment) -> list[str]:
