@@ -15,12 +15,13 @@ import pytest
 
 from flexarm.cli import main
 from flexarm.compare import COMPARE_OUTPUT_STEP
-from flexarm.compare.report import sampling_sentences
+from flexarm.compare.report import warning_sentences
 from flexarm.reporting.study import REPRODUCE_OUTPUT_STEP
 from flexarm.results import SimulationResult
 from flexarm.runner import build_controller, build_plant, run
 from flexarm.scenarios import list_scenarios, load_scenario
-from flexarm.validity.sampling import is_sampling_warning, sampling_warnings
+from flexarm.run_warnings import RunWarning
+from flexarm.validity.sampling import SAMPLING_KINDS, sampling_warnings
 
 
 def _rigid_axis_poles(m, zeta, omega, ki):
@@ -47,14 +48,17 @@ def test_the_bounds_are_one_sample_per_period_and_omega_t_of_one():
     w = 40.0
     period = 2 * math.pi / w
     assert sampling_warnings(period * 0.999, 0.999 / w, w) == []
-    step, sample = sampling_warnings(period * 1.001, 1.001 / w, w)
+    step_w, sample_w = sampling_warnings(period * 1.001, 1.001 / w, w)
+    assert (step_w.kind, sample_w.kind) == SAMPLING_KINDS == ("output_step", "sample_time")
+    assert step_w.quantities == {"output_step": period * 1.001, "loop_frequency": w}
+    assert sample_w.quantities == {"sample_time": 1.001 / w, "loop_frequency": w}
+    step, sample = step_w.text, sample_w.text
     assert step.startswith(f"solver.output_step = {period * 1.001:g} s is longer than the period 2π/ω = {period:.4g} s")
     assert "40 rad/s (6.366 Hz)" in step and "settling time" in step
     assert sample.startswith(f"controller.sample_time = {1.001 / w:g} s is longer than 1/ω = {1 / w:.4g} s")
     assert "ω·T = 1.001 > 1" in sample and "40 rad/s (6.366 Hz)" in sample and "unstable" in sample
-    assert all(is_sampling_warning(t) for t in (step, sample)) and not is_sampling_warning("r exceeded L2")
     # a continuous controller, or one whose design states no pole: nothing to compare with
-    assert sampling_warnings(10.0, None, w)[0].startswith("solver.output_step") and len(sampling_warnings(10.0, None, w)) == 1
+    assert [x.kind for x in sampling_warnings(10.0, None, w)] == ["output_step"]
     assert sampling_warnings(10.0, 10.0, None) == []
 
 
@@ -75,10 +79,12 @@ def test_a_mistyped_sample_time_runs_with_its_warning_first_and_the_same_numbers
     config = load_scenario("fast", ["controller.sample_time=1", "solver.t_end=0.2"])
     result = run(config)
     assert result.warnings[0].startswith("controller.sample_time = 1 s is longer than 1/ω = 0.01875 s")
-    assert not any(w.startswith("solver.output_step") for w in result.warnings)
+    kinds = [w.kind for w in result.warning_records()]
+    assert kinds[0] == "sample_time" and "output_step" not in kinds
     sensible = run(load_scenario("fast", ["controller.sample_time=0.001", "solver.t_end=0.2"]))
-    assert not any(is_sampling_warning(w) for w in sensible.warnings)
-    assert result.run_record()["warnings"][0] == result.warnings[0]
+    assert not {w.kind for w in sensible.warning_records()} & set(SAMPLING_KINDS)
+    record = result.run_record()
+    assert record["warnings"][0] == result.warnings[0] and record["warning_kinds"] == kinds
 
 
 def test_flexarm_run_says_a_mistyped_output_step(tmp_path, capsys):
@@ -93,11 +99,47 @@ def test_flexarm_run_says_a_mistyped_output_step(tmp_path, capsys):
     assert code == 0 and "warning: solver.output_step" not in capsys.readouterr().out
 
 
-def test_compare_repeats_its_runs_sampling_warnings_once_per_text():
+def test_compare_repeats_every_kind_of_its_runs_warnings_once_per_text():
+    """Selected by kind, not by wording: the sampling warnings, an angle's, a validity limit's and a sentence
+    without a kind (a run.json of an earlier flexarm) are each repeated once, with the controllers that gave it,
+    grouped by kind.  (Before the kinds, compare picked the sampling warnings by their text's prefix: the
+    angle's and the others were never repeated.)"""
     step = sampling_warnings(2.0, None, 53.3)
-    runs = {label: SimulationResult(data={"t": np.zeros(1)}, units={"t": "s"}, warnings=w)
-            for label, w in (("servo", step), ("servo+zvd", step), ("lqr", []), ("lqg", ["r exceeded L2"]))}
-    assert sampling_sentences(runs) == [f"warning (servo, servo+zvd): {step[0]}"]
+    angle = [RunWarning("angle_turns", "initial.theta = 30 rad is 4.77 turns; angles are in radians (30° = 0.5236 rad)")]
+    exit_ = [RunWarning("geometry_exit", "protruding length r exceeded L2 = 2 m at t = 0.8 s")]
+
+    def result(records, texts=()):
+        r = SimulationResult(data={"t": np.zeros(1)}, units={"t": "s"}, warnings=list(texts))
+        r.add_warnings(records)
+        return r
+
+    runs = {"servo": result(step + angle), "servo+zvd": result(step + exit_), "lqr": result([]),
+            "lqg": result(angle, ["r exceeded L2"])}
+    assert warning_sentences(runs) == [f"warning (servo, servo+zvd): {step[0].text}",
+                                       f"warning (servo, lqg): {angle[0].text}",
+                                       f"warning (servo+zvd): {exit_[0].text}",
+                                       "warning (lqg): r exceeded L2"]
+
+
+def test_run_json_keeps_the_sentences_and_gives_their_kinds_beside_them(tmp_path):
+    """run.json's warnings stay the list of sentences; warning_kinds gives each one's kind, and load_run reads
+    them back; a run.json written before the kinds (no warning_kinds) still loads, its sentences of kind 'other'."""
+    import json
+
+    from flexarm.results import load_run
+
+    r = SimulationResult(data={"t": np.zeros(2), "r": np.ones(2)}, units={"t": "s", "r": "m"}, warnings=["as text"])
+    r.add_warnings(sampling_warnings(2.0, None, 53.3), first=True)
+    r.save(tmp_path / "run")
+    record = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert record["warnings"] == [sampling_warnings(2.0, None, 53.3)[0].text, "as text"]
+    assert record["warning_kinds"] == ["output_step", "other"] and "warning_kinds" not in load_run(tmp_path / "run").metadata
+    assert [(w.kind, w.text) for w in load_run(tmp_path / "run").warning_records()] == list(
+        zip(record["warning_kinds"], record["warnings"]))
+    del record["warning_kinds"]  # an earlier flexarm's run.json
+    (tmp_path / "run" / "run.json").write_text(json.dumps(record))
+    old = load_run(tmp_path / "run")
+    assert old.warnings == record["warnings"] and [w.kind for w in old.warning_records()] == ["other", "other"]
 
 
 def _sampled_rigid_axis_radius(m, zeta, omega, ki, T):
@@ -133,9 +175,13 @@ def test_a_start_or_reference_angle_beyond_a_turn_runs_with_its_warning():
     for name in list_scenarios():
         assert angle_warnings(load_scenario(name)) == [], name
     config = load_scenario("fast", ["initial.theta=30", "reference.phi=-90", "solver.t_end=0.05"])
-    assert angle_warnings(config) == [
+    found = angle_warnings(config)
+    assert [w.text for w in found] == [
         "initial.theta = 30 rad is 4.77 turns; angles are in radians (30° = 0.5236 rad)",
         "reference.phi = -90 rad is 14.3 turns; angles are in radians (-90° = -1.571 rad)"]
+    assert [w.kind for w in found] == ["angle_turns"] * 2
+    assert [dict(w.quantities) for w in found] == [{"initial.theta": 30.0}, {"reference.phi": -90.0}]
     result = run(config)
-    assert result.warnings[:2] == angle_warnings(config)
-    assert result.run_record()["warnings"][:2] == angle_warnings(config)
+    assert result.warning_records()[:2] == found
+    assert result.run_record()["warnings"][:2] == [w.text for w in found]
+

@@ -30,6 +30,7 @@ from .failures import ModelStop, NoBeamError, NonFiniteModelError, NonFiniteStat
 from .labels import frequency_text
 from .parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS
 from .roots import brentq
+from .run_warnings import RunWarning
 from .validity import MinimumLength
 
 #: solve_ivp methods; their classes come from scipy.integrate when a SciPy run starts (importing scipy.integrate
@@ -134,7 +135,7 @@ class HybridIntegration:
         self.samples = np.full((grid.size, self.x.size), np.nan)
         self.filled = 0
         self.events: list[dict] = []
-        self.warns: list[str] = []
+        self.warns: list[RunWarning] = []  # what the events warned of, of the event's kind
         self.status, self.message, self.stop_reason = "completed", "reached t_end", "t_end"
         self.steps = self.nfev = self.njev = self.nlu = 0
         self.restarts = self.updates = self.suppressed = 0
@@ -476,7 +477,7 @@ class HybridIntegration:
         ev = self.event_list[i]
         kind = action.kind or ev.kind
         if action.warning:
-            self.warns.append(action.warning)
+            self.warns.append(RunWarning(kind, action.warning))
         if action.record or action.stop:
             record = event_record(kind, t, x, action.message or f"{kind} at t = {t:.6g} s")
             if x_after is not None:

@@ -20,6 +20,7 @@ import numpy as np
 from .fileio import atomic_write_text
 from .json_values import jsonable
 from .provenance import package_versions
+from .run_warnings import UNKINDED, RunWarning
 
 
 @dataclass
@@ -43,7 +44,9 @@ class SimulationResult:
     events : list of dict
         ``{"kind", "time", "message", "state"}`` for geometry exits, failures, singular mass matrix.
     warnings : list of str
-        What the run noticed but did not stop for (a model's validity limit passed, a fallback), as sentences.
+        What the run noticed but did not stop for (a model's validity limit passed, a fallback), as sentences;
+        each one's kind is in :meth:`warning_records` (a sentence added here directly, without
+        :meth:`add_warnings`, is of kind ``"other"``).
     solver_stats : dict
         Method, tolerances, steps, RHS/Jacobian evaluations, LU decompositions, wall time (s).
     metadata : dict
@@ -58,6 +61,38 @@ class SimulationResult:
     warnings: list = field(default_factory=list)
     solver_stats: dict = field(default_factory=dict)
     metadata: dict = field(default_factory=dict)
+    #: sentence -> its typed record (:class:`flexarm.run_warnings.RunWarning`), for the sentences of ``warnings``
+    #: added by :meth:`add_warnings`
+    _typed: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def add_warnings(self, records, first: bool = False) -> None:
+        """Add typed warnings: their sentences to ``warnings`` (at the end, or before the others), their kinds kept.
+
+        Parameters
+        ----------
+        records : iterable of flexarm.run_warnings.RunWarning
+            The warnings, in order.
+        first : bool
+            Put them before the warnings already there (default: after).
+        """
+        records = list(records)
+        for r in records:
+            self._typed.setdefault(r.text, r)
+        texts = [r.text for r in records]
+        if first:
+            self.warnings[:0] = texts
+        else:
+            self.warnings.extend(texts)
+
+    def warning_records(self) -> list[RunWarning]:
+        """The warnings as typed records, in the order of ``warnings``.
+
+        Returns
+        -------
+        list of flexarm.run_warnings.RunWarning
+            One per sentence of ``warnings``; kind ``"other"`` for a sentence given as text only.
+        """
+        return [self._typed.get(w) or RunWarning(UNKINDED, str(w)) for w in self.warnings]
 
     @property
     def t(self) -> np.ndarray:
@@ -113,7 +148,8 @@ class SimulationResult:
         Returns
         -------
         dict
-            Status, message, warnings, events, solver statistics, the number of samples, the columns'
+            Status, message, warnings (the sentences, and their kinds in the same order: ``warning_kinds``),
+            events, solver statistics, the number of samples, the columns'
             units, the metadata (configuration, controller) and the package versions; JSON-ready.
         """
         return {
@@ -121,6 +157,7 @@ class SimulationResult:
             "status": self.status,
             "message": self.message,
             "warnings": list(self.warnings),
+            "warning_kinds": [w.kind for w in self.warning_records()],
             "events": jsonable(self.events),
             "solver": jsonable(self.solver_stats),
             "samples": len(self.t),
@@ -291,7 +328,7 @@ def _check_save_folder(directory: Path, names) -> None:
                              "replace it; save into a new or empty folder, or move it away")
 #: What ``flexarm run --format`` accepts, as file formats.
 FORMAT_CHOICES = {"csv": ("csv",), "netcdf": ("netcdf",), "both": ("csv", "netcdf")}
-_RECORD_KEYS = {"flexarm_run", "status", "message", "warnings", "events", "solver", "samples", "columns", "versions"}
+_RECORD_KEYS = {"flexarm_run", "status", "message", "warnings", "warning_kinds", "events", "solver", "samples", "columns", "versions"}
 #: Largest run record (run.json) and samples file (timeseries.csv / .nc) that :func:`load_run` reads: a run has
 #: at most 10^6 output samples (docs/parameters.md); a record is a few hundred kB.
 MAX_RECORD_BYTES = 64 << 20
@@ -409,10 +446,14 @@ def load_run(directory) -> SimulationResult:
         raise ParameterError(f"{source}: the samples lack the column(s) {shown} that run.json lists: not the file "
                              "`flexarm run` wrote (edited or cut?)")
     meta = {k: v for k, v in record.items() if k not in _RECORD_KEYS}
-    return SimulationResult(data=data, units=dict(units), status=record.get("status", ""),
-                            message=record.get("message", ""), events=record.get("events", []),
-                            warnings=record.get("warnings", []), solver_stats=record.get("solver", {}),
-                            metadata=meta)
+    result = SimulationResult(data=data, units=dict(units), status=record.get("status", ""),
+                              message=record.get("message", ""), events=record.get("events", []),
+                              solver_stats=record.get("solver", {}), metadata=meta)
+    texts, kinds = list(record.get("warnings") or []), record.get("warning_kinds")
+    if not (isinstance(kinds, list) and len(kinds) == len(texts) and all(isinstance(k, str) for k in kinds)):
+        kinds = [UNKINDED] * len(texts)  # a run.json of an earlier version: the sentences only
+    result.add_warnings(RunWarning(k, str(w)) for k, w in zip(kinds, texts))
+    return result
 
 
 def _read_csv(data: bytes, source="timeseries.csv") -> dict:

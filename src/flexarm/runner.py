@@ -18,6 +18,7 @@ from .plants import build_plant, plant_class, require_config
 from .results import SimulationResult
 from .simulator import ClosedLoop, simulate
 from .labels import turns_text
+from .run_warnings import RunWarning
 from .validity.sampling import sampling_warnings
 
 from .parameters import RunConfig
@@ -27,7 +28,7 @@ if TYPE_CHECKING:
     from .plant_protocol import Plant
 
 __all__ = ["run", "run_with_progress", "prepare_run", "check_inputs", "build_plant", "build_controller",
-           "initial_state", "stop_criteria", "check_inputs_reads"]
+           "initial_state", "stop_criteria", "check_inputs_reads", "config_warnings", "angle_warnings"]
 
 
 def check_inputs(config: RunConfig) -> None:
@@ -178,17 +179,36 @@ def run(config: RunConfig, controller: Controller | None = None, progress=None) 
 def _finish(result: SimulationResult, plant: Plant, controller: Controller, config: RunConfig,
             evaluated_events: bool) -> SimulationResult:
     """The result completed by its plant (:meth:`flexarm.plant_protocol.Plant.finish`: the arm's validity record
-    and tip columns), with the warnings of an output step or sample time too long for the controller's fastest
-    closed-loop pole first (:func:`flexarm.validity.sampling.sampling_warnings`: text only)."""
+    and tip columns), with the configuration's warnings first (:func:`config_warnings`)."""
     plant.finish(result, config, controller, ClosedLoop(plant, controller), evaluated_events)
-    result.warnings[:0] = sampling_warnings(config.solver.output_step, controller.sample_time,
-                                            controller.loop_frequency) + angle_warnings(config)
+    result.add_warnings(config_warnings(config, controller), first=True)
     return result
 
 
-def angle_warnings(config: RunConfig) -> list[str]:
+def config_warnings(config: RunConfig, controller: Controller) -> list[RunWarning]:
+    """What a run of ``config`` with ``controller`` warns of before it starts: an output step or sample time too
+    long for the controller's fastest closed-loop pole (:func:`flexarm.validity.sampling.sampling_warnings`),
+    then the angles beyond one turn (:func:`angle_warnings`).
+
+    Parameters
+    ----------
+    config : RunConfig
+        The run's configuration.
+    controller : Controller
+        Its controller (``sample_time``, ``loop_frequency``).
+
+    Returns
+    -------
+    list of flexarm.run_warnings.RunWarning
+        In that order; empty for every bundled scenario.
+    """
+    return (sampling_warnings(config.solver.output_step, controller.sample_time, controller.loop_frequency)
+            + angle_warnings(config))
+
+
+def angle_warnings(config: RunConfig) -> list[RunWarning]:
     """The warnings of a start or step reference of θ or φ beyond one turn (``initial.theta = 30``: degrees typed
-    for radians is a valid pose, run without a word): :func:`flexarm.labels.turns_text`, text only.
+    for radians is a valid pose, run without a word): :func:`flexarm.labels.turns_text`, of kind ``angle_turns``.
 
     Parameters
     ----------
@@ -197,13 +217,18 @@ def angle_warnings(config: RunConfig) -> list[str]:
 
     Returns
     -------
-    list of str
-        One line per such angle (``initial.theta = 30 rad is 4.77 turns; ...``); empty when every one is within
-        a turn.
+    list of flexarm.run_warnings.RunWarning
+        One per such angle (``initial.theta = 30 rad is 4.77 turns; ...``; the quantity is the angle, rad, by
+        its parameter's name); empty when every one is within a turn.
     """
-    texts = (turns_text(f"{section}.{axis} =", float(getattr(getattr(config, section), axis)))
-             for section in ("initial", "reference") for axis in ("theta", "phi"))
-    return [t for t in texts if t]
+    out = []
+    for section in ("initial", "reference"):
+        for axis in ("theta", "phi"):
+            angle = float(getattr(getattr(config, section), axis))
+            text = turns_text(f"{section}.{axis} =", angle)
+            if text:
+                out.append(RunWarning("angle_turns", text, {f"{section}.{axis}": angle}))
+    return out
 
 
 def stop_criteria(solver) -> dict:

@@ -419,5 +419,7 @@ def _build_result(loop, t, X, status, message, events, warns, stats, labels, met
     metadata = dict(metadata)
     metadata.setdefault("controller", controller.describe())
     metadata.setdefault("coordinates", labels)
-    return SimulationResult(data=data, units=units, status=status, message=message, events=events,
-                            warnings=warns, solver_stats=stats, metadata=metadata)
+    result = SimulationResult(data=data, units=units, status=status, message=message, events=events,
+                              solver_stats=stats, metadata=metadata)
+    result.add_warnings(warns)  # flexarm.run_warnings.RunWarning each (the integration's, of its events' kinds)
+    return result

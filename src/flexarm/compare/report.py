@@ -132,10 +132,11 @@ def _sentence(v: dict, arms: int) -> str:
     return text + "."
 
 
-def sampling_sentences(runs: dict) -> list[str]:
-    """The nominal runs' warnings of an output step or sample time too long for their controller's fastest
-    closed-loop pole (:func:`flexarm.validity.sampling.sampling_warnings`), each once with the controllers whose
-    runs gave it: ``warning (servo, servo+zvd): solver.output_step = 2 s is longer than ...``.
+def warning_sentences(runs: dict) -> list[str]:
+    """The nominal runs' warnings, every kind of them (:mod:`flexarm.run_warnings`: an output step or sample
+    time too long for the controller's fastest closed-loop pole, an angle beyond one turn, a validity limit
+    passed, ...), each sentence once with the controllers whose runs gave it:
+    ``warning (servo, servo+zvd): solver.output_step = 2 s is longer than ...``.
 
     Parameters
     ----------
@@ -145,16 +146,17 @@ def sampling_sentences(runs: dict) -> list[str]:
     Returns
     -------
     list of str
-        One line per distinct warning, in the order of the controllers.
+        One line per distinct warning, grouped by kind in the order the kinds first occur (controllers in
+        their order), each kind's sentences in the order they first occur.
     """
-    from ..validity.sampling import is_sampling_warning
-
-    said: dict[str, list[str]] = {}
+    said: dict[tuple[str, str], list[str]] = {}
     for label, run in runs.items():
-        for text in run.warnings:
-            if is_sampling_warning(text):
-                said.setdefault(text, []).append(label)
-    return [f"warning ({', '.join(labels)}): {text}" for text, labels in said.items()]
+        for w in run.warning_records():
+            who = said.setdefault((w.kind, w.text), [])
+            if label not in who:
+                who.append(label)
+    kinds = list(dict.fromkeys(kind for kind, _ in said))
+    return [f"warning ({', '.join(who)}): {text}" for kind in kinds for (k, text), who in said.items() if k == kind]
 
 
 def failure_sentences(rows) -> list[str]:
@@ -417,7 +419,7 @@ def write_report(result, out: Path, config) -> dict:
     paths = {"csv": atomic_write_path(out / "compare.csv", _csv(result))}
     sentences = [_sentence(v, len(result.arms)) for v in result.verdicts if v["metric"] in HEADLINE]
     sentences += failure_sentences(result.rows)
-    sentences += sampling_sentences(runs)
+    sentences += warning_sentences(runs)
     summary = {"scenario": result.scenario, "controllers": [c.label for c in result.controllers],
                "arms": [{"name": a.name, "parameter": a.parameter, "value": a.value, "design_pinned": a.design_pinned}
                         for a in result.arms],

@@ -45,6 +45,7 @@ from ..integration import STABILITY_LIMITS, fastest_rate_of
 from ..parameters import RunConfig
 from ..parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS, RADAU
 from ..parameters.sensors import SensorSettings
+from ..run_warnings import RunWarning
 from ..runner import build_controller, build_plant, check_inputs, initial_state
 from ..scenarios import load_scenario
 from ..simulator import ClosedLoop, _build_result, run_events
@@ -715,7 +716,8 @@ class SimulatedArm:
             self._warned = True
             text = (f"|tip deflection|/r exceeded solver.max_relative_deflection = {s.max_relative_deflection:g} by "
                     f"t = {t:.6g} s (seen at a step's end)")
-            run.warns.append(text)
+            run.warns.append(RunWarning("small_deflection", text, {"max_relative_deflection": s.max_relative_deflection,
+                                                                   "time": float(t)}))
             run.events.append({"kind": "small_deflection", "time": float(t), "message": text, "state": state,
                                "relative_deflection": ratio if math.isfinite(ratio) else None})
             if s.validity == "strict":
@@ -836,7 +838,7 @@ class SimulatedArm:
         ratio = math.hypot(V, W) / r if r != 0 else math.inf  # (_ratio's)
         events, largest, status = run.events, self._largest, self._status
         validity = {"relative_deflection": ratio, "max_relative_deflection": largest[0], "at": largest[1],
-                    "events": [e["kind"] for e in events] if events else [], "warnings": list(run.warns)}
+                    "events": [e["kind"] for e in events] if events else [], "warnings": [w.text for w in run.warns]}
         if status != "running":
             last = events[-1] if events else {}
             validity["stop"] = {"kind": run.stop_reason, "time": float(last.get("time", run.t)),

@@ -24,6 +24,7 @@ import math
 
 import numpy as np
 
+from ..run_warnings import RunWarning
 from .checks import DIVERGED, MAX_RELATIVE_DEFLECTION, relative_deflection
 
 
@@ -110,7 +111,9 @@ def _check_samples(result, config, plant) -> None:
         i = int(over_soft[0])
         text = (f"|tip deflection|/r exceeded solver.max_relative_deflection = {s.max_relative_deflection:g} by "
                 f"t = {result.t[i]:.6g} s (seen on the output samples)")
-        result.warnings.append(text)
+        result.add_warnings([RunWarning("small_deflection", text,
+                                        {"max_relative_deflection": s.max_relative_deflection,
+                                         "time": float(result.t[i])})])
         result.events.append({"kind": "small_deflection", "time": float(result.t[i]), "message": text,
                               "state": [float(result[k][i]) for k in labels[: 2 * plant.dof]],
                               "relative_deflection": float(ratio[i]) if np.isfinite(ratio[i]) else None})
@@ -167,8 +170,11 @@ def finalize(result, config, plant, controller=None, evaluated_events: bool = Tr
         target = float(config.reference.r)
         if not r_min <= target <= r_max:
             end = r_max if target > r_max else r_min
-            result.warnings.insert(0, f"the r reference {target:g} m lies beyond the stroke's end {end:g} m: r stops "
-                                      "on the end stop and the r servo's integrator winds up against it")
+            result.add_warnings([RunWarning(
+                "reference_beyond_stroke",
+                f"the r reference {target:g} m lies beyond the stroke's end {end:g} m: r stops on the end stop and "
+                "the r servo's integrator winds up against it", {"reference.r": target, "stroke_end": end})],
+                first=True)
     result.metadata["validity"] = validity_record(result, config, plant)
 
 

@@ -4,7 +4,8 @@ Both bounds are set by the fastest closed-loop pole the design placed, ω = ``|s
 (:attr:`flexarm.controllers.Controller.loop_frequency`; the report's servo: the largest root of its axes'
 s³ + 2ζω s² + ω² s + k_I/m on the nominal rigid model).  Only a mistake
 crosses them (seconds typed where milliseconds were meant); the run goes on, its numbers unchanged, and the
-warning is in ``result.warnings`` (``run.json``, the run summary's ``warning:`` lines):
+warning is in ``result.warnings`` (``run.json``, the run summary's ``warning:`` lines), of kind ``output_step``
+or ``sample_time`` (:class:`flexarm.run_warnings.RunWarning`):
 
 ``solver.output_step`` > 2π/ω
     one sample or fewer per period of the fastest closed-loop pole: the samples cannot show that part of the
@@ -21,18 +22,21 @@ from __future__ import annotations
 import math
 
 from ..labels import frequency_text
+from ..run_warnings import RunWarning
 
-__all__ = ["sampling_warnings", "is_sampling_warning", "OUTPUT_STEP_PERIODS", "SAMPLE_TIME_PRODUCT"]
+__all__ = ["sampling_warnings", "SAMPLING_KINDS", "OUTPUT_STEP_PERIODS", "SAMPLE_TIME_PRODUCT"]
 
 #: The output step's bound as a fraction of the period 2π/ω of the fastest closed-loop pole (one sample per period).
 OUTPUT_STEP_PERIODS = 1.0
 #: The sample time's bound on ω·T (rad): the hold's phase lag at ω is about ωT/2.
 SAMPLE_TIME_PRODUCT = 1.0
 
-_NAMES = ("solver.output_step = ", "controller.sample_time = ")
+#: The kinds of :func:`sampling_warnings`' records.
+SAMPLING_KINDS = ("output_step", "sample_time")
 
 
-def sampling_warnings(output_step: float, sample_time: float | None, loop_frequency: float | None) -> list[str]:
+def sampling_warnings(output_step: float, sample_time: float | None,
+                      loop_frequency: float | None) -> list[RunWarning]:
     """The warnings of an output step or a sample time too long for the loop's fastest closed-loop pole.
 
     Parameters
@@ -46,28 +50,31 @@ def sampling_warnings(output_step: float, sample_time: float | None, loop_freque
 
     Returns
     -------
-    list of str
-        One line each (empty when both are well inside their bounds), naming the parameter, its value, the
-        bound and why.
+    list of flexarm.run_warnings.RunWarning
+        One each (empty when both are well inside their bounds), of kind ``"output_step"`` or
+        ``"sample_time"``, its sentence naming the parameter, its value, the bound and why; the quantities
+        ``output_step`` or ``sample_time`` (s) and ``loop_frequency`` (rad/s).
     """
     w = loop_frequency
     if w is None or not (math.isfinite(w) and w > 0):
         return []
     pole = f"the fastest closed-loop pole of the controller's design, ω = {frequency_text(w)}"
-    out = []
+    out: list[RunWarning] = []
     period = OUTPUT_STEP_PERIODS * 2 * math.pi / w
     if output_step > period:
-        out.append(f"solver.output_step = {output_step:g} s is longer than the period 2π/ω = {period:.4g} s of "
-                   f"{pole}: the samples cannot show that part of the response, and a settling time read from "
-                   f"them is known only to within {output_step:g} s (seconds for milliseconds?)")
+        out.append(RunWarning(
+            "output_step",
+            f"solver.output_step = {output_step:g} s is longer than the period 2π/ω = {period:.4g} s of "
+            f"{pole}: the samples cannot show that part of the response, and a settling time read from "
+            f"them is known only to within {output_step:g} s (seconds for milliseconds?)",
+            {"output_step": float(output_step), "loop_frequency": float(w)}))
     if sample_time is not None and sample_time * w > SAMPLE_TIME_PRODUCT:
-        out.append(f"controller.sample_time = {sample_time:g} s is longer than 1/ω = {SAMPLE_TIME_PRODUCT / w:.4g} s "
-                   f"of {pole}: ω·T = {sample_time * w:.4g} > {SAMPLE_TIME_PRODUCT:g}, so the zero-order hold "
-                   "(a delay of about T/2, a phase lag of ω·T/2 at ω) leaves the continuous design no longer "
-                   "describing the sampled loop, which may be unstable (seconds for milliseconds?)")
+        out.append(RunWarning(
+            "sample_time",
+            f"controller.sample_time = {sample_time:g} s is longer than 1/ω = {SAMPLE_TIME_PRODUCT / w:.4g} s "
+            f"of {pole}: ω·T = {sample_time * w:.4g} > {SAMPLE_TIME_PRODUCT:g}, so the zero-order hold "
+            "(a delay of about T/2, a phase lag of ω·T/2 at ω) leaves the continuous design no longer "
+            "describing the sampled loop, which may be unstable (seconds for milliseconds?)",
+            {"sample_time": float(sample_time), "loop_frequency": float(w)}))
     return out
 
-
-def is_sampling_warning(text: str) -> bool:
-    """Whether ``text`` is one of :func:`sampling_warnings`' lines (``flexarm compare`` repeats those of its runs)."""
-    return str(text).startswith(_NAMES)
