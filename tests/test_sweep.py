@@ -437,3 +437,34 @@ def test_the_help_says_in_which_unit_the_swept_values_are(capsys):
         described = text.split(option + " ", 1)[1].split(following, 1)[0]
         assert "SI unit" in described, (option, described)
     assert "radians" in text
+
+
+def test_each_points_warnings_are_recorded_tabled_and_counted(tmp_path, capsys):
+    """A point with controller.sample_time = 1 s (for 1 ms) or initial.phi = 30 (degrees for radians) runs and
+    warns as flexarm run does; the sweep keeps each point's warnings (the sentences and kinds in its record,
+    the kinds in metrics.csv's warning_kinds column and sweep.nc's) and says how many points warned of what in
+    one line.  Before, a sweep said nothing of them."""
+    code = main(["sweep", "rigid", "--set", "solver.t_end=0.1", "--grid", "controller.sample_time=0.001,1",
+                 "--grid", "initial.phi=0,30", "--jobs", "1", "--quiet", "--no-figures", "--out", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert code == 0
+    line = ("3 of 4 points warned: angle_turns (2), sample_time (2) (see the warning_kinds column of metrics.csv; "
+            "the sentences in records.jsonl)")
+    assert line in out.splitlines()
+    rows = {(r["controller.sample_time"], r["initial.phi"]): r["warning_kinds"]
+            for r in read_metrics_csv(tmp_path / "metrics.csv")}
+    assert rows == {(0.001, 0.0): "", (0.001, 30.0): "angle_turns", (1.0, 0.0): "sample_time",
+                    (1.0, 30.0): "sample_time angle_turns"}
+    records = read_records(tmp_path)
+    (warned,) = [r for r in records.values() if r["warning_kinds"] == ["sample_time", "angle_turns"]]
+    assert warned["warnings"][0].startswith("controller.sample_time = 1 s is longer than 1/ω")
+    assert warned["warnings"][1].startswith("initial.phi = 30 rad is 4.77 turns")
+    assert json.loads((tmp_path / "sweep.json").read_text())["outcome"]["warned"] == line
+    import importlib.util
+
+    if importlib.util.find_spec("xarray") and importlib.util.find_spec("netCDF4"):  # the data extra
+        from flexarm.sweep import load_dataset
+
+        ds = load_dataset(tmp_path)
+        assert ds.attrs["points_warned"] == 3
+        assert ds.warning_kinds.sel(controller_sample_time=1.0, initial_phi=30.0).item() == "sample_time angle_turns"

@@ -218,5 +218,7 @@ def execute(args) -> int:
         print(f"{outcome.points} points: {outcome.computed} computed, {outcome.reused} reused, {outcome.failed} failed"
               + (f", {outcome.retried} retried after a worker died" if outcome.retried else "")
               + (f", {outcome.lost} not recorded (re-run)" if outcome.lost else ""))
+        if outcome.warned:
+            print(outcome.warned)
         print(f"table: {Path(out) / 'metrics.csv'} (units: {Path(out) / 'metrics.json'}); dataset: {outcome.dataset}")
     return 0 if outcome.failed == 0 and outcome.lost == 0 else 3

@@ -15,6 +15,8 @@ gives a sweep.nc of an earlier version (dotted names) the same form.  Data varia
 ``status``   "completed", "failed", "diverged" (the tip deflection ran away, :mod:`flexarm.validity.record`) or
              "not run" (interrupted before it ran)
 ``error``    why a failed run failed ("" otherwise)
+``warning_kinds``  the kinds of the run's warnings (:mod:`flexarm.run_warnings`), each once, separated by spaces
+             ("" when it warned of nothing; the sentences are in the record, ``records.jsonl``)
 ``run_id``   the run's configuration fingerprint
 metrics      every metric of :mod:`flexarm.analysis.metrics` (float, with ``units`` and ``description``);
              NaN where the run failed or did not run, ``inf`` where an axis did not settle
@@ -45,7 +47,7 @@ from ..labels import CF_CONVENTIONS, netcdf_name, udunits
 from ..optional import require
 from ..json_values import jsonable
 from .spec import SweepPoint, variable_doc, variable_label
-from .tables import metric_names
+from .tables import metric_names, point_warning_kinds
 
 __all__ = ["DATASET", "EXTRA", "build_dataset", "load_dataset", "save_dataset", "write_dataset"]
 
@@ -144,7 +146,7 @@ def _layout(plan, records: dict) -> tuple[dict, dict, dict]:
         dims = ([list_dim] if list_dim else []) + names
         shape = ([L] if list_dim else []) + [len(grid[k]) for k in names]
     listed = [v for v in plan.variables() if v not in names] if list_dim else []
-    cf = _names([*(d for d in (list_dim,) if d), "status", "error", "run_id", *names, *listed])
+    cf = _names([*(d for d in (list_dim,) if d), "status", "error", "warning_kinds", "run_id", *names, *listed])
     dims, shape = tuple(cf[d] for d in dims), tuple(shape)
     coords = {}
     for k in names:
@@ -159,7 +161,7 @@ def _layout(plan, records: dict) -> tuple[dict, dict, dict]:
             values = _column([p.values.get(v) for p in firsts])
             coords[cf[v]] = ((cf[list_dim],), values, _variable_attrs(v, values))
     n = len(plan.points)
-    status, error, rid = (np.empty(n, dtype=object) for _ in range(3))
+    status, error, warned, rid = (np.empty(n, dtype=object) for _ in range(4))
     metrics = metric_names(plan.points, records)
     values = {m: np.full(n, math.nan) for m in metrics}
     for i, p in enumerate(plan.points):
@@ -167,6 +169,7 @@ def _layout(plan, records: dict) -> tuple[dict, dict, dict]:
         rid[i] = p.run_id
         status[i] = rec.get("status", "failed") if rec else "not run"
         error[i] = (rec.get("error") or "") if rec else ""
+        warned[i] = " ".join(point_warning_kinds(rec))
         if rec and rec.get("status") == "completed":
             m = rec.get("metrics", {})
             for k in metrics:
@@ -175,6 +178,10 @@ def _layout(plan, records: dict) -> tuple[dict, dict, dict]:
         "status": (dims, status.reshape(shape), _attrs(None, "completed, failed, diverged, or not run (interrupted)",
                                                       "status of the run")),
         "error": (dims, error.reshape(shape), _attrs(None, "why a failed run failed", "error of a failed run")),
+        "warning_kinds": (dims, warned.reshape(shape), _attrs(None, "the kinds of the run's warnings, each once, "
+                                                                    "separated by spaces (flexarm.run_warnings; "
+                                                                    "the sentences in records.jsonl)",
+                                                              "kinds of the run's warnings")),
         "run_id": (dims, rid.reshape(shape), _attrs(None, "fingerprint of the resolved configuration", "run id")),
     }
     for k in metrics:  # metric names are identifiers already (settling_time_phi, ...)
@@ -186,6 +193,7 @@ def _layout(plan, records: dict) -> tuple[dict, dict, dict]:
              "spec": json.dumps(plan.spec, ensure_ascii=False),
              "model": next((r.get("model", "") for r in records.values()), ""),
              "points": n, **{f"points_{k.replace(' ', '_')}": v for k, v in counts.items()},
+             "points_warned": int(np.sum(warned != "")),
              "notes": "metrics are NaN where status is not 'completed'; inf = did not settle within the horizon; "
                       "definitions in flexarm.analysis.metrics and docs/sweeps.md"}
     return coords, data, attrs

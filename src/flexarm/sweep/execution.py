@@ -49,7 +49,7 @@ from .engine_choice import make_engine
 from .plan import Plan
 from .record import RunStore, model_fingerprint, write_sweep_json
 from .spec import Sweep
-from .tables import write_tables
+from .tables import warning_summary, write_tables
 from .worker import RunContext, warm_up, worker_identity
 
 __all__ = [
@@ -104,6 +104,9 @@ class SweepOutcome:
         Path of sweep.nc, or why it was not written.
     workers : dict
         What each worker reported when it was prepared (warm-up seconds, numba cache hits and misses).
+    warned : str
+        How many points' runs warned, of what kinds (:func:`flexarm.sweep.tables.warning_summary`: ``3 of 12
+        points warned: sample_time (3) ...``); '' when none did.
     """
 
     directory: Path
@@ -119,11 +122,13 @@ class SweepOutcome:
     records: dict = field(default_factory=dict)
     dataset: str = ""
     workers: dict = field(default_factory=dict)
+    warned: str = ""
 
     def summary(self) -> dict:
         return {"directory": str(self.directory), "points": self.points, "runs": self.runs, "reused": self.reused,
                 "computed": self.computed, "failed": self.failed, "lost": self.lost, "retried": self.retried,
-                "interrupted": self.interrupted, "engine": self.engine, "dataset": self.dataset}
+                "interrupted": self.interrupted, "engine": self.engine, "dataset": self.dataset,
+                "warned": self.warned}
 
 
 class SweepInterrupted(KeyboardInterrupt):
@@ -422,6 +427,7 @@ def _finish(plan: Plan, directory: Path, outcome: SweepOutcome, bar, figures: bo
     """Write the state, the tables, the dataset and the summary, in the order that keeps the state true."""
     records = outcome.records
     outcome.failed = sum(1 for r in records.values() if r.get("status") != "completed")
+    outcome.warned = warning_summary(plan, records)
     missing = outcome.runs - len(records)
     if not outcome.interrupted:
         outcome.lost = missing

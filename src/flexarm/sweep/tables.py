@@ -2,7 +2,9 @@
 
 Both are rebuilt from the record (:mod:`flexarm.sweep.record`) at the end of every sweep, also an
 interrupted one.  ``metrics.csv`` is plain CSV with one header row: ``point``, ``run_id``, the swept
-variables (or the labels of :func:`flexarm.sweep.run_configs`), ``status``, ``error``, then the metrics
+variables (or the labels of :func:`flexarm.sweep.run_configs`), ``status``, ``error``, ``warning_kinds`` (the
+kinds of the run's warnings, :mod:`flexarm.run_warnings`, separated by spaces, each once: ``sample_time
+angle_turns``; their sentences are in the record, ``records.jsonl``), then the metrics
 (:mod:`flexarm.analysis.metrics`).  ``inf`` means "did not settle within the horizon", ``nan`` "undefined";
 a variable that a point does not set is an empty cell.
 """
@@ -24,13 +26,13 @@ from ..input_files import read_text
 from ..json_values import jsonable
 from .spec import variable_doc
 
-__all__ = ["metric_names", "read_metrics_csv", "write_tables"]
+__all__ = ["metric_names", "point_warning_kinds", "read_metrics_csv", "warning_summary", "write_tables"]
 
 #: Largest metrics.csv that :func:`read_metrics_csv` reads (a row is ~0.5 kB: 10^6 points fit).
 MAX_METRICS_BYTES = 1 << 30
 
 _FIXED_COLUMNS = ("point", "run_id")
-_STATUS_COLUMNS = ("status", "error")
+_STATUS_COLUMNS = ("status", "error", "warning_kinds")
 
 
 def _cell(value: Any) -> str:
@@ -60,6 +62,53 @@ def metric_names(points, records: dict) -> list[str]:
     return names
 
 
+def point_warning_kinds(record: dict | None) -> list[str]:
+    """The kinds of a recorded run's warnings, each once, in the order they first occur.
+
+    Parameters
+    ----------
+    record : dict or None
+        The run's record (:func:`flexarm.sweep.worker.run_task`); None: not run.
+
+    Returns
+    -------
+    list of str
+        Its ``warning_kinds`` without repeats; empty for no record, a run without warnings, a run that raised
+        or a record of a flexarm that did not keep them.
+    """
+    kinds = (record or {}).get("warning_kinds") or []
+    return list(dict.fromkeys(str(k) for k in kinds))
+
+
+def warning_summary(plan, records: dict) -> str:
+    """One line on the points whose run warned: ``3 of 12 points warned: sample_time (3), angle_turns (1) ...``.
+
+    Parameters
+    ----------
+    plan : flexarm.sweep.plan.Plan
+        The sweep's plan (its points).
+    records : dict
+        run_id -> record.
+
+    Returns
+    -------
+    str
+        The count of points whose run warned of anything, the number of points of each kind, and where to
+        read them (metrics.csv's ``warning_kinds``, the sentences in records.jsonl); '' when none warned.
+    """
+    per_point = [point_warning_kinds(records.get(p.run_id)) for p in plan.points]
+    warned = sum(1 for kinds in per_point if kinds)
+    if not warned:
+        return ""
+    counts: dict[str, int] = {}
+    for kinds in per_point:
+        for k in kinds:
+            counts[k] = counts.get(k, 0) + 1
+    shown = ", ".join(f"{k} ({n})" for k, n in counts.items())
+    return (f"{warned} of {len(plan.points)} points warned: {shown} (see the warning_kinds column of metrics.csv; "
+            "the sentences in records.jsonl)")
+
+
 def write_tables(directory, plan, records: dict) -> Path:
     """Write ``metrics.csv`` (one row per point with a record) and ``metrics.json`` (every column's unit and
     description) into ``directory``, atomically; returns the path of the CSV."""
@@ -77,7 +126,7 @@ def write_tables(directory, plan, records: dict) -> Path:
             continue
         m = rec.get("metrics", {})
         row = [p.index, p.run_id, *(p.values.get(k) for k in variables), rec.get("status", ""),
-               rec.get("error", ""), *(m.get(k, math.nan) for k in metrics)]
+               rec.get("error", ""), " ".join(point_warning_kinds(rec)), *(m.get(k, math.nan) for k in metrics)]
         w.writerow([_cell(v) for v in row])
         rows += 1
     atomic_write_text(directory / "metrics.csv", buf.getvalue())
@@ -89,7 +138,10 @@ def write_tables(directory, plan, records: dict) -> Path:
         columns.append({"name": k, "unit": unit, "description": ("swept: " + desc) if desc else "label"})
     columns += [{"name": "status", "unit": "", "description": "completed or failed"},
                 {"name": "error", "unit": "", "description": "why a failed run failed (exception, solver message, "
-                                                             "time limit, worker died)"}]
+                                                             "time limit, worker died)"},
+                {"name": "warning_kinds", "unit": "", "description": "the kinds of the run's warnings, each once, "
+                                                                     "separated by spaces (flexarm.run_warnings; the "
+                                                                     "sentences in records.jsonl)"}]
     columns += [{"name": k, "unit": metric_unit(k), "description": metric_description(k)} for k in metrics]
     sidecar = {"table": "metrics.csv", "rows": rows, "points": len(points), "columns": columns,
                "notes": "plain CSV, one header row; inf = did not settle within the horizon, nan = undefined; "
@@ -106,7 +158,7 @@ def read_metrics_csv(path) -> list[dict]:
         conv = {}
         for k, v in row.items():
             try:
-                conv[k] = float(v) if k not in ("run_id", "status", "error", "label") else v
+                conv[k] = float(v) if k not in ("run_id", "status", "error", "warning_kinds", "label") else v
             except ValueError:
                 conv[k] = v
         out.append(conv)

@@ -77,8 +77,9 @@ def run_task(run_id: str, config, context: RunContext):
     """Simulate ``config`` and return ``(record, result or None)``; never raises an Exception.
 
     The record holds ``run_id``, ``status`` ("completed" or "failed"), ``error`` and ``error_kind`` ("",
-    "solver", "exception", "timeout"), ``metrics``, ``worker``, ``run_wall_time_s`` and ``run_cpu_time_s``;
-    the result is returned only with ``context.save_timeseries``.
+    "solver", "exception", "timeout"), ``metrics``, the run's ``warnings`` (its sentences) and ``warning_kinds``
+    (their kinds, :mod:`flexarm.run_warnings`; absent for a run that raised), ``worker``,
+    ``run_wall_time_s`` and ``run_cpu_time_s``; the result is returned only with ``context.save_timeseries``.
     """
     from .. import runner
     from ..analysis.metrics import MetricSettings, run_metrics
@@ -100,8 +101,10 @@ def run_task(run_id: str, config, context: RunContext):
         else:
             result = runner.run(config)
         metrics = run_metrics(result, config, settings) if settings is not None else {}
+        typed = result.warning_records()
         record.update(status=result.status, error="" if result.ok else result.message,
-                      error_kind="" if result.ok else "solver", metrics=metrics)
+                      error_kind="" if result.ok else "solver", metrics=metrics,
+                      warnings=[w.text for w in typed], warning_kinds=[w.kind for w in typed])
     except RunTimeout as exc:
         result = None
         record.update(status="failed", error=str(exc), error_kind="timeout", metrics={})
