@@ -412,3 +412,12 @@ def test_the_environments_tolerance_keeps_the_tip_within_its_stated_error():
         ReachEnv(tolerance=(1e-5,))
     with pytest.raises(ParameterError, match="rtol"):
         ReachEnv(tolerance=(2.0, 1e-8))
+
+
+def test_an_environment_warns_once_of_its_configurations_warnings():
+    """An environment built from a configuration with initial.theta = 30 (degrees typed for radians) says so as a
+    UserWarning when it is made (what Gymnasium users read: gymnasium's own checks warn so), and
+    ``env.arm.warnings`` keeps it typed; before, it said nothing."""
+    with pytest.warns(UserWarning, match=r"initial\.theta = 30 rad is 4\.77 turns"):
+        env = ReachEnv(overrides=["initial.theta=30"], horizon=0.01)
+    assert [w.kind for w in env.arm.warnings] == ["angle_turns"]

@@ -371,3 +371,24 @@ def test_structural_damping_acts_as_in_flexarm_run():
     undamped = run(load_scenario("base", ["solver.t_end=0.4", "solver.output_step=0.01"]))
     late = whole.t > 0.2
     assert np.abs(whole["q11_dot"][late]).max() < 0.5 * np.abs(undamped["q11_dot"][late]).max()  # the first mode
+
+
+def test_a_stepped_arm_says_its_configurations_warnings_once_at_construction():
+    """initial.theta = 30 (degrees typed for radians) and a sample time of 1 s (for 1 ms) with the servo inside:
+    flexarm run warns of both, and so does the stepped arm, as a UserWarning each when it is built and in
+    ``arm.warnings`` (typed) and its result's warnings; the output step, which a stepped arm does not sample at,
+    is not said.  Before, a stepped arm said nothing of them."""
+    import warnings
+
+    config = load_scenario("fast", ["initial.theta=30", "controller.sample_time=1", "solver.output_step=2"])
+    with pytest.warns(UserWarning) as caught:
+        arm = SimulatedArm(config, inputs="none")
+    said = [str(w.message) for w in caught if issubclass(w.category, UserWarning)]
+    assert [w.kind for w in arm.warnings] == ["sample_time", "angle_turns"]
+    assert said == [w.text for w in arm.warnings] and said[1].startswith("initial.theta = 30 rad is 4.77 turns")
+    arm.reset(record=True)
+    arm.step(None, 1e-3)
+    assert arm.result().warning_records()[:2] == list(arm.warnings)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a configuration that warns of nothing: no warning
+        assert SimulatedArm(load_scenario("fast"), inputs="efforts").warnings == ()

@@ -36,6 +36,7 @@ from __future__ import annotations
 import copy
 import math
 import os
+import warnings as _warnings
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
@@ -46,7 +47,7 @@ from ..parameters import RunConfig
 from ..parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS, RADAU
 from ..parameters.sensors import SensorSettings
 from ..run_warnings import RunWarning
-from ..runner import build_controller, build_plant, check_inputs, initial_state
+from ..runner import angle_warnings, build_controller, build_plant, check_inputs, config_warnings, initial_state
 from ..scenarios import load_scenario
 from ..simulator import ClosedLoop, _build_result, run_events
 from ..tip import add_tip_columns
@@ -195,6 +196,12 @@ class SimulatedArm:
         (``fallback_reason`` says why not compiled).
     channels, channel_units : tuple of str
         The sensor channels of :meth:`observe`.
+    warnings : tuple of flexarm.run_warnings.RunWarning
+        What ``flexarm run`` of this configuration would warn of before it starts
+        (:func:`flexarm.runner.config_warnings`), but for ``solver.output_step``, which a stepped arm does not
+        sample at: a ``controller.sample_time`` too long for the design's fastest closed-loop pole (of a
+        controller that runs inside), a start or reference angle beyond one turn.  Each is also issued once, at
+        construction, as a :class:`UserWarning` (``warnings.warn``), and is in :meth:`result`'s warnings.
     """
 
     def __init__(self, config, inputs: str = "efforts", *, seed: int = 0, horizon: float | None = None,
@@ -222,9 +229,15 @@ class SimulatedArm:
                                  "observes an arm's tip; use plant = 'arm'")
         self.plant = plant
         controller = None
+        found = angle_warnings(config)
         if internal:
             check_inputs(config)
             controller = build_controller(config, plant)
+            # (the caller's steps, not solver.output_step, sample a stepped arm)
+            found = [w for w in config_warnings(config, controller) if w.kind != "output_step"]
+        self.warnings: tuple[RunWarning, ...] = tuple(found)
+        for w in self.warnings:
+            _warnings.warn(w.text, UserWarning, stacklevel=2)
         if efforts or reference:
             from ..compiled.loop import linear_form
 
@@ -885,6 +898,7 @@ class SimulatedArm:
                     "config": self.config.to_dict(), "stepped": {"inputs": self.input_mode}}
         result = _build_result(self.loop, t, X, status, self._message or "stepped", list(run.events),
                                list(run.warns), stats, labels, metadata, derived=derived)
+        result.add_warnings(self.warnings, first=True)  # (as flexarm run's: the configuration's first)
         add_tip_columns(result, self.plant, goal=tuple(self.config_reference() if goal is None else goal))
         return result
 
