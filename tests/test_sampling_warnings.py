@@ -185,3 +185,84 @@ def test_a_start_or_reference_angle_beyond_a_turn_runs_with_its_warning():
     assert result.warning_records()[:2] == found
     assert result.run_record()["warnings"][:2] == [w.text for w in found]
 
+
+def _joint_integrator_loop(A, B, K, T=None):
+    """The design arm's loop with the LQR's integrators of the joint errors, closed by python-control: the plant
+    x (continuous, or its zero-order hold at T), z' = −x_joint (z_{k+1} = z_k − T x_joint), u = −K [x; z]."""
+    import control
+
+    nx = A.shape[0]
+    S = np.zeros((3, nx))
+    S[:, :3] = np.eye(3)
+    if T is None:
+        Aa = np.block([[A, np.zeros((nx, 3))], [-S, np.zeros((3, 3))]])
+        Ba = np.vstack([B, np.zeros((3, 3))])
+        loop = control.ss(Aa, Ba, np.eye(nx + 3), np.zeros((nx + 3, 3)))
+    else:
+        d = control.sample_system(control.ss(A, B, np.eye(nx), np.zeros((nx, 3))), T, method="zoh")
+        Aa = np.block([[np.asarray(d.A), np.zeros((nx, 3))], [-T * S, np.eye(3)]])
+        Ba = np.vstack([np.asarray(d.B), np.zeros((3, 3))])
+        loop = control.ss(Aa, Ba, np.eye(nx + 3), np.zeros((nx + 3, 3)), T)
+    return control.feedback(loop, control.ss([], [], [], np.asarray(K), T if T is not None else 0))
+
+
+@pytest.mark.parametrize("sample_time", [None, 0.002])
+def test_the_lqr_states_its_fastest_closed_loop_pole(sample_time):
+    """Before, an LQR or LQG stated no loop_frequency (None), so neither a too long output step nor sample time
+    was ever said of it.  Its pole is the fastest of the loop its gains close on the design arm, computed here
+    by python-control from the linearization and the gains the controller runs (run.json's K), a sampled one
+    as abs(ln z)/T; beam modes the gains move (base, fast: 438 -> 600 rad/s) count."""
+    from flexarm.design.model import design_linearization
+
+    overrides = ["controller.type=lqr"] + ([f"controller.sample_time={sample_time}"] if sample_time else [])
+    config = load_scenario("fast", overrides)
+    lqr = build_controller(config, build_plant(config))
+    arm = design_linearization(config)
+    loop = _joint_integrator_loop(arm.A, arm.B, lqr.describe()["lqr"]["K"], sample_time)
+    p = np.asarray(loop.poles(), dtype=complex)
+    want = np.max(np.abs(p if sample_time is None else np.log(p) / sample_time))
+    assert lqr.loop_frequency == pytest.approx(want, rel=1e-6)
+    assert lqr.loop_frequency > 2 * config.servo.omega_phi  # a flexible mode moved by the gains, not a joint's pole
+
+
+def test_the_lqg_states_the_fastest_pole_of_its_loop_with_the_estimator():
+    """The LQG's loop: the design arm, the Kalman filter's estimate from the encoders and gauges, the LQR gains on
+    it and the integrators, closed as one system by python-control (not by the separation principle)."""
+    import control
+
+    from flexarm.design.lqg import kalman_design
+    from flexarm.design.model import design_linearization
+
+    config = load_scenario("fast", ["controller.type=lqg"])
+    lqg = build_controller(config, build_plant(config))
+    arm, d = design_linearization(config), lqg.describe()
+    kal = kalman_design(config, linearization=arm)
+    A, B, C = arm.A, arm.B, kal.C
+    nx, ny = A.shape[0], C.shape[0]
+    K, L = np.asarray(d["lqr"]["K"]), np.asarray(d["kalman"]["L"])
+    Kx, Kz = K[:, :nx], K[:, nx:]
+    S = np.zeros((3, nx))
+    S[:, :3] = np.eye(3)
+    plant = control.ss(A, B, np.vstack([C, S]), np.zeros((ny + 3, 3)))
+    # the controller: x̂' = (A − L C − B K_x) x̂ − B K_z z + L y, z' = −x_joint, u = −K_x x̂ − K_z z
+    Ac = np.block([[A - L @ C - B @ Kx, -B @ Kz], [np.zeros((3, nx)), np.zeros((3, 3))]])
+    Bc = np.block([[L, np.zeros((nx, 3))], [np.zeros((3, ny)), -np.eye(3)]])
+    controller = control.ss(Ac, Bc, np.hstack([-Kx, -Kz]), np.zeros((3, ny + 3)))
+    poles = control.feedback(plant, controller, sign=+1).poles()
+    assert lqg.loop_frequency == pytest.approx(np.max(np.abs(poles)), rel=1e-6)
+    assert lqg.loop_frequency > _lqr_frequency(config)  # the estimator is faster than the regulator here
+
+
+def _lqr_frequency(config):
+    from flexarm.parameters import apply_overrides
+
+    lqr_config = apply_overrides(config, ["controller.type=lqr"])
+    return build_controller(lqr_config, build_plant(lqr_config)).loop_frequency
+
+
+def test_a_too_long_output_step_is_said_of_an_lqr_run():
+    """The sampling warning now works for an LQR: the fast case's LQR at solver.output_step = 0.05 s (its
+    closed-loop pole at 600 rad/s rings with a period of 10.5 ms) says so; at 2 ms (compare's grid) it does not."""
+    lqr = build_controller(load_scenario("fast", ["controller.type=lqr"]))
+    assert [w.kind for w in sampling_warnings(0.05, None, lqr.loop_frequency)] == ["output_step"]
+    assert sampling_warnings(COMPARE_OUTPUT_STEP, None, lqr.loop_frequency) == []

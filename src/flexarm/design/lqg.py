@@ -23,7 +23,9 @@ x̂ and the integrators z) is
     u = −K_x (x̂ − δx_ref) − K_z z + M_goal ref_ddot,       δx_ref = (ref − goal, 0, ref_dot, 0),
 
 K = the LQR's gains (``[lqr]``), the estimator fed the *saturated* input (its K_aw rows are B), the
-integrators with back-calculation anti-windup.  The estimate starts at the encoders' reading with the beam
+integrators with back-calculation anti-windup.  Its ``loop_frequency`` (the output step's and sample time's
+warnings) is the fastest pole of the loop, the regulator's eig(A_a − B_a K) and the estimator's eig(A − L C_y)
+together (sampled: the largest ``abs(ln z)/T``, :func:`flexarm.design.lqr.fastest_pole`).  The estimate starts at the encoders' reading with the beam
 undeflected and at rest (its error then decays with the filter's poles); the integrators start as the LQR's
 (``lqr.proportional_on_*``).
 
@@ -50,7 +52,7 @@ from ..references.efforts import state_signal_from_config
 from ..sensors import JointEncoders, RootStrainGauges
 from .implementation import implement
 from ..controllers.linear import LinearController
-from .lqr import bumpless_integrators, lqr_design, tracking_time
+from .lqr import bumpless_integrators, fastest_pole, lqr_design, tracking_time
 from .planned import PLANNED_PREFIX, planned_measurements
 from .model import design_config, design_linearization, design_plant, goal_linearization, goal_of, initial_of
 from .riccati import solve_estimator
@@ -279,8 +281,12 @@ def lqg_block(config, plant, reference: ReferenceSignal, sample_time=None,
         x0[:3] = initial_of(config) - reg.goal_q[:3]
         x0[3:dof] = -reg.goal_q[3:dof]  # the beam assumed undeflected at the start
     x0[nx:] = bumpless_integrators(reg.K, dof, x0[:3], config.lqr.state_axes(config.servo))
+    # the loop's poles are the regulator's and the estimator's (the separation principle), the fastest of them its
+    # loop_frequency (flexarm.validity.sampling)
+    fastest = [w for w in (fastest_pole(reg.poles, T), fastest_pole(kal.poles, T)) if w is not None]
     block = LinearController(reference, kal.sensors, inputs, Ab, Bb, Cb, D, K_aw=Kaw, state_names=names,
                              state_units=units, name="lqg", z0=x0, axes=axes,
+                             loop_frequency=max(fastest) if len(fastest) == 2 else None,
                              description={"lqr": reg.to_dict(), "kalman": kal.to_dict(),
                                           "feedforward": bool(config.lqr.feedforward),
                                           "goal_state": reg.goal_q.tolist(),

@@ -25,6 +25,9 @@ idealised measurement of every coordinate and rate (no real sensor measures the 
 
 the last term (``lqr.feedforward``) the reference acceleration times the inertia each input sees at the goal
 (zero for a step).  Anti-windup: back-calculation on z with the tracking time 1/|slowest design pole|.
+Its ``loop_frequency`` (the output step's and sample time's warnings, :mod:`flexarm.validity.sampling`) is the
+fastest of the design's closed-loop poles, eig(A_a − B_a K), the beam's included (sampled: the largest
+``abs(ln z)/T``; :func:`fastest_pole`).
 
 How the move starts (``lqr.proportional_on_<axis>``, by default as the report's servo: r "error", θ and φ
 "state"): "error" applies the gains to the whole initial error at t = 0 (a set-point kick); "state" starts the
@@ -56,7 +59,7 @@ from .model import (axis_inertias, design_config, design_linearization, design_p
                     initial_of)
 from .riccati import solve_regulator
 
-__all__ = ["LQRDesign", "lqr_design", "lqr_weights", "build", "full_state_sensors"]
+__all__ = ["LQRDesign", "lqr_design", "lqr_weights", "build", "full_state_sensors", "fastest_pole"]
 
 AXES = ("r", "theta", "phi")
 
@@ -222,8 +225,34 @@ def lqr_block(design: LQRDesign, plant, reference: ReferenceSignal, feedforward:
     B[:, :3] = -(T if T is not None else 1.0) * np.eye(3)
     return LinearController(reference, full_state_sensors(plant), inputs, A, B, C, D, axes=axes,
                             state_names=[f"z_{a}" for a in AXES], state_units=["m*s", "rad*s", "rad*s"],
-                            name=name, z0=z0, description={"lqr": design.to_dict(), "feedforward": bool(feedforward),
+                            name=name, z0=z0, loop_frequency=fastest_pole(design.poles, T), description={"lqr": design.to_dict(), "feedforward": bool(feedforward),
                                                            "initial_integrators": None if z0 is None else list(z0)})
+
+
+def fastest_pole(poles, sample_time: float | None = None) -> float | None:
+    """The fastest of a design's closed-loop poles, ``|s|`` in rad/s (:attr:`flexarm.controllers.Controller.loop_frequency`).
+
+    Parameters
+    ----------
+    poles : array_like of complex
+        The closed-loop eigenvalues the design formed: s (continuous) or z (sampled).
+    sample_time : float, optional
+        T, s, of a sampled design: each z counts as its continuous equivalent ``abs(ln z)/T`` (the principal
+        logarithm: a pole above the Nyquist frequency π/T aliases below it, as the sampled loop sees it).
+
+    Returns
+    -------
+    float or None
+        The largest magnitude, rad/s; None when there is no pole or one is not finite (z = 0: a deadbeat pole
+        has no continuous equivalent).
+    """
+    p = np.asarray(poles, dtype=complex).ravel()
+    if not p.size:
+        return None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = p if sample_time is None else np.log(p) / sample_time
+    w = float(np.max(np.abs(s)))
+    return w if np.all(np.isfinite(s)) else None
 
 
 def tracking_time(design: LQRDesign) -> float:
