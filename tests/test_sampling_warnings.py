@@ -99,26 +99,31 @@ def test_flexarm_run_says_a_mistyped_output_step(tmp_path, capsys):
     assert code == 0 and "warning: solver.output_step" not in capsys.readouterr().out
 
 
-def test_compare_repeats_every_kind_of_its_runs_warnings_once_per_text():
-    """Selected by kind, not by wording: the sampling warnings, an angle's, a validity limit's and a sentence
-    without a kind (a run.json of an earlier flexarm) are each repeated once, with the controllers that gave it,
-    grouped by kind.  (Before the kinds, compare picked the sampling warnings by their text's prefix: the
+def test_compare_repeats_every_kind_of_its_runs_warnings_once_with_its_controllers():
+    """Selected by kind, not by wording: the sampling warnings, an angle's, r beyond L2 and a sentence without a
+    kind (a run.json of an earlier flexarm) are each repeated once, with the controllers that gave it; a kind
+    whose sentences differ (each run's time of the exit) is one line, the first controller's sentence and how
+    many there are.  (Before the kinds, compare picked the sampling warnings by their text's prefix: the
     angle's and the others were never repeated.)"""
     step = sampling_warnings(2.0, None, 53.3)
     angle = [RunWarning("angle_turns", "initial.theta = 30 rad is 4.77 turns; angles are in radians (30° = 0.5236 rad)")]
-    exit_ = [RunWarning("geometry_exit", "protruding length r exceeded L2 = 2 m at t = 0.8 s")]
+
+    def exits(*times):
+        return [RunWarning("geometry_exit", f"protruding length r exceeded L2 = 2 m at t = {t} s") for t in times]
 
     def result(records, texts=()):
         r = SimulationResult(data={"t": np.zeros(1)}, units={"t": "s"}, warnings=list(texts))
         r.add_warnings(records)
         return r
 
-    runs = {"servo": result(step + angle), "servo+zvd": result(step + exit_), "lqr": result([]),
-            "lqg": result(angle, ["r exceeded L2"])}
-    assert warning_sentences(runs) == [f"warning (servo, servo+zvd): {step[0].text}",
-                                       f"warning (servo, lqg): {angle[0].text}",
-                                       f"warning (servo+zvd): {exit_[0].text}",
-                                       "warning (lqg): r exceeded L2"]
+    runs = {"servo": result(step + angle + exits(0.8)), "servo+zvd": result(step + exits(0.9)), "lqr": result([]),
+            "lqg": result(angle + exits(0.1, 0.8), ["r exceeded L2"])}
+    assert warning_sentences(runs) == [
+        f"warning (servo, servo+zvd): {step[0].text}",
+        f"warning (servo, lqg): {angle[0].text}",
+        f"warning (servo, servo+zvd, lqg): {exits(0.8)[0].text} (servo's; 3 different sentences of this kind in "
+        "all, each run's in its run.json)",
+        "warning (lqg): r exceeded L2"]
 
 
 def test_run_json_keeps_the_sentences_and_gives_their_kinds_beside_them(tmp_path):

@@ -133,9 +133,9 @@ def _sentence(v: dict, arms: int) -> str:
 
 
 def warning_sentences(runs: dict) -> list[str]:
-    """The nominal runs' warnings, every kind of them (:mod:`flexarm.run_warnings`: an output step or sample
-    time too long for the controller's fastest closed-loop pole, an angle beyond one turn, a validity limit
-    passed, ...), each sentence once with the controllers whose runs gave it:
+    """The nominal runs' warnings, every kind of them once (:mod:`flexarm.run_warnings`: an output step or sample
+    time too long for the controller's fastest closed-loop pole, an angle beyond one turn, r beyond L2, a
+    validity limit passed, ...), with the controllers whose runs gave it:
     ``warning (servo, servo+zvd): solver.output_step = 2 s is longer than ...``.
 
     Parameters
@@ -146,17 +146,27 @@ def warning_sentences(runs: dict) -> list[str]:
     Returns
     -------
     list of str
-        One line per distinct warning, grouped by kind in the order the kinds first occur (controllers in
-        their order), each kind's sentences in the order they first occur.
+        One line per kind, in the order the kinds first occur (controllers in their order): the sentence when
+        every run said the same, else the first controller's, with how many different sentences of that kind
+        the runs said (their times, their poles differ; each run's in its run.json).
     """
-    said: dict[tuple[str, str], list[str]] = {}
+    texts: dict[str, list[str]] = {}
+    who: dict[str, list[str]] = {}
     for label, run in runs.items():
         for w in run.warning_records():
-            who = said.setdefault((w.kind, w.text), [])
-            if label not in who:
-                who.append(label)
-    kinds = list(dict.fromkeys(kind for kind, _ in said))
-    return [f"warning ({', '.join(who)}): {text}" for kind in kinds for (k, text), who in said.items() if k == kind]
+            said, labels = texts.setdefault(w.kind, []), who.setdefault(w.kind, [])
+            if w.text not in said:
+                said.append(w.text)
+            if label not in labels:
+                labels.append(label)
+    out = []
+    for kind, said in texts.items():
+        line = f"warning ({', '.join(who[kind])}): {said[0]}"
+        if len(said) > 1:
+            line += (f" ({who[kind][0]}'s; {len(said)} different sentences of this kind in all, each run's in its "
+                     "run.json)")
+        out.append(line)
+    return out
 
 
 def failure_sentences(rows) -> list[str]:
