@@ -271,3 +271,16 @@ def test_a_too_long_output_step_is_said_of_an_lqr_run():
     lqr = build_controller(load_scenario("fast", ["controller.type=lqr"]))
     assert [w.kind for w in sampling_warnings(0.05, None, lqr.loop_frequency)] == ["output_step"]
     assert sampling_warnings(COMPARE_OUTPUT_STEP, None, lqr.loop_frequency) == []
+
+
+def test_a_runs_validity_warnings_have_their_kinds():
+    """What the events and the validity record warn of is typed where it is found: the fast case's r passes L2
+    at t = 0.167 s (the event's kind, geometry_exit; the kernel's events and SciPy's go through one
+    integration.HybridIntegration._apply), base-physical's r reference lies beyond its stroke
+    (reference_beyond_stroke, first, with the numbers it names)."""
+    fast = run(load_scenario("fast", ["solver.t_end=0.2"]))
+    assert [w.kind for w in fast.warning_records()] == ["geometry_exit"]
+    assert fast.warnings[0].startswith("protruding length r exceeded L2 = 2 m at t = 0.167")
+    physical = run(load_scenario("base-physical", ["solver.t_end=0.01", "solver.output_step=0.01"]))
+    first = physical.warning_records()[0]
+    assert first.kind == "reference_beyond_stroke" and dict(first.quantities) == {"reference.r": 2.0, "stroke_end": 1.9}
