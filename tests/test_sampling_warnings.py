@@ -284,3 +284,21 @@ def test_a_runs_validity_warnings_have_their_kinds():
     physical = run(load_scenario("base-physical", ["solver.t_end=0.01", "solver.output_step=0.01"]))
     first = physical.warning_records()[0]
     assert first.kind == "reference_beyond_stroke" and dict(first.quantities) == {"reference.r": 2.0, "stroke_end": 1.9}
+
+
+def test_a_design_made_in_discrete_time_is_not_warned_of_its_sample_time_an_emulated_one_is():
+    """ω·T > 1 says that a continuous design run sampled (the servo's, discretised by zero-order hold) no longer
+    describes its loop.  An LQR or LQG designed sampled (dlqr/dlqe) has the hold in its model: at the fast
+    scenario's 1 ms its fastest pole (the LQG's filter, ≈1150 rad/s) gives ω·T > 1, and no such warning is due
+    (before: "the continuous design no longer describes the sampled loop, which may be unstable").  The output
+    step's warning is the same for both: the samples cannot show a pole whatever designed it."""
+    config = load_scenario("fast", ["controller.type=lqg", "controller.sample_time=0.001"])
+    lqg = build_controller(config, build_plant(config))
+    assert lqg.sampled_design and lqg.loop_frequency * 0.001 > 1
+    assert [w.kind for w in sampling_warnings(0.05, 0.001, lqg.loop_frequency, lqg.sampled_design)] == ["output_step"]
+    # the servo sampled at the same ω·T (an emulated design): warned
+    servo_config = load_scenario("fast", ["controller.sample_time=0.001"])
+    servo = build_controller(servo_config, build_plant(servo_config))
+    assert not servo.sampled_design
+    T = 1.5 / servo.loop_frequency
+    assert [w.kind for w in sampling_warnings(1e-4, T, servo.loop_frequency, servo.sampled_design)] == ["sample_time"]

@@ -468,3 +468,28 @@ def test_each_points_warnings_are_recorded_tabled_and_counted(tmp_path, capsys):
         ds = load_dataset(tmp_path)
         assert ds.attrs["points_warned"] == 3
         assert ds.warning_kinds.sel(controller_sample_time=1.0, initial_phi=30.0).item() == "sample_time angle_turns"
+
+
+def test_a_ctrl_c_right_after_a_run_is_journalled_keeps_it_in_the_tables(tmp_path, monkeypatch, capsys):
+    # SIGINT arriving between the journal's append and the outcome's record of it: the journal had the run, the
+    # tables written on the way out (metrics.csv) did not (seen once under load in the parallel SIGINT test
+    # above); a rerun repaired them, but the interrupted sweep's own tables were short of a finished run
+    import signal
+
+    from flexarm.sweep import record as store_module
+
+    real, calls = store_module.RunStore.append, []
+
+    def append(self, rec):
+        out = real(self, rec)
+        calls.append(rec)
+        if len(calls) == 2:
+            signal.raise_signal(signal.SIGINT)  # handled at the next bytecode: right after the journal's line
+        return out
+
+    monkeypatch.setattr(store_module.RunStore, "append", append)
+    args = ["sweep", "rigid", "--range", "arm.mp=0.1:0.5:4", "--set", "solver.t_end=0.2", "--out", str(tmp_path),
+            "--jobs", "1", "--quiet"]
+    assert main(args) == 130
+    assert len(read_records(tmp_path)) == 2
+    assert len(read_metrics_csv(tmp_path / "metrics.csv")) == 2

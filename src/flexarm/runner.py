@@ -202,7 +202,8 @@ def config_warnings(config: RunConfig, controller: Controller) -> list[RunWarnin
     list of flexarm.run_warnings.RunWarning
         In that order; empty for every bundled scenario.
     """
-    return (sampling_warnings(config.solver.output_step, controller.sample_time, controller.loop_frequency)
+    return (sampling_warnings(config.solver.output_step, controller.sample_time, controller.loop_frequency,
+                              controller.sampled_design)
             + angle_warnings(config))
 
 

@@ -69,6 +69,11 @@ class Controller(ABC):
     #: warns of a ``solver.output_step`` or ``controller.sample_time`` too long for it
     #: (:func:`flexarm.validity.sampling.sampling_warnings`).
     loop_frequency: float | None = None
+    #: True when the design itself was made in discrete time at ``sample_time`` (dlqr/dlqe: the zero-order hold is
+    #: in its model), False for a continuous design run sampled (emulation: the servo's, discretised by zero-order
+    #: hold).  Only an emulated design is warned of a sample time long against its fastest pole; the output step's
+    #: warning applies to both (:func:`flexarm.validity.sampling.sampling_warnings`).
+    sampled_design: bool = False
 
     @property
     def n_states(self) -> int:

@@ -124,6 +124,9 @@ class LinearController(Controller):
     loop_frequency : float, optional
         The fastest closed-loop pole of the design, rad/s (:attr:`Controller.loop_frequency`; the servo's
         :meth:`~flexarm.controllers.IntegralStateFeedback.to_linear` gives its own); None: not stated.
+    sampled_design : bool
+        The matrices were designed in discrete time at ``sample_time`` (dlqr/dlqe), not discretised from a
+        continuous design (:attr:`Controller.sampled_design`).
     """
 
     def __init__(self, reference: ReferenceSignal, sensors: Sequence[Sensor], inputs, A, B=None, C=None, D=None, *,
@@ -132,9 +135,10 @@ class LinearController(Controller):
                  axes: Sequence[str] = ("r", "theta", "phi"),
                  input_names: Sequence[str] = ("F_c", "T_c_theta", "T_c_phi"), seed: int = 0,
                  name: str = "linear", description: dict | None = None, z0=None, feedforward=None,
-                 loop_frequency: float | None = None):
+                 loop_frequency: float | None = None, sampled_design: bool = False):
         self.reference = reference
         self.loop_frequency = None if loop_frequency is None else float(loop_frequency)
+        self.sampled_design = bool(sampled_design)
         self.feedforward = feedforward
         self.sensors = list(sensors)
         self.axes = tuple(axes)

@@ -73,7 +73,7 @@ def rebuild(block: LinearController, **changes) -> LinearController:
                   state_units=block.state_units[: block.n_block_states], axes=block.axes,
                   input_names=block.input_names, seed=block.seed, name=block.name,
                   description=block._description, z0=block._z0, feedforward=block.feedforward,
-                  loop_frequency=block.loop_frequency)
+                  loop_frequency=block.loop_frequency, sampled_design=block.sampled_design)
     kwargs.update(changes)
     return LinearController(kwargs.pop("reference"), kwargs.pop("sensors"), kwargs.pop("inputs"), kwargs.pop("A"),
                             kwargs.pop("B"), kwargs.pop("C"), kwargs.pop("D"), **kwargs)
@@ -133,4 +133,4 @@ def implement(block: LinearController, config, integrators=(), tracking_times=No
     description["sampling"] = {"sample_time_s": T, "delay_samples": config.controller.delay,
                                "method": "dlqr/dlqe" if discrete is not None else "zero-order hold (sample_system)"}
     return rebuild(block, A=Ad, B=Bd, C=Cd, D=Dd, u_max=u_max, K_aw=Kd, sample_time=T,
-                   delay=config.controller.delay, seed=config.controller.seed, description=description, **measured)
+                   sampled_design=discrete is not None, delay=config.controller.delay, seed=config.controller.seed, description=description, **measured)

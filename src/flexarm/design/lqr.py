@@ -225,8 +225,9 @@ def lqr_block(design: LQRDesign, plant, reference: ReferenceSignal, feedforward:
     B[:, :3] = -(T if T is not None else 1.0) * np.eye(3)
     return LinearController(reference, full_state_sensors(plant), inputs, A, B, C, D, axes=axes,
                             state_names=[f"z_{a}" for a in AXES], state_units=["m*s", "rad*s", "rad*s"],
-                            name=name, z0=z0, loop_frequency=fastest_pole(design.poles, T), description={"lqr": design.to_dict(), "feedforward": bool(feedforward),
-                                                           "initial_integrators": None if z0 is None else list(z0)})
+                            name=name, z0=z0, loop_frequency=fastest_pole(design.poles, T),
+                            description={"lqr": design.to_dict(), "feedforward": bool(feedforward),
+                                         "initial_integrators": None if z0 is None else list(z0)})
 
 
 def fastest_pole(poles, sample_time: float | None = None) -> float | None:

@@ -368,8 +368,9 @@ def _dispatch(engine: Engine, plan: Plan, unique: dict, todo: list, store: RunSt
             result.save(outcome.directory / "runs" / rid)
             rec["timeseries"] = f"runs/{rid}"
         rec["values"] = unique[rid].values
-        outcome.records[rid] = store.append(rec)
-        outcome.computed += 1
+        with interrupts.deferred():  # a Ctrl-C between the journal's line and the tables' record lost it from them
+            outcome.records[rid] = store.append(rec)
+            outcome.computed += 1
         t = rec.get("run_cpu_time_s", rec.get("run_wall_time_s"))
         if isinstance(t, (int, float)) and math.isfinite(t):
             mean = t if mean is None else 0.8 * mean + 0.2 * t

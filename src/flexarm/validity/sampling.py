@@ -11,7 +11,7 @@ or ``sample_time`` (:class:`flexarm.run_warnings.RunWarning`):
     one sample or fewer per period of the fastest closed-loop pole: the samples cannot show that part of the
     response, and a settling time read from them (:mod:`flexarm.analysis.metrics`) is known only to within one
     output step.  (The report's 0.05 s is well inside it for the fast servo: tests/test_sampling_warnings.py.)
-``controller.sample_time`` > 1/ω
+``controller.sample_time`` > 1/ω (a continuous design run sampled: the servo's; not a design made in discrete time, dlqr/dlqe)
     ω·T > 1: the zero-order hold delays the loop by about T/2, a phase lag ωT/2 > 0.5 rad (29°) at ω, and the
     continuous design no longer describes the sampled loop (a digital servo samples ten or more times faster);
     the sampled loop may be unstable.
@@ -36,7 +36,7 @@ SAMPLING_KINDS = ("output_step", "sample_time")
 
 
 def sampling_warnings(output_step: float, sample_time: float | None,
-                      loop_frequency: float | None) -> list[RunWarning]:
+                      loop_frequency: float | None, sampled_design: bool = False) -> list[RunWarning]:
     """The warnings of an output step or a sample time too long for the loop's fastest closed-loop pole.
 
     Parameters
@@ -47,6 +47,10 @@ def sampling_warnings(output_step: float, sample_time: float | None,
         ``controller.sample_time``, s (None: a continuous controller).
     loop_frequency : float or None
         The fastest closed-loop pole of the design, rad/s (None: not stated; no warning).
+    sampled_design : bool
+        The design was made in discrete time at ``sample_time`` (dlqr/dlqe,
+        :attr:`flexarm.controllers.Controller.sampled_design`): the hold is in its model, and the sample time's
+        bound (an emulated continuous design's) does not apply.
 
     Returns
     -------
@@ -68,7 +72,7 @@ def sampling_warnings(output_step: float, sample_time: float | None,
             f"{pole}: the samples cannot show that part of the response, and a settling time read from "
             f"them is known only to within {output_step:g} s (seconds for milliseconds?)",
             {"output_step": float(output_step), "loop_frequency": float(w)}))
-    if sample_time is not None and sample_time * w > SAMPLE_TIME_PRODUCT:
+    if sample_time is not None and not sampled_design and sample_time * w > SAMPLE_TIME_PRODUCT:
         out.append(RunWarning(
             "sample_time",
             f"controller.sample_time = {sample_time:g} s is longer than 1/ω = {SAMPLE_TIME_PRODUCT / w:.4g} s "
