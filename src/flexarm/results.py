@@ -328,7 +328,8 @@ def _check_save_folder(directory: Path, names) -> None:
                              "replace it; save into a new or empty folder, or move it away")
 #: What ``flexarm run --format`` accepts, as file formats.
 FORMAT_CHOICES = {"csv": ("csv",), "netcdf": ("netcdf",), "both": ("csv", "netcdf")}
-_RECORD_KEYS = {"flexarm_run", "status", "message", "warnings", "warning_kinds", "events", "solver", "samples", "columns", "versions"}
+_RECORD_KEYS = {"flexarm_run", "status", "message", "warnings", "warning_kinds", "events", "solver", "samples", "columns",
+                "versions"}
 #: Largest run record (run.json) and samples file (timeseries.csv / .nc) that :func:`load_run` reads: a run has
 #: at most 10^6 output samples (docs/parameters.md); a record is a few hundred kB.
 MAX_RECORD_BYTES = 64 << 20

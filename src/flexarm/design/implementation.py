@@ -133,4 +133,5 @@ def implement(block: LinearController, config, integrators=(), tracking_times=No
     description["sampling"] = {"sample_time_s": T, "delay_samples": config.controller.delay,
                                "method": "dlqr/dlqe" if discrete is not None else "zero-order hold (sample_system)"}
     return rebuild(block, A=Ad, B=Bd, C=Cd, D=Dd, u_max=u_max, K_aw=Kd, sample_time=T,
-                   sampled_design=discrete is not None, delay=config.controller.delay, seed=config.controller.seed, description=description, **measured)
+                   sampled_design=discrete is not None, delay=config.controller.delay, seed=config.controller.seed,
+                   description=description, **measured)

@@ -25,7 +25,8 @@ x̂ and the integrators z) is
 K = the LQR's gains (``[lqr]``), the estimator fed the *saturated* input (its K_aw rows are B), the
 integrators with back-calculation anti-windup.  Its ``loop_frequency`` (the output step's and sample time's
 warnings) is the fastest pole of the loop, the regulator's eig(A_a − B_a K) and the estimator's eig(A − L C_y)
-together (sampled: the largest ``abs(ln z)/T``, :func:`flexarm.design.lqr.fastest_pole`).  The estimate starts at the encoders' reading with the beam
+together (sampled: the largest ``abs(ln z)/T``, :func:`flexarm.design.lqr.fastest_pole`).  The estimate starts
+at the encoders' reading with the beam
 undeflected and at rest (its error then decays with the filter's poles); the integrators start as the LQR's
 (``lqr.proportional_on_*``).
 

@@ -231,7 +231,7 @@ def lqr_block(design: LQRDesign, plant, reference: ReferenceSignal, feedforward:
 
 
 def fastest_pole(poles, sample_time: float | None = None) -> float | None:
-    """The fastest of a design's closed-loop poles, ``|s|`` in rad/s (:attr:`flexarm.controllers.Controller.loop_frequency`).
+    """The fastest of a design's closed-loop poles, ``abs(s)`` in rad/s (:attr:`~flexarm.controllers.Controller.loop_frequency`).
 
     Parameters
     ----------

@@ -11,7 +11,7 @@ or ``sample_time`` (:class:`flexarm.run_warnings.RunWarning`):
     one sample or fewer per period of the fastest closed-loop pole: the samples cannot show that part of the
     response, and a settling time read from them (:mod:`flexarm.analysis.metrics`) is known only to within one
     output step.  (The report's 0.05 s is well inside it for the fast servo: tests/test_sampling_warnings.py.)
-``controller.sample_time`` > 1/ω (a continuous design run sampled: the servo's; not a design made in discrete time, dlqr/dlqe)
+``controller.sample_time`` > 1/ω (a continuous design run sampled, the servo's; not one made in discrete time, dlqr/dlqe)
     ω·T > 1: the zero-order hold delays the loop by about T/2, a phase lag ωT/2 > 0.5 rad (29°) at ω, and the
     continuous design no longer describes the sampled loop (a digital servo samples ten or more times faster);
     the sampled loop may be unstable.
