@@ -132,10 +132,11 @@ def _sentence(v: dict, arms: int) -> str:
     return text + "."
 
 
-def sampling_sentences(runs: dict) -> list[str]:
-    """The nominal runs' warnings of an output step or sample time too long for their controller's fastest
-    closed-loop pole (:func:`flexarm.validity.sampling.sampling_warnings`), each once with the controllers whose
-    runs gave it: ``warning (servo, servo+zvd): solver.output_step = 2 s is longer than ...``.
+def warning_sentences(runs: dict) -> list[str]:
+    """The nominal runs' warnings, every kind of them once (:mod:`flexarm.run_warnings`: an output step or sample
+    time too long for the controller's fastest closed-loop pole, an angle beyond one turn, r beyond L2, a
+    validity limit passed, ...), with the controllers whose runs gave it:
+    ``warning (servo, servo+zvd): solver.output_step = 2 s is longer than ...``.
 
     Parameters
     ----------
@@ -145,16 +146,27 @@ def sampling_sentences(runs: dict) -> list[str]:
     Returns
     -------
     list of str
-        One line per distinct warning, in the order of the controllers.
+        One line per kind, in the order the kinds first occur (controllers in their order): the sentence when
+        every run said the same, else the first controller's, with how many different sentences of that kind
+        the runs said (their times, their poles differ; each run's in its run.json).
     """
-    from ..validity.sampling import is_sampling_warning
-
-    said: dict[str, list[str]] = {}
+    texts: dict[str, list[str]] = {}
+    who: dict[str, list[str]] = {}
     for label, run in runs.items():
-        for text in run.warnings:
-            if is_sampling_warning(text):
-                said.setdefault(text, []).append(label)
-    return [f"warning ({', '.join(labels)}): {text}" for text, labels in said.items()]
+        for w in run.warning_records():
+            said, labels = texts.setdefault(w.kind, []), who.setdefault(w.kind, [])
+            if w.text not in said:
+                said.append(w.text)
+            if label not in labels:
+                labels.append(label)
+    out = []
+    for kind, said in texts.items():
+        line = f"warning ({', '.join(who[kind])}): {said[0]}"
+        if len(said) > 1:
+            line += (f" ({who[kind][0]}'s; {len(said)} different sentences of this kind in all, each run's in its "
+                     "run.json)")
+        out.append(line)
+    return out
 
 
 def failure_sentences(rows) -> list[str]:
@@ -417,7 +429,7 @@ def write_report(result, out: Path, config) -> dict:
     paths = {"csv": atomic_write_path(out / "compare.csv", _csv(result))}
     sentences = [_sentence(v, len(result.arms)) for v in result.verdicts if v["metric"] in HEADLINE]
     sentences += failure_sentences(result.rows)
-    sentences += sampling_sentences(runs)
+    sentences += warning_sentences(runs)
     summary = {"scenario": result.scenario, "controllers": [c.label for c in result.controllers],
                "arms": [{"name": a.name, "parameter": a.parameter, "value": a.value, "design_pinned": a.design_pinned}
                         for a in result.arms],

@@ -36,6 +36,7 @@ from __future__ import annotations
 import copy
 import math
 import os
+import warnings as _warnings
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
@@ -45,7 +46,8 @@ from ..integration import STABILITY_LIMITS, fastest_rate_of
 from ..parameters import RunConfig
 from ..parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS, RADAU
 from ..parameters.sensors import SensorSettings
-from ..runner import build_controller, build_plant, check_inputs, initial_state
+from ..run_warnings import RunWarning
+from ..runner import angle_warnings, build_controller, build_plant, check_inputs, config_warnings, initial_state
 from ..scenarios import load_scenario
 from ..simulator import ClosedLoop, _build_result, run_events
 from ..tip import add_tip_columns
@@ -194,6 +196,12 @@ class SimulatedArm:
         (``fallback_reason`` says why not compiled).
     channels, channel_units : tuple of str
         The sensor channels of :meth:`observe`.
+    warnings : tuple of flexarm.run_warnings.RunWarning
+        What ``flexarm run`` of this configuration would warn of before it starts
+        (:func:`flexarm.runner.config_warnings`), but for ``solver.output_step``, which a stepped arm does not
+        sample at: a ``controller.sample_time`` too long for the design's fastest closed-loop pole (of a
+        controller that runs inside), a start or reference angle beyond one turn.  Each is also issued once, at
+        construction, as a :class:`UserWarning` (``warnings.warn``), and is in :meth:`result`'s warnings.
     """
 
     def __init__(self, config, inputs: str = "efforts", *, seed: int = 0, horizon: float | None = None,
@@ -221,9 +229,15 @@ class SimulatedArm:
                                  "observes an arm's tip; use plant = 'arm'")
         self.plant = plant
         controller = None
+        found = angle_warnings(config)
         if internal:
             check_inputs(config)
             controller = build_controller(config, plant)
+            # (the caller's steps, not solver.output_step, sample a stepped arm)
+            found = [w for w in config_warnings(config, controller) if w.kind != "output_step"]
+        self.warnings: tuple[RunWarning, ...] = tuple(found)
+        for w in self.warnings:
+            _warnings.warn(w.text, UserWarning, stacklevel=2)
         if efforts or reference:
             from ..compiled.loop import linear_form
 
@@ -715,7 +729,8 @@ class SimulatedArm:
             self._warned = True
             text = (f"|tip deflection|/r exceeded solver.max_relative_deflection = {s.max_relative_deflection:g} by "
                     f"t = {t:.6g} s (seen at a step's end)")
-            run.warns.append(text)
+            run.warns.append(RunWarning("small_deflection", text, {"max_relative_deflection": s.max_relative_deflection,
+                                                                   "time": float(t)}))
             run.events.append({"kind": "small_deflection", "time": float(t), "message": text, "state": state,
                                "relative_deflection": ratio if math.isfinite(ratio) else None})
             if s.validity == "strict":
@@ -836,7 +851,7 @@ class SimulatedArm:
         ratio = math.hypot(V, W) / r if r != 0 else math.inf  # (_ratio's)
         events, largest, status = run.events, self._largest, self._status
         validity = {"relative_deflection": ratio, "max_relative_deflection": largest[0], "at": largest[1],
-                    "events": [e["kind"] for e in events] if events else [], "warnings": list(run.warns)}
+                    "events": [e["kind"] for e in events] if events else [], "warnings": [w.text for w in run.warns]}
         if status != "running":
             last = events[-1] if events else {}
             validity["stop"] = {"kind": run.stop_reason, "time": float(last.get("time", run.t)),
@@ -883,6 +898,7 @@ class SimulatedArm:
                     "config": self.config.to_dict(), "stepped": {"inputs": self.input_mode}}
         result = _build_result(self.loop, t, X, status, self._message or "stepped", list(run.events),
                                list(run.warns), stats, labels, metadata, derived=derived)
+        result.add_warnings(self.warnings, first=True)  # (as flexarm run's: the configuration's first)
         add_tip_columns(result, self.plant, goal=tuple(self.config_reference() if goal is None else goal))
         return result
 
