@@ -122,7 +122,7 @@ def test_compare_repeats_every_kind_of_its_runs_warnings_once_with_its_controlle
         f"warning (servo, servo+zvd): {step[0].text}",
         f"warning (servo, lqg): {angle[0].text}",
         f"warning (servo, servo+zvd, lqg): {exits(0.8)[0].text} (servo's; 3 different sentences of this kind in "
-        "all, each run's in its run.json)",
+        "all, each run's own in nominal/records.jsonl)",
         "warning (lqg): r exceeded L2"]
 
 

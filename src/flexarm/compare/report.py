@@ -148,7 +148,8 @@ def warning_sentences(runs: dict) -> list[str]:
     list of str
         One line per kind, in the order the kinds first occur (controllers in their order): the sentence when
         every run said the same, else the first controller's, with how many different sentences of that kind
-        the runs said (their times, their poles differ; each run's in its run.json).
+        the runs said (their times, their poles differ; each run's own in the nominal runs' journal,
+        nominal/records.jsonl).
     """
     texts: dict[str, list[str]] = {}
     who: dict[str, list[str]] = {}
@@ -163,8 +164,8 @@ def warning_sentences(runs: dict) -> list[str]:
     for kind, said in texts.items():
         line = f"warning ({', '.join(who[kind])}): {said[0]}"
         if len(said) > 1:
-            line += (f" ({who[kind][0]}'s; {len(said)} different sentences of this kind in all, each run's in its "
-                     "run.json)")
+            line += (f" ({who[kind][0]}'s; {len(said)} different sentences of this kind in all, each run's own in "
+                     "nominal/records.jsonl)")
         out.append(line)
     return out
 
