@@ -264,7 +264,9 @@ def not_a_scheduler():
     silent = socket.socket()
     silent.bind(("127.0.0.1", 0))
     silent.listen(8)
-    silent.settimeout(0.2)
+    # short waits, so that the teardown's stop is noticed at once: serve_forever's default poll of 0.5 s made every
+    # test of this fixture end ~0.5 s after its assertions (8 tests: ~4 s of a worker's wall time, idle)
+    silent.settimeout(0.02)
     accepted, stop = [], threading.Event()
 
     def hold():
@@ -275,7 +277,8 @@ def not_a_scheduler():
                 continue
 
     web = http.server.ThreadingHTTPServer(("127.0.0.1", 0), http.server.SimpleHTTPRequestHandler)
-    threads = [threading.Thread(target=hold, daemon=True), threading.Thread(target=web.serve_forever, daemon=True)]
+    threads = [threading.Thread(target=hold, daemon=True),
+               threading.Thread(target=web.serve_forever, kwargs={"poll_interval": 0.02}, daemon=True)]
     for t in threads:
         t.start()
     try:
