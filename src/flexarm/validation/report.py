@@ -205,6 +205,20 @@ def write_json(results: dict, path) -> Path:
     return path
 
 
+#: Each figure's margins (fractions of the figure; wspace/hspace: of an axes' width/height), fixed instead of
+#: solved by ``tight_layout`` (a third of the drawing's CPU: ~0.9 of 2.6 s for the six figures): the studies' texts
+#: are the same whatever they compute, and their log tick labels as wide.  The values are ``tight_layout``'s for
+#: the quick and the full study (``flexarm validate [--quick]``), the larger of the two, rounded outwards.
+_MARGINS = {
+    "fem_convergence": dict(left=0.08, right=0.985, bottom=0.155, top=0.91, wspace=0.05),
+    "assumed_modes_error": dict(left=0.067, right=0.986, bottom=0.15, top=0.91, wspace=0.06),
+    "payload": dict(left=0.067, right=0.986, bottom=0.155, top=0.91, wspace=0.06),
+    "rotating": dict(left=0.066, right=0.985, bottom=0.16, top=0.915, wspace=0.17),
+    "base_run": dict(left=0.1, right=0.982, bottom=0.075, top=0.955, hspace=0.09),
+    "base_run_change": dict(left=0.125, right=0.975, bottom=0.15, top=0.91),
+}
+
+
 def write_figures(results: dict, out_dir) -> dict:
     """Draw the figures into ``out_dir``; returns ``{key: path}``."""
     from ..presentation.figures import plt, save_figure
@@ -227,7 +241,7 @@ def write_figures(results: dict, out_dir) -> dict:
         ax.grid(True, which="both", alpha=0.3)
     axes[0].set_ylabel("|ω_FEM / ω_exact − 1|")
     axes[0].legend(fontsize=8)
-    fig.tight_layout()
+    fig.subplots_adjust(**_MARGINS["fem_convergence"])
     paths["fem_convergence"] = save_figure(fig, out_dir / "fem_convergence.png")
 
     # 2. assumed modes error vs n, several r
@@ -244,7 +258,7 @@ def write_figures(results: dict, out_dir) -> dict:
         ax.grid(True, which="both", alpha=0.3)
     axes[0].set_ylabel("ω_n / ω_exact − 1 (upper bound: > 0)")
     axes[0].legend(fontsize=7)
-    fig.tight_layout()
+    fig.subplots_adjust(**_MARGINS["assumed_modes_error"])
     paths["assumed_modes_error"] = save_figure(fig, out_dir / "assumed_modes_error.png")
 
     # 3. heavy payload (m = 0 left out: the shapes are then the exact eigenfunctions, error 0)
@@ -262,7 +276,7 @@ def write_figures(results: dict, out_dir) -> dict:
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
     axes[0].set_ylabel("ω_n / ω_exact − 1")
-    fig.tight_layout()
+    fig.subplots_adjust(**_MARGINS["payload"])
     paths["payload"] = save_figure(fig, out_dir / "payload_error.png")
 
     # 4. rotating beam
@@ -300,7 +314,7 @@ def write_figures(results: dict, out_dir) -> dict:
     ax.set_title("relative difference from the published table", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
+    fig.subplots_adjust(**_MARGINS["rotating"])
     paths["rotating"] = save_figure(fig, out_dir / "rotating_beam.png")
 
     # 5. base run vs n
@@ -319,7 +333,7 @@ def write_figures(results: dict, out_dir) -> dict:
     axes[0].set_title("base run with n assumed modes per direction", fontsize=10)
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    fig.tight_layout()
+    fig.subplots_adjust(**_MARGINS["base_run"])
     paths["base_run"] = save_figure(fig, out_dir / "base_run_vs_n.png")
 
     fig, ax = plt.subplots(figsize=(6.4, 4))
@@ -333,7 +347,7 @@ def write_figures(results: dict, out_dir) -> dict:
     ax.set_title("base run: change of the response when a mode is added", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
+    fig.subplots_adjust(**_MARGINS["base_run_change"])
     paths["base_run_change"] = save_figure(fig, out_dir / "base_run_change.png")
     return paths
 
