@@ -1,5 +1,7 @@
 """The speed–accuracy trade-off: a faster servo settles sooner and leaves more residual tip vibration."""
 
+import contextlib
+import io
 import json
 import math
 
@@ -12,10 +14,15 @@ SCALES = (3.0, 4.0, 5.0)  # moves that end well within a 2.5 s horizon
 
 @pytest.fixture(scope="module")
 def tradeoff(tmp_path_factory):
+    """The command's folder, its arguments, and what its first call printed (``--json``): the sweep computed and
+    the figure drawn once for the tests that read the curve (each drew it again, ~0.5 s of CPU a call)."""
     out = tmp_path_factory.mktemp("tradeoff")
     args = ["analyze", "tradeoff", "--scales", ",".join(map(str, SCALES)), "--t-end", "2.5",
             "--set", "solver.rtol=1e-6", "--out", str(out), "--json", "--quiet", "--jobs", "2"]
-    return out, args
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert main(args) == 0
+    return out, args, json.loads(printed.getvalue())
 
 
 def run_cli(args, capsys):
@@ -23,9 +30,8 @@ def run_cli(args, capsys):
     return json.loads(capsys.readouterr().out)
 
 
-def test_faster_servo_settles_sooner_and_vibrates_more(tradeoff, capsys):
-    out, args = tradeoff
-    data = run_cli(args, capsys)
+def test_faster_servo_settles_sooner_and_vibrates_more(tradeoff):
+    out, _, data = tradeoff
     rows = data["points"]
     assert [r["scale"] for r in rows] == list(SCALES) and all(r["status"] == "completed" for r in rows)
     for a in ("r", "theta"):
@@ -44,11 +50,10 @@ def test_faster_servo_settles_sooner_and_vibrates_more(tradeoff, capsys):
     assert (out / "tradeoff.png").stat().st_size > 10_000
 
 
-def test_scaling_the_decoupled_r_loop_only_rescales_its_time(tradeoff, capsys):
+def test_scaling_the_decoupled_r_loop_only_rescales_its_time(tradeoff):
     # r is a leadscrew axis, (m2 + mp) r̈ = F_c exactly as the servo design assumes; ω × s with K^I × s³ maps
     # its response x(t) to x(s t): settling time × s and the overshoot are invariant.
-    _, args = tradeoff
-    rows = run_cli(args, capsys)["points"]
+    rows = tradeoff[2]["points"]
     products = [r["scale"] * r["settling_time"]["r"] for r in rows]
     assert max(products) == pytest.approx(min(products), rel=2e-3)
     overshoots = [r["overshoot"]["r"] for r in rows]
@@ -57,8 +62,8 @@ def test_scaling_the_decoupled_r_loop_only_rescales_its_time(tradeoff, capsys):
 
 
 def test_report_fast_run_is_close_to_scale_five_and_rerun_reuses_everything(tradeoff, capsys):
-    _, args = tradeoff
-    data = run_cli(args, capsys)
+    _, args, _ = tradeoff
+    data = run_cli(args, capsys)  # a second call of the command
     fast, s5 = data["report_fast"], data["points"][-1]
     assert fast["ki"] == {"r": 1192.0, "theta": 692.0, "phi": 5537.0}
     # its K^I differ from 5³ × the base gains by at most 8 %: the motion is nearly the same
@@ -68,7 +73,7 @@ def test_report_fast_run_is_close_to_scale_five_and_rerun_reuses_everything(trad
 
 
 def test_the_printed_table_states_every_unit(tradeoff, capsys):
-    _, args = tradeoff
+    _, args, _ = tradeoff
     assert main([a for a in args if a != "--json"]) == 0
     lines = capsys.readouterr().out.splitlines()
     head = lines[0].split()
@@ -83,7 +88,7 @@ def test_the_printed_table_states_every_unit(tradeoff, capsys):
 def test_tradeoff_section_for_the_report(tradeoff):
     from flexarm.analysis.tradeoff import tradeoff_section
 
-    out, _ = tradeoff
+    out, _, _ = tradeoff
     section = tradeoff_section(out, scales=SCALES, t_end=2.5, overrides=["solver.rtol=1e-6"], jobs=1)
     assert "faster servo settles sooner" in section.paragraphs[1]
     assert len(section.tables[0].rows) == len(SCALES) + 1
@@ -137,10 +142,9 @@ def test_a_tradeoff_without_any_completed_run_says_why(tmp_path, monkeypatch):
         T.run_tradeoff(tmp_path, scales=(1.0, 2.0), t_end=0.5, progress=False)
 
 
-def test_the_curve_is_written_as_a_dataset_like_a_sweep(tradeoff, capsys):
+def test_the_curve_is_written_as_a_dataset_like_a_sweep(tradeoff):
     xr = pytest.importorskip("xarray")
-    _, args = tradeoff
-    data = run_cli(args, capsys)
+    data = tradeoff[2]
     ds = xr.load_dataset(data["dataset"])
     assert ds.servo_frequency_scale.values.tolist() == list(SCALES)  # CF: the name without dots
     assert ds.servo_frequency_scale.attrs["parameter"] == "servo.frequency_scale"
