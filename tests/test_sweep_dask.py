@@ -219,7 +219,7 @@ def counting_proxy(cluster):
     listener = socket.socket()
     listener.bind(("127.0.0.1", 0))
     listener.listen(16)
-    listener.settimeout(0.2)
+    listener.settimeout(0.02)  # the acceptor notices the teardown's stop within 20 ms (its join waited up to 0.2 s)
     stop, lock = threading.Event(), threading.Lock()
     connections, sockets, threads = [], [], []
 
