@@ -328,17 +328,18 @@ def test_a_sweep_not_quiet_says_a_silent_scheduler_in_one_line(not_a_scheduler, 
 
 
 def test_run_sweep_names_its_keywords_for_an_address_that_is_not_a_scheduler(not_a_scheduler, tmp_path):
-    """run_sweep(scheduler=..., connect_timeout=1) said "(--connect-timeout)" and "a longer --connect-timeout",
-    options its caller never typed: its keywords now (flexarm sweep keeps its options, the test above)."""
+    """run_sweep(scheduler=..., connect_timeout=0.5) said "(--connect-timeout)" and "a longer --connect-timeout",
+    options its caller never typed: its keywords now (flexarm sweep keeps its options, the test above).  (Half a
+    second: the silent server is waited for twice the timeout, and the words do not depend on it.)"""
     pytest.importorskip("distributed")
     from flexarm.sweep import Sweep, SweepError, run_sweep
 
     address = f"tcp://127.0.0.1:{not_a_scheduler['silent']}"
     sweep = Sweep("base", grid={"arm.EI": [500.0, 1000.0]}, overrides=["solver.t_end=0.05"])
     with pytest.raises(SweepError) as err:
-        run_sweep(sweep, tmp_path / "o", scheduler=address, connect_timeout=1.0, progress=False)
+        run_sweep(sweep, tmp_path / "o", scheduler=address, connect_timeout=0.5, progress=False)
     message = str(err.value)
-    for needle in (address, "it sent nothing", "waited 1 s (connect_timeout) for its handshake",
+    for needle in (address, "it sent nothing", "waited 0.5 s (connect_timeout) for its handshake",
                    "or give a longer connect_timeout for a slow network"):
         assert needle in message, message
     assert "--" not in message, message
