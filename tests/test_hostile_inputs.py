@@ -264,7 +264,9 @@ def not_a_scheduler():
     silent = socket.socket()
     silent.bind(("127.0.0.1", 0))
     silent.listen(8)
-    silent.settimeout(0.2)
+    # short waits, so that the teardown's stop is noticed at once: serve_forever's default poll of 0.5 s made every
+    # test of this fixture end ~0.5 s after its assertions (8 tests: ~4 s of a worker's wall time, idle)
+    silent.settimeout(0.02)
     accepted, stop = [], threading.Event()
 
     def hold():
@@ -275,7 +277,8 @@ def not_a_scheduler():
                 continue
 
     web = http.server.ThreadingHTTPServer(("127.0.0.1", 0), http.server.SimpleHTTPRequestHandler)
-    threads = [threading.Thread(target=hold, daemon=True), threading.Thread(target=web.serve_forever, daemon=True)]
+    threads = [threading.Thread(target=hold, daemon=True),
+               threading.Thread(target=web.serve_forever, kwargs={"poll_interval": 0.02}, daemon=True)]
     for t in threads:
         t.start()
     try:
@@ -325,17 +328,18 @@ def test_a_sweep_not_quiet_says_a_silent_scheduler_in_one_line(not_a_scheduler, 
 
 
 def test_run_sweep_names_its_keywords_for_an_address_that_is_not_a_scheduler(not_a_scheduler, tmp_path):
-    """run_sweep(scheduler=..., connect_timeout=1) said "(--connect-timeout)" and "a longer --connect-timeout",
-    options its caller never typed: its keywords now (flexarm sweep keeps its options, the test above)."""
+    """run_sweep(scheduler=..., connect_timeout=0.5) said "(--connect-timeout)" and "a longer --connect-timeout",
+    options its caller never typed: its keywords now (flexarm sweep keeps its options, the test above).  (Half a
+    second: the silent server is waited for twice the timeout, and the words do not depend on it.)"""
     pytest.importorskip("distributed")
     from flexarm.sweep import Sweep, SweepError, run_sweep
 
     address = f"tcp://127.0.0.1:{not_a_scheduler['silent']}"
     sweep = Sweep("base", grid={"arm.EI": [500.0, 1000.0]}, overrides=["solver.t_end=0.05"])
     with pytest.raises(SweepError) as err:
-        run_sweep(sweep, tmp_path / "o", scheduler=address, connect_timeout=1.0, progress=False)
+        run_sweep(sweep, tmp_path / "o", scheduler=address, connect_timeout=0.5, progress=False)
     message = str(err.value)
-    for needle in (address, "it sent nothing", "waited 1 s (connect_timeout) for its handshake",
+    for needle in (address, "it sent nothing", "waited 0.5 s (connect_timeout) for its handshake",
                    "or give a longer connect_timeout for a slow network"):
         assert needle in message, message
     assert "--" not in message, message
