@@ -152,7 +152,9 @@ def _identical(auto, explicit):
     assert auto.status == explicit.status and auto.columns == explicit.columns
     for c in auto.columns:
         assert np.array_equal(np.asarray(auto[c]), np.asarray(explicit[c]), equal_nan=True), c
-    timing = {"wall_time_s", "compile_or_load_s", "method_choice"}
+    # kernel_returns: each kernel call is sized to about CALL_SECONDS of wall time (compiled/hybrid.py), so how
+    # many calls a run takes depends on the machine's load, not on the answer
+    timing = {"wall_time_s", "compile_or_load_s", "method_choice", "kernel_returns"}
     assert ({k: v for k, v in auto.solver_stats.items() if k not in timing}
             == {k: v for k, v in explicit.solver_stats.items() if k not in timing})
 

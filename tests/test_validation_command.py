@@ -7,6 +7,7 @@ import contextlib
 import copy
 import io
 import json
+from pathlib import Path
 
 import pytest
 
@@ -98,6 +99,11 @@ def test_validate_prints_each_check_with_tolerance_and_fails_with_exit_3(tmp_pat
     assert "validation check(s) failed" in captured.err and "Traceback" not in captured.err
     record = json.loads((out / "validation.json").read_text())
     assert [c["passed"] for c in record["checks"]].count(False) == 2
+    # and the figures, as on a pass: every file it says it wrote is there, the figures with validation.json
+    wrote = [line.split("wrote ", 1)[1].strip() for line in captured.out.splitlines()
+             if line.strip().startswith("wrote ")]
+    assert {Path(p).parent for p in wrote} == {out} and all(Path(p).is_file() for p in wrote)
+    assert sorted(Path(p).suffix for p in wrote).count(".png") == len(wrote) - 1 >= 4
 
 
 def test_validation_json_gives_hz_beside_every_frequency_in_rad_s(json_run):
