@@ -448,16 +448,52 @@ def test_a_misspelt_key_of_an_identification_spec_gets_a_did_you_mean(tmp_path, 
     one_line_error(capsys, main(["identify", str(tmp_path / "spec.toml"), "--out", str(tmp_path / "o")]), needle)
 
 
-def test_tune_refuses_a_limit_on_a_metric_the_runs_do_not_have(tmp_path, capsys):
+def _no_runs(monkeypatch):
+    """Make any sweep of runs fail the test: what is refused must be refused before the first batch."""
+    import flexarm.sweep
+
+    def run_sweep(*args, **kwargs):
+        raise AssertionError("a sweep of runs was started")
+
+    monkeypatch.setattr(flexarm.sweep, "run_sweep", run_sweep)
+
+
+def test_tune_refuses_a_limit_on_a_metric_the_runs_do_not_have(tmp_path, capsys, monkeypatch):
     """``--limit nosuch=1``: no candidate could ever meet a limit on a metric that does not exist, so every one
-    was 'infeasible' and the command ended with exit 3 after its whole budget; the first completed run now shows
-    it, one line naming the limit and the metrics there are (the misspelt objective is refused by argparse)."""
+    was 'infeasible' and the command ended with exit 3 after its whole budget; then it was found at the first
+    completed run, after a batch of runs; now before any run (and before the 'tuning' line), one line naming the
+    limit, the closest metric and the metrics there are (the misspelt objective is refused by argparse)."""
+    _no_runs(monkeypatch)
     out = tmp_path / "tune"
     code = main(["tune", "fast", "--tune", "servo.omega_phi=30:50", "--limit", "tip_peak_totl=0.05",
                  "--method", "nelder-mead", "--budget", "4", "--set", "t_end=0.5", "--out", str(out)])
-    line = one_line_error(capsys, code, "--limit tip_peak_totl=0.05: 'tip_peak_totl' is not a metric of these runs",
-                          "tip_peak_total", "peak_F_c")
-    assert "status" not in line.partition("must be one of")[2].split(", ")  # the metrics, not the record's words
+    line = one_line_error(capsys, code, "--limit tip_peak_totl=0.05: unknown metric 'tip_peak_totl'; did you mean "
+                          "'tip_peak_total'?", "peak_F_c", "max_abs_q11")
+    assert "status" not in line.partition("metrics of these runs: ")[2].rstrip(")").split(", ")  # numbers only
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("limit, needle", [
+    ("peak_T_c_phi<=60", "--limit 'peak_T_c_phi<=60' is invalid: give METRIC=VALUE"),  # was metric 'peak_T_c_phi<'
+    ("peak_T_c_phi", "--limit 'peak_T_c_phi' is invalid: give METRIC=VALUE"),  # (its example was r=2,theta=0.5)
+    ("peak_T_c_phi=inf", "--limit peak_T_c_phi=inf is out of range: must be a finite number > 0"),
+    ("peak_F1=60", "unknown metric 'peak_F1'"),  # the two-mass inputs' peaks are no metric of the arm
+])
+def test_tune_refuses_a_malformed_limit_before_any_run(capsys, monkeypatch, limit, needle):
+    """A limit written as a comparison, without its value or infinite is refused before any run."""
+    _no_runs(monkeypatch)
+    one_line_error(capsys, main(["tune", "fast", "--tune", "servo.omega_phi=30:50", "--limit", limit]), needle)
+
+
+def test_tune_from_python_refuses_an_unknown_limit_before_any_run(tmp_path, monkeypatch):
+    """:func:`flexarm.optimize.tune` checks the constraints' metrics before its first batch too."""
+    from flexarm.errors import ParameterError
+    from flexarm.optimize import TuneProblem, tune
+
+    _no_runs(monkeypatch)
+    problem = TuneProblem("two-mass", parameters={"servo.omega_phi": (10.0, 50.0)}, constraints={"peak_F_c": 1.0})
+    with pytest.raises(ParameterError, match=r"constraints\['peak_F_c'\] = 1.0: unknown metric 'peak_F_c'"):
+        tune(problem, tmp_path / "t", budget=5)
 
 
 def test_tune_evaluates_at_most_its_budget(tmp_path, capsys):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.special import lambertw
 
-from flexarm.analysis.metrics import MetricSettings, metric_unit, run_metrics, settling_time
+from flexarm.analysis.metrics import MetricSettings, metric_names, metric_unit, run_metrics, settling_time
 from flexarm.errors import ParameterError
 from flexarm.results import SimulationResult
 
@@ -57,6 +57,19 @@ def test_underdamped_overshoot_is_the_closed_form():
     last_big = max(p for p in peaks if math.exp(-zeta * omega * p) > 0.02)
     assert last_big < m["settling_time_r"] <= bound
     assert m["settling_time_theta"] == pytest.approx(m["settling_time_r"], rel=1e-9)
+
+
+def test_the_metric_names_known_before_a_run_are_those_of_its_metrics():
+    """:func:`metric_names` (what ``flexarm tune --limit`` may name, before any run) lists exactly the numeric
+    metrics :func:`run_metrics` gives a run with these coordinates and inputs, in its order."""
+    t = np.linspace(0.0, 1.0, 101)
+    coordinates = ["r", "theta", "phi", "q11", "q21"]
+    res = synthetic(t, {c: 1 - np.exp(-t) for c in coordinates} | {"F_c": np.sin(t), "T_c_phi": np.cos(t)})
+    res.metadata["coordinates"] = coordinates
+    m = run_metrics(res, reference={"r": 1.0, "theta": 1.0, "phi": 1.0})
+    numbers = tuple(k for k, v in m.items() if not isinstance(v, str))
+    assert metric_names(coordinates, ("F_c", "T_c_phi")) == numbers
+    assert "peak_F_c" in numbers and "max_abs_q21" in numbers and "warnings" in numbers
 
 
 def test_never_settling_and_already_settled():

@@ -193,8 +193,7 @@ def run_metrics(result, config=None, settings: MetricSettings | None = None, ref
     has_tip = "tip_V" in result.data and "tip_W" in result.data and t.size > 0
     V = np.asarray(result["tip_V"], dtype=float) if has_tip else np.zeros(0)
     W = np.asarray(result["tip_W"], dtype=float) if has_tip else np.zeros(0)
-    nan_keys = ("tip_mean_V", "tip_mean_W", "residual_peak_V", "residual_peak_W", "residual_peak_tip",
-                "residual_rms_V", "residual_rms_W", "residual_rms_tip")
+    nan_keys = RESIDUAL_METRICS
     window = (t >= move_end) if has_tip and np.isfinite(move_end) else np.zeros(t.size, dtype=bool)
     if np.count_nonzero(window) >= 2:
         tw = t[window]
@@ -213,7 +212,7 @@ def run_metrics(result, config=None, settings: MetricSettings | None = None, ref
         out.update({k: math.nan for k in nan_keys})
     out["tip_peak_total"] = float(np.max(np.hypot(V, W))) if V.size else math.nan
     out.update(tip_metrics(result, settings))
-    for name in ("F_c", "T_c_theta", "T_c_phi"):
+    for name in PEAK_INPUTS:
         if name in result.data and len(result[name]):
             out[f"peak_{name}"] = float(np.max(np.abs(result[name])))
 
@@ -221,15 +220,46 @@ def run_metrics(result, config=None, settings: MetricSettings | None = None, ref
         if name in result.data and len(result[name]):
             out[f"max_abs_{name}"] = float(np.max(np.abs(result[name])))
     stats = result.solver_stats or {}
-    for key in ("steps", "rhs_evaluations"):
+    for key in SOLVER_METRICS[:2]:  # steps, rhs_evaluations
         out[key] = int(stats[key]) if key in stats and stats[key] is not None else math.nan
-    for key in ("wall_time_s", "final_time"):
+    for key in SOLVER_METRICS[2:]:  # wall_time_s, final_time
         out[key] = float(stats[key]) if key in stats and stats[key] is not None else math.nan
     out["warnings"] = len(result.warnings)
     return out
 
 
 TIP_METRICS = ("tip_settling_time", "tip_settling_time_band", "tip_late_peak", "tip_late_rms", "tip_final_error")
+#: The metrics of the deflection after the move (NaN when there is no window).
+RESIDUAL_METRICS = ("tip_mean_V", "tip_mean_W", "residual_peak_V", "residual_peak_W", "residual_peak_tip",
+                    "residual_rms_V", "residual_rms_W", "residual_rms_tip")
+#: The inputs whose peak |u| is a metric (``peak_<input>``).
+PEAK_INPUTS = ("F_c", "T_c_theta", "T_c_phi")
+#: The solver's cost of a run.
+SOLVER_METRICS = ("steps", "rhs_evaluations", "wall_time_s", "final_time")
+
+
+def metric_names(coordinates, inputs) -> tuple:
+    """The numeric metrics :func:`run_metrics` gives a run of a plant, known before any run (what a limit of
+    ``flexarm tune`` may name).
+
+    Parameters
+    ----------
+    coordinates : sequence of str
+        The plant's coordinate labels (``r, theta, phi, q11, ...``; ``x1, x2``): the result's coordinates.
+    inputs : sequence of str
+        The plant's input names (``F_c, T_c_theta, T_c_phi``; ``F1, F2``).
+
+    Returns
+    -------
+    tuple of str
+        The names, in :func:`run_metrics`' order (``status`` and ``message``, text, are not among them).
+    """
+    names = [f"{kind}_{a}" for a in AXES if a in coordinates
+             for kind in ("settling_time", "overshoot", "final_error")]
+    names += ["move_end_time", *RESIDUAL_METRICS, "tip_peak_total", *TIP_METRICS]
+    names += [f"peak_{u}" for u in PEAK_INPUTS if u in inputs]
+    names += [f"max_abs_{c}" for c in coordinates]
+    return (*names, *SOLVER_METRICS, "warnings")
 
 
 def tip_error(result) -> np.ndarray | None:

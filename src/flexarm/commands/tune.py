@@ -65,11 +65,34 @@ def _arms(count: int) -> str:
     return f"{count} arm" + ("" if count == 1 else "s")
 
 
+#: How a --limit is written, for the message of one that is not.
+LIMIT_EXAMPLE = "METRIC=VALUE[,METRIC=VALUE...] (the largest value allowed, SI units), e.g. peak_T_c_phi=60"
+
+
+def _limits(text) -> dict:
+    """The ``--limit`` metrics and their largest values; a comparison written in (``peak_F_c<=60``) is refused:
+    it read as a metric named ``peak_F_c<``."""
+    from ..errors import ParameterError
+    from ..trajectory import parse_assignments
+
+    if text is None:
+        return {}
+    if any(sign in text for sign in "<>!"):
+        raise ParameterError(f"--limit {text!r} is invalid: give {LIMIT_EXAMPLE}, without '<' or '>' (a limit is "
+                             "always an upper bound)")
+    try:
+        return parse_assignments(text, "--limit")
+    except ParameterError as exc:
+        if "give NAME=VALUE" in str(exc) or "is empty" in str(exc):  # (its example is the plan's: r=2,theta=0.5)
+            raise ParameterError(f"--limit {text!r} is invalid: give {LIMIT_EXAMPLE}") from None
+        raise
+
+
 def execute(args) -> int:
     from ..compare import arm_variants, parse_perturbation
     from ..optimize import TuneProblem, tune
     from ..scenarios import load_scenario
-    from ..trajectory import parse_assignments, parse_bounds
+    from ..trajectory import parse_bounds
     from . import output_folder
 
     out = output_folder(args.out or Path("results") / f"tune_{Path(str(args.scenario)).stem}",
@@ -89,9 +112,11 @@ def execute(args) -> int:
         raise ParameterError(f"--tune is given {len(args.tune)} times ({' '.join(map(repr, args.tune))}): give it "
                              "once, with every parameter: --tune KEY=LOW:HIGH,KEY=LOW:HIGH")
     problem = TuneProblem(str(args.scenario), parameters=parse_bounds(args.tune[0], "--tune", example=TUNE_EXAMPLE),
-                          objective=args.objective,
-                          constraints=parse_assignments(args.limit, "--limit") if args.limit else {}, arms=arms,
+                          objective=args.objective, constraints=_limits(args.limit), arms=arms,
                           robust=args.robust, overrides=list(args.overrides), check_arms=check, names=TUNE_OPTIONS)
+    from ..optimize.tune import check_limits
+
+    check_limits(problem, config)  # (a misspelt metric was found after the first batch of runs)
     from . import numeric_parameter
 
     # an unknown parameter, or a range reaching outside its allowed values, surfaced as scipy's RuntimeError from

@@ -38,7 +38,7 @@ from ..results import jsonable
 if TYPE_CHECKING:
     from ..sweep.engine import Engine
 
-__all__ = ["TuneProblem", "TuneResult", "tune", "check_method", "PENALTY", "OBJECTIVES", "METHODS"]
+__all__ = ["TuneProblem", "TuneResult", "tune", "check_method", "check_limits", "PENALTY", "OBJECTIVES", "METHODS"]
 
 #: Metrics a tuning may minimise (SI units: s, m).
 OBJECTIVES = ("tip_settling_time_band", "tip_settling_time", "residual_peak_tip", "tip_late_peak", "tip_peak_total",
@@ -95,9 +95,11 @@ class TuneProblem:
                 raise ParameterError(f"{as_given(named('parameters', key), (lo, hi), shown=shown)} is out of range: "
                                      f"must be {rule}")
         for key, value in self.constraints.items():
-            if not value > 0:  # (NaN is no number out of range: it is invalid)
-                how = "invalid: must be a number" if math.isnan(value) else "out of range: must be"
-                raise ParameterError(f"{as_given(named('constraints', key), value)} is {how} > 0")
+            if not (_is_number(value) and 0 < value < math.inf):  # (NaN is no number out of range: it is invalid)
+                how = "out of range: must be a finite number" if _is_number(value) and not math.isnan(value) \
+                    else "invalid: must be a number"
+                raise ParameterError(f"{as_given(named('constraints', key), value)} is {how} > 0 (the largest "
+                                     "value allowed, in the metric's SI unit)")
         if not self.arms:
             self.arms = [{}]
 
@@ -266,6 +268,41 @@ def _optimise(evaluator, bounds, base, method: str, budget: int, seed: int) -> N
                  x0, method="Nelder-Mead", options={"maxfev": budget, "xatol": 1e-3, "fatol": 1e-4})
 
 
+def check_limits(problem: TuneProblem, config) -> None:
+    """The limits of ``problem`` checked against the metrics its runs will have, before any run: a limit on a
+    metric the runs do not have could never be met (every candidate infeasible, exit 3 after the whole budget);
+    it was found only at the first completed run, after a batch of runs.
+
+    Parameters
+    ----------
+    problem : TuneProblem
+        Its ``constraints`` {metric: largest value} (their values are checked by the problem itself).
+    config : flexarm.parameters.RunConfig
+        The scenario with the problem's overrides: its plant's coordinates and inputs name the metrics
+        (:func:`flexarm.analysis.metrics.metric_names`).
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        A limit naming no metric of the runs: the limit as given, the closest metric
+        (:func:`flexarm.parameters.unknown_key_message`) and the metrics there are.
+    """
+    from ..analysis.metrics import metric_names
+    from ..parameters import unknown_key_message
+    from ..plants import build_plant
+
+    if all(name in OBJECTIVES for name in problem.constraints):
+        return  # (every objective is a metric of every plant's runs: no plant built)
+    plant = build_plant(config)
+    names = metric_names(plant.coordinate_labels, plant.input_names)
+    for name, limit in problem.constraints.items():
+        if name not in names:
+            named = problem.named("constraints", str(name))
+            given = as_given(named, limit, shown=f"{limit:g}" if named.startswith("--") else None)
+            raise ParameterError(f"{given}: {unknown_key_message(str(name), names, noun='metric', top_level=False)}"
+                                 f" (the metrics of these runs: {', '.join(names)})")
+
+
 def check_method(method: str, budget: int, *, names: tuple[str, str] = ("method", "budget")) -> int:
     """``method`` (one of :data:`METHODS`) and ``budget`` (candidates evaluated at most) checked together, without
     running anything: the budget, an int.
@@ -346,6 +383,7 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
                                  what="seconds to wait for the Dask scheduler and its first worker")
     out = Path(out)
     base = load_scenario(problem.scenario, problem.overrides)  # bad keys fail here, before any run
+    check_limits(problem, base)
     # a scheduler's address that does not answer is refused here, before any run: inside SciPy's optimiser the
     # engine's SweepError (a ValueError) became its RuntimeError about the map-like callable
     engine = checked_engine(engine, scheduler, jobs, connect_timeout, names=engine_names)
