@@ -496,6 +496,36 @@ def test_tune_from_python_refuses_an_unknown_limit_before_any_run(tmp_path, monk
         tune(problem, tmp_path / "t", budget=5)
 
 
+@pytest.mark.parametrize("command, needle", [
+    (["sweep", "fast", "--grid", "arm.EI=1000,1100", "--dry-run", "--connect-timeout", "5"],
+     "--connect-timeout 5 applies only with --scheduler"),
+    (["tune", "fast", "--tune", "servo.omega_phi=10:50", "--connect-timeout", "5"],
+     "--connect-timeout 5 applies only with --scheduler"),
+    (["identify", "spec.toml", "--connect-timeout", "5", "--out", "o"],
+     "--connect-timeout 5 applies only with a Dask scheduler (--scheduler, or the spec's [fit] scheduler"),
+    (["sweep", "fast", "--grid", "arm.EI=1000,1100", "--dry-run", "--no-dashboard"],
+     "--no-dashboard applies only with --scheduler local[:N]"),
+    (["sweep", "fast", "--grid", "arm.EI=1000,1100", "--dry-run", "--no-dashboard", "--scheduler", "tcp://h:8786"],
+     "--no-dashboard applies only with --scheduler local[:N]"),
+])
+def test_the_dask_options_without_a_dask_scheduler_are_refused(tmp_path, capsys, monkeypatch, command, needle):
+    """``--connect-timeout`` without ``--scheduler`` (local worker processes: nothing to connect to) and
+    ``--no-dashboard`` without a local Dask cluster were ignored without a word; refused before any run."""
+    monkeypatch.chdir(tmp_path)
+    _no_runs(monkeypatch)
+    (tmp_path / "spec.toml").write_text(_PARAMETERS + _EXPERIMENT, encoding="utf-8")
+    (tmp_path / "d.csv").write_text("t,F_c,g\n0,0,0\n0.001,0,0\n0.002,0,0\n", encoding="utf-8")
+    one_line_error(capsys, main(command), needle)
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_dask_options_with_a_dask_scheduler_pass(capsys):
+    """With ``--scheduler local:1`` both apply (the dry run contacts nothing)."""
+    assert main(["sweep", "fast", "--grid", "arm.EI=1000,1100", "--dry-run", "--scheduler", "local:1",
+                 "--no-dashboard", "--connect-timeout", "5"]) == 0
+    capsys.readouterr()
+
+
 def test_tune_evaluates_at_most_its_budget(tmp_path, capsys):
     """``--budget`` is the most candidates evaluated: SciPy's differential evolution has at least 5 members per
     generation, so --budget 4 gave 10 candidates (1 parameter) and 16 (2 parameters); now a budget below one

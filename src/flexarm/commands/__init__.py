@@ -174,6 +174,53 @@ def output_folder(path, what: str = "--out", replaced: bool = False, marks=None,
 ENGINE_OPTIONS = ("--scheduler", "--jobs")
 
 
+#: The Dask connection's wait when --connect-timeout is not given, s.
+CONNECT_TIMEOUT = 10.0
+
+
+def dask_options(kind: str, connect_timeout: float | None, dashboard: bool = True) -> float:
+    """``--connect-timeout`` and ``--no-dashboard`` checked against the engine ``kind``
+    (:func:`flexarm.sweep.check_engine_options`'s: ``pool`` without ``--scheduler``, ``local``, ``address``): each
+    given where it does nothing is refused (both were silently ignored without ``--scheduler``); the connect
+    timeout, :data:`CONNECT_TIMEOUT` when not given.
+
+    Parameters
+    ----------
+    kind : str
+        ``"pool"`` (local worker processes, no Dask), ``"local"`` (``--scheduler local[:N]``, a local Dask cluster)
+        or ``"address"`` (a running scheduler).
+    connect_timeout : float or None
+        The ``--connect-timeout`` given, s; None when it was not.
+    dashboard : bool
+        False for ``--no-dashboard``.
+
+    Returns
+    -------
+    float
+        The connect timeout, s (checked > 0).
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        An option given where it does not apply, or a connect timeout that is not > 0.
+    """
+    from ..errors import ParameterError, check_real
+
+    if connect_timeout is not None:  # (a value that cannot work is said first, wherever it is given)
+        connect_timeout = check_real("--connect-timeout", connect_timeout, lo=0.0, lo_open=True,
+                                     what="how long to wait for the Dask scheduler, s")
+    if connect_timeout is not None and kind == "pool":
+        raise ParameterError(f"--connect-timeout {connect_timeout:g} applies only with --scheduler (local[:N] or a "
+                             "scheduler's address): without it the runs are local worker processes, with nothing "
+                             "to connect to; leave it out, or add --scheduler")
+    if not dashboard and kind != "local":
+        raise ParameterError("--no-dashboard applies only with --scheduler local[:N] (the Dask cluster flexarm "
+                             "starts on this machine): " + ("without --scheduler the runs are local worker "
+                                                            "processes, with no dashboard" if kind == "pool" else
+                                                            "a running scheduler's dashboard is its own"))
+    return CONNECT_TIMEOUT if connect_timeout is None else connect_timeout
+
+
 def output_file(path, what: str = "--out", ours=None, kind: str = "a file"):
     """``path`` checked as an output file before any work: not an existing folder, not a symbolic link, not an
     existing file flexarm did not write (``ours(path)`` recognises flexarm's; None: none is, so an existing

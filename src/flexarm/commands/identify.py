@@ -32,8 +32,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="Dask: local, local:N or a scheduler address (tcp://host:8786)")
     parser.add_argument("--connect-timeout", type=float, default=None, metavar="SECONDS",
-                        help="with --scheduler ADDRESS: how long to wait for the scheduler to answer, and for its "
-                             "first worker (default: the spec's [fit] connect_timeout, else 10)")
+                        help="with --scheduler or the spec's [fit] scheduler (refused without one): how long to "
+                             "wait for the scheduler to answer, and for its first worker (default: the spec's [fit] "
+                             "connect_timeout, else 10)")
     parser.add_argument("--jacobian", choices=("auto", "serial", "parallel"), default=None,
                         help="where the Jacobian's runs go (default: the spec's, else auto)")
     parser.add_argument("--initial", choices=("data", "scenario"), default="data",

@@ -50,12 +50,12 @@ def add_arguments(parser) -> None:
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="run on Dask: tcp://host:8786 (a running scheduler) or local[:N] (a local cluster of "
                              "N worker processes); default: local worker processes without Dask")
-    parser.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
-                        help="with --scheduler ADDRESS: how long to wait for the scheduler to answer, and for its "
-                             "first worker (default 10)")
+    parser.add_argument("--connect-timeout", type=float, default=None, metavar="SECONDS",
+                        help="with --scheduler (local[:N] or an address; refused without it): how long to wait "
+                             "for the scheduler to answer, and for its first worker (default 10)")
     parser.add_argument("--no-dashboard", dest="dashboard", action="store_false",
-                        help="with --scheduler local[:N]: start the local Dask cluster without its dashboard "
-                             "(~0.8 s less CPU)")
+                        help="with --scheduler local[:N] (refused without it): start the local Dask cluster "
+                             "without its dashboard (~0.8 s less CPU)")
     parser.add_argument("--jobs", "-j", type=int, default=None,
                         help="local worker processes (default: the CPUs this process may use; 1: this process)")
     parser.add_argument("--batch", type=int, default=None, metavar="RUNS",
@@ -171,15 +171,16 @@ def execute(args) -> int:
 
         from . import ENGINE_OPTIONS
 
-        check_engine_options(args.scheduler, args.jobs, names=ENGINE_OPTIONS)  # (--dry-run refuses what the run would)
+        # (--dry-run refuses what the run would)
+        kind, _ = check_engine_options(args.scheduler, args.jobs, names=ENGINE_OPTIONS)
         check_batch(args.batch, "--batch")
         from ..errors import check_real
+        from . import dask_options
 
         # (both were checked once the sweep had started, after its first line; --dry-run did not check them)
         if args.timeout is not None:
             check_real("--timeout", args.timeout, lo=0.0, lo_open=True, what="wall-time limit of one run, s")
-        check_real("--connect-timeout", args.connect_timeout, lo=0.0, lo_open=True,
-                   what="how long to wait for the Dask scheduler, s")
+        connect_timeout = dask_options(kind, args.connect_timeout, args.dashboard)
         sweep = build_sweep(args)
         plan = Plan.from_sweep(sweep)  # every point validated, once
         points = plan.points
@@ -193,7 +194,7 @@ def execute(args) -> int:
 
         # the engine made here, so that a Dask engine's messages name the options (run_sweep's, its keywords), and
         # checked before the sweep is announced: a scheduler that does not answer is the one line said
-        engine = make_engine(args.scheduler, args.jobs, connect_timeout=args.connect_timeout, dashboard=args.dashboard,
+        engine = make_engine(args.scheduler, args.jobs, connect_timeout=connect_timeout, dashboard=args.dashboard,
                              names=(*ENGINE_OPTIONS, "--connect-timeout"))
         engine.check()
         if not args.quiet:

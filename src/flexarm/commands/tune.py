@@ -45,9 +45,9 @@ def add_arguments(parser) -> None:
                         help="seed of differential evolution's population, 0 to 2**32 - 1 (default 0)")
     parser.add_argument("--jobs", "-j", type=int, default=None, help="worker processes (default: all cores)")
     parser.add_argument("--scheduler", default=None, help="Dask scheduler (local, local:N or tcp://host:port)")
-    parser.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
-                        help="with --scheduler ADDRESS: how long to wait for the scheduler to answer, and for its "
-                             "first worker (default 10)")
+    parser.add_argument("--connect-timeout", type=float, default=None, metavar="SECONDS",
+                        help="with --scheduler (local[:N] or an address; refused without it): how long to wait "
+                             "for the scheduler to answer, and for its first worker (default 10)")
     add_overrides(parser, help="override for every run, e.g. --set solver.t_end=3 (repeatable)")
     parser.add_argument("--out", type=Path, default=None, help="output folder (default results/tune_<scenario>)")
 
@@ -135,14 +135,13 @@ def execute(args) -> int:
     from ..sweep import check_engine_options, make_engine
     from . import ENGINE_OPTIONS
 
-    check_engine_options(args.scheduler, args.jobs, names=ENGINE_OPTIONS)
-    from ..errors import check_real
+    kind, _ = check_engine_options(args.scheduler, args.jobs, names=ENGINE_OPTIONS)
+    from . import dask_options
 
-    check_real("--connect-timeout", args.connect_timeout, lo=0.0, lo_open=True,
-               what="how long to wait for the Dask scheduler, s")
+    connect_timeout = dask_options(kind, args.connect_timeout)
     # the engine made here, so that its messages name these options, and checked before the "tuning" line (a
     # scheduler that does not answer: one line); tune() runs on it, without contacting the scheduler again
-    engine = make_engine(args.scheduler, args.jobs, connect_timeout=args.connect_timeout,
+    engine = make_engine(args.scheduler, args.jobs, connect_timeout=connect_timeout,
                          names=(*ENGINE_OPTIONS, "--connect-timeout"))
     engine.check()
     print(f"flexarm: tuning {', '.join(problem.parameters)} on '{args.scenario}' ({_arms(len(arms))}) -> {out}",

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError, check_real
+from ..errors import ParameterError, as_given, check_real
 
 __all__ = ["Identification", "identify", "IDENTIFY_FORMAT"]
 
@@ -224,6 +224,13 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
         for name, keyword, given in zip(engine_names, ("scheduler", "jobs", "connect_timeout"),
                                         (scheduler, jobs, connect_timeout)))
     engine_names = (scheduler_name, jobs_name, timeout_name)
+    if connect_timeout is not None and engine is None and spec.options.scheduler is None:
+        # (it was ignored without a word: the runs go to local worker processes, with nothing to connect to)
+        option = timeout_name.startswith("--")  # (flexarm identify's; else the keyword)
+        given = as_given(timeout_name, connect_timeout, shown=f"{connect_timeout:g}" if option else None)
+        raise ParameterError(f"{given} applies only with a Dask scheduler ({'--' if option else ''}scheduler, or "
+                             "the spec's [fit] scheduler: local[:N] or a scheduler's address): without one the runs are local worker processes, with nothing "
+                             "to connect to; leave it out")
     if connect_timeout is None:
         connect_timeout = spec.options.connect_timeout
     if out is not None:
