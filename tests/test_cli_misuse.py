@@ -476,7 +476,7 @@ def test_tune_refuses_a_limit_on_a_metric_the_runs_do_not_have(tmp_path, capsys,
 @pytest.mark.parametrize("limit, needle", [
     ("peak_T_c_phi<=60", "--limit 'peak_T_c_phi<=60' is invalid: give METRIC=VALUE"),  # was metric 'peak_T_c_phi<'
     ("peak_T_c_phi", "--limit 'peak_T_c_phi' is invalid: give METRIC=VALUE"),  # (its example was r=2,theta=0.5)
-    ("peak_T_c_phi=inf", "--limit peak_T_c_phi=inf is out of range: must be a finite number > 0"),
+    ("peak_T_c_phi=inf", "--limit peak_T_c_phi=inf is out of range: must be > 0 and finite"),
     ("peak_F1=60", "unknown metric 'peak_F1'"),  # the two-mass inputs' peaks are no metric of the arm
 ])
 def test_tune_refuses_a_malformed_limit_before_any_run(capsys, monkeypatch, limit, needle):

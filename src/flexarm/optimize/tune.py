@@ -96,10 +96,10 @@ class TuneProblem:
                                      f"must be {rule}")
         for key, value in self.constraints.items():
             if not (_is_number(value) and 0 < value < math.inf):  # (NaN is no number out of range: it is invalid)
-                how = "out of range: must be a finite number" if _is_number(value) and not math.isnan(value) \
-                    else "invalid: must be a number"
-                raise ParameterError(f"{as_given(named('constraints', key), value)} is {how} > 0 (the largest "
-                                     "value allowed, in the metric's SI unit)")
+                how = "out of range: must be > 0 and finite" if _is_number(value) and not math.isnan(value) \
+                    else "invalid: must be a number > 0"
+                raise ParameterError(f"{as_given(named('constraints', key), value)} is {how} (the largest value "
+                                     "allowed, in the metric's SI unit)")
         if not self.arms:
             self.arms = [{}]
 
