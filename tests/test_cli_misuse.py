@@ -833,3 +833,60 @@ def test_a_misspelt_option_is_one_line_naming_the_command_and_the_option_meant(c
     assert err.count("\n") == 1 and err.startswith(f"flexarm: error: {shown}"), err
     assert (f"did you mean {suggested}?" in err) if suggested else ("did you mean" not in err), err
     assert f"flexarm {' '.join(argv[:2] if argv[0] == 'analyze' else argv[:1])} --help" in err
+
+
+# --------------------------------------------------------------------------- a number literal too large for a float
+
+_BEYOND = "is out of range (beyond the largest float, ±1.8e308)"
+
+
+@pytest.mark.parametrize("files, command, needles", [
+    ({}, ["config", "base", "--set", "arm.EI=1e309"], ["arm.EI = 1e309 " + _BEYOND, "must be a finite number > 0"]),
+    # a parameter that allows inf (unlimited) took 1e309 for it without a word
+    ({}, ["config", "base", "--set", "limits.F_c=1e309"], ["limits.F_c = 1e309 " + _BEYOND, "(inf allowed)"]),
+    ({}, ["config", "base", "--set", "arm.EI=-2e400"], ["arm.EI = -2e400 " + _BEYOND]),
+    ({"a.toml": "[limits]\nF_c = 1e309\n"}, ["config", "a.toml"], ["a.toml: limits.F_c = 1e309 " + _BEYOND]),
+    ({}, ["sweep", "base", "--grid", "limits.F_c=1e309,1000", "--dry-run"], ["limits.F_c = 1e309 " + _BEYOND]),
+    ({"s.toml": '[sweep]\nscenario = "base"\n[sweep.grid]\n"arm.EI" = [1e309, 1000.0]\n'},
+     ["sweep", "s.toml", "--dry-run"], ["arm.EI = 1e309 " + _BEYOND]),
+    ({}, ["sweep", "base", "--sample", "arm.EI=uniform:1:1e309", "--dry-run"], ["high = 1e309 " + _BEYOND]),
+    ({}, ["sweep", "base", "--range", "arm.EI=100:1e309:5", "--dry-run"],
+     ["--range 'arm.EI=100:1e309:5' is invalid: start = 100 and stop = 1e309 must be finite numbers"]),
+    ({}, ["tune", "fast", "--tune", "servo.omega_phi=10:1e309"], ["--tune servo.omega_phi=10:1e309 is out of range"]),
+    ({}, ["plan", "base", "--to", "r=1e309"], ["--to r=1e309 " + _BEYOND]),
+])
+def test_a_literal_beyond_the_largest_float_is_refused_as_typed(tmp_path, capsys, monkeypatch, files, command, needles):
+    """``1e309`` reads as inf (Python's float, TOML): it was refused as ``arm.EI = inf`` (not what the user typed)
+    and taken for unlimited by a parameter that allows inf; now every path refuses it as typed, with the range."""
+    monkeypatch.chdir(tmp_path)
+    for name, text in files.items():
+        (tmp_path / name).write_text(text, encoding="utf-8")
+    line = one_line_error(capsys, main(command), *needles)
+    assert "= inf " not in line and "=inf " not in line
+
+
+def test_inf_where_it_is_allowed_still_is_and_the_python_api_refuses_an_overflowing_literal(capsys):
+    """``limits.F_c = inf`` (unlimited) spelt out is still accepted; ``load_scenario`` refuses the literal."""
+    from flexarm.errors import ParameterError
+    from flexarm.scenarios import load_scenario
+
+    assert load_scenario("base", ["limits.F_c=inf"]).limits.F_c == float("inf")
+    with pytest.raises(ParameterError, match=r"^limits\.F_c = 1e309 is out of range \(beyond the largest float"):
+        load_scenario("base", ["limits.F_c=1e309"])
+
+
+def test_read_float_is_float_except_for_a_literal_that_overflows():
+    """The TOML documents' and override values' parse_float: the same float bit for bit, and 1e309 keeps its text
+    through a copy and a pickle (a sweep's points travel to worker processes)."""
+    import copy
+    import math
+    import pickle
+
+    from flexarm.errors import OverflowedNumber, read_float
+
+    for text in ("0.1", "-1e-300", "1.7976931348623157e308", "5e-324", "inf", "-inf", "nan", "+1_0.5".replace("_", "")):
+        value = read_float(text)
+        assert type(value) is float and (value == float(text) or math.isnan(value)), text
+    big = read_float("1e309")
+    assert isinstance(big, OverflowedNumber) and big == math.inf and repr(big) == "1e309" and f"{big:g}" == "1e309"
+    assert repr(copy.deepcopy(big)) == "1e309" and repr(pickle.loads(pickle.dumps(big))) == "1e309"

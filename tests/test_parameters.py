@@ -556,6 +556,7 @@ def test_a_plain_number_override_is_read_exactly_as_toml_reads_it():
     import random
     import sys
 
+    from flexarm.errors import read_float
     from flexarm.parameters import loading
 
     if sys.version_info >= (3, 11):
@@ -572,7 +573,8 @@ def test_a_plain_number_override_is_read_exactly_as_toml_reads_it():
     for text in texts:
         got = loading._parse_override_value(text)
         try:
-            want = tomllib.loads(f"v = {text}")["v"]
+            # (with the parse_float of flexarm's TOML documents: 1e400 is an OverflowedNumber, inf as typed)
+            want = tomllib.loads(f"v = {text}", parse_float=read_float)["v"]
         except ValueError:
             want = text
         assert type(got) is type(want), text

@@ -24,8 +24,9 @@ import math
 import numbers
 from typing import Any, Iterable, Sequence
 
-__all__ = ["ParameterError", "DesignError", "as_given", "check_array", "check_real", "closeness", "closest_dotted",
-           "closest_name", "did_you_mean", "entry_name", "format_value", "range_text", "unknown_names"]
+__all__ = ["ParameterError", "DesignError", "OverflowedNumber", "as_given", "check_array", "check_real", "closeness",
+           "closest_dotted", "closest_name", "did_you_mean", "entry_name", "format_value", "range_text",
+           "read_float", "unknown_names"]
 
 
 class ParameterError(ValueError):
@@ -238,6 +239,53 @@ def range_text(
     return text
 
 
+class OverflowedNumber(float):
+    """A number literal too large for a float (``1e309``, ``-2e400``), which Python and TOML read as ±inf: the
+    infinity, keeping the literal as it was typed (:attr:`text`; its ``repr``, ``str`` and format), so that
+    :func:`check_real`, the one check of every number a user gives, refuses it naming the value as typed (it read
+    as ``inf``, and a parameter that allows inf, ``limits.F_c``, took it for unlimited without a word).  Made only
+    by :func:`read_float`."""
+
+    text: str
+
+    def __new__(cls, text: str) -> OverflowedNumber:
+        self = super().__new__(cls, text)
+        self.text = text.strip()
+        return self
+
+    def __reduce__(self):  # (copied and pickled with its text: float's own would call it with the float)
+        return OverflowedNumber, (self.text,)
+
+    def __repr__(self) -> str:
+        return self.text
+
+    __str__ = __repr__
+
+    def __format__(self, spec: str) -> str:
+        return self.text
+
+
+def read_float(text: str) -> float:
+    """``float(text)`` of a number literal, or, when it overflows (a literal that does not spell inf: ``1e309``),
+    an :class:`OverflowedNumber`: the parse_float of every TOML document and override value flexarm reads (the
+    same float otherwise, bit for bit: tomllib's own is ``float``).
+
+    Parameters
+    ----------
+    text : str
+        The literal (``"1e-3"``, ``"inf"``, ``"1e309"``).
+
+    Returns
+    -------
+    float
+        The number; an OverflowedNumber (inf) for an overflowing literal.
+    """
+    value = float(text)
+    if value in (math.inf, -math.inf) and "inf" not in text.lower():
+        return OverflowedNumber(text)
+    return value
+
+
 def _is_real(value: Any) -> bool:
     # bool is an Integral subclass, but True for a mass is almost certainly a
     # mistake in the input file, so it is rejected explicitly.
@@ -318,10 +366,12 @@ def check_real(
     else:
         if not _is_real(value):
             raise refused("invalid", True)
+        if type(value) is OverflowedNumber:  # (1e309 typed: read as inf, refused even where inf is allowed)
+            raise refused("out of range (beyond the largest float, ±1.8e308)", True)
         try:
             out = float(value)
         except OverflowError:  # an integer beyond the largest float (~1.8e308): no SI quantity is that large
-            raise refused("out of range", False) from None
+            raise refused("out of range (beyond the largest float, ±1.8e308)", True) from None
         if math.isnan(out) or (math.isinf(out) and not (allow_inf and out > 0)):
             raise refused("invalid", True)
     ok = True

@@ -41,7 +41,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import ParameterError, unknown_names
+from ..errors import ParameterError, read_float, unknown_names
 from ..parameters import flatten_dotted
 from .channels import CHANNELS, EFFORTS
 
@@ -286,7 +286,7 @@ def load_spec(path) -> IdentificationSpec:
     # "'utf-8' codec can't decode byte 0xff in position 0" of a binary file)
     text = read_text(path, "identification spec", MAX_TOML_BYTES, kind="a TOML file")
     try:
-        data = tomllib.loads(text)
+        data = tomllib.loads(text, parse_float=read_float)  # (1e309 kept as typed: refused by its check)
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"identification spec {str(path)!r} is not valid TOML: {exc}") from None
     return spec_from_dict(data, path.resolve().parent, default_name=path.stem)

@@ -9,7 +9,8 @@ import sys
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
-from ..errors import ParameterError, closeness, closest_dotted, closest_name, did_you_mean, format_value
+from ..errors import (ParameterError, closeness, closest_dotted, closest_name, did_you_mean, format_value,
+                      read_float)
 from ..input_files import read_text
 from ._spec import AXES, _coerce
 from .axes import AxesSettings, AxisDrive, _axis_specs
@@ -528,7 +529,7 @@ def _read_toml(path: Any) -> dict[str, Any]:
         text = data.decode("utf-8")
     check_toml_text(text, str(path))
     try:
-        return tomllib.loads(text)
+        return tomllib.loads(text, parse_float=read_float)  # (1e309 kept as typed: refused by its check)
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{path}: invalid TOML: {exc}") from None
     except ValueError:  # tomllib's int() of a literal beyond Python's int/str conversion limit
@@ -594,10 +595,10 @@ def _parse_override_value(text: str) -> Any:
     """Parse ``text`` as a TOML value (0, 1e-3, true, "x", [1, 2], {a = 1}); else a bare string."""
     number = _PLAIN_NUMBER.fullmatch(text) if len(text) <= 64 else None
     if number is not None:
-        return float(text) if number.group("fraction") else int(text)
+        return read_float(text) if number.group("fraction") else int(text)
     check_toml_text(text, f"override value {text[:40]!r}")
     try:
-        return tomllib.loads(f"v = {text}")["v"]
+        return tomllib.loads(f"v = {text}", parse_float=read_float)["v"]
     except ValueError:  # not TOML (TOMLDecodeError), or an integer of too many digits: the bare string
         return text
 

@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ParameterError, check_real, format_value, unknown_names
+from ..errors import ParameterError, check_real, format_value, read_float, unknown_names
 from .values import MAX_POINTS, parse_value, split_top_level
 
 __all__ = [
@@ -309,7 +309,7 @@ def parse_sample_option(text: str) -> tuple[str, Distribution]:
             parse_value(v) for v in split_top_level(rest)]})
     parts = rest.split(":")
     try:
-        numbers = [float(p) for p in parts]
+        numbers = [read_float(p) for p in parts]  # (1e309 kept as typed: refused naming it)
     except ValueError:
         raise bad from None
     names = {"uniform": ("low", "high"), "loguniform": ("low", "high"),

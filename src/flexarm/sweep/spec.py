@@ -48,7 +48,7 @@ from typing import Any
 
 from .. import collector
 from ..analysis.metrics import MetricSettings
-from ..errors import ParameterError, check_real, format_value, unknown_names
+from ..errors import ParameterError, check_real, format_value, read_float, unknown_names
 from ..input_files import read_text
 from ..parameters import (AXES, PARAMETER_DOCS, PARAMETER_LABELS, RunConfig, check_axis_key, flatten_dotted,
                           unknown_key_message)
@@ -584,7 +584,7 @@ def load_spec(path) -> Sweep:
     """Read a sweep spec TOML file (with a ``[sweep]`` table)."""
     path = Path(path)
     try:  # a regular file within a configuration's size (flexarm.input_files)
-        data = tomllib.loads(read_text(path, "sweep file", MAX_TOML_BYTES, kind="a TOML file"))
+        data = tomllib.loads(read_text(path, "sweep file", MAX_TOML_BYTES, kind="a TOML file"), parse_float=read_float)
     except ParameterError as exc:
         raise SweepError([str(exc)]) from None
     except tomllib.TOMLDecodeError as exc:

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ParameterError, format_value
+from ..errors import OverflowedNumber, ParameterError, format_value, read_float
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -33,6 +33,8 @@ def toml_literal(value: Any) -> str:
         return "true" if value else "false"
     if isinstance(value, (int, np.integer)):
         return str(int(value))
+    if isinstance(value, OverflowedNumber):  # (1e309 as typed: refused by the parameter's check, naming it)
+        return value.text
     if isinstance(value, (float, np.floating)):
         v = float(value)
         return "nan" if math.isnan(v) else ("inf" if v == math.inf else ("-inf" if v == -math.inf else repr(v)))
@@ -50,7 +52,7 @@ def parse_value(text: str) -> Any:
     """A command-line value: a TOML value (1e3, true, "x", [1, 2]) or else the bare string."""
     text = text.strip()
     try:
-        return tomllib.loads(f"v = {text}")["v"]
+        return tomllib.loads(f"v = {text}", parse_float=read_float)["v"]  # (1e309 kept as typed)
     except ValueError:  # not TOML (TOMLDecodeError), or an integer of too many digits: the bare string
         return text
 
@@ -99,7 +101,10 @@ def parse_range_option(text: str) -> tuple[str, list[float]]:
         start, stop, num = float(parts[0]), float(parts[1]), int(parts[2])
     except ValueError:
         raise bad from None
-    if num < 1 or not (math.isfinite(start) and math.isfinite(stop)):
+    if not (math.isfinite(start) and math.isfinite(stop)):  # (1e309 overflows to inf)
+        raise ParameterError(f"--range {text!r} is invalid: start = {parts[0].strip()} and stop = {parts[1].strip()} "
+                             "must be finite numbers (at most ±1.8e308)")
+    if num < 1:
         raise bad
     if num > MAX_POINTS:  # (a typo's 100000000 values would take minutes and gigabytes before any check)
         raise ParameterError(f"--range {text!r} is invalid: num = {num:,} is out of range: must be an integer >= 1 "

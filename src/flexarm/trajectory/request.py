@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Mapping
 
-from ..errors import ParameterError, as_given, check_real, entry_name, format_value
+from ..errors import ParameterError, as_given, check_real, entry_name, format_value, read_float
 
 __all__ = ["PlanRequest", "OBJECTIVES", "EFFORT_FORMS", "parse_assignments", "parse_bounds"]
 
@@ -244,7 +244,7 @@ def parse_assignments(text: str, option: str) -> dict:
         if name.strip() in out:  # (the last would win silently)
             raise ParameterError(f"{option} {text!r} is invalid: {name.strip()} is given twice")
         try:
-            out[name.strip()] = float(value)
+            out[name.strip()] = read_float(value)  # (1e309 shown as typed in the messages)
         except ValueError:
             raise ParameterError(f"{option} {name.strip()}: {value.strip()!r} is not a number") from None
     if not out:
@@ -280,7 +280,7 @@ def parse_bounds(text: str, option: str = "--bound",
         try:
             if not (sep and colon and name.strip()):
                 raise ValueError
-            pair = (float(lo), float(hi))
+            pair = (read_float(lo), read_float(hi))  # (1e309 shown as typed in the messages)
         except ValueError:
             raise ParameterError(f"{option} {part.strip()!r} is invalid: give {example}") from None
         if name.strip() in out:  # (the last would win silently)
