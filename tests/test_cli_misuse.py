@@ -890,3 +890,30 @@ def test_read_float_is_float_except_for_a_literal_that_overflows():
     big = read_float("1e309")
     assert isinstance(big, OverflowedNumber) and big == math.inf and repr(big) == "1e309" and f"{big:g}" == "1e309"
     assert repr(copy.deepcopy(big)) == "1e309" and repr(pickle.loads(pickle.dumps(big))) == "1e309"
+
+
+# --------------------------------------------------------------------------- a misspelt choice
+
+@pytest.mark.parametrize("setting, needle", [
+    ("controller.type=lqrr", "controller.type = 'lqrr' is out of range: must be one of 'servo', 'servo+strain', "
+                             "'lqr', 'lqg', 'open-loop'; did you mean 'lqr'?"),
+    ("controller.type=LQG", "did you mean 'lqg'?"),
+    ("axes.phi.drive=fre", "axes.phi.drive = 'fre' is out of range"),
+    ("solver.method=radua", "did you mean 'Radau'?"),  # (a case-insensitive choice: matched ignoring case)
+    ("shaper.type=zvv", "did you mean 'zv'?"),
+    ("reference.table_interpolation=cubc", "did you mean 'cubic'?"),
+])
+def test_a_misspelt_choice_is_told_the_closest_one(capsys, setting, needle):
+    """An enumerated parameter's misspelt value listed the choices without the one meant (an unknown parameter
+    name had the 'did you mean' of errors.closest_name; now its values have it too)."""
+    line = one_line_error(capsys, main(["config", "base", "--set", setting]), needle)
+    assert line.count("did you mean") == 1 and line.endswith("?")
+
+
+def test_a_choice_far_from_every_one_gets_no_hint_and_a_spec_choice_gets_one(tmp_path, capsys):
+    """No close choice: the list alone; an identification spec's [fit] choices are told the closest too."""
+    line = one_line_error(capsys, main(["config", "base", "--set", "controller.type=zzz"]), "controller.type = 'zzz'")
+    assert "did you mean" not in line
+    (tmp_path / "spec.toml").write_text(_PARAMETERS + _EXPERIMENT + '[fit]\nloss = "sof_l1"\n', encoding="utf-8")
+    one_line_error(capsys, main(["identify", str(tmp_path / "spec.toml"), "--out", str(tmp_path / "o")]),
+                   "fit.loss = 'sof_l1' is out of range", "did you mean 'soft_l1'?")

@@ -26,7 +26,7 @@ from typing import Any, Iterable, Sequence
 
 __all__ = ["ParameterError", "DesignError", "OverflowedNumber", "as_given", "check_array", "check_real", "closeness",
            "closest_dotted", "closest_name", "did_you_mean", "entry_name", "format_value", "range_text",
-           "read_float", "unknown_names"]
+           "choice_hint", "read_float", "unknown_names"]
 
 
 class ParameterError(ValueError):
@@ -155,6 +155,32 @@ def closest_dotted(dotted: str, names: Iterable[str]) -> str | None:
         elsewhere = [n for n in names if n.rpartition(".")[2] == leaf]
         return elsewhere[0] if len(elsewhere) == 1 else None
     return closest_name(dotted, [n for n in names if not dotted.startswith(n + ".")])
+
+
+def choice_hint(value: Any, choices: Iterable[str], before: str = "; ") -> str:
+    """The hint of a message about a value that is none of ``choices`` (an enumerated option: ``controller.type``,
+    a drive, a method): ``"; did you mean 'lqr'?"`` for ``'lqrr'``, or ``""`` when none is close
+    (:func:`closest_name`, matched ignoring case: ``'radua'`` -> ``'Radau'``) or the value is no string.
+
+    Parameters
+    ----------
+    value : object
+        The value given.
+    choices : iterable of str
+        The values allowed.
+    before : str
+        What comes before the hint (:func:`did_you_mean`'s).
+
+    Returns
+    -------
+    str
+        The hint, or ``""``.
+    """
+    if not isinstance(value, str) or not value.strip():
+        return ""
+    lowered = {str(c).lower(): str(c) for c in choices}
+    best = closest_name(value.strip().lower(), lowered)
+    return did_you_mean(lowered[best] if best is not None and lowered[best] != value else None, before)
 
 
 def did_you_mean(best: str | Sequence[str] | None, before: str = "; ", after: str = "") -> str:

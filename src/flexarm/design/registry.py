@@ -16,7 +16,7 @@ from __future__ import annotations
 import importlib
 from typing import Callable
 
-from ..errors import ParameterError
+from ..errors import ParameterError, choice_hint
 
 __all__ = ["register", "get", "names"]
 
@@ -56,7 +56,7 @@ def get(name: str) -> Callable:
     table = _REGISTRY if name in _REGISTRY else _PLANT_CONTROLLERS
     if name not in table:
         raise ParameterError(f"controller.type = {name!r} is out of range: must be one of "
-                             f"{', '.join(repr(n) for n in _REGISTRY)}")
+                             f"{', '.join(repr(n) for n in _REGISTRY)}" + choice_hint(name, _REGISTRY))
     factory = table[name]
     if isinstance(factory, str):
         module, _, attr = factory.partition(":")

@@ -41,7 +41,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import ParameterError, read_float, unknown_names
+from ..errors import ParameterError, choice_hint, read_float, unknown_names
 from ..parameters import flatten_dotted
 from .channels import CHANNELS, EFFORTS
 
@@ -387,7 +387,7 @@ def _experiment(raw, k: int, folder: Path, names: set) -> ExperimentSpec:
     kind = raw.get("input", "efforts")
     if kind not in INPUT_KINDS:
         raise ParameterError(f"{_where(name, 'input')} = {kind!r} is out of range: must be one of "
-                             f"{', '.join(map(repr, INPUT_KINDS))}")
+                             f"{', '.join(map(repr, INPUT_KINDS))}" + choice_hint(kind, INPUT_KINDS))
     time = _column(raw.get("time", {"column": "t", "unit": None}), f"{_where(name)}: time")
     if time.unit is not None:
         from .units import unit_factor
@@ -406,7 +406,7 @@ def _experiment(raw, k: int, folder: Path, names: set) -> ExperimentSpec:
     interpolation = raw.get("interpolation", "cubic")
     if interpolation not in INTERPOLATIONS:
         raise ParameterError(f"{_where(name, 'interpolation')} = {interpolation!r} is out of range: must be one of "
-                             f"{', '.join(map(repr, INTERPOLATIONS))}")
+                             f"{', '.join(map(repr, INTERPOLATIONS))}" + choice_hint(interpolation, INTERPOLATIONS))
     efforts = {}
     raw_efforts = raw.get("efforts", {})
     if not isinstance(raw_efforts, dict):
@@ -569,13 +569,13 @@ def fit_options(raw) -> FitOptions:
     out = dict(raw)
     if "loss" in out and out["loss"] not in LOSSES:
         raise ParameterError(f"fit.loss = {out['loss']!r} is out of range: must be one of "
-                             f"{', '.join(map(repr, LOSSES))}")
+                             f"{', '.join(map(repr, LOSSES))}" + choice_hint(out["loss"], LOSSES))
     if "jacobian" in out and out["jacobian"] not in ("auto", "serial", "parallel"):
         raise ParameterError(f"fit.jacobian = {out['jacobian']!r} is out of range: must be 'auto', 'serial' or "
-                             "'parallel'")
+                             "'parallel'" + choice_hint(out["jacobian"], ("auto", "serial", "parallel")))
     if "model_error" in out and out["model_error"] not in MODEL_ERRORS:
         raise ParameterError(f"fit.model_error = {out['model_error']!r} is out of range: must be one of "
-                             f"{', '.join(map(repr, MODEL_ERRORS))}")
+                             f"{', '.join(map(repr, MODEL_ERRORS))}" + choice_hint(out["model_error"], MODEL_ERRORS))
     for key in ("f_scale", "step", "landscape_threshold", "connect_timeout"):
         if key in out:
             out[key] = _real(out[key], f"fit.{key}", lo=0.0, lo_open=True)

@@ -10,7 +10,7 @@ from contextvars import ContextVar
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import ParameterError, check_real, format_value, range_text
+from ..errors import ParameterError, check_real, choice_hint, format_value, range_text
 from ..motion import PROFILES, MotionProfile, profile_from_dict
 
 #: Joint names, in the order of the generalised coordinates (r, θ, φ).
@@ -126,7 +126,8 @@ def _coerce(name: str, spec: _Spec, value: Any) -> Any:
                 lowered = {c.lower(): c for c in spec.choices}
                 if value.strip().lower() in lowered:
                     return lowered[value.strip().lower()]
-        raise ParameterError(f"{name} = {format_value(value)} is out of range: must be {spec.range_text}{suffix}")
+        raise ParameterError(f"{name} = {format_value(value)} is out of range: must be {spec.range_text}{suffix}"
+                             + choice_hint(value, spec.choices))
     if spec.kind == "str":
         if isinstance(value, str) and (spec.max_length is None or len(value) <= spec.max_length) and (
                 not spec.pattern or re.fullmatch(spec.pattern, value)):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..errors import ParameterError, format_value
+from ..errors import ParameterError, choice_hint, format_value
 from ._spec import _normalise_fields, _real, _Spec
 
 #: Controller names ``controller.type`` accepts: the built-in plug-ins of :mod:`flexarm.design.registry`
@@ -58,7 +58,8 @@ class ControllerSettings:
         _normalise_fields(self, _CONTROLLER_SPECS, "controller", skip_none=("sample_time",))
         if self.type not in CONTROLLER_TYPES:
             raise ParameterError(f"controller.type = {format_value(self.type)} is out of range: must be one of "
-                                 f"{', '.join(repr(c) for c in CONTROLLER_TYPES)}")
+                                 f"{', '.join(repr(c) for c in CONTROLLER_TYPES)}"
+                                 + choice_hint(self.type, CONTROLLER_TYPES))
         if self.delay and self.sample_time is None:
             raise ParameterError("controller.delay = 1 is invalid: a computation delay needs a sampled controller "
                                  "(give controller.sample_time > 0 s)")

@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError, closest_name, did_you_mean, format_value
+from ..errors import ParameterError, choice_hint, closest_name, did_you_mean, format_value
 from ..input_files import MiB, read_text, shown_path
 from .base import ReferenceSignal, StepReference
 
@@ -460,7 +460,8 @@ def table_ppolys(t, values, interpolation: str = "linear", axis: str = "the colu
     x = np.asarray(values, dtype=float)
     if interpolation not in INTERPOLATIONS + ("previous",):
         raise ParameterError(f"reference.table_interpolation = {format_value(interpolation)} is out of range: "
-                             f"must be one of {', '.join(repr(i) for i in INTERPOLATIONS)}")
+                             f"must be one of {', '.join(repr(i) for i in INTERPOLATIONS)}"
+                             + choice_hint(interpolation, INTERPOLATIONS))
     with np.errstate(over="ignore", invalid="ignore"):
         slope = np.diff(x) / np.diff(t)
     bad = np.flatnonzero(~np.isfinite(slope))

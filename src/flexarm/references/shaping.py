@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, choice_hint
 from .base import ReferenceSignal
 from .profiles import PPolyReference, scipy_interpolate
 
@@ -199,7 +199,8 @@ def design_shaper(kind: str, modes, v_tol: float = 0.05) -> Shaper:
     makers = {"zv": zv_shaper, "zvd": zvd_shaper, "zvdd": zvdd_shaper,
               "ei": lambda w, z: ei_shaper(w, z, v_tol)}
     if kind not in makers:
-        raise ParameterError(f"shaper.type = {kind!r} is out of range: must be one of none, {', '.join(SHAPER_TYPES)}")
+        raise ParameterError(f"shaper.type = {kind!r} is out of range: must be one of none, {', '.join(SHAPER_TYPES)}"
+                             + choice_hint(kind, ("none", *SHAPER_TYPES)))
     out = None
     for omega, zeta in modes:
         s = makers[kind](float(omega), float(zeta))

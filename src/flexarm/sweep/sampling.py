@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ParameterError, check_real, format_value, read_float, unknown_names
+from ..errors import ParameterError, check_real, choice_hint, format_value, read_float, unknown_names
 from .values import MAX_POINTS, parse_value, split_top_level
 
 __all__ = [
@@ -187,7 +187,7 @@ def distribution_from_dict(name: str, table: Any) -> Distribution:
     kind = table.get("distribution")
     if kind not in _KINDS:
         raise ParameterError(f"{where}.distribution = {format_value(kind)} is invalid: must be one of "
-                             + ", ".join(_KINDS))
+                             + ", ".join(_KINDS) + choice_hint(kind, _KINDS))
     allowed = {"uniform": {"low", "high"}, "loguniform": {"low", "high"}, "normal": {"mean", "std", "low", "high"},
                "choice": {"values"}}[kind] | {"distribution"}
     unknown = sorted(set(table) - allowed)
@@ -242,7 +242,7 @@ class SampleSpec:
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ParameterError(f"sweep.sample.method = {format_value(self.method)} is invalid: must be one of "
-                                 + ", ".join(METHODS))
+                                 + ", ".join(METHODS) + choice_hint(self.method, METHODS))
         for key, lo, hi in (("n", 1, MAX_SAMPLES), ("seed", 0, 2**63 - 1)):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not lo <= value <= hi:

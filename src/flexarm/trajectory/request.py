@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Mapping
 
-from ..errors import ParameterError, as_given, check_real, entry_name, format_value, read_float
+from ..errors import ParameterError, as_given, check_real, choice_hint, entry_name, format_value, read_float
 
 __all__ = ["PlanRequest", "OBJECTIVES", "EFFORT_FORMS", "parse_assignments", "parse_bounds"]
 
@@ -150,10 +150,12 @@ class PlanRequest:
                                      f"coordinate or input name -> value, e.g. {example} (SI units: m, rad, N, N·m)")
         if self.efforts not in EFFORT_FORMS:
             raise ParameterError(f"{as_given(named('efforts'), self.efforts)} is out of range: must be one of "
-                                 f"{', '.join(repr(o) for o in EFFORT_FORMS)}")
+                                 f"{', '.join(repr(o) for o in EFFORT_FORMS)}"
+                                 + choice_hint(self.efforts, EFFORT_FORMS))
         if self.objective not in OBJECTIVES:
             raise ParameterError(f"{as_given(named('objective'), self.objective)} is out of range: must be "
-                                 f"one of {', '.join(repr(o) for o in OBJECTIVES)}")
+                                 f"one of {', '.join(repr(o) for o in OBJECTIVES)}"
+                                 + choice_hint(self.objective, OBJECTIVES))
         if self.duration is not None:
             object.__setattr__(self, "duration", check_real(named("duration"), self.duration, lo=0.0, lo_open=True,
                                                             what="duration of the move, s"))
