@@ -248,6 +248,36 @@ def test_a_parameter_out_of_its_range_is_refused_naming_it(fmus, key, changes, s
                for message in logged), logged
 
 
+@pytest.mark.parametrize("key, tolerance, call", [
+    ("damped2", 1e-16, "SetupExperiment"), ("damped2", 1.5, "SetupExperiment"),
+    ("sampled3", 1e-14, "EnterInitializationMode"),
+])
+def test_a_co_simulation_tolerance_outside_solver_rtols_range_is_refused(fmus, key, tolerance, call):
+    """The importer's relative tolerance of a co-simulation becomes the FMU's solver.rtol: 1e-16 was taken without
+    a floor (digits a double does not hold; flexarm run refuses solver.rtol below 1e-13, the floor above SciPy's
+    100 machine epsilons), 1.5 ignored without a word; now either is an error (fmi2SetupExperiment,
+    fmi3EnterInitializationMode) logged with solver.rtol's range, as flexarm's own message of solver.rtol."""
+    from flexarm.parameters.solver import RTOL_FLOOR
+
+    logged = []
+    with pytest.raises(Exception, match=f"{call} failed"):
+        simulate_fmu(str(fmus[key].path), stop_time=0.01, output_interval=0.005, fmi_type="CoSimulation",
+                     relative_tolerance=tolerance, logger=lambda *args: logged.append(
+                         args[-1].decode() if isinstance(args[-1], bytes) else str(args[-1])))
+    said = f"must be >= {RTOL_FLOOR:g} and < 1 (relative tolerance of the integrator"
+    assert any(m.startswith(f"flexarm: the experiment's tolerance = {tolerance!r}") and said in m
+               and m.endswith("the experiment was not set up") for m in logged), logged
+
+
+def test_a_co_simulation_tolerance_at_the_floor_is_taken(fmus):
+    """solver.rtol's floor itself is allowed, as flexarm run allows it (a short co-simulation completes)."""
+    from flexarm.parameters.solver import RTOL_FLOOR
+
+    result = simulate_fmu(str(fmus["damped2"].path), stop_time=0.002, output_interval=0.001,
+                          fmi_type="CoSimulation", relative_tolerance=RTOL_FLOOR)
+    assert len(result) == 3
+
+
 @pytest.mark.parametrize("key, r", [("damped2", 2.5), ("damped2", 0.0), ("sampled3", -1.0)])
 def test_a_start_value_of_r_outside_the_beam_is_refused_at_initialization(fmus, key, r):
     """r beyond arm.L2 = 2 m was refused as "the mass matrix of the free coordinates is singular" (or simulated),

@@ -108,6 +108,10 @@ def model_header(fm: FmuModel, guid: str, kinds: tuple) -> str:
     par_names = [p[0] for p in fm.parameters]
     for tag, name in (("RTOL", "solver.rtol"), ("ATOL", "solver.atol")):
         lines.append(f"#define FA_PAR_{tag} {par_names.index(name)}")
+    # the importer's tolerance of a co-simulation is solver.rtol: the same range (its floor, RTOL_FLOOR), the same
+    # words as flexarm's (a tolerance of 1e-16 was taken without a word, asking for digits a double does not hold)
+    inside, words = _range_check("solver.rtol")
+    lines += [f"#define FA_RTOL_INSIDE(value) ({inside})", f"#define FA_RTOL_RANGE {_c_string(words)}"]
     vr_input0 = next((v.vr for v in fm.variables if v.kind == "input"), 0)
     lines += [f"#define FA_VR_INPUT0 {vr_input0}", f"#define FA_VR_TIME {len(fm.variables)}"]
     rmin, rmax = fm.end_stops if fm.end_stops is not None else (0.0, float("inf"))

@@ -5,10 +5,17 @@
 #include "flexarm_interface.h"
 
 /* the experiment: its start and stop time, and in co-simulation the importer's relative tolerance (the absolute
-   one keeps flexarm's ratio to it) */
-void fa_if_setup(fa_model *m, int cs, int tolerance_defined, double tolerance, double start_time,
-                 int stop_time_defined, double stop_time) {
-    if (tolerance_defined && cs && tolerance > 0 && tolerance < 1) {
+   one keeps flexarm's ratio to it), within solver.rtol's range: one outside it (below the floor of 1e-13, or not
+   < 1: it was ignored then, without a word) is refused, said in why, and nothing is set */
+int fa_if_setup(fa_model *m, int cs, int tolerance_defined, double tolerance, double start_time,
+                int stop_time_defined, double stop_time, char *why, size_t why_size) {
+    if (tolerance_defined && cs) {
+        double value = tolerance;
+        if (!(FA_RTOL_INSIDE(value))) {
+            snprintf(why, why_size, "flexarm: the experiment's tolerance = %.16g is out of range: %s (the "
+                     "co-simulation's solver.rtol); the experiment was not set up", tolerance, FA_RTOL_RANGE);
+            return FA_IF_RANGE;
+        }
         m->par[FA_PAR_ATOL] = m->par[FA_PAR_ATOL] * tolerance / m->par[FA_PAR_RTOL];
         m->par[FA_PAR_RTOL] = tolerance;
     }
@@ -16,6 +23,7 @@ void fa_if_setup(fa_model *m, int cs, int tolerance_defined, double tolerance, d
     m->t_in = start_time;
     m->stop_defined = stop_time_defined;
     m->stop_time = stop_time;
+    return FA_IF_OK;
 }
 
 int fa_if_get_reals(fa_model *m, const unsigned int vr[], size_t n, double value[]) {

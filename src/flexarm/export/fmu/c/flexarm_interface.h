@@ -16,8 +16,9 @@
 #define FA_IF_STEP (-3)        /* a communication step size <= 0 */
 #define FA_IF_RANGE (-4)       /* a parameter's value outside its range (not set; fa_if_set_reals says which) */
 
-void fa_if_setup(fa_model *m, int cs, int tolerance_defined, double tolerance, double start_time,
-                 int stop_time_defined, double stop_time);
+/* FA_IF_RANGE: a co-simulation's tolerance outside solver.rtol's range, said in why (why_size bytes); nothing set */
+int fa_if_setup(fa_model *m, int cs, int tolerance_defined, double tolerance, double start_time,
+                int stop_time_defined, double stop_time, char *why, size_t why_size);
 int fa_if_get_reals(fa_model *m, const unsigned int vr[], size_t n, double value[]);
 /* FA_IF_RANGE: the first value outside its parameter's range, said in why (why_size bytes); those before it are
    set, it and those after it are not */

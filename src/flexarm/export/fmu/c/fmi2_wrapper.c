@@ -73,7 +73,12 @@ void fmi2FreeInstance(fmi2Component c) { free(c); }
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
     fa_instance *s = (fa_instance *)c;
-    fa_if_setup(&s->m, s->type == fmi2CoSimulation, toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime);
+    char why[512];
+    if (fa_if_setup(&s->m, s->type == fmi2CoSimulation, toleranceDefined, tolerance, startTime, stopTimeDefined,
+                    stopTime, why, sizeof(why)) != FA_IF_OK) {
+        fa_log(s, fmi2Error, "logStatusError", why);
+        return fmi2Error;
+    }
     return fmi2OK;
 }
 

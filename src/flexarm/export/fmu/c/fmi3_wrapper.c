@@ -106,7 +106,12 @@ void fmi3FreeInstance(fmi3Instance instance) { free(instance); }
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
     fa_instance *s = (fa_instance *)instance;
-    fa_if_setup(&s->m, s->cs, toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime);
+    char why[512];
+    if (fa_if_setup(&s->m, s->cs, toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime, why,
+                    sizeof(why)) != FA_IF_OK) {
+        fa_log(s, fmi3Error, why);
+        return fmi3Error;
+    }
     s->initializing = 1;
     return fmi3OK;
 }
