@@ -291,3 +291,13 @@ if __name__ == "__main__":
     text = describe(g)
     print(text or "no cycle")
     sys.exit(1 if text else 0)
+
+
+def test_the_operating_points_refusal_of_r_lives_with_the_operating_points():
+    """``check_protrusion`` (an operating point's r outside (0, arm.L2]) is the operating-point module's: its one
+    caller, ``holding_state``'s equilibrium, is there; it stood in flexarm.linear.linearize, whose operating
+    points (``_operating_point``) are linearized beyond L2, as a run goes there."""
+    from flexarm.linear import linearize, operating_point
+
+    assert operating_point.check_protrusion.__module__ == "flexarm.linear.operating_point"
+    assert not hasattr(linearize, "check_protrusion")

@@ -148,39 +148,6 @@ def _dof(plant) -> int:
                         f"{type(plant).__name__}") from None
 
 
-def check_protrusion(plant, r, name: str) -> None:
-    """Refuse an operating point's protruding length ``r`` (m) outside (0, arm.L2] of a telescoping ``plant``
-    (``checks_telescoping_geometry``); ``name`` says what r is, for the message.  Another plant's first coordinate
-    must be > 0, as before.
-
-    Parameters
-    ----------
-    plant : Plant
-        The plant the operating point is of.
-    r : float
-        The first coordinate of the operating point (r, m, of the arm).
-    name : str
-        How the caller gave r (``"q[0] (r)"``, ``"rigid r"``).
-
-    Raises
-    ------
-    flexarm.errors.ParameterError
-        Naming ``name``, r and the range (at r = 0 the beam model is singular; beyond L2 the inside part of beam 2
-        would have a negative length).
-    """
-    r = float(r)
-    if not plant.checks_telescoping_geometry:
-        if not r > 0.0:
-            raise ParameterError(f"{name} = {format_value(r)} m is out of range: must be > 0 (the beam model is "
-                                 "singular at r = 0)")
-        return
-    L2 = float(plant.arm.L2)
-    if not 0.0 < r <= L2:
-        raise ParameterError(f"{name} = {format_value(r)} m is out of range: must be > 0 and <= arm.L2 = {L2:g} m "
-                             "(the protruding length of beam 2: the beam model is singular at r = 0, and beyond L2 "
-                             "the inside part of beam 2 would have a negative length)")
-
-
 def _operating_point(plant, dof: int, q, qd) -> tuple[np.ndarray, np.ndarray]:
     """(q, q̇) as float arrays of ``dof`` finite numbers with r > 0, or a ParameterError naming the one refused (a
     NaN modal coordinate gave a matrix of NaNs, a 2-D q a broadcasting error from inside the controller).

@@ -18,12 +18,45 @@ from __future__ import annotations
 import numpy as np
 
 from ..elements.base import summed_force
-from ..errors import check_array
+from ..errors import ParameterError, check_array, format_value
 from ..plant_protocol import ArmPlant
-from .linearize import check_protrusion, force_element_linear_model, plant_jacobian_module
+from .linearize import force_element_linear_model, plant_jacobian_module
 
 __all__ = ["generalized_force", "flexible_matrices", "steady_equilibrium", "holding_input", "holding_state",
            "holding_controller_state"]
+
+
+def check_protrusion(plant, r, name: str) -> None:
+    """Refuse an operating point's protruding length ``r`` (m) outside (0, arm.L2] of a telescoping ``plant``
+    (``checks_telescoping_geometry``); ``name`` says what r is, for the message.  Another plant's first coordinate
+    must be > 0, as before.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant the operating point is of.
+    r : float
+        The first coordinate of the operating point (r, m, of the arm).
+    name : str
+        How the caller gave r (``"rigid r"``).
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        Naming ``name``, r and the range (at r = 0 the beam model is singular; beyond L2 the inside part of beam 2
+        would have a negative length).
+    """
+    r = float(r)
+    if not plant.checks_telescoping_geometry:
+        if not r > 0.0:
+            raise ParameterError(f"{name} = {format_value(r)} m is out of range: must be > 0 (the beam model is "
+                                 "singular at r = 0)")
+        return
+    L2 = float(plant.arm.L2)
+    if not 0.0 < r <= L2:
+        raise ParameterError(f"{name} = {format_value(r)} m is out of range: must be > 0 and <= arm.L2 = {L2:g} m "
+                             "(the protruding length of beam 2: the beam model is singular at r = 0, and beyond L2 "
+                             "the inside part of beam 2 would have a negative length)")
 
 
 def generalized_force(plant, q, qd, t: float = 0.0) -> np.ndarray:
