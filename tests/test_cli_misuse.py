@@ -917,3 +917,35 @@ def test_a_choice_far_from_every_one_gets_no_hint_and_a_spec_choice_gets_one(tmp
     (tmp_path / "spec.toml").write_text(_PARAMETERS + _EXPERIMENT + '[fit]\nloss = "sof_l1"\n', encoding="utf-8")
     one_line_error(capsys, main(["identify", str(tmp_path / "spec.toml"), "--out", str(tmp_path / "o")]),
                    "fit.loss = 'sof_l1' is out of range", "did you mean 'soft_l1'?")
+
+
+# --------------------------------------------------------------------------- an option of one value given twice
+
+@pytest.mark.parametrize("command, needle", [
+    (["modes", "--n", "2", "--n", "3"], "flexarm modes: --n is given twice with different values (--n 2 and --n 3)"),
+    (["modes", "--n=2", "--n", "3"], "(--n 2 and --n 3)"),
+    (["run", "base", "--out", "a", "--ou", "b"], "flexarm run: --out is given twice"),  # (an abbreviation argparse takes)
+    (["sweep", "base", "--grid", "arm.EI=1,2", "--dry-run", "--jobs", "1", "-j2"],
+     "--jobs is given twice with different values (--jobs 1 and -j 2)"),
+    (["plan", "base", "--to", "r=1", "--to", "r=2"], "flexarm plan: --to is given twice"),
+    (["analyze", "frequencies", "base", "--count", "5", "--count", "6"], "flexarm analyze frequencies: --count is"),
+])
+def test_an_option_of_one_value_given_twice_is_refused(tmp_path, capsys, monkeypatch, command, needle):
+    """argparse keeps the last of ``--out a --out b`` without a word (the first was ignored); now one line names
+    both, before any work."""
+    monkeypatch.chdir(tmp_path)
+    one_line_error(capsys, main(command), needle, "the last would silently win; give it once")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_option_given_twice_with_one_value_passes(capsys):
+    """The same value twice is harmless; repeatable options (--set, --grid) are not of one value."""
+    assert main(["modes", "--n", "2", "--n", "2", "--json"]) == 0
+    assert main(["sweep", "base", "--grid", "arm.EI=1000,1100", "--grid", "arm.mp=0.1,0.2", "--dry-run"]) == 0
+    capsys.readouterr()
+
+
+def test_the_shaper_of_a_plant_that_takes_none_is_refused(capsys):
+    """``flexarm shaper two-mass`` printed impulses for r, θ and φ against the arm's modes (q11_dot, ...): the
+    two-mass servo follows its own step, not [reference] and [shaper]."""
+    one_line_error(capsys, main(["shaper", "two-mass"]), "plant = 'two-mass' takes no input shaper")

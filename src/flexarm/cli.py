@@ -155,12 +155,11 @@ def _shown_path(name) -> str:
     return repr(text) if len(text) <= 80 else repr(text[:60]) + f" … ({len(text)} characters)"
 
 
-def _unrecognized(parser, argv, extra) -> str:
-    """The message for what argparse could not place: the command it was given to, the first such word and the
-    command's option it most resembles (``--grdi`` -> ``--grid``: :func:`flexarm.errors.closest_name`, the one
-    rule of flexarm's suggestions)."""
+def _command_of(parser, argv) -> tuple[str, argparse.ArgumentParser, list]:
+    """The (sub)command ``argv`` goes to (``analyze`` -> ``frequencies``): its name (``flexarm analyze
+    frequencies``), its parser and the words after its name."""
     names, command, words = [], parser, list(argv)
-    while True:  # the (sub)command the words went to: analyze -> frequencies
+    while True:
         sub = next((a for a in command._actions if isinstance(a, argparse._SubParsersAction)), None)
         word = next((w for w in words if not w.startswith("-")), None) if sub is not None else None
         if sub is None or word not in sub.choices:
@@ -168,7 +167,52 @@ def _unrecognized(parser, argv, extra) -> str:
         names.append(word)
         command = sub.choices[word]
         words = words[words.index(word) + 1:]
-    name = " ".join(["flexarm", *names])
+    return " ".join(["flexarm", *names]), command, words
+
+
+def _given_twice(parser, argv) -> str | None:
+    """The message for an option of one value given twice with different values (``--out a --out b``,
+    ``--n 2 --n 3``), or None: argparse keeps the last without a word.  An option given as ``--opt=VALUE``, as an
+    abbreviation argparse accepts (``--ou``) or as ``-jN`` counts as the same option; the same value twice is
+    harmless and passes; repeatable options (``--set``, ``--grid``) are not of one value."""
+    name, command, words = _command_of(parser, argv)
+    single = {o: a for a in command._actions if type(a) is argparse._StoreAction for o in a.option_strings}
+    options = [o for a in command._actions for o in a.option_strings]
+    seen: dict = {}
+    i = 0
+    while i < len(words):
+        word = words[i]
+        i += 1
+        if word == "--":
+            break
+        if not word.startswith("-") or NEGATIVE_NUMBER.match(word):
+            continue
+        option, eq, value = word.partition("=")
+        if option not in options and option.startswith("--"):  # an abbreviation (argparse refuses an ambiguous one)
+            full = [o for o in options if o.startswith(option)]
+            option = full[0] if len(full) == 1 else option
+        elif option not in options and len(option) > 2 and option[:2] in single:  # -j4
+            option, eq, value = option[:2], "=", word[2:]
+        action = single.get(option)
+        if action is None:
+            continue
+        if not eq:
+            value = words[i] if i < len(words) else ""
+            i += 1
+        typed = f"{option} {value}"
+        if action in seen and seen[action][1] != value:
+            option = max(action.option_strings, key=len)  # (--jobs, given as -j)
+            return (f"{name}: {option} is given twice with different values ({seen[action][0]} and {typed}): the "
+                    "last would silently win; give it once")
+        seen.setdefault(action, (typed, value))
+    return None
+
+
+def _unrecognized(parser, argv, extra) -> str:
+    """The message for what argparse could not place: the command it was given to, the first such word and the
+    command's option it most resembles (``--grdi`` -> ``--grid``: :func:`flexarm.errors.closest_name`, the one
+    rule of flexarm's suggestions)."""
+    name, command, _ = _command_of(parser, argv)
     first = str(extra[0])
     if not first.startswith("-"):
         return f"{name}: unexpected argument {first!r} (see {name} --help)"
@@ -205,6 +249,9 @@ def main(argv=None, program: bool = False) -> int:
         args, extra = parser.parse_known_args(argv)
         if extra:  # (argparse's was the top-level usage and "unrecognized arguments: --grdi arm.mp=1")
             raise ParameterError(_unrecognized(parser, argv, extra))
+        twice = _given_twice(parser, argv)
+        if twice:
+            raise ParameterError(twice)
         args._program = program  # the process ends with the command (commands.collector_off_until_exit)
         if args.version:
             from .version import __version__

@@ -101,6 +101,13 @@ def execute(args) -> int:
     if args.out is not None:
         output_folder(args.out, marks=("shaper.json", "sensitivity.png"), writer="flexarm shaper")
     config = load_scenario(args.scenario, args.overrides)
+    from ..errors import ParameterError
+    from ..plants import plant_class
+
+    if not plant_class(config).follows_reference:  # (two-mass printed the arm's axes and modes, which it has not)
+        raise ParameterError(f"plant = {config.plant!r} takes no input shaper: its servo follows its own step, not "
+                             "[reference] and [shaper]; flexarm shaper designs the arm's (plant = 'arm', e.g. "
+                             "scenario base)")
     if args.type is not None or config.shaper.type == "none":
         config = load_scenario(args.scenario, list(args.overrides) + [f"shaper.type={args.type or 'zvd'}"])
     design = shaper_design(config)
