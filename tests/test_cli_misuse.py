@@ -949,3 +949,30 @@ def test_the_shaper_of_a_plant_that_takes_none_is_refused(capsys):
     """``flexarm shaper two-mass`` printed impulses for r, θ and φ against the arm's modes (q11_dot, ...): the
     two-mass servo follows its own step, not [reference] and [shaper]."""
     one_line_error(capsys, main(["shaper", "two-mass"]), "plant = 'two-mass' takes no input shaper")
+
+
+def test_a_sweep_of_a_scenario_with_nothing_to_sweep_is_refused(tmp_path, capsys, monkeypatch):
+    """``flexarm sweep base`` (the --grid forgotten) ran the scenario once, as a one-point sweep folder."""
+    monkeypatch.chdir(tmp_path)
+    one_line_error(capsys, main(["sweep", "base"]), "flexarm sweep base: nothing to sweep: give --grid",
+                   "flexarm run base")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_grid_with_an_empty_value_between_commas_is_refused(capsys):
+    """``--grid arm.EI=1000,,2000`` swept two values, the one between the commas dropped without a word (a
+    trailing comma stays harmless)."""
+    one_line_error(capsys, main(["sweep", "base", "--grid", "arm.EI=1000,,2000", "--dry-run"]),
+                   "--grid 'arm.EI=1000,,2000' is invalid: a value between two commas is empty")
+    assert main(["sweep", "base", "--grid", "arm.EI=1000,2000,", "--dry-run"]) == 0
+    capsys.readouterr()
+
+
+def test_a_dry_run_with_json_prints_the_points_as_json(capsys):
+    """``--dry-run --json`` printed the text listing: --json was ignored."""
+    import json
+
+    assert main(["sweep", "base", "--grid", "arm.EI=1000,2000", "--dry-run", "--json"]) == 0
+    points = json.loads(capsys.readouterr().out)
+    assert [p["values"] for p in points] == [{"arm.EI": 1000}, {"arm.EI": 2000}]
+    assert [p["index"] for p in points] == [0, 1] and all(len(p["run_id"]) == 12 for p in points)

@@ -102,6 +102,10 @@ def build_sweep(args):
         if has_sweep:
             sweep = load_spec(text)
     if sweep is None:
+        if not (args.grid or args.ranges or args.zips or args.samples):  # (it ran the scenario once, as a sweep)
+            raise ParameterError(f"flexarm sweep {text}: nothing to sweep: give --grid KEY=v1,v2,..., --range, "
+                                 f"--zip or --sample (or a sweep file with a [sweep] table); one run of a scenario "
+                                 f"is flexarm run {text}")
         sweep = Sweep(scenario=text)
     given: dict = {}  # variable -> the option that gave it (a second would replace the first silently)
     from_file = {**sweep.grid, **sweep.zipped, **(sweep.sample.parameters if sweep.sample else {})}
@@ -185,7 +189,12 @@ def execute(args) -> int:
         plan = Plan.from_sweep(sweep)  # every point validated, once
         points = plan.points
         if args.dry_run:
-            for p in points:
+            if args.json:  # (--json printed the text listing)
+                from ..results import jsonable
+
+                print(json.dumps(jsonable([{"index": p.index, "run_id": p.run_id, "values": dict(p.values)}
+                                           for p in points]), indent=2))
+            for p in points if not args.json else ():
                 shown = ", ".join(f"{k}={v!r}" for k, v in p.values.items())
                 print(f"{p.index:4d}  {p.run_id}  {shown}")
             print(f"{len(points)} points, {len({p.run_id for p in points})} distinct runs", file=sys.stderr)

@@ -57,8 +57,9 @@ def parse_value(text: str) -> Any:
         return text
 
 
-def split_top_level(text: str) -> list[str]:
-    """Split on commas outside brackets, braces and quotes ("[1,2],[3,4]" -> two items)."""
+def split_top_level(text: str, empty: bool = False) -> list[str]:
+    """Split on commas outside brackets, braces and quotes ("[1,2],[3,4]" -> two items); ``empty``: keep the
+    empty items ("1,,2" -> "1", "", "2"), else dropped."""
     items, depth, quote, cur = [], 0, "", []
     for ch in text:
         if quote:
@@ -75,7 +76,7 @@ def split_top_level(text: str) -> list[str]:
             continue
         cur.append(ch)
     items.append("".join(cur))
-    return [i.strip() for i in items if i.strip()]
+    return [i.strip() for i in items if empty or i.strip()]
 
 
 def parse_grid_option(text: str) -> tuple[str, list]:
@@ -86,6 +87,9 @@ def parse_grid_option(text: str) -> tuple[str, list]:
     items = split_top_level(values)
     if not items:
         raise ParameterError(f"--grid {text!r} has no values: must be KEY=v1,v2,...")
+    if "" in split_top_level(values, empty=True)[:-1]:  # (1,,2 dropped the value between the commas silently)
+        raise ParameterError(f"--grid {text!r} is invalid: a value between two commas is empty: must be "
+                             "KEY=v1,v2,... (e.g. arm.EI=500,1121.9)")
     return key.strip(), [parse_value(v) for v in items]
 
 
