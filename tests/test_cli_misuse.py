@@ -976,3 +976,26 @@ def test_a_dry_run_with_json_prints_the_points_as_json(capsys):
     points = json.loads(capsys.readouterr().out)
     assert [p["values"] for p in points] == [{"arm.EI": 1000}, {"arm.EI": 2000}]
     assert [p["index"] for p in points] == [0, 1] and all(len(p["run_id"]) == 12 for p in points)
+
+
+def test_a_deflection_scale_beyond_a_billion_is_refused(tmp_path, capsys):
+    """``flexarm animate RUN --scale 1e300`` was a LinAlgError traceback from Matplotlib's projection (the drawn
+    coordinates overflow); the scale is checked before the run folder is read."""
+    from flexarm.viz.geometry import MAX_SCALE, parse_scale
+
+    one_line_error(capsys, main(["animate", str(tmp_path), "--scale", "1e300"]),
+                   "--scale '1e300' is out of range: must be 'auto' or a number > 0 and <= 1e+09")
+    assert parse_scale(str(MAX_SCALE)) == MAX_SCALE
+
+
+def test_a_ring_down_of_the_time_column_or_of_too_few_samples_is_told_so(tmp_path, capsys):
+    """``--column t`` analysed the time column as a signal ("no mode found", exit 0); a record of too few samples
+    was told as "--window 0,0.004: ...", a --window the user never gave."""
+    data = tmp_path / "d.csv"
+    data.write_text("t,strain_V\n" + "".join(f"{k * 0.001},{k % 3}\n" for k in range(40)), encoding="utf-8")
+    one_line_error(capsys, main(["identify", "--modal", str(data), "--column", "t"]),
+                   "--column 't' is the time column (--time t)")
+    data.write_text("t,strain_V\n" + "".join(f"{k * 0.001},{k % 3}\n" for k in range(5)), encoding="utf-8")
+    line = one_line_error(capsys, main(["identify", "--modal", str(data)]),
+                          "d.csv holds 5 samples (t = 0 to 0.004 s); the matrix pencil needs at least 20")
+    assert "--window" not in line

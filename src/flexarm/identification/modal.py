@@ -276,6 +276,9 @@ def ringdown_study(data, columns=None, time: str = "t", time_unit: str | None = 
         if missing:
             raise ParameterError(f"--column {', '.join(map(repr, missing))}: not in {path.name} (columns: "
                                  f"{', '.join(map(repr, list(table)[:40]))})")
+        if time in columns:  # (the time column analysed as a signal: "no mode found", exit 0)
+            raise ParameterError(f"--column {time!r} is the time column (--time {time}): name the signal columns to "
+                                 "analyse, e.g. --column strain_V")
         names = list(columns)
     else:
         names = [c for c in VIBRATION_COLUMNS if c in table]
@@ -291,8 +294,9 @@ def ringdown_study(data, columns=None, time: str = "t", time_unit: str | None = 
                              f"{t[-1]:g} s: t = 0 is the first sample of {time!r}): give T0,T1 within it")
     inside = (t >= lo - tol) & (t <= hi + tol)
     if int(inside.sum()) < 20:
-        raise ParameterError(f"--window {lo:g},{hi:g}: {int(inside.sum())} samples of {path.name} in it; the matrix "
-                             "pencil needs at least 20")
+        where = (f"--window {lo:g},{hi:g}: {int(inside.sum())} samples of {path.name} in it" if window is not None
+                 else f"{path.name} holds {int(inside.sum())} samples (t = 0 to {hi:g} s)")  # (named --window, not given)
+        raise ParameterError(f"{where}; the matrix pencil needs at least 20")
     if uniform_step(t[inside]) is None:
         raise ParameterError(f"{path.name}: the samples in the window are not uniformly spaced (the matrix pencil "
                              "needs a constant step)")

@@ -28,7 +28,7 @@ from .. import kinematics
 from ..errors import ParameterError, as_given
 from ..modes import ClampedFreeModes
 
-__all__ = ["ArmGeometry", "DRAW_XI", "DRAW_Z", "nice_scale", "parse_scale", "scale_text"]
+__all__ = ["ArmGeometry", "DRAW_XI", "DRAW_Z", "MAX_SCALE", "nice_scale", "parse_scale", "scale_text"]
 
 #: Positions ξ along the protruding part at which beam 2 is drawn (25 points: smooth for up to 4 modes).
 DRAW_XI = np.linspace(0.0, 1.0, 25)
@@ -51,6 +51,11 @@ def nice_scale(value: float) -> float:
     return 10.0**exponent  # pragma: no cover - unreachable
 
 
+#: The largest deflection scale: a nanometre drawn as a metre.  Beyond it the picture shows the integrator's
+#: rounding, not the bending, and the drawn coordinates overflow Matplotlib's projection (1e300: a LinAlgError).
+MAX_SCALE = 1e9
+
+
 def parse_scale(text, name: str = "scale") -> float | None:
     """``"auto"`` -> None; a number > 0 (as text or number) -> float; else :class:`ParameterError` naming ``name``
     (as the caller gave it: the keyword, or ``flexarm animate``'s ``"--scale"``)."""
@@ -63,6 +68,9 @@ def parse_scale(text, name: str = "scale") -> float | None:
     if not (math.isfinite(value) and value > 0):
         raise ParameterError(f"{as_given(name, text)} is invalid: must be 'auto' or a number > 0 (deflection scale "
                              "factor, 1)")
+    if value > MAX_SCALE:
+        raise ParameterError(f"{as_given(name, text)} is out of range: must be 'auto' or a number > 0 and <= "
+                             f"{MAX_SCALE:g} (deflection scale factor, 1: a nanometre drawn as a metre at most)")
     return value
 
 
@@ -350,9 +358,10 @@ class ArmGeometry:
         return float(self.L1 + max(float(r.max()) if r.size else 0.0, 0.0, self.L2 - self.L1))
 
     def auto_scale(self) -> float:
-        """A 1-2-5 deflection scale (>= 1) that makes the largest tip deflection about 15 % of the reach (6–15 %: a 1-2-5 number)."""
+        """A 1-2-5 deflection scale (>= 1) that makes the largest tip deflection about 15 % of the reach (6–15 %:
+        a 1-2-5 number), at most :data:`MAX_SCALE`."""
         peak = self.peak_tip_deflection()
-        return nice_scale(AUTO_TARGET_FRACTION * self.reach() / peak) if peak > 0 else 1.0
+        return min(nice_scale(AUTO_TARGET_FRACTION * self.reach() / peak), MAX_SCALE) if peak > 0 else 1.0
 
 
 def _goal(config: dict):
