@@ -999,3 +999,20 @@ def test_a_ring_down_of_the_time_column_or_of_too_few_samples_is_told_so(tmp_pat
     line = one_line_error(capsys, main(["identify", "--modal", str(data)]),
                           "d.csv holds 5 samples (t = 0 to 0.004 s); the matrix pencil needs at least 20")
     assert "--window" not in line
+
+
+@pytest.mark.parametrize("command, needle", [
+    (["sweep", "base", "--grid", "arm.EI=1000,2000", "--timeout", "1e309", "--dry-run"],
+     "--timeout 1e309 is out of range (beyond the largest float, ±1.8e308): must be a finite number > 0"),
+    (["plan", "base", "--to", "r=1", "--duration", "1e309"], "--duration 1e309 is out of range (beyond the largest"),
+])
+def test_a_float_option_beyond_the_largest_float_is_refused_as_typed(capsys, command, needle):
+    """A float option's 1e309 was refused as 'inf' (argparse's float()), not as typed."""
+    one_line_error(capsys, main(command), needle)
+
+
+def test_a_tune_budget_beyond_a_sweeps_points_is_refused(capsys, monkeypatch):
+    """``--budget 99999999999999999999`` ran generation after generation without end."""
+    _no_runs(monkeypatch)
+    one_line_error(capsys, main(["tune", "fast", "--tune", "servo.omega_phi=10:50", "--budget",
+                                 "99999999999999999999"]), "--budget 99999999999999999999 is out of range: must be an integer >= 4 and <= 1000000")

@@ -77,8 +77,27 @@ def _parser(argv=None) -> argparse.ArgumentParser:
         p._negative_number_matcher = NEGATIVE_NUMBER
         if words is None or _named(words, group, mod):
             mod.add_arguments(p)
+            _read_floats_as_typed(p)
         p.set_defaults(_execute=mod.execute, _module=mod)
     return ap
+
+
+def _float(text: str) -> float:
+    """A float option's value: :func:`flexarm.errors.read_float` (``--timeout 1e309`` is refused as typed, not as
+    ``inf``); argparse names the type ``float`` in its message of a word that is no number."""
+    from .errors import read_float
+
+    return read_float(text)
+
+
+_float.__name__ = "float"
+
+
+def _read_floats_as_typed(parser: argparse.ArgumentParser) -> None:
+    """Every ``type=float`` option of ``parser`` (its argument groups' too) read by :func:`_float`."""
+    for action in parser._actions:
+        if action.type is float:
+            action.type = _float
 
 
 #: A command-line word that is a negative number (a value), not an option (CPython >= 3.12.7's rule).

@@ -313,13 +313,18 @@ def check_method(method: str, budget: int, *, names: tuple[str, str] = ("method"
     Raises
     ------
     flexarm.errors.ParameterError
-        An unknown method, a budget below 4, or below 5 (SciPy's smallest population) for differential evolution.
+        An unknown method, a budget below 4 or above a sweep's most points (1,000,000), or below 5 (SciPy's
+        smallest population) for differential evolution.
     """
     method_name, budget_name = names
     if method not in METHODS:
         raise ParameterError(f"{as_given(method_name, method)} is out of range: must be 'differential-evolution' or "
                              "'nelder-mead'")
-    budget = int(check_real(budget_name, budget, lo=4, integer=True, what="candidates evaluated at most"))
+    from ..sweep.values import MAX_POINTS
+
+    # (at most a sweep's points: --budget 99999999999999999999 ran generation after generation, without end)
+    budget = int(check_real(budget_name, budget, lo=4, hi=MAX_POINTS, integer=True,
+                            what="candidates evaluated at most"))
     if method == "differential-evolution" and budget < 5:
         other = f"{method_name} nelder-mead" if method_name.startswith("--") else f"{method_name}='nelder-mead'"
         raise ParameterError(f"{as_given(budget_name, budget)} is out of range: must be >= 5 candidates for "
