@@ -462,7 +462,7 @@ def test_a_tune_problem_names_its_fields_as_the_keywords_a_caller_passed(fields,
 
 @pytest.mark.parametrize("method, budget, message", [
     ("nelder", 40, "method = 'nelder' is out of range: must be 'differential-evolution' or 'nelder-mead'"),
-    ("nelder-mead", 3, "budget = 3 is out of range: must be an integer >= 4 (candidates evaluated at most)"),
+    ("nelder-mead", 3, "budget = 3 is out of range: must be an integer >= 4 and <= 1000000 (candidates evaluated at most)"),
     ("differential-evolution", 4, "budget = 4 is out of range: must be >= 5 candidates for differential evolution "
                                   "(SciPy's smallest population), or use method='nelder-mead'"),
 ])
