@@ -1016,3 +1016,18 @@ def test_a_tune_budget_beyond_a_sweeps_points_is_refused(capsys, monkeypatch):
     _no_runs(monkeypatch)
     one_line_error(capsys, main(["tune", "fast", "--tune", "servo.omega_phi=10:50", "--budget",
                                  "99999999999999999999"]), "--budget 99999999999999999999 is out of range: must be an integer >= 4 and <= 1000000")
+
+
+def test_an_output_file_in_a_folder_that_cannot_be_written_is_named_as_given(tmp_path, capsys, monkeypatch):
+    """``flexarm export fmu base --out /sys/kernel/x.fmu`` (or view's, animate's --out) said "--out '/sys/kernel'
+    cannot be written", naming the folder as the value of --out; now the file as given, and the folder."""
+    from pathlib import Path
+
+    import flexarm.fileio
+
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    monkeypatch.setattr(flexarm.fileio, "_can_create_in", lambda where: Path(where) != folder)  # (root writes anywhere)
+    line = one_line_error(capsys, main(["export", "fmu", "base", "--out", f"{folder}/x.fmu"]),
+                          f"--out '{folder}/x.fmu' cannot be written: '{folder}' is not writable")
+    assert f"--out '{folder}' " not in line

@@ -128,7 +128,8 @@ def file_starts_with_mark(path, mark: bytes, head: int = 65536) -> bool:
         return mark in fh.read(head)
 
 
-def check_output_dir(path, what: str = "--out", replaced: bool = False, marks=None, writer: str = "") -> Path:
+def check_output_dir(path, what: str = "--out", replaced: bool = False, marks=None, writer: str = "", *,
+                     given=None) -> Path:
     """Make sure ``path`` can be an output folder before any work is done; return it.
 
     The folder may exist (as a folder) or not; its nearest existing ancestor must be a writable folder.
@@ -144,14 +145,15 @@ def check_output_dir(path, what: str = "--out", replaced: bool = False, marks=No
     flexarm.errors.ParameterError
         One line naming the folder and why it cannot be used: an existing file, a path under a file, a
         loop of symbolic links, a link to nothing, a location that is not writable, the current folder for ``replaced``, a folder
-        of other files for ``marks``.
+        of other files for ``marks``.  ``given``: the path the caller was given, when ``path`` is its folder (an
+    output file's): the messages name it (``--out 'x/page.html' cannot be written: 'x' is not writable``).
     """
     import errno
 
     from .errors import ParameterError
 
     path = Path(path)
-    text = str(path)
+    text = str(path if given is None else given)
     try:
         os.stat(path)
     except OSError as exc:
@@ -164,7 +166,8 @@ def check_output_dir(path, what: str = "--out", replaced: bool = False, marks=No
     probe = path
     while not probe.exists():
         if probe.is_symlink():  # (a run made the folder it names, on a disk not mounted say; a plan's FileExistsError)
-            where = f"{text!r} is" if probe == path else f"{text!r} cannot be written: {str(probe)!r} is"
+            where = f"{text!r} is" if probe == path and given is None else \
+                f"{text!r} cannot be written: {str(probe)!r} is"
             raise ParameterError(f"{what} {where} a symbolic link to {os.readlink(probe)!r}, which does not exist: "
                                  f"flexarm makes no folder where a link points; create that folder, or give another "
                                  f"{what}")

@@ -238,7 +238,7 @@ def output_file(path, what: str = "--out", ours=None, kind: str = "a file"):
     folder = path.parent
     if folder.exists() and not folder.is_dir():
         raise ParameterError(f"{what} {str(path)!r} cannot be written: {str(folder)!r} is a file, not a folder")
-    check_output_dir(folder, what)  # a path under a file, or a folder that is not writable: it says which
+    check_output_dir(folder, what, given=path)  # a path under a file, or a folder that is not writable: it says which
     return path
 
 
