@@ -1031,3 +1031,16 @@ def test_an_output_file_in_a_folder_that_cannot_be_written_is_named_as_given(tmp
     line = one_line_error(capsys, main(["export", "fmu", "base", "--out", f"{folder}/x.fmu"]),
                           f"--out '{folder}/x.fmu' cannot be written: '{folder}' is not writable")
     assert f"--out '{folder}' " not in line
+
+
+@pytest.mark.parametrize("command, needle", [
+    (["tune", "fast", "--tune", "servo.omega_phi=10:50", "--method", "nelder-mead", "--seed", "3"],
+     "--seed 3 applies only to --method differential-evolution"),
+    (["compare", "fast", "--controllers", "servo,lqr", "--plan-residual", "0.001"],
+     "--plan-residual 0.001 applies only to a planned move: give a plan+<controller> in --controllers"),
+])
+def test_an_option_that_does_nothing_with_the_others_is_refused(capsys, monkeypatch, command, needle):
+    """Nelder-Mead draws nothing (--seed was ignored), and --plan-residual bounds only a plan+ controller's move
+    (ignored without one): each said, before any run."""
+    _no_runs(monkeypatch)
+    one_line_error(capsys, main(command), needle)

@@ -56,7 +56,12 @@ def execute(args) -> int:
     from ..compare import parse_controllers
     from ..sweep import check_engine_options
 
-    parse_controllers(args.controllers, "--controllers")
+    choices = parse_controllers(args.controllers, "--controllers")
+    if args.plan_residual is not None and not any(c.planned for c in choices):  # (it was ignored without a word)
+        from ..errors import ParameterError
+
+        raise ParameterError(f"--plan-residual {args.plan_residual:g} applies only to a planned move: give a "
+                             f"plan+<controller> in --controllers (e.g. plan+servo), or leave it out")
     check_engine_options(None, args.jobs, names=ENGINE_OPTIONS)
     if args.timeout is not None:
         check_real("--timeout", args.timeout, lo=0.0, lo_open=True, what="wall-time limit of one run, s")

@@ -41,8 +41,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--robust", choices=("worst", "mean"), default="worst", help="over the arms (default worst)")
     parser.add_argument("--method", choices=("differential-evolution", "nelder-mead"), default="differential-evolution")
     parser.add_argument("--budget", type=int, default=60, help="candidates evaluated at most (default 60)")
-    parser.add_argument("--seed", type=int, default=0,
-                        help="seed of differential evolution's population, 0 to 2**32 - 1 (default 0)")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="seed of differential evolution's population, 0 to 2**32 - 1 (default 0; Nelder-Mead "
+                             "draws nothing: refused with it)")
     parser.add_argument("--jobs", "-j", type=int, default=None, help="worker processes (default: all cores)")
     parser.add_argument("--scheduler", default=None, help="Dask scheduler (local, local:N or tcp://host:port)")
     parser.add_argument("--connect-timeout", type=float, default=None, metavar="SECONDS",
@@ -131,7 +132,10 @@ def execute(args) -> int:
     from ..optimize.tune import check_method, check_seed
 
     check_method(args.method, args.budget, names=("--method", "--budget"))  # (tune() words them as its keywords)
-    check_seed(args.seed, "--seed")
+    if args.seed is not None and args.method == "nelder-mead":  # (it was ignored without a word)
+        raise ParameterError(f"--seed {args.seed} applies only to --method differential-evolution: Nelder-Mead "
+                             "starts from the scenario's values and draws nothing; leave it out")
+    seed = check_seed(0 if args.seed is None else args.seed, "--seed")
     from ..sweep import check_engine_options, make_engine
     from . import ENGINE_OPTIONS
 
@@ -146,7 +150,7 @@ def execute(args) -> int:
     engine.check()
     print(f"flexarm: tuning {', '.join(problem.parameters)} on '{args.scenario}' ({_arms(len(arms))}) -> {out}",
           file=sys.stderr)
-    result = tune(problem, out, method=args.method, budget=args.budget, seed=args.seed, engine=engine)
+    result = tune(problem, out, method=args.method, budget=args.budget, seed=seed, engine=engine)
     best = ", ".join(f"{k} = {v:.6g}" for k, v in result.best.items())
     # (the cost of a candidate whose runs never reach the objective is the penalty alone: not a value in s or m)
     reached = any(math.isfinite(row[args.objective]) for row in result.per_arm)
