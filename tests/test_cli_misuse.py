@@ -1044,3 +1044,11 @@ def test_an_option_that_does_nothing_with_the_others_is_refused(capsys, monkeypa
     (ignored without one): each said, before any run."""
     _no_runs(monkeypatch)
     one_line_error(capsys, main(command), needle)
+
+
+def test_a_varied_value_that_another_parameter_refuses_is_named(tmp_path, capsys):
+    """``analyze frequencies --vary arm.L2 --values 0.1`` (and a stability map's arm.L2 grid) said only
+    'initial.r = 1.0 is out of range: ... <= arm.L2 = 0.1', not which value of the varied parameter did it."""
+    one_line_error(capsys, main(["analyze", "frequencies", "base", "--vary", "arm.L2", "--values", "0.1",
+                                 "--out", str(tmp_path / "a")]),
+                   "arm.L2 = 0.1: initial.r = 1.0 is out of range: must be > 0 and <= arm.L2 = 0.1")

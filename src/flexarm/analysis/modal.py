@@ -197,7 +197,13 @@ def configured(config, parameter: str, value: float):
             changes[f"ki_{axis}"] = getattr(s, f"ki_{axis}") * value**3
         return dataclasses.replace(config, servo=dataclasses.replace(s, **changes))
     key = {"EI": "arm.EI", "mp": "arm.mp", "payload": "arm.mp"}.get(parameter, parameter)
-    return apply_overrides(config, [f"{key}={float(value)!r}"])
+    try:
+        return apply_overrides(config, [f"{key}={float(value)!r}"])
+    except ParameterError as exc:
+        if str(exc).startswith(f"{key} = "):
+            raise
+        # another parameter refused with this value (arm.L2 = 0.5 below initial.r = 1): said with the value that did it
+        raise ParameterError(f"{key} = {float(value):g}: {exc}") from None
 
 
 def frequency_sweep(config, r_values, rates=(0.0, 0.0, 0.0), theta: float = 0.0, phi: float = 0.0,
