@@ -33,14 +33,15 @@ def add_arguments(parser) -> None:
     parser.add_argument("--objective", choices=OBJECTIVES, default="tip_settling_time_band",
                         help="metric minimised (default tip_settling_time_band: tip settling to 1 mm, s)")
     parser.add_argument("--limit", default=None, metavar="METRIC=VALUE,...",
-                        help="limits on run metrics, e.g. peak_T_c_phi=60,tip_peak_total=0.05 (N·m, m)")
+                        help="the largest values allowed of run metrics (the columns of a sweep's metrics.csv; a "
+                             "misspelt one is told the closest), e.g. peak_T_c_phi=60,tip_peak_total=0.05 (N·m, m)")
     parser.add_argument("--perturb", action="append", default=[], metavar="KEY=v1,v2,...",
                         help="arms of the set besides the nominal one, one parameter at a time (repeatable)")
     parser.add_argument("--check", action="append", default=[], metavar="KEY=v1,v2,...",
                         help="arms outside the set the best is evaluated on (repeatable)")
     parser.add_argument("--robust", choices=("worst", "mean"), default="worst", help="over the arms (default worst)")
     parser.add_argument("--method", choices=("differential-evolution", "nelder-mead"), default="differential-evolution")
-    parser.add_argument("--budget", type=int, default=60, help="candidates evaluated at most (default 60)")
+    parser.add_argument("--budget", type=int, default=60, help="candidates evaluated at most (default 60, at most 1,000,000)")
     parser.add_argument("--seed", type=int, default=None,
                         help="seed of differential evolution's population, 0 to 2**32 - 1 (default 0; Nelder-Mead "
                              "draws nothing: refused with it)")
