@@ -1052,3 +1052,33 @@ def test_a_varied_value_that_another_parameter_refuses_is_named(tmp_path, capsys
     one_line_error(capsys, main(["analyze", "frequencies", "base", "--vary", "arm.L2", "--values", "0.1",
                                  "--out", str(tmp_path / "a")]),
                    "arm.L2 = 0.1: initial.r = 1.0 is out of range: must be > 0 and <= arm.L2 = 0.1")
+
+
+@pytest.mark.parametrize("setting, needle", [
+    ("servo.omega_phi=1e300", "the phi servo's gains overflow (k_p = α ω² = inf) with servo.omega_phi = 1e+300"),
+    ("arm.mp=1e300", "the servo design's linearized rigid arm at servo.linearization_r = 1 m is not finite"),
+])
+def test_the_servo_design_of_absurd_values_is_one_line(capsys, setting, needle):
+    """``flexarm design`` of an absurd but finite value was a traceback (OverflowError, numpy's LinAlgError), where
+    ``flexarm run`` refused the same overflowing gains by name."""
+    one_line_error(capsys, main(["design", "base", "--set", setting]), needle)
+
+
+@pytest.mark.parametrize("setting", ["servo.zeta_phi=1e300", "servo.omega_phi=1e-300"])
+def test_a_design_whose_settling_cannot_be_computed_says_so_without_a_traceback(capsys, setting):
+    """The step response of such a loop does not settle within its grid, or its state matrix is singular to working
+    precision: the settling time is not a number (—), not a traceback, and no NumPy warning is printed."""
+    import json
+
+    assert main(["design", "base", "--set", setting, "--json"]) == 0
+    captured = capsys.readouterr()
+    assert "Warning" not in captured.err and "Traceback" not in captured.err, captured.err
+    assert json.loads(captured.out)
+
+
+def test_frequencies_overflowing_at_rest_do_not_blame_the_rates(tmp_path, capsys):
+    """``analyze frequencies base --set arm.EI=1e-300`` said '--theta-dot 0.0, --phi-dot 0.0: ... give rates of a
+    physical arm' (the rates are zero)."""
+    line = one_line_error(capsys, main(["analyze", "frequencies", "base", "--set", "arm.EI=1e-300", "--out",
+                                        str(tmp_path / "a")]), "the steady state of 'base+EI=1e-300' at rest overflows")
+    assert "--theta-dot" not in line

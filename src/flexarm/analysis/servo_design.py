@@ -27,13 +27,15 @@ The printed K^I (the scenario's ``servo.ki_*``) are shown beside the computed on
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import control
 import numpy as np
 from scipy import linalg, optimize
 
-from ..controllers.integral_state_feedback import AXES, breakaway_integral_gain
+from ..controllers.integral_state_feedback import AXES, IntegralStateFeedback, breakaway_integral_gain
+from ..errors import ParameterError
 from ..json_values import jsonable
 
 
@@ -102,6 +104,16 @@ def settling_time(tf, threshold: float = SETTLING_THRESHOLD) -> float:
     if k == grid.size - 1:
         raise ValueError("the step response does not settle within 30 slowest time constants")
     return float(optimize.brentq(lambda t: abs(y(t) - final) - band, grid[k], grid[k + 1], xtol=1e-12))
+
+
+def _settling_or_nan(tf) -> float:
+    """:func:`settling_time`, or NaN where it cannot be computed: a response that does not settle within its
+    grid (servo.zeta = 1e300), or a state matrix that is singular to working precision (servo.omega = 1e-300)."""
+    try:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            return settling_time(tf)
+    except (ValueError, np.linalg.LinAlgError, OverflowError):
+        return math.nan
 
 
 def locus_breakaway(open_loop) -> tuple[float, float]:
@@ -328,7 +340,18 @@ def servo_design(config) -> ServoDesign:
         ``linearization_r``, ``proportional_on_*``).
     """
     s = config.servo
-    A, B = linearized_rigid_plant(config)
+    IntegralStateFeedback.from_config(config)  # gains that overflow are refused by name (they were tracebacks here)
+    with np.errstate(over="ignore", invalid="ignore"):
+        A, B = linearized_rigid_plant(config)
+    with np.errstate(divide="ignore"):
+        inertias = 1.0 / np.diag(B[3:, :3])
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B)) and np.all(np.isfinite(inertias))):
+        # (arm.mp = 1e300: the inertia 1/B is inf, numpy's LinAlgError in the closed loop's roots)
+        a = config.arm
+        raise ParameterError(f"the servo design's linearized rigid arm at servo.linearization_r = "
+                             f"{s.linearization_r:g} m is not finite with arm.m1 = {a.m1:g}, arm.m2 = {a.m2:g}, "
+                             f"arm.mp = {a.mp:g} kg, arm.L1 = {a.L1:g}, arm.L2 = {a.L2:g} m: these values are out of "
+                             "any physical range")
     omega = np.array([s.omega_r, s.omega_theta, s.omega_phi])
     zeta = np.array([s.zeta_r, s.zeta_theta, s.zeta_phi])
     A_d = np.zeros((6, 6))
@@ -338,36 +361,40 @@ def servo_design(config) -> ServoDesign:
     K_s = np.linalg.pinv(B) @ (A - A_d)  # eq. 4-8 with the pseudo-inverse of Appendix IV
     K_s[np.abs(K_s) < 1e-9 * np.max(np.abs(K_s))] = 0.0
     axes = {}
-    for k, axis in enumerate(AXES):
-        m = 1.0 / B[3 + k, k]
-        w, z = float(omega[k]), float(zeta[k])
-        inner = control.tf([1.0], [m, 2 * z * w * m, w**2 * m])
-        open_loop = control.tf([1.0], [m, 2 * z * w * m, w**2 * m, 0.0])
-        try:
-            s_b, k_b = locus_breakaway(open_loop)
-        except ValueError:
-            s_b, k_b = math.nan, math.nan
-        try:
-            k_closed = breakaway_integral_gain(w, z, m)
-        except ValueError:
-            k_closed = math.nan
-        ki_report = float(getattr(s, f"ki_{axis}"))
-        ki = k_b if s.ki_rule == "breakaway" else ki_report
-        design = AxisDesign(
-            axis=axis, inertia=float(m), zeta=z, omega_n=w,
-            time_constant=1.0 / (z * w) if z > 0 else math.inf,
-            settling_time_rule=TIME_CONSTANTS_TO_SETTLE / (z * w) if z > 0 else math.inf,
-            settling_time_inner=math.nan, settling_time_loop=math.nan,
-            kp=float(K_s[k, k]), kd=float(K_s[k, 3 + k]),
-            inner_loop=inner, open_loop=open_loop, breakaway_point=s_b, breakaway_gain=k_b,
-            breakaway_gain_closed_form=k_closed, ki_report=ki_report, ki=float(ki),
-            proportional_on=getattr(s, f"proportional_on_{axis}"),
-            closed_loop_poles=np.sort_complex(np.roots([m, 2 * z * w * m, w**2 * m, ki])),
-        )
-        if z > 0:
-            design.settling_time_inner = settling_time(inner)
-            if np.all(design.closed_loop_poles.real < 0) and ki > 0:
-                design.settling_time_loop = settling_time(design.loop_transfer_function())
-        axes[axis] = design
+    # (an absurd but finite value, servo.zeta = 1e300 or servo.omega = 1e-300, overflows on the way: its numbers
+    # come out inf or NaN, without NumPy's warnings, python-control's polynomials' included)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for k, axis in enumerate(AXES):
+            m = float(inertias[k])
+            w, z = float(omega[k]), float(zeta[k])
+            inner = control.tf([1.0], [m, 2 * z * w * m, w**2 * m])
+            open_loop = control.tf([1.0], [m, 2 * z * w * m, w**2 * m, 0.0])
+            try:
+                s_b, k_b = locus_breakaway(open_loop)
+            except ValueError:
+                s_b, k_b = math.nan, math.nan
+            try:
+                k_closed = breakaway_integral_gain(w, z, m)
+            except (ValueError, OverflowError):  # (none; or servo.zeta = 1e300: ζ²ω² beyond a float)
+                k_closed = math.nan
+            ki_report = float(getattr(s, f"ki_{axis}"))
+            ki = k_b if s.ki_rule == "breakaway" else ki_report
+            design = AxisDesign(
+                axis=axis, inertia=float(m), zeta=z, omega_n=w,
+                time_constant=1.0 / (z * w) if z > 0 else math.inf,
+                settling_time_rule=TIME_CONSTANTS_TO_SETTLE / (z * w) if z > 0 else math.inf,
+                settling_time_inner=math.nan, settling_time_loop=math.nan,
+                kp=float(K_s[k, k]), kd=float(K_s[k, 3 + k]),
+                inner_loop=inner, open_loop=open_loop, breakaway_point=s_b, breakaway_gain=k_b,
+                breakaway_gain_closed_form=k_closed, ki_report=ki_report, ki=float(ki),
+                proportional_on=getattr(s, f"proportional_on_{axis}"),
+                closed_loop_poles=np.sort_complex(np.roots([m, 2 * z * w * m, w**2 * m, ki])),
+            )
+            if z > 0:
+                design.settling_time_inner = _settling_or_nan(inner)
+                if np.all(design.closed_loop_poles.real < 0) and ki > 0:
+                    design.settling_time_loop = _settling_or_nan(design.loop_transfer_function())
+            axes[axis] = design
     return ServoDesign(name=config.name, linearization_point=(s.linearization_r, 0.0, 0.0), A=A, B=B,
                        A_desired=A_d, K_s=K_s, axes=axes)

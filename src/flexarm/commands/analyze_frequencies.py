@@ -69,9 +69,13 @@ def execute(args) -> int:
         data = frequency_study(config, out, np.linspace(args.r_min, r_max, args.count), (args.theta, args.phi),
                                (0.0, args.theta_dot, args.phi_dot), args.vary, values)
     except OverflowError:  # (the centrifugal terms square the rates: --phi-dot 1e300 was a traceback)
-        raise ParameterError(f"--theta-dot {args.theta_dot!r}, --phi-dot {args.phi_dot!r}: the steady state's "
-                             "loads (the rates squared) overflow a double; give rates of a physical arm, rad/s") \
-            from None
+        if args.theta_dot or args.phi_dot:
+            raise ParameterError(f"--theta-dot {args.theta_dot!r}, --phi-dot {args.phi_dot!r}: the steady state's "
+                                 "loads (the rates squared) overflow a double; give rates of a physical arm, rad/s") \
+                from None
+        # (at rest the rates are not to blame: arm.EI = 1e-300 was told to give other rates)
+        raise ParameterError(f"the steady state of '{config.name}' at rest overflows a double: its parameters are "
+                             "out of any physical range (flexarm config shows them)") from None
     if args.json:
         print(json.dumps(data, indent=1))
     else:
