@@ -351,7 +351,9 @@ def test_the_efforts_option_reaches_the_request():
 ])
 def test_contradictory_or_repeated_plan_options_are_refused_before_planning(tmp_path, capsys, args, message):
     out = tmp_path / "plan"
-    code = main(["plan", "fast", "--limit", "F_c=20,T_c_theta=15,T_c_phi=15", *args, "--out", str(out)])
+    # (a case of its own --limit replaces the usual one: --limit given twice is refused as such)
+    limits = [] if "--limit" in args else ["--limit", "F_c=20,T_c_theta=15,T_c_phi=15"]
+    code = main(["plan", "fast", *limits, *args, "--out", str(out)])
     err = capsys.readouterr().err
     assert code == 2 and message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert not out.exists()
