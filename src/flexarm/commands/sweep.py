@@ -103,6 +103,9 @@ def build_sweep(args):
             sweep = load_spec(text)
     if sweep is None:
         if not (args.grid or args.ranges or args.zips or args.samples):  # (it ran the scenario once, as a sweep)
+            from ..scenarios import load_scenario
+
+            load_scenario(text)  # (a scenario that cannot be read says so first: a missing file, a named pipe)
             raise ParameterError(f"flexarm sweep {text}: nothing to sweep: give --grid KEY=v1,v2,..., --range, "
                                  f"--zip or --sample (or a sweep file with a [sweep] table); one run of a scenario "
                                  f"is flexarm run {text}")
