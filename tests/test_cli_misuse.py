@@ -1082,3 +1082,30 @@ def test_frequencies_overflowing_at_rest_do_not_blame_the_rates(tmp_path, capsys
     line = one_line_error(capsys, main(["analyze", "frequencies", "base", "--set", "arm.EI=1e-300", "--out",
                                         str(tmp_path / "a")]), "the steady state of 'base+EI=1e-300' at rest overflows")
     assert "--theta-dot" not in line
+
+
+@pytest.mark.parametrize("settings, needle", [
+    (["reference.duration=2"], "reference.duration = 2 does nothing here: only a 'minimum_jerk' profile reads it, "
+                               "and every axis's profile is 'step'"),
+    (["reference.profile_r=trapezoid", "reference.v_max_theta=2"],
+     "reference.v_max_theta = 2 does nothing here: only a 'trapezoid' or 'scurve' profile reads it, and the theta "
+     "axis's profile is 'step'"),
+    (["reference.profile=trapezoid", "reference.j_max_r=50"], "only a 'scurve' profile reads it"),
+])
+def test_a_reference_field_no_profile_reads_is_refused(capsys, settings, needle):
+    """``--set reference.duration=2`` with the step profile ran the step: the duration was ignored without a
+    word; a sweep's points are checked the same way (parameters.PreparedOverrides as apply_overrides)."""
+    command = ["config", "base"] + [w for s in settings for w in ("--set", s)]
+    one_line_error(capsys, main(command), needle)
+
+
+def test_a_reference_field_its_profile_reads_passes_and_a_sweep_point_is_checked(capsys):
+    """With the profile that reads it, the field is taken; a grid over it with the step profile is refused."""
+    from flexarm.errors import ParameterError
+    from flexarm.parameters.prepared import PreparedOverrides
+    from flexarm.scenarios import load_scenario
+
+    config = load_scenario("base", ["reference.profile=minimum_jerk", "reference.duration=2"])
+    assert config.reference.duration == 2.0
+    with pytest.raises(ParameterError, match=r"^reference\.duration = 3 does nothing here"):
+        PreparedOverrides().apply(load_scenario("base"), ["reference.duration=3"])

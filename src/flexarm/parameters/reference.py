@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 from ._spec import _NONNEG, _POS, AXES, _normalise_fields, _real, _Spec
 
 PROFILES = ("step", "trapezoid", "scurve", "minimum_jerk", "table")
 _UNIT = {"r": "m", "theta": "rad", "phi": "rad"}
+#: The fields of ``[reference]`` each profile reads, besides the goals and ``start`` (per axis for the limits).
+PROFILE_FIELDS = {"step": (), "trapezoid": ("v_max", "a_max"), "scurve": ("v_max", "a_max", "j_max"),
+                  "minimum_jerk": ("duration",), "table": ("table", "table_interpolation")}
 
 _REFERENCE_SPECS: dict[str, _Spec] = {
     "r": _real("m", "step reference for r (the goal of any profile)"),
@@ -96,3 +100,47 @@ class Reference:
 
     def __post_init__(self) -> None:
         _normalise_fields(self, _REFERENCE_SPECS, "reference")
+
+
+def check_given_reference_fields(reference: Reference, given) -> None:
+    """Refuse a ``[reference]`` field the user set (``given``: the names set by ``--set`` or a sweep's point, e.g.
+    ``duration``, ``v_max_r``) that no axis's profile reads (:data:`PROFILE_FIELDS`): ``--set
+    reference.duration=2`` with the step profile ran the step, the duration ignored without a word.
+
+    Parameters
+    ----------
+    reference : Reference
+        The configuration's ``[reference]``, the overrides applied.
+    given : iterable of str
+        The fields of ``[reference]`` the overrides set.
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        Naming the field, its value, the profiles that read it and the axes' profiles.
+    """
+    from ..errors import ParameterError, format_value
+
+    profiles = {a: reference.profile if getattr(reference, f"profile_{a}") == "inherit"
+                else getattr(reference, f"profile_{a}") for a in AXES}
+    for name in given:
+        kind, _, axis = str(name).rpartition("_")
+        if kind in ("v_max", "a_max", "j_max") and axis in profiles:
+            axes = (axis,)
+        elif name in ("duration", "table", "table_interpolation"):
+            kind, axes = str(name), AXES
+        else:
+            continue
+        if any(kind in PROFILE_FIELDS[profiles[a]] for a in axes):
+            continue
+        readers = " or ".join(repr(p) for p, fields in PROFILE_FIELDS.items() if kind in fields)
+        if len(axes) == 1:
+            whose, shown = f"the {axes[0]} axis's profile is", repr(profiles[axes[0]])
+        elif len({profiles[a] for a in axes}) == 1:
+            whose, shown = "every axis's profile is", repr(profiles[axes[0]])
+        else:
+            whose, shown = "the axes' profiles are", ", ".join(f"{a} {profiles[a]!r}" for a in axes)
+        value = given[name] if isinstance(given, Mapping) else getattr(reference, str(name))
+        raise ParameterError(f"reference.{name} = {format_value(value)} does nothing here: "
+                             f"only a {readers} profile reads it, and {whose} {shown} (reference.profile, "
+                             "profile_<axis>); set the profile too, or leave it out")
