@@ -57,16 +57,16 @@ def execute(args) -> int:
     from ..sweep import check_engine_options
 
     choices = parse_controllers(args.controllers, "--controllers")
+    check_engine_options(None, args.jobs, names=ENGINE_OPTIONS)
+    if args.timeout is not None:
+        check_real("--timeout", args.timeout, lo=0.0, lo_open=True, what="wall-time limit of one run, s")
+    perturb = [parse_perturbation(p, "--perturb") for p in args.perturb]
+    plan_request = _plan_request(args)  # (a value that cannot work is said first)
     if args.plan_residual is not None and not any(c.planned for c in choices):  # (it was ignored without a word)
         from ..errors import ParameterError
 
         raise ParameterError(f"--plan-residual {args.plan_residual:g} applies only to a planned move: give a "
                              f"plan+<controller> in --controllers (e.g. plan+servo), or leave it out")
-    check_engine_options(None, args.jobs, names=ENGINE_OPTIONS)
-    if args.timeout is not None:
-        check_real("--timeout", args.timeout, lo=0.0, lo_open=True, what="wall-time limit of one run, s")
-    perturb = [parse_perturbation(p, "--perturb") for p in args.perturb]
-    plan_request = _plan_request(args)
     # the scenario, the overrides and every perturbed arm too (they were refused after the "comparing" line)
     check_comparison(args.scenario, args.controllers, perturb, args.overrides, step,
                      names=("--controllers", "--perturb"))
