@@ -125,6 +125,7 @@ def check_given_reference_fields(reference: Reference, given) -> None:
                 else getattr(reference, f"profile_{a}") for a in AXES}
     for name in given:
         kind, _, axis = str(name).rpartition("_")
+        axes: tuple[str, ...]
         if kind in ("v_max", "a_max", "j_max") and axis in profiles:
             axes = (axis,)
         elif name in ("duration", "table", "table_interpolation"):
