@@ -269,6 +269,14 @@ def test_a_co_simulation_tolerance_outside_solver_rtols_range_is_refused(fmus, k
                and m.endswith("the experiment was not set up") for m in logged), logged
 
 
+def test_a_controller_left_out_of_the_fmu_is_said(fmus):
+    """An FMU exported without its controller (the arm alone, its inputs the efforts) said nothing of the sampled
+    controller (controller.sample_time) its configuration asks for; one bundled says no such thing."""
+    said = [n for n in fmus["open2"].notes if "is not exported: the FMU is the arm alone" in n]
+    assert said and said[0].startswith("controller.type = 'servo', controller.sample_time = ")
+    assert not any("the FMU is the arm alone" in n for n in fmus["sampled3"].notes)
+
+
 def test_a_co_simulation_tolerance_at_the_floor_is_taken(fmus):
     """solver.rtol's floor itself is allowed, as flexarm run allows it (a short co-simulation completes)."""
     from flexarm.parameters.solver import RTOL_FLOOR

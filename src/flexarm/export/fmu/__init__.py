@@ -248,5 +248,11 @@ def export_fmu(config, out, fmi_version: int = 2, kinds=("cs", "me"), with_contr
                  "embedded DOP853 (model exchange leaves the method to the importer's solver)",)
     if "cs" in kinds and with_controller:
         notes += _stiffness_note(config, fm)
+    c = config.controller
+    if not with_controller and (c.type != "servo" or c.sample_time is not None):  # (dropped without a word)
+        chosen = f"controller.type = {c.type!r}" + ("" if c.sample_time is None else
+                                                    f", controller.sample_time = {c.sample_time:g} s")
+        notes += (f"{chosen} is not exported: the FMU is the arm alone, its inputs the efforts (bundle the "
+                  "controller: with_controller=True, flexarm export fmu --with-controller)",)
     return FmuExport(out, fmi_version, kinds, identifier, command,
                      f"binaries/{folder_name}/{identifier}{suffix}", len(fm.variables), fm, notes)
