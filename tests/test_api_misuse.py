@@ -496,7 +496,7 @@ def test_reproduce_and_the_dask_engine_name_their_keywords(tmp_path):
     from flexarm.reporting.reproduce import reproduce
     from flexarm.sweep.dask_engine import DaskEngine
 
-    with pytest.raises(ParameterError, match=r"^t_end = -1.0 is out of range: must be > 0 and <= 1999.998 \(the shortened horizon"):
+    with pytest.raises(ParameterError, match=r"^t_end = -1.0 is out of range: must be >= 0.002 and <= 1999.998 \(the shortened horizon"):
         reproduce(tmp_path, t_end=-1.0)
     with pytest.raises(ParameterError, match=r"^only = \['nope'\]: not a scenario of the study \(its scenarios: "):
         reproduce(tmp_path, only=["nope"])

@@ -700,7 +700,7 @@ def test_compare_names_its_plan_residual_option_in_the_planners_check(tmp_path, 
 
 
 @pytest.mark.parametrize("options, needle", [
-    (["--t-end", "-1"], "--t-end -1.0 is out of range: must be > 0 and <= 1999.998 (the shortened horizon, s;"),
+    (["--t-end", "-1"], "--t-end -1.0 is out of range: must be >= 0.002 and <= 1999.998 (the shortened horizon, s;"),
     (["--only", "nope"], "--only nope: not a scenario of the study"),
 ])
 def test_reproduce_names_its_options_before_it_makes_its_folder(tmp_path, capsys, options, needle):
@@ -1109,3 +1109,16 @@ def test_a_reference_field_its_profile_reads_passes_and_a_sweep_point_is_checked
     assert config.reference.duration == 2.0
     with pytest.raises(ParameterError, match=r"^reference\.duration = 3 does nothing here"):
         PreparedOverrides().apply(load_scenario("base"), ["reference.duration=3"])
+
+
+@pytest.mark.parametrize("command, needle", [
+    (["reproduce", "--only", "base", "--t-end", "0.001"], "--t-end 0.001 is out of range: must be >= 0.002 and <="),
+    (["analyze", "tradeoff", "--scales", "1", "--t-end", "0.001"],
+     "--t-end 0.001 is out of range: must be >= 0.005 (horizon of every run, s: at least the runs' output step"),
+])
+def test_a_horizon_shorter_than_one_output_step_names_the_option(tmp_path, capsys, monkeypatch, command, needle):
+    """A --t-end below the study's output step was refused as 'solver.output_step = 0.002 is out of range: must
+    be <= solver.t_end = 0.001', an option nobody gave (the tradeoff's inside its sweep's set)."""
+    monkeypatch.chdir(tmp_path)
+    one_line_error(capsys, main(command), needle)
+    assert list(tmp_path.iterdir()) == []

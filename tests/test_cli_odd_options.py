@@ -92,7 +92,7 @@ def test_modes_keeps_to_the_mode_counts_and_quadrature_flexarm_uses(capsys):
 
 
 def test_reproduce_calls_a_horizon_that_is_no_number_invalid(tmp_path, capsys):
-    for value, needle in (("nan", "--t-end nan is invalid: must be a finite number > 0"),
+    for value, needle in (("nan", "--t-end nan is invalid: must be a finite number >= 0.002"),
                           ("inf", "--t-end inf is invalid")):  # inf was refused as 5e+302 output samples
         one_line(capsys, main(["reproduce", "--out", str(tmp_path / "r"), "--t-end", value, "--quiet"]), needle)
 

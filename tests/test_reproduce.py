@@ -242,7 +242,7 @@ def test_bad_arguments_name_the_parameter(tmp_path):
     from flexarm.parameters.solver import MAX_OUTPUT_SAMPLES
 
     longest = S.REPRODUCE_OUTPUT_STEP * (MAX_OUTPUT_SAMPLES - 1)
-    with pytest.raises(ParameterError, match=rf"^--t-end 1e\+300 is out of range: must be > 0 and <= {longest:.10g} "
+    with pytest.raises(ParameterError, match=rf"^--t-end 1e\+300 is out of range: must be >= 0.002 and <= {longest:.10g} "
                                              r"\(the shortened horizon, s; .*1,000,000 samples"):
         R.check_arguments(["rigid"], 1e300, names=("--only", "--t-end"))
     assert R.check_arguments(["rigid"], longest)[1] == longest

@@ -49,7 +49,17 @@ def execute(args) -> int:
 
     check_engine_options(None, args.jobs, names=ENGINE_OPTIONS)  # (run_tradeoff words it as its keyword)
     if args.t_end is not None:  # (was solver.t_end, in a line about the sweep's first point)
-        check_real("--t-end", args.t_end, lo=0.0, lo_open=True, what="horizon of every run, s")
+        from ..analysis.tradeoff import DEFAULT_OVERRIDES
+        from . import _override_entry
+
+        # at least the runs' output step (0.001 was refused as the sweep's solver.output_step, which nobody gave)
+        step: object = float(DEFAULT_OVERRIDES[0].partition("=")[2])
+        for item in args.overrides:
+            entry = _override_entry(item)
+            step = entry[1] if entry is not None and entry[0] == "solver.output_step" else step
+        shortest = float(step) if isinstance(step, (int, float)) and not isinstance(step, bool) else 0.0
+        check_real("--t-end", args.t_end, lo=shortest, lo_open=not shortest > 0,
+                   what=f"horizon of every run, s: at least the runs' output step, {shortest:g} s")
     try:
         texts = [s.strip() for s in args.scales.split(",") if s.strip()]
         scales = [float(s) for s in texts]

@@ -166,7 +166,8 @@ def check_arguments(only=None, t_end: float | None = None, *,
 
         # bounded by the study's output step (1e300 was refused as solver.output_step, which nobody gave)
         longest = REPRODUCE_OUTPUT_STEP * (MAX_OUTPUT_SAMPLES - 1)
-        t_end = float(check_real(t_end_name, t_end, lo=0.0, lo_open=True, hi=longest,
+        # (at least one output step: 0.001 was refused as solver.output_step, which nobody gave)
+        t_end = float(check_real(t_end_name, t_end, lo=REPRODUCE_OUTPUT_STEP, hi=longest,
                                  what=f"the shortened horizon, s; the study samples every {REPRODUCE_OUTPUT_STEP:g} s, "
                                       f"at most {MAX_OUTPUT_SAMPLES:,} samples"))
     return scenarios, t_end
