@@ -462,7 +462,7 @@ def test_a_tune_problem_names_its_fields_as_the_keywords_a_caller_passed(fields,
 
 @pytest.mark.parametrize("method, budget, message", [
     ("nelder", 40, "method = 'nelder' is out of range: must be 'differential-evolution' or 'nelder-mead'"),
-    ("nelder-mead", 3, "budget = 3 is out of range: must be an integer >= 4 (candidates evaluated at most)"),
+    ("nelder-mead", 3, "budget = 3 is out of range: must be an integer >= 4 and <= 1000000 (candidates evaluated at most)"),
     ("differential-evolution", 4, "budget = 4 is out of range: must be >= 5 candidates for differential evolution "
                                   "(SciPy's smallest population), or use method='nelder-mead'"),
 ])
@@ -496,7 +496,7 @@ def test_reproduce_and_the_dask_engine_name_their_keywords(tmp_path):
     from flexarm.reporting.reproduce import reproduce
     from flexarm.sweep.dask_engine import DaskEngine
 
-    with pytest.raises(ParameterError, match=r"^t_end = -1.0 is out of range: must be > 0 and <= 1999.998 \(the shortened horizon"):
+    with pytest.raises(ParameterError, match=r"^t_end = -1.0 is out of range: must be >= 0.002 and <= 1999.998 \(the shortened horizon"):
         reproduce(tmp_path, t_end=-1.0)
     with pytest.raises(ParameterError, match=r"^only = \['nope'\]: not a scenario of the study \(its scenarios: "):
         reproduce(tmp_path, only=["nope"])

@@ -448,16 +448,82 @@ def test_a_misspelt_key_of_an_identification_spec_gets_a_did_you_mean(tmp_path, 
     one_line_error(capsys, main(["identify", str(tmp_path / "spec.toml"), "--out", str(tmp_path / "o")]), needle)
 
 
-def test_tune_refuses_a_limit_on_a_metric_the_runs_do_not_have(tmp_path, capsys):
+def _no_runs(monkeypatch):
+    """Make any sweep of runs fail the test: what is refused must be refused before the first batch."""
+    import flexarm.sweep
+
+    def run_sweep(*args, **kwargs):
+        raise AssertionError("a sweep of runs was started")
+
+    monkeypatch.setattr(flexarm.sweep, "run_sweep", run_sweep)
+
+
+def test_tune_refuses_a_limit_on_a_metric_the_runs_do_not_have(tmp_path, capsys, monkeypatch):
     """``--limit nosuch=1``: no candidate could ever meet a limit on a metric that does not exist, so every one
-    was 'infeasible' and the command ended with exit 3 after its whole budget; the first completed run now shows
-    it, one line naming the limit and the metrics there are (the misspelt objective is refused by argparse)."""
+    was 'infeasible' and the command ended with exit 3 after its whole budget; then it was found at the first
+    completed run, after a batch of runs; now before any run (and before the 'tuning' line), one line naming the
+    limit, the closest metric and the metrics there are (the misspelt objective is refused by argparse)."""
+    _no_runs(monkeypatch)
     out = tmp_path / "tune"
     code = main(["tune", "fast", "--tune", "servo.omega_phi=30:50", "--limit", "tip_peak_totl=0.05",
                  "--method", "nelder-mead", "--budget", "4", "--set", "t_end=0.5", "--out", str(out)])
-    line = one_line_error(capsys, code, "--limit tip_peak_totl=0.05: 'tip_peak_totl' is not a metric of these runs",
-                          "tip_peak_total", "peak_F_c")
-    assert "status" not in line.partition("must be one of")[2].split(", ")  # the metrics, not the record's words
+    line = one_line_error(capsys, code, "--limit tip_peak_totl=0.05: unknown metric 'tip_peak_totl'; did you mean "
+                          "'tip_peak_total'?", "peak_F_c", "max_abs_q11")
+    assert "status" not in line.partition("metrics of these runs: ")[2].rstrip(")").split(", ")  # numbers only
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("limit, needle", [
+    ("peak_T_c_phi<=60", "--limit 'peak_T_c_phi<=60' is invalid: give METRIC=VALUE"),  # was metric 'peak_T_c_phi<'
+    ("peak_T_c_phi", "--limit 'peak_T_c_phi' is invalid: give METRIC=VALUE"),  # (its example was r=2,theta=0.5)
+    ("peak_T_c_phi=inf", "--limit peak_T_c_phi=inf is out of range: must be > 0 and finite"),
+    ("peak_F1=60", "unknown metric 'peak_F1'"),  # the two-mass inputs' peaks are no metric of the arm
+])
+def test_tune_refuses_a_malformed_limit_before_any_run(capsys, monkeypatch, limit, needle):
+    """A limit written as a comparison, without its value or infinite is refused before any run."""
+    _no_runs(monkeypatch)
+    one_line_error(capsys, main(["tune", "fast", "--tune", "servo.omega_phi=30:50", "--limit", limit]), needle)
+
+
+def test_tune_from_python_refuses_an_unknown_limit_before_any_run(tmp_path, monkeypatch):
+    """:func:`flexarm.optimize.tune` checks the constraints' metrics before its first batch too."""
+    from flexarm.errors import ParameterError
+    from flexarm.optimize import TuneProblem, tune
+
+    _no_runs(monkeypatch)
+    problem = TuneProblem("two-mass", parameters={"servo.omega_phi": (10.0, 50.0)}, constraints={"peak_F_c": 1.0})
+    with pytest.raises(ParameterError, match=r"constraints\['peak_F_c'\] = 1.0: unknown metric 'peak_F_c'"):
+        tune(problem, tmp_path / "t", budget=5)
+
+
+@pytest.mark.parametrize("command, needle", [
+    (["sweep", "fast", "--grid", "arm.EI=1000,1100", "--dry-run", "--connect-timeout", "5"],
+     "--connect-timeout 5 applies only with --scheduler"),
+    (["tune", "fast", "--tune", "servo.omega_phi=10:50", "--connect-timeout", "5"],
+     "--connect-timeout 5 applies only with --scheduler"),
+    (["identify", "spec.toml", "--connect-timeout", "5", "--out", "o"],
+     "--connect-timeout 5 applies only with a Dask scheduler (--scheduler, or the spec's [fit] scheduler"),
+    (["sweep", "fast", "--grid", "arm.EI=1000,1100", "--dry-run", "--no-dashboard"],
+     "--no-dashboard applies only with --scheduler local[:N]"),
+    (["sweep", "fast", "--grid", "arm.EI=1000,1100", "--dry-run", "--no-dashboard", "--scheduler", "tcp://h:8786"],
+     "--no-dashboard applies only with --scheduler local[:N]"),
+])
+def test_the_dask_options_without_a_dask_scheduler_are_refused(tmp_path, capsys, monkeypatch, command, needle):
+    """``--connect-timeout`` without ``--scheduler`` (local worker processes: nothing to connect to) and
+    ``--no-dashboard`` without a local Dask cluster were ignored without a word; refused before any run."""
+    monkeypatch.chdir(tmp_path)
+    _no_runs(monkeypatch)
+    (tmp_path / "spec.toml").write_text(_PARAMETERS + _EXPERIMENT, encoding="utf-8")
+    (tmp_path / "d.csv").write_text("t,F_c,g\n0,0,0\n0.001,0,0\n0.002,0,0\n", encoding="utf-8")
+    one_line_error(capsys, main(command), needle)
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_dask_options_with_a_dask_scheduler_pass(capsys):
+    """With ``--scheduler local:1`` both apply (the dry run contacts nothing)."""
+    assert main(["sweep", "fast", "--grid", "arm.EI=1000,1100", "--dry-run", "--scheduler", "local:1",
+                 "--no-dashboard", "--connect-timeout", "5"]) == 0
+    capsys.readouterr()
 
 
 def test_tune_evaluates_at_most_its_budget(tmp_path, capsys):
@@ -634,7 +700,7 @@ def test_compare_names_its_plan_residual_option_in_the_planners_check(tmp_path, 
 
 
 @pytest.mark.parametrize("options, needle", [
-    (["--t-end", "-1"], "--t-end -1.0 is out of range: must be > 0 and <= 1999.998 (the shortened horizon, s;"),
+    (["--t-end", "-1"], "--t-end -1.0 is out of range: must be >= 0.002 and <= 1999.998 (the shortened horizon, s;"),
     (["--only", "nope"], "--only nope: not a scenario of the study"),
 ])
 def test_reproduce_names_its_options_before_it_makes_its_folder(tmp_path, capsys, options, needle):
@@ -767,3 +833,292 @@ def test_a_misspelt_option_is_one_line_naming_the_command_and_the_option_meant(c
     assert err.count("\n") == 1 and err.startswith(f"flexarm: error: {shown}"), err
     assert (f"did you mean {suggested}?" in err) if suggested else ("did you mean" not in err), err
     assert f"flexarm {' '.join(argv[:2] if argv[0] == 'analyze' else argv[:1])} --help" in err
+
+
+# --------------------------------------------------------------------------- a number literal too large for a float
+
+_BEYOND = "is out of range (beyond the largest float, ±1.8e308)"
+
+
+@pytest.mark.parametrize("files, command, needles", [
+    ({}, ["config", "base", "--set", "arm.EI=1e309"], ["arm.EI = 1e309 " + _BEYOND, "must be a finite number > 0"]),
+    # a parameter that allows inf (unlimited) took 1e309 for it without a word
+    ({}, ["config", "base", "--set", "limits.F_c=1e309"], ["limits.F_c = 1e309 " + _BEYOND, "(inf allowed)"]),
+    ({}, ["config", "base", "--set", "arm.EI=-2e400"], ["arm.EI = -2e400 " + _BEYOND]),
+    ({"a.toml": "[limits]\nF_c = 1e309\n"}, ["config", "a.toml"], ["a.toml: limits.F_c = 1e309 " + _BEYOND]),
+    ({}, ["sweep", "base", "--grid", "limits.F_c=1e309,1000", "--dry-run"], ["limits.F_c = 1e309 " + _BEYOND]),
+    ({"s.toml": '[sweep]\nscenario = "base"\n[sweep.grid]\n"arm.EI" = [1e309, 1000.0]\n'},
+     ["sweep", "s.toml", "--dry-run"], ["arm.EI = 1e309 " + _BEYOND]),
+    ({}, ["sweep", "base", "--sample", "arm.EI=uniform:1:1e309", "--dry-run"], ["high = 1e309 " + _BEYOND]),
+    ({}, ["sweep", "base", "--range", "arm.EI=100:1e309:5", "--dry-run"],
+     ["--range 'arm.EI=100:1e309:5' is invalid: start = 100 and stop = 1e309 must be finite numbers"]),
+    ({}, ["tune", "fast", "--tune", "servo.omega_phi=10:1e309"], ["--tune servo.omega_phi=10:1e309 is out of range"]),
+    ({}, ["plan", "base", "--to", "r=1e309"], ["--to r=1e309 " + _BEYOND]),
+])
+def test_a_literal_beyond_the_largest_float_is_refused_as_typed(tmp_path, capsys, monkeypatch, files, command, needles):
+    """``1e309`` reads as inf (Python's float, TOML): it was refused as ``arm.EI = inf`` (not what the user typed)
+    and taken for unlimited by a parameter that allows inf; now every path refuses it as typed, with the range."""
+    monkeypatch.chdir(tmp_path)
+    for name, text in files.items():
+        (tmp_path / name).write_text(text, encoding="utf-8")
+    line = one_line_error(capsys, main(command), *needles)
+    assert "= inf " not in line and "=inf " not in line
+
+
+def test_inf_where_it_is_allowed_still_is_and_the_python_api_refuses_an_overflowing_literal(capsys):
+    """``limits.F_c = inf`` (unlimited) spelt out is still accepted; ``load_scenario`` refuses the literal."""
+    from flexarm.errors import ParameterError
+    from flexarm.scenarios import load_scenario
+
+    assert load_scenario("base", ["limits.F_c=inf"]).limits.F_c == float("inf")
+    with pytest.raises(ParameterError, match=r"^limits\.F_c = 1e309 is out of range \(beyond the largest float"):
+        load_scenario("base", ["limits.F_c=1e309"])
+
+
+def test_read_float_is_float_except_for_a_literal_that_overflows():
+    """The TOML documents' and override values' parse_float: the same float bit for bit, and 1e309 keeps its text
+    through a copy and a pickle (a sweep's points travel to worker processes)."""
+    import copy
+    import math
+    import pickle
+
+    from flexarm.errors import OverflowedNumber, read_float
+
+    for text in ("0.1", "-1e-300", "1.7976931348623157e308", "5e-324", "inf", "-inf", "nan", "+1_0.5".replace("_", "")):
+        value = read_float(text)
+        assert type(value) is float and (value == float(text) or math.isnan(value)), text
+    big = read_float("1e309")
+    assert isinstance(big, OverflowedNumber) and big == math.inf and repr(big) == "1e309" and f"{big:g}" == "1e309"
+    assert repr(copy.deepcopy(big)) == "1e309" and repr(pickle.loads(pickle.dumps(big))) == "1e309"
+
+
+# --------------------------------------------------------------------------- a misspelt choice
+
+@pytest.mark.parametrize("setting, needle", [
+    ("controller.type=lqrr", "controller.type = 'lqrr' is out of range: must be one of 'servo', 'servo+strain', "
+                             "'lqr', 'lqg', 'open-loop'; did you mean 'lqr'?"),
+    ("controller.type=LQG", "did you mean 'lqg'?"),
+    ("axes.phi.drive=fre", "axes.phi.drive = 'fre' is out of range"),
+    ("solver.method=radua", "did you mean 'Radau'?"),  # (a case-insensitive choice: matched ignoring case)
+    ("shaper.type=zvv", "did you mean 'zv'?"),
+    ("reference.table_interpolation=cubc", "did you mean 'cubic'?"),
+])
+def test_a_misspelt_choice_is_told_the_closest_one(capsys, setting, needle):
+    """An enumerated parameter's misspelt value listed the choices without the one meant (an unknown parameter
+    name had the 'did you mean' of errors.closest_name; now its values have it too)."""
+    line = one_line_error(capsys, main(["config", "base", "--set", setting]), needle)
+    assert line.count("did you mean") == 1 and line.endswith("?")
+
+
+def test_a_choice_far_from_every_one_gets_no_hint_and_a_spec_choice_gets_one(tmp_path, capsys):
+    """No close choice: the list alone; an identification spec's [fit] choices are told the closest too."""
+    line = one_line_error(capsys, main(["config", "base", "--set", "controller.type=zzz"]), "controller.type = 'zzz'")
+    assert "did you mean" not in line
+    (tmp_path / "spec.toml").write_text(_PARAMETERS + _EXPERIMENT + '[fit]\nloss = "sof_l1"\n', encoding="utf-8")
+    one_line_error(capsys, main(["identify", str(tmp_path / "spec.toml"), "--out", str(tmp_path / "o")]),
+                   "fit.loss = 'sof_l1' is out of range", "did you mean 'soft_l1'?")
+
+
+# --------------------------------------------------------------------------- an option of one value given twice
+
+@pytest.mark.parametrize("command, needle", [
+    (["modes", "--n", "2", "--n", "3"], "flexarm modes: --n is given twice with different values (--n 2 and --n 3)"),
+    (["modes", "--n=2", "--n", "3"], "(--n 2 and --n 3)"),
+    (["run", "base", "--out", "a", "--ou", "b"], "flexarm run: --out is given twice"),  # (an abbreviation argparse takes)
+    (["sweep", "base", "--grid", "arm.EI=1,2", "--dry-run", "--jobs", "1", "-j2"],
+     "--jobs is given twice with different values (--jobs 1 and -j 2)"),
+    (["plan", "base", "--to", "r=1", "--to", "r=2"], "flexarm plan: --to is given twice"),
+    (["analyze", "frequencies", "base", "--count", "5", "--count", "6"], "flexarm analyze frequencies: --count is"),
+])
+def test_an_option_of_one_value_given_twice_is_refused(tmp_path, capsys, monkeypatch, command, needle):
+    """argparse keeps the last of ``--out a --out b`` without a word (the first was ignored); now one line names
+    both, before any work."""
+    monkeypatch.chdir(tmp_path)
+    one_line_error(capsys, main(command), needle, "the last would silently win; give it once")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_option_given_twice_with_one_value_passes(capsys):
+    """The same value twice is harmless; repeatable options (--set, --grid) are not of one value."""
+    assert main(["modes", "--n", "2", "--n", "2", "--json"]) == 0
+    assert main(["sweep", "base", "--grid", "arm.EI=1000,1100", "--grid", "arm.mp=0.1,0.2", "--dry-run"]) == 0
+    capsys.readouterr()
+
+
+def test_the_shaper_of_a_plant_that_takes_none_is_refused(capsys):
+    """``flexarm shaper two-mass`` printed impulses for r, θ and φ against the arm's modes (q11_dot, ...): the
+    two-mass servo follows its own step, not [reference] and [shaper]."""
+    one_line_error(capsys, main(["shaper", "two-mass"]), "plant = 'two-mass' takes no input shaper")
+
+
+def test_a_sweep_of_a_scenario_with_nothing_to_sweep_is_refused(tmp_path, capsys, monkeypatch):
+    """``flexarm sweep base`` (the --grid forgotten) ran the scenario once, as a one-point sweep folder."""
+    monkeypatch.chdir(tmp_path)
+    one_line_error(capsys, main(["sweep", "base"]), "flexarm sweep base: nothing to sweep: give --grid",
+                   "flexarm run base")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_grid_with_an_empty_value_between_commas_is_refused(capsys):
+    """``--grid arm.EI=1000,,2000`` swept two values, the one between the commas dropped without a word (a
+    trailing comma stays harmless)."""
+    one_line_error(capsys, main(["sweep", "base", "--grid", "arm.EI=1000,,2000", "--dry-run"]),
+                   "--grid 'arm.EI=1000,,2000' is invalid: a value between two commas is empty")
+    assert main(["sweep", "base", "--grid", "arm.EI=1000,2000,", "--dry-run"]) == 0
+    capsys.readouterr()
+
+
+def test_a_dry_run_with_json_prints_the_points_as_json(capsys):
+    """``--dry-run --json`` printed the text listing: --json was ignored."""
+    import json
+
+    assert main(["sweep", "base", "--grid", "arm.EI=1000,2000", "--dry-run", "--json"]) == 0
+    points = json.loads(capsys.readouterr().out)
+    assert [p["values"] for p in points] == [{"arm.EI": 1000}, {"arm.EI": 2000}]
+    assert [p["index"] for p in points] == [0, 1] and all(len(p["run_id"]) == 12 for p in points)
+
+
+def test_a_deflection_scale_beyond_a_billion_is_refused(tmp_path, capsys):
+    """``flexarm animate RUN --scale 1e300`` was a LinAlgError traceback from Matplotlib's projection (the drawn
+    coordinates overflow); the scale is checked before the run folder is read."""
+    from flexarm.viz.geometry import MAX_SCALE, parse_scale
+
+    one_line_error(capsys, main(["animate", str(tmp_path), "--scale", "1e300"]),
+                   "--scale '1e300' is out of range: must be 'auto' or a number > 0 and <= 1e+09")
+    assert parse_scale(str(MAX_SCALE)) == MAX_SCALE
+
+
+def test_a_ring_down_of_the_time_column_or_of_too_few_samples_is_told_so(tmp_path, capsys):
+    """``--column t`` analysed the time column as a signal ("no mode found", exit 0); a record of too few samples
+    was told as "--window 0,0.004: ...", a --window the user never gave."""
+    data = tmp_path / "d.csv"
+    data.write_text("t,strain_V\n" + "".join(f"{k * 0.001},{k % 3}\n" for k in range(40)), encoding="utf-8")
+    one_line_error(capsys, main(["identify", "--modal", str(data), "--column", "t"]),
+                   "--column 't' is the time column (--time t)")
+    data.write_text("t,strain_V\n" + "".join(f"{k * 0.001},{k % 3}\n" for k in range(5)), encoding="utf-8")
+    line = one_line_error(capsys, main(["identify", "--modal", str(data)]),
+                          "d.csv holds 5 samples (t = 0 to 0.004 s); the matrix pencil needs at least 20")
+    assert "--window" not in line
+
+
+@pytest.mark.parametrize("command, needle", [
+    (["sweep", "base", "--grid", "arm.EI=1000,2000", "--timeout", "1e309", "--dry-run"],
+     "--timeout 1e309 is out of range (beyond the largest float, ±1.8e308): must be a finite number > 0"),
+    (["plan", "base", "--to", "r=1", "--duration", "1e309"], "--duration 1e309 is out of range (beyond the largest"),
+])
+def test_a_float_option_beyond_the_largest_float_is_refused_as_typed(capsys, command, needle):
+    """A float option's 1e309 was refused as 'inf' (argparse's float()), not as typed."""
+    one_line_error(capsys, main(command), needle)
+
+
+def test_a_tune_budget_beyond_a_sweeps_points_is_refused(capsys, monkeypatch):
+    """``--budget 99999999999999999999`` ran generation after generation without end."""
+    _no_runs(monkeypatch)
+    one_line_error(capsys, main(["tune", "fast", "--tune", "servo.omega_phi=10:50", "--budget",
+                                 "99999999999999999999"]), "--budget 99999999999999999999 is out of range: must be an integer >= 4 and <= 1000000")
+
+
+def test_an_output_file_in_a_folder_that_cannot_be_written_is_named_as_given(tmp_path, capsys, monkeypatch):
+    """``flexarm export fmu base --out /sys/kernel/x.fmu`` (or view's, animate's --out) said "--out '/sys/kernel'
+    cannot be written", naming the folder as the value of --out; now the file as given, and the folder."""
+    from pathlib import Path
+
+    import flexarm.fileio
+
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    monkeypatch.setattr(flexarm.fileio, "_can_create_in", lambda where: Path(where) != folder)  # (root writes anywhere)
+    line = one_line_error(capsys, main(["export", "fmu", "base", "--out", f"{folder}/x.fmu"]),
+                          f"--out '{folder}/x.fmu' cannot be written: '{folder}' is not writable")
+    assert f"--out '{folder}' " not in line
+
+
+@pytest.mark.parametrize("command, needle", [
+    (["tune", "fast", "--tune", "servo.omega_phi=10:50", "--method", "nelder-mead", "--seed", "3"],
+     "--seed 3 applies only to --method differential-evolution"),
+    (["compare", "fast", "--controllers", "servo,lqr", "--plan-residual", "0.001"],
+     "--plan-residual 0.001 applies only to a planned move: give a plan+<controller> in --controllers"),
+])
+def test_an_option_that_does_nothing_with_the_others_is_refused(capsys, monkeypatch, command, needle):
+    """Nelder-Mead draws nothing (--seed was ignored), and --plan-residual bounds only a plan+ controller's move
+    (ignored without one): each said, before any run."""
+    _no_runs(monkeypatch)
+    one_line_error(capsys, main(command), needle)
+
+
+def test_a_varied_value_that_another_parameter_refuses_is_named(tmp_path, capsys):
+    """``analyze frequencies --vary arm.L2 --values 0.1`` (and a stability map's arm.L2 grid) said only
+    'initial.r = 1.0 is out of range: ... <= arm.L2 = 0.1', not which value of the varied parameter did it."""
+    one_line_error(capsys, main(["analyze", "frequencies", "base", "--vary", "arm.L2", "--values", "0.1",
+                                 "--out", str(tmp_path / "a")]),
+                   "arm.L2 = 0.1: initial.r = 1.0 is out of range: must be > 0 and <= arm.L2 = 0.1")
+
+
+@pytest.mark.parametrize("setting, needle", [
+    ("servo.omega_phi=1e300", "the phi servo's gains overflow (k_p = α ω² = inf) with servo.omega_phi = 1e+300"),
+    ("arm.mp=1e300", "the servo design's linearized rigid arm at servo.linearization_r = 1 m is not finite"),
+])
+def test_the_servo_design_of_absurd_values_is_one_line(capsys, setting, needle):
+    """``flexarm design`` of an absurd but finite value was a traceback (OverflowError, numpy's LinAlgError), where
+    ``flexarm run`` refused the same overflowing gains by name."""
+    one_line_error(capsys, main(["design", "base", "--set", setting]), needle)
+
+
+@pytest.mark.parametrize("setting", ["servo.zeta_phi=1e300", "servo.omega_phi=1e-300"])
+def test_a_design_whose_settling_cannot_be_computed_says_so_without_a_traceback(capsys, setting):
+    """The step response of such a loop does not settle within its grid, or its state matrix is singular to working
+    precision: the settling time is not a number (—), not a traceback, and no NumPy warning is printed."""
+    import json
+
+    assert main(["design", "base", "--set", setting, "--json"]) == 0
+    captured = capsys.readouterr()
+    assert "Warning" not in captured.err and "Traceback" not in captured.err, captured.err
+    assert json.loads(captured.out)
+
+
+def test_frequencies_overflowing_at_rest_do_not_blame_the_rates(tmp_path, capsys):
+    """``analyze frequencies base --set arm.EI=1e-300`` said '--theta-dot 0.0, --phi-dot 0.0: ... give rates of a
+    physical arm' (the rates are zero)."""
+    line = one_line_error(capsys, main(["analyze", "frequencies", "base", "--set", "arm.EI=1e-300", "--out",
+                                        str(tmp_path / "a")]), "the steady state of 'base+EI=1e-300' at rest overflows")
+    assert "--theta-dot" not in line
+
+
+@pytest.mark.parametrize("settings, needle", [
+    (["reference.duration=2"], "reference.duration = 2 does nothing here: only a 'minimum_jerk' profile reads it, "
+                               "and every axis's profile is 'step'"),
+    (["reference.profile_r=trapezoid", "reference.v_max_theta=2"],
+     "reference.v_max_theta = 2 does nothing here: only a 'trapezoid' or 'scurve' profile reads it, and the theta "
+     "axis's profile is 'step'"),
+    (["reference.profile=trapezoid", "reference.j_max_r=50"], "only a 'scurve' profile reads it"),
+])
+def test_a_reference_field_no_profile_reads_is_refused(capsys, settings, needle):
+    """``--set reference.duration=2`` with the step profile ran the step: the duration was ignored without a
+    word; a sweep's points are checked the same way (parameters.PreparedOverrides as apply_overrides)."""
+    command = ["config", "base"] + [w for s in settings for w in ("--set", s)]
+    one_line_error(capsys, main(command), needle)
+
+
+def test_a_reference_field_its_profile_reads_passes_and_a_sweep_point_is_checked(capsys):
+    """With the profile that reads it, the field is taken; a grid over it with the step profile is refused."""
+    from flexarm.errors import ParameterError
+    from flexarm.parameters.prepared import PreparedOverrides
+    from flexarm.scenarios import load_scenario
+
+    config = load_scenario("base", ["reference.profile=minimum_jerk", "reference.duration=2"])
+    assert config.reference.duration == 2.0
+    with pytest.raises(ParameterError, match=r"^reference\.duration = 3 does nothing here"):
+        PreparedOverrides().apply(load_scenario("base"), ["reference.duration=3"])
+
+
+@pytest.mark.parametrize("command, needle", [
+    (["reproduce", "--only", "base", "--t-end", "0.001"], "--t-end 0.001 is out of range: must be >= 0.002 and <="),
+    (["analyze", "tradeoff", "--scales", "1", "--t-end", "0.001"],
+     "--t-end 0.001 is out of range: must be >= 0.005 (horizon of every run, s: at least the runs' output step"),
+])
+def test_a_horizon_shorter_than_one_output_step_names_the_option(tmp_path, capsys, monkeypatch, command, needle):
+    """A --t-end below the study's output step was refused as 'solver.output_step = 0.002 is out of range: must
+    be <= solver.t_end = 0.001', an option nobody gave (the tradeoff's inside its sweep's set)."""
+    monkeypatch.chdir(tmp_path)
+    one_line_error(capsys, main(command), needle)
+    assert list(tmp_path.iterdir()) == []

@@ -33,21 +33,23 @@ def add_arguments(parser) -> None:
     parser.add_argument("--objective", choices=OBJECTIVES, default="tip_settling_time_band",
                         help="metric minimised (default tip_settling_time_band: tip settling to 1 mm, s)")
     parser.add_argument("--limit", default=None, metavar="METRIC=VALUE,...",
-                        help="limits on run metrics, e.g. peak_T_c_phi=60,tip_peak_total=0.05 (N·m, m)")
+                        help="the largest values allowed of run metrics (the columns of a sweep's metrics.csv; a "
+                             "misspelt one is told the closest), e.g. peak_T_c_phi=60,tip_peak_total=0.05 (N·m, m)")
     parser.add_argument("--perturb", action="append", default=[], metavar="KEY=v1,v2,...",
                         help="arms of the set besides the nominal one, one parameter at a time (repeatable)")
     parser.add_argument("--check", action="append", default=[], metavar="KEY=v1,v2,...",
                         help="arms outside the set the best is evaluated on (repeatable)")
     parser.add_argument("--robust", choices=("worst", "mean"), default="worst", help="over the arms (default worst)")
     parser.add_argument("--method", choices=("differential-evolution", "nelder-mead"), default="differential-evolution")
-    parser.add_argument("--budget", type=int, default=60, help="candidates evaluated at most (default 60)")
-    parser.add_argument("--seed", type=int, default=0,
-                        help="seed of differential evolution's population, 0 to 2**32 - 1 (default 0)")
+    parser.add_argument("--budget", type=int, default=60, help="candidates evaluated at most (default 60, at most 1,000,000)")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="seed of differential evolution's population, 0 to 2**32 - 1 (default 0; Nelder-Mead "
+                             "draws nothing: refused with it)")
     parser.add_argument("--jobs", "-j", type=int, default=None, help="worker processes (default: all cores)")
     parser.add_argument("--scheduler", default=None, help="Dask scheduler (local, local:N or tcp://host:port)")
-    parser.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
-                        help="with --scheduler ADDRESS: how long to wait for the scheduler to answer, and for its "
-                             "first worker (default 10)")
+    parser.add_argument("--connect-timeout", type=float, default=None, metavar="SECONDS",
+                        help="with --scheduler (local[:N] or an address; refused without it): how long to wait "
+                             "for the scheduler to answer, and for its first worker (default 10)")
     add_overrides(parser, help="override for every run, e.g. --set solver.t_end=3 (repeatable)")
     parser.add_argument("--out", type=Path, default=None, help="output folder (default results/tune_<scenario>)")
 
@@ -65,11 +67,34 @@ def _arms(count: int) -> str:
     return f"{count} arm" + ("" if count == 1 else "s")
 
 
+#: How a --limit is written, for the message of one that is not.
+LIMIT_EXAMPLE = "METRIC=VALUE[,METRIC=VALUE...] (the largest value allowed, SI units), e.g. peak_T_c_phi=60"
+
+
+def _limits(text) -> dict:
+    """The ``--limit`` metrics and their largest values; a comparison written in (``peak_F_c<=60``) is refused:
+    it read as a metric named ``peak_F_c<``."""
+    from ..errors import ParameterError
+    from ..trajectory import parse_assignments
+
+    if text is None:
+        return {}
+    if any(sign in text for sign in "<>!"):
+        raise ParameterError(f"--limit {text!r} is invalid: give {LIMIT_EXAMPLE}, without '<' or '>' (a limit is "
+                             "always an upper bound)")
+    try:
+        return parse_assignments(text, "--limit")
+    except ParameterError as exc:
+        if "give NAME=VALUE" in str(exc) or "is empty" in str(exc):  # (its example is the plan's: r=2,theta=0.5)
+            raise ParameterError(f"--limit {text!r} is invalid: give {LIMIT_EXAMPLE}") from None
+        raise
+
+
 def execute(args) -> int:
     from ..compare import arm_variants, parse_perturbation
     from ..optimize import TuneProblem, tune
     from ..scenarios import load_scenario
-    from ..trajectory import parse_assignments, parse_bounds
+    from ..trajectory import parse_bounds
     from . import output_folder
 
     out = output_folder(args.out or Path("results") / f"tune_{Path(str(args.scenario)).stem}",
@@ -89,9 +114,11 @@ def execute(args) -> int:
         raise ParameterError(f"--tune is given {len(args.tune)} times ({' '.join(map(repr, args.tune))}): give it "
                              "once, with every parameter: --tune KEY=LOW:HIGH,KEY=LOW:HIGH")
     problem = TuneProblem(str(args.scenario), parameters=parse_bounds(args.tune[0], "--tune", example=TUNE_EXAMPLE),
-                          objective=args.objective,
-                          constraints=parse_assignments(args.limit, "--limit") if args.limit else {}, arms=arms,
+                          objective=args.objective, constraints=_limits(args.limit), arms=arms,
                           robust=args.robust, overrides=list(args.overrides), check_arms=check, names=TUNE_OPTIONS)
+    from ..optimize.tune import check_limits
+
+    check_limits(problem, config)  # (a misspelt metric was found after the first batch of runs)
     from . import numeric_parameter
 
     # an unknown parameter, or a range reaching outside its allowed values, surfaced as scipy's RuntimeError from
@@ -106,23 +133,25 @@ def execute(args) -> int:
     from ..optimize.tune import check_method, check_seed
 
     check_method(args.method, args.budget, names=("--method", "--budget"))  # (tune() words them as its keywords)
-    check_seed(args.seed, "--seed")
+    if args.seed is not None and args.method == "nelder-mead":  # (it was ignored without a word)
+        raise ParameterError(f"--seed {args.seed} applies only to --method differential-evolution: Nelder-Mead "
+                             "starts from the scenario's values and draws nothing; leave it out")
+    seed = check_seed(0 if args.seed is None else args.seed, "--seed")
     from ..sweep import check_engine_options, make_engine
     from . import ENGINE_OPTIONS
 
-    check_engine_options(args.scheduler, args.jobs, names=ENGINE_OPTIONS)
-    from ..errors import check_real
+    kind, _ = check_engine_options(args.scheduler, args.jobs, names=ENGINE_OPTIONS)
+    from . import dask_options
 
-    check_real("--connect-timeout", args.connect_timeout, lo=0.0, lo_open=True,
-               what="how long to wait for the Dask scheduler, s")
+    connect_timeout = dask_options(kind, args.connect_timeout)
     # the engine made here, so that its messages name these options, and checked before the "tuning" line (a
     # scheduler that does not answer: one line); tune() runs on it, without contacting the scheduler again
-    engine = make_engine(args.scheduler, args.jobs, connect_timeout=args.connect_timeout,
+    engine = make_engine(args.scheduler, args.jobs, connect_timeout=connect_timeout,
                          names=(*ENGINE_OPTIONS, "--connect-timeout"))
     engine.check()
     print(f"flexarm: tuning {', '.join(problem.parameters)} on '{args.scenario}' ({_arms(len(arms))}) -> {out}",
           file=sys.stderr)
-    result = tune(problem, out, method=args.method, budget=args.budget, seed=args.seed, engine=engine)
+    result = tune(problem, out, method=args.method, budget=args.budget, seed=seed, engine=engine)
     best = ", ".join(f"{k} = {v:.6g}" for k, v in result.best.items())
     # (the cost of a candidate whose runs never reach the objective is the penalty alone: not a value in s or m)
     reached = any(math.isfinite(row[args.objective]) for row in result.per_arm)
