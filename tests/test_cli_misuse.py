@@ -1085,30 +1085,41 @@ def test_frequencies_overflowing_at_rest_do_not_blame_the_rates(tmp_path, capsys
 
 
 @pytest.mark.parametrize("settings, needle", [
-    (["reference.duration=2"], "reference.duration = 2 does nothing here: only a 'minimum_jerk' profile reads it, "
+    (["reference.duration=2"], "reference.duration = 2 is not read: only a 'minimum_jerk' profile reads it, "
                                "and every axis's profile is 'step'"),
     (["reference.profile_r=trapezoid", "reference.v_max_theta=2"],
-     "reference.v_max_theta = 2 does nothing here: only a 'trapezoid' or 'scurve' profile reads it, and the theta "
+     "reference.v_max_theta = 2 is not read: only a 'trapezoid' or 'scurve' profile reads it, and the theta "
      "axis's profile is 'step'"),
     (["reference.profile=trapezoid", "reference.j_max_r=50"], "only a 'scurve' profile reads it"),
 ])
-def test_a_reference_field_no_profile_reads_is_refused(capsys, settings, needle):
+def test_a_reference_field_no_profile_reads_is_said(settings, needle):
     """``--set reference.duration=2`` with the step profile ran the step: the duration was ignored without a
-    word; a sweep's points are checked the same way (parameters.PreparedOverrides as apply_overrides)."""
-    command = ["config", "base"] + [w for s in settings for w in ("--set", s)]
-    one_line_error(capsys, main(command), needle)
+    word. Said as a run warning (kind unread_reference), not refused: a field kept for another profile is
+    legitimate (the sweep below)."""
+    from flexarm.runner import build_controller, build_plant, config_warnings
+    from flexarm.scenarios import load_scenario
+
+    config = load_scenario("base", settings)
+    said = [w for w in config_warnings(config, build_controller(config, build_plant(config)))]
+    assert [w.kind for w in said] == ["unread_reference"] and needle in said[0].text
 
 
-def test_a_reference_field_its_profile_reads_passes_and_a_sweep_point_is_checked(capsys):
-    """With the profile that reads it, the field is taken; a grid over it with the step profile is refused."""
-    from flexarm.errors import ParameterError
-    from flexarm.parameters.prepared import PreparedOverrides
+def test_a_reference_field_its_profile_reads_is_taken_and_a_sweep_may_cross_them(tmp_path, capsys):
+    """With the profile that reads it, the field is taken without a word; a grid crossing reference.profile with
+    reference.duration (the step points do not read it) is a valid sweep; a run shows the warning line."""
+    from flexarm.runner import build_controller, build_plant, config_warnings
     from flexarm.scenarios import load_scenario
 
     config = load_scenario("base", ["reference.profile=minimum_jerk", "reference.duration=2"])
     assert config.reference.duration == 2.0
-    with pytest.raises(ParameterError, match=r"^reference\.duration = 3 does nothing here"):
-        PreparedOverrides().apply(load_scenario("base"), ["reference.duration=3"])
+    assert config_warnings(config, build_controller(config, build_plant(config))) == []
+    assert main(["sweep", "rigid", "--grid", "reference.profile=step,minimum_jerk", "--grid",
+                 "reference.duration=1,2", "--dry-run", "--out", str(tmp_path / "sweep")]) == 0
+    capsys.readouterr()
+    assert main(["run", "rigid", "--set", "reference.duration=2", "--set", "solver.t_end=0.1", "--set",
+                 "solver.output_step=0.05", "--no-figures", "--out",
+                 str(tmp_path / "run")]) == 0
+    assert "warning: reference.duration = 2 is not read" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("command, needle", [

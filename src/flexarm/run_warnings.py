@@ -10,6 +10,9 @@ never by the wording of the sentence (which may change):
     (:func:`flexarm.validity.sampling.sampling_warnings`);
 ``angle_turns``
     a start or step reference of θ or φ beyond one turn (:func:`flexarm.runner.angle_warnings`);
+``unread_reference``
+    a ``[reference]`` field given a value that no axis's profile reads
+    (:func:`flexarm.parameters.reference.unread_reference_warnings`);
 ``reference_beyond_stroke``
     an r reference beyond the stroke's end stop (:func:`flexarm.validity.record.finalize`);
 an event's kind (``geometry_exit``, ``small_deflection``, ``friction_jam``, ...)

@@ -20,6 +20,7 @@ from .simulator import ClosedLoop, simulate
 from .labels import turns_text
 from .run_warnings import RunWarning
 from .validity.sampling import sampling_warnings
+from .parameters.reference import unread_reference_warnings
 
 from .parameters import RunConfig
 
@@ -188,7 +189,9 @@ def _finish(result: SimulationResult, plant: Plant, controller: Controller, conf
 def config_warnings(config: RunConfig, controller: Controller) -> list[RunWarning]:
     """What a run of ``config`` with ``controller`` warns of before it starts: an output step or sample time too
     long for the controller's fastest closed-loop pole (:func:`flexarm.validity.sampling.sampling_warnings`),
-    then the angles beyond one turn (:func:`angle_warnings`).
+    then the angles beyond one turn (:func:`angle_warnings`), then the ``[reference]`` fields that no axis's
+    profile reads (:func:`flexarm.parameters.reference.unread_reference_warnings`; a plant that reads no
+    ``[reference]``, the two-mass model, none).
 
     Parameters
     ----------
@@ -204,7 +207,8 @@ def config_warnings(config: RunConfig, controller: Controller) -> list[RunWarnin
     """
     return (sampling_warnings(config.solver.output_step, controller.sample_time, controller.loop_frequency,
                               controller.sampled_design)
-            + angle_warnings(config))
+            + angle_warnings(config)
+            + (unread_reference_warnings(config.reference) if config.plant_settings.reads_arm else []))
 
 
 def angle_warnings(config: RunConfig) -> list[RunWarning]:

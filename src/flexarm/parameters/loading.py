@@ -582,9 +582,6 @@ def load_config(path: Any, base: RunConfig | None = None, overrides: Iterable[st
         combined = copy.deepcopy(data)
         _merge_override_items(combined, overrides)
         config = config_from_dict(combined, base)
-        given: dict[str, Any] = {}
-        _merge_override_items(given, overrides)
-        config = _checked_reference(config, given)
     return config
 
 
@@ -674,18 +671,7 @@ def apply_overrides(config: RunConfig, overrides: Iterable[str]) -> RunConfig:
     _merge_override_items(data, overrides)
     if not data:
         return config
-    return _checked_reference(config_from_dict(data, base=config), data)
-
-
-def _checked_reference(config: RunConfig, overrides: Mapping[str, Any]) -> RunConfig:
-    """``config``, its ``[reference]`` fields that ``overrides`` (nested, as merged) set checked as read by its
-    profiles (:func:`flexarm.parameters.reference.check_given_reference_fields`)."""
-    given = overrides.get("reference")
-    if isinstance(given, Mapping) and config.plant_settings.reads_arm:
-        from .reference import check_given_reference_fields
-
-        check_given_reference_fields(config.reference, given)
-    return config
+    return config_from_dict(data, base=config)
 
 
 def check_override_list(overrides: Any, name: str = "overrides") -> None:

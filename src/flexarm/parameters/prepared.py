@@ -21,8 +21,7 @@ from typing import Any
 from ..errors import ParameterError
 from ._spec import _rebuilt
 from .config import _SECTION_CLASSES, _SECTION_SPECS, _SECTIONS, _TOP_SPECS, RunConfig
-from .loading import (_checked_reference, _identical, _parse_override_value, _rederived_arm, _resolve_override_key,
-                      apply_overrides)
+from .loading import _identical, _parse_override_value, _rederived_arm, _resolve_override_key, apply_overrides
 
 __all__ = ["PreparedOverrides"]
 
@@ -98,8 +97,7 @@ class PreparedOverrides:
                 sections[section] = made
         values = self._field_values(config)
         values.update(sections)
-        made = _rebuilt(RunConfig, values, _TOP_FIELDS)  # RunConfig's rules between sections, all of them
-        return _checked_reference(made, given) if "reference" in given else made  # (as apply_overrides)
+        return _rebuilt(RunConfig, values, _TOP_FIELDS)  # RunConfig's rules between sections, all of them
 
     # ------------------------------------------------------------------ internals
     def _path(self, key: str) -> Any:

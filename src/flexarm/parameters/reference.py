@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import dataclasses
 from dataclasses import dataclass
 
+from ..run_warnings import RunWarning
 from ._spec import _NONNEG, _POS, AXES, _normalise_fields, _real, _Spec
 
 PROFILES = ("step", "trapezoid", "scurve", "minimum_jerk", "table")
@@ -102,36 +103,43 @@ class Reference:
         _normalise_fields(self, _REFERENCE_SPECS, "reference")
 
 
-def check_given_reference_fields(reference: Reference, given) -> None:
-    """Refuse a ``[reference]`` field the user set (``given``: the names set by ``--set`` or a sweep's point, e.g.
-    ``duration``, ``v_max_r``) that no axis's profile reads (:data:`PROFILE_FIELDS`): ``--set
-    reference.duration=2`` with the step profile ran the step, the duration ignored without a word.
+#: Each ``[reference]`` field's default: a field at it is not "given" (unread_reference_warnings).
+_DEFAULTS = {f.name: f.default for f in dataclasses.fields(Reference)}
+
+
+def unread_reference_warnings(reference: Reference) -> list[RunWarning]:
+    """The warnings of ``[reference]`` fields given a value (other than their default) that no axis's profile
+    reads (:data:`PROFILE_FIELDS`): ``--set reference.duration=2`` with the step profile runs the step, the
+    duration ignored; said as a warning of kind ``unread_reference``, not refused, since a field kept for another
+    profile is legitimate (a sweep crossing ``reference.profile`` with ``reference.duration``, a file toggled
+    between profiles).
 
     Parameters
     ----------
     reference : Reference
-        The configuration's ``[reference]``, the overrides applied.
-    given : iterable of str
-        The fields of ``[reference]`` the overrides set.
+        The configuration's ``[reference]``.
 
-    Raises
-    ------
-    flexarm.errors.ParameterError
-        Naming the field, its value, the profiles that read it and the axes' profiles.
+    Returns
+    -------
+    list of flexarm.run_warnings.RunWarning
+        One per such field, naming it, its value, the profiles that read it and the axes' profiles; the
+        quantity is the field's value (SI) by its parameter's name, for a number.
     """
-    from ..errors import ParameterError, format_value
+    from ..errors import format_value
 
     profiles = {a: reference.profile if getattr(reference, f"profile_{a}") == "inherit"
                 else getattr(reference, f"profile_{a}") for a in AXES}
-    for name in given:
-        kind, _, axis = str(name).rpartition("_")
-        axes: tuple[str, ...]
-        if kind in ("v_max", "a_max", "j_max") and axis in profiles:
-            axes = (axis,)
-        elif name in ("duration", "table", "table_interpolation"):
-            kind, axes = str(name), AXES
-        else:
+    out = []
+    for name in [*(f"{k}_{a}" for k in ("v_max", "a_max", "j_max") for a in AXES), "duration", "table",
+                 "table_interpolation"]:
+        value = getattr(reference, name)
+        if value == _DEFAULTS[name]:
             continue
+        kind, _, axis = name.rpartition("_")
+        if kind in ("v_max", "a_max", "j_max") and axis in profiles:
+            axes: tuple[str, ...] = (axis,)
+        else:
+            kind, axes = name, AXES
         if any(kind in PROFILE_FIELDS[profiles[a]] for a in axes):
             continue
         readers = " or ".join(repr(p) for p, fields in PROFILE_FIELDS.items() if kind in fields)
@@ -141,7 +149,9 @@ def check_given_reference_fields(reference: Reference, given) -> None:
             whose, shown = "every axis's profile is", repr(profiles[axes[0]])
         else:
             whose, shown = "the axes' profiles are", ", ".join(f"{a} {profiles[a]!r}" for a in axes)
-        value = given[name] if isinstance(given, Mapping) else getattr(reference, str(name))
-        raise ParameterError(f"reference.{name} = {format_value(value)} does nothing here: "
-                             f"only a {readers} profile reads it, and {whose} {shown} (reference.profile, "
-                             "profile_<axis>); set the profile too, or leave it out")
+        quantities = {f"reference.{name}": float(value)} if isinstance(value, (int, float)) else {}
+        shown_value = f"{value:g}" if isinstance(value, (int, float)) else format_value(value)
+        out.append(RunWarning("unread_reference", f"reference.{name} = {shown_value} is not read: only a "
+                              f"{readers} profile reads it, and {whose} {shown} (reference.profile, profile_<axis>); "
+                              "the run ignores it", quantities))
+    return out
