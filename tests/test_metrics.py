@@ -142,3 +142,21 @@ def test_metrics_of_a_real_run_use_the_configured_references():
     m = run_metrics(res, config)
     assert m["final_error_r"] == pytest.approx(res.final()["r"] - 2.0)
     assert m["status"] == "completed" and m["steps"] > 0
+
+
+def test_a_two_mass_run_has_its_forces_peaks_and_tune_reads_them():
+    """The two-mass model's inputs are F1 and F2: their peaks were no metric (only the arm's F_c, T_c_*), so
+    ``flexarm tune`` of the two-mass scenario had no effort on its front (optimize.tune._peak_effort looked for a
+    peak_F1 that never existed)."""
+    from flexarm.optimize.tune import _peak_effort
+    from flexarm.runner import run
+    from flexarm.scenarios import load_scenario
+
+    result = run(load_scenario("two-mass", ["solver.t_end=0.5"]))
+    m = run_metrics(result)
+    for u in ("F1", "F2"):
+        assert m[f"peak_{u}"] == float(np.max(np.abs(result[u]))) and metric_unit(f"peak_{u}") == "N"
+    assert m["peak_F1"] > 0 and _peak_effort({"metrics": m}) == m["peak_F1"]
+    # and what tune --limit may name before a run is what the run gives
+    assert metric_names(tuple(result.metadata["coordinates"]), ("F1", "F2")) == tuple(
+        k for k, v in m.items() if not isinstance(v, str))

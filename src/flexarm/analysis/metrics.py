@@ -52,7 +52,7 @@ Tip error (m), from the payload's position ``tip_x, tip_y, tip_z`` (:mod:`flexar
     ``tip_final_error`` (m): e at the last sample.  (The residual *vibration* after the move is
     ``residual_peak_tip`` above: the deflection about its mean once the joints have settled.)
 
-Peak effort ``peak_F_c`` (N), ``peak_T_c_theta``, ``peak_T_c_phi`` (N·m)
+Peak effort ``peak_F_c`` (N), ``peak_T_c_theta``, ``peak_T_c_phi`` (N·m); ``peak_F1``, ``peak_F2`` (N) of the two-mass model
     The largest |input| over the run (with actuator limits it never exceeds them).
 
 Status and cost
@@ -233,7 +233,7 @@ TIP_METRICS = ("tip_settling_time", "tip_settling_time_band", "tip_late_peak", "
 RESIDUAL_METRICS = ("tip_mean_V", "tip_mean_W", "residual_peak_V", "residual_peak_W", "residual_peak_tip",
                     "residual_rms_V", "residual_rms_W", "residual_rms_tip")
 #: The inputs whose peak |u| is a metric (``peak_<input>``).
-PEAK_INPUTS = ("F_c", "T_c_theta", "T_c_phi")
+PEAK_INPUTS = ("F_c", "T_c_theta", "T_c_phi", "F1", "F2")  # the arm's inputs; the two-mass model's forces
 #: The solver's cost of a run.
 SOLVER_METRICS = ("steps", "rhs_evaluations", "wall_time_s", "final_time")
 
@@ -308,7 +308,7 @@ def metric_unit(name: str) -> str:
     if name.startswith(("settling_time_", "tip_settling_time")) or name in ("move_end_time", "wall_time_s",
                                                                              "final_time"):
         return "s"
-    if name == "peak_F_c":
+    if name in ("peak_F_c", "peak_F1", "peak_F2"):
         return "N"
     if name in ("peak_T_c_theta", "peak_T_c_phi"):
         return "N*m"
@@ -340,6 +340,8 @@ _DESCRIPTIONS = {
     "peak_F_c": "largest |F_c| over the run",
     "peak_T_c_theta": "largest |T_c_theta| over the run",
     "peak_T_c_phi": "largest |T_c_phi| over the run",
+    "peak_F1": "largest |F1| over the run (two-mass model)",
+    "peak_F2": "largest |F2| over the run (two-mass model)",
     "steps": "integrator steps",
     "rhs_evaluations": "right-hand-side evaluations",
     "wall_time_s": "wall time of the integration",
