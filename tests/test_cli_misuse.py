@@ -7,6 +7,8 @@ case is cheap (refused before any simulation, or a library call without a run).
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from flexarm.cli import main
@@ -1133,3 +1135,21 @@ def test_a_horizon_shorter_than_one_output_step_names_the_option(tmp_path, capsy
     monkeypatch.chdir(tmp_path)
     one_line_error(capsys, main(command), needle)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_zip_option_is_named_as_given_not_as_grid(tmp_path, capsys):
+    # parse_grid_option reads both --grid and --zip: its messages said "--grid" of a --zip
+    line = one_line_error(capsys, main(["sweep", "base", "--zip", "arm.EI", "--out", str(tmp_path / "s")]),
+                          "--zip 'arm.EI' is invalid: must be KEY=v1,v2,...")
+    assert "--grid" not in line
+
+
+def test_a_run_record_given_as_the_scenario_is_told_what_it_is(tmp_path, capsys):
+    # `flexarm run results/base/run.json` (the record of a run, not a scenario) was "invalid TOML"
+    record = tmp_path / "base" / "run.json"
+    record.parent.mkdir()
+    record.write_text(json.dumps({"flexarm_run": 1, "status": "completed"}), encoding="utf-8")
+    one_line_error(capsys, main(["run", str(record), "--out", str(tmp_path / "again")]),
+                   f"{record}: a JSON file is not a scenario", "a TOML file (flexarm init NAME writes one)",
+                   "flexarm.load_run(folder)")
+    assert not (tmp_path / "again").exists()

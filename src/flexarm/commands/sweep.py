@@ -131,7 +131,7 @@ def build_sweep(args):
         key, values = parse_range_option(opt)
         sweep.grid[once(key, "--range")] = values
     for opt in args.zips:
-        key, values = parse_grid_option(opt)
+        key, values = parse_grid_option(opt, "--zip")
         sweep.zipped[once(key, "--zip")] = values
     if args.samples:
         params = dict(sweep.sample.parameters) if sweep.sample else {}

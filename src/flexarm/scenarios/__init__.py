@@ -141,6 +141,12 @@ def load_scenario(name_or_path: str | os.PathLike[str], overrides: Iterable[str]
     check_override_list(overrides)
     if _looks_like_path(name_or_path):
         path = Path(name_or_path)
+        if path.suffix.lower() == ".json":  # a run's record (run.json), a fit's, a sweep's: read as TOML it is
+            raise ParameterError(                # "invalid TOML", which says nothing of the mistake
+                f"{path}: a JSON file is not a scenario: give a bundled scenario ({', '.join(list_scenarios())}) "
+                "or a TOML file (flexarm init NAME writes one); a run folder's run.json records a run (its "
+                "configuration is in it: flexarm.load_run(folder).metadata['config']), and flexarm view or "
+                "animate read the folder")
         if not path.is_file() and not os.path.lexists(path):  # (a pipe, device, folder or link loop: the reader
             raise ParameterError(                               # says which)
                 f"{path}: scenario file not found (bundled scenarios: {', '.join(list_scenarios())})"

@@ -79,16 +79,17 @@ def split_top_level(text: str, empty: bool = False) -> list[str]:
     return [i.strip() for i in items if empty or i.strip()]
 
 
-def parse_grid_option(text: str) -> tuple[str, list]:
-    """``"arm.EI=500,1121.9"`` -> ``("arm.EI", [500.0, 1121.9])`` (the ``--grid`` and ``--zip`` options)."""
+def parse_grid_option(text: str, option: str = "--grid") -> tuple[str, list]:
+    """``"arm.EI=500,1121.9"`` -> ``("arm.EI", [500.0, 1121.9])`` (the ``--grid`` and ``--zip`` options: ``option``
+    names the one given, in the messages)."""
     key, sep, values = text.partition("=")
     if not sep or not key.strip():
-        raise ParameterError(f"--grid {text!r} is invalid: must be KEY=v1,v2,... (e.g. arm.EI=500,1121.9)")
+        raise ParameterError(f"{option} {text!r} is invalid: must be KEY=v1,v2,... (e.g. arm.EI=500,1121.9)")
     items = split_top_level(values)
     if not items:
-        raise ParameterError(f"--grid {text!r} has no values: must be KEY=v1,v2,...")
+        raise ParameterError(f"{option} {text!r} has no values: must be KEY=v1,v2,...")
     if "" in split_top_level(values, empty=True)[:-1]:  # (1,,2 dropped the value between the commas silently)
-        raise ParameterError(f"--grid {text!r} is invalid: a value between two commas is empty: must be "
+        raise ParameterError(f"{option} {text!r} is invalid: a value between two commas is empty: must be "
                              "KEY=v1,v2,... (e.g. arm.EI=500,1121.9)")
     return key.strip(), [parse_value(v) for v in items]
 
