@@ -43,7 +43,8 @@ def slow_observation(arm):
             y = np.where(res > 0, np.round(y / np.where(res > 0, res, 1.0)) * res, y)
     V, W = arm.tip.deflection(q)
     validity = {"relative_deflection": arm._ratio(x), "max_relative_deflection": arm._largest[0],
-                "at": arm._largest[1], "events": [e["kind"] for e in run.events], "warnings": list(run.warns)}
+                "at": arm._largest[1], "events": [e["kind"] for e in run.events],
+                "warnings": [w.text for w in run.warns]}  # (the sentences: run.warns holds typed records)
     if arm.status != "running":
         last = run.events[-1] if run.events else {}
         validity["stop"] = {"kind": run.stop_reason, "time": float(last.get("time", run.t)), "message": arm.message}
