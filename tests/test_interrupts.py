@@ -194,3 +194,34 @@ def test_ctrl_c_at_the_edge_of_writing_a_run_tells_the_truth(tmp_path, moment):
         assert proc.returncode == 0, proc.returncode
         assert "status: completed" in proc.stdout and f"wrote {out}" in proc.stdout
     assert sorted(p.name for p in tmp_path.iterdir()) == ["D"]  # nothing left beside it
+
+
+# Windows between two statements that must not be separated: a Ctrl-C is landed there deterministically, by the
+# process itself (signal.raise_signal right after the real effect of a patched function; Python runs the handler,
+# which raises KeyboardInterrupt, at the next bytecode).
+
+
+def _then_ctrl_c(real):
+    def wrapper(*args, **kwargs):
+        out = real(*args, **kwargs)
+        signal.raise_signal(signal.SIGINT)
+        return out
+
+    return wrapper
+
+
+def test_a_ctrl_c_right_after_the_lock_file_is_taken_leaves_no_lock(tmp_path, monkeypatch):
+    # the lock file was created and flocked, its holder not yet recorded: the file stayed beside the folder and
+    # its descriptor open, so the folder stayed locked by this very process ("being written by another flexarm
+    # process" to a notebook's next run)
+    from flexarm import fileio
+
+    monkeypatch.setattr(fileio, "_take_lock_file", _then_ctrl_c(fileio._take_lock_file))
+    with pytest.raises(KeyboardInterrupt):
+        with fileio.folder_lock(tmp_path / "D"):
+            pass
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+    monkeypatch.undo()
+    with fileio.folder_lock(tmp_path / "D"):  # free again
+        pass
+    assert sorted(p.name for p in tmp_path.iterdir()) == []

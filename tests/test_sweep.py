@@ -493,3 +493,60 @@ def test_a_ctrl_c_right_after_a_run_is_journalled_keeps_it_in_the_tables(tmp_pat
     assert main(args) == 130
     assert len(read_records(tmp_path)) == 2
     assert len(read_metrics_csv(tmp_path / "metrics.csv")) == 2
+
+
+def test_a_ctrl_c_while_the_engine_closes_still_writes_the_tables(tmp_path, monkeypatch):
+    # a Ctrl-C stops the sweep after two runs; another lands while the engine closes, twice (the second close is
+    # _close_quietly's harder one): it skipped the tables on the way out and left sweep.json saying "running"
+    import signal
+
+    from flexarm.sweep import engine as engine_module
+    from flexarm.sweep import record as store_module
+
+    real_append, real_close, calls = store_module.RunStore.append, engine_module.SerialEngine.close, []
+
+    def append(self, rec):
+        out = real_append(self, rec)
+        calls.append(rec)
+        if len(calls) == 2:
+            signal.raise_signal(signal.SIGINT)
+        return out
+
+    def close(self, cancel=False):
+        real_close(self, cancel)
+        signal.raise_signal(signal.SIGINT)
+
+    monkeypatch.setattr(store_module.RunStore, "append", append)
+    monkeypatch.setattr(engine_module.SerialEngine, "close", close)
+    args = ["sweep", "rigid", "--range", "arm.mp=0.1:0.5:4", "--set", "solver.t_end=0.2", "--out", str(tmp_path),
+            "--jobs", "1", "--quiet"]
+    assert main(args) == 130
+    assert len(read_records(tmp_path)) == 2
+    assert len(read_metrics_csv(tmp_path / "metrics.csv")) == 2
+    assert json.loads((tmp_path / "sweep.json").read_text())["state"] == "interrupted"
+
+
+def test_a_ctrl_c_while_the_record_opens_leaves_no_folder_and_no_lock(tmp_path, monkeypatch):
+    # right after the folder's lock and journal were opened, before the old records were kept: the new folder
+    # stayed behind with an empty journal, and locked by this process until it ended
+    import signal
+
+    from flexarm.sweep import record as store_module
+    from flexarm.sweep.record import RunStore
+
+    real = RunStore.open
+
+    def opened_then_ctrl_c(self):
+        real(self)
+        signal.raise_signal(signal.SIGINT)
+
+    monkeypatch.setattr(RunStore, "open", opened_then_ctrl_c)
+    out = tmp_path / "s"
+    args = ["sweep", "rigid", "--range", "arm.mp=0.1:0.5:2", "--set", "solver.t_end=0.2", "--out", str(out),
+            "--jobs", "1", "--quiet"]
+    assert main(args) == 130
+    assert not out.exists()
+    monkeypatch.undo()
+    store = store_module.RunStore(out, "m", {})
+    store.open()  # not "being written by another flexarm command"
+    store.close()

@@ -470,28 +470,33 @@ def folder_lock(folder):
         folder.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise _lock_error(folder, exc.strerror or str(exc)) from None
-    foreign = []
-    for path in _lock_paths(folder):
-        try:
-            fd, created = _take_lock_file(path, folder)
-            break
-        except _ForeignLockFile as exc:
-            foreign.append(str(exc))
-    else:
-        raise _lock_error(folder, "; ".join(foreign) + "; flexarm leaves these as they are: remove one or choose "
-                                  "another --out")
-    held = _HELD_LOCKS[key] = _HeldLock(fd, path, folder)
+    foreign, held = [], None
     try:
+        # Ctrl-C held back from the lock file's creation to its holder's record: one that landed in between left
+        # the file beside the folder and its descriptor open, so that the folder stayed locked by this process
+        # (a library's caller, a notebook, was told another flexarm process was writing it)
+        with deferred():
+            for path in _lock_paths(folder):
+                try:
+                    fd, created = _take_lock_file(path, folder)
+                    break
+                except _ForeignLockFile as exc:
+                    foreign.append(str(exc))
+            else:
+                raise _lock_error(folder, "; ".join(foreign) + "; flexarm leaves these as they are: remove one or "
+                                          "choose another --out")
+            held = _HELD_LOCKS[key] = _HeldLock(fd, path, folder)
         remove_stale_locks(folder.parent)  # left beside other folders by killed writers and older flexarm
         yield folder
     finally:
-        del _HELD_LOCKS[key]
-        try:
-            # the file goes with the lock unless a temporary folder of this writer is still there to remove
-            if _remove_recorded(folder, held.made):
-                _unlink_if_same(fd, path)
-        finally:
-            os.close(fd)  # releases the lock
+        if held is not None:  # (else no lock was taken: the error or the interrupt goes on)
+            del _HELD_LOCKS[key]
+            try:
+                # the file goes with the lock unless a temporary folder of this writer is still there to remove
+                if _remove_recorded(folder, held.made):
+                    _unlink_if_same(held.fd, held.path)
+            finally:
+                os.close(held.fd)  # releases the lock
 
 
 def _unlink_if_same(fd: int, path: Path) -> None:

@@ -270,22 +270,24 @@ def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = 
     engine.check()  # e.g. no Dask scheduler at the address: said before the folder is made or anything compiled
     created = not directory.exists()
     store = RunStore(directory, model_fingerprint(), settings.to_dict())
-    store.open()
     context = RunContext(settings=settings.to_dict(), timeout=timeout, save_timeseries=save_timeseries,
                          engine=engine.name)
     unique = plan.unique()
     outcome = SweepOutcome(directory=directory, points=len(plan.points), runs=len(unique), engine=engine.describe())
-    todo = []
-    for rid in unique:
-        rec = store.reusable(rid, save_timeseries, retry_failed)
-        if rec is not None:
-            outcome.records[rid] = rec
-            outcome.reused += 1
-        else:
-            todo.append(rid)
-    bar = Progress(len(unique), label="sweep", unit="runs", stream=stream, enabled=progress)
+    todo: list = []
     started = False
     try:
+        # (the record opened inside this try: a Ctrl-C while the old records were read left the folder locked
+        # by this process, and a new folder behind with an empty journal)
+        store.open()
+        for rid in unique:
+            rec = store.reusable(rid, save_timeseries, retry_failed)
+            if rec is not None:
+                outcome.records[rid] = rec
+                outcome.reused += 1
+            else:
+                todo.append(rid)
+        bar = Progress(len(unique), label="sweep", unit="runs", stream=stream, enabled=progress)
         if todo:
             configs = [unique[r].config for r in todo]
             if not isinstance(engine, SerialEngine):
@@ -298,8 +300,9 @@ def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = 
         write_sweep_json(directory, plan, "running", outcome)
     except BaseException as exc:  # no engine (unreachable scheduler, missing extra) or Ctrl-C while starting
         engine.close(cancel=True)
+        opened = store.opened
         store.close()
-        if created:
+        if created and opened:  # (made by this store: another process's folder, made meanwhile, is not removed)
             shutil.rmtree(directory, ignore_errors=True)
         if isinstance(exc, KeyboardInterrupt):
             outcome.interrupted = True
@@ -313,10 +316,14 @@ def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = 
         interrupts.handled()  # acted on here: the sweep ends as interrupted (SweepInterrupted)
         outcome.interrupted = True
     finally:
-        if started:
-            _close_quietly(engine, cancel=True if outcome.interrupted else sys.exc_info()[0] is not None)
-            info = getattr(engine, "worker_info", None)
-            outcome.workers = (info() if callable(info) else {str(i.get("pid")): i for i in (info or [])}) or {}
+        try:
+            if started:
+                _close_quietly(engine, cancel=True if outcome.interrupted else sys.exc_info()[0] is not None)
+                info = getattr(engine, "worker_info", None)
+                outcome.workers = (info() if callable(info) else {str(i.get("pid")): i for i in (info or [])}) or {}
+        except KeyboardInterrupt:  # (a Ctrl-C while the engine closed skipped the tables, and left "running")
+            interrupts.handled()
+            outcome.interrupted = True
         try:
             with _interrupt_after_writing(outcome):
                 _finish(plan, directory, outcome, bar, figures)

@@ -45,6 +45,7 @@ from pathlib import Path
 from ..version import __version__
 from ..errors import ParameterError
 from ..fileio import atomic_write_text
+from ..interrupts import deferred
 from ..input_files import read_bytes, read_text
 from ..json_values import jsonable
 from ..provenance import package_versions
@@ -186,8 +187,11 @@ class RunStore:
     # ----------------------------------------------------------------- opening
     def open(self) -> None:
         """Create the folder, take its lock, read the existing records and open the journal for appending."""
-        self.directory.mkdir(parents=True, exist_ok=True)
-        self._lock()
+        # (a Ctrl-C between the lock's flock and its descriptor's record kept the folder locked by this process;
+        # one between the folder's creation and the lock left it behind, not known as this store's)
+        with deferred():
+            self.directory.mkdir(parents=True, exist_ok=True)
+            self._lock()
         self.existing = read_records(self.directory)
         path = self.directory / JOURNAL
         self._fd = self._open(path, os.O_WRONLY | os.O_CREAT | os.O_APPEND)
@@ -235,6 +239,11 @@ class RunStore:
             os.close(fd)
             raise SweepError([f"{path} is not a regular file: remove it or choose another --out"])
         return fd
+
+    @property
+    def opened(self) -> bool:
+        """Whether this store holds the folder's lock or its journal (:meth:`open` got that far)."""
+        return self._lock_fd is not None or self._fd is not None
 
     def close(self) -> None:
         """fsync and close the journal, release the lock."""
