@@ -92,3 +92,22 @@ def test_ctrl_c_ends_the_fit_with_exit_130_one_line_and_nothing_half_written(tap
     assert not out.exists()
     time.sleep(0.5)
     assert _work_folders(private) == before == set()
+
+
+def test_a_ctrl_c_right_after_the_work_folder_is_made_removes_it(tap, monkeypatch, tmp_path, capsys):
+    # SIGINT landed between tempfile.mkdtemp and the try that removes the folder: it stayed in /tmp
+    (tap / "short.toml").write_text(_spec(), encoding="utf-8")
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    real = tempfile.mkdtemp
+
+    def mkdtemp_then_ctrl_c(*args, **kwargs):
+        made = real(*args, **kwargs)
+        if Path(made).name.startswith("flexarm-identify-"):
+            signal.raise_signal(signal.SIGINT)
+        return made
+
+    monkeypatch.setattr(tempfile, "mkdtemp", mkdtemp_then_ctrl_c)
+    out = tap / "out_short"
+    assert main(["identify", str(tap / "short.toml"), "--out", str(out), "--quiet", "--jacobian", "serial"]) == 130
+    assert capsys.readouterr().err.strip().splitlines()[-1].startswith("flexarm: interrupted")
+    assert not out.exists() and _work_folders(tmp_path) == set()

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError, check_real
+from ..interrupts import deferred
 
 __all__ = ["Identification", "identify", "IDENTIFY_FORMAT"]
 
@@ -231,8 +232,10 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
 
         check_folder(out)
     say = progress or (lambda text: None)
-    workdir = Path(tempfile.mkdtemp(prefix="flexarm-identify-"))
+    workdir: Path | None = None
     try:
+        with deferred():  # (a Ctrl-C between the folder's creation and this try left it in the temporary folder)
+            workdir = Path(tempfile.mkdtemp(prefix="flexarm-identify-"))
         experiments = [Experiment(e, spec.parameters, workdir, initial=initial) for e in spec.experiments]
         for e in experiments:
             for w in e.warnings:
@@ -365,4 +368,5 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
             result.paths = write_outputs(result, out, experiments, figures=figures)
         return result
     finally:
-        shutil.rmtree(workdir, ignore_errors=True)
+        if workdir is not None:
+            shutil.rmtree(workdir, ignore_errors=True)
