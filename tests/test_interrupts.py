@@ -225,3 +225,28 @@ def test_a_ctrl_c_right_after_the_lock_file_is_taken_leaves_no_lock(tmp_path, mo
     with fileio.folder_lock(tmp_path / "D"):  # free again
         pass
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_a_ctrl_c_between_tunes_outputs_leaves_them_of_one_tune(tmp_path, monkeypatch, capsys):
+    # a folder tuned before, tuned again with a limit; SIGINT right after the new tuned.toml: tune.json and
+    # front.csv were the earlier tune's (no limit), beside the new tuned.toml
+    import flexarm.fileio as fileio
+
+    out = tmp_path / "t"
+    args = ["tune", "rigid", "--tune", "servo.omega_phi=10:50", "--budget", "5", "--jobs", "1",
+            "--set", "solver.t_end=0.2", "--out", str(out)]
+    assert main(args) == 3  # (the 0.2 s runs never settle: exit 3, the files are written)
+    real = fileio.atomic_write_text
+
+    def write_then_ctrl_c(path, text):
+        real(path, text)
+        if Path(path).name == "tuned.toml":
+            signal.raise_signal(signal.SIGINT)
+
+    monkeypatch.setattr(fileio, "atomic_write_text", write_then_ctrl_c)
+    assert main([*args, "--limit", "peak_F_c=1e9"]) == 130  # (the runs are the earlier tune's, reused)
+    assert capsys.readouterr().err.strip().splitlines()[-1].startswith("flexarm: interrupted")
+    import json
+
+    assert json.loads((out / "tune.json").read_text())["constraints"] == {"peak_F_c": 1e9}
+    assert not list(out.glob(".*.tmp"))

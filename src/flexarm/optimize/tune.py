@@ -335,6 +335,7 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     messages (:func:`flexarm.sweep.make_engine`'s ``names``; the keywords by default).
     """
     from ..fileio import atomic_write_text
+    from ..interrupts import deferred
     from ..parameters.config import NAME_LENGTH
     from ..parameters.toml_file import config_toml
     from ..scenarios import load_scenario
@@ -375,17 +376,16 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     reached = not completed or any(math.isfinite(_metric(rec, problem.objective)) for rec in completed)
     out.mkdir(parents=True, exist_ok=True)
     paths = {"toml": out / "tuned.toml", "front": out / "front.csv", "json": out / "tune.json"}
-    atomic_write_text(paths["toml"], config_toml(tuned, header=f"flexarm tune of '{problem.scenario}': "
-                                                 f"{problem.objective} ({problem.robust} over {len(problem.arms)} "
-                                                 f"arm{'' if len(problem.arms) == 1 else 's'}) "
-                                                 + (f"= {value:.6g}" if reached else "never reached (inf)")
-                                                 + ("" if feasible else " (limits NOT met)")))
+    toml_text = config_toml(tuned, header=f"flexarm tune of '{problem.scenario}': "
+                                          f"{problem.objective} ({problem.robust} over {len(problem.arms)} "
+                                          f"arm{'' if len(problem.arms) == 1 else 's'}) "
+                                          + (f"= {value:.6g}" if reached else "never reached (inf)")
+                                          + ("" if feasible else " (limits NOT met)"))
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow([f"{problem.objective}", effort_metric or "peak_effort", *evaluator.keys])
     for row in front:
         writer.writerow([repr(row["objective"]), repr(row["peak_effort"]), *(repr(row[k]) for k in evaluator.keys)])
-    atomic_write_text(paths["front"], buf.getvalue())
     message = "" if feasible else ("no candidate met every limit on every arm: the best is the least violating "
                                    "(raise the budget, widen the ranges or relax the limits)")
     if not reached:
@@ -400,7 +400,12 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
               "parameters": {k: list(v) for k, v in problem.parameters.items()}, "constraints": problem.constraints,
               "arms": problem.arms, "method": method, "budget": budget, **result.to_dict(),
               "units": {"tip_settling_time_band": "s", "residual_peak_tip": "m", "peak_effort": "N or N·m"}}
-    atomic_write_text(paths["json"], json.dumps(jsonable(report), indent=2) + "\n")
+    # the three files with Ctrl-C held back (milliseconds): one between them left the new tuned.toml beside an
+    # earlier tune's tune.json and front.csv in a folder tuned before, each saying another best
+    with deferred():
+        atomic_write_text(paths["toml"], toml_text)
+        atomic_write_text(paths["front"], buf.getvalue())
+        atomic_write_text(paths["json"], json.dumps(jsonable(report), indent=2) + "\n")
     return result
 
 
