@@ -250,3 +250,31 @@ def test_a_ctrl_c_between_tunes_outputs_leaves_them_of_one_tune(tmp_path, monkey
 
     assert json.loads((out / "tune.json").read_text())["constraints"] == {"peak_F_c": 1e9}
     assert not list(out.glob(".*.tmp"))
+
+
+def test_a_ctrl_c_between_compares_outputs_leaves_them_of_one_compare(tmp_path, monkeypatch, capsys):
+    # a folder compared before, compared again on a longer horizon; SIGINT right after the new compare.csv:
+    # compare.json and compare.html were the earlier compare's (the figures, drawn before, are not the point
+    # here: stand-ins, which keep the test cheap)
+    import flexarm.compare.report as report
+
+    stand_in = tmp_path / "figure.png"
+    stand_in.write_bytes(b"not drawn")
+    monkeypatch.setattr(report, "tip_figures", lambda runs, config, fig_dir: [])
+    monkeypatch.setattr(report, "measure_figure", lambda result, fig_dir: stand_in)
+    out = tmp_path / "c"
+    args = ["compare", "rigid", "--controllers", "servo", "--jobs", "1", "--quiet", "--out", str(out)]
+    assert main([*args, "--set", "solver.t_end=0.2"]) == 0
+    before = {name: (out / name).read_bytes() for name in ("compare.csv", "compare.json", "compare.html")}
+    real = report.atomic_write_text
+
+    def write_then_ctrl_c(path, text):
+        real(path, text)
+        if Path(path).name == "compare.csv":
+            signal.raise_signal(signal.SIGINT)
+
+    monkeypatch.setattr(report, "atomic_write_text", write_then_ctrl_c)
+    assert main([*args, "--set", "solver.t_end=0.3"]) == 130
+    assert capsys.readouterr().err.strip().splitlines()[-1].startswith("flexarm: interrupted")
+    assert all((out / name).read_bytes() != old for name, old in before.items())  # all three are the new compare's
+    assert not list(out.glob(".*.tmp"))

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..fileio import atomic_write_text
+from ..interrupts import deferred
 from ..labels import frequency_text, hz
 from ..json_values import jsonable
 
@@ -410,7 +411,7 @@ def _controller_notes(runs: dict) -> list[list[str]]:
 
 def write_report(result, out: Path, config) -> dict:
     """Write compare.csv, compare.json, the figures and compare.html into ``out``; returns their paths."""
-    from ..presentation.html import write_html
+    from ..presentation.html import render_html
     from ..presentation.section import Figure, Section, Table
 
     out = Path(out)
@@ -426,7 +427,7 @@ def write_report(result, out: Path, config) -> dict:
     figures = tip_figures(runs, config, fig_dir)
     figures.append(measure_figure(result, fig_dir))
     rob = robustness_figure(result, fig_dir)
-    paths = {"csv": atomic_write_path(out / "compare.csv", _csv(result))}
+    csv_text = _csv(result)
     sentences = [_sentence(v, len(result.arms)) for v in result.verdicts if v["metric"] in HEADLINE]
     sentences += failure_sentences(result.rows)
     sentences += warning_sentences(runs)
@@ -435,7 +436,7 @@ def write_report(result, out: Path, config) -> dict:
                         for a in result.arms],
                "rows": result.rows, "verdicts": result.verdicts, "summary": sentences, "failed": result.failed,
                "sweeps": result.sweeps}
-    paths["json"] = atomic_write_path(out / "compare.json", json.dumps(jsonable(summary), indent=2) + "\n")
+    json_text = json.dumps(jsonable(summary), indent=2) + "\n"
     measures_text = ("Measures (definitions in docs/controllers.md): tip error e = |p_tip − p_goal|, p_goal the rigid "
                      "tip at the references; tip settling = the time after which e stays within the band; residual "
                      "tip vibration = the largest tip deflection |(V, W)| about its mean once the joints have "
@@ -471,7 +472,13 @@ def write_report(result, out: Path, config) -> dict:
     title = f"flexarm compare: {result.scenario}"
     intro = [f"Scenario '{result.scenario}', controllers {', '.join(c.label for c in result.controllers)}, on "
              "flexarm's nonlinear arm. Runs, records and time series: nominal/ and perturbed/ next to this file."]
-    paths["html"] = write_html(out / "compare.html", sections, title, intro)
+    html_text = render_html(sections, title, intro)
+    # the table, the summary and the page with Ctrl-C held back (milliseconds): one between them left, in a
+    # folder compared before, the new compare.csv beside the earlier compare's compare.json and page
+    with deferred():
+        paths = {"csv": atomic_write_path(out / "compare.csv", csv_text),
+                 "json": atomic_write_path(out / "compare.json", json_text),
+                 "html": atomic_write_path(out / "compare.html", html_text)}
     paths["figures"] = [str(p) for p in figures] + ([str(rob)] if rob else [])
     result.paths = paths
     return paths
