@@ -278,3 +278,32 @@ def test_a_ctrl_c_between_compares_outputs_leaves_them_of_one_compare(tmp_path, 
     assert capsys.readouterr().err.strip().splitlines()[-1].startswith("flexarm: interrupted")
     assert all((out / name).read_bytes() != old for name, old in before.items())  # all three are the new compare's
     assert not list(out.glob(".*.tmp"))
+
+
+def test_a_ctrl_c_between_a_plans_files_leaves_them_of_one_plan(tmp_path, monkeypatch):
+    # a folder planned before, planned again; SIGINT right after the new reference.csv: plan.json and plan.toml
+    # were the earlier plan's, and `flexarm run plan.toml` replayed the new reference with the earlier T
+    import json
+
+    import flexarm.references.efforts as efforts
+    from flexarm.scenarios import load_scenario
+    from flexarm.trajectory import PlanRequest, plan_motion
+
+    config = load_scenario("two-mass", ["two_mass.x2=0"])
+    first, second = (plan_motion(config, PlanRequest(goal={"x1": x1}, limits={"F1": 1.0}, intervals=8))
+                     for x1 in (0.04, 0.05))
+    assert first.success and second.success and first.T != second.T
+    first.write(tmp_path)
+    real = efforts.write_effort_table
+
+    def write_then_ctrl_c(path, *args, **kwargs):
+        real(path, *args, **kwargs)
+        if Path(path).name == "reference.csv":
+            signal.raise_signal(signal.SIGINT)
+
+    monkeypatch.setattr(efforts, "write_effort_table", write_then_ctrl_c)
+    with pytest.raises(KeyboardInterrupt):
+        second.write(tmp_path)
+    assert json.loads((tmp_path / "plan.json").read_text())["duration_s"] == second.T
+    assert f"T = {second.T:.4f} s" in (tmp_path / "plan.toml").read_text()
+    assert not list(tmp_path.glob(".*.tmp"))

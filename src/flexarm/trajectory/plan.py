@@ -289,6 +289,7 @@ class Plan:
         """Write reference.csv, efforts.csv, plan.json and plan.toml (a run configuration that replays the plan
         open loop) into ``folder``, atomically; returns the paths."""
         from ..fileio import atomic_write_text
+        from ..interrupts import deferred
         from ..parameters.config import NAME_LENGTH
         from ..parameters.loading import apply_overrides
         from ..parameters.toml_file import config_toml
@@ -298,32 +299,35 @@ class Plan:
         folder.mkdir(parents=True, exist_ok=True)
         paths = {"reference": folder / "reference.csv", "efforts": folder / "efforts.csv",
                  "json": folder / "plan.json", "toml": folder / "plan.toml"}
-        ref = self.reference_table()
-        names = [k for k in ref if k != "t"]
-        write_effort_table(paths["reference"], ref["t"], ref, names)
-        states = self.state_table()
-        if states is not None:
-            paths["states"] = folder / "states.csv"
-            write_effort_table(paths["states"], states["t"], states, [k for k in states if k != "t"])
-        eff = self.effort_table()
-        write_effort_table(paths["efforts"], eff["t"], eff, list(self.model.inputs))
-        atomic_write_text(paths["json"], json.dumps(jsonable(self.to_dict()), indent=2) + "\n")
-        if self.success:
-            # a name of its own: the scenario's name would send `flexarm run plan.toml` to results/<scenario>,
-            # the folder of the scenario's own run, which it then refuses to replace (exit 2)
-            name = f"{self.config.name}-plan"
-            renamed = [f"name={_toml_value(name)}"] if len(name) <= NAME_LENGTH else []
-            # and a description of its own: the scenario's (its servo, its step) does not describe the replay
-            renamed.append("description=" + _toml_value(
-                f"the move flexarm plan planned for '{self.config.name}' ({self.request.objective}, "
-                f"T = {self.T:.4f} s), replayed open loop; set controller.type for feedback on top"[:1000]))
-            replay = apply_overrides(self.config, self.replay_overrides(folder) + renamed)
-            header = (f"flexarm plan of '{self.config.name}': the planned move replayed open loop "
-                      f"(T = {self.T:.4f} s). Put your controller on top with --set controller.type=servo "
-                      "(or lqr, ...): its feedback then acts on the tracking error.")
-            atomic_write_text(paths["toml"], config_toml(replay, header=header))
-        else:
-            paths.pop("toml")
+        # every file with Ctrl-C held back (tens of ms): one between them left, in a folder planned before, the
+        # new reference.csv beside the earlier plan's plan.json and plan.toml, which replays it with the earlier T
+        with deferred():
+            ref = self.reference_table()
+            names = [k for k in ref if k != "t"]
+            write_effort_table(paths["reference"], ref["t"], ref, names)
+            states = self.state_table()
+            if states is not None:
+                paths["states"] = folder / "states.csv"
+                write_effort_table(paths["states"], states["t"], states, [k for k in states if k != "t"])
+            eff = self.effort_table()
+            write_effort_table(paths["efforts"], eff["t"], eff, list(self.model.inputs))
+            atomic_write_text(paths["json"], json.dumps(jsonable(self.to_dict()), indent=2) + "\n")
+            if self.success:
+                # a name of its own: the scenario's name would send `flexarm run plan.toml` to results/<scenario>,
+                # the folder of the scenario's own run, which it then refuses to replace (exit 2)
+                name = f"{self.config.name}-plan"
+                renamed = [f"name={_toml_value(name)}"] if len(name) <= NAME_LENGTH else []
+                # and a description of its own: the scenario's (its servo, its step) does not describe the replay
+                renamed.append("description=" + _toml_value(
+                    f"the move flexarm plan planned for '{self.config.name}' ({self.request.objective}, "
+                    f"T = {self.T:.4f} s), replayed open loop; set controller.type for feedback on top"[:1000]))
+                replay = apply_overrides(self.config, self.replay_overrides(folder) + renamed)
+                header = (f"flexarm plan of '{self.config.name}': the planned move replayed open loop "
+                          f"(T = {self.T:.4f} s). Put your controller on top with --set controller.type=servo "
+                          "(or lqr, ...): its feedback then acts on the tracking error.")
+                atomic_write_text(paths["toml"], config_toml(replay, header=header))
+            else:
+                paths.pop("toml")
         return {k: str(v) for k, v in paths.items()}
 
 
