@@ -393,3 +393,21 @@ def test_the_help_states_the_ranges_the_options_are_checked_against(capsys):
         for bad in (lo - 1, hi + 1):
             with pytest.raises(Exception, match=f"{field} = {bad} is out of range"):
                 PlanRequest(**{field: bad})
+
+
+def test_a_failed_plan_takes_the_earlier_plans_replay_away(tmp_path):
+    """A plan that failed wrote its tables and plan.json over a successful plan's folder but left that plan's
+    plan.toml, which then replayed the failed plan's tables with the earlier goal and T; a plan.toml flexarm did
+    not write stays."""
+    from flexarm.trajectory import PlanningFailed
+
+    config = load_scenario("two-mass", ["two_mass.x2=0"])
+    plan_motion(config, PlanRequest(goal={"x1": 0.05}, limits={"F1": 1.0}, intervals=8)).write(tmp_path)
+    assert (tmp_path / "plan.toml").is_file()
+    with pytest.raises(PlanningFailed) as failed:
+        plan_motion(config, PlanRequest(goal={"x1": 0.04}, limits={"F1": 1.0}, intervals=8, max_iterations=2))
+    assert "toml" not in failed.value.plan.write(tmp_path)
+    assert not (tmp_path / "plan.toml").exists()
+    (tmp_path / "plan.toml").write_text("# my notes\n", encoding="utf-8")
+    failed.value.plan.write(tmp_path)
+    assert (tmp_path / "plan.toml").read_text(encoding="utf-8") == "# my notes\n"

@@ -328,7 +328,25 @@ class Plan:
                 atomic_write_text(paths["toml"], config_toml(replay, header=header))
             else:
                 paths.pop("toml")
+                # an earlier plan's replay (its header says so) would replay this failed plan's tables with the
+                # earlier plan's goal and T: it goes; a plan.toml of anyone else stays
+                stale = folder / "plan.toml"
+                if stale.is_file() and not stale.is_symlink() and _first_line(stale).startswith(PLAN_TOML_MARK):
+                    stale.unlink()
         return {k: str(v) for k, v in paths.items()}
+
+
+#: How plan.toml begins (its header's first words): the sign that flexarm plan wrote it.
+PLAN_TOML_MARK = "# flexarm plan of "
+
+
+def _first_line(path: Path) -> str:
+    """The first line of the text file ``path`` (at most 200 characters; '' if it cannot be read)."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            return fh.readline(200)
+    except OSError:
+        return ""
 
 
 def _toml_value(value) -> str:
