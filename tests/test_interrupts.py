@@ -307,3 +307,87 @@ def test_a_ctrl_c_between_a_plans_files_leaves_them_of_one_plan(tmp_path, monkey
     assert json.loads((tmp_path / "plan.json").read_text())["duration_s"] == second.T
     assert f"T = {second.T:.4f} s" in (tmp_path / "plan.toml").read_text()
     assert not list(tmp_path.glob(".*.tmp"))
+
+
+class _SetNameInterrupted:
+    """A descriptor whose ``__set_name__`` receives a Ctrl-C (what an import that creates a class may meet)."""
+
+    def __set_name__(self, owner, name):
+        signal.raise_signal(signal.SIGINT)
+
+
+def _import_interrupted():
+    """Create a class as an import does, with a Ctrl-C landing in it: Python 3.11 raises "RuntimeError: Error
+    calling __set_name__ ...", the KeyboardInterrupt its cause."""
+    type("Imported", (), {"attribute": _SetNameInterrupted()})
+
+
+def test_a_ctrl_c_inside_a_class_creation_is_still_one_line_and_130(monkeypatch, capsys):
+    # SIGINT while an import created a class (Dask's HLGExpr, imported by `flexarm run`): Python 3.11 wraps what
+    # __set_name__ raises in "RuntimeError: Error calling __set_name__ ...", which ended the command with a
+    # traceback and exit 1 (seen under real SIGINTs at random moments)
+    mod = next(m for m in command_modules() if m.NAME == "list" and not getattr(m, "GROUP", None))
+
+    def execute(args):
+        _import_interrupted()
+        return 0
+
+    monkeypatch.setattr(mod, "execute", execute)
+    assert main(["list"]) == 130
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("flexarm: interrupted"), lines
+
+
+def test_a_ctrl_c_wrapped_by_python_in_a_run_of_a_sweep_is_no_failed_record(tmp_path, monkeypatch):
+    # the in-process engine's second run meets the wrapped Ctrl-C: it was journalled as a failed run
+    # ("RuntimeError: Error calling __set_name__"), reused as such on resume, and the sweep went on
+    import flexarm.runner
+    from flexarm.sweep import read_records
+
+    real, calls = flexarm.runner.run, []
+
+    def run(config, **kwargs):
+        calls.append(config)
+        if len(calls) == 2:
+            _import_interrupted()
+        return real(config, **kwargs)
+
+    monkeypatch.setattr(flexarm.runner, "run", run)
+    assert main(["sweep", "rigid", "--range", "arm.mp=0.1:0.5:4", "--set", "solver.t_end=0.2", "--out",
+                 str(tmp_path), "--jobs", "1", "--quiet"]) == 130
+    records = read_records(tmp_path)
+    assert len(calls) == 2 and [r["status"] for r in records.values()] == ["completed"]
+
+
+def test_a_ctrl_c_wrapped_by_python_in_a_report_section_stops_the_report(tmp_path):
+    # a section meeting the wrapped Ctrl-C was "section ... failed" and the report went on to the next sections
+    import io
+
+    from flexarm.reporting.reproduce import write_report
+    from flexarm.reporting.study import Study
+
+    after = []
+
+    def interrupted(study, out_dir):
+        _import_interrupted()
+
+    def next_section(study, out_dir):
+        after.append(out_dir)
+
+    log = io.StringIO()
+    with pytest.raises(KeyboardInterrupt):
+        write_report(Study({}, tmp_path, None, 0.002), [interrupted, next_section], stream=log, show_progress=False)
+    assert after == [] and "failed" not in log.getvalue()
+    assert not (tmp_path / "report.html").exists()
+
+
+def test_a_ctrl_c_wrapped_by_python_while_a_sweep_warms_up_stops_it(monkeypatch):
+    # the warm-up before the workers start (the coordinator loads the kernels) took any exception as one "the
+    # real run will report": the wrapped Ctrl-C was dropped and the sweep ran to its end
+    import flexarm.runner
+    from flexarm.scenarios import load_scenario
+    from flexarm.sweep.worker import warm_up
+
+    monkeypatch.setattr(flexarm.runner, "run", lambda config, **kwargs: _import_interrupted())
+    with pytest.raises(KeyboardInterrupt):
+        warm_up([load_scenario("rigid")])

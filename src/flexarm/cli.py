@@ -257,6 +257,15 @@ def main(argv=None, program: bool = False) -> int:
         print(f"flexarm: error: writing failed: {exc.strerror or exc}{where}; the file being written was not "
               "(files are written whole), what was written before it is kept", file=sys.stderr)
         return EXIT_FAILED
+    except Exception as exc:
+        if not interrupts.caused_by(exc):
+            raise
+        # Ctrl-C inside a class's creation (an import: Python 3.11 wraps what __set_name__ raises in a
+        # RuntimeError; seen importing Dask's HLGExpr during `flexarm run`): a traceback and exit 1 it was
+        interrupts.handled()
+        print(file=sys.stderr)
+        print(_interrupted_message(args) if args is not None else "flexarm: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     finally:
         sys.stdout = stdout
         if program:

@@ -18,7 +18,7 @@ import signal
 import threading
 from contextlib import contextmanager
 
-__all__ = ["check", "deferred", "handled", "ignore_from_now", "install", "restore"]
+__all__ = ["caused_by", "check", "deferred", "handled", "ignore_from_now", "install", "restore"]
 
 _pending = False
 
@@ -78,6 +78,34 @@ def deferred():
             previous(*caught[0])  # the handler that was set: it raises KeyboardInterrupt (or does what it does)
         elif caught and previous == signal.SIG_DFL:  # pragma: no cover - nobody handles SIGINT: it ends the process
             signal.raise_signal(signal.SIGINT)
+
+
+def caused_by(exc: BaseException) -> bool:
+    """Whether ``exc`` is what Python made of a Ctrl-C: a ``KeyboardInterrupt`` is among its causes.
+
+    Python 3.11 wraps what a descriptor's ``__set_name__`` raises while a class is created (an import) in a
+    ``RuntimeError`` ("Error calling __set_name__ ..."), the interrupt its ``__cause__``; an error raised while
+    a ``KeyboardInterrupt`` unwinds has it as ``__context__``.  Code that treats an ``Exception`` as a failure
+    (a sweep's failed run, a report's broken section) asks this first: a Ctrl-C is not a failure.
+
+    Parameters
+    ----------
+    exc : BaseException
+        The exception caught.
+
+    Returns
+    -------
+    bool
+        True if ``exc`` is a ``KeyboardInterrupt`` or one is in its ``__cause__``/``__context__`` chain.
+    """
+    seen = set()
+    inner: BaseException | None = exc
+    while inner is not None and id(inner) not in seen:
+        if isinstance(inner, KeyboardInterrupt):
+            return True
+        seen.add(id(inner))
+        inner = inner.__cause__ or inner.__context__
+    return False
 
 
 def ignore_from_now() -> None:

@@ -84,6 +84,8 @@ def write_report(study: Study, providers: list[Provider] | None = None, path=Non
                     made = provider(study, out_dir)
                     cache.put(provider, made)
             except Exception as exc:  # one broken section must not lose the rest of the report
+                if interrupts.caused_by(exc):  # a Ctrl-C that Python wrapped (a class created by an import)
+                    raise KeyboardInterrupt from None
                 failed = True
                 study.notes.append(f"section {pname} failed: {type(exc).__name__}: {exc}")
                 bar.clear()

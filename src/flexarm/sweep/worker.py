@@ -27,6 +27,8 @@ import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..interrupts import caused_by
+
 __all__ = [
     "RunContext",
     "RunTimeout",
@@ -109,6 +111,8 @@ def run_task(run_id: str, config, context: RunContext):
         result = None
         record.update(status="failed", error=str(exc), error_kind="timeout", metrics={})
     except Exception as exc:  # a failed point is data, not the end of the sweep
+        if caused_by(exc):  # a Ctrl-C that Python wrapped (a class created by an import): no failed record
+            raise KeyboardInterrupt from None
         result = None
         last = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
         where = f" (at {Path(last.filename).name}:{last.lineno})" if last else ""
@@ -158,8 +162,9 @@ def warm_up(configs) -> dict:
     for config in representative_configs(configs):
         try:
             runner.run(_short(config))
-        except Exception:  # the real run will report whatever fails here
-            pass
+        except Exception as exc:  # the real run will report whatever fails here
+            if caused_by(exc):  # (a Ctrl-C that Python wrapped: the sweep went on to its end)
+                raise KeyboardInterrupt from None
     hits, misses = kernel_cache_stats()
     return {"warm_up_s": time.perf_counter() - t0, "cache_hits": hits, "cache_misses": misses}
 
