@@ -391,3 +391,36 @@ def test_a_ctrl_c_wrapped_by_python_while_a_sweep_warms_up_stops_it(monkeypatch)
     monkeypatch.setattr(flexarm.runner, "run", lambda config, **kwargs: _import_interrupted())
     with pytest.raises(KeyboardInterrupt):
         warm_up([load_scenario("rigid")])
+
+
+IMPORT_INTERRUPTED = """
+import importlib.abc, importlib.machinery, runpy, signal, sys
+
+class SetNameInterrupted:
+    def __set_name__(self, owner, name):
+        signal.raise_signal(signal.SIGINT)
+
+class Loader(importlib.abc.Loader):
+    def create_module(self, spec):
+        return None
+
+    def exec_module(self, module):  # the command's module, imported: a class of it meets the Ctrl-C
+        type("Imported", (), {"attribute": SetNameInterrupted()})
+
+class Finder(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path, target=None):
+        return importlib.machinery.ModuleSpec(name, Loader()) if name == "flexarm.cli" else None
+
+sys.meta_path.insert(0, Finder())
+sys.argv = ["flexarm", "list"]
+runpy.run_module("flexarm", run_name="__main__", alter_sys=True)
+"""
+
+
+def test_a_ctrl_c_wrapped_by_python_while_the_command_is_imported_is_one_line_and_130(tmp_path):
+    # `python -m flexarm` caught a KeyboardInterrupt while importing the command, not the RuntimeError Python
+    # 3.11 makes of one raised in a class's __set_name__: a traceback and exit 1
+    proc = subprocess.run([sys.executable, "-c", IMPORT_INTERRUPTED], env=ENV, capture_output=True, text=True,
+                          timeout=60, cwd=tmp_path)
+    assert proc.returncode == 130 and "Traceback" not in proc.stderr, proc.stderr
+    assert proc.stderr.strip().splitlines() == ["flexarm: interrupted"]
