@@ -424,3 +424,21 @@ def test_a_ctrl_c_wrapped_by_python_while_the_command_is_imported_is_one_line_an
                           timeout=60, cwd=tmp_path)
     assert proc.returncode == 130 and "Traceback" not in proc.stderr, proc.stderr
     assert proc.stderr.strip().splitlines() == ["flexarm: interrupted"]
+
+
+def test_a_ctrl_c_that_c_code_dropped_for_an_error_of_its_own_is_one_line_and_130(monkeypatch, capsys):
+    # Matplotlib's Agg renderer, drawing a run's figures, met the Ctrl-C, dropped it and raised "ValueError:
+    # Invalid bounding box": a traceback and exit 1 (seen under real SIGINTs at random moments of flexarm run)
+    mod = next(m for m in command_modules() if m.NAME == "list" and not getattr(m, "GROUP", None))
+
+    def execute(args):
+        try:
+            signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt:  # what the C code did with it
+            pass
+        raise ValueError("Invalid bounding box")
+
+    monkeypatch.setattr(mod, "execute", execute)
+    assert main(["list"]) == 130
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("flexarm: interrupted"), lines

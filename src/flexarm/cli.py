@@ -261,7 +261,8 @@ def main(argv=None, program: bool = False) -> int:
         if not interrupts.caused_by(exc):
             raise
         # Ctrl-C inside a class's creation (an import: Python 3.11 wraps what __set_name__ raises in a
-        # RuntimeError; seen importing Dask's HLGExpr during `flexarm run`): a traceback and exit 1 it was
+        # RuntimeError; seen importing Dask's HLGExpr during `flexarm run`), or dropped by C code that then
+        # failed (Matplotlib's Agg: "Invalid bounding box", drawing a run's figures): a traceback and exit 1 it was
         interrupts.handled()
         print(file=sys.stderr)
         print(_interrupted_message(args) if args is not None else "flexarm: interrupted", file=sys.stderr)

@@ -81,12 +81,15 @@ def deferred():
 
 
 def caused_by(exc: BaseException) -> bool:
-    """Whether ``exc`` is what Python made of a Ctrl-C: a ``KeyboardInterrupt`` is among its causes.
+    """Whether ``exc`` is what Python made of a Ctrl-C: a ``KeyboardInterrupt`` is among its causes, or one is
+    pending (the handler of :func:`install` ran and nobody has dealt with it).
 
     Python 3.11 wraps what a descriptor's ``__set_name__`` raises while a class is created (an import) in a
     ``RuntimeError`` ("Error calling __set_name__ ..."), the interrupt its ``__cause__``; an error raised while
-    a ``KeyboardInterrupt`` unwinds has it as ``__context__``.  Code that treats an ``Exception`` as a failure
-    (a sweep's failed run, a report's broken section) asks this first: a Ctrl-C is not a failure.
+    a ``KeyboardInterrupt`` unwinds has it as ``__context__``; and C code may drop the interrupt and report
+    an error of its own (Matplotlib's Agg renderer: "ValueError: Invalid bounding box"), which only the pending
+    mark tells.  Code that treats an ``Exception`` as a failure (a sweep's failed run, a report's broken
+    section, the command line) asks this first: a Ctrl-C is not a failure.
 
     Parameters
     ----------
@@ -96,8 +99,11 @@ def caused_by(exc: BaseException) -> bool:
     Returns
     -------
     bool
-        True if ``exc`` is a ``KeyboardInterrupt`` or one is in its ``__cause__``/``__context__`` chain.
+        True if ``exc`` is a ``KeyboardInterrupt``, one is in its ``__cause__``/``__context__`` chain, or a
+        Ctrl-C is pending.
     """
+    if _pending:
+        return True
     seen = set()
     inner: BaseException | None = exc
     while inner is not None and id(inner) not in seen:
