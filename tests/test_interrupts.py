@@ -442,3 +442,25 @@ def test_a_ctrl_c_that_c_code_dropped_for_an_error_of_its_own_is_one_line_and_13
     assert main(["list"]) == 130
     lines = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].startswith("flexarm: interrupted"), lines
+
+
+def test_a_ctrl_c_while_a_result_is_saved_leaves_a_folder_the_next_save_replaces(tmp_path, monkeypatch):
+    # result.save(folder): SIGINT after timeseries.csv, before run.json; the next save into that folder refused it
+    # ("'timeseries.csv' there is not a file of an earlier flexarm run")
+    import flexarm.results as results
+    from flexarm.scenarios import load_scenario
+
+    result = flexarm.run(load_scenario("rigid", ["solver.t_end=0.2"]))
+    real = results.atomic_write_text
+
+    def write_then_ctrl_c(path, text):
+        real(path, text)
+        if Path(path).name == "timeseries.csv":
+            signal.raise_signal(signal.SIGINT)
+
+    monkeypatch.setattr(results, "atomic_write_text", write_then_ctrl_c)
+    with pytest.raises(KeyboardInterrupt):
+        result.save(tmp_path / "D")
+    monkeypatch.undo()
+    result.save(tmp_path / "D")
+    assert flexarm.load_run(tmp_path / "D").t.size == result.t.size

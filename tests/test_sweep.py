@@ -550,3 +550,32 @@ def test_a_ctrl_c_while_the_record_opens_leaves_no_folder_and_no_lock(tmp_path, 
     store = store_module.RunStore(out, "m", {})
     store.open()  # not "being written by another flexarm command"
     store.close()
+
+
+def test_a_ctrl_c_while_a_run_is_saved_leaves_a_sweep_that_resumes(tmp_path, monkeypatch):
+    # --save-timeseries: SIGINT after a run's timeseries.csv, before its run.json; the resumed sweep refused to
+    # save over that folder ("'timeseries.csv' there is not a file of an earlier flexarm run"), exit 2, for good
+    # (found by real SIGINTs at random moments)
+    import signal
+    from pathlib import Path
+
+    import flexarm.results as results
+
+    real, saved = results.atomic_write_text, []
+
+    def write_then_ctrl_c(path, text):
+        real(path, text)
+        if Path(path).name == "timeseries.csv":
+            saved.append(path)
+            if len(saved) == 2:
+                signal.raise_signal(signal.SIGINT)
+
+    monkeypatch.setattr(results, "atomic_write_text", write_then_ctrl_c)
+    args = ["sweep", "rigid", "--range", "arm.mp=0.1:0.5:4", "--set", "solver.t_end=0.2", "--out", str(tmp_path),
+            "--jobs", "1", "--quiet", "--save-timeseries"]
+    assert main(args) == 130
+    assert len(read_records(tmp_path)) == 2  # the run being saved is recorded: its folder is whole
+    monkeypatch.undo()
+    assert main(args) == 0
+    records = read_records(tmp_path)
+    assert len(records) == 4 and all((tmp_path / r["timeseries"] / "run.json").is_file() for r in records.values())

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .fileio import atomic_write_text
+from .interrupts import deferred
 from .json_values import jsonable
 from .provenance import package_versions
 from .run_warnings import UNKINDED, RunWarning
@@ -191,10 +192,13 @@ class SimulationResult:
         directory = Path(directory)
         formats = (formats,) if isinstance(formats, str) else tuple(formats)
         _check_save_folder(directory, ["run.json"] + [TIMESERIES_FILES[f] for f in formats if f in TIMESERIES_FILES])
-        paths = write_timeseries(self, directory, formats)
-        paths["run"] = directory / "run.json"
-        self.write_record(paths["run"], {"files": {"timeseries": paths["timeseries"].name,
-                                                   "data": [p.name for p in paths["data"]]}})
+        # Ctrl-C held back while the files are written: one between the samples and run.json left a folder of
+        # samples without the record that makes them this run's, which the next save refused to replace
+        with deferred():
+            paths = write_timeseries(self, directory, formats)
+            paths["run"] = directory / "run.json"
+            self.write_record(paths["run"], {"files": {"timeseries": paths["timeseries"].name,
+                                                       "data": [p.name for p in paths["data"]]}})
         return paths
 
     def write_record(self, path, extra: dict | None = None) -> None:

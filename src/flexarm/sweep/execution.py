@@ -371,11 +371,14 @@ def _dispatch(engine: Engine, plan: Plan, unique: dict, todo: list, store: RunSt
 
     def record(rid: str, rec: dict, result=None) -> None:
         nonlocal mean
-        if result is not None and save_timeseries:
-            result.save(outcome.directory / "runs" / rid)
-            rec["timeseries"] = f"runs/{rid}"
         rec["values"] = unique[rid].values
-        with interrupts.deferred():  # a Ctrl-C between the journal's line and the tables' record lost it from them
+        # Ctrl-C held back from the run's folder to the tables' record of it: one between the journal's line and
+        # that record lost the run from the tables; one inside the save (after timeseries.csv, before run.json)
+        # left a folder that the resumed sweep refused to save over ("not a file of an earlier flexarm run")
+        with interrupts.deferred():
+            if result is not None and save_timeseries:
+                result.save(outcome.directory / "runs" / rid)
+                rec["timeseries"] = f"runs/{rid}"
             outcome.records[rid] = store.append(rec)
             outcome.computed += 1
         t = rec.get("run_cpu_time_s", rec.get("run_wall_time_s"))
