@@ -464,3 +464,33 @@ def test_a_ctrl_c_while_a_result_is_saved_leaves_a_folder_the_next_save_replaces
     monkeypatch.undo()
     result.save(tmp_path / "D")
     assert flexarm.load_run(tmp_path / "D").t.size == result.t.size
+
+
+FINALISER_INTERRUPTED = """
+import os, signal, sys
+from flexarm.cli import main
+from flexarm.commands import command_modules
+
+mod = next(m for m in command_modules() if m.NAME == "list" and not getattr(m, "GROUP", None))
+
+class Finalised:
+    def __del__(self):
+        signal.raise_signal(signal.SIGINT)  # the handler runs in here: CPython reports what it raises, and drops it
+
+def execute(args):
+    Finalised()
+    return 0
+
+mod.execute = execute
+sys.exit(main(["list"]))
+"""
+
+
+def test_a_ctrl_c_swallowed_by_a_finaliser_prints_no_traceback(tmp_path):
+    # seen under real SIGINTs at random moments of flexarm compare and reproduce: "Exception ignored in: <function
+    # WeakKeyDictionary.__init__.<locals>.remove ...>" and a traceback before the one line (the exit was 130)
+    proc = subprocess.run([sys.executable, "-c", FINALISER_INTERRUPTED], env=ENV, capture_output=True, text=True,
+                          timeout=60, cwd=tmp_path)
+    assert proc.returncode == 130, proc.stderr
+    assert [line for line in proc.stderr.splitlines() if line.strip()] == ["flexarm: interrupted; nothing "
+                                                                         "half-written was left"], proc.stderr

@@ -15,6 +15,7 @@ the note that it happened), in a library too: the interrupt is raised right afte
 from __future__ import annotations
 
 import signal
+import sys
 import threading
 from contextlib import contextmanager
 
@@ -29,21 +30,41 @@ def _handler(signum, frame):
     raise KeyboardInterrupt
 
 
+def _unraisable(previous_hook):
+    """A ``sys.unraisablehook`` that drops the ``KeyboardInterrupt`` of a Ctrl-C swallowed by a finaliser (it
+    is pending, and :func:`check` raises it again) instead of printing "Exception ignored in ..." with a
+    traceback beside the command's one line; anything else goes to ``previous_hook``."""
+
+    def hook(unraisable):
+        if isinstance(unraisable.exc_value, KeyboardInterrupt) and _pending:
+            return
+        previous_hook(unraisable)
+
+    hook.flexarm_previous = previous_hook  # type: ignore[attr-defined]
+    return hook
+
+
 def install():
     """Set the handler (only in the main thread, and only over Python's default one); returns what to
-    :func:`restore`, or None if nothing was changed."""
+    :func:`restore`, or None if nothing was changed.  Also sets a ``sys.unraisablehook`` that keeps a Ctrl-C
+    swallowed by a finaliser from printing a traceback (seen in ``flexarm compare`` and ``reproduce``: a
+    weakref callback of ``WeakKeyDictionary``)."""
     if threading.current_thread() is not threading.main_thread():
         return None
     if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
         return None
     handled()
+    sys.unraisablehook = _unraisable(sys.unraisablehook)
     return signal.signal(signal.SIGINT, _handler)
 
 
 def restore(previous) -> None:
-    """Put back the handler :func:`install` replaced."""
+    """Put back the handler :func:`install` replaced (and the ``sys.unraisablehook`` it wrapped)."""
     if previous is not None:
         signal.signal(signal.SIGINT, previous)
+        wrapped = getattr(sys.unraisablehook, "flexarm_previous", None)
+        if wrapped is not None:
+            sys.unraisablehook = wrapped
 
 
 def handled() -> None:
