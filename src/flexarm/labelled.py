@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from .fileio import atomic_path
+from .interrupts import deferred
 from .labels import CF_CONVENTIONS, describe, netcdf_name, text_symbol, udunits
 from .optional import require
 
@@ -149,6 +150,13 @@ def require_netcdf() -> None:
     require("netCDF4", "data", "NetCDF output (--format netcdf)")
 
 
+#: Why NetCDF files are written and read with Ctrl-C held back (:func:`flexarm.interrupts.deferred`): xarray's
+#: CombinedLock takes the HDF5 and netCDF-C locks one by one, and a KeyboardInterrupt between the two leaves
+#: the first held for good; the file's close in xarray's own cleanup then waits for it forever (seen under real
+#: SIGINTs at random moments: ``flexarm run --format both`` and ``flexarm reproduce`` hung, never exiting).
+NETCDF_LOCKED = "a Ctrl-C inside xarray's file lock deadlocks the process"
+
+
 def write_netcdf(result, path) -> Path:
     """Write :func:`to_xarray` of ``result`` to ``path`` (NetCDF-4), atomically; return the path.
 
@@ -158,7 +166,7 @@ def write_netcdf(result, path) -> Path:
     path = Path(path)
     dataset = to_xarray(result)
     dataset["t"].attrs.update(FILE_TIME)
-    with atomic_path(path, ".nc") as tmp:
+    with atomic_path(path, ".nc") as tmp, deferred():  # (NETCDF_LOCKED: Ctrl-C held back inside xarray)
         dataset.to_netcdf(tmp, engine=NETCDF_ENGINE, format="NETCDF4")
     return path
 
@@ -172,7 +180,7 @@ def read_netcdf(path):
     """
     xr = require("xarray", "data", "reading timeseries.nc")
     require("netCDF4", "data", "reading timeseries.nc")
-    with xr.open_dataset(path, engine=NETCDF_ENGINE, decode_times=False) as ds:  # t in seconds, to the bit
+    with deferred(), xr.open_dataset(path, engine=NETCDF_ENGINE, decode_times=False) as ds:  # t in s, to the bit
         data = {"t": np.asarray(ds["t"].values, dtype=float)}
         units = {"t": "s"}  # "seconds since <nominal date>" in a CF file, "s" in files of earlier versions
         for name in ds.data_vars:

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError
+from ..interrupts import deferred
 from .channels import CHANNELS, EFFORTS
 from .units import QUANTITIES, to_si, unit_factor
 
@@ -128,7 +129,8 @@ def _read_netcdf(path: Path) -> tuple[dict, dict]:
     from ..labelled import NETCDF_ENGINE, RECORD_ATTRIBUTE, read_netcdf
 
     try:
-        with xr.open_dataset(path, engine=NETCDF_ENGINE, decode_times=False) as ds:
+        # (Ctrl-C held back: flexarm.labelled.NETCDF_LOCKED)
+        with deferred(), xr.open_dataset(path, engine=NETCDF_ENGINE, decode_times=False) as ds:
             flexarm_file = RECORD_ATTRIBUTE in ds.attrs
             if not flexarm_file:
                 columns, units = {}, {}

@@ -43,6 +43,7 @@ import numpy as np
 from ..version import __version__
 from ..analysis.metrics import metric_description, metric_unit
 from ..input_files import check_file
+from ..interrupts import deferred
 from ..labels import CF_CONVENTIONS, netcdf_name, udunits
 from ..optional import require
 from ..json_values import jsonable
@@ -268,7 +269,7 @@ def save_dataset(build, path, feature: str) -> str:
         return f"not written: {exc}"
     # CF §2.5.1: a coordinate variable has no missing values, so no _FillValue (xarray gives every float one)
     encoding = {name: {"_FillValue": None} for name in ds.coords if ds[name].dtype.kind == "f"}
-    with atomic_path(path, ".nc") as tmp:
+    with atomic_path(path, ".nc") as tmp, deferred():  # (flexarm.labelled.NETCDF_LOCKED)
         ds.to_netcdf(tmp, engine=ENGINE, encoding=encoding)
     return str(path)
 
@@ -324,7 +325,8 @@ def load_dataset(directory):
     directory = Path(directory)
     path = directory / DATASET
     if path.is_file():
-        return _upgrade(xr.load_dataset(check_file(path, "sweep dataset", MAX_DATASET_BYTES), engine=ENGINE))
+        with deferred():  # (flexarm.labelled.NETCDF_LOCKED)
+            return _upgrade(xr.load_dataset(check_file(path, "sweep dataset", MAX_DATASET_BYTES), engine=ENGINE))
     try:
         doc = _read_sweep_json(directory)
     except (OSError, ValueError):
