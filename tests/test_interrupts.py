@@ -194,3 +194,303 @@ def test_ctrl_c_at_the_edge_of_writing_a_run_tells_the_truth(tmp_path, moment):
         assert proc.returncode == 0, proc.returncode
         assert "status: completed" in proc.stdout and f"wrote {out}" in proc.stdout
     assert sorted(p.name for p in tmp_path.iterdir()) == ["D"]  # nothing left beside it
+
+
+# Windows between two statements that must not be separated: a Ctrl-C is landed there deterministically, by the
+# process itself (signal.raise_signal right after the real effect of a patched function; Python runs the handler,
+# which raises KeyboardInterrupt, at the next bytecode).
+
+
+def _then_ctrl_c(real):
+    def wrapper(*args, **kwargs):
+        out = real(*args, **kwargs)
+        signal.raise_signal(signal.SIGINT)
+        return out
+
+    return wrapper
+
+
+def test_a_ctrl_c_right_after_the_lock_file_is_taken_leaves_no_lock(tmp_path, monkeypatch):
+    # the lock file was created and flocked, its holder not yet recorded: the file stayed beside the folder and
+    # its descriptor open, so the folder stayed locked by this very process ("being written by another flexarm
+    # process" to a notebook's next run)
+    from flexarm import fileio
+
+    monkeypatch.setattr(fileio, "_take_lock_file", _then_ctrl_c(fileio._take_lock_file))
+    with pytest.raises(KeyboardInterrupt):
+        with fileio.folder_lock(tmp_path / "D"):
+            pass
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+    monkeypatch.undo()
+    with fileio.folder_lock(tmp_path / "D"):  # free again
+        pass
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_a_ctrl_c_between_tunes_outputs_leaves_them_of_one_tune(tmp_path, monkeypatch, capsys):
+    # a folder tuned before, tuned again with a limit; SIGINT right after the new tuned.toml: tune.json and
+    # front.csv were the earlier tune's (no limit), beside the new tuned.toml
+    import flexarm.fileio as fileio
+
+    out = tmp_path / "t"
+    args = ["tune", "rigid", "--tune", "servo.omega_phi=10:50", "--budget", "5", "--jobs", "1",
+            "--set", "solver.t_end=0.2", "--out", str(out)]
+    assert main(args) == 3  # (the 0.2 s runs never settle: exit 3, the files are written)
+    real = fileio.atomic_write_text
+
+    def write_then_ctrl_c(path, text):
+        real(path, text)
+        if Path(path).name == "tuned.toml":
+            signal.raise_signal(signal.SIGINT)
+
+    monkeypatch.setattr(fileio, "atomic_write_text", write_then_ctrl_c)
+    assert main([*args, "--limit", "peak_F_c=1e9"]) == 130  # (the runs are the earlier tune's, reused)
+    assert capsys.readouterr().err.strip().splitlines()[-1].startswith("flexarm: interrupted")
+    import json
+
+    assert json.loads((out / "tune.json").read_text())["constraints"] == {"peak_F_c": 1e9}
+    assert not list(out.glob(".*.tmp"))
+
+
+def test_a_ctrl_c_between_compares_outputs_leaves_them_of_one_compare(tmp_path, monkeypatch, capsys):
+    # a folder compared before, compared again on a longer horizon; SIGINT right after the new compare.csv:
+    # compare.json and compare.html were the earlier compare's (the figures, drawn before, are not the point
+    # here: stand-ins, which keep the test cheap)
+    import flexarm.compare.report as report
+
+    stand_in = tmp_path / "figure.png"
+    stand_in.write_bytes(b"not drawn")
+    monkeypatch.setattr(report, "tip_figures", lambda runs, config, fig_dir: [])
+    monkeypatch.setattr(report, "measure_figure", lambda result, fig_dir: stand_in)
+    out = tmp_path / "c"
+    args = ["compare", "rigid", "--controllers", "servo", "--jobs", "1", "--quiet", "--out", str(out)]
+    assert main([*args, "--set", "solver.t_end=0.2"]) == 0
+    before = {name: (out / name).read_bytes() for name in ("compare.csv", "compare.json", "compare.html")}
+    real = report.atomic_write_text
+
+    def write_then_ctrl_c(path, text):
+        real(path, text)
+        if Path(path).name == "compare.csv":
+            signal.raise_signal(signal.SIGINT)
+
+    monkeypatch.setattr(report, "atomic_write_text", write_then_ctrl_c)
+    assert main([*args, "--set", "solver.t_end=0.3"]) == 130
+    assert capsys.readouterr().err.strip().splitlines()[-1].startswith("flexarm: interrupted")
+    assert all((out / name).read_bytes() != old for name, old in before.items())  # all three are the new compare's
+    assert not list(out.glob(".*.tmp"))
+
+
+def test_a_ctrl_c_between_a_plans_files_leaves_them_of_one_plan(tmp_path, monkeypatch):
+    # a folder planned before, planned again; SIGINT right after the new reference.csv: plan.json and plan.toml
+    # were the earlier plan's, and `flexarm run plan.toml` replayed the new reference with the earlier T
+    import json
+
+    import flexarm.references.efforts as efforts
+    from flexarm.scenarios import load_scenario
+    from flexarm.trajectory import PlanRequest, plan_motion
+
+    config = load_scenario("two-mass", ["two_mass.x2=0"])
+    first, second = (plan_motion(config, PlanRequest(goal={"x1": x1}, limits={"F1": 1.0}, intervals=8))
+                     for x1 in (0.04, 0.05))
+    assert first.success and second.success and first.T != second.T
+    first.write(tmp_path)
+    real = efforts.write_effort_table
+
+    def write_then_ctrl_c(path, *args, **kwargs):
+        real(path, *args, **kwargs)
+        if Path(path).name == "reference.csv":
+            signal.raise_signal(signal.SIGINT)
+
+    monkeypatch.setattr(efforts, "write_effort_table", write_then_ctrl_c)
+    with pytest.raises(KeyboardInterrupt):
+        second.write(tmp_path)
+    assert json.loads((tmp_path / "plan.json").read_text())["duration_s"] == second.T
+    assert f"T = {second.T:.4f} s" in (tmp_path / "plan.toml").read_text()
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+class _SetNameInterrupted:
+    """A descriptor whose ``__set_name__`` receives a Ctrl-C (what an import that creates a class may meet)."""
+
+    def __set_name__(self, owner, name):
+        signal.raise_signal(signal.SIGINT)
+
+
+def _import_interrupted():
+    """Create a class as an import does, with a Ctrl-C landing in it: Python 3.11 raises "RuntimeError: Error
+    calling __set_name__ ...", the KeyboardInterrupt its cause."""
+    type("Imported", (), {"attribute": _SetNameInterrupted()})
+
+
+def test_a_ctrl_c_inside_a_class_creation_is_still_one_line_and_130(monkeypatch, capsys):
+    # SIGINT while an import created a class (Dask's HLGExpr, imported by `flexarm run`): Python 3.11 wraps what
+    # __set_name__ raises in "RuntimeError: Error calling __set_name__ ...", which ended the command with a
+    # traceback and exit 1 (seen under real SIGINTs at random moments)
+    mod = next(m for m in command_modules() if m.NAME == "list" and not getattr(m, "GROUP", None))
+
+    def execute(args):
+        _import_interrupted()
+        return 0
+
+    monkeypatch.setattr(mod, "execute", execute)
+    assert main(["list"]) == 130
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("flexarm: interrupted"), lines
+
+
+def test_a_ctrl_c_wrapped_by_python_in_a_run_of_a_sweep_is_no_failed_record(tmp_path, monkeypatch):
+    # the in-process engine's second run meets the wrapped Ctrl-C: it was journalled as a failed run
+    # ("RuntimeError: Error calling __set_name__"), reused as such on resume, and the sweep went on
+    import flexarm.runner
+    from flexarm.sweep import read_records
+
+    real, calls = flexarm.runner.run, []
+
+    def run(config, **kwargs):
+        calls.append(config)
+        if len(calls) == 2:
+            _import_interrupted()
+        return real(config, **kwargs)
+
+    monkeypatch.setattr(flexarm.runner, "run", run)
+    assert main(["sweep", "rigid", "--range", "arm.mp=0.1:0.5:4", "--set", "solver.t_end=0.2", "--out",
+                 str(tmp_path), "--jobs", "1", "--quiet"]) == 130
+    records = read_records(tmp_path)
+    assert len(calls) == 2 and [r["status"] for r in records.values()] == ["completed"]
+
+
+def test_a_ctrl_c_wrapped_by_python_in_a_report_section_stops_the_report(tmp_path):
+    # a section meeting the wrapped Ctrl-C was "section ... failed" and the report went on to the next sections
+    import io
+
+    from flexarm.reporting.reproduce import write_report
+    from flexarm.reporting.study import Study
+
+    after = []
+
+    def interrupted(study, out_dir):
+        _import_interrupted()
+
+    def next_section(study, out_dir):
+        after.append(out_dir)
+
+    log = io.StringIO()
+    with pytest.raises(KeyboardInterrupt):
+        write_report(Study({}, tmp_path, None, 0.002), [interrupted, next_section], stream=log, show_progress=False)
+    assert after == [] and "failed" not in log.getvalue()
+    assert not (tmp_path / "report.html").exists()
+
+
+def test_a_ctrl_c_wrapped_by_python_while_a_sweep_warms_up_stops_it(monkeypatch):
+    # the warm-up before the workers start (the coordinator loads the kernels) took any exception as one "the
+    # real run will report": the wrapped Ctrl-C was dropped and the sweep ran to its end
+    import flexarm.runner
+    from flexarm.scenarios import load_scenario
+    from flexarm.sweep.worker import warm_up
+
+    monkeypatch.setattr(flexarm.runner, "run", lambda config, **kwargs: _import_interrupted())
+    with pytest.raises(KeyboardInterrupt):
+        warm_up([load_scenario("rigid")])
+
+
+IMPORT_INTERRUPTED = """
+import importlib.abc, importlib.machinery, runpy, signal, sys
+
+class SetNameInterrupted:
+    def __set_name__(self, owner, name):
+        signal.raise_signal(signal.SIGINT)
+
+class Loader(importlib.abc.Loader):
+    def create_module(self, spec):
+        return None
+
+    def exec_module(self, module):  # the command's module, imported: a class of it meets the Ctrl-C
+        type("Imported", (), {"attribute": SetNameInterrupted()})
+
+class Finder(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path, target=None):
+        return importlib.machinery.ModuleSpec(name, Loader()) if name == "flexarm.cli" else None
+
+sys.meta_path.insert(0, Finder())
+sys.argv = ["flexarm", "list"]
+runpy.run_module("flexarm", run_name="__main__", alter_sys=True)
+"""
+
+
+def test_a_ctrl_c_wrapped_by_python_while_the_command_is_imported_is_one_line_and_130(tmp_path):
+    # `python -m flexarm` caught a KeyboardInterrupt while importing the command, not the RuntimeError Python
+    # 3.11 makes of one raised in a class's __set_name__: a traceback and exit 1
+    proc = subprocess.run([sys.executable, "-c", IMPORT_INTERRUPTED], env=ENV, capture_output=True, text=True,
+                          timeout=60, cwd=tmp_path)
+    assert proc.returncode == 130 and "Traceback" not in proc.stderr, proc.stderr
+    assert proc.stderr.strip().splitlines() == ["flexarm: interrupted"]
+
+
+def test_a_ctrl_c_that_c_code_dropped_for_an_error_of_its_own_is_one_line_and_130(monkeypatch, capsys):
+    # Matplotlib's Agg renderer, drawing a run's figures, met the Ctrl-C, dropped it and raised "ValueError:
+    # Invalid bounding box": a traceback and exit 1 (seen under real SIGINTs at random moments of flexarm run)
+    mod = next(m for m in command_modules() if m.NAME == "list" and not getattr(m, "GROUP", None))
+
+    def execute(args):
+        try:
+            signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt:  # what the C code did with it
+            pass
+        raise ValueError("Invalid bounding box")
+
+    monkeypatch.setattr(mod, "execute", execute)
+    assert main(["list"]) == 130
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("flexarm: interrupted"), lines
+
+
+def test_a_ctrl_c_while_a_result_is_saved_leaves_a_folder_the_next_save_replaces(tmp_path, monkeypatch):
+    # result.save(folder): SIGINT after timeseries.csv, before run.json; the next save into that folder refused it
+    # ("'timeseries.csv' there is not a file of an earlier flexarm run")
+    import flexarm.results as results
+    from flexarm.scenarios import load_scenario
+
+    result = flexarm.run(load_scenario("rigid", ["solver.t_end=0.2"]))
+    real = results.atomic_write_text
+
+    def write_then_ctrl_c(path, text):
+        real(path, text)
+        if Path(path).name == "timeseries.csv":
+            signal.raise_signal(signal.SIGINT)
+
+    monkeypatch.setattr(results, "atomic_write_text", write_then_ctrl_c)
+    with pytest.raises(KeyboardInterrupt):
+        result.save(tmp_path / "D")
+    monkeypatch.undo()
+    result.save(tmp_path / "D")
+    assert flexarm.load_run(tmp_path / "D").t.size == result.t.size
+
+
+FINALISER_INTERRUPTED = """
+import os, signal, sys
+from flexarm.cli import main
+from flexarm.commands import command_modules
+
+mod = next(m for m in command_modules() if m.NAME == "list" and not getattr(m, "GROUP", None))
+
+class Finalised:
+    def __del__(self):
+        signal.raise_signal(signal.SIGINT)  # the handler runs in here: CPython reports what it raises, and drops it
+
+def execute(args):
+    Finalised()
+    return 0
+
+mod.execute = execute
+sys.exit(main(["list"]))
+"""
+
+
+def test_a_ctrl_c_swallowed_by_a_finaliser_prints_no_traceback(tmp_path):
+    # seen under real SIGINTs at random moments of flexarm compare and reproduce: "Exception ignored in: <function
+    # WeakKeyDictionary.__init__.<locals>.remove ...>" and a traceback before the one line (the exit was 130)
+    proc = subprocess.run([sys.executable, "-c", FINALISER_INTERRUPTED], env=ENV, capture_output=True, text=True,
+                          timeout=60, cwd=tmp_path)
+    assert proc.returncode == 130, proc.stderr
+    assert [line for line in proc.stderr.splitlines() if line.strip()] == ["flexarm: interrupted; nothing "
+                                                                         "half-written was left"], proc.stderr

@@ -15,10 +15,11 @@ the note that it happened), in a library too: the interrupt is raised right afte
 from __future__ import annotations
 
 import signal
+import sys
 import threading
 from contextlib import contextmanager
 
-__all__ = ["check", "deferred", "handled", "ignore_from_now", "install", "restore"]
+__all__ = ["caused_by", "check", "deferred", "handled", "ignore_from_now", "install", "restore"]
 
 _pending = False
 
@@ -29,21 +30,41 @@ def _handler(signum, frame):
     raise KeyboardInterrupt
 
 
+def _unraisable(previous_hook):
+    """A ``sys.unraisablehook`` that drops the ``KeyboardInterrupt`` of a Ctrl-C swallowed by a finaliser (it
+    is pending, and :func:`check` raises it again) instead of printing "Exception ignored in ..." with a
+    traceback beside the command's one line; anything else goes to ``previous_hook``."""
+
+    def hook(unraisable):
+        if isinstance(unraisable.exc_value, KeyboardInterrupt) and _pending:
+            return
+        previous_hook(unraisable)
+
+    hook.flexarm_previous = previous_hook  # type: ignore[attr-defined]
+    return hook
+
+
 def install():
     """Set the handler (only in the main thread, and only over Python's default one); returns what to
-    :func:`restore`, or None if nothing was changed."""
+    :func:`restore`, or None if nothing was changed.  Also sets a ``sys.unraisablehook`` that keeps a Ctrl-C
+    swallowed by a finaliser from printing a traceback (seen in ``flexarm compare`` and ``reproduce``: a
+    weakref callback of ``WeakKeyDictionary``)."""
     if threading.current_thread() is not threading.main_thread():
         return None
     if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
         return None
     handled()
+    sys.unraisablehook = _unraisable(sys.unraisablehook)
     return signal.signal(signal.SIGINT, _handler)
 
 
 def restore(previous) -> None:
-    """Put back the handler :func:`install` replaced."""
+    """Put back the handler :func:`install` replaced (and the ``sys.unraisablehook`` it wrapped)."""
     if previous is not None:
         signal.signal(signal.SIGINT, previous)
+        wrapped = getattr(sys.unraisablehook, "flexarm_previous", None)
+        if wrapped is not None:
+            sys.unraisablehook = wrapped
 
 
 def handled() -> None:
@@ -78,6 +99,40 @@ def deferred():
             previous(*caught[0])  # the handler that was set: it raises KeyboardInterrupt (or does what it does)
         elif caught and previous == signal.SIG_DFL:  # pragma: no cover - nobody handles SIGINT: it ends the process
             signal.raise_signal(signal.SIGINT)
+
+
+def caused_by(exc: BaseException) -> bool:
+    """Whether ``exc`` is what Python made of a Ctrl-C: a ``KeyboardInterrupt`` is among its causes, or one is
+    pending (the handler of :func:`install` ran and nobody has dealt with it).
+
+    Python 3.11 wraps what a descriptor's ``__set_name__`` raises while a class is created (an import) in a
+    ``RuntimeError`` ("Error calling __set_name__ ..."), the interrupt its ``__cause__``; an error raised while
+    a ``KeyboardInterrupt`` unwinds has it as ``__context__``; and C code may drop the interrupt and report
+    an error of its own (Matplotlib's Agg renderer: "ValueError: Invalid bounding box"), which only the pending
+    mark tells.  Code that treats an ``Exception`` as a failure (a sweep's failed run, a report's broken
+    section, the command line) asks this first: a Ctrl-C is not a failure.
+
+    Parameters
+    ----------
+    exc : BaseException
+        The exception caught.
+
+    Returns
+    -------
+    bool
+        True if ``exc`` is a ``KeyboardInterrupt``, one is in its ``__cause__``/``__context__`` chain, or a
+        Ctrl-C is pending.
+    """
+    if _pending:
+        return True
+    seen = set()
+    inner: BaseException | None = exc
+    while inner is not None and id(inner) not in seen:
+        if isinstance(inner, KeyboardInterrupt):
+            return True
+        seen.add(id(inner))
+        inner = inner.__cause__ or inner.__context__
+    return False
 
 
 def ignore_from_now() -> None:
