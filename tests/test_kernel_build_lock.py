@@ -83,3 +83,30 @@ def test_a_users_numba_opt_is_part_of_the_build_key_and_its_record(monkeypatch):
     monkeypatch.setenv("NUMBA_OPT", "0")
     user = build._toolchain()
     assert "O'0' (NUMBA_OPT)" in user and user != default
+
+
+def test_a_ctrl_c_while_the_lock_is_taken_releases_it(tmp_path, monkeypatch):
+    """A KeyboardInterrupt right after flock took the lock (before the holder's try) left the descriptor open:
+    the lock stayed held by this process, whose next build of the kernel waited BUILD_LOCK_WAIT_S for itself."""
+    import fcntl
+    import os
+
+    import pytest
+
+    real = fcntl.flock
+
+    def flock_then_ctrl_c(fd, operation):
+        real(fd, operation)
+        raise KeyboardInterrupt
+
+    artefacts = tmp_path / "closed_loop_eom_test_00112233445566778.py"
+    monkeypatch.setattr(fcntl, "flock", flock_then_ctrl_c)
+    with pytest.raises(KeyboardInterrupt):
+        with build._build_lock(artefacts):
+            pass  # pragma: no cover - not reached
+    monkeypatch.setattr(fcntl, "flock", real)
+    other = os.open(artefacts.with_name(f".{artefacts.stem}.lock"), os.O_RDWR)
+    try:
+        fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)  # BlockingIOError while this process still held it
+    finally:
+        os.close(other)

@@ -865,44 +865,54 @@ def _build_lock(artefacts: Path):
     path = artefacts.with_name(f".{artefacts.stem}.lock")
     deadline = time.monotonic() + BUILD_LOCK_WAIT_S
     pause = 0.02
-    while True:
-        try:
-            artefacts.parent.mkdir(parents=True, exist_ok=True)
-            fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o644)
-        except OSError:
-            yield
-            return
-        # the waiter says nothing while it waits: the holder has printed what it compiles, and a command's stderr
-        # stays its own
+    fd: int | None = None
+    try:  # a Ctrl-C while the lock is taken (between the open and the holder's try) must not keep it held: this
+        # process would then wait BUILD_LOCK_WAIT_S for itself at its next build of this kernel
         while True:
             try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                locked = True
-                break
-            except BlockingIOError:
-                if time.monotonic() >= deadline:
-                    locked = False
+                artefacts.parent.mkdir(parents=True, exist_ok=True)
+                fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o644)
+            except OSError:
+                yield
+                return
+            # the waiter says nothing while it waits: the holder has printed what it compiles, and a command's
+            # stderr stays its own
+            while True:
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    locked = True
                     break
-                time.sleep(pause)
-                pause = min(2 * pause, 0.25)
-            except OSError:  # no locks on this file system: build without one
-                locked = False
-                deadline = 0.0
+                except BlockingIOError:
+                    if time.monotonic() >= deadline:
+                        locked = False
+                        break
+                    time.sleep(pause)
+                    pause = min(2 * pause, 0.25)
+                except OSError:  # no locks on this file system: build without one
+                    locked = False
+                    deadline = 0.0
+                    break
+            if not locked:
+                os.close(fd)
+                fd = None
+                if deadline:
+                    print(f"flexarm: another process has been building {artefacts.stem} for over "
+                          f"{BUILD_LOCK_WAIT_S:.0f} s; this one builds it too", file=sys.stderr)
+                yield
+                return
+            try:
+                held = os.path.samestat(os.fstat(fd), os.stat(path, follow_symlinks=False))
+            except OSError:
+                held = False
+            if held:
                 break
-        if not locked:
+            os.close(fd)  # its holder removed (or someone replaced) the file meanwhile: lock the path's file
+            fd = None
+    except BaseException:
+        if fd is not None:
             os.close(fd)
-            if deadline:
-                print(f"flexarm: another process has been building {artefacts.stem} for over "
-                      f"{BUILD_LOCK_WAIT_S:.0f} s; this one builds it too", file=sys.stderr)
-            yield
-            return
-        try:
-            held = os.path.samestat(os.fstat(fd), os.stat(path, follow_symlinks=False))
-        except OSError:
-            held = False
-        if held:
-            break
-        os.close(fd)  # its holder removed (or someone replaced) the file meanwhile: lock the path's file
+        raise
+    assert fd is not None  # (the loop ends holding the lock, or returns)
     try:
         yield
     finally:
