@@ -15,6 +15,8 @@ import flexarm
 from flexarm.cli import main
 from flexarm.commands import command_modules
 
+from ctrl_c import ctrl_c_after, named
+
 SRC = str(Path(flexarm.__file__).parents[1])
 ENV = {**os.environ, "PYTHONPATH": SRC}
 
@@ -201,22 +203,13 @@ def test_ctrl_c_at_the_edge_of_writing_a_run_tells_the_truth(tmp_path, moment):
 # which raises KeyboardInterrupt, at the next bytecode).
 
 
-def _then_ctrl_c(real):
-    def wrapper(*args, **kwargs):
-        out = real(*args, **kwargs)
-        signal.raise_signal(signal.SIGINT)
-        return out
-
-    return wrapper
-
-
 def test_a_ctrl_c_right_after_the_lock_file_is_taken_leaves_no_lock(tmp_path, monkeypatch):
     # the lock file was created and flocked, its holder not yet recorded: the file stayed beside the folder and
     # its descriptor open, so the folder stayed locked by this very process ("being written by another flexarm
     # process" to a notebook's next run)
     from flexarm import fileio
 
-    monkeypatch.setattr(fileio, "_take_lock_file", _then_ctrl_c(fileio._take_lock_file))
+    ctrl_c_after(monkeypatch, fileio, "_take_lock_file")
     with pytest.raises(KeyboardInterrupt):
         with fileio.folder_lock(tmp_path / "D"):
             pass
@@ -236,14 +229,7 @@ def test_a_ctrl_c_between_tunes_outputs_leaves_them_of_one_tune(tmp_path, monkey
     args = ["tune", "rigid", "--tune", "servo.omega_phi=10:50", "--budget", "5", "--jobs", "1",
             "--set", "solver.t_end=0.2", "--out", str(out)]
     assert main(args) == 3  # (the 0.2 s runs never settle: exit 3, the files are written)
-    real = fileio.atomic_write_text
-
-    def write_then_ctrl_c(path, text):
-        real(path, text)
-        if Path(path).name == "tuned.toml":
-            signal.raise_signal(signal.SIGINT)
-
-    monkeypatch.setattr(fileio, "atomic_write_text", write_then_ctrl_c)
+    ctrl_c_after(monkeypatch, fileio, "atomic_write_text", named("tuned.toml"))
     assert main([*args, "--limit", "peak_F_c=1e9"]) == 130  # (the runs are the earlier tune's, reused)
     assert capsys.readouterr().err.strip().splitlines()[-1].startswith("flexarm: interrupted")
     import json
@@ -266,14 +252,7 @@ def test_a_ctrl_c_between_compares_outputs_leaves_them_of_one_compare(tmp_path, 
     args = ["compare", "rigid", "--controllers", "servo", "--jobs", "1", "--quiet", "--out", str(out)]
     assert main([*args, "--set", "solver.t_end=0.2"]) == 0
     before = {name: (out / name).read_bytes() for name in ("compare.csv", "compare.json", "compare.html")}
-    real = report.atomic_write_text
-
-    def write_then_ctrl_c(path, text):
-        real(path, text)
-        if Path(path).name == "compare.csv":
-            signal.raise_signal(signal.SIGINT)
-
-    monkeypatch.setattr(report, "atomic_write_text", write_then_ctrl_c)
+    ctrl_c_after(monkeypatch, report, "atomic_write_text", named("compare.csv"))
     assert main([*args, "--set", "solver.t_end=0.3"]) == 130
     assert capsys.readouterr().err.strip().splitlines()[-1].startswith("flexarm: interrupted")
     assert all((out / name).read_bytes() != old for name, old in before.items())  # all three are the new compare's
@@ -294,14 +273,7 @@ def test_a_ctrl_c_between_a_plans_files_leaves_them_of_one_plan(tmp_path, monkey
                      for x1 in (0.04, 0.05))
     assert first.success and second.success and first.T != second.T
     first.write(tmp_path)
-    real = efforts.write_effort_table
-
-    def write_then_ctrl_c(path, *args, **kwargs):
-        real(path, *args, **kwargs)
-        if Path(path).name == "reference.csv":
-            signal.raise_signal(signal.SIGINT)
-
-    monkeypatch.setattr(efforts, "write_effort_table", write_then_ctrl_c)
+    ctrl_c_after(monkeypatch, efforts, "write_effort_table", named("reference.csv"))
     with pytest.raises(KeyboardInterrupt):
         second.write(tmp_path)
     assert json.loads((tmp_path / "plan.json").read_text())["duration_s"] == second.T
@@ -451,14 +423,7 @@ def test_a_ctrl_c_while_a_result_is_saved_leaves_a_folder_the_next_save_replaces
     from flexarm.scenarios import load_scenario
 
     result = flexarm.run(load_scenario("rigid", ["solver.t_end=0.2"]))
-    real = results.atomic_write_text
-
-    def write_then_ctrl_c(path, text):
-        real(path, text)
-        if Path(path).name == "timeseries.csv":
-            signal.raise_signal(signal.SIGINT)
-
-    monkeypatch.setattr(results, "atomic_write_text", write_then_ctrl_c)
+    ctrl_c_after(monkeypatch, results, "atomic_write_text", named("timeseries.csv"))
     with pytest.raises(KeyboardInterrupt):
         result.save(tmp_path / "D")
     monkeypatch.undo()

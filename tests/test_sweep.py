@@ -21,6 +21,8 @@ from flexarm.sweep import (
     run_sweep,
 )
 
+from ctrl_c import ctrl_c_after, named
+
 # the rigid model runs in milliseconds; in 6 s of simulated time the axes settle
 FAST = ["solver.t_end=6", "solver.rtol=1e-6"]
 
@@ -474,20 +476,9 @@ def test_a_ctrl_c_right_after_a_run_is_journalled_keeps_it_in_the_tables(tmp_pat
     # SIGINT arriving between the journal's append and the outcome's record of it: the journal had the run, the
     # tables written on the way out (metrics.csv) did not (seen once under load in the parallel SIGINT test
     # above); a rerun repaired them, but the interrupted sweep's own tables were short of a finished run
-    import signal
-
     from flexarm.sweep import record as store_module
 
-    real, calls = store_module.RunStore.append, []
-
-    def append(self, rec):
-        out = real(self, rec)
-        calls.append(rec)
-        if len(calls) == 2:
-            signal.raise_signal(signal.SIGINT)  # handled at the next bytecode: right after the journal's line
-        return out
-
-    monkeypatch.setattr(store_module.RunStore, "append", append)
+    ctrl_c_after(monkeypatch, store_module.RunStore, "append", nth=2)  # right after the second journal line
     args = ["sweep", "rigid", "--range", "arm.mp=0.1:0.5:4", "--set", "solver.t_end=0.2", "--out", str(tmp_path),
             "--jobs", "1", "--quiet"]
     assert main(args) == 130
@@ -503,20 +494,13 @@ def test_a_ctrl_c_while_the_engine_closes_still_writes_the_tables(tmp_path, monk
     from flexarm.sweep import engine as engine_module
     from flexarm.sweep import record as store_module
 
-    real_append, real_close, calls = store_module.RunStore.append, engine_module.SerialEngine.close, []
+    ctrl_c_after(monkeypatch, store_module.RunStore, "append", nth=2)
+    real_close = engine_module.SerialEngine.close
 
-    def append(self, rec):
-        out = real_append(self, rec)
-        calls.append(rec)
-        if len(calls) == 2:
-            signal.raise_signal(signal.SIGINT)
-        return out
-
-    def close(self, cancel=False):
+    def close(self, cancel=False):  # every close: the first and _close_quietly's
         real_close(self, cancel)
         signal.raise_signal(signal.SIGINT)
 
-    monkeypatch.setattr(store_module.RunStore, "append", append)
     monkeypatch.setattr(engine_module.SerialEngine, "close", close)
     args = ["sweep", "rigid", "--range", "arm.mp=0.1:0.5:4", "--set", "solver.t_end=0.2", "--out", str(tmp_path),
             "--jobs", "1", "--quiet"]
@@ -529,18 +513,10 @@ def test_a_ctrl_c_while_the_engine_closes_still_writes_the_tables(tmp_path, monk
 def test_a_ctrl_c_while_the_record_opens_leaves_no_folder_and_no_lock(tmp_path, monkeypatch):
     # right after the folder's lock and journal were opened, before the old records were kept: the new folder
     # stayed behind with an empty journal, and locked by this process until it ended
-    import signal
-
     from flexarm.sweep import record as store_module
     from flexarm.sweep.record import RunStore
 
-    real = RunStore.open
-
-    def opened_then_ctrl_c(self):
-        real(self)
-        signal.raise_signal(signal.SIGINT)
-
-    monkeypatch.setattr(RunStore, "open", opened_then_ctrl_c)
+    ctrl_c_after(monkeypatch, RunStore, "open")
     out = tmp_path / "s"
     args = ["sweep", "rigid", "--range", "arm.mp=0.1:0.5:2", "--set", "solver.t_end=0.2", "--out", str(out),
             "--jobs", "1", "--quiet"]
@@ -556,21 +532,9 @@ def test_a_ctrl_c_while_a_run_is_saved_leaves_a_sweep_that_resumes(tmp_path, mon
     # --save-timeseries: SIGINT after a run's timeseries.csv, before its run.json; the resumed sweep refused to
     # save over that folder ("'timeseries.csv' there is not a file of an earlier flexarm run"), exit 2, for good
     # (found by real SIGINTs at random moments)
-    import signal
-    from pathlib import Path
-
     import flexarm.results as results
 
-    real, saved = results.atomic_write_text, []
-
-    def write_then_ctrl_c(path, text):
-        real(path, text)
-        if Path(path).name == "timeseries.csv":
-            saved.append(path)
-            if len(saved) == 2:
-                signal.raise_signal(signal.SIGINT)
-
-    monkeypatch.setattr(results, "atomic_write_text", write_then_ctrl_c)
+    ctrl_c_after(monkeypatch, results, "atomic_write_text", named("timeseries.csv"), nth=2)
     args = ["sweep", "rigid", "--range", "arm.mp=0.1:0.5:4", "--set", "solver.t_end=0.2", "--out", str(tmp_path),
             "--jobs", "1", "--quiet", "--save-timeseries"]
     assert main(args) == 130
