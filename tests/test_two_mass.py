@@ -116,3 +116,22 @@ def test_two_mass_section(tmp_path):
     assert [f.number for f in sec.figures] == ["20", "21"]
     assert all(f.path.exists() for f in sec.figures)
     assert sec.tables[0].rows
+
+
+def test_values_the_two_mass_model_does_not_read_are_said_in_one_warning(tmp_path, capsys):
+    """``run two-mass --set shaper.type=zv --set controller.sample_time=0.05`` ran the continuous, unshaped servo
+    without a word (the model reads [two_mass], [solver], [report], [feedforward] and controller.type): one
+    warning names both values; the run is the plain one, bit for bit."""
+    from flexarm.runner import config_warnings
+
+    given = ["solver.t_end=1", "shaper.type=zv", "controller.sample_time=0.05"]
+    config = load_scenario("two-mass", given)
+    said = config_warnings(config, build_controller(config, build_plant(config)))
+    assert [w.kind for w in said] == ["unread_settings"]
+    assert "controller.sample_time = 0.05, shaper.type = 'zv'" in said[0].text and "[two_mass]" in said[0].text
+    assert said[0].quantities == {"controller.sample_time": 0.05}
+    plain = run(load_scenario("two-mass", ["solver.t_end=1"]))
+    assert np.array_equal(run(config)["x2"], plain["x2"]) and plain.warnings == []
+    assert main(["run", "two-mass", *(w for g in given for w in ("--set", g)), "--no-figures", "--out",
+                 str(tmp_path / "r")]) == 0
+    assert "warning: the two-mass model does not read controller.sample_time = 0.05" in capsys.readouterr().out

@@ -13,6 +13,9 @@ never by the wording of the sentence (which may change):
 ``unread_reference``
     a ``[reference]`` field given a value that no axis's profile reads
     (:func:`flexarm.parameters.reference.unread_reference_warnings`);
+``unread_settings``
+    values the plant does not read (the two-mass model: ``[shaper]``, ``controller.sample_time``, ...;
+    :func:`flexarm.parameters.unread.unread_settings_warnings`);
 ``reference_beyond_stroke``
     an r reference beyond the stroke's end stop (:func:`flexarm.validity.record.finalize`);
 an event's kind (``geometry_exit``, ``small_deflection``, ``friction_jam``, ...)

@@ -21,6 +21,7 @@ from .labels import turns_text
 from .run_warnings import RunWarning
 from .validity.sampling import sampling_warnings
 from .parameters.reference import unread_reference_warnings
+from .parameters.unread import unread_settings_warnings
 
 from .parameters import RunConfig
 
@@ -191,7 +192,8 @@ def config_warnings(config: RunConfig, controller: Controller) -> list[RunWarnin
     long for the controller's fastest closed-loop pole (:func:`flexarm.validity.sampling.sampling_warnings`),
     then the angles beyond one turn (:func:`angle_warnings`), then the ``[reference]`` fields that no axis's
     profile reads (:func:`flexarm.parameters.reference.unread_reference_warnings`; a plant that reads no
-    ``[reference]``, the two-mass model, none).
+    ``[reference]``, the two-mass model, none), then what the plant does not read at all
+    (:func:`flexarm.parameters.unread.unread_settings_warnings`).
 
     Parameters
     ----------
@@ -208,7 +210,8 @@ def config_warnings(config: RunConfig, controller: Controller) -> list[RunWarnin
     return (sampling_warnings(config.solver.output_step, controller.sample_time, controller.loop_frequency,
                               controller.sampled_design)
             + angle_warnings(config)
-            + (unread_reference_warnings(config.reference) if config.plant_settings.reads_arm else []))
+            + (unread_reference_warnings(config.reference) if config.plant_settings.reads_arm else [])
+            + unread_settings_warnings(config))
 
 
 def angle_warnings(config: RunConfig) -> list[RunWarning]:

@@ -36,12 +36,17 @@ class PlantSettings:
         comes from.
     breakaway_zetas : tuple of str
         The damping ratios (dotted names) that a breakaway integral gain needs >= √3/2.
+    reads : tuple of str or None
+        What of a configuration the plant reads, as sections (``"two_mass"``) or single fields
+        (``"controller.type"``); None: every section.  A value given elsewhere (other than what the plant's
+        preset makes it) is said as a run warning (:func:`flexarm.parameters.unread.unread_settings_warnings`).
     """
 
     name: str
     reads_arm: bool
     gain_rule: str
     breakaway_zetas: tuple[str, ...]
+    reads: tuple[str, ...] | None = None
 
     def value(self, config: Any, dotted: str) -> Any:
         """The value of the parameter ``dotted`` ("section.field") in ``config``."""
@@ -62,5 +67,9 @@ PLANT_SETTINGS: dict[str, PlantSettings] = {
     "arm": PlantSettings("arm", reads_arm=True, gain_rule="servo.ki_rule",
                          breakaway_zetas=tuple(f"servo.zeta_{a}" for a in AXES)),
     "two-mass": PlantSettings("two-mass", reads_arm=False, gain_rule="two_mass.gain_rule",
-                              breakaway_zetas=("two_mass.zeta",)),
+                              breakaway_zetas=("two_mass.zeta",),
+                              # its servo is continuous and unlimited (no sample time, no [limits]); open loop
+                              # replays [feedforward]'s efforts
+                              reads=("two_mass", "solver", "report", "feedforward", "controller.type",
+                                     "model.preset")),
 }
