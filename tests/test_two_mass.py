@@ -135,3 +135,15 @@ def test_values_the_two_mass_model_does_not_read_are_said_in_one_warning(tmp_pat
     assert main(["run", "two-mass", *(w for g in given for w in ("--set", g)), "--no-figures", "--out",
                  str(tmp_path / "r")]) == 0
     assert "warning: the two-mass model does not read controller.sample_time = 0.05" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("setting, named", [("two_mass.zeta=1e300", "two_mass.zeta = 1e+300"),
+                                            ("two_mass.omega=1e200", "two_mass.omega = 1e+200 rad/s")])
+def test_a_two_mass_servo_whose_gains_overflow_is_refused_in_one_line(tmp_path, capsys, setting, named):
+    # two_mass.zeta = 1e300 was Python's OverflowError in the breakaway gain: a traceback (the arm's servo
+    # refuses its own overflowing gains by name)
+    from cli_checks import one_line_error
+
+    one_line_error(capsys, main(["run", "two-mass", "--set", setting, "--set", "solver.t_end=0.1", "--out",
+                                 str(tmp_path / "r")]), "the two-mass servo's gains overflow", named)
+    assert not (tmp_path / "r").exists()

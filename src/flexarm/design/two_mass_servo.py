@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..controllers import IntegralStateFeedback, Reference, breakaway_integral_gain
+from ..errors import ParameterError
 from ..references.efforts import state_signal_from_config
 from ..references.base import ReferenceSignal
 from ..references.profiles import PPolyReference
@@ -22,7 +25,6 @@ def two_mass_servo(config) -> IntegralStateFeedback:
     """
     p = config.two_mass
     m = p.m_rigid + p.m_flexible
-    ki = breakaway_integral_gain(p.omega, p.zeta, m) if p.gain_rule == "breakaway" else p.ki
     names, planned = state_signal_from_config(config, ("x1", "x2"))
     reference: ReferenceSignal = Reference((p.reference_x1,))
     rate_on = ("state",)
@@ -30,11 +32,24 @@ def two_mass_servo(config) -> IntegralStateFeedback:
         reference = PPolyReference([planned.ppolys[names.index("x1")]], {"type": "planned x1",
                                                                          "table": config.feedforward.states})
         rate_on = ("error",)
-    return IntegralStateFeedback(
-        omega=(p.omega,), zeta=(p.zeta,), ki=(ki,), nominal_inertia=(m,),
-        reference=reference, linearization_point=(0.0,), proportional_on=("error",),
-        axes=("x1",), coordinates=(0,), n_inputs=2, state_units=("m*s",), rate_on=rate_on,
-    )
+    # in float64 under errstate: an overflowing gain (two_mass.zeta = 1e300 was Python's OverflowError, a
+    # traceback) is refused below, by name, as the arm's servo refuses its own
+    with np.errstate(over="ignore", invalid="ignore"):
+        ki = (breakaway_integral_gain(np.float64(p.omega), np.float64(p.zeta), m) if p.gain_rule == "breakaway"
+              else p.ki)
+        servo = IntegralStateFeedback(
+            omega=(p.omega,), zeta=(p.zeta,), ki=(ki,), nominal_inertia=(m,),
+            reference=reference, linearization_point=(0.0,), proportional_on=("error",),
+            axes=("x1",), coordinates=(0,), n_inputs=2, state_units=("m*s",), rate_on=rate_on,
+        )
+    gains = {"k_p = m ω²": servo.kp[0], "k_d = 2 ζ ω m": servo.kd[0], "k_I": servo.ki[0]}
+    bad = {name: g for name, g in gains.items() if not np.isfinite(g)}
+    if bad:
+        said = ", ".join(f"{name} = {g:g}" for name, g in bad.items())
+        raise ParameterError(f"the two-mass servo's gains overflow ({said}) with two_mass.omega = {p.omega:g} rad/s, "
+                             f"two_mass.zeta = {p.zeta:g} and m = m_rigid + m_flexible = {m:g} kg: must give "
+                             "finite gains")
+    return servo
 
 
 def build(config, plant, reference=None) -> IntegralStateFeedback:
