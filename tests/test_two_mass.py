@@ -147,3 +147,15 @@ def test_a_two_mass_servo_whose_gains_overflow_is_refused_in_one_line(tmp_path, 
     one_line_error(capsys, main(["run", "two-mass", "--set", setting, "--set", "solver.t_end=0.1", "--out",
                                  str(tmp_path / "r")]), "the two-mass servo's gains overflow", named)
     assert not (tmp_path / "r").exists()
+
+
+def test_a_singular_two_mass_matrix_ends_the_run_with_its_reason_not_a_traceback(tmp_path, capsys):
+    # two_mass.m_rigid = 1e-300 beside 0.25 kg: the compiled kernel found the mass matrix singular, and the
+    # failure's message asked the plant for the arm's free_block_condition: AttributeError, a traceback (exit 1)
+    result = run(load_scenario("two-mass", ["two_mass.m_rigid=1e-300", "solver.t_end=0.2"]))
+    assert result.status == "failed"
+    assert "mass matrix of the free coordinates is singular (condition number 2.5e+299) at t = 0 s, x1 = 0 m, " \
+           "x2 = 0.01 m" in result.message
+    assert main(["run", "two-mass", "--set", "two_mass.m_rigid=1e-300", "--set", "solver.t_end=0.2", "--no-figures",
+                 "--out", str(tmp_path / "r")]) == 3
+    assert "Traceback" not in capsys.readouterr().err

@@ -74,7 +74,8 @@ class failure_messages:  # noqa: N801 - a namespace of message builders, named f
         return f"the generalized forces are not finite at t = {t:.6g} s"
 
     @staticmethod
-    def singular_mass(kappa: float, t: float, r: float, theta: float) -> str:
+    def singular_mass(kappa: float, t: float, coordinates) -> str:
+        """``coordinates``: (label, value, unit) of the plant's first coordinates (the arm's r and theta)."""
         what = "not positive definite" if not math.isfinite(kappa) else f"condition number {kappa:.3g}"
-        return (f"mass matrix of the free coordinates is singular ({what}) at t = {t:.6g} s, "
-                f"r = {r:.6g} m, theta = {theta:.6g} rad")
+        where = ", ".join(f"{label} = {value:.6g} {unit}" for label, value, unit in coordinates)
+        return f"mass matrix of the free coordinates is singular ({what}) at t = {t:.6g} s, {where}"

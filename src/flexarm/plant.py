@@ -616,7 +616,8 @@ class FlexibleArm:
             singular = True
         if singular:
             kappa = condition_number(M_ff)
-            raise SingularMassMatrixError(failure_messages.singular_mass(kappa, t, q[0], q[1]), kappa)
+            raise SingularMassMatrixError(failure_messages.singular_mass(kappa, t, (("r", q[0], "m"),
+                                                                                  ("theta", q[1], "rad"))), kappa)
 
     def free_mass_block(self, t: float, q, qd, u) -> np.ndarray:
         """The block of M that :meth:`state_derivative` solves at (t, q, q̇, u).

@@ -582,6 +582,7 @@ class CompiledLoop:
     def failure(self, code: int, t: float, x) -> Exception:
         """The exception :meth:`flexarm.simulator.ClosedLoop.derivative` raises for the failed check ``code``
         (RHS_*) at (t, x): the same classes and messages, so both paths name a failure alike."""
+        from ..plant import condition_number
         from ..failures import (NoBeamError, NonFiniteModelError, NonFiniteStateError, SingularMassMatrixError,
                                 failure_messages)
 
@@ -599,10 +600,14 @@ class CompiledLoop:
         if code == k.RHS_SINGULAR:
             d = self.dof
             try:
-                kappa = float(self.plant.free_block_condition(t, x[:d], x[d : 2 * d], self.inputs(t, x)))
+                if self.plant.checks_telescoping_geometry:  # an arm (ArmPlant): the block its drives leave free
+                    kappa = float(self.plant.free_block_condition(t, x[:d], x[d : 2 * d], self.inputs(t, x)))
+                else:  # a plant of the protocol alone (the two masses): every coordinate is free
+                    kappa = condition_number(np.asarray(self.plant.mass_matrix(x[:d]), dtype=float))
             except (ArithmeticError, ValueError):
                 kappa = np.inf
-            return SingularMassMatrixError(failure_messages.singular_mass(kappa, t, x[0], x[1]), kappa)
+            where = tuple(zip(self.plant.coordinate_labels[:2], x[:2], self.plant.coordinate_units[:2]))
+            return SingularMassMatrixError(failure_messages.singular_mass(kappa, t, where), kappa)
         return NonFiniteStateError(failure_messages.non_finite_derivative(t))
 
     def inputs(self, t, x) -> np.ndarray:
