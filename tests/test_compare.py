@@ -148,8 +148,13 @@ def test_runs_that_did_not_complete_are_told_by_their_status():
     rows = [{"controller": "lqg", "arm": "arm.mp=0.2", "status": "diverged", "error": "diverged: the tip ..."},
             {"controller": "lqg", "arm": "arm.EI=900", "status": "diverged", "error": "diverged: |tip ..."},
             {"controller": "lqg", "arm": "nominal", "status": "completed", "error": ""},
-            {"controller": "lqr", "arm": "arm.EI=900", "status": "failed", "error": "timeout: 60 s"}]
+            {"controller": "lqr", "arm": "arm.EI=900", "status": "failed", "error": "timeout: 60 s"},
+            {"controller": "servo", "arm": "nominal", "status": "failed",
+             "error": "ParameterError: servo.linearization_r = 1e+300 m gives no finite nominal inertia "
+                      "(at integral_state_feedback.py:140)"}]
     assert failure_sentences(rows) == [
         "lqg diverged on 2 arm(s): arm.mp=0.2, arm.EI=900 (its tip deflection grew until the model broke down; "
         "the run keeps its samples up to then).",
-        "lqr failed on 1 arm(s): arm.EI=900 (timeout)."]
+        "lqr failed on 1 arm(s): arm.EI=900 (timeout).",
+        # bad input the run's own build refused: its message, which names the parameter (was "(ParameterError)")
+        "servo failed on 1 arm(s): nominal (servo.linearization_r = 1e+300 m gives no finite nominal inertia)."]

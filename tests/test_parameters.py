@@ -582,3 +582,13 @@ def test_a_plain_number_override_is_read_exactly_as_toml_reads_it():
         if isinstance(want, float):
             assert math.copysign(1.0, got) == math.copysign(1.0, want), text  # -0.0 stays -0.0
     assert loading._PLAIN_NUMBER.fullmatch("1_000") is None and loading._PLAIN_NUMBER.fullmatch("01") is None
+
+
+def test_a_servo_linearization_r_whose_inertia_overflows_is_refused_by_name(capsys):
+    # servo.linearization_r = 1e300 (in range: > 0) made the nominal inertia D(r_lin) overflow in Python floats:
+    # an OverflowError traceback from flexarm run, design and analyze frequencies
+    from cli_checks import one_line_error
+    from flexarm.cli import main
+
+    one_line_error(capsys, main(["config", "base", "--set", "servo.linearization_r=1e300"]),
+                   "servo.linearization_r = 1e+300 m gives no finite nominal inertia", "arm.L2 = 2 m")

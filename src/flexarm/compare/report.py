@@ -12,6 +12,7 @@ import csv
 import io
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -178,13 +179,23 @@ def failure_sentences(rows) -> list[str]:
     for c in dict.fromkeys(r["controller"] for r in rows):
         mine = [r for r in rows if r["controller"] == c and r["status"] != "completed"]
         diverged = [r["arm"] for r in mine if r["status"] == "diverged"]
-        failed = [f"{r['arm']} ({r['error'].split(':')[0] or r['status']})" for r in mine if r["status"] != "diverged"]
+        failed = [f"{r['arm']} ({_failure_reason(r)})" for r in mine if r["status"] != "diverged"]
         if diverged:
             out.append(f"{c} diverged on {len(diverged)} arm(s): {', '.join(diverged)} (its tip deflection grew until "
                        "the model broke down; the run keeps its samples up to then).")
         if failed:
             out.append(f"{c} failed on {len(failed)} arm(s): {'; '.join(failed)}.")
     return out
+
+
+def _failure_reason(row) -> str:
+    """What a failed run's row says in the summary: the reason's head (``stiff at t = 0 s``), or, for bad input
+    that only the run's own build found (a ParameterError: the controller's design refused a value), the whole
+    message, which names the parameter (the class name alone told the user nothing)."""
+    kind, _, rest = str(row.get("error") or "").partition(":")
+    if kind.strip() == "ParameterError" and rest.strip():
+        return re.sub(r" \(at [\w./-]+:\d+\)$", "", rest.strip())  # (the worker's "at file:line" is for bugs)
+    return kind or row["status"]
 
 
 # --------------------------------------------------------------------------- tables

@@ -16,6 +16,8 @@ Only the rigid coordinates are measured: the flexible motion is not fed back.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..errors import ParameterError
@@ -130,7 +132,14 @@ class IntegralStateFeedback(Controller):
         """The report's servo from a :class:`flexarm.parameters.RunConfig`."""
         s, a = config.servo, config.arm
         r_lin = s.linearization_r
-        alpha = a.pivot_inertia(r_lin)  # nominal inertia at the linearization point (r_lin, 0, 0)
+        try:
+            alpha = a.pivot_inertia(r_lin)  # nominal inertia at the linearization point (r_lin, 0, 0)
+        except OverflowError:  # (Python floats: servo.linearization_r = 1e300 was a traceback)
+            alpha = math.inf
+        if not math.isfinite(alpha):
+            raise ParameterError(f"servo.linearization_r = {r_lin:g} m gives no finite nominal inertia α = D(r_lin) "
+                                 f"of the servo design: must give a finite one (the protruding length r is at most "
+                                 f"arm.L2 = {a.L2:g} m)")
         ref = config.reference
         with np.errstate(over="ignore", invalid="ignore"):  # an overflowing gain is refused below, by name
             servo = cls(
