@@ -107,3 +107,30 @@ def test_encoders_alone_cannot_see_the_in_plane_modes():
         build_controller(cfg)
     # with the strain gauges every mode is observable
     assert all(m["verdict"] == "observable" for m in kalman_design(load_scenario("fast")).modes)
+
+
+@pytest.mark.parametrize("setting, said", [
+    ("lqr.tip_scale=1e-300", "lqr.tip_scale = 1e-300 is out of range: its weight 1/tip_scale² = inf must be finite"),
+    ("lqr.effort_scale_F_c=1e300", "lqr.effort_scale_F_c = 1e+300 is out of range: its weight 1/effort_scale_F_c² = 0 "
+                                   "must be finite and > 0"),
+])
+def test_a_bryson_scale_whose_weight_is_not_usable_is_refused_by_name(capsys, setting, said):
+    # in range (> 0) but 1/scale² not usable: 1e-300 was a ZeroDivisionError traceback, 1e300 an OverflowError
+    from cli_checks import one_line_error
+    from flexarm.cli import main
+
+    one_line_error(capsys, main(["config", "fast", "--set", "controller.type=lqr", "--set", setting]), said)
+
+
+def test_a_huge_bryson_scale_weighs_nothing_as_inf_does():
+    # lqr.tip_scale = 1e300: 1/scale² underflows to 0 in float64, the weight of "not penalized" (inf)
+    import dataclasses
+
+    from flexarm.design.lqr import lqr_weights
+    from flexarm.runner import build_plant
+
+    config = load_scenario("fast", ["controller.type=lqr"])
+    plant = build_plant(config)
+    huge = lqr_weights(plant, dataclasses.replace(config.lqr, tip_scale=1e300))
+    none = lqr_weights(plant, dataclasses.replace(config.lqr, tip_scale=float("inf")))
+    assert all(np.array_equal(a, b) for a, b in zip(huge, none))

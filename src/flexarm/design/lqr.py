@@ -43,11 +43,13 @@ equilibrium: the beam bends by design during a fast move, and regulating it to t
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import control
 import numpy as np
 
+from ..errors import ParameterError
 from ..linear.linearize import tip_output_matrix
 from ..plant import INPUT_NAMES
 from ..references.base import ReferenceSignal, StackedReference
@@ -112,18 +114,29 @@ def lqr_weights(plant, weights, q=None) -> tuple[np.ndarray, np.ndarray]:
     nx = 2 * dof + 3
     Q = np.zeros((nx, nx))
 
-    def inv2(scale):
-        return 0.0 if scale == float("inf") else 1.0 / scale**2
+    def inv2(name, penalized_needed=False):
+        # 1/scale² in float64: a scale of 1e300 (Python's OverflowError in scale**2) weighs 0, as inf does (not
+        # penalized); one whose weight is infinite (1e-300), or an effort's that weighs 0 (R must be positive
+        # definite), is refused by name (a ZeroDivisionError/OverflowError traceback before)
+        scale = getattr(weights, name)
+        if scale == float("inf") and not penalized_needed:
+            return 0.0
+        with np.errstate(over="ignore", divide="ignore"):
+            w = float(1.0 / np.float64(scale) ** 2)
+        if not math.isfinite(w) or (penalized_needed and not w > 0):
+            raise ParameterError(f"lqr.{name} = {scale:g} is out of range: its weight 1/{name}² = {w:g} must be "
+                                 f"{'finite and > 0' if penalized_needed else 'finite'} (a Bryson scale within "
+                                 "about 1e-154 and 1e154 of its unit)")
+        return w
 
     for k, a in enumerate(AXES):
-        Q[k, k] = inv2(getattr(weights, f"position_scale_{a}"))
-        Q[dof + k, dof + k] = inv2(getattr(weights, f"rate_scale_{a}"))
-        Q[2 * dof + k, 2 * dof + k] = inv2(getattr(weights, f"integral_scale_{a}"))
+        Q[k, k] = inv2(f"position_scale_{a}")
+        Q[dof + k, dof + k] = inv2(f"rate_scale_{a}")
+        Q[2 * dof + k, 2 * dof + k] = inv2(f"integral_scale_{a}")
     Ct = tip_output_matrix(plant, q)[:, :dof]  # the tip linearized at q (the goal; case 1's depends on r)
-    Q[:dof, :dof] += Ct.T @ Ct * inv2(weights.tip_scale)
-    Q[dof : 2 * dof, dof : 2 * dof] += Ct.T @ Ct * inv2(weights.tip_rate_scale)
-    R = np.diag([1.0 / weights.effort_scale_F_c**2, 1.0 / weights.effort_scale_T_c_theta**2,
-                 1.0 / weights.effort_scale_T_c_phi**2])
+    Q[:dof, :dof] += Ct.T @ Ct * inv2("tip_scale")
+    Q[dof : 2 * dof, dof : 2 * dof] += Ct.T @ Ct * inv2("tip_rate_scale")
+    R = np.diag([inv2(f"effort_scale_{u}", penalized_needed=True) for u in ("F_c", "T_c_theta", "T_c_phi")])
     return Q, R
 
 
