@@ -7,11 +7,15 @@ case is cheap (refused before any simulation, or a library call without a run).
 
 from __future__ import annotations
 
+import argparse
 import json
+from pathlib import Path
 
 import pytest
 
-from flexarm.cli import main
+from flexarm.cli import _parser, main
+from flexarm.commands import analyze_frequencies, modes, plan, sweep
+from flexarm.errors import ParameterError
 
 from cli_checks import one_line_error
 
@@ -929,6 +933,8 @@ def test_a_choice_far_from_every_one_gets_no_hint_and_a_spec_choice_gets_one(tmp
     (["run", "base", "--out", "a", "--ou", "b"], "flexarm run: --out is given twice"),  # (an abbreviation argparse takes)
     (["sweep", "base", "--grid", "arm.EI=1,2", "--dry-run", "--jobs", "1", "-j2"],
      "--jobs is given twice with different values (--jobs 1 and -j 2)"),
+    (["sweep", "base", "--grid", "arm.EI=1,2", "--dry-run", "-j2", "-j3"], "(-j 2 and -j 3)"),
+    (["run", "base", "--out=a", "--out", "b"], "(--out a and --out b)"),
     (["plan", "base", "--to", "r=1", "--to", "r=2"], "flexarm plan: --to is given twice"),
     (["analyze", "frequencies", "base", "--count", "5", "--count", "6"], "flexarm analyze frequencies: --count is"),
 ])
@@ -945,6 +951,60 @@ def test_an_option_given_twice_with_one_value_passes(capsys):
     assert main(["modes", "--n", "2", "--n", "2", "--json"]) == 0
     assert main(["sweep", "base", "--grid", "arm.EI=1000,1100", "--grid", "arm.mp=0.1,0.2", "--dry-run"]) == 0
     capsys.readouterr()
+
+
+def test_an_option_of_several_words_given_twice_is_refused_whatever_its_first_word():
+    """``--only base rigid --only base fast`` (nargs="+") kept the last list; the command line was read by hand,
+    one word a value, so the two agreed on ``base`` and passed.  argparse gives the option its whole value."""
+    with pytest.raises(ParameterError, match=r"^flexarm reproduce: --only is given twice with different values "
+                                             r"\(--only base rigid and --only base fast\): the last would"):
+        _parse(["reproduce", "--only", "base", "rigid", "--only", "base", "fast"])
+
+
+@pytest.mark.parametrize("module, command, dest, value", [
+    (modes, ["modes", "--n", "2", "--n", "02", "--json"], "n", 2),
+    (analyze_frequencies, ["analyze", "frequencies", "base", "--theta", "-1", "--theta=-1.0", "--theta", "-1e0"],
+     "theta", -1.0),
+    (sweep, ["sweep", "base", "--grid", "arm.EI=1,2", "-j2", "--jobs=02", "-j", "2"], "jobs", 2),
+    (plan, ["plan", "base", "--out", "p", "--ou", "./p/"], "out", Path("p")),  # (one folder)
+])
+def test_an_option_given_twice_as_one_value_in_other_words_passes(monkeypatch, module, command, dest, value):
+    """One value is one value however it is written: argparse resolves ``--ou``, ``-j2`` and ``--theta=-1.0`` and
+    converts by the option's type before the value is compared (the words were compared: ``--n 2 --n 02`` was
+    refused); nothing of the comparison stays in the namespace."""
+    seen = []
+    monkeypatch.setattr(module, "execute", lambda args: seen.append(args) or 0)  # (the parse alone: nothing run)
+    assert main(command) == 0
+    assert getattr(seen[0], dest) == value
+    assert not [name for name in vars(seen[0]) if "given" in name]
+
+
+def test_an_option_given_twice_is_told_where_argparse_meets_it_as_a_set_given_twice_is(tmp_path, capsys):
+    """Refused as the command line is read (as ``--set g=0 --set g=1`` is), so before a misspelt option that
+    argparse sets aside for flexarm to name once it has read the whole line (``--grdi``)."""
+    out = [str(tmp_path / "a"), str(tmp_path / "b")]
+    one_line_error(capsys, main(["run", "base", "--grdi", "x", "--out", out[0], "--out", out[1]]),
+                   "flexarm run: --out is given twice")
+    one_line_error(capsys, main(["run", "base", "--grdi", "x", "--set", "g=0", "--set", "g=1"]),
+                   "--set arm.g is given twice")
+    one_line_error(capsys, main(["run", "base", "--grdi", "x", "--out", out[0], "--out", out[0]]),
+                   "flexarm run: unrecognized option '--grdi'")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_each_parse_starts_with_no_option_given():
+    """A namespace parsed into again is a new command line; an option's default is not a value given (``--n 3``
+    where ``--n`` defaults to 2 passes)."""
+    parser = _parser(["modes"])
+    namespace = argparse.Namespace()
+    assert parser.parse_args(["modes", "--n", "2"], namespace).n == 2
+    assert parser.parse_args(["modes", "--n", "3"], namespace).n == 3
+    assert parser.parse_args(["modes", "--n", "3"]).n == 3 and parser.parse_args(["modes"]).n != 3
+
+
+def _parse(argv):
+    """The namespace of ``flexarm ARGV`` (its parser, nothing run)."""
+    return _parser(argv).parse_args(argv)
 
 
 def test_the_shaper_of_a_plant_that_takes_none_is_refused(capsys):

@@ -43,6 +43,78 @@ def _named(words, group, mod) -> bool:
     return bool(words) and words[0] in names
 
 
+#: The namespace attribute in which one parse (:meth:`_Parser.parse_known_args`) keeps what each option of one
+#: value was given (:class:`_GivenOnce`); removed from the namespace the parse returns.
+_GIVEN = "_flexarm_given_once"
+
+
+class _GivenOnce(argparse._StoreAction):
+    """An option of one value (argparse's ``store``, every plain ``add_argument`` of a :class:`_Parser`) that
+    refuses a second, different value: argparse keeps the last of ``--out a --out b`` without a word.
+
+    argparse calls the action once for each time the option is given, after it has resolved an abbreviation
+    (``--ou``), ``-j2`` and ``--out=b`` and converted the value by its type, so the same value twice (``--n 2
+    --n 02``) is one value and passes.  A default (the option's own or ``set_defaults``) is never a call, so it
+    never counts as given.  Positional arguments are taken once by argparse and stored as before."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        if self.option_strings:
+            given = vars(namespace).setdefault(_GIVEN, {})
+            typed = f"{option_string} {_shown_value(values)}"
+            if self in given and not _same_value(given[self][1], values):
+                option = max(self.option_strings, key=len)  # (--jobs, given as -j)
+                raise ParameterError(f"{parser.prog}: {option} is given twice with different values ({given[self][0]} "
+                                     f"and {typed}): the last would silently win; give it once")
+            given.setdefault(self, (typed, values))
+        super().__call__(parser, namespace, values, option_string)
+
+
+def _shown_value(values) -> str:
+    """An option's value as its message shows it: the words of one of several values (``nargs``) between
+    spaces."""
+    return " ".join(map(str, values)) if isinstance(values, list) else str(values)
+
+
+def _same_value(a, b) -> bool:
+    """Whether two values of one option are the same value (a NaN is the same as a NaN)."""
+    return bool(a == b) or _shown_value(a) == _shown_value(b)
+
+
+class _Parser(argparse.ArgumentParser):
+    """flexarm's argument parser: every plain ``add_argument`` is a :class:`_GivenOnce`, and so are those of its
+    argument groups (they share its registries) and of its subcommands' parsers (``add_subparsers`` builds them
+    of the parser's own class, CPython 3.10 to 3.13)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.register("action", None, _GivenOnce)  # (add_argument without action=)
+        self.register("action", "store", _GivenOnce)
+
+    def parse_known_args(self, args=None, namespace=None):
+        """argparse's :meth:`~argparse.ArgumentParser.parse_known_args`, each parse starting with none of its
+        options given: what :class:`_GivenOnce` kept is removed from the namespace (a namespace given again is
+        a new parse; a subcommand's parse, argparse's own namespace, is copied into the command's without it).
+
+        Parameters
+        ----------
+        args : list of str, optional
+            The command-line words (default ``sys.argv[1:]``).
+        namespace : argparse.Namespace, optional
+            The namespace to fill (default a new one).
+
+        Returns
+        -------
+        tuple of (argparse.Namespace, list of str)
+            The namespace and the words no argument took.
+        """
+        namespace = argparse.Namespace() if namespace is None else namespace
+        vars(namespace).pop(_GIVEN, None)
+        try:
+            return super().parse_known_args(args, namespace)
+        finally:
+            vars(namespace).pop(_GIVEN, None)
+
+
 def _parser(argv=None) -> argparse.ArgumentParser:
     """The ``flexarm`` argument parser. With ``argv``, only the options of the command it names are built:
     a command's defaults may come from the module that does its work (``analyze tradeoff`` from
@@ -51,9 +123,8 @@ def _parser(argv=None) -> argparse.ArgumentParser:
 
     words = None if argv is None else [a for a in argv if not a.startswith("-")]
 
-    ap = argparse.ArgumentParser(prog="flexarm", description="Simulate the report's flexible robot arm and servo.",
-                                 epilog=plain_text(__doc__.split("\n", 2)[2]),
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = _Parser(prog="flexarm", description="Simulate the report's flexible robot arm and servo.",
+                 epilog=plain_text(__doc__.split("\n", 2)[2]), formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--version", action="store_true", help="print the version and exit")
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")
     groups = {}
@@ -189,44 +260,6 @@ def _command_of(parser, argv) -> tuple[str, argparse.ArgumentParser, list]:
     return " ".join(["flexarm", *names]), command, words
 
 
-def _given_twice(parser, argv) -> str | None:
-    """The message for an option of one value given twice with different values (``--out a --out b``,
-    ``--n 2 --n 3``), or None: argparse keeps the last without a word.  An option given as ``--opt=VALUE``, as an
-    abbreviation argparse accepts (``--ou``) or as ``-jN`` counts as the same option; the same value twice is
-    harmless and passes; repeatable options (``--set``, ``--grid``) are not of one value."""
-    name, command, words = _command_of(parser, argv)
-    single = {o: a for a in command._actions if type(a) is argparse._StoreAction for o in a.option_strings}
-    options = [o for a in command._actions for o in a.option_strings]
-    seen: dict = {}
-    i = 0
-    while i < len(words):
-        word = words[i]
-        i += 1
-        if word == "--":
-            break
-        if not word.startswith("-") or NEGATIVE_NUMBER.match(word):
-            continue
-        option, eq, value = word.partition("=")
-        if option not in options and option.startswith("--"):  # an abbreviation (argparse refuses an ambiguous one)
-            full = [o for o in options if o.startswith(option)]
-            option = full[0] if len(full) == 1 else option
-        elif option not in options and len(option) > 2 and option[:2] in single:  # -j4
-            option, eq, value = option[:2], "=", word[2:]
-        action = single.get(option)
-        if action is None:
-            continue
-        if not eq:
-            value = words[i] if i < len(words) else ""
-            i += 1
-        typed = f"{option} {value}"
-        if action in seen and seen[action][1] != value:
-            option = max(action.option_strings, key=len)  # (--jobs, given as -j)
-            return (f"{name}: {option} is given twice with different values ({seen[action][0]} and {typed}): the "
-                    "last would silently win; give it once")
-        seen.setdefault(action, (typed, value))
-    return None
-
-
 def _unrecognized(parser, argv, extra) -> str:
     """The message for what argparse could not place: the command it was given to, the first such word and the
     command's option it most resembles (``--grdi`` -> ``--grid``: :func:`flexarm.errors.closest_name`, the one
@@ -268,9 +301,6 @@ def main(argv=None, program: bool = False) -> int:
         args, extra = parser.parse_known_args(argv)
         if extra:  # (argparse's was the top-level usage and "unrecognized arguments: --grdi arm.mp=1")
             raise ParameterError(_unrecognized(parser, argv, extra))
-        twice = _given_twice(parser, argv)
-        if twice:
-            raise ParameterError(twice)
         args._program = program  # the process ends with the command (commands.collector_off_until_exit)
         if args.version:
             from .version import __version__
