@@ -161,6 +161,8 @@ def test_an_unwritable_cache_does_not_claim_the_kernel_is_cached_there(tmp_path,
     """The first-use message of a kernel build says where it is kept; the builds themselves (the model's equations
     and the kernel every model shares, announced together) are replaced by a stub (they take ~10 s) that records
     the message and the folder it was given."""
+    import tempfile
+
     from flexarm.generated import load_equations
 
     blocked = tmp_path / "a-file"
@@ -174,6 +176,7 @@ def test_an_unwritable_cache_does_not_claim_the_kernel_is_cached_there(tmp_path,
     monkeypatch.setattr(build, "_build", stub)
     monkeypatch.setattr(build, "_load_objects", lambda objects, undefined: {name: 1 for name in objects})
     monkeypatch.setattr(build, "_LOADED", [])
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # the private folders: not in the machine's /tmp
     monkeypatch.setattr(build, "_STATS", {"loaded": 0, "built": 0})
     eom = str(Path(load_equations(0).__file__).resolve())
     try:
@@ -198,15 +201,78 @@ def test_an_unwritable_cache_does_not_claim_the_kernel_is_cached_there(tmp_path,
 
 
 def test_equations_derived_for_an_unwritable_cache_are_used_and_said_not_cached(tmp_path, monkeypatch, capsys):
+    import tempfile
+
     from flexarm.generated import load_generated_module
 
     blocked = tmp_path / "a-file"
     blocked.write_text("")
     monkeypatch.setenv("FLEXARM_CACHE", str(blocked / "cache"))
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # its private folder: not in the machine's /tmp
     module = load_generated_module("eom_read_only_test", lambda: "ANSWER = 42\n", "a test module")
     assert module.ANSWER == 42
     err = capsys.readouterr().err
     assert "deriving a test module (first use; not cached:" in err and "cached in" not in err
+
+
+#: A process on an unwritable cache: it derives equations (a one-line module) and builds a kernel (numba's build
+#: replaced by a stub, as above) in private temporary folders, forks a child that exits as Python does (running
+#: the exit handlers it inherited), and prints what is in the temporary folder before and after the child.
+_UNWRITABLE_CACHE_RUN = """
+import os, sys, tempfile
+from pathlib import Path
+from flexarm.compiled import build
+from flexarm.generated import load_equations, load_generated_module
+
+build._build = lambda path, text, message, names: ({name: (b"", "sym_" + name) for name in names}, [])
+build._load_objects = lambda objects, undefined: {name: 1 for name in objects}
+assert load_generated_module("eom_tmp_test", lambda: "ANSWER = 42\\n", "a test module").ANSWER == 42
+kernel = build.kernel_for(load_equations(0))
+print(sorted(p.name.rsplit("-", 1)[0] for p in Path(tempfile.gettempdir()).iterdir()))
+child = os.fork()
+if child == 0:
+    sys.exit(0)
+os.waitpid(child, 0)
+print(sorted(p.name.rsplit("-", 1)[0] for p in Path(tempfile.gettempdir()).iterdir()))
+print(bool(kernel.record) and bool(kernel.kernel_record))  # (the parts are built from the folder)
+"""
+
+
+@pytest.mark.parametrize("how", ["under a file", "chmod"])
+def test_a_run_on_an_unwritable_cache_leaves_the_temporary_folder_as_it_found_it(tmp_path, how):
+    """The equations and kernels a process derives and builds for a cache folder it cannot write go to private
+    temporary folders (``flexarm-generated-*``, ``flexarm-compiled-*``): they stay while it runs (its kernels'
+    parts are built from the files there, and a forked worker's exit leaves them to its parent) and are removed
+    when it ends; every run on a read-only cache used to leave two more in /tmp.  ``TMPDIR`` points at a folder
+    of this test, so only this process's folders are seen.  A cache under a file cannot be made even by root,
+    for whom a chmod'ed folder stays writable (CI)."""
+    import os
+    import subprocess
+    import sys
+
+    if how == "chmod":
+        if os.geteuid() == 0:
+            pytest.skip("root writes into a read-only folder")
+        cache = tmp_path / "cache"
+        cache.mkdir()
+        cache.chmod(0o500)
+    else:
+        (tmp_path / "a-file").write_text("")
+        cache = tmp_path / "a-file" / "cache"
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    env = {**os.environ, "FLEXARM_CACHE": str(cache), "TMPDIR": str(tmp),
+           "PYTHONPATH": os.pathsep.join([str(Path(build.__file__).parents[2])] + sys.path)}
+    try:
+        done = subprocess.run([sys.executable, "-c", _UNWRITABLE_CACHE_RUN], env=env, capture_output=True,
+                              text=True, timeout=120)
+    finally:
+        if how == "chmod":
+            cache.chmod(0o700)
+    assert done.returncode == 0, done.stderr
+    while_running = ["flexarm-compiled", "flexarm-compiled", "flexarm-generated"]  # the model's, the kernel's
+    assert done.stdout.splitlines() == [str(while_running), str(while_running), "True"]
+    assert list(tmp.iterdir()) == []
 
 
 def test_the_vector_envs_lane_modules_are_listed_and_cleared_and_a_foreign_file_beside_them_stays(cache, capsys):

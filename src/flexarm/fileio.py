@@ -81,6 +81,61 @@ def writable_folder(folder) -> bool:
         return False
 
 
+#: Private temporary folders this process made (:func:`private_temporary_folder`): (the maker's pid, path).
+_PRIVATE_FOLDERS: list[tuple[int, str]] = []
+
+
+def private_temporary_folder(prefix: str) -> Path:
+    """A new folder in the temporary folder (``$TMPDIR``, else ``/tmp``) that only this user can enter, removed
+    with everything in it when this process ends.
+
+    For what flexarm would cache but cannot (a read-only cache folder): the generated equations and the compiled
+    kernels it builds.  They stay until the process ends, not only until they are loaded: a kernel's part is
+    built later from the kernel's source beside it, and the equations' file is read again for another kernel
+    variant.  The folder is removed at interpreter exit (``atexit``) by the process that made it only: a forked
+    child (a sweep's or a Dask worker) inherits the list and the handler, but may still be using its parent's
+    folder while the parent runs, and leaves it to the parent.  The loaded machine code does not need the files
+    (it is read into memory and linked there) and neither does an imported module.  A process killed by a
+    signal Python does not handle (SIGKILL, SIGTERM) leaves its folder behind, as before.
+
+    Parameters
+    ----------
+    prefix : str
+        The start of the folder's name (e.g. ``flexarm-compiled-``); :func:`tempfile.mkdtemp` adds a random
+        part and makes it with mode 0700, refusing a name that exists.
+
+    Returns
+    -------
+    pathlib.Path
+        The new, empty folder.
+    """
+    with deferred():  # (a Ctrl-C between its creation and its registration would leave it behind)
+        path = tempfile.mkdtemp(prefix=prefix)
+        if not _PRIVATE_FOLDERS:
+            import atexit
+
+            atexit.register(remove_private_folders)
+        _PRIVATE_FOLDERS.append((os.getpid(), path))
+    return Path(path)
+
+
+def remove_private_folders() -> None:
+    """Remove the folders :func:`private_temporary_folder` made in this process (run at its exit).
+
+    A folder made by another process (this one's parent, before a fork) stays.  Only a real folder is removed,
+    never a link put in its place (``shutil.rmtree`` refuses one, and on Linux removes the contents through file
+    descriptors, so a link inside is removed, not followed).
+    """
+    import shutil
+
+    pid = os.getpid()
+    for owner, path in list(_PRIVATE_FOLDERS):
+        if owner != pid:
+            continue
+        shutil.rmtree(path, ignore_errors=True)
+        _PRIVATE_FOLDERS.remove((owner, path))
+
+
 # --------------------------------------------------------------------------- output folders
 
 

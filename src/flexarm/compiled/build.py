@@ -29,7 +29,7 @@ kernel, toolchain or machine gives a new build, never a stale artefact.
 
 Cache location: ``$FLEXARM_CACHE/v<version>/compiled`` (default ``~/.cache/flexarm/v<version>/compiled``);
 ``flexarm cache clear`` (:func:`flexarm.cache_inventory.clear`) (or ``rm -r`` of that folder) removes it.  If the folder cannot be written, a temporary
-folder is used for this process (built again in every process then).
+folder is used for this process (built again in every process then; removed when the process ends).
 """
 
 from __future__ import annotations
@@ -42,7 +42,6 @@ import json
 import os
 import platform
 import sys
-import tempfile
 import time
 from contextlib import contextmanager
 from functools import cache
@@ -927,12 +926,13 @@ def _build_and_cache(artefacts: Path, source: Path, text: str, message: str | No
     """Build the C callbacks ``names`` and cache them (see :func:`_load_or_build`): (objects, undefined symbols,
     CPU seconds, the artefacts' path)."""
     c0 = time.process_time()
-    from ..fileio import writable_folder
+    from ..fileio import private_temporary_folder, writable_folder
 
     if writable_folder(artefacts.parent):
         where = f"cached in {artefacts.parent}"
-    else:  # read-only cache folder: build in a private temporary folder (no reuse across processes)
-        private = Path(tempfile.mkdtemp(prefix="flexarm-compiled-"))
+    else:  # read-only cache folder: build in a private temporary folder (no reuse across processes), removed
+        # when this process ends (fileio.private_temporary_folder; the loaded machine code is in memory)
+        private = private_temporary_folder("flexarm-compiled-")
         where = f"not cached: {artefacts.parent} cannot be written, so this process builds it in {private}"
         artefacts, source = private / artefacts.name, private / source.name
     objects, undefined = _build(source, text, None if message is None else message.replace("{where}", where), names)

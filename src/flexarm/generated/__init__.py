@@ -72,10 +72,10 @@ def load_generated_module(stem: str, generate, what: str, estimate_s: float | No
             except OSError as exc:  # e.g. the disk filled up meanwhile
                 print(f"flexarm: {path} could not be written ({exc.strerror or exc}): not cached", file=sys.stderr)
                 cached = False
-        if not cached:  # this process imports it from a private temporary folder
-            import tempfile
+        if not cached:  # this process imports it from a private temporary folder, removed when it ends
+            from ..fileio import private_temporary_folder
 
-            path = Path(tempfile.mkdtemp(prefix="flexarm-generated-")) / f"{stem}.py"
+            path = private_temporary_folder("flexarm-generated-") / f"{stem}.py"
             path.write_text(text, encoding="utf-8")
     spec = importlib.util.spec_from_file_location(f"flexarm_generated_{stem}", path)
     if spec is None or spec.loader is None:  # (a .py path always has a source loader)
