@@ -421,3 +421,17 @@ def test_an_environment_warns_once_of_its_configurations_warnings():
     with pytest.warns(UserWarning, match=r"initial\.theta = 30 rad is 4\.77 turns"):
         env = ReachEnv(overrides=["initial.theta=30"], horizon=0.01)
     assert [w.kind for w in env.arm.warnings] == ["angle_turns"]
+
+
+def test_a_reach_environment_with_randomised_payloads_warns_of_nothing():
+    """Reach drives the arm by efforts: no servo inside, so the design model that keeps Settle's servo designed
+    on the nominal arm is not pinned (an arm driven by efforts would say a pinned design.arm_mp is not read, at
+    every new payload); the payload is the arm's."""
+    import warnings
+
+    env = ReachEnv(horizon=0.01, randomize={"payload": (0.5, 2.0)})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)
+        _, info = env.reset(seed=1)
+    assert env.arm.plant.arm.mp == info["payload"] != env.base_config.arm.mp
+    assert env.arm.config.design == env.base_config.design

@@ -98,7 +98,8 @@ def test_servo_outside_equals_flexarm_run_of_the_sampled_servo():
     T = 2e-3
     config = load_scenario("base", ["solver.t_end=0.2", f"controller.sample_time={T}", f"solver.output_step={T}"])
     whole = run(config)
-    arm = SimulatedArm(config, inputs="efforts")
+    with pytest.warns(UserWarning, match="does not read controller.sample_time"):  # (this caller reads it)
+        arm = SimulatedArm(config, inputs="efforts")
     servo = build_controller(config, arm.plant)
     assert servo.sample_time == T
     z = servo.initial_state()
@@ -392,3 +393,35 @@ def test_a_stepped_arm_says_its_configurations_warnings_once_at_construction():
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a configuration that warns of nothing: no warning
         assert SimulatedArm(load_scenario("fast"), inputs="efforts").warnings == ()
+
+
+def test_an_arm_driven_by_efforts_says_once_which_given_settings_only_a_controller_reads():
+    """With inputs="efforts" no controller runs inside, so a sample time, a shaper, a motion profile or another
+    controller's weights given in the configuration change nothing: one warning (kind ``unread_settings``) names
+    each with its value; before, such an arm said only its angle warnings.  With the controller inside the profile
+    is read, and nothing is said; the [servo] gains (every scenario's, the fast scenario's the environments'
+    default configuration) are not named."""
+    import warnings
+
+    given = ["controller.sample_time=0.001", "shaper.type=zv", "reference.profile=minimum_jerk",
+             "reference.duration=0.5", "lqr.tip_scale=0.01", "initial.theta=30"]
+    config = load_scenario("fast", given)
+    with pytest.warns(UserWarning) as caught:
+        arm = SimulatedArm(config, inputs="efforts")
+    assert [w.kind for w in arm.warnings] == ["angle_turns", "unread_settings"]
+    assert [str(w.message) for w in caught if issubclass(w.category, UserWarning)] == [w.text for w in arm.warnings]
+    unread = arm.warnings[1]
+    assert unread.text.startswith("an arm driven by the caller's efforts (inputs = 'efforts': no controller inside) "
+                                  "does not read ")
+    for said in ("controller.sample_time = 0.001", "shaper.type = 'zv'", "reference.profile = 'minimum_jerk'",
+                 "reference.duration = 0.5", "lqr.tip_scale = 0.01"):
+        assert said in unread.text
+    assert "servo." not in unread.text and "initial." not in unread.text and "reference.theta" not in unread.text
+    assert unread.quantities == {"controller.sample_time": 0.001, "reference.duration": 0.5, "lqr.tip_scale": 0.01}
+    profile = load_scenario("fast", given[2:4])  # (a sampled or shaped servo costs seconds to build the first time)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert SimulatedArm(profile, inputs="none").warnings == ()  # the servo inside follows the profile
+        assert SimulatedArm(load_scenario("fast", ["servo.omega_r=30"]), inputs="efforts").warnings == ()
+    with pytest.warns(UserWarning, match="does not read reference.profile = 'minimum_jerk', reference.duration"):
+        SimulatedArm(profile, inputs="efforts")

@@ -15,7 +15,8 @@ never by the wording of the sentence (which may change):
     (:func:`flexarm.parameters.reference.unread_reference_warnings`);
 ``unread_settings``
     values the plant does not read (the two-mass model: ``[shaper]``, ``controller.sample_time``, ...;
-    :func:`flexarm.parameters.unread.unread_settings_warnings`);
+    :func:`flexarm.parameters.unread.unread_settings_warnings`), and what only a controller reads given to a
+    stepped arm driven by efforts (:data:`flexarm.stepping.arm.EFFORTS_UNREAD`);
 ``reference_beyond_stroke``
     an r reference beyond the stroke's end stop (:func:`flexarm.validity.record.finalize`);
 an event's kind (``geometry_exit``, ``small_deflection``, ``friction_jam``, ...)

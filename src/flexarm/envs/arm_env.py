@@ -354,15 +354,20 @@ class ArmEnv(_gym().Env):
         arm = self._arms.pop(key, None)
         if arm is None:
             config = self.base_config
+            inputs = "efforts" if self.action_mode == "efforts" else "reference+residual"
             if payload is not None or EI is not None:
                 a, d = config.arm, config.design
+                # the servo inside stays designed on the configuration's arm; driven by efforts, no design is read
+                # (a pinned design model would be a value the arm does not read, said as a warning)
+                pin = inputs != "efforts"
                 changes = []
                 if payload is not None:
-                    changes += [f"arm.mp={payload!r}", f"design.arm_mp={d.arm_mp if d.arm_mp is not None else a.mp!r}"]
+                    changes += [f"arm.mp={payload!r}"] + (
+                        [f"design.arm_mp={d.arm_mp if d.arm_mp is not None else a.mp!r}"] if pin else [])
                 if EI is not None:
-                    changes += [f"arm.EI={EI!r}", f"design.arm_EI={d.arm_EI if d.arm_EI is not None else a.EI!r}"]
+                    changes += [f"arm.EI={EI!r}"] + (
+                        [f"design.arm_EI={d.arm_EI if d.arm_EI is not None else a.EI!r}"] if pin else [])
                 config = apply_overrides(config, changes)
-            inputs = "efforts" if self.action_mode == "efforts" else "reference+residual"
             fixed = None if self.fixed_substeps is None else self.dt / self.fixed_substeps
             arm = SimulatedArm(config, inputs=inputs, sensors=self.sensor_spec, fixed_step=fixed)
             if len(self._arms) >= _ARM_CACHE:

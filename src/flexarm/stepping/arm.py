@@ -43,10 +43,11 @@ import numpy as np
 
 from ..errors import ParameterError, format_value
 from ..integration import STABILITY_LIMITS, fastest_rate_of
-from ..parameters import RunConfig
+from ..parameters import Reference, RunConfig
 from ..parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS, RADAU
 from ..parameters.sensors import SensorSettings
 from ..run_warnings import RunWarning
+from ..parameters.unread import unread_settings_warnings
 from ..runner import angle_warnings, build_controller, build_plant, check_inputs, config_warnings, initial_state
 from ..scenarios import load_scenario
 from ..simulator import ClosedLoop, _build_result, run_events
@@ -76,6 +77,17 @@ STEP_RESOLUTION = 2.2e-12
 #: accepted and grows to the cap (solver.max_step = fixed_step).  The tolerances enter the step-size control only.
 FIXED_STEP_ATOL = 1e300
 _BREAKDOWNS = ("non_finite_state", "singular_mass_matrix", "step_collapse", "solver_failure", "model_failure")
+#: What an arm driven by the caller's efforts (no controller inside) does not read of its configuration, said once
+#: as a warning of kind ``unread_settings`` when given (other than the defaults): the controller's choice and
+#: implementation (``[controller]``: a sample time does not sample the held efforts), the reference's shaping and
+#: feed-forward (``[feedforward]``'s efforts are not added to the caller's), the other controllers' sections and
+#: the design model, the anti-windup, and the reference's profile (its goal r, θ, φ stays read:
+#: :meth:`SimulatedArm.config_reference`, an environment's default goal).  ``[servo]`` is not named: the report's
+#: servo is every configuration's controller, whose gains each scenario carries (the ``fast`` scenario's, the
+#: environments' default configuration), not something the caller gave to an arm it drives.
+EFFORTS_UNREAD = ("controller", "shaper", "feedforward", "strain_feedback", "lqr", "lqg", "design",
+                  "limits.anti_windup", "limits.tracking_time",
+                  *(f"reference.{f.name}" for f in fields(Reference) if f.name not in ("r", "theta", "phi")))
 
 
 @dataclass(frozen=True)
@@ -200,8 +212,10 @@ class SimulatedArm:
         What ``flexarm run`` of this configuration would warn of before it starts
         (:func:`flexarm.runner.config_warnings`), but for ``solver.output_step``, which a stepped arm does not
         sample at: a ``controller.sample_time`` too long for the design's fastest closed-loop pole (of a
-        controller that runs inside), a start or reference angle beyond one turn.  Each is also issued once, at
-        construction, as a :class:`UserWarning` (``warnings.warn``), and is in :meth:`result`'s warnings.
+        controller that runs inside), a start or reference angle beyond one turn, the values nothing reads
+        (kind ``unread_settings``: with ``inputs="efforts"`` also those only a controller reads,
+        :data:`EFFORTS_UNREAD`, in the same one warning).  Each is also issued once, at construction, as a
+        :class:`UserWarning` (``warnings.warn``), and is in :meth:`result`'s warnings.
     """
 
     def __init__(self, config, inputs: str = "efforts", *, seed: int = 0, horizon: float | None = None,
@@ -229,7 +243,10 @@ class SimulatedArm:
                                  "observes an arm's tip; use plant = 'arm'")
         self.plant = plant
         controller = None
-        found = angle_warnings(config)
+        # no controller inside: what flexarm run would say but for the sample time (of a controller), and what
+        # only a controller reads, in one warning (EFFORTS_UNREAD)
+        found = angle_warnings(config) + unread_settings_warnings(
+            config, EFFORTS_UNREAD, f"an arm driven by the caller's efforts (inputs = {inputs!r}: no controller inside)")
         if internal:
             check_inputs(config)
             controller = build_controller(config, plant)
