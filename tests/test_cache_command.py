@@ -193,6 +193,10 @@ def test_an_unwritable_cache_does_not_claim_the_kernel_is_cached_there(tmp_path,
                 assert f"not cached: {build.cache_dir()} cannot be written, so this process builds it in" in message
                 assert kernel.path.parent == path.parent and str(path.parent) in message and not cache.exists()
                 assert kernel.kernel_path.parent == kernel_path.parent != build.cache_dir()
+                kernel.part("modal_damping")  # built beside the model's, in the folder this process removes at exit
+                (part, message), = said[-1:]
+                assert part.parent == path.parent and "cached in" not in message
+                assert f"not cached: {build.cache_dir()} cannot be written, so this process builds it in" in message
             else:
                 assert message.endswith(f"; cached in {build.cache_dir()})") and path.parent == build.cache_dir()
                 assert kernel.kernel_path.parent == kernel_path.parent == build.cache_dir()
@@ -215,8 +219,9 @@ def test_equations_derived_for_an_unwritable_cache_are_used_and_said_not_cached(
     assert "deriving a test module (first use; not cached:" in err and "cached in" not in err
 
 
-#: A process on an unwritable cache: it derives equations (a one-line module) and builds a kernel (numba's build
-#: replaced by a stub, as above) in private temporary folders, forks a child that exits as Python does (running
+#: A process on an unwritable cache: it derives equations (a one-line module), builds a kernel (numba's build
+#: replaced by a stub, as above) and writes a module of numba functions cached beside it (compiled.modules, as a
+#: stepped arm's readout: it used to fail with a traceback, NotADirectoryError) in private temporary folders, forks a child that exits as Python does (running
 #: the exit handlers it inherited), and prints what is in the temporary folder before and after the child.
 _UNWRITABLE_CACHE_RUN = """
 import os, sys, tempfile
@@ -228,6 +233,8 @@ build._build = lambda path, text, message, names: ({name: (b"", "sym_" + name) f
 build._load_objects = lambda objects, undefined: {name: 1 for name in objects}
 assert load_generated_module("eom_tmp_test", lambda: "ANSWER = 42\\n", "a test module").ANSWER == 42
 kernel = build.kernel_for(load_equations(0))
+from flexarm.compiled.modules import cached_module
+assert cached_module("ANSWER = 43\\n", "lanes").ANSWER == 43  # (numba's cache lands beside it: a writable folder)
 print(sorted(p.name.rsplit("-", 1)[0] for p in Path(tempfile.gettempdir()).iterdir()))
 child = os.fork()
 if child == 0:
@@ -270,7 +277,8 @@ def test_a_run_on_an_unwritable_cache_leaves_the_temporary_folder_as_it_found_it
         if how == "chmod":
             cache.chmod(0o700)
     assert done.returncode == 0, done.stderr
-    while_running = ["flexarm-compiled", "flexarm-compiled", "flexarm-generated"]  # the model's, the kernel's
+    # the model's, the kernel's, the compiled module's (a stepped arm's readout, the lanes) and the equations'
+    while_running = ["flexarm-compiled"] * 3 + ["flexarm-generated"]
     assert done.stdout.splitlines() == [str(while_running), str(while_running), "True"]
     assert list(tmp.iterdir()) == []
 

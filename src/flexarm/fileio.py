@@ -119,6 +119,11 @@ def private_temporary_folder(prefix: str) -> Path:
     return Path(path)
 
 
+def is_private_temporary(folder) -> bool:
+    """Whether ``folder`` is one that :func:`private_temporary_folder` made (and this process's exit removes)."""
+    return any(str(folder) == path for _, path in _PRIVATE_FOLDERS)
+
+
 def remove_private_folders() -> None:
     """Remove the folders :func:`private_temporary_folder` made in this process (run at its exit).
 

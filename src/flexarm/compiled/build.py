@@ -926,9 +926,11 @@ def _build_and_cache(artefacts: Path, source: Path, text: str, message: str | No
     """Build the C callbacks ``names`` and cache them (see :func:`_load_or_build`): (objects, undefined symbols,
     CPU seconds, the artefacts' path)."""
     c0 = time.process_time()
-    from ..fileio import private_temporary_folder, writable_folder
+    from ..fileio import is_private_temporary, private_temporary_folder, writable_folder
 
-    if writable_folder(artefacts.parent):
+    if is_private_temporary(artefacts.parent):  # a part of a kernel built there: it goes with that folder
+        where = f"not cached: {cache_dir()} cannot be written, so this process builds it in {artefacts.parent}"
+    elif writable_folder(artefacts.parent):
         where = f"cached in {artefacts.parent}"
     else:  # read-only cache folder: build in a private temporary folder (no reuse across processes), removed
         # when this process ends (fileio.private_temporary_folder; the loaded machine code is in memory)

@@ -37,7 +37,9 @@ def module_digest(text: str) -> str:
 @cache
 def cached_module(text: str, prefix: str) -> ModuleType:
     """The module of source ``text``, written to the artefact cache as ``<prefix>_<digest>.py`` (atomically, only if
-    absent or different) and imported once per process under the name ``_flexarm_<prefix>_<digest>``.
+    absent or different) and imported once per process under the name ``_flexarm_<prefix>_<digest>``; if the cache
+    cannot be written, written to a private temporary folder that this process removes when it ends
+    (:func:`flexarm.fileio.private_temporary_folder`).
 
     Parameters
     ----------
@@ -46,14 +48,19 @@ def cached_module(text: str, prefix: str) -> ModuleType:
     prefix : str
         The file name's prefix, one that ``flexarm.cache_inventory`` lists as flexarm's.
     """
+    from ..fileio import private_temporary_folder, writable_folder
     from .build import cache_dir
 
     digest = module_digest(text)
     folder = cache_dir() / MODULES_FOLDER
-    folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{prefix}_{digest}.py"
-    if not path.exists() or path.read_text(encoding="utf-8") != text:
-        atomic_write_text(path, text)  # (its temporary name is one flexarm cache clear knows as flexarm's)
+    if writable_folder(folder):
+        if not path.exists() or path.read_text(encoding="utf-8") != text:
+            atomic_write_text(path, text)  # (its temporary name is one flexarm cache clear knows as flexarm's)
+    else:  # a read-only cache: numba's cached code needs a writable __pycache__ beside the module (it refuses to
+        # compile otherwise), so the module goes to a private temporary folder, compiled in every process then
+        path = private_temporary_folder("flexarm-compiled-") / path.name
+        path.write_text(text, encoding="utf-8")
     name = f"_flexarm_{prefix}_{digest}"
     spec = importlib.util.spec_from_file_location(name, path)
     if spec is None or spec.loader is None:
