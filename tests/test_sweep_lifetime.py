@@ -210,3 +210,154 @@ def test_a_run_that_kills_its_workers_is_recorded_as_failed_not_retried_forever(
     assert outcome.failed == 1 and outcome.computed == 4 and outcome.retried >= 1
     again = run_sweep(sweep, tmp_path, engine=DyingEngine(deadly), progress=False)
     assert again.reused == 4 and again.computed == 0  # a deterministic failure is a result: reused
+
+
+# ---------------------------------------------------------------- a SIGKILL while a point's run folder is written
+# (--save-timeseries).  The sweep process kills itself with SIGKILL at a named moment of the second point's save
+# (no handler runs: as kill -9, power loss or the OOM killer would stop it), then the same command resumes.
+
+KILL_WHILE_SAVING = """
+import os, signal, sys
+import flexarm.results as results
+moment, name = sys.argv[1].split(":")
+seen = []
+
+def die_at(target):
+    seen.append(target)
+    if len(seen) == 2:  # the second point's file: the first point is whole and recorded
+        os.kill(os.getpid(), signal.SIGKILL)
+
+if moment == "after":  # the file is in place, the next one not begun
+    real_write = results.atomic_write_text
+    def write_then_die(path, text):
+        real_write(path, text)
+        if os.path.basename(str(path)) == name:
+            die_at(path)
+    results.atomic_write_text = write_then_die
+else:  # "before": the file's temporary is written and flushed, not yet renamed over the file
+    real_replace = os.replace
+    def die_then_replace(src, dst, *args, **kwargs):
+        if os.path.basename(str(dst)) == name:
+            die_at(dst)
+        return real_replace(src, dst, *args, **kwargs)
+    os.replace = die_then_replace
+from flexarm.cli import main
+sys.exit(main(sys.argv[2:]))
+"""
+
+SAVED = ["rigid", "--grid", "arm.mp=0.1,0.2", "--set", "solver.t_end=0.2", "--jobs", "1", "--quiet",
+         "--save-timeseries"]
+
+
+@pytest.fixture(scope="module")
+def killed_while_saving(tmp_path_factory):
+    """``killed(moment, out)``: a copy in ``out`` of the 2-point sweep that a subprocess SIGKILLed at ``moment`` of
+    its second point's save (each moment killed once per module); returns the second point's run id."""
+    import shutil
+
+    made: dict = {}
+
+    def killed(moment: str, out: Path) -> str:
+        if moment not in made:
+            folder = tmp_path_factory.mktemp("killed") / "out"
+            done = subprocess.run([sys.executable, "-c", KILL_WHILE_SAVING, moment, "sweep", *SAVED, "--out",
+                                   str(folder)], env=ENV, capture_output=True, timeout=120)
+            assert done.returncode == -signal.SIGKILL, done.stderr.decode(errors="replace")
+            recorded = read_records(folder)
+            assert len(recorded) == 1  # the first point; the second was being saved
+            (rid,) = [p.name for p in (folder / "runs").iterdir() if p.name not in recorded]
+            made[moment] = folder, rid
+        folder, rid = made[moment]
+        shutil.copytree(folder, out, symlinks=True)
+        return rid
+
+    return killed
+
+
+def _rows(folder: Path) -> list:
+    """metrics.csv's rows without the wall time (the one column that differs between two runs of one point)."""
+    import csv
+
+    with open(folder / "metrics.csv", newline="") as fh:
+        return [{k: v for k, v in row.items() if k != "wall_time_s"} for row in csv.DictReader(fh)]
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory) -> Path:
+    """The same sweep, never interrupted: what a resumed one must equal."""
+    out = tmp_path_factory.mktemp("uninterrupted") / "out"
+    assert main(["sweep", *SAVED, "--out", str(out)]) == 0
+    return out
+
+
+@pytest.mark.parametrize("moment", ["after:timeseries.csv", "before:timeseries.csv", "before:run.json",
+                                    "after:run.json"])
+def test_a_sweep_killed_while_a_point_is_saved_resumes_to_the_uninterrupted_results(tmp_path, moment, uninterrupted,
+                                                                                    killed_while_saving):
+    # after:timeseries.csv, before:run.json: the samples without the run.json that makes them a run's; the resumed
+    # sweep refused to save over them ("not a file of an earlier flexarm run", exit 2) and the user had to delete
+    # the folder by hand.  before:timeseries.csv: a temporary of the killed process stayed in the point's folder
+    # for good.  after:run.json: the run is whole but not in the journal (recomputed and saved again)
+    from flexarm.results import load_run
+
+    out = tmp_path / "out"
+    killed = killed_while_saving(moment, out)
+    assert main(["sweep", *SAVED, "--out", str(out)]) == 0
+    doc = json.loads((out / "sweep.json").read_text())
+    assert doc["state"] == "finished" and doc["outcome"]["computed"] == 1 and doc["outcome"]["reused"] == 1
+    assert _rows(out) == _rows(uninterrupted)
+    assert sorted(p.name for p in (out / "runs" / killed).iterdir()) == ["run.json", "timeseries.csv"]  # no temporary
+    for rid in read_records(uninterrupted):
+        a, b = load_run(out / "runs" / rid), load_run(uninterrupted / "runs" / rid)
+        assert a.status == b.status and a.units == b.units and list(a.data) == list(b.data)
+        assert all((a.data[c] == b.data[c]).all() for c in a.data)  # the same samples, bit for bit
+        assert (out / "runs" / rid / "timeseries.csv").read_bytes() == \
+            (uninterrupted / "runs" / rid / "timeseries.csv").read_bytes()
+
+
+@pytest.mark.parametrize("intruder", ["file", "link", "folder"])
+def test_a_killed_point_folder_holding_what_flexarm_did_not_write_is_refused_and_left_as_it_is(tmp_path, intruder,
+                                                                                              capsys,
+                                                                                              killed_while_saving):
+    # provable ownership, not a looser check: the journal says which files the killed sweep was writing there;
+    # anything else (a note of the user's, a link even under a name flexarm writes, a folder) is refused before
+    # any run, and nothing is deleted
+    out = tmp_path / "out"
+    killed = killed_while_saving("after:timeseries.csv", out)
+    folder = out / "runs" / killed
+    if intruder == "file":
+        (folder / "notes.txt").write_text("mine\n")
+        name = "notes.txt"
+    elif intruder == "link":
+        (tmp_path / "elsewhere.csv").write_text("t\n0\n")
+        (folder / "timeseries.csv").unlink()
+        (folder / "timeseries.csv").symlink_to(tmp_path / "elsewhere.csv")
+        name = "timeseries.csv"
+    else:
+        (folder / "plots").mkdir()
+        name = "plots"
+    before = sorted(p.name for p in folder.iterdir())
+    journal = (out / "records.jsonl").read_bytes()
+    assert main(["sweep", *SAVED, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"'{name}'" in err and str(folder) in err and "Traceback" not in err
+    assert sorted(p.name for p in folder.iterdir()) == before  # nothing removed, nothing written
+    assert (out / "records.jsonl").read_bytes() == journal  # nothing was run
+    assert (tmp_path / "elsewhere.csv").exists() or intruder != "link"
+    if intruder == "link":
+        (folder / "timeseries.csv").unlink()
+    else:
+        os.rmdir(folder / name) if intruder == "folder" else (folder / name).unlink()
+    assert main(["sweep", *SAVED, "--out", str(out)]) == 0  # moved away: the point is redone
+
+
+def test_a_point_folder_that_is_a_link_is_refused(tmp_path, capsys, killed_while_saving):
+    out = tmp_path / "out"
+    killed = killed_while_saving("after:timeseries.csv", out)
+    folder = out / "runs" / killed
+    folder.rename(tmp_path / "moved")
+    folder.symlink_to(tmp_path / "moved")
+    assert main(["sweep", *SAVED, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "symbolic link" in err and str(folder) in err
+    assert (tmp_path / "moved" / "timeseries.csv").is_file() and folder.is_symlink()

@@ -55,6 +55,30 @@ def atomic_path(path, suffix: str = ""):
         raise
 
 
+#: The temporary name :func:`atomic_path` gives the file ``<name>``: ``.<name>.XXXXXXXX.tmp<suffix>`` (``tempfile``'s
+#: eight random characters).
+_TEMPORARY = re.compile(r"\A\.(?P<name>.+)\.[a-z0-9_]{8}\.tmp(?P<suffix>(?:\.[A-Za-z0-9]+)?)\Z")
+
+
+def atomic_temporary_of(entry: str) -> str | None:
+    """The file whose atomic write (:func:`atomic_path`) the folder entry ``entry`` is the temporary of, or None.
+
+    Parameters
+    ----------
+    entry : str
+        A folder entry's name (no folder), e.g. ``".timeseries.csv.k2f0a_9z.tmp"``.
+
+    Returns
+    -------
+    str or None
+        The destination's name (``"timeseries.csv"``), or None if ``entry`` is not named as such a temporary.
+        A process killed while it wrote ``<name>`` leaves its temporary behind under this name; the name alone
+        does not prove who made it (the caller must know it was writing ``<name>`` there).
+    """
+    m = _TEMPORARY.match(entry)
+    return m.group("name") if m else None
+
+
 def atomic_write_text(path, text: str) -> None:
     """Write ``text`` to ``path`` atomically (UTF-8)."""
     with atomic_open(path, "w") as fh:

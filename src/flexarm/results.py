@@ -191,7 +191,7 @@ class SimulationResult:
                             f"{type(directory).__name__} {directory!r:.60}")
         directory = Path(directory)
         formats = (formats,) if isinstance(formats, str) else tuple(formats)
-        _check_save_folder(directory, ["run.json"] + [TIMESERIES_FILES[f] for f in formats if f in TIMESERIES_FILES])
+        check_save_folder(directory, ["run.json"] + [TIMESERIES_FILES[f] for f in formats if f in TIMESERIES_FILES])
         # Ctrl-C held back while the files are written: one between the samples and run.json left a folder of
         # samples without the record that makes them this run's, which the next save refused to replace
         with deferred():
@@ -302,13 +302,27 @@ class SimulationResult:
 TIMESERIES_FILES = {"csv": "timeseries.csv", "netcdf": "timeseries.nc"}
 
 
-def _check_save_folder(directory: Path, names) -> None:
-    """Refuse to :meth:`SimulationResult.save` into ``directory`` if that would replace a file flexarm cannot
-    tell it wrote: one of ``names`` present while the folder's ``run.json`` is not a flexarm run record that
-    lists it (a file of the user's, another command's, a symbolic link), or ``directory`` not a folder."""
+def check_save_folder(directory, names) -> None:
+    """Refuse to :meth:`SimulationResult.save` into ``directory`` if that would replace a file flexarm cannot tell
+    it wrote.
+
+    Parameters
+    ----------
+    directory : str or os.PathLike
+        The run folder to save into.
+    names : sequence of str
+        The files the save writes there (``run.json`` and the samples).
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        If one of ``names`` is present while the folder's ``run.json`` is not a flexarm run record that lists it
+        (a file of the user's, another command's, a symbolic link), or ``directory`` is not a folder.
+    """
     from .errors import ParameterError
     from .input_files import read_text
 
+    directory = Path(directory)
     if os.path.lexists(directory) and not directory.is_dir():
         raise ParameterError(f"{str(directory)!r} exists and is not a folder: a result is saved as a run folder")
     present = [n for n in names if os.path.lexists(directory / n)]

@@ -47,7 +47,7 @@ from .engine import (
 )
 from .engine_choice import make_engine
 from .plan import Plan
-from .record import RunStore, model_fingerprint, write_sweep_json
+from .record import RUNS, RunStore, model_fingerprint, write_sweep_json
 from .spec import Sweep
 from .tables import warning_summary, write_tables
 from .worker import RunContext, warm_up, worker_identity
@@ -287,6 +287,9 @@ def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = 
                 outcome.reused += 1
             else:
                 todo.append(rid)
+        if save_timeseries:  # a run folder the save would refuse is said now, before any run (exit 2)
+            for rid in todo:
+                store.check_run_folder(rid)
         bar = Progress(len(unique), label="sweep", unit="runs", stream=stream, enabled=progress)
         if todo:
             configs = [unique[r].config for r in todo]
@@ -374,11 +377,13 @@ def _dispatch(engine: Engine, plan: Plan, unique: dict, todo: list, store: RunSt
         rec["values"] = unique[rid].values
         # Ctrl-C held back from the run's folder to the tables' record of it: one between the journal's line and
         # that record lost the run from the tables; one inside the save (after timeseries.csv, before run.json)
-        # left a folder that the resumed sweep refused to save over ("not a file of an earlier flexarm run")
+        # left a folder that the resumed sweep refused to save over ("not a file of an earlier flexarm run").
+        # A SIGKILL is not held back: the save is announced in the journal first (RunStore.begin_save), which
+        # proves to the next sweep that what it finds in the folder is this sweep's unfinished save, to redo
         with interrupts.deferred():
             if result is not None and save_timeseries:
-                result.save(outcome.directory / "runs" / rid)
-                rec["timeseries"] = f"runs/{rid}"
+                result.save(store.begin_save(rid))
+                rec["timeseries"] = f"{RUNS}/{rid}"
             outcome.records[rid] = store.append(rec)
             outcome.computed += 1
         t = rec.get("run_cpu_time_s", rec.get("run_wall_time_s"))

@@ -13,6 +13,15 @@ The record is the source of truth of a results folder; the tables and the datase
     kernel's page cache; the file is also fsynced every :data:`FSYNC_INTERVAL` s and at the end, so that a
     machine crash loses at most that much.  A torn last line (power loss) is skipped on reading and its run
     recomputed.  A run recorded twice (``--retry-failed``) counts by its last line.
+
+    With ``save_timeseries``, a run's folder ``DIR/runs/<run_id>/`` is announced before its first file is
+    written: a line ``{"flexarm_sweep_saving": 1, "saving": <run_id>, "folder": "runs/<run_id>", "files":
+    ["timeseries.csv", "run.json"], ...}``, written and fsynced before the folder is touched (it has no
+    ``run_id`` key, so readers of finished runs, an earlier flexarm's too, skip it).  It is the proof that the
+    folder's files are this folder's sweep's own: a sweep killed in the middle of a save (after the samples,
+    before run.json; inside an atomic write, whose temporary stays) leaves a folder that the next sweep redoes
+    (:meth:`RunStore.begin_save`), removing only the announced files and their atomic-write temporaries; a
+    folder that holds anything else, or a link, is refused (:meth:`RunStore.check_run_folder`).
 ``DIR/sweep.json``
     The plan (the spec, every point with its run id and overrides, or its configuration for
     :func:`flexarm.sweep.run_configs`), versions, and the state (below).
@@ -44,12 +53,16 @@ from pathlib import Path
 
 from ..version import __version__
 from ..errors import ParameterError
-from ..fileio import atomic_write_text
+from ..fileio import atomic_temporary_of, atomic_write_text
 from ..interrupts import deferred
 from ..input_files import read_bytes, read_text
 from ..json_values import jsonable
 from ..provenance import package_versions
+from ..results import TIMESERIES_FILES, check_save_folder
 from .spec import SweepError
+
+#: The samples file of a sweep's saved run (CSV: no extra needed).
+TIMESERIES_FILE = TIMESERIES_FILES["csv"]
 
 __all__ = [
     "FSYNC_INTERVAL",
@@ -92,16 +105,44 @@ def model_fingerprint() -> str:
     return fingerprint()
 
 
-def _parse_lines(data: bytes) -> dict:
+#: The key of a journal line that announces a run folder's save (module docstring), and its version.
+SAVING = "flexarm_sweep_saving"
+#: The folder of the runs' folders (``save_timeseries``), inside the results folder.
+RUNS = "runs"
+
+
+def _parse_journal(data: bytes) -> tuple[dict, dict]:
+    """(run_id -> its last record, run_id -> the files its last save announcement names) of a journal's bytes."""
     records: dict = {}
+    saving: dict = {}
     for line in data.splitlines():
         try:
             rec = json.loads(line)
         except ValueError:  # a torn last line (machine crash mid-write): that run is recomputed
             continue
-        if isinstance(rec, dict) and isinstance(rec.get("run_id"), str):
+        if not isinstance(rec, dict):
+            continue
+        if isinstance(rec.get("run_id"), str):
             records[rec["run_id"]] = rec
-    return records
+        elif rec.get(SAVING) == 1 and isinstance(rec.get("saving"), str) and isinstance(rec.get("files"), list):
+            saving[rec["saving"]] = {f for f in rec["files"] if isinstance(f, str) and f and "/" not in f}
+    return records, saving
+
+
+def _parse_lines(data: bytes) -> dict:
+    return _parse_journal(data)[0]
+
+
+def _read_journal(directory) -> tuple[dict, dict]:
+    """:func:`_parse_journal` of ``DIR/records.jsonl`` (empty if there is none); SweepError as :func:`read_records`."""
+    path = Path(directory) / JOURNAL
+    if not os.path.lexists(path):
+        return {}, {}
+    try:
+        data = read_bytes(path, "sweep journal", MAX_JOURNAL_BYTES)
+    except ParameterError as exc:
+        raise SweepError([str(exc)]) from None
+    return _parse_journal(data)
 
 
 def read_records(directory) -> dict:
@@ -113,14 +154,7 @@ def read_records(directory) -> dict:
         If the journal is not a regular file (a pipe would block the read) or is beyond
         :data:`MAX_JOURNAL_BYTES`.
     """
-    path = Path(directory) / JOURNAL
-    if not os.path.lexists(path):
-        return {}
-    try:
-        data = read_bytes(path, "sweep journal", MAX_JOURNAL_BYTES)
-    except ParameterError as exc:
-        raise SweepError([str(exc)]) from None
-    return _parse_lines(data)
+    return _read_journal(directory)[0]
 
 
 def _read_sweep_json(directory) -> dict:
@@ -183,6 +217,8 @@ class RunStore:
         self._lock_fd = None
         self._last_sync = time.monotonic()
         self.existing: dict = {}
+        #: run id -> the files announced for its folder (by this sweep or an earlier one into this folder)
+        self.saving: dict = {}
 
     # ----------------------------------------------------------------- opening
     def open(self) -> None:
@@ -192,7 +228,7 @@ class RunStore:
         with deferred():
             self.directory.mkdir(parents=True, exist_ok=True)
             self._lock()
-        self.existing = read_records(self.directory)
+        self.existing, self.saving = _read_journal(self.directory)
         path = self.directory / JOURNAL
         self._fd = self._open(path, os.O_WRONLY | os.O_CREAT | os.O_APPEND)
         _PRIVATE_FDS.add(self._fd)
@@ -273,19 +309,116 @@ class RunStore:
             return None
         return rec
 
+    # ----------------------------------------------------------------- run folders
+    def check_run_folder(self, run_id: str) -> Path:
+        """The folder of run ``run_id`` (``DIR/runs/<run_id>``) if a save may write it; else a one-line refusal.
+
+        It may be missing or empty; a folder of a finished save (its ``run.json`` lists its files, as
+        :meth:`flexarm.results.SimulationResult.save` checks); or one a save of this results folder announced
+        (module docstring) that holds only the announced files and their atomic-write temporaries, each a
+        regular file: what a sweep killed during the save left.
+
+        Parameters
+        ----------
+        run_id : str
+            The run's id (its configuration's fingerprint).
+
+        Returns
+        -------
+        Path
+            ``DIR/runs/<run_id>``.
+
+        Raises
+        ------
+        SweepError
+            The folder is a link or not a folder, or holds an entry this results folder's sweeps did not write
+            (named in the message, left as it is).
+        """
+        folder = self.directory / RUNS / run_id
+        if not os.path.lexists(folder):
+            return folder
+        if folder.is_symlink() or not folder.is_dir():
+            what = "a symbolic link" if folder.is_symlink() else "not a folder"
+            raise SweepError([f"{folder} is {what}: flexarm saves a run only into a folder it made there, never "
+                              "through a link; move it away and run the same sweep again to resume"])
+        announced = self.saving.get(run_id)
+        if announced is None:  # no announcement (a save of an earlier flexarm): a finished save only
+            try:
+                check_save_folder(folder, ["run.json", TIMESERIES_FILE])
+            except ParameterError as exc:
+                raise SweepError([str(exc)]) from None
+            return folder
+        foreign = [e.name for e in _entries(folder) if not _announced(e, announced)]
+        if foreign:
+            shown = ", ".join(repr(n) for n in foreign[:3]) + (", …" if len(foreign) > 3 else "")
+            raise SweepError([f"{folder} holds {shown}, which this folder's sweep did not write there (it wrote only "
+                              f"{', '.join(sorted(announced))}, as its journal records): flexarm removes or replaces "
+                              "only files it can prove it wrote; move that away and run the same sweep again to "
+                              "resume"])
+        return folder
+
+    def begin_save(self, run_id: str) -> Path:
+        """Announce the save of run ``run_id`` (a journal line, fsynced) and make its folder ready for it.
+
+        The folder is checked (:meth:`check_run_folder`); the line is on disk before the folder is touched.  In a
+        folder an earlier save announced, what that save wrote is then removed, ``run.json`` first (a folder
+        without it holds no finished run, never an old record beside new samples): a killed save's samples and
+        atomic-write temporaries, or a whole earlier save that is computed again (``retry_failed``, other model
+        code).  A folder of an earlier flexarm (no announcement) is left to the save, which replaces its files.
+
+        Parameters
+        ----------
+        run_id : str
+            The run's id.
+
+        Returns
+        -------
+        Path
+            The run's folder, ``DIR/runs/<run_id>``, for :meth:`flexarm.results.SimulationResult.save`.
+        """
+        folder = self.check_run_folder(run_id)
+        files = ["run.json", TIMESERIES_FILE]
+        self._write_line({SAVING: 1, "saving": run_id, "folder": f"{RUNS}/{run_id}", "files": files,
+                          "pid": os.getpid(), "host": socket.gethostname()})
+        os.fsync(self._fd)  # the proof reaches the disk before any file it covers
+        announced = self.saving.get(run_id)
+        if announced is not None and folder.is_dir():
+            ours = [e for e in _entries(folder) if _announced(e, announced)]
+            for entry in sorted(ours, key=lambda e: e.name != "run.json"):
+                os.unlink(entry.path)
+        self.saving[run_id] = set(files)
+        return folder
+
+    def _write_line(self, doc: dict) -> None:
+        """Append ``doc`` to the journal as one line, in one write."""
+        line = (json.dumps(doc, allow_nan=False, separators=(",", ":")) + "\n").encode("utf-8")
+        view = memoryview(line)
+        while view:  # a regular file takes the whole line in one write; loop only for the pathological case
+            view = view[os.write(self._fd, view):]
+
     def append(self, record: dict) -> dict:
         """Add ``record`` to the journal (one line, one write); returns the record as stored."""
         record = jsonable({"flexarm_sweep_run": RECORD_VERSION, **record, "metric_settings": self.settings,
                            "model": self.model, "flexarm": __version__})
-        line = (json.dumps(record, allow_nan=False, separators=(",", ":")) + "\n").encode("utf-8")
-        view = memoryview(line)
-        while view:  # a regular file takes the whole line in one write; loop only for the pathological case
-            view = view[os.write(self._fd, view):]
+        self._write_line(record)
         now = time.monotonic()
         if now - self._last_sync > FSYNC_INTERVAL:
             os.fsync(self._fd)
             self._last_sync = now
         return record
+
+
+def _entries(folder: Path) -> list:
+    """The entries of ``folder``, sorted by name."""
+    with os.scandir(folder) as it:
+        return sorted(it, key=lambda e: e.name)
+
+
+def _announced(entry, announced: set) -> bool:
+    """Whether folder entry ``entry`` is a regular file (not a link) named in ``announced``, or the temporary of an
+    atomic write of one of them."""
+    return entry.is_file(follow_symlinks=False) and (entry.name in announced
+                                                     or atomic_temporary_of(entry.name) in announced)
 
 
 # --------------------------------------------------------------------- sweep.json
