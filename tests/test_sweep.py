@@ -543,3 +543,27 @@ def test_a_ctrl_c_while_a_run_is_saved_leaves_a_sweep_that_resumes(tmp_path, mon
     assert main(args) == 0
     records = read_records(tmp_path)
     assert len(records) == 4 and all((tmp_path / r["timeseries"] / "run.json").is_file() for r in records.values())
+
+
+def test_a_run_saved_again_loses_its_old_run_json_before_any_new_file(tmp_path, monkeypatch):
+    # a whole earlier save of a run computed again (--retry-failed, other model code): a kill after the new samples
+    # left the old run.json beside them, a folder that read as the old run with the new run's samples
+    import os
+
+    import numpy as np
+
+    from flexarm.results import SimulationResult
+    from flexarm.sweep.record import RunStore
+
+    result = SimulationResult(data={"t": np.array([0.0, 1.0]), "r": np.array([1.0, 1.0])}, units={"t": "s", "r": "m"})
+    store = RunStore(tmp_path, "model", {})
+    store.open()
+    try:
+        result.save(store.begin_save("abc"))
+        removed, real = [], os.unlink
+        monkeypatch.setattr(os, "unlink", lambda path, *a, **k: (removed.append(os.path.basename(path)),
+                                                                 real(path, *a, **k))[-1])
+        folder = store.begin_save("abc")
+        assert removed == ["run.json", "timeseries.csv"] and not any(folder.iterdir())
+    finally:
+        store.close()

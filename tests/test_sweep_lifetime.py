@@ -361,3 +361,15 @@ def test_a_point_folder_that_is_a_link_is_refused(tmp_path, capsys, killed_while
     err = capsys.readouterr().err
     assert "symbolic link" in err and str(folder) in err
     assert (tmp_path / "moved" / "timeseries.csv").is_file() and folder.is_symlink()
+
+
+def test_a_runs_entry_that_is_a_file_is_refused_before_any_run(tmp_path, capsys):
+    # DIR/runs a file (not made by flexarm): the save's mkdir was a NotADirectoryError traceback, after the run
+    out = tmp_path / "out"
+    assert main(["sweep", *SAVED[:-1], "--out", str(out)]) == 0  # no time series: no runs/ folder
+    (out / "runs").write_text("mine\n")
+    journal = (out / "records.jsonl").read_bytes()
+    assert main(["sweep", *SAVED, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{out / 'runs'} is not a folder" in err
+    assert (out / "runs").read_text() == "mine\n" and (out / "records.jsonl").read_bytes() == journal

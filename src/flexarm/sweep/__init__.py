@@ -50,7 +50,8 @@ The subpackage, one concept per module:
 
 A results folder::
 
-    DIR/records.jsonl       the record: one line per finished run (the source of truth)
+    DIR/records.jsonl       the record: one line per finished run (the source of truth); with save_timeseries
+                            also a line announcing each run folder's save, before it (no run_id)
     DIR/sweep.json          the plan (spec, points, run ids), versions, state ("running", "interrupted",
                             "finished") and counts
     DIR/metrics.csv         one row per point: point, run_id, swept variables, status, error, metrics

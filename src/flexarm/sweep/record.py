@@ -16,7 +16,7 @@ The record is the source of truth of a results folder; the tables and the datase
 
     With ``save_timeseries``, a run's folder ``DIR/runs/<run_id>/`` is announced before its first file is
     written: a line ``{"flexarm_sweep_saving": 1, "saving": <run_id>, "folder": "runs/<run_id>", "files":
-    ["timeseries.csv", "run.json"], ...}``, written and fsynced before the folder is touched (it has no
+    ["run.json", "timeseries.csv"], ...}``, written and fsynced before the folder is touched (it has no
     ``run_id`` key, so readers of finished runs, an earlier flexarm's too, skip it).  It is the proof that the
     folder's files are this folder's sweep's own: a sweep killed in the middle of a save (after the samples,
     before run.json; inside an atomic write, whose temporary stays) leaves a folder that the next sweep redoes
@@ -105,7 +105,8 @@ def model_fingerprint() -> str:
     return fingerprint()
 
 
-#: The key of a journal line that announces a run folder's save (module docstring), and its version.
+#: The key of a journal line that announces a run folder's save (module docstring); its value, 1, is the line's
+#: format.
 SAVING = "flexarm_sweep_saving"
 #: The folder of the runs' folders (``save_timeseries``), inside the results folder.
 RUNS = "runs"
@@ -127,10 +128,6 @@ def _parse_journal(data: bytes) -> tuple[dict, dict]:
         elif rec.get(SAVING) == 1 and isinstance(rec.get("saving"), str) and isinstance(rec.get("files"), list):
             saving[rec["saving"]] = {f for f in rec["files"] if isinstance(f, str) and f and "/" not in f}
     return records, saving
-
-
-def _parse_lines(data: bytes) -> dict:
-    return _parse_journal(data)[0]
 
 
 def _read_journal(directory) -> tuple[dict, dict]:
@@ -334,13 +331,16 @@ class RunStore:
             The folder is a link or not a folder, or holds an entry this results folder's sweeps did not write
             (named in the message, left as it is).
         """
-        folder = self.directory / RUNS / run_id
-        if not os.path.lexists(folder):
+        runs = self.directory / RUNS
+        folder = runs / run_id
+        if os.path.lexists(runs) and (runs.is_symlink() or not runs.is_dir()):
+            folder = runs  # (a file there: the save's mkdir was a NotADirectoryError traceback)
+        elif not os.path.lexists(folder):
             return folder
         if folder.is_symlink() or not folder.is_dir():
             what = "a symbolic link" if folder.is_symlink() else "not a folder"
-            raise SweepError([f"{folder} is {what}: flexarm saves a run only into a folder it made there, never "
-                              "through a link; move it away and run the same sweep again to resume"])
+            raise SweepError([f"{folder} is {what}: flexarm saves runs only in folders it makes there, never through "
+                              "a link nor over a file; move it away and run the same sweep again to resume"])
         announced = self.saving.get(run_id)
         if announced is None:  # no announcement (a save of an earlier flexarm): a finished save only
             try:
