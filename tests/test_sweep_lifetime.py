@@ -219,12 +219,12 @@ def test_a_run_that_kills_its_workers_is_recorded_as_failed_not_retried_forever(
 KILL_WHILE_SAVING = """
 import os, signal, sys
 import flexarm.results as results
-moment, name = sys.argv[1].split(":")
+moment, name, nth = (sys.argv[1] + ":2").split(":")[:3]
 seen = []
 
 def die_at(target):
     seen.append(target)
-    if len(seen) == 2:  # the second point's file: the first point is whole and recorded
+    if len(seen) == int(nth):  # by default the second point's file: the first point is whole and recorded
         os.kill(os.getpid(), signal.SIGKILL)
 
 if moment == "after":  # the file is in place, the next one not begun
@@ -373,3 +373,23 @@ def test_a_runs_entry_that_is_a_file_is_refused_before_any_run(tmp_path, capsys)
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"{out / 'runs'} is not a folder" in err
     assert (out / "runs").read_text() == "mine\n" and (out / "records.jsonl").read_bytes() == journal
+
+
+def test_a_sweep_killed_while_it_writes_its_own_files_resumes_and_removes_their_temporaries(tmp_path, uninterrupted):
+    # killed inside the atomic write of metrics.csv at the end (every run recorded): its temporary stayed in the
+    # results folder for good; the folder's lock file names the files the killed sweep wrote there, which proves
+    # the temporary its own
+    from flexarm.fileio import atomic_temporary_of
+    from flexarm.sweep.record import FOLDER_FILES
+
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-c", KILL_WHILE_SAVING, "before:metrics.csv:1", "sweep", *SAVED, "--out",
+                           str(out)], env=ENV, capture_output=True, timeout=120)
+    assert done.returncode == -signal.SIGKILL, done.stderr.decode(errors="replace")
+    assert [atomic_temporary_of(p.name) for p in out.iterdir() if atomic_temporary_of(p.name)] == ["metrics.csv"]
+    (out / ".metrics.csv.notmine.tmp").write_text("mine\n")  # not named as flexarm's temporaries are: kept
+    assert main(["sweep", *SAVED, "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir() if p.name.endswith(".tmp")) == [".metrics.csv.notmine.tmp"]
+    assert _rows(out) == _rows(uninterrupted)
+    # every file a sweep writes in its folder is one whose temporaries the next sweep may remove
+    assert {p.name for p in uninterrupted.iterdir()} - {"records.jsonl", ".lock", "runs"} <= set(FOLDER_FILES)

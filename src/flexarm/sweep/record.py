@@ -27,7 +27,9 @@ The record is the source of truth of a results folder; the tables and the datase
     :func:`flexarm.sweep.run_configs`), versions, and the state (below).
 ``DIR/.lock``
     Held (``flock``) by the process writing the folder: a second sweep into the same folder is refused
-    instead of interleaving two record streams.  The kernel releases it when the process dies.
+    instead of interleaving two record streams.  The kernel releases it when the process dies.  It holds the
+    writer's pid and host, and the files it writes in the folder (:data:`FOLDER_FILES`): the next writer
+    removes the atomic-write temporaries of those that a killed writer left (``.sweep.json.<random>.tmp``).
 
 **Reuse.**  A recorded run is reused when its record version, run id, metric settings and model
 fingerprint match (a failed run too: a deterministic failure is a result; ``retry_failed`` recomputes it;
@@ -63,6 +65,14 @@ from .spec import SweepError
 
 #: The samples file of a sweep's saved run (CSV: no extra needed).
 TIMESERIES_FILE = TIMESERIES_FILES["csv"]
+#: The files a sweep writes, each atomically (a temporary ``.<name>.<random>.tmp`` renamed over it), in its results
+#: folder itself: this module, :mod:`.tables`, :mod:`.dataset`, :mod:`.summary`.  The folder's lock file records
+#: them (after ``writes: ``), so that the next sweep removes the temporaries a killed one left of these, and no
+#: other file.
+FOLDER_FILES = ("sweep.json", "metrics.csv", "metrics.json", "sweep.nc", "summary.csv", "summary.json",
+                "distributions.png")
+_LOCK_WRITES = "writes: "
+_LOCK_MAX_BYTES = 4096
 
 __all__ = [
     "FSYNC_INTERVAL",
@@ -246,16 +256,29 @@ class RunStore:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
-            other = os.read(fd, 100).decode(errors="replace").strip() or "?"
+            other = (os.pread(fd, 200, 0).decode(errors="replace").strip() or "?").splitlines()[0]
             os.close(fd)
             # (flexarm compare, tune and the analyses write their runs as sweeps do: "another flexarm sweep"
             # told a user who ran compare twice of a sweep nobody started)
             raise SweepError([f"{self.directory} is being written by another flexarm command ({other}); wait for it "
                               "to finish or choose another --out"]) from None
+        previous = os.pread(fd, _LOCK_MAX_BYTES, 0).decode(errors="replace").splitlines()
+        if len(previous) == 2 and previous[0].startswith("pid ") and previous[1].startswith(_LOCK_WRITES):
+            # the last holder recorded which files it writes here: the temporaries of those that its death (a
+            # SIGKILL inside an atomic write) left are provably its own
+            self._remove_temporaries(set(previous[1][len(_LOCK_WRITES):].split()) & set(FOLDER_FILES))
         os.ftruncate(fd, 0)
-        os.write(fd, f"pid {os.getpid()} on {socket.gethostname()}".encode())
+        text = f"pid {os.getpid()} on {socket.gethostname()}\n{_LOCK_WRITES}{' '.join(FOLDER_FILES)}\n"
+        os.pwrite(fd, text.encode(), 0)
+        os.fsync(fd)  # on disk before the first of those files is written
         self._lock_fd = fd
         _PRIVATE_FDS.add(fd)
+
+    def _remove_temporaries(self, names: set) -> None:
+        """Remove the atomic-write temporaries (regular files, never a link) of the files ``names`` in the folder."""
+        for entry in _entries(self.directory):
+            if entry.is_file(follow_symlinks=False) and atomic_temporary_of(entry.name) in names:
+                os.unlink(entry.path)
 
     def _open(self, path: Path, flags: int) -> int:
         """A descriptor of the folder's own file ``path``, never through a link (a linked ``.lock`` or journal
