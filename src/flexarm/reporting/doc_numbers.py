@@ -1516,7 +1516,9 @@ def _stepped_tips(c: Context, overrides, inputs: str):
 
     config = load_scenario("base", list(overrides))
     whole = c.run(list(overrides), scenario="base")
-    arm = SimulatedArm(config, inputs=inputs)
+    # the arm of STEPPING alone: a sample time in ``overrides`` is the caller's servo's, which an arm driven by
+    # efforts does not read (given to it, it would say so: stepping.arm.EFFORTS_UNREAD)
+    arm = SimulatedArm(load_scenario("base", list(STEPPING)), inputs=inputs)
     d, every = arm.dof, round(config.solver.output_step / STEPPING_DT)
     names = list(whole.metadata["coordinates"])
     Q = np.column_stack([whole[n] for n in names])

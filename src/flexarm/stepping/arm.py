@@ -243,15 +243,17 @@ class SimulatedArm:
                                  "observes an arm's tip; use plant = 'arm'")
         self.plant = plant
         controller = None
-        # no controller inside: what flexarm run would say but for the sample time (of a controller), and what
-        # only a controller reads, in one warning (EFFORTS_UNREAD)
-        found = angle_warnings(config) + unread_settings_warnings(
-            config, EFFORTS_UNREAD, f"an arm driven by the caller's efforts (inputs = {inputs!r}: no controller inside)")
         if internal:
             check_inputs(config)
             controller = build_controller(config, plant)
             # (the caller's steps, not solver.output_step, sample a stepped arm)
             found = [w for w in config_warnings(config, controller) if w.kind != "output_step"]
+        else:
+            # no controller inside: what flexarm run would say but for the sample time (of a controller), and what
+            # only a controller reads, in one warning (EFFORTS_UNREAD)
+            found = angle_warnings(config) + unread_settings_warnings(
+                config, EFFORTS_UNREAD,
+                f"an arm driven by the caller's efforts (inputs = {inputs!r}: no controller inside)")
         self.warnings: tuple[RunWarning, ...] = tuple(found)
         for w in self.warnings:
             _warnings.warn(w.text, UserWarning, stacklevel=2)
