@@ -42,8 +42,8 @@ def breakaway_integral_gain(omega: float, zeta: float, nominal_inertia: float) -
     disc = 16 * zeta**2 * omega**2 - 12 * omega**2
     if disc < 0:
         raise ValueError(
-            f"servo.zeta = {zeta!r}: the root locus has no real breakaway point for zeta < sqrt(3)/2 "
-            "(use servo.ki_rule = 'given')"
+            f"zeta = {zeta!r} (a servo axis's damping ratio, servo.zeta_r, zeta_theta or zeta_phi): the root locus "
+            "has no real breakaway point for zeta < sqrt(3)/2 (use servo.ki_rule = 'given')"
         )
     s = (-4 * zeta * omega + np.sqrt(disc)) / 6  # the breakaway nearer the origin
     return float(-nominal_inertia * s * (s**2 + 2 * zeta * omega * s + omega**2))
