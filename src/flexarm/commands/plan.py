@@ -10,7 +10,7 @@ Direct collocation (Radau IIA) on the same equations of motion as the simulator,
 pip install 'flexarm[plan]'), from a ZVD-shaped S-curve warm start.  Limits: the scenario's [limits] or
 --limit; rest at the goal (every flexible coordinate at equilibrium) or, with --residual, a bound on the tip's
 residual vibration.  Writes DIR/reference.csv (the planned joints), DIR/efforts.csv (feed-forward efforts),
-DIR/plan.json (the report, with the simulation's verdict) and DIR/plan.toml (a run that replays the plan).
+DIR/states.csv (the planned bending), DIR/plan.json (the report, with the simulation's verdict) and DIR/plan.toml (a run that replays the plan).
 The plan is then simulated by flexarm itself; with --residual, a plan the simulation does not confirm is
 planned again on a finer grid.  Exit 2: a request the arm cannot meet (goal outside the stroke or the
 bounds, a duration the limits cannot make); 3: the solver found no plan, or the simulation does not confirm it.
