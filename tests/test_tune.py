@@ -8,6 +8,8 @@ report says how it does on an arm outside the set.  n = 1, 3 s runs, 16 candidat
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import math
 
@@ -24,12 +26,14 @@ ARGS = ["tune", "fast", "--tune", "servo.omega_phi=10:50,servo.zeta_phi=0.5:1.5"
 @pytest.fixture(scope="module")
 def tuned(tmp_path_factory):
     out = tmp_path_factory.mktemp("tune") / "t"
-    code = main([*ARGS, "--out", str(out)])
-    return code, out, json.loads((out / "tune.json").read_text())
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        code = main([*ARGS, "--out", str(out)])
+    return code, out, json.loads((out / "tune.json").read_text()), printed.getvalue()
 
 
 def test_tuned_servo_meets_the_requirement_on_every_arm_of_the_set(tuned):
-    code, out, report = tuned
+    code, out, report, _ = tuned
     assert code == 0 and report["feasible"]
     assert len(report["per_arm"]) == 2
     for row in report["per_arm"]:
@@ -47,8 +51,19 @@ def test_tuned_servo_meets_the_requirement_on_every_arm_of_the_set(tuned):
     assert (out / "front.csv").read_text().startswith("tip_settling_time_band,peak_T_c_phi,servo.omega_phi")
 
 
+def test_the_summary_gives_the_best_value_with_its_unit(tuned):
+    # the objective is a settling time: 'worst 1.93487 over 2 arms' said neither s nor what the number was in
+    _, _, report, printed = tuned
+    best = next(line for line in printed.splitlines() if line.startswith("best: "))
+    assert f"tip_settling_time_band worst {report['best_value']:.6g} s over 2 arms" in best, best
+    (check,) = report["check_arms"]
+    outside = next(line for line in printed.splitlines() if "outside the set" in line)
+    if check["tip_settling_time_band"] != "inf":
+        assert f"tip_settling_time_band {check['tip_settling_time_band']:.6g} s, " in outside, outside
+
+
 def test_tuned_servo_beats_the_scenarios_gains_on_the_worst_arm(tuned, tmp_path):
-    _, _, report = tuned
+    _, _, report, _ = tuned
     from flexarm.optimize.tune import TuneProblem, _Evaluator
     from flexarm.sweep.engine import SerialEngine
 
@@ -62,7 +77,7 @@ def test_tuned_servo_beats_the_scenarios_gains_on_the_worst_arm(tuned, tmp_path)
 
 
 def test_the_report_says_how_it_does_outside_the_set(tuned):
-    _, _, report = tuned
+    _, _, report, _ = tuned
     (row,) = report["check_arms"]
     assert row["arm"]["arm.mp"] == 0.2
     assert isinstance(row["meets"], bool)

@@ -155,11 +155,14 @@ def execute(args) -> int:
     best = ", ".join(f"{k} = {v:.6g}" for k, v in result.best.items())
     # (the cost of a candidate whose runs never reach the objective is the penalty alone: not a value in s or m)
     reached = any(math.isfinite(row[args.objective]) for row in result.per_arm)
-    value = f"{result.best_value:.6g}" if reached else "inf (never reached)"
+    from ..analysis.metrics import metric_unit
+
+    unit = metric_unit(args.objective).replace("*", "·")  # the objective's SI unit: a bare number reads as anything
+    value = f"{result.best_value:.6g}{' ' + unit if unit else ''}" if reached else "inf (never reached)"
     print(f"best: {best}: {args.objective} {args.robust} {value} over {_arms(len(arms))} "
           f"({result.evaluations} candidates, {result.runs} runs)" + ("" if result.feasible else "; " + result.message))
     for row in result.check:
-        print(f"  outside the set {json.dumps(row['arm'])}: {args.objective} {row[args.objective]:.6g}, "
+        print(f"  outside the set {json.dumps(row['arm'])}: {args.objective} {row[args.objective]:.6g}{' ' + unit if unit else ''}, "
               f"{'meets' if row['meets'] else 'does NOT meet'} the limits")
     print(f"tuned: {result.paths['toml']}  front: {result.paths['front']}  report: {result.paths['json']}")
     return 0 if result.feasible else 3
