@@ -52,7 +52,7 @@ __all__ = ["Number", "Context", "BLOCKS", "DOCUMENTS", "COMMAND", "StaleClaim", 
 ROOT = Path(__file__).resolve().parents[3]
 #: The documents with generated blocks (paths relative to the repository root).
 DOCUMENTS = ("README.md", "docs/controllers.md", "docs/analysis.md", "docs/model.md", "docs/stepping.md",
-             "docs/errata.md", "docs/identification.md")
+             "docs/errata.md", "docs/identification.md", "docs/sweeps.md")
 _BEGIN = re.compile(r"^(?P<indent> *)<!-- begin generated (?P<name>[\w.-]+)(?: \((?P<command>[^)]*)\))? -->\n", re.M)
 #: The command a block of this module names in its begin marker (a block another tool writes names its own).
 COMMAND = "python3 -m flexarm.reporting.doc_numbers --write"
@@ -270,6 +270,14 @@ class Context:
         """Controller label -> row of the comparison on ``arm`` (default nominal)."""
         arm = arm or "nominal"
         return {r["controller"]: r for r in self.compare.rows if r["arm"] == arm}
+
+    @cached_property
+    def tradeoff(self) -> dict:
+        """``flexarm analyze tradeoff``'s result with its defaults (base-g0, the default scales, 10 s runs sampled every
+        5 ms, the report's fast run beside them; :func:`flexarm.analysis.tradeoff.run_tradeoff`, in this process)."""
+        from ..analysis.tradeoff import run_tradeoff
+
+        return run_tradeoff(self.folder() / "tradeoff", jobs=1, progress=False)
 
     @cached_property
     def shaper_design(self) -> dict:
@@ -662,6 +670,50 @@ def readme_compare(c: Context) -> list:
                 "such a run as the worst on every measure).",
                 k=str(len(failed)), n=str(len(c.compare.rows)))
     return out
+
+
+def sweeps_tradeoff(c: Context) -> list:
+    """docs/sweeps.md: what ``flexarm analyze tradeoff`` shows with its defaults (the move end and the residual tip
+    vibration against the servo's frequency scale s)."""
+    from ..analysis.tradeoff import DEFAULT_SCALES, DEFAULT_SCENARIO
+    from ..scenarios import load_scenario
+
+    d = c.tradeoff
+    rows = {p["scale"]: p for p in d["points"]}
+    claim(tuple(sorted(rows)) == tuple(DEFAULT_SCALES) and all(p["status"] == "completed" for p in rows.values()),
+          "every scale's run completes")
+    claim(all(d["finding"][k] for k in ("faster_servo_settles_sooner", "faster_servo_leaves_more_rms_vibration",
+                                        "faster_servo_leaves_more_peak_vibration")),
+          "the faster servo settles sooner and leaves more vibration")
+    scales = sorted(rows)
+    rms = [float(rows[s]["residual_rms_tip"]) for s in scales]
+    steady = [b / a for a, b in zip(rms[:-2], rms[1:-1])]  # up to s = 4
+    jump = rms[-1] / rms[-2]
+    claim(max(steady) < 3.0 < jump, "the RMS vibration grows steadily up to s = 4 and jumps from s = 4 to 5")
+    r1 = float(rows[1.0]["settling_time"]["r"])
+    claim(all(abs(s * float(rows[s]["settling_time"]["r"]) / r1 - 1.0) < 1e-3 for s in scales),
+          "r settles exactly s times faster")
+    phi = {s: float(rows[s]["settling_time"]["phi"]) for s in scales}
+    claim(phi[4.0] / phi[5.0] < 1.1 < phi[3.0] / phi[4.0], "φ stops improving near s = 5")
+    fast = d["report_fast"]
+    claim(abs(float(fast["move_end_time"]) / float(rows[5.0]["move_end_time"]) - 1) < 0.05
+          and abs(float(fast["residual_rms_tip"]) / rms[-1] - 1) < 0.05, "the report's fast run lies next to s = 5")
+    scenario = load_scenario(DEFAULT_SCENARIO)
+    w5 = 5.0 * scenario.servo.omega_phi
+    bend = _in_plane_frequency(scenario.reference.r, scenario=DEFAULT_SCENARIO)
+    claim(4.0 * scenario.servo.omega_phi < bend < w5, "ω_φ reaches the extended beam's first bending frequency at s = 5")
+    return fill("What the model shows ({scenario}, {t_end} s): the move end falls from {m0:.2g} s (s = 0.75) and "
+                "{m1:.2g} s (s = 1) to {m5:s3} s (s = 5) while the RMS residual tip vibration grows from {v0:.2g} µm "
+                "and {v1:.2g} µm to {v5:.2g} mm; growth is steady up to s = 4 and jumps by {jump:.2g}× from s = 4 to "
+                "5, where ω_φ = {w5:g} rad/s ({w5h:s3} Hz) reaches the first bending frequency of the extended beam "
+                "({wb:.3g} rad/s, {wbh:s3} Hz at r = {r:g} m). r settles exactly s times faster (its leadscrew loop "
+                "is the linear one the servo is designed for); φ stops improving near s = 5 for the same coupling. "
+                "The report's fast run (its own gains) lies next to the s = 5 point. This is the report's finding: "
+                "the faster servo settles sooner and leaves more vibration.",
+                scenario=DEFAULT_SCENARIO, t_end=f"{scenario.solver.t_end:g}",
+                m0=float(rows[0.75]["move_end_time"]), m1=float(rows[1.0]["move_end_time"]),
+                m5=float(rows[5.0]["move_end_time"]), v0=1e6 * rms[0], v1=1e6 * rms[1], v5=1e3 * rms[-1],
+                jump=jump, w5=float(w5), w5h=hz(w5), wb=bend, wbh=hz(bend), r=float(scenario.reference.r))
 
 
 # --------------------------------------------------------------------------- blocks: the designs
@@ -1638,6 +1690,7 @@ BLOCKS = {
     "controllers-speed": controllers_speed,
     "stepping-accuracy": stepping_accuracy,
     "stepping-agreement": stepping_agreement,
+    "sweeps-tradeoff": sweeps_tradeoff,
 }
 
 
