@@ -159,7 +159,10 @@ def fast_solver(s: PlanningStudy) -> list:
     peaks = plan.peak_efforts
     # no iteration counts or CPU times here: they differ between machines (benchmarks/bench_plan.py measures)
     claim(len(history) == 1, "the first plan is confirmed by the simulation (no re-plan)")
-    return fill("IPOPT converged on {n} intervals of degree {d}, and the simulation confirmed the first plan; peak "
+    # IPOPT's "optimal" or "acceptable" (Plan.success): which of the two can follow the CPU's last bits, so the
+    # text names neither
+    claim(plan.success, "IPOPT solved the plan's problem (optimal or acceptable)")
+    return fill("IPOPT solved the problem (to its optimal or acceptable level) on {n} intervals of degree {d}, and the simulation confirmed the first plan; peak "
                 "efforts F_c {f:.2f} N, T_c,θ {a:.2f} N·m, T_c,φ {b:.2f} N·m "
                 "(limits 20, 15, 15); the fastest flexible mode of the move {w:.0f} rad/s ({hz:.0f} Hz), the lowest "
                 "at the goal {w0:.1f} rad/s ({hz0:.2f} Hz).",
