@@ -558,3 +558,51 @@ def test_a_permission_error_while_writing_is_one_line_and_exit_2(monkeypatch, ca
     err = capsys.readouterr().err
     assert err == ("flexarm: error: cannot write '/somewhere/design.json': Permission denied: give a place you can "
                    "write (--out); what was written before is kept (files are written whole)\n")
+
+
+# ------------------------------------------------------------------ files written together (fileio.written_together)
+
+
+def test_files_written_together_land_at_the_blocks_end_or_not_at_all(tmp_path):
+    # a set of two files in a folder that holds an earlier set: a Ctrl-C or a failure between the two writes
+    # leaves the earlier set (without the set, the first new file stood beside the earlier second one)
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "a.png").write_text("earlier a")
+    (out / "b.json").write_text("earlier b")
+    before = snapshot(out)
+    for stop in (KeyboardInterrupt, OSError):
+        with pytest.raises(stop):
+            with fileio.written_together(out):
+                fileio.atomic_write_text(out / "a.png", "new a")
+                assert (out / "a.png").read_text() == "earlier a"  # not yet
+                assert fileio.current_path(out / "a.png").read_text() == "new a"  # where a reader finds it
+                if stop is KeyboardInterrupt:
+                    signal.raise_signal(signal.SIGINT)
+                raise stop
+        assert snapshot(out) == before  # the earlier set, and no temporary file
+    with fileio.written_together(out):
+        fileio.atomic_write_text(out / "a.png", "new a")
+        fileio.atomic_write_text(out / "sub" / "c.csv", "new c")  # a folder under it belongs to the set
+        elsewhere = tmp_path / "elsewhere.txt"
+        fileio.atomic_write_text(elsewhere, "at once")  # outside the folder: lands at once (a kernel cache)
+        assert elsewhere.read_text() == "at once" and not (out / "sub" / "c.csv").exists()
+        with fileio.written_together(out / "sub"):  # nested: joins the outer set
+            fileio.atomic_write_text(out / "b.json", "new b")
+        assert (out / "b.json").read_text() == "earlier b"
+    assert snapshot(out) == {"a.png": b"new a", "b.json": b"new b", "sub": "dir", "sub/c.csv": b"new c"}
+
+
+def test_files_written_together_never_replace_a_link(tmp_path):
+    out = tmp_path / "o"
+    out.mkdir()
+    target = tmp_path / "users.png"
+    target.write_text("the user's picture")
+    (out / "b.png").symlink_to(target)
+    (out / "a.png").write_text("earlier a")
+    before = snapshot(out)
+    with pytest.raises(flexarm.errors.ParameterError, match="b.png' is a symbolic link"):
+        with fileio.written_together(out):
+            fileio.atomic_write_text(out / "a.png", "new a")
+            fileio.atomic_write_text(out / "b.png", "new b")
+    assert snapshot(out) == before and target.read_text() == "the user's picture"

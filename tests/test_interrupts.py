@@ -239,24 +239,82 @@ def test_a_ctrl_c_between_tunes_outputs_leaves_them_of_one_tune(tmp_path, monkey
 
 
 def test_a_ctrl_c_between_compares_outputs_leaves_them_of_one_compare(tmp_path, monkeypatch, capsys):
-    # a folder compared before, compared again on a longer horizon; SIGINT right after the new compare.csv:
-    # compare.json and compare.html were the earlier compare's (the figures, drawn before, are not the point
-    # here: stand-ins, which keep the test cheap)
+    # a folder compared before, compared again on a longer horizon; SIGINT right after the new compare.csv, then
+    # right after the new tip_error.png: compare.json and compare.html were the earlier compare's (the figures
+    # too, drawn one by one, beside the earlier table and page); now the folder holds the earlier compare's
+    # files, every one.  The first figure is drawn (tip_error.png, SIGINT after it), the others stand in
     import flexarm.compare.report as report
+    import flexarm.presentation.figures as figures
 
-    stand_in = tmp_path / "figure.png"
-    stand_in.write_bytes(b"not drawn")
-    monkeypatch.setattr(report, "tip_figures", lambda runs, config, fig_dir: [])
-    monkeypatch.setattr(report, "measure_figure", lambda result, fig_dir: stand_in)
+    monkeypatch.setattr(report, "measure_figure", lambda result, fig_dir: _stand_in(fig_dir / "measures.png", result))
     out = tmp_path / "c"
     args = ["compare", "rigid", "--controllers", "servo", "--jobs", "1", "--quiet", "--out", str(out)]
     assert main([*args, "--set", "solver.t_end=0.2"]) == 0
-    before = {name: (out / name).read_bytes() for name in ("compare.csv", "compare.json", "compare.html")}
-    ctrl_c_after(monkeypatch, report, "atomic_write_text", named("compare.csv"))
-    assert main([*args, "--set", "solver.t_end=0.3"]) == 130
+    names = ("compare.csv", "compare.json", "compare.html", "figures/tip_error.png", "figures/tip_paths.png",
+             "figures/measures.png")
+    before = {name: (out / name).read_bytes() for name in names}
+    for owner, writer, name in ((figures, "atomic_write_bytes", "tip_error.png"),
+                                (report, "atomic_write_text", "compare.csv")):
+        with monkeypatch.context() as patch:
+            ctrl_c_after(patch, owner, writer, named(name))
+            assert main([*args, "--set", "solver.t_end=0.3"]) == 130
+        assert capsys.readouterr().err.strip().splitlines()[-1].startswith("flexarm: interrupted")
+        assert {name: (out / name).read_bytes() for name in names} == before  # the earlier compare's, all of them
+        assert not list(out.rglob(".*.tmp"))
+
+
+def _stand_in(path, result):
+    """A figure's stand-in that says which result it is of (its rows), written as the figure is."""
+    from flexarm.fileio import atomic_write_bytes
+
+    atomic_write_bytes(path, repr(result.rows).encode())
+    return path
+
+
+def test_a_ctrl_c_between_two_figures_of_an_analysis_leaves_the_earlier_set(tmp_path, monkeypatch, capsys):
+    # analyze frequencies, then stability, into one folder analysed before with other settings; SIGINT right after
+    # the first new figure: it stood beside the earlier analysis's other figures (and the stability map's
+    # dataset), a mix of two analyses; now the folder holds the earlier files, every one
+    import flexarm.presentation.figures as figures
+
+    out = tmp_path / "a"
+    frequencies = ["analyze", "frequencies", "base", "--out", str(out)]
+    stability = ["analyze", "stability", "base-g0", "--points", "1", "--quiet", "--out", str(out)]
+    assert main([*frequencies, "--count", "2"]) == 0
+    assert main([*stability, "--x-grid", "log:0.5:2:2", "--y-grid", "lin:0.5:1:2"]) == 0
+    capsys.readouterr()
+    before = snapshot(out)
+    assert sorted(before) == ["frequencies_vs_r.png", "mode_shapes_r1.png", "mode_shapes_r2.png",
+                              "stability_servo_scale_EI.nc", "stability_servo_scale_EI.png",
+                              "stability_servo_scale_mp.nc", "stability_servo_scale_mp.png"]
+    for argv, first in (([*frequencies, "--count", "3"], "frequencies_vs_r.png"),
+                        ([*stability, "--x-grid", "log:0.5:3:2", "--y-grid", "lin:0.5:1:2"],
+                         "stability_servo_scale_EI.png")):
+        with monkeypatch.context() as patch:
+            ctrl_c_after(patch, figures, "atomic_write_bytes", named(first))
+            assert main(argv) == 130
+        assert capsys.readouterr().err.strip().splitlines()[-1].startswith("flexarm: interrupted")
+        assert snapshot(out) == before  # the earlier analyses' files, and no temporary file
+
+
+@pytest.mark.parametrize("argv, first", [(["design", "fast"], "fig37_root_locus_r_fast.png"),
+                                         (["shaper", "fast", "--type", "zvd"], "sensitivity.png")],
+                         ids=["design", "shaper"])
+def test_a_ctrl_c_after_a_commands_first_figure_leaves_none_of_its_files(tmp_path, monkeypatch, capsys, argv, first):
+    # SIGINT right after the first figure: it stood in a new folder without the design's (shaper's) other files,
+    # in a folder designed before beside the earlier design.json; now the folder holds none of the new files
+    import flexarm.presentation.figures as figures
+
+    out = tmp_path / "o"
+    ctrl_c_after(monkeypatch, figures, "atomic_write_bytes", named(first))
+    assert main([*argv, "--out", str(out)]) == 130
     assert capsys.readouterr().err.strip().splitlines()[-1].startswith("flexarm: interrupted")
-    assert all((out / name).read_bytes() != old for name, old in before.items())  # all three are the new compare's
-    assert not list(out.glob(".*.tmp"))
+    assert not out.exists() or snapshot(out) == {}
+
+
+def snapshot(folder) -> dict:
+    """Every file under ``folder`` (hidden ones too: a temporary file left behind shows), by its bytes."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(Path(folder).rglob("*")) if p.is_file()}
 
 
 def test_a_ctrl_c_between_a_plans_files_leaves_them_of_one_plan(tmp_path, monkeypatch):

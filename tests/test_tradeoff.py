@@ -156,3 +156,20 @@ def test_the_curve_is_written_as_a_dataset_like_a_sweep(tradeoff):
     # the sweep under it is a dataset too, with the scales along its case dimension
     sweep = __import__("flexarm").load_sweep(data["sweep_dir"])
     assert sweep.sizes["case"] == len(SCALES) + 1 and (sweep.status == "completed").all()
+
+
+def test_a_ctrl_c_between_the_figure_and_the_data_leaves_no_figure_alone(tradeoff, tmp_path, monkeypatch, capsys):
+    # the sweep's runs done (a copy of the module's), the trade-off's files not yet written; SIGINT right after the
+    # figure: tradeoff.png stood alone, without the tradeoff.json it draws; now none of the three is written
+    import shutil
+
+    import flexarm.presentation.figures as figures
+    from ctrl_c import ctrl_c_after, named
+
+    out, args, _ = tradeoff
+    fresh = tmp_path / "t"
+    shutil.copytree(out / "sweep", fresh / "sweep")
+    ctrl_c_after(monkeypatch, figures, "atomic_write_bytes", named("tradeoff.png"))
+    assert main([*args[:args.index("--out")], "--out", str(fresh), "--quiet", "--jobs", "1"]) == 130
+    assert capsys.readouterr().err.strip().splitlines()[-1].startswith("flexarm: interrupted")
+    assert sorted(p.name for p in fresh.iterdir()) == ["sweep"] and not list(fresh.rglob(".*.tmp"))

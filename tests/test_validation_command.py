@@ -131,3 +131,16 @@ def test_validation_json_gives_hz_beside_every_frequency_in_rad_s(json_run):
     assert all(same(row[k], row[f"{k}_hz"]) for row in rows for k in list(row) if f"{k}_hz" in row)
     assert not [k for k in data["rotating"]["comparison"] if k.endswith("_hz")]  # λ, not rad/s: no Hz
     assert any("non-dimensional" in v for v in data["units"].values()) and "tip_V" in data["base_run"]["units"]
+
+
+def test_a_ctrl_c_between_two_figures_leaves_no_part_of_the_set(tmp_path, monkeypatch, capsys, studies):
+    # SIGINT right after the first figure: it stood in the folder without the other five and validation.json (in a
+    # folder validated before, beside the earlier validation's figures and numbers); now the folder holds none
+    import flexarm.presentation.figures as figures
+    from ctrl_c import ctrl_c_after, named
+
+    out = tmp_path / "val"
+    ctrl_c_after(monkeypatch, figures, "atomic_write_bytes", named("fem_convergence.png"))
+    assert main([*ARGS, "--out", str(out)]) == 130
+    assert capsys.readouterr().err.strip().splitlines()[-1].startswith("flexarm: interrupted")
+    assert not out.exists() or list(out.iterdir()) == []  # (no figure, no validation.json, no temporary file)

@@ -14,6 +14,7 @@ import re
 import tempfile
 import time
 from contextlib import contextmanager
+from contextvars import ContextVar
 from pathlib import Path
 
 from .interrupts import deferred
@@ -48,11 +49,136 @@ def atomic_path(path, suffix: str = ""):
         with open(tmp, "rb+") as fh:  # what the writer closed is on disk before the rename
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
+        together = _TOGETHER.get()
+        if together is not None and together.holds(path):
+            together.add(tmp, path)  # renamed in with the rest of its set (written_together)
+        else:
+            os.replace(tmp, path)
     except BaseException:
         if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+class _FileSet:
+    """The files of a :func:`written_together` block: each destination path and the temporary file that holds
+    its new content until the block ends."""
+
+    def __init__(self, folder: Path):
+        self.folder = Path(os.path.abspath(folder))
+        self.pending: dict[Path, str] = {}  # destination -> temporary, in the order they were written
+
+    def holds(self, path) -> bool:
+        """Whether ``path`` is in the set's folder (or a folder under it)."""
+        path = Path(os.path.abspath(path))
+        return path == self.folder or self.folder in path.parents
+
+    def add(self, tmp: str, path) -> None:
+        path = Path(os.path.abspath(path))
+        earlier = self.pending.pop(path, None)
+        self.pending[path] = tmp
+        if earlier is not None and earlier != tmp:  # written twice: the last content is the file's
+            _unlink_quietly(earlier)
+
+    def land(self) -> None:
+        """Rename every temporary file over its destination, with Ctrl-C held back (microseconds a file).
+
+        A destination that is a symbolic link is refused before any file lands: flexarm neither writes through
+        nor replaces a link it did not make."""
+        from .errors import ParameterError
+
+        for path in self.pending:
+            if path.is_symlink():
+                raise ParameterError(f"output file {str(path)!r} is a symbolic link: flexarm neither writes through "
+                                     "nor replaces a link it did not make, and wrote none of its files beside it; "
+                                     "remove the link or give another output folder")
+        with deferred():
+            parents = []
+            for path, tmp in list(self.pending.items()):
+                os.replace(tmp, path)
+                del self.pending[path]
+                if path.parent not in parents:
+                    parents.append(path.parent)
+        for parent in parents:
+            _fsync_dir(parent)
+
+    def discard(self) -> None:
+        """Remove the temporary files not renamed in: the destinations keep what they held."""
+        for tmp in self.pending.values():
+            _unlink_quietly(tmp)
+        self.pending.clear()
+
+
+def _unlink_quietly(path) -> None:
+    try:
+        os.unlink(path)
+    except FileNotFoundError:
+        pass
+
+
+_TOGETHER: ContextVar[_FileSet | None] = ContextVar("flexarm_written_together", default=None)
+
+
+@contextmanager
+def written_together(folder):
+    """Make the files written atomically into ``folder`` in this block land together, as it ends.
+
+    Every file that :func:`atomic_path` (so :func:`atomic_open`, :func:`atomic_write_text`,
+    :func:`atomic_write_bytes`, the figures' PNGs, NetCDF files) writes into ``folder`` or a folder under it
+    while the block runs is kept in its temporary file; when the block completes, all of them are renamed over
+    their destinations at once, with Ctrl-C held back (:func:`flexarm.interrupts.deferred`).  A block that
+    raises (a failure, a Ctrl-C) removes them instead, and the folder keeps every file it held before: a
+    command's figures, tables and pages are either all of the new result or all of the old one, never a mix of
+    two runs.  Files written elsewhere (a kernel cache) land at once, as outside the block.  A file read back
+    in the block (a page that embeds its figures) is read where it is now: :func:`current_path`.  Nested
+    blocks join the outermost one.
+
+    Parameters
+    ----------
+    folder : path-like
+        The output folder whose files belong together.
+
+    Yields
+    ------
+    None
+        The block writes its files as it would without it.
+    """
+    if _TOGETHER.get() is not None:
+        yield
+        return
+    files = _FileSet(Path(folder))
+    token = _TOGETHER.set(files)
+    try:
+        try:
+            yield
+        finally:
+            _TOGETHER.reset(token)
+        files.land()
+    except BaseException:
+        files.discard()
+        raise
+
+
+def current_path(path) -> Path:
+    """Where the content last written to ``path`` is now: its temporary file while a :func:`written_together`
+    block holds it back, else ``path`` itself.
+
+    Parameters
+    ----------
+    path : path-like
+        A file's destination.
+
+    Returns
+    -------
+    pathlib.Path
+        The file to read for ``path``'s newest content.
+    """
+    together = _TOGETHER.get()
+    if together is not None:
+        tmp = together.pending.get(Path(os.path.abspath(path)))
+        if tmp is not None:
+            return Path(tmp)
+    return Path(path)
 
 
 def atomic_write_text(path, text: str) -> None:

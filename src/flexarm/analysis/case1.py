@@ -134,7 +134,7 @@ def case1_section(study, out_dir, r_values=R_VALUES):
     when present (else run here), with its output grid and horizon; the EI1 variants are run here (their
     results go into ``case1.json`` only, not into run folders of their own).
     """
-    from ..fileio import atomic_write_text
+    from ..fileio import atomic_write_text, written_together
     from ..presentation.section import Figure, Section, Table
     from ..runner import run
     from ..scenarios import load_scenario
@@ -163,10 +163,12 @@ def case1_section(study, out_dir, r_values=R_VALUES):
         metrics[f"{f:g}"] = {**tip_metrics(res, settle), "EI1": EI1 * f,
                              "difference_from_case2": _differences(res, base), "status": res.status,
                              "message": res.message, "steps": res.solver_stats.get("steps")}
-    figs = _figures(freq, sag, [("case 2 (beam 1 rigid)", base, "k-")]
-                    + [(f"case 1, EI1 × {f:g}", res, f"C{c}-") for c, (f, res) in enumerate(runs)], out_dir)
-    atomic_write_text(out_dir / "case1.json", json.dumps({"frequencies": freq, "static_sag": sag, "runs": metrics,
-                                                          "EI1_N_m2": EI1, "settle_from_s": settle}, indent=1))
+    with written_together(out_dir):  # the figures and case1.json land as one set (a Ctrl-C: the earlier set)
+        figs = _figures(freq, sag, [("case 2 (beam 1 rigid)", base, "k-")]
+                        + [(f"case 1, EI1 × {f:g}", res, f"C{c}-") for c, (f, res) in enumerate(runs)], out_dir)
+        atomic_write_text(out_dir / "case1.json", json.dumps({"frequencies": freq, "static_sag": sag,
+                                                              "runs": metrics, "EI1_N_m2": EI1,
+                                                              "settle_from_s": settle}, indent=1))
     r = freq["r"]
     head = ["r [m]", "case 2 ω1 [rad/s]"] + [f"EI1 × {f:g}: ω1 [rad/s] (ratio)" for f in EI1_FACTORS] + \
         ["case 2 ω2 [rad/s]"] + [f"EI1 × {f:g}: ω2 [rad/s] (ratio)" for f in EI1_FACTORS]

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..fileio import atomic_write_text
+from ..fileio import atomic_write_text, written_together
 from ..labels import hz, tex_symbol
 from ..json_values import jsonable
 
@@ -134,26 +134,28 @@ def run_tradeoff(out_dir, scenario: str = DEFAULT_SCENARIO, scales=DEFAULT_SCALE
         else:
             rows.append(row)
     rows.sort(key=lambda r: r["scale"])
-    figure = plot_tradeoff(rows, fast, out_dir / "tradeoff.png",
-                           title=f"{scenario}: servo frequency scale s (ω × s, K$^I$ × s³)")
-    dataset = write_tradeoff_dataset(rows, out_dir / "tradeoff.nc", scenario)
-    data = {
-        "scenario": scenario,
-        "overrides": list(sweep.overrides),
-        "scales": [r["scale"] for r in rows],
-        "settling_definition": "time after which |x − reference| stays within 2 % of the move (inf: not within "
-                               "the horizon)",
-        "vibration_definition": "tip deflection about its mean after the slowest axis has settled; peak and RMS "
-                                "of the magnitude sqrt(dV² + dW²), m (nan: the move did not end in the horizon)",
-        "points": rows,
-        "report_fast": fast,
-        "finding": finding(rows),
-        "figure": str(figure),
-        "dataset": dataset,
-        "sweep_dir": str(out_dir / "sweep"),
-        "sweep": outcome.summary(),
-    }
-    atomic_write_text(out_dir / "tradeoff.json", json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n")
+    # the figure, the dataset and tradeoff.json land as one set (a Ctrl-C or a failure: the earlier set)
+    with written_together(out_dir):
+        figure = plot_tradeoff(rows, fast, out_dir / "tradeoff.png",
+                               title=f"{scenario}: servo frequency scale s (ω × s, K$^I$ × s³)")
+        dataset = write_tradeoff_dataset(rows, out_dir / "tradeoff.nc", scenario)
+        data = {
+            "scenario": scenario,
+            "overrides": list(sweep.overrides),
+            "scales": [r["scale"] for r in rows],
+            "settling_definition": "time after which |x − reference| stays within 2 % of the move (inf: not within "
+                                   "the horizon)",
+            "vibration_definition": "tip deflection about its mean after the slowest axis has settled; peak and RMS "
+                                    "of the magnitude sqrt(dV² + dW²), m (nan: the move did not end in the horizon)",
+            "points": rows,
+            "report_fast": fast,
+            "finding": finding(rows),
+            "figure": str(figure),
+            "dataset": dataset,
+            "sweep_dir": str(out_dir / "sweep"),
+            "sweep": outcome.summary(),
+        }
+        atomic_write_text(out_dir / "tradeoff.json", json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n")
     return data
 
 

@@ -34,7 +34,7 @@ def _text_table(table) -> str:
 def execute(args) -> int:
     from ..analysis.servo_design import servo_design
     from ..reporting.servo_design import root_locus_figures, servo_design_section
-    from ..fileio import atomic_write_text
+    from ..fileio import atomic_write_text, written_together
     from . import load_variant, output_folder
 
     config = load_variant(args).config
@@ -43,9 +43,10 @@ def execute(args) -> int:
     design = servo_design(config)
     record = design.to_dict()
     if args.out:
-        figures = root_locus_figures(config, args.out)
-        record["figures"] = [p.name for p in figures]
-        atomic_write_text(Path(args.out) / "design.json", json.dumps(record, indent=2, allow_nan=False) + "\n")
+        with written_together(args.out):  # the figures and design.json land as one set (a Ctrl-C: the earlier set)
+            figures = root_locus_figures(config, args.out)
+            record["figures"] = [p.name for p in figures]
+            atomic_write_text(Path(args.out) / "design.json", json.dumps(record, indent=2, allow_nan=False) + "\n")
         print(f"flexarm: wrote {len(figures)} root-locus figures and design.json to {args.out}", file=sys.stderr)
     if args.json:
         print(json.dumps(record, indent=2))

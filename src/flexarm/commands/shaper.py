@@ -112,17 +112,18 @@ def execute(args) -> int:
         config = load_scenario(args.scenario, list(args.overrides) + [f"shaper.type={args.type or 'zvd'}"])
     design = shaper_design(config)
     if args.out is not None:
-        from ..fileio import atomic_write_text
+        from ..fileio import atomic_write_text, written_together
         from ..reporting.shaping_figures import sensitivity_figure
 
         args.out.mkdir(parents=True, exist_ok=True)
-        targeted = [m for e in design["axes"].values() for m in e["targeted"]]
-        if targeted:
-            m = targeted[0]
-            path = sensitivity_figure(args.out / "sensitivity.png", m["omega_rad_s"], max(m["zeta"], 0.0),
-                                      chosen=design["type"], v_tol=config.shaper.ei_vtol)
-            design["figure"] = str(path)
-        atomic_write_text(args.out / "shaper.json", json.dumps(design, indent=2) + "\n")
+        with written_together(args.out):  # the figure and shaper.json land as one set (a Ctrl-C: the earlier set)
+            targeted = [m for e in design["axes"].values() for m in e["targeted"]]
+            if targeted:
+                m = targeted[0]
+                path = sensitivity_figure(args.out / "sensitivity.png", m["omega_rad_s"], max(m["zeta"], 0.0),
+                                          chosen=design["type"], v_tol=config.shaper.ei_vtol)
+                design["figure"] = str(path)
+            atomic_write_text(args.out / "shaper.json", json.dumps(design, indent=2) + "\n")
     if args.json:
         print(json.dumps(design, indent=2))
     else:

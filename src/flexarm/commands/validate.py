@@ -28,7 +28,7 @@ def add_arguments(parser) -> None:
 
 def execute(args) -> int:
     from ..errors import ParameterError
-    from ..validation.report import checks, checks_text, compute, numbers, write_figures, write_json
+    from ..validation.report import checks, checks_text, compute, numbers, write_outputs
 
     from ..parameters.model import MAX_MODES
     from . import output_folder
@@ -37,8 +37,7 @@ def execute(args) -> int:
         raise ParameterError(f"--max-n {args.max_n} is out of range: must be an integer >= 1 and <= {MAX_MODES}")
     output_folder(args.out, marks=("validation.json", "fem_convergence.png"), writer="flexarm validate")
     results = compute(quick=args.quick, max_n=args.max_n, log=lambda s: print(f"flexarm: {s}", file=sys.stderr))
-    paths = write_figures(results, args.out)
-    path = write_json(results, args.out / "validation.json")
+    paths, path = write_outputs(results, args.out)
     verdicts = checks(results)
     if args.json:
         print(json.dumps(numbers(results), indent=2))

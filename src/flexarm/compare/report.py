@@ -17,8 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..fileio import atomic_write_text
-from ..interrupts import deferred
+from ..fileio import atomic_write_text, written_together
 from ..labels import frequency_text, hz
 from ..json_values import jsonable
 
@@ -434,60 +433,61 @@ def write_report(result, out: Path, config) -> dict:
         if a.parameter:
             section, _, leaf = a.parameter.partition(".")
             result.sweeps.setdefault("nominal_values", {})[a.parameter] = float(getattr(getattr(config, section), leaf))
-    result.verdicts = verdicts(result)
-    runs = _load_nominal(result)
-    figures = tip_figures(runs, config, fig_dir)
-    figures.append(measure_figure(result, fig_dir))
-    rob = robustness_figure(result, fig_dir)
-    csv_text = _csv(result)
-    sentences = [_sentence(v, len(result.arms)) for v in result.verdicts if v["metric"] in HEADLINE]
-    sentences += failure_sentences(result.rows)
-    sentences += warning_sentences(runs)
-    summary = {"scenario": result.scenario, "controllers": [c.label for c in result.controllers],
-               "arms": [{"name": a.name, "parameter": a.parameter, "value": a.value, "design_pinned": a.design_pinned}
-                        for a in result.arms],
-               "rows": result.rows, "verdicts": result.verdicts, "summary": sentences, "failed": result.failed,
-               "sweeps": result.sweeps}
-    json_text = json.dumps(jsonable(summary), indent=2) + "\n"
-    measures_text = ("Measures (definitions in docs/controllers.md): tip error e = |p_tip − p_goal|, p_goal the rigid "
-                     "tip at the references; tip settling = the time after which e stays within the band; residual "
-                     "tip vibration = the largest tip deflection |(V, W)| about its mean once the joints have "
-                     "settled (slowest axis within 2 %); late tip error = the largest e over the last 20 % of the "
-                     "run; peak deflection = largest |(V, W)|; joint settling and overshoot of the joints; efforts = "
-                     "largest |input|. 'never': not within the run's horizon; 'failed': the run stopped (see below).")
-    pinned = [a for a in result.arms if a.parameter and not a.design_pinned]
-    arms_text = (f"{len(result.arms)} arms: " + ", ".join(a.name for a in result.arms) +
-                 ". Every controller is designed on the nominal arm (model-based designs: [design] pinned) and "
-                 "evaluated on the nonlinear model of each arm." +
-                 (f" Perturbations of {', '.join(sorted({a.parameter for a in pinned}))} change the design too."
-                  if pinned else ""))
-    sections = [Section("Who wins what", paragraphs=sentences + [arms_text]),
-                Section("Nominal arm", paragraphs=[measures_text],
-                        tables=[Table("Measures on the nominal arm", _header(),
-                                      _table_rows(result, lambda a: a == "nominal"))],
-                        figures=[Figure(p, "", c) for p, c in zip(figures, (
-                            "Tip distance from the goal against time, nominal arm (log scale; dotted line 1 mm).",
-                            "Tip paths overlaid: top view, side view, and the tip about the goal in the goal's body "
-                            "axes j (in the plane of θ) and k over the second half of the run (mm).",
-                            "Headline measures on the nominal arm (hatched: never within the horizon)."))])]
-    if len(result.arms) > 1:
-        sections.append(Section("Perturbed arms", tables=[Table("Measures on every arm", _header(),
-                                                                 _table_rows(result))],
-                                figures=[Figure(rob, "", "Tip settling to 1 mm and residual tip vibration against each "
-                                                         "perturbed parameter.")] if rob else []))
-    sections.append(Section("Controllers", tables=[Table("What each controller is (from the run records)",
-                                                         ["controller", "design"], _controller_notes(runs))]))
-    failed = [r for r in result.rows if r["status"] != "completed"]
-    if failed:
-        sections.append(Section("Failed runs", tables=[Table("Runs that did not complete", ["controller", "arm", "error"],
-                                                             [[r["controller"], r["arm"], r["error"]] for r in failed])]))
-    title = f"flexarm compare: {result.scenario}"
-    intro = [f"Scenario '{result.scenario}', controllers {', '.join(c.label for c in result.controllers)}, on "
-             "flexarm's nonlinear arm. Runs, records and time series: nominal/ and perturbed/ next to this file."]
-    html_text = render_html(sections, title, intro)
-    # the table, the summary and the page with Ctrl-C held back (milliseconds): one between them left, in a
-    # folder compared before, the new compare.csv beside the earlier compare's compare.json and page
-    with deferred():
+    # the figures, the table, the summary and the page land as one set (written_together): a Ctrl-C or a failure
+    # between two of them left, in a folder compared before, new figures (or a new compare.csv) beside the earlier
+    # compare's summary and page
+    with written_together(out):
+        result.verdicts = verdicts(result)
+        runs = _load_nominal(result)
+        figures = tip_figures(runs, config, fig_dir)
+        figures.append(measure_figure(result, fig_dir))
+        rob = robustness_figure(result, fig_dir)
+        csv_text = _csv(result)
+        sentences = [_sentence(v, len(result.arms)) for v in result.verdicts if v["metric"] in HEADLINE]
+        sentences += failure_sentences(result.rows)
+        sentences += warning_sentences(runs)
+        summary = {"scenario": result.scenario, "controllers": [c.label for c in result.controllers],
+                   "arms": [{"name": a.name, "parameter": a.parameter, "value": a.value, "design_pinned": a.design_pinned}
+                            for a in result.arms],
+                   "rows": result.rows, "verdicts": result.verdicts, "summary": sentences, "failed": result.failed,
+                   "sweeps": result.sweeps}
+        json_text = json.dumps(jsonable(summary), indent=2) + "\n"
+        measures_text = ("Measures (definitions in docs/controllers.md): tip error e = |p_tip − p_goal|, p_goal the rigid "
+                         "tip at the references; tip settling = the time after which e stays within the band; residual "
+                         "tip vibration = the largest tip deflection |(V, W)| about its mean once the joints have "
+                         "settled (slowest axis within 2 %); late tip error = the largest e over the last 20 % of the "
+                         "run; peak deflection = largest |(V, W)|; joint settling and overshoot of the joints; efforts = "
+                         "largest |input|. 'never': not within the run's horizon; 'failed': the run stopped (see below).")
+        pinned = [a for a in result.arms if a.parameter and not a.design_pinned]
+        arms_text = (f"{len(result.arms)} arms: " + ", ".join(a.name for a in result.arms) +
+                     ". Every controller is designed on the nominal arm (model-based designs: [design] pinned) and "
+                     "evaluated on the nonlinear model of each arm." +
+                     (f" Perturbations of {', '.join(sorted({a.parameter for a in pinned}))} change the design too."
+                      if pinned else ""))
+        sections = [Section("Who wins what", paragraphs=sentences + [arms_text]),
+                    Section("Nominal arm", paragraphs=[measures_text],
+                            tables=[Table("Measures on the nominal arm", _header(),
+                                          _table_rows(result, lambda a: a == "nominal"))],
+                            figures=[Figure(p, "", c) for p, c in zip(figures, (
+                                "Tip distance from the goal against time, nominal arm (log scale; dotted line 1 mm).",
+                                "Tip paths overlaid: top view, side view, and the tip about the goal in the goal's body "
+                                "axes j (in the plane of θ) and k over the second half of the run (mm).",
+                                "Headline measures on the nominal arm (hatched: never within the horizon)."))])]
+        if len(result.arms) > 1:
+            sections.append(Section("Perturbed arms", tables=[Table("Measures on every arm", _header(),
+                                                                     _table_rows(result))],
+                                    figures=[Figure(rob, "", "Tip settling to 1 mm and residual tip vibration against each "
+                                                             "perturbed parameter.")] if rob else []))
+        sections.append(Section("Controllers", tables=[Table("What each controller is (from the run records)",
+                                                             ["controller", "design"], _controller_notes(runs))]))
+        failed = [r for r in result.rows if r["status"] != "completed"]
+        if failed:
+            sections.append(Section("Failed runs", tables=[Table("Runs that did not complete", ["controller", "arm", "error"],
+                                                                 [[r["controller"], r["arm"], r["error"]] for r in failed])]))
+        title = f"flexarm compare: {result.scenario}"
+        intro = [f"Scenario '{result.scenario}', controllers {', '.join(c.label for c in result.controllers)}, on "
+                 "flexarm's nonlinear arm. Runs, records and time series: nominal/ and perturbed/ next to this file."]
+        html_text = render_html(sections, title, intro)
         paths = {"csv": atomic_write_path(out / "compare.csv", csv_text),
                  "json": atomic_write_path(out / "compare.json", json_text),
                  "html": atomic_write_path(out / "compare.html", html_text)}

@@ -14,7 +14,7 @@ import mimetypes
 import re
 from pathlib import Path
 
-from ..fileio import atomic_write_text
+from ..fileio import atomic_write_text, current_path
 from .section import Figure, Page, Section, Table
 
 __all__ = ["render_html", "write_html"]
@@ -62,7 +62,8 @@ def _anchor(title: str, used: set) -> str:
 
 def _data_uri(path: Path) -> str:
     mime = mimetypes.guess_type(str(path))[0] or "application/octet-stream"
-    return f"data:{mime};base64," + base64.b64encode(Path(path).read_bytes()).decode("ascii")
+    # (current_path: a figure written in the same set as the page is still in its temporary file)
+    return f"data:{mime};base64," + base64.b64encode(current_path(path).read_bytes()).decode("ascii")
 
 
 def _verdict_class(cell: str) -> str:
@@ -106,7 +107,7 @@ class _Renderer:
         link = f'<p class="page-link"><a href="{_esc(p.href)}">{_esc(p.caption)}</a></p>'
         if not p.embed:
             return link
-        doc = Path(p.path).read_text(encoding="utf-8")
+        doc = current_path(p.path).read_text(encoding="utf-8")
         return (link + f'<iframe class="embedded-page" title="{_esc(p.caption)}" sandbox="allow-scripts" '
                 f'srcdoc="{_esc(doc)}"></iframe>')
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import labels
+from ..fileio import written_together
 from ..presentation.figures import plt, save_figure
 
 _SERVO_STYLES = {"r": ("k", ":"), "theta": ("0.45", "--"), "phi": ("tab:purple", "-.")}
@@ -136,16 +137,20 @@ def frequency_study(config, out_dir, r_values=None, rigid_angles=(0.0, 0.0), rat
     theta, phi = rigid_angles
     sweep = frequency_sweep(config, r_values, rates, theta, phi, parameter, values)
     omega = servo_frequencies(config)
-    paths = [frequency_figure(sweep, omega, out_dir / "frequencies_vs_r.png",
-                              title=f"{config.name}: flexible frequencies vs r (θ = {theta:g} rad) and servo ω")]
     plant = FlexibleArm.from_config(config)
-    modes = []
-    for r in sorted({float(config.initial.r), float(config.reference.r)}):
-        m = modal_analysis(plant, (r, theta, phi), rates)
-        modes.append(m.to_dict())
-        paths.append(mode_shape_figure(m, out_dir / f"mode_shapes_r{r:g}.png"))
-    closed = closed_loop_sweep(config, r_values[:: max(1, len(r_values) // 10)], theta, phi, parameter, values)
-    held = trajectory_stability(config, points=1)
+    # the figures land as one set at the study's end: a Ctrl-C or a failure between two of them leaves the earlier
+    # study's (a new frequencies_vs_r.png beside the earlier study's mode shapes was a mix of two studies)
+    with written_together(out_dir):
+        paths = [frequency_figure(sweep, omega, out_dir / "frequencies_vs_r.png",
+                                  title=f"{config.name}: flexible frequencies vs r (θ = {theta:g} rad) and servo ω")]
+        modes = []
+        for r in sorted({float(config.initial.r), float(config.reference.r)}):
+            m = modal_analysis(plant, (r, theta, phi), rates)
+            modes.append(m.to_dict())
+            paths.append(mode_shape_figure(m, out_dir / f"mode_shapes_r{r:g}.png"))
+        # (in the block: a failure of the closed-loop study leaves no figures of a study that did not finish)
+        closed = closed_loop_sweep(config, r_values[:: max(1, len(r_values) // 10)], theta, phi, parameter, values)
+        held = trajectory_stability(config, points=1)
     return {"scenario": config.name, "servo_omega_rad_s": omega,
             "servo_hz": {axis: labels.hz(w) for axis, w in omega.items()}, "sweep": sweep, "modes": modes,
             "closed_loop_vs_r": closed, "closed_loop_at_reference": held["points"][0],
@@ -202,53 +207,56 @@ def stability_study(config, out_dir, maps=None, points: int = 5, grids: dict | N
     out_dir = Path(out_dir)
     grids = grids or {}
     results = []
-    for x_name, y_name in maps or DEFAULT_MAPS:
-        marks = report_marks(config, x_name, y_name)
-        xs, ys = grid(x_name, grids.get(x_name)), grid(y_name, grids.get(y_name))
-        step, bar = progress, None
-        if log is not None:
-            log(f"stability over {x_name} x {y_name}: {len(xs)} x {len(ys)} grid, {points} operating points each")
-            if progress is None:
-                from ..progress import Progress
+    # every map's figure and dataset land as one set at the end: a Ctrl-C or a failure in the second map
+    # leaves the earlier study's files, not a new first map beside an earlier second one
+    with written_together(out_dir):
+        for x_name, y_name in maps or DEFAULT_MAPS:
+            marks = report_marks(config, x_name, y_name)
+            xs, ys = grid(x_name, grids.get(x_name)), grid(y_name, grids.get(y_name))
+            step, bar = progress, None
+            if log is not None:
+                log(f"stability over {x_name} x {y_name}: {len(xs)} x {len(ys)} grid, {points} operating points each")
+                if progress is None:
+                    from ..progress import Progress
 
-                bar = Progress(len(xs) * len(ys), label=f"flexarm: {x_name} x {y_name}", unit="points",
-                               delay=2.0)
-                step = lambda done, total: bar.update(done)  # noqa: E731
-        smap = stability_map(config, x_name, xs, y_name, ys, points=points, marks=marks, progress=step)
-        if bar is not None:
-            bar.close()
-        # a mark that is a scenario of its own is judged with its own configuration (its own gains)
-        for name in list(smap.marks):
-            if name != config.name:
-                own = trajectory_stability(load_scenario(name), points=points)
-                mx, my, _, _ = smap.marks[name]
-                smap.marks[name] = (mx, my, own["growth_rate"], own["verdict"])
-        stem = f"stability_{x_name.split('.')[-1]}_{y_name.split('.')[-1]}"
-        path = stability_map_figure(
-            smap, out_dir / f"{stem}.png", log_x=DEFAULT_GRIDS.get(x_name, ("lin",))[0] == "log",
-            log_y=DEFAULT_GRIDS.get(y_name, ("lin",))[0] == "log",
-            title=f"{config.name}: closed-loop stability, {points} operating points on the path")
-        entry = smap.to_dict()
-        entry["boundary"] = smap.boundary()
-        entry["figure"] = str(path)
-        entry["dataset"] = smap.write_dataset(out_dir / f"{stem}.nc")  # the sweep dataset form (data extra)
-        if check:
-            entry["nonlinear_checks"] = []
-            for name, (mx, my, _, _) in smap.marks.items():
-                cfg = config if name == config.name else load_scenario(name)
-                worst = trajectory_stability(cfg, points=points)["worst_point"]
-                rigid = (worst["r"], worst["theta"], worst["phi"])
-                entry["nonlinear_checks"].append({"mark": name, **perturbation_check(cfg, rigid, t_end=6.0)})
-            bad = np.argwhere(smap.verdicts == "unstable")
-            if bad.size:  # the unstable cell of the slowest servo (cheapest to simulate), most unstable in its column
-                j = bad[:, 1].min()
-                i = max((b[0] for b in bad if b[1] == j), key=lambda i: smap.growth[i, j])
-                cfg = configured(configured(config, y_name, smap.y_values[i]), x_name, smap.x_values[j])
-                worst = trajectory_stability(cfg, points=points)["worst_point"]
-                rigid = (worst["r"], worst["theta"], worst["phi"])
-                entry["nonlinear_checks"].append({"mark": f"grid ({smap.x_values[j]:.3g}, {smap.y_values[i]:.3g})",
-                                                  **perturbation_check(cfg, rigid, t_end=6.0)})
-        results.append(entry)
+                    bar = Progress(len(xs) * len(ys), label=f"flexarm: {x_name} x {y_name}", unit="points",
+                                   delay=2.0)
+                    step = lambda done, total: bar.update(done)  # noqa: E731
+            smap = stability_map(config, x_name, xs, y_name, ys, points=points, marks=marks, progress=step)
+            if bar is not None:
+                bar.close()
+            # a mark that is a scenario of its own is judged with its own configuration (its own gains)
+            for name in list(smap.marks):
+                if name != config.name:
+                    own = trajectory_stability(load_scenario(name), points=points)
+                    mx, my, _, _ = smap.marks[name]
+                    smap.marks[name] = (mx, my, own["growth_rate"], own["verdict"])
+            stem = f"stability_{x_name.split('.')[-1]}_{y_name.split('.')[-1]}"
+            path = stability_map_figure(
+                smap, out_dir / f"{stem}.png", log_x=DEFAULT_GRIDS.get(x_name, ("lin",))[0] == "log",
+                log_y=DEFAULT_GRIDS.get(y_name, ("lin",))[0] == "log",
+                title=f"{config.name}: closed-loop stability, {points} operating points on the path")
+            entry = smap.to_dict()
+            entry["boundary"] = smap.boundary()
+            entry["figure"] = str(path)
+            entry["dataset"] = smap.write_dataset(out_dir / f"{stem}.nc")  # the sweep dataset form (data extra)
+            if check:
+                entry["nonlinear_checks"] = []
+                for name, (mx, my, _, _) in smap.marks.items():
+                    cfg = config if name == config.name else load_scenario(name)
+                    worst = trajectory_stability(cfg, points=points)["worst_point"]
+                    rigid = (worst["r"], worst["theta"], worst["phi"])
+                    entry["nonlinear_checks"].append({"mark": name, **perturbation_check(cfg, rigid, t_end=6.0)})
+                bad = np.argwhere(smap.verdicts == "unstable")
+                if bad.size:  # the unstable cell of the slowest servo (cheapest to simulate), most unstable in its column
+                    j = bad[:, 1].min()
+                    i = max((b[0] for b in bad if b[1] == j), key=lambda i: smap.growth[i, j])
+                    cfg = configured(configured(config, y_name, smap.y_values[i]), x_name, smap.x_values[j])
+                    worst = trajectory_stability(cfg, points=points)["worst_point"]
+                    rigid = (worst["r"], worst["theta"], worst["phi"])
+                    entry["nonlinear_checks"].append({"mark": f"grid ({smap.x_values[j]:.3g}, {smap.y_values[i]:.3g})",
+                                                      **perturbation_check(cfg, rigid, t_end=6.0)})
+            results.append(entry)
     return {"scenario": config.name, "maps": results}
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ..analysis.servo_design import AXIS_SYMBOLS, KI_UNITS, ROOT_LOCUS_FIGURES, TIME_CONSTANTS_TO_SETTLE, servo_design
 from ..controllers.integral_state_feedback import AXES
+from ..fileio import written_together
 from ..labels import frequency_text, hz
 from ..presentation.section import Section
 
@@ -29,11 +30,12 @@ def root_locus_figures(config, out_dir, suffix: str | None = None) -> list[Path]
     tail = f"_{suffix}" if suffix else ""
     out_dir = Path(out_dir)
     paths = []
-    for axis, ax_design in design.axes.items():
-        number = ROOT_LOCUS_FIGURES[axis]
-        path = out_dir / f"fig{number}_root_locus_{axis}{tail}.png"
-        title = f"Figure {number}. Root locus for {AXIS_SYMBOLS[axis]}" + (f" ({config.name})" if tail else "")
-        paths.append(plot_root_locus(ax_design, path, title))
+    with written_together(out_dir):  # the three land as one set (a Ctrl-C between two: the earlier three)
+        for axis, ax_design in design.axes.items():
+            number = ROOT_LOCUS_FIGURES[axis]
+            path = out_dir / f"fig{number}_root_locus_{axis}{tail}.png"
+            title = f"Figure {number}. Root locus for {AXIS_SYMBOLS[axis]}" + (f" ({config.name})" if tail else "")
+            paths.append(plot_root_locus(ax_design, path, title))
     return paths
 
 

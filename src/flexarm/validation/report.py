@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..fileio import atomic_write_text
+from ..fileio import atomic_write_text, written_together
 from ..labels import axis_label, hz
 from ..json_values import jsonable
 
@@ -197,6 +197,31 @@ def numbers(results: dict) -> dict:
     out["base_run"] = summary(results["base_run"])
     out["checks"] = checks(results)
     return _with_hz(jsonable(out, nonfinite="null"))
+
+
+def write_outputs(results: dict, out_dir) -> tuple[dict, Path]:
+    """Write the figures and ``validation.json`` into ``out_dir`` as one set.
+
+    They land together when the last is written (:func:`flexarm.fileio.written_together`): a Ctrl-C or a
+    failure between two figures leaves the folder's earlier figures and ``validation.json``, never new figures
+    beside the numbers of an earlier validation.
+
+    Parameters
+    ----------
+    results : dict
+        Output of :func:`compute`.
+    out_dir : path-like
+        The output folder.
+
+    Returns
+    -------
+    tuple of (dict, pathlib.Path)
+        The figures' paths by key (:func:`write_figures`) and the path of ``validation.json``.
+    """
+    with written_together(out_dir):
+        paths = write_figures(results, out_dir)
+        path = write_json(results, Path(out_dir) / "validation.json")
+    return paths, path
 
 
 def write_json(results: dict, path) -> Path:
@@ -509,8 +534,7 @@ def validation_section(out_dir, quick: bool = False, results: dict | None = None
     """
     if results is None:
         results = compute(quick=quick)
-    paths = write_figures(results, out_dir)
-    write_json(results, Path(out_dir) / "validation.json")
+    paths, _ = write_outputs(results, out_dir)
     return section_from(results, paths)
 
 
