@@ -606,3 +606,96 @@ def test_files_written_together_never_replace_a_link(tmp_path):
             fileio.atomic_write_text(out / "a.png", "new a")
             fileio.atomic_write_text(out / "b.png", "new b")
     assert snapshot(out) == before and target.read_text() == "the user's picture"
+
+
+def test_a_set_with_a_record_replaces_only_the_files_it_recorded(tmp_path):
+    # the record (name -> SHA-256, as run.json's files.sha256) proves which files are flexarm's: the next set replaces
+    # them and removes those it does not write again (an earlier set's figure of another r was left beside the new
+    # ones), and refuses, writing nothing, a file of the same name that is not as recorded (the user's, or edited)
+    out, record = tmp_path / "o", ".flexarm-x.json"
+
+    def write(*names, replaces=True):
+        with fileio.written_together(out, record=record, replaces=replaces):
+            for name in names:
+                fileio.atomic_write_text(out / name, f"new {name}")
+
+    write("a.png", "b.png", "sub/c.png")
+    assert json.loads((out / record).read_text())["files"].keys() == {"a.png", "b.png", "sub/c.png"}
+    (out / "mine.png").write_text("the user's")
+    write("a.png", "b.png", replaces=False)  # stability's maps: the others stay
+    assert (out / "sub" / "c.png").is_file()
+    write("a.png", "b.png", "sub/c.png")
+    write("a.png")
+    assert sorted(p.name for p in out.rglob("*") if p.is_file()) == [record, "a.png", "mine.png"]
+    (out / "b.png").write_text("the user's b")  # not of the set now: never recorded as this content
+    (out / "a.png").write_text("edited by hand")
+    before = snapshot(out)
+    with pytest.raises(flexarm.errors.ParameterError, match="'a.png', 'b.png' there are not files flexarm can tell"):
+        write("a.png", "b.png")
+    assert snapshot(out) == before  # nothing landed, no temporary file
+    (out / record).write_text("a note of the user's\n")
+    with pytest.raises(flexarm.errors.ParameterError, match="is not flexarm's record"):
+        write("c.png")
+    assert not (out / "c.png").exists()
+
+
+def test_a_record_cannot_make_flexarm_remove_a_file_outside_its_folder(tmp_path):
+    # a record edited to name files elsewhere (or through a link): none of them is removed, whatever its digest
+    out, record = tmp_path / "o", ".flexarm-x.json"
+    outside = tmp_path / "outside.png"
+    outside.write_text("the user's")
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / "elsewhere" / "x.png").write_text("the user's")
+    out.mkdir()
+    (out / "linked").symlink_to(tmp_path / "elsewhere")
+    digest = fileio.file_digest(outside)
+    (out / record).write_text(json.dumps({"flexarm_files": 1, "files": {
+        "../outside.png": digest, str(outside): digest, "linked/x.png": digest, "a.png": digest}}))
+    with fileio.written_together(out, record=record):
+        fileio.atomic_write_text(out / "b.png", "new")
+    assert outside.read_text() == "the user's" and (tmp_path / "elsewhere" / "x.png").read_text() == "the user's"
+
+
+def test_shaper_refuses_to_overwrite_a_figure_it_did_not_write(tmp_path, capsys):
+    # a folder shaped before, whose sensitivity.png the user replaced with a picture of their own: refused in one
+    # line, the picture and the earlier shaper.json untouched (the folder's marks alone let it be overwritten)
+    out = tmp_path / "s"
+    argv = ["shaper", "fast", "--type", "zvd", "--out", str(out)]
+    assert main(argv) == 0
+    (out / "sensitivity.png").write_bytes(b"the user's picture")
+    before = snapshot(out)
+    capsys.readouterr()
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "'sensitivity.png' there is not a file flexarm can tell it wrote" in err and err.count("\n") == 1
+    assert snapshot(out) == before
+
+
+def test_a_set_cut_short_between_two_renames_is_still_known_as_flexarms(tmp_path, monkeypatch):
+    # the renames of a set are microseconds apart, but a crash (or an I/O error) between two leaves some files new
+    # and some earlier: the record, renamed in first, names both contents, so the next set replaces them all
+    out, record = tmp_path / "o", ".flexarm-x.json"
+
+    def write(version):
+        with fileio.written_together(out, record=record):
+            for name in ("a.png", "b.png"):
+                fileio.atomic_write_text(out / name, f"{name} {version}")
+
+    write(1)
+    real, renamed = os.replace, []
+
+    def cut_short(src, dst):
+        renamed.append(Path(dst).name)
+        if len(renamed) == 3:  # the record, a.png, then b.png
+            raise OSError(errno.EIO, "Input/output error")
+        real(src, dst)
+
+    monkeypatch.setattr(os, "replace", cut_short)
+    with pytest.raises(OSError):
+        write(2)
+    monkeypatch.undo()
+    assert renamed == [record, "a.png", "b.png"]
+    assert [(out / n).read_text() for n in ("a.png", "b.png")] == ["a.png 2", "b.png 1"]
+    write(3)
+    assert [(out / n).read_text() for n in ("a.png", "b.png")] == ["a.png 3", "b.png 3"]
+    assert not list(out.glob(".*.tmp"))

@@ -284,7 +284,8 @@ def test_a_ctrl_c_between_two_figures_of_an_analysis_leaves_the_earlier_set(tmp_
     assert main([*stability, "--x-grid", "log:0.5:2:2", "--y-grid", "lin:0.5:1:2"]) == 0
     capsys.readouterr()
     before = snapshot(out)
-    assert sorted(before) == ["frequencies_vs_r.png", "mode_shapes_r1.png", "mode_shapes_r2.png",
+    assert sorted(before) == [".flexarm-frequencies.json", ".flexarm-stability.json",  # (their records)
+                              "frequencies_vs_r.png", "mode_shapes_r1.png", "mode_shapes_r2.png",
                               "stability_servo_scale_EI.nc", "stability_servo_scale_EI.png",
                               "stability_servo_scale_mp.nc", "stability_servo_scale_mp.png"]
     for argv, first in (([*frequencies, "--count", "3"], "frequencies_vs_r.png"),

@@ -60,12 +60,18 @@ def atomic_path(path, suffix: str = ""):
         raise
 
 
+#: What a :func:`written_together` set's record (its ``record`` file) begins with: the sign that flexarm wrote it.
+SET_RECORD_KEY = "flexarm_files"
+_SET_RECORD_MAX_BYTES = 1 << 20
+
+
 class _FileSet:
     """The files of a :func:`written_together` block: each destination path and the temporary file that holds
     its new content until the block ends."""
 
-    def __init__(self, folder: Path):
+    def __init__(self, folder: Path, record: str | None = None, replaces: bool = True):
         self.folder = Path(os.path.abspath(folder))
+        self.record, self.replaces = record, replaces
         self.pending: dict[Path, str] = {}  # destination -> temporary, in the order they were written
 
     def holds(self, path) -> bool:
@@ -80,11 +86,67 @@ class _FileSet:
         if earlier is not None and earlier != tmp:  # written twice: the last content is the file's
             _unlink_quietly(earlier)
 
+    def _name(self, path: Path) -> str:
+        return path.relative_to(self.folder).as_posix()
+
+    def _previous(self) -> dict | None:
+        """The earlier set's record: file name -> the SHA-256 digests it may have (the content it landed with,
+        and for a file it replaced or removed, the one before: a crash between two renames leaves either);
+        None if there is none."""
+        from .errors import ParameterError
+
+        import json
+        import stat
+
+        path = self.folder / str(self.record)
+        try:
+            mode = os.lstat(path).st_mode
+        except FileNotFoundError:
+            return None
+        files = None
+        if stat.S_ISREG(mode):
+            try:
+                with open(path, "rb") as fh:
+                    data = json.loads(fh.read(_SET_RECORD_MAX_BYTES + 1)[:_SET_RECORD_MAX_BYTES].decode("utf-8"))
+                files = data.get("files") if isinstance(data, dict) and SET_RECORD_KEY in data else None
+                earlier = data.get("earlier", {}) if isinstance(files, dict) else None
+            except (OSError, ValueError):
+                files = earlier = None
+        if not (isinstance(files, dict) and isinstance(earlier, dict)
+                and all(isinstance(v, str) for v in [*files.values(), *earlier.values()])):
+            raise ParameterError(f"output folder {str(self.folder)!r}: {self.record} there is not flexarm's record "
+                                 "of the files it wrote (flexarm does not replace it), and none of the new files was "
+                                 "written; move it away or give another output folder")
+        return {str(k): {v for v in (files.get(k), earlier.get(k)) if v} for k in {*files, *earlier}}
+
+    def _inside(self, name: str) -> bool:
+        """Whether a recorded file name is a file of the set's folder reached through no link: relative, no
+        ``..``, no hidden part (a temporary file), no folder on the way that is a symbolic link."""
+        parts = name.split("/")
+        if name.startswith("/") or any(not p or p.startswith(".") for p in parts):
+            return False
+        return not any((self.folder.joinpath(*parts[:k])).is_symlink() for k in range(1, len(parts)))
+
+    def _digest(self, path: Path, digests) -> str | None:
+        """The SHA-256 of ``path`` if it is a regular file with one of the recorded ``digests``, else None."""
+        import stat
+
+        try:
+            if digests and stat.S_ISREG(os.lstat(path).st_mode):
+                digest = file_digest(path)
+                return digest if digest in digests else None
+        except OSError:
+            pass
+        return None
+
     def land(self) -> None:
         """Rename every temporary file over its destination, with Ctrl-C held back (microseconds a file).
 
         A destination that is a symbolic link is refused before any file lands: flexarm neither writes through
-        nor replaces a link it did not make."""
+        nor replaces a link it did not make.  With a ``record``: an existing destination must be the file the
+        earlier set recorded (its SHA-256), else the set is refused (a file of the user's, or one changed since);
+        the earlier set's files not written again are removed if they are still as recorded (``replaces``); and
+        the record of the new set (each file's SHA-256, and the one it replaced) lands with it, first."""
         from .errors import ParameterError
 
         for path in self.pending:
@@ -92,6 +154,48 @@ class _FileSet:
                 raise ParameterError(f"output file {str(path)!r} is a symbolic link: flexarm neither writes through "
                                      "nor replaces a link it did not make, and wrote none of its files beside it; "
                                      "remove the link or give another output folder")
+            if path.is_dir():
+                raise ParameterError(f"output file {str(path)!r} is a folder: flexarm wrote none of its files beside "
+                                     "it; move it away or give another output folder")
+        stale: list[Path] = []
+        kept: dict = {}
+        earlier: dict = {}
+        if self.record is not None:
+            previous = self._previous()
+            names = {self._name(p): p for p in self.pending}
+            if previous is not None:
+                earlier = {n: self._digest(p, previous.get(n)) for n, p in names.items() if os.path.lexists(p)}
+                foreign = [n for n, digest in earlier.items() if digest is None]
+                if foreign:
+                    shown = ", ".join(repr(n) for n in foreign[:3]) + (", …" if len(foreign) > 3 else "")
+                    raise ParameterError(f"output folder {str(self.folder)!r}: {shown} there "
+                                         f"{'is not a file' if len(foreign) == 1 else 'are not files'} flexarm can "
+                                         "tell it wrote (yours, or changed since flexarm wrote it), and none of the "
+                                         "new files was written: flexarm overwrites only its own outputs; move "
+                                         f"{'it' if len(foreign) == 1 else 'them'} away or give another output folder")
+                others = {n: self._digest(self.folder / n, d) for n, d in previous.items()
+                          if n not in names and self._inside(n)}
+                others = {n: d for n, d in others.items() if d is not None}
+                if self.replaces:
+                    stale = [self.folder / n for n in others]
+                    earlier.update(others)
+                else:  # they stay, and stay recorded as flexarm's
+                    kept = others
+            else:  # a new folder, or one written before records (its marks let it be written): what it holds now
+                earlier = {n: file_digest(p) for n, p in names.items() if p.is_file() and not p.is_symlink()}
+            import json
+
+            files = {self._name(p): file_digest(t) for p, t in self.pending.items()}
+            text = json.dumps({SET_RECORD_KEY: 1, "files": {**kept, **files}, "earlier": earlier}, indent=1) + "\n"
+            token = _TOGETHER.set(self)
+            try:
+                atomic_write_text(self.folder / self.record, text)
+            finally:
+                _TOGETHER.reset(token)
+            # renamed in first: a crash between two renames leaves files that are each the new or the earlier one,
+            # both of which the record names, so the next set still knows them as flexarm's
+            record = Path(os.path.abspath(self.folder / self.record))
+            self.pending = {record: self.pending.pop(record), **self.pending}
         with deferred():
             parents = []
             for path, tmp in list(self.pending.items()):
@@ -99,6 +203,8 @@ class _FileSet:
                 del self.pending[path]
                 if path.parent not in parents:
                     parents.append(path.parent)
+            for path in stale:  # the earlier set's, as it recorded them (checked just above)
+                _unlink_quietly(path)
         for parent in parents:
             _fsync_dir(parent)
 
@@ -120,7 +226,7 @@ _TOGETHER: ContextVar[_FileSet | None] = ContextVar("flexarm_written_together", 
 
 
 @contextmanager
-def written_together(folder):
+def written_together(folder, record: str | None = None, replaces: bool = True):
     """Make the files written atomically into ``folder`` in this block land together, as it ends.
 
     Every file that :func:`atomic_path` (so :func:`atomic_open`, :func:`atomic_write_text`,
@@ -131,22 +237,40 @@ def written_together(folder):
     command's figures, tables and pages are either all of the new result or all of the old one, never a mix of
     two runs.  Files written elsewhere (a kernel cache) land at once, as outside the block.  A file read back
     in the block (a page that embeds its figures) is read where it is now: :func:`current_path`.  Nested
-    blocks join the outermost one.
+    blocks join the outermost one (its ``record``).
+
+    ``record`` names a file in ``folder`` (e.g. ``.flexarm-validate.json``) that lists the set's files with
+    their SHA-256, as a run's ``run.json`` does: the next set of that record replaces a file only if it is the
+    one recorded (a file of the user's of the same name, or one edited since, is refused: ParameterError, and
+    nothing lands), and removes the earlier set's files it does not write again (``replaces``; only as they were
+    recorded), so that none of them is left beside the new set.  Without a record in the folder (a new folder,
+    or one written before records), the files are replaced as the folder's marks allowed
+    (:func:`check_output_dir`).
 
     Parameters
     ----------
     folder : path-like
         The output folder whose files belong together.
+    record : str, optional
+        File name of the set's record in ``folder``; None: no record, no check of the files replaced.
+    replaces : bool
+        Whether the set replaces the earlier set of its record as a whole (its other files are removed); False
+        for sets whose files stand each for itself (stability maps of other parameters stay).
 
     Yields
     ------
     None
         The block writes its files as it would without it.
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        A destination that is a symbolic link, or (with a ``record``) a file flexarm cannot prove it wrote.
     """
     if _TOGETHER.get() is not None:
         yield
         return
-    files = _FileSet(Path(folder))
+    files = _FileSet(Path(folder), record, replaces)
     token = _TOGETHER.set(files)
     try:
         try:

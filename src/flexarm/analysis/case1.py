@@ -163,7 +163,8 @@ def case1_section(study, out_dir, r_values=R_VALUES):
         metrics[f"{f:g}"] = {**tip_metrics(res, settle), "EI1": EI1 * f,
                              "difference_from_case2": _differences(res, base), "status": res.status,
                              "message": res.message, "steps": res.solver_stats.get("steps")}
-    with written_together(out_dir):  # the figures and case1.json land as one set (a Ctrl-C: the earlier set)
+    # the figures and case1.json land as one set (a Ctrl-C or a failure: the earlier set)
+    with written_together(out_dir, record=".flexarm-case1.json"):
         figs = _figures(freq, sag, [("case 2 (beam 1 rigid)", base, "k-")]
                         + [(f"case 1, EI1 × {f:g}", res, f"C{c}-") for c, (f, res) in enumerate(runs)], out_dir)
         atomic_write_text(out_dir / "case1.json", json.dumps({"frequencies": freq, "static_sag": sag,

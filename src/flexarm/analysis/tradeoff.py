@@ -135,7 +135,7 @@ def run_tradeoff(out_dir, scenario: str = DEFAULT_SCENARIO, scales=DEFAULT_SCALE
             rows.append(row)
     rows.sort(key=lambda r: r["scale"])
     # the figure, the dataset and tradeoff.json land as one set (a Ctrl-C or a failure: the earlier set)
-    with written_together(out_dir):
+    with written_together(out_dir, record=".flexarm-tradeoff.json"):
         figure = plot_tradeoff(rows, fast, out_dir / "tradeoff.png",
                                title=f"{scenario}: servo frequency scale s (ω × s, K$^I$ × s³)")
         dataset = write_tradeoff_dataset(rows, out_dir / "tradeoff.nc", scenario)

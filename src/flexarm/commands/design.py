@@ -43,7 +43,9 @@ def execute(args) -> int:
     design = servo_design(config)
     record = design.to_dict()
     if args.out:
-        with written_together(args.out):  # the figures and design.json land as one set (a Ctrl-C: the earlier set)
+        # the figures and design.json land as one set (a Ctrl-C or a failure: the earlier set; its figures of another
+        # scenario go, as recorded)
+        with written_together(args.out, record=".flexarm-design.json"):
             figures = root_locus_figures(config, args.out)
             record["figures"] = [p.name for p in figures]
             atomic_write_text(Path(args.out) / "design.json", json.dumps(record, indent=2, allow_nan=False) + "\n")

@@ -116,7 +116,9 @@ def execute(args) -> int:
         from ..reporting.shaping_figures import sensitivity_figure
 
         args.out.mkdir(parents=True, exist_ok=True)
-        with written_together(args.out):  # the figure and shaper.json land as one set (a Ctrl-C: the earlier set)
+        # the figure and shaper.json land as one set (a Ctrl-C or a failure: the earlier set; its sensitivity.png goes,
+        # as recorded, when no mode is targeted now)
+        with written_together(args.out, record=".flexarm-shaper.json"):
             targeted = [m for e in design["axes"].values() for m in e["targeted"]]
             if targeted:
                 m = targeted[0]

@@ -436,7 +436,7 @@ def write_report(result, out: Path, config) -> dict:
     # the figures, the table, the summary and the page land as one set (written_together): a Ctrl-C or a failure
     # between two of them left, in a folder compared before, new figures (or a new compare.csv) beside the earlier
     # compare's summary and page
-    with written_together(out):
+    with written_together(out, record=".flexarm-compare.json"):
         result.verdicts = verdicts(result)
         runs = _load_nominal(result)
         figures = tip_figures(runs, config, fig_dir)

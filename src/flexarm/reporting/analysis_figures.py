@@ -140,7 +140,7 @@ def frequency_study(config, out_dir, r_values=None, rigid_angles=(0.0, 0.0), rat
     plant = FlexibleArm.from_config(config)
     # the figures land as one set at the study's end: a Ctrl-C or a failure between two of them leaves the earlier
     # study's (a new frequencies_vs_r.png beside the earlier study's mode shapes was a mix of two studies)
-    with written_together(out_dir):
+    with written_together(out_dir, record=".flexarm-frequencies.json"):
         paths = [frequency_figure(sweep, omega, out_dir / "frequencies_vs_r.png",
                                   title=f"{config.name}: flexible frequencies vs r (θ = {theta:g} rad) and servo ω")]
         modes = []
@@ -208,8 +208,9 @@ def stability_study(config, out_dir, maps=None, points: int = 5, grids: dict | N
     grids = grids or {}
     results = []
     # every map's figure and dataset land as one set at the end: a Ctrl-C or a failure in the second map
-    # leaves the earlier study's files, not a new first map beside an earlier second one
-    with written_together(out_dir):
+    # leaves the earlier study's files, not a new first map beside an earlier second one; the maps of other
+    # parameters that an earlier study drew stay (each names its parameters), so replaces=False
+    with written_together(out_dir, record=".flexarm-stability.json", replaces=False):
         for x_name, y_name in maps or DEFAULT_MAPS:
             marks = report_marks(config, x_name, y_name)
             xs, ys = grid(x_name, grids.get(x_name)), grid(y_name, grids.get(y_name))

@@ -218,7 +218,7 @@ def write_outputs(results: dict, out_dir) -> tuple[dict, Path]:
     tuple of (dict, pathlib.Path)
         The figures' paths by key (:func:`write_figures`) and the path of ``validation.json``.
     """
-    with written_together(out_dir):
+    with written_together(out_dir, record=".flexarm-validate.json"):
         paths = write_figures(results, out_dir)
         path = write_json(results, Path(out_dir) / "validation.json")
     return paths, path
