@@ -273,21 +273,20 @@ def _stand_in(path, result):
 
 def test_a_ctrl_c_between_two_figures_of_an_analysis_leaves_the_earlier_set(tmp_path, monkeypatch, capsys):
     # analyze frequencies, then stability, into one folder analysed before with other settings; SIGINT right after
-    # the first new figure: it stood beside the earlier analysis's other figures (and the stability map's
+    # the first new figure: it stood beside the earlier analysis's other figures (the map beside the earlier map's
     # dataset), a mix of two analyses; now the folder holds the earlier files, every one
     import flexarm.presentation.figures as figures
 
     out = tmp_path / "a"
     frequencies = ["analyze", "frequencies", "base", "--out", str(out)]
-    stability = ["analyze", "stability", "base-g0", "--points", "1", "--quiet", "--out", str(out)]
+    stability = ["analyze", "stability", "base-g0", "--y", "arm.EI", "--points", "1", "--quiet", "--out", str(out)]
     assert main([*frequencies, "--count", "2"]) == 0
     assert main([*stability, "--x-grid", "log:0.5:2:2", "--y-grid", "lin:0.5:1:2"]) == 0
     capsys.readouterr()
     before = snapshot(out)
     assert sorted(before) == [".flexarm-frequencies.json", ".flexarm-stability.json",  # (their records)
                               "frequencies_vs_r.png", "mode_shapes_r1.png", "mode_shapes_r2.png",
-                              "stability_servo_scale_EI.nc", "stability_servo_scale_EI.png",
-                              "stability_servo_scale_mp.nc", "stability_servo_scale_mp.png"]
+                              "stability_servo_scale_EI.nc", "stability_servo_scale_EI.png"]
     for argv, first in (([*frequencies, "--count", "3"], "frequencies_vs_r.png"),
                         ([*stability, "--x-grid", "log:0.5:3:2", "--y-grid", "lin:0.5:1:2"],
                          "stability_servo_scale_EI.png")):
