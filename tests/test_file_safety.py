@@ -601,7 +601,7 @@ def test_files_written_together_never_replace_a_link(tmp_path):
     (out / "b.png").symlink_to(target)
     (out / "a.png").write_text("earlier a")
     before = snapshot(out)
-    with pytest.raises(flexarm.errors.ParameterError, match="b.png' is a symbolic link"):
+    with pytest.raises(flexarm.errors.ParameterError, match="'b.png' there is a symbolic link"):
         with fileio.written_together(out):
             fileio.atomic_write_text(out / "a.png", "new a")
             fileio.atomic_write_text(out / "b.png", "new b")
@@ -656,15 +656,19 @@ def test_a_record_cannot_make_flexarm_remove_a_file_outside_its_folder(tmp_path)
     assert outside.read_text() == "the user's" and (tmp_path / "elsewhere" / "x.png").read_text() == "the user's"
 
 
-def test_shaper_refuses_to_overwrite_a_figure_it_did_not_write(tmp_path, capsys):
+def test_shaper_refuses_to_overwrite_a_figure_it_did_not_write(tmp_path, capsys, monkeypatch):
     # a folder shaped before, whose sensitivity.png the user replaced with a picture of their own: refused in one
-    # line, the picture and the earlier shaper.json untouched (the folder's marks alone let it be overwritten)
+    # line before any work, the picture and the earlier shaper.json untouched (the folder's marks alone let it be
+    # overwritten)
+    import flexarm.commands.shaper as shaper
+
     out = tmp_path / "s"
     argv = ["shaper", "fast", "--type", "zvd", "--out", str(out)]
     assert main(argv) == 0
     (out / "sensitivity.png").write_bytes(b"the user's picture")
     before = snapshot(out)
     capsys.readouterr()
+    monkeypatch.setattr(shaper, "shaper_design", lambda config: pytest.fail("designed before the refusal"))
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert "'sensitivity.png' there is not a file flexarm can tell it wrote" in err and err.count("\n") == 1

@@ -144,3 +144,19 @@ def test_a_ctrl_c_between_two_figures_leaves_no_part_of_the_set(tmp_path, monkey
     assert main([*ARGS, "--out", str(out)]) == 130
     assert capsys.readouterr().err.strip().splitlines()[-1].startswith("flexarm: interrupted")
     assert not out.exists() or list(out.iterdir()) == []  # (no figure, no validation.json, no temporary file)
+
+
+def test_a_figure_of_the_users_in_a_folder_validated_before_is_refused_before_any_work(json_run, tmp_path, capsys,
+                                                                                       studies):
+    # the folder's record (.flexarm-validate.json) lists each file's SHA-256: a picture of the user's saved as
+    # fem_convergence.png is not the one flexarm wrote, so it is never overwritten (the folder's marks alone
+    # let it be), and the studies are not computed to be told so
+    import shutil
+
+    out = tmp_path / "val"
+    shutil.copytree(json_run[0], out)
+    (out / "fem_convergence.png").write_bytes(b"the user's picture")
+    assert main([*ARGS, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "'fem_convergence.png' there is not a file flexarm can tell it wrote" in err and err.count("\n") == 1
+    assert (out / "fem_convergence.png").read_bytes() == b"the user's picture" and studies == []

@@ -89,7 +89,7 @@ class _FileSet:
     def _name(self, path: Path) -> str:
         return path.relative_to(self.folder).as_posix()
 
-    def _previous(self) -> dict | None:
+    def _previous(self, where: str) -> dict | None:
         """The earlier set's record: file name -> the SHA-256 digests it may have (the content it landed with,
         and for a file it replaced or removed, the one before: a crash between two renames leaves either);
         None if there is none."""
@@ -114,7 +114,7 @@ class _FileSet:
                 files = earlier = None
         if not (isinstance(files, dict) and isinstance(earlier, dict)
                 and all(isinstance(v, str) for v in [*files.values(), *earlier.values()])):
-            raise ParameterError(f"output folder {str(self.folder)!r}: {self.record} there is not flexarm's record "
+            raise ParameterError(f"{where}: {self.record} there is not flexarm's record "
                                  "of the files it wrote (flexarm does not replace it), and none of the new files was "
                                  "written; move it away or give another output folder")
         return {str(k): {v for v in (files.get(k), earlier.get(k)) if v} for k in {*files, *earlier}}
@@ -139,6 +139,42 @@ class _FileSet:
             pass
         return None
 
+    def check(self, paths, what: str = "") -> tuple[dict | None, dict]:
+        """Refuse destinations ``paths`` the set may not write: a symbolic link, a folder, and (with a
+        ``record`` in the folder) an existing file that is not as the record has it; ``what`` names the option
+        of the folder in the message (default: "output folder").
+
+        Returns the earlier record (None if there is none) and the SHA-256 of each existing destination."""
+        from .errors import ParameterError
+
+        where = f"{what or 'output folder'} {str(self.folder)!r}"
+        for path in paths:
+            if path.is_symlink():
+                raise ParameterError(f"{where}: {self._name(path)!r} there is a symbolic link: flexarm neither writes "
+                                     "through nor replaces a link it did not make, and wrote none of its files; remove "
+                                     "the link or give another output folder")
+            if path.is_dir():
+                raise ParameterError(f"{where}: {self._name(path)!r} there is a folder, where flexarm writes a file "
+                                     "(it wrote none of its files); move it away or give another output folder")
+        if self.record is None:
+            return None, {}
+        previous = self._previous(where)
+        existing = {self._name(p): p for p in paths if os.path.lexists(p)}
+        if previous is None:  # a new folder, or one written before records (its marks let it be written)
+            import stat
+
+            return None, {n: file_digest(p) for n, p in existing.items() if stat.S_ISREG(os.lstat(p).st_mode)}
+        earlier = {n: self._digest(p, previous.get(n)) for n, p in existing.items()}
+        foreign = [n for n, digest in earlier.items() if digest is None]
+        if foreign:
+            one = len(foreign) == 1
+            shown = ", ".join(repr(n) for n in foreign[:3]) + (", …" if len(foreign) > 3 else "")
+            raise ParameterError(f"{where}: {shown} there {'is not a file' if one else 'are not files'} flexarm can "
+                                 "tell it wrote (yours, or changed since flexarm wrote it), and none of the new "
+                                 "files was written: flexarm overwrites only its own outputs; move "
+                                 f"{'it' if one else 'them'} away or give another output folder")
+        return previous, earlier
+
     def land(self) -> None:
         """Rename every temporary file over its destination, with Ctrl-C held back (microseconds a file).
 
@@ -147,32 +183,12 @@ class _FileSet:
         earlier set recorded (its SHA-256), else the set is refused (a file of the user's, or one changed since);
         the earlier set's files not written again are removed if they are still as recorded (``replaces``); and
         the record of the new set (each file's SHA-256, and the one it replaced) lands with it, first."""
-        from .errors import ParameterError
-
-        for path in self.pending:
-            if path.is_symlink():
-                raise ParameterError(f"output file {str(path)!r} is a symbolic link: flexarm neither writes through "
-                                     "nor replaces a link it did not make, and wrote none of its files beside it; "
-                                     "remove the link or give another output folder")
-            if path.is_dir():
-                raise ParameterError(f"output file {str(path)!r} is a folder: flexarm wrote none of its files beside "
-                                     "it; move it away or give another output folder")
         stale: list[Path] = []
         kept: dict = {}
-        earlier: dict = {}
+        previous, earlier = self.check(list(self.pending))
         if self.record is not None:
-            previous = self._previous()
-            names = {self._name(p): p for p in self.pending}
+            names = {self._name(p) for p in self.pending}
             if previous is not None:
-                earlier = {n: self._digest(p, previous.get(n)) for n, p in names.items() if os.path.lexists(p)}
-                foreign = [n for n, digest in earlier.items() if digest is None]
-                if foreign:
-                    shown = ", ".join(repr(n) for n in foreign[:3]) + (", …" if len(foreign) > 3 else "")
-                    raise ParameterError(f"output folder {str(self.folder)!r}: {shown} there "
-                                         f"{'is not a file' if len(foreign) == 1 else 'are not files'} flexarm can "
-                                         "tell it wrote (yours, or changed since flexarm wrote it), and none of the "
-                                         "new files was written: flexarm overwrites only its own outputs; move "
-                                         f"{'it' if len(foreign) == 1 else 'them'} away or give another output folder")
                 others = {n: self._digest(self.folder / n, d) for n, d in previous.items()
                           if n not in names and self._inside(n)}
                 others = {n: d for n, d in others.items() if d is not None}
@@ -181,8 +197,6 @@ class _FileSet:
                     earlier.update(others)
                 else:  # they stay, and stay recorded as flexarm's
                     kept = others
-            else:  # a new folder, or one written before records (its marks let it be written): what it holds now
-                earlier = {n: file_digest(p) for n, p in names.items() if p.is_file() and not p.is_symlink()}
             import json
 
             files = {self._name(p): file_digest(t) for p, t in self.pending.items()}
@@ -283,9 +297,38 @@ def written_together(folder, record: str | None = None, replaces: bool = True):
         raise
 
 
+def check_set_files(folder, record: str, names, what: str = "--out") -> None:
+    """Refuse, before any work, a :func:`written_together` set of ``record`` that could not land in ``folder``.
+
+    The check the set makes as it ends, made for the file names known in advance: none may be a symbolic link
+    or a folder, and with the set's record in ``folder`` each existing one must be the file recorded (a file of
+    the user's of that name, or one changed since, is refused).  A folder that does not exist passes.
+
+    Parameters
+    ----------
+    folder : path-like
+        The output folder.
+    record : str
+        File name of the set's record in ``folder`` (e.g. ``.flexarm-validate.json``).
+    names : iterable of str
+        The files the set will write, relative to ``folder`` (``figures/tip_error.png``).
+    what : str
+        The option that named the folder, for the message.
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        One line naming the folder and the file.
+    """
+    folder = Path(folder)
+    if folder.is_dir():
+        _FileSet(folder, record).check([Path(os.path.abspath(folder / n)) for n in names], what)
+
+
 def current_path(path) -> Path:
-    """Where the content last written to ``path`` is now: its temporary file while a :func:`written_together`
-    block holds it back, else ``path`` itself.
+    """Where the content last written to ``path`` is now.
+
+    Its temporary file while a :func:`written_together` block holds it back, else ``path`` itself.
 
     Parameters
     ----------

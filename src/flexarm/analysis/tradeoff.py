@@ -83,6 +83,12 @@ def _number(value) -> float:
     return math.nan if value is None else float(value)
 
 
+#: The record of the files :func:`run_tradeoff` writes as one set (:func:`flexarm.fileio.written_together`).
+TRADEOFF_RECORD = ".flexarm-tradeoff.json"
+#: The files it writes beside its sweep folder.
+TRADEOFF_FILES = ("tradeoff.png", "tradeoff.nc", "tradeoff.json")
+
+
 def run_tradeoff(out_dir, scenario: str = DEFAULT_SCENARIO, scales=DEFAULT_SCALES, overrides=(),
                  t_end: float | None = None, jobs: int | None = None, include_fast: bool | None = None,
                  progress: bool = True) -> dict:
@@ -135,7 +141,7 @@ def run_tradeoff(out_dir, scenario: str = DEFAULT_SCENARIO, scales=DEFAULT_SCALE
             rows.append(row)
     rows.sort(key=lambda r: r["scale"])
     # the figure, the dataset and tradeoff.json land as one set (a Ctrl-C or a failure: the earlier set)
-    with written_together(out_dir, record=".flexarm-tradeoff.json"):
+    with written_together(out_dir, record=TRADEOFF_RECORD):
         figure = plot_tradeoff(rows, fast, out_dir / "tradeoff.png",
                                title=f"{scenario}: servo frequency scale s (ω × s, K$^I$ × s³)")
         dataset = write_tradeoff_dataset(rows, out_dir / "tradeoff.nc", scenario)

@@ -65,6 +65,10 @@ def execute(args) -> int:
         raise ParameterError("--values needs --vary (the parameter the values are of)")
     out = output_folder(args.out or Path("results") / "analysis" / config.name, marks=ANALYSIS_MARKS,
                         writer="flexarm analyze")
+    from ..fileio import check_set_files
+    from ..reporting.analysis_figures import FREQUENCIES_RECORD, frequency_study_files
+
+    check_set_files(out, FREQUENCIES_RECORD, frequency_study_files(config))  # a file of the user's of that name
     try:
         data = frequency_study(config, out, np.linspace(args.r_min, r_max, args.count), (args.theta, args.phi),
                                (0.0, args.theta_dot, args.phi_dot), args.vary, values)

@@ -83,6 +83,11 @@ def execute(args) -> int:
         grids.update({y: args.y_grid for y in ys})
     out = output_folder(args.out or Path("results") / "analysis" / config.name, marks=ANALYSIS_MARKS,
                         writer="flexarm analyze")
+    from ..fileio import check_set_files
+    from ..reporting.analysis_figures import STABILITY_RECORD, stability_stem
+
+    # a file of the user's of a map's name: said first
+    check_set_files(out, STABILITY_RECORD, [stability_stem(args.x, y) + ext for y in ys for ext in (".png", ".nc")])
     log = None if args.quiet else (lambda s: print(f"flexarm: {s}", file=sys.stderr, flush=True))
     data = stability_study(config, out, maps=[(args.x, y) for y in ys], points=args.points, grids=grids,
                            check=args.check, log=log)

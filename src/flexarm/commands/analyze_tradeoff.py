@@ -86,6 +86,10 @@ def execute(args) -> int:
             raise ParameterError(f"--set {item} and --t-end {args.t_end:g} both give the horizon of every run (s): "
                                  "give one")
     output_folder(args.out, marks=("tradeoff.json", "sweep/sweep.json"), writer="flexarm analyze tradeoff")
+    from ..analysis.tradeoff import TRADEOFF_FILES, TRADEOFF_RECORD
+    from ..fileio import check_set_files
+
+    check_set_files(args.out, TRADEOFF_RECORD, TRADEOFF_FILES)  # a file of the user's of an output's name: said first
     try:
         data = run_tradeoff(args.out, scenario=args.scenario, scales=scales, overrides=args.overrides,
                             t_end=args.t_end, jobs=args.jobs, include_fast=False if args.no_fast else None,

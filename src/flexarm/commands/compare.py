@@ -72,6 +72,10 @@ def execute(args) -> int:
                      names=("--controllers", "--perturb"))
     out = output_folder(args.out or Path("results") / f"compare_{Path(str(args.scenario)).stem}",
                         marks=COMPARE_MARKS, writer="flexarm compare")
+    from ..compare.report import REPORT_FILES, REPORT_RECORD
+    from ..fileio import check_set_files
+
+    check_set_files(out, REPORT_RECORD, REPORT_FILES)  # a file of the user's of an output's name: said first
     print(f"flexarm: comparing {args.controllers} on '{args.scenario}' -> {out}", file=sys.stderr)
     try:
         result = run_compare(args.scenario, args.controllers, perturb, out, jobs=args.jobs, overrides=args.overrides,

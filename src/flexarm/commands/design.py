@@ -10,6 +10,8 @@ from . import add_overrides
 
 NAME = "design"
 HELP = "servo design: Table 2, K_s (eq. 46), Table 3, breakaway integral gains, root loci (Figures 37-39)"
+#: The record of the files the command writes into --out as one set (:func:`flexarm.fileio.written_together`).
+RECORD = ".flexarm-design.json"
 
 
 def add_arguments(parser) -> None:
@@ -33,19 +35,21 @@ def _text_table(table) -> str:
 
 def execute(args) -> int:
     from ..analysis.servo_design import servo_design
-    from ..reporting.servo_design import root_locus_figures, servo_design_section
-    from ..fileio import atomic_write_text, written_together
+    from ..reporting.servo_design import root_locus_figures, root_locus_files, servo_design_section
+    from ..fileio import atomic_write_text, check_set_files, written_together
     from . import load_variant, output_folder
 
     config = load_variant(args).config
     if args.out:
         output_folder(args.out, marks=("design.json", "fig3[789]_root_locus_*.png"), writer="flexarm design")
+        # a file of the user's of an output's name: said first
+        check_set_files(args.out, RECORD, [*root_locus_files(config), "design.json"])
     design = servo_design(config)
     record = design.to_dict()
     if args.out:
         # the figures and design.json land as one set (a Ctrl-C or a failure: the earlier set; its figures of another
         # scenario go, as recorded)
-        with written_together(args.out, record=".flexarm-design.json"):
+        with written_together(args.out, record=RECORD):
             figures = root_locus_figures(config, args.out)
             record["figures"] = [p.name for p in figures]
             atomic_write_text(Path(args.out) / "design.json", json.dumps(record, indent=2, allow_nan=False) + "\n")

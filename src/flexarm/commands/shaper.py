@@ -19,6 +19,8 @@ from . import add_overrides
 
 NAME = "shaper"
 HELP = "the input shaper of a scenario: impulses per axis and the modes they target (+ sensitivity figure)"
+#: The record of the files the command writes into --out as one set (:func:`flexarm.fileio.written_together`).
+RECORD = ".flexarm-shaper.json"
 
 
 def add_arguments(parser) -> None:
@@ -99,7 +101,10 @@ def execute(args) -> int:
     from . import output_folder
 
     if args.out is not None:
+        from ..fileio import check_set_files
+
         output_folder(args.out, marks=("shaper.json", "sensitivity.png"), writer="flexarm shaper")
+        check_set_files(args.out, RECORD, ("sensitivity.png", "shaper.json"))  # a file of the user's: said first
     config = load_scenario(args.scenario, args.overrides)
     from ..errors import ParameterError
     from ..plants import plant_class
@@ -118,7 +123,7 @@ def execute(args) -> int:
         args.out.mkdir(parents=True, exist_ok=True)
         # the figure and shaper.json land as one set (a Ctrl-C or a failure: the earlier set; its sensitivity.png goes,
         # as recorded, when no mode is targeted now)
-        with written_together(args.out, record=".flexarm-shaper.json"):
+        with written_together(args.out, record=RECORD):
             targeted = [m for e in design["axes"].values() for m in e["targeted"]]
             if targeted:
                 m = targeted[0]

@@ -21,7 +21,13 @@ from ..fileio import atomic_write_text, written_together
 from ..labels import frequency_text, hz
 from ..json_values import jsonable
 
-__all__ = ["MEASURES", "write_report", "verdicts", "number", "failure_sentences"]
+__all__ = ["MEASURES", "REPORT_FILES", "REPORT_RECORD", "write_report", "verdicts", "number", "failure_sentences"]
+
+#: The record of the files :func:`write_report` writes as one set (:func:`flexarm.fileio.written_together`).
+REPORT_RECORD = ".flexarm-compare.json"
+#: The files it may write (robustness.png only with perturbed arms), relative to the comparison's folder.
+REPORT_FILES = ("compare.csv", "compare.json", "compare.html", "figures/tip_error.png", "figures/tip_paths.png",
+                "figures/measures.png", "figures/robustness.png")
 
 #: (metric, heading, unit shown, scale from SI to the unit shown).
 MEASURES = (
@@ -436,7 +442,7 @@ def write_report(result, out: Path, config) -> dict:
     # the figures, the table, the summary and the page land as one set (written_together): a Ctrl-C or a failure
     # between two of them left, in a folder compared before, new figures (or a new compare.csv) beside the earlier
     # compare's summary and page
-    with written_together(out, record=".flexarm-compare.json"):
+    with written_together(out, record=REPORT_RECORD):
         result.verdicts = verdicts(result)
         runs = _load_nominal(result)
         figures = tip_figures(runs, config, fig_dir)

@@ -122,6 +122,53 @@ def servo_frequencies(config) -> dict:
     return {"r": s.omega_r, "theta": s.omega_theta, "phi": s.omega_phi}
 
 
+#: The records of the files :func:`frequency_study` and :func:`stability_study` write, each as one set
+#: (:func:`flexarm.fileio.written_together`); the two share a folder (results/analysis/<scenario>).
+FREQUENCIES_RECORD = ".flexarm-frequencies.json"
+STABILITY_RECORD = ".flexarm-stability.json"
+
+
+def frequency_study_files(config) -> list[str]:
+    """The files :func:`frequency_study` writes for ``config``.
+
+    ``frequencies_vs_r.png`` and the mode shapes at the initial and the final r (``mode_shapes_r{r}.png``, r
+    in m).
+
+    Parameters
+    ----------
+    config : flexarm.parameters.RunConfig
+        The configuration studied.
+
+    Returns
+    -------
+    list of str
+        File names, in the order they are written.
+    """
+    return ["frequencies_vs_r.png"] + [f"mode_shapes_r{r:g}.png" for r in _mode_shape_lengths(config)]
+
+
+def _mode_shape_lengths(config) -> list[float]:
+    return sorted({float(config.initial.r), float(config.reference.r)})
+
+
+def stability_stem(x_name: str, y_name: str) -> str:
+    """The file name, without its suffix, of the stability map over ``x_name`` and ``y_name``.
+
+    E.g. ``stability_servo_scale_EI`` (``.png``, ``.nc``) for ``servo_scale`` and ``arm.EI``.
+
+    Parameters
+    ----------
+    x_name, y_name : str
+        The map's parameters.
+
+    Returns
+    -------
+    str
+        The stem.
+    """
+    return f"stability_{x_name.split('.')[-1]}_{y_name.split('.')[-1]}"
+
+
 def frequency_study(config, out_dir, r_values=None, rigid_angles=(0.0, 0.0), rates=(0.0, 0.0, 0.0),
                     parameter=None, values=None) -> dict:
     """Frequencies against r (figure ``frequencies_vs_r.png``), the modes at the initial and final r
@@ -140,11 +187,11 @@ def frequency_study(config, out_dir, r_values=None, rigid_angles=(0.0, 0.0), rat
     plant = FlexibleArm.from_config(config)
     # the figures land as one set at the study's end: a Ctrl-C or a failure between two of them leaves the earlier
     # study's (a new frequencies_vs_r.png beside the earlier study's mode shapes was a mix of two studies)
-    with written_together(out_dir, record=".flexarm-frequencies.json"):
+    with written_together(out_dir, record=FREQUENCIES_RECORD):
         paths = [frequency_figure(sweep, omega, out_dir / "frequencies_vs_r.png",
                                   title=f"{config.name}: flexible frequencies vs r (θ = {theta:g} rad) and servo ω")]
         modes = []
-        for r in sorted({float(config.initial.r), float(config.reference.r)}):
+        for r in _mode_shape_lengths(config):
             m = modal_analysis(plant, (r, theta, phi), rates)
             modes.append(m.to_dict())
             paths.append(mode_shape_figure(m, out_dir / f"mode_shapes_r{r:g}.png"))
@@ -210,7 +257,7 @@ def stability_study(config, out_dir, maps=None, points: int = 5, grids: dict | N
     # every map's figure and dataset land as one set at the end: a Ctrl-C or a failure in the second map
     # leaves the earlier study's files, not a new first map beside an earlier second one; the maps of other
     # parameters that an earlier study drew stay (each names its parameters), so replaces=False
-    with written_together(out_dir, record=".flexarm-stability.json", replaces=False):
+    with written_together(out_dir, record=STABILITY_RECORD, replaces=False):
         for x_name, y_name in maps or DEFAULT_MAPS:
             marks = report_marks(config, x_name, y_name)
             xs, ys = grid(x_name, grids.get(x_name)), grid(y_name, grids.get(y_name))
@@ -232,7 +279,7 @@ def stability_study(config, out_dir, maps=None, points: int = 5, grids: dict | N
                     own = trajectory_stability(load_scenario(name), points=points)
                     mx, my, _, _ = smap.marks[name]
                     smap.marks[name] = (mx, my, own["growth_rate"], own["verdict"])
-            stem = f"stability_{x_name.split('.')[-1]}_{y_name.split('.')[-1]}"
+            stem = stability_stem(x_name, y_name)
             path = stability_map_figure(
                 smap, out_dir / f"{stem}.png", log_x=DEFAULT_GRIDS.get(x_name, ("lin",))[0] == "log",
                 log_y=DEFAULT_GRIDS.get(y_name, ("lin",))[0] == "log",

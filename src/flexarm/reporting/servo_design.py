@@ -12,10 +12,37 @@ from ..fileio import written_together
 from ..labels import frequency_text, hz
 from ..presentation.section import Section
 
-__all__ = ["root_locus_figures", "servo_design_section", "design_section"]
+__all__ = ["root_locus_figures", "root_locus_files", "servo_design_section", "design_section"]
 
 
 # ---------------------------------------------------------------------------------------------- figures
+def _tail(config, suffix: str | None) -> str:
+    suffix = ("" if config.name == "base" else config.name) if suffix is None else suffix
+    return f"_{suffix}" if suffix else ""
+
+
+def _root_locus_name(axis: str, tail: str) -> str:
+    return f"fig{ROOT_LOCUS_FIGURES[axis]}_root_locus_{axis}{tail}.png"
+
+
+def root_locus_files(config, suffix: str | None = None) -> list[str]:
+    """The file names :func:`root_locus_figures` writes for ``config`` (one per servo axis).
+
+    Parameters
+    ----------
+    config : flexarm.parameters.RunConfig
+        The configuration whose servo is designed.
+    suffix : str, optional
+        As for :func:`root_locus_figures`.
+
+    Returns
+    -------
+    list of str
+        ``fig37_root_locus_r.png`` … with the suffix.
+    """
+    return [_root_locus_name(axis, _tail(config, suffix)) for axis in AXES]
+
+
 def root_locus_figures(config, out_dir, suffix: str | None = None) -> list[Path]:
     """Figures 37–39: root locus of each axis's integral gain, breakaway and chosen gains marked.
 
@@ -26,14 +53,13 @@ def root_locus_figures(config, out_dir, suffix: str | None = None) -> list[Path]
     from .design_figures import plot_root_locus
 
     design = servo_design(config)
-    suffix = ("" if config.name == "base" else config.name) if suffix is None else suffix
-    tail = f"_{suffix}" if suffix else ""
+    tail = _tail(config, suffix)
     out_dir = Path(out_dir)
     paths = []
     with written_together(out_dir):  # the three land as one set (a Ctrl-C between two: the earlier three)
         for axis, ax_design in design.axes.items():
             number = ROOT_LOCUS_FIGURES[axis]
-            path = out_dir / f"fig{number}_root_locus_{axis}{tail}.png"
+            path = out_dir / _root_locus_name(axis, tail)
             title = f"Figure {number}. Root locus for {AXIS_SYMBOLS[axis]}" + (f" ({config.name})" if tail else "")
             paths.append(plot_root_locus(ax_design, path, title))
     return paths

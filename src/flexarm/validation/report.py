@@ -199,6 +199,13 @@ def numbers(results: dict) -> dict:
     return _with_hz(jsonable(out, nonfinite="null"))
 
 
+#: The record of the files :func:`write_outputs` writes as one set (:func:`flexarm.fileio.written_together`).
+OUTPUT_RECORD = ".flexarm-validate.json"
+#: The files it writes.
+OUTPUT_FILES = ("fem_convergence.png", "assumed_modes_error.png", "payload_error.png", "rotating_beam.png",
+                "base_run_vs_n.png", "base_run_change.png", "validation.json")
+
+
 def write_outputs(results: dict, out_dir) -> tuple[dict, Path]:
     """Write the figures and ``validation.json`` into ``out_dir`` as one set.
 
@@ -218,7 +225,7 @@ def write_outputs(results: dict, out_dir) -> tuple[dict, Path]:
     tuple of (dict, pathlib.Path)
         The figures' paths by key (:func:`write_figures`) and the path of ``validation.json``.
     """
-    with written_together(out_dir, record=".flexarm-validate.json"):
+    with written_together(out_dir, record=OUTPUT_RECORD):
         paths = write_figures(results, out_dir)
         path = write_json(results, Path(out_dir) / "validation.json")
     return paths, path
