@@ -606,6 +606,12 @@ def test_files_written_together_never_replace_a_link(tmp_path):
             fileio.atomic_write_text(out / "a.png", "new a")
             fileio.atomic_write_text(out / "b.png", "new b")
     assert snapshot(out) == before and target.read_text() == "the user's picture"
+    (tmp_path / "elsewhere").mkdir()
+    (out / "figures").symlink_to(tmp_path / "elsewhere")  # a folder of the set that is a link: not written through
+    with pytest.raises(flexarm.errors.ParameterError, match="'figures' there is a symbolic link"):
+        with fileio.written_together(out):
+            fileio.atomic_write_text(out / "figures" / "c.png", "new c")
+    assert list((tmp_path / "elsewhere").iterdir()) == []
 
 
 def test_a_set_with_a_record_replaces_only_the_files_it_recorded(tmp_path):

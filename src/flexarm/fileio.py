@@ -149,6 +149,13 @@ class _FileSet:
 
         where = f"{what or 'output folder'} {str(self.folder)!r}"
         for path in paths:
+            parts = self._name(path).split("/")
+            linked = next((self.folder.joinpath(*parts[:k]) for k in range(1, len(parts))
+                           if self.folder.joinpath(*parts[:k]).is_symlink()), None)
+            if linked is not None:  # (a figures/ that is a link: the files would be written where it points)
+                raise ParameterError(f"{where}: {self._name(linked)!r} there is a symbolic link: flexarm neither "
+                                     "writes through nor replaces a link it did not make, and wrote none of its files; "
+                                     "remove the link or give another output folder")
             if path.is_symlink():
                 raise ParameterError(f"{where}: {self._name(path)!r} there is a symbolic link: flexarm neither writes "
                                      "through nor replaces a link it did not make, and wrote none of its files; remove "
