@@ -679,6 +679,10 @@ def test_shaper_refuses_to_overwrite_a_figure_it_did_not_write(tmp_path, capsys,
     err = capsys.readouterr().err
     assert "'sensitivity.png' there is not a file flexarm can tell it wrote" in err and err.count("\n") == 1
     assert snapshot(out) == before
+    monkeypatch.undo()
+    (out / "sensitivity.png").unlink()
+    (out / "shaper.json").unlink()  # the record alone still shows the folder is flexarm shaper's
+    assert main(argv) == 0 and (out / "sensitivity.png").read_bytes().startswith(b"\x89PNG")
 
 
 def test_a_set_cut_short_between_two_renames_is_still_known_as_flexarms(tmp_path, monkeypatch):

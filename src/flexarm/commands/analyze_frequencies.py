@@ -63,10 +63,11 @@ def execute(args) -> int:
         values = number_list(args.values, "--values", most=MAX_CURVES)
     elif args.values:
         raise ParameterError("--values needs --vary (the parameter the values are of)")
-    out = output_folder(args.out or Path("results") / "analysis" / config.name, marks=ANALYSIS_MARKS,
-                        writer="flexarm analyze")
     from ..fileio import check_set_files
-    from ..reporting.analysis_figures import FREQUENCIES_RECORD, frequency_study_files
+    from ..reporting.analysis_figures import FREQUENCIES_RECORD, STABILITY_RECORD, frequency_study_files
+
+    out = output_folder(args.out or Path("results") / "analysis" / config.name,
+                        marks=(*ANALYSIS_MARKS, FREQUENCIES_RECORD, STABILITY_RECORD), writer="flexarm analyze")
 
     check_set_files(out, FREQUENCIES_RECORD, frequency_study_files(config))  # a file of the user's of that name
     try:

@@ -81,10 +81,11 @@ def execute(args) -> int:
         grids[args.x] = args.x_grid
     if args.y_grid:
         grids.update({y: args.y_grid for y in ys})
-    out = output_folder(args.out or Path("results") / "analysis" / config.name, marks=ANALYSIS_MARKS,
-                        writer="flexarm analyze")
     from ..fileio import check_set_files
-    from ..reporting.analysis_figures import STABILITY_RECORD, stability_stem
+    from ..reporting.analysis_figures import FREQUENCIES_RECORD, STABILITY_RECORD, stability_stem
+
+    out = output_folder(args.out or Path("results") / "analysis" / config.name,
+                        marks=(*ANALYSIS_MARKS, FREQUENCIES_RECORD, STABILITY_RECORD), writer="flexarm analyze")
 
     # a file of the user's of a map's name: said first
     check_set_files(out, STABILITY_RECORD, [stability_stem(args.x, y) + ext for y in ys for ext in (".png", ".nc")])

@@ -85,9 +85,11 @@ def execute(args) -> int:
         if dotted == "solver.t_end" and args.t_end is not None:  # (--t-end won, silently)
             raise ParameterError(f"--set {item} and --t-end {args.t_end:g} both give the horizon of every run (s): "
                                  "give one")
-    output_folder(args.out, marks=("tradeoff.json", "sweep/sweep.json"), writer="flexarm analyze tradeoff")
     from ..analysis.tradeoff import TRADEOFF_FILES, TRADEOFF_RECORD
     from ..fileio import check_set_files
+
+    output_folder(args.out, marks=("tradeoff.json", "sweep/sweep.json", TRADEOFF_RECORD),
+                  writer="flexarm analyze tradeoff")
 
     check_set_files(args.out, TRADEOFF_RECORD, TRADEOFF_FILES)  # a file of the user's of an output's name: said first
     try:

@@ -70,10 +70,11 @@ def execute(args) -> int:
     # the scenario, the overrides and every perturbed arm too (they were refused after the "comparing" line)
     check_comparison(args.scenario, args.controllers, perturb, args.overrides, step,
                      names=("--controllers", "--perturb"))
-    out = output_folder(args.out or Path("results") / f"compare_{Path(str(args.scenario)).stem}",
-                        marks=COMPARE_MARKS, writer="flexarm compare")
     from ..compare.report import REPORT_FILES, REPORT_RECORD
     from ..fileio import check_set_files
+
+    out = output_folder(args.out or Path("results") / f"compare_{Path(str(args.scenario)).stem}",
+                        marks=(*COMPARE_MARKS, REPORT_RECORD), writer="flexarm compare")
 
     check_set_files(out, REPORT_RECORD, REPORT_FILES)  # a file of the user's of an output's name: said first
     print(f"flexarm: comparing {args.controllers} on '{args.scenario}' -> {out}", file=sys.stderr)

@@ -41,7 +41,7 @@ def execute(args) -> int:
 
     config = load_variant(args).config
     if args.out:
-        output_folder(args.out, marks=("design.json", "fig3[789]_root_locus_*.png"), writer="flexarm design")
+        output_folder(args.out, marks=("design.json", "fig3[789]_root_locus_*.png", RECORD), writer="flexarm design")
         # a file of the user's of an output's name: said first
         check_set_files(args.out, RECORD, [*root_locus_files(config), "design.json"])
     design = servo_design(config)
