@@ -14,6 +14,7 @@ import re
 import tempfile
 import time
 from contextlib import contextmanager
+from contextvars import ContextVar
 from pathlib import Path
 
 from .interrupts import deferred
@@ -48,7 +49,11 @@ def atomic_path(path, suffix: str = ""):
         with open(tmp, "rb+") as fh:  # what the writer closed is on disk before the rename
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
+        together = _TOGETHER.get()
+        if together is not None and together.holds(path):
+            together.add(tmp, path)  # renamed in with the rest of its set (written_together)
+        else:
+            os.replace(tmp, path)
     except BaseException:
         if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
@@ -77,6 +82,301 @@ def atomic_temporary_of(entry: str) -> str | None:
     """
     m = _TEMPORARY.match(entry)
     return m.group("name") if m else None
+
+
+#: What a :func:`written_together` set's record (its ``record`` file) begins with: the sign that flexarm wrote it.
+SET_RECORD_KEY = "flexarm_files"
+_SET_RECORD_MAX_BYTES = 1 << 20
+
+
+class _FileSet:
+    """The files of a :func:`written_together` block: each destination path and the temporary file that holds
+    its new content until the block ends."""
+
+    def __init__(self, folder: Path, record: str | None = None, replaces: bool = True):
+        self.folder = Path(os.path.abspath(folder))
+        self.record, self.replaces = record, replaces
+        self.pending: dict[Path, str] = {}  # destination -> temporary, in the order they were written
+
+    def holds(self, path) -> bool:
+        """Whether ``path`` is in the set's folder (or a folder under it)."""
+        path = Path(os.path.abspath(path))
+        return path == self.folder or self.folder in path.parents
+
+    def add(self, tmp: str, path) -> None:
+        path = Path(os.path.abspath(path))
+        earlier = self.pending.pop(path, None)
+        self.pending[path] = tmp
+        if earlier is not None and earlier != tmp:  # written twice: the last content is the file's
+            _unlink_quietly(earlier)
+
+    def _name(self, path: Path) -> str:
+        return path.relative_to(self.folder).as_posix()
+
+    def _previous(self, where: str) -> dict | None:
+        """The earlier set's record: file name -> the SHA-256 digests it may have (the content it landed with,
+        and for a file it replaced or removed, the one before: a crash between two renames leaves either);
+        None if there is none."""
+        from .errors import ParameterError
+
+        import json
+        import stat
+
+        path = self.folder / str(self.record)
+        try:
+            mode = os.lstat(path).st_mode
+        except FileNotFoundError:
+            return None
+        files = None
+        if stat.S_ISREG(mode):
+            try:
+                with open(path, "rb") as fh:
+                    data = json.loads(fh.read(_SET_RECORD_MAX_BYTES + 1)[:_SET_RECORD_MAX_BYTES].decode("utf-8"))
+                files = data.get("files") if isinstance(data, dict) and SET_RECORD_KEY in data else None
+                earlier = data.get("earlier", {}) if isinstance(files, dict) else None
+            except (OSError, ValueError):
+                files = earlier = None
+        if not (isinstance(files, dict) and isinstance(earlier, dict)
+                and all(isinstance(v, str) for v in [*files.values(), *earlier.values()])):
+            raise ParameterError(f"{where}: {self.record} there is not flexarm's record "
+                                 "of the files it wrote (flexarm does not replace it), and none of the new files was "
+                                 "written; move it away or give another output folder")
+        return {str(k): {v for v in (files.get(k), earlier.get(k)) if v} for k in {*files, *earlier}}
+
+    def _inside(self, name: str) -> bool:
+        """Whether a recorded file name is a file of the set's folder reached through no link: relative, no
+        ``..``, no hidden part (a temporary file), no folder on the way that is a symbolic link."""
+        parts = name.split("/")
+        if name.startswith("/") or any(not p or p.startswith(".") for p in parts):
+            return False
+        return not any((self.folder.joinpath(*parts[:k])).is_symlink() for k in range(1, len(parts)))
+
+    def _digest(self, path: Path, digests) -> str | None:
+        """The SHA-256 of ``path`` if it is a regular file with one of the recorded ``digests``, else None."""
+        import stat
+
+        try:
+            if digests and stat.S_ISREG(os.lstat(path).st_mode):
+                digest = file_digest(path)
+                return digest if digest in digests else None
+        except OSError:
+            pass
+        return None
+
+    def check(self, paths, what: str = "") -> tuple[dict | None, dict]:
+        """Refuse destinations ``paths`` the set may not write: a symbolic link, a folder, and (with a
+        ``record`` in the folder) an existing file that is not as the record has it; ``what`` names the option
+        of the folder in the message (default: "output folder").
+
+        Returns the earlier record (None if there is none) and the SHA-256 of each existing destination."""
+        from .errors import ParameterError
+
+        where = f"{what or 'output folder'} {str(self.folder)!r}"
+        for path in paths:
+            parts = self._name(path).split("/")
+            linked = next((self.folder.joinpath(*parts[:k]) for k in range(1, len(parts))
+                           if self.folder.joinpath(*parts[:k]).is_symlink()), None)
+            if linked is not None:  # (a figures/ that is a link: the files would be written where it points)
+                raise ParameterError(f"{where}: {self._name(linked)!r} there is a symbolic link: flexarm neither "
+                                     "writes through nor replaces a link it did not make, and wrote none of its files; "
+                                     "remove the link or give another output folder")
+            if path.is_symlink():
+                raise ParameterError(f"{where}: {self._name(path)!r} there is a symbolic link: flexarm neither writes "
+                                     "through nor replaces a link it did not make, and wrote none of its files; remove "
+                                     "the link or give another output folder")
+            if path.is_dir():
+                raise ParameterError(f"{where}: {self._name(path)!r} there is a folder, where flexarm writes a file "
+                                     "(it wrote none of its files); move it away or give another output folder")
+        if self.record is None:
+            return None, {}
+        previous = self._previous(where)
+        existing = {self._name(p): p for p in paths if os.path.lexists(p)}
+        if previous is None:  # a new folder, or one written before records (its marks let it be written)
+            import stat
+
+            return None, {n: file_digest(p) for n, p in existing.items() if stat.S_ISREG(os.lstat(p).st_mode)}
+        earlier = {n: self._digest(p, previous.get(n)) for n, p in existing.items()}
+        foreign = [n for n, digest in earlier.items() if digest is None]
+        if foreign:
+            one = len(foreign) == 1
+            shown = ", ".join(repr(n) for n in foreign[:3]) + (", …" if len(foreign) > 3 else "")
+            raise ParameterError(f"{where}: {shown} there {'is not a file' if one else 'are not files'} flexarm can "
+                                 "tell it wrote (yours, or changed since flexarm wrote it), and none of the new "
+                                 "files was written: flexarm overwrites only its own outputs; move "
+                                 f"{'it' if one else 'them'} away or give another output folder")
+        return previous, earlier
+
+    def land(self) -> None:
+        """Rename every temporary file over its destination, with Ctrl-C held back (microseconds a file).
+
+        A destination that is a symbolic link is refused before any file lands: flexarm neither writes through
+        nor replaces a link it did not make.  With a ``record``: an existing destination must be the file the
+        earlier set recorded (its SHA-256), else the set is refused (a file of the user's, or one changed since);
+        the earlier set's files not written again are removed if they are still as recorded (``replaces``); and
+        the record of the new set (each file's SHA-256, and the one it replaced) lands with it, first."""
+        stale: list[Path] = []
+        kept: dict = {}
+        previous, earlier = self.check(list(self.pending))
+        if self.record is not None:
+            names = {self._name(p) for p in self.pending}
+            if previous is not None:
+                others = {n: self._digest(self.folder / n, d) for n, d in previous.items()
+                          if n not in names and self._inside(n)}
+                others = {n: d for n, d in others.items() if d is not None}
+                if self.replaces:
+                    stale = [self.folder / n for n in others]
+                    earlier.update(others)
+                else:  # they stay, and stay recorded as flexarm's
+                    kept = others
+            import json
+
+            files = {self._name(p): file_digest(t) for p, t in self.pending.items()}
+            text = json.dumps({SET_RECORD_KEY: 1, "files": {**kept, **files}, "earlier": earlier}, indent=1) + "\n"
+            token = _TOGETHER.set(self)
+            try:
+                atomic_write_text(self.folder / self.record, text)
+            finally:
+                _TOGETHER.reset(token)
+            # renamed in first: a crash between two renames leaves files that are each the new or the earlier one,
+            # both of which the record names, so the next set still knows them as flexarm's
+            record = Path(os.path.abspath(self.folder / self.record))
+            self.pending = {record: self.pending.pop(record), **self.pending}
+        with deferred():
+            parents = []
+            for path, tmp in list(self.pending.items()):
+                os.replace(tmp, path)
+                del self.pending[path]
+                if path.parent not in parents:
+                    parents.append(path.parent)
+            for path in stale:  # the earlier set's, as it recorded them (checked just above)
+                _unlink_quietly(path)
+        for parent in parents:
+            _fsync_dir(parent)
+
+    def discard(self) -> None:
+        """Remove the temporary files not renamed in: the destinations keep what they held."""
+        for tmp in self.pending.values():
+            _unlink_quietly(tmp)
+        self.pending.clear()
+
+
+def _unlink_quietly(path) -> None:
+    try:
+        os.unlink(path)
+    except FileNotFoundError:
+        pass
+
+
+_TOGETHER: ContextVar[_FileSet | None] = ContextVar("flexarm_written_together", default=None)
+
+
+@contextmanager
+def written_together(folder, record: str | None = None, replaces: bool = True):
+    """Make the files written atomically into ``folder`` in this block land together, as it ends.
+
+    Every file that :func:`atomic_path` (so :func:`atomic_open`, :func:`atomic_write_text`,
+    :func:`atomic_write_bytes`, the figures' PNGs, NetCDF files) writes into ``folder`` or a folder under it
+    while the block runs is kept in its temporary file; when the block completes, all of them are renamed over
+    their destinations at once, with Ctrl-C held back (:func:`flexarm.interrupts.deferred`).  A block that
+    raises (a failure, a Ctrl-C) removes them instead, and the folder keeps every file it held before: a
+    command's figures, tables and pages are either all of the new result or all of the old one, never a mix of
+    two runs.  Files written elsewhere (a kernel cache) land at once, as outside the block.  A file read back
+    in the block (a page that embeds its figures) is read where it is now: :func:`current_path`.  Nested
+    blocks join the outermost one (its ``record``).
+
+    ``record`` names a file in ``folder`` (e.g. ``.flexarm-validate.json``) that lists the set's files with
+    their SHA-256, as a run's ``run.json`` does: the next set of that record replaces a file only if it is the
+    one recorded (a file of the user's of the same name, or one edited since, is refused: ParameterError, and
+    nothing lands), and removes the earlier set's files it does not write again (``replaces``; only as they were
+    recorded), so that none of them is left beside the new set.  Without a record in the folder (a new folder,
+    or one written before records), the files are replaced as the folder's marks allowed
+    (:func:`check_output_dir`).
+
+    Parameters
+    ----------
+    folder : path-like
+        The output folder whose files belong together.
+    record : str, optional
+        File name of the set's record in ``folder``; None: no record, no check of the files replaced.
+    replaces : bool
+        Whether the set replaces the earlier set of its record as a whole (its other files are removed); False
+        for sets whose files stand each for itself (stability maps of other parameters stay).
+
+    Yields
+    ------
+    None
+        The block writes its files as it would without it.
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        A destination that is a symbolic link, or (with a ``record``) a file flexarm cannot prove it wrote.
+    """
+    if _TOGETHER.get() is not None:
+        yield
+        return
+    files = _FileSet(Path(folder), record, replaces)
+    token = _TOGETHER.set(files)
+    try:
+        try:
+            yield
+        finally:
+            _TOGETHER.reset(token)
+        files.land()
+    except BaseException:
+        files.discard()
+        raise
+
+
+def check_set_files(folder, record: str, names, what: str = "--out") -> None:
+    """Refuse, before any work, a :func:`written_together` set of ``record`` that could not land in ``folder``.
+
+    The check the set makes as it ends, made for the file names known in advance: none may be a symbolic link
+    or a folder, and with the set's record in ``folder`` each existing one must be the file recorded (a file of
+    the user's of that name, or one changed since, is refused).  A folder that does not exist passes.
+
+    Parameters
+    ----------
+    folder : path-like
+        The output folder.
+    record : str
+        File name of the set's record in ``folder`` (e.g. ``.flexarm-validate.json``).
+    names : iterable of str
+        The files the set will write, relative to ``folder`` (``figures/tip_error.png``).
+    what : str
+        The option that named the folder, for the message.
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        One line naming the folder and the file.
+    """
+    folder = Path(folder)
+    if folder.is_dir():
+        _FileSet(folder, record).check([Path(os.path.abspath(folder / n)) for n in names], what)
+
+
+def current_path(path) -> Path:
+    """Where the content last written to ``path`` is now.
+
+    Its temporary file while a :func:`written_together` block holds it back, else ``path`` itself.
+
+    Parameters
+    ----------
+    path : path-like
+        A file's destination.
+
+    Returns
+    -------
+    pathlib.Path
+        The file to read for ``path``'s newest content.
+    """
+    together = _TOGETHER.get()
+    if together is not None:
+        tmp = together.pending.get(Path(os.path.abspath(path)))
+        if tmp is not None:
+            return Path(tmp)
+    return Path(path)
 
 
 def atomic_write_text(path, text: str) -> None:

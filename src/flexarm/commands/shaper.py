@@ -19,6 +19,8 @@ from . import add_overrides
 
 NAME = "shaper"
 HELP = "the input shaper of a scenario: impulses per axis and the modes they target (+ sensitivity figure)"
+#: The record of the files the command writes into --out as one set (:func:`flexarm.fileio.written_together`).
+RECORD = ".flexarm-shaper.json"
 
 
 def add_arguments(parser) -> None:
@@ -99,7 +101,10 @@ def execute(args) -> int:
     from . import output_folder
 
     if args.out is not None:
-        output_folder(args.out, marks=("shaper.json", "sensitivity.png"), writer="flexarm shaper")
+        from ..fileio import check_set_files
+
+        output_folder(args.out, marks=("shaper.json", "sensitivity.png", RECORD), writer="flexarm shaper")
+        check_set_files(args.out, RECORD, ("sensitivity.png", "shaper.json"))  # a file of the user's: said first
     config = load_scenario(args.scenario, args.overrides)
     from ..errors import ParameterError
     from ..plants import plant_class
@@ -112,17 +117,20 @@ def execute(args) -> int:
         config = load_scenario(args.scenario, list(args.overrides) + [f"shaper.type={args.type or 'zvd'}"])
     design = shaper_design(config)
     if args.out is not None:
-        from ..fileio import atomic_write_text
+        from ..fileio import atomic_write_text, written_together
         from ..reporting.shaping_figures import sensitivity_figure
 
         args.out.mkdir(parents=True, exist_ok=True)
-        targeted = [m for e in design["axes"].values() for m in e["targeted"]]
-        if targeted:
-            m = targeted[0]
-            path = sensitivity_figure(args.out / "sensitivity.png", m["omega_rad_s"], max(m["zeta"], 0.0),
-                                      chosen=design["type"], v_tol=config.shaper.ei_vtol)
-            design["figure"] = str(path)
-        atomic_write_text(args.out / "shaper.json", json.dumps(design, indent=2) + "\n")
+        # the figure and shaper.json land as one set (a Ctrl-C or a failure: the earlier set; its sensitivity.png goes,
+        # as recorded, when no mode is targeted now)
+        with written_together(args.out, record=RECORD):
+            targeted = [m for e in design["axes"].values() for m in e["targeted"]]
+            if targeted:
+                m = targeted[0]
+                path = sensitivity_figure(args.out / "sensitivity.png", m["omega_rad_s"], max(m["zeta"], 0.0),
+                                          chosen=design["type"], v_tol=config.shaper.ei_vtol)
+                design["figure"] = str(path)
+            atomic_write_text(args.out / "shaper.json", json.dumps(design, indent=2) + "\n")
     if args.json:
         print(json.dumps(design, indent=2))
     else:
