@@ -592,3 +592,21 @@ def test_a_servo_linearization_r_whose_inertia_overflows_is_refused_by_name(caps
 
     one_line_error(capsys, main(["config", "base", "--set", "servo.linearization_r=1e300"]),
                    "servo.linearization_r = 1e+300 m gives no finite nominal inertia", "arm.L2 = 2 m")
+
+
+def test_a_parameters_unit_is_the_one_the_parameter_table_states():
+    # what `flexarm tune` and the analysis legends print beside a value: the unit of docs/parameters.md
+    from flexarm.parameters import parameter_text, parameter_unit
+
+    rows = [line.split(" | ") for line in parameter_table_markdown().splitlines()[2:]]
+    table = {row[0].strip("|` "): row[2] for row in rows}
+    assert len(table) > 100
+    for name, unit in table.items():
+        assert (parameter_unit(name) or "—") == unit.replace("\\|", "|"), name
+    assert (parameter_unit("arm.mp"), parameter_unit("mp"), parameter_unit("arm.EI")) == ("kg", "kg", "N·m²")
+    assert parameter_unit("servo.omega_phi") == "rad/s" and parameter_unit("servo.zeta_phi") == ""
+    assert parameter_text("arm.mp", 0.5) == "arm.mp = 0.5 kg"
+    assert parameter_text("servo.omega_phi", 2 * math.pi, 4) == "servo.omega_phi = 6.283 rad/s (1 Hz)"
+    assert parameter_text("servo.zeta_phi", 0.7) == "servo.zeta_phi = 0.7"
+    with pytest.raises(ParameterError, match="did you mean 'arm.mp'"):
+        parameter_unit("arm.mpp")

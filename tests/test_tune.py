@@ -62,6 +62,17 @@ def test_the_summary_gives_the_best_value_with_its_unit(tuned):
         assert f"tip_settling_time_band {check['tip_settling_time_band']:.6g} s, " in outside, outside
 
 
+def test_the_tuned_values_carry_their_units(tuned):
+    # 'best: servo.omega_phi = 49.7, servo.zeta_phi = 0.93' said neither rad/s nor Hz; tune.json neither
+    _, out, report, printed = tuned
+    best = next(line for line in printed.splitlines() if line.startswith("best: "))
+    omega, zeta = report["best"]["servo.omega_phi"], report["best"]["servo.zeta_phi"]
+    assert f"servo.omega_phi = {omega:.6g} rad/s ({omega / (2 * math.pi):.6g} Hz), " in best, best
+    assert f"servo.zeta_phi = {zeta:.6g}: " in best, best  # a damping ratio: no unit
+    assert report["units"]["servo.omega_phi"] == "rad/s" and report["units"]["servo.zeta_phi"] == ""
+    assert f"servo.omega_phi = {omega:.6g} rad/s" in load_scenario(str(out / "tuned.toml")).description
+
+
 def test_tuned_servo_beats_the_scenarios_gains_on_the_worst_arm(tuned, tmp_path):
     _, _, report, _ = tuned
     from flexarm.optimize.tune import TuneProblem, _Evaluator

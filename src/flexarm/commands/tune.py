@@ -152,7 +152,10 @@ def execute(args) -> int:
     print(f"flexarm: tuning {', '.join(problem.parameters)} on '{args.scenario}' ({_arms(len(arms))}) -> {out}",
           file=sys.stderr)
     result = tune(problem, out, method=args.method, budget=args.budget, seed=seed, engine=engine)
-    best = ", ".join(f"{k} = {v:.6g}" for k, v in result.best.items())
+    from ..parameters import parameter_text
+
+    # each value with its SI unit ('servo.omega_phi = 49.7' said neither rad/s nor Hz)
+    best = ", ".join(parameter_text(k, v) for k, v in result.best.items())
     # (the cost of a candidate whose runs never reach the objective is the penalty alone: not a value in s or m)
     reached = any(math.isfinite(row[args.objective]) for row in result.per_arm)
     from ..analysis.metrics import metric_unit

@@ -378,6 +378,7 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     """
     from ..fileio import atomic_write_text
     from ..interrupts import deferred
+    from ..parameters import parameter_text, parameter_unit
     from ..parameters.config import NAME_LENGTH
     from ..parameters.toml_file import config_toml
     from ..scenarios import load_scenario
@@ -412,7 +413,7 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     if len(f"{tuned.name}-tuned") <= NAME_LENGTH:  # its own default folder, not the scenario's results/<name>
         tuned = replace(tuned, name=f"{tuned.name}-tuned")
     # its own description: the scenario's would state the untuned gains (fast's 'omega = 20, 20, 40 rad/s')
-    chosen = ", ".join(f"{k} = {v:.6g}" for k, v in params.items())
+    chosen = ", ".join(parameter_text(k, v) for k, v in params.items())  # (each with its unit)
     tuned = replace(tuned, description=f"'{problem.scenario}' with the values flexarm tune chose for "
                                        f"{problem.objective}: {chosen}"[:1000])
     completed = [rec for h in evaluator.history for rec in h[3] if rec.get("status") == "completed"]
@@ -442,7 +443,9 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     report = {"scenario": str(problem.scenario), "objective": problem.objective, "robust": problem.robust,
               "parameters": {k: list(v) for k, v in problem.parameters.items()}, "constraints": problem.constraints,
               "arms": problem.arms, "method": method, "budget": budget, **result.to_dict(),
-              "units": {"tip_settling_time_band": "s", "residual_peak_tip": "m", "peak_effort": "N or N·m"}}
+              # (and the tuned parameters': best's "servo.omega_phi": 49.7 said neither rad/s nor Hz)
+              "units": {"tip_settling_time_band": "s", "residual_peak_tip": "m", "peak_effort": "N or N·m",
+                        **{k: parameter_unit(k) for k in problem.parameters}}}
     # the three files with Ctrl-C held back (milliseconds): one between them left the new tuned.toml beside an
     # earlier tune's tune.json and front.csv in a folder tuned before, each saying another best
     with deferred():

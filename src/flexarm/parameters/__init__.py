@@ -50,7 +50,7 @@ parameter table.
 
 Entry points: :func:`default_config`, :func:`config_from_dict`,
 :func:`load_config`, :func:`apply_overrides`, :meth:`RunConfig.to_dict`,
-:data:`PARAMETER_DOCS` and :func:`parameter_table_markdown`.
+:data:`PARAMETER_DOCS`, :func:`parameter_table_markdown`, :func:`parameter_unit` and :func:`parameter_text`.
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ from ._spec import AXES
 from .arm import M2_RHO_TOLERANCE, ArmParameters
 from .axes import AxesSettings, AxisDrive
 from .config import PARAMETER_BOUNDS, PARAMETER_DOCS, PARAMETER_LABELS, RunConfig, default_config
-from .docs import parameter_table_markdown
+from .docs import parameter_table_markdown, parameter_text, parameter_unit
 from .controller import ControllerSettings
 from .design import DesignModel
 from .feedforward import FeedforwardSettings
@@ -126,5 +126,7 @@ __all__ = [
     "default_config",
     "load_config",
     "parameter_table_markdown",
+    "parameter_text",
+    "parameter_unit",
     "unknown_key_message",
 ]
