@@ -125,3 +125,18 @@ def test_frequency_figure_tells_v_from_w_and_shows_hz(captured, tmp_path):
     assert secondary and "Hz" in secondary[0].get_ylabel()
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
     assert any("4 rad/s (0.6366 Hz)" in t for t in legend) and any(t.startswith("servo ω_θ") for t in legend)
+
+
+def test_a_varied_parameter_is_labelled_with_its_unit(captured, tmp_path):
+    # `analyze frequencies --vary arm.mp` labelled its curves 'arm.mp = 0.5: V modes', without the kg
+    r = np.linspace(0.5, 2.0, 4)
+    curves = [{"frequencies_rad_s": (np.column_stack([100 / r**2, 101 / r**2]) * (1 + v)).tolist(),
+               "directions": [["V", "W"]], "parameter": name, "value": v}
+              for name, v in (("arm.mp", 0.5), ("servo.zeta_phi", 0.7), ("servo_scale", 2.0))]
+    analysis_figures.frequency_figure({"r": r.tolist(), "curves": curves}, {}, tmp_path / "f.png")
+    legend = [t.get_text() for t in captured[-1].axes[0].get_legend().get_texts()]
+    assert "arm.mp = 0.5 kg: V modes" in legend, legend
+    assert "servo.zeta_phi = 0.7: W modes" in legend and "servo_scale = 2: V modes" in legend, legend  # factors
+    # and a map's axis over a parameter other than the three with their own words: 'servo.omega_phi' alone
+    assert analysis_figures._axis_label("servo.omega_phi") == "servo.omega_phi [rad/s]"
+    assert analysis_figures._axis_label("arm.EI") == "flexural rigidity EI [N·m²]"

@@ -89,3 +89,13 @@ def test_the_help_says_the_grids_are_values_in_the_parameters_unit(capsys):
     for option, following in (("--x-grid GRID", "--y-grid GRID"), ("--y-grid GRID", "--points POINTS")):
         described = text.split(option + " ", 1)[1].split(following, 1)[0]
         assert "SI unit" in described and "servo_scale" in described, (option, described)
+
+
+def test_the_marks_are_printed_with_their_units(capsys, tmp_path):
+    """'base at (1, 0.07): neutral' said neither that 1 is the servo scale nor that 0.07 is a payload in kg."""
+    from flexarm.cli import main
+
+    code = main(["analyze", "stability", "base", "--set", "modes.n=1", "--y", "arm.mp", "--x-grid", "lin:0.5:1:2",
+                 "--y-grid", "lin:0:0.5:2", "--points", "1", "--quiet", "--out", str(tmp_path / "s")])
+    printed = capsys.readouterr().out
+    assert code == 0 and f"at (servo_scale = 1, arm.mp = {load_scenario('base').arm.mp:g} kg): " in printed, printed

@@ -95,10 +95,13 @@ def execute(args) -> int:
     if args.json:
         print(json.dumps(data, indent=1))
     else:
+        from ..reporting.analysis_figures import analysis_parameter_text as value_text
+
         for m in data["maps"]:
             print(f"flexarm: {config.name}: stability over {m['x']['name']} x {m['y']['name']} -> {m['figure']}")
-            for name, mark in m["marks"].items():
-                print(f"  {name:10s} at ({mark['x']:g}, {mark['y']:g}): {mark['verdict']}, "
+            for name, mark in m["marks"].items():  # (each value with its unit: '(1, 17.04)' said no N·m²)
+                print(f"  {name:10s} at ({value_text(m['x']['name'], mark['x'])}, "
+                      f"{value_text(m['y']['name'], mark['y'])}): {mark['verdict']}, "
                       f"largest Re λ = {mark['growth_rate_per_s']:.3g} 1/s")
             for chk in m.get("nonlinear_checks", []):
                 print(f"  nonlinear check {chk['mark']}: linear σ = {chk['linear_growth_rate']:.3g} 1/s, "

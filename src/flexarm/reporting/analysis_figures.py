@@ -9,6 +9,7 @@ import numpy as np
 
 from .. import labels
 from ..fileio import written_together
+from ..parameters import parameter_text, parameter_unit
 from ..presentation.figures import plt, save_figure
 
 _SERVO_STYLES = {"r": ("k", ":"), "theta": ("0.45", "--"), "phi": ("tab:purple", "-.")}
@@ -31,7 +32,8 @@ def frequency_figure(sweep: dict, servo_omega: dict, path, title: str = "") -> P
     for c, curve in enumerate(sweep["curves"]):
         f = np.asarray(curve["frequencies_rad_s"])
         dirs = curve["directions"][0]
-        label_value = "" if curve["parameter"] is None else f"{curve['parameter']} = {curve['value']:g}: "
+        # (with its unit: 'arm.mp = 0.5' said no kg)
+        label_value = "" if curve["parameter"] is None else f"{analysis_parameter_text(curve['parameter'], curve['value'])}: "
         seen = set()
         for k in range(f.shape[1]):
             d = dirs[k]
@@ -77,12 +79,38 @@ def mode_shape_figure(modal, path, title: str = "", count: int = 4) -> Path:
     return save_figure(fig, Path(path))
 
 
-_MAP_UNITS = {"servo_scale": "–", "arm.EI": "N·m²", "arm.mp": "kg"}
+#: The analyses' parameter that is no configuration key: every servo natural frequency times it (a factor).
+SERVO_SCALE = "servo_scale"
+
+
+def _unit(name: str) -> str:
+    """The unit of an analysis parameter as an axis shows it (the parameter table's; ``–`` dimensionless)."""
+    return "–" if name == SERVO_SCALE else labels.display_unit(parameter_unit(name))
+
+
+def analysis_parameter_text(name: str, value: float) -> str:
+    """``arm.mp = 0.5 kg``: a value of a parameter the analyses vary (:data:`SERVO_SCALE` or a configuration key).
+
+    Parameters
+    ----------
+    name : str
+        ``"servo_scale"`` or the parameter's dotted name.
+    value : float
+        Its value, SI units (the scale: a factor).
+
+    Returns
+    -------
+    str
+        ``name = value unit`` (:func:`flexarm.parameters.parameter_text`, 6 significant digits); the scale and a
+        dimensionless parameter without a unit.
+    """
+    return f"{name} = {value:g}" if name == SERVO_SCALE else parameter_text(name, value)
 
 
 def _axis_label(name: str) -> str:
-    return {"servo_scale": "servo frequency scale [–] (× ω_r, ω_θ, ω_φ; K^I × scale³)",
-            "arm.EI": "flexural rigidity EI [N·m²]", "arm.mp": "payload m_p [kg]"}.get(name, name)
+    special = {SERVO_SCALE: "servo frequency scale [–] (× ω_r, ω_θ, ω_φ; K^I × scale³)",
+               "arm.EI": f"flexural rigidity EI [{_unit('arm.EI')}]", "arm.mp": f"payload m_p [{_unit('arm.mp')}]"}
+    return special.get(name, f"{name} [{_unit(name)}]")  # ('servo.omega_phi' alone said no rad/s)
 
 
 def stability_map_figure(smap, path, title: str = "", log_x: bool = True, log_y: bool = True) -> Path:
@@ -346,7 +374,7 @@ def stability_section(config, out_dir):
     for m in data["maps"]:
         figures.append(Figure(Path(m["figure"]), "", f"closed-loop stability over {m['x']['name']} × {m['y']['name']}"))
         for name, mark in m["marks"].items():
-            xu, yu = _MAP_UNITS.get(m["x"]["name"], ""), _MAP_UNITS.get(m["y"]["name"], "")
+            xu, yu = _unit(m["x"]["name"]), _unit(m["y"]["name"])
             rows.append([m["y"]["name"], name, f"{mark['x']:g} {xu}".strip(), f"{mark['y']:g} {yu}".strip(), mark["verdict"],
                          f"{mark['growth_rate_per_s']:.3g}"])
     paragraphs = [
