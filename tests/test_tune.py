@@ -60,6 +60,8 @@ def test_the_summary_gives_the_best_value_with_its_unit(tuned):
     outside = next(line for line in printed.splitlines() if "outside the set" in line)
     if check["tip_settling_time_band"] != "inf":
         assert f"tip_settling_time_band {check['tip_settling_time_band']:.6g} s, " in outside, outside
+    else:  # ('inf s' read as a settling time)
+        assert "tip_settling_time_band inf (never reached), " in outside, outside
 
 
 def test_the_tuned_values_carry_their_units(tuned):
@@ -71,6 +73,8 @@ def test_the_tuned_values_carry_their_units(tuned):
     assert f"servo.zeta_phi = {zeta:.6g}: " in best, best  # a damping ratio: no unit
     assert report["units"]["servo.omega_phi"] == "rad/s" and report["units"]["servo.zeta_phi"] == ""
     assert f"servo.omega_phi = {omega:.6g} rad/s" in load_scenario(str(out / "tuned.toml")).description
+    outside = next(line for line in printed.splitlines() if "outside the set" in line)
+    assert "outside the set (arm.mp = 0.2 kg, " in outside, outside  # the --check arm's payload (and its design's)
 
 
 def test_tuned_servo_beats_the_scenarios_gains_on_the_worst_arm(tuned, tmp_path):

@@ -165,7 +165,10 @@ def execute(args) -> int:
     print(f"best: {best}: {args.objective} {args.robust} {value} over {_arms(len(arms))} "
           f"({result.evaluations} candidates, {result.runs} runs)" + ("" if result.feasible else "; " + result.message))
     for row in result.check:
-        print(f"  outside the set {json.dumps(row['arm'])}: {args.objective} {row[args.objective]:.6g}{' ' + unit if unit else ''}, "
+        arm = ", ".join(parameter_text(k, v) for k, v in row["arm"].items())  # ('{"arm.mp": 0.2}': no kg)
+        got = row[args.objective]  # ('inf s' read as a time: never reached, as the best's)
+        shown = f"{got:.6g}{' ' + unit if unit else ''}" if math.isfinite(got) else "inf (never reached)"
+        print(f"  outside the set ({arm}): {args.objective} {shown}, "
               f"{'meets' if row['meets'] else 'does NOT meet'} the limits")
     print(f"tuned: {result.paths['toml']}  front: {result.paths['front']}  report: {result.paths['json']}")
     return 0 if result.feasible else 3
