@@ -247,3 +247,24 @@ def test_analyze_frequencies_warns_of_an_angle_beyond_one_turn(tmp_path, capsys)
     assert main(["analyze", "frequencies", "base", "--theta", "1.5", "--phi", "-3", "--count", "2",
                  "--out", str(tmp_path)]) == 0
     assert "warning" not in capsys.readouterr().err  # within a turn: no word
+
+
+def test_analyze_frequencies_of_a_physical_arm_stays_within_its_stroke(tmp_path, capsys):
+    """The physical base run's r stops at its upper end stop, L2 − min_overlap = 1.9 m: the frequencies were drawn
+    to 2 m and its mode shapes taken at the reference r = 2 m, where the arm never is.  The report's runs (no end
+    stops) keep the report's range, r up to L2."""
+    from flexarm.reporting.analysis_figures import frequency_r_max, frequency_study_files
+    from flexarm.scenarios import load_scenario
+
+    physical, report = load_scenario("base-physical"), load_scenario("base")
+    top = physical.arm.L2 - physical.arm.min_overlap
+    assert main(["analyze", "frequencies", "base-physical", "--count", "2", "--json",
+                 "--out", str(tmp_path)]) == 0
+    captured = capsys.readouterr()
+    data = json.loads(captured.out)
+    assert data["sweep"]["r"] == pytest.approx([0.5, top], abs=1e-12)
+    assert sorted(m["configuration"]["r"] for m in data["modes"]) == pytest.approx([physical.initial.r, top], abs=1e-12)
+    assert f"upper end stop, {top:g} m" in captured.err and "reference.r = 2 m lies beyond" in captured.err
+    assert frequency_study_files(physical)[-1] == f"mode_shapes_r{top:g}.png"
+    assert frequency_r_max(report) == report.arm.L2 == 2.0
+    assert frequency_study_files(report)[1:] == ["mode_shapes_r1.png", "mode_shapes_r2.png"]

@@ -20,7 +20,8 @@ def add_arguments(parser) -> None:
                         help="bundled scenario name or a TOML file (default: base)")
     add_overrides(parser, help="override a parameter, e.g. --set arm.EI=17.04 (repeatable)")
     parser.add_argument("--r-min", type=float, default=0.5, help="smallest protruding length, m (default 0.5)")
-    parser.add_argument("--r-max", type=float, help="largest protruding length, m (default arm.L2)")
+    parser.add_argument("--r-max", type=float, help="largest protruding length, m (default arm.L2; with end stops "
+                        "(the physical preset) the stroke's upper end, L2 − min_overlap)")
     parser.add_argument("--count", type=int, default=31, help="number of r values (default 31)")
     parser.add_argument("--theta", type=float, default=0.0, help="elevation θ of the configuration, rad (default 0)")
     parser.add_argument("--phi", type=float, default=0.0, help="azimuth φ, rad (default 0)")
@@ -39,12 +40,12 @@ def execute(args) -> int:
     from ..errors import ParameterError
     from ..labels import frequency_text, turns_warning
     from ..plants import require_arm
-    from ..reporting.analysis_figures import frequency_study
+    from ..reporting.analysis_figures import frequency_r_max, frequency_study, stroke_note
     from . import ANALYSIS_MARKS, load_variant, numeric_parameter, number_list, output_folder
 
     config = load_variant(args).config
     require_arm(config, "flexarm analyze frequencies (the beam's modes against r)")
-    r_max = args.r_max if args.r_max is not None else config.arm.L2
+    r_max = args.r_max if args.r_max is not None else frequency_r_max(config)
     if not (0 < args.r_min < r_max <= config.arm.L2) or not 2 <= args.count <= MAX_COUNT:
         raise ParameterError(f"--r-min {args.r_min!r}, --r-max {r_max!r}, --count {args.count!r}: "
                              f"need 0 < r-min < r-max <= arm.L2 = {config.arm.L2:g} m and 2 <= count <= {MAX_COUNT}")
@@ -81,6 +82,8 @@ def execute(args) -> int:
         # (at rest the rates are not to blame: arm.EI = 1e-300 was told to give other rates)
         raise ParameterError(f"the steady state of '{config.name}' at rest overflows a double: its parameters are "
                              "out of any physical range (flexarm config shows them)") from None
+    if args.r_max is None and (note := stroke_note(config)):
+        print(f"flexarm: note: {note}", file=sys.stderr)
     if args.json:
         print(json.dumps(data, indent=1))
     else:

@@ -175,8 +175,54 @@ def frequency_study_files(config) -> list[str]:
     return ["frequencies_vs_r.png"] + [f"mode_shapes_r{r:g}.png" for r in _mode_shape_lengths(config)]
 
 
+def frequency_r_max(config) -> float:
+    """The largest protruding length the frequency analysis draws by default, m.
+
+    ``arm.L2`` (the report's range, r = 0.5 ... 2 m) unless r has end stops that act
+    (:attr:`~flexarm.parameters.RunConfig.end_stops_active`: the physical preset): then the stroke's upper end,
+    ``L2 − min_overlap`` by default (1.9 m), since the arm cannot reach beyond it.
+
+    Parameters
+    ----------
+    config : flexarm.parameters.RunConfig
+        The configuration studied.
+
+    Returns
+    -------
+    float
+        r_max, m.
+    """
+    return float(config.stroke()[1]) if config.end_stops_active else float(config.arm.L2)
+
+
+def stroke_note(config) -> str:
+    """What the frequency analysis says when the end stops limit its r (:func:`frequency_r_max`); '' otherwise.
+
+    Parameters
+    ----------
+    config : flexarm.parameters.RunConfig
+        The configuration studied.
+
+    Returns
+    -------
+    str
+        One line, or ``""`` for an arm without end stops (the report's) or whose stroke reaches ``arm.L2``.
+    """
+    top = frequency_r_max(config)
+    if top >= config.arm.L2 and config.reference.r <= top:
+        return ""
+    text = (f"r is drawn up to the stroke's upper end stop, {top:g} m (axes.r.end_stop = "
+            f"{config.axes.r.end_stop}; arm.L2 = {config.arm.L2:g} m): the arm does not reach beyond it")
+    if config.reference.r > top:
+        text += (f"; the mode shapes at the final r are at {top:g} m, where r stops (reference.r = "
+                 f"{config.reference.r:g} m lies beyond the end stop)")
+    return text
+
+
 def _mode_shape_lengths(config) -> list[float]:
-    return sorted({float(config.initial.r), float(config.reference.r)})
+    # (with end stops, a length beyond the stroke is where r stops: the physical base run's reference r = L2)
+    lo, hi = config.stroke() if config.end_stops_active else (-np.inf, np.inf)
+    return sorted({float(min(max(r, lo), hi)) for r in (config.initial.r, config.reference.r)})
 
 
 def stability_stem(x_name: str, y_name: str) -> str:
@@ -208,7 +254,7 @@ def frequency_study(config, out_dir, r_values=None, rigid_angles=(0.0, 0.0), rat
 
     out_dir = Path(out_dir)
     if r_values is None:
-        r_values = np.linspace(0.5, config.arm.L2, 31)
+        r_values = np.linspace(0.5, frequency_r_max(config), 31)
     theta, phi = rigid_angles
     sweep = frequency_sweep(config, r_values, rates, theta, phi, parameter, values)
     omega = servo_frequencies(config)
