@@ -222,19 +222,23 @@ def test_a_ctrl_c_right_after_the_lock_file_is_taken_leaves_no_lock(tmp_path, mo
 
 def test_a_ctrl_c_between_tunes_outputs_leaves_them_of_one_tune(tmp_path, monkeypatch, capsys):
     # a folder tuned before, tuned again with a limit; SIGINT right after the new tuned.toml: tune.json and
-    # front.csv were the earlier tune's (no limit), beside the new tuned.toml
+    # front.csv were the earlier tune's (no limit), beside the new tuned.toml; now the three land as one set
+    # (flexarm.fileio.written_together), and the folder keeps the earlier tune's, every one
     import flexarm.fileio as fileio
 
     out = tmp_path / "t"
     args = ["tune", "rigid", "--tune", "servo.omega_phi=10:50", "--budget", "5", "--jobs", "1",
             "--set", "solver.t_end=0.2", "--out", str(out)]
     assert main(args) == 3  # (the 0.2 s runs never settle: exit 3, the files are written)
+    names = ("tuned.toml", "front.csv", "tune.json")
+    before = {name: (out / name).read_bytes() for name in names}
     ctrl_c_after(monkeypatch, fileio, "atomic_write_text", named("tuned.toml"))
     assert main([*args, "--limit", "peak_F_c=1e9"]) == 130  # (the runs are the earlier tune's, reused)
     assert capsys.readouterr().err.strip().splitlines()[-1].startswith("flexarm: interrupted")
     import json
 
-    assert json.loads((out / "tune.json").read_text())["constraints"] == {"peak_F_c": 1e9}
+    assert json.loads((out / "tune.json").read_text())["constraints"] == {}
+    assert {name: (out / name).read_bytes() for name in names} == before
     assert not list(out.glob(".*.tmp"))
 
 
@@ -319,7 +323,8 @@ def snapshot(folder) -> dict:
 
 def test_a_ctrl_c_between_a_plans_files_leaves_them_of_one_plan(tmp_path, monkeypatch):
     # a folder planned before, planned again; SIGINT right after the new reference.csv: plan.json and plan.toml
-    # were the earlier plan's, and `flexarm run plan.toml` replayed the new reference with the earlier T
+    # were the earlier plan's, and `flexarm run plan.toml` replayed the new reference with the earlier T; now
+    # the files land as one set (flexarm.fileio.written_together): the folder keeps the earlier plan, every file
     import json
 
     import flexarm.references.efforts as efforts
@@ -331,11 +336,14 @@ def test_a_ctrl_c_between_a_plans_files_leaves_them_of_one_plan(tmp_path, monkey
                      for x1 in (0.04, 0.05))
     assert first.success and second.success and first.T != second.T
     first.write(tmp_path)
+    names = ("reference.csv", "efforts.csv", "states.csv", "plan.json", "plan.toml")
+    before = {name: (tmp_path / name).read_bytes() for name in names}
     ctrl_c_after(monkeypatch, efforts, "write_effort_table", named("reference.csv"))
     with pytest.raises(KeyboardInterrupt):
         second.write(tmp_path)
-    assert json.loads((tmp_path / "plan.json").read_text())["duration_s"] == second.T
-    assert f"T = {second.T:.4f} s" in (tmp_path / "plan.toml").read_text()
+    assert json.loads((tmp_path / "plan.json").read_text())["duration_s"] == first.T
+    assert f"T = {first.T:.4f} s" in (tmp_path / "plan.toml").read_text()
+    assert {name: (tmp_path / name).read_bytes() for name in names} == before
     assert not list(tmp_path.glob(".*.tmp"))
 
 

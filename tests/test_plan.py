@@ -413,3 +413,55 @@ def test_a_failed_plan_takes_the_earlier_plans_replay_away(tmp_path):
     (tmp_path / "plan.toml").write_text("# my notes\n", encoding="utf-8")
     failed.value.plan.write(tmp_path)
     assert (tmp_path / "plan.toml").read_text(encoding="utf-8") == "# my notes\n"
+
+
+def test_a_plan_folder_is_one_recorded_set_an_earlier_plans_file_goes(tmp_path):
+    """The plan's files land as one set with a record of their SHA-256 (.flexarm-plan.json): a later plan that
+    writes no states.csv (the rigid arm: its reference gives every coordinate) removes the earlier two-mass
+    plan's, which described another move (it stayed beside the rigid plan's tables)."""
+    config = load_scenario("two-mass", ["two_mass.x2=0"])
+    plan_motion(config, PlanRequest(goal={"x1": 0.05}, limits={"F1": 1.0}, intervals=8)).write(tmp_path)
+    assert (tmp_path / "states.csv").is_file()
+    rigid = load_scenario("rigid", ["limits.F_c=20", "limits.T_c_theta=15", "limits.T_c_phi=15"])
+    goal = {"r": rigid.initial.r + 0.1, "theta": rigid.initial.theta, "phi": rigid.initial.phi}
+    paths = plan_motion(rigid, PlanRequest(goal=goal, intervals=8)).write(tmp_path)
+    assert "states" not in paths and not (tmp_path / "states.csv").exists()
+    from flexarm.trajectory.plan import PLAN_RECORD
+
+    record = json.loads((tmp_path / PLAN_RECORD).read_text(encoding="utf-8"))
+    assert sorted(record["files"]) == ["efforts.csv", "plan.json", "plan.toml", "reference.csv"]
+
+
+def test_a_file_of_the_users_of_an_outputs_name_is_refused_before_planning(tmp_path, capsys, monkeypatch):
+    """A plan.toml edited since flexarm wrote it (the user's own replay) was overwritten by the next plan
+    into the folder, silently: it is refused, exit 2, before the planner runs, and it stays as it was."""
+    import flexarm.optimize
+    from flexarm.errors import ParameterError
+
+    config = load_scenario("two-mass", ["two_mass.x2=0"])
+    plan_motion(config, PlanRequest(goal={"x1": 0.05}, limits={"F1": 1.0}, intervals=8)).write(tmp_path)
+    mine = (tmp_path / "plan.toml").read_text(encoding="utf-8") + "# my change\n"
+    (tmp_path / "plan.toml").write_text(mine, encoding="utf-8")
+    planned = []
+
+    def stop(*args, **kwargs):  # (the work a refusal saves: not to be reached)
+        planned.append(args)
+        raise ParameterError("not run in this test")
+
+    monkeypatch.setattr(flexarm.optimize, "plan_and_verify", stop)
+    code = main(["plan", "two-mass", "--set", "two_mass.x2=0", "--to", "x1=0.04", "--limit", "F1=1",
+                 "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2 and planned == [] and "Traceback" not in err, err
+    assert "'plan.toml' there is not a file flexarm can tell it wrote" in err and "planning" not in err
+    assert (tmp_path / "plan.toml").read_text(encoding="utf-8") == mine
+
+
+def test_a_verified_plans_report_stays_recorded_as_flexarms(tmp_path, capsys):
+    """plan_and_verify adds the verifications to plan.json after the plan's set landed: in the same record, so
+    that the next plan into the folder replaces it (it was refused as changed since flexarm wrote it)."""
+    args = ["plan", "two-mass", "--set", "two_mass.x2=0", "--to", "x1=0.05", "--limit", "F1=1", "--intervals", "8",
+            "--out", str(tmp_path)]
+    assert main(args) == 0
+    assert "verification" in json.loads((tmp_path / "plan.json").read_text(encoding="utf-8"))
+    assert main(args) == 0, capsys.readouterr().err

@@ -99,6 +99,40 @@ def test_the_report_says_how_it_does_outside_the_set(tuned):
     assert row["tip_settling_time_band"] == "inf" or math.isfinite(row["tip_settling_time_band"])
 
 
+def test_a_file_of_the_users_of_an_outputs_name_is_refused_before_any_run(tuned, tmp_path, capsys, monkeypatch):
+    """The tune's three files land as one set with a record of their SHA-256 (.flexarm-tune.json): a tuned.toml
+    edited since (the user's own gains) was overwritten by the next tune into the folder, silently, after all
+    its runs; it is refused, exit 2, before any run, and stays as it was."""
+    import shutil
+
+    import flexarm.optimize
+    from flexarm.errors import ParameterError
+
+    _, out, _, _ = tuned
+    folder = tmp_path / "t"
+    folder.mkdir()
+    for path in out.iterdir():  # the tune's files and its record (not the runs, evaluations/)
+        if path.is_file():
+            shutil.copy(path, folder / path.name)
+    mine = (folder / "tuned.toml").read_text(encoding="utf-8") + "# my gains\n"
+    (folder / "tuned.toml").write_text(mine, encoding="utf-8")
+    runs = []
+
+    def stop(*args, **kwargs):  # (the work a refusal saves: not to be reached)
+        runs.append(args)
+        raise ParameterError("not run in this test")
+
+    monkeypatch.setattr(flexarm.optimize, "tune", stop)
+    code = main([*ARGS, "--out", str(folder)])
+    err = capsys.readouterr().err
+    assert code == 2 and runs == [] and "Traceback" not in err, err
+    assert "'tuned.toml' there is not a file flexarm can tell it wrote" in err and "tuning" not in err
+    assert (folder / "tuned.toml").read_text(encoding="utf-8") == mine
+    from flexarm.optimize.tune import TUNE_FILES, TUNE_RECORD
+
+    assert sorted(json.loads((out / TUNE_RECORD).read_text(encoding="utf-8"))["files"]) == sorted(TUNE_FILES)
+
+
 def test_bad_range_exits_2(tmp_path, capsys):
     code = main(["tune", "fast", "--tune", "servo.omega_phi=50:10", "--out", str(tmp_path / "x")])
     assert code == 2

@@ -118,6 +118,10 @@ def execute(args) -> int:
                                  what="re-plans on a finer grid"))
     out = output_folder(args.out or Path("results") / f"plan_{Path(str(args.scenario)).stem}",
                         marks=("plan.json", "plan.toml"), writer="flexarm plan")
+    from ..fileio import check_set_files
+    from ..trajectory.plan import PLAN_FILES, PLAN_RECORD
+
+    check_set_files(out, PLAN_RECORD, PLAN_FILES)  # a file of the user's of an output's name: said before planning
     config = load_scenario(args.scenario, args.overrides)
     from ..labels import turns_warning
     from ..trajectory.plan import check_goal

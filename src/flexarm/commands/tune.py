@@ -99,6 +99,10 @@ def execute(args) -> int:
 
     out = output_folder(args.out or Path("results") / f"tune_{Path(str(args.scenario)).stem}",
                         marks=("tune.json", "tuned.toml", "evaluations/batch*/sweep.json"), writer="flexarm tune")
+    from ..fileio import check_set_files
+    from ..optimize.tune import TUNE_FILES, TUNE_RECORD
+
+    check_set_files(out, TUNE_RECORD, TUNE_FILES)  # a file of the user's of an output's name: said before any run
     config = load_scenario(args.scenario, args.overrides)
     # (each named by its option: a --check was refused as "--perturb KEY")
     arms = [a.values for a in arm_variants(config, [parse_perturbation(p, "--perturb") for p in args.perturb],

@@ -359,11 +359,21 @@ def check_seed(seed: int, name: str = "seed") -> int:
     return int(check_real(name, seed, lo=0, hi=SEED_MAX, integer=True, what="seed of the optimiser"))
 
 
+#: The record of the files :func:`tune` writes into its folder as one set (:func:`flexarm.fileio.written_together`).
+TUNE_RECORD = ".flexarm-tune.json"
+#: The files of that set (the runs of each batch, evaluations/batchNNNN, are the sweeps' own).
+TUNE_FILES = ("tuned.toml", "front.csv", "tune.json")
+
+
 def tune(problem: TuneProblem, out, method: str = "differential-evolution", budget: int = 60, jobs=None,
          scheduler=None, seed: int = 0, output_step: float = 0.002, connect_timeout: float = 10.0, *,
          engine: Engine | None = None,
          engine_names: tuple[str, str, str] = ("scheduler", "jobs", "connect_timeout")) -> TuneResult:
     """Tune ``problem`` (module docstring); writes ``out/tuned.toml``, ``out/front.csv``, ``out/tune.json``.
+
+    The three land as one set at the end (:func:`flexarm.fileio.written_together`, record :data:`TUNE_RECORD`):
+    a file of the user's of one of their names in ``out`` (or one edited since flexarm wrote it) is refused,
+    ParameterError, before any run.
 
     ``budget``: candidates evaluated at most (each on every arm); ``method``: "differential-evolution" or
     "nelder-mead"; ``jobs``/``scheduler``: the sweep engine's workers (local processes, or Dask);
@@ -376,8 +386,7 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     ``engine_names``: how the caller gave the scheduler, the jobs and ``connect_timeout``, for the engine's
     messages (:func:`flexarm.sweep.make_engine`'s ``names``; the keywords by default).
     """
-    from ..fileio import atomic_write_text
-    from ..interrupts import deferred
+    from ..fileio import atomic_write_text, check_set_files, written_together
     from ..parameters import parameter_text, parameter_unit
     from ..parameters.config import NAME_LENGTH
     from ..parameters.toml_file import config_toml
@@ -389,6 +398,7 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     connect_timeout = check_real(engine_names[2], connect_timeout, lo=0.0, lo_open=True,
                                  what="seconds to wait for the Dask scheduler and its first worker")
     out = Path(out)
+    check_set_files(out, TUNE_RECORD, TUNE_FILES, what="out")  # a file of the user's of an output's name
     base = load_scenario(problem.scenario, problem.overrides)  # bad keys fail here, before any run
     check_limits(problem, base)
     # a scheduler's address that does not answer is refused here, before any run: inside SciPy's optimiser the
@@ -446,9 +456,10 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
               # (and the tuned parameters': best's "servo.omega_phi": 49.7 said neither rad/s nor Hz)
               "units": {"tip_settling_time_band": "s", "residual_peak_tip": "m", "peak_effort": "N or N·m",
                         **{k: parameter_unit(k) for k in problem.parameters}}}
-    # the three files with Ctrl-C held back (milliseconds): one between them left the new tuned.toml beside an
-    # earlier tune's tune.json and front.csv in a folder tuned before, each saying another best
-    with deferred():
+    # the three files as one set: a Ctrl-C between them left the new tuned.toml beside an earlier tune's tune.json
+    # and front.csv in a folder tuned before, each saying another best; the record lets the next tune replace
+    # only the files it wrote (a tuned.toml of the user's, or one edited since, is refused)
+    with written_together(out, record=TUNE_RECORD):
         atomic_write_text(paths["toml"], toml_text)
         atomic_write_text(paths["front"], buf.getvalue())
         atomic_write_text(paths["json"], json.dumps(jsonable(report), indent=2) + "\n")

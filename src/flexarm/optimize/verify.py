@@ -187,7 +187,8 @@ def plan_and_verify(config, request, folder, refinements: int = 1, controllers=(
 
 def _annotate(folder: Path, checks, history) -> None:
     """Add the verifications and the attempts to the plan report."""
-    from ..fileio import atomic_write_text
+    from ..fileio import atomic_write_text, written_together
+    from ..trajectory.plan import PLAN_RECORD
 
     path = Path(folder) / "plan.json"
     try:
@@ -196,4 +197,7 @@ def _annotate(folder: Path, checks, history) -> None:
         return
     report["verification"] = [c.to_dict() for c in checks]
     report["attempts"] = history
-    atomic_write_text(path, json.dumps(jsonable(report), indent=2) + "\n")
+    # in the plan's set, recorded as its plan.json (outside it, the next plan refused plan.json as changed since
+    # flexarm wrote it); the set's other files stay as they are (replaces=False)
+    with written_together(folder, record=PLAN_RECORD, replaces=False):
+        atomic_write_text(path, json.dumps(jsonable(report), indent=2) + "\n")

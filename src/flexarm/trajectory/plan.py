@@ -286,10 +286,17 @@ class Plan:
         return [line for line in lines if line]
 
     def write(self, folder) -> dict:
-        """Write reference.csv, efforts.csv, plan.json and plan.toml (a run configuration that replays the plan
-        open loop) into ``folder``, atomically; returns the paths."""
-        from ..fileio import atomic_write_text
-        from ..interrupts import deferred
+        """Write reference.csv, efforts.csv, states.csv (the flexible coordinates' planned motion, when the
+        reference does not give them), plan.json and plan.toml (a run configuration that replays the plan open
+        loop; not for a failed plan) into ``folder`` as one set (:func:`flexarm.fileio.written_together`, record
+        :data:`PLAN_RECORD`); returns the paths.
+
+        The files land together when the last is written: a Ctrl-C or a failure in between leaves the earlier
+        plan's files, all of them.  An earlier plan's file this plan does not write (a failed plan's plan.toml,
+        which would replay this plan's tables with the earlier goal and T; a flexible arm's states.csv beside a
+        rigid plan) is removed if it is still as flexarm wrote it; a file of the user's of an output's name is
+        refused (ParameterError) and nothing lands."""
+        from ..fileio import atomic_write_text, written_together
         from ..parameters.config import NAME_LENGTH
         from ..parameters.loading import apply_overrides
         from ..parameters.toml_file import config_toml
@@ -299,9 +306,7 @@ class Plan:
         folder.mkdir(parents=True, exist_ok=True)
         paths = {"reference": folder / "reference.csv", "efforts": folder / "efforts.csv",
                  "json": folder / "plan.json", "toml": folder / "plan.toml"}
-        # every file with Ctrl-C held back (tens of ms): one between them left, in a folder planned before, the
-        # new reference.csv beside the earlier plan's plan.json and plan.toml, which replays it with the earlier T
-        with deferred():
+        with written_together(folder, record=PLAN_RECORD):
             ref = self.reference_table()
             names = [k for k in ref if k != "t"]
             write_effort_table(paths["reference"], ref["t"], ref, names)
@@ -326,27 +331,18 @@ class Plan:
                           f"(T = {self.T:.4f} s). Put your controller on top with --set controller.type=servo "
                           "(or lqr, ...): its feedback then acts on the tracking error.")
                 atomic_write_text(paths["toml"], config_toml(replay, header=header))
-            else:
+            else:  # (not written: the earlier plan's replay goes with the rest of its set)
                 paths.pop("toml")
-                # an earlier plan's replay (its header says so) would replay this failed plan's tables with the
-                # earlier plan's goal and T: it goes; a plan.toml of anyone else stays
-                stale = folder / "plan.toml"
-                if stale.is_file() and not stale.is_symlink() and _first_line(stale).startswith(PLAN_TOML_MARK):
-                    stale.unlink()
         return {k: str(v) for k, v in paths.items()}
 
 
-#: How plan.toml begins (its header's first words): the sign that flexarm plan wrote it.
-PLAN_TOML_MARK = "# flexarm plan of "
+#: The record of the files :meth:`Plan.write` writes into its folder as one set
+#: (:func:`flexarm.fileio.written_together`).
+PLAN_RECORD = ".flexarm-plan.json"
 
-
-def _first_line(path: Path) -> str:
-    """The first line of the text file ``path`` (at most 200 characters; '' if it cannot be read)."""
-    try:
-        with open(path, encoding="utf-8", errors="replace") as fh:
-            return fh.readline(200)
-    except OSError:
-        return ""
+#: Every file :meth:`Plan.write` may write (states.csv: a plan whose reference does not give every coordinate),
+#: checked before the planning (:func:`flexarm.fileio.check_set_files`).
+PLAN_FILES = ("reference.csv", "efforts.csv", "states.csv", "plan.json", "plan.toml")
 
 
 def _toml_value(value) -> str:
