@@ -525,3 +525,39 @@ def test_a_ctrl_c_swallowed_by_a_finaliser_prints_no_traceback(tmp_path):
     assert proc.returncode == 130, proc.stderr
     assert [line for line in proc.stderr.splitlines() if line.strip()] == ["flexarm: interrupted; nothing "
                                                                          "half-written was left"], proc.stderr
+
+
+def test_a_ctrl_c_while_the_report_is_built_keeps_its_set_and_says_what_it_does_not_show(tmp_path, monkeypatch,
+                                                                                           capsys):
+    """reproduce keeps the runs and analyses that finished (it resumes from them) and the earlier report.html:
+    a Ctrl-C while the sections were built left the new findings.json beside the earlier page, and nothing said
+    that the page's run (its figures, "Data: rigid/timeseries.csv") was no longer the folder's.  The page, its
+    findings and the record of what it shows land as one set; the interruption's line names what changed; a
+    report.html edited since is refused before any run."""
+    import flexarm.reporting.providers as P
+
+    out = tmp_path / "s"
+    args = ["reproduce", "--out", str(out), "--only", "rigid", "--quiet"]
+    monkeypatch.setattr(P, "REPORT_SECTIONS", [P.study_overview_section, P.findings_provider])
+    assert main([*args, "--t-end", "0.2"]) in (0, 3)
+    names = ("report.html", "findings.json")
+    before = {name: (out / name).read_bytes() for name in names}
+
+    def stop(study, out_dir):  # a Ctrl-C in the last section, after the findings were measured
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(P, "REPORT_SECTIONS", [P.study_overview_section, P.findings_provider, stop])
+    assert main([*args, "--t-end", "0.3"]) == 130  # (the run is redone on the longer horizon)
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert last.startswith("flexarm: interrupted; the finished runs and analyses are kept in")
+    assert "report.html there is still the earlier study's" in last and "(rigid/run.json)" in last, last
+    assert {name: (out / name).read_bytes() for name in names} == before
+    from flexarm.reporting.reproduce import report_changes
+
+    assert report_changes(out) == ["rigid/run.json"] and not list(out.rglob("*.tmp"))
+    run = (out / "rigid" / "run.json").read_bytes()
+    (out / "report.html").write_bytes(before["report.html"] + b"<!-- my notes -->")
+    assert main([*args, "--t-end", "0.3", "--force"]) == 2
+    err = capsys.readouterr().err
+    assert "'report.html' there is not a file flexarm can tell it wrote" in err and "Traceback" not in err
+    assert (out / "rigid" / "run.json").read_bytes() == run  # refused before the run

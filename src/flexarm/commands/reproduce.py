@@ -20,8 +20,16 @@ def add_arguments(parser) -> None:
 
 
 def interrupted(args) -> str:
-    return (f"the finished runs and analyses are kept in {args.out}; run the same command again to resume "
+    from ..reporting.reproduce import report_changes
+
+    text = (f"the finished runs and analyses are kept in {args.out}; run the same command again to resume "
             "(they are reused, only the rest is computed)")
+    changed = report_changes(args.out)  # (the earlier report.html stays: it shows the earlier study)
+    if changed:
+        shown = ", ".join(changed[:3]) + (f" and {len(changed) - 3} more" if len(changed) > 3 else "")
+        text += (f"; report.html there is still the earlier study's and does not show what changed since "
+                 f"({shown}): it is rewritten when the study completes")
+    return text
 
 
 def execute(args) -> int:
@@ -32,6 +40,10 @@ def execute(args) -> int:
     check_arguments(args.only, args.t_end, names=("--only", "--t-end"))  # (reproduce() words them as its keywords)
     output_folder(args.out, marks=("report.html", ".cache/sections", "*/run.json"),
                   writer="flexarm reproduce")
+    from ..fileio import check_set_files
+    from ..reporting.reproduce import REPORT_FILES, REPORT_RECORD
+
+    check_set_files(args.out, REPORT_RECORD, REPORT_FILES)  # a report.html of the user's: said before any run
     with folder_lock(args.out):
         summary = reproduce(args.out, force=args.force, only=args.only, t_end=args.t_end,
                             show_progress=not args.quiet)

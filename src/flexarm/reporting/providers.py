@@ -145,12 +145,9 @@ def viewers_provider(study: Study, out_dir: Path) -> Section | None:
 
 
 def findings_provider(study: Study, out_dir: Path) -> Section:
-    """The Section 5 findings table; also writes ``findings.json``."""
-    from ..json_values import jsonable
-
+    """The Section 5 findings table; the outcomes are left in ``study.outcomes`` (the report writes them as
+    ``findings.json``, with report.html: :func:`flexarm.reporting.reproduce.write_report`)."""
     study.outcomes = evaluate_findings(study.results)
-    data = jsonable([o.as_dict() for o in study.outcomes])
-    atomic_write_text(out_dir / "findings.json", json.dumps(data, indent=2, allow_nan=False, ensure_ascii=False) + "\n")
     return findings_section(study.outcomes, output_step=study.output_step)
 
 

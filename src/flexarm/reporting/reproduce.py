@@ -46,7 +46,8 @@ from .providers import SECTION_WORDS, Provider
 from .section_cache import SectionCache
 from .study import REPRODUCE_OUTPUT_STEP, SUPPLEMENTARY_SCENARIOS, Study, report_scenarios, run_scenario
 
-__all__ = ["REPORT_TITLE", "ReproduceSummary", "check_arguments", "write_report", "reproduce"]
+__all__ = ["REPORT_FILES", "REPORT_RECORD", "REPORT_SOURCES", "REPORT_TITLE", "ReproduceSummary", "check_arguments",
+           "report_changes", "write_report", "reproduce"]
 
 REPORT_TITLE = "flexarm: reproduction of “Dynamic simulation of a flexible robot arm and controller”"
 
@@ -63,6 +64,9 @@ def write_report(study: Study, providers: list[Provider] | None = None, path=Non
     The default path is ``study.out_dir / "report.html"``.  The sections of
     :data:`flexarm.reporting.section_cache.CACHED_SECTIONS` are reused from an earlier call whose inputs match
     (:class:`~flexarm.reporting.section_cache.SectionCache`); a progress line names the section being built.
+    The report, ``findings.json`` (the findings provider's outcomes) and :data:`REPORT_SOURCES` land in the
+    report's folder as one set once every section is built (:func:`flexarm.fileio.written_together`, record
+    :data:`REPORT_RECORD`); the sections' own files land as each is made.
     """
     from ..presentation.html import write_html
 
@@ -106,9 +110,98 @@ def write_report(study: Study, providers: list[Provider] | None = None, path=Non
         sections.append(appendix)
     intro = [f"flexarm {__version__}. Report written {time.strftime('%Y-%m-%d %H:%M:%S %Z')}."
              + (f" Horizon shortened to {study.t_end:g} s." if study.t_end is not None else "")]
-    report = write_html(Path(path) if path is not None else out_dir / "report.html", sections, REPORT_TITLE, intro)
+    report = Path(path) if path is not None else out_dir / "report.html"
+    folder = report.parent
+    import json
+
+    from ..fileio import atomic_write_text, written_together
+    from ..json_values import jsonable
+
+    # the page, its findings and what it shows land as one set, last: a Ctrl-C while the sections were built left
+    # the new findings.json beside the earlier page; the runs and analyses land as they finish (the cache that
+    # lets the study resume), and REPORT_SOURCES says which of them the page in the folder shows
+    sources = {"report": report.name, "files": _shown_digests(folder, study, sections)}
+    with written_together(folder, record=REPORT_RECORD):
+        if study.outcomes:  # (the findings provider's, computed or reused)
+            data = jsonable([o.as_dict() for o in study.outcomes])
+            atomic_write_text(folder / "findings.json",
+                              json.dumps(data, indent=2, allow_nan=False, ensure_ascii=False) + "\n")
+        atomic_write_text(folder / REPORT_SOURCES, json.dumps(sources, indent=1) + "\n")
+        write_html(report, sections, REPORT_TITLE, intro)
     print(f"flexarm: wrote {report}", file=stream)
     return report, failed
+
+
+#: The record of the files :func:`write_report` writes beside the study as one set
+#: (:func:`flexarm.fileio.written_together`): report.html, findings.json and :data:`REPORT_SOURCES`.
+REPORT_RECORD = ".flexarm-reproduce.json"
+#: What report.html shows of its folder, with each file's SHA-256 as the report was written: every run's
+#: run.json (which pins the run's files: "Data: base/timeseries.csv") and every figure and page of its sections.
+REPORT_SOURCES = ".cache/report-sources.json"
+#: The files of :data:`REPORT_RECORD`'s set, checked before any run (:func:`flexarm.fileio.check_set_files`).
+REPORT_FILES = ("report.html", "findings.json", REPORT_SOURCES)
+
+
+def _shown_files(sections: list[Section]) -> list[Path]:
+    """Every figure and page the sections (and their subsections) show."""
+    return [p for s in sections
+            for p in [*(f.path for f in s.figures), *(g.path for g in s.pages), *_shown_files(s.subsections)]]
+
+
+def _shown_digests(folder: Path, study: Study, sections: list[Section]) -> dict:
+    """File -> SHA-256 (None: missing) of what the report shows: each run's run.json and the sections' figures
+    and pages; named relative to ``folder`` when inside it."""
+    from ..fileio import file_digest
+
+    out: dict[str, str | None] = {}
+    for path in [*(r.out_dir / "run.json" for r in study.runs.values()), *_shown_files(sections)]:
+        path = Path(path)
+        name = path.relative_to(folder).as_posix() if path.is_relative_to(folder) else str(path.resolve())
+        try:
+            out[name] = file_digest(path)
+        except OSError:
+            out[name] = None
+    return out
+
+
+def report_changes(out_dir) -> list[str]:
+    """The files the study folder's report.html shows that changed since it was written.
+
+    After a Ctrl-C the runs and analyses that finished are kept (the study resumes from them), while
+    report.html is still the earlier study's: these are what it shows differently from the folder.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        The study folder.
+
+    Returns
+    -------
+    list of str
+        The files (relative to ``out_dir`` when inside it, such as ``base/run.json``) whose SHA-256 is not the
+        one :data:`REPORT_SOURCES` recorded, or that are gone; empty without a report or its record.
+    """
+    import json
+
+    from ..fileio import file_digest
+
+    folder = Path(out_dir)
+    try:
+        data = json.loads((folder / REPORT_SOURCES).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return []
+    files = data.get("files") if isinstance(data, dict) else None
+    if not isinstance(files, dict) or not (folder / str(data.get("report", "report.html"))).is_file():
+        return []
+    changed = []
+    for name, digest in files.items():
+        try:
+            now = file_digest(folder / name)  # (an absolute name stays itself)
+        except OSError:
+            now = None
+        if now != digest:
+            changed.append(str(name))
+    return changed
 
 
 def _drop_repeated_figures(sections: list[Section], seen: set) -> None:
@@ -210,6 +303,9 @@ def reproduce(out_dir, force: bool = False, only=None, t_end: float | None = Non
     stream = stream if stream is not None else sys.stderr
     out_dir = Path(out_dir)
     names, t_end = check_arguments(only, t_end)
+    from ..fileio import check_set_files
+
+    check_set_files(out_dir, REPORT_RECORD, REPORT_FILES, what="out_dir")  # before the runs, not after them
     overrides = [f"solver.output_step={REPRODUCE_OUTPUT_STEP!r}"]
     if t_end is not None:
         overrides.append(f"solver.t_end={float(t_end)!r}")
