@@ -75,6 +75,10 @@ def test_numbers_that_overflow_are_bad_input_not_a_traceback(tmp_path, capsys):
     # the steady state squares the rates (OverflowError in the generated Jacobians)
     one_line(capsys, main(["analyze", "frequencies", "base", "--phi-dot", "1e300", "--count", "2",
                            "--out", str(tmp_path / "f")]), "--phi-dot 1e+300", "overflow")
+    # a tiny extension: the flexible mass matrix singular (LinAlgError traceback), r**-3 beyond a float
+    for r_min in ("1e-60", "1e-300"):
+        one_line(capsys, main(["analyze", "frequencies", "base", "--r-min", r_min, "--count", "2",
+                               "--out", str(tmp_path / "f")]), f"r = {r_min} m is out of range", "arm.L2 = 2 m")
     assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 

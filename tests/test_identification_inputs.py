@@ -155,6 +155,10 @@ def test_a_users_file_in_the_output_folder_is_not_overwritten(tmp_path, capsys):
     (["--modal", "data.csv", "--column", "gauge", "--window", "-.5,0.5"], "--window -0.5,0.5 is outside the record"),
     (["--modal", "data.csv", "--column", "gauge", "--window=0.5,2"], "--window 0.5,2 is outside the record"),
     (["--modal", "data.csv", "--column", "gauge", "--time-unit", "fortnight"], "unit 'fortnight' is not a unit of time"),
+    # the prediction's linear model at a tiny extension: r**-3 overflowed (OverflowError), or the flexible mass
+    # matrix was singular (LinAlgError), both tracebacks
+    (["--modal", "data.csv", "--column", "gauge", "--r", "1e-300"], "r = 1e-300 m is out of range"),
+    (["--modal", "data.csv", "--column", "gauge", "--r", "1e-30"], "r = 1e-30 m is out of range"),
 ])
 def test_bad_modal_input_exits_2_with_one_line(tmp_path, capsys, monkeypatch, args, message):
     monkeypatch.chdir(tmp_path)

@@ -107,6 +107,41 @@ def _modes(M, G, K, gyroscopic):
     return np.sqrt(np.clip(w2, 0.0, None)), np.sqrt(np.clip(-w2, 0.0, None)), vec.astype(complex)
 
 
+def _flexible_model(plant, rigid, rates):
+    """(M_ff, G, K) of the undamped modes about the steady motion (rigid, rates), or None where they are not
+    computable in double precision (a Python float that overflows in the generated Jacobians, a matrix that is not
+    finite, a flexible mass matrix singular to working precision)."""
+    try:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            q = steady_equilibrium(plant, rigid, rates)
+            qd = np.zeros(plant.dof)
+            qd[:3] = rates
+            # the undamped modes: the force elements' stiffness is in K, their damping (arm.damping_ratio) not in
+            # G; each damped mode decays at its configured ζ about the same ω (the damping is per mode)
+            M, G, K = flexible_matrices(plant, q, qd, element_damping=False)
+            if not all(np.isfinite(X).all() for X in (M, G, K)):
+                return None
+            if not np.linalg.cond(M) < 1.0 / np.finfo(float).eps:
+                return None
+    except (OverflowError, np.linalg.LinAlgError):
+        return None
+    return M, G, K
+
+
+def _not_computable(plant, rigid, rates) -> Exception:
+    """The error of a pose whose linear model :func:`_flexible_model` cannot compute, blaming what does: the
+    extension r (the model is computable at rest at the arm's full length L2), else an OverflowError the caller
+    words (the rates' loads, or parameters out of any physical range: ``flexarm analyze frequencies``)."""
+    if np.any(rates) and _flexible_model(plant, rigid, np.zeros(3)) is not None:
+        return OverflowError("the steady state's loads (the rates squared) overflow a double")
+    length = float(plant.arm.L2)
+    if _flexible_model(plant, (length, rigid[1], rigid[2]), np.zeros(3)) is None:
+        return OverflowError("the arm's steady state at rest overflows a double at every extension")
+    return ParameterError(f"r = {float(rigid[0]):g} m is out of range: the arm's linear model at this extension is not "
+                          "computable in double precision (its stiffness grows as EI/r³, its flexible mass as ρr): must "
+                          f"be > 0 and <= arm.L2 = {length:g} m, and long enough for a finite model")
+
+
 def modal_analysis(plant, rigid, rigid_rates=(0.0, 0.0, 0.0), gyroscopic: bool = True,
                    shape_points: int = 41) -> ModalAnalysis:
     """Natural frequencies and mode shapes of the flexible arm on a steady rigid motion.
@@ -133,12 +168,10 @@ def modal_analysis(plant, rigid, rigid_rates=(0.0, 0.0, 0.0), gyroscopic: bool =
     if not rigid[0] > 0:
         raise ParameterError(f"r = {rigid[0]!r} m is out of range: must be > 0")
     rates = np.asarray(rigid_rates, dtype=float)
-    q = steady_equilibrium(plant, rigid, rates)
-    qd = np.zeros(plant.dof)
-    qd[:3] = rates
-    # the undamped modes: the force elements' stiffness is in K, their damping (arm.damping_ratio) not in G; each
-    # damped mode decays at its configured ζ about the same ω (the damping is per mode)
-    M, G, K = flexible_matrices(plant, q, qd, element_damping=False)
+    model = _flexible_model(plant, rigid, rates)
+    if model is None:
+        raise _not_computable(plant, rigid, rates)
+    M, G, K = model
     nf = M.shape[0]
     groups = plant.model.flexible_groups
     V, W = np.array(groups["V"]) - 3, np.array(groups["W"]) - 3  # indices among the flexible coordinates
