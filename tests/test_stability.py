@@ -89,3 +89,17 @@ def test_the_help_says_the_grids_are_values_in_the_parameters_unit(capsys):
     for option, following in (("--x-grid GRID", "--y-grid GRID"), ("--y-grid GRID", "--points POINTS")):
         described = text.split(option + " ", 1)[1].split(following, 1)[0]
         assert "SI unit" in described and "servo_scale" in described, (option, described)
+
+
+def test_a_point_whose_mass_matrix_is_singular_is_refused_naming_the_operating_point(soft, tmp_path, capsys):
+    # arm.mp = 1e300 kg against the beam's modal masses of ~1 kg: M_ff is singular to working precision, and the
+    # stability map's linearization was numpy's LinAlgError traceback
+    from flexarm.cli import main
+    from flexarm.errors import ParameterError
+
+    with pytest.raises(ParameterError, match=r"mass matrix of the free coordinates at the operating point \(r = "):
+        stability_map(soft, "servo_scale", [1.0], "arm.mp", [1e300], points=1)
+    code = main(["analyze", "stability", "base-g0", "--quiet", "--points", "1", "--x-grid", "lin:1:2:2", "--y",
+                 "arm.mp", "--y-grid", "lin:1e299:1e300:2", "--out", str(tmp_path / "m")])
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "singular to working precision" in err, err

@@ -163,6 +163,19 @@ def _operating_point(plant, dof: int, q, qd) -> tuple[np.ndarray, np.ndarray]:
     return q, qd
 
 
+def _require_regular(plant, q, M_ff) -> None:
+    """Refuse an operating point whose mass matrix of the free coordinates is singular to working precision (its
+    condition number at least 1/ε): no linear model exists there (``arm.mp = 1e300`` against the beam's modal masses
+    of ~1 kg was numpy's LinAlgError traceback from the stability map), as a run stops there (validity.checks)."""
+    condition = float(np.linalg.cond(M_ff)) if np.isfinite(M_ff).all() else float("inf")
+    if not condition < 1.0 / np.finfo(float).eps:
+        pose = ", ".join(f"{name} = {float(x):g}" for name, x in zip(list(plant.coordinate_labels)[:3], q[:3]))
+        raise ParameterError(f"the mass matrix of the free coordinates at the operating point ({pose}) is singular to "
+                             f"working precision (condition number {condition:.3g}, at least 1/ε = 4.5e+15): no "
+                             "linear model exists there; a parameter is out of any physical range (flexarm config "
+                             "shows them)")
+
+
 def plant_jacobians(plant: ArmPlant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, leadscrew: str = "auto") -> PlantLinearization:
     """Exact Jacobians of the plant's state derivative (with its axis drives and force elements) at (t, q, q̇, u).
 
@@ -197,6 +210,8 @@ def plant_jacobians(plant: ArmPlant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, l
         df_dq += dQ_dq
         df_dqd += dQ_dqd
     locked = _locked_axes(plant, u, leadscrew)
+    M = plant.mass_matrix(q)
+    _require_regular(plant, q, M[np.ix_(plant.free_coordinates, plant.free_coordinates)])
 
     # accelerations of the driven axes and their derivatives
     a = np.zeros(dof)
@@ -215,7 +230,6 @@ def plant_jacobians(plant: ArmPlant, q, qd, u=(0.0, 0.0, 0.0), t: float = 0.0, l
                 da_dq[k, 0] += dmobility_dr * applied[k]
                 da_dqd[k] = mobility * dQ_dqd[k]
     F, C = plant.free_coordinates, plant.driven_coordinates
-    M = plant.mass_matrix(q)
     M_ff = M[np.ix_(F, F)]
     M_fc = M[np.ix_(F, C)]
     a[F] = np.linalg.solve(M_ff, f[F] - M_fc @ a[C])
