@@ -709,6 +709,15 @@ def test_an_out_that_is_not_an_fmu_file_name_is_refused_before_the_build(tmp_pat
     assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
+def test_an_empty_out_is_refused_in_one_line(tmp_path, capsys, monkeypatch):
+    """--out '' is the path '.': it has no name, and the message's example (with_suffix) was a ValueError traceback."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["export", "fmu", "rigid", "--out", ""]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--out '.' is invalid: an FMU's file name ends in .fmu" in err, err
+    assert "e.g. 'rigid.fmu'" in err and list(tmp_path.iterdir()) == []
+
+
 def test_command_writes_the_fmu(fmus):
     md = read_model_description(str(fmus["fast3"]))
     assert md.fmiVersion == "3.0" and md.coSimulation is not None and md.modelExchange is None

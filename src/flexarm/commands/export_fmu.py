@@ -43,8 +43,10 @@ def execute(args) -> int:
     if args.out is not None and args.out.suffix.lower() != ".fmu":  # (--out arm wrote a file 'arm', no FMU by its name)
         from ..errors import ParameterError
 
+        # (--out '' is the path '.', which has no name to give a suffix: with_suffix raised ValueError)
+        example = args.out.with_suffix(".fmu") if args.out.name else args.out / f"{config.name}.fmu"
         raise ParameterError(f"--out {str(args.out)!r} is invalid: an FMU's file name ends in .fmu (the FMI "
-                             f"standard's), e.g. {str(args.out.with_suffix('.fmu'))!r}")
+                             f"standard's), e.g. {str(example)!r}")
     out = output_file(args.out if args.out is not None else Path(f"{config.name}.fmu"), ours=is_flexarm_fmu,
                       kind="an FMU")
     kinds = ("cs", "me") if args.kind == "both" else (args.kind,)
