@@ -142,6 +142,20 @@ def test_a_tradeoff_without_any_completed_run_says_why(tmp_path, monkeypatch):
         T.run_tradeoff(tmp_path, scales=(1.0, 2.0), t_end=0.5, progress=False)
 
 
+def test_a_tradeoff_whose_every_run_fails_exits_3_saying_why(tmp_path, capsys):
+    """--scales 1e30: the servo's poles at ~1e32 rad/s make every run stiff; the command said it as a RuntimeError
+    traceback (exit 1). It is a study that failed midway: one line, exit 3, the sweep's records kept."""
+    from flexarm.cli import main
+
+    out = tmp_path / "t"
+    code = main(["analyze", "tradeoff", "--scales", "1e30", "--no-fast", "--t-end", "0.05", "-j", "1", "--quiet",
+                 "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 3 and err.count("\n") == 1 and "Traceback" not in err, err
+    assert err.startswith("flexarm: error: no run of the trade-off sweep completed (first error: stiff"), err
+    assert (out / "sweep" / "metrics.csv").is_file()
+
+
 def test_the_curve_is_written_as_a_dataset_like_a_sweep(tradeoff):
     xr = pytest.importorskip("xarray")
     data = tradeoff[2]

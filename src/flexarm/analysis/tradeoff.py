@@ -41,6 +41,11 @@ DEFAULT_OVERRIDES = ("solver.output_step=0.005",)
 AXES = ("r", "theta", "phi")
 
 
+class TradeoffFailed(RuntimeError):
+    """No run of the trade-off sweep completed, so there is no curve: the message says why (the first run's error,
+    or the workers lost); the sweep's records are kept (``flexarm analyze tradeoff``: exit status 3)."""
+
+
 def _fast_point() -> dict:
     """The report's fast run as sweep values over ``base-g0`` (its servo table)."""
     from ..scenarios import load_scenario
@@ -108,7 +113,7 @@ def run_tradeoff(out_dir, scenario: str = DEFAULT_SCENARIO, scales=DEFAULT_SCALE
         why = (f"first error: {failed[0].get('error', '?')}" if failed else
                f"{outcome.lost} run(s) lost: the worker processes died (a script read from standard input cannot "
                "start spawned workers; use jobs=1 or run from a file)")
-        raise RuntimeError(f"no run of the trade-off sweep completed ({why}); records in {out_dir / 'sweep'}")
+        raise TradeoffFailed(f"no run of the trade-off sweep completed ({why}); records in {out_dir / 'sweep'}")
     resolved = sweep.resolve()
     rows, fast = [], None
     for p in resolved:

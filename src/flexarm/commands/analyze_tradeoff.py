@@ -39,7 +39,7 @@ def add_arguments(parser) -> None:
 
 
 def execute(args) -> int:
-    from ..analysis.tradeoff import run_tradeoff
+    from ..analysis.tradeoff import TradeoffFailed, run_tradeoff
     from ..errors import ParameterError
     from ..json_values import jsonable
     from ..sweep import SweepInterrupted
@@ -93,6 +93,9 @@ def execute(args) -> int:
     except SweepInterrupted:
         print(f"flexarm: interrupted; run the same command again to resume ({args.out / 'sweep'})", file=sys.stderr)
         return 130
+    except TradeoffFailed as exc:  # (--scales 1e30: every run stiff; a RuntimeError traceback, exit 1)
+        print(f"flexarm: error: {exc}", file=sys.stderr)
+        return 3
     if args.json:
         print(json.dumps(jsonable(data), indent=2, allow_nan=False))
     else:
