@@ -101,6 +101,15 @@ CASES = {
                                   "low must be < high"),
     "a noise that is not positive": (_spec(channels='theta = { column = "enc_theta", unit = "rad", noise = 0 }'),
                                      _csv(), "channels.theta.noise = 0 is invalid: must be a finite number > 0"),
+    # a weight 1/noise of 1e300: the least-squares step met infinities (numpy's ValueError traceback)
+    "a noise below a double's resolution of the samples": (
+        _spec(channels='theta = { column = "enc_theta", unit = "rad", noise = 1e-300 }'), _csv(),
+        "channels.theta.noise = 1e-300 is out of range: must be >= 2.2e-17 in the column's unit, ε = 2.22e-16 times "
+        "the channel's largest sample (0.099)"),
+    # weight = 1e300: the fit's products of weighted residuals overflowed (NaN intervals, RuntimeWarnings, exit 0)
+    "a weight beyond 1/ε": (
+        _spec(channels='theta = { column = "enc_theta", unit = "rad", noise = 1e-5, weight = 1e300 }'), _csv(),
+        "channels.theta.weight = 1e+300 is out of range: must be > 0 and <= 4503599627370496.0"),
     "a window outside the record": (_spec(extra="window = [0.0, 5.0]"), _csv(), "window = [0, 5] s is outside the record"),
     "a time unit the scenario's horizon contradicts": (
         _spec(extra='time = { column = "t", unit = "ms" }\nset = ["solver.t_end=1"]'), _csv(),

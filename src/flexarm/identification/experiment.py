@@ -49,6 +49,21 @@ DESIGN_PINNED = ("m1", "mp", "rho", "EI", "g")
 RTOL_MARGIN, MIN_RTOL = 0.01, 1e-12
 
 
+def _check_resolved(where: str, channel, stated: float, values) -> None:
+    """Refuse a stated noise below a double's resolution of the channel's samples (ε times the largest |sample|):
+    no record held in floating point resolves it, and its weight 1/noise made the fit's arithmetic overflow (noise =
+    1e-300: numpy's "array must not contain infs or NaNs" traceback from the least-squares step).  ``stated`` is the
+    noise in SI, ``channel.noise`` as the spec gives it, in the column's unit."""
+    scale = float(np.max(np.abs(values))) if len(values) else 0.0
+    eps = float(np.finfo(float).eps)
+    if stated < eps * scale:
+        factor = float(channel.noise) / stated  # SI -> the column's unit
+        raise ParameterError(f"{where}: channels.{channel.name}.noise = {channel.noise:g} is out of range: must be >= "
+                             f"{eps * scale * factor:.3g} in the column's unit, ε = {eps:.3g} times the channel's "
+                             f"largest sample ({scale * factor:.3g}): a noise below a double's resolution of its "
+                             "samples")
+
+
 def current_value(config, parameter) -> float:
     """The value of ``parameter`` (a :class:`~flexarm.identification.spec.ParameterSpec`) in ``config``."""
     from ..json_values import flatten
@@ -178,6 +193,8 @@ class Experiment:
         self.sigma = {}
         for ch in spec.channels:
             stated = self.data.noise[ch.name]
+            if stated is not None:
+                _check_resolved(where, ch, stated, self.data.channels[ch.name])
             sigma = stated if stated is not None else self.noise_estimate[ch.name]
             if not sigma > 0:
                 scale = float(np.max(np.abs(self.data.channels[ch.name]))) or 1.0

@@ -41,7 +41,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import ParameterError, choice_hint, read_float, unknown_names
+from ..errors import ParameterError, check_real, choice_hint, read_float, unknown_names
 from ..parameters import flatten_dotted
 from .channels import CHANNELS, EFFORTS
 
@@ -296,6 +296,11 @@ def _where(experiment: str, entry: str = "") -> str:
     return f"experiment {experiment!r}" + (f": {entry}" if entry else "")
 
 
+#: The largest extra weight of a channel, 1/ε (ε the double's resolution, 2.2e-16): relative to a channel of weight 1,
+#: a larger one leaves the other's squared residuals below the cost's resolution, as if they were not fitted.
+MAX_WEIGHT = 1.0 / 2.220446049250313e-16
+
+
 def _real(value, where: str, lo: float | None = None, lo_open: bool = False) -> float:
     ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
     if ok and lo is not None:
@@ -343,6 +348,10 @@ def _channel(name: str, value, where: str) -> ChannelSpec:
         else:
             noise = _real(raw, f"{where}.noise", lo=0.0, lo_open=True)  # in the column's unit (SI: data.py)
         weight = _real(value.get("weight", 1.0), f"{where}.weight", lo=0.0, lo_open=True)
+        # (weight = 1e300 made the fit's products of weighted residuals overflow: NaN intervals, RuntimeWarnings)
+        check_real(f"{where}.weight", weight, lo=0.0, lo_open=True, hi=MAX_WEIGHT,
+                   what="factor on the channel's weight, at most 1/ε: beyond it every other channel's residual is "
+                        "below a double's resolution in the cost")
         if value.get("highpass") is not None:
             highpass = _real(value["highpass"], f"{where}.highpass", lo=0.0, lo_open=True)
     return ChannelSpec(name, column, noise, weight, highpass)
