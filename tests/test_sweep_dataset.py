@@ -158,6 +158,10 @@ def test_sample_spec_errors_name_the_parameter_and_the_rule():
             "distribution": "loguniform", "low": 0.0, "high": 1.0}}}}})
     with pytest.raises(ParameterError, match="sweep.sample.n = 0"):
         SampleSpec(parameters={"a": Uniform(0, 1)}, n=0)
+    # low + u (high - low) with a width beyond the largest double drew inf for every sample, named as the point's
+    with pytest.raises(SweepError, match=r"arm.EI: \[low, high\] = \[-1e\+308, 1e\+308\] is out of range: its width"):
+        Sweep.from_dict({"sweep": {"sample": {"n": 4, "parameters": {"arm.EI": {
+            "distribution": "uniform", "low": -1e308, "high": 1e308}}}}})
 
 
 def test_the_sampling_example_is_valid_and_crosses_samples_with_the_grid():

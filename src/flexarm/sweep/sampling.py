@@ -215,6 +215,9 @@ def distribution_from_dict(name: str, table: Any) -> Distribution:
     high = _real(where, table, "high")
     if not high > low:
         raise ParameterError(f"{where}.high = {high!r} is out of range: must be > low = {low!r}")
+    if kind == "uniform" and not math.isfinite(high - low):  # (low + u (high - low) drew inf for every sample)
+        raise ParameterError(f"{where}: [low, high] = [{low!r}, {high!r}] is out of range: its width high - low "
+                             "overflows a double (beyond 1.8e308): must be a finite width")
     return LogUniform(low, high) if kind == "loguniform" else Uniform(low, high)
 
 
