@@ -103,3 +103,14 @@ def test_a_point_whose_mass_matrix_is_singular_is_refused_naming_the_operating_p
                  "arm.mp", "--y-grid", "lin:1e299:1e300:2", "--out", str(tmp_path / "m")])
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1 and "singular to working precision" in err, err
+
+
+def test_a_grid_whose_width_overflows_is_a_usage_error(tmp_path, capsys):
+    # lin:-1e308:1e308:2: linspace's step was inf, its values NaN, refused as "servo_scale = np.float64(nan)"
+    from flexarm.cli import main
+
+    with pytest.raises(SystemExit) as stop:
+        main(["analyze", "stability", "base-g0", "--x-grid", "lin:-1e308:1e308:2", "--out", str(tmp_path / "m")])
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and "--x-grid: 'lin:-1e308:1e308:2': HIGH - LOW overflows a double" in err, err
+    assert "nan" not in err and not (tmp_path / "m").exists()

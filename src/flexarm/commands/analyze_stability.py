@@ -34,6 +34,9 @@ def grid(text):
             or not hi > lo or (kind == "log" and lo <= 0)):
         raise argparse.ArgumentTypeError(f"{text!r}: KIND log or lin, finite HIGH > LOW (> 0 for log), "
                                          f"2 <= COUNT <= {MAX_GRID}")
+    if kind == "lin" and not math.isfinite(hi - lo):  # (linspace's step was inf: NaN values, named as the map's)
+        raise argparse.ArgumentTypeError(f"{text!r}: HIGH - LOW overflows a double (beyond 1.8e308): give a grid of "
+                                         "finite width")
     return kind, lo, hi, count
 
 
