@@ -62,7 +62,7 @@ def test_compare_names_its_own_option_and_refuses_a_bad_perturbed_arm_before_any
     code = main(["compare", "fast", "--controllers", "servo", "--perturb", "arm.mp=-1", "--quiet",
                  "--out", str(tmp_path / "c")])
     err = capsys.readouterr().err
-    assert code == 2 and "arm.mp = -1.0 is out of range" in err
+    assert code == 2 and "arm.mp = -1 is out of range" in err
     assert not (tmp_path / "c").exists()  # the nominal runs were made first, then the perturbed arm refused
 
 

@@ -51,7 +51,7 @@ def test_a_perturbed_value_out_of_range_is_named_as_given():
     (["nosuch"], "unknown scenario 'nosuch'"),
     (["fast", "--set", "arm.EI=-3"], "arm.EI = -3 is out of range"),
     (["two-mass"], "plant = 'two-mass' is not the arm"),
-    (["fast", "--controllers", "servo,lqr", "--perturb", "arm.mp=-1"], "--perturb arm.mp=-1: arm.mp = -1.0 is out"),
+    (["fast", "--controllers", "servo,lqr", "--perturb", "arm.mp=-1"], "--perturb arm.mp=-1: arm.mp = -1 is out"),
     # (the planner's "give limits={'F_c': VALUE}", the API's words, after the "comparing" line)
     (["fast", "--controllers", "plan+servo,servo"], "--controllers: plan+servo plans the move within the efforts' "
                                                     "limits, and limits.F_c = inf"),
@@ -158,3 +158,17 @@ def test_runs_that_did_not_complete_are_told_by_their_status():
         "lqr failed on 1 arm(s): arm.EI=900 (timeout).",
         # bad input the run's own build refused: its message, which names the parameter (was "(ParameterError)")
         "servo failed on 1 arm(s): nominal (servo.linearization_r = 1e+300 m gives no finite nominal inertia)."]
+
+
+def test_an_integer_parameter_is_perturbed_by_its_integer_values():
+    """--perturb modes.n=1,3 read every value as a float and refused 1.0 as "must be an integer" (compare and tune)."""
+    from flexarm.compare import parse_perturbation
+    from flexarm.scenarios import load_scenario
+
+    key, values = parse_perturbation("modes.n=1,3", "--perturb")
+    assert key == "modes.n" and values == [1, 3] and all(type(v) is int for v in values)
+    assert parse_perturbation("arm.mp=0.1,2,-.5", "--perturb")[1] == [0.1, 2, -0.5]
+    variants = arm_variants(load_scenario("base"), [(key, values)], "--perturb")
+    assert [v.values for v in variants[1:]] == [{"modes.n": 1}, {"modes.n": 3}]
+    with pytest.raises(ParameterError, match=r"--perturb modes.n=9: modes.n = 9 is out of range"):
+        arm_variants(load_scenario("base"), [parse_perturbation("modes.n=9", "--perturb")], "--perturb")

@@ -117,7 +117,8 @@ def parse_perturbation(text: str, name: str = "perturb") -> tuple[str, list[floa
     out = []
     for v in values.split(","):
         try:
-            x = float(v)
+            # an integer literal stays an integer: modes.n=1,3 read as 1.0 was refused as "must be an integer"
+            x = int(v) if v.strip().lstrip("+-").isdigit() else float(v)
         except ValueError:
             raise ParameterError(f"{entry_name(name, key.strip())}: {v.strip()!r} is not a number") from None
         if not math.isfinite(x):
