@@ -106,3 +106,14 @@ def test_cache_says_when_its_folder_is_a_file(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("FLEXARM_CACHE", str(tmp_path / "afile"))
     assert main(["cache"]) == 0
     assert "is a file, not a folder: nothing is cached there" in capsys.readouterr().err
+
+
+def test_an_integer_parameter_is_refused_where_a_real_one_is_mapped_tuned_or_varied(tmp_path, capsys):
+    # modes.n was read at 1.0 (a float grid, a float --values, a tuner's real candidates) and refused as "modes.n =
+    # 1.0 is invalid: must be an integer", a value the user never gave
+    out = ["--out", str(tmp_path / "o")]
+    for command, option in ((["tune", "fast", "--tune", "modes.n=1:3"], "--tune"),
+                            (["analyze", "stability", "--x", "modes.n"], "--x"),
+                            (["analyze", "frequencies", "--vary", "modes.n", "--values", "1,2"], "--vary")):
+        one_line(capsys, main(command + out), f"{option} modes.n: modes.n is an integer (an integer >= 0 and <= 8)",
+                 "--set modes.n=N")

@@ -276,12 +276,17 @@ def parameter_name(name: str, option: str, extra: tuple = ()) -> str:
 
 
 def numeric_parameter(name: str, option: str, extra: tuple = ()) -> str:
-    """:func:`parameter_name`, and it must be a number (a map or curve parameter)."""
+    """:func:`parameter_name`, and it must be a real number: a map's, a curve's or a tuned parameter, given a
+    continuous range or real values (an integer one, ``modes.n``, was read at 1.0 and refused as "must be an
+    integer")."""
     from ..errors import ParameterError
     from ..parameters.config import _SPECS
 
     dotted = parameter_name(name, option, extra)
-    if dotted not in extra and _SPECS[dotted].kind not in ("real", "int"):
+    if dotted not in extra and _SPECS[dotted].kind == "int":
+        raise ParameterError(f"{option} {name}: {dotted} is an integer ({_SPECS[dotted].range_text}): {option} takes "
+                             f"a real parameter over real values; give each value instead (--set {dotted}=N)")
+    if dotted not in extra and _SPECS[dotted].kind != "real":
         raise ParameterError(f"{option} {name}: {dotted} is not a number ({_SPECS[dotted].range_text}); give a "
                              "numeric parameter, e.g. arm.EI, arm.mp, servo.omega_phi")
     return dotted
