@@ -359,6 +359,24 @@ def test_contradictory_or_repeated_plan_options_are_refused_before_planning(tmp_
     assert not out.exists()
 
 
+@pytest.mark.parametrize("args, message", [
+    # (the squared bound overflowed: an OverflowError traceback)
+    (["--residual", "1e300"], "flexarm: error: --residual 1e+300 is out of range: must be > 0 and <= 1.15e+153 "),
+    # a move longer than a run replays: the warm start's jerk underflowed (ZeroDivisionError), IPOPT ran 30 s
+    (["--limit", "F_c=1e-300,T_c_theta=15,T_c_phi=15"], "flexarm: error: --limit F_c=1e-300 is out of range: within "
+     "it the move of r by 1 m needs at least 2.007e+150 s (bang-bang at the limit), more than 49999 s"),
+    (["--duration", "1e300"], "flexarm: error: --duration 1e+300 is out of range: must be > 0 and <= 49999 s"),
+])
+def test_a_request_beyond_a_double_or_a_replay_is_refused_before_the_solver(tmp_path, capsys, args, message):
+    out = tmp_path / "plan"
+    limits = [] if "--limit" in args else ["--limit", "F_c=20,T_c_theta=15,T_c_phi=15"]
+    code = main(["plan", "fast", *limits, *args, "--out", str(out)])
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert code == 2 and "Traceback" not in err and lines[-1].startswith(message), err
+    assert [line for line in lines if "error" in line] == lines[-1:], err
+
+
 @pytest.mark.parametrize("field, value, example", [
     ("goal", [2.0, 0.5, 0.5], "{'r': 2.0, 'theta': 0.5}"),  # (was TypeError: cannot convert dictionary update ...)
     ("goal", "r=2", "{'r': 2.0, 'theta': 0.5}"),  # (was ValueError: dictionary update sequence element #0 ...)

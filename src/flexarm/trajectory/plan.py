@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, check_real
 from ..plants import require_config
 from ..results import jsonable
 from .request import PlanRequest
@@ -515,6 +515,28 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
         if model.bounds_time(k):
             smallest = float(inertia_samples[:, k].min())
             lower = max(lower, minimum_rigid_time(goal_vec[k] - model.q0[c], smallest, u_max[k], v_max[c]))
+    # the plan is replayed by a run of horizon T + 1 s (plan.toml), which holds at most MAX_OUTPUT_SAMPLES output
+    # samples: a longer move has no replay (--limit F_c=1e-300, a move of ~1e150 s, was a ZeroDivisionError from
+    # the warm start's underflowing jerk; --duration 1e300 ran IPOPT for half a minute before it failed)
+    from ..parameters.solver import MAX_OUTPUT_SAMPLES
+
+    step = float(config.solver.output_step)
+    longest = step * MAX_OUTPUT_SAMPLES - 1.0
+    replay = (f"the longest move a run replays at solver.output_step = {step:g} s ({MAX_OUTPUT_SAMPLES:,} output "
+              f"samples, less 1 s at rest)")
+    if request.duration is not None and not request.duration <= longest:
+        raise ParameterError(f"{request.given('duration', f'{request.duration:g}')} is out of range: must be > 0 and "
+                             f"<= {longest:g} s, {replay}")
+    if not lower <= longest:
+        k = max(range(len(ctrl)), key=lambda k: minimum_rigid_time(
+            goal_vec[k] - model.q0[ctrl[k]], float(inertia_samples[:, k].min()), u_max[k], v_max[ctrl[k]])
+            if model.bounds_time(k) else 0.0)
+        name = model.inputs[act[k]]
+        given = request.given("limits", f"{u_max[k]:g}", name) if name in request.limits else \
+            f"limits.{name} = {u_max[k]:g}"
+        raise ParameterError(f"{given} is out of range: within it the move of {names[ctrl[k]]} by "
+                             f"{abs(goal_vec[k] - model.q0[ctrl[k]]):g} {model.units[ctrl[k]]} needs at least "
+                             f"{lower:.4g} s (bang-bang at the limit), more than {longest:g} s, {replay}: raise it")
     if request.duration is not None and request.duration < lower * (1 - 1e-9):
         k = max(range(len(ctrl)), key=lambda k: minimum_rigid_time(
             goal_vec[k] - model.q0[ctrl[k]], float(inertia_samples[:, k].min()), u_max[k], v_max[ctrl[k]])
@@ -541,6 +563,13 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
             raise ParameterError(f"{request.named('residual')} needs a flexible model with a tip (modes.n >= 1)")
         # the plan's end state leaves RESIDUAL_MARGIN of the bound: the rest is for the discretisation's error,
         # which only the simulation sees (the fast case at the full bound: 0.99999 of it simulated)
+        # (--residual 1e300: the squared bound overflowed, an OverflowError traceback) at most the bound whose energy
+        # is the largest double, rounded down to 3 digits
+        largest = math.sqrt(2.0 * tip_gain) * math.sqrt(np.finfo(float).max) / RESIDUAL_MARGIN
+        digits = 10.0 ** math.floor(math.log10(largest) - 2)
+        check_real(request.named("residual"), request.residual, lo=0.0, lo_open=True,
+                   hi=math.floor(largest / digits) * digits,
+                   what="residual tip vibration after the move, m: its vibration energy must be a finite double")
         energy_bound = (RESIDUAL_MARGIN * request.residual) ** 2 / (2.0 * tip_gain)
     # ---------------------------------------------------------------- warm start and scales
     u_start = u_pre[act] if _at_rest(model) else np.zeros(len(act))
