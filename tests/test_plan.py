@@ -364,7 +364,10 @@ def test_contradictory_or_repeated_plan_options_are_refused_before_planning(tmp_
     (["--residual", "1e300"], "flexarm: error: --residual 1e+300 is out of range: must be > 0 and <= 1.15e+153 "),
     # a move longer than a run replays: the warm start's jerk underflowed (ZeroDivisionError), IPOPT ran 30 s
     (["--limit", "F_c=1e-300,T_c_theta=15,T_c_phi=15"], "flexarm: error: --limit F_c=1e-300 is out of range: within "
-     "it the move of r by 1 m needs at least 2.007e+150 s (bang-bang at the limit), more than 49999 s"),
+     "it the move of r by 1 m needs at least 2.007e+150 s (at the limits), more than 49999 s"),
+    # (1e300 s at the rate limit: the warm start's S-curve overflowed, an OverflowError traceback)
+    (["--velocity-limit", "r=1e-300"], "flexarm: error: --velocity-limit r=1e-300 is out of range: within it the "
+     "move of r by 1 m needs at least 1e+300 s (at the limits), more than 49999 s"),
     (["--duration", "1e300"], "flexarm: error: --duration 1e+300 is out of range: must be > 0 and <= 49999 s"),
 ])
 def test_a_request_beyond_a_double_or_a_replay_is_refused_before_the_solver(tmp_path, capsys, args, message):

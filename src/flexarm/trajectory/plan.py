@@ -531,12 +531,15 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
         k = max(range(len(ctrl)), key=lambda k: minimum_rigid_time(
             goal_vec[k] - model.q0[ctrl[k]], float(inertia_samples[:, k].min()), u_max[k], v_max[ctrl[k]])
             if model.bounds_time(k) else 0.0)
-        name = model.inputs[act[k]]
+        name, c = model.inputs[act[k]], ctrl[k]
         given = request.given("limits", f"{u_max[k]:g}", name) if name in request.limits else \
             f"limits.{name} = {u_max[k]:g}"
+        if minimum_rigid_time(goal_vec[k] - model.q0[c], float(inertia_samples[:, k].min()), u_max[k],
+                              math.inf) <= longest:  # the effort makes it in time: the rate limit does not
+            given = request.given("velocity_limits", f"{v_max[c]:g}", names[c])
         raise ParameterError(f"{given} is out of range: within it the move of {names[ctrl[k]]} by "
                              f"{abs(goal_vec[k] - model.q0[ctrl[k]]):g} {model.units[ctrl[k]]} needs at least "
-                             f"{lower:.4g} s (bang-bang at the limit), more than {longest:g} s, {replay}: raise it")
+                             f"{lower:.4g} s (at the limits), more than {longest:g} s, {replay}: raise it")
     if request.duration is not None and request.duration < lower * (1 - 1e-9):
         k = max(range(len(ctrl)), key=lambda k: minimum_rigid_time(
             goal_vec[k] - model.q0[ctrl[k]], float(inertia_samples[:, k].min()), u_max[k], v_max[ctrl[k]])
