@@ -172,3 +172,13 @@ def test_an_integer_parameter_is_perturbed_by_its_integer_values():
     assert [v.values for v in variants[1:]] == [{"modes.n": 1}, {"modes.n": 3}]
     with pytest.raises(ParameterError, match=r"--perturb modes.n=9: modes.n = 9 is out of range"):
         arm_variants(load_scenario("base"), [parse_perturbation("modes.n=9", "--perturb")], "--perturb")
+
+
+def test_an_unknown_bare_name_is_refused_naming_its_option():
+    """--perturb nosuch=1 (tune --check nosuch=1) said "unknown parameter 'nosuch'" without naming the option (a
+    dotted unknown name, nosuch.x, was named)."""
+    from flexarm.scenarios import load_scenario
+
+    for option in ("--perturb", "--check"):
+        with pytest.raises(ParameterError, match=rf"^{option} nosuch: unknown parameter 'nosuch'"):
+            arm_variants(load_scenario("base"), [("nosuch", [1.0])], option)

@@ -138,7 +138,10 @@ def arm_variants(config, perturbations, name: str = "perturb") -> list[ArmVarian
 
     variants = [ArmVariant("nominal")]
     for key, values in perturbations:
-        dotted = ".".join(_resolve_override_key(key))
+        try:
+            dotted = ".".join(_resolve_override_key(key))
+        except ParameterError as exc:  # (a bare unknown name: "unknown parameter 'nosuch'", its option unnamed)
+            raise ParameterError(f"{entry_name(name, key)}: {exc}") from None
         if dotted not in PARAMETER_DOCS:
             raise ParameterError(f"{entry_name(name, key)}: {unknown_key_message(dotted)}")  # (with the closest)
         section, _, leaf = dotted.partition(".")
