@@ -341,6 +341,10 @@ def test_the_marks_of_flexarms_outputs_are_recognised(tmp_path):
 @pytest.mark.parametrize("args, needle", [
     (["analyze", "frequencies", "fast", "--vary", "g", "--values", "-1,0"], "arm.g = -1.0 is out of range"),
     (["sweep", "base", "--grid", "arm.EI=500", "--set", "-5"], "-5"),
+    # minus infinity was read as an option too: "argument --output-step: expected one argument"
+    (["compare", "base", "--output-step", "-inf"], "--output-step -inf is invalid: must be a finite number > 0"),
+    (["analyze", "frequencies", "base", "--theta", "-Infinity"], "--theta -inf is invalid: must be a finite number"),
+    (["analyze", "frequencies", "fast", "--vary", "g", "--values", "-inf,0"], "--values '-inf,0' is invalid"),
 ])
 def test_a_value_that_starts_with_a_minus_sign_is_a_value_not_an_option(tmp_path, capsys, args, needle):
     # argparse before CPython 3.12.7 read "-1,0" as an unknown option ("expected one argument"): every command's

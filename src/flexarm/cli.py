@@ -100,8 +100,10 @@ def _read_floats_as_typed(parser: argparse.ArgumentParser) -> None:
             action.type = _float
 
 
-#: A command-line word that is a negative number (a value), not an option (CPython >= 3.12.7's rule).
-NEGATIVE_NUMBER = re.compile(r"-\.?\d")
+#: A command-line word that is a negative number (a value), not an option (CPython >= 3.12.7's rule), or minus
+#: infinity (``--output-step -inf`` was "expected one argument", the value unnamed; it now meets the option's own
+#: check; no flexarm option is -i...).  ``-nan`` stays the short option -n with its value (``-n5``).
+NEGATIVE_NUMBER = re.compile(r"-\.?\d|-inf(inity)?(,|$)", re.IGNORECASE)
 
 
 def _interrupted_message(args) -> str:
