@@ -117,3 +117,13 @@ def test_an_integer_parameter_is_refused_where_a_real_one_is_mapped_tuned_or_var
                             (["analyze", "frequencies", "--vary", "modes.n", "--values", "1,2"], "--vary")):
         one_line(capsys, main(command + out), f"{option} modes.n: modes.n is an integer (an integer >= 0 and <= 8)",
                  "--set modes.n=N")
+
+
+def test_a_value_between_two_commas_left_empty_is_refused_not_dropped(tmp_path, capsys):
+    # "1,,2" was read as 1 and 2 (sweep --grid refuses it): a value the user meant to type is missing
+    out = ["--out", str(tmp_path / "o")]
+    one_line(capsys, main(["analyze", "tradeoff", "--scales", "1,,2", *out]),
+             "--scales '1,,2' is invalid: a value between two commas is empty")
+    one_line(capsys, main(["analyze", "frequencies", "--vary", "arm.mp", "--values", "0.1,,0.2", *out]),
+             "--values '0.1,,0.2' is invalid: a value between two commas is empty")
+    assert not (tmp_path / "o").exists()

@@ -298,6 +298,9 @@ def number_list(text: str, option: str, most: int = 1000, least: int = 1) -> lis
 
     from ..errors import ParameterError
 
+    if any(not v.strip() for v in text.split(",")[:-1]) and text.strip(", "):  # (1,,2 dropped a value silently)
+        raise ParameterError(f"{option} {text[:60]!r} is invalid: a value between two commas is empty: must be "
+                             "comma-separated numbers, e.g. 0,0.5,1")
     try:
         values = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:

@@ -60,6 +60,9 @@ def execute(args) -> int:
         shortest = float(step) if isinstance(step, (int, float)) and not isinstance(step, bool) else 0.0
         check_real("--t-end", args.t_end, lo=shortest, lo_open=not shortest > 0,
                    what=f"horizon of every run, s: at least the runs' output step, {shortest:g} s")
+    if any(not s.strip() for s in args.scales.split(",")[:-1]) and args.scales.strip(", "):  # (1,,2: 1 and 2)
+        raise ParameterError(f"--scales {args.scales!r} is invalid: a value between two commas is empty: must be "
+                             "comma-separated numbers > 0")
     try:
         texts = [s.strip() for s in args.scales.split(",") if s.strip()]
         scales = [float(s) for s in texts]
