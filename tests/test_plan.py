@@ -380,6 +380,17 @@ def test_a_request_beyond_a_double_or_a_replay_is_refused_before_the_solver(tmp_
     assert [line for line in lines if "error" in line] == lines[-1:], err
 
 
+def test_an_unreachable_goal_of_the_scenario_is_named_as_the_scenarios(tmp_path, capsys):
+    """A goal the user did not give (the scenario's reference: the defaults' r = L2 = 2 m, beyond the physical
+    preset's stroke, 1.9 m) was told as "--to r=2 is unreachable", an option never typed."""
+    (tmp_path / "arm.toml").write_text("")
+    code = main(["plan", str(tmp_path / "arm.toml"), "--limit", "F_c=20,T_c_theta=15,T_c_phi=15", "--verify", "none",
+                 "--out", str(tmp_path / "plan")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and err[-1] == ("flexarm: error: the scenario's goal reference.r = 2 (no --to r given) is "
+                                     "unreachable: the goal lies outside the stroke of r [0.2, 1.9] m"), err
+
+
 @pytest.mark.parametrize("field, value, example", [
     ("goal", [2.0, 0.5, 0.5], "{'r': 2.0, 'theta': 0.5}"),  # (was TypeError: cannot convert dictionary update ...)
     ("goal", "r=2", "{'r': 2.0, 'theta': 0.5}"),  # (was ValueError: dictionary update sequence element #0 ...)

@@ -464,6 +464,9 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
             if not q_low[c] <= value <= q_high[c]:
                 given = request.given("goal", f"{value:g}", names[c]) if what == "goal" else \
                     f"initial.{names[c]} = {value:g}"
+                if what == "goal" and names[c] not in request.goal:  # (the scenario's, named "--to r=2", not given)
+                    key = f"reference.{names[c]}" if model.kind == "arm" else f"two_mass.reference_{names[c]}"
+                    given = f"the scenario's goal {key} = {value:g} (no {request.named('goal', names[c])} given)"
                 raise ParameterError(f"{given} is unreachable: the {what} lies outside {where} "
                                      f"[{q_low[c]:g}, {q_high[c]:g}] {model.units[c]}")
     # ---------------------------------------------------------------- limits
