@@ -162,3 +162,27 @@ def test_an_axis_not_shaped_says_why(fast_shaper_json, capsys):
     out = capsys.readouterr().out
     assert "phi: 3 impulses" in out and "theta: not shaped (theta is not in shaper.axes" in out
     assert "<- shaped" not in out.split("theta: not shaped")[1].split("phi:")[0]
+
+
+def test_a_design_at_a_goal_without_a_finite_linear_model_is_refused_by_name():
+    """reference.r = 1e300 (an LQR's or a shaper's goal linearization: an OverflowError traceback from the
+    generated Jacobians) and arm.A2 = 1e300 (the shaper's closed loop with infinities: scipy's ValueError) are
+    refused in one ParameterError naming the goal and what is out of range."""
+    import re
+    import warnings
+
+    from flexarm.design.model import goal_linearization
+    from flexarm.design.shaping import excited_modes
+    from flexarm.errors import ParameterError
+    from flexarm.plants import build_plant
+    from flexarm.scenarios import load_scenario
+
+    plant = build_plant(load_scenario("base"))
+    for r in (1e300, 1e-300):
+        with pytest.raises(ParameterError, match=rf"the arm held at its goal r = {re.escape(f'{r:g}')} m, θ = 0.5, φ = 0.5 rad "
+                                                 r"\(reference.r, reference.theta, reference.phi\) has no finite"):
+            goal_linearization(plant, (r, 0.5, 0.5))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # (the overflow is said once, not as RuntimeWarnings first)
+        with pytest.raises(ParameterError, match="the closed loop of 'servo' held at its goal r = 2 m, .* no finite"):
+            excited_modes(load_scenario("base", ["arm.A2=1e300"]))

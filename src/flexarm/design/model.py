@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..plant import FlexibleArm, RIGID_AXES
 from ..plant_protocol import ArmPlant
 
@@ -78,10 +79,21 @@ def goal_linearization(plant: ArmPlant, goal) -> GoalLinearization:
     from ..linear.linearize import plant_jacobians
     from ..linear.operating_point import holding_input, steady_equilibrium
 
-    q = steady_equilibrium(plant, np.asarray(goal, dtype=float))
-    qd = np.zeros(plant.dof)
-    u_hold = holding_input(plant, q, qd)
-    lin = plant_jacobians(plant, q, qd, u_hold, leadscrew="driven")
+    goal = np.asarray(goal, dtype=float)
+    try:  # (Python floats of the generated Jacobians overflow: reference.r = 1e300 was an OverflowError traceback)
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            q = steady_equilibrium(plant, goal)
+            qd = np.zeros(plant.dof)
+            u_hold = holding_input(plant, q, qd)
+            lin = plant_jacobians(plant, q, qd, u_hold, leadscrew="driven")
+            finite = bool(np.isfinite(lin.A).all() and np.isfinite(lin.B).all())
+    except OverflowError:
+        finite = False
+    if not finite:
+        raise ParameterError(f"the arm held at its goal r = {goal[0]:g} m, θ = {goal[1]:g}, φ = {goal[2]:g} rad "
+                             "(reference.r, reference.theta, reference.phi) has no finite linear model in double "
+                             "precision, which the design needs: the goal or the arm's parameters are "
+                             "out of any physical range (flexarm config shows them)")
     dof = plant.dof
     F = plant.free_coordinates
     M = plant.mass_matrix(q)

@@ -64,13 +64,19 @@ def excited_modes(config, factory=None) -> list[list[dict]]:
     controller = factory(design_config(cfg), plant, reference_from_config(cfg))
     gl = goal_linearization(plant, goal)
     z = holding_controller_state(controller, plant, gl.q, gl.u_hold)
-    lin = closed_loop_jacobians(plant, controller, gl.q, np.zeros(plant.dof), z, reference=goal)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # (a loop that overflows is refused below)
+        lin = closed_loop_jacobians(plant, controller, gl.q, np.zeros(plant.dof), z, reference=goal)
     A, B = lin.A, lin.B[:, :3]
     n = A.shape[0]
     C = np.zeros((2, n))
     C[:, : 2 * plant.dof] = tip_output_matrix(plant, gl.q)
     from scipy import linalg
 
+    if not np.isfinite(A).all():  # (arm.A2 = 1e300: scipy's "array must not contain infs or NaNs" traceback)
+        raise ParameterError(f"the closed loop of {cfg.controller.type!r} held at its goal r = {goal[0]:g} m, "
+                             f"θ = {goal[1]:g}, φ = {goal[2]:g} rad has no finite linear model in double precision, "
+                             "which the shaper's design needs: the arm's or the controller's parameters are out of "
+                             "any physical range (flexarm config shows them)")
     lam, vl, vr = linalg.eig(A, left=True, right=True)
     s = config.shaper
     out = []
