@@ -114,3 +114,17 @@ def test_a_grid_whose_width_overflows_is_a_usage_error(tmp_path, capsys):
     err = capsys.readouterr().err
     assert stop.value.code == 2 and "--x-grid: 'lin:-1e308:1e308:2': HIGH - LOW overflows a double" in err, err
     assert "nan" not in err and not (tmp_path / "m").exists()
+
+
+def test_a_closed_loop_without_a_finite_linear_model_is_refused_by_name():
+    # arm.A2 = 1e300: numpy's "Array must not contain infs or NaNs" traceback from the eigenvalues; a servo scale
+    # whose integral gains scale³ K^I overflow (the marks' scale with servo.omega_phi = 1e-300): OverflowError
+    from flexarm.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="the closed loop held at r = 2 m, .* has no finite linear model"):
+        trajectory_stability(load_scenario("base-g0", ["arm.A2=1e300"]), points=1)
+    with pytest.raises(ParameterError, match=r"servo_scale = 1e\+300 is out of range: the servo it makes overflows"):
+        configured(load_scenario("base-g0"), "servo_scale", 1e300)
+    with pytest.raises(ParameterError, match=r"servo_scale = 1e\+300 is out of range"):
+        configured(load_scenario("base-g0"), "servo_scale", np.float64(1e300))
+    assert configured(load_scenario("base-g0"), "servo_scale", 2.0).servo.ki_r == 8 * load_scenario("base-g0").servo.ki_r

@@ -227,7 +227,16 @@ def configured(config, parameter: str, value: float):
         changes = {}
         for axis in ("r", "theta", "phi"):
             changes[f"omega_{axis}"] = getattr(s, f"omega_{axis}") * value
-            changes[f"ki_{axis}"] = getattr(s, f"ki_{axis}") * value**3
+            try:
+                with np.errstate(over="ignore"):
+                    changes[f"ki_{axis}"] = getattr(s, f"ki_{axis}") * value**3
+            except OverflowError:  # (a Python float's cube: a mark's scale of 1e300 was a traceback)
+                changes[f"ki_{axis}"] = float("inf")
+            if not (np.isfinite(changes[f"omega_{axis}"]) and np.isfinite(changes[f"ki_{axis}"])):
+                raise ParameterError(f"servo_scale = {float(value):g} is out of range: the servo it makes overflows a "
+                                     f"double (servo.omega_{axis} × scale = {float(changes[f'omega_{axis}']):g} rad/s, "
+                                     f"servo.ki_{axis} × scale³ = {float(changes[f'ki_{axis}']):g}): must keep them "
+                                     "finite")
         return dataclasses.replace(config, servo=dataclasses.replace(s, **changes))
     key = {"EI": "arm.EI", "mp": "arm.mp", "payload": "arm.mp"}.get(parameter, parameter)
     try:

@@ -88,7 +88,12 @@ def trajectory_stability(config, points: int = 5, rates=(0.0, 0.0, 0.0), control
     scale = 1.0
     for rigid in operating_points(config, points, rates):
         q, qd, z = holding_state(plant, controller, rigid, rates)
-        lin = closed_loop_jacobians(plant, controller, q, qd, z, t=np.inf, leadscrew=leadscrew)
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # (a loop that overflows: refused below)
+            lin = closed_loop_jacobians(plant, controller, q, qd, z, t=np.inf, leadscrew=leadscrew)
+        if not np.isfinite(lin.A).all():  # (arm.A2 = 1e300: numpy's "Array must not contain infs or NaNs" traceback)
+            raise ParameterError(f"the closed loop held at r = {rigid[0]:g} m, θ = {rigid[1]:g}, φ = {rigid[2]:g} rad "
+                                 "has no finite linear model in double precision: the arm's or the controller's "
+                                 "parameters are out of any physical range (flexarm config shows them)")
         lam = np.linalg.eigvals(lin.A)
         scale = max(scale, float(np.abs(lam).max()))
         results.append(PointStability(rigid, float(lam.real.max()),
