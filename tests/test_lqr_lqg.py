@@ -134,3 +134,19 @@ def test_a_huge_bryson_scale_weighs_nothing_as_inf_does():
     huge = lqr_weights(plant, dataclasses.replace(config.lqr, tip_scale=1e300))
     none = lqr_weights(plant, dataclasses.replace(config.lqr, tip_scale=float("inf")))
     assert all(np.array_equal(a, b) for a, b in zip(huge, none))
+
+
+@pytest.mark.parametrize("setting, said", [
+    ("lqg.disturbance_F_c=1e300", "lqg.disturbance_F_c = 1e+300 is out of range: its spectral density "
+                                  "lqg.disturbance_F_c² = inf must be finite"),
+    ("lqg.encoder_intensity_r=1e-300", "lqg.encoder_intensity_r = 1e-300 is out of range: its spectral density "
+                                       "lqg.encoder_intensity_r² = 0 must be finite and > 0"),
+    ("lqg.strain_intensity=1e300", "lqg.strain_intensity = 1e+300 is out of range"),
+])
+def test_a_kalman_intensity_whose_density_is_not_usable_is_refused_by_name(capsys, setting, said):
+    # in range (> 0) but its square not usable: 1e300 was an OverflowError traceback (Python's square), a
+    # measurement's 1e-300 numpy's "SVD did not converge" (RN singular)
+    from cli_checks import one_line_error
+    from flexarm.cli import main
+
+    one_line_error(capsys, main(["config", "fast", "--set", "controller.type=lqg", "--set", setting]), said)

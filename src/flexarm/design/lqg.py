@@ -102,10 +102,24 @@ def measurement(config, plant, q_goal):
         goal.append(sensor.measure(0.0, q_goal, qd))
         names += list(sensor.channels)
     k = config.lqg
-    rn = [k.encoder_intensity_r**2, k.encoder_intensity_theta**2, k.encoder_intensity_phi**2]
+    rn = [_density(k, f"encoder_intensity_{a}", positive=True) for a in ("r", "theta", "phi")]
     if len(sensors) > 1:
-        rn += [k.strain_intensity**2] * 2
+        rn += [_density(k, "strain_intensity", positive=True)] * 2
     return sensors, np.vstack(rows), np.concatenate(goal), names, np.diag(rn)
+
+
+def _density(lqg, name: str, positive: bool = False) -> float:
+    """The spectral density ``lqg.<name>²`` in float64 (the same bits as Python's square), refused by name where it
+    is not usable: infinite (an intensity of 1e300: Python's OverflowError traceback), or 0 for a measurement's,
+    whose RN must be positive definite (1e-300: numpy's "SVD did not converge" traceback)."""
+    value = getattr(lqg, name)
+    with np.errstate(over="ignore", under="ignore"):
+        density = float(np.float64(value) ** 2)
+    if not np.isfinite(density) or (positive and not density > 0):
+        raise ParameterError(f"lqg.{name} = {value:g} is out of range: its spectral density lqg.{name}² = "
+                             f"{density:g} must be {'finite and > 0' if positive else 'finite'} (an intensity within "
+                             "about 1e-154 and 1e154 of its unit)")
+    return density
 
 
 def observability(A, C, RN, state_names) -> list[dict]:
@@ -185,8 +199,8 @@ def kalman_design(config, sample_time: float | None = None, plant=None, lineariz
     k = config.lqg
     n_modal = plant.dof - 3
     G = np.hstack([gl.B, gl.G_modal])
-    QN = np.diag([k.disturbance_F_c**2, k.disturbance_T_c_theta**2, k.disturbance_T_c_phi**2]
-                 + [k.modal_disturbance**2] * n_modal)
+    QN = np.diag([_density(k, f"disturbance_{u}") for u in ("F_c", "T_c_theta", "T_c_phi")]
+                 + [_density(k, "modal_disturbance")] * n_modal)
     what = f"controller.type = {config.controller.type!r}: the Kalman filter"
     intensities = {f"lqg.{name}": getattr(k, name) for name in (
         "disturbance_F_c", "disturbance_T_c_theta", "disturbance_T_c_phi", "modal_disturbance", "encoder_intensity_r",
