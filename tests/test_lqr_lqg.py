@@ -150,3 +150,15 @@ def test_a_kalman_intensity_whose_density_is_not_usable_is_refused_by_name(capsy
     from flexarm.cli import main
 
     one_line_error(capsys, main(["config", "fast", "--set", "controller.type=lqg", "--set", setting]), said)
+
+
+@pytest.mark.parametrize("controller", ["lqr", "lqg"])
+def test_a_sample_time_whose_held_model_overflows_is_refused_by_name(capsys, controller):
+    # controller.sample_time = 1e50 s: e^(A T) beyond a double, scipy's "array must not contain infs or NaNs"
+    # traceback from the Riccati solve
+    from cli_checks import one_line_error
+    from flexarm.cli import main
+
+    one_line_error(capsys, main(["config", "fast", "--set", f"controller.type={controller}", "--set",
+                                 "controller.sample_time=1e50"]),
+                   "controller.sample_time = 1e+50 s is out of range: the arm's linear model held over one sample")

@@ -53,7 +53,7 @@ from ..references.efforts import state_signal_from_config
 from ..sensors import JointEncoders, RootStrainGauges
 from .implementation import implement
 from ..controllers.linear import LinearController
-from .lqr import bumpless_integrators, fastest_pole, lqr_design, tracking_time
+from .lqr import bumpless_integrators, fastest_pole, lqr_design, sampled_plant, tracking_time
 from .planned import PLANNED_PREFIX, planned_measurements
 from .model import design_config, design_linearization, design_plant, goal_linearization, goal_of, initial_of
 from .riccati import solve_estimator
@@ -218,10 +218,7 @@ def kalman_design(config, sample_time: float | None = None, plant=None, lineariz
                                       disturbance_input=G @ np.sqrt(QN))
         A, B = gl.A, gl.B
     else:
-        nx = gl.A.shape[0]
-        d = control.sample_system(control.ss(gl.A, np.hstack([gl.B, G]), np.eye(nx), np.zeros((nx, 3 + G.shape[1]))),
-                                  sample_time, method="zoh")
-        A, Bfull = np.asarray(d.A), np.asarray(d.B)
+        A, Bfull = sampled_plant(gl.A, np.hstack([gl.B, G]), sample_time)
         B, Gd = Bfull[:, :3], Bfull[:, 3:]
         W = Gd @ (QN / sample_time) @ Gd.T
         Ws, RNd = 0.5 * (W + W.T), RN / sample_time

@@ -61,7 +61,7 @@ from .model import (axis_inertias, design_config, design_linearization, design_p
                     initial_of)
 from .riccati import solve_regulator
 
-__all__ = ["LQRDesign", "lqr_design", "lqr_weights", "build", "full_state_sensors", "fastest_pole"]
+__all__ = ["LQRDesign", "lqr_design", "lqr_weights", "build", "full_state_sensors", "fastest_pole", "sampled_plant"]
 
 AXES = ("r", "theta", "phi")
 
@@ -140,6 +140,38 @@ def lqr_weights(plant, weights, q=None) -> tuple[np.ndarray, np.ndarray]:
     return Q, R
 
 
+def sampled_plant(A, B, sample_time: float) -> tuple[np.ndarray, np.ndarray]:
+    """The linear model x' = A x + B u held over one sample (zero-order hold, python-control's ``sample_system``).
+
+    Parameters
+    ----------
+    A, B : ndarray
+        The continuous model (1/s; its inputs' units per s).
+    sample_time : float
+        ``controller.sample_time`` T, s.
+
+    Returns
+    -------
+    tuple of ndarray
+        (A_d, B_d) of x[k+1] = A_d x[k] + B_d u[k].
+
+    Raises
+    ------
+    ParameterError
+        Naming ``controller.sample_time`` when A_d or B_d is not finite (e^(A T) beyond a double: T = 1e50 s
+        was scipy's "array must not contain infs or NaNs" traceback from the Riccati solve).
+    """
+    nx = A.shape[0]
+    with np.errstate(over="ignore", invalid="ignore"):
+        d = control.sample_system(control.ss(A, B, np.eye(nx), np.zeros((nx, B.shape[1]))), sample_time, method="zoh")
+    Ad, Bd = np.asarray(d.A), np.asarray(d.B)
+    if not (np.isfinite(Ad).all() and np.isfinite(Bd).all()):
+        raise ParameterError(f"controller.sample_time = {sample_time:g} s is out of range: the arm's linear model held "
+                             "over one sample (zero-order hold, e^(A T)) overflows a double: must be a sample time of "
+                             "the arm's dynamics")
+    return Ad, Bd
+
+
 def lqr_design(config, sample_time: float | None = None, plant=None, linearization=None) -> LQRDesign:
     """The LQR of ``config`` (``[lqr]`` weights, ``[design]`` arm, goal = ``config.reference``).
 
@@ -159,9 +191,9 @@ def lqr_design(config, sample_time: float | None = None, plant=None, linearizati
         Aa = np.block([[gl.A, np.zeros((nx, 3))], [-S, np.zeros((3, 3))]])
         Ba = np.vstack([gl.B, np.zeros((3, 3))])
     else:
-        d = control.sample_system(control.ss(gl.A, gl.B, np.eye(nx), np.zeros((nx, 3))), sample_time, method="zoh")
-        Aa = np.block([[np.asarray(d.A), np.zeros((nx, 3))], [-sample_time * S, np.eye(3)]])
-        Ba = np.vstack([np.asarray(d.B), np.zeros((3, 3))])
+        Ad, Bd = sampled_plant(gl.A, gl.B, sample_time)
+        Aa = np.block([[Ad, np.zeros((nx, 3))], [-sample_time * S, np.eye(3)]])
+        Ba = np.vstack([Bd, np.zeros((3, 3))])
     names = gl.state_names + [f"z_{a}" for a in AXES]
     K, _, poles = solve_regulator(f"controller.type = {config.controller.type!r}: the LQR", Aa, Ba, Q, R, names,
                                   sample_time=sample_time, weights=_weights(config.lqr),
