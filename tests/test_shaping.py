@@ -186,3 +186,16 @@ def test_a_design_at_a_goal_without_a_finite_linear_model_is_refused_by_name():
         warnings.simplefilter("error", RuntimeWarning)  # (the overflow is said once, not as RuntimeWarnings first)
         with pytest.raises(ParameterError, match="the closed loop of 'servo' held at its goal r = 2 m, .* no finite"):
             excited_modes(load_scenario("base", ["arm.A2=1e300"]))
+
+
+def test_a_shaped_move_at_a_time_where_its_impulses_merge_is_refused_by_name(tmp_path, capsys):
+    # reference.start = 1e300 s (or 1e15): every shifted breakpoint merged within 1e-12 of the time, an IndexError
+    # traceback from shape_ppoly
+    from flexarm.cli import main
+
+    code = main(["run", "base", "--set", "shaper.type=zvd", "--set", "reference.start=1e15", "--set",
+                 "solver.t_end=0.05", "--no-figures", "--quiet", "--out", str(tmp_path / "r")])
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert code == 2 and "Traceback" not in err and [ln for ln in lines if "error" in ln] == lines[-1:], err
+    assert "the shaped move reaches t = 1e+15 s, where the shaper's impulses" in lines[-1] and "reference.start" in err

@@ -263,6 +263,11 @@ def shape_ppoly(pp: PPoly, shaper: Shaper) -> PPoly:
         return pp
     breaks = np.unique(np.concatenate([pp.x + t for t in shaper.times]))
     scale = max(1.0, float(np.max(np.abs(breaks))))
+    gaps = np.diff(np.unique(shaper.times))
+    if gaps.size and not gaps.min() > 1e-12 * scale:  # (reference.start = 1e300: every breakpoint merged, IndexError)
+        raise ParameterError(f"the shaped move reaches t = {scale:g} s, where the shaper's impulses {gaps.min():.3g} s "
+                             f"apart are not resolved in double precision (breakpoints closer than 1e-12 of it merge): "
+                             "the reference's times (reference.start) must be of the run's time scale")
     keep = np.concatenate([[True], np.diff(breaks) > 1e-12 * scale])
     breaks = breaks[keep]
     deg = pp.c.shape[0] - 1
