@@ -162,3 +162,20 @@ def test_a_sample_time_whose_held_model_overflows_is_refused_by_name(capsys, con
     one_line_error(capsys, main(["config", "fast", "--set", f"controller.type={controller}", "--set",
                                  "controller.sample_time=1e50"]),
                    "controller.sample_time = 1e+50 s is out of range: the arm's linear model held over one sample")
+
+
+def test_the_strain_feedback_search_passes_over_gains_whose_loop_overflows_and_refuses_a_goal_at_r_0():
+    # sensors.strain_half_depth = 1e300: a candidate's loop with infinities was numpy's "Array must not contain
+    # infs or NaNs" traceback (the run now fails as stiff, exit 3, saying why); reference.r = 1e-300 from r = 1
+    # puts a path point at r = 0.0 exactly: "0.0 cannot be raised to a negative power" (ZeroDivisionError)
+    import math
+
+    from flexarm.design.model import goal_linearization
+    from flexarm.design.strain_feedback import _min_damping
+    from flexarm.errors import ParameterError
+    from flexarm.runner import build_plant
+
+    assert _min_damping(np.array([[0.0, np.inf], [-1.0, 0.0]])) == -math.inf
+    assert _min_damping(np.array([[0.0, 1.0], [-1.0, -1.0]])) == pytest.approx(0.5)  # ζ of s² + s + 1
+    with pytest.raises(ParameterError, match="the arm held at its goal r = 0 m"):
+        goal_linearization(build_plant(load_scenario("base")), (0.0, 0.5, 0.5))

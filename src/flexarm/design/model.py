@@ -87,7 +87,7 @@ def goal_linearization(plant: ArmPlant, goal) -> GoalLinearization:
             u_hold = holding_input(plant, q, qd)
             lin = plant_jacobians(plant, q, qd, u_hold, leadscrew="driven")
             finite = bool(np.isfinite(lin.A).all() and np.isfinite(lin.B).all())
-    except OverflowError:
+    except (OverflowError, ZeroDivisionError):  # (r = 0: a path point of reference.r = 1e-300 from r = 1)
         finite = False
     if not finite:
         raise ParameterError(f"the arm held at its goal r = {goal[0]:g} m, θ = {goal[1]:g}, φ = {goal[2]:g} rad "

@@ -139,7 +139,11 @@ class _GainFamily:
 
 
 def _min_damping(A) -> float:
-    """Smallest damping ratio of the oscillatory modes of the state matrix A; −inf if any pole is unstable."""
+    """Smallest damping ratio of the oscillatory modes of the state matrix A; −inf if any pole is unstable, or if A
+    is not finite (gains whose loop overflows a double are no candidates: sensors.strain_half_depth = 1e300 was
+    numpy's "Array must not contain infs or NaNs" traceback from the gain search)."""
+    if not np.isfinite(A).all():
+        return -math.inf
     lam = np.linalg.eigvals(A)
     scale = max(1.0, float(np.max(np.abs(lam))))
     if np.max(lam.real) > 1e-9 * scale:
