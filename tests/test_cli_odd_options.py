@@ -127,3 +127,16 @@ def test_a_value_between_two_commas_left_empty_is_refused_not_dropped(tmp_path, 
     one_line(capsys, main(["analyze", "frequencies", "--vary", "arm.mp", "--values", "0.1,,0.2", *out]),
              "--values '0.1,,0.2' is invalid: a value between two commas is empty")
     assert not (tmp_path / "o").exists()
+
+
+def test_a_parameter_fixed_by_set_and_varied_by_an_option_is_refused(tmp_path, capsys):
+    # the varied values replaced the fixed one without a word (sweep already refuses it for --grid and --set)
+    out = ["--out", str(tmp_path / "o")]
+    one_line(capsys, main(["analyze", "frequencies", "--vary", "arm.EI", "--values", "1000,1100", "--set", "arm.EI=5",
+                           *out]), "--set arm.EI=5 fixes arm.EI, which --vary varies")
+    one_line(capsys, main(["analyze", "stability", "--x", "arm.EI", "--set", "EI=5", *out]),
+             "--set EI=5 fixes arm.EI, which --x varies")
+    one_line(capsys, main(["tune", "fast", "--tune", "servo.omega_phi=10:50", "--set", "servo.omega_phi=20", *out]),
+             "--set servo.omega_phi=20 fixes servo.omega_phi, which --tune varies")
+    one_line(capsys, main(["tune", "fast", "--tune", "arm.mp=0:1", "--perturb", "arm.mp=0.5", *out]),
+             "--perturb arm.mp=…: arm.mp is what --tune varies")

@@ -70,6 +70,20 @@ def _override_entry(item):
     return ".".join(path), value
 
 
+def refuse_fixed_and_varied(overrides, varied: dict) -> None:
+    """Refuse a ``--set`` of a parameter that an option of the command varies (``varied``: dotted name -> the option
+    that varies it, e.g. ``{"arm.EI": "--vary"}``): the varied values would replace the fixed one silently, as
+    ``flexarm sweep`` refuses a swept variable also fixed by ``--set``."""
+    from ..errors import ParameterError
+
+    for item in overrides or ():
+        entry = _override_entry(item)
+        if entry is not None and entry[0] in varied:
+            option = varied[entry[0]]
+            raise ParameterError(f"--set {item} fixes {entry[0]}, which {option} varies: its values would replace "
+                                 f"the fixed one at every point; give one of them")
+
+
 def _same_value(a, b) -> bool:
     """Whether two ``--set`` values are the same value (``0`` and ``0.0`` are; ``1`` and ``true`` are not)."""
     numbers = (int, float)

@@ -40,7 +40,7 @@ def execute(args) -> int:
     from ..labels import frequency_text, turns_warning
     from ..plants import require_arm
     from ..reporting.analysis_figures import frequency_study
-    from . import ANALYSIS_MARKS, load_variant, numeric_parameter, number_list, output_folder
+    from . import ANALYSIS_MARKS, load_variant, numeric_parameter, number_list, output_folder, refuse_fixed_and_varied
 
     config = load_variant(args).config
     require_arm(config, "flexarm analyze frequencies (the beam's modes against r)")
@@ -61,6 +61,7 @@ def execute(args) -> int:
         if not args.values:
             raise ParameterError("--vary needs --values (comma-separated numbers)")
         values = number_list(args.values, "--values", most=MAX_CURVES)
+        refuse_fixed_and_varied(args.overrides, {args.vary: "--vary"})
     elif args.values:
         raise ParameterError("--values needs --vary (the parameter the values are of)")
     out = output_folder(args.out or Path("results") / "analysis" / config.name, marks=ANALYSIS_MARKS,

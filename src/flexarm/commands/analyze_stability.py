@@ -65,7 +65,7 @@ def execute(args) -> int:
     from ..errors import ParameterError
     from ..plants import require_arm
     from ..reporting.analysis_figures import stability_study
-    from . import ANALYSIS_MARKS, load_variant, numeric_parameter, output_folder
+    from . import ANALYSIS_MARKS, load_variant, numeric_parameter, output_folder, refuse_fixed_and_varied
 
     config = load_variant(args).config
     require_arm(config, "flexarm analyze stability (the arm's closed loop at rest)")
@@ -77,6 +77,8 @@ def execute(args) -> int:
     if twice:  # a map over one parameter twice, or the same map made twice
         raise ParameterError(f"{', '.join(twice)} is given twice (--x and --y, or --y twice): each map is over two "
                              "different parameters, each --y once")
+    refuse_fixed_and_varied(args.overrides, {name: option for option, names in (("--x", [args.x]), ("--y", ys))
+                                             for name in names})
     if not 1 <= args.points <= MAX_POINTS:
         raise ParameterError(f"--points {args.points} is out of range: must be an integer >= 1 and <= {MAX_POINTS}")
     grids = {}

@@ -119,10 +119,18 @@ def execute(args) -> int:
     from ..optimize.tune import check_limits
 
     check_limits(problem, config)  # (a misspelt metric was found after the first batch of runs)
-    from . import numeric_parameter
+    from . import numeric_parameter, refuse_fixed_and_varied
 
     # an unknown parameter, or a range reaching outside its allowed values, surfaced as scipy's RuntimeError from
     # inside the optimiser (a traceback), after the "tuning" line
+    tuned = {numeric_parameter(key, "--tune"): "--tune" for key in problem.parameters}
+    refuse_fixed_and_varied(args.overrides, tuned)
+    for option, arms_given in (("--perturb", arms), ("--check", check)):  # (an arm's value replaced the candidate's)
+        for values in arms_given:
+            both = sorted(set(values) & set(tuned))
+            if both:
+                raise ParameterError(f"{option} {both[0]}=…: {both[0]} is what --tune varies; an arm's value of it "
+                                     "would replace every candidate's: perturb another parameter, or tune another")
     for key, (lo, hi) in problem.parameters.items():
         numeric_parameter(key, "--tune")
         for end, value in (("LOW", lo), ("HIGH", hi)):
