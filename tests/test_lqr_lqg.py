@@ -179,3 +179,18 @@ def test_the_strain_feedback_search_passes_over_gains_whose_loop_overflows_and_r
     assert _min_damping(np.array([[0.0, 1.0], [-1.0, -1.0]])) == pytest.approx(0.5)  # ζ of s² + s + 1
     with pytest.raises(ParameterError, match="the arm held at its goal r = 0 m"):
         goal_linearization(build_plant(load_scenario("base")), (0.0, 0.5, 0.5))
+
+
+def test_a_strain_gain_whose_loop_overflows_is_no_candidate_and_says_no_warning():
+    # sensors.strain_half_depth = 1e300: the search's loops at large gains overflow; each was a RuntimeWarning
+    # ("overflow encountered in matmul") printed before the run's own message
+    import math
+    import warnings
+
+    from flexarm.design.strain_feedback import _min_damping, move_loops
+
+    loops = move_loops(load_scenario("base", ["controller.type=servo+strain", "sensors.strain_half_depth=1e300"]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        A = loops[0].state_matrix((1e10, 1e10))
+    assert not np.isfinite(A).all() and _min_damping(A) == -math.inf

@@ -134,7 +134,8 @@ class _GainFamily:
         D = self._D.copy()
         D[1, -2], D[2, -1] = float(gains[0]), float(gains[1])
         A = self._A.copy()
-        A[: self._nx, : self._nx] = self._plant.A + self._plant.B @ (D @ self._W @ self._S)
+        with np.errstate(over="ignore", invalid="ignore"):  # (a loop that overflows is no candidate: _min_damping)
+            A[: self._nx, : self._nx] = self._plant.A + self._plant.B @ (D @ self._W @ self._S)
         return A
 
 
