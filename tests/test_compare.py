@@ -182,3 +182,21 @@ def test_an_unknown_bare_name_is_refused_naming_its_option():
     for option in ("--perturb", "--check"):
         with pytest.raises(ParameterError, match=rf"^{option} nosuch: unknown parameter 'nosuch'"):
             arm_variants(load_scenario("base"), [("nosuch", [1.0])], option)
+
+
+def test_a_parameter_of_an_axis_or_an_unset_one_is_perturbed(tmp_path, capsys):
+    """--perturb axes.r.friction=0.2 (any axes.<axis>.<key>) was an AttributeError from arm_variants (the nominal
+    read as config.axes.'r.friction'), and from the report; --perturb controller.sample_time=0.001 (unset: None,
+    continuous) a TypeError from the report's float(None)."""
+    from flexarm.cli import main
+    from flexarm.compare import nominal_value
+    from flexarm.scenarios import load_scenario
+
+    config = load_scenario("base")
+    assert nominal_value(config, "axes.r.friction") == config.axes.r.friction
+    variants = arm_variants(config, [("axes.r.friction", [0.2])], "--perturb")
+    assert variants[1].values == {"axes.r.friction": 0.2}
+    code = main(["compare", "base", "--controllers", "servo", "--perturb", "controller.sample_time=0.001", "--set",
+                 "solver.t_end=0.05", "-j", "1", "--quiet", "--out", str(tmp_path / "c")])
+    assert code == 0 and "Traceback" not in capsys.readouterr().err
+    assert (tmp_path / "c" / "compare.html").is_file()

@@ -22,10 +22,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import ParameterError, as_given
-from .spec import DEFAULT_CONTROLLERS, ArmVariant, ControllerChoice, arm_variants, parse_controllers, parse_perturbation
+from .spec import (DEFAULT_CONTROLLERS, ArmVariant, ControllerChoice, arm_variants, nominal_value, parse_controllers,
+                   parse_perturbation)
 
 __all__ = ["run_compare", "check_comparison", "CompareResult", "DEFAULT_CONTROLLERS", "COMPARE_OUTPUT_STEP", "parse_controllers",
-           "parse_perturbation", "arm_variants", "ControllerChoice", "ArmVariant"]
+           "parse_perturbation", "arm_variants", "nominal_value", "ControllerChoice", "ArmVariant"]
 
 #: Output grid of the comparison's runs, s (the beam's vibration needs a fine grid; 0.05 s would alias it).
 COMPARE_OUTPUT_STEP = 0.002

@@ -21,6 +21,7 @@ from ..fileio import atomic_write_text
 from ..interrupts import deferred
 from ..labels import frequency_text, hz
 from ..json_values import jsonable
+from .spec import nominal_value
 
 __all__ = ["MEASURES", "write_report", "verdicts", "number", "failure_sentences"]
 
@@ -431,9 +432,10 @@ def write_report(result, out: Path, config) -> dict:
     fig_dir = out / "figures"
     fig_dir.mkdir(exist_ok=True)
     for a in result.arms:
-        if a.parameter:
-            section, _, leaf = a.parameter.partition(".")
-            result.sweeps.setdefault("nominal_values", {})[a.parameter] = float(getattr(getattr(config, section), leaf))
+        nominal = nominal_value(config, a.parameter) if a.parameter else None
+        # (axes.r.friction was an AttributeError; controller.sample_time, unset by default, float(None): a TypeError)
+        if isinstance(nominal, (int, float)) and not isinstance(nominal, bool):
+            result.sweeps.setdefault("nominal_values", {})[a.parameter] = float(nominal)
     result.verdicts = verdicts(result)
     runs = _load_nominal(result)
     figures = tip_figures(runs, config, fig_dir)

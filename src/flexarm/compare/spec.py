@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 from ..errors import ParameterError, as_given, entry_name, format_value
 
-__all__ = ["ControllerChoice", "ArmVariant", "parse_controllers", "parse_perturbation", "arm_variants",
+__all__ = ["ControllerChoice", "ArmVariant", "parse_controllers", "parse_perturbation", "arm_variants", "nominal_value",
            "DEFAULT_CONTROLLERS", "PINNED"]
 
 DEFAULT_CONTROLLERS = "servo,servo+zvd,servo+strain,lqr,lqg"
@@ -127,6 +127,28 @@ def parse_perturbation(text: str, name: str = "perturb") -> tuple[str, list[floa
     return key.strip(), out
 
 
+def nominal_value(config, dotted: str):
+    """The value of the parameter ``dotted`` in ``config``, each component of its name an attribute
+    (``arm.EI``, ``axes.r.friction``, ``controller.sample_time``: None when unset).
+
+    Parameters
+    ----------
+    config : flexarm.parameters.RunConfig
+        The configuration.
+    dotted : str
+        The full dotted name of the parameter.
+
+    Returns
+    -------
+    object
+        Its value, in its SI unit.
+    """
+    value = config
+    for part in dotted.split("."):
+        value = getattr(value, part)
+    return value
+
+
 def arm_variants(config, perturbations, name: str = "perturb") -> list[ArmVariant]:
     """The nominal arm and one arm per perturbed value (module docstring); values equal to the nominal one
     are the nominal arm.  ``name``: how the caller gave the perturbations, for the messages (the keyword;
@@ -145,7 +167,7 @@ def arm_variants(config, perturbations, name: str = "perturb") -> list[ArmVarian
         if dotted not in PARAMETER_DOCS:
             raise ParameterError(f"{entry_name(name, key)}: {unknown_key_message(dotted)}")  # (with the closest)
         section, _, leaf = dotted.partition(".")
-        nominal = getattr(getattr(config, section), leaf) if leaf else getattr(config, section)
+        nominal = nominal_value(config, dotted)  # (axes.r.friction: getattr(config.axes, 'r.friction') failed)
         pinned = section == "arm" and leaf in PINNED
         for v in values:
             if isinstance(nominal, (int, float)) and float(nominal) == v:
