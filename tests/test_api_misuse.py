@@ -282,6 +282,7 @@ def test_export_fmu_refuses_a_scenario_name_a_folder_and_unknown_kinds(parts, tm
     (dict(jobs=2, scheduler="tcp://127.0.0.1:9"), "jobs = 2 does not apply to scheduler = 'tcp://127.0.0.1:9': the "
                                                   "cluster's workers are those connected to its scheduler"),
     (dict(scheduler="local:0"), "scheduler = 'local:0' is invalid: local:N needs an integer N >= 1"),
+    (dict(scheduler="local:"), "scheduler = 'local:' is invalid: local:N needs an integer N >= 1"),  # (N left out)
     # (forked until the process table was full: a 2-CPU machine at a load average of ~1500)
     (dict(jobs=100000), "jobs = 100000 is out of range: must be an integer from 1 to "),
     (dict(scheduler="local:100000"), "scheduler = 'local:100000' is out of range: must be an integer from 1 to "),

@@ -58,7 +58,7 @@ def parse_scheduler(text: str | None, name: str = "scheduler") -> tuple[str, obj
     given = as_given(name, text)
     if text == "local" or text.startswith("local:"):
         n = text.partition(":")[2]
-        if not n:
+        if text == "local":  # ("local:" with its N left out was a local cluster of the default size, unsaid)
             return "local", None
         try:
             workers = int(n)
