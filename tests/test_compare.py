@@ -172,6 +172,9 @@ def test_an_integer_parameter_is_perturbed_by_its_integer_values():
     assert [v.values for v in variants[1:]] == [{"modes.n": 1}, {"modes.n": 3}]
     with pytest.raises(ParameterError, match=r"--perturb modes.n=9: modes.n = 9 is out of range"):
         arm_variants(load_scenario("base"), [parse_perturbation("modes.n=9", "--perturb")], "--perturb")
+    huge = "1" * 31  # named as typed, not "--perturb modes.n=1.11111e+30"
+    with pytest.raises(ParameterError, match=rf"^--perturb modes.n={huge}: modes.n = {huge} is out of range"):
+        arm_variants(load_scenario("base"), [parse_perturbation(f"modes.n={huge}", "--perturb")], "--perturb")
 
 
 def test_an_unknown_bare_name_is_refused_naming_its_option():

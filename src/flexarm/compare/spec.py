@@ -178,6 +178,7 @@ def arm_variants(config, perturbations, name: str = "perturb") -> list[ArmVarian
             try:
                 apply_overrides(config, [f"{k}={value!r}" for k, value in point.items()])
             except ParameterError as exc:
-                raise ParameterError(f"{as_given(entry_name(name, key), v, shown=f'{v:g}')}: {exc}") from None
+                shown = f"{v:g}" if isinstance(v, float) else format_value(v)  # (an integer as typed, not 1.11111e+30)
+                raise ParameterError(f"{as_given(entry_name(name, key), v, shown=shown)}: {exc}") from None
             variants.append(ArmVariant(f"{dotted}={v:g}", dotted, v, point, pinned))
     return variants
