@@ -158,6 +158,12 @@ def test_sample_spec_errors_name_the_parameter_and_the_rule():
             "distribution": "loguniform", "low": 0.0, "high": 1.0}}}}})
     with pytest.raises(ParameterError, match="sweep.sample.n = 0"):
         SampleSpec(parameters={"a": Uniform(0, 1)}, n=0)
+    # a continuous draw of an integer parameter: every sample refused, one line per point ("modes.n = 2.26...")
+    for kind, args in (("uniform", {"low": 1, "high": 3}), ("normal", {"mean": 2.0, "std": 1.0})):
+        with pytest.raises(SweepError, match=f"modes.n is an integer .*: a {kind} distribution draws real numbers"):
+            Sweep.from_dict({"sweep": {"sample": {"n": 4, "parameters": {"modes.n": {"distribution": kind, **args}}}}})
+    assert Sweep.from_dict({"sweep": {"sample": {"n": 4, "parameters": {"modes.n": {
+        "distribution": "choice", "values": [1, 2]}}}}}) is not None
     # low + u (high - low) with a width beyond the largest double drew inf for every sample, named as the point's
     with pytest.raises(SweepError, match=r"arm.EI: \[low, high\] = \[-1e\+308, 1e\+308\] is out of range: its width"):
         Sweep.from_dict({"sweep": {"sample": {"n": 4, "parameters": {"arm.EI": {

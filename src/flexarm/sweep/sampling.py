@@ -178,6 +178,21 @@ class Choice(Distribution):
 _KINDS = ("uniform", "loguniform", "normal", "choice")
 
 
+def _refuse_integer(name: str, kind: str, where: str) -> None:
+    """Refuse a continuous distribution of an integer parameter (``modes.n``): every sample was then refused, one line
+    per point, as "modes.n = 2.2641505286265806 is invalid: must be an integer" (a value nobody gave)."""
+    from ..parameters.config import _SPECS
+    from ..parameters.loading import _resolve_override_key
+
+    try:
+        spec = _SPECS.get(".".join(_resolve_override_key(name)))
+    except ParameterError:  # (an unknown name: the sweep's resolution names it)
+        return
+    if spec is not None and spec.kind == "int":
+        raise ParameterError(f"{where}: {name} is an integer ({spec.range_text}): a {kind} distribution draws real "
+                             "numbers; sample its values with choice (--sample KEY=choice:v1,v2,...)")
+
+
 def distribution_from_dict(name: str, table: Any) -> Distribution:
     """The distribution of parameter ``name`` from its spec table (see the module docstring)."""
     where = f"sweep.sample.parameters.{name}"
@@ -201,6 +216,7 @@ def distribution_from_dict(name: str, table: Any) -> Distribution:
             raise ParameterError(f"{where}.values = {format_value(values)} is invalid: must be a non-empty list")
         return Choice(tuple(values))
     if kind == "normal":
+        _refuse_integer(name, kind, where)
         mean = _real(where, table, "mean")
         std = _real(where, table, "std", lo=0.0, lo_open=True)
         low = check_real(f"{where}.low", table["low"]) if "low" in table else -math.inf
@@ -211,6 +227,7 @@ def distribution_from_dict(name: str, table: Any) -> Distribution:
             raise ParameterError(f"{where}: the bounds [{low!r}, {high!r}] lie more than 8 std from the mean "
                                  f"{mean!r}: the truncated normal is degenerate")
         return Normal(mean, std, low, high)
+    _refuse_integer(name, kind, where)
     low = _real(where, table, "low", lo=0.0 if kind == "loguniform" else None, lo_open=kind == "loguniform")
     high = _real(where, table, "high")
     if not high > low:
