@@ -62,7 +62,7 @@ def test_compare_names_its_own_option_and_refuses_a_bad_perturbed_arm_before_any
     code = main(["compare", "fast", "--controllers", "servo", "--perturb", "arm.mp=-1", "--quiet",
                  "--out", str(tmp_path / "c")])
     err = capsys.readouterr().err
-    assert code == 2 and "arm.mp = -1.0 is out of range" in err
+    assert code == 2 and "arm.mp = -1 is out of range" in err
     assert not (tmp_path / "c").exists()  # the nominal runs were made first, then the perturbed arm refused
 
 
@@ -75,6 +75,10 @@ def test_numbers_that_overflow_are_bad_input_not_a_traceback(tmp_path, capsys):
     # the steady state squares the rates (OverflowError in the generated Jacobians)
     one_line(capsys, main(["analyze", "frequencies", "base", "--phi-dot", "1e300", "--count", "2",
                            "--out", str(tmp_path / "f")]), "--phi-dot 1e+300", "overflow")
+    # a tiny extension: the flexible mass matrix singular (LinAlgError traceback), r**-3 beyond a float
+    for r_min in ("1e-60", "1e-300"):
+        one_line(capsys, main(["analyze", "frequencies", "base", "--r-min", r_min, "--count", "2",
+                               "--out", str(tmp_path / "f")]), f"r = {r_min} m is out of range", "arm.L2 = 2 m")
     assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
@@ -102,3 +106,37 @@ def test_cache_says_when_its_folder_is_a_file(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("FLEXARM_CACHE", str(tmp_path / "afile"))
     assert main(["cache"]) == 0
     assert "is a file, not a folder: nothing is cached there" in capsys.readouterr().err
+
+
+def test_an_integer_parameter_is_refused_where_a_real_one_is_mapped_tuned_or_varied(tmp_path, capsys):
+    # modes.n was read at 1.0 (a float grid, a float --values, a tuner's real candidates) and refused as "modes.n =
+    # 1.0 is invalid: must be an integer", a value the user never gave
+    out = ["--out", str(tmp_path / "o")]
+    for command, option in ((["tune", "fast", "--tune", "modes.n=1:3"], "--tune"),
+                            (["analyze", "stability", "--x", "modes.n"], "--x"),
+                            (["analyze", "frequencies", "--vary", "modes.n", "--values", "1,2"], "--vary")):
+        one_line(capsys, main(command + out), f"{option} modes.n: modes.n is an integer (an integer >= 0 and <= 8)",
+                 "--set modes.n=N")
+
+
+def test_a_value_between_two_commas_left_empty_is_refused_not_dropped(tmp_path, capsys):
+    # "1,,2" was read as 1 and 2 (sweep --grid refuses it): a value the user meant to type is missing
+    out = ["--out", str(tmp_path / "o")]
+    one_line(capsys, main(["analyze", "tradeoff", "--scales", "1,,2", *out]),
+             "--scales '1,,2' is invalid: a value between two commas is empty")
+    one_line(capsys, main(["analyze", "frequencies", "--vary", "arm.mp", "--values", "0.1,,0.2", *out]),
+             "--values '0.1,,0.2' is invalid: a value between two commas is empty")
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_parameter_fixed_by_set_and_varied_by_an_option_is_refused(tmp_path, capsys):
+    # the varied values replaced the fixed one without a word (sweep already refuses it for --grid and --set)
+    out = ["--out", str(tmp_path / "o")]
+    one_line(capsys, main(["analyze", "frequencies", "--vary", "arm.EI", "--values", "1000,1100", "--set", "arm.EI=5",
+                           *out]), "--set arm.EI=5 fixes arm.EI, which --vary varies")
+    one_line(capsys, main(["analyze", "stability", "--x", "arm.EI", "--set", "EI=5", *out]),
+             "--set EI=5 fixes arm.EI, which --x varies")
+    one_line(capsys, main(["tune", "fast", "--tune", "servo.omega_phi=10:50", "--set", "servo.omega_phi=20", *out]),
+             "--set servo.omega_phi=20 fixes servo.omega_phi, which --tune varies")
+    one_line(capsys, main(["tune", "fast", "--tune", "arm.mp=0:1", "--perturb", "arm.mp=0.5", *out]),
+             "--perturb arm.mp=…: arm.mp is what --tune varies")

@@ -51,7 +51,7 @@ def test_a_perturbed_value_out_of_range_is_named_as_given():
     (["nosuch"], "unknown scenario 'nosuch'"),
     (["fast", "--set", "arm.EI=-3"], "arm.EI = -3 is out of range"),
     (["two-mass"], "plant = 'two-mass' is not the arm"),
-    (["fast", "--controllers", "servo,lqr", "--perturb", "arm.mp=-1"], "--perturb arm.mp=-1: arm.mp = -1.0 is out"),
+    (["fast", "--controllers", "servo,lqr", "--perturb", "arm.mp=-1"], "--perturb arm.mp=-1: arm.mp = -1 is out"),
     # (the planner's "give limits={'F_c': VALUE}", the API's words, after the "comparing" line)
     (["fast", "--controllers", "plan+servo,servo"], "--controllers: plan+servo plans the move within the efforts' "
                                                     "limits, and limits.F_c = inf"),
@@ -158,3 +158,48 @@ def test_runs_that_did_not_complete_are_told_by_their_status():
         "lqr failed on 1 arm(s): arm.EI=900 (timeout).",
         # bad input the run's own build refused: its message, which names the parameter (was "(ParameterError)")
         "servo failed on 1 arm(s): nominal (servo.linearization_r = 1e+300 m gives no finite nominal inertia)."]
+
+
+def test_an_integer_parameter_is_perturbed_by_its_integer_values():
+    """--perturb modes.n=1,3 read every value as a float and refused 1.0 as "must be an integer" (compare and tune)."""
+    from flexarm.compare import parse_perturbation
+    from flexarm.scenarios import load_scenario
+
+    key, values = parse_perturbation("modes.n=1,3", "--perturb")
+    assert key == "modes.n" and values == [1, 3] and all(type(v) is int for v in values)
+    assert parse_perturbation("arm.mp=0.1,2,-.5", "--perturb")[1] == [0.1, 2, -0.5]
+    variants = arm_variants(load_scenario("base"), [(key, values)], "--perturb")
+    assert [v.values for v in variants[1:]] == [{"modes.n": 1}, {"modes.n": 3}]
+    with pytest.raises(ParameterError, match=r"--perturb modes.n=9: modes.n = 9 is out of range"):
+        arm_variants(load_scenario("base"), [parse_perturbation("modes.n=9", "--perturb")], "--perturb")
+    huge = "1" * 31  # named as typed, not "--perturb modes.n=1.11111e+30"
+    with pytest.raises(ParameterError, match=rf"^--perturb modes.n={huge}: modes.n = {huge} is out of range"):
+        arm_variants(load_scenario("base"), [parse_perturbation(f"modes.n={huge}", "--perturb")], "--perturb")
+
+
+def test_an_unknown_bare_name_is_refused_naming_its_option():
+    """--perturb nosuch=1 (tune --check nosuch=1) said "unknown parameter 'nosuch'" without naming the option (a
+    dotted unknown name, nosuch.x, was named)."""
+    from flexarm.scenarios import load_scenario
+
+    for option in ("--perturb", "--check"):
+        with pytest.raises(ParameterError, match=rf"^{option} nosuch: unknown parameter 'nosuch'"):
+            arm_variants(load_scenario("base"), [("nosuch", [1.0])], option)
+
+
+def test_a_parameter_of_an_axis_or_an_unset_one_is_perturbed(tmp_path, capsys):
+    """--perturb axes.r.friction=0.2 (any axes.<axis>.<key>) was an AttributeError from arm_variants (the nominal
+    read as config.axes.'r.friction'), and from the report; --perturb controller.sample_time=0.001 (unset: None,
+    continuous) a TypeError from the report's float(None)."""
+    from flexarm.cli import main
+    from flexarm.compare import nominal_value
+    from flexarm.scenarios import load_scenario
+
+    config = load_scenario("base")
+    assert nominal_value(config, "axes.r.friction") == config.axes.r.friction
+    variants = arm_variants(config, [("axes.r.friction", [0.2])], "--perturb")
+    assert variants[1].values == {"axes.r.friction": 0.2}
+    code = main(["compare", "base", "--controllers", "servo", "--perturb", "controller.sample_time=0.001", "--set",
+                 "solver.t_end=0.05", "-j", "1", "--quiet", "--out", str(tmp_path / "c")])
+    assert code == 0 and "Traceback" not in capsys.readouterr().err
+    assert (tmp_path / "c" / "compare.html").is_file()

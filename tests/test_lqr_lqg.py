@@ -134,3 +134,63 @@ def test_a_huge_bryson_scale_weighs_nothing_as_inf_does():
     huge = lqr_weights(plant, dataclasses.replace(config.lqr, tip_scale=1e300))
     none = lqr_weights(plant, dataclasses.replace(config.lqr, tip_scale=float("inf")))
     assert all(np.array_equal(a, b) for a, b in zip(huge, none))
+
+
+@pytest.mark.parametrize("setting, said", [
+    ("lqg.disturbance_F_c=1e300", "lqg.disturbance_F_c = 1e+300 is out of range: its spectral density "
+                                  "lqg.disturbance_F_c² = inf must be finite"),
+    ("lqg.encoder_intensity_r=1e-300", "lqg.encoder_intensity_r = 1e-300 is out of range: its spectral density "
+                                       "lqg.encoder_intensity_r² = 0 must be finite and > 0"),
+    ("lqg.strain_intensity=1e300", "lqg.strain_intensity = 1e+300 is out of range"),
+])
+def test_a_kalman_intensity_whose_density_is_not_usable_is_refused_by_name(capsys, setting, said):
+    # in range (> 0) but its square not usable: 1e300 was an OverflowError traceback (Python's square), a
+    # measurement's 1e-300 numpy's "SVD did not converge" (RN singular)
+    from cli_checks import one_line_error
+    from flexarm.cli import main
+
+    one_line_error(capsys, main(["config", "fast", "--set", "controller.type=lqg", "--set", setting]), said)
+
+
+@pytest.mark.parametrize("controller", ["lqr", "lqg"])
+def test_a_sample_time_whose_held_model_overflows_is_refused_by_name(capsys, controller):
+    # controller.sample_time = 1e50 s: e^(A T) beyond a double, scipy's "array must not contain infs or NaNs"
+    # traceback from the Riccati solve
+    from cli_checks import one_line_error
+    from flexarm.cli import main
+
+    one_line_error(capsys, main(["config", "fast", "--set", f"controller.type={controller}", "--set",
+                                 "controller.sample_time=1e50"]),
+                   "controller.sample_time = 1e+50 s is out of range: the arm's linear model held over one sample")
+
+
+def test_the_strain_feedback_search_passes_over_gains_whose_loop_overflows_and_refuses_a_goal_at_r_0():
+    # sensors.strain_half_depth = 1e300: a candidate's loop with infinities was numpy's "Array must not contain
+    # infs or NaNs" traceback (the run now fails as stiff, exit 3, saying why); reference.r = 1e-300 from r = 1
+    # puts a path point at r = 0.0 exactly: "0.0 cannot be raised to a negative power" (ZeroDivisionError)
+    import math
+
+    from flexarm.design.model import goal_linearization
+    from flexarm.design.strain_feedback import _min_damping
+    from flexarm.errors import ParameterError
+    from flexarm.runner import build_plant
+
+    assert _min_damping(np.array([[0.0, np.inf], [-1.0, 0.0]])) == -math.inf
+    assert _min_damping(np.array([[0.0, 1.0], [-1.0, -1.0]])) == pytest.approx(0.5)  # ζ of s² + s + 1
+    with pytest.raises(ParameterError, match="the arm held at its goal r = 0 m"):
+        goal_linearization(build_plant(load_scenario("base")), (0.0, 0.5, 0.5))
+
+
+def test_a_strain_gain_whose_loop_overflows_is_no_candidate_and_says_no_warning():
+    # sensors.strain_half_depth = 1e300: the search's loops at large gains overflow; each was a RuntimeWarning
+    # ("overflow encountered in matmul") printed before the run's own message
+    import math
+    import warnings
+
+    from flexarm.design.strain_feedback import _min_damping, move_loops
+
+    loops = move_loops(load_scenario("base", ["controller.type=servo+strain", "sensors.strain_half_depth=1e300"]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        A = loops[0].state_matrix((1e10, 1e10))
+    assert not np.isfinite(A).all() and _min_damping(A) == -math.inf

@@ -99,3 +99,42 @@ def test_the_marks_are_printed_with_their_units(capsys, tmp_path):
                  "--y-grid", "lin:0:0.5:2", "--points", "1", "--quiet", "--out", str(tmp_path / "s")])
     printed = capsys.readouterr().out
     assert code == 0 and f"at (servo_scale = 1, arm.mp = {load_scenario('base').arm.mp:g} kg): " in printed, printed
+
+
+def test_a_point_whose_mass_matrix_is_singular_is_refused_naming_the_operating_point(soft, tmp_path, capsys):
+    # arm.mp = 1e300 kg against the beam's modal masses of ~1 kg: M_ff is singular to working precision, and the
+    # stability map's linearization was numpy's LinAlgError traceback
+    from flexarm.cli import main
+    from flexarm.errors import ParameterError
+
+    with pytest.raises(ParameterError, match=r"mass matrix of the free coordinates at the operating point \(r = "):
+        stability_map(soft, "servo_scale", [1.0], "arm.mp", [1e300], points=1)
+    code = main(["analyze", "stability", "base-g0", "--quiet", "--points", "1", "--x-grid", "lin:1:2:2", "--y",
+                 "arm.mp", "--y-grid", "lin:1e299:1e300:2", "--out", str(tmp_path / "m")])
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "singular to working precision" in err, err
+
+
+def test_a_grid_whose_width_overflows_is_a_usage_error(tmp_path, capsys):
+    # lin:-1e308:1e308:2: linspace's step was inf, its values NaN, refused as "servo_scale = np.float64(nan)"
+    from flexarm.cli import main
+
+    with pytest.raises(SystemExit) as stop:
+        main(["analyze", "stability", "base-g0", "--x-grid", "lin:-1e308:1e308:2", "--out", str(tmp_path / "m")])
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and "--x-grid: 'lin:-1e308:1e308:2': HIGH - LOW overflows a double" in err, err
+    assert "nan" not in err and not (tmp_path / "m").exists()
+
+
+def test_a_closed_loop_without_a_finite_linear_model_is_refused_by_name():
+    # arm.A2 = 1e300: numpy's "Array must not contain infs or NaNs" traceback from the eigenvalues; a servo scale
+    # whose integral gains scale³ K^I overflow (the marks' scale with servo.omega_phi = 1e-300): OverflowError
+    from flexarm.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="the closed loop held at r = 2 m, .* has no finite linear model"):
+        trajectory_stability(load_scenario("base-g0", ["arm.A2=1e300"]), points=1)
+    with pytest.raises(ParameterError, match=r"servo_scale = 1e\+300 is out of range: the servo it makes overflows"):
+        configured(load_scenario("base-g0"), "servo_scale", 1e300)
+    with pytest.raises(ParameterError, match=r"servo_scale = 1e\+300 is out of range"):
+        configured(load_scenario("base-g0"), "servo_scale", np.float64(1e300))
+    assert configured(load_scenario("base-g0"), "servo_scale", 2.0).servo.ki_r == 8 * load_scenario("base-g0").servo.ki_r

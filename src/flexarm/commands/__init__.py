@@ -70,6 +70,20 @@ def _override_entry(item):
     return ".".join(path), value
 
 
+def refuse_fixed_and_varied(overrides, varied: dict) -> None:
+    """Refuse a ``--set`` of a parameter that an option of the command varies (``varied``: dotted name -> the option
+    that varies it, e.g. ``{"arm.EI": "--vary"}``): the varied values would replace the fixed one silently, as
+    ``flexarm sweep`` refuses a swept variable also fixed by ``--set``."""
+    from ..errors import ParameterError
+
+    for item in overrides or ():
+        entry = _override_entry(item)
+        if entry is not None and entry[0] in varied:
+            option = varied[entry[0]]
+            raise ParameterError(f"--set {item} fixes {entry[0]}, which {option} varies: its values would replace "
+                                 f"the fixed one at every point; give one of them")
+
+
 def _same_value(a, b) -> bool:
     """Whether two ``--set`` values are the same value (``0`` and ``0.0`` are; ``1`` and ``true`` are not)."""
     numbers = (int, float)
@@ -276,12 +290,17 @@ def parameter_name(name: str, option: str, extra: tuple = ()) -> str:
 
 
 def numeric_parameter(name: str, option: str, extra: tuple = ()) -> str:
-    """:func:`parameter_name`, and it must be a number (a map or curve parameter)."""
+    """:func:`parameter_name`, and it must be a real number: a map's, a curve's or a tuned parameter, given a
+    continuous range or real values (an integer one, ``modes.n``, was read at 1.0 and refused as "must be an
+    integer")."""
     from ..errors import ParameterError
     from ..parameters.config import _SPECS
 
     dotted = parameter_name(name, option, extra)
-    if dotted not in extra and _SPECS[dotted].kind not in ("real", "int"):
+    if dotted not in extra and _SPECS[dotted].kind == "int":
+        raise ParameterError(f"{option} {name}: {dotted} is an integer ({_SPECS[dotted].range_text}): {option} takes "
+                             f"a real parameter over real values; give each value instead (--set {dotted}=N)")
+    if dotted not in extra and _SPECS[dotted].kind != "real":
         raise ParameterError(f"{option} {name}: {dotted} is not a number ({_SPECS[dotted].range_text}); give a "
                              "numeric parameter, e.g. arm.EI, arm.mp, servo.omega_phi")
     return dotted
@@ -293,6 +312,9 @@ def number_list(text: str, option: str, most: int = 1000, least: int = 1) -> lis
 
     from ..errors import ParameterError
 
+    if any(not v.strip() for v in text.split(",")[:-1]) and text.strip(", "):  # (1,,2 dropped a value silently)
+        raise ParameterError(f"{option} {text[:60]!r} is invalid: a value between two commas is empty: must be "
+                             "comma-separated numbers, e.g. 0,0.5,1")
     try:
         values = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:

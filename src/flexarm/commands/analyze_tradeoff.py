@@ -39,7 +39,7 @@ def add_arguments(parser) -> None:
 
 
 def execute(args) -> int:
-    from ..analysis.tradeoff import run_tradeoff
+    from ..analysis.tradeoff import TradeoffFailed, run_tradeoff
     from ..errors import ParameterError
     from ..json_values import jsonable
     from ..sweep import SweepInterrupted
@@ -60,6 +60,9 @@ def execute(args) -> int:
         shortest = float(step) if isinstance(step, (int, float)) and not isinstance(step, bool) else 0.0
         check_real("--t-end", args.t_end, lo=shortest, lo_open=not shortest > 0,
                    what=f"horizon of every run, s: at least the runs' output step, {shortest:g} s")
+    if any(not s.strip() for s in args.scales.split(",")[:-1]) and args.scales.strip(", "):  # (1,,2: 1 and 2)
+        raise ParameterError(f"--scales {args.scales!r} is invalid: a value between two commas is empty: must be "
+                             "comma-separated numbers > 0")
     try:
         texts = [s.strip() for s in args.scales.split(",") if s.strip()]
         scales = [float(s) for s in texts]
@@ -99,6 +102,9 @@ def execute(args) -> int:
     except SweepInterrupted:
         print(f"flexarm: interrupted; run the same command again to resume ({args.out / 'sweep'})", file=sys.stderr)
         return 130
+    except TradeoffFailed as exc:  # (--scales 1e30: every run stiff; a RuntimeError traceback, exit 1)
+        print(f"flexarm: error: {exc}", file=sys.stderr)
+        return 3
     if args.json:
         print(json.dumps(jsonable(data), indent=2, allow_nan=False))
     else:

@@ -20,6 +20,7 @@ import numpy as np
 from ..fileio import atomic_write_text, written_together
 from ..labels import frequency_text, hz
 from ..json_values import jsonable
+from .spec import nominal_value
 
 __all__ = ["MEASURES", "REPORT_FILES", "REPORT_RECORD", "write_report", "verdicts", "number", "failure_sentences"]
 
@@ -436,9 +437,10 @@ def write_report(result, out: Path, config) -> dict:
     fig_dir = out / "figures"
     fig_dir.mkdir(exist_ok=True)
     for a in result.arms:
-        if a.parameter:
-            section, _, leaf = a.parameter.partition(".")
-            result.sweeps.setdefault("nominal_values", {})[a.parameter] = float(getattr(getattr(config, section), leaf))
+        nominal = nominal_value(config, a.parameter) if a.parameter else None
+        # (axes.r.friction was an AttributeError; controller.sample_time, unset by default, float(None): a TypeError)
+        if isinstance(nominal, (int, float)) and not isinstance(nominal, bool):
+            result.sweeps.setdefault("nominal_values", {})[a.parameter] = float(nominal)
     # the figures, the table, the summary and the page land as one set (written_together): a Ctrl-C or a failure
     # between two of them left, in a folder compared before, new figures (or a new compare.csv) beside the earlier
     # compare's summary and page

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 from ..errors import ParameterError, as_given, entry_name, format_value
 
-__all__ = ["ControllerChoice", "ArmVariant", "parse_controllers", "parse_perturbation", "arm_variants",
+__all__ = ["ControllerChoice", "ArmVariant", "parse_controllers", "parse_perturbation", "arm_variants", "nominal_value",
            "DEFAULT_CONTROLLERS", "PINNED"]
 
 DEFAULT_CONTROLLERS = "servo,servo+zvd,servo+strain,lqr,lqg"
@@ -117,13 +117,36 @@ def parse_perturbation(text: str, name: str = "perturb") -> tuple[str, list[floa
     out = []
     for v in values.split(","):
         try:
-            x = float(v)
+            # an integer literal stays an integer: modes.n=1,3 read as 1.0 was refused as "must be an integer"
+            x = int(v) if v.strip().lstrip("+-").isdigit() else float(v)
         except ValueError:
             raise ParameterError(f"{entry_name(name, key.strip())}: {v.strip()!r} is not a number") from None
         if not math.isfinite(x):
             raise ParameterError(f"{entry_name(name, key.strip())}: {v.strip()!r} is out of range: must be finite")
         out.append(x)
     return key.strip(), out
+
+
+def nominal_value(config, dotted: str):
+    """The value of the parameter ``dotted`` in ``config``, each component of its name an attribute
+    (``arm.EI``, ``axes.r.friction``, ``controller.sample_time``: None when unset).
+
+    Parameters
+    ----------
+    config : flexarm.parameters.RunConfig
+        The configuration.
+    dotted : str
+        The full dotted name of the parameter.
+
+    Returns
+    -------
+    object
+        Its value, in its SI unit.
+    """
+    value = config
+    for part in dotted.split("."):
+        value = getattr(value, part)
+    return value
 
 
 def arm_variants(config, perturbations, name: str = "perturb") -> list[ArmVariant]:
@@ -137,11 +160,14 @@ def arm_variants(config, perturbations, name: str = "perturb") -> list[ArmVarian
 
     variants = [ArmVariant("nominal")]
     for key, values in perturbations:
-        dotted = ".".join(_resolve_override_key(key))
+        try:
+            dotted = ".".join(_resolve_override_key(key))
+        except ParameterError as exc:  # (a bare unknown name: "unknown parameter 'nosuch'", its option unnamed)
+            raise ParameterError(f"{entry_name(name, key)}: {exc}") from None
         if dotted not in PARAMETER_DOCS:
             raise ParameterError(f"{entry_name(name, key)}: {unknown_key_message(dotted)}")  # (with the closest)
         section, _, leaf = dotted.partition(".")
-        nominal = getattr(getattr(config, section), leaf) if leaf else getattr(config, section)
+        nominal = nominal_value(config, dotted)  # (axes.r.friction: getattr(config.axes, 'r.friction') failed)
         pinned = section == "arm" and leaf in PINNED
         for v in values:
             if isinstance(nominal, (int, float)) and float(nominal) == v:
@@ -152,6 +178,7 @@ def arm_variants(config, perturbations, name: str = "perturb") -> list[ArmVarian
             try:
                 apply_overrides(config, [f"{k}={value!r}" for k, value in point.items()])
             except ParameterError as exc:
-                raise ParameterError(f"{as_given(entry_name(name, key), v, shown=f'{v:g}')}: {exc}") from None
+                shown = f"{v:g}" if isinstance(v, float) else format_value(v)  # (an integer as typed, not 1.11111e+30)
+                raise ParameterError(f"{as_given(entry_name(name, key), v, shown=shown)}: {exc}") from None
             variants.append(ArmVariant(f"{dotted}={v:g}", dotted, v, point, pinned))
     return variants

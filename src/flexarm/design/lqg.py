@@ -53,7 +53,7 @@ from ..references.efforts import state_signal_from_config
 from ..sensors import JointEncoders, RootStrainGauges
 from .implementation import implement
 from ..controllers.linear import LinearController
-from .lqr import bumpless_integrators, fastest_pole, lqr_design, tracking_time
+from .lqr import bumpless_integrators, fastest_pole, lqr_design, sampled_plant, tracking_time
 from .planned import PLANNED_PREFIX, planned_measurements
 from .model import design_config, design_linearization, design_plant, goal_linearization, goal_of, initial_of
 from .riccati import solve_estimator
@@ -102,10 +102,24 @@ def measurement(config, plant, q_goal):
         goal.append(sensor.measure(0.0, q_goal, qd))
         names += list(sensor.channels)
     k = config.lqg
-    rn = [k.encoder_intensity_r**2, k.encoder_intensity_theta**2, k.encoder_intensity_phi**2]
+    rn = [_density(k, f"encoder_intensity_{a}", positive=True) for a in ("r", "theta", "phi")]
     if len(sensors) > 1:
-        rn += [k.strain_intensity**2] * 2
+        rn += [_density(k, "strain_intensity", positive=True)] * 2
     return sensors, np.vstack(rows), np.concatenate(goal), names, np.diag(rn)
+
+
+def _density(lqg, name: str, positive: bool = False) -> float:
+    """The spectral density ``lqg.<name>²`` in float64 (the same bits as Python's square), refused by name where it
+    is not usable: infinite (an intensity of 1e300: Python's OverflowError traceback), or 0 for a measurement's,
+    whose RN must be positive definite (1e-300: numpy's "SVD did not converge" traceback)."""
+    value = getattr(lqg, name)
+    with np.errstate(over="ignore", under="ignore"):
+        density = float(np.float64(value) ** 2)
+    if not np.isfinite(density) or (positive and not density > 0):
+        raise ParameterError(f"lqg.{name} = {value:g} is out of range: its spectral density lqg.{name}² = "
+                             f"{density:g} must be {'finite and > 0' if positive else 'finite'} (an intensity within "
+                             "about 1e-154 and 1e154 of its unit)")
+    return density
 
 
 def observability(A, C, RN, state_names) -> list[dict]:
@@ -185,8 +199,8 @@ def kalman_design(config, sample_time: float | None = None, plant=None, lineariz
     k = config.lqg
     n_modal = plant.dof - 3
     G = np.hstack([gl.B, gl.G_modal])
-    QN = np.diag([k.disturbance_F_c**2, k.disturbance_T_c_theta**2, k.disturbance_T_c_phi**2]
-                 + [k.modal_disturbance**2] * n_modal)
+    QN = np.diag([_density(k, f"disturbance_{u}") for u in ("F_c", "T_c_theta", "T_c_phi")]
+                 + [_density(k, "modal_disturbance")] * n_modal)
     what = f"controller.type = {config.controller.type!r}: the Kalman filter"
     intensities = {f"lqg.{name}": getattr(k, name) for name in (
         "disturbance_F_c", "disturbance_T_c_theta", "disturbance_T_c_phi", "modal_disturbance", "encoder_intensity_r",
@@ -204,10 +218,7 @@ def kalman_design(config, sample_time: float | None = None, plant=None, lineariz
                                       disturbance_input=G @ np.sqrt(QN))
         A, B = gl.A, gl.B
     else:
-        nx = gl.A.shape[0]
-        d = control.sample_system(control.ss(gl.A, np.hstack([gl.B, G]), np.eye(nx), np.zeros((nx, 3 + G.shape[1]))),
-                                  sample_time, method="zoh")
-        A, Bfull = np.asarray(d.A), np.asarray(d.B)
+        A, Bfull = sampled_plant(gl.A, np.hstack([gl.B, G]), sample_time)
         B, Gd = Bfull[:, :3], Bfull[:, 3:]
         W = Gd @ (QN / sample_time) @ Gd.T
         Ws, RNd = 0.5 * (W + W.T), RN / sample_time
