@@ -138,3 +138,23 @@ def test_a_closed_loop_without_a_finite_linear_model_is_refused_by_name():
     with pytest.raises(ParameterError, match=r"servo_scale = 1e\+300 is out of range"):
         configured(load_scenario("base-g0"), "servo_scale", np.float64(1e300))
     assert configured(load_scenario("base-g0"), "servo_scale", 2.0).servo.ki_r == 8 * load_scenario("base-g0").servo.ki_r
+
+
+def test_a_map_over_hundreds_of_decades_is_drawn_with_ticks_a_double_holds(tmp_path):
+    """analyze stability --y arm.EI --y-grid lin:1:1e300:3 was an OverflowError traceback from Matplotlib's log
+    axis (its locator's stride put a tick at 1e340 = inf), after a RuntimeWarning of its margins."""
+    import warnings
+    from types import SimpleNamespace
+
+    from matplotlib.image import imread
+
+    from flexarm.reporting.analysis_figures import stability_map_figure
+
+    y = np.array([1.0, 5e299, 1e300])
+    smap = SimpleNamespace(x_values=np.array([0.5, 1.0]), y_values=y, x_name="servo_scale", y_name="arm.EI",
+                           growth=np.array([[0.0, 0.05]] * 3), marks={"base": (1.0, 1121.9, 0.0, "neutral")},
+                           verdicts=np.array([["stable", "unstable"]] * 3))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        path = stability_map_figure(smap, tmp_path / "map.png")
+    assert imread(path).shape[0] > 100  # a picture, not an empty file

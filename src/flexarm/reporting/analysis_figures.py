@@ -3,6 +3,7 @@ and the closed-loop stability map with its boundary and the report's runs marked
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -113,6 +114,34 @@ def _axis_label(name: str) -> str:
     return special.get(name, f"{name} [{_unit(name)}]")  # ('servo.omega_phi' alone said no rad/s)
 
 
+#: Grid values beyond which a log axis gets decade ticks of flexarm's (:func:`_log_axis`): Matplotlib's own
+#: locator thins hundreds of decades to a few with a stride that runs past a double's largest power of ten (a
+#: grid up to EI = 1e300 put a tick at 1e340 = inf, and its formatter's OverflowError was the command's traceback).
+_EXTREME_DECADE = 250
+
+
+def _log_axis(axis, values) -> None:
+    """Put ``axis`` (a Matplotlib x or y axis) on a log scale for the grid ``values``; a grid reaching beyond
+    10^±250 gets at most nine decade ticks within a double's range (any other grid keeps Matplotlib's ticks)."""
+    x = axis is axis.axes.xaxis
+    set_scale, set_limits = (axis.axes.set_xscale, axis.axes.set_xlim) if x else (axis.axes.set_yscale,
+                                                                                  axis.axes.set_ylim)
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v) & (v > 0)]
+    if v.size == 0 or (np.log10(v.max()) < _EXTREME_DECADE and np.log10(v.min()) > -_EXTREME_DECADE):
+        set_scale("log")
+        return
+    from matplotlib.ticker import FixedLocator, NullLocator
+
+    low, high = max(math.floor(np.log10(v.min())), -307), min(math.ceil(np.log10(v.max())), 308)
+    # the view within the decades first: Matplotlib's own margins about it, 10^(308 + margin), overflow
+    set_limits(10.0**low, 10.0**high)
+    set_scale("log")
+    stride = max(1, math.ceil((high - low) / 8))
+    axis.set_major_locator(FixedLocator(10.0 ** np.arange(low, high + 1, stride)))
+    axis.set_minor_locator(NullLocator())
+
+
 def stability_map_figure(smap, path, title: str = "", log_x: bool = True, log_y: bool = True) -> Path:
     """Largest closed-loop growth rate over the grid (colour), the instability boundary (black line), and
     the marked runs."""
@@ -133,9 +162,9 @@ def stability_map_figure(smap, path, title: str = "", log_x: bool = True, log_y:
         ax.annotate(f"{name} ({mv})", (mx, my), textcoords="offset points", xytext=(6, 6 if k % 2 == 0 else -12),
                     fontsize=8)
     if log_x:
-        ax.set_xscale("log")
+        _log_axis(ax.xaxis, smap.x_values)
     if log_y:
-        ax.set_yscale("log")
+        _log_axis(ax.yaxis, smap.y_values)
     ax.set_xlabel(_axis_label(smap.x_name))
     ax.set_ylabel(_axis_label(smap.y_name))
     ax.set_title(title or "closed-loop stability (green: not growing, red: unstable; black: boundary)", fontsize=9)
