@@ -155,6 +155,11 @@ def test_failed_points_are_recorded_and_the_rest_finish(tmp_path):
     assert rows[("", "breakaway", -0.5)]["status"] == "failed" and "r reached solver.r_min" in rows[("", "breakaway", -0.5)]["error"]
     assert rows[("", "breakaway", 1.8)]["status"] == "completed"
     assert out.failed == 2
+    # the summary says why, not only how many (the first failed point: the first of the plan's order)
+    first = min((r for r in rows.values() if r["status"] == "failed"), key=lambda r: float(r["point"]))
+    assert out.failures.startswith(f"2 of 4 points failed; the first, point {int(first['point'])} ("), out.failures
+    assert "reference.r=-0.5" in out.failures and "r reached solver.r_min" in out.failures, out.failures
+    assert out.summary()["failures"] == out.failures
     # zeta < sqrt(3)/2 has no breakaway gain: bad input, refused before any run (issue 9)
     from flexarm.sweep import SweepError
 

@@ -231,6 +231,8 @@ def execute(args) -> int:
         print(f"{outcome.points} points: {outcome.computed} computed, {outcome.reused} reused, {outcome.failed} failed"
               + (f", {outcome.retried} retried after a worker died" if outcome.retried else "")
               + (f", {outcome.lost} not recorded (re-run)" if outcome.lost else ""))
+        if outcome.failures:  # (the count alone sent the user to metrics.csv to learn why)
+            print(outcome.failures)
         if outcome.warned:
             print(outcome.warned)
         print(f"table: {Path(out) / 'metrics.csv'} (units: {Path(out) / 'metrics.json'}); dataset: {outcome.dataset}")

@@ -49,7 +49,7 @@ from .engine_choice import make_engine
 from .plan import Plan
 from .record import RUNS, RunStore, model_fingerprint, write_sweep_json
 from .spec import Sweep
-from .tables import warning_summary, write_tables
+from .tables import failure_summary, warning_summary, write_tables
 from .worker import RunContext, warm_up, worker_identity
 
 __all__ = [
@@ -107,6 +107,9 @@ class SweepOutcome:
     warned : str
         How many points' runs warned, of what kinds (:func:`flexarm.sweep.tables.warning_summary`: ``3 of 12
         points warned: sample_time (3) ...``); '' when none did.
+    failures : str
+        How many points' runs failed and the first one's reason (:func:`flexarm.sweep.tables.failure_summary`);
+        '' when none did.
     """
 
     directory: Path
@@ -123,12 +126,13 @@ class SweepOutcome:
     dataset: str = ""
     workers: dict = field(default_factory=dict)
     warned: str = ""
+    failures: str = ""
 
     def summary(self) -> dict:
         return {"directory": str(self.directory), "points": self.points, "runs": self.runs, "reused": self.reused,
                 "computed": self.computed, "failed": self.failed, "lost": self.lost, "retried": self.retried,
                 "interrupted": self.interrupted, "engine": self.engine, "dataset": self.dataset,
-                "warned": self.warned}
+                "warned": self.warned, "failures": self.failures}
 
 
 class SweepInterrupted(KeyboardInterrupt):
@@ -444,6 +448,7 @@ def _finish(plan: Plan, directory: Path, outcome: SweepOutcome, bar, figures: bo
     records = outcome.records
     outcome.failed = sum(1 for r in records.values() if r.get("status") != "completed")
     outcome.warned = warning_summary(plan, records)
+    outcome.failures = failure_summary(plan, records)
     missing = outcome.runs - len(records)
     if not outcome.interrupted:
         outcome.lost = missing

@@ -109,6 +109,33 @@ def warning_summary(plan, records: dict) -> str:
             "the sentences in records.jsonl)")
 
 
+def failure_summary(plan, records: dict) -> str:
+    """One line on the points whose run failed: how many, and the first one's point and reason.
+
+    Parameters
+    ----------
+    plan : flexarm.sweep.plan.Plan
+        The sweep's plan (its points).
+    records : dict
+        run_id -> record.
+
+    Returns
+    -------
+    str
+        ``2 of 12 points failed; the first, point 3 (arm.EI=1e-3): <its error> (every reason: the error column
+        of metrics.csv)``; '' when none failed.
+    """
+    failed = [p for p in plan.points if p.run_id in records and records[p.run_id].get("status") != "completed"]
+    if not failed:
+        return ""
+    first = failed[0]
+    shown = ", ".join(f"{k}={v}" for k, v in first.values.items())
+    where = f"point {first.index}" + (f" ({shown})" if shown else "")
+    reason = records[first.run_id].get("error") or "no reason recorded"
+    return (f"{len(failed)} of {len(plan.points)} points failed; the first, {where}: {reason} (every reason: the "
+            "error column of metrics.csv)")
+
+
 def write_tables(directory, plan, records: dict) -> Path:
     """Write ``metrics.csv`` (one row per point with a record) and ``metrics.json`` (every column's unit and
     description) into ``directory``, atomically; returns the path of the CSV."""
