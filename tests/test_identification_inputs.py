@@ -109,7 +109,7 @@ CASES = {
     # weight = 1e300: the fit's products of weighted residuals overflowed (NaN intervals, RuntimeWarnings, exit 0)
     "a weight beyond 1/ε": (
         _spec(channels='theta = { column = "enc_theta", unit = "rad", noise = 1e-5, weight = 1e300 }'), _csv(),
-        "channels.theta.weight = 1e+300 is out of range: must be > 0 and <= 4503599627370496.0"),
+        "channels.theta.weight = 1e+300 is out of range: must be > 0 and <= 4503599627370496"),
     "a window outside the record": (_spec(extra="window = [0.0, 5.0]"), _csv(), "window = [0, 5] s is outside the record"),
     "a time unit the scenario's horizon contradicts": (
         _spec(extra='time = { column = "t", unit = "ms" }\nset = ["solver.t_end=1"]'), _csv(),

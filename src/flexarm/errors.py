@@ -216,7 +216,8 @@ def _num(x: float) -> str:
         return str(int(x))
     if x == math.pi / 2:
         return "π/2"
-    return repr(x)
+    text = repr(x)
+    return text[:-2] if text.endswith(".0") else text  # (2**52 = 1/eps: 4503599627370496, not ...496.0)
 
 
 def range_text(
