@@ -675,3 +675,31 @@ def test_plan_and_verify_with_no_controller_is_refused_before_planning(tmp_path)
     with pytest.raises(ParameterError, match=r"^controllers = \(\) is empty: give at least one controller"):
         plan_and_verify(flexarm.load_scenario("fast"), None, tmp_path / "plan", controllers=())
     assert not (tmp_path / "plan").exists()
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(horizon="abc"), r"^horizon = 'abc' is invalid: must be a finite number > 0 \(episode length, s\)"),  # ValueError
+    (dict(horizon=[1.0]), r"^horizon = \[1.0\] is invalid"),                      # was a TypeError of float()'s
+    (dict(horizon="1"), r"^horizon = '1' is invalid"),                            # was taken as 1 s (dt="1" refused)
+    (dict(residual_fraction="0.5"), r"^residual_fraction = '0.5' is invalid: must be a finite number > 0"),
+    (dict(residual_fraction=None), r"^residual_fraction = None is invalid"),      # was a TypeError of '>'
+    (dict(observe_goal="no"), r"^observe_goal = 'no' is invalid: must be true or false"),  # was taken as true
+    (dict(effort_limits="abc"), r"^effort_limits = 'abc' is invalid: must be 3 finite values > 0"),  # a ValueError
+    (dict(effort_limits={"F_c": 100.0}), r"^effort_limits = \{'F_c': 100.0\} is invalid"),  # was a TypeError
+])
+def test_an_environment_keyword_of_the_wrong_kind_is_refused_before_any_arm_is_built(kwargs, match):
+    pytest.importorskip("gymnasium")
+    from flexarm.envs.arm_env import ReachEnv
+
+    with pytest.raises(ParameterError, match=match):
+        ReachEnv("fast", **kwargs)
+
+
+def test_an_environment_task_given_by_name_says_what_to_pass():
+    # (task="reach" was AttributeError: 'str' object has no attribute 'action')
+    pytest.importorskip("gymnasium")
+    from flexarm.envs.arm_env import ArmEnv
+
+    with pytest.raises(TypeError, match=r"^task must be a Task \(flexarm.envs.tasks.REACH or SETTLE, or your own\), "
+                                        "not str 'reach'"):
+        ArmEnv("fast", task="reach")

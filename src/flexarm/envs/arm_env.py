@@ -91,6 +91,14 @@ def checked_actions(action, shape: tuple, allowed: str, names: str) -> np.ndarra
     return _minimum(_maximum(a, -1.0), 1.0)
 
 
+def _real_array(value) -> bool:
+    """Whether ``value`` is an array-like of real numbers (not strings, booleans, complex, dicts or objects)."""
+    try:
+        return np.asarray(value).dtype.kind in "iuf"
+    except (TypeError, ValueError):  # (a ragged list)
+        return False
+
+
 def _clip(v: float) -> float:
     """v clipped to [-1, 1] (as np.minimum(np.maximum(v, -1), 1))."""
     return -1.0 if v < -1.0 else (1.0 if v > 1.0 else v)
@@ -176,6 +184,10 @@ class ArmEnv(_gym().Env):
             raise ParameterError(f"render_mode = {format_value(render_mode)}: flexarm's environments do not render "
                                  "(record the run and use flexarm animate or flexarm view)")
         self.render_mode = None
+        # input validation of what the caller passed (not a plug-in's interface): a task is a Task
+        if not isinstance(task, Task):  # (task="reach" was AttributeError: 'str' object has no attribute 'action')
+            raise TypeError(f"task must be a Task (flexarm.envs.tasks.REACH or SETTLE, or your own), not "
+                            f"{type(task).__name__} {format_value(task)}")
         self.task = task
         base = _load(config if config is not None else task.config)
         check_override_list(overrides)
@@ -193,6 +205,8 @@ class ArmEnv(_gym().Env):
         if self.action_mode not in ("efforts", "residual"):
             raise ParameterError(f"action = {format_value(action)} is out of range: must be 'efforts' or 'residual'")
         self.dt = check_time_step(dt)  # (> 0, finite, <= MAX_TIME)
+        if horizon is not None:  # ("abc" was a ValueError of float()'s, [1.0] a TypeError, "1" taken as 1 s)
+            check_real("horizon", horizon, lo=0.0, lo_open=True, what="episode length, s")
         self.horizon = float(task.horizon if horizon is None else horizon)
         if horizon is None and not self.dt <= self.horizon:  # (was "horizon = None is out of range")
             raise ParameterError(f"dt = {format_value(dt)} is out of range: must be <= horizon = {self.horizon:g} s "
@@ -206,13 +220,16 @@ class ArmEnv(_gym().Env):
                                  f"{self.horizon:g} s (the times k·dt up to the horizon resolve a step to 1e-4 of it)")
         self.max_steps = int(round(self.horizon / self.dt))
         limits = np.asarray(self.base_config.limits.u_max(), dtype=float)
-        fallback = np.asarray(EFFORT_LIMITS if effort_limits is None else effort_limits, dtype=float)
+        fallback = np.full(1, np.nan)  # (refused below: "abc" was a ValueError of NumPy's, a dict a TypeError)
+        if effort_limits is None or _real_array(effort_limits):
+            fallback = np.asarray(EFFORT_LIMITS if effort_limits is None else effort_limits, dtype=float)
         if fallback.shape != (3,) or not np.all((fallback > 0) & np.isfinite(fallback)):
             raise ParameterError(f"effort_limits = {format_value(effort_limits)} is invalid: must be 3 finite "
                                  "values > 0 (N, N·m, N·m)")
         self.u_max = np.where(np.isfinite(limits), limits, fallback)
-        if not (residual_fraction > 0 and math.isfinite(residual_fraction)):
-            raise ParameterError(f"residual_fraction = {format_value(residual_fraction)} is out of range: must be > 0")
+        # (a str or None was a TypeError of '>')
+        check_real("residual_fraction", residual_fraction, lo=0.0, lo_open=True,
+                   what="residual actions' fraction of u_max")
         self.scale = self.u_max * (float(residual_fraction) if self.action_mode == "residual" else 1.0)
         weights = dict(task.weights)
         if reward_weights is not None and not isinstance(reward_weights, dict):  # (a tuple's values read as keys)
@@ -242,6 +259,8 @@ class ArmEnv(_gym().Env):
         twice = next((c for k, c in enumerate(self.channels) if c in self.channels[:k]), None)
         if twice is not None:
             raise ParameterError(f"channels: {twice!r} is given twice")
+        if not isinstance(observe_goal, (bool, np.bool_)):  # ("no" or None was taken as true or false silently)
+            raise ParameterError(f"observe_goal = {format_value(observe_goal)} is invalid: must be true or false")
         self.observe_goal = bool(observe_goal)
         self.sensor_spec = sensors
         if fixed_substeps is not None and (isinstance(fixed_substeps, bool) or not isinstance(
