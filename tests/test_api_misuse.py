@@ -703,3 +703,22 @@ def test_an_environment_task_given_by_name_says_what_to_pass():
     with pytest.raises(TypeError, match=r"^task must be a Task \(flexarm.envs.tasks.REACH or SETTLE, or your own\), "
                                         "not str 'reach'"):
         ArmEnv("fast", task="reach")
+
+
+def test_a_randomised_payload_or_ei_range_leaving_the_parameters_range_is_refused_whatever_the_draw():
+    """payload=(-1, 1) was refused only for the seeds that drew a negative mass (as "arm.mp = -0.48"), run for the
+    others; "0.1" was taken as 0.1 kg and True as 1 kg. Both ends are checked against arm.mp's and arm.EI's range."""
+    gym = pytest.importorskip("gymnasium")
+    import flexarm.envs  # noqa: F401  (registers the environments)
+
+    env = gym.make("flexarm/Reach-v0", config="fast", dt=1e-3)
+    for options, match in (({"payload": (-1.0, 1.0)}, r"^payload low = -1.0 is out of range: must be >= 0 \(arm.mp: "
+                                                      r"payload point mass at the tip of beam 2, kg\)"),
+                           ({"EI": (1.0, -1.0e3)}, "^EI = .* is invalid: must be a value or \\(low, high\\)"),
+                           ({"EI": (-1.0e3, 1.0e3)}, r"^EI low = -1000.0 is out of range: must be > 0 \(arm.EI"),
+                           ({"payload": "0.1"}, r"^payload = '0.1' is invalid: must be a value or \(low, high\)"),
+                           ({"payload": True}, r"^payload = True is invalid")):
+        for seed in (0, 1):  # (both drew a positive mass from (-1, 1): 0.27 and 0.024 kg, and ran)
+            with pytest.raises(ParameterError, match=match):
+                env.reset(seed=seed, options=options)
+    env.close()

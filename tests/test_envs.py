@@ -321,7 +321,7 @@ def test_a_refused_first_reset_leaves_the_environment_usable_without_gymnasiums_
     import gymnasium as gym
 
     env = gym.make("flexarm/Reach-v0", config="fast", horizon=0.01, disable_env_checker=True)
-    with pytest.raises(ParameterError, match=r"arm\.mp = -1\.0 is out of range"):
+    with pytest.raises(ParameterError, match=r"payload = -1\.0 is out of range: must be >= 0 \(arm\.mp: "):
         env.reset(options={"payload": -1.0})
     obs, _ = env.reset(seed=0)
     obs2, reward, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))

@@ -34,7 +34,7 @@ import numpy as np
 from ..compiled._layout import ADV_FINISHED as _FINISHED
 from ..compiled._layout import W_H as _W_H
 from ..errors import ParameterError, check_real, format_value
-from ..parameters import apply_overrides, check_override_list
+from ..parameters import PARAMETER_BOUNDS, PARAMETER_DOCS, apply_overrides, check_override_list
 from ..stepping import SimulatedArm
 from ..stepping.arm import MAX_TIME, STEP_RESOLUTION, _load, check_time_step
 from ..stepping.integration import KernelReplay
@@ -89,6 +89,21 @@ def checked_actions(action, shape: tuple, allowed: str, names: str) -> np.ndarra
         bad = np.flatnonzero(~np.all(np.isfinite(a), axis=1)).tolist()
         raise ParameterError(f"actions of arms {bad} are not finite (NaN or inf)")
     return _minimum(_maximum(a, -1.0), 1.0)
+
+
+def _is_real(value) -> bool:
+    """Whether ``value`` is one real number (not a bool, a string or a complex)."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:  # (a NumPy 0-d array, as float() takes it)
+        return value.dtype.kind in "iuf"
+    return not isinstance(value, (bool, np.bool_)) and isinstance(value, (int, float, np.integer, np.floating))
+
+
+def _check_bounds(name: str, value: float, parameter: str) -> None:
+    """Refuse (ParameterError, naming ``name``) a drawn value outside the range of the dotted ``parameter``."""
+    lo, lo_open, hi, hi_open, allow_inf = PARAMETER_BOUNDS[parameter]
+    unit, description, _ = PARAMETER_DOCS[parameter]
+    check_real(name, value, lo=lo, lo_open=lo_open, hi=hi, hi_open=hi_open, allow_inf=allow_inf,
+               what=f"{parameter}: {description}" + (f", {unit}" if unit else ""))
 
 
 def _real_array(value) -> bool:
@@ -415,23 +430,26 @@ class ArmEnv(_gym().Env):
                                  "-> a value or (low, high)")
         return dict(spec)
 
-    def _draw(self, value, name):
-        """A value, or a uniform draw from a (low, high) range, from the environment's generator."""
+    def _draw(self, value, name, parameter=None):
+        """A value, or a uniform draw from a (low, high) range, from the environment's generator; with
+        ``parameter`` (the dotted parameter drawn, e.g. ``"arm.mp"``) the value or both ends of the range within
+        that parameter's range (a range leaving it would be refused only for some draws, some seeds)."""
         if isinstance(value, (tuple, list)) and len(value) == 2:
-            try:
-                lo, hi = float(value[0]), float(value[1])
-            except (TypeError, ValueError):  # ("a", 1): a ValueError of float()'s
-                lo = hi = math.nan
+            lo, hi = (float(v) if _is_real(v) else math.nan for v in value)  # ("a", 1), True: not numbers
             if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):  # (high < low: said as such)
                 raise ParameterError(f"{name} = {format_value(value)} is invalid: must be a value or (low, high) of "
                                      "finite numbers, low <= high")
+            if parameter is not None:
+                _check_bounds(f"{name} low", lo, parameter)
+                _check_bounds(f"{name} high", hi, parameter)
             return float(self.np_random.uniform(lo, hi))
-        try:
-            v = float(value)
-        except (TypeError, ValueError):
-            raise ParameterError(f"{name} = {format_value(value)} is invalid: must be a value or (low, high)") from None
+        if not _is_real(value):  # ("0.1" was taken as 0.1 kg, True as 1 kg)
+            raise ParameterError(f"{name} = {format_value(value)} is invalid: must be a value or (low, high)")
+        v = float(value)
         if not math.isfinite(v):
             raise ParameterError(f"{name} = {format_value(value)} is not finite")
+        if parameter is not None:
+            _check_bounds(name, v, parameter)
         return v
 
     # ------------------------------------------------------------------ Gymnasium
@@ -468,8 +486,8 @@ class ArmEnv(_gym().Env):
             raise ParameterError(f"options record = {format_value(record)} is invalid: must be true or false")
         spec = dict(self.randomize)
         spec.update(options)  # (checked above, with its keys)
-        payload = None if spec.get("payload") is None else self._draw(spec["payload"], "payload")
-        EI = None if spec.get("EI") is None else self._draw(spec["EI"], "EI")
+        payload = None if spec.get("payload") is None else self._draw(spec["payload"], "payload", "arm.mp")
+        EI = None if spec.get("EI") is None else self._draw(spec["EI"], "EI", "arm.EI")
         self.arm = arm = self._arm(payload, EI)  # (the last episode's bookkeeping brought up to date first)
         goal = self.nominal_goal.copy()
         for k, value in self._check_keys(spec.get("goal"), "goal").items():
