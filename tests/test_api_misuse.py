@@ -722,3 +722,17 @@ def test_a_randomised_payload_or_ei_range_leaving_the_parameters_range_is_refuse
             with pytest.raises(ParameterError, match=match):
                 env.reset(seed=seed, options=options)
     env.close()
+
+
+def test_the_vector_environments_seeds_are_checked_as_integers_at_least_zero():
+    # (seed=1.5 was "TypeError: 'float' object is not iterable", seed=-1 Gymnasium's seeding error)
+    pytest.importorskip("gymnasium")
+    from flexarm.envs.vector import ReachVectorEnv
+
+    envs = ReachVectorEnv(num_envs=2, config="fast")
+    for seed, match in ((1.5, r"^seed = 1.5 is invalid: must be None, an integer >= 0 \(arm i gets seed \+ i\) or a "
+                              r"list of 2 \(one per arm\)"), (True, "^seed = True is invalid"),
+                        (-1, "^seed = -1 is invalid: must be an integer >= 0"), ([3, -1], "^seed = -1 is invalid")):
+        with pytest.raises(ParameterError, match=match):
+            envs.reset(seed=seed)
+    envs.close()

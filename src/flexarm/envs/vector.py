@@ -25,6 +25,7 @@ from ..compiled._layout import ADV_FINISHED
 from ..compiled.lanes import LaneAdvance
 from ..compiled.lanes import lane_structure as lane_structure_of
 from ..errors import ParameterError, format_value
+from ..stepping.arm import checked_seed
 from ..stepping.integration import KernelReplay
 from ..stepping.observation import NOISE_BLOCK
 from ._batch_observe import OUT_BEYOND, BatchObserver, step_functions
@@ -213,12 +214,16 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             raise ParameterError(f"reset_mask of shape {mask.shape} is invalid: must be ({self.num_envs},)")
         if seed is None:
             seeds = [None] * self.num_envs
-        elif isinstance(seed, (int, np.integer)):
-            seeds = [int(seed) + i for i in range(self.num_envs)]
-        else:
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seeds = [checked_seed(seed) + i for i in range(self.num_envs)]  # (-1 was Gymnasium's seeding error)
+        elif isinstance(seed, (list, tuple, np.ndarray)):
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise ParameterError(f"seed has {len(seeds)} values: must be one int or {self.num_envs}")
+            seeds = [None if s is None else checked_seed(s) for s in seeds]
+        else:  # (1.5 was "TypeError: 'float' object is not iterable")
+            raise ParameterError(f"seed = {format_value(seed)} is invalid: must be None, an integer >= 0 (arm i gets "
+                                 f"seed + i) or a list of {self.num_envs} (one per arm)")
         infos = {}
         for i in np.flatnonzero(mask):
             obs, info = self._reset_one(int(i), seeds[i], options)
