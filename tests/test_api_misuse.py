@@ -736,3 +736,13 @@ def test_the_vector_environments_seeds_are_checked_as_integers_at_least_zero():
         with pytest.raises(ParameterError, match=match):
             envs.reset(seed=seed)
     envs.close()
+
+
+def test_a_fixed_step_given_as_a_numpy_number_is_taken_as_horizon_and_dt_are(parts):
+    # (np.float32(1e-3) was refused as "fixed_step = 0.0010000000474974513 is out of range: must be > 0 s")
+    config = parts[0]
+    arm = flexarm.SimulatedArm(config, fixed_step=np.float32(1e-3), horizon=np.float32(0.1))
+    assert arm.fixed_step == pytest.approx(1e-3, rel=1e-7) and type(arm.fixed_step) is float
+    for bad in (np.bool_(True), "1e-3", np.float64(np.nan)):
+        with pytest.raises(ParameterError, match="^fixed_step = .* is out of range: must be > 0 s and finite, or None"):
+            flexarm.SimulatedArm(config, fixed_step=bad)

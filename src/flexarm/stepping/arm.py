@@ -291,7 +291,10 @@ class SimulatedArm:
             # stepped arm takes SciPy's Radau on the compiled right-hand side, the method asked for
             self.backend = "compiled-rhs"
         if fixed_step is not None:
-            if isinstance(fixed_step, bool) or not isinstance(fixed_step, (int, float)) or not (
+            # (a NumPy float, np.float32(1e-3) of an array of steps, was refused as "0.0010000000474974513 is out of
+            # range: must be > 0 s and finite", while horizon and dt take NumPy numbers)
+            if isinstance(fixed_step, (bool, np.bool_)) or not isinstance(
+                    fixed_step, (int, float, np.integer, np.floating)) or not (
                     fixed_step > 0 and math.isfinite(fixed_step)):
                 raise ParameterError(f"fixed_step = {format_value(fixed_step)} is out of range: must be > 0 s and "
                                      "finite, or None (adaptive steps)")
