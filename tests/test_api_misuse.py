@@ -746,3 +746,18 @@ def test_a_fixed_step_given_as_a_numpy_number_is_taken_as_horizon_and_dt_are(par
     for bad in (np.bool_(True), "1e-3", np.float64(np.nan)):
         with pytest.raises(ParameterError, match="^fixed_step = .* is out of range: must be > 0 s and finite, or None"):
             flexarm.SimulatedArm(config, fixed_step=bad)
+
+
+def test_a_saved_states_x_is_read_only_as_set_state_ignores_it(parts):
+    # (state.x[0] = 1.5 was allowed and set_state then restored the saved r = 1 m, silently; the message proposes
+    # the way to start from changed coordinates)
+    arm = flexarm.SimulatedArm(parts[0], inputs="efforts")
+    state = arm.get_state()
+    with pytest.raises(ValueError, match="read-only"):
+        state.x[0] = 1.5
+    x = state.x[:2 * arm.dof].copy()
+    x[0] = 1.5
+    arm.reset(state=x)
+    assert arm.observe().q[0] == 1.5
+    arm.set_state(state)
+    assert arm.observe().q[0] == state.x[0] == parts[3][0]

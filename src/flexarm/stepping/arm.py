@@ -102,7 +102,9 @@ class ArmState:
     t : float
         The time, s.
     x : ndarray
-        The closed loop's state [q, q̇, z] (m, rad; m/s, rad/s; the controller's states).
+        The closed loop's state [q, q̇, z] (m, rad; m/s, rad/s; the controller's states), read-only (a state
+        restores as it was saved; to start from changed coordinates and rates: ``reset(state=x[:2·dof])`` of a
+        changed copy).
 
     Notes
     -----
@@ -999,7 +1001,11 @@ class SimulatedArm:
         arm = {"steps": self.steps, "largest": self._largest, "status": self._status, "message": self._message,
                "warned": self._warned, "seed": self.seed, "dof": self.dof,
                "record": None if self._record is None else list(self._record)}
-        return ArmState(t=float(self.run.t), x=self.run.x.copy(), _run=self.run.snapshot(), _holders=saved, _arm=arm,
+        x = self.run.x.copy()
+        # read-only: the state restores from its bookkeeping, not from x, so an edited x (state.x[0] = 1.5) would
+        # be ignored by set_state silently; to start from edited coordinates: reset(state=x[:2·dof] edited)
+        x.flags.writeable = False
+        return ArmState(t=float(self.run.t), x=x, _run=self.run.snapshot(), _holders=saved, _arm=arm,
                         _owner=self._identity)
 
     def _check_own(self, state) -> None:
