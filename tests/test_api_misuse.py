@@ -125,6 +125,17 @@ def test_run_given_a_controller_name_says_how_to_choose_one(parts, controller):
         flexarm.run(config, controller=controller)
 
 
+@pytest.mark.parametrize("controller", [3, "plant"])
+def test_run_given_something_else_as_the_controller_says_what_to_pass(parts, controller):
+    # (3 or the plant was AttributeError: 'int' object has no attribute 'linear_form', from the kernel's packing)
+    config, plant = parts[0], parts[1]
+    controller = plant if controller == "plant" else controller
+    with pytest.raises(TypeError, match=r"^run\(config, controller\): controller must be a Controller "
+                                        r"\(flexarm.build_controller\(config, plant\) makes one\) or None "
+                                        rf"\(the configuration's\), not {type(controller).__name__}"):
+        flexarm.run(config, controller=controller)
+
+
 # --------------------------------------------------------------------------- holding_state, linearize
 
 @pytest.mark.parametrize("rigid, rates, match", [
