@@ -772,3 +772,16 @@ def test_a_saved_states_x_is_read_only_as_set_state_ignores_it(parts):
     assert arm.observe().q[0] == 1.5
     arm.set_state(state)
     assert arm.observe().q[0] == state.x[0] == parts[3][0]
+
+
+def test_a_result_column_misspelt_or_asked_for_as_a_list_says_what_to_write(saved_run):
+    result = flexarm.load_run(saved_run)
+    with pytest.raises(KeyError, match=r"no column 'tipx'; did you mean 'tip_x'\?; columns are: t, r, theta"):
+        result["tipx"]
+    with pytest.raises(KeyError, match=r"no column 0; columns are: t, r"):  # (no hint for what is not a name)
+        result[0]
+    # (was "TypeError: unhashable type: 'list'", from the dict of columns)
+    with pytest.raises(TypeError, match=r"^result\[name\] takes one column name \(a str\), not list \['r', 'theta'\]; "
+                                        r"several columns: \[result\[c\] for c in names\], or result.table"):
+        result[["r", "theta"]]
+    assert [result[c].size for c in ("r", "theta")] == [result.t.size] * 2  # what the message proposes

@@ -114,7 +114,13 @@ class SimulationResult:
         try:
             return self.data[name]
         except KeyError:
-            raise KeyError(f"no column {name!r}; columns are: {', '.join(self.data)}") from None
+            from .errors import closest_name, did_you_mean
+
+            hint = did_you_mean(closest_name(name, self.data)) if isinstance(name, str) else ""  # ('R', 'tipx')
+            raise KeyError(f"no column {name!r}{hint}; columns are: {', '.join(self.data)}") from None
+        except TypeError:  # (a list of names or a slice was "unhashable type: 'list'")
+            raise TypeError(f"result[name] takes one column name (a str), not {type(name).__name__} {name!r:.60}; "
+                            "several columns: [result[c] for c in names], or result.table(columns=names)") from None
 
     def final(self) -> dict:
         """Last sample of every column.
