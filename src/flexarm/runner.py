@@ -124,13 +124,10 @@ def run(config: RunConfig, controller: Controller | None = None, progress=None) 
                         f"plant) makes one), not {type(controller).__name__} {controller!r:.60}; to run another "
                         "of the registered controllers, set it in the configuration: "
                         "load_scenario(name, ['controller.type=lqr'])")
-    from .controllers.base import Controller  # (the interface only; the controllers are loaded by the design)
+    if controller is not None:  # (3 or a plant was an AttributeError from the kernel's packing)
+        from .controllers.base import require_controller  # (the interface's module; the design loads the rest)
 
-    # input validation of what the caller passed: 3 or a plant was an AttributeError from the kernel's packing
-    if controller is not None and not isinstance(controller, Controller):
-        raise TypeError(f"run(config, controller): controller must be a Controller (flexarm.build_controller(config, "
-                        f"plant) makes one) or None (the configuration's), not {type(controller).__name__} "
-                        f"{controller!r:.60}")
+        require_controller(controller, "run(config, controller)")
     if controller is None:
         check_inputs(config)
     plant = build_plant(config)

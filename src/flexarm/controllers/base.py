@@ -271,6 +271,29 @@ class Controller(ABC):
         return all(getattr(mine, m) is getattr(cls, m) for m in ("output", "state_derivative", "update"))
 
 
+def require_controller(controller, call: str) -> None:
+    """Refuse (TypeError) a ``controller`` argument that is not a :class:`Controller`, naming ``call``.
+
+    Input validation of what a caller passed (``run(config, controller=3)``, the plant given by mistake), where
+    the interface is defined: a controller is used through its methods, which such an argument lacks deep inside.
+
+    Parameters
+    ----------
+    controller : object
+        What the caller passed.
+    call : str
+        The call as the caller wrote it, for the message (e.g. ``"run(config, controller)"``).
+
+    Raises
+    ------
+    TypeError
+        Saying what to pass (``flexarm.build_controller(config, plant)`` makes one).
+    """
+    if not isinstance(controller, Controller):
+        raise TypeError(f"{call}: controller must be a Controller (flexarm.build_controller(config, plant) makes "
+                        f"one) or None (the configuration's), not {type(controller).__name__} {controller!r:.60}")
+
+
 class ZeroInput(Controller):
     """No control: u = 0 (for free-response and conservation studies).
 
