@@ -635,6 +635,10 @@ def test_save_and_run_sweep_without_a_folder_name_the_argument(saved_run):
     with pytest.raises(TypeError, match=r"save\(directory\): directory must be the path of the run folder to "
                                         "write, not NoneType"):
         flexarm.load_run(saved_run).save(None)
+    for empty in ("", " "):  # ("" was Path("."): timeseries.csv and run.json written into the working folder)
+        with pytest.raises(ParameterError, match=r"^directory = '\s*' is empty: must name the run folder to write "
+                                                 r"\(e.g. 'out'; '.' for the working folder\)"):
+            flexarm.load_run(saved_run).save(empty)
     with pytest.raises(TypeError, match=r"run_sweep\(sweep, directory\): directory must be the path of the "
                                         "results folder, not NoneType"):
         flexarm.run_sweep(Sweep("fast", grid={"arm.EI": [1000.0]}), None)

@@ -195,6 +195,11 @@ class SimulationResult:
         if not isinstance(directory, (str, os.PathLike)):  # (None: a TypeError of pathlib's, naming no argument)
             raise TypeError(f"save(directory): directory must be the path of the run folder to write, not "
                             f"{type(directory).__name__} {directory!r:.60}")
+        if not os.fspath(directory).strip():  # ("" is Path("."): the samples and run.json went into the working folder)
+            from .errors import ParameterError
+
+            raise ParameterError(f"directory = {os.fspath(directory)!r} is empty: must name the run folder to write "
+                                 "(e.g. 'out'; '.' for the working folder)")
         directory = Path(directory)
         formats = (formats,) if isinstance(formats, str) else tuple(formats)
         check_save_folder(directory, ["run.json"] + [TIMESERIES_FILES[f] for f in formats if f in TIMESERIES_FILES])
