@@ -789,3 +789,19 @@ def test_a_result_column_misspelt_or_asked_for_as_a_list_says_what_to_write(save
                                         r"several columns: \[result\[c\] for c in names\], or result.table"):
         result[["r", "theta"]]
     assert [result[c].size for c in ("r", "theta")] == [result.t.size] * 2  # what the message proposes
+
+
+def test_a_stepped_results_goal_is_checked_as_three_finite_numbers_within_reach(parts):
+    # (goal="x" or (1, 0) was a ValueError of NumPy's from the tip columns, (nan, 0, 0) a result of NaN tip errors)
+    arm = flexarm.SimulatedArm(parts[0], inputs="efforts")
+    arm.reset(record=True)
+    arm.step([0.0, 0.0, 0.0], 0.002)
+    for goal, match in (("x", r"^goal = 'x' is invalid: must be 3 finite numbers \(r m, θ rad, φ rad\)"),
+                        ((1.0, 0.0), r"^goal of shape \(2,\) is invalid: must be shape \(3,\)"),
+                        ((np.nan, 0.0, 0.0), r"^goal = \[nan, 0.0, 0.0\] is invalid"),
+                        ((9.0, 0.0, 0.0), r"^goal\[0\] \(r\) = 9.0 is out of range: must be > 0 and <= arm.L2 = 2 m")):
+        with pytest.raises(ParameterError, match=match):
+            arm.result(goal=goal)
+    given = arm.result(goal=list(arm.config_reference())).metadata["tip_goal"]  # a list, as the default's tuple
+    assert given == arm.result().metadata["tip_goal"]
+    assert arm.result(goal=[1, 0, 0]).metadata["tip_goal"] == pytest.approx([parts[1].arm.L1 + 1.0, 0.0, 0.0])

@@ -41,7 +41,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from ..errors import ParameterError, format_value
+from ..errors import ParameterError, check_array, format_value
 from ..integration import STABILITY_LIMITS, fastest_rate_of
 from ..parameters import Reference, RunConfig
 from ..parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS, RADAU
@@ -904,10 +904,14 @@ class SimulatedArm:
         Raises
         ------
         flexarm.errors.ParameterError
-            If the steps were not recorded (``reset(record=True)`` first).
+            If the steps were not recorded (``reset(record=True)`` first), or for a goal that is not 3 finite
+            numbers or whose r is outside the model's range (:meth:`check_r`).
         """
         if self._record is None:
             raise ParameterError("result() needs the steps recorded: reset(record=True) first")
+        if goal is not None:  # ("x" or (1, 0) was a ValueError of NumPy's in the tip columns, NaN a NaN tip goal)
+            goal = check_array("goal", goal, 3, what="r m, θ rad, φ rad")
+            self.check_r(goal[0], "goal[0] (r)")
         t = np.array([t for t, _ in self._record])
         X = np.array([x for _, x in self._record]).reshape(len(t), -1)
         run = self.run
