@@ -83,6 +83,9 @@ def test_simulate_refuses_a_start_of_the_wrong_shape_or_not_finite(parts, which,
     (dict(atol=-1e-9), "atol = -1e-09 is out of range: must be >= 0"),
     (dict(max_step=0.0), r"max_step = 0.0 is out of range: must be > 0 \(inf allowed\)"),  # was one sample
     (dict(first_step=1.0), "first_step = 1.0 is out of range: must be > 0 and <= 0.01"),
+    # (was a plain ValueError "solver.method = 'rk4'", a keyword the caller never wrote)
+    (dict(method="rk4"), r"^method = 'rk4' is out of range: must be one of 'LSODA', 'BDF', 'Radau', 'RK45', 'DOP853'"),
+    (dict(method="radua"), r"^method = 'radua' is out of range: .*; did you mean 'Radau'\?$"),
 ])
 def test_simulate_refuses_tolerances_and_step_limits_out_of_range(parts, options, match):
     _, plant, controller, q0, qd0 = parts

@@ -114,7 +114,7 @@ from .integration import (  # noqa: F401 - the compiled path and tests use these
     STEP_COLLAPSE_STEPS,
     ScipyIntegration,
 )
-from .errors import ParameterError, check_array, check_real, format_value
+from .errors import ParameterError, check_array, check_real, choice_hint, format_value
 from .failures import NoBeamError, NonFiniteStateError, failure_messages
 from .integration import crossing as _crossing  # noqa: F401
 from .integration import event_record as _event  # noqa: F401
@@ -249,8 +249,10 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
         tip deflection that ran away, :func:`flexarm.validity.record.mark_diverged`), ``message`` says when
         and why, ``solver_stats["stop_reason"]`` names it; the samples computed up to then are kept.
     """
-    if method not in SOLVER_NAMES:
-        raise ValueError(f"solver.method = {method!r}: must be one of {', '.join(SOLVER_NAMES)}")
+    if not isinstance(method, str) or method not in SOLVER_NAMES:  # (was a plain ValueError naming solver.method)
+        raise ParameterError(f"method = {format_value(method)} is out of range: must be one of "
+                             f"{', '.join(map(repr, SOLVER_NAMES))} (a SciPy solve_ivp method)"
+                             + choice_hint(method, SOLVER_NAMES))
     t_end, output_step = _checked_horizon(t_end, output_step)
     _check_steps(t_end, rtol, atol, max_step, first_step)
     if progress is not None and not callable(progress):
