@@ -808,3 +808,14 @@ def test_a_stepped_results_goal_is_checked_as_three_finite_numbers_within_reach(
     given = arm.result(goal=list(arm.config_reference())).metadata["tip_goal"]  # a list, as the default's tuple
     assert given == arm.result().metadata["tip_goal"]
     assert arm.result(goal=[1, 0, 0]).metadata["tip_goal"] == pytest.approx([parts[1].arm.L1 + 1.0, 0.0, 0.0])
+
+
+def test_an_observations_sensor_of_an_unknown_name_names_the_closest_channel(parts):
+    # (was "ValueError: tuple.index(x): x not in tuple")
+    observation = flexarm.SimulatedArm(parts[0], inputs="efforts").observe()
+    with pytest.raises(ParameterError, match=r"^sensor\(name\): name = 'strain_v' is not a channel of this "
+                                             r"observation; did you mean 'strain_V'\? \(its channels: r, theta, phi"):
+        observation.sensor("strain_v")
+    with pytest.raises(ParameterError, match=r"^sensor\(name\): name = 3 is not a channel"):
+        observation.sensor(3)
+    assert observation.sensor("strain_V") == observation.sensors[observation.channels.index("strain_V")]

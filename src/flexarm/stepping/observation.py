@@ -20,6 +20,7 @@ import numpy as np
 
 from ..compiled.build import numba_available
 from ..compiled.modules import cached_module
+from ..errors import ParameterError, choice_hint, format_value
 from ..sensors import JointEncoders, RootStrainGauges, TipAccelerometer
 
 __all__ = ["Observation", "SensorSuite"]
@@ -101,7 +102,16 @@ class Observation:
         -------
         float
             Its reading, in its unit (:attr:`units`).
+
+        Raises
+        ------
+        flexarm.errors.ParameterError
+            For a name that is not one of :attr:`channels` (with the closest one).
         """
+        if name not in self.channels:  # (was "ValueError: tuple.index(x): x not in tuple", naming nothing)
+            hint = choice_hint(name, self.channels)
+            raise ParameterError(f"sensor(name): name = {format_value(name)} is not a channel of this observation{hint} "
+                                 f"(its channels: {', '.join(self.channels)})")
         return float(self.sensors[self.channels.index(name)])
 
 
