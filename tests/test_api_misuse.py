@@ -819,3 +819,21 @@ def test_an_observations_sensor_of_an_unknown_name_names_the_closest_channel(par
     with pytest.raises(ParameterError, match=r"^sensor\(name\): name = 3 is not a channel"):
         observation.sensor(3)
     assert observation.sensor("strain_V") == observation.sensors[observation.channels.index("strain_V")]
+
+
+@pytest.mark.parametrize("config, match", [
+    ("rigid", r"^channels \['strain_V', 'strain_W', 'strain_V_dot', 'strain_W_dot'\] \(the default channels, "
+              r"flexarm.envs.arm_env.CHANNELS: give channels=\[...\] of this arm's\) are not sensors of this arm"),
+    ("base-physical", r"^the goal's r \(the configuration's reference.r; give goal=\(r, θ, φ\)\) = 2.0 is out of "
+                      r"range: must lie within axes.r.stroke = \[0.2, 1.9\] m"),
+])
+def test_an_environment_refusing_a_default_says_it_is_the_default(config, match):
+    # (both named channels and goal[0] as if the caller had given them: "channels [...] are not sensors of this
+    # arm", "goal[0] (r) = 2.0 is out of range")
+    pytest.importorskip("gymnasium")
+    from flexarm.envs.arm_env import ReachEnv
+
+    with pytest.raises(ParameterError, match=match):
+        ReachEnv(config)
+    with pytest.raises(ParameterError, match=r"^channels \['q'\] are not sensors"):
+        ReachEnv("rigid", channels=["r", "q"])

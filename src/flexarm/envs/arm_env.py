@@ -295,7 +295,12 @@ class ArmEnv(_gym().Env):
         self._arm_now = self._arm(None, None)
         missing = [c for c in self.channels if c not in self.arm.channels]
         if missing:
-            raise ParameterError(f"channels {missing} are not sensors of this arm (it has {', '.join(self.arm.channels)})")
+            # (channels not given: the default's strain gauges, which an arm without flexible modes lacks, were
+            # named as if the caller had asked for them)
+            given = "" if channels is not None else (" (the default channels, flexarm.envs.arm_env.CHANNELS: give "
+                                                     "channels=[...] of this arm's)")
+            raise ParameterError(f"channels {missing}{given} are not sensors of this arm (it has "
+                                 f"{', '.join(self.arm.channels)})")
         self._select = np.array([self.arm.channels.index(c) for c in self.channels], dtype=np.intp)
         self._obs_scale = np.array([CHANNEL_SCALES.get(c, 1.0) for c in self.channels])
         self._needs_qdd = any(c.startswith("accel_") for c in self.channels)
@@ -305,7 +310,10 @@ class ArmEnv(_gym().Env):
             self.nominal_goal = np.full(1, np.nan)  # (refused below)
         if self.nominal_goal.shape != (3,) or not np.all(np.isfinite(self.nominal_goal)):
             raise ParameterError(f"goal = {format_value(goal)} is invalid: must be 3 finite values (r m, θ rad, φ rad)")
-        self.arm.check_r(self.nominal_goal[0], "goal[0] (r)")  # (a goal beyond the arm's reach is a typo)
+        # (a goal beyond the arm's reach is a typo; without a goal the configuration's reference is the goal, which
+        # the message names: it said "goal[0] (r) = 2.0" to a caller who gave no goal, of base-physical)
+        self.arm.check_r(self.nominal_goal[0], "goal[0] (r)" if goal is not None else
+                         "the goal's r (the configuration's reference.r; give goal=(r, θ, φ))")
         n_obs = len(self.channels) + (3 if self.observe_goal else 0)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
