@@ -837,3 +837,19 @@ def test_an_environment_refusing_a_default_says_it_is_the_default(config, match)
         ReachEnv(config)
     with pytest.raises(ParameterError, match=r"^channels \['q'\] are not sensors"):
         ReachEnv("rigid", channels=["r", "q"])
+
+
+def test_an_episode_from_a_state_the_arm_stops_at_at_once_is_refused_at_reset():
+    # (theta_dot = 1e300 returned an observation of inf, the arm already "failed"; q11 = 10 m a tip deflection of
+    # ten times r, "diverged" at t = 0, an observation and the episode over at the first step)
+    pytest.importorskip("gymnasium")
+    from flexarm.envs.arm_env import ReachEnv
+
+    env = ReachEnv("fast", horizon=0.01)
+    for initial, match in (({"theta_dot": 1e300}, r"^initial = \{'theta_dot': 1e\+300\}: the arm stops at t = 0 "
+                                                  r"\(failed: non finite state"),
+                           ({"q11": 10.0}, r"^initial = \{'q11': 10.0\}: the arm stops at t = 0 \(diverged: ")):
+        with pytest.raises(ParameterError, match=match):
+            env.reset(seed=0, options={"initial": initial})
+    obs, _ = env.reset(seed=0, options={"initial": {"q11": 1e-3}})  # a deflection it runs from
+    assert np.all(np.isfinite(obs)) and env.arm.running

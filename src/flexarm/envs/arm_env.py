@@ -484,7 +484,8 @@ class ArmEnv(_gym().Env):
         Raises
         ------
         flexarm.errors.ParameterError
-            For an unknown option, goal or initial key, or a range that is not (low, high).
+            For an unknown option, goal or initial key, a range that is not (low, high) or leaves the parameter's
+            range, or an initial state the arm stops at at once (its integration fails or diverges at t = 0).
         """
         super().reset(seed=seed)
         options = self._check_random({} if options is None else options, "options", extra=("record",))
@@ -522,6 +523,10 @@ class ArmEnv(_gym().Env):
             arm.check_r(state[0], f"initial.{names[0]}")
         noise_seed = int(self.np_random.integers(0, 2**31 - 1))
         arm.restart(state=state, seed=noise_seed, record=record)  # (observed below, by this environment)
+        if not arm.running:  # (initial theta_dot = 1e300: an observation of inf returned, the episode over at once)
+            drawn = f"initial = {format_value(initial)}" if initial else "the configuration's initial state"
+            raise ParameterError(f"{drawn}: the arm stops at t = 0 ({arm.status}: {arm.message}); an episode "
+                                 "starts from a state it can run from")
         run = arm.run
         if arm.kernel_loop and run.resumable and run.h_next is None and run.loop.W[_W_H] > self.dt:
             # a primed first step (SteppedCompiled.prime) longer than dt: the fast step would cap it at dt, the full
