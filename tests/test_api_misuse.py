@@ -853,3 +853,16 @@ def test_an_episode_from_a_state_the_arm_stops_at_at_once_is_refused_at_reset():
             env.reset(seed=0, options={"initial": initial})
     obs, _ = env.reset(seed=0, options={"initial": {"q11": 1e-3}})  # a deflection it runs from
     assert np.all(np.isfinite(obs)) and env.arm.running
+
+
+def test_a_step_too_short_to_move_the_time_is_refused_from_the_start(parts):
+    # (dt = 1e-12 from t = 0 was taken, counted as a step and recorded, and left t = 0: the integration takes a
+    # target within 1e-12 s as reached)
+    arm = flexarm.SimulatedArm(parts[0], inputs="efforts")
+    arm.reset(record=True)
+    with pytest.raises(ParameterError, match=r"^dt = 1e-12 is out of range: must be > 0 s and finite, >= 2.2e-12 s "
+                                             r"\(a step within 1e-12 s of its end does not move t\)"):
+        arm.step([0.0, 0.0, 0.0], 1e-12)
+    assert arm.steps == 0
+    arm.step([0.0, 0.0, 0.0], 3e-12)
+    assert arm.t == 3e-12 and arm.steps == 1

@@ -264,7 +264,8 @@ def test_bad_actions_get_a_clear_error(bad, words):
 @pytest.mark.parametrize("options, words", [
     (dict(dt=1e300, horizon=1e300), r"dt = 1e\+300 is out of range: must be > 0 s and finite and <= 1000000 s"),
     (dict(dt=1e-3, horizon=1e300), r"horizon = 1e\+300 is out of range: must be >= dt = 0.001 s and <= 1e\+06 s"),
-    (dict(dt=1e-12, horizon=1e3), r"dt = 1e-12 is out of range: must be >= 2.2e-09 s with horizon = 1000 s"),
+    (dict(dt=1e-11, horizon=1e3), r"dt = 1e-11 is out of range: must be >= 2.2e-09 s with horizon = 1000 s"),
+    (dict(dt=1e-12, horizon=1e-3), r"dt = 1e-12 is out of range: must be > 0 s and finite, >= 2.2e-12 s"),
     (dict(dt=0.0), r"dt = 0.0 is out of range"),
     # a dt past the task's horizon, the horizon not given: named "horizon = None is out of range"
     (dict(dt=10.0), r"^dt = 10.0 is out of range: must be <= horizon = 1.5 s \(the task's episode length; give "

@@ -325,8 +325,12 @@ def test_a_step_is_bounded_by_the_time_a_float_resolves(base):
     with pytest.raises(ParameterError, match=r"t = 2000000.0 is out of range: .* <= 1e\+06 s"):
         arm.advance_to(2 * MAX_TIME, np.zeros(3))
     arm.advance_to(0.01, np.zeros(3))
-    with pytest.raises(ParameterError, match=r"dt = 1e-17 is out of range from t = 0.01 s: .* >= 2.2e-14 s"):
-        arm.step(np.zeros(3), 1e-17)  # 0.01 + 1e-17 == 0.01: the step would not move t
+    # 0.01 + 1e-17 == 0.01: the step would not move t; nor would 1e-13 (2.2e-14 s was allowed below t = 1 s: the
+    # integration takes a time within GRID_TOL = 1e-12 s of its target as reached, the step counted, t unchanged)
+    for dt in (1e-17, 1e-13):
+        with pytest.raises(ParameterError, match=rf"dt = {dt:g} is out of range from t = 0.01 s: .* >= 2.2e-12 s "
+                                                 r"\(a step within 1e-12 s of its end does not move t\)"):
+            arm.step(np.zeros(3), dt)
     assert STEP_RESOLUTION * 3600 < 1e-8  # after an hour a 100 MHz loop's step still passes
     arm.step(np.zeros(3), 1e-8)
     assert arm.t == pytest.approx(0.01 + 1e-8, abs=1e-16)

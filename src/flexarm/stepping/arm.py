@@ -42,7 +42,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from ..errors import ParameterError, check_array, format_value
-from ..integration import STABILITY_LIMITS, fastest_rate_of
+from ..integration import GRID_TOL, STABILITY_LIMITS, fastest_rate_of
 from ..parameters import Reference, RunConfig
 from ..parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS, RADAU
 from ..parameters.sensors import SensorSettings
@@ -135,7 +135,8 @@ def _load(config):
 
 def check_time_step(dt, t: float = 0.0, name: str = "dt") -> float:
     """Check a step dt taken from time t: > 0, finite, ending by :data:`MAX_TIME` and resolved by the time
-    reached (dt >= :data:`STEP_RESOLUTION`·(t + dt)).
+    reached (dt >= :data:`STEP_RESOLUTION`·(t + dt), and >= STEP_RESOLUTION s before t = 1 s, where the
+    integration takes a time within :data:`flexarm.integration.GRID_TOL` = 1e-12 s of its target as reached).
 
     Parameters
     ----------
@@ -156,7 +157,9 @@ def check_time_step(dt, t: float = 0.0, name: str = "dt") -> float:
     flexarm.errors.ParameterError
         Naming the parameter, its value and the range allowed at t.
     """
-    lo = STEP_RESOLUTION * t / (1 - STEP_RESOLUTION)  # dt >= STEP_RESOLUTION·(t + dt)
+    # dt >= STEP_RESOLUTION·(t + dt), and >= STEP_RESOLUTION s before t = 1 s: the integration takes a time within
+    # GRID_TOL·max(1, t) = 1e-12 s of its target as reached (dt = 1e-12 from t = 0 left t = 0, the step counted)
+    lo = STEP_RESOLUTION * max(t, 1.0) / (1 - STEP_RESOLUTION)
     hi = MAX_TIME - t
     ok = (not isinstance(dt, bool) and isinstance(dt, (int, float, np.integer, np.floating))
           and math.isfinite(dt) and dt > 0 and lo <= dt <= hi)
@@ -164,7 +167,11 @@ def check_time_step(dt, t: float = 0.0, name: str = "dt") -> float:
         where, least = "", ""
         if t:
             where = f" from t = {t:.9g} s"
-            least = f", >= {lo:.3g} s (the time reached resolves a step to 1e-4 of it)"
+        tiny = isinstance(dt, (int, float, np.integer, np.floating)) and 0 < dt < lo
+        if t or tiny:
+            why = ("the time reached resolves a step to 1e-4 of it" if t >= 1.0 else
+                   f"a step within {GRID_TOL:g} s of its end does not move t")
+            least = f", >= {lo:.3g} s ({why})"
         raise ParameterError(
             f"{name} = {format_value(dt)} is out of range{where}: must be > 0 s and finite{least} and <= {hi:.9g} s "
             f"(a stepped arm runs to t = {MAX_TIME:g} s at most, flexarm.stepping.arm.MAX_TIME: float64 times lose "
@@ -604,7 +611,8 @@ class SimulatedArm:
             :attr:`n_inputs`; None when the arm holds none (``inputs="none"``).
         dt : float
             How long they are held, s: > 0, ending by :data:`MAX_TIME` (1e6 s) and at least
-            :data:`STEP_RESOLUTION`·(t + dt) (the time reached resolves dt to 1e-4; 2.2e-12·t).
+            :data:`STEP_RESOLUTION`·(t + dt) (the time reached resolves dt to 1e-4; 2.2e-12·t), 2.2e-12 s
+            before t = 1 s (:func:`check_time_step`).
 
         Raises
         ------
