@@ -866,3 +866,17 @@ def test_a_step_too_short_to_move_the_time_is_refused_from_the_start(parts):
     assert arm.steps == 0
     arm.step([0.0, 0.0, 0.0], 3e-12)
     assert arm.t == 3e-12 and arm.steps == 1
+
+
+def test_save_names_its_formats_keyword_and_writes_each_format_once(saved_run, tmp_path):
+    # (None or 3 was "TypeError: 'NoneType' object is not iterable"; 'xml' was named "format = ('xml',)", the
+    # command line's --format; ("csv", "csv") listed timeseries.csv twice in run.json)
+    result = flexarm.load_run(saved_run)
+    for bad in (None, 3, "xml", [], ["csv", "CSV"]):
+        with pytest.raises(ParameterError, match=r"^formats = .* is invalid: must be 'csv', 'netcdf' or a list of "
+                                                 r"them \(the sample files to write\)$"):
+            result.save(tmp_path / "out", formats=bad)
+    assert not (tmp_path / "out").exists()
+    paths = result.save(tmp_path / "out", formats=("csv", "csv"))
+    assert [p.name for p in paths["data"]] == ["timeseries.csv"]
+    assert flexarm.load_run(tmp_path / "out").metadata["files"]["data"] == ["timeseries.csv"]

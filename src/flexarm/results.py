@@ -201,7 +201,7 @@ class SimulationResult:
             raise ParameterError(f"directory = {os.fspath(directory)!r} is empty: must name the run folder to write "
                                  "(e.g. 'out'; '.' for the working folder)")
         directory = Path(directory)
-        formats = (formats,) if isinstance(formats, str) else tuple(formats)
+        formats = checked_formats(formats)
         check_save_folder(directory, ["run.json"] + [TIMESERIES_FILES[f] for f in formats if f in TIMESERIES_FILES])
         # Ctrl-C held back while the files are written: one between the samples and run.json left a folder of
         # samples without the record that makes them this run's, which the next save refused to replace
@@ -311,6 +311,36 @@ class SimulationResult:
 
 #: Sample file of each ``--format``: CSV (no extra needed) and NetCDF (the ``data`` extra).
 TIMESERIES_FILES = {"csv": "timeseries.csv", "netcdf": "timeseries.nc"}
+
+
+def checked_formats(formats) -> tuple:
+    """:meth:`SimulationResult.save`'s ``formats`` as a tuple of distinct names of :data:`TIMESERIES_FILES`.
+
+    Parameters
+    ----------
+    formats : str or sequence of str
+        ``"csv"``, ``"netcdf"`` or a list of them, as the caller gave them.
+
+    Returns
+    -------
+    tuple of str
+        Each format once, in the order given.
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        Naming ``formats``, its value and the formats allowed (None or 3 was a TypeError "not iterable").
+    """
+    given = formats
+    if isinstance(formats, str):
+        formats = (formats,)
+    allowed = ", ".join(map(repr, TIMESERIES_FILES))
+    if not isinstance(formats, (list, tuple)) or not formats or not all(f in TIMESERIES_FILES for f in formats):
+        from .errors import ParameterError, format_value
+
+        raise ParameterError(f"formats = {format_value(given)} is invalid: must be {allowed} or a list of them "
+                             "(the sample files to write)")
+    return tuple(dict.fromkeys(formats))  # (("csv", "csv") wrote the file twice and listed it twice in run.json)
 
 
 def check_save_folder(directory, names) -> None:
