@@ -625,6 +625,10 @@ def test_result_table_names_an_unknown_column_and_a_bad_every(saved_run):
     with pytest.raises(ParameterError, match="columns 'thetaa' are not in the result: must be among t, r, theta"):
         result.table(columns=["thetaa"])  # (was KeyError: 'thetaa')
     lines = result.table(columns="theta").splitlines()  # one column by its name (its letters were the columns)
+    for bad in (3, [], {"theta": 1}):  # (3 was "'int' object is not iterable", [] the default columns)
+        with pytest.raises(ParameterError, match=r"^columns = .* is invalid: must be a column name, a list of them, "
+                                                 r"or None \(t and the coordinates\)$"):
+            result.table(columns=bad)
     assert lines[0].split() == ["theta", "[rad]"] and len(lines) == result.t.size + 1
     for every, match in ((0, "every = 0 is out of range"), (-1, "every = -1 is out of range"),  # -1: no rows
                          ("2", "every = '2' is invalid: must be an integer >= 1")):

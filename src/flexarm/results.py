@@ -289,12 +289,19 @@ class SimulationResult:
         Raises
         ------
         flexarm.errors.ParameterError
-            For a column the result does not have or ``every`` not an integer >= 1.
+            For a column the result does not have, ``columns`` neither a name, a non-empty list of them nor
+            None, or ``every`` not an integer >= 1.
         """
         from .errors import ParameterError, check_real
 
         if isinstance(columns, str):  # ("theta": its letters were the columns, a KeyError 'h')
             columns = [columns]
+        # (3 was "TypeError: 'int' object is not iterable", [] the default columns, shown as if asked for)
+        if columns is not None and (not isinstance(columns, (list, tuple)) or not columns):
+            from .errors import format_value
+
+            raise ParameterError(f"columns = {format_value(columns)} is invalid: must be a column name, a list of "
+                                 "them, or None (t and the coordinates)")
         columns = columns or [c for c in self.columns if c == "t" or c in self.metadata.get("coordinates", [])]
         unknown = [c for c in columns if c not in self.data]
         if unknown:  # (was a KeyError naming the first)
