@@ -708,6 +708,8 @@ def test_plan_and_verify_with_no_controller_is_refused_before_planning(tmp_path)
     (dict(observe_goal="no"), r"^observe_goal = 'no' is invalid: must be true or false"),  # was taken as true
     (dict(effort_limits="abc"), r"^effort_limits = 'abc' is invalid: must be 3 finite values > 0"),  # a ValueError
     (dict(effort_limits={"F_c": 100.0}), r"^effort_limits = \{'F_c': 100.0\} is invalid"),  # was a TypeError
+    (dict(channels={"r": 1.0}), r"^channels = \{'r': 1.0\} is invalid: must be a list of channel names"),  # its keys
+    (dict(channels=3), r"^channels = 3 is invalid: must be a list of channel names"),  # was a TypeError
 ])
 def test_an_environment_keyword_of_the_wrong_kind_is_refused_before_any_arm_is_built(kwargs, match):
     pytest.importorskip("gymnasium")

@@ -264,7 +264,9 @@ class ArmEnv(_gym().Env):
                                                 allow_inf=True,
                                                 what="end-stop impact speed that ends the episode, m/s"))
         self.randomize = self._check_random(randomize or {}, "randomize")
-        if isinstance(channels, str):  # (read letter by letter: "rr" observed the encoder r twice)
+        # (a str was read letter by letter: "rr" observed the encoder r twice; a dict by its keys, its values
+        # dropped; 3 was "TypeError: 'int' object is not iterable")
+        if channels is not None and not isinstance(channels, (list, tuple, np.ndarray)):
             raise ParameterError(f"channels = {format_value(channels)} is invalid: must be a list of channel names, "
                                  "e.g. ['r', 'theta']")
         self.channels = tuple(CHANNELS if channels is None else channels)
