@@ -886,3 +886,19 @@ def test_save_names_its_formats_keyword_and_writes_each_format_once(saved_run, t
     paths = result.save(tmp_path / "out", formats=("csv", "csv"))
     assert [p.name for p in paths["data"]] == ["timeseries.csv"]
     assert flexarm.load_run(tmp_path / "out").metadata["files"]["data"] == ["timeseries.csv"]
+
+
+def test_a_scenario_name_or_a_dict_as_the_configuration_to_merge_over_says_what_to_pass(tmp_path):
+    # (each was "AttributeError: 'str' object has no attribute 'name'")
+    from flexarm.parameters import apply_overrides, config_from_dict, load_config
+
+    toml = tmp_path / "arm.toml"
+    toml.write_text("[arm]\nEI = 900.0\n")
+    for call, what in ((lambda: apply_overrides("fast", ["arm.EI=900"]), r"apply_overrides\(config, overrides\): config"),
+                       (lambda: apply_overrides({"arm": {}}, []), r"apply_overrides\(config, overrides\): config"),
+                       (lambda: config_from_dict({"arm": {}}, base="fast"), r"config_from_dict\(data, base\): base"),
+                       (lambda: load_config(toml, base="fast"), r"config_from_dict\(data, base\): base")):
+        with pytest.raises(TypeError, match=rf"^{what} must be a RunConfig \(flexarm.load_scenario\(name\) makes "
+                                            r"one\), not (str 'fast'|dict \{'arm': \{\}\})$"):
+            call()
+    assert load_config(toml, base=flexarm.load_scenario("fast")).arm.EI == 900.0

@@ -390,6 +390,7 @@ def config_from_dict(data: Mapping[str, Any], base: RunConfig | None = None) -> 
         a violated cross-field rule.
     """
     given = _check_keys(data)
+    _require_base(base, "config_from_dict(data, base): base")
     base = default_config() if base is None else base
     # Only the sections the input touches are taken apart and validated again (a preset may touch any); the
     # others are the base's own, already validated, objects, and so is a touched section that comes out
@@ -666,12 +667,21 @@ def apply_overrides(config: RunConfig, overrides: Iterable[str]) -> RunConfig:
         On a malformed override, an unknown or ambiguous key, or an invalid
         value; the message quotes the override.
     """
+    _require_base(config, "apply_overrides(config, overrides): config")  # (before an empty list returns it)
     check_override_list(overrides)
     data: dict[str, Any] = {}
     _merge_override_items(data, overrides)
     if not data:
         return config
     return config_from_dict(data, base=config)
+
+
+def _require_base(base: Any, what: str) -> None:
+    """Refuse (TypeError saying what to pass) a configuration to merge over that is not a RunConfig or None: a
+    scenario's name or a dict was "AttributeError: 'str' object has no attribute 'name'"."""
+    if base is not None and not isinstance(base, RunConfig):
+        raise TypeError(f"{what} must be a RunConfig (flexarm.load_scenario(name) makes one), not "
+                        f"{type(base).__name__} {format_value(base)}")
 
 
 def check_override_list(overrides: Any, name: str = "overrides") -> None:
