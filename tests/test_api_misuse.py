@@ -700,7 +700,8 @@ def test_plan_and_verify_with_no_controller_is_refused_before_planning(tmp_path)
 
 
 @pytest.mark.parametrize("kwargs, match", [
-    (dict(horizon="abc"), r"^horizon = 'abc' is invalid: must be a finite number > 0 \(episode length, s\)"),  # ValueError
+    # ("abc" was a ValueError of float()'s)
+    (dict(horizon="abc"), r"^horizon = 'abc' is invalid: must be a finite number > 0 \(episode length, s\)"),
     (dict(horizon=[1.0]), r"^horizon = \[1.0\] is invalid"),                      # was a TypeError of float()'s
     (dict(horizon="1"), r"^horizon = '1' is invalid"),                            # was taken as 1 s (dt="1" refused)
     (dict(residual_fraction="0.5"), r"^residual_fraction = '0.5' is invalid: must be a finite number > 0"),
@@ -894,8 +895,9 @@ def test_a_scenario_name_or_a_dict_as_the_configuration_to_merge_over_says_what_
 
     toml = tmp_path / "arm.toml"
     toml.write_text("[arm]\nEI = 900.0\n")
-    for call, what in ((lambda: apply_overrides("fast", ["arm.EI=900"]), r"apply_overrides\(config, overrides\): config"),
-                       (lambda: apply_overrides({"arm": {}}, []), r"apply_overrides\(config, overrides\): config"),
+    overriding = r"apply_overrides\(config, overrides\): config"
+    for call, what in ((lambda: apply_overrides("fast", ["arm.EI=900"]), overriding),
+                       (lambda: apply_overrides({"arm": {}}, []), overriding),
                        (lambda: config_from_dict({"arm": {}}, base="fast"), r"config_from_dict\(data, base\): base"),
                        (lambda: load_config(toml, base="fast"), r"config_from_dict\(data, base\): base")):
         with pytest.raises(TypeError, match=rf"^{what} must be a RunConfig \(flexarm.load_scenario\(name\) makes "

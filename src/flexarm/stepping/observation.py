@@ -110,8 +110,8 @@ class Observation:
         """
         if name not in self.channels:  # (was "ValueError: tuple.index(x): x not in tuple", naming nothing)
             hint = choice_hint(name, self.channels)
-            raise ParameterError(f"sensor(name): name = {format_value(name)} is not a channel of this observation{hint} "
-                                 f"(its channels: {', '.join(self.channels)})")
+            raise ParameterError(f"sensor(name): name = {format_value(name)} is not a channel of this "
+                                 f"observation{hint} (its channels: {', '.join(self.channels)})")
         return float(self.sensors[self.channels.index(name)])
 
 
