@@ -83,6 +83,9 @@ def test_simulate_refuses_a_start_of_the_wrong_shape_or_not_finite(parts, which,
     (dict(atol=-1e-9), "atol = -1e-09 is out of range: must be >= 0"),
     (dict(max_step=0.0), r"max_step = 0.0 is out of range: must be > 0 \(inf allowed\)"),  # was one sample
     (dict(first_step=1.0), "first_step = 1.0 is out of range: must be > 0 and <= 0.01"),
+    # (was a plain ValueError "solver.method = 'rk4'", a keyword the caller never wrote)
+    (dict(method="rk4"), r"^method = 'rk4' is out of range: must be one of 'LSODA', 'BDF', 'Radau', 'RK45', 'DOP853'"),
+    (dict(method="radua"), r"^method = 'radua' is out of range: .*; did you mean 'Radau'\?$"),
 ])
 def test_simulate_refuses_tolerances_and_step_limits_out_of_range(parts, options, match):
     _, plant, controller, q0, qd0 = parts
@@ -122,6 +125,17 @@ def test_run_given_a_controller_name_says_how_to_choose_one(parts, controller):
     # (was AttributeError: 'str' object has no attribute 'linear_form', from the compiled kernel's packing)
     config = parts[0]
     with pytest.raises(TypeError, match=r"controller must be a Controller .*'controller.type=lqr'"):
+        flexarm.run(config, controller=controller)
+
+
+@pytest.mark.parametrize("controller", [3, "plant"])
+def test_run_given_something_else_as_the_controller_says_what_to_pass(parts, controller):
+    # (3 or the plant was AttributeError: 'int' object has no attribute 'linear_form', from the kernel's packing)
+    config, plant = parts[0], parts[1]
+    controller = plant if controller == "plant" else controller
+    with pytest.raises(TypeError, match=r"^run\(config, controller\): controller must be a Controller "
+                                        r"\(flexarm.build_controller\(config, plant\) makes one\) or None "
+                                        rf"\(the configuration's\), not {type(controller).__name__}"):
         flexarm.run(config, controller=controller)
 
 
@@ -612,6 +626,10 @@ def test_result_table_names_an_unknown_column_and_a_bad_every(saved_run):
     with pytest.raises(ParameterError, match="columns 'thetaa' are not in the result: must be among t, r, theta"):
         result.table(columns=["thetaa"])  # (was KeyError: 'thetaa')
     lines = result.table(columns="theta").splitlines()  # one column by its name (its letters were the columns)
+    for bad in (3, [], {"theta": 1}):  # (3 was "'int' object is not iterable", [] the default columns)
+        with pytest.raises(ParameterError, match=r"^columns = .* is invalid: must be a column name, a list of them, "
+                                                 r"or None \(t and the coordinates\)$"):
+            result.table(columns=bad)
     assert lines[0].split() == ["theta", "[rad]"] and len(lines) == result.t.size + 1
     for every, match in ((0, "every = 0 is out of range"), (-1, "every = -1 is out of range"),  # -1: no rows
                          ("2", "every = '2' is invalid: must be an integer >= 1")):
@@ -625,6 +643,10 @@ def test_save_and_run_sweep_without_a_folder_name_the_argument(saved_run):
     with pytest.raises(TypeError, match=r"save\(directory\): directory must be the path of the run folder to "
                                         "write, not NoneType"):
         flexarm.load_run(saved_run).save(None)
+    for empty in ("", " "):  # ("" was Path("."): timeseries.csv and run.json written into the working folder)
+        with pytest.raises(ParameterError, match=r"^directory = '\s*' is empty: must name the run folder to write "
+                                                 r"\(e.g. 'out'; '.' for the working folder\)"):
+            flexarm.load_run(saved_run).save(empty)
     with pytest.raises(TypeError, match=r"run_sweep\(sweep, directory\): directory must be the path of the "
                                         "results folder, not NoneType"):
         flexarm.run_sweep(Sweep("fast", grid={"arm.EI": [1000.0]}), None)
@@ -676,3 +698,210 @@ def test_plan_and_verify_with_no_controller_is_refused_before_planning(tmp_path)
     with pytest.raises(ParameterError, match=r"^controllers = \(\) is empty: give at least one controller"):
         plan_and_verify(flexarm.load_scenario("fast"), None, tmp_path / "plan", controllers=())
     assert not (tmp_path / "plan").exists()
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    # ("abc" was a ValueError of float()'s)
+    (dict(horizon="abc"), r"^horizon = 'abc' is invalid: must be a finite number > 0 \(episode length, s\)"),
+    (dict(horizon=[1.0]), r"^horizon = \[1.0\] is invalid"),                      # was a TypeError of float()'s
+    (dict(horizon="1"), r"^horizon = '1' is invalid"),                            # was taken as 1 s (dt="1" refused)
+    (dict(residual_fraction="0.5"), r"^residual_fraction = '0.5' is invalid: must be a finite number > 0"),
+    (dict(residual_fraction=None), r"^residual_fraction = None is invalid"),      # was a TypeError of '>'
+    (dict(observe_goal="no"), r"^observe_goal = 'no' is invalid: must be true or false"),  # was taken as true
+    (dict(effort_limits="abc"), r"^effort_limits = 'abc' is invalid: must be 3 finite values > 0"),  # a ValueError
+    (dict(effort_limits={"F_c": 100.0}), r"^effort_limits = \{'F_c': 100.0\} is invalid"),  # was a TypeError
+    (dict(channels={"r": 1.0}), r"^channels = \{'r': 1.0\} is invalid: must be a list of channel names"),  # its keys
+    (dict(channels=3), r"^channels = 3 is invalid: must be a list of channel names"),  # was a TypeError
+])
+def test_an_environment_keyword_of_the_wrong_kind_is_refused_before_any_arm_is_built(kwargs, match):
+    pytest.importorskip("gymnasium")
+    from flexarm.envs.arm_env import ReachEnv
+
+    with pytest.raises(ParameterError, match=match):
+        ReachEnv("fast", **kwargs)
+
+
+def test_an_environment_task_given_by_name_says_what_to_pass():
+    # (task="reach" was AttributeError: 'str' object has no attribute 'action')
+    pytest.importorskip("gymnasium")
+    from flexarm.envs.arm_env import ArmEnv
+
+    with pytest.raises(TypeError, match=r"^task must be a Task \(flexarm.envs.tasks.REACH or SETTLE, or your own\), "
+                                        "not str 'reach'"):
+        ArmEnv("fast", task="reach")
+
+
+def test_a_randomised_payload_or_ei_range_leaving_the_parameters_range_is_refused_whatever_the_draw():
+    """payload=(-1, 1) was refused only for the seeds that drew a negative mass (as "arm.mp = -0.48"), run for the
+    others; "0.1" was taken as 0.1 kg and True as 1 kg. Both ends are checked against arm.mp's and arm.EI's range."""
+    gym = pytest.importorskip("gymnasium")
+    import flexarm.envs  # noqa: F401  (registers the environments)
+
+    env = gym.make("flexarm/Reach-v0", config="fast", dt=1e-3)
+    for options, match in (({"payload": (-1.0, 1.0)}, r"^payload low = -1.0 is out of range: must be >= 0 \(arm.mp: "
+                                                      r"payload point mass at the tip of beam 2, kg\)"),
+                           ({"EI": (1.0, -1.0e3)}, "^EI = .* is invalid: must be a value or \\(low, high\\)"),
+                           ({"EI": (-1.0e3, 1.0e3)}, r"^EI low = -1000.0 is out of range: must be > 0 \(arm.EI"),
+                           ({"payload": "0.1"}, r"^payload = '0.1' is invalid: must be a value or \(low, high\)"),
+                           ({"payload": True}, r"^payload = True is invalid")):
+        for seed in (0, 1):  # (both drew a positive mass from (-1, 1): 0.27 and 0.024 kg, and ran)
+            with pytest.raises(ParameterError, match=match):
+                env.reset(seed=seed, options=options)
+    env.close()
+
+
+def test_the_vector_environments_seeds_are_checked_as_integers_at_least_zero():
+    # (seed=1.5 was "TypeError: 'float' object is not iterable", seed=-1 Gymnasium's seeding error)
+    pytest.importorskip("gymnasium")
+    from flexarm.envs.vector import ReachVectorEnv
+
+    envs = ReachVectorEnv(num_envs=2, config="fast")
+    for seed, match in ((1.5, r"^seed = 1.5 is invalid: must be None, an integer >= 0 \(arm i gets seed \+ i\) or a "
+                              r"list of 2 \(one per arm\)"), (True, "^seed = True is invalid"),
+                        (-1, "^seed = -1 is invalid: must be an integer >= 0"), ([3, -1], "^seed = -1 is invalid")):
+        with pytest.raises(ParameterError, match=match):
+            envs.reset(seed=seed)
+    envs.close()
+
+
+def test_a_fixed_step_given_as_a_numpy_number_is_taken_as_horizon_and_dt_are(parts):
+    # (np.float32(1e-3) was refused as "fixed_step = 0.0010000000474974513 is out of range: must be > 0 s")
+    config = parts[0]
+    arm = flexarm.SimulatedArm(config, fixed_step=np.float32(1e-3), horizon=np.float32(0.1))
+    assert arm.fixed_step == pytest.approx(1e-3, rel=1e-7) and type(arm.fixed_step) is float
+    for bad in (np.bool_(True), "1e-3", np.float64(np.nan)):
+        with pytest.raises(ParameterError, match="^fixed_step = .* is out of range: must be > 0 s and finite, or None"):
+            flexarm.SimulatedArm(config, fixed_step=bad)
+
+
+def test_a_saved_states_x_is_read_only_as_set_state_ignores_it(parts):
+    # (state.x[0] = 1.5 was allowed and set_state then restored the saved r = 1 m, silently; the message proposes
+    # the way to start from changed coordinates)
+    arm = flexarm.SimulatedArm(parts[0], inputs="efforts")
+    state = arm.get_state()
+    with pytest.raises(ValueError, match="read-only"):
+        state.x[0] = 1.5
+    x = state.x[:2 * arm.dof].copy()
+    x[0] = 1.5
+    arm.reset(state=x)
+    assert arm.observe().q[0] == 1.5
+    arm.set_state(state)
+    assert arm.observe().q[0] == state.x[0] == parts[3][0]
+
+
+def test_a_result_column_misspelt_or_asked_for_as_a_list_says_what_to_write(saved_run):
+    result = flexarm.load_run(saved_run)
+    with pytest.raises(KeyError, match=r"no column 'tipx'; did you mean 'tip_x'\?; columns are: t, r, theta"):
+        result["tipx"]
+    with pytest.raises(KeyError, match=r"no column 0; columns are: t, r"):  # (no hint for what is not a name)
+        result[0]
+    # (was "TypeError: unhashable type: 'list'", from the dict of columns)
+    with pytest.raises(TypeError, match=r"^result\[name\] takes one column name \(a str\), not list \['r', 'theta'\]; "
+                                        r"several columns: \[result\[c\] for c in names\], or result.table"):
+        result[["r", "theta"]]
+    assert [result[c].size for c in ("r", "theta")] == [result.t.size] * 2  # what the message proposes
+
+
+def test_a_stepped_results_goal_is_checked_as_three_finite_numbers_within_reach(parts):
+    # (goal="x" or (1, 0) was a ValueError of NumPy's from the tip columns, (nan, 0, 0) a result of NaN tip errors)
+    arm = flexarm.SimulatedArm(parts[0], inputs="efforts")
+    arm.reset(record=True)
+    arm.step([0.0, 0.0, 0.0], 0.002)
+    for goal, match in (("x", r"^goal = 'x' is invalid: must be 3 finite numbers \(r m, θ rad, φ rad\)"),
+                        ((1.0, 0.0), r"^goal of shape \(2,\) is invalid: must be shape \(3,\)"),
+                        ((np.nan, 0.0, 0.0), r"^goal = \[nan, 0.0, 0.0\] is invalid"),
+                        ((9.0, 0.0, 0.0), r"^goal\[0\] \(r\) = 9.0 is out of range: must be > 0 and <= arm.L2 = 2 m")):
+        with pytest.raises(ParameterError, match=match):
+            arm.result(goal=goal)
+    given = arm.result(goal=list(arm.config_reference())).metadata["tip_goal"]  # a list, as the default's tuple
+    assert given == arm.result().metadata["tip_goal"]
+    assert arm.result(goal=[1, 0, 0]).metadata["tip_goal"] == pytest.approx([parts[1].arm.L1 + 1.0, 0.0, 0.0])
+
+
+def test_an_observations_sensor_of_an_unknown_name_names_the_closest_channel(parts):
+    # (was "ValueError: tuple.index(x): x not in tuple")
+    observation = flexarm.SimulatedArm(parts[0], inputs="efforts").observe()
+    with pytest.raises(ParameterError, match=r"^sensor\(name\): name = 'strain_v' is not a channel of this "
+                                             r"observation; did you mean 'strain_V'\? \(its channels: r, theta, phi"):
+        observation.sensor("strain_v")
+    with pytest.raises(ParameterError, match=r"^sensor\(name\): name = 3 is not a channel"):
+        observation.sensor(3)
+    assert observation.sensor("strain_V") == observation.sensors[observation.channels.index("strain_V")]
+
+
+@pytest.mark.parametrize("config, match", [
+    ("rigid", r"^channels \['strain_V', 'strain_W', 'strain_V_dot', 'strain_W_dot'\] \(the default channels, "
+              r"flexarm.envs.arm_env.CHANNELS: give channels=\[...\] of this arm's\) are not sensors of this arm"),
+    ("base-physical", r"^the goal's r \(the configuration's reference.r; give goal=\(r, θ, φ\)\) = 2.0 is out of "
+                      r"range: must lie within axes.r.stroke = \[0.2, 1.9\] m"),
+])
+def test_an_environment_refusing_a_default_says_it_is_the_default(config, match):
+    # (both named channels and goal[0] as if the caller had given them: "channels [...] are not sensors of this
+    # arm", "goal[0] (r) = 2.0 is out of range")
+    pytest.importorskip("gymnasium")
+    from flexarm.envs.arm_env import ReachEnv
+
+    with pytest.raises(ParameterError, match=match):
+        ReachEnv(config)
+    with pytest.raises(ParameterError, match=r"^channels \['q'\] are not sensors"):
+        ReachEnv("rigid", channels=["r", "q"])
+
+
+def test_an_episode_from_a_state_the_arm_stops_at_at_once_is_refused_at_reset():
+    # (theta_dot = 1e300 returned an observation of inf, the arm already "failed"; q11 = 10 m a tip deflection of
+    # ten times r, "diverged" at t = 0, an observation and the episode over at the first step)
+    pytest.importorskip("gymnasium")
+    from flexarm.envs.arm_env import ReachEnv
+
+    env = ReachEnv("fast", horizon=0.01)
+    for initial, match in (({"theta_dot": 1e300}, r"^initial = \{'theta_dot': 1e\+300\}: the arm stops at t = 0 "
+                                                  r"\(failed: non finite state"),
+                           ({"q11": 10.0}, r"^initial = \{'q11': 10.0\}: the arm stops at t = 0 \(diverged: ")):
+        with pytest.raises(ParameterError, match=match):
+            env.reset(seed=0, options={"initial": initial})
+    obs, _ = env.reset(seed=0, options={"initial": {"q11": 1e-3}})  # a deflection it runs from
+    assert np.all(np.isfinite(obs)) and env.arm.running
+
+
+def test_a_step_too_short_to_move_the_time_is_refused_from_the_start(parts):
+    # (dt = 1e-12 from t = 0 was taken, counted as a step and recorded, and left t = 0: the integration takes a
+    # target within 1e-12 s as reached)
+    arm = flexarm.SimulatedArm(parts[0], inputs="efforts")
+    arm.reset(record=True)
+    with pytest.raises(ParameterError, match=r"^dt = 1e-12 is out of range: must be > 0 s and finite, >= 2.2e-12 s "
+                                             r"\(a step within 1e-12 s of its end does not move t\)"):
+        arm.step([0.0, 0.0, 0.0], 1e-12)
+    assert arm.steps == 0
+    arm.step([0.0, 0.0, 0.0], 3e-12)
+    assert arm.t == 3e-12 and arm.steps == 1
+
+
+def test_save_names_its_formats_keyword_and_writes_each_format_once(saved_run, tmp_path):
+    # (None or 3 was "TypeError: 'NoneType' object is not iterable"; 'xml' was named "format = ('xml',)", the
+    # command line's --format; ("csv", "csv") listed timeseries.csv twice in run.json)
+    result = flexarm.load_run(saved_run)
+    for bad in (None, 3, "xml", [], ["csv", "CSV"]):
+        with pytest.raises(ParameterError, match=r"^formats = .* is invalid: must be 'csv', 'netcdf' or a list of "
+                                                 r"them \(the sample files to write\)$"):
+            result.save(tmp_path / "out", formats=bad)
+    assert not (tmp_path / "out").exists()
+    paths = result.save(tmp_path / "out", formats=("csv", "csv"))
+    assert [p.name for p in paths["data"]] == ["timeseries.csv"]
+    assert flexarm.load_run(tmp_path / "out").metadata["files"]["data"] == ["timeseries.csv"]
+
+
+def test_a_scenario_name_or_a_dict_as_the_configuration_to_merge_over_says_what_to_pass(tmp_path):
+    # (each was "AttributeError: 'str' object has no attribute 'name'")
+    from flexarm.parameters import apply_overrides, config_from_dict, load_config
+
+    toml = tmp_path / "arm.toml"
+    toml.write_text("[arm]\nEI = 900.0\n")
+    overriding = r"apply_overrides\(config, overrides\): config"
+    for call, what in ((lambda: apply_overrides("fast", ["arm.EI=900"]), overriding),
+                       (lambda: apply_overrides({"arm": {}}, []), overriding),
+                       (lambda: config_from_dict({"arm": {}}, base="fast"), r"config_from_dict\(data, base\): base"),
+                       (lambda: load_config(toml, base="fast"), r"config_from_dict\(data, base\): base")):
+        with pytest.raises(TypeError, match=rf"^{what} must be a RunConfig \(flexarm.load_scenario\(name\) makes "
+                                            r"one\), not (str 'fast'|dict \{'arm': \{\}\})$"):
+            call()
+    assert load_config(toml, base=flexarm.load_scenario("fast")).arm.EI == 900.0

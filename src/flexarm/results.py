@@ -114,7 +114,13 @@ class SimulationResult:
         try:
             return self.data[name]
         except KeyError:
-            raise KeyError(f"no column {name!r}; columns are: {', '.join(self.data)}") from None
+            from .errors import closest_name, did_you_mean
+
+            hint = did_you_mean(closest_name(name, self.data)) if isinstance(name, str) else ""  # ('R', 'tipx')
+            raise KeyError(f"no column {name!r}{hint}; columns are: {', '.join(self.data)}") from None
+        except TypeError:  # (a list of names or a slice was "unhashable type: 'list'")
+            raise TypeError(f"result[name] takes one column name (a str), not {type(name).__name__} {name!r:.60}; "
+                            "several columns: [result[c] for c in names], or result.table(columns=names)") from None
 
     def final(self) -> dict:
         """Last sample of every column.
@@ -189,8 +195,13 @@ class SimulationResult:
         if not isinstance(directory, (str, os.PathLike)):  # (None: a TypeError of pathlib's, naming no argument)
             raise TypeError(f"save(directory): directory must be the path of the run folder to write, not "
                             f"{type(directory).__name__} {directory!r:.60}")
+        if not os.fspath(directory).strip():  # ("" is Path("."): the samples and run.json went into the working folder)
+            from .errors import ParameterError
+
+            raise ParameterError(f"directory = {os.fspath(directory)!r} is empty: must name the run folder to write "
+                                 "(e.g. 'out'; '.' for the working folder)")
         directory = Path(directory)
-        formats = (formats,) if isinstance(formats, str) else tuple(formats)
+        formats = checked_formats(formats)
         check_save_folder(directory, ["run.json"] + [TIMESERIES_FILES[f] for f in formats if f in TIMESERIES_FILES])
         # Ctrl-C held back while the files are written: one between the samples and run.json left a folder of
         # samples without the record that makes them this run's, which the next save refused to replace
@@ -278,12 +289,19 @@ class SimulationResult:
         Raises
         ------
         flexarm.errors.ParameterError
-            For a column the result does not have or ``every`` not an integer >= 1.
+            For a column the result does not have, ``columns`` neither a name, a non-empty list of them nor
+            None, or ``every`` not an integer >= 1.
         """
         from .errors import ParameterError, check_real
 
         if isinstance(columns, str):  # ("theta": its letters were the columns, a KeyError 'h')
             columns = [columns]
+        # (3 was "TypeError: 'int' object is not iterable", [] the default columns, shown as if asked for)
+        if columns is not None and (not isinstance(columns, (list, tuple)) or not columns):
+            from .errors import format_value
+
+            raise ParameterError(f"columns = {format_value(columns)} is invalid: must be a column name, a list of "
+                                 "them, or None (t and the coordinates)")
         columns = columns or [c for c in self.columns if c == "t" or c in self.metadata.get("coordinates", [])]
         unknown = [c for c in columns if c not in self.data]
         if unknown:  # (was a KeyError naming the first)
@@ -300,6 +318,36 @@ class SimulationResult:
 
 #: Sample file of each ``--format``: CSV (no extra needed) and NetCDF (the ``data`` extra).
 TIMESERIES_FILES = {"csv": "timeseries.csv", "netcdf": "timeseries.nc"}
+
+
+def checked_formats(formats) -> tuple:
+    """:meth:`SimulationResult.save`'s ``formats`` as a tuple of distinct names of :data:`TIMESERIES_FILES`.
+
+    Parameters
+    ----------
+    formats : str or sequence of str
+        ``"csv"``, ``"netcdf"`` or a list of them, as the caller gave them.
+
+    Returns
+    -------
+    tuple of str
+        Each format once, in the order given.
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        Naming ``formats``, its value and the formats allowed (None or 3 was a TypeError "not iterable").
+    """
+    given = formats
+    if isinstance(formats, str):
+        formats = (formats,)
+    allowed = ", ".join(map(repr, TIMESERIES_FILES))
+    if not isinstance(formats, (list, tuple)) or not formats or not all(f in TIMESERIES_FILES for f in formats):
+        from .errors import ParameterError, format_value
+
+        raise ParameterError(f"formats = {format_value(given)} is invalid: must be {allowed} or a list of them "
+                             "(the sample files to write)")
+    return tuple(dict.fromkeys(formats))  # (("csv", "csv") wrote the file twice and listed it twice in run.json)
 
 
 def check_save_folder(directory, names) -> None:

@@ -34,7 +34,7 @@ import numpy as np
 from ..compiled._layout import ADV_FINISHED as _FINISHED
 from ..compiled._layout import W_H as _W_H
 from ..errors import ParameterError, check_real, format_value
-from ..parameters import apply_overrides, check_override_list
+from ..parameters import PARAMETER_BOUNDS, PARAMETER_DOCS, apply_overrides, check_override_list
 from ..stepping import SimulatedArm
 from ..stepping.arm import MAX_TIME, STEP_RESOLUTION, _load, check_time_step
 from ..stepping.integration import KernelReplay
@@ -89,6 +89,29 @@ def checked_actions(action, shape: tuple, allowed: str, names: str) -> np.ndarra
         bad = np.flatnonzero(~np.all(np.isfinite(a), axis=1)).tolist()
         raise ParameterError(f"actions of arms {bad} are not finite (NaN or inf)")
     return _minimum(_maximum(a, -1.0), 1.0)
+
+
+def _is_real(value) -> bool:
+    """Whether ``value`` is one real number (not a bool, a string or a complex)."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:  # (a NumPy 0-d array, as float() takes it)
+        return value.dtype.kind in "iuf"
+    return not isinstance(value, (bool, np.bool_)) and isinstance(value, (int, float, np.integer, np.floating))
+
+
+def _check_bounds(name: str, value: float, parameter: str) -> None:
+    """Refuse (ParameterError, naming ``name``) a drawn value outside the range of the dotted ``parameter``."""
+    lo, lo_open, hi, hi_open, allow_inf = PARAMETER_BOUNDS[parameter]
+    unit, description, _ = PARAMETER_DOCS[parameter]
+    check_real(name, value, lo=lo, lo_open=lo_open, hi=hi, hi_open=hi_open, allow_inf=allow_inf,
+               what=f"{parameter}: {description}" + (f", {unit}" if unit else ""))
+
+
+def _real_array(value) -> bool:
+    """Whether ``value`` is an array-like of real numbers (not strings, booleans, complex, dicts or objects)."""
+    try:
+        return np.asarray(value).dtype.kind in "iuf"
+    except (TypeError, ValueError):  # (a ragged list)
+        return False
 
 
 def _clip(v: float) -> float:
@@ -176,6 +199,10 @@ class ArmEnv(_gym().Env):
             raise ParameterError(f"render_mode = {format_value(render_mode)}: flexarm's environments do not render "
                                  "(record the run and use flexarm animate or flexarm view)")
         self.render_mode = None
+        # input validation of what the caller passed (not a plug-in's interface): a task is a Task
+        if not isinstance(task, Task):  # (task="reach" was AttributeError: 'str' object has no attribute 'action')
+            raise TypeError(f"task must be a Task (flexarm.envs.tasks.REACH or SETTLE, or your own), not "
+                            f"{type(task).__name__} {format_value(task)}")
         self.task = task
         base = _load(config if config is not None else task.config)
         check_override_list(overrides)
@@ -193,6 +220,8 @@ class ArmEnv(_gym().Env):
         if self.action_mode not in ("efforts", "residual"):
             raise ParameterError(f"action = {format_value(action)} is out of range: must be 'efforts' or 'residual'")
         self.dt = check_time_step(dt)  # (> 0, finite, <= MAX_TIME)
+        if horizon is not None:  # ("abc" was a ValueError of float()'s, [1.0] a TypeError, "1" taken as 1 s)
+            check_real("horizon", horizon, lo=0.0, lo_open=True, what="episode length, s")
         self.horizon = float(task.horizon if horizon is None else horizon)
         if horizon is None and not self.dt <= self.horizon:  # (was "horizon = None is out of range")
             raise ParameterError(f"dt = {format_value(dt)} is out of range: must be <= horizon = {self.horizon:g} s "
@@ -206,13 +235,16 @@ class ArmEnv(_gym().Env):
                                  f"{self.horizon:g} s (the times k·dt up to the horizon resolve a step to 1e-4 of it)")
         self.max_steps = int(round(self.horizon / self.dt))
         limits = np.asarray(self.base_config.limits.u_max(), dtype=float)
-        fallback = np.asarray(EFFORT_LIMITS if effort_limits is None else effort_limits, dtype=float)
+        fallback = np.full(1, np.nan)  # (refused below: "abc" was a ValueError of NumPy's, a dict a TypeError)
+        if effort_limits is None or _real_array(effort_limits):
+            fallback = np.asarray(EFFORT_LIMITS if effort_limits is None else effort_limits, dtype=float)
         if fallback.shape != (3,) or not np.all((fallback > 0) & np.isfinite(fallback)):
             raise ParameterError(f"effort_limits = {format_value(effort_limits)} is invalid: must be 3 finite "
                                  "values > 0 (N, N·m, N·m)")
         self.u_max = np.where(np.isfinite(limits), limits, fallback)
-        if not (residual_fraction > 0 and math.isfinite(residual_fraction)):
-            raise ParameterError(f"residual_fraction = {format_value(residual_fraction)} is out of range: must be > 0")
+        # (a str or None was a TypeError of '>')
+        check_real("residual_fraction", residual_fraction, lo=0.0, lo_open=True,
+                   what="residual actions' fraction of u_max")
         self.scale = self.u_max * (float(residual_fraction) if self.action_mode == "residual" else 1.0)
         weights = dict(task.weights)
         if reward_weights is not None and not isinstance(reward_weights, dict):  # (a tuple's values read as keys)
@@ -232,7 +264,9 @@ class ArmEnv(_gym().Env):
                                                 allow_inf=True,
                                                 what="end-stop impact speed that ends the episode, m/s"))
         self.randomize = self._check_random(randomize or {}, "randomize")
-        if isinstance(channels, str):  # (read letter by letter: "rr" observed the encoder r twice)
+        # (a str was read letter by letter: "rr" observed the encoder r twice; a dict by its keys, its values
+        # dropped; 3 was "TypeError: 'int' object is not iterable")
+        if channels is not None and not isinstance(channels, (list, tuple, np.ndarray)):
             raise ParameterError(f"channels = {format_value(channels)} is invalid: must be a list of channel names, "
                                  "e.g. ['r', 'theta']")
         self.channels = tuple(CHANNELS if channels is None else channels)
@@ -242,6 +276,8 @@ class ArmEnv(_gym().Env):
         twice = next((c for k, c in enumerate(self.channels) if c in self.channels[:k]), None)
         if twice is not None:
             raise ParameterError(f"channels: {twice!r} is given twice")
+        if not isinstance(observe_goal, (bool, np.bool_)):  # ("no" or None was taken as true or false silently)
+            raise ParameterError(f"observe_goal = {format_value(observe_goal)} is invalid: must be true or false")
         self.observe_goal = bool(observe_goal)
         self.sensor_spec = sensors
         if fixed_substeps is not None and (isinstance(fixed_substeps, bool) or not isinstance(
@@ -261,7 +297,12 @@ class ArmEnv(_gym().Env):
         self._arm_now = self._arm(None, None)
         missing = [c for c in self.channels if c not in self.arm.channels]
         if missing:
-            raise ParameterError(f"channels {missing} are not sensors of this arm (it has {', '.join(self.arm.channels)})")
+            # (channels not given: the default's strain gauges, which an arm without flexible modes lacks, were
+            # named as if the caller had asked for them)
+            given = "" if channels is not None else (" (the default channels, flexarm.envs.arm_env.CHANNELS: give "
+                                                     "channels=[...] of this arm's)")
+            raise ParameterError(f"channels {missing}{given} are not sensors of this arm (it has "
+                                 f"{', '.join(self.arm.channels)})")
         self._select = np.array([self.arm.channels.index(c) for c in self.channels], dtype=np.intp)
         self._obs_scale = np.array([CHANNEL_SCALES.get(c, 1.0) for c in self.channels])
         self._needs_qdd = any(c.startswith("accel_") for c in self.channels)
@@ -271,7 +312,10 @@ class ArmEnv(_gym().Env):
             self.nominal_goal = np.full(1, np.nan)  # (refused below)
         if self.nominal_goal.shape != (3,) or not np.all(np.isfinite(self.nominal_goal)):
             raise ParameterError(f"goal = {format_value(goal)} is invalid: must be 3 finite values (r m, θ rad, φ rad)")
-        self.arm.check_r(self.nominal_goal[0], "goal[0] (r)")  # (a goal beyond the arm's reach is a typo)
+        # (a goal beyond the arm's reach is a typo; without a goal the configuration's reference is the goal, which
+        # the message names: it said "goal[0] (r) = 2.0" to a caller who gave no goal, of base-physical)
+        self.arm.check_r(self.nominal_goal[0], "goal[0] (r)" if goal is not None else
+                         "the goal's r (the configuration's reference.r; give goal=(r, θ, φ))")
         n_obs = len(self.channels) + (3 if self.observe_goal else 0)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
@@ -396,23 +440,26 @@ class ArmEnv(_gym().Env):
                                  "-> a value or (low, high)")
         return dict(spec)
 
-    def _draw(self, value, name):
-        """A value, or a uniform draw from a (low, high) range, from the environment's generator."""
+    def _draw(self, value, name, parameter=None):
+        """A value, or a uniform draw from a (low, high) range, from the environment's generator; with
+        ``parameter`` (the dotted parameter drawn, e.g. ``"arm.mp"``) the value or both ends of the range within
+        that parameter's range (a range leaving it would be refused only for some draws, some seeds)."""
         if isinstance(value, (tuple, list)) and len(value) == 2:
-            try:
-                lo, hi = float(value[0]), float(value[1])
-            except (TypeError, ValueError):  # ("a", 1): a ValueError of float()'s
-                lo = hi = math.nan
+            lo, hi = (float(v) if _is_real(v) else math.nan for v in value)  # ("a", 1), True: not numbers
             if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):  # (high < low: said as such)
                 raise ParameterError(f"{name} = {format_value(value)} is invalid: must be a value or (low, high) of "
                                      "finite numbers, low <= high")
+            if parameter is not None:
+                _check_bounds(f"{name} low", lo, parameter)
+                _check_bounds(f"{name} high", hi, parameter)
             return float(self.np_random.uniform(lo, hi))
-        try:
-            v = float(value)
-        except (TypeError, ValueError):
-            raise ParameterError(f"{name} = {format_value(value)} is invalid: must be a value or (low, high)") from None
+        if not _is_real(value):  # ("0.1" was taken as 0.1 kg, True as 1 kg)
+            raise ParameterError(f"{name} = {format_value(value)} is invalid: must be a value or (low, high)")
+        v = float(value)
         if not math.isfinite(v):
             raise ParameterError(f"{name} = {format_value(value)} is not finite")
+        if parameter is not None:
+            _check_bounds(name, v, parameter)
         return v
 
     # ------------------------------------------------------------------ Gymnasium
@@ -439,7 +486,8 @@ class ArmEnv(_gym().Env):
         Raises
         ------
         flexarm.errors.ParameterError
-            For an unknown option, goal or initial key, or a range that is not (low, high).
+            For an unknown option, goal or initial key, a range that is not (low, high) or leaves the parameter's
+            range, or an initial state the arm stops at at once (its integration fails or diverges at t = 0).
         """
         super().reset(seed=seed)
         options = self._check_random({} if options is None else options, "options", extra=("record",))
@@ -449,8 +497,8 @@ class ArmEnv(_gym().Env):
             raise ParameterError(f"options record = {format_value(record)} is invalid: must be true or false")
         spec = dict(self.randomize)
         spec.update(options)  # (checked above, with its keys)
-        payload = None if spec.get("payload") is None else self._draw(spec["payload"], "payload")
-        EI = None if spec.get("EI") is None else self._draw(spec["EI"], "EI")
+        payload = None if spec.get("payload") is None else self._draw(spec["payload"], "payload", "arm.mp")
+        EI = None if spec.get("EI") is None else self._draw(spec["EI"], "EI", "arm.EI")
         self.arm = arm = self._arm(payload, EI)  # (the last episode's bookkeeping brought up to date first)
         goal = self.nominal_goal.copy()
         for k, value in self._check_keys(spec.get("goal"), "goal").items():
@@ -477,6 +525,10 @@ class ArmEnv(_gym().Env):
             arm.check_r(state[0], f"initial.{names[0]}")
         noise_seed = int(self.np_random.integers(0, 2**31 - 1))
         arm.restart(state=state, seed=noise_seed, record=record)  # (observed below, by this environment)
+        if not arm.running:  # (initial theta_dot = 1e300: an observation of inf returned, the episode over at once)
+            drawn = f"initial = {format_value(initial)}" if initial else "the configuration's initial state"
+            raise ParameterError(f"{drawn}: the arm stops at t = 0 ({arm.status}: {arm.message}); an episode "
+                                 "starts from a state it can run from")
         run = arm.run
         if arm.kernel_loop and run.resumable and run.h_next is None and run.loop.W[_W_H] > self.dt:
             # a primed first step (SteppedCompiled.prime) longer than dt: the fast step would cap it at dt, the full

@@ -41,8 +41,8 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from ..errors import ParameterError, format_value
-from ..integration import STABILITY_LIMITS, fastest_rate_of
+from ..errors import ParameterError, check_array, format_value
+from ..integration import GRID_TOL, STABILITY_LIMITS, fastest_rate_of
 from ..parameters import Reference, RunConfig
 from ..parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS, RADAU
 from ..parameters.sensors import SensorSettings
@@ -102,7 +102,9 @@ class ArmState:
     t : float
         The time, s.
     x : ndarray
-        The closed loop's state [q, q̇, z] (m, rad; m/s, rad/s; the controller's states).
+        The closed loop's state [q, q̇, z] (m, rad; m/s, rad/s; the controller's states), read-only (a state
+        restores as it was saved; to start from changed coordinates and rates: ``reset(state=x[:2·dof])`` of a
+        changed copy).
 
     Notes
     -----
@@ -133,7 +135,8 @@ def _load(config):
 
 def check_time_step(dt, t: float = 0.0, name: str = "dt") -> float:
     """Check a step dt taken from time t: > 0, finite, ending by :data:`MAX_TIME` and resolved by the time
-    reached (dt >= :data:`STEP_RESOLUTION`·(t + dt)).
+    reached (dt >= :data:`STEP_RESOLUTION`·(t + dt), and >= STEP_RESOLUTION s before t = 1 s, where the
+    integration takes a time within :data:`flexarm.integration.GRID_TOL` = 1e-12 s of its target as reached).
 
     Parameters
     ----------
@@ -154,7 +157,9 @@ def check_time_step(dt, t: float = 0.0, name: str = "dt") -> float:
     flexarm.errors.ParameterError
         Naming the parameter, its value and the range allowed at t.
     """
-    lo = STEP_RESOLUTION * t / (1 - STEP_RESOLUTION)  # dt >= STEP_RESOLUTION·(t + dt)
+    # dt >= STEP_RESOLUTION·(t + dt), and >= STEP_RESOLUTION s before t = 1 s: the integration takes a time within
+    # GRID_TOL·max(1, t) = 1e-12 s of its target as reached (dt = 1e-12 from t = 0 left t = 0, the step counted)
+    lo = STEP_RESOLUTION * max(t, 1.0) / (1 - STEP_RESOLUTION)
     hi = MAX_TIME - t
     ok = (not isinstance(dt, bool) and isinstance(dt, (int, float, np.integer, np.floating))
           and math.isfinite(dt) and dt > 0 and lo <= dt <= hi)
@@ -162,7 +167,11 @@ def check_time_step(dt, t: float = 0.0, name: str = "dt") -> float:
         where, least = "", ""
         if t:
             where = f" from t = {t:.9g} s"
-            least = f", >= {lo:.3g} s (the time reached resolves a step to 1e-4 of it)"
+        tiny = isinstance(dt, (int, float, np.integer, np.floating)) and 0 < dt < lo
+        if t or tiny:
+            why = ("the time reached resolves a step to 1e-4 of it" if t >= 1.0 else
+                   f"a step within {GRID_TOL:g} s of its end does not move t")
+            least = f", >= {lo:.3g} s ({why})"
         raise ParameterError(
             f"{name} = {format_value(dt)} is out of range{where}: must be > 0 s and finite{least} and <= {hi:.9g} s "
             f"(a stepped arm runs to t = {MAX_TIME:g} s at most, flexarm.stepping.arm.MAX_TIME: float64 times lose "
@@ -291,7 +300,10 @@ class SimulatedArm:
             # stepped arm takes SciPy's Radau on the compiled right-hand side, the method asked for
             self.backend = "compiled-rhs"
         if fixed_step is not None:
-            if isinstance(fixed_step, bool) or not isinstance(fixed_step, (int, float)) or not (
+            # (a NumPy float, np.float32(1e-3) of an array of steps, was refused as "0.0010000000474974513 is out of
+            # range: must be > 0 s and finite", while horizon and dt take NumPy numbers)
+            if isinstance(fixed_step, (bool, np.bool_)) or not isinstance(
+                    fixed_step, (int, float, np.integer, np.floating)) or not (
                     fixed_step > 0 and math.isfinite(fixed_step)):
                 raise ParameterError(f"fixed_step = {format_value(fixed_step)} is out of range: must be > 0 s and "
                                      "finite, or None (adaptive steps)")
@@ -599,7 +611,8 @@ class SimulatedArm:
             :attr:`n_inputs`; None when the arm holds none (``inputs="none"``).
         dt : float
             How long they are held, s: > 0, ending by :data:`MAX_TIME` (1e6 s) and at least
-            :data:`STEP_RESOLUTION`·(t + dt) (the time reached resolves dt to 1e-4; 2.2e-12·t).
+            :data:`STEP_RESOLUTION`·(t + dt) (the time reached resolves dt to 1e-4; 2.2e-12·t), 2.2e-12 s
+            before t = 1 s (:func:`check_time_step`).
 
         Raises
         ------
@@ -899,10 +912,14 @@ class SimulatedArm:
         Raises
         ------
         flexarm.errors.ParameterError
-            If the steps were not recorded (``reset(record=True)`` first).
+            If the steps were not recorded (``reset(record=True)`` first), or for a goal that is not 3 finite
+            numbers or whose r is outside the model's range (:meth:`check_r`).
         """
         if self._record is None:
             raise ParameterError("result() needs the steps recorded: reset(record=True) first")
+        if goal is not None:  # ("x" or (1, 0) was a ValueError of NumPy's in the tip columns, NaN a NaN tip goal)
+            goal = check_array("goal", goal, 3, what="r m, θ rad, φ rad")
+            self.check_r(goal[0], "goal[0] (r)")
         t = np.array([t for t, _ in self._record])
         X = np.array([x for _, x in self._record]).reshape(len(t), -1)
         run = self.run
@@ -996,7 +1013,11 @@ class SimulatedArm:
         arm = {"steps": self.steps, "largest": self._largest, "status": self._status, "message": self._message,
                "warned": self._warned, "seed": self.seed, "dof": self.dof,
                "record": None if self._record is None else list(self._record)}
-        return ArmState(t=float(self.run.t), x=self.run.x.copy(), _run=self.run.snapshot(), _holders=saved, _arm=arm,
+        x = self.run.x.copy()
+        # read-only: the state restores from its bookkeeping, not from x, so an edited x (state.x[0] = 1.5) would
+        # be ignored by set_state silently; to start from edited coordinates: reset(state=x[:2·dof] edited)
+        x.flags.writeable = False
+        return ArmState(t=float(self.run.t), x=x, _run=self.run.snapshot(), _holders=saved, _arm=arm,
                         _owner=self._identity)
 
     def _check_own(self, state) -> None:
