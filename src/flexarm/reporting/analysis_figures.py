@@ -138,7 +138,7 @@ def _log_axis(axis, values) -> None:
     set_limits(10.0**low, 10.0**high)
     set_scale("log")
     stride = max(1, math.ceil((high - low) / 8))
-    axis.set_major_locator(FixedLocator(10.0 ** np.arange(low, high + 1, stride)))
+    axis.set_major_locator(FixedLocator((10.0 ** np.arange(low, high + 1, stride)).tolist()))
     axis.set_minor_locator(NullLocator())
 
 
