@@ -531,11 +531,13 @@ class HybridIntegration:
         self.t = t_k
         self.updates += 1
         self.k_next += 1
-        self._after_jump(t_k)
+        self._after_jump(t_k, held=True)
 
-    def _after_jump(self, t):
-        """The events' :meth:`~flexarm.events.StateEvent.after_jump` at t, after the state jumped to self.x."""
-        changed = False
+    def _after_jump(self, t, held=False):
+        """The events' :meth:`~flexarm.events.StateEvent.after_jump` at t, after the state jumped to self.x; after a
+        sampled controller's update (``held``: its output held from t on), the axes that output stops first
+        (:meth:`_stop_held`)."""
+        changed = held and self._stop_held(t)
         for i, ev in enumerate(self.event_list):
             action = ev.after_jump(t, self.x.copy(), self.context)
             if action is None:
@@ -550,6 +552,43 @@ class HybridIntegration:
         if changed:
             self.restarts += 1
             self._record_modes(t)
+
+    def _stop_held(self, t) -> bool:
+        """Stop the axes whose drive locks with the input held from t on (the plant's ``held_stops``: a moving
+        axis whose leadscrew's held input jumped to u = 0): their rates drop to zero, an impulsive stop recorded
+        as ``screw_locks``. True if a rate changed.
+
+        Parameters
+        ----------
+        t : float
+            The jump's instant, s (self.x: the state after the jump).
+
+        Returns
+        -------
+        bool
+            Whether the state changed.
+        """
+        d = self.dof
+        x = self.x
+        if not np.any(x[d : 2 * d]):
+            return False
+        u = np.asarray(self.loop.inputs(t, x), dtype=float)
+        axes = self.plant.held_stops(x[d : 2 * d], u)
+        if not axes:
+            return False
+        x_after = np.array(x, dtype=float)
+        for k in axes:
+            x_after[d + k] = 0.0
+        labels = self.plant.coordinate_labels
+        for k in axes:
+            record = event_record("screw_locks", t, x,
+                                  f"the {labels[k]} screw locks at t = {t:.6g} s (held input u = 0): the axis stops "
+                                  f"from {float(x[d + k]):.6g} {self.plant.rate_units[k]}")
+            record["state_after"] = [float(v) for v in x_after]
+            record.update({"axis": labels[k], "input_force": float(u[k]), "rate_before": float(x[d + k])})
+            self.events.append(record)
+        self.x = x_after
+        return True
 
     # ------------------------------------------------------------------ samples and stops
     def _sample_dense(self, dense, t_limit, t_new, exclusive=False):

@@ -458,6 +458,25 @@ class FlexibleArm:
         """
         return np.array([drive.can_lock and drive.holds(u[k]) for k, drive in enumerate(self.axis_drives)])
 
+    def held_stops(self, qd, u) -> tuple:
+        """The rigid axes stopped where the input jumps to ``u``, held over an interval.
+
+        A moving axis whose leadscrew locks (:meth:`flexarm.drives.Drive.stops_held`): its rate drops to zero there.
+
+        Parameters
+        ----------
+        qd : array_like
+            The rates at the jump (m/s, rad/s, ...).
+        u : array_like, shape (3,)
+            The held inputs (F_c N, T_c_theta N·m, T_c_phi N·m).
+
+        Returns
+        -------
+        tuple of int
+            The axes' coordinate indices (0 r, 1 θ, 2 φ); empty for none.
+        """
+        return tuple(k for k, drive in enumerate(self.axis_drives) if drive.stops_held(float(qd[k]), float(u[k])))
+
     def axis_equations(self, t: float, q, qd, u) -> tuple:
         """Each rigid axis' equation at (t, q, q̇, u), from its drive.
 

@@ -117,6 +117,25 @@ class Plant(Protocol):
         """Mode name -> current mode (e.g. ``{"r_drive": "stuck"}``); empty when nothing in the plant switches."""
         ...
 
+    def held_stops(self, qd: np.ndarray, u: np.ndarray) -> tuple:
+        """The coordinates stopped (rate to zero) where the input jumps to ``u``, held over an interval.
+
+        A moving axis whose screw locks; empty for a plant whose drives never lock.
+
+        Parameters
+        ----------
+        qd : ndarray
+            The rates at the jump.
+        u : ndarray
+            The held inputs.
+
+        Returns
+        -------
+        tuple of int
+            Indices into q.
+        """
+        ...
+
     def events(self) -> list:
         """The plant's state events (:mod:`flexarm.events`): its drives', force elements' and event sources'.
 

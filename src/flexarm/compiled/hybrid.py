@@ -223,7 +223,7 @@ class CompiledIntegration(HybridIntegration):
                     self.t, self.x = t_now, self.y.copy()
                     self.h_next = float(W[k.W_H])
                     self.t_acc, self.x_acc = self.t, self.x
-                    self._after_jump(self.t)
+                    self._after_jump(self.t, held=True)
                     self._within_wall_time(self.t, self.x)
                     return
             if code in (k.ADV_BUDGET, k.ADV_CHUNK):

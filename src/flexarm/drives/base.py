@@ -125,6 +125,24 @@ class Drive(ABC):
         """Whether the drive holds its axis at rest with the input u (a locked screw); False unless it can lock."""
         return False
 
+    def stops_held(self, rate: float, u: float) -> bool:
+        """Whether the drive stops its moving axis where its input jumps to ``u``, held over an interval.
+
+        Parameters
+        ----------
+        rate : float
+            The axis rate at the jump, m/s (r) or rad/s (θ, φ).
+        u : float
+            The input held from the jump on, N or N·m.
+
+        Returns
+        -------
+        bool
+            True: the axis stops impulsively there (its rate drops to zero: a screw that locks takes its momentum);
+            False, the default: the jump leaves the rate as it is.
+        """
+        return False
+
     def holding_input(self, force: float) -> float:
         """The input (N or N·m) that keeps the axis at rest against the generalized force ``force`` (N or N·m) the
         rest of the arm puts on its coordinate: 0 for an axis whose drive holds it by itself (the default)."""

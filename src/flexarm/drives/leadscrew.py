@@ -7,7 +7,9 @@ element acting on the axis (an end stop) adds to F_c. A locked screw holds the a
 When it locks depends on ``lock_threshold`` F_b (N or N·m):
 
 * F_b = 0 (default): the listing's test on sgn|u| — locked exactly when u = 0. The servo's output passes
-  through zero only at instants, so the report's runs never lock.
+  through zero only at instants, so the report's runs never lock. A held input (a stepped arm's efforts, a
+  sampled controller's output) that jumps to u = 0 locks the screw over an interval: a moving axis stops there
+  impulsively (:meth:`LeadscrewDrive.stops_held`; the run records ``screw_locks``) and starts from rest.
 * F_b > 0: a breakaway force, with the stick–slip switching of Karnopp's friction model (D. Karnopp, "Computer
   simulation of stick-slip friction in mechanical dynamic systems", J. Dyn. Sys. Meas. Control 107, 1985),
   its zero-velocity band shrunk to the located instant: the screw *sticks* when the axis comes to rest
@@ -86,6 +88,13 @@ class LeadscrewDrive(Drive):
     def holds(self, u: float) -> bool:
         """Whether the screw holds its axis at rest with input ``u``: u = 0 (the listing), |u| < F_b (F_b > 0)."""
         return abs(u) < self.breakaway if self.stick_slip else abs(u) <= self.breakaway
+
+    def stops_held(self, rate: float, u: float) -> bool:
+        """The listing's screw (F_b = 0) locks where its held input jumps to u = 0: a moving axis stops there (the
+        screw takes its momentum) and starts from rest when it turns again. A continuous u passes through 0 only at
+        instants, where the lock lasts no time: nothing stops. A screw with a breakaway force locks only when the
+        axis comes to rest (:mod:`.lock_events`): False."""
+        return not self.stick_slip and rate != 0.0 and self.holds(u)
 
     def sticks(self, rate: float, u: float) -> bool:
         """The stick test of the axis at ``rate`` (m/s or rad/s) with input ``u``: at rest and held."""

@@ -591,7 +591,8 @@ class ArmEnv(_gym().Env):
             arm = plan[6]
             if arm._status == "running" and arm.run.resumable:
                 a0, a1, a2 = action.tolist()  # the common case in scalars (a few numpy calls cost as much)
-                if math.isfinite(a0 + a1 + a2):
+                # a zero effort may lock a moving screw axis: the arm's own step stops it (Stepped.stop_held)
+                if math.isfinite(a0 + a1 + a2) and (plan[2] or (a0 and a1 and a2)):
                     out = self._step_fast(a0, a1, a2, plan)
                     if out is not None:
                         return out

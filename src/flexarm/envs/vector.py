@@ -310,8 +310,12 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             return self._obs.copy(), rewards, terminated, truncated, infos
         # the batched arms: running, resumable (their last step reached its end); the others step on their own
         fast, try_lane, rest, done, lists = self._fast, self._try_lane, self._rest, self._done, self._lists
-        n_reset, n_slow, n_fast = self._fn.plan_step(self._autoreset, self._runnable, self._lane_ok, fast, try_lane,
-                                                     lists)
+        runnable = self._runnable
+        if not self.residual:  # a zero effort may lock a moving screw axis: the arm's own step stops it
+            zero = (a == 0.0).any(axis=1)
+            if zero.any():
+                runnable = runnable & ~zero
+        n_reset, n_slow, n_fast = self._fn.plan_step(self._autoreset, runnable, self._lane_ok, fast, try_lane, lists)
         slow = lists[1, :n_slow].tolist() if n_slow else []
         resets = []  # (arm, its reset's info): Gymnasium's next-step autoreset reports it in the step's infos
         for i in lists[0, :n_reset].tolist() if n_reset else ():

@@ -103,6 +103,10 @@ class TwoMassSystem:
         """Nothing switches: no modes, ``{}``."""
         return {}
 
+    def held_stops(self, qd, u) -> tuple:
+        """No drive locks: a jump of the input stops nothing, ``()``."""
+        return ()
+
     def shared_parts(self) -> tuple:
         """The parts a copy of the discrete state shares (:meth:`flexarm.plant_protocol.Plant.shared_parts`): its
         equations' module (it has no drives or elements whose state is copied)."""

@@ -437,10 +437,11 @@ class SimulatedArm:
         first = s.first_step if self.fixed_step is None else self.fixed_step
         common = dict(t_end=self.horizon, grid=np.zeros(1), events=self.events, progress=None,
                       min_step=s.min_step_ratio * self.horizon, max_wall_time=np.inf, first_step=first)
+        holds = self.input_mode == "efforts"  # u = sat(e): the held efforts are the inputs (Stepped.stop_held)
         if self.kernel_loop:
-            return stepped_compiled()(self.loop, x0, held=self.held_indices, witnesses=self._witnesses,
-                                      event_forms=self._event_forms, **common)
-        return SteppedScipy(self.loop, x0, held=self.held_indices, method=self.method,
+            return stepped_compiled()(self.loop, x0, held=self.held_indices, holds_inputs=holds,
+                                      witnesses=self._witnesses, event_forms=self._event_forms, **common)
+        return SteppedScipy(self.loop, x0, held=self.held_indices, holds_inputs=holds, method=self.method,
                             options={"rtol": s.rtol, "atol": s.atol, "max_step": s.max_step}, **common)
 
     # ------------------------------------------------------------------ the caller's loop

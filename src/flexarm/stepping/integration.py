@@ -264,8 +264,12 @@ class Stepped:
         """The stiffness stop's words for a stepped run: its horizon, and the methods that step such a loop."""
         return f"the horizon {self.t_end:g} s", "step it with solver.method = 'Radau' or 'auto' (implicit)"
 
-    def _init_stepping(self, held) -> None:
+    def _init_stepping(self, held, holds_inputs: bool = False) -> None:
         held = np.asarray(held, dtype=np.intp)
+        #: Whether the inputs u are the held values themselves (held efforts, no controller inside: u = sat(e)),
+        #: held over each step: a screw they lock stops its moving axis where the step begins (:meth:`stop_held`).
+        #: A controller inside makes u continuous, zero only at instants, where a lock lasts no time.
+        self.holds_inputs = bool(holds_inputs)
         indices = held.tolist()  # (in Python: numpy's comparison of a few indices costs more than the rest)
         contiguous = bool(indices) and indices == list(range(indices[0], indices[0] + len(indices)))
         self.held = slice(indices[0], indices[0] + len(indices)) if contiguous else held
@@ -329,12 +333,28 @@ class Stepped:
         self.t_target = float(t)
         tol = GRID_TOL * max(1.0, self.t_target)
         try:
+            self.stop_held()
             while self.status == "completed" and self.t < self.t_target - tol:
                 restarts = self.restarts
                 self._segment()
                 self._after_segment(restarts)
         except MODEL_FAILURES as exc:
             self._fail_in_rhs(exc)
+
+    def stop_held(self) -> bool:
+        """Where the caller's step begins (its inputs held from ``self.t`` on): stop the axes whose screw those
+        inputs lock (:meth:`~flexarm.integration.HybridIntegration._stop_held`; the reset's inputs, replaced at the
+        same instant by the first step's, lock nothing). True if a rate dropped to zero (the step then restarts)."""
+        if not self.holds_inputs or self.status != "completed":
+            return False
+        # the cheap test first (in Python floats: a few numpy calls cost more): u_k = sat(e_k) is zero only where
+        # the held e_k is
+        if 0.0 not in self.x[self.held].tolist() or not self._stop_held(self.t):
+            return False
+        self.restarts += 1
+        self._record_modes(self.t)
+        self.t_acc, self.x_acc = self.t, self.x
+        return True
 
     def _after_segment(self, restarts) -> None:
         """After a segment (drivers: what to carry to the next one)."""
@@ -369,9 +389,9 @@ class SteppedScipy(Stepped, ScipyIntegration):
     """:class:`~flexarm.integration.ScipyIntegration` advanced by the caller (the reference and compiled-rhs
     paths)."""
 
-    def __init__(self, loop, x0, *, held, **kwargs):
+    def __init__(self, loop, x0, *, held, holds_inputs=False, **kwargs):
         super().__init__(loop, x0, **kwargs)
-        self._init_stepping(held)
+        self._init_stepping(held, holds_inputs)
 
 
 def stepped_compiled():
@@ -397,11 +417,11 @@ def stepped_compiled():
             (tests/test_stepping.py compares them bit for bit).
             """
 
-            def __init__(self, loop, x0, *, held, witnesses=(), **kwargs):
+            def __init__(self, loop, x0, *, held, holds_inputs=False, witnesses=(), **kwargs):
                 from ..compiled.resume import Resume
 
                 super().__init__(loop, x0, **kwargs)
-                self._init_stepping(held)
+                self._init_stepping(held, holds_inputs)
                 self.t_stop = np.inf  # no progress chunks: the kernel runs to each segment's end
                 self.resume = Resume(loop)
                 self.fast = self.sample_time is None and all(self.z_free) and not any(
@@ -478,6 +498,8 @@ def stepped_compiled():
                 return True
 
             def advance_to(self, t: float) -> None:
+                if self.stop_held():  # a screw the held inputs lock stopped its axis: a new segment
+                    self.resumable = False
                 if not (self.fast and self.resumable and self.status == "completed"):
                     self.resumable = False
                     return super().advance_to(t)
