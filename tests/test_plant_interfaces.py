@@ -206,6 +206,9 @@ class Oscillator:
     def shared_parts(self):
         return ()  # the protocol's default: nothing of it is shared by a copy of a discrete state (it has none)
 
+    def held_stops(self, qd, u):
+        return ()  # the protocol's default: nothing of it locks where a held input jumps (it has no drives)
+
 
 def test_a_third_party_plant_of_the_protocol_alone_runs_with_its_own_units_and_no_tip():
     plant = Oscillator()
