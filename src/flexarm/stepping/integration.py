@@ -270,6 +270,9 @@ class Stepped:
         #: held over each step: a screw they lock stops its moving axis where the step begins (:meth:`stop_held`).
         #: A controller inside makes u continuous, zero only at instants, where a lock lasts no time.
         self.holds_inputs = bool(holds_inputs)
+        #: The axes whose drive stops a moving axis where a held input jumps to zero (Drive.stops_held), asked once:
+        #: the test at each step's start then reads two floats an axis (the held e_k and the rate) in Python.
+        self._stoppable = [k for k, drive in enumerate(self.plant.axis_drives) if drive.stops_held(1.0, 0.0)]
         indices = held.tolist()  # (in Python: numpy's comparison of a few indices costs more than the rest)
         contiguous = bool(indices) and indices == list(range(indices[0], indices[0] + len(indices)))
         self.held = slice(indices[0], indices[0] + len(indices)) if contiguous else held
@@ -348,8 +351,17 @@ class Stepped:
         if not self.holds_inputs or self.status != "completed":
             return False
         # the cheap test first (in Python floats: a few numpy calls cost more): u_k = sat(e_k) is zero only where
-        # the held e_k is
-        if 0.0 not in self.x[self.held].tolist() or not self._stop_held(self.t):
+        # the held e_k is, and a stop needs the axis moving on a drive that stops (a necessary condition only:
+        # _stop_held decides). Asking the plant at every zero effort doubled the step's cost (bench_stepping
+        # --baseline: base, inputs=efforts 14.7 -> 27.3 us; Reach-v0 at rest 15.2 -> 31.8 us).
+        e = self.x[self.held].tolist()
+        if 0.0 not in e:
+            return False
+        d = self.dof
+        x = self.x
+        if not any(e[k] == 0.0 and x[d + k] != 0.0 for k in self._stoppable if k < len(e)):
+            return False
+        if not self._stop_held(self.t):
             return False
         self.restarts += 1
         self._record_modes(self.t)
