@@ -143,13 +143,19 @@ class _FileSet:
                                  "written; move it away or give another output folder")
         return {str(k): {v for v in (files.get(k), earlier.get(k)) if v} for k in {*files, *earlier}}
 
+    def _link_on_the_way(self, parts, itself: bool) -> Path | None:
+        """The first symbolic link on the way from the set's folder to the file of relative ``parts`` (the
+        folders on the way, and with ``itself`` the file's own name), or None."""
+        return next((self.folder.joinpath(*parts[:k]) for k in range(1, len(parts) + itself)
+                     if self.folder.joinpath(*parts[:k]).is_symlink()), None)
+
     def _inside(self, name: str) -> bool:
         """Whether a recorded file name is a file of the set's folder reached through no link: relative, no
         ``..``, no hidden part (a temporary file), no folder on the way that is a symbolic link."""
         parts = name.split("/")
         if name.startswith("/") or any(not p or p.startswith(".") for p in parts):
             return False
-        return not any((self.folder.joinpath(*parts[:k])).is_symlink() for k in range(1, len(parts)))
+        return self._link_on_the_way(parts, itself=False) is None
 
     def _digest(self, path: Path, digests) -> str | None:
         """The SHA-256 of ``path`` if it is a regular file with one of the recorded ``digests``, else None."""
@@ -173,17 +179,12 @@ class _FileSet:
 
         where = f"{what or 'output folder'} {str(self.folder)!r}"
         for path in paths:
-            parts = self._name(path).split("/")
-            linked = next((self.folder.joinpath(*parts[:k]) for k in range(1, len(parts))
-                           if self.folder.joinpath(*parts[:k]).is_symlink()), None)
-            if linked is not None:  # (a figures/ that is a link: the files would be written where it points)
+            # the file itself, or a folder on the way (a figures/ that is a link: the files would go where it points)
+            linked = self._link_on_the_way(self._name(path).split("/"), itself=True)
+            if linked is not None:
                 raise ParameterError(f"{where}: {self._name(linked)!r} there is a symbolic link: flexarm neither "
                                      "writes through nor replaces a link it did not make, and wrote none of its files; "
                                      "remove the link or give another output folder")
-            if path.is_symlink():
-                raise ParameterError(f"{where}: {self._name(path)!r} there is a symbolic link: flexarm neither writes "
-                                     "through nor replaces a link it did not make, and wrote none of its files; remove "
-                                     "the link or give another output folder")
             if path.is_dir():
                 raise ParameterError(f"{where}: {self._name(path)!r} there is a folder, where flexarm writes a file "
                                      "(it wrote none of its files); move it away or give another output folder")
