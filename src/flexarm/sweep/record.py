@@ -65,6 +65,8 @@ from .spec import SweepError
 
 #: The samples file of a sweep's saved run (CSV: no extra needed).
 TIMESERIES_FILE = TIMESERIES_FILES["csv"]
+#: The files a sweep saves in a run's folder (--save-timeseries), as flexarm run writes them.
+SAVED_FILES = ("run.json", TIMESERIES_FILE)
 #: The files a sweep writes, each atomically (a temporary ``.<name>.<random>.tmp`` renamed over it), in its results
 #: folder itself: this module, :mod:`.tables`, :mod:`.dataset`, :mod:`.summary`.  The folder's lock file records
 #: them (after ``writes: ``), so that the next sweep removes the temporaries a killed one left of these, and no
@@ -367,7 +369,7 @@ class RunStore:
         announced = self.saving.get(run_id)
         if announced is None:  # no announcement (a save of an earlier flexarm): a finished save only
             try:
-                check_save_folder(folder, ["run.json", TIMESERIES_FILE])
+                check_save_folder(folder, list(SAVED_FILES))
             except ParameterError as exc:
                 raise SweepError([str(exc)]) from None
             return folder
@@ -400,7 +402,7 @@ class RunStore:
             The run's folder, ``DIR/runs/<run_id>``, for :meth:`flexarm.results.SimulationResult.save`.
         """
         folder = self.check_run_folder(run_id)
-        files = ["run.json", TIMESERIES_FILE]
+        files = list(SAVED_FILES)
         self._write_line({SAVING: 1, "saving": run_id, "folder": f"{RUNS}/{run_id}", "files": files,
                           "pid": os.getpid(), "host": socket.gethostname()})
         os.fsync(self._fd)  # the proof reaches the disk before any file it covers
