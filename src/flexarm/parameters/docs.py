@@ -112,7 +112,8 @@ def parameter_text(name: str, value: float, digits: int = 6) -> str:
         ``name = value unit``; an angular frequency (the parameter table's) with f = ω/2π in Hz beside it, a
         dimensionless value without a unit.
     """
-    unit = parameter_unit(name)
-    if unit == "rad/s" and _dotted(name) in FREQUENCY_PARAMETERS:
+    dotted = _dotted(name)  # (resolved once: parameter_unit would resolve it again)
+    unit = PARAMETER_DOCS[dotted][0]
+    if unit == "rad/s" and dotted in FREQUENCY_PARAMETERS:
         return f"{name} = {frequency_text(value, digits)}"
     return f"{name} = {value:.{digits}g}" + (f" {unit}" if unit else "")
