@@ -1503,6 +1503,8 @@ def model_case1_changes(c: Context) -> list:
 
 #: The benchmark records the docs' speed figures are rendered from (benchmarks/records/, written by the scripts'
 #: ``--record``): machine-dependent, dated measurements, never rerun here; a block equals its record's rendering.
+#: So are the results of runs this module does not repeat (the stability map's nonlinear checks): dated, and the
+#: part that is cheap to compute again (the linear growth rates) checked against the code's.
 RECORDS = ROOT / "benchmarks" / "records"
 
 
@@ -1549,6 +1551,79 @@ def controllers_speed(c: Context) -> list:
     claim(steps["lqg"] > steps["servo"], "LQG (its estimator poles the fastest) takes more steps than the servo")
     claim(steps["servo+strain"] < 0.65 * steps["servo"], "strain-rate feedback about halves the steps")
     return [controllers_speed_table(data)]
+
+
+#: How closely a recorded linear growth rate must equal the code's now (relative; absolute, 1/s): eigenvalues of
+#: the same Jacobian, no integration, differ by rounding (a neutral σ is zero to ~1e-15 1/s).
+MAP_SIGMA_RTOL, MAP_SIGMA_ATOL = 1e-6, 1e-9
+#: How closely the nonlinear growth must follow the linear one for the text's "agree" (relative).
+MAP_AGREE = 0.1
+
+
+def analysis_map_checks(c: Context) -> list:
+    """docs/analysis.md's "What the map can say": the perturbation checks and the whole soft runs with the servo
+    scaled, rendered from benchmarks/stability_checks.py's record; the linear growth rates computed again."""
+    from ..analysis.modal import configured
+    from ..analysis.stability import trajectory_stability
+    from ..scenarios import load_scenario
+
+    data = read_record("stability_checks")
+    checks = {ch["scale"]: ch for ch in data["checks"]}
+    runs = {r["scale"]: r for r in data["runs"]}
+    stopped = data["stopped"]
+    claim(data["scenario"] == "soft" and set(checks) == {3.0, 2.0, 1.0} and set(runs) == {1.5, 2.0, 3.0},
+          "the record checks soft x 3, x 2 and x 1 and runs soft x 1.5, x 2 and x 3")
+    soft = load_scenario("soft")
+    final = [soft.reference.r, soft.reference.theta, soft.reference.phi]
+    for scale, ch in checks.items():
+        config = configured(soft, "servo_scale", scale)
+        now = trajectory_stability(config, points=1, details=False)["growth_rate"]  # the final configuration
+        claim(ch["rigid"] == final and ch["status"] == "completed", f"soft x {scale:g} is checked at r = 2 m, θ = φ = "
+              "0.5 rad, and its check completes")
+        claim(abs(ch["linear_growth_rate"] - now) <= MAP_SIGMA_RTOL * abs(now) + MAP_SIGMA_ATOL,
+              f"the record's linear σ of soft x {scale:g} is the code's ({now:.6g} 1/s now): rerun "
+              "`benchmarks/stability_checks.py --record`")
+        if scale > 1:
+            claim(abs(ch["nonlinear_growth_rate"] / ch["linear_growth_rate"] - 1) < MAP_AGREE,
+                  f"the simulation of soft x {scale:g} grows at about σ")
+            path = trajectory_stability(config, details=False)["growth_rate"]
+            claim(abs(path - now) <= MAP_SIGMA_RTOL * abs(now), f"the map's σ of soft x {scale:g} is the final "
+                  "configuration's")
+    claim(abs(checks[1.0]["linear_growth_rate"]) <= MAP_SIGMA_ATOL and abs(checks[1.0]["amplification"] - 1) < 1e-3,
+          "soft itself neither grows nor decays")
+    for scale, r in runs.items():
+        now = trajectory_stability(configured(soft, "servo_scale", scale), points=1, details=False)["growth_rate"]
+        claim(r["status"] == "completed" and r["t_end"] == 20.0, f"the run of soft x {scale:g} completes its 20 s")
+        claim(abs(r["final_growth_rate"] - now) <= MAP_SIGMA_RTOL * abs(now) + MAP_SIGMA_ATOL,
+              f"the record's σ of the final configuration of soft x {scale:g} is the code's ({now:.6g} 1/s now)")
+    claim(runs[1.5]["peaks"][-1] < runs[1.5]["peaks"][0], "q21 decays at scale 1.5")
+    claim(all(abs(runs[s]["growth_rate"] / runs[s]["final_growth_rate"] - 1) < MAP_AGREE for s in (2.0, 3.0)),
+          "q21 grows at the final configuration's σ at scales 2 and 3")
+    claim("solver.diverged_relative_deflection=inf" in data["run_overrides"], "the whole runs have no divergence stop")
+    claim(stopped["scale"] == 3.0 and stopped["status"] == "diverged" and stopped["stop_time"] < 20.0
+          and stopped["diverged_relative_deflection"] == 1.0,
+          "at scale 3 a run with the default divergence stop (|tip deflection|/r = 1) stops as diverged")
+    c3, c2, c1 = checks[3.0], checks[2.0], checks[1.0]
+    r15, r2, r3 = runs[1.5], runs[2.0], runs[3.0]
+    return fill("**What the map can say.** Exactly whether small perturbations grow about each frozen configuration "
+                "held at rest — i.e. whether the arm can be held there — and the growth rate. Points are checked with "
+                "the full nonlinear model (`perturbation_check`: held at the point, displaced along the least-stable "
+                "eigenvector by {amp} mm for {tc} s; recorded {date} at commit {commit} by "
+                "`benchmarks/stability_checks.py`, whose `--check` measures again): soft × 3 at r = {r} m has σ = "
+                "{s3:.3f} 1/s and the simulation grows at {n3:.3f} 1/s; soft × 2, σ = {s2:.4f} vs {n2:.4f} simulated; "
+                "soft itself neither grows nor decays (amplification {a1:.4f} in {tc} s). The full {tr} s runs of the "
+                "soft scenario with the servo scaled (`solver.diverged_relative_deflection = inf`: at scale 3 the tip "
+                "deflection reaches r at t = {ts:.2f} s, where a run with the default stops as diverged) agree: q21's "
+                "peak per {w} s decays at scale 1.5 ({p15a:s2} → {p15b:s2} m), grows at {g2:.2g} 1/s at scale 2 "
+                "({p2a:s2} → {p2b:s2} m; linear σ = {f2:.4f}) and at {g3:.2g} 1/s at scale 3 ({p3a:s2} → {p3b:s2} m; "
+                "σ = {f3:.3f}) — the growth rate of the final configuration, where the run spends its time.",
+                amp=f"{1e3 * c3['amplitude']:g}", tc=f"{c3['t_end']:g}", date=data["date"], commit=data["commit"],
+                r=f"{final[0]:g}", s3=c3["linear_growth_rate"], n3=c3["nonlinear_growth_rate"],
+                s2=c2["linear_growth_rate"], n2=c2["nonlinear_growth_rate"], a1=c1["amplification"],
+                tr=f"{r3['t_end']:g}", ts=stopped["stop_time"], w=f"{r3['window']:g}", p15a=r15["peaks"][0],
+                p15b=r15["peaks"][-1], g2=r2["growth_rate"], p2a=r2["peaks"][0], p2b=r2["peaks"][-1],
+                f2=r2["final_growth_rate"], g3=r3["growth_rate"], p3a=r3["peaks"][0], p3b=r3["peaks"][-1],
+                f3=r3["final_growth_rate"])
 
 
 #: docs/stepping.md's agreement runs: the base case, 1 s in 1 ms steps, compared on the 10 ms output samples.
