@@ -161,7 +161,7 @@ def record_text(data: dict) -> str:
             "what the script renders of the measurements under it; docs/analysis.md's paragraph \"What the map can "
             "say\" is rendered from them (flexarm.reporting.doc_numbers, block analysis-map-checks), which checks "
             "the linear growth rates against the code's; `--check` measures again and compares every value "
-            f"within {RTOL:g} relative.\n\n"
+            f"within {RTOL:.0e} relative (and {ATOL:.0e} absolute).\n\n"
             "```text\n" + render(data) + "```\n\n"
             "Measurements (growth rates 1/s, peaks and amplitudes m, times s; the script's `measure()`):\n\n"
             "```json\n" + json.dumps(data, indent=1, sort_keys=True) + "\n```\n")
