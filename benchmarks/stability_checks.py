@@ -213,8 +213,8 @@ def main(argv=None) -> int:
         for line in found:
             print(line)
         print(f"\n{RECORD.relative_to(HERE.parent)} ({recorded['date']}, commit {recorded['commit']}): "
-              + (f"{len(found)} values differ beyond rtol {RTOL:g}, atol {ATOL:g}" if found
-                 else f"every value within rtol {RTOL:g}, atol {ATOL:g} of this measurement"))
+              + (f"{len(found)} values differ beyond rtol {RTOL:.0e}, atol {ATOL:.0e}" if found
+                 else f"every value within rtol {RTOL:.0e}, atol {ATOL:.0e} of this measurement"))
         return 1 if found else 0
     return 0
 

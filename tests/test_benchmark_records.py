@@ -9,6 +9,8 @@ import importlib.util
 import sys
 from pathlib import Path
 
+import pytest
+
 from flexarm.reporting import doc_numbers as dn
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -65,6 +67,47 @@ def test_the_sweep_resolution_record_is_the_benchmarks_report():
     assert [row["workload"] for row in data["rows"]] == list(bench.WORKLOADS)
     # measured against the tree before the change, in one invocation: the same run ids (first and last point)
     assert data["baseline"] and all(row["baseline"]["ids"] == row["this"]["ids"] for row in data["rows"])
+
+
+def test_the_stability_checks_record_is_the_scripts_report():
+    """benchmarks/stability_checks.py's record of the nonlinear checks docs/analysis.md quotes: its report is what the
+    script renders of its measurements, of the case the docs describe, and ``--check``'s comparison tells a value
+    that moved beyond its tolerance from one within it."""
+    import json
+
+    bench, data = _rendered_record("stability_checks.py")
+    assert dn.read_record("stability_checks") == data
+    assert [c["scale"] for c in data["checks"]] == list(bench.CHECK_SCALES)
+    assert [r["scale"] for r in data["runs"]] == list(bench.RUN_SCALES)
+    assert all(c["t_end"] == bench.CHECK_T_END and c["amplitude"] == bench.AMPLITUDE for c in data["checks"])
+    assert data["run_overrides"] == list(bench.RUN_OVERRIDES)
+    assert f"(commit {data['commit']}," in bench.RECORD.read_text(encoding="utf-8").split("```text", 1)[0]
+    assert bench.differences(data, data) == []
+    moved = json.loads(json.dumps(data))
+    moved["runs"][2]["peaks"][-1] *= 1 + 0.5 * bench.RTOL  # within the tolerance
+    moved["date"], moved["cpu_s"] = "another day", 99.0  # the provenance is not compared
+    assert bench.differences(data, moved) == []
+    moved["runs"][2]["peaks"][-1] = data["runs"][2]["peaks"][-1] * (1 + 2 * bench.RTOL)
+    moved["stopped"]["status"] = "completed"
+    assert [d.partition(":")[0] for d in bench.differences(data, moved)] == ["runs.2.peaks.4", "stopped.status"]
+
+
+def test_the_docs_map_checks_are_the_records_rendering(monkeypatch):
+    """docs/analysis.md's "What the map can say" is exactly what flexarm.reporting.doc_numbers renders of the record
+    (a figure edited by hand is stale), and a record whose linear growth rates are not the code's (eigenvalues,
+    computed again here) is refused rather than rendered."""
+    doc = (ROOT / "docs" / "analysis.md").read_text(encoding="utf-8")
+    context = dn.Context()
+    assert dn.write_text(doc, context, only=["analysis-map-checks"]) == doc
+    data = dn.read_record("stability_checks")
+    quoted = f"amplification {data['checks'][2]['amplification']:.4f} in"
+    assert quoted in doc
+    edited = doc.replace(quoted, f"amplification {data['checks'][2]['amplification'] - 0.002:.4f} in")
+    assert dn.check_text(edited, context, only=["analysis-map-checks"])
+    data["checks"][0]["linear_growth_rate"] *= 1.001  # soft x 3's σ, 0.1 % off: the printed 0.080 would not show it
+    monkeypatch.setattr(dn, "read_record", lambda name: data)
+    with pytest.raises(dn.StaleClaim, match="linear σ of soft x 3"):
+        dn.generate("analysis-map-checks", context)
 
 
 def test_the_cold_run_benchmark_compares_object_code_by_function():

@@ -25,7 +25,8 @@ step response (parametric excitation by the changing length r, Coriolis and cent
 eq. 37 load, which vanishes at rest), nor the time variation of the configuration itself; a frozen-time
 eigenvalue criterion is neither necessary nor sufficient for a time-varying system.  An "unstable" point
 means the arm cannot be held at that configuration; a "stable" map says a slow motion is stable, not that
-a fast one is.  Points are checked with nonlinear simulations in ``tests/test_stability.py``.
+a fast one is.  Points are checked with nonlinear simulations in ``tests/test_stability.py`` and
+``benchmarks/stability_checks.py`` (the checks docs/analysis.md quotes, recorded).
 """
 
 from __future__ import annotations

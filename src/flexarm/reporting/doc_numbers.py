@@ -1742,6 +1742,7 @@ BLOCKS = {
     "compare-fast-overshoot": compare_overshoot,
     "analysis-frequencies": analysis_frequencies,
     "analysis-soft-boundary": analysis_soft_boundary,
+    "analysis-map-checks": analysis_map_checks,
     "analysis-transient-growth": analysis_transient_growth,
     "identification-sampling": identification_sampling,
     "errata-findings-intro": errata_findings_intro,
