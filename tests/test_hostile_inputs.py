@@ -97,6 +97,113 @@ def test_uncontrollable_modes_of_a_small_system():
     assert np.all(np.real(poles) < 0) and K[0, 2:] == pytest.approx([0.0, 0.0], abs=1e-12)
 
 
+def _run_warnings(capsys, argv) -> tuple[int, list]:
+    """(exit status, the warnings the command issued) of ``flexarm argv`` in this process; stderr stays for
+    ``capsys`` (pytest keeps a warning off stderr: the warnings are recorded here instead, as a user sees them)."""
+    import warnings
+
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        code = main(argv)
+    return code, [f"{w.category.__name__}: {w.message} ({w.filename})" for w in seen]
+
+
+def _library_noise(seen) -> list:
+    return [w for w in seen if f"{os.sep}numpy{os.sep}" in w or f"{os.sep}scipy{os.sep}" in w]
+
+
+@pytest.mark.parametrize("scenario, controller, override, needle", [
+    # a beam of A2 = 1e300 m²: its mass leaves the inputs nothing to move (B ~ 1e-300); EI = 1e300 N·m²: modes
+    # at 1e150 rad/s beside the rigid ones. SciPy's Riccati solve said "QZ iteration failed", "overflow
+    # encountered in multiply", "invalid value encountered in cast" before the refusal
+    ("base", "lqr", "arm.A2=1e300", "uncontrollable"),
+    ("base-g0", "lqg", "arm.EI=1e300", "the weights do not penalize"),
+])
+def test_a_riccati_design_of_an_arm_beyond_a_float_is_refused_without_library_warnings(
+        tmp_path, capsys, scenario, controller, override, needle):
+    code, seen = _run_warnings(capsys, ["run", scenario, "--set", f"controller.type={controller}", "--set", override,
+                                        "--set", "solver.t_end=0.05", "--no-figures", "--quiet",
+                                        "--out", str(tmp_path / "o")])
+    one_line_error(capsys, code, f"controller.type = '{controller}': the LQR has no stabilising solution", needle)
+    assert _library_noise(seen) == [], seen
+    assert not (tmp_path / "o").exists()
+
+
+def test_an_lqg_whose_strain_gauges_overflow_a_float_is_refused_without_library_warnings(tmp_path, capsys):
+    # sensors.strain_half_depth = 1e300 m: the strain rows of RN^-1/2 C are ~1e306; C v overflowed ("overflow
+    # encountered in dot") in the filter's observability test
+    code, seen = _run_warnings(capsys, ["run", "base", "--set", "controller.type=lqg", "--set",
+                                        "sensors.strain_half_depth=1e300", "--set", "solver.t_end=0.05",
+                                        "--no-figures", "--quiet", "--out", str(tmp_path / "o")])
+    one_line_error(capsys, code, "lqg.sensors = 'encoders+strain' leaves modes unobservable")
+    assert _library_noise(seen) == [], seen
+
+
+def test_the_observability_of_a_huge_measurement_is_its_ratio_not_an_overflow():
+    from flexarm.design.lqg import observability
+
+    # an undamped oscillator whose position one sensor reads at gain c: μ = |C v| / |C| does not depend on c
+    A = np.array([[0.0, 1.0], [-4.0, 0.0]])
+    RN = np.eye(1)
+    small, huge = (observability(A, np.array([[c, 0.0]]), RN, ["x", "x_dot"]) for c in (1.0, 1e306))
+    assert [m["mu"] for m in huge] == pytest.approx([m["mu"] for m in small], rel=1e-15)
+    assert [m["verdict"] for m in huge] == ["observable"]
+
+
+def test_servo_strain_on_a_nearly_weightless_arm_runs_without_library_warnings(tmp_path, capsys):
+    # g = 1e-300 m/s² is physical (an arm nearly without weight, as g = 0 of base-g0): the strain gain search's
+    # refinement met an unstable gain beside the best one, and Brent's step made NaN of its infinite cost (SciPy's
+    # "invalid value encountered in scalar multiply"); the run went on and exited 0
+    code, seen = _run_warnings(capsys, ["run", "base", "--set", "controller.type=servo+strain", "--set",
+                                        "arm.g=1e-300", "--set", "solver.t_end=0.05", "--no-figures", "--quiet",
+                                        "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    assert "Warning" not in err and "error" not in err
+    assert _library_noise(seen) == [], seen
+    assert (tmp_path / "o" / "run.json").is_file()
+
+
+def test_the_best_strain_gain_beside_an_unstable_one_is_refined():
+    import warnings
+
+    from flexarm.design.strain_feedback import smallest_best_gain
+
+    # ζ_min(g) peaks at g = 10^4.4 (0.1) and the loop is unstable above 10^4.5: the refinement's bracket
+    # (the grid neighbours 10^4.25 and 10^4.75 of the best grid point) holds unstable gains
+    def damping(g):
+        x = math.log10(abs(g)) if g else -math.inf
+        return -math.inf if g < 0 or x > 4.5 else 0.1 - (x - 4.4) ** 2
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gain, zeta, best, zeta0 = smallest_best_gain(damping)
+    assert best == pytest.approx(0.1, abs=1e-12)  # the peak found (the grid alone gives 0.1 - 0.15² = 0.0775)
+    assert zeta == pytest.approx(0.99 * best, rel=1e-9) and math.log10(gain) < 4.4
+
+
+def test_a_design_that_is_kept_shows_its_solvers_warnings(monkeypatch):
+    import warnings
+
+    from scipy.linalg import LinAlgWarning
+
+    from flexarm.design import design_cache, riccati
+
+    monkeypatch.setattr(design_cache, "_MEMORY", {})  # a solve, not a stored solution
+    monkeypatch.setenv("FLEXARM_DESIGN_CACHE", "0")
+    lqr = riccati.control.lqr
+
+    def noisy_lqr(*args):
+        warnings.warn("the solver's own warning", LinAlgWarning)
+        return lqr(*args)
+
+    monkeypatch.setattr(riccati.control, "lqr", noisy_lqr)
+    A, B = np.array([[0.0, 1.0], [-1.0, -0.1]]), np.array([[0.0], [1.0]])
+    with pytest.warns(LinAlgWarning, match="the solver's own warning"):
+        K, _, poles = riccati.solve_regulator("test LQR", A, B, np.eye(2), np.eye(1), ["a", "a_dot"])
+    assert np.all(np.real(poles) < 0)
+
+
 # --------------------------------------------------------------------------- reference tables
 
 def table_run(tmp_path, table, *extra):

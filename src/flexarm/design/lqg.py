@@ -69,6 +69,9 @@ UNOBSERVABLE, WEAK = 1e-9, 1e-4
 #: AVX-512 one (refusing 1e19), a verdict of the round-off; a span beyond this bound, three decades below, is
 #: refused before the solve, the same on any machine.  The defaults span 1e6.
 MAX_INTENSITY_SPREAD = 1e15
+#: Largest entry of RN^{-½} C_y that :func:`observability` uses as it is (a larger one, which no sensor of an arm
+#: gives, is scaled down first).
+_LARGEST_UNSCALED = 1e150
 
 
 def lqg_sensors(config, plant, ideal: bool = False) -> list:
@@ -126,6 +129,11 @@ def observability(A, C, RN, state_names) -> list[dict]:
     """PBH observability of every mode of A from y = C x (rows scaled by RN^{-½}); one entry per eigenvalue
     pair: ``omega`` (|λ|, rad/s), ``hz``, ``real`` (Re λ, 1/s), ``dominant_state``, ``mu`` and ``verdict``."""
     Cs = np.diag(1.0 / np.sqrt(np.diag(RN))) @ C
+    big = float(np.max(np.abs(Cs), initial=0.0))
+    if big > _LARGEST_UNSCALED:
+        # μ is a ratio: Cs scaled by a power of two, exactly, so that C̃ v cannot overflow (sensors.strain_half_depth =
+        # 1e300 was numpy's "overflow encountered in dot", and an infinite norm that made every mode unobservable)
+        Cs = np.ldexp(Cs, -int(np.frexp(big)[1]))
     lam, V = linalg.eig(A)
     norm = np.linalg.norm(Cs, 2)
     out = []

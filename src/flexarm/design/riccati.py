@@ -20,6 +20,8 @@ names the weights' spread.  A design that solves is kept as it is.
 
 from __future__ import annotations
 
+import warnings
+
 import control
 import numpy as np
 from scipy import linalg
@@ -235,7 +237,34 @@ def riccati_residual(kind: str, matrices: dict, X) -> float:
 def _solve(what, kind, matrices, compute, discrete, diagnose, weights, equation: str) -> tuple:
     """``compute()`` through the design cache; a failed or unusable solution diagnosed (``diagnose(solved)``:
     the reason as text, or None) and refused with a :class:`DesignError`. ``equation`` is the Riccati equation's
-    kind for :func:`riccati_residual` (the cache's ``kind`` may name a variant)."""
+    kind for :func:`riccati_residual` (the cache's ``kind`` may name a variant).
+
+    The warnings of the solve and of the diagnosis are held back: a solution that is kept shows them as they
+    came; a refused one drops the numerical ones (RuntimeWarning, SciPy's LinAlgWarning: "QZ iteration failed",
+    "overflow encountered" on an arm of EI = 1e300), which said in library terms what the refusal says."""
+    held: list = []
+    try:
+        with warnings.catch_warnings(record=True) as held:
+            warnings.simplefilter("always")
+            solution = _solved(what, kind, matrices, compute, discrete, diagnose, weights, equation)
+    except DesignError:
+        _show([w for w in held if not issubclass(w.category, RuntimeWarning)])
+        raise
+    except BaseException:
+        _show(held)
+        raise
+    _show(held)
+    return solution
+
+
+def _show(held) -> None:
+    """Issue the warnings caught by ``warnings.catch_warnings(record=True)`` again, as they came."""
+    for w in held:
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
+
+
+def _solved(what, kind, matrices, compute, discrete, diagnose, weights, equation: str) -> tuple:
+    """:func:`_solve` without its handling of the warnings."""
     message = "SciPy: the solution is not finite or does not stabilise"
     try:
         gain, X, poles = cached_solution(kind, matrices, compute)

@@ -63,6 +63,16 @@ DAMPING_SHORTFALL = 0.01
 MIN_GAIN_BENEFIT = 0.005
 #: Bisection steps for the smallest gain (log10 |g| to 2^-34 of a grid cell: ~3e-11 relative).
 _BISECTIONS = 34
+#: What the refinement of the best gain minimises at an unstable loop (ζ_min = −inf) instead of +inf: a cost above
+#: that of any stable loop (−ζ ≤ 1), finite because Brent's parabolic step turns an infinite value into NaN
+#: (a peak beside an unstable gain, servo+strain on base-g0: SciPy's "invalid value encountered in scalar
+#: multiply", and a refinement that stopped after two points).
+_UNSTABLE_COST = 2.0
+
+
+def _refinement_cost(zeta: float) -> float:
+    """What the refinement of the best gain minimises: −ζ_min, or :data:`_UNSTABLE_COST` for an unstable loop."""
+    return -zeta if math.isfinite(zeta) else _UNSTABLE_COST
 
 
 def strain_block(config, plant, reference, gains, planned=((), None)):
@@ -244,7 +254,7 @@ def smallest_best_gain(damping, gain_range=GAIN_RANGE) -> tuple[float, float, fl
         best = max(best, float(values[i]))
         peaks[sign] = (float(values[i]), float(logs[i]))
         lo, hi = logs[max(i - 1, 0)], logs[min(i + 1, logs.size - 1)]
-        res = optimize.minimize_scalar(lambda x, s=sign: -damping(s * 10.0**x), bounds=(lo, hi),
+        res = optimize.minimize_scalar(lambda x, s=sign: _refinement_cost(damping(s * 10.0**x)), bounds=(lo, hi),
                                        method="bounded", options={"xatol": 1e-9})
         if np.isfinite(res.fun):
             best = max(best, float(-res.fun))
