@@ -341,6 +341,48 @@ def test_cli_sweep_grid_and_resume(tmp_path, capsys):
     assert len(capsys.readouterr().out.strip().splitlines()) == 2
 
 
+def test_the_dry_run_of_the_largest_sweep_makes_only_the_points_it_shows(capsys, monkeypatch):
+    # --range KEY:LO:HI:1000000, the most points a sweep may have: the dry run made and validated every point's
+    # configuration (> 60 s, ~3 GB); it makes the few it shows and a few to time, and says how many there are
+    import flexarm.commands.sweep as command
+    from flexarm.sweep.spec import Sweep
+    from flexarm.sweep.values import MAX_POINTS, parse_range_option
+
+    made = []
+    resolved = Sweep._resolved
+
+    def counted(self, expanded, *args):
+        made.append(len(expanded))
+        return resolved(self, expanded, *args)
+
+    def every_point(self):
+        raise AssertionError("the dry run of a large sweep made every point")
+
+    monkeypatch.setattr(Sweep, "_resolved", counted)
+    monkeypatch.setattr(Sweep, "expand", every_point)
+    monkeypatch.setattr(Sweep, "cases", every_point)
+    assert main(["sweep", "base", "--range", f"arm.EI=500:1500:{MAX_POINTS}", "--dry-run"]) == 0
+    captured = capsys.readouterr()
+    assert sum(made) <= 2 * command.DRY_RUN_SHOWN + command._TIMED + command.DRY_RUN_SHOWN
+    lines = captured.out.splitlines()
+    shown = command.DRY_RUN_SHOWN
+    assert len(lines) == 2 * shown + 1 and f"{MAX_POINTS - 2 * shown:,} points more" in lines[shown]
+    assert lines[0].split()[0] == "0" and lines[0].endswith("arm.EI=500.0")
+    assert lines[-1].split()[0] == str(MAX_POINTS - 1) and lines[-1].endswith("arm.EI=1500.0")
+    second = parse_range_option(f"arm.EI=500:1500:{MAX_POINTS}")[1][1]
+    assert lines[1].endswith(f"arm.EI={second!r}") and 500 < second < 500.0011  # the range's second value
+    assert f"{MAX_POINTS:,} points" in captured.err and "of CPU" in captured.err
+    n = command.DRY_RUN_ALL + 1  # (the smallest sweep shown in part)
+    assert main(["sweep", "base", "--range", f"arm.EI=500:1500:{n}", "--dry-run", "--json"]) == 0
+    listed = json.loads(capsys.readouterr().out)
+    assert [p["index"] for p in listed] == [*range(shown), *range(n - shown, n)]
+
+
+def test_a_dry_run_of_a_large_sweep_still_refuses_its_bad_shown_points(capsys):
+    line = main(["sweep", "base", "--range", "arm.EI=-1:1500:20000", "--dry-run"])
+    assert line == 2 and "point 0 (arm.EI=-1" in capsys.readouterr().err
+
+
 @pytest.mark.skipif(__import__("sys").platform == "win32", reason="POSIX signals")
 def test_sigint_to_a_parallel_sweep_keeps_finished_runs_and_a_rerun_resumes(tmp_path, capsys):
     import os

@@ -121,6 +121,37 @@ def test_bad_points_give_the_same_problems_word_for_word():
     assert assert_same_resolution(sweep) > 30
 
 
+def test_points_made_by_index_are_the_expanded_points():
+    # the list part (explicit points, zipped entries, samples) crossed with a two-variable grid; point k made
+    # alone (what a dry run of a large sweep shows) is expand()'s point k, values and resolution alike
+    sample = SampleSpec.from_dict({"method": "lhs", "n": 3, "seed": 2, "parameters": {
+        "arm.mp": {"distribution": "uniform", "low": 0.0, "high": 0.2}}})
+    sweep = Sweep(scenario="fast", overrides=["solver.t_end=2"], grid={"arm.EI": [500.0, 1121.9, 2000.0],
+                                                                         "servo.omega_phi": [8.0, 12.0]},
+                  zipped={"arm.rho": [2707.0, 2800.0]}, points=[{"arm.g": 0}], sample=sample)
+    expanded = sweep.expand()
+    assert sweep.count() == len(expanded) == (1 + 2 + 3) * 3 * 2
+    indices = [0, 1, 5, 6, 13, 20, len(expanded) - 1]
+    assert sweep.values_at(indices) == [expanded[k] for k in indices]
+    every = {p.index: p for p in sweep.resolve()}
+    for point in sweep.resolve(indices):
+        assert (point.values, point.overrides, point.run_id) == (every[point.index].values,
+                                                                  every[point.index].overrides,
+                                                                  every[point.index].run_id)
+        assert point.config == every[point.index].config
+    assert Sweep(scenario="base").values_at([0]) == [{}] and Sweep(scenario="base").count() == 1
+    with pytest.raises(IndexError):
+        sweep.values_at([len(expanded)])
+
+
+def test_a_bad_point_made_by_index_is_named_by_its_index():
+    sweep = Sweep(scenario="base", grid={"arm.EI": [1000.0, -5.0, 1100.0], "arm.mp": [0.1, 0.2]})
+    with pytest.raises(SweepError) as caught:
+        sweep.resolve([1, 2, 3])
+    assert [p.split(" (")[0] for p in caught.value.problems] == ["point 2", "point 3"]
+    assert "arm.EI = -5" in caught.value.problems[0]
+
+
 @pytest.mark.parametrize("items", [
     ["arm.EI=200.0", "arm.mp=0.5"], ["arm.EI=1121.9"], ["EI=700", "servo.omega_r=4"], [], ["arm.m2=1.0"],
     ["arm.m2=0.9366", "arm.rho=2707"], ["arm.rho=2707.0"], ["arm.EI=-1"], ["arm.EII=3"], ["arm.EI=1", "arm.EI=2"],

@@ -165,6 +165,61 @@ def build_sweep(args):
     return sweep
 
 
+#: A dry run lists and validates every point of a sweep of at most this many points (~50 µs of CPU each); of a
+#: larger one only the first and last :data:`DRY_RUN_SHOWN`, the rest neither made nor checked (all 1,000,000
+#: points of the largest sweep took > 60 s and ~3 GB; the sweep itself validates every point before its first run).
+DRY_RUN_ALL = 10_000
+#: Points a dry run of a larger sweep shows at each end.
+DRY_RUN_SHOWN = 5
+#: Points a dry run of a larger sweep resolves besides those it shows, to estimate the CPU of validating them all.
+_TIMED = 200
+
+
+def _dry_run(sweep, as_json: bool) -> int:
+    """``--dry-run``: the points (index, run id, values) on stdout, their count and distinct runs on stderr; a
+    sweep of more than :data:`DRY_RUN_ALL` points shows its first and last :data:`DRY_RUN_SHOWN`, validated,
+    and the time its validation of every point will take, estimated from theirs."""
+    import time
+
+    total = sweep.count()
+    if total <= DRY_RUN_ALL:
+        points, gap, estimate = sweep.resolve(), None, ""
+    else:
+        first = sweep.resolve(range(DRY_RUN_SHOWN))
+        # a point's CPU: the last points resolved with _TIMED more before them, less the last alone (each resolve
+        # loads the scenario once)
+        start = time.process_time()
+        last = sweep.resolve(range(total - DRY_RUN_SHOWN, total))
+        middle = time.process_time()
+        sweep.resolve(range(total - DRY_RUN_SHOWN - _TIMED, total))
+        per_point = max(0.0, (time.process_time() - middle) - (middle - start)) / _TIMED
+        points, gap = first + last, DRY_RUN_SHOWN
+        # (a lower bound: resolving them all holds every configuration, and costs more per point at that size)
+        estimate = (f"; the {2 * DRY_RUN_SHOWN} listed validated, the sweep validates all {total:,} before its first "
+                    f"run: at least about {_seconds(per_point * total)} of CPU ({per_point * 1e6:.2g} µs per point, "
+                    f"measured on {_TIMED} of them)")
+    if as_json:  # (--json printed the text listing)
+        from ..results import jsonable
+
+        print(json.dumps(jsonable([{"index": p.index, "run_id": p.run_id, "values": dict(p.values)}
+                                   for p in points]), indent=2))
+    for k, p in enumerate(points if not as_json else ()):
+        if k == gap:
+            print(f"      ... {total - 2 * DRY_RUN_SHOWN:,} points more ...")
+        shown = ", ".join(f"{k}={v!r}" for k, v in p.values.items())
+        print(f"{p.index:4d}  {p.run_id}  {shown}")
+    if gap is None:
+        print(f"{len(points)} points, {len({p.run_id for p in points})} distinct runs", file=sys.stderr)
+    else:
+        print(f"{total:,} points (distinct runs counted when the sweep resolves them){estimate}", file=sys.stderr)
+    return 0
+
+
+def _seconds(seconds: float) -> str:
+    """A duration, s, as a person reads it: ``0.4 s``, ``52 s``, ``3.2 min``."""
+    return f"{seconds:.2g} s" if seconds < 100 else f"{seconds / 60:.2g} min"
+
+
 def execute(args) -> int:
     from ..sweep import SweepInterrupted
 
@@ -189,19 +244,10 @@ def execute(args) -> int:
             check_real("--timeout", args.timeout, lo=0.0, lo_open=True, what="wall-time limit of one run, s")
         connect_timeout = dask_options(kind, args.connect_timeout, args.dashboard)
         sweep = build_sweep(args)
+        if args.dry_run:
+            return _dry_run(sweep, args.json)
         plan = Plan.from_sweep(sweep)  # every point validated, once
         points = plan.points
-        if args.dry_run:
-            if args.json:  # (--json printed the text listing)
-                from ..results import jsonable
-
-                print(json.dumps(jsonable([{"index": p.index, "run_id": p.run_id, "values": dict(p.values)}
-                                           for p in points]), indent=2))
-            for p in points if not args.json else ():
-                shown = ", ".join(f"{k}={v!r}" for k, v in p.values.items())
-                print(f"{p.index:4d}  {p.run_id}  {shown}")
-            print(f"{len(points)} points, {len({p.run_id for p in points})} distinct runs", file=sys.stderr)
-            return 0
         from ..sweep import make_engine, run_sweep
 
         # the engine made here, so that a Dask engine's messages name the options (run_sweep's, its keywords), and

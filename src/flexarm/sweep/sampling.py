@@ -310,9 +310,13 @@ class SampleSpec:
 
     def draw(self) -> list[dict]:
         """The samples as variable -> value dicts, in sample order."""
-        u = self.unit_sample()
-        columns = {name: dist.ppf(u[:, k]) for k, (name, dist) in enumerate(self.parameters.items())}
+        columns = self.columns()
         return [{name: columns[name][i] for name in columns} for i in range(int(self.n))]
+
+    def columns(self) -> dict:
+        """The samples as variable -> array of its n values, in sample order (:meth:`draw`'s values)."""
+        u = self.unit_sample()
+        return {name: dist.ppf(u[:, k]) for k, (name, dist) in enumerate(self.parameters.items())}
 
 
 def parse_sample_option(text: str) -> tuple[str, Distribution]:

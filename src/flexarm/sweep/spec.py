@@ -364,6 +364,15 @@ class Sweep:
 
     def expand(self) -> list[dict]:
         """The points as variable -> value dicts, in sweep order."""
+        self.count()
+        base = self.cases()
+        keys = list(self.grid)
+        combos = list(itertools.product(*(self.grid[k] for k in keys))) if keys else [()]
+        return [{**b, **dict(zip(keys, combo))} for b in base for combo in combos]
+
+    def count(self) -> int:
+        """How many points the sweep has, without making them (its form checked as :meth:`expand` checks it:
+        :class:`SweepError` otherwise)."""
         problems = self._shape_problems()
         if problems:
             raise SweepError(problems)
@@ -386,10 +395,27 @@ class Sweep:
                             "(split it into several sweeps)")
         if problems:
             raise SweepError(problems)
-        base = self.cases()
+        return size * max(1, list_size)
+
+    def values_at(self, indices) -> list[dict]:
+        """The points at ``indices`` (each in 0 … :meth:`count` − 1) as :meth:`expand` gives them, without making
+        the others: point k is the list part's entry k // G crossed with the grid's combination k % G (G the grid
+        size, the last variable varying fastest)."""
+        total = self.count()
         keys = list(self.grid)
-        combos = list(itertools.product(*(self.grid[k] for k in keys))) if keys else [()]
-        return [{**b, **dict(zip(keys, combo))} for b in base for combo in combos]
+        size = math.prod(len(self.grid[k]) for k in keys)
+        cases = _ListPart(self)
+        out = []
+        for k in indices:
+            if not 0 <= k < total:
+                raise IndexError(f"point {k} of a sweep of {total} points")
+            case, combo = divmod(k, size)
+            values = {}
+            for key in reversed(keys):  # (the last varies fastest)
+                combo, i = divmod(combo, len(self.grid[key]))
+                values[key] = self.grid[key][i]
+            out.append({**cases[case], **{key: values[key] for key in keys}})
+        return out
 
     def overridden_everywhere(self) -> list[str]:
         """The swept variables that every point gives and that ``overrides`` (``set``) also fixes, each as
@@ -446,8 +472,20 @@ class Sweep:
         return {"list_dim": dim, "list_size": max(1, size) if has_list else 1,
                 "grid": {k: list(v) for k, v in self.grid.items()}}
 
-    def resolve(self) -> list[SweepPoint]:
-        """Validate every point and resolve it; raise :class:`SweepError` listing all invalid points."""
+    def resolve(self, indices=None) -> list[SweepPoint]:
+        """Validate every point and resolve it; raise :class:`SweepError` listing all invalid points.
+
+        Parameters
+        ----------
+        indices : sequence of int, optional
+            Only the points at these indices (in 0 … :meth:`count` − 1), the others neither made nor validated
+            (what ``flexarm sweep --dry-run`` shows of a large sweep); default every point.
+
+        Returns
+        -------
+        list of SweepPoint
+            The valid points, in order.
+        """
         from ..scenarios import load_scenario
 
         problems: list[str] = self._shape_problems()
@@ -482,16 +520,23 @@ class Sweep:
         except ParameterError as exc:
             raise SweepError([f"scenario {self.scenario!r} with set = {self.overrides}: {exc}"]) from exc
         with collector.paused():  # many small objects, no cycles: the collections were a quarter of the time
-            expanded = self.expand()
+            if indices is None:
+                expanded = self.expand()
+                indices = range(len(expanded))
+            else:
+                indices = list(indices)
+                expanded = self.values_at(indices)
             if not expanded:
                 raise SweepError(["the sweep has no points"])
-            out = self._resolved(expanded, canonical, base, problems)
+            out = self._resolved(expanded, canonical, base, problems, indices)
         if problems:
             raise SweepError(problems)
         return out
 
-    def _resolved(self, expanded: list[dict], canonical: dict, base: RunConfig, problems: list[str]) -> list:
-        """The points of ``expanded`` resolved over ``base`` (each invalid one's problem added to ``problems``)."""
+    def _resolved(self, expanded: list[dict], canonical: dict, base: RunConfig, problems: list[str],
+                  indices) -> list:
+        """The points of ``expanded`` (at ``indices``) resolved over ``base`` (each invalid one's problem added to
+        ``problems``)."""
         from ..runner import check_inputs, check_inputs_reads
 
         out = []
@@ -501,7 +546,7 @@ class Sweep:
         prepared = PreparedOverrides()
         checked: dict = {}  # ids of the parts check_inputs reads -> those parts (kept, so the ids stay theirs)
         fixed = tuple(self.overrides)
-        for index, given in enumerate(expanded):
+        for index, given in zip(indices, expanded):
             values = {canonical[k]: v for k, v in given.items()}
             plain = [f"{k}={toml_literal(v)}" for k, v in values.items() if k not in DERIVED_VARIABLES]
             try:
@@ -523,6 +568,31 @@ class Sweep:
                 continue
             out.append(SweepPoint(index, values, fixed + tuple(plain) + tuple(derived), config, run_id(config, memo)))
         return out
+
+
+class _ListPart:
+    """The list part of a sweep as :meth:`Sweep.cases` gives it, entry i made when asked (the samples drawn once,
+    as columns)."""
+
+    def __init__(self, sweep: Sweep):
+        self.points, self.zipped, self.sample = sweep.points, sweep.zipped, sweep.sample
+        self.n_zip = len(next(iter(self.zipped.values()))) if self.zipped else 0
+        self.columns: dict | None = None
+
+    def __getitem__(self, i: int) -> dict:
+        if i < len(self.points):
+            return dict(self.points[i])
+        i -= len(self.points)
+        if i < self.n_zip:
+            return {k: v[i] for k, v in self.zipped.items()}
+        i -= self.n_zip
+        if self.sample is None:
+            if i == 0:
+                return {}  # (no list part: one empty point)
+            raise IndexError(i)
+        if self.columns is None:
+            self.columns = self.sample.columns()
+        return {name: column[i] for name, column in self.columns.items()}
 
 
 def _flatten(table: dict, prefix: str = "", leaf=None) -> dict:
