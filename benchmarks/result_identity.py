@@ -11,7 +11,9 @@ process with ``PYTHONPATH=<src>``), and ``fingerprint.json``: the SHA-256 of eve
 kernel's fingerprint runs (tests/data/make_kernel_fingerprint.py) with their step, evaluation and event
 counts.  ``compare`` says, for each scenario, whether timeseries.csv is byte-identical and which entries of
 run.json differ once the ones that change from one invocation to the next (wall time, compile time, output
-paths) are left out; for each fingerprint run, whether every array is byte-identical.
+paths) are left out; for each fingerprint run, whether every array is byte-identical.  A run.json entry that
+one record has and the other lacks, listed in KNOWN_ADDITIONS (added to run.json on purpose, e.g.
+``warning_kinds``), is reported as added ("identical except the added key warning_kinds") and is no difference.
 
 A restructuring that means to change nothing (issue 22) shows "identical" on every line; the kernel cache
 (FLEXARM_CACHE) is shared, so a tree whose kernel source is unchanged loads the other's compiled kernel.
@@ -42,6 +44,12 @@ RUNS = {
 
 #: run.json entries that differ between two invocations of the same code (times, where the files went)
 VOLATILE = {("solver", "wall_time_s"), ("solver", "compile_or_load_s"), ("solver", "wall_time_limit_s")}
+
+#: run.json entries added on purpose since the records that may be compared were made: one present on one side and
+#: absent on the other is reported as added, and is no difference (present on both, its values are compared)
+KNOWN_ADDITIONS = {
+    ("warning_kinds",): "each warning's kind beside its sentence (flexarm.run_warnings)",
+}
 
 FINGERPRINT_SCRIPT = """
 import hashlib, json, sys
@@ -99,6 +107,31 @@ def _run_json(path: Path) -> dict:
     return {k: v for k, v in _flatten(data) if k not in VOLATILE}
 
 
+def run_json_differences(ja: dict, jb: dict) -> tuple[list[str], list[str]]:
+    """(the entries that differ, the known additions present on one side only) of two flattened run.json files
+    (:func:`_run_json`), each entry named by its dotted key."""
+    differ, added = set(), set()
+    for key in set(ja) | set(jb):
+        if ja.get(key, "<absent>") == jb.get(key, "<absent>"):
+            continue
+        addition = next((k for k in KNOWN_ADDITIONS if key[:len(k)] == k), None)
+        if addition is not None and (key in ja) != (key in jb):
+            added.add(".".join(map(str, addition)))
+        else:
+            differ.add(".".join(map(str, key)))
+    return sorted(differ), sorted(added)
+
+
+def run_json_verdict(differ: list[str], added: list[str]) -> str:
+    """What compare says of a run.json: identical, identical but for known additions, or where it differs."""
+    if differ:
+        return "differs in " + ", ".join(differ) + (f" (and the added key {', '.join(added)})" if added else "")
+    if added:
+        keys = "key" if len(added) == 1 else "keys"
+        return f"identical except the added {keys} {', '.join(added)} (times left out)"
+    return "identical (times left out)"
+
+
 def compare(a: Path, b: Path) -> int:
     same = True
     for scenario in RUNS:
@@ -108,11 +141,10 @@ def compare(a: Path, b: Path) -> int:
             same = False
             continue
         csv_same = (fa / "timeseries.csv").read_bytes() == (fb / "timeseries.csv").read_bytes()
-        ja, jb = _run_json(fa / "run.json"), _run_json(fb / "run.json")
-        differ = sorted(".".join(map(str, k)) for k in set(ja) | set(jb) if ja.get(k, "<absent>") != jb.get(k, "<absent>"))
+        differ, added = run_json_differences(_run_json(fa / "run.json"), _run_json(fb / "run.json"))
         size = (fa / "timeseries.csv").stat().st_size
         print(f"{scenario:14s} timeseries.csv {'identical' if csv_same else 'DIFFERENT'} ({size} bytes); run.json "
-              + ("identical (times left out)" if not differ else "differs in " + ", ".join(differ)))
+              + run_json_verdict(differ, added))
         same &= csv_same and not differ
     pa, pb = json.loads((a / "fingerprint.json").read_text()), json.loads((b / "fingerprint.json").read_text())
     for name in sorted(set(pa) | set(pb)):

@@ -90,3 +90,34 @@ def test_the_cold_run_benchmark_compares_object_code_by_function():
     assert "1 different under another name (their source changed) (kernel kernel)" in text
     assert "1 DIFFERENT UNDER THE SAME NAME (a cache would load the other tree's code) (eom_n2 energies)" in text
     assert text.endswith("only in one tree: eom_n0 rhs")
+
+
+def test_result_identity_reports_a_known_added_key_of_run_json_as_no_difference(tmp_path, capsys):
+    """benchmarks/result_identity.py compare: a record made before run.json gained ``warning_kinds`` against one
+    made after is identical but for that key, said so, exit 0; any other difference still counts (exit 1), as does
+    ``warning_kinds`` where both records have it with different values."""
+    import json
+
+    bench = _script(ROOT / "benchmarks" / "result_identity.py")
+    before = {"warnings": ["a warning"], "solver": {"method": "DOP853", "wall_time_s": 0.5}, "status": "completed"}
+
+    def write(folder, run_json: dict):
+        for scenario in bench.RUNS:
+            (folder / scenario).mkdir(parents=True)
+            (folder / scenario / "timeseries.csv").write_text("t,r\n0,1\n")
+            (folder / scenario / "run.json").write_text(json.dumps(run_json))
+        (folder / "fingerprint.json").write_text(json.dumps({"base": {"summary": [1], "arrays": {"t": "ab"}}}))
+        return folder
+
+    a = write(tmp_path / "a", before)
+    after = {**before, "warning_kinds": ["other"], "solver": {**before["solver"], "wall_time_s": 0.7}}
+    assert bench.compare(a, write(tmp_path / "b", after)) == 0
+    out = capsys.readouterr().out
+    assert out.count("run.json identical except the added key warning_kinds (times left out)") == len(bench.RUNS)
+    assert out.strip().endswith("all identical")
+    changed = write(tmp_path / "c", {**after, "status": "failed"})
+    assert bench.compare(a, changed) == 1
+    out = capsys.readouterr().out
+    assert "run.json differs in status (and the added key warning_kinds)" in out and "DIFFERENCES FOUND" in out
+    assert bench.compare(write(tmp_path / "d", {**after, "warning_kinds": ["sample_time"]}), tmp_path / "b") == 1
+    assert "run.json differs in warning_kinds" in capsys.readouterr().out
