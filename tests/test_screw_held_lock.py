@@ -122,3 +122,124 @@ def test_the_environments_zero_action_stops_a_moving_screw_axis():
         d = e.arm.dof
         assert (e.arm.x[d + 1] == 0.0) == stopped
         assert e.arm.x[1] == pytest.approx(3 * STEP if stopped else 5 * STEP, rel=1e-6)
+
+
+def _table_run(tmp_path, backend, *extra):
+    """``flexarm run`` of an open-loop table from θ̇(0) = 1 rad/s: T until ROW, 0 until 0.02 s, T again."""
+    from flexarm.runner import run
+
+    table = tmp_path / "efforts.csv"
+    T = TABLE_TORQUE
+    table.write_text(f"t,F_c,T_c_theta,T_c_phi\n0,0,{T},0\n{ROW},0,0,0\n0.02,0,{T},0\n1,0,{T},0\n")
+    config = apply_overrides(load_scenario("fast"), [
+        "controller.type=open-loop", f"feedforward.table={table}", "feedforward.interpolation=previous",
+        "initial.theta_dot=1.0", "solver.t_end=0.03", "solver.output_step=0.001", f"solver.backend={backend}",
+        *extra])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = run(config)
+    assert res.status == "completed"
+    return config, res
+
+
+ROW = 0.0105  # s: the table's row of zeros, between two output samples (and two sample instants of 1 ms)
+TABLE_TORQUE = 0.01  # N·m: θ̈ = T/D ≈ 0.017 rad/s², a motion from rest of ~1 µrad in 10 ms
+#: θ's error allowed (rad): the solver's tolerances (fast: rtol 1e-8 on θ ≈ 0.01 rad, the RMS over ~15 states), and
+#: the step that ends at the row evaluates its last stage with the row's input (the table is right-continuous).
+THETA_TOL = 1e-8
+
+
+def _held_from(config, res, t_lock):
+    """The run locks θ at t_lock (s) and turns it from rest at 0.02 s: the closed forms with a = T/D of eq. 42."""
+    df = res.to_dataframe()
+    a = TABLE_TORQUE / _pivot_inertia(config.arm, float(df["r"].iloc[0]))
+    locks = [e for e in res.events if e["kind"] == "screw_locks"]
+    assert len(locks) == 1 and locks[0]["axis"] == "theta" and locks[0]["time"] == pytest.approx(t_lock, abs=1e-15)
+    assert locks[0]["rate_before"] == pytest.approx(1.0 + a * t_lock, rel=1e-9)
+    held = df.loc[(df.index >= t_lock) & (df.index < 0.02 - 1e-9)]
+    theta_lock = t_lock + 0.5 * a * t_lock**2
+    assert len(held) >= 8 and (held["theta_dot"] == 0.0).all()
+    assert (held["theta"] == held["theta"].iloc[0]).all()
+    assert held["theta"].iloc[0] == pytest.approx(theta_lock, abs=THETA_TOL)
+    # from rest at 0.02 s (the stale rate of 1 rad/s would have added 10 mrad by 0.03 s)
+    assert df["theta"].iloc[-1] - held["theta"].iloc[0] == pytest.approx(0.5 * a * 0.01**2, abs=THETA_TOL / 10)
+    return df
+
+
+def test_a_continuous_controllers_zero_order_hold_row_of_zeros_stops_the_axis(tmp_path):
+    """No sample instants: the row where the held effort becomes 0 is a restart where the lock is checked
+    (Controller.held_zeros); the Python and compiled paths stop θ at the row itself."""
+    frames = []
+    for backend in ("compiled", "reference"):
+        config, res = _table_run(tmp_path, backend)
+        assert res.solver_stats["controller_updates"] == 0
+        frames.append(_held_from(config, res, ROW))
+    np.testing.assert_allclose(frames[0]["theta"], frames[1]["theta"], rtol=0.0, atol=THETA_TOL)
+
+
+def test_an_in_kernel_sampled_update_that_holds_zero_stops_the_axis(tmp_path):
+    """A sampled open-loop table whose updates run in the kernel: the first instant after the row (11 ms) holds
+    u = 0 on the moving θ; the kernel returns there (CI_HELD_STOPS) and the axis stops, as on the Python path."""
+    frames = []
+    for backend in ("compiled", "reference"):
+        config, res = _table_run(tmp_path, backend, "controller.sample_time=0.001")
+        if backend == "compiled":  # the updates ran in the kernel: it returned far less often than it updated
+            assert res.solver_stats["kernel_returns"] < res.solver_stats["controller_updates"] / 3
+        frames.append(_held_from(config, res, 0.011))
+    np.testing.assert_allclose(frames[0]["theta"], frames[1]["theta"], rtol=0.0, atol=THETA_TOL)
+
+
+def test_held_zeros_are_the_zero_rows_of_inputs_without_feedback(tmp_path):
+    """Controller.held_zeros: an open-loop input's zero stretches (a zero-order hold's rows, a linear table's
+    zero pieces, a missing column); an input with feedback (the servo's) holds no zero over an interval."""
+    from flexarm.design.configured import build_controller
+    from flexarm.plant import FlexibleArm
+
+    table = tmp_path / "efforts.csv"
+    table.write_text("t,F_c,T_c_theta\n0,0,1\n0.5,0,0\n1,0,2\n2,0,0\n3,0,0\n")
+    base = load_scenario("fast")
+    plant = FlexibleArm.from_config(base)
+
+    def zeros(*overrides):
+        config = apply_overrides(base, [f"feedforward.table={table}", *overrides])
+        return build_controller(config, plant).held_zeros([0, 1, 2])
+
+    # F_c and T_c_phi: zero throughout (from t = 0); T_c_theta: held at 0 from 0.5 s and from 2 s
+    assert zeros("controller.type=open-loop") == [0.0, 0.5, 2.0]
+    # linear: T_c_theta ramps through 0 at 0.5 s (an instant) and rests at 0 from 2 s
+    assert zeros("controller.type=open-loop", "feedforward.interpolation=linear") == [0.0, 2.0]
+    assert zeros("controller.type=open-loop", "controller.sample_time=0.001") == []  # its updates are the jumps
+    assert zeros() == []  # the servo feeds back every axis
+
+
+@pytest.mark.parametrize("backend", ["compiled", "reference"])
+def test_a_stepped_configured_run_stops_at_the_row_of_zeros_as_the_whole_run(backend, tmp_path):
+    """``inputs="none"``: the configured open-loop table advanced in 1 ms steps; the step that contains the row ends
+    a segment there (Stepped.segment_bound) and the axis stops at the row, as in ``flexarm run``."""
+    config, whole = _table_run(tmp_path, backend)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        arm = SimulatedArm(config, inputs="none")
+    assert arm.backend == backend
+    d = arm.dof
+    for _ in range(30):
+        arm.step(None, STEP)
+        if 0.011 - 1e-9 < arm.t < 0.02 - 1e-9:
+            assert arm.x[d + 1] == 0.0
+    locks = [e for e in arm.records if e["kind"] == "screw_locks"]
+    assert len(locks) == 1 and locks[0]["time"] == ROW
+    assert arm.x[1] == pytest.approx(whole.to_dataframe()["theta"].iloc[-1], abs=THETA_TOL)
+
+
+def test_only_the_listings_leadscrew_can_stop_held():
+    """Drive.can_stop_held, what the integrations ask before they look for held jumps: the listing's screw
+    (F_b = 0) and nothing else (a breakaway screw sticks at rest by its events; free and friction drives)."""
+    from flexarm.plant import FlexibleArm
+
+    def stoppable(*overrides):
+        plant = FlexibleArm.from_config(apply_overrides(load_scenario("fast"), list(overrides)))
+        return [d.can_stop_held for d in plant.axis_drives]
+
+    assert stoppable() == [True, True, False]  # r, θ leadscrews; φ free
+    assert stoppable("axes.theta.lock_threshold=1.0", "axes.r.drive=free") == [False, False, False]
+    assert stoppable("axes.r.drive=leadscrew_friction") == [False, True, False]

@@ -150,6 +150,13 @@ class HybridIntegration:
         T = self.controller.sample_time
         self.sample_time = float(T) if T else None
         self.k_next = 0  # index of the next sample instant t_k = k T
+        #: The axes whose drive can stop them where a held input jumps (Drive.can_stop_held), asked once.
+        self.stoppable = [k for k, drive in enumerate(self.plant.axis_drives) if drive.can_stop_held]
+        #: A continuous controller's held zeros on those axes' inputs (Controller.held_zeros, s, before t_end): the
+        #: integration restarts there and checks the lock (:meth:`_held_zero`); ``j_held``: the next one.
+        self.held_zeros = [t for t in self.controller.held_zeros(self.stoppable) if t < self.t_end] if (
+            self.sample_time is None and self.stoppable) else []
+        self.j_held = 0
         n = len(self.event_list)
         self.signs = [False] * n
         self.rearmed = [False] * n
@@ -166,6 +173,8 @@ class HybridIntegration:
                 self.stop_if_stiff()
             while self.status == "completed" and self.t < self.t_end:
                 self._segment()
+                if self.held_zeros:
+                    self.held_zero()
         except MODEL_FAILURES as exc:
             self._fail_in_rhs(exc)
         if self.filled == 0:  # the initial state is always kept
@@ -225,16 +234,37 @@ class HybridIntegration:
                     self.x = np.asarray(action.state, dtype=float).copy()
         if self.sample_time is not None:
             self._update_controller()
+        self.held_zero()
         self.t_acc, self.x_acc = self.t, self.x
         self._sample_state(0.0, self.x)
 
     def segment_bound(self):
-        """(t_bound, at_instant): where the next segment ends, a sample instant t_k < t_end or t_end."""
+        """(t_bound, at_instant): where the next segment ends, a sample instant t_k < t_end (at_instant True), a
+        held zero (:attr:`held_zeros`) or t_end."""
         if self.sample_time is not None:
             t_k = self.k_next * self.sample_time
             if t_k < self.t_end * (1 - 1e-15):
                 return t_k, True
+        if self.j_held < len(self.held_zeros):
+            return self.held_zeros[self.j_held], False
         return self.t_end, False
+
+    def held_zero(self) -> None:
+        """At a held zero (:attr:`held_zeros`) the integration reached (self.t; a segment ends there): stop the
+        axes that zero locks (:meth:`_stop_held`), the grid sample at the instant showing the stopped state (as a
+        sample instant's shows the update).  Nothing to do elsewhere."""
+        zeros = self.held_zeros
+        if self.j_held >= len(zeros) or self.status != "completed" or self.t < zeros[self.j_held]:
+            return
+        while self.j_held < len(zeros) and zeros[self.j_held] <= self.t:
+            self.j_held += 1
+        if not self._stop_held(self.t):
+            return
+        self.restarts += 1
+        self._record_modes(self.t)
+        self._unsample(self.t)
+        self._sample_state(self.t, self.x)
+        self.t_acc, self.x_acc = self.t, self.x
 
     def first_step_of_segment(self, t_bound):
         """The first step of a segment, s: after a restart the step size the integrator had reached (capped at
@@ -600,6 +630,13 @@ class HybridIntegration:
                 break
             self.samples[self.filled] = dense(min(tg, t_new))
             self.filled += 1
+
+    def _unsample(self, t_k):
+        """Forget the grid samples taken at t_k (within the grid tolerance) before a jump of the state there."""
+        tol = GRID_TOL * max(1.0, t_k)
+        while self.filled > 1 and self.grid[self.filled - 1] >= t_k - tol:
+            self.filled -= 1
+            self.samples[self.filled] = np.nan
 
     def _sample_state(self, t, x):
         """Grid samples at t (within the grid tolerance) from the state x."""

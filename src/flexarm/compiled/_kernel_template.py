@@ -1107,7 +1107,20 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                         elif (g > 0.0) != (W[osg + ev] != 0.0):
                             attention = True
                 if task == 6:
-                    if jump:  # an event acts on the jump (ScrewBreaksAway.after_jump): Python's, at this instant
+                    # <extended>
+                    # the update holds exactly 0 on a moving axis whose drive can stop held (CI_HELD_STOPS): the
+                    # screw locks there (HybridIntegration._stop_held decides and stops the axis): Python's
+                    stops = CI[CI_HELD_STOPS]
+                    if stops != 0 and not jump:
+                        oh = oy + 2 * dof + CI[CI_NB]  # the held inputs
+                        for a in range(CI[CI_NAXES]):
+                            if (stops >> a) & 1:
+                                ra = CI[CI_I_AXES] + a * AXIS_REC
+                                if W[oy + dof + CI[ra]] != 0.0 and W[oh + CI[ra + 1]] == 0.0:
+                                    jump = True
+                    # </extended>
+                    if jump:  # an event acts on the jump (ScrewBreaksAway.after_jump), or a held stop: Python's,
+                        # at this instant
                         return ADV_JUMP
                     task = 7
                     continue

@@ -172,7 +172,10 @@ CI_F_UPDATE = 78  # 5 slots as CI_F_D: their values
 CI_SAMPLED = 83  # 1: the controller is sampled: between instants u is the held inputs (no bus, no w)
 CI_PAIR = 84  # the explicit pair of MODE_ADVANCE: PAIR_DOP853, or PAIR_VERNER76 (a sampled controller's runs)
 CI_ENERGIES = 85  # address of the model's energies callback (MODE_DERIVED; the shared kernel has no equations)
-CI_SIZE = 86
+CI_HELD_STOPS = 86  # bit a set: axis record a's drive can stop its moving axis where a held input jumps to 0
+#                    (Drive.can_stop_held): an update in the kernel that holds its input at exactly 0 while the
+#                    axis moves returns ADV_JUMP (Python stops the axis: HybridIntegration._stop_held)
+CI_SIZE = 87
 
 AXIS_REC = 7  # coordinate, input, drive kind, motion kind, motion parameter count, CF offset of the motion
 #              parameters, inertia variable (coordinate index)

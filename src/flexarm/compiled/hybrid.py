@@ -26,7 +26,6 @@ import time as _time
 import numpy as np
 
 from ..integration import (
-    GRID_TOL,
     MIN_STEP_RATIO,
     STABILITY_LIMITS,
     STEP_COLLAPSE_STEPS,
@@ -219,11 +218,16 @@ class CompiledIntegration(HybridIntegration):
                 t_bound = float(CF[k.CF_T_END])
                 at_instant = t_bound < self.t_end
                 self.signs = [bool(v) for v in self.kernel_signs]
-                if code == k.ADV_JUMP:  # an event acts on the update just made (a screw's breakaway): here
+                if code == k.ADV_JUMP:  # an event acts on the update just made (a screw's breakaway), or the
+                    # held inputs may stop an axis (CI_HELD_STOPS): here
                     self.t, self.x = t_now, self.y.copy()
                     self.h_next = float(W[k.W_H])
                     self.t_acc, self.x_acc = self.t, self.x
+                    updated = self.x
                     self._after_jump(self.t, held=True)
+                    if self.x is not updated:  # a state the jump changed (a stopped axis): the samples at t show it
+                        self._unsample(self.t)
+                        self._sample_state(self.t, self.x)
                     self._within_wall_time(self.t, self.x)
                     return
             if code in (k.ADV_BUDGET, k.ADV_CHUNK):
@@ -321,13 +325,6 @@ class CompiledIntegration(HybridIntegration):
             if int(IW[k.IW_FAIL_TASK]) == _TASK_STAGE and self._stage_failed(t_now, x_old, float(W[k.W_H]), t_bound):
                 return
             raise loop.failure(code, float(W[k.W_FAIL_T]), loop._view(k.CI_W_FAILX).copy())
-
-    def _unsample(self, t_k):
-        """Forget the grid samples the kernel took at t_k (within the grid tolerance) before the update."""
-        tol = GRID_TOL * max(1.0, t_k)
-        while self.filled > 1 and self.grid[self.filled - 1] >= t_k - tol:
-            self.filled -= 1
-            self.samples[self.filled] = np.nan
 
     def evaluations(self) -> int:
         return int(self.loop.IW[self.k.IW_NFEV]) + int(self.loop.rhs_evaluations)

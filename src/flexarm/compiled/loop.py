@@ -145,7 +145,8 @@ def _plant_tables(plant):
                      "inertia_variable": 0, "lock_state": lock_state(inner),
                      "direction": float(inner.direction),
                      "held": 1.0 if stops is not None and stops.resting is not None else 0.0,
-                     "switches": inner.switches_by_events or stops is not None})
+                     "switches": inner.switches_by_events or stops is not None,
+                     "stops_held": bool(inner.can_stop_held)})
     geometry = bool(plant.checks_telescoping_geometry)
     return {
         "dof": plant.dof, "p": np.asarray(plant.p, dtype=float), "force_weights": np.asarray(plant.force_weights),
@@ -336,6 +337,8 @@ class CompiledLoop:
         tb.ints(k.CI_I_FREE, pt["free"] + [0] * (dof - nf if dynamic else 0))  # capacity dof when dynamic
         tb.ints(k.CI_I_DRIVEN, pt["driven"] + [0] * (dof - nd if dynamic else 0))
         ci[k.CI_DYNAMIC] = int(dynamic)
+        # the axes an update in the kernel that holds 0 may stop (Drive.can_stop_held): it returns to Python then
+        ci[k.CI_HELD_STOPS] = sum(1 << a for a, axis in enumerate(pt["axes"]) if axis["stops_held"])
         tb.floats(k.CI_F_P, pt["p"])
         tb.floats(k.CI_F_FW, pt["force_weights"])
         motion_offsets = [tb.floats(None, a["motion_parameters"]) for a in pt["axes"]]

@@ -8,6 +8,7 @@ wires to the plant; it never sees the plant's internals.  Inputs ``u`` are order
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -200,6 +201,29 @@ class Controller(ABC):
             The controller's block form (its gains, sensors and reference), or None.
         """
         return None
+
+    def held_zeros(self, inputs: Sequence[int]) -> list[float]:
+        """The instants from which a continuous controller holds its output on one of ``inputs`` at exactly zero.
+
+        An output that depends on the plant's state passes through zero at instants only; an output that is a
+        function of time alone (feed-forward efforts with no feedback on that input) may become exactly zero and
+        stay there over an interval (a zero-order-hold table's row of zeros): a self-locking leadscrew locks
+        there and stops its moving axis (:attr:`flexarm.drives.Drive.can_stop_held`), so the run restarts its
+        integration at these instants and checks the lock, as at a sampled controller's updates.  None (the
+        default): the output never holds zero over an interval from a known instant.
+
+        Parameters
+        ----------
+        inputs : sequence of int
+            Indices into u of the inputs asked about (those of the axes whose drive can stop held).
+
+        Returns
+        -------
+        list of float
+            Sorted instants t >= 0 (s) at which such an interval of u = 0 begins (0 for one under way at
+            t = 0); empty for a sampled controller (its updates are where its held output jumps).
+        """
+        return []
 
     def holding_state(self, q: np.ndarray, qd: np.ndarray, u_hold: np.ndarray) -> np.ndarray:
         """The controller state z at which this controller outputs ``u_hold`` at (q, q̇).

@@ -319,6 +319,32 @@ class LinearController(Controller):
         Zx, Zr = self.B @ W @ S, self.B @ W @ Sr
         return ControllerJacobians(Kx, self.C[:, :nb], Kr, Zx, self.A, Zr, True)
 
+    def held_zeros(self, inputs) -> list[float]:
+        """Where a continuous controller's output on one of ``inputs`` is its feed-forward effort alone (no
+        feedback: that row of C is zero and D's only nonzero entries take the input's own ``ff_<input>``
+        channel, as :func:`flexarm.design.feedforward.with_feedforward` wires it; or no term at all, u = 0),
+        the instants at which a stretch of identically zero pieces of the effort's PPoly begins (a
+        zero-order-hold table's row of zeros after a nonzero one; 0 for one under way at t = 0).  An output
+        with feedback, or one that reads the reference, gives none (:meth:`Controller.held_zeros`)."""
+        if self.sample_time is not None or not self._keeps_dynamics_of(LinearController):
+            return []
+        nb = self.n_block_states
+        pieces = None if self.feedforward is None else self.feedforward.pieces()
+        starts: set[float] = set()
+        for k in inputs:
+            if self.C[k, :nb].any():
+                continue
+            terms = np.flatnonzero(self.D[k])
+            if terms.size == 0:  # u_k = 0 throughout
+                starts.add(0.0)
+                continue
+            channel = self.n_signal_channels - len(self.input_names) + k  # ff_<input k>
+            if pieces is None or not all(self.input_channel[j] == channel and self.setpoint_channel[j] < 0
+                                         and self.setpoint_value[j] == 0.0 for j in terms):
+                continue
+            starts.update(_zero_starts(*pieces[k]))
+        return sorted(starts)
+
     def holding_state(self, q, qd, u_hold):
         """The block states x_c that make C x_c + D w = ``u_hold`` (N, N·m) at (q, q̇) with the reference at
         rest at its goal (least squares where C has fewer independent columns than inputs); a sampled
@@ -393,6 +419,17 @@ class LinearController(Controller):
             "sample_time": self.sample_time, "delay": self.delay, "seed": self.seed,
             "feedforward": None if self.feedforward is None else self.feedforward.describe(),
         }
+
+
+def _zero_starts(c, x) -> list[float]:
+    """The times t >= 0 (s) at which a stretch of identically zero pieces of the PPoly (c, x) begins (0 for one
+    under way at t = 0; its first piece extends to −inf, its last to +inf)."""
+    zero = ~np.any(np.asarray(c) != 0.0, axis=0)
+    edge = np.concatenate([[False], zero, [False]])
+    first = np.flatnonzero(edge[1:-1] & ~edge[:-2])  # the stretches' first and last pieces
+    last = np.flatnonzero(edge[1:-1] & ~edge[2:])
+    x = np.concatenate([[-np.inf], np.asarray(x, dtype=float)[1:-1], [np.inf]])  # (the end pieces extrapolate)
+    return [max(float(x[i]), 0.0) for i, j in zip(first, last) if x[j + 1] > 0.0]
 
 
 def linear_controller_bus(controller: LinearController, t: float, q, qd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

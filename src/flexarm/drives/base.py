@@ -125,6 +125,22 @@ class Drive(ABC):
         """Whether the drive holds its axis at rest with the input u (a locked screw); False unless it can lock."""
         return False
 
+    @property
+    def can_stop_held(self) -> bool:
+        """Whether the drive can stop its moving axis where its input jumps to a value held over an interval.
+
+        A necessary condition of :meth:`stops_held`, known before a run: an integration asks it once and looks
+        for such jumps (a sampled controller's updates, a stepped arm's held efforts, a continuous controller's
+        held zeros, :meth:`flexarm.controllers.Controller.held_zeros`) on these axes only.
+
+        Returns
+        -------
+        bool
+            True for a drive whose :meth:`stops_held` can be True (the listing's self-locking leadscrew);
+            False, the default: no held input stops the axis.
+        """
+        return False
+
     def stops_held(self, rate: float, u: float) -> bool:
         """Whether the drive stops its moving axis where its input jumps to ``u``, held over an interval.
 

@@ -89,12 +89,18 @@ class LeadscrewDrive(Drive):
         """Whether the screw holds its axis at rest with input ``u``: u = 0 (the listing), |u| < F_b (F_b > 0)."""
         return abs(u) < self.breakaway if self.stick_slip else abs(u) <= self.breakaway
 
+    @property
+    def can_stop_held(self) -> bool:
+        """The listing's screw (F_b = 0) locks where a held input jumps to u = 0 (:meth:`stops_held`); a screw
+        with a breakaway force locks only where its axis comes to rest (:mod:`.lock_events`)."""
+        return not self.stick_slip
+
     def stops_held(self, rate: float, u: float) -> bool:
         """The listing's screw (F_b = 0) locks where its held input jumps to u = 0: a moving axis stops there (the
         screw takes its momentum) and starts from rest when it turns again. A continuous u passes through 0 only at
         instants, where the lock lasts no time: nothing stops. A screw with a breakaway force locks only when the
         axis comes to rest (:mod:`.lock_events`): False."""
-        return not self.stick_slip and rate != 0.0 and self.holds(u)
+        return self.can_stop_held and rate != 0.0 and self.holds(u)
 
     def sticks(self, rate: float, u: float) -> bool:
         """The stick test of the axis at ``rate`` (m/s or rad/s) with input ``u``: at rest and held."""

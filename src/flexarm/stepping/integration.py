@@ -270,9 +270,9 @@ class Stepped:
         #: held over each step: a screw they lock stops its moving axis where the step begins (:meth:`stop_held`).
         #: A controller inside makes u continuous, zero only at instants, where a lock lasts no time.
         self.holds_inputs = bool(holds_inputs)
-        #: The axes whose drive stops a moving axis where a held input jumps to zero (Drive.stops_held), asked once:
-        #: the test at each step's start then reads two floats an axis (the held e_k and the rate) in Python.
-        self._stoppable = [k for k, drive in enumerate(self.plant.axis_drives) if drive.stops_held(1.0, 0.0)]
+        #: The held efforts' indices of the axes whose drive can stop held (``stoppable``, Drive.can_stop_held): the
+        #: test at each step's start then reads two floats an axis (the held e_k and the rate) in Python.
+        self._stoppable = [k for k in self.stoppable if k < held.size]
         indices = held.tolist()  # (in Python: numpy's comparison of a few indices costs more than the rest)
         contiguous = bool(indices) and indices == list(range(indices[0], indices[0] + len(indices)))
         self.held = slice(indices[0], indices[0] + len(indices)) if contiguous else held
@@ -283,13 +283,17 @@ class Stepped:
 
     # ------------------------------------------------------------------ the segments
     def segment_bound(self):
-        """(t_bound, at_instant): the caller's time, or a sampled controller's instant t_k at or before it."""
+        """(t_bound, at_instant): the caller's time, or a sampled controller's instant t_k at or before it, or a
+        continuous controller's held zero before it (:attr:`held_zeros`)."""
         target = self.t_target
         if self.sample_time is not None:
             t_k = self.k_next * self.sample_time
             if t_k <= target + GRID_TOL * max(1.0, target):
                 self.bound = (t_k, True)
                 return self.bound
+        if self.held_zeros and self.j_held < len(self.held_zeros) and self.held_zeros[self.j_held] < target:
+            self.bound = (self.held_zeros[self.j_held], False)
+            return self.bound
         self.bound = (target, False)
         return self.bound
 
@@ -340,6 +344,8 @@ class Stepped:
             while self.status == "completed" and self.t < self.t_target - tol:
                 restarts = self.restarts
                 self._segment()
+                if self.held_zeros:
+                    self.held_zero()
                 self._after_segment(restarts)
         except MODEL_FAILURES as exc:
             self._fail_in_rhs(exc)
@@ -359,7 +365,7 @@ class Stepped:
             return False
         d = self.dof
         x = self.x
-        if not any(e[k] == 0.0 and x[d + k] != 0.0 for k in self._stoppable if k < len(e)):
+        if not any(e[k] == 0.0 and x[d + k] != 0.0 for k in self._stoppable):
             return False
         if not self._stop_held(self.t):
             return False
@@ -437,7 +443,7 @@ def stepped_compiled():
                 self.t_stop = np.inf  # no progress chunks: the kernel runs to each segment's end
                 self.resume = Resume(loop)
                 self.fast = self.sample_time is None and all(self.z_free) and not any(
-                    type(ev).after_jump is not StateEvent.after_jump for ev in self.event_list)
+                    type(ev).after_jump is not StateEvent.after_jump for ev in self.event_list) and not self.held_zeros
                 self.resumable = False  # the kernel's arrays hold the end of the last segment, at self.t
                 self._n_events = len(self.event_list)
                 #: The witnesses' signs at the first segment's start, by (q, q̇) there (the arm's, kept across its
@@ -494,7 +500,8 @@ def stepped_compiled():
                 t_bound, at_instant = self.bound
                 if self.status == "completed" and not at_instant and self.restarts == restarts and self.t == t_bound:
                     self.end_state = self.x[: 2 * self.dof].copy()
-                    self.resumable = True
+                    # (a held zero ahead needs the segments' bound: no resuming the kernel past it)
+                    self.resumable = self.j_held >= len(self.held_zeros)
                 else:
                     self.resumable = False
 
