@@ -250,21 +250,29 @@ def test_analyze_frequencies_warns_of_an_angle_beyond_one_turn(tmp_path, capsys)
 
 
 def test_analyze_frequencies_of_a_physical_arm_stays_within_its_stroke(tmp_path, capsys):
-    """The physical base run's r stops at its upper end stop, L2 − min_overlap = 1.9 m: the frequencies were drawn
-    to 2 m and its mode shapes taken at the reference r = 2 m, where the arm never is.  The report's runs (no end
-    stops) keep the report's range, r up to L2."""
-    from flexarm.reporting.analysis_figures import frequency_r_max, frequency_study_files
+    """The physical base run's r moves within its end stops' stroke, [0.1·L2, L2 − min_overlap] = [0.2, 1.9] m,
+    and stops at 1.9 m short of its reference r = 2 m: the frequencies were drawn from the report's 0.5 m to 2 m
+    and its mode shapes taken at r = 2 m, where the arm never is; the closed loop "at the reference" is held at
+    reference.r, and says that it lies beyond the stroke.  The report's runs (no end stops) keep the report's
+    range, 0.5 m to L2, and say nothing of it."""
+    from flexarm.reporting.analysis_figures import (REPORT_R_MIN, frequency_r_range, frequency_study_files,
+                                                    reference_stroke_note, stroke_note)
     from flexarm.scenarios import load_scenario
 
     physical, report = load_scenario("base-physical"), load_scenario("base")
-    top = physical.arm.L2 - physical.arm.min_overlap
+    bottom, top = physical.arm.L2 * 0.1, physical.arm.L2 - physical.arm.min_overlap
     assert main(["analyze", "frequencies", "base-physical", "--count", "2", "--json",
                  "--out", str(tmp_path)]) == 0
     captured = capsys.readouterr()
     data = json.loads(captured.out)
-    assert data["sweep"]["r"] == pytest.approx([0.5, top], abs=1e-12)
+    assert data["sweep"]["r"] == pytest.approx([bottom, top], abs=1e-12)
     assert sorted(m["configuration"]["r"] for m in data["modes"]) == pytest.approx([physical.initial.r, top], abs=1e-12)
-    assert f"upper end stop, {top:g} m" in captured.err and "reference.r = 2 m lies beyond" in captured.err
+    assert f"over the stroke of the end stops, [{bottom:g}, {top:g}] m" in captured.err
+    assert f"reference.r = 2 m lies beyond the stroke's upper end stop, {top:g} m" in captured.err
+    held = data["closed_loop_at_reference"]
+    assert held["r"] == physical.reference.r == 2.0 and "held at r = 2 m, where the arm never rests" in held["note"]
     assert frequency_study_files(physical)[-1] == f"mode_shapes_r{top:g}.png"
-    assert frequency_r_max(report) == report.arm.L2 == 2.0
+    assert frequency_r_range(report) == (REPORT_R_MIN, report.arm.L2) == (0.5, 2.0)
     assert frequency_study_files(report)[1:] == ["mode_shapes_r1.png", "mode_shapes_r2.png"]
+    assert stroke_note(report) == reference_stroke_note(report) == ""
+    assert reference_stroke_note(load_scenario("base-physical", ["reference.r=1.5"])) == ""  # within the stroke

@@ -219,7 +219,7 @@ def test_consistent_m2_and_rho_are_accepted_and_m2_is_made_exact() -> None:
 
 
 def test_changing_geometry_keeps_rho_and_rederives_m2() -> None:
-    c = config_from_dict({"arm": {"L2": 1.5}, "initial": {"r": 1.0}})
+    c = config_from_dict({"arm": {"L2": 1.5}, "initial": {"r": 1.0}, "reference": {"r": 1.5}})
     assert c.arm.rho == 2707.0
     assert c.arm.m2 == pytest.approx(2707.0 * 0.000173 * 1.5)
     c = apply_overrides(default_config(), ["arm.A2=2e-4"])

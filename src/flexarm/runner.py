@@ -10,7 +10,7 @@ This is the whole of ``flexarm run`` without the command line::
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Mapping
 
 import numpy as np
 
@@ -30,7 +30,8 @@ if TYPE_CHECKING:
     from .plant_protocol import Plant
 
 __all__ = ["run", "run_with_progress", "prepare_run", "check_inputs", "build_plant", "build_controller",
-           "initial_state", "stop_criteria", "check_inputs_reads", "config_warnings", "angle_warnings"]
+           "initial_state", "stop_criteria", "check_inputs_reads", "config_warnings", "angle_warnings",
+           "turn_warnings"]
 
 
 def check_inputs(config: RunConfig) -> None:
@@ -233,13 +234,31 @@ def angle_warnings(config: RunConfig) -> list[RunWarning]:
         One per such angle (``initial.theta = 30 rad is 4.77 turns; ...``; the quantity is the angle, rad, by
         its parameter's name); empty when every one is within a turn.
     """
+    return turn_warnings({f"{section}.{axis}": float(getattr(getattr(config, section), axis))
+                          for section in ("initial", "reference") for axis in ("theta", "phi")})
+
+
+def turn_warnings(angles: Mapping[str, float]) -> list[RunWarning]:
+    """The warnings of angles beyond one turn, by the names they were given under: the one rule of a
+    configuration's angles (:func:`angle_warnings`), a stepped arm's start state and its held references
+    (:class:`flexarm.SimulatedArm`), of kind ``angle_turns``.
+
+    Parameters
+    ----------
+    angles : mapping of str to float
+        The angles, rad, by what they are (``"initial.theta"``, ``"state[1] (theta)"``).
+
+    Returns
+    -------
+    list of flexarm.run_warnings.RunWarning
+        One per angle beyond one turn (:func:`flexarm.labels.turns_text`; the quantity is the angle, rad, by its
+        name), in the mapping's order; empty when every one is within a turn.
+    """
     out = []
-    for section in ("initial", "reference"):
-        for axis in ("theta", "phi"):
-            angle = float(getattr(getattr(config, section), axis))
-            text = turns_text(f"{section}.{axis} =", angle)
-            if text:
-                out.append(RunWarning("angle_turns", text, {f"{section}.{axis}": angle}))
+    for name, angle in angles.items():
+        text = turns_text(f"{name} =", angle)
+        if text:
+            out.append(RunWarning("angle_turns", text, {name: float(angle)}))
     return out
 
 

@@ -19,9 +19,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("scenario", nargs="?", default="base",
                         help="bundled scenario name or a TOML file (default: base)")
     add_overrides(parser, help="override a parameter, e.g. --set arm.EI=17.04 (repeatable)")
-    parser.add_argument("--r-min", type=float, default=0.5, help="smallest protruding length, m (default 0.5)")
+    parser.add_argument("--r-min", type=float, help="smallest protruding length, m (default 0.5, the report's "
+                        "range; with end stops that act (the physical preset) the stroke's lower end, axes.r.stroke)")
     parser.add_argument("--r-max", type=float, help="largest protruding length, m (default arm.L2; with end stops "
-                        "(the physical preset) the stroke's upper end, L2 − min_overlap)")
+                        "that act the stroke's upper end, by default L2 − min_overlap)")
     parser.add_argument("--count", type=int, default=31, help="number of r values (default 31)")
     parser.add_argument("--theta", type=float, default=0.0, help="elevation θ of the configuration, rad (default 0)")
     parser.add_argument("--phi", type=float, default=0.0, help="azimuth φ, rad (default 0)")
@@ -40,14 +41,16 @@ def execute(args) -> int:
     from ..errors import ParameterError
     from ..labels import frequency_text, turns_warning
     from ..plants import require_arm
-    from ..reporting.analysis_figures import frequency_r_max, frequency_study, stroke_note
+    from ..reporting.analysis_figures import frequency_r_range, frequency_study, reference_stroke_note, stroke_note
     from . import ANALYSIS_MARKS, load_variant, numeric_parameter, number_list, output_folder, refuse_fixed_and_varied
 
     config = load_variant(args).config
     require_arm(config, "flexarm analyze frequencies (the beam's modes against r)")
-    r_max = args.r_max if args.r_max is not None else frequency_r_max(config)
-    if not (0 < args.r_min < r_max <= config.arm.L2) or not 2 <= args.count <= MAX_COUNT:
-        raise ParameterError(f"--r-min {args.r_min!r}, --r-max {r_max!r}, --count {args.count!r}: "
+    default_min, default_max = frequency_r_range(config)
+    r_min = args.r_min if args.r_min is not None else default_min
+    r_max = args.r_max if args.r_max is not None else default_max
+    if not (0 < r_min < r_max <= config.arm.L2) or not 2 <= args.count <= MAX_COUNT:
+        raise ParameterError(f"--r-min {r_min!r}, --r-max {r_max!r}, --count {args.count!r}: "
                              f"need 0 < r-min < r-max <= arm.L2 = {config.arm.L2:g} m and 2 <= count <= {MAX_COUNT}")
     for option, value in (("--theta", args.theta), ("--phi", args.phi), ("--theta-dot", args.theta_dot),
                           ("--phi-dot", args.phi_dot)):
@@ -73,7 +76,7 @@ def execute(args) -> int:
 
     check_set_files(out, FREQUENCIES_RECORD, frequency_study_files(config))  # a file of the user's of that name
     try:
-        data = frequency_study(config, out, np.linspace(args.r_min, r_max, args.count), (args.theta, args.phi),
+        data = frequency_study(config, out, np.linspace(r_min, r_max, args.count), (args.theta, args.phi),
                                (0.0, args.theta_dot, args.phi_dot), args.vary, values)
     except OverflowError:  # (the centrifugal terms square the rates: --phi-dot 1e300 was a traceback)
         if args.theta_dot or args.phi_dot:
@@ -83,7 +86,9 @@ def execute(args) -> int:
         # (at rest the rates are not to blame: arm.EI = 1e-300 was told to give other rates)
         raise ParameterError(f"the steady state of '{config.name}' at rest overflows a double: its parameters are "
                              "out of any physical range (flexarm config shows them)") from None
-    if args.r_max is None and (note := stroke_note(config)):
+    if (args.r_min is None or args.r_max is None) and (note := stroke_note(config)):
+        print(f"flexarm: note: {note}", file=sys.stderr)
+    if note := reference_stroke_note(config):
         print(f"flexarm: note: {note}", file=sys.stderr)
     if args.json:
         print(json.dumps(data, indent=1))

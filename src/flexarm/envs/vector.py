@@ -186,8 +186,9 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         seed : int or sequence of int, optional
             One seed (arm i gets seed + i) or one per arm.
         options : dict, optional
-            As :meth:`flexarm.envs.arm_env.ArmEnv.reset`'s (drawn per arm), and ``reset_mask`` (bool, one per arm):
-            reset only those.
+            As :meth:`flexarm.envs.arm_env.ArmEnv.reset`'s (drawn per arm), and ``reset_mask`` (bool, one per arm:
+            Gymnasium's autoreset mask, an array of shape (num_envs,) of bools or of the integers 0 and 1): reset
+            only those.
 
         Returns
         -------
@@ -199,7 +200,8 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         Raises
         ------
         flexarm.errors.ParameterError
-            For a mask or seeds of the wrong length, or ``record`` (the batched steps are not recorded).
+            For a mask that is not booleans (1.5 or "no" were read as True) or of the wrong length, seeds of the
+            wrong length, or ``record`` (the batched steps are not recorded).
         """
         if options is not None and not isinstance(options, dict):
             raise ParameterError(f"options = {format_value(options)} is invalid: must be a dict (reset_mask and "
@@ -209,9 +211,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         if options.get("record"):
             raise ParameterError("options record = True is for the single environment (ArmEnv): the vector "
                                  "environment's batched steps are not recorded")
-        mask = np.ones(self.num_envs, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
-        if mask.shape != (self.num_envs,):
-            raise ParameterError(f"reset_mask of shape {mask.shape} is invalid: must be ({self.num_envs},)")
+        mask = np.ones(self.num_envs, dtype=bool) if mask is None else _checked_mask(mask, self.num_envs)
         if seed is None:
             seeds = [None] * self.num_envs
         elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
@@ -484,3 +484,19 @@ class SettleVectorEnv(ArmVectorEnv):
     def __init__(self, num_envs: int = 1, config=None, **kwargs):
         kwargs.setdefault("task", SETTLE)
         super().__init__(num_envs, config, **kwargs)
+
+
+def _checked_mask(mask, n: int) -> np.ndarray:
+    """``reset_mask`` as a bool array of shape (n,): booleans (Gymnasium's autoreset mask) or the integers 0 and 1;
+    a ParameterError for anything else (a float such as 1.5, a string, None inside), which NumPy's bool cast
+    would read as True."""
+    try:
+        values = np.asarray(mask) if isinstance(mask, (list, tuple, np.ndarray)) else None
+    except ValueError:  # (a ragged list)
+        values = None
+    if values is not None and values.shape == (n,) and (values.dtype == bool or (
+            values.dtype.kind in "iu" and bool(np.isin(values, (0, 1)).all()))):
+        return values.astype(bool)
+    shape = "" if values is None or values.shape == (n,) else f" (shape {values.shape})"
+    raise ParameterError(f"reset_mask = {format_value(mask)}{shape} is invalid: must be {n} booleans, one per arm "
+                         f"(a bool array of shape ({n},), Gymnasium's autoreset mask; or the integers 0 and 1)")

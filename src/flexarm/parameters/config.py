@@ -29,6 +29,7 @@ from .report import _REPORT_SPECS, ReportSettings
 from .servo import _SERVO_SPECS, ServoParameters
 from .solver import _SOLVER_SPECS, MAX_FORCED_STEPS, SolverSettings
 from .two_mass import _TWO_MASS_SPECS, TwoMassParameters
+from ..validity.checks import default_r_min
 
 #: Lower end of the "auto" stroke of r as a fraction of L2 (the beam model needs r > 0; its bending
 #: frequencies grow as 1/r², 100 times those at L2 at this end).
@@ -179,8 +180,9 @@ class RunConfig:
     ------
     ParameterError
         If a section has the wrong type or a cross-section rule fails:
-        ``initial.r <= arm.L2`` and the modal vectors of ``initial`` being
-        empty or of length ``modes.n``.
+        ``initial.r <= arm.L2``, ``reference.r`` within the references the
+        model can follow (:meth:`check_reference_r`) and the modal vectors
+        of ``initial`` being empty or of length ``modes.n``.
     """
 
     name: str = "custom"
@@ -224,6 +226,8 @@ class RunConfig:
                 f"initial.r = {format_value(r)} is out of range: must be > 0 and <= arm.L2 = {L2:g} "
                 f"({_INITIAL_SPECS['r'].what})"
             )
+        if self.plant_settings.reads_arm:  # (the two-mass model has no telescoping r)
+            self.check_reference_r(self.reference.r)
         self._check_breakaway()
         n = self.modes.n
         zeta = self.arm.damping_ratio
@@ -307,6 +311,51 @@ class RunConfig:
                 "much as beam 2 (model.case = 2 is that arm, with beam 1 rigid) and its modes, ∝ √EI1, would need "
                 f"more than ~1e5 integrator steps per simulated second ({_ARM_SPECS['EI1'].what})"
             )
+
+    def reference_r_range(self) -> tuple[float, float]:
+        """The r references the arm's model can follow: r_min < r <= r_max, m.
+
+        r is the protruding length of beam 2 from the shoulder.  The run stops when r falls to ``solver.r_min``
+        (below it the protruding part is no beam, and r -> 0 is singular), so a goal at or below it ends every run
+        that follows it; beyond ``arm.L2`` beam 2 would have left beam 1 (the inside part's length L2 − r turns
+        negative).  A goal beyond the stroke's end stops (``axes.r.stroke``) is within this range: r stops on
+        the stop and the r servo's integrator winds up against it, a run's warning (``reference_beyond_stroke``),
+        as in the physical base run (reference.r = L2 = 2 m, stroke up to 1.9 m).
+
+        Returns
+        -------
+        tuple of float
+            (r_min, r_max) = (``solver.r_min``, ``arm.L2``), m; ``solver.r_min = "auto"`` resolved
+            (10·sqrt(arm.A2), :func:`flexarm.validity.default_r_min`).
+        """
+        r_min = self.solver.r_min
+        return (default_r_min(self.arm) if r_min is None else float(r_min), float(self.arm.L2))
+
+    def check_reference_r(self, r: float, name: str = "reference.r") -> None:
+        """Refuse an r reference outside the range the model can follow (:meth:`reference_r_range`).
+
+        The one check of an r goal: the configuration's ``reference.r`` and the references held from outside
+        (:class:`flexarm.SimulatedArm` with ``inputs="reference"``).
+
+        Parameters
+        ----------
+        r : float
+            The r reference, m (finite).
+        name : str
+            What it is, for the message (default ``"reference.r"``).
+
+        Raises
+        ------
+        flexarm.errors.ParameterError
+            Naming ``name``, r and the allowed range, m.
+        """
+        lo, hi = self.reference_r_range()
+        if not lo < r <= hi:
+            auto = " ('auto': 10·sqrt(arm.A2))" if self.solver.r_min is None else ""
+            raise ParameterError(
+                f"{name} = {format_value(r)} is out of range: must be > solver.r_min = {lo:.6g} m{auto} and <= "
+                f"arm.L2 = {hi:g} m (the r goal, a protruding length of beam 2: the run stops when r reaches "
+                "solver.r_min, and beyond L2 beam 2 would leave beam 1)")
 
     def stroke(self) -> tuple[float, float]:
         """The stroke of the telescoping axis: ``axes.r.stroke``, or for "auto" [0.1·L2, L2 − arm.min_overlap].

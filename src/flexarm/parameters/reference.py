@@ -15,7 +15,7 @@ PROFILE_FIELDS = {"step": (), "trapezoid": ("v_max", "a_max"), "scurve": ("v_max
                   "minimum_jerk": ("duration",), "table": ("table", "table_interpolation")}
 
 _REFERENCE_SPECS: dict[str, _Spec] = {
-    "r": _real("m", "step reference for r (the goal of any profile)"),
+    "r": _real("m", "step reference for r (the goal of any profile)", note=" > solver.r_min and <= arm.L2"),
     "theta": _real("rad", "step reference for θ (the goal of any profile)"),
     "phi": _real("rad", "step reference for φ (the goal of any profile)"),
     "profile": _Spec("choice", "", "motion profile of every axis from its initial value to its goal: 'step' "
@@ -74,8 +74,11 @@ class Reference:
 
     Notes
     -----
-    Only finiteness of the goals is checked: whether the arm can reach them is the simulation's business
-    (see ``solver.strict_geometry``).  See :mod:`flexarm.references.profiles` for the profiles.
+    The goals are checked finite here; r is checked against the arm by the configuration
+    (:meth:`flexarm.parameters.RunConfig.check_reference_r`: solver.r_min < r <= arm.L2, a goal beyond the end
+    stops' stroke allowed and warned of), θ and φ beyond one turn are warned of (``angle_turns``).  Whether
+    the arm reaches a goal is the simulation's business (see ``solver.strict_geometry``).  See
+    :mod:`flexarm.references.profiles` for the profiles.
     """
 
     r: float = 2.0

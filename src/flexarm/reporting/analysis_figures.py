@@ -204,12 +204,17 @@ def frequency_study_files(config) -> list[str]:
     return ["frequencies_vs_r.png"] + [f"mode_shapes_r{r:g}.png" for r in _mode_shape_lengths(config)]
 
 
-def frequency_r_max(config) -> float:
-    """The largest protruding length the frequency analysis draws by default, m.
+#: The smallest r the frequency analysis draws by default for an arm without end stops, m: the report's range
+#: (r = 0.5 ... 2 m), whose lower end the report's runs never go below.
+REPORT_R_MIN = 0.5
 
-    ``arm.L2`` (the report's range, r = 0.5 ... 2 m) unless r has end stops that act
-    (:attr:`~flexarm.parameters.RunConfig.end_stops_active`: the physical preset): then the stroke's upper end,
-    ``L2 − min_overlap`` by default (1.9 m), since the arm cannot reach beyond it.
+
+def frequency_r_range(config) -> tuple[float, float]:
+    """The protruding lengths the frequency analysis draws by default, m.
+
+    The report's range, ``REPORT_R_MIN`` (0.5 m) to ``arm.L2``, unless r has end stops that act
+    (:attr:`~flexarm.parameters.RunConfig.end_stops_active`: the physical preset): then the stroke
+    (``axes.r.stroke``, by default [0.1·L2, L2 − min_overlap]), where the arm can be and nowhere else.
 
     Parameters
     ----------
@@ -218,14 +223,18 @@ def frequency_r_max(config) -> float:
 
     Returns
     -------
-    float
-        r_max, m.
+    tuple of float
+        (r_min, r_max), m.
     """
-    return float(config.stroke()[1]) if config.end_stops_active else float(config.arm.L2)
+    if config.end_stops_active:
+        lo, hi = config.stroke()
+        return (float(lo), float(hi))
+    return (REPORT_R_MIN, float(config.arm.L2))
 
 
 def stroke_note(config) -> str:
-    """What the frequency analysis says when the end stops limit its r (:func:`frequency_r_max`); '' otherwise.
+    """What the frequency analysis says when the end stops set its default r range (:func:`frequency_r_range`);
+    '' otherwise.
 
     Parameters
     ----------
@@ -235,17 +244,45 @@ def stroke_note(config) -> str:
     Returns
     -------
     str
-        One line, or ``""`` for an arm without end stops (the report's) or whose stroke reaches ``arm.L2``.
+        One line, or ``""`` for an arm without end stops (the report's).
     """
-    top = frequency_r_max(config)
-    if top >= config.arm.L2 and config.reference.r <= top:
+    if not config.end_stops_active:
         return ""
-    text = (f"r is drawn up to the stroke's upper end stop, {top:g} m (axes.r.end_stop = "
-            f"{config.axes.r.end_stop}; arm.L2 = {config.arm.L2:g} m): the arm does not reach beyond it")
-    if config.reference.r > top:
-        text += (f"; the mode shapes at the final r are at {top:g} m, where r stops (reference.r = "
-                 f"{config.reference.r:g} m lies beyond the end stop)")
-    return text
+    lo, hi = frequency_r_range(config)
+    return (f"r is drawn over the stroke of the end stops, [{lo:g}, {hi:g}] m (axes.r.stroke; axes.r.end_stop = "
+            f"{config.axes.r.end_stop}), not the report's {REPORT_R_MIN:g} m to arm.L2 = {config.arm.L2:g} m: the "
+            "arm does not go beyond it (--r-min, --r-max choose another range)")
+
+
+def reference_stroke_note(config) -> str:
+    """What the frequency analysis says of a reference r beyond the end stops' stroke; '' otherwise.
+
+    The mode shapes at the final r are taken where r stops (:func:`frequency_study_files`); the closed loop
+    "at the reference" is held at reference.r itself, a linearization without the end stop at a length where
+    the arm never rests (on the stop the r servo's integrator winds up: the run's ``reference_beyond_stroke``
+    warning).  The physical base run's reference r = L2 = 2 m lies beyond its stroke's upper end, 1.9 m.
+
+    Parameters
+    ----------
+    config : flexarm.parameters.RunConfig
+        The configuration studied.
+
+    Returns
+    -------
+    str
+        One line, or ``""`` when r has no end stops that act or the reference lies within the stroke.
+    """
+    if not config.end_stops_active:
+        return ""
+    lo, hi = config.stroke()
+    r = float(config.reference.r)
+    if lo <= r <= hi:
+        return ""
+    end, which = (hi, "upper") if r > hi else (lo, "lower")
+    return (f"reference.r = {r:g} m lies beyond the stroke's {which} end stop, {end:g} m: the mode shapes at the "
+            f"final r are at {end:g} m, where r stops; the closed loop at the reference (closed_loop_at_reference) "
+            f"is held at r = {r:g} m, where the arm never rests (on the end stop the r servo's integrator winds "
+            "up)")
 
 
 def _mode_shape_lengths(config) -> list[float]:
@@ -276,14 +313,15 @@ def frequency_study(config, out_dir, r_values=None, rigid_angles=(0.0, 0.0), rat
                     parameter=None, values=None) -> dict:
     """Frequencies against r (figure ``frequencies_vs_r.png``), the modes at the initial and final r
     (``mode_shapes_r{r}.png``), closed-loop eigenvalues held at rest along r (every tenth r) and at the
-    references; JSON-ready dict."""
+    references (with a ``note`` when the reference r lies beyond the end stops' stroke,
+    :func:`reference_stroke_note`; "" otherwise); JSON-ready dict."""
     from ..analysis.modal import closed_loop_sweep, frequency_sweep, modal_analysis
     from ..analysis.stability import trajectory_stability
     from ..plant import FlexibleArm
 
     out_dir = Path(out_dir)
     if r_values is None:
-        r_values = np.linspace(0.5, frequency_r_max(config), 31)
+        r_values = np.linspace(*frequency_r_range(config), 31)
     theta, phi = rigid_angles
     sweep = frequency_sweep(config, r_values, rates, theta, phi, parameter, values)
     omega = servo_frequencies(config)
@@ -303,7 +341,8 @@ def frequency_study(config, out_dir, r_values=None, rigid_angles=(0.0, 0.0), rat
         held = trajectory_stability(config, points=1)
     return {"scenario": config.name, "servo_omega_rad_s": omega,
             "servo_hz": {axis: labels.hz(w) for axis, w in omega.items()}, "sweep": sweep, "modes": modes,
-            "closed_loop_vs_r": closed, "closed_loop_at_reference": held["points"][0],
+            "closed_loop_vs_r": closed,
+            "closed_loop_at_reference": {**held["points"][0], "note": reference_stroke_note(config)},
             "figures": [str(p) for p in paths]}
 
 

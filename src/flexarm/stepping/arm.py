@@ -48,17 +48,22 @@ from ..parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS, RADAU
 from ..parameters.sensors import SensorSettings
 from ..run_warnings import RunWarning
 from ..parameters.unread import unread_settings_warnings
-from ..runner import angle_warnings, build_controller, build_plant, check_inputs, config_warnings, initial_state
+from ..runner import (angle_warnings, build_controller, build_plant, check_inputs, config_warnings, initial_state,
+                      turn_warnings)
 from ..scenarios import load_scenario
 from ..simulator import ClosedLoop, _build_result, run_events
 from ..tip import add_tip_columns
 from ..validity import DIVERGED
-from .held import held_input_controller
+from .held import REFERENCE_NAMES, held_input_controller
 from .integration import KernelConditionWitness, SteppedScipy, stepped_compiled, stepped_loop
 from .observation import Observation, SensorSuite
 
 __all__ = ["SimulatedArm", "ArmState", "INPUT_MODES", "MAX_TIME", "STEP_RESOLUTION", "check_time_step"]
 
+#: The held references' names (:data:`flexarm.stepping.held.REFERENCE_NAMES`).
+_HELD_REFERENCE_NAMES = frozenset(REFERENCE_NAMES)
+#: One turn, rad: a held angle beyond it is warned of (flexarm.labels.turns_text's rule).
+_TURN = 2 * math.pi
 #: inputs= -> (efforts held, reference held, the configured controller runs inside).
 INPUT_MODES = {"efforts": (True, False, False), "reference": (False, True, True), "residual": (True, False, True),
                "reference+residual": (True, True, True), "none": (False, False, True)}
@@ -286,6 +291,13 @@ class SimulatedArm:
         self.input_names = () if held is None else held.names
         self.input_units = () if held is None else held.units
         self.n_inputs = len(self.input_names)
+        # a held reference's r and angles: checked as the configuration's reference (check_inputs); the fast check
+        # of the common case compares with the same range (RunConfig.reference_r_range) and leaves the rest to it
+        self._reference_slots = tuple((k, name) for k, name in enumerate(self.input_names) if held is not None
+                                      and held.reference and name in _HELD_REFERENCE_NAMES)
+        self._r_slot = next((k for k, name in self._reference_slots if name == "ref_r"), -1)
+        self._r_range = config.reference_r_range()
+        self._angle_slots = tuple(k for k, name in self._reference_slots if name != "ref_r")
         q0, qd0 = initial_state(config, plant)
         self._x_config = np.concatenate([q0, qd0, controller.initial_state()])
         if reference:  # the held reference starts at the configured one
@@ -550,8 +562,16 @@ class SimulatedArm:
                                      f"{2 * self.dof} finite numbers (m, rad; m/s, rad/s){hint}")
             self.check_r(qqd[0], f"state[0] ({self.plant.coordinate_labels[0]})")
             x0[: 2 * self.dof] = qqd
+            # an angle beyond one turn, as the configuration's initial.theta warns of it (degrees typed for radians)
+            found = turn_warnings({f"state[{i}] ({label})": float(qqd[i]) for i, (label, unit) in enumerate(zip(
+                self.plant.coordinate_labels, self.plant.coordinate_units)) if unit == "rad"})
+        else:
+            found = []
         self._restore_fresh()
         self.run = self._new_run(x0)
+        for w in found:
+            self.run.warns.append(w)  # (in result()'s warnings)
+            _warnings.warn(w.text, UserWarning, stacklevel=3)
         self.steps = 0
         self._largest = (0.0, 0.0)
         self._status, self._message = "running", ""
@@ -704,7 +724,8 @@ class SimulatedArm:
         """
         n = self.n_inputs
         if type(inputs) is np.ndarray and inputs.dtype == np.float64 and inputs.shape == (n,) and n:
-            if math.isfinite(float(inputs.sum())):  # the fast check; NaN or inf make the sum non-finite
+            # the fast check; NaN or inf make the sum non-finite
+            if math.isfinite(float(inputs.sum())) and (not self._reference_slots or self._quiet_reference(inputs)):
                 return inputs.copy()
         if n == 0:
             if inputs is None:
@@ -723,7 +744,34 @@ class SimulatedArm:
         if not np.all(np.isfinite(values)):
             bad = [name for name, v in zip(self.input_names, values) if not math.isfinite(v)]
             raise ParameterError(f"inputs {', '.join(bad)} = {values[~np.isfinite(values)].tolist()} are not finite")
+        if self._reference_slots and not self._quiet_reference(values):
+            self._check_reference(values)
         return values
+
+    def _quiet_reference(self, values: np.ndarray) -> bool:
+        """Whether the held reference in ``values`` is one the configuration takes without a word: r within
+        :meth:`~flexarm.parameters.RunConfig.reference_r_range` and the angles within a turn."""
+        v = values.tolist()  # (Python floats: comparing NumPy scalars costs a step's few per cent)
+        k, (lo, hi) = self._r_slot, self._r_range
+        if k >= 0 and not lo < v[k] <= hi:
+            return False
+        for i in self._angle_slots:
+            if not -_TURN <= v[i] <= _TURN:
+                return False
+        return True
+
+    def _check_reference(self, values: np.ndarray) -> None:
+        """The configuration's checks of its reference on a held one: r refused outside its range
+        (:meth:`~flexarm.parameters.RunConfig.check_reference_r`), an angle beyond one turn warned of
+        (:func:`flexarm.runner.turn_warnings`) once per held value, as a UserWarning and in the run's warnings."""
+        if self._r_slot >= 0:
+            self.config.check_reference_r(float(values[self._r_slot]),
+                                          f"inputs {self.input_names[self._r_slot]} (the held r reference)")
+        found = turn_warnings({f"inputs {self.input_names[i]}": float(values[i]) for i in self._angle_slots})
+        for w in found:
+            if w not in self.run.warns:
+                self.run.warns.append(w)
+                _warnings.warn(w.text, UserWarning, stacklevel=4)
 
     def _after_advance(self) -> None:
         """The deflection checks of the kernel path at the step's end, then the run's status."""
