@@ -489,6 +489,31 @@ def test_a_goal_beyond_the_arm_is_refused_when_the_environment_is_made(reach):
         gymnasium.make("flexarm/Reach-v0", goal="abc")
 
 
+def test_an_episode_from_an_angle_beyond_one_turn_warns_as_the_configuration_does(reach):
+    """initial.theta = 1e300 in a configuration warns; the environment's reset to it said nothing."""
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        reach.reset(seed=0, options={"initial": {"theta": 1e300}})
+    assert [str(w.message) for w in caught if "turns" in str(w.message)] == [
+        "state[1] (theta) = 1e+300 rad is 1.59e+299 turns; angles are in radians (1e+300° = 1.745e+298 rad)"]
+
+
+@pytest.mark.parametrize("mask", [[1.5, 0], [0.0, 1.0], ["yes", "no"], [None, True], [True], [[1], 0], "10", 1])
+def test_a_reset_mask_that_is_not_booleans_is_refused(mask):
+    """reset_mask = [1.5, 0] was read as [True, False] (NumPy's bool cast): Gymnasium's autoreset mask is a bool
+    array of shape (num_envs,); 0/1 integers are taken, anything else is refused naming the mask."""
+    from flexarm.envs.vector import _checked_mask
+
+    with pytest.raises(ParameterError, match=r"^reset_mask = .* is invalid: must be 2 booleans, one per arm \(a bool "
+                                             r"array of shape \(2,\), Gymnasium's autoreset mask; or the integers 0 "
+                                             r"and 1\)"):
+        _checked_mask(mask, 2)
+    for good in ([True, False], np.array([0, 1]), (1, 1), np.array([False, True])):
+        assert _checked_mask(good, 2).tolist() == [bool(v) for v in good]
+
+
 def test_a_step_before_reset_is_gymnasiums_reset_needed():
     """Gymnasium's own wrapper refuses it for gym.make; the environment made directly and the vector one (no
     wrapper) raised AttributeError: 'ArmEnv' object has no attribute 'tip_goal'."""
@@ -505,6 +530,8 @@ def test_a_step_before_reset_is_gymnasiums_reset_needed():
         envs.step(np.zeros((2, 3), dtype=np.float32))
     with pytest.raises(ParameterError, match="options = 'x' is invalid: must be a dict"):
         envs.reset(seed=0, options="x")
+    with pytest.raises(ParameterError, match=r"reset_mask = \[1.5, 0\] is invalid: must be 2 booleans"):
+        envs.reset(seed=0, options={"reset_mask": [1.5, 0]})  # (read as [True, False])
     envs.reset(seed=0)
     assert envs.step(np.zeros((2, 3), dtype=np.float32))[1].shape == (2,)
 
