@@ -470,6 +470,9 @@ def reach():
     ({"initial": {"r": (0, 1)}}, r"initial.r low = 0.0 is out of range"),
     ({"goal": {"r": 100}}, r"goal.r = 100.0 is out of range"),
     ({"goal": {"r": (1, 3)}}, r"goal.r high = 3.0 is out of range"),
+    # a goal within (0, L2] at which the run stops (solver.r_min): refused as the configuration's reference.r is
+    ({"goal": {"r": 0.05}}, r"goal.r = 0.05 is out of range: must be > solver.r_min = 0.131529 m"),
+    ({"goal": {"r": (0.05, 1)}}, r"goal.r low = 0.05 is out of range: must be > solver.r_min"),
     ("notadict", "options = 'notadict' is invalid: must be a dict"),
     ({"initial": [1, 2]}, r"initial = \[1, 2\] is invalid: must be a dict"),
     ({"goal": 2.0}, "goal = 2.0 is invalid: must be a dict"),

@@ -121,12 +121,12 @@ def _clip(v: float) -> float:
 _ARM_CACHE = 4
 
 
-def _check_r_range(arm, value, name) -> None:
+def _check_r_range(arm, value, name, goal: bool = False) -> None:
     """A (low, high) range of r drawn from (goal or initial r, m): both ends within the model's range (a draw
     from a range that leaves it would fail only now and then)."""
     if isinstance(value, (tuple, list)) and len(value) == 2:
-        arm.check_r(value[0], f"{name} low")
-        arm.check_r(value[1], f"{name} high")
+        arm.check_r(value[0], f"{name} low", goal)
+        arm.check_r(value[1], f"{name} high", goal)
 
 
 def _gym():
@@ -315,7 +315,7 @@ class ArmEnv(_gym().Env):
         # (a goal beyond the arm's reach is a typo; without a goal the configuration's reference is the goal, which
         # the message names: it said "goal[0] (r) = 2.0" to a caller who gave no goal, of base-physical)
         self.arm.check_r(self.nominal_goal[0], "goal[0] (r)" if goal is not None else
-                         "the goal's r (the configuration's reference.r; give goal=(r, θ, φ))")
+                         "the goal's r (the configuration's reference.r; give goal=(r, θ, φ))", goal=True)
         n_obs = len(self.channels) + (3 if self.observe_goal else 0)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
@@ -506,8 +506,8 @@ class ArmEnv(_gym().Env):
                 raise ParameterError(f"goal key {k!r} is unknown: must be among {', '.join(_GOAL_KEYS)}")
             goal[_GOAL_KEYS.index(k)] = self._draw(value, f"goal.{k}")
             if k == "r":
-                _check_r_range(arm, value, "goal.r")
-        arm.check_r(goal[0], "goal.r")
+                _check_r_range(arm, value, "goal.r", goal=True)
+        arm.check_r(goal[0], "goal.r", goal=True)
         self.goal = goal
         state = None
         initial = self._check_keys(spec.get("initial"), "initial")

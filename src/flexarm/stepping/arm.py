@@ -516,7 +516,9 @@ class SimulatedArm:
         ------
         flexarm.errors.ParameterError
             For a seed that is not an integer >= 0, a state of the wrong kind, shape or not finite, or with r
-            outside the model's range (:meth:`check_r`), or a record that is not a bool.
+            outside the model's range (:meth:`check_r`), or a record that is not a bool.  A state whose θ or φ
+            lies beyond one turn is warned of, as the configuration's ``initial.theta`` is
+            (:func:`flexarm.runner.turn_warnings`: a ``UserWarning`` and in :meth:`result`'s warnings).
         """
         if not isinstance(record, (bool, np.bool_)):  # (record="no" was taken as true)
             raise ParameterError(f"record = {format_value(record)} is invalid: must be true or false")
@@ -586,14 +588,15 @@ class SimulatedArm:
             self._record.append((self.run.t, self.run.x.copy()))
         return None
 
-    def check_r(self, r: float, name: str) -> None:
+    def check_r(self, r: float, name: str, goal: bool = False) -> None:
         """Refuse a protruding length r (m) the model cannot start from or aim at.
 
         As the configuration refuses ``initial.r``: r > 0 and <= arm.L2 (within ``axes.r.stroke`` when the end
         stops act).  At r <= 0 the beam
         has no length (its root strain, ∝ 1/r², is infinite); beyond L2 the inside part of beam 2 would have a
-        negative length (the mass matrix is singular there).  A plant without the telescoping geometry is not
-        checked.
+        negative length (the mass matrix is singular there).  A goal is also refused where the configuration
+        refuses ``reference.r`` (:meth:`~flexarm.parameters.RunConfig.check_reference_r`: at or below
+        ``solver.r_min``, where the run stops).  A plant without the telescoping geometry is not checked.
 
         Parameters
         ----------
@@ -601,6 +604,8 @@ class SimulatedArm:
             The protruding length, m (finite).
         name : str
             What r is, for the message (e.g. ``"state[0] (r)"``, ``"initial.r"``, ``"goal.r"``).
+        goal : bool
+            Whether r is a goal (an environment's, :meth:`result`'s) rather than a start.
 
         Raises
         ------
@@ -619,6 +624,8 @@ class SimulatedArm:
             if not lo <= r <= hi:
                 raise ParameterError(f"{name} = {format_value(r)} is out of range: must lie within axes.r.stroke "
                                      f"= [{lo:g}, {hi:g}] m when axes.r.end_stop = {config.axes.r.end_stop!r}")
+        if goal:
+            config.check_reference_r(r, name)
 
     def step(self, inputs, dt: float) -> None:
         """Hold the inputs for dt seconds (a zero-order hold) and integrate over it.
@@ -638,7 +645,8 @@ class SimulatedArm:
         Raises
         ------
         flexarm.errors.ParameterError
-            For inputs of the wrong shape, type or not finite, or dt out of that range (:func:`check_time_step`).
+            For inputs of the wrong shape, type, not finite or a held r reference out of range
+            (:meth:`check_inputs`), or dt out of that range (:func:`check_time_step`).
         """
         dt = check_time_step(dt, self.run.t)
         self.advance_to(min(self.run.t + dt, MAX_TIME), inputs)  # (t + dt may round past MAX_TIME - t)
@@ -720,7 +728,9 @@ class SimulatedArm:
         ------
         flexarm.errors.ParameterError
             Naming the problem: inputs given to an arm that holds none, None or the wrong shape, not numbers, not
-            finite.
+            finite, or a held r reference the configuration would refuse as ``reference.r``
+            (:meth:`~flexarm.parameters.RunConfig.check_reference_r`).  A held θ or φ reference beyond one turn is
+            warned of (a ``UserWarning`` and the run's warnings, once per value), as the configuration's is.
         """
         n = self.n_inputs
         if type(inputs) is np.ndarray and inputs.dtype == np.float64 and inputs.shape == (n,) and n:
@@ -968,7 +978,7 @@ class SimulatedArm:
             raise ParameterError("result() needs the steps recorded: reset(record=True) first")
         if goal is not None:  # ("x" or (1, 0) was a ValueError of NumPy's in the tip columns, NaN a NaN tip goal)
             goal = check_array("goal", goal, 3, what="r m, θ rad, φ rad")
-            self.check_r(goal[0], "goal[0] (r)")
+            self.check_r(goal[0], "goal[0] (r)", goal=True)
         t = np.array([t for t, _ in self._record])
         X = np.array([x for _, x in self._record]).reshape(len(t), -1)
         run = self.run
