@@ -108,3 +108,18 @@ def test_reset_to_a_state_beyond_one_turn_warns_as_the_configuration_does(held_a
         warnings.simplefilter("always")
         held_arm.reset(state=x)
     assert not caught  # within a turn: no word
+
+
+def test_a_table_reference_whose_r_leaves_the_range_is_refused_before_the_run(tmp_path, capsys):
+    """Each r of a table profile is an r reference: a dip to 0.05 m (below solver.r_min) on the way to the goal
+    stopped the run when r got there."""
+    table = tmp_path / "dip.csv"
+    table.write_text("t,r\n0,1.0\n0.5,0.05\n1,2.0\n")
+    line = one_line_error(capsys, main(["run", "base", "--set", "reference.profile_r=table", "--set",
+                                        f"reference.table={table}", "--set", "solver.t_end=0.05", "--no-figures",
+                                        "--out", str(tmp_path / "o")]),
+                          "reference.table's r at t = 0.5 s = 0.05 is out of range: must be > solver.r_min")
+    assert not (tmp_path / "o").exists(), line
+    table.write_text("t,r\n0,1.0\n0.5,1.5\n1,2.0\n")  # within the range: it runs
+    assert main(["run", "base", "--set", "reference.profile_r=table", "--set", f"reference.table={table}", "--set",
+                 "solver.t_end=0.05", "--no-figures", "--quiet", "--out", str(tmp_path / "o")]) == 0
