@@ -275,4 +275,7 @@ def test_analyze_frequencies_of_a_physical_arm_stays_within_its_stroke(tmp_path,
     assert frequency_r_range(report) == (REPORT_R_MIN, report.arm.L2) == (0.5, 2.0)
     assert frequency_study_files(report)[1:] == ["mode_shapes_r1.png", "mode_shapes_r2.png"]
     assert stroke_note(report) == reference_stroke_note(report) == ""
+    # --r-min given, --r-max not: the note names the one end taken from the stroke; both given: no note
+    assert stroke_note(physical, lower=False).startswith(f"r is drawn up to the stroke's upper end stop, {top:g} m")
+    assert stroke_note(physical, lower=False, upper=False) == ""
     assert reference_stroke_note(load_scenario("base-physical", ["reference.r=1.5"])) == ""  # within the stroke

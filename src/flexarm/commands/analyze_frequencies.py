@@ -86,7 +86,7 @@ def execute(args) -> int:
         # (at rest the rates are not to blame: arm.EI = 1e-300 was told to give other rates)
         raise ParameterError(f"the steady state of '{config.name}' at rest overflows a double: its parameters are "
                              "out of any physical range (flexarm config shows them)") from None
-    if (args.r_min is None or args.r_max is None) and (note := stroke_note(config)):
+    if note := stroke_note(config, lower=args.r_min is None, upper=args.r_max is None):
         print(f"flexarm: note: {note}", file=sys.stderr)
     if note := reference_stroke_note(config):
         print(f"flexarm: note: {note}", file=sys.stderr)

@@ -232,7 +232,7 @@ def frequency_r_range(config) -> tuple[float, float]:
     return (REPORT_R_MIN, float(config.arm.L2))
 
 
-def stroke_note(config) -> str:
+def stroke_note(config, lower: bool = True, upper: bool = True) -> str:
     """What the frequency analysis says when the end stops set its default r range (:func:`frequency_r_range`);
     '' otherwise.
 
@@ -240,18 +240,24 @@ def stroke_note(config) -> str:
     ----------
     config : flexarm.parameters.RunConfig
         The configuration studied.
+    lower, upper : bool
+        Which ends of the range were taken from the stroke (the others given: ``--r-min``, ``--r-max``).
 
     Returns
     -------
     str
-        One line, or ``""`` for an arm without end stops (the report's).
+        One line, or ``""`` for an arm without end stops (the report's) or when neither end was taken.
     """
-    if not config.end_stops_active:
+    if not config.end_stops_active or not (lower or upper):
         return ""
     lo, hi = frequency_r_range(config)
-    return (f"r is drawn over the stroke of the end stops, [{lo:g}, {hi:g}] m (axes.r.stroke; axes.r.end_stop = "
-            f"{config.axes.r.end_stop}), not the report's {REPORT_R_MIN:g} m to arm.L2 = {config.arm.L2:g} m: the "
-            "arm does not go beyond it (--r-min, --r-max choose another range)")
+    L2 = config.arm.L2
+    ends, instead = {
+        (True, True): (f"over the stroke of the end stops, [{lo:g}, {hi:g}] m", f"{REPORT_R_MIN:g} m to arm.L2 = {L2:g} m"),
+        (True, False): (f"from the stroke's lower end stop, {lo:g} m", f"{REPORT_R_MIN:g} m"),
+        (False, True): (f"up to the stroke's upper end stop, {hi:g} m", f"arm.L2 = {L2:g} m")}[(lower, upper)]
+    return (f"r is drawn {ends} (axes.r.stroke; axes.r.end_stop = {config.axes.r.end_stop}), not the report's "
+            f"{instead}: the arm does not go beyond it (--r-min, --r-max choose another range)")
 
 
 def reference_stroke_note(config) -> str:
