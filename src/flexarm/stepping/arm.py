@@ -48,17 +48,22 @@ from ..parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS, RADAU
 from ..parameters.sensors import SensorSettings
 from ..run_warnings import RunWarning
 from ..parameters.unread import unread_settings_warnings
-from ..runner import angle_warnings, build_controller, build_plant, check_inputs, config_warnings, initial_state
+from ..runner import (angle_warnings, build_controller, build_plant, check_inputs, config_warnings, initial_state,
+                      turn_warnings)
 from ..scenarios import load_scenario
 from ..simulator import ClosedLoop, _build_result, run_events
 from ..tip import add_tip_columns
 from ..validity import DIVERGED
-from .held import held_input_controller
+from .held import REFERENCE_NAMES, held_input_controller
 from .integration import KernelConditionWitness, SteppedScipy, stepped_compiled, stepped_loop
 from .observation import Observation, SensorSuite
 
 __all__ = ["SimulatedArm", "ArmState", "INPUT_MODES", "MAX_TIME", "STEP_RESOLUTION", "check_time_step"]
 
+#: The held references' names (:data:`flexarm.stepping.held.REFERENCE_NAMES`).
+_HELD_REFERENCE_NAMES = frozenset(REFERENCE_NAMES)
+#: One turn, rad: a held angle beyond it is warned of (flexarm.labels.turns_text's rule).
+_TURN = 2 * math.pi
 #: inputs= -> (efforts held, reference held, the configured controller runs inside).
 INPUT_MODES = {"efforts": (True, False, False), "reference": (False, True, True), "residual": (True, False, True),
                "reference+residual": (True, True, True), "none": (False, False, True)}
@@ -286,6 +291,13 @@ class SimulatedArm:
         self.input_names = () if held is None else held.names
         self.input_units = () if held is None else held.units
         self.n_inputs = len(self.input_names)
+        # a held reference's r and angles: checked as the configuration's reference (check_inputs); the fast check
+        # of the common case compares with the same range (RunConfig.reference_r_range) and leaves the rest to it
+        self._reference_slots = tuple((k, name) for k, name in enumerate(self.input_names) if held is not None
+                                      and held.reference and name in _HELD_REFERENCE_NAMES)
+        self._r_slot = next((k for k, name in self._reference_slots if name == "ref_r"), -1)
+        self._r_range = config.reference_r_range()
+        self._angle_slots = tuple(k for k, name in self._reference_slots if name != "ref_r")
         q0, qd0 = initial_state(config, plant)
         self._x_config = np.concatenate([q0, qd0, controller.initial_state()])
         if reference:  # the held reference starts at the configured one
@@ -504,7 +516,9 @@ class SimulatedArm:
         ------
         flexarm.errors.ParameterError
             For a seed that is not an integer >= 0, a state of the wrong kind, shape or not finite, or with r
-            outside the model's range (:meth:`check_r`), or a record that is not a bool.
+            outside the model's range (:meth:`check_r`), or a record that is not a bool.  A state whose θ or φ
+            lies beyond one turn is warned of, as the configuration's ``initial.theta`` is
+            (:func:`flexarm.runner.turn_warnings`: a ``UserWarning`` and in :meth:`result`'s warnings).
         """
         if not isinstance(record, (bool, np.bool_)):  # (record="no" was taken as true)
             raise ParameterError(f"record = {format_value(record)} is invalid: must be true or false")
@@ -550,8 +564,16 @@ class SimulatedArm:
                                      f"{2 * self.dof} finite numbers (m, rad; m/s, rad/s){hint}")
             self.check_r(qqd[0], f"state[0] ({self.plant.coordinate_labels[0]})")
             x0[: 2 * self.dof] = qqd
+            # an angle beyond one turn, as the configuration's initial.theta warns of it (degrees typed for radians)
+            found = turn_warnings({f"state[{i}] ({label})": float(qqd[i]) for i, (label, unit) in enumerate(zip(
+                self.plant.coordinate_labels, self.plant.coordinate_units)) if unit == "rad"})
+        else:
+            found = []
         self._restore_fresh()
         self.run = self._new_run(x0)
+        for w in found:
+            self.run.warns.append(w)  # (in result()'s warnings)
+            _warnings.warn(w.text, UserWarning, stacklevel=3)
         self.steps = 0
         self._largest = (0.0, 0.0)
         self._status, self._message = "running", ""
@@ -566,14 +588,15 @@ class SimulatedArm:
             self._record.append((self.run.t, self.run.x.copy()))
         return None
 
-    def check_r(self, r: float, name: str) -> None:
+    def check_r(self, r: float, name: str, goal: bool = False) -> None:
         """Refuse a protruding length r (m) the model cannot start from or aim at.
 
         As the configuration refuses ``initial.r``: r > 0 and <= arm.L2 (within ``axes.r.stroke`` when the end
         stops act).  At r <= 0 the beam
         has no length (its root strain, ∝ 1/r², is infinite); beyond L2 the inside part of beam 2 would have a
-        negative length (the mass matrix is singular there).  A plant without the telescoping geometry is not
-        checked.
+        negative length (the mass matrix is singular there).  A goal is also refused where the configuration
+        refuses ``reference.r`` (:meth:`~flexarm.parameters.RunConfig.check_reference_r`: at or below
+        ``solver.r_min``, where the run stops).  A plant without the telescoping geometry is not checked.
 
         Parameters
         ----------
@@ -581,6 +604,8 @@ class SimulatedArm:
             The protruding length, m (finite).
         name : str
             What r is, for the message (e.g. ``"state[0] (r)"``, ``"initial.r"``, ``"goal.r"``).
+        goal : bool
+            Whether r is a goal (an environment's, :meth:`result`'s) rather than a start.
 
         Raises
         ------
@@ -599,6 +624,8 @@ class SimulatedArm:
             if not lo <= r <= hi:
                 raise ParameterError(f"{name} = {format_value(r)} is out of range: must lie within axes.r.stroke "
                                      f"= [{lo:g}, {hi:g}] m when axes.r.end_stop = {config.axes.r.end_stop!r}")
+        if goal:
+            config.check_reference_r(r, name)
 
     def step(self, inputs, dt: float) -> None:
         """Hold the inputs for dt seconds (a zero-order hold) and integrate over it.
@@ -618,7 +645,8 @@ class SimulatedArm:
         Raises
         ------
         flexarm.errors.ParameterError
-            For inputs of the wrong shape, type or not finite, or dt out of that range (:func:`check_time_step`).
+            For inputs of the wrong shape, type, not finite or a held r reference out of range
+            (:meth:`check_inputs`), or dt out of that range (:func:`check_time_step`).
         """
         dt = check_time_step(dt, self.run.t)
         self.advance_to(min(self.run.t + dt, MAX_TIME), inputs)  # (t + dt may round past MAX_TIME - t)
@@ -700,11 +728,14 @@ class SimulatedArm:
         ------
         flexarm.errors.ParameterError
             Naming the problem: inputs given to an arm that holds none, None or the wrong shape, not numbers, not
-            finite.
+            finite, or a held r reference the configuration would refuse as ``reference.r``
+            (:meth:`~flexarm.parameters.RunConfig.check_reference_r`).  A held θ or φ reference beyond one turn is
+            warned of (a ``UserWarning`` and the run's warnings, once per value), as the configuration's is.
         """
         n = self.n_inputs
         if type(inputs) is np.ndarray and inputs.dtype == np.float64 and inputs.shape == (n,) and n:
-            if math.isfinite(float(inputs.sum())):  # the fast check; NaN or inf make the sum non-finite
+            # the fast check; NaN or inf make the sum non-finite
+            if math.isfinite(float(inputs.sum())) and (not self._reference_slots or self._quiet_reference(inputs)):
                 return inputs.copy()
         if n == 0:
             if inputs is None:
@@ -723,7 +754,34 @@ class SimulatedArm:
         if not np.all(np.isfinite(values)):
             bad = [name for name, v in zip(self.input_names, values) if not math.isfinite(v)]
             raise ParameterError(f"inputs {', '.join(bad)} = {values[~np.isfinite(values)].tolist()} are not finite")
+        if self._reference_slots and not self._quiet_reference(values):
+            self._check_reference(values)
         return values
+
+    def _quiet_reference(self, values: np.ndarray) -> bool:
+        """Whether the held reference in ``values`` is one the configuration takes without a word: r within
+        :meth:`~flexarm.parameters.RunConfig.reference_r_range` and the angles within a turn."""
+        v = values.tolist()  # (Python floats: comparing NumPy scalars costs a step's few per cent)
+        k, (lo, hi) = self._r_slot, self._r_range
+        if k >= 0 and not lo < v[k] <= hi:
+            return False
+        for i in self._angle_slots:
+            if not -_TURN <= v[i] <= _TURN:
+                return False
+        return True
+
+    def _check_reference(self, values: np.ndarray) -> None:
+        """The configuration's checks of its reference on a held one: r refused outside its range
+        (:meth:`~flexarm.parameters.RunConfig.check_reference_r`), an angle beyond one turn warned of
+        (:func:`flexarm.runner.turn_warnings`) once per held value, as a UserWarning and in the run's warnings."""
+        if self._r_slot >= 0:
+            self.config.check_reference_r(float(values[self._r_slot]),
+                                          f"inputs {self.input_names[self._r_slot]} (the held r reference)")
+        found = turn_warnings({f"inputs {self.input_names[i]}": float(values[i]) for i in self._angle_slots})
+        for w in found:
+            if w not in self.run.warns:
+                self.run.warns.append(w)
+                _warnings.warn(w.text, UserWarning, stacklevel=4)
 
     def _after_advance(self) -> None:
         """The deflection checks of the kernel path at the step's end, then the run's status."""
@@ -920,7 +978,7 @@ class SimulatedArm:
             raise ParameterError("result() needs the steps recorded: reset(record=True) first")
         if goal is not None:  # ("x" or (1, 0) was a ValueError of NumPy's in the tip columns, NaN a NaN tip goal)
             goal = check_array("goal", goal, 3, what="r m, θ rad, φ rad")
-            self.check_r(goal[0], "goal[0] (r)")
+            self.check_r(goal[0], "goal[0] (r)", goal=True)
         t = np.array([t for t, _ in self._record])
         X = np.array([x for _, x in self._record]).reshape(len(t), -1)
         run = self.run
