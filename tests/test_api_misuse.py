@@ -810,7 +810,7 @@ def test_a_stepped_results_goal_is_checked_as_three_finite_numbers_within_reach(
     for goal, match in (("x", r"^goal = 'x' is invalid: must be 3 finite numbers \(r m, θ rad, φ rad\)"),
                         ((1.0, 0.0), r"^goal of shape \(2,\) is invalid: must be shape \(3,\)"),
                         ((np.nan, 0.0, 0.0), r"^goal = \[nan, 0.0, 0.0\] is invalid"),
-                        ((9.0, 0.0, 0.0), r"^goal\[0\] \(r\) = 9.0 is out of range: must be > 0 and <= arm.L2 = 2 m")):
+                        ((9.0, 0.0, 0.0), r"^goal\[0\] \(r\) = 9.0 is out of range: must be > solver\.r_min = 0\.131529 m \('auto': 10·sqrt\(arm\.A2\)\) and <= arm\.L2 = 2 m")):
         with pytest.raises(ParameterError, match=match):
             arm.result(goal=goal)
     given = arm.result(goal=list(arm.config_reference())).metadata["tip_goal"]  # a list, as the default's tuple

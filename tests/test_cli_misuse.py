@@ -1113,7 +1113,7 @@ def test_a_varied_value_that_another_parameter_refuses_is_named(tmp_path, capsys
     'initial.r = 1.0 is out of range: ... <= arm.L2 = 0.1', not which value of the varied parameter did it."""
     one_line_error(capsys, main(["analyze", "frequencies", "base", "--vary", "arm.L2", "--values", "0.1",
                                  "--out", str(tmp_path / "a")]),
-                   "arm.L2 = 0.1: initial.r = 1.0 is out of range: must be > 0 and <= arm.L2 = 0.1")
+                   "arm.L2 = 0.1: initial.r = 1.0 is out of range: must be > solver.r_min = 0.131529 m ('auto': 10·sqrt(arm.A2)) and <= arm.L2 = 0.1 m")
 
 
 @pytest.mark.parametrize("setting, needle", [

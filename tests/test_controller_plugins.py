@@ -38,7 +38,12 @@ class _Hold(Controller):
         return np.array([0.5, 0.0, 0.0])
 
 
-def test_a_registered_pure_python_controller_runs_on_the_reference_path():
+def test_a_registered_pure_python_controller_runs_on_the_reference_path(monkeypatch):
+    # (the registry is the process's: the plug-in is removed after the test, or later tests on this worker see
+    # it among the controller types their messages list)
+    from flexarm.design import registry
+
+    monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
     register("hold-test", lambda config, plant, reference: _Hold())
     assert "hold-test" in names()
     res = run(load_scenario("base", ["controller.type=hold-test", "solver.t_end=0.2", "modes.n=0"]))

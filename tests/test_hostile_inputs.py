@@ -116,12 +116,13 @@ def _library_noise(seen) -> list:
     # a beam of A2 = 1e300 m²: its mass leaves the inputs nothing to move (B ~ 1e-300); EI = 1e300 N·m²: modes
     # at 1e150 rad/s beside the rigid ones. SciPy's Riccati solve said "QZ iteration failed", "overflow
     # encountered in multiply", "invalid value encountered in cast" before the refusal
-    ("base", "lqr", "arm.A2=1e300", "uncontrollable"),
+    ("base", "lqr", "arm.A2=1e300 solver.r_min=0.1", "uncontrollable"),  # (r_min auto: 1e151 m)
     ("base-g0", "lqg", "arm.EI=1e300", "the weights do not penalize"),
 ])
 def test_a_riccati_design_of_an_arm_beyond_a_float_is_refused_without_library_warnings(
         tmp_path, capsys, scenario, controller, override, needle):
-    code, seen = _run_warnings(capsys, ["run", scenario, "--set", f"controller.type={controller}", "--set", override,
+    sets = [arg for setting in override.split() for arg in ("--set", setting)]
+    code, seen = _run_warnings(capsys, ["run", scenario, "--set", f"controller.type={controller}", *sets,
                                         "--set", "solver.t_end=0.05", "--no-figures", "--quiet",
                                         "--out", str(tmp_path / "o")])
     one_line_error(capsys, code, f"controller.type = '{controller}': the LQR has no stabilising solution", needle)
@@ -533,7 +534,7 @@ def test_a_start_outside_the_beam_model_is_refused_naming_r(fast_arm, r):
     as the configuration refuses initial.r, before the arm is touched."""
     x = np.zeros(2 * fast_arm.dof)
     x[0] = r
-    with pytest.raises(ParameterError, match=r"state\[0\] \(r\) = .* is out of range: must be > 0 and <= arm.L2 = 2 m"):
+    with pytest.raises(ParameterError, match=r"state\[0\] \(r\) = .* is out of range: must be > solver\.r_min = 0\.131529 m \('auto': 10·sqrt\(arm\.A2\)\) and <= arm\.L2 = 2 m"):
         fast_arm.reset(state=x)
     x[0] = 1.5
     obs = fast_arm.reset(state=x)  # an r inside the model starts, and its strains are finite
@@ -572,7 +573,7 @@ def reach():
 
 
 @pytest.mark.parametrize("options, match", [
-    ({"initial": {"r": 0}}, r"initial.r = 0.0 is out of range: must be > 0 and <= arm.L2 = 2 m"),
+    ({"initial": {"r": 0}}, r"initial.r = 0.0 is out of range: must be > solver\.r_min = 0\.131529 m \('auto': 10·sqrt\(arm\.A2\)\) and <= arm\.L2 = 2 m"),
     ({"initial": {"r": 50}}, r"initial.r = 50.0 is out of range"),
     ({"initial": {"r": (0, 1)}}, r"initial.r low = 0.0 is out of range"),
     ({"goal": {"r": 100}}, r"goal.r = 100.0 is out of range"),

@@ -64,7 +64,7 @@ def _t_in_ms(lines):
 CASES = {
     "an encoder in mm declared m: the start from the data is out of range": (
         _spec(channels='r = { column = "enc_r", unit = "m", noise = 1e-6 }'), _csv(edit=_with_r_in_mm),
-        "initial.r = 1000.0 is out of range: must be > 0 and <= arm.L2 = 2 (initial radial extension r, m); the start "
+        "initial.r = 1000.0 is out of range: must be > solver.r_min = 0.131529 m ('auto': 10·sqrt(arm.A2)) and <= arm.L2 = 2 m, since a run started at or below solver.r_min stops at once (initial radial extension r, m); the start "
         "is the first encoder samples (r from column 'enc_r' in 'm', initial = 'data'): check the columns' units"),
     "missing column": (_spec(channels='theta = { column = "enc_x", unit = "rad", noise = 1e-5 }'), _csv(),
                        "column 'enc_x' is not in data.csv (columns: 't', 'enc_theta'"),

@@ -88,7 +88,7 @@ BAD_VALUES = [
     ("arm.L2", -2.0, "> 0", "m"),
     ("arm.g", -9.81, ">= 0", "m/s²"),
     ("initial.r", 0.0, "> 0 and <= arm.L2", "m"),
-    ("initial.r", 2.5, "> 0 and <= arm.L2 = 2", "m"),
+    ("initial.r", 2.5, "> solver.r_min = 0.131529 m ('auto': 10·sqrt(arm.A2)) and <= arm.L2 = 2", "m"),
     ("servo.zeta_r", -0.1, ">= 0", ""),
     ("servo.zeta_phi", -1.0, ">= 0", ""),
     ("servo.omega_theta", 0.0, "> 0", "rad/s"),
@@ -167,7 +167,8 @@ def test_direct_construction_is_validated_too() -> None:
         SolverSettings(method="euler")
     with pytest.raises(ParameterError, match=r"lock_threshold = -1\.0"):
         AxisDrive("leadscrew", lock_threshold=-1.0)
-    with pytest.raises(ParameterError, match=r"initial\.r = 3\.0 is out of range: must be > 0 and <= arm\.L2 = 2"):
+    with pytest.raises(ParameterError,
+                       match=r"initial\.r = 3\.0 is out of range: must be > solver\.r_min = 0\.131529 m .* <= arm\.L2 = 2 m"):
         RunConfig(initial=InitialState(r=3.0))
 
 

@@ -123,9 +123,11 @@ def test_r_reaching_r_min_always_stops_at_the_located_crossing(make_config):
 
 
 def test_an_initial_r_below_r_min_stops_at_once(make_config):
-    config = make_config(modes={"n": 0}, initial={"r": 0.1})
+    # (the configuration refuses initial.r <= solver.r_min: the simulator's own test, given such a start)
+    config = make_config(modes={"n": 0})
     plant = FlexibleArm.from_config(config)
     q0, qd0 = initial_state(config, plant)
+    q0[0] = 0.1  # below solver.r_min = 10·sqrt(A2) = 0.1315 m
     res = simulate(plant, ZeroInput(), q0, qd0, t_end=1.0, output_step=0.1)
     assert res.status == "failed" and res.solver_stats["stop_reason"] == "r_min"
     assert "initial protruding length r = 0.1 m" in res.message and len(res.t) == 1

@@ -220,12 +220,8 @@ class RunConfig:
                 article = "an" if cls.__name__[0] in "AEIOU" else "a"
                 raise ParameterError(f"{section} = {format_value(value)} is invalid: must be {article} "
                                      f"{cls.__name__}{hint}")
-        r, L2 = self.initial.r, self.arm.L2
-        if r > L2:
-            raise ParameterError(
-                f"initial.r = {format_value(r)} is out of range: must be > 0 and <= arm.L2 = {L2:g} "
-                f"({_INITIAL_SPECS['r'].what})"
-            )
+        if self.initial.r > self.arm.L2:  # (the stroke and r_min are checked below, once they are known valid)
+            self.check_start_r(self.initial.r)
         if self.plant_settings.reads_arm:  # (the two-mass model has no telescoping r)
             self.check_reference_r(self.reference.r)
         self._check_breakaway()
@@ -239,6 +235,7 @@ class RunConfig:
                 f"({_ARM_SPECS['damping_ratio'].what})"
             )
         self._check_stroke()
+        self.check_start_r(self.initial.r)
         self._check_sensors()
         self._check_reach()
         for name in ("q1", "q2", "q1_dot", "q2_dot"):
@@ -270,11 +267,6 @@ class RunConfig:
             raise ParameterError(
                 f"axes.r.stroke = 'auto' is out of range: [0.1·arm.L2, arm.L2 − arm.min_overlap] = [{r_min:g}, "
                 f"{r_max:g}] is empty; give axes.r.stroke or a smaller arm.min_overlap ({what})"
-            )
-        if self.end_stops_active and not r_min <= self.initial.r <= r_max:
-            raise ParameterError(
-                f"initial.r = {format_value(self.initial.r)} is out of range: must lie within axes.r.stroke = "
-                f"[{r_min:g}, {r_max:g}] m when axes.r.end_stop = {r_axis.end_stop!r} ({_INITIAL_SPECS['r'].what})"
             )
 
     def _check_sensors(self) -> None:
@@ -356,6 +348,45 @@ class RunConfig:
                 f"{name} = {format_value(r)} is out of range: must be > solver.r_min = {lo:.6g} m{auto} and <= "
                 f"arm.L2 = {hi:g} m (the r goal, a protruding length of beam 2: the run stops when r reaches "
                 "solver.r_min, and beyond L2 beam 2 would leave beam 1)")
+
+    def check_start_r(self, r: float, name: str = "initial.r") -> None:
+        """Refuse a protruding length r the model cannot start from.
+
+        The one check of a start: the configuration's ``initial.r`` and a stepped arm's start state
+        (:meth:`flexarm.SimulatedArm.check_r`).  r > 0 and <= ``arm.L2`` for every plant; for the arm, also
+        r > ``solver.r_min`` (a run started at or below it stops at t = 0: below it the protruding part is no beam,
+        :meth:`reference_r_range`) and, when the end stops act, within ``axes.r.stroke``.
+
+        Parameters
+        ----------
+        r : float
+            The protruding length at the start, m (finite).
+        name : str
+            What it is, for the message (default ``"initial.r"``).
+
+        Raises
+        ------
+        flexarm.errors.ParameterError
+            Naming ``name``, r and the allowed range, m.
+        """
+        what = _INITIAL_SPECS["r"].what if name == "initial.r" else "the protruding length of beam 2, m"
+        L2 = self.arm.L2
+        if self.plant_settings.reads_arm:
+            lo = self.reference_r_range()[0]
+            if not lo < r <= L2:
+                auto = " ('auto': 10·sqrt(arm.A2))" if self.solver.r_min is None else ""
+                raise ParameterError(
+                    f"{name} = {format_value(r)} is out of range: must be > solver.r_min = {lo:.6g} m{auto} and <= "
+                    f"arm.L2 = {L2:g} m, since a run started at or below solver.r_min stops at once ({what})")
+        elif not 0 < r <= L2:
+            raise ParameterError(f"{name} = {format_value(r)} is out of range: must be > 0 and <= arm.L2 = {L2:g} "
+                                 f"m ({what})")
+        if self.end_stops_active:
+            lo, hi = self.stroke()
+            if not lo <= r <= hi:
+                raise ParameterError(
+                    f"{name} = {format_value(r)} is out of range: must lie within axes.r.stroke = [{lo:g}, {hi:g}] m "
+                    f"when axes.r.end_stop = {self.axes.r.end_stop!r} ({what})")
 
     def stroke(self) -> tuple[float, float]:
         """The stroke of the telescoping axis: ``axes.r.stroke``, or for "auto" [0.1·L2, L2 − arm.min_overlap].

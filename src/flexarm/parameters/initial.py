@@ -9,7 +9,7 @@ from .model import MAX_MODES
 from .reference import _REFERENCE_SPECS, Reference  # noqa: F401  (kept importable from here)
 
 _INITIAL_SPECS: dict[str, _Spec] = {
-    "r": _real("m", "initial radial extension r", note=" and <= arm.L2", **_POS),
+    "r": _real("m", "initial radial extension r", note=" and <= arm.L2 (above solver.r_min for the arm)", **_POS),
     "theta": _real("rad", "initial elevation θ"),
     "phi": _real("rad", "initial azimuth φ"),
     "r_dot": _real("m/s", "initial radial velocity"),

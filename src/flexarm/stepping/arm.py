@@ -591,12 +591,13 @@ class SimulatedArm:
     def check_r(self, r: float, name: str, goal: bool = False) -> None:
         """Refuse a protruding length r (m) the model cannot start from or aim at.
 
-        As the configuration refuses ``initial.r``: r > 0 and <= arm.L2 (within ``axes.r.stroke`` when the end
-        stops act).  At r <= 0 the beam
-        has no length (its root strain, ∝ 1/r², is infinite); beyond L2 the inside part of beam 2 would have a
-        negative length (the mass matrix is singular there).  A goal is also refused where the configuration
-        refuses ``reference.r`` (:meth:`~flexarm.parameters.RunConfig.check_reference_r`: at or below
-        ``solver.r_min``, where the run stops).  A plant without the telescoping geometry is not checked.
+        As the configuration refuses ``initial.r`` (:meth:`~flexarm.parameters.RunConfig.check_start_r`): r >
+        solver.r_min and <= arm.L2 (within ``axes.r.stroke`` when the end stops act).  At or below r_min the run
+        stops at once (at r <= 0 the beam has no length: its root strain, ∝ 1/r², is infinite); beyond L2 the
+        inside part of beam 2 would have a negative length (the mass matrix is singular there).  A goal is also
+        refused where the configuration refuses ``reference.r``
+        (:meth:`~flexarm.parameters.RunConfig.check_reference_r`).  A plant without the telescoping geometry is
+        not checked.
 
         Parameters
         ----------
@@ -615,15 +616,7 @@ class SimulatedArm:
         if not self.plant.checks_telescoping_geometry:  # no telescoping r (a plant that is not the arm)
             return
         config, r = self.config, float(r)
-        L2 = config.arm.L2
-        if not 0 < r <= L2:
-            raise ParameterError(f"{name} = {format_value(r)} is out of range: must be > 0 and <= arm.L2 = {L2:g} m "
-                                 "(the protruding length of beam 2: the beam model holds for r in (0, L2])")
-        if config.end_stops_active:
-            lo, hi = config.stroke()
-            if not lo <= r <= hi:
-                raise ParameterError(f"{name} = {format_value(r)} is out of range: must lie within axes.r.stroke "
-                                     f"= [{lo:g}, {hi:g}] m when axes.r.end_stop = {config.axes.r.end_stop!r}")
+        config.check_start_r(r, name)
         if goal:
             config.check_reference_r(r, name)
 
