@@ -608,7 +608,7 @@ def test_an_episode_from_an_angle_beyond_one_turn_warns_as_the_configuration_doe
         warnings.simplefilter("always")
         reach.reset(seed=0, options={"initial": {"theta": 1e300}})
     assert [str(w.message) for w in caught if "turns" in str(w.message)] == [
-        "state[1] (theta) = 1e+300 rad is 1.59e+299 turns; angles are in radians (1e+300° = 1.745e+298 rad)"]
+        "state[1] (theta) = 1e+300 rad is 1.59e+299 turns; angles are in radians"]  # (no degrees: no angle in °)
 
 
 @pytest.mark.parametrize("mask", [[1.5, 0], [0.0, 1.0], ["yes", "no"], [None, True], [True], [[1], 0], "10", 1])

@@ -302,3 +302,12 @@ def test_a_design_made_in_discrete_time_is_not_warned_of_its_sample_time_an_emul
     assert not servo.sampled_design
     T = 1.5 / servo.loop_frequency
     assert [w.kind for w in sampling_warnings(1e-4, T, servo.loop_frequency, servo.sampled_design)] == ["sample_time"]
+
+
+def test_the_turns_text_reads_a_number_as_degrees_only_where_it_could_be_degrees():
+    from flexarm.labels import turns_text
+
+    assert turns_text("initial.theta =", 6.28) == ""  # within one turn (2π = 6.2832 rad)
+    assert turns_text("initial.theta =", 360.0) == (
+        "initial.theta = 360 rad is 57.3 turns; angles are in radians (360° = 6.283 rad)")
+    assert turns_text("--theta", -361.0) == "--theta -361 rad is 57.5 turns; angles are in radians"

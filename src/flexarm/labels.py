@@ -210,13 +210,14 @@ def turns_text(given: str, angle: float) -> str:
     Returns
     -------
     str
-        ``--theta 90 rad is 14.3 turns; angles are in radians (90° = 1.571 rad)`` when abs(angle) > 2π, else ''.
+        ``--theta 90 rad is 14.3 turns; angles are in radians (90° = 1.571 rad)`` when abs(angle) > 2π, else '';
+        the degrees' reading only for abs(angle) <= 360 (a larger number is no angle typed in degrees either).
     """
     if not abs(angle) > 2 * math.pi:
         return ""
     sep = "" if given.endswith("=") and not given.endswith(" =") else " "
-    return (f"{given}{sep}{angle:g} rad is {abs(angle) / (2 * math.pi):.3g} turns; angles are in "
-            f"radians ({angle:g}° = {math.radians(angle):.4g} rad)")
+    degrees = f" ({angle:g}° = {math.radians(angle):.4g} rad)" if abs(angle) <= 360 else ""
+    return f"{given}{sep}{angle:g} rad is {abs(angle) / (2 * math.pi):.3g} turns; angles are in radians{degrees}"
 
 
 def turns_warning(given: str, angle: float) -> str:
