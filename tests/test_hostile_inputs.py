@@ -112,21 +112,84 @@ def _library_noise(seen) -> list:
     return [w for w in seen if f"{os.sep}numpy{os.sep}" in w or f"{os.sep}scipy{os.sep}" in w]
 
 
-@pytest.mark.parametrize("scenario, controller, override, needle", [
+@pytest.mark.parametrize("scenario, controller, override, needles", [
     # a beam of A2 = 1e300 m²: its mass leaves the inputs nothing to move (B ~ 1e-300); EI = 1e300 N·m²: modes
     # at 1e150 rad/s beside the rigid ones. SciPy's Riccati solve said "QZ iteration failed", "overflow
     # encountered in multiply", "invalid value encountered in cast" before the refusal
-    ("base", "lqr", "arm.A2=1e300", "uncontrollable"),
-    ("base-g0", "lqg", "arm.EI=1e300", "the weights do not penalize"),
+    ("base", "lqr", "arm.A2=1e300 solver.r_min=0.1",  # (r_min auto: 1e151 m)
+     ("the LQR has no stabilising solution", "uncontrollable")),
+    # EI = 1e300: the modes' √(EI/(ρ A2))/L² ~ 1e150 rad/s beside the axes' few rad/s, a span no double resolves
+    # and no weight fixes (it said "undamped modes that the weights do not penalize ... give a finite scale")
+    ("base-g0", "lqg", "arm.EI=1e300", ("the LQR cannot be solved in double precision", "differ by 10^150",
+                                        "arm.EI = 1e+300 N·m² is 10^297 times the default 1121.9 N·m²")),
 ])
 def test_a_riccati_design_of_an_arm_beyond_a_float_is_refused_without_library_warnings(
-        tmp_path, capsys, scenario, controller, override, needle):
-    code, seen = _run_warnings(capsys, ["run", scenario, "--set", f"controller.type={controller}", "--set", override,
+        tmp_path, capsys, scenario, controller, override, needles):
+    sets = [arg for setting in override.split() for arg in ("--set", setting)]
+    code, seen = _run_warnings(capsys, ["run", scenario, "--set", f"controller.type={controller}", *sets,
                                         "--set", "solver.t_end=0.05", "--no-figures", "--quiet",
                                         "--out", str(tmp_path / "o")])
-    one_line_error(capsys, code, f"controller.type = '{controller}': the LQR has no stabilising solution", needle)
+    line = one_line_error(capsys, code, f"controller.type = '{controller}': {needles[0]}", *needles[1:])
+    assert "penalize" not in line and "lqr.*_scale" not in line  # no weight is to blame
     assert _library_noise(seen) == [], seen
     assert not (tmp_path / "o").exists()
+
+
+def test_an_lqr_of_a_beam_beyond_a_float_names_its_frequencies_beside_the_axes():
+    import re
+
+    from flexarm.design.lqr import lqr_design
+    from flexarm.design.model import design_linearization
+    from flexarm.design.riccati import MAX_FREQUENCY_SPREAD
+    from flexarm.errors import DesignError
+    from flexarm.scenarios import load_scenario
+
+    # without gravity the stiffness is EI times a matrix and the mass does not depend on EI: every modal frequency
+    # scales as √EI, so EI = 1e300 puts the nominal arm's (EI = 1121.9 N·m², eig A) at ω·√(1e300/1121.9), 1e150
+    # rad/s; the axes' poles (set by the [lqr] weights) stay at a few rad/s
+    nominal = np.abs(np.linalg.eigvals(design_linearization(load_scenario("base-g0")).A))
+    low, high = (w * math.sqrt(1e300 / 1121.9) for w in (nominal[nominal > 1].min(), nominal.max()))
+    with pytest.raises(DesignError) as refused:
+        lqr_design(load_scenario("base-g0", ["controller.type=lqr", "arm.EI=1e300"]))
+    text = str(refused.value)
+    said = re.search(r"the beam's modal frequencies \((\S+) rad/s \((\S+) Hz\) to (\S+) rad/s \((\S+) Hz\)\) and the "
+                     r"rigid axes' closed-loop poles that the weights ask \((\S+) rad/s .* to (\S+) rad/s .*\) differ by "
+                     r"10\^150, beyond the (\S+) that a Riccati solve in double precision resolves", text)
+    assert said, text
+    w_lo, f_lo, w_hi, f_hi, axes_lo, axes_hi, bound = said.groups()
+    assert [float(w_lo), float(w_hi)] == pytest.approx([low, high], rel=1e-3)
+    assert [float(f_lo), float(f_hi)] == pytest.approx([low / (2 * math.pi), high / (2 * math.pi)], rel=1e-3)
+    assert 0.1 < float(axes_lo) < float(axes_hi) < 1e3
+    assert float(bound) == pytest.approx(MAX_FREQUENCY_SPREAD, rel=0.05)
+    assert MAX_FREQUENCY_SPREAD == pytest.approx(1e-6 / 2.220446049250313e-16)  # RESIDUAL_TOL / eps
+
+
+def test_an_lqr_that_leaves_the_beams_undamped_modes_unpenalized_says_so(monkeypatch):
+    import types
+
+    # lqr.tip_scale = inf: Q sees no bending, and base's undamped in-plane modes (37.77 and 243.3 rad/s; report
+    # damping 0) sit on the imaginary axis unseen by the weights; SciPy's lqr here fails ("Failed to find a finite
+    # solution"), which is forced (the round-off may solve it elsewhere, the poles then left on the axis, accepted)
+    from flexarm.design import design_cache, riccati
+    from flexarm.design.lqr import lqr_design
+    from flexarm.errors import DesignError
+    from flexarm.scenarios import load_scenario
+
+    monkeypatch.setattr(design_cache, "_MEMORY", {})
+    monkeypatch.setenv("FLEXARM_DESIGN_CACHE", "0")
+
+    def failing_lqr(*args):
+        raise np.linalg.LinAlgError("Failed to find a finite solution.")
+
+    # the design's solve only (riccati's own name for python-control), not the small per-axis LQRs that measure the
+    # time scales (flexarm.design.lqr), which must find the axes' poles and no span beyond double precision
+    solver = types.SimpleNamespace(lqr=failing_lqr, dlqr=riccati.control.dlqr, lqe=riccati.control.lqe,
+                                   dlqe=riccati.control.dlqe)
+    monkeypatch.setattr(riccati, "control", solver)
+    with pytest.raises(DesignError, match=r"undamped modes that the weights do not penalize \(Q does not see them\): "
+                                          r"37\.7\d rad/s \(6\.0\d+ Hz\) in q11; 243\.\d rad/s \(38\.\d+ Hz\) in "
+                                          r"q12; give a finite scale to a state they move \(lqr\.\*_scale\)"):
+        lqr_design(load_scenario("base", ["controller.type=lqr", "lqr.tip_scale=inf"]))
 
 
 def test_an_lqg_whose_strain_gauges_overflow_a_float_is_refused_without_library_warnings(tmp_path, capsys):
@@ -135,8 +198,29 @@ def test_an_lqg_whose_strain_gauges_overflow_a_float_is_refused_without_library_
     code, seen = _run_warnings(capsys, ["run", "base", "--set", "controller.type=lqg", "--set",
                                         "sensors.strain_half_depth=1e300", "--set", "solver.t_end=0.05",
                                         "--no-figures", "--quiet", "--out", str(tmp_path / "o")])
-    one_line_error(capsys, code, "lqg.sensors = 'encoders+strain' leaves modes unobservable")
+    # the φ encoder sees φ; the strain rows, 10^303 larger, swamped it in μ (it said φ "cannot be seen in r, theta,
+    # phi, strain_V, strain_W"): the channels are judged one by one, and the swamping one named with its parameter
+    line = one_line_error(capsys, code, "lqg.sensors = 'encoders+strain': the measurements' scales differ too much",
+                          "strain_V, strain_W read 10^303 times more", "than phi, the channel that alone sees 0 rad/s",
+                          "sensors.strain_half_depth = 1e+300 m is 10^302 times the default 0.0136 m")
+    assert "cannot be seen" not in line
     assert _library_noise(seen) == [], seen
+
+
+def test_each_channel_judges_a_mode_by_itself_however_large_the_others_read():
+    from flexarm.design.lqg import channel_observability, observability
+
+    # two undamped oscillators (1 and 3 rad/s), each read by its own sensor; the second sensor's gain 1e300
+    # swamps the first in μ, not channel by channel
+    A = np.array([[0, 1, 0, 0], [-1, 0, 0, 0], [0, 0, 0, 1], [0, 0, -9, 0]], float)
+    C = np.array([[1.0, 0, 0, 0], [0, 0, 1e300, 0]])
+    names = ["a", "a_dot", "b", "b_dot"]
+    assert [m["verdict"] for m in observability(A, C, np.eye(2), names)] == ["unobservable", "observable"]
+    slow, fast = channel_observability(A, C, np.eye(2), names, ["y1", "y2"])
+    assert slow["omega"] == pytest.approx(1.0) and slow["seen_by"] == ["y1"] and fast["seen_by"] == ["y2"]
+    # |ĉ v| with v the unit eigenvector (1, ±i)/√2 of ω = 1 and ĉ = (1, 0, 0, 0): 1/√2; the other channel's 0
+    assert slow["channel_mu"] == pytest.approx({"y1": 2 ** -0.5, "y2": 0.0}, abs=1e-15)
+    assert slow["scale"] == {"y1": 1.0, "y2": 1e300}
 
 
 def test_the_observability_of_a_huge_measurement_is_its_ratio_not_an_overflow():

@@ -16,7 +16,10 @@ RN/T).  Before the design every mode of A is tested (Popov–Belevitch–Hautus)
 unit eigenvector and C̃ = RN^{-½} C_y; a mode with μ_i < 1e-9 is unobservable, < 1e-4 weakly observable.  An
 unobservable mode that does not decay by itself (the undamped in-plane modes behind the leadscrew θ axis,
 with encoders alone) makes the filter impossible: :class:`~flexarm.errors.ParameterError` says which modes
-and what to measure.  The controller (a :class:`~flexarm.controllers.linear.LinearController` with states
+and what to measure.  μ judges the channels together, so a channel read in far larger numbers than the others
+(``sensors.strain_half_depth`` = 1e300 beside the φ encoder) hides from it what they see: such a mode is judged
+again channel by channel (:func:`channel_observability`), and one that a channel sees is refused as swamped,
+naming the channels that swamp it and the parameter behind them, not as unseen.  The controller (a :class:`~flexarm.controllers.linear.LinearController` with states
 x̂ and the integrators z) is
 
     x̂̇ = A x̂ + B sat(u) + L (y − y_goal − C_y x̂),   ż = ref − y_joint,
@@ -43,6 +46,8 @@ intervals: 9.8 mm of residual tip vibration; docs/planning.md).
 
 from __future__ import annotations
 
+import math
+
 import control
 import numpy as np
 from scipy import linalg
@@ -53,12 +58,13 @@ from ..references.efforts import state_signal_from_config
 from ..sensors import JointEncoders, RootStrainGauges
 from .implementation import implement
 from ..controllers.linear import LinearController
-from .lqr import bumpless_integrators, fastest_pole, lqr_design, sampled_plant, tracking_time
+from .lqr import bumpless_integrators, extreme_parameters, fastest_pole, lqr_design, sampled_plant, tracking_time
 from .planned import PLANNED_PREFIX, planned_measurements
 from .model import design_config, design_linearization, design_plant, goal_linearization, goal_of, initial_of
 from .riccati import solve_estimator
 
-__all__ = ["KalmanDesign", "kalman_design", "observability", "build", "UNOBSERVABLE", "WEAK", "MAX_INTENSITY_SPREAD"]
+__all__ = ["KalmanDesign", "kalman_design", "observability", "channel_observability", "build", "UNOBSERVABLE", "WEAK",
+           "MAX_INTENSITY_SPREAD"]
 
 AXES = ("r", "theta", "phi")
 #: μ below which a mode counts as unobservable, and weakly observable.
@@ -148,6 +154,115 @@ def observability(A, C, RN, state_names) -> list[dict]:
     return sorted(out, key=lambda m: m["omega"])
 
 
+def channel_observability(A, C, RN, state_names, channels) -> list[dict]:
+    """The modes of A as :func:`observability` gives them, each with what every measured channel sees of it.
+
+    Each channel is judged alone, its row of RN^{-½} C scaled to unit norm: a channel read in large numbers (a
+    gauge of huge gain) cannot hide a mode from another, as it does from μ, where it swamps the other rows.
+
+    Parameters
+    ----------
+    A : ndarray (2·dof, 2·dof)
+        The design model, 1/s.
+    C : ndarray (ny, 2·dof)
+        The measurements' rows, y = C x.
+    RN : ndarray (ny, ny)
+        The measurements' noise intensities (diagonal).
+    state_names, channels : list of str
+        Names of x's entries and of y's.
+
+    Returns
+    -------
+    list of dict
+        :func:`observability`'s entries (the same order), each with ``channel_mu`` (channel -> |ĉ v|, ĉ the
+        channel's unit row, v the mode's unit eigenvector), ``seen_by`` (the channels with ``channel_mu`` >=
+        UNOBSERVABLE) and ``scale`` (channel -> the largest entry of its row of RN^{-½} C: what it reads per unit
+        of the state, in its noise intensities).
+    """
+    Cs = np.diag(1.0 / np.sqrt(np.diag(RN))) @ C
+    scale = np.max(np.abs(Cs), axis=1, initial=0.0)
+    # each row divided by its largest entry first (a row of 1e306 has no finite norm), then to unit norm
+    rows = np.divide(Cs, scale[:, None], out=np.zeros_like(Cs), where=scale[:, None] > 0)
+    size = np.linalg.norm(rows, axis=1)
+    rows = np.divide(rows, size[:, None], out=np.zeros_like(rows), where=size[:, None] > 0)
+    out = observability(A, C, RN, state_names)
+    lam, V = linalg.eig(A)
+    vectors = [(complex(lam[i]), V[:, i] / np.linalg.norm(V[:, i])) for i in range(len(lam))
+               if not lam[i].imag < -1e-12 * max(1.0, abs(lam[i]))]
+    vectors.sort(key=lambda pair: abs(pair[0]))  # observability's order (a stable sort on the same key)
+    for entry, (_, v) in zip(out, vectors):
+        mu = np.abs(rows @ v)
+        entry["channel_mu"] = {c: float(m) for c, m in zip(channels, mu)}
+        entry["seen_by"] = [c for c, m in zip(channels, mu) if m >= UNOBSERVABLE]
+        entry["scale"] = {c: float(x) for c, x in zip(channels, scale)}
+    return out
+
+
+def _channel_parameters(config, channels) -> dict:
+    """channel -> the parameters that set its row of RN^{-½} C (as :func:`measurement` builds it: the encoders
+    first, then the root strain gauges), and what to say of an extreme one's sensible range."""
+    out = {c: [f"lqg.encoder_intensity_{c}"] for c in channels[:3]}
+    out.update({c: ["sensors.strain_half_depth", "lqg.strain_intensity"] for c in channels[3:]})
+    return out
+
+
+#: A mode that μ calls unobservable although some channel sees it is *swamped* when the channels that see it read,
+#: per unit of the state over their noise, less than this fraction of the largest channel's (μ < UNOBSERVABLE then
+#: comes from the other channels' scale, not from the mode); otherwise it counts as unseen.
+SWAMPED = 1e-3
+
+
+def _mode_list(modes) -> list[str]:
+    """``ω rad/s (f Hz, state)`` of each mode, a repeated one (a double integrator's two) once."""
+    said: list[str] = []
+    for m in modes:
+        text = f"{m['omega']:.4g} rad/s ({m['hz']:.4g} Hz, {m['dominant_state']})"
+        if text not in said:
+            said.append(text)
+    return said
+
+
+def _is_swamped(mode) -> bool:
+    scale = mode["scale"]
+    largest = max(scale.values(), default=0.0)
+    return bool(mode["seen_by"]) and max(scale[c] for c in mode["seen_by"]) <= SWAMPED * largest
+
+
+def _swamped(modes, names, config) -> str:
+    """What to say of undecaying modes that μ calls unobservable though a channel sees them (swamped, SWAMPED): the
+    channels that swamp the ones that see them, by how much, and the parameters behind them ("" for none)."""
+    if not modes:
+        return ""
+    scale = modes[0]["scale"]
+    largest = max(scale.values())
+    seeing = sorted({c for m in modes for c in m["seen_by"]}, key=names.index)
+    big = [c for c in names if scale[c] >= largest / 10.0]
+    decades = math.log10(largest / max(scale[c] for c in seeing))
+    texts = _mode_list(modes) if len(seeing) == 1 else list(dict.fromkeys(
+        f"{text} by {', '.join(m['seen_by'])}" for m in modes for text in _mode_list([m])))
+    listed = f"{', '.join(seeing)}, {'the channel that alone sees' if len(seeing) == 1 else 'which alone see'} " \
+             f"{'; '.join(texts)}"
+    parameters = _channel_parameters(config, names)
+    behind = list(dict.fromkeys(p for c in big for p in parameters.get(c, [])))
+    sections = {"lqg": config.lqg, "sensors": config.sensors}
+    extreme = [t for prefix in dict.fromkeys(p.split(".")[0] for p in behind)
+               for t in extreme_parameters(sections[prefix], prefix) if t.split(" = ")[0] in behind]
+    named = "; ".join(extreme) if extreme else "no parameter of theirs is extreme alone: " + ", ".join(
+        f"{p} = {getattr(sections[p.split('.')[0]], p.split('.')[1]):g}" for p in behind)
+    hint = ""
+    if any(t.startswith("sensors.strain_half_depth") for t in extreme):
+        rod = float(np.sqrt(config.arm.A2 / np.pi))
+        hint = (f" (the gauges sit on the beam's surface, a distance of the size of its cross-section: "
+                f"√(arm.A2/π) = {rod:.2g} m is a solid rod's radius, the default the outer radius of the report's "
+                "tube)")
+    return (f"the measurements' scales differ too much for one filter: {', '.join(big)} "
+            f"{'reads' if len(big) == 1 else 'read'} 10^{decades:.0f} times "
+            f"more per unit of the state (over their noise intensities) than {listed}; the "
+            f"filter weighs the channels by their squares, 10^{2 * decades:.0f} apart, beyond the "
+            f"{1.0 / np.finfo(float).eps:.1e} (1/eps) of double precision, so it would see nothing but "
+            f"{', '.join(big)}: {named}{hint}")
+
+
 class KalmanDesign:
     """A steady-state Kalman filter on the goal linearization (see the module docstring).
 
@@ -195,7 +310,17 @@ def kalman_design(config, sample_time: float | None = None, plant=None, lineariz
     modes = observability(gl.A, C, RN, gl.state_names)
     blind = [m for m in modes if m["verdict"] == "unobservable" and m["real"] >= -1e-9 * max(1.0, m["omega"])]
     if blind:
-        listed = "; ".join(f"{m['omega']:.4g} rad/s ({m['hz']:.4g} Hz, {m['dominant_state']})" for m in blind)
+        # μ judges the channels together: a channel read in huge numbers swamps the others (sensors.strain_half_depth
+        # = 1e300: the φ encoder's rigid mode "unseen"); judged channel by channel, a mode is blind only when no
+        # channel sees it, and one that some channel sees is swamped, which the message says
+        per_channel = channel_observability(gl.A, C, RN, gl.state_names, names)
+        undecaying = [m for m in per_channel if m["verdict"] == "unobservable"
+                      and m["real"] >= -1e-9 * max(1.0, m["omega"])]
+        blind = [m for m in undecaying if not _is_swamped(m)]
+        swamped = _swamped([m for m in undecaying if _is_swamped(m)], names, config)
+        if not blind:
+            raise ParameterError(f"lqg.sensors = {config.lqg.sensors!r}: {swamped}")
+        listed = "; ".join(_mode_list(blind))
         hint = (" — the leadscrew θ axis does not feel the in-plane bending, so the joint encoders cannot see it; "
                 "use lqg.sensors = 'encoders+strain'") if config.lqg.sensors == "encoders" else ""
         weak = [m for m in modes if m["verdict"] == "weakly observable"]
@@ -203,7 +328,7 @@ def kalman_design(config, sample_time: float | None = None, plant=None, lineariz
             f"{m['omega']:.4g} rad/s ({m['hz']:.4g} Hz, {m['dominant_state']})" for m in weak)) if weak else ""
         raise ParameterError(f"lqg.sensors = {config.lqg.sensors!r} leaves modes unobservable: {listed} cannot be "
                              f"seen in {', '.join(names)} and do not decay by themselves, so no Kalman filter can "
-                             f"estimate them{weak_text}{hint}")
+                             f"estimate them{weak_text}{hint}{'; besides, ' + swamped if swamped else ''}")
     k = config.lqg
     n_modal = plant.dof - 3
     G = np.hstack([gl.B, gl.G_modal])

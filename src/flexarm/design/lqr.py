@@ -43,6 +43,7 @@ equilibrium: the beam bends by design during a fast move, and regulating it to t
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -51,6 +52,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..linear.linearize import tip_output_matrix
+from ..parameters import parameter_unit
 from ..plant import INPUT_NAMES
 from ..references.base import ReferenceSignal, StackedReference
 from ..references.efforts import state_signal_from_config
@@ -59,9 +61,10 @@ from .implementation import implement
 from ..controllers.linear import LinearController
 from .model import (axis_inertias, design_config, design_linearization, design_plant, goal_linearization, goal_of,
                     initial_of)
-from .riccati import solve_regulator
+from .riccati import solve_regulator, time_scale_spread
 
-__all__ = ["LQRDesign", "lqr_design", "lqr_weights", "build", "full_state_sensors", "fastest_pole", "sampled_plant"]
+__all__ = ["LQRDesign", "lqr_design", "lqr_weights", "build", "full_state_sensors", "fastest_pole", "sampled_plant",
+           "extreme_parameters", "EXTREME_RATIO"]
 
 AXES = ("r", "theta", "phi")
 
@@ -197,10 +200,94 @@ def lqr_design(config, sample_time: float | None = None, plant=None, linearizati
     names = gl.state_names + [f"z_{a}" for a in AXES]
     K, _, poles = solve_regulator(f"controller.type = {config.controller.type!r}: the LQR", Aa, Ba, Q, R, names,
                                   sample_time=sample_time, weights=_weights(config.lqr),
-                                  hint=_idle_inputs(plant, gl.B))
+                                  hint=_idle_inputs(plant, gl.B), scaling=lambda: _time_scales(config, gl, Q, R))
     return LQRDesign(K=np.asarray(K), A=Aa, B=Ba, Q=Q, R=R, poles=np.asarray(poles), sample_time=sample_time,
                      goal_q=gl.q, inertias=axis_inertias(plant, gl.q), state_names=names, plant_A=gl.A,
                      plant_B=gl.B)
+
+
+#: A parameter this many times its default (or its default this many times it) is named as extreme when a design's
+#: time scales span beyond double precision: 1e6 moves a modal frequency (√EI, 1/√(ρ A2)) or an axis's bandwidth
+#: (√(effort/position scale)) by 1e3, beyond any arm's variety.
+EXTREME_RATIO = 1e6
+
+
+def _beam_frequencies(A, dof: int) -> np.ndarray:
+    """The beam's modal frequencies, rad/s, of x' = A x (x = (q, q̇)): √ of the eigenvalues of the modal block of
+    −M⁻¹K (A's lower-left, the joints carry no stiffness); [inf] when that block is not finite."""
+    stiffness = -np.asarray(A, dtype=float)[dof + 3 :, 3:dof]
+    if not stiffness.size:
+        return np.zeros(0)
+    if not np.isfinite(stiffness).all():
+        return np.array([np.inf])
+    return np.sqrt(np.abs(np.linalg.eigvals(stiffness)))
+
+
+def _axis_bandwidths(B, Q, R, dof: int) -> np.ndarray:
+    """The rigid axes' closed-loop poles that the weights ask, |s| rad/s: each driven axis alone a rigid body
+    (x'' = b u, b its entry of B) with its integrator, under its own entries of Q and R (a small, well-scaled LQR)."""
+    out = []
+    for k in range(3):
+        b = float(B[dof + k, k])
+        if not (np.isfinite(b) and b != 0.0):
+            continue  # an axis the input does not move (its own message) or a gain beyond a float
+        A3 = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])  # (x, x', z), z' = −x
+        Q3 = np.diag([Q[k, k], Q[dof + k, dof + k], Q[2 * dof + k, 2 * dof + k]])
+        try:
+            _, _, poles = control.lqr(A3, np.array([[0.0], [b], [0.0]]), Q3, np.array([[R[k, k]]]))
+        except (np.linalg.LinAlgError, ValueError):
+            continue
+        out += list(np.abs(np.asarray(poles)))
+    return np.asarray(out, dtype=float)
+
+
+def extreme_parameters(section, prefix: str, replaced=()) -> list[str]:
+    """The real fields of a parameter section at least :data:`EXTREME_RATIO` from their defaults, as text.
+
+    Parameters
+    ----------
+    section : dataclass instance
+        A configuration's section (``config.arm``, ``config.lqr``, ``config.sensors``, …).
+    prefix : str
+        Its name in a parameter's dotted name (``"arm"``).
+    replaced : iterable of str
+        Fields set by ``[design]`` (named ``design.arm_<field>``).
+
+    Returns
+    -------
+    list of str
+        ``"arm.EI = 1e+300 N·m² is 10^297 times the default 1121.9 N·m²"`` for each such field.
+    """
+    said = []
+    for f in dataclasses.fields(section):
+        value, default = getattr(section, f.name), f.default
+        if not (isinstance(value, float) and isinstance(default, float)) or not (value > 0 and default > 0):
+            continue
+        if not (math.isfinite(value) and math.isfinite(default)):
+            continue
+        ratio = value / default
+        if EXTREME_RATIO > ratio > 1.0 / EXTREME_RATIO:
+            continue
+        name = f"design.arm_{f.name}" if f.name in replaced else f"{prefix}.{f.name}"
+        unit = parameter_unit(name)
+        unit = f" {unit}" if unit else ""
+        said.append(f"{name} = {value:g}{unit} is 10^{math.log10(ratio):.0f} times the default {default:g}{unit}")
+    return said
+
+
+def _time_scales(config, gl, Q, R) -> str | None:
+    """What :func:`~flexarm.design.riccati.solve_regulator` says when the design's time scales — the beam's modal
+    frequencies and the rigid axes' closed-loop poles — span more than double precision resolves, or None."""
+    dof = gl.plant.dof
+    with np.errstate(all="ignore"):
+        groups = {"the beam's modal frequencies": _beam_frequencies(gl.A, dof),
+                  "the rigid axes' closed-loop poles that the weights ask": _axis_bandwidths(gl.B, Q, R, dof)}
+    extreme = (extreme_parameters(config.arm, "arm", replaced=tuple(config.design.given()))
+               + extreme_parameters(config.lqr, "lqr"))
+    named = "; ".join(extreme)
+    said = (f"; {named}: bring it within a few decades of that" if extreme
+            else "; no parameter is that far from its default alone, their combination is")
+    return time_scale_spread(groups, said)
 
 
 def _weights(weights) -> dict:

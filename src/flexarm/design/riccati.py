@@ -15,11 +15,15 @@ gains that are not finite or a loop that grows, they test these conditions by th
 smallest singular value against the largest, A balanced) and raise a :class:`~flexarm.errors.DesignError`
 naming the mode (its frequency, and the coordinates it lives in) and the condition it fails.  A solve that
 fails although the conditions hold is ill-conditioned weighting (weights spanning many decades): the error
-names the weights' spread.  A design that solves is kept as it is.
+names the weights' spread.  Before either, a refused design whose time scales span more than double precision
+resolves (:data:`MAX_FREQUENCY_SPREAD`; the caller measures them, e.g. the beam's modes beside the rigid axes'
+poles) says that instead: its rank tests suffer the same rounding, and no weight fixes it.  A design that solves
+is kept as it is.
 """
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import control
@@ -27,10 +31,12 @@ import numpy as np
 from scipy import linalg
 
 from ..errors import DesignError
+from ..labels import frequency_text
 from .design_cache import cached_solution
 
 __all__ = ["solve_regulator", "solve_estimator", "uncontrollable_modes", "unobservable_modes", "riccati_residual",
-           "RANK_TOL", "BOUNDARY_TOL", "RESIDUAL_TOL"]
+           "time_scale_spread",
+           "RANK_TOL", "BOUNDARY_TOL", "RESIDUAL_TOL", "MAX_FREQUENCY_SPREAD"]
 
 #: Smallest singular value of [A − λI, B] (or [A − λI; Q^½]), A balanced and B's columns of unit norm, relative to
 #: the largest, below which the rank counts as deficient.  On the bundled arms (n = 0…4 modes, each axis
@@ -45,6 +51,59 @@ BOUNDARY_TOL = 1e-9
 #: leave 9e-15 to 2.5e-10, measured 2026-12-24; a Kalman filter whose intensities span 1e20, which SciPy returned
 #: as "solved", left 1 (a solution of nothing). The bound sits four decades above the first and far below the last.
 RESIDUAL_TOL = 1e-6
+#: Widest span (fastest / slowest) of a design's time scales that its Riccati solve resolves in double precision.
+#: The solvers (and the rank tests above, on eig(A)) work on a backward-stable Schur form of the Hamiltonian, whose
+#: eigenvalues (± the closed-loop poles) they find to about eps × its norm, i.e. eps × the fastest mode: relative to
+#: the slowest pole that is eps × span.  A kept solution may leave a relative residual of RESIDUAL_TOL; beyond a span
+#: of RESIDUAL_TOL / eps (4.5e9) the rounding at the fast modes' scale alone exceeds it at the slow poles, and which
+#: of those poles are stable, controllable or seen is a verdict of the round-off.  The bundled scenarios' LQRs span
+#: 4 (rigid) to 88 (base: the beam's modes at 37.8 to 438 rad/s, the axes' poles at 4.9 to 85) and 2.8e3 (base-case1,
+#: beam 1's modes to 1.4e4 rad/s), measured 2026-12-25 (flexarm.design.lqr._time_scales); an arm of EI = 1e300 N·m²
+#: spans 1e150.  A refused design whose span exceeds this says so (:func:`solve_regulator`'s ``scaling``) instead of
+#: blaming a mode.
+MAX_FREQUENCY_SPREAD = RESIDUAL_TOL / float(np.finfo(float).eps)
+
+
+def _range_text(omegas) -> str:
+    lo, hi = float(np.min(omegas)), float(np.max(omegas))
+    return frequency_text(lo) if hi <= lo * (1 + 1e-9) else f"{frequency_text(lo)} to {frequency_text(hi)}"
+
+
+def time_scale_spread(groups: dict, culprits: str = "") -> str | None:
+    """What to say of a design whose time scales span more than :data:`MAX_FREQUENCY_SPREAD`, or None.
+
+    Parameters
+    ----------
+    groups : dict
+        What the frequencies are (e.g. ``"the beam's modal frequencies"``) -> their angular frequencies, rad/s
+        (zeros are left out: a rigid-body motion has no time scale; an infinite or NaN one counts as beyond any
+        span).
+    culprits : str
+        The parameters behind the span, appended (``"; arm.EI = 1e+300 N·m² ..."``).
+
+    Returns
+    -------
+    str or None
+        The groups' ranges, rad/s and Hz, and their span as a power of ten, or None when the span is within
+        :data:`MAX_FREQUENCY_SPREAD`.
+    """
+    ranges = {k: np.abs(np.asarray(v, dtype=float).ravel()) for k, v in groups.items()}
+    ranges = {k: v[v > 0] for k, v in ranges.items()}
+    ranges = {k: v for k, v in ranges.items() if v.size}
+    if len(ranges) < 2:
+        return None
+    every = np.concatenate(list(ranges.values()))
+    if np.all(np.isfinite(every)):
+        span = float(np.max(every) / np.min(every))
+        if not span > MAX_FREQUENCY_SPREAD:
+            return None
+        differ = f"differ by 10^{math.log10(span):.0f}"
+    else:
+        differ = "are not all finite"
+    parts = [f"{k} ({_range_text(v[np.isfinite(v)]) if np.isfinite(v).any() else 'not finite'})"
+             for k, v in ranges.items()]
+    return (f"{' and '.join(parts)} {differ}, beyond the {MAX_FREQUENCY_SPREAD:.1e} that a Riccati solve in double "
+            f"precision resolves (no weight fixes that){culprits}")
 
 
 def _not_decaying(lam: complex, discrete: bool) -> bool:
@@ -234,10 +293,11 @@ def riccati_residual(kind: str, matrices: dict, X) -> float:
     return float(np.linalg.norm(residual)) / scale if scale > 0 else 0.0
 
 
-def _solve(what, kind, matrices, compute, discrete, diagnose, weights, equation: str) -> tuple:
+def _solve(what, kind, matrices, compute, discrete, diagnose, weights, equation: str, scaling=None) -> tuple:
     """``compute()`` through the design cache; a failed or unusable solution diagnosed (``diagnose(solved)``:
     the reason as text, or None) and refused with a :class:`DesignError`. ``equation`` is the Riccati equation's
-    kind for :func:`riccati_residual` (the cache's ``kind`` may name a variant).
+    kind for :func:`riccati_residual` (the cache's ``kind`` may name a variant); ``scaling()``, asked only of a
+    refused design, says (as text, or None) that its time scales span more than double precision resolves.
 
     The warnings of the solve and of the diagnosis are held back: a solution that is kept shows them as they
     came; a refused one drops the numerical ones (RuntimeWarning, SciPy's LinAlgWarning: "QZ iteration failed",
@@ -246,7 +306,7 @@ def _solve(what, kind, matrices, compute, discrete, diagnose, weights, equation:
     try:
         with warnings.catch_warnings(record=True) as held:
             warnings.simplefilter("always")
-            solution = _solved(what, kind, matrices, compute, discrete, diagnose, weights, equation)
+            solution = _solved(what, kind, matrices, compute, discrete, diagnose, weights, equation, scaling)
     except DesignError:
         _show([w for w in held if not issubclass(w.category, RuntimeWarning)])
         raise
@@ -263,7 +323,7 @@ def _show(held) -> None:
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
 
 
-def _solved(what, kind, matrices, compute, discrete, diagnose, weights, equation: str) -> tuple:
+def _solved(what, kind, matrices, compute, discrete, diagnose, weights, equation: str, scaling=None) -> tuple:
     """:func:`_solve` without its handling of the warnings."""
     message = "SciPy: the solution is not finite or does not stabilise"
     try:
@@ -281,6 +341,11 @@ def _solved(what, kind, matrices, compute, discrete, diagnose, weights, equation
         solved = verdict == "boundary"
         if solved and diagnose(True) is None:  # the poles on the boundary are modes the cost leaves alone
             return gain, X, poles
+    # a problem whose time scales span beyond double precision: no mode is to blame (their tests suffer the same
+    # rounding) and no weight fixes it, so the scales are named, not a mode or the weights
+    badly_scaled = scaling() if scaling is not None else None
+    if badly_scaled:
+        raise DesignError(f"{what} cannot be solved in double precision: {badly_scaled}")
     obstacle = diagnose(solved)
     if obstacle:
         raise DesignError(f"{what} has no stabilising solution: {obstacle}")
@@ -289,7 +354,7 @@ def _solved(what, kind, matrices, compute, discrete, diagnose, weights, equation
 
 
 def solve_regulator(what: str, A, B, Q, R, names, *, sample_time: float | None = None, weights: dict | None = None,
-                    hint: str = "", cache_kind: str | None = None) -> tuple:
+                    hint: str = "", cache_kind: str | None = None, scaling=None) -> tuple:
     """(K, S, closed-loop poles) of the LQR u = −K x for (A, B, Q, R): python-control ``lqr`` (``dlqr`` for a
     sample time), cached on the matrices (:func:`~flexarm.design.design_cache.cached_solution`).
 
@@ -307,6 +372,10 @@ def solve_regulator(what: str, A, B, Q, R, names, *, sample_time: float | None =
         Parameter name -> value of the weights behind Q and R, named when the solve is ill-conditioned.
     hint : str
         What to change, appended to a message about an uncontrollable mode (e.g. an input that moves nothing).
+    scaling : callable, optional
+        ``scaling()`` -> str or None, asked only when the design is refused: the text that says the problem's time
+        scales span more than :data:`MAX_FREQUENCY_SPREAD` (and the parameters behind them), which replaces the
+        modes' diagnosis; None when they do not (e.g. :func:`time_scale_spread`).
 
     Raises
     ------
@@ -318,7 +387,7 @@ def solve_regulator(what: str, A, B, Q, R, names, *, sample_time: float | None =
     return _solve(what, cache_kind or ("dlqr" if discrete else "lqr"), {"A": A, "B": B, "Q": Q, "R": R},
                   lambda: solver(A, B, Q, R), discrete,
                   lambda solved: _regulator_obstacle(A, B, Q, names, discrete, sample_time, hint, solved), weights,
-                  "dlqr" if discrete else "lqr")
+                  "dlqr" if discrete else "lqr", scaling)
 
 
 def solve_estimator(what: str, A, C, W, RN, names, *, sample_time: float | None = None, weights: dict | None = None,
