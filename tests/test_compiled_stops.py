@@ -31,9 +31,7 @@ SRC = str(Path(flexarm.__file__).parents[1])
 #: issue 10's reproducers: (scenario, overrides, the reference path's reason, the time of its stop event on the
 #: reference path (s; `flexarm run ... --set solver.backend=reference`, the same checks located alike), or None).
 REPRODUCERS = {
-    # (issue 10's reference.r = -1 is refused as bad input now, RunConfig.check_reference_r: a reference r = 0.2 m,
-    # inside the range, that r overshoots below solver.r_min on its way there, stops at the same check)
-    "overshoot-below-r-min": ("base", ["reference.r=0.2", "solver.t_end=3"], "r_min", 1.015987),
+    "negative-r-reference": ("base", ["reference.r=-1", "solver.t_end=3"], "r_min", 0.347506),
     "vertical-free-azimuth": ("base-g0", ["servo.ki_theta=3365", "solver.t_end=0.5"], "singular_mass_matrix",
                               0.189365),
     "soft-vertical": ("soft", ["initial.theta=4.8119", "solver.t_end=0.5"], "singular_mass_matrix", 0.0541251),

@@ -28,9 +28,7 @@ RAMP = ["axes.r.drive=prescribed", 'axes.r.motion={profile="ramp", start=1.0, ra
 #: reference path's run cheap while exercising the same check: n = 0 for the r checks, a lower condition
 #: limit, a coarser collapse threshold).  The compiled path runs the reproducers as they are.
 REPRODUCERS = {
-    # (issue 10's reference.r = -1 is refused as bad input now: a reference r = 0.2 m that r overshoots below
-    # solver.r_min on its way there, tests/test_compiled_stops.py)
-    "overshoot-below-r-min": ("base", ["reference.r=0.2", "solver.t_end=3"], "r_min", ["modes.n=0"]),
+    "negative-r-reference": ("base", ["reference.r=-1", "solver.t_end=3"], "r_min", ["modes.n=0"]),
     "ramp-to-r-zero": ("base", RAMP, "r_min", ["modes.n=0"]),
     "vertical-free-azimuth": ("base-g0", ["servo.ki_theta=3365", "solver.t_end=0.5"], "singular_mass_matrix",
                               ["solver.max_condition=1e4"]),

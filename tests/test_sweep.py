@@ -141,24 +141,24 @@ def test_frequency_scale_multiplies_omega_and_scales_given_integral_gains_by_its
 
 def test_failed_points_are_recorded_and_the_rest_finish(tmp_path):
     sweep = rigid_sweep(
-        grid={"reference.r": [0.2, 1.8]},  # r overshoots a reference r = 0.2 m below solver.r_min: the run stops
+        grid={"reference.r": [-0.5, 1.8]},  # a reference below 0: r reaches 0, the run stops
         points=[{"solver.strict_geometry": True}, {"servo.ki_rule": "breakaway", "servo.zeta_phi": 0.9}],
     )
     out = run_sweep(sweep, tmp_path, jobs=1, progress=False)
     rows = {(r["solver.strict_geometry"], r["servo.ki_rule"], r["reference.r"]): r
             for r in read_metrics_csv(tmp_path / "metrics.csv")}
     assert len(rows) == 4 and out.computed == 4
-    geometry = rows[("true", "", 0.2)]
+    geometry = rows[("true", "", -0.5)]
     assert geometry["status"] == "failed" and "r reached solver.r_min" in geometry["error"]
     assert rows[("true", "", 1.8)]["status"] == "completed"
-    # without strict geometry too: recorded as failed, the rest finish
-    assert rows[("", "breakaway", 0.2)]["status"] == "failed" and "r reached solver.r_min" in rows[("", "breakaway", 0.2)]["error"]
+    # without strict geometry a reference below 0 still drives r to 0: recorded as failed, the rest finish
+    assert rows[("", "breakaway", -0.5)]["status"] == "failed" and "r reached solver.r_min" in rows[("", "breakaway", -0.5)]["error"]
     assert rows[("", "breakaway", 1.8)]["status"] == "completed"
     assert out.failed == 2
     # the summary says why, not only how many (the first failed point: the first of the plan's order)
     first = min((r for r in rows.values() if r["status"] == "failed"), key=lambda r: float(r["point"]))
     assert out.failures.startswith(f"2 of 4 points failed; the first, point {int(first['point'])} ("), out.failures
-    assert "reference.r=0.2" in out.failures and "r reached solver.r_min" in out.failures, out.failures
+    assert "reference.r=-0.5" in out.failures and "r reached solver.r_min" in out.failures, out.failures
     assert out.summary()["failures"] == out.failures
     # zeta < sqrt(3)/2 has no breakaway gain: bad input, refused before any run (issue 9)
     from flexarm.sweep import SweepError

@@ -30,10 +30,10 @@ FAST = ["solver.t_end=6", "solver.rtol=1e-6"]  # the rigid model: milliseconds p
 
 @pytest.fixture(scope="module")
 def grid_sweep(tmp_path_factory):
-    """A 3 x 2 grid of the rigid model whose reference r = 0.2 m fails (r overshoots it below solver.r_min)."""
+    """A 3 x 2 grid of the rigid model whose reference r = -0.5 fails (r reaches 0)."""
     out = tmp_path_factory.mktemp("grid")
     sweep = Sweep(scenario="rigid", overrides=list(FAST),
-                  grid={"reference.r": [0.2, 1.5, 1.8], "servo.frequency_scale": [1.0, 1.5]})
+                  grid={"reference.r": [-0.5, 1.5, 1.8], "servo.frequency_scale": [1.0, 1.5]})
     outcome = run_sweep(sweep, out, jobs=1, progress=False)
     return out, outcome
 
@@ -44,13 +44,13 @@ def test_grid_sweep_is_a_dataset_with_one_dimension_per_parameter(grid_sweep):
     assert (out / "sweep.nc").is_file() and outcome.dataset == str(out / "sweep.nc")
     # CF names: no dots (a coordinate per swept parameter, the dotted name kept as its attribute)
     assert ds.sizes == {"reference_r": 3, "servo_frequency_scale": 2}
-    assert ds.reference_r.values.tolist() == [0.2, 1.5, 1.8] and ds.reference_r.attrs["parameter"] == "reference.r"
+    assert ds.reference_r.values.tolist() == [-0.5, 1.5, 1.8] and ds.reference_r.attrs["parameter"] == "reference.r"
     assert ds["reference_r"].attrs["units"] == "m" and "swept" in ds["reference_r"].attrs["description"]
     assert "servo natural frequencies" in ds["servo_frequency_scale"].attrs["description"]
     assert ds["servo_frequency_scale"].attrs["units"] == "1"
     assert ds["settling_time_theta"].attrs["units"] == "s" and ds["overshoot_r"].attrs["units"] == "%"
     # the failed runs: NaN metrics, status and reason kept
-    failed = ds.sel(reference_r=0.2)
+    failed = ds.sel(reference_r=-0.5)
     assert (failed.status == "failed").all() and all("r reached solver.r_min" in e for e in failed.error.values.ravel())
     assert np.isnan(failed.settling_time_theta).all()
     good = ds.where(ds.status == "completed", drop=True)

@@ -19,6 +19,9 @@ never by the wording of the sentence (which may change):
     stepped arm driven by efforts (:data:`flexarm.stepping.arm.EFFORTS_UNREAD`);
 ``reference_beyond_stroke``
     an r reference beyond the stroke's end stop (:func:`flexarm.validity.record.finalize`);
+``reference_outside_model``
+    an r reference at or below ``solver.r_min`` or beyond ``arm.L2``, which the run follows until the model's
+    validity ends (:meth:`flexarm.parameters.RunConfig.reference_r_note`), held or configured;
 an event's kind (``geometry_exit``, ``small_deflection``, ``friction_jam``, ...)
     what an event of the run warned of (:class:`flexarm.events.EventAction`'s ``warning``), or the same limit
     found on the output samples;

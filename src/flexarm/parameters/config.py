@@ -180,8 +180,7 @@ class RunConfig:
     ------
     ParameterError
         If a section has the wrong type or a cross-section rule fails:
-        ``initial.r <= arm.L2``, ``reference.r`` within the references the
-        model can follow (:meth:`check_reference_r`) and the modal vectors
+        ``initial.r`` a start the model can take (:meth:`check_start_r`) and the modal vectors
         of ``initial`` being empty or of length ``modes.n``.
     """
 
@@ -222,8 +221,6 @@ class RunConfig:
                                      f"{cls.__name__}{hint}")
         if self.initial.r > self.arm.L2:  # (the stroke and r_min are checked below, once they are known valid)
             self.check_start_r(self.initial.r)
-        if self.plant_settings.reads_arm:  # (the two-mass model has no telescoping r)
-            self.check_reference_r(self.reference.r)
         self._check_breakaway()
         n = self.modes.n
         zeta = self.arm.damping_ratio
@@ -312,7 +309,8 @@ class RunConfig:
         that follows it; beyond ``arm.L2`` beam 2 would have left beam 1 (the inside part's length L2 − r turns
         negative).  A goal beyond the stroke's end stops (``axes.r.stroke``) is within this range: r stops on
         the stop and the r servo's integrator winds up against it, a run's warning (``reference_beyond_stroke``),
-        as in the physical base run (reference.r = L2 = 2 m, stroke up to 1.9 m).
+        as in the physical base run (reference.r = L2 = 2 m, stroke up to 1.9 m).  A run's reference outside the
+        range is a run too (:meth:`reference_r_note`): the arm moves towards it until the model's validity ends.
 
         Returns
         -------
@@ -323,11 +321,42 @@ class RunConfig:
         r_min = self.solver.r_min
         return (default_r_min(self.arm) if r_min is None else float(r_min), float(self.arm.L2))
 
-    def check_reference_r(self, r: float, name: str = "reference.r") -> None:
-        """Refuse an r reference outside the range the model can follow (:meth:`reference_r_range`).
+    def reference_r_note(self, r: float, name: str = "reference.r") -> str:
+        """What a run is told of an r reference outside the range the model can follow (:meth:`reference_r_range`).
 
-        The one check of an r goal: the configuration's ``reference.r`` and the references held from outside
-        (:class:`flexarm.SimulatedArm` with ``inputs="reference"``).
+        Such a reference is a command the arm can move towards, not an input error: the run follows it until r
+        reaches ``solver.r_min`` (it stops there, status "failed", with what it computed) or passes ``arm.L2``
+        (the geometry warning, then a singular mass matrix), and says so when and why.  This sentence, a run's
+        warning ``reference_outside_model``, says beforehand what will end it.
+
+        Parameters
+        ----------
+        r : float
+            The r reference, m (finite).
+        name : str
+            What it is, for the sentence (default ``"reference.r"``).
+
+        Returns
+        -------
+        str
+            '' within the range.
+        """
+        lo, hi = self.reference_r_range()
+        if lo < r <= hi:
+            return ""
+        if r <= lo:
+            auto = " ('auto': 10·sqrt(arm.A2))" if self.solver.r_min is None else ""
+            return (f"{name} = {format_value(r)} m is at or below solver.r_min = {lo:.6g} m{auto}: "
+                    "r moves towards it and the run stops where r reaches solver.r_min (below it the protruding "
+                    "part of beam 2 is no beam)")
+        return (f"{name} = {format_value(r)} m lies beyond arm.L2 = {hi:g} m: r moves towards it and "
+                "beam 2 leaves beam 1 where r passes L2 (outside the model: its mass matrix turns singular)")
+
+    def check_reference_r(self, r: float, name: str = "reference.r") -> None:
+        """Refuse an r goal outside the range the model can follow (:meth:`reference_r_range`).
+
+        The check of a goal that must be reached: an environment's and :meth:`flexarm.SimulatedArm.result`'s
+        (a run's reference outside the range is a run, :meth:`reference_r_note`).
 
         Parameters
         ----------
@@ -346,7 +375,7 @@ class RunConfig:
             auto = " ('auto': 10·sqrt(arm.A2))" if self.solver.r_min is None else ""
             raise ParameterError(
                 f"{name} = {format_value(r)} is out of range: must be > solver.r_min = {lo:.6g} m{auto} and <= "
-                f"arm.L2 = {hi:g} m (the r goal, a protruding length of beam 2: the run stops when r reaches "
+                f"arm.L2 = {hi:g} m (the r goal, a protruding length of beam 2: a run stops when r reaches "
                 "solver.r_min, and beyond L2 beam 2 would leave beam 1)")
 
     def check_start_r(self, r: float, name: str = "initial.r") -> None:

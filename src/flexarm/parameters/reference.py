@@ -15,7 +15,7 @@ PROFILE_FIELDS = {"step": (), "trapezoid": ("v_max", "a_max"), "scurve": ("v_max
                   "minimum_jerk": ("duration",), "table": ("table", "table_interpolation")}
 
 _REFERENCE_SPECS: dict[str, _Spec] = {
-    "r": _real("m", "step reference for r (the goal of any profile)", note=" > solver.r_min and <= arm.L2"),
+    "r": _real("m", "step reference for r (the goal of any profile)", note=" (a run's beyond (solver.r_min, arm.L2] is warned of)"),
     "theta": _real("rad", "step reference for θ (the goal of any profile)"),
     "phi": _real("rad", "step reference for φ (the goal of any profile)"),
     "profile": _Spec("choice", "", "motion profile of every axis from its initial value to its goal: 'step' "
@@ -74,9 +74,9 @@ class Reference:
 
     Notes
     -----
-    The goals are checked finite here; r is checked against the arm by the configuration
-    (:meth:`flexarm.parameters.RunConfig.check_reference_r`: solver.r_min < r <= arm.L2, a goal beyond the end
-    stops' stroke allowed and warned of), θ and φ beyond one turn are warned of (``angle_turns``).  Whether
+    The goals are checked finite here; an r outside what the model follows (solver.r_min < r <= arm.L2,
+    :meth:`flexarm.parameters.RunConfig.reference_r_note`) or beyond the end stops' stroke is a run, warned of
+    (``reference_outside_model``, ``reference_beyond_stroke``), θ and φ beyond one turn too (``angle_turns``).  Whether
     the arm reaches a goal is the simulation's business (see ``solver.strict_geometry``).  See
     :mod:`flexarm.references.profiles` for the profiles.
     """

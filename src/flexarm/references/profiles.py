@@ -562,13 +562,6 @@ def reference_from_config(config, table_dir=None) -> ReferenceSignal:
                 raise ParameterError(f"reference.table ends at {axis} = {float(table[axis][-1])!r} but "
                                      f"reference.{axis} = {float(x1)!r}: set reference.{axis} to the table's final "
                                      "value (the goal the metrics measure against)")
-            if axis == "r" and config.plant_settings.reads_arm:  # each of its r values is an r reference
-                lo, hi = config.reference_r_range()
-                values = np.asarray(table["r"], dtype=float)
-                outside = np.flatnonzero(~((values > lo) & (values <= hi)))
-                if outside.size:
-                    i = int(outside[0])
-                    config.check_reference_r(float(values[i]), f"reference.table's r at t = {float(table['t'][i]):g} s")
             pp = table_ppolys(table["t"] + ref.start, table[axis], ref.table_interpolation, axis=axis)
             described[axis] = {"profile": kind, "table": str(ref.table), "interpolation": ref.table_interpolation}
         else:  # pragma: no cover - the parameter spec admits only PROFILE_NAMES

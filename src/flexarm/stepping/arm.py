@@ -721,9 +721,9 @@ class SimulatedArm:
         ------
         flexarm.errors.ParameterError
             Naming the problem: inputs given to an arm that holds none, None or the wrong shape, not numbers, not
-            finite, or a held r reference the configuration would refuse as ``reference.r``
-            (:meth:`~flexarm.parameters.RunConfig.check_reference_r`).  A held θ or φ reference beyond one turn is
-            warned of (a ``UserWarning`` and the run's warnings, once per value), as the configuration's is.
+            finite.  A held r reference outside what the model follows
+            (:meth:`~flexarm.parameters.RunConfig.reference_r_note`) and a held θ or φ reference beyond one turn
+            are warned of (a ``UserWarning`` and the run's warnings, once per value), as the configuration's are.
         """
         n = self.n_inputs
         if type(inputs) is np.ndarray and inputs.dtype == np.float64 and inputs.shape == (n,) and n:
@@ -764,13 +764,16 @@ class SimulatedArm:
         return True
 
     def _check_reference(self, values: np.ndarray) -> None:
-        """The configuration's checks of its reference on a held one: r refused outside its range
-        (:meth:`~flexarm.parameters.RunConfig.check_reference_r`), an angle beyond one turn warned of
-        (:func:`flexarm.runner.turn_warnings`) once per held value, as a UserWarning and in the run's warnings."""
-        if self._r_slot >= 0:
-            self.config.check_reference_r(float(values[self._r_slot]),
-                                          f"inputs {self.input_names[self._r_slot]} (the held r reference)")
+        """What a run says of its reference, said of a held one, once per held value, as a UserWarning and in the
+        run's warnings: an r outside what the model follows
+        (:meth:`~flexarm.parameters.RunConfig.reference_r_note`), an angle beyond one turn
+        (:func:`flexarm.runner.turn_warnings`)."""
         found = turn_warnings({f"inputs {self.input_names[i]}": float(values[i]) for i in self._angle_slots})
+        if self._r_slot >= 0:
+            r = float(values[self._r_slot])
+            note = self.config.reference_r_note(r, f"inputs {self.input_names[self._r_slot]}")
+            if note:
+                found.insert(0, RunWarning("reference_outside_model", note, {"ref_r": r}))
         for w in found:
             if w not in self.run.warns:
                 self.run.warns.append(w)

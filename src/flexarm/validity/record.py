@@ -165,6 +165,10 @@ def finalize(result, config, plant, controller=None, evaluated_events: bool = Tr
     mark_diverged(result, config.solver.max_relative_deflection, plant)
     if controller is not None and loop is not None and len(result.t):
         _finish_contacts(result, plant, controller, loop)
+    note = config.reference_r_note(float(config.reference.r)) if config.plant_settings.reads_arm else ""
+    if note:
+        result.add_warnings([RunWarning("reference_outside_model", note, {"reference.r": float(config.reference.r)})],
+                            first=True)
     if config.end_stops_active:
         r_min, r_max = config.stroke()
         target = float(config.reference.r)
