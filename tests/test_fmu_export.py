@@ -452,6 +452,146 @@ def test_python_servo_co_simulation_agrees_with_sampled_run(fmus, sampled_run):
     assert max(errors.values()) <= 1e-6, errors
 
 
+# ---------------------------------------------------------------------------- the leadscrews' held-zero lock
+#: 1 ms communication steps of the open-loop FMU's held-zero tests, and the torque that turns θ there (N·m)
+LOCK_STEP, LOCK_TORQUE = 1e-3, 0.01
+#: The θ efforts of each step: (a) θ moving under T, then T_c_theta = 0 held for 5 steps (the screw locks at
+#: 5 ms), then T from rest; (b) zero from the start (the run that starts moving with zero input locks at t = 0).
+LOCK_PLANS = {"zero_later": [LOCK_TORQUE] * 5 + [0.0] * 5 + [LOCK_TORQUE] * 5,
+              "zero_at_start": [0.0] * 3 + [LOCK_TORQUE] * 4}
+
+
+def _zero_effort_start(config):
+    """(θ(0), θ̇(0)) at which the sampled servo's θ effort is exactly 0 with θ moving: its row of D has the two
+    entries D_θ, D_θ̇ (feedback on θ − 0 and θ̇ − 0; the integrator's z(0) = 0), and θ = −D_θ̇/16, θ̇ = D_θ/16 make
+    D_θ θ + D_θ̇ θ̇ the difference of two roundings of the same product (scaled by a power of two): 0 to the bit."""
+    lin = build_controller(config, build_plant(config)).linear_form()
+    row = np.flatnonzero(lin.D[1])
+    assert row.size == 2 and [lin.channels[lin.input_channel[j]] for j in row] == ["theta", "theta_dot"]
+    assert all(lin.setpoint_channel[j] < 0 and lin.setpoint_value[j] == 0.0 for j in row)
+    d_theta, d_rate = lin.D[1, row]
+    theta, rate = float(-d_rate / 16), float(d_theta / 16)
+    assert d_theta * theta + d_rate * rate == 0.0 and rate != 0.0
+    return theta, rate
+
+
+def test_a_sampled_servo_holding_zero_stops_a_moving_screw_axis_as_flexarm(fmus):
+    """The FMU's own sampled servo started where its θ effort is exactly 0 with θ moving: the update at t = 0 holds
+    u_θ = 0, the θ leadscrew locks and θ̇ drops to 0 (flexarm's sampled run records screw_locks at 0), and the servo
+    turns θ again from rest at the next instant.  Co-simulation and model exchange (the update at the initial
+    event) reproduce the run to 1e-6 of each column's peak; the stale rate the FMU used to keep (−0.58 rad/s,
+    back at 1 ms) moves θ by ~10 mrad in these 20 ms, against the run's ~0.1 mrad."""
+    config = load_scenario("base", SAMPLED)
+    theta0, rate0 = _zero_effort_start(config)
+    ref = run(load_scenario("base", SAMPLED + [f"initial.theta={theta0!r}", f"initial.theta_dot={rate0!r}",
+                                                "solver.t_end=0.02"]))
+    assert [(e["time"], e["axis"]) for e in ref.events if e["kind"] == "screw_locks"] == [(0.0, "theta")]
+    names = list(coordinate_names(ref, 7)) + ["u_held_T_c_theta"]
+    for kind, tolerance in (("CoSimulation", None), ("ModelExchange", 1e-10)):
+        res = simulate_fmu(str(fmus["sampled3"].path), fmi_type=kind, stop_time=0.02, output_interval=SAMPLE,
+                           start_values={"theta": theta0, "theta_dot": rate0}, output=names,
+                           relative_tolerance=tolerance, record_events=False)
+        assert len(res) == len(ref.t) == 21
+        assert res["u_held_T_c_theta"][0] == 0.0 and res["theta_dot"][0] == res["theta_dot"][1] == 0.0
+        # (model exchange: FMPy takes the time event at its stop time, where flexarm's run ends without an update)
+        last = len(res) - (kind == "ModelExchange")
+        errors = {n: peak_error(res[n][:last], ref[n][:last]) for n in names}
+        assert max(errors.values()) <= 1e-6, (kind, errors)
+
+
+def _stepped_efforts(plan):
+    """flexarm's stepped arm (inputs = "efforts", the open-loop FMU's configuration, θ̇(0) = 1 rad/s) under the
+    plan's θ efforts held over 1 ms steps: its state after each step."""
+    from flexarm.parameters import apply_overrides
+    from flexarm.stepping import SimulatedArm
+
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # (controller.sample_time is not read without a controller inside)
+        arm = SimulatedArm(apply_overrides(load_scenario("base", SAMPLED), ["initial.theta_dot=1.0"]),
+                           inputs="efforts")
+    out = []
+    for torque in plan:
+        arm.step(np.array([0.0, torque, 0.0]), LOCK_STEP)
+        out.append(np.array(arm.x[: 2 * arm.dof]))
+    return arm, np.array(out)
+
+
+@pytest.mark.parametrize("plan", sorted(LOCK_PLANS))
+def test_an_effort_held_at_zero_stops_a_moving_screw_axis_as_flexarms_stepped_arm(fmus, plan):
+    """Open loop, θ̇(0) = 1 rad/s, a co-simulation master that holds each effort over a 1 ms doStep: where
+    T_c_theta is 0 on moving θ the FMU's leadscrew locks at the doStep's start (θ̇ = 0 over the stretch; from
+    the start for the run that starts moving with zero input) and T turns it from rest, as flexarm's stepped arm
+    does at its steps' starts: every state after every step to 1e-6 of the column's peak (the two integrations
+    restart with their own first steps; θ̇ is 0 to the bit where locked).  An effort that passes through 0
+    (FMI 2's input derivative set) locks nothing, as flexarm's continuous efforts."""
+    from fmpy.fmi2 import FMU2Slave
+
+    efforts = LOCK_PLANS[plan]
+    arm, ref = _stepped_efforts(efforts)
+    path = str(fmus["open2"].path)
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    names = list(arm.plant.coordinate_labels) + [f"{c}_dot" for c in arm.plant.coordinate_labels]
+    folder = extract(path)
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName="arm")
+    try:
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.setReal([vr["theta_dot"]], [1.0])
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        out = []
+        for k, torque in enumerate(efforts + [0.0]):
+            fmu.setReal([vr[n] for n in EFFORTS], [0.0, torque, 0.0])
+            if k == len(efforts):  # through 0 at 1 N·m/s: not held
+                fmu.setRealInputDerivatives([vr["T_c_theta"]], [1], [1.0])
+            fmu.doStep(currentCommunicationPoint=k * LOCK_STEP, communicationStepSize=LOCK_STEP)
+            out.append(fmu.getReal([vr[n] for n in names]))
+        fmu.terminate()
+    finally:
+        fmu.freeInstance()
+        shutil.rmtree(folder, ignore_errors=True)
+    out = np.array(out)
+    zeros = [k for k, torque in enumerate(efforts) if torque == 0.0]
+    assert (out[zeros, names.index("theta_dot")] == 0.0).all()
+    errors = {n: peak_error(out[: len(efforts), i], ref[:, i]) for i, n in enumerate(names)}
+    assert max(errors.values()) <= 1e-6, errors
+    rate = out[:, names.index("theta_dot")]
+    assert rate[-1] > rate[-2] > 0.0  # the ramp through 0 did not stop θ: it turned it on
+
+
+@pytest.mark.parametrize("plan", sorted(LOCK_PLANS))
+def test_an_effort_set_to_zero_in_event_mode_stops_a_moving_screw_axis(fmus, plan):
+    """Model exchange (FMI 3, FMPy's CVode): the efforts' jumps are input events (two rows at each), the FMU stops
+    θ in event mode where T_c_theta becomes 0 (at the initial event for the plan that starts at 0): the
+    coordinates of flexarm's stepped arm to 1e-6 of peak, θ̇ = 0 inside each zero stretch."""
+    efforts = LOCK_PLANS[plan]
+    arm, ref = _stepped_efforts(efforts)
+    n = len(efforts)
+    t = np.arange(n + 1) * LOCK_STEP
+    rows = [(t[0], efforts[0])]
+    for k in range(1, n):
+        if efforts[k] != efforts[k - 1]:
+            rows.append((t[k], efforts[k - 1]))
+        rows.append((t[k], efforts[k]))
+    rows.append((t[n], efforts[-1]))
+    table = np.zeros(len(rows), dtype=[("time", float)] + [(e, float) for e in EFFORTS])
+    table["time"], table["T_c_theta"] = [r[0] for r in rows], [r[1] for r in rows]
+    dof = arm.dof
+    names = list(arm.plant.coordinate_labels)
+    res = simulate_fmu(str(fmus["open3"].path), fmi_type="ModelExchange", stop_time=t[n], output_interval=LOCK_STEP,
+                       start_values={"theta_dot": 1.0}, input=table, output=names + ["theta_dot"],
+                       relative_tolerance=1e-10, record_events=False)
+    assert len(res) == n + 1
+    errors = {c: peak_error(res[c][1:], ref[:, i]) for i, c in enumerate(names[:dof])}
+    assert max(errors.values()) <= 1e-6, errors
+    inside = [k for k in range(1, n) if efforts[k - 1] == efforts[k] == 0.0]  # samples strictly inside a stretch
+    assert inside and (res["theta_dot"][inside] == 0.0).all()
+
+
 class _ModelExchange:
     """An FMU's model-exchange interface in continuous-time mode (FMI 2 or 3): derivatives at (t, x, u)."""
 

@@ -126,6 +126,12 @@ class FmuModel:
     patches: list  # (parameter index, CF index, PATCH_* kind, slope)
     events: list  # (kind, axis)
     contact_events: bool = False  # the elastic stops' contacts, at which flexarm restarts its integration
+    #: Per axis (r, θ, φ): 1 where its drive can stop the moving axis at a held zero of its input
+    #: (Drive.can_stop_held, the listing's self-locking leadscrew): the FMU's held-zero lock.
+    held_stops: list = field(default_factory=lambda: [0, 0, 0])
+    #: Per axis: 1 where a bundled continuous controller's output is 0 throughout (no term on that input: its
+    #: Controller.held_zeros from t = 0) on an axis that can stop held; the FMU stops it when initialized.
+    held_from_start: list = field(default_factory=lambda: [0, 0, 0])
     L2: float = math.inf  # beam 2's length, m: a start value of r outside (0, L2] is refused at initialization
     controller: dict = field(default_factory=dict)
     solver: dict = field(default_factory=dict)
@@ -387,6 +393,20 @@ def describe(config, with_controller: bool = False) -> FmuModel:
             name, unit, what, start = inputs[k]
             inputs[k] = (name, unit, f"{what} (no effect: axes.{axis}.drive = 'prescribed' imposes the motion)",
                          start)
+    # the held-zero lock (flexarm's HybridIntegration._stop_held): axis k is coordinate k and input k of the arm
+    if any((a["coordinate"], a["input"]) != (k, k) for k, a in enumerate(kt.axes)):
+        _refuse("the rigid axes are not coordinates and inputs 0, 1, 2 (r, θ, φ) in order")
+    held_stops = [int(bool(drive.can_stop_held)) for drive in plant.axis_drives]
+    held_from_start = [0, 0, 0]
+    if with_controller and not controller.get("sample_time"):
+        held_from_start = [int(held_stops[k] and 0.0 in ctl.held_zeros([k])) for k in range(3)]
+    elif not with_controller:
+        for k, axis in enumerate(AXES):
+            if held_stops[k]:
+                name, unit, what, start = inputs[k]
+                inputs[k] = (name, unit, f"{what}; held at exactly 0 while {axis} moves, its self-locking leadscrew "
+                             "stops the axis (co-simulation: at the doStep's start, the input's derivative 0; model "
+                             "exchange: only in event mode, docs/fmu.md)", start)
     parameters, patches = _parameters(config, plant, kt, names)
     locks = [float(a["lock"]) if a["kind"] == up.layout.DRIVE_LEADSCREW else 0.0 for a in kt.axes]
     end_stops = next(((cf[0], cf[1]) for code, _, cf, _ in kt.element_floats if code == up.layout.ELEMENT_END_STOP),
@@ -407,7 +427,7 @@ def describe(config, with_controller: bool = False) -> FmuModel:
         L1=float(config.arm.L1), L2=float(config.arm.L2), strain_gain=gauges_gain,
         x0=[float(v) for v in x0], x_nominal=x_nominal, state_names=state_names, state_units=state_units,
         inputs=inputs, parameters=parameters, patches=patches, events=events, controller=controller,
-        contact_events=contact_events,
+        contact_events=contact_events, held_stops=held_stops, held_from_start=held_from_start,
         solver={"step_control": tuple(float(v) for v in step_control), "backend": backend,
                 "max_step": float(s.max_step),
                 "first_step": float(s.first_step or 0.0), "t_end": float(s.t_end), "output_step": float(s.output_step)},

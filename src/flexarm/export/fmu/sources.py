@@ -131,6 +131,7 @@ def model_header(fm: FmuModel, guid: str, kinds: tuple) -> str:
         c.c_array("double", "FA_IN_START", [i[3] for i in fm.inputs]),
         c.c_array("double", "FA_X_START", fm.x0), c.c_array("double", "FA_X_NOMINAL", fm.x_nominal),
         c.c_array("double", "FA_LOCK", fm.locks),
+        c.c_array("int", "FA_HELD_STOPS", fm.held_stops), c.c_array("int", "FA_HELD_FROM_START", fm.held_from_start),
         c.c_array("double", "FA_TIP_V", fm.tip_rows[0]), c.c_array("double", "FA_TIP_W", fm.tip_rows[1]),
         c.c_array("double", "FA_STRAIN_GAIN", fm.strain_gain),
         c.c_array("int", "FA_EVENT_KIND", [e[0] for e in fm.events]),

@@ -75,6 +75,36 @@ static double fa_input(const fa_model *m, int k, double t) {
     return m->in[k] + m->din[k] * (t - m->t_in);
 }
 
+/* The leadscrews' held-zero lock (flexarm's HybridIntegration._stop_held, docs/model.md "Axis drives"): where the
+   input of a moving axis whose drive can stop held (FA_HELD_STOPS: Drive.can_stop_held, the listing's self-locking
+   leadscrew) is held at exactly 0 from now on (held[a]: a sampled controller's update, an effort the importer holds
+   over a doStep or sets in event mode), the screw locks and takes the axis' momentum: its rate drops to 0, and it
+   turns again from rest.  Axis a is coordinate a and input a.  Returns whether a rate changed. */
+static int fa_stop_held(fa_model *m, const double *u, const int *held) {
+    int a, stopped = 0;
+    for (a = 0; a < FA_NU_PLANT; a++)
+        if (FA_HELD_STOPS[a] && held[a] && u[a] == 0.0 && m->x[FA_DOF + a] != 0.0) {
+            m->x[FA_DOF + a] = 0.0;
+            stopped = 1;
+        }
+    if (stopped) m->evaluated = 0;
+    return stopped;
+}
+
+#if !FA_WITH_CONTROLLER
+/* the importer's efforts at t: an effort is held there when its input derivative is 0 (FMI 2 co-simulation's
+   interpolated inputs pass through 0 at an instant, where nothing locks) */
+static int fa_stop_held_inputs(fa_model *m, double t) {
+    double u[FA_NU_PLANT];
+    int held[FA_NU_PLANT], a;
+    for (a = 0; a < FA_NU_PLANT; a++) {
+        u[a] = fa_input(m, a, t);
+        held[a] = m->din[a] == 0.0;
+    }
+    return fa_stop_held(m, u, held);
+}
+#endif
+
 #if FA_WITH_CONTROLLER
 /* the PPoly (m breakpoints x, order k, coefficients c row-major (k, m - 1)) or its derivative d at t, as
    scipy.interpolate.PPoly(t, nu=d) and the kernel evaluate it (extrapolating; find_interval then evaluate) */
@@ -325,6 +355,14 @@ static void fa_update_controller(fa_model *m, double t_k) {
     m->fresh = 1;
     m->z_jumped = 1;
     m->evaluated = 0;
+    /* the efforts held from t_k on (flexarm's _after_jump(held=True)): a moving screw axis they hold at 0 stops
+       (the rates before, for an update made again at t_k: fa_reread) */
+    memcpy(m->rates_before, m->x + FA_DOF, sizeof(double) * FA_NU_PLANT);
+    {
+        int held[FA_NU_PLANT];
+        for (i = 0; i < FA_NU_PLANT; i++) held[i] = 1;
+        fa_stop_held(m, z + FA_NB, held);
+    }
 }
 
 /* the sample instant t_k = k T (as flexarm computes it) */
@@ -337,6 +375,7 @@ static void fa_reread(fa_model *m) {
 #if FA_SAMPLED
     if (m->fresh) {
         memcpy(m->x + 2 * FA_DOF, m->z_before, sizeof(double) * FA_NZ);
+        memcpy(m->x + FA_DOF, m->rates_before, sizeof(double) * FA_NU_PLANT);
         fa_update_controller(m, m->t_sampled);
     }
 #else
@@ -359,9 +398,15 @@ int fa_event_update(fa_model *m, int *values_changed, double *next_time) {
     *next_time = fa_instant(m->k_next);
     return 1;
 #else
+    /* the efforts the importer set (in event mode, or before the initial event iteration) are held from now on:
+       they may stop a moving screw axis (a bundled continuous controller holds none: fa_initialized) */
+#if FA_WITH_CONTROLLER
     *values_changed = 0;
-    *next_time = 0.0;
     (void)m;
+#else
+    *values_changed = fa_stop_held_inputs(m, m->t);
+#endif
+    *next_time = 0.0;
     return 0;
 #endif
 }
@@ -383,6 +428,14 @@ int fa_initialized(fa_model *m) {
         m->code = FA_START_R;
         return m->code;
     }
+#if FA_WITH_CONTROLLER && !FA_SAMPLED
+    {
+        /* a bundled continuous controller's output that is 0 throughout on an input (no term on it:
+           FA_HELD_FROM_START, its Controller.held_zeros from t = 0) locks a moving screw axis at the start */
+        const double zero[FA_NU_PLANT] = {0.0, 0.0, 0.0};
+        fa_stop_held(m, zero, FA_HELD_FROM_START);
+    }
+#endif
 #if FA_SAMPLED
     {
         const double tol = 1e-12 * fmax(1.0, fabs(m->t));
@@ -782,7 +835,11 @@ int fa_do_step(fa_model *m, double t_c, double H) {
     }
 #else
     if (!ig->started || m->changed) {
-        /* m->x is the state at t_c: the dense output of the step that passed it, or the importer's */
+        /* m->x is the state at t_c: the dense output of the step that passed it, or the importer's; the efforts
+           held from t_c on stop a moving screw axis they hold at 0, as flexarm's stepped arm at a step's start */
+#if !FA_WITH_CONTROLLER
+        fa_stop_held_inputs(m, t_c);
+#endif
         code = fa_ig_restart(m, t_c, t_clip, ig->started ? H : INFINITY);
         if (code != FA_OK) return code;
     }

@@ -62,6 +62,7 @@ typedef struct {
     int fresh;                /* no segment has started since that update (a change of inputs there redoes it) */
     int z_jumped;             /* the controller state changed at an update since the last event update (ME) */
     double z_before[FA_NZ + 1]; /* the controller state before that update */
+    double rates_before[FA_NU_PLANT]; /* the axes' rates before that update (a held zero may stop them) */
     /* the elastic end stops' contacts (FA_CONTACT_EVENTS): on each stop (upper, lower), and the signs of the
        witnesses of their touch and release events at the integrator's state */
     int contact[2];
