@@ -243,3 +243,88 @@ def test_only_the_listings_leadscrew_can_stop_held():
     assert stoppable() == [True, True, False]  # r, θ leadscrews; φ free
     assert stoppable("axes.theta.lock_threshold=1.0", "axes.r.drive=free") == [False, False, False]
     assert stoppable("axes.r.drive=leadscrew_friction") == [False, True, False]
+
+
+def _zero_start_config(tmp_path, backend, interpolation="previous"):
+    """The fast arm started moving (θ̇ = 1 rad/s, ṙ = 0.1 m/s) under an open-loop table whose θ torque is 0 until
+    5 ms and TABLE_TORQUE from there (``previous``), or ramps from 0 at t = 0 to it at 10 ms (``linear``)."""
+    table = tmp_path / "efforts.csv"
+    T = TABLE_TORQUE
+    rows = f"0,0,0,0\n0.005,0,0,0\n0.0050001,0,{T},0\n1,0,{T},0\n" if interpolation == "previous" else \
+        f"0,0,0,0\n0.01,0,{T},0\n1,0,{T},0\n"
+    table.write_text("t,F_c,T_c_theta,T_c_phi\n" + rows)
+    return apply_overrides(load_scenario("fast"), [
+        "controller.type=open-loop", f"feedforward.table={table}", f"feedforward.interpolation={interpolation}",
+        "initial.theta_dot=1.0", "initial.r_dot=0.1", "solver.t_end=0.01", "solver.output_step=0.001",
+        f"solver.backend={backend}"])
+
+
+def _locked_at_start(res_events, df, axes=("r", "theta")):
+    locks = sorted((e["axis"], e["time"], e["rate_before"]) for e in res_events if e["kind"] == "screw_locks")
+    assert locks == sorted((a, 0.0, {"r": 0.1, "theta": 1.0}[a]) for a in axes)
+    assert (df["r_dot"] == 0.0).all() and (df["r"] == df["r"].iloc[0]).all()  # F_c = 0 throughout: r held
+
+
+@pytest.mark.parametrize("backend", ["compiled", "reference"])
+def test_an_axis_started_moving_under_a_held_zero_stops_at_t0(backend, tmp_path):
+    """The lock's first instant: a held input that is zero from t = 0 on a moving screw axis stops it there (the
+    t = 0 sample shows it at rest), and the torque from 5 ms turns θ from rest: θ − θ(0) = ½ (T/D)(t − 5 ms)²
+    with D(r) of eq. 42 — the stale 1 rad/s would have moved it 10 mrad.  Whole run and stepped arm alike."""
+    from flexarm.runner import run
+
+    config = _zero_start_config(tmp_path, backend)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = run(config)
+        arm = SimulatedArm(config, inputs="none")
+    df = res.to_dataframe()
+    _locked_at_start(res.events, df)
+    # at rest from the t = 0 sample on (to the solver's error where a step straddles the torque's jump at 5 ms)
+    held = df.loc[df.index <= 0.005 + 1e-9]
+    assert held["theta_dot"].iloc[0] == 0.0 and (held["theta_dot"].abs() <= 1e-9).all()
+    assert (held["theta"].abs() <= THETA_TOL).all()
+    a = TABLE_TORQUE / _pivot_inertia(config.arm, float(df["r"].iloc[0]))
+    t_on = 0.0050001
+    assert df["theta"].iloc[-1] == pytest.approx(0.5 * a * (0.01 - t_on) ** 2, rel=1e-6)
+    d = arm.dof
+    for _ in range(10):
+        arm.step(None, STEP)
+        if arm.t <= 0.005 + 1e-9:  # (each step ends a segment: the jump falls in the next one)
+            assert arm.x[d + 1] == 0.0 and arm.x[d] == 0.0
+    assert sorted((e["axis"], e["time"]) for e in arm.records if e["kind"] == "screw_locks") == [
+        ("r", 0.0), ("theta", 0.0)]
+    assert arm.x[1] == pytest.approx(df["theta"].iloc[-1], abs=THETA_TOL)
+
+
+def test_no_control_stops_a_screw_axis_started_moving_at_t0():
+    """ZeroInput (u = 0 throughout, the free-response controller) holds zero from t = 0 (its held_zeros [0]):
+    the leadscrew axes stop at once, the free φ keeps turning (its rate only changes by the arm's dynamics)."""
+    from flexarm.controllers import ZeroInput
+    from flexarm.runner import run
+
+    config = apply_overrides(load_scenario("fast"), ["initial.theta_dot=1.0", "initial.r_dot=0.1",
+                                                     "initial.phi_dot=0.5", "solver.t_end=0.01",
+                                                     "solver.output_step=0.001"])
+    assert ZeroInput().held_zeros([0, 1]) == [0.0] and ZeroInput(1).held_zeros([1, 2]) == []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = run(config, controller=ZeroInput())
+    df = res.to_dataframe()
+    _locked_at_start(res.events, df)
+    assert (df["theta_dot"] == 0.0).all() and (df["theta"] == 0.0).all()
+    assert df["phi_dot"].iloc[0] == 0.5 and df["phi"].iloc[-1] == pytest.approx(0.5 * 0.01, rel=1e-2)
+
+
+def test_an_input_zero_at_t0_only_locks_nothing(tmp_path):
+    """A torque ramping up from 0 at t = 0 (``linear``) is zero at an instant only: no lock, θ keeps its 1 rad/s
+    (and gains ∫T/D dt); r, whose F_c is 0 throughout, stops at t = 0."""
+    from flexarm.runner import run
+
+    config = _zero_start_config(tmp_path, "compiled", interpolation="linear")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = run(config)
+    df = res.to_dataframe()
+    _locked_at_start(res.events, df, axes=("r",))
+    a = TABLE_TORQUE / _pivot_inertia(config.arm, float(df["r"].iloc[0]))
+    assert df["theta_dot"].iloc[-1] == pytest.approx(1.0 + 0.5 * a * 0.01, rel=1e-9)

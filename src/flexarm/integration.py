@@ -152,10 +152,18 @@ class HybridIntegration:
         self.k_next = 0  # index of the next sample instant t_k = k T
         #: The axes whose drive can stop them where a held input jumps (Drive.can_stop_held), asked once.
         self.stoppable = [k for k, drive in enumerate(self.plant.axis_drives) if drive.can_stop_held]
-        #: A continuous controller's held zeros on those axes' inputs (Controller.held_zeros, s, before t_end): the
-        #: integration restarts there and checks the lock (:meth:`_held_zero`); ``j_held``: the next one.
-        self.held_zeros = [t for t in self.controller.held_zeros(self.stoppable) if t < self.t_end] if (
-            self.sample_time is None and self.stoppable) else []
+        #: A continuous controller's held zeros on those axes' inputs (Controller.held_zeros, s, before t_end; 0 for
+        #: an input zero from the start): the integration restarts there and checks the lock (:meth:`held_zero`);
+        #: ``j_held``: the next one; ``held_axes``: the axes whose input holds zero from each (an input that is
+        #: zero there only for an instant, e.g. a ramp from 0 at t = 0, locks nothing at the same instant).
+        self.held_zeros: list[float] = []
+        self.held_axes: dict[float, tuple[int, ...]] = {}
+        if self.sample_time is None and self.stoppable and self.controller.held_zeros(self.stoppable):
+            for k in self.stoppable:
+                for t in self.controller.held_zeros([k]):
+                    if t < self.t_end:
+                        self.held_axes[t] = self.held_axes.get(t, ()) + (k,)
+            self.held_zeros = sorted(self.held_axes)
         self.j_held = 0
         n = len(self.event_list)
         self.signs = [False] * n
@@ -256,9 +264,11 @@ class HybridIntegration:
         zeros = self.held_zeros
         if self.j_held >= len(zeros) or self.status != "completed" or self.t < zeros[self.j_held]:
             return
+        axes: set[int] = set()
         while self.j_held < len(zeros) and zeros[self.j_held] <= self.t:
+            axes.update(self.held_axes[zeros[self.j_held]])
             self.j_held += 1
-        if not self._stop_held(self.t):
+        if not self._stop_held(self.t, axes):
             return
         self.restarts += 1
         self._record_modes(self.t)
@@ -583,7 +593,7 @@ class HybridIntegration:
             self.restarts += 1
             self._record_modes(t)
 
-    def _stop_held(self, t) -> bool:
+    def _stop_held(self, t, only=None) -> bool:
         """Stop the axes whose drive locks with the input held from t on (the plant's ``held_stops``: a moving
         axis whose leadscrew's held input jumped to u = 0): their rates drop to zero, an impulsive stop recorded
         as ``screw_locks``. True if a rate changed.
@@ -592,6 +602,9 @@ class HybridIntegration:
         ----------
         t : float
             The jump's instant, s (self.x: the state after the jump).
+        only : collection of int, optional
+            The axes whose input is held from t on (a continuous controller's held zeros); None: every input is
+            (a sampled controller's update, a stepped arm's held efforts).
 
         Returns
         -------
@@ -604,6 +617,8 @@ class HybridIntegration:
             return False
         u = np.asarray(self.loop.inputs(t, x), dtype=float)
         axes = self.plant.held_stops(x[d : 2 * d], u)
+        if only is not None:
+            axes = tuple(k for k in axes if k in only)
         if not axes:
             return False
         x_after = np.array(x, dtype=float)

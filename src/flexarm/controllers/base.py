@@ -209,8 +209,11 @@ class Controller(ABC):
         function of time alone (feed-forward efforts with no feedback on that input) may become exactly zero and
         stay there over an interval (a zero-order-hold table's row of zeros): a self-locking leadscrew locks
         there and stops its moving axis (:attr:`flexarm.drives.Drive.can_stop_held`), so the run restarts its
-        integration at these instants and checks the lock, as at a sampled controller's updates.  None (the
-        default): the output never holds zero over an interval from a known instant.
+        integration at these instants and checks the lock, as at a sampled controller's updates.  An instant 0
+        is an output that is zero from the start: a screw axis that starts moving under it stops at t = 0 (the
+        lock where the held input "becomes" zero is the first instant).  The default: the held zeros of the
+        :class:`~flexarm.controllers.linear.LinearController` this controller exactly is (:meth:`linear_form`),
+        none for a controller without one (its output is not known to hold zero over an interval).
 
         Parameters
         ----------
@@ -223,7 +226,8 @@ class Controller(ABC):
             Sorted instants t >= 0 (s) at which such an interval of u = 0 begins (0 for one under way at
             t = 0); empty for a sampled controller (its updates are where its held output jumps).
         """
-        return []
+        form = self.linear_form()
+        return [] if form is None or form is self else form.held_zeros(inputs)
 
     def holding_state(self, q: np.ndarray, qd: np.ndarray, u_hold: np.ndarray) -> np.ndarray:
         """The controller state z at which this controller outputs ``u_hold`` at (q, q̇).
@@ -329,3 +333,21 @@ class ZeroInput(Controller):
 
     def output(self, t, q, qd, z):
         return np.zeros(self.n_inputs)
+
+    def held_zeros(self, inputs: Sequence[int]) -> list[float]:
+        """The output is exactly zero on every input from t = 0 on: a held zero at 0 (:meth:`Controller.held_zeros`).
+
+        A self-locking leadscrew axis that starts with a nonzero rate under no control stops at t = 0 (its screw
+        cannot be back-driven), as under any controller whose held input is zero from the start.
+
+        Parameters
+        ----------
+        inputs : sequence of int
+            Indices into u of the inputs asked about.
+
+        Returns
+        -------
+        list of float
+            [0.0] (s) when one of ``inputs`` is an input of this controller, else empty.
+        """
+        return [0.0] if any(0 <= int(k) < self.n_inputs for k in inputs) else []
