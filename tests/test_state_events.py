@@ -52,6 +52,7 @@ class Ball:
     rate_units = ("m/s",)
     input_names = ("F",)
     input_units = ("N",)
+    axis_drives = ()  # (the Plant protocol's: no drive, so nothing the integration stops where an input is held)
 
     def __init__(self, e, rest_speed=None, extra_events=()):
         self.e, self.rest_speed = e, rest_speed
