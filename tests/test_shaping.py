@@ -4,6 +4,7 @@ modes each axis of the arm excites."""
 
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -156,6 +157,10 @@ def test_an_axis_not_shaped_says_why(fast_shaper_json, capsys):
     assert f"phi: not shaped (its strongest mode, {top['omega_rad_s']:.4g} rad/s" in out
     assert f"ζ {top['zeta']:.3g} > shaper.max_damping = 0.3)" in out
     assert "r: not shaped (the axis excites no vibration" in out
+    # each residual is per unit step of its own axis's reference: mm per m of r, mm per rad of θ and φ
+    per_axis = {a: re.split(r"\n  (?=\S)", out.split(f"\n  {a}: ")[1])[0] for a in ("r", "theta", "phi")}
+    assert "mm/m " in per_axis["r"] and "mm/rad" not in per_axis["r"]
+    assert "mm/rad" in per_axis["theta"] and "mm/rad" in per_axis["phi"] and "mm/unit" not in out
     # a higher threshold shapes it; an axis outside shaper.axes is not shaped, and says so
     assert main(["shaper", "fast", "--type", "zvd", "--set", "shaper.max_damping=0.5",
                  "--set", "shaper.axes=phi"]) == 0

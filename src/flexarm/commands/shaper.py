@@ -81,6 +81,10 @@ def _text(design: dict) -> str:
     given = "auto" if freq == "auto" else ", ".join(f"{v:g}" for v in freq["values"]) + f" {freq['unit']}"
     lines = [f"shaper {design['type'].upper()} for '{design['scenario']}' (controller {design['controller']}; "
              f"frequencies {given})"]
+    if any(entry.get("excited_modes") for entry in design["axes"].values()):
+        lines.append("  excites: a closed-loop flexible mode (ω, ζ), the state it moves most, the residual tip vibration "
+                     "after a unit step of the axis's reference (mm per m of r, per rad of θ or φ) and its share of "
+                     "the axis's largest")
     for axis, entry in design["axes"].items():
         if len(entry["impulses"]) == 1:
             lines.append(f"  {axis}: not shaped ({entry['not_shaped_because']})")
@@ -89,9 +93,12 @@ def _text(design: dict) -> str:
             lines.append(f"  {axis}: {len(entry['impulses'])} impulses ({imp}); adds {1e3 * entry['duration_s']:.1f} ms")
             for m in entry["targeted"]:
                 lines.append(f"      targets {m['omega_rad_s']:#.4g} rad/s ({m['hz']:#.4g} Hz), zeta {m['zeta']:.3g}")
+        # the residual tip vibration per unit step of this axis's reference: per m of r, per rad of θ and φ
+        step_unit = "m" if axis == "r" else "rad"
         for m in entry.get("excited_modes", [])[:4]:
             lines.append(f"      excites {m['omega_rad_s']:#9.4g} rad/s ({m['hz']:#7.4g} Hz) zeta {m['zeta']:6.3f} "
-                         f"{m['dominant_state']:8s} {1e3 * m['residual_tip_amplitude_m_per_unit_step']:9.4g} mm/unit "
+                         f"{m['dominant_state']:8s} {1e3 * m['residual_tip_amplitude_m_per_unit_step']:9.4g} "
+                         f"mm/{step_unit:3s} "
                          f"share {m['share']:.3f}{'  <- shaped' if m['shaped'] else ''}")
     return "\n".join(lines)
 
