@@ -81,7 +81,10 @@ def residual_check(residual, noise: float, lags: int = LJUNG_BOX_LAGS) -> dict:
     elif white:
         verdict = "consistent with the noise: at its level and white"
     else:
-        verdict = (f"at the noise level but not white (lag-1 autocorrelation {rho[0]:.2f}): slow errors the model "
+        # the test is Ljung-Box over all the lags: name it and its p, not the lag-1 autocorrelation alone, which
+        # may be near 0 for a residual correlated at longer lags
+        verdict = (f"at the noise level but not white (Ljung–Box p = {p:.2g} < 0.01 over {lags} lags; lag-1 "
+                   f"autocorrelation {rho[0]:.2f}): slow errors the model "
                    "or the noise statement misses (e.g. quantization of a slow signal, unmodelled dynamics)")
     return {"rms": rms, "noise": float(noise), "rms_over_noise": float(ratio), "lag1_autocorrelation": float(rho[0]),
             "ljung_box_q": q, "ljung_box_p": p, "ljung_box_lags": int(lags), "white": bool(white),
