@@ -81,7 +81,8 @@ def test_the_printed_table_states_every_unit(tradeoff, capsys):
     for axis in ("r", "θ", "φ"):
         assert f"settle {axis} [s]" in lines[0]
     assert "peak tip [m]" in lines[0] and "RMS tip [m]" in lines[0] and head[-1] == "status"
-    rows = [x.split() for x in lines[1:] if not x.startswith("figure:")]
+    assert lines[-2].startswith("settle: 2 % of each axis's move; peak, RMS tip: the residual tip vibration")
+    rows = [x.split() for x in lines[1:-2]]
     assert len(rows) == len(SCALES) + 1 and all(len(r) == 7 for r in rows)
 
 

@@ -26,7 +26,8 @@ def add_arguments(parser) -> None:
 
     parser.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO,
                         help=f"scenario (default {DEFAULT_SCENARIO}: no gravity, so the tip motion after the move is "
-                             "vibration, and scale 5 is the report's fast run)")
+                             "vibration, and scale 5 has the report's fast servo frequencies; the report's fast run itself, "
+                             "with its own integral gains, is the row 'fast')")
     parser.add_argument("--scales", default=",".join(f"{s:g}" for s in DEFAULT_SCALES),
                         help="servo frequency scales, comma-separated (default %(default)s)")
     parser.add_argument("--t-end", type=float, default=None, help="horizon, s (default: the scenario's)")
@@ -116,6 +117,9 @@ def execute(args) -> int:
             st = r["settling_time"]
             print(f"{label:>9} {st['r']:12.3f} {st['theta']:12.3f} {st['phi']:12.3f} "
                   f"{r['residual_peak_tip']:12.3e} {r['residual_rms_tip']:12.3e}  {r['status']}")
+        print("settle: 2 % of each axis's move; peak, RMS tip: the residual tip vibration |(V, W)| about its mean "
+              "once the slowest axis has settled"
+              + ("; fast: the report's fast run, with its own gains" if data["report_fast"] else ""))
         print(f"figure: {data['figure']}")
     failed = [r for r in data["points"] if r["status"] != "completed"]
     return 3 if failed else 0
