@@ -74,6 +74,23 @@ def test_geometry_exit_warns_and_records_by_default():
     assert res.t[-1] == pytest.approx(2.0)
 
 
+def test_the_summary_says_by_how_much_r_passed_l2_when_the_peak_rounds_to_l2():
+    """A plan that ends at r = L2 leaves the servo crossing L2 by nanometres: the summary said 'r beyond L2 = 2 m
+    ... peak 2 m', a contradiction to the reader; it now says 'peak 2 m + 1.6e-09 m'."""
+    from types import SimpleNamespace
+
+    from flexarm.validity.record import validity_lines
+
+    def summary(peak_r):
+        geometry = {"left": True, "first_exit": 0.47, "peak_r": peak_r, "peak_time": 0.55, "peak_exact": False,
+                    "time_outside": 3.5, "came_back": True, "outside_at_end": False}
+        return "\n".join(validity_lines(SimpleNamespace(metadata={"validity": {"L2": 2.0, "geometry": geometry}})))
+
+    assert "peak 2 m + 1.6e-09 m at t = 0.55 s" in summary(2.0 + 1.6e-9)
+    assert "peak 2.18546 m at t = 0.55 s" in summary(2.185462)
+    assert "peak 2 m at t" in summary(2.0)  # a crossing located at L2 itself: nothing to add
+
+
 def test_strict_geometry_stops_at_the_crossing():
     res = run(load_scenario("base", ["solver.t_end=2.0", "solver.strict_geometry=true"]))
     assert res.status == "failed" and "strict_geometry" in res.message

@@ -308,8 +308,12 @@ def validity_lines(result) -> list[str]:
         back = ("came back" if g.get("came_back") else "still beyond L2 at the end" if g.get("outside_at_end")
                 else "run stopped")
         first = f"from t = {g['first_exit']:.4g} s, " if g.get("first_exit") is not None else ""
+        peak = f"{g['peak_r']:.6g} m"
+        excess = g["peak_r"] - v["L2"]
+        if peak == f"{v['L2']:.6g} m" and excess > 0:  # (a run ending at r = L2 crosses it by nanometres: by how much)
+            peak = f"{v['L2']:g} m + {excess:.2g} m"
         lines.append(f"  r beyond L2 = {v['L2']:g} m (the inside part of beam 2 would have negative length): {first}"
-                     f"peak {g['peak_r']:.6g} m at t = {g['peak_time']:.4g} s{how}, {g['time_outside']:.4g} s "
+                     f"peak {peak} at t = {g['peak_time']:.4g} s{how}, {g['time_outside']:.4g} s "
                      f"outside in total, {back}")
     else:
         lines.append(f"  r stayed within (0, L2 = {v['L2']:g} m]")
