@@ -167,7 +167,10 @@ def stability_map_figure(smap, path, title: str = "", log_x: bool = True, log_y:
         _log_axis(ax.yaxis, smap.y_values)
     ax.set_xlabel(_axis_label(smap.x_name))
     ax.set_ylabel(_axis_label(smap.y_name))
-    ax.set_title(title or "closed-loop stability (green: not growing, red: unstable; black: boundary)", fontsize=9)
+    # the colour key goes with any title: the command's own title used to replace it, and green (stable or
+    # neutral alike) read as "stable" beside a mark that says "neutral"
+    key = "green: not growing (stable or neutral), red: unstable, black line: the boundary"
+    ax.set_title(f"{title}\n{key}" if title else f"closed-loop stability ({key})", fontsize=9)
     fig.tight_layout()
     return save_figure(fig, Path(path))
 
