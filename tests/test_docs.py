@@ -26,6 +26,11 @@ def test_example_in_parameter_docs_loads(tmp_path):
     path.write_text(example)
     config = load_scenario(str(path))
     assert config.arm.EI == 2500.0 and config.axes.phi.drive == "prescribed"
+    # the physical model it says it gets, with its r goal inside the end stops' stroke (the report's r = L2 is
+    # not: a copy of the example used to hit the upper stop at 0.8 m/s and wind its integrator up against it)
+    low, high = config.stroke()
+    assert config.model.preset == "physical" and config.axes.r.end_stop == "elastic"
+    assert low < config.reference.r < high
 
 
 def test_every_doc_ships_with_the_package_for_the_report():
