@@ -323,7 +323,11 @@ def test_a_second_call_reuses_the_analyses_and_writes_the_same_report(study, cap
     for o in again.study.outcomes:
         counts[o.verdict] = counts.get(o.verdict, 0) + 1
     line = next(x for x in printed.out.splitlines() if x.startswith("findings:"))
-    assert line == "findings: " + ", ".join(f"{v} {k}" for k, v in counts.items()) and sum(counts.values()) > 3
+    # a shortened study says why findings are not comparable (the bare count read as a failed reproduction)
+    note = (f" (every run shortened to --t-end {float(T_END):g} s: a finding about a longer stretch of a run is not "
+            "comparable; findings.json says which and why)") if counts.get("not comparable") else ""
+    assert line == "findings: " + ", ".join(f"{v} {k}" for k, v in counts.items()) + note
+    assert sum(counts.values()) > 3
 
     def stable(text):  # the time of writing and the run's cache notes differ, nothing else
         text = re.sub(r"Report written [^.]*\.", "", text)

@@ -51,7 +51,12 @@ def execute(args) -> int:
     for o in summary.study.outcomes:
         counts[o.verdict] = counts.get(o.verdict, 0) + 1
     print(f"report: {summary.report}")
-    print("findings: " + (", ".join(f"{v} {k}" for k, v in counts.items()) or "none measured (no findings section)"))
+    shortened = ""
+    if args.t_end is not None and counts.get("not comparable"):  # (the bare count read as a failed reproduction)
+        shortened = (f" (every run shortened to --t-end {args.t_end:g} s: a finding about a longer stretch of a run "
+                     "is not comparable; findings.json says which and why)")
+    print("findings: " + (", ".join(f"{v} {k}" for k, v in counts.items()) or "none measured (no findings section)")
+          + shortened)
     for run in summary.study.runs.values():
         print(f"  {run.name:10s} {run.result.status:9s} {run.cache_note}")
     if summary.status:
