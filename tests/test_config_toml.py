@@ -72,6 +72,12 @@ def test_config_resolves_the_breakaway_gains(capsys):
     assert gains["theta"]["ki"] == pytest.approx(4 * alpha * 4.0**3 / 27, rel=1e-12)  # ζ = 1: 4 m ω³/27
     assert gains["r"]["kp"] == pytest.approx((arm.m2 + arm.mp) * 16.0)
     assert data["resolved"]["integral_gains_from"] == "breakaway" and data["config"]["servo"]["ki_r"] == 8.8
+    # each gain with its SI unit (a force on r, a torque on θ and φ), as flexarm design prints them
+    units = data["resolved"]["servo_gain_units"]
+    assert units["r"] == {"nominal_inertia": "kg", "kp": "N/m", "kd": "N·s/m", "ki": "N/(m·s)"}
+    assert units["theta"] == units["phi"] == {"nominal_inertia": "kg·m²", "kp": "N·m/rad", "kd": "N·m·s/rad",
+                                              "ki": "N·m/(rad·s)"}
+    assert set(data["resolved"]["arm_units"]) == set(data["resolved"]["arm"])
     assert main(["config", "base", "--set", "servo.ki_rule=breakaway", "--toml"]) == 0
     text = capsys.readouterr().out
     assert f"NOT USED: ki_rule = 'breakaway' gives {gains['theta']['ki']:.6g}" in text

@@ -27,6 +27,12 @@ def add_arguments(parser) -> None:
                         help="print a complete, commented TOML file that `flexarm run FILE` accepts")
 
 
+#: The SI units of the servo's resolved gains (eq. 46) on a linear axis (r, the two-mass x1) and on a rotary one
+#: (θ, φ): u = −kp·x − kd·ẋ + ki·z, u a force (N) or a torque (N·m).
+_GAIN_UNITS = {"linear": {"nominal_inertia": "kg", "kp": "N/m", "kd": "N·s/m", "ki": "N/(m·s)"},
+               "rotary": {"nominal_inertia": "kg·m²", "kp": "N·m/rad", "kd": "N·m·s/rad", "ki": "N·m/(rad·s)"}}
+
+
 def resolved(config) -> dict:
     """What the run computes from ``config`` before it starts: servo gains, masses, samples, equations, path."""
     from ..generated import equations_available
@@ -42,12 +48,16 @@ def resolved(config) -> dict:
         out["servo_gains"] = {a: {"nominal_inertia": servo["nominal_inertia"][k], "kp": servo["kp"][k],
                                   "kd": servo["kd"][k], "ki": servo["ki"][k]} for k, a in enumerate(servo["axes"])}
         out["integral_gains_from"] = config.plant_settings.integral_gain_rule(config)
+        out["servo_gain_units"] = {a: _GAIN_UNITS["rotary" if a in ("theta", "phi") else "linear"]
+                                   for a in servo["axes"]}
     else:  # another controller: what it says about itself
         out["controller"] = servo
     if config.plant_settings.reads_arm:
         n = config.modes.n
         out["arm"] = {"m2": config.arm.m2, "rho": config.arm.rho, "mass_per_length": config.arm.mass_per_length,
                       "pivot_inertia_at_linearization_r": config.arm.pivot_inertia(config.servo.linearization_r)}
+        out["arm_units"] = {"m2": "kg", "rho": "kg/m³", "mass_per_length": "kg/m",
+                            "pivot_inertia_at_linearization_r": "kg·m²"}
         out["equations"] = ("shipped" if n in SHIPPED_MODES else
                             "derived (cached)" if equations_available(n) else "derived on first use (tens of seconds)")
         out["path"] = _path(config, plant, controller)
