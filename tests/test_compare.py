@@ -138,7 +138,7 @@ def test_robustness_figure_axes_state_their_units(tmp_path, monkeypatch):
     axes = drawn[0].axes
     assert sorted({ax.get_xlabel() for ax in axes}) == ["arm.EI [N·m²]", "arm.mp [kg]", "lqr.tip_scale [m]",
                                                          "shaper.min_share [–]"]
-    assert {ax.get_ylabel() for ax in axes} == {"tip settling to 1 mm [s]", "residual tip vibration [mm]"}
+    assert {ax.get_ylabel() for ax in axes} == {"tip settling to 1 mm [s]", "residual tip vibration, peak [mm]"}
 
 
 def test_runs_that_did_not_complete_are_told_by_their_status():

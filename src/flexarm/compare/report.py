@@ -356,7 +356,7 @@ def robustness_figure(result, out: Path) -> Path | None:
     if not params:
         return None
     picks = (("tip_settling_time_band", "tip settling to 1 mm [s]", 1.0), ("residual_peak_tip",
-                                                                          "residual tip vibration [mm]", 1e3))
+                                                                          "residual tip vibration, peak [mm]", 1e3))
     fig, axes = plt.subplots(len(picks), len(params), figsize=(4.6 * len(params), 3.4 * len(picks)), squeeze=False)
     nominal_values = result.sweeps.get("nominal_values", {})
     for j, param in enumerate(params):

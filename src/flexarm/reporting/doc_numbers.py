@@ -384,7 +384,7 @@ def compare_nominal(c: Context) -> list:
     win = {m: _winners({k: _value(rows[k], m) for k in labels}) for m, *_ in _NOMINAL_COLUMNS}
     efforts = ("peak_F_c", "peak_T_c_theta", "peak_T_c_phi")
     win.update({m: _winners({k: _value(rows[k], m) for k in labels}) for m in efforts})
-    out = ["| controller | tip settles to 1 mm [s] | to 2 % [s] | residual tip vibration [mm] | tip error, last 2 s [mm] "
+    out = ["| controller | tip settles to 1 mm [s] | to 2 % [s] | residual tip vibration, peak [mm] | tip error, last 2 s, peak [mm] "
            "| peak tip deflection [mm] | joints settle [s] | overshoot r / θ / φ [%] | peak F_c [N] "
            "| peak T_c,θ / T_c,φ [N·m] |\n|---|---|---|---|---|---|---|---|---|---|\n"]
     for k in labels:
@@ -430,7 +430,7 @@ def compare_worst(c: Context) -> list:
               for m in ("tip_settling_time_band", "residual_peak_tip", "tip_peak_total")}
     out = fill("Across the {n} arms (payload 0, 0.07, 0.2 kg; EI 900, 1121.9, 1300 N·m²), worst case per controller "
                "(a run that did not complete counts as the worst):\n\n", n=str(len(arms)))
-    out.append("| controller | tip settles to 1 mm [s] | residual tip vibration [mm] | peak tip deflection [mm] |\n"
+    out.append("| controller | tip settles to 1 mm [s] | residual tip vibration, peak [mm] | peak tip deflection [mm] |\n"
                "|---|---|---|---|\n")
     for k in labels:
         broken = _not_completed(c, k)
