@@ -124,3 +124,19 @@ def test_atomic_write_leaves_no_partial_file(tmp_path, monkeypatch):
             raise Boom
     assert target.read_text() == "old complete content"
     assert list(tmp_path.iterdir()) == [target]  # no temporary left behind
+
+
+def test_the_summary_peaks_are_said_to_be_the_samples_not_bounds():
+    """The fast run's tip W vibrates at ~6 Hz: sampled every 0.05 s its largest |W| is below the one of a 1 ms
+    grid, so the summary said '|W| <= …' of a value the run exceeds; it now names the samples and their step."""
+    from flexarm.reporting.summary import summary_text
+    from flexarm.runner import run
+    from flexarm.scenarios import load_scenario
+
+    coarse, fine = (run(load_scenario("fast", ["solver.t_end=1.5", f"solver.output_step={dt}"]))
+                    for dt in (0.05, 0.001))
+    assert np.max(np.abs(coarse["tip_W"])) < np.max(np.abs(fine["tip_W"]))  # the samples miss the peak
+    text = summary_text(coarse)
+    assert "peak |deflection| on the output samples, every 0.05 s" in text and "<=" not in text
+    peak_v, peak_w = (np.max(np.abs(coarse[c])) for c in ("tip_V", "tip_W"))
+    assert f"tip: largest |V| {peak_v:.3e} m, |W| {peak_w:.3e} m" in text

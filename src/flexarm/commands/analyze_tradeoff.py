@@ -26,8 +26,8 @@ def add_arguments(parser) -> None:
 
     parser.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO,
                         help=f"scenario (default {DEFAULT_SCENARIO}: no gravity, so the tip motion after the move is "
-                             "vibration, and scale 5 has the report's fast servo frequencies; the report's fast run itself, "
-                             "with its own integral gains, is the row 'fast')")
+                             "vibration, and scale 5 has the report's fast servo frequencies; the report's fast run "
+                             "itself, with its own integral gains, is the row 'fast')")
     parser.add_argument("--scales", default=",".join(f"{s:g}" for s in DEFAULT_SCALES),
                         help="servo frequency scales, comma-separated (default %(default)s)")
     parser.add_argument("--t-end", type=float, default=None, help="horizon, s (default: the scenario's)")

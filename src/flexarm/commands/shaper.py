@@ -82,9 +82,9 @@ def _text(design: dict) -> str:
     lines = [f"shaper {design['type'].upper()} for '{design['scenario']}' (controller {design['controller']}; "
              f"frequencies {given})"]
     if any(entry.get("excited_modes") for entry in design["axes"].values()):
-        lines.append("  excites: a closed-loop flexible mode (ω, ζ), the state it moves most, the residual tip vibration "
-                     "after a unit step of the axis's reference (mm per m of r, per rad of θ or φ) and its share of "
-                     "the axis's largest")
+        lines.append("  excites: a closed-loop flexible mode (ω, ζ), the state it moves most, the residual tip "
+                     "vibration after a unit step of the axis's reference (mm per m of r, per rad of θ or φ) and "
+                     "its share of the axis's largest")
     for axis, entry in design["axes"].items():
         if len(entry["impulses"]) == 1:
             lines.append(f"  {axis}: not shaped ({entry['not_shaped_because']})")

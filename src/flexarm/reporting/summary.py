@@ -277,9 +277,14 @@ def summary_text(result, paths: dict | None = None, changes: dict | None = None)
         lines.append("  " + "  ".join(f"{c} = {fin[c]:.6g} {result.units[c]}" for c in coords[:3]))
         flex = coords[3:]
         if flex:
-            lines.append("peak |deflection| (modal coordinates):")
+            # the peaks are those of the output samples, not bounds: between samples the vibration may reach
+            # further (the fast run's tip W, 48.7 mm sampled every 0.05 s, reaches 50.7 mm)
+            t = np.asarray(result.t)
+            every = f", every {float(np.median(np.diff(t))):.3g} s" if len(t) > 1 else ""
+            lines.append(f"peak |deflection| on the output samples{every} (modal coordinates; a shorter "
+                         "solver.output_step resolves the vibration's peaks):")
             lines.append("  " + "  ".join(f"{c} = {np.max(np.abs(result[c])):.3e} m" for c in flex))
-            lines.append(f"  tip: |V| <= {np.max(np.abs(result['tip_V'])):.3e} m, |W| <= "
+            lines.append(f"  tip: largest |V| {np.max(np.abs(result['tip_V'])):.3e} m, |W| "
                          f"{np.max(np.abs(result['tip_W'])):.3e} m")
     for w in result.warnings:
         lines.append(f"warning: {w}")
