@@ -107,8 +107,8 @@ def config_toml(config: RunConfig, notes: dict | None = None, header: str = "") 
     out = [f"# {line}".rstrip() for line in header.splitlines()] if header else []
     out += ["# flexarm configuration: every parameter, SI units (kg, m, s, rad, N, N·m).",
             "# Run it: flexarm run THIS_FILE.toml   (a parameter left out takes its default: the report's standard value,",
-            "# except the [model] options, end stops and validity monitor, which follow model.preset; a file naming no",
-            "# preset gets 'physical', docs/model.md)", ""]
+            "# except what model.preset sets (how gravity and the loads enter, end stops of r, validity monitor); a file",
+            "# naming no preset gets 'physical', docs/model.md)", ""]
     out += _lines({k: data[k] for k in _TOP_SPECS}, _TOP_SPECS, notes)
     for section in _SECTIONS:
         if section == "axes":
