@@ -311,3 +311,13 @@ def test_the_turns_text_reads_a_number_as_degrees_only_where_it_could_be_degrees
     assert turns_text("initial.theta =", 360.0) == (
         "initial.theta = 360 rad is 57.3 turns; angles are in radians (360° = 6.283 rad)")
     assert turns_text("--theta", -361.0) == "--theta -361 rad is 57.5 turns; angles are in radians"
+
+
+def test_the_milliseconds_hint_is_given_only_where_the_number_reads_as_milliseconds():
+    # ω = 40 rad/s: period 0.157 s, 1/ω = 0.025 s. 5 (s) as milliseconds would be inside both bounds: a slip;
+    # 0.5 s is beyond them but is no millisecond count; 500 s as milliseconds (0.5 s) would still be beyond
+    w = 40.0
+    slip = sampling_warnings(5.0, 5.0, w)
+    assert [x.text.endswith("(seconds for milliseconds?)") for x in slip] == [True, True]
+    for value in (0.5, 500.0):
+        assert not any("milliseconds" in x.text for x in sampling_warnings(value, value, w)), value

@@ -62,6 +62,12 @@ def sampling_warnings(output_step: float, sample_time: float | None,
     w = loop_frequency
     if w is None or not (math.isfinite(w) and w > 0):
         return []
+
+    def ms_hint(value: float, bound: float) -> str:
+        # a whole number of seconds that would be within the bound as milliseconds reads as milliseconds typed
+        # for seconds; a fraction of a second beyond the bound (a scenario's 0.05 s) is no such slip
+        return " (seconds for milliseconds?)" if value >= 1 and value * 1e-3 <= bound else ""
+
     pole = f"the fastest closed-loop pole of the controller's design, ω = {frequency_text(w)}"
     out: list[RunWarning] = []
     period = OUTPUT_STEP_PERIODS * 2 * math.pi / w
@@ -70,7 +76,7 @@ def sampling_warnings(output_step: float, sample_time: float | None,
             "output_step",
             f"solver.output_step = {output_step:g} s is longer than the period 2π/ω = {period:.4g} s of "
             f"{pole}: the samples cannot show that part of the response, and a settling time read from "
-            f"them is known only to within {output_step:g} s (seconds for milliseconds?)",
+            f"them is known only to within {output_step:g} s{ms_hint(output_step, period)}",
             {"output_step": float(output_step), "loop_frequency": float(w)}))
     if sample_time is not None and not sampled_design and sample_time * w > SAMPLE_TIME_PRODUCT:
         out.append(RunWarning(
@@ -78,7 +84,7 @@ def sampling_warnings(output_step: float, sample_time: float | None,
             f"controller.sample_time = {sample_time:g} s is longer than 1/ω = {SAMPLE_TIME_PRODUCT / w:.4g} s "
             f"of {pole}: ω·T = {sample_time * w:.4g} > {SAMPLE_TIME_PRODUCT:g}, so the zero-order hold "
             "(a delay of about T/2, a phase lag of ω·T/2 at ω) leaves the continuous design no longer "
-            "describing the sampled loop, which may be unstable (seconds for milliseconds?)",
+            f"describing the sampled loop, which may be unstable{ms_hint(sample_time, SAMPLE_TIME_PRODUCT / w)}",
             {"sample_time": float(sample_time), "loop_frequency": float(w)}))
     return out
 
