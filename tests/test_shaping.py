@@ -190,7 +190,7 @@ def test_a_design_at_a_goal_without_a_finite_linear_model_is_refused_by_name():
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)  # (the overflow is said once, not as RuntimeWarnings first)
         with pytest.raises(ParameterError, match="the closed loop of 'servo' held at its goal r = 2 m, .* no finite"):
-            excited_modes(load_scenario("base", ["arm.A2=1e300"]))
+            excited_modes(load_scenario("base", ["arm.A2=1e300", "solver.r_min=0.1"]))  # (auto r_min: 1e151 m)
 
 
 def test_a_shaped_move_at_a_time_where_its_impulses_merge_is_refused_by_name(tmp_path, capsys):

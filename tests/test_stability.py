@@ -132,7 +132,7 @@ def test_a_closed_loop_without_a_finite_linear_model_is_refused_by_name():
     from flexarm.errors import ParameterError
 
     with pytest.raises(ParameterError, match="the closed loop held at r = 2 m, .* has no finite linear model"):
-        trajectory_stability(load_scenario("base-g0", ["arm.A2=1e300"]), points=1)
+        trajectory_stability(load_scenario("base-g0", ["arm.A2=1e300", "solver.r_min=0.1"]), points=1)
     with pytest.raises(ParameterError, match=r"servo_scale = 1e\+300 is out of range: the servo it makes overflows"):
         configured(load_scenario("base-g0"), "servo_scale", 1e300)
     with pytest.raises(ParameterError, match=r"servo_scale = 1e\+300 is out of range"):
