@@ -16,10 +16,10 @@ When it locks depends on ``lock_threshold`` F_b (N or N·m):
   (its rate reaches zero) while |u| < F_b, and *breaks away* when |u| reaches F_b; between the two it turns
   with the equation above, whatever |u| is. Both conditions read the motor's force u alone: the screw is
   self-locking, so the load (an end stop included) never turns it. The switches are state events
-  (:mod:`.lock_events`), so the integration never chatters. The earlier rule "locked whenever |u| <= F_b",
+  (:mod:`.lock_events`), so the integration never chatters. The rule until 2026-12-23, "locked whenever |u| <= F_b",
   evaluated at every instant, froze a moving axis with its rate kept in the state and released it as soon
   as the servo's rate feedback lifted |u| past F_b: the input slid along |u| = F_b, switching the equation
-  at every step (issue 21), and a screw stopped at speed with no impact.
+  at every step, and a screw stopped at speed with no impact.
 """
 
 from __future__ import annotations

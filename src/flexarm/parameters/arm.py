@@ -17,7 +17,7 @@ M2_RHO_TOLERANCE = 1e-3
 #: of it with the report's arm at r = 1 m, 0.15 % at the limit, where case 1 is case 2 (beam 1 rigid) to that
 #: accuracy. Beam 1's modes rise as √EI1: the default arm's (EI1/EI = 4.3) fastest eigenvalue is 7e3 rad/s
 #: and the explicit integrator takes ~1.5 steps per radian; at the limit 9e4 rad/s (~1.1e5 steps per simulated
-#: second), at EI1 = 1e12 9e7 rad/s, beyond any horizon (issue 21).
+#: second), at EI1 = 1e12 9e7 rad/s, beyond any horizon (such a run was accepted before 2026-12-23).
 MAX_EI1_RATIO = 1000.0
 
 _ARM_SPECS: dict[str, _Spec] = {

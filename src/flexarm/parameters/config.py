@@ -281,7 +281,7 @@ class RunConfig:
                     "controller.sample_time > 0 s, or 0 for an ideal sensor")
 
     def _check_reach(self) -> None:
-        """What a run could not integrate in a bounded time (issue 21): more sample instants than
+        """What a run could not integrate in a bounded time: more sample instants than
         :data:`~flexarm.parameters.solver.MAX_FORCED_STEPS`, or a case-1 beam 1 stiffer than
         :data:`~flexarm.parameters.arm.MAX_EI1_RATIO` times beam 2."""
         T, t_end = self.controller.sample_time, self.solver.t_end

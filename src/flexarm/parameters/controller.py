@@ -15,7 +15,7 @@ CONTROLLER_TYPES: list[str] = ["servo", "servo+strain", "lqr", "lqg", "open-loop
 #: (position loops run at 1–10 kHz, current loops at 10–40 kHz); faster, the zero-order hold's phase lag ωT/2 is
 #: below 0.04 rad at the fastest mode of the report's arm (case 1: 7e3 rad/s) and 'continuous' is that
 #: controller. Each instant restarts the integration and updates the controller in Python (~0.2 ms): 1e-300
-#: was accepted and never ended (issue 21).
+#: was accepted and never ended (before 2026-12-23).
 MIN_SAMPLE_TIME = 1e-5
 
 _CONTROLLER_SPECS: dict[str, _Spec] = {

@@ -12,7 +12,7 @@ from ._spec import _AXIS_KI_UNIT, _NONNEG, _POS, AXES, _normalise_fields, _real,
 #: so a large ζ makes a slow rate loop with a fast pole near 2ζω, which the run integrates (an explicit method takes
 #: steps of about 6/(2ζω)); a loop too stiff for the explicit method within a million steps stops at t = 0 as
 #: ``stiff`` with that reason (:meth:`flexarm.integration.HybridIntegration.stop_if_stiff`; ζ = 1e6 put the
-#: fastest eigenvalue at 1e8 rad/s, issue 21).
+#: fastest eigenvalue at 1e8 rad/s).
 _ZETA_NOTE = (" (no upper limit: a large ζ puts a fast pole near 2ζω, and a loop too stiff for the explicit method "
               "within a million steps stops at t = 0 as 'stiff'; solver.method = 'Radau' integrates it)")
 

@@ -24,7 +24,7 @@ MAX_OUTPUT_SAMPLES = 1_000_000
 #: sampled controller (t_end/controller.sample_time): as many as output samples. A forced step costs ~12 µs on
 #: the compiled path and ~2.5 ms on the reference path (12 evaluations), a sample instant ~0.2 ms (the
 #: controller's update in Python); 1e6 of them are minutes, beyond that a run is no longer bounded by its
-#: horizon (solver.max_step = 1e-8 on 0.2 s: 2e7 steps; controller.sample_time = 1e-300 was accepted, issue 21).
+#: horizon (solver.max_step = 1e-8 on 0.2 s: 2e7 steps; controller.sample_time = 1e-300 was accepted before 2026-12-23).
 MAX_FORCED_STEPS = 1_000_000
 #: The smallest relative tolerance: a round number above 100 machine epsilons (2.2e-14), the floor
 #: scipy.integrate.solve_ivp puts under rtol; a smaller one asks for digits a double does not hold.
@@ -158,7 +158,7 @@ class SolverSettings:
         at the closed loop's fastest eigenvalue (and at max_step, and per sample instant) times the cost per
         evaluation the run has shown (:meth:`flexarm.integration.HybridIntegration.auto_wall_limit`). The run
         stops with what it computed when it is reached (status failed, exit 3, saying why). Default "auto"
-        (until issue 21: 3600 s whatever the horizon).
+        (until 2026-12-23: 3600 s whatever the horizon).
     """
 
     method: str = "DOP853"
