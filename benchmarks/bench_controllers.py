@@ -1,4 +1,4 @@
-"""Speed of each controller on the report's fast case, against the report's servo (issue 13 §8); no pass/fail.
+"""Speed of each controller on the report's fast case, against the report's servo; no pass/fail.
 
     PYTHONPATH=src python3 benchmarks/bench_controllers.py            # 10 s fast runs, 5 repeats each
     PYTHONPATH=src python3 benchmarks/bench_controllers.py --quick    # 2 s runs, 3 repeats
@@ -14,7 +14,7 @@ reference and why), the integrator steps, and median wall and CPU times of
 - ``cold``: the same with the cache emptied and off before each call (a first run, or a new design input);
 - ``total``: ``run(config)`` as a user runs it (design included, cache warm),
 
-and the ratios of sim, total and sim + cold design to the report servo's.  Issue 13 §8's target is sim/servo <= 2
+and the ratios of sim, total and sim + cold design to the report servo's.  The target is sim/servo <= 2
 on the compiled path (printed with whether it is met); the totals are shown beside it: what a user waits for
 includes the design.  Each timing is preceded by one untimed call of the same thing (imports of python-control,
 the kernel load), so the medians are warm.
@@ -109,7 +109,7 @@ def render(data: dict) -> str:
                      f"{r['total'][0]:10.3f} {r['total'][1]:6.3f} | {ratio[0]:14.2f} {ratio[1]:5.2f} | "
                      f"{ratio[2]:16.2f} {ratio[3]:5.2f} | {ratio[4]:19.2f} {ratio[5]:5.2f}")
     if base:
-        lines.append(f"target (issue 13 §8): sim/servo <= {data['target']:g} on the compiled path")
+        lines.append(f"target: sim/servo <= {data['target']:g} on the compiled path")
         for r in rows[1:]:
             cpu = r["sim"][1] / base["sim"][1]
             met = r["path"] == "compiled" and cpu <= data["target"]

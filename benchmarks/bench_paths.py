@@ -1,4 +1,4 @@
-"""Issue 23's table: which path each kind of run takes and what it costs against the base run, in one invocation.
+"""The paths table: which path each kind of run takes and what it costs against the base run, in one invocation.
 
     PYTHONPATH=src python3 benchmarks/bench_paths.py                 # every row, 3 repeats, t_end = 10 s
     PYTHONPATH=src python3 benchmarks/bench_paths.py --repeat 5 --rows base friction impact
@@ -11,8 +11,8 @@ so the kernel is loaded and the controller designs are cached), timed as CPU tim
 ``git archive REV src`` unpacked in a temporary folder) runs in a worker process of its own, and the rows are
 interleaved: every repeat runs each row once in each tree, so the machine's load (shared, noisy) hits all rows
 alike; the table gives medians and the ratio of each row's median CPU to the base run's of the same tree, with
-the path (``solver_stats["backend"]``), steps, right-hand-side evaluations and the fallback reason.  Targets
-(issue 23): base-physical <= 2x base; friction screw and impact stops <= 3x base; ``controller.sample_time =
+the path (``solver_stats["backend"]``), steps, right-hand-side evaluations and the fallback reason.  Targets:
+base-physical <= 2x base; friction screw and impact stops <= 3x base; ``controller.sample_time =
 0.001`` <= 2x base; no scenario of ``flexarm list`` on the reference path.
 
 ``--write-doc PATH`` replaces the block between ``<!-- begin generated bench-paths -->`` and

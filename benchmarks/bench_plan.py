@@ -1,4 +1,4 @@
-"""Planning time of the fast case (issue 27's target: <= 60 s CPU).
+"""Planning time of the fast case (its target: <= 60 s CPU).
 
     PYTHONPATH=src python3 benchmarks/bench_plan.py [--repeat 1] [--n 2] [--intervals default,60] [--verify]
 

@@ -1,6 +1,7 @@
 """Speed figures of the reference path: right-hand-side cost and whole runs (prints a table; no pass/fail).
 
-The compiled path and the issue-4 targets: benchmarks/bench_speed.py (see docs/performance.md).
+The compiled path and its targets: benchmarks/bench_speed.py (docs/performance.md, "Mode count and the compiled
+path's targets").
 
     python benchmarks/bench_simulation.py [--repeat N]
 """

@@ -3,8 +3,8 @@
     PYTHONPATH=src python3 benchmarks/bench_speed.py            # every section (~5-10 min on the shared machine)
     PYTHONPATH=src python3 benchmarks/bench_speed.py --quick    # n = 0/2/4 only, no reference-path runs, no n = 4 build
 
-Each row of issue 12's kernel table, with CPU time beside wall time, medians (and minima, the figure least
-disturbed by other work on a shared machine) and the ratio to its target:
+Each kernel row of the speed targets (benchmarks/speed_targets.py), with CPU time beside wall time, medians (and
+minima, the figure least disturbed by other work on a shared machine) and the ratio to its target:
 
 (1) one closed-loop RHS evaluation per mode count (machine code, the kernel's MODE_RHS in a loop), the
     reference path's Python RHS beside it; target n = 2: <= 0.45 us.
@@ -42,7 +42,7 @@ from flexarm.scenarios import load_scenario
 from flexarm.simulator import ClosedLoop
 
 SRC = str(Path(compiled.__file__).resolve().parents[2])
-TARGET_RHS_US = 0.45  # one RHS evaluation, n = 2 (issue 12)
+TARGET_RHS_US = 0.45  # one RHS evaluation, n = 2 (a speed target)
 TARGET_OVERHEAD = 1.2  # integration / (evaluations x RHS cost)
 TARGET_COLD_CPU_S = 8.0  # first run after a fresh install, n = 2
 

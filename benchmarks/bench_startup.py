@@ -1,4 +1,5 @@
-"""Start-up and re-run cost of the commands a user waits for (issue 12, rows 1 and 5), CPU beside wall.
+"""Start-up and re-run cost of the commands a user waits for (the start-up and re-run rows of
+benchmarks/speed_targets.py), CPU beside wall.
 
     python3 benchmarks/bench_startup.py                 # 5 repetitions, a fresh study for reproduce (~4 min)
     python3 benchmarks/bench_startup.py --repeat 3 --study results/bench_study   # keep the study between calls

@@ -13,7 +13,7 @@ digest) fixes the machine code, so the same function under the same name must be
 (a change of the build alone must leave it so; different bytes under one name are a digest that misses what changed
 them), and the same bytes under another name are a digest that changed needlessly (every user's cache rebuilds).
 The machine is shared: only ratios measured in one
-invocation, interleaved, mean anything; the load average is printed before and after (issue 23's target: the cold
+invocation, interleaved, mean anything; the load average is printed before and after (the target: the cold
 base run at <= 8 s CPU).
 """
 

@@ -1,4 +1,4 @@
-"""The calibration of ``solver.method = "auto"`` (flexarm.compiled.method_choice): both methods on issue 23's cases.
+"""The calibration of ``solver.method = "auto"`` (flexarm.compiled.method_choice): both methods on the cases below.
 
     PYTHONPATH=src python3 benchmarks/method_choice.py                       # every case, medians of 3
     PYTHONPATH=src python3 benchmarks/method_choice.py --repeat 5 --only base spin-up
@@ -15,7 +15,7 @@ chosen method's bit for bit (the calibration check), and with
 ``--write-doc PATH`` puts the table between ``<!-- begin generated method-choice -->`` and
 ``<!-- end generated method-choice -->`` in PATH (docs/performance.md, "solver.method = 'auto'").
 
-The cases (issue 23's table): the report's base run; base at n = 4 and case 1 (both beams flexible) over their
+The cases: the report's base run; base at n = 4 and case 1 (both beams flexible) over their
 first second (Radau takes ~10x DOP853's steps there: the full horizon would cost minutes); soft-gear at its pinned
 tolerance 1e-5 (its BDF replaced); the Kane-Ryan-Banerjee spin-up (examples/spinup_krb.toml) at n = 2..6 and
 rtol 1e-4, and at n = 4 and rtol 1e-8; fast with servo.zeta_theta = 1e4 (2 s) and 1e6 (DOP853 is stopped as

@@ -1,4 +1,4 @@
-"""Every speed target in one invocation (issue 12's table, issue 23's start-up rows): measured CPU and wall time,
+"""Every speed target in one invocation (the kernel's, the start-up and the sweeps' rows): measured CPU and wall time,
 the target, the ratio, and the machine (CPU model, the flags numba's code depends on, a speed index).
 
     PYTHONPATH=src python3 benchmarks/speed_targets.py                       # all rows except the test suite (~6 min)
@@ -312,7 +312,7 @@ def dask_rows(table: Table, repeat: int, pool_overhead_ms: float | None, other_t
     each in a fresh process as ``flexarm sweep`` runs it (:func:`bench_sweep.measure_fresh`: a later sweep in a
     process that has run one finds Dask's threads there and spawns its workers) after a 2-run serial sweep there
     (as the pool's row follows serial sweeps; the same sweep as the process's first is printed beside it),
-    alternating in this invocation, with the nanny-spawned start beside it; target <= 5 ms per run (issue 23).
+    alternating in this invocation, with the nanny-spawned start beside it; target <= 5 ms per run.
     ``other_tree`` (``--dask-tree SRC``): the same sweep with that flexarm source tree alternating with this one's,
     its row beside (a before/after in one invocation)."""
     try:
