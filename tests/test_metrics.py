@@ -126,6 +126,23 @@ def test_band_setting_changes_settling_time():
         MetricSettings(settling_fraction=0.0)
 
 
+def test_settling_needs_a_dwell_of_the_run_in_the_band():
+    """r rings as 2b cos(2πt) about its reference (b = 2 % of the 1 m move) on a run ending at a zero crossing
+    (10.25 s): it is inside the band only from 10 + 1/6 s, 0.083 s before the end.  Not settled by the default
+    dwell (10 % of the run); the bare last-entry rule (settling_dwell = 0) gives the entry."""
+    t = np.linspace(0.0, 10.25, 102501)
+    ring = 2.0 + 0.04 * np.cos(2 * np.pi * t)
+    ring[0] = 1.0  # (the move: from 1 m to 2 m)
+    res = synthetic(t, {"r": ring, "theta": np.ones_like(t), "phi": np.ones_like(t)})
+    ref = {"r": 2.0, "theta": 1.0, "phi": 1.0}
+    assert run_metrics(res, reference=ref)["settling_time_r"] == math.inf
+    bare = run_metrics(res, settings=MetricSettings(settling_dwell=0.0), reference=ref)
+    assert bare["settling_time_r"] == pytest.approx(10 + 1 / 6, abs=1e-6)
+    assert MetricSettings().settling_dwell == 0.1
+    with pytest.raises(ParameterError, match="settling_dwell"):
+        MetricSettings(settling_dwell=1.0)
+
+
 def test_units():
     assert metric_unit("settling_time_theta") == "s"
     assert metric_unit("final_error_r") == "m" and metric_unit("final_error_phi") == "rad"

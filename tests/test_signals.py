@@ -97,6 +97,63 @@ def test_settling_time_of_first_order_response():
     assert S.settling_time(t, np.sin(t), 0.0, 0.1) == math.inf
 
 
+def _decaying_ring_settling(sigma, omega, band):
+    """Closed form: the last time e^{−σt}|cos ωt| falls to ``band``, by a root of the analytic signal (SciPy)."""
+    from scipy.optimize import brentq
+
+    t_env = math.log(1.0 / band) / sigma  # the envelope reaches the band here
+    # the last crest of |cos ωt| (at nπ/ω) before t_env is above the band: its falling edge is the last entry
+    n = math.floor(t_env * omega / math.pi)
+    f = lambda tt: math.exp(-sigma * tt) * abs(math.cos(omega * tt)) - band  # noqa: E731
+    later = np.linspace((n + 0.5) * math.pi / omega, (n + 1.5) * math.pi / omega, 20001)
+    assert max(f(tt) for tt in later) < 0  # (the next crest stays inside)
+    return brentq(f, n * math.pi / omega, (n + 0.5) * math.pi / omega, xtol=1e-12)
+
+
+def test_settling_time_of_a_decaying_ring_does_not_follow_the_run_length():
+    """e^{−t} cos(4πt), band 0.02: it settles where its last crest falls to the band (≈ ln 50 = 3.91 s), and a
+    10, 12, 15 or 30 s run gives that same time."""
+    sigma, omega, band = 1.0, 4 * math.pi, 0.02
+    exact = _decaying_ring_settling(sigma, omega, band)
+    assert math.log(50) - math.pi / omega < exact <= math.log(50)
+    for t_end in (10.0, 12.0, 15.0, 30.0):
+        t = np.arange(0.0, t_end + 5e-5, 1e-4)
+        x = np.exp(-sigma * t) * np.cos(omega * t)
+        assert S.settling_time(t, x, 0.0, band) == pytest.approx(exact, abs=1e-6), t_end
+
+
+def test_a_ring_that_dips_into_the_band_as_the_run_ends_has_not_settled():
+    """2b cos(2πt) never settles; a run that ends at a zero crossing (t_end = k + 1/4 s) has it inside the band
+    only from k + 1/6 s (cos = 1/2) on.  The bare last-entry rule (dwell 0) calls that the settling time, and it
+    moves with the run's end; with the default evidence (10 % of the run in the band) it is not settled."""
+    band = 1e-3
+    for k in (10, 12, 15):
+        t = np.linspace(0.0, k + 0.25, int(round((k + 0.25) / 1e-4)) + 1)
+        x = 2 * band * np.cos(2 * np.pi * t)
+        assert S.settling_time(t, x, 0.0, band, dwell=0.0) == pytest.approx(k + 1 / 6, abs=1e-6)
+        assert S.settling_time(t, x, 0.0, band) == math.inf
+        assert S.settling_time(t, x, 0.0, band, dwell=0.05) == pytest.approx(k + 1 / 6, abs=1e-6)  # 0.083 s > 0.05 s
+        assert S.settling_time(t, x, 0.0, band, dwell=0.1) == math.inf
+
+
+def test_settling_needs_the_dwell_after_the_entry():
+    """1 − e^{−t} enters the 2 % band at ln 50 s: settled in a run of T s only if T − ln 50 >= 0.1 T."""
+    boundary = math.log(50) / 0.9
+    for t_end, settled in ((boundary - 0.05, False), (boundary + 0.05, True)):
+        t = np.linspace(0.0, t_end, 50001)
+        got = S.settling_time(t, 1 - np.exp(-t), 1.0, 0.02)
+        assert got == (pytest.approx(math.log(50), abs=1e-6) if settled else math.inf), t_end
+
+
+def test_settling_time_inside_the_band_from_the_start_and_without_samples():
+    t = np.linspace(1.0, 3.0, 201)
+    assert S.settling_time(t, 0.5 * np.sin(t), 0.0, 1.0) == 1.0  # t[0]: whatever the dwell, the whole run is in
+    assert S.settling_time(t[:1], [0.0], 0.0, 1.0) == 1.0
+    assert math.isnan(S.settling_time([], [], 0.0, 1.0))
+    with pytest.raises(ValueError, match="dwell"):
+        S.settling_time(t, np.sin(t), 0.0, 0.1, dwell=-1.0)
+
+
 def test_window_requires_samples():
     with pytest.raises(ValueError, match="fewer than two samples"):
         S.mean(T, T, 20.0, 30.0)

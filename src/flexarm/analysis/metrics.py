@@ -14,9 +14,12 @@ Settling band
 Settling time ``settling_time_<axis>`` (s)
     The time after which |x − x_ref| stays within the band up to the end of the run: the instant the error
     last enters the band, linearly interpolated between the last sample outside it and the first sample
-    after.  0 if the axis is within the band from the start.  **inf** (written ``inf`` in CSV) if the
-    error is outside the band at the last sample: the axis did not settle within the horizon.  NaN only
-    when the run produced no samples.
+    after — provided the error then stays in the band for at least ``settling_dwell`` (10 %) of the run,
+    the evidence that it settled rather than dipped into the band as the run ended.  0 if the axis is
+    within the band from the start.  **inf** (written ``inf`` in CSV) if the error is outside the band at
+    the last sample or entered it later than ``(1 − settling_dwell)`` of the run: the axis did not settle
+    within the horizon (a settling time therefore does not follow the run's length).  NaN only when the
+    run produced no samples.
 
 Overshoot ``overshoot_<axis>`` (%)
     The largest excursion beyond the reference in the direction of the move, as a percentage of |move|;
@@ -45,8 +48,8 @@ Tip error (m), from the payload's position ``tip_x, tip_y, tip_z`` (:mod:`flexar
     e(t) = |p_tip(t) − p_goal|, the distance of the payload (deflection included) from the goal, the rigid
     tip at the references (``run.json`` → ``tip_goal``).  ``tip_settling_time`` (s): the time after which
     e stays within ``settling_fraction`` (2 %) of the tip's move |p_goal − p_tip(0)|; ``tip_settling_time_band``
-    (s): within ``tip_band`` (1 mm) — both by :func:`~flexarm.analysis.signals.settling_time` (inf: not within
-    the horizon; with gravity the static sag counts as error).  ``tip_late_peak`` / ``tip_late_rms`` (m): the
+    (s): within ``tip_band`` (1 mm) — both by :func:`~flexarm.analysis.signals.settling_time` with the dwell
+    ``settling_dwell`` above (inf: not settled within the run; with gravity the static sag counts as error).  ``tip_late_peak`` / ``tip_late_rms`` (m): the
     largest and the RMS e over the last ``late_fraction`` (20 %) of the run — what is left of the tip error
     (vibration and offset) long after the move, the same window for every controller;
     ``tip_final_error`` (m): e at the last sample.  (The residual *vibration* after the move is
@@ -69,7 +72,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .signals import settling_time
+from .signals import SETTLING_DWELL_FRACTION, settling_time
 
 AXES = ("r", "theta", "phi")
 _AXIS_UNIT = {"r": "m", "theta": "rad", "phi": "rad"}
@@ -89,12 +92,16 @@ class MetricSettings:
         Absolute tip band of ``tip_settling_time_band``, m (default 0.001: 1 mm).
     late_fraction : float
         Final fraction of the run over which ``tip_late_peak``/``tip_late_rms`` are taken (default 0.2).
+    settling_dwell : float
+        Least fraction of the run (of t_end − t_0) the error must stay in its band after the last entry for
+        a settling time to be finite (default 0.1: 1 s of a 10 s run); 0: the last entry however late.
     """
 
     settling_fraction: float = 0.02
     settling_floor: float = 1e-6
     tip_band: float = 1e-3
     late_fraction: float = 0.2
+    settling_dwell: float = SETTLING_DWELL_FRACTION
 
     def __post_init__(self) -> None:
         from ..errors import check_real
@@ -109,6 +116,24 @@ class MetricSettings:
         object.__setattr__(self, "late_fraction", check_real(
             "metrics.late_fraction", self.late_fraction, lo=0.0, lo_open=True, hi=1.0,
             what="final fraction of the run for the late tip error"))
+        object.__setattr__(self, "settling_dwell", check_real(
+            "metrics.settling_dwell", self.settling_dwell, lo=0.0, hi=1.0, hi_open=True,
+            what="least fraction of the run in the band after the last entry"))
+
+    def dwell(self, t) -> float:
+        """The least time in the band after the last entry, s, of a run sampled at ``t`` (s).
+
+        Parameters
+        ----------
+        t : array of float
+            Sample times, s (increasing).
+
+        Returns
+        -------
+        float
+            ``settling_dwell`` of the sampled span (0 without samples).
+        """
+        return self.settling_dwell * float(t[-1] - t[0]) if len(t) else 0.0
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -177,7 +202,7 @@ def run_metrics(result, config=None, settings: MetricSettings | None = None, ref
             continue
         move = refs[a] - initial[a]
         band = max(settings.settling_fraction * abs(move), settings.settling_floor)
-        settle[a] = settling_time(t, x, refs[a], band)
+        settle[a] = settling_time(t, x, refs[a], band, settings.dwell(t))
         if abs(move) > settings.settling_floor:
             beyond = np.max((x - refs[a]) * math.copysign(1.0, move))
             overshoot = max(0.0, float(beyond)) / abs(move) * 100.0
@@ -281,8 +306,8 @@ def tip_metrics(result, settings: MetricSettings | None = None) -> dict:
         return out
     move = float(err[0])
     band = max(settings.settling_fraction * move, settings.settling_floor)
-    out["tip_settling_time"] = settling_time(t, err, 0.0, band)
-    out["tip_settling_time_band"] = settling_time(t, err, 0.0, settings.tip_band)
+    out["tip_settling_time"] = settling_time(t, err, 0.0, band, settings.dwell(t))
+    out["tip_settling_time_band"] = settling_time(t, err, 0.0, settings.tip_band, settings.dwell(t))
     out["tip_final_error"] = float(err[-1])
     window = t >= t[-1] - settings.late_fraction * (t[-1] - t[0]) - 1e-12
     if np.count_nonzero(window) >= 2:
@@ -332,8 +357,8 @@ _DESCRIPTIONS = {
     "residual_rms_W": "RMS of W − mean after the move",
     "residual_rms_tip": "RMS of the tip vibration magnitude after the move",
     "tip_peak_total": "largest tip deflection magnitude over the whole run",
-    "tip_settling_time": "time after which the tip stays within 2 % of its move from the goal (inf: never)",
-    "tip_settling_time_band": "time after which the tip stays within metrics.tip_band (1 mm) of the goal",
+    "tip_settling_time": "time after which the tip stays within 2 % of its move from the goal (inf: not settled within the run)",
+    "tip_settling_time_band": "time after which the tip stays within metrics.tip_band (1 mm) of the goal (inf: not settled within the run)",
     "tip_late_peak": "largest distance of the tip from the goal over the last 20 % of the run",
     "tip_late_rms": "RMS distance of the tip from the goal over the last 20 % of the run",
     "tip_final_error": "distance of the tip from the goal at the last sample",
@@ -354,7 +379,7 @@ def metric_description(name: str) -> str:
     """One-line description of a metric column."""
     if name in _DESCRIPTIONS:
         return _DESCRIPTIONS[name]
-    for prefix, text in (("settling_time_", "time after which {a} stays within the settling band (inf: never)"),
+    for prefix, text in (("settling_time_", "time after which {a} stays within the settling band (inf: not settled within the run)"),
                          ("overshoot_", "overshoot of {a} beyond its reference, % of the move"),
                          ("final_error_", "{a}(t_end) − reference"),
                          ("max_abs_", "largest |{a}| over the run")):

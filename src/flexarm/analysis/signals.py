@@ -35,6 +35,7 @@ __all__ = [
     "growth_rate",
     "classify_growth",
     "settling_time",
+    "SETTLING_DWELL_FRACTION",
 ]
 
 
@@ -321,8 +322,18 @@ def classify_growth(g: GrowthRate, min_significance: float = 3.0, min_ratio: flo
     return "bounded"
 
 
-def settling_time(t, x, target: float, band: float) -> float:
-    """Time after which ``|x − target| <= band`` holds to the end of the samples, s.
+#: Default evidence of settling: the fraction of the sampled span t[-1] − t[0] the signal must stay in the band
+#: after its last entry (1 s of a 10 s run: six periods of the fast arm's 6 Hz in-plane mode).
+SETTLING_DWELL_FRACTION = 0.1
+
+
+def settling_time(t, x, target: float, band: float, dwell: float | None = None) -> float:
+    """Time after which ``|x − target| <= band`` holds to the end of the samples, s, if it holds long enough.
+
+    A last entry into the band only shortly before the run ends is no evidence of settling (a ringing
+    signal that dips into the band as the run ends would give a "settling time" that follows the run's
+    length), so the signal must stay in the band for at least ``dwell`` seconds after its last entry;
+    otherwise it has not settled within the run (``inf``).
 
     Parameters
     ----------
@@ -334,18 +345,26 @@ def settling_time(t, x, target: float, band: float) -> float:
         The value settled to.
     band : float
         Half-width of the band (same unit as ``x``), > 0.
+    dwell : float, optional
+        Least time, s, the signal must stay in the band after its last entry to count as settled.  Default
+        (None): :data:`SETTLING_DWELL_FRACTION` of the sampled span ``t[-1] − t[0]``.  0 takes the last
+        entry however late (the bare last-entry rule).
 
     Returns
     -------
     float
         The instant the error last enters the band (linear interpolation between the last sample outside
-        and the next one); ``t[0]`` if never outside; ``inf`` if outside at the last sample; NaN if there
-        are no samples.
+        and the next one); ``t[0]`` if never outside; ``inf`` if outside at the last sample or inside for
+        less than ``dwell`` after the last entry (not settled within the run); NaN if there are no samples.
     """
     t = np.asarray(t, dtype=float)
     err = np.abs(np.asarray(x, dtype=float) - target)
     if err.size == 0:
         return math.nan
+    span = float(t[-1] - t[0])
+    need = SETTLING_DWELL_FRACTION * span if dwell is None else float(dwell)
+    if not need >= 0.0:  # (NaN too)
+        raise ValueError(f"dwell = {dwell!r} s is invalid: the least time in the band must be >= 0 s")
     outside = np.flatnonzero(~(err <= band))  # NaN counts as outside
     if outside.size == 0:
         return float(t[0])
@@ -354,6 +373,9 @@ def settling_time(t, x, target: float, band: float) -> float:
         return math.inf
     e0, e1 = err[k], err[k + 1]
     if not np.isfinite(e0) or e0 == e1:
-        return float(t[k + 1])
-    frac = (e0 - band) / (e0 - e1)
-    return float(t[k] + frac * (t[k + 1] - t[k]))
+        entry = float(t[k + 1])
+    else:
+        frac = (e0 - band) / (e0 - e1)
+        entry = float(t[k] + frac * (t[k + 1] - t[k]))
+    # (a relative slack of 1e-12 of the span: a dwell of exactly the fraction is not lost to rounding)
+    return entry if float(t[-1]) - entry >= need - 1e-12 * abs(span) else math.inf
