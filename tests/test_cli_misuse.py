@@ -616,7 +616,8 @@ def test_export_fmu_names_its_options_not_export_fmus_keywords(tmp_path, capsys,
      "scenario, set, zip)"),
     ('[sweep]\nscenario = "fast"\ngird = { "arm.EI" = [1000.0] }\n', "'gird' (did you mean 'grid'?)"),
     ('[sweep]\nscenario = "fast"\ngrid = { "arm.EI" = [1000.0] }\nmetrics = { settling_fracton = 0.02 }\n',
-     "keys are settling_fraction, settling_floor (unknown: 'settling_fracton' (did you mean 'settling_fraction'?))"),
+     "keys are settling_fraction, settling_floor, tip_band, late_fraction, settling_dwell (unknown: "
+     "'settling_fracton' (did you mean 'settling_fraction'?))"),
     ('[sweep]\nscenario = "fast"\n[sweep.sample]\nn = 2\nmethd = "sobol"\n'
      '[sweep.sample.parameters]\n"arm.EI" = { distribution = "uniform", low = 900.0, high = 1100.0 }\n',
      "unknown key(s) in [sweep.sample]: 'methd' (did you mean 'method'?)"),

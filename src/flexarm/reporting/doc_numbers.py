@@ -442,7 +442,7 @@ def compare_worst(c: Context) -> list:
             continue
         if never:
             finite = sorted((v, a) for a, v in tips.items() if math.isfinite(v))
-            out.append(f"never on {len(never)} of {len(arms)} arms")
+            out.append(f"never on {len(never)} of {len(arms)} arms" if finite else f"never, on any of the {len(arms)} arms")
             for i, (v, a) in enumerate(finite):
                 out += join(" (" if i == 0 else ", ", fill("{v:s3} s", v=v), f" with {_arm_phrase(a)}")
             out.append(") | " if finite else " | ")

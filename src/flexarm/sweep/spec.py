@@ -41,7 +41,7 @@ import operator
 import sys
 import os
 from collections.abc import Callable, Mapping, Sized
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -304,11 +304,11 @@ class Sweep:
         try:
             settings = MetricSettings(**metrics)
         except TypeError:
-            keys = ("settling_fraction", "settling_floor")
+            keys = tuple(f.name for f in fields(MetricSettings))  # (every definition a sweep may set)
             unknown_metrics = sorted(set(metrics) - set(keys)) if isinstance(metrics, dict) else []
             hint = f" (unknown: {unknown_names(unknown_metrics, keys)})" if unknown_metrics else ""
-            raise SweepError([f"sweep.metrics = {format_value(metrics)} is invalid: keys are settling_fraction, "
-                              f"settling_floor{hint}"]) from None
+            raise SweepError([f"sweep.metrics = {format_value(metrics)} is invalid: keys are "
+                              f"{', '.join(keys)}{hint}"]) from None
         sample = None
         if "sample" in table:
             try:
