@@ -25,7 +25,10 @@ from flexarm.sweep.sampling import Choice, LogUniform, Normal, Uniform
 xr = pytest.importorskip("xarray")
 pytest.importorskip("netCDF4")
 
-FAST = ["solver.t_end=6", "solver.rtol=1e-6"]  # the rigid model: milliseconds per run; the axes settle in 6 s
+# the rigid model: milliseconds per run.  The slowest axis (θ with reference r = 1.8 m, the report's servo)
+# settles at 5.41 s, on 6, 7 and 9 s runs alike; a 6 s run would show it in the band for less than the settling
+# dwell (a tenth of the run) after that, a 7 s run for more
+FAST = ["solver.t_end=7", "solver.rtol=1e-6"]
 
 
 @pytest.fixture(scope="module")

@@ -308,8 +308,9 @@ def tradeoff_section(out_dir, scenario: str = DEFAULT_SCENARIO, scales=DEFAULT_S
             f"Scenario {scenario}; the servo natural frequencies of all three axes are multiplied by a scale s and "
             "the given integral gains by s³, so that every loop keeps its pole pattern and is s times faster "
             "(the report's fast run, s = 5, uses nearly these gains). Settling: the time after which each axis "
-            "stays within 2 % of its move. Residual vibration: the tip deflection about its mean after the "
-            "slowest axis has settled (peak and RMS of its magnitude).",
+            "stays within 2 % of its move (for at least a tenth of the run: metrics.settling_dwell). Residual "
+            "vibration: the tip deflection about its mean after the slowest axis has settled (peak and RMS of its "
+            "magnitude).",
             verdict,
         ],
         tables=[Table(caption="Settling times and residual tip vibration against the servo frequency scale",

@@ -461,11 +461,12 @@ def write_report(result, out: Path, config) -> dict:
                    "sweeps": result.sweeps}
         json_text = json.dumps(jsonable(summary), indent=2) + "\n"
         measures_text = ("Measures (definitions in docs/controllers.md): tip error e = |p_tip − p_goal|, p_goal the rigid "
-                         "tip at the references; tip settling = the time after which e stays within the band; residual "
+                         "tip at the references; tip settling = the time after which e stays within the band, provided it "
+                         "stays there for at least a tenth of the run (metrics.settling_dwell); residual "
                          "tip vibration = the largest tip deflection |(V, W)| about its mean once the joints have "
                          "settled (slowest axis within 2 %); late tip error = the largest e over the last 20 % of the "
                          "run; peak deflection = largest |(V, W)|; joint settling and overshoot of the joints; efforts = "
-                         "largest |input|. 'never': not within the run's horizon; 'failed': the run stopped (see below).")
+                         "largest |input|. 'never': not settled within the run; 'failed': the run stopped (see below).")
         pinned = [a for a in result.arms if a.parameter and not a.design_pinned]
         arms_text = (f"{len(result.arms)} arms: " + ", ".join(a.name for a in result.arms) +
                      ". Every controller is designed on the nominal arm (model-based designs: [design] pinned) and "
