@@ -2,15 +2,10 @@
 exact linearization, modal analysis, and the reproduce report's section comparing it with case 2."""
 
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-import flexarm
 from flexarm.linear.linearize import plant_jacobians
 from flexarm.analysis.modal import modal_analysis
 from flexarm.validation.case1 import model_frequencies
@@ -20,6 +15,7 @@ from flexarm.runner import run
 from flexarm.scenarios import list_scenarios, load_scenario
 
 from conftest import locked
+from cli_checks import run_in_process
 
 SHORT = ["solver.t_end=0.5", "solver.output_step=0.002"]
 
@@ -128,8 +124,7 @@ def test_generated_jacobians_are_exact(r):
 
 
 def test_flexarm_list_shows_base_case1():
-    env = {**os.environ, "PYTHONPATH": str(Path(flexarm.__file__).parents[1])}
-    listed = subprocess.run([sys.executable, "-m", "flexarm", "list"], capture_output=True, text=True, env=env)
+    listed = run_in_process(["list"])  # flexarm.cli.main, the console script's entry, in this process
     assert listed.returncode == 0 and "base-case1" in listed.stdout
 
 

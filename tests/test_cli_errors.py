@@ -15,17 +15,9 @@ import pytest
 import flexarm
 from flexarm.cli import main
 
-from cli_checks import one_line_error
+from cli_checks import one_line_error, run_in_process
 
 SRC = str(Path(flexarm.__file__).parents[1])
-
-
-def flexarm_cli(*args, cwd=None, timeout=120, input=None):
-    """Run ``python -m flexarm ARGS`` on this tree; return (exit status, stdout, stderr)."""
-    proc = subprocess.run([sys.executable, "-m", "flexarm", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd, timeout=timeout, env={**__import__("os").environ, "PYTHONPATH": SRC},
-                          input=input)
-    return proc.returncode, proc.stdout, proc.stderr
 
 
 # --------------------------------------------------------------------------- unusable --out, before any work
@@ -122,8 +114,10 @@ def test_fuzzing_findings_are_parameter_errors(tmp_path, capsys, overrides, need
     assert not any(tmp_path.iterdir())  # nothing simulated, nothing written
 
 
-def test_name_escaping_results_is_refused_before_writing(tmp_path):
-    code, out, err = flexarm_cli("run", "base", "--set", "name=../../escaped", "--no-figures", cwd=tmp_path)
+def test_name_escaping_results_is_refused_before_writing(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # in this process (flexarm.cli.main, the console script's entry)
+    done = run_in_process(["run", "base", "--set", "name=../../escaped", "--no-figures"])
+    code, err = done.returncode, done.stderr
     assert code == 2 and "Traceback" not in err and "folder name" in err
     assert not (tmp_path.parent / "escaped").exists() and not (tmp_path / "results").exists()
 

@@ -3,14 +3,10 @@ engine, and a self-contained compare.html that names winners."""
 
 import json
 import re
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
-from conftest import minimal_environment
+from cli_checks import run_in_process
 
-import flexarm
 from flexarm.compare import arm_variants, parse_controllers
 from flexarm.errors import ParameterError
 from flexarm.scenarios import load_scenario
@@ -71,15 +67,14 @@ def test_compare_refuses_its_scenario_and_arms_in_one_line_before_it_says_it_is_
 
 @pytest.fixture(scope="module")
 def small_compare(tmp_path_factory):
+    """The command twice into one folder, in this process (flexarm.cli.main, the console script's entry; its exit
+    status, standard output and error as a subprocess's): the second resumes from the first's records.  (Two
+    subprocesses imported flexarm, python-control and the kernels again: the fixture's test 7.2 -> 1.9 s CPU.)"""
     out = tmp_path_factory.mktemp("compare")
-    src = str(Path(flexarm.__file__).parents[1])
-    cmd = [sys.executable, "-m", "flexarm", "compare", "fast", "--controllers", "servo,lqr",
-           "--perturb", "arm.mp=0.2", "--set", "solver.t_end=0.3", "--output-step", "0.005", "--jobs", "1",
-           "--quiet", "--json", "--out", str(out)]
-    # a user's PATH and HOME, and the suite's cache folder (the kernels it keeps) and one BLAS thread
-    env = minimal_environment(PYTHONPATH=src, PATH="/usr/bin:/bin", HOME=str(Path.home()))
-    first = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
-    second = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    cmd = ["compare", "fast", "--controllers", "servo,lqr", "--perturb", "arm.mp=0.2", "--set", "solver.t_end=0.3",
+           "--output-step", "0.005", "--jobs", "1", "--quiet", "--json", "--out", str(out)]
+    first = run_in_process(cmd)
+    second = run_in_process(cmd)
     return out, first, second
 
 

@@ -5,22 +5,17 @@ stick–slip of a friction screw (events at the closed-form instants, no chatter
 
 import json
 import math
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_checks import run_in_process
 
-import flexarm
 from flexarm.controllers import Controller, ZeroInput
 from flexarm.parameters import config_from_dict
 from flexarm.plant import FlexibleArm
 from flexarm.runner import initial_state
 from flexarm.simulator import simulate
 
-SRC = str(Path(flexarm.__file__).resolve().parents[1])
 PLAIN = {"gravity_on_beam": "distributed", "axial_stiffening": False, "distributed_load": False}
 
 
@@ -166,14 +161,13 @@ backend = "reference"
 """
 
 
-def test_a_spinning_beam_without_axial_stiffening_stops_as_diverged_from_the_command_line(tmp_path):
+def test_a_spinning_beam_without_axial_stiffening_stops_as_diverged_from_the_command_line(tmp_path, monkeypatch):
     """Issue 11's example: the spin softens the in-plane mode of a 10 m beam (ω² = ω0² − Ω² < 0); the run used to
     end "completed" with a 6.6e7 m tip. It warns where |tip|/r passes 0.1, stops where it reaches 1 (status
     diverged, exit 3), keeps its outputs and says so first in the summary."""
     (tmp_path / "spin.toml").write_text(SPINNING, encoding="utf-8")
-    env = {**os.environ, "PYTHONPATH": SRC, "MPLBACKEND": "Agg"}
-    done = subprocess.run([sys.executable, "-m", "flexarm", "run", "spin.toml", "--out", "out", "--no-figures",
-                           "--quiet"], capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
+    monkeypatch.chdir(tmp_path)  # the command in this process (flexarm.cli.main, the console script's entry)
+    done = run_in_process(["run", "spin.toml", "--out", "out", "--no-figures", "--quiet"])
     assert done.returncode == 3, done.stderr
     assert "Traceback" not in done.stderr
     record = json.loads((tmp_path / "out" / "run.json").read_text())

@@ -3,22 +3,17 @@ the report scenarios pinned, `flexarm run base --set model.preset=physical` keep
 clear errors for a stroke that does not fit the arm."""
 
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_checks import run_in_process
 
-import flexarm
 from flexarm.errors import ParameterError
 from flexarm.parameters import config_from_dict, default_config
 from flexarm.parameters.presets import PRESETS
 from flexarm.reporting.study import report_scenarios
 from flexarm.scenarios import list_scenarios, load_scenario, scenario_path
 
-SRC = str(Path(flexarm.__file__).resolve().parents[1])
 
 
 def _preset_values(config) -> dict:
@@ -96,17 +91,11 @@ def test_the_auto_stroke_and_its_checks():
     assert load_scenario("base-physical", ["arm.min_overlap=0", "axes.r.stroke=[0.5, 2.0]"]).stroke() == (0.5, 2.0)
 
 
-def _cli(*args, cwd):
-    env = {**os.environ, "PYTHONPATH": SRC, "MPLBACKEND": "Agg"}
-    return subprocess.run([sys.executable, "-m", "flexarm", *args], capture_output=True, text=True, cwd=cwd,
-                          env=env, timeout=600)
-
-
 def test_cli_run_base_with_the_physical_preset_keeps_r_inside_the_stroke(tmp_path, capsys):
     """``flexarm run`` in this process (``flexarm.cli.main``, the console script's own entry): the same command,
     folder and summary as a subprocess, without a second interpreter importing flexarm and loading the compiled
-    kernel again (~10 s of CPU); the exit statuses of a real subprocess are tested below (2) and in
-    test_run_folders.py / test_interrupts.py (0, 130)."""
+    kernel again (~10 s of CPU); the exit statuses of a real subprocess are tested in test_bounded_runs.py (2, 3)
+    and test_run_folders.py / test_interrupts.py (0, 130)."""
     from flexarm.cli import main
 
     out = tmp_path / "phys"
@@ -140,9 +129,9 @@ def test_cli_run_base_with_the_physical_preset_keeps_r_inside_the_stroke(tmp_pat
     assert record["solver"]["backend"] == "compiled" and not record["solver"].get("fallback_reason")
 
 
-def test_cli_bad_stroke_is_exit_2_with_the_parameter_named(tmp_path):
-    done = _cli("run", "base", "--set", "axes.r.end_stop=elastic", "--set", "axes.r.stroke=[0.1, 2.5]",
-                cwd=tmp_path)
+def test_cli_bad_stroke_is_exit_2_with_the_parameter_named(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # in this process (flexarm.cli.main, the console script's entry)
+    done = run_in_process(["run", "base", "--set", "axes.r.end_stop=elastic", "--set", "axes.r.stroke=[0.1, 2.5]"])
     assert done.returncode == 2
     assert "axes.r.stroke = [0.1, 2.5] is out of range" in done.stderr and "Traceback" not in done.stderr
 

@@ -4,16 +4,12 @@ modes each axis of the arm excites."""
 
 import json
 import math
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import minimal_environment
+from cli_checks import run_in_process
 from scipy.integrate import solve_ivp
 
-import flexarm
 from flexarm.references import ShapedReference, StepReference
 from flexarm.references.profiles import PPolyReference, trapezoid_ppoly
 from flexarm.references.shaping import (Shaper, ei_shaper, insensitivity_width, residual_vibration, zv_shaper,
@@ -127,11 +123,10 @@ def test_auto_shaper_targets_the_mode_each_axis_excites(fast_shaper_json):
 
 
 def test_shaper_command_writes_the_sensitivity_figure(tmp_path):
-    src = str(Path(flexarm.__file__).parents[1])
-    out = subprocess.run([sys.executable, "-m", "flexarm", "shaper", "base", "--set", "shaper.type=ei",
-                          "--set", "shaper.frequencies=[6.0]", "--set", "shaper.frequency_unit=Hz", "--out",
-                          str(tmp_path)], capture_output=True, text=True, check=False, timeout=300,
-                         env=minimal_environment(PYTHONPATH=src, PATH="/usr/bin:/bin"))
+    # in this process (flexarm.cli.main, the console script's entry: exit status, stdout and stderr as a
+    # subprocess's), not a second interpreter importing flexarm and python-control again
+    out = run_in_process(["shaper", "base", "--set", "shaper.type=ei", "--set", "shaper.frequencies=[6.0]",
+                          "--set", "shaper.frequency_unit=Hz", "--out", str(tmp_path)])
     assert out.returncode == 0, out.stderr
     assert "targets 37.70 rad/s (6.000 Hz)" in out.stdout
     assert (tmp_path / "sensitivity.png").stat().st_size > 10_000

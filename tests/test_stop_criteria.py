@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_checks import run_in_process
 
 import flexarm
 from flexarm.errors import ParameterError
@@ -119,10 +120,11 @@ def _cli(args, tmp_path, timeout=120):
 
 def test_overflow_in_the_generated_code_is_the_runs_failure_event(tmp_path):
     """Issue 9: ``flexarm run base --set initial.theta_dot=1e300 --set solver.backend=reference``: exit 3,
-    outputs kept (the energy columns NaN where the model overflows), never an OverflowError traceback."""
+    outputs kept (the energy columns NaN where the model overflows), never an OverflowError traceback.  (In this
+    process, by flexarm.cli.main, the console script's entry: a run that ends at t = 0 needs no bound of its own.)"""
     out = tmp_path / "out"
-    proc = _cli(["run", "base", "--set", "initial.theta_dot=1e300", "--set", "solver.backend=reference",
-                 "--out", str(out)], tmp_path)
+    proc = run_in_process(["run", "base", "--set", "initial.theta_dot=1e300", "--set", "solver.backend=reference",
+                           "--out", str(out)])
     assert proc.returncode == 3, proc.stderr
     assert "Traceback" not in proc.stderr and "OverflowError" not in proc.stderr
     record = json.loads((out / "run.json").read_text())
