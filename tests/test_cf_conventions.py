@@ -20,7 +20,8 @@ from flexarm.sweep import Sweep, run_sweep
 
 xr = pytest.importorskip("xarray")
 pytest.importorskip("netCDF4")
-runner = pytest.importorskip("compliance_checker.runner")
+# compliance-checker is imported by cf_problems, not here: every worker imports every test module to collect it, and
+# only the worker that runs this file needs the checker (~0.3 s of import)
 
 BEFORE = Path(__file__).resolve().parent / "data" / "before_cf"
 SHORT = ["solver.t_end=0.05", "solver.output_step=0.01"]
@@ -47,6 +48,7 @@ def files(tmp_path_factory):
 
 def cf_problems(path, tmp_path) -> dict:
     """compliance-checker's CF findings on ``path``: {"Errors": [...], "Warnings": [...]} (messages)."""
+    runner = pytest.importorskip("compliance_checker.runner")
     report = tmp_path / f"{Path(path).stem}-cf.json"
     runner.CheckSuite.load_all_available_checkers()
     runner.ComplianceChecker.run_checker(str(path), ["cf"], 0, "normal", output_filename=str(report),

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_checks import run_in_process
 
 import flexarm
 from flexarm.events import EventAction, LinearEvent, StateEvent
@@ -103,11 +104,10 @@ def test_the_singular_flag_on_the_compiled_path_says_the_condition_number(reprod
     assert event["state"][1] == pytest.approx(np.pi / 2, abs=0.1)
 
 
-def test_an_overflowing_run_is_a_failure_event_with_its_outputs_on_the_compiled_path(tmp_path):
+def test_an_overflowing_run_is_a_failure_event_with_its_outputs_on_the_compiled_path(tmp_path, monkeypatch):
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "flexarm", "run", "base", "--set", "initial.theta_dot=1e300",
-                           "--out", str(out), "--no-figures"], capture_output=True, text=True, env=_env(tmp_path),
-                          cwd=tmp_path, timeout=60, check=False)
+    monkeypatch.chdir(tmp_path)  # in this process (flexarm.cli.main, the console script's entry): it ends at t = 0
+    proc = run_in_process(["run", "base", "--set", "initial.theta_dot=1e300", "--out", str(out), "--no-figures"])
     assert proc.returncode == 3, proc.stderr
     assert "Traceback" not in proc.stderr
     record = json.loads((out / "run.json").read_text())
