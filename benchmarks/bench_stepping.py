@@ -32,8 +32,9 @@ measurements interleaved so that the shared machine's load hits both alike; read
    explicit fixed-step option); the kernel's DOP853 steps per control step are counted;
 4. ``gymnasium.make_vec("flexarm/Reach-v0", num_envs=64, vectorization_mode="vector_entry_point")``: arm steps per
    second (64 per call) against the single environment's, in the same three integrations (the arms in SIMD lanes,
-   flexarm.compiled.lanes), and with the default integration each arm through the kernel (``lanes=False``) and the
-   lanes in two threads (``threads=2``: wall time);
+   flexarm.compiled.lanes), and with the default integration each arm through the kernel (``lanes=False``), the
+   lanes in two threads (``threads=2``: wall time) and the arms at rest (zero actions: none moves, so no screw
+   locks and every arm steps in the batch);
 5. the accuracy behind the environments' default tolerance: for each candidate (rtol from 1e-8 to 1e-3, and the
    fixed steps), the tip's largest distance from a tight reference (adaptive, rtol = 1e-12) over an episode of
    each policy (untimed), and the CPU per step of each (interleaved among themselves).
@@ -50,8 +51,9 @@ its model, the workload of learning on this arm).  None is chosen to flatter: th
 in one invocation: the working tree's ``src`` and REV's (``git archive`` into a temporary folder) each in child
 processes of their own, alternating with each other and with Reacher-v5 (``--repeat`` rounds, medians): µs per
 ``SimulatedArm.step`` (scenarios ``base`` and ``fast``: servo inside, held efforts) and per environment step
-under :data:`BASELINE_STREAMS` (uniform random actions of 8 seeds, exploration, at rest, Settle's residual), the
-environment steps per second against Reacher's, CPU and wall, the load before and after.
+under :data:`BASELINE_STREAMS` (uniform random actions of 8 seeds, exploration, at rest, Settle's residual), per
+arm step of the vector environment of ``--arms`` arms under :data:`BASELINE_VECTOR_STREAMS` (uniform random, at
+rest), the environment steps per second against Reacher's, CPU and wall, the load before and after.
 
 ``--baseline REV --record`` writes its report to ``benchmarks/records/bench_stepping_baseline.md``.
 
@@ -147,6 +149,8 @@ MODES = {"adaptive": {}, "adaptive, tolerance=None": {"tolerance": None}, "fixed
 #: Variants of the vector environment's default row (label -> make_vec keyword arguments): each arm through the
 #: kernel (flexarm.compiled.batch, one call for all; the SIMD lanes off), the lanes in two threads.
 VECTOR_VARIANTS = {"lanes=False": {"lanes": False}, "threads=2": {"threads": 2}}
+#: The label of the vector environment's row at rest (the default integration, zero actions; data["vector_rest"]).
+REST_VARIANT = "at rest (zero actions)"
 #: The accuracy study's episodes (case -> environment class name, policy): the tip against a tight reference.
 ACCURACY_CASES = {"Reach-v0, uniform random": ("ReachEnv", "uniform"),
                   "Reach-v0, exploration sigma 0.1": ("ReachEnv", "gauss0.1"),
@@ -336,6 +340,18 @@ def measure(args) -> dict:
 
     vectors = {mode: vector(v) for mode, v in venvs.items()}
     vector_variants = {label: vector(v) for label, v in variants.items()}
+    # the default integration's arms at rest (zero actions; an environment of its own: the adaptive row's lanes'
+    # statistics stay those of its uniform random actions)
+    rest_venv = gym.make_vec("flexarm/Reach-v0", num_envs=args.arms, vectorization_mode="vector_entry_point",
+                             **MODES["adaptive"])
+    rest_actions = np.zeros_like(vec_actions)
+
+    def vector_rest(v=rest_venv):
+        v.reset(seed=0)
+        for a in rest_actions:
+            v.step(a)
+
+    vector_variants[REST_VARIANT] = vector_rest
     for fn in (*single.values(), *vectors.values(), *vector_variants.values()):
         fn()
     s_samples: dict = {k: [] for k in single}
@@ -364,7 +380,11 @@ def measure(args) -> dict:
     data["vector_variants"] = {}
     for label, v in vv_samples.items():
         c, w = median_pair(v)
-        data["vector_variants"][label] = [c / (vec_steps * args.arms) * 1e6, w / (vec_steps * args.arms) * 1e6]
+        row = [c / (vec_steps * args.arms) * 1e6, w / (vec_steps * args.arms) * 1e6]
+        if label == REST_VARIANT:
+            data["vector_rest"] = row
+        else:
+            data["vector_variants"][label] = row
     lanes = getattr(venvs["adaptive"], "_lanes", None)
     if lanes is not None:  # the lanes' pool: attempts, lane attempts used, arms finished, declined (to the kernel)
         data["lanes"] = {"lanes": lanes.lanes, "block": lanes.block, "stats": [int(v) for v in lanes.stats]}
@@ -403,11 +423,15 @@ BASELINE_STREAMS = {**{f"uniform random, seed {k}": ("flexarm/Reach-v0", "unifor
                     "exploration sigma 0.1": ("flexarm/Reach-v0", "gauss0.1", 8),
                     "at rest (zero actions)": ("flexarm/Reach-v0", "zeros", 9),
                     "Settle-v0: servo + residual sigma 0.3": ("flexarm/Settle-v0", "gauss0.3", 10)}
+#: The vector environment's rows of ``--baseline`` (name -> how the actions are drawn, seed): flexarm/Reach-v0 of
+#: ``--arms`` arms, per arm step.
+BASELINE_VECTOR_STREAMS = {"uniform random": ("uniform", 11), "at rest (zero actions)": ("zeros", 12)}
 #: SimulatedArm.step rows of ``--baseline`` (scenario, inputs).
 BASELINE_ARMS = (("base", "none"), ("base", "efforts"), ("fast", "none"), ("fast", "efforts"))
 
-#: One round of ``--baseline`` in a child process: argv = src, steps, streams (JSON), arms (JSON); prints JSON of
-#: {row: [CPU us/step, wall us/step]} (each row once after an untimed warm-up of all of them).
+#: One round of ``--baseline`` in a child process: argv = src, steps, streams (JSON), arms (JSON), vector streams
+#: (JSON), the vector environment's arms; prints JSON of {row: [CPU us/step, wall us/step]} (each row once after an
+#: untimed warm-up of all of them; the vector environment's per arm step).
 BASELINE_SCRIPT = r'''
 import json, sys, time, warnings
 sys.path.insert(0, sys.argv[1])
@@ -419,14 +443,15 @@ from flexarm.parameters import apply_overrides
 from flexarm.scenarios import load_scenario
 from flexarm.stepping import SimulatedArm
 steps, streams, arms = int(sys.argv[2]), json.loads(sys.argv[3]), json.loads(sys.argv[4])
-def actions(kind, seed):
+vector_streams, n_arms = json.loads(sys.argv[5]), int(sys.argv[6])
+def actions(kind, seed, shape=(steps, 3)):
     rng = np.random.default_rng(seed)
     if kind == "uniform":
-        a = rng.uniform(-1, 1, (steps, 3))
+        a = rng.uniform(-1, 1, shape)
     elif kind.startswith("gauss"):
-        a = np.clip(rng.normal(0.0, float(kind[5:]), (steps, 3)), -1, 1)
+        a = np.clip(rng.normal(0.0, float(kind[5:]), shape), -1, 1)
     else:
-        a = np.zeros((steps, 3))
+        a = np.zeros(shape)
     return a.astype(np.float32)
 envs = {e: gym.make(e) for e in sorted({v[0] for v in streams.values()})}
 rows = {}
@@ -439,6 +464,17 @@ for name, (env_id, kind, seed) in streams.items():
             if terminated or truncated:
                 env.reset()
     rows["env: " + name] = run
+per_step = {}
+if vector_streams:
+    venv = gym.make_vec("flexarm/Reach-v0", num_envs=n_arms, vectorization_mode="vector_entry_point")
+for name, (kind, seed) in vector_streams.items():
+    acts = actions(kind, seed, (steps, n_arms, 3))
+    def run(venv=venv, acts=acts):
+        venv.reset(seed=0)
+        for a in acts:
+            venv.step(a)
+    rows[f"vector x {n_arms}, per arm step: {name}"] = run
+    per_step[f"vector x {n_arms}, per arm step: {name}"] = steps * n_arms
 for scenario, inputs in arms:
     config = apply_overrides(load_scenario(scenario), [f"solver.t_end={steps * 1e-3!r}"])
     arm = SimulatedArm(config, inputs=inputs)
@@ -454,7 +490,8 @@ out = {}
 for name, run in rows.items():
     c0, w0 = time.process_time(), time.perf_counter()
     run()
-    out[name] = [(time.process_time() - c0) / steps * 1e6, (time.perf_counter() - w0) / steps * 1e6]
+    n = per_step.get(name, steps)
+    out[name] = [(time.process_time() - c0) / n * 1e6, (time.perf_counter() - w0) / n * 1e6]
 print(json.dumps(out))
 '''
 
@@ -471,6 +508,7 @@ def baseline(args) -> str:
     python = None if args.no_mujoco else mujoco_python(args.venv)
     streams = json.dumps(BASELINE_STREAMS)
     arms = json.dumps(BASELINE_ARMS)
+    vector_streams = json.dumps(BASELINE_VECTOR_STREAMS)
     env = {**os.environ, "PYTHONPATH": ""}
     load0 = os.getloadavg()
     samples: dict = {label: [] for label in sources}
@@ -478,8 +516,8 @@ def baseline(args) -> str:
     for r in range(args.repeat):
         order = list(sources.items()) if r % 2 == 0 else list(reversed(sources.items()))
         for label, src in order:
-            out = subprocess.run([sys.executable, "-c", BASELINE_SCRIPT, str(src), str(args.steps), streams, arms],
-                                 capture_output=True, text=True, env=env)
+            out = subprocess.run([sys.executable, "-c", BASELINE_SCRIPT, str(src), str(args.steps), streams, arms,
+                                  vector_streams, str(args.arms)], capture_output=True, text=True, env=env)
             if out.returncode != 0:
                 raise SystemExit(f"{label}: {out.stderr[-2000:]}")
             samples[label].append(json.loads(out.stdout.strip().splitlines()[-1]))
@@ -557,6 +595,10 @@ def render(data: dict) -> str:
         lines.append(f"{label:64s} {1e6 / c:12.0f} {1e6 / w:13.0f} {c:12.2f}")
     for variant, (c, w) in data.get("vector_variants", {}).items():  # (records before them lack these rows)
         label = f"x {arms} (make_vec), adaptive, {variant}: uniform random, per arm step"
+        lines.append(f"{label:64s} {1e6 / c:12.0f} {1e6 / w:13.0f} {c:12.2f}")
+    if "vector_rest" in data:  # (records before it lack this row)
+        c, w = data["vector_rest"]
+        label = f"x {arms} (make_vec), adaptive: {REST_VARIANT}, per arm step"
         lines.append(f"{label:64s} {1e6 / c:12.0f} {1e6 / w:13.0f} {c:12.2f}")
     if "lanes" in data:
         attempts, used, finished, declined = data["lanes"]["stats"]

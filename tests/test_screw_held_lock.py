@@ -117,8 +117,10 @@ def test_the_environments_zero_action_stops_a_moving_screw_axis():
     for action in (spin, spin, spin, stop, stop):
         env.step(action)
         venv.step(np.array([action, spin]))
+    env._sync()
+    for i in range(2):  # (arm 1's zero F_c, r at rest, stepped in the batch: its bookkeeping lags its kernel)
+        venv._sync(i)
     for e, stopped in ((env, True), (venv.envs[0], True), (venv.envs[1], False)):
-        e._sync()
         d = e.arm.dof
         assert (e.arm.x[d + 1] == 0.0) == stopped
         assert e.arm.x[1] == pytest.approx(3 * STEP if stopped else 5 * STEP, rel=1e-6)
@@ -328,3 +330,59 @@ def test_an_input_zero_at_t0_only_locks_nothing(tmp_path):
     _locked_at_start(res.events, df, axes=("r",))
     a = TABLE_TORQUE / _pivot_inertia(config.arm, float(df["r"].iloc[0]))
     assert df["theta_dot"].iloc[-1] == pytest.approx(1.0 + 0.5 * a * 0.01, rel=1e-9)
+
+
+def _zero_streams():
+    """Per arm, 60 actions: zero actions on an arm at rest, random ones with components zeroed at random (on
+    a moving arm: the r and θ screws lock, φ's free axis does not), and three steps of a small θ torque, then zeros
+    (θ̇ = 1 rad/s at the start)."""
+    rng = np.random.default_rng(7)
+    mixed = rng.uniform(-1, 1, (60, 3)) * 0.05
+    mixed[rng.random((60, 3)) < 0.4] = 0.0
+    spin = np.zeros((60, 3))
+    spin[:3, 1] = 1e-9
+    return {"at rest": (np.zeros((60, 3)), []), "mixed": (mixed, ["initial.theta_dot=1.0"]),
+            "spin, then zeros": (spin, ["initial.theta_dot=1.0"])}
+
+
+@pytest.mark.parametrize("stream", ["at rest", "mixed", "spin, then zeros"])
+def test_the_environments_fast_steps_leave_a_zero_action_only_where_a_screw_may_lock(stream):
+    """The fast steps (the single environment's and the vector environment's batch) take a zero effort unless it
+    is on a moving axis whose screw it may lock (its rate in the kernel's state): at rest every step is fast, and
+    on a moving arm the steps through the arm stop the axes; the trajectory, observations, rewards, ends, infos
+    and records are those of every step through the arm, bit for bit."""
+    pytest.importorskip("gymnasium")
+    from flexarm.envs.arm_env import ReachEnv
+    from flexarm.envs.vector import ReachVectorEnv
+
+    actions, overrides = _zero_streams()[stream]
+    kw = dict(overrides=overrides, action="efforts", horizon=0.1)
+    fast, slow = ReachEnv(**kw), ReachEnv(**kw)
+    slow._fast_step = lambda: None
+    venv = ReachVectorEnv(2, **kw)
+    taken = []
+    step_fast = fast._step_fast
+    fast._step_fast = lambda *a: taken.append(step_fast(*a)) or taken[-1]
+    np.testing.assert_array_equal(fast.reset(seed=3)[0], slow.reset(seed=3)[0])
+    np.testing.assert_array_equal(venv.reset(seed=3)[0][0], fast.reset(seed=3)[0])
+    slow.reset(seed=3)
+    batched = 0
+    for a in actions.astype(np.float32):
+        one, two = fast.step(a), slow.step(a)
+        vobs, vrew, vterm, vtrunc, vinfo = venv.step(np.array([a, -a]))  # (arm 1: the mirrored actions)
+        batched += int(venv._stale[0])  # (arm 0 stepped in the batch: its bookkeeping lags its kernel)
+        for out in (one, (vobs[0], vrew[0], vterm[0], vtrunc[0], {k: vinfo[k][0] for k in one[4]})):
+            np.testing.assert_array_equal(out[0], two[0])
+            assert out[1:4] == two[1:4] and out[4] == two[4]
+    venv._sync(0)
+    for e in (fast, venv.envs[0]):
+        np.testing.assert_array_equal(e.arm.x, slow.arm.x)
+        assert e.arm.records == slow.arm.records and e.arm.run.statistics() == slow.arm.run.statistics()
+    locks = [r for r in slow.arm.records if r["kind"] == "screw_locks"]
+    n_fast = sum(out is not None for out in taken)
+    if stream == "at rest":  # nothing moves, nothing locks: every step but the first (not resumable yet) is fast
+        assert not locks and n_fast == len(actions) - 1 and batched == len(actions) - 1
+    else:  # the locks happen (on r and θ), each in a step through the arm; the steps that lock nothing are fast
+        assert {r["axis"] for r in locks} == ({"r", "theta"} if stream == "mixed" else {"theta"})
+        slow_steps = 1 + len({r["time"] for r in locks})  # (the first step and those that lock)
+        assert 0 < n_fast <= len(actions) - slow_steps and 0 < batched <= len(actions) - slow_steps

@@ -9,10 +9,14 @@ import math
 import numba
 import numpy as np
 
+from flexarm.compiled._intrinsics import address_intrinsic
+from flexarm.compiled._layout import BR_CI, BR_W, CI_W_Y
 from flexarm.envs._batch_observe import _GOAL, _L1, _TIP_GOAL
 
 _jit_numpy = numba.njit(cache=True, nogil=True, error_model="numpy")
 _jit = numba.njit(cache=True, nogil=True)
+_as_pf = address_intrinsic(numba.types.CPointer(numba.types.float64))
+_as_pi = address_intrinsic(numba.types.CPointer(numba.types.int64))
 
 
 @_jit_numpy
@@ -121,17 +125,34 @@ def prepare(actions, a, scale, values, off, k, dt, t_ends):  # pragma: no cover
 
 
 @_jit
-def plan_step(autoreset, runnable, lane_ok, fast, try_lane, lists):  # pragma: no cover
-    """Which arms a vector step resets (``lists[0]``), steps on their own (``lists[1]``: not resumable or not
-    running) and steps in the batch (``fast``; ``try_lane``: those the lanes may take); returns the counts
-    (resetting, on their own, in the batch)."""
+def _stops_held(i, stops, values, off, records, dof):  # pragma: no cover
+    """Whether arm i holds an effort of exactly zero on a moving axis whose screw it may lock: for an axis k of
+    ``stops[i]`` (Stepped.held_stop_axes), its held effort ``values[i, off + k]`` is 0 and its rate, in the state
+    y of the arm's loop (the kernel's work array, at the addresses of ``records[i]``) where the step starts, is not
+    (Stepped.stop_held's test, on the same floats)."""
+    for k in range(stops.shape[1]):
+        if stops[i, k] and values[i, off + k] == 0.0:
+            W = _as_pf(records[i, BR_W])
+            CI = _as_pi(records[i, BR_CI])
+            if W[CI[CI_W_Y] + dof + k] != 0.0:
+                return True
+    return False
+
+
+@_jit
+def plan_step(autoreset, runnable, lane_ok, stops, values, off, records, dof, fast, try_lane,
+              lists):  # pragma: no cover
+    """Which arms a vector step resets (``lists[0]``), steps on their own (``lists[1]``: not resumable, not
+    running, or a zero effort that may lock a moving screw axis: :func:`_stops_held`, the arm's own step stops it)
+    and steps in the batch (``fast``; ``try_lane``: those the lanes may take); returns the counts (resetting, on
+    their own, in the batch)."""
     n_reset = n_slow = n_fast = 0
     for i in range(autoreset.shape[0]):
         f = False
         if autoreset[i]:
             lists[0, n_reset] = i
             n_reset += 1
-        elif runnable[i]:
+        elif runnable[i] and not _stops_held(i, stops, values, off, records, dof):
             f = True
             n_fast += 1
         else:

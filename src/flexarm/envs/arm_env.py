@@ -591,8 +591,7 @@ class ArmEnv(_gym().Env):
             arm = plan[6]
             if arm._status == "running" and arm.run.resumable:
                 a0, a1, a2 = action.tolist()  # the common case in scalars (a few numpy calls cost as much)
-                # a zero effort may lock a moving screw axis: the arm's own step stops it (Stepped.stop_held)
-                if math.isfinite(a0 + a1 + a2) and (plan[2] or (a0 and a1 and a2)):
+                if math.isfinite(a0 + a1 + a2):
                     out = self._step_fast(a0, a1, a2, plan)
                     if out is not None:
                         return out
@@ -641,9 +640,14 @@ class ArmEnv(_gym().Env):
             return None
         call, values, t_end, batch, arm = fast
         values[0, :] = self._held if self.action_mode == "residual" else 0.0
+        run = arm.run
+        # the held efforts' axes whose zero may stop a moving screw axis (Stepped.held_stop_axes; () for none, and
+        # with a servo inside): (index in values, index of the axis's rate in the kernel's state y)
+        stops = tuple((k, arm.dof + k) for k in run.held_stop_axes)
+        W = arm.loop.W  # (the kernel's work array, which holds y: the same until the loop's tables are rebuilt)
         kept = self._plans.get(id(batch))
-        if kept is not None and kept[0] is batch:  # (its memoryviews and bound calls: made at its first episode)
-            return kept[1]
+        if kept is not None and kept[0] is batch and kept[2] is W and kept[3] == stops:
+            return kept[1]  # (its memoryviews and bound calls: made at its first episode)
         s0, s1, s2 = self._scale3
         ob = self._observer
         observe = functools.partial(self._fn.observe, self._first, batch.yout, ob.lin, ob.arm, ob.k, ob.actions,
@@ -652,23 +656,33 @@ class ArmEnv(_gym().Env):
         plan = (call, memoryview(values).cast("B").cast("d"), 3 if self.action_mode == "residual" else 0,
                 memoryview(t_end).cast("B").cast("d"), memoryview(batch.codes).cast("B").cast("q"), batch, arm,
                 observe, memoryview(ob.k).cast("B").cast("q"), memoryview(ob.actions).cast("B").cast("d"), ob.out[0],
-                ob.obs[0], ob.noisy, self.dt, s0, s1, s2)
+                ob.obs[0], ob.noisy, self.dt, s0, s1, s2, stops, memoryview(run.y).cast("B").cast("d"))
         self._plans = {k: v for k, v in self._plans.items() if any(f[3] is v[0] for f in self._fasts.values())}
-        self._plans[id(batch)] = (batch, plan)
+        self._plans[id(batch)] = (batch, plan, W, stops)
         return plan
 
     def _step_fast(self, a0: float, a1: float, a2: float, plan):
         """:meth:`step` of the action (a0, a1, a2) by the fast step (:meth:`_fast_step`, its :meth:`_fast_plan`);
-        None when the kernel did not reach the step's end (the loop put back: :meth:`step` takes the step through
-        the arm).  The observation, reward and checks of the step through the arm (:meth:`_measure`), bit for bit:
-        the same compiled call (tests/test_envs.py)."""
-        (call, values, off, t_end, codes, batch, arm, observe, kv, av, out, obs, noisy, dt, s0, s1, s2) = plan
+        None when the step is the arm's to take (:meth:`step` takes it through the arm): a held effort of exactly
+        zero on a moving axis whose screw it may lock (the arm's step stops the axis: Stepped.stop_held), or the
+        kernel did not reach the step's end (the loop put back).  The observation, reward and checks of the step
+        through the arm (:meth:`_measure`), bit for bit: the same compiled call (tests/test_envs.py)."""
+        (call, values, off, t_end, codes, batch, arm, observe, kv, av, out, obs, noisy, dt, s0, s1, s2, stops,
+         y) = plan
         a0 = -1.0 if a0 < -1.0 else (1.0 if a0 > 1.0 else a0)  # (clipped to [-1, 1] as np.minimum(np.maximum))
         a1 = -1.0 if a1 < -1.0 else (1.0 if a1 > 1.0 else a1)
         a2 = -1.0 if a2 < -1.0 else (1.0 if a2 > 1.0 else a2)
-        values[off] = a0 * s0
-        values[off + 1] = a1 * s1
-        values[off + 2] = a2 * s2
+        e0, e1, e2 = a0 * s0, a1 * s1, a2 * s2
+        if stops and not (e0 and e1 and e2):
+            # a zero effort on a moving axis (its rate in the kernel's state, where this step starts) whose screw
+            # may lock: the arm's own step decides and stops it (Stepped.stop_held's test, on the same floats)
+            e = (e0, e1, e2)
+            for k, j in stops:
+                if e[k] == 0.0 and y[j] != 0.0:
+                    return None
+        values[off] = e0
+        values[off + 1] = e1
+        values[off + 2] = e2
         k = self._k + 1
         t_end[0] = k * dt  # times k·dt: no drift, the same in the vector env
         call()

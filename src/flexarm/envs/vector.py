@@ -112,6 +112,8 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._all_reset = False  # every arm has been reset (a step before is refused)
         self._runnable = np.zeros(self.num_envs, dtype=bool)  # (_refresh)
+        #: axis k of arm i may stop where its held effort is zero and it moves (its run's held_stop_axes; _attach)
+        self._stops = np.zeros((self.num_envs, 3), dtype=bool)
         self._k = self._observer.k  # each arm's steps taken (the observer reads them)
         self._values = np.zeros((self.num_envs, arm.n_inputs))
         self._t_ends = np.zeros(self.num_envs)  # each arm's end of its next step, s
@@ -164,6 +166,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
         if self.residual:
             self._values[i, :3] = env.goal
         self._runs[i] = env._arm_now.run
+        self._stops[i] = [k in env._arm_now.run.held_stop_axes for k in range(3)]
         if self._vectorised:
             arm = env._arm_now
             self._observer.set_arm(i, env._linear_outputs(arm), arm.tip.L1, env.goal, env.tip_goal)
@@ -310,12 +313,11 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
             return self._obs.copy(), rewards, terminated, truncated, infos
         # the batched arms: running, resumable (their last step reached its end); the others step on their own
         fast, try_lane, rest, done, lists = self._fast, self._try_lane, self._rest, self._done, self._lists
-        runnable = self._runnable
-        if not self.residual:  # a zero effort may lock a moving screw axis: the arm's own step stops it
-            zero = (a == 0.0).any(axis=1)
-            if zero.any():
-                runnable = runnable & ~zero
-        n_reset, n_slow, n_fast = self._fn.plan_step(self._autoreset, runnable, self._lane_ok, fast, try_lane, lists)
+        # (an arm whose zero effort may lock a moving screw axis steps on its own, which stops the axis: plan_step
+        # reads its rate in its kernel's state)
+        n_reset, n_slow, n_fast = self._fn.plan_step(self._autoreset, self._runnable, self._lane_ok, self._stops,
+                                                     self._values, 3 if self.residual else 0, self._batch.records,
+                                                     self.dof, fast, try_lane, lists)
         slow = lists[1, :n_slow].tolist() if n_slow else []
         resets = []  # (arm, its reset's info): Gymnasium's next-step autoreset reports it in the step's infos
         for i in lists[0, :n_reset].tolist() if n_reset else ():

@@ -270,10 +270,13 @@ class Stepped:
         #: held over each step: a screw they lock stops its moving axis where the step begins (:meth:`stop_held`).
         #: A controller inside makes u continuous, zero only at instants, where a lock lasts no time.
         self.holds_inputs = bool(holds_inputs)
-        #: The held efforts' indices of the axes whose drive can stop held (``stoppable``, Drive.can_stop_held): the
-        #: test at each step's start then reads two floats an axis (the held e_k and the rate) in Python.
-        self._stoppable = [k for k in self.stoppable if k < held.size]
         indices = held.tolist()  # (in Python: numpy's comparison of a few indices costs more than the rest)
+        #: The axes k whose held input e_k (u_k = sat(e_k)), exactly zero where a step begins, stops axis k if it
+        #: moves (x[dof + k] != 0): the held inputs are the inputs (:attr:`holds_inputs`) and the axis's drive can
+        #: stop held (:attr:`stoppable`, Drive.can_stop_held); () for none.  The test at each step's start then
+        #: reads two floats an axis in Python (:meth:`stop_held`), and the environments' fast steps, whose state is
+        #: the kernel's, read the same two there (flexarm.envs).
+        self.held_stop_axes = tuple(k for k in self.stoppable if k < len(indices)) if self.holds_inputs else ()
         contiguous = bool(indices) and indices == list(range(indices[0], indices[0] + len(indices)))
         self.held = slice(indices[0], indices[0] + len(indices)) if contiguous else held
         self.t_target = 0.0
@@ -354,7 +357,7 @@ class Stepped:
         """Where the caller's step begins (its inputs held from ``self.t`` on): stop the axes whose screw those
         inputs lock (:meth:`~flexarm.integration.HybridIntegration._stop_held`; the reset's inputs, replaced at the
         same instant by the first step's, lock nothing). True if a rate dropped to zero (the step then restarts)."""
-        if not self.holds_inputs or self.status != "completed":
+        if not self.held_stop_axes or self.status != "completed":
             return False
         # the cheap test first (in Python floats: a few numpy calls cost more): u_k = sat(e_k) is zero only where
         # the held e_k is, and a stop needs the axis moving on a drive that stops (a necessary condition only:
@@ -365,7 +368,7 @@ class Stepped:
             return False
         d = self.dof
         x = self.x
-        if not any(e[k] == 0.0 and x[d + k] != 0.0 for k in self._stoppable):
+        if not any(e[k] == 0.0 and x[d + k] != 0.0 for k in self.held_stop_axes):
             return False
         if not self._stop_held(self.t):
             return False
