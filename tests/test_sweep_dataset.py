@@ -190,6 +190,9 @@ def test_sampled_study_writes_summary_statistics_and_the_distribution_figure(tmp
             "--samples", "8", "--seed", "4", "--set", "solver.t_end=3", "--set", "solver.rtol=1e-6",
             "--out", str(tmp_path), "--jobs", "1", "--quiet"]
     assert main(args) == 0
+    closing = capsys.readouterr().out.splitlines()[-1]  # names every file the study wrote, as a grid's does
+    assert all(str(tmp_path / name) in closing for name in ("metrics.csv", "metrics.json", "sweep.nc", "summary.csv",
+                                                            "distributions.png")) and "summary.json" in closing
     rows = read_metrics_csv(tmp_path / "metrics.csv")
     assert len(rows) == 8 and len({r["arm.mp"] for r in rows}) == 8
     stats = {(r["metric"]): r for r in csv.DictReader(open(tmp_path / "summary.csv", newline=""))}

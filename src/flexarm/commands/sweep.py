@@ -281,5 +281,10 @@ def execute(args) -> int:
             print(outcome.failures)
         if outcome.warned:
             print(outcome.warned)
-        print(f"table: {Path(out) / 'metrics.csv'} (units: {Path(out) / 'metrics.json'}); dataset: {outcome.dataset}")
+        closing = f"table: {Path(out) / 'metrics.csv'} (units: {Path(out) / 'metrics.json'}); dataset: {outcome.dataset}"
+        if outcome.written:  # a sampled study's statistics and figure (they went unmentioned)
+            w = outcome.written
+            closing += f"; summary: {w['csv']} (and {Path(w['json']).name})"
+            closing += f"; figure: {w['figure']}" if "figure" in w else ""
+        print(closing)
     return 0 if outcome.failed == 0 and outcome.lost == 0 else 3

@@ -110,6 +110,9 @@ class SweepOutcome:
     failures : str
         How many points' runs failed and the first one's reason (:func:`flexarm.sweep.tables.failure_summary`);
         '' when none did.
+    written : dict
+        What a sampled study wrote beside the tables (:func:`flexarm.sweep.summary.write_summary`: ``csv``,
+        ``json`` and, unless figures are off, ``figure`` -> path); empty for a grid study or an unfinished sweep.
     """
 
     directory: Path
@@ -127,6 +130,7 @@ class SweepOutcome:
     workers: dict = field(default_factory=dict)
     warned: str = ""
     failures: str = ""
+    written: dict = field(default_factory=dict)
 
     def summary(self) -> dict:
         return {"directory": str(self.directory), "points": self.points, "runs": self.runs, "reused": self.reused,
@@ -472,6 +476,6 @@ def _finish(plan: Plan, directory: Path, outcome: SweepOutcome, bar, figures: bo
     if complete and plan.list_dim == "sample":
         from .summary import write_summary
 
-        extra["summary"] = write_summary(directory, plan, records, figures=figures)
+        extra["summary"] = outcome.written = write_summary(directory, plan, records, figures=figures)
     if complete:  # 2. only now: the tables hold every point
         write_sweep_json(directory, plan, "finished", outcome, extra=extra)
