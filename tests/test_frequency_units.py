@@ -56,6 +56,31 @@ def test_analyze_frequencies_prints_hz_beside_every_rad_s(tmp_path, capsys):
     assert "37.72 rad/s (6.004 Hz)" in lines[2]  # the first pair at r = 2 m, to 4 digits in both units
 
 
+
+def test_analyze_frequencies_prints_the_modes_of_every_varied_value(tmp_path, capsys):
+    """--vary printed only the scenario's modes (the varied curves were in the figure alone): each value gets its
+    own block, its modes at the initial and final r.  At θ = 0 at rest the beam's mass is EI's no more, so ω ∝ √EI:
+    EI × 4 doubles every frequency, to the printed digits; the JSON keeps its curves."""
+    args = ["analyze", "frequencies", "--vary", "arm.EI", "--values", "500,2000", "--count", "2", "--out",
+            str(tmp_path)]
+    assert main(args) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[3] == "  arm.EI = 500 N·m²:" and lines[6] == "  arm.EI = 2000 N·m²:"  # (same servo: no ω repeated)
+    soft, stiff = lines[4:6], lines[7:9]
+    for a, b in zip(soft, stiff):
+        assert a.split(": ω = ")[0] == b.split(": ω = ")[0] and a.startswith("    r = ")  # the same r, θ, φ̇
+        pa, pb = pairs_in(a), pairs_in(b)
+        assert len(pa) == len(pb) == 4
+        for (wa, fa), (wb, fb) in zip(pa, pb):
+            assert_hz_matches(wa, fa)
+            assert_hz_matches(wb, fb)
+            assert abs(float(wb) - 2 * float(wa)) <= _unit(wb) / 2 + _unit(wa), (wa, wb)
+    assert main(args + ["--json"]) == 0
+    curves = json.loads(capsys.readouterr().out)["sweep"]["curves"]
+    assert [c["value"] for c in curves] == [500.0, 2000.0]
+    # r = 2 m, the grid's last point, by the other path (frequency_sweep): the printed ω to 4 digits
+    assert [f"{w:.4g}" for w in curves[1]["frequencies_rad_s"][-1]] == [w for w, _ in pairs_in(stiff[-1])]
+
 def test_design_table_2_has_f_n_and_the_json_omega_n_hz(capsys):
     assert main(["design"]) == 0
     out = capsys.readouterr().out

@@ -95,10 +95,27 @@ def execute(args) -> int:
     else:
         print(f"flexarm: {config.name}: servo ω " + ", ".join(f"{k} {frequency_text(v)}"
                                                             for k, v in data["servo_omega_rad_s"].items()))
-        for m in data["modes"]:
-            c = m["configuration"]
-            print(f"  r = {c['r']:g} m, θ = {c['theta']:g} rad, φ̇ = {c['phi_dot']:g} rad/s: ω = "
-                  + ", ".join(f"{d} {frequency_text(w)}" for w, d in zip(m["frequencies_rad_s"], m["directions"])))
+        _print_modes(data["modes"], "  ")
+        if args.vary:  # (the varied curves were only in the figure: the scenario's own modes alone were printed)
+            from ..reporting.analysis_figures import analysis_parameter_text, varied_modes
+
+            for case in varied_modes(config, args.vary, values, (args.theta, args.phi),
+                                     (0.0, args.theta_dot, args.phi_dot)):
+                servo = case["servo_omega_rad_s"]
+                print(f"  {analysis_parameter_text(args.vary, case['value'])}:"
+                      + ("" if servo == data["servo_omega_rad_s"] else
+                         " servo ω " + ", ".join(f"{k} {frequency_text(v)}" for k, v in servo.items())))
+                _print_modes(case["modes"], "    ")
         for p in data["figures"]:
             print(f"  wrote {p}", file=sys.stderr)
     return 0
+
+
+def _print_modes(modes: list[dict], indent: str) -> None:
+    """One line per configuration: its r, θ, φ̇ and flexible frequencies (rad/s with Hz beside)."""
+    from ..labels import frequency_text
+
+    for m in modes:
+        c = m["configuration"]
+        print(f"{indent}r = {c['r']:g} m, θ = {c['theta']:g} rad, φ̇ = {c['phi_dot']:g} rad/s: ω = "
+              + ", ".join(f"{d} {frequency_text(w)}" for w, d in zip(m["frequencies_rad_s"], m["directions"])))

@@ -355,6 +355,44 @@ def frequency_study(config, out_dir, r_values=None, rigid_angles=(0.0, 0.0), rat
             "figures": [str(p) for p in paths]}
 
 
+
+def varied_modes(config, parameter: str, values, rigid_angles=(0.0, 0.0), rates=(0.0, 0.0, 0.0)) -> list[dict]:
+    """For each value of a varied parameter, what :func:`frequency_study` gives the scenario itself: the servo
+    frequencies and the flexible modes at the initial and final r (the figure holds the curves along r).
+
+    Parameters
+    ----------
+    config : flexarm.parameters.RunConfig
+        The scenario.
+    parameter : str
+        The varied parameter (:func:`flexarm.analysis.modal.configured`: a dotted key or ``"servo_scale"``).
+    values : sequence of float
+        Its values, SI units (the scale: a factor).
+    rigid_angles : tuple of float
+        θ, φ of the configuration, rad.
+    rates : tuple of float
+        Steady rates ṙ (m/s), θ̇, φ̇ (rad/s).
+
+    Returns
+    -------
+    list of dict
+        One per value: ``parameter``, ``value``, ``servo_omega_rad_s`` (axis -> rad/s) and ``modes`` (one
+        :meth:`flexarm.analysis.modal.ModalAnalysis.to_dict` per r of that configuration's initial and final r).
+    """
+    from ..analysis.modal import configured, modal_analysis
+    from ..plant import FlexibleArm
+
+    theta, phi = rigid_angles
+    out = []
+    for value in values:
+        cfg = configured(config, parameter, value)
+        plant = FlexibleArm.from_config(cfg)
+        modes = [modal_analysis(plant, (r, theta, phi), rates, shape_points=2).to_dict()
+                 for r in _mode_shape_lengths(cfg)]
+        out.append({"parameter": parameter, "value": float(value), "servo_omega_rad_s": servo_frequencies(cfg),
+                    "modes": modes})
+    return out
+
 DEFAULT_GRIDS = {
     "servo_scale": ("log", 0.25, 40.0, 21),
     "arm.EI": ("log", 1.0, 5000.0, 19),
