@@ -9,6 +9,7 @@ the arm ringing at r = 1.5 m has the frequencies of the linearized arm's eigenpr
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -158,3 +159,38 @@ def test_a_window_that_is_not_two_finite_numbers_is_told_it_needs_two(tmp_path, 
     err = capsys.readouterr().err
     assert f"--window {window!r} is invalid: must be 2 comma-separated finite numbers" in err, err
     assert "1 to 2" not in err
+
+
+def test_the_quick_starts_ring_down_line_gives_the_arms_EI_on_make_datas_ringdown_csv(tmp_path, capsys):
+    """docs/identification.md's quick start reads ``ringdown.csv`` of examples/identify/make_data.py
+    (:func:`flexarm.identification.synthetic.base_arm_ringdown`: the base-arm experiment's arm, n = 4 modes, held at
+    r within L2 and ringing, recorded with move.csv's gauge): its line, run as shown, prints one mode, the first
+    in-plane one, and an EI that would match within 0.2 % of the arm's, and the damping ratio it was given.
+
+    The line takes its masses from the fit's identified.toml; here the arm's own payload stands for it (the fit
+    finds it to 1e-7, tests/test_identification_base_arm.py; the scenario's EI does not matter: ω² ∝ EI, and the
+    matching EI is the scenario's times (f_measured / f_predicted)²).  Without it the nominal payload (0.07 kg
+    against 0.085) puts the matching EI 5 % low, and the base move's record (r beyond L2) put it 28 % low: the
+    effects guarded against.  The tolerance: the prediction's 2 assumed modes against the data's 4 put its first
+    frequency above the 4-mode one (Rayleigh–Ritz), the matching EI 0.03 % low on a noise-free record (measured;
+    with modes.n = 4 in the prediction it is exact to 1e-6: the 12 mm (peak to peak) tip vibration is linear about
+    the static sag); the gauge's noise moves it by 0.01-0.02 % (ten seeds); 0.2 % holds both several times over.
+    """
+    from doc_blocks import command_lines
+
+    from flexarm.identification.synthetic import BASE_ARM_RINGDOWN, BASE_ARM_TRUTH, base_arm_ringdown
+
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "identification.md").read_text(encoding="utf-8")
+    [line] = [w for w in command_lines(doc) if "--modal" in w and any(x.endswith("/ringdown.csv") for x in w)]
+    assert line[line.index("--scenario") + 1] == "results/identify/identified.toml"  # the fit's masses
+    assert float(line[line.index("--r") + 1]) == BASE_ARM_RINGDOWN["r"]  # where make_data.py holds the arm
+    csv = base_arm_ringdown(tmp_path)
+    args = [str(csv) if x.endswith("/ringdown.csv") else x for x in line]
+    k = args.index("--scenario")
+    args[k:k + 2] = ["--set", f"arm.mp={BASE_ARM_TRUTH['arm.mp']!r}"]
+    assert main(args + ["--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    [row] = out["comparison"]  # one mode: the window holds the first mode's free vibration alone
+    assert (row["predicted"]["direction"], row["predicted"]["index"]) == ("V", 1)
+    assert row["EI_matching"] == pytest.approx(BASE_ARM_TRUTH["arm.EI"], rel=2e-3)
+    assert row["measured"]["damping_ratio"] == pytest.approx(BASE_ARM_TRUTH["arm.damping_ratio"], rel=0.05)

@@ -23,8 +23,8 @@ import numpy as np
 
 from .channels import CHANNELS, EFFORTS, simulated_channels
 
-__all__ = ["synthetic_record", "write_csv", "measurement_noise", "base_arm_experiment", "BASE_ARM_TRUTH",
-           "BASE_ARM_RECORDING", "BASE_ARM_SPEC"]
+__all__ = ["synthetic_record", "write_csv", "measurement_noise", "base_arm_experiment", "base_arm_ringdown",
+           "BASE_ARM_TRUTH", "BASE_ARM_RECORDING", "BASE_ARM_SPEC", "BASE_ARM_RINGDOWN"]
 
 
 def measurement_noise(spec: dict) -> float:
@@ -108,6 +108,14 @@ strain_V = {{ column = "gauge", unit = "ue", noise = {strain}, highpass = 1.0 }}
 """
 
 
+def _logged(columns: dict) -> dict:
+    """The record's columns in the logger's units: r in mm, the root strain gauge (``strain_V``) as ``gauge`` in
+    microstrain; the rest SI."""
+    columns["r"] = columns["r"] * 1e3  # mm
+    columns["gauge"] = columns.pop("strain_V") * 1e6  # microstrain
+    return columns
+
+
 def base_arm_experiment(folder, seed: int = 7, t_end: float = 10.0) -> Path:
     """A recorded experiment of the base arm for identification, written into ``folder``: ``move.csv`` and the
     spec ``spec.toml`` that fits EI, the payload and the damping ratio to it; returns the spec's path.
@@ -127,10 +135,7 @@ def base_arm_experiment(folder, seed: int = 7, t_end: float = 10.0) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     truth = load_scenario("base", ["modes.n=4", f"solver.t_end={float(t_end)!r}", "solver.output_step=0.001"]
                           + [f"{k}={v!r}" for k, v in BASE_ARM_TRUTH.items()])
-    columns = synthetic_record(run(truth), truth, BASE_ARM_RECORDING, seed=seed)
-    columns["r"] = columns["r"] * 1e3  # mm
-    columns["gauge"] = columns.pop("strain_V") * 1e6  # microstrain
-    write_csv(folder / "move.csv", columns)
+    write_csv(folder / "move.csv", _logged(synthetic_record(run(truth), truth, BASE_ARM_RECORDING, seed=seed)))
     q = {k: BASE_ARM_RECORDING[k]["resolution"] / np.sqrt(12.0) for k in ("r", "theta", "phi")}
     spec = folder / "spec.toml"
     from ..fileio import atomic_write_text
@@ -139,3 +144,47 @@ def base_arm_experiment(folder, seed: int = 7, t_end: float = 10.0) -> Path:
                                                  phi=f"{q['phi']:.6g}",
                                                  strain=f"{BASE_ARM_RECORDING['strain_V']['noise'] * 1e6:g}"))
     return spec
+
+
+#: The ring-down of :func:`base_arm_ringdown`: the extension r the arm is held at (m, within arm.L2 = 2 m) and
+#: the record's length (s).
+BASE_ARM_RINGDOWN = {"r": 1.8, "t_end": 3.0}
+
+
+def base_arm_ringdown(folder, seed: int = 8, r: float = BASE_ARM_RINGDOWN["r"],
+                      t_end: float = BASE_ARM_RINGDOWN["t_end"]) -> Path:
+    """A ring-down of the arm of :func:`base_arm_experiment`, written as ``folder/ringdown.csv``.
+
+    The same arm (:data:`BASE_ARM_TRUTH`, n = 4 modes) held still by its servo at an extension within arm.L2
+    (θ = φ = 0, the references at the initial pose, so the servo applies no effort and the leadscrews hold the
+    rigid axes) and its beam let go at t = 0 from straight under gravity (a run's start: the modal coordinates
+    zero): a free vibration about the static sag, in the plane of θ, at the extension the model describes (the
+    base move's record, ``move.csv``, spends its ring-down beyond L2: errata C7).  Recorded as ``move.csv`` is
+    (:data:`BASE_ARM_RECORDING`: the same columns, units and noise; r in mm, the gauge in microstrain).
+
+    Parameters
+    ----------
+    folder : path
+        Folder to write ``ringdown.csv`` into (created if missing).
+    seed : int
+        Seed of the measurement noise (``move.csv``'s is 7: independent noise).
+    r : float
+        Extension the arm is held at, m (0 < r <= arm.L2).
+    t_end : float
+        Length of the record, s (sampled at 1 kHz).
+
+    Returns
+    -------
+    Path
+        The path of ``ringdown.csv``.
+    """
+    from ..runner import run
+    from ..scenarios import load_scenario
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    held = [f"initial.r={float(r)!r}", f"reference.r={float(r)!r}", "reference.theta=0.0", "reference.phi=0.0"]
+    truth = load_scenario("base", ["modes.n=4", f"solver.t_end={float(t_end)!r}", "solver.output_step=0.001"] + held
+                          + [f"{k}={v!r}" for k, v in BASE_ARM_TRUTH.items()])
+    return write_csv(folder / "ringdown.csv",
+                     _logged(synthetic_record(run(truth), truth, BASE_ARM_RECORDING, seed=seed)))
