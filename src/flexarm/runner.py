@@ -10,13 +10,14 @@ This is the whole of ``flexarm run`` without the command line::
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Mapping
+from typing import TYPE_CHECKING, Mapping, cast
 
 import numpy as np
 
 from .plants import build_plant, plant_class, require_config
 from .results import SimulationResult
 from .simulator import ClosedLoop, simulate
+from .errors import ParameterError
 from .labels import turns_text
 from .run_warnings import RunWarning
 from .validity.sampling import sampling_warnings
@@ -27,10 +28,10 @@ from .parameters import RunConfig
 
 if TYPE_CHECKING:
     from .controllers.base import Controller
-    from .plant_protocol import Plant
+    from .plant_protocol import ArmPlant, Plant
 
 __all__ = ["run", "run_with_progress", "prepare_run", "check_inputs", "build_plant", "build_controller",
-           "initial_state", "stop_criteria", "check_inputs_reads", "config_warnings", "angle_warnings",
+           "initial_state", "initial_controller_state", "stop_criteria", "check_inputs_reads", "config_warnings", "angle_warnings",
            "turn_warnings"]
 
 
@@ -93,6 +94,71 @@ def initial_state(config: RunConfig, plant: Plant) -> tuple[np.ndarray, np.ndarr
     return plant.initial_state(config)
 
 
+def initial_controller_state(config: RunConfig, plant: Plant, controller: Controller, q0, qd0) -> np.ndarray:
+    """The controller's state z(0) of a run of ``config`` started at (``q0``, ``qd0``) (``controller.initial_state``).
+
+    ``"zero"``: the controller's own start (:meth:`flexarm.controllers.Controller.initial_state`; the report's
+    servo: integrators at zero). ``"hold"``: the state that makes the controller's output at t = 0 the static
+    holding effort of the initial pose: the plant's drives answer what holds each axis against gravity, elastic
+    and force-element loads at (q0, q̇0) (:func:`flexarm.linear.operating_point.holding_input`; zero for a
+    leadscrew), the controller which of its states gives that input
+    (:meth:`flexarm.controllers.Controller.holding_state`), as the design's operating points do.
+
+    Parameters
+    ----------
+    config : RunConfig
+        The run's configuration (``config.controller.initial_state``).
+    plant : Plant
+        Its plant.
+    controller : Controller
+        Its controller.
+    q0, qd0 : numpy.ndarray, shape (dof,)
+        The initial coordinates (m, rad) and rates (m/s, rad/s), :func:`initial_state`.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_states,)
+        z(0), in the controller's ``state_units``.
+
+    Raises
+    ------
+    ParameterError
+        ``"hold"`` where the plant states no holding effort or no state of the controller gives it (a
+        controller without integrators, a sampled controller's held inputs).
+    """
+    z_own = np.asarray(controller.initial_state(), dtype=float)
+    if config.controller.initial_state != "hold":
+        return z_own
+    from .linear.operating_point import holding_input
+
+    q0, qd0 = np.asarray(q0, dtype=float), np.asarray(qd0, dtype=float)
+    said = "controller.initial_state = 'hold'"
+    if not plant.checks_telescoping_geometry:  # (the protocol's capability: only an arm's drives state a holding input)
+        raise ParameterError(f"{said}: the {plant.kind} plant states no static holding effort of its initial pose "
+                             "(only the arm's drives do); use 'zero'")
+    try:
+        with np.errstate(all="ignore"):
+            u_hold = np.asarray(holding_input(cast("ArmPlant", plant), q0, qd0), dtype=np.float64)
+            z = np.asarray(controller.holding_state(q0, qd0, u_hold), dtype=np.float64)
+            u0 = np.asarray(controller.output(0.0, q0, qd0, z), dtype=np.float64)
+            u_own = np.asarray(controller.output(0.0, q0, qd0, z_own), dtype=np.float64)
+    except (OverflowError, ZeroDivisionError, ValueError, np.linalg.LinAlgError) as exc:
+        raise ParameterError(f"{said}: the initial pose has no static holding effort the controller can give "
+                             f"({exc}); use 'zero'") from None
+    if u_hold.shape != u0.shape or not (np.isfinite(u_hold).all() and np.isfinite(z).all()):
+        raise ParameterError(f"{said}: the plant states no finite static holding effort of its initial pose "
+                             f"(a pose with no static equilibrium, or a plant without drives); use 'zero'")
+    # the controller's output is linear in the state it solved for: exact to the rounding of its terms
+    scale = max(1.0, float(np.max(np.abs(u_hold), initial=0.0)), float(np.max(np.abs(u_own), initial=0.0)))
+    if not np.all(np.abs(u0 - u_hold) <= 1e-9 * scale):
+        worst = int(np.argmax(np.abs(u0 - u_hold)))
+        raise ParameterError(f"{said}: no state of the {type(controller).__name__} gives the holding effort of the "
+                             f"initial pose (input {worst}: {u_hold[worst]:.6g} N or N·m needed, {u0[worst]:.6g} "
+                             "given at t = 0; a controller without integrators or a sampled one's held inputs); "
+                             "use 'zero'")
+    return z
+
+
 def run(config: RunConfig, controller: Controller | None = None, progress=None) -> SimulationResult:
     """Simulate ``config`` (with the report's servo unless ``controller`` is given).
 
@@ -134,6 +200,7 @@ def run(config: RunConfig, controller: Controller | None = None, progress=None) 
     plant = build_plant(config)
     controller = controller if controller is not None else build_controller(config, plant)
     q0, qd0 = initial_state(config, plant)
+    z0 = initial_controller_state(config, plant, controller, q0, qd0)
     s = config.solver
     labels = list(plant.coordinate_labels)
     from .compiled.method_choice import AUTO_METHOD, MethodChoice  # (here: the package is loaded by runs only)
@@ -165,14 +232,14 @@ def run(config: RunConfig, controller: Controller | None = None, progress=None) 
         from . import compiled
 
         # reason=None: run_path has just asked the kernel's checks (not asked again in the loop's set-up)
-        result = compiled.simulate(plant, controller, q0, qd0, reason=None, **kwargs)
+        result = compiled.simulate(plant, controller, q0, qd0, reason=None, z0=z0, **kwargs)
         return _finish(result, plant, controller, config, evaluated_events=False)
     closed_loop = None
     if backend == "compiled-rhs":
         from .compiled import CompiledLoop
 
         closed_loop = CompiledLoop(plant, controller, purpose="rhs")
-    result = simulate(plant, controller, q0, qd0, closed_loop=closed_loop, **kwargs)
+    result = simulate(plant, controller, q0, qd0, closed_loop=closed_loop, z0=z0, **kwargs)
     result.solver_stats["backend"] = "compiled-rhs" if closed_loop is not None else "reference"
     if closed_loop is not None:
         result.solver_stats["compile_or_load_s"] = closed_loop.load_time_s

@@ -18,6 +18,10 @@ CONTROLLER_TYPES: list[str] = ["servo", "servo+strain", "lqr", "lqg", "open-loop
 #: was accepted and never ended (before 2026-12-23).
 MIN_SAMPLE_TIME = 1e-5
 
+#: What ``controller.initial_state`` accepts: ``"zero"`` (the report's start) and ``"hold"``
+#: (:func:`flexarm.runner.initial_controller_state`).
+INITIAL_STATES = ("zero", "hold")
+
 _CONTROLLER_SPECS: dict[str, _Spec] = {
     "type": _Spec("str", "", "the controller: 'servo' (the report's), 'servo+strain' (plus strain-rate feedback), "
                   "'lqr' (full state), 'lqg' (Kalman filter on encoders and strain gauges), 'open-loop' (no feedback: the "
@@ -28,6 +32,10 @@ _CONTROLLER_SPECS: dict[str, _Spec] = {
                               "sample instants)", label="controller sample time"),
     "delay": _Spec("int", "", "computation delay of a sampled controller, samples (0 or 1)", lo=0, hi=1),
     "seed": _Spec("int", "", "seed of the measurement noise of a sampled controller", lo=0),
+    "initial_state": _Spec("choice", "", "the controller's state at t = 0: 'zero' (the report's: the integrators "
+                           "start at zero) or 'hold' (they start where the controller's output is the static holding "
+                           "effort of the initial pose: the arm starts held)",
+                           choices=INITIAL_STATES),
 }
 
 
@@ -47,12 +55,20 @@ class ControllerSettings:
         0 (default) or 1: one sample of computation delay (sampled only).
     seed : int
         Seed of the seeded measurement noise (``[sensors]``), >= 0. Default 0.
+    initial_state : {"zero", "hold"}
+        The controller's state z(0). ``"zero"`` (default, the report's): the controller's own start (the servo's
+        integrators at zero; an LQR's as ``lqr.proportional_on`` says), so an arm started at rest at its goal is
+        not held (its proportional terms act at t = 0). ``"hold"``: the state at which the controller's output at
+        t = 0 is the static holding effort of the initial pose (gravity on beam and payload, from the plant's
+        drives; :func:`flexarm.runner.initial_controller_state`), e.g. for a ring-down from a held pose; refused
+        where the controller has no state that gives it (no integrators, a sampled controller's held inputs).
     """
 
     type: str = "servo"
     sample_time: float | None = None
     delay: int = 0
     seed: int = 0
+    initial_state: str = "zero"
 
     def __post_init__(self) -> None:
         _normalise_fields(self, _CONTROLLER_SPECS, "controller", skip_none=("sample_time",))

@@ -48,8 +48,8 @@ from ..parameters.solver import AUTO_METHOD, MAX_FORCED_STEPS, RADAU
 from ..parameters.sensors import SensorSettings
 from ..run_warnings import RunWarning
 from ..parameters.unread import unread_settings_warnings
-from ..runner import (angle_warnings, build_controller, build_plant, check_inputs, config_warnings, initial_state,
-                      turn_warnings)
+from ..runner import (angle_warnings, build_controller, build_plant, check_inputs, config_warnings,
+                      initial_controller_state, initial_state, turn_warnings)
 from ..scenarios import load_scenario
 from ..simulator import ClosedLoop, _build_result, run_events
 from ..tip import add_tip_columns
@@ -299,7 +299,15 @@ class SimulatedArm:
         self._r_range = config.reference_r_range()
         self._angle_slots = tuple(k for k, name in self._reference_slots if name != "ref_r")
         q0, qd0 = initial_state(config, plant)
-        self._x_config = np.concatenate([q0, qd0, controller.initial_state()])
+        if held is None:  # the configured controller as a run has it: its start as the run's
+            z0 = initial_controller_state(config, plant, controller, q0, qd0)
+        elif internal and config.controller.initial_state == "hold":  # (solved over the held inputs otherwise;
+            # without a controller inside, the caller's efforts: [controller] is unread and warned of as such)
+            raise ParameterError(f"controller.initial_state = 'hold' with inputs = {inputs!r}: a stepped arm starts "
+                                 "held only with its own controller (inputs = 'none'); use 'zero' or inputs = 'none'")
+        else:
+            z0 = controller.initial_state()
+        self._x_config = np.concatenate([q0, qd0, z0])
         if reference:  # the held reference starts at the configured one
             ref = np.asarray(self.config_reference(), dtype=float)
             self._x_config[self.held_indices[:3]] = ref

@@ -376,7 +376,7 @@ def describe(config, with_controller: bool = False) -> FmuModel:
                     "(servo, servo+strain, lqr, lqg)")
         controller = _controller_tables(lin, plant)
         nz, nw, nch = controller["nz"], len(controller["w_in"]), controller["nch"]
-        z0 = list(ctl.initial_state())
+        z0 = list(up.initial_controller_state(config, plant, ctl, q0, qd0))
         x0 += z0
         state_names += controller["state_names"]
         state_units += [u or "" for u in controller["state_units"]]

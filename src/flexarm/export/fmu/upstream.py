@@ -35,14 +35,15 @@ from ...parameters import PARAMETER_BOUNDS, PARAMETER_DOCS  # noqa: F401
 from ...plant import SINGULAR_PIVOT_RATIO  # noqa: F401
 from ...plants import require_config  # noqa: F401  (export_fmu's config is a RunConfig)
 from ...references.profiles import _derivative as reference_derivative  # noqa: F401  (PPolyReference's)
-from ...runner import build_controller, build_plant, initial_state  # noqa: F401
+from ...runner import build_controller, build_plant, initial_controller_state, initial_state  # noqa: F401
 from ...sensors import RootStrainGauges  # noqa: F401  (the strain outputs)
 from ...integration import MAX_FORCED_STEPS, STABILITY_LIMITS, fastest_rate_of  # noqa: F401  (the stiffness rule)
 from ...simulator import ClosedLoop  # noqa: F401  (the closed loop whose eigenvalues the rule reads)
 
 __all__ = ["ClosedLoop", "MAX_FORCED_STEPS", "STABILITY_LIMITS", "fastest_rate_of", "build_controller", "build_plant",
            "column_description", "CROSSING_XTOL", "dop853", "flexarm_version",
-           "initial_state", "kernel_drive_kinds", "kernel_element", "kernel_linear_form", "KERNEL_MOTIONS",
+           "initial_controller_state", "initial_state", "kernel_drive_kinds", "kernel_element", "kernel_linear_form",
+           "KERNEL_MOTIONS",
            "kernel_plant_tables", "kernel_sensor_packers", "KERNEL_TEMPLATE", "KernelUnsupported", "layout",
            "nonzero_entries", "PARAMETER_BOUNDS", "PARAMETER_DOCS", "ParameterError", "range_text", "parse_block",
            "recording_event",
