@@ -49,6 +49,7 @@ VOLATILE = {("solver", "wall_time_s"), ("solver", "compile_or_load_s"), ("solver
 #: absent on the other is reported as added, and is no difference (present on both, its values are compared)
 KNOWN_ADDITIONS = {
     ("warning_kinds",): "each warning's kind beside its sentence (flexarm.run_warnings)",
+    ("config", "controller", "initial_state"): "the controller's start, 'zero' (the report's) unless given",
 }
 
 FINGERPRINT_SCRIPT = """
