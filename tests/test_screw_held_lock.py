@@ -231,6 +231,8 @@ def test_a_stepped_configured_run_stops_at_the_row_of_zeros_as_the_whole_run(bac
     locks = [e for e in arm.records if e["kind"] == "screw_locks"]
     assert len(locks) == 1 and locks[0]["time"] == ROW
     assert arm.x[1] == pytest.approx(whole.to_dataframe()["theta"].iloc[-1], abs=THETA_TOL)
+    if backend == "compiled":  # past the last held zero, a step resumes the kernel (one call) as without any
+        assert arm.run.fast and arm.run.resumable
 
 
 def test_only_the_listings_leadscrew_can_stop_held():

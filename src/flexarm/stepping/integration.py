@@ -445,8 +445,10 @@ def stepped_compiled():
                 self._init_stepping(held, holds_inputs)
                 self.t_stop = np.inf  # no progress chunks: the kernel runs to each segment's end
                 self.resume = Resume(loop)
+                # (a continuous controller's held zeros: the segments take them (segment_bound) and the kernel is
+                # resumed only once the last has passed, _after_segment's resumable)
                 self.fast = self.sample_time is None and all(self.z_free) and not any(
-                    type(ev).after_jump is not StateEvent.after_jump for ev in self.event_list) and not self.held_zeros
+                    type(ev).after_jump is not StateEvent.after_jump for ev in self.event_list)
                 self.resumable = False  # the kernel's arrays hold the end of the last segment, at self.t
                 self._n_events = len(self.event_list)
                 #: The witnesses' signs at the first segment's start, by (q, q̇) there (the arm's, kept across its
@@ -478,7 +480,8 @@ def stepped_compiled():
                 first segment (the same first step, counters and signs), so the first step takes the kernel steps
                 the full driver would take (tests/test_stepping.py compares them bit for bit)."""
                 loop = self.loop
-                if not (self.fast and self.status == "completed" and not loop._mode_axes and not loop._modal_events):
+                if not (self.fast and self.status == "completed" and not loop._mode_axes and not loop._modal_events
+                        and self.j_held >= len(self.held_zeros)):  # (a held zero ahead: the segments take it)
                     return
                 self.start_signs = start_signs
                 key = self.x[: 2 * self.dof].tobytes()
