@@ -1003,6 +1003,28 @@ def test_each_parse_starts_with_no_option_given():
     assert parser.parse_args(["modes", "--n", "3"]).n == 3 and parser.parse_args(["modes"]).n != 3
 
 
+def test_a_command_run_again_meets_none_of_the_last_run(monkeypatch):
+    """The parser is built once per command and reused: a command that changes its list options in place (an
+    option not given: its default) leaves the next command line's as given, and the command that runs is its
+    module's as it runs (a replaced ``execute``)."""
+    assert _parser(["sweep", "a.toml"]) is _parser(["sweep", "b.toml", "--grid", "arm.EI=1,2"])
+
+    def execute(args):
+        seen.append((list(args.grid), list(args.overrides)))
+        args.grid.append("arm.mp=9")  # in place: the option's default when it is not given
+        args.overrides.append("g=9")
+        return 0
+
+    seen = []
+    monkeypatch.setattr(sweep, "execute", execute)
+    assert main(["sweep", "base"]) == 0
+    assert main(["sweep", "base", "--set", "g=0"]) == 0
+    assert main(["sweep", "base"]) == 0
+    assert seen == [([], []), ([], ["g=0"]), ([], [])]
+    monkeypatch.setattr(sweep, "execute", lambda args: 7)
+    assert main(["sweep", "base"]) == 7
+
+
 def _parse(argv):
     """The namespace of ``flexarm ARGV`` (its parser, nothing run)."""
     return _parser(argv).parse_args(argv)

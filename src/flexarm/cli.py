@@ -17,6 +17,7 @@ failed or a comparison or sweep had runs that did not complete (outputs kept), o
 from __future__ import annotations
 
 import argparse
+import copy
 import errno
 import os
 import re
@@ -93,7 +94,9 @@ class _Parser(argparse.ArgumentParser):
     def parse_known_args(self, args=None, namespace=None):
         """argparse's :meth:`~argparse.ArgumentParser.parse_known_args`, each parse starting with none of its
         options given: what :class:`_GivenOnce` kept is removed from the namespace (a namespace given again is
-        a new parse; a subcommand's parse, argparse's own namespace, is copied into the command's without it).
+        a new parse; a subcommand's parse, argparse's own namespace, is copied into the command's without it),
+        and an option's list (dict, set) default is a copy of it, so that a parse whose command changes it in
+        place does not change the next parse's (the parser is built once: :func:`_parser`).
 
         Parameters
         ----------
@@ -109,26 +112,51 @@ class _Parser(argparse.ArgumentParser):
         """
         namespace = argparse.Namespace() if namespace is None else namespace
         vars(namespace).pop(_GIVEN, None)
+        for action in self._actions:  # a list default of this parse its own (the parser is reused: _parser)
+            if (isinstance(action.default, (list, dict, set)) and action.dest is not argparse.SUPPRESS
+                    and action.dest not in vars(namespace)):
+                setattr(namespace, action.dest, copy.copy(action.default))
         try:
             return super().parse_known_args(args, namespace)
         finally:
             vars(namespace).pop(_GIVEN, None)
 
 
+#: The parsers :func:`_parser` built, by what each depends on: the command modules and which of them the command
+#: line named (None: all).  At most a few dozen (one per command, the bare ``flexarm``, all).
+_PARSERS: dict = {}
+
+
 def _parser(argv=None) -> argparse.ArgumentParser:
     """The ``flexarm`` argument parser. With ``argv``, only the options of the command it names are built:
     a command's defaults may come from the module that does its work (``analyze tradeoff`` from
-    :mod:`flexarm.analysis.tradeoff`), and building every command's options would import them all."""
-    from .commands import GROUP_HELP, GROUP_METAVAR, command_modules
+    :mod:`flexarm.analysis.tradeoff`), and building every command's options would import them all.
 
+    Built once per process and command (~3 ms and ~75 gettext look-ups each, paid by every :func:`main` of a
+    Python user or a test): a parse changes nothing of the parser (:meth:`_Parser.parse_known_args`), and what
+    runs the command is looked up in its module as it runs (:func:`main`), not when the parser was built."""
+    from .commands import command_modules
+
+    mods = tuple(command_modules())
     words = None if argv is None else [a for a in argv if not a.startswith("-")]
+    named = None if words is None else tuple(_named(words, getattr(mod, "GROUP", None), mod) for mod in mods)
+    parser = _PARSERS.get((mods, named))
+    if parser is None:
+        parser = _PARSERS[mods, named] = _built_parser(mods, named)
+    return parser
+
+
+def _built_parser(mods, named) -> argparse.ArgumentParser:
+    """A new ``flexarm`` argument parser of the command modules ``mods``, with the options of those ``named``
+    marks (a bool each; None: all of them)."""
+    from .commands import GROUP_HELP, GROUP_METAVAR
 
     ap = _Parser(prog="flexarm", description="Simulate the report's flexible robot arm and servo.",
                  epilog=plain_text(__doc__.split("\n", 2)[2]), formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--version", action="store_true", help="print the version and exit")
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")
     groups = {}
-    for mod in command_modules():
+    for index, mod in enumerate(mods):
         group = getattr(mod, "GROUP", None)
         parent = sub
         if group:
@@ -146,10 +174,10 @@ def _parser(argv=None) -> argparse.ArgumentParser:
         # ".digit") is a negative number, the rule of CPython's argparse from 3.12.7/3.13.1 (before, only "-5"
         # or "-.5" was: "-1,2" ended as "expected one argument"). No flexarm option looks like a negative number.
         p._negative_number_matcher = NEGATIVE_NUMBER
-        if words is None or _named(words, group, mod):
+        if named is None or named[index]:
             mod.add_arguments(p)
             _read_floats_as_typed(p)
-        p.set_defaults(_execute=mod.execute, _module=mod)
+        p.set_defaults(_module=mod)  # (its execute is looked up as it runs: main)
     return ap
 
 
@@ -310,7 +338,8 @@ def main(argv=None, program: bool = False) -> int:
             print(f"flexarm {__version__}")
             sys.stdout.flush()
             return EXIT_OK
-        execute = getattr(args, "_execute", None)
+        mod = getattr(args, "_module", None)
+        execute = None if mod is None else mod.execute
         if execute is None and getattr(args, "command", None):  # a group (analyze, export) without its subcommand
             raise ParameterError(_subcommand_missing(parser, args.command))
         if execute is None:
