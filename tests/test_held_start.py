@@ -112,3 +112,48 @@ def test_stepped_arm_starts_held_with_its_own_controller():
     assert abs(observation.inputs[1]) > 1.0
     with pytest.raises(ParameterError, match=r"controller\.initial_state = 'hold' with inputs = 'reference'"):
         SimulatedArm(cfg, inputs="reference")
+
+
+def test_lqg_hold_is_an_equilibrium_of_the_loop_and_the_filter():
+    """The LQG (joint encoders and root strains, a Kalman filter) held at its goal as above: the controller's
+    whole state (estimate and integrators) stands still at t = 0, the arm stays for 1 s, and the held state is
+    the one a run started the LQG's own way ends in when it has settled (the filter's steady estimate under the
+    holding torque, independent of how it is computed)."""
+    overrides = AT_GOAL + FREE_THETA + ["controller.type=lqg"]
+    held = flexarm.load_scenario("base", overrides + _static_deflection(overrides) + ["controller.initial_state=hold"])
+    plant = build_plant(held)
+    controller = build_controller(held, plant)
+    q0, qd0 = initial_state(held, plant)
+    z = initial_controller_state(held, plant, controller, q0, qd0)
+    # ż is linear in z: zero to the rounding of terms of order max|z| ~ 0.3 times gains up to ~1e3
+    assert np.max(np.abs(controller.state_derivative(0.0, q0, qd0, z))) < 1e-9
+    result = run(held)
+    assert result.status == "completed"
+    for label in plant.coordinate_labels:
+        assert np.max(np.abs(result[f"{label}_dot"])) < 1e-6, label
+    assert abs(result["T_c_theta"][0]) > 1.0
+    # the LQG's own start (estimate at the encoders, beam undeflected) settles to the held state within 10 s, to
+    # the solver's tolerance (its slowest decay ~3 rad/s: observed 1e-5 off after 3 s, 1e-12 after 10 s)
+    settled = run(flexarm.load_scenario("base", overrides + _static_deflection(overrides) + ["solver.t_end=10"]))
+    assert settled.status == "completed"
+    z_end = np.array([settled[name][-1] for name in controller.state_names])
+    np.testing.assert_allclose(z_end, z, rtol=0, atol=1e-8 * max(1.0, float(np.max(np.abs(z)))))
+    # the held state is not the zero start's: the held θ needs the integrators' torque and a biased estimate
+    assert np.max(np.abs(z - controller.initial_state())) > 1e-3
+
+
+def test_hold_refused_where_no_state_is_an_equilibrium():
+    """Leaky integrators (ż = −z/τ + ref − y): at rest at the goal they stand still only at z = 0, which gives
+    no torque against gravity, so no state both holds θ and is an equilibrium: refused by name, not started
+    off-equilibrium."""
+    from flexarm.design.implementation import rebuild
+
+    cfg = flexarm.load_scenario("base", AT_GOAL + FREE_THETA + ["controller.type=lqr",
+                                                                "controller.initial_state=hold"])
+    plant = build_plant(cfg)
+    lqr = build_controller(cfg, plant)
+    nb = lqr.n_block_states
+    assert not lqr.A.any()  # the LQR's block: integrators alone, which 'hold' leaves as the output gives them
+    leaky = rebuild(lqr, A=-np.eye(nb) / 10.0)
+    with pytest.raises(ParameterError, match=r"controller\.initial_state = 'hold': no state of the controller"):
+        run(cfg, controller=leaky)

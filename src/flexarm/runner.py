@@ -142,6 +142,8 @@ def initial_controller_state(config: RunConfig, plant: Plant, controller: Contro
             z = np.asarray(controller.holding_state(q0, qd0, u_hold), dtype=np.float64)
             u0 = np.asarray(controller.output(0.0, q0, qd0, z), dtype=np.float64)
             u_own = np.asarray(controller.output(0.0, q0, qd0, z_own), dtype=np.float64)
+    except ParameterError as exc:  # (the controller's own: no state of it holds the pose at rest)
+        raise ParameterError(f"{said}: {exc}; use 'zero'") from None
     except (OverflowError, ZeroDivisionError, ValueError, np.linalg.LinAlgError) as exc:
         raise ParameterError(f"{said}: the initial pose has no static holding effort the controller can give "
                              f"({exc}); use 'zero'") from None

@@ -346,15 +346,64 @@ class LinearController(Controller):
         return sorted(starts)
 
     def holding_state(self, q, qd, u_hold):
-        """The block states x_c that make C x_c + D w = ``u_hold`` (N, N·m) at (q, q̇) with the reference at
-        rest at its goal (least squares where C has fewer independent columns than inputs); a sampled
-        controller's held inputs stay zero (nothing held yet)."""
+        """The block states x_c at which the controller holds (q, q̇): output C x_c + D w = ``u_hold``
+        (N, N·m) and, with the reference at rest at its goal, an equilibrium of its own dynamics.
+
+        Continuous: A x_c + B w = 0; sampled: x_c = A x_c + B w (its held inputs stay zero, nothing held yet).
+        The rows of the dynamics that no state enters (an integrator's ż = ref − y) cannot be zeroed by x_c:
+        they are zero at the goal and are left to the pose.  The others and the output are solved together:
+        x_c = x_u + N y with x_u the minimum-norm solution of the output rows and N their null space, y
+        from the state-dependent dynamics rows.  An LQG's estimate x̂ so becomes the filter's steady estimate
+        of the pose, (A − L C_y) x̂ + B u_hold + L δy = 0, and its integrators what then gives ``u_hold``.  Least
+        squares is the fallback where C has fewer independent columns than inputs (the output's rows) or N
+        leaves too few directions for the dynamics; a dynamics residual left that way is refused.  A subclass that
+        computes ż otherwise (not A, B) gets the output rows alone.
+
+        Parameters
+        ----------
+        q, qd : numpy.ndarray, shape (dof,)
+            The plant's coordinates (m, rad) and rates (m/s, rad/s).
+        u_hold : numpy.ndarray, shape (n_inputs,)
+            The holding input (N, N·m).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_states,)
+            The controller state, in ``state_units``.
+
+        Raises
+        ------
+        ParameterError
+            Where no state that gives ``u_hold`` zeroes the state-dependent rates of the controller's dynamics.
+        """
         z = np.zeros(self.n_states)
         nb = self.n_block_states
-        if nb:
-            t_end = 1e9  # the reference at rest at its goal
-            w = self.block_inputs(self.signals(t_end, np.asarray(q, dtype=float), np.asarray(qd, dtype=float)))
-            z[:nb] = np.linalg.lstsq(self.C[:, :nb], np.asarray(u_hold, dtype=float) - self.D @ w, rcond=None)[0]
+        if not nb:
+            return z
+        t_end = 1e9  # the reference at rest at its goal
+        w = self.block_inputs(self.signals(t_end, np.asarray(q, dtype=float), np.asarray(qd, dtype=float)))
+        C = self.C[:, :nb]
+        x_c = np.linalg.lstsq(C, np.asarray(u_hold, dtype=float) - self.D @ w, rcond=None)[0]
+        M = self.A if self.sample_time is None else self.A - np.eye(nb)  # the equilibrium's dynamics: M x_c + B w
+        rows = np.flatnonzero(np.any(M != 0.0, axis=1)) if self._keeps_dynamics_of(LinearController) else []
+        if len(rows):  # (none for a block of integrators alone: x_c as the output rows give it, unchanged)
+            _, sv, Vt = np.linalg.svd(C)
+            rank = int(np.sum(sv > max(C.shape) * np.finfo(float).eps * (sv[0] if sv.size else 0.0)))
+            N = Vt[rank:].T  # the null space of the output rows
+            Mr, b = M[rows], self.B[rows] @ w
+            if N.shape[1]:
+                x_c = x_c + N @ np.linalg.lstsq(Mr @ N, -(Mr @ x_c + b), rcond=None)[0]
+            residual = Mr @ x_c + b
+            scale = max(1.0, float(np.max(np.abs(Mr), initial=0.0) * np.max(np.abs(x_c), initial=0.0)),
+                        float(np.max(np.abs(b), initial=0.0)))
+            if not np.all(np.abs(residual) <= 1e-9 * scale):
+                k = int(np.argmax(np.abs(residual)))
+                raise ParameterError(
+                    f"no state of the controller {self.name!r} that gives the holding input is an equilibrium of "
+                    f"its dynamics (state {self.state_names[int(rows[k])]}: "
+                    f"{residual[k]:.3g} {self.state_units[int(rows[k])]}"
+                    f"{'/s' if self.sample_time is None else ' per sample'} left)")
+        z[:nb] = x_c
         return z
 
     def output(self, t, q, qd, z):
