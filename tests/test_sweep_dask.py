@@ -333,3 +333,31 @@ def test_tune_on_the_callers_engine_probes_once_for_every_generation_and_gives_t
     # the keyword path (one generation): the engine made from the address and checked once, the same code
     keyword = tune(problem, tmp_path / "keyword", budget=5, scheduler=counting_proxy["address"])
     assert keyword.evaluations == 5 and _probes(counting_proxy) == 2, counting_proxy["connections"]
+
+
+def test_the_log_filter_drops_only_distributeds_interrupted_sync_noise():
+    """A Ctrl-C before distributed's sync() has its future: its cancel callback's NameError (distributed/utils.py),
+    logged by tornado with a traceback beside the one-line interrupt message, is dropped; anything else passes."""
+    import logging
+
+    from flexarm.sweep.dask_engine import _interrupted_sync_noise
+
+    def record_of(source: str, filename: str, name: str) -> logging.LogRecord:
+        space: dict = {}
+        exec(compile(source, filename, "exec"), space)
+        try:
+            space[name]()
+        except Exception:
+            import sys
+
+            info = sys.exc_info()
+        return logging.LogRecord("tornado.application", logging.ERROR, filename, 1, "Exception in callback", (),
+                                 info)
+
+    unbound = "def cancel():\n    if future is not None:\n        pass\n    future = 1\n"
+    assert not _interrupted_sync_noise(record_of(unbound, "/x/site-packages/distributed/utils.py", "cancel"))
+    assert _interrupted_sync_noise(record_of(unbound, "/x/site-packages/mine/utils.py", "cancel"))  # not distributed's
+    assert _interrupted_sync_noise(record_of(unbound.replace("cancel", "other"), "/x/distributed/utils.py", "other"))
+    other = "def cancel():\n    raise ValueError('a real error')\n"
+    assert _interrupted_sync_noise(record_of(other, "/x/distributed/utils.py", "cancel"))
+    assert _interrupted_sync_noise(logging.LogRecord("tornado.application", logging.ERROR, "f", 1, "no exc", (), None))

@@ -317,6 +317,22 @@ def _answers_http(sock, timeout: float) -> bool:
     return reply == b"HTTP/"
 
 
+def _interrupted_sync_noise(record: logging.LogRecord) -> bool:
+    """False for the one log record distributed's ``sync`` leaves on a Ctrl-C that arrives before its
+    coroutine's future exists: its ``cancel`` callback then reads the unbound ``future`` (a ``NameError`` in
+    distributed/utils.py, logged by tornado with a traceback beside the command's one-line interrupt message).
+    Every other record passes (a filter of the ``tornado.application`` logger, added when a Dask sweep starts)."""
+    exc = record.exc_info[1] if record.exc_info else None
+    if not isinstance(exc, NameError):
+        return True
+    tb = exc.__traceback__
+    while tb is not None and tb.tb_next is not None:
+        tb = tb.tb_next
+    code = tb.tb_frame.f_code if tb is not None else None
+    return not (code is not None and code.co_name == "cancel"
+                and code.co_filename.replace("\\", "/").endswith("distributed/utils.py"))
+
+
 class DaskEngine(Engine):
     """Runs batches as Dask tasks (see the module docstring).
 
@@ -454,6 +470,9 @@ class DaskEngine(Engine):
         for name in ("distributed", "distributed.worker", "distributed.nanny", "distributed.scheduler",
                      "distributed.core", "distributed.comm"):
             logging.getLogger(name).setLevel(logging.ERROR)
+        tornado_log = logging.getLogger("tornado.application")
+        if _interrupted_sync_noise not in tornado_log.filters:
+            tornado_log.addFilter(_interrupted_sync_noise)
         reps = representative_configs(configs)
         if self.address is None:
             import dask.config
