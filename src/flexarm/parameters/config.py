@@ -321,6 +321,12 @@ class RunConfig:
         r_min = self.solver.r_min
         return (default_r_min(self.arm) if r_min is None else float(r_min), float(self.arm.L2))
 
+    def _r_min_text(self) -> str:
+        """``solver.r_min = 0.131529 m ('auto': 10·sqrt(arm.A2))``: the lower end of :meth:`reference_r_range`
+        as the messages of an r outside it name it."""
+        auto = " ('auto': 10·sqrt(arm.A2))" if self.solver.r_min is None else ""
+        return f"solver.r_min = {self.reference_r_range()[0]:.6g} m{auto}"
+
     def reference_r_note(self, r: float, name: str = "reference.r") -> str:
         """What a run is told of an r reference outside the range the model can follow (:meth:`reference_r_range`).
 
@@ -345,8 +351,7 @@ class RunConfig:
         if lo < r <= hi:
             return ""
         if r <= lo:
-            auto = " ('auto': 10·sqrt(arm.A2))" if self.solver.r_min is None else ""
-            return (f"{name} = {format_value(r)} m is at or below solver.r_min = {lo:.6g} m{auto}: "
+            return (f"{name} = {format_value(r)} m is at or below {self._r_min_text()}: "
                     "r moves towards it and the run stops where r reaches solver.r_min (below it the protruding "
                     "part of beam 2 is no beam)")
         return (f"{name} = {format_value(r)} m lies beyond arm.L2 = {hi:g} m: r moves towards it and "
@@ -372,9 +377,8 @@ class RunConfig:
         """
         lo, hi = self.reference_r_range()
         if not lo < r <= hi:
-            auto = " ('auto': 10·sqrt(arm.A2))" if self.solver.r_min is None else ""
             raise ParameterError(
-                f"{name} = {format_value(r)} is out of range: must be > solver.r_min = {lo:.6g} m{auto} and <= "
+                f"{name} = {format_value(r)} is out of range: must be > {self._r_min_text()} and <= "
                 f"arm.L2 = {hi:g} m (the r goal, a protruding length of beam 2: a run stops when r reaches "
                 "solver.r_min, and beyond L2 beam 2 would leave beam 1)")
 
@@ -403,9 +407,8 @@ class RunConfig:
         if self.plant_settings.reads_arm:
             lo = self.reference_r_range()[0]
             if not lo < r <= L2:
-                auto = " ('auto': 10·sqrt(arm.A2))" if self.solver.r_min is None else ""
                 raise ParameterError(
-                    f"{name} = {format_value(r)} is out of range: must be > solver.r_min = {lo:.6g} m{auto} and <= "
+                    f"{name} = {format_value(r)} is out of range: must be > {self._r_min_text()} and <= "
                     f"arm.L2 = {L2:g} m, since a run started at or below solver.r_min stops at once ({what})")
         elif not 0 < r <= L2:
             raise ParameterError(f"{name} = {format_value(r)} is out of range: must be > 0 and <= arm.L2 = {L2:g} "
