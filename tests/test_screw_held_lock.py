@@ -388,3 +388,68 @@ def test_the_environments_fast_steps_leave_a_zero_action_only_where_a_screw_may_
         assert {r["axis"] for r in locks} == ({"r", "theta"} if stream == "mixed" else {"theta"})
         slow_steps = 1 + len({r["time"] for r in locks})  # (the first step and those that lock)
         assert 0 < n_fast <= len(actions) - slow_steps and 0 < batched <= len(actions) - slow_steps
+
+
+# ---------------------------------------------------------------- the events see the held-zero lock's jump
+F_B = 1.0  # N·m: θ's breakaway torque (a stick–slip screw, lock_threshold > 0)
+T_FF = 1.5  # N·m: θ's feed-forward torque, above F_b
+K_RATE = 10.0  # N·m/(m/s): r's rate fed back into θ's torque, T_c_theta = T_FF − K ṙ (0.5 N·m at ṙ = 0.1 m/s)
+R_DOT0, F_PUSH, T_ZERO = 0.1, 0.01, 0.01  # m/s, N, s: r starts moving, pushed by F_PUSH until its row of zeros
+
+
+def _cross_fed_run(tmp_path, backend, sample_time=None):
+    """The fast arm, r (the listing's screw) moving at 0.1 m/s under the table's F_c until T_ZERO and 0 from there,
+    θ (a stick–slip screw) at rest with T_c_theta = T_FF − K ṙ: below F_b while r moves, above it once r
+    stops."""
+    from flexarm.design.configured import build_controller
+    from flexarm.design.implementation import rebuild
+    from flexarm.plant import FlexibleArm
+    from flexarm.runner import run
+    from flexarm.sensors import JointEncoders
+
+    table = tmp_path / "efforts.csv"
+    table.write_text(f"t,F_c,T_c_theta,T_c_phi\n0,{F_PUSH},{T_FF},0\n{T_ZERO},0,{T_FF},0\n1,0,{T_FF},0\n")
+    config = apply_overrides(load_scenario("fast"), [
+        "controller.type=open-loop", f"feedforward.table={table}", "feedforward.interpolation=previous",
+        f"axes.theta.lock_threshold={F_B}", f"initial.r_dot={R_DOT0}", "solver.t_end=0.03",
+        "solver.output_step=0.001", f"solver.backend={backend}"])
+    open_loop = build_controller(config, FlexibleArm.from_config(config))
+    inputs = [*open_loop.inputs, ("r_dot", 0.0)]
+    D = np.hstack([open_loop.D, [[0.0], [-K_RATE], [0.0]]])
+    controller = rebuild(open_loop, sensors=[*open_loop.sensors, JointEncoders(("r",), rates=True)], inputs=inputs,
+                         B=np.zeros((0, len(inputs))), D=D, sample_time=sample_time)
+    assert controller.held_zeros([0]) == ([T_ZERO] if sample_time is None else [])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = run(config, controller=controller)
+    assert res.status == "completed" and res.solver_stats["backend"] == backend
+    return config, res
+
+
+@pytest.mark.parametrize("backend", ["compiled", "reference"])
+def test_the_events_see_the_jump_of_a_held_zero_lock(backend, tmp_path):
+    """A continuous controller's held zero (F_c's row of zeros) stops r; θ's torque, which feeds back ṙ, jumps from
+    0.5 to 1.5 N·m there, past θ's breakaway torque 1 N·m: the θ screw breaks away at that instant and θ turns
+    from rest, θ = ½ (T/D)(t − t_b)² with D(r) of eq. 42 at the r the screw holds.  Before the lock went through
+    the events' after_jump, as a sampled controller's update does, θ stayed locked for good under 1.5 N·m.  The
+    same controller sampled at 1 kHz stops r at its update at the row but read ṙ before the stop: it holds
+    0.5 N·m one sample more and θ breaks away at the next update."""
+    T = 1e-3
+    for sample_time, t_b in ((None, T_ZERO), (T, T_ZERO + T)):
+        config, res = _cross_fed_run(tmp_path, backend, sample_time)
+        locks = [(e["kind"], e["axis"], e["time"]) for e in res.events if e["kind"] in ("screw_locks",
+                                                                                        "screw_breakaway")]
+        assert locks == [("screw_locks", "r", T_ZERO), ("screw_breakaway", "theta", pytest.approx(t_b, abs=1e-15))]
+        breakaway = next(e for e in res.events if e["kind"] == "screw_breakaway")
+        assert breakaway["input_force"] == T_FF and breakaway["direction"] == 1.0
+        df = res.to_dataframe()
+        before, after = df.loc[df.index < t_b - 1e-9], df.loc[df.index >= t_b - 1e-9]
+        assert (before["theta"] == 0.0).all() and (before["theta_dot"] == 0.0).all()
+        assert (before["T_c_theta"].abs() < F_B).all() and (after["T_c_theta"] == T_FF).all()
+        stopped = df.loc[df.index >= T_ZERO - 1e-9]
+        assert (stopped["r_dot"] == 0.0).all() and (stopped["r"] == stopped["r"].iloc[0]).all()
+        a = T_FF / _pivot_inertia(config.arm, float(stopped["r"].iloc[0]))
+        s = after.index.to_numpy() - t_b
+        np.testing.assert_allclose(after["theta_dot"], a * s, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(after["theta"], 0.5 * a * s**2, rtol=1e-9, atol=1e-14)
+        assert res.metadata["modes"][-1]["plant"]["theta_drive"] == "turning"

@@ -43,9 +43,11 @@ Rules that keep a hybrid run finite and honest:
   point of the step's dense output where g is on that side (probed at t_a + h/2^j, j = 1…40, and at
   ``REARM_PROBES`` = 16 evenly spaced points): a ball that bounces and lands again within one step is seen.  A sign change caused by a jump itself (a reset,
   a controller update at a sample instant) is not a crossing.
-- Jumps: after a sampled controller's update at t_k, every event's ``after_jump(t_k, x, context)`` may act
-  (return an :class:`EventAction`) where the jump itself invalidated a mode: a held input is constant between
-  the instants, so a witness of it can only change sign by a jump.
+- Jumps: after every jump that holds an input — a sampled controller's update at t_k, a stepped arm's held
+  efforts, a self-locking screw's stop where a held input becomes exactly 0 (a continuous controller's held
+  zero included) — every event's ``after_jump(t_k, x, context)`` may act (return an :class:`EventAction`) where
+  the jump itself invalidated a mode: a held input is constant between the instants, so a witness of it can
+  only change sign by a jump (and the lock's stop changes the rates an input may feed back).
 - Chattering: ``StateEvent.min_interval`` (s, default 0): a crossing of an event less than min_interval
   after its previous handled crossing is not handled (its sign is tracked; the count is in
   ``solver_stats["suppressed_events"]``).
@@ -185,9 +187,10 @@ class StateEvent:
         return None
 
     def after_jump(self, t: float, x: np.ndarray, context: EventContext) -> EventAction | None:
-        """Called after a sampled controller's update at t changed the state x by a jump (which is no crossing):
-        an event whose mode the jump made invalid acts here (e.g. a held input that jumped past a screw's
-        breakaway force).  None: nothing to do."""
+        """Called after a jump of the state to x at t (which is no crossing): a sampled controller's update, a
+        stepped arm's held efforts, or a self-locking screw's stop where a held input becomes 0 (a continuous
+        controller's held zero included); an event whose mode the jump made invalid acts here (e.g. a held input,
+        or the rate feedback of a stopped axis, past a screw's breakaway force).  None: nothing to do."""
         return None
 
     def describe(self) -> dict:

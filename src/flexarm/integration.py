@@ -258,9 +258,10 @@ class HybridIntegration:
         return self.t_end, False
 
     def held_zero(self) -> None:
-        """At a held zero (:attr:`held_zeros`) the integration reached (self.t; a segment ends there): stop the
-        axes that zero locks (:meth:`_stop_held`), the grid sample at the instant showing the stopped state (as a
-        sample instant's shows the update).  Nothing to do elsewhere."""
+        """At a held zero (:attr:`held_zeros`) the integration reached (self.t; a segment ends there): the jump of a
+        held input, as at a sampled controller's update (:meth:`_after_jump`): the axes that zero locks stop
+        (:meth:`_stop_held`), the events act on the stopped state, and the grid sample at the instant shows the
+        state after them (as a sample instant's shows the update).  Nothing to do elsewhere."""
         zeros = self.held_zeros
         if self.j_held >= len(zeros) or self.status != "completed" or self.t < zeros[self.j_held]:
             return
@@ -268,10 +269,10 @@ class HybridIntegration:
         while self.j_held < len(zeros) and zeros[self.j_held] <= self.t:
             axes.update(self.held_axes[zeros[self.j_held]])
             self.j_held += 1
-        if not self._stop_held(self.t, axes):
+        before = self.x
+        self._after_jump(self.t, held=True, only=axes)
+        if self.x is before:  # nothing stopped: the state did not jump
             return
-        self.restarts += 1
-        self._record_modes(self.t)
         self._unsample(self.t)
         self._sample_state(self.t, self.x)
         self.t_acc, self.x_acc = self.t, self.x
@@ -573,11 +574,34 @@ class HybridIntegration:
         self.k_next += 1
         self._after_jump(t_k, held=True)
 
-    def _after_jump(self, t, held=False):
-        """The events' :meth:`~flexarm.events.StateEvent.after_jump` at t, after the state jumped to self.x; after a
-        sampled controller's update (``held``: its output held from t on), the axes that output stops first
-        (:meth:`_stop_held`)."""
-        changed = held and self._stop_held(t)
+    def _after_jump(self, t, held=False, only=None) -> bool:
+        """The jump of the state or of a held input at t: the axes a held input stops first (``held``:
+        :meth:`_stop_held`), then every event's :meth:`~flexarm.events.StateEvent.after_jump` on the state after
+        it (self.x), where the jump may have made its mode invalid (e.g. a held input, or a rate feedback, past a
+        screw's breakaway force); a restart where anything changed.  The one path of every jump that holds an
+        input: a sampled controller's update, a caller's held efforts (:mod:`flexarm.stepping`) and a continuous
+        controller's held zero (:meth:`held_zero`).
+
+        Parameters
+        ----------
+        t : float
+            The jump's instant, s.
+        held : bool
+            Whether inputs are held from t on (their held zeros stop the moving screw axes).
+        only : collection of int, optional
+            ``held`` on these axes' inputs alone (a continuous controller's held zeros), whose stop is then the
+            only jump: if none stops, the state did not jump and the events are not asked.  None: the state
+            jumped at t (a sampled controller's update, the caller's held values) and, if ``held``, every input
+            is held.
+
+        Returns
+        -------
+        bool
+            Whether the state or a mode changed (the integration restarts at t).
+        """
+        changed = held and self._stop_held(t, only)
+        if only is not None and not changed:
+            return False
         for i, ev in enumerate(self.event_list):
             action = ev.after_jump(t, self.x.copy(), self.context)
             if action is None:
@@ -588,10 +612,11 @@ class HybridIntegration:
             self._apply(i, t, action, x_before, x_after=self.x if action.state is not None else None)
             changed = True
             if self.status != "completed":
-                return
+                return True
         if changed:
             self.restarts += 1
             self._record_modes(t)
+        return changed
 
     def _stop_held(self, t, only=None) -> bool:
         """Stop the axes whose drive locks with the input held from t on (the plant's ``held_stops``: a moving

@@ -11,7 +11,8 @@ event                  mode       witness g (crossing: g falls through 0)     th
 
 Each witness is +1 (its inactive side) in the other mode. Between the sample instants of a sampled controller
 u is held, so |u| passes F_b only when it jumps at an update: :meth:`ScrewBreaksAway.after_jump` then releases
-the screw at that instant. The conditions are complementary (locked iff at rest with |u| < F_b), so an event
+the screw at that instant (as after any jump of the state: another screw axis stopped where its held input became
+0, whose rate u may feed back). The conditions are complementary (locked iff at rest with |u| < F_b), so an event
 never re-fires at the instant it was handled: after a breakaway |u| >= F_b, and the axis moves off rest; after
 a stop |u| < F_b.
 """
@@ -108,8 +109,9 @@ class ScrewBreaksAway(_LockEvent):
         return self._break_away(t, np.array(x, dtype=float), context)
 
     def after_jump(self, t, x, context):
-        """A sampled controller's update at t made |u| jump to F_b or beyond while the screw is locked: it breaks
-        away at that instant (no crossing of the witness marks it: u is held between the instants)."""
+        """A jump at t (a sampled controller's update, or another axis's screw stopping where its held input
+        became 0, which changes the rates u may feed back) made |u| jump to F_b or beyond while the screw is
+        locked: it breaks away at that instant (no crossing of the witness marks it: the witness jumped)."""
         drive = self.drive
         if drive.mode != LOCKED or drive.breakaway - abs(self.input(t, x)) > 0.0:
             return None

@@ -355,8 +355,9 @@ class Stepped:
 
     def stop_held(self) -> bool:
         """Where the caller's step begins (its inputs held from ``self.t`` on): stop the axes whose screw those
-        inputs lock (:meth:`~flexarm.integration.HybridIntegration._stop_held`; the reset's inputs, replaced at the
-        same instant by the first step's, lock nothing). True if a rate dropped to zero (the step then restarts)."""
+        inputs lock, and let the events act on the stopped state
+        (:meth:`~flexarm.integration.HybridIntegration._after_jump`; the reset's inputs, replaced at the same
+        instant by the first step's, lock nothing). True if a rate dropped to zero (the step then restarts)."""
         if not self.held_stop_axes or self.status != "completed":
             return False
         # the cheap test first (in Python floats: a few numpy calls cost more): u_k = sat(e_k) is zero only where
@@ -370,10 +371,10 @@ class Stepped:
         x = self.x
         if not any(e[k] == 0.0 and x[d + k] != 0.0 for k in self.held_stop_axes):
             return False
-        if not self._stop_held(self.t):
+        # the jump of a held input, as at a sampled controller's update: the stop, then the events on the state
+        # after it (HybridIntegration._after_jump)
+        if not self._after_jump(self.t, held=True, only=self.held_stop_axes):
             return False
-        self.restarts += 1
-        self._record_modes(self.t)
         self.t_acc, self.x_acc = self.t, self.x
         return True
 
