@@ -164,6 +164,46 @@ def test_an_lqr_of_a_beam_beyond_a_float_names_its_frequencies_beside_the_axes()
     assert MAX_FREQUENCY_SPREAD == pytest.approx(1e-6 / 2.220446049250313e-16)  # RESIDUAL_TOL / eps
 
 
+def test_a_kalman_filter_of_a_beam_beyond_a_float_names_its_frequencies_beside_the_axes():
+    """kalman_design called alone (lqg_block designs the LQR first, which refuses it): EI = 1e300 put the beam's
+    modes at 1e150 rad/s, and the filter's observability test, on that rounding, called four "modes" at 1e-15
+    rad/s unobservable.  Refused as the LQR is, the axes' side being each rigid axis's filter alone (a double
+    integrator x'' = b (u + w) seen by its encoder: python-control's lqe here)."""
+    import re
+
+    import control
+
+    from flexarm.design.lqg import kalman_design
+    from flexarm.design.model import design_linearization
+    from flexarm.errors import DesignError
+    from flexarm.scenarios import load_scenario
+
+    nominal_config = load_scenario("base-g0", ["controller.type=lqg"])
+    nominal = design_linearization(nominal_config)
+    w = np.abs(np.linalg.eigvals(nominal.A))
+    low, high = (x * math.sqrt(1e300 / 1121.9) for x in (w[w > 1].min(), w.max()))
+    k, dof = nominal_config.lqg, nominal.plant.dof
+    axes = []
+    for i, (u, a) in enumerate(zip(("F_c", "T_c_theta", "T_c_phi"), ("r", "theta", "phi"))):
+        b = nominal.B[dof + i, i]  # (the rigid axes' inputs move the same inertias whatever EI is)
+        _, _, poles = control.lqe(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [b]]), np.array([[1.0, 0.0]]),
+                                  np.array([[getattr(k, f"disturbance_{u}") ** 2]]),
+                                  np.array([[getattr(k, f"encoder_intensity_{a}") ** 2]]))
+        axes += list(np.abs(poles))
+    for sampled in ([], ["controller.sample_time=0.002"]):
+        config = load_scenario("base-g0", ["controller.type=lqg", "arm.EI=1e300", *sampled])
+        with pytest.raises(DesignError) as refused:
+            kalman_design(config, sample_time=config.controller.sample_time)
+        text = str(refused.value)
+        said = re.search(r"the Kalman filter cannot be solved in double precision: the beam's modal frequencies "
+                         r"\((\S+) rad/s \(\S+ Hz\) to (\S+) rad/s \(\S+ Hz\)\) and the rigid axes' filter poles "
+                         r"that the intensities ask \((\S+) rad/s .* to (\S+) rad/s .*\) differ by 10\^1(49|50), "
+                         r"beyond", text)
+        assert said, text
+        assert [float(x) for x in said.groups()[:4]] == pytest.approx([low, high, min(axes), max(axes)], rel=1e-3)
+        assert "arm.EI = 1e+300 N·m² is 10^297 times the default 1121.9 N·m²" in text and "unobservable" not in text
+
+
 def test_an_lqr_that_leaves_the_beams_undamped_modes_unpenalized_says_so(monkeypatch):
     import types
 

@@ -58,7 +58,8 @@ from ..references.efforts import state_signal_from_config
 from ..sensors import JointEncoders, RootStrainGauges
 from .implementation import implement
 from ..controllers.linear import LinearController
-from .lqr import bumpless_integrators, extreme_parameters, fastest_pole, lqr_design, sampled_plant, tracking_time
+from .lqr import (bumpless_integrators, design_time_scales, extreme_parameters, fastest_pole, lqr_design,
+                  sampled_plant, tracking_time)
 from .planned import PLANNED_PREFIX, planned_measurements
 from .model import design_config, design_linearization, design_plant, goal_linearization, goal_of, initial_of
 from .riccati import solve_estimator
@@ -307,9 +308,19 @@ def kalman_design(config, sample_time: float | None = None, plant=None, lineariz
         plant if plant is not None else design_plant(config), goal_of(config))
     plant = gl.plant
     sensors, C, y_goal, names, RN = measurement(config, plant, gl.q)
+    what = f"controller.type = {config.controller.type!r}: the Kalman filter"
+
+    def scaling() -> str | None:
+        return _time_scales(config, gl, RN)
+
     modes = observability(gl.A, C, RN, gl.state_names)
     blind = [m for m in modes if m["verdict"] == "unobservable" and m["real"] >= -1e-9 * max(1.0, m["omega"])]
     if blind:
+        # the observability test suffers the rounding of a problem whose time scales span beyond a double (EI =
+        # 1e300: modes at 1e150 rad/s beside the axes' few, the beam's "seen" at 1e-15 rad/s): that is said instead
+        badly_scaled = scaling()
+        if badly_scaled:
+            raise DesignError(f"{what} cannot be solved in double precision: {badly_scaled}")
         # μ judges the channels together: a channel read in huge numbers swamps the others (sensors.strain_half_depth
         # = 1e300: the φ encoder's rigid mode "unseen"); judged channel by channel, a mode is blind only when no
         # channel sees it, and one that some channel sees is swamped, which the message says
@@ -334,7 +345,6 @@ def kalman_design(config, sample_time: float | None = None, plant=None, lineariz
     G = np.hstack([gl.B, gl.G_modal])
     QN = np.diag([_density(k, f"disturbance_{u}") for u in ("F_c", "T_c_theta", "T_c_phi")]
                  + [_density(k, "modal_disturbance")] * n_modal)
-    what = f"controller.type = {config.controller.type!r}: the Kalman filter"
     intensities = {f"lqg.{name}": getattr(k, name) for name in (
         "disturbance_F_c", "disturbance_T_c_theta", "disturbance_T_c_phi", "modal_disturbance", "encoder_intensity_r",
         "encoder_intensity_theta", "encoder_intensity_phi", "strain_intensity")}
@@ -348,7 +358,7 @@ def kalman_design(config, sample_time: float | None = None, plant=None, lineariz
         W = G @ QN @ G.T
         Ws = 0.5 * (W + W.T)  # symmetric to the last bit
         L, _, poles = solve_estimator(what, gl.A, C, Ws, RN, gl.state_names, weights=intensities,
-                                      disturbance_input=G @ np.sqrt(QN))
+                                      disturbance_input=G @ np.sqrt(QN), scaling=scaling)
         A, B = gl.A, gl.B
     else:
         A, Bfull = sampled_plant(gl.A, np.hstack([gl.B, G]), sample_time)
@@ -356,8 +366,32 @@ def kalman_design(config, sample_time: float | None = None, plant=None, lineariz
         W = Gd @ (QN / sample_time) @ Gd.T
         Ws, RNd = 0.5 * (W + W.T), RN / sample_time
         L, _, poles = solve_estimator(what, A, C, Ws, RNd, gl.state_names, sample_time=sample_time,
-                                      weights=intensities, disturbance_input=Gd @ np.sqrt(QN / sample_time))
+                                      weights=intensities, disturbance_input=Gd @ np.sqrt(QN / sample_time),
+                                      scaling=scaling)
     return KalmanDesign(np.asarray(L), np.asarray(poles), C, y_goal, sensors, names, modes, A, B, sample_time)
+
+
+def _time_scales(config, gl, RN) -> str | None:
+    """What the Kalman filter's design says when its time scales — the beam's modal frequencies and the rigid
+    axes' filter poles — span more than double precision resolves, or None
+    (:func:`~flexarm.design.lqr.design_time_scales`).
+
+    Each rigid axis alone is a double integrator x'' = b (u + w), b its entry of B, seen by its encoder,
+    y = x + v: its steady-state filter's error poles are the roots of s² + √2 ω s + ω², ω = (b² q / ρ)^¼ (the
+    dual of a double integrator's LQR), q = ``lqg.disturbance_<input>``² and ρ = ``lqg.encoder_intensity_<axis>``²
+    (their units cancel with b's to 1/s⁴), so |s| = ω (rad/s)."""
+    dof = gl.plant.dof
+    k = config.lqg
+    poles = []
+    with np.errstate(all="ignore"):
+        for i, (u, axis) in enumerate(zip(("F_c", "T_c_theta", "T_c_phi"), AXES)):
+            b = np.float64(gl.B[dof + i, i])
+            if not (np.isfinite(b) and b != 0.0):
+                continue  # an axis the input does not move (its own message) or a gain beyond a float
+            q = np.float64(getattr(k, f"disturbance_{u}")) ** 2
+            poles.append(float(np.sqrt(abs(b)) * np.sqrt(np.sqrt(q / RN[i, i]))))
+    return design_time_scales(config, gl.A, dof, {"the rigid axes' filter poles that the intensities ask": poles},
+                              {"lqg": config.lqg, "sensors": config.sensors})
 
 
 def lqg_block(config, plant, reference: ReferenceSignal, sample_time=None,

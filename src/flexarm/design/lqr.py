@@ -64,7 +64,7 @@ from .model import (axis_inertias, design_config, design_linearization, design_p
 from .riccati import solve_regulator, time_scale_spread
 
 __all__ = ["LQRDesign", "lqr_design", "lqr_weights", "build", "full_state_sensors", "fastest_pole", "sampled_plant",
-           "extreme_parameters", "EXTREME_RATIO"]
+           "extreme_parameters", "design_time_scales", "EXTREME_RATIO"]
 
 AXES = ("r", "theta", "phi")
 
@@ -280,10 +280,43 @@ def _time_scales(config, gl, Q, R) -> str | None:
     frequencies and the rigid axes' closed-loop poles — span more than double precision resolves, or None."""
     dof = gl.plant.dof
     with np.errstate(all="ignore"):
-        groups = {"the beam's modal frequencies": _beam_frequencies(gl.A, dof),
-                  "the rigid axes' closed-loop poles that the weights ask": _axis_bandwidths(gl.B, Q, R, dof)}
-    extreme = (extreme_parameters(config.arm, "arm", replaced=tuple(config.design.given()))
-               + extreme_parameters(config.lqr, "lqr"))
+        axes = _axis_bandwidths(gl.B, Q, R, dof)
+    return design_time_scales(config, gl.A, dof, {"the rigid axes' closed-loop poles that the weights ask": axes},
+                              {"lqr": config.lqr})
+
+
+def design_time_scales(config, A, dof: int, axes: dict, sections: dict) -> str | None:
+    """What a Riccati design of the arm says when its time scales span more than double precision resolves.
+
+    The beam's modal frequencies (of the design model ``A``) beside the rigid axes' poles that the design's
+    weights ask (``axes``), through :func:`~flexarm.design.riccati.time_scale_spread`, with the parameters far
+    from their defaults (:func:`extreme_parameters`) named as the culprits.
+
+    Parameters
+    ----------
+    config : RunConfig
+        The design's configuration (``[arm]``, ``[design]``).
+    A : ndarray (2·dof, 2·dof)
+        The design model x' = A x, 1/s.
+    dof : int
+        The arm's degrees of freedom (3 rigid axes and the modal coordinates).
+    axes : dict
+        What the rigid axes' poles are (e.g. ``"the rigid axes' closed-loop poles that the weights ask"``) -> their
+        magnitudes, rad/s.
+    sections : dict
+        The weights' parameter sections as prefix -> section (``{"lqr": config.lqr}``), searched for extreme
+        values beside ``config.arm``.
+
+    Returns
+    -------
+    str or None
+        The refusal's reason (the ranges, their span and the parameters behind it), or None within the span.
+    """
+    with np.errstate(all="ignore"):
+        groups = {"the beam's modal frequencies": _beam_frequencies(A, dof), **axes}
+    extreme = extreme_parameters(config.arm, "arm", replaced=tuple(config.design.given()))
+    for prefix, section in sections.items():
+        extreme += extreme_parameters(section, prefix)
     named = "; ".join(extreme)
     said = (f"; {named}: bring it within a few decades of that" if extreme
             else "; no parameter is that far from its default alone, their combination is")

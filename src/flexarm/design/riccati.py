@@ -391,13 +391,15 @@ def solve_regulator(what: str, A, B, Q, R, names, *, sample_time: float | None =
 
 
 def solve_estimator(what: str, A, C, W, RN, names, *, sample_time: float | None = None, weights: dict | None = None,
-                    disturbance_input=None, cache_kind: str | None = None) -> tuple:
+                    disturbance_input=None, cache_kind: str | None = None, scaling=None) -> tuple:
     """(L, P, estimator poles) of the steady-state Kalman filter for x' = A x + w, y = C x + v with
     E[w wᵀ] = W, E[v vᵀ] = RN: python-control ``lqe`` (``dlqe`` for a sample time), cached on the matrices.
 
     ``disturbance_input`` F (W = F Fᵀ, e.g. G QN^½) is where the process disturbances enter, for the test that
     each undamped mode is excited (default: a square root of W, which loses the small disturbances beside
-    large ones).  As for :func:`solve_regulator`, the conditions are tested when the solve fails.
+    large ones).  As for :func:`solve_regulator`, the conditions are tested when the solve fails, and
+    ``scaling()`` (optional, asked only of a refused design) says that the problem's time scales span more than
+    :data:`MAX_FREQUENCY_SPREAD`, which then replaces the modes' diagnosis.
 
     Raises
     ------
@@ -411,4 +413,4 @@ def solve_estimator(what: str, A, C, W, RN, names, *, sample_time: float | None 
     return _solve(what, cache_kind or ("dlqe" if discrete else "lqe"), {"A": A, "C": C, "W": W, "RN": RN},
                   lambda: solver(A, np.eye(n), C, W, RN), discrete,
                   lambda solved: _estimator_obstacle(A, C, F, names, discrete, sample_time, solved), weights,
-                  "dlqe" if discrete else "lqe")
+                  "dlqe" if discrete else "lqe", scaling)
