@@ -73,10 +73,13 @@ DEFAULTS = {"generations": 12, "population": 32, "horizon": 2.0, "seed": 0}
 #: docs/stepping.md's block of the recorded run (``--record``; tests/test_stepping_records.py re-renders it).
 DOC = Path(__file__).resolve().parents[1] / "docs" / "stepping.md"
 BLOCK = "train-settle-cem"
-#: The metrics of the table: run_metrics key, what docs/stepping.md calls it, unit.
+#: The metrics of the table: run_metrics key, what docs/stepping.md calls it, unit.  Every metric the script
+#: prints, the ones the damper does not improve included (the trained policy is judged, not advertised).
 TABLE = (("residual_rms_tip", "residual tip vibration after the move, RMS", "m"),
          ("residual_peak_tip", "residual tip vibration after the move, peak", "m"),
-         ("move_end_time", "move end", "s"), ("peak_T_c_phi", "peak T_c_phi", "N·m"))
+         ("tip_late_rms", "tip's distance from the goal over the episode's last 20 %, RMS", "m"),
+         ("move_end_time", "move end", "s"), ("peak_T_c_theta", "peak T_c_theta", "N·m"),
+         ("peak_T_c_phi", "peak T_c_phi", "N·m"))
 
 
 def render_record(data: dict) -> str:
@@ -152,8 +155,7 @@ def main(argv=None) -> int:
           f"episodes of {args.horizon:g} s at dt = 1 ms")
     print(f"gains K (rows F_c, T_c_theta, T_c_phi; columns strain_V, strain_W, strain_V_dot, strain_W_dot):\n{mean}")
     print(f"\n{'metric (flexarm compare)':28s} {'servo':>12s} {'servo+damper':>14s}")
-    for key, unit in (("move_end_time", "s"), ("residual_rms_tip", "m"), ("residual_peak_tip", "m"),
-                      ("tip_late_rms", "m"), ("peak_T_c_theta", "N*m"), ("peak_T_c_phi", "N*m")):
+    for key, _, unit in TABLE:
         print(f"{key + ' (' + unit + ')':28s} {servo[key]:12.4g} {damped[key]:14.4g}")
     print(f"{'episode return':28s} {servo_return:12.5f} {damped_return:14.5f}")
     better = damped["residual_rms_tip"] < servo["residual_rms_tip"]
