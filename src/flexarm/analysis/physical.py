@@ -1,5 +1,5 @@
 """The report's base run beside the same run on the physical model (``base`` and ``base-physical``): what the
-physical preset changes, measured (issue 11 §5).
+physical preset changes, measured (the section of flexarm reproduce that sets them side by side, docs/model.md).
 
 The two runs differ only by ``model.preset`` (docs/model.md): gravity distributed along the beam instead of
 lumped at its midpoint, no eq. 37 load, the axial gravity force as compression, elastic end stops at the stroke

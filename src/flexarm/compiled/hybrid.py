@@ -2,9 +2,9 @@
 
 :class:`CompiledIntegration` is the compiled driver of :class:`flexarm.integration.HybridIntegration`, as
 :class:`~flexarm.integration.ScipyIntegration` is the SciPy one: the same events, sample instants, stop criteria
-and failure classification (one diagnosis per failure on both paths, issue 10 §7), with the steps taken by the
-kernel (``_kernel_template.py``).  The kernel integrates a segment (to t_end or to the next sample instant of a
-sampled controller) in machine code and returns to Python only
+and failure classification (one diagnosis per failure on both paths: docs/model.md, "Every run ends: stop
+criteria"), with the steps taken by the kernel (``_kernel_template.py``).  The kernel integrates a segment (to
+t_end or to the next sample instant of a sampled controller) in machine code and returns to Python only
 
 - every ~:data:`~flexarm.compiled.loop.CALL_SECONDS` of wall time (Ctrl-C, ``solver.max_wall_time``, progress),
 - when a witness of its event table changed sign in an accepted step (``r_min``, ``singular_mass_matrix``,

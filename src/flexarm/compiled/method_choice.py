@@ -1,4 +1,4 @@
-"""``solver.method = "auto"``: the rule that picks the compiled Radau IIA or DOP853 for a run (issue 23).
+"""``solver.method = "auto"``: the rule that picks the compiled Radau IIA or DOP853 for a run.
 
 An explicit method's steps over a horizon are about max(the steps its accuracy needs, the steps its stability
 needs), the latter t_end·ρ/c with ρ the closed loop's fastest eigenvalue magnitude and c the method's stability
@@ -33,7 +33,7 @@ The trials are runs of their own (their evaluations are counted in ``solver_stat
 run's); the window is the start of the motion, where a servo's step or a stiff transient is, so a motion that
 only later excites the modes (a step long after t = 0) is judged by its quiet start.  The calibration
 (benchmarks/method_choice.py, docs/performance.md "solver.method = 'auto'") measures both methods on the cases
-of issue 23's table.
+listed in its docstring (the report's runs, case 1, the spin-up, stiff servos).
 """
 
 from __future__ import annotations

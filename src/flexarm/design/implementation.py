@@ -33,7 +33,7 @@ def anti_windup_gain(C_int: np.ndarray, tracking_times) -> np.ndarray:
 
 #: The discretisations made in this process, keyed on (A, B, T) exactly: a sampled run's build repeats its
 #: design, and python-control's ``sample_system`` (its state-space checks and the matrix exponential) cost
-#: ~6 ms CPU, 4 % of the sampled base run (issue 23).
+#: ~6 ms CPU, 4 % of the sampled base run (measured when sampled controllers moved into the compiled kernel).
 _ZOH_CACHE: dict = {}
 _ZOH_CACHE_SIZE = 64
 

@@ -1,5 +1,5 @@
 """The end of an environment's step in one compiled call: observations, tip error, deflection checks, rewards
-and truncation of a set of arms from their states (issue 25).
+and truncation of a set of arms from their states (the vector environment's speed, docs/stepping.md "Speed").
 
 :class:`BatchObserver` holds the per-arm inputs (goals, the outputs' matrix, the step counts, the actions, the
 sensors' noise) and the outputs, and the compiled ``observe`` (:func:`step_functions`) fills the outputs of the arms

@@ -357,7 +357,8 @@ class ArmEnv(_gym().Env):
     def _fast_step(self):
         """(bound call, values (1, nheld), t_end (1,), batch) of the fast step for this episode's arm, or None.
 
-        The fast step (issue 25): the held inputs written, the kernel resumed where the last step ended and the
+        The fast step (the environments' speed target against MuJoCo's Reacher, docs/stepping.md "Speed"): the
+        held inputs written, the kernel resumed where the last step ended and the
         end state read in one compiled call (:class:`flexarm.compiled.batch.BatchAdvance` of one loop, the vector
         environment's), with the arm's Python bookkeeping left to :meth:`_sync` (done when anything reads the arm).
         It applies to the compiled kernel's fast resume (:attr:`SteppedCompiled.fast`), the outputs linear in the

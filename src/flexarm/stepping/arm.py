@@ -418,7 +418,7 @@ class SimulatedArm:
             from ..compiled.packing import kernel_event
 
             # a sampled controller's updates at the instants here, in Python (kernel_updates=False), not in the
-            # kernel: the kernel would run on through the instants past the caller's time (issue 23)
+            # kernel: the kernel's own sample updates would run on through the instants past the caller's time
             loop = stepped_loop()(plant, controller, kernel_updates=False)
             events = [e for e in run_events(loop, nx, **limits, extra=()) if type(e) not in AFTER_THE_RUN]
             loop.set_events(events)

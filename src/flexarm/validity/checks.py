@@ -19,7 +19,7 @@ For a plant with ``free_block_condition(q)`` (the arm):
     the singularity (e.g. a free azimuth with the arm approaching the vertical).
 
 For a plant with ``tip_deflection(q)`` and the telescoping geometry (the arm), the small-deflection checks
-(issue 11 §4), after those:
+(docs/model.md, "The model's validity, monitored"), after those:
 
 ``small_deflection`` / ``small_deflection_return``
     |tip deflection|/r passes ``solver.max_relative_deflection`` (default 0.1; the Euler–Bernoulli beam of

@@ -1,5 +1,5 @@
-"""The model's validity, monitored (issue 11 §4): what a run says, after it ended, about where it stopped
-describing the arm, and the summary that says so first.
+"""The model's validity, monitored (docs/model.md, the section of that name): what a run says, after it ended,
+about where it stopped describing the arm, and the summary that says so first.
 
 The checks themselves are state events of every arm run, evaluated while it runs (:mod:`flexarm.validity`:
 r_min, the singular-matrix flag with its condition number, r leaving (0, L2] and coming back, the peaks of r
