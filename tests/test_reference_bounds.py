@@ -54,6 +54,22 @@ def test_the_range_is_the_model_s_from_solver_r_min_to_L2():
     assert load_scenario("two-mass", ["reference.r=-1"]).reference.r == -1.0
 
 
+@pytest.mark.parametrize("r", [2.5, 0.05])
+def test_a_stepped_arms_goal_out_of_range_is_refused_as_a_goal_not_as_a_start(r):
+    # (it was refused by the start's check first, whose reason, "a run started at or below solver.r_min stops at
+    # once", is not a goal's: a goal beyond L2 is no start below r_min)
+    from flexarm import SimulatedArm
+
+    arm = SimulatedArm("fast", inputs="efforts")
+    with pytest.raises(ParameterError) as refused:
+        arm.check_r(r, "goal[0] (r)", goal=True)
+    said = str(refused.value)
+    assert said.startswith(f"goal[0] (r) = {r} is out of range") and "the r goal" in said
+    assert "run started" not in said
+    with pytest.raises(ParameterError, match="a run started at or below solver.r_min"):  # a start: the start's
+        arm.check_r(r, "state[0] (r)")
+
+
 def test_a_reference_beyond_the_stroke_stays_a_run_of_the_physical_model():
     """base-physical asks for r = L2 = 2 m beyond its stroke's 1.9 m on purpose (the report's reference on the
     physical model): accepted, and a run of it warns (reference_beyond_stroke, tests/test_sampling_warnings.py)."""

@@ -624,9 +624,9 @@ class SimulatedArm:
         if not self.plant.checks_telescoping_geometry:  # no telescoping r (a plant that is not the arm)
             return
         config, r = self.config, float(r)
-        config.check_start_r(r, name)
-        if goal:
+        if goal:  # first: a goal outside the range is refused in a goal's words, not a start's
             config.check_reference_r(r, name)
+        config.check_start_r(r, name)
 
     def step(self, inputs, dt: float) -> None:
         """Hold the inputs for dt seconds (a zero-order hold) and integrate over it.
