@@ -831,10 +831,21 @@ def test_kernel_translation_refuses_what_it_does_not_know():
 
 
 def test_no_compiler_is_a_clear_error(tmp_path, capsys, monkeypatch):
-    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+    monkeypatch.delenv("CC", raising=False)
     monkeypatch.setenv("PATH", str(tmp_path))
     assert main(["export", "fmu", "base", "--out", str(tmp_path / "arm.fmu")]) == 2
     assert "needs a C compiler" in capsys.readouterr().err
+
+
+def test_a_cc_that_names_no_program_is_refused_not_replaced(tmp_path, capsys, monkeypatch):
+    """CC asks for one compiler (a cross compiler for Simulink on Windows, say): a CC that is not on the PATH is an
+    error naming it, not a silent build with cc for this platform (it used to build with cc)."""
+    monkeypatch.setenv("CC", "no-such-cc -O1")
+    assert main(["export", "fmu", "base", "--out", str(tmp_path / "arm.fmu")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "CC = 'no-such-cc -O1' names no program on the PATH" in err, err
+    assert err.startswith("flexarm: error: flexarm export fmu needs a C compiler"), err
+    assert not (tmp_path / "arm.fmu").exists()
 
 
 @pytest.mark.parametrize("name", ["arm", "arm.zip", "arm.FMU.txt"])

@@ -79,16 +79,26 @@ def _stiffness_note(config, fm: FmuModel) -> tuple[str, ...]:
 
 
 def find_compiler() -> list:
-    """The C compiler command: ``$CC`` (split on spaces), else the first of cc, gcc, clang on the PATH.
+    """The C compiler command: ``$CC`` (split on spaces) when set, else the first of cc, gcc, clang on the PATH.
+
+    Returns
+    -------
+    list of str
+        The command and its leading arguments.
 
     Raises
     ------
     CompilerMissing
-        if there is none (the message says how to get one).
+        if there is none (the message says how to get one), or ``$CC`` names a program that is not on the PATH
+        (a compiler asked for, e.g. a cross compiler for another platform, is never silently replaced by cc).
     """
     cc = os.environ.get("CC", "").split()
-    if cc and shutil.which(cc[0]):
-        return cc
+    if cc:
+        if shutil.which(cc[0]):
+            return cc
+        raise CompilerMissing(f"flexarm export fmu needs a C compiler to build the FMU's binary, and CC = "
+                              f"{os.environ['CC']!r} names no program on the PATH: fix CC, or unset it to use cc, gcc "
+                              "or clang")
     for name in ("cc", "gcc", "clang"):
         path = shutil.which(name)
         if path:
