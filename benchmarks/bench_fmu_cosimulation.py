@@ -1,4 +1,4 @@
-"""CPU time of the co-simulation FMU's base run against flexarm's compiled run (the FMU's speed target: at most 2x; prints a table).
+"""CPU time of the co-simulation FMU's base run against flexarm's compiled run (target: at most 2x; prints a table).
 
 The FMU (``flexarm export fmu base --with-controller``, FMI 2 CS) runs the report's base run (10 s) in FMPy in
 one ``fmi2DoStep`` of 10 s, so that FMPy's per-step Python overhead is not measured (the FMU takes the same
