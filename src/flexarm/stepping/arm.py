@@ -418,7 +418,7 @@ class SimulatedArm:
             from ..compiled.packing import kernel_event
 
             # a sampled controller's updates at the instants here, in Python (kernel_updates=False), not in the
-            # kernel: the kernel would run on through the instants past the caller's time (issue 23)
+            # kernel: the kernel's own sample updates would run on through the instants past the caller's time
             loop = stepped_loop()(plant, controller, kernel_updates=False)
             events = [e for e in run_events(loop, nx, **limits, extra=()) if type(e) not in AFTER_THE_RUN]
             loop.set_events(events)
@@ -624,9 +624,9 @@ class SimulatedArm:
         if not self.plant.checks_telescoping_geometry:  # no telescoping r (a plant that is not the arm)
             return
         config, r = self.config, float(r)
-        config.check_start_r(r, name)
-        if goal:
+        if goal:  # first: a goal outside the range is refused in a goal's words, not a start's
             config.check_reference_r(r, name)
+        config.check_start_r(r, name)
 
     def step(self, inputs, dt: float) -> None:
         """Hold the inputs for dt seconds (a zero-order hold) and integrate over it.
