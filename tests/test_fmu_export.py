@@ -274,7 +274,50 @@ def test_a_controller_left_out_of_the_fmu_is_said(fmus):
     controller (controller.sample_time) its configuration asks for; one bundled says no such thing."""
     said = [n for n in fmus["open2"].notes if "is not exported: the FMU is the arm alone" in n]
     assert said and said[0].startswith("controller.type = 'servo', controller.sample_time = ")
+    # the same configuration is bundled in sampled3: the note points there
+    assert said[0].endswith("(bundle the controller: with_controller=True, flexarm export fmu --with-controller)")
     assert not any("the FMU is the arm alone" in n for n in fmus["sampled3"].notes)
+
+
+def _feedforward_csv(folder):
+    """A feed-forward table (feedforward.table) of efforts held at the base run's start (N, N·m)."""
+    path = folder / "efforts.csv"
+    path.write_text("t,F_c,T_c_theta,T_c_phi\n0.0,16.0,0.0,0.0\n1.0,16.0,0.0,0.0\n")
+    return path
+
+
+def test_an_open_loop_replay_left_out_of_the_fmu_says_to_feed_its_efforts(tmp_path, compile_once):
+    """The configuration `flexarm identify` writes (controller.type = 'open-loop': the efforts of feedforward.table
+    replayed) exported alone was told to bundle its controller with --with-controller, which is then refused: the
+    note says instead that the FMU's inputs take the table's efforts, and why the controller is not bundled."""
+    table = _feedforward_csv(tmp_path)
+    config = load_scenario("base", SAMPLED + ["controller.type='open-loop'", f"feedforward.table='{table}'"])
+    done = export_fmu(config, tmp_path / "replay.fmu", kinds=("cs", "me"), with_controller=False)
+    said = [n for n in done.notes if n.startswith("controller.type = 'open-loop'") and "is not exported" in n]
+    assert len(said) == 1, done.notes
+    assert "the FMU is the arm alone, its inputs the efforts F_c, T_c_theta, T_c_phi" in said[0]
+    assert f"give them the efforts of feedforward.table = '{table}'" in said[0]
+    assert "it computes no feed-forward table" in said[0] and "--with-controller" not in said[0]
+
+
+@pytest.mark.parametrize("controller, words", [
+    ("open-loop", ["applies the efforts of feedforward.table = '{table}' alone",
+                   "ff_F_c, ff_T_c_theta, ff_T_c_phi", "export the arm alone instead (without --with-controller)"]),
+    ("servo", ["adds the efforts of feedforward.table = '{table}'", "to its feedback",
+               "with feedforward.table = '' its feedback is bundled"]),
+])
+def test_a_bundled_controller_with_a_feedforward_table_is_refused_naming_it(tmp_path, capsys, controller, words):
+    """--with-controller on a controller that applies feedforward.table's efforts was refused as "the controller's
+    bus has channels the FMU does not compute": the refusal names the table and its channels, and what to export
+    instead (the arm alone, or the feedback without the table)."""
+    table = _feedforward_csv(tmp_path)
+    out = tmp_path / "arm.fmu"
+    assert main(["export", "fmu", "base", "--out", str(out), "--with-controller", "--set",
+                 f"controller.type='{controller}'", "--set", f"feedforward.table='{table}'"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("flexarm: error: cannot export this configuration: the controller ") and err.count("\n") == 1
+    assert all(w.format(table=table) in err for w in words), err
+    assert "Traceback" not in err and not out.exists()
 
 
 def test_a_co_simulation_tolerance_at_the_floor_is_taken(fmus):

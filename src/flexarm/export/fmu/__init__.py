@@ -262,7 +262,11 @@ def export_fmu(config, out, fmi_version: int = 2, kinds=("cs", "me"), with_contr
     if not with_controller and (c.type != "servo" or c.sample_time is not None):  # (dropped without a word)
         chosen = f"controller.type = {c.type!r}" + ("" if c.sample_time is None else
                                                     f", controller.sample_time = {c.sample_time:g} s")
-        notes += (f"{chosen} is not exported: the FMU is the arm alone, its inputs the efforts (bundle the "
-                  "controller: with_controller=True, flexarm export fmu --with-controller)",)
+        alone = f"{chosen} is not exported: the FMU is the arm alone, its inputs the efforts F_c, T_c_theta, T_c_phi"
+        refused = fm.bundle_refused  # (the check with_controller=True makes, on this configuration's controller)
+        if refused is None:
+            notes += (f"{alone} (bundle the controller: with_controller=True, flexarm export fmu --with-controller)",)
+        else:
+            notes += (f"{alone}; " + (refused.instead or f"the controller cannot be bundled ({refused.reason})"),)
     return FmuExport(out, fmi_version, kinds, identifier, command,
                      f"binaries/{folder_name}/{identifier}{suffix}", len(fm.variables), fm, notes)

@@ -21,7 +21,21 @@ from . import upstream as up
 
 
 class ExportRefused(up.ParameterError):
-    """The configuration has something the FMU cannot represent (the message says what and why)."""
+    """The configuration has something the FMU cannot represent (the message says what and why).
+
+    Parameters
+    ----------
+    reason : str
+        What the FMU cannot represent and why, in the configuration's keys.
+    instead : str
+        What to do instead where the FMU is exported without the controller (the arm alone, its inputs the
+        efforts) and the refused thing is the controller; "" where nothing more is to be said.
+    """
+
+    def __init__(self, reason: str, instead: str = ""):
+        super().__init__(f"cannot export this configuration: {reason}")
+        self.reason = reason
+        self.instead = instead
 
 
 #: flexarm unit -> (FMI unit name, SI base-unit exponents)
@@ -134,6 +148,8 @@ class FmuModel:
     held_from_start: list = field(default_factory=lambda: [0, 0, 0])
     L2: float = math.inf  # beam 2's length, m: a start value of r outside (0, L2] is refused at initialization
     controller: dict = field(default_factory=dict)
+    #: Exported without the controller: why ``with_controller`` would refuse to bundle it (None: it would not).
+    bundle_refused: ExportRefused | None = None
     solver: dict = field(default_factory=dict)
     variables: list = field(default_factory=list)
 
@@ -146,8 +162,8 @@ class FmuModel:
         return bool(self.controller.get("sample_time"))
 
 
-def _refuse(reason: str):
-    raise ExportRefused(f"cannot export this configuration: {reason}")
+def _refuse(reason: str, instead: str = ""):
+    raise ExportRefused(reason, instead)
 
 
 # ---------------------------------------------------------------------------------------------- the plant
@@ -270,7 +286,37 @@ def _derivative_pieces(pp, order: int):
     return np.asarray(d.c, dtype=float), np.asarray(d.x, dtype=float)
 
 
-def _controller_tables(lin, plant) -> dict:
+def _refuse_uncomputed(lin, missing: list, feedforward) -> None:
+    """Refuse a controller whose bus has channels the FMU does not compute, naming them by the configuration's
+    keys (``feedforward`` its [feedforward] settings) and saying what would make the configuration exportable."""
+    ff: list = []
+    if lin.feedforward is not None:  # the bus's ff_<input> channels, after the reference's (LinearController)
+        ff = list(lin.channels[lin.n_signal_channels - len(lin.input_names):lin.n_signal_channels])
+    other = [c for c in missing if c not in ff]
+    if other or not ff:
+        _refuse(f"the controller reads the bus channels {', '.join(other or missing)}, which the FMU does not "
+                "compute (it computes the reference's ref_* channels and the channels of the sensors it packs)")
+    table = feedforward.table
+    source = f"feedforward.table = {str(table)!r}" if table else "its feed-forward table"
+    replay = (f"the table's columns, interpolated {feedforward.interpolation!r} from feedforward.start = "
+              f"{feedforward.start:g} s")
+    efforts = ", ".join(lin.input_names)
+    ff_index = {lin.channels.index(c) for c in ff}
+    if all(int(c) in ff_index for c in lin.input_channel):  # no block input reads the reference or a sensor
+        _refuse(f"the controller applies the efforts of {source} alone (its bus channels {', '.join(ff)}; no "
+                "feedback), and the FMU computes no feed-forward table (it bundles a feedback on the reference and "
+                f"the sensors); export the arm alone instead (without --with-controller): its inputs are the "
+                f"efforts {efforts}, to be given {replay}",
+                instead=f"give them the efforts of {source}: {replay} (the FMU cannot bundle this controller: "
+                "it computes no feed-forward table)")
+    _refuse(f"the controller adds the efforts of {source} (its bus channels {', '.join(ff)}) to its feedback, and "
+            "the FMU computes no feed-forward table; with feedforward.table = '' its feedback is bundled, without "
+            "those efforts, or export the arm alone (without --with-controller), its inputs the efforts",
+            instead=f"with feedforward.table = '' its feedback could be bundled (--with-controller), without the "
+            f"efforts of {source}, which the FMU cannot compute")
+
+
+def _controller_tables(lin, plant, feedforward) -> dict:
     sampled = lin.sample_time is not None
     if tuple(lin.input_names) != EFFORTS:
         _refuse(f"the controller's inputs {lin.input_names} are not the arm's efforts F_c, T_c_theta, T_c_phi")
@@ -297,7 +343,8 @@ def _controller_tables(lin, plant) -> dict:
         resolution += [float(v) for v in np.broadcast_to(np.asarray(s.resolution, float), (len(s.channels),))]
         bus += len(s.channels)
     if bus != len(lin.channels):
-        _refuse("the controller's bus has channels the FMU does not compute")
+        computed = set(lin.channels[:3 * len(pieces)]) | {c for s in lin.sensors for c in s.channels}
+        _refuse_uncomputed(lin, [c for c in lin.channels if c not in computed], feedforward)
     if any(r > 0 for r in resolution) and not sampled:
         _refuse("quantized sensors need a sampled controller")
     goal = [float(lin.reference.position(max(float(x[-1]), 0.0) + 1e9)[a]) for a, (_, x) in enumerate(pieces)]
@@ -322,6 +369,16 @@ def _controller_tables(lin, plant) -> dict:
         out["output"] = {"D": block["D"], "C": block["C"]}
         out["zdot"] = {"A": block["A"], "B": block["B"], "K": block["K"]}
     return out
+
+
+def _bundled_controller(ctl, plant, config) -> dict:
+    """The tables of the controller ``ctl`` bundled in the FMU of ``config``; :class:`ExportRefused` where it
+    cannot be (the one check of ``--with-controller``)."""
+    lin = up.kernel_linear_form(ctl)
+    if lin is None:
+        _refuse(f"controller {type(ctl).__name__} has no linear form; the FMU bundles linear controllers "
+                "(servo, servo+strain, lqr, lqg)")
+    return _controller_tables(lin, plant, config.feedforward)
 
 
 # ---------------------------------------------------------------------------------------------- describe
@@ -369,12 +426,9 @@ def describe(config, with_controller: bool = False) -> FmuModel:
     # the kernel has no form for; the elastic stops' contacts have one: the compiled loop's rule, restarts there)
     backend, _ = up.select_backend(config.solver.backend, plant, ctl)
     step_control = up.STEP_CONTROL if backend == "compiled" else up.SCIPY_STEP_CONTROL
+    bundle_refused = None
     if with_controller:
-        lin = up.kernel_linear_form(ctl)
-        if lin is None:
-            _refuse(f"controller {type(ctl).__name__} has no linear form; the FMU bundles linear controllers "
-                    "(servo, servo+strain, lqr, lqg)")
-        controller = _controller_tables(lin, plant)
+        controller = _bundled_controller(ctl, plant, config)
         nz, nw, nch = controller["nz"], len(controller["w_in"]), controller["nch"]
         z0 = list(up.initial_controller_state(config, plant, ctl, q0, qd0))
         x0 += z0
@@ -385,6 +439,10 @@ def describe(config, with_controller: bool = False) -> FmuModel:
                    f"reference by the change)", controller["goal"][k])
                   for k, (a, u) in enumerate((("r", "m"), ("theta", "rad"), ("phi", "rad")))]
     else:
+        try:  # what --with-controller would say, for the note that the controller is left out
+            _bundled_controller(ctl, plant, config)
+        except ExportRefused as refusal:
+            bundle_refused = refusal
         inputs = [(name, unit, up.column_description(name), 0.0)
                   for name, unit in (("F_c", "N"), ("T_c_theta", "N*m"), ("T_c_phi", "N*m"))]
     kt = kernel_tables(plant, nz, nw, nch, controller.get("zdot", {}))
@@ -428,6 +486,7 @@ def describe(config, with_controller: bool = False) -> FmuModel:
         x0=[float(v) for v in x0], x_nominal=x_nominal, state_names=state_names, state_units=state_units,
         inputs=inputs, parameters=parameters, patches=patches, events=events, controller=controller,
         contact_events=contact_events, held_stops=held_stops, held_from_start=held_from_start,
+        bundle_refused=bundle_refused,
         solver={"step_control": tuple(float(v) for v in step_control), "backend": backend,
                 "max_step": float(s.max_step),
                 "first_step": float(s.first_step or 0.0), "t_end": float(s.t_end), "output_step": float(s.output_step)},
