@@ -31,6 +31,7 @@ from scipy.signal import butter, sosfiltfilt
 from flexarm.cli import main
 from flexarm.identification import identify
 from flexarm.identification.channels import simulated_channels
+from flexarm.identification.study import FIT_JSON_KEYS, fit_json_table_markdown
 from flexarm.identification.synthetic import BASE_ARM_TRUTH, base_arm_experiment
 from flexarm.results import load_run
 from flexarm.scenarios import load_scenario
@@ -113,6 +114,35 @@ def test_fit_json_holds_the_estimates_their_uncertainty_and_how_the_fit_went(ide
     assert [c["channel"] for c in record["channels"]] == ["r", "theta", "phi", "strain_V"]
     assert record["channels"][0]["unit"] == "m" and record["channels"][3]["unit"] == ""
     assert record["history"][-1]["cost"] == pytest.approx(record["cost"]["final"], rel=1e-6)
+
+
+def test_the_docs_table_of_fit_json_names_every_key_the_file_has(identified):
+    """docs/identification.md's table of fit.json left keys out (name, failures, loss, most entries' own keys): it is
+    generated from FIT_JSON_KEYS, which names every key of the written file in its order, and each key of their
+    entries (a parameter's, a channel's, a model order's, ...) in its row."""
+    folder, _ = identified
+    record = json.loads((folder / "out" / "fit.json").read_text(encoding="utf-8"))
+    assert list(record) == list(FIT_JSON_KEYS)
+    for key, value in record.items():
+        if key == "parameters":  # keyed by the parameters' names
+            entries = list(value.values())
+        elif key == "noise_reestimated":  # keyed by "experiment/channel"
+            entries = list(value.values())
+        elif isinstance(value, list):
+            entries = value
+        else:
+            entries = [value]
+        if key == "model_error":
+            entries = entries + value["orders"] + [value["modes"]]
+        named = {k for e in entries if isinstance(e, dict) for k in e}
+        if key in ("local_fits", "files"):  # start/end and sha256 are keyed by parameter and file names
+            named -= set(record["parameters"]) | set(record["files"]["written"])
+        missing = sorted(k for k in named if f"`{k}`" not in FIT_JSON_KEYS[key])
+        assert not missing, (key, missing)
+
+
+def test_the_docs_table_of_fit_json_is_current():
+    check_or_write("fit-json-keys", fit_json_table_markdown())
 
 
 def test_identify_html_is_one_self_contained_page(identified):

@@ -26,10 +26,88 @@ import numpy as np
 from ..errors import ParameterError, as_given, check_real
 from ..interrupts import deferred
 
-__all__ = ["Identification", "identify", "IDENTIFY_FORMAT"]
+__all__ = ["Identification", "identify", "IDENTIFY_FORMAT", "FIT_JSON_KEYS", "fit_json_table_markdown"]
 
 #: Version of the fit.json format.
 IDENTIFY_FORMAT = 1
+#: How many of the failed runs' messages fit.json keeps (``failures``).
+FAILURES_KEPT = 20
+
+#: What fit.json holds: each key of :attr:`Identification.record` and what it is (SI units); the keys of the
+#: entries it holds are named in backticks (docs/identification.md's table, :func:`fit_json_table_markdown`).
+FIT_JSON_KEYS = {
+    "flexarm_identify": "the version of this file's format (an integer)",
+    "name": "the spec's `name`",
+    "description": "the spec's `description`",
+    "parameters": "per fitted parameter (its key, e.g. `arm.EI`): `value` and `unit` (SI), `description` (the "
+                  "parameter's, docs/parameters.md), `standard_error` and `interval_95` (the noise's and the model "
+                  "error's, added in quadrature), `relative_standard_error`, `standard_error_noise` and "
+                  "`interval_95_noise` (the noise's alone), `model_error` (the truncation's bias included in the "
+                  "standard error; 0 where the data show none), `value_richer_model` (the estimate with the most "
+                  "modes studied; null where the study was not done), `bounds`, `at_bound`, "
+                  "`standard_error_white_noise` (Gauss–Newton's, as if the noise were white) and `widening` (the "
+                  "noise's standard error over it), `start` and `start_from` (where the start came from), "
+                  "`identifiable`",
+    "correlation": "`parameters` (the names, in order) and `matrix` (the estimates' correlation)",
+    "non_identifiable": "one entry per problem found (empty: none): `parameters`, `kind` (`insensitive`, "
+                        "`correlated` or `near-singular`), `correlation` (correlated) or `condition` (near-singular), "
+                        "`combination` (correlated: the combination of the two, `of`, that the data fix), `reason`, "
+                        "`separating_experiment` (what to measure to tell them apart)",
+    "information_condition_number": "the condition number of the information matrix",
+    "covariance": "`method` (how the covariance is estimated) and `bandwidth_samples` (each channel's bandwidth of "
+                  "the long-run variance, samples)",
+    "model_error": "the model-order study, the fit repeated with more assumed modes: `done` (else the `reason`), "
+                   "`modes` (`fitted`, `richer`), `threshold` (the drop of χ² that says a richer model fits better, "
+                   "at the probability `level`), `orders` (per richer order: `modes`, `values`, `shift`, `step` from "
+                   "the order before and `step_over_se`, `chi2`, `delta_chi2`, `richer_fits_better`, `steps`, "
+                   "`own_jacobian`, `runs`), `max_orders`, the last order's `values` and `shift`, `largest_shift`, "
+                   "`converged` and why the study `stopped`, `chi2` and `chi2_richer`, `delta_chi2`, "
+                   "`richer_fits_better`, `best_modes`, `steps`, `runs`, `channels` (the last richer model's rms "
+                   "residual over the noise, per experiment and channel), `statement` (in words), `model_error` and "
+                   "`included` (per parameter: the bias included in its standard error, and whether it is)",
+    "warnings": "what the fit warns of, as printed (e.g. an open-loop replay on a stick–slip axis)",
+    "cost": "`final` and `initial` cost, `chi2`, `residuals` (N), `parameters` (p), `dof` (N − p), `chi2_reduced` "
+            "(χ²/(N − p)), `covariance_scale`, `t_factor_95` (Student's t of the 95 % intervals)",
+    "iterations": "the Jacobian evaluations of all local fits",
+    "evaluations": "the cost evaluations",
+    "runs": "`total`, `failed`, `on_workers`, `engine` (where they ran), `jacobian` (where a Jacobian's runs ran), "
+            "`batches`",
+    "jacobian": "`method` (forward differences), `relative_step`, `runs_per_jacobian`, `where`",
+    "strategy": "`kind` (`single start` or `multi-start`) and the `reason`, `starts_option` (fit.starts), "
+                "`first_fit_noise_ratio` (the first fit's largest rms residual over the noise) and the `threshold` "
+                "above which a global stage runs; a multi-start also `global_samples`, `sampled_costs`, `local_fits`, "
+                "`best_fit`, `best_noise_ratio`, `note`",
+    "local_fits": "per local fit: `start` and `end` (values), `cost`, `evaluations`, `iterations`, `status` and "
+                  "`message` (the least-squares solver's)",
+    "noise_reestimated": "per channel whose noise the fit estimated (`experiment/channel`): the estimate `before` "
+                         "and `after` the refits",
+    "channels": "per experiment and channel: `experiment`, `channel`, `unit` (SI), `column`, `samples`, "
+                "`highpass_hz`, `weight`, `noise_stated`, `noise_from_data`, `noise_used` and `noise_source`, the "
+                "`rms` residual, `noise`, `rms_over_noise`, `lag1_autocorrelation`, Ljung–Box `ljung_box_q` and "
+                "`ljung_box_p` over `ljung_box_lags`, `white`, `at_noise_level`, `verdict` (in words)",
+    "experiments": "per experiment: `name`, `data` (its source), `scenario`, `set`, `input`, `window_s` (s), "
+                   "`samples`, `step_s` (the sample step, s), `interpolation`",
+    "history": "per iteration: `iteration`, `cost`, `values`, `runs`",
+    "failures": f"the messages of the runs that failed (the first {FAILURES_KEPT})",
+    "loss": "`loss` and `f_scale` (fit.loss, fit.f_scale)",
+    "timing": "`cpu_s` (CPU of this process and its ended workers, s), `wall_s` (s), `cpu_runs_s` (the runs' own "
+              "CPU, wherever they ran, s), `cpu_this_process_s` (s)",
+    "files": "`written` (the files written beside it) and `sha256` (each one's digest: what a later identification "
+             "proves it wrote)",
+}
+
+
+def fit_json_table_markdown() -> str:
+    """The Markdown table of fit.json's keys, as docs/identification.md shows it.
+
+    Returns
+    -------
+    str
+        A table of two columns, key and what it holds, one row per key of :data:`FIT_JSON_KEYS` in its order.
+    """
+    rows = ["| key | what it holds |", "|---|---|"]
+    rows += [f"| `{key}` | {what} |" for key, what in FIT_JSON_KEYS.items()]
+    return "\n".join(rows)
 
 
 @dataclass
@@ -357,7 +435,7 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
                              "window_s": list(e.data.window), "samples": int(e.data.t.size),
                              "step_s": e.data.dt, "interpolation": e.spec.interpolation} for e in experiments],
             "history": problem.history,
-            "failures": problem.failures[:20],
+            "failures": problem.failures[:FAILURES_KEPT],
             "loss": {"loss": spec.options.loss, "f_scale": spec.options.f_scale},
             "timing": {"cpu_s": cpu_total, "wall_s": time.perf_counter() - t_wall,
                        "cpu_runs_s": run_cpu, "cpu_this_process_s": time.process_time() - t_cpu},
