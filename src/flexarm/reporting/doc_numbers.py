@@ -1725,6 +1725,47 @@ def stepping_accuracy(c: Context) -> list:
                 s0=scenario["uniform random"], s1=scenario["exploration"], s2=scenario["task"], date=data["date"])
 
 
+def _steps_per_second(us_per_step: float) -> float:
+    """Steps per second of a step that costs ``us_per_step`` µs, to three significant digits (a measurement on a
+    shared machine: the digits below are noise)."""
+    return float(f"{1e6 / us_per_step:.3g}")
+
+
+def stepping_speed(c: Context) -> list:
+    """docs/stepping.md's steps per second of the environments, from the record of benchmarks/bench_stepping.py
+    (CPU time; the single environment's policies, the tolerance and fixed-step options, the vector environment)."""
+    data = read_record("bench_stepping")
+    env, vector = data["env"], data["vector"]
+    rate = {key: _steps_per_second(cpu) for key, (cpu, _) in env.items()}
+    names = {"uniform": "uniform random", "explore": "exploration sigma 0.1", "rest": "at rest (zero actions)",
+             "task": "Settle-v0: servo + residual sigma 0.3"}
+    default = {k: rate[f"adaptive: {name}"] for k, name in names.items()}
+    scenario = rate["adaptive, tolerance=None: uniform random"]
+    fixed = rate["fixed_substeps=1: uniform random"]
+    reacher = _steps_per_second(data["reacher"][0])
+    arms = _steps_per_second(vector["adaptive"][0])
+    ratio = env["adaptive: uniform random"][0] / vector["adaptive"][0]
+    threads = data["vector_variants"]["threads=2"]
+    claim(default["uniform"] < default["explore"] < default["task"] < default["rest"],
+          "uniform random is the slowest policy, the arm at rest the fastest")
+    claim(scenario < default["uniform"] < fixed, "under uniform random: the scenario's tolerance slowest, fixed fastest")
+    claim(1 < ratio < 10, "the vector environment steps more arms per CPU second than the single one, short of 10x")
+    claim(threads[0] > vector["adaptive"][0], "threads=2 never cuts the CPU time of a vector step")
+    lanes_off = env["adaptive: uniform random"][0] / data["vector_variants"]["lanes=False"][0]
+    claim(0.67 < lanes_off < 1.5, "without the lanes the vector environment is about as fast as single environments")
+    return fill("Recorded {date} (`benchmarks/records/bench_stepping.md`, commit {commit}: {machine}, load average "
+                "{load}, CPU time, one measurement on a shared machine): `flexarm/Reach-v0` at the default tolerance "
+                "takes {u:.0f} steps/s under uniform random actions, {e:.0f} under exploration noise and {r:.0f} at "
+                "rest, `flexarm/Settle-v0` {t:.0f} under its task's policy; Gymnasium's MuJoCo `Reacher-v5`, made "
+                "the same way (its control step {rdt:g} ms), {m:.0f} under uniform random actions. Under uniform random actions the scenario's "
+                "tolerance (`tolerance=None`) takes {n:.0f} steps/s and `fixed_substeps=1` {f:.0f}. The vector "
+                "environment of {arms} arms takes {v:.0f} arm steps/s under uniform random actions, {x:.1f} times "
+                "the single environment, short of its goal of ten times.",
+                date=data["date"], commit=data["commit"], machine=data["machine"], load=f"{data['load']:g}",
+                u=default["uniform"], e=default["explore"], r=default["rest"], t=default["task"], m=reacher,
+                n=scenario, f=fixed, arms=str(data["arms"]), v=arms, x=ratio, rdt=1e3 * float(data["reacher_dt"]))
+
+
 #: Block name -> function(Context) -> segments.
 BLOCKS = {
     "readme-compare": readme_compare,
@@ -1767,6 +1808,7 @@ BLOCKS = {
     "strain-half-depth": strain_half_depth,
     "controllers-speed": controllers_speed,
     "stepping-accuracy": stepping_accuracy,
+    "stepping-speed": stepping_speed,
     "stepping-agreement": stepping_agreement,
     "sweeps-tradeoff": sweeps_tradeoff,
 }
