@@ -1,4 +1,4 @@
-"""Cost of a table reference against its rows (issue 21): reading, interpolating and the evaluator, CPU beside wall.
+"""Cost of a table reference against its rows: reading, interpolating and the evaluator, CPU beside wall.
 
     PYTHONPATH=src python3 benchmarks/bench_reference_table.py              # 10^4, 10^5, 10^6 rows, 3 repeats
     PYTHONPATH=src python3 benchmarks/bench_reference_table.py --rows 1000000 --repeat 1
@@ -7,7 +7,7 @@ For each size, a table of t, r, theta and phi (full-precision numbers) with ever
 median CPU and wall time of ``reference_from_config`` (read the CSV, three PPolys and their derivatives, the
 scalar evaluators; the one-table cache emptied before each call) and the peak resident memory of a fresh
 process that builds it once.  Targets: linear in the rows (CPU per row within 2x of the 10^4-row one) and, at
-the limit of 10^6 rows, under 10 s of CPU and 1.5 GB.  Before issue 21 the 10^6-row table took 130 s and 2.8 GB
+the limit of 10^6 rows, under 10 s of CPU and 1.5 GB.  Before, the 10^6-row table took 130 s and 2.8 GB
 (a Python loop over the pieces); measured here at 40-46 s CPU and 2.0 GB for this table, against 2.5-3.6 s and
 0.5 GB after (machine shared).
 """

@@ -61,9 +61,9 @@ rest), the environment steps per second against Reacher's, CPU and wall, the loa
 the dated record docs/stepping.md points to (tests/test_stepping_records.py checks that its text is what
 :func:`render` makes of its measurements).
 
-The goals (issue 25): the single environment at least Reacher's steps per second; the vector environment of
-64 arms at least 10x the single environment's arm steps per second.  Exit status 0 either way (a benchmark
-reports; it does not fail the build).
+The speed goals of the stepping API: the single environment at least Reacher's steps per second; the vector environment
+of 64 arms at least 10x the single environment's arm steps per second.  Exit status 0 either way (a benchmark reports;
+it does not fail the build).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The vector environment's CPU per arm step outside the integration (issue 25): ``flexarm/Reach-v0`` and
+"""The vector environment's CPU per arm step outside the integration: ``flexarm/Reach-v0`` and
 ``flexarm/Settle-v0`` vectorised (64 arms by default), uniform random actions, with the time inside the lanes'
 and the kernel's batch calls measured apart (process time around each call) and subtracted; beside it the single
 environment's CPU per step, in the same invocation (interleaved rounds, medians).

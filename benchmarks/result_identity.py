@@ -15,7 +15,7 @@ paths) are left out; for each fingerprint run, whether every array is byte-ident
 one record has and the other lacks, listed in KNOWN_ADDITIONS (added to run.json on purpose, e.g.
 ``warning_kinds``), is reported as added ("identical except the added key warning_kinds") and is no difference.
 
-A restructuring that means to change nothing (issue 22) shows "identical" on every line; the kernel cache
+A restructuring that means to change nothing (a refactoring) shows "identical" on every line; the kernel cache
 (FLEXARM_CACHE) is shared, so a tree whose kernel source is unchanged loads the other's compiled kernel.
 """
 

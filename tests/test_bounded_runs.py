@@ -1,5 +1,5 @@
-"""Issue 21: every input of the fuzz that ran for a minute or more on a 0.2 s horizon ends within 30 s with an
-honest status and default settings (each command line in a fresh process, killed at the bound).
+"""Every input of the command-line fuzz (tests/test_fuzz_cli.py) that ran for a minute or more on a 0.2 s horizon ends
+within 30 s with an honest status and default settings (each command line in a fresh process, killed at the bound).
 
 The ordinary values (a leadscrew's lock threshold) were a chattering lock: tests/test_screw_lock.py. Some cannot
 be meant, and are refused before any work with the range that follows from the physics or the numerics (exit 2,
@@ -24,7 +24,7 @@ from flexarm.scenarios import load_scenario
 BOUND_S = 30.0
 SHORT = ["--set", "solver.t_end=0.2"]
 
-#: (scenario, override, the message's words): the stall classes of issue 21 that cannot be meant.
+#: (scenario, override, the message's words): the stall classes the fuzz found that cannot be meant.
 REFUSED = {
     "sample-time-1e-300": ("base", "controller.sample_time=1e-300", ["controller.sample_time = 1e-300", ">= 1e-05"]),
     "sample-time-1e-7": ("base", "controller.sample_time=1e-7", ["controller.sample_time = 1e-07", ">= 1e-05"]),
@@ -52,7 +52,7 @@ def test_a_stall_that_cannot_be_meant_is_refused_at_once(name, tmp_path):
     assert not (tmp_path / "out").exists()
 
 
-STIFF = {  # (scenario, override, path): the stall class of issue 21 a valid design makes (fast: ω = 20 rad/s)
+STIFF = {  # (scenario, override, path): the stall class the fuzz found that a valid design makes (fast: ω = 20 rad/s)
     "zeta-r": ("fast", "servo.zeta_r=1e6", []),
     "zeta-theta-reference": ("fast", "servo.zeta_theta=1e6", ["--set", "solver.backend=reference"]),
     "zeta-phi-1e300": ("base", "servo.zeta_phi=1e300", []),

@@ -1,6 +1,6 @@
 """What a user meets when something is wrong: one line naming what and why, exit 2, never a traceback.
 
-Each case is one of issue 9's findings (a traceback before), driven through the command line.
+Each case is one a review of bad input found (a traceback before), driven through the command line.
 """
 
 import json

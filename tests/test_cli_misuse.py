@@ -554,7 +554,7 @@ def test_tune_evaluates_at_most_its_budget(tmp_path, capsys):
     (["servo.omega_phi=1e308"], "the phi servo's gains overflow (k_p = α ω² = inf, k_d = 2 ζ ω α = inf) with "
                                 "servo.omega_phi = 1e+308 rad/s, servo.zeta_phi = 1"),
     (["servo.omega_r=1e200", "servo.ki_rule=breakaway"], "the r servo's gains overflow (k_p = α ω² = inf, k_I = nan"),
-    # issue 10's "infinite mass": a payload that passes its own check and overflows the servo's gains (it ran
+    # the reproducer "infinite mass": a payload that passes its own check and overflows the servo's gains (it ran
     # into a non-finite state at t = 0)
     (["arm.mp=1e307"], "the theta servo's gains overflow (k_p = α ω² = inf) with servo.omega_theta = 4 rad/s"),
 ])

@@ -1,4 +1,4 @@
-"""Issue 23: the physical elements' and drives' events and a sampled controller's updates run on the compiled
+"""The physical elements' and drives' events and a sampled controller's updates run on the compiled
 loop (flexarm.compiled) with the reference path's answers.
 
 Each case is a run the reference path (flexarm.simulator.simulate, SciPy's DOP853) and the kernel

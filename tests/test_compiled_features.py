@@ -1,4 +1,4 @@
-"""Issue 23: a kernel compiles only the template's feature groups its run uses (flexarm.compiled.build.FEATURES).
+"""A kernel compiles only the template's feature groups its run uses (flexarm.compiled.build.FEATURES).
 
 The base run's kernel leaves out the "extended" group (contact and friction witnesses, a sampled controller's
 updates, friction screws, rigid stops, prescribed motions, force elements), so that the first run after an

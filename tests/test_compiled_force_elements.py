@@ -188,7 +188,7 @@ def test_what_the_kernel_cannot_evaluate_keeps_the_reference_path_with_a_reason(
 
 
 def test_base_physical_runs_on_the_compiled_loop_with_the_reference_contacts():
-    """The elastic stops' contact records are witnesses of the compiled loop (issue 23): at the default tolerances
+    """The elastic stops' contact records are witnesses of the compiled loop: at the default tolerances
     the same contacts and releases (times within 1e-6 s) and the same motion as the reference path."""
     over = ["solver.t_end=1.0", "solver.output_step=0.01"]
     fast = run(load_scenario("base-physical", over))

@@ -1,4 +1,4 @@
-"""Issue 23: every scenario of ``flexarm list`` runs on the compiled kernel, the two-mass model included (a plant
+"""Every scenario of ``flexarm list`` runs on the compiled kernel, the two-mass model included (a plant
 like the arm, through the plant interface), and a sampled controller's step into its update is not paid twice.
 
 The two-mass model (the report's Figure 19) and the arm's sampled servo are integrated on the reference path

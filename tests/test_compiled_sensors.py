@@ -1,5 +1,5 @@
 """The compiled kernel's sensor kinds compute what the sensors' own ``measure`` computes, and the controllers that
-read them (``servo+strain``, ``lqg``) run on the compiled path with the reference path's answers (issue 13 §8).
+read them (``servo+strain``, ``lqg``) run on the compiled path with the reference path's answers.
 
 n = 2 arms (the kernels the rest of the suite builds too); short runs.
 """

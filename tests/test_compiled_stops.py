@@ -1,11 +1,11 @@
-"""Issue 10 §1, §7 and issue 13 §6 on the compiled path: the engine's stop criteria, failure classes, events and
+"""Every run ends, on the compiled path too: the engine's stop criteria, failure classes, events and
 sampled controllers run in the kernel's driver (flexarm.compiled.hybrid) with the reference path's checks in the
 reference path's order.
 
-The reproducers of issue 10 run as the user typed them (full model, default limits) on the default backend, all
-in one subprocess with a timeout, so that a regression fails instead of hanging; each must end with the reason
-tests/test_stop_criteria.py asserts for the reference path, at the time the reference path stops (measured
-there once: the times below).
+The reproducers of runs that never ended run as the user typed them (full model, default limits) on the default backend,
+all in one subprocess with a timeout, so that a regression fails instead of hanging; each must end with the reason
+tests/test_stop_criteria.py asserts for the reference path, at the time the reference path stops (measured there once:
+the times below).
 """
 
 import json
@@ -29,8 +29,9 @@ from flexarm import compiled
 
 SRC = str(Path(flexarm.__file__).parents[1])
 
-#: issue 10's reproducers: (scenario, overrides, the reference path's reason, the time of its stop event on the
-#: reference path (s; `flexarm run ... --set solver.backend=reference`, the same checks located alike), or None).
+#: the reproducers of runs that never ended: (scenario, overrides, the reference path's reason, the time of its stop
+#: event on the reference path (s; `flexarm run ... --set solver.backend=reference`, the same checks located alike), or
+#: None).
 REPRODUCERS = {
     "negative-r-reference": ("base", ["reference.r=-1", "solver.t_end=3"], "r_min", 0.347506),
     "vertical-free-azimuth": ("base-g0", ["servo.ki_theta=3365", "solver.t_end=0.5"], "singular_mass_matrix",
@@ -88,8 +89,8 @@ def test_each_reproducer_stops_on_the_compiled_path_with_the_reference_reason(re
     got = reproduced[name]
     _, _, reason, t_stop = REPRODUCERS[name]
     assert got["backend"] == "compiled"
-    # A breakdown with the tip already beyond the small-deflection limit is the divergence it ends (issue 20:
-    # the same rule on both paths); the breakdown's own reason is kept.
+    # A breakdown with the tip already beyond the small-deflection limit is the divergence it ends (the
+    # same rule on both paths); the breakdown's own reason is kept.
     status = "diverged" if name in DIVERGING_FIRST else "failed"
     assert got["status"] == status and got["reason"] == reason, got["message"]
     assert got["event"]["kind"] == reason and "t = " in got["message"]

@@ -89,7 +89,7 @@ def test_init_writes_ones_own_arm_and_never_overwrites(tmp_path, capsys, monkeyp
     text = (tmp_path / "my_arm.toml").read_text()
     data = tomllib.loads(text)
     assert data["name"] == "my_arm" and data["arm"]["mp"] == 0.2 and data["report"]["fig_r"] == 0
-    assert data["model"]["preset"] == "physical"  # one's own arm starts from the physical model (issue 11 §5)
+    assert data["model"]["preset"] == "physical"  # one's own arm starts from the physical model (the physical preset)
     assert "flexarm run my_arm.toml" in capsys.readouterr().err
     assert main(["init", "my_arm"]) == 2
     assert "exists already" in capsys.readouterr().err

@@ -1,4 +1,4 @@
-"""End stops on r (issue 11 §1): the elastic stop is a force element whose potential is in the energy total
+"""End stops on r (axes.r.end_stop): the elastic stop is a force element whose potential is in the energy total
 (conserved through an undamped contact), it acts on the report's leadscrew r too, and its damper dissipates."""
 
 import numpy as np

@@ -1,6 +1,5 @@
 """flexarm deletes, overwrites or locks only what it can prove it wrote, never through a link it did not
-expect, keeps (and names) what another command wrote, and ends a write it cannot finish with one honest line
-(issues 20 and 21).
+expect, keeps (and names) what another command wrote, and ends a write it cannot finish with one honest line.
 
 Each test puts a file or folder flexarm does not own where a run would once have touched it, and checks it is
 untouched afterwards (byte for byte, or still a link).

@@ -1,10 +1,10 @@
-"""The arm as an FMU (flexarm export fmu, issue 26), checked in a real FMI importer (FMPy).
+"""The arm as an FMU (flexarm export fmu), checked in a real FMI importer (FMPy).
 
 Each FMU is exported once for this file (its C compile kept between runs: the fixture compile_once).  The plant's
 right-hand side in the FMU is the compiled kernel's own code translated to C, and the bundled controller and the
 embedded DOP853 follow the kernel's operations, so the FMU's right-hand side equals the kernel's to the last bits
 (checked to a few ulps) and a co-simulation with the controller bundled takes flexarm's steps: its columns agree
-with `flexarm run` far inside the issue's "1e-6 of each column's peak", which is what is asserted.  Where two
+with `flexarm run` far inside the export's target of 1e-6 of each column's peak, which is what is asserted.  Where two
 integrations with different steps are compared (open loop: FMPy's communication grid and CVode), the gap is the
 integrators' own error.
 """
@@ -168,7 +168,7 @@ def test_bundled_controller_reproduces_flexarm_run(fmus, key):
     command line): the report's servo; structural damping; θ following a prescribed sine (the servo on r and
     φ); the servo sampled at 1 ms (its update inside doStep); servo+strain feedback on a ZVD-shaped reference:
     the compiled loop's steps, so the columns agree to rounding.  Elastic end stops: flexarm's compiled loop
-    restarts at each contact and release (issue 23: their witnesses are the kernel's), and so does the FMU; the
+    restarts at each contact and release (their witnesses are the kernel's), and so does the FMU; the
     steps that straddle a contact are rejected and shortened on errors that differ at rounding level (C and
     numba round differently), so at the default tolerances the two integrations differ by about their own error (as much as
     flexarm's run differs from a tight one): compared at tolerances where that is far below 1e-6."""

@@ -1,6 +1,6 @@
-"""The friction leadscrew (issue 11 §2): textbook power-screw efficiencies, self-locking as a consequence of
-μ >= tan λ, a self-locking screw holding a loaded arm with zero input, and back-driving under gravity with
-the closed-form acceleration."""
+"""The friction leadscrew (axes.<axis>.drive = "leadscrew_friction"): textbook power-screw efficiencies, self-locking as
+a consequence of μ >= tan λ, a self-locking screw holding a loaded arm with zero input, and back-driving under gravity
+with the closed-form acceleration."""
 
 import math
 
@@ -147,7 +147,7 @@ def _rising_arm(make_config, friction, lead_angle, m_s):
 
 
 def test_a_back_drivable_screw_whose_load_starts_at_zero_slides_as_the_closed_form_says(make_config):
-    """Issue 20: with the load starting at exactly zero both breakaway witnesses start at 0, and their fall below
+    """A user's case: with the load starting at exactly zero both breakaway witnesses start at 0, and their fall below
     zero was not seen: r stayed at 1 m under an 8.3 N load on a screw of back-driving efficiency 0.60. It slides
     from the start, backward (the load drives the screw): m_s r̈ = −η_b F_c and M r̈ = F_load + F_c give
     r̈ = η_b F_load / (η_b M + m_s), F_load = −M g sin θ + [m2 (L1 + r − L2/2) + mp (L1 + r)] θ̇² (rigid arm),

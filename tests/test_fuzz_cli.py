@@ -1,8 +1,8 @@
-"""Fuzzing the command line (issue 10, "Done when"; issue 21): every documented parameter and TOML text, whatever
-the value, every controller design, every reference table and every special file in the place of a file the
-command line reads, ends in exit 0, 2 or 3 (130 for Ctrl-C, 141 for a closed pipe) with no traceback.
+"""Fuzzing the command line: every documented parameter and TOML text, whatever the value, every controller design,
+every reference table and every special file in the place of a file the command line reads, ends in exit 0, 2 or 3 (130
+for Ctrl-C, 141 for a closed pipe) with no traceback.
 
-Issue 21's six kinds of traceback are explicit examples (``@example``) of the tests that draw their kind of
+The six kinds of traceback the fuzz found are explicit examples (``@example``) of the tests that draw their kind of
 input, so they are tried on every run whatever hypothesis draws: an integer literal beyond a float (10^400, and
 beyond Python's 4300-digit conversion), a reference table that is not UTF-8, a table as ``model.preset``, a table
 whose rates overflow a float (pchip), an LQR on a prescribed axis, an LQG with intensities spanning 1e18.
@@ -11,8 +11,8 @@ Bounded in examples (hypothesis, derandomized so CI sees the same cases) and in 
 horizon and go through a worker process that is killed if one case takes longer than CASE_TIMEOUT seconds.
 Parsing and validation see the full range of values (huge, tiny, NaN, wrong types) through ``flexarm
 config``; simulations see values up to ±1e4 on the default (compiled) path, which end within the horizon (a run
-whose gains are ~1e300, or a stiff one on the reference path, needs the engine's wall-time limit, issue 10
-§1, to end), with mode counts 0-2 (n = 5…8 derive their equations for a minute first).
+whose gains are ~1e300, or a stiff one on the reference path, needs the engine's wall-time limit,
+solver.max_wall_time, to end), with mode counts 0-2 (n = 5…8 derive their equations for a minute first).
 """
 
 import json
@@ -37,14 +37,14 @@ SRC = str(Path(flexarm.__file__).parents[1])
 CASE_TIMEOUT = 60.0
 ALLOWED = {0, 2, 3}
 NAMES = sorted(PARAMETER_DOCS)
-#: A tiny horizon, coarse sampling, and the engine's wall-time limit where it exists (issue 10 §1).  5 s of the
+#: A tiny horizon, coarse sampling, and the engine's wall-time limit where it exists (solver.max_wall_time).  5 s of the
 #: integration's wall clock: a case that ends takes 0.02-0.06 s of it (0.02 s of horizon; measured for every design
 #: case, the first one's 1.9 s in the worker being its imports), and a case that would not end stops there with
-#: exit 3, which every test of these allows.  (At 20 s, the issue-21 kind-6 example below, an LQG whose intensities
+#: exit 3, which every test of these allows.  (At 20 s, the sixth kind's example below, an LQG whose intensities
 #: span 1e18, which the design refuses on most CPUs, ran on this AVX-512 machine until the limit: 20.1 s of the
 #: design test's 22 s of CPU, one worker waiting for it.)
 BOUNDED = ["--set", "solver.t_end=0.02", "--set", "solver.output_step=0.01", "--no-figures", "--quiet"]
-if "solver.max_wall_time" in PARAMETER_DOCS:  # pragma: no cover - lands with the engine's issue 10 §1
+if "solver.max_wall_time" in PARAMETER_DOCS:  # pragma: no cover - lands with the engine's wall-time limit
     BOUNDED += ["--set", "solver.max_wall_time=5"]
 SETTINGS = dict(deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow,
                                                                           HealthCheck.function_scoped_fixture])
@@ -147,7 +147,7 @@ def check(result, argv, allowed=ALLOWED):
 # --------------------------------------------------------------------------- values
 
 finite = st.floats(allow_nan=False, allow_infinity=False)
-#: Integer literals beyond the largest float (~1.8e308): TOML reads them as Python ints (issue 21, kind 1).
+#: Integer literals beyond the largest float (~1.8e308): TOML reads them as Python ints (they raised OverflowError).
 huge_ints = st.integers(min_value=2**1024, max_value=10**400) | st.integers(min_value=-(10**400), max_value=-(2**1024))
 extreme = st.one_of(finite, huge_ints, st.sampled_from([0.0, -0.0, 1e300, -1e300, 5e-324, 1e-300, math.inf,
                                                         -math.inf, math.nan, 2.0**63, 1e-12]))
@@ -189,7 +189,8 @@ def typed(name, numbers):
     if spec.kind == "int":
         # modes.n: the shipped equations and out of range (n = 5..8 would derive for a minute)
         return st.one_of(st.integers(-2, 2), st.sampled_from([9, 100])) if name == "modes.n" else st.integers(-5, 60)
-    if spec.kind == "choice":  # mostly a choice, sometimes a table or a list in its place (issue 21, kind 3)
+    # mostly a choice, sometimes a table or a list in its place (they raised TypeError: unhashable)
+    if spec.kind == "choice":
         return st.one_of(st.sampled_from(spec.choices), st.sampled_from(spec.choices),
                          st.sampled_from([{"a": 1}, {}, [1], ["report"]]))
     if spec.kind == "bool":
@@ -213,9 +214,9 @@ def overrides(numbers):
 
 @settings(max_examples=150, **SETTINGS)
 @given(sets=overrides(extreme), scenario=st.sampled_from(["base", "rigid", "two-mass", "fast"]))
-@example(sets=["arm.EI=1" + "0" * 400], scenario="base")      # issue 21, kind 1: OverflowError
+@example(sets=["arm.EI=1" + "0" * 400], scenario="base")      # an int beyond the largest float: OverflowError
 @example(sets=["arm.EI=1" + "0" * 5000], scenario="base")     # beyond Python's int/str conversion limit
-@example(sets=["model.preset={a=1}"], scenario="base")        # issue 21, kind 3: unhashable dict
+@example(sets=["model.preset={a=1}"], scenario="base")        # a table for a choice: unhashable dict
 def test_config_with_any_documented_parameter_is_0_or_2(sets, scenario, capsys):
     argv = ["config", scenario, *sum((["--set", s] for s in sets), []), "--toml"]
     code = main(argv)
@@ -252,7 +253,7 @@ def toml_documents():
 
 @settings(max_examples=120, **SETTINGS)
 @given(doc=toml_documents(), raw=st.booleans())
-@example(doc="[arm]\nEI = 1" + "0" * 400 + "\n", raw=False)   # issue 21, kind 1, in a file
+@example(doc="[arm]\nEI = 1" + "0" * 400 + "\n", raw=False)   # an int beyond the largest float, in a file
 @example(doc="[arm]\nEI = 1" + "0" * 5000 + "\n", raw=False)
 @example(doc='[model]\npreset = {a = 1}\n', raw=False)
 def test_config_of_any_toml_text_is_0_or_2(doc, raw, tmp_path_factory, capsys):
@@ -298,7 +299,7 @@ spin_ups = st.fixed_dictionaries({
 @settings(max_examples=20, **SETTINGS)
 @given(case=spin_ups)
 def test_a_run_that_diverges_on_the_compiled_path_ends_0_or_3_with_its_outputs(case, worker, tmp_path_factory):
-    """Not bad input but a model that runs away (issue 20): whatever the limits, the sampling and the validity
+    """Not bad input but a model that runs away: whatever the limits, the sampling and the validity
     mode, the compiled run ends in exit 0 or 3 with its run folder written, the status the exit says, and the
     samples ending where the run stopped (the last event of a stopped run)."""
     folder = tmp_path_factory.mktemp("diverging")
@@ -321,7 +322,7 @@ def test_a_run_that_diverges_on_the_compiled_path_ends_0_or_3_with_its_outputs(c
         assert record["message"].startswith("diverged"), record["message"]
 
 
-# --------------------------------------------------------------------------- controller designs (issue 21)
+# --------------------------------------------------------------------------- controller designs
 
 DESIGN_SCENARIOS = ["soft", "base-g0", "fast", "base"]
 
@@ -356,9 +357,9 @@ def test_run_of_any_controller_design_is_0_2_or_3(sets, scenario, worker, tmp_pa
         assert result["code"] == 0, result
 
 
-# --------------------------------------------------------------------------- reference tables (issue 21)
+# --------------------------------------------------------------------------- reference tables
 
-#: A line of a foreign file; no message may quote it (issue 21: /etc/shadow's first line appeared in one).
+#: A line of a foreign file; no message may quote it (/etc/shadow's first line appeared in one).
 SECRET = "root:$6$s3cr3tSALT$hash:19000:0:99999:7:::"
 
 
@@ -394,7 +395,7 @@ def test_run_with_any_reference_table_is_0_2_or_3(data, interpolation, axis, wor
         assert "flexarm: running" not in result["err"], result["err"]  # refused before any work
 
 
-# --------------------------------------------------------------------------- special files (issue 21)
+# --------------------------------------------------------------------------- special files
 
 def make_special(folder: Path, kind: str) -> Path:
     """A special file named ``<kind>.toml`` in ``folder`` (the suffix makes a scenario argument a file)."""

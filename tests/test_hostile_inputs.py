@@ -1,4 +1,4 @@
-"""Hostile and unlucky inputs (issue 21): every one ends with one line and exit 2 (or an honest exit 3), never a
+"""Hostile and unlucky inputs: every one ends with one line and exit 2 (or an honest exit 3), never a
 traceback, a hang or a read that runs out of memory.
 
 The cases are the issue's findings, driven through the command line in this process (``main``) where that is

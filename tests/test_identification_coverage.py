@@ -1,5 +1,5 @@
 """The stated 95 % intervals of ``flexarm identify`` hold: they contain the truth in at least 90 % of 20 noise
-seeds, where the fit's model is the data's and where it is not (issue 24: n = 4 modes in the data, n = 2 in
+seeds, where the fit's model is the data's and where it is not (n = 4 modes in the data, n = 2 in
 the fit).
 
 The experiment is kept cheap so that the fits fit in the suite: a ring-down of the base arm held at r = 2 m

@@ -146,7 +146,7 @@ def test_a_ctrl_c_swallowed_by_a_finaliser_still_ends_the_command_with_130(monke
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is put back
 
 
-# A Ctrl-C at the edges of writing a run (issue 21): right after the new folder is swapped in, and while the
+# A Ctrl-C at the edges of writing a run: right after the new folder is swapped in, and while the
 # interpreter exits after the command has finished.  The signal is sent by the process itself at that point
 # (a wrapper around the swap, or a finaliser run as the interpreter tears its modules down), so the moment is
 # exact on any machine.

@@ -2,7 +2,7 @@
 that an "auto" run is the chosen method's run bit for bit (docs/performance.md "solver.method = 'auto'").
 
 The runs use the n = 2 kernel and its Radau part, which tests/test_compiled_radau.py builds too (shared in the
-cache); horizons are short (~1.5 s CPU for the module once both are cached).  The calibration on issue 23's
+cache); horizons are short (~1.5 s CPU for the module once both are cached).  The calibration on its
 cases (base, n = 4, case 1, the spin-up at n = 2..6) is benchmarks/method_choice.py's.
 """
 

@@ -1,7 +1,7 @@
-"""Issue 11's discontinuous physics as state events of the hybrid integration (flexarm.events): rigid end stops
-with restitution (the velocity jump and its kinetic energy, the bouncing ball's closed form, coming to rest),
-stick–slip of a friction screw (events at the closed-form instants, no chattering), and the validity monitor
-(a run that diverges stops as `diverged`, exit 3, from the command line)."""
+"""The physical model's discontinuous physics as state events of the hybrid integration (flexarm.events): rigid end
+stops with restitution (the velocity jump and its kinetic energy, the bouncing ball's closed form, coming to rest),
+stick–slip of a friction screw (events at the closed-form instants, no chattering), and the validity monitor (a run that
+diverges stops as `diverged`, exit 3, from the command line)."""
 
 import json
 import math
@@ -162,9 +162,9 @@ backend = "reference"
 
 
 def test_a_spinning_beam_without_axial_stiffening_stops_as_diverged_from_the_command_line(tmp_path, monkeypatch):
-    """Issue 11's example: the spin softens the in-plane mode of a 10 m beam (ω² = ω0² − Ω² < 0); the run used to
-    end "completed" with a 6.6e7 m tip. It warns where |tip|/r passes 0.1, stops where it reaches 1 (status
-    diverged, exit 3), keeps its outputs and says so first in the summary."""
+    """The spin-up example of the physical model: the spin softens the in-plane mode of a 10 m beam (ω² = ω0² − Ω² < 0);
+    the run used to end "completed" with a 6.6e7 m tip. It warns where |tip|/r passes 0.1, stops where it reaches 1
+    (status diverged, exit 3), keeps its outputs and says so first in the summary."""
     (tmp_path / "spin.toml").write_text(SPINNING, encoding="utf-8")
     monkeypatch.chdir(tmp_path)  # the command in this process (flexarm.cli.main, the console script's entry)
     done = run_in_process(["run", "spin.toml", "--out", "out", "--no-figures", "--quiet"])
@@ -259,8 +259,8 @@ def test_a_diverging_spin_up_on_the_default_compiled_path_ends_with_its_outputs(
 @pytest.mark.parametrize("overrides", [["model.preset=physical", "axes.r.end_stop=impact"],
                                        ["axes.r.drive=leadscrew_friction"]])
 def test_physical_elements_run_on_the_compiled_loop(overrides):
-    """The rigid stops' impacts and a friction screw's stick and slip are the compiled loop's events (issue 23;
-    their agreement with the reference path: tests/test_compiled_events.py): such a run takes the compiled path."""
+    """The rigid stops' impacts and a friction screw's stick and slip are the compiled loop's events (their
+    agreement with the reference path: tests/test_compiled_events.py): such a run takes the compiled path."""
     pytest.importorskip("numba")
     from flexarm.runner import run
     from flexarm.scenarios import load_scenario

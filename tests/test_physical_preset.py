@@ -1,5 +1,5 @@
-"""The physical preset (issue 11 §5) and the stroke of r: which preset a run gets, explicit values winning,
-the report scenarios pinned, `flexarm run base --set model.preset=physical` keeping r inside its stroke, and
+"""The physical preset (model.preset = "physical") and the stroke of r: which preset a run gets, explicit values
+winning, the report scenarios pinned, `flexarm run base --set model.preset=physical` keeping r inside its stroke, and
 clear errors for a stroke that does not fit the arm."""
 
 import json
@@ -125,7 +125,7 @@ def test_cli_run_base_with_the_physical_preset_keeps_r_inside_the_stroke(tmp_pat
     final = next(i for i, line in enumerate(lines) if line.startswith("final values"))
     assert any(line.startswith("  end stops (elastic) at [0.2, 1.9] m") for line in lines[:final])
     assert any("peak force" in line for line in lines[:final])
-    # the stops' force and their contact events run in the compiled loop (issue 23's kernel)
+    # the stops' force and their contact events run in the compiled loop (the kernel's force elements and events)
     assert record["solver"]["backend"] == "compiled" and not record["solver"].get("fallback_reason")
 
 

@@ -143,7 +143,7 @@ def test_report_is_valid_self_contained_html_with_every_figure(study):
     for verdict in ("not comparable",):
         assert verdict in doc.cells
     assert any("protruding length r exceeded" in c for c in doc.cells)  # the geometry warning is reported
-    # the base run beside the same run on the physical model (issue 11 §5), measured
+    # the base run beside the same run on the physical model (model.preset = 'physical'), measured
     assert "The base run on the physical model" in text and "base-physical" in text
     assert any("report's model and on the physical model" in c for c in doc.table_captions)
     assert (out / "findings.json").exists()

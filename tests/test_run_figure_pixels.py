@@ -1,4 +1,4 @@
-"""The run's figures are Matplotlib's plain drawing of them, pixel for pixel (issue 23).
+"""The run's figures are Matplotlib's plain drawing of them, pixel for pixel, however cheaply they are drawn.
 
 ``flexarm run`` draws its figures the cheap way: one figure redrawn for every coordinate with the time axis
 kept as pixels, the overview's panels drawn by one axes moved from panel to panel, the PNG written by

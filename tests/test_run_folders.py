@@ -1,4 +1,4 @@
-"""A run folder never mixes two runs (issue 10 §3): it is written whole, swapped in, and locked.
+"""A run folder never mixes two runs: it is written whole, swapped in, and locked.
 
 - the deterministic reproducer: a second run into a folder that fails while writing leaves the first
   run intact, and one that succeeds leaves nothing of the first (not even its differently named figures);

@@ -1,4 +1,4 @@
-"""Issue 10 §2: a run gives control back often enough in wall time that a sweep's per-run time limit (raised
+"""A run gives control back often enough in wall time that a sweep's per-run time limit (raised
 from the progress callback) and Ctrl-C stop it within about a second, even when simulated time stalls.
 
 The bounds asserted are looser than a second: the machine running the suite is shared and noisy; what they

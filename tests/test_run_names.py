@@ -1,4 +1,4 @@
-"""The default folder of a run, results/<name>, follows one rule a user can predict (issue 20): the scenario's
+"""The default folder of a run, results/<name>, follows one rule a user can predict: the scenario's
 name, then every --set override as written (the parameter in its short spelling), in the order given; a
 digest of the overrides only when that name would be too long or hold characters a folder may not, and then
 the run says so.  The default folder of another scenario's run is never replaced."""

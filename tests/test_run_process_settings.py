@@ -1,4 +1,4 @@
-"""What ``flexarm run`` sets for its own process (issue 23, start-up): one BLAS thread before NumPy loads, unless
+"""What ``flexarm run`` sets for its own process (start-up time): one BLAS thread before NumPy loads, unless
 the user chose, and the garbage collector paused while it imports; neither when the command is called from
 Python (a test, a notebook), whose process is not the command's."""
 

@@ -47,7 +47,7 @@ EXPECTED = {
     "soft-gear": {"arm.g": 0.0, "arm.EI": 17.04, "solver.method": "BDF", "solver.rtol": 1e-5, "solver.atol": 1e-5},
     # the base run with both beams flexible (case 1; its EI1 and n1 are pinned in the file at the defaults)
     "base-case1": {"model.case": 1},
-    # the base run on the physical model (issue 11): the preset's choices, nothing else
+    # the base run on the physical model (model.preset = 'physical'): the preset's choices, nothing else
     "base-physical": {"model.preset": "physical", "model.gravity_on_beam": "distributed",
                       "model.axial_gravity_sign": "physical", "model.distributed_load": False,
                       "axes.r.end_stop": "elastic", "solver.validity": "strict"},

@@ -1,4 +1,4 @@
-"""A leadscrew with a breakaway force (``axes.<axis>.lock_threshold`` F_b > 0): stick–slip by events (issue 21).
+"""A leadscrew with a breakaway force (``axes.<axis>.lock_threshold`` F_b > 0): stick–slip by events.
 
 The old rule "locked whenever |u| <= F_b" froze a moving axis (its rate kept in the state) and released it when
 the servo's rate feedback lifted |u| past F_b: u slid along |u| = F_b, the equation switching at every step,

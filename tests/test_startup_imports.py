@@ -1,4 +1,4 @@
-"""What a command imports (issue 12, start-up; issue 23): nothing it does not use.
+"""What a command imports (start-up time): nothing it does not use.
 
 python-control (~0.9 s with matplotlib), SciPy's optimize and interpolate (~0.2-0.5 s each), SymPy, numba and
 matplotlib crept into the run path once through module-level imports of the controller and reference

@@ -351,7 +351,7 @@ def test_end_stops_act_as_in_flexarm_run():
 
 
 def test_a_stick_slip_screw_locks_and_breaks_away_as_in_flexarm_run():
-    """A leadscrew with a breakaway force (axes.r.lock_threshold, issue 21: events that switch the drive's mode,
+    """A leadscrew with a breakaway force (axes.r.lock_threshold: events that switch the drive's mode,
     on the compiled kernel): stepped in 10 ms steps, the screw locks and breaks away at the whole run's instants
     and the trajectory is the whole run's."""
     config = load_scenario("fast", ["axes.r.lock_threshold=10", "solver.t_end=0.5", "solver.output_step=0.01"])

@@ -6,7 +6,7 @@ import pytest
 
 import flexarm
 
-STIFF = ["servo.zeta_theta=1e6"]  # a pole at ~2ζω = 4e7 rad/s (the stiffness stop's reproducer, issue 21)
+STIFF = ["servo.zeta_theta=1e6"]  # a pole at ~2ζω = 4e7 rad/s (the stiffness stop's reproducer)
 
 
 def _stepped(scenario, overrides, steps, dt=1e-3):

@@ -1,5 +1,5 @@
-"""Every run ends (issue 10 §1, §7; issue 9's overflow): the reproducers that used to run for minutes stop
-promptly with a named reason, the time, the state and the samples so far, with one diagnosis per failure.
+"""Every run ends (stop criteria and failure classes; an overflowing start too): the reproducers that used to run for
+minutes stop promptly with a named reason, the time, the state and the samples so far, with one diagnosis per failure.
 
 The in-process runs carry ``solver.max_wall_time = 60``: if a stop criterion regressed, the run would end by
 the wall-clock limit and the test would fail on the reason instead of hanging.
@@ -41,7 +41,7 @@ REPRODUCERS = {
     # (they used to run into a step collapse and an overflow)
     "huge-integral-gain": ("fast", ["servo.ki_r=1e300", "solver.t_end=0.2"], "stiff", []),
     "overflowing-rate": ("base", ["initial.theta_dot=1e300"], "non_finite_state", []),
-    # (issue 10's arm.A2 = arm.rho = 1e300, an infinite m2, and its payload of 1e307 kg, which overflows the
+    # (the reproducer arm.A2 = arm.rho = 1e300, an infinite m2, and its payload of 1e307 kg, which overflows the
     # servo's gains, are refused as bad input before any run: tests/test_cli_misuse.py)
     "huge-azimuth-gain": ("base", ["servo.omega_phi=1e100"], "stiff", []),
 }
@@ -119,7 +119,7 @@ def _cli(args, tmp_path, timeout=120):
 
 
 def test_overflow_in_the_generated_code_is_the_runs_failure_event(tmp_path):
-    """Issue 9: ``flexarm run base --set initial.theta_dot=1e300 --set solver.backend=reference``: exit 3,
+    """A review of bad input: ``flexarm run base --set initial.theta_dot=1e300 --set solver.backend=reference``: exit 3,
     outputs kept (the energy columns NaN where the model overflows), never an OverflowError traceback.  (In this
     process, by flexarm.cli.main, the console script's entry: a run that ends at t = 0 needs no bound of its own.)"""
     out = tmp_path / "out"
@@ -141,7 +141,7 @@ def test_a_run_that_never_ended_ends_from_the_command_line(tmp_path):
     proc = _cli(["run", "fast", "--set", "servo.ki_r=1e300", "--set", "solver.t_end=0.2", "--set",
                  "solver.backend=reference", "--out", str(tmp_path / "out"), "--no-figures"], tmp_path)
     assert proc.returncode == 3, proc.stderr
-    # it never ended (issue 10), then ended by a step collapse; now it is stopped before its first step, saying why
+    # it never ended, then ended by a step collapse; now it is stopped before its first step, saying why
     assert "stiff at t = 0 s" in proc.stdout and "Radau" in proc.stdout and "Traceback" not in proc.stderr
     assert json.loads((tmp_path / "out" / "run.json").read_text())["solver"]["stop_reason"] == "stiff"
 
@@ -152,7 +152,7 @@ PUMPED = ["controller.type=servo+strain", "strain_feedback.gain_theta=-5000", "s
 
 
 def test_a_tip_deflection_that_grows_until_the_model_breaks_down_is_diverged_on_both_paths():
-    """Issue 20: LQG on the heavier payload ended `failed` (singular mass matrix, |tip|/r 0.78 on the samples)
+    """A user's case: LQG on the heavier payload ended `failed` (singular mass matrix, |tip|/r 0.78 on the samples)
     on the compiled path, `diverged` on the reference path. The compiled kernel checks |tip|/r on the output
     samples, so it may meet the singular mass matrix (inside a step) before the divergence limit; the reference
     path locates |tip|/r = 1 within the step. A run whose tip deflection grew beyond the small-deflection model

@@ -1,4 +1,4 @@
-"""Structural damping (issue 11 §3): per-mode modal damping of the flexible coordinates. With the axes clamped
+"""Structural damping (arm.damping_ratio): per-mode modal damping of the flexible coordinates. With the axes clamped
 each mode of the arm decays with the logarithmic decrement of its ζ, at the current r; the energy decays
 monotonically; the report's default (ζ = 0) adds nothing."""
 

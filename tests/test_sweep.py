@@ -160,7 +160,7 @@ def test_failed_points_are_recorded_and_the_rest_finish(tmp_path):
     assert out.failures.startswith(f"2 of 4 points failed; the first, point {int(first['point'])} ("), out.failures
     assert "reference.r=-0.5" in out.failures and "r reached solver.r_min" in out.failures, out.failures
     assert out.summary()["failures"] == out.failures
-    # zeta < sqrt(3)/2 has no breakaway gain: bad input, refused before any run (issue 9)
+    # zeta < sqrt(3)/2 has no breakaway gain: bad input, refused before any run
     from flexarm.sweep import SweepError
 
     with pytest.raises(SweepError, match="servo.zeta_phi = 0.5 is out of range"):

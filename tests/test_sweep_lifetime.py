@@ -1,4 +1,5 @@
-"""A sweep's processes and files under kill -9, worker deaths and concurrent writers (issue 10 §6).
+"""A sweep's processes and files under kill -9, worker deaths and concurrent writers: a sweep that survives what kills
+its parts.
 
 Real ``flexarm sweep`` subprocesses are killed with SIGKILL while their workers run; afterwards no worker
 may be alive, a pipe reading the sweep must end, and sweep.json must agree with the table.

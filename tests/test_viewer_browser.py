@@ -458,7 +458,7 @@ def _check_viewer_frame(frame):
 
 def test_hostile_text_in_every_user_field_leaves_the_viewer_working(browser, short_runs, tmp_path, capsys):
     """A description, name, message, unit or column name holding <!--<script>, </script> or a placeholder
-    is shown as text; the page's own code runs (issue 21: <!--<script> blanked it)."""
+    is shown as text; the page's own code runs (<!--<script> blanked it)."""
     folder, column = _hostile_run(short_runs["base"], tmp_path / "hostile")
     out = tmp_path / "hostile.html"
     write_viewer([folder, short_runs["fast"]], out, signals=[column])

@@ -1,4 +1,4 @@
-"""The default wall-clock limit follows from the horizon (issue 21): ``solver.max_wall_time = "auto"`` is
+"""The default wall-clock limit follows from the horizon: ``solver.max_wall_time = "auto"`` is
 WALL_TIME_MULTIPLE times what the run's steps should cost (the closed loop's fastest eigenvalue over t_end, at
 the cost per evaluation the run has shown), at least WALL_TIME_FLOOR s — no longer one hour on any horizon.
 
