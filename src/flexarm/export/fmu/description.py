@@ -62,7 +62,9 @@ def model_description(fm: FmuModel, fmi_version: int, kinds: tuple, identifier: 
         else:
             lines.append(f'  <CoSimulation modelIdentifier="{identifier}" canHandleVariableCommunicationStepSize="true" '
                          f'canGetAndSetFMUState="false" canSerializeFMUState="false" '
-                         f'providesDirectionalDerivatives="false" hasEventMode="false"/>')
+                         f'providesDirectionalDerivatives="false" hasEventMode="false" '
+                         # fmi3DoStep returns early where r reaches solver.r_min, when the importer allows it
+                         f'mightReturnEarlyFromDoStep="true"/>')
     lines += _units_block(fm, extra=("s",) if fmi_version == 3 else ())
     s = fm.solver
     lines.append(f'  <DefaultExperiment startTime="0.0" stopTime="{_number(s["t_end"])}" '

@@ -50,7 +50,7 @@ UNITS = {
     "s": ("s", {"s": 1}), "1/s": ("1/s", {"s": -1}),
 }
 
-EVENT_STOP_UPPER, EVENT_STOP_LOWER, EVENT_LOCK = 0, 1, 2
+EVENT_STOP_UPPER, EVENT_STOP_LOWER, EVENT_LOCK, EVENT_R_MIN = 0, 1, 2, 3
 #: How a tunable parameter p reaches an entry of the kernel's float configuration CF (value v0 at export, p0 the
 #: exported parameter): SET v = p; SCALE v = v0 (p / p0) (proportional to p); AFFINE v = v0 + (p − p0) slope.
 #: At p = p0 every kind gives v0 exactly: the exported configuration computes the kernel's numbers.
@@ -147,6 +147,10 @@ class FmuModel:
     #: Controller.held_zeros from t = 0) on an axis that can stop held; the FMU stops it when initialized.
     held_from_start: list = field(default_factory=lambda: [0, 0, 0])
     L2: float = math.inf  # beam 2's length, m: a start value of r outside (0, L2] is refused at initialization
+    #: solver.r_min resolved ('auto': 10·sqrt(arm.A2)), m: where a flexarm run of the configuration stops (status
+    #: failed), and the FMU with it (co-simulation: the crossing located in doStep; model exchange: an event
+    #: indicator r − r_min and terminateSimulation at its event)
+    r_min: float = 0.0
     controller: dict = field(default_factory=dict)
     #: Exported without the controller: why ``with_controller`` would refuse to bundle it (None: it would not).
     bundle_refused: ExportRefused | None = None
@@ -474,6 +478,7 @@ def describe(config, with_controller: bool = False) -> FmuModel:
     if end_stops is not None:
         events += [(EVENT_STOP_UPPER, 0), (EVENT_STOP_LOWER, 0)]
     events += [(EVENT_LOCK, a) for a in range(3) if locks[a] > 0]
+    events += [(EVENT_R_MIN, 0)]  # every arm: the run ends where r reaches solver.r_min
     gauges_gain = []
     if plant.n:  # the strain outputs: root gauges at the configured half depth (what the servo+strain reads)
         gauges_gain = [float(v) for v in up.RootStrainGauges(plant.modes, config.sensors.strain_half_depth).gain]
@@ -482,7 +487,8 @@ def describe(config, with_controller: bool = False) -> FmuModel:
         eom_text=open(eom.__file__, encoding="utf-8").read(), dof=plant.dof, n_modes=plant.n, kernel=kt,
         locks=locks, end_stops=end_stops,
         tip_rows=[list(map(float, row)) for row in np.asarray(model.tip_deflection_matrix(), dtype=float)],
-        L1=float(config.arm.L1), L2=float(config.arm.L2), strain_gain=gauges_gain,
+        L1=float(config.arm.L1), L2=float(config.arm.L2), r_min=float(config.reference_r_range()[0]),
+        strain_gain=gauges_gain,
         x0=[float(v) for v in x0], x_nominal=x_nominal, state_names=state_names, state_units=state_units,
         inputs=inputs, parameters=parameters, patches=patches, events=events, controller=controller,
         contact_events=contact_events, held_stops=held_stops, held_from_start=held_from_start,
@@ -596,7 +602,9 @@ def _variables(fm: FmuModel) -> list:
     for k, (kind, axis) in enumerate(fm.events):
         what = {EVENT_STOP_UPPER: "r − r_max: > 0 while the upper end stop is compressed",
                 EVENT_STOP_LOWER: "r_min − r: > 0 while the lower end stop is compressed",
-                EVENT_LOCK: f"|u| − lock_threshold of axis {AXES[axis]}: <= 0 while its screw is locked"}[kind]
+                EVENT_LOCK: f"|u| − lock_threshold of axis {AXES[axis]}: <= 0 while its screw is locked",
+                EVENT_R_MIN: f"r − solver.r_min (r_min = {fm.r_min:.6g} m): the simulation terminates where it "
+                             "reaches 0, as a flexarm run stops there (below it the protruding part is no beam)"}[kind]
         out.append(Variable(f"event_indicator_{k}", "event", k, "", what))
     for vr, v in enumerate(out):
         v.vr = vr

@@ -17,6 +17,7 @@ from . import ccode, kernel_c
 from . import upstream as up
 from .model import (
     EVENT_LOCK,
+    EVENT_R_MIN,
     EVENT_STOP_LOWER,
     EVENT_STOP_UPPER,
     OUT_INDEX,
@@ -87,7 +88,10 @@ def model_header(fm: FmuModel, guid: str, kinds: tuple) -> str:
         f"#define FA_SENSOR_COORDINATE {L.SENSOR_COORDINATE}", f"#define FA_SENSOR_RATE {L.SENSOR_RATE}",
         f"#define FA_SENSOR_STRAIN {L.SENSOR_STRAIN}", f"#define FA_SENSOR_STRAIN_RATE {L.SENSOR_STRAIN_RATE}",
         f"#define FA_EVENT_STOP_UPPER {EVENT_STOP_UPPER}", f"#define FA_EVENT_STOP_LOWER {EVENT_STOP_LOWER}",
-        f"#define FA_EVENT_LOCK {EVENT_LOCK}",
+        f"#define FA_EVENT_LOCK {EVENT_LOCK}", f"#define FA_EVENT_R_MIN {EVENT_R_MIN}",
+        f"#define FA_R_MIN {c._c_number(fm.r_min)}",
+        # the words of flexarm's run for the same stop (flexarm.validity.MinimumLength)
+        f'#define FA_R_MIN_TEXT "protruding length r reached solver.r_min = {fm.r_min:.6g} m"',
         f"#define FA_PATCH_SET {PATCH_SET}", f"#define FA_PATCH_SCALE {PATCH_SCALE}",
         f"#define FA_PATCH_AFFINE {PATCH_AFFINE}",
         f"#define FA_CONTACT_EVENTS {int(fm.contact_events)}",

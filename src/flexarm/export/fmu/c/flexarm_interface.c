@@ -96,14 +96,22 @@ int fa_if_do_step(fa_model *m, double t_c, double H) {
     int code;
     if (!(H > 0)) return FA_IF_STEP;
     code = fa_do_step(m, t_c, H);
+    if (code == FA_R_MIN_REACHED) { /* the outputs at the crossing, where the simulation ends */
+        int evaluated = fa_evaluate(m);
+        return evaluated == FA_OK ? code : evaluated;
+    }
     if (code != FA_OK) return code;
     return fa_evaluate(m);
 }
 
-int fa_if_event_update(fa_model *m, int *values_changed, int *next_time_defined, double *next_time) {
+int fa_if_event_update(fa_model *m, int *values_changed, int *next_time_defined, double *next_time,
+                       int *terminate) {
     *next_time_defined = fa_event_update(m, values_changed, next_time);
+    *terminate = fa_r_min_reached(m);
     return FA_IF_OK;
 }
+
+int fa_if_r_min_reached(const fa_model *m) { return fa_r_min_reached(m); }
 
 int fa_if_continuous_time_mode(fa_model *m) {
     fa_continuous_time_mode(m);
@@ -115,6 +123,10 @@ void fa_if_message(const fa_model *m, int result, char *buf, size_t size) {
     case FA_IF_SIZE: snprintf(buf, size, "flexarm: an array of the wrong size (this FMU has %d states, %d event "
                               "indicators)", FA_NX, FA_NEVENT); break;
     case FA_IF_STEP: snprintf(buf, size, "flexarm: communication step size must be > 0"); break;
+    case FA_R_MIN_REACHED: /* flexarm run's words for the same stop (flexarm.validity.MinimumLength) */
+        snprintf(buf, size, "flexarm: %s at t = %.9g s (r = %.9g m); r -> 0 is outside the beam model",
+                 fa_code_message(result), m->t, m->x[0]);
+        break;
     default:
         snprintf(buf, size, "flexarm: %s at t = %.9g s (r = %.9g m)", fa_code_message(result), m->t, m->x[0]);
     }

@@ -30,9 +30,14 @@ int fa_if_get_states(const fa_model *m, double x[], size_t n);
 int fa_if_get_derivatives(fa_model *m, double dx[], size_t n);
 int fa_if_get_event_indicators(fa_model *m, double z[], size_t n);
 int fa_if_get_nominals(double nominal[], size_t n);
+/* FA_R_MIN_REACHED: the step ended early where r reached solver.r_min (m->t, the state and outputs there) */
 int fa_if_do_step(fa_model *m, double t_c, double H);
-/* model exchange's events: the update at the current time (whether the states changed, the next time event) */
-int fa_if_event_update(fa_model *m, int *values_changed, int *next_time_defined, double *next_time);
+/* model exchange's events: the update at the current time (whether the states changed, the next time event,
+   whether the simulation ends: r at or below solver.r_min, where a flexarm run stops) */
+int fa_if_event_update(fa_model *m, int *values_changed, int *next_time_defined, double *next_time,
+                       int *terminate);
+/* r at or below solver.r_min (model exchange: the importer is asked to enter event mode, where it terminates) */
+int fa_if_r_min_reached(const fa_model *m);
 int fa_if_continuous_time_mode(fa_model *m);
 /* the text of a failure (result < 0 or a right-hand-side code) into buf */
 void fa_if_message(const fa_model *m, int result, char *buf, size_t size);

@@ -26,6 +26,7 @@ const char *fa_code_message(int code) {
     case FA_RHS_NONFINITE_DERIVATIVE: return "the state derivative became NaN or infinite";
     case FA_STEP_TOO_SMALL: return "required step size is less than spacing between numbers";
     case FA_START_R: return "the start value of r is out of range: " FA_START_R_TEXT;
+    case FA_R_MIN_REACHED: return FA_R_MIN_TEXT;
     default: return "unknown failure";
     }
 }
@@ -312,6 +313,7 @@ int fa_evaluate(fa_model *m) {
         const int kind = FA_EVENT_KIND[i];
         if (kind == FA_EVENT_STOP_UPPER) m->z[i] = m->x[0] - FA_STOP_RMAX;
         else if (kind == FA_EVENT_STOP_LOWER) m->z[i] = FA_STOP_RMIN - m->x[0];
+        else if (kind == FA_EVENT_R_MIN) m->z[i] = m->x[0] - FA_R_MIN;
         else m->z[i] = fabs(W[FA_KW_USAT + FA_EVENT_AXIS[i]]) - FA_LOCK[FA_EVENT_AXIS[i]]; /* FA_EVENT_LOCK */
     }
     m->evaluated = 1;
@@ -640,6 +642,10 @@ static int fa_ig_state_at(fa_model *m, double t_target, double tol) {
    which the stop force jumps (by c δ'): the events of flexarm.elements.contact (_ElasticTouch, witness δ while
    off the stop, crossing upwards; _ElasticRelease, witness δ while on it, crossing downwards; δ = r − r_max or
    r_min − r), located on the step's dense output by Brent's method to CROSSING_XTOL (flexarm.events). */
+/* The witness of r reaching solver.r_min, located as the contacts are (flexarm.validity.MinimumLength, a linear
+   event r − r_min crossing downwards, on the step's dense output): event FA_WITNESS_R_MIN of fa_locate. */
+#define FA_WITNESS_R_MIN 4
+
 #if FA_CONTACT_EVENTS
 static double fa_contact_witness(const fa_model *m, int event, const double *x) {
     const int side = event / 2, release = event % 2;
@@ -652,12 +658,18 @@ static void fa_contact_signs(fa_model *m, const double *x) {
     int e;
     for (e = 0; e < 4; e++) m->sign[e] = fa_contact_witness(m, e, x) > 0.0;
 }
+#endif
 
-/* the witness of event e on the last step's dense output at t */
+/* the witness of event e (a contact's, or FA_WITNESS_R_MIN) on the last step's dense output at t */
 static double fa_contact_at(fa_model *m, int e, double t) {
     double x[FA_NX];
     fa_ig_dense(&m->ig, t, x);
+    if (e == FA_WITNESS_R_MIN) return x[0] - FA_R_MIN;
+#if FA_CONTACT_EVENTS
     return fa_contact_witness(m, e, x);
+#else
+    return 0.0;
+#endif
 }
 
 /* Brent's method (Brent 1973, "zero"): a zero of the witness of e between a and b, to xtol = CROSSING_XTOL
@@ -715,6 +727,7 @@ static double fa_locate(fa_model *m, int e, double a, double b) {
     return b;
 }
 
+#if FA_CONTACT_EVENTS
 /* after an accepted step: the contact events in it; at the first, the contacts switch and the integration
    restarts there (the step's dense output stays valid up to it) */
 static int fa_contacts(fa_model *m) {
@@ -747,6 +760,27 @@ static int fa_contacts(fa_model *m) {
 }
 #endif
 
+/* the accepted step took r to solver.r_min or below: the integration stops at the crossing (Brent's method on the
+   step's dense output, to CROSSING_XTOL, as flexarm's run locates its r_min event), whose state is the FMU's from
+   now on (the getters read it), and the simulation ends there */
+static int fa_stop_at_r_min(fa_model *m) {
+    fa_dop853 *ig = &m->ig;
+    double t_cross;
+    int code = fa_ig_dense_prepare(m);
+    if (code != FA_OK) return code;
+    t_cross = fa_locate(m, FA_WITNESS_R_MIN, ig->t_old, ig->t);
+    fa_ig_dense(ig, t_cross, ig->y);
+    ig->t = t_cross;
+    memcpy(m->x, ig->y, sizeof(double) * FA_NX);
+    m->t = t_cross;
+    m->evaluated = 0;
+    m->stopped = 1;
+    return FA_R_MIN_REACHED;
+}
+
+/* r at or below solver.r_min: flexarm's run stops there (and does not start from there) */
+int fa_r_min_reached(const fa_model *m) { return !(m->x[0] > FA_R_MIN); }
+
 /* one accepted step towards t_end, beginning a new segment first if an event asked for one (flexarm's first
    step after a restart: the step size reached, capped at the segment) */
 static int fa_ig_advance(fa_model *m, double t_end) {
@@ -763,6 +797,8 @@ static int fa_ig_advance(fa_model *m, double t_end) {
 #if FA_CONTACT_EVENTS
     if (code == FA_OK) code = fa_contacts(m);
 #endif
+    /* (after the contacts: a contact earlier in the step changes what follows it, and the step ends there) */
+    if (code == FA_OK && !(ig->y[0] > FA_R_MIN)) code = fa_stop_at_r_min(m);
     return code;
 }
 
@@ -802,6 +838,15 @@ int fa_do_step(fa_model *m, double t_c, double H) {
     const double tol = 1e-12 * fmax(1.0, fabs(t_target));
     const double t_clip = m->stop_defined ? m->stop_time : INFINITY;
     int code;
+    /* the simulation ended where r reached solver.r_min; started there (or set there), it ends at once, as a
+       flexarm run started at or below solver.r_min stops at t = 0 */
+    if (m->stopped) return FA_R_MIN_REACHED;
+    if (fa_r_min_reached(m)) {
+        m->t = t_c;
+        m->evaluated = 0;
+        m->stopped = 1;
+        return FA_R_MIN_REACHED;
+    }
 #if FA_SAMPLED
     int restart = m->changed;
     m->changed = 0;

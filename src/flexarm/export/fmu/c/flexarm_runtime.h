@@ -18,6 +18,9 @@
 #define FA_OK FA_RHS_OK
 #define FA_STEP_TOO_SMALL 100
 #define FA_START_R 101 /* at initialization: the start value of r outside (0, arm.L2] */
+/* r reached solver.r_min (FA_R_MIN): where a flexarm run stops (status failed) and the FMU's simulation ends; the
+   state is the one at the crossing, not a failure of the equations */
+#define FA_R_MIN_REACHED 102
 
 /* DOP853 with dense output, the step-size control of flexarm's compiled loop. */
 typedef struct {
@@ -67,6 +70,7 @@ typedef struct {
        witnesses of their touch and release events at the integrator's state */
     int contact[2];
     int sign[4];
+    int stopped;              /* r reached solver.r_min: the simulation ended there (co-simulation) */
     fa_aux aux;
     fa_dop853 ig;
 } fa_model;
@@ -80,6 +84,7 @@ int fa_rhs(fa_model *m, double t, const double *x, double *dx, fa_aux *aux);
 int fa_evaluate(fa_model *m);
 int fa_do_step(fa_model *m, double t_c, double H);
 int fa_event_update(fa_model *m, int *values_changed, double *next_time);
+int fa_r_min_reached(const fa_model *m);
 void fa_continuous_time_mode(fa_model *m);
 const char *fa_code_message(int code);
 

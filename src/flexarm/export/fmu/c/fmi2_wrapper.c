@@ -29,6 +29,16 @@ static fmi2Status fa_failed(fa_instance *s, int result) {
     return fmi2Error;
 }
 
+/* r reached solver.r_min, where a flexarm run stops: said whatever the debug logging, since it ends the simulation
+   (with status: fmi2Discard from a co-simulation step, fmi2Warning at a model-exchange event) */
+static void fa_said_r_min(fa_instance *s, fmi2Status status) {
+    char text[256];
+    fa_if_message(&s->m, FA_R_MIN_REACHED, text, sizeof(text));
+    if (s->cb.logger)
+        s->cb.logger(s->cb.componentEnvironment, s->name, status,
+                     status == fmi2Discard ? "logStatusDiscard" : "logStatusWarning", "%s", text);
+}
+
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
@@ -175,15 +185,21 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2EnterEventMode(fmi2Component c) { (void)c; return fmi2OK; }
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
-    int changed, defined;
+    fa_instance *s = (fa_instance *)c;
+    int changed, defined, terminate;
     double next;
-    fa_if_event_update(&((fa_instance *)c)->m, &changed, &defined, &next);
+    fa_if_event_update(&s->m, &changed, &defined, &next, &terminate);
     info->newDiscreteStatesNeeded = fmi2False;
-    info->terminateSimulation = fmi2False;
+    /* r at solver.r_min (its event indicator r − r_min reached 0): the simulation ends there, as flexarm's run */
+    info->terminateSimulation = terminate ? fmi2True : fmi2False;
     info->nominalsOfContinuousStatesChanged = fmi2False;
     info->valuesOfContinuousStatesChanged = changed ? fmi2True : fmi2False;
     info->nextEventTimeDefined = defined ? fmi2True : fmi2False;
     info->nextEventTime = next;
+    if (terminate) {
+        fa_said_r_min(s, fmi2Warning);
+        return fmi2Warning;
+    }
     return fmi2OK;
 }
 
@@ -194,9 +210,9 @@ fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
 
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation) {
-    (void)c;
     (void)noSetFMUStatePriorToCurrentPoint;
-    *enterEventMode = fmi2False;
+    /* an importer that stepped past the event indicator's zero without locating it: the event there ends it */
+    *enterEventMode = fa_if_r_min_reached(&((fa_instance *)c)->m) ? fmi2True : fmi2False;
     *terminateSimulation = fmi2False;
     return fmi2OK;
 }
@@ -261,8 +277,17 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     fa_instance *s = (fa_instance *)c;
+    int result;
     (void)noSetFMUStatePriorToCurrentPoint;
-    return fa_status(s, fa_if_do_step(&s->m, currentCommunicationPoint, communicationStepSize));
+    result = fa_if_do_step(&s->m, currentCommunicationPoint, communicationStepSize);
+    if (result == FA_R_MIN_REACHED) {
+        /* the arm left the beam model's domain (r at solver.r_min, where flexarm's run stops): the step was
+           computed up to the crossing (fmi2LastSuccessfulTime), the state there is valid, and the slave asks to
+           terminate (fmi2Terminated) -- FMI 2's fmi2Discard, not fmi2Error, which would leave no valid state */
+        fa_said_r_min(s, fmi2Discard);
+        return fmi2Discard;
+    }
+    return fa_status(s, result);
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; }
@@ -281,9 +306,10 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind kind, fmi2
     return fmi2Discard;
 }
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Boolean *value) {
-    (void)c; (void)kind;
     *value = fmi2False;
-    return fmi2Discard;
+    if (kind != fmi2Terminated) return fmi2Discard;
+    *value = ((fa_instance *)c)->m.stopped ? fmi2True : fmi2False; /* r reached solver.r_min */
+    return fmi2OK;
 }
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind kind, fmi2String *value) {
     (void)c; (void)kind; (void)value;

@@ -13,12 +13,20 @@ typedef struct {
     fmi3LogMessageCallback log;
     char name[128];
     int cs;
+    int early_return; /* the importer allows fmi3DoStep to return early (earlyReturnAllowed) */
     int logging;
     int initializing;
 } fa_instance;
 
 static void fa_log(fa_instance *s, fmi3Status status, const char *message) {
     if (s->log && (s->logging || status > fmi3Warning)) s->log(s->env, status, "logStatusError", message);
+}
+
+/* r reached solver.r_min, where a flexarm run stops: said whatever the debug logging, since it ends the simulation */
+static void fa_said_r_min(fa_instance *s) {
+    char text[256];
+    fa_if_message(&s->m, FA_R_MIN_REACHED, text, sizeof(text));
+    if (s->log) s->log(s->env, fmi3Warning, "logStatusWarning", text);
 }
 
 static fmi3Status fa_failed(fa_instance *s, int result) {
@@ -84,9 +92,12 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3InstanceEnvironment instanceEnvironment,
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate) {
-    (void)resourcePath; (void)visible; (void)eventModeUsed; (void)earlyReturnAllowed;
+    (void)resourcePath; (void)visible; (void)eventModeUsed;
+    fa_instance *s;
     (void)requiredIntermediateVariables; (void)nRequiredIntermediateVariables; (void)intermediateUpdate;
-    return fa_new(instanceName, instantiationToken, loggingOn, instanceEnvironment, logMessage, 1);
+    s = fa_new(instanceName, instantiationToken, loggingOn, instanceEnvironment, logMessage, 1);
+    if (s) s->early_return = earlyReturnAllowed;
+    return s;
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken,
@@ -302,15 +313,21 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
                                     fmi3Boolean *terminateSimulation, fmi3Boolean *nominalsOfContinuousStatesChanged,
                                     fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
-    int changed, defined;
+    fa_instance *s = (fa_instance *)instance;
+    int changed, defined, terminate;
     double next;
-    fa_if_event_update(&((fa_instance *)instance)->m, &changed, &defined, &next);
+    fa_if_event_update(&s->m, &changed, &defined, &next, &terminate);
     *discreteStatesNeedUpdate = fmi3False;
-    *terminateSimulation = fmi3False;
+    /* r at solver.r_min (its event indicator r − r_min reached 0): the simulation ends there, as flexarm's run */
+    *terminateSimulation = terminate ? fmi3True : fmi3False;
     *nominalsOfContinuousStatesChanged = fmi3False;
     *valuesOfContinuousStatesChanged = changed ? fmi3True : fmi3False;
     *nextEventTimeDefined = defined ? fmi3True : fmi3False;
     *nextEventTime = next;
+    if (terminate) {
+        fa_said_r_min(s);
+        return fmi3Warning;
+    }
     return fmi3OK;
 }
 
@@ -322,9 +339,9 @@ fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
 
 fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation) {
-    (void)instance;
     (void)noSetFMUStatePriorToCurrentPoint;
-    *enterEventMode = fmi3False;
+    /* an importer that stepped past the event indicator's zero without locating it: the event there ends it */
+    *enterEventMode = fa_if_r_min_reached(&((fa_instance *)instance)->m) ? fmi3True : fmi3False;
     *terminateSimulation = fmi3False;
     return fmi3OK;
 }
@@ -393,6 +410,16 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     *earlyReturn = fmi3False;
     result = fa_if_do_step(&s->m, currentCommunicationPoint, communicationStepSize);
     *lastSuccessfulTime = s->m.t;
+    if (result == FA_R_MIN_REACHED) {
+        /* the arm left the beam model's domain (r at solver.r_min, where flexarm's run stops): the step ends at
+           the crossing, whose state is valid (a warning, not fmi3Discard or fmi3Error: nothing is to be redone),
+           and the FMU requests the end of the simulation (terminateSimulation; an early return where the
+           importer allows one; lastSuccessfulTime the crossing) */
+        *terminateSimulation = fmi3True;
+        *earlyReturn = s->early_return ? fmi3True : fmi3False;
+        fa_said_r_min(s);
+        return fmi3Warning;
+    }
     return fa_status(s, result);
 }
 
