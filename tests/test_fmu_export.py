@@ -455,6 +455,82 @@ def test_open_loop_model_exchange_reproduces_the_coordinates(fmus, sampled_run, 
     assert max(errors.values()) <= 1e-6, errors
 
 
+PUSH_IN = -50.0  # N: F_c held open loop, which drives r into solver.r_min at ~0.19 s (from r = 1 m)
+
+
+@pytest.fixture(scope="module")
+def r_min_run(tmp_path_factory):
+    """``flexarm run`` of the open-loop FMUs' arm with F_c = PUSH_IN held (a feed-forward table of that constant
+    effort, θ and φ efforts 0): it stops where r reaches solver.r_min (status failed), its ``r_min`` event."""
+    table = tmp_path_factory.mktemp("push") / "push.csv"
+    table.write_text(f"t,F_c,T_c_theta,T_c_phi\n0.0,{PUSH_IN},0.0,0.0\n{HORIZON},{PUSH_IN},0.0,0.0\n")
+    config = load_scenario("base", SAMPLED[:2] + ["controller.type='open-loop'", f"feedforward.table='{table}'"])
+    result = run(config)
+    assert result.status == "failed" and [e["kind"] for e in result.events] == ["r_min"], result.message
+    return config, result.events[0]
+
+
+def _stop_tolerance(config, event, rtol):
+    """The stop time's agreement expected of two integrations with relative tolerance ``rtol``, s: ten times the
+    error that tolerance allows in r at the crossing, over the rate ṙ there, plus the crossing's own CROSSING_XTOL."""
+    from flexarm.events import CROSSING_XTOL
+
+    r, r_dot = event["state"][0], event["state"][len(event["state"]) // 2]  # (q, q̇: no controller state)
+    return 10.0 * (rtol * abs(r) + config.solver.atol) / abs(r_dot) + CROSSING_XTOL
+
+
+@pytest.mark.parametrize("key, status", [("open2", "-> DISCARD"), ("open3", "terminateSimulation=True")])
+def test_co_simulation_ends_where_r_reaches_r_min_as_flexarm_run(fmus, r_min_run, key, status):
+    """Driven open loop into short r, the co-simulation FMU integrated below solver.r_min with ever shorter steps
+    towards r = 0 (a doStep of minutes); now its step ends at the crossing, located as flexarm's run locates its
+    r_min event, with FMI 2's fmi2Discard and fmi2Terminated (FMI 3: terminateSimulation), logged in the run's
+    words, the outputs the state there: the time and state of the run's stop, as the FMU takes the run's steps."""
+    import time as clock
+
+    config, event = r_min_run
+    r_min = config.reference_r_range()[0]
+    logged, calls = [], []
+    cpu = clock.process_time()
+    res = simulate_fmu(str(fmus[key].path), fmi_type="CoSimulation", stop_time=HORIZON, output_interval=0.05,
+                       start_values={"F_c": PUSH_IN}, output=["r", "r_dot", "q11", "q21"], fmi_call_logger=calls.append,
+                       logger=lambda *args: logged.append(args[-1].decode() if isinstance(args[-1], bytes) else
+                                                          str(args[-1])))
+    cpu = clock.process_time() - cpu
+    assert cpu < 5.0, cpu  # (was minutes: steps shrinking towards r = 0)
+    step = [c for c in calls if "DoStep(" in c][-1]
+    assert status in step, step
+    said = [m for m in logged if m.startswith(f"flexarm: protruding length r reached solver.r_min = {r_min:.6g} m "
+                                              "at t = ")]
+    assert len(said) == 1 and said[0].endswith("m); r -> 0 is outside the beam model"), logged
+    t_said = float(said[0].split("at t = ")[1].split(" s")[0])
+    assert abs(t_said - event["time"]) <= 1e-8 * event["time"] + _stop_tolerance(config, event, config.solver.rtol)
+    if key == "open2":  # FMI 2: fmi2LastSuccessfulTime is the crossing (FMI 3 without an early return: the point)
+        assert abs(res["time"][-1] - event["time"]) <= _stop_tolerance(config, event, config.solver.rtol)
+    assert abs(res["r"][-1] - r_min) <= 1e-9 * r_min
+    for k, name in ((7, "r_dot"), (3, "q11"), (5, "q21")):
+        assert abs(res[name][-1] - event["state"][k]) <= 1e-6 * max(abs(v) for v in res[name]), name
+
+
+@pytest.mark.parametrize("key", ["open2", "open3"])
+def test_model_exchange_terminates_where_r_reaches_r_min(fmus, r_min_run, key):
+    """Model exchange: the event indicator r − solver.r_min, and terminateSimulation at its event (logged in the
+    run's words): FMPy's CVode stops there, at the run's stop time to CVode's tolerance."""
+    config, event = r_min_run
+    r_min = config.reference_r_range()[0]
+    md = read_model_description(str(fmus[key].path))
+    assert md.numberOfEventIndicators == 1  # the base arm switches nothing else
+    logged = []
+    rtol = 1e-6  # (at 1e-8 CVode stops on its 500 steps per output interval: the short arm's modes are fast)
+    res = simulate_fmu(str(fmus[key].path), fmi_type="ModelExchange", stop_time=HORIZON, output_interval=SAMPLE,
+                       start_values={"F_c": PUSH_IN}, output=["r"], relative_tolerance=rtol,
+                       logger=lambda *args: logged.append(args[-1].decode() if isinstance(args[-1], bytes) else
+                                                          str(args[-1])))
+    assert any(m.startswith(f"flexarm: protruding length r reached solver.r_min = {r_min:.6g} m at t = ")
+               for m in logged), logged
+    assert abs(res["time"][-1] - event["time"]) <= _stop_tolerance(config, event, rtol)
+    assert abs(res["r"][-1] - r_min) <= 10.0 * rtol * r_min
+
+
 def test_python_servo_co_simulation_agrees_with_sampled_run(fmus, sampled_run):
     """A co-simulation master in Python: flexarm's sampled servo reads the FMU's outputs, sets its efforts."""
     from fmpy.fmi2 import FMU2Slave
@@ -632,7 +708,11 @@ def test_an_effort_set_to_zero_in_event_mode_stops_a_moving_screw_axis(fmus, pla
     errors = {c: peak_error(res[c][1:], ref[:, i]) for i, c in enumerate(names[:dof])}
     assert max(errors.values()) <= 1e-6, errors
     inside = [k for k in range(1, n) if efforts[k - 1] == efforts[k] == 0.0]  # samples strictly inside a stretch
-    assert inside and (res["theta_dot"][inside] == 0.0).all()
+    # The FMU sets θ̇ = 0 in event mode.  Since the FMU has an event indicator (r − solver.r_min), FMPy's CVode
+    # locates roots, and after the event FMPy sets the input's left value at the event time (the effort before
+    # the jump) for CVode's evaluations there (its call log shows it): θ̇ moves by ~1e-11 rad/s, which the locked
+    # screw then keeps (θ̇' = 0 while u = 0).  Unlocked, θ̇ would stay near its 1 rad/s.
+    assert inside and (abs(res["theta_dot"][inside]) <= 1e-9).all(), res["theta_dot"][inside]
 
 
 class _ModelExchange:
