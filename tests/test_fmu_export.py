@@ -181,11 +181,23 @@ def test_bundled_controller_reproduces_flexarm_run(fmus, key):
     md = read_model_description(path)
     names = [v.name for v in md.modelVariables if v.causality == "output" and v.name in ref.columns]
     assert len(names) >= 25  # 14 coordinates and rates, the controller's states, 5 tip columns, 3 efforts
+    logged = []
     res = simulate_fmu(path, fmi_type="CoSimulation", stop_time=config.solver.t_end,
-                       output_interval=config.solver.output_step, output=names)
+                       output_interval=config.solver.output_step, output=names, debug_logging=True,
+                       logger=lambda *args: logged.append(args[-1].decode() if isinstance(args[-1], bytes) else
+                                                          str(args[-1])))
     assert len(res) == len(ref.t)
     worst = max(peak_error(res[n], ref[n]) for n in names)
     assert worst <= 1e-6, worst
+    # the run's warning where r passes L2 (base, fast: r overshoots its goal L2), logged by the FMU in its words
+    # at the crossing the run locates (printed to 9 digits)
+    exits = [e["time"] for e in ref.events if e["kind"] == "geometry_exit"]
+    said = [m for m in logged if m.startswith(f"flexarm: protruding length r exceeded L2 = {config.arm.L2:g} m at "
+                                              "t = ") and m.endswith("(the inside part of beam 2 would have negative "
+                                                                     "length)")]
+    assert len(said) == len(exits), (said, exits)
+    for text, t in zip(said, exits):
+        assert abs(float(text.split("at t = ")[1].split(" s")[0]) - t) <= 1e-8 * t, (text, t)
 
 
 def test_tunable_parameters_match_a_flexarm_run_with_the_same_values(fmus):

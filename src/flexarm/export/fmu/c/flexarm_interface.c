@@ -113,6 +113,15 @@ int fa_if_event_update(fa_model *m, int *values_changed, int *next_time_defined,
 
 int fa_if_r_min_reached(const fa_model *m) { return fa_r_min_reached(m); }
 
+/* a warning to say at the communication point reached: r passed arm.L2 (in flexarm run's words, BeyondL2) */
+int fa_if_take_warning(fa_model *m, char *buf, size_t size) {
+    if (!m->l2_pending || m->t < m->l2_time) return 0;
+    m->l2_pending = 0;
+    snprintf(buf, size, "flexarm: protruding length r exceeded L2 = %g m at t = %.9g s (the inside part of beam 2 "
+             "would have negative length)", FA_L2, m->l2_time);
+    return 1;
+}
+
 int fa_if_continuous_time_mode(fa_model *m) {
     fa_continuous_time_mode(m);
     return FA_IF_OK;

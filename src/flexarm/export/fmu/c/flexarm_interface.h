@@ -38,6 +38,8 @@ int fa_if_event_update(fa_model *m, int *values_changed, int *next_time_defined,
                        int *terminate);
 /* r at or below solver.r_min (model exchange: the importer is asked to enter event mode, where it terminates) */
 int fa_if_r_min_reached(const fa_model *m);
+/* co-simulation: 1 and the text of a warning in buf where the step passed one (r exceeded arm.L2), else 0 */
+int fa_if_take_warning(fa_model *m, char *buf, size_t size);
 int fa_if_continuous_time_mode(fa_model *m);
 /* the text of a failure (result < 0 or a right-hand-side code) into buf */
 void fa_if_message(const fa_model *m, int result, char *buf, size_t size);

@@ -645,6 +645,8 @@ static int fa_ig_state_at(fa_model *m, double t_target, double tol) {
 /* The witness of r reaching solver.r_min, located as the contacts are (flexarm.validity.MinimumLength, a linear
    event r − r_min crossing downwards, on the step's dense output): event FA_WITNESS_R_MIN of fa_locate. */
 #define FA_WITNESS_R_MIN 4
+/* and of r passing arm.L2 (flexarm.validity.BeyondL2: a warning, the integration goes on) */
+#define FA_WITNESS_L2 5
 
 #if FA_CONTACT_EVENTS
 static double fa_contact_witness(const fa_model *m, int event, const double *x) {
@@ -665,6 +667,7 @@ static double fa_contact_at(fa_model *m, int e, double t) {
     double x[FA_NX];
     fa_ig_dense(&m->ig, t, x);
     if (e == FA_WITNESS_R_MIN) return x[0] - FA_R_MIN;
+    if (e == FA_WITNESS_L2) return x[0] - FA_L2;
 #if FA_CONTACT_EVENTS
     return fa_contact_witness(m, e, x);
 #else
@@ -778,6 +781,19 @@ static int fa_stop_at_r_min(fa_model *m) {
     return FA_R_MIN_REACHED;
 }
 
+/* after an accepted step: r passing arm.L2 outwards in it is located (as the run's geometry_exit event, on the
+   step's dense output; the steps are not changed: flexarm's run warns and goes on) and left to be said when the
+   communication point reaches it (the last crossing, if several passed since the importer last heard) */
+static void fa_check_l2(fa_model *m) {
+    fa_dop853 *ig = &m->ig;
+    const int beyond = ig->y[0] > FA_L2;
+    if (beyond && !m->beyond_l2 && fa_ig_dense_prepare(m) == FA_OK) {
+        m->l2_time = fa_locate(m, FA_WITNESS_L2, ig->t_old, ig->t);
+        m->l2_pending = 1;
+    }
+    m->beyond_l2 = beyond;
+}
+
 /* r at or below solver.r_min: flexarm's run stops there (and does not start from there) */
 int fa_r_min_reached(const fa_model *m) { return !(m->x[0] > FA_R_MIN); }
 
@@ -799,6 +815,7 @@ static int fa_ig_advance(fa_model *m, double t_end) {
 #endif
     /* (after the contacts: a contact earlier in the step changes what follows it, and the step ends there) */
     if (code == FA_OK && !(ig->y[0] > FA_R_MIN)) code = fa_stop_at_r_min(m);
+    if (code == FA_OK) fa_check_l2(m);
     return code;
 }
 
@@ -814,6 +831,7 @@ static int fa_ig_restart(fa_model *m, double t, double t_bound, double cap) {
     ig->h_abs = first > 0.0 ? first : 0.0;
     ig->err_prev = 1e-4;
     ig->restart = 0;
+    m->beyond_l2 = ig->y[0] > FA_L2; /* (a state the importer set beyond L2 was refused or said before) */
 #if FA_CONTACT_EVENTS
     if (!ig->started) /* flexarm's initialize at the start: on a stop if r is beyond it */
         for (int side = 0; side < 2; side++)

@@ -71,6 +71,11 @@ typedef struct {
     int contact[2];
     int sign[4];
     int stopped;              /* r reached solver.r_min: the simulation ended there (co-simulation) */
+    /* r passing arm.L2 outwards (co-simulation; flexarm's run warns of it, geometry_exit): r > L2 at the
+       integrator's state, and a crossing located but not yet said (its time) */
+    int beyond_l2;
+    int l2_pending;
+    double l2_time;
     fa_aux aux;
     fa_dop853 ig;
 } fa_model;

@@ -10,7 +10,9 @@
 typedef struct {
     fa_model m;
     fmi2CallbackFunctions cb;
-    fmi2String name;
+    /* the instance name, copied: the importer's string need not outlive fmi2Instantiate (FMPy passes a
+       temporary), and the logger reads it whenever the FMU logs */
+    char name[128];
     fmi2Type type;
     int logging;
     int initializing;
@@ -71,7 +73,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     s = (fa_instance *)calloc(1, sizeof(fa_instance));
     if (!s) return NULL;
     s->cb = *functions;
-    s->name = instanceName;
+    snprintf(s->name, sizeof(s->name), "%s", instanceName ? instanceName : "flexarm");
     s->type = fmuType;
     s->logging = loggingOn;
     fa_init(&s->m);
@@ -286,6 +288,16 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
            terminate (fmi2Terminated) -- FMI 2's fmi2Discard, not fmi2Error, which would leave no valid state */
         fa_said_r_min(s, fmi2Discard);
         return fmi2Discard;
+    }
+    if (result == FA_IF_OK) {
+        char text[256];
+        /* said with debug logging on: logging while a run goes on is what an importer asks for by it (FMPy 0.3's
+           default logger proxy holds one global callback, which a simulate_fmu(logger=...) before leaves
+           dangling: a warning the base run gives in every simulation crashed such a process) */
+        if (fa_if_take_warning(&s->m, text, sizeof(text)) && s->logging && s->cb.logger) {
+            s->cb.logger(s->cb.componentEnvironment, s->name, fmi2Warning, "logStatusWarning", "%s", text);
+            return fmi2Warning;
+        }
     }
     return fa_status(s, result);
 }

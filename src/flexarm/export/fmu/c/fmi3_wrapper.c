@@ -420,6 +420,14 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
         fa_said_r_min(s);
         return fmi3Warning;
     }
+    if (result == FA_IF_OK) {
+        char text[256];
+        /* said with debug logging on, as FMI 2's */
+        if (fa_if_take_warning(&s->m, text, sizeof(text)) && s->logging && s->log) {
+            s->log(s->env, fmi3Warning, "logStatusWarning", text);
+            return fmi3Warning;
+        }
+    }
     return fa_status(s, result);
 }
 
