@@ -92,6 +92,7 @@ def model_header(fm: FmuModel, guid: str, kinds: tuple) -> str:
         f"#define FA_R_MIN {c._c_number(fm.r_min)}",
         # the words of flexarm's run for the same stop (flexarm.validity.MinimumLength)
         f'#define FA_R_MIN_TEXT "protruding length r reached solver.r_min = {fm.r_min:.6g} m"',
+        f'#define FA_R_MIN_START_TEXT "is not above solver.r_min = {fm.r_min:.6g} m: outside the beam model"',
         f"#define FA_PATCH_SET {PATCH_SET}", f"#define FA_PATCH_SCALE {PATCH_SCALE}",
         f"#define FA_PATCH_AFFINE {PATCH_AFFINE}",
         f"#define FA_CONTACT_EVENTS {int(fm.contact_events)}",

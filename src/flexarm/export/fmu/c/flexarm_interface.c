@@ -20,6 +20,7 @@ int fa_if_setup(fa_model *m, int cs, int tolerance_defined, double tolerance, do
         m->par[FA_PAR_RTOL] = tolerance;
     }
     m->t = start_time;
+    m->t_start = start_time;
     m->t_in = start_time;
     m->stop_defined = stop_time_defined;
     m->stop_time = stop_time;
@@ -108,6 +109,7 @@ int fa_if_event_update(fa_model *m, int *values_changed, int *next_time_defined,
                        int *terminate) {
     *next_time_defined = fa_event_update(m, values_changed, next_time);
     *terminate = fa_r_min_reached(m);
+    if (*terminate) m->r_min_at_start = m->t <= m->t_start; /* the initial event: it started there */
     return FA_IF_OK;
 }
 
@@ -133,6 +135,11 @@ void fa_if_message(const fa_model *m, int result, char *buf, size_t size) {
                               "indicators)", FA_NX, FA_NEVENT); break;
     case FA_IF_STEP: snprintf(buf, size, "flexarm: communication step size must be > 0"); break;
     case FA_R_MIN_REACHED: /* flexarm run's words for the same stop (flexarm.validity.MinimumLength) */
+        if (m->r_min_at_start) {
+            snprintf(buf, size, "flexarm: initial protruding length r = %.9g m " FA_R_MIN_START_TEXT
+                     " (the simulation ends at its start, t = %.9g s)", m->x[0], m->t);
+            break;
+        }
         snprintf(buf, size, "flexarm: %s at t = %.9g s (r = %.9g m); r -> 0 is outside the beam model",
                  fa_code_message(result), m->t, m->x[0]);
         break;

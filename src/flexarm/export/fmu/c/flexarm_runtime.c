@@ -860,6 +860,7 @@ int fa_do_step(fa_model *m, double t_c, double H) {
        flexarm run started at or below solver.r_min stops at t = 0 */
     if (m->stopped) return FA_R_MIN_REACHED;
     if (fa_r_min_reached(m)) {
+        m->r_min_at_start = !ig->started;
         m->t = t_c;
         m->evaluated = 0;
         m->stopped = 1;

@@ -71,6 +71,8 @@ typedef struct {
     int contact[2];
     int sign[4];
     int stopped;              /* r reached solver.r_min: the simulation ended there (co-simulation) */
+    int r_min_at_start;       /* ... or it started at or below solver.r_min (said as flexarm says it) */
+    double t_start;           /* the experiment's start time (s) */
     /* r passing arm.L2 outwards (co-simulation; flexarm's run warns of it, geometry_exit): r > L2 at the
        integrator's state, and a crossing located but not yet said (its time) */
     int beyond_l2;
