@@ -110,6 +110,11 @@ CASES = {
     "a weight beyond 1/ε": (
         _spec(channels='theta = { column = "enc_theta", unit = "rad", noise = 1e-5, weight = 1e300 }'), _csv(),
         "channels.theta.weight = 1e+300 is out of range: must be > 0 and <= 4503599627370496"),
+    # highpass = 1e-300: SciPy's LinAlgError traceback (the filter's initial conditions a singular system)
+    "a high-pass corner too low for a double": (
+        _spec(channels='theta = { column = "enc_theta", unit = "rad", noise = 1e-5, highpass = 1e-300 }'), _csv(),
+        "experiment 'move': channels.theta.highpass = 1e-300 Hz is out of range: must be >= 0.0001 Hz (1e-06 times "
+        "the data's sampling frequency, 100 Hz: a lower corner is not computable in double precision) and < 25 Hz"),
     "a window outside the record": (_spec(extra="window = [0.0, 5.0]"), _csv(), "window = [0, 5] s is outside the record"),
     "a time unit the scenario's horizon contradicts": (
         _spec(extra='time = { column = "t", unit = "ms" }\nset = ["solver.t_end=1"]'), _csv(),

@@ -33,6 +33,10 @@ from .data import measured
 from .noise import noise_from_data
 from .units import QUANTITIES, unit_factor
 
+#: Lowest high-pass corner, as a fraction of the data's sampling frequency: a second-order Butterworth high-pass at
+#: 1e-9 of it gives NaN, at 1e-10 a singular system (double precision); 1e-6 keeps three decades from the NaN.
+HIGHPASS_FLOOR = 1e-6
+
 __all__ = ["Experiment", "parameter_overrides", "current_value", "check_time_unit", "fitted_set_warnings"]
 
 #: A time scale the experiment states (its scenario's horizon, a reference move's duration) contradicts the
@@ -182,9 +186,15 @@ class Experiment:
                     raise ParameterError(f"{where}: channels.{ch.name}.highpass needs uniformly sampled data (the "
                                          "samples in the window are not evenly spaced)")
                 nyquist = 0.5 / self.data.dt
-                if not ch.highpass < 0.5 * nyquist:
+                # (highpass = 1e-300: a corner this far below the sampling frequency makes the filter's initial
+                # conditions a singular system, SciPy's LinAlgError traceback; at 1e-9 of it NaN warnings)
+                lowest = HIGHPASS_FLOOR / self.data.dt
+                if not lowest <= ch.highpass < 0.5 * nyquist:
                     raise ParameterError(f"{where}: channels.{ch.name}.highpass = {ch.highpass:g} Hz is out of range: "
-                                         f"must be < {0.5 * nyquist:g} Hz (half the Nyquist frequency of the data)")
+                                         f"must be >= {lowest:.3g} Hz ({HIGHPASS_FLOOR:g} times the data's sampling "
+                                         f"frequency, {1.0 / self.data.dt:.4g} Hz: a lower corner is not computable in "
+                                         f"double precision) and < {0.5 * nyquist:g} Hz (half the Nyquist frequency "
+                                         "of the data)")
                 from scipy.signal import butter
 
                 self.filters[ch.name] = butter(2, ch.highpass, btype="highpass", fs=1.0 / self.data.dt, output="sos")
