@@ -115,6 +115,14 @@ CASES = {
         _spec(channels='theta = { column = "enc_theta", unit = "rad", noise = 1e-5, highpass = 1e-300 }'), _csv(),
         "experiment 'move': channels.theta.highpass = 1e-300 Hz is out of range: must be >= 0.0001 Hz (1e-06 times "
         "the data's sampling frequency, 100 Hz: a lower corner is not computable in double precision) and < 25 Hz"),
+    # global_samples = 1e12: NumPy's MemoryError traceback (a Latin hypercube of 7 TiB)
+    "a global stage beyond a million runs": (
+        _spec() + "[fit]\nglobal_samples = 1000000000000\n", _csv(),
+        "fit.global_samples = 1000000000000 is out of range: must be an integer >= 2 and <= 1,000,000 (points of the "
+        "global stage)"),
+    "more local fits than a million": (
+        _spec() + "[fit]\nstarts = 1000000000\n", _csv(),
+        "fit.starts = 1000000000 is out of range: must be 'auto' or an integer >= 1 and <= 1,000,000 (local fits)"),
     "a window outside the record": (_spec(extra="window = [0.0, 5.0]"), _csv(), "window = [0, 5] s is outside the record"),
     "a time unit the scenario's horizon contradicts": (
         _spec(extra='time = { column = "t", unit = "ms" }\nset = ["solver.t_end=1"]'), _csv(),

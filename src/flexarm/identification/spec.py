@@ -41,7 +41,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import ParameterError, check_real, choice_hint, read_float, unknown_names
+from ..errors import ParameterError, check_real, choice_hint, format_value, read_float, unknown_names
 from ..parameters import flatten_dotted
 from .channels import CHANNELS, EFFORTS
 
@@ -62,6 +62,10 @@ INPUT_KINDS = ("efforts", "controller")
 #: Interpolation of replayed efforts between the data's samples (``[feedforward]`` interpolation).
 INTERPOLATIONS = ("previous", "linear", "pchip", "cubic")
 _INDEXED = re.compile(r"^(?P<name>[A-Za-z0-9_.]+)\[(?P<index>\d+)\]$")
+
+
+#: Most runs a count of the fit may ask for (fit.global_samples, max_evaluations, starts): flexarm tune's --budget's.
+MAX_RUNS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -593,16 +597,21 @@ def fit_options(raw) -> FitOptions:
         if c >= 1:
             raise ParameterError(f"fit.correlation_threshold = {c!r} is out of range: must be > 0 and < 1")
         out["correlation_threshold"] = c
-    for key, lo in (("max_evaluations", 2), ("seed", 0), ("global_samples", 2), ("jobs", 1),
-                    ("model_error_orders", 1)):
+    # (global_samples = 1e12: NumPy's MemoryError traceback for the 7 TiB of its Latin hypercube) a count of runs at
+    # most MAX_RUNS, as flexarm tune's --budget
+    for key, lo, hi in (("max_evaluations", 2, MAX_RUNS), ("seed", 0, None), ("global_samples", 2, MAX_RUNS),
+                        ("jobs", 1, None), ("model_error_orders", 1, None)):
+        what = {"max_evaluations": "residual evaluations of a local fit", "global_samples": "points of the global stage"}
         if key in out and out[key] is not None:
             v = out[key]
-            if isinstance(v, bool) or not isinstance(v, int) or v < lo:
-                raise ParameterError(f"fit.{key} = {v!r} is out of range: must be an integer >= {lo}")
+            if isinstance(v, bool) or not isinstance(v, int) or v < lo or (hi is not None and v > hi):
+                raise ParameterError(f"fit.{key} = {format_value(v)} is out of range: must be an integer >= {lo}"
+                                     + (f" and <= {hi:,} ({what[key]})" if hi is not None else ""))
     if "starts" in out:
         v = out["starts"]
-        if not (v == "auto" or (isinstance(v, int) and not isinstance(v, bool) and v >= 1)):
-            raise ParameterError(f"fit.starts = {v!r} is out of range: must be 'auto' or an integer >= 1")
+        if not (v == "auto" or (isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= MAX_RUNS)):
+            raise ParameterError(f"fit.starts = {format_value(v)} is out of range: must be 'auto' or an integer >= 1 "
+                                 f"and <= {MAX_RUNS:,} (local fits)")
     if "scheduler" in out and out["scheduler"] is not None and not isinstance(out["scheduler"], str):
         raise ParameterError(f"fit.scheduler = {out['scheduler']!r} is invalid: 'local', 'local:N' or an address")
     return FitOptions(**out)
