@@ -123,6 +123,10 @@ CASES = {
     "more local fits than a million": (
         _spec() + "[fit]\nstarts = 1000000000\n", _csv(),
         "fit.starts = 1000000000 is out of range: must be 'auto' or an integer >= 1 and <= 1,000,000 (local fits)"),
+    # step = 1e-300: the perturbed runs were the unperturbed ones, arm.EI "not identifiable" (exit 0)
+    "a finite-difference step no run resolves": (
+        _spec() + "[fit]\nstep = 1e-300\n", _csv(),
+        "fit.step = 1e-300 is out of range: must be >= 1e-13 (the Jacobian's relative finite-difference step"),
     "a window outside the record": (_spec(extra="window = [0.0, 5.0]"), _csv(), "window = [0, 5] s is outside the record"),
     "a time unit the scenario's horizon contradicts": (
         _spec(extra='time = { column = "t", unit = "ms" }\nset = ["solver.t_end=1"]'), _csv(),

@@ -43,6 +43,7 @@ from pathlib import Path
 
 from ..errors import ParameterError, check_real, choice_hint, format_value, read_float, unknown_names
 from ..parameters import flatten_dotted
+from ..parameters.solver import RTOL_FLOOR
 from .channels import CHANNELS, EFFORTS
 
 __all__ = ["ChannelSpec", "ColumnSpec", "ExperimentSpec", "FitOptions", "IdentificationSpec", "ParameterSpec",
@@ -592,6 +593,11 @@ def fit_options(raw) -> FitOptions:
     for key in ("f_scale", "step", "landscape_threshold", "connect_timeout"):
         if key in out:
             out[key] = _real(out[key], f"fit.{key}", lo=0.0, lo_open=True)
+    if out.get("step", RTOL_FLOOR) < RTOL_FLOOR:  # (step = 1e-300: no run changed, every parameter "insensitive")
+        raise ParameterError(f"fit.step = {out['step']!r} is out of range: must be >= {RTOL_FLOOR:g} (the Jacobian's "
+                             "relative finite-difference step: a smaller one changes the runs by less than the "
+                             f"smallest solver.rtol, {RTOL_FLOOR:g}, resolves, and every parameter would seem to leave "
+                             "the data unchanged)")
     if "correlation_threshold" in out:
         c = _real(out["correlation_threshold"], "fit.correlation_threshold", lo=0.0, lo_open=True)
         if c >= 1:
