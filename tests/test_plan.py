@@ -361,7 +361,11 @@ def test_contradictory_or_repeated_plan_options_are_refused_before_planning(tmp_
 
 @pytest.mark.parametrize("args, message", [
     # (the squared bound overflowed: an OverflowError traceback)
-    (["--residual", "1e300"], "flexarm: error: --residual 1e+300 is out of range: must be > 0 and <= 1.15e+153 "),
+    (["--residual", "1e300"], "flexarm: error: --residual 1e+300 is out of range: must be >= 1.29e-155 and <= "
+     "1.15e+153 "),
+    # (the squared bound underflowed to an energy bound of 0: IPOPT's Invalid_Number_Detected, exit 3)
+    (["--residual", "1e-300"], "flexarm: error: --residual 1e-300 is out of range: must be >= 1.29e-155 and <= "
+     "1.15e+153 (residual tip vibration after the move, m: its vibration energy must be a finite, normal double)"),
     # a move longer than a run replays: the warm start's jerk underflowed (ZeroDivisionError), IPOPT ran 30 s
     (["--limit", "F_c=1e-300,T_c_theta=15,T_c_phi=15"], "flexarm: error: --limit F_c=1e-300 is out of range: within "
      "it the move of r by 1 m needs at least 2.007e+150 s (at the limits), more than 49999 s"),

@@ -567,11 +567,16 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
         # which only the simulation sees (the fast case at the full bound: 0.99999 of it simulated)
         # (--residual 1e300: the squared bound overflowed, an OverflowError traceback) at most the bound whose energy
         # is the largest double, rounded down to 3 digits
+        # (--residual 1e-300: the squared bound underflowed to an energy bound of 0, IPOPT's Invalid_Number_Detected
+        # at its first iteration, exit 3) at least the bound whose energy is the smallest normal double, rounded up
         largest = math.sqrt(2.0 * tip_gain) * math.sqrt(np.finfo(float).max) / RESIDUAL_MARGIN
         digits = 10.0 ** math.floor(math.log10(largest) - 2)
-        check_real(request.named("residual"), request.residual, lo=0.0, lo_open=True,
+        smallest = math.sqrt(2.0 * tip_gain) * math.sqrt(np.finfo(float).tiny) / RESIDUAL_MARGIN
+        small_digits = 10.0 ** math.floor(math.log10(smallest) - 2)
+        check_real(request.named("residual"), request.residual, lo=math.ceil(smallest / small_digits) * small_digits,
                    hi=math.floor(largest / digits) * digits,
-                   what="residual tip vibration after the move, m: its vibration energy must be a finite double")
+                   what="residual tip vibration after the move, m: its vibration energy must be a finite, normal "
+                        "double")
         energy_bound = (RESIDUAL_MARGIN * request.residual) ** 2 / (2.0 * tip_gain)
     # ---------------------------------------------------------------- warm start and scales
     u_start = u_pre[act] if _at_rest(model) else np.zeros(len(act))
