@@ -7,6 +7,7 @@ quick, and in a subprocess where the case could hang (a FIFO, a silent socket), 
 
 import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -674,6 +675,15 @@ def test_reset_options_out_of_the_model_or_of_the_wrong_type_are_refused(reach, 
         reach.reset(seed=0, options=options)
     obs, _ = reach.reset(seed=0, options={"initial": {"r": (0.5, 1.0)}, "goal": {"r": 1.5}})
     assert 0.5 <= obs[0] <= 1.0
+
+
+@pytest.mark.parametrize("seed", [-1, 1.5, "3", True])
+def test_an_environments_seed_that_is_not_an_integer_is_refused_as_the_arms(reach, seed):
+    """reset(seed=-1) of the single environment was Gymnasium's seeding error (gymnasium.error.Error: Seed must be
+    greater or equal to zero), not flexarm's, as the vector environment's and the stepped arm's are."""
+    with pytest.raises(ParameterError, match=f"^seed = {re.escape(repr(seed))} is invalid: must be an integer >= 0$"):
+        reach.reset(seed=seed)
+    assert reach.reset(seed=3)[0].shape == reach.observation_space.shape  # still usable
 
 
 def test_a_goal_beyond_the_arm_is_refused_when_the_environment_is_made(reach):

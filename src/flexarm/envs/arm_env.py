@@ -36,7 +36,7 @@ from ..compiled._layout import W_H as _W_H
 from ..errors import ParameterError, check_real, format_value
 from ..parameters import PARAMETER_BOUNDS, PARAMETER_DOCS, apply_overrides, check_override_list
 from ..stepping import SimulatedArm
-from ..stepping.arm import MAX_TIME, STEP_RESOLUTION, _load, check_time_step
+from ..stepping.arm import MAX_TIME, STEP_RESOLUTION, _load, check_time_step, checked_seed
 from ..stepping.integration import KernelReplay
 from ..stepping.observation import NOISE_BLOCK
 from . import gymnasium
@@ -486,10 +486,11 @@ class ArmEnv(_gym().Env):
         Raises
         ------
         flexarm.errors.ParameterError
-            For an unknown option, goal or initial key, a range that is not (low, high) or leaves the parameter's
+            For a seed that is not an integer >= 0, an unknown option, goal or initial key, a range that is not (low, high) or leaves the parameter's
             range, or an initial state the arm stops at at once (its integration fails or diverges at t = 0).
         """
-        super().reset(seed=seed)
+        # (-1, 1.5, "3": Gymnasium's seeding error, not flexarm's; the vector environment's seeds were checked)
+        super().reset(seed=None if seed is None else checked_seed(seed))
         options = self._check_random({} if options is None else options, "options", extra=("record",))
         # record: keep the steps for arm.result() (flexarm compare's metrics)
         record = options.pop("record", False)
