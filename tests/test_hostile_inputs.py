@@ -686,6 +686,15 @@ def test_an_environments_seed_that_is_not_an_integer_is_refused_as_the_arms(reac
     assert reach.reset(seed=3)[0].shape == reach.observation_space.shape  # still usable
 
 
+def test_a_drawn_payload_the_arm_stops_at_is_named(reach):
+    """options payload = 1e300 (in arm.mp's range, >= 0): the arm's mass matrix is singular at t = 0; the message
+    said "the configuration's initial state: the arm stops at t = 0", naming nothing the caller gave."""
+    with pytest.raises(ParameterError, match=r"^payload = 1e\+300 kg: the arm stops at t = 0 \(failed: singular mass "
+                                             r"matrix"):
+        reach.reset(seed=0, options={"payload": 1e300})
+    assert reach.reset(seed=0)[0].shape == reach.observation_space.shape
+
+
 def test_a_goal_beyond_the_arm_is_refused_when_the_environment_is_made(reach):
     with pytest.raises(ParameterError, match=r"goal\[0\] \(r\) = 100.0 is out of range"):
         gymnasium.make("flexarm/Reach-v0", goal=(100.0, 0.0, 0.0))

@@ -527,7 +527,11 @@ class ArmEnv(_gym().Env):
         noise_seed = int(self.np_random.integers(0, 2**31 - 1))
         arm.restart(state=state, seed=noise_seed, record=record)  # (observed below, by this environment)
         if not arm.running:  # (initial theta_dot = 1e300: an observation of inf returned, the episode over at once)
-            drawn = f"initial = {format_value(initial)}" if initial else "the configuration's initial state"
+            # what was drawn or given, named (payload = 1e300 was "the configuration's initial state: ...")
+            given = [f"{name} = {format_value(value)} {unit}" for name, value, unit in (
+                ("payload", payload, "kg"), ("EI", EI, "N·m²")) if value is not None]
+            given += [f"initial = {format_value(initial)}"] if initial else []
+            drawn = ", ".join(given) if given else "the configuration's initial state"
             raise ParameterError(f"{drawn}: the arm stops at t = 0 ({arm.status}: {arm.message}); an episode "
                                  "starts from a state it can run from")
         run = arm.run
