@@ -695,6 +695,19 @@ def test_a_drawn_payload_the_arm_stops_at_is_named(reach):
     assert reach.reset(seed=0)[0].shape == reach.observation_space.shape
 
 
+@pytest.mark.parametrize("randomize, match", [
+    ({"payload": (-1, 1)}, r"^randomize payload low = -1.0 is out of range: must be >= 0 \(arm.mp: payload point mass"),
+    ({"EI": 0}, r"^randomize EI = 0.0 is out of range: must be > 0 \(arm.EI: flexural rigidity"),
+    ({"goal": {"r": (1, 3)}}, r"^randomize goal.r high = 3.0 is out of range: must be > solver.r_min = 0.131529 m"),
+    ({"initial": {"q9": 1}}, r"^randomize initial key 'q9' is unknown: must be among r, theta, phi, q11"),
+])
+def test_the_constructors_randomize_is_refused_when_the_environment_is_made(reach, randomize, match):
+    """randomize= was taken by the constructor and refused at the first reset (the range's own check), of every
+    episode; refused now when the environment is made, naming the value, without drawing."""
+    with pytest.raises(ParameterError, match=match):
+        gymnasium.make("flexarm/Reach-v0", randomize=randomize)
+
+
 def test_a_goal_beyond_the_arm_is_refused_when_the_environment_is_made(reach):
     with pytest.raises(ParameterError, match=r"goal\[0\] \(r\) = 100.0 is out of range"):
         gymnasium.make("flexarm/Reach-v0", goal=(100.0, 0.0, 0.0))

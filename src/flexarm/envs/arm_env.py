@@ -316,6 +316,8 @@ class ArmEnv(_gym().Env):
         # the message names: it said "goal[0] (r) = 2.0" to a caller who gave no goal, of base-physical)
         self.arm.check_r(self.nominal_goal[0], "goal[0] (r)" if goal is not None else
                          "the goal's r (the configuration's reference.r; give goal=(r, θ, φ))", goal=True)
+        # (randomize={"payload": (-1, 1)} was taken here and refused at the first reset, of every episode)
+        self._check_randomize()
         n_obs = len(self.channels) + (3 if self.observe_goal else 0)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
@@ -440,10 +442,30 @@ class ArmEnv(_gym().Env):
                                  "-> a value or (low, high)")
         return dict(spec)
 
-    def _draw(self, value, name, parameter=None):
+    def _check_randomize(self) -> None:
+        """Refuse (ParameterError) the constructor's ``randomize`` as :meth:`reset` would, without drawing: a value
+        or range outside its parameter's (``payload``: arm.mp, ``EI``: arm.EI; a goal's or start's r outside the
+        model's), an unknown goal or initial key."""
+        spec = self.randomize
+        for key, parameter in (("payload", "arm.mp"), ("EI", "arm.EI")):
+            if spec.get(key) is not None:
+                self._draw(spec[key], f"randomize {key}", parameter, draw=False)
+        arm = self.arm
+        labels = list(arm.plant.coordinate_labels)
+        for where, names in (("goal", _GOAL_KEYS), ("initial", labels + [f"{c}_dot" for c in labels])):
+            for k, value in self._check_keys(spec.get(where), f"randomize {where}").items():
+                if k not in names:
+                    raise ParameterError(f"randomize {where} key {k!r} is unknown: must be among {', '.join(names)}")
+                v = self._draw(value, f"randomize {where}.{k}", draw=False)
+                if k == "r":
+                    _check_r_range(arm, value, f"randomize {where}.r", goal=where == "goal")
+                    arm.check_r(v, f"randomize {where}.r", goal=where == "goal")
+
+    def _draw(self, value, name, parameter=None, draw: bool = True):
         """A value, or a uniform draw from a (low, high) range, from the environment's generator; with
         ``parameter`` (the dotted parameter drawn, e.g. ``"arm.mp"``) the value or both ends of the range within
-        that parameter's range (a range leaving it would be refused only for some draws, some seeds)."""
+        that parameter's range (a range leaving it would be refused only for some draws, some seeds).  With
+        ``draw=False`` only checked: the value, or a range's low end, without drawing."""
         if isinstance(value, (tuple, list)) and len(value) == 2:
             lo, hi = (float(v) if _is_real(v) else math.nan for v in value)  # ("a", 1), True: not numbers
             if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):  # (high < low: said as such)
@@ -452,7 +474,7 @@ class ArmEnv(_gym().Env):
             if parameter is not None:
                 _check_bounds(f"{name} low", lo, parameter)
                 _check_bounds(f"{name} high", hi, parameter)
-            return float(self.np_random.uniform(lo, hi))
+            return float(self.np_random.uniform(lo, hi)) if draw else lo
         if not _is_real(value):  # ("0.1" was taken as 0.1 kg, True as 1 kg)
             raise ParameterError(f"{name} = {format_value(value)} is invalid: must be a value or (low, high)")
         v = float(value)
