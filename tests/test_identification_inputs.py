@@ -284,3 +284,24 @@ def test_a_spec_that_is_no_text_file_is_refused_as_the_other_inputs_are(tmp_path
     assert done == [2]
     assert "a named pipe (FIFO), not a regular file" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_an_encoder_column_in_degrees_stated_as_radians_is_warned_of(tmp_path):
+    """theta logged in degrees (a constant 30) with unit = "rad" is a valid record: identify fitted it without a
+    word (exit 0), where flexarm run of its start, initial.theta = 30, warns of 4.77 turns."""
+    from flexarm.identification.experiment import Experiment
+    from flexarm.identification.spec import load_spec
+
+    def in_degrees(lines):
+        for k in range(1, len(lines)):
+            t, _, rest = lines[k].split(",", 2)
+            lines[k] = f"{t},30.0,{rest}"
+
+    (tmp_path / "spec.toml").write_text(_spec(), encoding="utf-8")
+    (tmp_path / "data.csv").write_text(_csv(edit=in_degrees), encoding="utf-8")
+    spec = load_spec(tmp_path / "spec.toml")
+    e = Experiment(spec.experiments[0], spec.parameters, tmp_path)
+    assert e.warnings == ["experiment 'move': channels.theta (column 'enc_theta' of data.csv, read in 'rad') reaches "
+                          "30 rad, 4.77 turns: angles are in radians; if it is in degrees, give unit = 'deg'"]
+    (tmp_path / "data.csv").write_text(_csv(), encoding="utf-8")  # 0 ... 0.099 rad: nothing said
+    assert Experiment(spec.experiments[0], spec.parameters, tmp_path).warnings == []

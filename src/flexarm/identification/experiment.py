@@ -215,7 +215,7 @@ class Experiment:
         for p in self.parameters:
             current_value(self.base, p)  # the parameter exists in this configuration
         #: What the report should say of this experiment before any number (sentences).
-        self.warnings = replay_warnings(self) + fitted_set_warnings(spec, self.parameters)
+        self.warnings = replay_warnings(self) + fitted_set_warnings(spec, self.parameters) + turn_warnings(self)
 
     # ------------------------------------------------------------------ the run
     def _filtered(self, name: str, values) -> np.ndarray:
@@ -449,6 +449,39 @@ def fitted_set_warnings(spec, parameters) -> list[str]:
                      if isinstance(p.start, str) else f"start = {p.start:g}: this value is not used")
             out.append(f"experiment {spec.name!r}: set {override!r} gives {p.name}, which the fit estimates with "
                        f"one value for every experiment ({start})")
+    return out
+
+
+def turn_warnings(experiment) -> list[str]:
+    """Warnings of a measured angle (an encoder channel ``theta`` or ``phi``, a reference of them) beyond one turn
+    in the data: a column in degrees stated as radians (``unit = "rad"`` over a log of 0 … 30°) is a valid record,
+    fitted without a word, as ``initial.theta = 30`` runs (:func:`flexarm.runner.angle_warnings` warns of it).
+
+    Parameters
+    ----------
+    experiment : Experiment
+        The experiment, its data read (SI: rad).
+
+    Returns
+    -------
+    list of str
+        One sentence per such column, naming the experiment, the column, its unit and the largest angle (rad);
+        empty when every angle stays within a turn.
+    """
+    spec, data = experiment.spec, experiment.data
+    columns = [(f"channels.{ch.name}", ch.column, data.channels[ch.name]) for ch in spec.channels
+               if ch.name in ("theta", "phi")]
+    columns += [(f"references.{axis}", column, data.references[axis]) for axis, column in spec.references.items()
+                if axis in ("theta", "phi") and axis in data.references]
+    out = []
+    for where, column, values in columns:
+        angle = float(np.max(np.abs(values))) if len(values) else 0.0
+        if not angle > 2 * math.pi:
+            continue
+        read = f"read in {column.unit!r}" if column.unit else "in the file's unit"
+        degrees = "; if it is in degrees, give unit = 'deg'" if angle <= 360 else ""
+        out.append(f"experiment {spec.name!r}: {where} (column {column.column!r} of {Path(data.source).name}, {read}) "
+                   f"reaches {angle:g} rad, {angle / (2 * math.pi):.3g} turns: angles are in radians{degrees}")
     return out
 
 
