@@ -305,3 +305,20 @@ def test_an_encoder_column_in_degrees_stated_as_radians_is_warned_of(tmp_path):
                           "30 rad, 4.77 turns: angles are in radians; if it is in degrees, give unit = 'deg'"]
     (tmp_path / "data.csv").write_text(_csv(), encoding="utf-8")  # 0 ... 0.099 rad: nothing said
     assert Experiment(spec.experiments[0], spec.parameters, tmp_path).warnings == []
+
+
+def test_a_sample_of_1e300_is_refused_without_numpys_overflow_warning(tmp_path, capsys):
+    """A logger's garbage sample of 1e300: the noise estimate's squares overflowed, NumPy's "RuntimeWarning: overflow
+    encountered in square" printed above the one-line refusal."""
+    import warnings
+
+    (tmp_path / "spec.toml").write_text(_spec(), encoding="utf-8")
+    (tmp_path / "data.csv").write_text(_csv(edit=lambda ls: ls.__setitem__(9, "0.08,1e300,0,0,0,0")), encoding="utf-8")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        code = main(["identify", str(tmp_path / "spec.toml"), "--out", str(tmp_path / "out"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.strip().splitlines() == [
+        "flexarm: error: experiment 'move': channels.theta.noise = 1e-05 is out of range: must be >= 2.22e+284 in the "
+        "column's unit, ε = 2.22e-16 times the channel's largest sample (1e+300): a noise below a double's resolution "
+        "of its samples"], err

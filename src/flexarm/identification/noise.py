@@ -14,6 +14,8 @@ above the noise at a model that misses part of the signal (or an understated noi
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = ["noise_from_data", "residual_check", "LJUNG_BOX_LAGS", "NOISE_BAND"]
@@ -30,13 +32,26 @@ def noise_from_data(y) -> float:
     signal at rest most of the time).  0 for a constant signal."""
     y = np.asarray(y, dtype=float)
     if y.size < 5:
-        return float(np.std(y))
-    d = y[2:] - 2.0 * y[1:-1] + y[:-2]
+        return _std(y)
+    # (halved: the second difference of samples near the largest double, 1e308, would overflow to inf)
+    d = 0.5 * y[2:] - y[1:-1] + 0.5 * y[:-2]
     mad = float(np.median(np.abs(d - np.median(d))))
-    sigma = 1.4826 * mad / np.sqrt(6.0)
+    sigma = 2.0 * 1.4826 * mad / np.sqrt(6.0)
     if sigma == 0.0:
-        sigma = float(np.std(d)) / np.sqrt(6.0)
+        sigma = 2.0 * _std(d) / np.sqrt(6.0)
     return sigma
+
+
+def _std(x: np.ndarray) -> float:
+    """np.std of ``x``; where its squares overflow (samples beyond 1e154: a logger's garbage value of 1e300, whose
+    RuntimeWarning came on the user's terminal before the message that refuses the data), of ``x`` scaled by its
+    largest magnitude."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        plain = float(np.std(x))
+    if math.isfinite(plain):
+        return plain
+    scale = float(np.max(np.abs(x)))
+    return float(np.std(x / scale)) * scale
 
 
 def _autocorrelation(e: np.ndarray, lags: int) -> np.ndarray:
