@@ -127,6 +127,11 @@ CASES = {
     "a finite-difference step no run resolves": (
         _spec() + "[fit]\nstep = 1e-300\n", _csv(),
         "fit.step = 1e-300 is out of range: must be >= 1e-13 (the Jacobian's relative finite-difference step"),
+    # samples 1e-300 s apart: all snapped to t = 0, then "solver.t_end = 0.0 is out of range"
+    "samples closer than the run time resolves": (
+        _spec(), CSV_HEADER + "\n" + "".join(f"{k * 1e-300!r},0.0,0.0,0,0,0\n" for k in range(100)),
+        "experiment 'move': time column 't' has samples 1e-300 s apart at row 3 (read in 's'): must be >= 1e-09 s, "
+        "the run time's resolution (1e-9 of max(1 s, |t0|)); check the time column's unit"),
     "a window outside the record": (_spec(extra="window = [0.0, 5.0]"), _csv(), "window = [0, 5] s is outside the record"),
     "a time unit the scenario's horizon contradicts": (
         _spec(extra='time = { column = "t", unit = "ms" }\nset = ["solver.t_end=1"]'), _csv(),

@@ -255,7 +255,15 @@ def measured(experiment) -> Measured:
     if not start_ok.any():
         raise ParameterError(f"{where}: t0 = {t0:g} s is after the last sample ({t_data[-1]:g} s)")
     t_run, rows, table = t_run[start_ok], rows[start_ok], {k: np.asarray(v)[start_ok] for k, v in table.items()}
-    t_run = np.where(np.abs(t_run) < 1e-9 * max(1.0, abs(t0)), 0.0, t_run)
+    snap = 1e-9 * max(1.0, abs(t0))
+    t_read = t_run
+    t_run = np.where(np.abs(t_run) < snap, 0.0, t_run)
+    if t_run.size > 1 and not t_run[1] > 0:
+        # (samples closer than the snap to t = 0: a column 1e-300 s apart read as 100 samples at t = 0, then
+        # refused as "solver.t_end = 0.0 is out of range")
+        raise ParameterError(f"{where}: time column {experiment.time.column!r} has samples {t_read[1] - t_read[0]:.3g} "
+                             f"s apart at row {int(rows[1])} (read in {time_unit!r}): must be >= {snap:.3g} s, the run "
+                             "time's resolution (1e-9 of max(1 s, |t0|)); check the time column's unit")
     lo, hi = experiment.window if experiment.window is not None else (0.0, float(t_run[-1]))
     tol = 1e-9 * max(1.0, hi)
     if lo < -tol or hi > t_run[-1] + tol:
