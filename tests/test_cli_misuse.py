@@ -1210,7 +1210,12 @@ def test_a_reference_field_its_profile_reads_is_taken_and_a_sweep_may_cross_them
 @pytest.mark.parametrize("command, needle", [
     (["reproduce", "--only", "base", "--t-end", "0.001"], "--t-end 0.001 is out of range: must be >= 0.002 and <="),
     (["analyze", "tradeoff", "--scales", "1", "--t-end", "0.001"],
-     "--t-end 0.001 is out of range: must be >= 0.005 (horizon of every run, s: at least the runs' output step"),
+     "--t-end 0.001 is out of range: must be >= 0.005 and < 5000 (horizon of every run, s: at least the runs' output "
+     "step"),
+    # (was "solver.output_step = 0.005 is out of range: ... must be >= 1e+294 s", an option nobody gave)
+    (["analyze", "tradeoff", "--scales", "1", "--t-end", "1e300"],
+     "--t-end 1e+300 is out of range: must be >= 0.005 and < 5000 (horizon of every run, s: at least the runs' "
+     "output step, 0.005 s, and fewer than 1,000,000 of them)"),
 ])
 def test_a_horizon_shorter_than_one_output_step_names_the_option(tmp_path, capsys, monkeypatch, command, needle):
     """A --t-end below the study's output step was refused as 'solver.output_step = 0.002 is out of range: must

@@ -59,8 +59,14 @@ def execute(args) -> int:
             entry = _override_entry(item)
             step = entry[1] if entry is not None and entry[0] == "solver.output_step" else step
         shortest = float(step) if isinstance(step, (int, float)) and not isinstance(step, bool) else 0.0
-        check_real("--t-end", args.t_end, lo=shortest, lo_open=not shortest > 0,
-                   what=f"horizon of every run, s: at least the runs' output step, {shortest:g} s")
+        # and fewer than MAX_OUTPUT_SAMPLES of them (1e300 was refused as "solver.output_step = 0.005 is out of
+        # range: must be >= 1e+294 s", an option nobody gave)
+        from ..parameters.solver import MAX_OUTPUT_SAMPLES
+
+        longest = shortest * MAX_OUTPUT_SAMPLES if shortest > 0 else None
+        check_real("--t-end", args.t_end, lo=shortest, lo_open=not shortest > 0, hi=longest, hi_open=True,
+                   what=f"horizon of every run, s: at least the runs' output step, {shortest:g} s"
+                        + (f", and fewer than {MAX_OUTPUT_SAMPLES:,} of them" if longest else ""))
     if any(not s.strip() for s in args.scales.split(",")[:-1]) and args.scales.strip(", "):  # (1,,2: 1 and 2)
         raise ParameterError(f"--scales {args.scales!r} is invalid: a value between two commas is empty: must be "
                              "comma-separated numbers > 0")
