@@ -740,6 +740,16 @@ def test_a_reset_mask_that_is_not_booleans_is_refused(mask):
         assert _checked_mask(good, 2).tolist() == [bool(v) for v in good]
 
 
+@pytest.mark.parametrize("num_envs", [0, 10**9, 2.0])
+def test_a_vector_environment_of_too_many_arms_is_refused_before_any_is_built(num_envs):
+    """num_envs = 10**9 built stepped arms (about 0.2 MB and 10 ms each) for days, until the memory ran out."""
+    from flexarm.envs.vector import MAX_ARMS, ArmVectorEnv
+
+    with pytest.raises(ParameterError, match=rf"^num_envs = {num_envs!r} is invalid: must be an integer >= 1 and <= "
+                                             rf"{MAX_ARMS:,} \(each arm a stepped arm of its own"):
+        ArmVectorEnv(num_envs)
+
+
 def test_a_step_before_reset_is_gymnasiums_reset_needed():
     """Gymnasium's own wrapper refuses it for gym.make; the environment made directly and the vector one (no
     wrapper) raised AttributeError: 'ArmEnv' object has no attribute 'tip_goal'."""

@@ -38,6 +38,11 @@ _gymnasium = _gym()
 _FINISHED = ADV_FINISHED  # the kernel reached the step's end
 
 
+#: Most arms of a vector environment: each is a stepped arm of its own (about 0.2 MB and 10 ms to build, measured
+#: 2026-12-25 on the shared machine): 16,384 of them take about 3 GB and 3 min.
+MAX_ARMS = 16_384
+
+
 class ArmVectorEnv(_gymnasium.vector.VectorEnv):
     """``num_envs`` arms of one configuration, stepped together (Gymnasium's ``VectorEnv``).
 
@@ -48,7 +53,7 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
     Parameters
     ----------
     num_envs : int
-        Number of arms, >= 1.
+        Number of arms, >= 1 and <= :data:`MAX_ARMS`.
     config : str, os.PathLike or RunConfig, optional
         A scenario name, a TOML file or a configuration (default: the task's, ``"fast"``).
     lanes : bool, optional
@@ -67,8 +72,10 @@ class ArmVectorEnv(_gymnasium.vector.VectorEnv):
     metadata = {"render_modes": [], "autoreset_mode": _gymnasium.vector.AutoresetMode.NEXT_STEP}
 
     def __init__(self, num_envs: int = 1, config=None, *, lanes: bool = True, threads: int = 1, **kwargs):
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ParameterError(f"num_envs = {format_value(num_envs)} is invalid: must be an integer >= 1")
+        # (num_envs = 10**9 built arms for days, 0.2 MB each, until the memory ran out)
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or not 1 <= num_envs <= MAX_ARMS:
+            raise ParameterError(f"num_envs = {format_value(num_envs)} is invalid: must be an integer >= 1 and <= "
+                                 f"{MAX_ARMS:,} (each arm a stepped arm of its own: about 0.2 MB and 10 ms to build)")
         if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
             raise ParameterError(f"threads = {format_value(threads)} is invalid: must be an integer >= 1")
         if not isinstance(lanes, (bool, np.bool_)):  # ("no" or 0 would be taken as true or false silently)
@@ -456,7 +463,7 @@ class ReachVectorEnv(ArmVectorEnv):
     Parameters
     ----------
     num_envs : int
-        Number of arms, >= 1.
+        Number of arms, >= 1 and <= :data:`MAX_ARMS`.
     config : str, os.PathLike or RunConfig, optional
         A scenario name, a TOML file or a configuration (default: the task's, ``"fast"``).
     **kwargs
@@ -475,7 +482,7 @@ class SettleVectorEnv(ArmVectorEnv):
     Parameters
     ----------
     num_envs : int
-        Number of arms, >= 1.
+        Number of arms, >= 1 and <= :data:`MAX_ARMS`.
     config : str, os.PathLike or RunConfig, optional
         A scenario name, a TOML file or a configuration (default: the task's, ``"fast"``).
     **kwargs
