@@ -462,6 +462,12 @@ def test_plan_motion_names_the_request_as_the_keywords_a_caller_passed(fields, m
     (dict(parameters={"servo.omega_phi": (50.0, 10.0)}), "parameters['servo.omega_phi'] = (50.0, 10.0) is out of "
                                                          "range: must be (low, high), finite, low < high"),
     (dict(parameters={}), "parameters is empty: give at least one {key: (low, high)}"),
+    # ("10:50": ValueError "too many values to unpack"; a list of pairs: AttributeError, no .items())
+    (dict(parameters={"servo.omega_phi": "10:50"}), "parameters['servo.omega_phi'] = '10:50' is invalid: must be "
+                                                    "(low, high), two finite numbers, low < high"),
+    (dict(parameters={"servo.omega_phi": (10, 20, 50)}), "parameters['servo.omega_phi'] = (10, 20, 50) is invalid"),
+    (dict(parameters=[("servo.omega_phi", (10, 50))]), "parameters = [('servo.omega_phi', (10, 50))] is invalid: "
+                                                       "must be a dict {key: (low, high)}"),
     (dict(constraints={"peak_F_c": -1.0}), "constraints['peak_F_c'] = -1.0 is out of range: must be > 0"),
     (dict(robust="best"), "robust = 'best' is out of range: must be 'worst' or 'mean'"),
     (dict(objective="tip"), "objective = 'tip' is out of range: must be one of tip_settling_time_band"),

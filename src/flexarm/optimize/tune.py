@@ -26,6 +26,7 @@ import csv
 import io
 import json
 import math
+import numbers
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -88,7 +89,17 @@ class TuneProblem:
         if not self.parameters:
             form = "KEY=LOW:HIGH" if option else "{key: (low, high)}"
             raise ParameterError(f"{named('parameters')} is empty: give at least one {form}")
-        for key, (lo, hi) in self.parameters.items():
+        if not isinstance(self.parameters, dict):  # (a list of pairs: AttributeError 'list' object has no 'items')
+            raise ParameterError(f"{as_given(named('parameters'), self.parameters)} is invalid: must be a dict "
+                                 "{key: (low, high)}")
+        for key, bounds in self.parameters.items():
+            # ("10:50" or a 3-tuple: ValueError "too many values to unpack"; ("a", 1): a TypeError of math.isfinite)
+            if not (isinstance(bounds, (tuple, list)) and len(bounds) == 2 and all(
+                    isinstance(v, numbers.Real) and not isinstance(v, bool) and type(v).__name__ != "bool_"
+                    for v in bounds)):
+                raise ParameterError(f"{as_given(named('parameters', key), bounds)} is invalid: must be (low, high), "
+                                     "two finite numbers, low < high")
+            lo, hi = bounds
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
                 shown, rule = (f"{lo:g}:{hi:g}", "LOW:HIGH, finite, LOW < HIGH") if option else \
                     (None, "(low, high), finite, low < high")
