@@ -6,6 +6,8 @@ Errors are raised before anything is integrated, so these tests cost millisecond
 scenario, 0.1 s horizons).
 """
 
+import re
+
 import numpy as np
 import pytest
 
@@ -282,6 +284,10 @@ def test_export_fmu_refuses_a_scenario_name_a_folder_and_unknown_kinds(parts, tm
         with pytest.raises(ParameterError, match=r"^fmi_version = .* is out of range: must be 2 or 3$") as err:
             export_fmu(config, tmp_path / "arm.fmu", fmi_version=version)
         assert "--" not in str(err.value)
+    for flag in ("yes", 1, None):  # ("yes": int()'s ValueError from inside the C sources' writer)
+        with pytest.raises(ParameterError, match=rf"^with_controller = {re.escape(repr(flag))} is invalid: must be "
+                                                 r"true or false$"):
+            export_fmu(config, tmp_path / "arm.fmu", with_controller=flag)
     (tmp_path / "mine.fmu").write_text("a user's file")
     with pytest.raises(ParameterError, match=r"^out '.*mine.fmu' ") as err:
         export_fmu(config, tmp_path / "mine.fmu")

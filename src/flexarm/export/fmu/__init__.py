@@ -178,7 +178,8 @@ def export_fmu(config, out, fmi_version: int = 2, kinds=("cs", "me"), with_contr
     TypeError
         ``config`` is not a RunConfig or ``out`` not a path.
     flexarm.errors.ParameterError
-        ``out`` is a folder, a link or a file flexarm did not write; ``fmi_version`` or ``kinds`` out of range.
+        ``out`` is a folder, a link or a file flexarm did not write; ``fmi_version`` or ``kinds`` out of range,
+        ``with_controller`` not a bool.
     ExportRefused
         the configuration has something the FMU cannot represent.
     CompilerMissing
@@ -207,8 +208,10 @@ def export_fmu(config, out, fmi_version: int = 2, kinds=("cs", "me"), with_contr
     if not kinds or any(k not in KINDS for k in names):  # (an unknown name beside a known one was dropped)
         raise ParameterError(f"kinds = {format_value(given)} is invalid: must name \"cs\", \"me\" or both, e.g. "
                              "kinds=(\"cs\", \"me\") or kinds=\"cs\"")
+    if not isinstance(with_controller, (bool, np.bool_)):  # ("yes": int()'s ValueError deep in the C sources)
+        raise ParameterError(f"with_controller = {format_value(with_controller)} is invalid: must be true or false")
     out = Path(out)
-    fm = describe(config, with_controller=with_controller)
+    fm = describe(config, with_controller=bool(with_controller))
     compiler = list(compiler) if compiler else find_compiler()
     identifier = _identifier(out)
     digest = hashlib.sha256((model_header(fm, "", kinds) + fm.eom_text + str(fmi_version)).encode()).hexdigest()

@@ -14,6 +14,7 @@ import copy
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -421,7 +422,7 @@ def describe(config, with_controller: bool = False) -> FmuModel:
         gauges_gain = [float(v) for v in up.RootStrainGauges(plant.modes, config.sensors.strain_half_depth).gain]
     fm = FmuModel(
         name=config.name, description=config.description, with_controller=with_controller,
-        eom_text=open(eom.__file__, encoding="utf-8").read(), dof=plant.dof, n_modes=plant.n, kernel=kt,
+        eom_text=Path(eom.__file__).read_text(encoding="utf-8"), dof=plant.dof, n_modes=plant.n, kernel=kt,
         locks=locks, end_stops=end_stops,
         tip_rows=[list(map(float, row)) for row in np.asarray(model.tip_deflection_matrix(), dtype=float)],
         L1=float(config.arm.L1), L2=float(config.arm.L2), strain_gain=gauges_gain,
