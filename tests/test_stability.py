@@ -140,6 +140,16 @@ def test_a_closed_loop_without_a_finite_linear_model_is_refused_by_name():
     assert configured(load_scenario("base-g0"), "servo_scale", 2.0).servo.ki_r == 8 * load_scenario("base-g0").servo.ki_r
 
 
+def test_a_grid_point_without_a_linear_model_is_named_by_its_values():
+    """analyze stability --y-grid log:1e-300:1e300:3 (arm.mp = 1e300 at its last point): "the mass matrix ... is
+    singular ...: a parameter is out of any physical range", naming no value of the grid."""
+    from flexarm.errors import ParameterError
+
+    with pytest.raises(ParameterError, match=r"^the map's point servo_scale = 1, arm.mp = 1e\+300: the mass matrix of "
+                                             r"the free coordinates at the operating point .* is singular"):
+        stability_map(load_scenario("base-g0"), "servo_scale", [1.0], "arm.mp", [0.1, 1e300], points=1)
+
+
 def test_a_map_over_hundreds_of_decades_is_drawn_with_ticks_a_double_holds(tmp_path):
     """analyze stability --y arm.EI --y-grid lin:1:1e300:3 was an OverflowError traceback from Matplotlib's log
     axis (its locator's stride put a tick at 1e340 = inf), after a RuntimeWarning of its margins."""

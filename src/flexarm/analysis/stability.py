@@ -240,7 +240,10 @@ def stability_map(config, x_name: str, x_values, y_name: str, y_values, points: 
         cfg_y = configured(config, y_name, y)
         for j, x in enumerate(xv):
             cfg = configured(cfg_y, x_name, x)
-            res = trajectory_stability(cfg, points, rates, tolerance=tolerance, details=False)
+            try:
+                res = trajectory_stability(cfg, points, rates, tolerance=tolerance, details=False)
+            except ParameterError as exc:  # (the grid's point named: arm.mp = 1e300 said only "a parameter")
+                raise ParameterError(f"the map's point {x_name} = {x:g}, {y_name} = {y:g}: {exc}") from None
             growth[i, j] = res["growth_rate"]
             verdicts[i, j] = res["verdict"]
             done += 1
