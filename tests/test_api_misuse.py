@@ -490,8 +490,12 @@ def test_a_tune_problem_names_its_fields_as_the_keywords_a_caller_passed(fields,
 @pytest.mark.parametrize("method, budget, message", [
     ("nelder", 40, "method = 'nelder' is out of range: must be 'differential-evolution' or 'nelder-mead'"),
     ("nelder-mead", 3, "budget = 3 is out of range: must be an integer >= 4 and <= 1000000 (candidates evaluated at most)"),
-    ("differential-evolution", 4, "budget = 4 is out of range: must be >= 5 candidates for differential evolution "
-                                  "(SciPy's smallest population), or use method='nelder-mead'"),
+    ("differential-evolution", 4, "budget = 4 is out of range: must be an integer >= 5 and <= 1000000 (candidates "
+                                  "evaluated at most; differential evolution's: 5 at least, SciPy's smallest "
+                                  "population, or use method='nelder-mead')"),
+    ("differential-evolution", 0, "budget = 0 is out of range: must be an integer >= 5 and <= 1000000 (candidates "
+                                  "evaluated at most; differential evolution's: 5 at least, SciPy's smallest "
+                                  "population, or use method='nelder-mead')"),
 ])
 def test_tune_names_its_method_and_budget_as_keywords_before_any_run(tmp_path, method, budget, message):
     from flexarm.optimize import TuneProblem, tune

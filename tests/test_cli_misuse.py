@@ -400,7 +400,7 @@ def test_sweep_says_when_the_command_line_replaces_a_value_of_its_spec_file(tmp_
     (["--tune", "servo.omega_ph=10:50"], "did you mean 'servo.omega_phi'"),  # was scipy's RuntimeError, exit 1
     (["--tune", "arm.EI=-5:10"], "--tune arm.EI=-5:10: its LOW end is not allowed: arm.EI = -5.0 is out of range"),
     (["--tune", "controller.type=1:2"], "controller.type is not a number"),
-    (["--tune", "servo.omega_phi=10:50", "--budget", "0"], "--budget 0 is out of range: must be an integer >= 4"),
+    (["--tune", "servo.omega_phi=10:50", "--budget", "0"], "--budget 0 is out of range: must be an integer >= 5"),
 ])
 def test_tune_refuses_an_unknown_parameter_or_a_range_outside_its_values_before_tuning(tmp_path, capsys, option,
                                                                                       needle):
@@ -539,8 +539,9 @@ def test_tune_evaluates_at_most_its_budget(tmp_path, capsys):
     import json
 
     code = main(["tune", "fast", "--tune", "servo.omega_phi=30:50", "--budget", "4", "--out", str(tmp_path / "a")])
-    one_line_error(capsys, code, "--budget 4 is out of range: must be >= 5 candidates for differential evolution",
-                   "--method nelder-mead")
+    one_line_error(capsys, code, "--budget 4 is out of range: must be an integer >= 5 and <= 1000000 (candidates "
+                   "evaluated at most; differential evolution's: 5 at least, SciPy's smallest population, or use "
+                   "--method nelder-mead)")
     out = tmp_path / "b"
     code = main(["tune", "fast", "--tune", "servo.omega_phi=30:50,servo.zeta_phi=0.5:1.5", "--budget", "6",
                  "--set", "t_end=0.3", "--out", str(out)])
@@ -1100,7 +1101,7 @@ def test_a_tune_budget_beyond_a_sweeps_points_is_refused(capsys, monkeypatch):
     """``--budget 99999999999999999999`` ran generation after generation without end."""
     _no_runs(monkeypatch)
     one_line_error(capsys, main(["tune", "fast", "--tune", "servo.omega_phi=10:50", "--budget",
-                                 "99999999999999999999"]), "--budget 99999999999999999999 is out of range: must be an integer >= 4 and <= 1000000")
+                                 "99999999999999999999"]), "--budget 99999999999999999999 is out of range: must be an integer >= 5 and <= 1000000")
 
 
 def test_an_output_file_in_a_folder_that_cannot_be_written_is_named_as_given(tmp_path, capsys, monkeypatch):

@@ -324,7 +324,7 @@ def check_method(method: str, budget: int, *, names: tuple[str, str] = ("method"
     Raises
     ------
     flexarm.errors.ParameterError
-        An unknown method, a budget below 4 or above a sweep's most points (1,000,000), or below 5 (SciPy's
+        An unknown method, a budget above a sweep's most points (1,000,000) or below 4 (Nelder-Mead), 5 (SciPy's
         smallest population) for differential evolution.
     """
     method_name, budget_name = names
@@ -333,14 +333,14 @@ def check_method(method: str, budget: int, *, names: tuple[str, str] = ("method"
                              "'nelder-mead'")
     from ..sweep.values import MAX_POINTS
 
-    # (at most a sweep's points: --budget 99999999999999999999 ran generation after generation, without end)
-    budget = int(check_real(budget_name, budget, lo=4, hi=MAX_POINTS, integer=True,
-                            what="candidates evaluated at most"))
-    if method == "differential-evolution" and budget < 5:
-        other = f"{method_name} nelder-mead" if method_name.startswith("--") else f"{method_name}='nelder-mead'"
-        raise ParameterError(f"{as_given(budget_name, budget)} is out of range: must be >= 5 candidates for "
-                             f"differential evolution (SciPy's smallest population), or use {other}")
-    return budget
+    # (at most a sweep's points: --budget 99999999999999999999 ran generation after generation, without end) and at
+    # least one population of differential evolution (--budget 0 said ">= 4", then --budget 4 ">= 5")
+    de = method == "differential-evolution"
+    other = f"{method_name} nelder-mead" if method_name.startswith("--") else f"{method_name}='nelder-mead'"
+    return int(check_real(budget_name, budget, lo=5 if de else 4, hi=MAX_POINTS, integer=True,
+                          what="candidates evaluated at most" + (
+                              f"; differential evolution's: 5 at least, SciPy's smallest population, or use {other}"
+                              if de else "")))
 
 
 #: The largest seed SciPy's optimisers take (they seed NumPy's legacy Mersenne Twister: 0 ... 2**32 - 1).
