@@ -319,6 +319,9 @@ def test_a_step_is_bounded_by_the_time_a_float_resolves(base):
         with pytest.raises(ParameterError, match=r"dt = .* is out of range: must be > 0 s and finite and "
                                                  r"<= 1000000 s"):
             arm.step(np.zeros(3), dt)
+    for dt in ("1e-3", None, True, np.array([1e-3])):  # (no numbers: "invalid", not "out of range")
+        with pytest.raises(ParameterError, match=r"^dt = .* is invalid: must be > 0 s and finite and <= 1000000 s"):
+            arm.step(np.zeros(3), dt)
     assert arm.t == 0.0 and arm.steps == 0
     with pytest.raises(ParameterError, match=r"horizon = 1e\+300 is out of range: must be > 0 s and <= 1e\+06 s"):
         SimulatedArm(base, inputs="efforts", horizon=1e300)

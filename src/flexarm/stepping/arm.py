@@ -166,10 +166,13 @@ def check_time_step(dt, t: float = 0.0, name: str = "dt") -> float:
     # GRID_TOL·max(1, t) = 1e-12 s of its target as reached (dt = 1e-12 from t = 0 left t = 0, the step counted)
     lo = STEP_RESOLUTION * max(t, 1.0) / (1 - STEP_RESOLUTION)
     hi = MAX_TIME - t
-    ok = (not isinstance(dt, bool) and isinstance(dt, (int, float, np.integer, np.floating))
-          and math.isfinite(dt) and dt > 0 and lo <= dt <= hi)
+    number = not isinstance(dt, bool) and isinstance(dt, (int, float, np.integer, np.floating))
+    ok = number and math.isfinite(dt) and dt > 0 and lo <= dt <= hi
     if not ok:
         where, least = "", ""
+        # (a string, None, a bool or an array is no value out of range: dt = '1e-3' "is out of range" read as a
+        # bound the value missed)
+        how = "out of range" if number else "invalid"
         if t:
             where = f" from t = {t:.9g} s"
         tiny = isinstance(dt, (int, float, np.integer, np.floating)) and 0 < dt < lo
@@ -178,7 +181,7 @@ def check_time_step(dt, t: float = 0.0, name: str = "dt") -> float:
                    f"a step within {GRID_TOL:g} s of its end does not move t")
             least = f", >= {lo:.3g} s ({why})"
         raise ParameterError(
-            f"{name} = {format_value(dt)} is out of range{where}: must be > 0 s and finite{least} and <= {hi:.9g} s "
+            f"{name} = {format_value(dt)} is {how}{where}: must be > 0 s and finite{least} and <= {hi:.9g} s "
             f"(a stepped arm runs to t = {MAX_TIME:g} s at most, flexarm.stepping.arm.MAX_TIME: float64 times lose "
             "digits beyond it)")
     return float(dt)
