@@ -769,6 +769,8 @@ def test_a_step_before_reset_is_gymnasiums_reset_needed():
     with pytest.raises(ParameterError, match=r"reset_mask = \[1.5, 0\] is invalid: must be 2 booleans"):
         envs.reset(seed=0, options={"reset_mask": [1.5, 0]})  # (read as [True, False])
     envs.reset(seed=0)
+    with pytest.raises(ParameterError, match=r"^actions of shape \(3,\) are invalid: must be shape \(2, 3\)$"):
+        envs.step(np.zeros(3, dtype=np.float32))  # (was "actions of shape (3,) is invalid")
     assert envs.step(np.zeros((2, 3), dtype=np.float32))[1].shape == (2,)
 
 

@@ -81,7 +81,8 @@ def checked_actions(action, shape: tuple, allowed: str, names: str) -> np.ndarra
     if arr is None or arr.dtype.kind not in "iuf":
         raise ParameterError(f"{noun} = {format_value(action)} is invalid: must be {allowed}")
     if arr.shape != shape:
-        raise ParameterError(f"{noun} of shape {arr.shape} is invalid: must be shape {shape}" + (f" {names}" if names else ""))
+        raise ParameterError(f"{noun} of shape {arr.shape} {'is' if len(shape) == 1 else 'are'} invalid: must be shape "
+                             f"{shape}" + (f" {names}" if names else ""))
     a = arr.astype(np.float64)
     if not np.all(np.isfinite(a)):
         if len(shape) == 1:
