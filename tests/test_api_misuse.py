@@ -367,6 +367,23 @@ def test_load_run_of_a_run_whose_file_lost_a_column_says_which(saved_run, tmp_pa
     assert flexarm.load_run(saved_run).data["theta"].size > 1  # the file as written loads
 
 
+def test_load_run_of_samples_whose_time_is_nan_or_goes_back_says_which_row(saved_run, tmp_path):
+    """t = nan in a row of timeseries.csv (edited): flexarm view wrote a page of it and flexarm animate a video,
+    without a word."""
+    import shutil
+
+    folder = tmp_path / "run"
+    shutil.copytree(saved_run, folder)
+    lines = (folder / "timeseries.csv").read_text().splitlines()
+    for k, t in ((2, "nan"), (3, "-1.0")):  # (line k + 1 of the file: the header is line 1)
+        edited = list(lines)
+        edited[k] = t + edited[k][edited[k].index(","):]
+        (folder / "timeseries.csv").write_text("\n".join(edited) + "\n")
+        with pytest.raises(ParameterError, match=rf"timeseries.csv: the time t = {t} s of row {k} of the samples "
+                                                 rf"\(line {k + 1}\) is not finite and non-decreasing"):
+            flexarm.load_run(folder)
+
+
 @pytest.mark.parametrize("directory", [None, 3])
 def test_load_run_of_something_that_is_not_a_path_says_what_to_pass(directory):
     with pytest.raises(TypeError, match="directory must be the path of a run folder, not"):

@@ -512,6 +512,14 @@ def load_run(directory) -> SimulationResult:
         shown = ", ".join(missing[:8]) + (f" … ({len(missing)} columns)" if len(missing) > 8 else "")
         raise ParameterError(f"{source}: the samples lack the column(s) {shown} that run.json lists: not the file "
                              "`flexarm run` wrote (edited or cut?)")
+    t = np.asarray(data["t"], dtype=float)
+    bad = ~np.isfinite(t)
+    bad[1:] |= t[1:] < t[:-1]
+    if bad.any():  # (t = nan in a row: a viewer page and a video of it, without a word)
+        k = int(np.argmax(bad))
+        line = f" (line {k + 2})" if source.suffix == ".csv" else ""
+        raise ParameterError(f"{source}: the time t = {float(t[k])!r} s of row {k + 1} of the samples{line} is not "
+                             "finite and non-decreasing: not the file `flexarm run` wrote (edited?)")
     meta = {k: v for k, v in record.items() if k not in _RECORD_KEYS}
     result = SimulationResult(data=data, units=dict(units), status=record.get("status", ""),
                               message=record.get("message", ""), events=record.get("events", []),
