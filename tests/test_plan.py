@@ -373,6 +373,9 @@ def test_contradictory_or_repeated_plan_options_are_refused_before_planning(tmp_
     (["--velocity-limit", "r=1e-300"], "flexarm: error: --velocity-limit r=1e-300 is out of range: within it the "
      "move of r by 1 m needs at least 1e+300 s (at the limits), more than 49999 s"),
     (["--duration", "1e300"], "flexarm: error: --duration 1e+300 is out of range: must be > 0 and <= 49999 s"),
+    # (IPOPT ran 10 min to its iteration limit, exit 3)
+    (["--rate-limit", "F_c=1e-300"], "flexarm: error: --rate-limit F_c=1e-300 is out of range: within it the move of "
+     "r by 1 m needs at least 3.182e+100 s (the effort's rate at its limit), more than 49999 s"),
 ])
 def test_a_request_beyond_a_double_or_a_replay_is_refused_before_the_solver(tmp_path, capsys, args, message):
     out = tmp_path / "plan"

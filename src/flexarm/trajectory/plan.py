@@ -539,6 +539,19 @@ def plan_motion(config, request: PlanRequest | None = None, verbose: bool = Fals
         raise ParameterError(f"{given} is out of range: within it the move of {names[ctrl[k]]} by "
                              f"{abs(goal_vec[k] - model.q0[ctrl[k]]):g} {model.units[ctrl[k]]} needs at least "
                              f"{lower:.4g} s (at the limits), more than {longest:g} s, {replay}: raise it")
+    # a rate limit the move cannot be made within before a replay's end (--rate-limit F_c=1e-300: IPOPT ran 10 min
+    # to its iteration limit): the jerk of an axis I ẍ = u is at most rate/I, and a rest-to-rest move of d under a
+    # jerk limit J takes (32 d/J)^(1/3) at least (four jerk arcs of ±J)
+    for k, c in enumerate(ctrl):
+        d = abs(goal_vec[k] - model.q0[c])
+        if model.bounds_time(k) and math.isfinite(rate[k]) and d > 0:
+            jerk_time = (32.0 * d * float(inertia_samples[:, k].min()) / rate[k]) ** (1.0 / 3.0)
+            if not jerk_time <= longest:
+                name = model.inputs[act[k]]
+                raise ParameterError(f"{request.given('rate_limits', f'{rate[k]:g}', name)} is out of range: within "
+                                     f"it the move of {names[c]} by {d:g} {model.units[c]} needs at least "
+                                     f"{jerk_time:.4g} s (the effort's rate at its limit), more than {longest:g} s, "
+                                     f"{replay}: raise it")
     if request.duration is not None and request.duration < lower * (1 - 1e-9):
         k = max(range(len(ctrl)), key=lambda k: minimum_rigid_time(
             goal_vec[k] - model.q0[ctrl[k]], float(inertia_samples[:, k].min()), u_max[k], v_max[ctrl[k]])
