@@ -132,6 +132,15 @@ CASES = {
         _spec(), CSV_HEADER + "\n" + "".join(f"{k * 1e-300!r},0.0,0.0,0,0,0\n" for k in range(100)),
         "experiment 'move': time column 't' has samples 1e-300 s apart at row 3 (read in 's'): must be >= 1e-09 s, "
         "the run time's resolution (1e-9 of max(1 s, |t0|)); check the time column's unit"),
+    # a reference of theta logged in degrees (45) against the scenario's goal 0.5 rad: the first run's failure,
+    # exit 3, "ParameterError: reference.table ends at theta = 45.0 ... (at profiles.py:562)"
+    "a reference from the data that ends away from the scenario's goal": (
+        _spec(efforts="", extra='input = "controller"\nreferences = { theta = { column = "enc_theta", unit = "rad" } }'),
+        _csv(edit=lambda ls: [ls.__setitem__(k, ls[k].split(",")[0] + ",45.0," + ",".join(ls[k].split(",")[2:]))
+                              for k in range(1, len(ls))]),
+        "experiment 'move': references.theta (column 'enc_theta' of data.csv, read in 'rad') ends at 45.0 rad, the "
+        "scenario's reference.theta = 0.5 rad: the goal of a reference from the data is its last sample; check the "
+        "column's unit, or give set = [\"reference.theta=45.0\"]"),
     "a window outside the record": (_spec(extra="window = [0.0, 5.0]"), _csv(), "window = [0, 5] s is outside the record"),
     "a time unit the scenario's horizon contradicts": (
         _spec(extra='time = { column = "t", unit = "ms" }\nset = ["solver.t_end=1"]'), _csv(),

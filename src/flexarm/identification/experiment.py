@@ -406,6 +406,18 @@ def apply_run_settings(experiment):
             for axis in ("r", "theta", "phi"):
                 if axis not in data.references:
                     overrides.append(f"reference.profile_{axis}=step")
+                    continue
+                # the table's goal must be the configuration's (flexarm.references.profiles refuses it otherwise):
+                # refused here, before any run, naming the column (it was the first run's failure, exit 3)
+                end, goal = float(data.references[axis][-1]), float(getattr(config.reference, axis))
+                if abs(end - goal) > 1e-9 * max(1.0, abs(goal)):
+                    col, unit = spec.references[axis], "m" if axis == "r" else "rad"
+                    read = f"read in {col.unit!r}" if col.unit else "in the file's unit"
+                    raise ParameterError(f"{where}: references.{axis} (column {col.column!r} of "
+                                         f"{Path(data.source).name}, {read}) ends at {end!r} {unit}, the "
+                                         f"scenario's reference.{axis} = {goal!r} {unit}: the goal of a reference from the data is "
+                                         f"its last sample; check the column's unit, or give set = "
+                                         f"[\"reference.{axis}={end!r}\"]")
     try:
         return apply_overrides(config, overrides)
     except ParameterError as exc:
