@@ -6,6 +6,8 @@ Errors are raised before anything is integrated, so these tests cost millisecond
 scenario, 0.1 s horizons).
 """
 
+import re
+
 import numpy as np
 import pytest
 
@@ -282,6 +284,10 @@ def test_export_fmu_refuses_a_scenario_name_a_folder_and_unknown_kinds(parts, tm
         with pytest.raises(ParameterError, match=r"^fmi_version = .* is out of range: must be 2 or 3$") as err:
             export_fmu(config, tmp_path / "arm.fmu", fmi_version=version)
         assert "--" not in str(err.value)
+    for flag in ("yes", 1, None):  # ("yes": int()'s ValueError from inside the C sources' writer)
+        with pytest.raises(ParameterError, match=rf"^with_controller = {re.escape(repr(flag))} is invalid: must be "
+                                                 r"true or false$"):
+            export_fmu(config, tmp_path / "arm.fmu", with_controller=flag)
     (tmp_path / "mine.fmu").write_text("a user's file")
     with pytest.raises(ParameterError, match=r"^out '.*mine.fmu' ") as err:
         export_fmu(config, tmp_path / "mine.fmu")
@@ -359,6 +365,23 @@ def test_load_run_of_a_run_whose_file_lost_a_column_says_which(saved_run, tmp_pa
     with pytest.raises(ParameterError, match=r"run.json: no 'columns' table \(each column's unit\)"):
         flexarm.load_run(folder)
     assert flexarm.load_run(saved_run).data["theta"].size > 1  # the file as written loads
+
+
+def test_load_run_of_samples_whose_time_is_nan_or_goes_back_says_which_row(saved_run, tmp_path):
+    """t = nan in a row of timeseries.csv (edited): flexarm view wrote a page of it and flexarm animate a video,
+    without a word."""
+    import shutil
+
+    folder = tmp_path / "run"
+    shutil.copytree(saved_run, folder)
+    lines = (folder / "timeseries.csv").read_text().splitlines()
+    for k, t in ((2, "nan"), (3, "-1.0")):  # (line k + 1 of the file: the header is line 1)
+        edited = list(lines)
+        edited[k] = t + edited[k][edited[k].index(","):]
+        (folder / "timeseries.csv").write_text("\n".join(edited) + "\n")
+        with pytest.raises(ParameterError, match=rf"timeseries.csv: the time t = {t} s of row {k} of the samples "
+                                                 rf"\(line {k + 1}\) is not finite and non-decreasing"):
+            flexarm.load_run(folder)
 
 
 @pytest.mark.parametrize("directory", [None, 3])
@@ -462,6 +485,12 @@ def test_plan_motion_names_the_request_as_the_keywords_a_caller_passed(fields, m
     (dict(parameters={"servo.omega_phi": (50.0, 10.0)}), "parameters['servo.omega_phi'] = (50.0, 10.0) is out of "
                                                          "range: must be (low, high), finite, low < high"),
     (dict(parameters={}), "parameters is empty: give at least one {key: (low, high)}"),
+    # ("10:50": ValueError "too many values to unpack"; a list of pairs: AttributeError, no .items())
+    (dict(parameters={"servo.omega_phi": "10:50"}), "parameters['servo.omega_phi'] = '10:50' is invalid: must be "
+                                                    "(low, high), two finite numbers, low < high"),
+    (dict(parameters={"servo.omega_phi": (10, 20, 50)}), "parameters['servo.omega_phi'] = (10, 20, 50) is invalid"),
+    (dict(parameters=[("servo.omega_phi", (10, 50))]), "parameters = [('servo.omega_phi', (10, 50))] is invalid: "
+                                                       "must be a dict {key: (low, high)}"),
     (dict(constraints={"peak_F_c": -1.0}), "constraints['peak_F_c'] = -1.0 is out of range: must be > 0"),
     (dict(robust="best"), "robust = 'best' is out of range: must be 'worst' or 'mean'"),
     (dict(objective="tip"), "objective = 'tip' is out of range: must be one of tip_settling_time_band"),
@@ -478,8 +507,12 @@ def test_a_tune_problem_names_its_fields_as_the_keywords_a_caller_passed(fields,
 @pytest.mark.parametrize("method, budget, message", [
     ("nelder", 40, "method = 'nelder' is out of range: must be 'differential-evolution' or 'nelder-mead'"),
     ("nelder-mead", 3, "budget = 3 is out of range: must be an integer >= 4 and <= 1000000 (candidates evaluated at most)"),
-    ("differential-evolution", 4, "budget = 4 is out of range: must be >= 5 candidates for differential evolution "
-                                  "(SciPy's smallest population), or use method='nelder-mead'"),
+    ("differential-evolution", 4, "budget = 4 is out of range: must be an integer >= 5 and <= 1000000 (candidates "
+                                  "evaluated at most; differential evolution's: 5 at least, SciPy's smallest "
+                                  "population, or use method='nelder-mead')"),
+    ("differential-evolution", 0, "budget = 0 is out of range: must be an integer >= 5 and <= 1000000 (candidates "
+                                  "evaluated at most; differential evolution's: 5 at least, SciPy's smallest "
+                                  "population, or use method='nelder-mead')"),
 ])
 def test_tune_names_its_method_and_budget_as_keywords_before_any_run(tmp_path, method, budget, message):
     from flexarm.optimize import TuneProblem, tune

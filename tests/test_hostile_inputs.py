@@ -7,6 +7,7 @@ quick, and in a subprocess where the case could hang (a FIFO, a silent socket), 
 
 import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -716,6 +717,37 @@ def test_reset_options_out_of_the_model_or_of_the_wrong_type_are_refused(reach, 
     assert 0.5 <= obs[0] <= 1.0
 
 
+@pytest.mark.parametrize("seed", [-1, 1.5, "3", True])
+def test_an_environments_seed_that_is_not_an_integer_is_refused_as_the_arms(reach, seed):
+    """reset(seed=-1) of the single environment was Gymnasium's seeding error (gymnasium.error.Error: Seed must be
+    greater or equal to zero), not flexarm's, as the vector environment's and the stepped arm's are."""
+    with pytest.raises(ParameterError, match=f"^seed = {re.escape(repr(seed))} is invalid: must be an integer >= 0$"):
+        reach.reset(seed=seed)
+    assert reach.reset(seed=3)[0].shape == reach.observation_space.shape  # still usable
+
+
+def test_a_drawn_payload_the_arm_stops_at_is_named(reach):
+    """options payload = 1e300 (in arm.mp's range, >= 0): the arm's mass matrix is singular at t = 0; the message
+    said "the configuration's initial state: the arm stops at t = 0", naming nothing the caller gave."""
+    with pytest.raises(ParameterError, match=r"^payload = 1e\+300 kg: the arm stops at t = 0 \(failed: singular mass "
+                                             r"matrix"):
+        reach.reset(seed=0, options={"payload": 1e300})
+    assert reach.reset(seed=0)[0].shape == reach.observation_space.shape
+
+
+@pytest.mark.parametrize("randomize, match", [
+    ({"payload": (-1, 1)}, r"^randomize payload low = -1.0 is out of range: must be >= 0 \(arm.mp: payload point mass"),
+    ({"EI": 0}, r"^randomize EI = 0.0 is out of range: must be > 0 \(arm.EI: flexural rigidity"),
+    ({"goal": {"r": (1, 3)}}, r"^randomize goal.r high = 3.0 is out of range: must be > solver.r_min = 0.131529 m"),
+    ({"initial": {"q9": 1}}, r"^randomize initial key 'q9' is unknown: must be among r, theta, phi, q11"),
+])
+def test_the_constructors_randomize_is_refused_when_the_environment_is_made(reach, randomize, match):
+    """randomize= was taken by the constructor and refused at the first reset (the range's own check), of every
+    episode; refused now when the environment is made, naming the value, without drawing."""
+    with pytest.raises(ParameterError, match=match):
+        gymnasium.make("flexarm/Reach-v0", randomize=randomize)
+
+
 def test_a_goal_beyond_the_arm_is_refused_when_the_environment_is_made(reach):
     with pytest.raises(ParameterError, match=r"goal\[0\] \(r\) = 100.0 is out of range"):
         gymnasium.make("flexarm/Reach-v0", goal=(100.0, 0.0, 0.0))
@@ -748,6 +780,16 @@ def test_a_reset_mask_that_is_not_booleans_is_refused(mask):
         assert _checked_mask(good, 2).tolist() == [bool(v) for v in good]
 
 
+@pytest.mark.parametrize("num_envs", [0, 10**9, 2.0])
+def test_a_vector_environment_of_too_many_arms_is_refused_before_any_is_built(num_envs):
+    """num_envs = 10**9 built stepped arms (about 0.2 MB and 10 ms each) for days, until the memory ran out."""
+    from flexarm.envs.vector import MAX_ARMS, ArmVectorEnv
+
+    with pytest.raises(ParameterError, match=rf"^num_envs = {num_envs!r} is invalid: must be an integer >= 1 and <= "
+                                             rf"{MAX_ARMS:,} \(each arm a stepped arm of its own"):
+        ArmVectorEnv(num_envs)
+
+
 def test_a_step_before_reset_is_gymnasiums_reset_needed():
     """Gymnasium's own wrapper refuses it for gym.make; the environment made directly and the vector one (no
     wrapper) raised AttributeError: 'ArmEnv' object has no attribute 'tip_goal'."""
@@ -767,6 +809,8 @@ def test_a_step_before_reset_is_gymnasiums_reset_needed():
     with pytest.raises(ParameterError, match=r"reset_mask = \[1.5, 0\] is invalid: must be 2 booleans"):
         envs.reset(seed=0, options={"reset_mask": [1.5, 0]})  # (read as [True, False])
     envs.reset(seed=0)
+    with pytest.raises(ParameterError, match=r"^actions of shape \(3,\) are invalid: must be shape \(2, 3\)$"):
+        envs.step(np.zeros(3, dtype=np.float32))  # (was "actions of shape (3,) is invalid")
     assert envs.step(np.zeros((2, 3), dtype=np.float32))[1].shape == (2,)
 
 

@@ -110,6 +110,37 @@ CASES = {
     "a weight beyond 1/ε": (
         _spec(channels='theta = { column = "enc_theta", unit = "rad", noise = 1e-5, weight = 1e300 }'), _csv(),
         "channels.theta.weight = 1e+300 is out of range: must be > 0 and <= 4503599627370496"),
+    # highpass = 1e-300: SciPy's LinAlgError traceback (the filter's initial conditions a singular system)
+    "a high-pass corner too low for a double": (
+        _spec(channels='theta = { column = "enc_theta", unit = "rad", noise = 1e-5, highpass = 1e-300 }'), _csv(),
+        "experiment 'move': channels.theta.highpass = 1e-300 Hz is out of range: must be >= 0.0001 Hz (1e-06 times "
+        "the data's sampling frequency, 100 Hz: a lower corner is not computable in double precision) and < 25 Hz"),
+    # global_samples = 1e12: NumPy's MemoryError traceback (a Latin hypercube of 7 TiB)
+    "a global stage beyond a million runs": (
+        _spec() + "[fit]\nglobal_samples = 1000000000000\n", _csv(),
+        "fit.global_samples = 1000000000000 is out of range: must be an integer >= 2 and <= 1,000,000 (points of the "
+        "global stage)"),
+    "more local fits than a million": (
+        _spec() + "[fit]\nstarts = 1000000000\n", _csv(),
+        "fit.starts = 1000000000 is out of range: must be 'auto' or an integer >= 1 and <= 1,000,000 (local fits)"),
+    # step = 1e-300: the perturbed runs were the unperturbed ones, arm.EI "not identifiable" (exit 0)
+    "a finite-difference step no run resolves": (
+        _spec() + "[fit]\nstep = 1e-300\n", _csv(),
+        "fit.step = 1e-300 is out of range: must be >= 1e-13 (the Jacobian's relative finite-difference step"),
+    # samples 1e-300 s apart: all snapped to t = 0, then "solver.t_end = 0.0 is out of range"
+    "samples closer than the run time resolves": (
+        _spec(), CSV_HEADER + "\n" + "".join(f"{k * 1e-300!r},0.0,0.0,0,0,0\n" for k in range(100)),
+        "experiment 'move': time column 't' has samples 1e-300 s apart at row 3 (read in 's'): must be >= 1e-09 s, "
+        "the run time's resolution (1e-9 of max(1 s, |t0|)); check the time column's unit"),
+    # a reference of theta logged in degrees (45) against the scenario's goal 0.5 rad: the first run's failure,
+    # exit 3, "ParameterError: reference.table ends at theta = 45.0 ... (at profiles.py:562)"
+    "a reference from the data that ends away from the scenario's goal": (
+        _spec(efforts="", extra='input = "controller"\nreferences = { theta = { column = "enc_theta", unit = "rad" } }'),
+        _csv(edit=lambda ls: [ls.__setitem__(k, ls[k].split(",")[0] + ",45.0," + ",".join(ls[k].split(",")[2:]))
+                              for k in range(1, len(ls))]),
+        "experiment 'move': references.theta (column 'enc_theta' of data.csv, read in 'rad') ends at 45.0 rad, the "
+        "scenario's reference.theta = 0.5 rad: the goal of a reference from the data is its last sample; check the "
+        "column's unit, or give set = [\"reference.theta=45.0\"]"),
     "a window outside the record": (_spec(extra="window = [0.0, 5.0]"), _csv(), "window = [0, 5] s is outside the record"),
     "a time unit the scenario's horizon contradicts": (
         _spec(extra='time = { column = "t", unit = "ms" }\nset = ["solver.t_end=1"]'), _csv(),
@@ -267,3 +298,41 @@ def test_a_spec_that_is_no_text_file_is_refused_as_the_other_inputs_are(tmp_path
     assert done == [2]
     assert "a named pipe (FIFO), not a regular file" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_an_encoder_column_in_degrees_stated_as_radians_is_warned_of(tmp_path):
+    """theta logged in degrees (a constant 30) with unit = "rad" is a valid record: identify fitted it without a
+    word (exit 0), where flexarm run of its start, initial.theta = 30, warns of 4.77 turns."""
+    from flexarm.identification.experiment import Experiment
+    from flexarm.identification.spec import load_spec
+
+    def in_degrees(lines):
+        for k in range(1, len(lines)):
+            t, _, rest = lines[k].split(",", 2)
+            lines[k] = f"{t},30.0,{rest}"
+
+    (tmp_path / "spec.toml").write_text(_spec(), encoding="utf-8")
+    (tmp_path / "data.csv").write_text(_csv(edit=in_degrees), encoding="utf-8")
+    spec = load_spec(tmp_path / "spec.toml")
+    e = Experiment(spec.experiments[0], spec.parameters, tmp_path)
+    assert e.warnings == ["experiment 'move': channels.theta (column 'enc_theta' of data.csv, read in 'rad') reaches "
+                          "30 rad, 4.77 turns: angles are in radians; if it is in degrees, give unit = 'deg'"]
+    (tmp_path / "data.csv").write_text(_csv(), encoding="utf-8")  # 0 ... 0.099 rad: nothing said
+    assert Experiment(spec.experiments[0], spec.parameters, tmp_path).warnings == []
+
+
+def test_a_sample_of_1e300_is_refused_without_numpys_overflow_warning(tmp_path, capsys):
+    """A logger's garbage sample of 1e300: the noise estimate's squares overflowed, NumPy's "RuntimeWarning: overflow
+    encountered in square" printed above the one-line refusal."""
+    import warnings
+
+    (tmp_path / "spec.toml").write_text(_spec(), encoding="utf-8")
+    (tmp_path / "data.csv").write_text(_csv(edit=lambda ls: ls.__setitem__(9, "0.08,1e300,0,0,0,0")), encoding="utf-8")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        code = main(["identify", str(tmp_path / "spec.toml"), "--out", str(tmp_path / "out"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.strip().splitlines() == [
+        "flexarm: error: experiment 'move': channels.theta.noise = 1e-05 is out of range: must be >= 2.22e+284 in the "
+        "column's unit, ε = 2.22e-16 times the channel's largest sample (1e+300): a noise below a double's resolution "
+        "of its samples"], err

@@ -36,7 +36,7 @@ from ..compiled._layout import W_H as _W_H
 from ..errors import ParameterError, check_real, format_value
 from ..parameters import PARAMETER_BOUNDS, PARAMETER_DOCS, apply_overrides, check_override_list
 from ..stepping import SimulatedArm
-from ..stepping.arm import MAX_TIME, STEP_RESOLUTION, _load, check_time_step
+from ..stepping.arm import MAX_TIME, STEP_RESOLUTION, _load, check_time_step, checked_seed
 from ..stepping.integration import KernelReplay
 from ..stepping.observation import NOISE_BLOCK
 from . import gymnasium
@@ -81,7 +81,8 @@ def checked_actions(action, shape: tuple, allowed: str, names: str) -> np.ndarra
     if arr is None or arr.dtype.kind not in "iuf":
         raise ParameterError(f"{noun} = {format_value(action)} is invalid: must be {allowed}")
     if arr.shape != shape:
-        raise ParameterError(f"{noun} of shape {arr.shape} is invalid: must be shape {shape}" + (f" {names}" if names else ""))
+        raise ParameterError(f"{noun} of shape {arr.shape} {'is' if len(shape) == 1 else 'are'} invalid: must be shape "
+                             f"{shape}" + (f" {names}" if names else ""))
     a = arr.astype(np.float64)
     if not np.all(np.isfinite(a)):
         if len(shape) == 1:
@@ -316,6 +317,8 @@ class ArmEnv(_gym().Env):
         # the message names: it said "goal[0] (r) = 2.0" to a caller who gave no goal, of base-physical)
         self.arm.check_r(self.nominal_goal[0], "goal[0] (r)" if goal is not None else
                          "the goal's r (the configuration's reference.r; give goal=(r, θ, φ))", goal=True)
+        # (randomize={"payload": (-1, 1)} was taken here and refused at the first reset, of every episode)
+        self._check_randomize()
         n_obs = len(self.channels) + (3 if self.observe_goal else 0)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
@@ -441,10 +444,30 @@ class ArmEnv(_gym().Env):
                                  "-> a value or (low, high)")
         return dict(spec)
 
-    def _draw(self, value, name, parameter=None):
+    def _check_randomize(self) -> None:
+        """Refuse (ParameterError) the constructor's ``randomize`` as :meth:`reset` would, without drawing: a value
+        or range outside its parameter's (``payload``: arm.mp, ``EI``: arm.EI; a goal's or start's r outside the
+        model's), an unknown goal or initial key."""
+        spec = self.randomize
+        for key, parameter in (("payload", "arm.mp"), ("EI", "arm.EI")):
+            if spec.get(key) is not None:
+                self._draw(spec[key], f"randomize {key}", parameter, draw=False)
+        arm = self.arm
+        labels = list(arm.plant.coordinate_labels)
+        for where, names in (("goal", _GOAL_KEYS), ("initial", labels + [f"{c}_dot" for c in labels])):
+            for k, value in self._check_keys(spec.get(where), f"randomize {where}").items():
+                if k not in names:
+                    raise ParameterError(f"randomize {where} key {k!r} is unknown: must be among {', '.join(names)}")
+                v = self._draw(value, f"randomize {where}.{k}", draw=False)
+                if k == "r":
+                    _check_r_range(arm, value, f"randomize {where}.r", goal=where == "goal")
+                    arm.check_r(v, f"randomize {where}.r", goal=where == "goal")
+
+    def _draw(self, value, name, parameter=None, draw: bool = True):
         """A value, or a uniform draw from a (low, high) range, from the environment's generator; with
         ``parameter`` (the dotted parameter drawn, e.g. ``"arm.mp"``) the value or both ends of the range within
-        that parameter's range (a range leaving it would be refused only for some draws, some seeds)."""
+        that parameter's range (a range leaving it would be refused only for some draws, some seeds).  With
+        ``draw=False`` only checked: the value, or a range's low end, without drawing."""
         if isinstance(value, (tuple, list)) and len(value) == 2:
             lo, hi = (float(v) if _is_real(v) else math.nan for v in value)  # ("a", 1), True: not numbers
             if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):  # (high < low: said as such)
@@ -453,7 +476,7 @@ class ArmEnv(_gym().Env):
             if parameter is not None:
                 _check_bounds(f"{name} low", lo, parameter)
                 _check_bounds(f"{name} high", hi, parameter)
-            return float(self.np_random.uniform(lo, hi))
+            return float(self.np_random.uniform(lo, hi)) if draw else lo
         if not _is_real(value):  # ("0.1" was taken as 0.1 kg, True as 1 kg)
             raise ParameterError(f"{name} = {format_value(value)} is invalid: must be a value or (low, high)")
         v = float(value)
@@ -487,10 +510,11 @@ class ArmEnv(_gym().Env):
         Raises
         ------
         flexarm.errors.ParameterError
-            For an unknown option, goal or initial key, a range that is not (low, high) or leaves the parameter's
+            For a seed that is not an integer >= 0, an unknown option, goal or initial key, a range that is not (low, high) or leaves the parameter's
             range, or an initial state the arm stops at at once (its integration fails or diverges at t = 0).
         """
-        super().reset(seed=seed)
+        # (-1, 1.5, "3": Gymnasium's seeding error, not flexarm's; the vector environment's seeds were checked)
+        super().reset(seed=None if seed is None else checked_seed(seed))
         options = self._check_random({} if options is None else options, "options", extra=("record",))
         # record: keep the steps for arm.result() (flexarm compare's metrics)
         record = options.pop("record", False)
@@ -527,7 +551,11 @@ class ArmEnv(_gym().Env):
         noise_seed = int(self.np_random.integers(0, 2**31 - 1))
         arm.restart(state=state, seed=noise_seed, record=record)  # (observed below, by this environment)
         if not arm.running:  # (initial theta_dot = 1e300: an observation of inf returned, the episode over at once)
-            drawn = f"initial = {format_value(initial)}" if initial else "the configuration's initial state"
+            # what was drawn or given, named (payload = 1e300 was "the configuration's initial state: ...")
+            given = [f"{name} = {format_value(value)} {unit}" for name, value, unit in (
+                ("payload", payload, "kg"), ("EI", EI, "N·m²")) if value is not None]
+            given += [f"initial = {format_value(initial)}"] if initial else []
+            drawn = ", ".join(given) if given else "the configuration's initial state"
             raise ParameterError(f"{drawn}: the arm stops at t = 0 ({arm.status}: {arm.message}); an episode "
                                  "starts from a state it can run from")
         run = arm.run

@@ -33,6 +33,10 @@ from .data import measured
 from .noise import noise_from_data
 from .units import QUANTITIES, unit_factor
 
+#: Lowest high-pass corner, as a fraction of the data's sampling frequency: a second-order Butterworth high-pass at
+#: 1e-9 of it gives NaN, at 1e-10 a singular system (double precision); 1e-6 keeps three decades from the NaN.
+HIGHPASS_FLOOR = 1e-6
+
 __all__ = ["Experiment", "parameter_overrides", "current_value", "check_time_unit", "fitted_set_warnings"]
 
 #: A time scale the experiment states (its scenario's horizon, a reference move's duration) contradicts the
@@ -182,9 +186,15 @@ class Experiment:
                     raise ParameterError(f"{where}: channels.{ch.name}.highpass needs uniformly sampled data (the "
                                          "samples in the window are not evenly spaced)")
                 nyquist = 0.5 / self.data.dt
-                if not ch.highpass < 0.5 * nyquist:
+                # (highpass = 1e-300: a corner this far below the sampling frequency makes the filter's initial
+                # conditions a singular system, SciPy's LinAlgError traceback; at 1e-9 of it NaN warnings)
+                lowest = HIGHPASS_FLOOR / self.data.dt
+                if not lowest <= ch.highpass < 0.5 * nyquist:
                     raise ParameterError(f"{where}: channels.{ch.name}.highpass = {ch.highpass:g} Hz is out of range: "
-                                         f"must be < {0.5 * nyquist:g} Hz (half the Nyquist frequency of the data)")
+                                         f"must be >= {lowest:.3g} Hz ({HIGHPASS_FLOOR:g} times the data's sampling "
+                                         f"frequency, {1.0 / self.data.dt:.4g} Hz: a lower corner is not computable in "
+                                         f"double precision) and < {0.5 * nyquist:g} Hz (half the Nyquist frequency "
+                                         "of the data)")
                 from scipy.signal import butter
 
                 self.filters[ch.name] = butter(2, ch.highpass, btype="highpass", fs=1.0 / self.data.dt, output="sos")
@@ -205,7 +215,7 @@ class Experiment:
         for p in self.parameters:
             current_value(self.base, p)  # the parameter exists in this configuration
         #: What the report should say of this experiment before any number (sentences).
-        self.warnings = replay_warnings(self) + fitted_set_warnings(spec, self.parameters)
+        self.warnings = replay_warnings(self) + fitted_set_warnings(spec, self.parameters) + turn_warnings(self)
 
     # ------------------------------------------------------------------ the run
     def _filtered(self, name: str, values) -> np.ndarray:
@@ -396,6 +406,18 @@ def apply_run_settings(experiment):
             for axis in ("r", "theta", "phi"):
                 if axis not in data.references:
                     overrides.append(f"reference.profile_{axis}=step")
+                    continue
+                # the table's goal must be the configuration's (flexarm.references.profiles refuses it otherwise):
+                # refused here, before any run, naming the column (it was the first run's failure, exit 3)
+                end, goal = float(data.references[axis][-1]), float(getattr(config.reference, axis))
+                if abs(end - goal) > 1e-9 * max(1.0, abs(goal)):
+                    col, unit = spec.references[axis], "m" if axis == "r" else "rad"
+                    read = f"read in {col.unit!r}" if col.unit else "in the file's unit"
+                    raise ParameterError(f"{where}: references.{axis} (column {col.column!r} of "
+                                         f"{Path(data.source).name}, {read}) ends at {end!r} {unit}, the "
+                                         f"scenario's reference.{axis} = {goal!r} {unit}: the goal of a reference from the data is "
+                                         f"its last sample; check the column's unit, or give set = "
+                                         f"[\"reference.{axis}={end!r}\"]")
     try:
         return apply_overrides(config, overrides)
     except ParameterError as exc:
@@ -439,6 +461,39 @@ def fitted_set_warnings(spec, parameters) -> list[str]:
                      if isinstance(p.start, str) else f"start = {p.start:g}: this value is not used")
             out.append(f"experiment {spec.name!r}: set {override!r} gives {p.name}, which the fit estimates with "
                        f"one value for every experiment ({start})")
+    return out
+
+
+def turn_warnings(experiment) -> list[str]:
+    """Warnings of a measured angle (an encoder channel ``theta`` or ``phi``, a reference of them) beyond one turn
+    in the data: a column in degrees stated as radians (``unit = "rad"`` over a log of 0 … 30°) is a valid record,
+    fitted without a word, as ``initial.theta = 30`` runs (:func:`flexarm.runner.angle_warnings` warns of it).
+
+    Parameters
+    ----------
+    experiment : Experiment
+        The experiment, its data read (SI: rad).
+
+    Returns
+    -------
+    list of str
+        One sentence per such column, naming the experiment, the column, its unit and the largest angle (rad);
+        empty when every angle stays within a turn.
+    """
+    spec, data = experiment.spec, experiment.data
+    columns = [(f"channels.{ch.name}", ch.column, data.channels[ch.name]) for ch in spec.channels
+               if ch.name in ("theta", "phi")]
+    columns += [(f"references.{axis}", column, data.references[axis]) for axis, column in spec.references.items()
+                if axis in ("theta", "phi") and axis in data.references]
+    out = []
+    for where, column, values in columns:
+        angle = float(np.max(np.abs(values))) if len(values) else 0.0
+        if not angle > 2 * math.pi:
+            continue
+        read = f"read in {column.unit!r}" if column.unit else "in the file's unit"
+        degrees = "; if it is in degrees, give unit = 'deg'" if angle <= 360 else ""
+        out.append(f"experiment {spec.name!r}: {where} (column {column.column!r} of {Path(data.source).name}, {read}) "
+                   f"reaches {angle:g} rad, {angle / (2 * math.pi):.3g} turns: angles are in radians{degrees}")
     return out
 
 

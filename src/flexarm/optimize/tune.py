@@ -26,6 +26,7 @@ import csv
 import io
 import json
 import math
+import numbers
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -88,7 +89,17 @@ class TuneProblem:
         if not self.parameters:
             form = "KEY=LOW:HIGH" if option else "{key: (low, high)}"
             raise ParameterError(f"{named('parameters')} is empty: give at least one {form}")
-        for key, (lo, hi) in self.parameters.items():
+        if not isinstance(self.parameters, dict):  # (a list of pairs: AttributeError 'list' object has no 'items')
+            raise ParameterError(f"{as_given(named('parameters'), self.parameters)} is invalid: must be a dict "
+                                 "{key: (low, high)}")
+        for key, bounds in self.parameters.items():
+            # ("10:50" or a 3-tuple: ValueError "too many values to unpack"; ("a", 1): a TypeError of math.isfinite)
+            if not (isinstance(bounds, (tuple, list)) and len(bounds) == 2 and all(
+                    isinstance(v, numbers.Real) and not isinstance(v, bool) and type(v).__name__ != "bool_"
+                    for v in bounds)):
+                raise ParameterError(f"{as_given(named('parameters', key), bounds)} is invalid: must be (low, high), "
+                                     "two finite numbers, low < high")
+            lo, hi = bounds
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
                 shown, rule = (f"{lo:g}:{hi:g}", "LOW:HIGH, finite, LOW < HIGH") if option else \
                     (None, "(low, high), finite, low < high")
@@ -313,7 +324,7 @@ def check_method(method: str, budget: int, *, names: tuple[str, str] = ("method"
     Raises
     ------
     flexarm.errors.ParameterError
-        An unknown method, a budget below 4 or above a sweep's most points (1,000,000), or below 5 (SciPy's
+        An unknown method, a budget above a sweep's most points (1,000,000) or below 4 (Nelder-Mead), 5 (SciPy's
         smallest population) for differential evolution.
     """
     method_name, budget_name = names
@@ -322,14 +333,14 @@ def check_method(method: str, budget: int, *, names: tuple[str, str] = ("method"
                              "'nelder-mead'")
     from ..sweep.values import MAX_POINTS
 
-    # (at most a sweep's points: --budget 99999999999999999999 ran generation after generation, without end)
-    budget = int(check_real(budget_name, budget, lo=4, hi=MAX_POINTS, integer=True,
-                            what="candidates evaluated at most"))
-    if method == "differential-evolution" and budget < 5:
-        other = f"{method_name} nelder-mead" if method_name.startswith("--") else f"{method_name}='nelder-mead'"
-        raise ParameterError(f"{as_given(budget_name, budget)} is out of range: must be >= 5 candidates for "
-                             f"differential evolution (SciPy's smallest population), or use {other}")
-    return budget
+    # (at most a sweep's points: --budget 99999999999999999999 ran generation after generation, without end) and at
+    # least one population of differential evolution (--budget 0 said ">= 4", then --budget 4 ">= 5")
+    de = method == "differential-evolution"
+    other = f"{method_name} nelder-mead" if method_name.startswith("--") else f"{method_name}='nelder-mead'"
+    return int(check_real(budget_name, budget, lo=5 if de else 4, hi=MAX_POINTS, integer=True,
+                          what="candidates evaluated at most" + (
+                              f"; differential evolution's: 5 at least, SciPy's smallest population, or use {other}"
+                              if de else "")))
 
 
 #: The largest seed SciPy's optimisers take (they seed NumPy's legacy Mersenne Twister: 0 ... 2**32 - 1).
