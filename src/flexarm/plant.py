@@ -19,6 +19,7 @@ are the driven coordinates with their accelerations already known.  The structur
 
 from __future__ import annotations
 
+import functools
 from typing import Any, ClassVar, Sequence
 
 import numpy as np
@@ -33,6 +34,15 @@ INPUT_NAMES = ("F_c", "T_c_theta", "T_c_phi")
 INPUT_UNITS = ("N", "N*m", "N*m")
 #: Smallest ratio of Cholesky pivots of the free mass-matrix block accepted as non-singular (cond <= 1e14).
 SINGULAR_PIVOT_RATIO = 1e-7
+
+
+@functools.cache
+def _potrf():
+    """LAPACK's Cholesky factorization of a float64 matrix (``scipy.linalg.lapack.dpotrf``), imported on first
+    use (a run on the compiled path never needs it), once."""
+    from scipy.linalg.lapack import dpotrf
+
+    return dpotrf
 
 
 def condition_number(M) -> float:
@@ -626,13 +636,16 @@ class FlexibleArm:
 
     @staticmethod
     def _check_positive_definite(M_ff, t, q) -> None:
-        try:
-            # Cholesky only as the positive-definiteness test (the report's S flag): it is cheap at this
-            # size, and cond(M_ff) >= (max/min of its diagonal)²; beyond 1e14 a solve would be noise.
-            diag = np.abs(np.diag(np.linalg.cholesky(M_ff)))
-            singular = diag.size and diag.min() <= SINGULAR_PIVOT_RATIO * diag.max()
-        except np.linalg.LinAlgError:
-            singular = True
+        # Cholesky only as the positive-definiteness test (the report's S flag): it is cheap at this size, and
+        # cond(M_ff) >= (max/min of its diagonal)²; beyond 1e14 a solve would be noise.  LAPACK's potrf is called
+        # directly (info > 0: a leading minor not positive, where np.linalg.cholesky raises): ~1 µs instead of
+        # np.linalg.cholesky's ~5 µs of argument checks and copies, ~6 % of a reference-path derivative of the
+        # n = 2 arm; the factor itself is not used (the solve is np.linalg.solve's, as before).
+        singular = False
+        if M_ff.size:
+            factor, info = _potrf()(M_ff, lower=1, clean=0)
+            diag = np.abs(factor.diagonal())
+            singular = info != 0 or diag.min() <= SINGULAR_PIVOT_RATIO * diag.max()
         if singular:
             kappa = condition_number(M_ff)
             raise SingularMassMatrixError(failure_messages.singular_mass(kappa, t, (("r", q[0], "m"),
