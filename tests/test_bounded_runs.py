@@ -1,5 +1,7 @@
 """Issue 21: every input of the fuzz that ran for a minute or more on a 0.2 s horizon ends within 30 s with an
-honest status and default settings (each command line in a fresh process, killed at the bound).
+honest status and default settings (each command line run by the console script's entry, flexarm.cli.main, in this
+process, its wall time measured against the bound: a stall fails the test when the run's own wall-clock limit,
+``solver.max_wall_time = 'auto'``, at least 20 s, ends it; a fresh interpreter cost ~0.25 s of CPU a command).
 
 The ordinary values (a leadscrew's lock threshold) were a chattering lock: tests/test_screw_lock.py. Some cannot
 be meant, and are refused before any work with the range that follows from the physics or the numerics (exit 2,
@@ -9,11 +11,12 @@ the run stops at t = 0 as ``stiff`` (exit 3) when the explicit method's stabilit
 million steps, naming the eigenvalue and the implicit method that integrates it.
 """
 
+import contextlib
 import json
-import subprocess
-import sys
+import time
 
 import pytest
+from cli_checks import run_in_process
 
 from flexarm.errors import ParameterError
 from flexarm.parameters.arm import MAX_EI1_RATIO
@@ -33,12 +36,14 @@ REFUSED = {
 }
 
 
-def _cli(argv, tmp_path, timeout=BOUND_S):
-    try:
-        return subprocess.run([sys.executable, "-m", "flexarm", *argv], capture_output=True, text=True,
-                              timeout=timeout, cwd=tmp_path)
-    except subprocess.TimeoutExpired:
-        pytest.fail(f"flexarm {' '.join(argv)} still running after {timeout:g} s")
+def _cli(argv, tmp_path, bound=BOUND_S):
+    """``flexarm ARGV`` run in the folder ``tmp_path`` (:func:`cli_checks.run_in_process`), within ``bound`` s."""
+    start = time.perf_counter()
+    with contextlib.chdir(tmp_path):
+        proc = run_in_process(argv)
+    took = time.perf_counter() - start
+    assert took < bound, f"flexarm {' '.join(argv)} took {took:.1f} s, beyond the bound of {bound:g} s"
+    return proc
 
 
 @pytest.mark.parametrize("name", sorted(REFUSED))

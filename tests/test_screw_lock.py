@@ -7,12 +7,11 @@ and ordinary values ran for the whole wall-clock limit on a 0.2 s horizon (``fas
 away when |u| reaches F_b (Karnopp's switching, the zero-velocity band shrunk to the located instant).
 """
 
-import subprocess
-import sys
 import time
 
 import numpy as np
 import pytest
+from cli_checks import run_in_process
 
 from flexarm.runner import run
 from flexarm.scenarios import load_scenario
@@ -25,15 +24,15 @@ def _events(res, kind):
     return [e for e in res.events if e["kind"] == kind]
 
 
-def flexarm_run(tmp_path, *argv, timeout=BOUND_S):
-    """``flexarm run`` in a fresh process, killed after ``timeout`` s: (exit status, stderr, wall seconds)."""
+def flexarm_run(tmp_path, *argv, bound=BOUND_S):
+    """``flexarm run`` by the console script's entry in this process (:func:`cli_checks.run_in_process`: a fresh
+    interpreter cost ~0.4 s of CPU more), held to ``bound`` s of wall time (a stall fails the test when the run's
+    own wall-clock limit, at least 20 s, ends it): (exit status, stderr, wall seconds)."""
     t0 = time.perf_counter()
-    try:
-        proc = subprocess.run([sys.executable, "-m", "flexarm", "run", *argv, "--no-figures", "--quiet",
-                               "--out", str(tmp_path / "run")], capture_output=True, text=True, timeout=timeout)
-    except subprocess.TimeoutExpired:
-        pytest.fail(f"flexarm run {' '.join(argv)} still running after {timeout:g} s")
-    return proc.returncode, proc.stderr, time.perf_counter() - t0
+    proc = run_in_process(["run", *argv, "--no-figures", "--quiet", "--out", str(tmp_path / "run")])
+    took = time.perf_counter() - t0
+    assert took < bound, f"flexarm run {' '.join(argv)} took {took:.1f} s, beyond the bound of {bound:g} s"
+    return proc.returncode, proc.stderr, took
 
 
 @pytest.fixture(scope="module")

@@ -6,22 +6,17 @@ the wall-clock limit and the test would fail on the reason instead of hanging.
 """
 
 import json
-import subprocess
-import sys
 from functools import cache
-from pathlib import Path
 
 import numpy as np
 import pytest
 from cli_checks import run_in_process
 
-import flexarm
 from flexarm.errors import ParameterError
 from flexarm.runner import run
 from flexarm.scenarios import load_scenario
 from flexarm.validity import default_r_min
 
-SRC = str(Path(flexarm.__file__).parents[1])
 GUARD = ["solver.max_wall_time=60"]
 RAMP = ["axes.r.drive=prescribed", 'axes.r.motion={profile="ramp", start=1.0, rate=-2.0}', "solver.t_end=1"]
 
@@ -112,12 +107,6 @@ def test_stop_criteria_defaults_and_inf():
     assert d.r_min is None and d.max_condition == 1e7 and d.min_step_ratio == 1e-9 and d.max_wall_time is None
 
 
-def _cli(args, tmp_path, timeout=120):
-    env = {"PYTHONPATH": SRC, "PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "MPLBACKEND": "Agg"}
-    return subprocess.run([sys.executable, "-m", "flexarm", *args], capture_output=True, text=True, env=env,
-                          timeout=timeout, cwd=tmp_path, check=False)
-
-
 def test_overflow_in_the_generated_code_is_the_runs_failure_event(tmp_path):
     """Issue 9: ``flexarm run base --set initial.theta_dot=1e300 --set solver.backend=reference``: exit 3,
     outputs kept (the energy columns NaN where the model overflows), never an OverflowError traceback.  (In this
@@ -138,8 +127,10 @@ def test_overflow_in_the_generated_code_is_the_runs_failure_event(tmp_path):
 
 
 def test_a_run_that_never_ended_ends_from_the_command_line(tmp_path):
-    proc = _cli(["run", "fast", "--set", "servo.ki_r=1e300", "--set", "solver.t_end=0.2", "--set",
-                 "solver.backend=reference", "--out", str(tmp_path / "out"), "--no-figures"], tmp_path)
+    """(In this process, by flexarm.cli.main: the run is stopped before its first step, and a run that does not
+    end would meet its own wall-clock limit; a fresh interpreter cost ~0.8 s of CPU.)"""
+    proc = run_in_process(["run", "fast", "--set", "servo.ki_r=1e300", "--set", "solver.t_end=0.2", "--set",
+                           "solver.backend=reference", "--out", str(tmp_path / "out"), "--no-figures"])
     assert proc.returncode == 3, proc.stderr
     # it never ended (issue 10), then ended by a step collapse; now it is stopped before its first step, saying why
     assert "stiff at t = 0 s" in proc.stdout and "Radau" in proc.stdout and "Traceback" not in proc.stderr
