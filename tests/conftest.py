@@ -433,3 +433,22 @@ def viewer_runs(tmp_path_factory):
         write_run_outputs(run(config), config, root / label, figures=False)
         folders[label] = root / label
     return folders
+
+
+#: The resolution of flexarm's PNG figures in the files that check what their figures are (the files written, the
+#: captions, the report's embedded images, what a Ctrl-C leaves), never their pixels or their size in bytes
+#: (:func:`coarse_figures`): a third of flexarm.presentation.figures.PNG_DPI (110).
+COARSE_DPI = 40
+
+
+@pytest.fixture(scope="module")
+def coarse_figures():
+    """flexarm's figures drawn and written at :data:`COARSE_DPI` for the module (``pytestmark =
+    pytest.mark.usefixtures("coarse_figures")``, before its module fixtures): the same figures (their size in inches,
+    text and layout), fewer pixels to draw and encode.  ``flexarm analyze frequencies --count 2`` in one process:
+    0.66-0.76 -> 0.45-0.53 s of CPU (110 -> 30 dpi); a short base run with its figures 0.36-0.43 -> 0.34 s."""
+    from flexarm.presentation import figures
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(figures, "PNG_DPI", COARSE_DPI)
+        yield

@@ -17,6 +17,10 @@ from flexarm.scenarios import list_scenarios, load_scenario
 from conftest import locked
 from cli_checks import run_in_process
 
+# what the figures are is checked here, not their pixels or size (tests/conftest.py: coarse_figures)
+pytestmark = pytest.mark.usefixtures("coarse_figures")
+
+
 SHORT = ["solver.t_end=0.5", "solver.output_step=0.002"]
 
 

@@ -12,6 +12,10 @@ from flexarm.errors import ParameterError
 from flexarm.scenarios import load_scenario
 
 
+# what the figures are is checked here, not their pixels or size (tests/conftest.py: coarse_figures)
+pytestmark = pytest.mark.usefixtures("coarse_figures")
+
+
 def test_controller_labels_become_controller_and_shaper():
     got = parse_controllers("servo, servo+zvd,servo+strain, lqr+ei,lqg")
     assert [(c.label, c.controller, c.shaper) for c in got] == [

@@ -13,6 +13,10 @@ import pytest
 
 from flexarm.cli import main
 
+# what the figures are is checked here, not their pixels or size (tests/conftest.py: coarse_figures)
+pytestmark = pytest.mark.usefixtures("coarse_figures")
+
+
 _NUM = r"(-?\d+(?:\.\d*)?(?:e[-+]?\d+)?)"
 #: "135.9 rad/s (21.63 Hz)", the form of flexarm.labels.frequency_text.
 PAIR = re.compile(_NUM + r" rad/s \(" + _NUM + r" Hz\)")

@@ -35,6 +35,10 @@ from flexarm.identification.synthetic import BASE_ARM_TRUTH, base_arm_experiment
 from flexarm.results import load_run
 from flexarm.scenarios import load_scenario
 
+# what the figures are is checked here, not their pixels or size (tests/conftest.py: coarse_figures)
+pytestmark = pytest.mark.usefixtures("coarse_figures")
+
+
 TRUTH = BASE_ARM_TRUTH
 #: The record's length, s: the servo's move has settled and the vibration decayed several times (1/(ζω) ≈ 1.3 s)
 #: by 4 s; the benchmark fits 10 s of the same experiment.

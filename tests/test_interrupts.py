@@ -17,6 +17,10 @@ from flexarm.commands import command_modules
 
 from ctrl_c import ctrl_c_after, named
 
+# what the figures are is checked here (which files a Ctrl-C leaves), not their pixels or size
+# (tests/conftest.py: coarse_figures)
+pytestmark = pytest.mark.usefixtures("coarse_figures")
+
 SRC = str(Path(flexarm.__file__).parents[1])
 ENV = {**os.environ, "PYTHONPATH": SRC}
 

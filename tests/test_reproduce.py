@@ -19,6 +19,10 @@ from flexarm.presentation.html import render_html
 from flexarm.presentation.section import Figure, Section, Table
 from flexarm.scenarios import list_scenarios, load_scenario
 
+# what the figures are is checked here, not their pixels or size (tests/conftest.py: coarse_figures)
+pytestmark = pytest.mark.usefixtures("coarse_figures")
+
+
 T_END = 0.3
 VOID = {"meta", "img", "br", "hr", "link", "input"}
 

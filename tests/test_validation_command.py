@@ -14,6 +14,10 @@ import pytest
 from flexarm.cli import main
 from flexarm.validation import report
 
+# what the figures are is checked here, not their pixels or size (tests/conftest.py: coarse_figures)
+pytestmark = pytest.mark.usefixtures("coarse_figures")
+
+
 ARGS = ["validate", "--quick", "--max-n", "1"]
 
 
