@@ -17,6 +17,9 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+# what the figures are is checked here, not their pixels or size (tests/conftest.py: coarse_figures)
+pytestmark = pytest.mark.usefixtures("coarse_figures")
+
 
 @pytest.mark.parametrize(("scenario", "overrides"), [
     ("base", ["arm.g=0", "arm.EI=17.04", "solver.t_end=1"]),

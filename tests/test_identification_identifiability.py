@@ -18,6 +18,9 @@ from flexarm.identification.modal import predicted_modes
 from flexarm.scenarios import load_scenario
 from identification_ringdown import HELD, record_ringdown, ringdown_spec
 
+# what the figures are is checked here, not their pixels or size (tests/conftest.py: coarse_figures)
+pytestmark = pytest.mark.usefixtures("coarse_figures")
+
 HOLD = HELD + ["arm.g=0", "initial.q1=[0.0002, 0.0]", "arm.damping_ratio=0.01"]
 TRUTH = {"arm.EI": 1121.9, "arm.rho": 2707.0}
 

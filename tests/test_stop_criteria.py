@@ -17,6 +17,9 @@ from flexarm.runner import run
 from flexarm.scenarios import load_scenario
 from flexarm.validity import default_r_min
 
+# what the figures are is checked here, not their pixels or size (tests/conftest.py: coarse_figures)
+pytestmark = pytest.mark.usefixtures("coarse_figures")
+
 GUARD = ["solver.max_wall_time=60"]
 RAMP = ["axes.r.drive=prescribed", 'axes.r.motion={profile="ramp", start=1.0, rate=-2.0}', "solver.t_end=1"]
 
