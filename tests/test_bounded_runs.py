@@ -11,8 +11,8 @@ the run stops at t = 0 as ``stiff`` (exit 3) when the explicit method's stabilit
 million steps, naming the eigenvalue and the implicit method that integrates it.
 """
 
-import contextlib
 import json
+import os
 import time
 
 import pytest
@@ -38,9 +38,12 @@ REFUSED = {
 
 def _cli(argv, tmp_path, bound=BOUND_S):
     """``flexarm ARGV`` run in the folder ``tmp_path`` (:func:`cli_checks.run_in_process`), within ``bound`` s."""
-    start = time.perf_counter()
-    with contextlib.chdir(tmp_path):
+    start, here = time.perf_counter(), os.getcwd()
+    os.chdir(tmp_path)  # (contextlib.chdir is Python 3.11's)
+    try:
         proc = run_in_process(argv)
+    finally:
+        os.chdir(here)
     took = time.perf_counter() - start
     assert took < bound, f"flexarm {' '.join(argv)} took {took:.1f} s, beyond the bound of {bound:g} s"
     return proc
