@@ -1766,6 +1766,29 @@ def stepping_speed(c: Context) -> list:
                 n=scenario, f=fixed, arms=str(data["arms"]), v=arms, x=ratio, rdt=1e3 * float(data["reacher_dt"]))
 
 
+def stepping_vector_options(c: Context) -> list:
+    """docs/stepping.md's ``lanes`` and ``threads`` of the vector environment: what each costs or gains, per arm
+    step under uniform random actions, from the record of benchmarks/bench_stepping.py (CPU and wall time)."""
+    data = read_record("bench_stepping")
+    single = data["env"]["adaptive: uniform random"]
+    lanes, variants = data["vector"]["adaptive"], data["vector_variants"]
+    off, threads = variants["lanes=False"], variants["threads=2"]
+    claim(single[0] / lanes[0] > 1, "the lanes step more arms per CPU second than the single environment")
+    claim(0.67 < single[0] / off[0] < 1.5, "without the lanes the vector environment is about as fast as single ones")
+    claim(threads[0] > lanes[0], "threads=2 never cuts the CPU time of a vector step")
+    shorter = threads[1] < lanes[1]
+    return fill("Recorded {date} (`benchmarks/records/bench_stepping.md`, {machine}, load average {load}; {arms} "
+                "arms of `flexarm/Reach-v0` under uniform random actions, arm steps per second): `lanes=True`, the "
+                "default, {v:.0f} of CPU, {x:.1f} times the single environment; `lanes=False` {o:.0f}, {ox:.2f} times "
+                "it; `threads=2` {tc:.0f} of CPU and {tw:.0f} of wall, against one thread's {vw:.0f} of wall: "
+                + ("more CPU for a shorter wall time." if shorter else
+                   "more CPU, and no shorter wall time on this shared machine."),
+                date=data["date"], machine=data["machine"], load=f"{data['load']:g}", arms=str(data["arms"]),
+                v=_steps_per_second(lanes[0]), x=single[0] / lanes[0], o=_steps_per_second(off[0]),
+                ox=single[0] / off[0], tc=_steps_per_second(threads[0]), tw=_steps_per_second(threads[1]),
+                vw=_steps_per_second(lanes[1]))
+
+
 #: Block name -> function(Context) -> segments.
 BLOCKS = {
     "readme-compare": readme_compare,
@@ -1809,6 +1832,7 @@ BLOCKS = {
     "controllers-speed": controllers_speed,
     "stepping-accuracy": stepping_accuracy,
     "stepping-speed": stepping_speed,
+    "stepping-vector-options": stepping_vector_options,
     "stepping-agreement": stepping_agreement,
     "sweeps-tradeoff": sweeps_tradeoff,
 }
