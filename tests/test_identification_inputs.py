@@ -180,7 +180,27 @@ def test_a_users_file_in_the_output_folder_is_not_overwritten(tmp_path, capsys):
     (out / "identify.html").write_text("my notes", encoding="utf-8")
     assert main(["identify", str(tmp_path / "spec.toml"), "--out", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err
-    assert "identify.html there was not written by flexarm identify" in err
+    assert f"--out {str(out)!r}: identify.html there was not written by flexarm identify" in err
+    assert (out / "identify.html").read_text(encoding="utf-8") == "my notes"
+
+
+def test_the_python_api_names_its_out_keyword_not_the_cli_option(tmp_path):
+    """identify(spec, out=...) was told of "--out '...'", an option the Python caller never gave."""
+    from flexarm.errors import ParameterError
+    from flexarm.identification.study import identify
+
+    (tmp_path / "spec.toml").write_text(_spec(), encoding="utf-8")
+    (tmp_path / "data.csv").write_text(_csv(), encoding="utf-8")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "identify.html").write_text("my notes", encoding="utf-8")
+    with pytest.raises(ParameterError) as refused:
+        identify(tmp_path / "spec.toml", out=out)
+    assert str(refused.value).startswith(f"out {str(out)!r}: identify.html there was not written"), refused.value
+    with pytest.raises(ParameterError) as refused:
+        identify(tmp_path / "spec.toml", out=tmp_path / "data.csv")  # a file, refused by fileio's check
+    assert str(refused.value).startswith(f"out {str(tmp_path / 'data.csv')!r}"), refused.value
+    assert "--out" not in str(refused.value)
     assert (out / "identify.html").read_text(encoding="utf-8") == "my notes"
 
 

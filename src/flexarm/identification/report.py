@@ -44,9 +44,22 @@ def significant_digits(value: float, error: float) -> int:
         return 6
     return int(min(15, max(6, math.ceil(math.log10(abs(value) / error)) + 2)))
 
-def check_folder(out) -> Path:
+def check_folder(out, out_name: str = "--out") -> Path:
     """``out`` usable as the outputs' folder (before any work), and free of files of these names that are not
     an earlier identification's.
+
+    Parameters
+    ----------
+    out : path
+        The outputs' folder.
+    out_name : str
+        How the caller gave it, for the messages: ``"--out"`` (flexarm identify's option) or ``"out"``
+        (:func:`~flexarm.identification.study.identify`'s keyword).
+
+    Returns
+    -------
+    pathlib.Path
+        The folder.
 
     Raises
     ------
@@ -55,11 +68,11 @@ def check_folder(out) -> Path:
     """
     from ..fileio import check_output_dir
 
-    out = check_output_dir(out, "--out", replaced=True)
+    out = check_output_dir(out, out_name, replaced=True)
     owned = owned_files(out)
-    for name in FIXED_NAMES:
-        if (out / name).exists() and name not in owned:
-            raise ParameterError(f"--out {str(out)!r}: {name} there was not written by flexarm identify (or was "
+    for entry in FIXED_NAMES:
+        if (out / entry).exists() and entry not in owned:
+            raise ParameterError(f"{out_name} {str(out)!r}: {entry} there was not written by flexarm identify (or was "
                                  "changed since): give another folder, or move it")
     return out
 
@@ -331,9 +344,10 @@ def _where_runs(runs: dict) -> str:
     return f"{runs['on_workers']} on {runs['engine']}, the others in this process"
 
 
-def write_outputs(result, out, experiments, figures: bool = True) -> dict:
+def write_outputs(result, out, experiments, figures: bool = True, out_name: str = "--out") -> dict:
     """Write the outputs of ``result`` (:class:`~flexarm.identification.study.Identification`) into ``out`` as
-    one folder; returns name -> path."""
+    one folder; returns name -> path.  ``out_name``: how the caller gave ``out``, for the messages (as
+    :func:`check_folder`'s)."""
     import shutil
 
     from ..fileio import atomic_write_text, folder_lock, staged_folder
@@ -353,7 +367,7 @@ def write_outputs(result, out, experiments, figures: bool = True) -> dict:
         owned = owned_files(out)
         clash = sorted(n for n in names if (out / n).exists() and n not in owned)
         if clash:
-            raise ParameterError(f"--out {str(out)!r}: {', '.join(clash)} there {'was' if len(clash) == 1 else 'were'} "
+            raise ParameterError(f"{out_name} {str(out)!r}: {', '.join(clash)} there {'was' if len(clash) == 1 else 'were'} "
                                  "not written by flexarm identify (or changed since): give another folder, or move it")
         keep = [p.name for p in out.iterdir() if p.name not in owned] if out.is_dir() else []
         written = []

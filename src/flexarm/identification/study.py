@@ -225,7 +225,8 @@ def _mode(options, n_jacobian_runs: int, engine=None) -> str:
 def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = None, jacobian: str | None = None,
              progress=None, figures: bool = True, initial: str = "data", connect_timeout: float | None = None, *,
              engine=None,
-             engine_names: tuple[str, str, str] = ("scheduler", "jobs", "connect_timeout")) -> Identification:
+             engine_names: tuple[str, str, str] = ("scheduler", "jobs", "connect_timeout"),
+             out_name: str = "out") -> Identification:
     """Fit the parameters of ``spec`` to its experiments' data.
 
     Parameters
@@ -256,6 +257,9 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
         (:func:`flexarm.sweep.make_engine`'s ``names``): the keywords by default (the spec's entries,
         ``fit.scheduler``, for a value the keyword did not give); ``flexarm identify`` passes its options
         (``--connect-timeout``).
+    out_name : str
+        How the caller gave ``out``, for the output folder's messages: the keyword, ``out``, by default;
+        ``flexarm identify`` passes its option, ``--out``.
 
     Returns
     -------
@@ -315,7 +319,7 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
     if out is not None:
         from .report import check_folder
 
-        check_folder(out)
+        check_folder(out, out_name)
     say = progress or (lambda text: None)
     workdir: Path | None = None
     try:
@@ -450,7 +454,7 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
             from .report import write_outputs
 
             say(f"writing {out}")
-            result.paths = write_outputs(result, out, experiments, figures=figures)
+            result.paths = write_outputs(result, out, experiments, figures=figures, out_name=out_name)
         return result
     finally:
         if workdir is not None:
