@@ -219,6 +219,13 @@ def test_the_python_api_names_its_out_keyword_not_the_cli_option(tmp_path):
     # matrix was singular (LinAlgError), both tracebacks
     (["--modal", "data.csv", "--column", "gauge", "--r", "1e-300"], "r = 1e-300 m is out of range"),
     (["--modal", "data.csv", "--column", "gauge", "--r", "1e-30"], "r = 1e-30 m is out of range"),
+    # a column named twice was analysed twice ("ring-down of gauge, gauge"): the same channel again in the pencil
+    (["--modal", "data.csv", "--column", "gauge", "--column", "enc_theta", "--column", "gauge"],
+     "--column 'gauge' is given more than once"),
+    # more modes than the pencil resolves were cut to what it does without a word: 100 samples, L = 33 columns
+    (["--modal", "data.csv", "--column", "gauge", "--modes", "1000000"], "--modes 1000000 is out of range: must be "
+     "an integer from 1 to 16 (the 100 samples of the window give a pencil of 33 columns, 2 poles a mode)"),
+    (["--modal", "data.csv", "--column", "gauge", "--modes", "17"], "--modes 17 is out of range"),
 ])
 def test_bad_modal_input_exits_2_with_one_line(tmp_path, capsys, monkeypatch, args, message):
     monkeypatch.chdir(tmp_path)

@@ -116,6 +116,29 @@ def test_a_pose_column_in_mm_is_converted_by_its_stated_unit_and_refused_when_un
     assert json.loads(capsys.readouterr().out)["pose"]["from"][0] == "r given"
 
 
+def test_frequencies_far_from_flexarms_warn_of_the_time_unit(ringing, tmp_path):
+    """A ring-down logged in s read as ms (--time-unit ms) gives every frequency 1000 times flexarm's, read as min
+    1/60 of it, with no hint: a warning names both frequencies (rad/s with Hz) and the unit to check; the right unit
+    (the nearest predicted mode within 0.1 %) gives none."""
+    from cli_checks import run_in_process
+
+    _, _, result = ringing
+    csv = tmp_path / "tip.csv"
+    np.savetxt(csv, np.column_stack([np.asarray(result.t), np.asarray(result["tip_V"])]), delimiter=",",
+               header="t,tip_V", comments="")
+    base = ["identify", "--modal", csv, "--set", "arm.g=0", "--r", "1.5"]
+    right = run_in_process(base)
+    assert right.returncode == 0 and "warning" not in right.stderr, right.stderr
+    for unit, side in (("ms", "above"), ("min", "below")):
+        wrong = run_in_process([*base, "--time-unit", unit])
+        assert wrong.returncode == 0, wrong.stderr  # only a warning: the data may be right
+        lines = [line for line in wrong.stderr.splitlines() if line.startswith("flexarm: warning: ")]
+        assert len(lines) == 1, wrong.stderr
+        assert f"more than 10 times {side} flexarm's (base: " in lines[0], lines[0]
+        assert " rad/s (" in lines[0] and " Hz)" in lines[0], lines[0]
+        assert f"check the unit of the time column 't' (--time-unit '{unit}')" in lines[0], lines[0]
+
+
 @pytest.mark.parametrize("extra, named", [(["--out", "OUT"], "--out"), (["--jobs", "1"], "--jobs"),
                                           (["--no-figures"], "--no-figures")])
 def test_a_fit_option_given_with_modal_is_refused_not_ignored(tmp_path, capsys, extra, named):

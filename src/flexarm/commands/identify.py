@@ -74,6 +74,8 @@ def _modal(args) -> int:
         raise ParameterError(f"--modes {args.modes} is out of range: must be an integer >= 1")
     out = ringdown_study(args.modal, columns=args.column or None, time=args.time, time_unit=args.time_unit,
                          window=window, scenario=args.scenario, overrides=args.overrides, r=args.r, modes=args.modes)
+    for warning in out["warnings"]:
+        print(f"flexarm: warning: {warning}", file=sys.stderr)
     if args.json:
         print(json.dumps(jsonable(out), indent=2))
         return 0

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Mode", "matrix_pencil", "ringdown", "predicted_modes", "compare_modes", "RingDown", "ringdown_study"]
+__all__ = ["Mode", "matrix_pencil", "pencil_size", "ringdown", "scale_warnings", "predicted_modes", "compare_modes", "RingDown", "ringdown_study"]
 
 #: Largest pencil parameter L (columns of the Hankel matrix): its SVD costs O(N L²).
 MAX_PENCIL = 300
@@ -70,8 +70,7 @@ def matrix_pencil(y, dt: float, modes: int | None = None, pencil: int | None = N
     n = y.shape[1]
     if n < 8:
         return []
-    L = int(pencil) if pencil else min(MAX_PENCIL, n // 3)
-    L = max(2, min(L, n - 2))
+    L = pencil_size(n, pencil)
     rows = n - L
     idx = np.arange(rows)[:, None] + np.arange(L + 1)[None, :]
     scale = np.abs(y).max(axis=1, keepdims=True)
@@ -125,6 +124,26 @@ def matrix_pencil(y, dt: float, modes: int | None = None, pencil: int | None = N
     return sorted(out, key=lambda m: m.omega_n)
 
 
+def pencil_size(n: int, pencil: int | None = None) -> int:
+    """The pencil parameter L (columns of the Hankel matrix less one) :func:`matrix_pencil` uses for ``n``
+    samples: ``pencil`` if given, else n/3, at most :data:`MAX_PENCIL`, within [2, n − 2].
+
+    Parameters
+    ----------
+    n : int
+        Samples per channel (after decimation).
+    pencil : int, optional
+        The pencil parameter asked for.
+
+    Returns
+    -------
+    int
+        L; the pencil resolves at most L/2 modes (2 poles each).
+    """
+    L = int(pencil) if pencil else min(MAX_PENCIL, n // 3)
+    return max(2, min(L, n - 2))
+
+
 @dataclass
 class RingDown:
     """The modes of a ring-down and how they were found: channels, window (s), sampling step after
@@ -147,8 +166,11 @@ def ringdown(t, channels: dict, window=None, modes: int | None = None, max_frequ
 
     ``max_frequency`` (Hz): the highest frequency of interest; the record is decimated to keep it (and to at
     most :data:`MAX_SAMPLES` samples); ``pencil``: the pencil parameter (default N/3, at most
-    :data:`MAX_PENCIL`).  The samples must be uniform (a ValueError says otherwise).
+    :data:`MAX_PENCIL`).  The samples must be uniform (a ValueError says otherwise).  ``modes`` (the number of
+    modes to fit) must be an integer from 1 to what the decimated record's pencil resolves (L/2, 2 poles a mode;
+    a ParameterError naming ``--modes`` and the range says otherwise): more was silently cut to it.
     """
+    from ..errors import ParameterError
     from .data import uniform_step
 
     t = np.asarray(t, dtype=float)
@@ -172,6 +194,13 @@ def ringdown(t, channels: dict, window=None, modes: int | None = None, max_frequ
             y = decimate(y, step, ftype="fir", axis=1, zero_phase=True)
             dt *= step
             q = math.ceil(q / step) if q > step else 1
+    if modes is not None:
+        most = pencil_size(y.shape[1], pencil) // 2
+        if isinstance(modes, bool) or not isinstance(modes, (int, np.integer)) or not 1 <= modes <= most:
+            raise ParameterError(
+                f"--modes {modes!r} is out of range: must be an integer from 1 to {most} (the {y.shape[1]} samples "
+                f"of the window{f' after decimation by {round(dt / dt0)}' if dt > dt0 else ''} give a pencil of "
+                f"{pencil_size(y.shape[1], pencil)} columns, 2 poles a mode)")
     found = matrix_pencil(y, dt, modes=modes, pencil=pencil)
     return RingDown(found, names, (float(t_w[0]), float(t_w[-1])), float(dt), int(round(dt / dt0)))
 
@@ -279,6 +308,10 @@ def ringdown_study(data, columns=None, time: str = "t", time_unit: str | None = 
         if time in columns:  # (the time column analysed as a signal: "no mode found", exit 0)
             raise ParameterError(f"--column {time!r} is the time column (--time {time}): name the signal columns to "
                                  "analyse, e.g. --column strain_V")
+        twice = sorted({c for c in columns if list(columns).count(c) > 1})
+        if twice:  # (each column is one channel of the pencil: a repeat was analysed again, as "gauge, gauge")
+            raise ParameterError(f"--column {', '.join(map(repr, twice))} is given more than once: each column is "
+                                 "analysed once, name it once")
         names = list(columns)
     else:
         names = [c for c in VIBRATION_COLUMNS if c in table]
@@ -337,8 +370,62 @@ def ringdown_study(data, columns=None, time: str = "t", time_unit: str | None = 
         raise ParameterError(f"r = {pose[0]:g} m for the prediction is out of range: must lie in (0, arm.L2 = "
                              f"{length:g}] m ({hint})")
     predicted = predicted_modes(config, *pose)
+    comparison = compare_modes(found.modes, predicted, float(config.arm.EI))
+    if time_unit:
+        read_as = f"--time-unit {time_unit!r}"
+    elif units.get(time):
+        read_as = f"{units[time]!r}, as {path.name} states it"
+    else:
+        read_as = f"read as 's': {path.name} states none; --time-unit gives one"
     return {"data": str(path), "channels": names, "window_s": [lo, hi], "samples": int(inside.sum()),
             "ringdown": found.to_dict(), "measured": [m.to_dict() for m in found.modes], "scenario": scenario,
             "set": list(overrides), "pose": {"r": pose[0], "theta": pose[1], "phi": pose[2], "from": source},
-            "EI": float(config.arm.EI), "predicted": predicted,
-            "comparison": compare_modes(found.modes, predicted, float(config.arm.EI))}
+            "EI": float(config.arm.EI), "predicted": predicted, "comparison": comparison,
+            "warnings": scale_warnings(comparison, predicted, scenario, f"the unit of the time column {time!r} ({read_as})")}
+
+
+#: The strongest measured mode more than this factor from each of flexarm's (above or below) is warned of: no
+#: arm's stiffness or mass is that far off its model's, a time unit (s for ms: 1000, min for s: 1/60) or a wrong
+#: scenario is.
+SCALE_FACTOR = 10.0
+
+
+def scale_warnings(comparison: list, predicted: list, scenario: str, time_read: str) -> list[str]:
+    """A warning when the strongest measured mode is more than :data:`SCALE_FACTOR` times above or below each
+    of flexarm's predicted ones: the likely cause is the time column's unit, which scales every frequency.
+
+    The strongest mode, not every one: a record read in min instead of s puts its fundamental at 1/60 of the
+    model's, and its second mode (6.3 times the first on a cantilever) within a factor 10 of the model's first.
+
+    Parameters
+    ----------
+    comparison : list of dict
+        :func:`compare_modes`'s rows.
+    predicted : list of dict
+        :func:`predicted_modes`'s modes, lowest first.
+    scenario : str
+        The scenario predicted for, for the message.
+    time_read : str
+        What to check: the time column and the unit it was read in, for the message.
+
+    Returns
+    -------
+    list of str
+        One warning, or none (no measured mode, or the strongest within the factor of a predicted one).  Only a
+        warning: the data may be right (an arm far from the scenario's).
+    """
+    from ..labels import frequency_text
+
+    rows = [c for c in comparison if "predicted" in c]
+    if not rows:
+        return []
+    strongest = max(rows, key=lambda c: c["measured"]["amplitude"])
+    ratio = 1.0 + strongest["relative_difference"]  # to the nearest predicted mode (on a log scale)
+    if 1.0 / SCALE_FACTOR <= ratio <= SCALE_FACTOR:
+        return []
+    lowest, highest = predicted[0]["frequency_rad_s"], predicted[-1]["frequency_rad_s"]
+    model = frequency_text(lowest) + (f" to {frequency_text(highest)}" if len(predicted) > 1 else "")
+    return [f"the strongest measured mode, {frequency_text(strongest['measured']['frequency_rad_s'])}, is more than "
+            f"{SCALE_FACTOR:g} times {'above' if ratio > 1 else 'below'} flexarm's ({scenario}: {model}), "
+            f"{ratio:.3g} times the nearest: check {time_read}, a wrong one scales every frequency (else the arm "
+            "is far from the scenario's)"]
