@@ -887,8 +887,12 @@ def test_binary_has_no_python_and_loads_without_flexarm(fmus, tmp_path):
 
 @pytest.mark.parametrize("overrides,flag,words", [
     (["model.case=1"], [], "model.case = 1"),
+    # named as the user set it, not by the sensor's class ("sensor JointEncoders has ... (sensors.*_noise)")
     (["controller.sample_time=0.001", "sensors.encoder_noise_r=1e-5"], ["--with-controller", "--kind", "cs"],
-     "measurement noise"),
+     "the sensor of channels r, theta, phi has measurement noise (sensors.encoder_noise_r = 1e-05): "),
+    (["controller.type=lqg", "lqg.sensors=encoders+strain", "controller.sample_time=0.001", "sensors.strain_noise=1e-7"],
+     ["--with-controller", "--kind", "cs"], "the sensor of channels strain_V, strain_W has measurement noise "
+     "(sensors.strain_noise = 1e-07): "),
     (["axes.r.end_stop='impact'"], [], "end_stop = 'impact'"),
     (["axes.r.drive='leadscrew_friction'"], [], "stick–slip"),
     (["axes.r.lock_threshold=10"], [], "sticks and slips"),
@@ -902,6 +906,16 @@ def test_refused_configurations_say_why(tmp_path, capsys, overrides, flag, words
     err = capsys.readouterr().err
     assert "cannot export" in err and words in err and "Traceback" not in err
     assert not (tmp_path / "arm.fmu").exists()
+
+
+def test_a_sensor_not_made_from_a_configuration_names_its_noise_by_channel():
+    """The refusal's words for a sensor without configuration keys (one a caller built): the channel, σ, unit."""
+    from flexarm.sensors import JointEncoders
+
+    assert JointEncoders(noise_std=(0.0, 1e-5, 0.0)).noise_text() == "noise 1e-05 rad on channel theta"
+    assert JointEncoders(noise_std=(0.0, 1e-5, 0.0)).with_noise_keys(
+        ("a.r", "a.theta", "a.phi")).noise_text() == "a.theta = 1e-05"
+    assert JointEncoders().noise_text() == ""
 
 
 KERNEL_LIKE = """

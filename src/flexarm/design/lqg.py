@@ -91,10 +91,11 @@ def lqg_sensors(config, plant, ideal: bool = False) -> list:
         if config.lqg.sensors == "encoders+strain":
             sensors.append(RootStrainGauges(plant.modes, s.strain_half_depth))
         return sensors
-    sensors = [JointEncoders(resolution=s.encoder_resolution(), noise_std=s.encoder_noise())]
+    sensors = [JointEncoders(resolution=s.encoder_resolution(), noise_std=s.encoder_noise()).with_noise_keys(
+        s.encoder_noise_keys())]
     if config.lqg.sensors == "encoders+strain":
         sensors.append(RootStrainGauges(plant.modes, s.strain_half_depth, resolution=s.strain_resolution,
-                                        noise_std=s.strain_noise))
+                                        noise_std=s.strain_noise).with_noise_keys("sensors.strain_noise"))
     return sensors
 
 

@@ -47,8 +47,8 @@ def servo_block(config, reference):
 def measured_encoders(config) -> list:
     """The servo's encoders as implemented: positions with ``[sensors]`` resolution and noise, and rates."""
     opts = sensor_options(config)
-    return [JointEncoders(resolution=opts["encoder_resolution"], noise_std=opts["encoder_noise"]),
-            JointEncoders(rates=True)]
+    return [JointEncoders(resolution=opts["encoder_resolution"], noise_std=opts["encoder_noise"]).with_noise_keys(
+        config.sensors.encoder_noise_keys()), JointEncoders(rates=True)]
 
 
 def build(config, plant, reference):

@@ -313,6 +313,6 @@ def build(config, plant, reference):
     block = rebuild(block, description=desc)
     s = config.sensors
     gauges = RootStrainGauges(plant.modes, s.strain_half_depth, rates=True, resolution=s.strain_resolution,
-                              noise_std=s.strain_noise)
+                              noise_std=s.strain_noise).with_noise_keys("sensors.strain_noise")
     return implement(block, config, integrators=[0, 1, 2], tracking_times=1.0 / servo.omega,
                      sensors=measured_encoders(config) + [gauges])

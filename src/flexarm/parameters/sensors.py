@@ -100,5 +100,10 @@ class SensorSettings:
     def encoder_noise(self) -> tuple:
         return tuple(getattr(self, f"encoder_noise_{a}") for a in AXES)
 
+    @staticmethod
+    def encoder_noise_keys() -> tuple:
+        """The entries of :meth:`encoder_noise` (``sensors.encoder_noise_r``, …), for the sensors' messages."""
+        return tuple(f"sensors.encoder_noise_{a}" for a in AXES)
+
     def encoder_offset(self) -> tuple:
         return tuple(getattr(self, f"encoder_offset_{a}") for a in AXES)

@@ -16,7 +16,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, format_value
 
 __all__ = ["Sensor", "CoordinateSensor", "sensor_jacobian"]
 
@@ -42,6 +42,9 @@ class Sensor(ABC):
     channels: tuple = ()
     units: tuple = ()
     needs_acceleration: bool = False
+    #: The configuration entry each channel's noise came from (e.g. ``sensors.encoder_noise_theta``), for messages
+    #: (:meth:`noise_text`); () for a sensor not made from a configuration (:meth:`with_noise_keys` sets it).
+    noise_keys: tuple = ()
 
     def __init__(self, resolution=None, noise_std=None):
         n = len(self.channels)
@@ -72,6 +75,53 @@ class Sensor(ABC):
             that :attr:`needs_acceleration`).
         """
         return None
+
+    def with_noise_keys(self, keys) -> Sensor:
+        """This sensor, its channels' noise named as the configuration entries it came from (for messages).
+
+        Parameters
+        ----------
+        keys : str or sequence of str
+            One entry for every channel (``"sensors.strain_noise"``) or one a channel
+            (``("sensors.encoder_noise_r", "sensors.encoder_noise_theta", "sensors.encoder_noise_phi")``).
+
+        Returns
+        -------
+        Sensor
+            This sensor (for use in an expression).
+        """
+        keys = (keys,) * len(self.channels) if isinstance(keys, str) else tuple(keys)
+        if len(keys) != len(self.channels):
+            raise ValueError(f"noise keys {keys}: give one, or one per channel {self.channels}")
+        self.noise_keys = keys
+        return self
+
+    def noise_text(self) -> str:
+        """The noise this sensor adds, as the user gave it: ``sensors.encoder_noise_theta = 1e-05`` (its
+        :attr:`noise_keys`), else per channel (``noise 1e-05 rad on channel theta``); '' when it adds none.
+
+        Returns
+        -------
+        str
+            The noisy channels' entries, each once, comma-separated.
+        """
+        noisy = [i for i, v in enumerate(np.asarray(self.noise_std, dtype=float)) if v > 0]
+        if len(self.noise_keys) == len(self.channels):
+            entries = (f"{self.noise_keys[i]} = {format_value(float(self.noise_std[i]))}" for i in noisy)
+        else:
+            entries = (f"noise {float(self.noise_std[i]):g} {self.units[i] if i < len(self.units) else ''} on channel "
+                       f"{self.channels[i]}".replace("  ", " ") for i in noisy)
+        return ", ".join(dict.fromkeys(entries))
+
+    def title(self) -> str:
+        """How messages name this sensor: by its channels (``the sensor of channels accel_V, accel_W``).
+
+        Returns
+        -------
+        str
+            The phrase.
+        """
+        return f"the sensor of channel{'s' if len(self.channels) != 1 else ''} {', '.join(self.channels)}"
 
     def describe(self) -> dict:
         """JSON-ready description recorded in run.json."""

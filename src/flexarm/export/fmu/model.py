@@ -333,10 +333,12 @@ def _controller_tables(lin, plant, feedforward) -> dict:
     for s in lin.sensors:
         packer = packers.get(type(s))
         if packer is None:
-            _refuse(f"sensor {type(s).__name__} has no kernel kind")
+            _refuse(f"{s.title()} has no kernel kind")
         if np.any(np.asarray(s.noise_std) > 0):
-            _refuse(f"sensor {type(s).__name__} has measurement noise (sensors.*_noise): flexarm draws it from "
-                    "NumPy's seeded generator at each sample, which the FMU does not reproduce")
+            noise = s.noise_text()
+            _refuse(f"{s.title()} has measurement noise ({noise}): flexarm draws it from NumPy's seeded generator "
+                    f"at each sample, which the FMU does not reproduce; set {'them' if ', ' in noise else 'it'} to 0 "
+                    "to bundle the controller")
         ideal = copy.copy(s)
         ideal.resolution = np.zeros_like(np.asarray(s.resolution, dtype=float))  # quantized at sample instants
         try:
@@ -364,7 +366,7 @@ def _controller_tables(lin, plant, feedforward) -> dict:
     if sampled:
         for s in lin.sensors:
             if s.needs_acceleration:
-                _refuse(f"sensor {type(s).__name__} reads q̈ at the sample instants, which the FMU's update does "
+                _refuse(f"{s.title()} reads q̈ at the sample instants, which the FMU's update does "
                         "not compute")
         ppolys = lin.reference.to_ppoly()
         out["update_pieces"] = [[_derivative_pieces(pp, d) for d in (0, 1, 2)] for pp in ppolys]
