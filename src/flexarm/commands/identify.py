@@ -74,6 +74,8 @@ def _modal(args) -> int:
         raise ParameterError(f"--modes {args.modes} is out of range: must be an integer >= 1")
     out = ringdown_study(args.modal, columns=args.column or None, time=args.time, time_unit=args.time_unit,
                          window=window, scenario=args.scenario, overrides=args.overrides, r=args.r, modes=args.modes)
+    for warning in out["warnings"]:
+        print(f"flexarm: warning: {warning}", file=sys.stderr)
     if args.json:
         print(json.dumps(jsonable(out), indent=2))
         return 0
@@ -163,7 +165,7 @@ def execute(args) -> int:
     try:
         result = identify(args.spec, out=out, jobs=args.jobs, scheduler=args.scheduler, jacobian=args.jacobian,
                           progress=say, figures=not args.no_figures, initial=args.initial,
-                          connect_timeout=args.connect_timeout, engine_names=engine_names)
+                          connect_timeout=args.connect_timeout, engine_names=engine_names, out_name="--out")
     except FitFailed as exc:
         print(f"flexarm: error: the fit stopped: {exc}; nothing was written", file=sys.stderr)
         return 3
