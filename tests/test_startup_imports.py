@@ -44,7 +44,18 @@ def _imports(argv, watched):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def test_a_warm_compiled_run_without_figures_imports_no_heavy_module(tmp_path):
+@pytest.fixture(scope="module")
+def warm_base():
+    """The base arm's compiled kernel built, in this process, before a probe measures a warm run: on a cold kernel
+    cache (a fresh machine, another Python or numba) the probe's own run built it, importing numba, so the result
+    depended on which test had run first (Python 3.10's first run of these files failed so)."""
+    from flexarm.runner import run
+    from flexarm.scenarios import load_scenario
+
+    assert run(load_scenario("base", ["solver.t_end=0.01", "solver.output_step=0.01"])).status == "completed"
+
+
+def test_a_warm_compiled_run_without_figures_imports_no_heavy_module(tmp_path, warm_base):
     run = tmp_path / "run"
     info = _imports(["run", "base", "--out", str(run), "--no-figures", "--quiet", "--set", "solver.t_end=0.2"],
                     HEAVY + STUDIES)
@@ -53,7 +64,7 @@ def test_a_warm_compiled_run_without_figures_imports_no_heavy_module(tmp_path):
     assert info["imported"] == [], f"the run path imported {info['imported']}"
 
 
-def test_a_run_with_figures_draws_without_pyplot_or_the_studies(tmp_path):
+def test_a_run_with_figures_draws_without_pyplot_or_the_studies(tmp_path, warm_base):
     info = _imports(["run", "base", "--out", str(tmp_path / "run"), "--quiet", "--set", "solver.t_end=0.2"],
                     ["matplotlib.pyplot", "control", "sympy", "numba"] + STUDIES[:-2])
     assert info["code"] == 0
