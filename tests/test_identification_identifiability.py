@@ -103,3 +103,34 @@ def test_a_second_ring_down_at_another_extension_does_not_separate_ei_and_rho(ta
     (issue,) = fit.non_identifiable
     assert issue["parameters"] == ["arm.EI", "arm.rho"] and abs(issue["correlation"]) > 0.99  # (docs say so)
     assert "F_c" in issue["separating_experiment"] and "two or more extensions" not in issue["separating_experiment"]
+
+
+@pytest.mark.parametrize("weak_scale, undetermined", [(1e-4, True), (1.0, False)])
+def test_a_parameter_the_data_barely_depend_on_is_undetermined_whatever_its_correlations(weak_scale, undetermined):
+    """A linear model y = a f + b g with unit noise, f and g orthogonal (no correlation to flag), g scaled by
+    weak_scale: b's standard error is 1/(weak_scale |g|) (closed form), at weak_scale 1e-4 its 95 % interval is
+    hundreds of times wider than its bounds [-1, 1] and b is reported as undetermined, with the experiment for
+    an offset; at weak_scale 1 it is determined.  Without bounds the correlations and the sensitivity alone say
+    nothing (the case of an encoder's offset read at the start, whose correlation follows the data's last bits)."""
+    import numpy as np
+
+    from flexarm.identification.identifiability import diagnose
+    from flexarm.identification.uncertainty import Uncertainty
+
+    n = 1000
+    t = np.linspace(0.0, 1.0, n)
+    f, g = np.ones(n), np.sin(2 * np.pi * 5 * t) * weak_scale  # orthogonal on the grid's whole periods
+    v = np.random.default_rng(3).standard_normal(n)
+    unc = Uncertainty(np.column_stack([f, g]), v, [1.0, 0.0])
+    se_b = 1.0 / np.linalg.norm(g)
+    assert unc.standard_errors[1] == pytest.approx(se_b, rel=0.2)  # (the sandwich's estimate of a white residual)
+    assert abs(unc.correlation[0, 1]) < 0.1
+    names = ["arm.EI", "sensors.encoder_offset_theta"]
+    assert diagnose(names, unc.x, unc) == []
+    issues = diagnose(names, unc.x, unc, bounds=[(0.0, 10.0), (-1.0, 1.0)])
+    if undetermined:
+        assert [(i["parameters"], i["kind"]) for i in issues] == [(["sensors.encoder_offset_theta"], "undetermined")]
+        assert "known position" in issues[0]["separating_experiment"]
+        assert "wider than its bounds [-1, 1]" in issues[0]["reason"]
+    else:
+        assert issues == []

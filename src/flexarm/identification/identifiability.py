@@ -136,15 +136,30 @@ def _combination_text(names, i, j, combo) -> str:
     return f"the data fix {expr} (to ±{100 * sd:.2g} %), not each"
 
 
-def diagnose(names, x, uncertainty, threshold: float = 0.95) -> list[dict]:
+def diagnose(names, x, uncertainty, threshold: float = 0.95, bounds=None) -> list[dict]:
     """The parameters the data cannot separate.
+
+    Parameters
+    ----------
+    names : sequence of str
+        The fitted parameters' dotted names.
+    x : array_like
+        Their estimates (SI units).
+    uncertainty : Uncertainty
+        The fit's uncertainty (sensitivity, covariance, correlation, 95 % intervals, condition number).
+    threshold : float
+        |correlation| beyond which a pair is reported as not separable.
+    bounds : sequence of (float, float), optional
+        Each parameter's bounds (SI units): a parameter whose 95 % interval is at least as wide as its bounds is
+        reported as undetermined (the data say less about it than the bounds the user gave).
 
     Returns
     -------
     list of dict
         One entry per problem: ``parameters`` (names), ``kind`` ("correlated", "near-singular",
-        "insensitive"), ``correlation`` and ``combination`` (for a pair: the exponent b of x_i · x_j^b the data
-        fix, and its relative standard error), ``reason`` and ``separating_experiment``, in words.
+        "insensitive", "undetermined"), ``correlation`` and ``combination`` (for a pair: the exponent b of
+        x_i · x_j^b the data fix, and its relative standard error), ``reason`` and ``separating_experiment``,
+        in words.
     """
     names = list(names)
     out = []
@@ -180,4 +195,21 @@ def diagnose(names, x, uncertainty, threshold: float = 0.95) -> list[dict]:
                         "reason": f"the information matrix is near singular (condition number "
                                   f"{uncertainty.condition:.3g}): one combination of these is not determined",
                         "separating_experiment": advice(weak[0], weak[1]) if len(weak) > 1 else _DEFAULT})
+    # A parameter the data barely depend on (an encoder offset when the start is read from that encoder: it moves
+    # the start and the reading alike, only gravity's change with the pose tells them apart) can escape both tests
+    # above: its correlation with the others then follows the last bits of the data (|rho| 0.994 with one NumPy,
+    # 0.797 with another, on the same record), but its interval, far wider than the range it may take, does not.
+    if bounds is not None:
+        intervals = np.asarray(uncertainty.intervals, dtype=float)
+        named = {n for e in out for n in e["parameters"]}
+        for k, (lo, hi) in enumerate(bounds):
+            width = float(intervals[k, 1] - intervals[k, 0])
+            if names[k] in named or not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
+                continue
+            if not width < hi - lo:  # (a NaN width too)
+                out.append({"parameters": [names[k]], "kind": "undetermined",
+                            "reason": f"the data leave {names[k]} undetermined: its 95 % interval "
+                                      f"[{intervals[k, 0]:.4g}, {intervals[k, 1]:.4g}] is wider than its bounds "
+                                      f"[{lo:.4g}, {hi:.4g}] (the data depend on it too little)",
+                            "separating_experiment": _BY_KIND.get(kind_of(names[k]), "a channel that it affects")})
     return out

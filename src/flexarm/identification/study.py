@@ -50,7 +50,8 @@ FIT_JSON_KEYS = {
                   "`identifiable`",
     "correlation": "`parameters` (the names, in order) and `matrix` (the estimates' correlation)",
     "non_identifiable": "one entry per problem found (empty: none): `parameters`, `kind` (`insensitive`, "
-                        "`correlated` or `near-singular`), `correlation` (correlated) or `condition` (near-singular), "
+                        "`correlated`, `near-singular` or `undetermined`: its 95 % interval wider than its bounds), "
+                        "`correlation` (correlated) or `condition` (near-singular), "
                         "`combination` (correlated: the combination of the two, `of`, that the data fix), `reason`, "
                         "`separating_experiment` (what to measure to tell them apart)",
     "information_condition_number": "the condition number of the information matrix",
@@ -360,7 +361,8 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
             cpu_total = runs.cpu_seconds
             run_cpu = runs.run_cpu_seconds
         names = problem.names
-        issues = diagnose(names, outcome.x, unc, spec.options.correlation_threshold)
+        issues = diagnose(names, outcome.x, unc, spec.options.correlation_threshold,
+                          bounds=[(p.lower, p.upper) for p in spec.parameters])
         not_identifiable = {n for issue in issues for n in issue["parameters"]}
         point = outcome.point
         channels, simulated, measured_, residuals, times, configs, results = [], {}, {}, {}, {}, {}, {}
