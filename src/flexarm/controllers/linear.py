@@ -319,6 +319,13 @@ class LinearController(Controller):
         Zx, Zr = self.B @ W @ S, self.B @ W @ Sr
         return ControllerJacobians(Kx, self.C[:, :nb], Kr, Zx, self.A, Zr, True)
 
+    @property
+    def feedforward_channels(self) -> range:
+        """The bus indices of the ``ff_<input>`` channels, one per input in :attr:`input_names`' order (after the
+        reference's, before the sensors'); empty without feed-forward efforts."""
+        n = self.n_signal_channels
+        return range(n - len(self.input_names), n) if self.feedforward is not None else range(0)
+
     def held_zeros(self, inputs) -> list[float]:
         """Where a continuous controller's output on one of ``inputs`` is its feed-forward effort alone (no
         feedback: that row of C is zero and D's only nonzero entries take the input's own ``ff_<input>``
@@ -338,9 +345,11 @@ class LinearController(Controller):
             if terms.size == 0:  # u_k = 0 throughout
                 starts.add(0.0)
                 continue
-            channel = self.n_signal_channels - len(self.input_names) + k  # ff_<input k>
-            if pieces is None or not all(self.input_channel[j] == channel and self.setpoint_channel[j] < 0
-                                         and self.setpoint_value[j] == 0.0 for j in terms):
+            if pieces is None:  # (no ff_<input> channel: a term reads the reference or a sensor)
+                continue
+            channel = self.feedforward_channels[k]
+            if not all(self.input_channel[j] == channel and self.setpoint_channel[j] < 0
+                       and self.setpoint_value[j] == 0.0 for j in terms):
                 continue
             starts.update(_zero_starts(*pieces[k]))
         return sorted(starts)

@@ -294,9 +294,7 @@ def _derivative_pieces(pp, order: int):
 def _refuse_uncomputed(lin, missing: list, feedforward) -> None:
     """Refuse a controller whose bus has channels the FMU does not compute, naming them by the configuration's
     keys (``feedforward`` its [feedforward] settings) and saying what would make the configuration exportable."""
-    ff: list = []
-    if lin.feedforward is not None:  # the bus's ff_<input> channels, after the reference's (LinearController)
-        ff = list(lin.channels[lin.n_signal_channels - len(lin.input_names):lin.n_signal_channels])
+    ff = [lin.channels[i] for i in lin.feedforward_channels]
     other = [c for c in missing if c not in ff]
     if other or not ff:
         _refuse(f"the controller reads the bus channels {', '.join(other or missing)}, which the FMU does not "
@@ -306,8 +304,7 @@ def _refuse_uncomputed(lin, missing: list, feedforward) -> None:
     replay = (f"the table's columns, interpolated {feedforward.interpolation!r} from feedforward.start = "
               f"{feedforward.start:g} s")
     efforts = ", ".join(lin.input_names)
-    ff_index = {lin.channels.index(c) for c in ff}
-    if all(int(c) in ff_index for c in lin.input_channel):  # no block input reads the reference or a sensor
+    if all(int(c) in lin.feedforward_channels for c in lin.input_channel):  # no block input reads the reference or a sensor
         _refuse(f"the controller applies the efforts of {source} alone (its bus channels {', '.join(ff)}; no "
                 "feedback), and the FMU computes no feed-forward table (it bundles a feedback on the reference and "
                 f"the sensors); export the arm alone instead (without --with-controller): its inputs are the "
