@@ -67,6 +67,8 @@ _INDEXED = re.compile(r"^(?P<name>[A-Za-z0-9_.]+)\[(?P<index>\d+)\]$")
 
 #: Most runs a count of the fit may ask for (fit.global_samples, max_evaluations, starts): flexarm tune's --budget's.
 MAX_RUNS = 1_000_000
+#: What the bounded counts count, for their messages.
+_COUNTED = {"max_evaluations": "residual evaluations of a local fit", "global_samples": "points of the global stage"}
 
 
 @dataclass(frozen=True)
@@ -607,12 +609,11 @@ def fit_options(raw) -> FitOptions:
     # most MAX_RUNS, as flexarm tune's --budget
     for key, lo, hi in (("max_evaluations", 2, MAX_RUNS), ("seed", 0, None), ("global_samples", 2, MAX_RUNS),
                         ("jobs", 1, None), ("model_error_orders", 1, None)):
-        what = {"max_evaluations": "residual evaluations of a local fit", "global_samples": "points of the global stage"}
         if key in out and out[key] is not None:
             v = out[key]
             if isinstance(v, bool) or not isinstance(v, int) or v < lo or (hi is not None and v > hi):
                 raise ParameterError(f"fit.{key} = {format_value(v)} is out of range: must be an integer >= {lo}"
-                                     + (f" and <= {hi:,} ({what[key]})" if hi is not None else ""))
+                                     + (f" and <= {hi:,} ({_COUNTED[key]})" if hi is not None else ""))
     if "starts" in out:
         v = out["starts"]
         if not (v == "auto" or (isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= MAX_RUNS)):
