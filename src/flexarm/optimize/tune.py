@@ -94,9 +94,9 @@ class TuneProblem:
                                  "{key: (low, high)}")
         for key, bounds in self.parameters.items():
             # ("10:50" or a 3-tuple: ValueError "too many values to unpack"; ("a", 1): a TypeError of math.isfinite)
+            # (numbers.Real admits Python's bool, not NumPy's)
             if not (isinstance(bounds, (tuple, list)) and len(bounds) == 2 and all(
-                    isinstance(v, numbers.Real) and not isinstance(v, bool) and type(v).__name__ != "bool_"
-                    for v in bounds)):
+                    isinstance(v, numbers.Real) and not isinstance(v, bool) for v in bounds)):
                 raise ParameterError(f"{as_given(named('parameters', key), bounds)} is invalid: must be (low, high), "
                                      "two finite numbers, low < high")
             lo, hi = bounds
