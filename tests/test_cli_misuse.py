@@ -1242,3 +1242,34 @@ def test_a_run_record_given_as_the_scenario_is_told_what_it_is(tmp_path, capsys)
                    f"{record}: a JSON file is not a scenario", "a TOML file (flexarm init NAME writes one)",
                    "flexarm.load_run(folder)")
     assert not (tmp_path / "again").exists()
+
+
+def test_a_ctrl_c_swallowed_during_a_derivation_ends_it_before_anything_is_cached(tmp_path, monkeypatch):
+    """A Ctrl-C whose KeyboardInterrupt something swallows while equations are derived (a finaliser: Python drops
+    what it raises) is still pending when the derivation returns: flexarm.generated raises it there, so nothing is
+    cached and the command prints nothing more (seen on Python 3.10: the whole config JSON, then "interrupted")."""
+    import signal
+
+    from flexarm import interrupts
+    from flexarm.generated import load_generated_module
+
+    monkeypatch.setenv("FLEXARM_CACHE", str(tmp_path))
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)  # (install() sets its handler over this only)
+    previous = interrupts.install()
+    assert previous is not None
+
+    def derivation_that_swallows_a_ctrl_c() -> str:
+        try:
+            signal.raise_signal(signal.SIGINT)  # flexarm's handler marks it pending and raises KeyboardInterrupt
+        except KeyboardInterrupt:
+            pass  # ... which is lost
+        return "X = 1\n"
+
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            load_generated_module("eom_swallowed_ctrl_c", derivation_that_swallows_a_ctrl_c, "a probe")
+    finally:
+        interrupts.handled()
+        interrupts.restore(previous)
+        signal.signal(signal.SIGINT, before)
+    assert not list(tmp_path.rglob("eom_swallowed_ctrl_c*"))

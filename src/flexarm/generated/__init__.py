@@ -55,6 +55,7 @@ def load_generated_module(stem: str, generate, what: str, estimate_s: float | No
         pass
     from ..provenance import version_folder
     from ..fileio import atomic_write_text, writable_folder
+    from ..interrupts import check as raise_pending_interrupt
 
     path = version_folder() / f"{stem}.py"
     if not path.exists():
@@ -66,6 +67,11 @@ def load_generated_module(stem: str, generate, what: str, estimate_s: float | No
             where = f"about {duration_text(estimate_s)} of SymPy, once; {where}; Ctrl-C stops it"
         print(f"flexarm: deriving {what} (first use; {where})", file=sys.stderr, flush=True)
         text = generate()
+        # a Ctrl-C whose KeyboardInterrupt was swallowed during the derivation (e.g. raised in a finaliser, which
+        # Python reports as unraisable and drops: flexarm.interrupts; seen once on Python 3.10, where the command
+        # derived, printed its output, then said it was interrupted) ends the command here, before anything is
+        # cached or printed
+        raise_pending_interrupt()
         if cached:
             try:
                 atomic_write_text(path, text)
