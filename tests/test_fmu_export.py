@@ -530,7 +530,9 @@ def test_model_exchange_terminates_where_r_reaches_r_min(fmus, r_min_run, key):
     config, event = r_min_run
     r_min = config.reference_r_range()[0]
     md = read_model_description(str(fmus[key].path))
-    assert md.numberOfEventIndicators == 1  # the base arm switches nothing else
+    # the base arm switches nothing: its indicators are the validity events' (r_min, the two |tip|/r limits)
+    assert [v.description.split(" ")[0] for v in md.modelVariables if v.name.startswith("event_indicator_")] == [
+        "r", "solver.max_relative_deflection", "solver.diverged_relative_deflection"]
     logged = []
     rtol = 1e-6  # (at 1e-8 CVode stops on its 500 steps per output interval: the short arm's modes are fast)
     res = simulate_fmu(str(fmus[key].path), fmi_type="ModelExchange", stop_time=HORIZON, output_interval=SAMPLE,
@@ -541,6 +543,121 @@ def test_model_exchange_terminates_where_r_reaches_r_min(fmus, r_min_run, key):
                for m in logged), logged
     assert abs(res["time"][-1] - event["time"]) <= _stop_tolerance(config, event, rtol)
     assert abs(res["r"][-1] - r_min) <= 10.0 * rtol * r_min
+
+
+TWIST = 5000.0  # N·m: T_c_theta held open loop, which bends beam 2 until |tip|/r reaches 1 at ~0.016 s
+
+
+@pytest.fixture(scope="module")
+def diverging_runs(tmp_path_factory):
+    """``flexarm run`` of the open-loop FMUs' arm with T_c_theta = TWIST held (a feed-forward table): the tip
+    deflection runs away, past solver.max_relative_deflection (a warning) to solver.diverged_relative_deflection
+    (status diverged).  On the reference path (``solver.backend = 'reference'``) the two are the run's located
+    events (flexarm.validity.checks: SmallDeflection, Divergence); the default (compiled) path sees them on its
+    output samples.  Returns (config, reference run, compiled run)."""
+    table = tmp_path_factory.mktemp("twist") / "twist.csv"
+    table.write_text(f"t,F_c,T_c_theta,T_c_phi\n0.0,0.0,{TWIST},0.0\n{HORIZON},0.0,{TWIST},0.0\n")
+    overrides = SAMPLED[:2] + ["controller.type='open-loop'", f"feedforward.table='{table}'"]
+    config = load_scenario("base", overrides)
+    reference = run(load_scenario("base", overrides + ["solver.backend='reference'"]))
+    compiled = run(config)
+    for result in (reference, compiled):
+        assert result.status == "diverged", result.message
+        assert [e["kind"] for e in result.events] == ["small_deflection", "diverged"], result.events
+    return config, reference, compiled
+
+
+def _ratio_rate(config, state):
+    """d(|tip deflection|/r)/dt at a state (q, q̇) of the arm, 1/s (the tip's deflections linear in q)."""
+    plant = build_plant(config)
+    d = plant.dof
+    q, qd = np.asarray(state[:d]), np.asarray(state[d : 2 * d])
+    rows = np.asarray(plant.model.tip_deflection_matrix(), dtype=float)
+    (V, W), (Vd, Wd) = rows @ q, rows @ qd
+    tip = np.hypot(V, W)
+    return (V * Vd + W * Wd) / (tip * q[0]) - tip * qd[0] / q[0] ** 2
+
+
+def _crossing_tolerance(config, event, rtol):
+    """The agreement expected of two integrations with relative tolerance ``rtol`` at a crossing of |tip|/r, s: ten
+    times the error that tolerance allows in the ratio there, over the ratio's rate, plus CROSSING_XTOL."""
+    from flexarm.events import CROSSING_XTOL
+    from flexarm.validity.checks import relative_deflection
+
+    plant = build_plant(config)
+    q = np.asarray(event["state"][: plant.dof])
+    ratio = float(relative_deflection(*plant.tip_deflection(q), q[0]))
+    return 10.0 * rtol * ratio / abs(_ratio_rate(config, event["state"])) + CROSSING_XTOL
+
+
+def _said_time(text):
+    return float(text.split("at t = ")[1].split(" s")[0])
+
+
+def _small_deflection_said(logged):
+    return [m for m in logged if m.startswith("flexarm: |tip deflection|/r exceeded solver.max_relative_deflection = "
+                                              "0.1 at t = ") and m.endswith("the small-deflection beam model is no "
+                                                                            "longer accurate")]
+
+
+def _diverged_said(logged):
+    return [m for m in logged if m.startswith("flexarm: diverged: |tip deflection|/r reached "
+                                              "solver.diverged_relative_deflection = 1 at t = ")
+            and m.endswith("the result no longer describes the arm")]
+
+
+@pytest.mark.parametrize("key, status", [("open2", "-> DISCARD"), ("open3", "terminateSimulation=True")])
+def test_co_simulation_ends_where_the_run_diverges(fmus, diverging_runs, key, status):
+    """Twisted open loop until the tip deflection runs away, the co-simulation FMU stops where |tip deflection|/r
+    reaches solver.diverged_relative_deflection, as flexarm's run stops as diverged: located on the step's dense
+    output as the reference path locates its diverged event (its time and state), FMI 2's fmi2Discard with
+    fmi2Terminated, FMI 3's terminateSimulation, logged in the run's words; before that, with debug logging,
+    it warns once where the ratio passes solver.max_relative_deflection, at the run's located time.  The
+    default (compiled) run sees both on its output samples: at the first sample after the FMU's crossing."""
+    config, reference, compiled = diverging_runs
+    dt = config.solver.output_step
+    logged, calls = [], []
+    names = ["r", "theta", "q11", "q21", "tip_V", "tip_W", "theta_dot", "q11_dot"]
+    res = simulate_fmu(str(fmus[key].path), fmi_type="CoSimulation", stop_time=HORIZON, output_interval=dt,
+                       start_values={"T_c_theta": TWIST}, output=names, fmi_call_logger=calls.append,
+                       debug_logging=True, logger=lambda *args: logged.append(args[-1].decode() if isinstance(
+                           args[-1], bytes) else str(args[-1])))
+    step = [c for c in calls if "DoStep(" in c][-1]
+    assert status in step, step
+    for said, kind in ((_small_deflection_said(logged), "small_deflection"), (_diverged_said(logged), "diverged")):
+        assert len(said) == 1, logged
+        event = next(e for e in reference.events if e["kind"] == kind)
+        seen = next(e["time"] for e in compiled.events if e["kind"] == kind)
+        t = _said_time(said[0])
+        assert abs(t - event["time"]) <= _crossing_tolerance(config, event, config.solver.rtol), (said, event)
+        assert seen - dt < t <= seen, (said, seen)
+    stop = reference.events[-1]
+    if key == "open2":  # FMI 2: fmi2LastSuccessfulTime is the crossing (FMI 3 without an early return: the point)
+        assert abs(res["time"][-1] - stop["time"]) <= _crossing_tolerance(config, stop, config.solver.rtol)
+    assert abs(np.hypot(res["tip_V"][-1], res["tip_W"][-1]) / res["r"][-1] - 1.0) <= 1e-9
+    for k, name in ((0, "r"), (1, "theta"), (3, "q11"), (5, "q21"), (8, "theta_dot"), (10, "q11_dot")):
+        assert abs(res[name][-1] - stop["state"][k]) <= 1e-6 * max(abs(v) for v in res[name]), name
+
+
+@pytest.mark.parametrize("key", ["open2", "open3"])
+def test_model_exchange_terminates_where_the_run_diverges(fmus, diverging_runs, key):
+    """Model exchange: the event indicators solver.max_relative_deflection − |tip|/r (a warning at its event, with
+    debug logging) and solver.diverged_relative_deflection − |tip|/r (terminateSimulation at its event, logged in
+    the run's words): FMPy's CVode stops where the reference path's run diverges, to CVode's tolerance."""
+    config, reference, _ = diverging_runs
+    logged = []
+    rtol = 1e-8
+    res = simulate_fmu(str(fmus[key].path), fmi_type="ModelExchange", stop_time=HORIZON, output_interval=SAMPLE,
+                       start_values={"T_c_theta": TWIST}, output=["r", "tip_V", "tip_W"], relative_tolerance=rtol,
+                       debug_logging=True, logger=lambda *args: logged.append(args[-1].decode() if isinstance(
+                           args[-1], bytes) else str(args[-1])))
+    for said, kind in ((_small_deflection_said(logged), "small_deflection"), (_diverged_said(logged), "diverged")):
+        assert len(said) == 1, logged
+        event = next(e for e in reference.events if e["kind"] == kind)
+        assert abs(_said_time(said[0]) - event["time"]) <= _crossing_tolerance(config, event, rtol), (said, event)
+    stop = reference.events[-1]
+    assert abs(res["time"][-1] - stop["time"]) <= _crossing_tolerance(config, stop, rtol)
+    assert abs(np.hypot(res["tip_V"][-1], res["tip_W"][-1]) / res["r"][-1] - 1.0) <= 10.0 * rtol
 
 
 def test_python_servo_co_simulation_agrees_with_sampled_run(fmus, sampled_run):

@@ -52,6 +52,10 @@ UNITS = {
 }
 
 EVENT_STOP_UPPER, EVENT_STOP_LOWER, EVENT_LOCK, EVENT_R_MIN = 0, 1, 2, 3
+#: The other validity events of a flexarm run as event indicators (model exchange): r passing arm.L2 (a warning),
+#: |tip deflection|/r passing solver.max_relative_deflection (a warning; a stop if solver.validity = 'strict') and
+#: reaching solver.diverged_relative_deflection (the stop as diverged), flexarm.validity.checks.
+EVENT_L2, EVENT_SMALL_DEFLECTION, EVENT_DIVERGED = 4, 5, 6
 #: How a tunable parameter p reaches an entry of the kernel's float configuration CF (value v0 at export, p0 the
 #: exported parameter): SET v = p; SCALE v = v0 (p / p0) (proportional to p); AFFINE v = v0 + (p − p0) slope.
 #: At p = p0 every kind gives v0 exactly: the exported configuration computes the kernel's numbers.
@@ -152,6 +156,12 @@ class FmuModel:
     #: failed), and the FMU with it (co-simulation: the crossing located in doStep; model exchange: an event
     #: indicator r − r_min and terminateSimulation at its event)
     r_min: float = 0.0
+    #: solver.max_relative_deflection and solver.diverged_relative_deflection (inf: no such check), and whether
+    #: the first stops the run (solver.validity = 'strict'): the run's small-deflection warning and its stop as
+    #: diverged (flexarm.validity.checks.SmallDeflection, Divergence), which the FMU locates as the crossings above
+    max_relative_deflection: float = math.inf
+    diverged_relative_deflection: float = math.inf
+    strict_deflection: bool = False
     controller: dict = field(default_factory=dict)
     #: Exported without the controller: why ``with_controller`` would refuse to bundle it (None: it would not).
     bundle_refused: ExportRefused | None = None
@@ -479,6 +489,10 @@ def describe(config, with_controller: bool = False) -> FmuModel:
         events += [(EVENT_STOP_UPPER, 0), (EVENT_STOP_LOWER, 0)]
     events += [(EVENT_LOCK, a) for a in range(3) if locks[a] > 0]
     events += [(EVENT_R_MIN, 0)]  # every arm: the run ends where r reaches solver.r_min
+    if math.isfinite(s.max_relative_deflection):
+        events += [(EVENT_SMALL_DEFLECTION, 0)]
+    if math.isfinite(s.diverged_relative_deflection):
+        events += [(EVENT_DIVERGED, 0)]
     gauges_gain = []
     if plant.n:  # the strain outputs: root gauges at the configured half depth (what the servo+strain reads)
         gauges_gain = [float(v) for v in up.RootStrainGauges(plant.modes, config.sensors.strain_half_depth).gain]
@@ -488,6 +502,8 @@ def describe(config, with_controller: bool = False) -> FmuModel:
         locks=locks, end_stops=end_stops,
         tip_rows=[list(map(float, row)) for row in np.asarray(model.tip_deflection_matrix(), dtype=float)],
         L1=float(config.arm.L1), L2=float(config.arm.L2), r_min=float(config.reference_r_range()[0]),
+        max_relative_deflection=float(s.max_relative_deflection),
+        diverged_relative_deflection=float(s.diverged_relative_deflection), strict_deflection=s.validity == "strict",
         strain_gain=gauges_gain,
         x0=[float(v) for v in x0], x_nominal=x_nominal, state_names=state_names, state_units=state_units,
         inputs=inputs, parameters=parameters, patches=patches, events=events, controller=controller,
@@ -604,7 +620,16 @@ def _variables(fm: FmuModel) -> list:
                 EVENT_STOP_LOWER: "r_min − r: > 0 while the lower end stop is compressed",
                 EVENT_LOCK: f"|u| − lock_threshold of axis {AXES[axis]}: <= 0 while its screw is locked",
                 EVENT_R_MIN: f"r − solver.r_min (r_min = {fm.r_min:.6g} m): the simulation terminates where it "
-                             "reaches 0, as a flexarm run stops there (below it the protruding part is no beam)"}[kind]
+                             "reaches 0, as a flexarm run stops there (below it the protruding part is no beam)",
+                EVENT_L2: f"arm.L2 − r (L2 = {fm.L2:g} m): < 0 while r is beyond L2 (the inside part of beam 2 would "
+                          "have negative length), where a flexarm run warns",
+                EVENT_SMALL_DEFLECTION: f"solver.max_relative_deflection − |tip deflection|/r (limit "
+                                        f"{fm.max_relative_deflection:g}): < 0 while the small-deflection beam model "
+                                        "is no longer accurate, where a flexarm run "
+                                        + ("stops (solver.validity = 'strict')" if fm.strict_deflection else "warns"),
+                EVENT_DIVERGED: f"solver.diverged_relative_deflection − |tip deflection|/r (limit "
+                                f"{fm.diverged_relative_deflection:g}): the simulation terminates where it reaches 0, "
+                                "as a flexarm run stops there as diverged"}[kind]
         out.append(Variable(f"event_indicator_{k}", "event", k, "", what))
     for vr, v in enumerate(out):
         v.vr = vr

@@ -16,8 +16,11 @@ from pathlib import Path
 from . import ccode, kernel_c
 from . import upstream as up
 from .model import (
+    EVENT_DIVERGED,
+    EVENT_L2,
     EVENT_LOCK,
     EVENT_R_MIN,
+    EVENT_SMALL_DEFLECTION,
     EVENT_STOP_LOWER,
     EVENT_STOP_UPPER,
     OUT_INDEX,
@@ -93,6 +96,15 @@ def model_header(fm: FmuModel, guid: str, kinds: tuple) -> str:
         # the words of flexarm's run for the same stop (flexarm.validity.MinimumLength)
         f'#define FA_R_MIN_TEXT "protruding length r reached solver.r_min = {fm.r_min:.6g} m"',
         f'#define FA_R_MIN_START_TEXT "is not above solver.r_min = {fm.r_min:.6g} m: outside the beam model"',
+        f"#define FA_EVENT_L2 {EVENT_L2}", f"#define FA_EVENT_SMALL_DEFLECTION {EVENT_SMALL_DEFLECTION}",
+        f"#define FA_EVENT_DIVERGED {EVENT_DIVERGED}",
+        # |tip deflection|/r's limits of flexarm's run (flexarm.validity.checks: SmallDeflection, Divergence; INFINITY:
+        # no such check) and whether the first stops it (solver.validity = 'strict')
+        f"#define FA_MAX_DEFLECTION {_limit(fm.max_relative_deflection)}",
+        f"#define FA_DIVERGED_DEFLECTION {_limit(fm.diverged_relative_deflection)}",
+        f"#define FA_DEFLECTION_STRICT {int(fm.strict_deflection)}",
+        f'#define FA_MAX_DEFLECTION_TEXT "solver.max_relative_deflection = {fm.max_relative_deflection:g}"',
+        f'#define FA_DIVERGED_TEXT "solver.diverged_relative_deflection = {fm.diverged_relative_deflection:g}"',
         f"#define FA_PATCH_SET {PATCH_SET}", f"#define FA_PATCH_SCALE {PATCH_SCALE}",
         f"#define FA_PATCH_AFFINE {PATCH_AFFINE}",
         f"#define FA_CONTACT_EVENTS {int(fm.contact_events)}",
@@ -177,6 +189,11 @@ def model_header(fm: FmuModel, guid: str, kinds: tuple) -> str:
     else:
         lines += ["#define FA_NREF 0", "#define FA_NSENSORS 0", "#define FA_NCH 0", "#define FA_NW 0"]
     return "\n".join(lines) + "\n\n" + "\n".join(arrays) + "\n#endif\n"
+
+
+def _limit(value: float) -> str:
+    """A limit as a C constant: ``INFINITY`` for inf (no such check)."""
+    return ccode._c_number(value) if value < float("inf") else "INFINITY"
 
 
 def _elastic_row(fm: FmuModel) -> int:

@@ -97,7 +97,7 @@ int fa_if_do_step(fa_model *m, double t_c, double H) {
     int code;
     if (!(H > 0)) return FA_IF_STEP;
     code = fa_do_step(m, t_c, H);
-    if (code == FA_R_MIN_REACHED) { /* the outputs at the crossing, where the simulation ends */
+    if (code == FA_STOPPED) { /* the outputs at the crossing, where the simulation ends */
         int evaluated = fa_evaluate(m);
         return evaluated == FA_OK ? code : evaluated;
     }
@@ -108,20 +108,34 @@ int fa_if_do_step(fa_model *m, double t_c, double H) {
 int fa_if_event_update(fa_model *m, int *values_changed, int *next_time_defined, double *next_time,
                        int *terminate) {
     *next_time_defined = fa_event_update(m, values_changed, next_time);
-    *terminate = fa_r_min_reached(m);
+    m->stop_reason = fa_stop_at(m->x);
+    *terminate = m->stop_reason >= 0;
     if (*terminate) m->r_min_at_start = m->t <= m->t_start; /* the initial event: it started there */
+    else fa_validity_event(m);
     return FA_IF_OK;
 }
 
-int fa_if_r_min_reached(const fa_model *m) { return fa_r_min_reached(m); }
+int fa_if_validity_changed(const fa_model *m) { return fa_validity_changed(m); }
 
-/* a warning to say at the communication point reached: r passed arm.L2 (in flexarm run's words, BeyondL2) */
+/* a warning to say at the time reached, in flexarm run's words: r passed arm.L2 (BeyondL2), |tip deflection|/r
+   passed solver.max_relative_deflection (SmallDeflection); one per call, in time order */
 int fa_if_take_warning(fa_model *m, char *buf, size_t size) {
-    if (!m->l2_pending || m->t < m->l2_time) return 0;
-    m->l2_pending = 0;
-    snprintf(buf, size, "flexarm: protruding length r exceeded L2 = %g m at t = %.9g s (the inside part of beam 2 "
-             "would have negative length)", FA_L2, m->l2_time);
-    return 1;
+    const int l2 = m->l2_pending && m->t >= m->l2_time;
+    const int deflection = m->deflection_pending && m->t >= m->deflection_time;
+    if (l2 && (!deflection || m->l2_time <= m->deflection_time)) {
+        m->l2_pending = 0;
+        snprintf(buf, size, "flexarm: protruding length r exceeded L2 = %g m at t = %.9g s (the inside part of "
+                 "beam 2 would have negative length)", FA_L2, m->l2_time);
+        return 1;
+    }
+    if (deflection) {
+        m->deflection_pending = 0;
+        snprintf(buf, size, "flexarm: |tip deflection|/r exceeded " FA_MAX_DEFLECTION_TEXT " at t = %.9g s (r = "
+                 "%.9g m): the small-deflection beam model is no longer accurate", m->deflection_time,
+                 m->deflection_r);
+        return 1;
+    }
+    return 0;
 }
 
 int fa_if_continuous_time_mode(fa_model *m) {
@@ -134,7 +148,27 @@ void fa_if_message(const fa_model *m, int result, char *buf, size_t size) {
     case FA_IF_SIZE: snprintf(buf, size, "flexarm: an array of the wrong size (this FMU has %d states, %d event "
                               "indicators)", FA_NX, FA_NEVENT); break;
     case FA_IF_STEP: snprintf(buf, size, "flexarm: communication step size must be > 0"); break;
-    case FA_R_MIN_REACHED: /* flexarm run's words for the same stop (flexarm.validity.MinimumLength) */
+    case FA_STOPPED:
+        if (m->stop_reason == FA_STOP_DIVERGED || m->stop_reason == FA_STOP_DEFLECTION) {
+            /* flexarm run's words (flexarm.validity.checks: Divergence; SmallDeflection, strict) */
+            double v = 0.0, w = 0.0;
+            int i;
+            for (i = 0; i < FA_DOF; i++) {
+                v += FA_TIP_V[i] * m->x[i];
+                w += FA_TIP_W[i] * m->x[i];
+            }
+            if (m->stop_reason == FA_STOP_DIVERGED)
+                snprintf(buf, size, "flexarm: diverged: |tip deflection|/r reached " FA_DIVERGED_TEXT " at t = "
+                         "%.9g s (tip V = %.4g m, W = %.4g m, r = %.9g m): the result no longer describes the arm%s",
+                         m->t, v, w, m->x[0], m->r_min_at_start ? " (the simulation ends at its start)" : "");
+            else
+                snprintf(buf, size, "flexarm: |tip deflection|/r exceeded " FA_MAX_DEFLECTION_TEXT " at t = %.9g "
+                         "s (r = %.9g m): the small-deflection beam model is no longer accurate; stopped "
+                         "(solver.validity = 'strict')%s", m->t, m->x[0],
+                         m->r_min_at_start ? " (the simulation ends at its start)" : "");
+            break;
+        }
+        /* flexarm run's words for the same stop (flexarm.validity.MinimumLength) */
         if (m->r_min_at_start) {
             snprintf(buf, size, "flexarm: initial protruding length r = %.9g m " FA_R_MIN_START_TEXT
                      " (the simulation ends at its start, t = %.9g s)", m->x[0], m->t);

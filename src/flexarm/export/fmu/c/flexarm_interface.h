@@ -30,15 +30,19 @@ int fa_if_get_states(const fa_model *m, double x[], size_t n);
 int fa_if_get_derivatives(fa_model *m, double dx[], size_t n);
 int fa_if_get_event_indicators(fa_model *m, double z[], size_t n);
 int fa_if_get_nominals(double nominal[], size_t n);
-/* FA_R_MIN_REACHED: the step ended early where r reached solver.r_min (m->t, the state and outputs there) */
+/* FA_STOPPED: the step ended early where a flexarm run stops (r at solver.r_min, diverged; m->t, the state and
+   outputs there) */
 int fa_if_do_step(fa_model *m, double t_c, double H);
 /* model exchange's events: the update at the current time (whether the states changed, the next time event,
-   whether the simulation ends: r at or below solver.r_min, where a flexarm run stops) */
+   whether the simulation ends: r at or below solver.r_min, |tip deflection|/r at its divergence limit, where a
+   flexarm run stops; the warnings of the limits passed left to fa_if_take_warning) */
 int fa_if_event_update(fa_model *m, int *values_changed, int *next_time_defined, double *next_time,
                        int *terminate);
-/* r at or below solver.r_min (model exchange: the importer is asked to enter event mode, where it terminates) */
-int fa_if_r_min_reached(const fa_model *m);
-/* co-simulation: 1 and the text of a warning in buf where the step passed one (r exceeded arm.L2), else 0 */
+/* a validity limit crossed since the last event (model exchange: the importer is asked to enter event mode, where
+   the simulation terminates or the warning is said) */
+int fa_if_validity_changed(const fa_model *m);
+/* 1 and the text of a warning in buf where the time reached passed one (r exceeded arm.L2, |tip deflection|/r
+   exceeded solver.max_relative_deflection), else 0 */
 int fa_if_take_warning(fa_model *m, char *buf, size_t size);
 int fa_if_continuous_time_mode(fa_model *m);
 /* the text of a failure (result < 0 or a right-hand-side code) into buf */

@@ -26,7 +26,7 @@ const char *fa_code_message(int code) {
     case FA_RHS_NONFINITE_DERIVATIVE: return "the state derivative became NaN or infinite";
     case FA_STEP_TOO_SMALL: return "required step size is less than spacing between numbers";
     case FA_START_R: return "the start value of r is out of range: " FA_START_R_TEXT;
-    case FA_R_MIN_REACHED: return FA_R_MIN_TEXT;
+    case FA_STOPPED: return FA_R_MIN_TEXT;
     default: return "unknown failure";
     }
 }
@@ -276,6 +276,34 @@ void fa_k_elastic_force(const double *x, const double *p, double *out) {
 }
 
 /* the derivative, the outputs and the event indicators at (m->t, m->x) */
+/* |tip deflection|/r: hypot(V, W)/r, the tip's deflections linear in the modal coordinates (flexarm.validity
+   relative_deflection) */
+double fa_relative_deflection(const double *x) {
+    double v = 0.0, w = 0.0;
+    int i;
+    for (i = 0; i < FA_DOF; i++) {
+        v += FA_TIP_V[i] * x[i];
+        w += FA_TIP_W[i] * x[i];
+    }
+    return hypot(v, w) / x[0];
+}
+
+/* the witness of |tip deflection|/r reaching limit, as flexarm's run computes it (SmallDeflection, Divergence):
+   limit − |tip|/r, -1 where that is not finite; > 0 inside the limit */
+static double fa_deflection_witness(const double *x, double limit) {
+    const double ratio = fa_relative_deflection(x);
+    return isfinite(ratio) ? limit - ratio : -1.0;
+}
+
+/* FA_STOP_* where a flexarm run stops at (or does not start from) the state x, in the order of its events
+   (r_min, then small_deflection if strict, then diverged); -1 inside */
+int fa_stop_at(const double *x) {
+    if (!(x[0] > FA_R_MIN)) return FA_STOP_R_MIN;
+    if (FA_DEFLECTION_STRICT && !(fa_deflection_witness(x, FA_MAX_DEFLECTION) > 0.0)) return FA_STOP_DEFLECTION;
+    if (!(fa_deflection_witness(x, FA_DIVERGED_DEFLECTION) > 0.0)) return FA_STOP_DIVERGED;
+    return -1;
+}
+
 int fa_evaluate(fa_model *m) {
     double *W = m->aux.W, *qdd = W + FA_KW_QDD;
     double pos[3], acc[3];
@@ -314,6 +342,9 @@ int fa_evaluate(fa_model *m) {
         if (kind == FA_EVENT_STOP_UPPER) m->z[i] = m->x[0] - FA_STOP_RMAX;
         else if (kind == FA_EVENT_STOP_LOWER) m->z[i] = FA_STOP_RMIN - m->x[0];
         else if (kind == FA_EVENT_R_MIN) m->z[i] = m->x[0] - FA_R_MIN;
+        else if (kind == FA_EVENT_L2) m->z[i] = FA_L2 - m->x[0];
+        else if (kind == FA_EVENT_SMALL_DEFLECTION) m->z[i] = fa_deflection_witness(m->x, FA_MAX_DEFLECTION);
+        else if (kind == FA_EVENT_DIVERGED) m->z[i] = fa_deflection_witness(m->x, FA_DIVERGED_DEFLECTION);
         else m->z[i] = fabs(W[FA_KW_USAT + FA_EVENT_AXIS[i]]) - FA_LOCK[FA_EVENT_AXIS[i]]; /* FA_EVENT_LOCK */
     }
     m->evaluated = 1;
@@ -430,6 +461,9 @@ int fa_initialized(fa_model *m) {
         m->code = FA_START_R;
         return m->code;
     }
+    /* the sides of the validity limits the run warns at (model exchange: said at the events where they change) */
+    m->beyond_l2 = 0;
+    m->deflection_over = !(fa_deflection_witness(m->x, FA_MAX_DEFLECTION) > 0.0);
 #if FA_WITH_CONTROLLER && !FA_SAMPLED
     {
         /* a bundled continuous controller's output that is 0 throughout on an input (no term on it:
@@ -647,6 +681,10 @@ static int fa_ig_state_at(fa_model *m, double t_target, double tol) {
 #define FA_WITNESS_R_MIN 4
 /* and of r passing arm.L2 (flexarm.validity.BeyondL2: a warning, the integration goes on) */
 #define FA_WITNESS_L2 5
+/* and of |tip deflection|/r reaching solver.max_relative_deflection (SmallDeflection: a warning, or a stop if
+   strict) and solver.diverged_relative_deflection (Divergence: the stop as diverged) */
+#define FA_WITNESS_SMALL_DEFLECTION 6
+#define FA_WITNESS_DIVERGED 7
 
 #if FA_CONTACT_EVENTS
 static double fa_contact_witness(const fa_model *m, int event, const double *x) {
@@ -668,6 +706,8 @@ static double fa_contact_at(fa_model *m, int e, double t) {
     fa_ig_dense(&m->ig, t, x);
     if (e == FA_WITNESS_R_MIN) return x[0] - FA_R_MIN;
     if (e == FA_WITNESS_L2) return x[0] - FA_L2;
+    if (e == FA_WITNESS_SMALL_DEFLECTION) return fa_deflection_witness(x, FA_MAX_DEFLECTION);
+    if (e == FA_WITNESS_DIVERGED) return fa_deflection_witness(x, FA_DIVERGED_DEFLECTION);
 #if FA_CONTACT_EVENTS
     return fa_contact_witness(m, e, x);
 #else
@@ -763,39 +803,87 @@ static int fa_contacts(fa_model *m) {
 }
 #endif
 
-/* the accepted step took r to solver.r_min or below: the integration stops at the crossing (Brent's method on the
-   step's dense output, to CROSSING_XTOL, as flexarm's run locates its r_min event), whose state is the FMU's from
-   now on (the getters read it), and the simulation ends there */
-static int fa_stop_at_r_min(fa_model *m) {
+/* after an accepted step: the validity events of flexarm's run in it, located on the step's dense output by
+   Brent's method to CROSSING_XTOL as the run locates them (flexarm.validity.checks; the steps are not changed).
+   Where one stops the run (r at solver.r_min, |tip deflection|/r at solver.diverged_relative_deflection, or at
+   solver.max_relative_deflection if strict; the first in time, simultaneous ones in the run's order) the
+   integration stops at the crossing, whose state is the FMU's from now on (the getters read it), and the
+   simulation ends there.  The warnings before it (r passing arm.L2 outwards; |tip|/r passing
+   solver.max_relative_deflection upwards) are left to be said when the communication point reaches them (the
+   last crossing of each, if several passed since the importer last heard). */
+static int fa_step_events(fa_model *m) {
     fa_dop853 *ig = &m->ig;
-    double t_cross;
-    int code = fa_ig_dense_prepare(m);
+    const double *y = ig->y;
+    const int beyond = y[0] > FA_L2;
+    const int over = !(fa_deflection_witness(y, FA_MAX_DEFLECTION) > 0.0);
+    /* the stops in the run's order (FA_STOP_*), with their witnesses */
+    const int stop_witness[3] = {FA_WITNESS_R_MIN, FA_WITNESS_DIVERGED, FA_WITNESS_SMALL_DEFLECTION};
+    const int order[3] = {FA_STOP_R_MIN, FA_STOP_DEFLECTION, FA_STOP_DIVERGED};
+    int crossed[3], k, code, reason = -1;
+    double when[3], first = INFINITY;
+    crossed[FA_STOP_R_MIN] = !(y[0] > FA_R_MIN);
+    crossed[FA_STOP_DIVERGED] = !(fa_deflection_witness(y, FA_DIVERGED_DEFLECTION) > 0.0);
+    crossed[FA_STOP_DEFLECTION] = FA_DEFLECTION_STRICT && over && !m->deflection_over;
+    if (!crossed[0] && !crossed[1] && !crossed[2] && !(beyond && !m->beyond_l2) && !(over && !m->deflection_over)) {
+        m->beyond_l2 = beyond;
+        m->deflection_over = over;
+        return FA_OK;
+    }
+    code = fa_ig_dense_prepare(m);
     if (code != FA_OK) return code;
-    t_cross = fa_locate(m, FA_WITNESS_R_MIN, ig->t_old, ig->t);
-    fa_ig_dense(ig, t_cross, ig->y);
-    ig->t = t_cross;
-    memcpy(m->x, ig->y, sizeof(double) * FA_NX);
-    m->t = t_cross;
-    m->evaluated = 0;
-    m->stopped = 1;
-    return FA_R_MIN_REACHED;
-}
-
-/* after an accepted step: r passing arm.L2 outwards in it is located (as the run's geometry_exit event, on the
-   step's dense output; the steps are not changed: flexarm's run warns and goes on) and left to be said when the
-   communication point reaches it (the last crossing, if several passed since the importer last heard) */
-static void fa_check_l2(fa_model *m) {
-    fa_dop853 *ig = &m->ig;
-    const int beyond = ig->y[0] > FA_L2;
-    if (beyond && !m->beyond_l2 && fa_ig_dense_prepare(m) == FA_OK) {
-        m->l2_time = fa_locate(m, FA_WITNESS_L2, ig->t_old, ig->t);
-        m->l2_pending = 1;
+    for (k = 0; k < 3; k++) {
+        when[k] = crossed[k] ? fa_locate(m, stop_witness[k], ig->t_old, ig->t) : INFINITY;
+        if (when[k] < first) first = when[k];
+    }
+    for (k = 0; k < 3 && reason < 0; k++)
+        if (crossed[order[k]] && when[order[k]] <= first + FA_SIMULTANEOUS_TOL) reason = order[k];
+    if (beyond && !m->beyond_l2) {
+        const double t_cross = fa_locate(m, FA_WITNESS_L2, ig->t_old, ig->t);
+        if (reason < 0 || t_cross <= when[reason]) {
+            m->l2_time = t_cross;
+            m->l2_pending = 1;
+        }
+    }
+    if (over && !m->deflection_over && !FA_DEFLECTION_STRICT) {
+        const double t_cross = fa_locate(m, FA_WITNESS_SMALL_DEFLECTION, ig->t_old, ig->t);
+        if (reason < 0 || t_cross <= when[reason]) {
+            double x[FA_NX];
+            fa_ig_dense(ig, t_cross, x);
+            m->deflection_time = t_cross;
+            m->deflection_r = x[0];
+            m->deflection_pending = 1;
+        }
     }
     m->beyond_l2 = beyond;
+    m->deflection_over = over;
+    if (reason < 0) return FA_OK;
+    fa_ig_dense(ig, when[reason], ig->y);
+    ig->t = when[reason];
+    memcpy(m->x, ig->y, sizeof(double) * FA_NX);
+    m->t = when[reason];
+    m->evaluated = 0;
+    m->stopped = 1;
+    m->stop_reason = reason;
+    return FA_STOPPED;
 }
 
-/* r at or below solver.r_min: flexarm's run stops there (and does not start from there) */
-int fa_r_min_reached(const fa_model *m) { return !(m->x[0] > FA_R_MIN); }
+/* model exchange: the state crossed a validity limit since the last event (the importer stepped past its event
+   indicator's zero without locating it, or is on it): an event to enter */
+int fa_validity_changed(const fa_model *m) {
+    return fa_stop_at(m->x) >= 0 || (!(fa_deflection_witness(m->x, FA_MAX_DEFLECTION) > 0.0)) != m->deflection_over;
+}
+
+/* model exchange, at an event: the warnings of the limits passed since the last (said by the importer's logger,
+   at the event's time, as flexarm's run warns at its located crossing) */
+void fa_validity_event(fa_model *m) {
+    const int over = !(fa_deflection_witness(m->x, FA_MAX_DEFLECTION) > 0.0);
+    if (over && !m->deflection_over && !FA_DEFLECTION_STRICT) {
+        m->deflection_time = m->t;
+        m->deflection_r = m->x[0];
+        m->deflection_pending = 1;
+    }
+    m->deflection_over = over;
+}
 
 /* one accepted step towards t_end, beginning a new segment first if an event asked for one (flexarm's first
    step after a restart: the step size reached, capped at the segment) */
@@ -814,8 +902,7 @@ static int fa_ig_advance(fa_model *m, double t_end) {
     if (code == FA_OK) code = fa_contacts(m);
 #endif
     /* (after the contacts: a contact earlier in the step changes what follows it, and the step ends there) */
-    if (code == FA_OK && !(ig->y[0] > FA_R_MIN)) code = fa_stop_at_r_min(m);
-    if (code == FA_OK) fa_check_l2(m);
+    if (code == FA_OK) code = fa_step_events(m);
     return code;
 }
 
@@ -832,6 +919,7 @@ static int fa_ig_restart(fa_model *m, double t, double t_bound, double cap) {
     ig->err_prev = 1e-4;
     ig->restart = 0;
     m->beyond_l2 = ig->y[0] > FA_L2; /* (a state the importer set beyond L2 was refused or said before) */
+    m->deflection_over = !(fa_deflection_witness(ig->y, FA_MAX_DEFLECTION) > 0.0);
 #if FA_CONTACT_EVENTS
     if (!ig->started) /* flexarm's initialize at the start: on a stop if r is beyond it */
         for (int side = 0; side < 2; side++)
@@ -856,15 +944,16 @@ int fa_do_step(fa_model *m, double t_c, double H) {
     const double tol = 1e-12 * fmax(1.0, fabs(t_target));
     const double t_clip = m->stop_defined ? m->stop_time : INFINITY;
     int code;
-    /* the simulation ended where r reached solver.r_min; started there (or set there), it ends at once, as a
-       flexarm run started at or below solver.r_min stops at t = 0 */
-    if (m->stopped) return FA_R_MIN_REACHED;
-    if (fa_r_min_reached(m)) {
+    /* the simulation ended where a flexarm run stops (r at solver.r_min, diverged); started there (or set
+       there), it ends at once, as a flexarm run started there stops at t = 0 */
+    if (m->stopped) return FA_STOPPED;
+    if (fa_stop_at(m->x) >= 0) {
+        m->stop_reason = fa_stop_at(m->x);
         m->r_min_at_start = !ig->started;
         m->t = t_c;
         m->evaluated = 0;
         m->stopped = 1;
-        return FA_R_MIN_REACHED;
+        return FA_STOPPED;
     }
 #if FA_SAMPLED
     int restart = m->changed;

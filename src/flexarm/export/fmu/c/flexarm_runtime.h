@@ -18,9 +18,14 @@
 #define FA_OK FA_RHS_OK
 #define FA_STEP_TOO_SMALL 100
 #define FA_START_R 101 /* at initialization: the start value of r outside (0, arm.L2] */
-/* r reached solver.r_min (FA_R_MIN): where a flexarm run stops (status failed) and the FMU's simulation ends; the
-   state is the one at the crossing, not a failure of the equations */
-#define FA_R_MIN_REACHED 102
+/* the arm reached where a flexarm run stops (m->stop_reason: r at solver.r_min, status failed; |tip deflection|/r
+   at solver.diverged_relative_deflection, status diverged; at solver.max_relative_deflection with solver.validity
+   = 'strict'): the FMU's simulation ends there; the state is the one at the crossing, not a failure of the
+   equations */
+#define FA_STOPPED 102
+#define FA_STOP_R_MIN 0
+#define FA_STOP_DIVERGED 1
+#define FA_STOP_DEFLECTION 2
 
 /* DOP853 with dense output, the step-size control of flexarm's compiled loop. */
 typedef struct {
@@ -70,7 +75,8 @@ typedef struct {
        witnesses of their touch and release events at the integrator's state */
     int contact[2];
     int sign[4];
-    int stopped;              /* r reached solver.r_min: the simulation ended there (co-simulation) */
+    int stopped;              /* the simulation ended where a flexarm run stops (co-simulation) */
+    int stop_reason;          /* FA_STOP_*: where */
     int r_min_at_start;       /* ... or it started at or below solver.r_min (said as flexarm says it) */
     double t_start;           /* the experiment's start time (s) */
     /* r passing arm.L2 outwards (co-simulation; flexarm's run warns of it, geometry_exit): r > L2 at the
@@ -78,6 +84,11 @@ typedef struct {
     int beyond_l2;
     int l2_pending;
     double l2_time;
+    /* |tip deflection|/r passing solver.max_relative_deflection upwards (flexarm's run warns of it,
+       small_deflection): at or above it at the integrator's state, and a crossing not yet said (its time, r) */
+    int deflection_over;
+    int deflection_pending;
+    double deflection_time, deflection_r;
     fa_aux aux;
     fa_dop853 ig;
 } fa_model;
@@ -91,7 +102,14 @@ int fa_rhs(fa_model *m, double t, const double *x, double *dx, fa_aux *aux);
 int fa_evaluate(fa_model *m);
 int fa_do_step(fa_model *m, double t_c, double H);
 int fa_event_update(fa_model *m, int *values_changed, double *next_time);
-int fa_r_min_reached(const fa_model *m);
+/* FA_STOP_* where the state x is where a flexarm run stops (or would not start), else -1 */
+int fa_stop_at(const double *x);
+/* |tip deflection|/r at the state x (1) */
+double fa_relative_deflection(const double *x);
+/* model exchange: whether the state crossed a validity limit the FMU has not handled (an event to enter), and
+   its handling at an event (the warnings to say) */
+int fa_validity_changed(const fa_model *m);
+void fa_validity_event(fa_model *m);
 void fa_continuous_time_mode(fa_model *m);
 const char *fa_code_message(int code);
 

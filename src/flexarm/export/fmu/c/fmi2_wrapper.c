@@ -31,11 +31,28 @@ static fmi2Status fa_failed(fa_instance *s, int result) {
     return fmi2Error;
 }
 
-/* r reached solver.r_min, where a flexarm run stops: said whatever the debug logging, since it ends the simulation
-   (with status: fmi2Discard from a co-simulation step, fmi2Warning at a model-exchange event) */
-static void fa_said_r_min(fa_instance *s, fmi2Status status) {
+/* the warnings of the limits passed (r beyond arm.L2, |tip deflection|/r beyond solver.max_relative_deflection),
+   said with debug logging on: logging while a run goes on is what an importer asks for by it (FMPy 0.3's default
+   logger proxy holds one global callback, which a simulate_fmu(logger=...) before leaves dangling: a warning the
+   base run gives in every simulation crashed such a process).  Whether one was said. */
+static int fa_said_warnings(fa_instance *s) {
     char text[256];
-    fa_if_message(&s->m, FA_R_MIN_REACHED, text, sizeof(text));
+    int said = 0;
+    while (fa_if_take_warning(&s->m, text, sizeof(text)))
+        if (s->logging && s->cb.logger) {
+            s->cb.logger(s->cb.componentEnvironment, s->name, fmi2Warning, "logStatusWarning", "%s", text);
+            said = 1;
+        }
+    return said;
+}
+
+/* the arm reached where a flexarm run stops (r at solver.r_min, diverged): said whatever the debug logging, since
+   it ends the simulation (with status: fmi2Discard from a co-simulation step, fmi2Warning at a model-exchange
+   event) */
+static void fa_said_stop(fa_instance *s, fmi2Status status) {
+    char text[320];
+    fa_said_warnings(s);
+    fa_if_message(&s->m, FA_STOPPED, text, sizeof(text));
     if (s->cb.logger)
         s->cb.logger(s->cb.componentEnvironment, s->name, status,
                      status == fmi2Discard ? "logStatusDiscard" : "logStatusWarning", "%s", text);
@@ -192,17 +209,18 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
     double next;
     fa_if_event_update(&s->m, &changed, &defined, &next, &terminate);
     info->newDiscreteStatesNeeded = fmi2False;
-    /* r at solver.r_min (its event indicator r − r_min reached 0): the simulation ends there, as flexarm's run */
+    /* r at solver.r_min, |tip deflection|/r at its divergence limit (their event indicators reached 0): the
+       simulation ends there, as flexarm's run */
     info->terminateSimulation = terminate ? fmi2True : fmi2False;
     info->nominalsOfContinuousStatesChanged = fmi2False;
     info->valuesOfContinuousStatesChanged = changed ? fmi2True : fmi2False;
     info->nextEventTimeDefined = defined ? fmi2True : fmi2False;
     info->nextEventTime = next;
     if (terminate) {
-        fa_said_r_min(s, fmi2Warning);
+        fa_said_stop(s, fmi2Warning);
         return fmi2Warning;
     }
-    return fmi2OK;
+    return fa_said_warnings(s) ? fmi2Warning : fmi2OK;
 }
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
@@ -213,8 +231,8 @@ fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation) {
     (void)noSetFMUStatePriorToCurrentPoint;
-    /* an importer that stepped past the event indicator's zero without locating it: the event there ends it */
-    *enterEventMode = fa_if_r_min_reached(&((fa_instance *)c)->m) ? fmi2True : fmi2False;
+    /* an importer that stepped past a validity event indicator's zero without locating it: the event there */
+    *enterEventMode = fa_if_validity_changed(&((fa_instance *)c)->m) ? fmi2True : fmi2False;
     *terminateSimulation = fmi2False;
     return fmi2OK;
 }
@@ -282,23 +300,15 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     int result;
     (void)noSetFMUStatePriorToCurrentPoint;
     result = fa_if_do_step(&s->m, currentCommunicationPoint, communicationStepSize);
-    if (result == FA_R_MIN_REACHED) {
-        /* the arm left the beam model's domain (r at solver.r_min, where flexarm's run stops): the step was
-           computed up to the crossing (fmi2LastSuccessfulTime), the state there is valid, and the slave asks to
-           terminate (fmi2Terminated) -- FMI 2's fmi2Discard, not fmi2Error, which would leave no valid state */
-        fa_said_r_min(s, fmi2Discard);
+    if (result == FA_STOPPED) {
+        /* the arm left the beam model's domain (r at solver.r_min, |tip deflection|/r at its divergence limit,
+           where flexarm's run stops): the step was computed up to the crossing (fmi2LastSuccessfulTime), the state
+           there is valid, and the slave asks to terminate (fmi2Terminated) -- FMI 2's fmi2Discard, not fmi2Error,
+           which would leave no valid state */
+        fa_said_stop(s, fmi2Discard);
         return fmi2Discard;
     }
-    if (result == FA_IF_OK) {
-        char text[256];
-        /* said with debug logging on: logging while a run goes on is what an importer asks for by it (FMPy 0.3's
-           default logger proxy holds one global callback, which a simulate_fmu(logger=...) before leaves
-           dangling: a warning the base run gives in every simulation crashed such a process) */
-        if (fa_if_take_warning(&s->m, text, sizeof(text)) && s->logging && s->cb.logger) {
-            s->cb.logger(s->cb.componentEnvironment, s->name, fmi2Warning, "logStatusWarning", "%s", text);
-            return fmi2Warning;
-        }
-    }
+    if (result == FA_IF_OK && fa_said_warnings(s)) return fmi2Warning;
     return fa_status(s, result);
 }
 
@@ -320,7 +330,7 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind kind, fmi2
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Boolean *value) {
     *value = fmi2False;
     if (kind != fmi2Terminated) return fmi2Discard;
-    *value = ((fa_instance *)c)->m.stopped ? fmi2True : fmi2False; /* r reached solver.r_min */
+    *value = ((fa_instance *)c)->m.stopped ? fmi2True : fmi2False; /* where a flexarm run stops */
     return fmi2OK;
 }
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind kind, fmi2String *value) {

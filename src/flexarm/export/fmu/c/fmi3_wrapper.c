@@ -22,10 +22,25 @@ static void fa_log(fa_instance *s, fmi3Status status, const char *message) {
     if (s->log && (s->logging || status > fmi3Warning)) s->log(s->env, status, "logStatusError", message);
 }
 
-/* r reached solver.r_min, where a flexarm run stops: said whatever the debug logging, since it ends the simulation */
-static void fa_said_r_min(fa_instance *s) {
+/* the warnings of the limits passed (r beyond arm.L2, |tip deflection|/r beyond solver.max_relative_deflection),
+   said with debug logging on, as FMI 2's.  Whether one was said. */
+static int fa_said_warnings(fa_instance *s) {
     char text[256];
-    fa_if_message(&s->m, FA_R_MIN_REACHED, text, sizeof(text));
+    int said = 0;
+    while (fa_if_take_warning(&s->m, text, sizeof(text)))
+        if (s->logging && s->log) {
+            s->log(s->env, fmi3Warning, "logStatusWarning", text);
+            said = 1;
+        }
+    return said;
+}
+
+/* the arm reached where a flexarm run stops (r at solver.r_min, diverged): said whatever the debug logging, since
+   it ends the simulation */
+static void fa_said_stop(fa_instance *s) {
+    char text[320];
+    fa_said_warnings(s);
+    fa_if_message(&s->m, FA_STOPPED, text, sizeof(text));
     if (s->log) s->log(s->env, fmi3Warning, "logStatusWarning", text);
 }
 
@@ -318,17 +333,18 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
     double next;
     fa_if_event_update(&s->m, &changed, &defined, &next, &terminate);
     *discreteStatesNeedUpdate = fmi3False;
-    /* r at solver.r_min (its event indicator r − r_min reached 0): the simulation ends there, as flexarm's run */
+    /* r at solver.r_min, |tip deflection|/r at its divergence limit (their event indicators reached 0): the
+       simulation ends there, as flexarm's run */
     *terminateSimulation = terminate ? fmi3True : fmi3False;
     *nominalsOfContinuousStatesChanged = fmi3False;
     *valuesOfContinuousStatesChanged = changed ? fmi3True : fmi3False;
     *nextEventTimeDefined = defined ? fmi3True : fmi3False;
     *nextEventTime = next;
     if (terminate) {
-        fa_said_r_min(s);
+        fa_said_stop(s);
         return fmi3Warning;
     }
-    return fmi3OK;
+    return fa_said_warnings(s) ? fmi3Warning : fmi3OK;
 }
 
 /* ------------------------------------------------------------------------------------------ model exchange */
@@ -340,8 +356,8 @@ fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
 fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation) {
     (void)noSetFMUStatePriorToCurrentPoint;
-    /* an importer that stepped past the event indicator's zero without locating it: the event there ends it */
-    *enterEventMode = fa_if_r_min_reached(&((fa_instance *)instance)->m) ? fmi3True : fmi3False;
+    /* an importer that stepped past a validity event indicator's zero without locating it: the event there */
+    *enterEventMode = fa_if_validity_changed(&((fa_instance *)instance)->m) ? fmi3True : fmi3False;
     *terminateSimulation = fmi3False;
     return fmi3OK;
 }
@@ -410,24 +426,17 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     *earlyReturn = fmi3False;
     result = fa_if_do_step(&s->m, currentCommunicationPoint, communicationStepSize);
     *lastSuccessfulTime = s->m.t;
-    if (result == FA_R_MIN_REACHED) {
-        /* the arm left the beam model's domain (r at solver.r_min, where flexarm's run stops): the step ends at
+    if (result == FA_STOPPED) {
+        /* the arm left the beam model's domain (r at solver.r_min, diverged, where flexarm's run stops): the step ends at
            the crossing, whose state is valid (a warning, not fmi3Discard or fmi3Error: nothing is to be redone),
            and the FMU requests the end of the simulation (terminateSimulation; an early return where the
            importer allows one; lastSuccessfulTime the crossing) */
         *terminateSimulation = fmi3True;
         *earlyReturn = s->early_return ? fmi3True : fmi3False;
-        fa_said_r_min(s);
+        fa_said_stop(s);
         return fmi3Warning;
     }
-    if (result == FA_IF_OK) {
-        char text[256];
-        /* said with debug logging on, as FMI 2's */
-        if (fa_if_take_warning(&s->m, text, sizeof(text)) && s->logging && s->log) {
-            s->log(s->env, fmi3Warning, "logStatusWarning", text);
-            return fmi3Warning;
-        }
-    }
+    if (result == FA_IF_OK && fa_said_warnings(s)) return fmi3Warning;
     return fa_status(s, result);
 }
 
