@@ -530,9 +530,9 @@ def test_model_exchange_terminates_where_r_reaches_r_min(fmus, r_min_run, key):
     config, event = r_min_run
     r_min = config.reference_r_range()[0]
     md = read_model_description(str(fmus[key].path))
-    # the base arm switches nothing: its indicators are the validity events' (r_min, the two |tip|/r limits)
+    # the base arm switches nothing: its indicators are the validity events' (r_min, L2, the two |tip|/r limits)
     assert [v.description.split(" ")[0] for v in md.modelVariables if v.name.startswith("event_indicator_")] == [
-        "r", "solver.max_relative_deflection", "solver.diverged_relative_deflection"]
+        "r", "arm.L2", "solver.max_relative_deflection", "solver.diverged_relative_deflection"]
     logged = []
     rtol = 1e-6  # (at 1e-8 CVode stops on its 500 steps per output interval: the short arm's modes are fast)
     res = simulate_fmu(str(fmus[key].path), fmi_type="ModelExchange", stop_time=HORIZON, output_interval=SAMPLE,
@@ -658,6 +658,31 @@ def test_model_exchange_terminates_where_the_run_diverges(fmus, diverging_runs, 
     stop = reference.events[-1]
     assert abs(res["time"][-1] - stop["time"]) <= _crossing_tolerance(config, stop, rtol)
     assert abs(np.hypot(res["tip_V"][-1], res["tip_W"][-1]) / res["r"][-1] - 1.0) <= 10.0 * rtol
+
+
+def test_model_exchange_warns_where_r_passes_l2_as_flexarm_run(fmus):
+    """Model exchange: the event indicator arm.L2 − r; at its event, with debug logging, the run's warning in its
+    words, as often as the run warns (the base run's r overshoots its goal L2 once), at the run's located time
+    to CVode's tolerance; the simulation goes on, as the run does."""
+    config = load_scenario("base")
+    ref = run(config)
+    exits = [e for e in ref.events if e["kind"] == "geometry_exit"]
+    assert exits and exits[-1]["time"] < HORIZON
+    logged = []
+    rtol = 1e-6  # (at 1e-8 CVode stops on its 500 steps per output interval)
+    res = simulate_fmu(str(fmus["base2"].path), fmi_type="ModelExchange", stop_time=HORIZON,
+                       output_interval=config.solver.output_step, output=["r"], relative_tolerance=rtol,
+                       debug_logging=True, logger=lambda *args: logged.append(args[-1].decode() if isinstance(
+                           args[-1], bytes) else str(args[-1])))
+    assert res["time"][-1] == HORIZON and res["r"].max() > config.arm.L2
+    said = [m for m in logged if m.startswith(f"flexarm: protruding length r exceeded L2 = {config.arm.L2:g} m at "
+                                              "t = ") and m.endswith("(the inside part of beam 2 would have negative "
+                                                                     "length)")]
+    assert len(said) == len(exits), (said, exits)
+    dof = 7
+    for text, event in zip(said, exits):
+        r, r_dot = event["state"][0], event["state"][dof]
+        assert abs(_said_time(text) - event["time"]) <= 10.0 * (rtol * r + config.solver.atol) / abs(r_dot), text
 
 
 def test_python_servo_co_simulation_agrees_with_sampled_run(fmus, sampled_run):

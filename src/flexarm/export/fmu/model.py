@@ -489,6 +489,7 @@ def describe(config, with_controller: bool = False) -> FmuModel:
         events += [(EVENT_STOP_UPPER, 0), (EVENT_STOP_LOWER, 0)]
     events += [(EVENT_LOCK, a) for a in range(3) if locks[a] > 0]
     events += [(EVENT_R_MIN, 0)]  # every arm: the run ends where r reaches solver.r_min
+    events += [(EVENT_L2, 0)]  # ... and warns where r passes L2
     if math.isfinite(s.max_relative_deflection):
         events += [(EVENT_SMALL_DEFLECTION, 0)]
     if math.isfinite(s.diverged_relative_deflection):

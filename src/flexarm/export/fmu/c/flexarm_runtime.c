@@ -870,18 +870,26 @@ static int fa_step_events(fa_model *m) {
 /* model exchange: the state crossed a validity limit since the last event (the importer stepped past its event
    indicator's zero without locating it, or is on it): an event to enter */
 int fa_validity_changed(const fa_model *m) {
-    return fa_stop_at(m->x) >= 0 || (!(fa_deflection_witness(m->x, FA_MAX_DEFLECTION) > 0.0)) != m->deflection_over;
+    return fa_stop_at(m->x) >= 0 || (m->x[0] > FA_L2) != m->beyond_l2
+           || (!(fa_deflection_witness(m->x, FA_MAX_DEFLECTION) > 0.0)) != m->deflection_over;
 }
 
-/* model exchange, at an event: the warnings of the limits passed since the last (said by the importer's logger,
-   at the event's time, as flexarm's run warns at its located crossing) */
+/* model exchange, at an event: the warnings of the limits passed since the last (r beyond arm.L2, at its event
+   indicator arm.L2 − r; |tip deflection|/r beyond solver.max_relative_deflection), said by the importer's logger
+   at the event's time, as flexarm's run warns at its located crossing */
 void fa_validity_event(fa_model *m) {
+    const int beyond = m->x[0] > FA_L2;
     const int over = !(fa_deflection_witness(m->x, FA_MAX_DEFLECTION) > 0.0);
+    if (beyond && !m->beyond_l2) {
+        m->l2_time = m->t;
+        m->l2_pending = 1;
+    }
     if (over && !m->deflection_over && !FA_DEFLECTION_STRICT) {
         m->deflection_time = m->t;
         m->deflection_r = m->x[0];
         m->deflection_pending = 1;
     }
+    m->beyond_l2 = beyond;
     m->deflection_over = over;
 }
 
