@@ -660,6 +660,35 @@ def test_model_exchange_terminates_where_the_run_diverges(fmus, diverging_runs, 
     assert abs(np.hypot(res["tip_V"][-1], res["tip_W"][-1]) / res["r"][-1] - 1.0) <= 10.0 * rtol
 
 
+def test_an_fmu_started_beyond_the_divergence_limit_ends_at_its_start(fmus):
+    """A start with |tip deflection|/r beyond solver.diverged_relative_deflection (q11 = 1.5 m: the tip 3 m off at
+    r = 1 m), where flexarm's run stops at t = 0 as diverged: the co-simulation ends at once, model exchange at its
+    initial event, both said in the run's words."""
+    from flexarm.validity.checks import relative_deflection
+
+    config = load_scenario("base", SAMPLED[:2] + ["initial.q1=[1.5, 0.0]"])
+    plant = build_plant(config)
+    ref = run(config)
+    assert ref.status == "diverged" and ref.events[-1]["time"] == 0.0, ref.message
+    q = np.asarray(ref.events[-1]["state"][: plant.dof])
+    assert relative_deflection(*plant.tip_deflection(q), q[0]) >= config.solver.diverged_relative_deflection
+    for kind in ("CoSimulation", "ModelExchange"):
+        logged = []
+
+        def simulate():
+            return simulate_fmu(str(fmus["open2"].path), fmi_type=kind, stop_time=HORIZON, output_interval=SAMPLE,
+                                start_values={"q11": 1.5}, output=["r"], logger=lambda *args: logged.append(
+                                    args[-1].decode() if isinstance(args[-1], bytes) else str(args[-1])))
+
+        if kind == "CoSimulation":
+            assert simulate()["time"][-1] == 0.0
+        else:
+            with pytest.raises(Exception, match="termination during initial event update"):
+                simulate()
+        said = _diverged_said([m.removesuffix(" (the simulation ends at its start)") for m in logged])
+        assert len(said) == 1 and _said_time(said[0]) == 0.0, logged
+
+
 def test_model_exchange_warns_where_r_passes_l2_as_flexarm_run(fmus):
     """Model exchange: the event indicator arm.L2 − r; at its event, with debug logging, the run's warning in its
     words, as often as the run warns (the base run's r overshoots its goal L2 once), at the run's located time
