@@ -287,7 +287,11 @@ def test_a_controller_left_out_of_the_fmu_is_said(fmus):
     said = [n for n in fmus["open2"].notes if "is not exported: the FMU is the arm alone" in n]
     assert said and said[0].startswith("controller.type = 'servo', controller.sample_time = ")
     # the same configuration is bundled in sampled3: the note points there
-    assert said[0].endswith("(bundle the controller: with_controller=True, flexarm export fmu --with-controller)")
+    assert said[0].endswith("(bundle the controller: with_controller=True)")
+    # flexarm export fmu says the option that sets it
+    from flexarm.commands.export_fmu import _as_options
+
+    assert _as_options(said[0]).endswith("(bundle the controller: --with-controller)")
     assert not any("the FMU is the arm alone" in n for n in fmus["sampled3"].notes)
 
 
@@ -330,6 +334,19 @@ def test_a_bundled_controller_with_a_feedforward_table_is_refused_naming_it(tmp_
     assert err.startswith("flexarm: error: cannot export this configuration: the controller ") and err.count("\n") == 1
     assert all(w.format(table=table) in err for w in words), err
     assert "Traceback" not in err and not out.exists()
+
+
+def test_the_librarys_refusal_names_its_parameter_not_the_options(tmp_path):
+    """export_fmu's refusal of a bundled open-loop replay named the command line's option (--with-controller) to a
+    Python caller; it names the parameter, and `flexarm export fmu` says the option (the test above)."""
+    from flexarm.export.fmu import ExportRefused
+
+    config = load_scenario("base", ["controller.type='open-loop'",
+                                    f"feedforward.table='{_feedforward_csv(tmp_path)}'"])
+    with pytest.raises(ExportRefused) as refused:
+        export_fmu(config, tmp_path / "arm.fmu", with_controller=True)
+    assert "export the arm alone instead (with_controller=False)" in str(refused.value), refused.value
+    assert "--" not in str(refused.value) and not (tmp_path / "arm.fmu").exists()
 
 
 def test_a_co_simulation_tolerance_at_the_floor_is_taken(fmus):

@@ -31,12 +31,23 @@ def add_arguments(parser) -> None:
     add_overrides(parser)
 
 
+#: How the library's messages name export_fmu's parameters, and the options that set them here.
+_OPTIONS = (("with_controller=True", "--with-controller"), ("with_controller=False", "without --with-controller"))
+
+
+def _as_options(text: str) -> str:
+    """A message of :func:`flexarm.export.fmu.export_fmu` in this command's words: its parameters as the options."""
+    for keyword, option in _OPTIONS:
+        text = text.replace(keyword, option)
+    return text
+
+
 def interrupted(args) -> str:
     return "no FMU was written"
 
 
 def execute(args) -> int:
-    from ..export.fmu import export_fmu, is_flexarm_fmu
+    from ..export.fmu import ExportRefused, export_fmu, is_flexarm_fmu
     from ..scenarios import load_scenario
 
     config = load_scenario(args.scenario, args.overrides)
@@ -50,11 +61,14 @@ def execute(args) -> int:
     out = output_file(args.out if args.out is not None else Path(f"{config.name}.fmu"), ours=is_flexarm_fmu,
                       kind="an FMU")
     kinds = ("cs", "me") if args.kind == "both" else (args.kind,)
-    info = export_fmu(config, out, fmi_version=args.fmi, kinds=kinds, with_controller=args.with_controller)
+    try:
+        info = export_fmu(config, out, fmi_version=args.fmi, kinds=kinds, with_controller=args.with_controller)
+    except ExportRefused as refused:  # (the library names its parameter with_controller; this says the option)
+        raise ExportRefused(_as_options(refused.reason), _as_options(refused.instead)) from None
     what = " and ".join({"cs": "co-simulation", "me": "model exchange"}[k] for k in info.kinds)
     print(f"flexarm: wrote {info.path} (FMI {info.fmi_version}.0, {what}, {info.variables} variables"
           f"{', its ' + info.model.controller['name'] + ' controller bundled' if args.with_controller else ''}); binary {info.binary} built with "
           f"{Path(info.compiler[0]).name}")
     for note in info.notes:
-        print(f"flexarm: note: {note}", file=sys.stderr)
+        print(f"flexarm: note: {_as_options(note)}", file=sys.stderr)
     return 0

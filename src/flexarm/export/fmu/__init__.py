@@ -268,7 +268,7 @@ def export_fmu(config, out, fmi_version: int = 2, kinds=("cs", "me"), with_contr
         alone = f"{chosen} is not exported: the FMU is the arm alone, its inputs the efforts F_c, T_c_theta, T_c_phi"
         refused = fm.bundle_refused  # (the check with_controller=True makes, on this configuration's controller)
         if refused is None:
-            notes += (f"{alone} (bundle the controller: with_controller=True, flexarm export fmu --with-controller)",)
+            notes += (f"{alone} (bundle the controller: with_controller=True)",)
         else:
             notes += (f"{alone}; " + (refused.instead or f"the controller cannot be bundled ({refused.reason})"),)
     return FmuExport(out, fmi_version, kinds, identifier, command,

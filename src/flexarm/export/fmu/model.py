@@ -317,14 +317,14 @@ def _refuse_uncomputed(lin, missing: list, feedforward) -> None:
     if all(int(c) in lin.feedforward_channels for c in lin.input_channel):  # no block input reads the reference or a sensor
         _refuse(f"the controller applies the efforts of {source} alone (its bus channels {', '.join(ff)}; no "
                 "feedback), and the FMU computes no feed-forward table (it bundles a feedback on the reference and "
-                f"the sensors); export the arm alone instead (without --with-controller): its inputs are the "
+                f"the sensors); export the arm alone instead (with_controller=False): its inputs are the "
                 f"efforts {efforts}, to be given {replay}",
                 instead=f"give them the efforts of {source}: {replay} (the FMU cannot bundle this controller: "
                 "it computes no feed-forward table)")
     _refuse(f"the controller adds the efforts of {source} (its bus channels {', '.join(ff)}) to its feedback, and "
             "the FMU computes no feed-forward table; with feedforward.table = '' its feedback is bundled, without "
-            "those efforts, or export the arm alone (without --with-controller), its inputs the efforts",
-            instead=f"with feedforward.table = '' its feedback could be bundled (--with-controller), without the "
+            "those efforts, or export the arm alone (with_controller=False), its inputs the efforts",
+            instead=f"with feedforward.table = '' its feedback could be bundled (with_controller=True), without the "
             f"efforts of {source}, which the FMU cannot compute")
 
 
@@ -387,7 +387,7 @@ def _controller_tables(lin, plant, feedforward) -> dict:
 
 def _bundled_controller(ctl, plant, config) -> dict:
     """The tables of the controller ``ctl`` bundled in the FMU of ``config``; :class:`ExportRefused` where it
-    cannot be (the one check of ``--with-controller``)."""
+    cannot be (the one check of ``with_controller=True``)."""
     lin = up.kernel_linear_form(ctl)
     if lin is None:
         _refuse(f"controller {type(ctl).__name__} has no linear form; the FMU bundles linear controllers "
@@ -453,7 +453,7 @@ def describe(config, with_controller: bool = False) -> FmuModel:
                    f"reference by the change)", controller["goal"][k])
                   for k, (a, u) in enumerate((("r", "m"), ("theta", "rad"), ("phi", "rad")))]
     else:
-        try:  # what --with-controller would say, for the note that the controller is left out
+        try:  # what with_controller=True would say, for the note that the controller is left out
             _bundled_controller(ctl, plant, config)
         except ExportRefused as refusal:
             bundle_refused = refusal
