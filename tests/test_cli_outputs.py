@@ -140,3 +140,26 @@ def test_the_summary_peaks_are_said_to_be_the_samples_not_bounds():
     assert "peak |deflection| on the output samples, every 0.05 s" in text and "<=" not in text
     peak_v, peak_w = (np.max(np.abs(coarse[c])) for c in ("tip_V", "tip_W"))
     assert f"tip: largest |V| {peak_v:.3e} m, |W| {peak_w:.3e} m" in text
+
+
+def test_a_run_that_stops_between_samples_says_where_it_stopped():
+    """Driven towards r = -1 m, the base arm stops where r reaches solver.r_min, between two output samples
+    (every 0.05 s): the summary's final values were those of the last sample, before the stop, as if the arm had
+    ended there (a failure 14 ms into a run sampled every 50 ms showed the start). It now says both, the stop's
+    r being solver.r_min (the event's definition) and its time after the last sample."""
+    from flexarm.reporting.summary import summary_text
+    from flexarm.runner import run
+    from flexarm.scenarios import load_scenario
+
+    config = load_scenario("base-g0", ["reference.r=-1", "solver.t_end=1"])
+    result = run(config)
+    r_min = config.reference_r_range()[0]
+    assert result.status == "failed" and result.solver_stats["stop_reason"] == "r_min"
+    stop = [e for e in result.events if e["kind"] == "r_min"][-1]
+    assert stop["time"] > result.t[-1] and result["r"][-1] > r_min * (1 + 1e-3)  # the last sample is not the stop
+    lines = summary_text(result).splitlines()
+    where = lines.index(f"the run stopped between output samples, at t = {stop['time']:.6g} s, where:")
+    assert lines[where - 2] == f"final values at t = {result.t[-1]:.4g} s (the last output sample):"
+    assert lines[where + 1].startswith(f"  r = {r_min:.6g} m  theta = ")
+    completed = summary_text(run(load_scenario("base-g0", ["solver.t_end=0.1"])))
+    assert "final values at t = 0.1 s:" in completed and "stopped between" not in completed

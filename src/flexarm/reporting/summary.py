@@ -257,6 +257,20 @@ def write_run_outputs(result, config, out_dir, figures: bool = True, extra: dict
     return paths
 
 
+def _stop_after_last_sample(result, t_last: float):
+    """The event that stopped ``result`` (its kind the solver's ``stop_reason``, with the state there) if it lies
+    after the last output sample ``t_last`` (s); else None (a completed run, or a stop on a sample)."""
+    if result.ok:
+        return None
+    reason = result.solver_stats.get("stop_reason")
+    coords = result.metadata.get("coordinates", [])
+    for event in reversed(result.events):
+        if (event.get("kind") == reason and event.get("state") is not None and coords
+                and len(event["state"]) >= min(3, len(coords)) and float(event.get("time", t_last)) > t_last):
+            return event
+    return None
+
+
 def summary_text(result, paths: dict | None = None, changes: dict | None = None) -> str:
     """A few lines: status, the changed parameters, the model's validity (:func:`flexarm.validity.record.validity_lines`:
     deflection, geometry excursions, end-stop contacts, friction events — before any final value), final rigid
@@ -273,8 +287,15 @@ def summary_text(result, paths: dict | None = None, changes: dict | None = None)
     coords = result.metadata.get("coordinates", [])
     if len(result.t):
         fin = result.final()
-        lines.append(f"final values at t = {fin['t']:.4g} s:")
+        stop = _stop_after_last_sample(result, fin["t"])
+        lines.append(f"final values at t = {fin['t']:.4g} s" + (":" if stop is None else " (the last output sample):"))
         lines.append("  " + "  ".join(f"{c} = {fin[c]:.6g} {result.units[c]}" for c in coords[:3]))
+        if stop is not None:
+            # a run that stopped between two output samples: its last sample is not where the arm went (a
+            # failure 14 ms into a run sampled every 50 ms showed the start as its final values)
+            lines.append(f"the run stopped between output samples, at t = {float(stop['time']):.6g} s, where:")
+            lines.append("  " + "  ".join(f"{c} = {float(stop['state'][i]):.6g} {result.units[c]}"
+                                          for i, c in enumerate(coords[:3])))
         flex = coords[3:]
         if flex:
             # the peaks are those of the output samples, not bounds: between samples the vibration may reach
