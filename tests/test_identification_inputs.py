@@ -342,8 +342,9 @@ def test_an_encoder_column_in_degrees_stated_as_radians_is_warned_of(tmp_path):
     (tmp_path / "data.csv").write_text(_csv(edit=in_degrees), encoding="utf-8")
     spec = load_spec(tmp_path / "spec.toml")
     e = Experiment(spec.experiments[0], spec.parameters, tmp_path)
-    assert e.warnings == ["experiment 'move': channels.theta (column 'enc_theta' of data.csv, read in 'rad') reaches "
-                          "30 rad, 4.77 turns: angles are in radians; if it is in degrees, give unit = 'deg'"]
+    assert e.warnings == ["experiment 'move': peak channels.theta (column 'enc_theta' of data.csv, read in 'rad') = "
+                          "30 rad is 4.77 turns; angles are in radians (30° = 0.5236 rad); if it is in degrees, "
+                          "give unit = 'deg'"]  # (the run's words: labels.turns_text)
     (tmp_path / "data.csv").write_text(_csv(), encoding="utf-8")  # 0 ... 0.099 rad: nothing said
     assert Experiment(spec.experiments[0], spec.parameters, tmp_path).warnings == []
 

@@ -311,6 +311,13 @@ def test_the_turns_text_reads_a_number_as_degrees_only_where_it_could_be_degrees
     assert turns_text("initial.theta =", 360.0) == (
         "initial.theta = 360 rad is 57.3 turns; angles are in radians (360° = 6.283 rad)")
     assert turns_text("--theta", -361.0) == "--theta -361 rad is 57.5 turns; angles are in radians"
+    # a remedy (a data column's unit) is said with the degrees' reading, and only where that is said
+    assert turns_text("peak theta =", -30.0, remedy="give unit = 'deg'") == (
+        "peak theta = -30 rad is 4.77 turns; angles are in radians (-30° = -0.5236 rad); if it is in degrees, "
+        "give unit = 'deg'")
+    assert turns_text("peak theta =", 400.0, remedy="give unit = 'deg'") == (
+        "peak theta = 400 rad is 63.7 turns; angles are in radians")
+    assert turns_text("peak theta =", 6.0, remedy="give unit = 'deg'") == ""
 
 
 def test_the_milliseconds_hint_is_given_only_where_the_number_reads_as_milliseconds():

@@ -196,27 +196,34 @@ def frequency_text(omega: float, digits: int = 4, unit: bool = True) -> str:
     return f"{omega:.{digits}g}{' rad/s' if unit else ''} ({hz(omega):.{digits}g} Hz)"
 
 
-def turns_text(given: str, angle: float) -> str:
+def turns_text(given: str, angle: float, *, remedy: str = "") -> str:
     """What is said of an angle beyond one turn, as degrees typed for radians would be; '' within a turn.
 
     Parameters
     ----------
     given : str
         The angle as the user gave it, without its value, e.g. ``"--theta"`` (or ``"--to theta="``,
-        ``"initial.theta ="``: a name ending in ``=`` is joined to the value without a space).
+        ``"initial.theta ="``, ``"experiment 'move': peak channels.theta (column 'enc' of data.csv) ="``: a
+        name ending in ``=`` is joined to the value without a space, one ending in `` =`` with one).
     angle : float
         The angle, rad.
+    remedy : str, optional
+        What the user would change were the number degrees, e.g. ``"give unit = 'deg'"`` for a data column;
+        said after the degrees' reading, and only where it is said (abs(angle) <= 360).  Empty: none.
 
     Returns
     -------
     str
         ``--theta 90 rad is 14.3 turns; angles are in radians (90° = 1.571 rad)`` when abs(angle) > 2π, else '';
-        the degrees' reading only for abs(angle) <= 360 (a larger number is no angle typed in degrees either).
+        the degrees' reading (and the remedy, ``...(90° = 1.571 rad); if it is in degrees, give unit = 'deg'``)
+        only for abs(angle) <= 360 (a larger number is no angle typed in degrees either).
     """
     if not abs(angle) > 2 * math.pi:
         return ""
     sep = "" if given.endswith("=") and not given.endswith(" =") else " "
     degrees = f" ({angle:g}° = {math.radians(angle):.4g} rad)" if abs(angle) <= 360 else ""
+    if degrees and remedy:
+        degrees += f"; if it is in degrees, {remedy}"
     return f"{given}{sep}{angle:g} rad is {abs(angle) / (2 * math.pi):.3g} turns; angles are in radians{degrees}"
 
 

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError
+from ..labels import turns_text
 from .channels import EFFORTS, simulated_channels
 from .data import measured
 from .noise import noise_from_data
@@ -477,8 +478,10 @@ def turn_warnings(experiment) -> list[str]:
     Returns
     -------
     list of str
-        One sentence per such column, naming the experiment, the column, its unit and the largest angle (rad);
-        empty when every angle stays within a turn.
+        One sentence per such column, naming the experiment, the column, its unit and its peak angle (rad, the
+        value farthest from 0), in :func:`flexarm.labels.turns_text`'s words (the run's and the commands'), with
+        the remedy ``give unit = 'deg'`` where the number could be degrees; empty when every angle stays within
+        a turn.
     """
     spec, data = experiment.spec, experiment.data
     columns = [(f"channels.{ch.name}", ch.column, data.channels[ch.name]) for ch in spec.channels
@@ -487,13 +490,15 @@ def turn_warnings(experiment) -> list[str]:
                 if axis in ("theta", "phi") and axis in data.references]
     out = []
     for where, column, values in columns:
-        angle = float(np.max(np.abs(values))) if len(values) else 0.0
-        if not angle > 2 * math.pi:
+        values = np.asarray(values, dtype=float)
+        if not len(values):
             continue
+        peak = float(values[np.argmax(np.abs(values))])  # (signed: the degrees' reading keeps the sign)
         read = f"read in {column.unit!r}" if column.unit else "in the file's unit"
-        degrees = "; if it is in degrees, give unit = 'deg'" if angle <= 360 else ""
-        out.append(f"experiment {spec.name!r}: {where} (column {column.column!r} of {Path(data.source).name}, {read}) "
-                   f"reaches {angle:g} rad, {angle / (2 * math.pi):.3g} turns: angles are in radians{degrees}")
+        text = turns_text(f"experiment {spec.name!r}: peak {where} (column {column.column!r} of "
+                          f"{Path(data.source).name}, {read}) =", peak, remedy="give unit = 'deg'")
+        if text:
+            out.append(text)
     return out
 
 
