@@ -748,6 +748,22 @@ def test_the_constructors_randomize_is_refused_when_the_environment_is_made(reac
         gymnasium.make("flexarm/Reach-v0", randomize=randomize)
 
 
+@pytest.mark.parametrize("randomize", [
+    {"payload": (-1, 1)}, {"EI": (0.0, 1e3)}, {"payload": (2, 1)}, {"goal": {"r": (1, 3)}}, {"goal": {"r": 0.05}},
+    {"goal": {"theta": ("a", 1)}}, {"goal": {"x": 1}}, {"initial": {"r": (0, 1)}}, {"initial": {"q9": 1}},
+    {"initial": [1, 2]}])
+def test_a_bad_randomisation_is_refused_in_the_same_words_when_made_and_at_reset(reach, randomize):
+    """randomize= (checked when the environment is made) and reset's options (checked as drawn) are refused by
+    one path: the same message, naming the parameter, its value and the allowed range, the constructor's
+    prefixed by 'randomize '."""
+    with pytest.raises(ParameterError) as made:
+        gymnasium.make("flexarm/Reach-v0", randomize=randomize)
+    with pytest.raises(ParameterError) as reset:
+        reach.reset(seed=0, options=randomize)
+    assert str(made.value) == "randomize " + str(reset.value)
+    assert reach.reset(seed=0)[0].shape == reach.observation_space.shape  # still usable
+
+
 def test_a_goal_beyond_the_arm_is_refused_when_the_environment_is_made(reach):
     with pytest.raises(ParameterError, match=r"goal\[0\] \(r\) = 100.0 is out of range"):
         gymnasium.make("flexarm/Reach-v0", goal=(100.0, 0.0, 0.0))

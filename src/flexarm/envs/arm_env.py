@@ -445,23 +445,70 @@ class ArmEnv(_gym().Env):
         return dict(spec)
 
     def _check_randomize(self) -> None:
-        """Refuse (ParameterError) the constructor's ``randomize`` as :meth:`reset` would, without drawing: a value
-        or range outside its parameter's (``payload``: arm.mp, ``EI``: arm.EI; a goal's or start's r outside the
-        model's), an unknown goal or initial key."""
-        spec = self.randomize
-        for key, parameter in (("payload", "arm.mp"), ("EI", "arm.EI")):
-            if spec.get(key) is not None:
-                self._draw(spec[key], f"randomize {key}", parameter, draw=False)
-        arm = self.arm
-        labels = list(arm.plant.coordinate_labels)
-        for where, names in (("goal", _GOAL_KEYS), ("initial", labels + [f"{c}_dot" for c in labels])):
-            for k, value in self._check_keys(spec.get(where), f"randomize {where}").items():
+        """Refuse (ParameterError) the constructor's ``randomize`` as :meth:`reset` would, without drawing: its
+        messages are :meth:`reset`'s (one path, :meth:`_drawn`), the name prefixed by ``randomize``."""
+        self._drawn(self.randomize, "randomize ", draw=False)
+
+    def _drawn(self, spec, prefix: str = "", draw: bool = True):
+        """The episode's parameters from a randomisation ``spec`` (the constructor's ``randomize`` merged with
+        :meth:`reset`'s options), each checked and drawn in turn: payload (kg), EI (N·m²), the goal's axes, the
+        initial state's coordinates.
+
+        Parameters
+        ----------
+        spec : dict
+            ``payload``, ``EI`` (a value or (low, high)), ``goal``, ``initial`` (dicts of axis or coordinate -> a
+            value or (low, high)); its keys checked (:meth:`_check_random`).
+        prefix : str
+            Put before each name in a message (``"randomize "`` for the constructor's; ``""`` at reset).
+        draw : bool
+            False: only checked, with no draw from the generator and no arm made (the values are a range's low
+            ends, the arm this environment's).
+
+        Returns
+        -------
+        payload, EI : float or None
+            Drawn (None: the configuration's).
+        arm : SimulatedArm
+            The arm of that payload and EI (cached; this environment's with ``draw=False``).
+        goal : ndarray, shape (3,)
+            r (m), θ (rad), φ (rad): the nominal goal with the drawn axes.
+        state : ndarray or None
+            The initial positions and rates with the drawn coordinates (None: the configuration's, nothing drawn).
+
+        Raises
+        ------
+        flexarm.errors.ParameterError
+            For an unknown goal or initial key, a value or range that is not real and finite, or that leaves
+            its parameter's range (payload: arm.mp, EI: arm.EI, a goal's or start's r: the model's).
+        """
+        payload = None if spec.get("payload") is None else self._draw(
+            spec["payload"], f"{prefix}payload", "arm.mp", draw=draw)
+        EI = None if spec.get("EI") is None else self._draw(spec["EI"], f"{prefix}EI", "arm.EI", draw=draw)
+        arm = self._arm(payload, EI) if draw else self.arm
+        goal = self.nominal_goal.copy()
+        for k, value in self._check_keys(spec.get("goal"), f"{prefix}goal").items():
+            if k not in _GOAL_KEYS:
+                raise ParameterError(f"{prefix}goal key {k!r} is unknown: must be among {', '.join(_GOAL_KEYS)}")
+            goal[_GOAL_KEYS.index(k)] = self._draw(value, f"{prefix}goal.{k}", draw=draw)
+            if k == "r":
+                _check_r_range(arm, value, f"{prefix}goal.r", goal=True)
+        arm.check_r(goal[0], f"{prefix}goal.r", goal=True)
+        state = None
+        initial = self._check_keys(spec.get("initial"), f"{prefix}initial")
+        if initial:
+            state = arm.x[: 2 * arm.dof] * 0.0
+            state[:] = arm._x_config[: 2 * arm.dof]
+            labels = list(arm.plant.coordinate_labels)
+            names = labels + [f"{c}_dot" for c in labels]
+            for k, value in initial.items():
                 if k not in names:
-                    raise ParameterError(f"randomize {where} key {k!r} is unknown: must be among {', '.join(names)}")
-                v = self._draw(value, f"randomize {where}.{k}", draw=False)
-                if k == "r":
-                    _check_r_range(arm, value, f"randomize {where}.r", goal=where == "goal")
-                    arm.check_r(v, f"randomize {where}.r", goal=where == "goal")
+                    raise ParameterError(f"{prefix}initial key {k!r} is unknown: must be among {', '.join(names)}")
+                state[names.index(k)] = self._draw(value, f"{prefix}initial.{k}", draw=draw)
+                if names.index(k) == 0:
+                    _check_r_range(arm, value, f"{prefix}initial.{k}")
+            arm.check_r(state[0], f"{prefix}initial.{names[0]}")
+        return payload, EI, arm, goal, state
 
     def _draw(self, value, name, parameter=None, draw: bool = True):
         """A value, or a uniform draw from a (low, high) range, from the environment's generator; with
@@ -522,32 +569,11 @@ class ArmEnv(_gym().Env):
             raise ParameterError(f"options record = {format_value(record)} is invalid: must be true or false")
         spec = dict(self.randomize)
         spec.update(options)  # (checked above, with its keys)
-        payload = None if spec.get("payload") is None else self._draw(spec["payload"], "payload", "arm.mp")
-        EI = None if spec.get("EI") is None else self._draw(spec["EI"], "EI", "arm.EI")
-        self.arm = arm = self._arm(payload, EI)  # (the last episode's bookkeeping brought up to date first)
-        goal = self.nominal_goal.copy()
-        for k, value in self._check_keys(spec.get("goal"), "goal").items():
-            if k not in _GOAL_KEYS:
-                raise ParameterError(f"goal key {k!r} is unknown: must be among {', '.join(_GOAL_KEYS)}")
-            goal[_GOAL_KEYS.index(k)] = self._draw(value, f"goal.{k}")
-            if k == "r":
-                _check_r_range(arm, value, "goal.r", goal=True)
-        arm.check_r(goal[0], "goal.r", goal=True)
+        # (the constructor's randomize was checked by this same path: its messages are these, prefixed)
+        payload, EI, arm, goal, state = self._drawn(spec)
+        initial = self._check_keys(spec.get("initial"), "initial")  # (checked: named below if the arm stops)
+        self.arm = arm  # (the last episode's bookkeeping brought up to date first)
         self.goal = goal
-        state = None
-        initial = self._check_keys(spec.get("initial"), "initial")
-        if initial:
-            state = arm.x[: 2 * arm.dof] * 0.0
-            state[:] = arm._x_config[: 2 * arm.dof]
-            labels = list(arm.plant.coordinate_labels)
-            names = labels + [f"{c}_dot" for c in labels]
-            for k, value in initial.items():
-                if k not in names:
-                    raise ParameterError(f"initial key {k!r} is unknown: must be among {', '.join(names)}")
-                state[names.index(k)] = self._draw(value, f"initial.{k}")
-                if names.index(k) == 0:
-                    _check_r_range(arm, value, f"initial.{k}")
-            arm.check_r(state[0], f"initial.{names[0]}")
         noise_seed = int(self.np_random.integers(0, 2**31 - 1))
         arm.restart(state=state, seed=noise_seed, record=record)  # (observed below, by this environment)
         if not arm.running:  # (initial theta_dot = 1e300: an observation of inf returned, the episode over at once)
