@@ -226,6 +226,12 @@ def test_the_python_api_names_its_out_keyword_not_the_cli_option(tmp_path):
     (["--modal", "data.csv", "--column", "gauge", "--modes", "1000000"], "--modes 1000000 is out of range: must be "
      "an integer from 1 to 16 (the 100 samples of the window give a pencil of 33 columns, 2 poles a mode)"),
     (["--modal", "data.csv", "--column", "gauge", "--modes", "17"], "--modes 17 is out of range"),
+    (["--modal", "data.csv", "--column", "t"], "--column 't' is the time column (--time t): name the signal columns "
+     "to analyse, e.g. --column strain_V"),
+    (["--modal", "data.csv", "--column", "gauge", "--window", "0,0.1"], "--window 0,0.1: 11 samples of data.csv in "
+     "it; the matrix pencil needs at least 20"),
+    (["--modal", "data.csv", "--time", "time"], "--time 'time': no such column in data.csv"),
+    (["--modal", "data.csv", "--column", "gauge", "--time-unit", "fortnight"], "--time-unit: unit 'fortnight'"),
 ])
 def test_bad_modal_input_exits_2_with_one_line(tmp_path, capsys, monkeypatch, args, message):
     monkeypatch.chdir(tmp_path)
@@ -234,6 +240,31 @@ def test_bad_modal_input_exits_2_with_one_line(tmp_path, capsys, monkeypatch, ar
     assert main(["identify", *args]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and message in err, err
+
+
+@pytest.mark.parametrize("keywords, message", [
+    (dict(columns=["nope"]), "columns 'nope': not in data.csv"),
+    (dict(columns=["t"]), "columns 't' is the time column (time = 't'): name the signal columns to analyse, e.g. "
+     "columns=['strain_V']"),
+    (dict(columns=["gauge", "gauge"]), "columns 'gauge' is given more than once"),
+    (dict(time="time"), "time = 'time': no such column in data.csv"),
+    (dict(columns=["gauge"], time_unit="fortnight"), "time_unit: unit 'fortnight' is not a unit of time"),
+    (dict(columns=["gauge"], window=(-5, 0.5)), "window = (-5, 0.5) is outside the record of data.csv (run time 0 "
+     "to 0.99 s: t = 0 is the first sample of 't'): give (T0, T1) within it"),
+    (dict(columns=["gauge"], window=(0.0, 0.1)), "window = (0, 0.1): 11 samples of data.csv in it"),
+    (dict(columns=["gauge"], modes=17), "modes = 17 is out of range: must be an integer from 1 to 16"),
+    (dict(columns=["gauge"], r=3.0), "(r is in m)"),
+])
+def test_bad_ringdown_study_input_names_the_python_keywords(tmp_path, keywords, message):
+    """ringdown_study called from Python names its keywords (``modes = 17``), not flexarm identify's options
+    (``--modes 17``, which the command passes it: test_bad_modal_input_exits_2_with_one_line)."""
+    from flexarm.errors import ParameterError
+    from flexarm.identification import ringdown_study
+
+    (tmp_path / "data.csv").write_text(_csv(), encoding="utf-8")
+    with pytest.raises(ParameterError) as refused:
+        ringdown_study(tmp_path / "data.csv", **keywords)
+    assert message in str(refused.value) and "--" not in str(refused.value), str(refused.value)
 
 
 @pytest.mark.parametrize("channels, time, message", [

@@ -58,6 +58,11 @@ def add_arguments(parser) -> None:
     modal.add_argument("--modes", type=int, default=None, help="number of modes to fit (default: from the data)")
 
 
+#: ringdown_study's keywords as flexarm identify --modal's options, for its messages (``--window 0,5``).
+MODAL_NAMES = {"columns": "--column", "time": "--time", "time_unit": "--time-unit", "window": "--window",
+                 "r": "--r", "modes": "--modes"}
+
+
 def _modal(args) -> int:
     from ..errors import ParameterError
     from ..identification.modal import ringdown_study
@@ -73,7 +78,8 @@ def _modal(args) -> int:
     if args.modes is not None and args.modes < 1:
         raise ParameterError(f"--modes {args.modes} is out of range: must be an integer >= 1")
     out = ringdown_study(args.modal, columns=args.column or None, time=args.time, time_unit=args.time_unit,
-                         window=window, scenario=args.scenario, overrides=args.overrides, r=args.r, modes=args.modes)
+                         window=window, scenario=args.scenario, overrides=args.overrides, r=args.r, modes=args.modes,
+                         names=MODAL_NAMES)
     for warning in out["warnings"]:
         print(f"flexarm: warning: {warning}", file=sys.stderr)
     if args.json:

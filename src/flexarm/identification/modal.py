@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -161,16 +162,18 @@ class RingDown:
 
 
 def ringdown(t, channels: dict, window=None, modes: int | None = None, max_frequency: float | None = None,
-             pencil: int | None = None) -> RingDown:
+             pencil: int | None = None, *, modes_name: str = "modes") -> RingDown:
     """The modes of the channels' free vibration within ``window`` (run time, s; default all).
 
     ``max_frequency`` (Hz): the highest frequency of interest; the record is decimated to keep it (and to at
     most :data:`MAX_SAMPLES` samples); ``pencil``: the pencil parameter (default N/3, at most
     :data:`MAX_PENCIL`).  The samples must be uniform (a ValueError says otherwise).  ``modes`` (the number of
     modes to fit) must be an integer from 1 to what the decimated record's pencil resolves (L/2, 2 poles a mode;
-    a ParameterError naming ``--modes`` and the range says otherwise): more was silently cut to it.
+    a ParameterError naming ``modes_name`` and the range says otherwise): more was silently cut to it.
+    ``modes_name``: how the caller gave ``modes``, for that message: the keyword (``modes = 17 is out of
+    range``) by default; ``flexarm identify --modal`` passes its option (``--modes 17``).
     """
-    from ..errors import ParameterError
+    from ..errors import ParameterError, as_given
     from .data import uniform_step
 
     t = np.asarray(t, dtype=float)
@@ -198,7 +201,7 @@ def ringdown(t, channels: dict, window=None, modes: int | None = None, max_frequ
         most = pencil_size(y.shape[1], pencil) // 2
         if isinstance(modes, bool) or not isinstance(modes, (int, np.integer)) or not 1 <= modes <= most:
             raise ParameterError(
-                f"--modes {modes!r} is out of range: must be an integer from 1 to {most} (the {y.shape[1]} samples "
+                f"{as_given(modes_name, modes)} is out of range: must be an integer from 1 to {most} (the {y.shape[1]} samples "
                 f"of the window{f' after decimation by {round(dt / dt0)}' if dt > dt0 else ''} give a pencil of "
                 f"{pencil_size(y.shape[1], pencil)} columns, 2 poles a mode)")
     found = matrix_pencil(y, dt, modes=modes, pencil=pencil)
@@ -248,7 +251,8 @@ VIBRATION_COLUMNS = ("strain_V", "strain_W", "accel_V", "accel_W", "tip_V", "tip
 
 
 def ringdown_study(data, columns=None, time: str = "t", time_unit: str | None = None, window=None,
-                   scenario: str = "base", overrides=(), r: float | None = None, modes: int | None = None) -> dict:
+                   scenario: str = "base", overrides=(), r: float | None = None, modes: int | None = None, *,
+                   names: Mapping[str, str] | None = None) -> dict:
     """The modes of a measured ring-down beside flexarm's predicted modes at the same extension r.
 
     Parameters
@@ -270,6 +274,11 @@ def ringdown_study(data, columns=None, time: str = "t", time_unit: str | None = 
         scenario's initial r.  θ and φ likewise from ``theta`` and ``phi``.
     modes : int, optional
         Number of modes to fit (default: from the singular values).
+    names : mapping, optional
+        How the caller gave the keywords, for the messages: keyword -> name (``"columns"``, ``"time"``,
+        ``"time_unit"``, ``"window"``, ``"r"``, ``"modes"``); a keyword not in it is named as itself
+        (``window = (-5, 0.5) is outside the record``).  ``flexarm identify --modal`` passes its options
+        (``{"columns": "--column", "window": "--window", ...}``: ``--window -5,0.5 is outside the record``).
 
     Returns
     -------
@@ -285,58 +294,75 @@ def ringdown_study(data, columns=None, time: str = "t", time_unit: str | None = 
     """
     from pathlib import Path
 
-    from ..errors import ParameterError
+    from ..errors import ParameterError, as_given
     from ..scenarios import load_scenario
     from .data import read_table, seconds_unit, uniform_step
     from .units import SI_UNITS, to_si
 
+    called = dict(names or {})
+
+    def named(key: str) -> str:  # (how the caller gave keyword key)
+        return called.get(key, key)
+
+    def option(key: str) -> bool:
+        return named(key).startswith("--")
+
+    def column_list(items) -> str:  # ("--column 'a', 'b'" or "columns 'a', 'b'")
+        return f"{named('columns')} {', '.join(map(repr, items))}"
+
+    def window_text(lo: float, hi: float) -> str:  # ("--window 0,5" or "window = (0, 5)")
+        return as_given(named("window"), None, shown=f"{lo:g},{hi:g}" if option("window") else f"({lo:g}, {hi:g})")
+
     path = Path(data)
     table, units = read_table(path)
     if time not in table:
-        raise ParameterError(f"--time {time!r}: no such column in {path.name} (columns: "
+        raise ParameterError(f"{as_given(named('time'), time)}: no such column in {path.name} (columns: "
                              f"{', '.join(map(repr, list(table)[:40]))})")
     unit = seconds_unit(time_unit or units.get(time) or "s")
-    t = to_si(table[time], unit, "time", "--time-unit")
+    # (a unit the file states, not given, is named as the file's: it said "--time-unit" to a user who gave none)
+    t = to_si(table[time], unit, "time", named("time_unit") if time_unit else f"{path.name}'s unit of {time!r}")
     if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
         raise ParameterError(f"{path.name}: time column {time!r} must be finite and strictly increasing")
     t = t - t[0]
     if columns:
         missing = [c for c in columns if c not in table]
         if missing:
-            raise ParameterError(f"--column {', '.join(map(repr, missing))}: not in {path.name} (columns: "
+            raise ParameterError(f"{column_list(missing)}: not in {path.name} (columns: "
                                  f"{', '.join(map(repr, list(table)[:40]))})")
         if time in columns:  # (the time column analysed as a signal: "no mode found", exit 0)
-            raise ParameterError(f"--column {time!r} is the time column (--time {time}): name the signal columns to "
-                                 "analyse, e.g. --column strain_V")
+            example = f"{named('columns')} strain_V" if option("columns") else f"{named('columns')}=['strain_V']"
+            raise ParameterError(f"{column_list([time])} is the time column ({as_given(named('time'), time, quoted=False)}"
+                                 f"): name the signal columns to analyse, e.g. {example}")
         twice = sorted({c for c in columns if list(columns).count(c) > 1})
         if twice:  # (each column is one channel of the pencil: a repeat was analysed again, as "gauge, gauge")
-            raise ParameterError(f"--column {', '.join(map(repr, twice))} is given more than once: each column is "
+            raise ParameterError(f"{column_list(twice)} is given more than once: each column is "
                                  "analysed once, name it once")
-        names = list(columns)
+        chosen = list(columns)
     else:
-        names = [c for c in VIBRATION_COLUMNS if c in table]
-        if not names:
-            names = [c for c in table if re.fullmatch(r"q[12]_?\d+", c)]
-        if not names:
+        chosen = [c for c in VIBRATION_COLUMNS if c in table]
+        if not chosen:
+            chosen = [c for c in table if re.fullmatch(r"q[12]_?\d+", c)]
+        if not chosen:
             raise ParameterError(f"{path.name} has none of the vibration channels {', '.join(VIBRATION_COLUMNS)}: name "
-                                 "the columns to analyse with --column")
+                                 f"the columns to analyse with {named('columns')}{'' if option('columns') else '=[...]'}")
     lo, hi = (0.0, float(t[-1])) if window is None else (float(window[0]), float(window[1]))
     tol = 1e-9 * max(1.0, abs(hi))  # (as an experiment's window: flexarm.identification.data.measured)
     if lo < -tol or hi > t[-1] + tol:  # refused, not clipped: a window off the record is a wrong origin or unit
-        raise ParameterError(f"--window {lo:g},{hi:g} is outside the record of {path.name} (run time 0 to "
-                             f"{t[-1]:g} s: t = 0 is the first sample of {time!r}): give T0,T1 within it")
+        within = "T0,T1" if option("window") else "(T0, T1)"
+        raise ParameterError(f"{window_text(lo, hi)} is outside the record of {path.name} (run time 0 to "
+                             f"{t[-1]:g} s: t = 0 is the first sample of {time!r}): give {within} within it")
     inside = (t >= lo - tol) & (t <= hi + tol)
     if int(inside.sum()) < 20:
-        where = (f"--window {lo:g},{hi:g}: {int(inside.sum())} samples of {path.name} in it" if window is not None
-                 else f"{path.name} holds {int(inside.sum())} samples (t = 0 to {hi:g} s)")  # (named --window, not given)
+        where = (f"{window_text(lo, hi)}: {int(inside.sum())} samples of {path.name} in it" if window is not None
+                 else f"{path.name} holds {int(inside.sum())} samples (t = 0 to {hi:g} s)")  # (a window not given: not named)
         raise ParameterError(f"{where}; the matrix pencil needs at least 20")
     if uniform_step(t[inside]) is None:
         raise ParameterError(f"{path.name}: the samples in the window are not uniformly spaced (the matrix pencil "
                              "needs a constant step)")
-    for c in names:
+    for c in chosen:
         if not np.all(np.isfinite(table[c][inside])):
             raise ParameterError(f"{path.name}: column {c!r} has NaN or infinite samples in the window")
-    found = ringdown(t, {c: table[c] for c in names}, window=(lo, hi), modes=modes)
+    found = ringdown(t, {c: table[c] for c in chosen}, window=(lo, hi), modes=modes, modes_name=named("modes"))
     config = load_scenario(scenario, list(overrides))
     pose, source = [], []
     for axis, given, default, quantity in (("r", r, config.initial.r, "length"),
@@ -359,25 +385,25 @@ def ringdown_study(data, columns=None, time: str = "t", time_unit: str | None = 
     length = float(config.arm.L2)
     if not 0.0 < pose[0] <= length:  # the model's extension: at most the second link's length L2
         if source[0] == "r given":
-            hint = "--r is in m"
+            hint = f"{named('r')} is in m"
         elif source[0] == "r from the scenario":
             hint = "the scenario's initial.r"
         elif units.get("r"):
             hint = f"the mean of {path.name}'s r column in the window, converted from its unit {units['r']}"
         else:
             hint = (f"the mean of {path.name}'s r column in the window, read as m (the file states no unit for it); "
-                    "if it logs another unit, give --r in m")
+                    f"if it logs another unit, give {named('r')} in m")
         raise ParameterError(f"r = {pose[0]:g} m for the prediction is out of range: must lie in (0, arm.L2 = "
                              f"{length:g}] m ({hint})")
     predicted = predicted_modes(config, *pose)
     comparison = compare_modes(found.modes, predicted, float(config.arm.EI))
     if time_unit:
-        read_as = f"--time-unit {time_unit!r}"
+        read_as = as_given(named("time_unit"), time_unit)
     elif units.get(time):
         read_as = f"{units[time]!r}, as {path.name} states it"
     else:
-        read_as = f"read as 's': {path.name} states none; --time-unit gives one"
-    return {"data": str(path), "channels": names, "window_s": [lo, hi], "samples": int(inside.sum()),
+        read_as = f"read as 's': {path.name} states none; {named('time_unit')} gives one"
+    return {"data": str(path), "channels": chosen, "window_s": [lo, hi], "samples": int(inside.sum()),
             "ringdown": found.to_dict(), "measured": [m.to_dict() for m in found.modes], "scenario": scenario,
             "set": list(overrides), "pose": {"r": pose[0], "theta": pose[1], "phi": pose[2], "from": source},
             "EI": float(config.arm.EI), "predicted": predicted, "comparison": comparison,
