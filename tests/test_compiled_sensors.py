@@ -77,10 +77,10 @@ def test_sensors_without_a_kernel_kind_keep_the_reference_path_with_a_reason():
     sampled = LinearController(lin.reference, [TipAccelerometer(plant)], [("accel_V", 0.0)], np.zeros((0, 0)),
                                np.zeros((0, 1)), np.zeros((3, 0)), np.ones((3, 1)), sample_time=0.01)
     packers = compiled.packing.sensor_packers()
-    with pytest.raises(compiled.packing.Unsupported, match="TipAccelerometer has no kernel kind"):
+    with pytest.raises(compiled.packing.UnsupportedByKernel, match="TipAccelerometer has no kernel kind"):
         packers[TipAccelerometer](sampled.sensors[0], compiled.packing._layout, plant.dof)
     noisy = RootStrainGauges(plant.modes, 0.01, noise_std=1e-6)
-    with pytest.raises(compiled.packing.Unsupported, match="quantization or noise"):
+    with pytest.raises(compiled.packing.UnsupportedByKernel, match="quantization or noise"):
         packers[RootStrainGauges](noisy, compiled.packing._layout, plant.dof)
 
 

@@ -25,7 +25,7 @@ from .build import ALL_FEATURES, Kernel, kernel_for
 from .packing import (
     MODAL_EVENTS,
     MOTION_KINDS,
-    Unsupported,
+    UnsupportedByKernel,
     acts_after_jumps,
     axis_drive,
     drive_kinds,
@@ -499,7 +499,7 @@ class CompiledLoop:
                 if type(sensor) not in packers:
                     return False
                 packers[type(sensor)](sensor, self.kernel, self.dof)
-        except Unsupported:
+        except UnsupportedByKernel:
             return False
         return not any(acts_after_jumps(e) for e in events)
 

@@ -3,8 +3,8 @@ force elements, drives, motions, references and state-event witnesses.
 
 A *packer* turns one object of the closed loop into the integers and floats the kernel reads (the tables of
 :class:`flexarm.compiled.loop.CompiledLoop`); an object without a packer, or whose parameters a packer refuses
-(:class:`Unsupported`, the message says why), is not the kernel's to run: :mod:`flexarm.compiled.support`
-asks these tables before a run is offered to the kernel.
+(:class:`UnsupportedByKernel`, the message says why), is not the kernel's to run:
+:mod:`flexarm.compiled.support` asks these tables before a run is offered to the kernel.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ def _pack_coordinate_sensor(sensor, k, dof):
     """CoordinateSensor: positions (SENSOR_COORDINATE) or rates (SENSOR_RATE) of listed coordinates."""
     indices = [int(i) for i in np.asarray(sensor.indices).ravel()]
     if any(not 0 <= i < dof for i in indices):
-        raise Unsupported(f"sensor coordinates {indices} outside 0..{dof - 1}")
+        raise UnsupportedByKernel(f"sensor coordinates {indices} outside 0..{dof - 1}")
     return (k.SENSOR_RATE if sensor.rates else k.SENSOR_COORDINATE), indices, []
 
 
@@ -36,13 +36,13 @@ def _pack_strain_gauges(sensor, k, dof):
     gain = np.asarray(sensor.gain, dtype=float).ravel()
     n, (o1, o2), ir = int(sensor.n), sensor.first, int(sensor.r_index)
     if gain.size != n or not (0 <= ir < dof and 0 <= min(o1, o2) and max(o1, o2) + n <= dof):
-        raise Unsupported(f"strain gauges of {n} modes at coordinates {o1}, {o2} outside 0..{dof - 1}")
+        raise UnsupportedByKernel(f"strain gauges of {n} modes at coordinates {o1}, {o2} outside 0..{dof - 1}")
     return (k.SENSOR_STRAIN_RATE if sensor.rates else k.SENSOR_STRAIN), [ir, int(o1), int(o2), n], gain
 
 
 def _pack_tip_accelerometer(sensor, k, dof):
     """TipAccelerometer: no kernel kind (it reads q̈ and the tip's kinematics; sampled controllers only)."""
-    raise Unsupported("sensor TipAccelerometer has no kernel kind: it differentiates the tip kinematics "
+    raise UnsupportedByKernel("sensor TipAccelerometer has no kernel kind: it differentiates the tip kinematics "
                        "(flexarm.kinematics) along q̈, which the kernel does not have; it runs on the reference path")
 
 
@@ -62,7 +62,7 @@ def _ideal_only(packer):
 
     def pack(sensor, k, dof):
         if np.any(np.asarray(sensor.resolution) > 0) or np.any(np.asarray(sensor.noise_std) > 0):
-            raise Unsupported(f"sensor {type(sensor).__name__} has quantization or noise (sensors.*_resolution, "
+            raise UnsupportedByKernel(f"sensor {type(sensor).__name__} has quantization or noise (sensors.*_resolution, "
                                "*_noise): applied at sample instants on the reference path only")
         return packer(sensor, k, dof)
 
@@ -83,8 +83,14 @@ def sensor_packers():
     return SENSOR_PACKERS
 
 
-class Unsupported(Exception):
-    """The closed loop has something the kernel does not compute (the message says what)."""
+class UnsupportedByKernel(Exception):
+    """The closed loop has something the kernel does not compute (the message says what): that run keeps the
+    reference (Python) path.  (As the compiled package's other refusals are named: ``UnsupportedEquation``.)"""
+
+
+#: The former name, still imported by flexarm.export.fmu.upstream (as KernelUnsupported); remove it once that
+#: module imports UnsupportedByKernel.
+Unsupported = UnsupportedByKernel
 
 
 # ---------------------------------------------------------------------------------------------- force elements
@@ -92,7 +98,7 @@ def _pack_end_stops(element, k, plant):
     """ElasticEndStops: its stroke (r_min, r_max), stiffness k and damping c, on r (q[0], as
     ``ElasticEndStops.penetration`` reads it)."""
     if element.dof != plant.dof:
-        raise Unsupported(f"end stops built for {element.dof} coordinates on a plant of {plant.dof}")
+        raise UnsupportedByKernel(f"end stops built for {element.dof} coordinates on a plant of {plant.dof}")
     return k.ELEMENT_END_STOP, [0], [element.r_min, element.r_max, element.stiffness, element.damping], 0
 
 
@@ -105,7 +111,7 @@ def _pack_modal_damping(element, k, plant):
     name = type(element.model).__name__
     groups = [[int(i) for i in g] for g in element.groups]
     if any(len(element.ratios) < len(g) for g in groups):
-        raise Unsupported(f"structural damping of {name}: fewer damping ratios than modes in a direction")
+        raise UnsupportedByKernel(f"structural damping of {name}: fewer damping ratios than modes in a direction")
     largest = max((len(g) for g in groups), default=0)
     scratch = 4 * largest * largest + 2 * largest
     if element._by_r:  # the model's flexible_matrices_depend_on_r_only (case 2: bending_stiffness has a closed form)
@@ -127,7 +133,7 @@ def _pack_modal_damping(element, k, plant):
         if closed_form:
             return k.ELEMENT_MODAL_DAMPING, ints, floats, scratch
     if "elastic" not in tuple(getattr(plant.eom, "FORCE_TERMS", ())):
-        raise Unsupported(f"structural damping of {name}: its equations have no elastic force term to take the "
+        raise UnsupportedByKernel(f"structural damping of {name}: its equations have no elastic force term to take the "
                            "stiffness from; it runs on the reference path")
     flex = [i for g in groups for i in g]
     ints, floats = [0, len(groups), 1, len(flex), *flex], []
@@ -154,7 +160,7 @@ def kernel_element(element, plant):
 
     Raises
     ------
-    Unsupported
+    UnsupportedByKernel
         if it has a kind but these parameters are outside what the kernel computes (the message says why).
     """
     packer = element_kinds().get(type(element))
@@ -190,16 +196,16 @@ def _signal_pieces(signal, count: int, what: str, per: str):
     try:
         pieces = [(np.asarray(c, dtype=float), np.asarray(x, dtype=float)) for c, x in signal.pieces()]
     except Exception as exc:  # noqa: BLE001 (a user's reference that cannot give its PPoly form: fall back)
-        raise Unsupported(f"{what} {type(signal).__name__} has no PPoly form ({type(exc).__name__}: {exc})") \
+        raise UnsupportedByKernel(f"{what} {type(signal).__name__} has no PPoly form ({type(exc).__name__}: {exc})") \
             from None
     if len(pieces) != count:
-        raise Unsupported(f"{what} {type(signal).__name__} gives {len(pieces)} PPolys for {count} {per}")
+        raise UnsupportedByKernel(f"{what} {type(signal).__name__} gives {len(pieces)} PPolys for {count} {per}")
     for c, x in pieces:
         if np.ndim(c) != 2 or np.ndim(x) != 1 or np.size(x) < 2 or not x[-1] >= x[0]:
-            raise Unsupported(f"{what} {type(signal).__name__}: to_ppoly() must give 1-D ascending "
+            raise UnsupportedByKernel(f"{what} {type(signal).__name__}: to_ppoly() must give 1-D ascending "
                               "scipy.interpolate.PPoly objects")
         if not (np.all(np.isfinite(x)) and np.all(np.diff(x) >= 0)):
-            raise Unsupported(f"{what} {type(signal).__name__}: PPoly breakpoints not finite and increasing")
+            raise UnsupportedByKernel(f"{what} {type(signal).__name__}: PPoly breakpoints not finite and increasing")
     return pieces
 
 

@@ -16,7 +16,7 @@ from ._radau import RADAU, radau_events_reason, radau_unsupported_reason
 from .build import numba_available
 from .packing import (
     MOTION_KINDS,
-    Unsupported,
+    UnsupportedByKernel,
     axis_drive,
     drive_kinds,
     element_kinds,
@@ -52,7 +52,7 @@ def unsupported_reason(plant, controller, events: bool = True) -> str | None:
             return f"drive {type(drive).__name__} of axis {axis} has no kernel code (flexarm.compiled.packing)"
     try:
         without = [e for e in plant.force_elements if kernel_element(e, plant) is None]
-    except Unsupported as exc:
+    except UnsupportedByKernel as exc:
         return str(exc)
     if without:
         names = ", ".join(e.name for e in without)
@@ -80,7 +80,7 @@ def unsupported_reason(plant, controller, events: bool = True) -> str | None:
         reference_pieces(linear)
         for sensor in kernel_sensors:
             packers[type(sensor)](sensor, _layout, plant.dof)
-    except Unsupported as exc:
+    except UnsupportedByKernel as exc:
         return str(exc)
     if not events:
         return None
