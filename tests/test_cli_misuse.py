@@ -1273,3 +1273,47 @@ def test_a_ctrl_c_swallowed_during_a_derivation_ends_it_before_anything_is_cache
         interrupts.restore(previous)
         signal.signal(signal.SIGINT, before)
     assert not list(tmp_path.rglob("eom_swallowed_ctrl_c*"))
+
+
+def test_a_ctrl_c_swallowed_early_in_a_derivation_ends_it_at_its_next_step(tmp_path, monkeypatch):
+    """The same Ctrl-C swallowed at the start of a real derivation (the kinetic energy's first velocity, before any
+    integral): the derivation's steps check for it (flexarm.interrupts.check), so it ends there, before Lagrange's
+    equations or any common-subexpression pass run, instead of deriving to the end first (minutes for n = 8)."""
+    import signal
+
+    from flexarm import interrupts
+    from flexarm.derivation import codegen, model
+    from flexarm.generated import load_generated_module
+
+    monkeypatch.setenv("FLEXARM_CACHE", str(tmp_path))
+    real_velocity = model.body_velocity_squared
+    later = []  # the later steps reached
+
+    def velocity_that_swallows_a_ctrl_c(*args):
+        try:
+            signal.raise_signal(signal.SIGINT)  # flexarm's handler marks it pending and raises KeyboardInterrupt
+        except KeyboardInterrupt:
+            pass  # ... which is lost
+        return real_velocity(*args)
+
+    def counted(name, real):
+        def step(*args, **kwargs):
+            later.append(name)
+            return real(*args, **kwargs)
+        return step
+
+    monkeypatch.setattr(model, "body_velocity_squared", velocity_that_swallows_a_ctrl_c)
+    monkeypatch.setattr(model, "lagrange", counted("lagrange", model.lagrange))
+    monkeypatch.setattr(codegen, "_cse_block", counted("cse", codegen._cse_block))
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    previous = interrupts.install()
+    assert previous is not None
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            load_generated_module("eom_swallowed_early_n1", lambda: codegen.generate_source(1), "a probe")
+    finally:
+        interrupts.handled()
+        interrupts.restore(previous)
+        signal.signal(signal.SIGINT, before)
+    assert later == []  # (without the steps' checks: lagrange, then four cse passes, then the interrupt)
+    assert not list(tmp_path.rglob("eom_swallowed_early*"))

@@ -3,7 +3,8 @@
 The generated functions take flat sequences (coordinates ``q``, velocities ``qd`` and the constant vector
 ``p`` in the order of ``PARAMETERS``) and use only :mod:`math` on scalars, so one right-hand-side
 evaluation costs one straight-line function call with no symbolic work and no loops over modes.
-Common subexpressions are shared within each function.
+Common subexpressions are shared within each function.  Each step (a row regrouped, a coefficient factored,
+a common-subexpression pass, a line printed) calls :func:`flexarm.interrupts.check`, as the derivation does.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from pathlib import Path
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
+from .. import interrupts
 from ..fileio import atomic_write_text
 from .model import DerivedModel, derive
 from .terms import coefficients_by_monomial, factor_terms, is_expanded
@@ -49,9 +51,17 @@ class _Printer(PythonCodePrinter):
 def _cse_block(exprs: list[sp.Expr], printer: _Printer, indent: str = "    ") -> tuple[list[str], list[str]]:
     """Common-subexpression elimination; returns (assignment lines, printed outputs)."""
     temps = sp.numbered_symbols("x")
+    interrupts.check()
     replacements, reduced = sp.cse(exprs, symbols=temps, order="canonical")
-    lines = [f"{indent}{sym} = {printer.doprint(val)}" for sym, val in replacements]
-    return lines, [printer.doprint(e) for e in reduced]
+    lines = []
+    for sym, val in replacements:
+        interrupts.check()
+        lines.append(f"{indent}{sym} = {printer.doprint(val)}")
+    outs = []
+    for e in reduced:
+        interrupts.check()
+        outs.append(printer.doprint(e))
+    return lines, outs
 
 
 def grouped_by_monomials(expr: sp.Expr, variables, factored: dict | None = None) -> sp.Expr:
@@ -70,11 +80,13 @@ def grouped_by_monomials(expr: sp.Expr, variables, factored: dict | None = None)
     ``factor_terms`` on plain dictionaries. ``factored`` (optional) memoizes ``factor_terms`` across calls: the
     mass matrix is symmetric and the two gravity potentials share terms, so many coefficients come twice.
     """
+    interrupts.check()
     expr = sp.sympify(expr)
     if not variables or expr == 0:
         return expr
     variables = tuple(variables)
     expanded = expr if is_expanded(expr) else sp.expand(expr)
+    interrupts.check()
     coefficients = coefficients_by_monomial(expanded, variables)
     if coefficients is None:  # not of the derivation's usual form: let Poly do it
         return _grouped_by_poly(expanded, variables)
@@ -82,6 +94,7 @@ def grouped_by_monomials(expr: sp.Expr, variables, factored: dict | None = None)
         factored = {}
     terms = []
     for monomial, coeff in coefficients.items():
+        interrupts.check()
         if coeff not in factored:
             factored[coeff] = factor_terms(coeff)
         terms.append(factored[coeff] * sp.Mul(*[v**k for v, k in zip(variables, monomial)]))

@@ -15,6 +15,11 @@ Shape-function integrals are kept as symbols (``I_x{a}_{factors}``) and filled n
 quadrature at run time; that keeps the expressions small and the same derivation valid for any mode set.
 Factor letters: ``P{i}`` = Φ_i(ξ), ``D{i}`` = Φ_i'(ξ), ``E{i}`` = Φ_i''(ξ) (derivatives with respect to
 ξ = y/r).  Tip values Φ_i(1) are ``Pt{i}``; midpoint values Φ_i(1/2) are ``Pm{i}``.
+
+The derivation's steps (each derivative, each integral and its terms, each row of the equations, the stages of
+:func:`derive`) call :func:`flexarm.interrupts.check`: a Ctrl-C whose KeyboardInterrupt something swallowed
+(a finaliser) ends the derivation at its next step, not after minutes of SymPy (n = 8), and nothing else
+changes (the check reads a flag).
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ import sympy as sp
 from sympy.polys.domains import QQ
 from sympy.polys.rings import ring
 
+from .. import interrupts
 from .terms import coefficients_by_monomial, factor_terms, is_expanded
 
 #: Constant parameters that enter the equations, in the order of the generated code's ``p`` vector
@@ -78,6 +84,7 @@ def total_derivative(expr, var, dependents=None, differentiators: dict | None = 
     """∂expr/∂var including symbols that depend on ``var``: ``dependents`` maps a symbol d to
     {variable: ∂d/∂variable} (e.g. the start of the overlap of the two beams, a function of r).
     ``differentiators``: as :func:`derivative`."""
+    interrupts.check()  # (a step of the derivation: a swallowed Ctrl-C ends it here)
     out = derivative(expr, var, differentiators)
     for d, grads in (dependents or {}).items():
         g = grads.get(var, 0)
@@ -261,6 +268,7 @@ class _PolynomialDerivatives:
 
     def diff(self, element, variable):
         """∂element/∂variable (a ring element)."""
+        interrupts.check()
         out = self.ring.zero
         for g, dg in self._chain[variable]:
             d = element.diff(g)
@@ -270,6 +278,7 @@ class _PolynomialDerivatives:
 
     def expr(self, element):
         """The SymPy expression of a ring element (the Add of its monomials)."""
+        interrupts.check()
         factors = list(self._back.values())
         domain = self.ring.domain
         return sp.Add(*[sp.Mul(domain.to_sympy(coeff), *[f**e for f, e in zip(factors, monomial) if e])
@@ -310,6 +319,7 @@ def lagrange_from_mass_matrix(T, q, qd, dependents=None):
                     dM[l][i][j] = dM[l][j][i] = total_derivative(M[i, j], q[l], dependents)
     h = []
     for k in range(dof):
+        interrupts.check()
         terms = []
         for i in range(dof):
             for j in range(i, dof):
@@ -358,12 +368,15 @@ class _IntegralRegistry:
 
     def integrate(self, integrand: sp.Expr) -> sp.Expr:
         """∫_0^1 integrand dξ, with every shape-function monomial replaced by a named symbol."""
+        interrupts.check()
         expanded = sp.expand(integrand)
+        interrupts.check()
         # sp.Poly(expanded, *self.gens, expand=False).terms()'s coefficients, without Poly's cost where it can
         coefficients = coefficients_by_monomial(expanded, tuple(self.gens))
         total = sp.Integer(0)
         for exponents, coeff in (sp.Poly(expanded, *self.gens, expand=False).terms() if coefficients is None
                                  else coefficients.items()):
+            interrupts.check()
             power = exponents[0]
             factors = []
             for gen, e in zip(self.gens[1:], exponents[1:]):
@@ -441,6 +454,7 @@ def derive(n: int) -> DerivedModel:
         L1 + r, V_tip, W_tip, sum(Pt[i] * ad[i] for i in range(n)), sum(Pt[i] * bd[i] for i in range(n))
     )
     T = sp.expand(T1 + T2 + T3 + Tp)
+    interrupts.check()
 
     # --- Potential energy (eq. 32); gravity enters here only, never again as virtual work ---------
     height_rigid = (
@@ -452,6 +466,7 @@ def derive(n: int) -> DerivedModel:
     Vpp = sum(E[i] * a[i] for i in range(n))
     Wpp = sum(E[i] * b[i] for i in range(n))
     V_strain = sp.expand(EI / (2 * r**3) * reg.integrate(Vpp**2 + Wpp**2))
+    interrupts.check()
 
     # Axial-force stiffening (eqs. 30–31): ½ ∫_0^r T(y) (V_y² + W_y²) dy = (1/2r) ∫_0^1 T (V_ξ² + W_ξ²) dξ.
     slope2 = sum(D[i] * a[i] for i in range(n)) ** 2 + sum(D[i] * b[i] for i in range(n)) ** 2
@@ -459,9 +474,11 @@ def derive(n: int) -> DerivedModel:
     tension_gravity = (mp + mu * r * (1 - xi)) * g * s  # the report's sign: tension when raised
     U_ax_c = sp.expand(reg.integrate(tension_centripetal * slope2) / (2 * r))
     U_ax_g = sp.expand(reg.integrate(tension_gravity * slope2) / (2 * r))
+    interrupts.check()
 
     # --- Lagrange's equations ----------------------------------------------------------------------
     Mmat, h, h_expanded = lagrange(T, q, qd, expanded=True)
+    interrupts.check()
 
     def neg_grad(U, only_flexible=False):
         return negative_gradient(U, q, only_flexible=only_flexible)
@@ -493,6 +510,7 @@ def assemble_model(cls, *, n, q, qd, params, registry, tip_values, midpoint_valu
         "axial_gravity": neg_grad(axial_gravity, only_flexible=True),
         "distributed_load": sp.Matrix([sp.expand(e) for e in load]),
     }
+    interrupts.check()
     modal = sorted(registry.symbols.values(), key=lambda sym: sym.name) + list(tip_values) + list(midpoint_values)
     return cls(
         n=n,

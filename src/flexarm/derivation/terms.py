@@ -17,6 +17,8 @@ from sympy.core.mul import _keep_coeff
 from sympy.polys.constructor import construct_domain
 from sympy.polys.polyoptions import build_options
 
+from .. import interrupts
+
 
 def plain_base(factor: sp.Expr) -> sp.Expr | None:
     """The base of a factor that is a symbol or sin/cos of a symbol, or one of these to an integer power;
@@ -130,6 +132,7 @@ def coefficients_by_monomial(expanded: sp.Expr, variables: tuple) -> dict | None
     bases: set = set()
     denominator = general = False
     for term in sp.Add.make_args(expanded):
+        interrupts.check()  # (a step of the derivation: flexarm.derivation.model)
         coeff, monomial = [], [0] * len(variables)
         for factor in sp.Mul.make_args(term):
             if factor.is_Number:
