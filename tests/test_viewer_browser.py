@@ -320,6 +320,21 @@ def test_view_command_writes_one_file_and_refuses_what_is_not_an_arm_run(short_r
     assert "--signal '': no such column; the runs have: " in capsys.readouterr().err
 
 
+def test_write_viewer_from_python_names_its_keywords_not_the_commands_options(short_runs, tmp_path):
+    """write_viewer called from Python names ``signals`` and ``out`` as keywords (the page is not written); flexarm
+    view passes its options (--signal, --out: the test above)."""
+    from flexarm.errors import ParameterError
+    from flexarm.viz.html_viewer import write_viewer
+
+    with pytest.raises(ParameterError, match=r"^signals 'q11dot': no such column \(did you mean 'q11_dot'\?\); "):
+        write_viewer([short_runs["base"]], tmp_path / "v.html", signals=["q11dot"])
+    (tmp_path / "mine.html").write_text("my notes", encoding="utf-8")
+    (tmp_path / "link.html").symlink_to(tmp_path / "mine.html")
+    with pytest.raises(ParameterError, match=r"^out '.*link\.html' is a symbolic link"):
+        write_viewer([short_runs["base"]], tmp_path / "link.html")
+    assert not (tmp_path / "v.html").exists() and (tmp_path / "mine.html").read_text(encoding="utf-8") == "my notes"
+
+
 def _rgb(hex_colour):
     return tuple(int(hex_colour[k:k + 2], 16) for k in (1, 3, 5))
 

@@ -28,7 +28,8 @@ def execute(args) -> int:
         check_folder(args.runs[0], "run folder")  # (a file: said as such, not as an --out under a file)
     out = output_file(args.out or (args.runs[0] / "viewer.html" if len(args.runs) == 1 else Path("viewer.html")),
                       ours=is_flexarm_viewer, kind="a viewer page")
-    path = write_viewer(args.runs, out, title=args.title, signals=args.signals)
+    path = write_viewer(args.runs, out, title=args.title, signals=args.signals,
+                        names={"out": "--out", "signals": "--signal"})
     size = path.stat().st_size
     print(f"flexarm: wrote {path} ({size / 1024:.0f} kB, self-contained: open it in any browser, offline)",
           file=sys.stderr)

@@ -25,6 +25,7 @@ import hashlib
 import html
 import json
 import re
+from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
 
@@ -76,20 +77,24 @@ def _run_payload(g: ArmGeometry, columns: list[str]) -> dict:
     }
 
 
-def viewer_payload(geometries: list[ArmGeometry], signals=None) -> dict:
+def viewer_payload(geometries: list[ArmGeometry], signals=None, *, signals_name: str = "signals") -> dict:
     """The JSON the page reads: the runs, the plottable signals (label and unit) and the initial state.
 
     ``signals`` (column names) are added to the plottable ones (every coordinate and :data:`DEFAULT_SIGNALS`);
-    an unknown one is a :class:`ParameterError` naming the columns there are.
+    an unknown one is a :class:`ParameterError` naming the columns there are, and ``signals`` as the caller
+    gave it: ``signals_name``, the keyword (``signals 'nope': no such column``) or ``flexarm view``'s option
+    (``--signal nope: no such column``).
     """
     available = {c for g in geometries for c in g.result.data if c != "t"}
     extra = list(signals or [])
     unknown = [s for s in extra if s not in available]
     if unknown:
-        shown = ", ".join(s if s.strip() == s and s else repr(s) for s in unknown)  # ("--signal : no such column")
+        option = signals_name.startswith("--")  # (an option's value as typed; a keyword's a repr)
+        shown = ", ".join(s if option and s.strip() == s and s else repr(s) for s in unknown)  # ("--signal : ...")
         close = closest_name(unknown[0], sorted(available)) if len(unknown) == 1 else None
         hint = f" (did you mean {close!r}?)" if close else ""
-        raise ParameterError(f"--signal {shown}: no such column{hint}; the runs have: {', '.join(sorted(available))}")
+        raise ParameterError(f"{signals_name} {shown}: no such column{hint}; the runs have: "
+                             f"{', '.join(sorted(available))}")
     wanted = []
     for g in geometries:
         wanted += list(g.result.metadata["coordinates"])
@@ -125,11 +130,13 @@ def assets_fingerprint() -> str:
     return digest.hexdigest()
 
 
-def viewer_html(geometries: list[ArmGeometry], title: str | None = None, signals=None) -> str:
-    """The whole page for ``geometries`` (:class:`ArmGeometry`, one per run) as a string."""
+def viewer_html(geometries: list[ArmGeometry], title: str | None = None, signals=None, *,
+                signals_name: str = "signals") -> str:
+    """The whole page for ``geometries`` (:class:`ArmGeometry`, one per run) as a string (``signals``,
+    ``signals_name``: :func:`viewer_payload`)."""
     if not geometries:
         raise ParameterError("flexarm view: give at least one run folder")
-    payload = viewer_payload(geometries, signals)
+    payload = viewer_payload(geometries, signals, signals_name=signals_name)
     title = title or "flexarm: " + " vs ".join(g.name for g in geometries)
     data = script_json(payload)
     footer = (f"flexarm {html.escape(__version__)} viewer. Runs: "
@@ -164,15 +171,37 @@ def is_flexarm_viewer(path) -> bool:
     return file_starts_with_mark(path, VIEWER_MARK, 4096)
 
 
-def write_viewer(run_dirs, out, title: str | None = None, signals=None) -> Path:
+def write_viewer(run_dirs, out, title: str | None = None, signals=None, *,
+                 names: Mapping[str, str] | None = None) -> Path:
     """Write the viewer of the runs in ``run_dirs`` (folders written by ``flexarm run``) to ``out``, atomically.
+
+    Parameters
+    ----------
+    run_dirs : sequence of path-like
+        The run folders, one run each.
+    out : path-like
+        The page to write: a new file, or a viewer page flexarm wrote (never a file of the user's or a link).
+    title : str, optional
+        The page's title (default: the runs' names).
+    signals : sequence of str, optional
+        More result columns to offer as plots (:func:`viewer_payload`).
+    names : mapping, optional
+        How the caller gave ``out`` and ``signals``, for the messages: the keywords by default (``out
+        'page.html' is a symbolic link``, ``signals 'nope': no such column``); ``flexarm view`` passes its
+        options (``{"out": "--out", "signals": "--signal"}``).
+
+    Returns
+    -------
+    Path
+        The page written.
 
     Raises
     ------
     ParameterError
         For a folder that is not a run, a run of the two-mass model, or an unknown signal.
     """
-    out = check_replaceable(out, "--out", is_flexarm_viewer, "a viewer page")  # (never a user's file or link)
+    called = dict(names or {})
+    out = check_replaceable(out, called.get("out", "out"), is_flexarm_viewer, "a viewer page")  # (never a user's)
     geometries = [ArmGeometry.from_run(d) for d in run_dirs]
-    atomic_write_text(out, viewer_html(geometries, title, signals))
+    atomic_write_text(out, viewer_html(geometries, title, signals, signals_name=called.get("signals", "signals")))
     return out
