@@ -65,7 +65,8 @@ CASES = {
     "an encoder in mm declared m: the start from the data is out of range": (
         _spec(channels='r = { column = "enc_r", unit = "m", noise = 1e-6 }'), _csv(edit=_with_r_in_mm),
         "initial.r = 1000.0 is out of range: must be > solver.r_min = 0.131529 m ('auto': 10·sqrt(arm.A2)) and <= arm.L2 = 2 m, since a run started at or below solver.r_min stops at once (initial radial extension r, m); the start "
-        "is the first encoder samples (r from column 'enc_r' in 'm', initial = 'data'): check the columns' units"),
+        "is the first encoder samples (r from column 'enc_r' in 'm', --initial data): check the columns' units, or "
+        "start at the scenario's initial state (--initial scenario)"),
     "missing column": (_spec(channels='theta = { column = "enc_x", unit = "rad", noise = 1e-5 }'), _csv(),
                        "column 'enc_x' is not in data.csv (columns: 't', 'enc_theta'"),
     "unmapped channel": (_spec(channels='gyro = { column = "enc_theta", unit = "rad" }'), _csv(),
@@ -154,6 +155,24 @@ CASES = {
     "not TOML": ("this is = = not toml", _csv(), "is not valid TOML"),
     "a data file that is not there": (_spec(), None, "data file"),
 }
+
+
+def test_identify_from_python_names_initial_as_its_keyword(tmp_path):
+    """The start read from an encoder in mm declared m, refused: identify() called from Python names its keyword
+    (initial = 'data', initial='scenario'), where flexarm identify says --initial (CASES above)."""
+    from flexarm.errors import ParameterError
+    from flexarm.identification import identify
+
+    spec, data, _ = CASES["an encoder in mm declared m: the start from the data is out of range"]
+    (tmp_path / "spec.toml").write_text(spec, encoding="utf-8")
+    (tmp_path / "data.csv").write_text(data, encoding="utf-8")
+    with pytest.raises(ParameterError) as refused:
+        identify(tmp_path / "spec.toml")
+    assert ("the start is the first encoder samples (r from column 'enc_r' in 'm', initial = 'data'): check the "
+            "columns' units, or start at the scenario's initial state (initial='scenario')") in str(refused.value)
+    assert "--" not in str(refused.value)
+    with pytest.raises(ParameterError, match=r"^initial = 'both' is out of range: must be 'data' or 'scenario'$"):
+        identify(tmp_path / "spec.toml", initial="both")
 
 
 @pytest.mark.parametrize("case", list(CASES))

@@ -171,7 +171,8 @@ def execute(args) -> int:
     try:
         result = identify(args.spec, out=out, jobs=args.jobs, scheduler=args.scheduler, jacobian=args.jacobian,
                           progress=say, figures=not args.no_figures, initial=args.initial,
-                          connect_timeout=args.connect_timeout, engine_names=engine_names, out_name="--out")
+                          connect_timeout=args.connect_timeout, engine_names=engine_names, out_name="--out",
+                          initial_name="--initial")
     except FitFailed as exc:
         print(f"flexarm: error: the fit stopped: {exc}; nothing was written", file=sys.stderr)
         return 3

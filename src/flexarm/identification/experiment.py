@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, as_given
 from ..labels import turns_text
 from .channels import EFFORTS, simulated_channels
 from .data import measured
@@ -147,6 +147,9 @@ class Experiment:
         Folder for the tables the runs read (the replayed efforts, the references).
     initial : {"data", "scenario"}
         Where the rigid coordinates start: the first encoder samples, or the scenario's ``[initial]``.
+    initial_name : str
+        How the caller gave ``initial``, for the messages: the keyword (``initial = 'data'``) by default;
+        ``flexarm identify`` passes its option (``--initial data``).
 
     Attributes
     ----------
@@ -160,7 +163,7 @@ class Experiment:
         Channel -> the noise estimated from the data alone (:func:`~flexarm.identification.noise.noise_from_data`).
     """
 
-    def __init__(self, spec, parameters, workdir, initial: str = "data"):
+    def __init__(self, spec, parameters, workdir, initial: str = "data", initial_name: str = "initial"):
         from ..scenarios import load_scenario
 
         self.spec = spec
@@ -180,6 +183,7 @@ class Experiment:
         self.workdir = Path(workdir)
         self.tables: dict = {}
         self.initial = initial
+        self._initial_name = initial_name
         self.filters = {}
         for ch in spec.channels:
             if ch.highpass is not None:
@@ -255,9 +259,13 @@ class Experiment:
                     read = ", ".join(f"{a} from column {columns[a].column!r}"
                                      + (f" in {columns[a].unit!r}" if columns[a].unit else "")
                                      for a in ("r", "theta", "phi") if a in self.data_initial and a in columns)
+                    name = self._initial_name
+                    option = name.startswith("--")
+                    instead = f"{name} scenario" if option else f"{name}='scenario'"
                     raise ParameterError(f"experiment {self.spec.name!r}: {exc}; the start is the first encoder "
-                                         f"samples ({read}, initial = 'data'): check the columns' units, or start "
-                                         "at the scenario's initial state (--initial scenario)") from None
+                                         f"samples ({read}, {as_given(name, 'data', quoted=not option)}): check the "
+                                         f"columns' units, or start at the scenario's initial state ({instead})"
+                                         ) from None
         return config
 
     @property

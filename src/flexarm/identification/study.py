@@ -227,7 +227,7 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
              progress=None, figures: bool = True, initial: str = "data", connect_timeout: float | None = None, *,
              engine=None,
              engine_names: tuple[str, str, str] = ("scheduler", "jobs", "connect_timeout"),
-             out_name: str = "out") -> Identification:
+             out_name: str = "out", initial_name: str = "initial") -> Identification:
     """Fit the parameters of ``spec`` to its experiments' data.
 
     Parameters
@@ -261,6 +261,9 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
     out_name : str
         How the caller gave ``out``, for the output folder's messages: the keyword, ``out``, by default;
         ``flexarm identify`` passes its option, ``--out``.
+    initial_name : str
+        How the caller gave ``initial``, for the messages: the keyword (``initial = 'data'``, ``initial='scenario'``)
+        by default; ``flexarm identify`` passes its option, ``--initial``.
 
     Returns
     -------
@@ -295,7 +298,7 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
     if changes:
         spec = _with_options(spec, changes)
     if initial not in ("data", "scenario"):
-        raise ParameterError(f"initial = {initial!r} is out of range: must be 'data' or 'scenario'")
+        raise ParameterError(f"{as_given(initial_name, initial)} is out of range: must be 'data' or 'scenario'")
     if connect_timeout is not None:
         connect_timeout = check_real(engine_names[2], connect_timeout, lo=0.0, lo_open=True,
                                      what="seconds to wait for the Dask scheduler and its first worker")
@@ -326,7 +329,8 @@ def identify(spec, out=None, jobs: int | None = None, scheduler: str | None = No
     try:
         with deferred():  # (a Ctrl-C between the folder's creation and this try left it in the temporary folder)
             workdir = Path(tempfile.mkdtemp(prefix="flexarm-identify-"))
-        experiments = [Experiment(e, spec.parameters, workdir, initial=initial) for e in spec.experiments]
+        experiments = [Experiment(e, spec.parameters, workdir, initial=initial, initial_name=initial_name)
+                       for e in spec.experiments]
         for e in experiments:
             for w in e.warnings:
                 say(f"warning: {w}")
