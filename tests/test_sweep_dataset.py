@@ -150,6 +150,20 @@ def test_latin_hypercube_puts_one_sample_in_each_stratum_of_every_distribution()
     assert 0.0 <= x.min() and x.max() <= 1.0 and abs(x.mean() - 0.5) < 0.03
 
 
+def test_an_integer_parameter_sampled_continuously_is_told_the_choice_as_the_caller_writes_it():
+    """A uniform distribution of modes.n in a spec's table (or Sweep.from_dict) is told the choice as a table; flexarm
+    sweep's --sample as its option's text (it said --sample to a TOML file's author)."""
+    from flexarm.sweep.sampling import parse_sample_option
+
+    with pytest.raises(SweepError, match=r"^sweep: sweep\.sample\.parameters\.modes\.n: modes\.n is an integer .*: a "
+                       r"uniform distribution draws real numbers; sample its values with choice \(\{ distribution = "
+                       r"\"choice\", values = \[v1, v2, \.\.\.\] \}\)$"):
+        Sweep.from_dict({"sweep": {"sample": {"n": 4, "parameters": {"modes.n": {
+            "distribution": "uniform", "low": 1, "high": 3}}}}})
+    with pytest.raises(ParameterError, match=r"sample its values with choice \(--sample KEY=choice:v1,v2,\.\.\.\)$"):
+        parse_sample_option("modes.n=uniform:1:3")
+
+
 def test_sample_spec_errors_name_the_parameter_and_the_rule():
     with pytest.raises(SweepError, match=r"sweep.sample.parameters.arm.EI.high .* must be > low"):
         Sweep.from_dict({"sweep": {"sample": {"n": 4, "parameters": {"arm.EI": {

@@ -178,9 +178,11 @@ class Choice(Distribution):
 _KINDS = ("uniform", "loguniform", "normal", "choice")
 
 
-def _refuse_integer(name: str, kind: str, where: str) -> None:
+def _refuse_integer(name: str, kind: str, where: str, option: str | None = None) -> None:
     """Refuse a continuous distribution of an integer parameter (``modes.n``): every sample was then refused, one line
-    per point, as "modes.n = 2.2641505286265806 is invalid: must be an integer" (a value nobody gave)."""
+    per point, as "modes.n = 2.2641505286265806 is invalid: must be an integer" (a value nobody gave).  The remedy
+    is written as the caller gives a distribution: a table (``{ distribution = "choice", values = [...] }``), or
+    the command-line ``option`` (``--sample KEY=choice:v1,v2,...``)."""
     from ..parameters.config import _SPECS
     from ..parameters.loading import _resolve_override_key
 
@@ -190,11 +192,35 @@ def _refuse_integer(name: str, kind: str, where: str) -> None:
         return
     if spec is not None and spec.kind == "int":
         raise ParameterError(f"{where}: {name} is an integer ({spec.range_text}): a {kind} distribution draws real "
-                             "numbers; sample its values with choice (--sample KEY=choice:v1,v2,...)")
+                             "numbers; sample its values with choice ("
+                             + (f"{option} KEY=choice:v1,v2,..." if option else
+                                "{ distribution = \"choice\", values = [v1, v2, ...] }") + ")")
 
 
-def distribution_from_dict(name: str, table: Any) -> Distribution:
-    """The distribution of parameter ``name`` from its spec table (see the module docstring)."""
+def distribution_from_dict(name: str, table: Any, *, option: str | None = None) -> Distribution:
+    """The distribution of parameter ``name`` from its spec table (see the module docstring).
+
+    Parameters
+    ----------
+    name : str
+        The parameter (a ``--set`` key).
+    table : dict
+        ``distribution`` and its entries (``low``, ``high``; ``mean``, ``std``; ``values``).
+    option : str, optional
+        The command-line option the table was read from (``"--sample"``), for the remedies the messages give;
+        None (a spec's table, a dict): they are written as tables.
+
+    Returns
+    -------
+    Distribution
+        The distribution, checked.
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        For an unknown distribution or entry, an entry out of range, or a continuous distribution of an integer
+        parameter.
+    """
     where = f"sweep.sample.parameters.{name}"
     if not isinstance(table, dict):
         raise ParameterError(f"{where} = {format_value(table)} is invalid: must be a table such as "
@@ -216,7 +242,7 @@ def distribution_from_dict(name: str, table: Any) -> Distribution:
             raise ParameterError(f"{where}.values = {format_value(values)} is invalid: must be a non-empty list")
         return Choice(tuple(values))
     if kind == "normal":
-        _refuse_integer(name, kind, where)
+        _refuse_integer(name, kind, where, option)
         mean = _real(where, table, "mean")
         std = _real(where, table, "std", lo=0.0, lo_open=True)
         low = check_real(f"{where}.low", table["low"]) if "low" in table else -math.inf
@@ -227,7 +253,7 @@ def distribution_from_dict(name: str, table: Any) -> Distribution:
             raise ParameterError(f"{where}: the bounds [{low!r}, {high!r}] lie more than 8 std from the mean "
                                  f"{mean!r}: the truncated normal is degenerate")
         return Normal(mean, std, low, high)
-    _refuse_integer(name, kind, where)
+    _refuse_integer(name, kind, where, option)
     low = _real(where, table, "low", lo=0.0 if kind == "loguniform" else None, lo_open=kind == "loguniform")
     high = _real(where, table, "high")
     if not high > low:
@@ -340,4 +366,5 @@ def parse_sample_option(text: str) -> tuple[str, Distribution]:
              "normal": ("mean", "std", "low", "high")}[kind]
     if len(numbers) not in ((2, 4) if kind == "normal" else (2,)):
         raise bad
-    return key.strip(), distribution_from_dict(key.strip(), {"distribution": kind, **dict(zip(names, numbers))})
+    return key.strip(), distribution_from_dict(key.strip(), {"distribution": kind, **dict(zip(names, numbers))},
+                                               option="--sample")
