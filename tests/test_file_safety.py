@@ -8,6 +8,7 @@ untouched afterwards (byte for byte, or still a link).
 import errno
 import json
 import os
+import re
 import resource
 import signal
 import subprocess
@@ -216,8 +217,25 @@ def test_a_data_file_changed_since_the_run_is_refused_not_overwritten(tmp_path, 
     capsys.readouterr()
     assert run_into(out) == 2
     err = capsys.readouterr().err
-    assert "'timeseries.csv' there is not a file flexarm can tell it wrote" in err
+    assert f"--out {str(out)!r}: 'timeseries.csv' there is not a file flexarm can tell it wrote" in err
+    assert err.strip().endswith("move it away or choose another --out")
     assert snapshot(out) == before
+
+
+def test_write_run_outputs_from_python_names_its_out_dir_keyword(tmp_path):
+    """Called from Python, the run folder's refusal names the keyword out_dir, not flexarm run's --out (which the
+    command passes: the test above); nothing is written."""
+    from flexarm.errors import ParameterError
+    from flexarm.reporting.summary import write_run_outputs
+
+    theirs = tmp_path / "theirs"
+    theirs.mkdir()
+    (theirs / "notes.txt").write_text("my notes\n")
+    before = snapshot(theirs)
+    with pytest.raises(ParameterError, match=rf"^out_dir {re.escape(repr(str(theirs)))} holds files that are not a "
+                                             r"flexarm run \('notes\.txt'\): give a new or empty folder"):
+        write_run_outputs(None, None, theirs)  # (refused before the result is read)
+    assert snapshot(theirs) == before
 
 
 def test_the_readme_order_keeps_the_animation_and_says_so(tmp_path, capsys):

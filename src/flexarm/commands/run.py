@@ -87,7 +87,7 @@ def execute(args) -> int:
         from ..labelled import require_netcdf
 
         require_netcdf()  # say a missing extra before simulating, not after
-    folder = inspect_run_folder(out, run_writes(formats, args.view))  # refuse before simulating
+    folder = inspect_run_folder(out, run_writes(formats, args.view), out_name="--out")  # refuse before simulating
     if args.out is None:
         _check_default_folder(out, folder, variant)
     args._out = out
@@ -99,7 +99,7 @@ def execute(args) -> int:
         try:
             paths = write_run_outputs(result, config, out, figures=not args.no_figures, extra=variant.record(),
                                       formats=formats, viewer=args.view,
-                                      on_swapped=lambda: setattr(args, "_written", True))
+                                      on_swapped=lambda: setattr(args, "_written", True), out_name="--out")
         except OSError as exc:
             if getattr(args, "_written", False):
                 raise

@@ -269,7 +269,8 @@ def check_arguments(only=None, t_end: float | None = None, *,
 
 
 def reproduce(out_dir, force: bool = False, only=None, t_end: float | None = None, stream=None,
-              show_progress: bool = True, providers: list[Provider] | None = None) -> ReproduceSummary:
+              show_progress: bool = True, providers: list[Provider] | None = None, *,
+              out_name: str = "out_dir") -> ReproduceSummary:
     """Run the study into ``out_dir`` and write ``out_dir/report.html``.
 
     Parameters
@@ -289,6 +290,10 @@ def reproduce(out_dir, force: bool = False, only=None, t_end: float | None = Non
         False prints one line per run instead of the live display.
     providers : list, optional
         Report sections (default :data:`flexarm.reporting.providers.REPORT_SECTIONS`).
+    out_name : str
+        How the caller gave ``out_dir``, for the messages of its run folders: the keyword by default
+        (``out_dir 'results/base' holds files that are not a flexarm run``); ``flexarm reproduce`` passes
+        ``"--out"``.
 
     Returns
     -------
@@ -314,7 +319,8 @@ def reproduce(out_dir, force: bool = False, only=None, t_end: float | None = Non
     for k, name in enumerate(names, 1):
         interrupts.check()  # between runs (see flexarm.interrupts)
         runs[name] = run_scenario(name, out_dir / name, overrides, force=force, label=f"[{k}/{len(names)}]",
-                                  stream=stream, show_progress=show_progress, fingerprint=fingerprint)
+                                  stream=stream, show_progress=show_progress, fingerprint=fingerprint,
+                                  out_name=out_name)
     study = Study(runs=runs, out_dir=out_dir, t_end=t_end, output_step=REPRODUCE_OUTPUT_STEP,
                   fingerprint=fingerprint)
     report, failed = write_report(study, providers, stream=stream, show_progress=show_progress)

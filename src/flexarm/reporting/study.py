@@ -145,7 +145,8 @@ def cache_status(config, out_dir, fingerprint: str | None = None) -> tuple[bool,
 
 
 def run_scenario(name: str, out_dir, overrides=(), force: bool = False, label: str = "",
-                 stream=None, show_progress: bool = True, fingerprint: str | None = None) -> ScenarioRun:
+                 stream=None, show_progress: bool = True, fingerprint: str | None = None, *,
+                 out_name: str = "out_dir") -> ScenarioRun:
     """Run (or reuse) one scenario into ``out_dir`` as ``flexarm run`` writes it.
 
     Parameters
@@ -166,6 +167,9 @@ def run_scenario(name: str, out_dir, overrides=(), force: bool = False, label: s
         False silences the progress display (the cache decision is still printed).
     fingerprint : str, optional
         :func:`~flexarm.provenance.model_fingerprint`, if already computed.
+    out_name : str
+        How the caller gave the folder, for the messages (:func:`flexarm.reporting.summary.inspect_run_folder`):
+        ``out_dir`` by default; ``flexarm reproduce`` passes ``"--out"``.
     """
     from ..runner import run_with_progress
     from ..scenarios import load_scenario
@@ -190,7 +194,7 @@ def run_scenario(name: str, out_dir, overrides=(), force: bool = False, label: s
         print(f"{head}: running: {why}", file=stream, flush=True)
     result = run_with_progress(config, stream=stream, enabled=show_progress, label=head, delay=0.0)
     # one folder, written as a whole; run.json (last) holds the fingerprint the cache compares
-    paths = write_run_outputs(result, config, out_dir, extra={"model_fingerprint": fingerprint})
+    paths = write_run_outputs(result, config, out_dir, extra={"model_fingerprint": fingerprint}, out_name=out_name)
     wall = time.perf_counter() - start
     if not show_progress:
         print(f"{head}: ran ({why}), {result.status}, {wall:.1f} s", file=stream, flush=True)

@@ -103,12 +103,14 @@ def _regular_file(path: Path) -> bool:
         return False
 
 
-def inspect_run_folder(out_dir, writes=()) -> RunFolder:
+def inspect_run_folder(out_dir, writes=(), *, out_name: str = "out_dir") -> RunFolder:
     """What :func:`write_run_outputs` into ``out_dir`` would replace and keep (:class:`RunFolder`).
 
     ``writes``: file names the new run is sure to write (its sample files, ``viewer.html``): one that is in
     the folder but not flexarm's (a file of the user's, or a run's file changed since) is refused rather
-    than overwritten.  A missing or empty folder gives an empty :class:`RunFolder`.
+    than overwritten.  A missing or empty folder gives an empty :class:`RunFolder`.  ``out_name``: how the
+    caller gave ``out_dir``, for the messages: the keyword by default (``out_dir 'x' holds files ...``);
+    ``flexarm run`` and ``reproduce`` pass their option (``--out 'x' holds files ...``).
 
     Raises
     ------
@@ -136,7 +138,7 @@ def inspect_run_folder(out_dir, writes=()) -> RunFolder:
             pass
     if not isinstance(record, dict) or "flexarm_run" not in record:
         shown = ", ".join(repr(e) for e in entries[:3]) + (", …" if len(entries) > 3 else "")
-        raise ParameterError(f"--out {str(out_dir)!r} holds files that are not a flexarm run ({shown}): give a "
+        raise ParameterError(f"{out_name} {str(out_dir)!r} holds files that are not a flexarm run ({shown}): give a "
                              "new or empty folder, or the folder of an earlier run")
     folder.record = record
     files = record.get("files") if isinstance(record.get("files"), dict) else {}
@@ -155,9 +157,9 @@ def inspect_run_folder(out_dir, writes=()) -> RunFolder:
     refused = [name for name in writes if name in folder.kept and not _replaceable(out_dir / name)]
     if refused:
         raise ParameterError(
-            f"--out {str(out_dir)!r}: {', '.join(repr(n) for n in refused)} there is not a file flexarm can tell "
-            f"it wrote (yours, or changed since the earlier run): a new run would overwrite it; move it away or "
-            "choose another --out")
+            f"{out_name} {str(out_dir)!r}: {', '.join(repr(n) for n in refused)} there is not a file flexarm can "
+            f"tell it wrote (yours, or changed since the earlier run): a new run would overwrite it; move it away or "
+            f"choose another {out_name}")
     return folder
 
 
@@ -186,7 +188,7 @@ def run_writes(formats=("csv",), viewer: bool = False) -> tuple:
 
 
 def write_run_outputs(result, config, out_dir, figures: bool = True, extra: dict | None = None,
-                      formats=("csv",), viewer: bool = False, on_swapped=None) -> dict:
+                      formats=("csv",), viewer: bool = False, on_swapped=None, *, out_name: str = "out_dir") -> dict:
     """Write the samples, the figures, then ``run.json`` into ``out_dir``, as one folder.
 
     Parameters
@@ -207,6 +209,9 @@ def write_run_outputs(result, config, out_dir, figures: bool = True, extra: dict
         Also write ``viewer.html``, the interactive 3D viewer (:mod:`flexarm.viz.html_viewer`).
     on_swapped : callable, optional
         Called as soon as the new folder is in place (with Ctrl-C held back until it returns).
+    out_name : str
+        How the caller gave ``out_dir``, for the messages (:func:`inspect_run_folder`): the keyword by default;
+        ``flexarm run`` passes ``"--out"``.
 
     Returns
     -------
@@ -220,7 +225,7 @@ def write_run_outputs(result, config, out_dir, figures: bool = True, extra: dict
     out_dir = Path(out_dir)
     names: dict = {"figures": []}
     with folder_lock(out_dir):
-        before = inspect_run_folder(out_dir, run_writes(formats, viewer))
+        before = inspect_run_folder(out_dir, run_writes(formats, viewer), out_name=out_name)
         notes = before.notes(config)
         with staged_folder(out_dir, keep=before.kept, on_swapped=on_swapped) as stage:
             data = write_timeseries(result, stage, formats)
