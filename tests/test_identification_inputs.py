@@ -65,7 +65,8 @@ CASES = {
     "an encoder in mm declared m: the start from the data is out of range": (
         _spec(channels='r = { column = "enc_r", unit = "m", noise = 1e-6 }'), _csv(edit=_with_r_in_mm),
         "initial.r = 1000.0 is out of range: must be > solver.r_min = 0.131529 m ('auto': 10·sqrt(arm.A2)) and <= arm.L2 = 2 m, since a run started at or below solver.r_min stops at once (initial radial extension r, m); the start "
-        "is the first encoder samples (r from column 'enc_r' in 'm', initial = 'data'): check the columns' units"),
+        "is the first encoder samples (r from column 'enc_r' in 'm', --initial data): check the columns' units, or "
+        "start at the scenario's initial state (--initial scenario)"),
     "missing column": (_spec(channels='theta = { column = "enc_x", unit = "rad", noise = 1e-5 }'), _csv(),
                        "column 'enc_x' is not in data.csv (columns: 't', 'enc_theta'"),
     "unmapped channel": (_spec(channels='gyro = { column = "enc_theta", unit = "rad" }'), _csv(),
@@ -156,6 +157,24 @@ CASES = {
 }
 
 
+def test_identify_from_python_names_initial_as_its_keyword(tmp_path):
+    """The start read from an encoder in mm declared m, refused: identify() called from Python names its keyword
+    (initial = 'data', initial='scenario'), where flexarm identify says --initial (CASES above)."""
+    from flexarm.errors import ParameterError
+    from flexarm.identification import identify
+
+    spec, data, _ = CASES["an encoder in mm declared m: the start from the data is out of range"]
+    (tmp_path / "spec.toml").write_text(spec, encoding="utf-8")
+    (tmp_path / "data.csv").write_text(data, encoding="utf-8")
+    with pytest.raises(ParameterError) as refused:
+        identify(tmp_path / "spec.toml")
+    assert ("the start is the first encoder samples (r from column 'enc_r' in 'm', initial = 'data'): check the "
+            "columns' units, or start at the scenario's initial state (initial='scenario')") in str(refused.value)
+    assert "--" not in str(refused.value)
+    with pytest.raises(ParameterError, match=r"^initial = 'both' is out of range: must be 'data' or 'scenario'$"):
+        identify(tmp_path / "spec.toml", initial="both")
+
+
 @pytest.mark.parametrize("case", list(CASES))
 def test_bad_input_exits_2_with_one_line(tmp_path, capsys, case):
     spec, data, message = CASES[case]
@@ -226,6 +245,12 @@ def test_the_python_api_names_its_out_keyword_not_the_cli_option(tmp_path):
     (["--modal", "data.csv", "--column", "gauge", "--modes", "1000000"], "--modes 1000000 is out of range: must be "
      "an integer from 1 to 16 (the 100 samples of the window give a pencil of 33 columns, 2 poles a mode)"),
     (["--modal", "data.csv", "--column", "gauge", "--modes", "17"], "--modes 17 is out of range"),
+    (["--modal", "data.csv", "--column", "t"], "--column 't' is the time column (--time t): name the signal columns "
+     "to analyse, e.g. --column strain_V"),
+    (["--modal", "data.csv", "--column", "gauge", "--window", "0,0.1"], "--window 0,0.1: 11 samples of data.csv in "
+     "it; the matrix pencil needs at least 20"),
+    (["--modal", "data.csv", "--time", "time"], "--time 'time': no such column in data.csv"),
+    (["--modal", "data.csv", "--column", "gauge", "--time-unit", "fortnight"], "--time-unit: unit 'fortnight'"),
 ])
 def test_bad_modal_input_exits_2_with_one_line(tmp_path, capsys, monkeypatch, args, message):
     monkeypatch.chdir(tmp_path)
@@ -234,6 +259,31 @@ def test_bad_modal_input_exits_2_with_one_line(tmp_path, capsys, monkeypatch, ar
     assert main(["identify", *args]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and message in err, err
+
+
+@pytest.mark.parametrize("keywords, message", [
+    (dict(columns=["nope"]), "columns 'nope': not in data.csv"),
+    (dict(columns=["t"]), "columns 't' is the time column (time = 't'): name the signal columns to analyse, e.g. "
+     "columns=['strain_V']"),
+    (dict(columns=["gauge", "gauge"]), "columns 'gauge' is given more than once"),
+    (dict(time="time"), "time = 'time': no such column in data.csv"),
+    (dict(columns=["gauge"], time_unit="fortnight"), "time_unit: unit 'fortnight' is not a unit of time"),
+    (dict(columns=["gauge"], window=(-5, 0.5)), "window = (-5, 0.5) is outside the record of data.csv (run time 0 "
+     "to 0.99 s: t = 0 is the first sample of 't'): give (T0, T1) within it"),
+    (dict(columns=["gauge"], window=(0.0, 0.1)), "window = (0, 0.1): 11 samples of data.csv in it"),
+    (dict(columns=["gauge"], modes=17), "modes = 17 is out of range: must be an integer from 1 to 16"),
+    (dict(columns=["gauge"], r=3.0), "(r is in m)"),
+])
+def test_bad_ringdown_study_input_names_the_python_keywords(tmp_path, keywords, message):
+    """ringdown_study called from Python names its keywords (``modes = 17``), not flexarm identify's options
+    (``--modes 17``, which the command passes it: test_bad_modal_input_exits_2_with_one_line)."""
+    from flexarm.errors import ParameterError
+    from flexarm.identification import ringdown_study
+
+    (tmp_path / "data.csv").write_text(_csv(), encoding="utf-8")
+    with pytest.raises(ParameterError) as refused:
+        ringdown_study(tmp_path / "data.csv", **keywords)
+    assert message in str(refused.value) and "--" not in str(refused.value), str(refused.value)
 
 
 @pytest.mark.parametrize("channels, time, message", [
@@ -342,8 +392,9 @@ def test_an_encoder_column_in_degrees_stated_as_radians_is_warned_of(tmp_path):
     (tmp_path / "data.csv").write_text(_csv(edit=in_degrees), encoding="utf-8")
     spec = load_spec(tmp_path / "spec.toml")
     e = Experiment(spec.experiments[0], spec.parameters, tmp_path)
-    assert e.warnings == ["experiment 'move': channels.theta (column 'enc_theta' of data.csv, read in 'rad') reaches "
-                          "30 rad, 4.77 turns: angles are in radians; if it is in degrees, give unit = 'deg'"]
+    assert e.warnings == ["experiment 'move': peak channels.theta (column 'enc_theta' of data.csv, read in 'rad') = "
+                          "30 rad is 4.77 turns; angles are in radians (30° = 0.5236 rad); if it is in degrees, "
+                          "give unit = 'deg'"]  # (the run's words: labels.turns_text)
     (tmp_path / "data.csv").write_text(_csv(), encoding="utf-8")  # 0 ... 0.099 rad: nothing said
     assert Experiment(spec.experiments[0], spec.parameters, tmp_path).warnings == []
 

@@ -27,7 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, as_given
+from ..labels import turns_text
 from .channels import EFFORTS, simulated_channels
 from .data import measured
 from .noise import noise_from_data
@@ -146,6 +147,9 @@ class Experiment:
         Folder for the tables the runs read (the replayed efforts, the references).
     initial : {"data", "scenario"}
         Where the rigid coordinates start: the first encoder samples, or the scenario's ``[initial]``.
+    initial_name : str
+        How the caller gave ``initial``, for the messages: the keyword (``initial = 'data'``) by default;
+        ``flexarm identify`` passes its option (``--initial data``).
 
     Attributes
     ----------
@@ -159,7 +163,7 @@ class Experiment:
         Channel -> the noise estimated from the data alone (:func:`~flexarm.identification.noise.noise_from_data`).
     """
 
-    def __init__(self, spec, parameters, workdir, initial: str = "data"):
+    def __init__(self, spec, parameters, workdir, initial: str = "data", initial_name: str = "initial"):
         from ..scenarios import load_scenario
 
         self.spec = spec
@@ -179,6 +183,7 @@ class Experiment:
         self.workdir = Path(workdir)
         self.tables: dict = {}
         self.initial = initial
+        self._initial_name = initial_name
         self.filters = {}
         for ch in spec.channels:
             if ch.highpass is not None:
@@ -254,9 +259,13 @@ class Experiment:
                     read = ", ".join(f"{a} from column {columns[a].column!r}"
                                      + (f" in {columns[a].unit!r}" if columns[a].unit else "")
                                      for a in ("r", "theta", "phi") if a in self.data_initial and a in columns)
+                    name = self._initial_name
+                    option = name.startswith("--")
+                    instead = f"{name} scenario" if option else f"{name}='scenario'"
                     raise ParameterError(f"experiment {self.spec.name!r}: {exc}; the start is the first encoder "
-                                         f"samples ({read}, initial = 'data'): check the columns' units, or start "
-                                         "at the scenario's initial state (--initial scenario)") from None
+                                         f"samples ({read}, {as_given(name, 'data', quoted=not option)}): check the "
+                                         f"columns' units, or start at the scenario's initial state ({instead})"
+                                         ) from None
         return config
 
     @property
@@ -477,8 +486,10 @@ def turn_warnings(experiment) -> list[str]:
     Returns
     -------
     list of str
-        One sentence per such column, naming the experiment, the column, its unit and the largest angle (rad);
-        empty when every angle stays within a turn.
+        One sentence per such column, naming the experiment, the column, its unit and its peak angle (rad, the
+        value farthest from 0), in :func:`flexarm.labels.turns_text`'s words (the run's and the commands'), with
+        the remedy ``give unit = 'deg'`` where the number could be degrees; empty when every angle stays within
+        a turn.
     """
     spec, data = experiment.spec, experiment.data
     columns = [(f"channels.{ch.name}", ch.column, data.channels[ch.name]) for ch in spec.channels
@@ -487,13 +498,15 @@ def turn_warnings(experiment) -> list[str]:
                 if axis in ("theta", "phi") and axis in data.references]
     out = []
     for where, column, values in columns:
-        angle = float(np.max(np.abs(values))) if len(values) else 0.0
-        if not angle > 2 * math.pi:
+        values = np.asarray(values, dtype=float)
+        if not len(values):
             continue
+        peak = float(values[np.argmax(np.abs(values))])  # (signed: the degrees' reading keeps the sign)
         read = f"read in {column.unit!r}" if column.unit else "in the file's unit"
-        degrees = "; if it is in degrees, give unit = 'deg'" if angle <= 360 else ""
-        out.append(f"experiment {spec.name!r}: {where} (column {column.column!r} of {Path(data.source).name}, {read}) "
-                   f"reaches {angle:g} rad, {angle / (2 * math.pi):.3g} turns: angles are in radians{degrees}")
+        text = turns_text(f"experiment {spec.name!r}: peak {where} (column {column.column!r} of "
+                          f"{Path(data.source).name}, {read}) =", peak, remedy="give unit = 'deg'")
+        if text:
+            out.append(text)
     return out
 
 
