@@ -88,11 +88,6 @@ class UnsupportedByKernel(Exception):
     reference (Python) path.  (As the compiled package's other refusals are named: ``UnsupportedEquation``.)"""
 
 
-#: The former name, still imported by flexarm.export.fmu.upstream (as KernelUnsupported); remove it once that
-#: module imports UnsupportedByKernel.
-Unsupported = UnsupportedByKernel
-
-
 # ---------------------------------------------------------------------------------------------- force elements
 def _pack_end_stops(element, k, plant):
     """ElasticEndStops: its stroke (r_min, r_max), stiffness k and damping c, on r (q[0], as

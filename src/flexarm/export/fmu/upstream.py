@@ -20,7 +20,7 @@ from ...compiled.loop import SCIPY_STEP_CONTROL, STEP_CONTROL  # noqa: F401
 from ...compiled.loop import _nonzero_entries as nonzero_entries  # noqa: F401  (a matrix in the kernel's order)
 from ...compiled.loop import _plant_tables as kernel_plant_tables  # noqa: F401  (drives, inertias, motions)
 from ...compiled.packing import MOTION_KINDS as KERNEL_MOTIONS  # noqa: F401  (motion class name -> kernel code)
-from ...compiled.packing import Unsupported as KernelUnsupported  # noqa: F401
+from ...compiled.packing import UnsupportedByKernel as KernelUnsupported  # noqa: F401
 from ...compiled.packing import drive_kinds as kernel_drive_kinds  # noqa: F401  (drive class -> kernel code)
 from ...compiled.packing import kernel_element  # noqa: F401
 from ...compiled.packing import linear_form as kernel_linear_form  # noqa: F401  (the controller as the kernel runs it)
