@@ -3,6 +3,13 @@
 ``python3 -m flexarm.reporting.planning_numbers --write`` regenerates the blocks of docs/planning.md in place;
 ``--check`` (the default) reports a stale one (exit 1).  The blocks, their delimiters, the tolerance of a
 number (one unit of its last printed digit) and the claims work as in :mod:`flexarm.reporting.doc_numbers`.
+The blocks quote what the plan determines, to the digits it determines them: IPOPT's acceptable stop
+(:data:`flexarm.trajectory.collocation.ACCEPTABLE_OBJECTIVE_CHANGE`) fixes the duration to ~1e-4 relative, so
+durations are printed to 1e-4 s; where on the near-optimal set it stops follows the last bits of its inputs
+(NumPy's and SciPy's versions, the CPU), and with it the efforts along the flat directions and every residual a
+replay of the plan leaves (on Python 3.10 with NumPy 2.2 the fast plan's open-loop residual was 0.063 mm, on
+NumPy 2.4 0.082 mm, the fully converged plan's 0.089 mm; the LQR's about the goal 11.6, 11.7 and 11.4 mm), so
+those are quoted as the verdict against the bound, or as a lower bound (:data:`GOAL_FLOOR_MM`) a claim checks.
 The study plans the fast case with one mode per direction (n = 1) on 24 intervals, ~10 s of CPU: the same plan
 and simulations as tests/test_plan.py, which builds its fixtures from :class:`PlanningStudy` and checks this
 document with them (no plan computed twice).  The n = 2 fast case is the benchmark (benchmarks/bench_plan.py).
@@ -17,6 +24,7 @@ import tempfile
 from functools import cached_property
 from pathlib import Path
 
+from ..trajectory.collocation import ACCEPTABLE_ITERATIONS, ACCEPTABLE_OBJECTIVE_CHANGE
 from .doc_numbers import ROOT, WIDTH, _blocks, blocks_in, checkout_mismatch, claim, compare, fill, join, render
 
 __all__ = ["PlanningStudy", "BLOCKS", "main"]
@@ -25,8 +33,9 @@ DOCUMENT = "docs/planning.md"
 #: The fast case's limits the document plans for (N, N·m) and the residual bound (m).
 LIMITS = {"F_c": 20.0, "T_c_theta": 15.0, "T_c_phi": 15.0}
 BOUND = 1e-4
-#: The fast case as the document plans it: one mode per direction, 24 intervals (the replayed residuals stand
-#: ~20 % under the bound, as on 30 intervals, which take 1.7x the CPU; on 20 the open-loop replay misses it).
+#: The fast case as the document plans it: one mode per direction, 24 intervals (the open-loop replay's residual
+#: lands at 0.6-0.9 of the bound, as IPOPT's stop moves; on 30 intervals, 1.7x the CPU, about as far under it; on
+#: 20 the open-loop replay misses it).
 FAST_MODES = 1
 FAST_INTERVALS = 24
 #: The controllers the fast plan is simulated with (the first: the one the re-plan loop watches).
@@ -43,6 +52,12 @@ STRAIN_GAIN_THETA = 2000.0
 #: The rigid closed form's move: r by this much, m, on 20 intervals.
 RIGID_DISTANCE = 0.6
 RIGID_INTERVALS = 20
+#: What a replay that regulates the bending (or its rate) to the goal's, not the plan's, leaves at least, mm, by
+#: the run: what the document claims of it (a lower bound, its value moves with IPOPT's stop). Each at least 1.8x
+#: under the smallest value seen (Python 3.10/NumPy 2.2, 3.11/NumPy 2.4 at the acceptable stop, the optimum): the
+#: LQR 11.4-11.7 mm, the LQG 9.2-9.8 mm, the strain-rate feedback about zero 5.1-5.9 mm; the LQG about the plan
+#: with the scenario's filter 0.84-1.33 mm.
+GOAL_FLOOR_MM = {"lqr": 5.0, "lqg": 5.0, "strain": 2.0, "lqg-plan": 0.5}
 
 
 class PlanningStudy:
@@ -135,21 +150,23 @@ def fast_table(s: PlanningStudy) -> list:
     claim(plan.T < plan.warm_start_s, "the plan is shorter than the ZVD-shaped S-curve")
     out = [f"| move to r = 2 m, θ = φ = 0.5 rad (fast case, n = {FAST_MODES}) | duration [s] | residual tip vibration "
            "[mm] |\n|---|---|---|\n"]
+    b = 1e3 * BOUND
     out += fill("| rigid bang-bang bound (each axis at its limit, no bending) | {t:.4f} | — |\n", t=plan.lower_bound_s)
     out += fill("| ZVD-shaped S-curve at the same limits (the planner's warm start) | {t:.4f} | — |\n",
                 t=plan.warm_start_s)
-    # residuals to the micrometre: the plan's last bits follow IPOPT's pivoting (thread counts, CPUs)
-    out += fill("| **plan**, replayed open loop by flexarm | **{t:.4f}** | {r:.3f} |\n", t=plan.T,
-                r=1e3 * checks["open-loop"].residual)
-    out += fill("| **plan** + servo (feedback on the tracking error) | **{t:.4f}** | {r:.3f} |\n", t=plan.T,
-                r=1e3 * checks["servo"].residual)
-    out += fill("| **plan** + LQR (the bending regulated about the plan's) | **{t:.4f}** | {r:.3f} |\n", t=plan.T,
-                r=1e3 * checks["lqr"].residual)
+    # the duration to 1e-4 s (IPOPT's acceptable stop fixes it to ~1e-4 relative); the residuals against the bound
+    # only: their values under it move with where IPOPT stops (module docstring)
+    rows = (("open-loop", "**plan**, replayed open loop by flexarm"),
+            ("servo", "**plan** + servo (feedback on the tracking error)"),
+            ("lqr", "**plan** + LQR (the bending regulated about the plan's)"))
+    for controller, label in rows:
+        claim(checks[controller].passed, f"the plan + {controller} meets the bound")
+        out += fill(f"| {label} | **{{t:.4f}}** | ≤ {{b:g}} (met) |\n", t=plan.T, b=b)
     out += fill("| **plan** + servo+strain (automatic strain-rate gains θ {g1:.3g}, φ {g2:.3g} N·m·s) | **{t:.4f}** | "
-                "{r:.3f} |\n", t=plan.T, r=1e3 * checks["servo+strain"].residual, g1=s.strain_gains[0],
-                g2=s.strain_gains[1])
-    out += fill("| **plan** + LQG (the error about the plan estimated; bound not met) | **{t:.4f}** | {r:.3f} |",
-                t=plan.T, r=1e3 * checks["lqg"].residual)
+                "≤ {b:g} (met) |\n", t=plan.T, b=b, g1=s.strain_gains[0], g2=s.strain_gains[1])
+    claim(not checks["lqg"].passed and checks["lqg"].residual > BOUND, "the LQG's replay misses the bound")
+    out += fill("| **plan** + LQG (the error about the plan estimated) | **{t:.4f}** | > {b:g} (not met) |", t=plan.T,
+                b=b)
     return out
 
 
@@ -162,12 +179,19 @@ def fast_solver(s: PlanningStudy) -> list:
     # IPOPT's "optimal" or "acceptable" (Plan.success): which of the two can follow the CPU's last bits, so the
     # text names neither
     claim(plan.success, "IPOPT solved the plan's problem (optimal or acceptable)")
-    return fill("IPOPT solved the problem (to its optimal or acceptable level) on {n} intervals of degree {d}, and the simulation confirmed the first plan; peak "
-                "efforts F_c {f:.2f} N, T_c,θ {a:.2f} N·m, T_c,φ {b:.2f} N·m "
-                "(limits 20, 15, 15); the fastest flexible mode of the move {w:.0f} rad/s ({hz:.0f} Hz), the lowest "
-                "at the goal {w0:.1f} rad/s ({hz0:.2f} Hz).",
-                n=str(sol.t_nodes.size - 1), d=str(plan.degree), f=peaks["F_c"],
-                a=peaks["T_c_theta"], b=peaks["T_c_phi"], w=plan.highest_frequency,
+    # which efforts reach their limits: F_c and T_c,θ do (to IPOPT's tolerance); T_c,φ's peak under its limit moves
+    # with IPOPT's stop (14.68-14.94 N·m seen), so only "within" is said
+    for name in ("F_c", "T_c_theta"):
+        claim(abs(peaks[name] / LIMITS[name] - 1.0) < 1e-4, f"{name}'s peak is at its limit")
+    claim(peaks["T_c_phi"] <= LIMITS["T_c_phi"] * (1 + 1e-4), "T_c_phi's peak is within its limit")
+    return fill("IPOPT solved the problem (to its optimal or acceptable level: the objective settled to a relative "
+                "{tol} over {k} iterations) on {n} intervals of degree {d}, and the simulation confirmed the first "
+                "plan; F_c and T_c,θ reach their limits ({f:g} N, {a:g} N·m), T_c,φ stays within its ({c:g} N·m); the "
+                "fastest flexible mode of the move {w:.0f} rad/s ({hz:.0f} Hz), the lowest at the goal {w0:.1f} rad/s "
+                "({hz0:.2f} Hz).",
+                tol=f"{ACCEPTABLE_OBJECTIVE_CHANGE:.0e}".replace("e-0", "e-"), k=str(ACCEPTABLE_ITERATIONS),
+                n=str(sol.t_nodes.size - 1), d=str(plan.degree), f=LIMITS["F_c"], a=LIMITS["T_c_theta"],
+                c=LIMITS["T_c_phi"], w=plan.highest_frequency,
                 hz=plan.highest_frequency / (2 * math.pi), w0=plan.shaped_frequency,
                 hz0=plan.shaped_frequency / (2 * math.pi))
 
@@ -175,32 +199,37 @@ def fast_solver(s: PlanningStudy) -> list:
 def lqr_goal_line(s: PlanningStudy) -> list:
     plan, checks, _ = s.fast
     about_goal = s.lqr_about_goal
-    claim(about_goal.residual > 10 * checks["lqr"].residual, "the LQR about the goal leaves far more than about the plan")
-    return fill("on the fast case below, the LQR regulating the bending to the goal's equilibrium leaves {g:.1f} mm of "
-                "residual tip vibration, about the plan's bending {p:.3f} mm (bound {b:g} mm).",
-                g=1e3 * about_goal.residual, p=1e3 * checks["lqr"].residual, b=1e3 * BOUND)
+    floor = GOAL_FLOOR_MM["lqr"]
+    claim(1e3 * about_goal.residual > floor, f"the LQR about the goal leaves more than {floor:g} mm")
+    claim(checks["lqr"].passed, "the LQR about the plan's bending meets the bound")
+    return fill("on the fast case below, the LQR regulating the bending to the goal's equilibrium leaves more than "
+                "{g:g} mm of residual tip vibration, about the plan's bending less than the bound ({b:g} mm).",
+                g=floor, b=1e3 * BOUND)
 
 
 def lqg_goal_line(s: PlanningStudy) -> list:
     plan, checks, _ = s.fast
     about_goal = s.lqg_about_goal
-    claim(about_goal.residual > 3 * checks["lqg"].residual, "the LQG about the goal leaves far more than about the plan")
+    floor, plan_floor = GOAL_FLOOR_MM["lqg"], GOAL_FLOOR_MM["lqg-plan"]
+    claim(1e3 * about_goal.residual > floor, f"the LQG about the goal leaves more than {floor:g} mm")
+    claim(1e3 * checks["lqg"].residual > plan_floor, f"the LQG about the plan leaves more than {plan_floor:g} mm")
     faster = s.lqg_faster_filter
     claim(faster.passed, "the LQG about the plan with the faster filter meets the bound")
-    return fill("The LQG estimating the state about the goal leaves {g:.1f} mm on the fast case; estimating the error "
-                "about the plan {p:.2f} mm with the scenario's filter (lqg.modal_disturbance = {m0:g} N·s^½), above the "
-                "bound ({b:g} mm), and {f:.3f} mm with a filter that trusts the goal's model less "
-                "(lqg.modal_disturbance = {m:g} N·s^½).",
-                g=1e3 * about_goal.residual, p=1e3 * checks["lqg"].residual, b=1e3 * BOUND,
-                m0=plan.config.lqg.modal_disturbance, f=1e3 * faster.residual, m=LQG_MODAL_DISTURBANCE)
+    return fill("The LQG estimating the state about the goal leaves more than {g:g} mm on the fast case; estimating the "
+                "error about the plan more than {p:g} mm with the scenario's filter (lqg.modal_disturbance = {m0:g} "
+                "N·s^½), above the bound ({b:g} mm), and less than the bound with a filter that trusts the goal's "
+                "model less (lqg.modal_disturbance = {m:g} N·s^½).",
+                g=floor, p=plan_floor, b=1e3 * BOUND, m0=plan.config.lqg.modal_disturbance, m=LQG_MODAL_DISTURBANCE)
 
 
 def strain_line(s: PlanningStudy) -> list:
     about_plan, about_zero = s.strain_given_gain
+    floor = GOAL_FLOOR_MM["strain"]
     claim(about_plan.passed, "servo+strain about the planned strain rate meets the bound")
+    claim(1e3 * about_zero.residual > floor, f"servo+strain about zero leaves more than {floor:g} mm")
     return fill("With a given gain (strain_feedback.gain_theta = {g:g} N·m·s) the strain-rate feedback about zero "
-                "leaves {z:.2f} mm, about the plan's strain rate {p:.3f} mm.",
-                g=STRAIN_GAIN_THETA, z=1e3 * about_zero.residual, p=1e3 * about_plan.residual)
+                "leaves more than {z:g} mm, about the plan's strain rate less than the bound ({b:g} mm).",
+                g=STRAIN_GAIN_THETA, z=floor, b=1e3 * BOUND)
 
 
 def rigid_line(s: PlanningStudy) -> list:

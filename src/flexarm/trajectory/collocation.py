@@ -38,7 +38,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Setup", "Solution", "solve", "radau"]
+__all__ = ["Setup", "Solution", "solve", "radau", "ACCEPTABLE_OBJECTIVE_CHANGE", "ACCEPTABLE_ITERATIONS"]
+
+#: IPOPT's acceptable stop (``ipopt.acceptable_obj_change_tol``, ``ipopt.acceptable_iter``): the objective's relative
+#: change per iteration under this for this many iterations in a row, with the (scaled) equations of motion met to
+#: 1e-6.  It fixes the duration of a time-optimal plan to ~1e-4 relative, and only that: where on the near-optimal
+#: set IPOPT stops follows the last bits of its inputs (NumPy's and SciPy's versions, the CPU), so the efforts' shape
+#: along the flat directions, and the residual vibration under the bound with it, differ between machines.
+ACCEPTABLE_OBJECTIVE_CHANGE = 1e-4
+ACCEPTABLE_ITERATIONS = 10
 
 
 def radau(d: int):
@@ -360,8 +368,13 @@ def solve(model, setup: Setup) -> Solution:
     opts = {"ipopt.max_iter": int(setup.max_iterations), "ipopt.tol": 1e-8,
             # stop once the objective has settled to 1e-4 for 10 iterations with the (scaled) equations of motion
             # met to 1e-6: with one axis at its limit the others have a long, flat valley of equivalent efforts
-            # that IPOPT otherwise crawls along for hundreds of iterations, improving T by ~0.1 %
-            "ipopt.acceptable_tol": 1e-5, "ipopt.acceptable_iter": 10, "ipopt.acceptable_obj_change_tol": 1e-4,
+            # that IPOPT otherwise crawls along for hundreds of iterations (its Hessian regularised at nearly every
+            # one), improving T by ~1e-4 or less. Measured on docs/planning.md's plan (fast case, n = 1, 24
+            # intervals): acceptable after 133 iterations, 5.4 s CPU; optimal after 678, 21.6 s; T 2.4e-5 (relative)
+            # above the optimum's, the replayed residuals anywhere in 0.6-0.9 of the bound as the stop moves
+            # (docs/planning.md says what a plan's numbers are determined to)
+            "ipopt.acceptable_tol": 1e-5, "ipopt.acceptable_iter": ACCEPTABLE_ITERATIONS,
+            "ipopt.acceptable_obj_change_tol": ACCEPTABLE_OBJECTIVE_CHANGE,
             "ipopt.acceptable_constr_viol_tol": 1e-6,
             "ipopt.print_level": 5 if setup.verbose else 0, "print_time": False, "ipopt.sb": "yes",
             "ipopt.mu_strategy": "adaptive",
