@@ -96,6 +96,21 @@ def test_writers_of_one_folder_meet_at_the_same_fallback_lock(tmp_path):
                                 "with fileio.folder_lock(sys.argv[1]): pass", str(tmp_path / "D")],
                                capture_output=True, text=True, timeout=60)
         assert other.returncode != 0 and "being written by another flexarm process" in other.stderr
+        assert "wait for it to finish or choose another folder" in other.stderr  # folder_lock's keyword
+
+
+def test_a_locked_folder_is_refused_from_python_with_the_callers_keyword(tmp_path):
+    """write_run_outputs into a folder another process writes: the remedy names its keyword out_dir (flexarm run's
+    --out is pinned in test_run_folders), and nothing is written."""
+    with fileio.folder_lock(tmp_path / "D"):
+        other = subprocess.run([sys.executable, "-c", "import sys; from flexarm.reporting.summary import "
+                                "write_run_outputs\nwrite_run_outputs(None, None, sys.argv[1])", str(tmp_path / "D")],
+                               capture_output=True, text=True, timeout=60, env=ENV)
+    assert other.returncode != 0
+    assert other.stderr.strip().splitlines()[-1].endswith(
+        f"ParameterError: output folder {str(tmp_path / 'D')!r} is being written by another flexarm process "
+        f"(pid {os.getpid()}): wait for it to finish or choose another out_dir")
+    assert not (tmp_path / "D").exists()
 
 
 def test_a_nested_lock_interrupted_before_its_block_is_closed_late_without_error(tmp_path):

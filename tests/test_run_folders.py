@@ -137,6 +137,7 @@ def test_a_second_run_into_a_folder_being_written_is_refused(tmp_path):
         first.send_signal(signal.SIGCONT)
     assert second.returncode == 2
     assert f"being written by another flexarm process (pid {first.pid})" in second.stderr
+    assert "wait for it to finish or choose another --out" in second.stderr  # the option the user gave
     assert "Traceback" not in second.stderr
     assert first.wait(timeout=300) == 0
     record = assert_one_complete_run(out)

@@ -17,7 +17,7 @@ import pytest
 
 import flexarm
 from flexarm.cli import main
-from flexarm.sweep import Sweep, read_metrics_csv, read_records, run_sweep, sweep_state
+from flexarm.sweep import Sweep, SweepError, read_metrics_csv, read_records, run_sweep, sweep_state
 from flexarm.sweep.engine import BatchDone, BatchLost, Engine, Finished
 from flexarm.sweep.execution import MAX_WORKER_DEATHS
 
@@ -132,7 +132,13 @@ def test_a_second_sweep_into_the_same_folder_is_refused(tmp_path, capsys):
     holder.open()  # another sweep writing this folder
     try:
         assert main(["sweep", "rigid", "--grid", "arm.mp=0.1", *RIGID, "--out", str(tmp_path), "--jobs", "1"]) == 2
-        assert "being written by another flexarm command (pid " in capsys.readouterr().err
+        err = capsys.readouterr().err
+        assert "being written by another flexarm command (pid " in err
+        assert err.strip().endswith("wait for it to finish or choose another --out")  # the option the user typed
+        # from Python the remedy names run_sweep's keyword, which the caller gave, not the command's --out
+        with pytest.raises(SweepError, match=r"being written by another flexarm command \(pid .*\); wait for it to "
+                                             r"finish or choose another directory$"):
+            run_sweep(Sweep(scenario="rigid", grid={"arm.mp": [0.1]}), tmp_path, jobs=1, progress=False)
     finally:
         holder.close()
     assert main(["sweep", "rigid", "--grid", "arm.mp=0.1", *RIGID, "--out", str(tmp_path), "--jobs", "1",

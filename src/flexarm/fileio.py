@@ -773,10 +773,10 @@ def lock_holder(folder) -> int | None:
     return None
 
 
-def _take_lock_file(path: Path, folder: Path) -> tuple[int, bool]:
+def _take_lock_file(path: Path, folder: Path, what: str = "folder") -> tuple[int, bool]:
     """Take the ``flock`` of lock file ``path`` for output folder ``folder`` and write this process's pid into
     it: (descriptor, whether this call created the file).  Raises :class:`_ForeignLockFile` if ``path`` is not
-    flexarm's, ParameterError if another process holds it."""
+    flexarm's, ParameterError if another process holds it (its remedy names ``what``, as :func:`folder_lock`)."""
     import fcntl
 
     from .errors import ParameterError
@@ -795,7 +795,7 @@ def _take_lock_file(path: Path, folder: Path) -> tuple[int, bool]:
             os.close(fd)
             raise ParameterError(
                 f"output folder {str(folder)!r} is being written by another flexarm process "
-                f"(pid {m.group('pid') if m else 'unknown'}): wait for it to finish or choose another --out") from None
+                f"(pid {m.group('pid') if m else 'unknown'}): wait for it to finish or choose another {what}") from None
         if _same_file(fd, path):
             break
         os.close(fd)  # a writer released it and removed the file meanwhile: take the lock of the path's file
@@ -815,7 +815,7 @@ def _take_lock_file(path: Path, folder: Path) -> tuple[int, bool]:
 
 
 @contextmanager
-def folder_lock(folder):
+def folder_lock(folder, *, what: str = "folder"):
     """Hold an exclusive lock on output folder ``folder`` while writing it (``.<name>.lock`` beside it).
 
     The lock is an advisory ``flock`` on a small file next to the folder (not inside it, because the
@@ -833,6 +833,10 @@ def folder_lock(folder):
         created, or every one of the lock's names (``.<name>.lock``, ``.<name>.lock2`` … ``.<name>.lock4``)
         is taken by something that is not flexarm's (a link, a folder, a file of other content: left as it is;
         the first name free or flexarm's is the lock).
+
+    ``what``: how the caller gave ``folder``, for the remedy of those messages (``… or choose another folder``):
+    the keyword by default; a library function passes its own keyword (``out_dir``), a command its option
+    (``--out``).
     """
     folder = Path(folder)
     if folder.is_symlink():
@@ -866,13 +870,13 @@ def folder_lock(folder):
         with deferred():
             for path in _lock_paths(folder):
                 try:
-                    fd, created = _take_lock_file(path, folder)
+                    fd, created = _take_lock_file(path, folder, what)
                     break
                 except _ForeignLockFile as exc:
                     foreign.append(str(exc))
             else:
                 raise _lock_error(folder, "; ".join(foreign) + "; flexarm leaves these as they are: remove one or "
-                                          "choose another --out")
+                                          f"choose another {what}")
             held = _HELD_LOCKS[key] = _HeldLock(fd, path, folder)
         remove_stale_locks(folder.parent)  # left beside other folders by killed writers and older flexarm
         yield folder
@@ -1015,7 +1019,7 @@ def _link_into(src: Path, dst: Path) -> None:
 
 
 @contextmanager
-def staged_folder(folder, keep=(), on_swapped=None):
+def staged_folder(folder, keep=(), on_swapped=None, *, what: str = "folder"):
     """Write a folder as a whole: yield a fresh temporary sibling, then put it in place of ``folder``.
 
     On success the temporary folder replaces ``folder`` in one step: on Linux an atomic exchange, so at
@@ -1028,6 +1032,7 @@ def staged_folder(folder, keep=(), on_swapped=None):
     (:func:`flexarm.interrupts.deferred`), so an interrupt is seen either before the new content is in place
     or after it is and noted, never in between.  Holds :func:`folder_lock` on ``folder`` (re-entrant), which
     records the temporary folders: a killed writer's are removed by the next one, and no other folder is.
+    ``what``: how the caller gave ``folder``, for the lock's messages (:func:`folder_lock`).
     """
     import shutil
 
@@ -1036,7 +1041,7 @@ def staged_folder(folder, keep=(), on_swapped=None):
     folder = Path(folder)
     if folder.is_symlink():  # write where the link points; the link stays
         folder = folder.resolve()
-    with folder_lock(folder):
+    with folder_lock(folder, what=what):
         stage = _new_sibling(folder, "stage")
         swapped = False
         try:

@@ -96,8 +96,11 @@ TRADEOFF_FILES = ("tradeoff.png", "tradeoff.nc", "tradeoff.json")
 
 def run_tradeoff(out_dir, scenario: str = DEFAULT_SCENARIO, scales=DEFAULT_SCALES, overrides=(),
                  t_end: float | None = None, jobs: int | None = None, include_fast: bool | None = None,
-                 progress: bool = True) -> dict:
+                 progress: bool = True, *, out_name: str = "out_dir") -> dict:
     """Run (or resume) the trade-off sweep into ``out_dir/sweep``, write the figure and ``tradeoff.json``.
+
+    ``out_name``: how the caller gave ``out_dir``, for the refusals of the sweep's folder (``… or choose another
+    out_dir``): the keyword by default; ``flexarm analyze tradeoff`` passes ``"--out"``.
 
     Returns
     -------
@@ -111,7 +114,7 @@ def run_tradeoff(out_dir, scenario: str = DEFAULT_SCENARIO, scales=DEFAULT_SCALE
 
     out_dir = Path(out_dir)
     sweep = tradeoff_sweep(scenario, scales, overrides, t_end, include_fast)
-    outcome = run_sweep(sweep, out_dir / "sweep", jobs=jobs, progress=progress)
+    outcome = run_sweep(sweep, out_dir / "sweep", jobs=jobs, progress=progress, directory_name=out_name)
     completed = [r for r in outcome.records.values() if r.get("status") == "completed"]
     if not completed:
         # no curve to draw: say why instead of drawing an empty figure

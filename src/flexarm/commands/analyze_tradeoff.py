@@ -105,7 +105,7 @@ def execute(args) -> int:
     try:
         data = run_tradeoff(args.out, scenario=args.scenario, scales=scales, overrides=args.overrides,
                             t_end=args.t_end, jobs=args.jobs, include_fast=False if args.no_fast else None,
-                            progress=not args.quiet)
+                            progress=not args.quiet, out_name="--out")
     except SweepInterrupted:
         print(f"flexarm: interrupted; run the same command again to resume ({args.out / 'sweep'})", file=sys.stderr)
         return 130

@@ -81,7 +81,7 @@ def execute(args) -> int:
     try:
         result = run_compare(args.scenario, args.controllers, perturb, out, jobs=args.jobs, overrides=args.overrides,
                              output_step=step, progress=not args.quiet, timeout=args.timeout,
-                             plan_request=plan_request, names=("--controllers", "--perturb"))
+                             plan_request=plan_request, names=("--controllers", "--perturb"), out_name="--out")
     except SweepInterrupted:
         print(f"flexarm: interrupted; finished runs are recorded in {out}: run the same command again to resume",
               file=sys.stderr)

@@ -91,7 +91,7 @@ def execute(args) -> int:
     if args.out is None:
         _check_default_folder(out, folder, variant)
     args._out = out
-    with folder_lock(out):
+    with folder_lock(out, what="--out"):
         note = f" ({variant.name_note})" if variant.name_note else ""
         print(f"flexarm: running '{config.name}' ({config.description}) -> {out}{note}", file=sys.stderr)
         result = run_with_progress(config, enabled=not args.quiet)

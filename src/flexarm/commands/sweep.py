@@ -259,7 +259,8 @@ def execute(args) -> int:
             print(f"flexarm: sweep of {len(points)} points of '{sweep.scenario}' -> {out}", file=sys.stderr)
         outcome = run_sweep(sweep, out, save_timeseries=args.save_timeseries, engine=engine,
                             retry_failed=args.retry_failed, progress=not args.quiet, timeout=args.timeout,
-                            batch=args.batch, figures=not args.no_figures, plan=plan)
+                            batch=args.batch, figures=not args.no_figures, plan=plan,
+                            directory_name="--out")
     except SweepInterrupted as exc:
         o = exc.outcome
         print(f"flexarm: interrupted: {len(o.records)} of {o.runs} runs recorded in {out}; run the same command "

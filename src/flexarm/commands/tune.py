@@ -163,7 +163,7 @@ def execute(args) -> int:
     engine.check()
     print(f"flexarm: tuning {', '.join(problem.parameters)} on '{args.scenario}' ({_arms(len(arms))}) -> {out}",
           file=sys.stderr)
-    result = tune(problem, out, method=args.method, budget=args.budget, seed=seed, engine=engine)
+    result = tune(problem, out, method=args.method, budget=args.budget, seed=seed, engine=engine, out_name="--out")
     from ..parameters import parameter_text
 
     # each value with its SI unit ('servo.omega_phi = 49.7' said neither rad/s nor Hz)

@@ -144,7 +144,7 @@ def check_comparison(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), over
 def run_compare(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), out="results/compare", jobs=None,
                 overrides=(), output_step: float = COMPARE_OUTPUT_STEP, progress: bool = True,
                 timeout: float | None = None, write: bool = True, plan_request=None, *,
-                names: tuple[str, str] = ("controllers", "perturb")) -> CompareResult:
+                names: tuple[str, str] = ("controllers", "perturb"), out_name: str = "out") -> CompareResult:
     """Run and report the comparison (see the module docstring); returns a :class:`CompareResult`.
 
     Parameters
@@ -175,6 +175,9 @@ def run_compare(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), out="resu
         How the caller gave ``controllers`` and ``perturb``, for the messages: the keywords by default
         (``controllers: 'pidd' names no controller``, ``perturb['arm.EII']: unknown parameter``); ``flexarm
         compare`` passes its options ``("--controllers", "--perturb")`` (``--perturb arm.EII: unknown parameter``).
+    out_name : str
+        How the caller gave ``out``, for the refusals of its sweeps' folders (``… or choose another out``): the
+        keyword by default; ``flexarm compare`` passes ``"--out"``.
     """
     from ..sweep import run_sweep
     from .report import verdicts, write_report
@@ -202,7 +205,7 @@ def run_compare(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), out="resu
             prepared.append((group, members, sweep, sweep.resolve()))
     for group, members, sweep, points in prepared:
         outcome = run_sweep(sweep, out / group, jobs=jobs, save_timeseries=write and group == "nominal",
-                            progress=progress, timeout=timeout, figures=write)
+                            progress=progress, timeout=timeout, figures=write, directory_name=out_name)
         result.sweeps[group] = outcome.summary()
         k = 0
         for arm in members:

@@ -363,7 +363,7 @@ def write_outputs(result, out, experiments, figures: bool = True, out_name: str 
     names |= {e.tables[k].name for e in experiments for k in e.tables}
     if figures:
         names |= {f"{c['experiment']}_{c['channel']}.png" for c in result.channels}
-    with folder_lock(out):
+    with folder_lock(out, what=out_name):
         owned = owned_files(out)
         clash = sorted(n for n in names if (out / n).exists() and n not in owned)
         if clash:
@@ -371,7 +371,7 @@ def write_outputs(result, out, experiments, figures: bool = True, out_name: str 
                                  "not written by flexarm identify (or changed since): give another folder, or move it")
         keep = [p.name for p in out.iterdir() if p.name not in owned] if out.is_dir() else []
         written = []
-        with staged_folder(out, keep=keep) as stage:
+        with staged_folder(out, keep=keep, what=out_name) as stage:
             for e in experiments:
                 for path in e.tables.values():
                     shutil.copyfile(path, stage / path.name)

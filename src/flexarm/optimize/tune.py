@@ -166,9 +166,10 @@ def _peak_effort(record: dict) -> float:
 class _Evaluator:
     """Runs candidates through the sweep engine, one sweep per batch, and keeps every evaluation."""
 
-    def __init__(self, problem: TuneProblem, folder: Path, engine: Engine, output_step):
+    def __init__(self, problem: TuneProblem, folder: Path, engine: Engine, output_step, out_name: str = "out"):
         self.problem = problem
         self.folder = folder
+        self.out_name = out_name  # how the caller gave the folder above ``folder`` (the sweeps' refusals name it)
         # one engine for every batch, made and checked once (checked_engine): each sweep starts and closes it
         self.engine = engine
         self.fixed = [f"solver.output_step={output_step!r}", *problem.overrides]
@@ -189,7 +190,7 @@ class _Evaluator:
         resolved = sweep.resolve()
         self.batches += 1
         outcome = run_sweep(sweep, self.folder / f"batch{self.batches:04d}", engine=self.engine, progress=False,
-                            figures=False)
+                            figures=False, directory_name=self.out_name)
         self.runs += len(points)
         recs = [outcome.records.get(p.run_id, {"status": "missing"}) for p in resolved]
         return [recs[i * len(arms):(i + 1) * len(arms)] for i in range(len(candidates))]
@@ -379,7 +380,8 @@ TUNE_FILES = ("tuned.toml", "front.csv", "tune.json")
 def tune(problem: TuneProblem, out, method: str = "differential-evolution", budget: int = 60, jobs=None,
          scheduler=None, seed: int = 0, output_step: float = 0.002, connect_timeout: float = 10.0, *,
          engine: Engine | None = None,
-         engine_names: tuple[str, str, str] = ("scheduler", "jobs", "connect_timeout")) -> TuneResult:
+         engine_names: tuple[str, str, str] = ("scheduler", "jobs", "connect_timeout"),
+         out_name: str = "out") -> TuneResult:
     """Tune ``problem`` (module docstring); writes ``out/tuned.toml``, ``out/front.csv``, ``out/tune.json``.
 
     The three land as one set at the end (:func:`flexarm.fileio.written_together`, record :data:`TUNE_RECORD`):
@@ -395,7 +397,9 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     (``flexarm tune`` does, before it announces the tuning: its scheduler is contacted once); every generation's
     sweep starts and closes it.
     ``engine_names``: how the caller gave the scheduler, the jobs and ``connect_timeout``, for the engine's
-    messages (:func:`flexarm.sweep.make_engine`'s ``names``; the keywords by default).
+    messages (:func:`flexarm.sweep.make_engine`'s ``names``; the keywords by default).  ``out_name``: how the
+    caller gave ``out``, for the refusals of its files and its sweeps' folders (``… or choose another out``): the
+    keyword by default; ``flexarm tune`` passes ``"--out"``.
     """
     from ..fileio import atomic_write_text, check_set_files, written_together
     from ..parameters import parameter_text, parameter_unit
@@ -409,13 +413,13 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     connect_timeout = check_real(engine_names[2], connect_timeout, lo=0.0, lo_open=True,
                                  what="seconds to wait for the Dask scheduler and its first worker")
     out = Path(out)
-    check_set_files(out, TUNE_RECORD, TUNE_FILES, what="out")  # a file of the user's of an output's name
+    check_set_files(out, TUNE_RECORD, TUNE_FILES, what=out_name)  # a file of the user's of an output's name
     base = load_scenario(problem.scenario, problem.overrides)  # bad keys fail here, before any run
     check_limits(problem, base)
     # a scheduler's address that does not answer is refused here, before any run: inside SciPy's optimiser the
     # engine's SweepError (a ValueError) became its RuntimeError about the map-like callable
     engine = checked_engine(engine, scheduler, jobs, connect_timeout, names=engine_names)
-    evaluator = _Evaluator(problem, out / "evaluations", engine, output_step)
+    evaluator = _Evaluator(problem, out / "evaluations", engine, output_step, out_name=out_name)
     bounds = [tuple(map(float, problem.parameters[k])) for k in evaluator.keys]
     try:
         _optimise(evaluator, bounds, base, method, budget, seed)

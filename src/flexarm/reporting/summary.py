@@ -224,10 +224,10 @@ def write_run_outputs(result, config, out_dir, figures: bool = True, extra: dict
 
     out_dir = Path(out_dir)
     names: dict = {"figures": []}
-    with folder_lock(out_dir):
+    with folder_lock(out_dir, what=out_name):
         before = inspect_run_folder(out_dir, run_writes(formats, viewer), out_name=out_name)
         notes = before.notes(config)
-        with staged_folder(out_dir, keep=before.kept, on_swapped=on_swapped) as stage:
+        with staged_folder(out_dir, keep=before.kept, on_swapped=on_swapped, what=out_name) as stage:
             data = write_timeseries(result, stage, formats)
             names["timeseries"], names["data"] = data["timeseries"].name, [p.name for p in data["data"]]
             if figures:

@@ -177,7 +177,8 @@ def batch_size(mean_run_s: float | None, remaining: int, workers: int, task_seco
 def run_sweep(sweep, directory, jobs: int | None = None, save_timeseries: bool = False, retry_failed: bool = False,
               progress: bool = True, stream=None, timeout: float | None = None, scheduler: str | None = None,
               engine: Engine | None = None, batch: int | None = None, figures: bool = True,
-              plan: Plan | None = None, connect_timeout: float = 10.0, dashboard: bool = True) -> SweepOutcome:
+              plan: Plan | None = None, connect_timeout: float = 10.0, dashboard: bool = True, *,
+              directory_name: str = "directory") -> SweepOutcome:
     """Run every point of ``sweep`` not already finished in ``directory``; write the tables and the dataset.
 
     Parameters
@@ -214,6 +215,10 @@ def run_sweep(sweep, directory, jobs: int | None = None, save_timeseries: bool =
     dashboard : bool
         With ``scheduler="local[:N]"``: serve Dask's dashboard (default, with bokeh installed); False starts the
         ``LocalCluster`` without it (~0.8 s less CPU).
+    directory_name : str
+        How the caller gave ``directory``, for the folder's refusals (``… is being written by another flexarm
+        command …; wait for it to finish or choose another directory``): the keyword by default; ``flexarm
+        sweep`` passes ``"--out"``, a study running its sweeps in its own folder the name of that folder.
 
     Returns
     -------
@@ -239,7 +244,7 @@ def run_sweep(sweep, directory, jobs: int | None = None, save_timeseries: bool =
     return execute(plan or Plan.from_sweep(sweep), directory, settings=sweep.metrics, jobs=jobs,
                    save_timeseries=save_timeseries, retry_failed=retry_failed, progress=progress, stream=stream,
                    timeout=timeout, scheduler=scheduler, engine=engine, batch=batch, figures=figures,
-                   connect_timeout=connect_timeout, dashboard=dashboard)
+                   connect_timeout=connect_timeout, dashboard=dashboard, directory_name=directory_name)
 
 
 def run_configs(pairs, directory, metrics: MetricSettings | None = None, spec: dict | None = None, **options):
@@ -265,7 +270,8 @@ def check_batch(batch, name: str = "batch") -> None:
 def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = None, save_timeseries: bool = False,
             retry_failed: bool = False, progress: bool = True, stream=None, timeout: float | None = None,
             scheduler: str | None = None, engine: Engine | None = None, batch: int | None = None,
-            figures: bool = True, connect_timeout: float = 10.0, dashboard: bool = True) -> SweepOutcome:
+            figures: bool = True, connect_timeout: float = 10.0, dashboard: bool = True,
+            directory_name: str = "directory") -> SweepOutcome:
     """Run ``plan`` into ``directory`` (see the module docstring; parameters as :func:`run_sweep`)."""
     from ..progress import Progress
 
@@ -277,7 +283,7 @@ def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = 
                                                            dashboard=dashboard)
     engine.check()  # e.g. no Dask scheduler at the address: said before the folder is made or anything compiled
     created = not directory.exists()
-    store = RunStore(directory, model_fingerprint(), settings.to_dict())
+    store = RunStore(directory, model_fingerprint(), settings.to_dict(), directory_name=directory_name)
     context = RunContext(settings=settings.to_dict(), timeout=timeout, save_timeseries=save_timeseries,
                          engine=engine.name)
     unique = plan.unique()

@@ -216,10 +216,14 @@ class RunStore:
         Model fingerprint of this code.
     settings : dict
         Metric settings (``MetricSettings.to_dict()``) the records must have been computed with.
+    directory_name : str
+        How the caller gave ``directory``, for the remedy of the folder's refusals (``… or choose another
+        directory``): the keyword by default; ``flexarm sweep`` passes ``"--out"``.
     """
 
-    def __init__(self, directory, model: str, settings: dict):
+    def __init__(self, directory, model: str, settings: dict, *, directory_name: str = "directory"):
         self.directory = Path(directory)
+        self.directory_name = directory_name
         self.model = model
         self.settings = settings
         self._fd = None
@@ -263,7 +267,7 @@ class RunStore:
             # (flexarm compare, tune and the analyses write their runs as sweeps do: "another flexarm sweep"
             # told a user who ran compare twice of a sweep nobody started)
             raise SweepError([f"{self.directory} is being written by another flexarm command ({other}); wait for it "
-                              "to finish or choose another --out"]) from None
+                              f"to finish or choose another {self.directory_name}"]) from None
         previous = os.pread(fd, _LOCK_MAX_BYTES, 0).decode(errors="replace").splitlines()
         if len(previous) == 2 and previous[0].startswith("pid ") and previous[1].startswith(_LOCK_WRITES):
             # the last holder recorded which files it writes here: the temporaries of those that its death (a
@@ -290,12 +294,12 @@ class RunStore:
         except OSError as exc:
             what = "is a symbolic link (flexarm does not follow it)" if path.is_symlink() else \
                 f"cannot be opened ({exc.strerror or exc})"
-            raise SweepError([f"{path} {what}: remove it or choose another --out"]) from None
+            raise SweepError([f"{path} {what}: remove it or choose another {self.directory_name}"]) from None
         import stat
 
         if not stat.S_ISREG(os.fstat(fd).st_mode):
             os.close(fd)
-            raise SweepError([f"{path} is not a regular file: remove it or choose another --out"])
+            raise SweepError([f"{path} is not a regular file: remove it or choose another {self.directory_name}"])
         return fd
 
     @property

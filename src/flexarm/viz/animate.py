@@ -325,7 +325,9 @@ def animate(run_dir, out=None, scale="auto", fps: int = 25, speed: float = 1.0, 
         inside = out.absolute().parent.resolve() == Path(run_dir).absolute().resolve()
     except (OSError, RuntimeError):  # a link loop: ArmGeometry.from_run says what is wrong with the folder
         inside = False
-    with folder_lock(Path(run_dir)) if inside else contextlib.nullcontext():
+    # (the remedy of a locked folder, "choose another out", names the video's file as the caller gave it)
+    out_name = {**OPTION_NAMES, **dict(names or {})}["out"]
+    with folder_lock(Path(run_dir), what=out_name) if inside else contextlib.nullcontext():
         geometry = ArmGeometry.from_run(run_dir)
         t0, t1 = float(geometry.t[0]), float(geometry.t[-1])
         if not (t1 - t0) * fps / speed <= MAX_FRAMES - 1:  # (--speed 1e-9: a MemoryError for the frame times)
