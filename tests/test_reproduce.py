@@ -240,7 +240,10 @@ def test_a_changed_input_or_other_code_invalidates_the_cache(study, tmp_path):
     assert "ran (output files missing" in log.getvalue()
     forced = R.reproduce(tmp_path, only=["rigid"], t_end=T_END, force=True, stream=log, show_progress=False,
                          providers=LIGHT)
-    assert not forced.study.runs["rigid"].reused and "--force" in forced.study.runs["rigid"].cache_note
+    # (from Python the forced rerun is told as the keyword the caller gave; flexarm reproduce's --force:
+    # test_cli_reproduce)
+    assert not forced.study.runs["rigid"].reused and forced.study.runs["rigid"].cache_note == "ran (force=True)"
+    assert "rigid: ran (force=True), completed" in log.getvalue()
 
 
 def test_bad_arguments_name_the_parameter(tmp_path):
@@ -269,6 +272,11 @@ def test_cli_reproduce(study, tmp_path, capsys, monkeypatch):
     printed = capsys.readouterr()
     assert "report.html" in printed.out and "reused cached result" in printed.out
     assert (tmp_path / "report.html").exists()
+    # a forced rerun is told as the option the user typed (reproduce() from Python: force=True)
+    assert main(["reproduce", "--out", str(tmp_path), "--only", "rigid", "--t-end", str(T_END), "--quiet",
+                 "--force"]) == 0
+    printed = capsys.readouterr()
+    assert "rigid: ran (--force), completed" in printed.err and "completed ran (--force)" in printed.out
 
 
 def test_plugged_in_and_failing_providers(study, tmp_path):

@@ -46,7 +46,7 @@ def execute(args) -> int:
     check_set_files(args.out, REPORT_RECORD, REPORT_FILES)  # a report.html of the user's: said before any run
     with folder_lock(args.out, what="--out"):
         summary = reproduce(args.out, force=args.force, only=args.only, t_end=args.t_end,
-                            show_progress=not args.quiet, out_name="--out")
+                            show_progress=not args.quiet, out_name="--out", force_name="--force")
     counts = {}
     for o in summary.study.outcomes:
         counts[o.verdict] = counts.get(o.verdict, 0) + 1

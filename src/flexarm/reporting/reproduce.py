@@ -270,7 +270,7 @@ def check_arguments(only=None, t_end: float | None = None, *,
 
 def reproduce(out_dir, force: bool = False, only=None, t_end: float | None = None, stream=None,
               show_progress: bool = True, providers: list[Provider] | None = None, *,
-              out_name: str = "out_dir") -> ReproduceSummary:
+              out_name: str = "out_dir", force_name: str = "force=True") -> ReproduceSummary:
     """Run the study into ``out_dir`` and write ``out_dir/report.html``.
 
     Parameters
@@ -283,7 +283,8 @@ def reproduce(out_dir, force: bool = False, only=None, t_end: float | None = Non
         Restrict to these scenarios (names from
         :func:`~flexarm.reporting.study.report_scenarios` and :data:`~flexarm.reporting.study.SUPPLEMENTARY_SCENARIOS`).
     t_end : float, optional
-        Shortened horizon, s (> 0; the report says so).
+        Shortened horizon, s (> 0; the report says so, as ``--t-end`` whoever called: the page is written for
+        the command's reader, and a cached section (case 1's) keeps the wording of the call that computed it).
     stream : file-like, optional
         Progress output (default standard error).
     show_progress : bool
@@ -294,6 +295,9 @@ def reproduce(out_dir, force: bool = False, only=None, t_end: float | None = Non
         How the caller gave ``out_dir``, for the messages of its run folders: the keyword by default
         (``out_dir 'results/base' holds files that are not a flexarm run``); ``flexarm reproduce`` passes
         ``"--out"``.
+    force_name : str
+        How the caller asked for the reruns, for a forced run's progress line and cache note (``running:
+        force=True``, ``ran (force=True)``): the keyword by default; ``flexarm reproduce`` passes ``"--force"``.
 
     Returns
     -------
@@ -310,7 +314,7 @@ def reproduce(out_dir, force: bool = False, only=None, t_end: float | None = Non
     names, t_end = check_arguments(only, t_end)
     from ..fileio import check_set_files
 
-    check_set_files(out_dir, REPORT_RECORD, REPORT_FILES, what="out_dir")  # before the runs, not after them
+    check_set_files(out_dir, REPORT_RECORD, REPORT_FILES, what=out_name)  # before the runs, not after them
     overrides = [f"solver.output_step={REPRODUCE_OUTPUT_STEP!r}"]
     if t_end is not None:
         overrides.append(f"solver.t_end={float(t_end)!r}")
@@ -320,7 +324,7 @@ def reproduce(out_dir, force: bool = False, only=None, t_end: float | None = Non
         interrupts.check()  # between runs (see flexarm.interrupts)
         runs[name] = run_scenario(name, out_dir / name, overrides, force=force, label=f"[{k}/{len(names)}]",
                                   stream=stream, show_progress=show_progress, fingerprint=fingerprint,
-                                  out_name=out_name)
+                                  out_name=out_name, force_name=force_name)
     study = Study(runs=runs, out_dir=out_dir, t_end=t_end, output_step=REPRODUCE_OUTPUT_STEP,
                   fingerprint=fingerprint)
     report, failed = write_report(study, providers, stream=stream, show_progress=show_progress)

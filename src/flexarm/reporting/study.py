@@ -146,7 +146,7 @@ def cache_status(config, out_dir, fingerprint: str | None = None) -> tuple[bool,
 
 def run_scenario(name: str, out_dir, overrides=(), force: bool = False, label: str = "",
                  stream=None, show_progress: bool = True, fingerprint: str | None = None, *,
-                 out_name: str = "out_dir") -> ScenarioRun:
+                 out_name: str = "out_dir", force_name: str = "force=True") -> ScenarioRun:
     """Run (or reuse) one scenario into ``out_dir`` as ``flexarm run`` writes it.
 
     Parameters
@@ -170,6 +170,9 @@ def run_scenario(name: str, out_dir, overrides=(), force: bool = False, label: s
     out_name : str
         How the caller gave the folder, for the messages (:func:`flexarm.reporting.summary.inspect_run_folder`):
         ``out_dir`` by default; ``flexarm reproduce`` passes ``"--out"``.
+    force_name : str
+        How the caller asked for the rerun, for the progress line of a forced one (``running: force=True``, by
+        default); ``flexarm reproduce`` passes ``"--force"``.
     """
     from ..runner import run_with_progress
     from ..scenarios import load_scenario
@@ -188,7 +191,7 @@ def run_scenario(name: str, out_dir, overrides=(), force: bool = False, label: s
         note = f"reused cached result: {reason}"
         print(f"{head}: {note}", file=stream, flush=True)
         return ScenarioRun(config.name, config, result, out_dir, figures, True, note, 0.0)
-    why = "--force" if force else reason
+    why = force_name if force else reason
     start = time.perf_counter()
     if show_progress:
         print(f"{head}: running: {why}", file=stream, flush=True)
