@@ -69,6 +69,20 @@ def test_compare_refuses_its_scenario_and_arms_in_one_line_before_it_says_it_is_
     assert not out.exists()
 
 
+def test_a_planned_choice_without_limits_is_told_how_to_set_them_as_the_caller_gives_overrides(tmp_path, capsys):
+    """The remedy of a plan+<controller> on a scenario without effort limits names the override as each caller
+    gives it: an entry of run_compare's overrides from Python, flexarm compare's --set from the command line."""
+    from flexarm.cli import main
+    from flexarm.compare import check_comparison
+
+    with pytest.raises(ParameterError, match=r"give limits\.F_c a value \('limits\.F_c=VALUE' in overrides or the "
+                                             r"scenario's \[limits\], N or N·m\)$"):
+        check_comparison("fast", "plan+servo,servo")
+    assert main(["compare", "fast", "--controllers", "plan+servo,servo", "--quiet", "--out", str(tmp_path / "c")]) == 2
+    assert capsys.readouterr().err.strip().endswith(
+        "give limits.F_c a value (--set limits.F_c=VALUE or the scenario's [limits], N or N·m)")
+
+
 @pytest.fixture(scope="module")
 def small_compare(tmp_path_factory):
     """The command twice into one folder, in this process (flexarm.cli.main, the console script's entry; its exit

@@ -178,6 +178,12 @@ def test_written_plan_toml_is_a_run_that_replays_the_plan(fast_plan):
     replay = load_scenario(str(folder / "plan.toml"))
     assert replay.name == f"{plan.config.name}-plan"  # its own default folder, not the scenario's results/<name>
     assert replay.controller.type == "open-loop"
+    # its header says how to put a controller on top to either reader of the file (Plan.write's caller or flexarm
+    # plan's): the parameter in the file's table, or the command's --set (it said only --set controller.type=servo)
+    head = (folder / "plan.toml").read_text(encoding="utf-8").split("\n[", 1)[0].replace("\n# ", " ")
+    assert 'setting controller.type = "servo" (or "lqr", ...) in the [controller] table below, or with --set ' \
+           "controller.type=servo on flexarm run" in head, head
+    assert "\n[controller]" in (folder / "plan.toml").read_text(encoding="utf-8")
     # its own description: the scenario's ('Fast servo (omega = 20, 20, 40 rad/s ...') does not describe a replay
     assert replay.description.startswith("the move flexarm plan planned for 'fast'") and "Fast servo" not in \
         replay.description

@@ -179,6 +179,18 @@ def test_an_objective_no_run_reaches_within_its_horizon_says_so(tmp_path, capsys
     assert not report["feasible"] and "solver.t_end = 0.3 s" in report["message"]
     header = (out / "tuned.toml").read_text(encoding="utf-8").splitlines()[0]  # (was "... = 1000 (limits NOT met)")
     assert "1000" not in header and "never reached" in header, header
+    assert "lengthen it (--set solver.t_end=...) or widen the ranges" in report["message"]  # the option typed
+
+
+def test_an_objective_never_reached_from_python_names_the_override_as_the_caller_gives_it(tmp_path):
+    """tune() from Python: the remedy names the override in the caller's overrides, not flexarm tune's --set."""
+    from flexarm.optimize import TuneProblem, tune
+
+    problem = TuneProblem("fast", {"servo.omega_phi": (10.0, 50.0)}, overrides=["modes.n=1", "solver.t_end=0.3"])
+    result = tune(problem, tmp_path / "x", budget=5, jobs=1)
+    assert not result.feasible
+    assert result.message.endswith("on any candidate or arm: lengthen it ('solver.t_end=...' in overrides) or "
+                                   "widen the ranges"), result.message
 
 
 def test_a_limit_that_is_no_number_is_called_invalid_not_out_of_range(tmp_path, capsys):

@@ -26,7 +26,7 @@ from typing import Any, Iterable, Sequence
 
 __all__ = ["ParameterError", "DesignError", "OverflowedNumber", "as_given", "check_array", "check_real", "closeness",
            "closest_dotted", "closest_name", "did_you_mean", "entry_name", "format_value", "range_text",
-           "choice_hint", "read_float", "unknown_names"]
+           "choice_hint", "override_given", "read_float", "unknown_names"]
 
 
 class ParameterError(ValueError):
@@ -105,6 +105,24 @@ def as_given(name: str, value: Any, *, quoted: bool = True, shown: str | None = 
         text = shown if shown is not None else (format_value(value) if quoted else str(value))
         return f"{name}={text}" if " " in name else f"{name} {text}"
     return f"{name} = {shown if shown is not None else format_value(value)}"
+
+
+def override_given(name: str, setting: str) -> str:
+    """The override ``setting`` (``"solver.t_end=..."``) as the caller would give it under ``name``, for a remedy.
+
+    Parameters
+    ----------
+    name : str
+        How the caller gives overrides: a command's option (``"--set"``) or a Python keyword (``"overrides"``).
+    setting : str
+        The override, ``KEY=VALUE``.
+
+    Returns
+    -------
+    str
+        ``--set solver.t_end=...`` for an option; ``'solver.t_end=...' in overrides`` for a keyword.
+    """
+    return f"{name} {setting}" if name.startswith("--") else f"{setting!r} in {name}"
 
 
 def closest_name(word: str, names: Iterable[str]) -> str | None:

@@ -69,7 +69,7 @@ def execute(args) -> int:
                              f"plan+<controller> in --controllers (e.g. plan+servo), or leave it out")
     # the scenario, the overrides and every perturbed arm too (they were refused after the "comparing" line)
     check_comparison(args.scenario, args.controllers, perturb, args.overrides, step,
-                     names=("--controllers", "--perturb"))
+                     names=("--controllers", "--perturb"), overrides_name="--set")
     from ..compare.report import REPORT_FILES, REPORT_RECORD
     from ..fileio import check_set_files
 
@@ -81,7 +81,8 @@ def execute(args) -> int:
     try:
         result = run_compare(args.scenario, args.controllers, perturb, out, jobs=args.jobs, overrides=args.overrides,
                              output_step=step, progress=not args.quiet, timeout=args.timeout,
-                             plan_request=plan_request, names=("--controllers", "--perturb"), out_name="--out")
+                             plan_request=plan_request, names=("--controllers", "--perturb"), out_name="--out",
+                             overrides_name="--set")
     except SweepInterrupted:
         print(f"flexarm: interrupted; finished runs are recorded in {out}: run the same command again to resume",
               file=sys.stderr)

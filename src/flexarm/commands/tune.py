@@ -55,7 +55,8 @@ def add_arguments(parser) -> None:
 
 
 #: The fields of a :class:`~flexarm.optimize.TuneProblem` as this command's options give them (its ``names``).
-TUNE_OPTIONS = {"parameters": "--tune", "objective": "--objective", "constraints": "--limit", "robust": "--robust"}
+TUNE_OPTIONS = {"parameters": "--tune", "objective": "--objective", "constraints": "--limit", "robust": "--robust",
+                "overrides": "--set"}
 
 
 #: How a --tune range is written, for the message of one that is not (parse_bounds' default is the plan's axes).

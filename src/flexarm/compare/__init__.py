@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import ParameterError, as_given
+from ..errors import ParameterError, as_given, override_given
 from .spec import (DEFAULT_CONTROLLERS, ArmVariant, ControllerChoice, arm_variants, nominal_value, parse_controllers,
                    parse_perturbation)
 
@@ -101,7 +101,8 @@ def _perturbations(perturb, name: str = "perturb") -> list:
 
 def check_comparison(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), overrides=(),
                      output_step: float = COMPARE_OUTPUT_STEP, *,
-                     names: tuple[str, str] = ("controllers", "perturb")) -> tuple[list, object, list]:
+                     names: tuple[str, str] = ("controllers", "perturb"),
+                     overrides_name: str = "overrides") -> tuple[list, object, list]:
     """The comparison :func:`run_compare` would run, checked without running anything.
 
     ``flexarm compare`` calls it before it says that it is comparing, so that a bad scenario, override or
@@ -109,7 +110,7 @@ def check_comparison(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), over
 
     Parameters
     ----------
-    scenario, controllers, perturb, overrides, output_step, names
+    scenario, controllers, perturb, overrides, output_step, names, overrides_name
         As :func:`run_compare` takes them.
 
     Returns
@@ -135,8 +136,9 @@ def check_comparison(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), over
     if planned and unlimited:  # (the planner's refusal came after "comparing ...", in the API's words)
         raise ParameterError(f"{controllers_name}: {planned[0]} plans the move within the efforts' limits, and "
                              f"limits.{unlimited[0]} = inf (the time-optimal move with an unlimited {unlimited[0]} "
-                             f"takes no time): give limits.{unlimited[0]} a value (--set limits.{unlimited[0]}=VALUE "
-                             "or the scenario's [limits], N or N·m)")
+                             f"takes no time): give limits.{unlimited[0]} a value "
+                             f"({override_given(overrides_name, f'limits.{unlimited[0]}=VALUE')} or the scenario's "
+                             "[limits], N or N·m)")
     arms = arm_variants(config, _perturbations(perturb, perturb_name), perturb_name)
     return choices, config, arms
 
@@ -144,7 +146,8 @@ def check_comparison(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), over
 def run_compare(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), out="results/compare", jobs=None,
                 overrides=(), output_step: float = COMPARE_OUTPUT_STEP, progress: bool = True,
                 timeout: float | None = None, write: bool = True, plan_request=None, *,
-                names: tuple[str, str] = ("controllers", "perturb"), out_name: str = "out") -> CompareResult:
+                names: tuple[str, str] = ("controllers", "perturb"), out_name: str = "out",
+                overrides_name: str = "overrides") -> CompareResult:
     """Run and report the comparison (see the module docstring); returns a :class:`CompareResult`.
 
     Parameters
@@ -178,13 +181,17 @@ def run_compare(scenario, controllers=DEFAULT_CONTROLLERS, perturb=(), out="resu
     out_name : str
         How the caller gave ``out``, for the refusals of its sweeps' folders (``… or choose another out``): the
         keyword by default; ``flexarm compare`` passes ``"--out"``.
+    overrides_name : str
+        How the caller gives ``overrides``, for a remedy that sets a parameter (``'limits.F_c=VALUE' in
+        overrides``): the keyword by default; ``flexarm compare`` passes ``"--set"`` (``--set limits.F_c=VALUE``).
     """
     from ..sweep import run_sweep
     from .report import verdicts, write_report
 
     out = Path(out)
     fixed = [f"solver.output_step={output_step!r}", *overrides]
-    choices, config, arms = check_comparison(scenario, controllers, perturb, overrides, output_step, names=names)
+    choices, config, arms = check_comparison(scenario, controllers, perturb, overrides, output_step, names=names,
+                                             overrides_name=overrides_name)
     result = CompareResult(scenario=str(scenario), controllers=choices, arms=arms)
     planned = None
     if any(c.planned for c in choices):

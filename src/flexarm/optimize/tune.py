@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import ParameterError, as_given, check_real, entry_name
+from ..errors import ParameterError, as_given, check_real, entry_name, override_given
 from ..results import jsonable
 
 if TYPE_CHECKING:
@@ -460,7 +460,8 @@ def tune(problem: TuneProblem, out, method: str = "differential-evolution", budg
     if not reached:
         # (the cost is then the penalty alone, 1000, which read as a settling time; and no limit was to blame)
         message = (f"{problem.objective} is never reached within the runs' horizon solver.t_end = "
-                   f"{base.solver.t_end:g} s, on any candidate or arm: lengthen it (--set solver.t_end=...) or "
+                   f"{base.solver.t_end:g} s, on any candidate or arm: lengthen it "
+                   f"({override_given(problem.named('overrides'), 'solver.t_end=...')}) or "
                    "widen the ranges")
     result = TuneResult(best=params, best_value=float(value), feasible=bool(feasible), per_arm=rows, check=check,
                         front=front, evaluations=len(evaluator.history), runs=evaluator.runs,

@@ -327,9 +327,12 @@ class Plan:
                     f"the move flexarm plan planned for '{self.config.name}' ({self.request.objective}, "
                     f"T = {self.T:.4f} s), replayed open loop; set controller.type for feedback on top"[:1000]))
                 replay = apply_overrides(self.config, self.replay_overrides(folder) + renamed)
+                # (read by whoever opens the file, from flexarm plan or Plan.write: the parameter, then both ways to
+                # set it, not only the command's --set)
                 header = (f"flexarm plan of '{self.config.name}': the planned move replayed open loop "
-                          f"(T = {self.T:.4f} s). Put your controller on top with --set controller.type=servo "
-                          "(or lqr, ...): its feedback then acts on the tracking error.")
+                          f"(T = {self.T:.4f} s). Put your controller on top by setting controller.type = "
+                          "\"servo\" (or \"lqr\", ...) in the [controller] table below, or with --set "
+                          "controller.type=servo on flexarm run: its feedback then acts on the tracking error.")
                 atomic_write_text(paths["toml"], config_toml(replay, header=header))
             else:  # (not written: the earlier plan's replay goes with the rest of its set)
                 paths.pop("toml")
