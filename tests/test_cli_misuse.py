@@ -49,6 +49,29 @@ def test_a_sampled_parameter_given_twice_is_refused(capsys):
     one_line_error(capsys, code, "--sample arm.EI=… is invalid: arm.EI is already swept by --sample")
 
 
+@pytest.mark.parametrize("sample, said", [
+    ("arm.EI=uniform:3:1", "high = 1.0 is out of range: must be > low = 3.0"),
+    ("arm.EI=normal:3:-1", "std = -1.0 is out of range: must be > 0"),
+    ("arm.EI=loguniform:0:3", "low = 0.0 is out of range: must be > 0"),
+])
+def test_a_sampled_distribution_out_of_range_is_named_as_typed(capsys, sample, said):
+    """``--sample arm.EI=uniform:3:1`` was told ``sweep.sample.parameters.arm.EI.high = 1.0 …``, the spec file's
+    table, which a command user never typed; it is named as typed, as --perturb's and --to's entries are.  A spec's
+    table (or its dict from Python) keeps the table's path."""
+    from flexarm.sweep import Sweep
+
+    code = main(["sweep", "base", "--sample", sample, "--dry-run"])
+    line = one_line_error(capsys, code)
+    assert line == f"flexarm: error: --sample {sample}: {said}", line
+    key, _, spec = sample.partition("=")
+    kind, *numbers = spec.split(":")
+    entries = dict(zip(("mean", "std") if kind == "normal" else ("low", "high"), map(float, numbers)))
+    with pytest.raises(ParameterError, match=r"^sweep: sweep\.sample\.parameters\.arm\.EI\." + said.replace(
+            ".", r"\.").replace("(", r"\(") + "$"):
+        Sweep.from_dict({"sweep": {"scenario": "base", "sample": {"n": 4, "parameters": {
+            key: {"distribution": kind, **entries}}}}})
+
+
 @pytest.mark.parametrize("key, needle", [
     ("axes.r.led", "unknown parameter 'axes.r.led'; did you mean 'axes.r.lead'?"),
     ("axes.x.lead", "unknown parameter 'axes.x'; valid keys of [axes]: r, theta, phi"),
@@ -857,7 +880,7 @@ _BEYOND = "is out of range (beyond the largest float, ±1.8e308)"
     ({}, ["sweep", "base", "--grid", "limits.F_c=1e309,1000", "--dry-run"], ["limits.F_c = 1e309 " + _BEYOND]),
     ({"s.toml": '[sweep]\nscenario = "base"\n[sweep.grid]\n"arm.EI" = [1e309, 1000.0]\n'},
      ["sweep", "s.toml", "--dry-run"], ["arm.EI = 1e309 " + _BEYOND]),
-    ({}, ["sweep", "base", "--sample", "arm.EI=uniform:1:1e309", "--dry-run"], ["high = 1e309 " + _BEYOND]),
+    ({}, ["sweep", "base", "--sample", "arm.EI=uniform:1:1e309", "--dry-run"], ["--sample arm.EI=uniform:1:1e309: high = 1e309 " + _BEYOND]),
     ({}, ["sweep", "base", "--range", "arm.EI=100:1e309:5", "--dry-run"],
      ["--range 'arm.EI=100:1e309:5' is invalid: start = 100 and stop = 1e309 must be finite numbers"]),
     ({}, ["tune", "fast", "--tune", "servo.omega_phi=10:1e309"], ["--tune servo.omega_phi=10:1e309 is out of range"]),

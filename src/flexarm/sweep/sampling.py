@@ -81,10 +81,17 @@ class Distribution:
         raise NotImplementedError
 
 
-def _real(where: str, table: dict, key: str, **bounds) -> float:
+def _real(lead: str, base: str, table: dict, key: str, **bounds) -> float:
+    """Entry ``key`` of ``table``, a real number within ``bounds``, named ``lead + base + key`` in the messages
+    (``lead``: what the user typed, ``--sample arm.EI=normal:3:-1: ``; ``base``: a table's path, with its dot)."""
     if key not in table:
-        raise ParameterError(f"{where}.{key} is missing (needed by distribution {table.get('distribution')!r})")
-    return check_real(f"{where}.{key}", table[key], **bounds)
+        raise ParameterError(f"{lead}{base}{key} is missing (needed by distribution {table.get('distribution')!r})")
+    try:
+        return check_real(base + key, table[key], **bounds)
+    except ParameterError as exc:
+        if not lead:
+            raise
+        raise ParameterError(f"{lead}{exc}") from None
 
 
 @dataclass(frozen=True)
@@ -197,7 +204,7 @@ def _refuse_integer(name: str, kind: str, where: str, option: str | None = None)
                                 "{ distribution = \"choice\", values = [v1, v2, ...] }") + ")")
 
 
-def distribution_from_dict(name: str, table: Any, *, option: str | None = None) -> Distribution:
+def distribution_from_dict(name: str, table: Any, *, option: str | None = None, text: str | None = None) -> Distribution:
     """The distribution of parameter ``name`` from its spec table (see the module docstring).
 
     Parameters
@@ -209,6 +216,10 @@ def distribution_from_dict(name: str, table: Any, *, option: str | None = None) 
     option : str, optional
         The command-line option the table was read from (``"--sample"``), for the remedies the messages give;
         None (a spec's table, a dict): they are written as tables.
+    text : str, optional
+        With ``option``: the option's value as the user typed it (``"arm.EI=uniform:3:1"``); the messages then
+        name it and the entry as the user wrote them (``--sample arm.EI=uniform:3:1: high = 1.0 is out of range``),
+        not the spec file's table (``sweep.sample.parameters.arm.EI.high``), which that user never typed.
 
     Returns
     -------
@@ -221,13 +232,21 @@ def distribution_from_dict(name: str, table: Any, *, option: str | None = None) 
         For an unknown distribution or entry, an entry out of range, or a continuous distribution of an integer
         parameter.
     """
-    where = f"sweep.sample.parameters.{name}"
+    if option is not None and text is not None:  # what the user typed, then the entry it gives (as --perturb's)
+        where = f"{option} {text}"
+        lead, base = f"{where}: ", ""
+    else:  # the spec file's table (a dict from Python is read as one)
+        where = f"sweep.sample.parameters.{name}"
+        lead, base = "", f"{where}."
+
+    def entry(key: str) -> str:
+        return f"{lead}{base}{key}"
     if not isinstance(table, dict):
         raise ParameterError(f"{where} = {format_value(table)} is invalid: must be a table such as "
                              "{ distribution = \"uniform\", low = 1.0, high = 2.0 }")
     kind = table.get("distribution")
     if kind not in _KINDS:
-        raise ParameterError(f"{where}.distribution = {format_value(kind)} is invalid: must be one of "
+        raise ParameterError(f"{entry('distribution')} = {format_value(kind)} is invalid: must be one of "
                              + ", ".join(_KINDS) + choice_hint(kind, _KINDS))
     allowed = {"uniform": {"low", "high"}, "loguniform": {"low", "high"}, "normal": {"mean", "std", "low", "high"},
                "choice": {"values"}}[kind] | {"distribution"}
@@ -239,25 +258,25 @@ def distribution_from_dict(name: str, table: Any, *, option: str | None = None) 
     if kind == "choice":
         values = table.get("values")
         if not isinstance(values, list) or not values:
-            raise ParameterError(f"{where}.values = {format_value(values)} is invalid: must be a non-empty list")
+            raise ParameterError(f"{entry('values')} = {format_value(values)} is invalid: must be a non-empty list")
         return Choice(tuple(values))
     if kind == "normal":
         _refuse_integer(name, kind, where, option)
-        mean = _real(where, table, "mean")
-        std = _real(where, table, "std", lo=0.0, lo_open=True)
-        low = check_real(f"{where}.low", table["low"]) if "low" in table else -math.inf
-        high = check_real(f"{where}.high", table["high"]) if "high" in table else math.inf
+        mean = _real(lead, base, table, "mean")
+        std = _real(lead, base, table, "std", lo=0.0, lo_open=True)
+        low = _real(lead, base, table, "low") if "low" in table else -math.inf
+        high = _real(lead, base, table, "high") if "high" in table else math.inf
         if not low < high:
-            raise ParameterError(f"{where}.high = {high!r} is out of range: must be > low = {low!r}")
+            raise ParameterError(f"{entry('high')} = {high!r} is out of range: must be > low = {low!r}")
         if (low - mean) / std > 8 or (high - mean) / std < -8:
             raise ParameterError(f"{where}: the bounds [{low!r}, {high!r}] lie more than 8 std from the mean "
                                  f"{mean!r}: the truncated normal is degenerate")
         return Normal(mean, std, low, high)
     _refuse_integer(name, kind, where, option)
-    low = _real(where, table, "low", lo=0.0 if kind == "loguniform" else None, lo_open=kind == "loguniform")
-    high = _real(where, table, "high")
+    low = _real(lead, base, table, "low", lo=0.0 if kind == "loguniform" else None, lo_open=kind == "loguniform")
+    high = _real(lead, base, table, "high")
     if not high > low:
-        raise ParameterError(f"{where}.high = {high!r} is out of range: must be > low = {low!r}")
+        raise ParameterError(f"{entry('high')} = {high!r} is out of range: must be > low = {low!r}")
     if kind == "uniform" and not math.isfinite(high - low):  # (low + u (high - low) drew inf for every sample)
         raise ParameterError(f"{where}: [low, high] = [{low!r}, {high!r}] is out of range: its width high - low "
                              "overflows a double (beyond 1.8e308): must be a finite width")
@@ -356,7 +375,7 @@ def parse_sample_option(text: str) -> tuple[str, Distribution]:
         raise bad
     if kind == "choice":
         return key.strip(), distribution_from_dict(key.strip(), {"distribution": "choice", "values": [
-            parse_value(v) for v in split_top_level(rest)]})
+            parse_value(v) for v in split_top_level(rest)]}, option="--sample", text=text)
     parts = rest.split(":")
     try:
         numbers = [read_float(p) for p in parts]  # (1e309 kept as typed: refused naming it)
@@ -367,4 +386,4 @@ def parse_sample_option(text: str) -> tuple[str, Distribution]:
     if len(numbers) not in ((2, 4) if kind == "normal" else (2,)):
         raise bad
     return key.strip(), distribution_from_dict(key.strip(), {"distribution": kind, **dict(zip(names, numbers))},
-                                               option="--sample")
+                                               option="--sample", text=text)
