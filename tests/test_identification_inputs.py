@@ -414,3 +414,30 @@ def test_a_sample_of_1e300_is_refused_without_numpys_overflow_warning(tmp_path, 
         "flexarm: error: experiment 'move': channels.theta.noise = 1e-05 is out of range: must be >= 2.22e+284 in the "
         "column's unit, ε = 2.22e-16 times the channel's largest sample (1e+300): a noise below a double's resolution "
         "of its samples"], err
+
+
+def test_the_ring_down_options_are_one_table_of_options_keywords_and_defaults():
+    """MODAL_OPTIONS (option -> dest, default: a spec's fit refuses an option not at its default) and MODAL_NAMES
+    (ringdown_study's keyword -> option, for its messages) come from one table: each option's default is the
+    parser's (else a spec's fit would refuse an option nobody gave) and each keyword is ringdown_study's."""
+    import inspect
+
+    from flexarm.cli import _parser
+    from flexarm.commands.identify import MODAL_NAMES, MODAL_OPTIONS, MODAL_TABLE
+    from flexarm.identification.modal import ringdown_study
+
+    parsed = vars(_parser(["identify"]).parse_args(["identify", "spec.toml"]))
+    keywords = inspect.signature(ringdown_study).parameters
+    for option, (dest, default, keyword) in MODAL_TABLE.items():
+        assert parsed[dest] == default and MODAL_OPTIONS[option] == (dest, default), option
+        assert keyword in keywords and MODAL_NAMES[keyword] == option, option
+    assert len(MODAL_NAMES) == len(MODAL_OPTIONS) == len(MODAL_TABLE)
+
+
+@pytest.mark.parametrize("given", [["--column", "q11"], ["--window", "0,1"], ["--set", "arm.g=0"], ["--modes", "2"]])
+def test_a_ring_down_option_given_to_a_spec_fit_is_refused_naming_it(tmp_path, capsys, given):
+    """Refused before the spec is read, in one line naming the option as typed."""
+    from cli_checks import one_line_error
+
+    code = main(["identify", str(tmp_path / "spec.toml"), *given, "--quiet"])
+    one_line_error(capsys, code, f"flexarm: error: {given[0]} is an option of --modal DATA (a ring-down's modes)")

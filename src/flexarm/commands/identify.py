@@ -58,9 +58,14 @@ def add_arguments(parser) -> None:
     modal.add_argument("--modes", type=int, default=None, help="number of modes to fit (default: from the data)")
 
 
+#: flexarm identify --modal's options: option -> (its argparse dest, its default, the ringdown_study keyword it
+#: gives).  The one table of them: MODAL_OPTIONS and MODAL_NAMES are derived from it.
+MODAL_TABLE = {"--column": ("column", [], "columns"), "--time": ("time", "t", "time"),
+               "--time-unit": ("time_unit", None, "time_unit"), "--window": ("window", None, "window"),
+               "--scenario": ("scenario", "base", "scenario"), "--set": ("overrides", [], "overrides"),
+               "--r": ("r", None, "r"), "--modes": ("modes", None, "modes")}
 #: ringdown_study's keywords as flexarm identify --modal's options, for its messages (``--window 0,5``).
-MODAL_NAMES = {"columns": "--column", "time": "--time", "time_unit": "--time-unit", "window": "--window",
-                 "r": "--r", "modes": "--modes"}
+MODAL_NAMES = {keyword: option for option, (_, _, keyword) in MODAL_TABLE.items()}
 
 
 def _modal(args) -> int:
@@ -113,9 +118,7 @@ FIT_OPTIONS = {"--out": ("out", None), "--jobs": ("jobs", None), "--scheduler": 
                "--connect-timeout": ("connect_timeout", None), "--jacobian": ("jacobian", None),
                "--initial": ("initial", "data"), "--no-figures": ("no_figures", False)}
 #: ... and the ring-down's, ignored by a spec's fit (its experiments name their data, scenario and overrides).
-MODAL_OPTIONS = {"--column": ("column", []), "--time": ("time", "t"), "--time-unit": ("time_unit", None),
-                 "--window": ("window", None), "--scenario": ("scenario", "base"), "--set": ("overrides", []),
-                 "--r": ("r", None), "--modes": ("modes", None)}
+MODAL_OPTIONS = {option: (dest, default) for option, (dest, default, _) in MODAL_TABLE.items()}
 
 
 def _refuse_other_mode(args, options: dict, why: str) -> None:
