@@ -319,7 +319,7 @@ class FlexibleArm:
         """
         return ()
 
-    def finish(self, result, config, controller, loop, evaluated_events: bool) -> None:
+    def finish(self, result, config, controller, loop, evaluated_events: bool | frozenset[str]) -> None:
         """Complete a finished run's result: the validity record and the tip columns.
 
         Parameters
@@ -333,8 +333,10 @@ class FlexibleArm:
             The controller that ran.
         loop : object
             The closed loop that was integrated (its validity bookkeeping is read).
-        evaluated_events : bool
-            Whether the integration evaluated the state events (the validity record says so).
+        evaluated_events : bool or frozenset of str
+            Whether the integration evaluated the validity events (True all, False none), or the kinds of the
+            deflection checks it evaluated: :func:`flexarm.validity.record.finalize` makes the others on the
+            output samples.
         """
         from .validity.record import finalize
         from .tip import add_tip_columns

@@ -289,7 +289,7 @@ class Plant(Protocol):
         ...
 
     def finish(self, result: SimulationResult, config: RunConfig, controller: Any, loop: Any,
-               evaluated_events: bool) -> None:
+               evaluated_events: bool | frozenset[str]) -> None:
         """Complete a run's result in place after the integration.
 
         The validity record, and derived columns such as the tip's.
@@ -304,8 +304,10 @@ class Plant(Protocol):
             The controller that ran.
         loop : object
             The closed loop of this plant and ``controller`` that was integrated.
-        evaluated_events : bool
-            Whether the run's path evaluated the validity events itself.
+        evaluated_events : bool or frozenset of str
+            Whether the run's path evaluated the validity events itself (True all, False none), or the kinds of
+            the deflection checks it evaluated (``flexarm.validity.record.finalize``: the others are made on the
+            output samples).
         """
         ...
 

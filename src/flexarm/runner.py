@@ -235,7 +235,8 @@ def run(config: RunConfig, controller: Controller | None = None, progress=None) 
 
         # reason=None: run_path has just asked the kernel's checks (not asked again in the loop's set-up)
         result = compiled.simulate(plant, controller, q0, qd0, reason=None, z0=z0, **kwargs)
-        return _finish(result, plant, controller, config, evaluated_events=False)
+        # (the deflection checks the kernel has no witness for are made on the samples)
+        return _finish(result, plant, controller, config, evaluated_events=compiled.evaluated_checks(plant))
     closed_loop = None
     if backend == "compiled-rhs":
         from .compiled import CompiledLoop
@@ -253,7 +254,7 @@ def run(config: RunConfig, controller: Controller | None = None, progress=None) 
 
 
 def _finish(result: SimulationResult, plant: Plant, controller: Controller, config: RunConfig,
-            evaluated_events: bool) -> SimulationResult:
+            evaluated_events: bool | frozenset[str]) -> SimulationResult:
     """The result completed by its plant (:meth:`flexarm.plant_protocol.Plant.finish`: the arm's validity record
     and tip columns), with the configuration's warnings first (:func:`config_warnings`)."""
     plant.finish(result, config, controller, ClosedLoop(plant, controller), evaluated_events)

@@ -13,10 +13,10 @@ numba nor SciPy.
 """
 
 from .build import cache_dir, kernel_for, kernel_module, numba_available
-from .hybrid import CompiledIntegration, simulate
+from .hybrid import CompiledIntegration, evaluated_checks, simulate
 from .loop import CompiledLoop
 from .packing import linear_form
 from .support import select_backend, unsupported_reason
 
-__all__ = ["CompiledIntegration", "CompiledLoop", "cache_dir", "kernel_for", "kernel_module",
+__all__ = ["CompiledIntegration", "CompiledLoop", "cache_dir", "evaluated_checks", "kernel_for", "kernel_module",
            "linear_form", "numba_available", "select_backend", "simulate", "unsupported_reason"]

@@ -68,7 +68,8 @@
 # - An event witness (a function of the state whose sign change is an event): a LinearEvent (flexarm.events) needs
 #   nothing here (EVENT_LINEAR rows of the event table); another kind is a code EVENT_<NAME> in _layout.py, one
 #   branch where ``attention`` is computed after an accepted step (MODE_ADVANCE, in _kernel_body; EVENT_CONDITION
-#   is the example) and one case in flexarm.compiled.hybrid.kernel_event.  A sign change returns ADV_ATTENTION;
+#   and EVENT_TIP_RATIO are examples), one packer in flexarm.compiled.packing (event_packers), and, if the
+#   compiled Radau watches it too, one branch in _radau_template.py and its code in _radau._PART_EVENTS.  A sign change returns ADV_ATTENTION;
 #   Python (flexarm.integration.HybridIntegration) locates and handles the crossing on the dense output
 #   (MODE_DENSE).  Returns happen only at step boundaries, so the steps do not change.
 # - A new mode or scalar: a MODE_* / CI_* / CF_* / W_* / IW_* name in _layout.py (pure Python, shared with loop.py).
@@ -134,6 +135,25 @@ def _dense_output(t, W, oF, oyo, nx, out, oo):
                 out[oo + i] *= 1.0 - x
     for i in range(nx):
         out[oo + i] += W[oyo + i]
+
+
+@_small
+def _tip_ratio_witness(X, ox, CI, CF, oi, nnz, ofw):
+    """The witness of an EVENT_TIP_RATIO record (flexarm.validity.SmallDeflection, Divergence) at the state X[ox:]:
+    limit - hypot(V, W)/r (V, W the tip deflections in m, r = X[ox] in m), -1 if that ratio is not finite."""
+    nv = CI[oi]
+    v = 0.0
+    w = 0.0
+    for c in range(nnz - 1):
+        term = CF[ofw + c] * X[ox + CI[oi + 1 + c]]
+        if c < nv:
+            v += term
+        else:
+            w += term
+    ratio = _math.hypot(v, w) / X[ox]
+    if not _math.isfinite(ratio):
+        return -1.0
+    return CF[ofw + nnz - 1] - ratio
 
 
 @_small
@@ -992,6 +1012,8 @@ def _kernel_body(mode, W, IW, CF, CI, S, grid, ngrid, out, t_arg, n_arg, rhs_add
                             for c in range(nnz):
                                 g += CF[ofw + c] * W[oy + CI[oi + c]]
                             g = g - CF[ofw + nnz]
+                        elif e_kind == EVENT_TIP_RATIO:  # SmallDeflection, Divergence: limit - |tip|/r
+                            g = _tip_ratio_witness(W, oy, CI, CF, oi, nnz, ofw)
                         # <extended>
                         elif e_kind == EVENT_AFFINE:  # sum w x + sum v xdot - constant while active
                             if CF[ofw] != 0.0:

@@ -50,6 +50,10 @@ EVENT_FRICTION_BRANCH = 7  # ints (axis record); floats (active, direction x s, 
 EVENT_FRICTION_BREAKAWAY = 8  # ints (axis record, side: 0 low, 1 high); floats (active): active: u - low or high
 #                               - u of the friction cone of the holding force (M qdd - f)_k, 0 read as 5e-324;
 #                               else 1 (flexarm.drives.friction_events.Breakaway)
+EVENT_TIP_RATIO = 9  # ints (number nV of V terms, the coordinates of V's terms, of W's); floats (V's coefficients,
+#                      W's, the limit): g = limit - hypot(V, W)/r with V, W the tip deflections (a plant whose tip
+#                      is linear in q: the rows of its tip_deflection_matrix) and r = x[0]; -1 if not finite
+#                      (flexarm.validity.SmallDeflection, Divergence)
 EVENT_REC = 5  # kind, nonzero weights, CI offset of their state indices, CF offset of [weights..., constant],
 #                flags (EVENT_JUMP_SENSITIVE)
 EVENT_JUMP_SENSITIVE = 1  # flag: the event acts after a sampled controller's update where its witness is <= 0

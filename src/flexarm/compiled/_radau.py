@@ -39,7 +39,7 @@ STEPS_PER_CALL = 200
 _PROTOTYPE = ctypes.CFUNCTYPE(ctypes.c_int64, *[ctypes.c_void_p] * 7, ctypes.c_int64, ctypes.c_double,
                               ctypes.c_int64, ctypes.c_int64)
 #: Event witness kinds the part evaluates.
-_PART_EVENTS = (_L.EVENT_LINEAR, _L.EVENT_CONDITION)
+_PART_EVENTS = (_L.EVENT_LINEAR, _L.EVENT_CONDITION, _L.EVENT_TIP_RATIO)
 _EPS = np.finfo(float).eps
 
 
@@ -52,8 +52,9 @@ def radau_unsupported_reason(controller) -> str | None:
 
 
 def radau_events_reason(events) -> str | None:
-    """Why the compiled Radau cannot watch ``events`` (None: it can): it evaluates linear witnesses and the
-    condition number; contacts, impacts and friction switches are the kernel's DOP853 loop's."""
+    """Why the compiled Radau cannot watch ``events`` (None: it can): it evaluates linear witnesses, the
+    condition number and the tip-deflection ratio; contacts, impacts and friction switches are the kernel's DOP853
+    loop's."""
     for ev in events:
         packed = kernel_event(ev)
         if packed is None or packed[0] not in _PART_EVENTS:

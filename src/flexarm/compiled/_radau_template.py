@@ -17,8 +17,8 @@
 #   rhs_address): the closed loop (drives, controller, saturation) has no generated Jacobian of its own, and
 #   scipy.integrate.Radau differences the same function when it is given none.
 #   max_steps > 0: at most that many accepted steps from (R[RD_T], y), stopping at t >= t_stop (ADV_CHUNK), at
-#   RD_T_BOUND (ADV_FINISHED) or when an event witness (EVENT_LINEAR, EVENT_CONDITION of the loop's event table)
-#   changed sign in the accepted step (ADV_ATTENTION, before the step's samples are written); the budget used
+#   RD_T_BOUND (ADV_FINISHED) or when an event witness (EVENT_LINEAR, EVENT_CONDITION, EVENT_TIP_RATIO of the
+#   loop's event table) changed sign in the accepted step (ADV_ATTENTION, before the step's samples are written); the budget used
 #   up: ADV_BUDGET.  max_steps == 0: the start of a segment (F(t, y), the Jacobian, the initial step if
 #   R[RD_H] <= 0).  max_steps < 0: write the grid samples up to t_stop from the last step's dense output.
 #   A failed right-hand-side check returns its RHS_* code (RI[RDI_FAIL_STAGE] = 1 in a trial stage), the
@@ -434,6 +434,8 @@ def _radau_body(W, CF, CI, R, RI, S, grid, ngrid, t_stop, max_steps, rhs_address
                 for c in range(nnz):
                     g += CF[ofw + c] * R[oy + CI[oi + c]]
                 g = g - CF[ofw + nnz]
+            elif CI[rec] == EVENT_TIP_RATIO:  # SmallDeflection, Divergence (the kernel's witness)
+                g = _tip_ratio_witness(R, oy, CI, CF, oi, nnz, ofw)
             else:  # EVENT_CONDITION (the driver admits no other kind)
                 g = CF[ofw] - _math.log(_rd_kappa(W, CI))
             if (g > 0.0) != (W[osg + ev] != 0.0):

@@ -72,9 +72,33 @@ _PAIR_TEXT = {INTEGRATOR: "DOP853 with dense output, numba-compiled loop (flexar
 if _layout.STEP_COLLAPSE_STEPS != STEP_COLLAPSE_STEPS:  # the kernel's copy of the engine's constant
     raise ImportError("flexarm.compiled._layout.STEP_COLLAPSE_STEPS differs from flexarm.integration's")
 
-#: Validity events the compiled path leaves to flexarm.validity.record.finalize (checked on the output samples after the
-#: run): the tip-deflection ratio has no kernel witness yet, and the peak of r is found from the samples.
-AFTER_THE_RUN = (SmallDeflection, Divergence, GeometryPeak)
+#: Validity events the compiled path leaves to flexarm.validity.record.finalize: the peak of r is found from the
+#: output samples after the run.
+AFTER_THE_RUN = (GeometryPeak,)
+#: The tip-deflection checks: events of the kernel (EVENT_TIP_RATIO) where the plant's tip is linear in q; else
+#: (no kernel witness: :func:`flexarm.compiled.packing.kernel_event` gives None) checked by
+#: flexarm.validity.record.finalize on the output samples, up to one output step late (:func:`evaluated_checks`).
+TIP_RATIO_EVENTS = (SmallDeflection, Divergence)
+def evaluated_checks(plant) -> frozenset[str]:
+    """The tip-deflection checks the compiled path evaluates as events of the run for ``plant``.
+
+    Parameters
+    ----------
+    plant : flexarm.plant_protocol.Plant
+        The run's plant.
+
+    Returns
+    -------
+    frozenset of str
+        The kinds ``"small_deflection"`` and ``"diverged"`` (:data:`TIP_RATIO_EVENTS`: the kernel's witness, the
+        crossings located as on the reference path) for an arm whose tip is linear in q; else empty (no kernel
+        witness: :func:`flexarm.validity.record.finalize` applies these limits to the output samples).
+    """
+    if not plant.checks_telescoping_geometry or not plant.model.tip_is_linear:
+        return frozenset()
+    return frozenset(cls.kind for cls in TIP_RATIO_EVENTS)
+
+
 #: The kernel's "what failed" codes (IW_FAIL_TASK): a trial stage of a step is retried like the reference's.
 _TASK_STAGE = 2
 
@@ -117,7 +141,9 @@ class CompiledIntegration(HybridIntegration):
         d2 = 2 * self.dof
         # (event_forms: the events' kernel forms, kernel_event's, if the caller has them: a stepped arm's reset)
         forms = map(kernel_event, self.event_list) if event_forms is None else event_forms
-        self.z_free = [code in (k.EVENT_LINEAR, k.EVENT_CONDITION) and all(i < d2 for i in indices)
+        # (the tip-deflection ratio reads q only; its first int is a count, not a state index)
+        self.z_free = [code == k.EVENT_TIP_RATIO
+                       or (code in (k.EVENT_LINEAR, k.EVENT_CONDITION) and all(i < d2 for i in indices))
                        for code, indices, _ in forms]
         self.end_state = None  # (q, q̇) at the end of the last segment, if it ended at a sample instant
         # a sampled run's pair (loop.pair AUTO_PAIR: DOP853 first, then the cheaper one by the measured
@@ -377,8 +403,9 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     """Simulate the closed loop with the compiled DOP853 loop; same contract as :func:`flexarm.simulator.simulate`
     (the same stop criteria ``r_min``, ``max_condition``, ``min_step_ratio``, ``max_wall_time``, events and
     sampled controllers).  The deflection checks (``max_relative_deflection``, ``diverged_relative_deflection``,
-    ``strict_deflection``: :data:`AFTER_THE_RUN`) are not evaluated here: flexarm.validity.record.finalize makes them on
-    the output samples (``evaluated_events=False``).
+    ``strict_deflection``: :data:`TIP_RATIO_EVENTS`) are events of the run, located as on the reference path,
+    where the plant's tip is linear in q; otherwise (and the peaks of r, :data:`AFTER_THE_RUN`)
+    flexarm.validity.record.finalize makes them on the output samples (:func:`evaluated_checks`).
 
     ``method`` is the SciPy method the caller asked for, or ``"auto"`` (the rule of
     :mod:`flexarm.compiled.method_choice` picks Radau or DOP853 from trial runs of the start; the choice and its
@@ -413,10 +440,13 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     loop = CompiledLoop(plant, controller, kernel_updates=sample_updates == "kernel", reason=reason)
     z0 = controller.initial_state() if z0 is None else np.asarray(z0, dtype=float)
     x0 = np.concatenate([np.asarray(q0, float), np.asarray(qd0, float), z0])
-    # the deflection limits are checked on the samples after the run (AFTER_THE_RUN, flexarm.validity.record.finalize)
-    del max_relative_deflection, diverged_relative_deflection, strict_deflection
+    # the peaks of r, and the deflection limits of a tip the kernel cannot evaluate, are checked on the samples
+    # after the run (flexarm.validity.record.finalize, evaluated_checks)
     every = [e for e in run_events(loop, x0.size, strict_geometry=strict_geometry, r_min=r_min,
-                                   max_condition=max_condition, extra=events) if type(e) not in AFTER_THE_RUN]
+                                   max_condition=max_condition, max_relative_deflection=max_relative_deflection,
+                                   diverged_relative_deflection=diverged_relative_deflection,
+                                   strict_deflection=strict_deflection, extra=events)
+             if type(e) not in AFTER_THE_RUN and not (type(e) in TIP_RATIO_EVENTS and kernel_event(e) is None)]
     # a sampled controller: Verner's 7(6) pair where it is cheaper, unless the run asks for SciPy's DOP853 steps
     loop.set_pair(INTEGRATOR if step_control == "scipy" else pair)
     loop.set_events(every)

@@ -160,9 +160,9 @@ def _plant_tables(plant):
     }
 
 
-#: The event witnesses every kernel evaluates (the validity checks': linear forms, the condition limit); the
-#: others are the template's "extended" feature group (flexarm.compiled.build.FEATURES).
-BASIC_EVENTS = (_layout.EVENT_LINEAR, _layout.EVENT_CONDITION)
+#: The event witnesses every kernel evaluates (the validity checks': linear forms, the condition limit, the
+#: tip-deflection ratio); the others are the template's "extended" feature group (flexarm.compiled.build.FEATURES).
+BASIC_EVENTS = (_layout.EVENT_LINEAR, _layout.EVENT_CONDITION, _layout.EVENT_TIP_RATIO)
 #: The drive kinds every kernel has; the others (friction screws, prescribed motions) are "extended".
 BASIC_DRIVES = (_layout.DRIVE_LEADSCREW, _layout.DRIVE_FREE)
 

@@ -226,10 +226,10 @@ def kernel_channels(linear, nsignals: int):
 def kernel_event(event):
     """(EVENT_* code, indices, floats) of the witness of ``event`` as the kernel evaluates it, or None.
 
-    An event class with a packer (:func:`event_packers`: a leadscrew's lock events, the condition limit of
-    :mod:`flexarm.validity`, the events of the physical elements and drives) is packed by it; otherwise a
-    :class:`~flexarm.events.LinearEvent` (``flexarm.events.linear_form``): the nonzero weights and their state
-    indices, then the offset.
+    An event class with a packer (:func:`event_packers`: a leadscrew's lock events, the condition limit and the
+    tip-deflection checks of :mod:`flexarm.validity`, the events of the physical elements and drives) is packed by
+    it (None if the packer finds no kernel form for this event); otherwise a :class:`~flexarm.events.LinearEvent`
+    (``flexarm.events.linear_form``): the nonzero weights and their state indices, then the offset.
     """
     from ..events import linear_form as linear_event
 
@@ -262,6 +262,21 @@ def _pack_condition_limit(event):
     import math
 
     return _layout.EVENT_CONDITION, [], [math.log(event.limit)]
+
+
+def _pack_tip_ratio(event):
+    """The tip-deflection checks of :mod:`flexarm.validity` (SmallDeflection, Divergence: limit - hypot(V, W)/r):
+    ints the number of V's terms and the coordinates of V's and W's terms, floats their coefficients and the
+    limit, from the rows of the plant's ``tip_deflection_matrix()``; None (no kernel witness: the compiled path
+    checks the output samples) for a plant whose tip is not linear in q (case 1)."""
+    plant = event.tip.plant
+    if not plant.model.tip_is_linear:
+        return None
+    rows = np.asarray(plant.model.tip_deflection_matrix(), dtype=float)
+    terms = [np.flatnonzero(row) for row in rows]
+    ints = [len(terms[0]), *(int(i) for t in terms for i in t)]
+    floats = [float(rows[j, i]) for j, t in enumerate(terms) for i in t]
+    return _layout.EVENT_TIP_RATIO, ints, floats + [float(event.limit)]
 
 
 def _pack_elastic_peak(event):
@@ -347,9 +362,10 @@ def _make_event_packers():
         _Impact,
         _Rest,
     )
-    from ..validity import ConditionLimit
+    from ..validity import ConditionLimit, Divergence, SmallDeflection
 
     return {ScrewStops: _pack_screw_stop, ScrewBreaksAway: _pack_screw_breakaway, ConditionLimit: _pack_condition_limit,
+            SmallDeflection: _pack_tip_ratio, Divergence: _pack_tip_ratio,
             _ElasticTouch: _pack_elastic_touch, _ElasticRelease: _pack_elastic_release, _ElasticPeak: _pack_elastic_peak,
             _Impact: _pack_impact, _Rest: _pack_rest,
             SlipStops: _pack_slip_stops, BranchReverses: _pack_branch_reverses, Breakaway: _pack_breakaway}

@@ -183,7 +183,7 @@ class TwoMassSystem:
         """The goal of the controlled coordinate x1, m (``two_mass.reference_x1``)."""
         return (float(config.two_mass.reference_x1),)
 
-    def finish(self, result, config, controller, loop, evaluated_events: bool) -> None:
+    def finish(self, result, config, controller, loop, evaluated_events: bool | frozenset[str]) -> None:
         """Nothing to add: no telescoping geometry to record, no tip."""
 
     def state_matrix(self, controller=None) -> np.ndarray:

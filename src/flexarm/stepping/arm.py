@@ -417,13 +417,16 @@ class SimulatedArm:
                           strict_deflection=s.validity == "strict")
         self.kernel_loop = self.backend == "compiled"
         if self.kernel_loop:
-            from ..compiled.hybrid import AFTER_THE_RUN
+            from ..compiled.hybrid import AFTER_THE_RUN, TIP_RATIO_EVENTS
             from ..compiled.packing import kernel_event
 
             # a sampled controller's updates at the instants here, in Python (kernel_updates=False), not in the
             # kernel: the kernel's own sample updates would run on through the instants past the caller's time
             loop = stepped_loop()(plant, controller, kernel_updates=False)
-            events = [e for e in run_events(loop, nx, **limits, extra=()) if type(e) not in AFTER_THE_RUN]
+            # (the tip-deflection checks too, as before the kernel had their witness: the stepped arm's lanes
+            # evaluate linear witnesses and the condition limit only)
+            events = [e for e in run_events(loop, nx, **limits, extra=())
+                      if type(e) not in AFTER_THE_RUN + TIP_RATIO_EVENTS]
             loop.set_events(events)
             k = loop.kernel
             # the condition limits' witnesses evaluated by the kernel in the stepped run (KernelConditionWitness):

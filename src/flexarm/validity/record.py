@@ -11,7 +11,8 @@ module reads what they found:
   everything computed up to then is kept);
 - :func:`finalize` (called by :func:`flexarm.runner.run` on every path) closes the end-stop contacts still on
   at the end (:mod:`flexarm.elements.contact`), applies the deflection limits to the output samples where the
-  run took a path that does not evaluate the events (the compiled kernel, until they are ported), and writes
+  run took a path that does not evaluate them as events (the compiled kernel for a tip that is not linear in q),
+  and writes
   the validity record ``result.metadata["validity"]``: the largest |tip|/r and when, the geometry excursions
   (peak r and its time, total time outside, whether r came back), the end-stop contacts and the friction
   screws' events;
@@ -39,8 +40,9 @@ def mark_diverged(result, max_relative_deflection: float = MAX_RELATIVE_DEFLECTI
     size or solver that collapsed) while its tip deflection was already running away: |tip|/r above
     ``max_relative_deflection`` at the last sample or, with ``plant``, at the stop's state.  The tip deflection
     grew until the model broke down: a divergence, whichever limit the path met first (the reference path
-    locates |tip|/r = ``solver.diverged_relative_deflection`` within a step; the compiled kernel checks the
-    ratio on the output samples, so it may meet the singular mass matrix first).  A breakdown with the tip
+    locates |tip|/r = ``solver.diverged_relative_deflection`` within a step; where the ratio is checked on the
+    output samples instead, the compiled path's for a tip not linear in q, the run may meet the singular mass
+    matrix first).  A breakdown with the tip
     still within the small-deflection model (an absurd input that overflows the model at once, a geometric
     singularity) keeps the engine's ``failed``."""
     if result.status in ("completed", DIVERGED) or not result.events:
@@ -99,13 +101,19 @@ def _truncate(result, count: int) -> None:
         result.data[key] = result.data[key][:count]
 
 
-def _check_samples(result, config, plant) -> None:
-    """The validity limits on the output samples, for a run whose path did not evaluate the events."""
+#: The validity checks :func:`finalize` can apply to the output samples (the kinds of their events).
+SAMPLE_CHECKS = frozenset({"small_deflection", DIVERGED})
+
+
+def _check_samples(result, config, plant, checks=SAMPLE_CHECKS) -> None:
+    """The deflection limits ``checks`` (of :data:`SAMPLE_CHECKS`) on the output samples, for a run whose path
+    did not evaluate them as events."""
     s = config.solver
     ratio = _relative_deflection(result)
     bad = ~np.isfinite(ratio)
-    over_hard = np.flatnonzero(bad | (ratio >= s.diverged_relative_deflection))
-    over_soft = np.flatnonzero(bad | (ratio > s.max_relative_deflection))
+    none = np.zeros(0, dtype=int)
+    over_hard = np.flatnonzero(bad | (ratio >= s.diverged_relative_deflection)) if DIVERGED in checks else none
+    over_soft = np.flatnonzero(bad | (ratio > s.max_relative_deflection)) if "small_deflection" in checks else none
     labels = [k for k in result.data if k != "t"]
     if over_soft.size:
         i = int(over_soft[0])
@@ -151,17 +159,24 @@ def largest_stop_force(end_stops: dict) -> float:
     return max(peaks, default=0.0)
 
 
-def finalize(result, config, plant, controller=None, evaluated_events: bool = True, loop=None) -> None:
+def finalize(result, config, plant, controller=None, evaluated_events: bool | frozenset[str] = True,
+             loop=None) -> None:
     """Status ``diverged``, contacts still on, the sample checks and the validity record (in place).
 
-    ``evaluated_events``: whether the run's path evaluated the validity events (False: the compiled kernel;
-    the deflection limits are then applied to the output samples).  ``loop``: the closed loop of ``plant`` and
+    ``evaluated_events``: which of the deflection checks (:data:`SAMPLE_CHECKS`) the run's path evaluated as
+    events: True all (the reference path), False none, or the set of their kinds (the compiled path:
+    :func:`flexarm.compiled.hybrid.evaluated_checks`, both where the kernel has the tip's witness); the others
+    are applied to the output samples.  ``loop``: the closed loop of ``plant`` and
     ``controller`` (:class:`flexarm.simulator.ClosedLoop`) that the event sources still in contact at the end
     see when they close their records; without it (or a controller) they are left open."""
     if not plant.checks_telescoping_geometry:  # not an arm (the two masses): no geometry, tip or contacts to record
         return
-    if not evaluated_events:
-        _check_samples(result, config, plant)
+    if isinstance(evaluated_events, bool):
+        checks = frozenset() if evaluated_events else SAMPLE_CHECKS
+    else:
+        checks = SAMPLE_CHECKS - frozenset(evaluated_events)
+    if checks:
+        _check_samples(result, config, plant, checks)
     mark_diverged(result, config.solver.max_relative_deflection, plant)
     if controller is not None and loop is not None and len(result.t):
         _finish_contacts(result, plant, controller, loop)
