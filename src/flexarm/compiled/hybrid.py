@@ -40,6 +40,7 @@ from ..validity import (
     GeometryPeak,
     SmallDeflection,
 )
+from ..validity.record import mark_diverged
 from . import _layout
 from .loop import (
     _TOO_SMALL_STEP,
@@ -512,5 +513,7 @@ def simulate(plant, controller, q0, qd0, *, t_end: float = 10.0, output_step: fl
     t, X = run.grid[: run.filled], run.samples[: run.filled]
     U, E, tip = loop.derived(t, X)
     derived = {"inputs": U, "energies": loop.energy_columns(E, X), "tip": tip}
-    return _build_result(loop, t, X, run.status, run.message, run.events, run.warns, stats, coordinate_labels,
-                         metadata, derived=derived)
+    result = _build_result(loop, t, X, run.status, run.message, run.events, run.warns, stats, coordinate_labels,
+                           metadata, derived=derived)
+    mark_diverged(result, max_relative_deflection, loop.plant)  # (the status "diverged", as the reference path's)
+    return result
