@@ -100,3 +100,16 @@ def test_only_a_tip_that_is_not_linear_leaves_the_checks_to_the_samples():
     assert compiled.evaluated_checks(build_plant(load_scenario("base"))) == DEFLECTION
     assert compiled.evaluated_checks(build_plant(load_scenario("base-case1"))) == frozenset()
     assert compiled.evaluated_checks(build_plant(load_scenario("two-mass"))) == frozenset()
+
+
+def test_the_compiled_radau_locates_the_deflection_crossings_too():
+    """solver.method = Radau on the compiled path watches the tip witness as well (no fall-back to DOP853): the
+    crossings at the reference path's DOP853 instants to within the integration tolerance."""
+    ref, _ = _engine_runs(False)
+    res = compiled.simulate(*run_parts(load_scenario(*DIVERGING)), t_end=0.06, output_step=0.005, method="Radau")
+    assert res.solver_stats["method"] == "Radau" and "requested_method" not in res.solver_stats
+    assert res.status == ref.status == "diverged"
+    times = [[(e["kind"], e["time"]) for e in r.events if e["kind"] in DEFLECTION] for r in (ref, res)]
+    assert [k for k, _ in times[1]] == [k for k, _ in times[0]]
+    for (kind, a), (_, b) in zip(*times):
+        assert b == pytest.approx(a, abs=1e-6), kind

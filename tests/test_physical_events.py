@@ -211,12 +211,13 @@ t_end = 10.0
 
 @pytest.mark.parametrize("validity", ["strict", "warn"])
 def test_a_diverging_spin_up_on_the_default_compiled_path_ends_with_its_outputs(validity, tmp_path, capsys):
-    """A user's TOML gets the physical preset (strict validity) and the compiled kernel, which checks the
-    deflection limits on the output samples after the run. A spin-up of a 10 m beam (EI = 1.4e4 N·m², ρA =
+    """A user's TOML gets the physical preset (strict validity) and the compiled kernel, which locates the
+    deflection limits' crossings within a step (its tip witness). A spin-up of a 10 m beam (EI = 1.4e4 N·m², ρA =
     1.2 kg/m) without axial stiffening runs away once the spin passes the rate where the spin-softened
-    stiffness of its first W mode vanishes; the sample check used to truncate at the first sample beyond
-    max_relative_deflection and then index the (later) divergence sample: IndexError, exit 1, nothing written.
-    Strict: stopped at that first sample (status failed); warn: on to the divergence (status diverged)."""
+    stiffness of its first W mode vanishes; the sample check it had before used to truncate at the first sample
+    beyond max_relative_deflection and then index the (later) divergence sample: IndexError, exit 1, nothing
+    written. Strict: stopped at the crossing of max_relative_deflection (status failed); warn: on to the
+    divergence (status diverged), the outputs kept up to the stop."""
     pytest.importorskip("numba")
     from flexarm.analysis.modal import modal_analysis
     from flexarm.cli import main
@@ -233,16 +234,23 @@ def test_a_diverging_spin_up_on_the_default_compiled_path_ends_with_its_outputs(
     assert record["solver"]["backend"] == "compiled" and record["config"]["model"]["preset"] == "physical"
     series = np.genfromtxt(tmp_path / "out" / "timeseries.csv", delimiter=",", names=True)
     ratio = relative_deflection(series["tip_V"], series["tip_W"], series["r"])
+    step = record["config"]["solver"]["output_step"]
     warned = [ev for ev in record["events"] if ev["kind"] == "small_deflection"]
-    assert len(warned) == 1 and warned[0]["time"] == series["t"][np.argmax(ratio > 0.1)]
+    # the crossing located between the output samples: |tip|/r there is the limit
+    assert len(warned) == 1 and warned[0]["relative_deflection"] == pytest.approx(0.1, rel=1e-9)
     if validity == "strict":
         assert record["status"] == "failed" and "solver.validity = 'strict'" in record["message"]
-        assert series["t"][-1] == warned[0]["time"] and ratio[-1] > 0.1 and np.all(ratio[:-1] <= 0.1)
-        assert all(ev["time"] <= series["t"][-1] for ev in record["events"])
+        # stopped at the crossing: the samples end within one output step before it, all within the limit
+        assert series["t"][-1] <= warned[0]["time"] < series["t"][-1] + step and np.all(ratio <= 0.1)
+        assert all(ev["time"] <= warned[0]["time"] for ev in record["events"])
         assert not any(ev["kind"] == "diverged" for ev in record["events"])
     else:
-        assert record["status"] == "diverged" and record["events"][-1]["kind"] == "diverged"
-        assert ratio[-1] >= 1.0 and np.all(ratio[:-1] < 1.0) and record["events"][-1]["time"] == series["t"][-1]
+        first = series["t"][np.argmax(ratio > 0.1)]
+        assert first - step < warned[0]["time"] <= first
+        stop = record["events"][-1]
+        assert record["status"] == "diverged" and stop["kind"] == "diverged"
+        assert stop["relative_deflection"] == pytest.approx(1.0, rel=1e-9) and np.all(ratio < 1.0)
+        assert series["t"][-1] <= stop["time"] < series["t"][-1] + step
         # it runs away once the spin has passed the rate at which the W mode's stiffness vanishes (steady-spin
         # modal analysis; before that the softening only magnifies the spin-up's quasi-static deflection)
         config = load_scenario(str(path))

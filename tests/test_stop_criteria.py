@@ -147,10 +147,10 @@ PUMPED = ["controller.type=servo+strain", "strain_feedback.gain_theta=-5000", "s
 
 def test_a_tip_deflection_that_grows_until_the_model_breaks_down_is_diverged_on_both_paths():
     """A user's case: LQG on the heavier payload ended `failed` (singular mass matrix, |tip|/r 0.78 on the samples)
-    on the compiled path, `diverged` on the reference path. The compiled kernel checks |tip|/r on the output
-    samples, so it may meet the singular mass matrix (inside a step) before the divergence limit; the reference
-    path locates |tip|/r = 1 within the step. A run whose tip deflection grew beyond the small-deflection model
-    until the model broke down is a divergence on every path, and its message says both."""
+    on the compiled path, `diverged` on the reference path. Both paths now locate |tip|/r = 1 within the step (the
+    compiled kernel has the tip's witness) and stop there. Without the divergence limit the run goes on until the
+    model breaks down (the singular mass matrix, inside a step): a run whose tip deflection grew beyond the
+    small-deflection model until then is a divergence too, and its message says both."""
     pytest.importorskip("numba")
     compiled = run(load_scenario("fast", PUMPED + ["solver.backend=compiled"]))
     reference = run(load_scenario("fast", PUMPED + ["solver.backend=reference"]))
@@ -158,16 +158,19 @@ def test_a_tip_deflection_that_grows_until_the_model_breaks_down_is_diverged_on_
                                                     "solver.diverged_relative_deflection=inf"]))
     assert compiled.solver_stats["backend"] == "compiled"
     assert compiled.status == reference.status == unlimited.status == "diverged"
-    assert reference.solver_stats["stop_reason"] == "diverged"
-    for res in (compiled, unlimited):  # the breakdown ends the divergence; the message tells the whole story
-        assert res.solver_stats["stop_reason"] == "singular_mass_matrix"
-        assert res.message.startswith("diverged: the tip deflection grew beyond the small-deflection model")
-        assert "until the model broke down: singular mass matrix" in res.message
-        assert res.events[-1]["relative_deflection"] > 1.0
-    # one story in time too: the model breaks down just after |tip|/r reaches 1
+    for res in (compiled, reference):
+        assert res.solver_stats["stop_reason"] == "diverged"
+        assert res.events[-1]["relative_deflection"] == pytest.approx(1.0, rel=1e-9)
+    # the breakdown ends the divergence; the message tells the whole story
+    assert unlimited.solver_stats["stop_reason"] == "singular_mass_matrix"
+    assert unlimited.message.startswith("diverged: the tip deflection grew beyond the small-deflection model")
+    assert "until the model broke down: singular mass matrix" in unlimited.message
+    assert unlimited.events[-1]["relative_deflection"] > 1.0
+    # one story in time too: the same crossing on both paths (their step rules differ: to the run's tolerance),
+    # and the model breaks down just after |tip|/r reaches 1
     stop = reference.events[-1]["time"]
-    assert 0.0 < stop <= compiled.events[-1]["time"] < stop + 1e-3
-    assert unlimited.events[-1]["time"] == pytest.approx(compiled.events[-1]["time"], abs=1e-6)
+    assert compiled.events[-1]["time"] == pytest.approx(stop, abs=1e-6)
+    assert 0.0 < stop <= unlimited.events[-1]["time"] < stop + 1e-3
 
 
 def test_a_breakdown_with_the_tip_within_the_small_deflection_model_stays_failed():

@@ -191,7 +191,9 @@ class SmallDeflection(StateEvent):
                                message=f"|tip deflection|/r fell back below {self.limit:g} at t = {t:.6g} s")
         text = (f"|tip deflection|/r exceeded solver.max_relative_deflection = {self.limit:g} at t = {t:.6g} s "
                 f"(r = {x[0]:.6g} m): the small-deflection beam model is no longer accurate")
-        return EventAction(data=data, message=text, warning=text, stop=self.strict)
+        # (a strict run's stop says so, as the geometry check's and the FMU's do)
+        message = text + "; stopped (solver.validity = 'strict')" if self.strict else text
+        return EventAction(data=data, message=message, warning=text, stop=self.strict)
 
     def initialize(self, t, x, context):
         if not self.witness(t, x) >= 0:
