@@ -69,9 +69,9 @@
 #   nothing here (EVENT_LINEAR rows of the event table); another kind is a code EVENT_<NAME> in _layout.py, one
 #   branch where ``attention`` is computed after an accepted step (MODE_ADVANCE, in _kernel_body; EVENT_CONDITION
 #   and EVENT_TIP_RATIO are examples), one packer in flexarm.compiled.packing (event_packers), and, if the
-#   compiled Radau watches it too, one branch in _radau_template.py and its code in _radau._PART_EVENTS.  A sign change returns ADV_ATTENTION;
-#   Python (flexarm.integration.HybridIntegration) locates and handles the crossing on the dense output
-#   (MODE_DENSE).  Returns happen only at step boundaries, so the steps do not change.
+#   compiled Radau watches it too, one branch in _radau_template.py and its code in _radau._PART_EVENTS.  A sign
+#   change returns ADV_ATTENTION; Python (flexarm.integration.HybridIntegration) locates and handles the crossing
+#   on the dense output (MODE_DENSE).  Returns happen only at step boundaries, so the steps do not change.
 # - A new mode or scalar: a MODE_* / CI_* / CF_* / W_* / IW_* name in _layout.py (pure Python, shared with loop.py).
 # - Code that only some runs execute (a new event kind, drive kind, element, a sampled controller's path) goes
 #   inside a feature group, ``# <extended>`` ... ``# </extended>`` (lines of their own, any indentation; a line

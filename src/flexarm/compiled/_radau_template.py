@@ -18,8 +18,8 @@
 #   scipy.integrate.Radau differences the same function when it is given none.
 #   max_steps > 0: at most that many accepted steps from (R[RD_T], y), stopping at t >= t_stop (ADV_CHUNK), at
 #   RD_T_BOUND (ADV_FINISHED) or when an event witness (EVENT_LINEAR, EVENT_CONDITION, EVENT_TIP_RATIO of the
-#   loop's event table) changed sign in the accepted step (ADV_ATTENTION, before the step's samples are written); the budget used
-#   up: ADV_BUDGET.  max_steps == 0: the start of a segment (F(t, y), the Jacobian, the initial step if
+#   loop's event table) changed sign in the accepted step (ADV_ATTENTION, before the step's samples are written);
+#   the budget used up: ADV_BUDGET.  max_steps == 0: the start of a segment (F(t, y), the Jacobian, the initial step if
 #   R[RD_H] <= 0).  max_steps < 0: write the grid samples up to t_stop from the last step's dense output.
 #   A failed right-hand-side check returns its RHS_* code (RI[RDI_FAIL_STAGE] = 1 in a trial stage), the
 #   failing state in W[CI_W_FAILX:] and its time in R[RD_FAIL_T].
