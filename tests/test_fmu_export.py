@@ -569,9 +569,9 @@ TWIST = 5000.0  # N·m: T_c_theta held open loop, which bends beam 2 until |tip|
 def diverging_runs(tmp_path_factory):
     """``flexarm run`` of the open-loop FMUs' arm with T_c_theta = TWIST held (a feed-forward table): the tip
     deflection runs away, past solver.max_relative_deflection (a warning) to solver.diverged_relative_deflection
-    (status diverged).  On the reference path (``solver.backend = 'reference'``) the two are the run's located
-    events (flexarm.validity.checks: SmallDeflection, Divergence); the default (compiled) path sees them on its
-    output samples.  Returns (config, reference run, compiled run)."""
+    (status diverged).  On both paths (``solver.backend = 'reference'`` and the default compiled one, whose kernel
+    has the tip's witness) the two are the run's located events (flexarm.validity.checks: SmallDeflection,
+    Divergence).  Returns (config, reference run, compiled run)."""
     table = tmp_path_factory.mktemp("twist") / "twist.csv"
     table.write_text(f"t,F_c,T_c_theta,T_c_phi\n0.0,0.0,{TWIST},0.0\n{HORIZON},0.0,{TWIST},0.0\n")
     overrides = SAMPLED[:2] + ["controller.type='open-loop'", f"feedforward.table='{table}'"]
@@ -629,8 +629,8 @@ def test_co_simulation_ends_where_the_run_diverges(fmus, diverging_runs, key, st
     reaches solver.diverged_relative_deflection, as flexarm's run stops as diverged: located on the step's dense
     output as the reference path locates its diverged event (its time and state), FMI 2's fmi2Discard with
     fmi2Terminated, FMI 3's terminateSimulation, logged in the run's words; before that, with debug logging,
-    it warns once where the ratio passes solver.max_relative_deflection, at the run's located time.  The
-    default (compiled) run sees both on its output samples: at the first sample after the FMU's crossing."""
+    it warns once where the ratio passes solver.max_relative_deflection, at the run's located time, on the
+    reference path and on the default (compiled) one alike."""
     config, reference, compiled = diverging_runs
     dt = config.solver.output_step
     logged, calls = [], []
@@ -647,7 +647,7 @@ def test_co_simulation_ends_where_the_run_diverges(fmus, diverging_runs, key, st
         seen = next(e["time"] for e in compiled.events if e["kind"] == kind)
         t = _said_time(said[0])
         assert abs(t - event["time"]) <= _crossing_tolerance(config, event, config.solver.rtol), (said, event)
-        assert seen - dt < t <= seen, (said, seen)
+        assert abs(t - seen) <= _crossing_tolerance(config, event, config.solver.rtol), (said, seen)
     stop = reference.events[-1]
     if key == "open2":  # FMI 2: fmi2LastSuccessfulTime is the crossing (FMI 3 without an early return: the point)
         assert abs(res["time"][-1] - stop["time"]) <= _crossing_tolerance(config, stop, config.solver.rtol)
