@@ -248,7 +248,8 @@ def check_arguments(only=None, t_end: float | None = None, *,
     from ..errors import ParameterError, check_real, format_value
 
     only_name, t_end_name = names
-    scenarios = report_scenarios() + [n for n in SUPPLEMENTARY_SCENARIOS if n not in report_scenarios()]
+    reported = report_scenarios()  # (once: it loads every bundled scenario)
+    scenarios = reported + [n for n in SUPPLEMENTARY_SCENARIOS if n not in reported]
     if only:
         unknown = [n for n in only if n not in scenarios]
         if unknown:
