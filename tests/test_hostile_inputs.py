@@ -529,21 +529,25 @@ def not_a_scheduler():
 SWEEP = ["sweep", "base", "--grid", "arm.EI=500,1000", "--set", "solver.t_end=0.05", "--quiet"]
 
 
-@pytest.mark.parametrize("server,words", [("silent", "it sent nothing"), ("http", "it answers HTTP")])
+# (the silent server with 0.5 s: it is waited for twice the timeout, the handshake then the HTTP question, 2 s of
+# a worker's idle wall time with 1 s; the HTTP server keeps 1 s, the bound of its answer to that question)
+@pytest.mark.parametrize("server,words,timeout", [("silent", "it sent nothing", "0.5"),
+                                                  ("http", "it answers HTTP", "1")])
 def test_a_dask_address_that_is_not_a_scheduler_fails_within_the_connect_timeout(not_a_scheduler, tmp_path, capsys,
-                                                                                 server, words):
+                                                                                 server, words, timeout):
     import time
 
     pytest.importorskip("distributed")
     address = f"tcp://127.0.0.1:{not_a_scheduler[server]}"
     start = time.monotonic()
-    code = main([*SWEEP, "--scheduler", address, "--connect-timeout", "1", "--out", str(tmp_path / "o")])
+    code = main([*SWEEP, "--scheduler", address, "--connect-timeout", timeout, "--out", str(tmp_path / "o")])
     elapsed = time.monotonic() - start
     err = capsys.readouterr().err
     assert code == 2 and "Traceback" not in err, err
-    for needle in (address, "accepts connections but is not a Dask scheduler", words, "waited 1 s (--connect-timeout)"):
+    for needle in (address, "accepts connections but is not a Dask scheduler", words,
+                   f"waited {timeout} s (--connect-timeout)"):
         assert needle in err, err
-    assert elapsed < 15, (elapsed, err)  # 1 s for the handshake, at most 1 s more for the HTTP question
+    assert elapsed < 15, (elapsed, err)  # the timeout for the handshake, at most as long again for the HTTP question
     assert not (tmp_path / "o").exists()  # refused before the results folder is made
 
 
