@@ -378,8 +378,11 @@ def test_a_real_file_size_limit_ends_a_run_with_exit_3_and_the_old_run_kept(tmp_
 
 
 def test_any_command_that_fills_the_disk_says_so_in_one_line(tmp_path):
+    # (the shaper's frequency given: its files are those of the automatic one, without the closed loop's
+    # linearization at the goal, ~1.7 s of this command's ~3 s of CPU; tests/test_shaping.py checks that mode)
     out = tmp_path / "shaper"
-    proc = subprocess.run([sys.executable, "-m", "flexarm", "shaper", "fast", "--type", "zvd", "--out", str(out)],
+    proc = subprocess.run([sys.executable, "-m", "flexarm", "shaper", "fast", "--type", "zvd", "--set",
+                           "shaper.frequencies=[6.0]", "--set", "shaper.frequency_unit=Hz", "--out", str(out)],
                           env=ENV, capture_output=True, text=True, timeout=120, preexec_fn=_limited(10_000))
     assert proc.returncode == 3 and "Traceback" not in proc.stderr, proc.stderr
     assert proc.stderr.strip().splitlines()[-1].startswith("flexarm: error: writing failed: File too large")
