@@ -76,7 +76,7 @@ MAX_TIME = 1e6
 #: the time reached, t + dt rounded to float64, is dt to 2.2e-16/STEP_RESOLUTION = 1e-4 (dt = 1e-9 s after
 #: 1e6 s would be held for ~1.05e-9 s; after an hour dt >= 8e-9 s).
 STEP_RESOLUTION = 2.2e-12
-#: Stops at which the model broke down (flexarm.monitor.BREAKDOWNS): after a tip deflection beyond the
+#: Stops at which the model broke down (flexarm.validity.record.BREAKDOWNS): after a tip deflection beyond the
 #: small-deflection model they are a divergence.
 #: The kernel's absolute tolerance with ``fixed_step``: every error estimate is ~0 against it, so every step is
 #: accepted and grows to the cap (solver.max_step = fixed_step).  The tolerances enter the step-size control only.
@@ -817,7 +817,8 @@ class SimulatedArm:
 
     def _deflection(self, t, x) -> None:
         """|tip|/r at a step's end against ``solver.max_relative_deflection`` (a warning, a stop if strict) and
-        ``solver.diverged_relative_deflection`` (status "diverged"), as flexarm.monitor does on the samples."""
+        ``solver.diverged_relative_deflection`` (status "diverged"): the checks flexarm.validity.record applies to
+        the output samples of a path without the kernel's tip witness (a stepped arm's lanes have none)."""
         s = self.config.solver
         ratio = self._ratio(x)
         if ratio > self._largest[0] or not math.isfinite(ratio):
