@@ -205,6 +205,47 @@ def test_resume_recomputes_only_missing_runs(tmp_path):
     assert state["state"] == "finished" and state["outcome"]["reused"] == 2
 
 
+def test_records_share_their_repeated_parts_and_write_what_copies_would(tmp_path):
+    """The records kept in memory hold one metric-settings dict, model fingerprint and version between them, and
+    interned keys; the journal's lines are still each record's own JSON, and a resumed sweep (records read back)
+    shares them the same way and rewrites the same table."""
+    from flexarm import __version__
+    from flexarm.analysis.metrics import MetricSettings
+    from flexarm.provenance import model_fingerprint
+
+    sweep = rigid_sweep(grid={"arm.mp": [0.1, 0.2, 0.3]})
+    first = run_sweep(sweep, tmp_path, jobs=1, progress=False)
+    lines = (tmp_path / "records.jsonl").read_text().splitlines()
+    table = (tmp_path / "metrics.csv").read_bytes()
+    for outcome in (first, run_sweep(sweep, tmp_path, jobs=1, progress=False)):
+        recs = list(outcome.records.values())
+        assert len(recs) == 3 and outcome.computed + outcome.reused == 3
+        for part in ("metric_settings", "model", "flexarm"):
+            assert all(r[part] is recs[0][part] for r in recs), part
+        assert recs[0]["metric_settings"] == MetricSettings().to_dict()
+        assert recs[0]["model"] == model_fingerprint() and recs[0]["flexarm"] == __version__
+        keys = [list(r["metrics"]) for r in recs]
+        assert len(keys[0]) > 20 and all(a is b for k in keys[1:] for a, b in zip(keys[0], k))
+        by_id = {json.loads(line)["run_id"]: line for line in lines}
+        assert {rid: json.dumps(r, separators=(",", ":")) for rid, r in outcome.records.items()} == by_id
+    assert first.computed == 3 and outcome.reused == 3
+    assert (tmp_path / "records.jsonl").read_text().splitlines() == lines  # nothing appended on reuse
+    assert (tmp_path / "metrics.csv").read_bytes() == table
+
+
+def test_records_read_back_share_only_parts_whose_json_is_the_same(tmp_path):
+    """1, 1.0 and true are equal in Python but not in a journal's text: a record read back keeps its own."""
+    lines = [json.dumps({"run_id": f"r{k}", "status": "completed", "metric_settings": {"a": a, "b": [1, 2]},
+                         "model": "m", "flexarm": "0"}, separators=(",", ":"))
+             for k, a in enumerate([1, 1.0, True, 1])]
+    (tmp_path / "records.jsonl").write_text("\n".join(lines) + "\n")
+    recs = read_records(tmp_path)
+    settings = [recs[f"r{k}"]["metric_settings"] for k in range(4)]
+    assert settings[0] is settings[3] and len({id(s) for s in settings[:3]}) == 3
+    assert recs["r0"]["model"] is recs["r2"]["model"]
+    assert [json.dumps(recs[f"r{k}"], separators=(",", ":")) for k in range(4)] == lines
+
+
 @pytest.mark.skipif(__import__("sys").platform == "win32", reason="POSIX signals")
 def test_ctrl_c_while_the_final_files_are_written_is_held_then_ends_the_sweep(tmp_path, monkeypatch):
     """Ctrl-C during the last writes neither tears the files nor is lost: the sweep ends as interrupted after

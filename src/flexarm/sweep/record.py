@@ -49,6 +49,7 @@ from __future__ import annotations
 import json
 import os
 import socket
+import sys
 import time
 from functools import lru_cache
 from pathlib import Path
@@ -124,8 +125,86 @@ SAVING = "flexarm_sweep_saving"
 RUNS = "runs"
 
 
-def _parse_journal(data: bytes) -> tuple[dict, dict]:
-    """(run_id -> its last record, run_id -> the files its last save announcement names) of a journal's bytes."""
+#: The parts of a record that repeat from record to record (the same in every run of a sweep): each distinct
+#: value of these is kept once in the coordinating process, every record holding the same object.
+SHARED_PARTS = ("metric_settings", "model", "flexarm", "worker")
+#: Longest string value of a record that is interned (status, error kind, "inf"/"nan", host, engine, run id:
+#: repeated words, not the messages).
+_INTERNED_VALUE_CHARS = 16
+
+
+def _compact(obj):
+    """:func:`flexarm.json_values.jsonable` of a record's part, its keys (and short string values) interned.
+
+    A record's dicts then share their key strings with every other record's (~45 metric names, each a new
+    string per record otherwise: a worker's record arrives pickled).
+    """
+    if isinstance(obj, dict):
+        return {sys.intern(str(k)): _compact(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_compact(v) for v in obj]
+    obj = jsonable(obj)
+    if type(obj) is str and len(obj) <= _INTERNED_VALUE_CHARS:
+        return sys.intern(obj)
+    return obj
+
+
+def _interned(obj: dict) -> dict:
+    """A copy of plain-JSON dict ``obj`` (a journal line's ``json.loads``) with :func:`_compact`'s interning: the
+    same strings, without :func:`~flexarm.json_values.jsonable` of every value (``json.loads`` made them plain, and
+    each line's keys new strings)."""
+    out = {}
+    for key, value in obj.items():
+        kind = type(value)
+        if kind is dict:
+            value = _interned(value)
+        elif kind is str:
+            if len(value) <= _INTERNED_VALUE_CHARS:
+                value = sys.intern(value)
+        elif kind is list and value:
+            value = [_interned(v) if type(v) is dict else
+                     sys.intern(v) if type(v) is str and len(v) <= _INTERNED_VALUE_CHARS else v for v in value]
+        out[sys.intern(key)] = value
+    return out
+
+
+class _SharedParts:
+    """The one copy of each distinct value of a record's repeated parts (:data:`SHARED_PARTS`).
+
+    Values are the same when their JSON texts are (so 1, 1.0 and true stay apart, and key order counts): a
+    record holding the shared object writes exactly the bytes its own copy would.
+    """
+
+    def __init__(self):
+        self._known: dict = {}
+
+    def shared(self, value):
+        """The kept object equal (as JSON) to ``value``; ``value`` itself, kept, when it is the first such."""
+        kind = type(value)
+        if kind is str:  # (a string's JSON text is the same when the string is: no dumps)
+            return self._known.setdefault((str, value), value)
+        if kind is not dict and kind is not list:
+            return value
+        try:
+            key = json.dumps(value, allow_nan=False, separators=(",", ":"))
+        except (TypeError, ValueError):  # not plain JSON: left as it is
+            return value
+        return self._known.setdefault((dict, key), value)
+
+    def share(self, record: dict) -> dict:
+        """``record`` with its repeated parts replaced, in place, by the kept objects."""
+        for name in SHARED_PARTS:
+            if name in record:
+                record[name] = self.shared(record[name])
+        return record
+
+
+def _parse_journal(data: bytes, parts: _SharedParts | None = None) -> tuple[dict, dict]:
+    """(run_id -> its last record, run_id -> the files its last save announcement names) of a journal's bytes.
+
+    The records' keys are interned and their repeated parts shared (``parts``, a new one by default).
+    """
+    parts = parts if parts is not None else _SharedParts()
     records: dict = {}
     saving: dict = {}
     for line in data.splitlines():
@@ -136,13 +215,14 @@ def _parse_journal(data: bytes) -> tuple[dict, dict]:
         if not isinstance(rec, dict):
             continue
         if isinstance(rec.get("run_id"), str):
+            rec = parts.share(_interned(rec))
             records[rec["run_id"]] = rec
         elif rec.get(SAVING) == 1 and isinstance(rec.get("saving"), str) and isinstance(rec.get("files"), list):
             saving[rec["saving"]] = {f for f in rec["files"] if isinstance(f, str) and f and "/" not in f}
     return records, saving
 
 
-def _read_journal(directory) -> tuple[dict, dict]:
+def _read_journal(directory, parts: _SharedParts | None = None) -> tuple[dict, dict]:
     """:func:`_parse_journal` of ``DIR/records.jsonl`` (empty if there is none); SweepError as :func:`read_records`."""
     path = Path(directory) / JOURNAL
     if not os.path.lexists(path):
@@ -151,7 +231,7 @@ def _read_journal(directory) -> tuple[dict, dict]:
         data = read_bytes(path, "sweep journal", MAX_JOURNAL_BYTES)
     except ParameterError as exc:
         raise SweepError([str(exc)]) from None
-    return _parse_journal(data)
+    return _parse_journal(data, parts)
 
 
 def read_records(directory) -> dict:
@@ -226,6 +306,12 @@ class RunStore:
         self.directory_name = directory_name
         self.model = model
         self.settings = settings
+        # the one copy of the parts every record repeats (the store's settings, model and version first: every
+        # record appended holds these objects, and a journal's record equal to them too)
+        self._parts = _SharedParts()
+        self._settings_doc = self._parts.shared(_compact(settings))
+        self._model_doc = self._parts.shared(_compact(model))
+        self._version_doc = self._parts.shared(_compact(__version__))
         self._fd = None
         self._lock_fd = None
         self._last_sync = time.monotonic()
@@ -241,7 +327,7 @@ class RunStore:
         with deferred():
             self.directory.mkdir(parents=True, exist_ok=True)
             self._lock()
-        self.existing, self.saving = _read_journal(self.directory)
+        self.existing, self.saving = _read_journal(self.directory, self._parts)
         path = self.directory / JOURNAL
         self._fd = self._open(path, os.O_WRONLY | os.O_CREAT | os.O_APPEND)
         _PRIVATE_FDS.add(self._fd)
@@ -426,9 +512,20 @@ class RunStore:
             view = view[os.write(self._fd, view):]
 
     def append(self, record: dict) -> dict:
-        """Add ``record`` to the journal (one line, one write); returns the record as stored."""
-        record = jsonable({"flexarm_sweep_run": RECORD_VERSION, **record, "metric_settings": self.settings,
-                           "model": self.model, "flexarm": __version__})
+        """Add ``record`` to the journal (one line, one write); returns the record as stored.
+
+        The stored record's keys are interned and its repeated parts (:data:`SHARED_PARTS`: the metric
+        settings, model fingerprint, version, worker) are objects shared with the other records, the line
+        written being the same; so treat a stored record as read-only.
+        """
+        # (the shared parts put in after: their places in the line, after the record's own keys, unchanged)
+        record = _compact({"flexarm_sweep_run": RECORD_VERSION, **record, "metric_settings": None, "model": None,
+                           "flexarm": None})
+        record["metric_settings"] = self._settings_doc
+        record["model"] = self._model_doc
+        record["flexarm"] = self._version_doc
+        if "worker" in record:
+            record["worker"] = self._parts.shared(record["worker"])
         self._write_line(record)
         now = time.monotonic()
         if now - self._last_sync > FSYNC_INTERVAL:
