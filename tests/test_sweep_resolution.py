@@ -70,9 +70,34 @@ def assert_same_resolution(sweep: Sweep) -> int:
     assert len(got) == len(expected)
     for point, (index, values, overrides, config, rid) in zip(got, expected):
         assert (point.index, point.values, point.overrides, point.run_id) == (index, values, overrides, rid)
-        assert point.config == config
-        assert repr(point.config) == repr(config)  # the same types too (2707 is not 2707.0)
+        rebuilt = point.config  # (a point keeps no configuration: rebuilt from the base and its values)
+        assert rebuilt == config and slow_run_id(rebuilt) == point.run_id  # the id computed at resolve time
+        assert repr(rebuilt) == repr(config)  # the same types too (2707 is not 2707.0)
     return 0
+
+
+def test_a_point_rebuilds_its_configuration_and_a_callers_configuration_is_kept():
+    """A resolved point holds no configuration (each read rebuilds it, the same); a point of a configuration list
+    holds the caller's object; points are immutable and pickle whole."""
+    import pickle
+
+    from flexarm.sweep.plan import Plan
+    from flexarm.sweep.spec import PointConfigs
+
+    points = Sweep(scenario="fast", grid={"servo.frequency_scale": [0.5, 2.0], "arm.mp": [0.1]}).resolve()
+    first, again = points[1].config, points[1].config
+    assert first is not again and first == again and slow_run_id(again) == points[1].run_id
+    assert first.servo.omega_phi == 4 * points[0].config.servo.omega_phi
+    configs = PointConfigs(points)
+    assert len(configs) == 2 and [slow_run_id(c) for c in configs] == [p.run_id for p in points]
+    assert configs[1:][0] == first
+    with pytest.raises(AttributeError):
+        points[0].run_id = "0" * 12
+    copy = pickle.loads(pickle.dumps(points[1]))
+    assert copy == points[1] and copy.config == first
+    mine = load_scenario("fast", ["arm.mp=0.2"])
+    (kept,) = Plan.from_configs([("mine", mine)]).points
+    assert kept.config is mine and kept.run_id == slow_run_id(mine)
 
 
 def test_a_grid_resolves_as_point_by_point():

@@ -48,7 +48,7 @@ from .engine import (
 from .engine_choice import make_engine
 from .plan import Plan
 from .record import RUNS, RunStore, model_fingerprint, write_sweep_json
-from .spec import Sweep
+from .spec import PointConfigs, Sweep
 from .tables import failure_summary, warning_summary, write_tables
 from .worker import RunContext, warm_up, worker_identity
 
@@ -306,7 +306,8 @@ def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = 
                 store.check_run_folder(rid)
         bar = Progress(len(unique), label="sweep", unit="runs", stream=stream, enabled=progress)
         if todo:
-            configs = [unique[r].config for r in todo]
+            # (each point's configuration rebuilt when read: a sweep's points do not keep theirs)
+            configs = PointConfigs([unique[r] for r in todo])
             if not isinstance(engine, SerialEngine):
                 warm_up(configs)  # compile (or load) here once, before any worker starts
             engine.start(configs, context)

@@ -40,7 +40,7 @@ import math
 import operator
 import sys
 import os
-from collections.abc import Callable, Mapping, Sized
+from collections.abc import Callable, Mapping, Sequence, Sized
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -134,11 +134,15 @@ DERIVED_VARIABLES: dict[str, tuple[str, str, Callable[[RunConfig, Any], list[str
 # --------------------------------------------------------------------------- spec
 
 
-@dataclass(frozen=True)
 class SweepPoint:
     """One point of a sweep, resolved.
 
-    Attributes
+    A point of :meth:`Sweep.resolve` keeps its values, overrides and run id, not its configuration: ``config``
+    rebuilds it from the sweep's base configuration and the point's values, the way it was validated (the same
+    run id), so that a sweep of 10^6 points does not hold 10^6 configurations.  A point made from a caller's
+    configuration (:func:`flexarm.sweep.run_configs`) keeps it.  Immutable.
+
+    Parameters
     ----------
     index : int
         Position in the sweep (0-based), the ``point`` column.
@@ -146,17 +150,119 @@ class SweepPoint:
         Swept variable -> value, as given.
     overrides : tuple of str
         Every override applied to the scenario (fixed ones first), derived variables expanded.
-    config : RunConfig
-        The resolved, validated configuration.
+    config : RunConfig or None
+        The resolved, validated configuration, kept; None with ``builder`` (rebuilt when asked) or for a point
+        read back from a results folder (none known).
     run_id : str
-        :func:`run_id` of ``config``.
+        :func:`run_id` of the configuration.
+    builder : _PointBuilder, optional
+        What rebuilds the configuration of a point of :meth:`Sweep.resolve` from its values.
+
+    Attributes
+    ----------
+    index, values, overrides, run_id
+        As given.
+    config : RunConfig or None
+        The resolved, validated configuration (rebuilt on each access when the point does not keep it: keep the
+        object if you read it often).
     """
 
-    index: int
-    values: dict
-    overrides: tuple
-    config: RunConfig
-    run_id: str
+    __slots__ = ("index", "values", "overrides", "run_id", "_config", "_builder")
+    __hash__ = None  # type: ignore[assignment]  # (values is a dict: as unhashable as the dataclass it was)
+
+    def __init__(self, index: int, values: dict, overrides: tuple, config: RunConfig | None, run_id: str,
+                 builder: _PointBuilder | None = None):
+        for name, value in (("index", index), ("values", values), ("overrides", overrides), ("run_id", run_id),
+                            ("_config", config), ("_builder", builder)):
+            object.__setattr__(self, name, value)
+
+    @property
+    def config(self) -> RunConfig | None:
+        """The resolved, validated configuration (see the class docstring).
+
+        Returns
+        -------
+        RunConfig or None
+            The kept configuration, or the one rebuilt from the sweep's base and this point's values.
+        """
+        if self._config is None and self._builder is not None:
+            return self._builder.build(self.values)[0]
+        return self._config
+
+    def __setattr__(self, name, value):
+        raise AttributeError(f"a SweepPoint is immutable (cannot set {name!r})")
+
+    def __delattr__(self, name):
+        raise AttributeError(f"a SweepPoint is immutable (cannot delete {name!r})")
+
+    def __eq__(self, other):
+        if other.__class__ is not self.__class__:
+            return NotImplemented
+        # the run id is the fingerprint of the configuration: equal ids, equal configurations (none rebuilt)
+        return (self.index, self.values, self.overrides, self.run_id) == \
+            (other.index, other.values, other.overrides, other.run_id)
+
+    def __repr__(self) -> str:
+        return (f"SweepPoint(index={self.index!r}, values={self.values!r}, overrides={self.overrides!r}, "
+                f"run_id={self.run_id!r})")
+
+    def __reduce__(self):
+        return (SweepPoint, (self.index, self.values, self.overrides, self.config, self.run_id))
+
+
+class PointConfigs(Sequence):
+    """The configurations of ``points`` (:class:`SweepPoint`), each read (rebuilt) when asked: what an engine's
+    ``start`` and :func:`flexarm.sweep.worker.warm_up` go through, without all of them in memory at once.
+
+    Parameters
+    ----------
+    points : list of SweepPoint
+        The points, in order.
+    """
+
+    __slots__ = ("_points",)
+
+    def __init__(self, points: list):
+        self._points = points
+
+    def __len__(self) -> int:
+        return len(self._points)
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return PointConfigs(self._points[index])
+        return self._points[index].config
+
+
+class _PointBuilder:
+    """The configuration of a point of one sweep from its values: ``base`` with the values applied (those of the
+    derived variables after the others), the sweep's :class:`~flexarm.parameters.prepared.PreparedOverrides`
+    reading each key and value text once.  Resolution validates each point with it; a point's ``config``
+    rebuilds with it, the same way, so the same configuration (and run id)."""
+
+    __slots__ = ("base", "prepared")
+
+    def __init__(self, base: RunConfig):
+        self.base = base
+        self.prepared = PreparedOverrides()
+
+    def build(self, values: dict) -> tuple[RunConfig, list, list]:
+        """(configuration, plain overrides, derived overrides) of a point's values (canonical names).
+
+        Raises
+        ------
+        ParameterError
+            If a value is invalid for the configuration.
+        """
+        plain = [f"{k}={toml_literal(v)}" for k, v in values.items() if k not in DERIVED_VARIABLES]
+        config = self.prepared.apply(self.base, plain)
+        derived: list = []
+        for k, v in values.items():
+            if k in DERIVED_VARIABLES:
+                extra = DERIVED_VARIABLES[k][2](config, v)
+                config = self.prepared.apply(config, extra)
+                derived += extra
+        return config, plain, derived
 
 
 def run_id(config: RunConfig, memo: dict | None = None) -> str:
@@ -543,20 +649,14 @@ class Sweep:
         memo: dict = {}  # run_id's canonical text of the section objects the points share
         # apply_overrides, with each key resolved and each value text read once, and a point's sections made from
         # the base's with only its own values validated (every rule between fields and sections still runs)
-        prepared = PreparedOverrides()
+        # (the points keep the builder, not their configurations: SweepPoint.config rebuilds one when asked)
+        builder = _PointBuilder(base)
         checked: dict = {}  # ids of the parts check_inputs reads -> those parts (kept, so the ids stay theirs)
         fixed = tuple(self.overrides)
         for index, given in zip(indices, expanded):
             values = {canonical[k]: v for k, v in given.items()}
-            plain = [f"{k}={toml_literal(v)}" for k, v in values.items() if k not in DERIVED_VARIABLES]
             try:
-                config = prepared.apply(base, plain)
-                derived = []
-                for k, v in values.items():
-                    if k in DERIVED_VARIABLES:
-                        extra = DERIVED_VARIABLES[k][2](config, v)
-                        config = prepared.apply(config, extra)
-                        derived += extra
+                config, plain, derived = builder.build(values)
                 reads = check_inputs_reads(config)
                 ids = tuple(map(id, reads))
                 if ids not in checked:  # points that share these parts pass or fail check_inputs alike
@@ -566,7 +666,8 @@ class Sweep:
                 shown = ", ".join(f"{k}={format_value(v)}" for k, v in values.items())
                 problems.append(f"point {index} ({shown}): {exc}")
                 continue
-            out.append(SweepPoint(index, values, fixed + tuple(plain) + tuple(derived), config, run_id(config, memo)))
+            out.append(SweepPoint(index, values, fixed + tuple(plain) + tuple(derived), None, run_id(config, memo),
+                                  builder))
         return out
 
 
