@@ -168,6 +168,12 @@ class SweepPoint:
     """
 
     __slots__ = ("index", "values", "overrides", "run_id", "_config", "_builder")
+    index: int
+    values: dict
+    overrides: tuple
+    run_id: str
+    _config: RunConfig | None
+    _builder: _PointBuilder | None
     __hash__ = None  # type: ignore[assignment]  # (values is a dict: as unhashable as the dataclass it was)
 
     def __init__(self, index: int, values: dict, overrides: tuple, config: RunConfig | None, run_id: str,
