@@ -246,6 +246,25 @@ def test_records_read_back_share_only_parts_whose_json_is_the_same(tmp_path):
     assert [json.dumps(recs[f"r{k}"], separators=(",", ":")) for k in range(4)] == lines
 
 
+def test_the_journal_is_read_line_by_line_within_its_limit(tmp_path, monkeypatch):
+    """A sweep of MAX_POINTS runs writes a journal of a few GB (~1.7 kB a record): it is read a line at a time
+    (the whole file was read into memory, then split, under a 2 GiB limit that 10^6 such records only just
+    met), a torn last line skipped as before, and one past the limit refused naming the file, not read whole."""
+    from flexarm.sweep import record
+    from flexarm.sweep.values import MAX_POINTS
+
+    assert record.MAX_JOURNAL_BYTES >= MAX_POINTS * 8 * 1024  # room for 10^6 records of 8 kB (warnings, retries)
+    lines = [json.dumps({"run_id": f"r{k}", "status": "completed"}) for k in range(3)]
+    (tmp_path / "records.jsonl").write_text("\n".join(lines) + '\n{"run_id": "torn')
+    reads = []
+    real = record.read_lines
+    monkeypatch.setattr(record, "read_lines", lambda *a: reads.append(a) or real(*a))
+    assert sorted(read_records(tmp_path)) == ["r0", "r1", "r2"] and len(reads) == 1
+    monkeypatch.setattr(record, "MAX_JOURNAL_BYTES", len(lines[0]) + 5)
+    with pytest.raises(SweepError, match="records.jsonl"):
+        read_records(tmp_path)
+
+
 @pytest.mark.skipif(__import__("sys").platform == "win32", reason="POSIX signals")
 def test_ctrl_c_while_the_final_files_are_written_is_held_then_ends_the_sweep(tmp_path, monkeypatch):
     """Ctrl-C during the last writes neither tears the files nor is lost: the sweep ends as interrupted after

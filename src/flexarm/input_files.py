@@ -23,7 +23,7 @@ from pathlib import Path
 
 from .errors import ParameterError, format_value
 
-__all__ = ["read_bytes", "read_text", "check_file", "check_folder", "kind_of", "shown_path", "MiB"]
+__all__ = ["read_bytes", "read_lines", "read_text", "check_file", "check_folder", "kind_of", "shown_path", "MiB"]
 
 MiB = 1 << 20
 _CHUNK = 1 << 20
@@ -122,6 +122,64 @@ def read_bytes(path, what: str, limit: int) -> bytes:
         return b"".join(chunks)
     finally:
         os.close(fd)
+
+
+def read_lines(path, what: str, limit: int):
+    """The lines of the regular file ``path`` (bytes, each with its ``\\n``), read as they are used, the file at
+    most ``limit`` bytes: a reader of a large journal holds what it keeps of each line, not the whole file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file (a symbolic link to a regular file is followed).
+    what : str
+        How the message names the file, e.g. ``"sweep journal"``.
+    limit : int
+        Largest accepted size, bytes.
+
+    Returns
+    -------
+    iterator of bytes
+        The lines, in order (the last one without ``\\n`` if the file does not end with one).
+
+    Raises
+    ------
+    flexarm.errors.ParameterError
+        As :func:`read_bytes`, when the file is opened (before the first line) or, for a file that grew past
+        ``limit`` while it was read, at that line.
+    """
+    check_file(path, what, limit)
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_NOCTTY", 0)
+    try:
+        fd = os.open(path, flags)
+    except OSError as exc:
+        raise _os_error(what, path, exc) from None
+    try:
+        st = os.fstat(fd)  # what was opened, in case the path changed since the stat
+        if not stat.S_ISREG(st.st_mode):
+            raise ParameterError(f"{what} {shown_path(path)}: {kind_of(st.st_mode)}, not a regular file: give a file")
+        handle = os.fdopen(fd, "rb", buffering=_CHUNK)
+    except BaseException:
+        os.close(fd)
+        raise
+    return _lines_of(handle, what, path, limit)
+
+
+def _lines_of(handle, what: str, path, limit: int):
+    """The lines of the open binary file ``handle`` (closed at the end), refusing more than ``limit`` bytes."""
+    with handle:
+        total = 0
+        while True:
+            try:
+                line = handle.readline()
+            except OSError as exc:
+                raise _os_error(what, path, exc) from None
+            if not line:
+                return
+            total += len(line)
+            if total > limit:
+                raise _too_large(what, path, limit)
+            yield line
 
 
 def read_text(path, what: str, limit: int, kind: str = "text") -> str:

@@ -58,7 +58,7 @@ from ..version import __version__
 from ..errors import ParameterError
 from ..fileio import atomic_temporary_of, atomic_write_text
 from ..interrupts import deferred
-from ..input_files import read_bytes, read_text
+from ..input_files import read_lines, read_text
 from ..json_values import jsonable
 from ..provenance import package_versions
 from ..results import TIMESERIES_FILES, check_save_folder
@@ -90,8 +90,10 @@ __all__ = [
 
 RECORD_VERSION = 2
 JOURNAL = "records.jsonl"
-#: Largest journal and sweep.json read back (a record is ~1 kB: 10^6 runs fit).
-MAX_JOURNAL_BYTES = 2 << 30
+#: Largest journal read back, bytes. A record is ~1.7 kB of JSON (more with warnings; a retried run appends
+#: another), so 10^6 runs (MAX_POINTS) make a journal of a few GB; it is read line by line, so what is held is the
+#: records (~2.5 kB each, shared parts once), not the file.  (2 GiB, before, held 10^6 runs of 1.7 kB only just.)
+MAX_JOURNAL_BYTES = 64 << 30
 MAX_SWEEP_JSON_BYTES = 512 << 20
 #: Seconds between fsyncs of the journal while a sweep runs (a kill loses nothing; a machine crash this much).
 FSYNC_INTERVAL = 2.0
@@ -199,15 +201,16 @@ class _SharedParts:
         return record
 
 
-def _parse_journal(data: bytes, parts: _SharedParts | None = None) -> tuple[dict, dict]:
-    """(run_id -> its last record, run_id -> the files its last save announcement names) of a journal's bytes.
+def _parse_journal(lines, parts: _SharedParts | None = None) -> tuple[dict, dict]:
+    """(run_id -> its last record, run_id -> the files its last save announcement names) of a journal's
+    ``lines`` (bytes each, as :func:`flexarm.input_files.read_lines` gives them).
 
     The records' keys are interned and their repeated parts shared (``parts``, a new one by default).
     """
     parts = parts if parts is not None else _SharedParts()
     records: dict = {}
     saving: dict = {}
-    for line in data.splitlines():
+    for line in lines:
         try:
             rec = json.loads(line)
         except ValueError:  # a torn last line (machine crash mid-write): that run is recomputed
@@ -228,10 +231,9 @@ def _read_journal(directory, parts: _SharedParts | None = None) -> tuple[dict, d
     if not os.path.lexists(path):
         return {}, {}
     try:
-        data = read_bytes(path, "sweep journal", MAX_JOURNAL_BYTES)
+        return _parse_journal(read_lines(path, "sweep journal", MAX_JOURNAL_BYTES), parts)
     except ParameterError as exc:
         raise SweepError([str(exc)]) from None
-    return _parse_journal(data, parts)
 
 
 def read_records(directory) -> dict:
