@@ -79,6 +79,26 @@ def _too_large(what: str, path, limit: int, size: int | None = None) -> Paramete
                           "file)")
 
 
+def _open_regular(path, what: str, limit: int) -> int:
+    """A descriptor of the regular file ``path`` of at most ``limit`` bytes, opened for reading (the caller closes
+    it); ParameterError as :func:`read_bytes`.  Opened without blocking (a FIFO put in its place does not hang the
+    open) and checked again on what was opened, in case the path changed since the stat."""
+    check_file(path, what, limit)
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_NOCTTY", 0)
+    try:
+        fd = os.open(path, flags)
+    except OSError as exc:
+        raise _os_error(what, path, exc) from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise ParameterError(f"{what} {shown_path(path)}: {kind_of(st.st_mode)}, not a regular file: give a file")
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
 def read_bytes(path, what: str, limit: int) -> bytes:
     """The content of the regular file ``path``, at most ``limit`` bytes.
 
@@ -97,16 +117,8 @@ def read_bytes(path, what: str, limit: int) -> bytes:
         One line naming the path and what is wrong: not a regular file (and what it is), missing, a link
         loop, unreadable, or larger than ``limit``.
     """
-    check_file(path, what, limit)
-    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_NOCTTY", 0)
+    fd = _open_regular(path, what, limit)
     try:
-        fd = os.open(path, flags)
-    except OSError as exc:
-        raise _os_error(what, path, exc) from None
-    try:
-        st = os.fstat(fd)  # what was opened, in case the path changed since the stat
-        if not stat.S_ISREG(st.st_mode):
-            raise ParameterError(f"{what} {shown_path(path)}: {kind_of(st.st_mode)}, not a regular file: give a file")
         chunks, total = [], 0
         while True:
             try:
@@ -148,16 +160,8 @@ def read_lines(path, what: str, limit: int):
         As :func:`read_bytes`, when the file is opened (before the first line) or, for a file that grew past
         ``limit`` while it was read, at that line.
     """
-    check_file(path, what, limit)
-    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_NOCTTY", 0)
+    fd = _open_regular(path, what, limit)
     try:
-        fd = os.open(path, flags)
-    except OSError as exc:
-        raise _os_error(what, path, exc) from None
-    try:
-        st = os.fstat(fd)  # what was opened, in case the path changed since the stat
-        if not stat.S_ISREG(st.st_mode):
-            raise ParameterError(f"{what} {shown_path(path)}: {kind_of(st.st_mode)}, not a regular file: give a file")
         handle = os.fdopen(fd, "rb", buffering=_CHUNK)
     except BaseException:
         os.close(fd)
