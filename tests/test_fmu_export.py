@@ -706,17 +706,22 @@ def test_an_fmu_started_beyond_the_divergence_limit_ends_at_its_start(fmus):
         assert len(said) == 1 and _said_time(said[0]) == 0.0, logged
 
 
-def test_model_exchange_warns_where_r_passes_l2_as_flexarm_run(fmus):
+@pytest.mark.parametrize("key", ["base2", "sampled3"])
+def test_model_exchange_warns_where_r_passes_l2_as_flexarm_run(fmus, key):
     """Model exchange: the event indicator arm.L2 − r; at its event, with debug logging, the run's warning in its
     words, as often as the run warns (the base run's r overshoots its goal L2 once), at the run's located time
-    to CVode's tolerance; the simulation goes on, as the run does."""
-    config = load_scenario("base")
+    to CVode's tolerance; the simulation goes on, as the run does.  FMI 3 too, whose importer calls no
+    CompletedIntegratorStep (needsCompletedIntegratorStep = false): CVode hands the event back with r = L2
+    exactly, where a test r > L2 said nothing (FMI 2 warned a step late, FMI 3 never); r = L2 is beyond, as the
+    indicator's own domain (arm.L2 − r not > 0) says."""
+    scenario, overrides = BUNDLED[key][:2]
+    config = load_scenario(scenario, overrides)
     ref = run(config)
     exits = [e for e in ref.events if e["kind"] == "geometry_exit"]
     assert exits and exits[-1]["time"] < HORIZON
     logged = []
     rtol = 1e-6  # (at 1e-8 CVode stops on its 500 steps per output interval)
-    res = simulate_fmu(str(fmus["base2"].path), fmi_type="ModelExchange", stop_time=HORIZON,
+    res = simulate_fmu(str(fmus[key].path), fmi_type="ModelExchange", stop_time=HORIZON,
                        output_interval=config.solver.output_step, output=["r"], relative_tolerance=rtol,
                        debug_logging=True, logger=lambda *args: logged.append(args[-1].decode() if isinstance(
                            args[-1], bytes) else str(args[-1])))

@@ -110,8 +110,10 @@ int fa_if_event_update(fa_model *m, int *values_changed, int *next_time_defined,
     *next_time_defined = fa_event_update(m, values_changed, next_time);
     m->stop_reason = fa_stop_at(m->x);
     *terminate = m->stop_reason >= 0;
+    /* the warnings of the limits passed first, also where the simulation ends here (an importer that stepped
+       over the small-deflection crossing and the divergence at once is told both, as a co-simulation is) */
+    fa_validity_event(m);
     if (*terminate) m->r_min_at_start = m->t <= m->t_start; /* the initial event: it started there */
-    else fa_validity_event(m);
     return FA_IF_OK;
 }
 

@@ -867,10 +867,15 @@ static int fa_step_events(fa_model *m) {
     return FA_STOPPED;
 }
 
+/* r beyond arm.L2 in its event indicator's own domain (arm.L2 - r not > 0): an importer that locates the
+   crossing hands back the state with r = L2 exactly, where r > L2 was false (the warning came a step late in
+   FMI 2, and never in FMI 3, which does not call CompletedIntegratorStep) */
+static int fa_beyond_l2(const double *x) { return !(FA_L2 - x[0] > 0.0); }
+
 /* model exchange: the state crossed a validity limit since the last event (the importer stepped past its event
    indicator's zero without locating it, or is on it): an event to enter */
 int fa_validity_changed(const fa_model *m) {
-    return fa_stop_at(m->x) >= 0 || (m->x[0] > FA_L2) != m->beyond_l2
+    return fa_stop_at(m->x) >= 0 || fa_beyond_l2(m->x) != m->beyond_l2
            || (!(fa_deflection_witness(m->x, FA_MAX_DEFLECTION) > 0.0)) != m->deflection_over;
 }
 
@@ -878,7 +883,7 @@ int fa_validity_changed(const fa_model *m) {
    indicator arm.L2 − r; |tip deflection|/r beyond solver.max_relative_deflection), said by the importer's logger
    at the event's time, as flexarm's run warns at its located crossing */
 void fa_validity_event(fa_model *m) {
-    const int beyond = m->x[0] > FA_L2;
+    const int beyond = fa_beyond_l2(m->x);
     const int over = !(fa_deflection_witness(m->x, FA_MAX_DEFLECTION) > 0.0);
     if (beyond && !m->beyond_l2) {
         m->l2_time = m->t;
