@@ -260,6 +260,11 @@ def test_the_journal_is_read_line_by_line_within_its_limit(tmp_path, monkeypatch
     real = record.read_lines
     monkeypatch.setattr(record, "read_lines", lambda *a: reads.append(a) or real(*a))
     assert sorted(read_records(tmp_path)) == ["r0", "r1", "r2"] and len(reads) == 1
+    # a tail of NUL bytes without a newline (a crash's) between records: cut at MAX_RECORD_BYTES, skipped as torn
+    monkeypatch.setattr(record, "MAX_RECORD_BYTES", 64)
+    (tmp_path / "records.jsonl").write_text(lines[0] + "\n" + "\0" * 10_000 + "\n" + lines[1] + "\n")
+    assert sorted(read_records(tmp_path)) == ["r0", "r1"]
+    assert max(len(line) for line in real(tmp_path / "records.jsonl", "j", 1 << 20, 64)) == 64
     monkeypatch.setattr(record, "MAX_JOURNAL_BYTES", len(lines[0]) + 5)
     with pytest.raises(SweepError, match="records.jsonl"):
         read_records(tmp_path)

@@ -136,7 +136,7 @@ def read_bytes(path, what: str, limit: int) -> bytes:
         os.close(fd)
 
 
-def read_lines(path, what: str, limit: int):
+def read_lines(path, what: str, limit: int, line_limit: int = _CHUNK):
     """The lines of the regular file ``path`` (bytes, each with its ``\\n``), read as they are used, the file at
     most ``limit`` bytes: a reader of a large journal holds what it keeps of each line, not the whole file.
 
@@ -148,6 +148,9 @@ def read_lines(path, what: str, limit: int):
         How the message names the file, e.g. ``"sweep journal"``.
     limit : int
         Largest accepted size, bytes.
+    line_limit : int
+        Most bytes of one line held (default 1 MiB): a longer line is given as its first ``line_limit`` bytes, the
+        rest skipped (a torn tail of NUL bytes without a newline, which a crash can leave, is not read whole).
 
     Returns
     -------
@@ -166,21 +169,30 @@ def read_lines(path, what: str, limit: int):
     except BaseException:
         os.close(fd)
         raise
-    return _lines_of(handle, what, path, limit)
+    return _lines_of(handle, what, path, limit, line_limit)
 
 
-def _lines_of(handle, what: str, path, limit: int):
-    """The lines of the open binary file ``handle`` (closed at the end), refusing more than ``limit`` bytes."""
+def _lines_of(handle, what: str, path, limit: int, line_limit: int):
+    """The lines of the open binary file ``handle`` (closed at the end), refusing more than ``limit`` bytes, each
+    line cut to ``line_limit`` bytes (see :func:`read_lines`)."""
     with handle:
         total = 0
         while True:
             try:
-                line = handle.readline()
+                line = handle.readline(line_limit)
+                total += len(line)
+                if len(line) == line_limit and not line.endswith(b"\n"):  # too long: the rest of it skipped
+                    while True:
+                        rest = handle.readline(line_limit)
+                        total += len(rest)
+                        if total > limit:
+                            raise _too_large(what, path, limit)
+                        if not rest or rest.endswith(b"\n"):
+                            break
             except OSError as exc:
                 raise _os_error(what, path, exc) from None
             if not line:
                 return
-            total += len(line)
             if total > limit:
                 raise _too_large(what, path, limit)
             yield line

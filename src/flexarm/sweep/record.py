@@ -94,6 +94,9 @@ JOURNAL = "records.jsonl"
 #: another), so 10^6 runs (MAX_POINTS) make a journal of a few GB; it is read line by line, so what is held is the
 #: records (~2.5 kB each, shared parts once), not the file.  (2 GiB, before, held 10^6 runs of 1.7 kB only just.)
 MAX_JOURNAL_BYTES = 64 << 30
+#: Most bytes of one journal line read (a record is a few kB): a longer line, e.g. the tail of NUL bytes a crash
+#: can leave, is cut there and skipped as a torn line, not read whole into memory.
+MAX_RECORD_BYTES = 16 << 20
 MAX_SWEEP_JSON_BYTES = 512 << 20
 #: Seconds between fsyncs of the journal while a sweep runs (a kill loses nothing; a machine crash this much).
 FSYNC_INTERVAL = 2.0
@@ -231,7 +234,7 @@ def _read_journal(directory, parts: _SharedParts | None = None) -> tuple[dict, d
     if not os.path.lexists(path):
         return {}, {}
     try:
-        return _parse_journal(read_lines(path, "sweep journal", MAX_JOURNAL_BYTES), parts)
+        return _parse_journal(read_lines(path, "sweep journal", MAX_JOURNAL_BYTES, MAX_RECORD_BYTES), parts)
     except ParameterError as exc:
         raise SweepError([str(exc)]) from None
 
