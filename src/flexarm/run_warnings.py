@@ -22,6 +22,12 @@ never by the wording of the sentence (which may change):
 ``reference_outside_model``
     an r reference at or below ``solver.r_min`` or beyond ``arm.L2``, which the run follows until the model's
     validity ends (:meth:`flexarm.parameters.RunConfig.reference_r_note`), held or configured;
+``goal_outside_model``
+    a goal whose static equilibrium (the arm held at rest there under its weight and the payload's) has a tip
+    deflection over r beyond ``solver.max_relative_deflection``: the arm cannot settle there within the model,
+    and a design made on the model at the goal is made on that equilibrium
+    (:func:`flexarm.runner.goal_warnings`, :meth:`flexarm.parameters.RunConfig.goal_deflection_note`), the first
+    of a run's warnings;
 an event's kind (``geometry_exit``, ``small_deflection``, ``friction_jam``, ...)
     what an event of the run warned of (:class:`flexarm.events.EventAction`'s ``warning``), or the same limit
     found on the output samples;

@@ -32,7 +32,7 @@ if TYPE_CHECKING:
 
 __all__ = ["run", "run_with_progress", "prepare_run", "check_inputs", "build_plant", "build_controller",
            "initial_state", "initial_controller_state", "stop_criteria", "check_inputs_reads", "config_warnings", "angle_warnings",
-           "turn_warnings"]
+           "turn_warnings", "goal_warnings", "goal_relative_deflection"]
 
 
 def check_inputs(config: RunConfig) -> None:
@@ -258,16 +258,18 @@ def _finish(result: SimulationResult, plant: Plant, controller: Controller, conf
     """The result completed by its plant (:meth:`flexarm.plant_protocol.Plant.finish`: the arm's validity record
     and tip columns), with the configuration's warnings first (:func:`config_warnings`)."""
     plant.finish(result, config, controller, ClosedLoop(plant, controller), evaluated_events)
-    result.add_warnings(config_warnings(config, controller), first=True)
+    result.add_warnings(config_warnings(config, controller, plant), first=True)
     return result
 
 
-def config_warnings(config: RunConfig, controller: Controller) -> list[RunWarning]:
-    """What a run of ``config`` with ``controller`` warns of before it starts: an output step or sample time too
-    long for the controller's fastest closed-loop pole (:func:`flexarm.validity.sampling.sampling_warnings`),
-    then the angles beyond one turn (:func:`angle_warnings`), then the ``[reference]`` fields that no axis's
-    profile reads (:func:`flexarm.parameters.reference.unread_reference_warnings`; a plant that reads no
-    ``[reference]``, the two-mass model, none), then what the plant does not read at all
+def config_warnings(config: RunConfig, controller: Controller, plant: Plant | None = None) -> list[RunWarning]:
+    """What a run of ``config`` with ``controller`` warns of before it starts: with ``plant``, first a goal whose
+    static equilibrium lies outside the small-deflection model (:func:`goal_warnings`), then an output step or
+    sample time too long for the controller's fastest closed-loop pole
+    (:func:`flexarm.validity.sampling.sampling_warnings`), then the angles beyond one turn (:func:`angle_warnings`),
+    then the ``[reference]`` fields that no axis's profile reads
+    (:func:`flexarm.parameters.reference.unread_reference_warnings`; a plant that reads no ``[reference]``, the
+    two-mass model, none), then what the plant does not read at all
     (:func:`flexarm.parameters.unread.unread_settings_warnings`).
 
     Parameters
@@ -276,17 +278,89 @@ def config_warnings(config: RunConfig, controller: Controller) -> list[RunWarnin
         The run's configuration.
     controller : Controller
         Its controller (``sample_time``, ``loop_frequency``).
+    plant : Plant, optional
+        The run's plant, built from ``config`` (:func:`build_plant`); without it the goal is not checked.
 
     Returns
     -------
     list of flexarm.run_warnings.RunWarning
         In that order; empty for every bundled scenario.
     """
-    return (sampling_warnings(config.solver.output_step, controller.sample_time, controller.loop_frequency,
-                              controller.sampled_design)
+    return ((goal_warnings(config, plant) if plant is not None else [])
+            + sampling_warnings(config.solver.output_step, controller.sample_time, controller.loop_frequency,
+                                controller.sampled_design)
             + angle_warnings(config)
             + (unread_reference_warnings(config.reference) if config.plant_settings.reads_arm else [])
             + unread_settings_warnings(config))
+
+
+def goal_relative_deflection(config: RunConfig, plant: Plant) -> float:
+    """The tip deflection over r of ``plant`` held at rest at the goal of ``config`` (m/m), or NaN.
+
+    The joints at ``reference.r``, ``.theta``, ``.phi``, the flexible coordinates in static equilibrium under
+    gravity and the force elements (:func:`flexarm.linear.statics.static_equilibrium`: the point the goal's
+    linearization is taken at, :func:`flexarm.design.model.goal_linearization`, computed without the Jacobians),
+    then the plant's ``tip_deflection`` over r (:func:`flexarm.validity.relative_deflection`).
+
+    Parameters
+    ----------
+    config : RunConfig
+        The run's configuration (its ``[reference]``).
+    plant : Plant
+        Its plant, an arm (``checks_telescoping_geometry``).
+
+    Returns
+    -------
+    float
+        The tip deflection over r of the goal's static equilibrium; NaN where it cannot be solved (a singular
+        stiffness, a force that overflows: absurd inputs, which the run's own checks report).
+    """
+    from .linear.statics import static_equilibrium  # (the statics only: no Jacobians, no python-control)
+    from .validity import relative_deflection
+
+    ref = config.reference
+    goal = np.array([ref.r, ref.theta, ref.phi], dtype=float)
+    arm = cast("ArmPlant", plant)
+    try:
+        with np.errstate(all="ignore"):
+            q = static_equilibrium(arm, goal)
+            V, W = arm.tip_deflection(q)
+            ratio = float(relative_deflection(V, W, float(q[0])))
+    except (OverflowError, ZeroDivisionError, ValueError, np.linalg.LinAlgError):
+        # no equilibrium to judge (absurd inputs: the generated forces overflow, the stiffness is singular): no
+        # warning, the run's own checks (non-finite state, singular mass matrix, divergence) report what happens
+        return float("nan")
+    return ratio if np.isfinite(ratio) else float("nan")  # (likewise a force that is not finite)
+
+
+def goal_warnings(config: RunConfig, plant: Plant) -> list[RunWarning]:
+    """The warning of a goal whose static equilibrium lies outside the small-deflection model, kind
+    ``goal_outside_model``: the tip deflection over r of the arm held at rest at its goal
+    (:func:`goal_relative_deflection`) beyond ``solver.max_relative_deflection``
+    (:meth:`flexarm.parameters.RunConfig.goal_deflection_note`).
+
+    Parameters
+    ----------
+    config : RunConfig
+        The run's configuration.
+    plant : Plant
+        Its plant.
+
+    Returns
+    -------
+    list of flexarm.run_warnings.RunWarning
+        That one warning (its quantity ``goal_relative_deflection``, m/m), or none: within the limit, a plant
+        that is not an arm (the two-mass model: no tip), an r goal outside the range the model follows (warned
+        of as ``reference_outside_model``: its equilibrium describes no arm), or an equilibrium that could not
+        be solved (absurd inputs, which the run's own checks report).
+    """
+    if not plant.checks_telescoping_geometry:  # (the protocol's capability: an arm, with a tip)
+        return []
+    if config.reference_r_note(float(config.reference.r)):  # the goal is outside the model already, said so
+        return []
+    ratio = goal_relative_deflection(config, plant)
+    note = config.goal_deflection_note(ratio)  # ('' for NaN: no equilibrium, no warning)
+    return [RunWarning("goal_outside_model", note, {"goal_relative_deflection": ratio})] if note else []
 
 
 def angle_warnings(config: RunConfig) -> list[RunWarning]:

@@ -17,10 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..elements.base import summed_force
 from ..errors import ParameterError, check_array, format_value
 from ..plant_protocol import ArmPlant
 from .linearize import force_element_linear_model, plant_jacobian_module
+from .statics import generalized_force  # (its module: the statics a run reads without the Jacobians)
 
 __all__ = ["generalized_force", "flexible_matrices", "steady_equilibrium", "holding_input", "holding_state",
            "holding_controller_state"]
@@ -57,34 +57,6 @@ def check_protrusion(plant, r, name: str) -> None:
         raise ParameterError(f"{name} = {format_value(r)} m is out of range: must be > 0 and <= arm.L2 = {L2:g} m "
                              "(the protruding length of beam 2: the beam model is singular at r = 0, and beyond L2 "
                              "the inside part of beam 2 would have a negative length)")
-
-
-def generalized_force(plant, q, qd, t: float = 0.0) -> np.ndarray:
-    """The generalized force f(q, q̇) of the arm and its force elements at (t, q, q̇), without the inputs.
-
-    The right-hand side of M q̈ = f + u of the unconstrained equations: the generated model's forces
-    (:meth:`flexarm.plant.FlexibleArm.forces`) plus each force element's ``generalized_force(t, q, qd)``
-    (an engaged end stop's −k δ − c δ̇ on r, the modal damping's −C q̇_f), as the simulator adds them.
-
-    Parameters
-    ----------
-    plant : flexarm.plant.FlexibleArm
-    q, qd : array_like, shape (dof,)
-        Coordinates (m, rad) and rates (m/s, rad/s).
-    t : float
-        Time, s (for time-dependent elements).
-
-    Returns
-    -------
-    numpy.ndarray, shape (dof,)
-        N for r and the modal coordinates, N·m for θ and φ.
-    """
-    q = np.asarray(q, dtype=float)
-    qd = np.asarray(qd, dtype=float)
-    f = plant.forces(q, qd)
-    if plant.force_elements:
-        f = f + summed_force(plant.force_elements, t, q, qd, plant.dof)
-    return f
 
 
 def flexible_matrices(plant: ArmPlant, q, qd, qdd=None, t: float = 0.0,

@@ -357,6 +357,37 @@ class RunConfig:
         return (f"{name} = {format_value(r)} m lies beyond arm.L2 = {hi:g} m: r moves towards it and "
                 "beam 2 leaves beam 1 where r passes L2 (outside the model: its mass matrix turns singular)")
 
+    def goal_deflection_note(self, ratio: float) -> str:
+        """What a run is told of a goal whose static equilibrium lies outside the small-deflection model.
+
+        ``ratio`` is the tip deflection over r of the arm held at rest at its goal (``reference.r``, ``.theta``,
+        ``.phi``) under its own weight and the payload's, its flexible coordinates in static equilibrium (the
+        runner computes it: :func:`flexarm.runner.goal_warnings`).  Beyond ``solver.max_relative_deflection``
+        the arm cannot settle at its goal within the model, and a design made on the model at the goal (the
+        LQR, the LQG, strain feedback, the shaper's frequencies) is made on that equilibrium.  This sentence, a
+        run's warning ``goal_outside_model``, says so before the run's other warnings.
+
+        Parameters
+        ----------
+        ratio : float
+            The goal's static tip deflection over r, m/m.
+
+        Returns
+        -------
+        str
+            '' when ``ratio`` is within the limit (or not a number: an equilibrium that could not be solved).
+        """
+        limit = float(self.solver.max_relative_deflection)
+        if not ratio > limit:
+            return ""
+        ref = self.reference
+        return (f"the arm cannot settle at its goal within the small-deflection model: |tip|/r of its static "
+                f"equilibrium at reference.r = {float(ref.r):g} m, theta = {float(ref.theta):g} rad, phi = "
+                f"{float(ref.phi):g} rad is {ratio:.3g} > solver.max_relative_deflection = {limit:g} (arm.EI = "
+                f"{float(self.arm.EI):g} N·m², arm.g = {float(self.arm.g):g} m/s²): a controller or shaper designed "
+                "on the model at the goal (LQR, LQG, strain feedback, the shaper's frequencies) is designed on "
+                "that equilibrium, and the run's |tip|/r passes the limit as the arm nears its goal")
+
     def check_reference_r(self, r: float, name: str = "reference.r") -> None:
         """Refuse an r goal outside the range the model can follow (:meth:`reference_r_range`).
 

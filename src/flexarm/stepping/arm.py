@@ -228,8 +228,9 @@ class SimulatedArm:
     warnings : tuple of flexarm.run_warnings.RunWarning
         What ``flexarm run`` of this configuration would warn of before it starts
         (:func:`flexarm.runner.config_warnings`), but for ``solver.output_step``, which a stepped arm does not
-        sample at: a ``controller.sample_time`` too long for the design's fastest closed-loop pole (of a
-        controller that runs inside), a start or reference angle beyond one turn, the values nothing reads
+        sample at: a goal whose static equilibrium lies outside the small-deflection model and a
+        ``controller.sample_time`` too long for the design's fastest closed-loop pole (both of a controller that
+        runs inside), a start or reference angle beyond one turn, the values nothing reads
         (kind ``unread_settings``: with ``inputs="efforts"`` also those only a controller reads,
         :data:`EFFORTS_UNREAD`, in the same one warning).  Each is also issued once, at construction, as a
         :class:`UserWarning` (``warnings.warn``), and is in :meth:`result`'s warnings.
@@ -264,7 +265,7 @@ class SimulatedArm:
             check_inputs(config)
             controller = build_controller(config, plant)
             # (the caller's steps, not solver.output_step, sample a stepped arm)
-            found = [w for w in config_warnings(config, controller) if w.kind != "output_step"]
+            found = [w for w in config_warnings(config, controller, plant) if w.kind != "output_step"]
         else:
             # no controller inside: what flexarm run would say but for the sample time (of a controller), and what
             # only a controller reads, in one warning (EFFORTS_UNREAD)
