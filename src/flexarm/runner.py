@@ -263,11 +263,12 @@ def _finish(result: SimulationResult, plant: Plant, controller: Controller, conf
 
 
 def config_warnings(config: RunConfig, controller: Controller, plant: Plant | None = None) -> list[RunWarning]:
-    """What a run of ``config`` with ``controller`` warns of before it starts: with ``plant``, first a goal whose
-    static equilibrium lies outside the small-deflection model (:func:`goal_warnings`), then an output step or
-    sample time too long for the controller's fastest closed-loop pole
-    (:func:`flexarm.validity.sampling.sampling_warnings`), then the angles beyond one turn (:func:`angle_warnings`),
-    then the ``[reference]`` fields that no axis's profile reads
+    """What a run of ``config`` with ``controller`` warns of before it starts.
+
+    With ``plant``, first a goal whose static equilibrium lies outside the small-deflection model
+    (:func:`goal_warnings`), then an output step or sample time too long for the controller's fastest
+    closed-loop pole (:func:`flexarm.validity.sampling.sampling_warnings`), then the angles beyond one turn
+    (:func:`angle_warnings`), then the ``[reference]`` fields that no axis's profile reads
     (:func:`flexarm.parameters.reference.unread_reference_warnings`; a plant that reads no ``[reference]``, the
     two-mass model, none), then what the plant does not read at all
     (:func:`flexarm.parameters.unread.unread_settings_warnings`).
@@ -334,8 +335,9 @@ def goal_relative_deflection(config: RunConfig, plant: Plant) -> float:
 
 
 def goal_warnings(config: RunConfig, plant: Plant) -> list[RunWarning]:
-    """The warning of a goal whose static equilibrium lies outside the small-deflection model, kind
-    ``goal_outside_model``: the tip deflection over r of the arm held at rest at its goal
+    """The warning of a goal whose static equilibrium lies outside the small-deflection model.
+
+    Of kind ``goal_outside_model``: the tip deflection over r of the arm held at rest at its goal
     (:func:`goal_relative_deflection`) beyond ``solver.max_relative_deflection``
     (:meth:`flexarm.parameters.RunConfig.goal_deflection_note`).
 

@@ -27,6 +27,7 @@ def generalized_force(plant, q, qd, t: float = 0.0) -> np.ndarray:
     Parameters
     ----------
     plant : flexarm.plant.FlexibleArm
+        The arm.
     q, qd : array_like, shape (dof,)
         Coordinates (m, rad) and rates (m/s, rad/s).
     t : float
@@ -46,12 +47,12 @@ def generalized_force(plant, q, qd, t: float = 0.0) -> np.ndarray:
 
 
 def static_equilibrium(plant, rigid, t: float = 0.0) -> np.ndarray:
-    """Coordinates with the joints at ``rigid``, everything at rest, and the flexible part in static equilibrium.
+    """The coordinates with the joints at ``rigid``, at rest, and the flexible part in static equilibrium.
 
     At rest the flexible rows of :func:`generalized_force` are affine in the flexible coordinates q_f (the
     bending force is linear in them, the loads of gravity and the axial force's stiffening at rest constant
-    or linear): their stiffness −∂f_f/∂q_f is the difference over a unit step of each flexible coordinate,
-    exact to rounding, so the Newton step from q_f = 0 lands on the equilibrium and a second one removes the
+    or linear): their stiffness −∂f_f/∂q_f is the difference over a step of each flexible coordinate, exact
+    to rounding, so the Newton step from q_f = 0 lands on the equilibrium and a second one removes the
     rounding.  The same point as :func:`flexarm.linear.operating_point.steady_equilibrium` at zero rates (which
     takes the stiffness from the generated Jacobians), to rounding, with 2 + (dof − 3) evaluations of the force
     and no Jacobians.
@@ -68,7 +69,9 @@ def static_equilibrium(plant, rigid, t: float = 0.0) -> np.ndarray:
     Returns
     -------
     numpy.ndarray, shape (plant.dof,)
-        The joints, then the flexible coordinates at equilibrium (m); not finite where the force is not.
+        The joints, then the flexible coordinates at equilibrium (m); NaN where no equilibrium is found to
+        rounding (a force that is not finite, or one so large against the stiffness that no step in double
+        precision resolves the stiffness: absurd inputs).
 
     Raises
     ------
@@ -82,11 +85,27 @@ def static_equilibrium(plant, rigid, t: float = 0.0) -> np.ndarray:
     if flex.size == 0:
         return q
     f0 = generalized_force(plant, q, qd, t)[flex]
-    K = np.empty((flex.size, flex.size))
-    for k, j in enumerate(flex):
-        probe = q.copy()
-        probe[j] = 1.0  # (a unit step, m: the force is affine in q_f, any step gives its slope)
-        K[:, k] = f0 - generalized_force(plant, probe, qd, t)[flex]
-    q[flex] = np.linalg.solve(K, f0)
-    q[flex] += np.linalg.solve(K, generalized_force(plant, q, qd, t)[flex])
+    # A difference over a step h carries the force's rounding, ~eps·|f0|/h against the stiffness K: with
+    # f0 = K q_f that is eps·|q_f|/h relative, so the step must be at least the deflection found.  A unit step
+    # (m) is that for every arm whose modal coordinates stay below 1 m (one pass); a larger deflection is
+    # solved again with the step it had.
+    step = 1.0
+    for _ in range(4):
+        K = np.empty((flex.size, flex.size))
+        for k, j in enumerate(flex):
+            probe = q.copy()
+            probe[flex] = 0.0
+            probe[j] = step
+            K[:, k] = (f0 - generalized_force(plant, probe, qd, t)[flex]) / step
+        q[flex] = np.linalg.solve(K, f0)
+        q[flex] += np.linalg.solve(K, generalized_force(plant, q, qd, t)[flex])
+        size = float(np.max(np.abs(q[flex])))
+        if not size > step:  # (NaN too: judged below)
+            break
+        step = size
+    # the equilibrium is one only if the force vanishes there to its rounding; else (a stiffness lost in the
+    # rounding of a force too large for it) there is none to report
+    residual = generalized_force(plant, q, qd, t)[flex]
+    if not float(np.max(np.abs(residual))) <= 1e-9 * float(np.max(np.abs(f0))):
+        q[flex] = np.nan
     return q
