@@ -91,3 +91,14 @@ def test_the_static_equilibrium_is_the_one_the_design_linearizes_at(name, overri
     expected = steady_equilibrium(plant, goal)
     assert np.max(np.abs(expected[3:])) > 1e-4  # (a sag to compare)
     np.testing.assert_allclose(static_equilibrium(plant, goal), expected, rtol=1e-12, atol=1e-15)
+
+
+def test_a_stepped_arm_with_its_controller_inside_is_warned_of_as_the_run_is():
+    from flexarm import SimulatedArm
+
+    config = load_scenario("soft", ["arm.g=9.81"])
+    with pytest.warns(UserWarning, match="the arm cannot settle at its goal"):
+        inside = SimulatedArm(config, inputs="none")
+    assert [w.kind for w in inside.warnings] == ["goal_outside_model"]
+    # driven by the caller's efforts no controller is designed at the goal, which the arm is not sent to
+    assert SimulatedArm(config, inputs="efforts").warnings == ()
