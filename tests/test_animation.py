@@ -154,6 +154,47 @@ def test_command_line_and_its_errors(short_runs, tmp_path, capsys):
         assert said in err and "Traceback" not in err, (args, err)
 
 
+
+def test_animate_from_python_names_its_keywords_and_the_names_it_is_given(short_runs, tmp_path):
+    """animate() said "out '...' is a symbolic link" whatever names= it was given, and checked fps and speed without
+    them: now every message names what the caller gave -- the keyword by default, the option flexarm animate
+    passes; nothing is written through the link."""
+    from flexarm.errors import ParameterError
+
+    theirs = tmp_path / "theirs.gif"
+    theirs.write_bytes(b"the user's picture")
+    link = tmp_path / "a.gif"
+    link.symlink_to(theirs)
+    with pytest.raises(ParameterError, match=r"^out '.*a\.gif' is a symbolic link"):
+        animate(short_runs["base"], link, fps=4, progress=False)
+    options = {"scale": "--scale", "fps": "--fps", "speed": "--speed", "out": "--out"}
+    with pytest.raises(ParameterError, match=r"^--out '.*a\.gif' is a symbolic link"):
+        animate(short_runs["base"], link, fps=4, progress=False, names=options)
+    with pytest.raises(ParameterError, match=r"^fps = 0 is out of range"):
+        animate(short_runs["base"], tmp_path / "b.gif", fps=0, progress=False)
+    with pytest.raises(ParameterError, match=r"^--fps 0 is out of range"):
+        animate(short_runs["base"], tmp_path / "b.gif", fps=0, progress=False, names=options)
+    assert theirs.read_bytes() == b"the user's picture" and not (tmp_path / "b.gif").exists()
+
+
+def test_the_default_video_path_a_link_is_refused_naming_out(short_runs, tmp_path, capsys):
+    """flexarm animate RUN (no --out) into a run folder whose default video is a link was told of "out '...'", a
+    keyword the command has not: the message names --out, the option that gives another file."""
+    import shutil
+
+    from flexarm.viz.animate import default_output
+
+    run = tmp_path / "base"
+    shutil.copytree(short_runs["base"], run)
+    theirs = tmp_path / "theirs.bin"
+    theirs.write_bytes(b"the user's")
+    default_output(run).symlink_to(theirs)
+    assert main(["animate", str(run), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err == f"flexarm: error: --out {str(default_output(run))!r} is a symbolic link: flexarm neither writes " \
+                  "through nor replaces a link it did not make; give the path of the file itself\n", err
+    assert theirs.read_bytes() == b"the user's"
+
 def test_a_speed_that_would_need_more_frames_than_allowed_is_one_line(short_runs, tmp_path, capsys):
     """--speed 1e-9 (a slow motion typed without thinking) asked for ~1e9 frames of the short run: NumPy's
     MemoryError for the frame times, a traceback.  Refused before rendering, naming --speed, the frames it would

@@ -510,6 +510,26 @@ def test_a_shared_folder_is_its_writers_by_one_of_its_marks(tmp_path):
     fileio.check_output_dir(out, marks=marks)
 
 
+
+def test_the_output_checks_called_from_python_name_their_keywords_not_the_commands_out(tmp_path):
+    """check_output_dir and check_set_files said "--out '...'" to a Python caller, who gave no option: by
+    default they name their own keyword (path, folder); the commands pass --out (pinned in the shaper test)."""
+    from flexarm.errors import ParameterError
+
+    a_file = tmp_path / "notes.txt"
+    a_file.write_text("the user's notes\n")
+    with pytest.raises(ParameterError) as refused:
+        fileio.check_output_dir(a_file)
+    assert str(refused.value) == f"path {str(a_file)!r} is an existing file, not a folder: give a folder path"
+    with pytest.raises(ParameterError, match=rf"^out_dir {re.escape(repr(str(a_file)))} is an existing file"):
+        fileio.check_output_dir(a_file, "out_dir")
+    (tmp_path / "x.png").symlink_to(a_file)
+    with pytest.raises(ParameterError) as refused:
+        fileio.check_set_files(tmp_path, ".flexarm-x.json", ["x.png"])
+    assert str(refused.value).startswith(f"folder {str(tmp_path)!r}: 'x.png' there is a symbolic link")
+    assert "--out" not in str(refused.value)
+    assert a_file.read_text() == "the user's notes\n"
+
 # -------------------------------------------------- flexarm init
 
 def test_init_never_replaces_a_link_even_a_dangling_one(tmp_path, monkeypatch, capsys):
@@ -712,7 +732,8 @@ def test_shaper_refuses_to_overwrite_a_figure_it_did_not_write(tmp_path, capsys,
     monkeypatch.setattr(shaper, "shaper_design", lambda config: pytest.fail("designed before the refusal"))
     assert main(argv) == 2
     err = capsys.readouterr().err
-    assert "'sensitivity.png' there is not a file flexarm can tell it wrote" in err and err.count("\n") == 1
+    assert err.startswith(f"flexarm: error: --out {str(out)!r}: 'sensitivity.png' there is not a file flexarm can "
+                          "tell it wrote") and err.count("\n") == 1, err  # the command names its option
     assert snapshot(out) == before
     monkeypatch.undo()
     (out / "sensitivity.png").unlink()

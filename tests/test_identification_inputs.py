@@ -223,6 +223,22 @@ def test_the_python_api_names_its_out_keyword_not_the_cli_option(tmp_path):
     assert (out / "identify.html").read_text(encoding="utf-8") == "my notes"
 
 
+
+def test_the_identification_writers_check_names_out_by_default(tmp_path):
+    """check_folder (identify's writer's check) said --out by default, an option a Python caller never gave: its
+    default is the keyword out; flexarm identify passes --out (test_a_users_file_in_the_output_folder_is_not_overwritten)."""
+    from flexarm.errors import ParameterError
+    from flexarm.identification.report import check_folder
+
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "fit.json").write_text("{}", encoding="utf-8")
+    with pytest.raises(ParameterError) as refused:
+        check_folder(out)
+    assert str(refused.value).startswith(f"out {str(out)!r}: fit.json there was not written by flexarm identify")
+    with pytest.raises(ParameterError, match=r"^--out '"):
+        check_folder(out, "--out")
+
 @pytest.mark.parametrize("args, message", [
     ([], "give the identification spec"),
     (["spec.toml", "--modal", "data.csv"], "not both"),

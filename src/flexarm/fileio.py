@@ -329,7 +329,7 @@ def written_together(folder, record: str | None = None, replaces: bool = True):
         raise
 
 
-def check_set_files(folder, record: str, names, what: str = "--out") -> None:
+def check_set_files(folder, record: str, names, what: str = "folder") -> None:
     """Refuse, before any work, a :func:`written_together` set of ``record`` that could not land in ``folder``.
 
     The check the set makes as it ends, made for the file names known in advance: none may be a symbolic link
@@ -345,7 +345,8 @@ def check_set_files(folder, record: str, names, what: str = "--out") -> None:
     names : iterable of str
         The files the set will write, relative to ``folder`` (``figures/tip_error.png``).
     what : str
-        The option that named the folder, for the message.
+        How the caller gave the folder, for the message: the keyword (``"folder"`` by default) or a command's
+        option (``"--out"``, which every command passes).
 
     Raises
     ------
@@ -513,7 +514,7 @@ def file_starts_with_mark(path, mark: bytes, head: int = 65536) -> bool:
         return mark in fh.read(head)
 
 
-def check_output_dir(path, what: str = "--out", replaced: bool = False, marks=None, writer: str = "", *,
+def check_output_dir(path, what: str = "path", replaced: bool = False, marks=None, writer: str = "", *,
                      given=None) -> Path:
     """Make sure ``path`` can be an output folder before any work is done; return it.
 
@@ -523,7 +524,9 @@ def check_output_dir(path, what: str = "--out", replaced: bool = False, marks=No
     sweep's, a design's): an existing folder that holds anything must hold one of these (glob patterns relative
     to it, e.g. ``"sweep.json"``, ``"nominal/sweep.json"``), the sign that ``writer`` (e.g. ``"flexarm sweep"``)
     wrote it before; a folder of the user's files or of another command's output is refused, since the writer
-    would overwrite the files it names as its own (:func:`foreign_entries`).  Nothing is created.
+    would overwrite the files it names as its own (:func:`foreign_entries`).  ``what``: how the caller gave
+    ``path``, for the messages (the keyword, ``"path"`` by default; a command passes its option, ``"--out"``,
+    through :func:`flexarm.commands.output_folder`).  Nothing is created.
 
     Raises
     ------

@@ -74,7 +74,7 @@ def execute(args) -> int:
     out = output_folder(args.out or Path("results") / "analysis" / config.name,
                         marks=(*ANALYSIS_MARKS, FREQUENCIES_RECORD, STABILITY_RECORD), writer="flexarm analyze")
 
-    check_set_files(out, FREQUENCIES_RECORD, frequency_study_files(config))  # a file of the user's of that name
+    check_set_files(out, FREQUENCIES_RECORD, frequency_study_files(config), what="--out")  # a file of the user's of that name
     try:
         data = frequency_study(config, out, np.linspace(r_min, r_max, args.count), (args.theta, args.phi),
                                (0.0, args.theta_dot, args.phi_dot), args.vary, values)

@@ -93,7 +93,8 @@ def execute(args) -> int:
                         marks=(*ANALYSIS_MARKS, FREQUENCIES_RECORD, STABILITY_RECORD), writer="flexarm analyze")
 
     # a file of the user's of a map's name: said first
-    check_set_files(out, STABILITY_RECORD, [stability_stem(args.x, y) + ext for y in ys for ext in (".png", ".nc")])
+    check_set_files(out, STABILITY_RECORD, [stability_stem(args.x, y) + ext for y in ys for ext in (".png", ".nc")],
+                    what="--out")
     log = None if args.quiet else (lambda s: print(f"flexarm: {s}", file=sys.stderr, flush=True))
     data = stability_study(config, out, maps=[(args.x, y) for y in ys], points=args.points, grids=grids,
                            check=args.check, log=log)

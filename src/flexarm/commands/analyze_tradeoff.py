@@ -101,7 +101,7 @@ def execute(args) -> int:
     output_folder(args.out, marks=("tradeoff.json", "sweep/sweep.json", TRADEOFF_RECORD),
                   writer="flexarm analyze tradeoff")
 
-    check_set_files(args.out, TRADEOFF_RECORD, TRADEOFF_FILES)  # a file of the user's of an output's name: said first
+    check_set_files(args.out, TRADEOFF_RECORD, TRADEOFF_FILES, what="--out")  # a file of the user's of an output's name: said first
     try:
         data = run_tradeoff(args.out, scenario=args.scenario, scales=scales, overrides=args.overrides,
                             t_end=args.t_end, jobs=args.jobs, include_fast=False if args.no_fast else None,

@@ -76,7 +76,7 @@ def execute(args) -> int:
     out = output_folder(args.out or Path("results") / f"compare_{Path(str(args.scenario)).stem}",
                         marks=(*COMPARE_MARKS, REPORT_RECORD), writer="flexarm compare")
 
-    check_set_files(out, REPORT_RECORD, REPORT_FILES)  # a file of the user's of an output's name: said first
+    check_set_files(out, REPORT_RECORD, REPORT_FILES, what="--out")  # a file of the user's of an output's name: said first
     print(f"flexarm: comparing {args.controllers} on '{args.scenario}' -> {out}", file=sys.stderr)
     try:
         result = run_compare(args.scenario, args.controllers, perturb, out, jobs=args.jobs, overrides=args.overrides,

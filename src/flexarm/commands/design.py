@@ -43,7 +43,7 @@ def execute(args) -> int:
     if args.out:
         output_folder(args.out, marks=("design.json", "fig3[789]_root_locus_*.png", RECORD), writer="flexarm design")
         # a file of the user's of an output's name: said first
-        check_set_files(args.out, RECORD, [*root_locus_files(config), "design.json"])
+        check_set_files(args.out, RECORD, [*root_locus_files(config), "design.json"], what="--out")
     design = servo_design(config)
     record = design.to_dict()
     if args.out:

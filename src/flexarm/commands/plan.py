@@ -121,7 +121,7 @@ def execute(args) -> int:
     from ..fileio import check_set_files
     from ..trajectory.plan import PLAN_FILES, PLAN_RECORD
 
-    check_set_files(out, PLAN_RECORD, PLAN_FILES)  # a file of the user's of an output's name: said before planning
+    check_set_files(out, PLAN_RECORD, PLAN_FILES, what="--out")  # a file of the user's of an output's name: said before planning
     config = load_scenario(args.scenario, args.overrides)
     from ..labels import turns_warning
     from ..trajectory.plan import check_goal

@@ -43,7 +43,7 @@ def execute(args) -> int:
     from ..fileio import check_set_files
     from ..reporting.reproduce import REPORT_FILES, REPORT_RECORD
 
-    check_set_files(args.out, REPORT_RECORD, REPORT_FILES)  # a report.html of the user's: said before any run
+    check_set_files(args.out, REPORT_RECORD, REPORT_FILES, what="--out")  # a report.html of the user's: said before any run
     with folder_lock(args.out, what="--out"):
         summary = reproduce(args.out, force=args.force, only=args.only, t_end=args.t_end,
                             show_progress=not args.quiet, out_name="--out", force_name="--force")

@@ -111,7 +111,7 @@ def execute(args) -> int:
         from ..fileio import check_set_files
 
         output_folder(args.out, marks=("shaper.json", "sensitivity.png", RECORD), writer="flexarm shaper")
-        check_set_files(args.out, RECORD, ("sensitivity.png", "shaper.json"))  # a file of the user's: said first
+        check_set_files(args.out, RECORD, ("sensitivity.png", "shaper.json"), what="--out")  # a file of the user's: said first
     config = load_scenario(args.scenario, args.overrides)
     from ..errors import ParameterError
     from ..plants import plant_class

@@ -103,7 +103,7 @@ def execute(args) -> int:
     from ..fileio import check_set_files
     from ..optimize.tune import TUNE_FILES, TUNE_RECORD
 
-    check_set_files(out, TUNE_RECORD, TUNE_FILES)  # a file of the user's of an output's name: said before any run
+    check_set_files(out, TUNE_RECORD, TUNE_FILES, what="--out")  # a file of the user's of an output's name: said before any run
     config = load_scenario(args.scenario, args.overrides)
     # (each named by its option: a --check was refused as "--perturb KEY")
     arms = [a.values for a in arm_variants(config, [parse_perturbation(p, "--perturb") for p in args.perturb],

@@ -37,7 +37,7 @@ def execute(args) -> int:
     if args.max_n is not None and not 1 <= args.max_n <= MAX_MODES:
         raise ParameterError(f"--max-n {args.max_n} is out of range: must be an integer >= 1 and <= {MAX_MODES}")
     output_folder(args.out, marks=("validation.json", "fem_convergence.png", OUTPUT_RECORD), writer="flexarm validate")
-    check_set_files(args.out, OUTPUT_RECORD, OUTPUT_FILES)  # a file of the user's of an output's name: said first
+    check_set_files(args.out, OUTPUT_RECORD, OUTPUT_FILES, what="--out")  # a file of the user's of an output's name: said first
     results = compute(quick=args.quick, max_n=args.max_n, log=lambda s: print(f"flexarm: {s}", file=sys.stderr))
     paths, path = write_outputs(results, args.out)
     verdicts = checks(results)

@@ -44,7 +44,7 @@ def significant_digits(value: float, error: float) -> int:
         return 6
     return int(min(15, max(6, math.ceil(math.log10(abs(value) / error)) + 2)))
 
-def check_folder(out, out_name: str = "--out") -> Path:
+def check_folder(out, out_name: str = "out") -> Path:
     """``out`` usable as the outputs' folder (before any work), and free of files of these names that are not
     an earlier identification's.
 
@@ -53,8 +53,8 @@ def check_folder(out, out_name: str = "--out") -> Path:
     out : path
         The outputs' folder.
     out_name : str
-        How the caller gave it, for the messages: ``"--out"`` (flexarm identify's option) or ``"out"``
-        (:func:`~flexarm.identification.study.identify`'s keyword).
+        How the caller gave it, for the messages: ``"out"`` (the keyword, the default; as
+        :func:`~flexarm.identification.study.identify`'s) or ``"--out"`` (flexarm identify's option).
 
     Returns
     -------
@@ -344,7 +344,7 @@ def _where_runs(runs: dict) -> str:
     return f"{runs['on_workers']} on {runs['engine']}, the others in this process"
 
 
-def write_outputs(result, out, experiments, figures: bool = True, out_name: str = "--out") -> dict:
+def write_outputs(result, out, experiments, figures: bool = True, out_name: str = "out") -> dict:
     """Write the outputs of ``result`` (:class:`~flexarm.identification.study.Identification`) into ``out`` as
     one folder; returns name -> path.  ``out_name``: how the caller gave ``out``, for the messages (as
     :func:`check_folder`'s)."""

@@ -310,9 +310,10 @@ def animate(run_dir, out=None, scale="auto", fps: int = 25, speed: float = 1.0, 
     """
     from ..progress import Progress
 
-    fixed, fps, speed = check_options(scale, fps, speed, out)
+    named = {**OPTION_NAMES, **dict(names or {})}
+    fixed, fps, speed = check_options(scale, fps, speed, out, names=named)
     out = Path(out) if out is not None else default_output(run_dir)
-    check_replaceable(out, "out", is_flexarm_video, "a video")  # (never a user's file or link)
+    check_replaceable(out, named["out"], is_flexarm_video, "a video")  # (never a user's file or link)
     suffix = out.suffix.lower()
     if suffix == ".mp4":
         ffmpeg = require("imageio_ffmpeg", "viz", "MP4 output (flexarm animate --out FILE.mp4)", "imageio-ffmpeg")
@@ -326,12 +327,10 @@ def animate(run_dir, out=None, scale="auto", fps: int = 25, speed: float = 1.0, 
     except (OSError, RuntimeError):  # a link loop: ArmGeometry.from_run says what is wrong with the folder
         inside = False
     # (the remedy of a locked folder, "choose another out", names the video's file as the caller gave it)
-    out_name = {**OPTION_NAMES, **dict(names or {})}["out"]
-    with folder_lock(Path(run_dir), what=out_name) if inside else contextlib.nullcontext():
+    with folder_lock(Path(run_dir), what=named["out"]) if inside else contextlib.nullcontext():
         geometry = ArmGeometry.from_run(run_dir)
         t0, t1 = float(geometry.t[0]), float(geometry.t[-1])
         if not (t1 - t0) * fps / speed <= MAX_FRAMES - 1:  # (--speed 1e-9: a MemoryError for the frame times)
-            named = {**OPTION_NAMES, **dict(names or {})}
             raise ParameterError(f"{as_given(named['speed'], speed)} is out of range: with "
                                  f"{as_given(named['fps'], int(fps))} the run's t = {t0:g} … {t1:g} s would need "
                                  f"{(t1 - t0) * fps / speed + 1:.3g} frames, at most {MAX_FRAMES:,} are allowed: "
