@@ -30,8 +30,8 @@ def test_a_local_cluster_serves_the_dashboard_and_names_its_tasks_after_the_scen
     seen: dict = {}
     start, close = engine.start, engine.close
 
-    def start_and_record_the_task_stream(configs, context):
-        start(configs, context)
+    def start_and_record_the_task_stream(representatives, runs, context):
+        start(representatives, runs, context)
         engine.client.get_task_stream()  # installs the scheduler's task-stream plugin before any task runs
 
     def ask_the_scheduler_then_close(cancel=False):

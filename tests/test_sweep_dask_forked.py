@@ -54,8 +54,8 @@ CHILD = textwrap.dedent("""
     def version_lookups():
         return sys.modules["distributed.versions"].lookups.get(os.getpid(), 0)
 
-    def start_then_kill_a_worker(configs, context):
-        start(configs, context)
+    def start_then_kill_a_worker(representatives, runs, context):
+        start(representatives, runs, context)
         # what the forked workers inherit instead of computing: distributed's package versions (looked up by the
         # coordinator before the fork), and the local cluster's slower background work (no dashboard here)
         seen["lookups"] = {"coordinator": version_lookups(),

@@ -184,7 +184,7 @@ class DyingEngine(Engine):
         self.queue = []
         self.runs = []
 
-    def start(self, configs, context):
+    def start(self, representatives, runs, context):
         self.context = context
 
     def submit(self, batch_id, items):

@@ -233,3 +233,51 @@ def test_check_inputs_reads_only_what_check_inputs_reads_says(name, overrides):
     shared = check_inputs_reads(config)
     named = {a for a in ("plant", "reference", "initial") if any(getattr(config, a) is part for part in shared)}
     assert read <= named, f"check_inputs reads {sorted(read - named)}, which check_inputs_reads leaves out"
+
+
+def test_a_sweep_rebuilds_each_runs_configuration_at_most_twice(tmp_path, monkeypatch):
+    """execute read every configuration three times (the warm-up's, the engine's start's and the submission's
+    walks; ~25 us a rebuild): now the representatives are found in one walk, which the warm-up and the engine
+    share, and the engine is told the number of runs (its worker count)."""
+    from flexarm.analysis.metrics import MetricSettings
+    from flexarm.sweep import execution
+    from flexarm.sweep import spec as spec_module
+    from flexarm.sweep.engine import BatchDone, Engine
+    from flexarm.sweep.plan import Plan
+
+    builds = []
+    build = spec_module._PointBuilder.build
+    monkeypatch.setattr(spec_module._PointBuilder, "build", lambda self, values: builds.append(1) or build(self, values))
+    warmed = []
+    monkeypatch.setattr(execution, "warm_up", lambda configs: warmed.append(list(configs)) or {})
+
+    class AllSubmitted(BaseException):
+        pass
+
+    class Stub(Engine):
+        workers = 2
+
+        def start(self, representatives, runs, context):
+            self.representatives, self.runs, self.done, self.submitted = representatives, runs, [], 0
+
+        def submit(self, batch_id, items):
+            self.done.append(batch_id)
+            self.submitted += len(items)
+            if self.submitted == self.runs:
+                raise AllSubmitted
+
+        def events(self, timeout):
+            done, self.done = [BatchDone(b) for b in self.done], []
+            return done
+
+    values = [500.0 + k for k in range(30)]
+    plan = Plan.from_sweep(Sweep(scenario="fast", grid={"arm.EI": values, "modes.n": [1, 2]}))
+    builds.clear()
+    engine = Stub()
+    with pytest.raises(AllSubmitted):
+        execution.execute(plan, tmp_path / "s", settings=MetricSettings(), engine=engine, progress=False,
+                          figures=False, batch=7)
+    assert engine.runs == engine.submitted == 60
+    assert sorted(c.modes.n for c in engine.representatives) == [1, 2]  # one per kernel
+    assert warmed == [engine.representatives]
+    assert len(builds) <= 2 * 60, len(builds) / 60

@@ -104,7 +104,9 @@ class RunBatches:
     def _start(self, configs) -> None:
         self.check()
         self._engine, self._checked = self._checked, None
-        self._engine.start(configs, self._context)
+        from ..sweep.worker import representative_configs
+
+        self._engine.start(representative_configs(configs), len(configs), self._context)
         self.engine_description = self._engine.describe()
 
     def run(self, configs, parallel: bool = True, labels=None, strict: bool = True) -> list:

@@ -460,10 +460,20 @@ class DaskEngine(Engine):
         raise SweepError([f"{self.address} accepts connections but is not a Dask scheduler: {what}; {tried}: check "
                           f"the address and port, or give a longer {timeout_name} for a slow network"])
 
-    def start(self, configs, context) -> None:
-        from distributed import Client
+    def start(self, representatives: list, runs: int, context) -> None:
+        """Start a local cluster (or connect to the scheduler) and prepare every worker on ``representatives``
+        (:meth:`flexarm.sweep.engine.Engine.start`).
 
-        from .worker import representative_configs
+        Parameters
+        ----------
+        representatives : list of RunConfig
+            One configuration per compiled path of the runs to come: the kernels each worker loads.
+        runs : int
+            How many runs the engine will be given (unused: a cluster's size is its own).
+        context : flexarm.sweep.worker.RunContext
+            What every run needs besides its configuration.
+        """
+        from distributed import Client
 
         self._fresh()
         self._context = context
@@ -473,7 +483,7 @@ class DaskEngine(Engine):
         tornado_log = logging.getLogger("tornado.application")
         if _interrupted_sync_noise not in tornado_log.filters:
             tornado_log.addFilter(_interrupted_sync_noise)
-        reps = representative_configs(configs)
+        reps = list(representatives)
         if self.address is None:
             import dask.config
 

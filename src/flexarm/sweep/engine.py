@@ -4,10 +4,12 @@ An engine knows how to get batches of runs computed somewhere; it knows nothing 
 resuming (the executor, :mod:`flexarm.sweep.execution`, does that identically for every engine).  The
 interface:
 
-``start(configs, context)``
+``start(representatives, runs, context)``
     Start or connect to the workers and prepare them (:func:`flexarm.sweep.worker.prepare_worker`: the
-    compiled kernel loaded once per worker); ``configs`` are the plan's configurations (the engine picks the
-    representative ones), ``context`` the :class:`~flexarm.sweep.worker.RunContext`.
+    compiled kernel loaded once per worker); ``representatives`` are one configuration per compiled path of the
+    runs to come (:func:`flexarm.sweep.worker.representative_configs`, found by the caller in one walk of
+    them), ``runs`` how many runs there are (no more workers are started), ``context`` the
+    :class:`~flexarm.sweep.worker.RunContext`.
 ``workers``, ``task_seconds``, ``task_cost_s``
     How many runs it can compute at once, how much work a batch should hold and what a task costs it (for
     sizing the batches).
@@ -97,7 +99,19 @@ class Engine:
         (e.g. no Dask scheduler at its address); :class:`~flexarm.sweep.spec.SweepError` then says what was
         tried."""
 
-    def start(self, configs, context) -> None:
+    def start(self, representatives: list, runs: int, context) -> None:
+        """Start or connect to the workers and prepare them to run the ``runs`` runs to come.
+
+        Parameters
+        ----------
+        representatives : list of RunConfig
+            One configuration per compiled path of those runs
+            (:func:`flexarm.sweep.worker.representative_configs`): what a worker warms up on.
+        runs : int
+            How many runs the engine will be given (an engine starts no more workers than runs).
+        context : flexarm.sweep.worker.RunContext
+            What every run needs besides its configuration (metric settings, time limit, ...).
+        """
         raise NotImplementedError
 
     #: URL of a page showing the work (Dask's dashboard), None if there is none.
@@ -131,7 +145,19 @@ class SerialEngine(Engine):
         self._queue: deque = deque()
         self._context = None
 
-    def start(self, configs, context) -> None:
+    def start(self, representatives: list, runs: int, context) -> None:
+        """Keep ``context`` for the runs (nothing to start: they run in this process, which the caller's
+        runs load the kernels of).
+
+        Parameters
+        ----------
+        representatives : list of RunConfig
+            Unused (see :meth:`Engine.start`).
+        runs : int
+            Unused.
+        context : flexarm.sweep.worker.RunContext
+            What every run needs besides its configuration.
+        """
         self._context = context
 
     def submit(self, batch_id: int, items: list) -> None:

@@ -50,7 +50,7 @@ from .plan import Plan
 from .record import RUNS, RunStore, model_fingerprint, write_sweep_json
 from .spec import PointConfigs, Sweep
 from .tables import failure_summary, warning_summary, write_tables
-from .worker import RunContext, warm_up, worker_identity
+from .worker import RunContext, representative_configs, warm_up, worker_identity
 
 __all__ = [
     "MAX_BATCH",
@@ -306,11 +306,12 @@ def execute(plan: Plan, directory, settings: MetricSettings, jobs: int | None = 
                 store.check_run_folder(rid)
         bar = Progress(len(unique), label="sweep", unit="runs", stream=stream, enabled=progress)
         if todo:
-            # (each point's configuration rebuilt when read: a sweep's points do not keep theirs)
-            configs = PointConfigs([unique[r] for r in todo])
+            # (each point's configuration rebuilt when read: a sweep's points do not keep theirs; read here once,
+            # for the representatives the warm-up and the engine's workers load, and once more when submitted)
+            representatives = representative_configs(PointConfigs([unique[r] for r in todo]))
             if not isinstance(engine, SerialEngine):
-                warm_up(configs)  # compile (or load) here once, before any worker starts
-            engine.start(configs, context)
+                warm_up(representatives)  # compile (or load) here once, before any worker starts
+            engine.start(representatives, len(todo), context)
             started = True
             outcome.engine = engine.describe()
             if progress and engine.dashboard_link:

@@ -150,17 +150,27 @@ class ProcessPoolEngine(Engine):
     def describe(self) -> str:
         return f"{self.workers} local worker processes ({self.start_method})"
 
-    def start(self, configs, context) -> None:
-        from .worker import representative_configs
+    def start(self, representatives: list, runs: int, context) -> None:
+        """Start ``min(requested workers, runs)`` local worker processes, each warmed up on ``representatives``
+        (:meth:`flexarm.sweep.engine.Engine.start`; a forked worker inherits this process's kernels instead).
 
-        self._configs = representative_configs(configs)
+        Parameters
+        ----------
+        representatives : list of RunConfig
+            One configuration per compiled path of the runs to come.
+        runs : int
+            How many runs the engine will be given.
+        context : flexarm.sweep.worker.RunContext
+            What every run needs besides its configuration.
+        """
+        self._configs = list(representatives)
         self._context = context
         # (started again after close(): a new pool, its own workers' reports)
         self._closing = False
         self.worker_info = []
         self.deaths = self.start_failures = 0
         # a worker without a run would only start, warm up and wait (and --jobs 300 for 10 runs forked for 13 s)
-        self.workers = min(self.requested_workers, max(1, len(configs)))
+        self.workers = min(self.requested_workers, max(1, int(runs)))
         for _ in range(self.workers):
             self._spawn()
 
