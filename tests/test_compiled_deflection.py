@@ -78,9 +78,10 @@ def test_the_default_run_of_a_diverging_arm_stops_where_the_reference_run_does()
         assert b[0]["time"] == pytest.approx(a[0]["time"], abs=1e-6), kind
         assert "output samples" not in b[0]["message"]
     assert res.t[-1] == pytest.approx(ref.t[-1], abs=1e-6) and res.t[-1] < 0.06
-    warned = [w for w in res.warnings if "max_relative_deflection" in w]
+    # (by kind: the goal_outside_model warning this arm also gets names max_relative_deflection too)
+    warned = [w.text for w in res.warning_records() if w.kind == "small_deflection"]
     assert len(warned) == 1 and "output samples" not in warned[0]
-    assert warned == [w for w in ref.warnings if "max_relative_deflection" in w]
+    assert warned == [w.text for w in ref.warning_records() if w.kind == "small_deflection"]
 
 
 def test_the_deflection_witness_changes_nothing_in_a_run_that_never_crosses():
