@@ -139,25 +139,24 @@ _INTERNED_VALUE_CHARS = 16
 
 
 def _compact(obj):
-    """:func:`flexarm.json_values.jsonable` of a record's part, its keys (and short string values) interned.
+    """:func:`flexarm.json_values.jsonable` of a record's part, its keys (and short string values) interned
+    (:func:`_interned`).
 
     A record's dicts then share their key strings with every other record's (~45 metric names, each a new
     string per record otherwise: a worker's record arrives pickled).
     """
-    if isinstance(obj, dict):
-        return {sys.intern(str(k)): _compact(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_compact(v) for v in obj]
     obj = jsonable(obj)
+    if type(obj) is dict:
+        return _interned(obj)
     if type(obj) is str and len(obj) <= _INTERNED_VALUE_CHARS:
         return sys.intern(obj)
     return obj
 
 
 def _interned(obj: dict) -> dict:
-    """A copy of plain-JSON dict ``obj`` (a journal line's ``json.loads``) with :func:`_compact`'s interning: the
-    same strings, without :func:`~flexarm.json_values.jsonable` of every value (``json.loads`` made them plain, and
-    each line's keys new strings)."""
+    """A copy of plain-JSON dict ``obj`` (a journal line's ``json.loads``, or :func:`_compact`'s jsonable) with its
+    keys, and its string values of at most :data:`_INTERNED_VALUE_CHARS`, interned (in nested dicts and in lists
+    too): the same strings, one object each (``json.loads`` and a pickled record make each key a new string)."""
     out = {}
     for key, value in obj.items():
         kind = type(value)
