@@ -316,11 +316,11 @@ def goal_relative_deflection(config: RunConfig, plant: Plant) -> float:
         The tip deflection over r of the goal's static equilibrium; NaN where it cannot be solved (a singular
         stiffness, a force that overflows: absurd inputs, which the run's own checks report).
     """
+    from .design.model import goal_of  # (a light module: no design or linearization is loaded with it)
     from .linear.statics import static_equilibrium  # (the statics only: no Jacobians, no python-control)
     from .validity import relative_deflection
 
-    ref = config.reference
-    goal = np.array([ref.r, ref.theta, ref.phi], dtype=float)
+    goal = goal_of(config)
     arm = cast("ArmPlant", plant)
     try:
         with np.errstate(all="ignore"):
